@@ -1,0 +1,231 @@
+"""Emit the kernels of :mod:`derive.kernels` as a NumPy module and as C, plus a manifest.
+
+CSE runs once per kernel over all of its outputs; every backend prints that
+same CSE'd form.  Templates only lay out what is decided here.  Output is
+deterministic, and ``generated/`` is replaced file by file from a complete
+temporary copy, so an interrupted run never leaves a half-written file.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import jinja2
+import sympy as sp
+from sympy.printing.c import C99CodePrinter
+from sympy.printing.numpy import NumPyPrinter
+
+from .kernels import KernelSpec, all_kernels
+
+ROOT = Path(__file__).resolve().parent.parent
+TEMPLATES = ROOT / "templates"
+DERIVE = ROOT / "derive"
+
+# (template, output file) for every generated file
+FILES = (
+    ("numpy/__init__.py.jinja", "__init__.py"),
+    ("numpy/slungload_kernels.py.jinja", "slungload_kernels.py"),
+    ("c/slungload_kernels.h.jinja", "slungload_kernels.h"),
+    ("c/slungload_kernels.c.jinja", "slungload_kernels.c"),
+)
+
+
+# ---------------------------------------------------------------------------
+# Printers: integer and half-integer powers become multiplications and sqrt
+# ---------------------------------------------------------------------------
+def _pow_parts(printer, expr):
+    """Print ``b**e`` for small integer and half-integer ``e`` without pow(); None otherwise."""
+    base, exp = expr.base, expr.exp
+    if not exp.is_Rational:
+        return None
+    num, den = int(exp.p), int(exp.q)
+    if den not in (1, 2) or abs(num) > 8:
+        return None
+    b = printer.parenthesize(base, 1000)  # always parenthesise the base
+    k, half = (abs(num), False) if den == 1 else (abs(num) // 2, True)
+    factors = [b] * k + ([printer._sqrt(printer._print(base))] if half else [])
+    body = "*".join(factors)
+    if num > 0:
+        return body if len(factors) == 1 else f"({body})"
+    return f"{printer._one}/({body})"
+
+
+class CPrinter(C99CodePrinter):
+    _one = "1.0"
+
+    def __init__(self):
+        super().__init__({"math_macros": {}})
+
+    def _sqrt(self, s):
+        return f"sqrt({s})"
+
+    def _print_Pow(self, expr):
+        out = _pow_parts(self, expr)
+        return out if out is not None else super()._print_Pow(expr)
+
+    def _print_Rational(self, expr):
+        return f"({float(expr.p)!r}/{float(expr.q)!r})"
+
+    def _print_Float(self, expr):
+        return repr(float(expr))
+
+    def _print_Pi(self, expr):
+        return "SLUNGLOAD_PI"
+
+
+class NumpyPrinter(NumPyPrinter):
+    _one = "1.0"
+
+    def __init__(self):
+        super().__init__({"fully_qualified_modules": False, "inline": True})
+
+    def _sqrt(self, s):
+        return f"sqrt({s})"
+
+    def _print_Pow(self, expr, rational=False):
+        out = _pow_parts(self, expr)
+        return out if out is not None else super()._print_Pow(expr, rational=rational)
+
+    def _print_Rational(self, expr):
+        return f"({float(expr.p)!r}/{float(expr.q)!r})"
+
+    def _print_Pi(self, expr):
+        return "pi"
+
+
+# ---------------------------------------------------------------------------
+# CSE and the printed form handed to the templates
+# ---------------------------------------------------------------------------
+@dataclass
+class Printed:
+    """One kernel, CSE'd and printed for one backend."""
+
+    spec: KernelSpec
+    inputs: list  # [(arg, [(index, symbol name) used])]
+    temps: list  # [(name, code)]
+    outputs: list  # [(output, [code per flattened entry])]
+    ops: int
+
+
+def _cse(spec: KernelSpec):
+    exprs = [e for out in spec.outputs for e in out.exprs]
+    temps, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("_tmp"), order="canonical")
+    ops = sum(sp.count_ops(rhs) for _, rhs in temps) + sum(sp.count_ops(e) for e in reduced)
+    return temps, reduced, int(ops)
+
+
+def _print(spec: KernelSpec, cse, printer) -> Printed:
+    temps, reduced, ops = cse
+    used = set()
+    for _, rhs in temps:
+        used |= rhs.free_symbols
+    for e in reduced:
+        used |= e.free_symbols
+    inputs = [(arg, [(i, s.name) for i, s in enumerate(arg.symbols) if s in used]) for arg in spec.inputs]
+    ptemps = [(t.name, printer.doprint(rhs)) for t, rhs in temps]
+    outs, k = [], 0
+    for out in spec.outputs:
+        outs.append((out, [printer.doprint(e) for e in reduced[k : k + out.size]]))
+        k += out.size
+    return Printed(spec, inputs, ptemps, outs, ops)
+
+
+def source_hash() -> str:
+    """SHA-256 over derive/*.py and templates/**, the sources of generated/."""
+    h = hashlib.sha256()
+    files = sorted(DERIVE.glob("*.py")) + sorted(p for p in TEMPLATES.rglob("*") if p.is_file())
+    for f in files:
+        h.update(str(f.relative_to(ROOT)).encode() + b"\0" + f.read_bytes() + b"\0")
+    return h.hexdigest()
+
+
+def c_comment(text: str) -> str:
+    """Text made safe inside a C comment: no ``*/``."""
+    return text.replace("*/", "* /")
+
+
+def _environment() -> jinja2.Environment:
+    env = jinja2.Environment(
+        loader=jinja2.FileSystemLoader(TEMPLATES),
+        undefined=jinja2.StrictUndefined,
+        trim_blocks=True,
+        lstrip_blocks=True,
+        keep_trailing_newline=True,
+    )
+    env.filters["c_comment"] = c_comment
+    return env
+
+
+def render() -> dict[str, str]:
+    """Derive, CSE, print and render every generated file; returns {file name: text}."""
+    specs = all_kernels()
+    cses = [([], [], 0) if s.composite else _cse(s) for s in specs]
+    cprinter, nprinter = CPrinter(), NumpyPrinter()
+    c_kernels = [_print(s, c, cprinter) for s, c in zip(specs, cses)]
+    np_kernels = [_print(s, c, nprinter) for s, c in zip(specs, cses)]
+    env = _environment()
+    files = {}
+    for template, name in FILES:
+        kernels = np_kernels if template.startswith("numpy/") else c_kernels
+        text = env.get_template(template).render(kernels=kernels, template=template, file_name=name)
+        if template.startswith("c/"):
+            text = text.replace("§", "sec. ").encode("ascii", "replace").decode("ascii")
+        files[name] = text
+    files["manifest.json"] = json.dumps(manifest(specs, cses), indent=1, sort_keys=False) + "\n"
+    return files
+
+
+def manifest(specs, cses) -> dict:
+    """Kernel names, layouts and op counts, with the hash of the sources they came from."""
+    kernels = []
+    for spec, (_, _, ops) in zip(specs, cses):
+        kernels.append(
+            {
+                "name": spec.name,
+                "summary": spec.summary,
+                "equation": spec.equation,
+                "composite": spec.composite,
+                "uses": list(spec.uses),
+                "inputs": [{"name": a.name, "size": a.size, "doc": a.doc, "entries": list(a.meanings)} for a in spec.inputs],
+                "outputs": [{"name": o.name, "shape": list(o.shape), "doc": o.doc} for o in spec.outputs],
+                "ops": ops,
+            }
+        )
+    return {
+        "generated_by": "derive/emit.py (python -m derive); do not edit, run `make derive`",
+        "source_hash": source_hash(),
+        "op_count": "sympy.count_ops over the CSE'd intermediates and outputs",
+        "kernels": kernels,
+    }
+
+
+def write(out_dir: Path, files: dict[str, str]) -> list[str]:
+    """Write ``files`` into ``out_dir``: all into a temporary folder first, then each moved into place.
+
+    Files of ``out_dir`` that are not generated any more are removed.  Returns the names that changed.
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    changed = []
+    tmp = Path(tempfile.mkdtemp(prefix=".derive-", dir=out_dir.parent))
+    try:
+        for name, text in files.items():
+            (tmp / name).write_text(text, encoding="utf-8")
+        for name, text in files.items():
+            dest = out_dir / name
+            if not dest.exists() or dest.read_text(encoding="utf-8") != text:
+                os.replace(tmp / name, dest)
+                changed.append(name)
+        for stale in out_dir.iterdir():
+            if stale.is_file() and stale.name not in files:
+                stale.unlink()
+                changed.append(stale.name)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return changed

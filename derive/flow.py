@@ -1,0 +1,77 @@
+"""Derivatives along the flow (SPEC §3), for any function of the kinematic state.
+
+One operator, :func:`lie`, differentiates an expression along a vector field.
+:func:`flow_derivatives` applies it twice along ``Z`` to get ``f⁽¹⁾`` and the
+input-affine ``f⁽²⁾ = A_f + B_f u``; :func:`unit_vector_flow` turns the
+derivatives of a vector ``f`` into those of its direction ``n_f``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import sympy as sp
+
+from .model import Model
+from .symbols import skew
+
+__all__ = ["lie", "FlowDerivatives", "UnitVectorFlow", "flow_derivatives", "unit_vector_flow", "norm"]
+
+
+def lie(expr, coords: sp.Matrix, rates: sp.Matrix) -> sp.Matrix:
+    """Time derivative of ``expr(coords)`` along ``d coords/dt = rates``: ``D expr · rates``."""
+    expr = sp.Matrix([expr]) if not isinstance(expr, sp.MatrixBase) else expr
+    return expr.jacobian(coords) * rates
+
+
+def norm(f: sp.Matrix) -> sp.Expr:
+    return sp.sqrt((f.T * f)[0])
+
+
+@dataclass
+class FlowDerivatives:
+    """``f``, ``f⁽¹⁾ = Df z_d`` and ``f⁽²⁾ = A_f + B_f u`` (SPEC §3, paper eq. 11)."""
+
+    f: sp.Matrix
+    f1: sp.Matrix
+    A: sp.Matrix
+    B: sp.Matrix
+
+
+@dataclass
+class UnitVectorFlow:
+    """``n_f = f/|f|``, ``ω_f``, and ``τ_f = A_n + B_n u`` (SPEC §3, paper eqs. 12–14)."""
+
+    n: sp.Matrix
+    omega: sp.Matrix
+    A: sp.Matrix
+    B: sp.Matrix
+
+
+def flow_derivatives(f, model: Model) -> FlowDerivatives:
+    """First and second derivatives of ``f(z_k)`` along ``ż = Z(z, u)`` (SPEC §3).
+
+    ``f⁽¹⁾ = Df z_d``, ``A_f = D_{z_k}(f⁽¹⁾) z_d + Df A_d``, ``B_f = Df B``.
+    """
+    f = sp.Matrix([f]) if not isinstance(f, sp.MatrixBase) else f
+    Df = f.jacobian(model.zk)
+    f1 = Df * model.zd
+    A = lie(f1, model.zk, model.zd) + Df * model.A_d
+    B = Df * model.B
+    return FlowDerivatives(f, f1, A, B)
+
+
+def unit_vector_flow(F: FlowDerivatives) -> UnitVectorFlow:
+    """Direction of a vector ``f ≠ 0`` and its angular velocity and acceleration (SPEC §3).
+
+    ``ω_f = S(n_f) f⁽¹⁾/|f|``,
+    ``A_n = S(n_f)(A_f/|f| − 2(n_fᵀ f⁽¹⁾) f⁽¹⁾/|f|²)``, ``B_n = S(n_f) B_f/|f|``.
+    """
+    r = norm(F.f)
+    n = F.f / r
+    Sn = skew(n)
+    radial = (n.T * F.f1)[0]
+    omega = Sn * F.f1 / r
+    A = Sn * (F.A / r - 2 * radial * F.f1 / r**2)
+    B = Sn * F.B / r
+    return UnitVectorFlow(n, omega, A, B)

@@ -1,0 +1,230 @@
+"""The kernel registry: the one intermediate representation between derive/ and the emitters.
+
+A :class:`KernelSpec` names a kernel, documents it (with the SPEC/paper
+equation), lists its array inputs (:class:`~derive.symbols.Arg`, each entry
+documented) and its outputs (:class:`Output`, row-major flattened SymPy
+expressions).  *Composite* kernels (ū, u_cl) are not one expression: they chain
+other kernels and a least-squares solve, written once per backend in the
+templates; their layout is still declared here.
+
+A new kernel is one entry in :func:`all_kernels`, then ``make derive``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cache
+
+import sympy as sp
+
+from .controllers import controllers
+from .symbols import GAINS, INPUT, JETS, NU, PARAMS, STATE, X
+from .transforms import inverse_state_transform, transforms
+
+__all__ = ["Output", "KernelSpec", "all_kernels"]
+
+
+@dataclass(frozen=True)
+class Output:
+    """One output array of a kernel: ``exprs`` is its row-major flattening, ``shape`` its shape."""
+
+    name: str
+    shape: tuple
+    exprs: tuple
+    doc: str
+
+    @staticmethod
+    def of(name: str, value, doc: str) -> "Output":
+        if isinstance(value, sp.MatrixBase):
+            shape = (value.rows,) if value.cols == 1 else (value.rows, value.cols)
+            exprs = tuple(value)  # row-major
+        else:
+            shape, exprs = (), (sp.sympify(value),)
+        return Output(name, shape, exprs, doc)
+
+    @property
+    def size(self) -> int:
+        n = 1
+        for s in self.shape:
+            n *= s
+        return n
+
+
+@dataclass(frozen=True)
+class KernelSpec:
+    """A kernel: name, documentation, inputs, outputs (see module docstring)."""
+
+    name: str
+    summary: str
+    equation: str
+    inputs: tuple
+    outputs: tuple
+    composite: bool = False
+    uses: tuple = field(default=())  # composite kernels: the kernels they call
+    notes: str = ""
+
+
+def _scalar(M: sp.Matrix) -> sp.Expr:
+    return M[0]
+
+
+@cache
+def all_kernels() -> tuple[KernelSpec, ...]:
+    """Every kernel that ``make derive`` emits, in emission order."""
+    tr = transforms()
+    M = tr.model
+    C = controllers()
+    z, u, nu, x, P, gains, jets = STATE, INPUT, NU, X, PARAMS, GAINS, JETS
+    h, _ = inverse_state_transform()
+    O = Output.of
+
+    return (
+        KernelSpec(
+            "tensions",
+            "Cable tensions (T1, T2) that keep the flow tangent to the constraint manifold.",
+            "SPEC §2 (paper eq. 2)",
+            (z, u, P),
+            (O("T", M.T, "tensions (T1, T2) [N]"),),
+        ),
+        KernelSpec(
+            "vector_field",
+            "Vector field zdot = Z(z, u) of the load and the two vehicles.",
+            "SPEC §2 (paper eqs. 6-7)",
+            (z, u, P),
+            (O("zdot", M.Z, "time derivative of z, in the order of z"),),
+        ),
+        KernelSpec(
+            "vector_field_affine",
+            "Input-affine split Z(z, u) = A(z) + B(z_k) u of the vector field.",
+            "SPEC §2",
+            (z, P),
+            (
+                O("A", M.A, "drift A(z) = (z_d, A_d(z))"),
+                O("B", M.Bfull, "input matrix: zero in the first 9 rows; depends on z_k only"),
+            ),
+        ),
+        KernelSpec(
+            "N_flow",
+            "N = w1 n1 + w2 n2 and its derivatives along the flow: N, N^(1), A_N, B_N.",
+            "SPEC §3-4 (paper eqs. 11, 16)",
+            (z, P),
+            (
+                O("N", tr.N.f, "N"),
+                O("N1", tr.N.f1, "N^(1) = DN z_d"),
+                O("A_N", tr.N.A, "A_N: N^(2) = A_N + B_N u"),
+                O("B_N", tr.N.B, "B_N"),
+            ),
+        ),
+        KernelSpec(
+            "n_N_flow",
+            "Unit vector n_N = N/|N|, its angular velocity omega_N, and tau_N = A_nN + B_nN u.",
+            "SPEC §3-4 (paper eqs. 12-14)",
+            (z, P),
+            (
+                O("n_N", tr.nN.n, "n_N"),
+                O("omega_N", tr.nN.omega, "omega_N: d/dt n_N = omega_N x n_N"),
+                O("A_nN", tr.nN.A, "A_nN: tau_N = A_nN + B_nN u"),
+                O("B_nN", tr.nN.B, "B_nN"),
+            ),
+        ),
+        KernelSpec(
+            "tau_N",
+            "Angular acceleration tau_N = d/dt omega_N of n_N along Z(z, u).",
+            "SPEC §3 (paper eq. 14)",
+            (z, u, P),
+            (O("tau_N", tr.nN.A + tr.nN.B * M.u, "tau_N [rad/s^2]"),),
+        ),
+        KernelSpec(
+            "theta_flow",
+            "Cable angle theta = arccos(n1.n2), theta^(1), and theta^(2) = A_theta + B_theta u.",
+            "SPEC §4 (paper eq. 18)",
+            (z, P),
+            (
+                O("theta", _scalar(tr.theta.f), "theta [rad]"),
+                O("theta1", _scalar(tr.theta.f1), "theta^(1) [rad/s]"),
+                O("A_theta", _scalar(tr.theta.A), "A_theta"),
+                O("B_theta", tr.theta.B.T, "B_theta (row of 6)"),
+            ),
+        ),
+        KernelSpec(
+            "psi_flow",
+            "Yaw psi of the cable plane, psi^(1), and psi^(2) = A_psi + B_psi u.",
+            "SPEC §4 (paper eq. 19)",
+            (z, P),
+            (
+                O("psi", _scalar(tr.psi.f), "psi in (-pi/2, pi/2] [rad]"),
+                O("psi1", _scalar(tr.psi.f1), "psi^(1) [rad/s]"),
+                O("A_psi", _scalar(tr.psi.A), "A_psi"),
+                O("B_psi", tr.psi.B.T, "B_psi (row of 6)"),
+            ),
+        ),
+        KernelSpec(
+            "R_affine",
+            "Regulated quantities R(z, u) = A_R(z) + B_R(z_k) u: (sum T_i n_i / m, tau_N, theta^(2), psi^(2)).",
+            "SPEC §5 (paper eq. 23; 8 rows, SPEC §10.3)",
+            (z, P),
+            (O("A_R", tr.A_R, "A_R (8)"), O("B_R", tr.B_R, "B_R (8x6), rank 6 on the domain")),
+        ),
+        KernelSpec(
+            "nu_bar",
+            "Target of R: nu_bar(z, nu) = (T n_N, Pi(n_N) tau, tau_theta, tau_psi).",
+            "SPEC §5",
+            (z, nu, P),
+            (O("nu_bar", tr.nu_bar, "nu_bar (8)"),),
+        ),
+        KernelSpec(
+            "input_transform",
+            "Input transformation u = ubar(z, nu) = (B_R^T B_R)^-1 B_R^T (nu_bar - A_R), by Householder QR.",
+            "SPEC §5 (paper eq. 23)",
+            (z, nu, P),
+            (Output("u", (6,), (), "vehicle forces (u1, u2) [N]"),),
+            composite=True,
+            uses=("R_affine", "nu_bar"),
+            notes="Fails (status 1) when B_R is numerically rank-deficient or not finite, i.e. outside the domain.",
+        ),
+        KernelSpec(
+            "state_transform",
+            "State transformation x = g(z) = (p, v, n_N, omega_N, theta, theta^(1), psi, psi^(1)).",
+            "SPEC §6 (paper eq. 25)",
+            (z, P),
+            (O("x", tr.g, "transformed state x (16)"),),
+        ),
+        KernelSpec(
+            "state_transform_inverse",
+            "Inverse state transformation z = h(x) on the branch alpha > 0.",
+            "SPEC §6",
+            (x, P),
+            (O("z", h, "state z (18)"),),
+            notes="x must lie in X-tilde: |n| = 1, omega.n = 0, theta in (0, pi/4).",
+        ),
+        KernelSpec(
+            "thrust_propelled_terms",
+            "Desired thrust vector U, its exact derivatives U^(1), U^(2), b and b^(1).",
+            "SPEC §7 (thrust-propelled subsystem)",
+            (x, jets, P, gains),
+            (
+                O("U", C.U, "U = u_DI + gamma [m/s^2]"),
+                O("U1", C.U1, "U^(1) along the subsystem's flow"),
+                O("U2", C.U2, "U^(2) along the subsystem's flow"),
+                O("b", C.b, "b = (dV/de_v) x n"),
+                O("b1", C.b1, "b^(1) along the subsystem's flow"),
+            ),
+        ),
+        KernelSpec(
+            "nu_cl",
+            "Decoupled control law nu_cl(t, x) = (T, tau, tau_theta, tau_psi).",
+            "SPEC §7 (paper eqs. 8, 28 with the sign of SPEC §10.1)",
+            (x, jets, P, gains),
+            (O("nu", C.nu, "transformed input nu (6)"),),
+        ),
+        KernelSpec(
+            "closed_loop_input",
+            "Closed-loop input u_cl(t, z) = ubar(z, nu_cl(t, g(z))).",
+            "SPEC §7 (paper eq. 9)",
+            (z, jets, P, gains),
+            (Output("u", (6,), (), "vehicle forces (u1, u2) [N]"),),
+            composite=True,
+            uses=("state_transform", "nu_cl", "input_transform"),
+            notes="Fails (status 1) where ubar does.",
+        ),
+    )

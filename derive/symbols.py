@@ -1,0 +1,188 @@
+"""Symbols of the model: state, input, parameters, gains and trajectory jets.
+
+Every order here is the order of SPEC.md §1 and is the order of the arrays
+that the generated kernels take.  Nothing in this module knows about C or
+NumPy; the emitter maps each symbol to an array entry.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import sympy as sp
+
+__all__ = [
+    "Arg",
+    "vec3",
+    "skew",
+    "E3",
+    "STATE",
+    "INPUT",
+    "NU",
+    "X",
+    "PARAMS",
+    "GAINS",
+    "JETS",
+]
+
+
+def vec3(name: str) -> sp.Matrix:
+    """A column of three real symbols ``name_x, name_y, name_z``."""
+    return sp.Matrix(sp.symbols(f"{name}_x {name}_y {name}_z", real=True))
+
+
+def skew(a: sp.Matrix) -> sp.Matrix:
+    """``S(a)`` with ``S(a) b = a × b`` (SPEC §1)."""
+    return sp.Matrix([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
+
+
+E3 = sp.Matrix([0, 0, 1])
+
+
+@dataclass(frozen=True)
+class Arg:
+    """One array argument of a kernel: its name, its symbols in order, and what each entry means.
+
+    ``meanings[i]`` documents ``symbols[i]``; the argument's shape is ``(len(symbols),)``.
+    """
+
+    name: str
+    symbols: tuple
+    meanings: tuple
+    doc: str
+
+    @property
+    def size(self) -> int:
+        return len(self.symbols)
+
+    def vector(self, start: int, stop: int) -> sp.Matrix:
+        return sp.Matrix(self.symbols[start:stop])
+
+
+def _arg(name: str, doc: str, entries: list[tuple[sp.Symbol, str]]) -> Arg:
+    return Arg(name, tuple(s for s, _ in entries), tuple(d for _, d in entries), doc)
+
+
+def _vec_entries(v: sp.Matrix, what: str, unit: str) -> list[tuple[sp.Symbol, str]]:
+    return [(v[i], f"{what}, {'xyz'[i]} component [{unit}]") for i in range(3)]
+
+
+# ---------------------------------------------------------------------------
+# State z = (z_k, z_d) = (p, p1, p2, v, v1, v2) ∈ R^18 (SPEC §1)
+# ---------------------------------------------------------------------------
+p, p1, p2 = vec3("p"), vec3("p1"), vec3("p2")
+v, v1, v2 = vec3("v"), vec3("v1"), vec3("v2")
+STATE = _arg(
+    "z",
+    "state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities",
+    _vec_entries(p, "load position p", "m")
+    + _vec_entries(p1, "vehicle 1 position p1", "m")
+    + _vec_entries(p2, "vehicle 2 position p2", "m")
+    + _vec_entries(v, "load velocity v", "m/s")
+    + _vec_entries(v1, "vehicle 1 velocity v1", "m/s")
+    + _vec_entries(v2, "vehicle 2 velocity v2", "m/s"),
+)
+
+# ---------------------------------------------------------------------------
+# Input u = (u1, u2) ∈ R^6: the force of each vehicle
+# ---------------------------------------------------------------------------
+u1, u2 = vec3("u1"), vec3("u2")
+INPUT = _arg(
+    "u",
+    "input u = (u1, u2): force applied by vehicle 1 and by vehicle 2",
+    _vec_entries(u1, "vehicle 1 force u1", "N") + _vec_entries(u2, "vehicle 2 force u2", "N"),
+)
+
+# ---------------------------------------------------------------------------
+# Transformed input ν = (T, τ, τ_θ, τ_ψ) ∈ R^6 (SPEC §1, §5)
+# ---------------------------------------------------------------------------
+nu_T = sp.Symbol("nu_T", real=True)
+nu_tau = vec3("nu_tau")
+nu_tau_theta, nu_tau_psi = sp.symbols("nu_tau_theta nu_tau_psi", real=True)
+NU = _arg(
+    "nu",
+    "transformed input nu = (T, tau, tau_theta, tau_psi)",
+    [(nu_T, "T: thrust per unit load mass along n_N [m/s^2]")]
+    + [(nu_tau[i], f"tau, {'xyz'[i]} component: angular acceleration of n_N [rad/s^2]") for i in range(3)]
+    + [
+        (nu_tau_theta, "tau_theta: cable-angle acceleration [rad/s^2]"),
+        (nu_tau_psi, "tau_psi: yaw acceleration of the cable plane [rad/s^2]"),
+    ],
+)
+
+# ---------------------------------------------------------------------------
+# Transformed state x = (p, v, n, ω, θ, ω_θ, ψ, ω_ψ) ∈ R^16 (SPEC §1, §6)
+# ---------------------------------------------------------------------------
+xp, xv, xn, xw = vec3("xp"), vec3("xv"), vec3("xn"), vec3("xw")
+x_theta, x_wtheta, x_psi, x_wpsi = sp.symbols("x_theta x_omega_theta x_psi x_omega_psi", real=True)
+X = _arg(
+    "x",
+    "transformed state x = (p, v, n, omega, theta, omega_theta, psi, omega_psi)",
+    _vec_entries(xp, "load position p", "m")
+    + _vec_entries(xv, "load velocity v", "m/s")
+    + _vec_entries(xn, "unit vector n = n_N", "1")
+    + _vec_entries(xw, "angular velocity omega = omega_N of n", "rad/s")
+    + [
+        (x_theta, "theta: angle between the cables [rad]"),
+        (x_wtheta, "omega_theta: its rate [rad/s]"),
+        (x_psi, "psi: yaw of the cable plane [rad]"),
+        (x_wpsi, "omega_psi: its rate [rad/s]"),
+    ],
+)
+
+# ---------------------------------------------------------------------------
+# Parameters P = (m, m1, m2, l1, l2, w1, w2, g) (SPEC §1)
+# ---------------------------------------------------------------------------
+m, m1, m2, l1, l2, w1, w2, grav = sp.symbols("m m1 m2 l1 l2 w1 w2 g", positive=True)
+PARAMS = _arg(
+    "P",
+    "parameters P = (m, m1, m2, l1, l2, w1, w2, g)",
+    [
+        (m, "m: load mass [kg]"),
+        (m1, "m1: vehicle 1 mass [kg]"),
+        (m2, "m2: vehicle 2 mass [kg]"),
+        (l1, "l1: cable 1 length [m]"),
+        (l2, "l2: cable 2 length [m]"),
+        (w1, "w1: convex weight of cable 1 (w1 + w2 = 1)"),
+        (w2, "w2: convex weight of cable 2"),
+        (grav, "g: gravitational acceleration [m/s^2]"),
+    ],
+)
+
+# ---------------------------------------------------------------------------
+# Gains (SPEC §7); defaults live in slungload_codegen.params.Gains
+# ---------------------------------------------------------------------------
+_gain_entries = [
+    ("theta_star", "theta*: desired cable angle [rad]"),
+    ("k_theta", "k_theta: cable-angle stiffness"),
+    ("k_omega_theta", "k_omega_theta: cable-angle damping"),
+    ("k_psi", "k_psi: yaw stiffness"),
+    ("k_omega_psi", "k_omega_psi: yaw damping"),
+    ("k_p", "k_p: bounded double integrator, position gain"),
+    ("k_v", "k_v: bounded double integrator, velocity gain"),
+    ("s_p", "s_p: position saturation level [m]"),
+    ("s_v", "s_v: velocity saturation level [m/s]"),
+    ("beta", "beta: cross term of the double-integrator Lyapunov function"),
+    ("k_a", "k_a: attitude backstepping gain"),
+    ("k_d", "k_d: angular-velocity gain"),
+    ("k_Vp", "k_Vp: Lyapunov weight of the position subsystem"),
+    ("k_Vd", "k_Vd: Lyapunov weight of the attitude subsystem"),
+]
+GAIN_SYMBOLS = {name: sp.Symbol(name, positive=True) for name, _ in _gain_entries}
+GAINS = _arg(
+    "gains",
+    "controller gains (SPEC §7)",
+    [(GAIN_SYMBOLS[name], doc) for name, doc in _gain_entries],
+)
+
+# ---------------------------------------------------------------------------
+# Trajectory jets (p*, p*', p*'', p*^(3), p*^(4)) ∈ R^15
+# ---------------------------------------------------------------------------
+jet = [vec3(f"pd{k}") for k in range(5)]
+_jet_names = ["p*", "p*^(1)", "p*^(2)", "p*^(3)", "p*^(4)"]
+_jet_units = ["m", "m/s", "m/s^2", "m/s^3", "m/s^4"]
+JETS = _arg(
+    "jets",
+    "desired load trajectory and its first four time derivatives (p*, p*', p*'', p*^(3), p*^(4)) at time t",
+    sum((_vec_entries(jet[k], _jet_names[k], _jet_units[k]) for k in range(5)), []),
+)

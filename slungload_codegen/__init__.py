@@ -1,0 +1,55 @@
+"""slungload_codegen: derived, generated and tested code for the slung-load control framework
+of Pereira & Dimarogonas (two aerial vehicles, one point-mass load).
+
+>>> import slungload_codegen as slc
+>>> P = slc.Params()
+>>> k = slc.load_kernels("numpy")
+>>> x = k.state_transform(slc.paper_initial_state(P), P)
+>>> round(float(x[12]) * 180 / 3.141592653589793, 2)   # theta(0) in degrees
+20.63
+"""
+
+from . import errors, trajectories
+from .control import PaperController, paper_initial_state
+from .errors import (
+    CompilerError,
+    DomainError,
+    DTypeError,
+    NonFiniteError,
+    ParameterError,
+    ShapeError,
+    SingularTransformError,
+    SlungloadError,
+)
+from .kernels import Kernels, load_kernels
+from .params import GAIN_NAMES, PARAM_NAMES, Gains, Params
+from .simulate import SimulationResult, Status, StatusCode, project, simulate
+from .validate import check_state
+
+__all__ = [
+    "Params",
+    "Gains",
+    "PARAM_NAMES",
+    "GAIN_NAMES",
+    "load_kernels",
+    "Kernels",
+    "check_state",
+    "PaperController",
+    "paper_initial_state",
+    "simulate",
+    "project",
+    "SimulationResult",
+    "Status",
+    "StatusCode",
+    "trajectories",
+    "errors",
+    "SlungloadError",
+    "ShapeError",
+    "DTypeError",
+    "NonFiniteError",
+    "ParameterError",
+    "DomainError",
+    "SingularTransformError",
+    "CompilerError",
+]
+__version__ = "0.1.0"

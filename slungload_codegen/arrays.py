@@ -1,0 +1,46 @@
+"""Conversion and checking of array arguments: dtype, shape, finiteness."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import DTypeError, NonFiniteError, ShapeError
+
+__all__ = ["as_real_array", "batch_shape"]
+
+
+def as_real_array(a, name: str, size: int) -> np.ndarray:
+    """``a`` as a float64 array of shape (..., size), finite; else a named error.
+
+    Integers and floats of any width are accepted; booleans, complex numbers,
+    strings and objects are not.
+    """
+    try:
+        arr = np.asarray(a)
+    except (ValueError, TypeError) as exc:  # ragged lists
+        raise ShapeError(f"{name} is not a rectangular array: {exc}") from None
+    if arr.dtype.kind not in "fiu":
+        if arr.dtype.kind == "O":
+            try:
+                arr = arr.astype(float)
+            except (TypeError, ValueError):
+                raise DTypeError(f"{name} must be real numbers; got dtype object") from None
+        else:
+            raise DTypeError(f"{name} must be real numbers; got dtype {arr.dtype}")
+    if arr.ndim == 0 or arr.shape[-1] != size:
+        raise ShapeError(f"{name} is expected to have shape (..., {size}); got {arr.shape}")
+    arr = np.asarray(arr, dtype=np.float64)
+    finite = np.isfinite(arr)
+    if not finite.all():
+        index = tuple(int(i) for i in np.argwhere(~finite)[0])
+        raise NonFiniteError(f"{name} holds a non-finite value ({arr[index]}) at index {index}")
+    return arr
+
+
+def batch_shape(named: dict[str, np.ndarray]) -> tuple:
+    """Broadcast the batch (all but last) axes of the named arrays; a named error if they don't."""
+    try:
+        return np.broadcast_shapes(*(a.shape[:-1] for a in named.values()))
+    except ValueError:
+        parts = ", ".join(f"{n} {a.shape[:-1]}" for n, a in named.items())
+        raise ShapeError(f"batch shapes do not broadcast: {parts}") from None

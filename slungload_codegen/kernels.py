@@ -1,0 +1,230 @@
+"""Load the generated kernels (C or NumPy backend) behind one validated API.
+
+The wrappers are built from ``generated/manifest.json``: no hand-written code
+per kernel.  Each wrapper converts and checks its arguments (dtype, shape,
+finiteness, parameter constraints), broadcasts the batch axes, calls the
+backend, and raises a named error when a kernel fails (ū outside the domain)
+or returns non-finite values for finite inputs.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import importlib.util
+import json
+import os
+import threading
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+
+from . import _cbuild
+from .arrays import as_real_array, batch_shape
+from .errors import DomainError, SingularTransformError
+from .params import gain_array, param_array
+
+__all__ = ["load_kernels", "Kernels", "generated_dir"]
+
+BACKENDS = ("c", "numpy")
+
+
+def generated_dir() -> Path:
+    """Where the generated sources are: ``$SLUNGLOAD_GENERATED_DIR``, the checkout's ``generated/``,
+    or the copy installed as package data."""
+    env = os.environ.get("SLUNGLOAD_GENERATED_DIR")
+    if env:
+        return Path(env)
+    here = Path(__file__).resolve().parent
+    checkout = here.parent / "generated"
+    if (checkout / "manifest.json").exists():
+        return checkout
+    installed = here / "generated"
+    if (installed / "manifest.json").exists():
+        return installed
+    raise FileNotFoundError(f"no generated kernels found (looked in {checkout} and {installed}); run `make derive`")
+
+
+def _convert(arg: dict, value):
+    name, size = arg["name"], arg["size"]
+    if name == "P":
+        return param_array(value, name)
+    if name == "gains":
+        return gain_array(value, name)
+    return as_real_array(value, name, size)
+
+
+class Kernel:
+    """One generated kernel with its argument checks.  Call it like the generated function."""
+
+    def __init__(self, meta: dict, backend: str, impl):
+        self.meta = meta
+        self.name = meta["name"]
+        self.backend = backend
+        self._impl = impl
+        self.inputs = meta["inputs"]
+        self.outputs = meta["outputs"]
+        self.__doc__ = _docstring(meta)
+        self.__name__ = self.name
+
+    def __repr__(self):
+        args = ", ".join(a["name"] for a in self.inputs)
+        return f"<slungload kernel {self.name}({args}) [{self.backend}]>"
+
+    def __call__(self, *args):
+        if len(args) != len(self.inputs):
+            names = ", ".join(a["name"] for a in self.inputs)
+            raise TypeError(f"{self.name}() takes {len(self.inputs)} arguments ({names}); got {len(args)}")
+        arrays = {a["name"]: _convert(a, v) for a, v in zip(self.inputs, args)}
+        batch = batch_shape(arrays)
+        with np.errstate(all="ignore"):
+            outs, first_failure = self._impl(arrays, batch)
+        if first_failure is not None:
+            raise SingularTransformError(
+                f"{self.name}: B_R is rank-deficient or not finite at batch index {first_failure}: the state "
+                "is outside the domain Z-tilde of the input transformation (slc.check_state(z, P) says why)"
+            )
+        for o, out in zip(self.outputs, outs):
+            finite = np.isfinite(out)
+            if not finite.all():
+                index = tuple(int(i) for i in np.argwhere(~finite)[0])
+                raise DomainError(
+                    f"{self.name}: output {o['name']} is not finite at index {index} although every input is: "
+                    "the state is outside the domain where this kernel is defined (slc.check_state(z, P) says why)"
+                )
+        return outs[0] if len(outs) == 1 else tuple(outs)
+
+
+def _docstring(meta: dict) -> str:
+    lines = [meta["summary"], "", meta["equation"] + ".", "", "Parameters", "----------"]
+    for a in meta["inputs"]:
+        lines.append(f"{a['name']} : array_like, shape (..., {a['size']})")
+        lines.append(f"    {a['doc']}")
+        lines += [f"    [{i}] {e}" for i, e in enumerate(a["entries"])]
+    lines += ["", "Returns", "-------"]
+    for o in meta["outputs"]:
+        shape = ", ".join(["..."] + [str(s) for s in o["shape"]])
+        lines.append(f"{o['name']} : ndarray, shape ({shape})")
+        lines.append(f"    {o['doc']}")
+    return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------------
+# NumPy backend
+# ---------------------------------------------------------------------------
+def _numpy_impl(fn, meta):
+    composite = meta["composite"]
+
+    def impl(arrays, batch):
+        result = fn(*arrays.values())
+        if composite:
+            out, status = result
+            bad = np.argwhere(np.asarray(status) != 0)
+            first = tuple(int(i) for i in bad[0]) if bad.size else None
+            return [np.broadcast_to(out, batch + out.shape[-1:]).copy()], first
+        result = result if isinstance(result, tuple) else (result,)
+        return [np.broadcast_to(r, batch + tuple(o["shape"])).copy() for r, o in zip(result, meta["outputs"])], None
+
+    return impl
+
+
+# ---------------------------------------------------------------------------
+# C backend (ctypes)
+# ---------------------------------------------------------------------------
+def _c_impl(lib, meta):
+    fn = getattr(lib, f"slungload_{meta['name']}_batch")
+    fn.restype = ctypes.c_long
+    fn.argtypes = [ctypes.c_long] + [ctypes.c_void_p, ctypes.c_long] * len(meta["inputs"]) + [ctypes.c_void_p] * len(
+        meta["outputs"]
+    )
+
+    def impl(arrays, batch):
+        n = int(np.prod(batch, dtype=np.int64))
+        args = [n]
+        keep = []
+        for a in meta["inputs"]:
+            arr = arrays[a["name"]]
+            size = a["size"]
+            if arr.shape[:-1] == batch:
+                arr = np.ascontiguousarray(arr)
+                stride = size
+            elif arr.size == size:
+                arr = np.ascontiguousarray(arr.reshape(size))
+                stride = 0
+            else:
+                arr = np.ascontiguousarray(np.broadcast_to(arr, batch + (size,)))
+                stride = size
+            keep.append(arr)
+            args += [arr.ctypes.data, stride]
+        outs = [np.empty(batch + tuple(o["shape"])) for o in meta["outputs"]]
+        args += [o.ctypes.data for o in outs]
+        if n == 0:
+            return outs, None
+        status = fn(*args)
+        first = tuple(int(i) for i in np.unravel_index(status - 1, batch)) if status else None
+        return outs, first
+
+    return impl
+
+
+# ---------------------------------------------------------------------------
+# Loading
+# ---------------------------------------------------------------------------
+class Kernels:
+    """The generated kernels of one backend, as attributes named after the math.
+
+    Use :func:`load_kernels` to get one.  ``kernels.names`` lists them and
+    ``kernels.manifest`` holds the layouts and op counts.
+    """
+
+    def __init__(self, backend: str, manifest: dict, impls: dict):
+        self.backend = backend
+        self.manifest = manifest
+        self.names = tuple(impls)
+        for name, kernel in impls.items():
+            setattr(self, name, kernel)
+
+    def __repr__(self):
+        return f"<slungload kernels [{self.backend}]: {', '.join(self.names)}>"
+
+
+_lock = threading.Lock()
+
+
+def load_kernels(backend: str = "c") -> Kernels:
+    """Load the generated kernels.
+
+    Parameters
+    ----------
+    backend : {"c", "numpy"}
+        ``"c"`` compiles ``generated/slungload_kernels.c`` on first use (cached
+        by content hash, see :mod:`slungload_codegen._cbuild`) and calls it
+        through ctypes; it raises :class:`~slungload_codegen.errors.CompilerError`
+        when no C compiler is available.  ``"numpy"`` needs nothing but NumPy.
+
+    Examples
+    --------
+    >>> import slungload_codegen as slc
+    >>> k = slc.load_kernels("numpy")
+    >>> k.tensions(slc.paper_initial_state(), [0, 0, 20, 0, 0, 30], slc.Params()).shape
+    (2,)
+    """
+    if backend not in BACKENDS:
+        raise ValueError(f"backend must be one of {BACKENDS}; got {backend!r}")
+    with _lock:
+        return _load(backend, str(generated_dir()))
+
+
+@cache
+def _load(backend: str, where: str) -> Kernels:
+    src = Path(where)
+    manifest = json.loads((src / "manifest.json").read_text())
+    if backend == "numpy":
+        spec = importlib.util.spec_from_file_location("slungload_generated_kernels", src / "slungload_kernels.py")
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        impls = {k["name"]: Kernel(k, backend, _numpy_impl(getattr(module, k["name"]), k)) for k in manifest["kernels"]}
+    else:
+        lib = ctypes.CDLL(str(_cbuild.build(src)))
+        impls = {k["name"]: Kernel(k, backend, _c_impl(lib, k)) for k in manifest["kernels"]}
+    return Kernels(backend, manifest, impls)

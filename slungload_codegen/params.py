@@ -1,0 +1,148 @@
+"""Physical parameters and controller gains (SPEC §1, §7), validated.
+
+Both are frozen dataclasses with the paper's values as defaults; kernels also
+accept plain arrays in the documented order, validated the same way.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import astuple, dataclass, fields
+
+import numpy as np
+
+from .errors import ParameterError, ShapeError
+from .arrays import as_real_array
+
+__all__ = ["Params", "Gains", "PARAM_NAMES", "GAIN_NAMES", "param_array", "gain_array"]
+
+PARAM_NAMES = ("m", "m1", "m2", "l1", "l2", "w1", "w2", "g")
+GAIN_NAMES = (
+    "theta_star", "k_theta", "k_omega_theta", "k_psi", "k_omega_psi", "k_p", "k_v",
+    "s_p", "s_v", "beta", "k_a", "k_d", "k_Vp", "k_Vd",
+)
+WEIGHT_TOL = 1e-12
+
+
+@dataclass(frozen=True)
+class Params:
+    """Physical parameters P = (m, m1, m2, l1, l2, w1, w2, g) (SPEC §1).
+
+    Defaults are the paper's values.  Masses and lengths must be positive, the
+    convex weights positive with ``w1 + w2 = 1`` (to 1e-12), and ``g >= 0``.
+
+    Examples
+    --------
+    >>> Params().m1
+    1.4
+    >>> Params(m=0.8).array()[0]
+    np.float64(0.8)
+    """
+
+    m: float = 0.5
+    m1: float = 1.4
+    m2: float = 2.0
+    l1: float = 0.5
+    l2: float = 0.7
+    w1: float = 0.4
+    w2: float = 0.6
+    g: float = 9.81
+
+    def __post_init__(self):
+        _check_real_fields(self)
+        validate_params(self.array(), type(self).__name__)
+
+    def array(self) -> np.ndarray:
+        """The parameters as a float64 array in the order of :data:`PARAM_NAMES`."""
+        return np.array(astuple(self), dtype=float)
+
+
+@dataclass(frozen=True)
+class Gains:
+    """Controller gains of SPEC §7, the paper's values by default.
+
+    ``theta_star`` must lie in (0, π/4); every other gain must be positive.
+    """
+
+    theta_star: float = math.pi / 6
+    k_theta: float = 1.1**2
+    k_omega_theta: float = 2 * 1 * 1.1
+    k_psi: float = 1.2**2
+    k_omega_psi: float = 2 * 0.8 * 1.2
+    k_p: float = 1.5
+    k_v: float = math.sqrt(2) * math.sqrt(1.5)
+    s_p: float = 0.6
+    s_v: float = 0.6
+    beta: float = 0.1
+    k_a: float = 3.0
+    k_d: float = math.sqrt(2) * math.sqrt(3)
+    k_Vp: float = 100.0
+    k_Vd: float = 200.0
+
+    def __post_init__(self):
+        _check_real_fields(self)
+        validate_gains(self.array(), type(self).__name__)
+
+    def array(self) -> np.ndarray:
+        """The gains as a float64 array in the order of :data:`GAIN_NAMES`."""
+        return np.array(astuple(self), dtype=float)
+
+
+def _check_real_fields(obj) -> None:
+    for f in fields(obj):
+        value = getattr(obj, f.name)
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+            raise ParameterError(f"{type(obj).__name__}.{f.name} must be a real number; got {value!r}")
+
+
+def _check(ok: np.ndarray, values: np.ndarray, what: str, name: str) -> None:
+    if not np.all(ok):
+        bad = np.argwhere(~np.asarray(ok))
+        index = tuple(int(i) for i in bad[0]) if bad.size else ()
+        value = values[index] if np.ndim(values) else values
+        where = f" at batch index {index}" if index else ""
+        raise ParameterError(f"{name}: {what}; got {float(value)!r}{where}")
+
+
+def validate_params(P, name: str = "P") -> np.ndarray:
+    """Check a parameter array (..., 8) and return it as float64 (SPEC §1)."""
+    P = as_real_array(P, name, 8)
+    m = P[..., 0:3]
+    for j, what in enumerate(PARAM_NAMES[:3]):
+        _check(m[..., j] > 0, m[..., j], f"mass {what} must be positive", name)
+    for j in (3, 4):
+        _check(P[..., j] > 0, P[..., j], f"cable length {PARAM_NAMES[j]} must be positive", name)
+    for j in (5, 6):
+        _check(P[..., j] > 0, P[..., j], f"weight {PARAM_NAMES[j]} must be positive", name)
+    s = P[..., 5] + P[..., 6]
+    _check(np.abs(s - 1) <= WEIGHT_TOL, s, "w1 + w2 must be 1", name)
+    _check(P[..., 7] >= 0, P[..., 7], "gravity g must be >= 0", name)
+    return P
+
+
+def validate_gains(G, name: str = "gains") -> np.ndarray:
+    """Check a gain array (..., 14) and return it as float64 (SPEC §7)."""
+    G = as_real_array(G, name, len(GAIN_NAMES))
+    th = G[..., 0]
+    _check((th > 0) & (th < math.pi / 4), th, "theta_star must lie in (0, pi/4)", name)
+    for j in range(1, len(GAIN_NAMES)):
+        _check(G[..., j] > 0, G[..., j], f"gain {GAIN_NAMES[j]} must be positive", name)
+    return G
+
+
+def param_array(P, name: str = "P") -> np.ndarray:
+    """``Params`` or an array (..., 8) → validated float64 array."""
+    if isinstance(P, Params):
+        return P.array()
+    if isinstance(P, Gains):
+        raise ShapeError(f"{name} must be Params or an array (..., 8); got Gains")
+    return validate_params(P, name)
+
+
+def gain_array(G, name: str = "gains") -> np.ndarray:
+    """``Gains`` or an array (..., 14) → validated float64 array."""
+    if isinstance(G, Gains):
+        return G.array()
+    if isinstance(G, Params):
+        raise ShapeError(f"{name} must be Gains or an array (..., 14); got Params")
+    return validate_gains(G, name)

@@ -1,0 +1,210 @@
+"""Closed-loop simulation ż = Z(z, u_cl(t, z)) with projection onto the manifold (SPEC §9)."""
+
+from __future__ import annotations
+
+import enum
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .arrays import as_real_array
+from .errors import DomainError, ParameterError, ShapeError, SlungloadError
+from .validate import check_state, state_violation
+
+__all__ = ["simulate", "project", "SimulationResult", "Status", "StatusCode"]
+
+METHODS = ("rk4", "euler")
+
+
+class StatusCode(enum.Enum):
+    """How a simulation ended."""
+
+    COMPLETED = "completed"  #: reached t_final
+    LEFT_DOMAIN = "left_domain"  #: the state left Z̃ (SPEC §4); u_cl is undefined there
+    SLACK_CABLE = "slack_cable"  #: a tension became non-positive: the taut-cable model no longer holds
+    NON_FINITE = "non_finite"  #: a state, input or tension became NaN or infinite
+
+
+@dataclass(frozen=True)
+class Status:
+    """``code`` says which condition ended the run, ``time`` when, ``message`` the details."""
+
+    code: StatusCode
+    time: float
+    message: str = ""
+
+    @property
+    def ok(self) -> bool:
+        return self.code is StatusCode.COMPLETED
+
+    def __str__(self):
+        if self.ok:
+            return f"completed at t = {self.time:g} s"
+        return f"{self.code.value} at t = {self.time:g} s: {self.message}"
+
+
+@dataclass
+class SimulationResult:
+    """Samples of a closed-loop run.  Every sample kept satisfies the model's assumptions.
+
+    Attributes
+    ----------
+    t : (n,) sample times ``k·dt``
+    z : (n, 18) states
+    u : (n, 6) inputs ``u_cl(t_k, z_k)``
+    tensions : (n, 2) ``T(z_k, u_k)``
+    x : (n, 16) transformed states ``g(z_k)``
+    status : Status
+    wall_time : float, seconds
+    """
+
+    t: np.ndarray
+    z: np.ndarray
+    u: np.ndarray
+    tensions: np.ndarray
+    x: np.ndarray
+    status: Status
+    method: str
+    dt: float
+    wall_time: float = 0.0
+    extras: dict = field(default_factory=dict)
+
+
+def project(z: np.ndarray, P: np.ndarray) -> np.ndarray:
+    """Project onto the manifold (SPEC §9): keep p, v; ``p_i ← p + l_i r_i/|r_i|``;
+    ``v_i ← v + (l_i/|r_i|) Π(n_i)(v_i − v)`` with ``r_i = p_i − p``."""
+    z = np.array(z, dtype=float, copy=True)
+    p, v = z[..., 0:3], z[..., 9:12]
+    for i, li in ((1, P[..., 3]), (2, P[..., 4])):
+        r = z[..., 3 * i : 3 * i + 3] - p
+        dist = np.linalg.norm(r, axis=-1)[..., None]
+        n = r / dist
+        dv = z[..., 9 + 3 * i : 12 + 3 * i] - v
+        dv = dv - n * np.sum(n * dv, axis=-1, keepdims=True)
+        z[..., 3 * i : 3 * i + 3] = p + np.asarray(li)[..., None] * n
+        z[..., 9 + 3 * i : 12 + 3 * i] = v + (np.asarray(li)[..., None] / dist) * dv
+    return z
+
+
+def _check_step(dt, t_final, method):
+    for name, value in (("dt", dt), ("t_final", t_final)):
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+            raise ParameterError(f"{name} must be a real number; got {value!r}")
+        if not math.isfinite(value):
+            raise ParameterError(f"{name} must be finite; got {value!r}")
+    if dt <= 0:
+        raise ParameterError(f"dt must be positive; got {dt!r}")
+    if t_final < 0:
+        raise ParameterError(f"t_final must be >= 0; got {t_final!r}")
+    if method not in METHODS:
+        raise ParameterError(f"method must be one of {METHODS}; got {method!r}")
+
+
+def simulate(ctrl, z0, t_final: float = 10.0, dt: float = 0.01, method: str = "rk4") -> SimulationResult:
+    """Simulate the closed loop ``ż = Z(z, u_cl(t, z))`` of ``ctrl`` from ``z0``.
+
+    Parameters
+    ----------
+    ctrl : PaperController
+        The controller; its parameters are also the plant's.
+    z0 : array_like (18,)
+        Initial state, on the manifold and in Z̃ (checked).
+    t_final, dt : float
+        Horizon and step; samples are at ``t_k = k·dt``, ``k = 0 … round(t_final/dt)``.
+    method : {"rk4", "euler"}
+        ``"euler"`` is the companion files' scheme
+        ``z_{k+1} = project(z_k + dt·Z(z_k, u_cl(t_k, z_k)))``; ``"rk4"`` is classical
+        RK4 followed by the same projection.
+
+    Returns
+    -------
+    SimulationResult
+        When the state leaves Z̃, a tension becomes non-positive or a value
+        non-finite, the run stops there; ``res.status`` says which and when,
+        and the valid samples before it are kept.
+
+    Examples
+    --------
+    >>> import slungload_codegen as slc
+    >>> ctrl = slc.PaperController(slc.Params(), backend="numpy")
+    >>> res = slc.simulate(ctrl, slc.paper_initial_state(), t_final=0.05, dt=0.01)
+    >>> res.t.shape, res.status.ok
+    ((6,), True)
+    """
+    _check_step(dt, t_final, method)
+    P = ctrl.P
+    if P.shape != (8,):
+        raise ShapeError(f"simulate needs one parameter set P of shape (8,); got {P.shape}")
+    z0 = as_real_array(z0, "z0", 18)
+    if z0.shape != (18,):
+        raise DomainError(f"z0 must be one state of shape (18,); got {z0.shape} (simulate runs one initial state)")
+    try:
+        check_state(z0, P)
+    except DomainError as exc:
+        raise DomainError(f"initial state: {exc}") from None
+
+    k = ctrl.kernels
+    n_steps = int(round(t_final / dt))
+    Z = lambda z, u: k.vector_field(z, u, P)  # noqa: E731
+    ucl = ctrl.__call__
+
+    ts, zs, us, Ts = [], [], [], []
+    status = Status(StatusCode.COMPLETED, n_steps * dt)
+    z = z0.copy()
+    start = time.perf_counter()
+    for step in range(n_steps + 1):
+        t = step * dt
+        try:
+            if not np.isfinite(z).all():
+                status = Status(StatusCode.NON_FINITE, t, "the state is not finite")
+                break
+            violation = state_violation(z, P)
+            if violation is not None:
+                status = Status(StatusCode.LEFT_DOMAIN, t, violation)
+                break
+            u = ucl(t, z)
+            T = k.tensions(z, u, P)
+            if not (T > 0).all():
+                i = int(np.argmin(T))
+                status = Status(StatusCode.SLACK_CABLE, t, f"T{i + 1} = {T[i]:.6g} N <= 0: cable {i + 1} is slack")
+                break
+            ts.append(t), zs.append(z), us.append(u), Ts.append(T)
+            if step == n_steps:
+                break
+            if method == "euler":
+                z_next = z + dt * Z(z, u)
+            else:
+                k1 = Z(z, u)
+                z2 = z + 0.5 * dt * k1
+                k2 = Z(z2, ucl(t + 0.5 * dt, z2))
+                z3 = z + 0.5 * dt * k2
+                k3 = Z(z3, ucl(t + 0.5 * dt, z3))
+                z4 = z + dt * k3
+                k4 = Z(z4, ucl(t + dt, z4))
+                z_next = z + (dt / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
+            with np.errstate(all="ignore"):
+                z = project(z_next, P)
+        except DomainError as exc:  # u_cl undefined at an RK stage, or a non-finite kernel output
+            code = StatusCode.NON_FINITE if "not finite" in str(exc) and "B_R" not in str(exc) else StatusCode.LEFT_DOMAIN
+            status = Status(code, t, str(exc))
+            break
+        except SlungloadError as exc:
+            status = Status(StatusCode.NON_FINITE, t, str(exc))
+            break
+    wall = time.perf_counter() - start
+
+    z_arr = np.array(zs).reshape(-1, 18)
+    x_arr = k.state_transform(z_arr, P) if len(zs) else np.zeros((0, 16))
+    return SimulationResult(
+        t=np.array(ts),
+        z=z_arr,
+        u=np.array(us).reshape(-1, 6),
+        tensions=np.array(Ts).reshape(-1, 2),
+        x=x_arr,
+        status=status,
+        method=method,
+        dt=float(dt),
+        wall_time=wall,
+    )

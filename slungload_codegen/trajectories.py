@@ -1,0 +1,150 @@
+"""Desired load trajectories p*(t) with their first four time derivatives ("jets").
+
+The controller kernels take the jets ``(p*, p*⁽¹⁾, p*⁽²⁾, p*⁽³⁾, p*⁽⁴⁾)`` as an
+input, so one generated controller serves every trajectory (SPEC §7 needs
+p* four times differentiable).
+
+* :func:`paper` — the trajectory of the paper's Fig. 3 (SPEC §9).
+* :func:`from_sympy` — any SymPy expression in t; derivatives are taken symbolically.
+* :func:`from_waypoints` — a quintic interpolating spline (C⁴) through waypoints, at rest at both ends.
+* :func:`hover` — a constant position.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import sympy as sp
+
+from .arrays import as_real_array
+from .errors import ParameterError, ShapeError
+
+__all__ = ["Trajectory", "paper", "from_sympy", "from_waypoints", "hover"]
+
+ORDER = 4  # highest derivative the controller needs
+
+
+class Trajectory:
+    """Base class: subclasses implement :meth:`jets`."""
+
+    def jets(self, t) -> np.ndarray:
+        """``(p*, p*⁽¹⁾, …, p*⁽⁴⁾)`` at time(s) ``t``: shape ``np.shape(t) + (5, 3)``."""
+        raise NotImplementedError
+
+    def position(self, t) -> np.ndarray:
+        """``p*(t)``, shape ``np.shape(t) + (3,)``."""
+        return self.jets(t)[..., 0, :]
+
+    def __call__(self, t) -> np.ndarray:
+        return self.position(t)
+
+
+def _time(t) -> np.ndarray:
+    t = np.asarray(t, dtype=float)
+    if not np.isfinite(t).all():
+        raise ParameterError(f"t must be finite; got {t}")
+    return t
+
+
+class SympyTrajectory(Trajectory):
+    """A trajectory given as a SymPy 3-vector in ``t``; jets by symbolic differentiation."""
+
+    def __init__(self, expr, t: sp.Symbol):
+        expr = sp.Matrix(expr)
+        if expr.shape != (3, 1):
+            raise ShapeError(f"a trajectory must be a 3-vector expression in t; got shape {expr.shape}")
+        extra = expr.free_symbols - {t}
+        if extra:
+            raise ParameterError(f"the trajectory expression has symbols other than {t}: {sorted(map(str, extra))}")
+        self.expr, self.t = expr, t
+        derivs = [expr]
+        for _ in range(ORDER):
+            derivs.append(derivs[-1].diff(t))
+        self.derivatives = derivs
+        flat = [e for d in derivs for e in d]
+        self._f = sp.lambdify(t, flat, modules="numpy", cse=True)
+
+    def jets(self, t) -> np.ndarray:
+        t = _time(t)
+        vals = [np.broadcast_to(np.asarray(v, dtype=float), t.shape) for v in self._f(t)]
+        return np.stack(vals, axis=-1).reshape(t.shape + (ORDER + 1, 3))
+
+    def __repr__(self):
+        return f"SympyTrajectory({list(self.expr)})"
+
+
+def from_sympy(expr, t: sp.Symbol | None = None) -> SympyTrajectory:
+    """A trajectory from a SymPy 3-vector expression in ``t`` (the symbol named ``t`` if not given).
+
+    >>> import sympy as sp
+    >>> t = sp.Symbol("t")
+    >>> traj = from_sympy([sp.cos(t), sp.sin(t), 1], t)
+    >>> traj.jets(0.0)[1]
+    array([0., 1., 0.])
+    """
+    if t is None:
+        t = sp.Symbol("t", real=True)
+        syms = sp.Matrix(expr).free_symbols
+        named = [s for s in syms if s.name == "t"]
+        if named:
+            t = named[0]
+    return SympyTrajectory(expr, t)
+
+
+def paper() -> SympyTrajectory:
+    """SPEC §9: ``p*(t) = (2 cos(πt/5), 2 sin(πt/5), 0.5 + 0.3 sin(πt/2.5))`` m."""
+    t = sp.Symbol("t", real=True)
+    return SympyTrajectory(
+        [2 * sp.cos(sp.pi * t / 5), 2 * sp.sin(sp.pi * t / 5), sp.Rational(1, 2) + sp.Rational(3, 10) * sp.sin(sp.pi * t * sp.Rational(2, 5))],
+        t,
+    )
+
+
+class SplineTrajectory(Trajectory):
+    """Quintic interpolating spline through waypoints (C⁴), with zero velocity and acceleration at the ends.
+
+    Before the first and after the last waypoint the trajectory holds still.
+    """
+
+    def __init__(self, times, points):
+        from scipy.interpolate import make_interp_spline
+
+        times = np.asarray(times, dtype=float)
+        points = as_real_array(points, "points", 3)
+        if times.ndim != 1 or points.shape != (times.size, 3):
+            raise ShapeError(f"waypoints need times (n,) and points (n, 3); got {times.shape} and {points.shape}")
+        if times.size < 2 or not np.all(np.diff(times) > 0) or not np.isfinite(times).all():
+            raise ParameterError("waypoint times must be finite, strictly increasing, and at least two")
+        rest = [(1, np.zeros(3)), (2, np.zeros(3))]
+        self.times, self.points = times, points
+        self.spline = make_interp_spline(times, points, k=5, bc_type=(rest, rest))
+        self._derivs = [self.spline.derivative(k) if k else self.spline for k in range(ORDER + 1)]
+
+    def jets(self, t) -> np.ndarray:
+        t = _time(t)
+        tc = np.clip(t, self.times[0], self.times[-1])
+        out = np.stack([d(tc) for d in self._derivs], axis=-2)
+        outside = (t < self.times[0]) | (t > self.times[-1])
+        if np.any(outside):
+            out[outside, 1:, :] = 0.0
+        return out
+
+
+def from_waypoints(times, points) -> SplineTrajectory:
+    """A C⁴ quintic spline through ``points`` (n, 3) at ``times`` (n,), at rest at both ends."""
+    return SplineTrajectory(times, points)
+
+
+class ConstantTrajectory(Trajectory):
+    def __init__(self, point):
+        self.point = as_real_array(point, "point", 3).reshape(3)
+
+    def jets(self, t) -> np.ndarray:
+        t = _time(t)
+        out = np.zeros(t.shape + (ORDER + 1, 3))
+        out[..., 0, :] = self.point
+        return out
+
+
+def hover(point) -> ConstantTrajectory:
+    """Hold the load at a constant ``point`` (3,)."""
+    return ConstantTrajectory(point)

@@ -1,0 +1,106 @@
+"""Checks that a state lies on the constraint manifold and in the controller domain Z̃.
+
+SPEC §2: the manifold is ``|p_i − p| = l_i``, ``(v_i − v)ᵀ(p_i − p) = 0``.
+SPEC §4: the domain Z̃ is ``|δ| > 0``, ``0 < θ < π/4``, ``n_iᵀe3 > 0``, ``n1ᵀn2 > 0``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .arrays import as_real_array, batch_shape
+from .errors import DomainError
+from .params import param_array
+
+__all__ = ["check_state", "state_violation", "MANIFOLD_TOL"]
+
+MANIFOLD_TOL = 1e-6
+
+
+def _first(mask) -> tuple | None:
+    bad = np.argwhere(np.asarray(mask))
+    return tuple(int(i) for i in bad[0]) if bad.size else None
+
+
+def state_violation(z, P, tol: float = MANIFOLD_TOL, domain: bool = True) -> str | None:
+    """The first violated condition of SPEC §2 (and §4 if ``domain``) as a message, or None.
+
+    ``z`` (..., 18) and ``P`` (..., 8) must already be valid float arrays.
+    """
+    p, v = z[..., 0:3], z[..., 9:12]
+    n = []
+    for i, (lname, li) in enumerate((("l1", P[..., 3]), ("l2", P[..., 4])), start=1):
+        r = z[..., 3 * i : 3 * i + 3] - p
+        dv = z[..., 9 + 3 * i : 12 + 3 * i] - v
+        dist = np.linalg.norm(r, axis=-1)
+        where = _first(np.abs(dist - li) > tol * li)
+        if where is not None:
+            at = f" at batch index {where}" if where else ""
+            return (f"z is off the constraint manifold{at}: |p{i} - p| = {dist[where]:.6g}, "
+                    f"expected {lname} = {np.broadcast_to(li, dist.shape)[where]:.6g}")
+        radial = np.einsum("...j,...j->...", dv, r)
+        scale = li * np.maximum(1.0, np.linalg.norm(dv, axis=-1))
+        where = _first(np.abs(radial) > tol * scale)
+        if where is not None:
+            at = f" at batch index {where}" if where else ""
+            return f"z is off the constraint manifold{at}: (v{i} - v).(p{i} - p) = {radial[where]:.6g}, expected 0"
+        n.append(r / dist[..., None])
+    if not domain:
+        return None
+    n1, n2 = n
+    c = np.einsum("...j,...j->...", n1, n2)
+    theta = np.arccos(np.clip(c, -1.0, 1.0))
+    delta = np.hypot(n1[..., 0] - n2[..., 0], n1[..., 1] - n2[..., 1])
+    checks = (
+        (~(delta > 0), lambda w: f"|delta| = {delta[w]:.3g}: the cables' horizontal difference vanishes, psi is undefined"),
+        (~((theta > 0) & (theta < np.pi / 4)), lambda w: f"theta = {theta[w]:.4g} rad is outside (0, pi/4)"),
+        (~(n1[..., 2] > 0), lambda w: f"n1.e3 = {n1[..., 2][w]:.4g}: cable 1 must point up from the load (> 0)"),
+        (~(n2[..., 2] > 0), lambda w: f"n2.e3 = {n2[..., 2][w]:.4g}: cable 2 must point up from the load (> 0)"),
+        (~(c > 0), lambda w: f"n1.n2 = {c[w]:.4g} must be > 0"),
+    )
+    for bad, message in checks:
+        where = _first(bad)
+        if where is not None:
+            at = f" at batch index {where}" if where else ""
+            return f"z is outside the domain Z~{at}: {message(where)}"
+    return None
+
+
+def check_state(z, P, tol: float = MANIFOLD_TOL, domain: bool = True) -> np.ndarray:
+    """Raise :class:`DomainError` naming the violated condition if ``z`` is off the manifold or outside Z̃.
+
+    Parameters
+    ----------
+    z : array_like, shape (..., 18)
+        State ``(p, p1, p2, v, v1, v2)``.
+    P : Params or array_like, shape (..., 8)
+    tol : float
+        Relative tolerance of the manifold conditions.
+    domain : bool
+        Also check the controller domain Z̃ of SPEC §4 (default), not only the manifold.
+
+    Returns
+    -------
+    z : ndarray
+        The state as a float64 array, when every condition holds.
+
+    Examples
+    --------
+    >>> import numpy as np, slungload_codegen as slc
+    >>> z = slc.paper_initial_state()
+    >>> _ = slc.check_state(z, slc.Params())
+    >>> z[3:6] *= 1.1
+    >>> slc.check_state(z, slc.Params())
+    Traceback (most recent call last):
+    ...
+    slungload_codegen.errors.DomainError: z is off the constraint manifold: |p1 - p| = 0.55, expected l1 = 0.5
+    """
+    z = as_real_array(z, "z", 18)
+    P = param_array(P)
+    batch = batch_shape({"z": z, "P": P})
+    z = np.broadcast_to(z, batch + (18,))
+    P = np.broadcast_to(P, batch + (8,))
+    message = state_violation(z, P, tol, domain)
+    if message is not None:
+        raise DomainError(message)
+    return np.asarray(z)
