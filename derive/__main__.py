@@ -7,7 +7,6 @@ and the wall time.
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 import time
 from pathlib import Path
@@ -38,9 +37,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    # SymPy's printing order does not depend on the hash seed, but fix it anyway so
-    # that two runs are byte-identical whatever the environment says.
-    if os.environ.get("PYTHONHASHSEED") != "0":
-        os.environ["PYTHONHASHSEED"] = "0"
-        os.execv(sys.executable, [sys.executable, "-m", "derive", *sys.argv[1:]])
     sys.exit(main())

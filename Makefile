@@ -1,0 +1,38 @@
+# Two commands do everything on a fresh machine:
+#   make demo   the paper's simulation (Fig. 3) -> results/paper/
+#   make test   the test suite
+# Both create .venv and install the pinned dependencies the first time.
+
+PYTHON ?= $(shell command -v python3.11 || command -v python3)
+VENV   ?= .venv
+PY      = $(VENV)/bin/python
+STAMP   = $(VENV)/.installed-stamp
+
+.PHONY: setup demo test test-all derive bench clean
+
+setup: $(STAMP)
+
+$(STAMP): pyproject.toml requirements-dev.txt
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -r requirements-dev.txt
+	$(PY) -m pip install --quiet --no-deps -e .
+	touch $(STAMP)
+
+demo: $(STAMP)
+	$(VENV)/bin/slungload simulate --scenario paper --method rk4 --dt 0.01 --t-final 10 --out results/paper --force
+
+test: $(STAMP)
+	$(PY) -m pytest -q -m "not slow"
+
+test-all: $(STAMP)
+	$(PY) -m pytest -q
+
+derive: $(STAMP)
+	$(PY) -m derive
+
+bench: $(STAMP)
+	$(PY) benchmarks/bench.py
+
+clean:
+	rm -rf $(VENV) results .pytest_cache .hypothesis

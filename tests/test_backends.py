@@ -1,0 +1,90 @@
+"""C and NumPy agree to 1e-12; both agree with a direct sympy.lambdify of the derived expressions (test 7)."""
+
+import numpy as np
+import pytest
+import sympy as sp
+from conftest import PAPER_P, rel_err
+
+import slungload_codegen as slc
+
+
+def _random_args(kernel, rng, n):
+    """Valid inputs for every argument of a kernel, batch n."""
+    knp = slc.load_kernels("numpy")
+    x = np.zeros((n, 16))
+    for i in range(n):
+        a, b = rng.uniform(0, 0.6), rng.uniform(-np.pi, np.pi)
+        nv = np.array([np.sin(a) * np.cos(b), np.sin(a) * np.sin(b), np.cos(a)])
+        w = rng.normal(size=3)
+        w -= nv * (nv @ w)
+        x[i] = np.concatenate([rng.uniform(-2, 2, 3), rng.normal(size=3), nv, w,
+                               [rng.uniform(0.1, 0.7), rng.normal(), rng.uniform(-1.4, 1.4), rng.normal()]])
+    P = np.tile(PAPER_P, (n, 1))
+    P[:, 0] = rng.uniform(0.2, 1.5, n)
+    P[:, 3] = rng.uniform(0.3, 1.2, n)
+    P[:, 5] = rng.uniform(0.25, 0.75, n)
+    P[:, 6] = 1 - P[:, 5]
+    z = knp.state_transform_inverse(x, P)
+    jets = rng.normal(size=(n, 15))
+    out = {"z": z, "x": x, "P": P, "u": rng.normal(0, 10, (n, 6)), "nu": rng.normal(0, 3, (n, 6)),
+           "jets": jets, "gains": np.tile(slc.Gains().array(), (n, 1))}
+    return [out[a["name"]] for a in kernel["inputs"]]
+
+
+NAMES = [k["name"] for k in slc.load_kernels("numpy").manifest["kernels"]]
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_c_and_numpy_agree(kc, knp, name):
+    rng = np.random.default_rng(abs(hash(name)) % 2**32)
+    meta = next(k for k in knp.manifest["kernels"] if k["name"] == name)
+    args = _random_args(meta, rng, 64)
+    a = getattr(kc, name)(*args)
+    b = getattr(knp, name)(*args)
+    for ca, nb in zip(a if isinstance(a, tuple) else (a,), b if isinstance(b, tuple) else (b,)):
+        assert ca.shape == nb.shape
+        # relative to each sample's output scale
+        scale = np.maximum(1.0, np.abs(nb).reshape(64, -1).max(axis=1))
+        err = np.abs(ca - nb).reshape(64, -1).max(axis=1) / scale
+        assert err.max() < 1e-12, f"{name}: C and NumPy differ by {err.max():.2e}"
+
+
+@pytest.fixture(scope="module")
+def derived():
+    from derive.kernels import all_kernels
+
+    return {k.name: k for k in all_kernels()}
+
+
+@pytest.mark.parametrize("name", [n for n in NAMES if n not in ("input_transform", "closed_loop_input")])
+def test_generated_matches_direct_lambdify(knp, derived, name):
+    spec = derived[name]
+    syms = [s for a in spec.inputs for s in a.symbols]
+    exprs = [e for o in spec.outputs for e in o.exprs]
+    f = sp.lambdify(syms, exprs, modules="numpy")
+    meta = next(k for k in knp.manifest["kernels"] if k["name"] == name)
+    rng = np.random.default_rng(7)
+    args = _random_args(meta, rng, 8)
+    gen = getattr(knp, name)(*args)
+    gen = gen if isinstance(gen, tuple) else (gen,)
+    for i in range(8):
+        flat_in = np.concatenate([a[i] for a in args])
+        direct = np.array(f(*flat_in), dtype=float)
+        ours = np.concatenate([g[i].ravel() for g in gen])
+        assert rel_err(ours, direct) < 1e-12, name
+
+
+def test_broadcasting_of_params_against_batch(kernels):
+    rng = np.random.default_rng(1)
+    meta = next(k for k in kernels.manifest["kernels"] if k["name"] == "state_transform")
+    z, P = _random_args(meta, rng, 5)
+    single = np.stack([kernels.state_transform(z[i], P[i]) for i in range(5)])
+    assert rel_err(kernels.state_transform(z, P), single) < 1e-14
+    # one parameter set for the whole batch; and a (2, 5) batch of states
+    x = kernels.state_transform(z, P)
+    zp = kernels.state_transform_inverse(x, PAPER_P)
+    assert zp.shape == (5, 18)
+    xp = kernels.state_transform(np.stack([zp, zp]), PAPER_P)
+    assert xp.shape == (2, 5, 16)
+    assert rel_err(xp[1], x) < 1e-12
+    assert kernels.state_transform(np.zeros((0, 18)), PAPER_P).shape == (0, 16)

@@ -1,0 +1,95 @@
+"""SPEC §3: f⁽¹⁾, f⁽²⁾ = A_f + B_f u, ω_f and τ_f agree with finite differences along the flow (test 2).
+
+Along ż = Z(z, u) the kinematic state follows z_k(t) = z_k + t z_d + ½ t² ż_d + O(t³)
+and z_d(t) = z_d + t ż_d + O(t²); first and second derivatives at t = 0 depend only on
+that jet, so central differences along it converge to the exact values at O(h²).
+"""
+
+import numpy as np
+import reference as ref
+from conftest import INPUTS, rel_err, states
+from hypothesis import given
+
+H = 1e-4
+
+
+def curve(z, zdot, s):
+    out = z.copy()
+    out[:9] = z[:9] + s * z[9:] + 0.5 * s * s * zdot[9:]
+    out[9:] = z[9:] + s * zdot[9:]
+    return out
+
+
+def d1(f, z, zdot):
+    return (f(curve(z, zdot, H)) - f(curve(z, zdot, -H))) / (2 * H)
+
+
+def d2(f, z, zdot):
+    return (f(curve(z, zdot, H)) - 2 * f(z) + f(curve(z, zdot, -H))) / H**2
+
+
+def fd_tol(scale):
+    return 2e-5 * (1 + scale)
+
+
+@given(states(), INPUTS)
+def test_N_flow(kernels, zP, u):
+    z, P = zP
+    zdot = kernels.vector_field(z, u, P)
+    N, N1, A_N, B_N = kernels.N_flow(z, P)
+    fN = lambda s: kernels.N_flow(s, P)[0]  # noqa: E731
+    assert np.abs(d1(fN, z, zdot) - N1).max() < fd_tol(np.abs(N1).max())
+    N2 = A_N + B_N @ u
+    assert np.abs(d2(fN, z, zdot) - N2).max() < fd_tol(np.abs(N2).max())
+
+
+@given(states(), INPUTS)
+def test_n_N_omega_N_tau_N(kernels, zP, u):
+    z, P = zP
+    zdot = kernels.vector_field(z, u, P)
+    n, omega, A_n, B_n = kernels.n_N_flow(z, P)
+    assert abs(n @ n - 1) < 1e-12 and abs(omega @ n) < 1e-12
+    fn = lambda s: kernels.n_N_flow(s, P)[0]  # noqa: E731
+    fw = lambda s: kernels.n_N_flow(s, P)[1]  # noqa: E731
+    ndot = np.cross(omega, n)
+    assert np.abs(d1(fn, z, zdot) - ndot).max() < fd_tol(np.abs(ndot).max())
+    tau = kernels.tau_N(z, u, P)
+    assert rel_err(tau, A_n + B_n @ u) < 1e-12
+    assert np.abs(d1(fw, z, zdot) - tau).max() < fd_tol(np.abs(tau).max())
+    # n_N⁽²⁾ = τ × n + ω × (ω × n), by the second difference
+    n2 = np.cross(tau, n) + np.cross(omega, ndot)
+    assert np.abs(d2(fn, z, zdot) - n2).max() < fd_tol(np.abs(n2).max())
+
+
+@given(states(), INPUTS)
+def test_theta_flow(kernels, zP, u):
+    z, P = zP
+    zdot = kernels.vector_field(z, u, P)
+    th, th1, A, B = kernels.theta_flow(z, P)
+    f = lambda s: kernels.theta_flow(s, P)[0]  # noqa: E731
+    assert abs(d1(f, z, zdot) - th1) < fd_tol(abs(th1))
+    th2 = A + B @ u
+    assert abs(d2(f, z, zdot) - th2) < fd_tol(abs(th2))
+    r = ref.theta_jets(z, u, P)
+    assert rel_err([th, th1, th2], r) < 1e-9
+
+
+@given(states(), INPUTS)
+def test_psi_flow(kernels, zP, u):
+    z, P = zP
+    zdot = kernels.vector_field(z, u, P)
+    ps, ps1, A, B = kernels.psi_flow(z, P)
+    f = lambda s: kernels.psi_flow(s, P)[0]  # noqa: E731
+    assert abs(d1(f, z, zdot) - ps1) < fd_tol(abs(ps1))
+    ps2 = A + B @ u
+    assert abs(d2(f, z, zdot) - ps2) < fd_tol(abs(ps2))
+    r = ref.psi_jets(z, u, P)
+    assert rel_err([ps, ps1, ps2], r) < 1e-9
+
+
+@given(states(), INPUTS)
+def test_n_N_matches_reference(kernels, zP, u):
+    z, P = zP
+    n, omega, A_n, B_n = kernels.n_N_flow(z, P)
+    rn, rw, rt = ref.nN_jets(z, u, P)
+    assert rel_err(n, rn) < 1e-9 and rel_err(omega, rw) < 1e-9 and rel_err(A_n + B_n @ u, rt) < 1e-9

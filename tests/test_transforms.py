@@ -1,0 +1,84 @@
+"""SPEC §5–6: the input transformation, the decoupling identities (26a–c), and h = g⁻¹."""
+
+import numpy as np
+import reference as ref
+from conftest import INPUTS, PAPER_P, params, rel_err, states, transformed_states
+from hypothesis import given
+from hypothesis import strategies as st
+
+E3 = np.array([0.0, 0.0, 1.0])
+
+
+@given(states(), INPUTS)
+def test_input_transform_achieves_nu_bar_and_fixes_the_tension_ratio(kernels, zP, nu):
+    """R(z, ū(z, ν)) = ν̄(z, ν) exactly, and T1/T2 = w1/w2 (test 4)."""
+    z, P = zP
+    u = kernels.input_transform(z, nu, P)
+    A_R, B_R = kernels.R_affine(z, P)
+    nb = kernels.nu_bar(z, nu, P)
+    assert rel_err(A_R + B_R @ u, nb) < 1e-9
+    T1, T2 = kernels.tensions(z, u, P)
+    assert abs(T1 * P[6] - T2 * P[5]) < 1e-9 * (abs(T1) + abs(T2) + 1)
+
+
+@given(states(), INPUTS)
+def test_R_affine_matches_reference(kernels, zP, nu):
+    z, P = zP
+    A, B = kernels.R_affine(z, P)
+    rA, rB = ref.R_affine(z, P)
+    assert rel_err(A, rA) < 1e-9 and rel_err(B, rB) < 1e-9
+    assert rel_err(kernels.input_transform(z, nu, P), ref.input_transform(z, nu, P)) < 1e-9
+    assert np.linalg.matrix_rank(B) == 6
+
+
+@given(states(), INPUTS)
+def test_decoupling_identities(kernels, zP, nu):
+    """Dg(z) Z(z, ū(z, ν)) = (v, T n_N − g e3, ω_N × n_N, Π(n_N) τ, θ⁽¹⁾, τ_θ, ψ⁽¹⁾, τ_ψ) (26a–c, test 5).
+
+    Dg·Z by a central difference along the flow's tangent z + s Z.
+    """
+    z, P = zP
+    u = kernels.input_transform(z, nu, P)
+    zdot = kernels.vector_field(z, u, P)
+    h = 1e-6
+    dg = (kernels.state_transform(z + h * zdot, P) - kernels.state_transform(z - h * zdot, P)) / (2 * h)
+    x = kernels.state_transform(z, P)
+    n, w = x[6:9], x[9:12]
+    tau = nu[1:4]
+    rhs = np.concatenate([x[3:6], nu[0] * n - P[7] * E3, np.cross(w, n), tau - n * (n @ tau),
+                          [x[13], nu[4], x[15], nu[5]]])
+    assert np.abs(dg - rhs).max() < 1e-5 * (1 + np.abs(rhs).max())
+
+
+@given(states())
+def test_state_transform_matches_reference(kernels, zP):
+    z, P = zP
+    assert rel_err(kernels.state_transform(z, P), ref.state_transform(z, P)) < 1e-9
+
+
+@given(transformed_states(), params())
+def test_g_of_h_is_identity_on_X(kernels, x, P):
+    """g(h(x)) = x on X̃ (test 6)."""
+    z = kernels.state_transform_inverse(x, P)
+    assert ref.in_domain(z, P)
+    assert rel_err(kernels.state_transform(z, P), x) < 1e-9
+
+
+@given(states(), st.booleans())
+def test_h_of_g_is_identity_on_the_branch(kernels, zP, swap):
+    """h(g(z)) = z where δ points along +ĥ (α > 0); the other branch maps to the swapped configuration."""
+    z, P = zP
+    x = kernels.state_transform(z, P)
+    assert rel_err(kernels.state_transform_inverse(x, P), z) < 1e-9
+    # g is two-to-one: a state on the other branch has the same ψ (heading mod π) but α < 0
+    n1, n2 = (z[3:6] - z[0:3]) / P[3], (z[6:9] - z[0:3]) / P[4]
+    hhat = np.array([np.cos(x[14]), np.sin(x[14]), 0.0])
+    assert (n1 - n2) @ hhat > 0
+
+
+def test_paper_initial_angles(kernels):
+    """SPEC §9: θ(0) ≈ 20.63°, ψ(0) ≈ 56.55°."""
+    import slungload_codegen as slc
+
+    x = kernels.state_transform(slc.paper_initial_state(), PAPER_P)
+    assert abs(np.degrees(x[12]) - 20.63) < 0.01 and abs(np.degrees(x[14]) - 56.55) < 0.01
