@@ -57,6 +57,10 @@ class PaperController:
     def __call__(self, t, z) -> np.ndarray:
         return self.kernels.closed_loop_input(z, self.jets(t), self.P, self.G)
 
+    def unchecked(self, t: float, z: np.ndarray) -> np.ndarray:
+        """``u_cl(t, z)`` for one float64 state (18,), without argument checks (inner loops)."""
+        return self.kernels.closed_loop_input.unchecked(z, self.jets(t), self.P, self.G)
+
     def __repr__(self):
         return f"PaperController(P={self.params!r}, backend={self.backend!r})"
 

@@ -57,11 +57,12 @@ def _convert(arg: dict, value):
 class Kernel:
     """One generated kernel with its argument checks.  Call it like the generated function."""
 
-    def __init__(self, meta: dict, backend: str, impl):
+    def __init__(self, meta: dict, backend: str, impl, point):
         self.meta = meta
         self.name = meta["name"]
         self.backend = backend
         self._impl = impl
+        self._point = point
         self.inputs = meta["inputs"]
         self.outputs = meta["outputs"]
         self.__doc__ = _docstring(meta)
@@ -92,6 +93,22 @@ class Kernel:
                     f"{self.name}: output {o['name']} is not finite at index {index} although every input is: "
                     "the state is outside the domain where this kernel is defined (slc.check_state(z, P) says why)"
                 )
+        return outs[0] if len(outs) == 1 else tuple(outs)
+
+
+    def unchecked(self, *arrays):
+        """Evaluate one point with no argument checks: the fast path for inner loops.
+
+        Every argument must be a C-contiguous float64 array of exactly the documented size
+        (no batch axes).  Returns the outputs; raises :class:`SingularTransformError` where
+        the kernel reports a failure, but does not check the outputs for finiteness.
+        """
+        with np.errstate(all="ignore"):
+            outs, failed = self._point(arrays)
+        if failed:
+            raise SingularTransformError(
+                f"{self.name}: B_R is rank-deficient or not finite: the state is outside the domain Z-tilde"
+            )
         return outs[0] if len(outs) == 1 else tuple(outs)
 
 
@@ -126,6 +143,19 @@ def _numpy_impl(fn, meta):
         return [np.broadcast_to(r, batch + tuple(o["shape"])).copy() for r, o in zip(result, meta["outputs"])], None
 
     return impl
+
+
+def _numpy_point(fn, meta):
+    composite = meta["composite"]
+
+    def point(arrays):
+        result = fn(*arrays)
+        if composite:
+            out, status = result
+            return [out], bool(status)
+        return (list(result) if isinstance(result, tuple) else [result]), False
+
+    return point
 
 
 # ---------------------------------------------------------------------------
@@ -165,6 +195,20 @@ def _c_impl(lib, meta):
         return outs, first
 
     return impl
+
+
+def _c_point(lib, meta):
+    fn = getattr(lib, f"slungload_{meta['name']}")
+    fn.restype = ctypes.c_int
+    fn.argtypes = [ctypes.c_void_p] * (len(meta["inputs"]) + len(meta["outputs"]))
+    shapes = [tuple(o["shape"]) for o in meta["outputs"]]
+
+    def point(arrays):
+        outs = [np.empty(s) for s in shapes]
+        status = fn(*[a.ctypes.data for a in arrays], *[o.ctypes.data for o in outs])
+        return outs, status != 0
+
+    return point
 
 
 # ---------------------------------------------------------------------------
@@ -223,8 +267,11 @@ def _load(backend: str, where: str) -> Kernels:
         spec = importlib.util.spec_from_file_location("slungload_generated_kernels", src / "slungload_kernels.py")
         module = importlib.util.module_from_spec(spec)
         spec.loader.exec_module(module)
-        impls = {k["name"]: Kernel(k, backend, _numpy_impl(getattr(module, k["name"]), k)) for k in manifest["kernels"]}
+        impls = {
+            k["name"]: Kernel(k, backend, _numpy_impl(getattr(module, k["name"]), k), _numpy_point(getattr(module, k["name"]), k))
+            for k in manifest["kernels"]
+        }
     else:
         lib = ctypes.CDLL(str(_cbuild.build(src)))
-        impls = {k["name"]: Kernel(k, backend, _c_impl(lib, k)) for k in manifest["kernels"]}
+        impls = {k["name"]: Kernel(k, backend, _c_impl(lib, k), _c_point(lib, k)) for k in manifest["kernels"]}
     return Kernels(backend, manifest, impls)

@@ -11,7 +11,7 @@ import numpy as np
 
 from .arrays import as_real_array
 from .errors import DomainError, ParameterError, ShapeError, SlungloadError
-from .validate import check_state, state_violation
+from .validate import check_state, state_ok, state_violation
 
 __all__ = ["simulate", "project", "SimulationResult", "Status", "StatusCode"]
 
@@ -147,12 +147,12 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float = 0.01, method: str = "r
 
     k = ctrl.kernels
     n_steps = int(round(t_final / dt))
-    Z = lambda z, u: k.vector_field(z, u, P)  # noqa: E731
-    ucl = ctrl.__call__
+    Z = lambda z, u: k.vector_field.unchecked(z, u, P)  # noqa: E731
+    ucl = ctrl.unchecked
 
     ts, zs, us, Ts = [], [], [], []
     status = Status(StatusCode.COMPLETED, n_steps * dt)
-    z = z0.copy()
+    z = np.ascontiguousarray(z0, dtype=np.float64).copy()
     start = time.perf_counter()
     for step in range(n_steps + 1):
         t = step * dt
@@ -160,12 +160,14 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float = 0.01, method: str = "r
             if not np.isfinite(z).all():
                 status = Status(StatusCode.NON_FINITE, t, "the state is not finite")
                 break
-            violation = state_violation(z, P)
-            if violation is not None:
-                status = Status(StatusCode.LEFT_DOMAIN, t, violation)
+            if not state_ok(z, P):
+                status = Status(StatusCode.LEFT_DOMAIN, t, state_violation(z, P) or "the state left the domain")
                 break
             u = ucl(t, z)
-            T = k.tensions(z, u, P)
+            T = k.tensions.unchecked(z, u, P)
+            if not (np.isfinite(u).all() and np.isfinite(T).all()):
+                status = Status(StatusCode.NON_FINITE, t, "the input or the tensions are not finite")
+                break
             if not (T > 0).all():
                 i = int(np.argmin(T))
                 status = Status(StatusCode.SLACK_CABLE, t, f"T{i + 1} = {T[i]:.6g} N <= 0: cable {i + 1} is slack")
@@ -185,7 +187,7 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float = 0.01, method: str = "r
                 k4 = Z(z4, ucl(t + dt, z4))
                 z_next = z + (dt / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
             with np.errstate(all="ignore"):
-                z = project(z_next, P)
+                z = np.ascontiguousarray(project(z_next, P))
         except DomainError as exc:  # u_cl undefined at an RK stage, or a non-finite kernel output
             code = StatusCode.NON_FINITE if "not finite" in str(exc) and "B_R" not in str(exc) else StatusCode.LEFT_DOMAIN
             status = Status(code, t, str(exc))

@@ -65,6 +65,8 @@ class SympyTrajectory(Trajectory):
 
     def jets(self, t) -> np.ndarray:
         t = _time(t)
+        if t.ndim == 0:
+            return np.array(self._f(float(t)), dtype=float).reshape(ORDER + 1, 3)
         vals = [np.broadcast_to(np.asarray(v, dtype=float), t.shape) for v in self._f(t)]
         return np.stack(vals, axis=-1).reshape(t.shape + (ORDER + 1, 3))
 

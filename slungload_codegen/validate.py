@@ -6,13 +6,15 @@ SPEC §4: the domain Z̃ is ``|δ| > 0``, ``0 < θ < π/4``, ``n_iᵀe3 > 0``, `
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .arrays import as_real_array, batch_shape
 from .errors import DomainError
 from .params import param_array
 
-__all__ = ["check_state", "state_violation", "MANIFOLD_TOL"]
+__all__ = ["check_state", "state_violation", "state_ok", "MANIFOLD_TOL"]
 
 MANIFOLD_TOL = 1e-6
 
@@ -64,6 +66,26 @@ def state_violation(z, P, tol: float = MANIFOLD_TOL, domain: bool = True) -> str
             at = f" at batch index {where}" if where else ""
             return f"z is outside the domain Z~{at}: {message(where)}"
     return None
+
+
+def state_ok(z, P, tol: float = MANIFOLD_TOL) -> bool:
+    """True when one state (18,) satisfies every condition of :func:`state_violation` (fast, scalar math)."""
+    px, py, pz = z[0], z[1], z[2]
+    vx, vy, vz = z[9], z[10], z[11]
+    n = []
+    for i, li in ((1, P[3]), (2, P[4])):
+        rx, ry, rz = z[3 * i] - px, z[3 * i + 1] - py, z[3 * i + 2] - pz
+        dx, dy, dz = z[9 + 3 * i] - vx, z[10 + 3 * i] - vy, z[11 + 3 * i] - vz
+        dist = math.sqrt(rx * rx + ry * ry + rz * rz)
+        if not abs(dist - li) <= tol * li:
+            return False
+        if not abs(rx * dx + ry * dy + rz * dz) <= tol * li * max(1.0, math.sqrt(dx * dx + dy * dy + dz * dz)):
+            return False
+        n.append((rx / dist, ry / dist, rz / dist))
+    (ax, ay, az), (bx, by, bz) = n
+    c = ax * bx + ay * by + az * bz
+    theta = math.acos(min(1.0, max(-1.0, c)))
+    return bool(math.hypot(ax - bx, ay - by) > 0 and 0 < theta < math.pi / 4 and az > 0 and bz > 0 and c > 0)
 
 
 def check_state(z, P, tol: float = MANIFOLD_TOL, domain: bool = True) -> np.ndarray:

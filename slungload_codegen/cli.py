@@ -1,0 +1,136 @@
+"""Command line: ``slungload simulate --scenario paper --out DIR``.
+
+Outputs are written into a temporary folder beside DIR and moved into place
+only when complete, so DIR is either complete or absent; an existing DIR is
+replaced only with ``--force``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .errors import SlungloadError
+
+SCENARIOS = ("paper",)
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="slungload", description="Slung-load transportation with two aerial vehicles.")
+    sub = parser.add_subparsers(dest="command", required=True)
+    sim = sub.add_parser("simulate", help="simulate a scenario and write trajectory, summary and Fig. 3 panels")
+    sim.add_argument("--scenario", default="paper", help=f"scenario name: {', '.join(SCENARIOS)} (default: paper)")
+    sim.add_argument("--method", choices=("rk4", "euler"), default="rk4")
+    sim.add_argument("--dt", type=float, default=0.01, help="step [s] (default 0.01)")
+    sim.add_argument("--t-final", type=float, default=10.0, help="horizon [s] (default 10)")
+    sim.add_argument("--backend", choices=("c", "numpy"), default="c")
+    sim.add_argument("--out", type=Path, required=True, help="output folder")
+    sim.add_argument("--force", action="store_true", help="replace --out if it exists")
+    sim.add_argument("--no-figures", action="store_true", help="skip the PNG panels")
+    return parser
+
+
+def _scenario(name: str, backend: str):
+    from . import trajectories
+    from .control import PaperController, paper_initial_state
+    from .params import Gains, Params
+
+    if name not in SCENARIOS:
+        raise SlungloadError(f"unknown scenario {name!r}; known scenarios: {', '.join(SCENARIOS)}")
+    P = Params()
+    ctrl = PaperController(P, gains=Gains(), trajectory=trajectories.paper(), backend=backend)
+    return ctrl, paper_initial_state(P)
+
+
+def summary(res, ctrl) -> dict:
+    """The numbers of ``summary.json`` for a run."""
+    n = len(res.t)
+    out = {"status": res.status.code.value, "status_message": str(res.status), "method": res.method,
+           "dt": res.dt, "samples": n, "t_end": float(res.t[-1]) if n else 0.0, "wall_time_s": res.wall_time}
+    if n:
+        err = res.z[:, 0:3] - ctrl.trajectory.position(res.t)
+        thrust = np.linalg.norm(res.u.reshape(n, 2, 3), axis=2)
+        out.update(
+            final_position_error_m=float(np.linalg.norm(err[-1])),
+            final_theta_deg=float(np.degrees(res.x[-1, 12])),
+            final_psi_deg=float(np.degrees(res.x[-1, 14])),
+            min_tension_N=[float(v) for v in res.tensions.min(axis=0)],
+            max_tension_N=[float(v) for v in res.tensions.max(axis=0)],
+            min_thrust_norm_N=[float(v) for v in thrust.min(axis=0)],
+            max_thrust_norm_N=[float(v) for v in thrust.max(axis=0)],
+        )
+    return out
+
+
+def write_outputs(out: Path, force: bool, write) -> None:
+    """Call ``write(tmp_dir)`` and move tmp_dir to ``out`` once it is complete."""
+    out = Path(out)
+    if out.exists() and not force:
+        raise SlungloadError(f"{out} exists; pass --force to replace it")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
+    try:
+        write(tmp)
+        if out.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.parent))
+            os.replace(out, old / "x")
+            os.replace(tmp, out)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.replace(tmp, out)
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp, ignore_errors=True)
+
+
+def simulate_command(args) -> int:
+    from .plots import fig3_panels
+    from .simulate import simulate
+
+    if args.out.exists() and not args.force:
+        raise SlungloadError(f"{args.out} exists; pass --force to replace it")
+    ctrl, z0 = _scenario(args.scenario, args.backend)
+    start = time.perf_counter()
+    res = simulate(ctrl, z0, t_final=args.t_final, dt=args.dt, method=args.method)
+    total = time.perf_counter() - start
+    info = summary(res, ctrl)
+    info["scenario"] = args.scenario
+    info["backend"] = args.backend
+
+    def write(tmp: Path):
+        np.savez(tmp / "trajectory.npz", t=res.t, z=res.z, u=res.u, tensions=res.tensions, x=res.x)
+        if not args.no_figures:
+            fig3_panels(res, ctrl, tmp)
+        (tmp / "summary.json").write_text(json.dumps(info, indent=2) + "\n")
+
+    write_outputs(args.out, args.force, write)
+    print(f"{args.scenario}: {res.status} ({len(res.t)} samples, simulated in {total:.3f} s)")
+    if "final_position_error_m" in info:
+        print(f"  final position error {info['final_position_error_m'] * 100:.3f} cm, "
+              f"theta {info['final_theta_deg']:.3f} deg, psi {info['final_psi_deg']:.4f} deg, "
+              f"tensions {min(info['min_tension_N']):.3f}..{max(info['max_tension_N']):.3f} N")
+    print(f"  wrote {args.out}/ (trajectory.npz, summary.json{'' if args.no_figures else ', fig3*.png'})")
+    return 0 if res.status.ok else 3
+
+
+def main(argv=None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        if args.command == "simulate":
+            return simulate_command(args)
+    except SlungloadError as exc:
+        print(f"slungload: error: {exc}", file=sys.stderr)
+        return 2
+    return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,96 @@
+"""Figures of a closed-loop run: the panels of the paper's Fig. 3."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["fig3_panels"]
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def fig3_panels(res, ctrl, out_dir) -> list[Path]:
+    """Write the panels of Fig. 3 as PNG files into ``out_dir``; returns their paths.
+
+    Panels: 3-D trajectory of load and vehicles, position error, θ and ψ,
+    vehicle forces, cable tensions.
+    """
+    plt = _plt()
+    out_dir = Path(out_dir)
+    t, z = res.t, res.z
+    pstar = ctrl.trajectory.position(t) if len(t) else np.zeros((0, 3))
+    err = z[:, 0:3] - pstar
+    paths = []
+
+    def save(fig, name):
+        path = out_dir / name
+        fig.tight_layout()
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+        paths.append(path)
+
+    # (a) 3-D trajectory
+    fig = plt.figure(figsize=(6.4, 5.2))
+    ax = fig.add_subplot(projection="3d")
+    tt = np.linspace(0, t[-1] if len(t) else 0, 400)
+    ps = ctrl.trajectory.position(tt)
+    ax.plot(ps[:, 0], ps[:, 1], ps[:, 2], "k--", lw=1, label="desired $p^*$")
+    ax.plot(z[:, 0], z[:, 1], z[:, 2], color="C0", label="load $p$")
+    ax.plot(z[:, 3], z[:, 4], z[:, 5], color="C1", lw=0.8, label="vehicle 1 $p_1$")
+    ax.plot(z[:, 6], z[:, 7], z[:, 8], color="C2", lw=0.8, label="vehicle 2 $p_2$")
+    for k in np.linspace(0, len(t) - 1, 9).astype(int) if len(t) else []:
+        for j, c in ((3, "C1"), (6, "C2")):
+            ax.plot(*(np.stack([z[k, 0:3], z[k, j : j + 3]]).T), color=c, lw=0.6, alpha=0.7)
+    ax.set_xlabel("x [m]"), ax.set_ylabel("y [m]"), ax.set_zlabel("z [m]")
+    ax.set_title("Load and vehicle trajectories")
+    ax.legend(loc="upper left", fontsize=8)
+    save(fig, "fig3a_trajectory_3d.png")
+
+    # (b) position error
+    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    for j, lab in enumerate("xyz"):
+        ax.plot(t, err[:, j], label=f"$e_{{p,{lab}}}$")
+    ax.plot(t, np.linalg.norm(err, axis=1), "k", lw=1.2, label=r"$\|p - p^*\|$")
+    ax.set_xlabel("t [s]"), ax.set_ylabel("position error [m]"), ax.grid(alpha=0.3), ax.legend(fontsize=8)
+    ax.set_title("Load position error")
+    save(fig, "fig3b_position_error.png")
+
+    # (c) θ and ψ
+    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    ax.plot(t, np.degrees(res.x[:, 12]), label=r"$\theta$")
+    ax.axhline(np.degrees(ctrl.G[0]), color="C0", ls=":", lw=1, label=r"$\theta^*$")
+    ax.plot(t, np.degrees(res.x[:, 14]), label=r"$\psi$")
+    ax.axhline(0, color="C1", ls=":", lw=1)
+    ax.set_xlabel("t [s]"), ax.set_ylabel("angle [deg]"), ax.grid(alpha=0.3), ax.legend(fontsize=8)
+    ax.set_title("Cable angle and yaw of the cable plane")
+    save(fig, "fig3c_angles.png")
+
+    # (d) inputs
+    fig, axes = plt.subplots(1, 2, figsize=(9.6, 3.6), sharey=True)
+    for i, ax in enumerate(axes):
+        ui = res.u[:, 3 * i : 3 * i + 3]
+        for j, lab in enumerate("xyz"):
+            ax.plot(t, ui[:, j], lw=1, label=f"$u_{{{i + 1},{lab}}}$")
+        ax.plot(t, np.linalg.norm(ui, axis=1), "k", lw=1.2, label=rf"$\|u_{i + 1}\|$")
+        ax.set_xlabel("t [s]"), ax.grid(alpha=0.3), ax.legend(fontsize=8)
+        ax.set_title(f"Vehicle {i + 1} force")
+    axes[0].set_ylabel("force [N]")
+    save(fig, "fig3d_inputs.png")
+
+    # (e) tensions
+    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    ax.plot(t, res.tensions[:, 0], label="$T_1$")
+    ax.plot(t, res.tensions[:, 1], label="$T_2$")
+    ax.set_xlabel("t [s]"), ax.set_ylabel("tension [N]"), ax.grid(alpha=0.3), ax.legend(fontsize=8)
+    ax.set_title("Cable tensions")
+    save(fig, "fig3e_tensions.png")
+    return paths
