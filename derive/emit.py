@@ -192,6 +192,7 @@ def manifest(specs, cses) -> dict:
                 "equation": spec.equation,
                 "composite": spec.composite,
                 "uses": list(spec.uses),
+                "requires": spec.requires,
                 "inputs": [{"name": a.name, "size": a.size, "doc": a.doc, "entries": list(a.meanings)} for a in spec.inputs],
                 "outputs": [{"name": o.name, "shape": list(o.shape), "doc": o.doc} for o in spec.outputs],
                 "ops": ops,

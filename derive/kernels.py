@@ -62,6 +62,7 @@ class KernelSpec:
     composite: bool = False
     uses: tuple = field(default=())  # composite kernels: the kernels they call
     notes: str = ""
+    requires: str = ""  # "z_domain": z must lie in Z~ (SPEC §4); "x_domain": theta in (0, pi/4), |n| = 1
 
 
 def _scalar(M: sp.Matrix) -> sp.Expr:
@@ -145,6 +146,7 @@ def all_kernels() -> tuple[KernelSpec, ...]:
                 O("A_theta", _scalar(tr.theta.A), "A_theta"),
                 O("B_theta", tr.theta.B.T, "B_theta (row of 6)"),
             ),
+            requires="z_domain",
         ),
         KernelSpec(
             "psi_flow",
@@ -157,6 +159,7 @@ def all_kernels() -> tuple[KernelSpec, ...]:
                 O("A_psi", _scalar(tr.psi.A), "A_psi"),
                 O("B_psi", tr.psi.B.T, "B_psi (row of 6)"),
             ),
+            requires="z_domain",
         ),
         KernelSpec(
             "R_affine",
@@ -164,6 +167,7 @@ def all_kernels() -> tuple[KernelSpec, ...]:
             "SPEC §5 (paper eq. 23; 8 rows, SPEC §10.3)",
             (z, P),
             (O("A_R", tr.A_R, "A_R (8)"), O("B_R", tr.B_R, "B_R (8x6), rank 6 on the domain")),
+            requires="z_domain",
         ),
         KernelSpec(
             "nu_bar",
@@ -181,6 +185,7 @@ def all_kernels() -> tuple[KernelSpec, ...]:
             composite=True,
             uses=("R_affine", "nu_bar"),
             notes="Fails (status 1) when B_R is numerically rank-deficient or not finite, i.e. outside the domain.",
+            requires="z_domain",
         ),
         KernelSpec(
             "state_transform",
@@ -188,6 +193,7 @@ def all_kernels() -> tuple[KernelSpec, ...]:
             "SPEC §6 (paper eq. 25)",
             (z, P),
             (O("x", tr.g, "transformed state x (16)"),),
+            requires="z_domain",
         ),
         KernelSpec(
             "state_transform_inverse",
@@ -196,6 +202,7 @@ def all_kernels() -> tuple[KernelSpec, ...]:
             (x, P),
             (O("z", h, "state z (18)"),),
             notes="x must lie in X-tilde: |n| = 1, omega.n = 0, theta in (0, pi/4).",
+            requires="x_domain",
         ),
         KernelSpec(
             "thrust_propelled_terms",
@@ -216,6 +223,7 @@ def all_kernels() -> tuple[KernelSpec, ...]:
             "SPEC §7 (paper eqs. 8, 28 with the sign of SPEC §10.1)",
             (x, jets, P, gains),
             (O("nu", C.nu, "transformed input nu (6)"),),
+            requires="x_domain",
         ),
         KernelSpec(
             "closed_loop_input",
@@ -226,5 +234,6 @@ def all_kernels() -> tuple[KernelSpec, ...]:
             composite=True,
             uses=("state_transform", "nu_cl", "input_transform"),
             notes="Fails (status 1) where ubar does.",
+            requires="z_domain",
         ),
     )

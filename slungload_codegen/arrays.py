@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import numbers
+
 import numpy as np
 
 from .errors import DTypeError, NonFiniteError, ShapeError
 
-__all__ = ["as_real_array", "batch_shape"]
+__all__ = ["as_real_array", "batch_shape", "first_index"]
 
 
 def as_real_array(a, name: str, size: int) -> np.ndarray:
@@ -20,11 +22,10 @@ def as_real_array(a, name: str, size: int) -> np.ndarray:
     except (ValueError, TypeError) as exc:  # ragged lists
         raise ShapeError(f"{name} is not a rectangular array: {exc}") from None
     if arr.dtype.kind not in "fiu":
-        if arr.dtype.kind == "O":
-            try:
-                arr = arr.astype(float)
-            except (TypeError, ValueError):
-                raise DTypeError(f"{name} must be real numbers; got dtype object") from None
+        if arr.dtype.kind == "O" and all(
+            isinstance(x, numbers.Real) and not isinstance(x, (bool, np.bool_)) for x in arr.flat
+        ):
+            arr = arr.astype(float)
         else:
             raise DTypeError(f"{name} must be real numbers; got dtype {arr.dtype}")
     if arr.ndim == 0 or arr.shape[-1] != size:
@@ -32,7 +33,7 @@ def as_real_array(a, name: str, size: int) -> np.ndarray:
     arr = np.asarray(arr, dtype=np.float64)
     finite = np.isfinite(arr)
     if not finite.all():
-        index = tuple(int(i) for i in np.argwhere(~finite)[0])
+        index = first_index(~finite)
         raise NonFiniteError(f"{name} holds a non-finite value ({arr[index]}) at index {index}")
     return arr
 
@@ -44,3 +45,12 @@ def batch_shape(named: dict[str, np.ndarray]) -> tuple:
     except ValueError:
         parts = ", ".join(f"{n} {a.shape[:-1]}" for n, a in named.items())
         raise ShapeError(f"batch shapes do not broadcast: {parts}") from None
+
+
+def first_index(mask) -> tuple | None:
+    """Index of the first True entry of ``mask`` (``()`` for a 0-d True), or None if there is none."""
+    mask = np.asarray(mask)
+    if mask.ndim == 0:
+        return () if mask else None
+    bad = np.argwhere(mask)
+    return tuple(int(i) for i in bad[0]) if bad.size else None

@@ -20,9 +20,10 @@ from pathlib import Path
 import numpy as np
 
 from . import _cbuild
-from .arrays import as_real_array, batch_shape
+from .arrays import as_real_array, batch_shape, first_index
 from .errors import DomainError, SingularTransformError
 from .params import gain_array, param_array
+from .validate import state_violation, transformed_state_violation
 
 __all__ = ["load_kernels", "Kernels", "generated_dir"]
 
@@ -78,6 +79,7 @@ class Kernel:
             raise TypeError(f"{self.name}() takes {len(self.inputs)} arguments ({names}); got {len(args)}")
         arrays = {a["name"]: _convert(a, v) for a, v in zip(self.inputs, args)}
         batch = batch_shape(arrays)
+        self._check_domain(arrays, batch)
         with np.errstate(all="ignore"):
             outs, first_failure = self._impl(arrays, batch)
         if first_failure is not None:
@@ -88,13 +90,27 @@ class Kernel:
         for o, out in zip(self.outputs, outs):
             finite = np.isfinite(out)
             if not finite.all():
-                index = tuple(int(i) for i in np.argwhere(~finite)[0])
+                index = first_index(~finite)
                 raise DomainError(
                     f"{self.name}: output {o['name']} is not finite at index {index} although every input is: "
                     "the state is outside the domain where this kernel is defined (slc.check_state(z, P) says why)"
                 )
         return outs[0] if len(outs) == 1 else tuple(outs)
 
+
+    def _check_domain(self, arrays, batch):
+        requires = self.meta.get("requires", "")
+        if not requires:
+            return
+        if requires == "z_domain":
+            z = np.broadcast_to(arrays["z"], batch + (18,))
+            P = np.broadcast_to(arrays["P"], batch + (8,))
+            message = state_violation(z, P, manifold=False)
+        else:
+            x = np.broadcast_to(arrays["x"], batch + (16,))
+            message = transformed_state_violation(x, np.pi / 4 if self.name == "nu_cl" else np.pi)
+        if message is not None:
+            raise DomainError(f"{self.name}: {message}")
 
     def unchecked(self, *arrays):
         """Evaluate one point with no argument checks: the fast path for inner loops.
@@ -136,8 +152,7 @@ def _numpy_impl(fn, meta):
         result = fn(*arrays.values())
         if composite:
             out, status = result
-            bad = np.argwhere(np.asarray(status) != 0)
-            first = tuple(int(i) for i in bad[0]) if bad.size else None
+            first = first_index(np.asarray(status) != 0)
             return [np.broadcast_to(out, batch + out.shape[-1:]).copy()], first
         result = result if isinstance(result, tuple) else (result,)
         return [np.broadcast_to(r, batch + tuple(o["shape"])).copy() for r, o in zip(result, meta["outputs"])], None

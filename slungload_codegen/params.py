@@ -12,7 +12,7 @@ from dataclasses import astuple, dataclass, fields
 import numpy as np
 
 from .errors import ParameterError, ShapeError
-from .arrays import as_real_array
+from .arrays import as_real_array, first_index
 
 __all__ = ["Params", "Gains", "PARAM_NAMES", "GAIN_NAMES", "param_array", "gain_array"]
 
@@ -97,8 +97,7 @@ def _check_real_fields(obj) -> None:
 
 def _check(ok: np.ndarray, values: np.ndarray, what: str, name: str) -> None:
     if not np.all(ok):
-        bad = np.argwhere(~np.asarray(ok))
-        index = tuple(int(i) for i in bad[0]) if bad.size else ()
+        index = first_index(~np.asarray(ok))
         value = values[index] if np.ndim(values) else values
         where = f" at batch index {index}" if index else ""
         raise ParameterError(f"{name}: {what}; got {float(value)!r}{where}")

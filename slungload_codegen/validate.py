@@ -1,7 +1,8 @@
 """Checks that a state lies on the constraint manifold and in the controller domain Z̃.
 
 SPEC §2: the manifold is ``|p_i − p| = l_i``, ``(v_i − v)ᵀ(p_i − p) = 0``.
-SPEC §4: the domain Z̃ is ``|δ| > 0``, ``0 < θ < π/4``, ``n_iᵀe3 > 0``, ``n1ᵀn2 > 0``.
+SPEC §4: the domain Z̃ is ``|δ| > 0``, ``0 < θ < π/4``, ``n_iᵀe3 > 0``, ``n1ᵀn2 > 0``;
+numerically ``|δ|`` and ``θ`` must exceed :data:`DEGENERACY_TOL` (1e-9).
 """
 
 from __future__ import annotations
@@ -10,22 +11,20 @@ import math
 
 import numpy as np
 
-from .arrays import as_real_array, batch_shape
+from .arrays import as_real_array, batch_shape, first_index
 from .errors import DomainError
 from .params import param_array
 
-__all__ = ["check_state", "state_violation", "state_ok", "MANIFOLD_TOL"]
+__all__ = ["check_state", "state_violation", "transformed_state_violation", "state_ok", "MANIFOLD_TOL"]
 
 MANIFOLD_TOL = 1e-6
+# |delta| and theta below this are numerically zero: rounding in n1 - n2 is ~1e-16, and the
+# derivatives of psi and theta scale like 1/|delta|^2 and 1/sin(theta).
+DEGENERACY_TOL = 1e-9
 
 
-def _first(mask) -> tuple | None:
-    bad = np.argwhere(np.asarray(mask))
-    return tuple(int(i) for i in bad[0]) if bad.size else None
-
-
-def state_violation(z, P, tol: float = MANIFOLD_TOL, domain: bool = True) -> str | None:
-    """The first violated condition of SPEC §2 (and §4 if ``domain``) as a message, or None.
+def state_violation(z, P, tol: float = MANIFOLD_TOL, domain: bool = True, manifold: bool = True) -> str | None:
+    """The first violated condition of SPEC §2 (if ``manifold``) and §4 (if ``domain``) as a message, or None.
 
     ``z`` (..., 18) and ``P`` (..., 8) must already be valid float arrays.
     """
@@ -35,14 +34,17 @@ def state_violation(z, P, tol: float = MANIFOLD_TOL, domain: bool = True) -> str
         r = z[..., 3 * i : 3 * i + 3] - p
         dv = z[..., 9 + 3 * i : 12 + 3 * i] - v
         dist = np.linalg.norm(r, axis=-1)
-        where = _first(np.abs(dist - li) > tol * li)
+        if not manifold:
+            n.append(r / dist[..., None])
+            continue
+        where = first_index(np.abs(dist - li) > tol * li)
         if where is not None:
             at = f" at batch index {where}" if where else ""
             return (f"z is off the constraint manifold{at}: |p{i} - p| = {dist[where]:.6g}, "
                     f"expected {lname} = {np.broadcast_to(li, dist.shape)[where]:.6g}")
         radial = np.einsum("...j,...j->...", dv, r)
         scale = li * np.maximum(1.0, np.linalg.norm(dv, axis=-1))
-        where = _first(np.abs(radial) > tol * scale)
+        where = first_index(np.abs(radial) > tol * scale)
         if where is not None:
             at = f" at batch index {where}" if where else ""
             return f"z is off the constraint manifold{at}: (v{i} - v).(p{i} - p) = {radial[where]:.6g}, expected 0"
@@ -54,17 +56,34 @@ def state_violation(z, P, tol: float = MANIFOLD_TOL, domain: bool = True) -> str
     theta = np.arccos(np.clip(c, -1.0, 1.0))
     delta = np.hypot(n1[..., 0] - n2[..., 0], n1[..., 1] - n2[..., 1])
     checks = (
-        (~(delta > 0), lambda w: f"|delta| = {delta[w]:.3g}: the cables' horizontal difference vanishes, psi is undefined"),
-        (~((theta > 0) & (theta < np.pi / 4)), lambda w: f"theta = {theta[w]:.4g} rad is outside (0, pi/4)"),
+        (~(delta > DEGENERACY_TOL),
+         lambda w: f"|delta| = {delta[w]:.3g}: the cables' horizontal difference vanishes, psi is undefined"),
+        (~((theta > DEGENERACY_TOL) & (theta < np.pi / 4)), lambda w: f"theta = {theta[w]:.4g} rad is outside (0, pi/4)"),
         (~(n1[..., 2] > 0), lambda w: f"n1.e3 = {n1[..., 2][w]:.4g}: cable 1 must point up from the load (> 0)"),
         (~(n2[..., 2] > 0), lambda w: f"n2.e3 = {n2[..., 2][w]:.4g}: cable 2 must point up from the load (> 0)"),
         (~(c > 0), lambda w: f"n1.n2 = {c[w]:.4g} must be > 0"),
     )
     for bad, message in checks:
-        where = _first(bad)
+        where = first_index(bad)
         if where is not None:
             at = f" at batch index {where}" if where else ""
             return f"z is outside the domain Z~{at}: {message(where)}"
+    return None
+
+
+def transformed_state_violation(x, theta_max: float = np.pi / 4, tol: float = MANIFOLD_TOL) -> str | None:
+    """The first violated condition of X~ (SPEC §6): ``|n| = 1``, ``0 < theta < theta_max``; or None."""
+    nn = np.linalg.norm(x[..., 6:9], axis=-1)
+    where = first_index(np.abs(nn - 1) > tol)
+    if where is not None:
+        at = f" at batch index {where}" if where else ""
+        return f"x is outside X~{at}: |n| = {nn[where]:.6g}, expected 1"
+    th = x[..., 12]
+    where = first_index(~((th > 0) & (th < theta_max)))
+    if where is not None:
+        at = f" at batch index {where}" if where else ""
+        bound = "pi/4" if theta_max == np.pi / 4 else f"{theta_max:.6g}"
+        return f"x is outside X~{at}: theta = {th[where]:.4g} rad is outside (0, {bound})"
     return None
 
 
@@ -85,7 +104,13 @@ def state_ok(z, P, tol: float = MANIFOLD_TOL) -> bool:
     (ax, ay, az), (bx, by, bz) = n
     c = ax * bx + ay * by + az * bz
     theta = math.acos(min(1.0, max(-1.0, c)))
-    return bool(math.hypot(ax - bx, ay - by) > 0 and 0 < theta < math.pi / 4 and az > 0 and bz > 0 and c > 0)
+    return bool(
+        math.hypot(ax - bx, ay - by) > DEGENERACY_TOL
+        and DEGENERACY_TOL < theta < math.pi / 4
+        and az > 0
+        and bz > 0
+        and c > 0
+    )
 
 
 def check_state(z, P, tol: float = MANIFOLD_TOL, domain: bool = True) -> np.ndarray:
