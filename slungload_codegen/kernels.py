@@ -23,7 +23,7 @@ from . import _cbuild
 from .arrays import as_real_array, batch_shape, first_index
 from .errors import DomainError, SingularTransformError
 from .params import gain_array, param_array
-from .validate import state_violation, transformed_state_violation
+from .validate import state_ok, state_violation, transformed_state_violation
 
 __all__ = ["load_kernels", "Kernels", "generated_dir"]
 
@@ -103,6 +103,8 @@ class Kernel:
         if not requires:
             return
         if requires == "z_domain":
+            if batch == () and state_ok(arrays["z"], arrays["P"], manifold=False):
+                return
             z = np.broadcast_to(arrays["z"], batch + (18,))
             P = np.broadcast_to(arrays["P"], batch + (8,))
             message = state_violation(z, P, manifold=False)
@@ -183,7 +185,12 @@ def _c_impl(lib, meta):
         meta["outputs"]
     )
 
+    point = _c_point(lib, meta)
+
     def impl(arrays, batch):
+        if batch == ():  # one state: the point function, no stride bookkeeping
+            outs, failed = point([np.ascontiguousarray(a) for a in arrays.values()])
+            return outs, (() if failed else None)
         n = int(np.prod(batch, dtype=np.int64))
         args = [n]
         keep = []

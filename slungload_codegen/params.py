@@ -50,11 +50,13 @@ class Params:
 
     def __post_init__(self):
         _check_real_fields(self)
-        validate_params(self.array(), type(self).__name__)
+        arr = validate_params(np.array(astuple(self), dtype=float), type(self).__name__)
+        arr.flags.writeable = False
+        object.__setattr__(self, "_array", arr)
 
     def array(self) -> np.ndarray:
         """The parameters as a float64 array in the order of :data:`PARAM_NAMES`."""
-        return np.array(astuple(self), dtype=float)
+        return self._array.copy()
 
 
 @dataclass(frozen=True)
@@ -81,11 +83,13 @@ class Gains:
 
     def __post_init__(self):
         _check_real_fields(self)
-        validate_gains(self.array(), type(self).__name__)
+        arr = validate_gains(np.array(astuple(self), dtype=float), type(self).__name__)
+        arr.flags.writeable = False
+        object.__setattr__(self, "_array", arr)
 
     def array(self) -> np.ndarray:
         """The gains as a float64 array in the order of :data:`GAIN_NAMES`."""
-        return np.array(astuple(self), dtype=float)
+        return self._array.copy()
 
 
 def _check_real_fields(obj) -> None:
@@ -106,6 +110,8 @@ def _check(ok: np.ndarray, values: np.ndarray, what: str, name: str) -> None:
 def validate_params(P, name: str = "P") -> np.ndarray:
     """Check a parameter array (..., 8) and return it as float64 (SPEC §1)."""
     P = as_real_array(P, name, 8)
+    if (P[..., :7] > 0).all() and (np.abs(P[..., 5] + P[..., 6] - 1) <= WEIGHT_TOL).all() and (P[..., 7] >= 0).all():
+        return P  # the common case, in one pass; the checks below name what is wrong
     m = P[..., 0:3]
     for j, what in enumerate(PARAM_NAMES[:3]):
         _check(m[..., j] > 0, m[..., j], f"mass {what} must be positive", name)
@@ -122,6 +128,8 @@ def validate_params(P, name: str = "P") -> np.ndarray:
 def validate_gains(G, name: str = "gains") -> np.ndarray:
     """Check a gain array (..., 14) and return it as float64 (SPEC §7)."""
     G = as_real_array(G, name, len(GAIN_NAMES))
+    if (G > 0).all() and (G[..., 0] < math.pi / 4).all():
+        return G
     th = G[..., 0]
     _check((th > 0) & (th < math.pi / 4), th, "theta_star must lie in (0, pi/4)", name)
     for j in range(1, len(GAIN_NAMES)):
@@ -132,7 +140,7 @@ def validate_gains(G, name: str = "gains") -> np.ndarray:
 def param_array(P, name: str = "P") -> np.ndarray:
     """``Params`` or an array (..., 8) → validated float64 array."""
     if isinstance(P, Params):
-        return P.array()
+        return P._array
     if isinstance(P, Gains):
         raise ShapeError(f"{name} must be Params or an array (..., 8); got Gains")
     return validate_params(P, name)
@@ -141,7 +149,7 @@ def param_array(P, name: str = "P") -> np.ndarray:
 def gain_array(G, name: str = "gains") -> np.ndarray:
     """``Gains`` or an array (..., 14) → validated float64 array."""
     if isinstance(G, Gains):
-        return G.array()
+        return G._array
     if isinstance(G, Params):
         raise ShapeError(f"{name} must be Gains or an array (..., 14); got Params")
     return validate_gains(G, name)

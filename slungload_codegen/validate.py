@@ -87,18 +87,24 @@ def transformed_state_violation(x, theta_max: float = np.pi / 4, tol: float = MA
     return None
 
 
-def state_ok(z, P, tol: float = MANIFOLD_TOL) -> bool:
-    """True when one state (18,) satisfies every condition of :func:`state_violation` (fast, scalar math)."""
-    px, py, pz = z[0], z[1], z[2]
-    vx, vy, vz = z[9], z[10], z[11]
+def state_ok(z, P, tol: float = MANIFOLD_TOL, manifold: bool = True) -> bool:
+    """True when one state (18,) satisfies every condition of :func:`state_violation` (fast scalar math).
+
+    With ``manifold=False`` only the domain conditions of SPEC §4 are checked.
+    """
+    z, P = z.tolist(), P.tolist()
+    px, py, pz, vx, vy, vz = z[0], z[1], z[2], z[9], z[10], z[11]
     n = []
     for i, li in ((1, P[3]), (2, P[4])):
         rx, ry, rz = z[3 * i] - px, z[3 * i + 1] - py, z[3 * i + 2] - pz
-        dx, dy, dz = z[9 + 3 * i] - vx, z[10 + 3 * i] - vy, z[11 + 3 * i] - vz
         dist = math.sqrt(rx * rx + ry * ry + rz * rz)
-        if not abs(dist - li) <= tol * li:
-            return False
-        if not abs(rx * dx + ry * dy + rz * dz) <= tol * li * max(1.0, math.sqrt(dx * dx + dy * dy + dz * dz)):
+        if manifold:
+            dx, dy, dz = z[9 + 3 * i] - vx, z[10 + 3 * i] - vy, z[11 + 3 * i] - vz
+            if not abs(dist - li) <= tol * li:
+                return False
+            if not abs(rx * dx + ry * dy + rz * dz) <= tol * li * max(1.0, math.sqrt(dx * dx + dy * dy + dz * dz)):
+                return False
+        if not dist > 0:
             return False
         n.append((rx / dist, ry / dist, rz / dist))
     (ax, ay, az), (bx, by, bz) = n
