@@ -114,19 +114,23 @@ class Printed:
 
 
 def _cse(spec: KernelSpec):
+    """CSE over all outputs of a kernel at once; the named intermediates it uses go first."""
     exprs = [e for out in spec.outputs for e in out.exprs]
-    temps, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("_tmp"), order="canonical")
+    temps, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("_tmp"), order="canonical", optimizations=spec.cse)
+    used = set().union(*(e.free_symbols for e in reduced), *(rhs.free_symbols for _, rhs in temps))
+    defs = []
+    for sym, value in reversed(spec.definitions):  # keep a definition if anything later needs it
+        if sym in used:
+            defs.append((sym, value))
+            used |= value.free_symbols
+    temps = defs[::-1] + list(temps)
     ops = sum(sp.count_ops(rhs) for _, rhs in temps) + sum(sp.count_ops(e) for e in reduced)
     return temps, reduced, int(ops)
 
 
 def _print(spec: KernelSpec, cse, printer) -> Printed:
     temps, reduced, ops = cse
-    used = set()
-    for _, rhs in temps:
-        used |= rhs.free_symbols
-    for e in reduced:
-        used |= e.free_symbols
+    used = set().union(*(e.free_symbols for e in reduced), *(rhs.free_symbols for _, rhs in temps))
     inputs = [(arg, [(i, s.name) for i, s in enumerate(arg.symbols) if s in used]) for arg in spec.inputs]
     ptemps = [(t.name, printer.doprint(rhs)) for t, rhs in temps]
     outs, k = [], 0

@@ -52,12 +52,16 @@ def flow_derivatives(f, model: Model) -> FlowDerivatives:
     """First and second derivatives of ``f(z_k)`` along ``ż = Z(z, u)`` (SPEC §3).
 
     ``f⁽¹⁾ = Df z_d``, ``A_f = D_{z_k}(f⁽¹⁾) z_d + Df A_d``, ``B_f = Df B``.
+
+    ``f`` may be written in the positions ``(p, p1, p2)``, in the model's cable-direction
+    symbols ``n1, n2``, or both: the operator differentiates along the model's kinematic
+    variables with their known rates, which is the chain rule.
     """
     f = sp.Matrix([f]) if not isinstance(f, sp.MatrixBase) else f
-    Df = f.jacobian(model.zk)
-    f1 = Df * model.zd
-    A = lie(f1, model.zk, model.zd) + Df * model.A_d
-    B = Df * model.B
+    f1 = lie(f, model.kin, model.kin_rates)
+    Df1_dyn = f1.jacobian(model.dyn)  # = Df · ∂(kin rates)/∂z_d, the part that meets the accelerations
+    A = lie(f1, model.kin, model.kin_rates) + Df1_dyn * model.dyn_A
+    B = Df1_dyn * model.dyn_B
     return FlowDerivatives(f, f1, A, B)
 
 

@@ -12,7 +12,7 @@ A new kernel is one entry in :func:`all_kernels`, then ``make derive``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cache
 
 import sympy as sp
@@ -63,6 +63,15 @@ class KernelSpec:
     uses: tuple = field(default=())  # composite kernels: the kernels they call
     notes: str = ""
     requires: str = ""  # "z_domain": z must lie in Z~ (SPEC §4); "x_domain": theta in (0, pi/4), |n| = 1
+    definitions: tuple = field(default=())  # named intermediates (symbol, expr) the outputs may use
+    cse: str | None = "basic"  # sympy.cse optimizations
+
+    def expanded_outputs(self) -> list:
+        """Every output entry with the named intermediates substituted: expressions of the inputs only."""
+        exprs = [e for o in self.outputs for e in o.exprs]
+        for sym, value in reversed(self.definitions):
+            exprs = [e.xreplace({sym: value}) for e in exprs]
+        return exprs
 
 
 def _scalar(M: sp.Matrix) -> sp.Expr:
@@ -78,8 +87,9 @@ def all_kernels() -> tuple[KernelSpec, ...]:
     z, u, nu, x, P, gains, jets = STATE, INPUT, NU, X, PARAMS, GAINS, JETS
     h, _ = inverse_state_transform()
     O = Output.of
+    defs = tuple(M.definitions)
 
-    return (
+    specs = (
         KernelSpec(
             "tensions",
             "Cable tensions (T1, T2) that keep the flow tangent to the constraint manifold.",
@@ -216,6 +226,7 @@ def all_kernels() -> tuple[KernelSpec, ...]:
                 O("b", C.b, "b = (dV/de_v) x n"),
                 O("b1", C.b1, "b^(1) along the subsystem's flow"),
             ),
+            cse=None,  # "basic" makes this kernel bigger and takes 30 s
         ),
         KernelSpec(
             "nu_cl",
@@ -224,6 +235,7 @@ def all_kernels() -> tuple[KernelSpec, ...]:
             (x, jets, P, gains),
             (O("nu", C.nu, "transformed input nu (6)"),),
             requires="x_domain",
+            cse=None,  # "basic" makes this kernel bigger and takes 30 s
         ),
         KernelSpec(
             "closed_loop_input",
@@ -237,3 +249,5 @@ def all_kernels() -> tuple[KernelSpec, ...]:
             requires="z_domain",
         ),
     )
+    # every kernel of z may use the cable directions n_i and their rates (derive/model.py)
+    return tuple(replace(s, definitions=defs) if s.inputs[0] is z else s for s in specs)

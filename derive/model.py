@@ -1,6 +1,16 @@
 """The slung-load model: cable directions, tensions and the vector field (SPEC §2).
 
 Reads top to bottom: kinematics → tensions → accelerations → input-affine split.
+
+Expression hygiene: every quantity of SPEC §2–6 depends on the positions only
+through the cable directions ``n_i = (p_i − p)/l_i``, and on the velocities
+through ``ṅ_i = (v_i − v)/l_i``.  So the model names both as symbols
+(``n1_x``, …, ``nd2_z``) with their definitions in :attr:`Model.definitions`,
+and the derivative operator of :mod:`derive.flow` knows their rates:
+``d/dt n_i = ṅ_i`` and ``d/dt ṅ_i = n̈_i = (a_i − a)/l_i``.  That is the chain
+rule, exactly; it keeps the derivatives in 12 variables instead of 18, and the
+emitter computes each direction once.  (The tensions use ``|v_i − v|²/l_i``
+directly, which keeps Z itself free of ``ṅ_i``.)
 """
 
 from __future__ import annotations
@@ -9,7 +19,7 @@ from functools import cache
 
 import sympy as sp
 
-from .symbols import E3, INPUT, STATE, grav, l1, l2, m, m1, m2, p, p1, p2, u1, u2, v, v1, v2
+from .symbols import E3, INPUT, STATE, grav, l1, l2, m, m1, m2, p, p1, p2, u1, u2, v, v1, v2, vec3
 
 __all__ = ["Model", "model"]
 
@@ -21,16 +31,22 @@ class Model:
     ----------
     zk, zd : sympy.Matrix
         Kinematic state ``(p, p1, p2)`` and dynamic state ``(v, v1, v2)``.
-    n1, n2 : sympy.Matrix
-        Cable directions ``n_i = (p_i − p)/l_i`` (paper eq. 4; unit on the manifold).
+    n1, n2, nd1, nd2 : sympy.Matrix
+        Symbols for the cable directions ``n_i = (p_i − p)/l_i`` (paper eq. 4; unit on the
+        manifold) and their rates ``ṅ_i = (v_i − v)/l_i``.
+    definitions : list of (Symbol, Expr)
+        What those symbols stand for, in terms of z and P, in evaluation order.
     T : sympy.Matrix
         Tensions ``(T1, T2)`` (SPEC §2), affine in ``u``.
-    Zd : sympy.Matrix
-        Accelerations ``(a, a1, a2)``.
-    A_d, B : sympy.Matrix
-        Input-affine split ``Z_d = A_d(z) + B(z_k) u``; ``B`` depends on ``z_k`` only.
+    Z : sympy.Matrix
+        The vector field ``(v, v1, v2, a, a1, a2)``.
     A, Bfull : sympy.Matrix
-        The split of the whole field ``Z = A(z) + [0; B] u`` (18 and 18×6).
+        Its input-affine split ``Z = A(z) + Bfull(z_k) u`` (18 and 18×6; Bfull's first 9 rows are 0).
+    kin, kin_rates : sympy.Matrix
+        Kinematic variables ``(p, p1, p2, n1, n2)`` and their rates ``(v, v1, v2, ṅ1, ṅ2)``.
+    dyn, dyn_A, dyn_B : sympy.Matrix
+        Rate variables ``(v, v1, v2, ṅ1, ṅ2)`` and their rates ``dyn_A + dyn_B u``
+        (``d/dt ṅ_i = n̈_i = (a_i − a)/l_i``).
     """
 
     def __init__(self) -> None:
@@ -39,34 +55,57 @@ class Model:
         self.zk = sp.Matrix.vstack(p, p1, p2)
         self.zd = sp.Matrix.vstack(v, v1, v2)
 
-        # --- kinematics -------------------------------------------------------
-        self.n1 = (p1 - p) / l1
-        self.n2 = (p2 - p) / l2
-        self.c = (self.n1.T * self.n2)[0]  # cosine of the angle between the cables
+        # --- kinematics: cable directions and their rates, as named intermediates ---
+        self.n1, self.n2 = vec3("n1"), vec3("n2")
+        self.nd1, self.nd2 = vec3("nd1"), vec3("nd2")
+        inv_l1, inv_l2 = sp.symbols("inv_l1 inv_l2", positive=True)
+        self.definitions = [(inv_l1, 1 / l1), (inv_l2, 1 / l2)]
+        for sym, pos, inv in ((self.n1, p1, inv_l1), (self.n2, p2, inv_l2)):
+            self.definitions += [(sym[j], inv * (pos[j] - p[j])) for j in range(3)]
+        for sym, vel, inv in ((self.nd1, v1, inv_l1), (self.nd2, v2, inv_l2)):
+            self.definitions += [(sym[j], inv * (vel[j] - v[j])) for j in range(3)]
+        n1, n2, nd1, nd2 = self.n1, self.n2, self.nd1, self.nd2
+        self.c = (n1.T * n2)[0]  # cosine of the angle between the cables
 
-        # --- tensions (SPEC §2): M_T [T1 T2]ᵀ = rhs, solved by adjugate/determinant
+        # --- tensions (SPEC §2): M_T [T1 T2]ᵀ = rhs, by adjugate/determinant ---------
         M11, M22, M12 = m / m1 + 1, m / m2 + 1, self.c
-        rhs1 = (m / m1) * (self.n1.T * u1)[0] + m * ((v1 - v).T * (v1 - v))[0] / l1
-        rhs2 = (m / m2) * (self.n2.T * u2)[0] + m * ((v2 - v).T * (v2 - v))[0] / l2
+        rhs1 = (m / m1) * (n1.T * u1)[0] + m * inv_l1 * ((v1 - v).T * (v1 - v))[0]
+        rhs2 = (m / m2) * (n2.T * u2)[0] + m * inv_l2 * ((v2 - v).T * (v2 - v))[0]
         det = M11 * M22 - M12**2
         self.T = sp.Matrix([(M22 * rhs1 - M12 * rhs2) / det, (M11 * rhs2 - M12 * rhs1) / det])
 
-        # --- accelerations ----------------------------------------------------
+        # --- accelerations ------------------------------------------------------------
         T1, T2 = self.T
-        a = (T1 * self.n1 + T2 * self.n2) / m - grav * E3
-        a1 = u1 / m1 - T1 * self.n1 / m1 - grav * E3
-        a2 = u2 / m2 - T2 * self.n2 / m2 - grav * E3
+        a = (T1 * n1 + T2 * n2) / m - grav * E3
+        a1 = u1 / m1 - T1 * n1 / m1 - grav * E3
+        a2 = u2 / m2 - T2 * n2 / m2 - grav * E3
         self.Zd = sp.Matrix.vstack(a, a1, a2)
         self.Z = sp.Matrix.vstack(self.zd, self.Zd)
+        ndd1 = (a1 - a) / l1  # gravity cancels
+        ndd2 = (a2 - a) / l2
 
-        # --- input-affine split (exact: Zd is affine in u) ---------------------
+        # --- input-affine split (exact: everything is affine in u) ---------------------
         zero_u = {s: 0 for s in self.u}
         self.B = self.Zd.jacobian(self.u)
-        self.A_d = self.Zd.subs(zero_u)
+        self.A_d = self.Zd.xreplace(zero_u)
         self.A = sp.Matrix.vstack(self.zd, self.A_d)
         self.Bfull = sp.Matrix.vstack(sp.zeros(9, 6), self.B)
-        self.T_A = self.T.subs(zero_u)
+        self.T_A = self.T.xreplace(zero_u)
         self.T_B = self.T.jacobian(self.u)
+
+        # --- the variables the flow operator differentiates, and their rates ----------
+        self.kin = sp.Matrix.vstack(self.zk, n1, n2)
+        self.kin_rates = sp.Matrix.vstack(self.zd, nd1, nd2)
+        self.dyn = sp.Matrix.vstack(self.zd, nd1, nd2)
+        accel = sp.Matrix.vstack(self.Zd, ndd1, ndd2)
+        self.dyn_A = accel.xreplace(zero_u)
+        self.dyn_B = accel.jacobian(self.u)
+
+    def expand(self, expr):
+        """``expr`` with the named intermediates replaced by their definitions (in z and P)."""
+        for sym, value in reversed(self.definitions):
+            expr = expr.xreplace({sym: value})
+        return expr
 
 
 @cache

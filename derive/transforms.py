@@ -71,8 +71,11 @@ def transforms() -> Transforms:
     theta = flow_derivatives(sp.acos(M.c), M)
 
     # --- yaw ψ of the cable plane ------------------------------------------------
+    # ψ = ½ atan2(2 d_x d_y, d_x² − d_y²) equals atan2(d_y, d_x) up to a locally constant
+    # multiple of π, so the two have the same derivatives; the simpler one is differentiated.
     d = n1 - n2
-    psi = flow_derivatives(cable_yaw(d), M)
+    heading = flow_derivatives(sp.atan2(d[1], d[0]), M)
+    psi = FlowDerivatives(sp.Matrix([cable_yaw(d)]), heading.f1, heading.A, heading.B)
     delta = sp.Matrix([d[0], d[1], 0])
 
     # --- R(z, u) = A_R + B_R u (paper eq. 23; 8 rows, SPEC §10.3) -------------------
@@ -88,6 +91,7 @@ def transforms() -> Transforms:
     # --- g(z) = (p, v, n_N, ω_N, θ, θ⁽¹⁾, ψ, ψ⁽¹⁾) (paper eq. 25) --------------------
     p = M.zk[0:3, 0]
     v = M.zd[0:3, 0]
+    assert not (N.f.free_symbols & set(M.zk)), "N must depend on z_k only through n1, n2"
     g = sp.Matrix.vstack(p, v, nvec, nN.omega, theta.f, theta.f1, psi.f, psi.f1)
 
     return Transforms(M, N, nN, theta, psi, A_R, B_R, nu_bar, g, delta)

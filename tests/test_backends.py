@@ -60,7 +60,7 @@ def derived():
 def test_generated_matches_direct_lambdify(knp, derived, name):
     spec = derived[name]
     syms = [s for a in spec.inputs for s in a.symbols]
-    exprs = [e for o in spec.outputs for e in o.exprs]
+    exprs = spec.expanded_outputs()
     f = sp.lambdify(syms, exprs, modules="numpy")
     meta = next(k for k in knp.manifest["kernels"] if k["name"] == name)
     rng = np.random.default_rng(7)

@@ -2,7 +2,7 @@
 
 Along ż = Z(z, u) the kinematic state follows z_k(t) = z_k + t z_d + ½ t² ż_d + O(t³)
 and z_d(t) = z_d + t ż_d + O(t²); first and second derivatives at t = 0 depend only on
-that jet, so central differences along it converge to the exact values at O(h²).
+that jet, so central differences along it converge to the exact values at O(h²), O(h⁴) after one Richardson step.
 """
 
 import numpy as np
@@ -20,12 +20,21 @@ def curve(z, zdot, s):
     return out
 
 
+def _d1(f, z, zdot, h):
+    return (f(curve(z, zdot, h)) - f(curve(z, zdot, -h))) / (2 * h)
+
+
+def _d2(f, z, zdot, h):
+    return (f(curve(z, zdot, h)) - 2 * f(z) + f(curve(z, zdot, -h))) / h**2
+
+
 def d1(f, z, zdot):
-    return (f(curve(z, zdot, H)) - f(curve(z, zdot, -H))) / (2 * H)
+    """Central difference with one Richardson step: O(h⁴), robust near the domain's edges."""
+    return (4 * _d1(f, z, zdot, H / 2) - _d1(f, z, zdot, H)) / 3
 
 
 def d2(f, z, zdot):
-    return (f(curve(z, zdot, H)) - 2 * f(z) + f(curve(z, zdot, -H))) / H**2
+    return (4 * _d2(f, z, zdot, H / 2) - _d2(f, z, zdot, H)) / 3
 
 
 def fd_tol(scale):
