@@ -2632,3 +2632,113 @@ long slungload_closed_loop_input_batch(long n, const double *z, long z_stride, c
     }
     return first_failure;
 }
+
+/* ---------------------------------------------------------------------------
+ * Closed-loop simulation in C (SPEC sec. 9): the domain check, the projection
+ * onto the manifold, and Euler/RK4 steppers looping over every step.
+ * Hand-written in templates/c/stepper.c.jinja; it only calls the kernels above.
+ * ------------------------------------------------------------------------- */
+
+static int slungload_all_finite(const double *a, int n)
+{
+    int i;
+    for (i = 0; i < n; ++i)
+        if (!isfinite(a[i])) return 0;
+    return 1;
+}
+
+int slungload_check_state(const double *z, const double *P)
+{
+    double n[2][3], c, theta, dx, dy;
+    int i, j;
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    for (i = 0; i < 2; ++i) {
+        const double l = P[3 + i];
+        double r[3], dv[3], dist, radial = 0.0, dvnorm = 0.0;
+        for (j = 0; j < 3; ++j) {
+            r[j] = z[3 + 3 * i + j] - z[j];
+            dv[j] = z[12 + 3 * i + j] - z[9 + j];
+        }
+        dist = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+        for (j = 0; j < 3; ++j) {
+            radial += r[j] * dv[j];
+            dvnorm += dv[j] * dv[j];
+        }
+        dvnorm = sqrt(dvnorm);
+        if (!(fabs(dist - l) <= SLUNGLOAD_MANIFOLD_TOL * l)) return SLUNGLOAD_OFF_MANIFOLD;
+        if (!(fabs(radial) <= SLUNGLOAD_MANIFOLD_TOL * l * (dvnorm > 1.0 ? dvnorm : 1.0))) return SLUNGLOAD_OFF_MANIFOLD;
+        for (j = 0; j < 3; ++j) n[i][j] = r[j] / dist;
+    }
+    c = n[0][0] * n[1][0] + n[0][1] * n[1][1] + n[0][2] * n[1][2];
+    theta = acos(c > 1.0 ? 1.0 : (c < -1.0 ? -1.0 : c));
+    dx = n[0][0] - n[1][0];
+    dy = n[0][1] - n[1][1];
+    if (!(sqrt(dx * dx + dy * dy) > SLUNGLOAD_DEGENERACY_TOL)) return SLUNGLOAD_OUTSIDE_DOMAIN;
+    if (!(theta > SLUNGLOAD_DEGENERACY_TOL && theta < 0.25 * SLUNGLOAD_PI)) return SLUNGLOAD_OUTSIDE_DOMAIN;
+    if (!(n[0][2] > 0.0 && n[1][2] > 0.0 && c > 0.0)) return SLUNGLOAD_OUTSIDE_DOMAIN;
+    return SLUNGLOAD_OK;
+}
+
+void slungload_project(const double *z, const double *P, double *out)
+{
+    int i, j;
+    for (j = 0; j < 3; ++j) {
+        out[j] = z[j];
+        out[9 + j] = z[9 + j];
+    }
+    for (i = 0; i < 2; ++i) {
+        const double l = P[3 + i];
+        double r[3], dv[3], dist, radial = 0.0;
+        for (j = 0; j < 3; ++j) {
+            r[j] = z[3 + 3 * i + j] - z[j];
+            dv[j] = z[12 + 3 * i + j] - z[9 + j];
+        }
+        dist = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+        for (j = 0; j < 3; ++j) r[j] /= dist; /* n_i */
+        for (j = 0; j < 3; ++j) radial += r[j] * dv[j];
+        for (j = 0; j < 3; ++j) {
+            out[3 + 3 * i + j] = z[j] + l * r[j];
+            out[12 + 3 * i + j] = z[9 + j] + (l / dist) * (dv[j] - r[j] * radial);
+        }
+    }
+}
+
+int slungload_simulate(long n_steps, double dt, int method, const double *z0, const double *jets,
+                       const double *P, const double *gains, double *z, double *u, double *T, long *n_valid)
+{
+    long k;
+    int j, status = SLUNGLOAD_SIM_COMPLETED;
+    double zs[18], k1[18], k2[18], k3[18], k4[18], us[6], znext[18];
+    for (j = 0; j < 18; ++j) z[j] = z0[j];
+    *n_valid = 0;
+    for (k = 0; k <= n_steps; ++k) {
+        double *zk = z + 18 * k, *uk = u + 6 * k, *Tk = T + 2 * k;
+        const double *jk = jets + 15 * (2 * k);
+        int s = slungload_check_state(zk, P);
+        if (s == SLUNGLOAD_NOT_FINITE) { status = SLUNGLOAD_SIM_NON_FINITE; break; }
+        if (s != SLUNGLOAD_OK) { status = SLUNGLOAD_SIM_LEFT_DOMAIN; break; }
+        if (slungload_closed_loop_input(zk, jk, P, gains, uk) != SLUNGLOAD_OK) { status = SLUNGLOAD_SIM_LEFT_DOMAIN; break; }
+        slungload_tensions(zk, uk, P, Tk);
+        if (!slungload_all_finite(uk, 6) || !slungload_all_finite(Tk, 2)) { status = SLUNGLOAD_SIM_NON_FINITE; break; }
+        if (!(Tk[0] > 0.0 && Tk[1] > 0.0)) { status = SLUNGLOAD_SIM_SLACK_CABLE; break; }
+        *n_valid = k + 1;
+        if (k == n_steps) break;
+        slungload_vector_field(zk, uk, P, k1);
+        if (method == SLUNGLOAD_EULER) {
+            for (j = 0; j < 18; ++j) znext[j] = zk[j] + dt * k1[j];
+        } else {
+            for (j = 0; j < 18; ++j) zs[j] = zk[j] + 0.5 * dt * k1[j];
+            if (slungload_closed_loop_input(zs, jk + 15, P, gains, us) != SLUNGLOAD_OK) { status = SLUNGLOAD_SIM_LEFT_DOMAIN; break; }
+            slungload_vector_field(zs, us, P, k2);
+            for (j = 0; j < 18; ++j) zs[j] = zk[j] + 0.5 * dt * k2[j];
+            if (slungload_closed_loop_input(zs, jk + 15, P, gains, us) != SLUNGLOAD_OK) { status = SLUNGLOAD_SIM_LEFT_DOMAIN; break; }
+            slungload_vector_field(zs, us, P, k3);
+            for (j = 0; j < 18; ++j) zs[j] = zk[j] + dt * k3[j];
+            if (slungload_closed_loop_input(zs, jk + 30, P, gains, us) != SLUNGLOAD_OK) { status = SLUNGLOAD_SIM_LEFT_DOMAIN; break; }
+            slungload_vector_field(zs, us, P, k4);
+            for (j = 0; j < 18; ++j) znext[j] = zk[j] + (dt / 6.0) * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
+        }
+        slungload_project(znext, P, zk + 18);
+    }
+    return status;
+}

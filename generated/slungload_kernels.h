@@ -22,8 +22,24 @@
 extern "C" {
 #endif
 
+/* Status codes of the kernels and of slungload_check_state */
 #define SLUNGLOAD_OK 0
-#define SLUNGLOAD_SINGULAR 1
+#define SLUNGLOAD_SINGULAR 1         /* B_R rank-deficient or not finite (outside Z~) */
+#define SLUNGLOAD_OFF_MANIFOLD 2     /* | |p_i - p| - l_i | > tol l_i, or (v_i - v).(p_i - p) != 0 */
+#define SLUNGLOAD_OUTSIDE_DOMAIN 3   /* not in Z~: |delta| > 0, 0 < theta < pi/4, n_i.e3 > 0, n1.n2 > 0 */
+#define SLUNGLOAD_NOT_FINITE 4
+
+/* Tolerances of slungload_check_state (relative manifold error; numerically-zero |delta| and theta) */
+#define SLUNGLOAD_MANIFOLD_TOL 1e-6
+#define SLUNGLOAD_DEGENERACY_TOL 1e-9
+
+/* Integration methods and outcomes of slungload_simulate */
+#define SLUNGLOAD_EULER 0
+#define SLUNGLOAD_RK4 1
+#define SLUNGLOAD_SIM_COMPLETED 0    /* reached n_steps */
+#define SLUNGLOAD_SIM_LEFT_DOMAIN 1  /* the state left Z~ (or the manifold): u_cl is undefined */
+#define SLUNGLOAD_SIM_SLACK_CABLE 2  /* a tension became <= 0: the taut-cable model no longer holds */
+#define SLUNGLOAD_SIM_NON_FINITE 3   /* a state, input or tension became NaN or infinite */
 
 /* tensions: Cable tensions (T1, T2) that keep the flow tangent to the constraint manifold.
  * SPEC sec. 2 (paper eq. 2)
@@ -783,6 +799,36 @@ long slungload_nu_cl_batch(long n, const double *x, long x_stride, const double 
  */
 int slungload_closed_loop_input(const double *z, const double *jets, const double *P, const double *gains, double *u);
 long slungload_closed_loop_input_batch(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u);
+
+/* ---------------------------------------------------------------------------
+ * Simulation (SPEC sec. 9)
+ * ------------------------------------------------------------------------- */
+
+/* slungload_check_state: is z (18) on the constraint manifold (relative tolerance
+ * SLUNGLOAD_MANIFOLD_TOL) and in the controller domain Z~?  P (8) as above.
+ * Returns SLUNGLOAD_OK, SLUNGLOAD_OFF_MANIFOLD, SLUNGLOAD_OUTSIDE_DOMAIN or SLUNGLOAD_NOT_FINITE. */
+int slungload_check_state(const double *z, const double *P);
+
+/* slungload_project: out (18) = z (18) projected onto the manifold: keep p and v;
+ * p_i <- p + l_i (p_i - p)/|p_i - p|;  v_i <- v + (l_i/|p_i - p|) Pi(n_i) (v_i - v).
+ * out may not alias z. */
+void slungload_project(const double *z, const double *P, double *out);
+
+/* slungload_simulate: the closed loop zdot = Z(z, u_cl(t, z)) from z0 (18), n_steps steps of dt [s].
+ *   method  SLUNGLOAD_EULER: z_{k+1} = project(z_k + dt Z(z_k, u_cl(t_k, z_k)))
+ *           SLUNGLOAD_RK4:   classical RK4, then the same projection
+ *   jets    (2 n_steps + 1) x 15: the trajectory jets (see slungload_nu_cl) at t = j dt/2,
+ *           j = 0 .. 2 n_steps (Euler reads the even rows only)
+ *   P (8), gains (14) as for slungload_closed_loop_input
+ *   z  (n_steps + 1) x 18, u (n_steps + 1) x 6, T (n_steps + 1) x 2: the samples at t_k = k dt,
+ *           u_k = u_cl(t_k, z_k), T_k = tensions(z_k, u_k)
+ *   n_valid number of valid samples written.  The run stops at the first sample k that is not
+ *           finite, leaves Z~ (or the manifold), has u_cl undefined (also at an RK4 stage) or a
+ *           tension <= 0; then n_valid = k, and row k of z holds the offending state.
+ * Returns SLUNGLOAD_SIM_COMPLETED, SLUNGLOAD_SIM_LEFT_DOMAIN, SLUNGLOAD_SIM_SLACK_CABLE or
+ * SLUNGLOAD_SIM_NON_FINITE.  No allocation; thread-safe. */
+int slungload_simulate(long n_steps, double dt, int method, const double *z0, const double *jets,
+                       const double *P, const double *gains, double *z, double *u, double *T, long *n_valid);
 
 #ifdef __cplusplus
 }

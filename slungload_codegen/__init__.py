@@ -23,7 +23,7 @@ from .errors import (
 )
 from .kernels import Kernels, load_kernels
 from .params import GAIN_NAMES, PARAM_NAMES, Gains, Params
-from .simulate import SimulationResult, Status, StatusCode, project, simulate
+from .simulate import BatchResult, SimulationResult, Status, StatusCode, project, simulate, simulate_batch
 from .validate import check_state
 
 __all__ = [
@@ -37,6 +37,8 @@ __all__ = [
     "PaperController",
     "paper_initial_state",
     "simulate",
+    "simulate_batch",
+    "BatchResult",
     "project",
     "SimulationResult",
     "Status",

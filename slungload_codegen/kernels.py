@@ -243,9 +243,10 @@ class Kernels:
     ``kernels.manifest`` holds the layouts and op counts.
     """
 
-    def __init__(self, backend: str, manifest: dict, impls: dict):
+    def __init__(self, backend: str, manifest: dict, impls: dict, lib=None):
         self.backend = backend
         self.manifest = manifest
+        self.lib = lib  # the ctypes library of the C backend (None for NumPy)
         self.names = tuple(impls)
         for name, kernel in impls.items():
             setattr(self, name, kernel)
@@ -296,4 +297,17 @@ def _load(backend: str, where: str) -> Kernels:
     else:
         lib = ctypes.CDLL(str(_cbuild.build(src)))
         impls = {k["name"]: Kernel(k, backend, _c_impl(lib, k), _c_point(lib, k)) for k in manifest["kernels"]}
+        _declare_stepper(lib)
+        return Kernels(backend, manifest, impls, lib)
     return Kernels(backend, manifest, impls)
+
+
+def _declare_stepper(lib) -> None:
+    """ctypes signatures of the hand-written C of templates/c/stepper.c.jinja."""
+    p, L = ctypes.c_void_p, ctypes.c_long
+    lib.slungload_simulate.restype = ctypes.c_int
+    lib.slungload_simulate.argtypes = [L, ctypes.c_double, ctypes.c_int, p, p, p, p, p, p, p, ctypes.POINTER(L)]
+    lib.slungload_check_state.restype = ctypes.c_int
+    lib.slungload_check_state.argtypes = [p, p]
+    lib.slungload_project.restype = None
+    lib.slungload_project.argtypes = [p, p, p]

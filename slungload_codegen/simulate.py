@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import ctypes
 import enum
 import math
+import os
 import time
 from dataclasses import dataclass, field
 
@@ -13,9 +15,11 @@ from .arrays import as_real_array
 from .errors import DomainError, ParameterError, ShapeError, SlungloadError
 from .validate import check_state, state_ok, state_violation
 
-__all__ = ["simulate", "project", "SimulationResult", "Status", "StatusCode"]
+__all__ = ["simulate", "simulate_batch", "project", "SimulationResult", "BatchResult", "Status", "StatusCode"]
 
 METHODS = ("rk4", "euler")
+ENGINES = ("auto", "c", "python")
+_C_METHOD = {"euler": 0, "rk4": 1}
 
 
 class StatusCode(enum.Enum):
@@ -25,6 +29,10 @@ class StatusCode(enum.Enum):
     LEFT_DOMAIN = "left_domain"  #: the state left Z̃ (SPEC §4); u_cl is undefined there
     SLACK_CABLE = "slack_cable"  #: a tension became non-positive: the taut-cable model no longer holds
     NON_FINITE = "non_finite"  #: a state, input or tension became NaN or infinite
+
+
+# SLUNGLOAD_SIM_* of the generated C header, in order
+_C_STATUS = (StatusCode.COMPLETED, StatusCode.LEFT_DOMAIN, StatusCode.SLACK_CABLE, StatusCode.NON_FINITE)
 
 
 @dataclass(frozen=True)
@@ -102,7 +110,7 @@ def _check_step(dt, t_final, method):
         raise ParameterError(f"method must be one of {METHODS}; got {method!r}")
 
 
-def simulate(ctrl, z0, t_final: float = 10.0, dt: float = 0.01, method: str = "rk4") -> SimulationResult:
+def simulate(ctrl, z0, t_final: float = 10.0, dt: float = 0.01, method: str = "rk4", engine: str = "auto") -> SimulationResult:
     """Simulate the closed loop ``ż = Z(z, u_cl(t, z))`` of ``ctrl`` from ``z0``.
 
     Parameters
@@ -117,6 +125,11 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float = 0.01, method: str = "r
         ``"euler"`` is the companion files' scheme
         ``z_{k+1} = project(z_k + dt·Z(z_k, u_cl(t_k, z_k)))``; ``"rk4"`` is classical
         RK4 followed by the same projection.
+    engine : {"auto", "c", "python"}
+        ``"c"`` runs every step in the generated C (``slungload_simulate``), with the
+        trajectory jets precomputed at the half steps; ``"python"`` is the reference loop
+        over the kernels.  ``"auto"`` (default) is ``"c"`` for a controller on the C backend.
+        Both give the same samples to rounding (tested to 1e-12).
 
     Returns
     -------
@@ -134,12 +147,14 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float = 0.01, method: str = "r
     ((6,), True)
     """
     _check_step(dt, t_final, method)
+    if engine not in ENGINES:
+        raise ParameterError(f"engine must be one of {ENGINES}; got {engine!r}")
     P = ctrl.P
     if P.shape != (8,):
         raise ShapeError(f"simulate needs one parameter set P of shape (8,); got {P.shape}")
     z0 = as_real_array(z0, "z0", 18)
     if z0.shape != (18,):
-        raise DomainError(f"z0 must be one state of shape (18,); got {z0.shape} (simulate runs one initial state)")
+        raise ShapeError(f"z0 must be one state of shape (18,); got {z0.shape} (simulate_batch runs many)")
     try:
         check_state(z0, P)
     except DomainError as exc:
@@ -147,6 +162,16 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float = 0.01, method: str = "r
 
     k = ctrl.kernels
     n_steps = int(round(t_final / dt))
+    if engine == "auto":
+        engine = "c" if k.lib is not None else "python"
+    if engine == "c":
+        if k.lib is None:
+            raise ParameterError("engine='c' needs a controller on the C backend")
+        start = time.perf_counter()
+        jets = np.ascontiguousarray(ctrl.jets(np.arange(2 * n_steps + 1) * (0.5 * dt)))
+        out = _run_c(k.lib, z0, jets, P, ctrl.G, n_steps, dt, method)
+        return _result(k, P, dt, method, *out, wall=time.perf_counter() - start)
+
     Z = lambda z, u: k.vector_field.unchecked(z, u, P)  # noqa: E731
     ucl = ctrl.unchecked
 
@@ -210,3 +235,157 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float = 0.01, method: str = "r
         dt=float(dt),
         wall_time=wall,
     )
+
+
+def _run_c(lib, z0, jets, P, G, n_steps, dt, method):
+    """One run of the generated C stepper; returns (z, u, T, n_valid, code)."""
+    z = np.empty((n_steps + 1, 18))
+    u = np.empty((n_steps + 1, 6))
+    T = np.empty((n_steps + 1, 2))
+    n_valid = ctypes.c_long(0)
+    z0 = np.ascontiguousarray(z0, dtype=np.float64)
+    code = lib.slungload_simulate(n_steps, dt, _C_METHOD[method], z0.ctypes.data, jets.ctypes.data, P.ctypes.data,
+                                  G.ctypes.data, z.ctypes.data, u.ctypes.data, T.ctypes.data, ctypes.byref(n_valid))
+    return z, u, T, int(n_valid.value), _C_STATUS[code]
+
+
+def _status(code: StatusCode, k: int, dt: float, z, u, T, P) -> Status:
+    """A Status with the message the Python loop would give, for a run that stopped at sample k."""
+    t = k * dt
+    if code is StatusCode.COMPLETED:
+        return Status(code, (k - 1) * dt)
+    if code is StatusCode.SLACK_CABLE:
+        i = int(np.argmin(T[k]))
+        return Status(code, t, f"T{i + 1} = {T[k, i]:.6g} N <= 0: cable {i + 1} is slack")
+    if code is StatusCode.NON_FINITE:
+        return Status(code, t, "the state is not finite" if not np.isfinite(z[k]).all()
+                      else "the input or the tensions are not finite")
+    message = state_violation(z[k], P) if np.isfinite(z[k]).all() else None
+    return Status(code, t, message or "u_cl is undefined: B_R is rank-deficient (at this step or an RK4 stage)")
+
+
+def _result(k, P, dt, method, z, u, T, n, code, wall) -> SimulationResult:
+    status = _status(code, n, dt, z, u, T, P)
+    z_ok = z[:n]
+    return SimulationResult(
+        t=np.arange(n) * dt,
+        z=z_ok,
+        u=u[:n],
+        tensions=T[:n],
+        x=k.state_transform(z_ok, P) if n else np.zeros((0, 16)),
+        status=status,
+        method=method,
+        dt=float(dt),
+        wall_time=wall,
+    )
+
+
+@dataclass
+class BatchResult:
+    """Many runs of one controller: arrays with a leading run axis.
+
+    Samples after a run stopped are NaN; ``n_valid[r]`` is the number of valid samples of run r
+    and ``status[r]`` its :class:`Status`.
+    """
+
+    t: np.ndarray  # (n,)
+    z: np.ndarray  # (runs, n, 18)
+    u: np.ndarray  # (runs, n, 6)
+    tensions: np.ndarray  # (runs, n, 2)
+    n_valid: np.ndarray  # (runs,)
+    status: list
+    method: str
+    dt: float
+    wall_time: float = 0.0
+
+    @property
+    def codes(self) -> np.ndarray:
+        """Status codes as an array of strings (``StatusCode.value``)."""
+        return np.array([s.code.value for s in self.status])
+
+    def run(self, r: int, kernels=None) -> SimulationResult:
+        """Run ``r`` as a :class:`SimulationResult` (x computed with ``kernels`` if given)."""
+        n = int(self.n_valid[r])
+        z = self.z[r, :n]
+        x = kernels.state_transform(z, self._P[r]) if kernels is not None and n else np.zeros((n, 16)) * np.nan
+        return SimulationResult(self.t[:n], z, self.u[r, :n], self.tensions[r, :n], x, self.status[r],
+                                self.method, self.dt)
+
+
+def simulate_batch(ctrl, z0s, t_final: float = 10.0, dt: float = 0.01, method: str = "rk4", P=None,
+                   workers: int | None = None) -> BatchResult:
+    """Simulate many initial states (and parameter sets) in the generated C, on every core.
+
+    Parameters
+    ----------
+    ctrl : PaperController
+        On the C backend; its gains and trajectory serve every run.
+    z0s : array_like (runs, 18)
+        Initial states, each on the manifold and in Z̃ (checked).
+    P : array_like (runs, 8) or (8,), optional
+        Parameters of each run (model and controller alike); ``ctrl``'s by default.
+    workers : int, optional
+        Threads (default: the number of CPUs).  The C stepper releases the GIL, so runs
+        proceed in parallel.
+
+    Returns
+    -------
+    BatchResult
+        The samples of every run with per-run statuses; a run that stops does not stop the others.
+    """
+    from concurrent.futures import ThreadPoolExecutor
+
+    from .params import param_array
+
+    _check_step(dt, t_final, method)
+    k = ctrl.kernels
+    if k.lib is None:
+        raise ParameterError("simulate_batch needs a controller on the C backend (load_kernels('c'))")
+    z0s = as_real_array(z0s, "z0s", 18)
+    if z0s.ndim != 2:
+        raise ShapeError(f"z0s is expected to have shape (runs, 18); got {z0s.shape}")
+    runs = z0s.shape[0]
+    Ps = param_array(ctrl.P if P is None else P, "P")
+    Ps = np.ascontiguousarray(np.broadcast_to(Ps, (runs, 8)) if Ps.ndim == 1 else Ps)
+    if Ps.shape != (runs, 8):
+        raise ShapeError(f"P is expected to have shape ({runs}, 8) or (8,); got {Ps.shape}")
+    for r in range(runs):
+        try:
+            check_state(z0s[r], Ps[r])
+        except DomainError as exc:
+            raise DomainError(f"initial state of run {r}: {exc}") from None
+
+    n_steps = int(round(t_final / dt))
+    start = time.perf_counter()
+    jets = np.ascontiguousarray(ctrl.jets(np.arange(2 * n_steps + 1) * (0.5 * dt)))
+    z = np.full((runs, n_steps + 1, 18), np.nan)
+    u = np.full((runs, n_steps + 1, 6), np.nan)
+    T = np.full((runs, n_steps + 1, 2), np.nan)
+    n_valid = np.zeros(runs, dtype=np.int64)
+    codes = [StatusCode.COMPLETED] * runs
+    lib, G, mcode = k.lib, ctrl.G, _C_METHOD[method]
+
+    def work(rows):
+        nv = ctypes.c_long(0)
+        for r in rows:
+            code = lib.slungload_simulate(n_steps, dt, mcode, z0s[r].ctypes.data, jets.ctypes.data, Ps[r].ctypes.data,
+                                          G.ctypes.data, z[r].ctypes.data, u[r].ctypes.data, T[r].ctypes.data,
+                                          ctypes.byref(nv))
+            n_valid[r] = nv.value
+            codes[r] = _C_STATUS[code]
+
+    workers = workers or os.cpu_count() or 1
+    chunks = [range(i, runs, workers) for i in range(min(workers, runs))]
+    with ThreadPoolExecutor(max_workers=max(1, len(chunks))) as pool:
+        list(pool.map(work, chunks))
+    statuses = []
+    for r in range(runs):
+        n = int(n_valid[r])
+        statuses.append(_status(codes[r], n, dt, z[r], u[r], T[r], Ps[r]))
+        z[r, n:] = np.nan
+        u[r, n:] = np.nan
+        T[r, n:] = np.nan
+    res = BatchResult(np.arange(n_steps + 1) * dt, z, u, T, n_valid, statuses, method, float(dt),
+                      time.perf_counter() - start)
+    res._P = Ps
+    return res
