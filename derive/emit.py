@@ -113,10 +113,50 @@ class Printed:
     ops: int
 
 
+def _topological(assignments):
+    """Order (symbol, expr) assignments so each comes after those it uses; stable otherwise."""
+    pending = list(assignments)
+    defined = {sym for sym, _ in pending}
+    done, out = set(), []
+    while pending:
+        for i, (sym, rhs) in enumerate(pending):
+            if not ((rhs.free_symbols & defined) - done):
+                out.append(pending.pop(i))
+                done.add(sym)
+                break
+        else:
+            raise ValueError("cyclic intermediates")
+    return out
+
+
+def _inline_negations(temps, reduced):
+    """Put back temporaries that only negate a symbol (``_tmp4 = -v_x``): ``v1_x + _tmp4`` is then
+    printed ``v1_x - v_x``, one operation instead of two."""
+    subs, kept = {}, []
+    for sym, rhs in temps:
+        rhs = rhs.xreplace(subs)
+        if rhs.is_Mul and len(rhs.args) == 2 and rhs.args[0] == -1 and rhs.args[1].is_Symbol:
+            subs[sym] = rhs
+        else:
+            kept.append((sym, rhs))
+    return kept, [e.xreplace(subs) for e in reduced]
+
+
+def _renumber(temps, reduced):
+    """Number the CSE temporaries _tmp0, _tmp1, … in the order they are computed."""
+    names = iter(sp.numbered_symbols("_tmp"))
+    subs = {sym: next(names) for sym, _ in temps if sym.name.startswith("_tmp")}
+    return [(subs.get(s, s), rhs.xreplace(subs)) for s, rhs in temps], [e.xreplace(subs) for e in reduced]
+
+
 def _cse(spec: KernelSpec):
     """CSE over all outputs of a kernel at once; the named intermediates it uses go first."""
-    exprs = [e for out in spec.outputs for e in out.exprs]
+    named = list(spec.intermediates)
+    exprs = [e for _, e in named] + [e for out in spec.outputs for e in out.exprs]
     temps, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("_tmp"), order="canonical", optimizations=spec.cse)
+    temps = _topological(list(temps) + [(sym, reduced[i]) for i, (sym, _) in enumerate(named)])
+    reduced = reduced[len(named):]
+    temps, reduced = _renumber(*_inline_negations(temps, reduced))
     used = set().union(*(e.free_symbols for e in reduced), *(rhs.free_symbols for _, rhs in temps))
     defs = []
     for sym, value in reversed(spec.definitions):  # keep a definition if anything later needs it

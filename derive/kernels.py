@@ -65,10 +65,13 @@ class KernelSpec:
     requires: str = ""  # "z_domain": z must lie in Z~ (SPEC §4); "x_domain": theta in (0, pi/4), |n| = 1
     definitions: tuple = field(default=())  # named intermediates (symbol, expr) the outputs may use
     cse: str | None = "basic"  # sympy.cse optimizations
+    intermediates: tuple = field(default=())  # (symbol, expr) computed inside the kernel, CSE'd with the outputs
 
     def expanded_outputs(self) -> list:
         """Every output entry with the named intermediates substituted: expressions of the inputs only."""
         exprs = [e for o in self.outputs for e in o.exprs]
+        for sym, value in reversed(self.intermediates):
+            exprs = [e.xreplace({sym: value}) for e in exprs]
         for sym, value in reversed(self.definitions):
             exprs = [e.xreplace({sym: value}) for e in exprs]
         return exprs
@@ -102,7 +105,8 @@ def all_kernels() -> tuple[KernelSpec, ...]:
             "Vector field zdot = Z(z, u) of the load and the two vehicles.",
             "SPEC §2 (paper eqs. 6-7)",
             (z, u, P),
-            (O("zdot", M.Z, "time derivative of z, in the order of z"),),
+            (O("zdot", M.Z_emit, "time derivative of z, in the order of z"),),
+            intermediates=M.tension_intermediates,
         ),
         KernelSpec(
             "vector_field_affine",

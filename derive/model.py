@@ -58,8 +58,10 @@ class Model:
         # --- kinematics: cable directions and their rates, as named intermediates ---
         self.n1, self.n2 = vec3("n1"), vec3("n2")
         self.nd1, self.nd2 = vec3("nd1"), vec3("nd2")
-        inv_l1, inv_l2 = sp.symbols("inv_l1 inv_l2", positive=True)
-        self.definitions = [(inv_l1, 1 / l1), (inv_l2, 1 / l2)]
+        inv_l1, inv_l2, inv_m1, inv_m2 = sp.symbols("inv_l1 inv_l2 inv_m1 inv_m2", positive=True)
+        k1, k2 = sp.symbols("k1 k2", positive=True)  # mass ratios m/m_i
+        self.definitions = [(inv_l1, 1 / l1), (inv_l2, 1 / l2), (inv_m1, 1 / m1), (inv_m2, 1 / m2),
+                            (k1, m * inv_m1), (k2, m * inv_m2)]
         for sym, pos, inv in ((self.n1, p1, inv_l1), (self.n2, p2, inv_l2)):
             self.definitions += [(sym[j], inv * (pos[j] - p[j])) for j in range(3)]
         for sym, vel, inv in ((self.nd1, v1, inv_l1), (self.nd2, v2, inv_l2)):
@@ -68,19 +70,31 @@ class Model:
         self.c = (n1.T * n2)[0]  # cosine of the angle between the cables
 
         # --- tensions (SPEC §2): M_T [T1 T2]ᵀ = rhs, by adjugate/determinant ---------
-        M11, M22, M12 = m / m1 + 1, m / m2 + 1, self.c
-        rhs1 = (m / m1) * (n1.T * u1)[0] + m * inv_l1 * ((v1 - v).T * (v1 - v))[0]
-        rhs2 = (m / m2) * (n2.T * u2)[0] + m * inv_l2 * ((v2 - v).T * (v2 - v))[0]
+        # Divided by m: M_T (T/m) = s with s_i = n_iᵀu_i/m_i + |v_i − v|²/l_i.
+        M11, M22, M12 = k1 + 1, k2 + 1, self.c
+        s1 = inv_m1 * (n1.T * u1)[0] + inv_l1 * ((v1 - v).T * (v1 - v))[0]
+        s2 = inv_m2 * (n2.T * u2)[0] + inv_l2 * ((v2 - v).T * (v2 - v))[0]
         det = M11 * M22 - M12**2
-        self.T = sp.Matrix([(M22 * rhs1 - M12 * rhs2) / det, (M11 * rhs2 - M12 * rhs1) / det])
+        tau1, tau2 = (M22 * s1 - M12 * s2) / det, (M11 * s2 - M12 * s1) / det  # T_i / m
+        self.T = sp.Matrix([m * tau1, m * tau2])
 
         # --- accelerations ------------------------------------------------------------
-        T1, T2 = self.T
-        a = (T1 * n1 + T2 * n2) / m - grav * E3
-        a1 = u1 / m1 - T1 * n1 / m1 - grav * E3
-        a2 = u2 / m2 - T2 * n2 / m2 - grav * E3
-        self.Zd = sp.Matrix.vstack(a, a1, a2)
+        def accelerations(t1, t2):
+            f1, f2 = t1 * n1, t2 * n2  # T_i n_i / m
+            return sp.Matrix.vstack(
+                f1 + f2 - grav * E3,  # a = (T1 n1 + T2 n2)/m − g e3
+                inv_m1 * u1 - k1 * f1 - grav * E3,  # a1 = u1/m1 − T1 n1/m1 − g e3
+                inv_m2 * u2 - k2 * f2 - grav * E3,
+            )
+
+        self.Zd = accelerations(tau1, tau2)
+        a, a1, a2 = self.Zd[0:3, 0], self.Zd[3:6, 0], self.Zd[6:9, 0]
         self.Z = sp.Matrix.vstack(self.zd, self.Zd)
+        # The same field with T_i/m as named intermediates, for emission: the code computes each
+        # T_i/m once and each T_i n_i/m once (derivations use the expanded self.Z).
+        ts1, ts2 = sp.symbols("T1_per_m T2_per_m", real=True)
+        self.tension_intermediates = ((ts1, tau1), (ts2, tau2))
+        self.Z_emit = sp.Matrix.vstack(self.zd, accelerations(ts1, ts2))
         ndd1 = (a1 - a) / l1  # gravity cancels
         ndd2 = (a2 - a) / l2
 
