@@ -1,15 +1,21 @@
 """``make bench``: one table, measured in one run, on this machine.
 
-For every public kernel and both backends: µs per state for a batch of 10⁴
-states and for single calls through the checked Python API, beside
-``sympy.lambdify`` of the same derived expressions called once per state
-(naive, and with ``cse=True``).  Then the wall time of ``make derive`` and of
-the paper's 10 s simulation.  Figures are only comparable within one run:
-the machine is shared, so read them as ratios.
+1. Operation counts: ours (manifest), CasADi SX with cse on the same derived math, plain
+   ``sympy.cse``.
+2. C, no Python: ns per evaluation from a C harness (calls through a pointer, median of
+   alternating rounds), ours beside CasADi's generated C, same compiler and flags.
+3. From Python: µs per state, single call and a batch of 10⁴, for every public kernel on
+   both backends, beside CasADi ``Function`` (single call, ``map`` over 10⁴) and
+   ``sympy.lambdify`` called once per state (naive, and with ``cse=True``).
+4. ``make derive`` wall time; the paper's 10 s simulation; 1,000 perturbed paper runs.
+
+CasADi is optional (``pip install -e '.[bench]'``); without it its columns say so.
+The machine is shared and noisy: read the figures as ratios within this run.
 """
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 import tempfile
@@ -20,14 +26,19 @@ import numpy as np
 import sympy as sp
 
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "tests"))
+sys.path[:0] = [str(ROOT), str(ROOT / "benchmarks"), str(ROOT / "tests")]
 
-import slungload_codegen as slc  # noqa: E402
-from derive.kernels import all_kernels  # noqa: E402
+import harness  # noqa: E402
+import peers  # noqa: E402
 from test_backends import _random_args  # noqa: E402
 
+import slungload_codegen as slc  # noqa: E402
+
 BATCH = 10_000
+KERNELS = ("tensions", "vector_field", "vector_field_affine", "R_affine", "input_transform", "state_transform",
+           "state_transform_inverse", "nu_cl", "closed_loop_input")
+LABEL = {"vector_field": "Z (vector_field)", "R_affine": "A_R, B_R (R_affine)", "input_transform": "ū (input_transform)",
+         "closed_loop_input": "u_cl (closed_loop_input)"}
 
 
 def best(fn, repeat=5, number=1):
@@ -40,85 +51,140 @@ def best(fn, repeat=5, number=1):
     return min(times)
 
 
-def lambdified(spec, cse):
+def lambdified(name, cse):
+    spec = peers.specs()[name]
     syms = [s for a in spec.inputs for s in a.symbols]
-    exprs = [e for o in spec.outputs for e in o.exprs]
-    return sp.lambdify(syms, exprs, modules="numpy", cse=cse)
+    return sp.lambdify(syms, spec.expanded_outputs(), modules="numpy", cse=cse)
 
 
-def lambdify_input_transform(specs, cse):
-    """ū per state as a user would write it from the derived expressions: lambdify + lstsq."""
-    fR = lambdified(specs["R_affine"], cse)
-    fn = lambdified(specs["nu_bar"], cse)
+def lambdify_per_state(name, cse):
+    """A per-state callable from sympy.lambdify, as a user would write it (ū: lambdify + lstsq)."""
+    if name == "input_transform":
+        fR, fn = lambdified("R_affine", cse), lambdified("nu_bar", cse)
 
-    def ubar(z, nu, P):
-        r = fR(*z, *P)
-        A, B = np.array(r[:8]), np.array(r[8:]).reshape(8, 6)
-        nb = np.array(fn(*z, *nu, *P))
-        return np.linalg.lstsq(B, nb - A, rcond=None)[0]
+        def ubar(z, nu, P):
+            r = fR(*z, *P)
+            A, B = np.array(r[:8]), np.array(r[8:]).reshape(8, 6)
+            return np.linalg.lstsq(B, np.array(fn(*z, *nu, *P)) - A, rcond=None)[0]
 
-    return ubar
+        return ubar
+    if name == "closed_loop_input":
+        fg, fnu, ubar = lambdified("state_transform", cse), lambdified("nu_cl", cse), lambdify_per_state(
+            "input_transform", cse)
+
+        def ucl(z, jets, P, gains):
+            x = fg(*z, *P)
+            return ubar(z, np.array(fnu(*x, *jets, *P, *gains)), P)
+
+        return ucl
+    f = lambdified(name, cse)
+    return lambda *args: f(*np.concatenate(args))
+
+
+def fmt(v, width, digits=2):
+    return f"{v:>{width}.{digits}f}" if isinstance(v, float) else f"{(v if v is not None else '-'):>{width}}"
 
 
 def main() -> int:
     rng = np.random.default_rng(0)
     kc, knp = slc.load_kernels("c"), slc.load_kernels("numpy")
-    specs = {s.name: s for s in all_kernels()}
-    names = ["tensions", "vector_field", "vector_field_affine", "R_affine", "input_transform", "state_transform",
-             "state_transform_inverse", "nu_cl", "closed_loop_input"]
-    rows = []
-    for name in names:
-        meta = next(k for k in kc.manifest["kernels"] if k["name"] == name)
-        args = _random_args(meta, rng, BATCH)
-        one = [a[0] for a in args]
-        row = {"kernel": name, "ops": meta["ops"] if not meta["composite"] else None}
+    manifest = {k["name"]: k for k in kc.manifest["kernels"]}
+    args = {name: _random_args(manifest[name], rng, BATCH) for name in KERNELS}
+    casadi_ok = peers.have_casadi()
+    print(f"slungload-codegen benchmark — {os.cpu_count()} CPUs; one run; read as ratios\n")
+    if casadi_ok:
+        import casadi as ca
+
+        t0 = time.perf_counter()
+        cas = peers.casadi_functions()
+        print(f"(CasADi {ca.__version__}: functions built from our derived math in {time.perf_counter() - t0:.0f} s)")
+    else:
+        cas = {}
+        print("(CasADi is not installed: its columns are skipped. pip install -e '.[bench]' adds it.)")
+
+    # 1. operation counts ------------------------------------------------------------------
+    print("\n1. Operations (CSE'd expression DAG; composites: plus an 8x6 QR solve for ours)")
+    print(f"   {'function':<28}{'ours':>8}{'CasADi':>9}{'plain sympy':>13}")
+    for name in peers.PEER_KERNELS:
+        ours = manifest[name]["ops"] if not manifest[name]["composite"] else "(QR)"
+        plain = peers.plain_sympy_ops(name) if not manifest[name]["composite"] else None
+        print(f"   {LABEL[name]:<28}{fmt(ours, 8)}{fmt(peers.casadi_ops(cas[name][0]) if cas else None, 9)}"
+              f"{fmt(plain, 13)}")
+
+    # 2. C harness ----------------------------------------------------------------------------------
+    inputs = {n: None for n in ("z", "u", "nu", "P", "jets", "gains")}
+    sample = _random_args(manifest["closed_loop_input"], rng, 1000)
+    inputs.update(z=sample[0], jets=sample[1], P=sample[2], gains=sample[3], u=rng.normal(0, 10, (1000, 6)),
+                  nu=rng.normal(0, 3, (1000, 6)))
+    c_ns = harness.run(inputs, cas)
+    print("\n2. C, no Python: ns per evaluation (gcc -O2, through a pointer, median of alternating rounds)")
+    print(f"   {'function':<28}{'ours':>9}{'CasADi':>9}{'CasADi/ours':>13}")
+    for name in peers.PEER_KERNELS:
+        r = c_ns[name]
+        ratio = f"{r['casadi'] / r['ours']:>12.1f}x" if "casadi" in r else fmt(None, 13)
+        print(f"   {LABEL[name]:<28}{r['ours']:>9.1f}{fmt(r.get('casadi'), 9, 1)}{ratio}")
+
+    # 3. Python -------------------------------------------------------------------------------------
+    print(f"\n3. From Python: µs per state — single call, and a batch of {BATCH} states")
+    head = (f"   {'kernel':<26}{'C 1':>8}{'C batch':>9}{'NumPy 1':>9}{'NumPy b.':>10}{'CasADi 1':>10}"
+            f"{'CasADi map':>11}{'lambdify':>10}{'lmb. cse':>10}{'lmb.cse / C batch':>19}")
+    print(head)
+    lam_cse_ubar = c_batch_ubar = None
+    for name in KERNELS:
+        a = args[name]
+        one = [np.ascontiguousarray(x[0]) for x in a]
+        row = {}
         for label, k in (("c", kc), ("numpy", knp)):
             f = getattr(k, name)
-            row[f"{label}_batch"] = best(lambda: f(*args), repeat=3) / BATCH * 1e6
-            row[f"{label}_single"] = best(lambda: f(*one), repeat=3, number=300) * 1e6
+            row[label + "1"] = best(lambda: f(*one), repeat=3, number=300) * 1e6
+            row[label + "b"] = best(lambda: f(*a), repeat=3) / BATCH * 1e6
+        if name in cas:
+            F, names = cas[name]
+            dm = [ca.DM(x) for x in one]
+            row["cas1"] = best(lambda: F(*dm), repeat=3, number=300) * 1e6
+            Fm = F.map(BATCH)
+            dmb = [ca.DM(np.ascontiguousarray(x.T)) for x in a]
+            row["casb"] = best(lambda: Fm(*dmb), repeat=2) / BATCH * 1e6
+        for cse in (False, True):
+            if name == "closed_loop_input" and not cse:
+                continue  # ~10 ms a call: see the nu_cl row
+            g = lambdify_per_state(name, cse)
+            row["lam_cse" if cse else "lam"] = best(lambda: g(*one), repeat=3, number=50) * 1e6
+        ratio = row["lam_cse"] / row["cb"]
         if name == "input_transform":
-            flat = [np.asarray(a, float) for a in one]
-            for cse in (False, True):
-                g = lambdify_input_transform(specs, cse)
-                row[f"lambdify{'_cse' if cse else ''}"] = best(lambda: g(*flat), repeat=3, number=100) * 1e6
-        elif name != "closed_loop_input":
-            flat = np.concatenate(one)
-            for cse in (False, True):
-                g = lambdified(specs[name], cse)
-                row[f"lambdify{'_cse' if cse else ''}"] = best(lambda: g(*flat), repeat=3, number=100) * 1e6
-        rows.append(row)
+            lam_cse_ubar, c_batch_ubar = row["lam_cse"], row["cb"]
+        print(f"   {name:<26}{row['c1']:>8.2f}{row['cb']:>9.3f}{row['numpy1']:>9.1f}{row['numpyb']:>10.3f}"
+              f"{fmt(row.get('cas1'), 10, 1)}{fmt(row.get('casb'), 11, 2)}{fmt(row.get('lam'), 10, 1)}"
+              f"{row['lam_cse']:>10.1f}{ratio:>18.0f}x")
+    print(f"   -> input_transform: the C batch is {lam_cse_ubar / c_batch_ubar:.0f}x faster per state than a "
+          "per-state sympy.lambdify(cse=True) + numpy.linalg.lstsq call")
 
-    print(f"slungload-codegen benchmark (batch of {BATCH} states; µs per state; best of repeats)\n")
-    head = (f"{'kernel':<24}{'ops':>6}  {'C batch':>9}{'C single':>10}  {'NumPy batch':>12}{'NumPy single':>13}"
-            f"  {'lambdify':>9}{'lambdify cse':>13}  {'lambdify/C batch':>17}")
-    print(head)
-    print("-" * len(head))
-
-    def fmt(v, w):
-        return f"{v:>{w}.3f}" if v is not None else f"{'-':>{w}}"
-
-    for r in rows:
-        lam = r.get("lambdify_cse")
-        ratio = f"{lam / r['c_batch']:>16.0f}x" if lam else f"{'-':>17}"
-        print(f"{r['kernel']:<24}{(r['ops'] or '-'):>6}  {fmt(r['c_batch'], 9)}{fmt(r['c_single'], 10)}  "
-              f"{fmt(r['numpy_batch'], 12)}{fmt(r['numpy_single'], 13)}  {fmt(r.get('lambdify'), 9)}"
-              f"{fmt(lam, 13)}  {ratio}")
-
-    ubar = next(r for r in rows if r["kernel"] == "input_transform")
-    print(f"\ninput_transform: C batch is {ubar['lambdify_cse'] / ubar['c_batch']:.0f}x faster per state than a "
-          f"per-state sympy.lambdify(cse=True) + numpy.linalg.lstsq call")
-
+    # 4. derive and simulations -----------------------------------------------------------------
+    print("\n4. Wall times")
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
         subprocess.run([sys.executable, "-m", "derive", "--quiet", "--out", tmp], cwd=ROOT, check=True)
-        print(f"make derive (python -m derive): {time.perf_counter() - t0:.1f} s wall")
-
-    for backend in ("c", "numpy"):
-        ctrl = slc.PaperController(slc.Params(), backend=backend)
-        z0 = slc.paper_initial_state()
+        print(f"   make derive (python -m derive): {time.perf_counter() - t0:.1f} s")
+    z0 = slc.paper_initial_state()
+    ctrl = slc.PaperController(slc.Params(), backend="c")
+    for engine in ("c", "python"):
         for method in ("rk4", "euler"):
-            t = best(lambda: slc.simulate(ctrl, z0, t_final=10.0, dt=0.01, method=method), repeat=3)
-            print(f"paper simulation, 10 s, dt = 0.01, {method:<5} [{backend:>5}]: {t * 1e3:8.1f} ms wall")
+            t = best(lambda: slc.simulate(ctrl, z0, t_final=10.0, dt=0.01, method=method, engine=engine), repeat=3)
+            print(f"   paper simulation, 10 s, dt = 0.01, {method:<5} (C backend, {engine:>6} loop): {t * 1e3:9.2f} ms")
+    cnp = slc.PaperController(slc.Params(), backend="numpy")
+    t = best(lambda: slc.simulate(cnp, z0, t_final=10.0, dt=0.01, method="rk4"), repeat=1)
+    print(f"   paper simulation, 10 s, dt = 0.01, rk4   (NumPy backend, python loop): {t * 1e3:9.2f} ms")
+    x = np.tile(ctrl.kernels.state_transform(z0, ctrl.P), (1000, 1))
+    x[:, 0:3] += rng.normal(0, 0.2, (1000, 3))
+    x[:, 12] += rng.uniform(-0.15, 0.15, 1000)
+    x[:, 14] += rng.uniform(-0.5, 0.5, 1000)
+    z0s = ctrl.kernels.state_transform_inverse(x, ctrl.P)
+    for workers in (1, os.cpu_count()):
+        t0 = time.perf_counter()
+        res = slc.simulate_batch(ctrl, z0s, t_final=10.0, dt=0.01, method="rk4", workers=workers)
+        wall = time.perf_counter() - t0
+        done = int(sum(s.ok for s in res.status))
+        print(f"   1000 perturbed paper simulations, rk4, {workers} thread(s): {wall:6.2f} s ({done} completed)")
     return 0
 
 

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import math
 import numbers
 
 import numpy as np
 
 from .errors import DTypeError, NonFiniteError, ShapeError
 
-__all__ = ["as_real_array", "batch_shape", "first_index"]
+__all__ = ["as_real_array", "all_finite", "batch_shape", "first_index"]
 
 
 def as_real_array(a, name: str, size: int) -> np.ndarray:
@@ -17,6 +18,8 @@ def as_real_array(a, name: str, size: int) -> np.ndarray:
     Integers and floats of any width are accepted; booleans, complex numbers,
     strings and objects are not.
     """
+    if type(a) is np.ndarray and a.dtype == np.float64 and a.ndim and a.shape[-1] == size and all_finite(a):
+        return a  # the common case, checked in two reductions
     try:
         arr = np.asarray(a)
     except (ValueError, TypeError) as exc:  # ragged lists
@@ -38,8 +41,15 @@ def as_real_array(a, name: str, size: int) -> np.ndarray:
     return arr
 
 
+def all_finite(a: np.ndarray) -> bool:
+    """True if every entry of a float array is finite (a sum is finite only then, barring overflow)."""
+    return math.isfinite(a.sum()) or bool(np.isfinite(a).all())
+
+
 def batch_shape(named: dict[str, np.ndarray]) -> tuple:
     """Broadcast the batch (all but last) axes of the named arrays; a named error if they don't."""
+    if all(a.ndim == 1 for a in named.values()):
+        return ()
     try:
         return np.broadcast_shapes(*(a.shape[:-1] for a in named.values()))
     except ValueError:

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from . import _cbuild
-from .arrays import as_real_array, batch_shape, first_index
+from .arrays import all_finite, as_real_array, batch_shape, first_index
 from .errors import DomainError, SingularTransformError
 from .params import gain_array, param_array
 from .validate import state_ok, state_violation, transformed_state_violation
@@ -80,17 +80,19 @@ class Kernel:
         arrays = {a["name"]: _convert(a, v) for a, v in zip(self.inputs, args)}
         batch = batch_shape(arrays)
         self._check_domain(arrays, batch)
-        with np.errstate(all="ignore"):
+        if self.backend == "c":  # C raises no floating-point warnings
             outs, first_failure = self._impl(arrays, batch)
+        else:
+            with np.errstate(all="ignore"):
+                outs, first_failure = self._impl(arrays, batch)
         if first_failure is not None:
             raise SingularTransformError(
                 f"{self.name}: B_R is rank-deficient or not finite at batch index {first_failure}: the state "
                 "is outside the domain Z-tilde of the input transformation (slc.check_state(z, P) says why)"
             )
         for o, out in zip(self.outputs, outs):
-            finite = np.isfinite(out)
-            if not finite.all():
-                index = first_index(~finite)
+            if not all_finite(out):
+                index = first_index(~np.isfinite(out))
                 raise DomainError(
                     f"{self.name}: output {o['name']} is not finite at index {index} although every input is: "
                     "the state is outside the domain where this kernel is defined (slc.check_state(z, P) says why)"
@@ -189,7 +191,7 @@ def _c_impl(lib, meta):
 
     def impl(arrays, batch):
         if batch == ():  # one state: the point function, no stride bookkeeping
-            outs, failed = point([np.ascontiguousarray(a) for a in arrays.values()])
+            outs, failed = point(list(arrays.values()))
             return outs, (() if failed else None)
         n = int(np.prod(batch, dtype=np.int64))
         args = [n]
@@ -220,15 +222,30 @@ def _c_impl(lib, meta):
 
 
 def _c_point(lib, meta):
+    """One-point calls through per-thread scratch buffers whose addresses are known in advance:
+    copying a few numbers in and out is cheaper than taking ctypes pointers of fresh arrays."""
     fn = getattr(lib, f"slungload_{meta['name']}")
     fn.restype = ctypes.c_int
     fn.argtypes = [ctypes.c_void_p] * (len(meta["inputs"]) + len(meta["outputs"]))
+    in_sizes = [a["size"] for a in meta["inputs"]]
     shapes = [tuple(o["shape"]) for o in meta["outputs"]]
+    local = threading.local()
+
+    def scratch():
+        ins = [np.empty(n) for n in in_sizes]
+        outs = [np.empty(s) for s in shapes]
+        local.buffers = (ins, outs, [a.ctypes.data for a in ins] + [o.ctypes.data for o in outs])
+        return local.buffers
 
     def point(arrays):
-        outs = [np.empty(s) for s in shapes]
-        status = fn(*[a.ctypes.data for a in arrays], *[o.ctypes.data for o in outs])
-        return outs, status != 0
+        try:
+            ins, outs, addresses = local.buffers
+        except AttributeError:
+            ins, outs, addresses = scratch()
+        for buf, a in zip(ins, arrays):
+            buf[...] = a
+        status = fn(*addresses)
+        return [o.copy() for o in outs], status != 0
 
     return point
 

@@ -110,7 +110,11 @@ def _check(ok: np.ndarray, values: np.ndarray, what: str, name: str) -> None:
 def validate_params(P, name: str = "P") -> np.ndarray:
     """Check a parameter array (..., 8) and return it as float64 (SPEC §1)."""
     P = as_real_array(P, name, 8)
-    if (P[..., :7] > 0).all() and (np.abs(P[..., 5] + P[..., 6] - 1) <= WEIGHT_TOL).all() and (P[..., 7] >= 0).all():
+    if P.ndim == 1:
+        m, m1, m2, l1, l2, w1, w2, g = P.tolist()
+        if min(m, m1, m2, l1, l2, w1, w2) > 0 and abs(w1 + w2 - 1) <= WEIGHT_TOL and g >= 0:
+            return P
+    elif (P[..., :7] > 0).all() and (np.abs(P[..., 5] + P[..., 6] - 1) <= WEIGHT_TOL).all() and (P[..., 7] >= 0).all():
         return P  # the common case, in one pass; the checks below name what is wrong
     m = P[..., 0:3]
     for j, what in enumerate(PARAM_NAMES[:3]):
