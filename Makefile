@@ -8,7 +8,7 @@ VENV   ?= .venv
 PY      = $(VENV)/bin/python
 STAMP   = $(VENV)/.installed-stamp
 
-.PHONY: setup demo test test-all derive bench clean
+.PHONY: setup demo test test-all derive bench clean example-c
 
 setup: $(STAMP)
 
@@ -36,3 +36,10 @@ bench: $(STAMP)
 
 clean:
 	rm -rf $(VENV) results .pytest_cache .hypothesis
+
+# The generated C on its own: a C99 program that runs the paper's scenario (no Python)
+CSTRICT = -std=c99 -Wall -Wextra -Werror -pedantic -O2
+example-c:
+	mkdir -p build
+	$(CC) $(CSTRICT) -Igenerated -o build/paper_scenario examples/c/paper_scenario.c generated/slungload_kernels.c -lm
+	./build/paper_scenario

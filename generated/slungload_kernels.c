@@ -11,6 +11,14 @@
 
 #define SLUNGLOAD_PI 3.14159265358979323846
 
+static int slungload_all_finite(const double *a, int n)
+{
+    int i;
+    for (i = 0; i < n; ++i)
+        if (!isfinite(a[i])) return 0;
+    return 1;
+}
+
 /* Householder least squares for the 8x6 system of ubar (SPEC sec. 5): min |B x - r|.
  * B (8x6, row-major) and r (8) are overwritten.  Returns SLUNGLOAD_SINGULAR when B is
  * numerically rank-deficient or anything is not finite; x is then NaN. */
@@ -1689,7 +1697,11 @@ long slungload_nu_bar_batch(long n, const double *z, long z_stride, const double
 int slungload_input_transform(const double *z, const double *nu, const double *P, double *u)
 {
     double A_R[8], B_R[48], nb[8];
-    int i;
+    int i, s = slungload_check_domain(z, P);
+    if (s != SLUNGLOAD_OK) {
+        for (i = 0; i < 6; ++i) u[i] = NAN;
+        return s;
+    }
     slungload_R_affine(z, P, A_R, B_R);
     slungload_nu_bar(z, nu, P, nb);
     for (i = 0; i < 8; ++i) nb[i] -= A_R[i];
@@ -2581,6 +2593,11 @@ long slungload_nu_cl_batch(long n, const double *x, long x_stride, const double 
 int slungload_closed_loop_input(const double *z, const double *jets, const double *P, const double *gains, double *u)
 {
     double x[16], nu[6];
+    int i, s = slungload_check_domain(z, P);
+    if (s != SLUNGLOAD_OK) {
+        for (i = 0; i < 6; ++i) u[i] = NAN;
+        return s;
+    }
     slungload_state_transform(z, P, x);
     slungload_nu_cl(x, jets, P, gains, nu);
     return slungload_input_transform(z, nu, P, u);
@@ -2602,17 +2619,37 @@ long slungload_closed_loop_input_batch(long n, const double *z, long z_stride, c
  * Hand-written in templates/c/stepper.c.jinja; it only calls the kernels above.
  * ------------------------------------------------------------------------- */
 
-static int slungload_all_finite(const double *a, int n)
+/* Z~ of SPEC sec. 4 from the cable directions (p_i - p)/|p_i - p|. */
+static int slungload_domain_of(const double *z)
 {
-    int i;
-    for (i = 0; i < n; ++i)
-        if (!isfinite(a[i])) return 0;
-    return 1;
+    double n[2][3], c, theta, dx, dy;
+    int i, j;
+    for (i = 0; i < 2; ++i) {
+        double r[3], dist;
+        for (j = 0; j < 3; ++j) r[j] = z[3 + 3 * i + j] - z[j];
+        dist = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+        if (!(dist > 0.0)) return SLUNGLOAD_OUTSIDE_DOMAIN;
+        for (j = 0; j < 3; ++j) n[i][j] = r[j] / dist;
+    }
+    c = n[0][0] * n[1][0] + n[0][1] * n[1][1] + n[0][2] * n[1][2];
+    theta = acos(c > 1.0 ? 1.0 : (c < -1.0 ? -1.0 : c));
+    dx = n[0][0] - n[1][0];
+    dy = n[0][1] - n[1][1];
+    if (!(sqrt(dx * dx + dy * dy) > SLUNGLOAD_DEGENERACY_TOL)) return SLUNGLOAD_OUTSIDE_DOMAIN;
+    if (!(theta > SLUNGLOAD_DEGENERACY_TOL && theta < 0.25 * SLUNGLOAD_PI)) return SLUNGLOAD_OUTSIDE_DOMAIN;
+    if (!(n[0][2] > 0.0 && n[1][2] > 0.0 && c > 0.0)) return SLUNGLOAD_OUTSIDE_DOMAIN;
+    return SLUNGLOAD_OK;
+}
+
+int slungload_check_domain(const double *z, const double *P)
+{
+    (void)P;
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    return slungload_domain_of(z);
 }
 
 int slungload_check_state(const double *z, const double *P)
 {
-    double n[2][3], c, theta, dx, dy;
     int i, j;
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
     for (i = 0; i < 2; ++i) {
@@ -2630,16 +2667,8 @@ int slungload_check_state(const double *z, const double *P)
         dvnorm = sqrt(dvnorm);
         if (!(fabs(dist - l) <= SLUNGLOAD_MANIFOLD_TOL * l)) return SLUNGLOAD_OFF_MANIFOLD;
         if (!(fabs(radial) <= SLUNGLOAD_MANIFOLD_TOL * l * (dvnorm > 1.0 ? dvnorm : 1.0))) return SLUNGLOAD_OFF_MANIFOLD;
-        for (j = 0; j < 3; ++j) n[i][j] = r[j] / dist;
     }
-    c = n[0][0] * n[1][0] + n[0][1] * n[1][1] + n[0][2] * n[1][2];
-    theta = acos(c > 1.0 ? 1.0 : (c < -1.0 ? -1.0 : c));
-    dx = n[0][0] - n[1][0];
-    dy = n[0][1] - n[1][1];
-    if (!(sqrt(dx * dx + dy * dy) > SLUNGLOAD_DEGENERACY_TOL)) return SLUNGLOAD_OUTSIDE_DOMAIN;
-    if (!(theta > SLUNGLOAD_DEGENERACY_TOL && theta < 0.25 * SLUNGLOAD_PI)) return SLUNGLOAD_OUTSIDE_DOMAIN;
-    if (!(n[0][2] > 0.0 && n[1][2] > 0.0 && c > 0.0)) return SLUNGLOAD_OUTSIDE_DOMAIN;
-    return SLUNGLOAD_OK;
+    return slungload_domain_of(z);
 }
 
 void slungload_project(const double *z, const double *P, double *out)

@@ -302,6 +302,7 @@ long slungload_tau_N_batch(long n, const double *z, long z_stride, const double 
 
 /* theta_flow: Cable angle theta = arccos(n1.n2), theta^(1), and theta^(2) = A_theta + B_theta u.
  * SPEC sec. 4 (paper eq. 18)
+ * Domain: z in Z~ (slungload_check_domain); not checked here: outside it the outputs are meaningless.
  *
  * z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
  *     [0] load position p, x component [m]
@@ -343,6 +344,7 @@ long slungload_theta_flow_batch(long n, const double *z, long z_stride, const do
 
 /* psi_flow: Yaw psi of the cable plane, psi^(1), and psi^(2) = A_psi + B_psi u.
  * SPEC sec. 4 (paper eq. 19)
+ * Domain: z in Z~ (slungload_check_domain); not checked here: outside it the outputs are meaningless.
  *
  * z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
  *     [0] load position p, x component [m]
@@ -384,6 +386,7 @@ long slungload_psi_flow_batch(long n, const double *z, long z_stride, const doub
 
 /* R_affine: Regulated quantities R(z, u) = A_R(z) + B_R(z_k) u: (sum T_i n_i / m, tau_N, theta^(2), psi^(2)).
  * SPEC sec. 5 (paper eq. 23; 8 rows, SPEC sec. 10.3)
+ * Domain: z in Z~ (slungload_check_domain); not checked here: outside it the outputs are meaningless.
  *
  * z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
  *     [0] load position p, x component [m]
@@ -469,6 +472,7 @@ long slungload_nu_bar_batch(long n, const double *z, long z_stride, const double
 
 /* input_transform: Input transformation u = ubar(z, nu) = (B_R^T B_R)^-1 B_R^T (nu_bar - A_R), by Householder QR.
  * SPEC sec. 5 (paper eq. 23). Fails (status 1) when B_R is numerically rank-deficient or not finite, i.e. outside the domain.
+ * Domain: z in Z~ (slungload_check_domain); checked: status SLUNGLOAD_OUTSIDE_DOMAIN otherwise.
  *
  * z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
  *     [0] load position p, x component [m]
@@ -515,6 +519,7 @@ long slungload_input_transform_batch(long n, const double *z, long z_stride, con
 
 /* state_transform: State transformation x = g(z) = (p, v, n_N, omega_N, theta, theta^(1), psi, psi^(1)).
  * SPEC sec. 6 (paper eq. 25)
+ * Domain: z in Z~ (slungload_check_domain); not checked here: outside it the outputs are meaningless.
  *
  * z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
  *     [0] load position p, x component [m]
@@ -553,6 +558,7 @@ long slungload_state_transform_batch(long n, const double *z, long z_stride, con
 
 /* state_transform_inverse: Inverse state transformation z = h(x) on the branch alpha > 0.
  * SPEC sec. 6. x must lie in X-tilde: |n| = 1, omega.n = 0, theta in (0, pi/4).
+ * Domain: |n| = 1 and theta in (0, pi/4) (not checked here).
  *
  * x (16): transformed state x = (p, v, n, omega, theta, omega_theta, psi, omega_psi)
  *     [0] load position p, x component [m]
@@ -662,6 +668,7 @@ long slungload_thrust_propelled_terms_batch(long n, const double *x, long x_stri
 
 /* nu_cl: Decoupled control law nu_cl(t, x) = (T, tau, tau_theta, tau_psi).
  * SPEC sec. 7 (paper eqs. 8, 28 with the sign of SPEC sec. 10.1)
+ * Domain: |n| = 1 and theta in (0, pi/4) (not checked here).
  *
  * x (16): transformed state x = (p, v, n, omega, theta, omega_theta, psi, omega_psi)
  *     [0] load position p, x component [m]
@@ -731,6 +738,7 @@ long slungload_nu_cl_batch(long n, const double *x, long x_stride, const double 
 
 /* closed_loop_input: Closed-loop input u_cl(t, z) = ubar(z, nu_cl(t, g(z))).
  * SPEC sec. 7 (paper eq. 9). Fails (status 1) where ubar does.
+ * Domain: z in Z~ (slungload_check_domain); checked: status SLUNGLOAD_OUTSIDE_DOMAIN otherwise.
  *
  * z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
  *     [0] load position p, x component [m]
@@ -803,6 +811,12 @@ long slungload_closed_loop_input_batch(long n, const double *z, long z_stride, c
 /* ---------------------------------------------------------------------------
  * Simulation (SPEC sec. 9)
  * ------------------------------------------------------------------------- */
+
+/* slungload_check_domain: is z (18) in the controller domain Z~ (SPEC sec. 4), with the cable
+ * directions taken as (p_i - p)/|p_i - p|?  The manifold is not checked.  Returns SLUNGLOAD_OK,
+ * SLUNGLOAD_OUTSIDE_DOMAIN or SLUNGLOAD_NOT_FINITE.  slungload_input_transform and
+ * slungload_closed_loop_input start with this check and return its status (outputs NaN). */
+int slungload_check_domain(const double *z, const double *P);
 
 /* slungload_check_state: is z (18) on the constraint manifold (relative tolerance
  * SLUNGLOAD_MANIFOLD_TOL) and in the controller domain Z~?  P (8) as above.

@@ -3179,6 +3179,21 @@ def closed_loop_input(z, jets, P, gains):
 # Composite kernels (templates/numpy/slungload_kernels.py.jinja)
 # -----------------------------------------------------------------------------
 SINGULAR = 1  # status: B_R numerically rank-deficient or not finite
+OUTSIDE_DOMAIN = 3  # status: z is not in the domain Z~ (SPEC §4)
+DEGENERACY_TOL = 1e-9  # |delta| and theta below this are numerically zero
+
+
+def _domain_ok(z):
+    """Z~ of SPEC §4 with the cable directions (p_i - p)/|p_i - p|, as a boolean batch mask."""
+    r1, r2 = z[..., 3:6] - z[..., 0:3], z[..., 6:9] - z[..., 0:3]
+    with numpy.errstate(all="ignore"):
+        n1 = r1 / numpy.linalg.norm(r1, axis=-1)[..., None]
+        n2 = r2 / numpy.linalg.norm(r2, axis=-1)[..., None]
+        c = numpy.sum(n1 * n2, axis=-1)
+        theta = arccos(numpy.clip(c, -1.0, 1.0))
+        delta = numpy.hypot(n1[..., 0] - n2[..., 0], n1[..., 1] - n2[..., 1])
+        return ((delta > DEGENERACY_TOL) & (theta > DEGENERACY_TOL) & (theta < pi / 4)
+                & (n1[..., 2] > 0) & (n2[..., 2] > 0) & (c > 0))
 
 
 def _least_squares(B, r):
@@ -3210,7 +3225,11 @@ def _input_transform(z, nu, P):
     batch = numpy.broadcast_shapes(B_R.shape[:-2], r.shape[:-1])
     B_R = numpy.broadcast_to(B_R, batch + B_R.shape[-2:])
     r = numpy.broadcast_to(r, batch + r.shape[-1:])
-    return _least_squares(B_R, r)
+    u, status = _least_squares(B_R, r)
+    outside = ~numpy.broadcast_to(_domain_ok(z), batch)
+    u[outside] = numpy.nan
+    status[outside] = OUTSIDE_DOMAIN
+    return u, status
 
 
 def _closed_loop_input(z, jets, P, gains):

@@ -1,0 +1,96 @@
+/* The paper's simulation (SPEC sec. 9) with nothing but the generated C and libm.
+ *
+ *   make example-c
+ *   cc -std=c99 -O2 -Igenerated examples/c/paper_scenario.c generated/slungload_kernels.c -lm
+ *
+ * It fills the trajectory jets of p*(t) = (2 cos(pi t/5), 2 sin(pi t/5), 0.5 + 0.3 sin(pi t/2.5)),
+ * runs slungload_simulate (RK4, dt = 0.01, 10 s) from the paper's initial state, and prints the
+ * final tracking error and the smallest tensions.  Usage: paper_scenario [rk4|euler] [dt] [t_final]
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "slungload_kernels.h"
+
+#define PI 3.14159265358979323846
+
+/* d^k/dt^k of A cos(w t) is A w^k cos(w t + k pi/2); likewise for sin. */
+static void paper_jets(double t, double *jets)
+{
+    const double w1 = PI / 5.0, w2 = PI / 2.5;
+    int k;
+    for (k = 0; k < 5; ++k) {
+        const double s1 = pow(w1, k), s2 = pow(w2, k), ph = k * PI / 2.0;
+        jets[3 * k + 0] = 2.0 * s1 * cos(w1 * t + ph);
+        jets[3 * k + 1] = 2.0 * s1 * sin(w1 * t + ph);
+        jets[3 * k + 2] = 0.3 * s2 * sin(w2 * t + ph);
+    }
+    jets[2] += 0.5;
+}
+
+/* n(a, b) = (cos b sin a, sin b, cos a cos b) */
+static void direction(double a, double b, double *n)
+{
+    n[0] = cos(b) * sin(a);
+    n[1] = sin(b);
+    n[2] = cos(a) * cos(b);
+}
+
+int main(int argc, char **argv)
+{
+    /* P = (m, m1, m2, l1, l2, w1, w2, g); gains in the order of the header (SPEC sec. 7) */
+    const double P[8] = {0.5, 1.4, 2.0, 0.5, 0.7, 0.4, 0.6, 9.81};
+    const double gains[14] = {PI / 6.0, 1.21, 2.2, 1.44, 1.92, 1.5, sqrt(2.0) * sqrt(1.5), 0.6, 0.6, 0.1,
+                              3.0, sqrt(2.0) * sqrt(3.0), 100.0, 200.0};
+    const int method = (argc > 1 && strcmp(argv[1], "euler") == 0) ? SLUNGLOAD_EULER : SLUNGLOAD_RK4;
+    const double dt = argc > 2 ? atof(argv[2]) : 0.01;
+    const double t_final = argc > 3 ? atof(argv[3]) : 10.0;
+    const long n_steps = (long)floor(t_final / dt + 0.5);
+    double z0[18] = {0}, n1[3], n2[3], *jets, *z, *u, *T, err[3], tmin[2], final_jets[15];
+    long k, n_valid = 0;
+    int i, status;
+    static const char *names[] = {"completed", "left_domain", "slack_cable", "non_finite"};
+
+    if (!(dt > 0.0) || n_steps < 0) {
+        fprintf(stderr, "dt must be positive and t_final >= 0\n");
+        return 2;
+    }
+    direction(0.1, 0.15, n1);
+    direction(-0.1, -0.15, n2);
+    for (i = 0; i < 3; ++i) {
+        z0[3 + i] = P[3] * n1[i];
+        z0[6 + i] = P[4] * n2[i];
+    }
+    if (slungload_check_state(z0, P) != SLUNGLOAD_OK) {
+        fprintf(stderr, "the initial state is not in the domain\n");
+        return 2;
+    }
+    jets = malloc(sizeof(double) * 15 * (2 * n_steps + 1));
+    z = malloc(sizeof(double) * 18 * (n_steps + 1));
+    u = malloc(sizeof(double) * 6 * (n_steps + 1));
+    T = malloc(sizeof(double) * 2 * (n_steps + 1));
+    if (!jets || !z || !u || !T) return 3;
+    for (k = 0; k <= 2 * n_steps; ++k) paper_jets(k * (0.5 * dt), jets + 15 * k);
+
+    status = slungload_simulate(n_steps, dt, method, z0, jets, P, gains, z, u, T, &n_valid);
+
+    tmin[0] = tmin[1] = HUGE_VAL;
+    for (k = 0; k < n_valid; ++k)
+        for (i = 0; i < 2; ++i)
+            if (T[2 * k + i] < tmin[i]) tmin[i] = T[2 * k + i];
+    paper_jets((n_valid - 1) * dt, final_jets);
+    for (i = 0; i < 3; ++i) err[i] = z[18 * (n_valid - 1) + i] - final_jets[i];
+    printf("status %s\n", names[status]);
+    printf("samples %ld\n", n_valid);
+    printf("final_time %.12e\n", (n_valid - 1) * dt);
+    printf("final_position_error %.12e\n", sqrt(err[0] * err[0] + err[1] * err[1] + err[2] * err[2]));
+    printf("min_tension_1 %.12e\n", tmin[0]);
+    printf("min_tension_2 %.12e\n", tmin[1]);
+    free(jets);
+    free(z);
+    free(u);
+    free(T);
+    return status == SLUNGLOAD_SIM_COMPLETED ? 0 : 1;
+}

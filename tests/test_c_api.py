@@ -1,0 +1,139 @@
+"""The generated C as a product of its own: C99 + libm, strict warnings, sanitizers, C++ (issue: C API)."""
+
+import json
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import slungload_codegen as slc
+
+ROOT = Path(__file__).resolve().parent.parent
+GEN = ROOT / "generated"
+STRICT = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2"]
+CC = shutil.which("cc") or shutil.which("gcc")
+pytestmark = pytest.mark.skipif(CC is None, reason="no C compiler")  # the C backend tests need one anyway
+
+
+def build(tmp_path, sources, flags, name):
+    exe = tmp_path / name
+    cmd = [CC, *flags, f"-I{GEN}", "-o", str(exe), *map(str, sources), str(GEN / "slungload_kernels.c"), "-lm"]
+    out = subprocess.run(cmd, capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    return exe
+
+
+def parse(stdout):
+    return dict(line.split(maxsplit=1) for line in stdout.splitlines())
+
+
+def test_generated_c_needs_only_c99_and_libm():
+    src = (GEN / "slungload_kernels.c").read_text()
+    includes = set(re.findall(r"#include\s+(\S+)", src))
+    assert includes == {'"slungload_kernels.h"', "<math.h>"}
+    assert not re.search(r"\b(malloc|calloc|realloc|free)\s*\(", src)
+    # no state at file scope: every file-scope declaration is a function
+    assert not re.search(r"^(static\s+)?(const\s+)?(double|int|long)\s+\w+\s*(=|;|\[)", src, re.M)
+    header = (GEN / "slungload_kernels.h").read_text()
+    assert 'extern "C"' in header and "#include" not in header
+
+
+@pytest.mark.parametrize("method", ["rk4", "euler"])
+def test_example_matches_the_python_api(tmp_path, method):
+    exe = build(tmp_path, [ROOT / "examples" / "c" / "paper_scenario.c"], STRICT, "paper_scenario")
+    out = parse(subprocess.run([str(exe), method], capture_output=True, text=True, check=True).stdout)
+    ctrl = slc.PaperController(slc.Params())
+    res = slc.simulate(ctrl, slc.paper_initial_state(), t_final=10.0, dt=0.01, method=method)
+    err = np.linalg.norm(res.z[-1, :3] - ctrl.trajectory.position(res.t[-1]))
+    assert out["status"] == "completed" and int(out["samples"]) == len(res.t)
+    assert abs(float(out["final_position_error"]) - err) <= 1e-9 * err
+    for i in range(2):
+        assert abs(float(out[f"min_tension_{i + 1}"]) - res.tensions[:, i].min()) <= 1e-9
+
+
+def test_header_compiles_as_cpp(tmp_path):
+    cxx = shutil.which("g++") or shutil.which("c++")
+    if cxx is None:
+        pytest.skip("no C++ compiler")
+    src = tmp_path / "use.cpp"
+    src.write_text('#include "slungload_kernels.h"\nint main() { double z[18] = {0}, P[8] = {0};\n'
+                   "  return slungload_check_state(z, P) == SLUNGLOAD_OK; }\n")
+    out = subprocess.run([cxx, "-std=c++11", "-Wall", "-Werror", f"-I{GEN}", "-fsyntax-only", str(src)],
+                         capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+
+
+FUZZ = r"""
+#include <math.h>
+#include <stdio.h>
+#include <float.h>
+#include "slungload_kernels.h"
+
+static unsigned long long state = 88172645463325252ULL;
+static double next(void) {
+    static const double special[] = {0.0, -0.0, 1.0, -1.0, 1e-310, -1e-310, 1e300, -1e300, DBL_MAX, -DBL_MAX,
+                                     DBL_MIN, 0.5, 3.0};
+    unsigned long long r;
+    state ^= state << 13; state ^= state >> 7; state ^= state << 17;
+    r = state % 20;
+    if (r == 0) return NAN;
+    if (r == 1) return INFINITY;
+    if (r == 2) return -INFINITY;
+    if (r < 9) return special[(state >> 8) % 13];
+    return ((double)(state >> 11) / 9007199254740992.0 - 0.5) * 4.0;
+}
+static void fill(double *a, int n) { int i; for (i = 0; i < n; ++i) a[i] = next(); }
+
+int main(void) {
+    double in[8][64], out[8][256];
+    long k, n_valid;
+    double z[18 * 6], u[6 * 6], T[2 * 6], jets[15 * 11];
+    for (k = 0; k < ITERATIONS; ++k) {
+        int j;
+        for (j = 0; j < 8; ++j) fill(in[j], 64);
+CALLS
+        fill(jets, 15 * 11);
+        slungload_check_state(in[0], in[1]);
+        slungload_project(in[0], in[1], out[0]);
+        slungload_simulate(5, 0.01, (int)(k % 2), in[0], jets, in[1], in[2], z, u, T, &n_valid);
+        if (n_valid < 0 || n_valid > 6) return 1;
+    }
+    printf("fuzz ok\n");
+    return 0;
+}
+"""
+
+
+def fuzz_source(iterations):
+    manifest = json.loads((GEN / "manifest.json").read_text())
+    calls = []
+    for k in manifest["kernels"]:
+        n_in = len(k["inputs"])
+        args = [f"in[{i}]" for i in range(n_in)] + [f"out[{i}]" for i in range(len(k["outputs"]))]
+        calls.append(f"        slungload_{k['name']}({', '.join(args)});")
+        strides = ", ".join(f"in[{i}], {k['inputs'][i]['size'] if i == 0 else 0}" for i in range(n_in))
+        if max(a["size"] for a in k["inputs"][:1]) * 2 <= 64 and all(
+            np.prod(o["shape"], dtype=int) * 2 <= 256 for o in k["outputs"]
+        ):
+            outs = ", ".join(f"out[{i}]" for i in range(len(k["outputs"])))
+            calls.append(f"        slungload_{k['name']}_batch(2, {strides}, {outs});")
+    return FUZZ.replace("CALLS", "\n".join(calls)).replace("ITERATIONS", str(iterations))
+
+
+def test_sanitizers_on_the_paper_scenario_and_fuzzed_inputs(tmp_path):
+    flags = ["-std=c99", "-O1", "-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all",
+             "-fno-omit-frame-pointer"]
+    probe = subprocess.run([CC, *flags, "-x", "c", "-", "-o", str(tmp_path / "probe")], input="int main(void){return 0;}",
+                           capture_output=True, text=True)
+    if probe.returncode != 0:
+        pytest.skip(f"this compiler cannot build with sanitizers: {probe.stderr[:200]}")
+    exe = build(tmp_path, [ROOT / "examples" / "c" / "paper_scenario.c"], flags, "paper_asan")
+    run = subprocess.run([str(exe)], capture_output=True, text=True)
+    assert run.returncode == 0 and "runtime error" not in run.stderr, run.stderr
+    (tmp_path / "fuzz.c").write_text(fuzz_source(3000))
+    exe = build(tmp_path, [tmp_path / "fuzz.c"], flags, "fuzz_asan")
+    run = subprocess.run([str(exe)], capture_output=True, text=True)
+    assert run.returncode == 0 and "fuzz ok" in run.stdout and "runtime error" not in run.stderr, run.stderr[-2000:]
