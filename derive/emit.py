@@ -143,14 +143,70 @@ def _inline_negations(temps, reduced):
 
 
 def _renumber(temps, reduced):
-    """Number the CSE temporaries _tmp0, _tmp1, … in the order they are computed."""
+    """Number the CSE temporaries _tmp0, _tmp1, … in the order they are computed (their rates d_tmpK alike)."""
     names = iter(sp.numbered_symbols("_tmp"))
     subs = {sym: next(names) for sym, _ in temps if sym.name.startswith("_tmp")}
+    for sym, _ in temps:
+        base = sp.Symbol(sym.name[1:], real=True) if sym.name.startswith("d_tmp") else None
+        if base is not None:
+            match = next((new for old, new in subs.items() if old.name == base.name), None)
+            if match is not None:
+                subs[sym] = sp.Symbol("d" + match.name, real=True)
     return [(subs.get(s, s), rhs.xreplace(subs)) for s, rhs in temps], [e.xreplace(subs) for e in reduced]
 
 
-def _cse(spec: KernelSpec):
-    """CSE over all outputs of a kernel at once; the named intermediates it uses go first."""
+def _tangent_cse(spec: KernelSpec, primal: KernelSpec, primal_cse):
+    """Forward-mode differentiation over the primal kernel's CSE'd expression graph.
+
+    Every intermediate ``t = f(a, b, …)`` gets a rate ``dt = ∂f/∂a da + ∂f/∂b db + …`` right after it,
+    seeded by the rate inputs of ``spec.tangent_map``; outputs are the primal outputs and their rates.
+    A second CSE pass shares the local derivatives.  Nothing is differentiated twice.
+    """
+    temps, reduced, _ = primal_cse
+    by_name = {a.name: a for a in spec.inputs}
+    rate = {}
+    for primal_name, rate_name in spec.tangent_map:
+        rate.update(dict(zip(by_name[primal_name].symbols, by_name[rate_name].symbols)))
+
+    def d(expr):
+        return sp.Add(*[sp.diff(expr, s) * rate[s] for s in sorted(expr.free_symbols & rate.keys(), key=str)])
+
+    out_temps = []
+    for sym, rhs in temps:
+        out_temps.append((sym, rhs))
+        drhs = d(rhs)
+        if drhs != 0:
+            dsym = sp.Symbol("d" + sym.name, real=True)
+            out_temps.append((dsym, drhs))
+            rate[sym] = dsym
+    outs = list(reduced) + [d(e) for e in reduced]
+    # share subexpressions of the local derivatives (the primal part is CSE'd already)
+    tangent_rhs = [rhs for sym, rhs in out_temps if sym.name.startswith("d")]
+    new_temps, new_exprs = sp.cse(tangent_rhs + outs, symbols=sp.numbered_symbols("_tmpd"), order="canonical")
+    k = 0
+    rebuilt = []
+    for sym, rhs in out_temps:
+        if sym.name.startswith("d"):
+            rebuilt.append((sym, new_exprs[k]))
+            k += 1
+        else:
+            rebuilt.append((sym, rhs))
+    temps_all = _topological(rebuilt + list(new_temps))
+    return temps_all, new_exprs[k:]
+
+
+def _cse(spec: KernelSpec, specs: dict | None = None, done: dict | None = None):
+    """CSE over all outputs of a kernel at once; the named intermediates it uses go first.
+
+    Forward-mode kernels (``spec.tangent_of``) differentiate their primal's CSE'd form instead.
+    """
+    if spec.tangent_of:
+        primal = specs[spec.tangent_of]
+        temps, reduced = _tangent_cse(spec, primal, done[primal.name])
+        defs = []  # the primal's definitions are already in its temps
+        temps, reduced = _renumber(*_inline_negations(temps, reduced))
+        ops = sum(sp.count_ops(rhs) for _, rhs in temps) + sum(sp.count_ops(e) for e in reduced)
+        return temps, reduced, int(ops)
     named = list(spec.intermediates)
     exprs = [e for _, e in named] + [e for out in spec.outputs for e in out.exprs]
     temps, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("_tmp"), order="canonical", optimizations=spec.cse)
@@ -209,7 +265,11 @@ def _environment() -> jinja2.Environment:
 def render() -> dict[str, str]:
     """Derive, CSE, print and render every generated file; returns {file name: text}."""
     specs = all_kernels()
-    cses = [([], [], 0) if s.composite else _cse(s) for s in specs]
+    by_name = {s.name: s for s in specs}
+    done = {}
+    for s in specs:  # primal kernels come before their forward-mode kernels
+        done[s.name] = ([], [], 0) if s.composite else _cse(s, by_name, done)
+    cses = [done[s.name] for s in specs]
     cprinter, nprinter = CPrinter(), NumpyPrinter()
     c_kernels = [_print(s, c, cprinter) for s, c in zip(specs, cses)]
     np_kernels = [_print(s, c, nprinter) for s, c in zip(specs, cses)]

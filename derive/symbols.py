@@ -23,6 +23,13 @@ __all__ = [
     "PARAMS",
     "GAINS",
     "JETS",
+    "JETS5",
+    "ZDOT",
+    "XDOT",
+    "NUDOT",
+    "JETS_DOT",
+    "ZBAR",
+    "ATT_INPUT",
 ]
 
 
@@ -167,6 +174,7 @@ _gain_entries = [
     ("k_d", "k_d: angular-velocity gain"),
     ("k_Vp", "k_Vp: Lyapunov weight of the position subsystem"),
     ("k_Vd", "k_Vd: Lyapunov weight of the attitude subsystem"),
+    ("k_r", "k_r: thrust-direction gain of the attitude loop (SPEC §8)"),
 ]
 GAIN_SYMBOLS = {name: sp.Symbol(name, positive=True) for name, _ in _gain_entries}
 GAINS = _arg(
@@ -178,11 +186,57 @@ GAINS = _arg(
 # ---------------------------------------------------------------------------
 # Trajectory jets (p*, p*', p*'', p*^(3), p*^(4)) ∈ R^15
 # ---------------------------------------------------------------------------
-jet = [vec3(f"pd{k}") for k in range(5)]
-_jet_names = ["p*", "p*^(1)", "p*^(2)", "p*^(3)", "p*^(4)"]
-_jet_units = ["m", "m/s", "m/s^2", "m/s^3", "m/s^4"]
+jet = [vec3(f"pd{k}") for k in range(6)]
+_jet_names = ["p*", "p*^(1)", "p*^(2)", "p*^(3)", "p*^(4)", "p*^(5)"]
+_jet_units = ["m", "m/s", "m/s^2", "m/s^3", "m/s^4", "m/s^5"]
 JETS = _arg(
     "jets",
     "desired load trajectory and its first four time derivatives (p*, p*', p*'', p*^(3), p*^(4)) at time t",
     sum((_vec_entries(jet[k], _jet_names[k], _jet_units[k]) for k in range(5)), []),
+)
+JETS5 = _arg(
+    "jets",
+    "desired load trajectory and its first five time derivatives (p*, p*^(1), ..., p*^(5)) at time t",
+    sum((_vec_entries(jet[k], _jet_names[k], _jet_units[k]) for k in range(6)), []),
+)
+
+
+def _rate_arg(arg: Arg, name: str) -> Arg:
+    """The time derivative of an argument: same layout, symbols d<name>."""
+    syms = tuple(sp.Symbol("d" + s.name, real=True) for s in arg.symbols)
+    return Arg(name, syms, tuple(f"rate of: {m}" for m in arg.meanings), f"time derivative of {arg.name}")
+
+
+# ---------------------------------------------------------------------------
+# Rates (tangents) for the forward-mode derivative kernels (SPEC §8: u_cl^(1))
+# ---------------------------------------------------------------------------
+ZDOT = _rate_arg(STATE, "zdot")
+XDOT = _rate_arg(X, "xdot")
+NUDOT = _rate_arg(NU, "nudot")
+JETS_DOT = Arg(
+    "jets_dot",
+    tuple(sp.Symbol("d" + s.name, real=True) for s in JETS.symbols),
+    tuple(JETS5.meanings[3:]),
+    "time derivative of the jets: (p*^(1), ..., p*^(5))",
+)
+
+# ---------------------------------------------------------------------------
+# Attitude extension (SPEC §8): z̄ = (z, r1, r2), inputs (U1, U2, ω_r1, ω_r2)
+# ---------------------------------------------------------------------------
+r1, r2 = vec3("r1"), vec3("r2")
+ZBAR = _arg(
+    "zbar",
+    "augmented state zbar = (z, r1, r2): z as above, then the unit thrust direction of each vehicle",
+    list(zip(STATE.symbols, STATE.meanings))
+    + _vec_entries(r1, "vehicle 1 thrust direction r1 (unit)", "1")
+    + _vec_entries(r2, "vehicle 2 thrust direction r2 (unit)", "1"),
+)
+thrust1, thrust2 = sp.symbols("U_1 U_2", real=True)
+wr1, wr2 = vec3("omega_r1"), vec3("omega_r2")
+ATT_INPUT = _arg(
+    "v",
+    "attitude-model input (U1, U2, omega_r1, omega_r2): thrusts along r_i and angular velocities of r_i",
+    [(thrust1, "U1: thrust of vehicle 1 along r1 [N]"), (thrust2, "U2: thrust of vehicle 2 along r2 [N]")]
+    + _vec_entries(wr1, "omega_r1: angular velocity of r1", "rad/s")
+    + _vec_entries(wr2, "omega_r2: angular velocity of r2", "rad/s"),
 )

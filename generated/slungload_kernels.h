@@ -28,6 +28,7 @@ extern "C" {
 #define SLUNGLOAD_OFF_MANIFOLD 2     /* | |p_i - p| - l_i | > tol l_i, or (v_i - v).(p_i - p) != 0 */
 #define SLUNGLOAD_OUTSIDE_DOMAIN 3   /* not in Z~: |delta| > 0, 0 < theta < pi/4, n_i.e3 > 0, n1.n2 > 0 */
 #define SLUNGLOAD_NOT_FINITE 4
+#define SLUNGLOAD_ATTITUDE_UNDEFINED 5  /* attitude law undefined: r_i.n_i <= 0 or |u_cl,i| = 0 */
 
 /* Tolerances of slungload_check_state (relative manifold error; numerically-zero |delta| and theta) */
 #define SLUNGLOAD_MANIFOLD_TOL 1e-6
@@ -641,7 +642,7 @@ long slungload_state_transform_inverse_batch(long n, const double *x, long x_str
  *     [6] w2: convex weight of cable 2
  *     [7] g: gravitational acceleration [m/s^2]
 
- * gains (14): controller gains (SPEC sec. 7)
+ * gains (15): controller gains (SPEC sec. 7)
  *     [0] theta*: desired cable angle [rad]
  *     [1] k_theta: cable-angle stiffness
  *     [2] k_omega_theta: cable-angle damping
@@ -656,6 +657,7 @@ long slungload_state_transform_inverse_batch(long n, const double *x, long x_str
  *     [11] k_d: angular-velocity gain
  *     [12] k_Vp: Lyapunov weight of the position subsystem
  *     [13] k_Vd: Lyapunov weight of the attitude subsystem
+ *     [14] k_r: thrust-direction gain of the attitude loop (SPEC sec. 8)
 
  * out U (3,): U = u_DI + gamma [m/s^2]
  * out U1 (3,): U^(1) along the subsystem's flow
@@ -715,7 +717,7 @@ long slungload_thrust_propelled_terms_batch(long n, const double *x, long x_stri
  *     [6] w2: convex weight of cable 2
  *     [7] g: gravitational acceleration [m/s^2]
 
- * gains (14): controller gains (SPEC sec. 7)
+ * gains (15): controller gains (SPEC sec. 7)
  *     [0] theta*: desired cable angle [rad]
  *     [1] k_theta: cable-angle stiffness
  *     [2] k_omega_theta: cable-angle damping
@@ -730,6 +732,7 @@ long slungload_thrust_propelled_terms_batch(long n, const double *x, long x_stri
  *     [11] k_d: angular-velocity gain
  *     [12] k_Vp: Lyapunov weight of the position subsystem
  *     [13] k_Vd: Lyapunov weight of the attitude subsystem
+ *     [14] k_r: thrust-direction gain of the attitude loop (SPEC sec. 8)
 
  * out nu (6,): transformed input nu (6)
  */
@@ -787,7 +790,7 @@ long slungload_nu_cl_batch(long n, const double *x, long x_stride, const double 
  *     [6] w2: convex weight of cable 2
  *     [7] g: gravitational acceleration [m/s^2]
 
- * gains (14): controller gains (SPEC sec. 7)
+ * gains (15): controller gains (SPEC sec. 7)
  *     [0] theta*: desired cable angle [rad]
  *     [1] k_theta: cable-angle stiffness
  *     [2] k_omega_theta: cable-angle damping
@@ -802,11 +805,551 @@ long slungload_nu_cl_batch(long n, const double *x, long x_stride, const double 
  *     [11] k_d: angular-velocity gain
  *     [12] k_Vp: Lyapunov weight of the position subsystem
  *     [13] k_Vd: Lyapunov weight of the attitude subsystem
+ *     [14] k_r: thrust-direction gain of the attitude loop (SPEC sec. 8)
 
  * out u (6,): vehicle forces (u1, u2) [N]
  */
 int slungload_closed_loop_input(const double *z, const double *jets, const double *P, const double *gains, double *u);
 long slungload_closed_loop_input_batch(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u);
+
+/* attitude_vector_field: Augmented vector field of vehicles that push along r_i: (Z(z, (U1 r1, U2 r2)), w_r1 x r1, w_r2 x r2).
+ * SPEC sec. 8
+ *
+ * zbar (24): augmented state zbar = (z, r1, r2): z as above, then the unit thrust direction of each vehicle
+ *     [0] load position p, x component [m]
+ *     [1] load position p, y component [m]
+ *     [2] load position p, z component [m]
+ *     [3] vehicle 1 position p1, x component [m]
+ *     [4] vehicle 1 position p1, y component [m]
+ *     [5] vehicle 1 position p1, z component [m]
+ *     [6] vehicle 2 position p2, x component [m]
+ *     [7] vehicle 2 position p2, y component [m]
+ *     [8] vehicle 2 position p2, z component [m]
+ *     [9] load velocity v, x component [m/s]
+ *     [10] load velocity v, y component [m/s]
+ *     [11] load velocity v, z component [m/s]
+ *     [12] vehicle 1 velocity v1, x component [m/s]
+ *     [13] vehicle 1 velocity v1, y component [m/s]
+ *     [14] vehicle 1 velocity v1, z component [m/s]
+ *     [15] vehicle 2 velocity v2, x component [m/s]
+ *     [16] vehicle 2 velocity v2, y component [m/s]
+ *     [17] vehicle 2 velocity v2, z component [m/s]
+ *     [18] vehicle 1 thrust direction r1 (unit), x component [1]
+ *     [19] vehicle 1 thrust direction r1 (unit), y component [1]
+ *     [20] vehicle 1 thrust direction r1 (unit), z component [1]
+ *     [21] vehicle 2 thrust direction r2 (unit), x component [1]
+ *     [22] vehicle 2 thrust direction r2 (unit), y component [1]
+ *     [23] vehicle 2 thrust direction r2 (unit), z component [1]
+
+ * v (8): attitude-model input (U1, U2, omega_r1, omega_r2): thrusts along r_i and angular velocities of r_i
+ *     [0] U1: thrust of vehicle 1 along r1 [N]
+ *     [1] U2: thrust of vehicle 2 along r2 [N]
+ *     [2] omega_r1: angular velocity of r1, x component [rad/s]
+ *     [3] omega_r1: angular velocity of r1, y component [rad/s]
+ *     [4] omega_r1: angular velocity of r1, z component [rad/s]
+ *     [5] omega_r2: angular velocity of r2, x component [rad/s]
+ *     [6] omega_r2: angular velocity of r2, y component [rad/s]
+ *     [7] omega_r2: angular velocity of r2, z component [rad/s]
+
+ * P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+ *     [0] m: load mass [kg]
+ *     [1] m1: vehicle 1 mass [kg]
+ *     [2] m2: vehicle 2 mass [kg]
+ *     [3] l1: cable 1 length [m]
+ *     [4] l2: cable 2 length [m]
+ *     [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+ *     [6] w2: convex weight of cable 2
+ *     [7] g: gravitational acceleration [m/s^2]
+
+ * out zbar_dot (24,): time derivative of zbar, in the order of zbar
+ */
+int slungload_attitude_vector_field(const double *zbar, const double *v, const double *P, double *zbar_dot);
+long slungload_attitude_vector_field_batch(long n, const double *zbar, long zbar_stride, const double *v, long v_stride, const double *P, long P_stride, double *zbar_dot);
+
+/* state_transform_rate: g(z) and its rate Dg(z) zdot along any zdot.
+ * SPEC sec. 6, sec. 8
+ * Domain: z in Z~ (slungload_check_domain); not checked here: outside it the outputs are meaningless.
+ *
+ * z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
+ *     [0] load position p, x component [m]
+ *     [1] load position p, y component [m]
+ *     [2] load position p, z component [m]
+ *     [3] vehicle 1 position p1, x component [m]
+ *     [4] vehicle 1 position p1, y component [m]
+ *     [5] vehicle 1 position p1, z component [m]
+ *     [6] vehicle 2 position p2, x component [m]
+ *     [7] vehicle 2 position p2, y component [m]
+ *     [8] vehicle 2 position p2, z component [m]
+ *     [9] load velocity v, x component [m/s]
+ *     [10] load velocity v, y component [m/s]
+ *     [11] load velocity v, z component [m/s]
+ *     [12] vehicle 1 velocity v1, x component [m/s]
+ *     [13] vehicle 1 velocity v1, y component [m/s]
+ *     [14] vehicle 1 velocity v1, z component [m/s]
+ *     [15] vehicle 2 velocity v2, x component [m/s]
+ *     [16] vehicle 2 velocity v2, y component [m/s]
+ *     [17] vehicle 2 velocity v2, z component [m/s]
+
+ * zdot (18): time derivative of z
+ *     [0] rate of: load position p, x component [m]
+ *     [1] rate of: load position p, y component [m]
+ *     [2] rate of: load position p, z component [m]
+ *     [3] rate of: vehicle 1 position p1, x component [m]
+ *     [4] rate of: vehicle 1 position p1, y component [m]
+ *     [5] rate of: vehicle 1 position p1, z component [m]
+ *     [6] rate of: vehicle 2 position p2, x component [m]
+ *     [7] rate of: vehicle 2 position p2, y component [m]
+ *     [8] rate of: vehicle 2 position p2, z component [m]
+ *     [9] rate of: load velocity v, x component [m/s]
+ *     [10] rate of: load velocity v, y component [m/s]
+ *     [11] rate of: load velocity v, z component [m/s]
+ *     [12] rate of: vehicle 1 velocity v1, x component [m/s]
+ *     [13] rate of: vehicle 1 velocity v1, y component [m/s]
+ *     [14] rate of: vehicle 1 velocity v1, z component [m/s]
+ *     [15] rate of: vehicle 2 velocity v2, x component [m/s]
+ *     [16] rate of: vehicle 2 velocity v2, y component [m/s]
+ *     [17] rate of: vehicle 2 velocity v2, z component [m/s]
+
+ * P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+ *     [0] m: load mass [kg]
+ *     [1] m1: vehicle 1 mass [kg]
+ *     [2] m2: vehicle 2 mass [kg]
+ *     [3] l1: cable 1 length [m]
+ *     [4] l2: cable 2 length [m]
+ *     [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+ *     [6] w2: convex weight of cable 2
+ *     [7] g: gravitational acceleration [m/s^2]
+
+ * out x (16,): g(z)
+ * out x_dot (16,): time derivative of x
+ */
+int slungload_state_transform_rate(const double *z, const double *zdot, const double *P, double *x, double *x_dot);
+long slungload_state_transform_rate_batch(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *P, long P_stride, double *x, double *x_dot);
+
+/* R_affine_rate: A_R, B_R and their rates along any zdot.
+ * SPEC sec. 5, sec. 8
+ * Domain: z in Z~ (slungload_check_domain); not checked here: outside it the outputs are meaningless.
+ *
+ * z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
+ *     [0] load position p, x component [m]
+ *     [1] load position p, y component [m]
+ *     [2] load position p, z component [m]
+ *     [3] vehicle 1 position p1, x component [m]
+ *     [4] vehicle 1 position p1, y component [m]
+ *     [5] vehicle 1 position p1, z component [m]
+ *     [6] vehicle 2 position p2, x component [m]
+ *     [7] vehicle 2 position p2, y component [m]
+ *     [8] vehicle 2 position p2, z component [m]
+ *     [9] load velocity v, x component [m/s]
+ *     [10] load velocity v, y component [m/s]
+ *     [11] load velocity v, z component [m/s]
+ *     [12] vehicle 1 velocity v1, x component [m/s]
+ *     [13] vehicle 1 velocity v1, y component [m/s]
+ *     [14] vehicle 1 velocity v1, z component [m/s]
+ *     [15] vehicle 2 velocity v2, x component [m/s]
+ *     [16] vehicle 2 velocity v2, y component [m/s]
+ *     [17] vehicle 2 velocity v2, z component [m/s]
+
+ * zdot (18): time derivative of z
+ *     [0] rate of: load position p, x component [m]
+ *     [1] rate of: load position p, y component [m]
+ *     [2] rate of: load position p, z component [m]
+ *     [3] rate of: vehicle 1 position p1, x component [m]
+ *     [4] rate of: vehicle 1 position p1, y component [m]
+ *     [5] rate of: vehicle 1 position p1, z component [m]
+ *     [6] rate of: vehicle 2 position p2, x component [m]
+ *     [7] rate of: vehicle 2 position p2, y component [m]
+ *     [8] rate of: vehicle 2 position p2, z component [m]
+ *     [9] rate of: load velocity v, x component [m/s]
+ *     [10] rate of: load velocity v, y component [m/s]
+ *     [11] rate of: load velocity v, z component [m/s]
+ *     [12] rate of: vehicle 1 velocity v1, x component [m/s]
+ *     [13] rate of: vehicle 1 velocity v1, y component [m/s]
+ *     [14] rate of: vehicle 1 velocity v1, z component [m/s]
+ *     [15] rate of: vehicle 2 velocity v2, x component [m/s]
+ *     [16] rate of: vehicle 2 velocity v2, y component [m/s]
+ *     [17] rate of: vehicle 2 velocity v2, z component [m/s]
+
+ * P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+ *     [0] m: load mass [kg]
+ *     [1] m1: vehicle 1 mass [kg]
+ *     [2] m2: vehicle 2 mass [kg]
+ *     [3] l1: cable 1 length [m]
+ *     [4] l2: cable 2 length [m]
+ *     [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+ *     [6] w2: convex weight of cable 2
+ *     [7] g: gravitational acceleration [m/s^2]
+
+ * out A_R (8,): A_R
+ * out B_R (8, 6): B_R
+ * out A_R_dot (8,): time derivative of A_R
+ * out B_R_dot (8, 6): time derivative of B_R
+ */
+int slungload_R_affine_rate(const double *z, const double *zdot, const double *P, double *A_R, double *B_R, double *A_R_dot, double *B_R_dot);
+long slungload_R_affine_rate_batch(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *P, long P_stride, double *A_R, double *B_R, double *A_R_dot, double *B_R_dot);
+
+/* nu_bar_rate: nu_bar(z, nu) and its rate along (zdot, nudot).
+ * SPEC sec. 5, sec. 8
+ *
+ * z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
+ *     [0] load position p, x component [m]
+ *     [1] load position p, y component [m]
+ *     [2] load position p, z component [m]
+ *     [3] vehicle 1 position p1, x component [m]
+ *     [4] vehicle 1 position p1, y component [m]
+ *     [5] vehicle 1 position p1, z component [m]
+ *     [6] vehicle 2 position p2, x component [m]
+ *     [7] vehicle 2 position p2, y component [m]
+ *     [8] vehicle 2 position p2, z component [m]
+ *     [9] load velocity v, x component [m/s]
+ *     [10] load velocity v, y component [m/s]
+ *     [11] load velocity v, z component [m/s]
+ *     [12] vehicle 1 velocity v1, x component [m/s]
+ *     [13] vehicle 1 velocity v1, y component [m/s]
+ *     [14] vehicle 1 velocity v1, z component [m/s]
+ *     [15] vehicle 2 velocity v2, x component [m/s]
+ *     [16] vehicle 2 velocity v2, y component [m/s]
+ *     [17] vehicle 2 velocity v2, z component [m/s]
+
+ * zdot (18): time derivative of z
+ *     [0] rate of: load position p, x component [m]
+ *     [1] rate of: load position p, y component [m]
+ *     [2] rate of: load position p, z component [m]
+ *     [3] rate of: vehicle 1 position p1, x component [m]
+ *     [4] rate of: vehicle 1 position p1, y component [m]
+ *     [5] rate of: vehicle 1 position p1, z component [m]
+ *     [6] rate of: vehicle 2 position p2, x component [m]
+ *     [7] rate of: vehicle 2 position p2, y component [m]
+ *     [8] rate of: vehicle 2 position p2, z component [m]
+ *     [9] rate of: load velocity v, x component [m/s]
+ *     [10] rate of: load velocity v, y component [m/s]
+ *     [11] rate of: load velocity v, z component [m/s]
+ *     [12] rate of: vehicle 1 velocity v1, x component [m/s]
+ *     [13] rate of: vehicle 1 velocity v1, y component [m/s]
+ *     [14] rate of: vehicle 1 velocity v1, z component [m/s]
+ *     [15] rate of: vehicle 2 velocity v2, x component [m/s]
+ *     [16] rate of: vehicle 2 velocity v2, y component [m/s]
+ *     [17] rate of: vehicle 2 velocity v2, z component [m/s]
+
+ * nu (6): transformed input nu = (T, tau, tau_theta, tau_psi)
+ *     [0] T: thrust per unit load mass along n_N [m/s^2]
+ *     [1] tau, x component: angular acceleration of n_N [rad/s^2]
+ *     [2] tau, y component: angular acceleration of n_N [rad/s^2]
+ *     [3] tau, z component: angular acceleration of n_N [rad/s^2]
+ *     [4] tau_theta: cable-angle acceleration [rad/s^2]
+ *     [5] tau_psi: yaw acceleration of the cable plane [rad/s^2]
+
+ * nudot (6): time derivative of nu
+ *     [0] rate of: T: thrust per unit load mass along n_N [m/s^2]
+ *     [1] rate of: tau, x component: angular acceleration of n_N [rad/s^2]
+ *     [2] rate of: tau, y component: angular acceleration of n_N [rad/s^2]
+ *     [3] rate of: tau, z component: angular acceleration of n_N [rad/s^2]
+ *     [4] rate of: tau_theta: cable-angle acceleration [rad/s^2]
+ *     [5] rate of: tau_psi: yaw acceleration of the cable plane [rad/s^2]
+
+ * P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+ *     [0] m: load mass [kg]
+ *     [1] m1: vehicle 1 mass [kg]
+ *     [2] m2: vehicle 2 mass [kg]
+ *     [3] l1: cable 1 length [m]
+ *     [4] l2: cable 2 length [m]
+ *     [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+ *     [6] w2: convex weight of cable 2
+ *     [7] g: gravitational acceleration [m/s^2]
+
+ * out nu_bar (8,): nu_bar
+ * out nu_bar_dot (8,): time derivative of nu_bar
+ */
+int slungload_nu_bar_rate(const double *z, const double *zdot, const double *nu, const double *nudot, const double *P, double *nu_bar, double *nu_bar_dot);
+long slungload_nu_bar_rate_batch(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *nu, long nu_stride, const double *nudot, long nudot_stride, const double *P, long P_stride, double *nu_bar, double *nu_bar_dot);
+
+/* nu_cl_rate: nu_cl(t, x) and its rate along (xdot, jets_dot).
+ * SPEC sec. 7, sec. 8
+ * Domain: |n| = 1 and theta in (0, pi/4) (not checked here).
+ *
+ * x (16): transformed state x = (p, v, n, omega, theta, omega_theta, psi, omega_psi)
+ *     [0] load position p, x component [m]
+ *     [1] load position p, y component [m]
+ *     [2] load position p, z component [m]
+ *     [3] load velocity v, x component [m/s]
+ *     [4] load velocity v, y component [m/s]
+ *     [5] load velocity v, z component [m/s]
+ *     [6] unit vector n = n_N, x component [1]
+ *     [7] unit vector n = n_N, y component [1]
+ *     [8] unit vector n = n_N, z component [1]
+ *     [9] angular velocity omega = omega_N of n, x component [rad/s]
+ *     [10] angular velocity omega = omega_N of n, y component [rad/s]
+ *     [11] angular velocity omega = omega_N of n, z component [rad/s]
+ *     [12] theta: angle between the cables [rad]
+ *     [13] omega_theta: its rate [rad/s]
+ *     [14] psi: yaw of the cable plane [rad]
+ *     [15] omega_psi: its rate [rad/s]
+
+ * xdot (16): time derivative of x
+ *     [0] rate of: load position p, x component [m]
+ *     [1] rate of: load position p, y component [m]
+ *     [2] rate of: load position p, z component [m]
+ *     [3] rate of: load velocity v, x component [m/s]
+ *     [4] rate of: load velocity v, y component [m/s]
+ *     [5] rate of: load velocity v, z component [m/s]
+ *     [6] rate of: unit vector n = n_N, x component [1]
+ *     [7] rate of: unit vector n = n_N, y component [1]
+ *     [8] rate of: unit vector n = n_N, z component [1]
+ *     [9] rate of: angular velocity omega = omega_N of n, x component [rad/s]
+ *     [10] rate of: angular velocity omega = omega_N of n, y component [rad/s]
+ *     [11] rate of: angular velocity omega = omega_N of n, z component [rad/s]
+ *     [12] rate of: theta: angle between the cables [rad]
+ *     [13] rate of: omega_theta: its rate [rad/s]
+ *     [14] rate of: psi: yaw of the cable plane [rad]
+ *     [15] rate of: omega_psi: its rate [rad/s]
+
+ * jets (15): desired load trajectory and its first four time derivatives (p*, p*', p*'', p*^(3), p*^(4)) at time t
+ *     [0] p*, x component [m]
+ *     [1] p*, y component [m]
+ *     [2] p*, z component [m]
+ *     [3] p*^(1), x component [m/s]
+ *     [4] p*^(1), y component [m/s]
+ *     [5] p*^(1), z component [m/s]
+ *     [6] p*^(2), x component [m/s^2]
+ *     [7] p*^(2), y component [m/s^2]
+ *     [8] p*^(2), z component [m/s^2]
+ *     [9] p*^(3), x component [m/s^3]
+ *     [10] p*^(3), y component [m/s^3]
+ *     [11] p*^(3), z component [m/s^3]
+ *     [12] p*^(4), x component [m/s^4]
+ *     [13] p*^(4), y component [m/s^4]
+ *     [14] p*^(4), z component [m/s^4]
+
+ * jets_dot (15): time derivative of the jets: (p*^(1), ..., p*^(5))
+ *     [0] p*^(1), x component [m/s]
+ *     [1] p*^(1), y component [m/s]
+ *     [2] p*^(1), z component [m/s]
+ *     [3] p*^(2), x component [m/s^2]
+ *     [4] p*^(2), y component [m/s^2]
+ *     [5] p*^(2), z component [m/s^2]
+ *     [6] p*^(3), x component [m/s^3]
+ *     [7] p*^(3), y component [m/s^3]
+ *     [8] p*^(3), z component [m/s^3]
+ *     [9] p*^(4), x component [m/s^4]
+ *     [10] p*^(4), y component [m/s^4]
+ *     [11] p*^(4), z component [m/s^4]
+ *     [12] p*^(5), x component [m/s^5]
+ *     [13] p*^(5), y component [m/s^5]
+ *     [14] p*^(5), z component [m/s^5]
+
+ * P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+ *     [0] m: load mass [kg]
+ *     [1] m1: vehicle 1 mass [kg]
+ *     [2] m2: vehicle 2 mass [kg]
+ *     [3] l1: cable 1 length [m]
+ *     [4] l2: cable 2 length [m]
+ *     [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+ *     [6] w2: convex weight of cable 2
+ *     [7] g: gravitational acceleration [m/s^2]
+
+ * gains (15): controller gains (SPEC sec. 7)
+ *     [0] theta*: desired cable angle [rad]
+ *     [1] k_theta: cable-angle stiffness
+ *     [2] k_omega_theta: cable-angle damping
+ *     [3] k_psi: yaw stiffness
+ *     [4] k_omega_psi: yaw damping
+ *     [5] k_p: bounded double integrator, position gain
+ *     [6] k_v: bounded double integrator, velocity gain
+ *     [7] s_p: position saturation level [m]
+ *     [8] s_v: velocity saturation level [m/s]
+ *     [9] beta: cross term of the double-integrator Lyapunov function
+ *     [10] k_a: attitude backstepping gain
+ *     [11] k_d: angular-velocity gain
+ *     [12] k_Vp: Lyapunov weight of the position subsystem
+ *     [13] k_Vd: Lyapunov weight of the attitude subsystem
+ *     [14] k_r: thrust-direction gain of the attitude loop (SPEC sec. 8)
+
+ * out nu (6,): nu_cl
+ * out nu_dot (6,): time derivative of nu
+ */
+int slungload_nu_cl_rate(const double *x, const double *xdot, const double *jets, const double *jets_dot, const double *P, const double *gains, double *nu, double *nu_dot);
+long slungload_nu_cl_rate_batch(long n, const double *x, long x_stride, const double *xdot, long xdot_stride, const double *jets, long jets_stride, const double *jets_dot, long jets_dot_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu, double *nu_dot);
+
+/* closed_loop_input_rate: u_cl(t, z) and its exact time derivative along zdot (any flow): from u = B_R^+ r, u_dot = B_R^+ (r_dot - B_R_dot u) with r = nu_bar - A_R.
+ * SPEC sec. 8
+ * Domain: z in Z~ (slungload_check_domain); checked: status SLUNGLOAD_OUTSIDE_DOMAIN otherwise.
+ *
+ * z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
+ *     [0] load position p, x component [m]
+ *     [1] load position p, y component [m]
+ *     [2] load position p, z component [m]
+ *     [3] vehicle 1 position p1, x component [m]
+ *     [4] vehicle 1 position p1, y component [m]
+ *     [5] vehicle 1 position p1, z component [m]
+ *     [6] vehicle 2 position p2, x component [m]
+ *     [7] vehicle 2 position p2, y component [m]
+ *     [8] vehicle 2 position p2, z component [m]
+ *     [9] load velocity v, x component [m/s]
+ *     [10] load velocity v, y component [m/s]
+ *     [11] load velocity v, z component [m/s]
+ *     [12] vehicle 1 velocity v1, x component [m/s]
+ *     [13] vehicle 1 velocity v1, y component [m/s]
+ *     [14] vehicle 1 velocity v1, z component [m/s]
+ *     [15] vehicle 2 velocity v2, x component [m/s]
+ *     [16] vehicle 2 velocity v2, y component [m/s]
+ *     [17] vehicle 2 velocity v2, z component [m/s]
+
+ * zdot (18): time derivative of z
+ *     [0] rate of: load position p, x component [m]
+ *     [1] rate of: load position p, y component [m]
+ *     [2] rate of: load position p, z component [m]
+ *     [3] rate of: vehicle 1 position p1, x component [m]
+ *     [4] rate of: vehicle 1 position p1, y component [m]
+ *     [5] rate of: vehicle 1 position p1, z component [m]
+ *     [6] rate of: vehicle 2 position p2, x component [m]
+ *     [7] rate of: vehicle 2 position p2, y component [m]
+ *     [8] rate of: vehicle 2 position p2, z component [m]
+ *     [9] rate of: load velocity v, x component [m/s]
+ *     [10] rate of: load velocity v, y component [m/s]
+ *     [11] rate of: load velocity v, z component [m/s]
+ *     [12] rate of: vehicle 1 velocity v1, x component [m/s]
+ *     [13] rate of: vehicle 1 velocity v1, y component [m/s]
+ *     [14] rate of: vehicle 1 velocity v1, z component [m/s]
+ *     [15] rate of: vehicle 2 velocity v2, x component [m/s]
+ *     [16] rate of: vehicle 2 velocity v2, y component [m/s]
+ *     [17] rate of: vehicle 2 velocity v2, z component [m/s]
+
+ * jets (18): desired load trajectory and its first five time derivatives (p*, p*^(1), ..., p*^(5)) at time t
+ *     [0] p*, x component [m]
+ *     [1] p*, y component [m]
+ *     [2] p*, z component [m]
+ *     [3] p*^(1), x component [m/s]
+ *     [4] p*^(1), y component [m/s]
+ *     [5] p*^(1), z component [m/s]
+ *     [6] p*^(2), x component [m/s^2]
+ *     [7] p*^(2), y component [m/s^2]
+ *     [8] p*^(2), z component [m/s^2]
+ *     [9] p*^(3), x component [m/s^3]
+ *     [10] p*^(3), y component [m/s^3]
+ *     [11] p*^(3), z component [m/s^3]
+ *     [12] p*^(4), x component [m/s^4]
+ *     [13] p*^(4), y component [m/s^4]
+ *     [14] p*^(4), z component [m/s^4]
+ *     [15] p*^(5), x component [m/s^5]
+ *     [16] p*^(5), y component [m/s^5]
+ *     [17] p*^(5), z component [m/s^5]
+
+ * P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+ *     [0] m: load mass [kg]
+ *     [1] m1: vehicle 1 mass [kg]
+ *     [2] m2: vehicle 2 mass [kg]
+ *     [3] l1: cable 1 length [m]
+ *     [4] l2: cable 2 length [m]
+ *     [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+ *     [6] w2: convex weight of cable 2
+ *     [7] g: gravitational acceleration [m/s^2]
+
+ * gains (15): controller gains (SPEC sec. 7)
+ *     [0] theta*: desired cable angle [rad]
+ *     [1] k_theta: cable-angle stiffness
+ *     [2] k_omega_theta: cable-angle damping
+ *     [3] k_psi: yaw stiffness
+ *     [4] k_omega_psi: yaw damping
+ *     [5] k_p: bounded double integrator, position gain
+ *     [6] k_v: bounded double integrator, velocity gain
+ *     [7] s_p: position saturation level [m]
+ *     [8] s_v: velocity saturation level [m/s]
+ *     [9] beta: cross term of the double-integrator Lyapunov function
+ *     [10] k_a: attitude backstepping gain
+ *     [11] k_d: angular-velocity gain
+ *     [12] k_Vp: Lyapunov weight of the position subsystem
+ *     [13] k_Vd: Lyapunov weight of the attitude subsystem
+ *     [14] k_r: thrust-direction gain of the attitude loop (SPEC sec. 8)
+
+ * out u (6,): u_cl [N]
+ * out u_dot (6,): d/dt u_cl along zdot [N/s]
+ */
+int slungload_closed_loop_input_rate(const double *z, const double *zdot, const double *jets, const double *P, const double *gains, double *u, double *u_dot);
+long slungload_closed_loop_input_rate_batch(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *u_dot);
+
+/* attitude_input: Attitude loop (SPEC sec. 8): throttle U_i = n_i.u_cl,i / n_i.r_i and w_ri = w_ri* + k_r r_i x r_i*, with r_i* = u_cl,i/|u_cl,i| and w_ri* = r_i* x u_cl,i_dot/|u_cl,i| from the exact rate of u_cl along zdot = Z(z, (U1 r1, U2 r2)).
+ * SPEC sec. 8. Fails (status 5) where the law is undefined: r_i.n_i <= 0 or |u_cl,i| = 0
+ * Domain: z in Z~ (slungload_check_domain); checked: status SLUNGLOAD_OUTSIDE_DOMAIN otherwise.
+ *
+ * zbar (24): augmented state zbar = (z, r1, r2): z as above, then the unit thrust direction of each vehicle
+ *     [0] load position p, x component [m]
+ *     [1] load position p, y component [m]
+ *     [2] load position p, z component [m]
+ *     [3] vehicle 1 position p1, x component [m]
+ *     [4] vehicle 1 position p1, y component [m]
+ *     [5] vehicle 1 position p1, z component [m]
+ *     [6] vehicle 2 position p2, x component [m]
+ *     [7] vehicle 2 position p2, y component [m]
+ *     [8] vehicle 2 position p2, z component [m]
+ *     [9] load velocity v, x component [m/s]
+ *     [10] load velocity v, y component [m/s]
+ *     [11] load velocity v, z component [m/s]
+ *     [12] vehicle 1 velocity v1, x component [m/s]
+ *     [13] vehicle 1 velocity v1, y component [m/s]
+ *     [14] vehicle 1 velocity v1, z component [m/s]
+ *     [15] vehicle 2 velocity v2, x component [m/s]
+ *     [16] vehicle 2 velocity v2, y component [m/s]
+ *     [17] vehicle 2 velocity v2, z component [m/s]
+ *     [18] vehicle 1 thrust direction r1 (unit), x component [1]
+ *     [19] vehicle 1 thrust direction r1 (unit), y component [1]
+ *     [20] vehicle 1 thrust direction r1 (unit), z component [1]
+ *     [21] vehicle 2 thrust direction r2 (unit), x component [1]
+ *     [22] vehicle 2 thrust direction r2 (unit), y component [1]
+ *     [23] vehicle 2 thrust direction r2 (unit), z component [1]
+
+ * jets (18): desired load trajectory and its first five time derivatives (p*, p*^(1), ..., p*^(5)) at time t
+ *     [0] p*, x component [m]
+ *     [1] p*, y component [m]
+ *     [2] p*, z component [m]
+ *     [3] p*^(1), x component [m/s]
+ *     [4] p*^(1), y component [m/s]
+ *     [5] p*^(1), z component [m/s]
+ *     [6] p*^(2), x component [m/s^2]
+ *     [7] p*^(2), y component [m/s^2]
+ *     [8] p*^(2), z component [m/s^2]
+ *     [9] p*^(3), x component [m/s^3]
+ *     [10] p*^(3), y component [m/s^3]
+ *     [11] p*^(3), z component [m/s^3]
+ *     [12] p*^(4), x component [m/s^4]
+ *     [13] p*^(4), y component [m/s^4]
+ *     [14] p*^(4), z component [m/s^4]
+ *     [15] p*^(5), x component [m/s^5]
+ *     [16] p*^(5), y component [m/s^5]
+ *     [17] p*^(5), z component [m/s^5]
+
+ * P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+ *     [0] m: load mass [kg]
+ *     [1] m1: vehicle 1 mass [kg]
+ *     [2] m2: vehicle 2 mass [kg]
+ *     [3] l1: cable 1 length [m]
+ *     [4] l2: cable 2 length [m]
+ *     [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+ *     [6] w2: convex weight of cable 2
+ *     [7] g: gravitational acceleration [m/s^2]
+
+ * gains (15): controller gains (SPEC sec. 7)
+ *     [0] theta*: desired cable angle [rad]
+ *     [1] k_theta: cable-angle stiffness
+ *     [2] k_omega_theta: cable-angle damping
+ *     [3] k_psi: yaw stiffness
+ *     [4] k_omega_psi: yaw damping
+ *     [5] k_p: bounded double integrator, position gain
+ *     [6] k_v: bounded double integrator, velocity gain
+ *     [7] s_p: position saturation level [m]
+ *     [8] s_v: velocity saturation level [m/s]
+ *     [9] beta: cross term of the double-integrator Lyapunov function
+ *     [10] k_a: attitude backstepping gain
+ *     [11] k_d: angular-velocity gain
+ *     [12] k_Vp: Lyapunov weight of the position subsystem
+ *     [13] k_Vd: Lyapunov weight of the attitude subsystem
+ *     [14] k_r: thrust-direction gain of the attitude loop (SPEC sec. 8)
+
+ * out v (8,): input (U1, U2, omega_r1, omega_r2) of attitude_vector_field
+ * out u (6,): u_cl, the fully actuated law it follows [N]
+ * out r_star (6,): desired thrust directions (r1*, r2*)
+ */
+int slungload_attitude_input(const double *zbar, const double *jets, const double *P, const double *gains, double *v, double *u, double *r_star);
+long slungload_attitude_input_batch(long n, const double *zbar, long zbar_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *v, double *u, double *r_star);
 
 /* ---------------------------------------------------------------------------
  * Simulation (SPEC sec. 9)

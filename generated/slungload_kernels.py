@@ -2383,7 +2383,7 @@ def thrust_propelled_terms(x, jets, P, gains):
         [6] w2: convex weight of cable 2
         [7] g: gravitational acceleration [m/s^2]
 
-    gains (14): controller gains (SPEC §7)
+    gains (15): controller gains (SPEC §7)
         [0] theta*: desired cable angle [rad]
         [1] k_theta: cable-angle stiffness
         [2] k_omega_theta: cable-angle damping
@@ -2398,6 +2398,7 @@ def thrust_propelled_terms(x, jets, P, gains):
         [11] k_d: angular-velocity gain
         [12] k_Vp: Lyapunov weight of the position subsystem
         [13] k_Vd: Lyapunov weight of the attitude subsystem
+        [14] k_r: thrust-direction gain of the attitude loop (SPEC §8)
 
     Outputs:
         U (3,): U = u_DI + gamma [m/s^2]
@@ -2742,7 +2743,7 @@ def nu_cl(x, jets, P, gains):
         [6] w2: convex weight of cable 2
         [7] g: gravitational acceleration [m/s^2]
 
-    gains (14): controller gains (SPEC §7)
+    gains (15): controller gains (SPEC §7)
         [0] theta*: desired cable angle [rad]
         [1] k_theta: cable-angle stiffness
         [2] k_omega_theta: cable-angle damping
@@ -2757,6 +2758,7 @@ def nu_cl(x, jets, P, gains):
         [11] k_d: angular-velocity gain
         [12] k_Vp: Lyapunov weight of the position subsystem
         [13] k_Vd: Lyapunov weight of the attitude subsystem
+        [14] k_r: thrust-direction gain of the attitude loop (SPEC §8)
 
     Outputs:
         nu (6,): transformed input nu (6)
@@ -3153,7 +3155,7 @@ def closed_loop_input(z, jets, P, gains):
         [6] w2: convex weight of cable 2
         [7] g: gravitational acceleration [m/s^2]
 
-    gains (14): controller gains (SPEC §7)
+    gains (15): controller gains (SPEC §7)
         [0] theta*: desired cable angle [rad]
         [1] k_theta: cable-angle stiffness
         [2] k_omega_theta: cable-angle damping
@@ -3168,6 +3170,7 @@ def closed_loop_input(z, jets, P, gains):
         [11] k_d: angular-velocity gain
         [12] k_Vp: Lyapunov weight of the position subsystem
         [13] k_Vd: Lyapunov weight of the attitude subsystem
+        [14] k_r: thrust-direction gain of the attitude loop (SPEC §8)
 
     Outputs:
         u (6,): vehicle forces (u1, u2) [N]
@@ -3175,11 +3178,2669 @@ def closed_loop_input(z, jets, P, gains):
     return _closed_loop_input(z, jets, P, gains)
 
 
+def attitude_vector_field(zbar, v, P):
+    """Augmented vector field of vehicles that push along r_i: (Z(z, (U1 r1, U2 r2)), w_r1 x r1, w_r2 x r2).
+
+    SPEC §8
+
+    Inputs:
+    zbar (24): augmented state zbar = (z, r1, r2): z as above, then the unit thrust direction of each vehicle
+        [0] load position p, x component [m]
+        [1] load position p, y component [m]
+        [2] load position p, z component [m]
+        [3] vehicle 1 position p1, x component [m]
+        [4] vehicle 1 position p1, y component [m]
+        [5] vehicle 1 position p1, z component [m]
+        [6] vehicle 2 position p2, x component [m]
+        [7] vehicle 2 position p2, y component [m]
+        [8] vehicle 2 position p2, z component [m]
+        [9] load velocity v, x component [m/s]
+        [10] load velocity v, y component [m/s]
+        [11] load velocity v, z component [m/s]
+        [12] vehicle 1 velocity v1, x component [m/s]
+        [13] vehicle 1 velocity v1, y component [m/s]
+        [14] vehicle 1 velocity v1, z component [m/s]
+        [15] vehicle 2 velocity v2, x component [m/s]
+        [16] vehicle 2 velocity v2, y component [m/s]
+        [17] vehicle 2 velocity v2, z component [m/s]
+        [18] vehicle 1 thrust direction r1 (unit), x component [1]
+        [19] vehicle 1 thrust direction r1 (unit), y component [1]
+        [20] vehicle 1 thrust direction r1 (unit), z component [1]
+        [21] vehicle 2 thrust direction r2 (unit), x component [1]
+        [22] vehicle 2 thrust direction r2 (unit), y component [1]
+        [23] vehicle 2 thrust direction r2 (unit), z component [1]
+
+    v (8): attitude-model input (U1, U2, omega_r1, omega_r2): thrusts along r_i and angular velocities of r_i
+        [0] U1: thrust of vehicle 1 along r1 [N]
+        [1] U2: thrust of vehicle 2 along r2 [N]
+        [2] omega_r1: angular velocity of r1, x component [rad/s]
+        [3] omega_r1: angular velocity of r1, y component [rad/s]
+        [4] omega_r1: angular velocity of r1, z component [rad/s]
+        [5] omega_r2: angular velocity of r2, x component [rad/s]
+        [6] omega_r2: angular velocity of r2, y component [rad/s]
+        [7] omega_r2: angular velocity of r2, z component [rad/s]
+
+    P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+        [0] m: load mass [kg]
+        [1] m1: vehicle 1 mass [kg]
+        [2] m2: vehicle 2 mass [kg]
+        [3] l1: cable 1 length [m]
+        [4] l2: cable 2 length [m]
+        [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+        [6] w2: convex weight of cable 2
+        [7] g: gravitational acceleration [m/s^2]
+
+    Outputs:
+        zbar_dot (24,): time derivative of zbar, in the order of zbar
+    """
+    # Total ops: 125
+    _batch = broadcast_shapes(zbar.shape[:-1], v.shape[:-1], P.shape[:-1])
+
+    # Input arrays
+    p_x = zbar[..., 0]
+    p_y = zbar[..., 1]
+    p_z = zbar[..., 2]
+    p1_x = zbar[..., 3]
+    p1_y = zbar[..., 4]
+    p1_z = zbar[..., 5]
+    p2_x = zbar[..., 6]
+    p2_y = zbar[..., 7]
+    p2_z = zbar[..., 8]
+    v_x = zbar[..., 9]
+    v_y = zbar[..., 10]
+    v_z = zbar[..., 11]
+    v1_x = zbar[..., 12]
+    v1_y = zbar[..., 13]
+    v1_z = zbar[..., 14]
+    v2_x = zbar[..., 15]
+    v2_y = zbar[..., 16]
+    v2_z = zbar[..., 17]
+    r1_x = zbar[..., 18]
+    r1_y = zbar[..., 19]
+    r1_z = zbar[..., 20]
+    r2_x = zbar[..., 21]
+    r2_y = zbar[..., 22]
+    r2_z = zbar[..., 23]
+    U_1 = v[..., 0]
+    U_2 = v[..., 1]
+    omega_r1_x = v[..., 2]
+    omega_r1_y = v[..., 3]
+    omega_r1_z = v[..., 4]
+    omega_r2_x = v[..., 5]
+    omega_r2_y = v[..., 6]
+    omega_r2_z = v[..., 7]
+    m = P[..., 0]
+    m1 = P[..., 1]
+    m2 = P[..., 2]
+    l1 = P[..., 3]
+    l2 = P[..., 4]
+    g = P[..., 7]
+
+    # Intermediate terms (26)
+    inv_l1 = 1.0/((l1))
+    inv_l2 = 1.0/((l2))
+    inv_m1 = 1.0/((m1))
+    inv_m2 = 1.0/((m2))
+    k1 = inv_m1*m
+    k2 = inv_m2*m
+    n1_x = inv_l1*(p1_x - p_x)
+    n1_y = inv_l1*(p1_y - p_y)
+    n1_z = inv_l1*(p1_z - p_z)
+    n2_x = inv_l2*(p2_x - p_x)
+    n2_y = inv_l2*(p2_y - p_y)
+    n2_z = inv_l2*(p2_z - p_z)
+    _tmp0 = k1 + 1
+    _tmp1 = k2 + 1
+    _tmp2 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z
+    _tmp3 = 1.0/((_tmp0*_tmp1 - ((_tmp2)*(_tmp2))))
+    _tmp4 = U_1*inv_m1*(n1_x*r1_x + n1_y*r1_y + n1_z*r1_z) + inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)))
+    _tmp5 = U_2*inv_m2*(n2_x*r2_x + n2_y*r2_y + n2_z*r2_z) + inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z)))
+    T1_per_m = _tmp3*(_tmp1*_tmp4 - _tmp2*_tmp5)
+    _tmp6 = T1_per_m*n1_x
+    _tmp7 = T1_per_m*n1_y
+    _tmp8 = T1_per_m*n1_z
+    T2_per_m = _tmp3*(_tmp0*_tmp5 - _tmp2*_tmp4)
+    _tmp9 = T2_per_m*n2_x
+    _tmp10 = T2_per_m*n2_y
+    _tmp11 = T2_per_m*n2_z
+
+    # Output terms
+    _zbar_dot = empty(_batch + (24,))
+    _zbar_dot[..., 0] = v_x
+    _zbar_dot[..., 1] = v_y
+    _zbar_dot[..., 2] = v_z
+    _zbar_dot[..., 3] = v1_x
+    _zbar_dot[..., 4] = v1_y
+    _zbar_dot[..., 5] = v1_z
+    _zbar_dot[..., 6] = v2_x
+    _zbar_dot[..., 7] = v2_y
+    _zbar_dot[..., 8] = v2_z
+    _zbar_dot[..., 9] = _tmp6 + _tmp9
+    _zbar_dot[..., 10] = _tmp10 + _tmp7
+    _zbar_dot[..., 11] = _tmp11 + _tmp8 - g
+    _zbar_dot[..., 12] = U_1*inv_m1*r1_x - _tmp6*k1
+    _zbar_dot[..., 13] = U_1*inv_m1*r1_y - _tmp7*k1
+    _zbar_dot[..., 14] = U_1*inv_m1*r1_z - _tmp8*k1 - g
+    _zbar_dot[..., 15] = U_2*inv_m2*r2_x - _tmp9*k2
+    _zbar_dot[..., 16] = U_2*inv_m2*r2_y - _tmp10*k2
+    _zbar_dot[..., 17] = U_2*inv_m2*r2_z - _tmp11*k2 - g
+    _zbar_dot[..., 18] = omega_r1_y*r1_z - omega_r1_z*r1_y
+    _zbar_dot[..., 19] = -omega_r1_x*r1_z + omega_r1_z*r1_x
+    _zbar_dot[..., 20] = omega_r1_x*r1_y - omega_r1_y*r1_x
+    _zbar_dot[..., 21] = omega_r2_y*r2_z - omega_r2_z*r2_y
+    _zbar_dot[..., 22] = -omega_r2_x*r2_z + omega_r2_z*r2_x
+    _zbar_dot[..., 23] = omega_r2_x*r2_y - omega_r2_y*r2_x
+    return _zbar_dot
+
+
+def state_transform_rate(z, zdot, P):
+    """g(z) and its rate Dg(z) zdot along any zdot.
+
+    SPEC §6, §8
+
+    Inputs:
+    z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
+        [0] load position p, x component [m]
+        [1] load position p, y component [m]
+        [2] load position p, z component [m]
+        [3] vehicle 1 position p1, x component [m]
+        [4] vehicle 1 position p1, y component [m]
+        [5] vehicle 1 position p1, z component [m]
+        [6] vehicle 2 position p2, x component [m]
+        [7] vehicle 2 position p2, y component [m]
+        [8] vehicle 2 position p2, z component [m]
+        [9] load velocity v, x component [m/s]
+        [10] load velocity v, y component [m/s]
+        [11] load velocity v, z component [m/s]
+        [12] vehicle 1 velocity v1, x component [m/s]
+        [13] vehicle 1 velocity v1, y component [m/s]
+        [14] vehicle 1 velocity v1, z component [m/s]
+        [15] vehicle 2 velocity v2, x component [m/s]
+        [16] vehicle 2 velocity v2, y component [m/s]
+        [17] vehicle 2 velocity v2, z component [m/s]
+
+    zdot (18): time derivative of z
+        [0] rate of: load position p, x component [m]
+        [1] rate of: load position p, y component [m]
+        [2] rate of: load position p, z component [m]
+        [3] rate of: vehicle 1 position p1, x component [m]
+        [4] rate of: vehicle 1 position p1, y component [m]
+        [5] rate of: vehicle 1 position p1, z component [m]
+        [6] rate of: vehicle 2 position p2, x component [m]
+        [7] rate of: vehicle 2 position p2, y component [m]
+        [8] rate of: vehicle 2 position p2, z component [m]
+        [9] rate of: load velocity v, x component [m/s]
+        [10] rate of: load velocity v, y component [m/s]
+        [11] rate of: load velocity v, z component [m/s]
+        [12] rate of: vehicle 1 velocity v1, x component [m/s]
+        [13] rate of: vehicle 1 velocity v1, y component [m/s]
+        [14] rate of: vehicle 1 velocity v1, z component [m/s]
+        [15] rate of: vehicle 2 velocity v2, x component [m/s]
+        [16] rate of: vehicle 2 velocity v2, y component [m/s]
+        [17] rate of: vehicle 2 velocity v2, z component [m/s]
+
+    P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+        [0] m: load mass [kg]
+        [1] m1: vehicle 1 mass [kg]
+        [2] m2: vehicle 2 mass [kg]
+        [3] l1: cable 1 length [m]
+        [4] l2: cable 2 length [m]
+        [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+        [6] w2: convex weight of cable 2
+        [7] g: gravitational acceleration [m/s^2]
+
+    Outputs:
+        x (16,): g(z)
+        x_dot (16,): time derivative of x
+    """
+    # Total ops: 328
+    _batch = broadcast_shapes(z.shape[:-1], zdot.shape[:-1], P.shape[:-1])
+
+    # Input arrays
+    p_x = z[..., 0]
+    p_y = z[..., 1]
+    p_z = z[..., 2]
+    p1_x = z[..., 3]
+    p1_y = z[..., 4]
+    p1_z = z[..., 5]
+    p2_x = z[..., 6]
+    p2_y = z[..., 7]
+    p2_z = z[..., 8]
+    v_x = z[..., 9]
+    v_y = z[..., 10]
+    v_z = z[..., 11]
+    v1_x = z[..., 12]
+    v1_y = z[..., 13]
+    v1_z = z[..., 14]
+    v2_x = z[..., 15]
+    v2_y = z[..., 16]
+    v2_z = z[..., 17]
+    dp_x = zdot[..., 0]
+    dp_y = zdot[..., 1]
+    dp_z = zdot[..., 2]
+    dp1_x = zdot[..., 3]
+    dp1_y = zdot[..., 4]
+    dp1_z = zdot[..., 5]
+    dp2_x = zdot[..., 6]
+    dp2_y = zdot[..., 7]
+    dp2_z = zdot[..., 8]
+    dv_x = zdot[..., 9]
+    dv_y = zdot[..., 10]
+    dv_z = zdot[..., 11]
+    dv1_x = zdot[..., 12]
+    dv1_y = zdot[..., 13]
+    dv1_z = zdot[..., 14]
+    dv2_x = zdot[..., 15]
+    dv2_y = zdot[..., 16]
+    dv2_z = zdot[..., 17]
+    l1 = P[..., 3]
+    l2 = P[..., 4]
+    w1 = P[..., 5]
+    w2 = P[..., 6]
+
+    # Intermediate terms (75)
+    inv_l1 = 1.0/((l1))
+    inv_l2 = 1.0/((l2))
+    n1_x = inv_l1*(p1_x - p_x)
+    dn1_x = dp1_x*inv_l1 - dp_x*inv_l1
+    n1_y = inv_l1*(p1_y - p_y)
+    dn1_y = dp1_y*inv_l1 - dp_y*inv_l1
+    n1_z = inv_l1*(p1_z - p_z)
+    dn1_z = dp1_z*inv_l1 - dp_z*inv_l1
+    n2_x = inv_l2*(p2_x - p_x)
+    dn2_x = dp2_x*inv_l2 - dp_x*inv_l2
+    n2_y = inv_l2*(p2_y - p_y)
+    dn2_y = dp2_y*inv_l2 - dp_y*inv_l2
+    n2_z = inv_l2*(p2_z - p_z)
+    dn2_z = dp2_z*inv_l2 - dp_z*inv_l2
+    nd1_x = inv_l1*(v1_x - v_x)
+    dnd1_x = dv1_x*inv_l1 - dv_x*inv_l1
+    nd1_y = inv_l1*(v1_y - v_y)
+    dnd1_y = dv1_y*inv_l1 - dv_y*inv_l1
+    nd1_z = inv_l1*(v1_z - v_z)
+    dnd1_z = dv1_z*inv_l1 - dv_z*inv_l1
+    nd2_x = inv_l2*(v2_x - v_x)
+    dnd2_x = dv2_x*inv_l2 - dv_x*inv_l2
+    nd2_y = inv_l2*(v2_y - v_y)
+    dnd2_y = dv2_y*inv_l2 - dv_y*inv_l2
+    nd2_z = inv_l2*(v2_z - v_z)
+    dnd2_z = dv2_z*inv_l2 - dv_z*inv_l2
+    _tmp0 = n1_x*w1 + n2_x*w2
+    d_tmp0 = dn1_x*w1 + dn2_x*w2
+    _tmp1 = n1_y*w1 + n2_y*w2
+    d_tmp1 = dn1_y*w1 + dn2_y*w2
+    _tmp2 = n1_z*w1 + n2_z*w2
+    d_tmp2 = dn1_z*w1 + dn2_z*w2
+    _tmp3 = ((_tmp0)*(_tmp0)) + ((_tmp1)*(_tmp1)) + ((_tmp2)*(_tmp2))
+    d_tmp3 = 2*_tmp0*d_tmp0 + 2*_tmp1*d_tmp1 + 2*_tmp2*d_tmp2
+    _tmp4 = 1.0/(sqrt(_tmp3))
+    d_tmp4 = -(1.0/2.0)*d_tmp3/((_tmp3)*sqrt(_tmp3))
+    _tmp5 = 1.0/((_tmp3))
+    d_tmp5 = -d_tmp3/((_tmp3)*(_tmp3))
+    _tmp6 = nd1_z*w1 + nd2_z*w2
+    d_tmp6 = dnd1_z*w1 + dnd2_z*w2
+    _tmp7 = nd1_y*w1 + nd2_y*w2
+    d_tmp7 = dnd1_y*w1 + dnd2_y*w2
+    _tmp8 = nd1_x*w1 + nd2_x*w2
+    d_tmp8 = dnd1_x*w1 + dnd2_x*w2
+    _tmp9 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z
+    d_tmp9 = dn1_x*n2_x + dn1_y*n2_y + dn1_z*n2_z + dn2_x*n1_x + dn2_y*n1_y + dn2_z*n1_z
+    _tmp10 = n1_x - n2_x
+    d_tmp10 = dn1_x - dn2_x
+    _tmp11 = n1_y - n2_y
+    d_tmp11 = dn1_y - dn2_y
+    _tmp12 = ((_tmp10)*(_tmp10))
+    _tmp13 = ((_tmp11)*(_tmp11))
+    d_tmp13 = 2*_tmp11*d_tmp11
+    _tmp14 = 2*_tmp10
+    d_tmp12 = _tmp14*d_tmp10
+    _tmp15 = _tmp1*_tmp6 - _tmp2*_tmp7
+    _tmp16 = _tmp0*_tmp6 - _tmp2*_tmp8
+    _tmp17 = _tmp0*_tmp7 - _tmp1*_tmp8
+    _tmp18 = 1 - ((_tmp9)*(_tmp9))
+    _tmp19 = 1.0/(sqrt(_tmp18))
+    _tmp20 = n1_x*nd2_x + n1_y*nd2_y + n1_z*nd2_z + n2_x*nd1_x + n2_y*nd1_y + n2_z*nd1_z
+    _tmp21 = _tmp12 - _tmp13
+    _tmp22 = _tmp12 + _tmp13
+    _tmp23 = 1.0/((_tmp22))
+    _tmp24 = _tmp10*nd1_y - _tmp10*nd2_y - _tmp11*nd1_x + _tmp11*nd2_x
+    _tmp25 = _tmp5*d_tmp6
+    _tmp26 = _tmp5*_tmp6
+    _tmp27 = _tmp2*_tmp5
+    _tmp28 = _tmp5*d_tmp2
+    _tmp29 = 1.0/((4*((_tmp10)*(_tmp10))*((_tmp11)*(_tmp11)) + ((_tmp21)*(_tmp21))))
+    _tmp30 = _tmp10*_tmp29
+    _tmp31 = _tmp11*_tmp30
+    _tmp32 = _tmp10*_tmp23
+    _tmp33 = _tmp11*_tmp23
+    _tmp34 = _tmp24/((_tmp22)*(_tmp22))
+
+    # Output terms
+    _x = empty(_batch + (16,))
+    _x[..., 0] = p_x
+    _x[..., 1] = p_y
+    _x[..., 2] = p_z
+    _x[..., 3] = v_x
+    _x[..., 4] = v_y
+    _x[..., 5] = v_z
+    _x[..., 6] = _tmp0*_tmp4
+    _x[..., 7] = _tmp1*_tmp4
+    _x[..., 8] = _tmp2*_tmp4
+    _x[..., 9] = _tmp15*_tmp5
+    _x[..., 10] = -_tmp16*_tmp5
+    _x[..., 11] = _tmp17*_tmp5
+    _x[..., 12] = arccos(_tmp9)
+    _x[..., 13] = -_tmp19*_tmp20
+    _x[..., 14] = ((1.0/2.0))*arctan2(_tmp11*_tmp14, _tmp21)
+    _x[..., 15] = _tmp23*_tmp24
+    _x_dot = empty(_batch + (16,))
+    _x_dot[..., 0] = dp_x
+    _x_dot[..., 1] = dp_y
+    _x_dot[..., 2] = dp_z
+    _x_dot[..., 3] = dv_x
+    _x_dot[..., 4] = dv_y
+    _x_dot[..., 5] = dv_z
+    _x_dot[..., 6] = _tmp0*d_tmp4 + _tmp4*d_tmp0
+    _x_dot[..., 7] = _tmp1*d_tmp4 + _tmp4*d_tmp1
+    _x_dot[..., 8] = _tmp2*d_tmp4 + _tmp4*d_tmp2
+    _x_dot[..., 9] = _tmp1*_tmp25 + _tmp15*d_tmp5 + _tmp26*d_tmp1 - _tmp27*d_tmp7 - _tmp28*_tmp7
+    _x_dot[..., 10] = -_tmp0*_tmp25 - _tmp16*d_tmp5 - _tmp26*d_tmp0 + _tmp27*d_tmp8 + _tmp28*_tmp8
+    _x_dot[..., 11] = _tmp0*_tmp5*d_tmp7 - _tmp1*_tmp5*d_tmp8 + _tmp17*d_tmp5 + _tmp5*_tmp7*d_tmp0 - _tmp5*_tmp8*d_tmp1
+    _x_dot[..., 12] = -_tmp19*d_tmp9
+    _x_dot[..., 13] = -_tmp19*dn1_x*nd2_x - _tmp19*dn1_y*nd2_y - _tmp19*dn1_z*nd2_z - _tmp19*dn2_x*nd1_x - _tmp19*dn2_y*nd1_y - _tmp19*dn2_z*nd1_z - _tmp19*dnd1_x*n2_x - _tmp19*dnd1_y*n2_y - _tmp19*dnd1_z*n2_z - _tmp19*dnd2_x*n1_x - _tmp19*dnd2_y*n1_y - _tmp19*dnd2_z*n1_z - _tmp20*_tmp9*d_tmp9/((_tmp18)*sqrt(_tmp18))
+    _x_dot[..., 14] = _tmp11*_tmp21*_tmp29*d_tmp10 + _tmp21*_tmp30*d_tmp11 - _tmp31*d_tmp12 + _tmp31*d_tmp13
+    _x_dot[..., 15] = _tmp23*d_tmp10*(nd1_y - nd2_y) + _tmp23*d_tmp11*(-nd1_x + nd2_x) + _tmp32*dnd1_y - _tmp32*dnd2_y - _tmp33*dnd1_x + _tmp33*dnd2_x - _tmp34*d_tmp12 - _tmp34*d_tmp13
+    return _x, _x_dot
+
+
+def R_affine_rate(z, zdot, P):
+    """A_R, B_R and their rates along any zdot.
+
+    SPEC §5, §8
+
+    Inputs:
+    z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
+        [0] load position p, x component [m]
+        [1] load position p, y component [m]
+        [2] load position p, z component [m]
+        [3] vehicle 1 position p1, x component [m]
+        [4] vehicle 1 position p1, y component [m]
+        [5] vehicle 1 position p1, z component [m]
+        [6] vehicle 2 position p2, x component [m]
+        [7] vehicle 2 position p2, y component [m]
+        [8] vehicle 2 position p2, z component [m]
+        [9] load velocity v, x component [m/s]
+        [10] load velocity v, y component [m/s]
+        [11] load velocity v, z component [m/s]
+        [12] vehicle 1 velocity v1, x component [m/s]
+        [13] vehicle 1 velocity v1, y component [m/s]
+        [14] vehicle 1 velocity v1, z component [m/s]
+        [15] vehicle 2 velocity v2, x component [m/s]
+        [16] vehicle 2 velocity v2, y component [m/s]
+        [17] vehicle 2 velocity v2, z component [m/s]
+
+    zdot (18): time derivative of z
+        [0] rate of: load position p, x component [m]
+        [1] rate of: load position p, y component [m]
+        [2] rate of: load position p, z component [m]
+        [3] rate of: vehicle 1 position p1, x component [m]
+        [4] rate of: vehicle 1 position p1, y component [m]
+        [5] rate of: vehicle 1 position p1, z component [m]
+        [6] rate of: vehicle 2 position p2, x component [m]
+        [7] rate of: vehicle 2 position p2, y component [m]
+        [8] rate of: vehicle 2 position p2, z component [m]
+        [9] rate of: load velocity v, x component [m/s]
+        [10] rate of: load velocity v, y component [m/s]
+        [11] rate of: load velocity v, z component [m/s]
+        [12] rate of: vehicle 1 velocity v1, x component [m/s]
+        [13] rate of: vehicle 1 velocity v1, y component [m/s]
+        [14] rate of: vehicle 1 velocity v1, z component [m/s]
+        [15] rate of: vehicle 2 velocity v2, x component [m/s]
+        [16] rate of: vehicle 2 velocity v2, y component [m/s]
+        [17] rate of: vehicle 2 velocity v2, z component [m/s]
+
+    P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+        [0] m: load mass [kg]
+        [1] m1: vehicle 1 mass [kg]
+        [2] m2: vehicle 2 mass [kg]
+        [3] l1: cable 1 length [m]
+        [4] l2: cable 2 length [m]
+        [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+        [6] w2: convex weight of cable 2
+        [7] g: gravitational acceleration [m/s^2]
+
+    Outputs:
+        A_R (8,): A_R
+        B_R (8, 6): B_R
+        A_R_dot (8,): time derivative of A_R
+        B_R_dot (8, 6): time derivative of B_R
+    """
+    # Total ops: 2501
+    _batch = broadcast_shapes(z.shape[:-1], zdot.shape[:-1], P.shape[:-1])
+
+    # Input arrays
+    p_x = z[..., 0]
+    p_y = z[..., 1]
+    p_z = z[..., 2]
+    p1_x = z[..., 3]
+    p1_y = z[..., 4]
+    p1_z = z[..., 5]
+    p2_x = z[..., 6]
+    p2_y = z[..., 7]
+    p2_z = z[..., 8]
+    v_x = z[..., 9]
+    v_y = z[..., 10]
+    v_z = z[..., 11]
+    v1_x = z[..., 12]
+    v1_y = z[..., 13]
+    v1_z = z[..., 14]
+    v2_x = z[..., 15]
+    v2_y = z[..., 16]
+    v2_z = z[..., 17]
+    dp_x = zdot[..., 0]
+    dp_y = zdot[..., 1]
+    dp_z = zdot[..., 2]
+    dp1_x = zdot[..., 3]
+    dp1_y = zdot[..., 4]
+    dp1_z = zdot[..., 5]
+    dp2_x = zdot[..., 6]
+    dp2_y = zdot[..., 7]
+    dp2_z = zdot[..., 8]
+    dv_x = zdot[..., 9]
+    dv_y = zdot[..., 10]
+    dv_z = zdot[..., 11]
+    dv1_x = zdot[..., 12]
+    dv1_y = zdot[..., 13]
+    dv1_z = zdot[..., 14]
+    dv2_x = zdot[..., 15]
+    dv2_y = zdot[..., 16]
+    dv2_z = zdot[..., 17]
+    m = P[..., 0]
+    m1 = P[..., 1]
+    m2 = P[..., 2]
+    l1 = P[..., 3]
+    l2 = P[..., 4]
+    w1 = P[..., 5]
+    w2 = P[..., 6]
+
+    # Intermediate terms (687)
+    inv_l1 = 1.0/((l1))
+    inv_l2 = 1.0/((l2))
+    inv_m1 = 1.0/((m1))
+    inv_m2 = 1.0/((m2))
+    k1 = inv_m1*m
+    k2 = inv_m2*m
+    n1_x = inv_l1*(p1_x - p_x)
+    dn1_x = dp1_x*inv_l1 - dp_x*inv_l1
+    n1_y = inv_l1*(p1_y - p_y)
+    dn1_y = dp1_y*inv_l1 - dp_y*inv_l1
+    n1_z = inv_l1*(p1_z - p_z)
+    dn1_z = dp1_z*inv_l1 - dp_z*inv_l1
+    n2_x = inv_l2*(p2_x - p_x)
+    dn2_x = dp2_x*inv_l2 - dp_x*inv_l2
+    n2_y = inv_l2*(p2_y - p_y)
+    dn2_y = dp2_y*inv_l2 - dp_y*inv_l2
+    n2_z = inv_l2*(p2_z - p_z)
+    dn2_z = dp2_z*inv_l2 - dp_z*inv_l2
+    nd1_x = inv_l1*(v1_x - v_x)
+    nd1_y = inv_l1*(v1_y - v_y)
+    nd1_z = inv_l1*(v1_z - v_z)
+    nd2_x = inv_l2*(v2_x - v_x)
+    nd2_y = inv_l2*(v2_y - v_y)
+    nd2_z = inv_l2*(v2_z - v_z)
+    _tmp0 = k1 + 1
+    _tmp1 = k2 + 1
+    _tmp2 = n1_x*n2_x
+    d_tmp2 = dn1_x*n2_x + dn2_x*n1_x
+    _tmp3 = n1_y*n2_y
+    d_tmp3 = dn1_y*n2_y + dn2_y*n1_y
+    _tmp4 = n1_z*n2_z
+    d_tmp4 = dn1_z*n2_z + dn2_z*n1_z
+    _tmp5 = _tmp2 + _tmp3 + _tmp4
+    d_tmp5 = d_tmp2 + d_tmp3 + d_tmp4
+    _tmp6 = ((_tmp5)*(_tmp5))
+    d_tmp6 = 2*_tmp5*d_tmp5
+    _tmp7 = 1.0/((_tmp0*_tmp1 - _tmp6))
+    d_tmp7 = d_tmp6/((_tmp0*_tmp1 - _tmp6)*(_tmp0*_tmp1 - _tmp6))
+    _tmp8 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)))
+    _tmp9 = inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z)))
+    _tmp10 = _tmp1*_tmp8 - _tmp5*_tmp9
+    _tmp11 = _tmp10*n1_x
+    _tmp12 = -_tmp0*_tmp9 + _tmp5*_tmp8
+    _tmp13 = _tmp12*n2_x
+    _tmp14 = _tmp11 - _tmp13
+    _tmp15 = _tmp10*n1_y
+    _tmp16 = _tmp12*n2_y
+    _tmp17 = _tmp15 - _tmp16
+    _tmp18 = _tmp10*n1_z
+    _tmp19 = n1_x*w1 + n2_x*w2
+    d_tmp19 = dn1_x*w1 + dn2_x*w2
+    _tmp20 = n1_y*w1 + n2_y*w2
+    d_tmp20 = dn1_y*w1 + dn2_y*w2
+    _tmp21 = n1_z*w1 + n2_z*w2
+    d_tmp21 = dn1_z*w1 + dn2_z*w2
+    _tmp22 = 1.0/((((_tmp19)*(_tmp19)) + ((_tmp20)*(_tmp20)) + ((_tmp21)*(_tmp21))))
+    _tmp23 = nd1_z*w1 + nd2_z*w2
+    _tmp24 = nd1_x*w1 + nd2_x*w2
+    _tmp25 = nd1_y*w1 + nd2_y*w2
+    _tmp26 = 2*_tmp22*(_tmp19*_tmp24 + _tmp20*_tmp25 + _tmp21*_tmp23)
+    _tmp27 = -_tmp12*n2_z
+    _tmp28 = _tmp18 + _tmp27
+    _tmp29 = _tmp18*k1 + _tmp28
+    _tmp30 = 1.0/((l1))
+    _tmp31 = _tmp30*w1
+    _tmp32 = _tmp27*k2 + _tmp28
+    _tmp33 = 1.0/((l2))
+    _tmp34 = _tmp33*w2
+    _tmp35 = _tmp23*_tmp26 + _tmp7*(_tmp29*_tmp31 + _tmp32*_tmp34)
+    _tmp36 = _tmp15*k1
+    _tmp37 = -_tmp12*n2_y
+    _tmp38 = _tmp15 + _tmp37
+    _tmp39 = _tmp36 + _tmp38
+    _tmp40 = _tmp37*k2 + _tmp38
+    _tmp41 = _tmp25*_tmp26 + _tmp7*(_tmp31*_tmp39 + _tmp34*_tmp40)
+    _tmp42 = _tmp11*k1
+    _tmp43 = -_tmp12*n2_x
+    _tmp44 = _tmp11 + _tmp43
+    _tmp45 = _tmp42 + _tmp44
+    _tmp46 = _tmp43*k2 + _tmp44
+    _tmp47 = _tmp24*_tmp26 + _tmp7*(_tmp31*_tmp45 + _tmp34*_tmp46)
+    _tmp48 = 1 - _tmp6
+    _tmp49 = 1.0/(sqrt(_tmp48))
+    d_tmp49 = ((1.0/2.0))*d_tmp6/((_tmp48)*sqrt(_tmp48))
+    _tmp50 = 1.0/((_tmp48))
+    d_tmp50 = d_tmp6/((_tmp48)*(_tmp48))
+    _tmp51 = _tmp5*_tmp50
+    d_tmp51 = _tmp5*d_tmp50 + _tmp50*d_tmp5
+    _tmp52 = _tmp51*nd2_x
+    _tmp53 = _tmp5*n2_x
+    d_tmp53 = _tmp5*dn2_x + d_tmp5*n2_x
+    _tmp54 = _tmp50*_tmp53
+    d_tmp54 = _tmp50*d_tmp53 + _tmp53*d_tmp50
+    _tmp55 = n1_y*nd2_y
+    _tmp56 = n1_z*nd2_z
+    _tmp57 = _tmp54*n2_y
+    d_tmp57 = _tmp54*dn2_y + d_tmp54*n2_y
+    _tmp58 = n2_z*nd1_z
+    _tmp59 = ((n2_x)*(n2_x))
+    d_tmp59 = 2*dn2_x*n2_x
+    _tmp60 = _tmp51*nd1_x
+    _tmp61 = _tmp5*n1_x
+    d_tmp61 = _tmp5*dn1_x + d_tmp5*n1_x
+    _tmp62 = _tmp50*_tmp61
+    d_tmp62 = _tmp50*d_tmp61 + _tmp61*d_tmp50
+    _tmp63 = _tmp62*nd2_x
+    _tmp64 = _tmp51*nd2_y
+    _tmp65 = _tmp5*n2_y
+    d_tmp65 = _tmp5*dn2_y + d_tmp5*n2_y
+    _tmp66 = _tmp50*_tmp65
+    d_tmp66 = _tmp50*d_tmp65 + _tmp65*d_tmp50
+    _tmp67 = ((n2_y)*(n2_y))
+    d_tmp67 = 2*dn2_y*n2_y
+    _tmp68 = _tmp51*nd1_y
+    _tmp69 = _tmp5*n1_y
+    d_tmp69 = _tmp5*dn1_y + d_tmp5*n1_y
+    _tmp70 = _tmp50*_tmp69
+    d_tmp70 = _tmp50*d_tmp69 + _tmp69*d_tmp50
+    _tmp71 = _tmp70*nd2_y
+    _tmp72 = _tmp51*nd2_z
+    _tmp73 = _tmp54*nd1_x
+    _tmp74 = _tmp66*nd1_y
+    _tmp75 = ((n2_z)*(n2_z))
+    d_tmp75 = 2*dn2_z*n2_z
+    _tmp76 = _tmp51*nd1_z
+    _tmp77 = ((n1_x)*(n1_x))
+    d_tmp77 = 2*dn1_x*n1_x
+    _tmp78 = ((n1_y)*(n1_y))
+    d_tmp78 = 2*dn1_y*n1_y
+    _tmp79 = ((n1_z)*(n1_z))
+    d_tmp79 = 2*dn1_z*n1_z
+    _tmp80 = n1_x - n2_x
+    d_tmp80 = dn1_x - dn2_x
+    _tmp81 = ((_tmp80)*(_tmp80))
+    d_tmp81 = 2*_tmp80*d_tmp80
+    _tmp82 = n1_y - n2_y
+    d_tmp82 = dn1_y - dn2_y
+    _tmp83 = ((_tmp82)*(_tmp82))
+    d_tmp83 = 2*_tmp82*d_tmp82
+    _tmp84 = 1.0/((_tmp81 + _tmp83))
+    _tmp85 = 2*_tmp84
+    _tmp86 = _tmp81*_tmp85
+    _tmp87 = _tmp80*_tmp82*_tmp85
+    _tmp88 = -_tmp86*nd1_y + _tmp86*nd2_y + _tmp87*nd1_x - _tmp87*nd2_x + nd1_y - nd2_y
+    _tmp89 = _tmp83*_tmp85
+    _tmp90 = -_tmp87*nd1_y + _tmp87*nd2_y + _tmp89*nd1_x - _tmp89*nd2_x - nd1_x + nd2_x
+    _tmp91 = _tmp30*_tmp82
+    d_tmp91 = _tmp30*d_tmp82
+    _tmp92 = _tmp30*_tmp80
+    _tmp93 = _tmp33*_tmp80
+    d_tmp93 = _tmp33*d_tmp80
+    _tmp94 = _tmp33*_tmp82
+    d_tmp94 = _tmp33*d_tmp82
+    _tmp95 = _tmp1*n1_x
+    d_tmp95 = _tmp1*dn1_x
+    _tmp96 = -_tmp53 + _tmp95
+    _tmp97 = _tmp7*inv_m1
+    d_tmp97 = d_tmp7*inv_m1
+    _tmp98 = _tmp96*_tmp97
+    _tmp99 = _tmp0*n2_x
+    d_tmp99 = _tmp0*dn2_x
+    _tmp100 = _tmp61 - _tmp99
+    d_tmp100 = d_tmp61 - d_tmp99
+    _tmp101 = _tmp7*inv_m2
+    d_tmp101 = d_tmp7*inv_m2
+    _tmp102 = _tmp100*_tmp101
+    d_tmp102 = _tmp100*d_tmp101 + _tmp101*d_tmp100
+    _tmp103 = _tmp1*n1_y
+    d_tmp103 = _tmp1*dn1_y
+    _tmp104 = _tmp103 - _tmp65
+    d_tmp104 = d_tmp103 - d_tmp65
+    _tmp105 = _tmp104*_tmp97
+    d_tmp105 = _tmp104*d_tmp97 + _tmp97*d_tmp104
+    _tmp106 = _tmp0*n2_y
+    d_tmp106 = _tmp0*dn2_y
+    _tmp107 = -_tmp106 + _tmp69
+    _tmp108 = _tmp101*_tmp107
+    _tmp109 = _tmp1*n1_z
+    d_tmp109 = _tmp1*dn1_z
+    _tmp110 = _tmp5*n2_z
+    d_tmp110 = _tmp5*dn2_z + d_tmp5*n2_z
+    _tmp111 = _tmp109 - _tmp110
+    d_tmp111 = d_tmp109 - d_tmp110
+    _tmp112 = _tmp111*_tmp97
+    d_tmp112 = _tmp111*d_tmp97 + _tmp97*d_tmp111
+    _tmp113 = _tmp0*n2_z
+    d_tmp113 = _tmp0*dn2_z
+    _tmp114 = _tmp5*n1_z
+    d_tmp114 = _tmp5*dn1_z + d_tmp5*n1_z
+    _tmp115 = -_tmp113 + _tmp114
+    _tmp116 = _tmp101*_tmp115
+    _tmp117 = _tmp109*k1 + _tmp111
+    d_tmp117 = d_tmp109*k1 + d_tmp111
+    _tmp118 = -_tmp109 + _tmp110*k2 + _tmp110
+    _tmp119 = _tmp118*_tmp34
+    _tmp120 = -_tmp117*_tmp31 + _tmp119
+    _tmp121 = _tmp120*_tmp20
+    _tmp122 = _tmp103*k1 + _tmp104
+    d_tmp122 = d_tmp103*k1 + d_tmp104
+    _tmp123 = -_tmp103 + _tmp65*k2 + _tmp65
+    _tmp124 = _tmp123*_tmp34
+    _tmp125 = -_tmp122*_tmp31 + _tmp124
+    _tmp126 = _tmp125*_tmp21
+    _tmp127 = _tmp22*inv_m1
+    _tmp128 = _tmp7*n1_x
+    _tmp129 = _tmp7*n1_y
+    d_tmp129 = _tmp7*dn1_y + d_tmp7*n1_y
+    _tmp130 = _tmp1*_tmp7
+    d_tmp130 = _tmp1*d_tmp7
+    _tmp131 = _tmp130*_tmp78
+    d_tmp131 = _tmp130*d_tmp78 + _tmp78*d_tmp130
+    _tmp132 = _tmp5*_tmp7
+    d_tmp132 = _tmp5*d_tmp7 + _tmp7*d_tmp5
+    _tmp133 = -_tmp132*_tmp3 - 1
+    d_tmp133 = -_tmp132*d_tmp3 - _tmp3*d_tmp132
+    _tmp134 = _tmp131*k1 + _tmp131 + _tmp133
+    _tmp135 = _tmp124*_tmp129 - _tmp134*_tmp31
+    _tmp136 = _tmp7*n1_z
+    d_tmp136 = _tmp7*dn1_z + d_tmp7*n1_z
+    _tmp137 = _tmp130*_tmp79
+    d_tmp137 = _tmp130*d_tmp79 + _tmp79*d_tmp130
+    _tmp138 = -_tmp132*_tmp4 - 1
+    d_tmp138 = -_tmp132*d_tmp4 - _tmp4*d_tmp132
+    _tmp139 = _tmp137*k1 + _tmp137 + _tmp138
+    _tmp140 = _tmp119*_tmp136 - _tmp139*_tmp31
+    _tmp141 = _tmp113*k2 + _tmp113 - _tmp114
+    _tmp142 = _tmp114*k1 + _tmp115
+    _tmp143 = _tmp142*_tmp31
+    _tmp144 = _tmp141*_tmp34 - _tmp143
+    _tmp145 = _tmp144*_tmp20
+    _tmp146 = _tmp106*k2 + _tmp106 - _tmp69
+    _tmp147 = _tmp107 + _tmp69*k1
+    _tmp148 = _tmp147*_tmp31
+    _tmp149 = _tmp146*_tmp34 - _tmp148
+    _tmp150 = _tmp22*inv_m2
+    _tmp151 = _tmp7*n2_x
+    _tmp152 = _tmp7*n2_y
+    _tmp153 = _tmp0*_tmp7
+    d_tmp153 = _tmp0*d_tmp7
+    _tmp154 = _tmp153*_tmp67
+    d_tmp154 = _tmp153*d_tmp67 + _tmp67*d_tmp153
+    _tmp155 = _tmp133 + _tmp154*k2 + _tmp154
+    _tmp156 = -_tmp148*_tmp152 + _tmp155*_tmp34
+    _tmp157 = _tmp7*n2_z
+    _tmp158 = _tmp153*_tmp75
+    d_tmp158 = _tmp153*d_tmp75 + _tmp75*d_tmp153
+    _tmp159 = _tmp138 + _tmp158*k2 + _tmp158
+    _tmp160 = -_tmp143*_tmp157 + _tmp159*_tmp34
+    _tmp161 = _tmp120*_tmp19
+    _tmp162 = _tmp53*k2 + _tmp53 - _tmp95
+    _tmp163 = _tmp162*_tmp34
+    _tmp164 = _tmp130*_tmp77
+    d_tmp164 = _tmp130*d_tmp77 + _tmp77*d_tmp130
+    _tmp165 = -_tmp132*_tmp2 - 1
+    d_tmp165 = -_tmp132*d_tmp2 - _tmp2*d_tmp132
+    _tmp166 = _tmp164*k1 + _tmp164 + _tmp165
+    _tmp167 = _tmp128*_tmp163 - _tmp166*_tmp31
+    _tmp168 = _tmp95*k1 + _tmp96
+    _tmp169 = _tmp163 - _tmp168*_tmp31
+    _tmp170 = _tmp169*_tmp21
+    _tmp171 = -_tmp144*_tmp19
+    _tmp172 = _tmp100 + _tmp61*k1
+    d_tmp172 = d_tmp100 + d_tmp61*k1
+    _tmp173 = _tmp153*_tmp59
+    d_tmp173 = _tmp153*d_tmp59 + _tmp59*d_tmp153
+    _tmp174 = _tmp165 + _tmp173*k2 + _tmp173
+    _tmp175 = -_tmp172*_tmp30*_tmp7*n2_x*w1 + _tmp174*_tmp34
+    _tmp176 = -_tmp61 + _tmp99*k2 + _tmp99
+    _tmp177 = -_tmp172*_tmp30*w1 + _tmp176*_tmp34
+    _tmp178 = -_tmp177*_tmp21
+    _tmp179 = _tmp125*_tmp19
+    _tmp180 = _tmp169*_tmp20
+    _tmp181 = _tmp149*_tmp19
+    _tmp182 = _tmp33*_tmp7
+    d_tmp182 = _tmp33*d_tmp7
+    _tmp183 = _tmp182*n1_x
+    d_tmp183 = _tmp182*dn1_x + d_tmp182*n1_x
+    _tmp184 = _tmp183*n1_y
+    d_tmp184 = _tmp183*dn1_y + d_tmp183*n1_y
+    _tmp185 = _tmp33*n1_z
+    d_tmp185 = _tmp33*dn1_z
+    _tmp186 = _tmp185*_tmp7
+    d_tmp186 = _tmp185*d_tmp7 + _tmp7*d_tmp185
+    _tmp187 = _tmp118*_tmp186
+    _tmp188 = _tmp49*inv_m1
+    d_tmp188 = d_tmp49*inv_m1
+    _tmp189 = _tmp146*_tmp182*n1_y
+    _tmp190 = _tmp141*_tmp186
+    _tmp191 = _tmp30*_tmp7
+    d_tmp191 = _tmp30*d_tmp7
+    _tmp192 = _tmp191*n2_x*n2_y
+    d_tmp192 = _tmp191*dn2_x*n2_y + _tmp191*dn2_y*n2_x + d_tmp191*n2_x*n2_y
+    _tmp193 = _tmp30*_tmp7*n2_z
+    _tmp194 = _tmp142*_tmp193
+    _tmp195 = _tmp174*_tmp33
+    _tmp196 = _tmp49*inv_m2
+    d_tmp196 = d_tmp49*inv_m2
+    _tmp197 = _tmp176*_tmp183
+    _tmp198 = _tmp122*_tmp92
+    _tmp199 = _tmp123*_tmp93
+    _tmp200 = _tmp84*inv_m1
+    _tmp201 = _tmp146*_tmp93
+    _tmp202 = _tmp147*_tmp92
+    _tmp203 = _tmp172*_tmp91
+    d_tmp203 = _tmp172*d_tmp91 + _tmp91*d_tmp172
+    _tmp204 = _tmp84*inv_m2
+    _tmp205 = _tmp176*_tmp94
+    _tmp206 = dv1_x*inv_l1
+    _tmp207 = dv_x*inv_l1
+    dnd1_x = _tmp206 - _tmp207
+    d_tmp60 = _tmp51*dnd1_x + d_tmp51*nd1_x
+    _tmp208 = dv1_y*inv_l1
+    _tmp209 = dv_y*inv_l1
+    dnd1_y = _tmp208 - _tmp209
+    d_tmp68 = _tmp51*dnd1_y + d_tmp51*nd1_y
+    _tmp210 = dv1_z*inv_l1
+    _tmp211 = dv_z*inv_l1
+    dnd1_z = _tmp210 - _tmp211
+    d_tmp58 = dn2_z*nd1_z + dnd1_z*n2_z
+    d_tmp76 = _tmp51*dnd1_z + d_tmp51*nd1_z
+    _tmp212 = dv2_x*inv_l2
+    _tmp213 = dv_x*inv_l2
+    dnd2_x = _tmp212 - _tmp213
+    d_tmp24 = dnd1_x*w1 + dnd2_x*w2
+    d_tmp52 = _tmp51*dnd2_x + d_tmp51*nd2_x
+    _tmp214 = dv2_y*inv_l2
+    _tmp215 = dv_y*inv_l2
+    dnd2_y = _tmp214 - _tmp215
+    d_tmp25 = dnd1_y*w1 + dnd2_y*w2
+    d_tmp55 = dn1_y*nd2_y + dnd2_y*n1_y
+    d_tmp64 = _tmp51*dnd2_y + d_tmp51*nd2_y
+    _tmp216 = dv2_z*inv_l2
+    _tmp217 = dv_z*inv_l2
+    dnd2_z = _tmp216 - _tmp217
+    d_tmp23 = dnd1_z*w1 + dnd2_z*w2
+    d_tmp56 = dn1_z*nd2_z + dnd2_z*n1_z
+    d_tmp72 = _tmp51*dnd2_z + d_tmp51*nd2_z
+    _tmp218 = -2*v_x
+    _tmp219 = _tmp218 + 2*v1_x
+    _tmp220 = -2*v_y
+    _tmp221 = _tmp220 + 2*v1_y
+    _tmp222 = -2*v_z
+    _tmp223 = _tmp222 + 2*v1_z
+    d_tmp8 = _tmp206*_tmp219 - _tmp207*_tmp219 + _tmp208*_tmp221 - _tmp209*_tmp221 + _tmp210*_tmp223 - _tmp211*_tmp223
+    _tmp224 = _tmp218 + 2*v2_x
+    _tmp225 = _tmp220 + 2*v2_y
+    _tmp226 = _tmp222 + 2*v2_z
+    d_tmp9 = _tmp212*_tmp224 - _tmp213*_tmp224 + _tmp214*_tmp225 - _tmp215*_tmp225 + _tmp216*_tmp226 - _tmp217*_tmp226
+    d_tmp10 = _tmp1*d_tmp8 - _tmp5*d_tmp9 - _tmp9*d_tmp5
+    d_tmp12 = -_tmp0*d_tmp9 + _tmp5*d_tmp8 + _tmp8*d_tmp5
+    d_tmp18 = _tmp10*dn1_z + d_tmp10*n1_z
+    _tmp227 = _tmp10*dn1_x
+    d_tmp11 = _tmp227 + d_tmp10*n1_x
+    d_tmp42 = d_tmp11*k1
+    _tmp228 = _tmp12*dn2_x + d_tmp12*n2_x
+    d_tmp13 = _tmp228
+    d_tmp14 = d_tmp11 - d_tmp13
+    d_tmp44 = -_tmp228 + d_tmp11
+    d_tmp45 = d_tmp42 + d_tmp44
+    d_tmp46 = -_tmp228*k2 + d_tmp44
+    _tmp229 = _tmp10*dn1_y
+    d_tmp15 = _tmp229 + d_tmp10*n1_y
+    d_tmp36 = d_tmp15*k1
+    _tmp230 = _tmp12*dn2_y + d_tmp12*n2_y
+    d_tmp16 = _tmp230
+    d_tmp17 = d_tmp15 - d_tmp16
+    d_tmp38 = -_tmp230 + d_tmp15
+    d_tmp39 = d_tmp36 + d_tmp38
+    d_tmp40 = -_tmp230*k2 + d_tmp38
+    _tmp231 = 1.0/((((_tmp19)*(_tmp19)) + ((_tmp20)*(_tmp20)) + ((_tmp21)*(_tmp21)))*(((_tmp19)*(_tmp19)) + ((_tmp20)*(_tmp20)) + ((_tmp21)*(_tmp21))))
+    _tmp232 = 2*_tmp19
+    _tmp233 = 2*_tmp20
+    _tmp234 = 2*_tmp21
+    d_tmp22 = -_tmp231*_tmp232*d_tmp19 - _tmp231*_tmp233*d_tmp20 - _tmp231*_tmp234*d_tmp21
+    d_tmp127 = d_tmp22*inv_m1
+    d_tmp150 = d_tmp22*inv_m2
+    _tmp235 = _tmp22*d_tmp21
+    _tmp236 = _tmp22*d_tmp19
+    _tmp237 = _tmp22*d_tmp20
+    d_tmp26 = _tmp22*_tmp232*d_tmp24 + _tmp22*_tmp233*d_tmp25 + _tmp22*_tmp234*d_tmp23 + 2*_tmp23*_tmp235 + 2*_tmp236*_tmp24 + 2*_tmp237*_tmp25 + d_tmp22*(_tmp23*_tmp234 + _tmp232*_tmp24 + _tmp233*_tmp25)
+    _tmp238 = _tmp12*dn2_z
+    _tmp239 = d_tmp12*n2_z
+    d_tmp27 = -_tmp238 - _tmp239
+    d_tmp28 = d_tmp18 + d_tmp27
+    d_tmp29 = d_tmp18*k1 + d_tmp28
+    d_tmp32 = d_tmp27*k2 + d_tmp28
+    _tmp240 = _tmp31*_tmp7
+    _tmp241 = _tmp34*_tmp7
+    d_tmp35 = _tmp23*d_tmp26 + _tmp240*d_tmp29 + _tmp241*d_tmp32 + _tmp26*d_tmp23 + d_tmp7*(_tmp29*_tmp31 + _tmp32*_tmp34)
+    d_tmp41 = _tmp240*d_tmp39 + _tmp241*d_tmp40 + _tmp25*d_tmp26 + _tmp26*d_tmp25 + d_tmp7*(_tmp31*_tmp39 + _tmp34*_tmp40)
+    d_tmp47 = _tmp24*d_tmp26 + _tmp240*d_tmp45 + _tmp241*d_tmp46 + _tmp26*d_tmp24 + d_tmp7*(_tmp31*_tmp45 + _tmp34*_tmp46)
+    _tmp242 = d_tmp62*nd2_x
+    d_tmp63 = _tmp242 + _tmp62*dnd2_x
+    _tmp243 = d_tmp70*nd2_y
+    d_tmp71 = _tmp243 + _tmp70*dnd2_y
+    _tmp244 = d_tmp54*nd1_x
+    d_tmp73 = _tmp244 + _tmp54*dnd1_x
+    _tmp245 = d_tmp66*nd1_y
+    d_tmp74 = _tmp245 + _tmp66*dnd1_y
+    _tmp246 = 1.0/((_tmp81 + _tmp83)*(_tmp81 + _tmp83))
+    d_tmp84 = -_tmp246*d_tmp81 - _tmp246*d_tmp83
+    d_tmp85 = 2*d_tmp84
+    d_tmp86 = _tmp81*d_tmp85 + _tmp85*d_tmp81
+    d_tmp87 = _tmp80*_tmp82*d_tmp85 + _tmp80*_tmp85*d_tmp82 + _tmp82*_tmp85*d_tmp80
+    d_tmp89 = _tmp83*d_tmp85 + _tmp85*d_tmp83
+    d_tmp200 = d_tmp84*inv_m1
+    d_tmp204 = d_tmp84*inv_m2
+    _tmp247 = _tmp86 - 1
+    _tmp248 = nd1_y - nd2_y
+    _tmp249 = nd1_x - nd2_x
+    d_tmp88 = -_tmp247*dnd1_y + _tmp247*dnd2_y - _tmp248*d_tmp86 + _tmp249*d_tmp87 + _tmp87*dnd1_x - _tmp87*dnd2_x
+    _tmp250 = _tmp89 - 1
+    d_tmp90 = -_tmp248*d_tmp87 + _tmp249*d_tmp89 + _tmp250*dnd1_x - _tmp250*dnd2_x - _tmp87*dnd1_y + _tmp87*dnd2_y
+    _tmp251 = _tmp30*d_tmp80
+    d_tmp92 = _tmp251
+    d_tmp198 = _tmp122*d_tmp92 + _tmp92*d_tmp122
+    d_tmp96 = -d_tmp53 + d_tmp95
+    d_tmp98 = _tmp96*d_tmp97 + _tmp97*d_tmp96
+    d_tmp168 = d_tmp95*k1 + d_tmp96
+    d_tmp107 = -d_tmp106 + d_tmp69
+    d_tmp108 = _tmp101*d_tmp107 + _tmp107*d_tmp101
+    d_tmp147 = d_tmp107 + d_tmp69*k1
+    d_tmp148 = _tmp31*d_tmp147
+    d_tmp202 = _tmp147*d_tmp92 + _tmp92*d_tmp147
+    d_tmp115 = -d_tmp113 + d_tmp114
+    d_tmp116 = _tmp101*d_tmp115 + _tmp115*d_tmp101
+    d_tmp142 = d_tmp114*k1 + d_tmp115
+    d_tmp143 = _tmp31*d_tmp142
+    _tmp252 = k2 + 1
+    d_tmp118 = _tmp252*d_tmp110 - d_tmp109
+    d_tmp119 = _tmp34*d_tmp118
+    d_tmp120 = -_tmp31*d_tmp117 + d_tmp119
+    d_tmp121 = _tmp120*d_tmp20 + _tmp20*d_tmp120
+    d_tmp123 = _tmp252*d_tmp65 - d_tmp103
+    d_tmp124 = _tmp34*d_tmp123
+    d_tmp125 = -_tmp31*d_tmp122 + d_tmp124
+    d_tmp126 = _tmp125*d_tmp21 + _tmp21*d_tmp125
+    d_tmp141 = _tmp252*d_tmp113 - d_tmp114
+    d_tmp144 = _tmp34*d_tmp141 - d_tmp143
+    d_tmp145 = _tmp144*d_tmp20 + _tmp20*d_tmp144
+    d_tmp146 = _tmp252*d_tmp106 - d_tmp69
+    d_tmp149 = _tmp34*d_tmp146 - d_tmp148
+    d_tmp155 = _tmp252*d_tmp154 + d_tmp133
+    d_tmp159 = _tmp252*d_tmp158 + d_tmp138
+    d_tmp161 = _tmp120*d_tmp19 + _tmp19*d_tmp120
+    d_tmp162 = _tmp252*d_tmp53 - d_tmp95
+    d_tmp163 = _tmp34*d_tmp162
+    d_tmp169 = -_tmp31*d_tmp168 + d_tmp163
+    d_tmp170 = _tmp169*d_tmp21 + _tmp21*d_tmp169
+    d_tmp171 = -_tmp144*d_tmp19 - _tmp19*d_tmp144
+    d_tmp174 = _tmp252*d_tmp173 + d_tmp165
+    d_tmp176 = _tmp252*d_tmp99 - d_tmp61
+    d_tmp179 = _tmp125*d_tmp19 + _tmp19*d_tmp125
+    d_tmp180 = _tmp169*d_tmp20 + _tmp20*d_tmp169
+    d_tmp181 = _tmp149*d_tmp19 + _tmp19*d_tmp149
+    d_tmp187 = _tmp118*d_tmp186 + _tmp186*d_tmp118
+    d_tmp189 = _tmp146*_tmp182*dn1_y + _tmp146*d_tmp182*n1_y + _tmp182*d_tmp146*n1_y
+    d_tmp190 = _tmp141*d_tmp186 + _tmp186*d_tmp141
+    d_tmp195 = _tmp33*d_tmp174
+    d_tmp197 = _tmp176*d_tmp183 + _tmp183*d_tmp176
+    d_tmp199 = _tmp123*d_tmp93 + _tmp93*d_tmp123
+    d_tmp201 = _tmp146*d_tmp93 + _tmp93*d_tmp146
+    d_tmp205 = _tmp176*d_tmp94 + _tmp94*d_tmp176
+    _tmp253 = _tmp7*dn1_x
+    _tmp254 = d_tmp7*n1_x
+    d_tmp128 = _tmp253 + _tmp254
+    _tmp255 = k1 + 1
+    d_tmp134 = _tmp255*d_tmp131 + d_tmp133
+    d_tmp135 = _tmp124*d_tmp129 + _tmp129*d_tmp124 - _tmp31*d_tmp134
+    d_tmp139 = _tmp255*d_tmp137 + d_tmp138
+    d_tmp140 = _tmp119*d_tmp136 + _tmp136*d_tmp119 - _tmp31*d_tmp139
+    d_tmp166 = _tmp255*d_tmp164 + d_tmp165
+    d_tmp167 = _tmp128*d_tmp163 + _tmp163*d_tmp128 - _tmp31*d_tmp166
+    _tmp256 = _tmp7*dn2_x
+    _tmp257 = d_tmp7*n2_x
+    d_tmp151 = _tmp256 + _tmp257
+    _tmp258 = _tmp7*dn2_y
+    _tmp259 = d_tmp7*n2_y
+    d_tmp152 = _tmp258 + _tmp259
+    d_tmp156 = -_tmp148*d_tmp152 - _tmp152*d_tmp148 + _tmp34*d_tmp155
+    _tmp260 = _tmp7*dn2_z
+    _tmp261 = d_tmp7*n2_z
+    d_tmp157 = _tmp260 + _tmp261
+    d_tmp160 = -_tmp143*d_tmp157 - _tmp157*d_tmp143 + _tmp34*d_tmp159
+    _tmp262 = _tmp30*w1
+    _tmp263 = _tmp172*_tmp262
+    _tmp264 = _tmp262*d_tmp172
+    d_tmp175 = -_tmp256*_tmp263 - _tmp257*_tmp263 - _tmp264*_tmp7*n2_x + _tmp34*d_tmp174
+    d_tmp177 = -_tmp264 + _tmp34*d_tmp176
+    d_tmp178 = -_tmp177*d_tmp21 - _tmp21*d_tmp177
+    _tmp265 = _tmp260*_tmp30
+    d_tmp193 = _tmp261*_tmp30 + _tmp265
+    d_tmp194 = _tmp142*d_tmp193 + _tmp193*d_tmp142
+    _tmp266 = -_tmp12*n2_z + _tmp18
+    _tmp267 = -_tmp20*_tmp35 + _tmp21*_tmp41
+    _tmp268 = _tmp19*_tmp35 - _tmp21*_tmp47
+    _tmp269 = -_tmp19*_tmp41 + _tmp20*_tmp47
+    _tmp270 = _tmp30*n2_z
+    _tmp271 = _tmp270*_tmp29
+    _tmp272 = _tmp30*_tmp39*n2_y
+    _tmp273 = _tmp30*n2_x
+    _tmp274 = _tmp273*_tmp45
+    _tmp275 = _tmp32*_tmp33
+    _tmp276 = _tmp275*n1_z
+    _tmp277 = _tmp33*_tmp40
+    _tmp278 = _tmp277*n1_y
+    _tmp279 = _tmp33*_tmp46
+    _tmp280 = _tmp279*n1_x
+    _tmp281 = _tmp57*nd1_y
+    _tmp282 = _tmp2*_tmp52 + _tmp54*_tmp55 + _tmp54*_tmp56 + _tmp54*_tmp58 + _tmp59*_tmp60
+    _tmp283 = _tmp57*nd1_x
+    _tmp284 = _tmp3*_tmp64 + _tmp56*_tmp66 + _tmp58*_tmp66 + _tmp63*n2_y + _tmp67*_tmp68
+    _tmp285 = _tmp4*_tmp72 + _tmp63*n2_z + _tmp71*n2_z + _tmp73*n2_z + _tmp74*n2_z + _tmp75*_tmp76
+    _tmp286 = _tmp3*_tmp68 + _tmp56*_tmp70 + _tmp58*_tmp70 + _tmp63*n1_y + _tmp64*_tmp78 + _tmp73*n1_y
+    _tmp287 = _tmp4*_tmp76 + _tmp63*n1_z + _tmp71*n1_z + _tmp72*_tmp79 + _tmp73*n1_z + _tmp74*n1_z
+    _tmp288 = n2_y*nd1_y
+    _tmp289 = _tmp2*_tmp60 + _tmp288*_tmp62 + _tmp52*_tmp77 + _tmp55*_tmp62 + _tmp56*_tmp62 + _tmp58*_tmp62
+    _tmp290 = _tmp271*_tmp7 + _tmp272*_tmp7 + _tmp274*_tmp7 + _tmp276*_tmp7 + _tmp278*_tmp7 + _tmp280*_tmp7 - nd1_x*(_tmp281 + _tmp282 + nd2_x) - nd1_y*(_tmp283 + _tmp284 + nd2_y) - nd1_z*(_tmp285 + nd2_z) - nd2_x*(_tmp289 + nd1_x) - nd2_y*(_tmp286 + nd1_y) - nd2_z*(_tmp287 + nd1_z)
+    _tmp291 = _tmp14 + _tmp42
+    _tmp292 = _tmp291*_tmp91
+    _tmp293 = _tmp17 + _tmp36
+    _tmp294 = _tmp293*_tmp92
+    _tmp295 = _tmp10*n1_y - _tmp16*k2 - _tmp16
+    _tmp296 = _tmp295*_tmp93
+    _tmp297 = _tmp10*n1_x - _tmp13*k2 - _tmp13
+    _tmp298 = _tmp297*_tmp94
+    _tmp299 = _tmp292*_tmp7 - _tmp294*_tmp7 + _tmp296*_tmp7 - _tmp298*_tmp7 + _tmp88*nd1_x - _tmp88*nd2_x + _tmp90*nd1_y - _tmp90*nd2_y
+    _tmp300 = _tmp121 - _tmp126
+    _tmp301 = _tmp127*_tmp128
+    _tmp302 = _tmp121*_tmp129 - _tmp135*_tmp21
+    _tmp303 = -_tmp126*_tmp136 + _tmp140*_tmp20
+    _tmp304 = -_tmp145 + _tmp149*_tmp21
+    _tmp305 = _tmp150*_tmp304
+    _tmp306 = -_tmp145*_tmp152 + _tmp156*_tmp21
+    _tmp307 = _tmp149*_tmp21
+    _tmp308 = _tmp157*_tmp307 - _tmp160*_tmp20
+    _tmp309 = _tmp128*_tmp161 - _tmp167*_tmp21
+    _tmp310 = _tmp161 - _tmp170
+    _tmp311 = _tmp127*_tmp129
+    _tmp312 = _tmp136*_tmp170 - _tmp140*_tmp19
+    _tmp313 = _tmp151*_tmp171 + _tmp175*_tmp21
+    _tmp314 = _tmp171 - _tmp178
+    _tmp315 = _tmp150*_tmp152
+    _tmp316 = _tmp157*_tmp178 + _tmp160*_tmp19
+    _tmp317 = _tmp128*_tmp179 - _tmp167*_tmp20
+    _tmp318 = -_tmp129*_tmp180 + _tmp135*_tmp19
+    _tmp319 = _tmp179 - _tmp180
+    _tmp320 = _tmp127*_tmp136
+    _tmp321 = -_tmp151*_tmp181 + _tmp175*_tmp20
+    _tmp322 = _tmp177*_tmp20
+    _tmp323 = _tmp152*_tmp322 - _tmp156*_tmp19
+    _tmp324 = -_tmp181 + _tmp322
+    _tmp325 = _tmp150*_tmp157
+    _tmp326 = _tmp166*_tmp30
+    _tmp327 = _tmp162*_tmp182
+    _tmp328 = _tmp7*n1_x
+    _tmp329 = _tmp117*_tmp270
+    _tmp330 = _tmp30*_tmp7
+    _tmp331 = _tmp122*n2_y
+    _tmp332 = _tmp330*_tmp331
+    _tmp333 = -_tmp123*_tmp184 - _tmp187*n1_x + _tmp326*n2_x - _tmp327*_tmp77 + _tmp328*_tmp329 + _tmp332*n1_x
+    _tmp334 = _tmp134*_tmp30
+    _tmp335 = _tmp123*_tmp182
+    _tmp336 = _tmp7*n1_y
+    _tmp337 = _tmp168*_tmp30
+    _tmp338 = _tmp337*n2_x
+    _tmp339 = -_tmp162*_tmp184 - _tmp187*n1_y + _tmp329*_tmp336 + _tmp334*n2_y - _tmp335*_tmp78 + _tmp336*_tmp338
+    _tmp340 = _tmp118*_tmp182
+    _tmp341 = _tmp123*n1_y
+    _tmp342 = _tmp162*n1_x
+    _tmp343 = _tmp122*_tmp30*_tmp7*n1_z*n2_y + _tmp139*_tmp30*n2_z + _tmp168*_tmp30*_tmp7*n1_z*n2_x - _tmp186*_tmp341 - _tmp186*_tmp342 - _tmp340*_tmp79
+    _tmp344 = _tmp172*_tmp191
+    _tmp345 = -_tmp147*_tmp192 + _tmp189*n2_x + _tmp190*n2_x - _tmp194*n2_x + _tmp195*n1_x - _tmp344*_tmp59
+    _tmp346 = _tmp147*_tmp191
+    _tmp347 = _tmp155*_tmp33*n1_y - _tmp172*_tmp192 + _tmp190*n2_y - _tmp194*n2_y + _tmp197*n2_y - _tmp346*_tmp67
+    _tmp348 = _tmp142*_tmp191
+    _tmp349 = _tmp147*n2_y
+    _tmp350 = _tmp172*n2_x
+    _tmp351 = _tmp159*_tmp185 + _tmp189*n2_z - _tmp193*_tmp349 - _tmp193*_tmp350 + _tmp197*n2_z - _tmp348*_tmp75
+    _tmp352 = -_tmp128*_tmp198 - _tmp128*_tmp199 + _tmp162*_tmp33*_tmp7*_tmp82*n1_x + _tmp166*_tmp30*_tmp82
+    _tmp353 = -_tmp129*_tmp199 + _tmp162*_tmp33*_tmp7*_tmp82*n1_y + _tmp168*_tmp30*_tmp7*_tmp82*n1_y - _tmp334*_tmp80
+    _tmp354 = _tmp162*_tmp33
+    _tmp355 = _tmp354*_tmp82
+    _tmp356 = _tmp337*_tmp82
+    _tmp357 = -_tmp198 - _tmp199 + _tmp355 + _tmp356
+    _tmp358 = _tmp136*_tmp357
+    _tmp359 = _tmp151*_tmp201 + _tmp151*_tmp202 - _tmp151*_tmp203 - _tmp195*_tmp82
+    _tmp360 = _tmp155*_tmp33
+    _tmp361 = _tmp330*_tmp349
+    _tmp362 = -_tmp152*_tmp203 - _tmp152*_tmp205 + _tmp360*_tmp80 + _tmp361*_tmp80
+    _tmp363 = _tmp201 + _tmp202 - _tmp203
+    _tmp364 = -_tmp205 + _tmp363
+    _tmp365 = _tmp157*_tmp204
+    _tmp366 = _tmp7*d_tmp14
+    _tmp367 = _tmp7*d_tmp17
+    _tmp368 = _tmp21*_tmp22
+    _tmp369 = _tmp22*d_tmp35
+    _tmp370 = _tmp22*_tmp35
+    _tmp371 = _tmp49*nd1_y
+    _tmp372 = 2*nd1_x
+    _tmp373 = _tmp49*_tmp7
+    _tmp374 = _tmp330*n2_y
+    _tmp375 = _tmp33*_tmp7
+    _tmp376 = _tmp33*_tmp49
+    _tmp377 = _tmp56 + _tmp58
+    _tmp378 = _tmp377*_tmp49
+    _tmp379 = _tmp377 + _tmp55
+    _tmp380 = _tmp62*nd2_x
+    _tmp381 = _tmp380 + _tmp54*nd1_x
+    _tmp382 = n1_z*nd2_z + n2_z*nd1_z
+    _tmp383 = -_tmp382*_tmp49
+    _tmp384 = _tmp63 + _tmp73
+    _tmp385 = _tmp382 + n1_y*nd2_y
+    _tmp386 = _tmp384 + _tmp71 + _tmp74
+    _tmp387 = _tmp49*(-_tmp381 - _tmp66*nd1_y - _tmp70*nd2_y)
+    _tmp388 = _tmp84*_tmp88
+    _tmp389 = _tmp84*_tmp90
+    _tmp390 = _tmp84*_tmp91
+    _tmp391 = _tmp7*_tmp84
+    _tmp392 = _tmp391*_tmp93
+    _tmp393 = _tmp391*_tmp94
+    _tmp394 = _tmp127*d_tmp128
+    _tmp395 = _tmp127*d_tmp129
+    _tmp396 = _tmp127*d_tmp21
+    _tmp397 = _tmp127*_tmp21
+    _tmp398 = _tmp127*_tmp140
+    _tmp399 = _tmp127*d_tmp140
+    _tmp400 = _tmp127*d_tmp136
+    _tmp401 = _tmp150*_tmp151
+    _tmp402 = _tmp149*d_tmp21
+    _tmp403 = _tmp21*d_tmp149
+    _tmp404 = _tmp150*d_tmp21
+    _tmp405 = _tmp150*_tmp21
+    _tmp406 = _tmp150*d_tmp152
+    _tmp407 = _tmp150*_tmp160
+    _tmp408 = _tmp150*d_tmp160
+    _tmp409 = _tmp150*d_tmp157
+    _tmp410 = _tmp150*d_tmp151
+    _tmp411 = _tmp177*d_tmp20
+    _tmp412 = _tmp20*d_tmp177
+    _tmp413 = _tmp188*d_tmp184
+    _tmp414 = _tmp184*_tmp188
+    _tmp415 = _tmp188*d_tmp187
+    _tmp416 = _tmp188*_tmp273
+    _tmp417 = _tmp188*_tmp77
+    _tmp418 = _tmp188*n1_x
+    _tmp419 = _tmp117*_tmp265
+    _tmp420 = _tmp188*_tmp30
+    _tmp421 = _tmp122*_tmp258*_tmp420
+    _tmp422 = _tmp188*_tmp270
+    _tmp423 = _tmp422*d_tmp117
+    _tmp424 = _tmp374*d_tmp122
+    _tmp425 = _tmp30*_tmp331
+    _tmp426 = _tmp188*d_tmp7
+    _tmp427 = -_tmp187 + _tmp329*_tmp7
+    _tmp428 = _tmp188*dn1_x
+    _tmp429 = _tmp188*_tmp78
+    _tmp430 = _tmp188*n1_y
+    _tmp431 = _tmp256*_tmp337
+    _tmp432 = _tmp416*d_tmp168
+    _tmp433 = _tmp338*_tmp7
+    _tmp434 = _tmp188*dn1_y
+    _tmp435 = _tmp188*_tmp79
+    _tmp436 = _tmp186*_tmp188
+    _tmp437 = _tmp188*n1_z
+    _tmp438 = _tmp196*d_tmp192
+    _tmp439 = _tmp192*_tmp196
+    _tmp440 = _tmp196*n2_x
+    _tmp441 = _tmp196*_tmp59
+    _tmp442 = _tmp190 - _tmp194
+    _tmp443 = _tmp196*n2_y
+    _tmp444 = _tmp196*_tmp67
+    _tmp445 = _tmp196*_tmp75
+    _tmp446 = _tmp128*_tmp200
+    _tmp447 = _tmp200*_tmp30
+    _tmp448 = _tmp200*_tmp355
+    _tmp449 = _tmp33*d_tmp162
+    _tmp450 = _tmp200*_tmp82
+    _tmp451 = _tmp449*_tmp450
+    _tmp452 = _tmp200*d_tmp82
+    _tmp453 = _tmp200*d_tmp199
+    _tmp454 = _tmp136*_tmp200
+    _tmp455 = _tmp454*_tmp82
+    _tmp456 = _tmp151*_tmp204
+    _tmp457 = _tmp152*_tmp204
+    _tmp458 = _tmp204*_tmp80
+    _tmp459 = _tmp147*_tmp30*_tmp458
+
+    # Output terms
+    _A_R = empty(_batch + (8,))
+    _A_R[..., 0] = _tmp14*_tmp7
+    _A_R[..., 1] = _tmp17*_tmp7
+    _A_R[..., 2] = _tmp266*_tmp7
+    _A_R[..., 3] = _tmp22*_tmp267
+    _A_R[..., 4] = _tmp22*_tmp268
+    _A_R[..., 5] = _tmp22*_tmp269
+    _A_R[..., 6] = _tmp290*_tmp49
+    _A_R[..., 7] = _tmp299*_tmp84
+    _B_R = empty(_batch + (8, 6))
+    _B_R[..., 0, 0] = _tmp98*n1_x
+    _B_R[..., 0, 1] = _tmp98*n1_y
+    _B_R[..., 0, 2] = _tmp98*n1_z
+    _B_R[..., 0, 3] = -_tmp102*n2_x
+    _B_R[..., 0, 4] = -_tmp102*n2_y
+    _B_R[..., 0, 5] = -_tmp102*n2_z
+    _B_R[..., 1, 0] = _tmp105*n1_x
+    _B_R[..., 1, 1] = _tmp105*n1_y
+    _B_R[..., 1, 2] = _tmp105*n1_z
+    _B_R[..., 1, 3] = -_tmp108*n2_x
+    _B_R[..., 1, 4] = -_tmp108*n2_y
+    _B_R[..., 1, 5] = -_tmp108*n2_z
+    _B_R[..., 2, 0] = _tmp112*n1_x
+    _B_R[..., 2, 1] = _tmp112*n1_y
+    _B_R[..., 2, 2] = _tmp112*n1_z
+    _B_R[..., 2, 3] = -_tmp116*n2_x
+    _B_R[..., 2, 4] = -_tmp116*n2_y
+    _B_R[..., 2, 5] = -_tmp116*n2_z
+    _B_R[..., 3, 0] = _tmp300*_tmp301
+    _B_R[..., 3, 1] = _tmp127*_tmp302
+    _B_R[..., 3, 2] = _tmp127*_tmp303
+    _B_R[..., 3, 3] = _tmp151*_tmp305
+    _B_R[..., 3, 4] = _tmp150*_tmp306
+    _B_R[..., 3, 5] = _tmp150*_tmp308
+    _B_R[..., 4, 0] = -_tmp127*_tmp309
+    _B_R[..., 4, 1] = -_tmp310*_tmp311
+    _B_R[..., 4, 2] = _tmp127*_tmp312
+    _B_R[..., 4, 3] = -_tmp150*_tmp313
+    _B_R[..., 4, 4] = -_tmp314*_tmp315
+    _B_R[..., 4, 5] = _tmp150*_tmp316
+    _B_R[..., 5, 0] = _tmp127*_tmp317
+    _B_R[..., 5, 1] = _tmp127*_tmp318
+    _B_R[..., 5, 2] = _tmp319*_tmp320
+    _B_R[..., 5, 3] = _tmp150*_tmp321
+    _B_R[..., 5, 4] = _tmp150*_tmp323
+    _B_R[..., 5, 5] = _tmp324*_tmp325
+    _B_R[..., 6, 0] = _tmp188*_tmp333
+    _B_R[..., 6, 1] = _tmp188*_tmp339
+    _B_R[..., 6, 2] = _tmp188*_tmp343
+    _B_R[..., 6, 3] = _tmp196*_tmp345
+    _B_R[..., 6, 4] = _tmp196*_tmp347
+    _B_R[..., 6, 5] = _tmp196*_tmp351
+    _B_R[..., 7, 0] = _tmp200*_tmp352
+    _B_R[..., 7, 1] = _tmp200*_tmp353
+    _B_R[..., 7, 2] = _tmp200*_tmp358
+    _B_R[..., 7, 3] = _tmp204*_tmp359
+    _B_R[..., 7, 4] = _tmp204*_tmp362
+    _B_R[..., 7, 5] = _tmp364*_tmp365
+    _A_R_dot = empty(_batch + (8,))
+    _A_R_dot[..., 0] = _tmp14*d_tmp7 + _tmp366
+    _A_R_dot[..., 1] = _tmp17*d_tmp7 + _tmp367
+    _A_R_dot[..., 2] = -_tmp238*_tmp7 - _tmp239*_tmp7 + _tmp266*d_tmp7 + _tmp7*d_tmp18
+    _A_R_dot[..., 3] = -_tmp20*_tmp369 + _tmp235*_tmp41 + _tmp267*d_tmp22 + _tmp368*d_tmp41 - _tmp370*d_tmp20
+    _A_R_dot[..., 4] = _tmp19*_tmp369 - _tmp235*_tmp47 + _tmp268*d_tmp22 - _tmp368*d_tmp47 + _tmp370*d_tmp19
+    _A_R_dot[..., 5] = -_tmp19*_tmp22*d_tmp41 + _tmp20*_tmp22*d_tmp47 - _tmp236*_tmp41 + _tmp237*_tmp47 + _tmp269*d_tmp22
+    _A_R_dot[..., 6] = -_tmp242*_tmp49*(_tmp288 + _tmp379) - _tmp243*_tmp378 - _tmp244*_tmp379*_tmp49 - _tmp245*_tmp378 + _tmp253*_tmp279*_tmp49 + _tmp256*_tmp30*_tmp45*_tmp49 + _tmp270*_tmp373*d_tmp29 + _tmp273*_tmp373*d_tmp45 + _tmp290*d_tmp49 + _tmp328*_tmp376*d_tmp46 + _tmp336*_tmp376*d_tmp40 - _tmp371*_tmp372*d_tmp57 - _tmp371*_tmp68*d_tmp67 + _tmp374*_tmp49*d_tmp39 + _tmp375*_tmp49*d_tmp32*n1_z - _tmp381*_tmp49*d_tmp55 + _tmp383*d_tmp71 + _tmp383*d_tmp74 - _tmp385*_tmp49*d_tmp73 + _tmp387*d_tmp56 + _tmp387*d_tmp58 - _tmp49*_tmp52*d_tmp77*nd2_x - _tmp49*_tmp60*d_tmp59*nd1_x - _tmp49*_tmp64*d_tmp78*nd2_y - _tmp49*_tmp72*d_tmp79*nd2_z - _tmp49*_tmp76*d_tmp75*nd1_z + _tmp49*d_tmp2*(-_tmp52*nd1_x - _tmp60*nd2_x) + _tmp49*d_tmp3*(-_tmp64*nd1_y - _tmp68*nd2_y) + _tmp49*d_tmp4*(-_tmp72*nd1_z - _tmp76*nd2_z) + _tmp49*d_tmp52*(-_tmp2*nd1_x - _tmp77*nd2_x) + _tmp49*d_tmp60*(-_tmp2*nd2_x - _tmp59*nd1_x) + _tmp49*d_tmp63*(-_tmp288 - _tmp385) + _tmp49*d_tmp64*(-_tmp3*nd1_y - _tmp78*nd2_y) + _tmp49*d_tmp68*(-_tmp3*nd2_y - _tmp67*nd1_y) + _tmp49*d_tmp7*(_tmp271 + _tmp272 + _tmp274 + _tmp276 + _tmp278 + _tmp280) + _tmp49*d_tmp72*(-_tmp4*nd1_z - _tmp79*nd2_z) + _tmp49*d_tmp76*(-_tmp4*nd2_z - _tmp75*nd1_z) + _tmp49*dn1_y*(_tmp277*_tmp7 - _tmp384*nd2_y) + _tmp49*dn1_z*(_tmp275*_tmp7 - _tmp386*nd2_z) + _tmp49*dn2_y*(_tmp30*_tmp39*_tmp7 - _tmp380*nd1_y - _tmp63*nd1_y) + _tmp49*dn2_z*(_tmp29*_tmp330 - _tmp386*nd1_z) + _tmp49*dnd1_x*(-2*_tmp281 - _tmp282 - 2*nd2_x) + _tmp49*dnd1_y*(-2*_tmp283 - _tmp284 - _tmp380*n2_y - 2*nd2_y) + _tmp49*dnd1_z*(-_tmp285 - 2*nd2_z) + _tmp49*dnd2_x*(-_tmp289 - _tmp372) + _tmp49*dnd2_y*(-_tmp286 - 2*nd1_y) + _tmp49*dnd2_z*(-_tmp287 - 2*nd1_z)
+    _A_R_dot[..., 7] = -_tmp227*_tmp393 + _tmp229*_tmp392 + _tmp248*_tmp84*d_tmp90 + _tmp249*_tmp84*d_tmp88 - _tmp252*_tmp392*d_tmp16 + _tmp252*_tmp393*d_tmp13 + _tmp291*_tmp391*d_tmp91 - _tmp293*_tmp391*d_tmp92 + _tmp295*_tmp391*d_tmp93 - _tmp297*_tmp391*d_tmp94 + _tmp299*d_tmp84 + _tmp366*_tmp390 - _tmp367*_tmp84*_tmp92 + _tmp388*dnd1_x - _tmp388*dnd2_x + _tmp389*dnd1_y - _tmp389*dnd2_y + _tmp390*_tmp7*d_tmp42 - _tmp391*_tmp92*d_tmp36 + _tmp84*d_tmp10*(-_tmp328*_tmp94 + _tmp336*_tmp93) + _tmp84*d_tmp7*(_tmp292 - _tmp294 + _tmp296 - _tmp298)
+    _B_R_dot = empty(_batch + (8, 6))
+    _B_R_dot[..., 0, 0] = _tmp98*dn1_x + d_tmp98*n1_x
+    _B_R_dot[..., 0, 1] = _tmp98*dn1_y + d_tmp98*n1_y
+    _B_R_dot[..., 0, 2] = _tmp98*dn1_z + d_tmp98*n1_z
+    _B_R_dot[..., 0, 3] = -_tmp102*dn2_x - d_tmp102*n2_x
+    _B_R_dot[..., 0, 4] = -_tmp102*dn2_y - d_tmp102*n2_y
+    _B_R_dot[..., 0, 5] = -_tmp102*dn2_z - d_tmp102*n2_z
+    _B_R_dot[..., 1, 0] = _tmp105*dn1_x + d_tmp105*n1_x
+    _B_R_dot[..., 1, 1] = _tmp105*dn1_y + d_tmp105*n1_y
+    _B_R_dot[..., 1, 2] = _tmp105*dn1_z + d_tmp105*n1_z
+    _B_R_dot[..., 1, 3] = -_tmp108*dn2_x - d_tmp108*n2_x
+    _B_R_dot[..., 1, 4] = -_tmp108*dn2_y - d_tmp108*n2_y
+    _B_R_dot[..., 1, 5] = -_tmp108*dn2_z - d_tmp108*n2_z
+    _B_R_dot[..., 2, 0] = _tmp112*dn1_x + d_tmp112*n1_x
+    _B_R_dot[..., 2, 1] = _tmp112*dn1_y + d_tmp112*n1_y
+    _B_R_dot[..., 2, 2] = _tmp112*dn1_z + d_tmp112*n1_z
+    _B_R_dot[..., 2, 3] = -_tmp116*dn2_x - d_tmp116*n2_x
+    _B_R_dot[..., 2, 4] = -_tmp116*dn2_y - d_tmp116*n2_y
+    _B_R_dot[..., 2, 5] = -_tmp116*dn2_z - d_tmp116*n2_z
+    _B_R_dot[..., 3, 0] = _tmp128*_tmp300*d_tmp127 + _tmp300*_tmp394 + _tmp301*d_tmp121 - _tmp301*d_tmp126
+    _B_R_dot[..., 3, 1] = _tmp121*_tmp395 - _tmp135*_tmp396 + _tmp302*d_tmp127 + _tmp311*d_tmp121 - _tmp397*d_tmp135
+    _B_R_dot[..., 3, 2] = -_tmp126*_tmp400 + _tmp20*_tmp399 + _tmp303*d_tmp127 - _tmp320*d_tmp126 + _tmp398*d_tmp20
+    _B_R_dot[..., 3, 3] = _tmp151*_tmp304*d_tmp150 + _tmp305*d_tmp151 + _tmp401*_tmp402 + _tmp401*_tmp403 - _tmp401*d_tmp145
+    _B_R_dot[..., 3, 4] = -_tmp145*_tmp406 + _tmp156*_tmp404 + _tmp306*d_tmp150 - _tmp315*d_tmp145 + _tmp405*d_tmp156
+    _B_R_dot[..., 3, 5] = -_tmp20*_tmp408 + _tmp307*_tmp409 + _tmp308*d_tmp150 + _tmp325*_tmp402 + _tmp325*_tmp403 - _tmp407*d_tmp20
+    _B_R_dot[..., 4, 0] = -_tmp161*_tmp394 + _tmp167*_tmp396 - _tmp301*d_tmp161 - _tmp309*d_tmp127 + _tmp397*d_tmp167
+    _B_R_dot[..., 4, 1] = _tmp127*_tmp129*d_tmp170 - _tmp129*_tmp310*d_tmp127 - _tmp310*_tmp395 - _tmp311*d_tmp161
+    _B_R_dot[..., 4, 2] = _tmp170*_tmp400 - _tmp19*_tmp399 + _tmp312*d_tmp127 + _tmp320*d_tmp170 - _tmp398*d_tmp19
+    _B_R_dot[..., 4, 3] = -_tmp171*_tmp410 - _tmp175*_tmp404 - _tmp313*d_tmp150 - _tmp401*d_tmp171 - _tmp405*d_tmp175
+    _B_R_dot[..., 4, 4] = _tmp150*_tmp152*d_tmp178 - _tmp152*_tmp314*d_tmp150 - _tmp314*_tmp406 - _tmp315*d_tmp171
+    _B_R_dot[..., 4, 5] = _tmp178*_tmp409 + _tmp19*_tmp408 + _tmp316*d_tmp150 + _tmp325*d_tmp178 + _tmp407*d_tmp19
+    _B_R_dot[..., 5, 0] = -_tmp127*_tmp167*d_tmp20 - _tmp127*_tmp20*d_tmp167 + _tmp179*_tmp394 + _tmp301*d_tmp179 + _tmp317*d_tmp127
+    _B_R_dot[..., 5, 1] = _tmp127*_tmp135*d_tmp19 + _tmp127*_tmp19*d_tmp135 - _tmp180*_tmp395 - _tmp311*d_tmp180 + _tmp318*d_tmp127
+    _B_R_dot[..., 5, 2] = _tmp136*_tmp319*d_tmp127 + _tmp319*_tmp400 + _tmp320*d_tmp179 - _tmp320*d_tmp180
+    _B_R_dot[..., 5, 3] = _tmp150*_tmp175*d_tmp20 + _tmp150*_tmp20*d_tmp175 - _tmp181*_tmp410 + _tmp321*d_tmp150 - _tmp401*d_tmp181
+    _B_R_dot[..., 5, 4] = -_tmp150*_tmp156*d_tmp19 - _tmp150*_tmp19*d_tmp156 + _tmp315*_tmp411 + _tmp315*_tmp412 + _tmp322*_tmp406 + _tmp323*d_tmp150
+    _B_R_dot[..., 5, 5] = _tmp157*_tmp324*d_tmp150 + _tmp324*_tmp409 + _tmp325*_tmp411 + _tmp325*_tmp412 - _tmp325*d_tmp181
+    _B_R_dot[..., 6, 0] = -_tmp123*_tmp413 - _tmp162*_tmp417*d_tmp182 - _tmp182*_tmp417*d_tmp162 + _tmp188*_tmp326*dn2_x - _tmp188*_tmp327*d_tmp77 + _tmp328*_tmp423 + _tmp333*d_tmp188 - _tmp414*d_tmp123 - _tmp415*n1_x + _tmp416*d_tmp166 + _tmp418*_tmp419 + _tmp418*_tmp424 + _tmp421*n1_x + _tmp426*(_tmp329*n1_x + _tmp425*n1_x) + _tmp428*(_tmp332 + _tmp427)
+    _B_R_dot[..., 6, 1] = -_tmp123*_tmp429*d_tmp182 - _tmp162*_tmp413 - _tmp182*_tmp429*d_tmp123 + _tmp188*_tmp334*dn2_y - _tmp188*_tmp335*d_tmp78 + _tmp336*_tmp423 + _tmp336*_tmp432 + _tmp339*d_tmp188 - _tmp414*d_tmp162 - _tmp415*n1_y + _tmp419*_tmp430 + _tmp420*d_tmp134*n2_y + _tmp426*(_tmp329*n1_y + _tmp338*n1_y) + _tmp430*_tmp431 + _tmp434*(_tmp427 + _tmp433)
+    _B_R_dot[..., 6, 2] = -_tmp118*_tmp435*d_tmp182 - _tmp123*_tmp186*_tmp434 + _tmp139*_tmp420*dn2_z - _tmp162*_tmp186*_tmp428 - _tmp182*_tmp435*d_tmp118 - _tmp188*_tmp340*d_tmp79 + _tmp188*d_tmp186*(-_tmp341 - _tmp342) + _tmp188*dn1_z*(_tmp332 + _tmp433) + _tmp343*d_tmp188 + _tmp421*n1_z + _tmp422*d_tmp139 + _tmp424*_tmp437 + _tmp426*(_tmp338*n1_z + _tmp425*n1_z) + _tmp431*_tmp437 + _tmp432*_tmp7*n1_z - _tmp436*d_tmp123*n1_y - _tmp436*d_tmp162*n1_x
+    _B_R_dot[..., 6, 3] = -_tmp147*_tmp438 - _tmp172*_tmp441*d_tmp191 - _tmp191*_tmp441*d_tmp172 + _tmp195*_tmp196*dn1_x - _tmp196*_tmp344*d_tmp59 + _tmp196*d_tmp189*n2_x + _tmp196*d_tmp190*n2_x + _tmp196*d_tmp195*n1_x + _tmp196*dn2_x*(_tmp189 + _tmp442) + _tmp345*d_tmp196 - _tmp439*d_tmp147 - _tmp440*d_tmp194
+    _B_R_dot[..., 6, 4] = -_tmp147*_tmp444*d_tmp191 + _tmp155*_tmp196*_tmp33*dn1_y - _tmp172*_tmp438 - _tmp191*_tmp444*d_tmp147 + _tmp196*_tmp33*d_tmp155*n1_y - _tmp196*_tmp346*d_tmp67 + _tmp196*d_tmp190*n2_y + _tmp196*d_tmp197*n2_y + _tmp196*dn2_y*(_tmp197 + _tmp442) + _tmp347*d_tmp196 - _tmp439*d_tmp172 - _tmp443*d_tmp194
+    _B_R_dot[..., 6, 5] = -_tmp142*_tmp445*d_tmp191 - _tmp147*_tmp193*_tmp196*dn2_y + _tmp159*_tmp196*d_tmp185 - _tmp172*_tmp193*_tmp196*dn2_x + _tmp185*_tmp196*d_tmp159 - _tmp191*_tmp445*d_tmp142 - _tmp193*_tmp440*d_tmp172 - _tmp193*_tmp443*d_tmp147 - _tmp196*_tmp348*d_tmp75 + _tmp196*d_tmp189*n2_z + _tmp196*d_tmp193*(-_tmp349 - _tmp350) + _tmp196*d_tmp197*n2_z + _tmp196*dn2_z*(_tmp189 + _tmp197) + _tmp351*d_tmp196
+    _B_R_dot[..., 7, 0] = _tmp200*d_tmp128*(-_tmp198 - _tmp199) + _tmp253*_tmp448 + _tmp254*_tmp448 + _tmp328*_tmp451 + _tmp352*d_tmp200 - _tmp446*d_tmp198 - _tmp446*d_tmp199 + _tmp447*_tmp82*d_tmp166 + _tmp452*(_tmp326 + _tmp342*_tmp375)
+    _B_R_dot[..., 7, 1] = -_tmp129*_tmp453 - _tmp134*_tmp200*_tmp251 - _tmp199*_tmp200*d_tmp129 + _tmp200*d_tmp7*(_tmp355*n1_y + _tmp356*n1_y) + _tmp200*dn1_y*(_tmp355*_tmp7 + _tmp356*_tmp7) + _tmp330*_tmp450*d_tmp168*n1_y + _tmp336*_tmp451 + _tmp353*d_tmp200 - _tmp447*_tmp80*d_tmp134 + _tmp452*(_tmp336*_tmp337 + _tmp336*_tmp354)
+    _B_R_dot[..., 7, 2] = _tmp136*_tmp452*(_tmp337 + _tmp354) - _tmp136*_tmp453 + _tmp200*_tmp357*d_tmp136 + _tmp30*_tmp455*d_tmp168 + _tmp358*d_tmp200 + _tmp449*_tmp455 - _tmp454*d_tmp198
+    _B_R_dot[..., 7, 3] = -_tmp195*_tmp204*d_tmp82 + _tmp204*_tmp363*d_tmp151 - _tmp204*_tmp82*d_tmp195 + _tmp359*d_tmp204 + _tmp456*d_tmp201 + _tmp456*d_tmp202 - _tmp456*d_tmp203
+    _B_R_dot[..., 7, 4] = _tmp204*d_tmp152*(-_tmp203 - _tmp205) + _tmp204*d_tmp80*(_tmp360 + _tmp361) + _tmp258*_tmp459 + _tmp259*_tmp459 + _tmp33*_tmp458*d_tmp155 + _tmp362*d_tmp204 + _tmp374*_tmp458*d_tmp147 - _tmp457*d_tmp203 - _tmp457*d_tmp205
+    _B_R_dot[..., 7, 5] = _tmp157*_tmp364*d_tmp204 + _tmp204*_tmp364*d_tmp157 + _tmp365*d_tmp201 + _tmp365*d_tmp202 - _tmp365*d_tmp203 - _tmp365*d_tmp205
+    return _A_R, _B_R, _A_R_dot, _B_R_dot
+
+
+def nu_bar_rate(z, zdot, nu, nudot, P):
+    """nu_bar(z, nu) and its rate along (zdot, nudot).
+
+    SPEC §5, §8
+
+    Inputs:
+    z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
+        [0] load position p, x component [m]
+        [1] load position p, y component [m]
+        [2] load position p, z component [m]
+        [3] vehicle 1 position p1, x component [m]
+        [4] vehicle 1 position p1, y component [m]
+        [5] vehicle 1 position p1, z component [m]
+        [6] vehicle 2 position p2, x component [m]
+        [7] vehicle 2 position p2, y component [m]
+        [8] vehicle 2 position p2, z component [m]
+        [9] load velocity v, x component [m/s]
+        [10] load velocity v, y component [m/s]
+        [11] load velocity v, z component [m/s]
+        [12] vehicle 1 velocity v1, x component [m/s]
+        [13] vehicle 1 velocity v1, y component [m/s]
+        [14] vehicle 1 velocity v1, z component [m/s]
+        [15] vehicle 2 velocity v2, x component [m/s]
+        [16] vehicle 2 velocity v2, y component [m/s]
+        [17] vehicle 2 velocity v2, z component [m/s]
+
+    zdot (18): time derivative of z
+        [0] rate of: load position p, x component [m]
+        [1] rate of: load position p, y component [m]
+        [2] rate of: load position p, z component [m]
+        [3] rate of: vehicle 1 position p1, x component [m]
+        [4] rate of: vehicle 1 position p1, y component [m]
+        [5] rate of: vehicle 1 position p1, z component [m]
+        [6] rate of: vehicle 2 position p2, x component [m]
+        [7] rate of: vehicle 2 position p2, y component [m]
+        [8] rate of: vehicle 2 position p2, z component [m]
+        [9] rate of: load velocity v, x component [m/s]
+        [10] rate of: load velocity v, y component [m/s]
+        [11] rate of: load velocity v, z component [m/s]
+        [12] rate of: vehicle 1 velocity v1, x component [m/s]
+        [13] rate of: vehicle 1 velocity v1, y component [m/s]
+        [14] rate of: vehicle 1 velocity v1, z component [m/s]
+        [15] rate of: vehicle 2 velocity v2, x component [m/s]
+        [16] rate of: vehicle 2 velocity v2, y component [m/s]
+        [17] rate of: vehicle 2 velocity v2, z component [m/s]
+
+    nu (6): transformed input nu = (T, tau, tau_theta, tau_psi)
+        [0] T: thrust per unit load mass along n_N [m/s^2]
+        [1] tau, x component: angular acceleration of n_N [rad/s^2]
+        [2] tau, y component: angular acceleration of n_N [rad/s^2]
+        [3] tau, z component: angular acceleration of n_N [rad/s^2]
+        [4] tau_theta: cable-angle acceleration [rad/s^2]
+        [5] tau_psi: yaw acceleration of the cable plane [rad/s^2]
+
+    nudot (6): time derivative of nu
+        [0] rate of: T: thrust per unit load mass along n_N [m/s^2]
+        [1] rate of: tau, x component: angular acceleration of n_N [rad/s^2]
+        [2] rate of: tau, y component: angular acceleration of n_N [rad/s^2]
+        [3] rate of: tau, z component: angular acceleration of n_N [rad/s^2]
+        [4] rate of: tau_theta: cable-angle acceleration [rad/s^2]
+        [5] rate of: tau_psi: yaw acceleration of the cable plane [rad/s^2]
+
+    P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+        [0] m: load mass [kg]
+        [1] m1: vehicle 1 mass [kg]
+        [2] m2: vehicle 2 mass [kg]
+        [3] l1: cable 1 length [m]
+        [4] l2: cable 2 length [m]
+        [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+        [6] w2: convex weight of cable 2
+        [7] g: gravitational acceleration [m/s^2]
+
+    Outputs:
+        nu_bar (8,): nu_bar
+        nu_bar_dot (8,): time derivative of nu_bar
+    """
+    # Total ops: 138
+    _batch = broadcast_shapes(z.shape[:-1], zdot.shape[:-1], nu.shape[:-1], nudot.shape[:-1], P.shape[:-1])
+
+    # Input arrays
+    p_x = z[..., 0]
+    p_y = z[..., 1]
+    p_z = z[..., 2]
+    p1_x = z[..., 3]
+    p1_y = z[..., 4]
+    p1_z = z[..., 5]
+    p2_x = z[..., 6]
+    p2_y = z[..., 7]
+    p2_z = z[..., 8]
+    dp_x = zdot[..., 0]
+    dp_y = zdot[..., 1]
+    dp_z = zdot[..., 2]
+    dp1_x = zdot[..., 3]
+    dp1_y = zdot[..., 4]
+    dp1_z = zdot[..., 5]
+    dp2_x = zdot[..., 6]
+    dp2_y = zdot[..., 7]
+    dp2_z = zdot[..., 8]
+    nu_T = nu[..., 0]
+    nu_tau_x = nu[..., 1]
+    nu_tau_y = nu[..., 2]
+    nu_tau_z = nu[..., 3]
+    nu_tau_theta = nu[..., 4]
+    nu_tau_psi = nu[..., 5]
+    dnu_T = nudot[..., 0]
+    dnu_tau_x = nudot[..., 1]
+    dnu_tau_y = nudot[..., 2]
+    dnu_tau_z = nudot[..., 3]
+    dnu_tau_theta = nudot[..., 4]
+    dnu_tau_psi = nudot[..., 5]
+    l1 = P[..., 3]
+    l2 = P[..., 4]
+    w1 = P[..., 5]
+    w2 = P[..., 6]
+
+    # Intermediate terms (27)
+    inv_l1 = 1.0/((l1))
+    inv_l2 = 1.0/((l2))
+    n1_x = inv_l1*(p1_x - p_x)
+    dn1_x = dp1_x*inv_l1 - dp_x*inv_l1
+    n1_y = inv_l1*(p1_y - p_y)
+    dn1_y = dp1_y*inv_l1 - dp_y*inv_l1
+    n1_z = inv_l1*(p1_z - p_z)
+    dn1_z = dp1_z*inv_l1 - dp_z*inv_l1
+    n2_x = inv_l2*(p2_x - p_x)
+    dn2_x = dp2_x*inv_l2 - dp_x*inv_l2
+    n2_y = inv_l2*(p2_y - p_y)
+    dn2_y = dp2_y*inv_l2 - dp_y*inv_l2
+    n2_z = inv_l2*(p2_z - p_z)
+    dn2_z = dp2_z*inv_l2 - dp_z*inv_l2
+    _tmp0 = n1_x*w1 + n2_x*w2
+    d_tmp0 = dn1_x*w1 + dn2_x*w2
+    _tmp1 = n1_y*w1 + n2_y*w2
+    d_tmp1 = dn1_y*w1 + dn2_y*w2
+    _tmp2 = n1_z*w1 + n2_z*w2
+    d_tmp2 = dn1_z*w1 + dn2_z*w2
+    _tmp3 = ((_tmp0)*(_tmp0)) + ((_tmp1)*(_tmp1)) + ((_tmp2)*(_tmp2))
+    d_tmp3 = 2*_tmp0*d_tmp0 + 2*_tmp1*d_tmp1 + 2*_tmp2*d_tmp2
+    _tmp4 = nu_T/sqrt(_tmp3)
+    d_tmp4 = dnu_T/sqrt(_tmp3) - (1.0/2.0)*d_tmp3*nu_T/((_tmp3)*sqrt(_tmp3))
+    _tmp5 = (_tmp0*nu_tau_x + _tmp1*nu_tau_y + _tmp2*nu_tau_z)/_tmp3
+    _tmp6 = 1.0/((_tmp3))
+    d_tmp5 = _tmp0*_tmp6*dnu_tau_x + _tmp1*_tmp6*dnu_tau_y + _tmp2*_tmp6*dnu_tau_z + _tmp6*d_tmp0*nu_tau_x + _tmp6*d_tmp1*nu_tau_y + _tmp6*d_tmp2*nu_tau_z - d_tmp3*(_tmp0*nu_tau_x + _tmp1*nu_tau_y + _tmp2*nu_tau_z)/((_tmp3)*(_tmp3))
+
+    # Output terms
+    _nu_bar = empty(_batch + (8,))
+    _nu_bar[..., 0] = _tmp0*_tmp4
+    _nu_bar[..., 1] = _tmp1*_tmp4
+    _nu_bar[..., 2] = _tmp2*_tmp4
+    _nu_bar[..., 3] = -_tmp0*_tmp5 + nu_tau_x
+    _nu_bar[..., 4] = -_tmp1*_tmp5 + nu_tau_y
+    _nu_bar[..., 5] = -_tmp2*_tmp5 + nu_tau_z
+    _nu_bar[..., 6] = nu_tau_theta
+    _nu_bar[..., 7] = nu_tau_psi
+    _nu_bar_dot = empty(_batch + (8,))
+    _nu_bar_dot[..., 0] = _tmp0*d_tmp4 + _tmp4*d_tmp0
+    _nu_bar_dot[..., 1] = _tmp1*d_tmp4 + _tmp4*d_tmp1
+    _nu_bar_dot[..., 2] = _tmp2*d_tmp4 + _tmp4*d_tmp2
+    _nu_bar_dot[..., 3] = -_tmp0*d_tmp5 - _tmp5*d_tmp0 + dnu_tau_x
+    _nu_bar_dot[..., 4] = -_tmp1*d_tmp5 - _tmp5*d_tmp1 + dnu_tau_y
+    _nu_bar_dot[..., 5] = -_tmp2*d_tmp5 - _tmp5*d_tmp2 + dnu_tau_z
+    _nu_bar_dot[..., 6] = dnu_tau_theta
+    _nu_bar_dot[..., 7] = dnu_tau_psi
+    return _nu_bar, _nu_bar_dot
+
+
+def nu_cl_rate(x, xdot, jets, jets_dot, P, gains):
+    """nu_cl(t, x) and its rate along (xdot, jets_dot).
+
+    SPEC §7, §8
+
+    Inputs:
+    x (16): transformed state x = (p, v, n, omega, theta, omega_theta, psi, omega_psi)
+        [0] load position p, x component [m]
+        [1] load position p, y component [m]
+        [2] load position p, z component [m]
+        [3] load velocity v, x component [m/s]
+        [4] load velocity v, y component [m/s]
+        [5] load velocity v, z component [m/s]
+        [6] unit vector n = n_N, x component [1]
+        [7] unit vector n = n_N, y component [1]
+        [8] unit vector n = n_N, z component [1]
+        [9] angular velocity omega = omega_N of n, x component [rad/s]
+        [10] angular velocity omega = omega_N of n, y component [rad/s]
+        [11] angular velocity omega = omega_N of n, z component [rad/s]
+        [12] theta: angle between the cables [rad]
+        [13] omega_theta: its rate [rad/s]
+        [14] psi: yaw of the cable plane [rad]
+        [15] omega_psi: its rate [rad/s]
+
+    xdot (16): time derivative of x
+        [0] rate of: load position p, x component [m]
+        [1] rate of: load position p, y component [m]
+        [2] rate of: load position p, z component [m]
+        [3] rate of: load velocity v, x component [m/s]
+        [4] rate of: load velocity v, y component [m/s]
+        [5] rate of: load velocity v, z component [m/s]
+        [6] rate of: unit vector n = n_N, x component [1]
+        [7] rate of: unit vector n = n_N, y component [1]
+        [8] rate of: unit vector n = n_N, z component [1]
+        [9] rate of: angular velocity omega = omega_N of n, x component [rad/s]
+        [10] rate of: angular velocity omega = omega_N of n, y component [rad/s]
+        [11] rate of: angular velocity omega = omega_N of n, z component [rad/s]
+        [12] rate of: theta: angle between the cables [rad]
+        [13] rate of: omega_theta: its rate [rad/s]
+        [14] rate of: psi: yaw of the cable plane [rad]
+        [15] rate of: omega_psi: its rate [rad/s]
+
+    jets (15): desired load trajectory and its first four time derivatives (p*, p*', p*'', p*^(3), p*^(4)) at time t
+        [0] p*, x component [m]
+        [1] p*, y component [m]
+        [2] p*, z component [m]
+        [3] p*^(1), x component [m/s]
+        [4] p*^(1), y component [m/s]
+        [5] p*^(1), z component [m/s]
+        [6] p*^(2), x component [m/s^2]
+        [7] p*^(2), y component [m/s^2]
+        [8] p*^(2), z component [m/s^2]
+        [9] p*^(3), x component [m/s^3]
+        [10] p*^(3), y component [m/s^3]
+        [11] p*^(3), z component [m/s^3]
+        [12] p*^(4), x component [m/s^4]
+        [13] p*^(4), y component [m/s^4]
+        [14] p*^(4), z component [m/s^4]
+
+    jets_dot (15): time derivative of the jets: (p*^(1), ..., p*^(5))
+        [0] p*^(1), x component [m/s]
+        [1] p*^(1), y component [m/s]
+        [2] p*^(1), z component [m/s]
+        [3] p*^(2), x component [m/s^2]
+        [4] p*^(2), y component [m/s^2]
+        [5] p*^(2), z component [m/s^2]
+        [6] p*^(3), x component [m/s^3]
+        [7] p*^(3), y component [m/s^3]
+        [8] p*^(3), z component [m/s^3]
+        [9] p*^(4), x component [m/s^4]
+        [10] p*^(4), y component [m/s^4]
+        [11] p*^(4), z component [m/s^4]
+        [12] p*^(5), x component [m/s^5]
+        [13] p*^(5), y component [m/s^5]
+        [14] p*^(5), z component [m/s^5]
+
+    P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+        [0] m: load mass [kg]
+        [1] m1: vehicle 1 mass [kg]
+        [2] m2: vehicle 2 mass [kg]
+        [3] l1: cable 1 length [m]
+        [4] l2: cable 2 length [m]
+        [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+        [6] w2: convex weight of cable 2
+        [7] g: gravitational acceleration [m/s^2]
+
+    gains (15): controller gains (SPEC §7)
+        [0] theta*: desired cable angle [rad]
+        [1] k_theta: cable-angle stiffness
+        [2] k_omega_theta: cable-angle damping
+        [3] k_psi: yaw stiffness
+        [4] k_omega_psi: yaw damping
+        [5] k_p: bounded double integrator, position gain
+        [6] k_v: bounded double integrator, velocity gain
+        [7] s_p: position saturation level [m]
+        [8] s_v: velocity saturation level [m/s]
+        [9] beta: cross term of the double-integrator Lyapunov function
+        [10] k_a: attitude backstepping gain
+        [11] k_d: angular-velocity gain
+        [12] k_Vp: Lyapunov weight of the position subsystem
+        [13] k_Vd: Lyapunov weight of the attitude subsystem
+        [14] k_r: thrust-direction gain of the attitude loop (SPEC §8)
+
+    Outputs:
+        nu (6,): nu_cl
+        nu_dot (6,): time derivative of nu
+    """
+    # Total ops: 3638
+    _batch = broadcast_shapes(x.shape[:-1], xdot.shape[:-1], jets.shape[:-1], jets_dot.shape[:-1], P.shape[:-1], gains.shape[:-1])
+
+    # Input arrays
+    xp_x = x[..., 0]
+    xp_y = x[..., 1]
+    xp_z = x[..., 2]
+    xv_x = x[..., 3]
+    xv_y = x[..., 4]
+    xv_z = x[..., 5]
+    xn_x = x[..., 6]
+    xn_y = x[..., 7]
+    xn_z = x[..., 8]
+    xw_x = x[..., 9]
+    xw_y = x[..., 10]
+    xw_z = x[..., 11]
+    x_theta = x[..., 12]
+    x_omega_theta = x[..., 13]
+    x_psi = x[..., 14]
+    x_omega_psi = x[..., 15]
+    dxp_x = xdot[..., 0]
+    dxp_y = xdot[..., 1]
+    dxp_z = xdot[..., 2]
+    dxv_x = xdot[..., 3]
+    dxv_y = xdot[..., 4]
+    dxv_z = xdot[..., 5]
+    dxn_x = xdot[..., 6]
+    dxn_y = xdot[..., 7]
+    dxn_z = xdot[..., 8]
+    dxw_x = xdot[..., 9]
+    dxw_y = xdot[..., 10]
+    dxw_z = xdot[..., 11]
+    dx_theta = xdot[..., 12]
+    dx_omega_theta = xdot[..., 13]
+    dx_psi = xdot[..., 14]
+    dx_omega_psi = xdot[..., 15]
+    pd0_x = jets[..., 0]
+    pd0_y = jets[..., 1]
+    pd0_z = jets[..., 2]
+    pd1_x = jets[..., 3]
+    pd1_y = jets[..., 4]
+    pd1_z = jets[..., 5]
+    pd2_x = jets[..., 6]
+    pd2_y = jets[..., 7]
+    pd2_z = jets[..., 8]
+    pd3_x = jets[..., 9]
+    pd3_y = jets[..., 10]
+    pd3_z = jets[..., 11]
+    pd4_x = jets[..., 12]
+    pd4_y = jets[..., 13]
+    pd4_z = jets[..., 14]
+    dpd0_x = jets_dot[..., 0]
+    dpd0_y = jets_dot[..., 1]
+    dpd0_z = jets_dot[..., 2]
+    dpd1_x = jets_dot[..., 3]
+    dpd1_y = jets_dot[..., 4]
+    dpd1_z = jets_dot[..., 5]
+    dpd2_x = jets_dot[..., 6]
+    dpd2_y = jets_dot[..., 7]
+    dpd2_z = jets_dot[..., 8]
+    dpd3_x = jets_dot[..., 9]
+    dpd3_y = jets_dot[..., 10]
+    dpd3_z = jets_dot[..., 11]
+    dpd4_x = jets_dot[..., 12]
+    dpd4_y = jets_dot[..., 13]
+    dpd4_z = jets_dot[..., 14]
+    g = P[..., 7]
+    theta_star = gains[..., 0]
+    k_theta = gains[..., 1]
+    k_omega_theta = gains[..., 2]
+    k_psi = gains[..., 3]
+    k_omega_psi = gains[..., 4]
+    k_p = gains[..., 5]
+    k_v = gains[..., 6]
+    s_p = gains[..., 7]
+    s_v = gains[..., 8]
+    beta = gains[..., 9]
+    k_a = gains[..., 10]
+    k_d = gains[..., 11]
+    k_Vp = gains[..., 12]
+    k_Vd = gains[..., 13]
+
+    # Intermediate terms (800)
+    _tmp0 = pd0_z - xp_z
+    d_tmp0 = dpd0_z - dxp_z
+    _tmp1 = ((s_p)*(s_p))
+    _tmp2 = ((_tmp0)*(_tmp0))
+    _tmp3 = _tmp1 + _tmp2
+    _tmp4 = 1.0/(sqrt(_tmp3))
+    _tmp5 = k_p*s_p
+    _tmp6 = _tmp4*_tmp5
+    _tmp7 = pd1_z - xv_z
+    _tmp8 = ((s_v)*(s_v))
+    _tmp9 = ((_tmp7)*(_tmp7))
+    _tmp10 = _tmp8 + _tmp9
+    _tmp11 = 1.0/(sqrt(_tmp10))
+    _tmp12 = k_v*s_v
+    _tmp13 = _tmp11*_tmp12
+    _tmp14 = _tmp0*_tmp6 + _tmp13*_tmp7 + g + pd2_z
+    _tmp15 = _tmp14*xn_z
+    _tmp16 = pd0_x - xp_x
+    d_tmp16 = dpd0_x - dxp_x
+    _tmp17 = ((_tmp16)*(_tmp16))
+    _tmp18 = _tmp1 + _tmp17
+    _tmp19 = 1.0/(sqrt(_tmp18))
+    _tmp20 = _tmp19*_tmp5
+    _tmp21 = pd1_x - xv_x
+    _tmp22 = ((_tmp21)*(_tmp21))
+    _tmp23 = _tmp22 + _tmp8
+    _tmp24 = 1.0/(sqrt(_tmp23))
+    _tmp25 = _tmp12*_tmp24
+    _tmp26 = _tmp16*_tmp20 + _tmp21*_tmp25 + pd2_x
+    _tmp27 = _tmp26*xn_x
+    _tmp28 = pd0_y - xp_y
+    d_tmp28 = dpd0_y - dxp_y
+    _tmp29 = ((_tmp28)*(_tmp28))
+    _tmp30 = _tmp1 + _tmp29
+    _tmp31 = 1.0/(sqrt(_tmp30))
+    _tmp32 = _tmp31*_tmp5
+    _tmp33 = pd1_y - xv_y
+    _tmp34 = ((_tmp33)*(_tmp33))
+    _tmp35 = _tmp34 + _tmp8
+    _tmp36 = 1.0/(sqrt(_tmp35))
+    _tmp37 = _tmp12*_tmp36
+    _tmp38 = _tmp28*_tmp32 + _tmp33*_tmp37 + pd2_y
+    _tmp39 = _tmp38*xn_y
+    _tmp40 = _tmp27 + _tmp39
+    _tmp41 = _tmp15 + _tmp40
+    _tmp42 = ((_tmp14)*(_tmp14)) + ((_tmp26)*(_tmp26)) + ((_tmp38)*(_tmp38))
+    _tmp43 = sqrt(_tmp42)
+    _tmp44 = 1.0/((_tmp43))
+    _tmp45 = k_a*xw_x
+    d_tmp45 = dxw_x*k_a
+    _tmp46 = _tmp44*_tmp45
+    _tmp47 = _tmp38*_tmp44
+    _tmp48 = 1.0/((k_Vd))
+    _tmp49 = _tmp48*k_Vp
+    _tmp50 = k_a*xw_y
+    d_tmp50 = dxw_y*k_a
+    _tmp51 = _tmp47*_tmp50
+    _tmp52 = _tmp14*_tmp44
+    _tmp53 = k_a*xw_z
+    d_tmp53 = dxw_z*k_a
+    _tmp54 = _tmp52*_tmp53
+    _tmp55 = 1.0/((k_Vp))
+    _tmp56 = beta*s_p*s_v
+    _tmp57 = _tmp36*_tmp56
+    _tmp58 = _tmp31*_tmp57
+    _tmp59 = -((_tmp33)*(_tmp33))
+    _tmp60 = 1.0/((_tmp35)*sqrt(_tmp35))
+    _tmp61 = _tmp31*_tmp56*_tmp60
+    _tmp62 = _tmp59*_tmp61
+    _tmp63 = -_tmp28*_tmp58 - _tmp28*_tmp62 - pd1_y + xv_y
+    _tmp64 = _tmp11*_tmp56
+    _tmp65 = _tmp4*_tmp64
+    _tmp66 = -((_tmp7)*(_tmp7))
+    _tmp67 = 1.0/((_tmp10)*sqrt(_tmp10))
+    _tmp68 = _tmp4*_tmp56*_tmp67
+    _tmp69 = _tmp66*_tmp68
+    _tmp70 = -_tmp0*_tmp65 - _tmp0*_tmp69 - pd1_z + xv_z
+    _tmp71 = _tmp63*xn_z - _tmp70*xn_y
+    _tmp72 = 1.0/((_tmp18)*sqrt(_tmp18))
+    _tmp73 = _tmp5*_tmp72
+    _tmp74 = _tmp17*_tmp73
+    _tmp75 = _tmp20 - _tmp74
+    _tmp76 = _tmp75*pd1_x
+    _tmp77 = 1.0/((_tmp23)*sqrt(_tmp23))
+    _tmp78 = _tmp12*_tmp77
+    _tmp79 = _tmp22*_tmp78
+    _tmp80 = _tmp25 - _tmp79
+    _tmp81 = _tmp80*pd2_x
+    _tmp82 = -_tmp16*_tmp73
+    _tmp83 = _tmp16*_tmp82
+    _tmp84 = -_tmp20 - _tmp83
+    _tmp85 = _tmp84*xv_x
+    _tmp86 = -_tmp21*_tmp78
+    _tmp87 = -_tmp21*_tmp86 - _tmp25
+    _tmp88 = _tmp41*_tmp87
+    _tmp89 = _tmp88*xn_x
+    _tmp90 = _tmp76 + _tmp81 + _tmp85 + _tmp89 + pd3_x
+    _tmp91 = _tmp26*_tmp90
+    _tmp92 = 1.0/((_tmp30)*sqrt(_tmp30))
+    _tmp93 = _tmp5*_tmp92
+    _tmp94 = _tmp29*_tmp93
+    _tmp95 = _tmp32 - _tmp94
+    _tmp96 = _tmp95*pd1_y
+    _tmp97 = _tmp12*_tmp60
+    _tmp98 = _tmp34*_tmp97
+    _tmp99 = _tmp37 - _tmp98
+    _tmp100 = _tmp99*pd2_y
+    _tmp101 = -_tmp28*_tmp93
+    _tmp102 = _tmp101*_tmp28
+    _tmp103 = -_tmp102 - _tmp32
+    _tmp104 = _tmp103*xv_y
+    _tmp105 = -_tmp33*_tmp97
+    _tmp106 = -_tmp105*_tmp33 - _tmp37
+    _tmp107 = _tmp106*_tmp41
+    _tmp108 = _tmp107*xn_y
+    _tmp109 = _tmp100 + _tmp104 + _tmp108 + _tmp96 + pd3_y
+    _tmp110 = _tmp109*_tmp38
+    _tmp111 = 1.0/((_tmp3)*sqrt(_tmp3))
+    _tmp112 = _tmp111*_tmp5
+    _tmp113 = _tmp112*_tmp2
+    _tmp114 = -_tmp113 + _tmp6
+    _tmp115 = _tmp114*pd1_z
+    _tmp116 = _tmp12*_tmp67
+    _tmp117 = _tmp116*_tmp9
+    _tmp118 = -_tmp117 + _tmp13
+    _tmp119 = _tmp118*pd2_z
+    _tmp120 = -_tmp0*_tmp112
+    _tmp121 = _tmp0*_tmp120
+    _tmp122 = -_tmp121 - _tmp6
+    _tmp123 = _tmp122*xv_z
+    _tmp124 = -_tmp116*_tmp7
+    _tmp125 = -_tmp124*_tmp7 - _tmp13
+    _tmp126 = _tmp41*xn_z - g
+    _tmp127 = _tmp125*_tmp126
+    _tmp128 = _tmp115 + _tmp119 + _tmp123 + _tmp127 + pd3_z
+    _tmp129 = _tmp128*_tmp14
+    _tmp130 = _tmp110 + _tmp129 + _tmp91
+    _tmp131 = -xn_x*xw_y + xn_y*xw_x
+    d_tmp131 = -dxn_x*xw_y + dxn_y*xw_x + dxw_x*xn_y - dxw_y*xn_x
+    _tmp132 = xn_x*xw_z - xn_z*xw_x
+    d_tmp132 = dxn_x*xw_z - dxn_z*xw_x - dxw_x*xn_z + dxw_z*xn_x
+    _tmp133 = -_tmp28*_tmp61
+    _tmp134 = -_tmp133*_tmp33
+    _tmp135 = _tmp133*_tmp33
+    _tmp136 = 3*pd1_y - 3*xv_y
+    d_tmp136 = 3*dpd1_y - 3*dxv_y
+    _tmp137 = 1.0/((_tmp35)*(_tmp35)*sqrt(_tmp35))
+    _tmp138 = _tmp56*_tmp59
+    _tmp139 = -_tmp137*_tmp138*_tmp28*_tmp31
+    _tmp140 = 2*_tmp134 - _tmp135 - _tmp136*_tmp139 - 1
+    _tmp141 = -_tmp0*_tmp68
+    _tmp142 = 3*pd1_z - 3*xv_z
+    d_tmp142 = 3*dpd1_z - 3*dxv_z
+    _tmp143 = 1.0/((_tmp10)*(_tmp10)*sqrt(_tmp10))
+    _tmp144 = _tmp56*_tmp66
+    _tmp145 = -_tmp0*_tmp143*_tmp144*_tmp4
+    _tmp146 = _tmp0*_tmp4*_tmp67*_tmp7*beta*s_p*s_v - 2*_tmp141*_tmp7 - _tmp142*_tmp145 - 1
+    _tmp147 = _tmp57*_tmp92
+    _tmp148 = _tmp138*_tmp60*_tmp92
+    _tmp149 = _tmp147*_tmp29 + _tmp148*_tmp29 - _tmp58 - _tmp62
+    _tmp150 = _tmp111*_tmp64
+    _tmp151 = _tmp111*_tmp144*_tmp67
+    _tmp152 = _tmp150*_tmp2 + _tmp151*_tmp2 - _tmp65 - _tmp69
+    _tmp153 = -((_tmp28)*(_tmp28))
+    _tmp154 = _tmp147*_tmp153 + _tmp148*_tmp153 + _tmp58 + _tmp62
+    _tmp155 = -((_tmp0)*(_tmp0))
+    _tmp156 = _tmp150*_tmp155 + _tmp151*_tmp155 + _tmp65 + _tmp69
+    _tmp157 = -_tmp134 + 2*_tmp135 + _tmp136*_tmp139 + 1
+    _tmp158 = _tmp41*xn_z
+    _tmp159 = -_tmp0*_tmp4*_tmp67*_tmp7*beta*s_p*s_v + 2*_tmp141*_tmp7 + _tmp142*_tmp145 + 1
+    _tmp160 = k_a*xn_y
+    d_tmp160 = dxn_y*k_a
+    _tmp161 = k_a*xn_z
+    d_tmp161 = dxn_z*k_a
+    _tmp162 = _tmp43*_tmp55
+    _tmp163 = _tmp128*_tmp44
+    _tmp164 = -_tmp109*_tmp52 + _tmp163*_tmp38
+    _tmp165 = _tmp160*_tmp52 - _tmp161*_tmp47 + _tmp162*_tmp71 + _tmp164*_tmp44
+    _tmp166 = _tmp26*_tmp44
+    _tmp167 = _tmp109*_tmp166 - _tmp47*_tmp90
+    _tmp168 = 1.0/((_tmp42))
+    _tmp169 = _tmp168*_tmp26
+    _tmp170 = _tmp164*_tmp168
+    _tmp171 = -_tmp14*_tmp170 + _tmp167*_tmp169
+    _tmp172 = _tmp14*_tmp44*_tmp90 - _tmp163*_tmp26
+    _tmp173 = _tmp169*_tmp172 - _tmp170*_tmp38
+    _tmp174 = (2*_tmp110 + 2*_tmp129 + 2*_tmp91)/((_tmp42)*sqrt(_tmp42))
+    _tmp175 = _tmp125*xn_z
+    _tmp176 = pd3_x*xn_x
+    d_tmp176 = dpd3_x*xn_x + dxn_x*pd3_x
+    _tmp177 = pd3_y*xn_y
+    d_tmp177 = dpd3_y*xn_y + dxn_y*pd3_y
+    _tmp178 = _tmp175*xn_x
+    _tmp179 = _tmp175*xn_y
+    _tmp180 = ((xn_z)*(xn_z))
+    d_tmp180 = 2*dxn_z*xn_z
+    _tmp181 = _tmp125*_tmp180
+    _tmp182 = _tmp132*_tmp38
+    _tmp183 = -xn_y*xw_z + xn_z*xw_y
+    d_tmp183 = -dxn_y*xw_z + dxn_z*xw_y + dxw_y*xn_z - dxw_z*xn_y
+    _tmp184 = _tmp183*_tmp26
+    _tmp185 = ((xn_x)*(xn_x))
+    d_tmp185 = 2*dxn_x*xn_x
+    _tmp186 = _tmp185*_tmp87
+    _tmp187 = _tmp125*_tmp158
+    _tmp188 = ((xn_y)*(xn_y))
+    d_tmp188 = 2*dxn_y*xn_y
+    _tmp189 = _tmp106*_tmp188
+    _tmp190 = _tmp0*_tmp111*k_p*s_p
+    _tmp191 = 2*pd0_z - 2*xp_z
+    d_tmp191 = 2*dpd0_z - 2*dxp_z
+    _tmp192 = 3*pd0_z - 3*xp_z
+    d_tmp192 = 3*dpd0_z - 3*dxp_z
+    _tmp193 = _tmp5/((_tmp3)*(_tmp3)*sqrt(_tmp3))
+    _tmp194 = _tmp193*_tmp2
+    _tmp195 = -_tmp0*_tmp111*k_p*s_p
+    _tmp196 = _tmp155*_tmp193
+    _tmp197 = _tmp67*_tmp7*k_v*s_v
+    _tmp198 = 2*pd1_z - 2*xv_z
+    d_tmp198 = 2*dpd1_z - 2*dxv_z
+    _tmp199 = _tmp12*_tmp143
+    _tmp200 = _tmp199*_tmp9
+    _tmp201 = -_tmp67*_tmp7*k_v*s_v
+    _tmp202 = _tmp199*_tmp66
+    _tmp203 = -_tmp128*_tmp174 + _tmp44*(_tmp100*_tmp179 + _tmp104*_tmp179 + _tmp125*_tmp131*(2*_tmp15 + _tmp40) + _tmp126*(-_tmp121 + ((_tmp125)*(_tmp125))*_tmp180 + _tmp126*(-2*_tmp116*_tmp7 - _tmp142*_tmp202 - _tmp197) - _tmp6 + pd2_z*(_tmp116*_tmp198 - _tmp142*_tmp200 - _tmp201)) + _tmp175*_tmp176 + _tmp175*_tmp177 + _tmp175*_tmp182 + _tmp175*_tmp184 + _tmp178*_tmp76 + _tmp178*_tmp81 + _tmp178*_tmp85 + _tmp179*_tmp96 + _tmp186*_tmp187 + _tmp187*_tmp189 + pd1_z*(_tmp114*_tmp181 + pd1_z*(-_tmp112*_tmp191 - _tmp190 + _tmp192*_tmp194) + xv_z*(-2*_tmp120 + _tmp192*_tmp196 - _tmp195)) + pd2_z*(-_tmp113 + _tmp118*_tmp181 + _tmp126*(-2*_tmp124 + _tmp142*_tmp202 - _tmp201) + _tmp6 + pd2_z*(-_tmp116*_tmp198 + _tmp142*_tmp200 - _tmp197)) + pd3_z*(-_tmp117 + _tmp13 + _tmp181) + pd4_z + xv_z*(_tmp122*_tmp181 + pd1_z*(_tmp112*_tmp191 - _tmp192*_tmp194 - _tmp195) + xv_z*(-2*_tmp0*_tmp112 - _tmp190 - _tmp192*_tmp196)))
+    _tmp204 = _tmp106*xn_y
+    _tmp205 = pd3_z*xn_z
+    d_tmp205 = dpd3_z*xn_z + dxn_z*pd3_z
+    _tmp206 = _tmp204*xn_x
+    _tmp207 = _tmp204*xn_z
+    _tmp208 = _tmp131*_tmp14
+    _tmp209 = _tmp28*_tmp92*k_p*s_p
+    _tmp210 = 2*pd0_y - 2*xp_y
+    d_tmp210 = 2*dpd0_y - 2*dxp_y
+    _tmp211 = 3*pd0_y - 3*xp_y
+    d_tmp211 = 3*dpd0_y - 3*dxp_y
+    _tmp212 = _tmp5/((_tmp30)*(_tmp30)*sqrt(_tmp30))
+    _tmp213 = _tmp212*_tmp29
+    _tmp214 = -_tmp28*_tmp92*k_p*s_p
+    _tmp215 = _tmp153*_tmp212
+    _tmp216 = _tmp33*_tmp60*k_v*s_v
+    _tmp217 = 2*pd1_y - 2*xv_y
+    d_tmp217 = 2*dpd1_y - 2*dxv_y
+    _tmp218 = _tmp12*_tmp137
+    _tmp219 = _tmp218*_tmp34
+    _tmp220 = -_tmp33*_tmp60*k_v*s_v
+    _tmp221 = _tmp218*_tmp59
+    _tmp222 = _tmp41*xn_y
+    _tmp223 = -_tmp109*_tmp174 + _tmp44*(_tmp108*_tmp186 + _tmp115*_tmp207 + _tmp119*_tmp207 + _tmp123*_tmp207 + _tmp127*_tmp207 + _tmp132*(_tmp106*_tmp39 + _tmp107) + _tmp176*_tmp204 + _tmp184*_tmp204 + _tmp204*_tmp205 + _tmp204*_tmp208 + _tmp206*_tmp76 + _tmp206*_tmp81 + _tmp206*_tmp85 + _tmp222*(-_tmp102 + ((_tmp106)*(_tmp106))*_tmp188 + _tmp222*(-_tmp136*_tmp221 - _tmp216 - 2*_tmp33*_tmp97) - _tmp32 + pd2_y*(-_tmp136*_tmp219 + _tmp217*_tmp97 - _tmp220)) + pd1_y*(_tmp189*_tmp95 + pd1_y*(-_tmp209 - _tmp210*_tmp93 + _tmp211*_tmp213) + xv_y*(-2*_tmp101 + _tmp211*_tmp215 - _tmp214)) + pd2_y*(_tmp189*_tmp99 + _tmp222*(-2*_tmp105 + _tmp136*_tmp221 - _tmp220) + _tmp32 - _tmp94 + pd2_y*(_tmp136*_tmp219 - _tmp216 - _tmp217*_tmp97)) + pd3_y*(_tmp189 + _tmp37 - _tmp98) + pd4_y + xv_y*(_tmp103*_tmp189 + pd1_y*(_tmp210*_tmp93 - _tmp211*_tmp213 - _tmp214) + xv_y*(-_tmp209 - _tmp211*_tmp215 - 2*_tmp28*_tmp93)))
+    _tmp224 = k_a*xn_x
+    d_tmp224 = dxn_x*k_a
+    _tmp225 = _tmp24*_tmp56
+    _tmp226 = _tmp19*_tmp225
+    _tmp227 = -((_tmp21)*(_tmp21))
+    _tmp228 = _tmp19*_tmp56*_tmp77
+    _tmp229 = _tmp227*_tmp228
+    _tmp230 = -_tmp16*_tmp226 - _tmp16*_tmp229 - pd1_x + xv_x
+    _tmp231 = _tmp230*xn_y - _tmp63*xn_x
+    _tmp232 = -_tmp160*_tmp166 + _tmp162*_tmp231 + _tmp167*_tmp44 + _tmp224*_tmp47
+    _tmp233 = -_tmp230*xn_z + _tmp70*xn_x
+    _tmp234 = _tmp161*_tmp166 + _tmp162*_tmp233 + _tmp172*_tmp44 - _tmp224*_tmp52
+    _tmp235 = _tmp165*xn_x + _tmp232*xn_z + _tmp234*xn_y
+    _tmp236 = -_tmp130*_tmp44*_tmp55*_tmp71 - _tmp14*_tmp44*_tmp48*k_Vp*xn_y + _tmp15*_tmp46 + _tmp160*_tmp173 + _tmp161*_tmp171 - _tmp203*_tmp38*_tmp44 + _tmp223*_tmp52 - _tmp232*_tmp235*xn_y + _tmp234*_tmp235*xn_z + _tmp39*_tmp46 - _tmp43*_tmp55*(-_tmp126*_tmp159*xn_y + _tmp131*_tmp63 - _tmp132*_tmp70 + _tmp140*pd2_y*xn_z - _tmp146*pd2_z*xn_y + _tmp149*pd1_y*xn_z - _tmp152*pd1_z*xn_y + _tmp154*xn_z*xv_y - _tmp156*xn_y*xv_z + _tmp157*_tmp158*xn_y) + _tmp47*_tmp49*xn_z + k_d*(-_tmp165 + xw_x) + xn_x*(-_tmp51 - _tmp54)
+    _tmp237 = _tmp44*_tmp50
+    _tmp238 = _tmp166*_tmp45
+    _tmp239 = -_tmp16*_tmp228
+    _tmp240 = 3*pd1_x - 3*xv_x
+    d_tmp240 = 3*dpd1_x - 3*dxv_x
+    _tmp241 = 1.0/((_tmp23)*(_tmp23)*sqrt(_tmp23))
+    _tmp242 = _tmp227*_tmp56
+    _tmp243 = -_tmp16*_tmp19*_tmp241*_tmp242
+    _tmp244 = _tmp16*_tmp19*_tmp21*_tmp77*beta*s_p*s_v - 2*_tmp21*_tmp239 - _tmp240*_tmp243 - 1
+    _tmp245 = _tmp225*_tmp72
+    _tmp246 = _tmp242*_tmp72*_tmp77
+    _tmp247 = _tmp17*_tmp245 + _tmp17*_tmp246 - _tmp226 - _tmp229
+    _tmp248 = -((_tmp16)*(_tmp16))
+    _tmp249 = _tmp226 + _tmp229 + _tmp245*_tmp248 + _tmp246*_tmp248
+    _tmp250 = -_tmp16*_tmp19*_tmp21*_tmp77*beta*s_p*s_v + 2*_tmp21*_tmp239 + _tmp240*_tmp243 + 1
+    _tmp251 = -_tmp14*_tmp168*_tmp172 + _tmp167*_tmp168*_tmp38
+    _tmp252 = _tmp87*xn_x
+    _tmp253 = _tmp252*xn_y
+    _tmp254 = _tmp252*xn_z
+    _tmp255 = _tmp16*_tmp72*k_p*s_p
+    _tmp256 = 2*pd0_x - 2*xp_x
+    d_tmp256 = 2*dpd0_x - 2*dxp_x
+    _tmp257 = 3*pd0_x - 3*xp_x
+    d_tmp257 = 3*dpd0_x - 3*dxp_x
+    _tmp258 = _tmp5/((_tmp18)*(_tmp18)*sqrt(_tmp18))
+    _tmp259 = _tmp17*_tmp258
+    _tmp260 = -_tmp16*_tmp72*k_p*s_p
+    _tmp261 = _tmp248*_tmp258
+    _tmp262 = _tmp21*_tmp77*k_v*s_v
+    _tmp263 = 2*pd1_x - 2*xv_x
+    d_tmp263 = 2*dpd1_x - 2*dxv_x
+    _tmp264 = _tmp12*_tmp241
+    _tmp265 = _tmp22*_tmp264
+    _tmp266 = -_tmp21*_tmp77*k_v*s_v
+    _tmp267 = _tmp227*_tmp264
+    _tmp268 = _tmp41*xn_x
+    _tmp269 = -_tmp174*_tmp90 + _tmp44*(_tmp100*_tmp253 + _tmp104*_tmp253 + _tmp115*_tmp254 + _tmp119*_tmp254 + _tmp123*_tmp254 + _tmp127*_tmp254 + _tmp177*_tmp252 + _tmp182*_tmp252 + _tmp183*(_tmp27*_tmp87 + _tmp88) + _tmp189*_tmp89 + _tmp205*_tmp252 + _tmp208*_tmp252 + _tmp253*_tmp96 + _tmp268*(_tmp185*((_tmp87)*(_tmp87)) - _tmp20 + _tmp268*(-2*_tmp21*_tmp78 - _tmp240*_tmp267 - _tmp262) - _tmp83 + pd2_x*(-_tmp240*_tmp265 + _tmp263*_tmp78 - _tmp266)) + pd1_x*(_tmp186*_tmp75 + pd1_x*(-_tmp255 - _tmp256*_tmp73 + _tmp257*_tmp259) + xv_x*(_tmp257*_tmp261 - _tmp260 - 2*_tmp82)) + pd2_x*(_tmp186*_tmp80 + _tmp20 + _tmp268*(_tmp240*_tmp267 - _tmp266 - 2*_tmp86) - _tmp74 + pd2_x*(_tmp240*_tmp265 - _tmp262 - _tmp263*_tmp78)) + pd3_x*(_tmp186 + _tmp25 - _tmp79) + pd4_x + xv_x*(_tmp186*_tmp84 + pd1_x*(_tmp256*_tmp73 - _tmp257*_tmp259 - _tmp260) + xv_x*(-2*_tmp16*_tmp73 - _tmp255 - _tmp257*_tmp261)))
+    _tmp270 = -_tmp130*_tmp233*_tmp44*_tmp55 - _tmp14*_tmp269*_tmp44 + _tmp15*_tmp237 + _tmp161*_tmp251 - _tmp165*_tmp235*xn_z + _tmp166*_tmp203 - _tmp173*_tmp224 + _tmp232*_tmp235*xn_x + _tmp237*_tmp27 - _tmp26*_tmp44*_tmp48*k_Vp*xn_z - _tmp43*_tmp55*(_tmp126*_tmp159*xn_x - _tmp131*_tmp230 + _tmp146*pd2_z*xn_x + _tmp152*pd1_z*xn_x + _tmp156*xn_x*xv_z - _tmp158*_tmp250*xn_x + _tmp183*_tmp70 - _tmp244*pd2_x*xn_z - _tmp247*pd1_x*xn_z - _tmp249*xn_z*xv_x) + _tmp49*_tmp52*xn_x + k_d*(-_tmp234 + xw_y) + xn_y*(-_tmp238 - _tmp54)
+    _tmp271 = _tmp44*_tmp53
+    _tmp272 = _tmp222*xn_x
+    _tmp273 = -_tmp130*_tmp231*_tmp44*_tmp55 - _tmp160*_tmp251 + _tmp165*_tmp235*xn_y + _tmp166*_tmp49*xn_y - _tmp171*_tmp224 - _tmp223*_tmp26*_tmp44 - _tmp234*_tmp235*xn_x + _tmp269*_tmp47 + _tmp27*_tmp271 + _tmp271*_tmp39 - _tmp38*_tmp44*_tmp48*k_Vp*xn_x - _tmp43*_tmp55*(_tmp132*_tmp230 - _tmp140*pd2_y*xn_x - _tmp149*pd1_y*xn_x - _tmp154*xn_x*xv_y - _tmp157*_tmp272 - _tmp183*_tmp63 + _tmp244*pd2_x*xn_y + _tmp247*pd1_x*xn_y + _tmp249*xn_y*xv_x + _tmp250*_tmp272) + k_d*(-_tmp232 + xw_z) + xn_z*(-_tmp238 - _tmp51)
+    _tmp274 = -_tmp236*xn_x - _tmp270*xn_y - _tmp273*xn_z
+    _tmp275 = 2*_tmp0
+    _tmp276 = _tmp275*d_tmp0
+    d_tmp2 = _tmp276
+    d_tmp3 = d_tmp2
+    d_tmp4 = -(1.0/2.0)*d_tmp3/((_tmp3)*sqrt(_tmp3))
+    d_tmp6 = _tmp5*d_tmp4
+    d_tmp111 = -(3.0/2.0)*d_tmp3/((_tmp3)*(_tmp3)*sqrt(_tmp3))
+    d_tmp112 = _tmp5*d_tmp111
+    d_tmp113 = _tmp112*d_tmp2 + _tmp2*d_tmp112
+    d_tmp114 = -d_tmp113 + d_tmp6
+    _tmp277 = dpd1_z - dxv_z
+    d_tmp7 = _tmp277
+    _tmp278 = 2*_tmp7
+    _tmp279 = _tmp278*d_tmp7
+    d_tmp9 = _tmp279
+    d_tmp10 = d_tmp9
+    d_tmp11 = -(1.0/2.0)*d_tmp10/((_tmp10)*sqrt(_tmp10))
+    d_tmp13 = _tmp12*d_tmp11
+    d_tmp14 = _tmp0*d_tmp6 + _tmp13*d_tmp7 + _tmp6*d_tmp0 + _tmp7*d_tmp13 + dpd2_z
+    d_tmp15 = _tmp14*dxn_z + d_tmp14*xn_z
+    d_tmp64 = _tmp56*d_tmp11
+    d_tmp65 = _tmp4*d_tmp64 + _tmp64*d_tmp4
+    d_tmp67 = -(3.0/2.0)*d_tmp10/((_tmp10)*(_tmp10)*sqrt(_tmp10))
+    d_tmp116 = _tmp12*d_tmp67
+    d_tmp117 = _tmp116*d_tmp9 + _tmp9*d_tmp116
+    d_tmp118 = -d_tmp117 + d_tmp13
+    d_tmp143 = -(5.0/2.0)*d_tmp10/((_tmp10)*(_tmp10)*(_tmp10)*sqrt(_tmp10))
+    d_tmp144 = -_tmp279*_tmp56
+    d_tmp150 = _tmp111*d_tmp64 + _tmp64*d_tmp111
+    d_tmp151 = _tmp111*_tmp144*d_tmp67 + _tmp111*_tmp67*d_tmp144 + _tmp144*_tmp67*d_tmp111
+    d_tmp199 = _tmp12*d_tmp143
+    d_tmp200 = _tmp199*d_tmp9 + _tmp9*d_tmp199
+    d_tmp202 = -_tmp199*_tmp279 + _tmp66*d_tmp199
+    d_tmp208 = _tmp131*d_tmp14 + _tmp14*d_tmp131
+    _tmp280 = 2*_tmp16
+    _tmp281 = _tmp280*d_tmp16
+    d_tmp17 = _tmp281
+    d_tmp18 = d_tmp17
+    d_tmp19 = -(1.0/2.0)*d_tmp18/((_tmp18)*sqrt(_tmp18))
+    d_tmp20 = _tmp5*d_tmp19
+    d_tmp72 = -(3.0/2.0)*d_tmp18/((_tmp18)*(_tmp18)*sqrt(_tmp18))
+    d_tmp73 = _tmp5*d_tmp72
+    d_tmp74 = _tmp17*d_tmp73 + _tmp73*d_tmp17
+    d_tmp75 = d_tmp20 - d_tmp74
+    _tmp282 = dpd1_x - dxv_x
+    d_tmp21 = _tmp282
+    _tmp283 = 2*_tmp21
+    _tmp284 = _tmp283*d_tmp21
+    d_tmp22 = _tmp284
+    d_tmp23 = d_tmp22
+    d_tmp24 = -(1.0/2.0)*d_tmp23/((_tmp23)*sqrt(_tmp23))
+    d_tmp25 = _tmp12*d_tmp24
+    d_tmp26 = _tmp16*d_tmp20 + _tmp20*d_tmp16 + _tmp21*d_tmp25 + _tmp25*d_tmp21 + dpd2_x
+    d_tmp27 = _tmp26*dxn_x + d_tmp26*xn_x
+    d_tmp77 = -(3.0/2.0)*d_tmp23/((_tmp23)*(_tmp23)*sqrt(_tmp23))
+    d_tmp78 = _tmp12*d_tmp77
+    d_tmp79 = _tmp22*d_tmp78 + _tmp78*d_tmp22
+    d_tmp80 = d_tmp25 - d_tmp79
+    d_tmp184 = _tmp183*d_tmp26 + _tmp26*d_tmp183
+    d_tmp225 = _tmp56*d_tmp24
+    d_tmp226 = _tmp19*d_tmp225 + _tmp225*d_tmp19
+    d_tmp241 = -(5.0/2.0)*d_tmp23/((_tmp23)*(_tmp23)*(_tmp23)*sqrt(_tmp23))
+    d_tmp242 = -_tmp284*_tmp56
+    d_tmp245 = _tmp225*d_tmp72 + _tmp72*d_tmp225
+    d_tmp246 = _tmp242*_tmp72*d_tmp77 + _tmp242*_tmp77*d_tmp72 + _tmp72*_tmp77*d_tmp242
+    d_tmp264 = _tmp12*d_tmp241
+    d_tmp265 = _tmp22*d_tmp264 + _tmp264*d_tmp22
+    d_tmp267 = _tmp227*d_tmp264 - _tmp264*_tmp284
+    _tmp285 = 2*_tmp28
+    _tmp286 = _tmp285*d_tmp28
+    d_tmp29 = _tmp286
+    d_tmp30 = d_tmp29
+    d_tmp31 = -(1.0/2.0)*d_tmp30/((_tmp30)*sqrt(_tmp30))
+    d_tmp32 = _tmp5*d_tmp31
+    d_tmp92 = -(3.0/2.0)*d_tmp30/((_tmp30)*(_tmp30)*sqrt(_tmp30))
+    d_tmp93 = _tmp5*d_tmp92
+    d_tmp94 = _tmp29*d_tmp93 + _tmp93*d_tmp29
+    d_tmp95 = d_tmp32 - d_tmp94
+    _tmp287 = dpd1_y - dxv_y
+    d_tmp33 = _tmp287
+    _tmp288 = 2*_tmp33
+    _tmp289 = _tmp288*d_tmp33
+    d_tmp34 = _tmp289
+    d_tmp35 = d_tmp34
+    d_tmp36 = -(1.0/2.0)*d_tmp35/((_tmp35)*sqrt(_tmp35))
+    d_tmp37 = _tmp12*d_tmp36
+    d_tmp38 = _tmp28*d_tmp32 + _tmp32*d_tmp28 + _tmp33*d_tmp37 + _tmp37*d_tmp33 + dpd2_y
+    d_tmp39 = _tmp38*dxn_y + d_tmp38*xn_y
+    d_tmp40 = d_tmp27 + d_tmp39
+    d_tmp41 = d_tmp15 + d_tmp40
+    d_tmp42 = 2*_tmp14*d_tmp14 + 2*_tmp26*d_tmp26 + 2*_tmp38*d_tmp38
+    d_tmp43 = ((1.0/2.0))*d_tmp42/sqrt(_tmp42)
+    d_tmp44 = -d_tmp43/((_tmp43)*(_tmp43))
+    d_tmp46 = _tmp44*d_tmp45 + _tmp45*d_tmp44
+    d_tmp57 = _tmp56*d_tmp36
+    d_tmp58 = _tmp31*d_tmp57 + _tmp57*d_tmp31
+    d_tmp60 = -(3.0/2.0)*d_tmp35/((_tmp35)*(_tmp35)*sqrt(_tmp35))
+    d_tmp61 = _tmp31*_tmp56*d_tmp60 + _tmp56*_tmp60*d_tmp31
+    d_tmp62 = -_tmp289*_tmp61 + _tmp59*d_tmp61
+    d_tmp63 = -_tmp28*d_tmp58 - _tmp28*d_tmp62 - _tmp287 + d_tmp28*(-_tmp58 - _tmp62)
+    d_tmp97 = _tmp12*d_tmp60
+    d_tmp98 = _tmp34*d_tmp97 + _tmp97*d_tmp34
+    d_tmp99 = d_tmp37 - d_tmp98
+    d_tmp133 = -_tmp28*d_tmp61 - _tmp61*d_tmp28
+    d_tmp137 = -(5.0/2.0)*d_tmp35/((_tmp35)*(_tmp35)*(_tmp35)*sqrt(_tmp35))
+    d_tmp138 = -_tmp289*_tmp56
+    d_tmp147 = _tmp57*d_tmp92 + _tmp92*d_tmp57
+    d_tmp148 = _tmp138*_tmp60*d_tmp92 + _tmp138*_tmp92*d_tmp60 + _tmp60*_tmp92*d_tmp138
+    d_tmp168 = -d_tmp42/((_tmp42)*(_tmp42))
+    d_tmp169 = _tmp168*d_tmp26 + _tmp26*d_tmp168
+    d_tmp182 = _tmp132*d_tmp38 + _tmp38*d_tmp132
+    d_tmp218 = _tmp12*d_tmp137
+    d_tmp219 = _tmp218*d_tmp34 + _tmp34*d_tmp218
+    d_tmp221 = -_tmp218*_tmp289 + _tmp59*d_tmp218
+    d_tmp222 = _tmp41*dxn_y + d_tmp41*xn_y
+    d_tmp237 = _tmp44*d_tmp50 + _tmp50*d_tmp44
+    d_tmp268 = _tmp41*dxn_x + d_tmp41*xn_x
+    d_tmp271 = _tmp44*d_tmp53 + _tmp53*d_tmp44
+    d_tmp272 = _tmp222*dxn_x + d_tmp222*xn_x
+    _tmp290 = _tmp44*d_tmp38
+    d_tmp47 = _tmp290 + _tmp38*d_tmp44
+    d_tmp51 = _tmp47*d_tmp50 + _tmp50*d_tmp47
+    _tmp291 = _tmp14*d_tmp44
+    _tmp292 = _tmp44*d_tmp14
+    d_tmp52 = _tmp291 + _tmp292
+    d_tmp54 = _tmp52*d_tmp53 + _tmp53*d_tmp52
+    _tmp293 = _tmp4*d_tmp67
+    _tmp294 = _tmp67*d_tmp4
+    d_tmp68 = _tmp293*_tmp56 + _tmp294*_tmp56
+    d_tmp69 = -_tmp279*_tmp68 + _tmp66*d_tmp68
+    d_tmp70 = -_tmp0*d_tmp65 - _tmp0*d_tmp69 - _tmp277 + d_tmp0*(-_tmp65 - _tmp69)
+    d_tmp71 = _tmp63*dxn_z - _tmp70*dxn_y + d_tmp63*xn_z - d_tmp70*xn_y
+    d_tmp141 = -_tmp0*d_tmp68 - _tmp68*d_tmp0
+    _tmp295 = d_tmp75*pd1_x
+    d_tmp76 = _tmp295 + _tmp75*dpd1_x
+    _tmp296 = d_tmp80*pd2_x
+    d_tmp81 = _tmp296 + _tmp80*dpd2_x
+    _tmp297 = _tmp73*d_tmp16
+    d_tmp82 = -_tmp16*d_tmp73 - _tmp297
+    d_tmp83 = _tmp16*d_tmp82 + _tmp82*d_tmp16
+    d_tmp84 = -d_tmp20 - d_tmp83
+    _tmp298 = d_tmp84*xv_x
+    d_tmp85 = _tmp298 + _tmp84*dxv_x
+    _tmp299 = _tmp78*d_tmp21
+    d_tmp86 = -_tmp21*d_tmp78 - _tmp299
+    d_tmp87 = -_tmp21*d_tmp86 - _tmp86*d_tmp21 - d_tmp25
+    d_tmp88 = _tmp41*d_tmp87 + _tmp87*d_tmp41
+    d_tmp89 = _tmp88*dxn_x + d_tmp88*xn_x
+    d_tmp90 = d_tmp76 + d_tmp81 + d_tmp85 + d_tmp89 + dpd3_x
+    d_tmp91 = _tmp26*d_tmp90 + _tmp90*d_tmp26
+    d_tmp186 = _tmp185*d_tmp87 + _tmp87*d_tmp185
+    d_tmp252 = _tmp87*dxn_x + d_tmp87*xn_x
+    d_tmp253 = _tmp252*dxn_y + d_tmp252*xn_y
+    d_tmp254 = _tmp252*dxn_z + d_tmp252*xn_z
+    _tmp300 = d_tmp95*pd1_y
+    d_tmp96 = _tmp300 + _tmp95*dpd1_y
+    _tmp301 = d_tmp99*pd2_y
+    d_tmp100 = _tmp301 + _tmp99*dpd2_y
+    _tmp302 = _tmp93*d_tmp28
+    d_tmp101 = -_tmp28*d_tmp93 - _tmp302
+    d_tmp102 = _tmp101*d_tmp28 + _tmp28*d_tmp101
+    d_tmp103 = -d_tmp102 - d_tmp32
+    _tmp303 = d_tmp103*xv_y
+    d_tmp104 = _tmp103*dxv_y + _tmp303
+    _tmp304 = _tmp97*d_tmp33
+    d_tmp105 = -_tmp304 - _tmp33*d_tmp97
+    d_tmp106 = -_tmp105*d_tmp33 - _tmp33*d_tmp105 - d_tmp37
+    d_tmp107 = _tmp106*d_tmp41 + _tmp41*d_tmp106
+    d_tmp108 = _tmp107*dxn_y + d_tmp107*xn_y
+    d_tmp109 = d_tmp100 + d_tmp104 + d_tmp108 + d_tmp96 + dpd3_y
+    d_tmp110 = _tmp109*d_tmp38 + _tmp38*d_tmp109
+    d_tmp189 = _tmp106*d_tmp188 + _tmp188*d_tmp106
+    d_tmp204 = _tmp106*dxn_y + d_tmp106*xn_y
+    d_tmp206 = _tmp204*dxn_x + d_tmp204*xn_x
+    d_tmp207 = _tmp204*dxn_z + d_tmp204*xn_z
+    _tmp305 = d_tmp114*pd1_z
+    d_tmp115 = _tmp114*dpd1_z + _tmp305
+    _tmp306 = d_tmp118*pd2_z
+    d_tmp119 = _tmp118*dpd2_z + _tmp306
+    _tmp307 = _tmp112*d_tmp0
+    d_tmp120 = -_tmp0*d_tmp112 - _tmp307
+    d_tmp121 = _tmp0*d_tmp120 + _tmp120*d_tmp0
+    d_tmp122 = -d_tmp121 - d_tmp6
+    _tmp308 = d_tmp122*xv_z
+    d_tmp123 = _tmp122*dxv_z + _tmp308
+    _tmp309 = _tmp116*d_tmp7
+    d_tmp124 = -_tmp309 - _tmp7*d_tmp116
+    d_tmp125 = -_tmp124*d_tmp7 - _tmp7*d_tmp124 - d_tmp13
+    d_tmp175 = _tmp125*dxn_z + d_tmp125*xn_z
+    d_tmp178 = _tmp175*dxn_x + d_tmp175*xn_x
+    d_tmp179 = _tmp175*dxn_y + d_tmp175*xn_y
+    d_tmp181 = _tmp125*d_tmp180 + _tmp180*d_tmp125
+    _tmp310 = _tmp41*dxn_z + d_tmp41*xn_z
+    d_tmp126 = _tmp310
+    d_tmp127 = _tmp125*d_tmp126 + _tmp126*d_tmp125
+    d_tmp128 = d_tmp115 + d_tmp119 + d_tmp123 + d_tmp127 + dpd3_z
+    d_tmp129 = _tmp128*d_tmp14 + _tmp14*d_tmp128
+    d_tmp130 = d_tmp110 + d_tmp129 + d_tmp91
+    d_tmp158 = _tmp310
+    d_tmp163 = _tmp128*d_tmp44 + _tmp44*d_tmp128
+    d_tmp164 = -_tmp109*d_tmp52 + _tmp163*d_tmp38 + _tmp38*d_tmp163 - _tmp52*d_tmp109
+    d_tmp170 = _tmp164*d_tmp168 + _tmp168*d_tmp164
+    d_tmp187 = _tmp125*d_tmp158 + _tmp158*d_tmp125
+    _tmp311 = _tmp133*d_tmp33 + _tmp33*d_tmp133
+    d_tmp135 = _tmp311
+    _tmp312 = _tmp137*_tmp138
+    _tmp313 = _tmp28*_tmp31
+    d_tmp139 = -_tmp137*_tmp313*d_tmp138 - _tmp138*_tmp313*d_tmp137 - _tmp28*_tmp312*d_tmp31 - _tmp31*_tmp312*d_tmp28
+    _tmp314 = _tmp136*d_tmp139 + _tmp139*d_tmp136
+    d_tmp140 = -2*_tmp311 - _tmp314 - d_tmp135
+    d_tmp157 = _tmp311 + _tmp314 + 2*d_tmp135
+    _tmp315 = _tmp0*_tmp143
+    _tmp316 = _tmp144*_tmp4
+    d_tmp145 = -_tmp0*_tmp316*d_tmp143 - _tmp143*_tmp316*d_tmp0 - _tmp144*_tmp315*d_tmp4 - _tmp315*_tmp4*d_tmp144
+    _tmp317 = _tmp142*d_tmp145
+    _tmp318 = _tmp145*d_tmp142
+    _tmp319 = _tmp278*d_tmp141
+    _tmp320 = beta*s_p*s_v
+    _tmp321 = _tmp0*_tmp320
+    _tmp322 = _tmp321*_tmp7
+    _tmp323 = _tmp293*_tmp322
+    _tmp324 = _tmp294*_tmp322
+    _tmp325 = _tmp4*_tmp67
+    _tmp326 = _tmp320*_tmp325*_tmp7*d_tmp0
+    _tmp327 = -2*_tmp141 + _tmp321*_tmp325
+    d_tmp146 = -_tmp317 - _tmp318 - _tmp319 + _tmp323 + _tmp324 + _tmp326 + _tmp327*d_tmp7
+    d_tmp159 = _tmp317 + _tmp318 + _tmp319 - _tmp323 - _tmp324 - _tmp326 - _tmp327*d_tmp7
+    _tmp328 = _tmp147 + _tmp148
+    d_tmp149 = _tmp29*d_tmp147 + _tmp29*d_tmp148 + _tmp328*d_tmp29 - d_tmp58 - d_tmp62
+    d_tmp154 = _tmp153*d_tmp147 + _tmp153*d_tmp148 - _tmp286*_tmp328 + d_tmp58 + d_tmp62
+    _tmp329 = _tmp150 + _tmp151
+    d_tmp152 = _tmp2*d_tmp150 + _tmp2*d_tmp151 + _tmp329*d_tmp2 - d_tmp65 - d_tmp69
+    d_tmp156 = _tmp155*d_tmp150 + _tmp155*d_tmp151 - _tmp276*_tmp329 + d_tmp65 + d_tmp69
+    _tmp330 = _tmp55*d_tmp43
+    d_tmp162 = _tmp330
+    d_tmp165 = _tmp160*d_tmp52 - _tmp161*d_tmp47 + _tmp162*d_tmp71 + _tmp164*d_tmp44 + _tmp44*d_tmp164 - _tmp47*d_tmp161 + _tmp52*d_tmp160 + _tmp71*d_tmp162
+    _tmp331 = _tmp44*d_tmp26
+    d_tmp166 = _tmp26*d_tmp44 + _tmp331
+    d_tmp167 = _tmp109*d_tmp166 + _tmp166*d_tmp109 - _tmp47*d_tmp90 - _tmp90*d_tmp47
+    d_tmp171 = -_tmp14*d_tmp170 + _tmp167*d_tmp169 + _tmp169*d_tmp167 - _tmp170*d_tmp14
+    d_tmp238 = _tmp166*d_tmp45 + _tmp45*d_tmp166
+    _tmp332 = _tmp14*_tmp44
+    d_tmp172 = -_tmp163*d_tmp26 - _tmp26*d_tmp163 + _tmp291*_tmp90 + _tmp292*_tmp90 + _tmp332*d_tmp90
+    d_tmp173 = _tmp169*d_tmp172 - _tmp170*d_tmp38 + _tmp172*d_tmp169 - _tmp38*d_tmp170
+    d_tmp251 = -_tmp14*_tmp168*d_tmp172 + _tmp167*_tmp168*d_tmp38 - _tmp168*_tmp172*d_tmp14 + _tmp168*_tmp38*d_tmp167 + d_tmp168*(-_tmp14*_tmp172 + _tmp167*_tmp38)
+    _tmp333 = 2/((_tmp42)*sqrt(_tmp42))
+    d_tmp174 = _tmp333*d_tmp110 + _tmp333*d_tmp129 + _tmp333*d_tmp91 - (3.0/2.0)*d_tmp42*(2*_tmp110 + 2*_tmp129 + 2*_tmp91)/((_tmp42)*(_tmp42)*sqrt(_tmp42))
+    _tmp334 = k_p*s_p
+    _tmp335 = _tmp0*_tmp334*d_tmp111 + _tmp111*_tmp334*d_tmp0
+    d_tmp190 = _tmp335
+    _tmp336 = ((5.0/2.0))*_tmp5
+    d_tmp193 = -_tmp336*d_tmp3/((_tmp3)*(_tmp3)*(_tmp3)*sqrt(_tmp3))
+    d_tmp194 = _tmp193*d_tmp2 + _tmp2*d_tmp193
+    d_tmp196 = _tmp155*d_tmp193 - _tmp193*_tmp276
+    d_tmp212 = -_tmp336*d_tmp30/((_tmp30)*(_tmp30)*(_tmp30)*sqrt(_tmp30))
+    d_tmp213 = _tmp212*d_tmp29 + _tmp29*d_tmp212
+    d_tmp215 = _tmp153*d_tmp212 - _tmp212*_tmp286
+    d_tmp258 = -_tmp336*d_tmp18/((_tmp18)*(_tmp18)*(_tmp18)*sqrt(_tmp18))
+    d_tmp259 = _tmp17*d_tmp258 + _tmp258*d_tmp17
+    d_tmp261 = _tmp248*d_tmp258 - _tmp258*_tmp281
+    _tmp337 = k_v*s_v
+    _tmp338 = _tmp337*_tmp67*d_tmp7 + _tmp337*_tmp7*d_tmp67
+    d_tmp197 = _tmp338
+    _tmp339 = _tmp175*_tmp44
+    _tmp340 = _tmp178*_tmp44
+    _tmp341 = _tmp179*_tmp44
+    _tmp342 = _tmp187*_tmp44
+    _tmp343 = _tmp44*pd3_z
+    _tmp344 = _tmp126*_tmp44
+    _tmp345 = _tmp125*_tmp44
+    _tmp346 = _tmp181*_tmp44
+    _tmp347 = 2*_tmp125
+    _tmp348 = _tmp126*pd2_z
+    _tmp349 = 2*_tmp44
+    _tmp350 = _tmp348*_tmp349
+    _tmp351 = pd1_z*xv_z
+    _tmp352 = _tmp349*_tmp351
+    _tmp353 = _tmp44*(_tmp76 + _tmp81 + _tmp85)
+    _tmp354 = _tmp44*(_tmp100 + _tmp104 + _tmp96)
+    _tmp355 = ((_tmp125)*(_tmp125))
+    _tmp356 = _tmp176 + _tmp184
+    _tmp357 = _tmp177 + _tmp182
+    _tmp358 = ((xv_z)*(xv_z))
+    _tmp359 = ((_tmp126)*(_tmp126))
+    _tmp360 = -_tmp117 + _tmp13 + _tmp181
+    _tmp361 = 2*_tmp15 + _tmp40
+    _tmp362 = ((pd1_z)*(pd1_z))
+    _tmp363 = _tmp192*_tmp351
+    _tmp364 = ((pd2_z)*(pd2_z))
+    _tmp365 = _tmp142*_tmp348
+    _tmp366 = _tmp131*_tmp361
+    _tmp367 = _tmp126*_tmp202 + _tmp200*pd2_z
+    _tmp368 = _tmp194*pd1_z + _tmp196*xv_z
+    _tmp369 = _tmp192*_tmp194
+    _tmp370 = _tmp112*_tmp191
+    _tmp371 = -_tmp195 - _tmp369 + _tmp370
+    _tmp372 = pd1_z*(-_tmp190 + _tmp369 - _tmp370)
+    _tmp373 = _tmp192*_tmp196
+    _tmp374 = -2*_tmp120 - _tmp195 + _tmp373
+    _tmp375 = _tmp114*_tmp181 + _tmp374*xv_z
+    _tmp376 = xv_z*(-_tmp112*_tmp275 - _tmp190 - _tmp373)
+    _tmp377 = _tmp122*_tmp181 + _tmp371*pd1_z
+    _tmp378 = _tmp142*_tmp200
+    _tmp379 = _tmp116*_tmp198
+    _tmp380 = -_tmp201 - _tmp378 + _tmp379
+    _tmp381 = pd2_z*(-_tmp197 + _tmp378 - _tmp379)
+    _tmp382 = _tmp142*_tmp202
+    _tmp383 = -2*_tmp124 - _tmp201 + _tmp382
+    _tmp384 = -_tmp113 + _tmp118*_tmp181 + _tmp126*_tmp383 + _tmp6
+    _tmp385 = _tmp126*(-_tmp116*_tmp278 - _tmp197 - _tmp382)
+    _tmp386 = -_tmp121 + _tmp180*_tmp355 + _tmp380*pd2_z - _tmp6
+    d_tmp203 = -_tmp128*d_tmp174 + _tmp131*_tmp345*d_tmp40 + _tmp131*_tmp347*_tmp44*d_tmp15 - _tmp174*d_tmp128 + _tmp305*_tmp346 + _tmp306*_tmp346 - _tmp307*_tmp349*_tmp358 + _tmp308*_tmp346 - _tmp309*_tmp349*_tmp359 + _tmp335*_tmp352 + _tmp338*_tmp350 + _tmp339*d_tmp176 + _tmp339*d_tmp177 + _tmp339*d_tmp182 + _tmp339*d_tmp184 + _tmp340*d_tmp76 + _tmp340*d_tmp81 + _tmp340*d_tmp85 + _tmp341*d_tmp100 + _tmp341*d_tmp104 + _tmp341*d_tmp96 + _tmp342*d_tmp186 + _tmp342*d_tmp189 - _tmp343*d_tmp117 + _tmp343*d_tmp13 + _tmp344*_tmp355*d_tmp180 - _tmp344*d_tmp121 + _tmp345*_tmp361*d_tmp131 - _tmp350*d_tmp124 - _tmp352*d_tmp120 + _tmp353*d_tmp178 + _tmp354*d_tmp179 + _tmp360*_tmp44*dpd3_z + _tmp44*d_tmp112*(-_tmp191*_tmp362 + xv_z*(_tmp191*pd1_z - _tmp275*xv_z)) - _tmp44*d_tmp113*pd2_z + _tmp44*d_tmp116*(_tmp126*(-_tmp126*_tmp278 + _tmp198*pd2_z) - _tmp198*_tmp364) + _tmp44*d_tmp125*(_tmp126*_tmp180*_tmp347 + _tmp366) + _tmp44*d_tmp126*(_tmp383*pd2_z + 2*_tmp385 + _tmp386) + _tmp44*d_tmp142*(-_tmp126*_tmp367 + _tmp367*pd2_z) + _tmp44*d_tmp175*(_tmp356 + _tmp357) + _tmp44*d_tmp181*(_tmp114*pd1_z + _tmp118*pd2_z + _tmp122*xv_z + pd3_z) + _tmp44*d_tmp187*(_tmp186 + _tmp189) + _tmp44*d_tmp190*(-_tmp358 - _tmp362) + _tmp44*d_tmp191*(-_tmp112*_tmp362 + _tmp112*pd1_z*xv_z) + _tmp44*d_tmp192*(_tmp368*pd1_z - _tmp368*xv_z) + _tmp44*d_tmp194*(_tmp192*_tmp362 - _tmp363) + _tmp44*d_tmp196*(-_tmp192*_tmp358 + _tmp363) + _tmp44*d_tmp197*(-_tmp359 - _tmp364) + _tmp44*d_tmp198*(_tmp116*_tmp348 - _tmp116*_tmp364) + _tmp44*d_tmp200*(_tmp142*_tmp364 - _tmp365) + _tmp44*d_tmp202*(-_tmp142*_tmp359 + _tmp365) + _tmp44*d_tmp6*(-_tmp126 + pd2_z) + _tmp44*dpd1_z*(_tmp371*xv_z + 2*_tmp372 + _tmp375) + _tmp44*dpd2_z*(_tmp126*_tmp380 + 2*_tmp381 + _tmp384) + _tmp44*dpd4_z + _tmp44*dxv_z*(_tmp374*pd1_z + 2*_tmp376 + _tmp377) + d_tmp44*(_tmp100*_tmp179 + _tmp104*_tmp179 + _tmp125*_tmp366 + _tmp126*(_tmp385 + _tmp386) + _tmp175*_tmp176 + _tmp175*_tmp177 + _tmp175*_tmp182 + _tmp175*_tmp184 + _tmp178*_tmp76 + _tmp178*_tmp81 + _tmp178*_tmp85 + _tmp179*_tmp96 + _tmp186*_tmp187 + _tmp187*_tmp189 + _tmp360*pd3_z + pd1_z*(_tmp372 + _tmp375) + pd2_z*(_tmp381 + _tmp384) + pd4_z + xv_z*(_tmp376 + _tmp377))
+    _tmp387 = _tmp28*_tmp334*d_tmp92 + _tmp334*_tmp92*d_tmp28
+    d_tmp209 = _tmp387
+    _tmp388 = _tmp33*_tmp337*d_tmp60 + _tmp337*_tmp60*d_tmp33
+    d_tmp216 = _tmp388
+    _tmp389 = _tmp44*d_tmp186
+    _tmp390 = _tmp132*_tmp44
+    _tmp391 = _tmp186*_tmp44
+    _tmp392 = _tmp204*_tmp44
+    _tmp393 = _tmp206*_tmp44
+    _tmp394 = _tmp207*_tmp44
+    _tmp395 = _tmp44*pd3_y
+    _tmp396 = _tmp222*_tmp44
+    _tmp397 = _tmp189*_tmp44
+    _tmp398 = _tmp222*pd2_y
+    _tmp399 = _tmp349*_tmp398
+    _tmp400 = pd1_y*xv_y
+    _tmp401 = _tmp349*_tmp400
+    _tmp402 = ((_tmp106)*(_tmp106))
+    _tmp403 = _tmp106*_tmp39 + _tmp107
+    _tmp404 = _tmp205 + _tmp208
+    _tmp405 = _tmp44*(_tmp115 + _tmp119 + _tmp123 + _tmp127)
+    _tmp406 = ((_tmp222)*(_tmp222))
+    _tmp407 = ((xv_y)*(xv_y))
+    _tmp408 = _tmp189 + _tmp37 - _tmp98
+    _tmp409 = _tmp44*d_tmp189
+    _tmp410 = ((pd1_y)*(pd1_y))
+    _tmp411 = _tmp211*_tmp400
+    _tmp412 = ((pd2_y)*(pd2_y))
+    _tmp413 = _tmp136*_tmp398
+    _tmp414 = _tmp219*pd2_y + _tmp221*_tmp222
+    _tmp415 = _tmp213*pd1_y + _tmp215*xv_y
+    _tmp416 = _tmp211*_tmp213
+    _tmp417 = _tmp210*_tmp93
+    _tmp418 = -_tmp214 - _tmp416 + _tmp417
+    _tmp419 = pd1_y*(-_tmp209 + _tmp416 - _tmp417)
+    _tmp420 = _tmp211*_tmp215
+    _tmp421 = -2*_tmp101 - _tmp214 + _tmp420
+    _tmp422 = _tmp189*_tmp95 + _tmp421*xv_y
+    _tmp423 = xv_y*(-_tmp209 - _tmp285*_tmp93 - _tmp420)
+    _tmp424 = _tmp103*_tmp189 + _tmp418*pd1_y
+    _tmp425 = _tmp136*_tmp219
+    _tmp426 = _tmp217*_tmp97
+    _tmp427 = -_tmp220 - _tmp425 + _tmp426
+    _tmp428 = pd2_y*(-_tmp216 + _tmp425 - _tmp426)
+    _tmp429 = _tmp136*_tmp221
+    _tmp430 = -2*_tmp105 - _tmp220 + _tmp429
+    _tmp431 = _tmp189*_tmp99 + _tmp222*_tmp430 + _tmp32 - _tmp94
+    _tmp432 = _tmp222*(-_tmp216 - _tmp288*_tmp97 - _tmp429)
+    _tmp433 = -_tmp102 + _tmp188*_tmp402 - _tmp32 + _tmp427*pd2_y
+    d_tmp223 = _tmp106*_tmp390*d_tmp39 + _tmp108*_tmp389 - _tmp109*d_tmp174 - _tmp174*d_tmp109 + _tmp300*_tmp397 + _tmp301*_tmp397 - _tmp302*_tmp349*_tmp407 + _tmp303*_tmp397 - _tmp304*_tmp349*_tmp406 + _tmp353*d_tmp206 + _tmp387*_tmp401 + _tmp388*_tmp399 + _tmp390*d_tmp107 + _tmp391*d_tmp108 + _tmp392*d_tmp176 + _tmp392*d_tmp184 + _tmp392*d_tmp205 + _tmp392*d_tmp208 + _tmp393*d_tmp76 + _tmp393*d_tmp81 + _tmp393*d_tmp85 + _tmp394*d_tmp115 + _tmp394*d_tmp119 + _tmp394*d_tmp123 + _tmp394*d_tmp127 + _tmp395*d_tmp37 - _tmp395*d_tmp98 + _tmp396*_tmp402*d_tmp188 - _tmp396*d_tmp102 - _tmp399*d_tmp105 - _tmp401*d_tmp101 + _tmp403*_tmp44*d_tmp132 + _tmp405*d_tmp207 + _tmp408*_tmp44*dpd3_y + _tmp409*(_tmp103*xv_y + _tmp95*pd1_y + _tmp99*pd2_y + pd3_y) + _tmp44*d_tmp106*(2*_tmp106*_tmp188*_tmp222 + _tmp132*_tmp39) + _tmp44*d_tmp136*(-_tmp222*_tmp414 + _tmp414*pd2_y) + _tmp44*d_tmp204*(_tmp356 + _tmp404) + _tmp44*d_tmp209*(-_tmp407 - _tmp410) + _tmp44*d_tmp210*(-_tmp410*_tmp93 + _tmp93*pd1_y*xv_y) + _tmp44*d_tmp211*(_tmp415*pd1_y - _tmp415*xv_y) + _tmp44*d_tmp213*(_tmp211*_tmp410 - _tmp411) + _tmp44*d_tmp215*(-_tmp211*_tmp407 + _tmp411) + _tmp44*d_tmp216*(-_tmp406 - _tmp412) + _tmp44*d_tmp217*(_tmp398*_tmp97 - _tmp412*_tmp97) + _tmp44*d_tmp219*(_tmp136*_tmp412 - _tmp413) + _tmp44*d_tmp221*(-_tmp136*_tmp406 + _tmp413) + _tmp44*d_tmp222*(_tmp430*pd2_y + 2*_tmp432 + _tmp433) + _tmp44*d_tmp32*(-_tmp222 + pd2_y) + _tmp44*d_tmp93*(-_tmp210*_tmp410 + xv_y*(_tmp210*pd1_y - _tmp285*xv_y)) - _tmp44*d_tmp94*pd2_y + _tmp44*d_tmp97*(-_tmp217*_tmp412 + _tmp222*(_tmp217*pd2_y - _tmp222*_tmp288)) + _tmp44*dpd1_y*(_tmp418*xv_y + 2*_tmp419 + _tmp422) + _tmp44*dpd2_y*(_tmp222*_tmp427 + 2*_tmp428 + _tmp431) + _tmp44*dpd4_y + _tmp44*dxv_y*(_tmp421*pd1_y + 2*_tmp423 + _tmp424) + d_tmp44*(_tmp108*_tmp186 + _tmp115*_tmp207 + _tmp119*_tmp207 + _tmp123*_tmp207 + _tmp127*_tmp207 + _tmp132*_tmp403 + _tmp176*_tmp204 + _tmp184*_tmp204 + _tmp204*_tmp205 + _tmp204*_tmp208 + _tmp206*_tmp76 + _tmp206*_tmp81 + _tmp206*_tmp85 + _tmp222*(_tmp432 + _tmp433) + _tmp408*pd3_y + pd1_y*(_tmp419 + _tmp422) + pd2_y*(_tmp428 + _tmp431) + pd4_y + xv_y*(_tmp423 + _tmp424))
+    _tmp434 = _tmp19*d_tmp77
+    _tmp435 = _tmp77*d_tmp19
+    d_tmp228 = _tmp434*_tmp56 + _tmp435*_tmp56
+    d_tmp229 = _tmp227*d_tmp228 - _tmp228*_tmp284
+    d_tmp230 = -_tmp16*d_tmp226 - _tmp16*d_tmp229 - _tmp282 + d_tmp16*(-_tmp226 - _tmp229)
+    d_tmp231 = _tmp230*dxn_y - _tmp63*dxn_x + d_tmp230*xn_y - d_tmp63*xn_x
+    d_tmp232 = -_tmp160*d_tmp166 + _tmp162*d_tmp231 - _tmp166*d_tmp160 + _tmp167*d_tmp44 + _tmp224*d_tmp47 + _tmp231*d_tmp162 + _tmp44*d_tmp167 + _tmp47*d_tmp224
+    d_tmp233 = -_tmp230*dxn_z + _tmp70*dxn_x - d_tmp230*xn_z + d_tmp70*xn_x
+    d_tmp234 = _tmp161*d_tmp166 + _tmp162*d_tmp233 + _tmp166*d_tmp161 + _tmp172*d_tmp44 - _tmp224*d_tmp52 + _tmp233*d_tmp162 + _tmp44*d_tmp172 - _tmp52*d_tmp224
+    d_tmp235 = _tmp165*dxn_x + _tmp232*dxn_z + _tmp234*dxn_y + d_tmp165*xn_x + d_tmp232*xn_z + d_tmp234*xn_y
+    d_tmp239 = -_tmp16*d_tmp228 - _tmp228*d_tmp16
+    _tmp436 = _tmp235*xn_z
+    _tmp437 = _tmp235*d_tmp232
+    _tmp438 = _tmp38*_tmp44
+    _tmp439 = _tmp43*_tmp55
+    _tmp440 = _tmp439*d_tmp70
+    _tmp441 = _tmp439*_tmp70
+    _tmp442 = _tmp130*_tmp55
+    _tmp443 = _tmp44*_tmp442
+    _tmp444 = _tmp131*_tmp439
+    _tmp445 = _tmp439*d_tmp131
+    _tmp446 = _tmp44*_tmp55*d_tmp130
+    _tmp447 = _tmp439*xn_y
+    _tmp448 = _tmp126*d_tmp159
+    _tmp449 = _tmp146*dpd2_z
+    _tmp450 = _tmp152*dpd1_z
+    _tmp451 = _tmp156*dxv_z
+    _tmp452 = _tmp159*d_tmp126
+    _tmp453 = d_tmp146*pd2_z
+    _tmp454 = d_tmp152*pd1_z
+    _tmp455 = d_tmp156*xv_z
+    _tmp456 = _tmp439*xn_z
+    _tmp457 = _tmp48*k_Vp
+    _tmp458 = _tmp457*xn_y
+    _tmp459 = _tmp234*_tmp235
+    _tmp460 = _tmp140*pd2_y
+    _tmp461 = _tmp149*pd1_y
+    _tmp462 = _tmp154*xv_y
+    _tmp463 = _tmp460 + _tmp461 + _tmp462
+    _tmp464 = _tmp232*_tmp235
+    _tmp465 = _tmp126*_tmp159
+    _tmp466 = _tmp146*pd2_z
+    _tmp467 = _tmp152*pd1_z
+    _tmp468 = _tmp156*xv_z
+    _tmp469 = _tmp465 + _tmp466 + _tmp467 + _tmp468
+    d_tmp236 = _tmp132*_tmp440 - _tmp140*_tmp456*dpd2_y - _tmp149*_tmp456*dpd1_y - _tmp154*_tmp456*dxv_y - _tmp157*_tmp447*d_tmp158 - _tmp158*_tmp447*d_tmp157 + _tmp160*d_tmp173 + _tmp161*d_tmp171 + _tmp171*d_tmp161 + _tmp173*d_tmp160 - _tmp203*_tmp290 + _tmp223*d_tmp52 - _tmp292*_tmp458 - _tmp330*(_tmp131*_tmp63 - _tmp132*_tmp70 + _tmp140*pd2_y*xn_z + _tmp149*pd1_y*xn_z + _tmp154*xn_z*xv_y + _tmp157*_tmp158*xn_y - _tmp465*xn_y - _tmp466*xn_y - _tmp467*xn_y - _tmp468*xn_y) + _tmp436*d_tmp234 - _tmp437*xn_y - _tmp438*d_tmp203 + _tmp441*d_tmp132 - _tmp443*d_tmp71 - _tmp444*d_tmp63 - _tmp445*_tmp63 - _tmp446*_tmp71 + _tmp447*_tmp448 + _tmp447*_tmp449 + _tmp447*_tmp450 + _tmp447*_tmp451 + _tmp447*_tmp452 + _tmp447*_tmp453 + _tmp447*_tmp454 + _tmp447*_tmp455 - _tmp456*d_tmp140*pd2_y - _tmp456*d_tmp149*pd1_y - _tmp456*d_tmp154*xv_y + _tmp46*d_tmp15 + _tmp46*d_tmp39 + _tmp49*d_tmp47*xn_z + _tmp52*d_tmp223 - d_tmp165*k_d + d_tmp235*(-_tmp232*xn_y + _tmp234*xn_z) + d_tmp44*(-_tmp14*_tmp458 - _tmp203*_tmp38 - _tmp442*_tmp71) + d_tmp46*(_tmp15 + _tmp39) - d_tmp51*xn_x - d_tmp54*xn_x + dxn_x*(-_tmp51 - _tmp54) + dxn_y*(-_tmp332*_tmp457 - _tmp439*(_tmp157*_tmp158 - _tmp469) - _tmp464) + dxn_z*(-_tmp439*_tmp463 + _tmp459 + _tmp47*_tmp49) + dxw_x*k_d
+    _tmp470 = _tmp16*_tmp19
+    _tmp471 = _tmp241*_tmp242
+    _tmp472 = _tmp19*d_tmp16
+    d_tmp243 = -_tmp16*_tmp471*d_tmp19 - _tmp241*_tmp470*d_tmp242 - _tmp242*_tmp470*d_tmp241 - _tmp471*_tmp472
+    _tmp473 = _tmp283*d_tmp239
+    _tmp474 = _tmp240*d_tmp243
+    _tmp475 = _tmp243*d_tmp240
+    _tmp476 = _tmp16*_tmp21*_tmp320
+    _tmp477 = _tmp434*_tmp476
+    _tmp478 = _tmp435*_tmp476
+    _tmp479 = _tmp320*_tmp77
+    _tmp480 = _tmp21*_tmp472*_tmp479
+    _tmp481 = -2*_tmp239 + _tmp470*_tmp479
+    d_tmp244 = -_tmp473 - _tmp474 - _tmp475 + _tmp477 + _tmp478 + _tmp480 + _tmp481*d_tmp21
+    d_tmp250 = _tmp473 + _tmp474 + _tmp475 - _tmp477 - _tmp478 - _tmp480 - _tmp481*d_tmp21
+    _tmp482 = _tmp245 + _tmp246
+    d_tmp247 = _tmp17*d_tmp245 + _tmp17*d_tmp246 + _tmp482*d_tmp17 - d_tmp226 - d_tmp229
+    d_tmp249 = _tmp248*d_tmp245 + _tmp248*d_tmp246 - _tmp281*_tmp482 + d_tmp226 + d_tmp229
+    _tmp483 = _tmp16*_tmp334*d_tmp72 + _tmp334*_tmp72*d_tmp16
+    d_tmp255 = _tmp483
+    _tmp484 = _tmp21*_tmp337*d_tmp77 + _tmp337*_tmp77*d_tmp21
+    d_tmp262 = _tmp484
+    _tmp485 = _tmp183*_tmp44
+    _tmp486 = _tmp252*_tmp44
+    _tmp487 = _tmp253*_tmp44
+    _tmp488 = _tmp254*_tmp44
+    _tmp489 = _tmp44*pd3_x
+    _tmp490 = _tmp268*_tmp44
+    _tmp491 = _tmp268*pd2_x
+    _tmp492 = _tmp349*_tmp491
+    _tmp493 = pd1_x*xv_x
+    _tmp494 = _tmp349*_tmp493
+    _tmp495 = ((_tmp87)*(_tmp87))
+    _tmp496 = _tmp27*_tmp87 + _tmp88
+    _tmp497 = ((_tmp268)*(_tmp268))
+    _tmp498 = ((xv_x)*(xv_x))
+    _tmp499 = _tmp186 + _tmp25 - _tmp79
+    _tmp500 = ((pd1_x)*(pd1_x))
+    _tmp501 = _tmp257*_tmp493
+    _tmp502 = ((pd2_x)*(pd2_x))
+    _tmp503 = _tmp240*_tmp491
+    _tmp504 = _tmp265*pd2_x + _tmp267*_tmp268
+    _tmp505 = _tmp259*pd1_x + _tmp261*xv_x
+    _tmp506 = _tmp257*_tmp259
+    _tmp507 = _tmp256*_tmp73
+    _tmp508 = -_tmp260 - _tmp506 + _tmp507
+    _tmp509 = pd1_x*(-_tmp255 + _tmp506 - _tmp507)
+    _tmp510 = _tmp257*_tmp261
+    _tmp511 = -_tmp260 + _tmp510 - 2*_tmp82
+    _tmp512 = _tmp186*_tmp75 + _tmp511*xv_x
+    _tmp513 = xv_x*(-_tmp255 - _tmp280*_tmp73 - _tmp510)
+    _tmp514 = _tmp186*_tmp84 + _tmp508*pd1_x
+    _tmp515 = _tmp240*_tmp265
+    _tmp516 = _tmp263*_tmp78
+    _tmp517 = -_tmp266 - _tmp515 + _tmp516
+    _tmp518 = pd2_x*(-_tmp262 + _tmp515 - _tmp516)
+    _tmp519 = _tmp240*_tmp267
+    _tmp520 = -_tmp266 + _tmp519 - 2*_tmp86
+    _tmp521 = _tmp186*_tmp80 + _tmp20 + _tmp268*_tmp520 - _tmp74
+    _tmp522 = _tmp268*(-_tmp262 - _tmp283*_tmp78 - _tmp519)
+    _tmp523 = _tmp185*_tmp495 - _tmp20 + _tmp517*pd2_x - _tmp83
+    d_tmp269 = -_tmp174*d_tmp90 + _tmp295*_tmp391 + _tmp296*_tmp391 - _tmp297*_tmp349*_tmp498 + _tmp298*_tmp391 - _tmp299*_tmp349*_tmp497 + _tmp354*d_tmp253 + _tmp389*(_tmp75*pd1_x + _tmp80*pd2_x + _tmp84*xv_x + pd3_x) + _tmp397*d_tmp89 + _tmp405*d_tmp254 + _tmp409*_tmp89 + _tmp44*_tmp496*d_tmp183 + _tmp44*_tmp499*dpd3_x + _tmp44*d_tmp20*(-_tmp268 + pd2_x) + _tmp44*d_tmp240*(-_tmp268*_tmp504 + _tmp504*pd2_x) + _tmp44*d_tmp252*(_tmp357 + _tmp404) + _tmp44*d_tmp255*(-_tmp498 - _tmp500) + _tmp44*d_tmp256*(-_tmp500*_tmp73 + _tmp73*pd1_x*xv_x) + _tmp44*d_tmp257*(_tmp505*pd1_x - _tmp505*xv_x) + _tmp44*d_tmp259*(_tmp257*_tmp500 - _tmp501) + _tmp44*d_tmp261*(-_tmp257*_tmp498 + _tmp501) + _tmp44*d_tmp262*(-_tmp497 - _tmp502) + _tmp44*d_tmp263*(_tmp491*_tmp78 - _tmp502*_tmp78) + _tmp44*d_tmp265*(_tmp240*_tmp502 - _tmp503) + _tmp44*d_tmp267*(-_tmp240*_tmp497 + _tmp503) + _tmp44*d_tmp268*(_tmp520*pd2_x + 2*_tmp522 + _tmp523) + _tmp44*d_tmp73*(-_tmp256*_tmp500 + xv_x*(_tmp256*pd1_x - _tmp280*xv_x)) - _tmp44*d_tmp74*pd2_x + _tmp44*d_tmp78*(-_tmp263*_tmp502 + _tmp268*(_tmp263*pd2_x - _tmp268*_tmp283)) + _tmp44*d_tmp87*(_tmp183*_tmp27 + 2*_tmp185*_tmp268*_tmp87) + _tmp44*dpd1_x*(_tmp508*xv_x + 2*_tmp509 + _tmp512) + _tmp44*dpd2_x*(_tmp268*_tmp517 + 2*_tmp518 + _tmp521) + _tmp44*dpd4_x + _tmp44*dxv_x*(_tmp511*pd1_x + 2*_tmp513 + _tmp514) + _tmp483*_tmp494 + _tmp484*_tmp492 + _tmp485*_tmp87*d_tmp27 + _tmp485*d_tmp88 + _tmp486*d_tmp177 + _tmp486*d_tmp182 + _tmp486*d_tmp205 + _tmp486*d_tmp208 + _tmp487*d_tmp100 + _tmp487*d_tmp104 + _tmp487*d_tmp96 + _tmp488*d_tmp115 + _tmp488*d_tmp119 + _tmp488*d_tmp123 + _tmp488*d_tmp127 + _tmp489*d_tmp25 - _tmp489*d_tmp79 + _tmp490*_tmp495*d_tmp185 - _tmp490*d_tmp83 - _tmp492*d_tmp86 - _tmp494*d_tmp82 - _tmp90*d_tmp174 + d_tmp44*(_tmp100*_tmp253 + _tmp104*_tmp253 + _tmp115*_tmp254 + _tmp119*_tmp254 + _tmp123*_tmp254 + _tmp127*_tmp254 + _tmp177*_tmp252 + _tmp182*_tmp252 + _tmp183*_tmp496 + _tmp189*_tmp89 + _tmp205*_tmp252 + _tmp208*_tmp252 + _tmp253*_tmp96 + _tmp268*(_tmp522 + _tmp523) + _tmp499*pd3_x + pd1_x*(_tmp509 + _tmp512) + pd2_x*(_tmp518 + _tmp521) + pd4_x + xv_x*(_tmp513 + _tmp514))
+    _tmp524 = _tmp439*xn_x
+    _tmp525 = _tmp244*dpd2_x
+    _tmp526 = _tmp247*dpd1_x
+    _tmp527 = _tmp249*dxv_x
+    _tmp528 = d_tmp244*pd2_x
+    _tmp529 = d_tmp247*pd1_x
+    _tmp530 = d_tmp249*xv_x
+    _tmp531 = _tmp457*xn_z
+    _tmp532 = _tmp158*_tmp250
+    _tmp533 = _tmp165*_tmp235
+    _tmp534 = _tmp26*_tmp44
+    _tmp535 = _tmp244*pd2_x
+    _tmp536 = _tmp247*pd1_x
+    _tmp537 = _tmp249*xv_x
+    _tmp538 = _tmp535 + _tmp536 + _tmp537
+    d_tmp270 = _tmp158*_tmp524*d_tmp250 + _tmp161*d_tmp251 + _tmp166*d_tmp203 - _tmp173*d_tmp224 - _tmp183*_tmp440 + _tmp203*d_tmp166 - _tmp224*d_tmp173 + _tmp230*_tmp445 - _tmp233*_tmp446 + _tmp237*d_tmp15 + _tmp237*d_tmp27 + _tmp250*_tmp524*d_tmp158 + _tmp251*d_tmp161 - _tmp269*_tmp292 - _tmp330*(-_tmp131*_tmp230 + _tmp183*_tmp70 + _tmp465*xn_x + _tmp466*xn_x + _tmp467*xn_x + _tmp468*xn_x - _tmp532*xn_x - _tmp535*xn_z - _tmp536*xn_z - _tmp537*xn_z) - _tmp331*_tmp531 - _tmp332*d_tmp269 - _tmp436*d_tmp165 + _tmp437*xn_x - _tmp441*d_tmp183 - _tmp443*d_tmp233 + _tmp444*d_tmp230 - _tmp448*_tmp524 - _tmp449*_tmp524 - _tmp450*_tmp524 - _tmp451*_tmp524 - _tmp452*_tmp524 - _tmp453*_tmp524 - _tmp454*_tmp524 - _tmp455*_tmp524 + _tmp456*_tmp525 + _tmp456*_tmp526 + _tmp456*_tmp527 + _tmp456*_tmp528 + _tmp456*_tmp529 + _tmp456*_tmp530 + _tmp49*d_tmp52*xn_x - d_tmp234*k_d + d_tmp235*(-_tmp165*xn_z + _tmp232*xn_x) + d_tmp237*(_tmp15 + _tmp27) - d_tmp238*xn_y + d_tmp44*(-_tmp14*_tmp269 - _tmp233*_tmp442 - _tmp26*_tmp531) - d_tmp54*xn_y + dxn_x*(-_tmp439*(_tmp469 - _tmp532) + _tmp464 + _tmp49*_tmp52) + dxn_y*(-_tmp238 - _tmp54) + dxn_z*(_tmp439*_tmp538 - _tmp457*_tmp534 - _tmp533) + dxw_y*k_d
+    _tmp539 = _tmp457*xn_x
+    d_tmp273 = -_tmp132*_tmp439*d_tmp230 + _tmp140*_tmp43*_tmp55*dpd2_y*xn_x + _tmp149*_tmp43*_tmp55*dpd1_y*xn_x + _tmp154*_tmp43*_tmp55*dxv_y*xn_x - _tmp160*d_tmp251 - _tmp171*d_tmp224 + _tmp183*_tmp43*_tmp55*d_tmp63 - _tmp223*_tmp331 - _tmp224*d_tmp171 - _tmp230*_tmp439*d_tmp132 - _tmp231*_tmp446 + _tmp235*d_tmp165*xn_y - _tmp235*d_tmp234*xn_x - _tmp251*d_tmp160 + _tmp269*d_tmp47 + _tmp271*d_tmp27 + _tmp271*d_tmp39 + _tmp272*_tmp43*_tmp55*d_tmp157 - _tmp272*_tmp439*d_tmp250 - _tmp290*_tmp539 - _tmp330*(_tmp132*_tmp230 - _tmp157*_tmp272 - _tmp183*_tmp63 + _tmp250*_tmp272 - _tmp460*xn_x - _tmp461*xn_x - _tmp462*xn_x + _tmp535*xn_y + _tmp536*xn_y + _tmp537*xn_y) + _tmp43*_tmp55*_tmp63*d_tmp183 + _tmp43*_tmp55*d_tmp140*pd2_y*xn_x + _tmp43*_tmp55*d_tmp149*pd1_y*xn_x + _tmp43*_tmp55*d_tmp154*xn_x*xv_y - _tmp439*d_tmp272*(-_tmp157 + _tmp250) - _tmp443*d_tmp231 - _tmp447*_tmp525 - _tmp447*_tmp526 - _tmp447*_tmp527 - _tmp447*_tmp528 - _tmp447*_tmp529 - _tmp447*_tmp530 + _tmp47*d_tmp269 + _tmp49*d_tmp166*xn_y - _tmp534*d_tmp223 - d_tmp232*k_d + d_tmp235*(_tmp165*xn_y - _tmp234*xn_x) - d_tmp238*xn_z + d_tmp271*(_tmp27 + _tmp39) + d_tmp44*(-_tmp223*_tmp26 - _tmp231*_tmp442 - _tmp38*_tmp539) - d_tmp51*xn_z + dxn_x*(-_tmp438*_tmp457 + _tmp439*_tmp463 - _tmp459) + dxn_y*(_tmp166*_tmp49 - _tmp439*_tmp538 + _tmp533) + dxn_z*(-_tmp238 - _tmp51) + dxw_z*k_d
+    d_tmp274 = -_tmp236*dxn_x - _tmp270*dxn_y - _tmp273*dxn_z - d_tmp236*xn_x - d_tmp270*xn_y - d_tmp273*xn_z
+    _tmp540 = -theta_star + x_theta
+    _tmp541 = 1.0/((x_theta))
+    _tmp542 = -x_theta + ((1.0/4.0))*pi
+    _tmp543 = 1.0/((_tmp542))
+    _tmp544 = _tmp541*_tmp543*k_theta
+    _tmp545 = 2*x_psi
+
+    # Output terms
+    _nu = empty(_batch + (6,))
+    _nu[..., 0] = _tmp41
+    _nu[..., 1] = -_tmp236 - _tmp274*xn_x
+    _nu[..., 2] = -_tmp270 - _tmp274*xn_y
+    _nu[..., 3] = -_tmp273 - _tmp274*xn_z
+    _nu[..., 4] = -_tmp540*_tmp544 - k_omega_theta*x_omega_theta
+    _nu[..., 5] = -k_omega_psi*x_omega_psi - k_psi*sin(_tmp545)
+    _nu_dot = empty(_batch + (6,))
+    _nu_dot[..., 0] = d_tmp41
+    _nu_dot[..., 1] = -_tmp274*dxn_x - d_tmp236 - d_tmp274*xn_x
+    _nu_dot[..., 2] = -_tmp274*dxn_y - d_tmp270 - d_tmp274*xn_y
+    _nu_dot[..., 3] = -_tmp274*dxn_z - d_tmp273 - d_tmp274*xn_z
+    _nu_dot[..., 4] = -dx_omega_theta*k_omega_theta + dx_theta*(-_tmp540*_tmp541*k_theta/((_tmp542)*(_tmp542)) + _tmp540*_tmp543*k_theta/((x_theta)*(x_theta)) - _tmp544)
+    _nu_dot[..., 5] = -dx_omega_psi*k_omega_psi - 2*dx_psi*k_psi*cos(_tmp545)
+    return _nu, _nu_dot
+
+
+def closed_loop_input_rate(z, zdot, jets, P, gains):
+    """u_cl(t, z) and its exact time derivative along zdot (any flow): from u = B_R^+ r, u_dot = B_R^+ (r_dot - B_R_dot u) with r = nu_bar - A_R.
+
+    SPEC §8
+
+    Inputs:
+    z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
+        [0] load position p, x component [m]
+        [1] load position p, y component [m]
+        [2] load position p, z component [m]
+        [3] vehicle 1 position p1, x component [m]
+        [4] vehicle 1 position p1, y component [m]
+        [5] vehicle 1 position p1, z component [m]
+        [6] vehicle 2 position p2, x component [m]
+        [7] vehicle 2 position p2, y component [m]
+        [8] vehicle 2 position p2, z component [m]
+        [9] load velocity v, x component [m/s]
+        [10] load velocity v, y component [m/s]
+        [11] load velocity v, z component [m/s]
+        [12] vehicle 1 velocity v1, x component [m/s]
+        [13] vehicle 1 velocity v1, y component [m/s]
+        [14] vehicle 1 velocity v1, z component [m/s]
+        [15] vehicle 2 velocity v2, x component [m/s]
+        [16] vehicle 2 velocity v2, y component [m/s]
+        [17] vehicle 2 velocity v2, z component [m/s]
+
+    zdot (18): time derivative of z
+        [0] rate of: load position p, x component [m]
+        [1] rate of: load position p, y component [m]
+        [2] rate of: load position p, z component [m]
+        [3] rate of: vehicle 1 position p1, x component [m]
+        [4] rate of: vehicle 1 position p1, y component [m]
+        [5] rate of: vehicle 1 position p1, z component [m]
+        [6] rate of: vehicle 2 position p2, x component [m]
+        [7] rate of: vehicle 2 position p2, y component [m]
+        [8] rate of: vehicle 2 position p2, z component [m]
+        [9] rate of: load velocity v, x component [m/s]
+        [10] rate of: load velocity v, y component [m/s]
+        [11] rate of: load velocity v, z component [m/s]
+        [12] rate of: vehicle 1 velocity v1, x component [m/s]
+        [13] rate of: vehicle 1 velocity v1, y component [m/s]
+        [14] rate of: vehicle 1 velocity v1, z component [m/s]
+        [15] rate of: vehicle 2 velocity v2, x component [m/s]
+        [16] rate of: vehicle 2 velocity v2, y component [m/s]
+        [17] rate of: vehicle 2 velocity v2, z component [m/s]
+
+    jets (18): desired load trajectory and its first five time derivatives (p*, p*^(1), ..., p*^(5)) at time t
+        [0] p*, x component [m]
+        [1] p*, y component [m]
+        [2] p*, z component [m]
+        [3] p*^(1), x component [m/s]
+        [4] p*^(1), y component [m/s]
+        [5] p*^(1), z component [m/s]
+        [6] p*^(2), x component [m/s^2]
+        [7] p*^(2), y component [m/s^2]
+        [8] p*^(2), z component [m/s^2]
+        [9] p*^(3), x component [m/s^3]
+        [10] p*^(3), y component [m/s^3]
+        [11] p*^(3), z component [m/s^3]
+        [12] p*^(4), x component [m/s^4]
+        [13] p*^(4), y component [m/s^4]
+        [14] p*^(4), z component [m/s^4]
+        [15] p*^(5), x component [m/s^5]
+        [16] p*^(5), y component [m/s^5]
+        [17] p*^(5), z component [m/s^5]
+
+    P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+        [0] m: load mass [kg]
+        [1] m1: vehicle 1 mass [kg]
+        [2] m2: vehicle 2 mass [kg]
+        [3] l1: cable 1 length [m]
+        [4] l2: cable 2 length [m]
+        [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+        [6] w2: convex weight of cable 2
+        [7] g: gravitational acceleration [m/s^2]
+
+    gains (15): controller gains (SPEC §7)
+        [0] theta*: desired cable angle [rad]
+        [1] k_theta: cable-angle stiffness
+        [2] k_omega_theta: cable-angle damping
+        [3] k_psi: yaw stiffness
+        [4] k_omega_psi: yaw damping
+        [5] k_p: bounded double integrator, position gain
+        [6] k_v: bounded double integrator, velocity gain
+        [7] s_p: position saturation level [m]
+        [8] s_v: velocity saturation level [m/s]
+        [9] beta: cross term of the double-integrator Lyapunov function
+        [10] k_a: attitude backstepping gain
+        [11] k_d: angular-velocity gain
+        [12] k_Vp: Lyapunov weight of the position subsystem
+        [13] k_Vd: Lyapunov weight of the attitude subsystem
+        [14] k_r: thrust-direction gain of the attitude loop (SPEC §8)
+
+    Outputs:
+        u (6,): u_cl [N]
+        u_dot (6,): d/dt u_cl along zdot [N/s]
+    """
+    return _closed_loop_input_rate(z, zdot, jets, P, gains)
+
+
+def attitude_input(zbar, jets, P, gains):
+    """Attitude loop (SPEC §8): throttle U_i = n_i.u_cl,i / n_i.r_i and w_ri = w_ri* + k_r r_i x r_i*, with r_i* = u_cl,i/|u_cl,i| and w_ri* = r_i* x u_cl,i_dot/|u_cl,i| from the exact rate of u_cl along zdot = Z(z, (U1 r1, U2 r2)).
+
+    SPEC §8. Fails (status 5) where the law is undefined: r_i.n_i <= 0 or |u_cl,i| = 0
+
+    Inputs:
+    zbar (24): augmented state zbar = (z, r1, r2): z as above, then the unit thrust direction of each vehicle
+        [0] load position p, x component [m]
+        [1] load position p, y component [m]
+        [2] load position p, z component [m]
+        [3] vehicle 1 position p1, x component [m]
+        [4] vehicle 1 position p1, y component [m]
+        [5] vehicle 1 position p1, z component [m]
+        [6] vehicle 2 position p2, x component [m]
+        [7] vehicle 2 position p2, y component [m]
+        [8] vehicle 2 position p2, z component [m]
+        [9] load velocity v, x component [m/s]
+        [10] load velocity v, y component [m/s]
+        [11] load velocity v, z component [m/s]
+        [12] vehicle 1 velocity v1, x component [m/s]
+        [13] vehicle 1 velocity v1, y component [m/s]
+        [14] vehicle 1 velocity v1, z component [m/s]
+        [15] vehicle 2 velocity v2, x component [m/s]
+        [16] vehicle 2 velocity v2, y component [m/s]
+        [17] vehicle 2 velocity v2, z component [m/s]
+        [18] vehicle 1 thrust direction r1 (unit), x component [1]
+        [19] vehicle 1 thrust direction r1 (unit), y component [1]
+        [20] vehicle 1 thrust direction r1 (unit), z component [1]
+        [21] vehicle 2 thrust direction r2 (unit), x component [1]
+        [22] vehicle 2 thrust direction r2 (unit), y component [1]
+        [23] vehicle 2 thrust direction r2 (unit), z component [1]
+
+    jets (18): desired load trajectory and its first five time derivatives (p*, p*^(1), ..., p*^(5)) at time t
+        [0] p*, x component [m]
+        [1] p*, y component [m]
+        [2] p*, z component [m]
+        [3] p*^(1), x component [m/s]
+        [4] p*^(1), y component [m/s]
+        [5] p*^(1), z component [m/s]
+        [6] p*^(2), x component [m/s^2]
+        [7] p*^(2), y component [m/s^2]
+        [8] p*^(2), z component [m/s^2]
+        [9] p*^(3), x component [m/s^3]
+        [10] p*^(3), y component [m/s^3]
+        [11] p*^(3), z component [m/s^3]
+        [12] p*^(4), x component [m/s^4]
+        [13] p*^(4), y component [m/s^4]
+        [14] p*^(4), z component [m/s^4]
+        [15] p*^(5), x component [m/s^5]
+        [16] p*^(5), y component [m/s^5]
+        [17] p*^(5), z component [m/s^5]
+
+    P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+        [0] m: load mass [kg]
+        [1] m1: vehicle 1 mass [kg]
+        [2] m2: vehicle 2 mass [kg]
+        [3] l1: cable 1 length [m]
+        [4] l2: cable 2 length [m]
+        [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+        [6] w2: convex weight of cable 2
+        [7] g: gravitational acceleration [m/s^2]
+
+    gains (15): controller gains (SPEC §7)
+        [0] theta*: desired cable angle [rad]
+        [1] k_theta: cable-angle stiffness
+        [2] k_omega_theta: cable-angle damping
+        [3] k_psi: yaw stiffness
+        [4] k_omega_psi: yaw damping
+        [5] k_p: bounded double integrator, position gain
+        [6] k_v: bounded double integrator, velocity gain
+        [7] s_p: position saturation level [m]
+        [8] s_v: velocity saturation level [m/s]
+        [9] beta: cross term of the double-integrator Lyapunov function
+        [10] k_a: attitude backstepping gain
+        [11] k_d: angular-velocity gain
+        [12] k_Vp: Lyapunov weight of the position subsystem
+        [13] k_Vd: Lyapunov weight of the attitude subsystem
+        [14] k_r: thrust-direction gain of the attitude loop (SPEC §8)
+
+    Outputs:
+        v (8,): input (U1, U2, omega_r1, omega_r2) of attitude_vector_field
+        u (6,): u_cl, the fully actuated law it follows [N]
+        r_star (6,): desired thrust directions (r1*, r2*)
+    """
+    return _attitude_input(zbar, jets, P, gains)
+
+
 # -----------------------------------------------------------------------------
 # Composite kernels (templates/numpy/slungload_kernels.py.jinja)
 # -----------------------------------------------------------------------------
 SINGULAR = 1  # status: B_R numerically rank-deficient or not finite
 OUTSIDE_DOMAIN = 3  # status: z is not in the domain Z~ (SPEC §4)
+NOT_FINITE = 4
+ATTITUDE_UNDEFINED = 5  # status: r_i.n_i <= 0 or |u_cl,i| = 0 (SPEC §8)
 DEGENERACY_TOL = 1e-9  # |delta| and theta below this are numerically zero
 
 
@@ -3235,3 +5896,53 @@ def _input_transform(z, nu, P):
 def _closed_loop_input(z, jets, P, gains):
     x = state_transform(z, P)
     return _input_transform(z, nu_cl(x, jets, P, gains), P)
+
+
+def _solve(B, r):
+    batch = numpy.broadcast_shapes(B.shape[:-2], r.shape[:-1])
+    return _least_squares(numpy.broadcast_to(B, batch + B.shape[-2:]), numpy.broadcast_to(r, batch + r.shape[-1:]))
+
+
+def _closed_loop_input_rate(z, zdot, jets, P, gains):
+    """u = B_R^+ r with r = nu_bar - A_R; differentiating B_R u = r: u_dot = B_R^+ (r_dot - B_R_dot u)."""
+    x, xd = state_transform_rate(z, zdot, P)
+    nu, nud = nu_cl_rate(x, xd, jets[..., :15], jets[..., 3:], P, gains)
+    A, B, Ad, Bd = R_affine_rate(z, zdot, P)
+    nb, nbd = nu_bar_rate(z, zdot, nu, nud, P)
+    u, status = _solve(B, nb - A)
+    ud, status_d = _solve(B, nbd - Ad - numpy.einsum("...ij,...j->...i", Bd, u))
+    status = numpy.where(status != 0, status, status_d)
+    outside = ~numpy.broadcast_to(_domain_ok(z), status.shape)
+    status[outside] = OUTSIDE_DOMAIN
+    bad = status != 0
+    u[bad] = numpy.nan
+    ud[bad] = numpy.nan
+    return u, ud, status
+
+
+def _attitude_input(zbar, jets, P, gains):
+    z, r1, r2 = zbar[..., :18], zbar[..., 18:21], zbar[..., 21:24]
+    u, status = _closed_loop_input(z, jets[..., :15], P, gains)
+    n1 = (z[..., 3:6] - z[..., 0:3]) / P[..., 3:4]
+    n2 = (z[..., 6:9] - z[..., 0:3]) / P[..., 4:5]
+    u1, u2 = u[..., 0:3], u[..., 3:6]
+    nr1, nr2 = numpy.sum(n1 * r1, axis=-1), numpy.sum(n2 * r2, axis=-1)
+    norm1, norm2 = numpy.linalg.norm(u1, axis=-1), numpy.linalg.norm(u2, axis=-1)
+    undefined = ~((nr1 > 0) & (nr2 > 0) & (norm1 > 0) & (norm2 > 0))
+    U1 = numpy.sum(n1 * u1, axis=-1) / nr1  # throttle U_i = n_i.u_cl,i / n_i.r_i
+    U2 = numpy.sum(n2 * u2, axis=-1) / nr2
+    forces = numpy.concatenate([U1[..., None] * r1, U2[..., None] * r2], axis=-1)
+    zd = vector_field(z, forces, P)  # the actual flow
+    _, ud, status_d = _closed_loop_input_rate(z, zd, jets, P, gains)
+    k_r = gains[..., 14:15]
+    rs1, rs2 = u1 / norm1[..., None], u2 / norm2[..., None]
+    w1 = numpy.cross(rs1, ud[..., 0:3]) / norm1[..., None] + k_r * numpy.cross(r1, rs1)
+    w2 = numpy.cross(rs2, ud[..., 3:6]) / norm2[..., None] + k_r * numpy.cross(r2, rs2)
+    v = numpy.concatenate([U1[..., None], U2[..., None], w1, w2], axis=-1)
+    r_star = numpy.concatenate([rs1, rs2], axis=-1)
+    status = numpy.where(status != 0, status, numpy.where(undefined, ATTITUDE_UNDEFINED, status_d))
+    status = numpy.where((status == 0) & ~numpy.isfinite(v).all(axis=-1), NOT_FINITE, status)
+    bad = status != 0
+    for a in (v, u, r_star):
+        a[bad] = numpy.nan
+    return v, u, r_star, status

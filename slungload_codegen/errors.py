@@ -14,6 +14,7 @@ __all__ = [
     "ParameterError",
     "DomainError",
     "SingularTransformError",
+    "AttitudeLawError",
     "CompilerError",
 ]
 
@@ -47,6 +48,10 @@ class DomainError(SlungloadError, ValueError):
 
 class SingularTransformError(DomainError):
     """ū could not be computed: B_R is numerically rank-deficient or not finite (outside Z̃)."""
+
+
+class AttitudeLawError(DomainError):
+    """The attitude law of SPEC §8 is undefined: r_i·n_i <= 0 or |u_cl,i| = 0."""
 
 
 class CompilerError(SlungloadError, RuntimeError):

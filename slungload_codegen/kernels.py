@@ -21,7 +21,7 @@ import numpy as np
 
 from . import _cbuild
 from .arrays import all_finite, as_real_array, batch_shape, first_index
-from .errors import DomainError, SingularTransformError
+from .errors import AttitudeLawError, DomainError, SingularTransformError
 from .params import gain_array, param_array
 from .validate import state_ok, state_violation, transformed_state_violation
 
@@ -86,10 +86,8 @@ class Kernel:
             with np.errstate(all="ignore"):
                 outs, first_failure = self._impl(arrays, batch)
         if first_failure is not None:
-            raise SingularTransformError(
-                f"{self.name}: B_R is rank-deficient or not finite at batch index {first_failure}: the state "
-                "is outside the domain Z-tilde of the input transformation (slc.check_state(z, P) says why)"
-            )
+            item = [np.ascontiguousarray(np.broadcast_to(a, batch + a.shape[-1:])[first_failure]) for a in arrays.values()]
+            raise _status_error(self.name, self._point(item)[1], first_failure)
         for o, out in zip(self.outputs, outs):
             if not all_finite(out):
                 index = first_index(~np.isfinite(out))
@@ -105,9 +103,10 @@ class Kernel:
         if not requires:
             return
         if requires == "z_domain":
-            if batch == () and state_ok(arrays["z"], arrays["P"], manifold=False):
+            z = arrays["z"] if "z" in arrays else arrays["zbar"][..., :18]
+            if batch == () and state_ok(z, arrays["P"], manifold=False):
                 return
-            z = np.broadcast_to(arrays["z"], batch + (18,))
+            z = np.broadcast_to(z, batch + (18,))
             P = np.broadcast_to(arrays["P"], batch + (8,))
             message = state_violation(z, P, manifold=False)
         else:
@@ -124,12 +123,23 @@ class Kernel:
         the kernel reports a failure, but does not check the outputs for finiteness.
         """
         with np.errstate(all="ignore"):
-            outs, failed = self._point(arrays)
-        if failed:
-            raise SingularTransformError(
-                f"{self.name}: B_R is rank-deficient or not finite: the state is outside the domain Z-tilde"
-            )
+            outs, status = self._point(arrays)
+        if status:
+            raise _status_error(self.name, status, ())
         return outs[0] if len(outs) == 1 else tuple(outs)
+
+
+def _status_error(name: str, status: int, index) -> Exception:
+    """The exception for a kernel's status code (SLUNGLOAD_* of the generated header)."""
+    at = f" at batch index {index}" if index else ""
+    if status == 5:
+        return AttitudeLawError(f"{name}: the attitude law is undefined{at}: r_i.n_i <= 0 or |u_cl,i| = 0 (SPEC §8)")
+    if status == 3:
+        return DomainError(f"{name}: z is outside the domain Z~{at} (slc.check_state(z, P) says why)")
+    return SingularTransformError(
+        f"{name}: B_R is rank-deficient or not finite{at}: the state is outside the domain Z-tilde of the input "
+        "transformation (slc.check_state(z, P) says why)"
+    )
 
 
 def _docstring(meta: dict) -> str:
@@ -155,9 +165,9 @@ def _numpy_impl(fn, meta):
     def impl(arrays, batch):
         result = fn(*arrays.values())
         if composite:
-            out, status = result
+            *outs, status = result
             first = first_index(np.asarray(status) != 0)
-            return [np.broadcast_to(out, batch + out.shape[-1:]).copy()], first
+            return [np.broadcast_to(o, batch + o.shape[-1:]).copy() for o in outs], first
         result = result if isinstance(result, tuple) else (result,)
         return [np.broadcast_to(r, batch + tuple(o["shape"])).copy() for r, o in zip(result, meta["outputs"])], None
 
@@ -170,9 +180,9 @@ def _numpy_point(fn, meta):
     def point(arrays):
         result = fn(*arrays)
         if composite:
-            out, status = result
-            return [out], bool(status)
-        return (list(result) if isinstance(result, tuple) else [result]), False
+            *outs, status = result
+            return list(outs), int(status)
+        return (list(result) if isinstance(result, tuple) else [result]), 0
 
     return point
 
@@ -191,8 +201,8 @@ def _c_impl(lib, meta):
 
     def impl(arrays, batch):
         if batch == ():  # one state: the point function, no stride bookkeeping
-            outs, failed = point(list(arrays.values()))
-            return outs, (() if failed else None)
+            outs, status = point(list(arrays.values()))
+            return outs, (() if status else None)
         n = int(np.prod(batch, dtype=np.int64))
         args = [n]
         keep = []
@@ -245,7 +255,7 @@ def _c_point(lib, meta):
         for buf, a in zip(ins, arrays):
             buf[...] = a
         status = fn(*addresses)
-        return [o.copy() for o in outs], status != 0
+        return [o.copy() for o in outs], status
 
     return point
 

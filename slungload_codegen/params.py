@@ -19,7 +19,7 @@ __all__ = ["Params", "Gains", "PARAM_NAMES", "GAIN_NAMES", "param_array", "gain_
 PARAM_NAMES = ("m", "m1", "m2", "l1", "l2", "w1", "w2", "g")
 GAIN_NAMES = (
     "theta_star", "k_theta", "k_omega_theta", "k_psi", "k_omega_psi", "k_p", "k_v",
-    "s_p", "s_v", "beta", "k_a", "k_d", "k_Vp", "k_Vd",
+    "s_p", "s_v", "beta", "k_a", "k_d", "k_Vp", "k_Vd", "k_r",
 )
 WEIGHT_TOL = 1e-12
 
@@ -61,7 +61,7 @@ class Params:
 
 @dataclass(frozen=True)
 class Gains:
-    """Controller gains of SPEC §7, the paper's values by default.
+    """Controller gains of SPEC §7 (and k_r of §8), the paper's values by default.
 
     ``theta_star`` must lie in (0, π/4); every other gain must be positive.
     """
@@ -80,6 +80,7 @@ class Gains:
     k_d: float = math.sqrt(2) * math.sqrt(3)
     k_Vp: float = 100.0
     k_Vd: float = 200.0
+    k_r: float = 2.5  #: attitude loop (SPEC §8)
 
     def __post_init__(self):
         _check_real_fields(self)
@@ -130,7 +131,7 @@ def validate_params(P, name: str = "P") -> np.ndarray:
 
 
 def validate_gains(G, name: str = "gains") -> np.ndarray:
-    """Check a gain array (..., 14) and return it as float64 (SPEC §7)."""
+    """Check a gain array (..., 15) and return it as float64 (SPEC §7)."""
     G = as_real_array(G, name, len(GAIN_NAMES))
     if (G > 0).all() and (G[..., 0] < math.pi / 4).all():
         return G
@@ -151,9 +152,9 @@ def param_array(P, name: str = "P") -> np.ndarray:
 
 
 def gain_array(G, name: str = "gains") -> np.ndarray:
-    """``Gains`` or an array (..., 14) → validated float64 array."""
+    """``Gains`` or an array (..., 15) → validated float64 array."""
     if isinstance(G, Gains):
         return G._array
     if isinstance(G, Params):
-        raise ShapeError(f"{name} must be Gains or an array (..., 14); got Params")
+        raise ShapeError(f"{name} must be Gains or an array (..., 15); got Params")
     return validate_gains(G, name)

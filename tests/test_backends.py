@@ -25,10 +25,18 @@ def _random_args(kernel, rng, n):
     P[:, 5] = rng.uniform(0.25, 0.75, n)
     P[:, 6] = 1 - P[:, 5]
     z = knp.state_transform_inverse(x, P)
-    jets = rng.normal(size=(n, 15))
+    # thrust directions within ~35 degrees of the cables, so the attitude law is defined
+    r = []
+    for i in (1, 2):
+        n_i = (z[:, 3 * i : 3 * i + 3] - z[:, 0:3]) / P[:, 2 + i, None]
+        ri = n_i + rng.normal(0, 0.35, (n, 3))
+        r.append(ri / np.linalg.norm(ri, axis=1, keepdims=True))
     out = {"z": z, "x": x, "P": P, "u": rng.normal(0, 10, (n, 6)), "nu": rng.normal(0, 3, (n, 6)),
-           "jets": jets, "gains": np.tile(slc.Gains().array(), (n, 1))}
-    return [out[a["name"]] for a in kernel["inputs"]]
+           "gains": np.tile(slc.Gains().array(), (n, 1)), "zbar": np.concatenate([z] + r, axis=1),
+           "v": np.concatenate([rng.uniform(10, 30, (n, 2)), rng.normal(0, 1, (n, 6))], axis=1),
+           "zdot": rng.normal(0, 1, (n, 18)), "xdot": rng.normal(0, 1, (n, 16)), "nudot": rng.normal(0, 1, (n, 6)),
+           "jets_dot": rng.normal(size=(n, 15))}
+    return [out[a["name"]] if a["name"] != "jets" else rng.normal(size=(n, a["size"])) for a in kernel["inputs"]]
 
 
 NAMES = [k["name"] for k in slc.load_kernels("numpy").manifest["kernels"]]
@@ -56,7 +64,11 @@ def derived():
     return {k.name: k for k in all_kernels()}
 
 
-@pytest.mark.parametrize("name", [n for n in NAMES if n not in ("input_transform", "closed_loop_input")])
+EXPRESSION_KERNELS = [k["name"] for k in slc.load_kernels("numpy").manifest["kernels"]
+                      if not k["composite"] and not k["name"].endswith("_rate")]
+
+
+@pytest.mark.parametrize("name", EXPRESSION_KERNELS)
 def test_generated_matches_direct_lambdify(knp, derived, name):
     spec = derived[name]
     syms = [s for a in spec.inputs for s in a.symbols]

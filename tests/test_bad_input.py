@@ -120,13 +120,18 @@ def test_kernels_outside_the_domain_raise_instead_of_returning_nan(kernels):
 
 
 def test_the_least_squares_solve_reports_a_singular_B_R(kernels):
-    """Below the domain checks, the kernel itself reports failure (status), never returns garbage."""
+    """Below the Python checks, the kernel itself reports failure (a status), never returns garbage."""
     Pe = P.array()
     Pe[4] = Pe[3]  # equal cables, so n1 == n2 exactly: B_R is not finite
     z = _state([0.1, 0.1, 1], [0.1, 0.1, 1.0], Pe[3], Pe[4])
     args = [np.ascontiguousarray(a, dtype=float) for a in (z, np.ones(6), Pe)]
-    with pytest.raises(slc.SingularTransformError, match="B_R is rank-deficient or not finite"):
+    with pytest.raises(slc.DomainError, match="input_transform: z is outside the domain Z~"):
         kernels.input_transform.unchecked(*args)
+    # and where the domain holds but B_R is not finite (here: a NaN parameter), the solve says so
+    bad = args[2].copy()
+    bad[0] = np.nan
+    with pytest.raises(slc.SingularTransformError, match="B_R is rank-deficient or not finite"):
+        kernels.input_transform.unchecked(Z0.copy(), args[1], bad)
 
 
 def test_unknown_backend():

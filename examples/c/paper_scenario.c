@@ -42,8 +42,8 @@ int main(int argc, char **argv)
 {
     /* P = (m, m1, m2, l1, l2, w1, w2, g); gains in the order of the header (SPEC sec. 7) */
     const double P[8] = {0.5, 1.4, 2.0, 0.5, 0.7, 0.4, 0.6, 9.81};
-    const double gains[14] = {PI / 6.0, 1.21, 2.2, 1.44, 1.92, 1.5, sqrt(2.0) * sqrt(1.5), 0.6, 0.6, 0.1,
-                              3.0, sqrt(2.0) * sqrt(3.0), 100.0, 200.0};
+    const double gains[15] = {PI / 6.0, 1.21, 2.2, 1.44, 1.92, 1.5, sqrt(2.0) * sqrt(1.5), 0.6, 0.6, 0.1,
+                              3.0, sqrt(2.0) * sqrt(3.0), 100.0, 200.0, 2.5};
     const int method = (argc > 1 && strcmp(argv[1], "euler") == 0) ? SLUNGLOAD_EULER : SLUNGLOAD_RK4;
     const double dt = argc > 2 ? atof(argv[2]) : 0.01;
     const double t_final = argc > 3 ? atof(argv[3]) : 10.0;
