@@ -10,7 +10,7 @@ of Pereira & Dimarogonas (two aerial vehicles, one point-mass load).
 """
 
 from . import errors, trajectories
-from .control import PaperController, paper_initial_state
+from .control import AttitudeController, PaperController, paper_initial_state
 from .errors import (
     CompilerError,
     DomainError,
@@ -18,6 +18,7 @@ from .errors import (
     NonFiniteError,
     ParameterError,
     ShapeError,
+    AttitudeLawError,
     SingularTransformError,
     SlungloadError,
 )
@@ -35,6 +36,7 @@ __all__ = [
     "Kernels",
     "check_state",
     "PaperController",
+    "AttitudeController",
     "paper_initial_state",
     "simulate",
     "simulate_batch",
@@ -52,6 +54,7 @@ __all__ = [
     "ParameterError",
     "DomainError",
     "SingularTransformError",
+    "AttitudeLawError",
     "CompilerError",
 ]
 __version__ = "0.1.0"

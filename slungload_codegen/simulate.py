@@ -7,7 +7,7 @@ import enum
 import math
 import os
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -29,6 +29,7 @@ class StatusCode(enum.Enum):
     LEFT_DOMAIN = "left_domain"  #: the state left Z̃ (SPEC §4); u_cl is undefined there
     SLACK_CABLE = "slack_cable"  #: a tension became non-positive: the taut-cable model no longer holds
     NON_FINITE = "non_finite"  #: a state, input or tension became NaN or infinite
+    ATTITUDE_UNDEFINED = "attitude_undefined"  #: SPEC §8's law is undefined: r_i·n_i <= 0 or |u_cl,i| = 0
 
 
 # SLUNGLOAD_SIM_* of the generated C header, in order
@@ -61,11 +62,14 @@ class SimulationResult:
     ----------
     t : (n,) sample times ``k·dt``
     z : (n, 18) states
-    u : (n, 6) inputs ``u_cl(t_k, z_k)``
+    u : (n, 6) inputs ``u_cl(t_k, z_k)`` (attitude runs: the applied forces ``U_i r_i``)
     tensions : (n, 2) ``T(z_k, u_k)``
     x : (n, 16) transformed states ``g(z_k)``
     status : Status
     wall_time : float, seconds
+    zbar, thrust, omega_r, gamma, u_cl, r_star :
+        attitude runs only: augmented states, throttles U_i, angular velocities ω_ri,
+        attitude errors γ_i = arccos(r_iᵀr_i*) [rad], the law u_cl they follow, and r_i*.
     """
 
     t: np.ndarray
@@ -77,7 +81,13 @@ class SimulationResult:
     method: str
     dt: float
     wall_time: float = 0.0
-    extras: dict = field(default_factory=dict)
+    # attitude runs (SPEC §8) only: (n, 24), (n, 2), (n, 6), (n, 2) radians, (n, 6), (n, 6)
+    zbar: np.ndarray | None = None
+    thrust: np.ndarray | None = None
+    omega_r: np.ndarray | None = None
+    gamma: np.ndarray | None = None
+    u_cl: np.ndarray | None = None
+    r_star: np.ndarray | None = None
 
 
 def project(z: np.ndarray, P: np.ndarray) -> np.ndarray:
@@ -145,10 +155,21 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float = 0.01, method: str = "r
     >>> res = slc.simulate(ctrl, slc.paper_initial_state(), t_final=0.05, dt=0.01)
     >>> res.t.shape, res.status.ok
     ((6,), True)
+
+    With an :class:`~slungload_codegen.AttitudeController` the state is ``zbar = (z, r1, r2)`` (24)
+    and the run follows SPEC §8: ``"euler"`` is ``z ← project(z + dt·Z(z, (U1 r1, U2 r2)))``,
+    ``r_i ← normalise(r_i + dt·ω_ri × r_i)``; ``"rk4"`` is RK4 on ``zbar`` followed by the same
+    projection and normalisation.  The result has, besides the fields above (``u`` being the
+    applied forces ``U_i r_i``), ``zbar``, ``thrust`` (U1, U2), ``omega_r``, ``gamma``
+    (``arccos(r_iᵀr_i*)``, radians) and ``u_cl``.
     """
     _check_step(dt, t_final, method)
     if engine not in ENGINES:
         raise ParameterError(f"engine must be one of {ENGINES}; got {engine!r}")
+    from .control import AttitudeController
+
+    if isinstance(ctrl, AttitudeController):
+        return _simulate_attitude(ctrl, z0, t_final, dt, method)
     P = ctrl.P
     if P.shape != (8,):
         raise ShapeError(f"simulate needs one parameter set P of shape (8,); got {P.shape}")
@@ -389,3 +410,104 @@ def simulate_batch(ctrl, z0s, t_final: float = 10.0, dt: float = 0.01, method: s
                       time.perf_counter() - start)
     res._P = Ps
     return res
+
+
+def _normalise_r(zbar: np.ndarray) -> np.ndarray:
+    out = zbar.copy()
+    for j in (18, 21):
+        out[j : j + 3] /= np.linalg.norm(out[j : j + 3])
+    return out
+
+
+def _simulate_attitude(ctrl, zbar0, t_final, dt, method) -> SimulationResult:
+    """The attitude loop of SPEC §8/§9 (Python loop over the generated kernels)."""
+    from .errors import AttitudeLawError
+
+    P = ctrl.P
+    zbar0 = as_real_array(zbar0, "zbar0", 24)
+    if zbar0.shape != (24,):
+        raise ShapeError(f"zbar0 must be one augmented state of shape (24,); got {zbar0.shape}")
+    try:
+        check_state(zbar0[:18], P)
+    except DomainError as exc:
+        raise DomainError(f"initial state: {exc}") from None
+    for i, j in ((1, 18), (2, 21)):
+        norm = float(np.linalg.norm(zbar0[j : j + 3]))
+        if abs(norm - 1) > 1e-9:
+            raise DomainError(f"initial state: |r{i}| = {norm:.6g}, expected 1 (a unit thrust direction)")
+
+    k = ctrl.kernels
+    field = k.attitude_vector_field.unchecked
+    law = ctrl.unchecked
+    n_steps = int(round(t_final / dt))
+    rows = {name: [] for name in ("t", "zbar", "v", "u_cl", "r_star", "T", "u")}
+    status = Status(StatusCode.COMPLETED, n_steps * dt)
+    zb = np.ascontiguousarray(zbar0, dtype=np.float64).copy()
+    start = time.perf_counter()
+    for step in range(n_steps + 1):
+        t = step * dt
+        try:
+            if not np.isfinite(zb).all():
+                status = Status(StatusCode.NON_FINITE, t, "the state is not finite")
+                break
+            if not state_ok(zb[:18], P):
+                status = Status(StatusCode.LEFT_DOMAIN, t, state_violation(zb[:18], P) or "the state left the domain")
+                break
+            v, u_cl, r_star = law(t, zb)
+            forces = np.concatenate([v[0] * zb[18:21], v[1] * zb[21:24]])
+            T = k.tensions.unchecked(zb[:18], forces, P)
+            if not np.isfinite(T).all():
+                status = Status(StatusCode.NON_FINITE, t, "the tensions are not finite")
+                break
+            if not (T > 0).all():
+                i = int(np.argmin(T))
+                status = Status(StatusCode.SLACK_CABLE, t, f"T{i + 1} = {T[i]:.6g} N <= 0: cable {i + 1} is slack")
+                break
+            for name, value in (("t", t), ("zbar", zb), ("v", v), ("u_cl", u_cl), ("r_star", r_star), ("T", T),
+                                ("u", forces)):
+                rows[name].append(value)
+            if step == n_steps:
+                break
+            if method == "euler":
+                nxt = zb + dt * field(zb, v, P)
+            else:
+                k1 = field(zb, v, P)
+                z2 = zb + 0.5 * dt * k1
+                k2 = field(z2, law(t + 0.5 * dt, z2)[0], P)
+                z3 = zb + 0.5 * dt * k2
+                k3 = field(z3, law(t + 0.5 * dt, z3)[0], P)
+                z4 = zb + dt * k3
+                k4 = field(z4, law(t + dt, z4)[0], P)
+                nxt = zb + (dt / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
+            with np.errstate(all="ignore"):
+                zb = np.ascontiguousarray(np.concatenate([project(nxt[:18], P), _normalise_r(nxt)[18:]]))
+        except AttitudeLawError as exc:
+            status = Status(StatusCode.ATTITUDE_UNDEFINED, t, str(exc))
+            break
+        except DomainError as exc:
+            status = Status(StatusCode.LEFT_DOMAIN, t, str(exc))
+            break
+    wall = time.perf_counter() - start
+    n = len(rows["t"])
+    zbar = np.array(rows["zbar"]).reshape(n, 24)
+    v = np.array(rows["v"]).reshape(n, 8)
+    r_star = np.array(rows["r_star"]).reshape(n, 6)
+    cosg = np.stack([np.sum(zbar[:, 18:21] * r_star[:, 0:3], axis=1), np.sum(zbar[:, 21:24] * r_star[:, 3:6], axis=1)],
+                    axis=1) if n else np.zeros((0, 2))
+    return SimulationResult(
+        t=np.array(rows["t"]),
+        z=zbar[:, :18],
+        u=np.array(rows["u"]).reshape(n, 6),
+        tensions=np.array(rows["T"]).reshape(n, 2),
+        x=k.state_transform(zbar[:, :18], P) if n else np.zeros((0, 16)),
+        status=status,
+        method=method,
+        dt=float(dt),
+        wall_time=wall,
+        zbar=zbar,
+        thrust=v[:, 0:2],
+        omega_r=v[:, 2:8],
+        gamma=np.arccos(np.clip(cosg, -1.0, 1.0)),
+        u_cl=np.array(rows["u_cl"]).reshape(n, 6),
+        r_star=r_star,
+    )

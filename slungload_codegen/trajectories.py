@@ -20,14 +20,21 @@ from .errors import ParameterError, ShapeError
 
 __all__ = ["Trajectory", "paper", "from_sympy", "from_waypoints", "hover"]
 
-ORDER = 4  # highest derivative the controller needs
+ORDER = 4  # highest derivative the fully actuated controller needs
+MAX_ORDER = 5  # the attitude loop (SPEC §8) differentiates u_cl once more
 
 
 class Trajectory:
     """Base class: subclasses implement :meth:`jets`."""
 
-    def jets(self, t) -> np.ndarray:
-        """``(p*, p*⁽¹⁾, …, p*⁽⁴⁾)`` at time(s) ``t``: shape ``np.shape(t) + (5, 3)``."""
+    def jets(self, t, order: int = ORDER) -> np.ndarray:
+        """``(p*, p*⁽¹⁾, …, p*⁽ᵒʳᵈᵉʳ⁾)`` at time(s) ``t``: shape ``np.shape(t) + (order + 1, 3)``."""
+        if not 0 <= order <= MAX_ORDER:
+            raise ParameterError(f"order must lie in 0..{MAX_ORDER}; got {order}")
+        return self._jets(_time(t))[..., : order + 1, :]
+
+    def _jets(self, t: np.ndarray) -> np.ndarray:
+        """All MAX_ORDER + 1 jets at the (validated) times t."""
         raise NotImplementedError
 
     def position(self, t) -> np.ndarray:
@@ -57,18 +64,17 @@ class SympyTrajectory(Trajectory):
             raise ParameterError(f"the trajectory expression has symbols other than {t}: {sorted(map(str, extra))}")
         self.expr, self.t = expr, t
         derivs = [expr]
-        for _ in range(ORDER):
+        for _ in range(MAX_ORDER):
             derivs.append(derivs[-1].diff(t))
         self.derivatives = derivs
         flat = [e for d in derivs for e in d]
         self._f = sp.lambdify(t, flat, modules="numpy", cse=True)
 
-    def jets(self, t) -> np.ndarray:
-        t = _time(t)
+    def _jets(self, t) -> np.ndarray:
         if t.ndim == 0:
-            return np.array(self._f(float(t)), dtype=float).reshape(ORDER + 1, 3)
+            return np.array(self._f(float(t)), dtype=float).reshape(MAX_ORDER + 1, 3)
         vals = [np.broadcast_to(np.asarray(v, dtype=float), t.shape) for v in self._f(t)]
-        return np.stack(vals, axis=-1).reshape(t.shape + (ORDER + 1, 3))
+        return np.stack(vals, axis=-1).reshape(t.shape + (MAX_ORDER + 1, 3))
 
     def __repr__(self):
         return f"SympyTrajectory({list(self.expr)})"
@@ -104,6 +110,8 @@ def paper() -> SympyTrajectory:
 class SplineTrajectory(Trajectory):
     """Quintic interpolating spline through waypoints (C⁴), with zero velocity and acceleration at the ends.
 
+    Its fifth derivative (used by the attitude loop only) is piecewise constant.
+
     Before the first and after the last waypoint the trajectory holds still.
     """
 
@@ -119,10 +127,9 @@ class SplineTrajectory(Trajectory):
         rest = [(1, np.zeros(3)), (2, np.zeros(3))]
         self.times, self.points = times, points
         self.spline = make_interp_spline(times, points, k=5, bc_type=(rest, rest))
-        self._derivs = [self.spline.derivative(k) if k else self.spline for k in range(ORDER + 1)]
+        self._derivs = [self.spline.derivative(k) if k else self.spline for k in range(MAX_ORDER + 1)]
 
-    def jets(self, t) -> np.ndarray:
-        t = _time(t)
+    def _jets(self, t) -> np.ndarray:
         tc = np.clip(t, self.times[0], self.times[-1])
         out = np.stack([d(tc) for d in self._derivs], axis=-2)
         outside = (t < self.times[0]) | (t > self.times[-1])
@@ -140,9 +147,8 @@ class ConstantTrajectory(Trajectory):
     def __init__(self, point):
         self.point = as_real_array(point, "point", 3).reshape(3)
 
-    def jets(self, t) -> np.ndarray:
-        t = _time(t)
-        out = np.zeros(t.shape + (ORDER + 1, 3))
+    def _jets(self, t) -> np.ndarray:
+        out = np.zeros(t.shape + (MAX_ORDER + 1, 3))
         out[..., 0, :] = self.point
         return out
 

@@ -149,6 +149,7 @@ def in_domain(z, P):
 # Controllers (SPEC §7), hand-derived derivatives
 # ---------------------------------------------------------------------------
 PAPER_GAINS = dict(
+    k_r=2.5,
     theta_star=np.pi / 6,
     k_theta=1.1**2,
     k_omega_theta=2 * 1 * 1.1,
@@ -168,8 +169,8 @@ PAPER_GAINS = dict(
 
 def paper_jets(t):
     w1, w2 = np.pi / 5, np.pi / 2.5
-    out = np.zeros((5, 3))
-    for k in range(5):
+    out = np.zeros((6, 3))
+    for k in range(6):
         # d^k/dt^k of cos(w t) is w^k cos(w t + k π/2); likewise for sin
         out[k, 0] = 2 * w1**k * np.cos(w1 * t + k * np.pi / 2)
         out[k, 1] = 2 * w1**k * np.sin(w1 * t + k * np.pi / 2)
@@ -235,7 +236,7 @@ def psi_law(ps, wps, G):
 def closed_loop_input(t, z, P, G=PAPER_GAINS, jets_fn=paper_jets):
     x = state_transform(z, P)
     nu = np.concatenate(
-        [thrust_propelled(x[0:12], jets_fn(t), P[7], G), [theta_law(x[12], x[13], G)], [psi_law(x[14], x[15], G)]]
+        [thrust_propelled(x[0:12], jets_fn(t)[:5], P[7], G), [theta_law(x[12], x[13], G)], [psi_law(x[14], x[15], G)]]
     )
     return input_transform(z, nu, P)
 
@@ -277,3 +278,49 @@ def simulate_euler(z0, P=PAPER_P, t_final=10.0, dt=0.01, G=PAPER_GAINS):
         if k < n:
             Z[k + 1] = project(Z[k] + dt * vector_field(Z[k], U[k], P), P)
     return np.arange(n + 1) * dt, Z, U, Tn
+
+
+# ---------------------------------------------------------------------------
+# Attitude extension (SPEC §8), with u̇_cl by Richardson-extrapolated central differences
+# ---------------------------------------------------------------------------
+def closed_loop_rate(t, z, zdot, P, G=PAPER_GAINS, h=1e-3):
+    """d/dt u_cl(t, z(t)) along ż = zdot, by finite differences (the companion files' way, refined)."""
+    def D(h):
+        return (closed_loop_input(t + h, z + h * zdot, P, G) - closed_loop_input(t - h, z - h * zdot, P, G)) / (2 * h)
+    return (4 * D(h / 2) - D(h)) / 3
+
+
+def attitude_law(t, zbar, P, G=PAPER_GAINS):
+    """(U1, U2, ω_r1, ω_r2), u_cl, r* of SPEC §8."""
+    z, r = zbar[:18], (zbar[18:21], zbar[21:24])
+    u = closed_loop_input(t, z, P, G)
+    (n1, n2), _, _ = cable_jets(z, np.zeros(6), P)
+    U = [n @ u[3 * i : 3 * i + 3] / (n @ r[i]) for i, n in enumerate((n1, n2))]
+    forces = np.concatenate([U[0] * r[0], U[1] * r[1]])
+    udot = closed_loop_rate(t, z, vector_field(z, forces, P), P, G)
+    w, rs = [], []
+    for i in range(2):
+        ui, udi = u[3 * i : 3 * i + 3], udot[3 * i : 3 * i + 3]
+        r_star = ui / np.linalg.norm(ui)
+        w.append(np.cross(r_star, udi) / np.linalg.norm(ui) + G["k_r"] * np.cross(r[i], r_star))
+        rs.append(r_star)
+    return np.concatenate([U, w[0], w[1]]), u, np.concatenate(rs)
+
+
+def simulate_attitude_euler(zbar0, P=PAPER_P, t_final=10.0, dt=0.01, G=PAPER_GAINS):
+    """The companion's scheme: z ← project(z + dt Z(z, (U1 r1, U2 r2))), r_i ← normalise(r_i + dt ω_ri × r_i)."""
+    n = int(round(t_final / dt))
+    ZB = np.zeros((n + 1, 24))
+    V = np.zeros((n + 1, 8))
+    Tn = np.zeros((n + 1, 2))
+    ZB[0] = zbar0
+    for k in range(n + 1):
+        zb = ZB[k]
+        V[k] = attitude_law(k * dt, zb, P, G)[0]
+        forces = np.concatenate([V[k, 0] * zb[18:21], V[k, 1] * zb[21:24]])
+        Tn[k] = tensions(zb[:18], forces, P)
+        if k < n:
+            z = project(zb[:18] + dt * vector_field(zb[:18], forces, P), P)
+            r = [zb[18:21] + dt * np.cross(V[k, 2:5], zb[18:21]), zb[21:24] + dt * np.cross(V[k, 5:8], zb[21:24])]
+            ZB[k + 1] = np.concatenate([z, r[0] / np.linalg.norm(r[0]), r[1] / np.linalg.norm(r[1])])
+    return np.arange(n + 1) * dt, ZB, V, Tn
