@@ -35,19 +35,22 @@ def _parser() -> argparse.ArgumentParser:
     sim.add_argument("--out", type=Path, required=True, help="output folder")
     sim.add_argument("--force", action="store_true", help="replace --out if it exists")
     sim.add_argument("--no-figures", action="store_true", help="skip the PNG panels")
+    sim.add_argument("--attitude", action="store_true",
+                     help="vehicles push only along their thrust directions r_i: the attitude loop of SPEC §8")
     return parser
 
 
-def _scenario(name: str, backend: str):
+def _scenario(name: str, backend: str, attitude: bool = False):
     from . import trajectories
-    from .control import PaperController, paper_initial_state
+    from .control import AttitudeController, PaperController, paper_initial_state
     from .params import Gains, Params
 
     if name not in SCENARIOS:
         raise SlungloadError(f"unknown scenario {name!r}; known scenarios: {', '.join(SCENARIOS)}")
     P = Params()
-    ctrl = PaperController(P, gains=Gains(), trajectory=trajectories.paper(), backend=backend)
-    return ctrl, paper_initial_state(P)
+    cls = AttitudeController if attitude else PaperController
+    ctrl = cls(P, gains=Gains(), trajectory=trajectories.paper(), backend=backend)
+    return ctrl, paper_initial_state(P, attitude=attitude)
 
 
 def summary(res, ctrl) -> dict:
@@ -67,6 +70,14 @@ def summary(res, ctrl) -> dict:
             min_thrust_norm_N=[float(v) for v in thrust.min(axis=0)],
             max_thrust_norm_N=[float(v) for v in thrust.max(axis=0)],
         )
+        if res.gamma is not None:
+            after = res.t >= 3.0
+            out.update(
+                final_gamma_deg=[float(v) for v in np.degrees(res.gamma[-1])],
+                max_gamma_after_3s_deg=float(np.degrees(res.gamma[after]).max()) if after.any() else None,
+                min_thrust_N=[float(v) for v in res.thrust.min(axis=0)],
+                max_thrust_N=[float(v) for v in res.thrust.max(axis=0)],
+            )
     return out
 
 
@@ -92,23 +103,29 @@ def write_outputs(out: Path, force: bool, write) -> None:
 
 
 def simulate_command(args) -> int:
-    from .plots import fig3_panels
+    from .plots import attitude_panels, fig3_panels
     from .simulate import simulate
 
     if args.out.exists() and not args.force:
         raise SlungloadError(f"{args.out} exists; pass --force to replace it")
-    ctrl, z0 = _scenario(args.scenario, args.backend)
+    ctrl, z0 = _scenario(args.scenario, args.backend, args.attitude)
     start = time.perf_counter()
     res = simulate(ctrl, z0, t_final=args.t_final, dt=args.dt, method=args.method)
     total = time.perf_counter() - start
     info = summary(res, ctrl)
     info["scenario"] = args.scenario
     info["backend"] = args.backend
+    info["attitude"] = args.attitude
 
     def write(tmp: Path):
-        np.savez(tmp / "trajectory.npz", t=res.t, z=res.z, u=res.u, tensions=res.tensions, x=res.x)
+        arrays = dict(t=res.t, z=res.z, u=res.u, tensions=res.tensions, x=res.x)
+        if args.attitude:
+            arrays.update(zbar=res.zbar, thrust=res.thrust, omega_r=res.omega_r, gamma=res.gamma, u_cl=res.u_cl)
+        np.savez(tmp / "trajectory.npz", **arrays)
         if not args.no_figures:
             fig3_panels(res, ctrl, tmp)
+            if args.attitude:
+                attitude_panels(res, tmp)
         (tmp / "summary.json").write_text(json.dumps(info, indent=2) + "\n")
 
     write_outputs(args.out, args.force, write)

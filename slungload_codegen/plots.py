@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["fig3_panels"]
+__all__ = ["fig3_panels", "attitude_panels"]
 
 
 def _plt():
@@ -93,4 +93,44 @@ def fig3_panels(res, ctrl, out_dir) -> list[Path]:
     ax.set_xlabel("t [s]"), ax.set_ylabel("tension [N]"), ax.grid(alpha=0.3), ax.legend(fontsize=8)
     ax.set_title("Cable tensions")
     save(fig, "fig3e_tensions.png")
+    return paths
+
+
+def attitude_panels(res, out_dir) -> list[Path]:
+    """Panels of the paper's Fig. 3 (d)-(g) for an attitude run: γ_i, thrusts U_i, ω_ri, tensions."""
+    plt = _plt()
+    out_dir = Path(out_dir)
+    t = res.t
+    paths = []
+
+    def save(fig, name):
+        path = out_dir / name
+        fig.tight_layout()
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+        paths.append(path)
+
+    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    for i in range(2):
+        ax.plot(t, np.degrees(res.gamma[:, i]), label=rf"$\gamma_{i + 1}$")
+    ax.set_yscale("log")
+    ax.set_xlabel("t [s]"), ax.set_ylabel("attitude error [deg]"), ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8), ax.set_title(r"Attitude errors $\gamma_i = \arccos(r_i^T r_i^*)$")
+    save(fig, "fig3f_attitude_errors.png")
+
+    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    for i in range(2):
+        ax.plot(t, res.thrust[:, i], label=f"$U_{i + 1}$")
+    ax.set_xlabel("t [s]"), ax.set_ylabel("thrust [N]"), ax.grid(alpha=0.3), ax.legend(fontsize=8)
+    ax.set_title("Vehicle thrusts along $r_i$")
+    save(fig, "fig3g_thrusts.png")
+
+    fig, axes = plt.subplots(1, 2, figsize=(9.6, 3.6), sharey=True)
+    for i, ax in enumerate(axes):
+        for j, lab in enumerate("xyz"):
+            ax.plot(t, res.omega_r[:, 3 * i + j], lw=1, label=rf"$\omega_{{r{i + 1},{lab}}}$")
+        ax.set_xlabel("t [s]"), ax.grid(alpha=0.3), ax.legend(fontsize=8)
+        ax.set_title(f"Vehicle {i + 1}: angular velocity of $r_{i + 1}$")
+    axes[0].set_ylabel("rad/s")
+    save(fig, "fig3h_angular_velocities.png")
     return paths

@@ -151,3 +151,20 @@ def test_undefined_law_stops_with_a_status(kernels):
     bad[18:21] = [0, 0, 2.0]
     with pytest.raises(slc.DomainError, match=r"\|r1\| = 2, expected 1"):
         slc.simulate(slc.AttitudeController(P), bad)
+
+
+def test_cli_attitude(tmp_path):
+    import json
+
+    from slungload_codegen.cli import main
+
+    out = tmp_path / "att"
+    assert main(["simulate", "--scenario", "paper", "--attitude", "--method", "euler", "--dt", "0.01",
+                 "--out", str(out)]) == 0
+    names = {p.name for p in out.iterdir()}
+    assert {"fig3f_attitude_errors.png", "fig3g_thrusts.png", "fig3h_angular_velocities.png",
+            "fig3e_tensions.png"} <= names
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["attitude"] and summary["max_gamma_after_3s_deg"] < 0.05
+    data = np.load(out / "trajectory.npz")
+    assert data["zbar"].shape == (1001, 24) and data["gamma"].shape == (1001, 2)
