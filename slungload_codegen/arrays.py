@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import numbers
 
 import numpy as np
@@ -42,8 +41,8 @@ def as_real_array(a, name: str, size: int) -> np.ndarray:
 
 
 def all_finite(a: np.ndarray) -> bool:
-    """True if every entry of a float array is finite (a sum is finite only then, barring overflow)."""
-    return math.isfinite(a.sum()) or bool(np.isfinite(a).all())
+    """True if every entry of a float array is finite (never warns, whatever the entries)."""
+    return bool(np.isfinite(a).all())
 
 
 def batch_shape(named: dict[str, np.ndarray]) -> tuple:

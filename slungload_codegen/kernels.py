@@ -87,7 +87,9 @@ class Kernel:
                 outs, first_failure = self._impl(arrays, batch)
         if first_failure is not None:
             item = [np.ascontiguousarray(np.broadcast_to(a, batch + a.shape[-1:])[first_failure]) for a in arrays.values()]
-            raise _status_error(self.name, self._point(item)[1], first_failure)
+            with np.errstate(all="ignore"):
+                status = self._point(item)[1]
+            raise _status_error(self.name, status, first_failure)
         for o, out in zip(self.outputs, outs):
             if not all_finite(out):
                 index = first_index(~np.isfinite(out))
@@ -102,6 +104,10 @@ class Kernel:
         requires = self.meta.get("requires", "")
         if not requires:
             return
+        with np.errstate(all="ignore"):  # huge inputs may overflow the norms: the check still says no
+            self._check_domain_of(requires, arrays, batch)
+
+    def _check_domain_of(self, requires, arrays, batch):
         if requires == "z_domain":
             z = arrays["z"] if "z" in arrays else arrays["zbar"][..., :18]
             if batch == () and state_ok(z, arrays["P"], manifold=False):
