@@ -1,5 +1,7 @@
 """C and NumPy agree to 1e-12; both agree with a direct sympy.lambdify of the derived expressions (test 7)."""
 
+import zlib
+
 import numpy as np
 import pytest
 import sympy as sp
@@ -29,7 +31,9 @@ def _random_args(kernel, rng, n):
     r = []
     for i in (1, 2):
         n_i = (z[:, 3 * i : 3 * i + 3] - z[:, 0:3]) / P[:, 2 + i, None]
-        ri = n_i + rng.normal(0, 0.35, (n, 3))
+        e = rng.normal(0, 0.35, (n, 3))
+        e *= np.minimum(1.0, 0.8 / np.linalg.norm(e, axis=1, keepdims=True))  # |e| < 1 keeps r_i.n_i > 0
+        ri = n_i + e
         r.append(ri / np.linalg.norm(ri, axis=1, keepdims=True))
     out = {"z": z, "x": x, "P": P, "u": rng.normal(0, 10, (n, 6)), "nu": rng.normal(0, 3, (n, 6)),
            "gains": np.tile(slc.Gains().array(), (n, 1)), "zbar": np.concatenate([z] + r, axis=1),
@@ -44,7 +48,7 @@ NAMES = [k["name"] for k in slc.load_kernels("numpy").manifest["kernels"]]
 
 @pytest.mark.parametrize("name", NAMES)
 def test_c_and_numpy_agree(kc, knp, name):
-    rng = np.random.default_rng(abs(hash(name)) % 2**32)
+    rng = np.random.default_rng(zlib.crc32(name.encode()))  # stable across processes, unlike hash()
     meta = next(k for k in knp.manifest["kernels"] if k["name"] == name)
     args = _random_args(meta, rng, 64)
     a = getattr(kc, name)(*args)
