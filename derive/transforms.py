@@ -109,7 +109,7 @@ def inverse_state_transform() -> tuple[sp.Matrix, dict[str, sp.Expr]]:
     Returns the 18 entries of ``z = h(x)`` and the intermediate expressions, for tests.
     """
     cos_t = sp.cos(x_theta)
-    d2 = 2 * (1 - cos_t)
+    d2 = 4 * sp.sin(x_theta / 2) ** 2  # = 2(1 − cos θ), without cancellation at small θ
     N_norm = sp.sqrt(w1**2 + w2**2 + 2 * w1 * w2 * cos_t)
     N = N_norm * xn
     hhat = sp.Matrix([sp.cos(x_psi), sp.sin(x_psi), 0])

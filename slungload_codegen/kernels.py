@@ -287,6 +287,16 @@ class Kernels:
     def __repr__(self):
         return f"<slungload kernels [{self.backend}]: {', '.join(self.names)}>"
 
+    def input_transform_condition(self, z, P) -> np.ndarray:
+        """Condition number of B_R(z) (2-norm), shape ``z``'s batch.
+
+        ū solves ``B_R u = ν̄ − A_R`` (SPEC §5); its relative error grows like this number, which
+        rises without bound as the state nears the edge of Z̃ (θ → 0, |δ| → 0).  Watch it to see
+        the input transformation degrade before it fails.
+        """
+        _, B = self.R_affine(z, P)
+        return np.linalg.cond(B)
+
 
 _lock = threading.Lock()
 

@@ -77,7 +77,7 @@ def test_generated_matches_direct_lambdify(knp, derived, name):
     spec = derived[name]
     syms = [s for a in spec.inputs for s in a.symbols]
     exprs = spec.expanded_outputs()
-    f = sp.lambdify(syms, exprs, modules="numpy")
+    f = sp.lambdify(syms, exprs, modules="numpy", cse=True)  # sympy's own CSE, not ours
     meta = next(k for k in knp.manifest["kernels"] if k["name"] == name)
     rng = np.random.default_rng(7)
     args = _random_args(meta, rng, 8)

@@ -11,16 +11,23 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def _derive(out: Path, seed: str) -> None:
+def _derive(out: Path, seed: str) -> subprocess.Popen:
     env = dict(os.environ, PYTHONHASHSEED=seed)
-    subprocess.run([sys.executable, "-m", "derive", "--quiet", "--out", str(out)], cwd=ROOT, env=env, check=True)
+    return subprocess.Popen([sys.executable, "-m", "derive", "--quiet", "--out", str(out)], cwd=ROOT, env=env)
 
 
 @pytest.fixture(scope="module")
-def fresh(tmp_path_factory):
-    out = tmp_path_factory.mktemp("derive-a")
-    _derive(out, "1")
-    return out
+def runs(tmp_path_factory):
+    """Two derive runs at once (two processes, two hash seeds), into two fresh folders."""
+    outs = [tmp_path_factory.mktemp("derive-a"), tmp_path_factory.mktemp("derive-b")]
+    procs = [_derive(out, seed) for out, seed in zip(outs, ("1", "2"))]
+    assert all(p.wait() == 0 for p in procs)
+    return outs
+
+
+@pytest.fixture(scope="module")
+def fresh(runs):
+    return runs[0]
 
 
 def test_committed_generated_is_up_to_date(fresh):
@@ -36,10 +43,11 @@ def test_committed_generated_is_up_to_date(fresh):
             pytest.fail(f"generated/{name} is stale: run `make derive` and commit.\n{diff}")
 
 
-def test_two_derive_runs_are_byte_identical(fresh, tmp_path):
-    _derive(tmp_path, "2")  # another hash seed, another process
-    for p in fresh.iterdir():
-        assert (tmp_path / p.name).read_bytes() == p.read_bytes(), p.name
+def test_two_derive_runs_are_byte_identical(runs):
+    a, b = runs
+    assert sorted(p.name for p in a.iterdir()) == sorted(p.name for p in b.iterdir())
+    for p in a.iterdir():
+        assert (b / p.name).read_bytes() == p.read_bytes(), p.name
 
 
 def test_generated_files_say_they_are_generated():
