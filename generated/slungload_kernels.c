@@ -4986,3 +4986,71 @@ int slungload_simulate(long n_steps, double dt, int method, const double *z0, co
     }
     return status;
 }
+
+static void slungload_normalise_r(double *zbar)
+{
+    int i, j;
+    for (i = 0; i < 2; ++i) {
+        double *r = zbar + 18 + 3 * i;
+        const double norm = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+        for (j = 0; j < 3; ++j) r[j] /= norm;
+    }
+}
+
+int slungload_simulate_attitude(long n_steps, double dt, int method, const double *zbar0, const double *jets,
+                                const double *P, const double *gains, double *zbar, double *v, double *u_cl,
+                                double *r_star, double *T, long *n_valid)
+{
+    long k;
+    int j, s, status = SLUNGLOAD_SIM_COMPLETED;
+    double zs[24], k1[24], k2[24], k3[24], k4[24], vs[8], us[6], rs[6], znext[24], forces[6];
+    for (j = 0; j < 24; ++j) zbar[j] = zbar0[j];
+    *n_valid = 0;
+    for (k = 0; k <= n_steps; ++k) {
+        double *zk = zbar + 24 * k, *vk = v + 8 * k, *uk = u_cl + 6 * k, *rk = r_star + 6 * k, *Tk = T + 2 * k;
+        const double *jk = jets + 18 * (2 * k);
+        s = slungload_check_state(zk, P);
+        if (s == SLUNGLOAD_NOT_FINITE || !slungload_all_finite(zk + 18, 6)) { status = SLUNGLOAD_SIM_NON_FINITE; break; }
+        if (s != SLUNGLOAD_OK) { status = SLUNGLOAD_SIM_LEFT_DOMAIN; break; }
+        s = slungload_attitude_input(zk, jk, P, gains, vk, uk, rk);
+        if (s != SLUNGLOAD_OK) {
+            status = s == SLUNGLOAD_ATTITUDE_UNDEFINED ? SLUNGLOAD_SIM_ATTITUDE_UNDEFINED : SLUNGLOAD_SIM_LEFT_DOMAIN;
+            break;
+        }
+        for (j = 0; j < 3; ++j) {
+            forces[j] = vk[0] * zk[18 + j];
+            forces[3 + j] = vk[1] * zk[21 + j];
+        }
+        slungload_tensions(zk, forces, P, Tk);
+        if (!slungload_all_finite(Tk, 2)) { status = SLUNGLOAD_SIM_NON_FINITE; break; }
+        if (!(Tk[0] > 0.0 && Tk[1] > 0.0)) { status = SLUNGLOAD_SIM_SLACK_CABLE; break; }
+        *n_valid = k + 1;
+        if (k == n_steps) break;
+        slungload_attitude_vector_field(zk, vk, P, k1);
+        if (method == SLUNGLOAD_EULER) {
+            for (j = 0; j < 24; ++j) znext[j] = zk[j] + dt * k1[j];
+        } else {
+            const double *stage_jets[3] = {jk + 18, jk + 18, jk + 36};
+            double *stage_k[3] = {k2, k3, k4};
+            const double *prev = k1;
+            int st;
+            for (st = 0; st < 3; ++st) {
+                const double h = st < 2 ? 0.5 * dt : dt;
+                for (j = 0; j < 24; ++j) zs[j] = zk[j] + h * prev[j];
+                s = slungload_attitude_input(zs, stage_jets[st], P, gains, vs, us, rs);
+                if (s != SLUNGLOAD_OK) break;
+                slungload_attitude_vector_field(zs, vs, P, stage_k[st]);
+                prev = stage_k[st];
+            }
+            if (s != SLUNGLOAD_OK) {
+                status = s == SLUNGLOAD_ATTITUDE_UNDEFINED ? SLUNGLOAD_SIM_ATTITUDE_UNDEFINED : SLUNGLOAD_SIM_LEFT_DOMAIN;
+                break;
+            }
+            for (j = 0; j < 24; ++j) znext[j] = zk[j] + (dt / 6.0) * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
+        }
+        slungload_project(znext, P, zk + 24);
+        for (j = 18; j < 24; ++j) zk[24 + j] = znext[j];
+        slungload_normalise_r(zk + 24);
+    }
+    return status;
+}

@@ -41,6 +41,7 @@ extern "C" {
 #define SLUNGLOAD_SIM_LEFT_DOMAIN 1  /* the state left Z~ (or the manifold): u_cl is undefined */
 #define SLUNGLOAD_SIM_SLACK_CABLE 2  /* a tension became <= 0: the taut-cable model no longer holds */
 #define SLUNGLOAD_SIM_NON_FINITE 3   /* a state, input or tension became NaN or infinite */
+#define SLUNGLOAD_SIM_ATTITUDE_UNDEFINED 4 /* attitude law undefined: r_i.n_i <= 0 or |u_cl,i| = 0 */
 
 /* tensions: Cable tensions (T1, T2) that keep the flow tangent to the constraint manifold.
  * SPEC sec. 2 (paper eq. 2)
@@ -1386,6 +1387,17 @@ void slungload_project(const double *z, const double *P, double *out);
  * SLUNGLOAD_SIM_NON_FINITE.  No allocation; thread-safe. */
 int slungload_simulate(long n_steps, double dt, int method, const double *z0, const double *jets,
                        const double *P, const double *gains, double *z, double *u, double *T, long *n_valid);
+
+/* slungload_simulate_attitude: the attitude loop of SPEC sec. 8 from zbar0 = (z, r1, r2) (24).
+ *   Euler: z <- project(z + dt Z(z, (U1 r1, U2 r2))), r_i <- normalise(r_i + dt w_ri x r_i);
+ *   RK4: classical RK4 on zbar, then the same projection and normalisation.
+ *   jets    (2 n_steps + 1) x 18: (p*, ..., p*^(5)) at t = j dt/2 (the law needs p*^(5))
+ *   zbar (n_steps + 1) x 24, v x 8 (U1, U2, w_r1, w_r2), u_cl x 6, r_star x 6, T x 2: the samples.
+ * Stops like slungload_simulate, and with SLUNGLOAD_SIM_ATTITUDE_UNDEFINED where the law is
+ * undefined (at a sample or an RK4 stage).  No allocation; thread-safe. */
+int slungload_simulate_attitude(long n_steps, double dt, int method, const double *zbar0, const double *jets,
+                                const double *P, const double *gains, double *zbar, double *v, double *u_cl,
+                                double *r_star, double *T, long *n_valid);
 
 #ifdef __cplusplus
 }

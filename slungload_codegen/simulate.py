@@ -33,7 +33,8 @@ class StatusCode(enum.Enum):
 
 
 # SLUNGLOAD_SIM_* of the generated C header, in order
-_C_STATUS = (StatusCode.COMPLETED, StatusCode.LEFT_DOMAIN, StatusCode.SLACK_CABLE, StatusCode.NON_FINITE)
+_C_STATUS = (StatusCode.COMPLETED, StatusCode.LEFT_DOMAIN, StatusCode.SLACK_CABLE, StatusCode.NON_FINITE,
+             StatusCode.ATTITUDE_UNDEFINED)
 
 
 @dataclass(frozen=True)
@@ -169,7 +170,7 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float = 0.01, method: str = "r
     from .control import AttitudeController
 
     if isinstance(ctrl, AttitudeController):
-        return _simulate_attitude(ctrl, z0, t_final, dt, method)
+        return _simulate_attitude(ctrl, z0, t_final, dt, method, engine)
     P = ctrl.P
     if P.shape != (8,):
         raise ShapeError(f"simulate needs one parameter set P of shape (8,); got {P.shape}")
@@ -419,8 +420,8 @@ def _normalise_r(zbar: np.ndarray) -> np.ndarray:
     return out
 
 
-def _simulate_attitude(ctrl, zbar0, t_final, dt, method) -> SimulationResult:
-    """The attitude loop of SPEC §8/§9 (Python loop over the generated kernels)."""
+def _simulate_attitude(ctrl, zbar0, t_final, dt, method, engine="auto") -> SimulationResult:
+    """The attitude loop of SPEC §8/§9: the generated C stepper, or the Python loop over the kernels."""
     from .errors import AttitudeLawError
 
     P = ctrl.P
@@ -437,10 +438,33 @@ def _simulate_attitude(ctrl, zbar0, t_final, dt, method) -> SimulationResult:
             raise DomainError(f"initial state: |r{i}| = {norm:.6g}, expected 1 (a unit thrust direction)")
 
     k = ctrl.kernels
+    n_steps = int(round(t_final / dt))
+    if engine == "auto":
+        engine = "c" if k.lib is not None else "python"
+    if engine == "c":
+        if k.lib is None:
+            raise ParameterError("engine='c' needs a controller on the C backend")
+        start = time.perf_counter()
+        jets = np.ascontiguousarray(ctrl.jets(np.arange(2 * n_steps + 1) * (0.5 * dt)))
+        zbar, v, u_cl, r_star, T = (np.empty((n_steps + 1, w)) for w in (24, 8, 6, 6, 2))
+        nv = ctypes.c_long(0)
+        zb0 = np.ascontiguousarray(zbar0, dtype=np.float64)
+        code = k.lib.slungload_simulate_attitude(
+            n_steps, dt, _C_METHOD[method], zb0.ctypes.data, jets.ctypes.data, P.ctypes.data, ctrl.G.ctypes.data,
+            zbar.ctypes.data, v.ctypes.data, u_cl.ctypes.data, r_star.ctypes.data, T.ctypes.data, ctypes.byref(nv))
+        n = int(nv.value)
+        code = _C_STATUS[code]
+        if code is StatusCode.ATTITUDE_UNDEFINED:
+            status = Status(code, n * dt, "attitude_input: the attitude law is undefined: r_i.n_i <= 0 or "
+                                          "|u_cl,i| = 0 (SPEC §8)")
+        else:
+            forces = np.concatenate([v[:, 0:1] * zbar[:, 18:21], v[:, 1:2] * zbar[:, 21:24]], axis=1)
+            status = _status(code, n, dt, zbar[:, :18], forces, T, P)
+        return _attitude_result(k, P, dt, method, zbar[:n], v[:n], u_cl[:n], r_star[:n], T[:n], status,
+                                time.perf_counter() - start)
     field = k.attitude_vector_field.unchecked
     law = ctrl.unchecked
-    n_steps = int(round(t_final / dt))
-    rows = {name: [] for name in ("t", "zbar", "v", "u_cl", "r_star", "T", "u")}
+    rows = {name: [] for name in ("t", "zbar", "v", "u_cl", "r_star", "T")}
     status = Status(StatusCode.COMPLETED, n_steps * dt)
     zb = np.ascontiguousarray(zbar0, dtype=np.float64).copy()
     start = time.perf_counter()
@@ -463,8 +487,7 @@ def _simulate_attitude(ctrl, zbar0, t_final, dt, method) -> SimulationResult:
                 i = int(np.argmin(T))
                 status = Status(StatusCode.SLACK_CABLE, t, f"T{i + 1} = {T[i]:.6g} N <= 0: cable {i + 1} is slack")
                 break
-            for name, value in (("t", t), ("zbar", zb), ("v", v), ("u_cl", u_cl), ("r_star", r_star), ("T", T),
-                                ("u", forces)):
+            for name, value in (("t", t), ("zbar", zb), ("v", v), ("u_cl", u_cl), ("r_star", r_star), ("T", T)):
                 rows[name].append(value)
             if step == n_steps:
                 break
@@ -489,16 +512,24 @@ def _simulate_attitude(ctrl, zbar0, t_final, dt, method) -> SimulationResult:
             break
     wall = time.perf_counter() - start
     n = len(rows["t"])
-    zbar = np.array(rows["zbar"]).reshape(n, 24)
-    v = np.array(rows["v"]).reshape(n, 8)
-    r_star = np.array(rows["r_star"]).reshape(n, 6)
-    cosg = np.stack([np.sum(zbar[:, 18:21] * r_star[:, 0:3], axis=1), np.sum(zbar[:, 21:24] * r_star[:, 3:6], axis=1)],
-                    axis=1) if n else np.zeros((0, 2))
+    shaped = {name: np.array(rows[name]).reshape(n, w) for name, w in
+              (("zbar", 24), ("v", 8), ("u_cl", 6), ("r_star", 6), ("T", 2))}
+    return _attitude_result(k, P, dt, method, shaped["zbar"], shaped["v"], shaped["u_cl"], shaped["r_star"],
+                            shaped["T"], status, wall)
+
+
+def _attitude_result(k, P, dt, method, zbar, v, u_cl, r_star, T, status, wall) -> SimulationResult:
+    n = len(zbar)
+    # γ_i = arccos(r_iᵀr_i*), computed as atan2(|r_i × r_i*|, r_iᵀr_i*): arccos loses half the digits near 0
+    gamma = np.stack([np.arctan2(np.linalg.norm(np.cross(zbar[:, j : j + 3], r_star[:, m : m + 3]), axis=1),
+                                 np.sum(zbar[:, j : j + 3] * r_star[:, m : m + 3], axis=1)) for j, m in ((18, 0), (21, 3))],
+                     axis=1).reshape(n, 2)
+    forces = np.concatenate([v[:, 0:1] * zbar[:, 18:21], v[:, 1:2] * zbar[:, 21:24]], axis=1)
     return SimulationResult(
-        t=np.array(rows["t"]),
+        t=np.arange(n) * dt,
         z=zbar[:, :18],
-        u=np.array(rows["u"]).reshape(n, 6),
-        tensions=np.array(rows["T"]).reshape(n, 2),
+        u=forces,
+        tensions=T,
         x=k.state_transform(zbar[:, :18], P) if n else np.zeros((0, 16)),
         status=status,
         method=method,
@@ -507,7 +538,7 @@ def _simulate_attitude(ctrl, zbar0, t_final, dt, method) -> SimulationResult:
         zbar=zbar,
         thrust=v[:, 0:2],
         omega_r=v[:, 2:8],
-        gamma=np.arccos(np.clip(cosg, -1.0, 1.0)),
-        u_cl=np.array(rows["u_cl"]).reshape(n, 6),
+        gamma=gamma,
+        u_cl=u_cl,
         r_star=r_star,
     )

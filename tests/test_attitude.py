@@ -28,7 +28,10 @@ def tangent(z, zdot):
         r = z[3 * i : 3 * i + 3] - z[0:3]
         d = zdot[3 * i : 3 * i + 3] - zdot[0:3]
         zdot[3 * i : 3 * i + 3] -= r * (r @ d) / (r @ r)
-    return zdot
+    # a short tangent: the check is linear in zdot, and differences along it stay far from the
+    # domain's edge (near it, higher derivatives blow up and spoil any finite difference)
+    norm = np.linalg.norm(zdot)
+    return zdot * (0.2 / norm) if norm > 0.2 else zdot
 
 
 def richardson(f, h):
@@ -168,3 +171,24 @@ def test_cli_attitude(tmp_path):
     assert summary["attitude"] and summary["max_gamma_after_3s_deg"] < 0.05
     data = np.load(out / "trajectory.npz")
     assert data["zbar"].shape == (1001, 24) and data["gamma"].shape == (1001, 2)
+
+
+@pytest.mark.parametrize("method", ["rk4", "euler"])
+def test_compiled_attitude_stepper_matches_the_python_loop(method):
+    ctrl = slc.AttitudeController(P)
+    zb0 = slc.paper_initial_state(P, attitude=True)
+    a = slc.simulate(ctrl, zb0, t_final=10.0, method=method, engine="c")
+    b = slc.simulate(ctrl, zb0, t_final=10.0, method=method, engine="python")
+    assert a.status == b.status and np.array_equal(a.t, b.t)
+    for name in ("zbar", "u", "tensions", "x", "thrust", "omega_r", "gamma", "u_cl"):
+        x, y = getattr(a, name), getattr(b, name)
+        assert np.abs(x - y).max() <= 1e-12 * max(1.0, np.abs(y).max()), name
+
+
+def test_compiled_attitude_stepper_stops_where_the_python_loop_stops():
+    ctrl = slc.AttitudeController(P)
+    zbar = slc.paper_initial_state(P, attitude=True)
+    zbar[18:21] = [0.0, 0.0, -1.0]
+    a = slc.simulate(ctrl, zbar, t_final=1.0, engine="c")
+    b = slc.simulate(ctrl, zbar, t_final=1.0, engine="python")
+    assert a.status == b.status and a.status.code is slc.StatusCode.ATTITUDE_UNDEFINED
