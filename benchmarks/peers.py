@@ -63,7 +63,9 @@ def casadi_functions() -> dict:
     """{kernel name: (casadi.Function, input names)} for the kernels of :data:`PEER_KERNELS`."""
     import casadi as ca
 
-    sym = {a: ca.SX.sym(a, n) for a, n in (("z", 18), ("u", 6), ("nu", 6), ("P", 8), ("jets", 15), ("gains", 14))}
+    sizes = {a.name: a.size for s in specs().values() for a in s.inputs if a.name != "jets"}
+    sizes["jets"] = 15
+    sym = {a: ca.SX.sym(a, sizes[a]) for a in ("z", "u", "nu", "P", "jets", "gains")}
     opts = {"cse": True}
     out = {}
     zdot = _sx_outputs("vector_field", sym)[0]

@@ -20,23 +20,24 @@ static int slungload_all_finite(const double *a, int n)
 }
 
 /* Householder QR of the 8x6 B_R (SPEC sec. 5), in place: R above the diagonal of B and in diag,
- * the reflectors below.  Returns SLUNGLOAD_SINGULAR when B is numerically rank-deficient or not finite. */
-static int slungload_qr_8x6(double *B, double *diag)
+ * the reflectors v_k below (v_k = column k from row k; H_k = I - beta_k v_k v_k^T).
+ * Returns SLUNGLOAD_SINGULAR when B is numerically rank-deficient or not finite. */
+static int slungload_qr_8x6(double *B, double *diag, double *beta)
 {
     double dmax = 0.0, dmin = HUGE_VAL;
     int i, j, k;
     for (k = 0; k < 6; ++k) {
-        double norm = 0.0, alpha, vnorm2 = 0.0;
-        for (i = k; i < 8; ++i) norm += B[i * 6 + k] * B[i * 6 + k];
-        norm = sqrt(norm);
+        double norm2 = 0.0, norm, alpha, akk = B[k * 6 + k];
+        for (i = k; i < 8; ++i) norm2 += B[i * 6 + k] * B[i * 6 + k];
+        norm = sqrt(norm2);
         if (!(norm > 0.0) || !isfinite(norm)) return SLUNGLOAD_SINGULAR;
-        alpha = B[k * 6 + k] > 0.0 ? -norm : norm;
-        B[k * 6 + k] -= alpha;
-        for (i = k; i < 8; ++i) vnorm2 += B[i * 6 + k] * B[i * 6 + k];
+        alpha = akk > 0.0 ? -norm : norm;
+        B[k * 6 + k] = akk - alpha;
+        beta[k] = 1.0 / (norm2 + norm * fabs(akk)); /* 2 / |v|^2 */
         for (j = k + 1; j < 6; ++j) {
             double s = 0.0;
             for (i = k; i < 8; ++i) s += B[i * 6 + k] * B[i * 6 + j];
-            s = 2.0 * s / vnorm2;
+            s *= beta[k];
             for (i = k; i < 8; ++i) B[i * 6 + j] -= s * B[i * 6 + k];
         }
         diag[k] = alpha;
@@ -48,17 +49,13 @@ static int slungload_qr_8x6(double *B, double *diag)
 
 /* x (6) = argmin |B x - r| with B factored by slungload_qr_8x6; r (8) is overwritten.
  * Returns SLUNGLOAD_SINGULAR (x NaN) when the solution is not finite. */
-static int slungload_qr_solve(const double *B, const double *diag, double *r, double *x)
+static int slungload_qr_solve(const double *B, const double *diag, const double *beta, double *r, double *x)
 {
     int i, j, k;
     for (k = 0; k < 6; ++k) {
-        double s = 0.0, vnorm2 = 0.0;
-        for (i = k; i < 8; ++i) {
-            const double vi = B[i * 6 + k];
-            s += vi * r[i];
-            vnorm2 += vi * vi;
-        }
-        s = 2.0 * s / vnorm2;
+        double s = 0.0;
+        for (i = k; i < 8; ++i) s += B[i * 6 + k] * r[i];
+        s *= beta[k];
         for (i = k; i < 8; ++i) r[i] -= s * B[i * 6 + k];
     }
     for (k = 5; k >= 0; --k) {
@@ -1708,14 +1705,14 @@ long slungload_nu_bar_batch(long n, const double *z, long z_stride, const double
 
 int slungload_input_transform(const double *z, const double *nu, const double *P, double *u)
 {
-    double A_R[8], B_R[48], nb[8], diag[6];
+    double A_R[8], B_R[48], nb[8], diag[6], beta[6];
     int i, s = slungload_check_domain(z, P);
     if (s == SLUNGLOAD_OK) {
         slungload_R_affine(z, P, A_R, B_R);
         slungload_nu_bar(z, nu, P, nb);
         for (i = 0; i < 8; ++i) nb[i] -= A_R[i];
-        s = slungload_qr_8x6(B_R, diag);
-        if (s == SLUNGLOAD_OK) return slungload_qr_solve(B_R, diag, nb, u);
+        s = slungload_qr_8x6(B_R, diag, beta);
+        if (s == SLUNGLOAD_OK) return slungload_qr_solve(B_R, diag, beta, nb, u);
     }
     slungload_fill_nan(u, 6);
     return s;
@@ -4781,7 +4778,7 @@ long slungload_nu_cl_rate_batch(long n, const double *x, long x_stride, const do
 int slungload_closed_loop_input_rate(const double *z, const double *zdot, const double *jets, const double *P, const double *gains, double *u, double *u_dot)
 {
     /* u = B_R^+ r, r = nu_bar - A_R; differentiating B_R u = r: u_dot = B_R^+ (r_dot - B_R_dot u) */
-    double x[16], xd[16], nu[6], nud[6], A[8], B[48], Ad[8], Bd[48], nb[8], nbd[8], diag[6];
+    double x[16], xd[16], nu[6], nud[6], A[8], B[48], Ad[8], Bd[48], nb[8], nbd[8], diag[6], beta[6];
     int i, j, s = slungload_check_domain(z, P);
     if (s == SLUNGLOAD_OK) {
         slungload_state_transform_rate(z, zdot, P, x, xd);
@@ -4789,14 +4786,14 @@ int slungload_closed_loop_input_rate(const double *z, const double *zdot, const 
         slungload_R_affine_rate(z, zdot, P, A, B, Ad, Bd);
         slungload_nu_bar_rate(z, zdot, nu, nud, P, nb, nbd);
         for (i = 0; i < 8; ++i) nb[i] -= A[i];
-        s = slungload_qr_8x6(B, diag);
-        if (s == SLUNGLOAD_OK) s = slungload_qr_solve(B, diag, nb, u);
+        s = slungload_qr_8x6(B, diag, beta);
+        if (s == SLUNGLOAD_OK) s = slungload_qr_solve(B, diag, beta, nb, u);
         if (s == SLUNGLOAD_OK) {
             for (i = 0; i < 8; ++i) {
                 nbd[i] -= Ad[i];
                 for (j = 0; j < 6; ++j) nbd[i] -= Bd[i * 6 + j] * u[j];
             }
-            s = slungload_qr_solve(B, diag, nbd, u_dot);
+            s = slungload_qr_solve(B, diag, beta, nbd, u_dot);
         }
         if (s == SLUNGLOAD_OK) return s;
     }
@@ -4895,9 +4892,29 @@ static int slungload_domain_of(const double *z)
 
 int slungload_check_domain(const double *z, const double *P)
 {
+    /* The same conditions as slungload_domain_of without acos: theta < pi/4 <=> c > cos(pi/4), and
+     * theta > SLUNGLOAD_DEGENERACY_TOL (1e-9) <=> c < 1 in double precision. */
+    double r[2][3], inv[2], c = 0.0, dx, dy;
+    int i, j;
     (void)P;
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
-    return slungload_domain_of(z);
+    for (i = 0; i < 2; ++i) {
+        double n2 = 0.0;
+        for (j = 0; j < 3; ++j) {
+            r[i][j] = z[3 + 3 * i + j] - z[j];
+            n2 += r[i][j] * r[i][j];
+        }
+        if (!(n2 > 0.0)) return SLUNGLOAD_OUTSIDE_DOMAIN;
+        inv[i] = 1.0 / sqrt(n2);
+    }
+    for (j = 0; j < 3; ++j) c += r[0][j] * r[1][j];
+    c *= inv[0] * inv[1];
+    dx = r[0][0] * inv[0] - r[1][0] * inv[1];
+    dy = r[0][1] * inv[0] - r[1][1] * inv[1];
+    if (!(dx * dx + dy * dy > SLUNGLOAD_DEGENERACY_TOL * SLUNGLOAD_DEGENERACY_TOL)) return SLUNGLOAD_OUTSIDE_DOMAIN;
+    if (!(c < 1.0 && c > 0.70710678118654752440)) return SLUNGLOAD_OUTSIDE_DOMAIN;
+    if (!(r[0][2] > 0.0 && r[1][2] > 0.0)) return SLUNGLOAD_OUTSIDE_DOMAIN;
+    return SLUNGLOAD_OK;
 }
 
 int slungload_check_state(const double *z, const double *P)

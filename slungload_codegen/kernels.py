@@ -79,7 +79,8 @@ class Kernel:
             raise TypeError(f"{self.name}() takes {len(self.inputs)} arguments ({names}); got {len(args)}")
         arrays = {a["name"]: _convert(a, v) for a, v in zip(self.inputs, args)}
         batch = batch_shape(arrays)
-        self._check_domain(arrays, batch)
+        if not self.meta["composite"]:  # composites check the domain themselves (status 3)
+            self._check_domain(arrays, batch)
         if self.backend == "c":  # C raises no floating-point warnings
             outs, first_failure = self._impl(arrays, batch)
         else:
@@ -89,7 +90,7 @@ class Kernel:
             item = [np.ascontiguousarray(np.broadcast_to(a, batch + a.shape[-1:])[first_failure]) for a in arrays.values()]
             with np.errstate(all="ignore"):
                 status = self._point(item)[1]
-            raise _status_error(self.name, status, first_failure)
+            raise _status_error(self.name, status, first_failure, dict(zip(arrays, item)))
         for o, out in zip(self.outputs, outs):
             if not all_finite(out):
                 index = first_index(~np.isfinite(out))
@@ -131,17 +132,22 @@ class Kernel:
         with np.errstate(all="ignore"):
             outs, status = self._point(arrays)
         if status:
-            raise _status_error(self.name, status, ())
+            raise _status_error(self.name, status, (), dict(zip((a["name"] for a in self.inputs), arrays)))
         return outs[0] if len(outs) == 1 else tuple(outs)
 
 
-def _status_error(name: str, status: int, index) -> Exception:
-    """The exception for a kernel's status code (SLUNGLOAD_* of the generated header)."""
+def _status_error(name: str, status: int, index, item: dict) -> Exception:
+    """The exception for a kernel's status code (SLUNGLOAD_* of the generated header) at one batch item."""
     at = f" at batch index {index}" if index else ""
     if status == 5:
         return AttitudeLawError(f"{name}: the attitude law is undefined{at}: r_i.n_i <= 0 or |u_cl,i| = 0 (SPEC §8)")
     if status == 3:
-        return DomainError(f"{name}: z is outside the domain Z~{at} (slc.check_state(z, P) says why)")
+        z = item["z"] if "z" in item else item["zbar"][:18]
+        with np.errstate(all="ignore"):
+            why = state_violation(np.asarray(z, float), np.asarray(item["P"], float), manifold=False)
+        why = why.replace("z is outside the domain Z~", f"z is outside the domain Z~{at}") if why else \
+            f"z is outside the domain Z~{at}"
+        return DomainError(f"{name}: {why}")
     return SingularTransformError(
         f"{name}: B_R is rank-deficient or not finite{at}: the state is outside the domain Z-tilde of the input "
         "transformation (slc.check_state(z, P) says why)"
