@@ -18,6 +18,19 @@ def _plt():
     return plt
 
 
+def _saver(out_dir: Path, paths: list):
+    plt = _plt()
+
+    def save(fig, name):
+        path = Path(out_dir) / name
+        fig.tight_layout()
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+        paths.append(path)
+
+    return save
+
+
 def fig3_panels(res, ctrl, out_dir) -> list[Path]:
     """Write the panels of Fig. 3 as PNG files into ``out_dir``; returns their paths.
 
@@ -30,13 +43,7 @@ def fig3_panels(res, ctrl, out_dir) -> list[Path]:
     pstar = ctrl.trajectory.position(t) if len(t) else np.zeros((0, 3))
     err = z[:, 0:3] - pstar
     paths = []
-
-    def save(fig, name):
-        path = out_dir / name
-        fig.tight_layout()
-        fig.savefig(path, dpi=120)
-        plt.close(fig)
-        paths.append(path)
+    save = _saver(out_dir, paths)
 
     # (a) 3-D trajectory
     fig = plt.figure(figsize=(6.4, 5.2))
@@ -102,13 +109,7 @@ def attitude_panels(res, out_dir) -> list[Path]:
     out_dir = Path(out_dir)
     t = res.t
     paths = []
-
-    def save(fig, name):
-        path = out_dir / name
-        fig.tight_layout()
-        fig.savefig(path, dpi=120)
-        plt.close(fig)
-        paths.append(path)
+    save = _saver(out_dir, paths)
 
     fig, ax = plt.subplots(figsize=(6.4, 3.6))
     for i in range(2):

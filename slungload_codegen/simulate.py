@@ -184,13 +184,9 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float = 0.01, method: str = "r
 
     k = ctrl.kernels
     n_steps = int(round(t_final / dt))
-    if engine == "auto":
-        engine = "c" if k.lib is not None else "python"
-    if engine == "c":
-        if k.lib is None:
-            raise ParameterError("engine='c' needs a controller on the C backend")
+    if _engine(k, engine) == "c":
         start = time.perf_counter()
-        jets = np.ascontiguousarray(ctrl.jets(np.arange(2 * n_steps + 1) * (0.5 * dt)))
+        jets = _half_step_jets(ctrl, n_steps, dt)
         out = _run_c(k.lib, z0, jets, P, ctrl.G, n_steps, dt, method)
         return _result(k, P, dt, method, *out, wall=time.perf_counter() - start)
 
@@ -257,6 +253,20 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float = 0.01, method: str = "r
         dt=float(dt),
         wall_time=wall,
     )
+
+
+def _engine(kernels, engine: str) -> str:
+    """Resolve ``engine="auto"``: the C stepper where the kernels are C."""
+    if engine == "auto":
+        return "c" if kernels.lib is not None else "python"
+    if engine == "c" and kernels.lib is None:
+        raise ParameterError("engine='c' needs a controller on the C backend")
+    return engine
+
+
+def _half_step_jets(ctrl, n_steps: int, dt: float) -> np.ndarray:
+    """The controller's trajectory jets at t = j·dt/2, j = 0 … 2 n_steps (what the C steppers read)."""
+    return np.ascontiguousarray(ctrl.jets(np.arange(2 * n_steps + 1) * (0.5 * dt)))
 
 
 def _run_c(lib, z0, jets, P, G, n_steps, dt, method):
@@ -379,7 +389,7 @@ def simulate_batch(ctrl, z0s, t_final: float = 10.0, dt: float = 0.01, method: s
 
     n_steps = int(round(t_final / dt))
     start = time.perf_counter()
-    jets = np.ascontiguousarray(ctrl.jets(np.arange(2 * n_steps + 1) * (0.5 * dt)))
+    jets = _half_step_jets(ctrl, n_steps, dt)
     z = np.full((runs, n_steps + 1, 18), np.nan)
     u = np.full((runs, n_steps + 1, 6), np.nan)
     T = np.full((runs, n_steps + 1, 2), np.nan)
@@ -439,13 +449,9 @@ def _simulate_attitude(ctrl, zbar0, t_final, dt, method, engine="auto") -> Simul
 
     k = ctrl.kernels
     n_steps = int(round(t_final / dt))
-    if engine == "auto":
-        engine = "c" if k.lib is not None else "python"
-    if engine == "c":
-        if k.lib is None:
-            raise ParameterError("engine='c' needs a controller on the C backend")
+    if _engine(k, engine) == "c":
         start = time.perf_counter()
-        jets = np.ascontiguousarray(ctrl.jets(np.arange(2 * n_steps + 1) * (0.5 * dt)))
+        jets = _half_step_jets(ctrl, n_steps, dt)
         zbar, v, u_cl, r_star, T = (np.empty((n_steps + 1, w)) for w in (24, 8, 6, 6, 2))
         nv = ctypes.c_long(0)
         zb0 = np.ascontiguousarray(zbar0, dtype=np.float64)
