@@ -85,9 +85,9 @@ def from_sympy(expr, t: sp.Symbol | None = None) -> SympyTrajectory:
 
     >>> import sympy as sp
     >>> t = sp.Symbol("t")
-    >>> traj = from_sympy([sp.cos(t), sp.sin(t), 1], t)
-    >>> traj.jets(0.0)[1]
-    array([0., 1., 0.])
+    >>> traj = from_sympy([t, t**2, 1], t)
+    >>> traj.jets(1.0)[1]   # velocity at t = 1
+    array([1., 2., 0.])
     """
     if t is None:
         t = sp.Symbol("t", real=True)
