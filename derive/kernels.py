@@ -20,6 +20,7 @@ import sympy as sp
 from .controllers import controllers
 from .symbols import (
     ATT_INPUT,
+    FORCES,
     GAINS,
     INPUT,
     JETS,
@@ -278,7 +279,23 @@ def all_kernels() -> tuple[KernelSpec, ...]:
         ),
     )
     # every kernel of z may use the cable directions n_i and their rates (derive/model.py)
-    specs = specs + _attitude_kernels(M)
+    specs = specs + _attitude_kernels(M) + (
+        KernelSpec(
+            "forced_tensions",
+            "Cable tensions under external forces f = (F, F1, F2) on the load and the vehicles.",
+            "SPEC §2 with external forces",
+            (z, u, FORCES, P),
+            (O("T", M.T_forced, "tensions (T1, T2) [N]"),),
+        ),
+        KernelSpec(
+            "forced_vector_field",
+            "Vector field under external forces f = (F, F1, F2): the true plant of robustness studies.",
+            "SPEC §2 with external forces (f = 0 gives vector_field)",
+            (z, u, FORCES, P),
+            (O("zdot", M.Z_forced_emit, "time derivative of z, in the order of z"),),
+            intermediates=M.forced_intermediates,
+        ),
+    )
     # every kernel of z may use the cable directions n_i and their rates (derive/model.py)
     return tuple(replace(s, definitions=defs) if s.inputs[0] in (z, ZBAR) else s for s in specs)
 

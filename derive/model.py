@@ -19,7 +19,29 @@ from functools import cache
 
 import sympy as sp
 
-from .symbols import E3, INPUT, STATE, grav, l1, l2, m, m1, m2, p, p1, p2, u1, u2, v, v1, v2, vec3
+from .symbols import (
+    E3,
+    INPUT,
+    STATE,
+    f_load,
+    f_veh1,
+    f_veh2,
+    grav,
+    l1,
+    l2,
+    m,
+    m1,
+    m2,
+    p,
+    p1,
+    p2,
+    u1,
+    u2,
+    v,
+    v1,
+    v2,
+    vec3,
+)
 
 __all__ = ["Model", "model"]
 
@@ -95,6 +117,22 @@ class Model:
         ts1, ts2 = sp.symbols("T1_per_m T2_per_m", real=True)
         self.tension_intermediates = ((ts1, tau1), (ts2, tau2))
         self.Z_emit = sp.Matrix.vstack(self.zd, accelerations(ts1, ts2))
+
+        # --- the same model under external forces F (load), F1, F2 (vehicles) ------------
+        # Keeping the flow tangent to the manifold: (m/m_i + 1) T_i + c T_j
+        #   = (m/m_i) n_iᵀ(u_i + F_i) + m|v_i − v|²/l_i − n_iᵀF.  Not used by the controller.
+        fs1 = inv_m1 * (n1.T * (u1 + f_veh1))[0] + inv_l1 * ((v1 - v).T * (v1 - v))[0] - (n1.T * f_load)[0] / m
+        fs2 = inv_m2 * (n2.T * (u2 + f_veh2))[0] + inv_l2 * ((v2 - v).T * (v2 - v))[0] - (n2.T * f_load)[0] / m
+        ftau1, ftau2 = (M22 * fs1 - M12 * fs2) / det, (M11 * fs2 - M12 * fs1) / det
+        self.T_forced = sp.Matrix([m * ftau1, m * ftau2])
+        self.forced_intermediates = ((ts1, ftau1), (ts2, ftau2))
+        g1, g2 = ts1 * n1, ts2 * n2
+        self.Z_forced_emit = sp.Matrix.vstack(
+            self.zd,
+            g1 + g2 + f_load / m - grav * E3,
+            inv_m1 * (u1 + f_veh1) - k1 * g1 - grav * E3,
+            inv_m2 * (u2 + f_veh2) - k2 * g2 - grav * E3,
+        )
         ndd1 = (a1 - a) / l1  # gravity cancels
         ndd2 = (a2 - a) / l2
 

@@ -30,6 +30,7 @@ __all__ = [
     "JETS_DOT",
     "ZBAR",
     "ATT_INPUT",
+    "FORCES",
 ]
 
 
@@ -218,6 +219,18 @@ JETS_DOT = Arg(
     tuple(sp.Symbol("d" + s.name, real=True) for s in JETS.symbols),
     tuple(JETS5.meanings[3:]),
     "time derivative of the jets: (p*^(1), ..., p*^(5))",
+)
+
+# ---------------------------------------------------------------------------
+# External forces on the true plant (studies of robustness; not in the paper)
+# ---------------------------------------------------------------------------
+f_load, f_veh1, f_veh2 = vec3("F"), vec3("F1"), vec3("F2")
+FORCES = _arg(
+    "f",
+    "external forces f = (F, F1, F2) on the load and on each vehicle (wind, contact, model error)",
+    _vec_entries(f_load, "force on the load F", "N")
+    + _vec_entries(f_veh1, "force on vehicle 1 F1", "N")
+    + _vec_entries(f_veh2, "force on vehicle 2 F2", "N"),
 )
 
 # ---------------------------------------------------------------------------

@@ -8,6 +8,7 @@
 #include "slungload_kernels.h"
 
 #include <math.h>
+#include <stddef.h>
 
 #define SLUNGLOAD_PI 3.14159265358979323846
 
@@ -4862,6 +4863,199 @@ long slungload_attitude_input_batch(long n, const double *zbar, long zbar_stride
     return first_failure;
 }
 
+int slungload_forced_tensions(const double *z, const double *u, const double *f, const double *P, double *T)
+{
+    /* Total ops: 90 */
+
+    /* Input arrays */
+    const double p_x = z[0];
+    const double p_y = z[1];
+    const double p_z = z[2];
+    const double p1_x = z[3];
+    const double p1_y = z[4];
+    const double p1_z = z[5];
+    const double p2_x = z[6];
+    const double p2_y = z[7];
+    const double p2_z = z[8];
+    const double v_x = z[9];
+    const double v_y = z[10];
+    const double v_z = z[11];
+    const double v1_x = z[12];
+    const double v1_y = z[13];
+    const double v1_z = z[14];
+    const double v2_x = z[15];
+    const double v2_y = z[16];
+    const double v2_z = z[17];
+    const double u1_x = u[0];
+    const double u1_y = u[1];
+    const double u1_z = u[2];
+    const double u2_x = u[3];
+    const double u2_y = u[4];
+    const double u2_z = u[5];
+    const double F_x = f[0];
+    const double F_y = f[1];
+    const double F_z = f[2];
+    const double F1_x = f[3];
+    const double F1_y = f[4];
+    const double F1_z = f[5];
+    const double F2_x = f[6];
+    const double F2_y = f[7];
+    const double F2_z = f[8];
+    const double m = P[0];
+    const double m1 = P[1];
+    const double m2 = P[2];
+    const double l1 = P[3];
+    const double l2 = P[4];
+
+    /* Intermediate terms (19) */
+    const double inv_l1 = 1.0/((l1));
+    const double inv_l2 = 1.0/((l2));
+    const double inv_m1 = 1.0/((m1));
+    const double inv_m2 = 1.0/((m2));
+    const double k1 = inv_m1*m;
+    const double k2 = inv_m2*m;
+    const double n1_x = inv_l1*(p1_x - p_x);
+    const double n1_y = inv_l1*(p1_y - p_y);
+    const double n1_z = inv_l1*(p1_z - p_z);
+    const double n2_x = inv_l2*(p2_x - p_x);
+    const double n2_y = inv_l2*(p2_y - p_y);
+    const double n2_z = inv_l2*(p2_z - p_z);
+    const double _tmp0 = k2 + 1;
+    const double _tmp1 = 1.0/((m));
+    const double _tmp2 = -_tmp1*(F_x*n1_x + F_y*n1_y + F_z*n1_z) + inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z))) + inv_m1*(n1_x*(F1_x + u1_x) + n1_y*(F1_y + u1_y) + n1_z*(F1_z + u1_z));
+    const double _tmp3 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
+    const double _tmp4 = -_tmp1*(F_x*n2_x + F_y*n2_y + F_z*n2_z) + inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z))) + inv_m2*(n2_x*(F2_x + u2_x) + n2_y*(F2_y + u2_y) + n2_z*(F2_z + u2_z));
+    const double _tmp5 = k1 + 1;
+    const double _tmp6 = m/(_tmp0*_tmp5 - ((_tmp3)*(_tmp3)));
+
+    /* Output terms */
+    T[0] = _tmp6*(_tmp0*_tmp2 - _tmp3*_tmp4);
+    T[1] = _tmp6*(-_tmp2*_tmp3 + _tmp4*_tmp5);
+    return SLUNGLOAD_OK;
+}
+
+long slungload_forced_tensions_batch(long n, const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *P, long P_stride, double *T)
+{
+    long i, first_failure = 0;
+    for (i = 0; i < n; ++i) {
+        if (slungload_forced_tensions(z + i * z_stride, u + i * u_stride, f + i * f_stride, P + i * P_stride, T + i * 2) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
+int slungload_forced_vector_field(const double *z, const double *u, const double *f, const double *P, double *zdot)
+{
+    /* Total ops: 126 */
+
+    /* Input arrays */
+    const double p_x = z[0];
+    const double p_y = z[1];
+    const double p_z = z[2];
+    const double p1_x = z[3];
+    const double p1_y = z[4];
+    const double p1_z = z[5];
+    const double p2_x = z[6];
+    const double p2_y = z[7];
+    const double p2_z = z[8];
+    const double v_x = z[9];
+    const double v_y = z[10];
+    const double v_z = z[11];
+    const double v1_x = z[12];
+    const double v1_y = z[13];
+    const double v1_z = z[14];
+    const double v2_x = z[15];
+    const double v2_y = z[16];
+    const double v2_z = z[17];
+    const double u1_x = u[0];
+    const double u1_y = u[1];
+    const double u1_z = u[2];
+    const double u2_x = u[3];
+    const double u2_y = u[4];
+    const double u2_z = u[5];
+    const double F_x = f[0];
+    const double F_y = f[1];
+    const double F_z = f[2];
+    const double F1_x = f[3];
+    const double F1_y = f[4];
+    const double F1_z = f[5];
+    const double F2_x = f[6];
+    const double F2_y = f[7];
+    const double F2_z = f[8];
+    const double m = P[0];
+    const double m1 = P[1];
+    const double m2 = P[2];
+    const double l1 = P[3];
+    const double l2 = P[4];
+    const double g = P[7];
+
+    /* Intermediate terms (33) */
+    const double inv_l1 = 1.0/((l1));
+    const double inv_l2 = 1.0/((l2));
+    const double inv_m1 = 1.0/((m1));
+    const double inv_m2 = 1.0/((m2));
+    const double k1 = inv_m1*m;
+    const double k2 = inv_m2*m;
+    const double n1_x = inv_l1*(p1_x - p_x);
+    const double n1_y = inv_l1*(p1_y - p_y);
+    const double n1_z = inv_l1*(p1_z - p_z);
+    const double n2_x = inv_l2*(p2_x - p_x);
+    const double n2_y = inv_l2*(p2_y - p_y);
+    const double n2_z = inv_l2*(p2_z - p_z);
+    const double _tmp0 = k1 + 1;
+    const double _tmp1 = k2 + 1;
+    const double _tmp2 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
+    const double _tmp3 = 1.0/((_tmp0*_tmp1 - ((_tmp2)*(_tmp2))));
+    const double _tmp4 = 1.0/((m));
+    const double _tmp5 = F1_x + u1_x;
+    const double _tmp6 = F1_y + u1_y;
+    const double _tmp7 = F1_z + u1_z;
+    const double _tmp8 = -_tmp4*(F_x*n1_x + F_y*n1_y + F_z*n1_z) + inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z))) + inv_m1*(_tmp5*n1_x + _tmp6*n1_y + _tmp7*n1_z);
+    const double _tmp9 = F2_x + u2_x;
+    const double _tmp10 = F2_y + u2_y;
+    const double _tmp11 = F2_z + u2_z;
+    const double _tmp12 = -_tmp4*(F_x*n2_x + F_y*n2_y + F_z*n2_z) + inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z))) + inv_m2*(_tmp10*n2_y + _tmp11*n2_z + _tmp9*n2_x);
+    const double T1_per_m = _tmp3*(_tmp1*_tmp8 - _tmp12*_tmp2);
+    const double _tmp13 = T1_per_m*n1_x;
+    const double _tmp14 = T1_per_m*n1_y;
+    const double _tmp15 = T1_per_m*n1_z;
+    const double T2_per_m = _tmp3*(_tmp0*_tmp12 - _tmp2*_tmp8);
+    const double _tmp16 = T2_per_m*n2_x;
+    const double _tmp17 = T2_per_m*n2_y;
+    const double _tmp18 = T2_per_m*n2_z;
+
+    /* Output terms */
+    zdot[0] = v_x;
+    zdot[1] = v_y;
+    zdot[2] = v_z;
+    zdot[3] = v1_x;
+    zdot[4] = v1_y;
+    zdot[5] = v1_z;
+    zdot[6] = v2_x;
+    zdot[7] = v2_y;
+    zdot[8] = v2_z;
+    zdot[9] = F_x*_tmp4 + _tmp13 + _tmp16;
+    zdot[10] = F_y*_tmp4 + _tmp14 + _tmp17;
+    zdot[11] = F_z*_tmp4 + _tmp15 + _tmp18 - g;
+    zdot[12] = -_tmp13*k1 + _tmp5*inv_m1;
+    zdot[13] = -_tmp14*k1 + _tmp6*inv_m1;
+    zdot[14] = -_tmp15*k1 + _tmp7*inv_m1 - g;
+    zdot[15] = -_tmp16*k2 + _tmp9*inv_m2;
+    zdot[16] = _tmp10*inv_m2 - _tmp17*k2;
+    zdot[17] = _tmp11*inv_m2 - _tmp18*k2 - g;
+    return SLUNGLOAD_OK;
+}
+
+long slungload_forced_vector_field_batch(long n, const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *P, long P_stride, double *zdot)
+{
+    long i, first_failure = 0;
+    for (i = 0; i < n; ++i) {
+        if (slungload_forced_vector_field(z + i * z_stride, u + i * u_stride, f + i * f_stride, P + i * P_stride, zdot + i * 18) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
 /* ---------------------------------------------------------------------------
  * Closed-loop simulation in C (SPEC sec. 9): the domain check, the projection
  * onto the manifold, and Euler/RK4 steppers looping over every step.
@@ -4964,44 +5158,102 @@ void slungload_project(const double *z, const double *P, double *out)
     }
 }
 
-int slungload_simulate(long n_steps, double dt, int method, const double *z0, const double *jets,
-                       const double *P, const double *gains, double *z, double *u, double *T, long *n_valid)
+/* u_i <- u_i * min(1, limit_i/|u_i|); returns 1 if either vehicle was limited */
+static int slungload_limit_thrust(double *u, const slungload_plant *plant)
 {
+    int i, j, active = 0;
+    if (!plant) return 0;
+    for (i = 0; i < 2; ++i) {
+        const double n = sqrt(u[3 * i] * u[3 * i] + u[3 * i + 1] * u[3 * i + 1] + u[3 * i + 2] * u[3 * i + 2]);
+        if (n > plant->thrust_limit[i]) {
+            for (j = 0; j < 3; ++j) u[3 * i + j] *= plant->thrust_limit[i] / n;
+            active = 1;
+        }
+    }
+    return active;
+}
+
+/* the controller's input at a (measured) state, limited by the plant */
+static int slungload_plant_input(const double *zk, const double *noise, const double *jets, const double *P,
+                                 const double *gains, const slungload_plant *plant, double *u, int *limited)
+{
+    double zm[18];
+    int j, s;
+    if (noise) {
+        for (j = 0; j < 18; ++j) zm[j] = zk[j] + noise[j];
+        s = slungload_closed_loop_input(zm, jets, P, gains, u);
+    } else {
+        s = slungload_closed_loop_input(zk, jets, P, gains, u);
+    }
+    *limited = s == SLUNGLOAD_OK ? slungload_limit_thrust(u, plant) : 0;
+    return s;
+}
+
+static void slungload_plant_field(const double *z, const double *u, const double *forces, const double *Pt,
+                                  double *out)
+{
+    if (forces)
+        slungload_forced_vector_field(z, u, forces, Pt, out);
+    else
+        slungload_vector_field(z, u, Pt, out);
+}
+
+int slungload_simulate_plant(long n_steps, double dt, int method, const double *z0, const double *jets,
+                             const double *P, const double *gains, const slungload_plant *plant, double *z,
+                             double *u, double *T, unsigned char *saturated, long *n_valid)
+{
+    const double *Pt = plant && plant->P ? plant->P : P;
+    const double *F = plant ? plant->forces : NULL;
+    const double *noise = plant ? plant->noise : NULL;
     long k;
-    int j, status = SLUNGLOAD_SIM_COMPLETED;
+    int j, limited, status = SLUNGLOAD_SIM_COMPLETED;
     double zs[18], k1[18], k2[18], k3[18], k4[18], us[6], znext[18];
     for (j = 0; j < 18; ++j) z[j] = z0[j];
     *n_valid = 0;
     for (k = 0; k <= n_steps; ++k) {
         double *zk = z + 18 * k, *uk = u + 6 * k, *Tk = T + 2 * k;
-        const double *jk = jets + 15 * (2 * k);
-        int s = slungload_check_state(zk, P);
+        const double *jk = jets + 15 * (2 * k), *nk = noise ? noise + 18 * k : NULL;
+        const double *Fk = F ? F + 9 * (2 * k) : NULL;
+        int s = slungload_check_state(zk, Pt);
         if (s == SLUNGLOAD_NOT_FINITE) { status = SLUNGLOAD_SIM_NON_FINITE; break; }
         if (s != SLUNGLOAD_OK) { status = SLUNGLOAD_SIM_LEFT_DOMAIN; break; }
-        if (slungload_closed_loop_input(zk, jk, P, gains, uk) != SLUNGLOAD_OK) { status = SLUNGLOAD_SIM_LEFT_DOMAIN; break; }
-        slungload_tensions(zk, uk, P, Tk);
+        if (slungload_plant_input(zk, nk, jk, P, gains, plant, uk, &limited) != SLUNGLOAD_OK) {
+            status = SLUNGLOAD_SIM_LEFT_DOMAIN;
+            break;
+        }
+        if (saturated) saturated[k] = (unsigned char)limited;
+        if (Fk)
+            slungload_forced_tensions(zk, uk, Fk, Pt, Tk);
+        else
+            slungload_tensions(zk, uk, Pt, Tk);
         if (!slungload_all_finite(uk, 6) || !slungload_all_finite(Tk, 2)) { status = SLUNGLOAD_SIM_NON_FINITE; break; }
         if (!(Tk[0] > 0.0 && Tk[1] > 0.0)) { status = SLUNGLOAD_SIM_SLACK_CABLE; break; }
         *n_valid = k + 1;
         if (k == n_steps) break;
-        slungload_vector_field(zk, uk, P, k1);
+        slungload_plant_field(zk, uk, Fk, Pt, k1);
         if (method == SLUNGLOAD_EULER) {
             for (j = 0; j < 18; ++j) znext[j] = zk[j] + dt * k1[j];
         } else {
             for (j = 0; j < 18; ++j) zs[j] = zk[j] + 0.5 * dt * k1[j];
-            if (slungload_closed_loop_input(zs, jk + 15, P, gains, us) != SLUNGLOAD_OK) { status = SLUNGLOAD_SIM_LEFT_DOMAIN; break; }
-            slungload_vector_field(zs, us, P, k2);
+            if (slungload_plant_input(zs, nk, jk + 15, P, gains, plant, us, &limited) != SLUNGLOAD_OK) { status = SLUNGLOAD_SIM_LEFT_DOMAIN; break; }
+            slungload_plant_field(zs, us, Fk ? Fk + 9 : NULL, Pt, k2);
             for (j = 0; j < 18; ++j) zs[j] = zk[j] + 0.5 * dt * k2[j];
-            if (slungload_closed_loop_input(zs, jk + 15, P, gains, us) != SLUNGLOAD_OK) { status = SLUNGLOAD_SIM_LEFT_DOMAIN; break; }
-            slungload_vector_field(zs, us, P, k3);
+            if (slungload_plant_input(zs, nk, jk + 15, P, gains, plant, us, &limited) != SLUNGLOAD_OK) { status = SLUNGLOAD_SIM_LEFT_DOMAIN; break; }
+            slungload_plant_field(zs, us, Fk ? Fk + 9 : NULL, Pt, k3);
             for (j = 0; j < 18; ++j) zs[j] = zk[j] + dt * k3[j];
-            if (slungload_closed_loop_input(zs, jk + 30, P, gains, us) != SLUNGLOAD_OK) { status = SLUNGLOAD_SIM_LEFT_DOMAIN; break; }
-            slungload_vector_field(zs, us, P, k4);
+            if (slungload_plant_input(zs, nk, jk + 30, P, gains, plant, us, &limited) != SLUNGLOAD_OK) { status = SLUNGLOAD_SIM_LEFT_DOMAIN; break; }
+            slungload_plant_field(zs, us, Fk ? Fk + 18 : NULL, Pt, k4);
             for (j = 0; j < 18; ++j) znext[j] = zk[j] + (dt / 6.0) * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
         }
-        slungload_project(znext, P, zk + 18);
+        slungload_project(znext, Pt, zk + 18);
     }
     return status;
+}
+
+int slungload_simulate(long n_steps, double dt, int method, const double *z0, const double *jets,
+                       const double *P, const double *gains, double *z, double *u, double *T, long *n_valid)
+{
+    return slungload_simulate_plant(n_steps, dt, method, z0, jets, P, gains, NULL, z, u, T, NULL, n_valid);
 }
 
 static void slungload_normalise_r(double *zbar)

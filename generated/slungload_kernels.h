@@ -1352,6 +1352,120 @@ long slungload_closed_loop_input_rate_batch(long n, const double *z, long z_stri
 int slungload_attitude_input(const double *zbar, const double *jets, const double *P, const double *gains, double *v, double *u, double *r_star);
 long slungload_attitude_input_batch(long n, const double *zbar, long zbar_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *v, double *u, double *r_star);
 
+/* forced_tensions: Cable tensions under external forces f = (F, F1, F2) on the load and the vehicles.
+ * SPEC sec. 2 with external forces
+ *
+ * z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
+ *     [0] load position p, x component [m]
+ *     [1] load position p, y component [m]
+ *     [2] load position p, z component [m]
+ *     [3] vehicle 1 position p1, x component [m]
+ *     [4] vehicle 1 position p1, y component [m]
+ *     [5] vehicle 1 position p1, z component [m]
+ *     [6] vehicle 2 position p2, x component [m]
+ *     [7] vehicle 2 position p2, y component [m]
+ *     [8] vehicle 2 position p2, z component [m]
+ *     [9] load velocity v, x component [m/s]
+ *     [10] load velocity v, y component [m/s]
+ *     [11] load velocity v, z component [m/s]
+ *     [12] vehicle 1 velocity v1, x component [m/s]
+ *     [13] vehicle 1 velocity v1, y component [m/s]
+ *     [14] vehicle 1 velocity v1, z component [m/s]
+ *     [15] vehicle 2 velocity v2, x component [m/s]
+ *     [16] vehicle 2 velocity v2, y component [m/s]
+ *     [17] vehicle 2 velocity v2, z component [m/s]
+
+ * u (6): input u = (u1, u2): force applied by vehicle 1 and by vehicle 2
+ *     [0] vehicle 1 force u1, x component [N]
+ *     [1] vehicle 1 force u1, y component [N]
+ *     [2] vehicle 1 force u1, z component [N]
+ *     [3] vehicle 2 force u2, x component [N]
+ *     [4] vehicle 2 force u2, y component [N]
+ *     [5] vehicle 2 force u2, z component [N]
+
+ * f (9): external forces f = (F, F1, F2) on the load and on each vehicle (wind, contact, model error)
+ *     [0] force on the load F, x component [N]
+ *     [1] force on the load F, y component [N]
+ *     [2] force on the load F, z component [N]
+ *     [3] force on vehicle 1 F1, x component [N]
+ *     [4] force on vehicle 1 F1, y component [N]
+ *     [5] force on vehicle 1 F1, z component [N]
+ *     [6] force on vehicle 2 F2, x component [N]
+ *     [7] force on vehicle 2 F2, y component [N]
+ *     [8] force on vehicle 2 F2, z component [N]
+
+ * P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+ *     [0] m: load mass [kg]
+ *     [1] m1: vehicle 1 mass [kg]
+ *     [2] m2: vehicle 2 mass [kg]
+ *     [3] l1: cable 1 length [m]
+ *     [4] l2: cable 2 length [m]
+ *     [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+ *     [6] w2: convex weight of cable 2
+ *     [7] g: gravitational acceleration [m/s^2]
+
+ * out T (2,): tensions (T1, T2) [N]
+ */
+int slungload_forced_tensions(const double *z, const double *u, const double *f, const double *P, double *T);
+long slungload_forced_tensions_batch(long n, const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *P, long P_stride, double *T);
+
+/* forced_vector_field: Vector field under external forces f = (F, F1, F2): the true plant of robustness studies.
+ * SPEC sec. 2 with external forces (f = 0 gives vector_field)
+ *
+ * z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
+ *     [0] load position p, x component [m]
+ *     [1] load position p, y component [m]
+ *     [2] load position p, z component [m]
+ *     [3] vehicle 1 position p1, x component [m]
+ *     [4] vehicle 1 position p1, y component [m]
+ *     [5] vehicle 1 position p1, z component [m]
+ *     [6] vehicle 2 position p2, x component [m]
+ *     [7] vehicle 2 position p2, y component [m]
+ *     [8] vehicle 2 position p2, z component [m]
+ *     [9] load velocity v, x component [m/s]
+ *     [10] load velocity v, y component [m/s]
+ *     [11] load velocity v, z component [m/s]
+ *     [12] vehicle 1 velocity v1, x component [m/s]
+ *     [13] vehicle 1 velocity v1, y component [m/s]
+ *     [14] vehicle 1 velocity v1, z component [m/s]
+ *     [15] vehicle 2 velocity v2, x component [m/s]
+ *     [16] vehicle 2 velocity v2, y component [m/s]
+ *     [17] vehicle 2 velocity v2, z component [m/s]
+
+ * u (6): input u = (u1, u2): force applied by vehicle 1 and by vehicle 2
+ *     [0] vehicle 1 force u1, x component [N]
+ *     [1] vehicle 1 force u1, y component [N]
+ *     [2] vehicle 1 force u1, z component [N]
+ *     [3] vehicle 2 force u2, x component [N]
+ *     [4] vehicle 2 force u2, y component [N]
+ *     [5] vehicle 2 force u2, z component [N]
+
+ * f (9): external forces f = (F, F1, F2) on the load and on each vehicle (wind, contact, model error)
+ *     [0] force on the load F, x component [N]
+ *     [1] force on the load F, y component [N]
+ *     [2] force on the load F, z component [N]
+ *     [3] force on vehicle 1 F1, x component [N]
+ *     [4] force on vehicle 1 F1, y component [N]
+ *     [5] force on vehicle 1 F1, z component [N]
+ *     [6] force on vehicle 2 F2, x component [N]
+ *     [7] force on vehicle 2 F2, y component [N]
+ *     [8] force on vehicle 2 F2, z component [N]
+
+ * P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+ *     [0] m: load mass [kg]
+ *     [1] m1: vehicle 1 mass [kg]
+ *     [2] m2: vehicle 2 mass [kg]
+ *     [3] l1: cable 1 length [m]
+ *     [4] l2: cable 2 length [m]
+ *     [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+ *     [6] w2: convex weight of cable 2
+ *     [7] g: gravitational acceleration [m/s^2]
+
+ * out zdot (18,): time derivative of z, in the order of z
+ */
+int slungload_forced_vector_field(const double *z, const double *u, const double *f, const double *P, double *zdot);
+long slungload_forced_vector_field_batch(long n, const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *P, long P_stride, double *zdot);
+
 /* ---------------------------------------------------------------------------
  * Simulation (SPEC sec. 9)
  * ------------------------------------------------------------------------- */
@@ -1387,6 +1501,27 @@ void slungload_project(const double *z, const double *P, double *out);
  * SLUNGLOAD_SIM_NON_FINITE.  No allocation; thread-safe. */
 int slungload_simulate(long n_steps, double dt, int method, const double *z0, const double *jets,
                        const double *P, const double *gains, double *z, double *u, double *T, long *n_valid);
+
+/* The true plant, where it differs from the controller's model (robustness studies).
+ *   P             true parameters (8); NULL: the controller's
+ *   forces        (2 n_steps + 1) x 9 external forces (F on the load, F1, F2 on the vehicles) [N] at
+ *                 t = j dt/2; NULL: none
+ *   noise         (n_steps + 1) x 18 added to the state the controller sees at t_k (held over the
+ *                 step); NULL: none
+ *   thrust_limit  |u_i| <= thrust_limit[i], direction kept; HUGE_VAL: no limit */
+typedef struct {
+    const double *P;
+    const double *forces;
+    const double *noise;
+    double thrust_limit[2];
+} slungload_plant;
+
+/* slungload_simulate_plant: slungload_simulate with the true plant `plant` (NULL: the model itself,
+ * exactly slungload_simulate).  saturated (n_steps + 1, or NULL) flags the samples where a thrust
+ * limit was active. */
+int slungload_simulate_plant(long n_steps, double dt, int method, const double *z0, const double *jets,
+                             const double *P, const double *gains, const slungload_plant *plant, double *z,
+                             double *u, double *T, unsigned char *saturated, long *n_valid);
 
 /* slungload_simulate_attitude: the attitude loop of SPEC sec. 8 from zbar0 = (z, r1, r2) (24).
  *   Euler: z <- project(z + dt Z(z, (U1 r1, U2 r2))), r_i <- normalise(r_i + dt w_ri x r_i);

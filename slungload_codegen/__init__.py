@@ -24,6 +24,7 @@ from .errors import (
 )
 from .kernels import Kernels, load_kernels
 from .params import GAIN_NAMES, PARAM_NAMES, Gains, Params
+from .plant import Plant
 from .simulate import BatchResult, SimulationResult, Status, StatusCode, project, simulate, simulate_batch
 from .validate import check_state
 
@@ -39,6 +40,7 @@ __all__ = [
     "AttitudeController",
     "paper_initial_state",
     "simulate",
+    "Plant",
     "simulate_batch",
     "BatchResult",
     "project",

@@ -356,6 +356,8 @@ def _declare_stepper(lib) -> None:
     p, L = ctypes.c_void_p, ctypes.c_long
     lib.slungload_simulate.restype = ctypes.c_int
     lib.slungload_simulate.argtypes = [L, ctypes.c_double, ctypes.c_int, p, p, p, p, p, p, p, ctypes.POINTER(L)]
+    lib.slungload_simulate_plant.restype = ctypes.c_int
+    lib.slungload_simulate_plant.argtypes = [L, ctypes.c_double, ctypes.c_int] + [p] * 9 + [ctypes.POINTER(L)]
     lib.slungload_simulate_attitude.restype = ctypes.c_int
     lib.slungload_simulate_attitude.argtypes = [L, ctypes.c_double, ctypes.c_int] + [p] * 9 + [ctypes.POINTER(L)]
     lib.slungload_check_state.restype = ctypes.c_int

@@ -82,6 +82,8 @@ class SimulationResult:
     method: str
     dt: float
     wall_time: float = 0.0
+    # runs against a perturbed plant only: (n,) True where a thrust limit was active
+    saturated: np.ndarray | None = None
     # attitude runs (SPEC §8) only: (n, 24), (n, 2), (n, 6), (n, 2) radians, (n, 6), (n, 6)
     zbar: np.ndarray | None = None
     thrust: np.ndarray | None = None
@@ -121,7 +123,8 @@ def _check_step(dt, t_final, method):
         raise ParameterError(f"method must be one of {METHODS}; got {method!r}")
 
 
-def simulate(ctrl, z0, t_final: float = 10.0, dt: float = 0.01, method: str = "rk4", engine: str = "auto") -> SimulationResult:
+def simulate(ctrl, z0, t_final: float = 10.0, dt: float = 0.01, method: str = "rk4", engine: str = "auto",
+             plant=None) -> SimulationResult:
     """Simulate the closed loop ``ż = Z(z, u_cl(t, z))`` of ``ctrl`` from ``z0``.
 
     Parameters
@@ -136,6 +139,10 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float = 0.01, method: str = "r
         ``"euler"`` is the companion files' scheme
         ``z_{k+1} = project(z_k + dt·Z(z_k, u_cl(t_k, z_k)))``; ``"rk4"`` is classical
         RK4 followed by the same projection.
+    plant : Plant, optional
+        The true plant where it differs from the controller's model (parameters, external
+        forces, measurement noise, thrust limits); ``res.saturated`` then flags the samples
+        where a thrust limit was active.  ``None`` or ``Plant()``: the model itself.
     engine : {"auto", "c", "python"}
         ``"c"`` runs every step in the generated C (``slungload_simulate``), with the
         trajectory jets precomputed at the half steps; ``"python"`` is the reference loop
@@ -169,7 +176,13 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float = 0.01, method: str = "r
         raise ParameterError(f"engine must be one of {ENGINES}; got {engine!r}")
     from .control import AttitudeController
 
+    from .plant import Plant
+
+    if plant is not None and not isinstance(plant, Plant):
+        raise ParameterError(f"plant must be a slc.Plant; got {type(plant).__name__}")
     if isinstance(ctrl, AttitudeController):
+        if plant is not None and not plant.is_nominal():
+            raise ParameterError("plant perturbations are not supported with AttitudeController yet")
         return _simulate_attitude(ctrl, z0, t_final, dt, method, engine)
     P = ctrl.P
     if P.shape != (8,):
@@ -177,18 +190,27 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float = 0.01, method: str = "r
     z0 = as_real_array(z0, "z0", 18)
     if z0.shape != (18,):
         raise ShapeError(f"z0 must be one state of shape (18,); got {z0.shape} (simulate_batch runs many)")
+    n_steps = int(round(t_final / dt))
+    plant = plant if plant is not None and not plant.is_nominal() else None
+    Pt = plant.true_params(P) if plant is not None else P  # the true plant's parameters
     try:
-        check_state(z0, P)
+        check_state(z0, Pt)
     except DomainError as exc:
         raise DomainError(f"initial state: {exc}") from None
 
     k = ctrl.kernels
-    n_steps = int(round(t_final / dt))
     if _engine(k, engine) == "c":
         start = time.perf_counter()
         jets = _half_step_jets(ctrl, n_steps, dt)
-        out = _run_c(k.lib, z0, jets, P, ctrl.G, n_steps, dt, method)
-        return _result(k, P, dt, method, *out, wall=time.perf_counter() - start)
+        if plant is None:
+            out = _run_c(k.lib, z0, jets, P, ctrl.G, n_steps, dt, method)
+            return _result(k, P, dt, method, *out, wall=time.perf_counter() - start)
+        out, saturated = _run_c_plant(k.lib, z0, jets, P, ctrl.G, plant, n_steps, dt, method)
+        res = _result(k, Pt, dt, method, *out, wall=time.perf_counter() - start)
+        res.saturated = saturated[: len(res.t)].astype(bool)
+        return res
+    if plant is not None:
+        return _simulate_plant_python(ctrl, z0, plant, Pt, n_steps, dt, method)
 
     Z = lambda z, u: k.vector_field.unchecked(z, u, P)  # noqa: E731
     ucl = ctrl.unchecked
@@ -279,6 +301,92 @@ def _run_c(lib, z0, jets, P, G, n_steps, dt, method):
     code = lib.slungload_simulate(n_steps, dt, _C_METHOD[method], z0.ctypes.data, jets.ctypes.data, P.ctypes.data,
                                   G.ctypes.data, z.ctypes.data, u.ctypes.data, T.ctypes.data, ctypes.byref(n_valid))
     return z, u, T, int(n_valid.value), _C_STATUS[code]
+
+
+def _run_c_plant(lib, z0, jets, P, G, plant, n_steps, dt, method):
+    """One run of the C stepper against a perturbed plant; returns ((z, u, T, n_valid, code), saturated)."""
+    z = np.empty((n_steps + 1, 18))
+    u = np.empty((n_steps + 1, 6))
+    T = np.empty((n_steps + 1, 2))
+    saturated = np.zeros(n_steps + 1, dtype=np.uint8)
+    n_valid = ctypes.c_long(0)
+    z0 = np.ascontiguousarray(z0, dtype=np.float64)
+    c_plant, keep = plant.c_struct(P, n_steps, dt)
+    code = lib.slungload_simulate_plant(n_steps, dt, _C_METHOD[method], z0.ctypes.data, jets.ctypes.data,
+                                        P.ctypes.data, G.ctypes.data, ctypes.byref(c_plant), z.ctypes.data,
+                                        u.ctypes.data, T.ctypes.data, saturated.ctypes.data, ctypes.byref(n_valid))
+    del keep
+    return (z, u, T, int(n_valid.value), _C_STATUS[code]), saturated
+
+
+def _simulate_plant_python(ctrl, z0, plant, Pt, n_steps, dt, method) -> SimulationResult:
+    """The reference loop against a perturbed plant (the C stepper's twin)."""
+    k = ctrl.kernels
+    F, noise, limits = plant.forces(n_steps, dt), plant.noise(n_steps), plant.limits()
+
+    def law(t, z, step):
+        u = ctrl.unchecked(t, np.ascontiguousarray(z + noise[step]) if noise is not None else z).copy()
+        active = False
+        for i in range(2):
+            norm = float(np.linalg.norm(u[3 * i : 3 * i + 3]))
+            if norm > limits[i]:
+                u[3 * i : 3 * i + 3] *= limits[i] / norm
+                active = True
+        return u, active
+
+    def field(z, u, j):
+        if F is None:
+            return k.vector_field.unchecked(z, u, Pt)
+        return k.forced_vector_field.unchecked(z, u, F[j], Pt)
+
+    ts, zs, us, Ts, sat = [], [], [], [], []
+    status = Status(StatusCode.COMPLETED, n_steps * dt)
+    z = np.ascontiguousarray(z0, dtype=np.float64).copy()
+    start = time.perf_counter()
+    for step in range(n_steps + 1):
+        t = step * dt
+        try:
+            if not np.isfinite(z).all():
+                status = Status(StatusCode.NON_FINITE, t, "the state is not finite")
+                break
+            if not state_ok(z, Pt):
+                status = Status(StatusCode.LEFT_DOMAIN, t, state_violation(z, Pt) or "the state left the domain")
+                break
+            u, active = law(t, z, step)
+            T = k.tensions.unchecked(z, u, Pt) if F is None else k.forced_tensions.unchecked(z, u, F[2 * step], Pt)
+            if not (np.isfinite(u).all() and np.isfinite(T).all()):
+                status = Status(StatusCode.NON_FINITE, t, "the input or the tensions are not finite")
+                break
+            if not (T > 0).all():
+                i = int(np.argmin(T))
+                status = Status(StatusCode.SLACK_CABLE, t, f"T{i + 1} = {T[i]:.6g} N <= 0: cable {i + 1} is slack")
+                break
+            ts.append(t), zs.append(z), us.append(u), Ts.append(T), sat.append(active)
+            if step == n_steps:
+                break
+            j = 2 * step
+            k1 = field(z, u, j)
+            if method == "euler":
+                z_next = z + dt * k1
+            else:
+                z2 = z + 0.5 * dt * k1
+                k2 = field(z2, law(t + 0.5 * dt, z2, step)[0], j + 1)
+                z3 = z + 0.5 * dt * k2
+                k3 = field(z3, law(t + 0.5 * dt, z3, step)[0], j + 1)
+                z4 = z + dt * k3
+                k4 = field(z4, law(t + dt, z4, step)[0], j + 2)
+                z_next = z + (dt / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
+            with np.errstate(all="ignore"):
+                z = np.ascontiguousarray(project(z_next, Pt))
+        except DomainError as exc:
+            status = Status(StatusCode.LEFT_DOMAIN, t, str(exc))
+            break
+    z_arr = np.array(zs).reshape(-1, 18)
+    res = SimulationResult(t=np.array(ts), z=z_arr, u=np.array(us).reshape(-1, 6), tensions=np.array(Ts).reshape(-1, 2),
+                           x=k.state_transform(z_arr, Pt) if len(zs) else np.zeros((0, 16)), status=status,
+                           method=method, dt=float(dt), wall_time=time.perf_counter() - start)
+    res.saturated = np.array(sat, dtype=bool)
+    return res
 
 
 def _status(code: StatusCode, k: int, dt: float, z, u, T, P) -> Status:

@@ -33,7 +33,7 @@ def parse(stdout):
 def test_generated_c_needs_only_c99_and_libm():
     src = (GEN / "slungload_kernels.c").read_text()
     includes = set(re.findall(r"#include\s+(\S+)", src))
-    assert includes == {'"slungload_kernels.h"', "<math.h>"}
+    assert includes == {'"slungload_kernels.h"', "<math.h>", "<stddef.h>"}  # stddef: NULL only
     assert not re.search(r"\b(malloc|calloc|realloc|free)\s*\(", src)
     # no state at file scope: every file-scope declaration is a function
     assert not re.search(r"^(static\s+)?(const\s+)?(double|int|long)\s+\w+\s*(=|;|\[)", src, re.M)

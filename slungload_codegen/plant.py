@@ -1,0 +1,118 @@
+"""The true plant, where it differs from the controller's model: robustness studies.
+
+The paper assumes the controller knows the model exactly.  :class:`Plant` says how
+the simulated system differs: other parameters (e.g. a heavier load), external
+forces on the load and on each vehicle (wind), additive noise on the state the
+controller measures (seeded), and a thrust limit per vehicle (saturation, reported
+when active).  ``Plant()`` is the nominal plant: ``simulate`` then reproduces the
+nominal run bit for bit.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .arrays import as_real_array
+from .errors import ParameterError
+from .params import Params, param_array  # noqa: F401  (Params: docstring example)
+
+__all__ = ["Plant"]
+
+
+class _CPlant(ctypes.Structure):
+    """ctypes mirror of slungload_plant (generated/slungload_kernels.h)."""
+
+    _fields_ = [("P", ctypes.c_void_p), ("forces", ctypes.c_void_p), ("noise", ctypes.c_void_p),
+                ("thrust_limit", ctypes.c_double * 2)]
+
+
+@dataclass(frozen=True, eq=False)
+class Plant:
+    """How the simulated system differs from the controller's model.
+
+    Parameters
+    ----------
+    params : Params or array_like (8,), optional
+        True parameters (default: the controller's), e.g. ``Params(m=0.6)`` for a 20% heavier load.
+    force : array_like (9,) or callable, optional
+        External forces ``(F, F1, F2)`` [N] on the load and on vehicles 1 and 2: a constant, or
+        ``force(t)`` returning (9,) for an array ``t`` of times as ``(len(t), 9)``.
+    noise_std : float or array_like (18,)
+        Standard deviation of zero-mean Gaussian noise added to the state the controller sees at
+        each sample (held over the step); seeded by ``seed``.
+    thrust_limit : float or array_like (2,)
+        Largest force magnitude each vehicle can produce [N]; larger commands are scaled down
+        (direction kept) and the sample is flagged in ``res.saturated``.
+
+    Examples
+    --------
+    >>> wind = Plant(force=[1.0, 0, 0, 0, 0, 0, 0, 0, 0])     # 1 N on the load along x
+    >>> heavier = Plant(params=Params(m=0.6))
+    """
+
+    params: object = None
+    force: object = None
+    noise_std: object = 0.0
+    seed: int = 0
+    thrust_limit: object = math.inf
+
+    def __post_init__(self):
+        if self.params is not None:
+            param_array(self.params, "Plant.params")
+        if self.force is not None and not callable(self.force):
+            f = as_real_array(self.force, "Plant.force", 9)
+            if f.shape != (9,):
+                raise ParameterError(f"Plant.force must be (9,) or a callable; got shape {f.shape}")
+        std = np.broadcast_to(np.asarray(self.noise_std, dtype=float), (18,))
+        if not (np.isfinite(std).all() and (std >= 0).all()):
+            raise ParameterError(f"Plant.noise_std must be finite and >= 0; got {self.noise_std!r}")
+        lim = np.broadcast_to(np.asarray(self.thrust_limit, dtype=float), (2,))
+        if not (lim > 0).all() or np.isnan(lim).any():
+            raise ParameterError(f"Plant.thrust_limit must be > 0 (inf: none); got {self.thrust_limit!r}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)):
+            raise ParameterError(f"Plant.seed must be an integer; got {self.seed!r}")
+
+    def is_nominal(self) -> bool:
+        """True when the plant is the controller's model itself (no perturbation at all)."""
+        return (self.params is None and self.force is None and not np.any(self.noise_std)
+                and bool(np.all(np.isinf(self.thrust_limit))))
+
+    # --- what the steppers need, for a run of n_steps of dt --------------------------------
+    def true_params(self, model_P: np.ndarray) -> np.ndarray:
+        return model_P if self.params is None else np.ascontiguousarray(param_array(self.params, "Plant.params"))
+
+    def forces(self, n_steps: int, dt: float) -> np.ndarray | None:
+        """External forces at t = j dt/2 (2 n_steps + 1, 9), or None when they are all zero."""
+        if self.force is None:
+            return None
+        t = np.arange(2 * n_steps + 1) * (0.5 * dt)
+        f = self.force(t) if callable(self.force) else np.broadcast_to(np.asarray(self.force, float), (t.size, 9))
+        f = np.ascontiguousarray(np.asarray(f, dtype=float).reshape(t.size, 9))
+        if not np.isfinite(f).all():
+            raise ParameterError("Plant.force returned non-finite values")
+        return f if f.any() else None
+
+    def noise(self, n_steps: int) -> np.ndarray | None:
+        """Measurement noise at each sample (n_steps + 1, 18), or None when noise_std is 0."""
+        std = np.broadcast_to(np.asarray(self.noise_std, dtype=float), (18,))
+        if not std.any():
+            return None
+        return np.ascontiguousarray(np.random.default_rng(self.seed).normal(0.0, 1.0, (n_steps + 1, 18)) * std)
+
+    def limits(self) -> np.ndarray:
+        return np.broadcast_to(np.asarray(self.thrust_limit, dtype=float), (2,)).copy()
+
+    def c_struct(self, model_P, n_steps, dt):
+        """The slungload_plant struct for the C stepper, and the arrays it points to (keep them alive)."""
+        P, F, noise = self.true_params(model_P), self.forces(n_steps, dt), self.noise(n_steps)
+        limits = self.limits()
+        s = _CPlant(P.ctypes.data if self.params is not None else None,
+                    F.ctypes.data if F is not None else None,
+                    noise.ctypes.data if noise is not None else None,
+                    (ctypes.c_double * 2)(*limits))
+        return s, (P, F, noise)
+
