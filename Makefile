@@ -8,7 +8,7 @@ VENV   ?= .venv
 PY      = $(VENV)/bin/python
 STAMP   = $(VENV)/.installed-stamp
 
-.PHONY: setup demo test test-all derive bench clean example-c
+.PHONY: setup demo test test-all derive bench clean example-c study
 
 setup: $(STAMP)
 
@@ -43,3 +43,10 @@ example-c:
 	mkdir -p build
 	$(CC) $(CSTRICT) -Igenerated -o build/paper_scenario examples/c/paper_scenario.c generated/slungload_kernels.c -lm
 	./build/paper_scenario
+
+# The README's study: sweeps of studies/*.toml -> docs/study/ (figures, tables)
+study: $(STAMP)
+	for s in taut_region yaw_offset mismatch_wind; do \
+	  $(VENV)/bin/slungload sweep --spec studies/$$s.toml --out results/study/$$s --no-progress || exit 1; \
+	done
+	$(PY) studies/report.py results/study docs/study

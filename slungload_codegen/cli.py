@@ -37,6 +37,19 @@ def _parser() -> argparse.ArgumentParser:
     sim.add_argument("--no-figures", action="store_true", help="skip the PNG panels")
     sim.add_argument("--attitude", action="store_true",
                      help="vehicles push only along their thrust directions r_i: the attitude loop of SPEC §8")
+    pl = sim.add_argument_group("true plant (differs from the controller's model; defaults: none)")
+    pl.add_argument("--load-mass-factor", type=float, help="true load mass = factor x the model's")
+    pl.add_argument("--wind", type=float, nargs=3, metavar=("FX", "FY", "FZ"), help="constant force on the load [N]")
+    pl.add_argument("--noise-std", type=float, default=0.0, help="std of the state measurement noise")
+    pl.add_argument("--seed", type=int, default=0, help="seed of the measurement noise")
+    pl.add_argument("--thrust-limit", type=float, help="largest force magnitude of each vehicle [N]")
+
+    sw = sub.add_parser("sweep", help="many runs over initial conditions, gains and perturbations (TOML spec)")
+    sw.add_argument("--spec", type=Path, required=True, help="sweep spec (TOML); see slungload_codegen.sweep")
+    sw.add_argument("--out", type=Path, required=True, help="output folder; rerun to resume")
+    sw.add_argument("--workers", type=int, help="threads (default: one per CPU)")
+    sw.add_argument("--dask", metavar="ADDRESS", help="run on a Dask cluster: a scheduler address, or 'local'")
+    sw.add_argument("--no-progress", action="store_true", help="no progress bar")
     return parser
 
 
@@ -51,6 +64,20 @@ def _scenario(name: str, backend: str, attitude: bool = False):
     cls = AttitudeController if attitude else PaperController
     ctrl = cls(P, gains=Gains(), trajectory=trajectories.paper(), backend=backend)
     return ctrl, paper_initial_state(P, attitude=attitude)
+
+
+def _plant(args):
+    from .params import Params
+    from .plant import Plant
+
+    P = Params()
+    return Plant(
+        params=Params(m=P.m * args.load_mass_factor) if args.load_mass_factor is not None else None,
+        force=list(args.wind) + [0.0] * 6 if args.wind is not None else None,
+        noise_std=args.noise_std,
+        seed=args.seed,
+        thrust_limit=args.thrust_limit if args.thrust_limit is not None else float("inf"),
+    )
 
 
 def summary(res, ctrl) -> dict:
@@ -109,13 +136,16 @@ def simulate_command(args) -> int:
     if args.out.exists() and not args.force:
         raise SlungloadError(f"{args.out} exists; pass --force to replace it")
     ctrl, z0 = _scenario(args.scenario, args.backend, args.attitude)
+    plant = _plant(args)
     start = time.perf_counter()
-    res = simulate(ctrl, z0, t_final=args.t_final, dt=args.dt, method=args.method)
+    res = simulate(ctrl, z0, t_final=args.t_final, dt=args.dt, method=args.method, plant=plant)
     total = time.perf_counter() - start
     info = summary(res, ctrl)
     info["scenario"] = args.scenario
     info["backend"] = args.backend
     info["attitude"] = args.attitude
+    if res.saturated is not None:
+        info["saturated_samples"] = int(res.saturated.sum())
 
     def write(tmp: Path):
         arrays = dict(t=res.t, z=res.z, u=res.u, tensions=res.tensions, x=res.x)
@@ -138,11 +168,48 @@ def simulate_command(args) -> int:
     return 0 if res.status.ok else 3
 
 
+def sweep_command(args) -> int:
+    from concurrent.futures import ThreadPoolExecutor
+
+    from .sweep import load_spec, summary as sweep_summary, sweep
+
+    spec = load_spec(args.spec)  # checked before anything runs
+    client = cluster = executor = None
+    if args.dask:
+        try:
+            from dask.distributed import Client, LocalCluster
+        except ImportError:
+            raise SlungloadError("--dask needs Dask: pip install -e '.[cluster]'") from None
+        if args.dask == "local":
+            cluster = LocalCluster(n_workers=os.cpu_count() or 1, threads_per_worker=1, processes=True)
+            client = Client(cluster)
+        else:
+            client = Client(args.dask)
+        executor = client.get_executor()
+    elif args.workers:
+        executor = ThreadPoolExecutor(max_workers=args.workers)
+    try:
+        res = sweep(spec, out_dir=args.out, executor=executor, progress=not args.no_progress)
+    finally:
+        if executor is not None and client is None:
+            executor.shutdown()
+        if client is not None:
+            client.close()
+        if cluster is not None:
+            cluster.close()
+    info = sweep_summary(res)
+    print(f"{info['name']}: {info['runs']} runs ({res.computed} computed now), outcomes {info['status_counts']}")
+    print(f"  wrote {args.out}/ (runs.csv, results.csv, summary.json, maps)")
+    return 0
+
+
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     try:
         if args.command == "simulate":
             return simulate_command(args)
+        if args.command == "sweep":
+            return sweep_command(args)
     except SlungloadError as exc:
         print(f"slungload: error: {exc}", file=sys.stderr)
         return 2

@@ -135,3 +135,53 @@ def attitude_panels(res, out_dir) -> list[Path]:
     axes[0].set_ylabel("rad/s")
     save(fig, "fig3h_angular_velocities.png")
     return paths
+
+
+OUTCOME_COLORS = {"converged": "#2a9d8f", "not_converged": "#e9c46a", "thrust_saturated": "#f4a261",
+                  "slack_cable": "#e76f51", "left_domain": "#9b2226", "non_finite": "#6d597a",
+                  "invalid_initial_state": "#bbbbbb"}
+
+
+def sweep_maps(result, x: str, y: str, out_dir) -> list[Path]:
+    """Heat maps of a grid sweep over axes x and y: minimum tension and outcome, with the region
+    where the cables stay taut and the load converges outlined (other axes: worst case)."""
+    plt = _plt()
+    from matplotlib.colors import ListedColormap
+
+    xs = sorted({p[x] for p in result.params})
+    ys = sorted({p[y] for p in result.params})
+    tmin = np.full((len(ys), len(xs)), np.inf)
+    good = np.ones((len(ys), len(xs)), dtype=bool)
+    outcome = np.full((len(ys), len(xs)), "", dtype=object)
+    names = list(OUTCOME_COLORS)
+    worst = {n: i for i, n in enumerate(names)}
+    for p, r in zip(result.params, result.rows):
+        i, j = ys.index(p[y]), xs.index(p[x])
+        tmin[i, j] = min(tmin[i, j], r["min_tension"] if np.isfinite(r["min_tension"]) else -np.inf)
+        good[i, j] &= r["status"] == "converged"
+        if not outcome[i, j] or worst.get(r["status"], 0) > worst.get(outcome[i, j], 0):
+            outcome[i, j] = r["status"]
+    paths = []
+    save = _saver(out_dir, paths)
+    extent = dict(origin="lower", aspect="auto", extent=(xs[0], xs[-1], ys[0], ys[-1]) if len(xs) > 1 and len(ys) > 1
+                  else None)
+
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    shown = np.where(np.isfinite(tmin), tmin, np.nan)
+    im = ax.imshow(shown, cmap="viridis", **extent)
+    fig.colorbar(im, ax=ax, label="minimum tension over the run [N]")
+    if good.any() and not good.all() and len(xs) > 1 and len(ys) > 1:
+        ax.contour(xs, ys, good.astype(float), levels=[0.5], colors="w", linewidths=2)
+    ax.set_xlabel(x), ax.set_ylabel(y), ax.set_title("Minimum tension (white: taut and converged region)")
+    save(fig, f"map_min_tension_{x}_{y}.png")
+
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    codes = np.vectorize(lambda s: names.index(s) if s in names else 0)(outcome).astype(float)
+    cmap = ListedColormap([OUTCOME_COLORS[n] for n in names])
+    ax.imshow(codes, cmap=cmap, vmin=-0.5, vmax=len(names) - 0.5, **extent)
+    present = sorted({s for s in outcome.ravel() if s})
+    handles = [plt.Rectangle((0, 0), 1, 1, color=OUTCOME_COLORS.get(s, "#000")) for s in present]
+    ax.legend(handles, present, fontsize=8, loc="upper right")
+    ax.set_xlabel(x), ax.set_ylabel(y), ax.set_title("Outcome of each run")
+    save(fig, f"map_outcome_{x}_{y}.png")
+    return paths

@@ -1,0 +1,420 @@
+"""Sweeps: many closed-loop runs over initial conditions, gains and plant perturbations.
+
+A sweep spec (a dict, or a TOML file for ``slungload sweep --spec``) names the axes
+and how to sample them::
+
+    name = "taut-region"
+    t_final = 10.0
+    dt = 0.01
+    method = "rk4"
+    sample = "grid"                 # or "random", with n = 1000 and seed = 0
+    converge_tol = 0.02             # final tracking error [m] that counts as converged
+    [axes]
+    theta0_deg = {start = 5, stop = 44, num = 14}
+    psi0_deg = {values = [-60, -30, 0, 30, 60]}
+    [fixed]
+    wind_x = 0.5
+    [plot]
+    x = "theta0_deg"
+    y = "psi0_deg"
+
+Axes (see :data:`AXES`): the initial cable angle and yaw and their rates, an initial offset and velocity
+of the load, any gain of :class:`~slungload_codegen.Gains`, and perturbations of the true
+plant (load-mass factor, wind on the load, thrust limit, measurement noise).  Every run
+starts from the paper's initial state with the swept quantities changed (through the
+inverse state transformation h), tracks the paper's trajectory, and yields one row:
+status, stop time, minimum tension, final and peak tracking error, peak thrust.
+
+Runs go to any :class:`concurrent.futures.Executor` in chunks (by default a thread pool
+over the C stepper, which releases the GIL).  Results are written as they come, so a
+rerun of the same spec into the same folder skips the runs already written, and an
+interrupted sweep loses nothing it finished.  Every run is deterministic (noise is
+seeded per run), so the table does not depend on the executor or the order.
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import io
+import itertools
+import json
+import math
+import os
+import sys
+import time
+from concurrent.futures import Executor, ThreadPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .errors import ParameterError
+from .params import GAIN_NAMES, Gains, Params
+
+__all__ = ["sweep", "load_spec", "AXES", "SweepResult", "COLUMNS"]
+
+# axis -> (unit, valid range (lo, hi), exclusive bounds)
+AXES = {
+    "theta0_deg": ("deg", (0.0, 45.0)),
+    "psi0_deg": ("deg", (-90.0, 90.0)),
+    "omega_theta0": ("rad/s", (-math.inf, math.inf)),
+    "omega_psi0": ("rad/s", (-math.inf, math.inf)),
+    "offset_x": ("m", (-math.inf, math.inf)),
+    "offset_y": ("m", (-math.inf, math.inf)),
+    "offset_z": ("m", (-math.inf, math.inf)),
+    "velocity_x": ("m/s", (-math.inf, math.inf)),
+    "velocity_y": ("m/s", (-math.inf, math.inf)),
+    "velocity_z": ("m/s", (-math.inf, math.inf)),
+    "load_mass_factor": ("1", (0.0, math.inf)),
+    "wind_x": ("N", (-math.inf, math.inf)),
+    "wind_y": ("N", (-math.inf, math.inf)),
+    "wind_z": ("N", (-math.inf, math.inf)),
+    "thrust_limit": ("N", (0.0, math.inf)),
+    "noise_std": ("m, m/s", (-1e-300, math.inf)),
+    **{f"gain.{g}": ("", (0.0, math.pi / 4 if g == "theta_star" else math.inf)) for g in GAIN_NAMES},
+}
+COLUMNS = ("run", "status", "t_stop", "min_tension", "final_error", "peak_error", "peak_thrust",
+           "saturated_fraction")
+SPEC_KEYS = {"name", "t_final", "dt", "method", "sample", "n", "seed", "converge_tol", "axes", "fixed", "plot",
+             "chunk_size"}
+
+
+@dataclass
+class SweepResult:
+    """The table of a sweep: ``rows`` (one dict per run, sorted by run) and the runs' parameters."""
+
+    spec: dict
+    params: list
+    rows: list
+    out_dir: Path | None
+    computed: int  # runs computed by this call (the others were read from a previous one)
+
+    def column(self, name) -> np.ndarray:
+        if name in COLUMNS:
+            return np.array([r[name] for r in self.rows])
+        return np.array([p[name] for p in self.params])
+
+
+# ---------------------------------------------------------------------------
+# Spec
+# ---------------------------------------------------------------------------
+def load_spec(path) -> dict:
+    """Read a TOML sweep spec (Python's tomllib) and validate it."""
+    import tomllib
+
+    try:
+        with open(path, "rb") as fh:
+            spec = tomllib.load(fh)
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise ParameterError(f"cannot read sweep spec {path}: {exc}") from None
+    return validate_spec(spec)
+
+
+def _axis_values(name, desc) -> list:
+    if isinstance(desc, (int, float)) and not isinstance(desc, bool):
+        return [float(desc)]
+    if not isinstance(desc, dict):
+        raise ParameterError(f"axis {name}: expected {{start, stop, num}} or {{values = [...]}}; got {desc!r}")
+    if "values" in desc:
+        values = [float(v) for v in desc["values"]]
+    elif {"start", "stop", "num"} <= set(desc):
+        num = desc["num"]
+        if not isinstance(num, int) or num < 1:
+            raise ParameterError(f"axis {name}: num must be a positive integer; got {num!r}")
+        values = list(np.linspace(float(desc["start"]), float(desc["stop"]), num))
+    elif {"low", "high"} <= set(desc):
+        lo, hi = float(desc["low"]), float(desc["high"])
+        if not lo < hi:
+            raise ParameterError(f"axis {name}: empty range low = {lo}, high = {hi}")
+        return [lo, hi]  # a range for random sampling
+    else:
+        raise ParameterError(f"axis {name}: expected {{start, stop, num}}, {{low, high}} or {{values}}; got {desc!r}")
+    if not values:
+        raise ParameterError(f"axis {name}: empty range (no values)")
+    return values
+
+
+def _check_value(name, value):
+    lo, hi = AXES[name][1]
+    if not (math.isfinite(value) and lo < value < hi):
+        raise ParameterError(f"axis {name}: {value} is outside its physical range ({lo}, {hi})")
+
+
+def validate_spec(spec: dict) -> dict:
+    """Check a sweep spec before any run starts; return it with defaults filled in."""
+    if not isinstance(spec, dict):
+        raise ParameterError(f"a sweep spec is a table; got {type(spec).__name__}")
+    unknown = set(spec) - SPEC_KEYS
+    if unknown:
+        raise ParameterError(f"unknown sweep spec keys: {sorted(unknown)}; known: {sorted(SPEC_KEYS)}")
+    out = {"name": "sweep", "t_final": 10.0, "dt": 0.01, "method": "rk4", "sample": "grid", "n": 100, "seed": 0,
+           "converge_tol": 0.02, "axes": {}, "fixed": {}, "plot": {}, "chunk_size": 50}
+    out.update(spec)
+    for key in ("axes", "fixed"):
+        for name in out[key]:
+            if name not in AXES:
+                raise ParameterError(f"unknown sweep axis {name!r}; known axes: {', '.join(AXES)}")
+    if not out["axes"]:
+        raise ParameterError("a sweep needs at least one axis under [axes]")
+    if out["sample"] not in ("grid", "random"):
+        raise ParameterError(f"sample must be 'grid' or 'random'; got {out['sample']!r}")
+    if out["method"] not in ("rk4", "euler"):
+        raise ParameterError(f"method must be 'rk4' or 'euler'; got {out['method']!r}")
+    for key in ("t_final", "dt", "converge_tol"):
+        if not (isinstance(out[key], (int, float)) and out[key] > 0 and math.isfinite(out[key])):
+            raise ParameterError(f"{key} must be a positive number; got {out[key]!r}")
+    for name, desc in out["axes"].items():
+        values = _axis_values(name, desc)
+        if out["sample"] == "grid" and isinstance(desc, dict) and "low" in desc:
+            raise ParameterError(f"axis {name}: {{low, high}} needs sample = 'random'")
+        for v in values:
+            _check_value(name, v)
+    for name, value in out["fixed"].items():
+        _check_value(name, float(value))
+    for key in ("x", "y"):
+        axis = out["plot"].get(key)
+        if axis is not None and axis not in out["axes"]:
+            raise ParameterError(f"plot.{key} = {axis!r} is not one of the swept axes {sorted(out['axes'])}")
+    return out
+
+
+def run_parameters(spec: dict) -> list[dict]:
+    """The parameters of every run, in run order (grid: row-major over the axes as listed)."""
+    names = list(spec["axes"])
+    if spec["sample"] == "grid":
+        grids = [_axis_values(n, spec["axes"][n]) for n in names]
+        combos = list(itertools.product(*grids))
+    else:
+        rng = np.random.default_rng(spec["seed"])
+        cols = []
+        for n in names:
+            desc = spec["axes"][n]
+            vals = _axis_values(n, desc)
+            if isinstance(desc, dict) and "low" in desc:
+                cols.append(rng.uniform(vals[0], vals[1], spec["n"]))
+            else:
+                cols.append(np.asarray(vals)[rng.integers(0, len(vals), spec["n"])])
+        combos = list(zip(*cols))
+    return [{"run": i, **{k: float(v) for k, v in spec["fixed"].items()},
+             **{n: float(v) for n, v in zip(names, combo)}} for i, combo in enumerate(combos)]
+
+
+def spec_hash(spec: dict) -> str:
+    keep = {k: spec[k] for k in sorted(spec) if k not in ("plot", "chunk_size", "name")}
+    return hashlib.sha256(json.dumps(keep, sort_keys=True, default=float).encode()).hexdigest()[:16]
+
+
+# ---------------------------------------------------------------------------
+# One run
+# ---------------------------------------------------------------------------
+def run_one(spec: dict, params: dict) -> dict:
+    """Simulate one run of a sweep and summarise it as a row of :data:`COLUMNS`."""
+    from . import trajectories
+    from .control import PaperController, paper_initial_state
+    from .plant import Plant
+    from .simulate import simulate
+
+    P = Params()
+    gains = {n: params[f"gain.{n}"] for n in GAIN_NAMES if f"gain.{n}" in params}
+    ctrl = PaperController(P, gains=Gains(**gains), trajectory=trajectories.paper(), backend="c")
+    k = ctrl.kernels
+    x = k.state_transform(paper_initial_state(P), P)
+    if "theta0_deg" in params:
+        x[12] = math.radians(params["theta0_deg"])
+    if "psi0_deg" in params:
+        x[14] = math.radians(params["psi0_deg"])
+    x[13] = params.get("omega_theta0", x[13])
+    x[15] = params.get("omega_psi0", x[15])
+    for j, axis in enumerate("xyz"):
+        x[j] += params.get(f"offset_{axis}", 0.0)
+        x[3 + j] = params.get(f"velocity_{axis}", x[3 + j])
+    z0 = k.state_transform_inverse(x, P)
+    plant = Plant(
+        params=Params(m=P.m * params["load_mass_factor"]) if "load_mass_factor" in params else None,
+        force=[params.get("wind_x", 0.0), params.get("wind_y", 0.0), params.get("wind_z", 0.0)] + [0.0] * 6
+        if any(f"wind_{a}" in params for a in "xyz") else None,
+        noise_std=params.get("noise_std", 0.0),
+        seed=int(spec["seed"]) * 1_000_003 + int(params["run"]),
+        thrust_limit=params.get("thrust_limit", math.inf),
+    )
+    try:
+        res = simulate(ctrl, z0, t_final=spec["t_final"], dt=spec["dt"], method=spec["method"], plant=plant)
+    except Exception as exc:  # an initial state outside the domain, say: a row, not a crash
+        return {"run": params["run"], "status": "invalid_initial_state", "t_stop": 0.0, "min_tension": math.nan,
+                "final_error": math.nan, "peak_error": math.nan, "peak_thrust": math.nan,
+                "saturated_fraction": math.nan, "message": str(exc)}
+    n = len(res.t)
+    err = np.linalg.norm(res.z[:, 0:3] - ctrl.trajectory.position(res.t), axis=1) if n else np.array([math.nan])
+    sat = float(res.saturated.mean()) if res.saturated is not None and n else 0.0
+    if res.status.ok:
+        status = "thrust_saturated" if sat > 0 else ("converged" if err[-1] < spec["converge_tol"] else "not_converged")
+    else:
+        status = res.status.code.value
+    return {
+        "run": params["run"],
+        "status": status,
+        "t_stop": float(res.status.time),
+        "min_tension": float(res.tensions.min()) if n else math.nan,
+        "final_error": float(err[-1]),
+        "peak_error": float(np.nanmax(err)),
+        "peak_thrust": float(np.linalg.norm(res.u.reshape(n, 2, 3), axis=2).max()) if n else math.nan,
+        "saturated_fraction": sat,
+    }
+
+
+def run_chunk(spec: dict, chunk: list[dict]) -> list[dict]:
+    """Rows of a chunk of runs (a module-level function, so any executor can ship it)."""
+    return [run_one(spec, p) for p in chunk]
+
+
+# ---------------------------------------------------------------------------
+# The sweep
+# ---------------------------------------------------------------------------
+def _read_rows(path: Path) -> dict:
+    rows = {}
+    if path.exists():
+        with open(path, newline="") as fh:
+            for r in csv.DictReader(fh):
+                try:
+                    rows[int(r["run"])] = {c: (r[c] if c == "status" else float(r[c])) for c in COLUMNS if c != "run"}
+                except (KeyError, ValueError):
+                    continue  # a line cut by an interruption: that run is computed again
+                rows[int(r["run"])]["run"] = int(r["run"])
+    return rows
+
+
+def _append_rows(path: Path, rows: list[dict]) -> None:
+    new = not path.exists()
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=COLUMNS, extrasaction="ignore", lineterminator="\n")
+    if new:
+        writer.writeheader()
+    for r in rows:
+        writer.writerow(r)
+    with open(path, "a", newline="") as fh:
+        fh.write(buf.getvalue())
+        fh.flush()
+        os.fsync(fh.fileno())
+
+
+def _progress(done, total, start, stream):
+    if stream is None:
+        return
+    width = 30
+    frac = done / total if total else 1.0
+    rate = done / max(1e-9, time.perf_counter() - start)
+    eta = (total - done) / rate if rate > 0 else math.inf
+    stream.write(f"\r[{'#' * int(width * frac):<{width}}] {done}/{total} runs, {rate:.0f}/s, ETA {eta:.0f} s ")
+    stream.flush()
+    if done == total:
+        stream.write("\n")
+
+
+def sweep(spec, out_dir=None, executor: Executor | None = None, progress: bool | None = None) -> SweepResult:
+    """Run a sweep (see the module docstring) and return its table.
+
+    Parameters
+    ----------
+    spec : dict or path
+        The sweep spec (a path is read as TOML).  Checked before any run starts.
+    out_dir : path, optional
+        Where ``runs.csv`` (written as runs finish), ``results.csv`` (sorted, with the run
+        parameters), ``summary.json`` and the figures go.  Rerunning the same spec into the
+        same folder skips the runs already written.
+    executor : concurrent.futures.Executor, optional
+        Where the chunks run: a Dask ``Client(...).get_executor()``, a ProcessPoolExecutor, …
+        By default a thread pool with one thread per CPU (the C stepper releases the GIL).
+    progress : bool, optional
+        A progress bar on stderr (default: when stderr is a terminal).
+    """
+    spec = load_spec(spec) if isinstance(spec, (str, os.PathLike)) else validate_spec(dict(spec))
+    params = run_parameters(spec)
+    out = Path(out_dir) if out_dir is not None else None
+    done: dict = {}
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        stamp = out / "spec.json"
+        h = spec_hash(spec)
+        if stamp.exists():
+            previous = json.loads(stamp.read_text())
+            if previous.get("hash") != h:
+                raise ParameterError(f"{out} holds a different sweep (spec hash {previous.get('hash')}, this one {h}); "
+                                     "use another folder")
+        else:
+            stamp.write_text(json.dumps({"hash": h, "spec": spec}, indent=1, default=float) + "\n")
+        done = _read_rows(out / "runs.csv")
+    todo = [p for p in params if p["run"] not in done]
+    size = max(1, int(spec["chunk_size"]))
+    chunks = [todo[i : i + size] for i in range(0, len(todo), size)]
+    stream = sys.stderr if (progress if progress is not None else sys.stderr.isatty()) else None
+    own = executor is None
+    executor = executor or ThreadPoolExecutor(max_workers=os.cpu_count() or 1)
+    start = time.perf_counter()
+    rows = dict(done)
+    try:
+        futures = [executor.submit(run_chunk, spec, c) for c in chunks]
+        _progress(len(rows), len(params), start, stream)
+        for fut in _as_completed(futures):
+            chunk_rows = fut.result()
+            if out is not None:
+                _append_rows(out / "runs.csv", chunk_rows)
+            for r in chunk_rows:
+                rows[r["run"]] = r
+            _progress(len(rows), len(params), start, stream)
+    finally:
+        if own:
+            executor.shutdown(wait=True, cancel_futures=True)
+    ordered = [rows[p["run"]] for p in params]
+    result = SweepResult(spec, params, ordered, out, computed=len(todo))
+    if out is not None:
+        _write_outputs(result, time.perf_counter() - start)
+    return result
+
+
+def _as_completed(futures):
+    from concurrent.futures import as_completed
+
+    try:
+        yield from as_completed(futures)
+    except TypeError:  # executors whose futures are not concurrent.futures.Future
+        yield from futures
+
+
+def summary(result: SweepResult) -> dict:
+    status = [r["status"] for r in result.rows]
+    counts = {s: status.count(s) for s in sorted(set(status))}
+    ok = [r for r in result.rows if r["status"] == "converged"]
+    return {
+        "name": result.spec["name"],
+        "runs": len(result.rows),
+        "status_counts": counts,
+        "converged_fraction": len(ok) / max(1, len(result.rows)),
+        "min_tension_overall": float(np.nanmin([r["min_tension"] for r in result.rows])),
+        "worst_final_error": float(np.nanmax([r["final_error"] for r in result.rows])),
+        "axes": {n: sorted({p[n] for p in result.params}) if result.spec["sample"] == "grid" else "random"
+                 for n in result.spec["axes"]},
+    }
+
+
+def _write_outputs(result: SweepResult, wall: float) -> None:
+    out = result.out_dir
+    axes = list(result.spec["axes"]) + [k for k in result.spec["fixed"] if k not in result.spec["axes"]]
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(list(COLUMNS) + axes)
+    for p, r in zip(result.params, result.rows):
+        writer.writerow([r[c] for c in COLUMNS] + [p[a] for a in axes])
+    (out / "results.csv").write_text(buf.getvalue())
+    info = summary(result)
+    info["wall_time_s"] = wall
+    info["computed_this_call"] = result.computed
+    (out / "summary.json").write_text(json.dumps(info, indent=2) + "\n")
+    plot = result.spec.get("plot") or {}
+    axes_swept = list(result.spec["axes"])
+    x = plot.get("x", axes_swept[0])
+    y = plot.get("y", axes_swept[1] if len(axes_swept) > 1 else None)
+    if y is not None and result.spec["sample"] == "grid":
+        from .plots import sweep_maps
+
+        sweep_maps(result, x, y, out)

@@ -1,0 +1,100 @@
+"""Sweeps: spec checks before any run, identical tables whatever the executor, resumable."""
+
+import csv
+import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+import slungload_codegen as slc
+from slungload_codegen.sweep import load_spec, sweep
+
+SMALL = {"name": "small", "t_final": 2.0, "axes": {"theta0_deg": {"start": 10, "stop": 40, "num": 4},
+                                                     "wind_x": {"values": [0.0, 0.5]}}, "chunk_size": 3}
+
+
+def table(path: Path):
+    with open(path, newline="") as fh:
+        return list(csv.reader(fh))
+
+
+@pytest.mark.parametrize("bad, message", [
+    ({"axes": {"theta0": {"values": [10]}}}, "unknown sweep axis 'theta0'"),
+    ({"axes": {"theta0_deg": {"values": []}}}, "axis theta0_deg: empty range"),
+    ({"axes": {"theta0_deg": {"start": 10, "stop": 40, "num": 0}}}, "num must be a positive integer"),
+    ({"axes": {"theta0_deg": {"values": [50]}}}, r"theta0_deg: 50.0 is outside its physical range \(0.0, 45.0\)"),
+    ({"axes": {"load_mass_factor": {"values": [1.0, -0.2]}}}, "load_mass_factor: -0.2 is outside its physical"),
+    ({"axes": {"thrust_limit": {"values": [0.0]}}}, "thrust_limit: 0.0 is outside"),
+    ({"axes": {"theta0_deg": {"low": 30, "high": 10}}, "sample": "random"}, "empty range low = 30.0, high = 10.0"),
+    ({"axes": {}}, "at least one axis"),
+    ({"axes": {"theta0_deg": {"values": [10]}}, "speed": 3}, "unknown sweep spec keys: \\['speed'\\]"),
+    ({"axes": {"theta0_deg": {"values": [10]}}, "plot": {"x": "psi0_deg"}}, "plot.x = 'psi0_deg' is not one of"),
+])
+def test_bad_specs_fail_before_any_run(tmp_path, bad, message):
+    with pytest.raises(slc.ParameterError, match=message):
+        sweep(bad, out_dir=tmp_path / "out")
+    assert not (tmp_path / "out").exists()
+
+
+def test_toml_spec_and_outputs(tmp_path):
+    spec = tmp_path / "s.toml"
+    spec.write_text('name = "t"\nt_final = 1.0\n[axes]\ntheta0_deg = {start = 10, stop = 30, num = 3}\n'
+                    'psi0_deg = {values = [-30, 30]}\n[plot]\nx = "theta0_deg"\ny = "psi0_deg"\n')
+    assert load_spec(spec)["axes"]["psi0_deg"] == {"values": [-30, 30]}
+    res = sweep(spec, out_dir=tmp_path / "out")
+    names = {p.name for p in (tmp_path / "out").iterdir()}
+    assert {"runs.csv", "results.csv", "summary.json", "spec.json", "map_min_tension_theta0_deg_psi0_deg.png",
+            "map_outcome_theta0_deg_psi0_deg.png"} <= names
+    rows = table(tmp_path / "out" / "results.csv")
+    assert rows[0][:3] == ["run", "status", "t_stop"] and len(rows) == 7
+    assert json.loads((tmp_path / "out" / "summary.json").read_text())["runs"] == 6
+    assert all(r["status"] in ("converged", "not_converged") for r in res.rows)
+
+
+def test_default_and_dask_executors_give_the_same_table(tmp_path):
+    import distributed  # in requirements-dev (the `cluster` extra for users)
+    a = sweep(SMALL, out_dir=tmp_path / "threads")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cl, \
+            distributed.Client(cl) as client:
+        b = sweep(SMALL, out_dir=tmp_path / "dask", executor=client.get_executor())
+    assert table(tmp_path / "threads" / "results.csv") == table(tmp_path / "dask" / "results.csv")
+    assert a.rows == b.rows
+
+
+def test_a_sweep_resumes_without_recomputing_or_losing_runs(tmp_path):
+    full = sweep(SMALL, out_dir=tmp_path / "reference")
+    out = tmp_path / "interrupted"
+    code = ("import sys, slungload_codegen.sweep as s\n"
+            f"s.sweep({SMALL!r} | {{'chunk_size': 1}}, out_dir={str(out)!r}, executor=__import__('concurrent.futures')"
+            ".futures.ThreadPoolExecutor(1))\n")
+    proc = subprocess.Popen([sys.executable, "-c", code])
+    runs = out / "runs.csv"
+    deadline = time.time() + 60
+    while time.time() < deadline and (not runs.exists() or len(runs.read_text().splitlines()) < 3):
+        time.sleep(0.01)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    done_before = len(table(runs)) - 1
+    assert 1 <= done_before < 8
+    resumed = sweep(SMALL | {"chunk_size": 1}, out_dir=out)
+    assert resumed.computed == 8 - done_before
+    assert [r for r in resumed.rows] == full.rows
+    assert table(out / "results.csv") == table(tmp_path / "reference" / "results.csv")
+    with pytest.raises(slc.ParameterError, match="holds a different sweep"):
+        sweep(SMALL | {"t_final": 3.0}, out_dir=out)
+
+
+def test_cli_sweep(tmp_path):
+    from slungload_codegen.cli import main
+
+    spec = tmp_path / "s.toml"
+    spec.write_text('t_final = 1.0\n[axes]\nwind_x = {values = [0.0, 1.0]}\n')
+    assert main(["sweep", "--spec", str(spec), "--out", str(tmp_path / "o"), "--no-progress"]) == 0
+    assert len(table(tmp_path / "o" / "results.csv")) == 3
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[axes]\nwindx = {values = [1.0]}\n")
+    assert main(["sweep", "--spec", str(bad), "--out", str(tmp_path / "b")]) == 2
