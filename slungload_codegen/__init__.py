@@ -26,6 +26,7 @@ from .kernels import Kernels, load_kernels
 from .params import GAIN_NAMES, PARAM_NAMES, Gains, Params
 from .plant import Plant
 from .simulate import BatchResult, SimulationResult, Status, StatusCode, project, simulate, simulate_batch
+from .sweeps import SweepResult, sweep
 from .validate import check_state
 
 __all__ = [
@@ -42,6 +43,8 @@ __all__ = [
     "simulate",
     "Plant",
     "simulate_batch",
+    "sweep",
+    "SweepResult",
     "BatchResult",
     "project",
     "SimulationResult",

@@ -45,7 +45,7 @@ def _parser() -> argparse.ArgumentParser:
     pl.add_argument("--thrust-limit", type=float, help="largest force magnitude of each vehicle [N]")
 
     sw = sub.add_parser("sweep", help="many runs over initial conditions, gains and perturbations (TOML spec)")
-    sw.add_argument("--spec", type=Path, required=True, help="sweep spec (TOML); see slungload_codegen.sweep")
+    sw.add_argument("--spec", type=Path, required=True, help="sweep spec (TOML); see slungload_codegen.sweeps")
     sw.add_argument("--out", type=Path, required=True, help="output folder; rerun to resume")
     sw.add_argument("--workers", type=int, help="threads (default: one per CPU)")
     sw.add_argument("--dask", metavar="ADDRESS", help="run on a Dask cluster: a scheduler address, or 'local'")
@@ -171,7 +171,7 @@ def simulate_command(args) -> int:
 def sweep_command(args) -> int:
     from concurrent.futures import ThreadPoolExecutor
 
-    from .sweep import load_spec, summary as sweep_summary, sweep
+    from .sweeps import load_spec, summary as sweep_summary, sweep
 
     spec = load_spec(args.spec)  # checked before anything runs
     client = cluster = executor = None

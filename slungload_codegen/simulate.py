@@ -209,72 +209,9 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float = 0.01, method: str = "r
         res = _result(k, Pt, dt, method, *out, wall=time.perf_counter() - start)
         res.saturated = saturated[: len(res.t)].astype(bool)
         return res
-    if plant is not None:
-        return _simulate_plant_python(ctrl, z0, plant, Pt, n_steps, dt, method)
 
-    Z = lambda z, u: k.vector_field.unchecked(z, u, P)  # noqa: E731
-    ucl = ctrl.unchecked
+    return _simulate_python(ctrl, z0, plant, Pt, n_steps, dt, method)
 
-    ts, zs, us, Ts = [], [], [], []
-    status = Status(StatusCode.COMPLETED, n_steps * dt)
-    z = np.ascontiguousarray(z0, dtype=np.float64).copy()
-    start = time.perf_counter()
-    for step in range(n_steps + 1):
-        t = step * dt
-        try:
-            if not np.isfinite(z).all():
-                status = Status(StatusCode.NON_FINITE, t, "the state is not finite")
-                break
-            if not state_ok(z, P):
-                status = Status(StatusCode.LEFT_DOMAIN, t, state_violation(z, P) or "the state left the domain")
-                break
-            u = ucl(t, z)
-            T = k.tensions.unchecked(z, u, P)
-            if not (np.isfinite(u).all() and np.isfinite(T).all()):
-                status = Status(StatusCode.NON_FINITE, t, "the input or the tensions are not finite")
-                break
-            if not (T > 0).all():
-                i = int(np.argmin(T))
-                status = Status(StatusCode.SLACK_CABLE, t, f"T{i + 1} = {T[i]:.6g} N <= 0: cable {i + 1} is slack")
-                break
-            ts.append(t), zs.append(z), us.append(u), Ts.append(T)
-            if step == n_steps:
-                break
-            if method == "euler":
-                z_next = z + dt * Z(z, u)
-            else:
-                k1 = Z(z, u)
-                z2 = z + 0.5 * dt * k1
-                k2 = Z(z2, ucl(t + 0.5 * dt, z2))
-                z3 = z + 0.5 * dt * k2
-                k3 = Z(z3, ucl(t + 0.5 * dt, z3))
-                z4 = z + dt * k3
-                k4 = Z(z4, ucl(t + dt, z4))
-                z_next = z + (dt / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
-            with np.errstate(all="ignore"):
-                z = np.ascontiguousarray(project(z_next, P))
-        except DomainError as exc:  # u_cl undefined at an RK stage, or a non-finite kernel output
-            code = StatusCode.NON_FINITE if "not finite" in str(exc) and "B_R" not in str(exc) else StatusCode.LEFT_DOMAIN
-            status = Status(code, t, str(exc))
-            break
-        except SlungloadError as exc:
-            status = Status(StatusCode.NON_FINITE, t, str(exc))
-            break
-    wall = time.perf_counter() - start
-
-    z_arr = np.array(zs).reshape(-1, 18)
-    x_arr = k.state_transform(z_arr, P) if len(zs) else np.zeros((0, 16))
-    return SimulationResult(
-        t=np.array(ts),
-        z=z_arr,
-        u=np.array(us).reshape(-1, 6),
-        tensions=np.array(Ts).reshape(-1, 2),
-        x=x_arr,
-        status=status,
-        method=method,
-        dt=float(dt),
-        wall_time=wall,
-    )
 
 
 def _engine(kernels, engine: str) -> str:
@@ -319,17 +256,22 @@ def _run_c_plant(lib, z0, jets, P, G, plant, n_steps, dt, method):
     return (z, u, T, int(n_valid.value), _C_STATUS[code]), saturated
 
 
-def _simulate_plant_python(ctrl, z0, plant, Pt, n_steps, dt, method) -> SimulationResult:
-    """The reference loop against a perturbed plant (the C stepper's twin)."""
+def _simulate_python(ctrl, z0, plant, Pt, n_steps, dt, method) -> SimulationResult:
+    """The reference loop over the kernels (the C stepper's twin); ``plant`` None: the model itself."""
     k = ctrl.kernels
-    F, noise, limits = plant.forces(n_steps, dt), plant.noise(n_steps), plant.limits()
+    if plant is None:
+        F = noise = None
+        limits = np.full(2, np.inf)
+    else:
+        F, noise, limits = plant.forces(n_steps, dt), plant.noise(n_steps), plant.limits()
 
     def law(t, z, step):
-        u = ctrl.unchecked(t, np.ascontiguousarray(z + noise[step]) if noise is not None else z).copy()
+        u = ctrl.unchecked(t, np.ascontiguousarray(z + noise[step]) if noise is not None else z)
         active = False
         for i in range(2):
             norm = float(np.linalg.norm(u[3 * i : 3 * i + 3]))
             if norm > limits[i]:
+                u = u.copy() if not active else u
                 u[3 * i : 3 * i + 3] *= limits[i] / norm
                 active = True
         return u, active
@@ -385,7 +327,7 @@ def _simulate_plant_python(ctrl, z0, plant, Pt, n_steps, dt, method) -> Simulati
     res = SimulationResult(t=np.array(ts), z=z_arr, u=np.array(us).reshape(-1, 6), tensions=np.array(Ts).reshape(-1, 2),
                            x=k.state_transform(z_arr, Pt) if len(zs) else np.zeros((0, 16)), status=status,
                            method=method, dt=float(dt), wall_time=time.perf_counter() - start)
-    res.saturated = np.array(sat, dtype=bool)
+    res.saturated = np.array(sat, dtype=bool) if plant is not None else None
     return res
 
 

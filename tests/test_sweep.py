@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 import slungload_codegen as slc
-from slungload_codegen.sweep import load_spec, sweep
+from slungload_codegen.sweeps import load_spec, sweep
 
 SMALL = {"name": "small", "t_final": 2.0, "axes": {"theta0_deg": {"start": 10, "stop": 40, "num": 4},
                                                      "wind_x": {"values": [0.0, 0.5]}}, "chunk_size": 3}
@@ -68,7 +68,7 @@ def test_default_and_dask_executors_give_the_same_table(tmp_path):
 def test_a_sweep_resumes_without_recomputing_or_losing_runs(tmp_path):
     full = sweep(SMALL, out_dir=tmp_path / "reference")
     out = tmp_path / "interrupted"
-    code = ("import sys, slungload_codegen.sweep as s\n"
+    code = ("import sys, slungload_codegen.sweeps as s\n"
             f"s.sweep({SMALL!r} | {{'chunk_size': 1}}, out_dir={str(out)!r}, executor=__import__('concurrent.futures')"
             ".futures.ThreadPoolExecutor(1))\n")
     proc = subprocess.Popen([sys.executable, "-c", code])
