@@ -214,6 +214,15 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float = 0.01, method: str = "r
 
 
 
+def _sample_status(state, z, P, t) -> Status | None:
+    """Why a sample ends a run (a non-finite state, z off the manifold or outside Z̃), or None."""
+    if not np.isfinite(state).all():
+        return Status(StatusCode.NON_FINITE, t, "the state is not finite")
+    if not state_ok(z, P):
+        return Status(StatusCode.LEFT_DOMAIN, t, state_violation(z, P) or "the state left the domain")
+    return None
+
+
 def _engine(kernels, engine: str) -> str:
     """Resolve ``engine="auto"``: the C stepper where the kernels are C."""
     if engine == "auto":
@@ -288,11 +297,9 @@ def _simulate_python(ctrl, z0, plant, Pt, n_steps, dt, method) -> SimulationResu
     for step in range(n_steps + 1):
         t = step * dt
         try:
-            if not np.isfinite(z).all():
-                status = Status(StatusCode.NON_FINITE, t, "the state is not finite")
-                break
-            if not state_ok(z, Pt):
-                status = Status(StatusCode.LEFT_DOMAIN, t, state_violation(z, Pt) or "the state left the domain")
+            stop = _sample_status(z, z, Pt, t)
+            if stop is not None:
+                status = stop
                 break
             u, active = law(t, z, step)
             T = k.tensions.unchecked(z, u, Pt) if F is None else k.forced_tensions.unchecked(z, u, F[2 * step], Pt)
@@ -527,11 +534,9 @@ def _simulate_attitude(ctrl, zbar0, t_final, dt, method, engine="auto") -> Simul
     for step in range(n_steps + 1):
         t = step * dt
         try:
-            if not np.isfinite(zb).all():
-                status = Status(StatusCode.NON_FINITE, t, "the state is not finite")
-                break
-            if not state_ok(zb[:18], P):
-                status = Status(StatusCode.LEFT_DOMAIN, t, state_violation(zb[:18], P) or "the state left the domain")
+            stop = _sample_status(zb, zb[:18], P, t)
+            if stop is not None:
+                status = stop
                 break
             v, u_cl, r_star = law(t, zb)
             forces = np.concatenate([v[0] * zb[18:21], v[1] * zb[21:24]])
