@@ -45,6 +45,7 @@ import sys
 import time
 from concurrent.futures import Executor, ThreadPoolExecutor
 from dataclasses import dataclass
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -210,14 +211,13 @@ def spec_hash(spec: dict) -> str:
 # ---------------------------------------------------------------------------
 def run_one(spec: dict, params: dict) -> dict:
     """Simulate one run of a sweep and summarise it as a row of :data:`COLUMNS`."""
-    from . import trajectories
     from .control import PaperController, paper_initial_state
     from .plant import Plant
     from .simulate import simulate
 
     P = Params()
     gains = {n: params[f"gain.{n}"] for n in GAIN_NAMES if f"gain.{n}" in params}
-    ctrl = PaperController(P, gains=Gains(**gains), trajectory=trajectories.paper(), backend="c")
+    ctrl = PaperController(P, gains=Gains(**gains), trajectory=_paper_trajectory(), backend="c")
     k = ctrl.kernels
     x = k.state_transform(paper_initial_state(P), P)
     if "theta0_deg" in params:
@@ -261,6 +261,14 @@ def run_one(spec: dict, params: dict) -> dict:
         "peak_thrust": float(np.linalg.norm(res.u.reshape(n, 2, 3), axis=2).max()) if n else math.nan,
         "saturated_fraction": sat,
     }
+
+
+@cache
+def _paper_trajectory():
+    """The paper's trajectory, built (lambdified) once per process and shared by its runs."""
+    from . import trajectories
+
+    return trajectories.paper()
 
 
 def run_chunk(spec: dict, chunk: list[dict]) -> list[dict]:
