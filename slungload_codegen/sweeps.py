@@ -19,7 +19,9 @@ and how to sample them::
     y = "psi0_deg"
 
 Axes (see :data:`AXES`): the initial cable angle and yaw and their rates, an initial offset and velocity
-of the load, any gain of :class:`~slungload_codegen.Gains`, and perturbations of the true
+of the load, any gain of :class:`~slungload_codegen.Gains`, the shape of the paper's
+trajectory (``traj_radius``, ``traj_period``, ``traj_height``, ``traj_amplitude``; see
+:func:`~slungload_codegen.trajectories.paper`), and perturbations of the true
 plant (load-mass factor, wind on the load, thrust limit, measurement noise).  Every run
 starts from the paper's initial state with the swept quantities changed (through the
 inverse state transformation h), tracks the paper's trajectory, and yields one row:
@@ -45,7 +47,7 @@ import sys
 import time
 from concurrent.futures import Executor, ThreadPoolExecutor
 from dataclasses import dataclass
-from functools import cache
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -67,6 +69,10 @@ AXES = {
     "velocity_x": ("m/s", (-math.inf, math.inf)),
     "velocity_y": ("m/s", (-math.inf, math.inf)),
     "velocity_z": ("m/s", (-math.inf, math.inf)),
+    "traj_radius": ("m", (-1e-300, math.inf)),
+    "traj_period": ("s", (0.0, math.inf)),
+    "traj_height": ("m", (-math.inf, math.inf)),
+    "traj_amplitude": ("m", (-math.inf, math.inf)),
     "load_mass_factor": ("1", (0.0, math.inf)),
     "wind_x": ("N", (-math.inf, math.inf)),
     "wind_y": ("N", (-math.inf, math.inf)),
@@ -217,7 +223,8 @@ def run_one(spec: dict, params: dict) -> dict:
 
     P = Params()
     gains = {n: params[f"gain.{n}"] for n in GAIN_NAMES if f"gain.{n}" in params}
-    ctrl = PaperController(P, gains=Gains(**gains), trajectory=_paper_trajectory(), backend="c")
+    shape = tuple(params.get(f"traj_{n}") for n in ("radius", "period", "height", "amplitude"))
+    ctrl = PaperController(P, gains=Gains(**gains), trajectory=_paper_trajectory(*shape), backend="c")
     k = ctrl.kernels
     x = k.state_transform(paper_initial_state(P), P)
     if "theta0_deg" in params:
@@ -246,6 +253,7 @@ def run_one(spec: dict, params: dict) -> dict:
                 "saturated_fraction": math.nan, "message": str(exc)}
     n = len(res.t)
     err = np.linalg.norm(res.z[:, 0:3] - ctrl.trajectory.position(res.t), axis=1) if n else np.array([math.nan])
+    del ctrl
     sat = float(res.saturated.mean()) if res.saturated is not None and n else 0.0
     if res.status.ok:
         status = "thrust_saturated" if sat > 0 else ("converged" if err[-1] < spec["converge_tol"] else "not_converged")
@@ -263,12 +271,14 @@ def run_one(spec: dict, params: dict) -> dict:
     }
 
 
-@cache
-def _paper_trajectory():
-    """The paper's trajectory, built (lambdified) once per process and shared by its runs."""
+@lru_cache(maxsize=256)
+def _paper_trajectory(radius=None, period=None, height=None, amplitude=None):
+    """The paper's trajectory (or one of its family), built (lambdified) once per process and shape."""
     from . import trajectories
 
-    return trajectories.paper()
+    given = {k: v for k, v in (("radius", radius), ("period", period), ("height", height),
+                                ("amplitude", amplitude)) if v is not None}
+    return trajectories.paper(**given)
 
 
 def run_chunk(spec: dict, chunk: list[dict]) -> list[dict]:

@@ -98,13 +98,21 @@ def from_sympy(expr, t: sp.Symbol | None = None) -> SympyTrajectory:
     return SympyTrajectory(expr, t)
 
 
-def paper() -> SympyTrajectory:
-    """SPEC §9: ``p*(t) = (2 cos(πt/5), 2 sin(πt/5), 0.5 + 0.3 sin(πt/2.5))`` m."""
+def paper(radius=2, period=10, height=sp.Rational(1, 2), amplitude=sp.Rational(3, 10)) -> SympyTrajectory:
+    """SPEC §9: ``p*(t) = (2 cos(πt/5), 2 sin(πt/5), 0.5 + 0.3 sin(πt/2.5))`` m.
+
+    The family it belongs to, for studies: a circle of ``radius`` [m] flown in ``period`` [s],
+    at ``height`` [m] with a vertical oscillation of ``amplitude`` [m] twice per lap.
+    """
+    for name, value in (("radius", radius), ("period", period), ("height", height), ("amplitude", amplitude)):
+        if not (isinstance(value, (int, float, sp.Rational)) and np.isfinite(float(value))):
+            raise ParameterError(f"trajectory {name} must be a finite number; got {value!r}")
+    if not float(period) > 0:
+        raise ParameterError(f"trajectory period must be positive; got {period!r}")
     t = sp.Symbol("t", real=True)
-    return SympyTrajectory(
-        [2 * sp.cos(sp.pi * t / 5), 2 * sp.sin(sp.pi * t / 5), sp.Rational(1, 2) + sp.Rational(3, 10) * sp.sin(sp.pi * t * sp.Rational(2, 5))],
-        t,
-    )
+    w = 2 * sp.pi / sp.nsimplify(period)
+    R, h, a = sp.nsimplify(radius), sp.nsimplify(height), sp.nsimplify(amplitude)
+    return SympyTrajectory([R * sp.cos(w * t), R * sp.sin(w * t), h + a * sp.sin(2 * w * t)], t)
 
 
 class SplineTrajectory(Trajectory):

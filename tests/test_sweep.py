@@ -98,3 +98,14 @@ def test_cli_sweep(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text("[axes]\nwindx = {values = [1.0]}\n")
     assert main(["sweep", "--spec", str(bad), "--out", str(tmp_path / "b")]) == 2
+
+
+def test_trajectory_shape_is_a_sweep_axis():
+    res = sweep({"t_final": 2.0, "axes": {"traj_radius": {"values": [0.5, 2.0]}}}, progress=False)
+    assert res.rows[0]["final_error"] != res.rows[1]["final_error"]
+    direct = slc.simulate(slc.PaperController(trajectory=slc.trajectories.paper(radius=0.5)),
+                          slc.paper_initial_state(), t_final=2.0)
+    err = float(((direct.z[-1, :3] - slc.trajectories.paper(radius=0.5).position(2.0)) ** 2).sum() ** 0.5)
+    assert abs(res.rows[0]["final_error"] - err) < 1e-9  # the sweep rebuilds z0 through h(g(z0))
+    with pytest.raises(slc.ParameterError, match="traj_period: 0.0 is outside"):
+        sweep({"axes": {"traj_period": {"values": [0.0]}}})
