@@ -290,15 +290,22 @@ def run_chunk(spec: dict, chunk: list[dict]) -> list[dict]:
 # The sweep
 # ---------------------------------------------------------------------------
 def _read_rows(path: Path) -> dict:
+    """Rows already written; a last line cut by an interruption (no newline) is dropped from the file."""
     rows = {}
-    if path.exists():
-        with open(path, newline="") as fh:
-            for r in csv.DictReader(fh):
-                try:
-                    rows[int(r["run"])] = {c: (r[c] if c == "status" else float(r[c])) for c in COLUMNS if c != "run"}
-                except (KeyError, ValueError):
-                    continue  # a line cut by an interruption: that run is computed again
-                rows[int(r["run"])]["run"] = int(r["run"])
+    if not path.exists():
+        return rows
+    data = path.read_bytes()
+    if data and not data.endswith(b"\n"):
+        keep = data.rfind(b"\n") + 1
+        os.truncate(path, keep)  # so that appending continues on a fresh line
+        data = data[:keep]
+    for r in csv.DictReader(io.StringIO(data.decode())):
+        try:
+            row = {c: (r[c] if c == "status" else float(r[c])) for c in COLUMNS if c != "run"}
+            row["run"] = int(r["run"])
+        except (KeyError, TypeError, ValueError):
+            continue
+        rows[row["run"]] = row
     return rows
 
 

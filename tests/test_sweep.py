@@ -65,27 +65,31 @@ def test_default_and_dask_executors_give_the_same_table(tmp_path):
     assert a.rows == b.rows
 
 
+RESUMABLE = {"name": "resume", "t_final": 5.0, "chunk_size": 1,
+             "axes": {"theta0_deg": {"start": 10, "stop": 40, "num": 15}, "wind_x": {"values": [0.0, 0.2, 0.4, 0.6]}}}
+
+
 def test_a_sweep_resumes_without_recomputing_or_losing_runs(tmp_path):
-    full = sweep(SMALL, out_dir=tmp_path / "reference")
+    total = 60
+    full = sweep(RESUMABLE, out_dir=tmp_path / "reference")
     out = tmp_path / "interrupted"
-    code = ("import sys, slungload_codegen.sweeps as s\n"
-            f"s.sweep({SMALL!r} | {{'chunk_size': 1}}, out_dir={str(out)!r}, executor=__import__('concurrent.futures')"
-            ".futures.ThreadPoolExecutor(1))\n")
+    code = ("import slungload_codegen.sweeps as s, concurrent.futures as cf\n"
+            f"s.sweep({RESUMABLE!r}, out_dir={str(out)!r}, executor=cf.ThreadPoolExecutor(1))\n")
     proc = subprocess.Popen([sys.executable, "-c", code])
     runs = out / "runs.csv"
-    deadline = time.time() + 60
-    while time.time() < deadline and (not runs.exists() or len(runs.read_text().splitlines()) < 3):
-        time.sleep(0.01)
-    proc.send_signal(signal.SIGKILL)
+    deadline = time.time() + 120
+    while time.time() < deadline and (not runs.exists() or len(runs.read_text().splitlines()) < 2):
+        time.sleep(0.002)
+    proc.send_signal(signal.SIGKILL)  # mid-sweep: one thread, 60 runs of ~5 ms, killed after the first
     proc.wait()
-    done_before = len(table(runs)) - 1
-    assert 1 <= done_before < 8
-    resumed = sweep(SMALL | {"chunk_size": 1}, out_dir=out)
-    assert resumed.computed == 8 - done_before
-    assert [r for r in resumed.rows] == full.rows
+    done_before = len({r[0] for r in table(runs)[1:] if len(r) == 8})
+    assert 1 <= done_before < total
+    resumed = sweep(RESUMABLE, out_dir=out)
+    assert resumed.computed == total - done_before
+    assert resumed.rows == full.rows
     assert table(out / "results.csv") == table(tmp_path / "reference" / "results.csv")
     with pytest.raises(slc.ParameterError, match="holds a different sweep"):
-        sweep(SMALL | {"t_final": 3.0}, out_dir=out)
+        sweep(RESUMABLE | {"t_final": 3.0}, out_dir=out)
 
 
 def test_cli_sweep(tmp_path):
@@ -109,3 +113,14 @@ def test_trajectory_shape_is_a_sweep_axis():
     assert abs(res.rows[0]["final_error"] - err) < 1e-9  # the sweep rebuilds z0 through h(g(z0))
     with pytest.raises(slc.ParameterError, match="traj_period: 0.0 is outside"):
         sweep({"axes": {"traj_period": {"values": [0.0]}}})
+
+
+def test_a_line_cut_by_an_interruption_is_computed_again(tmp_path):
+    spec = {"t_final": 1.0, "chunk_size": 1, "axes": {"theta0_deg": {"values": [10, 20, 30]}}}
+    full = sweep(spec, out_dir=tmp_path / "a")
+    runs = tmp_path / "a" / "runs.csv"
+    lines = runs.read_text().splitlines(keepends=True)
+    runs.write_text("".join(lines[:2]) + lines[2][: len(lines[2]) // 2])  # header, one row, half a row
+    again = sweep(spec, out_dir=tmp_path / "a")
+    assert again.computed == 2 and again.rows == full.rows
+    assert all(line.count(",") == 7 for line in runs.read_text().splitlines())
