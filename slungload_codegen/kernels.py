@@ -202,14 +202,12 @@ def _numpy_point(fn, meta):
 # ---------------------------------------------------------------------------
 # C backend (ctypes)
 # ---------------------------------------------------------------------------
-def _c_impl(lib, meta):
+def _c_impl(lib, meta, point):
     fn = getattr(lib, f"slungload_{meta['name']}_batch")
     fn.restype = ctypes.c_long
     fn.argtypes = [ctypes.c_long] + [ctypes.c_void_p, ctypes.c_long] * len(meta["inputs"]) + [ctypes.c_void_p] * len(
         meta["outputs"]
     )
-
-    point = _c_point(lib, meta)
 
     def impl(arrays, batch):
         if batch == ():  # one state: the point function, no stride bookkeeping
@@ -345,7 +343,10 @@ def _load(backend: str, where: str) -> Kernels:
         }
     else:
         lib = ctypes.CDLL(str(_cbuild.build(src)))
-        impls = {k["name"]: Kernel(k, backend, _c_impl(lib, k), _c_point(lib, k)) for k in manifest["kernels"]}
+        impls = {}
+        for k in manifest["kernels"]:
+            point = _c_point(lib, k)  # one set of per-thread scratch buffers, shared by both paths
+            impls[k["name"]] = Kernel(k, backend, _c_impl(lib, k, point), point)
         _declare_stepper(lib)
         return Kernels(backend, manifest, impls, lib)
     return Kernels(backend, manifest, impls)

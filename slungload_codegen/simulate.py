@@ -202,12 +202,10 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float = 0.01, method: str = "r
     if _engine(k, engine) == "c":
         start = time.perf_counter()
         jets = _half_step_jets(ctrl, n_steps, dt)
-        if plant is None:
-            out = _run_c(k.lib, z0, jets, P, ctrl.G, n_steps, dt, method)
-            return _result(k, P, dt, method, *out, wall=time.perf_counter() - start)
-        out, saturated = _run_c_plant(k.lib, z0, jets, P, ctrl.G, plant, n_steps, dt, method)
+        out, saturated = _run_c(k.lib, z0, jets, P, ctrl.G, plant, n_steps, dt, method)
         res = _result(k, Pt, dt, method, *out, wall=time.perf_counter() - start)
-        res.saturated = saturated[: len(res.t)].astype(bool)
+        if plant is not None:
+            res.saturated = saturated[: len(res.t)].astype(bool)
         return res
 
     return _simulate_python(ctrl, z0, plant, Pt, n_steps, dt, method)
@@ -237,29 +235,20 @@ def _half_step_jets(ctrl, n_steps: int, dt: float) -> np.ndarray:
     return np.ascontiguousarray(ctrl.jets(np.arange(2 * n_steps + 1) * (0.5 * dt)))
 
 
-def _run_c(lib, z0, jets, P, G, n_steps, dt, method):
-    """One run of the generated C stepper; returns (z, u, T, n_valid, code)."""
-    z = np.empty((n_steps + 1, 18))
-    u = np.empty((n_steps + 1, 6))
-    T = np.empty((n_steps + 1, 2))
-    n_valid = ctypes.c_long(0)
-    z0 = np.ascontiguousarray(z0, dtype=np.float64)
-    code = lib.slungload_simulate(n_steps, dt, _C_METHOD[method], z0.ctypes.data, jets.ctypes.data, P.ctypes.data,
-                                  G.ctypes.data, z.ctypes.data, u.ctypes.data, T.ctypes.data, ctypes.byref(n_valid))
-    return z, u, T, int(n_valid.value), _C_STATUS[code]
+def _run_c(lib, z0, jets, P, G, plant, n_steps, dt, method):
+    """One run of the generated C stepper (``plant`` None: the model itself, a NULL plant in C).
 
-
-def _run_c_plant(lib, z0, jets, P, G, plant, n_steps, dt, method):
-    """One run of the C stepper against a perturbed plant; returns ((z, u, T, n_valid, code), saturated)."""
+    Returns ((z, u, T, n_valid, code), saturated)."""
     z = np.empty((n_steps + 1, 18))
     u = np.empty((n_steps + 1, 6))
     T = np.empty((n_steps + 1, 2))
     saturated = np.zeros(n_steps + 1, dtype=np.uint8)
     n_valid = ctypes.c_long(0)
     z0 = np.ascontiguousarray(z0, dtype=np.float64)
-    c_plant, keep = plant.c_struct(P, n_steps, dt)
+    c_plant, keep = plant.c_struct(P, n_steps, dt) if plant is not None else (None, None)
     code = lib.slungload_simulate_plant(n_steps, dt, _C_METHOD[method], z0.ctypes.data, jets.ctypes.data,
-                                        P.ctypes.data, G.ctypes.data, ctypes.byref(c_plant), z.ctypes.data,
+                                        P.ctypes.data, G.ctypes.data,
+                                        ctypes.byref(c_plant) if c_plant is not None else None, z.ctypes.data,
                                         u.ctypes.data, T.ctypes.data, saturated.ctypes.data, ctypes.byref(n_valid))
     del keep
     return (z, u, T, int(n_valid.value), _C_STATUS[code]), saturated
