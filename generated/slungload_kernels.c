@@ -5117,19 +5117,24 @@ int slungload_check_state(const double *z, const double *P)
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
     for (i = 0; i < 2; ++i) {
         const double l = P[3 + i];
-        double r[3], dv[3], dist, radial = 0.0, dvnorm = 0.0;
+        double r[3], dv[3], dist, radial = 0.0, dvnorm = 0.0, s = 1.0;
         for (j = 0; j < 3; ++j) {
             r[j] = z[3 + 3 * i + j] - z[j];
             dv[j] = z[12 + 3 * i + j] - z[9 + j];
+            if (fabs(dv[j]) > s) s = fabs(dv[j]);
         }
         dist = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+        /* (v_i - v).(p_i - p) = 0 relative to max(1, |v_i - v|), with dv scaled by s first so that a
+         * huge velocity cannot overflow the bound to inf */
         for (j = 0; j < 3; ++j) {
+            dv[j] /= s;
             radial += r[j] * dv[j];
             dvnorm += dv[j] * dv[j];
         }
         dvnorm = sqrt(dvnorm);
         if (!(fabs(dist - l) <= SLUNGLOAD_MANIFOLD_TOL * l)) return SLUNGLOAD_OFF_MANIFOLD;
-        if (!(fabs(radial) <= SLUNGLOAD_MANIFOLD_TOL * l * (dvnorm > 1.0 ? dvnorm : 1.0))) return SLUNGLOAD_OFF_MANIFOLD;
+        if (!(fabs(radial) <= SLUNGLOAD_MANIFOLD_TOL * l * (dvnorm > 1.0 / s ? dvnorm : 1.0 / s)))
+            return SLUNGLOAD_OFF_MANIFOLD;
     }
     return slungload_domain_of(z);
 }
@@ -5173,15 +5178,18 @@ static int slungload_limit_thrust(double *u, const slungload_plant *plant)
     return active;
 }
 
-/* the controller's input at a (measured) state, limited by the plant */
+/* the controller's input at a state; with noise, at the measured state z + noise projected onto the
+ * manifold (the controller computes n_i, theta, psi with the cable lengths l_i, so it must see a
+ * state on the manifold); limited by the plant */
 static int slungload_plant_input(const double *zk, const double *noise, const double *jets, const double *P,
                                  const double *gains, const slungload_plant *plant, double *u, int *limited)
 {
-    double zm[18];
+    double zm[18], zp[18];
     int j, s;
     if (noise) {
         for (j = 0; j < 18; ++j) zm[j] = zk[j] + noise[j];
-        s = slungload_closed_loop_input(zm, jets, P, gains, u);
+        slungload_project(zm, P, zp);
+        s = slungload_closed_loop_input(zp, jets, P, gains, u);
     } else {
         s = slungload_closed_loop_input(zk, jets, P, gains, u);
     }
@@ -5198,27 +5206,72 @@ static void slungload_plant_field(const double *z, const double *u, const double
         slungload_vector_field(z, u, Pt, out);
 }
 
+/* the arguments every stepper shares; SLUNGLOAD_SIM_BAD_ARGUMENT when one is unusable */
+static int slungload_check_run(long n_steps, double dt, int method, long jets_width, long expected_width)
+{
+    if (n_steps < 0 || !(dt > 0.0) || !isfinite(dt)) return SLUNGLOAD_SIM_BAD_ARGUMENT;
+    if (method != SLUNGLOAD_EULER && method != SLUNGLOAD_RK4) return SLUNGLOAD_SIM_BAD_ARGUMENT;
+    if (jets_width != expected_width) return SLUNGLOAD_SIM_BAD_ARGUMENT;
+    return SLUNGLOAD_SIM_COMPLETED;
+}
+
+/* the stop record: where (sample `step`, or RK4 stage 2..4 of the step from it), why, at which state */
+static void slungload_record_stop(slungload_stop *stop, long step, int stage, int reason, const double *state,
+                                  int width)
+{
+    int j;
+    if (!stop) return;
+    stop->step = step;
+    stop->stage = stage;
+    stop->reason = reason;
+    for (j = 0; j < 24; ++j) stop->state[j] = j < width ? state[j] : 0.0;
+}
+
+/* the outcome of a kernel that failed at a state */
+static int slungload_sim_outcome(int kernel_status)
+{
+    if (kernel_status == SLUNGLOAD_NOT_FINITE) return SLUNGLOAD_SIM_NON_FINITE;
+    if (kernel_status == SLUNGLOAD_ATTITUDE_UNDEFINED) return SLUNGLOAD_SIM_ATTITUDE_UNDEFINED;
+    return SLUNGLOAD_SIM_LEFT_DOMAIN;
+}
+
 int slungload_simulate_plant(long n_steps, double dt, int method, const double *z0, const double *jets,
-                             const double *P, const double *gains, const slungload_plant *plant, double *z,
-                             double *u, double *T, unsigned char *saturated, long *n_valid)
+                             long jets_width, const double *P, const double *gains, const slungload_plant *plant,
+                             double *z, double *u, double *T, unsigned char *saturated, long *n_valid,
+                             slungload_stop *stop)
 {
     const double *Pt = plant && plant->P ? plant->P : P;
     const double *F = plant ? plant->forces : NULL;
     const double *noise = plant ? plant->noise : NULL;
     long k;
-    int j, limited, status = SLUNGLOAD_SIM_COMPLETED;
+    int j, limited, status;
     double zs[18], k1[18], k2[18], k3[18], k4[18], us[6], znext[18];
+    if (n_valid) *n_valid = 0;
+    status = slungload_check_run(n_steps, dt, method, jets_width, 15);
+    if (!z0 || !jets || !P || !gains || !z || !u || !T || !n_valid) status = SLUNGLOAD_SIM_BAD_ARGUMENT;
+    if (plant && !(plant->thrust_limit[0] > 0.0 && plant->thrust_limit[1] > 0.0)) status = SLUNGLOAD_SIM_BAD_ARGUMENT;
+    if (status != SLUNGLOAD_SIM_COMPLETED) {
+        slungload_record_stop(stop, 0, 0, SLUNGLOAD_OK, NULL, 0);
+        return status;
+    }
+    slungload_record_stop(stop, n_steps, 0, SLUNGLOAD_OK, NULL, 0);
     for (j = 0; j < 18; ++j) z[j] = z0[j];
-    *n_valid = 0;
     for (k = 0; k <= n_steps; ++k) {
         double *zk = z + 18 * k, *uk = u + 6 * k, *Tk = T + 2 * k;
         const double *jk = jets + 15 * (2 * k), *nk = noise ? noise + 18 * k : NULL;
         const double *Fk = F ? F + 9 * (2 * k) : NULL;
-        int s = slungload_check_state(zk, Pt);
-        if (s == SLUNGLOAD_NOT_FINITE) { status = SLUNGLOAD_SIM_NON_FINITE; break; }
-        if (s != SLUNGLOAD_OK) { status = SLUNGLOAD_SIM_LEFT_DOMAIN; break; }
-        if (slungload_plant_input(zk, nk, jk, P, gains, plant, uk, &limited) != SLUNGLOAD_OK) {
-            status = SLUNGLOAD_SIM_LEFT_DOMAIN;
+        const double *stage_jets[3], *stage_F[3];
+        double *stage_k[3];
+        int s = slungload_check_state(zk, Pt), st;
+        if (s != SLUNGLOAD_OK) {
+            status = s == SLUNGLOAD_NOT_FINITE ? SLUNGLOAD_SIM_NON_FINITE : SLUNGLOAD_SIM_LEFT_DOMAIN;
+            slungload_record_stop(stop, k, 0, s, zk, 18);
+            break;
+        }
+        s = slungload_plant_input(zk, nk, jk, P, gains, plant, uk, &limited);
+        if (s != SLUNGLOAD_OK) {
+            status = slungload_sim_outcome(s);
+            slungload_record_stop(stop, k, 0, s, zk, 18);
             break;
         }
         if (saturated) saturated[k] = (unsigned char)limited;
@@ -5226,23 +5279,43 @@ int slungload_simulate_plant(long n_steps, double dt, int method, const double *
             slungload_forced_tensions(zk, uk, Fk, Pt, Tk);
         else
             slungload_tensions(zk, uk, Pt, Tk);
-        if (!slungload_all_finite(uk, 6) || !slungload_all_finite(Tk, 2)) { status = SLUNGLOAD_SIM_NON_FINITE; break; }
-        if (!(Tk[0] > 0.0 && Tk[1] > 0.0)) { status = SLUNGLOAD_SIM_SLACK_CABLE; break; }
+        if (!slungload_all_finite(uk, 6) || !slungload_all_finite(Tk, 2)) {
+            status = SLUNGLOAD_SIM_NON_FINITE;
+            slungload_record_stop(stop, k, 0, SLUNGLOAD_NOT_FINITE, zk, 18);
+            break;
+        }
+        if (!(Tk[0] > 0.0 && Tk[1] > 0.0)) {
+            status = SLUNGLOAD_SIM_SLACK_CABLE;
+            slungload_record_stop(stop, k, 0, SLUNGLOAD_OK, zk, 18);
+            break;
+        }
         *n_valid = k + 1;
         if (k == n_steps) break;
         slungload_plant_field(zk, uk, Fk, Pt, k1);
         if (method == SLUNGLOAD_EULER) {
             for (j = 0; j < 18; ++j) znext[j] = zk[j] + dt * k1[j];
         } else {
-            for (j = 0; j < 18; ++j) zs[j] = zk[j] + 0.5 * dt * k1[j];
-            if (slungload_plant_input(zs, nk, jk + 15, P, gains, plant, us, &limited) != SLUNGLOAD_OK) { status = SLUNGLOAD_SIM_LEFT_DOMAIN; break; }
-            slungload_plant_field(zs, us, Fk ? Fk + 9 : NULL, Pt, k2);
-            for (j = 0; j < 18; ++j) zs[j] = zk[j] + 0.5 * dt * k2[j];
-            if (slungload_plant_input(zs, nk, jk + 15, P, gains, plant, us, &limited) != SLUNGLOAD_OK) { status = SLUNGLOAD_SIM_LEFT_DOMAIN; break; }
-            slungload_plant_field(zs, us, Fk ? Fk + 9 : NULL, Pt, k3);
-            for (j = 0; j < 18; ++j) zs[j] = zk[j] + dt * k3[j];
-            if (slungload_plant_input(zs, nk, jk + 30, P, gains, plant, us, &limited) != SLUNGLOAD_OK) { status = SLUNGLOAD_SIM_LEFT_DOMAIN; break; }
-            slungload_plant_field(zs, us, Fk ? Fk + 18 : NULL, Pt, k4);
+            const double *prev = k1;
+            stage_jets[0] = stage_jets[1] = jk + 15;
+            stage_jets[2] = jk + 30;
+            stage_F[0] = stage_F[1] = Fk ? Fk + 9 : NULL;
+            stage_F[2] = Fk ? Fk + 18 : NULL;
+            stage_k[0] = k2;
+            stage_k[1] = k3;
+            stage_k[2] = k4;
+            for (st = 0; st < 3; ++st) {
+                const double h = st < 2 ? 0.5 * dt : dt;
+                for (j = 0; j < 18; ++j) zs[j] = zk[j] + h * prev[j];
+                s = slungload_plant_input(zs, nk, stage_jets[st], P, gains, plant, us, &limited);
+                if (s != SLUNGLOAD_OK) break;
+                slungload_plant_field(zs, us, stage_F[st], Pt, stage_k[st]);
+                prev = stage_k[st];
+            }
+            if (s != SLUNGLOAD_OK) {
+                status = slungload_sim_outcome(s);
+                slungload_record_stop(stop, k, st + 2, s, zs, 18);
+                break;
+            }
             for (j = 0; j < 18; ++j) znext[j] = zk[j] + (dt / 6.0) * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
         }
         slungload_project(znext, Pt, zk + 18);
@@ -5250,10 +5323,12 @@ int slungload_simulate_plant(long n_steps, double dt, int method, const double *
     return status;
 }
 
-int slungload_simulate(long n_steps, double dt, int method, const double *z0, const double *jets,
-                       const double *P, const double *gains, double *z, double *u, double *T, long *n_valid)
+int slungload_simulate(long n_steps, double dt, int method, const double *z0, const double *jets, long jets_width,
+                       const double *P, const double *gains, double *z, double *u, double *T, long *n_valid,
+                       slungload_stop *stop)
 {
-    return slungload_simulate_plant(n_steps, dt, method, z0, jets, P, gains, NULL, z, u, T, NULL, n_valid);
+    return slungload_simulate_plant(n_steps, dt, method, z0, jets, jets_width, P, gains, NULL, z, u, T, NULL,
+                                    n_valid, stop);
 }
 
 static void slungload_normalise_r(double *zbar)
@@ -5267,23 +5342,36 @@ static void slungload_normalise_r(double *zbar)
 }
 
 int slungload_simulate_attitude(long n_steps, double dt, int method, const double *zbar0, const double *jets,
-                                const double *P, const double *gains, double *zbar, double *v, double *u_cl,
-                                double *r_star, double *T, long *n_valid)
+                                long jets_width, const double *P, const double *gains, double *zbar, double *v,
+                                double *u_cl, double *r_star, double *T, long *n_valid, slungload_stop *stop)
 {
     long k;
-    int j, s, status = SLUNGLOAD_SIM_COMPLETED;
+    int j, s, st, status;
     double zs[24], k1[24], k2[24], k3[24], k4[24], vs[8], us[6], rs[6], znext[24], forces[6];
+    if (n_valid) *n_valid = 0;
+    status = slungload_check_run(n_steps, dt, method, jets_width, 18);
+    if (!zbar0 || !jets || !P || !gains || !zbar || !v || !u_cl || !r_star || !T || !n_valid)
+        status = SLUNGLOAD_SIM_BAD_ARGUMENT;
+    if (status != SLUNGLOAD_SIM_COMPLETED) {
+        slungload_record_stop(stop, 0, 0, SLUNGLOAD_OK, NULL, 0);
+        return status;
+    }
+    slungload_record_stop(stop, n_steps, 0, SLUNGLOAD_OK, NULL, 0);
     for (j = 0; j < 24; ++j) zbar[j] = zbar0[j];
-    *n_valid = 0;
     for (k = 0; k <= n_steps; ++k) {
         double *zk = zbar + 24 * k, *vk = v + 8 * k, *uk = u_cl + 6 * k, *rk = r_star + 6 * k, *Tk = T + 2 * k;
         const double *jk = jets + 18 * (2 * k);
         s = slungload_check_state(zk, P);
-        if (s == SLUNGLOAD_NOT_FINITE || !slungload_all_finite(zk + 18, 6)) { status = SLUNGLOAD_SIM_NON_FINITE; break; }
-        if (s != SLUNGLOAD_OK) { status = SLUNGLOAD_SIM_LEFT_DOMAIN; break; }
+        if (s == SLUNGLOAD_OK && !slungload_all_finite(zk + 18, 6)) s = SLUNGLOAD_NOT_FINITE;
+        if (s != SLUNGLOAD_OK) {
+            status = s == SLUNGLOAD_NOT_FINITE ? SLUNGLOAD_SIM_NON_FINITE : SLUNGLOAD_SIM_LEFT_DOMAIN;
+            slungload_record_stop(stop, k, 0, s, zk, 24);
+            break;
+        }
         s = slungload_attitude_input(zk, jk, P, gains, vk, uk, rk);
         if (s != SLUNGLOAD_OK) {
-            status = s == SLUNGLOAD_ATTITUDE_UNDEFINED ? SLUNGLOAD_SIM_ATTITUDE_UNDEFINED : SLUNGLOAD_SIM_LEFT_DOMAIN;
+            status = slungload_sim_outcome(s);
+            slungload_record_stop(stop, k, 0, s, zk, 24);
             break;
         }
         for (j = 0; j < 3; ++j) {
@@ -5291,18 +5379,30 @@ int slungload_simulate_attitude(long n_steps, double dt, int method, const doubl
             forces[3 + j] = vk[1] * zk[21 + j];
         }
         slungload_tensions(zk, forces, P, Tk);
-        if (!slungload_all_finite(Tk, 2)) { status = SLUNGLOAD_SIM_NON_FINITE; break; }
-        if (!(Tk[0] > 0.0 && Tk[1] > 0.0)) { status = SLUNGLOAD_SIM_SLACK_CABLE; break; }
+        if (!slungload_all_finite(Tk, 2)) {
+            status = SLUNGLOAD_SIM_NON_FINITE;
+            slungload_record_stop(stop, k, 0, SLUNGLOAD_NOT_FINITE, zk, 24);
+            break;
+        }
+        if (!(Tk[0] > 0.0 && Tk[1] > 0.0)) {
+            status = SLUNGLOAD_SIM_SLACK_CABLE;
+            slungload_record_stop(stop, k, 0, SLUNGLOAD_OK, zk, 24);
+            break;
+        }
         *n_valid = k + 1;
         if (k == n_steps) break;
         slungload_attitude_vector_field(zk, vk, P, k1);
         if (method == SLUNGLOAD_EULER) {
             for (j = 0; j < 24; ++j) znext[j] = zk[j] + dt * k1[j];
         } else {
-            const double *stage_jets[3] = {jk + 18, jk + 18, jk + 36};
-            double *stage_k[3] = {k2, k3, k4};
+            const double *stage_jets[3];
+            double *stage_k[3];
             const double *prev = k1;
-            int st;
+            stage_jets[0] = stage_jets[1] = jk + 18;
+            stage_jets[2] = jk + 36;
+            stage_k[0] = k2;
+            stage_k[1] = k3;
+            stage_k[2] = k4;
             for (st = 0; st < 3; ++st) {
                 const double h = st < 2 ? 0.5 * dt : dt;
                 for (j = 0; j < 24; ++j) zs[j] = zk[j] + h * prev[j];
@@ -5312,7 +5412,8 @@ int slungload_simulate_attitude(long n_steps, double dt, int method, const doubl
                 prev = stage_k[st];
             }
             if (s != SLUNGLOAD_OK) {
-                status = s == SLUNGLOAD_ATTITUDE_UNDEFINED ? SLUNGLOAD_SIM_ATTITUDE_UNDEFINED : SLUNGLOAD_SIM_LEFT_DOMAIN;
+                status = slungload_sim_outcome(s);
+                slungload_record_stop(stop, k, st + 2, s, zs, 24);
                 break;
             }
             for (j = 0; j < 24; ++j) znext[j] = zk[j] + (dt / 6.0) * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);

@@ -42,6 +42,23 @@ extern "C" {
 #define SLUNGLOAD_SIM_SLACK_CABLE 2  /* a tension became <= 0: the taut-cable model no longer holds */
 #define SLUNGLOAD_SIM_NON_FINITE 3   /* a state, input or tension became NaN or infinite */
 #define SLUNGLOAD_SIM_ATTITUDE_UNDEFINED 4 /* attitude law undefined: r_i.n_i <= 0 or |u_cl,i| = 0 */
+#define SLUNGLOAD_SIM_BAD_ARGUMENT 5 /* n_steps < 0, dt not finite and > 0, an unknown method, a jets row
+                                      * width that is not the stepper's, a NULL array or a thrust limit
+                                      * that is not > 0: nothing was simulated (n_valid = 0) */
+
+/* Where and why a run stopped (the steppers' last argument; NULL if not wanted).
+ *   step    the run stopped at sample `step` (stage 0), or during the step from t_step (stage 2..4)
+ *   stage   0: the sample itself failed; 2, 3, 4: that RK4 stage of the step from t_step failed
+ *   reason  the SLUNGLOAD_* status of the check or kernel that failed at `state` (SLUNGLOAD_OK for a
+ *           completed run, a slack cable or a bad argument)
+ *   state   the state at which it failed: the sample, or the RK4 stage state (18 entries; 24 for
+ *           the attitude loop; the rest 0) */
+typedef struct {
+    long step;
+    int stage;
+    int reason;
+    double state[24];
+} slungload_stop;
 
 /* tensions: Cable tensions (T1, T2) that keep the flow tangent to the constraint manifold.
  * SPEC sec. 2 (paper eq. 2)
@@ -1486,29 +1503,34 @@ int slungload_check_state(const double *z, const double *P);
  * out may not alias z. */
 void slungload_project(const double *z, const double *P, double *out);
 
-/* slungload_simulate: the closed loop zdot = Z(z, u_cl(t, z)) from z0 (18), n_steps steps of dt [s].
+/* slungload_simulate: the closed loop zdot = Z(z, u_cl(t, z)) from z0 (18), n_steps >= 0 steps of dt [s].
  *   method  SLUNGLOAD_EULER: z_{k+1} = project(z_k + dt Z(z_k, u_cl(t_k, z_k)))
- *           SLUNGLOAD_RK4:   classical RK4, then the same projection
- *   jets    (2 n_steps + 1) x 15: the trajectory jets (see slungload_nu_cl) at t = j dt/2,
- *           j = 0 .. 2 n_steps (Euler reads the even rows only)
- *   P (8), gains (14) as for slungload_closed_loop_input
+ *           SLUNGLOAD_RK4:   classical RK4, then the same projection.  The RK4 stage states are off
+ *           the manifold by O(dt^2); u_cl there is the smooth extension of the generated formulas
+ *   jets    (2 n_steps + 1) x jets_width: the trajectory jets (see slungload_nu_cl) at t = j dt/2,
+ *           j = 0 .. 2 n_steps (Euler reads the even rows only); jets_width must be 15
+ *   P (8), gains (15) as for slungload_closed_loop_input
  *   z  (n_steps + 1) x 18, u (n_steps + 1) x 6, T (n_steps + 1) x 2: the samples at t_k = k dt,
  *           u_k = u_cl(t_k, z_k), T_k = tensions(z_k, u_k)
  *   n_valid number of valid samples written.  The run stops at the first sample k that is not
- *           finite, leaves Z~ (or the manifold), has u_cl undefined (also at an RK4 stage) or a
- *           tension <= 0; then n_valid = k, and row k of z holds the offending state.
- * Returns SLUNGLOAD_SIM_COMPLETED, SLUNGLOAD_SIM_LEFT_DOMAIN, SLUNGLOAD_SIM_SLACK_CABLE or
- * SLUNGLOAD_SIM_NON_FINITE.  No allocation; thread-safe. */
-int slungload_simulate(long n_steps, double dt, int method, const double *z0, const double *jets,
-                       const double *P, const double *gains, double *z, double *u, double *T, long *n_valid);
+ *           finite, leaves Z~ (or the manifold), has u_cl undefined or a tension <= 0 (then
+ *           n_valid = k and row k of z holds that state), or during the step from sample k when
+ *           u_cl is undefined at one of its RK4 stages (then n_valid = k + 1: sample k is valid).
+ *   stop    where and why it stopped (see slungload_stop); may be NULL
+ * Returns SLUNGLOAD_SIM_COMPLETED, SLUNGLOAD_SIM_LEFT_DOMAIN, SLUNGLOAD_SIM_SLACK_CABLE,
+ * SLUNGLOAD_SIM_NON_FINITE or SLUNGLOAD_SIM_BAD_ARGUMENT.  No allocation; thread-safe. */
+int slungload_simulate(long n_steps, double dt, int method, const double *z0, const double *jets, long jets_width,
+                       const double *P, const double *gains, double *z, double *u, double *T, long *n_valid,
+                       slungload_stop *stop);
 
 /* The true plant, where it differs from the controller's model (robustness studies).
  *   P             true parameters (8); NULL: the controller's
  *   forces        (2 n_steps + 1) x 9 external forces (F on the load, F1, F2 on the vehicles) [N] at
  *                 t = j dt/2; NULL: none
  *   noise         (n_steps + 1) x 18 added to the state the controller sees at t_k (held over the
- *                 step); NULL: none
- *   thrust_limit  |u_i| <= thrust_limit[i], direction kept; HUGE_VAL: no limit */
+ *                 step); the measured state is projected onto the manifold before the controller
+ *                 uses it (slungload_project); NULL: none
+ *   thrust_limit  |u_i| <= thrust_limit[i] (> 0), direction kept; HUGE_VAL: no limit */
 typedef struct {
     const double *P;
     const double *forces;
@@ -1520,19 +1542,21 @@ typedef struct {
  * exactly slungload_simulate).  saturated (n_steps + 1, or NULL) flags the samples where a thrust
  * limit was active. */
 int slungload_simulate_plant(long n_steps, double dt, int method, const double *z0, const double *jets,
-                             const double *P, const double *gains, const slungload_plant *plant, double *z,
-                             double *u, double *T, unsigned char *saturated, long *n_valid);
+                             long jets_width, const double *P, const double *gains, const slungload_plant *plant,
+                             double *z, double *u, double *T, unsigned char *saturated, long *n_valid,
+                             slungload_stop *stop);
 
 /* slungload_simulate_attitude: the attitude loop of SPEC sec. 8 from zbar0 = (z, r1, r2) (24).
  *   Euler: z <- project(z + dt Z(z, (U1 r1, U2 r2))), r_i <- normalise(r_i + dt w_ri x r_i);
  *   RK4: classical RK4 on zbar, then the same projection and normalisation.
- *   jets    (2 n_steps + 1) x 18: (p*, ..., p*^(5)) at t = j dt/2 (the law needs p*^(5))
+ *   jets    (2 n_steps + 1) x jets_width: (p*, ..., p*^(5)) at t = j dt/2 (the law needs p*^(5));
+ *           jets_width must be 18
  *   zbar (n_steps + 1) x 24, v x 8 (U1, U2, w_r1, w_r2), u_cl x 6, r_star x 6, T x 2: the samples.
  * Stops like slungload_simulate, and with SLUNGLOAD_SIM_ATTITUDE_UNDEFINED where the law is
  * undefined (at a sample or an RK4 stage).  No allocation; thread-safe. */
 int slungload_simulate_attitude(long n_steps, double dt, int method, const double *zbar0, const double *jets,
-                                const double *P, const double *gains, double *zbar, double *v, double *u_cl,
-                                double *r_star, double *T, long *n_valid);
+                                long jets_width, const double *P, const double *gains, double *zbar, double *v,
+                                double *u_cl, double *r_star, double *T, long *n_valid, slungload_stop *stop);
 
 #ifdef __cplusplus
 }

@@ -40,7 +40,7 @@ def _parser() -> argparse.ArgumentParser:
     pl = sim.add_argument_group("true plant (differs from the controller's model; defaults: none)")
     pl.add_argument("--load-mass-factor", type=float, help="true load mass = factor x the model's")
     pl.add_argument("--wind", type=float, nargs=3, metavar=("FX", "FY", "FZ"), help="constant force on the load [N]")
-    pl.add_argument("--noise-std", type=float, default=0.0, help="std of the state measurement noise")
+    pl.add_argument("--noise-std", type=float, default=0.0, help="std of the state measurement noise (the controller projects each measurement onto the manifold)")
     pl.add_argument("--seed", type=int, default=0, help="seed of the measurement noise")
     pl.add_argument("--thrust-limit", type=float, help="largest force magnitude of each vehicle [N]")
 
@@ -53,7 +53,7 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _scenario(name: str, backend: str, attitude: bool = False):
+def _scenario(name: str, backend: str, attitude: bool = False, off_manifold: str = "refuse"):
     from . import trajectories
     from .control import AttitudeController, PaperController, paper_initial_state
     from .params import Gains, Params
@@ -62,7 +62,7 @@ def _scenario(name: str, backend: str, attitude: bool = False):
         raise SlungloadError(f"unknown scenario {name!r}; known scenarios: {', '.join(SCENARIOS)}")
     P = Params()
     cls = AttitudeController if attitude else PaperController
-    ctrl = cls(P, gains=Gains(), trajectory=trajectories.paper(), backend=backend)
+    ctrl = cls(P, gains=Gains(), trajectory=trajectories.paper(), backend=backend, off_manifold=off_manifold)
     return ctrl, paper_initial_state(P, attitude=attitude)
 
 
@@ -135,7 +135,9 @@ def simulate_command(args) -> int:
 
     if args.out.exists() and not args.force:
         raise SlungloadError(f"{args.out} exists; pass --force to replace it")
-    ctrl, z0 = _scenario(args.scenario, args.backend, args.attitude)
+    # noisy measurements are off the manifold: the controller projects each one first (see Plant)
+    ctrl, z0 = _scenario(args.scenario, args.backend, args.attitude,
+                         off_manifold="project" if args.noise_std else "refuse")
     plant = _plant(args)
     start = time.perf_counter()
     res = simulate(ctrl, z0, t_final=args.t_final, dt=args.dt, method=args.method, plant=plant)

@@ -5,8 +5,13 @@ from __future__ import annotations
 import numpy as np
 
 from . import trajectories as _traj
+from .arrays import as_real_array
+from .errors import DomainError, ParameterError
 from .kernels import load_kernels
 from .params import Gains, Params, gain_array, param_array
+from .validate import MANIFOLD_TOL, state_violation
+
+OFF_MANIFOLD = ("refuse", "project")
 
 __all__ = ["PaperController", "AttitudeController", "paper_initial_state"]
 
@@ -24,6 +29,15 @@ class PaperController:
         Desired load trajectory (``slc.trajectories.paper()`` by default).
     backend : {"c", "numpy"}
         Kernel backend.
+    off_manifold : {"refuse", "project"}
+        What ``ctrl(t, z)`` does with a state off the constraint manifold ``|p_i − p| = l_i``,
+        ``(v_i − v)ᵀ(p_i − p) = 0`` (relative tolerance ``MANIFOLD_TOL``), e.g. a noisy measurement
+        or a slack or stretched cable.  The law computes ``n_i = (p_i − p)/l_i``, θ and ψ from the
+        cable lengths, so off the manifold it would compute with a θ that is not the state's.
+        ``"refuse"`` (default) raises :class:`DomainError` naming the violated condition;
+        ``"project"`` first projects the state onto the manifold with :func:`slc.project`
+        (keep p and v, put p_i at distance l_i along p_i − p, remove the radial part of v_i − v)
+        and computes the law there.
 
     Calling ``ctrl(t, z)`` returns ``u_cl(t, z)`` with shape ``z.shape``'s batch + (6,).
 
@@ -35,7 +49,13 @@ class PaperController:
     (6,)
     """
 
-    def __init__(self, P=None, gains=None, trajectory=None, backend: str = "c"):
+    state_width = 18  #: the width of the state ``ctrl(t, z)`` takes
+    jet_order = 4  #: the highest trajectory derivative the law needs
+
+    def __init__(self, P=None, gains=None, trajectory=None, backend: str = "c", off_manifold: str = "refuse"):
+        if off_manifold not in OFF_MANIFOLD:
+            raise ParameterError(f"off_manifold must be one of {OFF_MANIFOLD}; got {off_manifold!r}")
+        self.off_manifold = off_manifold
         self.params = P if P is not None else Params()
         self.gains = gains if gains is not None else Gains()
         self.P = param_array(self.params)
@@ -49,20 +69,45 @@ class PaperController:
         j = self.trajectory.jets(t)
         return j.reshape(j.shape[:-2] + (15,))
 
+    def measured(self, z) -> np.ndarray:
+        """The state the law is evaluated at: ``z`` itself on the manifold; off it, an error
+        (``off_manifold="refuse"``) or ``project(z)`` (``off_manifold="project"``)."""
+        from .simulate import project
+
+        z = as_real_array(z, "zbar" if self.state_width == 24 else "z", self.state_width)
+        head = z[..., :18]
+        P = np.broadcast_to(self.P, head.shape[:-1] + (8,))
+        with np.errstate(all="ignore"):
+            message = state_violation(head, P, MANIFOLD_TOL, domain=False)
+        if message is None:
+            return z
+        if self.off_manifold == "refuse":
+            raise DomainError(f"{type(self).__name__}: {message}.  The law computes n_i, theta and psi with the "
+                              "cable lengths l_i, so it needs a state on the manifold: project it first "
+                              "(slc.project(z, P)) or build the controller with off_manifold='project'")
+        with np.errstate(all="ignore"):
+            out = np.array(z, dtype=float, copy=True)
+            out[..., :18] = project(head, P)
+        return out
+
     def nu(self, t, z) -> np.ndarray:
         """ν_cl(t, g(z)) = (T, τ, τ_θ, τ_ψ) (SPEC §7)."""
+        z = self.measured(z)[..., :18]
         x = self.kernels.state_transform(z, self.P)
         return self.kernels.nu_cl(x, self.jets(t), self.P, self.G)
 
     def __call__(self, t, z) -> np.ndarray:
-        return self.kernels.closed_loop_input(z, self.jets(t), self.P, self.G)
+        return self.kernels.closed_loop_input(self.measured(z), self.jets(t), self.P, self.G)
 
     def unchecked(self, t: float, z: np.ndarray) -> np.ndarray:
-        """``u_cl(t, z)`` for one float64 state (18,), without argument checks (inner loops)."""
+        """``u_cl(t, z)`` for one float64 state (18,), without argument checks (inner loops).
+
+        No manifold check either: off the manifold this is the smooth extension of the generated
+        formulas, which is what an integrator's intermediate (RK4 stage) states need."""
         return self.kernels.closed_loop_input.unchecked(z, self.jets(t), self.P, self.G)
 
     def __repr__(self):
-        return f"PaperController(P={self.params!r}, backend={self.backend!r})"
+        return f"{type(self).__name__}(P={self.params!r}, backend={self.backend!r})"
 
 
 class AttitudeController(PaperController):
@@ -84,24 +129,30 @@ class AttitudeController(PaperController):
     (8,)
     """
 
+    state_width = 24
+    jet_order = 5
+
     def jets(self, t) -> np.ndarray:
         """Jets up to p*⁽⁵⁾ flattened in the kernels' order: shape ``np.shape(t) + (18,)``."""
         j = self.trajectory.jets(t, order=5)
         return j.reshape(j.shape[:-2] + (18,))
 
     def __call__(self, t, zbar) -> np.ndarray:
-        return self.kernels.attitude_input(zbar, self.jets(t), self.P, self.G)[0]
+        return self.kernels.attitude_input(self.measured(zbar), self.jets(t), self.P, self.G)[0]
 
     def details(self, t, zbar):
         """``(v, u_cl, r_star)``: the input, the fully actuated law it follows, the desired directions."""
-        return self.kernels.attitude_input(zbar, self.jets(t), self.P, self.G)
+        return self.kernels.attitude_input(self.measured(zbar), self.jets(t), self.P, self.G)
 
     def unchecked(self, t: float, zbar: np.ndarray):
         """``(v, u_cl, r_star)`` for one float64 state (24,), without argument checks (inner loops)."""
         return self.kernels.attitude_input.unchecked(zbar, self.jets(t), self.P, self.G)
 
     def nu(self, t, zbar) -> np.ndarray:
-        return super().nu(t, np.asarray(zbar)[..., :18])
+        """ν_cl(t, g(z)) of the fully actuated law the attitude law follows (SPEC §7)."""
+        z = self.measured(zbar)[..., :18]
+        x = self.kernels.state_transform(z, self.P)
+        return self.kernels.nu_cl(x, PaperController.jets(self, t), self.P, self.G)
 
 
 def paper_initial_state(P=None, attitude: bool = False) -> np.ndarray:

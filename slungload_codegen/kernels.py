@@ -137,7 +137,14 @@ class Kernel:
 
 
 def _status_error(name: str, status: int, index, item: dict) -> Exception:
-    """The exception for a kernel's status code (SLUNGLOAD_* of the generated header) at one batch item."""
+    """The exception for a kernel's status code (SLUNGLOAD_* of the generated header) at one batch item;
+    the code itself is its ``status`` attribute."""
+    exc = _status_exception(name, status, index, item)
+    exc.status = status
+    return exc
+
+
+def _status_exception(name: str, status: int, index, item: dict) -> Exception:
     at = f" at batch index {index}" if index else ""
     if status == 5:
         return AttitudeLawError(f"{name}: the attitude law is undefined{at}: r_i.n_i <= 0 or |u_cl,i| = 0 (SPEC §8)")
@@ -354,13 +361,13 @@ def _load(backend: str, where: str) -> Kernels:
 
 def _declare_stepper(lib) -> None:
     """ctypes signatures of the hand-written C of templates/c/stepper.c.jinja."""
-    p, L = ctypes.c_void_p, ctypes.c_long
-    lib.slungload_simulate.restype = ctypes.c_int
-    lib.slungload_simulate.argtypes = [L, ctypes.c_double, ctypes.c_int, p, p, p, p, p, p, p, ctypes.POINTER(L)]
-    lib.slungload_simulate_plant.restype = ctypes.c_int
-    lib.slungload_simulate_plant.argtypes = [L, ctypes.c_double, ctypes.c_int] + [p] * 9 + [ctypes.POINTER(L)]
-    lib.slungload_simulate_attitude.restype = ctypes.c_int
-    lib.slungload_simulate_attitude.argtypes = [L, ctypes.c_double, ctypes.c_int] + [p] * 9 + [ctypes.POINTER(L)]
+    p, L, D, I = ctypes.c_void_p, ctypes.c_long, ctypes.c_double, ctypes.c_int
+    lib.slungload_simulate.restype = I
+    lib.slungload_simulate.argtypes = [L, D, I, p, p, L, p, p, p, p, p, ctypes.POINTER(L), p]
+    lib.slungload_simulate_plant.restype = I
+    lib.slungload_simulate_plant.argtypes = [L, D, I, p, p, L] + [p] * 7 + [ctypes.POINTER(L), p]
+    lib.slungload_simulate_attitude.restype = I
+    lib.slungload_simulate_attitude.argtypes = [L, D, I, p, p, L] + [p] * 7 + [ctypes.POINTER(L), p]
     lib.slungload_check_state.restype = ctypes.c_int
     lib.slungload_check_state.argtypes = [p, p]
     lib.slungload_project.restype = None

@@ -43,7 +43,9 @@ class Plant:
         ``force(t)`` returning (9,) for an array ``t`` of times as ``(len(t), 9)``.
     noise_std : float or array_like (18,)
         Standard deviation of zero-mean Gaussian noise added to the state the controller sees at
-        each sample (held over the step); seeded by ``seed``.
+        each sample (held over the step); seeded by ``seed``.  A noisy measurement is off the
+        constraint manifold: the controller must be built with ``off_manifold="project"``, and
+        sees ``project(z + noise)`` (``simulate`` refuses a controller that would refuse it).
     thrust_limit : float or array_like (2,)
         Largest force magnitude each vehicle can produce [N]; larger commands are scaled down
         (direction kept) and the sample is flagged in ``res.saturated``.
@@ -71,10 +73,14 @@ class Plant:
         if not (np.isfinite(std).all() and (std >= 0).all()):
             raise ParameterError(f"Plant.noise_std must be finite and >= 0; got {self.noise_std!r}")
         lim = np.broadcast_to(np.asarray(self.thrust_limit, dtype=float), (2,))
-        if not (lim > 0).all() or np.isnan(lim).any():
+        if not (lim > 0).all():  # also refuses NaN
             raise ParameterError(f"Plant.thrust_limit must be > 0 (inf: none); got {self.thrust_limit!r}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)):
             raise ParameterError(f"Plant.seed must be an integer; got {self.seed!r}")
+
+    def has_noise(self) -> bool:
+        """True when the controller sees noisy (hence off-manifold) measurements."""
+        return bool(np.any(self.noise_std))
 
     def is_nominal(self) -> bool:
         """True when the plant is the controller's model itself (no perturbation at all)."""

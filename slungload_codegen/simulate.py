@@ -6,13 +6,14 @@ import ctypes
 import enum
 import math
 import os
+import re
 import time
 from dataclasses import dataclass
 
 import numpy as np
 
 from .arrays import as_real_array
-from .errors import DomainError, ParameterError, ShapeError, SlungloadError
+from .errors import DomainError, NonFiniteError, ParameterError, ShapeError, SlungloadError
 from .validate import check_state, state_ok, state_violation
 
 __all__ = ["simulate", "simulate_batch", "project", "SimulationResult", "BatchResult", "Status", "StatusCode"]
@@ -32,9 +33,19 @@ class StatusCode(enum.Enum):
     ATTITUDE_UNDEFINED = "attitude_undefined"  #: SPEC §8's law is undefined: r_i·n_i <= 0 or |u_cl,i| = 0
 
 
-# SLUNGLOAD_SIM_* of the generated C header, in order
+# SLUNGLOAD_SIM_* of the generated C header, in order (5, SLUNGLOAD_SIM_BAD_ARGUMENT, is raised as an error)
 _C_STATUS = (StatusCode.COMPLETED, StatusCode.LEFT_DOMAIN, StatusCode.SLACK_CABLE, StatusCode.NON_FINITE,
              StatusCode.ATTITUDE_UNDEFINED)
+_C_BAD_ARGUMENT = 5
+# SLUNGLOAD_* kernel statuses of the generated C header (the NumPy backend uses the same numbers)
+_SINGULAR, _OFF_MANIFOLD, _OUTSIDE_DOMAIN, _NOT_FINITE, _ATTITUDE_UNDEFINED = 1, 2, 3, 4, 5
+
+
+class _CStop(ctypes.Structure):
+    """ctypes mirror of slungload_stop (generated/slungload_kernels.h)."""
+
+    _fields_ = [("step", ctypes.c_long), ("stage", ctypes.c_int), ("reason", ctypes.c_int),
+                ("state", ctypes.c_double * 24)]
 
 
 @dataclass(frozen=True)
@@ -123,6 +134,24 @@ def _check_step(dt, t_final, method):
         raise ParameterError(f"method must be one of {METHODS}; got {method!r}")
 
 
+# The most memory one run's samples may take before simulate refuses it up front (bytes).
+SIM_MEMORY_LIMIT = 4 * 2**30
+# bytes per sample of a run: z, u, T, x (and zbar, v, u_cl, r*, gamma for attitude runs), plus two jet rows
+_BYTES_PER_SAMPLE = (24 + 8 + 6 + 6 + 2 + 2 + 16 + 2 * 18) * 8
+
+
+def _n_steps(t_final: float, dt: float) -> int:
+    """``round(t_final/dt)``, refused up front when the run would not fit in :data:`SIM_MEMORY_LIMIT`."""
+    with np.errstate(all="ignore"):
+        n = t_final / dt
+    if not math.isfinite(n) or (n + 1) * _BYTES_PER_SAMPLE > SIM_MEMORY_LIMIT:
+        need = "an unbounded amount" if not math.isfinite(n) else f"{(n + 1) * _BYTES_PER_SAMPLE / 2**30:.3g} GiB"
+        raise ParameterError(f"t_final = {t_final!r} s with dt = {dt!r} s is {n:.4g} steps; their samples would "
+                             f"need {need} of memory, more than SIM_MEMORY_LIMIT = {SIM_MEMORY_LIMIT / 2**30:g} GiB: "
+                             "use a larger dt or a shorter horizon")
+    return int(round(n))
+
+
 def simulate(ctrl, z0, t_final: float = 10.0, dt: float = 0.01, method: str = "rk4", engine: str = "auto",
              plant=None) -> SimulationResult:
     """Simulate the closed loop ``ż = Z(z, u_cl(t, z))`` of ``ctrl`` from ``z0``.
@@ -190,8 +219,12 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float = 0.01, method: str = "r
     z0 = as_real_array(z0, "z0", 18)
     if z0.shape != (18,):
         raise ShapeError(f"z0 must be one state of shape (18,); got {z0.shape} (simulate_batch runs many)")
-    n_steps = int(round(t_final / dt))
+    n_steps = _n_steps(t_final, dt)
     plant = plant if plant is not None and not plant.is_nominal() else None
+    if plant is not None and plant.has_noise() and getattr(ctrl, "off_manifold", "refuse") != "project":
+        raise ParameterError("Plant(noise_std=...) gives the controller measured states off the constraint manifold, "
+                             "and this controller refuses those (off_manifold='refuse'): build it with "
+                             "off_manifold='project' to let it project each measurement onto the manifold first")
     Pt = plant.true_params(P) if plant is not None else P  # the true plant's parameters
     try:
         check_state(z0, Pt)
@@ -199,9 +232,9 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float = 0.01, method: str = "r
         raise DomainError(f"initial state: {exc}") from None
 
     k = ctrl.kernels
+    jets = _half_step_jets(ctrl, n_steps, dt)  # refuses a trajectory that is not finite, before any step
     if _engine(k, engine) == "c":
         start = time.perf_counter()
-        jets = _half_step_jets(ctrl, n_steps, dt)
         out, saturated = _run_c(k.lib, z0, jets, P, ctrl.G, plant, n_steps, dt, method)
         res = _result(k, Pt, dt, method, *out, wall=time.perf_counter() - start)
         if plant is not None:
@@ -212,12 +245,41 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float = 0.01, method: str = "r
 
 
 
-def _sample_status(state, z, P, t) -> Status | None:
-    """Why a sample ends a run (a non-finite state, z off the manifold or outside Z̃), or None."""
+def _stop_status(code: StatusCode, step: int, stage: int, reason: int, state, T_row, P, dt: float) -> Status:
+    """The Status of a run that stopped at sample ``step`` (``stage`` 0) or at RK4 stage ``stage`` (2..4)
+    of the step from it, because of ``reason`` (a SLUNGLOAD_* kernel status) at ``state``.
+
+    Both engines (C and Python) build their statuses here, from the same facts, so that they report the
+    same code, time and message for every stop."""
+    t = step * dt
+    if code is StatusCode.COMPLETED:
+        return Status(code, t)
+    where = f"at RK4 stage {stage} of the step from t = {t:g} s: " if stage else ""
+    state = np.asarray(state, dtype=float)
+    if code is StatusCode.SLACK_CABLE:
+        i = int(np.argmin(T_row))
+        return Status(code, t, f"T{i + 1} = {T_row[i]:.6g} N <= 0: cable {i + 1} is slack")
+    if code is StatusCode.ATTITUDE_UNDEFINED:
+        return Status(code, t, where + "the attitude law is undefined: r_i.n_i <= 0 or |u_cl,i| = 0 (SPEC §8)")
+    if code is StatusCode.NON_FINITE:
+        if not np.isfinite(state).all():
+            return Status(code, t, where + "the state is not finite")
+        if reason == _NOT_FINITE:
+            return Status(code, t, where + "the controller's output is not finite")
+        return Status(code, t, where + "the input or the tensions are not finite")
+    message = None
+    if reason != _SINGULAR and np.isfinite(state).all():
+        with np.errstate(all="ignore"):
+            message = state_violation(state[:18], P, manifold=stage == 0)
+    return Status(code, t, where + (message or "u_cl is undefined: B_R is rank-deficient or not finite"))
+
+
+def _sample_reason(state, z, P) -> int | None:
+    """Why a sample ends a run (a non-finite state, z off the manifold or outside Z̃) as a kernel status, or None."""
     if not np.isfinite(state).all():
-        return Status(StatusCode.NON_FINITE, t, "the state is not finite")
+        return _NOT_FINITE
     if not state_ok(z, P):
-        return Status(StatusCode.LEFT_DOMAIN, t, state_violation(z, P) or "the state left the domain")
+        return _OUTSIDE_DOMAIN
     return None
 
 
@@ -231,27 +293,57 @@ def _engine(kernels, engine: str) -> str:
 
 
 def _half_step_jets(ctrl, n_steps: int, dt: float) -> np.ndarray:
-    """The controller's trajectory jets at t = j·dt/2, j = 0 … 2 n_steps (what the C steppers read)."""
-    return np.ascontiguousarray(ctrl.jets(np.arange(2 * n_steps + 1) * (0.5 * dt)))
+    """The controller's trajectory jets at t = j·dt/2, j = 0 … 2 n_steps (what the steppers read).
+
+    Raises :class:`NonFiniteError` naming the first time where the trajectory is not finite: the
+    jets are known before the run, so a reference that turns NaN is refused up front."""
+    t = np.arange(2 * n_steps + 1) * (0.5 * dt)
+    jets = np.ascontiguousarray(ctrl.jets(t), dtype=np.float64)
+    bad = ~np.isfinite(jets).all(axis=-1)
+    if bad.any():
+        j = int(np.argmax(bad))
+        raise NonFiniteError(f"the trajectory is not finite at t = {t[j]:g} s (its jets hold "
+                             f"{jets[j][~np.isfinite(jets[j])][0]}): nothing was simulated")
+    return jets
+
+
+def _check_c_call(code: int, what: str) -> None:
+    if code == _C_BAD_ARGUMENT:  # the Python side checks every argument first: this is a bug
+        raise SlungloadError(f"{what} refused its arguments (SLUNGLOAD_SIM_BAD_ARGUMENT)")
 
 
 def _run_c(lib, z0, jets, P, G, plant, n_steps, dt, method):
     """One run of the generated C stepper (``plant`` None: the model itself, a NULL plant in C).
 
-    Returns ((z, u, T, n_valid, code), saturated)."""
+    Returns ((z, u, T, n_valid, code, stop), saturated)."""
     z = np.empty((n_steps + 1, 18))
     u = np.empty((n_steps + 1, 6))
     T = np.empty((n_steps + 1, 2))
     saturated = np.zeros(n_steps + 1, dtype=np.uint8)
     n_valid = ctypes.c_long(0)
+    stop = _CStop()
     z0 = np.ascontiguousarray(z0, dtype=np.float64)
     c_plant, keep = plant.c_struct(P, n_steps, dt) if plant is not None else (None, None)
     code = lib.slungload_simulate_plant(n_steps, dt, _C_METHOD[method], z0.ctypes.data, jets.ctypes.data,
-                                        P.ctypes.data, G.ctypes.data,
+                                        jets.shape[-1], P.ctypes.data, G.ctypes.data,
                                         ctypes.byref(c_plant) if c_plant is not None else None, z.ctypes.data,
-                                        u.ctypes.data, T.ctypes.data, saturated.ctypes.data, ctypes.byref(n_valid))
+                                        u.ctypes.data, T.ctypes.data, saturated.ctypes.data, ctypes.byref(n_valid),
+                                        ctypes.byref(stop))
     del keep
-    return (z, u, T, int(n_valid.value), _C_STATUS[code]), saturated
+    _check_c_call(code, "slungload_simulate_plant")
+    return (z, u, T, int(n_valid.value), _C_STATUS[code], stop), saturated
+
+
+def _c_status(code: StatusCode, stop: _CStop, T, P, dt: float, width: int = 18) -> Status:
+    """The Status of a C run from its stop record."""
+    step = int(stop.step)
+    T_row = T[step] if code is StatusCode.SLACK_CABLE else None
+    return _stop_status(code, step, int(stop.stage), int(stop.reason), np.array(stop.state[:width]), T_row, P, dt)
+
+
+def _kernel_reason(exc: Exception) -> int:
+    """The SLUNGLOAD_* status behind an exception raised by a kernel's ``unchecked`` call."""
+    return getattr(exc, "status", _OUTSIDE_DOMAIN)
 
 
 def _simulate_python(ctrl, z0, plant, Pt, n_steps, dt, method) -> SimulationResult:
@@ -262,9 +354,13 @@ def _simulate_python(ctrl, z0, plant, Pt, n_steps, dt, method) -> SimulationResu
         limits = np.full(2, np.inf)
     else:
         F, noise, limits = plant.forces(n_steps, dt), plant.noise(n_steps), plant.limits()
+    P = ctrl.P
 
     def law(t, z, step):
-        u = ctrl.unchecked(t, np.ascontiguousarray(z + noise[step]) if noise is not None else z)
+        if noise is not None:  # the measured state, projected onto the manifold (as the C stepper does)
+            with np.errstate(all="ignore"):
+                z = np.ascontiguousarray(project(z + noise[step], P))
+        u = ctrl.unchecked(t, z)
         active = False
         for i in range(2):
             norm = float(np.linalg.norm(u[3 * i : 3 * i + 3]))
@@ -285,40 +381,50 @@ def _simulate_python(ctrl, z0, plant, Pt, n_steps, dt, method) -> SimulationResu
     start = time.perf_counter()
     for step in range(n_steps + 1):
         t = step * dt
-        try:
-            stop = _sample_status(z, z, Pt, t)
-            if stop is not None:
-                status = stop
-                break
-            u, active = law(t, z, step)
-            T = k.tensions.unchecked(z, u, Pt) if F is None else k.forced_tensions.unchecked(z, u, F[2 * step], Pt)
-            if not (np.isfinite(u).all() and np.isfinite(T).all()):
-                status = Status(StatusCode.NON_FINITE, t, "the input or the tensions are not finite")
-                break
-            if not (T > 0).all():
-                i = int(np.argmin(T))
-                status = Status(StatusCode.SLACK_CABLE, t, f"T{i + 1} = {T[i]:.6g} N <= 0: cable {i + 1} is slack")
-                break
-            ts.append(t), zs.append(z), us.append(u), Ts.append(T), sat.append(active)
-            if step == n_steps:
-                break
-            j = 2 * step
-            k1 = field(z, u, j)
-            if method == "euler":
-                z_next = z + dt * k1
-            else:
-                z2 = z + 0.5 * dt * k1
-                k2 = field(z2, law(t + 0.5 * dt, z2, step)[0], j + 1)
-                z3 = z + 0.5 * dt * k2
-                k3 = field(z3, law(t + 0.5 * dt, z3, step)[0], j + 1)
-                z4 = z + dt * k3
-                k4 = field(z4, law(t + dt, z4, step)[0], j + 2)
-                z_next = z + (dt / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
-            with np.errstate(all="ignore"):
-                z = np.ascontiguousarray(project(z_next, Pt))
-        except DomainError as exc:
-            status = Status(StatusCode.LEFT_DOMAIN, t, str(exc))
+        reason = _sample_reason(z, z, Pt)
+        if reason is not None:
+            code = StatusCode.NON_FINITE if reason == _NOT_FINITE else StatusCode.LEFT_DOMAIN
+            status = _stop_status(code, step, 0, reason, z, None, Pt, dt)
             break
+        try:
+            u, active = law(t, z, step)
+        except DomainError as exc:
+            status = _stop_status(StatusCode.LEFT_DOMAIN, step, 0, _kernel_reason(exc), z, None, Pt, dt)
+            break
+        T = k.tensions.unchecked(z, u, Pt) if F is None else k.forced_tensions.unchecked(z, u, F[2 * step], Pt)
+        if not (np.isfinite(u).all() and np.isfinite(T).all()):
+            status = _stop_status(StatusCode.NON_FINITE, step, 0, _NOT_FINITE, z, None, Pt, dt)
+            break
+        if not (T > 0).all():
+            status = _stop_status(StatusCode.SLACK_CABLE, step, 0, 0, z, T, Pt, dt)
+            break
+        ts.append(t), zs.append(z), us.append(u), Ts.append(T), sat.append(active)
+        if step == n_steps:
+            break
+        j = 2 * step
+        k1 = field(z, u, j)
+        if method == "euler":
+            z_next = z + dt * k1
+        else:
+            prev, ks, failed = k1, [], None
+            for stage, (h, c, jj) in enumerate(((0.5 * dt, 0.5, j + 1), (0.5 * dt, 0.5, j + 1), (dt, 1.0, j + 2)),
+                                               start=2):
+                zst = z + h * prev
+                try:
+                    prev = field(zst, law(t + c * dt, zst, step)[0], jj)
+                except DomainError as exc:
+                    failed = (stage, _kernel_reason(exc), zst)
+                    break
+                ks.append(prev)
+            if failed is not None:
+                stage, reason, zst = failed
+                code = StatusCode.NON_FINITE if reason == _NOT_FINITE else StatusCode.LEFT_DOMAIN
+                status = _stop_status(code, step, stage, reason, zst, None, Pt, dt)
+                break
+            k2, k3, k4 = ks
+            z_next = z + (dt / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
+        with np.errstate(all="ignore"):
+            z = np.ascontiguousarray(project(z_next, Pt))
     z_arr = np.array(zs).reshape(-1, 18)
     res = SimulationResult(t=np.array(ts), z=z_arr, u=np.array(us).reshape(-1, 6), tensions=np.array(Ts).reshape(-1, 2),
                            x=k.state_transform(z_arr, Pt) if len(zs) else np.zeros((0, 16)), status=status,
@@ -327,23 +433,8 @@ def _simulate_python(ctrl, z0, plant, Pt, n_steps, dt, method) -> SimulationResu
     return res
 
 
-def _status(code: StatusCode, k: int, dt: float, z, u, T, P) -> Status:
-    """A Status with the message the Python loop would give, for a run that stopped at sample k."""
-    t = k * dt
-    if code is StatusCode.COMPLETED:
-        return Status(code, (k - 1) * dt)
-    if code is StatusCode.SLACK_CABLE:
-        i = int(np.argmin(T[k]))
-        return Status(code, t, f"T{i + 1} = {T[k, i]:.6g} N <= 0: cable {i + 1} is slack")
-    if code is StatusCode.NON_FINITE:
-        return Status(code, t, "the state is not finite" if not np.isfinite(z[k]).all()
-                      else "the input or the tensions are not finite")
-    message = state_violation(z[k], P) if np.isfinite(z[k]).all() else None
-    return Status(code, t, message or "u_cl is undefined: B_R is rank-deficient (at this step or an RK4 stage)")
-
-
-def _result(k, P, dt, method, z, u, T, n, code, wall) -> SimulationResult:
-    status = _status(code, n, dt, z, u, T, P)
+def _result(k, P, dt, method, z, u, T, n, code, stop, wall) -> SimulationResult:
+    status = _c_status(code, stop, T, P, dt)
     z_ok = z[:n]
     return SimulationResult(
         t=np.arange(n) * dt,
@@ -390,32 +481,53 @@ class BatchResult:
                                 self.method, self.dt)
 
 
+# The most memory simulate_batch allocates for its samples before it refuses (bytes); see simulate_batch.
+BATCH_MEMORY_LIMIT = 4 * 2**30
+
+
+def _check_workers(workers) -> int:
+    if workers is None:
+        return os.cpu_count() or 1
+    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
+        raise ParameterError(f"workers must be a positive integer (or None: one per CPU); got {workers!r}")
+    return int(workers)
+
+
 def simulate_batch(ctrl, z0s, t_final: float = 10.0, dt: float = 0.01, method: str = "rk4", P=None,
                    workers: int | None = None) -> BatchResult:
-    """Simulate many initial states (and parameter sets) in the generated C, on every core.
+    """Simulate many initial states (and parameter sets) of the fully actuated loop in the generated C.
 
     Parameters
     ----------
     ctrl : PaperController
-        On the C backend; its gains and trajectory serve every run.
+        On the C backend; its gains and trajectory serve every run.  The attitude loop
+        (:class:`AttitudeController`) is not batched: it raises :class:`ParameterError`
+        (run :func:`simulate` per state).
     z0s : array_like (runs, 18)
         Initial states, each on the manifold and in Z̃ (checked).
     P : array_like (runs, 8) or (8,), optional
         Parameters of each run (model and controller alike); ``ctrl``'s by default.
     workers : int, optional
-        Threads (default: the number of CPUs).  The C stepper releases the GIL, so runs
-        proceed in parallel.
+        Threads, a positive integer (default: the number of CPUs).  The C stepper releases the
+        GIL, so runs proceed in parallel.
 
     Returns
     -------
     BatchResult
         The samples of every run with per-run statuses; a run that stops does not stop the others.
+        The samples of all runs are held in memory (``runs × (n_steps + 1) × 26`` doubles); a batch
+        needing more than :data:`BATCH_MEMORY_LIMIT` bytes is refused up front with the size it needs.
     """
     from concurrent.futures import ThreadPoolExecutor
 
+    from .control import AttitudeController
     from .params import param_array
 
     _check_step(dt, t_final, method)
+    workers = _check_workers(workers)
+    if isinstance(ctrl, AttitudeController):
+        raise ParameterError("simulate_batch runs the fully actuated loop (PaperController) only; the attitude "
+                             "loop of AttitudeController is not batched: call slc.simulate for each state")
     k = ctrl.kernels
     if k.lib is None:
         raise ParameterError("simulate_batch needs a controller on the C backend (load_kernels('c'))")
@@ -427,13 +539,19 @@ def simulate_batch(ctrl, z0s, t_final: float = 10.0, dt: float = 0.01, method: s
     Ps = np.ascontiguousarray(np.broadcast_to(Ps, (runs, 8)) if Ps.ndim == 1 else Ps)
     if Ps.shape != (runs, 8):
         raise ShapeError(f"P is expected to have shape ({runs}, 8) or (8,); got {Ps.shape}")
-    for r in range(runs):
-        try:
-            check_state(z0s[r], Ps[r])
-        except DomainError as exc:
-            raise DomainError(f"initial state of run {r}: {exc}") from None
+    n_steps = _n_steps(t_final, dt)
+    need = runs * (n_steps + 1) * (18 + 6 + 2) * 8
+    if need > BATCH_MEMORY_LIMIT:
+        raise ParameterError(f"simulate_batch would hold {need / 2**30:.3g} GiB of samples ({runs} runs of "
+                             f"{n_steps + 1} samples), more than BATCH_MEMORY_LIMIT = "
+                             f"{BATCH_MEMORY_LIMIT / 2**30:g} GiB: split the batch or shorten the horizon")
+    with np.errstate(all="ignore"):  # one vectorised check of every initial state
+        message = state_violation(z0s, Ps)
+    if message is not None:
+        found = re.search(r" at batch index \((\d+),\)", message)
+        r = int(found.group(1)) if found else 0
+        raise DomainError(f"initial state of run {r}: {state_violation(z0s[r], Ps[r])}")
 
-    n_steps = int(round(t_final / dt))
     start = time.perf_counter()
     jets = _half_step_jets(ctrl, n_steps, dt)
     z = np.full((runs, n_steps + 1, 18), np.nan)
@@ -441,25 +559,28 @@ def simulate_batch(ctrl, z0s, t_final: float = 10.0, dt: float = 0.01, method: s
     T = np.full((runs, n_steps + 1, 2), np.nan)
     n_valid = np.zeros(runs, dtype=np.int64)
     codes = [StatusCode.COMPLETED] * runs
+    stops = [None] * runs
     lib, G, mcode = k.lib, ctrl.G, _C_METHOD[method]
 
     def work(rows):
         nv = ctypes.c_long(0)
         for r in rows:
-            code = lib.slungload_simulate(n_steps, dt, mcode, z0s[r].ctypes.data, jets.ctypes.data, Ps[r].ctypes.data,
-                                          G.ctypes.data, z[r].ctypes.data, u[r].ctypes.data, T[r].ctypes.data,
-                                          ctypes.byref(nv))
+            stop = _CStop()
+            code = lib.slungload_simulate(n_steps, dt, mcode, z0s[r].ctypes.data, jets.ctypes.data, jets.shape[-1],
+                                          Ps[r].ctypes.data, G.ctypes.data, z[r].ctypes.data, u[r].ctypes.data,
+                                          T[r].ctypes.data, ctypes.byref(nv), ctypes.byref(stop))
+            _check_c_call(code, "slungload_simulate")
             n_valid[r] = nv.value
             codes[r] = _C_STATUS[code]
+            stops[r] = stop
 
-    workers = workers or os.cpu_count() or 1
     chunks = [range(i, runs, workers) for i in range(min(workers, runs))]
     with ThreadPoolExecutor(max_workers=max(1, len(chunks))) as pool:
         list(pool.map(work, chunks))
     statuses = []
     for r in range(runs):
         n = int(n_valid[r])
-        statuses.append(_status(codes[r], n, dt, z[r], u[r], T[r], Ps[r]))
+        statuses.append(_c_status(codes[r], stops[r], T[r], Ps[r], dt))
         z[r, n:] = np.nan
         u[r, n:] = np.nan
         T[r, n:] = np.nan
@@ -494,24 +615,21 @@ def _simulate_attitude(ctrl, zbar0, t_final, dt, method, engine="auto") -> Simul
             raise DomainError(f"initial state: |r{i}| = {norm:.6g}, expected 1 (a unit thrust direction)")
 
     k = ctrl.kernels
-    n_steps = int(round(t_final / dt))
+    n_steps = _n_steps(t_final, dt)
+    jets = _half_step_jets(ctrl, n_steps, dt)
     if _engine(k, engine) == "c":
         start = time.perf_counter()
-        jets = _half_step_jets(ctrl, n_steps, dt)
         zbar, v, u_cl, r_star, T = (np.empty((n_steps + 1, w)) for w in (24, 8, 6, 6, 2))
         nv = ctypes.c_long(0)
+        stop = _CStop()
         zb0 = np.ascontiguousarray(zbar0, dtype=np.float64)
         code = k.lib.slungload_simulate_attitude(
-            n_steps, dt, _C_METHOD[method], zb0.ctypes.data, jets.ctypes.data, P.ctypes.data, ctrl.G.ctypes.data,
-            zbar.ctypes.data, v.ctypes.data, u_cl.ctypes.data, r_star.ctypes.data, T.ctypes.data, ctypes.byref(nv))
+            n_steps, dt, _C_METHOD[method], zb0.ctypes.data, jets.ctypes.data, jets.shape[-1], P.ctypes.data,
+            ctrl.G.ctypes.data, zbar.ctypes.data, v.ctypes.data, u_cl.ctypes.data, r_star.ctypes.data, T.ctypes.data,
+            ctypes.byref(nv), ctypes.byref(stop))
+        _check_c_call(code, "slungload_simulate_attitude")
         n = int(nv.value)
-        code = _C_STATUS[code]
-        if code is StatusCode.ATTITUDE_UNDEFINED:
-            status = Status(code, n * dt, "attitude_input: the attitude law is undefined: r_i.n_i <= 0 or "
-                                          "|u_cl,i| = 0 (SPEC §8)")
-        else:
-            forces = np.concatenate([v[:, 0:1] * zbar[:, 18:21], v[:, 1:2] * zbar[:, 21:24]], axis=1)
-            status = _status(code, n, dt, zbar[:, :18], forces, T, P)
+        status = _c_status(_C_STATUS[code], stop, T, P, dt, width=24)
         return _attitude_result(k, P, dt, method, zbar[:n], v[:n], u_cl[:n], r_star[:n], T[:n], status,
                                 time.perf_counter() - start)
     field = k.attitude_vector_field.unchecked
@@ -519,47 +637,58 @@ def _simulate_attitude(ctrl, zbar0, t_final, dt, method, engine="auto") -> Simul
     rows = {name: [] for name in ("t", "zbar", "v", "u_cl", "r_star", "T")}
     status = Status(StatusCode.COMPLETED, n_steps * dt)
     zb = np.ascontiguousarray(zbar0, dtype=np.float64).copy()
+
+    def stop_code(exc):
+        if isinstance(exc, AttitudeLawError):
+            return StatusCode.ATTITUDE_UNDEFINED
+        return StatusCode.NON_FINITE if _kernel_reason(exc) == _NOT_FINITE else StatusCode.LEFT_DOMAIN
+
     start = time.perf_counter()
     for step in range(n_steps + 1):
         t = step * dt
+        reason = _sample_reason(zb, zb[:18], P)
+        if reason is not None:
+            code = StatusCode.NON_FINITE if reason == _NOT_FINITE else StatusCode.LEFT_DOMAIN
+            status = _stop_status(code, step, 0, reason, zb, None, P, dt)
+            break
         try:
-            stop = _sample_status(zb, zb[:18], P, t)
-            if stop is not None:
-                status = stop
-                break
             v, u_cl, r_star = law(t, zb)
-            forces = np.concatenate([v[0] * zb[18:21], v[1] * zb[21:24]])
-            T = k.tensions.unchecked(zb[:18], forces, P)
-            if not np.isfinite(T).all():
-                status = Status(StatusCode.NON_FINITE, t, "the tensions are not finite")
-                break
-            if not (T > 0).all():
-                i = int(np.argmin(T))
-                status = Status(StatusCode.SLACK_CABLE, t, f"T{i + 1} = {T[i]:.6g} N <= 0: cable {i + 1} is slack")
-                break
-            for name, value in (("t", t), ("zbar", zb), ("v", v), ("u_cl", u_cl), ("r_star", r_star), ("T", T)):
-                rows[name].append(value)
-            if step == n_steps:
-                break
-            if method == "euler":
-                nxt = zb + dt * field(zb, v, P)
-            else:
-                k1 = field(zb, v, P)
-                z2 = zb + 0.5 * dt * k1
-                k2 = field(z2, law(t + 0.5 * dt, z2)[0], P)
-                z3 = zb + 0.5 * dt * k2
-                k3 = field(z3, law(t + 0.5 * dt, z3)[0], P)
-                z4 = zb + dt * k3
-                k4 = field(z4, law(t + dt, z4)[0], P)
-                nxt = zb + (dt / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
-            with np.errstate(all="ignore"):
-                zb = np.ascontiguousarray(np.concatenate([project(nxt[:18], P), _normalise_r(nxt)[18:]]))
-        except AttitudeLawError as exc:
-            status = Status(StatusCode.ATTITUDE_UNDEFINED, t, str(exc))
-            break
         except DomainError as exc:
-            status = Status(StatusCode.LEFT_DOMAIN, t, str(exc))
+            status = _stop_status(stop_code(exc), step, 0, _kernel_reason(exc), zb, None, P, dt)
             break
+        forces = np.concatenate([v[0] * zb[18:21], v[1] * zb[21:24]])
+        T = k.tensions.unchecked(zb[:18], forces, P)
+        if not np.isfinite(T).all():
+            status = _stop_status(StatusCode.NON_FINITE, step, 0, _NOT_FINITE, zb, None, P, dt)
+            break
+        if not (T > 0).all():
+            status = _stop_status(StatusCode.SLACK_CABLE, step, 0, 0, zb, T, P, dt)
+            break
+        for name, value in (("t", t), ("zbar", zb), ("v", v), ("u_cl", u_cl), ("r_star", r_star), ("T", T)):
+            rows[name].append(value)
+        if step == n_steps:
+            break
+        k1 = field(zb, v, P)
+        if method == "euler":
+            nxt = zb + dt * k1
+        else:
+            prev, ks, failed = k1, [], None
+            for stage, (h, c) in enumerate(((0.5 * dt, 0.5), (0.5 * dt, 0.5), (dt, 1.0)), start=2):
+                zst = zb + h * prev
+                try:
+                    prev = field(zst, law(t + c * dt, zst)[0], P)
+                except DomainError as exc:
+                    failed = (stage, exc, zst)
+                    break
+                ks.append(prev)
+            if failed is not None:
+                stage, exc, zst = failed
+                status = _stop_status(stop_code(exc), step, stage, _kernel_reason(exc), zst, None, P, dt)
+                break
+            k2, k3, k4 = ks
+            nxt = zb + (dt / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
+        with np.errstate(all="ignore"):
+            zb = np.ascontiguousarray(np.concatenate([project(nxt[:18], P), _normalise_r(nxt)[18:]]))
     wall = time.perf_counter() - start
     n = len(rows["t"])
     shaped = {name: np.array(rows[name]).reshape(n, w) for name, w in

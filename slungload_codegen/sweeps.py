@@ -52,7 +52,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import ParameterError
+from .errors import DomainError, ParameterError
 from .params import GAIN_NAMES, Gains, Params
 
 __all__ = ["sweep", "load_spec", "AXES", "SweepResult", "COLUMNS"]
@@ -224,7 +224,10 @@ def run_one(spec: dict, params: dict) -> dict:
     P = Params()
     gains = {n: params[f"gain.{n}"] for n in GAIN_NAMES if f"gain.{n}" in params}
     shape = tuple(params.get(f"traj_{n}") for n in ("radius", "period", "height", "amplitude"))
-    ctrl = PaperController(P, gains=Gains(**gains), trajectory=_paper_trajectory(*shape), backend="c")
+    # a noisy measurement is off the manifold: the controller projects it first (documented in Plant)
+    noisy = bool(params.get("noise_std", 0.0))
+    ctrl = PaperController(P, gains=Gains(**gains), trajectory=_paper_trajectory(*shape), backend="c",
+                           off_manifold="project" if noisy else "refuse")
     k = ctrl.kernels
     x = k.state_transform(paper_initial_state(P), P)
     if "theta0_deg" in params:
@@ -236,7 +239,6 @@ def run_one(spec: dict, params: dict) -> dict:
     for j, axis in enumerate("xyz"):
         x[j] += params.get(f"offset_{axis}", 0.0)
         x[3 + j] = params.get(f"velocity_{axis}", x[3 + j])
-    z0 = k.state_transform_inverse(x, P)
     plant = Plant(
         params=Params(m=P.m * params["load_mass_factor"]) if "load_mass_factor" in params else None,
         force=[params.get("wind_x", 0.0), params.get("wind_y", 0.0), params.get("wind_z", 0.0)] + [0.0] * 6
@@ -246,8 +248,9 @@ def run_one(spec: dict, params: dict) -> dict:
         thrust_limit=params.get("thrust_limit", math.inf),
     )
     try:
+        z0 = k.state_transform_inverse(x, P)
         res = simulate(ctrl, z0, t_final=spec["t_final"], dt=spec["dt"], method=spec["method"], plant=plant)
-    except Exception as exc:  # an initial state outside the domain, say: a row, not a crash
+    except DomainError as exc:  # the only documented failure of a valid spec: an initial state outside Z~
         return {"run": params["run"], "status": "invalid_initial_state", "t_stop": 0.0, "min_tension": math.nan,
                 "final_error": math.nan, "peak_error": math.nan, "peak_thrust": math.nan,
                 "saturated_fraction": math.nan, "message": str(exc)}

@@ -71,10 +71,18 @@ class SympyTrajectory(Trajectory):
         self._f = sp.lambdify(t, flat, modules="numpy", cse=True)
 
     def _jets(self, t) -> np.ndarray:
-        if t.ndim == 0:
-            return np.array(self._f(float(t)), dtype=float).reshape(MAX_ORDER + 1, 3)
-        vals = [np.broadcast_to(np.asarray(v, dtype=float), t.shape) for v in self._f(t)]
-        return np.stack(vals, axis=-1).reshape(t.shape + (MAX_ORDER + 1, 3))
+        with np.errstate(all="ignore"):  # a value that is not finite is reported by the caller, not warned
+            vals = [np.broadcast_to(np.asarray(v), t.shape) for v in self._f(t if t.ndim else float(t))]
+        out = np.stack(vals, axis=-1).reshape(t.shape + (MAX_ORDER + 1, 3))
+        if np.iscomplexobj(out):
+            bad = np.abs(out.imag) > 0
+            if bad.any():
+                where = np.argwhere(bad)[0]
+                at = float(t[tuple(where[:-2])]) if t.ndim else float(t)
+                raise ParameterError(f"the trajectory {list(self.expr)} is not real at t = {at:g} s: "
+                                     f"{out[tuple(where)]} (a square root or log of a negative number?)")
+            out = out.real
+        return np.asarray(out, dtype=float)
 
     def __repr__(self):
         return f"SympyTrajectory({list(self.expr)})"

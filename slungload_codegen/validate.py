@@ -42,12 +42,17 @@ def state_violation(z, P, tol: float = MANIFOLD_TOL, domain: bool = True, manifo
             at = f" at batch index {where}" if where else ""
             return (f"z is off the constraint manifold{at}: |p{i} - p| = {dist[where]:.6g}, "
                     f"expected {lname} = {np.broadcast_to(li, dist.shape)[where]:.6g}")
-        radial = np.einsum("...j,...j->...", dv, r)
-        scale = li * np.maximum(1.0, np.linalg.norm(dv, axis=-1))
-        where = first_index(np.abs(radial) > tol * scale)
+        # (v_i - v).(p_i - p) = 0 relative to max(1, |v_i - v|), with dv scaled first so that a huge
+        # velocity cannot overflow the bound to inf (and so accept anything)
+        s = np.maximum(1.0, np.max(np.abs(dv), axis=-1))
+        dvs = dv / s[..., None]
+        radial = np.einsum("...j,...j->...", dvs, r)
+        scale = li * np.maximum(1.0 / s, np.linalg.norm(dvs, axis=-1))
+        where = first_index(~(np.abs(radial) <= tol * scale))
         if where is not None:
             at = f" at batch index {where}" if where else ""
-            return f"z is off the constraint manifold{at}: (v{i} - v).(p{i} - p) = {radial[where]:.6g}, expected 0"
+            value = radial[where] * s[where]
+            return f"z is off the constraint manifold{at}: (v{i} - v).(p{i} - p) = {value:.6g}, expected 0"
         n.append(r / dist[..., None])
     if not domain:
         return None
@@ -102,7 +107,9 @@ def state_ok(z, P, tol: float = MANIFOLD_TOL, manifold: bool = True) -> bool:
             dx, dy, dz = z[9 + 3 * i] - vx, z[10 + 3 * i] - vy, z[11 + 3 * i] - vz
             if not abs(dist - li) <= tol * li:
                 return False
-            if not abs(rx * dx + ry * dy + rz * dz) <= tol * li * max(1.0, math.sqrt(dx * dx + dy * dy + dz * dz)):
+            s = max(1.0, abs(dx), abs(dy), abs(dz))  # scaled: a huge velocity cannot overflow the bound
+            dx, dy, dz = dx / s, dy / s, dz / s
+            if not abs(rx * dx + ry * dy + rz * dz) <= tol * li * max(1.0 / s, math.sqrt(dx * dx + dy * dy + dz * dz)):
                 return False
         if not dist > 0:
             return False

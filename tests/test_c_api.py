@@ -98,7 +98,7 @@ CALLS
         fill(jets, 15 * 11);
         slungload_check_state(in[0], in[1]);
         slungload_project(in[0], in[1], out[0]);
-        slungload_simulate(5, 0.01, (int)(k % 2), in[0], jets, in[1], in[2], z, u, T, &n_valid);
+        slungload_simulate(5, 0.01, (int)(k % 2), in[0], jets, 15, in[1], in[2], z, u, T, &n_valid, NULL);
         if (n_valid < 0 || n_valid > 6) return 1;
     }
     printf("fuzz ok\n");

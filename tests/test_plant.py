@@ -68,7 +68,7 @@ PLANTS = {
 @pytest.mark.parametrize("name", sorted(PLANTS))
 @pytest.mark.parametrize("method", ["rk4", "euler"])
 def test_compiled_and_python_loops_agree_on_perturbed_plants(name, method):
-    ctrl = slc.PaperController(P)
+    ctrl = slc.PaperController(P, off_manifold="project")
     a = slc.simulate(ctrl, Z0, plant=PLANTS[name], method=method, engine="c")
     b = slc.simulate(ctrl, Z0, plant=PLANTS[name], method=method, engine="python")
     assert a.status == b.status and a.z.shape == b.z.shape
@@ -84,8 +84,15 @@ def test_thrust_limits_are_enforced_and_reported():
     assert np.all(norms[res.saturated].max(axis=1) >= 16.99)
 
 
+def test_noisy_measurements_need_a_controller_that_projects_them():
+    """A noisy measurement is off the manifold: a controller that refuses such states is refused up
+    front, not run on a theta that is not the state's."""
+    with pytest.raises(slc.ParameterError, match="off_manifold='project'"):
+        slc.simulate(slc.PaperController(P), Z0, t_final=0.1, plant=slc.Plant(noise_std=1e-3))
+
+
 def test_noise_is_seeded():
-    ctrl = slc.PaperController(P)
+    ctrl = slc.PaperController(P, off_manifold="project")
     a = slc.simulate(ctrl, Z0, t_final=2.0, plant=slc.Plant(noise_std=1e-3, seed=1))
     b = slc.simulate(ctrl, Z0, t_final=2.0, plant=slc.Plant(noise_std=1e-3, seed=1))
     c = slc.simulate(ctrl, Z0, t_final=2.0, plant=slc.Plant(noise_std=1e-3, seed=2))

@@ -7,6 +7,7 @@
  * runs slungload_simulate (RK4, dt = 0.01, 10 s) from the paper's initial state, and prints the
  * final tracking error and the smallest tensions.  Usage: paper_scenario [rk4|euler] [dt] [t_final]
  */
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -30,6 +31,19 @@ static void paper_jets(double t, double *jets)
     jets[2] += 0.5;
 }
 
+/* a finite number from the whole of `text`, or 0 (and a message) */
+static int parse_number(const char *text, const char *name, double *value)
+{
+    char *end;
+    errno = 0;
+    *value = strtod(text, &end);
+    if (end == text || *end != '\0' || errno == ERANGE || !isfinite(*value)) {
+        fprintf(stderr, "paper_scenario: %s must be a finite number; got '%s'\n", name, text);
+        return 0;
+    }
+    return 1;
+}
+
 /* n(a, b) = (cos b sin a, sin b, cos a cos b) */
 static void direction(double a, double b, double *n)
 {
@@ -44,19 +58,41 @@ int main(int argc, char **argv)
     const double P[8] = {0.5, 1.4, 2.0, 0.5, 0.7, 0.4, 0.6, 9.81};
     const double gains[15] = {PI / 6.0, 1.21, 2.2, 1.44, 1.92, 1.5, sqrt(2.0) * sqrt(1.5), 0.6, 0.6, 0.1,
                               3.0, sqrt(2.0) * sqrt(3.0), 100.0, 200.0, 2.5};
-    const int method = (argc > 1 && strcmp(argv[1], "euler") == 0) ? SLUNGLOAD_EULER : SLUNGLOAD_RK4;
-    const double dt = argc > 2 ? atof(argv[2]) : 0.01;
-    const double t_final = argc > 3 ? atof(argv[3]) : 10.0;
-    const long n_steps = (long)floor(t_final / dt + 0.5);
+    /* the most samples this example allocates for (about 1 GB in all) */
+    const long max_steps = 4000000L;
+    int method = SLUNGLOAD_RK4;
+    double dt = 0.01, t_final = 10.0, steps;
+    long n_steps;
     double z0[18] = {0}, n1[3], n2[3], *jets, *z, *u, *T, err[3], tmin[2], final_jets[15];
     long k, n_valid = 0;
     int i, status;
-    static const char *names[] = {"completed", "left_domain", "slack_cable", "non_finite"};
+    static const char *names[] = {"completed", "left_domain", "slack_cable", "non_finite", "attitude_undefined",
+                                  "bad_argument"};
 
-    if (!(dt > 0.0) || n_steps < 0) {
-        fprintf(stderr, "dt must be positive and t_final >= 0\n");
+    if (argc > 4) {
+        fprintf(stderr, "usage: paper_scenario [rk4|euler] [dt] [t_final]\n");
         return 2;
     }
+    if (argc > 1) {
+        if (strcmp(argv[1], "euler") == 0) {
+            method = SLUNGLOAD_EULER;
+        } else if (strcmp(argv[1], "rk4") != 0) {
+            fprintf(stderr, "paper_scenario: the method must be rk4 or euler; got '%s'\n", argv[1]);
+            return 2;
+        }
+    }
+    if (argc > 2 && !parse_number(argv[2], "dt", &dt)) return 2;
+    if (argc > 3 && !parse_number(argv[3], "t_final", &t_final)) return 2;
+    if (!(dt > 0.0) || !(t_final >= 0.0)) {
+        fprintf(stderr, "paper_scenario: dt must be > 0 and t_final >= 0; got dt = %g, t_final = %g\n", dt, t_final);
+        return 2;
+    }
+    steps = floor(t_final / dt + 0.5);
+    if (!(steps <= (double)max_steps)) { /* also keeps the malloc sizes below from overflowing */
+        fprintf(stderr, "paper_scenario: t_final/dt = %g steps; this example runs at most %ld\n", steps, max_steps);
+        return 2;
+    }
+    n_steps = (long)steps;
     direction(0.1, 0.15, n1);
     direction(-0.1, -0.15, n2);
     for (i = 0; i < 3; ++i) {
@@ -74,7 +110,11 @@ int main(int argc, char **argv)
     if (!jets || !z || !u || !T) return 3;
     for (k = 0; k <= 2 * n_steps; ++k) paper_jets(k * (0.5 * dt), jets + 15 * k);
 
-    status = slungload_simulate(n_steps, dt, method, z0, jets, P, gains, z, u, T, &n_valid);
+    status = slungload_simulate(n_steps, dt, method, z0, jets, 15, P, gains, z, u, T, &n_valid, NULL);
+    if (status == SLUNGLOAD_SIM_BAD_ARGUMENT || n_valid < 1) {
+        fprintf(stderr, "paper_scenario: slungload_simulate returned %s with %ld samples\n", names[status], n_valid);
+        return 2;
+    }
 
     tmin[0] = tmin[1] = HUGE_VAL;
     for (k = 0; k < n_valid; ++k)
