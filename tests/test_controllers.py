@@ -94,3 +94,76 @@ def test_lyapunov_derivative_is_minus_damping_times_rate_squared():
         dVdth = (V_theta(th + h, 0) - V_theta(th - h, 0)) / (2 * h)
         vdot = dVdth * w + w * ref.theta_law(th, w, ref.PAPER_GAINS)
         assert abs(vdot + G.k_omega_theta * w**2) < 1e-6
+
+
+# --- the backstepping law, checked against its own Lyapunov argument ------------------------------
+# Independent of SPEC's term-by-term text for ω̇_c and τ (and of tests/reference.py): with
+#   W = V(e_p, e_v) + k_Vp (1 − nᵀn_c) + (k_Vd/2) |ω − Π(n) ω_c|²,
+# the thrust-propelled subsystem ė_p = e_v, ė_v = T n − γ, ṅ = ω × n, ω̇ = τ under the law gives
+#   Ẇ = V̇_DI − k_Vp k_a |n × n_c|² − k_Vd k_d |ω − Π(n) ω_c|²,
+# where V̇_DI = ∂V/∂e_p·e_v + ∂V/∂e_v·u_DI is the bounded double integrator's own decrease: the
+# (k_Vp/k_Vd) S(n) n_c term of τ cancels the cross term −k_Vp (ω − ω_c)ᵀ S(n) n_c that 1 − nᵀn_c
+# produces, and τ must contain the exact ω̇_c.  A sign flip or a dropped term anywhere in
+# ω_c, ω̇_c or τ leaves a residual of the size of that term.
+def _sat(s, x):
+    return s * x / np.sqrt(s**2 + x**2)
+
+
+def _dsat(s, x):
+    return s**3 / (s**2 + x**2) ** 1.5
+
+
+def _skew(a):
+    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+
+
+def _backstepping_W(x, t, g=G, grav=PAPER_P[7]):
+    """W of the comment above, from SPEC §7's definitions of V, U, n_c, ω_nc, b and ω_c only."""
+    jets = TRAJ.jets(t)
+    p, v, n, w = x[0:3], x[3:6], x[6:9], x[9:12]
+    e_p, e_v = p - jets[0], v - jets[1]
+    gamma = grav * E3 + jets[2]
+    u_di = -g.k_p * _sat(g.s_p, e_p) - g.k_v * _sat(g.s_v, e_v)
+    U = u_di + gamma
+    T = U @ n
+    de_v = T * n - gamma
+    U1 = -g.k_p * _dsat(g.s_p, e_p) * e_v - g.k_v * _dsat(g.s_v, e_v) * de_v + jets[3]
+    V = np.sum(g.k_p * (g.s_p * np.sqrt(e_p**2 + g.s_p**2) - g.s_p**2) + g.beta * _sat(g.s_p, e_p)
+               * _sat(g.s_v, e_v) + 0.5 * e_v**2)
+    dV_dep = g.k_p * g.s_p * e_p / np.sqrt(e_p**2 + g.s_p**2) + g.beta * _dsat(g.s_p, e_p) * _sat(g.s_v, e_v)
+    dV_dev = g.beta * _sat(g.s_p, e_p) * _dsat(g.s_v, e_v) + e_v
+    nU = np.linalg.norm(U)
+    n_c = U / nU
+    w_nc = np.cross(n_c, U1) / nU
+    b = np.cross(dV_dev, n)
+    w_c = w_nc - g.k_a * np.cross(n_c, n) + (nU / g.k_Vp) * b
+    e_w = w - (w_c - n * (n @ w_c))
+    W = V + g.k_Vp * (1 - n @ n_c) + 0.5 * g.k_Vd * e_w @ e_w
+    Wdot = dV_dep @ e_v + dV_dev @ u_di - g.k_Vp * g.k_a * np.sum(np.cross(n, n_c) ** 2) - g.k_Vd * g.k_d * e_w @ e_w
+    return W, Wdot
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_backstepping_lyapunov_derivative_matches_its_closed_form(kernels, seed):
+    rng = np.random.default_rng(seed)
+    for _ in range(5):
+        t = rng.uniform(0, 10)
+        n = rng.normal(size=3) + [0, 0, 3]
+        n /= np.linalg.norm(n)
+        w = rng.normal(size=3)
+        w -= n * (n @ w)  # ω is the angular velocity of n: ω ⊥ n
+        x = np.concatenate([TRAJ.position(t) + 0.4 * rng.normal(size=3), TRAJ.jets(t)[1] + 0.4 * rng.normal(size=3),
+                            n, w, [0.4, 0.1, 0.3, -0.2]])
+        nu = kernels.nu_cl(x, jets_flat(t), PAPER_P, GA)
+        T, tau = nu[0], nu[1:4]
+        rate = np.zeros(16)
+        rate[0:3], rate[3:6] = x[3:6], T * n - PAPER_P[7] * E3
+        rate[6:9], rate[9:12] = np.cross(w, n), tau
+
+        def dW(h):
+            return (_backstepping_W(x + h * rate, t + h)[0] - _backstepping_W(x - h * rate, t - h)[0]) / (2 * h)
+
+        measured = (4 * dW(1e-4) - dW(2e-4)) / 3  # Richardson: O(h⁴)
+        W, expected = _backstepping_W(x, t)
+        scale = 1 + abs(expected) + G.k_Vd * np.abs(tau).max()
+        assert abs(measured - expected) < 1e-7 * scale, (measured, expected)

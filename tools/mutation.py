@@ -1,0 +1,154 @@
+"""Mutation testing of the derivation: does the test suite notice a wrong formula?
+
+``make mutation`` (or ``python tools/mutation.py [--jobs N] [--only NAME ...]``) applies one
+single-term mutation at a time (a sign flip, a dropped term, swapped indices) to
+``derive/controllers.py`` or ``derive/transforms.py`` in a scratch copy of the repository,
+re-derives ``generated/`` there, runs the default test suite (``pytest -m "not slow" -x``) and
+records whether a test failed (the mutant is *killed*) or not (it *survived*).  A mutant whose
+generated kernels are byte-identical to the unmutated ones is *equivalent* (it changes no
+kernel's output) and is not run.  It prints one line per mutant, the kill rate over the
+non-equivalent mutants, and the survivors; ``--json FILE`` writes the table.
+
+Not part of ``make test``: each mutant costs a derive (~15 s) and a suite run (up to ~2 min).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+C, T = "derive/controllers.py", "derive/transforms.py"
+
+# (name, file, exact text, replacement): each text occurs exactly once in its file (checked).
+MUTANTS = [
+    # --- cable angle and yaw laws (SPEC §7) ---
+    ("tau_theta: sign of the barrier", C, "tau_theta = -G[\"k_theta\"]", "tau_theta = G[\"k_theta\"]"),
+    ("tau_theta: pi/4 - theta -> theta - pi/4", C, "(quarter - x_theta)", "(x_theta - quarter)"),
+    ("tau_theta: drop the damping", C, "] * x_wtheta", "] * 0"),
+    ("tau_psi: sin(2 psi) -> sin(psi)", C, "sp.sin(2 * x_psi)", "sp.sin(x_psi)"),
+    ("tau_psi: sign of the damping", C, "- G[\"k_omega_psi\"] * x_wpsi", "+ G[\"k_omega_psi\"] * x_wpsi"),
+    # --- bounded double integrator ---
+    ("U: sign of k_v sigma(e_v)", C, "- kv * saturation(s_v, e_v) + gamma", "+ kv * saturation(s_v, e_v) + gamma"),
+    ("U: drop gamma", C, "- kv * saturation(s_v, e_v) + gamma", "- kv * saturation(s_v, e_v)"),
+    ("U: s_p <-> s_v in sigma(e_p)", C, "-kp * saturation(s_p, e_p)", "-kp * saturation(s_v, e_p)"),
+    ("V: sign of the beta cross term", C, "+ beta * saturation(s_p, e_p)[j]", "- beta * saturation(s_p, e_p)[j]"),
+    ("V: drop e_v^2/2", C, "+ e_v[j] ** 2 / 2", "+ 0"),
+    ("b: (dV/de_v) x n -> n x (dV/de_v)", C, "b = skew(dV_dev) * n", "b = -skew(dV_dev) * n"),
+    # --- the subsystem's flow used for U1, U2, b1 ---
+    ("flow: v_dot sign of gravity", C, "T * n - grav * E3", "T * n + grav * E3"),
+    ("flow: n_dot = n x w", C, "skew(w) * n, jet[1]", "-skew(w) * n, jet[1]"),
+    ("flow: gamma_dot uses p*'' instead of p*'''", C, "jet[2], jet[3], jet[4])", "jet[2], jet[2], jet[4])"),
+    # --- backstepping ---
+    ("w_c: sign of k_a S(n_c) n", C, "w_c = w_nc - ka * Snc * n", "w_c = w_nc + ka * Snc * n"),
+    ("w_c: drop (|U|/k_Vp) b", C, "w_c = w_nc - ka * Snc * n + (nU / kVp) * b", "w_c = w_nc - ka * Snc * n"),
+    ("w_nc: S(n_c) U1 -> S(U1) n_c", C, "w_nc = Snc * U1 / nU", "w_nc = skew(U1) * n_c / nU"),
+    ("tau_nc: factor 2 -> 1", C, "- 2 * UU1 * U1 / nU**3", "- UU1 * U1 / nU**3"),
+    ("tau_nc: drop the U2 term", C, "Snc * (U2 / nU - 2", "Snc * (0 / nU - 2"),
+    ("w_c1: drop k_a S(S(w_nc) n_c) n", C, "- ka * skew(skew(w_nc) * n_c) * n\n", "\n"),
+    ("w_c1: sign of k_a S(n_c) S(w) n", C, "- ka * Snc * skew(w) * n", "+ ka * Snc * skew(w) * n"),
+    ("w_c1: drop UU1/(|U| k_Vp) b", C, "+ UU1 / (nU * kVp) * b\n", "\n"),
+    ("w_c1: drop (|U|/k_Vp) b1", C, "+ (nU / kVp) * b1\n", "\n"),
+    ("tau: sign of (k_Vp/k_Vd) S(n) n_c", C, "+ (kVp / kVd) * Sn * n_c", "- (kVp / kVd) * Sn * n_c"),
+    ("tau: drop (w_c.n) S(n) w_c", C, "inner = w_c1 + (w_c.T * n)[0] * Sn * w_c", "inner = w_c1"),
+    ("tau: sign of k_d (w - w_c)", C, "- kd * (w - w_c)", "+ kd * (w - w_c)"),
+    ("tau: k_Vp <-> k_Vd", C, "(kVp / kVd) * Sn", "(kVd / kVp) * Sn"),
+    ("tau: drop the projection", C, "tau = inner - n * (n.T * inner)[0]", "tau = inner"),
+    ("T: U.n -> |U|", C, "T = (U.T * n)[0]", "T = norm(U)"),
+    # --- transforms (SPEC §4-6) ---
+    ("N: w1 <-> w2", T, "flow_derivatives(w1 * n1 + w2 * n2, M)", "flow_derivatives(w2 * n1 + w1 * n2, M)"),
+    ("psi: d = n1 - n2 -> n1 + n2", T, "    d = n1 - n2\n", "    d = n1 + n2\n"),
+    ("A_R: tensions on n2 -> n1", T, "(M.T_A[0] * n1 + M.T_A[1] * n2) / m", "(M.T_A[0] * n1 + M.T_A[1] * n1) / m"),
+    ("B_R: sign of the first block", T, "(n1 * M.T_B[0, :] + n2 * M.T_B[1, :]) / m", "-(n1 * M.T_B[0, :] + n2 * M.T_B[1, :]) / m"),
+    ("nu_bar: drop the projection of tau", T, "tau - nvec * (nvec.T * tau)[0]", "tau"),
+    ("nu_bar: tau_theta <-> tau_psi", T, "sp.Matrix(nu[4:6]))", "sp.Matrix([nu[5], nu[4]]))"),
+    ("g: theta rate <-> psi rate", T, "theta.f, theta.f1, psi.f, psi.f1)", "theta.f, psi.f1, psi.f, theta.f1)"),
+    ("h: alpha branch sign", T, "alpha = kappa * a / q + b * r / sp.sqrt(q)", "alpha = kappa * a / q - b * r / sp.sqrt(q)"),
+    ("h: n2 = N + w1 d", T, "n2 = N - w1 * d", "n2 = N + w1 * d"),
+]
+
+IGNORE = shutil.ignore_patterns(".venv", ".git", "results", "build", ".pytest_cache", ".hypothesis", "__pycache__",
+                                ".generated.new-*")
+
+
+def _generated_bytes(root: Path) -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in sorted((root / "generated").iterdir()) if p.suffix in (".c", ".h", ".py")}
+
+
+def run_mutant(mutant, python: str, baseline: dict[str, bytes], keep: bool = False) -> dict:
+    name, rel, old, new = mutant
+    work = Path(tempfile.mkdtemp(prefix="slungload-mutant-"))
+    start = time.perf_counter()
+    try:
+        repo = work / "repo"
+        shutil.copytree(ROOT, repo, ignore=IGNORE)
+        path = repo / rel
+        text = path.read_text()
+        if text.count(old) != 1:
+            return {"name": name, "file": rel, "outcome": "not_applied", "detail": f"text found {text.count(old)}x"}
+        path.write_text(text.replace(old, new))
+        env = dict(os.environ, PYTHONHASHSEED="0", SLUNGLOAD_CACHE_DIR=str(work / "cache"))
+        env.pop("SLUNGLOAD_GENERATED_DIR", None)
+        derive = subprocess.run([python, "-m", "derive"], cwd=repo, env=env, capture_output=True, text=True)
+        if derive.returncode != 0:
+            return {"name": name, "file": rel, "outcome": "killed", "detail": "derive failed: "
+                    + (derive.stderr.strip().splitlines() or ["?"])[-1][:200], "seconds": time.perf_counter() - start}
+        if _generated_bytes(repo) == baseline:
+            return {"name": name, "file": rel, "outcome": "equivalent", "detail": "generated kernels unchanged",
+                    "seconds": time.perf_counter() - start}
+        tests = subprocess.run([python, "-m", "pytest", "-q", "-x", "-m", "not slow", "-p", "no:cacheprovider",
+                                "-p", "no:randomly"], cwd=repo, env=env, capture_output=True, text=True)
+        failed = [ln for ln in tests.stdout.splitlines() if ln.startswith(("FAILED", "ERROR"))]
+        outcome = "survived" if tests.returncode == 0 else "killed"
+        return {"name": name, "file": rel, "outcome": outcome, "detail": failed[0][:200] if failed else "",
+                "seconds": time.perf_counter() - start}
+    finally:
+        if not keep:
+            shutil.rmtree(work, ignore_errors=True)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--jobs", type=int, default=1, help="mutants run at once (each runs the suite)")
+    parser.add_argument("--only", nargs="*", help="run only the mutants whose name contains one of these")
+    parser.add_argument("--json", type=Path, help="write the table here")
+    parser.add_argument("--python", default=sys.executable, help="the interpreter with the test dependencies")
+    args = parser.parse_args(argv)
+    if args.jobs < 1:
+        parser.error(f"--jobs must be >= 1; got {args.jobs}")
+    mutants = [m for m in MUTANTS if not args.only or any(o in m[0] for o in args.only)]
+    if not mutants:
+        parser.error("--only matches no mutant")
+    baseline = _generated_bytes(ROOT)
+    print(f"{len(mutants)} mutants of {C} and {T}; the default suite runs on each ({args.jobs} at a time)", flush=True)
+    rows = []
+
+    def one(m):
+        row = run_mutant(m, args.python, baseline)
+        print(f"  {row['outcome']:<11} {row['name']}  {row.get('detail', '')}", flush=True)
+        return row
+
+    with ThreadPoolExecutor(args.jobs) as pool:
+        rows = list(pool.map(one, mutants))
+    counted = [r for r in rows if r["outcome"] in ("killed", "survived")]
+    killed = sum(r["outcome"] == "killed" for r in counted)
+    survivors = [r["name"] for r in counted if r["outcome"] == "survived"]
+    print(f"\nkill rate: {killed}/{len(counted)} mutants that change a kernel"
+          f" ({sum(r['outcome'] == 'equivalent' for r in rows)} equivalent,"
+          f" {sum(r['outcome'] == 'not_applied' for r in rows)} not applied)")
+    print("survivors: " + (", ".join(survivors) if survivors else "none"))
+    if args.json:
+        args.json.write_text(json.dumps(rows, indent=1))
+    return 1 if survivors or any(r["outcome"] == "not_applied" for r in rows) else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
