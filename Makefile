@@ -8,7 +8,7 @@ VENV   ?= .venv
 PY      = $(VENV)/bin/python
 STAMP   = $(VENV)/.installed-stamp
 
-.PHONY: setup demo test test-all derive bench clean example-c study
+.PHONY: setup demo test test-all derive bench clean example-c study mutation
 
 setup: $(STAMP)
 
@@ -30,6 +30,10 @@ test-all: $(STAMP)
 
 derive: $(STAMP)
 	$(PY) -m derive
+
+# Mutation testing of derive/ (not part of `make test`: one derive and one suite run per mutant)
+mutation: $(STAMP)
+	mkdir -p results && $(PY) tools/mutation.py --json results/mutation.json
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench.py

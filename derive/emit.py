@@ -340,7 +340,8 @@ def write(out_dir: Path, files: dict[str, str]) -> list[str]:
     if out_dir.is_dir() and not changed:
         return []
     out_dir.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.new-", dir=out_dir.parent))
+    _remove_stale(out_dir)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.new-{os.getpid()}-", dir=out_dir.parent))
     try:
         os.chmod(tmp, 0o777 & ~_umask())
         for name, text in files.items():
@@ -358,6 +359,23 @@ def write(out_dir: Path, files: dict[str, str]) -> list[str]:
     finally:
         shutil.rmtree(tmp, ignore_errors=True)  # after a swap: the old content
     return changed
+
+
+def _remove_stale(out_dir: Path) -> None:
+    """Remove ``.NAME.new-PID-*`` folders that a killed run left beside ``out_dir`` (PID no longer alive)."""
+    for stale in out_dir.parent.glob(f".{out_dir.name}.new-*"):
+        pid = stale.name[len(f".{out_dir.name}.new-"):].split("-")[0]
+        try:
+            os.kill(int(pid), 0)
+            continue  # a run in progress
+        except ProcessLookupError:
+            pass
+        except (ValueError, PermissionError):
+            if not pid.isdigit():
+                pass  # an older run's folder without a pid: stale too
+            else:
+                continue
+        shutil.rmtree(stale, ignore_errors=True)
 
 
 def _umask() -> int:

@@ -23,14 +23,34 @@ from .errors import SlungloadError
 SCENARIOS = ("paper",)
 
 
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a positive integer; got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive integer; got {value}")
+    return value
+
+
+def _finite(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number; got {text!r}") from None
+    if value != value or value in (float("inf"), float("-inf")):
+        raise argparse.ArgumentTypeError(f"must be finite; got {text}")
+    return value
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="slungload", description="Slung-load transportation with two aerial vehicles.")
     sub = parser.add_subparsers(dest="command", required=True)
     sim = sub.add_parser("simulate", help="simulate a scenario and write trajectory, summary and Fig. 3 panels")
     sim.add_argument("--scenario", default="paper", help=f"scenario name: {', '.join(SCENARIOS)} (default: paper)")
     sim.add_argument("--method", choices=("rk4", "euler"), default="rk4")
-    sim.add_argument("--dt", type=float, default=0.01, help="step [s] (default 0.01)")
-    sim.add_argument("--t-final", type=float, default=10.0, help="horizon [s] (default 10)")
+    sim.add_argument("--dt", type=_finite, default=0.01, help="step [s] (default 0.01)")
+    sim.add_argument("--t-final", type=_finite, default=10.0, help="horizon [s] (default 10)")
     sim.add_argument("--backend", choices=("c", "numpy"), default="c")
     sim.add_argument("--out", type=Path, required=True, help="output folder")
     sim.add_argument("--force", action="store_true", help="replace --out if it exists")
@@ -38,16 +58,18 @@ def _parser() -> argparse.ArgumentParser:
     sim.add_argument("--attitude", action="store_true",
                      help="vehicles push only along their thrust directions r_i: the attitude loop of SPEC §8")
     pl = sim.add_argument_group("true plant (differs from the controller's model; defaults: none)")
-    pl.add_argument("--load-mass-factor", type=float, help="true load mass = factor x the model's")
-    pl.add_argument("--wind", type=float, nargs=3, metavar=("FX", "FY", "FZ"), help="constant force on the load [N]")
-    pl.add_argument("--noise-std", type=float, default=0.0, help="std of the state measurement noise (the controller projects each measurement onto the manifold)")
+    pl.add_argument("--load-mass-factor", type=_finite, help="true load mass = factor x the model's")
+    pl.add_argument("--wind", type=_finite, nargs=3, metavar=("FX", "FY", "FZ"), help="constant force on the load [N]")
+    pl.add_argument("--noise-std", type=_finite, default=0.0, help="std of the state measurement noise (the controller projects each measurement onto the manifold)")
     pl.add_argument("--seed", type=int, default=0, help="seed of the measurement noise")
-    pl.add_argument("--thrust-limit", type=float, help="largest force magnitude of each vehicle [N]")
+    pl.add_argument("--thrust-limit", type=_finite, help="largest force magnitude of each vehicle [N]")
 
     sw = sub.add_parser("sweep", help="many runs over initial conditions, gains and perturbations (TOML spec)")
     sw.add_argument("--spec", type=Path, required=True, help="sweep spec (TOML); see slungload_codegen.sweeps")
     sw.add_argument("--out", type=Path, required=True, help="output folder; rerun to resume")
-    sw.add_argument("--workers", type=int, help="threads (default: one per CPU)")
+    sw.add_argument("--workers", type=_positive_int, help="threads (default: one per CPU)")
+    sw.add_argument("--backend", choices=("c", "numpy"), default="c",
+                    help="kernel backend of every run (numpy: no C compiler needed; slower)")
     sw.add_argument("--dask", metavar="ADDRESS", help="run on a Dask cluster: a scheduler address, or 'local'")
     sw.add_argument("--no-progress", action="store_true", help="no progress bar")
     return parser
@@ -108,22 +130,88 @@ def summary(res, ctrl) -> dict:
     return out
 
 
-def write_outputs(out: Path, force: bool, write) -> None:
-    """Call ``write(tmp_dir)`` and move tmp_dir to ``out`` once it is complete."""
-    out = Path(out)
-    if out.exists() and not force:
-        raise SlungloadError(f"{out} exists; pass --force to replace it")
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
+MARKER = ".slungload-result"  # written into every folder this tool writes; --force replaces only those
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def _pid_alive(pid: int) -> bool:
     try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def _clean_stale(parent: Path, name: str) -> None:
+    """Remove ``.NAME.tmp-*`` / ``.NAME.old-*`` folders left by a run that was killed (its pid is gone)."""
+    for stale in list(parent.glob(f".{name}.tmp-*")) + list(parent.glob(f".{name}.old-*")):
+        try:
+            pid = int((stale / ".pid").read_text())
+        except (OSError, ValueError):
+            pid = None
+        if pid is None or not _pid_alive(pid):
+            shutil.rmtree(stale, ignore_errors=True)
+
+
+def check_out_dir(out: Path, force: bool) -> Path:
+    """Refuse an ``--out`` that cannot hold a result: a file, a dangling symlink, a folder this tool did
+    not write (even with ``--force``), or an existing result without ``--force``."""
+    out = Path(out)
+    if out.is_symlink() and not out.exists():
+        raise SlungloadError(f"--out {out} is a dangling symbolic link (to {os.readlink(out)}); remove it or "
+                             "choose another folder")
+    if out.exists() and not out.is_dir():
+        raise SlungloadError(f"--out {out} is a file, not a folder")
+    resolved = out.resolve()
+    if resolved in (Path.cwd().resolve(), Path.home().resolve(), Path(resolved.anchor)):
+        raise SlungloadError(f"--out {out} is the current, home or root folder; write the result into a folder "
+                             "of its own")
+    if out.exists():
+        if not force:
+            raise SlungloadError(f"{out} exists; pass --force to replace it")
+        if any(out.iterdir()) and not (out / MARKER).exists():
+            raise SlungloadError(f"{out} exists and was not written by slungload (it has no {MARKER} file): "
+                                 "refusing to replace it, even with --force; choose another folder")
+    return out
+
+
+def write_outputs(out: Path, force: bool, write) -> None:
+    """Call ``write(tmp_dir)`` and move tmp_dir to ``out`` once it is complete.
+
+    ``out`` is refused as :func:`check_out_dir` says; the new folder gets the umask's mode (not
+    mkdtemp's 0700) and a :data:`MARKER` file.  Folders left behind by a killed run are removed on
+    the next run; a write that fails (a full disk, a read-only folder) raises SlungloadError."""
+    out = check_out_dir(out, force)
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        _clean_stale(out.parent, out.name)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
+    except OSError as exc:
+        raise SlungloadError(f"cannot write into {out.parent}: {exc.strerror or exc}") from None
+    try:
+        (tmp / ".pid").write_text(str(os.getpid()))
         write(tmp)
+        (tmp / MARKER).write_text("written by slungload; `slungload simulate --force` may replace this folder\n")
+        (tmp / ".pid").unlink()
+        os.chmod(tmp, 0o777 & ~_umask())
         if out.exists():
             old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.parent))
+            (old / ".pid").write_text(str(os.getpid()))
             os.replace(out, old / "x")
             os.replace(tmp, out)
             shutil.rmtree(old, ignore_errors=True)
         else:
             os.replace(tmp, out)
+    except OSError as exc:
+        raise SlungloadError(f"cannot write the result to {out}: {exc.strerror or exc}"
+                             + (f" ({exc.filename})" if exc.filename else "")) from None
     finally:
         if tmp.exists():
             shutil.rmtree(tmp, ignore_errors=True)
@@ -133,8 +221,7 @@ def simulate_command(args) -> int:
     from .plots import attitude_panels, fig3_panels
     from .simulate import simulate
 
-    if args.out.exists() and not args.force:
-        raise SlungloadError(f"{args.out} exists; pass --force to replace it")
+    check_out_dir(args.out, args.force)  # before the run, not after it
     # noisy measurements are off the manifold: the controller projects each one first (see Plant)
     ctrl, z0 = _scenario(args.scenario, args.backend, args.attitude,
                          off_manifold="project" if args.noise_std else "refuse")
@@ -186,12 +273,15 @@ def sweep_command(args) -> int:
             cluster = LocalCluster(n_workers=os.cpu_count() or 1, threads_per_worker=1, processes=True)
             client = Client(cluster)
         else:
-            client = Client(args.dask)
+            try:
+                client = Client(args.dask, timeout="10s")
+            except (OSError, TimeoutError, ValueError) as exc:
+                raise SlungloadError(f"cannot reach the Dask scheduler at {args.dask}: {exc}") from None
         executor = client.get_executor()
     elif args.workers:
         executor = ThreadPoolExecutor(max_workers=args.workers)
     try:
-        res = sweep(spec, out_dir=args.out, executor=executor, progress=not args.no_progress)
+        res = sweep(spec, out_dir=args.out, executor=executor, progress=not args.no_progress, backend=args.backend)
     finally:
         if executor is not None and client is None:
             executor.shutdown()
@@ -215,6 +305,13 @@ def main(argv=None) -> int:
     except SlungloadError as exc:
         print(f"slungload: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # the disk, the network (a Dask scheduler), permissions
+        print(f"slungload: error: {exc.strerror or exc}" + (f": {exc.filename}" if exc.filename else ""),
+              file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("slungload: interrupted (a sweep resumes where it stopped: rerun the same command)", file=sys.stderr)
+        return 130
     return 1
 
 

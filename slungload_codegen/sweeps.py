@@ -82,7 +82,12 @@ AXES = {
     **{f"gain.{g}": ("", (0.0, math.pi / 4 if g == "theta_star" else math.inf)) for g in GAIN_NAMES},
 }
 COLUMNS = ("run", "status", "t_stop", "min_tension", "final_error", "peak_error", "peak_thrust",
-           "saturated_fraction")
+           "saturated_fraction", "message")
+TEXT_COLUMNS = ("status", "message")
+# the outcomes a row can have (the status column); "message" says why for the last four
+OUTCOMES = ("converged", "not_converged", "thrust_saturated", "invalid_initial_state", "left_domain", "slack_cable",
+            "non_finite")
+MAX_RUNS = 1_000_000  # the most runs one sweep spec may ask for (its rows are held in memory)
 SPEC_KEYS = {"name", "t_final", "dt", "method", "sample", "n", "seed", "converge_tol", "axes", "fixed", "plot",
              "chunk_size"}
 
@@ -118,27 +123,51 @@ def load_spec(path) -> dict:
     return validate_spec(spec)
 
 
+def _number(value, where: str) -> float:
+    """A finite real number (not a bool, not a string), as float."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ParameterError(f"{where} must be a number; got {value!r} ({type(value).__name__})")
+    if not math.isfinite(value):
+        raise ParameterError(f"{where} must be finite; got {value!r}")
+    return float(value)
+
+
+def _count(value, where: str, lo: int = 1, hi: int = MAX_RUNS) -> int:
+    """An integer in [lo, hi] (not a bool, not a float)."""
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ParameterError(f"{where} must be an integer; got {value!r} ({type(value).__name__})")
+    if not lo <= value <= hi:
+        raise ParameterError(f"{where} must lie in {lo}..{hi}; got {value}")
+    return value
+
+
 def _axis_values(name, desc) -> list:
     if isinstance(desc, (int, float)) and not isinstance(desc, bool):
-        return [float(desc)]
+        return [_number(desc, f"axis {name}")]
     if not isinstance(desc, dict):
-        raise ParameterError(f"axis {name}: expected {{start, stop, num}} or {{values = [...]}}; got {desc!r}")
+        raise ParameterError(f"axis {name}: expected a number, {{start, stop, num}}, {{low, high}} or "
+                             f"{{values = [...]}}; got {desc!r}")
+    extra = set(desc) - {"values", "start", "stop", "num", "low", "high"}
+    if extra:
+        raise ParameterError(f"axis {name}: unknown keys {sorted(extra)}")
     if "values" in desc:
-        values = [float(v) for v in desc["values"]]
+        if not isinstance(desc["values"], list):
+            raise ParameterError(f"axis {name}: values must be a list of numbers; got {desc['values']!r}")
+        if not desc["values"]:
+            raise ParameterError(f"axis {name}: empty range (no values)")
+        _count(len(desc["values"]), f"axis {name}: the number of values")
+        values = [_number(v, f"axis {name}: values[{i}]") for i, v in enumerate(desc["values"])]
     elif {"start", "stop", "num"} <= set(desc):
-        num = desc["num"]
-        if not isinstance(num, int) or num < 1:
-            raise ParameterError(f"axis {name}: num must be a positive integer; got {num!r}")
-        values = list(np.linspace(float(desc["start"]), float(desc["stop"]), num))
+        num = _count(desc["num"], f"axis {name}: num")
+        values = list(np.linspace(_number(desc["start"], f"axis {name}: start"),
+                                  _number(desc["stop"], f"axis {name}: stop"), num))
     elif {"low", "high"} <= set(desc):
-        lo, hi = float(desc["low"]), float(desc["high"])
+        lo, hi = _number(desc["low"], f"axis {name}: low"), _number(desc["high"], f"axis {name}: high")
         if not lo < hi:
             raise ParameterError(f"axis {name}: empty range low = {lo}, high = {hi}")
         return [lo, hi]  # a range for random sampling
     else:
         raise ParameterError(f"axis {name}: expected {{start, stop, num}}, {{low, high}} or {{values}}; got {desc!r}")
-    if not values:
-        raise ParameterError(f"axis {name}: empty range (no values)")
     return values
 
 
@@ -169,8 +198,21 @@ def validate_spec(spec: dict) -> dict:
     if out["method"] not in ("rk4", "euler"):
         raise ParameterError(f"method must be 'rk4' or 'euler'; got {out['method']!r}")
     for key in ("t_final", "dt", "converge_tol"):
-        if not (isinstance(out[key], (int, float)) and out[key] > 0 and math.isfinite(out[key])):
+        if _number(out[key], key) <= 0:
             raise ParameterError(f"{key} must be a positive number; got {out[key]!r}")
+    if out["dt"] > out["t_final"]:
+        raise ParameterError(f"dt = {out['dt']} s is longer than t_final = {out['t_final']} s")
+    from .simulate import _n_steps
+
+    _n_steps(out["t_final"], out["dt"])  # refuses a horizon whose runs would not fit in memory
+    if not isinstance(out["name"], str) or not out["name"]:
+        raise ParameterError(f"name must be a non-empty string; got {out['name']!r}")
+    for key in ("axes", "fixed", "plot"):
+        if not isinstance(out[key], dict):
+            raise ParameterError(f"[{key}] must be a table; got {out[key]!r}")
+    _count(out["n"], "n")
+    _count(out["seed"], "seed", 0, 2**63 - 1)
+    _count(out["chunk_size"], "chunk_size", 1, 100_000)
     for name, desc in out["axes"].items():
         values = _axis_values(name, desc)
         if out["sample"] == "grid" and isinstance(desc, dict) and "low" in desc:
@@ -178,7 +220,12 @@ def validate_spec(spec: dict) -> dict:
         for v in values:
             _check_value(name, v)
     for name, value in out["fixed"].items():
-        _check_value(name, float(value))
+        _check_value(name, _number(value, f"fixed {name}"))
+    if out["sample"] == "grid":
+        runs = math.prod(len(_axis_values(n, d)) for n, d in out["axes"].items())
+        if runs > MAX_RUNS:
+            raise ParameterError(f"the grid has {runs:.4g} runs, more than MAX_RUNS = {MAX_RUNS}: use fewer points "
+                                 "or sample = 'random' with n runs")
     for key in ("x", "y"):
         axis = out["plot"].get(key)
         if axis is not None and axis not in out["axes"]:
@@ -215,7 +262,7 @@ def spec_hash(spec: dict) -> str:
 # ---------------------------------------------------------------------------
 # One run
 # ---------------------------------------------------------------------------
-def run_one(spec: dict, params: dict) -> dict:
+def run_one(spec: dict, params: dict, backend: str = "c") -> dict:
     """Simulate one run of a sweep and summarise it as a row of :data:`COLUMNS`."""
     from .control import PaperController, paper_initial_state
     from .plant import Plant
@@ -226,7 +273,7 @@ def run_one(spec: dict, params: dict) -> dict:
     shape = tuple(params.get(f"traj_{n}") for n in ("radius", "period", "height", "amplitude"))
     # a noisy measurement is off the manifold: the controller projects it first (documented in Plant)
     noisy = bool(params.get("noise_std", 0.0))
-    ctrl = PaperController(P, gains=Gains(**gains), trajectory=_paper_trajectory(*shape), backend="c",
+    ctrl = PaperController(P, gains=Gains(**gains), trajectory=_paper_trajectory(*shape), backend=backend,
                            off_manifold="project" if noisy else "refuse")
     k = ctrl.kernels
     x = k.state_transform(paper_initial_state(P), P)
@@ -271,6 +318,7 @@ def run_one(spec: dict, params: dict) -> dict:
         "peak_error": float(np.nanmax(err)),
         "peak_thrust": float(np.linalg.norm(res.u.reshape(n, 2, 3), axis=2).max()) if n else math.nan,
         "saturated_fraction": sat,
+        "message": "" if res.status.ok else res.status.message,
     }
 
 
@@ -284,16 +332,17 @@ def _paper_trajectory(radius=None, period=None, height=None, amplitude=None):
     return trajectories.paper(**given)
 
 
-def run_chunk(spec: dict, chunk: list[dict]) -> list[dict]:
+def run_chunk(spec: dict, chunk: list[dict], backend: str = "c") -> list[dict]:
     """Rows of a chunk of runs (a module-level function, so any executor can ship it)."""
-    return [run_one(spec, p) for p in chunk]
+    return [run_one(spec, p, backend) for p in chunk]
 
 
 # ---------------------------------------------------------------------------
 # The sweep
 # ---------------------------------------------------------------------------
-def _read_rows(path: Path) -> dict:
-    """Rows already written; a last line cut by an interruption (no newline) is dropped from the file."""
+def _read_rows(path: Path, spec_id: str) -> dict:
+    """Rows already written for the spec ``spec_id``; a last line cut by an interruption (no newline) is
+    dropped from the file.  Rows of another spec (or of none) are refused: a folder holds one sweep."""
     rows = {}
     if not path.exists():
         return rows
@@ -303,8 +352,11 @@ def _read_rows(path: Path) -> dict:
         os.truncate(path, keep)  # so that appending continues on a fresh line
         data = data[:keep]
     for r in csv.DictReader(io.StringIO(data.decode())):
+        if r.get("spec") != spec_id:
+            raise ParameterError(f"{path} holds rows of another sweep (spec {r.get('spec') or 'unknown'}, this one "
+                                 f"{spec_id}); use another folder")
         try:
-            row = {c: (r[c] if c == "status" else float(r[c])) for c in COLUMNS if c != "run"}
+            row = {c: (r[c] if c in TEXT_COLUMNS else float(r[c])) for c in COLUMNS if c != "run"}
             row["run"] = int(r["run"])
         except (KeyError, TypeError, ValueError):
             continue
@@ -312,14 +364,62 @@ def _read_rows(path: Path) -> dict:
     return rows
 
 
-def _append_rows(path: Path, rows: list[dict]) -> None:
+def _write_atomic(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    with open(tmp, "w") as fh:
+        fh.write(text)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+
+
+class _FolderLock:
+    """``out/.lock`` holding the pid: one sweep at a time per folder (a lock of a dead process is taken over)."""
+
+    def __init__(self, out: Path):
+        self.path = out / ".lock"
+
+    def __enter__(self):
+        for _ in range(2):
+            try:
+                fd = os.open(self.path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+            except FileExistsError:
+                try:
+                    pid = int(self.path.read_text() or 0)
+                except (OSError, ValueError):
+                    pid = 0
+                if pid and pid != os.getpid() and _alive(pid):
+                    raise ParameterError(f"{self.path.parent} is in use by another sweep (pid {pid}); wait for it "
+                                         "or use another folder") from None
+                self.path.unlink(missing_ok=True)  # stale: its process is gone
+                continue
+            with os.fdopen(fd, "w") as fh:
+                fh.write(str(os.getpid()))
+            return self
+        raise ParameterError(f"could not take the lock {self.path}")
+
+    def __exit__(self, *exc):
+        self.path.unlink(missing_ok=True)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def _append_rows(path: Path, rows: list[dict], spec_id: str) -> None:
     new = not path.exists()
     buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=COLUMNS, extrasaction="ignore", lineterminator="\n")
+    writer = csv.DictWriter(buf, fieldnames=COLUMNS + ("spec",), extrasaction="ignore", lineterminator="\n")
     if new:
         writer.writeheader()
     for r in rows:
-        writer.writerow(r)
+        writer.writerow({**r, "spec": spec_id})
     with open(path, "a", newline="") as fh:
         fh.write(buf.getvalue())
         fh.flush()
@@ -339,7 +439,8 @@ def _progress(done, total, start, stream):
         stream.write("\n")
 
 
-def sweep(spec, out_dir=None, executor: Executor | None = None, progress: bool | None = None) -> SweepResult:
+def sweep(spec, out_dir=None, executor: Executor | None = None, progress: bool | None = None,
+          backend: str = "c") -> SweepResult:
     """Run a sweep (see the module docstring) and return its table.
 
     Parameters
@@ -355,23 +456,46 @@ def sweep(spec, out_dir=None, executor: Executor | None = None, progress: bool |
         By default a thread pool with one thread per CPU (the C stepper releases the GIL).
     progress : bool, optional
         A progress bar on stderr (default: when stderr is a terminal).
+    backend : {"c", "numpy"}
+        The kernels every run uses (``"numpy"`` needs no C compiler, and is much slower).
+
+    A folder holds one sweep: every row of ``runs.csv`` carries the hash of its spec, a folder whose
+    rows or ``spec.json`` belong to another spec is refused, and ``out_dir/.lock`` keeps a second
+    sweep from running into the same folder at the same time.
     """
     spec = load_spec(spec) if isinstance(spec, (str, os.PathLike)) else validate_spec(dict(spec))
+    if backend not in ("c", "numpy"):
+        raise ParameterError(f"backend must be 'c' or 'numpy'; got {backend!r}")
     params = run_parameters(spec)
     out = Path(out_dir) if out_dir is not None else None
+    if out is None:
+        return _sweep(spec, params, None, executor, progress, backend)
+    if out.exists() and not out.is_dir():
+        raise ParameterError(f"{out} is a file, not a folder")
+    out.mkdir(parents=True, exist_ok=True)
+    with _FolderLock(out):
+        return _sweep(spec, params, out, executor, progress, backend)
+
+
+def _sweep(spec, params, out, executor, progress, backend) -> SweepResult:
+    h = spec_hash(spec)
     done: dict = {}
     if out is not None:
-        out.mkdir(parents=True, exist_ok=True)
         stamp = out / "spec.json"
-        h = spec_hash(spec)
         if stamp.exists():
-            previous = json.loads(stamp.read_text())
+            try:
+                previous = json.loads(stamp.read_text())
+                if not isinstance(previous, dict):
+                    raise ValueError("not a table")
+            except (OSError, ValueError) as exc:
+                raise ParameterError(f"{stamp} is not a sweep's spec.json ({exc}); use another folder, or remove "
+                                     "the folder to start over") from None
             if previous.get("hash") != h:
                 raise ParameterError(f"{out} holds a different sweep (spec hash {previous.get('hash')}, this one {h}); "
                                      "use another folder")
-        else:
-            stamp.write_text(json.dumps({"hash": h, "spec": spec}, indent=1, default=float) + "\n")
-        done = _read_rows(out / "runs.csv")
+        done = _read_rows(out / "runs.csv", h)  # refuses rows of another spec, spec.json or not
+        if not stamp.exists():
+            _write_atomic(stamp, json.dumps({"hash": h, "spec": spec}, indent=1, default=float) + "\n")
     todo = [p for p in params if p["run"] not in done]
     size = max(1, int(spec["chunk_size"]))
     chunks = [todo[i : i + size] for i in range(0, len(todo), size)]
@@ -381,12 +505,12 @@ def sweep(spec, out_dir=None, executor: Executor | None = None, progress: bool |
     start = time.perf_counter()
     rows = dict(done)
     try:
-        futures = [executor.submit(run_chunk, spec, c) for c in chunks]
+        futures = [executor.submit(run_chunk, spec, c, backend) for c in chunks]
         _progress(len(rows), len(params), start, stream)
         for fut in _as_completed(futures):
             chunk_rows = fut.result()
             if out is not None:
-                _append_rows(out / "runs.csv", chunk_rows)
+                _append_rows(out / "runs.csv", chunk_rows, h)
             for r in chunk_rows:
                 rows[r["run"]] = r
             _progress(len(rows), len(params), start, stream)

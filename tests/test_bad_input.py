@@ -153,5 +153,5 @@ def test_without_a_c_compiler_the_c_backend_says_so_and_numpy_works(tmp_path):
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
                          cwd=Path(__file__).parent, check=True).stdout
     assert "CompilerError: the C backend needs a C compiler, and none was found" in out
-    assert "load_kernels('numpy') works without one" in out
+    assert "load_kernels('numpy') or PaperController(..., backend='numpy')" in out
     assert "numpy ok (2,)" in out

@@ -17,17 +17,22 @@ def _derive(out: Path, seed: str) -> subprocess.Popen:
 
 
 @pytest.fixture(scope="module")
-def runs(tmp_path_factory):
-    """Two derive runs at once (two processes, two hash seeds), into two fresh folders."""
-    outs = [tmp_path_factory.mktemp("derive-a"), tmp_path_factory.mktemp("derive-b")]
-    procs = [_derive(out, seed) for out, seed in zip(outs, ("1", "2"))]
-    assert all(p.wait() == 0 for p in procs)
-    return outs
+def fresh(tmp_path_factory):
+    """One derive run into a fresh folder, under a hash seed other than the one the committed copy had
+    (``make derive`` runs under whatever seed the shell gives): the up-to-date check below is also a
+    determinism check across seeds."""
+    out = tmp_path_factory.mktemp("derive-a")
+    assert _derive(out, "1").wait() == 0
+    return out
 
 
 @pytest.fixture(scope="module")
-def fresh(runs):
-    return runs[0]
+def runs(tmp_path_factory):
+    """Two derive runs at once (two processes, two hash seeds), into two fresh folders."""
+    outs = [tmp_path_factory.mktemp("derive-b"), tmp_path_factory.mktemp("derive-c")]
+    procs = [_derive(out, seed) for out, seed in zip(outs, ("2", "3"))]
+    assert all(p.wait() == 0 for p in procs)
+    return outs
 
 
 def test_committed_generated_is_up_to_date(fresh):
@@ -43,6 +48,7 @@ def test_committed_generated_is_up_to_date(fresh):
             pytest.fail(f"generated/{name} is stale: run `make derive` and commit.\n{diff}")
 
 
+@pytest.mark.slow  # two more derives; the up-to-date check above already compares two seeds
 def test_two_derive_runs_are_byte_identical(runs):
     a, b = runs
     assert sorted(p.name for p in a.iterdir()) == sorted(p.name for p in b.iterdir())

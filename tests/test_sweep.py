@@ -25,7 +25,7 @@ def table(path: Path):
 @pytest.mark.parametrize("bad, message", [
     ({"axes": {"theta0": {"values": [10]}}}, "unknown sweep axis 'theta0'"),
     ({"axes": {"theta0_deg": {"values": []}}}, "axis theta0_deg: empty range"),
-    ({"axes": {"theta0_deg": {"start": 10, "stop": 40, "num": 0}}}, "num must be a positive integer"),
+    ({"axes": {"theta0_deg": {"start": 10, "stop": 40, "num": 0}}}, "num must lie in 1..1000000; got 0"),
     ({"axes": {"theta0_deg": {"values": [50]}}}, r"theta0_deg: 50.0 is outside its physical range \(0.0, 45.0\)"),
     ({"axes": {"load_mass_factor": {"values": [1.0, -0.2]}}}, "load_mass_factor: -0.2 is outside its physical"),
     ({"axes": {"thrust_limit": {"values": [0.0]}}}, "thrust_limit: 0.0 is outside"),
@@ -82,7 +82,7 @@ def test_a_sweep_resumes_without_recomputing_or_losing_runs(tmp_path):
         time.sleep(0.002)
     proc.send_signal(signal.SIGKILL)  # mid-sweep: one thread, 60 runs of ~5 ms, killed after the first
     proc.wait()
-    done_before = len({r[0] for r in table(runs)[1:] if len(r) == 8})
+    done_before = len({r[0] for r in table(runs)[1:] if len(r) == 10})
     assert 1 <= done_before < total
     resumed = sweep(RESUMABLE, out_dir=out)
     assert resumed.computed == total - done_before
@@ -123,4 +123,4 @@ def test_a_line_cut_by_an_interruption_is_computed_again(tmp_path):
     runs.write_text("".join(lines[:2]) + lines[2][: len(lines[2]) // 2])  # header, one row, half a row
     again = sweep(spec, out_dir=tmp_path / "a")
     assert again.computed == 2 and again.rows == full.rows
-    assert all(line.count(",") == 7 for line in runs.read_text().splitlines())
+    assert all(line.count(",") == 9 for line in runs.read_text().splitlines())

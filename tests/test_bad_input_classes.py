@@ -1,0 +1,205 @@
+"""Every bad input gets a named error and loses nothing (trust issue §2): several members of each class."""
+
+from __future__ import annotations
+
+import json
+import os
+import stat
+import subprocess
+import sys
+
+import pytest
+
+import slungload_codegen as slc
+from slungload_codegen import _cbuild
+from slungload_codegen.cli import MARKER, main
+from slungload_codegen.sweeps import sweep, validate_spec
+
+AXIS = {"theta0_deg": {"values": [10.0, 20.0]}}
+
+
+# --- sweep specs that used to be accepted but wrong ----------------------------------------------
+@pytest.mark.parametrize("bad, message", [
+    ({"axes": {"theta0_deg": {"values": "12"}}}, "values must be a list of numbers"),
+    ({"axes": {"theta0_deg": {"start": 10, "stop": 20, "num": True}}}, "num must be an integer; got True"),
+    ({"axes": {"theta0_deg": {"start": 10, "stop": 20, "num": 2.0}}}, "num must be an integer; got 2.0"),
+    ({"axes": {"theta0_deg": {"values": [10, "x"]}}}, r"values\[1\] must be a number"),
+    ({"axes": {"theta0_deg": {"values": [True]}}}, r"values\[0\] must be a number; got True"),
+    ({"axes": AXIS, "t_final": True}, "t_final must be a number; got True"),
+    ({"axes": AXIS, "dt": 1e-300}, "would need .* GiB of memory"),
+    ({"axes": AXIS, "t_final": 1e12}, "would need .* GiB of memory"),
+    ({"axes": AXIS, "dt": 2.0, "t_final": 1.0}, "dt = 2.0 s is longer than t_final"),
+    ({"axes": AXIS, "n": True}, "n must be an integer"),
+    ({"axes": AXIS, "n": 10**12}, r"n must lie in 1..1000000"),
+    ({"axes": AXIS, "seed": -1}, "seed must lie in"),
+    ({"axes": {"theta0_deg": {"start": 1, "stop": 40, "num": 10**5},
+               "psi0_deg": {"start": -80, "stop": 80, "num": 10**5}}}, "the grid has 1e\\+10 runs"),
+    ({"axes": AXIS, "fixed": {"wind_x": "3"}}, "fixed wind_x must be a number"),
+    ({"axes": {"theta0_deg": {"values": [10], "step": 1}}}, r"unknown keys \['step'\]"),
+    ({"axes": AXIS, "name": 3}, "name must be a non-empty string"),
+])
+def test_bad_specs_are_refused_with_their_reason(bad, message):
+    with pytest.raises(slc.ParameterError, match=message):
+        validate_spec(bad)
+
+
+def test_only_documented_outcomes_reach_the_table_each_with_its_reason(tmp_path):
+    res = sweep({"t_final": 0.5, "axes": {"theta0_deg": {"values": [1e-7, 20.0]}}}, out_dir=tmp_path / "s")
+    rows = {r["status"]: r for r in res.rows}
+    assert set(rows) <= set(slc.sweeps.OUTCOMES)
+    bad = [r for r in res.rows if r["status"] not in ("converged", "not_converged", "thrust_saturated")]
+    assert all(r["message"] for r in bad)
+
+
+# --- sweep folders hold one sweep -----------------------------------------------------------------
+def test_a_folder_without_spec_json_does_not_adopt_another_specs_rows(tmp_path):
+    out = tmp_path / "s"
+    sweep({"t_final": 0.2, "axes": AXIS}, out_dir=out)
+    (out / "spec.json").unlink()
+    with pytest.raises(slc.ParameterError, match="holds rows of another sweep"):
+        sweep({"t_final": 0.3, "axes": AXIS}, out_dir=out)
+
+
+@pytest.mark.parametrize("content", ["", "[1, 2]", "{not json"])
+def test_a_broken_spec_json_is_named(tmp_path, content):
+    out = tmp_path / "s"
+    out.mkdir()
+    (out / "spec.json").write_text(content)
+    with pytest.raises(slc.ParameterError, match="is not a sweep's spec.json"):
+        sweep({"t_final": 0.2, "axes": AXIS}, out_dir=out)
+
+
+def test_two_sweeps_cannot_run_into_one_folder(tmp_path):
+    out = tmp_path / "s"
+    out.mkdir()
+    holder = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(30)"])
+    try:
+        (out / ".lock").write_text(str(holder.pid))
+        with pytest.raises(slc.ParameterError, match=f"in use by another sweep \\(pid {holder.pid}\\)"):
+            sweep({"t_final": 0.2, "axes": AXIS}, out_dir=out)
+    finally:
+        holder.kill()
+        holder.wait()
+    res = sweep({"t_final": 0.2, "axes": AXIS}, out_dir=out)  # the holder is gone: its lock is stale
+    assert res.computed == 2 and not (out / ".lock").exists()
+    assert json.loads((out / "spec.json").read_text())["hash"]
+
+
+# --- the command line: a message, exit 2, never a traceback; --force replaces only our folders ---------
+def _cli(capsys, *argv):
+    code = main(list(argv))
+    return code, capsys.readouterr().err
+
+
+def test_force_never_deletes_a_folder_this_tool_did_not_write(tmp_path, capsys):
+    docs = tmp_path / "Documents"
+    docs.mkdir()
+    (docs / "thesis.tex").write_text("precious")
+    code, err = _cli(capsys, "simulate", "--t-final", "0.05", "--no-figures", "--out", str(docs), "--force")
+    assert code == 2 and "was not written by slungload" in err and (docs / "thesis.tex").read_text() == "precious"
+    out = tmp_path / "run"
+    assert _cli(capsys, "simulate", "--t-final", "0.05", "--no-figures", "--out", str(out))[0] == 0
+    assert (out / MARKER).exists()
+    assert _cli(capsys, "simulate", "--t-final", "0.05", "--no-figures", "--out", str(out), "--force")[0] == 0
+    mode = stat.S_IMODE(out.stat().st_mode)
+    umask = os.umask(0)
+    os.umask(umask)
+    assert mode == 0o777 & ~umask  # not mkdtemp's 0700
+
+
+@pytest.mark.parametrize("case", ["file", "dangling", "dot", "readonly", "workers", "dt", "nan"])
+def test_cli_errors_are_messages(tmp_path, capsys, monkeypatch, case):
+    monkeypatch.chdir(tmp_path)
+    args = ["simulate", "--t-final", "0.05", "--no-figures", "--out"]
+    if case == "file":
+        (tmp_path / "f").write_text("x")
+        argv, expect = args + ["f"], "is a file, not a folder"
+    elif case == "dangling":
+        (tmp_path / "link").symlink_to(tmp_path / "nowhere")
+        argv, expect = args + ["link"], "dangling symbolic link"
+    elif case == "dot":
+        argv, expect = args + [".", "--force"], "current, home or root folder"
+    elif case == "readonly":
+        if os.geteuid() == 0:  # root writes anywhere: make the parent a file instead
+            (tmp_path / "ro").write_text("x")
+            argv, expect = args + ["ro/out"], "cannot write"
+        else:
+            (tmp_path / "ro").mkdir(mode=0o500)
+            argv, expect = args + ["ro/out"], "cannot write"
+    elif case == "workers":
+        with pytest.raises(SystemExit):
+            main(["sweep", "--spec", "x.toml", "--out", "o", "--workers", "-1"])
+        assert "must be a positive integer" in capsys.readouterr().err
+        return
+    elif case == "dt":
+        argv, expect = ["simulate", "--dt", "5e-324", "--no-figures", "--out", "o"], "would need an unbounded amount"
+    else:
+        with pytest.raises(SystemExit):
+            main(["simulate", "--dt", "nan", "--out", "o"])
+        assert "must be finite" in capsys.readouterr().err
+        return
+    code, err = _cli(capsys, *argv)
+    assert code == 2 and err.startswith("slungload: error: ") and expect in err, err
+
+
+def test_stale_temporary_folders_of_a_killed_run_are_removed(tmp_path, capsys):
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    stale = tmp_path / ".run.tmp-abc"
+    stale.mkdir()
+    (stale / ".pid").write_text(str(dead.pid))
+    assert _cli(capsys, "simulate", "--t-final", "0.05", "--no-figures", "--out", str(tmp_path / "run"))[0] == 0
+    assert not stale.exists()
+
+
+def test_sweep_runs_on_the_numpy_backend(tmp_path, capsys):
+    spec = tmp_path / "s.toml"
+    spec.write_text('t_final = 0.1\n[axes]\ntheta0_deg = { values = [20.0] }\n')
+    code = main(["sweep", "--spec", str(spec), "--out", str(tmp_path / "o"), "--backend", "numpy", "--no-progress"])
+    assert code == 0
+
+
+# --- the C build cache ------------------------------------------------------------------------------
+def _fresh_build(monkeypatch, cache):
+    monkeypatch.setenv("SLUNGLOAD_CACHE_DIR", str(cache))
+    from slungload_codegen.kernels import generated_dir
+
+    return _cbuild.build(generated_dir())
+
+
+def test_a_truncated_cached_library_is_rebuilt(tmp_path, monkeypatch):
+    lib = _fresh_build(monkeypatch, tmp_path / "cache")
+    lib.write_bytes(lib.read_bytes()[:500])
+    again = _fresh_build(monkeypatch, tmp_path / "cache")
+    assert again.stat().st_size > 10_000
+
+
+def test_a_cache_dir_that_is_a_file_falls_back_to_a_temporary_folder(tmp_path, monkeypatch):
+    (tmp_path / "afile").write_text("x")
+    lib = _fresh_build(monkeypatch, tmp_path / "afile")
+    assert lib.exists() and not str(lib).startswith(str(tmp_path / "afile"))
+
+
+def test_a_compiler_that_writes_nothing_is_a_compiler_error(tmp_path, monkeypatch):
+    fake = tmp_path / "fakecc"
+    fake.write_text("#!/bin/sh\necho fake 1.0\nexit 0\n")
+    fake.chmod(0o755)
+    monkeypatch.setenv("CC", str(fake))
+    _cbuild.find_compiler.cache_clear()
+    try:
+        with pytest.raises(slc.CompilerError, match="exited 0 but did not write a loadable library"):
+            _fresh_build(monkeypatch, tmp_path / "cache")
+    finally:
+        _cbuild.find_compiler.cache_clear()
+
+
+def test_derive_removes_the_folders_a_killed_run_left(tmp_path):
+    from derive.emit import _remove_stale
+
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    (tmp_path / f".generated.new-{dead.pid}-abc").mkdir()
+    (tmp_path / ".generated.new-xyz").mkdir()  # an older run's, without a pid
+    (tmp_path / f".generated.new-{os.getpid()}-live").mkdir()  # a run in progress: kept
+    _remove_stale(tmp_path / "generated")
+    assert sorted(p.name for p in tmp_path.iterdir()) == [f".generated.new-{os.getpid()}-live"]
