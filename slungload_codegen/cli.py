@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ._process import pid_alive
 from .errors import SlungloadError
 
 SCENARIOS = ("paper",)
@@ -139,16 +140,6 @@ def _umask() -> int:
     return mask
 
 
-def _pid_alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
-
-
 def _clean_stale(parent: Path, name: str) -> None:
     """Remove ``.NAME.tmp-*`` / ``.NAME.old-*`` folders left by a run that was killed (its pid is gone)."""
     for stale in list(parent.glob(f".{name}.tmp-*")) + list(parent.glob(f".{name}.old-*")):
@@ -156,7 +147,7 @@ def _clean_stale(parent: Path, name: str) -> None:
             pid = int((stale / ".pid").read_text())
         except (OSError, ValueError):
             pid = None
-        if pid is None or not _pid_alive(pid):
+        if pid is None or not pid_alive(pid):
             shutil.rmtree(stale, ignore_errors=True)
 
 

@@ -52,6 +52,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ._process import pid_alive
 from .errors import DomainError, ParameterError
 from .params import GAIN_NAMES, Gains, Params
 
@@ -388,7 +389,7 @@ class _FolderLock:
                     pid = int(self.path.read_text() or 0)
                 except (OSError, ValueError):
                     pid = 0
-                if pid and pid != os.getpid() and _alive(pid):
+                if pid and pid != os.getpid() and pid_alive(pid):
                     raise ParameterError(f"{self.path.parent} is in use by another sweep (pid {pid}); wait for it "
                                          "or use another folder") from None
                 self.path.unlink(missing_ok=True)  # stale: its process is gone
@@ -400,16 +401,6 @@ class _FolderLock:
 
     def __exit__(self, *exc):
         self.path.unlink(missing_ok=True)
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
 
 
 def _append_rows(path: Path, rows: list[dict], spec_id: str) -> None:
