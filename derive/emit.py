@@ -362,20 +362,22 @@ def write(out_dir: Path, files: dict[str, str]) -> list[str]:
 
 
 def _remove_stale(out_dir: Path) -> None:
-    """Remove ``.NAME.new-PID-*`` folders that a killed run left beside ``out_dir`` (PID no longer alive)."""
+    """Remove ``.NAME.new-PID-*`` folders that a killed run left beside ``out_dir`` (PID no longer alive;
+    an older run's folder without a PID is stale too)."""
     for stale in out_dir.parent.glob(f".{out_dir.name}.new-*"):
         pid = stale.name[len(f".{out_dir.name}.new-"):].split("-")[0]
-        try:
-            os.kill(int(pid), 0)
-            continue  # a run in progress
-        except ProcessLookupError:
-            pass
-        except (ValueError, PermissionError):
-            if not pid.isdigit():
-                pass  # an older run's folder without a pid: stale too
-            else:
-                continue
-        shutil.rmtree(stale, ignore_errors=True)
+        if not (pid.isdigit() and _pid_alive(int(pid))):
+            shutil.rmtree(stale, ignore_errors=True)
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
 
 
 def _umask() -> int:

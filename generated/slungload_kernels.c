@@ -5227,7 +5227,7 @@ static void slungload_record_stop(slungload_stop *stop, long step, int stage, in
     for (j = 0; j < 24; ++j) stop->state[j] = j < width ? state[j] : 0.0;
 }
 
-/* the outcome of a kernel that failed at a state */
+/* the outcome of a check or kernel that failed at a state (_outcome in slungload_codegen/simulate.py) */
 static int slungload_sim_outcome(int kernel_status)
 {
     if (kernel_status == SLUNGLOAD_NOT_FINITE) return SLUNGLOAD_SIM_NON_FINITE;
@@ -5264,7 +5264,7 @@ int slungload_simulate_plant(long n_steps, double dt, int method, const double *
         double *stage_k[3];
         int s = slungload_check_state(zk, Pt), st;
         if (s != SLUNGLOAD_OK) {
-            status = s == SLUNGLOAD_NOT_FINITE ? SLUNGLOAD_SIM_NON_FINITE : SLUNGLOAD_SIM_LEFT_DOMAIN;
+            status = slungload_sim_outcome(s);
             slungload_record_stop(stop, k, 0, s, zk, 18);
             break;
         }
@@ -5364,7 +5364,7 @@ int slungload_simulate_attitude(long n_steps, double dt, int method, const doubl
         s = slungload_check_state(zk, P);
         if (s == SLUNGLOAD_OK && !slungload_all_finite(zk + 18, 6)) s = SLUNGLOAD_NOT_FINITE;
         if (s != SLUNGLOAD_OK) {
-            status = s == SLUNGLOAD_NOT_FINITE ? SLUNGLOAD_SIM_NON_FINITE : SLUNGLOAD_SIM_LEFT_DOMAIN;
+            status = slungload_sim_outcome(s);
             slungload_record_stop(stop, k, 0, s, zk, 24);
             break;
         }

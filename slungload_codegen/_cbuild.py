@@ -102,12 +102,14 @@ def build(src_dir: Path) -> Path:
         h.update(name.encode() + b"\0" + (src_dir / name).read_bytes() + b"\0")
     h.update(" ".join((cc,) + CFLAGS).encode() + b"\0" + version.encode() + sys.platform.encode())
     key = h.hexdigest()[:24]
-    for folder in dict.fromkeys([cache_dir(), _writable_dir(cache_dir())]):
-        lib = folder / f"libslungload-{key}.so"
-        if _usable_library(lib):
-            return lib
-    folder = _writable_dir(cache_dir())
-    lib = folder / f"libslungload-{key}.so"
+    name = f"libslungload-{key}.so"
+    preferred = cache_dir()
+    if _usable_library(preferred / name):
+        return preferred / name
+    folder = _writable_dir(preferred)
+    lib = folder / name
+    if folder != preferred and _usable_library(lib):
+        return lib
     fd, tmp = tempfile.mkstemp(prefix=".build-", suffix=".so", dir=folder)
     os.close(fd)
     try:

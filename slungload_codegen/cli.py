@@ -141,14 +141,12 @@ def _umask() -> int:
 
 
 def _clean_stale(parent: Path, name: str) -> None:
-    """Remove ``.NAME.tmp-*`` / ``.NAME.old-*`` folders left by a run that was killed (its pid is gone)."""
-    for stale in list(parent.glob(f".{name}.tmp-*")) + list(parent.glob(f".{name}.old-*")):
-        try:
-            pid = int((stale / ".pid").read_text())
-        except (OSError, ValueError):
-            pid = None
-        if pid is None or not pid_alive(pid):
-            shutil.rmtree(stale, ignore_errors=True)
+    """Remove ``.NAME.tmp-PID-*`` / ``.NAME.old-PID-*`` folders left by a run that was killed (PID is gone)."""
+    for kind in ("tmp", "old"):
+        for stale in parent.glob(f".{name}.{kind}-*"):
+            pid = stale.name[len(f".{name}.{kind}-"):].split("-")[0]
+            if not (pid.isdigit() and pid_alive(int(pid))):
+                shutil.rmtree(stale, ignore_errors=True)
 
 
 def check_out_dir(out: Path, force: bool) -> Path:
@@ -183,18 +181,15 @@ def write_outputs(out: Path, force: bool, write) -> None:
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
         _clean_stale(out.parent, out.name)
-        tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
+        tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-{os.getpid()}-", dir=out.parent))
     except OSError as exc:
         raise SlungloadError(f"cannot write into {out.parent}: {exc.strerror or exc}") from None
     try:
-        (tmp / ".pid").write_text(str(os.getpid()))
         write(tmp)
         (tmp / MARKER).write_text("written by slungload; `slungload simulate --force` may replace this folder\n")
-        (tmp / ".pid").unlink()
         os.chmod(tmp, 0o777 & ~_umask())
         if out.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.parent))
-            (old / ".pid").write_text(str(os.getpid()))
+            old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-{os.getpid()}-", dir=out.parent))
             os.replace(out, old / "x")
             os.replace(tmp, out)
             shutil.rmtree(old, ignore_errors=True)

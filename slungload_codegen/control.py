@@ -9,7 +9,7 @@ from .arrays import as_real_array
 from .errors import DomainError, ParameterError
 from .kernels import load_kernels
 from .params import Gains, Params, gain_array, param_array
-from .validate import MANIFOLD_TOL, state_violation
+from .validate import MANIFOLD_TOL, state_ok, state_violation
 
 OFF_MANIFOLD = ("refuse", "project")
 
@@ -76,6 +76,8 @@ class PaperController:
 
         z = as_real_array(z, "zbar" if self.state_width == 24 else "z", self.state_width)
         head = z[..., :18]
+        if head.ndim == 1 and self.P.ndim == 1 and state_ok(head, self.P):  # the fast scalar path
+            return z
         P = np.broadcast_to(self.P, head.shape[:-1] + (8,))
         with np.errstate(all="ignore"):
             message = state_violation(head, P, MANIFOLD_TOL, domain=False)

@@ -6,7 +6,6 @@ import ctypes
 import enum
 import math
 import os
-import re
 import time
 from dataclasses import dataclass
 
@@ -14,7 +13,7 @@ import numpy as np
 
 from .arrays import as_real_array
 from .errors import DomainError, NonFiniteError, ParameterError, ShapeError, SlungloadError
-from .validate import check_state, state_ok, state_violation
+from .validate import check_state, state_ok, state_violation, state_violation_at
 
 __all__ = ["simulate", "simulate_batch", "project", "SimulationResult", "BatchResult", "Status", "StatusCode"]
 
@@ -346,6 +345,31 @@ def _kernel_reason(exc: Exception) -> int:
     return getattr(exc, "status", _OUTSIDE_DOMAIN)
 
 
+def _outcome(reason: int) -> StatusCode:
+    """How a run ends when a check or kernel fails with status ``reason`` (slungload_sim_outcome in C)."""
+    if reason == _NOT_FINITE:
+        return StatusCode.NON_FINITE
+    if reason == _ATTITUDE_UNDEFINED:
+        return StatusCode.ATTITUDE_UNDEFINED
+    return StatusCode.LEFT_DOMAIN
+
+
+def _rk4_stages(x, k1, dt: float, stage_rate):
+    """The stage rates k2, k3, k4 of classical RK4 from ``x`` with ``k1`` its rate.
+
+    ``stage_rate(c, xs)`` is the rate at the stage state ``xs`` at time offset ``c·dt``.  Returns
+    ``((k2, k3, k4), None)``, or ``(None, (stage, exc, xs))`` when stage 2, 3 or 4 raised a DomainError."""
+    prev, ks = k1, []
+    for stage, c in enumerate((0.5, 0.5, 1.0), start=2):
+        xs = x + (c * dt) * prev
+        try:
+            prev = stage_rate(c, xs)
+        except DomainError as exc:
+            return None, (stage, exc, xs)
+        ks.append(prev)
+    return tuple(ks), None
+
+
 def _simulate_python(ctrl, z0, plant, Pt, n_steps, dt, method) -> SimulationResult:
     """The reference loop over the kernels (the C stepper's twin); ``plant`` None: the model itself."""
     k = ctrl.kernels
@@ -383,13 +407,13 @@ def _simulate_python(ctrl, z0, plant, Pt, n_steps, dt, method) -> SimulationResu
         t = step * dt
         reason = _sample_reason(z, z, Pt)
         if reason is not None:
-            code = StatusCode.NON_FINITE if reason == _NOT_FINITE else StatusCode.LEFT_DOMAIN
-            status = _stop_status(code, step, 0, reason, z, None, Pt, dt)
+            status = _stop_status(_outcome(reason), step, 0, reason, z, None, Pt, dt)
             break
         try:
             u, active = law(t, z, step)
         except DomainError as exc:
-            status = _stop_status(StatusCode.LEFT_DOMAIN, step, 0, _kernel_reason(exc), z, None, Pt, dt)
+            reason = _kernel_reason(exc)
+            status = _stop_status(_outcome(reason), step, 0, reason, z, None, Pt, dt)
             break
         T = k.tensions.unchecked(z, u, Pt) if F is None else k.forced_tensions.unchecked(z, u, F[2 * step], Pt)
         if not (np.isfinite(u).all() and np.isfinite(T).all()):
@@ -405,21 +429,12 @@ def _simulate_python(ctrl, z0, plant, Pt, n_steps, dt, method) -> SimulationResu
         k1 = field(z, u, j)
         if method == "euler":
             z_next = z + dt * k1
-        else:
-            prev, ks, failed = k1, [], None
-            for stage, (h, c, jj) in enumerate(((0.5 * dt, 0.5, j + 1), (0.5 * dt, 0.5, j + 1), (dt, 1.0, j + 2)),
-                                               start=2):
-                zst = z + h * prev
-                try:
-                    prev = field(zst, law(t + c * dt, zst, step)[0], jj)
-                except DomainError as exc:
-                    failed = (stage, _kernel_reason(exc), zst)
-                    break
-                ks.append(prev)
+        else:  # stage c·dt reads the jets and forces of half step j + 2c
+            ks, failed = _rk4_stages(z, k1, dt, lambda c, zs: field(zs, law(t + c * dt, zs, step)[0], j + round(2 * c)))
             if failed is not None:
-                stage, reason, zst = failed
-                code = StatusCode.NON_FINITE if reason == _NOT_FINITE else StatusCode.LEFT_DOMAIN
-                status = _stop_status(code, step, stage, reason, zst, None, Pt, dt)
+                stage, exc, zst = failed
+                reason = _kernel_reason(exc)
+                status = _stop_status(_outcome(reason), step, stage, reason, zst, None, Pt, dt)
                 break
             k2, k3, k4 = ks
             z_next = z + (dt / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
@@ -546,11 +561,10 @@ def simulate_batch(ctrl, z0s, t_final: float = 10.0, dt: float = 0.01, method: s
                              f"{n_steps + 1} samples), more than BATCH_MEMORY_LIMIT = "
                              f"{BATCH_MEMORY_LIMIT / 2**30:g} GiB: split the batch or shorten the horizon")
     with np.errstate(all="ignore"):  # one vectorised check of every initial state
-        message = state_violation(z0s, Ps)
-    if message is not None:
-        found = re.search(r" at batch index \((\d+),\)", message)
-        r = int(found.group(1)) if found else 0
-        raise DomainError(f"initial state of run {r}: {state_violation(z0s[r], Ps[r])}")
+        found = state_violation_at(z0s, Ps)
+    if found is not None:
+        (r,), kind, detail = found
+        raise DomainError(f"initial state of run {r}: {kind}: {detail}")
 
     start = time.perf_counter()
     jets = _half_step_jets(ctrl, n_steps, dt)
@@ -599,8 +613,6 @@ def _normalise_r(zbar: np.ndarray) -> np.ndarray:
 
 def _simulate_attitude(ctrl, zbar0, t_final, dt, method, engine="auto") -> SimulationResult:
     """The attitude loop of SPEC §8/§9: the generated C stepper, or the Python loop over the kernels."""
-    from .errors import AttitudeLawError
-
     P = ctrl.P
     zbar0 = as_real_array(zbar0, "zbar0", 24)
     if zbar0.shape != (24,):
@@ -638,23 +650,18 @@ def _simulate_attitude(ctrl, zbar0, t_final, dt, method, engine="auto") -> Simul
     status = Status(StatusCode.COMPLETED, n_steps * dt)
     zb = np.ascontiguousarray(zbar0, dtype=np.float64).copy()
 
-    def stop_code(exc):
-        if isinstance(exc, AttitudeLawError):
-            return StatusCode.ATTITUDE_UNDEFINED
-        return StatusCode.NON_FINITE if _kernel_reason(exc) == _NOT_FINITE else StatusCode.LEFT_DOMAIN
-
     start = time.perf_counter()
     for step in range(n_steps + 1):
         t = step * dt
         reason = _sample_reason(zb, zb[:18], P)
         if reason is not None:
-            code = StatusCode.NON_FINITE if reason == _NOT_FINITE else StatusCode.LEFT_DOMAIN
-            status = _stop_status(code, step, 0, reason, zb, None, P, dt)
+            status = _stop_status(_outcome(reason), step, 0, reason, zb, None, P, dt)
             break
         try:
             v, u_cl, r_star = law(t, zb)
-        except DomainError as exc:
-            status = _stop_status(stop_code(exc), step, 0, _kernel_reason(exc), zb, None, P, dt)
+        except DomainError as exc:  # AttitudeLawError among them: its status is _ATTITUDE_UNDEFINED
+            reason = _kernel_reason(exc)
+            status = _stop_status(_outcome(reason), step, 0, reason, zb, None, P, dt)
             break
         forces = np.concatenate([v[0] * zb[18:21], v[1] * zb[21:24]])
         T = k.tensions.unchecked(zb[:18], forces, P)
@@ -672,18 +679,11 @@ def _simulate_attitude(ctrl, zbar0, t_final, dt, method, engine="auto") -> Simul
         if method == "euler":
             nxt = zb + dt * k1
         else:
-            prev, ks, failed = k1, [], None
-            for stage, (h, c) in enumerate(((0.5 * dt, 0.5), (0.5 * dt, 0.5), (dt, 1.0)), start=2):
-                zst = zb + h * prev
-                try:
-                    prev = field(zst, law(t + c * dt, zst)[0], P)
-                except DomainError as exc:
-                    failed = (stage, exc, zst)
-                    break
-                ks.append(prev)
+            ks, failed = _rk4_stages(zb, k1, dt, lambda c, zs: field(zs, law(t + c * dt, zs)[0], P))
             if failed is not None:
                 stage, exc, zst = failed
-                status = _stop_status(stop_code(exc), step, stage, _kernel_reason(exc), zst, None, P, dt)
+                reason = _kernel_reason(exc)
+                status = _stop_status(_outcome(reason), step, stage, reason, zst, None, P, dt)
                 break
             k2, k3, k4 = ks
             nxt = zb + (dt / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)

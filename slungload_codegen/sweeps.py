@@ -214,19 +214,19 @@ def validate_spec(spec: dict) -> dict:
     _count(out["n"], "n")
     _count(out["seed"], "seed", 0, 2**63 - 1)
     _count(out["chunk_size"], "chunk_size", 1, 100_000)
+    runs = 1  # of a grid
     for name, desc in out["axes"].items():
         values = _axis_values(name, desc)
+        runs *= len(values)
         if out["sample"] == "grid" and isinstance(desc, dict) and "low" in desc:
             raise ParameterError(f"axis {name}: {{low, high}} needs sample = 'random'")
         for v in values:
             _check_value(name, v)
     for name, value in out["fixed"].items():
         _check_value(name, _number(value, f"fixed {name}"))
-    if out["sample"] == "grid":
-        runs = math.prod(len(_axis_values(n, d)) for n, d in out["axes"].items())
-        if runs > MAX_RUNS:
-            raise ParameterError(f"the grid has {runs:.4g} runs, more than MAX_RUNS = {MAX_RUNS}: use fewer points "
-                                 "or sample = 'random' with n runs")
+    if out["sample"] == "grid" and runs > MAX_RUNS:
+        raise ParameterError(f"the grid has {runs:.4g} runs, more than MAX_RUNS = {MAX_RUNS}: use fewer points "
+                             "or sample = 'random' with n runs")
     for key in ("x", "y"):
         axis = out["plot"].get(key)
         if axis is not None and axis not in out["axes"]:

@@ -15,7 +15,8 @@ from .arrays import as_real_array, batch_shape, first_index
 from .errors import DomainError
 from .params import param_array
 
-__all__ = ["check_state", "state_violation", "transformed_state_violation", "state_ok", "MANIFOLD_TOL"]
+__all__ = ["check_state", "state_violation", "state_violation_at", "transformed_state_violation", "state_ok",
+           "MANIFOLD_TOL"]
 
 MANIFOLD_TOL = 1e-6
 # |delta| and theta below this are numerically zero: rounding in n1 - n2 is ~1e-16, and the
@@ -26,7 +27,23 @@ DEGENERACY_TOL = 1e-9
 def state_violation(z, P, tol: float = MANIFOLD_TOL, domain: bool = True, manifold: bool = True) -> str | None:
     """The first violated condition of SPEC §2 (if ``manifold``) and §4 (if ``domain``) as a message, or None.
 
-    ``z`` (..., 18) and ``P`` (..., 8) must already be valid float arrays.
+    ``z`` (..., 18) and ``P`` (..., 8) must already be valid float arrays.  For a batch the message
+    names the batch index of the first violating state.
+    """
+    found = state_violation_at(z, P, tol, domain, manifold)
+    if found is None:
+        return None
+    where, kind, detail = found
+    at = f" at batch index {where}" if where else ""
+    return f"{kind}{at}: {detail}"
+
+
+def state_violation_at(z, P, tol: float = MANIFOLD_TOL, domain: bool = True,
+                       manifold: bool = True) -> tuple[tuple, str, str] | None:
+    """:func:`state_violation` as ``(batch index, kind, detail)`` of the first violating state, or None.
+
+    ``kind`` is "z is off the constraint manifold" or "z is outside the domain Z~"; ``detail`` the
+    violated condition with its value at that index.
     """
     p, v = z[..., 0:3], z[..., 9:12]
     n = []
@@ -39,9 +56,8 @@ def state_violation(z, P, tol: float = MANIFOLD_TOL, domain: bool = True, manifo
             continue
         where = first_index(np.abs(dist - li) > tol * li)
         if where is not None:
-            at = f" at batch index {where}" if where else ""
-            return (f"z is off the constraint manifold{at}: |p{i} - p| = {dist[where]:.6g}, "
-                    f"expected {lname} = {np.broadcast_to(li, dist.shape)[where]:.6g}")
+            return (where, "z is off the constraint manifold",
+                    f"|p{i} - p| = {dist[where]:.6g}, expected {lname} = {np.broadcast_to(li, dist.shape)[where]:.6g}")
         # (v_i - v).(p_i - p) = 0 relative to max(1, |v_i - v|), with dv scaled first so that a huge
         # velocity cannot overflow the bound to inf (and so accept anything)
         s = np.maximum(1.0, np.max(np.abs(dv), axis=-1))
@@ -50,9 +66,8 @@ def state_violation(z, P, tol: float = MANIFOLD_TOL, domain: bool = True, manifo
         scale = li * np.maximum(1.0 / s, np.linalg.norm(dvs, axis=-1))
         where = first_index(~(np.abs(radial) <= tol * scale))
         if where is not None:
-            at = f" at batch index {where}" if where else ""
             value = radial[where] * s[where]
-            return f"z is off the constraint manifold{at}: (v{i} - v).(p{i} - p) = {value:.6g}, expected 0"
+            return where, "z is off the constraint manifold", f"(v{i} - v).(p{i} - p) = {value:.6g}, expected 0"
         n.append(r / dist[..., None])
     if not domain:
         return None
@@ -71,8 +86,7 @@ def state_violation(z, P, tol: float = MANIFOLD_TOL, domain: bool = True, manifo
     for bad, message in checks:
         where = first_index(bad)
         if where is not None:
-            at = f" at batch index {where}" if where else ""
-            return f"z is outside the domain Z~{at}: {message(where)}"
+            return where, "z is outside the domain Z~", message(where)
     return None
 
 

@@ -145,9 +145,8 @@ def test_cli_errors_are_messages(tmp_path, capsys, monkeypatch, case):
 def test_stale_temporary_folders_of_a_killed_run_are_removed(tmp_path, capsys):
     dead = subprocess.Popen([sys.executable, "-c", "pass"])
     dead.wait()
-    stale = tmp_path / ".run.tmp-abc"
+    stale = tmp_path / f".run.tmp-{dead.pid}-abc"
     stale.mkdir()
-    (stale / ".pid").write_text(str(dead.pid))
     assert _cli(capsys, "simulate", "--t-final", "0.05", "--no-figures", "--out", str(tmp_path / "run"))[0] == 0
     assert not stale.exists()
 
