@@ -168,7 +168,11 @@ def _fresh_build(monkeypatch, cache):
 
 def test_a_truncated_cached_library_is_rebuilt(tmp_path, monkeypatch):
     lib = _fresh_build(monkeypatch, tmp_path / "cache")
-    lib.write_bytes(lib.read_bytes()[:500])
+    # What an interrupted earlier process leaves behind. Written as a new file and renamed over
+    # the old one: truncating in place a library this process has mapped is a SIGBUS at exit.
+    stub = lib.with_name("truncated.so")
+    stub.write_bytes(lib.read_bytes()[:500])
+    os.replace(stub, lib)
     again = _fresh_build(monkeypatch, tmp_path / "cache")
     assert again.stat().st_size > 10_000
 
