@@ -41,6 +41,9 @@ class Controllers:
     tau: sp.Matrix
     nu: sp.Matrix
     V: sp.Expr
+    n_c: sp.Matrix
+    w_c: sp.Matrix
+    w_c1: sp.Matrix
 
 
 @cache
@@ -100,4 +103,4 @@ def controllers() -> Controllers:
     tau = inner - n * (n.T * inner)[0]  # Π(n) inner
 
     nu = sp.Matrix([T, tau[0], tau[1], tau[2], tau_theta, tau_psi])
-    return Controllers(tau_theta, tau_psi, U, U1, U2, b, b1, T, tau, nu, V)
+    return Controllers(tau_theta, tau_psi, U, U1, U2, b, b1, T, tau, nu, V, n_c, w_c, w_c1)

@@ -258,6 +258,18 @@ def all_kernels() -> tuple[KernelSpec, ...]:
             cse=None,  # "basic" makes this kernel bigger and takes 30 s
         ),
         KernelSpec(
+            "backstepping_terms",
+            "Backstepping of the thrust direction: n_c = U/|U|, omega_c and its exact rate omega_c^(1).",
+            "SPEC §7 (thrust-propelled subsystem)",
+            (x, jets, P, gains),
+            (
+                O("n_c", C.n_c, "desired thrust direction n_c = U/|U|"),
+                O("w_c", C.w_c, "omega_c = omega_nc - k_a n_c x n + (|U|/k_Vp) b [rad/s]"),
+                O("w_c1", C.w_c1, "omega_c^(1) along the subsystem's flow (omega^(1) = tau) [rad/s^2]"),
+            ),
+            cse=None,
+        ),
+        KernelSpec(
             "nu_cl",
             "Decoupled control law nu_cl(t, x) = (T, tau, tau_theta, tau_psi).",
             "SPEC §7 (paper eqs. 8, 28 with the sign of SPEC §10.1)",

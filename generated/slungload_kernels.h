@@ -30,9 +30,9 @@ extern "C" {
 #define SLUNGLOAD_NOT_FINITE 4
 #define SLUNGLOAD_ATTITUDE_UNDEFINED 5  /* attitude law undefined: r_i.n_i <= 0 or |u_cl,i| = 0 */
 
-/* Tolerances of slungload_check_state (relative manifold error; numerically-zero |delta| and theta) */
+/* Tolerances of slungload_check_state (relative manifold error; degenerate |delta| and theta) */
 #define SLUNGLOAD_MANIFOLD_TOL 1e-6
-#define SLUNGLOAD_DEGENERACY_TOL 1e-9
+#define SLUNGLOAD_DEGENERACY_TOL 1e-4  /* rad; cond(B_R) ~ 1/theta^2 */
 
 /* Integration methods and outcomes of slungload_simulate */
 #define SLUNGLOAD_EULER 0
@@ -685,6 +685,78 @@ long slungload_state_transform_inverse_batch(long n, const double *x, long x_str
  */
 int slungload_thrust_propelled_terms(const double *x, const double *jets, const double *P, const double *gains, double *U, double *U1, double *U2, double *b, double *b1);
 long slungload_thrust_propelled_terms_batch(long n, const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *U, double *U1, double *U2, double *b, double *b1);
+
+/* backstepping_terms: Backstepping of the thrust direction: n_c = U/|U|, omega_c and its exact rate omega_c^(1).
+ * SPEC sec. 7 (thrust-propelled subsystem)
+ *
+ * x (16): transformed state x = (p, v, n, omega, theta, omega_theta, psi, omega_psi)
+ *     [0] load position p, x component [m]
+ *     [1] load position p, y component [m]
+ *     [2] load position p, z component [m]
+ *     [3] load velocity v, x component [m/s]
+ *     [4] load velocity v, y component [m/s]
+ *     [5] load velocity v, z component [m/s]
+ *     [6] unit vector n = n_N, x component [1]
+ *     [7] unit vector n = n_N, y component [1]
+ *     [8] unit vector n = n_N, z component [1]
+ *     [9] angular velocity omega = omega_N of n, x component [rad/s]
+ *     [10] angular velocity omega = omega_N of n, y component [rad/s]
+ *     [11] angular velocity omega = omega_N of n, z component [rad/s]
+ *     [12] theta: angle between the cables [rad]
+ *     [13] omega_theta: its rate [rad/s]
+ *     [14] psi: yaw of the cable plane [rad]
+ *     [15] omega_psi: its rate [rad/s]
+
+ * jets (15): desired load trajectory and its first four time derivatives (p*, p*', p*'', p*^(3), p*^(4)) at time t
+ *     [0] p*, x component [m]
+ *     [1] p*, y component [m]
+ *     [2] p*, z component [m]
+ *     [3] p*^(1), x component [m/s]
+ *     [4] p*^(1), y component [m/s]
+ *     [5] p*^(1), z component [m/s]
+ *     [6] p*^(2), x component [m/s^2]
+ *     [7] p*^(2), y component [m/s^2]
+ *     [8] p*^(2), z component [m/s^2]
+ *     [9] p*^(3), x component [m/s^3]
+ *     [10] p*^(3), y component [m/s^3]
+ *     [11] p*^(3), z component [m/s^3]
+ *     [12] p*^(4), x component [m/s^4]
+ *     [13] p*^(4), y component [m/s^4]
+ *     [14] p*^(4), z component [m/s^4]
+
+ * P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+ *     [0] m: load mass [kg]
+ *     [1] m1: vehicle 1 mass [kg]
+ *     [2] m2: vehicle 2 mass [kg]
+ *     [3] l1: cable 1 length [m]
+ *     [4] l2: cable 2 length [m]
+ *     [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+ *     [6] w2: convex weight of cable 2
+ *     [7] g: gravitational acceleration [m/s^2]
+
+ * gains (15): controller gains (SPEC sec. 7)
+ *     [0] theta*: desired cable angle [rad]
+ *     [1] k_theta: cable-angle stiffness
+ *     [2] k_omega_theta: cable-angle damping
+ *     [3] k_psi: yaw stiffness
+ *     [4] k_omega_psi: yaw damping
+ *     [5] k_p: bounded double integrator, position gain
+ *     [6] k_v: bounded double integrator, velocity gain
+ *     [7] s_p: position saturation level [m]
+ *     [8] s_v: velocity saturation level [m/s]
+ *     [9] beta: cross term of the double-integrator Lyapunov function
+ *     [10] k_a: attitude backstepping gain
+ *     [11] k_d: angular-velocity gain
+ *     [12] k_Vp: Lyapunov weight of the position subsystem
+ *     [13] k_Vd: Lyapunov weight of the attitude subsystem
+ *     [14] k_r: thrust-direction gain of the attitude loop (SPEC sec. 8)
+
+ * out n_c (3,): desired thrust direction n_c = U/|U|
+ * out w_c (3,): omega_c = omega_nc - k_a n_c x n + (|U|/k_Vp) b [rad/s]
+ * out w_c1 (3,): omega_c^(1) along the subsystem's flow (omega^(1) = tau) [rad/s^2]
+ */
+int slungload_backstepping_terms(const double *x, const double *jets, const double *P, const double *gains, double *n_c, double *w_c, double *w_c1);
+long slungload_backstepping_terms_batch(long n, const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *n_c, double *w_c, double *w_c1);
 
 /* nu_cl: Decoupled control law nu_cl(t, x) = (T, tau, tau_theta, tau_psi).
  * SPEC sec. 7 (paper eqs. 8, 28 with the sign of SPEC sec. 10.1)

@@ -2691,6 +2691,402 @@ def thrust_propelled_terms(x, jets, P, gains):
     return _U, _U1, _U2, _b, _b1
 
 
+def backstepping_terms(x, jets, P, gains):
+    """Backstepping of the thrust direction: n_c = U/|U|, omega_c and its exact rate omega_c^(1).
+
+    SPEC §7 (thrust-propelled subsystem)
+
+    Inputs:
+    x (16): transformed state x = (p, v, n, omega, theta, omega_theta, psi, omega_psi)
+        [0] load position p, x component [m]
+        [1] load position p, y component [m]
+        [2] load position p, z component [m]
+        [3] load velocity v, x component [m/s]
+        [4] load velocity v, y component [m/s]
+        [5] load velocity v, z component [m/s]
+        [6] unit vector n = n_N, x component [1]
+        [7] unit vector n = n_N, y component [1]
+        [8] unit vector n = n_N, z component [1]
+        [9] angular velocity omega = omega_N of n, x component [rad/s]
+        [10] angular velocity omega = omega_N of n, y component [rad/s]
+        [11] angular velocity omega = omega_N of n, z component [rad/s]
+        [12] theta: angle between the cables [rad]
+        [13] omega_theta: its rate [rad/s]
+        [14] psi: yaw of the cable plane [rad]
+        [15] omega_psi: its rate [rad/s]
+
+    jets (15): desired load trajectory and its first four time derivatives (p*, p*', p*'', p*^(3), p*^(4)) at time t
+        [0] p*, x component [m]
+        [1] p*, y component [m]
+        [2] p*, z component [m]
+        [3] p*^(1), x component [m/s]
+        [4] p*^(1), y component [m/s]
+        [5] p*^(1), z component [m/s]
+        [6] p*^(2), x component [m/s^2]
+        [7] p*^(2), y component [m/s^2]
+        [8] p*^(2), z component [m/s^2]
+        [9] p*^(3), x component [m/s^3]
+        [10] p*^(3), y component [m/s^3]
+        [11] p*^(3), z component [m/s^3]
+        [12] p*^(4), x component [m/s^4]
+        [13] p*^(4), y component [m/s^4]
+        [14] p*^(4), z component [m/s^4]
+
+    P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+        [0] m: load mass [kg]
+        [1] m1: vehicle 1 mass [kg]
+        [2] m2: vehicle 2 mass [kg]
+        [3] l1: cable 1 length [m]
+        [4] l2: cable 2 length [m]
+        [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+        [6] w2: convex weight of cable 2
+        [7] g: gravitational acceleration [m/s^2]
+
+    gains (15): controller gains (SPEC §7)
+        [0] theta*: desired cable angle [rad]
+        [1] k_theta: cable-angle stiffness
+        [2] k_omega_theta: cable-angle damping
+        [3] k_psi: yaw stiffness
+        [4] k_omega_psi: yaw damping
+        [5] k_p: bounded double integrator, position gain
+        [6] k_v: bounded double integrator, velocity gain
+        [7] s_p: position saturation level [m]
+        [8] s_v: velocity saturation level [m/s]
+        [9] beta: cross term of the double-integrator Lyapunov function
+        [10] k_a: attitude backstepping gain
+        [11] k_d: angular-velocity gain
+        [12] k_Vp: Lyapunov weight of the position subsystem
+        [13] k_Vd: Lyapunov weight of the attitude subsystem
+        [14] k_r: thrust-direction gain of the attitude loop (SPEC §8)
+
+    Outputs:
+        n_c (3,): desired thrust direction n_c = U/|U|
+        w_c (3,): omega_c = omega_nc - k_a n_c x n + (|U|/k_Vp) b [rad/s]
+        w_c1 (3,): omega_c^(1) along the subsystem's flow (omega^(1) = tau) [rad/s^2]
+    """
+    # Total ops: 1021
+    _batch = broadcast_shapes(x.shape[:-1], jets.shape[:-1], P.shape[:-1], gains.shape[:-1])
+
+    # Input arrays
+    xp_x = x[..., 0]
+    xp_y = x[..., 1]
+    xp_z = x[..., 2]
+    xv_x = x[..., 3]
+    xv_y = x[..., 4]
+    xv_z = x[..., 5]
+    xn_x = x[..., 6]
+    xn_y = x[..., 7]
+    xn_z = x[..., 8]
+    xw_x = x[..., 9]
+    xw_y = x[..., 10]
+    xw_z = x[..., 11]
+    pd0_x = jets[..., 0]
+    pd0_y = jets[..., 1]
+    pd0_z = jets[..., 2]
+    pd1_x = jets[..., 3]
+    pd1_y = jets[..., 4]
+    pd1_z = jets[..., 5]
+    pd2_x = jets[..., 6]
+    pd2_y = jets[..., 7]
+    pd2_z = jets[..., 8]
+    pd3_x = jets[..., 9]
+    pd3_y = jets[..., 10]
+    pd3_z = jets[..., 11]
+    pd4_x = jets[..., 12]
+    pd4_y = jets[..., 13]
+    pd4_z = jets[..., 14]
+    g = P[..., 7]
+    k_p = gains[..., 5]
+    k_v = gains[..., 6]
+    s_p = gains[..., 7]
+    s_v = gains[..., 8]
+    beta = gains[..., 9]
+    k_a = gains[..., 10]
+    k_Vp = gains[..., 12]
+
+    # Intermediate terms (265)
+    _tmp0 = pd0_x - xp_x
+    _tmp1 = ((s_p)*(s_p))
+    _tmp2 = ((_tmp0)*(_tmp0))
+    _tmp3 = _tmp1 + _tmp2
+    _tmp4 = 1.0/(sqrt(_tmp3))
+    _tmp5 = k_p*s_p
+    _tmp6 = _tmp4*_tmp5
+    _tmp7 = pd1_x - xv_x
+    _tmp8 = ((s_v)*(s_v))
+    _tmp9 = ((_tmp7)*(_tmp7))
+    _tmp10 = _tmp8 + _tmp9
+    _tmp11 = 1.0/(sqrt(_tmp10))
+    _tmp12 = k_v*s_v
+    _tmp13 = _tmp11*_tmp12
+    _tmp14 = _tmp0*_tmp6 + _tmp13*_tmp7 + pd2_x
+    _tmp15 = pd0_y - xp_y
+    _tmp16 = ((_tmp15)*(_tmp15))
+    _tmp17 = _tmp1 + _tmp16
+    _tmp18 = 1.0/(sqrt(_tmp17))
+    _tmp19 = _tmp18*_tmp5
+    _tmp20 = pd1_y - xv_y
+    _tmp21 = ((_tmp20)*(_tmp20))
+    _tmp22 = _tmp21 + _tmp8
+    _tmp23 = 1.0/(sqrt(_tmp22))
+    _tmp24 = _tmp12*_tmp23
+    _tmp25 = _tmp15*_tmp19 + _tmp20*_tmp24 + pd2_y
+    _tmp26 = pd0_z - xp_z
+    _tmp27 = ((_tmp26)*(_tmp26))
+    _tmp28 = _tmp1 + _tmp27
+    _tmp29 = 1.0/(sqrt(_tmp28))
+    _tmp30 = _tmp29*_tmp5
+    _tmp31 = pd1_z - xv_z
+    _tmp32 = ((_tmp31)*(_tmp31))
+    _tmp33 = _tmp32 + _tmp8
+    _tmp34 = 1.0/(sqrt(_tmp33))
+    _tmp35 = _tmp12*_tmp34
+    _tmp36 = _tmp26*_tmp30 + _tmp31*_tmp35 + g + pd2_z
+    _tmp37 = ((_tmp14)*(_tmp14)) + ((_tmp25)*(_tmp25)) + ((_tmp36)*(_tmp36))
+    _tmp38 = sqrt(_tmp37)
+    _tmp39 = 1.0/((_tmp38))
+    _tmp40 = _tmp14*_tmp39
+    _tmp41 = _tmp25*_tmp39
+    _tmp42 = _tmp36*_tmp39
+    _tmp43 = k_a*xn_y
+    _tmp44 = k_a*xn_z
+    _tmp45 = beta*s_p*s_v
+    _tmp46 = _tmp23*_tmp45
+    _tmp47 = _tmp18*_tmp46
+    _tmp48 = -((_tmp20)*(_tmp20))
+    _tmp49 = 1.0/((_tmp22)*sqrt(_tmp22))
+    _tmp50 = _tmp18*_tmp45*_tmp49
+    _tmp51 = _tmp48*_tmp50
+    _tmp52 = -_tmp15*_tmp47 - _tmp15*_tmp51 - pd1_y + xv_y
+    _tmp53 = _tmp34*_tmp45
+    _tmp54 = _tmp29*_tmp53
+    _tmp55 = -((_tmp31)*(_tmp31))
+    _tmp56 = 1.0/((_tmp33)*sqrt(_tmp33))
+    _tmp57 = _tmp29*_tmp45*_tmp56
+    _tmp58 = _tmp55*_tmp57
+    _tmp59 = -_tmp26*_tmp54 - _tmp26*_tmp58 - pd1_z + xv_z
+    _tmp60 = _tmp52*xn_z - _tmp59*xn_y
+    _tmp61 = 1.0/((k_Vp))
+    _tmp62 = _tmp38*_tmp61
+    _tmp63 = 1.0/((_tmp17)*sqrt(_tmp17))
+    _tmp64 = _tmp5*_tmp63
+    _tmp65 = _tmp16*_tmp64
+    _tmp66 = _tmp19 - _tmp65
+    _tmp67 = _tmp66*pd1_y
+    _tmp68 = _tmp12*_tmp49
+    _tmp69 = _tmp21*_tmp68
+    _tmp70 = _tmp24 - _tmp69
+    _tmp71 = _tmp70*pd2_y
+    _tmp72 = -_tmp15*_tmp64
+    _tmp73 = _tmp15*_tmp72
+    _tmp74 = -_tmp19 - _tmp73
+    _tmp75 = _tmp74*xv_y
+    _tmp76 = -_tmp20*_tmp68
+    _tmp77 = -_tmp20*_tmp76 - _tmp24
+    _tmp78 = _tmp36*xn_z
+    _tmp79 = _tmp14*xn_x
+    _tmp80 = _tmp25*xn_y
+    _tmp81 = _tmp79 + _tmp80
+    _tmp82 = _tmp78 + _tmp81
+    _tmp83 = _tmp77*_tmp82
+    _tmp84 = _tmp83*xn_y
+    _tmp85 = _tmp67 + _tmp71 + _tmp75 + _tmp84 + pd3_y
+    _tmp86 = 1.0/((_tmp28)*sqrt(_tmp28))
+    _tmp87 = _tmp5*_tmp86
+    _tmp88 = _tmp27*_tmp87
+    _tmp89 = _tmp30 - _tmp88
+    _tmp90 = _tmp89*pd1_z
+    _tmp91 = _tmp12*_tmp56
+    _tmp92 = _tmp32*_tmp91
+    _tmp93 = _tmp35 - _tmp92
+    _tmp94 = _tmp93*pd2_z
+    _tmp95 = -_tmp26*_tmp87
+    _tmp96 = _tmp26*_tmp95
+    _tmp97 = -_tmp30 - _tmp96
+    _tmp98 = _tmp97*xv_z
+    _tmp99 = -_tmp31*_tmp91
+    _tmp100 = -_tmp31*_tmp99 - _tmp35
+    _tmp101 = _tmp82*xn_z - g
+    _tmp102 = _tmp100*_tmp101
+    _tmp103 = _tmp102 + _tmp90 + _tmp94 + _tmp98 + pd3_z
+    _tmp104 = _tmp103*_tmp41 - _tmp42*_tmp85
+    _tmp105 = k_a*xn_x
+    _tmp106 = _tmp11*_tmp45
+    _tmp107 = _tmp106*_tmp4
+    _tmp108 = -((_tmp7)*(_tmp7))
+    _tmp109 = 1.0/((_tmp10)*sqrt(_tmp10))
+    _tmp110 = _tmp109*_tmp4*_tmp45
+    _tmp111 = _tmp108*_tmp110
+    _tmp112 = -_tmp0*_tmp107 - _tmp0*_tmp111 - pd1_x + xv_x
+    _tmp113 = -_tmp112*xn_z + _tmp59*xn_x
+    _tmp114 = 1.0/((_tmp3)*sqrt(_tmp3))
+    _tmp115 = _tmp114*_tmp5
+    _tmp116 = _tmp115*_tmp2
+    _tmp117 = -_tmp116 + _tmp6
+    _tmp118 = _tmp117*pd1_x
+    _tmp119 = _tmp109*_tmp12
+    _tmp120 = _tmp119*_tmp9
+    _tmp121 = -_tmp120 + _tmp13
+    _tmp122 = _tmp121*pd2_x
+    _tmp123 = -_tmp0*_tmp115
+    _tmp124 = _tmp0*_tmp123
+    _tmp125 = -_tmp124 - _tmp6
+    _tmp126 = _tmp125*xv_x
+    _tmp127 = -_tmp119*_tmp7
+    _tmp128 = -_tmp127*_tmp7 - _tmp13
+    _tmp129 = _tmp128*_tmp82
+    _tmp130 = _tmp129*xn_x
+    _tmp131 = _tmp118 + _tmp122 + _tmp126 + _tmp130 + pd3_x
+    _tmp132 = -_tmp103*_tmp40 + _tmp131*_tmp36*_tmp39
+    _tmp133 = _tmp112*xn_y - _tmp52*xn_x
+    _tmp134 = -_tmp131*_tmp41 + _tmp40*_tmp85
+    _tmp135 = _tmp41*k_a
+    _tmp136 = xn_z*xw_x
+    _tmp137 = _tmp42*k_a
+    _tmp138 = _tmp135*xw_y
+    _tmp139 = _tmp137*xw_z
+    _tmp140 = _tmp131*_tmp14
+    _tmp141 = _tmp25*_tmp85
+    _tmp142 = _tmp103*_tmp36
+    _tmp143 = _tmp140 + _tmp141 + _tmp142
+    _tmp144 = xn_x*xw_y
+    _tmp145 = -_tmp144 + xn_y*xw_x
+    _tmp146 = xn_x*xw_z
+    _tmp147 = -_tmp136 + _tmp146
+    _tmp148 = -_tmp15*_tmp50
+    _tmp149 = -_tmp148*_tmp20
+    _tmp150 = _tmp148*_tmp20
+    _tmp151 = 3*pd1_y - 3*xv_y
+    _tmp152 = 1.0/((_tmp22)*(_tmp22)*sqrt(_tmp22))
+    _tmp153 = _tmp45*_tmp48
+    _tmp154 = -_tmp15*_tmp152*_tmp153*_tmp18
+    _tmp155 = 2*_tmp149 - _tmp150 - _tmp151*_tmp154 - 1
+    _tmp156 = -_tmp26*_tmp57
+    _tmp157 = 3*pd1_z - 3*xv_z
+    _tmp158 = 1.0/((_tmp33)*(_tmp33)*sqrt(_tmp33))
+    _tmp159 = _tmp45*_tmp55
+    _tmp160 = -_tmp158*_tmp159*_tmp26*_tmp29
+    _tmp161 = -2*_tmp156*_tmp31 - _tmp157*_tmp160 + _tmp26*_tmp29*_tmp31*_tmp56*beta*s_p*s_v - 1
+    _tmp162 = _tmp46*_tmp63
+    _tmp163 = _tmp153*_tmp49*_tmp63
+    _tmp164 = _tmp16*_tmp162 + _tmp16*_tmp163 - _tmp47 - _tmp51
+    _tmp165 = _tmp53*_tmp86
+    _tmp166 = _tmp159*_tmp56*_tmp86
+    _tmp167 = _tmp165*_tmp27 + _tmp166*_tmp27 - _tmp54 - _tmp58
+    _tmp168 = -((_tmp15)*(_tmp15))
+    _tmp169 = _tmp162*_tmp168 + _tmp163*_tmp168 + _tmp47 + _tmp51
+    _tmp170 = -((_tmp26)*(_tmp26))
+    _tmp171 = _tmp165*_tmp170 + _tmp166*_tmp170 + _tmp54 + _tmp58
+    _tmp172 = -_tmp149 + 2*_tmp150 + _tmp151*_tmp154 + 1
+    _tmp173 = _tmp82*xn_z
+    _tmp174 = 2*_tmp156*_tmp31 + _tmp157*_tmp160 - _tmp26*_tmp29*_tmp31*_tmp56*beta*s_p*s_v + 1
+    _tmp175 = 1.0/((_tmp37))
+    _tmp176 = _tmp14*_tmp175
+    _tmp177 = _tmp104*_tmp175
+    _tmp178 = _tmp134*_tmp176 - _tmp177*_tmp36
+    _tmp179 = _tmp132*_tmp176 - _tmp177*_tmp25
+    _tmp180 = (2*_tmp140 + 2*_tmp141 + 2*_tmp142)/((_tmp37)*sqrt(_tmp37))
+    _tmp181 = _tmp100*xn_z
+    _tmp182 = pd3_x*xn_x
+    _tmp183 = pd3_y*xn_y
+    _tmp184 = _tmp181*xn_x
+    _tmp185 = _tmp181*xn_y
+    _tmp186 = ((xn_z)*(xn_z))
+    _tmp187 = _tmp100*_tmp186
+    _tmp188 = _tmp147*_tmp25
+    _tmp189 = xn_y*xw_z
+    _tmp190 = -_tmp189 + xn_z*xw_y
+    _tmp191 = _tmp14*_tmp190
+    _tmp192 = ((xn_x)*(xn_x))
+    _tmp193 = _tmp128*_tmp192
+    _tmp194 = _tmp100*_tmp173
+    _tmp195 = ((xn_y)*(xn_y))
+    _tmp196 = _tmp195*_tmp77
+    _tmp197 = _tmp26*_tmp86*k_p*s_p
+    _tmp198 = 2*pd0_z - 2*xp_z
+    _tmp199 = 3*pd0_z - 3*xp_z
+    _tmp200 = _tmp5/((_tmp28)*(_tmp28)*sqrt(_tmp28))
+    _tmp201 = _tmp200*_tmp27
+    _tmp202 = -_tmp26*_tmp86*k_p*s_p
+    _tmp203 = _tmp170*_tmp200
+    _tmp204 = _tmp31*_tmp56*k_v*s_v
+    _tmp205 = 2*pd1_z - 2*xv_z
+    _tmp206 = _tmp12*_tmp158
+    _tmp207 = _tmp206*_tmp32
+    _tmp208 = -_tmp31*_tmp56*k_v*s_v
+    _tmp209 = _tmp206*_tmp55
+    _tmp210 = -_tmp103*_tmp180 + _tmp39*(_tmp100*_tmp145*(2*_tmp78 + _tmp81) + _tmp101*(((_tmp100)*(_tmp100))*_tmp186 + _tmp101*(-_tmp157*_tmp209 - _tmp204 - 2*_tmp31*_tmp91) - _tmp30 - _tmp96 + pd2_z*(-_tmp157*_tmp207 + _tmp205*_tmp91 - _tmp208)) + _tmp118*_tmp184 + _tmp122*_tmp184 + _tmp126*_tmp184 + _tmp181*_tmp182 + _tmp181*_tmp183 + _tmp181*_tmp188 + _tmp181*_tmp191 + _tmp185*_tmp67 + _tmp185*_tmp71 + _tmp185*_tmp75 + _tmp193*_tmp194 + _tmp194*_tmp196 + pd1_z*(_tmp187*_tmp89 + pd1_z*(-_tmp197 - _tmp198*_tmp87 + _tmp199*_tmp201) + xv_z*(_tmp199*_tmp203 - _tmp202 - 2*_tmp95)) + pd2_z*(_tmp101*(_tmp157*_tmp209 - _tmp208 - 2*_tmp99) + _tmp187*_tmp93 + _tmp30 - _tmp88 + pd2_z*(_tmp157*_tmp207 - _tmp204 - _tmp205*_tmp91)) + pd3_z*(_tmp187 + _tmp35 - _tmp92) + pd4_z + xv_z*(_tmp187*_tmp97 + pd1_z*(_tmp198*_tmp87 - _tmp199*_tmp201 - _tmp202) + xv_z*(-_tmp197 - _tmp199*_tmp203 - 2*_tmp26*_tmp87)))
+    _tmp211 = _tmp77*xn_y
+    _tmp212 = pd3_z*xn_z
+    _tmp213 = _tmp211*xn_x
+    _tmp214 = _tmp211*xn_z
+    _tmp215 = _tmp145*_tmp36
+    _tmp216 = _tmp15*_tmp63*k_p*s_p
+    _tmp217 = 2*pd0_y - 2*xp_y
+    _tmp218 = 3*pd0_y - 3*xp_y
+    _tmp219 = _tmp5/((_tmp17)*(_tmp17)*sqrt(_tmp17))
+    _tmp220 = _tmp16*_tmp219
+    _tmp221 = -_tmp15*_tmp63*k_p*s_p
+    _tmp222 = _tmp168*_tmp219
+    _tmp223 = _tmp20*_tmp49*k_v*s_v
+    _tmp224 = 2*pd1_y - 2*xv_y
+    _tmp225 = _tmp12*_tmp152
+    _tmp226 = _tmp21*_tmp225
+    _tmp227 = -_tmp20*_tmp49*k_v*s_v
+    _tmp228 = _tmp225*_tmp48
+    _tmp229 = _tmp82*xn_y
+    _tmp230 = -_tmp180*_tmp85 + _tmp39*(_tmp102*_tmp214 + _tmp118*_tmp213 + _tmp122*_tmp213 + _tmp126*_tmp213 + _tmp147*(_tmp77*_tmp80 + _tmp83) + _tmp182*_tmp211 + _tmp191*_tmp211 + _tmp193*_tmp84 + _tmp211*_tmp212 + _tmp211*_tmp215 + _tmp214*_tmp90 + _tmp214*_tmp94 + _tmp214*_tmp98 + _tmp229*(-_tmp19 + _tmp195*((_tmp77)*(_tmp77)) + _tmp229*(-_tmp151*_tmp228 - 2*_tmp20*_tmp68 - _tmp223) - _tmp73 + pd2_y*(-_tmp151*_tmp226 + _tmp224*_tmp68 - _tmp227)) + pd1_y*(_tmp196*_tmp66 + pd1_y*(-_tmp216 - _tmp217*_tmp64 + _tmp218*_tmp220) + xv_y*(_tmp218*_tmp222 - _tmp221 - 2*_tmp72)) + pd2_y*(_tmp19 + _tmp196*_tmp70 + _tmp229*(_tmp151*_tmp228 - _tmp227 - 2*_tmp76) - _tmp65 + pd2_y*(_tmp151*_tmp226 - _tmp223 - _tmp224*_tmp68)) + pd3_y*(_tmp196 + _tmp24 - _tmp69) + pd4_y + xv_y*(_tmp196*_tmp74 + pd1_y*(_tmp217*_tmp64 - _tmp218*_tmp220 - _tmp221) + xv_y*(-2*_tmp15*_tmp64 - _tmp216 - _tmp218*_tmp222)))
+    _tmp231 = _tmp40*k_a
+    _tmp232 = _tmp231*xw_x
+    _tmp233 = -_tmp0*_tmp110
+    _tmp234 = 3*pd1_x - 3*xv_x
+    _tmp235 = 1.0/((_tmp10)*(_tmp10)*sqrt(_tmp10))
+    _tmp236 = _tmp108*_tmp45
+    _tmp237 = -_tmp0*_tmp235*_tmp236*_tmp4
+    _tmp238 = _tmp0*_tmp109*_tmp4*_tmp7*beta*s_p*s_v - 2*_tmp233*_tmp7 - _tmp234*_tmp237 - 1
+    _tmp239 = _tmp106*_tmp114
+    _tmp240 = _tmp109*_tmp114*_tmp236
+    _tmp241 = -_tmp107 - _tmp111 + _tmp2*_tmp239 + _tmp2*_tmp240
+    _tmp242 = -((_tmp0)*(_tmp0))
+    _tmp243 = _tmp107 + _tmp111 + _tmp239*_tmp242 + _tmp240*_tmp242
+    _tmp244 = -_tmp0*_tmp109*_tmp4*_tmp7*beta*s_p*s_v + 2*_tmp233*_tmp7 + _tmp234*_tmp237 + 1
+    _tmp245 = -_tmp132*_tmp175*_tmp36 + _tmp134*_tmp175*_tmp25
+    _tmp246 = _tmp128*xn_x
+    _tmp247 = _tmp246*xn_y
+    _tmp248 = _tmp246*xn_z
+    _tmp249 = _tmp0*_tmp114*k_p*s_p
+    _tmp250 = 2*pd0_x - 2*xp_x
+    _tmp251 = 3*pd0_x - 3*xp_x
+    _tmp252 = _tmp5/((_tmp3)*(_tmp3)*sqrt(_tmp3))
+    _tmp253 = _tmp2*_tmp252
+    _tmp254 = -_tmp0*_tmp114*k_p*s_p
+    _tmp255 = _tmp242*_tmp252
+    _tmp256 = _tmp109*_tmp7*k_v*s_v
+    _tmp257 = 2*pd1_x - 2*xv_x
+    _tmp258 = _tmp12*_tmp235
+    _tmp259 = _tmp258*_tmp9
+    _tmp260 = -_tmp109*_tmp7*k_v*s_v
+    _tmp261 = _tmp108*_tmp258
+    _tmp262 = _tmp82*xn_x
+    _tmp263 = -_tmp131*_tmp180 + _tmp39*(_tmp102*_tmp248 + _tmp130*_tmp196 + _tmp183*_tmp246 + _tmp188*_tmp246 + _tmp190*(_tmp128*_tmp79 + _tmp129) + _tmp212*_tmp246 + _tmp215*_tmp246 + _tmp247*_tmp67 + _tmp247*_tmp71 + _tmp247*_tmp75 + _tmp248*_tmp90 + _tmp248*_tmp94 + _tmp248*_tmp98 + _tmp262*(-_tmp124 + ((_tmp128)*(_tmp128))*_tmp192 + _tmp262*(-2*_tmp119*_tmp7 - _tmp234*_tmp261 - _tmp256) - _tmp6 + pd2_x*(_tmp119*_tmp257 - _tmp234*_tmp259 - _tmp260)) + pd1_x*(_tmp117*_tmp193 + pd1_x*(-_tmp115*_tmp250 - _tmp249 + _tmp251*_tmp253) + xv_x*(-2*_tmp123 + _tmp251*_tmp255 - _tmp254)) + pd2_x*(-_tmp116 + _tmp121*_tmp193 + _tmp262*(-2*_tmp127 + _tmp234*_tmp261 - _tmp260) + _tmp6 + pd2_x*(-_tmp119*_tmp257 + _tmp234*_tmp259 - _tmp256)) + pd3_x*(-_tmp120 + _tmp13 + _tmp193) + pd4_x + xv_x*(_tmp125*_tmp193 + pd1_x*(_tmp115*_tmp250 - _tmp251*_tmp253 - _tmp254) + xv_x*(-2*_tmp0*_tmp115 - _tmp249 - _tmp251*_tmp255)))
+    _tmp264 = _tmp229*xn_x
+
+    # Output terms
+    _n_c = empty(_batch + (3,))
+    _n_c[..., 0] = _tmp40
+    _n_c[..., 1] = _tmp41
+    _n_c[..., 2] = _tmp42
+    _w_c = empty(_batch + (3,))
+    _w_c[..., 0] = _tmp104*_tmp39 - _tmp41*_tmp44 + _tmp42*_tmp43 + _tmp60*_tmp62
+    _w_c[..., 1] = -_tmp105*_tmp42 + _tmp113*_tmp62 + _tmp132*_tmp39 + _tmp40*_tmp44
+    _w_c[..., 2] = _tmp105*_tmp41 + _tmp133*_tmp62 + _tmp134*_tmp39 - _tmp40*_tmp43
+    _w_c1 = empty(_batch + (3,))
+    _w_c1[..., 0] = -_tmp135*xn_y*xw_x - _tmp136*_tmp137 + _tmp143*_tmp39*_tmp60*_tmp61 - _tmp178*_tmp44 - _tmp179*_tmp43 + _tmp210*_tmp25*_tmp39 - _tmp230*_tmp42 + _tmp38*_tmp61*(-_tmp101*_tmp174*xn_y + _tmp145*_tmp52 - _tmp147*_tmp59 + _tmp155*pd2_y*xn_z - _tmp161*pd2_z*xn_y + _tmp164*pd1_y*xn_z - _tmp167*pd1_z*xn_y + _tmp169*xn_z*xv_y - _tmp171*xn_y*xv_z + _tmp172*_tmp173*xn_y) - xn_x*(-_tmp138 - _tmp139)
+    _w_c1[..., 1] = _tmp105*_tmp179 + _tmp113*_tmp143*_tmp39*_tmp61 - _tmp137*xn_z*xw_y - _tmp144*_tmp231 - _tmp210*_tmp40 - _tmp245*_tmp44 + _tmp263*_tmp36*_tmp39 + _tmp38*_tmp61*(_tmp101*_tmp174*xn_x - _tmp112*_tmp145 + _tmp161*pd2_z*xn_x + _tmp167*pd1_z*xn_x + _tmp171*xn_x*xv_z - _tmp173*_tmp244*xn_x + _tmp190*_tmp59 - _tmp238*pd2_x*xn_z - _tmp241*pd1_x*xn_z - _tmp243*xn_z*xv_x) - xn_y*(-_tmp139 - _tmp232)
+    _w_c1[..., 2] = _tmp105*_tmp178 + _tmp133*_tmp143*_tmp39*_tmp61 - _tmp135*_tmp189 + _tmp14*_tmp230*_tmp39 - _tmp146*_tmp231 + _tmp245*_tmp43 - _tmp263*_tmp41 + _tmp38*_tmp61*(_tmp112*_tmp147 - _tmp155*pd2_y*xn_x - _tmp164*pd1_y*xn_x - _tmp169*xn_x*xv_y - _tmp172*_tmp264 - _tmp190*_tmp52 + _tmp238*pd2_x*xn_y + _tmp241*pd1_x*xn_y + _tmp243*xn_y*xv_x + _tmp244*_tmp264) - xn_z*(-_tmp138 - _tmp232)
+    return _n_c, _w_c, _w_c1
+
+
 def nu_cl(x, jets, P, gains):
     """Decoupled control law nu_cl(t, x) = (T, tau, tau_theta, tau_psi).
 
@@ -6129,7 +6525,7 @@ SINGULAR = 1  # status: B_R numerically rank-deficient or not finite
 OUTSIDE_DOMAIN = 3  # status: z is not in the domain Z~ (SPEC §4)
 NOT_FINITE = 4
 ATTITUDE_UNDEFINED = 5  # status: r_i.n_i <= 0 or |u_cl,i| = 0 (SPEC §8)
-DEGENERACY_TOL = 1e-9  # |delta| and theta below this are numerically zero
+DEGENERACY_TOL = 1e-4  # |delta| and theta below this are degenerate: cond(B_R) ~ 1/theta^2
 
 
 def _domain_ok(z):

@@ -27,7 +27,11 @@ def as_real_array(a, name: str, size: int) -> np.ndarray:
         if arr.dtype.kind == "O" and all(
             isinstance(x, numbers.Real) and not isinstance(x, (bool, np.bool_)) for x in arr.flat
         ):
-            arr = arr.astype(float)
+            try:
+                arr = arr.astype(float)
+            except OverflowError:
+                raise NonFiniteError(f"{name} holds an integer too large for a float64 (largest ~1.8e308); "
+                                     "as a float it would be inf") from None
         else:
             raise DTypeError(f"{name} must be real numbers; got dtype {arr.dtype}")
     if arr.ndim == 0 or arr.shape[-1] != size:

@@ -98,6 +98,11 @@ def _check_real_fields(obj) -> None:
         value = getattr(obj, f.name)
         if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
             raise ParameterError(f"{type(obj).__name__}.{f.name} must be a real number; got {value!r}")
+        try:
+            float(value)
+        except OverflowError:
+            raise ParameterError(f"{type(obj).__name__}.{f.name} is an integer of {len(str(abs(int(value))))} "
+                                 "digits: it does not fit in a float64 (largest ~1.8e308)") from None
 
 
 def _check(ok: np.ndarray, values: np.ndarray, what: str, name: str) -> None:

@@ -2,7 +2,7 @@
 
 SPEC §2: the manifold is ``|p_i − p| = l_i``, ``(v_i − v)ᵀ(p_i − p) = 0``.
 SPEC §4: the domain Z̃ is ``|δ| > 0``, ``0 < θ < π/4``, ``n_iᵀe3 > 0``, ``n1ᵀn2 > 0``;
-numerically ``|δ|`` and ``θ`` must exceed :data:`DEGENERACY_TOL` (1e-9).
+numerically ``|δ|`` and ``θ`` must exceed :data:`DEGENERACY_TOL` (1e-4 rad).
 """
 
 from __future__ import annotations
@@ -19,9 +19,10 @@ __all__ = ["check_state", "state_violation", "state_violation_at", "transformed_
            "MANIFOLD_TOL"]
 
 MANIFOLD_TOL = 1e-6
-# |delta| and theta below this are numerically zero: rounding in n1 - n2 is ~1e-16, and the
-# derivatives of psi and theta scale like 1/|delta|^2 and 1/sin(theta).
-DEGENERACY_TOL = 1e-9
+# |delta| and theta below this are degenerate. cond(B_R) grows like 1/theta^2 (~1e8 at 1e-4 rad
+# for the paper's parameters, ~3e15 at 2e-8): below it u-bar carries no correct digits and the C
+# and NumPy QRs, rounding differently, disagree on whether B_R is singular.
+DEGENERACY_TOL = 1e-4
 
 
 def state_violation(z, P, tol: float = MANIFOLD_TOL, domain: bool = True, manifold: bool = True) -> str | None:

@@ -35,19 +35,25 @@ def test_R_affine_matches_reference(kernels, zP, nu):
 def test_decoupling_identities(kernels, zP, nu):
     """Dg(z) Z(z, ū(z, ν)) = (v, T n_N − g e3, ω_N × n_N, Π(n_N) τ, θ⁽¹⁾, τ_θ, ψ⁽¹⁾, τ_ψ) (26a–c, test 5).
 
-    Dg·Z by a central difference along the flow's tangent z + s Z.
+    Dg·Z by central differences along the flow's tangent z + s Z, with one Richardson step:
+    D = (4 D(h/2) - D(h)) / 3 errs by O(h⁴) + O(ε/h); with h = 1e-3/|Z| that is ~1e-10, and the
+    identities hold to 1e-8 (a term off by 1e-7 of the largest fails).
     """
     z, P = zP
     u = kernels.input_transform(z, nu, P)
     zdot = kernels.vector_field(z, u, P)
-    h = 1e-6
-    dg = (kernels.state_transform(z + h * zdot, P) - kernels.state_transform(z - h * zdot, P)) / (2 * h)
+
+    def central(h):
+        return (kernels.state_transform(z + h * zdot, P) - kernels.state_transform(z - h * zdot, P)) / (2 * h)
+
+    h = 1e-3 / (1 + np.abs(zdot).max())
+    dg = (4 * central(h / 2) - central(h)) / 3
     x = kernels.state_transform(z, P)
     n, w = x[6:9], x[9:12]
     tau = nu[1:4]
     rhs = np.concatenate([x[3:6], nu[0] * n - P[7] * E3, np.cross(w, n), tau - n * (n @ tau),
                           [x[13], nu[4], x[15], nu[5]]])
-    assert np.abs(dg - rhs).max() < 1e-5 * (1 + np.abs(rhs).max())
+    assert np.abs(dg - rhs).max() < 1e-8 * (1 + np.abs(rhs).max()), np.abs(dg - rhs).max() / (1 + np.abs(rhs).max())
 
 
 @given(states())

@@ -223,3 +223,59 @@ PaperP = np.ascontiguousarray(slc.PaperController(P, backend="numpy").P)
 def test_simulate_refuses_a_run_too_large_to_hold(t_final, dt, need):
     with pytest.raises(slc.ParameterError, match=f"need .*{need}.* more than SIM_MEMORY_LIMIT"):
         slc.simulate(slc.PaperController(P), Z0, t_final=t_final, dt=dt)
+
+
+# --- the edge of the domain: both backends give the same class and message -------------------------
+def _pinched(theta, yaw=0.3, tilt=0.2):
+    """A state on the manifold whose cables make the angle 2·theta, their plane at ``yaw``."""
+    Pa = P.array()
+    c = np.array([np.sin(tilt), 0.0, np.cos(tilt)])
+    d = np.array([np.cos(yaw), np.sin(yaw), 0.0])
+    d -= c * (c @ d)
+    d /= np.linalg.norm(d)
+    z = np.zeros(18)
+    z[3:6] = Pa[3] * (np.cos(theta) * c + np.sin(theta) * d)
+    z[6:9] = Pa[4] * (np.cos(theta) * c - np.sin(theta) * d)
+    return z
+
+
+def _outcome(fn):
+    try:
+        fn()
+        return "ok", ""
+    except slc.SlungloadError as exc:
+        return type(exc).__name__, str(exc)
+
+
+@pytest.mark.parametrize("half_angle", np.logspace(-12, -3, 19).tolist())
+def test_both_backends_agree_at_the_edge_of_the_domain(half_angle):
+    """Below DEGENERACY_TOL cond(B_R) ~ 1/theta^2 leaves u-bar no correct digit; the domain ends there.
+
+    At theta = 6e-7 the C and NumPy backends used to disagree: one QR called B_R singular, or the
+    two computed inputs so different that each backend reported the other cable slack.
+    """
+    z = _pinched(half_angle)
+    nu = np.array([9.81, 0.1, -0.2, 0.05, 0.3, -0.1])
+    results = {}
+    for backend in ("c", "numpy"):
+        k = slc.load_kernels(backend)
+        ctrl = slc.PaperController(P, backend=backend)
+        results[backend] = [_outcome(lambda: k.input_transform(z, nu, P.array())),
+                            _outcome(lambda: k.state_transform(z, P.array())),
+                            _outcome(lambda: ctrl(0.0, z)),
+                            str(slc.simulate(ctrl, z, t_final=0.02, dt=0.01).status)
+                            if _outcome(lambda: slc.check_state(z, P))[0] == "ok" else "refused"]
+    assert results["c"] == results["numpy"]
+    theta = 2 * half_angle
+    if theta <= slc.validate.DEGENERACY_TOL:
+        assert [r[0] for r in results["c"][:3]] == ["DomainError"] * 3, results["c"]
+
+
+def test_a_parameter_too_large_for_a_float_is_named():
+    with pytest.raises(slc.ParameterError, match="Params.m is an integer of 401 digits"):
+        slc.Params(m=10**400)
+    with pytest.raises(slc.ParameterError, match="Gains.k_p is an integer"):
+        slc.Gains(k_p=10**400)
+    for backend in ("c", "numpy"):
+        with pytest.raises(slc.NonFiniteError, match="P holds an integer too large for a float64"):
+            slc.load_kernels(backend).tensions(Z0, np.zeros(6), [10**400] + [1] * 7)
