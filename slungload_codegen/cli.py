@@ -22,6 +22,7 @@ from ._process import pid_alive
 from .errors import SlungloadError
 
 SCENARIOS = ("paper",)
+DASK_CONNECT_TIMEOUT = "10s"  # how long `sweep --dask ADDRESS` waits for the scheduler
 
 
 def _positive_int(text: str) -> int:
@@ -260,7 +261,7 @@ def sweep_command(args) -> int:
             client = Client(cluster)
         else:
             try:
-                client = Client(args.dask, timeout="10s")
+                client = Client(args.dask, timeout=DASK_CONNECT_TIMEOUT)
             except (OSError, TimeoutError, ValueError) as exc:
                 raise SlungloadError(f"cannot reach the Dask scheduler at {args.dask}: {exc}") from None
         executor = client.get_executor()

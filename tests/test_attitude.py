@@ -132,12 +132,17 @@ def test_paper_scenario_with_attitude(attitude_run):
     np.testing.assert_allclose(np.linalg.norm(res.zbar[:, 18:21], axis=1), 1, atol=1e-12)
 
 
-def test_euler_matches_an_independent_implementation():
-    """What it must show: Euler, dt = 0.01, against tests/reference.py (u̇_cl there by differences)."""
+@pytest.mark.parametrize("t_final", [3.0, pytest.param(10.0, marks=pytest.mark.slow)])
+def test_euler_matches_an_independent_implementation(t_final):
+    """What it must show: Euler, dt = 0.01, against tests/reference.py (u̇_cl there by differences).
+
+    The first 3 s hold the transient (θ from 21° through its 31° overshoot, the largest thrust);
+    the whole 10 s run, ~8 s of the reference's finite differences, is in ``make test-all``.
+    """
     ctrl = slc.AttitudeController(P)
     zb0 = slc.paper_initial_state(P, attitude=True)
-    res = slc.simulate(ctrl, zb0, t_final=10.0, dt=0.01, method="euler")
-    t, ZB, V, T = ref.simulate_attitude_euler(zb0, PAPER_P, t_final=10.0, dt=0.01)
+    res = slc.simulate(ctrl, zb0, t_final=t_final, dt=0.01, method="euler")
+    t, ZB, V, T = ref.simulate_attitude_euler(zb0, PAPER_P, t_final=t_final, dt=0.01)
     for ours, theirs in ((res.zbar, ZB), (np.concatenate([res.thrust, res.omega_r], axis=1), V), (res.tensions, T)):
         scale = np.maximum(1.0, np.abs(theirs).max(axis=1, keepdims=True))
         assert (np.abs(ours - theirs) / scale).max() < 1e-5

@@ -8,6 +8,7 @@ import stat
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 import slungload_codegen as slc
@@ -167,14 +168,16 @@ def _fresh_build(monkeypatch, cache):
 
 
 def test_a_truncated_cached_library_is_rebuilt(tmp_path, monkeypatch):
-    lib = _fresh_build(monkeypatch, tmp_path / "cache")
+    built = _cbuild.build(slc.kernels.generated_dir())  # the library of the default cache
+    (tmp_path / "cache").mkdir()
+    lib = tmp_path / "cache" / built.name
     # What an interrupted earlier process leaves behind. Written as a new file and renamed over
     # the old one: truncating in place a library this process has mapped is a SIGBUS at exit.
     stub = lib.with_name("truncated.so")
-    stub.write_bytes(lib.read_bytes()[:500])
+    stub.write_bytes(built.read_bytes()[:500])
     os.replace(stub, lib)
     again = _fresh_build(monkeypatch, tmp_path / "cache")
-    assert again.stat().st_size > 10_000
+    assert again == lib and again.stat().st_size > 10_000
 
 
 def test_a_cache_dir_that_is_a_file_falls_back_to_a_temporary_folder(tmp_path, monkeypatch):
@@ -206,3 +209,47 @@ def test_derive_removes_the_folders_a_killed_run_left(tmp_path):
     (tmp_path / f".generated.new-{os.getpid()}-live").mkdir()  # a run in progress: kept
     _remove_stale(tmp_path / "generated")
     assert sorted(p.name for p in tmp_path.iterdir()) == [f".generated.new-{os.getpid()}-live"]
+
+
+# --- the command line off the happy path: a full disk, Ctrl-C, an unreachable cluster ------------
+def test_a_full_disk_is_a_message_and_leaves_nothing_behind(tmp_path, capsys, monkeypatch):
+    import errno
+
+    def full(path, **arrays):
+        raise OSError(errno.ENOSPC, "No space left on device", str(path))
+
+    monkeypatch.setattr(np, "savez", full)
+    code, err = _cli(capsys, "simulate", "--t-final", "0.05", "--no-figures", "--out", str(tmp_path / "run"))
+    assert code == 2 and err.startswith("slungload: error: cannot write the result") and "No space left" in err
+    assert list(tmp_path.iterdir()) == []  # no half-written result, no temporary folder
+
+
+def test_ctrl_c_in_a_sweep_keeps_the_finished_runs_and_the_rerun_resumes(tmp_path, capsys, monkeypatch):
+    from slungload_codegen import sweeps
+
+    spec = tmp_path / "s.toml"
+    spec.write_text('t_final = 0.1\nchunk_size = 1\n[axes]\ntheta0_deg = { values = [15.0, 20.0, 25.0] }\n')
+    out = tmp_path / "o"
+    real = sweeps._append_rows
+
+    def interrupted(*args):
+        real(*args)
+        raise KeyboardInterrupt  # the user presses Ctrl-C after the first run is on disk
+
+    monkeypatch.setattr(sweeps, "_append_rows", interrupted)
+    argv = ["sweep", "--spec", str(spec), "--out", str(out), "--no-progress", "--workers", "1"]
+    assert main(argv) == 130
+    assert "interrupted" in capsys.readouterr().err and not (out / ".lock").exists()
+    monkeypatch.setattr(sweeps, "_append_rows", real)
+    assert main(argv) == 0
+    assert "3 runs (2 computed now)" in capsys.readouterr().out
+
+
+def test_an_unreachable_dask_scheduler_is_a_message(tmp_path, capsys, monkeypatch):
+    from slungload_codegen import cli  # Dask is an optional extra that requirements-dev.txt installs
+
+    monkeypatch.setattr(cli, "DASK_CONNECT_TIMEOUT", "1s")
+    spec = tmp_path / "s.toml"
+    spec.write_text('t_final = 0.1\n[axes]\ntheta0_deg = { values = [20.0] }\n')
+    code, err = _cli(capsys, "sweep", "--spec", str(spec), "--out", str(tmp_path / "o"), "--dask", "tcp://127.0.0.1:9")
+    assert code == 2 and "cannot reach the Dask scheduler at tcp://127.0.0.1:9" in err, err

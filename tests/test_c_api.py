@@ -123,6 +123,7 @@ def fuzz_source(iterations):
     return FUZZ.replace("CALLS", "\n".join(calls)).replace("ITERATIONS", str(iterations))
 
 
+@pytest.mark.slow  # builds and runs under ASan/UBSan (~10 s); make test-all (and CI) run it
 def test_sanitizers_on_the_paper_scenario_and_fuzzed_inputs(tmp_path):
     flags = ["-std=c99", "-O1", "-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all",
              "-fno-omit-frame-pointer"]

@@ -36,6 +36,7 @@ WRITER = textwrap.dedent("""
 """)
 
 
+@pytest.mark.slow  # runs derive in a subprocess and kills it; make test-all (and CI) run it
 def test_generated_folder_is_replaced_atomically_even_when_killed(tmp_path):
     """SIGKILL at random moments of repeated writes: the folder is always exactly one complete set."""
     out = tmp_path / "generated"
@@ -64,6 +65,7 @@ def test_generated_folder_is_replaced_atomically_even_when_killed(tmp_path):
     assert seen, "no write completed"
 
 
+@pytest.mark.slow  # interrupts real derives; make test-all (and CI) run it
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL])
 def test_interrupted_make_derive_leaves_generated_intact(tmp_path, sig):
     """python -m derive stopped midway: the output folder is as it was (or complete, if it finished)."""
@@ -79,6 +81,7 @@ def test_interrupted_make_derive_leaves_generated_intact(tmp_path, sig):
     assert after == before or after == _snapshot(ROOT / "generated")
 
 
+@pytest.mark.slow  # two fresh compiles in two processes; make test-all (and CI) run it
 def test_two_processes_build_the_c_backend_at_once(tmp_path):
     code = ("import slungload_codegen as slc, numpy as np\n"
             "k = slc.load_kernels('c')\n"
@@ -118,6 +121,7 @@ def test_kernels_are_thread_safe_and_deterministic(backend):
         assert np.array_equal(r, reference)  # bit-identical, whatever the thread or the call shape
 
 
+@pytest.mark.slow  # a fresh virtual environment and a wheel build (~10 s); make test-all (and CI) run it
 def test_non_editable_install_in_a_fresh_environment(tmp_path):
     """pip install of a built wheel into a new virtual environment, used from another directory."""
     wheel_dir = tmp_path / "wheel"

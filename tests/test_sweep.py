@@ -55,6 +55,7 @@ def test_toml_spec_and_outputs(tmp_path):
     assert all(r["status"] in ("converged", "not_converged") for r in res.rows)
 
 
+@pytest.mark.slow  # starts a Dask cluster; make test-all (and CI) run it
 def test_default_and_dask_executors_give_the_same_table(tmp_path):
     import distributed  # in requirements-dev (the `cluster` extra for users)
     a = sweep(SMALL, out_dir=tmp_path / "threads")

@@ -6,7 +6,8 @@ single-term mutation at a time (a sign flip, a dropped term, swapped indices) to
 re-derives ``generated/`` there, runs the default test suite (``pytest -m "not slow" -x``) and
 records whether a test failed (the mutant is *killed*) or not (it *survived*).  A mutant whose
 generated kernels are byte-identical to the unmutated ones is *equivalent* (it changes no
-kernel's output) and is not run.  It prints one line per mutant, the kill rate over the
+kernel's output) and is not run; one that does not derive is *invalid* (a broken mutant, not a
+kill).  It prints one line per mutant, the kill rate over the
 non-equivalent mutants, and the survivors; ``--json FILE`` writes the table.
 
 Not part of ``make test``: each mutant costs a derive (~15 s) and a suite run (up to ~2 min).
@@ -52,7 +53,7 @@ MUTANTS = [
     ("w_c: drop (|U|/k_Vp) b", C, "w_c = w_nc - ka * Snc * n + (nU / kVp) * b", "w_c = w_nc - ka * Snc * n"),
     ("w_nc: S(n_c) U1 -> S(U1) n_c", C, "w_nc = Snc * U1 / nU", "w_nc = skew(U1) * n_c / nU"),
     ("tau_nc: factor 2 -> 1", C, "- 2 * UU1 * U1 / nU**3", "- UU1 * U1 / nU**3"),
-    ("tau_nc: drop the U2 term", C, "Snc * (U2 / nU - 2", "Snc * (0 / nU - 2"),
+    ("tau_nc: drop the U2 term", C, "Snc * (U2 / nU - 2", "Snc * (0 * U2 / nU - 2"),
     ("w_c1: drop k_a S(S(w_nc) n_c) n", C, "- ka * skew(skew(w_nc) * n_c) * n\n", "\n"),
     ("w_c1: sign of k_a S(n_c) S(w) n", C, "- ka * Snc * skew(w) * n", "+ ka * Snc * skew(w) * n"),
     ("w_c1: drop UU1/(|U| k_Vp) b", C, "+ UU1 / (nU * kVp) * b\n", "\n"),
@@ -99,7 +100,8 @@ def run_mutant(mutant, python: str, baseline: dict[str, bytes], keep: bool = Fal
         env.pop("SLUNGLOAD_GENERATED_DIR", None)
         derive = subprocess.run([python, "-m", "derive"], cwd=repo, env=env, capture_output=True, text=True)
         if derive.returncode != 0:
-            return {"name": name, "file": rel, "outcome": "killed", "detail": "derive failed: "
+            # a mutant that does not derive is a broken mutant, not a test that caught a wrong formula
+            return {"name": name, "file": rel, "outcome": "invalid", "detail": "derive failed: "
                     + (derive.stderr.strip().splitlines() or ["?"])[-1][:200], "seconds": time.perf_counter() - start}
         if _generated_bytes(repo) == baseline:
             return {"name": name, "file": rel, "outcome": "equivalent", "detail": "generated kernels unchanged",
@@ -143,11 +145,12 @@ def main(argv=None) -> int:
     survivors = [r["name"] for r in counted if r["outcome"] == "survived"]
     print(f"\nkill rate: {killed}/{len(counted)} mutants that change a kernel"
           f" ({sum(r['outcome'] == 'equivalent' for r in rows)} equivalent,"
-          f" {sum(r['outcome'] == 'not_applied' for r in rows)} not applied)")
+          f" {sum(r['outcome'] == 'not_applied' for r in rows)} not applied,"
+          f" {sum(r['outcome'] == 'invalid' for r in rows)} invalid)")
     print("survivors: " + (", ".join(survivors) if survivors else "none"))
     if args.json:
         args.json.write_text(json.dumps(rows, indent=1))
-    return 1 if survivors or any(r["outcome"] == "not_applied" for r in rows) else 0
+    return 1 if survivors or any(r["outcome"] in ("not_applied", "invalid") for r in rows) else 0
 
 
 if __name__ == "__main__":
