@@ -44,7 +44,11 @@ from .symbols import (
 )
 from .transforms import inverse_state_transform, transforms
 
-__all__ = ["Output", "KernelSpec", "all_kernels"]
+__all__ = ["Output", "KernelSpec", "all_kernels", "COMPOSITES"]
+
+# where the composite kernels' bodies are written by hand (runtime/c/composites.c for C,
+# runtime/numpy/slungload_runtime.py for NumPy)
+COMPOSITES = "runtime/c/composites.c, runtime/numpy/slungload_runtime.py"
 
 
 @dataclass(frozen=True)
@@ -83,9 +87,13 @@ class KernelSpec:
     inputs: tuple
     outputs: tuple
     composite: bool = False
-    uses: tuple = field(default=())  # composite kernels: the kernels they call
+    uses: tuple = field(default=())  # composite kernels: the kernels they chain ...
+    solve: str = ""  # ... the solve they end with ...
+    runtime: str = ""  # ... and the hand-written file (per backend, runtime/<c|numpy>/...) with their body
     notes: str = ""
-    requires: str = ""  # "z_domain": z must lie in Z~ (SPEC §4); "x_domain": theta in (0, pi/4), |n| = 1
+    # "z_domain": z must lie in Z~ (SPEC §4); "x_domain": |n| = 1, theta in (0, pi) (X~, SPEC §6);
+    # "x_law_domain": also theta < pi/4, where the cable-angle law's barrier lives (SPEC §7)
+    requires: str = ""
     definitions: tuple = field(default=())  # named intermediates (symbol, expr) the outputs may use
     cse: str | None = "basic"  # sympy.cse optimizations
     intermediates: tuple = field(default=())  # (symbol, expr) computed inside the kernel, CSE'd with the outputs
@@ -223,6 +231,8 @@ def all_kernels() -> tuple[KernelSpec, ...]:
             (Output("u", (6,), (), "vehicle forces (u1, u2) [N]"),),
             composite=True,
             uses=("R_affine", "nu_bar"),
+            solve="the least-squares solve of B_R u = nu_bar - A_R (Householder QR)",
+            runtime=COMPOSITES,
             notes="Fails (status 1) when B_R is numerically rank-deficient or not finite, i.e. outside the domain.",
             requires="z_domain",
         ),
@@ -275,7 +285,7 @@ def all_kernels() -> tuple[KernelSpec, ...]:
             "SPEC §7 (paper eqs. 8, 28 with the sign of SPEC §10.1)",
             (x, jets, P, gains),
             (O("nu", C.nu, "transformed input nu (6)"),),
-            requires="x_domain",
+            requires="x_law_domain",
             cse=None,  # "basic" makes this kernel bigger and takes 30 s
         ),
         KernelSpec(
@@ -286,6 +296,7 @@ def all_kernels() -> tuple[KernelSpec, ...]:
             (Output("u", (6,), (), "vehicle forces (u1, u2) [N]"),),
             composite=True,
             uses=("state_transform", "nu_cl", "input_transform"),
+            runtime=COMPOSITES,
             notes="Fails (status 1) where ubar does.",
             requires="z_domain",
         ),
@@ -360,6 +371,8 @@ def _attitude_kernels(M) -> tuple:
             (Output("u", (6,), (), "u_cl [N]"), Output("u_dot", (6,), (), "d/dt u_cl along zdot [N/s]")),
             composite=True,
             uses=("state_transform_rate", "nu_cl_rate", "R_affine_rate", "nu_bar_rate"),
+            solve="two least-squares solves with one QR of B_R: u, then u_dot = B_R^+ (r_dot - B_R_dot u)",
+            runtime=COMPOSITES,
             requires="z_domain",
         ),
         KernelSpec(
@@ -376,6 +389,8 @@ def _attitude_kernels(M) -> tuple:
             ),
             composite=True,
             uses=("closed_loop_input", "vector_field", "closed_loop_input_rate"),
+            solve="the throttle and the thrust-direction rates of SPEC §8",
+            runtime=COMPOSITES,
             requires="z_domain",
             notes="Fails (status 5) where the law is undefined: r_i.n_i <= 0 or |u_cl,i| = 0",
         ),

@@ -52,12 +52,15 @@ class Arg:
     """One array argument of a kernel: its name, its symbols in order, and what each entry means.
 
     ``meanings[i]`` documents ``symbols[i]``; the argument's shape is ``(len(symbols),)``.
+    ``blocks`` names its parts as ``(name, start, size)``: the layout every backend and the runtime
+    index it by (emitted as ``SLUNGLOAD_<ARG>_<BLOCK>`` offsets and the manifest's ``layout``).
     """
 
     name: str
     symbols: tuple
     meanings: tuple
     doc: str
+    blocks: tuple = ()
 
     @property
     def size(self) -> int:
@@ -67,8 +70,18 @@ class Arg:
         return sp.Matrix(self.symbols[start:stop])
 
 
-def _arg(name: str, doc: str, entries: list[tuple[sp.Symbol, str]]) -> Arg:
-    return Arg(name, tuple(s for s, _ in entries), tuple(d for _, d in entries), doc)
+def _arg(name: str, doc: str, entries: list[tuple[sp.Symbol, str]], blocks: list[tuple[str, int]] | None = None) -> Arg:
+    """An argument from its entries; ``blocks`` as ``[(name, size), ...]`` (default: one per entry,
+    named after its symbol)."""
+    if blocks is None:
+        blocks = [(s.name, 1) for s, _ in entries]
+    starts, at = [], 0
+    for block, size in blocks:
+        starts.append((block, at, size))
+        at += size
+    if at != len(entries):
+        raise ValueError(f"{name}: blocks cover {at} entries, the argument has {len(entries)}")
+    return Arg(name, tuple(s for s, _ in entries), tuple(d for _, d in entries), doc, tuple(starts))
 
 
 def _vec_entries(v: sp.Matrix, what: str, unit: str) -> list[tuple[sp.Symbol, str]]:
@@ -89,6 +102,7 @@ STATE = _arg(
     + _vec_entries(v, "load velocity v", "m/s")
     + _vec_entries(v1, "vehicle 1 velocity v1", "m/s")
     + _vec_entries(v2, "vehicle 2 velocity v2", "m/s"),
+    [("p", 3), ("p1", 3), ("p2", 3), ("v", 3), ("v1", 3), ("v2", 3)],
 )
 
 # ---------------------------------------------------------------------------
@@ -99,6 +113,7 @@ INPUT = _arg(
     "u",
     "input u = (u1, u2): force applied by vehicle 1 and by vehicle 2",
     _vec_entries(u1, "vehicle 1 force u1", "N") + _vec_entries(u2, "vehicle 2 force u2", "N"),
+    [("u1", 3), ("u2", 3)],
 )
 
 # ---------------------------------------------------------------------------
@@ -116,6 +131,7 @@ NU = _arg(
         (nu_tau_theta, "tau_theta: cable-angle acceleration [rad/s^2]"),
         (nu_tau_psi, "tau_psi: yaw acceleration of the cable plane [rad/s^2]"),
     ],
+    [("T", 1), ("tau", 3), ("tau_theta", 1), ("tau_psi", 1)],
 )
 
 # ---------------------------------------------------------------------------
@@ -136,6 +152,7 @@ X = _arg(
         (x_psi, "psi: yaw of the cable plane [rad]"),
         (x_wpsi, "omega_psi: its rate [rad/s]"),
     ],
+    [("p", 3), ("v", 3), ("n", 3), ("omega", 3), ("theta", 1), ("omega_theta", 1), ("psi", 1), ("omega_psi", 1)],
 )
 
 # ---------------------------------------------------------------------------
@@ -194,18 +211,20 @@ JETS = _arg(
     "jets",
     "desired load trajectory and its first four time derivatives (p*, p*', p*'', p*^(3), p*^(4)) at time t",
     sum((_vec_entries(jet[k], _jet_names[k], _jet_units[k]) for k in range(5)), []),
+    [(f"d{k}", 3) for k in range(5)],
 )
 JETS5 = _arg(
     "jets",
     "desired load trajectory and its first five time derivatives (p*, p*^(1), ..., p*^(5)) at time t",
     sum((_vec_entries(jet[k], _jet_names[k], _jet_units[k]) for k in range(6)), []),
+    [(f"d{k}", 3) for k in range(6)],
 )
 
 
 def _rate_arg(arg: Arg, name: str) -> Arg:
     """The time derivative of an argument: same layout, symbols d<name>."""
     syms = tuple(sp.Symbol("d" + s.name, real=True) for s in arg.symbols)
-    return Arg(name, syms, tuple(f"rate of: {m}" for m in arg.meanings), f"time derivative of {arg.name}")
+    return Arg(name, syms, tuple(f"rate of: {m}" for m in arg.meanings), f"time derivative of {arg.name}", arg.blocks)
 
 
 # ---------------------------------------------------------------------------
@@ -231,6 +250,7 @@ FORCES = _arg(
     _vec_entries(f_load, "force on the load F", "N")
     + _vec_entries(f_veh1, "force on vehicle 1 F1", "N")
     + _vec_entries(f_veh2, "force on vehicle 2 F2", "N"),
+    [("F", 3), ("F1", 3), ("F2", 3)],
 )
 
 # ---------------------------------------------------------------------------
@@ -243,6 +263,7 @@ ZBAR = _arg(
     list(zip(STATE.symbols, STATE.meanings))
     + _vec_entries(r1, "vehicle 1 thrust direction r1 (unit)", "1")
     + _vec_entries(r2, "vehicle 2 thrust direction r2 (unit)", "1"),
+    [("p", 3), ("p1", 3), ("p2", 3), ("v", 3), ("v1", 3), ("v2", 3), ("r1", 3), ("r2", 3)],
 )
 thrust1, thrust2 = sp.symbols("U_1 U_2", real=True)
 wr1, wr2 = vec3("omega_r1"), vec3("omega_r2")
@@ -252,4 +273,5 @@ ATT_INPUT = _arg(
     [(thrust1, "U1: thrust of vehicle 1 along r1 [N]"), (thrust2, "U2: thrust of vehicle 2 along r2 [N]")]
     + _vec_entries(wr1, "omega_r1: angular velocity of r1", "rad/s")
     + _vec_entries(wr2, "omega_r2: angular velocity of r2", "rad/s"),
+    [("U1", 1), ("U2", 1), ("omega_r1", 3), ("omega_r2", 3)],
 )

@@ -10,7 +10,7 @@ of Pereira & Dimarogonas (two aerial vehicles, one point-mass load).
 """
 
 from . import errors, trajectories
-from .control import AttitudeController, PaperController, paper_initial_state
+from .control import AttitudeController, FunctionController, PaperController, controller, paper_initial_state
 from .errors import (
     CompilerError,
     DomainError,
@@ -25,9 +25,10 @@ from .errors import (
 from .kernels import Kernels, load_kernels
 from .params import GAIN_NAMES, PARAM_NAMES, Gains, Params
 from .plant import Plant
-from .simulate import BatchResult, SimulationResult, Status, StatusCode, project, simulate, simulate_batch
+from .results import AttitudeSimulationResult, BatchResult, SimulationResult, Status, StatusCode
+from .simulation import simulate, simulate_batch
 from .sweeps import SweepResult, sweep
-from .validate import check_state
+from .validate import check_state, project
 
 __all__ = [
     "Params",
@@ -39,6 +40,8 @@ __all__ = [
     "check_state",
     "PaperController",
     "AttitudeController",
+    "FunctionController",
+    "controller",
     "paper_initial_state",
     "simulate",
     "Plant",
@@ -48,6 +51,7 @@ __all__ = [
     "BatchResult",
     "project",
     "SimulationResult",
+    "AttitudeSimulationResult",
     "Status",
     "StatusCode",
     "trajectories",

@@ -20,6 +20,7 @@ import numpy as np
 
 from ._process import pid_alive
 from .errors import SlungloadError
+from .layout import X, Z
 
 SCENARIOS = ("paper",)
 DASK_CONNECT_TIMEOUT = "10s"  # how long `sweep --dask ADDRESS` waits for the scheduler
@@ -106,22 +107,24 @@ def _plant(args):
 
 def summary(res, ctrl) -> dict:
     """The numbers of ``summary.json`` for a run."""
+    from .results import AttitudeSimulationResult
+
     n = len(res.t)
     out = {"status": res.status.code.value, "status_message": str(res.status), "method": res.method,
            "dt": res.dt, "samples": n, "t_end": float(res.t[-1]) if n else 0.0, "wall_time_s": res.wall_time}
     if n:
-        err = res.z[:, 0:3] - ctrl.trajectory.position(res.t)
+        err = res.z[:, Z.p] - ctrl.trajectory.position(res.t)
         thrust = np.linalg.norm(res.u.reshape(n, 2, 3), axis=2)
         out.update(
             final_position_error_m=float(np.linalg.norm(err[-1])),
-            final_theta_deg=float(np.degrees(res.x[-1, 12])),
-            final_psi_deg=float(np.degrees(res.x[-1, 14])),
+            final_theta_deg=float(np.degrees(res.x[-1, X.theta])),
+            final_psi_deg=float(np.degrees(res.x[-1, X.psi])),
             min_tension_N=[float(v) for v in res.tensions.min(axis=0)],
             max_tension_N=[float(v) for v in res.tensions.max(axis=0)],
             min_thrust_norm_N=[float(v) for v in thrust.min(axis=0)],
             max_thrust_norm_N=[float(v) for v in thrust.max(axis=0)],
         )
-        if res.gamma is not None:
+        if isinstance(res, AttitudeSimulationResult):
             after = res.t >= 3.0
             out.update(
                 final_gamma_deg=[float(v) for v in np.degrees(res.gamma[-1])],
@@ -206,7 +209,7 @@ def write_outputs(out: Path, force: bool, write) -> None:
 
 def simulate_command(args) -> int:
     from .plots import attitude_panels, fig3_panels
-    from .simulate import simulate
+    from .simulation import simulate
 
     check_out_dir(args.out, args.force)  # before the run, not after it
     # noisy measurements are off the manifold: the controller projects each one first (see Plant)

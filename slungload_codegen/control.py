@@ -1,6 +1,30 @@
-"""The closed-loop law u_cl(t, z) = ū(z, ν_cl(t, g(z))) of the paper (SPEC §7, paper eq. 9)."""
+"""Controllers, by interface: what a controller declares, the paper's two, and a wrapper for yours.
+
+A controller is any object with
+
+``state_width``
+    the width of the state it takes: 18 (``z``) or 24 (``zbar = (z, r1, r2)``, SPEC §8);
+``output``
+    what it returns: ``"force"`` (``u = (u1, u2)``, 6, the fully actuated model) or
+    ``"attitude"`` (``v = (U1, U2, ω_r1, ω_r2)``, 8, vehicles that push along ``r_i``);
+``jet_order``
+    the highest derivative of the reference trajectory it reads (``None``: it reads none);
+``c_stepper``
+    the generated C stepper that runs it (``"fully_actuated"``, ``"attitude"``) or ``None``
+    (the Python loop over the kernels runs it);
+``__call__(t, z)``
+    its output at time ``t`` and state ``z``.
+
+:func:`slungload_codegen.simulate`, :func:`~slungload_codegen.simulate_batch`, the sweeps and the
+plants dispatch on these declarations (:func:`describe` checks them), never on a class.  The
+paper's laws (:class:`PaperController`, :class:`AttitudeController`) declare a C stepper; any other
+object with the interface, or a plain callable wrapped by :func:`controller`, runs in the Python
+loop with the same projection, domain and tension checks.
+"""
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -8,15 +32,113 @@ from . import trajectories as _traj
 from .arrays import as_real_array
 from .errors import DomainError, ParameterError
 from .kernels import load_kernels
+from .layout import P as P_, U, V, Z, ZBAR
 from .params import Gains, Params, gain_array, param_array
-from .validate import MANIFOLD_TOL, state_ok, state_violation
+from .validate import MANIFOLD_TOL, project, state_violation
 
 OFF_MANIFOLD = ("refuse", "project")
+OUTPUTS = {"force": (Z.size, U.size), "attitude": (ZBAR.size, V.size)}  # output: (state width, output width)
+C_STEPPERS = {"fully_actuated": "force", "attitude": "attitude"}  # C stepper: the output it integrates
 
-__all__ = ["PaperController", "AttitudeController", "paper_initial_state"]
+__all__ = ["Controller", "PaperController", "AttitudeController", "FunctionController", "controller", "describe",
+           "ControllerSpec", "paper_initial_state"]
 
 
-class PaperController:
+@dataclass(frozen=True)
+class ControllerSpec:
+    """A controller's checked declaration (see the module docstring)."""
+
+    state_width: int
+    output: str
+    output_width: int
+    jet_order: int | None
+    c_stepper: str | None
+
+
+def describe(ctrl) -> ControllerSpec:
+    """Check what ``ctrl`` declares and return it; a :class:`ParameterError` names what is missing or wrong.
+
+    A plain function has no declaration: wrap it, ``slc.controller(fn, state_width=18)``.
+    """
+    missing = [a for a in ("state_width", "output") if not hasattr(ctrl, a)]
+    if missing or not callable(ctrl):
+        what = "is not callable" if not callable(ctrl) else f"declares no {' and no '.join(missing)}"
+        raise ParameterError(f"{type(ctrl).__name__} {what}: a controller is a callable (t, z) -> output that "
+                             "declares state_width (18 or 24) and output ('force' or 'attitude'); wrap a plain "
+                             "function with slc.controller(fn, state_width=18)")
+    output = ctrl.output
+    if output not in OUTPUTS:
+        raise ParameterError(f"{type(ctrl).__name__}.output must be one of {tuple(OUTPUTS)}; got {output!r}")
+    width, out_width = OUTPUTS[output]
+    if ctrl.state_width != width:
+        raise ParameterError(f"{type(ctrl).__name__}: a controller with output {output!r} takes states of width "
+                             f"{width}; it declares state_width = {ctrl.state_width!r}")
+    stepper = getattr(ctrl, "c_stepper", None)
+    if stepper is not None and C_STEPPERS.get(stepper) != output:
+        raise ParameterError(f"{type(ctrl).__name__}.c_stepper must be None or the stepper of its output "
+                             f"({[s for s, o in C_STEPPERS.items() if o == output][0]!r}); got {stepper!r}")
+    return ControllerSpec(width, output, out_width, getattr(ctrl, "jet_order", None), stepper)
+
+
+class _TrackingLaw:
+    """What the paper's two laws share: model, gains, trajectory, backend and the manifold policy."""
+
+    state_width: int
+    output: str
+    jet_order: int
+    c_stepper: str
+
+    def __init__(self, P=None, gains=None, trajectory=None, backend: str = "c", off_manifold: str = "refuse"):
+        if off_manifold not in OFF_MANIFOLD:
+            raise ParameterError(f"off_manifold must be one of {OFF_MANIFOLD}; got {off_manifold!r}")
+        self.off_manifold = off_manifold
+        self.params = P if P is not None else Params()
+        self.gains = gains if gains is not None else Gains()
+        self.P = param_array(self.params)
+        self.G = gain_array(self.gains)
+        self.trajectory = trajectory if trajectory is not None else _traj.paper()
+        self.backend = backend
+        self.kernels = load_kernels(backend)
+
+    def jets(self, t) -> np.ndarray:
+        """Trajectory jets ``(p*, …, p*^(jet_order))`` flattened in the kernels' order:
+        shape ``np.shape(t) + (3 (jet_order + 1),)``."""
+        j = self.trajectory.jets(t, order=self.jet_order)
+        return j.reshape(j.shape[:-2] + (3 * (self.jet_order + 1),))
+
+    def measured(self, z) -> np.ndarray:
+        """The state the law is evaluated at: ``z`` itself on the manifold; off it, an error
+        (``off_manifold="refuse"``) or ``project(z)`` (``off_manifold="project"``)."""
+        z = as_real_array(z, "zbar" if self.state_width == ZBAR.size else "z", self.state_width)
+        head = z[..., : Z.size]
+        if head.ndim == 1 and self.P.ndim == 1 and self.kernels.state_ok(head, self.P):  # the fast path
+            return z
+        P = np.broadcast_to(self.P, head.shape[:-1] + (P_.size,))
+        with np.errstate(all="ignore"):
+            message = state_violation(head, P, MANIFOLD_TOL, domain=False)
+        if message is None:
+            return z
+        if self.off_manifold == "refuse":
+            raise DomainError(f"{type(self).__name__}: {message}.  The law computes n_i, theta and psi with the "
+                              "cable lengths l_i, so it needs a state on the manifold: project it first "
+                              "(slc.project(z, P)) or build the controller with off_manifold='project'")
+        with np.errstate(all="ignore"):
+            out = np.array(z, dtype=float, copy=True)
+            out[..., : Z.size] = project(head, P)
+        return out
+
+    def nu(self, t, z) -> np.ndarray:
+        """ν_cl(t, g(z)) = (T, τ, τ_θ, τ_ψ) of the fully actuated law (SPEC §7)."""
+        z = self.measured(z)[..., : Z.size]
+        x = self.kernels.state_transform(z, self.P)
+        j = self.trajectory.jets(t, order=4)
+        return self.kernels.nu_cl(x, j.reshape(j.shape[:-2] + (15,)), self.P, self.G)
+
+    def __repr__(self):
+        return f"{type(self).__name__}(P={self.params!r}, backend={self.backend!r})"
+
+
+class PaperController(_TrackingLaw):
     """The paper's controller: cable-angle law, yaw law and thrust-propelled controller (SPEC §7).
 
     Parameters
@@ -40,6 +162,8 @@ class PaperController:
         and computes the law there.
 
     Calling ``ctrl(t, z)`` returns ``u_cl(t, z)`` with shape ``z.shape``'s batch + (6,).
+    It declares ``state_width = 18``, ``output = "force"``, ``jet_order = 4`` and the
+    ``"fully_actuated"`` C stepper.
 
     Examples
     --------
@@ -49,54 +173,10 @@ class PaperController:
     (6,)
     """
 
-    state_width = 18  #: the width of the state ``ctrl(t, z)`` takes
+    state_width = Z.size  #: the width of the state ``ctrl(t, z)`` takes
+    output = "force"  #: it returns the vehicles' forces u (6)
     jet_order = 4  #: the highest trajectory derivative the law needs
-
-    def __init__(self, P=None, gains=None, trajectory=None, backend: str = "c", off_manifold: str = "refuse"):
-        if off_manifold not in OFF_MANIFOLD:
-            raise ParameterError(f"off_manifold must be one of {OFF_MANIFOLD}; got {off_manifold!r}")
-        self.off_manifold = off_manifold
-        self.params = P if P is not None else Params()
-        self.gains = gains if gains is not None else Gains()
-        self.P = param_array(self.params)
-        self.G = gain_array(self.gains)
-        self.trajectory = trajectory if trajectory is not None else _traj.paper()
-        self.backend = backend
-        self.kernels = load_kernels(backend)
-
-    def jets(self, t) -> np.ndarray:
-        """Trajectory jets flattened in the kernels' order: shape ``np.shape(t) + (15,)``."""
-        j = self.trajectory.jets(t)
-        return j.reshape(j.shape[:-2] + (15,))
-
-    def measured(self, z) -> np.ndarray:
-        """The state the law is evaluated at: ``z`` itself on the manifold; off it, an error
-        (``off_manifold="refuse"``) or ``project(z)`` (``off_manifold="project"``)."""
-        from .simulate import project
-
-        z = as_real_array(z, "zbar" if self.state_width == 24 else "z", self.state_width)
-        head = z[..., :18]
-        if head.ndim == 1 and self.P.ndim == 1 and state_ok(head, self.P):  # the fast scalar path
-            return z
-        P = np.broadcast_to(self.P, head.shape[:-1] + (8,))
-        with np.errstate(all="ignore"):
-            message = state_violation(head, P, MANIFOLD_TOL, domain=False)
-        if message is None:
-            return z
-        if self.off_manifold == "refuse":
-            raise DomainError(f"{type(self).__name__}: {message}.  The law computes n_i, theta and psi with the "
-                              "cable lengths l_i, so it needs a state on the manifold: project it first "
-                              "(slc.project(z, P)) or build the controller with off_manifold='project'")
-        with np.errstate(all="ignore"):
-            out = np.array(z, dtype=float, copy=True)
-            out[..., :18] = project(head, P)
-        return out
-
-    def nu(self, t, z) -> np.ndarray:
-        """ν_cl(t, g(z)) = (T, τ, τ_θ, τ_ψ) (SPEC §7)."""
-        z = self.measured(z)[..., :18]
-        x = self.kernels.state_transform(z, self.P)
-        return self.kernels.nu_cl(x, self.jets(t), self.P, self.G)
+    c_stepper = "fully_actuated"  #: the generated C loop that runs it
 
     def __call__(self, t, z) -> np.ndarray:
         return self.kernels.closed_loop_input(self.measured(z), self.jets(t), self.P, self.G)
@@ -108,11 +188,8 @@ class PaperController:
         formulas, which is what an integrator's intermediate (RK4 stage) states need."""
         return self.kernels.closed_loop_input.unchecked(z, self.jets(t), self.P, self.G)
 
-    def __repr__(self):
-        return f"{type(self).__name__}(P={self.params!r}, backend={self.backend!r})"
 
-
-class AttitudeController(PaperController):
+class AttitudeController(_TrackingLaw):
     """The paper's controller for vehicles that push only along their thrust direction r_i (SPEC §8).
 
     The state is ``zbar = (z, r1, r2)`` (24); ``ctrl(t, zbar)`` returns the input
@@ -121,7 +198,8 @@ class AttitudeController(PaperController):
     ``r_i* = u_cl,i/|u_cl,i|`` and ``ω_ri* = r_i* × u̇_cl,i/|u_cl,i|``, where u̇_cl is the exact
     rate of ``t ↦ u_cl(t, z(t))`` along the actual flow (generated by forward-mode
     differentiation; no finite differences).  Same parameters as :class:`PaperController`;
-    ``gains.k_r`` is the attitude gain.
+    ``gains.k_r`` is the attitude gain.  It declares ``state_width = 24``, ``output =
+    "attitude"``, ``jet_order = 5`` and the ``"attitude"`` C stepper.
 
     Examples
     --------
@@ -131,13 +209,10 @@ class AttitudeController(PaperController):
     (8,)
     """
 
-    state_width = 24
+    state_width = ZBAR.size
+    output = "attitude"
     jet_order = 5
-
-    def jets(self, t) -> np.ndarray:
-        """Jets up to p*⁽⁵⁾ flattened in the kernels' order: shape ``np.shape(t) + (18,)``."""
-        j = self.trajectory.jets(t, order=5)
-        return j.reshape(j.shape[:-2] + (18,))
+    c_stepper = "attitude"
 
     def __call__(self, t, zbar) -> np.ndarray:
         return self.kernels.attitude_input(self.measured(zbar), self.jets(t), self.P, self.G)[0]
@@ -150,11 +225,53 @@ class AttitudeController(PaperController):
         """``(v, u_cl, r_star)`` for one float64 state (24,), without argument checks (inner loops)."""
         return self.kernels.attitude_input.unchecked(zbar, self.jets(t), self.P, self.G)
 
-    def nu(self, t, zbar) -> np.ndarray:
-        """ν_cl(t, g(z)) of the fully actuated law the attitude law follows (SPEC §7)."""
-        z = self.measured(zbar)[..., :18]
-        x = self.kernels.state_transform(z, self.P)
-        return self.kernels.nu_cl(x, PaperController.jets(self, t), self.P, self.G)
+
+class FunctionController:
+    """A plain function ``fn(t, z) -> output`` with the declarations a controller needs.
+
+    Made by :func:`controller`.  It runs in the Python loop of :func:`slc.simulate`, which projects
+    the state onto the manifold after every step, checks the domain Z̃ and the tensions at every
+    sample (a law that makes a cable push ends the run with ``slack_cable``), and checks the
+    output's shape and finiteness.
+    """
+
+    jet_order = None
+    c_stepper = None
+
+    def __init__(self, fn, state_width: int = Z.size, output: str | None = None, name: str | None = None):
+        if not callable(fn):
+            raise ParameterError(f"controller(fn, ...) needs a callable; got {type(fn).__name__}")
+        if output is None:
+            output = next((o for o, (w, _) in OUTPUTS.items() if w == state_width), None)
+        self.fn = fn
+        self.state_width = state_width
+        self.output = output
+        self.name = name or getattr(fn, "__name__", type(fn).__name__)
+        describe(self)  # a wrong declaration is refused here, not at the first step
+
+    def __call__(self, t, z):
+        return self.fn(t, z)
+
+    def __repr__(self):
+        return f"controller({self.name}, state_width={self.state_width}, output={self.output!r})"
+
+
+def controller(fn, state_width: int = Z.size, output: str | None = None, name: str | None = None) -> FunctionController:
+    """Declare a plain function ``fn(t, z)`` a controller for :func:`slc.simulate`.
+
+    ``state_width`` 18 (default) takes ``z`` and returns forces ``u`` (6); 24 takes
+    ``zbar = (z, r1, r2)`` and returns ``v = (U1, U2, ω_r1, ω_r2)`` (8).
+
+    Examples
+    --------
+    >>> import numpy as np, slungload_codegen as slc
+    >>> P = slc.Params()
+    >>> hover = slc.controller(lambda t, z: np.array([0, 0, 0.5 * P.m * P.g + P.m1 * P.g,
+    ...                                               0, 0, 0.5 * P.m * P.g + P.m2 * P.g]))
+    >>> slc.simulate(hover, slc.paper_initial_state(P), t_final=0.02, dt=0.01, P=P).status.ok
+    True
+    """
+    return FunctionController(fn, state_width, output, name)
 
 
 def paper_initial_state(P=None, attitude: bool = False) -> np.ndarray:
@@ -165,15 +282,18 @@ def paper_initial_state(P=None, attitude: bool = False) -> np.ndarray:
     With ``attitude=True`` the augmented state ``(z, r1, r2)`` with ``r1 = r2 = e3`` (24).
     """
     P = param_array(P if P is not None else Params())
-    if P.shape != (8,):
+    if P.shape != (P_.size,):
         raise ValueError(f"paper_initial_state takes one parameter set (8,); got {P.shape}")
 
     def n(a, b):
         return np.array([np.cos(b) * np.sin(a), np.sin(b), np.cos(a) * np.cos(b)])
 
-    z = np.zeros(18)
-    z[3:6] = P[3] * n(0.1, 0.15)
-    z[6:9] = P[4] * n(-0.1, -0.15)
+    z = np.zeros(Z.size)
+    z[Z.p1] = P[P_.l1] * n(0.1, 0.15)
+    z[Z.p2] = P[P_.l2] * n(-0.1, -0.15)
     if attitude:
-        return np.concatenate([z, [0.0, 0.0, 1.0, 0.0, 0.0, 1.0]])
+        zbar = np.zeros(ZBAR.size)
+        zbar[: Z.size] = z
+        zbar[ZBAR.r1] = zbar[ZBAR.r2] = [0.0, 0.0, 1.0]
+        return zbar
     return z

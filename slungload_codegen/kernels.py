@@ -9,41 +9,23 @@ or returns non-finite values for finite inputs.
 
 from __future__ import annotations
 
-import ctypes
-import importlib.util
-import json
-import os
 import threading
 from functools import cache
 from pathlib import Path
 
 import numpy as np
 
-from . import _cbuild
+from . import _cbuild, _clib
 from .arrays import all_finite, as_real_array, batch_shape, first_index
 from .errors import AttitudeLawError, DomainError, SingularTransformError
+from ._generated import _manifest, _numpy_module, generated_dir
+from .layout import STATUS, Z
 from .params import gain_array, param_array
-from .validate import state_ok, state_violation, transformed_state_violation
+from .validate import state_violation, state_violation_at, transformed_state_violation
 
 __all__ = ["load_kernels", "Kernels", "generated_dir"]
 
 BACKENDS = ("c", "numpy")
-
-
-def generated_dir() -> Path:
-    """Where the generated sources are: ``$SLUNGLOAD_GENERATED_DIR``, the checkout's ``generated/``,
-    or the copy installed as package data."""
-    env = os.environ.get("SLUNGLOAD_GENERATED_DIR")
-    if env:
-        return Path(env)
-    here = Path(__file__).resolve().parent
-    checkout = here.parent / "generated"
-    if (checkout / "manifest.json").exists():
-        return checkout
-    installed = here / "generated"
-    if (installed / "manifest.json").exists():
-        return installed
-    raise FileNotFoundError(f"no generated kernels found (looked in {checkout} and {installed}); run `make derive`")
 
 
 def _convert(arg: dict, value):
@@ -58,8 +40,9 @@ def _convert(arg: dict, value):
 class Kernel:
     """One generated kernel with its argument checks.  Call it like the generated function."""
 
-    def __init__(self, meta: dict, backend: str, impl, point):
+    def __init__(self, meta: dict, backend: str, impl, point, domain_ok):
         self.meta = meta
+        self._domain_ok = domain_ok  # (z, P) -> bool for one state: the backend's own check of Z~
         self.name = meta["name"]
         self.backend = backend
         self._impl = impl
@@ -110,15 +93,17 @@ class Kernel:
 
     def _check_domain_of(self, requires, arrays, batch):
         if requires == "z_domain":
-            z = arrays["z"] if "z" in arrays else arrays["zbar"][..., :18]
-            if batch == () and state_ok(z, arrays["P"], manifold=False):
+            z = arrays["z"] if "z" in arrays else arrays["zbar"][..., : Z.size]
+            P = arrays["P"]
+            if batch == () and self._domain_ok(z, P):
                 return
-            z = np.broadcast_to(z, batch + (18,))
-            P = np.broadcast_to(arrays["P"], batch + (8,))
+            z = np.broadcast_to(z, batch + z.shape[-1:])
+            P = np.broadcast_to(P, batch + P.shape[-1:])
             message = state_violation(z, P, manifold=False)
-        else:
-            x = np.broadcast_to(arrays["x"], batch + (16,))
-            message = transformed_state_violation(x, np.pi / 4 if self.name == "nu_cl" else np.pi)
+        else:  # "x_domain": X~ of SPEC §6; "x_law_domain": also theta < pi/4, where the theta law lives
+            x = arrays["x"]
+            x = np.broadcast_to(x, batch + x.shape[-1:])
+            message = transformed_state_violation(x, np.pi / 4 if requires == "x_law_domain" else np.pi)
         if message is not None:
             raise DomainError(f"{self.name}: {message}")
 
@@ -146,15 +131,14 @@ def _status_error(name: str, status: int, index, item: dict) -> Exception:
 
 def _status_exception(name: str, status: int, index, item: dict) -> Exception:
     at = f" at batch index {index}" if index else ""
-    if status == 5:
+    if status == STATUS["ATTITUDE_UNDEFINED"]:
         return AttitudeLawError(f"{name}: the attitude law is undefined{at}: r_i.n_i <= 0 or |u_cl,i| = 0 (SPEC §8)")
-    if status == 3:
-        z = item["z"] if "z" in item else item["zbar"][:18]
+    if status == STATUS["OUTSIDE_DOMAIN"]:
+        z = item["z"] if "z" in item else item["zbar"][: Z.size]
         with np.errstate(all="ignore"):
-            why = state_violation(np.asarray(z, float), np.asarray(item["P"], float), manifold=False)
-        why = why.replace("z is outside the domain Z~", f"z is outside the domain Z~{at}") if why else \
-            f"z is outside the domain Z~{at}"
-        return DomainError(f"{name}: {why}")
+            found = state_violation_at(np.asarray(z, float), np.asarray(item["P"], float), manifold=False)
+        detail = f": {found[2]}" if found else ""
+        return DomainError(f"{name}: z is outside the domain Z~{at}{detail}")
     return SingularTransformError(
         f"{name}: B_R is rank-deficient or not finite{at}: the state is outside the domain Z-tilde of the input "
         "transformation (slc.check_state(z, P) says why)"
@@ -207,77 +191,6 @@ def _numpy_point(fn, meta):
 
 
 # ---------------------------------------------------------------------------
-# C backend (ctypes)
-# ---------------------------------------------------------------------------
-def _c_impl(lib, meta, point):
-    fn = getattr(lib, f"slungload_{meta['name']}_batch")
-    fn.restype = ctypes.c_long
-    fn.argtypes = [ctypes.c_long] + [ctypes.c_void_p, ctypes.c_long] * len(meta["inputs"]) + [ctypes.c_void_p] * len(
-        meta["outputs"]
-    )
-
-    def impl(arrays, batch):
-        if batch == ():  # one state: the point function, no stride bookkeeping
-            outs, status = point(list(arrays.values()))
-            return outs, (() if status else None)
-        n = int(np.prod(batch, dtype=np.int64))
-        args = [n]
-        keep = []
-        for a in meta["inputs"]:
-            arr = arrays[a["name"]]
-            size = a["size"]
-            if arr.shape[:-1] == batch:
-                arr = np.ascontiguousarray(arr)
-                stride = size
-            elif arr.size == size:
-                arr = np.ascontiguousarray(arr.reshape(size))
-                stride = 0
-            else:
-                arr = np.ascontiguousarray(np.broadcast_to(arr, batch + (size,)))
-                stride = size
-            keep.append(arr)
-            args += [arr.ctypes.data, stride]
-        outs = [np.empty(batch + tuple(o["shape"])) for o in meta["outputs"]]
-        args += [o.ctypes.data for o in outs]
-        if n == 0:
-            return outs, None
-        status = fn(*args)
-        first = tuple(int(i) for i in np.unravel_index(status - 1, batch)) if status else None
-        return outs, first
-
-    return impl
-
-
-def _c_point(lib, meta):
-    """One-point calls through per-thread scratch buffers whose addresses are known in advance:
-    copying a few numbers in and out is cheaper than taking ctypes pointers of fresh arrays."""
-    fn = getattr(lib, f"slungload_{meta['name']}")
-    fn.restype = ctypes.c_int
-    fn.argtypes = [ctypes.c_void_p] * (len(meta["inputs"]) + len(meta["outputs"]))
-    in_sizes = [a["size"] for a in meta["inputs"]]
-    shapes = [tuple(o["shape"]) for o in meta["outputs"]]
-    local = threading.local()
-
-    def scratch():
-        ins = [np.empty(n) for n in in_sizes]
-        outs = [np.empty(s) for s in shapes]
-        local.buffers = (ins, outs, [a.ctypes.data for a in ins] + [o.ctypes.data for o in outs])
-        return local.buffers
-
-    def point(arrays):
-        try:
-            ins, outs, addresses = local.buffers
-        except AttributeError:
-            ins, outs, addresses = scratch()
-        for buf, a in zip(ins, arrays):
-            buf[...] = a
-        status = fn(*addresses)
-        return [o.copy() for o in outs], status
-
-    return point
-
-
-# ---------------------------------------------------------------------------
 # Loading
 # ---------------------------------------------------------------------------
 class Kernels:
@@ -287,13 +200,24 @@ class Kernels:
     ``kernels.manifest`` holds the layouts and op counts.
     """
 
-    def __init__(self, backend: str, manifest: dict, impls: dict, lib=None):
+    def __init__(self, backend: str, manifest: dict, impls: dict, lib=None, module=None):
         self.backend = backend
         self.manifest = manifest
         self.lib = lib  # the ctypes library of the C backend (None for NumPy)
+        self.module = module  # the generated NumPy module (None for C)
         self.names = tuple(impls)
         for name, kernel in impls.items():
             setattr(self, name, kernel)
+
+    def state_ok(self, z: np.ndarray, P: np.ndarray) -> bool:
+        """True when one float64 state (18,) is on the manifold and in Z̃, by this backend's own
+        check (``slungload_check_state`` in C, :func:`~slungload_codegen.validate.state_violation`
+        otherwise); the fast path of inner loops.  Use :func:`~slungload_codegen.check_state` to
+        learn why not."""
+        if self.lib is not None:
+            return _clib.state_ok(self.lib, z, P)
+        with np.errstate(all="ignore"):
+            return state_violation(z, P) is None
 
     def __repr__(self):
         return f"<slungload kernels [{self.backend}]: {', '.join(self.names)}>"
@@ -339,36 +263,28 @@ def load_kernels(backend: str = "c") -> Kernels:
 @cache
 def _load(backend: str, where: str) -> Kernels:
     src = Path(where)
-    manifest = json.loads((src / "manifest.json").read_text())
+    manifest = _manifest(where)
     if backend == "numpy":
-        spec = importlib.util.spec_from_file_location("slungload_generated_kernels", src / "slungload_kernels.py")
-        module = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(module)
+        module = _numpy_module(where)
         impls = {
-            k["name"]: Kernel(k, backend, _numpy_impl(getattr(module, k["name"]), k), _numpy_point(getattr(module, k["name"]), k))
+            k["name"]: Kernel(k, backend, _numpy_impl(getattr(module, k["name"]), k),
+                              _numpy_point(getattr(module, k["name"]), k), _numpy_domain_ok(module))
             for k in manifest["kernels"]
         }
-    else:
-        lib = ctypes.CDLL(str(_cbuild.build(src)))
-        impls = {}
-        for k in manifest["kernels"]:
-            point = _c_point(lib, k)  # one set of per-thread scratch buffers, shared by both paths
-            impls[k["name"]] = Kernel(k, backend, _c_impl(lib, k, point), point)
-        _declare_stepper(lib)
-        return Kernels(backend, manifest, impls, lib)
-    return Kernels(backend, manifest, impls)
+        return Kernels(backend, manifest, impls, module=module)
+    lib = _clib.load(str(_cbuild.build(src)))
+    domain_ok = _clib.domain_ok(lib)
+    impls = {}
+    for k in manifest["kernels"]:
+        point = _clib.kernel_point(lib, k)  # one set of per-thread scratch buffers, shared by both paths
+        impls[k["name"]] = Kernel(k, backend, _clib.kernel_impl(lib, k, point), point, domain_ok)
+    return Kernels(backend, manifest, impls, lib)
 
 
-def _declare_stepper(lib) -> None:
-    """ctypes signatures of the hand-written C of templates/c/stepper.c.jinja."""
-    p, L, D, I = ctypes.c_void_p, ctypes.c_long, ctypes.c_double, ctypes.c_int
-    lib.slungload_simulate.restype = I
-    lib.slungload_simulate.argtypes = [L, D, I, p, p, L, p, p, p, p, p, ctypes.POINTER(L), p]
-    lib.slungload_simulate_plant.restype = I
-    lib.slungload_simulate_plant.argtypes = [L, D, I, p, p, L] + [p] * 7 + [ctypes.POINTER(L), p]
-    lib.slungload_simulate_attitude.restype = I
-    lib.slungload_simulate_attitude.argtypes = [L, D, I, p, p, L] + [p] * 7 + [ctypes.POINTER(L), p]
-    lib.slungload_check_state.restype = ctypes.c_int
-    lib.slungload_check_state.argtypes = [p, p]
-    lib.slungload_project.restype = None
-    lib.slungload_project.argtypes = [p, p, p]
+def _numpy_domain_ok(module):
+    def domain_ok(z, P):
+        return bool(module.domain_ok(z))
+
+    return domain_ok
+
+

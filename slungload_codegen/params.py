@@ -13,14 +13,12 @@ import numpy as np
 
 from .errors import ParameterError, ShapeError
 from .arrays import as_real_array, first_index
+from .layout import GAINS, P as P_
 
 __all__ = ["Params", "Gains", "PARAM_NAMES", "GAIN_NAMES", "param_array", "gain_array"]
 
-PARAM_NAMES = ("m", "m1", "m2", "l1", "l2", "w1", "w2", "g")
-GAIN_NAMES = (
-    "theta_star", "k_theta", "k_omega_theta", "k_psi", "k_omega_psi", "k_p", "k_v",
-    "s_p", "s_v", "beta", "k_a", "k_d", "k_Vp", "k_Vd", "k_r",
-)
+PARAM_NAMES = P_.names  # ("m", "m1", "m2", "l1", "l2", "w1", "w2", "g"): the generated layout
+GAIN_NAMES = GAINS.names  # ("theta_star", "k_theta", ..., "k_r")
 WEIGHT_TOL = 1e-12
 
 
@@ -93,6 +91,11 @@ class Gains:
         return self._array.copy()
 
 
+for _cls, _names in ((Params, PARAM_NAMES), (Gains, GAIN_NAMES)):  # the fields follow the generated layout
+    if tuple(f.name for f in fields(_cls)) != _names:
+        raise ImportError(f"{_cls.__name__}'s fields are not the generated layout {_names}: rerun `make derive`")
+
+
 def _check_real_fields(obj) -> None:
     for f in fields(obj):
         value = getattr(obj, f.name)
@@ -115,40 +118,40 @@ def _check(ok: np.ndarray, values: np.ndarray, what: str, name: str) -> None:
 
 def validate_params(P, name: str = "P") -> np.ndarray:
     """Check a parameter array (..., 8) and return it as float64 (SPEC §1)."""
-    P = as_real_array(P, name, 8)
+    P = as_real_array(P, name, P_.size)
+    positive = [P_.m, P_.m1, P_.m2, P_.l1, P_.l2, P_.w1, P_.w2]
     if P.ndim == 1:
-        m, m1, m2, l1, l2, w1, w2, g = P.tolist()
-        if min(m, m1, m2, l1, l2, w1, w2) > 0 and abs(w1 + w2 - 1) <= WEIGHT_TOL and g >= 0:
+        values = P.tolist()
+        if (min(values[j] for j in positive) > 0 and abs(values[P_.w1] + values[P_.w2] - 1) <= WEIGHT_TOL
+                and values[P_.g] >= 0):
             return P
-    elif (P[..., :7] > 0).all() and (np.abs(P[..., 5] + P[..., 6] - 1) <= WEIGHT_TOL).all() and (P[..., 7] >= 0).all():
+    elif ((P[..., positive] > 0).all() and (np.abs(P[..., P_.w1] + P[..., P_.w2] - 1) <= WEIGHT_TOL).all()
+          and (P[..., P_.g] >= 0).all()):
         return P  # the common case, in one pass; the checks below name what is wrong
-    m = P[..., 0:3]
-    for j, what in enumerate(PARAM_NAMES[:3]):
-        _check(m[..., j] > 0, m[..., j], f"mass {what} must be positive", name)
-    for j in (3, 4):
-        _check(P[..., j] > 0, P[..., j], f"cable length {PARAM_NAMES[j]} must be positive", name)
-    for j in (5, 6):
-        _check(P[..., j] > 0, P[..., j], f"weight {PARAM_NAMES[j]} must be positive", name)
-    s = P[..., 5] + P[..., 6]
+    for j, what in ((P_.m, "mass"), (P_.m1, "mass"), (P_.m2, "mass"), (P_.l1, "cable length"), (P_.l2, "cable length"),
+                    (P_.w1, "weight"), (P_.w2, "weight")):
+        _check(P[..., j] > 0, P[..., j], f"{what} {PARAM_NAMES[j]} must be positive", name)
+    s = P[..., P_.w1] + P[..., P_.w2]
     _check(np.abs(s - 1) <= WEIGHT_TOL, s, "w1 + w2 must be 1", name)
-    _check(P[..., 7] >= 0, P[..., 7], "gravity g must be >= 0", name)
+    _check(P[..., P_.g] >= 0, P[..., P_.g], "gravity g must be >= 0", name)
     return P
 
 
 def validate_gains(G, name: str = "gains") -> np.ndarray:
     """Check a gain array (..., 15) and return it as float64 (SPEC §7)."""
-    G = as_real_array(G, name, len(GAIN_NAMES))
-    if (G > 0).all() and (G[..., 0] < math.pi / 4).all():
+    G = as_real_array(G, name, GAINS.size)
+    if (G > 0).all() and (G[..., GAINS.theta_star] < math.pi / 4).all():
         return G
-    th = G[..., 0]
+    th = G[..., GAINS.theta_star]
     _check((th > 0) & (th < math.pi / 4), th, "theta_star must lie in (0, pi/4)", name)
-    for j in range(1, len(GAIN_NAMES)):
-        _check(G[..., j] > 0, G[..., j], f"gain {GAIN_NAMES[j]} must be positive", name)
+    for j, gain in enumerate(GAIN_NAMES):
+        if j != GAINS.theta_star:
+            _check(G[..., j] > 0, G[..., j], f"gain {gain} must be positive", name)
     return G
 
 
 def param_array(P, name: str = "P") -> np.ndarray:
-    """``Params`` or an array (..., 8) → validated float64 array."""
+    """``Params`` or an array (..., 8) → validated float64 array (layout :data:`PARAM_NAMES`)."""
     if isinstance(P, Params):
         return P._array
     if isinstance(P, Gains):

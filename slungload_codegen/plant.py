@@ -10,7 +10,6 @@ nominal run bit for bit.
 
 from __future__ import annotations
 
-import ctypes
 import math
 from dataclasses import dataclass
 
@@ -21,13 +20,6 @@ from .errors import ParameterError
 from .params import Params, param_array  # noqa: F401  (Params: docstring example)
 
 __all__ = ["Plant"]
-
-
-class _CPlant(ctypes.Structure):
-    """ctypes mirror of slungload_plant (generated/slungload_kernels.h)."""
-
-    _fields_ = [("P", ctypes.c_void_p), ("forces", ctypes.c_void_p), ("noise", ctypes.c_void_p),
-                ("thrust_limit", ctypes.c_double * 2)]
 
 
 @dataclass(frozen=True, eq=False)
@@ -111,14 +103,3 @@ class Plant:
 
     def limits(self) -> np.ndarray:
         return np.broadcast_to(np.asarray(self.thrust_limit, dtype=float), (2,)).copy()
-
-    def c_struct(self, model_P, n_steps, dt):
-        """The slungload_plant struct for the C stepper, and the arrays it points to (keep them alive)."""
-        P, F, noise = self.true_params(model_P), self.forces(n_steps, dt), self.noise(n_steps)
-        limits = self.limits()
-        s = _CPlant(P.ctypes.data if self.params is not None else None,
-                    F.ctypes.data if F is not None else None,
-                    noise.ctypes.data if noise is not None else None,
-                    (ctypes.c_double * 2)(*limits))
-        return s, (P, F, noise)
-

@@ -203,7 +203,7 @@ def validate_spec(spec: dict) -> dict:
             raise ParameterError(f"{key} must be a positive number; got {out[key]!r}")
     if out["dt"] > out["t_final"]:
         raise ParameterError(f"dt = {out['dt']} s is longer than t_final = {out['t_final']} s")
-    from .simulate import _n_steps
+    from .simulation import _n_steps
 
     _n_steps(out["t_final"], out["dt"])  # refuses a horizon whose runs would not fit in memory
     if not isinstance(out["name"], str) or not out["name"]:
@@ -267,7 +267,7 @@ def run_one(spec: dict, params: dict, backend: str = "c") -> dict:
     """Simulate one run of a sweep and summarise it as a row of :data:`COLUMNS`."""
     from .control import PaperController, paper_initial_state
     from .plant import Plant
-    from .simulate import simulate
+    from .simulation import simulate
 
     P = Params()
     gains = {n: params[f"gain.{n}"] for n in GAIN_NAMES if f"gain.{n}" in params}

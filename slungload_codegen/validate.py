@@ -7,22 +7,32 @@ numerically ``|δ|`` and ``θ`` must exceed :data:`DEGENERACY_TOL` (1e-4 rad).
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 
+from ._generated import numpy_module
 from .arrays import as_real_array, batch_shape, first_index
 from .errors import DomainError
+from .layout import P as P_, TOLERANCES, X, Z
 from .params import param_array
 
-__all__ = ["check_state", "state_violation", "state_violation_at", "transformed_state_violation", "state_ok",
-           "MANIFOLD_TOL"]
+__all__ = ["check_state", "state_violation", "state_violation_at", "transformed_state_violation", "project", "MANIFOLD_TOL",
+           "DEGENERACY_TOL"]
 
-MANIFOLD_TOL = 1e-6
+MANIFOLD_TOL = TOLERANCES["MANIFOLD_TOL"]
 # |delta| and theta below this are degenerate. cond(B_R) grows like 1/theta^2 (~1e8 at 1e-4 rad
 # for the paper's parameters, ~3e15 at 2e-8): below it u-bar carries no correct digits and the C
 # and NumPy QRs, rounding differently, disagree on whether B_R is singular.
-DEGENERACY_TOL = 1e-4
+DEGENERACY_TOL = TOLERANCES["DEGENERACY_TOL"]
+
+# how each condition of Z~ (runtime/numpy's domain_failures, the one statement of it) is worded
+_DOMAIN_MESSAGES = {
+    "delta": lambda v: f"|delta| = {v:.3g}: the cables' horizontal difference vanishes, psi is undefined",
+    "theta": lambda v: f"theta = {v:.4g} rad is outside (0, pi/4)",
+    "n1.e3": lambda v: f"n1.e3 = {v:.4g}: cable 1 must point up from the load (> 0)",
+    "n2.e3": lambda v: f"n2.e3 = {v:.4g}: cable 2 must point up from the load (> 0)",
+    "n1.n2": lambda v: f"n1.n2 = {v:.4g} must be > 0",
+}
 
 
 def state_violation(z, P, tol: float = MANIFOLD_TOL, domain: bool = True, manifold: bool = True) -> str | None:
@@ -46,99 +56,49 @@ def state_violation_at(z, P, tol: float = MANIFOLD_TOL, domain: bool = True,
     ``kind`` is "z is off the constraint manifold" or "z is outside the domain Z~"; ``detail`` the
     violated condition with its value at that index.
     """
-    p, v = z[..., 0:3], z[..., 9:12]
-    n = []
-    for i, (lname, li) in enumerate((("l1", P[..., 3]), ("l2", P[..., 4])), start=1):
-        r = z[..., 3 * i : 3 * i + 3] - p
-        dv = z[..., 9 + 3 * i : 12 + 3 * i] - v
-        dist = np.linalg.norm(r, axis=-1)
-        if not manifold:
-            n.append(r / dist[..., None])
-            continue
-        where = first_index(np.abs(dist - li) > tol * li)
-        if where is not None:
-            return (where, "z is off the constraint manifold",
-                    f"|p{i} - p| = {dist[where]:.6g}, expected {lname} = {np.broadcast_to(li, dist.shape)[where]:.6g}")
-        # (v_i - v).(p_i - p) = 0 relative to max(1, |v_i - v|), with dv scaled first so that a huge
-        # velocity cannot overflow the bound to inf (and so accept anything)
-        s = np.maximum(1.0, np.max(np.abs(dv), axis=-1))
-        dvs = dv / s[..., None]
-        radial = np.einsum("...j,...j->...", dvs, r)
-        scale = li * np.maximum(1.0 / s, np.linalg.norm(dvs, axis=-1))
-        where = first_index(~(np.abs(radial) <= tol * scale))
-        if where is not None:
-            value = radial[where] * s[where]
-            return where, "z is off the constraint manifold", f"(v{i} - v).(p{i} - p) = {value:.6g}, expected 0"
-        n.append(r / dist[..., None])
+    if manifold:
+        p, v = z[..., Z.p], z[..., Z.v]
+        for i, (pi_, vi, li) in enumerate(((Z.p1, Z.v1, P[..., P_.l1]), (Z.p2, Z.v2, P[..., P_.l2])), start=1):
+            r = z[..., pi_] - p
+            dv = z[..., vi] - v
+            dist = np.linalg.norm(r, axis=-1)
+            where = first_index(np.abs(dist - li) > tol * li)
+            if where is not None:
+                return (where, "z is off the constraint manifold",
+                        f"|p{i} - p| = {dist[where]:.6g}, expected l{i} = {np.broadcast_to(li, dist.shape)[where]:.6g}")
+            # (v_i - v).(p_i - p) = 0 relative to max(1, |v_i - v|), with dv scaled first so that a huge
+            # velocity cannot overflow the bound to inf (and so accept anything)
+            s = np.maximum(1.0, np.max(np.abs(dv), axis=-1))
+            dvs = dv / s[..., None]
+            radial = np.einsum("...j,...j->...", dvs, r)
+            scale = li * np.maximum(1.0 / s, np.linalg.norm(dvs, axis=-1))
+            where = first_index(~(np.abs(radial) <= tol * scale))
+            if where is not None:
+                value = radial[where] * s[where]
+                return where, "z is off the constraint manifold", f"(v{i} - v).(p{i} - p) = {value:.6g}, expected 0"
     if not domain:
         return None
-    n1, n2 = n
-    c = np.einsum("...j,...j->...", n1, n2)
-    theta = np.arccos(np.clip(c, -1.0, 1.0))
-    delta = np.hypot(n1[..., 0] - n2[..., 0], n1[..., 1] - n2[..., 1])
-    checks = (
-        (~(delta > DEGENERACY_TOL),
-         lambda w: f"|delta| = {delta[w]:.3g}: the cables' horizontal difference vanishes, psi is undefined"),
-        (~((theta > DEGENERACY_TOL) & (theta < np.pi / 4)), lambda w: f"theta = {theta[w]:.4g} rad is outside (0, pi/4)"),
-        (~(n1[..., 2] > 0), lambda w: f"n1.e3 = {n1[..., 2][w]:.4g}: cable 1 must point up from the load (> 0)"),
-        (~(n2[..., 2] > 0), lambda w: f"n2.e3 = {n2[..., 2][w]:.4g}: cable 2 must point up from the load (> 0)"),
-        (~(c > 0), lambda w: f"n1.n2 = {c[w]:.4g} must be > 0"),
-    )
-    for bad, message in checks:
-        where = first_index(bad)
+    for name, failed, value in numpy_module().domain_failures(z):
+        where = first_index(failed)
         if where is not None:
-            return where, "z is outside the domain Z~", message(where)
+            return where, "z is outside the domain Z~", _DOMAIN_MESSAGES[name](value[where])
     return None
 
 
 def transformed_state_violation(x, theta_max: float = np.pi / 4, tol: float = MANIFOLD_TOL) -> str | None:
     """The first violated condition of X~ (SPEC §6): ``|n| = 1``, ``0 < theta < theta_max``; or None."""
-    nn = np.linalg.norm(x[..., 6:9], axis=-1)
+    nn = np.linalg.norm(x[..., X.n], axis=-1)
     where = first_index(np.abs(nn - 1) > tol)
     if where is not None:
         at = f" at batch index {where}" if where else ""
         return f"x is outside X~{at}: |n| = {nn[where]:.6g}, expected 1"
-    th = x[..., 12]
+    th = x[..., X.theta]
     where = first_index(~((th > 0) & (th < theta_max)))
     if where is not None:
         at = f" at batch index {where}" if where else ""
         bound = "pi/4" if theta_max == np.pi / 4 else f"{theta_max:.6g}"
         return f"x is outside X~{at}: theta = {th[where]:.4g} rad is outside (0, {bound})"
     return None
-
-
-def state_ok(z, P, tol: float = MANIFOLD_TOL, manifold: bool = True) -> bool:
-    """True when one state (18,) satisfies every condition of :func:`state_violation` (fast scalar math).
-
-    With ``manifold=False`` only the domain conditions of SPEC §4 are checked.
-    """
-    z, P = z.tolist(), P.tolist()
-    px, py, pz, vx, vy, vz = z[0], z[1], z[2], z[9], z[10], z[11]
-    n = []
-    for i, li in ((1, P[3]), (2, P[4])):
-        rx, ry, rz = z[3 * i] - px, z[3 * i + 1] - py, z[3 * i + 2] - pz
-        dist = math.sqrt(rx * rx + ry * ry + rz * rz)
-        if manifold:
-            dx, dy, dz = z[9 + 3 * i] - vx, z[10 + 3 * i] - vy, z[11 + 3 * i] - vz
-            if not abs(dist - li) <= tol * li:
-                return False
-            s = max(1.0, abs(dx), abs(dy), abs(dz))  # scaled: a huge velocity cannot overflow the bound
-            dx, dy, dz = dx / s, dy / s, dz / s
-            if not abs(rx * dx + ry * dy + rz * dz) <= tol * li * max(1.0 / s, math.sqrt(dx * dx + dy * dy + dz * dz)):
-                return False
-        if not dist > 0:
-            return False
-        n.append((rx / dist, ry / dist, rz / dist))
-    (ax, ay, az), (bx, by, bz) = n
-    c = ax * bx + ay * by + az * bz
-    theta = math.acos(min(1.0, max(-1.0, c)))
-    return bool(
-        math.hypot(ax - bx, ay - by) > DEGENERACY_TOL
-        and DEGENERACY_TOL < theta < math.pi / 4
-        and az > 0
-        and bz > 0
-        and c > 0
-    )
 
 
 def check_state(z, P, tol: float = MANIFOLD_TOL, domain: bool = True) -> np.ndarray:
@@ -179,3 +139,22 @@ def check_state(z, P, tol: float = MANIFOLD_TOL, domain: bool = True) -> np.ndar
     if message is not None:
         raise DomainError(message)
     return np.asarray(z)
+
+
+def project(z: np.ndarray, P: np.ndarray) -> np.ndarray:
+    """Project onto the manifold (SPEC §9): keep p, v; ``p_i ← p + l_i r_i/|r_i|``;
+    ``v_i ← v + (l_i/|r_i|) Π(n_i)(v_i − v)`` with ``r_i = p_i − p``.
+
+    The Python twin of ``slungload_project`` (runtime/c/domain.c); ``z`` (..., 18), ``P`` (..., 8).
+    """
+    z = np.array(z, dtype=float, copy=True)
+    p, v = z[..., Z.p], z[..., Z.v]
+    for pi_, vi, li in ((Z.p1, Z.v1, P[..., P_.l1]), (Z.p2, Z.v2, P[..., P_.l2])):
+        r = z[..., pi_] - p
+        dist = np.linalg.norm(r, axis=-1)[..., None]
+        n = r / dist
+        dv = z[..., vi] - v
+        dv = dv - n * np.sum(n * dv, axis=-1, keepdims=True)
+        z[..., pi_] = p + np.asarray(li)[..., None] * n
+        z[..., vi] = v + (np.asarray(li)[..., None] / dist) * dv
+    return z

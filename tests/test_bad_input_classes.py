@@ -200,7 +200,7 @@ def test_a_compiler_that_writes_nothing_is_a_compiler_error(tmp_path, monkeypatc
 
 
 def test_derive_removes_the_folders_a_killed_run_left(tmp_path):
-    from derive.emit import _remove_stale
+    from derive.files import _remove_stale
 
     dead = subprocess.Popen([sys.executable, "-c", "pass"])
     dead.wait()

@@ -20,7 +20,7 @@ import pytest
 import sympy as sp
 
 import slungload_codegen as slc
-from slungload_codegen.simulate import _CStop
+from slungload_codegen._clib import CStop as _CStop
 
 P = slc.Params()
 Z0 = slc.paper_initial_state(P)
@@ -87,7 +87,7 @@ def test_c_stepper_refuses_bad_arguments(kwargs):
 
 @pytest.mark.parametrize("limit", [float("nan"), -1.0, 0.0])
 def test_c_stepper_refuses_a_thrust_limit_that_is_not_positive(limit):
-    from slungload_codegen.plant import _CPlant
+    from slungload_codegen._clib import CPlant as _CPlant
 
     plant = _CPlant(None, None, None, (ctypes.c_double * 2)(limit, 30.0))
     assert _c_simulate(plant=plant) == (5, 0)

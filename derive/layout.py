@@ -1,0 +1,118 @@
+"""Every number the backends and the runtime must agree on, in one place.
+
+* the layout of each array (offsets of its named blocks), read off the arguments of
+  :mod:`derive.symbols`;
+* the status codes of the kernels and of ``slungload_check_state``, the outcomes and
+  integration methods of the C steppers;
+* the tolerances of the checks.
+
+The emitter prints these as C ``#define``s (``SLUNGLOAD_Z_P1``, ``SLUNGLOAD_OUTSIDE_DOMAIN``, …),
+as constants of the NumPy module, and as the manifest's ``constants``; the runtime
+(:mod:`slungload_codegen.layout`) reads them from the manifest.  Hand-written code, in C or
+Python, never writes one of these numbers itself.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .symbols import ATT_INPUT, FORCES, GAINS, INPUT, JETS5, NU, PARAMS, STATE, X, ZBAR, Arg
+
+__all__ = ["Constant", "LAYOUT_ARGS", "STATUS", "SIM_OUTCOMES", "METHODS", "TOLERANCES", "layout", "constants"]
+
+
+@dataclass(frozen=True)
+class Constant:
+    name: str
+    value: int | float
+    doc: str
+
+
+# the arrays whose layout is published; (prefix, argument).  The trajectory jets publish the
+# attitude loop's six blocks d0..d5 (p*, ..., p*^(5)); the fully actuated law reads d0..d4.
+LAYOUT_ARGS: tuple[tuple[str, Arg], ...] = (
+    ("z", STATE), ("zbar", ZBAR), ("u", INPUT), ("nu", NU), ("x", X), ("P", PARAMS), ("gains", GAINS),
+    ("jets", JETS5), ("v", ATT_INPUT), ("f", FORCES),
+)
+R_ROWS = 8  # rows of R = A_R + B_R u: (sum T_i n_i / m, tau_N, theta^(2), psi^(2)); checked by the emitter
+JETS_WIDTH = 15  # (p*, ..., p*^(4)): the fully actuated law
+ATTITUDE_JETS_WIDTH = 18  # (p*, ..., p*^(5)): the attitude law differentiates u_cl once more
+
+# Status codes of the kernels and of slungload_check_state (0 is success)
+STATUS = (
+    Constant("OK", 0, "success"),
+    Constant("SINGULAR", 1, "B_R rank-deficient or not finite (outside Z~)"),
+    Constant("OFF_MANIFOLD", 2, "| |p_i - p| - l_i | > tol l_i, or (v_i - v).(p_i - p) != 0"),
+    Constant("OUTSIDE_DOMAIN", 3, "not in Z~: |delta| > 0, 0 < theta < pi/4, n_i.e3 > 0, n1.n2 > 0"),
+    Constant("NOT_FINITE", 4, "a value is NaN or infinite"),
+    Constant("ATTITUDE_UNDEFINED", 5, "attitude law undefined: r_i.n_i <= 0 or |u_cl,i| = 0"),
+)
+
+# Outcomes of the C steppers (slungload_simulate*)
+SIM_OUTCOMES = (
+    Constant("COMPLETED", 0, "reached n_steps"),
+    Constant("LEFT_DOMAIN", 1, "the state left Z~ (or the manifold): u_cl is undefined"),
+    Constant("SLACK_CABLE", 2, "a tension became <= 0: the taut-cable model no longer holds"),
+    Constant("NON_FINITE", 3, "a state, input or tension became NaN or infinite"),
+    Constant("ATTITUDE_UNDEFINED", 4, "attitude law undefined: r_i.n_i <= 0 or |u_cl,i| = 0"),
+    Constant("BAD_ARGUMENT", 5, "n_steps < 0, dt not finite and > 0, an unknown method, a jets row width that "
+             "is not the stepper's, a NULL array or a thrust limit that is not > 0: nothing was simulated"),
+)
+
+METHODS = (
+    Constant("EULER", 0, "z_{k+1} = project(z_k + dt Z(z_k, u_k))"),
+    Constant("RK4", 1, "classical RK4, then the same projection"),
+)
+
+TOLERANCES = (
+    Constant("MANIFOLD_TOL", 1e-6, "relative error of the manifold conditions |p_i - p| = l_i, (v_i - v).(p_i - p) = 0"),
+    Constant("DEGENERACY_TOL", 1e-4, "|delta| and theta [rad] below this are degenerate: cond(B_R) grows like "
+             "1/theta^2 (~1e8 here for the paper's parameters) and u-bar loses every digit closer to the edge"),
+    Constant("RANK_TOL", 1e-12, "QR: B_R is singular when min |R_kk| <= RANK_TOL max |R_kk|"),
+)
+
+
+def layout() -> dict:
+    """``{array: {"size": n, "blocks": [[name, start, size], ...]}}`` for every published array."""
+    out = {prefix: {"size": arg.size, "blocks": [list(b) for b in arg.blocks]} for prefix, arg in LAYOUT_ARGS}
+    out["jets"]["widths"] = {"fully_actuated": JETS_WIDTH, "attitude": ATTITUDE_JETS_WIDTH}
+    return out
+
+
+def constants() -> dict:
+    """The manifest's ``constants``: status codes, stepper outcomes and methods, tolerances."""
+    def table(items):
+        return {c.name: {"value": c.value, "doc": c.doc} for c in items}
+
+    return {"status": table(STATUS), "sim_outcomes": table(SIM_OUTCOMES), "methods": table(METHODS),
+            "tolerances": table(TOLERANCES)}
+
+
+def c_defines() -> list[tuple[str, str, str]]:
+    """``(name, value, comment)`` of every ``#define`` the header carries, in order."""
+    rows = []
+    for prefix, arg in LAYOUT_ARGS:
+        rows.append((f"SLUNGLOAD_{prefix.upper()}_SIZE", str(arg.size), f"entries of {arg.name}"))
+        rows += [(f"SLUNGLOAD_{prefix.upper()}_{name.upper()}", str(start), f"{name}: {size} entr{'y' if size == 1 else 'ies'}")
+                 for name, start, size in arg.blocks]
+    rows.append(("SLUNGLOAD_R_ROWS", str(R_ROWS), "rows of A_R and B_R (SPEC sec. 5; 8, SPEC sec. 10.3)"))
+    rows.append(("SLUNGLOAD_JETS_WIDTH", str(JETS_WIDTH), "jets row of the fully actuated law: p*, ..., p*^(4)"))
+    rows.append(("SLUNGLOAD_ATTITUDE_JETS_WIDTH", str(ATTITUDE_JETS_WIDTH), "jets row of the attitude law: p*, ..., p*^(5)"))
+    rows += [(f"SLUNGLOAD_{c.name}", str(c.value), c.doc) for c in STATUS]
+    rows += [(f"SLUNGLOAD_SIM_{c.name}", str(c.value), c.doc) for c in SIM_OUTCOMES]
+    rows += [(f"SLUNGLOAD_{c.name}", str(c.value), c.doc) for c in METHODS]
+    rows += [(f"SLUNGLOAD_{c.name}", repr(c.value), c.doc) for c in TOLERANCES]
+    return rows
+
+
+def python_constants() -> list[tuple[str, str, str]]:
+    """``(name, value, comment)`` of the NumPy module's constants, in order."""
+    rows = []
+    for prefix, arg in LAYOUT_ARGS:
+        rows.append((f"{prefix.upper()}_SIZE", str(arg.size), f"entries of {arg.name}"))
+        rows += [(f"{prefix.upper()}_{name.upper()}", str(start), f"{name}: {size} entr{'y' if size == 1 else 'ies'}")
+                 for name, start, size in arg.blocks]
+    rows.append(("JETS_WIDTH", str(JETS_WIDTH), "jets row of the fully actuated law"))
+    rows += [(c.name, str(c.value), c.doc) for c in STATUS]
+    rows += [(c.name, repr(c.value), c.doc) for c in TOLERANCES]
+    return rows

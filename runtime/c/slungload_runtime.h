@@ -1,0 +1,96 @@
+/* Hand-written part of the C API (runtime/c/slungload_runtime.h): the checks, the projection and
+ * the closed-loop steppers of SPEC sec. 9.  The emitter copies it verbatim into
+ * generated/slungload_kernels.h, after the generated kernels and the layout constants it uses. */
+
+/* Where and why a run stopped (the steppers' last argument; NULL if not wanted).
+ *   step    the run stopped at sample `step` (stage 0), or during the step from t_step (stage 2..4)
+ *   stage   0: the sample itself failed; 2, 3, 4: that RK4 stage of the step from t_step failed
+ *   reason  the SLUNGLOAD_* status of the check or kernel that failed at `state` (SLUNGLOAD_OK for a
+ *           completed run, a slack cable or a bad argument)
+ *   state   the state at which it failed: the sample, or the RK4 stage state (SLUNGLOAD_Z_SIZE
+ *           entries; SLUNGLOAD_ZBAR_SIZE for the attitude loop; the rest 0) */
+typedef struct {
+    long step;
+    int stage;
+    int reason;
+    double state[SLUNGLOAD_ZBAR_SIZE];
+} slungload_stop;
+
+/* The true plant, where it differs from the controller's model (robustness studies).
+ *   P             true parameters (SLUNGLOAD_P_SIZE); NULL: the controller's
+ *   forces        (2 n_steps + 1) x SLUNGLOAD_F_SIZE external forces (F on the load, F1, F2 on the
+ *                 vehicles) [N] at t = j dt/2; NULL: none
+ *   noise         (n_steps + 1) x SLUNGLOAD_Z_SIZE added to the state the controller sees at t_k
+ *                 (held over the step); the measured state is projected onto the manifold before the
+ *                 controller uses it (slungload_project); NULL: none
+ *   thrust_limit  |u_i| <= thrust_limit[i] (> 0), direction kept; HUGE_VAL: no limit */
+typedef struct {
+    const double *P;
+    const double *forces;
+    const double *noise;
+    double thrust_limit[2];
+} slungload_plant;
+
+/* slungload_check_domain: is z in the controller domain Z~ (SPEC sec. 4), with the cable
+ * directions taken as (p_i - p)/|p_i - p|?  The manifold is not checked.  Returns SLUNGLOAD_OK,
+ * SLUNGLOAD_OUTSIDE_DOMAIN or SLUNGLOAD_NOT_FINITE.  slungload_input_transform and
+ * slungload_closed_loop_input start with this check and return its status (outputs NaN). */
+int slungload_check_domain(const double *z, const double *P);
+
+/* slungload_check_state: is z on the constraint manifold (relative tolerance
+ * SLUNGLOAD_MANIFOLD_TOL) and in the controller domain Z~?
+ * Returns SLUNGLOAD_OK, SLUNGLOAD_OFF_MANIFOLD, SLUNGLOAD_OUTSIDE_DOMAIN or SLUNGLOAD_NOT_FINITE. */
+int slungload_check_state(const double *z, const double *P);
+
+/* slungload_project: out = z projected onto the manifold: keep p and v;
+ * p_i <- p + l_i (p_i - p)/|p_i - p|;  v_i <- v + (l_i/|p_i - p|) Pi(n_i) (v_i - v).
+ * out may not alias z. */
+void slungload_project(const double *z, const double *P, double *out);
+
+/* slungload_simulate: the closed loop zdot = Z(z, u_cl(t, z)) from z0, n_steps >= 0 steps of dt [s].
+ *   method  SLUNGLOAD_EULER: z_{k+1} = project(z_k + dt Z(z_k, u_cl(t_k, z_k)))
+ *           SLUNGLOAD_RK4:   classical RK4, then the same projection.  The RK4 stage states are off
+ *           the manifold by O(dt^2); u_cl there is the smooth extension of the generated formulas
+ *   jets    (2 n_steps + 1) x jets_width: the trajectory jets (see slungload_nu_cl) at t = j dt/2,
+ *           j = 0 .. 2 n_steps (Euler reads the even rows only); jets_width must be
+ *           SLUNGLOAD_JETS_WIDTH
+ *   P, gains as for slungload_closed_loop_input
+ *   z  (n_steps + 1) x SLUNGLOAD_Z_SIZE, u (n_steps + 1) x SLUNGLOAD_U_SIZE, T (n_steps + 1) x 2:
+ *           the samples at t_k = k dt, u_k = u_cl(t_k, z_k), T_k = tensions(z_k, u_k)
+ *   n_valid number of valid samples written.  The run stops at the first sample k that is not
+ *           finite, leaves Z~ (or the manifold), has u_cl undefined or a tension <= 0 (then
+ *           n_valid = k and row k of z holds that state), or during the step from sample k when
+ *           u_cl is undefined at one of its RK4 stages (then n_valid = k + 1: sample k is valid).
+ *   stop    where and why it stopped (see slungload_stop); may be NULL
+ * Returns SLUNGLOAD_SIM_COMPLETED, SLUNGLOAD_SIM_LEFT_DOMAIN, SLUNGLOAD_SIM_SLACK_CABLE,
+ * SLUNGLOAD_SIM_NON_FINITE or SLUNGLOAD_SIM_BAD_ARGUMENT.  No allocation; thread-safe. */
+int slungload_simulate(long n_steps, double dt, int method, const double *z0, const double *jets, long jets_width,
+                       const double *P, const double *gains, double *z, double *u, double *T, long *n_valid,
+                       slungload_stop *stop);
+
+/* slungload_simulate_plant: slungload_simulate with the true plant `plant` (NULL: the model itself,
+ * exactly slungload_simulate).  saturated (n_steps + 1, or NULL) flags the samples where a thrust
+ * limit was active. */
+int slungload_simulate_plant(long n_steps, double dt, int method, const double *z0, const double *jets,
+                             long jets_width, const double *P, const double *gains, const slungload_plant *plant,
+                             double *z, double *u, double *T, unsigned char *saturated, long *n_valid,
+                             slungload_stop *stop);
+
+/* slungload_simulate_attitude: the attitude loop of SPEC sec. 8 from zbar0 = (z, r1, r2).
+ *   Euler: z <- project(z + dt Z(z, (U1 r1, U2 r2))), r_i <- normalise(r_i + dt w_ri x r_i);
+ *   RK4: classical RK4 on zbar, then the same projection and normalisation.
+ *   jets    (2 n_steps + 1) x jets_width: (p*, ..., p*^(5)) at t = j dt/2 (the law needs p*^(5));
+ *           jets_width must be SLUNGLOAD_ATTITUDE_JETS_WIDTH
+ *   zbar (n_steps + 1) x SLUNGLOAD_ZBAR_SIZE, v x SLUNGLOAD_V_SIZE (U1, U2, w_r1, w_r2),
+ *           u_cl x SLUNGLOAD_U_SIZE, r_star x 6, T x 2: the samples.
+ * Stops like slungload_simulate, and with SLUNGLOAD_SIM_ATTITUDE_UNDEFINED where the law is
+ * undefined (at a sample or an RK4 stage).  No allocation; thread-safe. */
+int slungload_simulate_attitude(long n_steps, double dt, int method, const double *zbar0, const double *jets,
+                                long jets_width, const double *P, const double *gains, double *zbar, double *v,
+                                double *u_cl, double *r_star, double *T, long *n_valid, slungload_stop *stop);
+
+/* Internal helpers shared by the runtime files (not a stable API). */
+int slungload_all_finite(const double *a, int n);
+void slungload_fill_nan(double *a, int n);
+int slungload_qr_factor(double *B, double *diag, double *beta);
+int slungload_qr_solve(const double *B, const double *diag, const double *beta, double *r, double *x);

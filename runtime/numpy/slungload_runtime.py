@@ -1,0 +1,142 @@
+"""Hand-written part of the NumPy backend: the domain Z~, the least-squares solve and the composite
+kernels (SPEC §4, §5, §7, §8).
+
+The emitter copies this file verbatim after the generated kernels of
+``generated/slungload_kernels.py``, from the line after the end of this preamble: the import below
+only lets the file be read (and linted) on its own, where the generated names are not defined.
+"""
+
+from numpy import arccos, pi  # noqa: F401
+import numpy
+
+from slungload_kernels import (  # noqa: F401  (the generated module's names; see above)
+    ATTITUDE_UNDEFINED, DEGENERACY_TOL, GAINS_K_R, NOT_FINITE, OUTSIDE_DOMAIN, P_L1, P_L2, RANK_TOL, SINGULAR,
+    U_U1, U_U2, ZBAR_R1, ZBAR_R2, Z_P, Z_P1, Z_P2, Z_SIZE, JETS_D1, JETS_WIDTH, R_affine, nu_bar, nu_bar_rate,
+    nu_cl, nu_cl_rate, R_affine_rate, state_transform, state_transform_rate, vector_field,
+)
+# --- end of the standalone preamble ---------------------------------------------------------------
+
+
+def domain_failures(z):
+    """The conditions of Z~ (SPEC §4) at z (..., 18), in order: ``[(name, failed, value)]``.
+
+    The cable directions are ``(p_i - p)/|p_i - p|``; ``failed`` is a boolean batch mask and
+    ``value`` the quantity the condition bounds.  The one Python statement of Z~:
+    ``slungload_codegen.validate`` words its messages from it.
+    """
+    r1 = z[..., Z_P1:Z_P1 + 3] - z[..., Z_P:Z_P + 3]
+    r2 = z[..., Z_P2:Z_P2 + 3] - z[..., Z_P:Z_P + 3]
+    with numpy.errstate(all="ignore"):
+        n1 = r1 / numpy.linalg.norm(r1, axis=-1)[..., None]
+        n2 = r2 / numpy.linalg.norm(r2, axis=-1)[..., None]
+        c = numpy.sum(n1 * n2, axis=-1)
+        theta = arccos(numpy.clip(c, -1.0, 1.0))
+        delta = numpy.hypot(n1[..., 0] - n2[..., 0], n1[..., 1] - n2[..., 1])
+        return [
+            ("delta", ~(delta > DEGENERACY_TOL), delta),
+            ("theta", ~((theta > DEGENERACY_TOL) & (theta < pi / 4)), theta),
+            ("n1.e3", ~(n1[..., 2] > 0), n1[..., 2]),
+            ("n2.e3", ~(n2[..., 2] > 0), n2[..., 2]),
+            ("n1.n2", ~(c > 0), c),
+        ]
+
+
+def domain_ok(z):
+    """Z~ of SPEC §4 as a boolean batch mask (see :func:`domain_failures`)."""
+    failed = [bad for _, bad, _ in domain_failures(z)]
+    return ~numpy.logical_or.reduce(failed)
+
+
+def _least_squares(B, r):
+    """Solve min |B x - r| for a batch of full-column-rank B (..., m, n) by Householder QR.
+
+    Returns x (..., n) and a status array (0: solved, SINGULAR: rank-deficient — min |R_kk| <=
+    RANK_TOL max |R_kk| — or not finite).
+    """
+    batch = B.shape[:-2]
+    n = B.shape[-1]
+    x = numpy.full(batch + (n,), numpy.nan)
+    status = numpy.full(batch, SINGULAR, dtype=numpy.int32)
+    finite = numpy.isfinite(B).all(axis=(-2, -1)) & numpy.isfinite(r).all(axis=-1)
+    if finite.any():
+        Q, R = numpy.linalg.qr(B[finite])
+        diag = numpy.abs(numpy.diagonal(R, axis1=-2, axis2=-1))
+        ok = diag.min(axis=-1) > RANK_TOL * diag.max(axis=-1)
+        y = numpy.einsum("...ij,...i->...j", Q[ok], r[finite][ok])
+        sol = numpy.linalg.solve(R[ok], y[..., None])[..., 0]
+        ok_finite = numpy.isfinite(sol).all(axis=-1)
+        idx = numpy.flatnonzero(finite.ravel())[ok]
+        x.reshape(-1, n)[idx] = sol
+        status.reshape(-1)[idx[ok_finite]] = 0
+    return x, status
+
+
+def _solve(B, r):
+    """:func:`_least_squares` with B and r broadcast against each other."""
+    batch = numpy.broadcast_shapes(B.shape[:-2], r.shape[:-1])
+    return _least_squares(numpy.broadcast_to(B, batch + B.shape[-2:]), numpy.broadcast_to(r, batch + r.shape[-1:]))
+
+
+def _input_transform(z, nu, P):
+    """u = argmin |B_R u - (nu_bar - A_R)| (SPEC §5), status OUTSIDE_DOMAIN outside Z~."""
+    A_R, B_R = R_affine(z, P)
+    u, status = _solve(B_R, nu_bar(z, nu, P) - A_R)
+    outside = ~numpy.broadcast_to(domain_ok(z), status.shape)
+    u[outside] = numpy.nan
+    status[outside] = OUTSIDE_DOMAIN
+    return u, status
+
+
+def _closed_loop_input(z, jets, P, gains):
+    """u_cl(t, z) = ubar(z, nu_cl(t, g(z))) (SPEC §7)."""
+    x = state_transform(z, P)
+    return _input_transform(z, nu_cl(x, jets, P, gains), P)
+
+
+def _closed_loop_input_rate(z, zdot, jets, P, gains):
+    """u = B_R^+ r with r = nu_bar - A_R; differentiating B_R u = r: u_dot = B_R^+ (r_dot - B_R_dot u)."""
+    x, xd = state_transform_rate(z, zdot, P)
+    # the law reads (p*, ..., p*^(4)); its rate along time reads (p*^(1), ..., p*^(5))
+    nu, nud = nu_cl_rate(x, xd, jets[..., :JETS_WIDTH], jets[..., JETS_D1:], P, gains)
+    A, B, Ad, Bd = R_affine_rate(z, zdot, P)
+    nb, nbd = nu_bar_rate(z, zdot, nu, nud, P)
+    u, status = _solve(B, nb - A)
+    ud, status_d = _solve(B, nbd - Ad - numpy.einsum("...ij,...j->...i", Bd, u))
+    status = numpy.where(status != 0, status, status_d)
+    outside = ~numpy.broadcast_to(domain_ok(z), status.shape)
+    status[outside] = OUTSIDE_DOMAIN
+    bad = status != 0
+    u[bad] = numpy.nan
+    ud[bad] = numpy.nan
+    return u, ud, status
+
+
+def _attitude_input(zbar, jets, P, gains):
+    """The attitude loop (SPEC §8): throttle U_i = n_i.u_cl,i / n_i.r_i and
+    w_ri = r_i* x u_cl,i_dot/|u_cl,i| + k_r r_i x r_i*, with u_cl_dot along the actual flow."""
+    z = zbar[..., :Z_SIZE]
+    r1, r2 = zbar[..., ZBAR_R1:ZBAR_R1 + 3], zbar[..., ZBAR_R2:ZBAR_R2 + 3]
+    u, status = _closed_loop_input(z, jets[..., :JETS_WIDTH], P, gains)
+    n1 = (z[..., Z_P1:Z_P1 + 3] - z[..., Z_P:Z_P + 3]) / P[..., P_L1:P_L1 + 1]
+    n2 = (z[..., Z_P2:Z_P2 + 3] - z[..., Z_P:Z_P + 3]) / P[..., P_L2:P_L2 + 1]
+    u1, u2 = u[..., U_U1:U_U1 + 3], u[..., U_U2:U_U2 + 3]
+    nr1, nr2 = numpy.sum(n1 * r1, axis=-1), numpy.sum(n2 * r2, axis=-1)
+    norm1, norm2 = numpy.linalg.norm(u1, axis=-1), numpy.linalg.norm(u2, axis=-1)
+    undefined = ~((nr1 > 0) & (nr2 > 0) & (norm1 > 0) & (norm2 > 0))
+    U1 = numpy.sum(n1 * u1, axis=-1) / nr1  # throttle U_i = n_i.u_cl,i / n_i.r_i
+    U2 = numpy.sum(n2 * u2, axis=-1) / nr2
+    forces = numpy.concatenate([U1[..., None] * r1, U2[..., None] * r2], axis=-1)
+    zd = vector_field(z, forces, P)  # the actual flow
+    _, ud, status_d = _closed_loop_input_rate(z, zd, jets, P, gains)
+    k_r = gains[..., GAINS_K_R:GAINS_K_R + 1]
+    rs1, rs2 = u1 / norm1[..., None], u2 / norm2[..., None]
+    w1 = numpy.cross(rs1, ud[..., U_U1:U_U1 + 3]) / norm1[..., None] + k_r * numpy.cross(r1, rs1)
+    w2 = numpy.cross(rs2, ud[..., U_U2:U_U2 + 3]) / norm2[..., None] + k_r * numpy.cross(r2, rs2)
+    v = numpy.concatenate([U1[..., None], U2[..., None], w1, w2], axis=-1)
+    r_star = numpy.concatenate([rs1, rs2], axis=-1)
+    status = numpy.where(status != 0, status, numpy.where(undefined, ATTITUDE_UNDEFINED, status_d))
+    status = numpy.where((status == 0) & ~numpy.isfinite(v).all(axis=-1), NOT_FINITE, status)
+    bad = status != 0
+    for a in (v, u, r_star):
+        a[bad] = numpy.nan
+    return v, u, r_star, status

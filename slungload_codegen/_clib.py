@@ -1,0 +1,222 @@
+"""Every ctypes call of the package: the generated kernels, the checks and the C steppers.
+
+The rest of the runtime calls the C backend only through this module: the struct mirrors of
+``slungload_stop`` and ``slungload_plant``, the kernels' point and batch calls, and one function
+per stepper (:func:`run`, :func:`run_batch`) that allocates the samples and returns them with the
+stop record.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import threading
+
+import numpy as np
+
+from .layout import METHODS, SIM_OUTCOMES, STATUS, U, V, Z, ZBAR
+
+__all__ = ["CStop", "CPlant", "load", "kernel_impl", "kernel_point", "domain_ok", "state_ok", "project", "run",
+           "run_batch", "BAD_ARGUMENT"]
+
+BAD_ARGUMENT = SIM_OUTCOMES["BAD_ARGUMENT"]
+
+
+class CStop(ctypes.Structure):
+    """ctypes mirror of slungload_stop (runtime/c/slungload_runtime.h)."""
+
+    _fields_ = [("step", ctypes.c_long), ("stage", ctypes.c_int), ("reason", ctypes.c_int),
+                ("state", ctypes.c_double * ZBAR.size)]
+
+
+class CPlant(ctypes.Structure):
+    """ctypes mirror of slungload_plant (runtime/c/slungload_runtime.h)."""
+
+    _fields_ = [("P", ctypes.c_void_p), ("forces", ctypes.c_void_p), ("noise", ctypes.c_void_p),
+                ("thrust_limit", ctypes.c_double * 2)]
+
+
+def load(path: str):
+    """The compiled library at ``path``, with the signatures of the hand-written runtime declared."""
+    lib = ctypes.CDLL(path)
+    declare(lib)
+    return lib
+
+
+def kernel_impl(lib, meta, point):
+    """The batch call of one kernel: (arrays, batch) -> (outputs, first failing index or None)."""
+    fn = getattr(lib, f"slungload_{meta['name']}_batch")
+    fn.restype = ctypes.c_long
+    fn.argtypes = [ctypes.c_long] + [ctypes.c_void_p, ctypes.c_long] * len(meta["inputs"]) + [ctypes.c_void_p] * len(
+        meta["outputs"]
+    )
+
+    def impl(arrays, batch):
+        if batch == ():  # one state: the point function, no stride bookkeeping
+            outs, status = point(list(arrays.values()))
+            return outs, (() if status else None)
+        n = int(np.prod(batch, dtype=np.int64))
+        args = [n]
+        keep = []
+        for a in meta["inputs"]:
+            arr = arrays[a["name"]]
+            size = a["size"]
+            if arr.shape[:-1] == batch:
+                arr = np.ascontiguousarray(arr)
+                stride = size
+            elif arr.size == size:
+                arr = np.ascontiguousarray(arr.reshape(size))
+                stride = 0
+            else:
+                arr = np.ascontiguousarray(np.broadcast_to(arr, batch + (size,)))
+                stride = size
+            keep.append(arr)
+            args += [arr.ctypes.data, stride]
+        outs = [np.empty(batch + tuple(o["shape"])) for o in meta["outputs"]]
+        args += [o.ctypes.data for o in outs]
+        if n == 0:
+            return outs, None
+        status = fn(*args)
+        first = tuple(int(i) for i in np.unravel_index(status - 1, batch)) if status else None
+        return outs, first
+
+    return impl
+
+
+def kernel_point(lib, meta):
+    """One-point calls through per-thread scratch buffers whose addresses are known in advance:
+    copying a few numbers in and out is cheaper than taking ctypes pointers of fresh arrays."""
+    fn = getattr(lib, f"slungload_{meta['name']}")
+    fn.restype = ctypes.c_int
+    fn.argtypes = [ctypes.c_void_p] * (len(meta["inputs"]) + len(meta["outputs"]))
+    in_sizes = [a["size"] for a in meta["inputs"]]
+    shapes = [tuple(o["shape"]) for o in meta["outputs"]]
+    local = threading.local()
+
+    def scratch():
+        ins = [np.empty(n) for n in in_sizes]
+        outs = [np.empty(s) for s in shapes]
+        local.buffers = (ins, outs, [a.ctypes.data for a in ins] + [o.ctypes.data for o in outs])
+        return local.buffers
+
+    def point(arrays):
+        try:
+            ins, outs, addresses = local.buffers
+        except AttributeError:
+            ins, outs, addresses = scratch()
+        for buf, a in zip(ins, arrays):
+            buf[...] = a
+        status = fn(*addresses)
+        return [o.copy() for o in outs], status
+
+    return point
+
+
+
+
+def domain_ok(lib):
+    """slungload_check_domain on one state (the arrays are float64 already, maybe not contiguous)."""
+    def domain_ok(z, P):
+        z, P = np.ascontiguousarray(z), np.ascontiguousarray(P)
+        return lib.slungload_check_domain(z.ctypes.data, P.ctypes.data) == STATUS["OK"]
+
+    return domain_ok
+
+
+
+
+def declare(lib) -> None:
+    """ctypes signatures of the hand-written C of runtime/c (the checks, the projection, the steppers)."""
+    p, L, D, I = ctypes.c_void_p, ctypes.c_long, ctypes.c_double, ctypes.c_int
+    lib.slungload_simulate.restype = I
+    lib.slungload_simulate.argtypes = [L, D, I, p, p, L, p, p, p, p, p, ctypes.POINTER(L), p]
+    lib.slungload_simulate_plant.restype = I
+    lib.slungload_simulate_plant.argtypes = [L, D, I, p, p, L] + [p] * 7 + [ctypes.POINTER(L), p]
+    lib.slungload_simulate_attitude.restype = I
+    lib.slungload_simulate_attitude.argtypes = [L, D, I, p, p, L] + [p] * 7 + [ctypes.POINTER(L), p]
+    lib.slungload_check_state.restype = ctypes.c_int
+    lib.slungload_check_state.argtypes = [p, p]
+    lib.slungload_check_domain.restype = ctypes.c_int
+    lib.slungload_check_domain.argtypes = [p, p]
+    lib.slungload_project.restype = None
+    lib.slungload_project.argtypes = [p, p, p]
+
+
+def state_ok(lib, z: np.ndarray, P: np.ndarray) -> bool:
+    """slungload_check_state on one state."""
+    z, P = np.ascontiguousarray(z, dtype=float), np.ascontiguousarray(P, dtype=float)
+    return lib.slungload_check_state(z.ctypes.data, P.ctypes.data) == STATUS["OK"]
+
+
+def project(lib, z: np.ndarray, P: np.ndarray) -> np.ndarray:
+    """slungload_project on one state."""
+    z, P = np.ascontiguousarray(z, dtype=float), np.ascontiguousarray(P, dtype=float)
+    out = np.empty(Z.size)
+    lib.slungload_project(z.ctypes.data, P.ctypes.data, out.ctypes.data)
+    return out
+
+
+def _check(code: int, what: str) -> int:
+    if code == BAD_ARGUMENT:  # the Python side checks every argument first: this is a bug
+        from .errors import SlungloadError
+
+        raise SlungloadError(f"{what} refused its arguments (SLUNGLOAD_SIM_BAD_ARGUMENT)")
+    return code
+
+
+def run(lib, stepper: str, z0, jets, P, G, n_steps: int, dt: float, method: str, plant=None) -> dict:
+    """One run of a C stepper: ``stepper`` "fully_actuated" (slungload_simulate_plant; ``plant`` a
+    :class:`~slungload_codegen.Plant` or None) or "attitude" (slungload_simulate_attitude).
+
+    Returns the samples (``z`` or ``zbar``, ``u`` or ``v``/``u_cl``/``r_star``, ``T``, ``saturated``),
+    ``n_valid``, the outcome ``code`` (SLUNGLOAD_SIM_*) and the ``stop`` record."""
+    n = n_steps + 1
+    nv, stop = ctypes.c_long(0), CStop()
+    z0 = np.ascontiguousarray(z0, dtype=np.float64)
+    T = np.empty((n, 2))
+    if stepper == "fully_actuated":
+        z, u, sat = np.empty((n, Z.size)), np.empty((n, U.size)), np.zeros(n, dtype=np.uint8)
+        c_plant, keep = _plant_struct(plant, P, n_steps, dt)
+        code = lib.slungload_simulate_plant(n_steps, dt, METHODS[method], z0.ctypes.data, jets.ctypes.data,
+                                            jets.shape[-1], P.ctypes.data, G.ctypes.data,
+                                            ctypes.byref(c_plant) if c_plant is not None else None, z.ctypes.data,
+                                            u.ctypes.data, T.ctypes.data, sat.ctypes.data, ctypes.byref(nv),
+                                            ctypes.byref(stop))
+        del keep
+        out = {"z": z, "u": u, "saturated": sat}
+    else:
+        zbar, v, u_cl, r_star = (np.empty((n, w)) for w in (ZBAR.size, V.size, U.size, 6))
+        code = lib.slungload_simulate_attitude(n_steps, dt, METHODS[method], z0.ctypes.data, jets.ctypes.data,
+                                               jets.shape[-1], P.ctypes.data, G.ctypes.data, zbar.ctypes.data,
+                                               v.ctypes.data, u_cl.ctypes.data, r_star.ctypes.data, T.ctypes.data,
+                                               ctypes.byref(nv), ctypes.byref(stop))
+        out = {"zbar": zbar, "v": v, "u_cl": u_cl, "r_star": r_star}
+    _check(code, f"the {stepper} C stepper")
+    out.update(T=T, n_valid=int(nv.value), code=code, stop=stop)
+    return out
+
+
+def _plant_struct(plant, model_P, n_steps, dt):
+    """The slungload_plant struct for a Plant (None: a NULL plant), and the arrays it points to."""
+    if plant is None:
+        return None, None
+    P, F, noise = plant.true_params(model_P), plant.forces(n_steps, dt), plant.noise(n_steps)
+    s = CPlant(P.ctypes.data if plant.params is not None else None,
+               F.ctypes.data if F is not None else None,
+               noise.ctypes.data if noise is not None else None,
+               (ctypes.c_double * 2)(*plant.limits()))
+    return s, (P, F, noise)
+
+
+def run_batch(lib, z0s, jets, Ps, G, n_steps: int, dt: float, method: str, z, u, T, rows) -> list:
+    """slungload_simulate for the runs ``rows`` into the preallocated (runs, n, ·) arrays; returns
+    ``[(row, n_valid, code, stop)]``.  The call releases the GIL: threads run rows in parallel."""
+    nv, mcode, out = ctypes.c_long(0), METHODS[method], []
+    for r in rows:
+        stop = CStop()
+        code = lib.slungload_simulate(n_steps, dt, mcode, z0s[r].ctypes.data, jets.ctypes.data, jets.shape[-1],
+                                      Ps[r].ctypes.data, G.ctypes.data, z[r].ctypes.data, u[r].ctypes.data,
+                                      T[r].ctypes.data, ctypes.byref(nv), ctypes.byref(stop))
+        _check(code, "slungload_simulate")
+        out.append((r, int(nv.value), code, stop))
+    return out
+

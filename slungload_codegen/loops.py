@@ -1,0 +1,250 @@
+"""The Python closed loop: the twin of the C stepper loop (runtime/c/stepper.c), over the kernels.
+
+One loop (:func:`run`) integrates any controller: a :class:`Loop` says how to check a sample, get
+the controller's record, the plant's rate and the tensions, and how to put a step's end back on the
+manifold, exactly as ``slungload_loop`` does in C.  :func:`force_loop` and :func:`attitude_loop`
+build the two loops (the fully actuated model on a perturbable plant; vehicles that push along
+``r_i``, SPEC §8) for any controller with the interface of :mod:`slungload_codegen.control`.
+Both engines report a stop through :func:`stop_status`, so that they give the same code, time and
+message.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from .errors import DomainError
+from .layout import STATUS, U, V, Z, ZBAR
+from .results import Status, StatusCode
+from .validate import project, state_violation
+
+__all__ = ["Loop", "run", "force_loop", "attitude_loop", "stop_status", "outcome"]
+
+_OK, _SINGULAR, _OUTSIDE_DOMAIN = STATUS["OK"], STATUS["SINGULAR"], STATUS["OUTSIDE_DOMAIN"]
+_NOT_FINITE, _ATTITUDE_UNDEFINED = STATUS["NOT_FINITE"], STATUS["ATTITUDE_UNDEFINED"]
+
+
+def outcome(reason: int) -> StatusCode:
+    """How a run ends when a check or kernel fails with status ``reason`` (slungload_sim_outcome in C)."""
+    if reason == _NOT_FINITE:
+        return StatusCode.NON_FINITE
+    if reason == _ATTITUDE_UNDEFINED:
+        return StatusCode.ATTITUDE_UNDEFINED
+    return StatusCode.LEFT_DOMAIN
+
+
+def stop_status(code: StatusCode, step: int, stage: int, reason: int, state, T_row, P, dt: float) -> Status:
+    """The Status of a run that stopped at sample ``step`` (``stage`` 0) or at RK4 stage ``stage`` (2..4)
+    of the step from it, because of ``reason`` (a SLUNGLOAD_* kernel status) at ``state``.
+
+    Both engines (C and Python) build their statuses here, from the same facts, so that they report the
+    same code, time and message for every stop."""
+    t = step * dt
+    if code is StatusCode.COMPLETED:
+        return Status(code, t)
+    where = f"at RK4 stage {stage} of the step from t = {t:g} s: " if stage else ""
+    state = np.asarray(state, dtype=float)
+    if code is StatusCode.SLACK_CABLE:
+        i = int(np.argmin(T_row))
+        return Status(code, t, f"T{i + 1} = {T_row[i]:.6g} N <= 0: cable {i + 1} is slack")
+    if code is StatusCode.ATTITUDE_UNDEFINED:
+        return Status(code, t, where + "the attitude law is undefined: r_i.n_i <= 0 or |u_cl,i| = 0 (SPEC §8)")
+    if code is StatusCode.NON_FINITE:
+        if not np.isfinite(state).all():
+            return Status(code, t, where + "the state is not finite")
+        if reason == _NOT_FINITE:
+            return Status(code, t, where + "the controller's output is not finite")
+        return Status(code, t, where + "the input or the tensions are not finite")
+    message = None
+    if reason != _SINGULAR and np.isfinite(state).all():
+        with np.errstate(all="ignore"):
+            message = state_violation(state[: Z.size], P, manifold=stage == 0)
+    return Status(code, t, where + (message or "u_cl is undefined: B_R is rank-deficient or not finite"))
+
+
+@dataclass
+class Loop:
+    """What :func:`run` needs from a controller and its plant (``slungload_loop`` in C).
+
+    ``check(z)`` is None or the SLUNGLOAD_* status that ends the run at a sample; ``control(t, z,
+    step)`` the controller's record (its output first), raising :class:`DomainError` (with a
+    ``status``) where it is undefined; ``field(z, record, j)`` the plant's rate with half-step row
+    ``j`` of the forces; ``tensions(z, record, j)``; ``finish(z_next)`` the state after a step.
+    """
+
+    width: int
+    P: np.ndarray  # the plant's parameters: stop messages are worded with them
+    check: Callable
+    control: Callable
+    field: Callable
+    tensions: Callable
+    finish: Callable
+
+
+def _reason(exc: Exception) -> int:
+    """The SLUNGLOAD_* status behind an exception raised by a controller (a kernel's ``status``)."""
+    return getattr(exc, "status", _OUTSIDE_DOMAIN)
+
+
+def run(loop: Loop, z0: np.ndarray, n_steps: int, dt: float, method: str):
+    """Integrate ``loop`` from ``z0``: samples k = 0..n_steps, each checked, controlled and kept, then
+    one Euler or RK4 step (the controller evaluated at every stage) and ``loop.finish``.
+
+    Returns ``(states, records, tensions, status)`` of the valid samples."""
+    states, records, tensions = [], [], []
+    status = Status(StatusCode.COMPLETED, n_steps * dt)
+    z = np.ascontiguousarray(z0, dtype=np.float64).copy()
+
+    def stop(code, step, stage, reason, state, T=None):
+        return stop_status(code, step, stage, reason, state, T, loop.P, dt)
+
+    for step in range(n_steps + 1):
+        t = step * dt
+        reason = loop.check(z)
+        if reason is not None:
+            status = stop(outcome(reason), step, 0, reason, z)
+            break
+        try:
+            record = loop.control(t, z, step)
+        except DomainError as exc:
+            reason = _reason(exc)
+            status = stop(outcome(reason), step, 0, reason, z)
+            break
+        T = loop.tensions(z, record, 2 * step)
+        if not (np.isfinite(record[0]).all() and np.isfinite(T).all()):  # the output and the tensions
+            status = stop(StatusCode.NON_FINITE, step, 0, _NOT_FINITE, z)
+            break
+        if not (T > 0).all():
+            status = stop(StatusCode.SLACK_CABLE, step, 0, _OK, z, T)
+            break
+        states.append(z), records.append(record), tensions.append(T)
+        if step == n_steps:
+            break
+        j = 2 * step
+        k1 = loop.field(z, record, j)
+        if method == "euler":
+            z_next = z + dt * k1
+        else:  # stage c·dt reads the jets and forces of half step j + 2c
+            prev, ks, failed = k1, [], None
+            for stage, c in enumerate((0.5, 0.5, 1.0), start=2):
+                zs = z + (c * dt) * prev
+                try:
+                    prev = loop.field(zs, loop.control(t + c * dt, zs, step), j + round(2 * c))
+                except DomainError as exc:
+                    failed = (stage, exc, zs)
+                    break
+                ks.append(prev)
+            if failed is not None:
+                stage, exc, zs = failed
+                reason = _reason(exc)
+                status = stop(outcome(reason), step, stage, reason, zs)
+                break
+            k2, k3, k4 = ks
+            z_next = z + (dt / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
+        with np.errstate(all="ignore"):
+            z = np.ascontiguousarray(loop.finish(z_next))
+    return states, records, tensions, status
+
+
+def _sample_check(kernels, P, width):
+    """A sample ends the run when it is not finite, off the manifold or outside Z̃."""
+    def check(z):
+        if not np.isfinite(z).all():
+            return _NOT_FINITE
+        if not kernels.state_ok(z[: Z.size] if width != Z.size else z, P):
+            return _OUTSIDE_DOMAIN
+        return None
+
+    return check
+
+
+def _output(ctrl, width: int):
+    """``law(t, z)`` of a controller: its unchecked fast path if it has one, else its call, checked."""
+    if hasattr(ctrl, "unchecked"):
+        return ctrl.unchecked
+
+    def law(t, z):
+        out = np.asarray(ctrl(t, z), dtype=float)
+        if out.shape != (width,):
+            raise DomainError(f"{ctrl!r} returned shape {out.shape} at t = {t:g} s; expected ({width},)")
+        return out
+
+    return law
+
+
+def force_loop(ctrl, kernels, P, Pt, plant, n_steps: int, dt: float) -> Loop:
+    """The fully actuated model ż = Z(z, u) (or the perturbed plant's) under ``ctrl``'s forces u.
+
+    ``P`` the controller's model, ``Pt`` the plant's parameters, ``plant`` a Plant or None; the
+    record is ``(u, limited)``."""
+    if plant is None:
+        F = noise = None
+        limits = np.full(2, np.inf)
+    else:
+        F, noise, limits = plant.forces(n_steps, dt), plant.noise(n_steps), plant.limits()
+    output = _output(ctrl, U.size)
+    blocks = (U.u1, U.u2)
+
+    def control(t, z, step):
+        if noise is not None:  # the measured state, projected onto the manifold (as the C stepper does)
+            with np.errstate(all="ignore"):
+                z = np.ascontiguousarray(project(z + noise[step], P))
+        u = output(t, z)
+        active = False
+        for i, block in enumerate(blocks):
+            norm = float(np.linalg.norm(u[block]))
+            if norm > limits[i]:
+                u = u.copy() if not active else u
+                u[block] *= limits[i] / norm
+                active = True
+        return u, active
+
+    def field(z, record, j):
+        if F is None:
+            return kernels.vector_field.unchecked(z, record[0], Pt)
+        return kernels.forced_vector_field.unchecked(z, record[0], F[j], Pt)
+
+    def tensions(z, record, j):
+        if F is None:
+            return kernels.tensions.unchecked(z, record[0], Pt)
+        return kernels.forced_tensions.unchecked(z, record[0], F[j], Pt)
+
+    return Loop(Z.size, Pt, _sample_check(kernels, Pt, Z.size), control, field, tensions, lambda zn: project(zn, Pt))
+
+
+def _normalise_r(zbar: np.ndarray) -> np.ndarray:
+    out = zbar.copy()
+    for block in (ZBAR.r1, ZBAR.r2):
+        out[block] /= np.linalg.norm(out[block])
+    return out
+
+
+def attitude_loop(ctrl, kernels, P) -> Loop:
+    """Vehicles that push along r_i (SPEC §8): ż̄ = (Z(z, (U1 r1, U2 r2)), ω_r1 × r1, ω_r2 × r2).
+
+    The record is ``(v, u_cl, r_star)``; a controller without the paper's ``unchecked`` (a foreign
+    one) records NaN for u_cl and r_star, which it does not have."""
+    if hasattr(ctrl, "unchecked"):
+        control = lambda t, z, step: ctrl.unchecked(t, z)  # noqa: E731
+    else:
+        output = _output(ctrl, V.size)
+        unknown = np.full(U.size, np.nan)
+
+        def control(t, z, step):
+            return output(t, z), unknown, unknown
+
+    def field(z, record, j):
+        return kernels.attitude_vector_field.unchecked(z, record[0], P)
+
+    def tensions(z, record, j):
+        v = record[0]
+        forces = np.concatenate([v[V.U1] * z[ZBAR.r1], v[V.U2] * z[ZBAR.r2]])
+        return kernels.tensions.unchecked(z[: Z.size], forces, P)
+
+    def finish(z_next):
+        return np.concatenate([project(z_next[: Z.size], P), _normalise_r(z_next)[Z.size :]])
+
+    return Loop(ZBAR.size, P, _sample_check(kernels, P, ZBAR.size), control, field, tensions, finish)

@@ -1,0 +1,365 @@
+"""Closed-loop simulation ż = Z(z, u(t, z)) with projection onto the manifold (SPEC §9).
+
+:func:`simulate` runs one controller from one state: in the generated C stepper the controller
+declares (``ctrl.c_stepper``), or in the Python loop (:mod:`slungload_codegen.loops`) for any other
+controller; :func:`simulate_batch` runs many states of the fully actuated C stepper in threads.
+Everything here dispatches on what the controller declares (:func:`~slungload_codegen.control.describe`).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+
+import numpy as np
+
+from . import _clib, loops
+from .arrays import as_real_array
+from .control import describe
+from .errors import CompilerError, DomainError, NonFiniteError, ParameterError, ShapeError
+from .layout import SIM_OUTCOMES, V, X, Z, ZBAR
+from .results import AttitudeSimulationResult, BatchResult, SimulationResult, StatusCode
+from .validate import check_state, state_violation_at
+
+__all__ = ["simulate", "simulate_batch", "SIM_MEMORY_LIMIT", "BATCH_MEMORY_LIMIT"]
+
+METHODS = ("rk4", "euler")
+ENGINES = ("auto", "c", "python")
+# SLUNGLOAD_SIM_* outcome numbers of the C steppers -> StatusCode (BAD_ARGUMENT is raised by _clib)
+_C_STATUS = {SIM_OUTCOMES[code.name]: code for code in StatusCode}
+
+# The most memory one run's samples may take before simulate refuses it up front (bytes).
+SIM_MEMORY_LIMIT = 4 * 2**30
+# bytes per sample of a run: z, u, T, x (and zbar, v, u_cl, r*, gamma for attitude runs), plus two jet rows
+_BYTES_PER_SAMPLE = (ZBAR.size + V.size + 6 + 6 + 2 + 2 + X.size + 2 * 18) * 8
+# The most memory simulate_batch allocates for its samples before it refuses (bytes); see simulate_batch.
+BATCH_MEMORY_LIMIT = 4 * 2**30
+
+
+def _check_step(dt, t_final, method):
+    for name, value in (("dt", dt), ("t_final", t_final)):
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+            raise ParameterError(f"{name} must be a real number; got {value!r}")
+        if not math.isfinite(value):
+            raise ParameterError(f"{name} must be finite; got {value!r}")
+    if dt <= 0:
+        raise ParameterError(f"dt must be positive; got {dt!r}")
+    if t_final < 0:
+        raise ParameterError(f"t_final must be >= 0; got {t_final!r}")
+    if method not in METHODS:
+        raise ParameterError(f"method must be one of {METHODS}; got {method!r}")
+
+
+def _n_steps(t_final: float, dt: float) -> int:
+    """``round(t_final/dt)``, refused up front when the run would not fit in :data:`SIM_MEMORY_LIMIT`."""
+    with np.errstate(all="ignore"):
+        n = t_final / dt
+    if not math.isfinite(n) or (n + 1) * _BYTES_PER_SAMPLE > SIM_MEMORY_LIMIT:
+        need = "an unbounded amount" if not math.isfinite(n) else f"{(n + 1) * _BYTES_PER_SAMPLE / 2**30:.3g} GiB"
+        raise ParameterError(f"t_final = {t_final!r} s with dt = {dt!r} s is {n:.4g} steps; their samples would "
+                             f"need {need} of memory, more than SIM_MEMORY_LIMIT = {SIM_MEMORY_LIMIT / 2**30:g} GiB: "
+                             "use a larger dt or a shorter horizon")
+    return int(round(n))
+
+
+def _engine(spec, kernels, engine: str) -> str:
+    """Resolve ``engine``: "auto" is the controller's C stepper where it has one on the C backend."""
+    has_c = spec.c_stepper is not None and kernels.lib is not None
+    if engine == "auto":
+        return "c" if has_c else "python"
+    if engine == "c" and not has_c:
+        if spec.c_stepper is None:
+            raise ParameterError("engine='c' needs a controller that declares a C stepper; this one's c_stepper is "
+                                 "None: it runs in the Python loop (engine='python' or 'auto')")
+        raise ParameterError("engine='c' needs a controller on the C backend")
+    return engine
+
+
+def _half_step_jets(ctrl, n_steps: int, dt: float) -> np.ndarray:
+    """The controller's trajectory jets at t = j·dt/2, j = 0 … 2 n_steps (what the steppers read).
+
+    Raises :class:`NonFiniteError` naming the first time where the trajectory is not finite: the
+    jets are known before the run, so a reference that turns NaN is refused up front."""
+    t = np.arange(2 * n_steps + 1) * (0.5 * dt)
+    jets = np.ascontiguousarray(ctrl.jets(t), dtype=np.float64)
+    bad = ~np.isfinite(jets).all(axis=-1)
+    if bad.any():
+        j = int(np.argmax(bad))
+        raise NonFiniteError(f"the trajectory is not finite at t = {t[j]:g} s (its jets hold "
+                             f"{jets[j][~np.isfinite(jets[j])][0]}): nothing was simulated")
+    return jets
+
+
+def _kernels_for(ctrl):
+    """The kernels the loop integrates the model with: the controller's, else C (NumPy without a compiler)."""
+    from .kernels import load_kernels
+
+    if getattr(ctrl, "kernels", None) is not None:
+        return ctrl.kernels
+    try:
+        return load_kernels("c")
+    except CompilerError:
+        return load_kernels("numpy")
+
+
+def _model_params(ctrl, P):
+    from .params import Params, param_array
+
+    if P is None:
+        P = getattr(ctrl, "P", None)
+    P = param_array(P if P is not None else Params())
+    if P.shape != (8,):
+        raise ShapeError(f"simulate needs one parameter set P of shape (8,); got {P.shape}")
+    return np.ascontiguousarray(P)
+
+
+def simulate(ctrl, z0, t_final: float = 10.0, dt: float = 0.01, method: str = "rk4", engine: str = "auto",
+             plant=None, P=None) -> SimulationResult:
+    """Simulate the closed loop of ``ctrl`` from ``z0``.
+
+    Parameters
+    ----------
+    ctrl : controller
+        Any object with the interface of :mod:`slungload_codegen.control` (``state_width``,
+        ``output``, ``__call__``; optionally ``c_stepper``, ``jet_order``): the paper's
+        :class:`~slungload_codegen.PaperController` (forces, ``ż = Z(z, u_cl(t, z))``) or
+        :class:`~slungload_codegen.AttitudeController` (vehicles pushing along r_i, SPEC §8), or a
+        function declared with :func:`slc.controller(fn, state_width=18) <slungload_codegen.controller>`.
+    z0 : array_like (state_width,)
+        Initial state, on the manifold and in Z̃ (checked); with ``output="attitude"`` the
+        augmented ``zbar0 = (z0, r1, r2)`` with unit r_i.
+    t_final, dt : float
+        Horizon and step; samples are at ``t_k = k·dt``, ``k = 0 … round(t_final/dt)``.
+    method : {"rk4", "euler"}
+        ``"euler"`` is the companion files' scheme
+        ``z_{k+1} = project(z_k + dt·Z(z_k, u(t_k, z_k)))``; ``"rk4"`` is classical
+        RK4 followed by the same projection.
+    engine : {"auto", "c", "python"}
+        ``"c"`` runs every step in the generated C stepper the controller declares, with the
+        trajectory jets precomputed at the half steps; ``"python"`` is the loop over the kernels.
+        ``"auto"`` (default) is ``"c"`` where the controller has a C stepper on the C backend.
+        Both give the same samples to rounding (tested to 1e-12).
+    plant : Plant, optional
+        The true plant where it differs from the controller's model (parameters, external
+        forces, measurement noise, thrust limits); ``res.saturated`` then flags the samples
+        where a thrust limit was active.  ``None`` or ``Plant()``: the model itself.  Force
+        controllers only.
+    P : Params or array_like (8,), optional
+        The model's parameters, for a controller that does not carry them (``ctrl.P``);
+        the paper's by default.
+
+    Returns
+    -------
+    SimulationResult or AttitudeSimulationResult
+        When the state leaves Z̃, a tension becomes non-positive (a law that makes a cable push)
+        or a value non-finite, the run stops there; ``res.status`` says which and when, and the
+        valid samples before it are kept.
+
+    Examples
+    --------
+    >>> import slungload_codegen as slc
+    >>> ctrl = slc.PaperController(slc.Params(), backend="numpy")
+    >>> res = slc.simulate(ctrl, slc.paper_initial_state(), t_final=0.05, dt=0.01)
+    >>> res.t.shape, res.status.ok
+    ((6,), True)
+
+    With an :class:`~slungload_codegen.AttitudeController` the run follows SPEC §8: ``"euler"``
+    is ``z ← project(z + dt·Z(z, (U1 r1, U2 r2)))``, ``r_i ← normalise(r_i + dt·ω_ri × r_i)``;
+    ``"rk4"`` is RK4 on ``zbar`` followed by the same projection and normalisation.
+    """
+    from .plant import Plant
+
+    _check_step(dt, t_final, method)
+    if engine not in ENGINES:
+        raise ParameterError(f"engine must be one of {ENGINES}; got {engine!r}")
+    spec = describe(ctrl)
+    if plant is not None and not isinstance(plant, Plant):
+        raise ParameterError(f"plant must be a slc.Plant; got {type(plant).__name__}")
+    plant = plant if plant is not None and not plant.is_nominal() else None
+    if plant is not None and spec.output != "force":
+        raise ParameterError(f"plant perturbations are supported for force controllers only; this one's output is "
+                             f"{spec.output!r}")
+    if plant is not None and plant.has_noise() and getattr(ctrl, "off_manifold", "refuse") != "project":
+        raise ParameterError("Plant(noise_std=...) gives the controller measured states off the constraint manifold, "
+                             "and this controller refuses those (off_manifold='refuse'): build it with "
+                             "off_manifold='project' to let it project each measurement onto the manifold first")
+    P = _model_params(ctrl, P)
+    Pt = plant.true_params(P) if plant is not None else P  # the true plant's parameters
+    name = "z0" if spec.state_width == Z.size else "zbar0"
+    z0 = as_real_array(z0, name, spec.state_width)
+    if z0.shape != (spec.state_width,):
+        raise ShapeError(f"{name} must be one state of shape ({spec.state_width},); got {z0.shape}"
+                         + (" (simulate_batch runs many)" if spec.output == "force" else ""))
+    _check_initial_state(z0, Pt)
+    n_steps = _n_steps(t_final, dt)
+    kernels = _kernels_for(ctrl)
+    engine = _engine(spec, kernels, engine)
+    if engine == "c":
+        jets = _half_step_jets(ctrl, n_steps, dt)  # refuses a trajectory that is not finite, before any step
+        start = time.perf_counter()
+        out = _clib.run(kernels.lib, spec.c_stepper, z0, jets, P, ctrl.G, n_steps, dt, method, plant)
+        wall = time.perf_counter() - start
+        n = out["n_valid"]
+        stop = out["stop"]
+        code = _C_STATUS[out["code"]]
+        step = int(stop.step)
+        status = loops.stop_status(code, step, int(stop.stage), int(stop.reason),
+                                   np.array(stop.state[: spec.state_width]),
+                                   out["T"][step] if code is StatusCode.SLACK_CABLE else None, Pt, dt)
+        if spec.output == "force":
+            res = _force_result(kernels, Pt, dt, method, out["z"][:n], out["u"][:n], out["T"][:n], status, wall)
+            if plant is not None:
+                res.saturated = out["saturated"][:n].astype(bool)
+            return res
+        return _attitude_result(kernels, P, dt, method, out["zbar"][:n], out["v"][:n], out["u_cl"][:n],
+                                out["r_star"][:n], out["T"][:n], status, wall)
+
+    if hasattr(ctrl, "jets") and spec.jet_order is not None:
+        _half_step_jets(ctrl, n_steps, dt)  # the same up-front refusal of a trajectory that is not finite
+    if spec.output == "force":
+        loop = loops.force_loop(ctrl, kernels, P, Pt, plant, n_steps, dt)
+    else:
+        loop = loops.attitude_loop(ctrl, kernels, P)
+    start = time.perf_counter()
+    states, records, tensions, status = loops.run(loop, z0, n_steps, dt, method)
+    wall = time.perf_counter() - start
+    n = len(states)
+    zs = np.array(states).reshape(n, spec.state_width)
+    T = np.array(tensions).reshape(n, 2)
+    if spec.output == "force":
+        res = _force_result(kernels, Pt, dt, method, zs, np.array([r[0] for r in records]).reshape(n, 6), T,
+                            status, wall)
+        res.saturated = np.array([r[1] for r in records], dtype=bool) if plant is not None else None
+        return res
+    v, u_cl, r_star = (np.array([r[i] for r in records]).reshape(n, w) for i, w in ((0, V.size), (1, 6), (2, 6)))
+    return _attitude_result(kernels, P, dt, method, zs, v, u_cl, r_star, T, status, wall)
+
+
+def _check_initial_state(z0: np.ndarray, P: np.ndarray) -> None:
+    try:
+        check_state(z0[: Z.size], P)
+    except DomainError as exc:
+        raise DomainError(f"initial state: {exc}") from None
+    if z0.shape[-1] == ZBAR.size:
+        for i, block in ((1, ZBAR.r1), (2, ZBAR.r2)):
+            norm = float(np.linalg.norm(z0[block]))
+            if abs(norm - 1) > 1e-9:
+                raise DomainError(f"initial state: |r{i}| = {norm:.6g}, expected 1 (a unit thrust direction)")
+
+
+def _force_result(k, P, dt, method, z, u, T, status, wall) -> SimulationResult:
+    n = len(z)
+    return SimulationResult(t=np.arange(n) * dt, z=z, u=u, tensions=T,
+                            x=k.state_transform(z, P) if n else np.zeros((0, X.size)), status=status,
+                            method=method, dt=float(dt), wall_time=wall)
+
+
+def _attitude_result(k, P, dt, method, zbar, v, u_cl, r_star, T, status, wall) -> AttitudeSimulationResult:
+    n = len(zbar)
+    r = (zbar[:, ZBAR.r1], zbar[:, ZBAR.r2])
+    rs = (r_star[:, 0:3], r_star[:, 3:6])
+    # γ_i = arccos(r_iᵀr_i*), computed as atan2(|r_i × r_i*|, r_iᵀr_i*): arccos loses half the digits near 0
+    gamma = np.stack([np.arctan2(np.linalg.norm(np.cross(a, b), axis=1), np.sum(a * b, axis=1))
+                      for a, b in zip(r, rs)], axis=1).reshape(n, 2)
+    forces = np.concatenate([v[:, V.U1:V.U1 + 1] * r[0], v[:, V.U2:V.U2 + 1] * r[1]], axis=1)
+    z = zbar[:, : Z.size]
+    return AttitudeSimulationResult(
+        t=np.arange(n) * dt, z=z, u=forces, tensions=T,
+        x=k.state_transform(z, P) if n else np.zeros((0, X.size)), status=status, method=method, dt=float(dt),
+        wall_time=wall, zbar=zbar, thrust=v[:, [V.U1, V.U2]], omega_r=np.concatenate([v[:, V.omega_r1],
+                                                                                    v[:, V.omega_r2]], axis=1),
+        gamma=gamma, u_cl=u_cl, r_star=r_star)
+
+
+def _check_workers(workers) -> int:
+    if workers is None:
+        return os.cpu_count() or 1
+    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
+        raise ParameterError(f"workers must be a positive integer (or None: one per CPU); got {workers!r}")
+    return int(workers)
+
+
+def simulate_batch(ctrl, z0s, t_final: float = 10.0, dt: float = 0.01, method: str = "rk4", P=None,
+                   workers: int | None = None) -> BatchResult:
+    """Simulate many initial states (and parameter sets) of the fully actuated loop in the generated C.
+
+    Parameters
+    ----------
+    ctrl : controller
+        One that declares the ``"fully_actuated"`` C stepper (:class:`PaperController`), on the C
+        backend; its gains and trajectory serve every run.  Any other controller (the attitude
+        loop, a foreign one) raises :class:`ParameterError`: run :func:`simulate` per state.
+    z0s : array_like (runs, 18)
+        Initial states, each on the manifold and in Z̃ (checked, vectorised).
+    P : array_like (runs, 8) or (8,), optional
+        Parameters of each run (model and controller alike); ``ctrl``'s by default.
+    workers : int, optional
+        Threads, a positive integer (default: the number of CPUs).  The C stepper releases the
+        GIL, so runs proceed in parallel.
+
+    Returns
+    -------
+    BatchResult
+        The samples of every run with per-run statuses; a run that stops does not stop the others.
+        The samples of all runs are held in memory (``runs × (n_steps + 1) × 26`` doubles); a batch
+        needing more than :data:`BATCH_MEMORY_LIMIT` bytes is refused up front with the size it needs.
+    """
+    from concurrent.futures import ThreadPoolExecutor
+
+    from .params import param_array
+
+    _check_step(dt, t_final, method)
+    workers = _check_workers(workers)
+    spec = describe(ctrl)
+    if spec.c_stepper != "fully_actuated":
+        what = ("the attitude loop of AttitudeController is not batched" if spec.c_stepper == "attitude" else
+                f"{type(ctrl).__name__} declares c_stepper = {spec.c_stepper!r}")
+        raise ParameterError(f"simulate_batch runs the fully actuated C stepper only (PaperController); {what}: "
+                             "call slc.simulate for each state")
+    k = ctrl.kernels
+    if k.lib is None:
+        raise ParameterError("simulate_batch needs a controller on the C backend (load_kernels('c'))")
+    z0s = as_real_array(z0s, "z0s", Z.size)
+    if z0s.ndim != 2:
+        raise ShapeError(f"z0s is expected to have shape (runs, 18); got {z0s.shape}")
+    runs = z0s.shape[0]
+    Ps = param_array(ctrl.P if P is None else P, "P")
+    Ps = np.ascontiguousarray(np.broadcast_to(Ps, (runs, 8)) if Ps.ndim == 1 else Ps)
+    if Ps.shape != (runs, 8):
+        raise ShapeError(f"P is expected to have shape ({runs}, 8) or (8,); got {Ps.shape}")
+    n_steps = _n_steps(t_final, dt)
+    need = runs * (n_steps + 1) * (Z.size + 6 + 2) * 8
+    if need > BATCH_MEMORY_LIMIT:
+        raise ParameterError(f"simulate_batch would hold {need / 2**30:.3g} GiB of samples ({runs} runs of "
+                             f"{n_steps + 1} samples), more than BATCH_MEMORY_LIMIT = "
+                             f"{BATCH_MEMORY_LIMIT / 2**30:g} GiB: split the batch or shorten the horizon")
+    with np.errstate(all="ignore"):  # one vectorised check of every initial state
+        found = state_violation_at(z0s, Ps)
+    if found is not None:
+        (r,), kind, detail = found
+        raise DomainError(f"initial state of run {r}: {kind}: {detail}")
+
+    start = time.perf_counter()
+    jets = _half_step_jets(ctrl, n_steps, dt)
+    z = np.full((runs, n_steps + 1, Z.size), np.nan)
+    u = np.full((runs, n_steps + 1, 6), np.nan)
+    T = np.full((runs, n_steps + 1, 2), np.nan)
+    z0s = np.ascontiguousarray(z0s)
+    chunks = [range(i, runs, workers) for i in range(min(workers, runs))]
+    with ThreadPoolExecutor(max_workers=max(1, len(chunks))) as pool:
+        done = [row for rows in pool.map(lambda rows: _clib.run_batch(k.lib, z0s, jets, Ps, ctrl.G, n_steps, dt,
+                                                                      method, z, u, T, rows), chunks) for row in rows]
+    n_valid = np.zeros(runs, dtype=np.int64)
+    statuses = [None] * runs
+    for r, n, code, stop in done:
+        n_valid[r] = n
+        code = _C_STATUS[code]
+        step = int(stop.step)
+        statuses[r] = loops.stop_status(code, step, int(stop.stage), int(stop.reason), np.array(stop.state[: Z.size]),
+                                        T[r, step] if code is StatusCode.SLACK_CABLE else None, Ps[r], dt)
+        z[r, n:] = np.nan
+        u[r, n:] = np.nan
+        T[r, n:] = np.nan
+    return BatchResult(np.arange(n_steps + 1) * dt, z, u, T, n_valid, statuses, method, float(dt), Ps,
+                       time.perf_counter() - start)
