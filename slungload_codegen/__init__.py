@@ -5,12 +5,12 @@ of Pereira & Dimarogonas (two aerial vehicles, one point-mass load).
 >>> P = slc.Params()
 >>> k = slc.load_kernels("numpy")
 >>> x = k.state_transform(slc.paper_initial_state(P), P)
->>> round(float(x[12]) * 180 / 3.141592653589793, 2)   # theta(0) in degrees
+>>> round(float(x[slc.layout.X.theta]) * 180 / 3.141592653589793, 2)   # theta(0) in degrees
 20.63
 """
 
 from . import errors, trajectories
-from .control import AttitudeController, FunctionController, PaperController, controller, paper_initial_state
+from .control import AttitudeController, Controller, FunctionController, PaperController, controller, paper_initial_state
 from .errors import (
     CompilerError,
     DomainError,
@@ -40,6 +40,7 @@ __all__ = [
     "check_state",
     "PaperController",
     "AttitudeController",
+    "Controller",
     "FunctionController",
     "controller",
     "paper_initial_state",

@@ -25,6 +25,7 @@ loop with the same projection, domain and tension checks.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 
@@ -32,7 +33,7 @@ from . import trajectories as _traj
 from .arrays import as_real_array
 from .errors import DomainError, ParameterError
 from .kernels import load_kernels
-from .layout import P as P_, U, V, Z, ZBAR
+from .layout import JETS_WIDTH, P as P_, U, V, Z, ZBAR
 from .params import Gains, Params, gain_array, param_array
 from .validate import MANIFOLD_TOL, project, state_violation
 
@@ -42,6 +43,16 @@ C_STEPPERS = {"fully_actuated": "force", "attitude": "attitude"}  # C stepper: t
 
 __all__ = ["Controller", "PaperController", "AttitudeController", "FunctionController", "controller", "describe",
            "ControllerSpec", "paper_initial_state"]
+
+
+@runtime_checkable
+class Controller(Protocol):
+    """The interface :func:`slungload_codegen.simulate` runs (see the module docstring)."""
+
+    state_width: int
+    output: str
+
+    def __call__(self, t, z): ...
 
 
 @dataclass(frozen=True)
@@ -131,8 +142,8 @@ class _TrackingLaw:
         """ν_cl(t, g(z)) = (T, τ, τ_θ, τ_ψ) of the fully actuated law (SPEC §7)."""
         z = self.measured(z)[..., : Z.size]
         x = self.kernels.state_transform(z, self.P)
-        j = self.trajectory.jets(t, order=4)
-        return self.kernels.nu_cl(x, j.reshape(j.shape[:-2] + (15,)), self.P, self.G)
+        j = self.trajectory.jets(t, order=PaperController.jet_order)
+        return self.kernels.nu_cl(x, j.reshape(j.shape[:-2] + (JETS_WIDTH,)), self.P, self.G)
 
     def __repr__(self):
         return f"{type(self).__name__}(P={self.params!r}, backend={self.backend!r})"

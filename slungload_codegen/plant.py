@@ -17,6 +17,7 @@ import numpy as np
 
 from .arrays import as_real_array
 from .errors import ParameterError
+from .layout import Z
 from .params import Params, param_array  # noqa: F401  (Params: docstring example)
 
 __all__ = ["Plant"]
@@ -61,7 +62,7 @@ class Plant:
             f = as_real_array(self.force, "Plant.force", 9)
             if f.shape != (9,):
                 raise ParameterError(f"Plant.force must be (9,) or a callable; got shape {f.shape}")
-        std = np.broadcast_to(np.asarray(self.noise_std, dtype=float), (18,))
+        std = np.broadcast_to(np.asarray(self.noise_std, dtype=float), (Z.size,))
         if not (np.isfinite(std).all() and (std >= 0).all()):
             raise ParameterError(f"Plant.noise_std must be finite and >= 0; got {self.noise_std!r}")
         lim = np.broadcast_to(np.asarray(self.thrust_limit, dtype=float), (2,))
@@ -96,10 +97,10 @@ class Plant:
 
     def noise(self, n_steps: int) -> np.ndarray | None:
         """Measurement noise at each sample (n_steps + 1, 18), or None when noise_std is 0."""
-        std = np.broadcast_to(np.asarray(self.noise_std, dtype=float), (18,))
+        std = np.broadcast_to(np.asarray(self.noise_std, dtype=float), (Z.size,))
         if not std.any():
             return None
-        return np.ascontiguousarray(np.random.default_rng(self.seed).normal(0.0, 1.0, (n_steps + 1, 18)) * std)
+        return np.ascontiguousarray(np.random.default_rng(self.seed).normal(0.0, 1.0, (n_steps + 1, Z.size)) * std)
 
     def limits(self) -> np.ndarray:
         return np.broadcast_to(np.asarray(self.thrust_limit, dtype=float), (2,)).copy()

@@ -6,16 +6,36 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["fig3_panels", "attitude_panels"]
+from .layout import GAINS, X, Z
+
+__all__ = ["fig3_panels", "attitude_panels", "result_figure"]
+
+
+class _Figures:
+    """The few pyplot calls the figures use, on ``matplotlib.figure.Figure`` objects: no pyplot, so
+    no global backend is chosen or switched (a user's interactive session is left as it is), and
+    figures save headless."""
+
+    def __init__(self):
+        from matplotlib.figure import Figure
+        from matplotlib.patches import Rectangle
+
+        self._Figure = Figure
+        self.Rectangle = Rectangle
+
+    def figure(self, figsize=None):
+        return self._Figure(figsize=figsize)
+
+    def subplots(self, nrows=1, ncols=1, figsize=None, **kwargs):
+        fig = self._Figure(figsize=figsize)
+        return fig, fig.subplots(nrows, ncols, **kwargs)
+
+    def close(self, fig):
+        fig.clear()
 
 
 def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+    return _Figures()
 
 
 def _saver(out_dir: Path, paths: list):
@@ -41,7 +61,7 @@ def fig3_panels(res, ctrl, out_dir) -> list[Path]:
     out_dir = Path(out_dir)
     t, z = res.t, res.z
     pstar = ctrl.trajectory.position(t) if len(t) else np.zeros((0, 3))
-    err = z[:, 0:3] - pstar
+    err = z[:, Z.p] - pstar
     paths = []
     save = _saver(out_dir, paths)
 
@@ -51,9 +71,9 @@ def fig3_panels(res, ctrl, out_dir) -> list[Path]:
     tt = np.linspace(0, t[-1] if len(t) else 0, 400)
     ps = ctrl.trajectory.position(tt)
     ax.plot(ps[:, 0], ps[:, 1], ps[:, 2], "k--", lw=1, label="desired $p^*$")
-    ax.plot(z[:, 0], z[:, 1], z[:, 2], color="C0", label="load $p$")
-    ax.plot(z[:, 3], z[:, 4], z[:, 5], color="C1", lw=0.8, label="vehicle 1 $p_1$")
-    ax.plot(z[:, 6], z[:, 7], z[:, 8], color="C2", lw=0.8, label="vehicle 2 $p_2$")
+    ax.plot(*z[:, Z.p].T, color="C0", label="load $p$")
+    ax.plot(*z[:, Z.p1].T, color="C1", lw=0.8, label="vehicle 1 $p_1$")
+    ax.plot(*z[:, Z.p2].T, color="C2", lw=0.8, label="vehicle 2 $p_2$")
     for k in np.linspace(0, len(t) - 1, 9).astype(int) if len(t) else []:
         for j, c in ((3, "C1"), (6, "C2")):
             ax.plot(*(np.stack([z[k, 0:3], z[k, j : j + 3]]).T), color=c, lw=0.6, alpha=0.7)
@@ -73,9 +93,9 @@ def fig3_panels(res, ctrl, out_dir) -> list[Path]:
 
     # (c) θ and ψ
     fig, ax = plt.subplots(figsize=(6.4, 3.6))
-    ax.plot(t, np.degrees(res.x[:, 12]), label=r"$\theta$")
-    ax.axhline(np.degrees(ctrl.G[0]), color="C0", ls=":", lw=1, label=r"$\theta^*$")
-    ax.plot(t, np.degrees(res.x[:, 14]), label=r"$\psi$")
+    ax.plot(t, np.degrees(res.x[:, X.theta]), label=r"$\theta$")
+    ax.axhline(np.degrees(ctrl.G[GAINS.theta_star]), color="C0", ls=":", lw=1, label=r"$\theta^*$")
+    ax.plot(t, np.degrees(res.x[:, X.psi]), label=r"$\psi$")
     ax.axhline(0, color="C1", ls=":", lw=1)
     ax.set_xlabel("t [s]"), ax.set_ylabel("angle [deg]"), ax.grid(alpha=0.3), ax.legend(fontsize=8)
     ax.set_title("Cable angle and yaw of the cable plane")
@@ -185,3 +205,31 @@ def sweep_maps(result, x: str, y: str, out_dir) -> list[Path]:
     ax.set_xlabel(x), ax.set_ylabel(y), ax.set_title("Outcome of each run")
     save(fig, f"map_outcome_{x}_{y}.png")
     return paths
+
+
+def result_figure(res, trajectory=None):
+    """One figure of a run (what ``SimulationResult.plot()`` returns): the position error (the load
+    position when no ``trajectory`` is given), θ and ψ, the cable tensions."""
+    plt = _plt()
+    t = res.t
+    fig, axes = plt.subplots(3, 1, figsize=(6.4, 7.2), sharex=True)
+    if trajectory is not None and len(t):
+        axes[0].plot(t, np.linalg.norm(res.z[:, Z.p] - trajectory.position(t), axis=1))
+        axes[0].set_ylabel(r"$|p - p^*|$ [m]")
+    else:
+        for j, c in enumerate("xyz"):
+            axes[0].plot(t, res.z[:, Z.p.start + j], label=f"$p_{c}$")
+        axes[0].set_ylabel("load position [m]")
+        axes[0].legend()
+    axes[1].plot(t, np.degrees(res.x[:, X.theta]), label=r"$\theta$")
+    axes[1].plot(t, np.degrees(res.x[:, X.psi]), label=r"$\psi$")
+    axes[1].set_ylabel("angle [deg]")
+    axes[1].legend()
+    axes[2].plot(t, res.tensions[:, 0], label="$T_1$")
+    axes[2].plot(t, res.tensions[:, 1], label="$T_2$")
+    axes[2].set_ylabel("tension [N]")
+    axes[2].set_xlabel("t [s]")
+    axes[2].legend()
+    axes[0].set_title(str(res.status))
+    fig.tight_layout()
+    return fig

@@ -18,7 +18,7 @@ from . import _clib, loops
 from .arrays import as_real_array
 from .control import describe
 from .errors import CompilerError, DomainError, NonFiniteError, ParameterError, ShapeError
-from .layout import SIM_OUTCOMES, V, X, Z, ZBAR
+from .layout import ATTITUDE_JETS_WIDTH, SIM_OUTCOMES, U, V, X, Z, ZBAR
 from .results import AttitudeSimulationResult, BatchResult, SimulationResult, StatusCode
 from .validate import check_state, state_violation_at
 
@@ -32,7 +32,7 @@ _C_STATUS = {SIM_OUTCOMES[code.name]: code for code in StatusCode}
 # The most memory one run's samples may take before simulate refuses it up front (bytes).
 SIM_MEMORY_LIMIT = 4 * 2**30
 # bytes per sample of a run: z, u, T, x (and zbar, v, u_cl, r*, gamma for attitude runs), plus two jet rows
-_BYTES_PER_SAMPLE = (ZBAR.size + V.size + 6 + 6 + 2 + 2 + X.size + 2 * 18) * 8
+_BYTES_PER_SAMPLE = (ZBAR.size + V.size + 2 * U.size + 2 + 2 + X.size + 2 * ATTITUDE_JETS_WIDTH) * 8
 # The most memory simulate_batch allocates for its samples before it refuses (bytes); see simulate_batch.
 BATCH_MEMORY_LIMIT = 4 * 2**30
 

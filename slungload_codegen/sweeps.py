@@ -37,9 +37,7 @@ seeded per run), so the table does not depend on the executor or the order.
 from __future__ import annotations
 
 import csv
-import hashlib
 import io
-import itertools
 import json
 import math
 import os
@@ -52,47 +50,21 @@ from pathlib import Path
 
 import numpy as np
 
+from .layout import X, Z
 from ._process import pid_alive
 from .errors import DomainError, ParameterError
 from .params import GAIN_NAMES, Gains, Params
 
-__all__ = ["sweep", "load_spec", "AXES", "SweepResult", "COLUMNS"]
+from .sweep_spec import AXES, MAX_RUNS, load_spec, run_parameters, spec_hash, validate_spec  # noqa: F401
 
-# axis -> (unit, valid range (lo, hi), exclusive bounds)
-AXES = {
-    "theta0_deg": ("deg", (0.0, 45.0)),
-    "psi0_deg": ("deg", (-90.0, 90.0)),
-    "omega_theta0": ("rad/s", (-math.inf, math.inf)),
-    "omega_psi0": ("rad/s", (-math.inf, math.inf)),
-    "offset_x": ("m", (-math.inf, math.inf)),
-    "offset_y": ("m", (-math.inf, math.inf)),
-    "offset_z": ("m", (-math.inf, math.inf)),
-    "velocity_x": ("m/s", (-math.inf, math.inf)),
-    "velocity_y": ("m/s", (-math.inf, math.inf)),
-    "velocity_z": ("m/s", (-math.inf, math.inf)),
-    "traj_radius": ("m", (-1e-300, math.inf)),
-    "traj_period": ("s", (0.0, math.inf)),
-    "traj_height": ("m", (-math.inf, math.inf)),
-    "traj_amplitude": ("m", (-math.inf, math.inf)),
-    "load_mass_factor": ("1", (0.0, math.inf)),
-    "wind_x": ("N", (-math.inf, math.inf)),
-    "wind_y": ("N", (-math.inf, math.inf)),
-    "wind_z": ("N", (-math.inf, math.inf)),
-    "thrust_limit": ("N", (0.0, math.inf)),
-    "noise_std": ("m, m/s", (-1e-300, math.inf)),
-    **{f"gain.{g}": ("", (0.0, math.pi / 4 if g == "theta_star" else math.inf)) for g in GAIN_NAMES},
-}
+__all__ = ["sweep", "load_spec", "validate_spec", "AXES", "SweepResult", "COLUMNS"]
+
 COLUMNS = ("run", "status", "t_stop", "min_tension", "final_error", "peak_error", "peak_thrust",
            "saturated_fraction", "message")
 TEXT_COLUMNS = ("status", "message")
 # the outcomes a row can have (the status column); "message" says why for the last four
 OUTCOMES = ("converged", "not_converged", "thrust_saturated", "invalid_initial_state", "left_domain", "slack_cable",
             "non_finite")
-MAX_RUNS = 1_000_000  # the most runs one sweep spec may ask for (its rows are held in memory)
-SPEC_KEYS = {"name", "t_final", "dt", "method", "sample", "n", "seed", "converge_tol", "axes", "fixed", "plot",
-             "chunk_size"}
-
-
 @dataclass
 class SweepResult:
     """The table of a sweep: ``rows`` (one dict per run, sorted by run) and the runs' parameters."""
@@ -107,157 +79,6 @@ class SweepResult:
         if name in COLUMNS:
             return np.array([r[name] for r in self.rows])
         return np.array([p[name] for p in self.params])
-
-
-# ---------------------------------------------------------------------------
-# Spec
-# ---------------------------------------------------------------------------
-def load_spec(path) -> dict:
-    """Read a TOML sweep spec (Python's tomllib) and validate it."""
-    import tomllib
-
-    try:
-        with open(path, "rb") as fh:
-            spec = tomllib.load(fh)
-    except (OSError, tomllib.TOMLDecodeError) as exc:
-        raise ParameterError(f"cannot read sweep spec {path}: {exc}") from None
-    return validate_spec(spec)
-
-
-def _number(value, where: str) -> float:
-    """A finite real number (not a bool, not a string), as float."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ParameterError(f"{where} must be a number; got {value!r} ({type(value).__name__})")
-    if not math.isfinite(value):
-        raise ParameterError(f"{where} must be finite; got {value!r}")
-    return float(value)
-
-
-def _count(value, where: str, lo: int = 1, hi: int = MAX_RUNS) -> int:
-    """An integer in [lo, hi] (not a bool, not a float)."""
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise ParameterError(f"{where} must be an integer; got {value!r} ({type(value).__name__})")
-    if not lo <= value <= hi:
-        raise ParameterError(f"{where} must lie in {lo}..{hi}; got {value}")
-    return value
-
-
-def _axis_values(name, desc) -> list:
-    if isinstance(desc, (int, float)) and not isinstance(desc, bool):
-        return [_number(desc, f"axis {name}")]
-    if not isinstance(desc, dict):
-        raise ParameterError(f"axis {name}: expected a number, {{start, stop, num}}, {{low, high}} or "
-                             f"{{values = [...]}}; got {desc!r}")
-    extra = set(desc) - {"values", "start", "stop", "num", "low", "high"}
-    if extra:
-        raise ParameterError(f"axis {name}: unknown keys {sorted(extra)}")
-    if "values" in desc:
-        if not isinstance(desc["values"], list):
-            raise ParameterError(f"axis {name}: values must be a list of numbers; got {desc['values']!r}")
-        if not desc["values"]:
-            raise ParameterError(f"axis {name}: empty range (no values)")
-        _count(len(desc["values"]), f"axis {name}: the number of values")
-        values = [_number(v, f"axis {name}: values[{i}]") for i, v in enumerate(desc["values"])]
-    elif {"start", "stop", "num"} <= set(desc):
-        num = _count(desc["num"], f"axis {name}: num")
-        values = list(np.linspace(_number(desc["start"], f"axis {name}: start"),
-                                  _number(desc["stop"], f"axis {name}: stop"), num))
-    elif {"low", "high"} <= set(desc):
-        lo, hi = _number(desc["low"], f"axis {name}: low"), _number(desc["high"], f"axis {name}: high")
-        if not lo < hi:
-            raise ParameterError(f"axis {name}: empty range low = {lo}, high = {hi}")
-        return [lo, hi]  # a range for random sampling
-    else:
-        raise ParameterError(f"axis {name}: expected {{start, stop, num}}, {{low, high}} or {{values}}; got {desc!r}")
-    return values
-
-
-def _check_value(name, value):
-    lo, hi = AXES[name][1]
-    if not (math.isfinite(value) and lo < value < hi):
-        raise ParameterError(f"axis {name}: {value} is outside its physical range ({lo}, {hi})")
-
-
-def validate_spec(spec: dict) -> dict:
-    """Check a sweep spec before any run starts; return it with defaults filled in."""
-    if not isinstance(spec, dict):
-        raise ParameterError(f"a sweep spec is a table; got {type(spec).__name__}")
-    unknown = set(spec) - SPEC_KEYS
-    if unknown:
-        raise ParameterError(f"unknown sweep spec keys: {sorted(unknown)}; known: {sorted(SPEC_KEYS)}")
-    out = {"name": "sweep", "t_final": 10.0, "dt": 0.01, "method": "rk4", "sample": "grid", "n": 100, "seed": 0,
-           "converge_tol": 0.02, "axes": {}, "fixed": {}, "plot": {}, "chunk_size": 50}
-    out.update(spec)
-    for key in ("axes", "fixed"):
-        for name in out[key]:
-            if name not in AXES:
-                raise ParameterError(f"unknown sweep axis {name!r}; known axes: {', '.join(AXES)}")
-    if not out["axes"]:
-        raise ParameterError("a sweep needs at least one axis under [axes]")
-    if out["sample"] not in ("grid", "random"):
-        raise ParameterError(f"sample must be 'grid' or 'random'; got {out['sample']!r}")
-    if out["method"] not in ("rk4", "euler"):
-        raise ParameterError(f"method must be 'rk4' or 'euler'; got {out['method']!r}")
-    for key in ("t_final", "dt", "converge_tol"):
-        if _number(out[key], key) <= 0:
-            raise ParameterError(f"{key} must be a positive number; got {out[key]!r}")
-    if out["dt"] > out["t_final"]:
-        raise ParameterError(f"dt = {out['dt']} s is longer than t_final = {out['t_final']} s")
-    from .simulation import _n_steps
-
-    _n_steps(out["t_final"], out["dt"])  # refuses a horizon whose runs would not fit in memory
-    if not isinstance(out["name"], str) or not out["name"]:
-        raise ParameterError(f"name must be a non-empty string; got {out['name']!r}")
-    for key in ("axes", "fixed", "plot"):
-        if not isinstance(out[key], dict):
-            raise ParameterError(f"[{key}] must be a table; got {out[key]!r}")
-    _count(out["n"], "n")
-    _count(out["seed"], "seed", 0, 2**63 - 1)
-    _count(out["chunk_size"], "chunk_size", 1, 100_000)
-    runs = 1  # of a grid
-    for name, desc in out["axes"].items():
-        values = _axis_values(name, desc)
-        runs *= len(values)
-        if out["sample"] == "grid" and isinstance(desc, dict) and "low" in desc:
-            raise ParameterError(f"axis {name}: {{low, high}} needs sample = 'random'")
-        for v in values:
-            _check_value(name, v)
-    for name, value in out["fixed"].items():
-        _check_value(name, _number(value, f"fixed {name}"))
-    if out["sample"] == "grid" and runs > MAX_RUNS:
-        raise ParameterError(f"the grid has {runs:.4g} runs, more than MAX_RUNS = {MAX_RUNS}: use fewer points "
-                             "or sample = 'random' with n runs")
-    for key in ("x", "y"):
-        axis = out["plot"].get(key)
-        if axis is not None and axis not in out["axes"]:
-            raise ParameterError(f"plot.{key} = {axis!r} is not one of the swept axes {sorted(out['axes'])}")
-    return out
-
-
-def run_parameters(spec: dict) -> list[dict]:
-    """The parameters of every run, in run order (grid: row-major over the axes as listed)."""
-    names = list(spec["axes"])
-    if spec["sample"] == "grid":
-        grids = [_axis_values(n, spec["axes"][n]) for n in names]
-        combos = list(itertools.product(*grids))
-    else:
-        rng = np.random.default_rng(spec["seed"])
-        cols = []
-        for n in names:
-            desc = spec["axes"][n]
-            vals = _axis_values(n, desc)
-            if isinstance(desc, dict) and "low" in desc:
-                cols.append(rng.uniform(vals[0], vals[1], spec["n"]))
-            else:
-                cols.append(np.asarray(vals)[rng.integers(0, len(vals), spec["n"])])
-        combos = list(zip(*cols))
-    return [{"run": i, **{k: float(v) for k, v in spec["fixed"].items()},
-             **{n: float(v) for n, v in zip(names, combo)}} for i, combo in enumerate(combos)]
-
-
-def spec_hash(spec: dict) -> str:
-    keep = {k: spec[k] for k in sorted(spec) if k not in ("plot", "chunk_size", "name")}
-    return hashlib.sha256(json.dumps(keep, sort_keys=True, default=float).encode()).hexdigest()[:16]
 
 
 # ---------------------------------------------------------------------------
@@ -279,14 +100,14 @@ def run_one(spec: dict, params: dict, backend: str = "c") -> dict:
     k = ctrl.kernels
     x = k.state_transform(paper_initial_state(P), P)
     if "theta0_deg" in params:
-        x[12] = math.radians(params["theta0_deg"])
+        x[X.theta] = math.radians(params["theta0_deg"])
     if "psi0_deg" in params:
-        x[14] = math.radians(params["psi0_deg"])
-    x[13] = params.get("omega_theta0", x[13])
-    x[15] = params.get("omega_psi0", x[15])
+        x[X.psi] = math.radians(params["psi0_deg"])
+    x[X.omega_theta] = params.get("omega_theta0", x[X.omega_theta])
+    x[X.omega_psi] = params.get("omega_psi0", x[X.omega_psi])
     for j, axis in enumerate("xyz"):
-        x[j] += params.get(f"offset_{axis}", 0.0)
-        x[3 + j] = params.get(f"velocity_{axis}", x[3 + j])
+        x[X.p.start + j] += params.get(f"offset_{axis}", 0.0)
+        x[X.v.start + j] = params.get(f"velocity_{axis}", x[X.v.start + j])
     plant = Plant(
         params=Params(m=P.m * params["load_mass_factor"]) if "load_mass_factor" in params else None,
         force=[params.get("wind_x", 0.0), params.get("wind_y", 0.0), params.get("wind_z", 0.0)] + [0.0] * 6
@@ -303,7 +124,7 @@ def run_one(spec: dict, params: dict, backend: str = "c") -> dict:
                 "final_error": math.nan, "peak_error": math.nan, "peak_thrust": math.nan,
                 "saturated_fraction": math.nan, "message": str(exc)}
     n = len(res.t)
-    err = np.linalg.norm(res.z[:, 0:3] - ctrl.trajectory.position(res.t), axis=1) if n else np.array([math.nan])
+    err = np.linalg.norm(res.z[:, Z.p] - ctrl.trajectory.position(res.t), axis=1) if n else np.array([math.nan])
     del ctrl
     sat = float(res.saturated.mean()) if res.saturated is not None and n else 0.0
     if res.status.ok:

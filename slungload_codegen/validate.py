@@ -16,8 +16,8 @@ from .errors import DomainError
 from .layout import P as P_, TOLERANCES, X, Z
 from .params import param_array
 
-__all__ = ["check_state", "state_violation", "state_violation_at", "transformed_state_violation", "project", "MANIFOLD_TOL",
-           "DEGENERACY_TOL"]
+__all__ = ["check_state", "state_violation", "state_violation_at", "transformed_state_violation", "project",
+           "MANIFOLD_TOL", "DEGENERACY_TOL"]
 
 MANIFOLD_TOL = TOLERANCES["MANIFOLD_TOL"]
 # |delta| and theta below this are degenerate. cond(B_R) grows like 1/theta^2 (~1e8 at 1e-4 rad
@@ -130,11 +130,11 @@ def check_state(z, P, tol: float = MANIFOLD_TOL, domain: bool = True) -> np.ndar
     ...
     slungload_codegen.errors.DomainError: z is off the constraint manifold: |p1 - p| = 0.55, expected l1 = 0.5
     """
-    z = as_real_array(z, "z", 18)
+    z = as_real_array(z, "z", Z.size)
     P = param_array(P)
     batch = batch_shape({"z": z, "P": P})
-    z = np.broadcast_to(z, batch + (18,))
-    P = np.broadcast_to(P, batch + (8,))
+    z = np.broadcast_to(z, batch + (Z.size,))
+    P = np.broadcast_to(P, batch + (P_.size,))
     message = state_violation(z, P, tol, domain)
     if message is not None:
         raise DomainError(message)

@@ -24,11 +24,12 @@ static void paper_jets(double t, double *jets)
     int k;
     for (k = 0; k < 5; ++k) {
         const double s1 = pow(w1, k), s2 = pow(w2, k), ph = k * PI / 2.0;
-        jets[3 * k + 0] = 2.0 * s1 * cos(w1 * t + ph);
-        jets[3 * k + 1] = 2.0 * s1 * sin(w1 * t + ph);
-        jets[3 * k + 2] = 0.3 * s2 * sin(w2 * t + ph);
+        double *d = jets + SLUNGLOAD_JETS_D0 + 3 * k; /* d^k p* / dt^k */
+        d[0] = 2.0 * s1 * cos(w1 * t + ph);
+        d[1] = 2.0 * s1 * sin(w1 * t + ph);
+        d[2] = 0.3 * s2 * sin(w2 * t + ph);
     }
-    jets[2] += 0.5;
+    jets[SLUNGLOAD_JETS_D0 + 2] += 0.5;
 }
 
 /* a finite number from the whole of `text`, or 0 (and a message) */
@@ -54,21 +55,44 @@ static void direction(double a, double b, double *n)
 
 int main(int argc, char **argv)
 {
-    /* P = (m, m1, m2, l1, l2, w1, w2, g); gains in the order of the header (SPEC sec. 7) */
-    const double P[8] = {0.5, 1.4, 2.0, 0.5, 0.7, 0.4, 0.6, 9.81};
-    const double gains[15] = {PI / 6.0, 1.21, 2.2, 1.44, 1.92, 1.5, sqrt(2.0) * sqrt(1.5), 0.6, 0.6, 0.1,
-                              3.0, sqrt(2.0) * sqrt(3.0), 100.0, 200.0, 2.5};
+    /* P = (m, m1, m2, l1, l2, w1, w2, g) and the gains (SPEC sec. 7), filled by name below */
+    double P[SLUNGLOAD_P_SIZE], gains[SLUNGLOAD_GAINS_SIZE];
     /* the most samples this example allocates for (about 1 GB in all) */
     const long max_steps = 4000000L;
     int method = SLUNGLOAD_RK4;
     double dt = 0.01, t_final = 10.0, steps;
     long n_steps;
-    double z0[18] = {0}, n1[3], n2[3], *jets, *z, *u, *T, err[3], tmin[2], final_jets[15];
+    double z0[SLUNGLOAD_Z_SIZE] = {0}, n1[3], n2[3], *jets, *z, *u, *T, err[3], tmin[2], final_jets[SLUNGLOAD_JETS_WIDTH];
     long k, n_valid = 0;
     int i, status;
-    static const char *names[] = {"completed", "left_domain", "slack_cable", "non_finite", "attitude_undefined",
-                                  "bad_argument"};
+    static const char *names[] = {[SLUNGLOAD_SIM_COMPLETED] = "completed", [SLUNGLOAD_SIM_LEFT_DOMAIN] = "left_domain",
+                                  [SLUNGLOAD_SIM_SLACK_CABLE] = "slack_cable", [SLUNGLOAD_SIM_NON_FINITE] = "non_finite",
+                                  [SLUNGLOAD_SIM_ATTITUDE_UNDEFINED] = "attitude_undefined",
+                                  [SLUNGLOAD_SIM_BAD_ARGUMENT] = "bad_argument"};
 
+    P[SLUNGLOAD_P_M] = 0.5;
+    P[SLUNGLOAD_P_M1] = 1.4;
+    P[SLUNGLOAD_P_M2] = 2.0;
+    P[SLUNGLOAD_P_L1] = 0.5;
+    P[SLUNGLOAD_P_L2] = 0.7;
+    P[SLUNGLOAD_P_W1] = 0.4;
+    P[SLUNGLOAD_P_W2] = 0.6;
+    P[SLUNGLOAD_P_G] = 9.81;
+    gains[SLUNGLOAD_GAINS_THETA_STAR] = PI / 6.0;
+    gains[SLUNGLOAD_GAINS_K_THETA] = 1.21;
+    gains[SLUNGLOAD_GAINS_K_OMEGA_THETA] = 2.2;
+    gains[SLUNGLOAD_GAINS_K_PSI] = 1.44;
+    gains[SLUNGLOAD_GAINS_K_OMEGA_PSI] = 1.92;
+    gains[SLUNGLOAD_GAINS_K_P] = 1.5;
+    gains[SLUNGLOAD_GAINS_K_V] = sqrt(2.0) * sqrt(1.5);
+    gains[SLUNGLOAD_GAINS_S_P] = 0.6;
+    gains[SLUNGLOAD_GAINS_S_V] = 0.6;
+    gains[SLUNGLOAD_GAINS_BETA] = 0.1;
+    gains[SLUNGLOAD_GAINS_K_A] = 3.0;
+    gains[SLUNGLOAD_GAINS_K_D] = sqrt(2.0) * sqrt(3.0);
+    gains[SLUNGLOAD_GAINS_K_VP] = 100.0;
+    gains[SLUNGLOAD_GAINS_K_VD] = 200.0;
+    gains[SLUNGLOAD_GAINS_K_R] = 2.5;
     if (argc > 4) {
         fprintf(stderr, "usage: paper_scenario [rk4|euler] [dt] [t_final]\n");
         return 2;
@@ -96,21 +120,22 @@ int main(int argc, char **argv)
     direction(0.1, 0.15, n1);
     direction(-0.1, -0.15, n2);
     for (i = 0; i < 3; ++i) {
-        z0[3 + i] = P[3] * n1[i];
-        z0[6 + i] = P[4] * n2[i];
+        z0[SLUNGLOAD_Z_P1 + i] = P[SLUNGLOAD_P_L1] * n1[i];
+        z0[SLUNGLOAD_Z_P2 + i] = P[SLUNGLOAD_P_L2] * n2[i];
     }
     if (slungload_check_state(z0, P) != SLUNGLOAD_OK) {
         fprintf(stderr, "the initial state is not in the domain\n");
         return 2;
     }
-    jets = malloc(sizeof(double) * 15 * (2 * n_steps + 1));
-    z = malloc(sizeof(double) * 18 * (n_steps + 1));
-    u = malloc(sizeof(double) * 6 * (n_steps + 1));
+    jets = malloc(sizeof(double) * SLUNGLOAD_JETS_WIDTH * (2 * n_steps + 1));
+    z = malloc(sizeof(double) * SLUNGLOAD_Z_SIZE * (n_steps + 1));
+    u = malloc(sizeof(double) * SLUNGLOAD_U_SIZE * (n_steps + 1));
     T = malloc(sizeof(double) * 2 * (n_steps + 1));
     if (!jets || !z || !u || !T) return 3;
-    for (k = 0; k <= 2 * n_steps; ++k) paper_jets(k * (0.5 * dt), jets + 15 * k);
+    for (k = 0; k <= 2 * n_steps; ++k) paper_jets(k * (0.5 * dt), jets + SLUNGLOAD_JETS_WIDTH * k);
 
-    status = slungload_simulate(n_steps, dt, method, z0, jets, 15, P, gains, z, u, T, &n_valid, NULL);
+    status = slungload_simulate(n_steps, dt, method, z0, jets, SLUNGLOAD_JETS_WIDTH, P, gains, z, u, T, &n_valid,
+                                NULL);
     if (status == SLUNGLOAD_SIM_BAD_ARGUMENT || n_valid < 1) {
         fprintf(stderr, "paper_scenario: slungload_simulate returned %s with %ld samples\n", names[status], n_valid);
         return 2;
@@ -121,7 +146,8 @@ int main(int argc, char **argv)
         for (i = 0; i < 2; ++i)
             if (T[2 * k + i] < tmin[i]) tmin[i] = T[2 * k + i];
     paper_jets((n_valid - 1) * dt, final_jets);
-    for (i = 0; i < 3; ++i) err[i] = z[18 * (n_valid - 1) + i] - final_jets[i];
+    for (i = 0; i < 3; ++i)
+        err[i] = z[SLUNGLOAD_Z_SIZE * (n_valid - 1) + SLUNGLOAD_Z_P + i] - final_jets[SLUNGLOAD_JETS_D0 + i];
     printf("status %s\n", names[status]);
     printf("samples %ld\n", n_valid);
     printf("final_time %.12e\n", (n_valid - 1) * dt);
