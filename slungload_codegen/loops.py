@@ -16,7 +16,8 @@ from typing import Callable
 
 import numpy as np
 
-from .errors import DomainError
+from .control import describe
+from .errors import DomainError, ShapeError
 from .layout import STATUS, U, V, Z, ZBAR
 from .results import Status, StatusCode
 from .validate import project, state_violation
@@ -36,12 +37,14 @@ def outcome(reason: int) -> StatusCode:
     return StatusCode.LEFT_DOMAIN
 
 
-def stop_status(code: StatusCode, step: int, stage: int, reason: int, state, T_row, P, dt: float) -> Status:
+def stop_status(code: StatusCode, step: int, stage: int, reason: int, state, T_row, P, dt: float,
+                detail: str | None = None) -> Status:
     """The Status of a run that stopped at sample ``step`` (``stage`` 0) or at RK4 stage ``stage`` (2..4)
     of the step from it, because of ``reason`` (a SLUNGLOAD_* kernel status) at ``state``.
 
     Both engines (C and Python) build their statuses here, from the same facts, so that they report the
-    same code, time and message for every stop."""
+    same code, time and message for every stop.  ``detail`` is a foreign controller's own reason
+    (its DomainError's message), used where the state itself breaks no condition."""
     t = step * dt
     if code is StatusCode.COMPLETED:
         return Status(code, t)
@@ -62,7 +65,7 @@ def stop_status(code: StatusCode, step: int, stage: int, reason: int, state, T_r
     if reason != _SINGULAR and np.isfinite(state).all():
         with np.errstate(all="ignore"):
             message = state_violation(state[: Z.size], P, manifold=stage == 0)
-    return Status(code, t, where + (message or "u_cl is undefined: B_R is rank-deficient or not finite"))
+    return Status(code, t, where + (message or detail or "u_cl is undefined: B_R is rank-deficient or not finite"))
 
 
 @dataclass
@@ -89,6 +92,11 @@ def _reason(exc: Exception) -> int:
     return getattr(exc, "status", _OUTSIDE_DOMAIN)
 
 
+def _detail(exc: Exception) -> str | None:
+    """A foreign controller's DomainError (no kernel status) says itself why."""
+    return None if hasattr(exc, "status") else str(exc)
+
+
 def run(loop: Loop, z0: np.ndarray, n_steps: int, dt: float, method: str):
     """Integrate ``loop`` from ``z0``: samples k = 0..n_steps, each checked, controlled and kept, then
     one Euler or RK4 step (the controller evaluated at every stage) and ``loop.finish``.
@@ -98,8 +106,8 @@ def run(loop: Loop, z0: np.ndarray, n_steps: int, dt: float, method: str):
     status = Status(StatusCode.COMPLETED, n_steps * dt)
     z = np.ascontiguousarray(z0, dtype=np.float64).copy()
 
-    def stop(code, step, stage, reason, state, T=None):
-        return stop_status(code, step, stage, reason, state, T, loop.P, dt)
+    def stop(code, step, stage, reason, state, T=None, detail=None):
+        return stop_status(code, step, stage, reason, state, T, loop.P, dt, detail)
 
     for step in range(n_steps + 1):
         t = step * dt
@@ -111,7 +119,7 @@ def run(loop: Loop, z0: np.ndarray, n_steps: int, dt: float, method: str):
             record = loop.control(t, z, step)
         except DomainError as exc:
             reason = _reason(exc)
-            status = stop(outcome(reason), step, 0, reason, z)
+            status = stop(outcome(reason), step, 0, reason, z, detail=_detail(exc))
             break
         T = loop.tensions(z, record, 2 * step)
         if not (np.isfinite(record[0]).all() and np.isfinite(T).all()):  # the output and the tensions
@@ -140,7 +148,7 @@ def run(loop: Loop, z0: np.ndarray, n_steps: int, dt: float, method: str):
             if failed is not None:
                 stage, exc, zs = failed
                 reason = _reason(exc)
-                status = stop(outcome(reason), step, stage, reason, zs)
+                status = stop(outcome(reason), step, stage, reason, zs, detail=_detail(exc))
                 break
             k2, k3, k4 = ks
             z_next = z + (dt / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
@@ -169,7 +177,8 @@ def _output(ctrl, width: int):
     def law(t, z):
         out = np.asarray(ctrl(t, z), dtype=float)
         if out.shape != (width,):
-            raise DomainError(f"{ctrl!r} returned shape {out.shape} at t = {t:g} s; expected ({width},)")
+            raise ShapeError(f"the controller {ctrl!r} returned shape {out.shape} at t = {t:g} s; its output "
+                             f"{describe(ctrl).output!r} has shape ({width},)")
         return out
 
     return law
