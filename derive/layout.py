@@ -88,13 +88,19 @@ def constants() -> dict:
             "tolerances": table(TOLERANCES)}
 
 
+def _layout_rows(prefix: str) -> list[tuple[str, str, str]]:
+    """``(name, value, comment)`` of every array's size and block offsets, names led by ``prefix``."""
+    rows = []
+    for array, arg in LAYOUT_ARGS:
+        rows.append((f"{prefix}{array.upper()}_SIZE", str(arg.size), f"entries of {arg.name}"))
+        rows += [(f"{prefix}{array.upper()}_{name.upper()}", str(start), f"{name}: {size} entr{'y' if size == 1 else 'ies'}")
+                 for name, start, size in arg.blocks]
+    return rows
+
+
 def c_defines() -> list[tuple[str, str, str]]:
     """``(name, value, comment)`` of every ``#define`` the header carries, in order."""
-    rows = []
-    for prefix, arg in LAYOUT_ARGS:
-        rows.append((f"SLUNGLOAD_{prefix.upper()}_SIZE", str(arg.size), f"entries of {arg.name}"))
-        rows += [(f"SLUNGLOAD_{prefix.upper()}_{name.upper()}", str(start), f"{name}: {size} entr{'y' if size == 1 else 'ies'}")
-                 for name, start, size in arg.blocks]
+    rows = _layout_rows("SLUNGLOAD_")
     rows.append(("SLUNGLOAD_R_ROWS", str(R_ROWS), "rows of A_R and B_R (SPEC sec. 5; 8, SPEC sec. 10.3)"))
     rows.append(("SLUNGLOAD_JETS_WIDTH", str(JETS_WIDTH), "jets row of the fully actuated law: p*, ..., p*^(4)"))
     rows.append(("SLUNGLOAD_ATTITUDE_JETS_WIDTH", str(ATTITUDE_JETS_WIDTH), "jets row of the attitude law: p*, ..., p*^(5)"))
@@ -107,11 +113,7 @@ def c_defines() -> list[tuple[str, str, str]]:
 
 def python_constants() -> list[tuple[str, str, str]]:
     """``(name, value, comment)`` of the NumPy module's constants, in order."""
-    rows = []
-    for prefix, arg in LAYOUT_ARGS:
-        rows.append((f"{prefix.upper()}_SIZE", str(arg.size), f"entries of {arg.name}"))
-        rows += [(f"{prefix.upper()}_{name.upper()}", str(start), f"{name}: {size} entr{'y' if size == 1 else 'ies'}")
-                 for name, start, size in arg.blocks]
+    rows = _layout_rows("")
     rows.append(("JETS_WIDTH", str(JETS_WIDTH), "jets row of the fully actuated law"))
     rows += [(c.name, str(c.value), c.doc) for c in STATUS]
     rows += [(c.name, repr(c.value), c.doc) for c in TOLERANCES]
