@@ -59,13 +59,10 @@ _NUMPY_HINT = ("Without a working C compiler use the NumPy backend: load_kernels
 
 def _usable_library(path: Path) -> bool:
     """True when ``path`` is a complete shared library (an ELF/Mach-O file that loads)."""
-    import ctypes
+    from ._clib import loads
 
     try:
-        if not path.is_file() or path.stat().st_size < 1024:
-            return False
-        ctypes.CDLL(str(path))
-        return True
+        return path.is_file() and path.stat().st_size >= 1024 and loads(str(path))
     except OSError:
         return False
 

@@ -15,7 +15,7 @@ import numpy as np
 
 from .layout import METHODS, SIM_OUTCOMES, STATUS, U, V, Z, ZBAR
 
-__all__ = ["CStop", "CPlant", "load", "kernel_impl", "kernel_point", "domain_ok", "state_ok", "project", "run",
+__all__ = ["CStop", "CPlant", "loads", "load", "kernel_impl", "kernel_point", "domain_ok", "state_ok", "project", "run",
            "run_batch", "BAD_ARGUMENT"]
 
 BAD_ARGUMENT = SIM_OUTCOMES["BAD_ARGUMENT"]
@@ -33,6 +33,15 @@ class CPlant(ctypes.Structure):
 
     _fields_ = [("P", ctypes.c_void_p), ("forces", ctypes.c_void_p), ("noise", ctypes.c_void_p),
                 ("thrust_limit", ctypes.c_double * 2)]
+
+
+def loads(path: str) -> bool:
+    """True when the shared library at ``path`` loads (the build cache's check of a cached file)."""
+    try:
+        ctypes.CDLL(path)
+    except OSError:
+        return False
+    return True
 
 
 def load(path: str):
