@@ -10,7 +10,9 @@ kernel's output) and is not run; one that does not derive is *invalid* (a broken
 kill).  It prints one line per mutant, the kill rate over the
 non-equivalent mutants, and the survivors; ``--json FILE`` writes the table.
 
-Not part of ``make test``: each mutant costs a derive (~15 s) and a suite run (up to ~2 min).
+It first runs the unmutated suite in a scratch copy and stops if that fails (a suite that fails
+anyway would make every mutant look killed).  Not part of ``make test``: each mutant costs a
+derive (~15 s) and a suite run (up to ~2 min; ``-x`` stops at the first failure).
 """
 
 from __future__ import annotations
@@ -91,11 +93,12 @@ def run_mutant(mutant, python: str, baseline: dict[str, bytes], keep: bool = Fal
     try:
         repo = work / "repo"
         shutil.copytree(ROOT, repo, ignore=IGNORE)
-        path = repo / rel
-        text = path.read_text()
-        if text.count(old) != 1:
-            return {"name": name, "file": rel, "outcome": "not_applied", "detail": f"text found {text.count(old)}x"}
-        path.write_text(text.replace(old, new))
+        if rel is not None:  # None: the unmutated baseline
+            path = repo / rel
+            text = path.read_text()
+            if text.count(old) != 1:
+                return {"name": name, "file": rel, "outcome": "not_applied", "detail": f"text found {text.count(old)}x"}
+            path.write_text(text.replace(old, new))
         env = dict(os.environ, PYTHONHASHSEED="0", SLUNGLOAD_CACHE_DIR=str(work / "cache"))
         env.pop("SLUNGLOAD_GENERATED_DIR", None)
         derive = subprocess.run([python, "-m", "derive"], cwd=repo, env=env, capture_output=True, text=True)
@@ -103,7 +106,7 @@ def run_mutant(mutant, python: str, baseline: dict[str, bytes], keep: bool = Fal
             # a mutant that does not derive is a broken mutant, not a test that caught a wrong formula
             return {"name": name, "file": rel, "outcome": "invalid", "detail": "derive failed: "
                     + (derive.stderr.strip().splitlines() or ["?"])[-1][:200], "seconds": time.perf_counter() - start}
-        if _generated_bytes(repo) == baseline:
+        if rel is not None and _generated_bytes(repo) == baseline:
             return {"name": name, "file": rel, "outcome": "equivalent", "detail": "generated kernels unchanged",
                     "seconds": time.perf_counter() - start}
         tests = subprocess.run([python, "-m", "pytest", "-q", "-x", "-m", "not slow", "-p", "no:cacheprovider",
@@ -130,6 +133,11 @@ def main(argv=None) -> int:
     if not mutants:
         parser.error("--only matches no mutant")
     baseline = _generated_bytes(ROOT)
+    base = run_mutant(("baseline (no mutation)", None, "", ""), args.python, baseline)
+    if base["outcome"] != "survived":  # the unmutated suite must pass in a scratch copy, or no kill means anything
+        print(f"the unmutated suite fails in a scratch copy ({base['detail'] or base['outcome']}): fix that first")
+        return 2
+    print(f"baseline: the unmutated suite passes in a scratch copy ({base['seconds']:.0f} s)")
     print(f"{len(mutants)} mutants of {C} and {T}; the default suite runs on each ({args.jobs} at a time)", flush=True)
     rows = []
 
