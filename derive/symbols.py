@@ -1,6 +1,6 @@
 """Symbols of the model: state, input, parameters, gains and trajectory jets.
 
-Every order here is the order of SPEC.md §1 and is the order of the arrays
+Every order here is the order of SPEC §1 (docs/math.md) and is the order of the arrays
 that the generated kernels take.  Nothing in this module knows about C or
 NumPy; the emitter maps each symbol to an array entry.
 """

@@ -141,13 +141,17 @@ def test_non_editable_install_in_a_fresh_environment(tmp_path):
             "print(slc.kernels.generated_dir())\n"
             "k = slc.load_kernels('c')\n"
             "res = slc.simulate(slc.PaperController(), slc.paper_initial_state(), t_final=1.0)\n"
-            "print(res.status.ok, k.tensions(slc.paper_initial_state(), [0, 0, 20, 0, 0, 30], slc.Params()))\n")
+            "print(res.status.ok, k.tensions(slc.paper_initial_state(), [0, 0, 20, 0, 0, 30], slc.Params()))\n"
+            "import importlib.resources, sys\n"
+            "math = importlib.resources.files('slungload_codegen.docs').joinpath('math.md').read_text()\n"
+            "print('## 7. Controllers' in math, 'jinja2' in sys.modules)\n")
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "SLUNGLOAD_GENERATED_DIR")}
     env["SLUNGLOAD_CACHE_DIR"] = str(tmp_path / "cache")
     run = subprocess.run([str(py), "-c", code], cwd=elsewhere, env=env, capture_output=True, text=True)
     assert run.returncode == 0, run.stderr[-2000:]
-    where, result = run.stdout.splitlines()
+    where, result, docs = run.stdout.splitlines()
     assert str(venv) in where and str(ROOT) not in where  # the packaged copy, not the checkout
     assert result.startswith("True")
+    assert docs == "True False"  # the math ships in the wheel; the runtime never imports jinja2

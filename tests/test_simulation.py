@@ -135,3 +135,14 @@ def test_cli_bad_input_writes_nothing(tmp_path, capsys):
     assert main(["simulate", "--dt", "-1", "--out", str(out)]) == 2
     assert "dt must be positive" in capsys.readouterr().err
     assert not out.exists() and list(tmp_path.iterdir()) == []
+
+
+def test_the_paper_initial_state_is_the_one_of_spec_section_9():
+    """SPEC §9: θ(0) ≈ 20.63°, ψ(0) ≈ 56.55°, tensions at t = 0 under u_cl (2.215, 3.322) N."""
+    z = slc.paper_initial_state(P)
+    k = slc.load_kernels("numpy")
+    x = k.state_transform(z, P)
+    assert abs(np.degrees(x[12]) - 20.63) < 0.005 and abs(np.degrees(x[14]) - 56.55) < 0.005
+    T = k.tensions(z, slc.PaperController(P, backend="numpy")(0.0, z), P)
+    assert np.abs(T - [2.215, 3.322]).max() < 5e-4
+    assert np.abs(z[3:9] - [0.05, 0.07, 0.49, -0.07, -0.10, 0.69]).max() < 0.01
