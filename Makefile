@@ -54,3 +54,4 @@ study: $(STAMP)
 	  $(VENV)/bin/slungload sweep --spec studies/$$s.toml --out results/study/$$s --no-progress || exit 1; \
 	done
 	$(PY) studies/report.py results/study docs/study
+	$(PY) studies/control_rate.py docs/study

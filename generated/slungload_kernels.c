@@ -5556,6 +5556,7 @@ struct slungload_loop {
     int width;       /* entries of the state */
     long jets_width; /* entries of a jets row */
     int record;      /* entries of the controller record */
+    long substeps;   /* 0: continuous feedback; m >= 1: the record held over m plant steps per sample */
     /* SLUNGLOAD_OK when the sample state can be controlled (manifold, domain, finiteness) */
     int (*check)(const slungload_loop *L, const double *z);
     /* the controller's record at state z, jets row `jets`, during the step from sample k */
@@ -5591,7 +5592,9 @@ static void slungload_record_stop(slungload_stop *stop, long step, int stage, in
     if (!stop) return;
     stop->step = step;
     stop->stage = stage;
+    stop->substep = 0;
     stop->reason = reason;
+    stop->tensions[0] = stop->tensions[1] = 0.0;
     for (j = 0; j < SLUNGLOAD_ZBAR_SIZE; ++j) stop->state[j] = j < width ? state[j] : 0.0;
 }
 
@@ -5603,23 +5606,71 @@ static int slungload_sim_outcome(int kernel_status)
     return SLUNGLOAD_SIM_LEFT_DOMAIN;
 }
 
-/* The loop: samples k = 0..n_steps, each checked, controlled and stored, then one Euler or RK4
- * step (the controller evaluated at every stage) and the projection. */
+/* One Euler or RK4 step of h from z, whose rate k1 is known.  Continuous feedback (held == NULL):
+ * the controller is evaluated at every RK4 stage, with the jets rows jmid, jend; sampled-data
+ * control: the held record is used at every stage.  Fmid, Fend: the forces rows at the step's middle
+ * and end (or NULL).  Returns SLUNGLOAD_OK, or the status of the stage that failed (then *failed =
+ * 2..4 and zs holds its state). */
+static int slungload_step(const slungload_loop *L, const double *z, const double *k1, double h, int method,
+                          const double *held, const double *jmid, const double *jend, long k, const double *Fmid,
+                          const double *Fend, double *zs, double *znext, int *failed)
+{
+    double k2[SLUNGLOAD_ZBAR_SIZE], k3[SLUNGLOAD_ZBAR_SIZE], k4[SLUNGLOAD_ZBAR_SIZE], rec_s[SLUNGLOAD_RECORD_SIZE];
+    const double *stage_jets[3], *stage_F[3], *prev = k1;
+    double *stage_k[3];
+    const int w = L->width;
+    int j, st, s;
+    if (method == SLUNGLOAD_EULER) {
+        for (j = 0; j < w; ++j) znext[j] = z[j] + h * k1[j];
+        return SLUNGLOAD_OK;
+    }
+    stage_jets[0] = stage_jets[1] = jmid;
+    stage_jets[2] = jend;
+    stage_F[0] = stage_F[1] = Fmid;
+    stage_F[2] = Fend;
+    stage_k[0] = k2;
+    stage_k[1] = k3;
+    stage_k[2] = k4;
+    for (st = 0; st < 3; ++st) {
+        const double c = st < 2 ? 0.5 * h : h;
+        for (j = 0; j < w; ++j) zs[j] = z[j] + c * prev[j];
+        if (held) {
+            L->field(L, zs, held, stage_F[st], stage_k[st]);
+        } else {
+            s = L->control(L, zs, stage_jets[st], k, rec_s);
+            if (s != SLUNGLOAD_OK) {
+                *failed = st + 2;
+                return s;
+            }
+            L->field(L, zs, rec_s, stage_F[st], stage_k[st]);
+        }
+        prev = stage_k[st];
+    }
+    for (j = 0; j < w; ++j) znext[j] = z[j] + (h / 6.0) * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
+    return SLUNGLOAD_OK;
+}
+
+/* The loop: samples k = 0..n_steps, each checked, controlled and stored, then the step to the next
+ * sample.  Continuous feedback (L->substeps == 0): one Euler or RK4 step of dt, the controller
+ * evaluated at every stage, and the projection.  Sampled-data control (L->substeps = m >= 1): the
+ * sample's record is held (zero-order hold) over m steps of dt/m, each projected; the tensions are
+ * checked after each of them too (a cable that goes slack between samples stops the run there). */
 static int slungload_run(const slungload_loop *L, long n_steps, double dt, int method, const double *z0,
                          const double *jets, double *z, double *T, long *n_valid, slungload_stop *stop)
 {
     const int w = L->width;
-    const long jw = L->jets_width;
-    long k;
-    int j, s, st, status = SLUNGLOAD_SIM_COMPLETED;
-    double zs[SLUNGLOAD_ZBAR_SIZE], k1[SLUNGLOAD_ZBAR_SIZE], k2[SLUNGLOAD_ZBAR_SIZE], k3[SLUNGLOAD_ZBAR_SIZE],
-        k4[SLUNGLOAD_ZBAR_SIZE], znext[SLUNGLOAD_ZBAR_SIZE], rec[SLUNGLOAD_RECORD_SIZE], rec_s[SLUNGLOAD_RECORD_SIZE];
+    const long jw = L->jets_width, m = L->substeps > 0 ? L->substeps : 1;
+    const double h = dt / (double)m;
+    long k, sub;
+    int j, s, st = 0, status = SLUNGLOAD_SIM_COMPLETED;
+    double zs[SLUNGLOAD_ZBAR_SIZE], k1[SLUNGLOAD_ZBAR_SIZE], znext[SLUNGLOAD_ZBAR_SIZE], zc[SLUNGLOAD_ZBAR_SIZE],
+        Tc[2], rec[SLUNGLOAD_RECORD_SIZE];
     slungload_record_stop(stop, n_steps, 0, SLUNGLOAD_OK, NULL, 0);
     for (j = 0; j < w; ++j) z[j] = z0[j];
     for (k = 0; k <= n_steps; ++k) {
         double *zk = z + w * k, *Tk = T + 2 * k;
         const double *jk = jets + jw * (2 * k);
-        const double *Fk = L->forces ? L->forces + SLUNGLOAD_F_SIZE * (2 * k) : NULL;
+        const double *Fk = L->forces ? L->forces + SLUNGLOAD_F_SIZE * (2 * k * m) : NULL;
         s = L->check(L, zk);
         if (s == SLUNGLOAD_OK) s = L->control(L, zk, jk, k, rec);
         if (s != SLUNGLOAD_OK) {
@@ -5642,34 +5693,42 @@ static int slungload_run(const slungload_loop *L, long n_steps, double dt, int m
         *n_valid = k + 1;
         if (k == n_steps) break;
         L->field(L, zk, rec, Fk, k1);
-        if (method == SLUNGLOAD_EULER) {
-            for (j = 0; j < w; ++j) znext[j] = zk[j] + dt * k1[j];
-        } else {
-            const double *stage_jets[3], *stage_F[3], *prev = k1;
-            double *stage_k[3];
-            stage_jets[0] = stage_jets[1] = jk + jw;
-            stage_jets[2] = jk + 2 * jw;
-            stage_F[0] = stage_F[1] = Fk ? Fk + SLUNGLOAD_F_SIZE : NULL;
-            stage_F[2] = Fk ? Fk + 2 * SLUNGLOAD_F_SIZE : NULL;
-            stage_k[0] = k2;
-            stage_k[1] = k3;
-            stage_k[2] = k4;
-            for (st = 0; st < 3; ++st) {
-                const double h = st < 2 ? 0.5 * dt : dt;
-                for (j = 0; j < w; ++j) zs[j] = zk[j] + h * prev[j];
-                s = L->control(L, zs, stage_jets[st], k, rec_s);
-                if (s != SLUNGLOAD_OK) break;
-                L->field(L, zs, rec_s, stage_F[st], stage_k[st]);
-                prev = stage_k[st];
-            }
+        if (L->substeps == 0) {
+            s = slungload_step(L, zk, k1, dt, method, NULL, jk + jw, jk + 2 * jw, k, Fk ? Fk + SLUNGLOAD_F_SIZE : NULL,
+                               Fk ? Fk + 2 * SLUNGLOAD_F_SIZE : NULL, zs, znext, &st);
             if (s != SLUNGLOAD_OK) {
                 status = slungload_sim_outcome(s);
-                slungload_record_stop(stop, k, st + 2, s, zs, w);
+                slungload_record_stop(stop, k, st, s, zs, w);
                 break;
             }
-            for (j = 0; j < w; ++j) znext[j] = zk[j] + (dt / 6.0) * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
+            L->finish(L, znext, zk + w);
+            continue;
         }
-        L->finish(L, znext, zk + w);
+        for (j = 0; j < w; ++j) zc[j] = zk[j];
+        for (sub = 0; sub < m; ++sub) {
+            const double *Fs = L->forces ? L->forces + SLUNGLOAD_F_SIZE * (2 * (k * m + sub)) : NULL;
+            if (sub > 0) L->field(L, zc, rec, Fs, k1);
+            slungload_step(L, zc, k1, h, method, rec, NULL, NULL, k, Fs ? Fs + SLUNGLOAD_F_SIZE : NULL,
+                           Fs ? Fs + 2 * SLUNGLOAD_F_SIZE : NULL, zs, znext, &st);
+            if (sub == m - 1) {
+                L->finish(L, znext, zk + w);
+                break;
+            }
+            L->finish(L, znext, zc);
+            L->tensions(L, zc, rec, Fs ? Fs + 2 * SLUNGLOAD_F_SIZE : NULL, Tc);
+            if (!slungload_all_finite(zc, w) || !slungload_all_finite(Tc, 2) || !(Tc[0] > 0.0 && Tc[1] > 0.0)) {
+                const int finite = slungload_all_finite(zc, w) && slungload_all_finite(Tc, 2);
+                status = finite ? SLUNGLOAD_SIM_SLACK_CABLE : SLUNGLOAD_SIM_NON_FINITE;
+                slungload_record_stop(stop, k, 0, finite ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE, zc, w);
+                if (stop) {
+                    stop->substep = (int)(sub + 1);
+                    stop->tensions[0] = Tc[0];
+                    stop->tensions[1] = Tc[1];
+                }
+                break;
+            }
+        }
+        if (status != SLUNGLOAD_SIM_COMPLETED) break;
     }
     return status;
 }
@@ -5756,7 +5815,8 @@ int slungload_simulate_plant(long n_steps, double dt, int method, const double *
     if (n_valid) *n_valid = 0;
     status = slungload_check_run(n_steps, dt, method, jets_width, SLUNGLOAD_JETS_WIDTH);
     if (!z0 || !jets || !P || !gains || !z || !u || !T || !n_valid) status = SLUNGLOAD_SIM_BAD_ARGUMENT;
-    if (plant && !(plant->thrust_limit[0] > 0.0 && plant->thrust_limit[1] > 0.0)) status = SLUNGLOAD_SIM_BAD_ARGUMENT;
+    if (plant && (!(plant->thrust_limit[0] > 0.0 && plant->thrust_limit[1] > 0.0) || plant->substeps < 0))
+        status = SLUNGLOAD_SIM_BAD_ARGUMENT;
     if (status != SLUNGLOAD_SIM_COMPLETED) {
         slungload_record_stop(stop, 0, 0, SLUNGLOAD_OK, NULL, 0);
         return status;
@@ -5764,6 +5824,7 @@ int slungload_simulate_plant(long n_steps, double dt, int method, const double *
     L.width = SLUNGLOAD_Z_SIZE;
     L.jets_width = SLUNGLOAD_JETS_WIDTH;
     L.record = SLUNGLOAD_U_SIZE + 1;
+    L.substeps = plant ? plant->substeps : 0;
     L.check = slungload_fa_check;
     L.control = slungload_fa_control;
     L.field = slungload_fa_field;
@@ -5852,14 +5913,19 @@ static void slungload_att_finish(const slungload_loop *L, const double *znext, d
 }
 
 int slungload_simulate_attitude(long n_steps, double dt, int method, const double *zbar0, const double *jets,
-                                long jets_width, const double *P, const double *gains, double *zbar, double *v,
-                                double *u_cl, double *r_star, double *T, long *n_valid, slungload_stop *stop)
+                                long jets_width, const double *P, const double *gains, const slungload_plant *plant,
+                                double *zbar, double *v, double *u_cl, double *r_star, double *T, long *n_valid,
+                                slungload_stop *stop)
 {
     slungload_loop L;
     int status;
     if (n_valid) *n_valid = 0;
     status = slungload_check_run(n_steps, dt, method, jets_width, SLUNGLOAD_ATTITUDE_JETS_WIDTH);
     if (!zbar0 || !jets || !P || !gains || !zbar || !v || !u_cl || !r_star || !T || !n_valid)
+        status = SLUNGLOAD_SIM_BAD_ARGUMENT;
+    /* the attitude loop takes the plant's sampling only: no other parameters, forces, noise or limits */
+    if (plant && (plant->P || plant->forces || plant->noise || plant->substeps < 0 || !isinf(plant->thrust_limit[0]) ||
+                  !isinf(plant->thrust_limit[1])))
         status = SLUNGLOAD_SIM_BAD_ARGUMENT;
     if (status != SLUNGLOAD_SIM_COMPLETED) {
         slungload_record_stop(stop, 0, 0, SLUNGLOAD_OK, NULL, 0);
@@ -5868,6 +5934,7 @@ int slungload_simulate_attitude(long n_steps, double dt, int method, const doubl
     L.width = SLUNGLOAD_ZBAR_SIZE;
     L.jets_width = SLUNGLOAD_ATTITUDE_JETS_WIDTH;
     L.record = SLUNGLOAD_RECORD_SIZE;
+    L.substeps = plant ? plant->substeps : 0;
     L.check = slungload_att_check;
     L.control = slungload_att_control;
     L.field = slungload_att_field;

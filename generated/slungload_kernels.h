@@ -1624,32 +1624,43 @@ long slungload_forced_vector_field_batch(long n, const double *z, long z_stride,
  * generated/slungload_kernels.h, after the generated kernels and the layout constants it uses. */
 
 /* Where and why a run stopped (the steppers' last argument; NULL if not wanted).
- *   step    the run stopped at sample `step` (stage 0), or during the step from t_step (stage 2..4)
- *   stage   0: the sample itself failed; 2, 3, 4: that RK4 stage of the step from t_step failed
- *   reason  the SLUNGLOAD_* status of the check or kernel that failed at `state` (SLUNGLOAD_OK for a
- *           completed run, a slack cable or a bad argument)
- *   state   the state at which it failed: the sample, or the RK4 stage state (SLUNGLOAD_Z_SIZE
- *           entries; SLUNGLOAD_ZBAR_SIZE for the attitude loop; the rest 0) */
+ *   step     the run stopped at sample `step` (stage 0, substep 0), or during the step from t_step
+ *   stage    0: the sample itself failed; 2, 3, 4: that RK4 stage of the step from t_step failed
+ *   substep  sampled-data control only: j >= 1 when the plant failed (a slack cable, a value that is
+ *            not finite) after its j-th substep of the step from t_step, at t_step + j dt/m
+ *   reason   the SLUNGLOAD_* status of the check or kernel that failed at `state` (SLUNGLOAD_OK for a
+ *            completed run, a slack cable or a bad argument)
+ *   state    the state at which it failed: the sample, the RK4 stage state or the substep's state
+ *            (SLUNGLOAD_Z_SIZE entries; SLUNGLOAD_ZBAR_SIZE for the attitude loop; the rest 0)
+ *   tensions the tensions at that substep (substep >= 1 only) */
 typedef struct {
     long step;
     int stage;
+    int substep;
     int reason;
     double state[SLUNGLOAD_ZBAR_SIZE];
+    double tensions[2];
 } slungload_stop;
 
-/* The true plant, where it differs from the controller's model (robustness studies).
+/* The true plant, where it differs from the controller's model (robustness studies), and how the
+ * controller is sampled.
  *   P             true parameters (SLUNGLOAD_P_SIZE); NULL: the controller's
  *   forces        (2 n_steps + 1) x SLUNGLOAD_F_SIZE external forces (F on the load, F1, F2 on the
  *                 vehicles) [N] at t = j dt/2; NULL: none
  *   noise         (n_steps + 1) x SLUNGLOAD_Z_SIZE added to the state the controller sees at t_k
  *                 (held over the step); the measured state is projected onto the manifold before the
  *                 controller uses it (slungload_project); NULL: none
- *   thrust_limit  |u_i| <= thrust_limit[i] (> 0), direction kept; HUGE_VAL: no limit */
+ *   thrust_limit  |u_i| <= thrust_limit[i] (> 0), direction kept; HUGE_VAL: no limit
+ *   substeps      0: continuous feedback (the controller at every RK4 stage).  m >= 1: sampled-data
+ *                 control: the controller is evaluated at the samples t_k = k dt only and its output
+ *                 held (zero-order hold) while the plant integrates m steps of dt/m (Euler or RK4,
+ *                 each projected); `forces` then has 2 n_steps m + 1 rows, at t = j dt/(2m) */
 typedef struct {
     const double *P;
     const double *forces;
     const double *noise;
     double thrust_limit[2];
+    long substeps;
 } slungload_plant;
 
 /* slungload_check_domain: is z in the controller domain Z~ (SPEC sec. 4), with the cable
@@ -1698,6 +1709,7 @@ int slungload_simulate_plant(long n_steps, double dt, int method, const double *
                              slungload_stop *stop);
 
 /* slungload_simulate_attitude: the attitude loop of SPEC sec. 8 from zbar0 = (z, r1, r2).
+ *   plant   NULL, or only its `substeps` (sampled-data control; P, forces, noise NULL, limits HUGE_VAL)
  *   Euler: z <- project(z + dt Z(z, (U1 r1, U2 r2))), r_i <- normalise(r_i + dt w_ri x r_i);
  *   RK4: classical RK4 on zbar, then the same projection and normalisation.
  *   jets    (2 n_steps + 1) x jets_width: (p*, ..., p*^(5)) at t = j dt/2 (the law needs p*^(5));
@@ -1707,8 +1719,9 @@ int slungload_simulate_plant(long n_steps, double dt, int method, const double *
  * Stops like slungload_simulate, and with SLUNGLOAD_SIM_ATTITUDE_UNDEFINED where the law is
  * undefined (at a sample or an RK4 stage).  No allocation; thread-safe. */
 int slungload_simulate_attitude(long n_steps, double dt, int method, const double *zbar0, const double *jets,
-                                long jets_width, const double *P, const double *gains, double *zbar, double *v,
-                                double *u_cl, double *r_star, double *T, long *n_valid, slungload_stop *stop);
+                                long jets_width, const double *P, const double *gains, const slungload_plant *plant,
+                                double *zbar, double *v, double *u_cl, double *r_star, double *T, long *n_valid,
+                                slungload_stop *stop);
 
 /* Internal helpers shared by the runtime files (not a stable API). */
 int slungload_all_finite(const double *a, int n);

@@ -24,15 +24,15 @@ BAD_ARGUMENT = SIM_OUTCOMES["BAD_ARGUMENT"]
 class CStop(ctypes.Structure):
     """ctypes mirror of slungload_stop (runtime/c/slungload_runtime.h)."""
 
-    _fields_ = [("step", ctypes.c_long), ("stage", ctypes.c_int), ("reason", ctypes.c_int),
-                ("state", ctypes.c_double * ZBAR.size)]
+    _fields_ = [("step", ctypes.c_long), ("stage", ctypes.c_int), ("substep", ctypes.c_int), ("reason", ctypes.c_int),
+                ("state", ctypes.c_double * ZBAR.size), ("tensions", ctypes.c_double * 2)]
 
 
 class CPlant(ctypes.Structure):
     """ctypes mirror of slungload_plant (runtime/c/slungload_runtime.h)."""
 
     _fields_ = [("P", ctypes.c_void_p), ("forces", ctypes.c_void_p), ("noise", ctypes.c_void_p),
-                ("thrust_limit", ctypes.c_double * 2)]
+                ("thrust_limit", ctypes.c_double * 2), ("substeps", ctypes.c_long)]
 
 
 def loads(path: str) -> bool:
@@ -141,7 +141,7 @@ def declare(lib) -> None:
     lib.slungload_simulate_plant.restype = I
     lib.slungload_simulate_plant.argtypes = [L, D, I, p, p, L] + [p] * 7 + [ctypes.POINTER(L), p]
     lib.slungload_simulate_attitude.restype = I
-    lib.slungload_simulate_attitude.argtypes = [L, D, I, p, p, L] + [p] * 7 + [ctypes.POINTER(L), p]
+    lib.slungload_simulate_attitude.argtypes = [L, D, I, p, p, L] + [p] * 8 + [ctypes.POINTER(L), p]
     lib.slungload_check_state.restype = ctypes.c_int
     lib.slungload_check_state.argtypes = [p, p]
     lib.slungload_check_domain.restype = ctypes.c_int
@@ -172,9 +172,11 @@ def _check(code: int, what: str) -> int:
     return code
 
 
-def run(lib, stepper: str, z0, jets, P, G, n_steps: int, dt: float, method: str, plant=None) -> dict:
+def run(lib, stepper: str, z0, jets, P, G, n_steps: int, dt: float, method: str, plant=None,
+        substeps: int = 0) -> dict:
     """One run of a C stepper: ``stepper`` "fully_actuated" (slungload_simulate_plant; ``plant`` a
     :class:`~slungload_codegen.Plant` or None) or "attitude" (slungload_simulate_attitude).
+    ``substeps`` 0: continuous feedback; m >= 1: sampled-data control with m plant steps per sample.
 
     Returns the samples (``z`` or ``zbar``, ``u`` or ``v``/``u_cl``/``r_star``, ``T``, ``saturated``),
     ``n_valid``, the outcome ``code`` (SLUNGLOAD_SIM_*) and the ``stop`` record."""
@@ -184,7 +186,7 @@ def run(lib, stepper: str, z0, jets, P, G, n_steps: int, dt: float, method: str,
     T = np.empty((n, 2))
     if stepper == "fully_actuated":
         z, u, sat = np.empty((n, Z.size)), np.empty((n, U.size)), np.zeros(n, dtype=np.uint8)
-        c_plant, keep = _plant_struct(plant, P, n_steps, dt)
+        c_plant, keep = _plant_struct(plant, P, n_steps, dt, substeps)
         code = lib.slungload_simulate_plant(n_steps, dt, METHODS[method], z0.ctypes.data, jets.ctypes.data,
                                             jets.shape[-1], P.ctypes.data, G.ctypes.data,
                                             ctypes.byref(c_plant) if c_plant is not None else None, z.ctypes.data,
@@ -194,8 +196,10 @@ def run(lib, stepper: str, z0, jets, P, G, n_steps: int, dt: float, method: str,
         out = {"z": z, "u": u, "saturated": sat}
     else:
         zbar, v, u_cl, r_star = (np.empty((n, w)) for w in (ZBAR.size, V.size, U.size, 6))
+        c_plant, keep = _plant_struct(None, P, n_steps, dt, substeps)
         code = lib.slungload_simulate_attitude(n_steps, dt, METHODS[method], z0.ctypes.data, jets.ctypes.data,
-                                               jets.shape[-1], P.ctypes.data, G.ctypes.data, zbar.ctypes.data,
+                                               jets.shape[-1], P.ctypes.data, G.ctypes.data,
+                                               ctypes.byref(c_plant) if c_plant is not None else None, zbar.ctypes.data,
                                                v.ctypes.data, u_cl.ctypes.data, r_star.ctypes.data, T.ctypes.data,
                                                ctypes.byref(nv), ctypes.byref(stop))
         out = {"zbar": zbar, "v": v, "u_cl": u_cl, "r_star": r_star}
@@ -204,15 +208,19 @@ def run(lib, stepper: str, z0, jets, P, G, n_steps: int, dt: float, method: str,
     return out
 
 
-def _plant_struct(plant, model_P, n_steps, dt):
-    """The slungload_plant struct for a Plant (None: a NULL plant), and the arrays it points to."""
+def _plant_struct(plant, model_P, n_steps, dt, substeps: int = 0):
+    """The slungload_plant struct for a Plant and a sampling (None and continuous: a NULL plant), and the
+    arrays it points to.  With m substeps the forces are sampled at t = j dt/(2m)."""
     if plant is None:
-        return None, None
-    P, F, noise = plant.true_params(model_P), plant.forces(n_steps, dt), plant.noise(n_steps)
+        if not substeps:
+            return None, None
+        return CPlant(None, None, None, (ctypes.c_double * 2)(np.inf, np.inf), substeps), None
+    m = max(1, substeps)
+    P, F, noise = plant.true_params(model_P), plant.forces(n_steps * m, dt / m), plant.noise(n_steps)
     s = CPlant(P.ctypes.data if plant.params is not None else None,
                F.ctypes.data if F is not None else None,
                noise.ctypes.data if noise is not None else None,
-               (ctypes.c_double * 2)(*plant.limits()))
+               (ctypes.c_double * 2)(*plant.limits()), substeps)
     return s, (P, F, noise)
 
 

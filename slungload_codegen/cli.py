@@ -52,7 +52,12 @@ def _parser() -> argparse.ArgumentParser:
     sim = sub.add_parser("simulate", help="simulate a scenario and write trajectory, summary and Fig. 3 panels")
     sim.add_argument("--scenario", default="paper", help=f"scenario name: {', '.join(SCENARIOS)} (default: paper)")
     sim.add_argument("--method", choices=("rk4", "euler"), default="rk4")
-    sim.add_argument("--dt", type=_finite, default=0.01, help="step [s] (default 0.01)")
+    sim.add_argument("--dt", type=_finite, help="step [s] of continuous feedback (default 0.01)")
+    sim.add_argument("--control-rate", type=_finite, metavar="HZ",
+                     help="sampled-data control: the controller at k/HZ only, its output held (zero-order hold) "
+                          "while the plant integrates finer steps (instead of --dt)")
+    sim.add_argument("--substeps", type=_positive_int,
+                     help="plant steps per control period with --control-rate (default: plant step <= 1 ms)")
     sim.add_argument("--t-final", type=_finite, default=10.0, help="horizon [s] (default 10)")
     sim.add_argument("--backend", choices=("c", "numpy"), default="c")
     sim.add_argument("--out", type=Path, required=True, help="output folder")
@@ -217,12 +222,15 @@ def simulate_command(args) -> int:
                          off_manifold="project" if args.noise_std else "refuse")
     plant = _plant(args)
     start = time.perf_counter()
-    res = simulate(ctrl, z0, t_final=args.t_final, dt=args.dt, method=args.method, plant=plant)
+    res = simulate(ctrl, z0, t_final=args.t_final, dt=args.dt, method=args.method, plant=plant,
+                   control_rate=args.control_rate, substeps=args.substeps)
     total = time.perf_counter() - start
     info = summary(res, ctrl)
     info["scenario"] = args.scenario
     info["backend"] = args.backend
     info["attitude"] = args.attitude
+    info["control_rate_hz"] = res.control_rate
+    info["substeps"] = res.substeps
     if res.saturated is not None:
         info["saturated_samples"] = int(res.saturated.sum())
 

@@ -38,14 +38,23 @@ def outcome(reason: int) -> StatusCode:
 
 
 def stop_status(code: StatusCode, step: int, stage: int, reason: int, state, T_row, P, dt: float,
-                detail: str | None = None) -> Status:
+                detail: str | None = None, substep: int = 0, substeps: int = 0) -> Status:
     """The Status of a run that stopped at sample ``step`` (``stage`` 0) or at RK4 stage ``stage`` (2..4)
     of the step from it, because of ``reason`` (a SLUNGLOAD_* kernel status) at ``state``.
 
     Both engines (C and Python) build their statuses here, from the same facts, so that they report the
     same code, time and message for every stop.  ``detail`` is a foreign controller's own reason
-    (its DomainError's message), used where the state itself breaks no condition."""
+    (its DomainError's message), used where the state itself breaks no condition.  Sampled-data
+    runs (``substeps`` m) that fail between samples, after plant substep ``substep`` j, stop at
+    ``t_step + j dt/m``, a state of the plant."""
     t = step * dt
+    if substep:
+        t_sub = t + substep * (dt / substeps)
+        where = f"between samples, after plant substep {substep} of {substeps} from t = {t:g} s: "
+        if code is StatusCode.SLACK_CABLE:
+            i = int(np.argmin(T_row))
+            return Status(code, t_sub, where + f"T{i + 1} = {T_row[i]:.6g} N <= 0: cable {i + 1} is slack")
+        return Status(code, t_sub, where + "the state or the tensions are not finite")
     if code is StatusCode.COMPLETED:
         return Status(code, t)
     where = f"at RK4 stage {stage} of the step from t = {t:g} s: " if stage else ""
@@ -97,17 +106,40 @@ def _detail(exc: Exception) -> str | None:
     return None if hasattr(exc, "status") else str(exc)
 
 
-def run(loop: Loop, z0: np.ndarray, n_steps: int, dt: float, method: str):
+def _step(loop, z, k1, h, method, control, j):
+    """One Euler or RK4 step of h from z (rate k1): ``control(c, zs)`` gives the record at stage time
+    offset c·h (continuous feedback) or the held one (sampled-data control); the forces row of stage c
+    is ``j + 2c``.  Returns ``(z_next, None)`` or ``(None, (stage, exc, zs))``."""
+    if method == "euler":
+        return z + h * k1, None
+    prev, ks = k1, []
+    for stage, c in enumerate((0.5, 0.5, 1.0), start=2):
+        zs = z + (c * h) * prev
+        try:
+            prev = loop.field(zs, control(c, zs), j + round(2 * c))
+        except DomainError as exc:
+            return None, (stage, exc, zs)
+        ks.append(prev)
+    k2, k3, k4 = ks
+    return z + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4), None
+
+
+def run(loop: Loop, z0: np.ndarray, n_steps: int, dt: float, method: str, substeps: int = 0):
     """Integrate ``loop`` from ``z0``: samples k = 0..n_steps, each checked, controlled and kept, then
-    one Euler or RK4 step (the controller evaluated at every stage) and ``loop.finish``.
+    the step to the next sample: one Euler or RK4 step (the controller evaluated at every stage) and
+    ``loop.finish`` (continuous feedback, ``substeps`` 0); or, sampled-data control (``substeps`` m),
+    the sample's record held over m plant steps of dt/m, each finished and its tensions checked.
 
     Returns ``(states, records, tensions, status)`` of the valid samples."""
     states, records, tensions = [], [], []
     status = Status(StatusCode.COMPLETED, n_steps * dt)
     z = np.ascontiguousarray(z0, dtype=np.float64).copy()
 
-    def stop(code, step, stage, reason, state, T=None, detail=None):
-        return stop_status(code, step, stage, reason, state, T, loop.P, dt, detail)
+    m = max(1, substeps)
+    h = dt / m
+
+    def stop(code, step, stage, reason, state, T=None, detail=None, substep=0):
+        return stop_status(code, step, stage, reason, state, T, loop.P, dt, detail, substep, substeps)
 
     for step in range(n_steps + 1):
         t = step * dt
@@ -121,7 +153,7 @@ def run(loop: Loop, z0: np.ndarray, n_steps: int, dt: float, method: str):
             reason = _reason(exc)
             status = stop(outcome(reason), step, 0, reason, z, detail=_detail(exc))
             break
-        T = loop.tensions(z, record, 2 * step)
+        T = loop.tensions(z, record, 2 * step * m)
         if not (np.isfinite(record[0]).all() and np.isfinite(T).all()):  # the output and the tensions
             status = stop(StatusCode.NON_FINITE, step, 0, _NOT_FINITE, z)
             break
@@ -131,29 +163,37 @@ def run(loop: Loop, z0: np.ndarray, n_steps: int, dt: float, method: str):
         states.append(z), records.append(record), tensions.append(T)
         if step == n_steps:
             break
-        j = 2 * step
+        j = 2 * step * m
         k1 = loop.field(z, record, j)
-        if method == "euler":
-            z_next = z + dt * k1
-        else:  # stage c·dt reads the jets and forces of half step j + 2c
-            prev, ks, failed = k1, [], None
-            for stage, c in enumerate((0.5, 0.5, 1.0), start=2):
-                zs = z + (c * dt) * prev
-                try:
-                    prev = loop.field(zs, loop.control(t + c * dt, zs, step), j + round(2 * c))
-                except DomainError as exc:
-                    failed = (stage, exc, zs)
-                    break
-                ks.append(prev)
+        if not substeps:
+            z_next, failed = _step(loop, z, k1, dt, method, lambda c, zs: loop.control(t + c * dt, zs, step), j)
             if failed is not None:
                 stage, exc, zs = failed
                 reason = _reason(exc)
                 status = stop(outcome(reason), step, stage, reason, zs, detail=_detail(exc))
                 break
-            k2, k3, k4 = ks
-            z_next = z + (dt / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
-        with np.errstate(all="ignore"):
-            z = np.ascontiguousarray(loop.finish(z_next))
+            with np.errstate(all="ignore"):
+                z = np.ascontiguousarray(loop.finish(z_next))
+            continue
+        zc = z
+        for sub in range(m):
+            j = 2 * (step * m + sub)
+            if sub:
+                k1 = loop.field(zc, record, j)
+            z_next, _ = _step(loop, zc, k1, h, method, lambda c, zs: record, j)
+            with np.errstate(all="ignore"):
+                zc = np.ascontiguousarray(loop.finish(z_next))
+            if sub == m - 1:
+                break
+            Tc = loop.tensions(zc, record, j + 2)
+            if not (np.isfinite(zc).all() and np.isfinite(Tc).all() and (Tc > 0).all()):
+                finite = bool(np.isfinite(zc).all() and np.isfinite(Tc).all())
+                status = stop(StatusCode.SLACK_CABLE if finite else StatusCode.NON_FINITE, step, 0,
+                              _OK if finite else _NOT_FINITE, zc, Tc, substep=sub + 1)
+                break
+        if status.code is not StatusCode.COMPLETED:
+            break
+        z = zc
     return states, records, tensions, status
 
 
@@ -184,7 +224,7 @@ def _output(ctrl, width: int):
     return law
 
 
-def force_loop(ctrl, kernels, P, Pt, plant, n_steps: int, dt: float) -> Loop:
+def force_loop(ctrl, kernels, P, Pt, plant, n_steps: int, dt: float, substeps: int = 0) -> Loop:
     """The fully actuated model ż = Z(z, u) (or the perturbed plant's) under ``ctrl``'s forces u.
 
     ``P`` the controller's model, ``Pt`` the plant's parameters, ``plant`` a Plant or None; the
@@ -193,7 +233,8 @@ def force_loop(ctrl, kernels, P, Pt, plant, n_steps: int, dt: float) -> Loop:
         F = noise = None
         limits = np.full(2, np.inf)
     else:
-        F, noise, limits = plant.forces(n_steps, dt), plant.noise(n_steps), plant.limits()
+        m = max(1, substeps)  # sampled-data control: the forces at the plant's substeps
+        F, noise, limits = plant.forces(n_steps * m, dt / m), plant.noise(n_steps), plant.limits()
     output = _output(ctrl, U.size)
     blocks = (U.u1, U.u2)
 

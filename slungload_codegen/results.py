@@ -73,6 +73,8 @@ class SimulationResult:
     method, dt, wall_time : the integrator, its step [s], the run's wall time [s]
     saturated : (n,) True where a thrust limit of the plant was active (runs on a perturbed
         :class:`~slungload_codegen.Plant` only; None otherwise)
+    control_rate, substeps : sampled-data runs: the control rate [Hz] and the plant steps per
+        sample (None and 0 for continuous feedback)
 
     ``res.states``/``res.inputs`` are ``z.T``/``u.T`` (python-control's orientation);
     :meth:`to_pandas` and :meth:`plot` show the run.
@@ -88,6 +90,8 @@ class SimulationResult:
     dt: float
     wall_time: float = 0.0
     saturated: np.ndarray | None = None
+    control_rate: float | None = None
+    substeps: int = 0
 
     state_labels = STATE_LABELS
     input_labels = INPUT_LABELS

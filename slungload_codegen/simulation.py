@@ -22,7 +22,7 @@ from .layout import ATTITUDE_JETS_WIDTH, SIM_OUTCOMES, U, V, X, Z, ZBAR
 from .results import AttitudeSimulationResult, BatchResult, SimulationResult, StatusCode
 from .validate import check_state, state_violation_at
 
-__all__ = ["simulate", "simulate_batch", "SIM_MEMORY_LIMIT", "BATCH_MEMORY_LIMIT"]
+__all__ = ["simulate", "simulate_batch", "SIM_MEMORY_LIMIT", "BATCH_MEMORY_LIMIT", "PLANT_STEP"]
 
 METHODS = ("rk4", "euler")
 ENGINES = ("auto", "c", "python")
@@ -114,8 +114,34 @@ def _model_params(ctrl, P):
     return np.ascontiguousarray(P)
 
 
-def simulate(ctrl, z0, t_final: float = 10.0, dt: float = 0.01, method: str = "rk4", engine: str = "auto",
-             plant=None, P=None) -> SimulationResult:
+# sampled-data control: the plant's integration step is at most this (s) unless ``substeps`` says otherwise
+PLANT_STEP = 1e-3
+
+
+def _sampling(dt, control_rate, substeps):
+    """``(sample period, substeps)``: continuous feedback (``control_rate`` None: ``dt``, 0 substeps)
+    or sampled-data control at ``control_rate`` Hz with ``substeps`` plant steps per sample
+    (default: the fewest that keep the plant step <= PLANT_STEP)."""
+    if control_rate is None:
+        if substeps is not None:
+            raise ParameterError("substeps is the plant's steps per control period: give control_rate too")
+        return (0.01 if dt is None else dt), 0
+    if dt is not None:
+        raise ParameterError(f"give dt (continuous feedback) or control_rate (samples at k/control_rate), not both; "
+                             f"got dt = {dt!r}, control_rate = {control_rate!r}")
+    if isinstance(control_rate, bool) or not isinstance(control_rate, (int, float, np.integer, np.floating)) \
+            or not math.isfinite(control_rate) or control_rate <= 0:
+        raise ParameterError(f"control_rate must be a positive number of Hz; got {control_rate!r}")
+    period = 1.0 / float(control_rate)
+    if substeps is None:
+        substeps = max(1, math.ceil(period / PLANT_STEP - 1e-9))
+    if isinstance(substeps, bool) or not isinstance(substeps, (int, np.integer)) or not 1 <= substeps <= 10**6:
+        raise ParameterError(f"substeps must be an integer in 1..1e6; got {substeps!r}")
+    return period, int(substeps)
+
+
+def simulate(ctrl, z0, t_final: float = 10.0, dt: float | None = None, method: str = "rk4", engine: str = "auto",
+             plant=None, P=None, control_rate: float | None = None, substeps: int | None = None) -> SimulationResult:
     """Simulate the closed loop of ``ctrl`` from ``z0``.
 
     Parameters
@@ -130,7 +156,7 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float = 0.01, method: str = "r
         Initial state, on the manifold and in Z̃ (checked); with ``output="attitude"`` the
         augmented ``zbar0 = (z0, r1, r2)`` with unit r_i.
     t_final, dt : float
-        Horizon and step; samples are at ``t_k = k·dt``, ``k = 0 … round(t_final/dt)``.
+        Horizon and step (default 0.01 s); samples are at ``t_k = k·dt``, ``k = 0 … round(t_final/dt)``.
     method : {"rk4", "euler"}
         ``"euler"`` is the companion files' scheme
         ``z_{k+1} = project(z_k + dt·Z(z_k, u(t_k, z_k)))``; ``"rk4"`` is classical
@@ -148,6 +174,17 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float = 0.01, method: str = "r
     P : Params or array_like (8,), optional
         The model's parameters, for a controller that does not carry them (``ctrl.P``);
         the paper's by default.
+    control_rate : float, optional
+        Sampled-data control [Hz] (instead of ``dt``): the controller is evaluated at
+        ``t_k = k / control_rate`` only, on the (measured) state there, and its output is held
+        (zero-order hold) while the plant integrates ``substeps`` steps of the chosen ``method``,
+        each projected onto the manifold, with the tensions checked after each (a cable that goes
+        slack between samples stops the run there, at its own time).  Samples are at the ``t_k``.
+        Without it the feedback is continuous: the controller is evaluated at every RK4 stage.
+    substeps : int, optional
+        Plant steps per control period; default the fewest that keep the plant step at or below
+        :data:`PLANT_STEP` (1 ms).  With ``method="euler"`` and ``substeps=1`` a sampled run is
+        the continuous Euler run, bit for bit.
 
     Returns
     -------
@@ -170,6 +207,7 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float = 0.01, method: str = "r
     """
     from .plant import Plant
 
+    dt, substeps = _sampling(dt, control_rate, substeps)
     _check_step(dt, t_final, method)
     if engine not in ENGINES:
         raise ParameterError(f"engine must be one of {ENGINES}; got {engine!r}")
@@ -198,31 +236,33 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float = 0.01, method: str = "r
     if engine == "c":
         jets = _half_step_jets(ctrl, n_steps, dt)  # refuses a trajectory that is not finite, before any step
         start = time.perf_counter()
-        out = _clib.run(kernels.lib, spec.c_stepper, z0, jets, P, ctrl.G, n_steps, dt, method, plant)
+        out = _clib.run(kernels.lib, spec.c_stepper, z0, jets, P, ctrl.G, n_steps, dt, method, plant, substeps)
         wall = time.perf_counter() - start
         n = out["n_valid"]
         stop = out["stop"]
         code = _C_STATUS[out["code"]]
-        step = int(stop.step)
+        step, between = int(stop.step), int(stop.substep)
+        T_row = np.array(stop.tensions) if between else out["T"][step] if code is StatusCode.SLACK_CABLE else None
         status = loops.stop_status(code, step, int(stop.stage), int(stop.reason),
-                                   np.array(stop.state[: spec.state_width]),
-                                   out["T"][step] if code is StatusCode.SLACK_CABLE else None, Pt, dt)
+                                   np.array(stop.state[: spec.state_width]), T_row, Pt, dt, None, between, substeps)
         if spec.output == "force":
             res = _force_result(kernels, Pt, dt, method, out["z"][:n], out["u"][:n], out["T"][:n], status, wall)
             if plant is not None:
                 res.saturated = out["saturated"][:n].astype(bool)
-            return res
-        return _attitude_result(kernels, P, dt, method, out["zbar"][:n], out["v"][:n], out["u_cl"][:n],
-                                out["r_star"][:n], out["T"][:n], status, wall)
+        else:
+            res = _attitude_result(kernels, P, dt, method, out["zbar"][:n], out["v"][:n], out["u_cl"][:n],
+                                   out["r_star"][:n], out["T"][:n], status, wall)
+        res.control_rate, res.substeps = control_rate, substeps
+        return res
 
     if hasattr(ctrl, "jets") and spec.jet_order is not None:
         _half_step_jets(ctrl, n_steps, dt)  # the same up-front refusal of a trajectory that is not finite
     if spec.output == "force":
-        loop = loops.force_loop(ctrl, kernels, P, Pt, plant, n_steps, dt)
+        loop = loops.force_loop(ctrl, kernels, P, Pt, plant, n_steps, dt, substeps)
     else:
         loop = loops.attitude_loop(ctrl, kernels, P)
     start = time.perf_counter()
-    states, records, tensions, status = loops.run(loop, z0, n_steps, dt, method)
+    states, records, tensions, status = loops.run(loop, z0, n_steps, dt, method, substeps)
     wall = time.perf_counter() - start
     n = len(states)
     zs = np.array(states).reshape(n, spec.state_width)
@@ -231,9 +271,11 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float = 0.01, method: str = "r
         res = _force_result(kernels, Pt, dt, method, zs, np.array([r[0] for r in records]).reshape(n, 6), T,
                             status, wall)
         res.saturated = np.array([r[1] for r in records], dtype=bool) if plant is not None else None
-        return res
-    v, u_cl, r_star = (np.array([r[i] for r in records]).reshape(n, w) for i, w in ((0, V.size), (1, 6), (2, 6)))
-    return _attitude_result(kernels, P, dt, method, zs, v, u_cl, r_star, T, status, wall)
+    else:
+        v, u_cl, r_star = (np.array([r[i] for r in records]).reshape(n, w) for i, w in ((0, V.size), (1, 6), (2, 6)))
+        res = _attitude_result(kernels, P, dt, method, zs, v, u_cl, r_star, T, status, wall)
+    res.control_rate, res.substeps = control_rate, substeps
+    return res
 
 
 def _check_initial_state(z0: np.ndarray, P: np.ndarray) -> None:

@@ -41,6 +41,7 @@ AXES = {
     "wind_z": ("N", (-math.inf, math.inf)),
     "thrust_limit": ("N", (0.0, math.inf)),
     "noise_std": ("m, m/s", (-1e-300, math.inf)),
+    "control_rate": ("Hz", (0.0, math.inf)),  # sampled-data control (instead of the spec's dt)
     **{f"gain.{g}": ("", (0.0, math.pi / 4 if g == "theta_star" else math.inf)) for g in GAIN_NAMES},
 }
 MAX_RUNS = 1_000_000  # the most runs one sweep spec may ask for (its rows are held in memory)

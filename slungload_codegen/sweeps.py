@@ -22,7 +22,9 @@ Axes (see :data:`AXES`): the initial cable angle and yaw and their rates, an ini
 of the load, any gain of :class:`~slungload_codegen.Gains`, the shape of the paper's
 trajectory (``traj_radius``, ``traj_period``, ``traj_height``, ``traj_amplitude``; see
 :func:`~slungload_codegen.trajectories.paper`), and perturbations of the true
-plant (load-mass factor, wind on the load, thrust limit, measurement noise).  Every run
+plant (load-mass factor, wind on the load, thrust limit, measurement noise), and the control
+rate (``control_rate`` [Hz]: sampled-data control with a zero-order hold; see
+:func:`~slungload_codegen.simulate`).  Every run
 starts from the paper's initial state with the swept quantities changed (through the
 inverse state transformation h), tracks the paper's trajectory, and yields one row:
 status, stop time, minimum tension, final and peak tracking error, peak thrust.
@@ -118,7 +120,9 @@ def run_one(spec: dict, params: dict, backend: str = "c") -> dict:
     )
     try:
         z0 = k.state_transform_inverse(x, P)
-        res = simulate(ctrl, z0, t_final=spec["t_final"], dt=spec["dt"], method=spec["method"], plant=plant)
+        rate = params.get("control_rate")  # sampled-data control at that rate, else continuous feedback at dt
+        res = simulate(ctrl, z0, t_final=spec["t_final"], dt=None if rate else spec["dt"], method=spec["method"],
+                       plant=plant, control_rate=rate)
     except DomainError as exc:  # the only documented failure of a valid spec: an initial state outside Z~
         return {"run": params["run"], "status": "invalid_initial_state", "t_stop": 0.0, "min_tension": math.nan,
                 "final_error": math.nan, "peak_error": math.nan, "peak_thrust": math.nan,

@@ -102,7 +102,7 @@ def test_c_attitude_stepper_checks_the_jets_width():
     nv = ctypes.c_long(0)
     for width, expected in ((15, 5), (18, 0)):
         code = k.lib.slungload_simulate_attitude(2, 0.01, 1, ZB0.ctypes.data, jets.ctypes.data, width,
-                                                 ctrl.P.ctypes.data, ctrl.G.ctypes.data,
+                                                 ctrl.P.ctypes.data, ctrl.G.ctypes.data, None,
                                                  *[b.ctypes.data for b in bufs], ctypes.byref(nv), None)
         assert code == expected
 
