@@ -50,15 +50,17 @@ def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="slungload", description="Slung-load transportation with two aerial vehicles.")
     sub = parser.add_subparsers(dest="command", required=True)
     sim = sub.add_parser("simulate", help="simulate a scenario and write trajectory, summary and Fig. 3 panels")
-    sim.add_argument("--scenario", default="paper", help=f"scenario name: {', '.join(SCENARIOS)} (default: paper)")
-    sim.add_argument("--method", choices=("rk4", "euler"), default="rk4")
-    sim.add_argument("--dt", type=_finite, help="step [s] of continuous feedback (default 0.01)")
+    sim.add_argument("--scenario", default="paper",
+                     help=f"a scenario file (TOML, the keys of a sweep spec without [axes]) or a shipped one: "
+                          f"{', '.join(SCENARIOS)} (default: paper); the flags below override it")
+    sim.add_argument("--method", choices=("rk4", "euler"), help="integrator (default: the scenario's, rk4)")
+    sim.add_argument("--dt", type=_finite, help="step [s] of continuous feedback (default: the scenario's, 0.01)")
     sim.add_argument("--control-rate", type=_finite, metavar="HZ",
                      help="sampled-data control: the controller at k/HZ only, its output held (zero-order hold) "
                           "while the plant integrates finer steps (instead of --dt)")
     sim.add_argument("--substeps", type=_positive_int,
                      help="plant steps per control period with --control-rate (default: plant step <= 1 ms)")
-    sim.add_argument("--t-final", type=_finite, default=10.0, help="horizon [s] (default 10)")
+    sim.add_argument("--t-final", type=_finite, help="horizon [s] (default: the scenario's, 10)")
     sim.add_argument("--backend", choices=("c", "numpy"), default="c")
     sim.add_argument("--out", type=Path, required=True, help="output folder")
     sim.add_argument("--force", action="store_true", help="replace --out if it exists")
@@ -68,8 +70,8 @@ def _parser() -> argparse.ArgumentParser:
     pl = sim.add_argument_group("true plant (differs from the controller's model; defaults: none)")
     pl.add_argument("--load-mass-factor", type=_finite, help="true load mass = factor x the model's")
     pl.add_argument("--wind", type=_finite, nargs=3, metavar=("FX", "FY", "FZ"), help="constant force on the load [N]")
-    pl.add_argument("--noise-std", type=_finite, default=0.0, help="std of the state measurement noise (the controller projects each measurement onto the manifold)")
-    pl.add_argument("--seed", type=int, default=0, help="seed of the measurement noise")
+    pl.add_argument("--noise-std", type=_finite, help="std of the state measurement noise (the controller projects each measurement onto the manifold)")
+    pl.add_argument("--seed", type=int, help="seed of the measurement noise (default: the scenario's, 0)")
     pl.add_argument("--thrust-limit", type=_finite, help="largest force magnitude of each vehicle [N]")
 
     sw = sub.add_parser("sweep", help="many runs over initial conditions, gains and perturbations (TOML spec)")
@@ -83,31 +85,103 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _scenario(name: str, backend: str, attitude: bool = False, off_manifold: str = "refuse"):
-    from . import trajectories
-    from .control import AttitudeController, PaperController, paper_initial_state
-    from .params import Gains, Params
+def load_scenario(name_or_path) -> dict:
+    """A scenario: a shipped one by name (``paper``) or a TOML file; checked (``validate_scenario``)."""
+    import tomllib
 
-    if name not in SCENARIOS:
-        raise SlungloadError(f"unknown scenario {name!r}; known scenarios: {', '.join(SCENARIOS)}")
-    P = Params()
-    cls = AttitudeController if attitude else PaperController
-    ctrl = cls(P, gains=Gains(), trajectory=trajectories.paper(), backend=backend, off_manifold=off_manifold)
-    return ctrl, paper_initial_state(P, attitude=attitude)
+    from .sweep_spec import validate_scenario
+
+    text = str(name_or_path)
+    if text in SCENARIOS:
+        from importlib.resources import files
+
+        data = tomllib.loads(files("slungload_codegen").joinpath(f"scenarios/{text}.toml").read_text())
+    else:
+        path = Path(text)
+        if not path.is_file():
+            raise SlungloadError(f"unknown scenario {text!r}: not a shipped one ({', '.join(SCENARIOS)}) nor a file")
+        try:
+            data = tomllib.loads(path.read_text())
+        except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+            raise SlungloadError(f"--scenario {text}: not a readable TOML file ({exc})") from None
+    return validate_scenario(data)
 
 
-def _plant(args):
-    from .params import Params
-    from .plant import Plant
+def _with_flags(scenario: dict, args) -> dict:
+    """The scenario with the command line's flags applied (a flag given wins over the file)."""
+    out = dict(scenario, fixed=dict(scenario["fixed"]))
+    for key, value in (("t_final", args.t_final), ("dt", args.dt), ("method", args.method), ("seed", args.seed)):
+        if value is not None:
+            out[key] = value
+    if args.attitude:
+        out["attitude"] = True
+    fixed = out["fixed"]
+    for key, value in (("load_mass_factor", args.load_mass_factor), ("noise_std", args.noise_std),
+                       ("thrust_limit", args.thrust_limit), ("control_rate", args.control_rate),
+                       ("substeps", args.substeps)):
+        if value is not None:
+            fixed[key] = float(value)
+    if args.wind is not None:
+        fixed.update({f"wind_{a}": float(v) for a, v in zip("xyz", args.wind)})
+    if args.dt is not None and "control_rate" in fixed:
+        raise SlungloadError(f"give --dt (continuous feedback) or a control rate, not both; got --dt {args.dt} and "
+                             f"control_rate = {fixed['control_rate']}")
+    if "substeps" in fixed and "control_rate" not in fixed:
+        raise SlungloadError("--substeps is the plant's steps per control period: give --control-rate too")
+    from .sweep_spec import validate_scenario
 
-    P = Params()
-    return Plant(
-        params=Params(m=P.m * args.load_mass_factor) if args.load_mass_factor is not None else None,
-        force=list(args.wind) + [0.0] * 6 if args.wind is not None else None,
-        noise_std=args.noise_std,
-        seed=args.seed,
-        thrust_limit=args.thrust_limit if args.thrust_limit is not None else float("inf"),
-    )
+    return validate_scenario({k: out[k] for k in ("name", "t_final", "dt", "method", "seed", "fixed", "attitude")})
+
+
+def scenario_toml(scenario: dict) -> str:
+    """A scenario as the TOML file that reproduces it (``slungload simulate --scenario FILE``)."""
+    def value(v):
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        if isinstance(v, str):
+            return json.dumps(v)
+        if isinstance(v, int):
+            return str(v)
+        return repr(float(v)) if float(v) != float("inf") else "inf"
+
+    lines = ["# written by slungload simulate: `slungload simulate --scenario scenario.toml --out DIR` reruns it"]
+    lines += [f"{k} = {value(scenario[k])}" for k in ("name", "t_final", "dt", "method", "seed", "attitude")]
+    lines += ["", "[fixed]"] + [f"{json.dumps(k)} = {value(v)}" for k, v in sorted(scenario["fixed"].items())]
+    return "\n".join(lines) + "\n"
+
+
+def provenance(scenario: dict, ctrl, res, backend: str, argv) -> dict:
+    """What produced a result: the scenario, the parameters, gains and trajectory the controller used,
+    the plant, the integrator, the backend, the package version, the generated code and the command."""
+    import hashlib
+    from dataclasses import asdict
+
+    from . import __version__
+    from ._generated import generated_dir, manifest
+
+    h = hashlib.sha256()
+    for path in sorted(generated_dir().iterdir()):
+        if path.suffix in (".c", ".h", ".py", ".json"):
+            h.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+    fixed = scenario["fixed"]
+    traj = {k[len("traj_"):]: v for k, v in fixed.items() if k.startswith("traj_")}
+    plant = {k: v for k, v in fixed.items() if k in ("load_mass_factor", "wind_x", "wind_y", "wind_z", "noise_std",
+                                                      "thrust_limit")}
+    if fixed.get("noise_std"):
+        plant["seed"] = scenario["seed"]
+    return {
+        "scenario": {k: scenario[k] for k in ("name", "t_final", "dt", "method", "seed", "attitude", "fixed")},
+        "params": asdict(ctrl.params),
+        "gains": asdict(ctrl.gains),
+        "trajectory": {"name": "paper", **traj},  # trajectories.paper(**its parameters)
+        "plant": plant,
+        "controller": type(ctrl).__name__,
+        "method": res.method, "dt": res.dt, "control_rate_hz": res.control_rate, "substeps": res.substeps,
+        "backend": backend,
+        "version": __version__,
+        "generated": {"source_hash": manifest()["source_hash"], "files_sha256": h.hexdigest()},
+        "command": ["slungload", *argv],
+    }
 
 
 def summary(res, ctrl) -> dict:
@@ -216,42 +290,51 @@ def simulate_command(args) -> int:
     from .plots import attitude_panels, fig3_panels
     from .simulation import simulate
 
+    from .sweeps import build_run, initial_state
+
     check_out_dir(args.out, args.force)  # before the run, not after it
-    # noisy measurements are off the manifold: the controller projects each one first (see Plant)
-    ctrl, z0 = _scenario(args.scenario, args.backend, args.attitude,
-                         off_manifold="project" if args.noise_std else "refuse")
-    plant = _plant(args)
+    scenario = _with_flags(load_scenario(args.scenario), args)
+    ctrl, x0, plant, sampling = build_run(scenario, {"run": 0, **scenario["fixed"]}, args.backend,
+                                          noise_seed=scenario["seed"])
     start = time.perf_counter()
-    res = simulate(ctrl, z0, t_final=args.t_final, dt=args.dt, method=args.method, plant=plant,
-                   control_rate=args.control_rate, substeps=args.substeps)
+    res = simulate(ctrl, initial_state(ctrl, x0), t_final=scenario["t_final"], method=scenario["method"],
+                   plant=plant, **sampling)
     total = time.perf_counter() - start
     info = summary(res, ctrl)
-    info["scenario"] = args.scenario
+    info["provenance"] = provenance(scenario, ctrl, res, args.backend, args.argv)
+    info["scenario"] = scenario["name"]
     info["backend"] = args.backend
-    info["attitude"] = args.attitude
+    info["attitude"] = scenario["attitude"]
     info["control_rate_hz"] = res.control_rate
     info["substeps"] = res.substeps
     if res.saturated is not None:
         info["saturated_samples"] = int(res.saturated.sum())
 
+    attitude = scenario["attitude"]
+
     def write(tmp: Path):
-        arrays = dict(t=res.t, z=res.z, u=res.u, tensions=res.tensions, x=res.x)
-        if args.attitude:
+        arrays = dict(t=res.t, z=res.z, u=res.u, tensions=res.tensions, x=res.x,
+                      p_star=ctrl.trajectory.position(res.t) if len(res.t) else np.zeros((0, 3)),
+                      state_labels=np.array(res.state_labels), input_labels=np.array(res.input_labels),
+                      transformed_labels=np.array(res.transformed_labels),
+                      provenance=np.array(json.dumps(info["provenance"])))
+        if attitude:
             arrays.update(zbar=res.zbar, thrust=res.thrust, omega_r=res.omega_r, gamma=res.gamma, u_cl=res.u_cl)
         np.savez(tmp / "trajectory.npz", **arrays)
+        (tmp / "scenario.toml").write_text(scenario_toml(scenario))
         if not args.no_figures:
             fig3_panels(res, ctrl, tmp)
-            if args.attitude:
+            if attitude:
                 attitude_panels(res, tmp)
         (tmp / "summary.json").write_text(json.dumps(info, indent=2) + "\n")
 
     write_outputs(args.out, args.force, write)
-    print(f"{args.scenario}: {res.status} ({len(res.t)} samples, simulated in {total:.3f} s)")
+    print(f"{scenario['name']}: {res.status} ({len(res.t)} samples, simulated in {total:.3f} s)")
     if "final_position_error_m" in info:
         print(f"  final position error {info['final_position_error_m'] * 100:.3f} cm, "
               f"theta {info['final_theta_deg']:.3f} deg, psi {info['final_psi_deg']:.4f} deg, "
               f"tensions {min(info['min_tension_N']):.3f}..{max(info['max_tension_N']):.3f} N")
-    print(f"  wrote {args.out}/ (trajectory.npz, summary.json{'' if args.no_figures else ', fig3*.png'})")
+    print(f"  wrote {args.out}/ (trajectory.npz, summary.json, scenario.toml{'' if args.no_figures else ', fig3*.png'})")
     return 0 if res.status.ok else 3
 
 
@@ -294,7 +377,9 @@ def sweep_command(args) -> int:
 
 
 def main(argv=None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
     args = _parser().parse_args(argv)
+    args.argv = argv
     try:
         if args.command == "simulate":
             return simulate_command(args)

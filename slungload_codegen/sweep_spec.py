@@ -17,7 +17,8 @@ import numpy as np
 from .errors import ParameterError
 from .params import GAIN_NAMES
 
-__all__ = ["AXES", "MAX_RUNS", "SPEC_KEYS", "load_spec", "validate_spec", "run_parameters", "spec_hash"]
+__all__ = ["AXES", "MAX_RUNS", "SPEC_KEYS", "SCENARIO_KEYS", "load_spec", "validate_spec", "validate_scenario",
+           "run_parameters", "spec_hash"]
 
 # axis -> (unit, valid range (lo, hi), exclusive bounds)
 AXES = {
@@ -42,11 +43,14 @@ AXES = {
     "thrust_limit": ("N", (0.0, math.inf)),
     "noise_std": ("m, m/s", (-1e-300, math.inf)),
     "control_rate": ("Hz", (0.0, math.inf)),  # sampled-data control (instead of the spec's dt)
+    "substeps": ("1", (0.5, 1e6 + 0.5)),  # plant steps per control period (with control_rate)
     **{f"gain.{g}": ("", (0.0, math.pi / 4 if g == "theta_star" else math.inf)) for g in GAIN_NAMES},
 }
 MAX_RUNS = 1_000_000  # the most runs one sweep spec may ask for (its rows are held in memory)
 SPEC_KEYS = {"name", "t_final", "dt", "method", "sample", "n", "seed", "converge_tol", "axes", "fixed", "plot",
-             "chunk_size"}
+             "chunk_size", "attitude"}
+# a scenario (one run: ``slungload simulate --scenario FILE``) is a sweep spec without axes
+SCENARIO_KEYS = {"name", "t_final", "dt", "method", "seed", "fixed", "attitude"}
 
 
 def load_spec(path) -> dict:
@@ -113,6 +117,8 @@ def _check_value(name, value):
     lo, hi = AXES[name][1]
     if not (math.isfinite(value) and lo < value < hi):
         raise ParameterError(f"axis {name}: {value} is outside its physical range ({lo}, {hi})")
+    if name == "substeps" and float(value) != int(value):
+        raise ParameterError(f"substeps must be a whole number of plant steps; got {value}")
 
 
 def validate_spec(spec: dict) -> dict:
@@ -123,9 +129,11 @@ def validate_spec(spec: dict) -> dict:
     if unknown:
         raise ParameterError(f"unknown sweep spec keys: {sorted(unknown)}; known: {sorted(SPEC_KEYS)}")
     out = {"name": "sweep", "t_final": 10.0, "dt": 0.01, "method": "rk4", "sample": "grid", "n": 100, "seed": 0,
-           "converge_tol": 0.02, "axes": {}, "fixed": {}, "plot": {}, "chunk_size": 50}
+           "converge_tol": 0.02, "axes": {}, "fixed": {}, "plot": {}, "chunk_size": 50, "attitude": False}
     out.update(spec)
     for key in ("axes", "fixed"):
+        if not isinstance(out[key], dict):
+            raise ParameterError(f"[{key}] must be a table; got {out[key]!r}")
         for name in out[key]:
             if name not in AXES:
                 raise ParameterError(f"unknown sweep axis {name!r}; known axes: {', '.join(AXES)}")
@@ -133,11 +141,39 @@ def validate_spec(spec: dict) -> dict:
         raise ParameterError("a sweep needs at least one axis under [axes]")
     if out["sample"] not in ("grid", "random"):
         raise ParameterError(f"sample must be 'grid' or 'random'; got {out['sample']!r}")
+    _check_common(out)
+    return out
+
+
+def validate_scenario(spec: dict) -> dict:
+    """Check a scenario (one run: the keys of a sweep spec but axes) and return it with defaults filled in."""
+    if not isinstance(spec, dict):
+        raise ParameterError(f"a scenario is a table; got {type(spec).__name__}")
+    unknown = set(spec) - SCENARIO_KEYS
+    if unknown:
+        raise ParameterError(f"unknown scenario keys: {sorted(unknown)}; known: {sorted(SCENARIO_KEYS)} "
+                             "(the values go under [fixed], named as a sweep's axes)")
+    out = {"name": "scenario", "t_final": 10.0, "dt": 0.01, "method": "rk4", "seed": 0, "fixed": {},
+           "attitude": False, "axes": {}, "plot": {}, "n": 1, "chunk_size": 1, "converge_tol": 0.02}
+    out.update(spec)
+    if not isinstance(out["fixed"], dict):
+        raise ParameterError(f"[fixed] must be a table; got {out['fixed']!r}")
+    for name in out["fixed"]:
+        if name not in AXES:
+            raise ParameterError(f"unknown scenario value {name!r}; known: {', '.join(AXES)}")
+    _check_common(out)
+    return out
+
+
+def _check_common(out: dict) -> None:
+    """The checks a sweep spec and a scenario share."""
+    if not isinstance(out["attitude"], bool):
+        raise ParameterError(f"attitude must be true or false; got {out['attitude']!r}")
     if out["method"] not in ("rk4", "euler"):
         raise ParameterError(f"method must be 'rk4' or 'euler'; got {out['method']!r}")
     for key in ("t_final", "dt", "converge_tol"):
         if _number(out[key], key) <= 0:
-            raise ParameterError(f"{key} must be a positive number; got {out[key]!r}")
+            raise ParameterError(f"{key} must be positive; got {out[key]!r}")
     if out["dt"] > out["t_final"]:
         raise ParameterError(f"dt = {out['dt']} s is longer than t_final = {out['t_final']} s")
     from .simulation import _n_steps
@@ -161,14 +197,13 @@ def validate_spec(spec: dict) -> dict:
             _check_value(name, v)
     for name, value in out["fixed"].items():
         _check_value(name, _number(value, f"fixed {name}"))
-    if out["sample"] == "grid" and runs > MAX_RUNS:
+    if out.get("sample") == "grid" and runs > MAX_RUNS:
         raise ParameterError(f"the grid has {runs:.4g} runs, more than MAX_RUNS = {MAX_RUNS}: use fewer points "
                              "or sample = 'random' with n runs")
     for key in ("x", "y"):
         axis = out["plot"].get(key)
         if axis is not None and axis not in out["axes"]:
             raise ParameterError(f"plot.{key} = {axis!r} is not one of the swept axes {sorted(out['axes'])}")
-    return out
 
 
 def run_parameters(spec: dict) -> list[dict]:
@@ -193,7 +228,9 @@ def run_parameters(spec: dict) -> list[dict]:
 
 
 def spec_hash(spec: dict) -> str:
-    keep = {k: spec[k] for k in sorted(spec) if k not in ("plot", "chunk_size", "name")}
+    # attitude = false is the default a spec had before the key existed: its hash stays what it was
+    keep = {k: spec[k] for k in sorted(spec) if k not in ("plot", "chunk_size", "name")
+            and not (k == "attitude" and not spec[k])}
     return hashlib.sha256(json.dumps(keep, sort_keys=True, default=float).encode()).hexdigest()[:16]
 
 

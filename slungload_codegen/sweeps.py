@@ -86,20 +86,48 @@ class SweepResult:
 # ---------------------------------------------------------------------------
 # One run
 # ---------------------------------------------------------------------------
-def run_one(spec: dict, params: dict, backend: str = "c") -> dict:
-    """Simulate one run of a sweep and summarise it as a row of :data:`COLUMNS`."""
-    from .control import PaperController, paper_initial_state
+def build_run(spec: dict, params: dict, backend: str = "c", noise_seed: int | None = None):
+    """The controller, initial state, plant and sampling of one run of a spec (a sweep's run, or a
+    scenario: the same vocabulary, :data:`AXES`).  Returns ``(ctrl, x0, plant, sampling)``: the
+    initial state as transformed coordinates x0 (``h(x0)`` is z0; outside X̃ it raises), and the
+    keyword arguments of :func:`~slungload_codegen.simulate` that say how the controller is sampled.
+    With no initial-condition key the initial state is the paper's itself (x0 None)."""
+    from .control import AttitudeController, PaperController
     from .plant import Plant
-    from .simulation import simulate
 
     P = Params()
     gains = {n: params[f"gain.{n}"] for n in GAIN_NAMES if f"gain.{n}" in params}
     shape = tuple(params.get(f"traj_{n}") for n in ("radius", "period", "height", "amplitude"))
     # a noisy measurement is off the manifold: the controller projects it first (documented in Plant)
     noisy = bool(params.get("noise_std", 0.0))
-    ctrl = PaperController(P, gains=Gains(**gains), trajectory=_paper_trajectory(*shape), backend=backend,
-                           off_manifold="project" if noisy else "refuse")
+    cls = AttitudeController if spec.get("attitude") else PaperController
+    ctrl = cls(P, gains=Gains(**gains), trajectory=_paper_trajectory(*shape), backend=backend,
+               off_manifold="project" if noisy else "refuse")
     k = ctrl.kernels
+    x = _initial_x(k, P, params) if any(key in params for key in INITIAL_KEYS) else None
+    plant = Plant(
+        params=Params(m=P.m * params["load_mass_factor"]) if "load_mass_factor" in params else None,
+        force=[params.get("wind_x", 0.0), params.get("wind_y", 0.0), params.get("wind_z", 0.0)] + [0.0] * 6
+        if any(f"wind_{a}" in params for a in "xyz") else None,
+        noise_std=params.get("noise_std", 0.0),
+        seed=int(spec["seed"]) * 1_000_003 + int(params["run"]) if noise_seed is None else noise_seed,
+        thrust_limit=params.get("thrust_limit", math.inf),
+    )
+    rate = params.get("control_rate")  # sampled-data control at that rate, else continuous feedback at dt
+    substeps = params.get("substeps")
+    sampling = ({"control_rate": rate, "substeps": None if substeps is None else int(substeps)} if rate
+                else {"dt": spec["dt"]})
+    return ctrl, x, plant, sampling
+
+
+INITIAL_KEYS = ("theta0_deg", "psi0_deg", "omega_theta0", "omega_psi0", "offset_x", "offset_y", "offset_z",
+                "velocity_x", "velocity_y", "velocity_z")
+
+
+def _initial_x(k, P, params) -> np.ndarray:
+    """g(z0) of the paper's initial state with the initial conditions of ``params`` changed."""
+    from .control import paper_initial_state
+
     x = k.state_transform(paper_initial_state(P), P)
     if "theta0_deg" in params:
         x[X.theta] = math.radians(params["theta0_deg"])
@@ -110,19 +138,33 @@ def run_one(spec: dict, params: dict, backend: str = "c") -> dict:
     for j, axis in enumerate("xyz"):
         x[X.p.start + j] += params.get(f"offset_{axis}", 0.0)
         x[X.v.start + j] = params.get(f"velocity_{axis}", x[X.v.start + j])
-    plant = Plant(
-        params=Params(m=P.m * params["load_mass_factor"]) if "load_mass_factor" in params else None,
-        force=[params.get("wind_x", 0.0), params.get("wind_y", 0.0), params.get("wind_z", 0.0)] + [0.0] * 6
-        if any(f"wind_{a}" in params for a in "xyz") else None,
-        noise_std=params.get("noise_std", 0.0),
-        seed=int(spec["seed"]) * 1_000_003 + int(params["run"]),
-        thrust_limit=params.get("thrust_limit", math.inf),
-    )
+    return x
+
+
+def initial_state(ctrl, x0) -> np.ndarray:
+    """z0 = h(x0), or the paper's initial state when ``x0`` is None (with r_i = e3 for the attitude loop)."""
+    from .control import paper_initial_state
+    from .layout import ZBAR
+
+    if x0 is None:
+        return paper_initial_state(ctrl.P, attitude=ctrl.state_width == ZBAR.size)
+    z0 = ctrl.kernels.state_transform_inverse(x0, ctrl.P)
+    if ctrl.state_width == ZBAR.size:
+        zbar = np.zeros(ZBAR.size)
+        zbar[: Z.size] = z0
+        zbar[ZBAR.r1] = zbar[ZBAR.r2] = [0.0, 0.0, 1.0]
+        return zbar
+    return z0
+
+
+def run_one(spec: dict, params: dict, backend: str = "c") -> dict:
+    """Simulate one run of a sweep and summarise it as a row of :data:`COLUMNS`."""
+    from .simulation import simulate
+
+    ctrl, x, plant, sampling = build_run(spec, params, backend)
     try:
-        z0 = k.state_transform_inverse(x, P)
-        rate = params.get("control_rate")  # sampled-data control at that rate, else continuous feedback at dt
-        res = simulate(ctrl, z0, t_final=spec["t_final"], dt=None if rate else spec["dt"], method=spec["method"],
-                       plant=plant, control_rate=rate)
+        res = simulate(ctrl, initial_state(ctrl, x), t_final=spec["t_final"], method=spec["method"], plant=plant,
+                       **sampling)
     except DomainError as exc:  # the only documented failure of a valid spec: an initial state outside Z~
         return {"run": params["run"], "status": "invalid_initial_state", "t_stop": 0.0, "min_tension": math.nan,
                 "final_error": math.nan, "peak_error": math.nan, "peak_thrust": math.nan,
