@@ -110,6 +110,15 @@ class KernelSpec:
         return exprs
 
 
+def _jacobian(Z, intermediates, definitions, symbols) -> sp.Matrix:
+    """d Z / d symbols with the named intermediates (the tensions) and the model's definitions
+    (n_i = (p_i - p)/l_i, 1/m_i, ...) substituted first: a derivative of the inputs only."""
+    Z = sp.Matrix(Z)
+    for sym, value in list(reversed(intermediates)) + list(reversed(definitions)):
+        Z = Z.xreplace({sym: value})
+    return Z.jacobian(sp.Matrix(symbols))
+
+
 def _scalar(M: sp.Matrix) -> sp.Expr:
     return M[0]
 
@@ -140,6 +149,17 @@ def all_kernels() -> tuple[KernelSpec, ...]:
             (z, u, P),
             (O("zdot", M.Z_emit, "time derivative of z, in the order of z"),),
             intermediates=M.tension_intermediates,
+        ),
+        KernelSpec(
+            "vector_field_jacobian",
+            "Jacobians of the vector field: dZ/dz and dZ/du, derived symbolically.",
+            "SPEC §2 (linearization, with the tensions of SPEC §2 differentiated too)",
+            (z, u, P),
+            (
+                O("dZ_dz", _jacobian(M.Z_emit, M.tension_intermediates, defs, z.symbols), "dZ/dz (18x18), rows and columns in the order of z"),
+                O("dZ_du", _jacobian(M.Z_emit, M.tension_intermediates, defs, u.symbols), "dZ/du (18x6)"),
+            ),
+            cse=None,  # "basic" takes 6 s here and saves little
         ),
         KernelSpec(
             "vector_field_affine",

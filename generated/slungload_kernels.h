@@ -213,6 +213,53 @@ long slungload_tensions_batch(long n, const double *z, long z_stride, const doub
 int slungload_vector_field(const double *z, const double *u, const double *P, double *zdot);
 long slungload_vector_field_batch(long n, const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *zdot);
 
+/* vector_field_jacobian: Jacobians of the vector field: dZ/dz and dZ/du, derived symbolically.
+ * SPEC sec. 2 (linearization, with the tensions of SPEC sec. 2 differentiated too)
+ *
+ * z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
+ *     [0] load position p, x component [m]
+ *     [1] load position p, y component [m]
+ *     [2] load position p, z component [m]
+ *     [3] vehicle 1 position p1, x component [m]
+ *     [4] vehicle 1 position p1, y component [m]
+ *     [5] vehicle 1 position p1, z component [m]
+ *     [6] vehicle 2 position p2, x component [m]
+ *     [7] vehicle 2 position p2, y component [m]
+ *     [8] vehicle 2 position p2, z component [m]
+ *     [9] load velocity v, x component [m/s]
+ *     [10] load velocity v, y component [m/s]
+ *     [11] load velocity v, z component [m/s]
+ *     [12] vehicle 1 velocity v1, x component [m/s]
+ *     [13] vehicle 1 velocity v1, y component [m/s]
+ *     [14] vehicle 1 velocity v1, z component [m/s]
+ *     [15] vehicle 2 velocity v2, x component [m/s]
+ *     [16] vehicle 2 velocity v2, y component [m/s]
+ *     [17] vehicle 2 velocity v2, z component [m/s]
+
+ * u (6): input u = (u1, u2): force applied by vehicle 1 and by vehicle 2
+ *     [0] vehicle 1 force u1, x component [N]
+ *     [1] vehicle 1 force u1, y component [N]
+ *     [2] vehicle 1 force u1, z component [N]
+ *     [3] vehicle 2 force u2, x component [N]
+ *     [4] vehicle 2 force u2, y component [N]
+ *     [5] vehicle 2 force u2, z component [N]
+
+ * P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+ *     [0] m: load mass [kg]
+ *     [1] m1: vehicle 1 mass [kg]
+ *     [2] m2: vehicle 2 mass [kg]
+ *     [3] l1: cable 1 length [m]
+ *     [4] l2: cable 2 length [m]
+ *     [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+ *     [6] w2: convex weight of cable 2
+ *     [7] g: gravitational acceleration [m/s^2]
+
+ * out dZ_dz (18, 18): dZ/dz (18x18), rows and columns in the order of z
+ * out dZ_du (18, 6): dZ/du (18x6)
+ */
+int slungload_vector_field_jacobian(const double *z, const double *u, const double *P, double *dZ_dz, double *dZ_du);
+long slungload_vector_field_jacobian_batch(long n, const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *dZ_dz, double *dZ_du);
+
 /* vector_field_affine: Input-affine split Z(z, u) = A(z) + B(z_k) u of the vector field.
  * SPEC sec. 2
  *

@@ -23,6 +23,7 @@ from .errors import (
     SlungloadError,
 )
 from .kernels import Kernels, load_kernels
+from .linearize import Linearization, linearize, linearize_plant
 from .params import GAIN_NAMES, PARAM_NAMES, Gains, Params
 from .plant import Plant
 from .results import AttitudeSimulationResult, BatchResult, SimulationResult, Status, StatusCode
@@ -45,6 +46,9 @@ __all__ = [
     "controller",
     "paper_initial_state",
     "simulate",
+    "linearize",
+    "linearize_plant",
+    "Linearization",
     "Plant",
     "simulate_batch",
     "sweep",
