@@ -32,6 +32,7 @@ RUNTIME = ROOT / "runtime"
 RUNTIME_C = ("c/linalg.c", "c/domain.c", "c/composites.c", "c/stepper.c")
 RUNTIME_H = "c/slungload_runtime.h"
 RUNTIME_NUMPY = "numpy/slungload_runtime.py"
+RUNTIME_CASADI = "casadi/slungload_runtime.py"
 PREAMBLE_END = "# --- end of the standalone preamble"
 
 
@@ -58,6 +59,7 @@ FILES = (
     ("numpy/slungload_kernels.py.jinja", "slungload_kernels.py"),
     ("c/slungload_kernels.h.jinja", "slungload_kernels.h"),
     ("c/slungload_kernels.c.jinja", "slungload_kernels.c"),
+    ("casadi/slungload_casadi.py.jinja", "slungload_casadi.py"),
 )
 
 
@@ -108,9 +110,11 @@ def render() -> dict[str, str]:
         "runtime_header": runtime_source(RUNTIME_H),
     }
     files = {}
+    python_runtime = {"numpy/": runtime_source(RUNTIME_NUMPY), "casadi/": runtime_source(RUNTIME_CASADI)}
     for template, name in FILES:
-        kernels = np_kernels if template.startswith("numpy/") else c_kernels
-        extra = dict(context, runtime=runtime_source(RUNTIME_NUMPY)) if template.startswith("numpy/") else context
+        lang = template.split("/")[0] + "/"
+        kernels = c_kernels if lang == "c/" else np_kernels  # CasADi prints as NumPy does, on SX scalars
+        extra = dict(context, runtime=python_runtime[lang]) if lang in python_runtime else context
         text = env.get_template(template).render(kernels=kernels, template=template, file_name=name, **extra)
         if template.startswith("c/"):
             text = text.replace("§", "sec. ").encode("ascii", "replace").decode("ascii")

@@ -43,10 +43,11 @@ def test_runtime_files_are_copied_verbatim_with_a_banner():
         assert source.read_text().replace("§", "sec. ") in c
     h = (generated_dir() / "slungload_kernels.h").read_text()
     assert (ROOT / "runtime/c/slungload_runtime.h").read_text() in h
-    py = (generated_dir() / "slungload_kernels.py").read_text()
-    runtime = (ROOT / "runtime/numpy/slungload_runtime.py").read_text()
-    body = runtime[runtime.index("\n", runtime.index("# --- end of the standalone preamble")) + 1:].lstrip("\n")
-    assert "Copied verbatim from runtime/numpy/slungload_runtime.py" in py and body in py
+    for generated, runtime_file in (("slungload_kernels.py", "numpy"), ("slungload_casadi.py", "casadi")):
+        py = (generated_dir() / generated).read_text()
+        runtime = (ROOT / f"runtime/{runtime_file}/slungload_runtime.py").read_text()
+        body = runtime[runtime.index("\n", runtime.index("# --- end of the standalone preamble")) + 1:].lstrip("\n")
+        assert f"Copied verbatim from runtime/{runtime_file}/slungload_runtime.py" in py and body in py
 
 
 def test_no_template_branches_on_a_kernel_name():
@@ -61,6 +62,7 @@ def test_no_template_branches_on_a_kernel_name():
 BARE = re.compile(r"\b(gains|G|P|Pt|Pa|params|jets|x)\s*(\[(\.\.\.,\s*|:,\s*)?\d+\s*(:\s*\d*)?\s*[\],+]|\+\s*\d+\b)")
 PRODUCT = sorted(ROOT.glob("slungload_codegen/*.py")) + RUNTIME_C + [ROOT / "runtime/c/slungload_runtime.h",
                                                                      ROOT / "runtime/numpy/slungload_runtime.py",
+                                                                     ROOT / "runtime/casadi/slungload_runtime.py",
                                                                      ROOT / "examples/c/paper_scenario.c"]
 
 
