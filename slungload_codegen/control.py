@@ -199,6 +199,10 @@ class PaperController(_TrackingLaw):
         formulas, which is what an integrator's intermediate (RK4 stage) states need."""
         return self.kernels.closed_loop_input.unchecked(z, self.jets(t), self.P, self.G)
 
+    def unchecked_jets(self, jets: np.ndarray, z: np.ndarray) -> np.ndarray:
+        """:meth:`unchecked` with the trajectory's jets at that time given (a precomputed row)."""
+        return self.kernels.closed_loop_input.unchecked(z, jets, self.P, self.G)
+
 
 class AttitudeController(_TrackingLaw):
     """The paper's controller for vehicles that push only along their thrust direction r_i (SPEC §8).
@@ -235,6 +239,10 @@ class AttitudeController(_TrackingLaw):
     def unchecked(self, t: float, zbar: np.ndarray):
         """``(v, u_cl, r_star)`` for one float64 state (24,), without argument checks (inner loops)."""
         return self.kernels.attitude_input.unchecked(zbar, self.jets(t), self.P, self.G)
+
+    def unchecked_jets(self, jets: np.ndarray, zbar: np.ndarray):
+        """:meth:`unchecked` with the trajectory's jets at that time given (a precomputed row)."""
+        return self.kernels.attitude_input.unchecked(zbar, jets, self.P, self.G)
 
 
 class FunctionController:

@@ -82,7 +82,7 @@ class Loop:
     """What :func:`run` needs from a controller and its plant (``slungload_loop`` in C).
 
     ``check(z)`` is None or the SLUNGLOAD_* status that ends the run at a sample; ``control(t, z,
-    step)`` the controller's record (its output first), raising :class:`DomainError` (with a
+    step, row)`` the controller's record at time t (jets row ``row`` of the half steps) (its output first), raising :class:`DomainError` (with a
     ``status``) where it is undefined; ``field(z, record, j)`` the plant's rate with half-step row
     ``j`` of the forces; ``tensions(z, record, j)``; ``finish(z_next)`` the state after a step.
     """
@@ -148,7 +148,7 @@ def run(loop: Loop, z0: np.ndarray, n_steps: int, dt: float, method: str, subste
             status = stop(outcome(reason), step, 0, reason, z)
             break
         try:
-            record = loop.control(t, z, step)
+            record = loop.control(t, z, step, 2 * step)
         except DomainError as exc:
             reason = _reason(exc)
             status = stop(outcome(reason), step, 0, reason, z, detail=_detail(exc))
@@ -166,7 +166,8 @@ def run(loop: Loop, z0: np.ndarray, n_steps: int, dt: float, method: str, subste
         j = 2 * step * m
         k1 = loop.field(z, record, j)
         if not substeps:
-            z_next, failed = _step(loop, z, k1, dt, method, lambda c, zs: loop.control(t + c * dt, zs, step), j)
+            z_next, failed = _step(loop, z, k1, dt, method,
+                                   lambda c, zs: loop.control(t + c * dt, zs, step, 2 * step + round(2 * c)), j)
             if failed is not None:
                 stage, exc, zs = failed
                 reason = _reason(exc)
@@ -209,12 +210,15 @@ def _sample_check(kernels, P, width):
     return check
 
 
-def _output(ctrl, width: int):
-    """``law(t, z)`` of a controller: its unchecked fast path if it has one, else its call, checked."""
+def _output(ctrl, width: int, jets=None):
+    """``law(t, z, row)`` of a controller: the paper's laws on the precomputed jets row (the rows the C
+    stepper reads), else its unchecked fast path if it has one, else its call, checked."""
+    if jets is not None and hasattr(ctrl, "unchecked_jets"):
+        return lambda t, z, row: ctrl.unchecked_jets(jets[row], z)
     if hasattr(ctrl, "unchecked"):
-        return ctrl.unchecked
+        return lambda t, z, row: ctrl.unchecked(t, z)
 
-    def law(t, z):
+    def law(t, z, row):
         out = np.asarray(ctrl(t, z), dtype=float)
         if out.shape != (width,):
             raise ShapeError(f"the controller {ctrl!r} returned shape {out.shape} at t = {t:g} s; its output "
@@ -224,7 +228,7 @@ def _output(ctrl, width: int):
     return law
 
 
-def force_loop(ctrl, kernels, P, Pt, plant, n_steps: int, dt: float, substeps: int = 0) -> Loop:
+def force_loop(ctrl, kernels, P, Pt, plant, n_steps: int, dt: float, substeps: int = 0, jets=None) -> Loop:
     """The fully actuated model ż = Z(z, u) (or the perturbed plant's) under ``ctrl``'s forces u.
 
     ``P`` the controller's model, ``Pt`` the plant's parameters, ``plant`` a Plant or None; the
@@ -235,14 +239,14 @@ def force_loop(ctrl, kernels, P, Pt, plant, n_steps: int, dt: float, substeps: i
     else:
         m = max(1, substeps)  # sampled-data control: the forces at the plant's substeps
         F, noise, limits = plant.forces(n_steps * m, dt / m), plant.noise(n_steps), plant.limits()
-    output = _output(ctrl, U.size)
+    output = _output(ctrl, U.size, jets)
     blocks = (U.u1, U.u2)
 
-    def control(t, z, step):
+    def control(t, z, step, row):
         if noise is not None:  # the measured state, projected onto the manifold (as the C stepper does)
             with np.errstate(all="ignore"):
                 z = np.ascontiguousarray(project(z + noise[step], P))
-        u = output(t, z)
+        u = output(t, z, row)
         active = False
         for i, block in enumerate(blocks):
             norm = float(np.linalg.norm(u[block]))
@@ -272,19 +276,20 @@ def _normalise_r(zbar: np.ndarray) -> np.ndarray:
     return out
 
 
-def attitude_loop(ctrl, kernels, P) -> Loop:
+def attitude_loop(ctrl, kernels, P, jets=None) -> Loop:
     """Vehicles that push along r_i (SPEC §8): ż̄ = (Z(z, (U1 r1, U2 r2)), ω_r1 × r1, ω_r2 × r2).
 
     The record is ``(v, u_cl, r_star)``; a controller without the paper's ``unchecked`` (a foreign
     one) records NaN for u_cl and r_star, which it does not have."""
     if hasattr(ctrl, "unchecked"):
-        control = lambda t, z, step: ctrl.unchecked(t, z)  # noqa: E731
+        output = _output(ctrl, V.size, jets)
+        control = lambda t, z, step, row: output(t, z, row)  # noqa: E731
     else:
         output = _output(ctrl, V.size)
         unknown = np.full(U.size, np.nan)
 
-        def control(t, z, step):
-            return output(t, z), unknown, unknown
+        def control(t, z, step, row):
+            return output(t, z, row), unknown, unknown
 
     def field(z, record, j):
         return kernels.attitude_vector_field.unchecked(z, record[0], P)

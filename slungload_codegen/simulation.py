@@ -255,12 +255,13 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float | None = None, method: s
         res.control_rate, res.substeps = control_rate, substeps
         return res
 
+    jets = None
     if hasattr(ctrl, "jets") and spec.jet_order is not None:
-        _half_step_jets(ctrl, n_steps, dt)  # the same up-front refusal of a trajectory that is not finite
+        jets = _half_step_jets(ctrl, n_steps, dt)  # the same up-front refusal, and the rows the C stepper reads
     if spec.output == "force":
-        loop = loops.force_loop(ctrl, kernels, P, Pt, plant, n_steps, dt, substeps)
+        loop = loops.force_loop(ctrl, kernels, P, Pt, plant, n_steps, dt, substeps, jets)
     else:
-        loop = loops.attitude_loop(ctrl, kernels, P)
+        loop = loops.attitude_loop(ctrl, kernels, P, jets)
     start = time.perf_counter()
     states, records, tensions, status = loops.run(loop, z0, n_steps, dt, method, substeps)
     wall = time.perf_counter() - start
