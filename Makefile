@@ -8,7 +8,7 @@ VENV   ?= .venv
 PY      = $(VENV)/bin/python
 STAMP   = $(VENV)/.installed-stamp
 
-.PHONY: setup demo test test-all derive bench clean example-c study mutation
+.PHONY: setup demo test test-all browser derive bench clean example-c study mutation
 
 setup: $(STAMP)
 
@@ -20,13 +20,21 @@ $(STAMP): pyproject.toml requirements-dev.txt
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(VENV)/bin/slungload simulate --scenario paper --method rk4 --dt 0.01 --t-final 10 --out results/paper --force
+	$(VENV)/bin/slungload simulate --scenario paper --method rk4 --dt 0.01 --t-final 10 --out results/paper --force --animate
 
 test: $(STAMP)
 	$(PY) -m pytest -q -m "not slow"
 
-test-all: $(STAMP)
+test-all: $(STAMP) browser
 	$(PY) -m pytest -q
+
+# Debian's Chromium for the viewer's browser test (a slow test: make test-all runs it)
+SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
+browser:
+	@command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1 || \
+	  { echo "installing Debian's chromium for the browser test"; \
+	    ($(SUDO) apt-get install -y -q chromium >/dev/null 2>&1 || ($(SUDO) apt-get update -q >/dev/null && $(SUDO) apt-get install -y -q chromium >/dev/null)) \
+	    || { echo "could not install chromium (apt-get): the viewer's browser test will fail"; exit 1; }; }
 
 derive: $(STAMP)
 	$(PY) -m derive

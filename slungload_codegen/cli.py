@@ -65,6 +65,7 @@ def _parser() -> argparse.ArgumentParser:
     sim.add_argument("--out", type=Path, required=True, help="output folder")
     sim.add_argument("--force", action="store_true", help="replace --out if it exists")
     sim.add_argument("--no-figures", action="store_true", help="skip the PNG panels")
+    sim.add_argument("--animate", action="store_true", help="also write animation.mp4 and animation.gif (slow)")
     sim.add_argument("--attitude", action="store_true",
                      help="vehicles push only along their thrust directions r_i: the attitude loop of SPEC §8")
     pl = sim.add_argument_group("true plant (differs from the controller's model; defaults: none)")
@@ -73,6 +74,11 @@ def _parser() -> argparse.ArgumentParser:
     pl.add_argument("--noise-std", type=_finite, help="std of the state measurement noise (the controller projects each measurement onto the manifold)")
     pl.add_argument("--seed", type=int, help="seed of the measurement noise (default: the scenario's, 0)")
     pl.add_argument("--thrust-limit", type=_finite, help="largest force magnitude of each vehicle [N]")
+
+    an = sub.add_parser("animate", help="an MP4 or GIF of a result folder written by simulate")
+    an.add_argument("result", type=Path, help="a folder written by slungload simulate")
+    an.add_argument("--format", choices=("mp4", "gif", "both"), default="mp4", help="(default mp4)")
+    an.add_argument("--fps", type=_finite, default=30.0, help="frames per second (default 30; gif: 15)")
 
     sw = sub.add_parser("sweep", help="many runs over initial conditions, gains and perturbations (TOML spec)")
     sw.add_argument("--spec", type=Path, required=True, help="sweep spec (TOML); see slungload_codegen.sweeps")
@@ -289,6 +295,7 @@ def write_outputs(out: Path, force: bool, write) -> None:
 def simulate_command(args) -> int:
     from .plots import attitude_panels, fig3_panels
     from .simulation import simulate
+    from .viewer import write_viewer
 
     from .sweeps import build_run, initial_state
 
@@ -322,6 +329,7 @@ def simulate_command(args) -> int:
             arrays.update(zbar=res.zbar, thrust=res.thrust, omega_r=res.omega_r, gamma=res.gamma, u_cl=res.u_cl)
         np.savez(tmp / "trajectory.npz", **arrays)
         (tmp / "scenario.toml").write_text(scenario_toml(scenario))
+        write_viewer(res, tmp / "viewer.html", ctrl.trajectory, title=f"slungload: {scenario['name']}")
         if not args.no_figures:
             fig3_panels(res, ctrl, tmp)
             if attitude:
@@ -329,13 +337,31 @@ def simulate_command(args) -> int:
         (tmp / "summary.json").write_text(json.dumps(info, indent=2) + "\n")
 
     write_outputs(args.out, args.force, write)
+    if args.animate:  # from the folder just written, as `slungload animate` would
+        for path in _animate(args.out, "both", None):
+            print(f"  wrote {path}")
     print(f"{scenario['name']}: {res.status} ({len(res.t)} samples, simulated in {total:.3f} s)")
     if "final_position_error_m" in info:
         print(f"  final position error {info['final_position_error_m'] * 100:.3f} cm, "
               f"theta {info['final_theta_deg']:.3f} deg, psi {info['final_psi_deg']:.4f} deg, "
               f"tensions {min(info['min_tension_N']):.3f}..{max(info['max_tension_N']):.3f} N")
-    print(f"  wrote {args.out}/ (trajectory.npz, summary.json, scenario.toml{'' if args.no_figures else ', fig3*.png'})")
+    print(f"  wrote {args.out}/ (trajectory.npz, summary.json, scenario.toml, viewer.html"
+          f"{'' if args.no_figures else ', fig3*.png'})")
     return 0 if res.status.ok else 3
+
+
+def _animate(folder: Path, fmt: str, fps: float | None) -> list[Path]:
+    from .animation import animate
+
+    formats = ("mp4", "gif") if fmt == "both" else (fmt,)
+    return [animate(folder, fmt=f, fps=fps if fps is not None else (30.0 if f == "mp4" else 15.0)) for f in formats]
+
+
+def animate_command(args) -> int:
+    fps = args.fps if args.fps != 30.0 or args.format == "mp4" else None
+    for path in _animate(args.result, args.format, fps):
+        print(f"wrote {path}")
+    return 0
 
 
 def sweep_command(args) -> int:
@@ -385,6 +411,8 @@ def main(argv=None) -> int:
             return simulate_command(args)
         if args.command == "sweep":
             return sweep_command(args)
+        if args.command == "animate":
+            return animate_command(args)
     except SlungloadError as exc:
         print(f"slungload: error: {exc}", file=sys.stderr)
         return 2

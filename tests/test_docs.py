@@ -10,7 +10,7 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 MODULES = ["slungload_codegen", "slungload_codegen.params", "slungload_codegen.kernels",
            "slungload_codegen.validate", "slungload_codegen.trajectories", "slungload_codegen.control",
-           "slungload_codegen.simulation", "slungload_codegen.linearize", "slungload_codegen.control", "slungload_codegen.layout", "slungload_codegen.results", "slungload_codegen.plant", "slungload_codegen.sweeps"]
+           "slungload_codegen.simulation", "slungload_codegen.linearize", "slungload_codegen.viewer", "slungload_codegen.control", "slungload_codegen.layout", "slungload_codegen.results", "slungload_codegen.plant", "slungload_codegen.sweeps"]
 
 
 @pytest.mark.parametrize("name", MODULES)
