@@ -81,6 +81,23 @@ def test_nu_cl_matches_the_reference(kernels, x, t):
     assert rel_err(nu, expected) < 1e-9
 
 
+# every gain distinct from the others (the paper has s_p = s_v = 0.6: a law that swapped them would
+# pass at the paper's gains; make mutation found that one)
+DISTINCT = dict(ref.PAPER_GAINS, s_p=0.45, s_v=0.8, k_p=1.3, k_v=1.9, beta=0.07, k_a=2.6, k_d=2.2, k_Vp=90.0,
+                k_Vd=230.0, k_theta=1.4, k_omega_theta=2.5, k_psi=1.7, k_omega_psi=1.6)
+
+
+@given(transformed_states(), st.floats(0, 10))
+def test_nu_cl_matches_the_reference_with_every_gain_distinct(kernels, x, t):
+    gains = slc.Gains(**DISTINCT)
+    nu = kernels.nu_cl(x, jets_flat(t), PAPER_P, gains.array())
+    expected = np.concatenate([
+        ref.thrust_propelled(x[0:12], TRAJ.jets(t), PAPER_P[7], DISTINCT),
+        [ref.theta_law(x[12], x[13], DISTINCT), ref.psi_law(x[14], x[15], DISTINCT)],
+    ])
+    assert rel_err(nu, expected) < 1e-9
+
+
 def test_gains_are_runtime_inputs(kernels):
     x = np.concatenate([[0.1, 0, 0.5], [0, 0, 0], [0, 0, 1], [0, 0, 0], [0.4, 0.0, 0.2, 0.0]])
     a = kernels.nu_cl(x, jets_flat(0.0), PAPER_P, GA)

@@ -99,7 +99,8 @@ def run_mutant(mutant, python: str, baseline: dict[str, bytes], keep: bool = Fal
             if text.count(old) != 1:
                 return {"name": name, "file": rel, "outcome": "not_applied", "detail": f"text found {text.count(old)}x"}
             path.write_text(text.replace(old, new))
-        env = dict(os.environ, PYTHONHASHSEED="0", SLUNGLOAD_CACHE_DIR=str(work / "cache"))
+        # CI=1: hypothesis's derandomized profile, so that a kill does not depend on the draw
+        env = dict(os.environ, PYTHONHASHSEED="0", SLUNGLOAD_CACHE_DIR=str(work / "cache"), CI="1")
         env.pop("SLUNGLOAD_GENERATED_DIR", None)
         derive = subprocess.run([python, "-m", "derive"], cwd=repo, env=env, capture_output=True, text=True)
         if derive.returncode != 0:
