@@ -64,7 +64,8 @@ def _parser() -> argparse.ArgumentParser:
     sim.add_argument("--backend", choices=("c", "numpy"), default="c")
     sim.add_argument("--out", type=Path, required=True, help="output folder")
     sim.add_argument("--force", action="store_true", help="replace --out if it exists")
-    sim.add_argument("--no-figures", action="store_true", help="skip the PNG panels")
+    sim.add_argument("--no-figures", action="store_true", help="skip the Fig. 3 panels")
+    sim.add_argument("--figure-format", choices=("png", "pdf", "svg"), default="png", help="of the panels (default png)")
     sim.add_argument("--animate", action="store_true", help="also write animation.mp4 and animation.gif (slow)")
     sim.add_argument("--attitude", action="store_true",
                      help="vehicles push only along their thrust directions r_i: the attitude loop of SPEC §8")
@@ -331,9 +332,9 @@ def simulate_command(args) -> int:
         (tmp / "scenario.toml").write_text(scenario_toml(scenario))
         write_viewer(res, tmp / "viewer.html", ctrl.trajectory, title=f"slungload: {scenario['name']}")
         if not args.no_figures:
-            fig3_panels(res, ctrl, tmp)
+            fig3_panels(res, ctrl, tmp, args.figure_format)
             if attitude:
-                attitude_panels(res, tmp)
+                attitude_panels(res, tmp, args.figure_format)
         (tmp / "summary.json").write_text(json.dumps(info, indent=2) + "\n")
 
     write_outputs(args.out, args.force, write)
@@ -346,7 +347,7 @@ def simulate_command(args) -> int:
               f"theta {info['final_theta_deg']:.3f} deg, psi {info['final_psi_deg']:.4f} deg, "
               f"tensions {min(info['min_tension_N']):.3f}..{max(info['max_tension_N']):.3f} N")
     print(f"  wrote {args.out}/ (trajectory.npz, summary.json, scenario.toml, viewer.html"
-          f"{'' if args.no_figures else ', fig3*.png'})")
+          f"{'' if args.no_figures else f', fig3*.{args.figure_format}'})")
     return 0 if res.status.ok else 3
 
 

@@ -38,11 +38,18 @@ def _plt():
     return _Figures()
 
 
-def _saver(out_dir: Path, paths: list):
+FORMATS = ("png", "pdf", "svg")
+
+
+def _saver(out_dir: Path, paths: list, fmt: str = "png"):
     plt = _plt()
+    if fmt not in FORMATS:
+        from .errors import ParameterError
+
+        raise ParameterError(f"figure format must be one of {FORMATS}; got {fmt!r}")
 
     def save(fig, name):
-        path = Path(out_dir) / name
+        path = Path(out_dir) / f"{name}.{fmt}"
         fig.tight_layout()
         fig.savefig(path, dpi=120)
         plt.close(fig)
@@ -51,11 +58,11 @@ def _saver(out_dir: Path, paths: list):
     return save
 
 
-def fig3_panels(res, ctrl, out_dir) -> list[Path]:
-    """Write the panels of Fig. 3 as PNG files into ``out_dir``; returns their paths.
+def fig3_panels(res, ctrl, out_dir, fmt: str = "png") -> list[Path]:
+    """Write the panels of the paper's Fig. 3 into ``out_dir`` (PNG, PDF or SVG); returns their paths.
 
-    Panels: 3-D trajectory of load and vehicles, position error, θ and ψ,
-    vehicle forces, cable tensions.
+    Lettered as the paper's: (a)-(b) the load and vehicle trajectories (3-D, and seen from above),
+    (c) the position error, (d) θ and ψ, (e) the inputs, (f) the cable tensions.
     """
     plt = _plt()
     out_dir = Path(out_dir)
@@ -63,7 +70,7 @@ def fig3_panels(res, ctrl, out_dir) -> list[Path]:
     pstar = ctrl.trajectory.position(t) if len(t) else np.zeros((0, 3))
     err = z[:, Z.p] - pstar
     paths = []
-    save = _saver(out_dir, paths)
+    save = _saver(out_dir, paths, fmt)
 
     # (a) 3-D trajectory
     fig = plt.figure(figsize=(6.4, 5.2))
@@ -78,30 +85,40 @@ def fig3_panels(res, ctrl, out_dir) -> list[Path]:
         for j, c in ((3, "C1"), (6, "C2")):
             ax.plot(*(np.stack([z[k, 0:3], z[k, j : j + 3]]).T), color=c, lw=0.6, alpha=0.7)
     ax.set_xlabel("x [m]"), ax.set_ylabel("y [m]"), ax.set_zlabel("z [m]")
-    ax.set_title("Load and vehicle trajectories")
+    ax.set_title("Fig. 3(a): load and vehicle trajectories")
     ax.legend(loc="upper left", fontsize=8)
-    save(fig, "fig3a_trajectory_3d.png")
+    save(fig, "fig3a_trajectory_3d")
 
-    # (b) position error
+    # (b) the same, seen from above
+    fig, ax = plt.subplots(figsize=(5.6, 5.2))
+    ax.plot(ps[:, 0], ps[:, 1], "k--", lw=1, label="desired $p^*$")
+    ax.plot(*z[:, Z.p][:, :2].T, color="C0", label="load $p$")
+    ax.plot(*z[:, Z.p1][:, :2].T, color="C1", lw=0.8, label="vehicle 1 $p_1$")
+    ax.plot(*z[:, Z.p2][:, :2].T, color="C2", lw=0.8, label="vehicle 2 $p_2$")
+    ax.set_aspect("equal"), ax.grid(alpha=0.3), ax.legend(fontsize=8)
+    ax.set_xlabel("x [m]"), ax.set_ylabel("y [m]"), ax.set_title("Fig. 3(b): trajectories seen from above")
+    save(fig, "fig3b_trajectory_top")
+
+    # (c) position error
     fig, ax = plt.subplots(figsize=(6.4, 3.6))
     for j, lab in enumerate("xyz"):
         ax.plot(t, err[:, j], label=f"$e_{{p,{lab}}}$")
     ax.plot(t, np.linalg.norm(err, axis=1), "k", lw=1.2, label=r"$\|p - p^*\|$")
     ax.set_xlabel("t [s]"), ax.set_ylabel("position error [m]"), ax.grid(alpha=0.3), ax.legend(fontsize=8)
-    ax.set_title("Load position error")
-    save(fig, "fig3b_position_error.png")
+    ax.set_title("Fig. 3(c): load position error")
+    save(fig, "fig3c_position_error")
 
-    # (c) θ and ψ
+    # (d) θ and ψ
     fig, ax = plt.subplots(figsize=(6.4, 3.6))
     ax.plot(t, np.degrees(res.x[:, X.theta]), label=r"$\theta$")
     ax.axhline(np.degrees(ctrl.G[GAINS.theta_star]), color="C0", ls=":", lw=1, label=r"$\theta^*$")
     ax.plot(t, np.degrees(res.x[:, X.psi]), label=r"$\psi$")
     ax.axhline(0, color="C1", ls=":", lw=1)
     ax.set_xlabel("t [s]"), ax.set_ylabel("angle [deg]"), ax.grid(alpha=0.3), ax.legend(fontsize=8)
-    ax.set_title("Cable angle and yaw of the cable plane")
-    save(fig, "fig3c_angles.png")
+    ax.set_title("Fig. 3(d): cable angle and yaw of the cable plane")
+    save(fig, "fig3d_angles")
 
-    # (d) inputs
+    # (e) inputs
     fig, axes = plt.subplots(1, 2, figsize=(9.6, 3.6), sharey=True)
     for i, ax in enumerate(axes):
         ui = res.u[:, 3 * i : 3 * i + 3]
@@ -109,51 +126,52 @@ def fig3_panels(res, ctrl, out_dir) -> list[Path]:
             ax.plot(t, ui[:, j], lw=1, label=f"$u_{{{i + 1},{lab}}}$")
         ax.plot(t, np.linalg.norm(ui, axis=1), "k", lw=1.2, label=rf"$\|u_{i + 1}\|$")
         ax.set_xlabel("t [s]"), ax.grid(alpha=0.3), ax.legend(fontsize=8)
-        ax.set_title(f"Vehicle {i + 1} force")
+        ax.set_title(f"Fig. 3(e): vehicle {i + 1} force")
     axes[0].set_ylabel("force [N]")
-    save(fig, "fig3d_inputs.png")
+    save(fig, "fig3e_inputs")
 
-    # (e) tensions
+    # (f) tensions
     fig, ax = plt.subplots(figsize=(6.4, 3.6))
     ax.plot(t, res.tensions[:, 0], label="$T_1$")
     ax.plot(t, res.tensions[:, 1], label="$T_2$")
     ax.set_xlabel("t [s]"), ax.set_ylabel("tension [N]"), ax.grid(alpha=0.3), ax.legend(fontsize=8)
-    ax.set_title("Cable tensions")
-    save(fig, "fig3e_tensions.png")
+    ax.set_title("Fig. 3(f): cable tensions")
+    save(fig, "fig3f_tensions")
     return paths
 
 
-def attitude_panels(res, out_dir) -> list[Path]:
-    """Panels of the paper's Fig. 3 (d)-(g) for an attitude run: γ_i, thrusts U_i, ω_ri, tensions."""
+def attitude_panels(res, out_dir, fmt: str = "png") -> list[Path]:
+    """The attitude run's own panels (SPEC §8; not in the paper's Fig. 3): (a) γ_i, (b) the thrusts
+    U_i, (c) the angular velocities ω_ri."""
     plt = _plt()
     out_dir = Path(out_dir)
     t = res.t
     paths = []
-    save = _saver(out_dir, paths)
+    save = _saver(out_dir, paths, fmt)
 
     fig, ax = plt.subplots(figsize=(6.4, 3.6))
     for i in range(2):
         ax.plot(t, np.degrees(res.gamma[:, i]), label=rf"$\gamma_{i + 1}$")
     ax.set_yscale("log")
     ax.set_xlabel("t [s]"), ax.set_ylabel("attitude error [deg]"), ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=8), ax.set_title(r"Attitude errors $\gamma_i = \arccos(r_i^T r_i^*)$")
-    save(fig, "fig3f_attitude_errors.png")
+    ax.legend(fontsize=8), ax.set_title(r"Attitude (a): errors $\gamma_i = \arccos(r_i^T r_i^*)$")
+    save(fig, "attitude_a_errors")
 
     fig, ax = plt.subplots(figsize=(6.4, 3.6))
     for i in range(2):
         ax.plot(t, res.thrust[:, i], label=f"$U_{i + 1}$")
     ax.set_xlabel("t [s]"), ax.set_ylabel("thrust [N]"), ax.grid(alpha=0.3), ax.legend(fontsize=8)
-    ax.set_title("Vehicle thrusts along $r_i$")
-    save(fig, "fig3g_thrusts.png")
+    ax.set_title("Attitude (b): vehicle thrusts along $r_i$")
+    save(fig, "attitude_b_thrusts")
 
     fig, axes = plt.subplots(1, 2, figsize=(9.6, 3.6), sharey=True)
     for i, ax in enumerate(axes):
         for j, lab in enumerate("xyz"):
             ax.plot(t, res.omega_r[:, 3 * i + j], lw=1, label=rf"$\omega_{{r{i + 1},{lab}}}$")
         ax.set_xlabel("t [s]"), ax.grid(alpha=0.3), ax.legend(fontsize=8)
-        ax.set_title(f"Vehicle {i + 1}: angular velocity of $r_{i + 1}$")
+        ax.set_title(f"Attitude (c): vehicle {i + 1}, angular velocity of $r_{i + 1}$")
     axes[0].set_ylabel("rad/s")
-    save(fig, "fig3h_angular_velocities.png")
+    save(fig, "attitude_c_angular_velocities")
     return paths
 
 
@@ -193,7 +211,7 @@ def sweep_maps(result, x: str, y: str, out_dir) -> list[Path]:
     if good.any() and not good.all() and len(xs) > 1 and len(ys) > 1:
         ax.contour(xs, ys, good.astype(float), levels=[0.5], colors="w", linewidths=2)
     ax.set_xlabel(x), ax.set_ylabel(y), ax.set_title("Minimum tension (white: taut and converged region)")
-    save(fig, f"map_min_tension_{x}_{y}.png")
+    save(fig, f"map_min_tension_{x}_{y}")
 
     fig, ax = plt.subplots(figsize=(6.4, 4.8))
     codes = np.vectorize(lambda s: names.index(s) if s in names else 0)(outcome).astype(float)
@@ -203,7 +221,7 @@ def sweep_maps(result, x: str, y: str, out_dir) -> list[Path]:
     handles = [plt.Rectangle((0, 0), 1, 1, color=OUTCOME_COLORS.get(s, "#000")) for s in present]
     ax.legend(handles, present, fontsize=8, loc="upper right")
     ax.set_xlabel(x), ax.set_ylabel(y), ax.set_title("Outcome of each run")
-    save(fig, f"map_outcome_{x}_{y}.png")
+    save(fig, f"map_outcome_{x}_{y}")
     return paths
 
 

@@ -170,8 +170,8 @@ def test_cli_attitude(tmp_path):
     assert main(["simulate", "--scenario", "paper", "--attitude", "--method", "euler", "--dt", "0.01",
                  "--out", str(out)]) == 0
     names = {p.name for p in out.iterdir()}
-    assert {"fig3f_attitude_errors.png", "fig3g_thrusts.png", "fig3h_angular_velocities.png",
-            "fig3e_tensions.png"} <= names
+    assert {"attitude_a_errors.png", "attitude_b_thrusts.png", "attitude_c_angular_velocities.png",
+            "fig3f_tensions.png"} <= names
     summary = json.loads((out / "summary.json").read_text())
     assert summary["attitude"] and summary["max_gamma_after_3s_deg"] < 0.05
     data = np.load(out / "trajectory.npz")

@@ -85,3 +85,11 @@ def test_an_attitude_scenario_runs_the_attitude_loop(tmp_path):
     out = _run(tmp_path, "att", "--scenario", str(spec))
     npz = np.load(out / "trajectory.npz")
     assert npz["zbar"].shape == (51, 24) and "attitude = true" in (out / "scenario.toml").read_text()
+
+
+@pytest.mark.parametrize("fmt, magic", [("pdf", b"%PDF"), ("svg", b"<?xml")])
+def test_figures_can_be_written_as_pdf_or_svg(tmp_path, fmt, magic):
+    out = tmp_path / fmt
+    assert main(["simulate", "--t-final", "0.5", "--figure-format", fmt, "--out", str(out)]) == 0
+    panels = sorted(p.name for p in out.glob(f"fig3*.{fmt}"))
+    assert len(panels) == 6 and (out / f"fig3f_tensions.{fmt}").read_bytes().startswith(magic)

@@ -116,8 +116,9 @@ def test_cli_writes_complete_outputs(tmp_path):
     assert main(["simulate", "--scenario", "paper", "--method", "euler", "--dt", "0.01", "--out", str(out)]) == 0
     names = sorted(p.name for p in out.iterdir())
     assert "trajectory.npz" in names and "summary.json" in names
-    assert {"fig3a_trajectory_3d.png", "fig3b_position_error.png", "fig3c_angles.png", "fig3d_inputs.png",
-            "fig3e_tensions.png"} <= set(names)
+    # lettered as the paper's Fig. 3: (a)-(b) trajectories, (c) error, (d) angles, (e) inputs, (f) tensions
+    assert {"fig3a_trajectory_3d.png", "fig3b_trajectory_top.png", "fig3c_position_error.png", "fig3d_angles.png",
+            "fig3e_inputs.png", "fig3f_tensions.png"} <= set(names)
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "completed" and summary["final_position_error_m"] < 0.02
     data = np.load(out / "trajectory.npz")
