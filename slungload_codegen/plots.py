@@ -201,27 +201,72 @@ def sweep_maps(result, x: str, y: str, out_dir) -> list[Path]:
             outcome[i, j] = r["status"]
     paths = []
     save = _saver(out_dir, paths)
-    extent = dict(origin="lower", aspect="auto", extent=(xs[0], xs[-1], ys[0], ys[-1]) if len(xs) > 1 and len(ys) > 1
-                  else None)
+    xe, ye = _edges(xs), _edges(ys)  # each cell centred on its sampled value
 
     fig, ax = plt.subplots(figsize=(6.4, 4.8))
     shown = np.where(np.isfinite(tmin), tmin, np.nan)
-    im = ax.imshow(shown, cmap="viridis", **extent)
+    im = ax.pcolormesh(xe, ye, shown, cmap="viridis")
     fig.colorbar(im, ax=ax, label="minimum tension over the run [N]")
     if good.any() and not good.all() and len(xs) > 1 and len(ys) > 1:
         ax.contour(xs, ys, good.astype(float), levels=[0.5], colors="w", linewidths=2)
-    ax.set_xlabel(x), ax.set_ylabel(y), ax.set_title("Minimum tension (white: taut and converged region)")
+    ax.set_xlabel(_axis_label(x)), ax.set_ylabel(_axis_label(y))
+    ax.set_title("Minimum tension (white: taut and converged region)")
     save(fig, f"map_min_tension_{x}_{y}")
 
     fig, ax = plt.subplots(figsize=(6.4, 4.8))
     codes = np.vectorize(lambda s: names.index(s) if s in names else 0)(outcome).astype(float)
     cmap = ListedColormap([OUTCOME_COLORS[n] for n in names])
-    ax.imshow(codes, cmap=cmap, vmin=-0.5, vmax=len(names) - 0.5, **extent)
+    ax.pcolormesh(xe, ye, codes, cmap=cmap, vmin=-0.5, vmax=len(names) - 0.5)
     present = sorted({s for s in outcome.ravel() if s})
     handles = [plt.Rectangle((0, 0), 1, 1, color=OUTCOME_COLORS.get(s, "#000")) for s in present]
     ax.legend(handles, present, fontsize=8, loc="upper right")
-    ax.set_xlabel(x), ax.set_ylabel(y), ax.set_title("Outcome of each run")
+    ax.set_xlabel(_axis_label(x)), ax.set_ylabel(_axis_label(y)), ax.set_title("Outcome of each run")
     save(fig, f"map_outcome_{x}_{y}")
+    return paths
+
+
+def _edges(values) -> np.ndarray:
+    """Cell edges that centre each cell on its value (midpoints; half a step beyond the ends)."""
+    v = np.asarray(values, dtype=float)
+    if len(v) == 1:
+        return np.array([v[0] - 0.5, v[0] + 0.5])
+    mid = (v[1:] + v[:-1]) / 2
+    return np.concatenate([[v[0] - (mid[0] - v[0])], mid, [v[-1] + (v[-1] - mid[-1])]])
+
+
+def _axis_label(axis: str) -> str:
+    """A sweep axis with its unit (sweep_spec.AXES)."""
+    from .sweep_spec import AXES
+
+    unit = AXES.get(axis, ("",))[0]
+    return f"{axis} [{unit}]" if unit and unit != "1" else axis
+
+
+def sweep_distributions(result, out_dir) -> list[Path]:
+    """A random sweep's results: the empirical CDFs of the final error, the minimum tension and the
+    peak thrust over the runs, and the mix of outcomes."""
+    plt = _plt()
+    paths = []
+    save = _saver(out_dir, paths)
+    rows = result.rows
+    fig, axes = plt.subplots(2, 2, figsize=(9.6, 7.2))
+    for ax, (key, label) in zip(axes.ravel(), (("final_error", "final tracking error [m]"),
+                                               ("min_tension", "minimum tension over the run [N]"),
+                                               ("peak_thrust", "peak vehicle force [N]"))):
+        v = np.sort([r[key] for r in rows if np.isfinite(r[key])])
+        if len(v):
+            ax.step(v, np.arange(1, len(v) + 1) / len(rows), where="post")
+        ax.set_xlabel(label), ax.set_ylabel("fraction of runs"), ax.grid(alpha=0.3)
+        ax.set_title(f"empirical CDF ({len(v)} of {len(rows)} runs finite)")
+    ax = axes[1, 1]
+    counts = {}
+    for r in rows:
+        counts[r["status"]] = counts.get(r["status"], 0) + 1
+    names = [n for n in OUTCOME_COLORS if n in counts] + sorted(set(counts) - set(OUTCOME_COLORS))
+    ax.barh(names, [counts[n] for n in names], color=[OUTCOME_COLORS.get(n, "#000") for n in names])
+    ax.set_xlabel("runs"), ax.set_title("outcomes")
+    fig.suptitle(f"{result.spec['name']}: {len(rows)} random runs")
+    save(fig, "distributions")
     return paths
 
 

@@ -428,3 +428,7 @@ def _write_outputs(result: SweepResult, wall: float) -> None:
         from .plots import sweep_maps
 
         sweep_maps(result, x, y, out)
+    if result.spec["sample"] == "random":
+        from .plots import sweep_distributions
+
+        sweep_distributions(result, out)

@@ -8,6 +8,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import slungload_codegen as slc
@@ -125,3 +126,13 @@ def test_a_line_cut_by_an_interruption_is_computed_again(tmp_path):
     again = sweep(spec, out_dir=tmp_path / "a")
     assert again.computed == 2 and again.rows == full.rows
     assert all(line.count(",") == 9 for line in runs.read_text().splitlines())
+
+
+def test_a_random_sweep_gets_distribution_figures_and_grid_maps_centre_their_cells(tmp_path):
+    from slungload_codegen.plots import _axis_label, _edges
+
+    spec = {"name": "r", "t_final": 0.2, "sample": "random", "n": 6, "axes": {"theta0_deg": {"low": 15, "high": 25}}}
+    sweep(spec, out_dir=tmp_path / "r", progress=False)
+    assert (tmp_path / "r" / "distributions.png").exists()
+    assert np.allclose(_edges([10.0, 20.0, 40.0]), [5.0, 15.0, 30.0, 50.0])  # cells centred on the values
+    assert _axis_label("theta0_deg") == "theta0_deg [deg]" and _axis_label("wind_x") == "wind_x [N]"
