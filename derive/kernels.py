@@ -141,6 +141,7 @@ def all_kernels() -> tuple[KernelSpec, ...]:
             "SPEC §2 (paper eq. 2)",
             (z, u, P),
             (O("T", M.T, "tensions (T1, T2) [N]"),),
+            notes="Negative where a cable would have to push: the taut-cable model does not hold there",
         ),
         KernelSpec(
             "vector_field",
@@ -149,6 +150,8 @@ def all_kernels() -> tuple[KernelSpec, ...]:
             (z, u, P),
             (O("zdot", M.Z_emit, "time derivative of z, in the order of z"),),
             intermediates=M.tension_intermediates,
+            notes="The bilateral model: the cables are rods that may push. A negative tension (check it "
+                  "with tensions(z, u, P)) is not physical; slungload's simulations stop there (slack_cable)",
         ),
         KernelSpec(
             "vector_field_jacobian",

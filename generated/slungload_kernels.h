@@ -122,7 +122,7 @@ extern "C" {
 #define SLUNGLOAD_RANK_TOL 1e-12  /* QR: B_R is singular when min |R_kk| <= RANK_TOL max |R_kk| */
 
 /* tensions: Cable tensions (T1, T2) that keep the flow tangent to the constraint manifold.
- * SPEC sec. 2 (paper eq. 2)
+ * SPEC sec. 2 (paper eq. 2). Negative where a cable would have to push: the taut-cable model does not hold there
  *
  * z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
  *     [0] load position p, x component [m]
@@ -168,7 +168,7 @@ int slungload_tensions(const double *z, const double *u, const double *P, double
 long slungload_tensions_batch(long n, const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *T);
 
 /* vector_field: Vector field zdot = Z(z, u) of the load and the two vehicles.
- * SPEC sec. 2 (paper eqs. 6-7)
+ * SPEC sec. 2 (paper eqs. 6-7). The bilateral model: the cables are rods that may push. A negative tension (check it with tensions(z, u, P)) is not physical; slungload's simulations stop there (slack_cable)
  *
  * z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
  *     [0] load position p, x component [m]

@@ -105,7 +105,7 @@ RANK_TOL = 1e-12  # QR: B_R is singular when min |R_kk| <= RANK_TOL max |R_kk|
 def tensions(z, u, P):
     """Cable tensions (T1, T2) that keep the flow tangent to the constraint manifold.
 
-    SPEC §2 (paper eq. 2)
+    SPEC §2 (paper eq. 2). Negative where a cable would have to push: the taut-cable model does not hold there
 
     Inputs:
     z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
@@ -213,7 +213,7 @@ def tensions(z, u, P):
 def vector_field(z, u, P):
     """Vector field zdot = Z(z, u) of the load and the two vehicles.
 
-    SPEC §2 (paper eqs. 6-7)
+    SPEC §2 (paper eqs. 6-7). The bilateral model: the cables are rods that may push. A negative tension (check it with tensions(z, u, P)) is not physical; slungload's simulations stop there (slack_cable)
 
     Inputs:
     z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities

@@ -23,7 +23,7 @@ from .errors import (
     SlungloadError,
 )
 from .kernels import Kernels, load_kernels
-from .linearize import Linearization, linearize, linearize_plant
+from .linearize import Linearization, linearize, linearize_along, linearize_plant
 from .params import GAIN_NAMES, PARAM_NAMES, Gains, Params
 from .plant import Plant
 from .results import AttitudeSimulationResult, BatchResult, SimulationResult, Status, StatusCode
@@ -48,6 +48,7 @@ __all__ = [
     "simulate",
     "linearize",
     "linearize_plant",
+    "linearize_along",
     "Linearization",
     "Plant",
     "simulate_batch",

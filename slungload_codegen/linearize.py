@@ -32,7 +32,7 @@ from .errors import ParameterError, ShapeError
 from .layout import P as P_, U, Z
 from .params import param_array
 
-__all__ = ["Linearization", "tangent_basis", "constraint_jacobian", "linearize", "linearize_plant"]
+__all__ = ["Linearization", "tangent_basis", "constraint_jacobian", "linearize", "linearize_plant", "linearize_along"]
 
 
 @dataclass(frozen=True)
@@ -154,3 +154,14 @@ def linearize(ctrl, t: float, z, minimal: bool = False) -> Linearization:
         return Linearization(A, None, z, u, float(t))
     T = tangent_basis(z, P)
     return Linearization(T.T @ A @ T, None, z, u, float(t), basis=T)
+
+
+def linearize_along(ctrl, res, every: int = 1) -> list[Linearization]:
+    """The open-loop pairs along a run of ``ctrl`` (``res = slc.simulate(ctrl, ...)``), in minimal
+    coordinates at every ``every``-th sample: ``(A_k, B_k)`` about ``(z(t_k), u_cl(t_k))``, the time-varying
+    model a tracking LQR or an MPC about the paper trajectory needs (each with its own chart)."""
+    if isinstance(every, bool) or not isinstance(every, int) or every < 1:
+        raise ParameterError(f"every must be a positive integer; got {every!r}")
+    backend = getattr(getattr(ctrl, "kernels", None), "backend", "c")
+    return [linearize_plant(ctrl.P, res.z[k], res.u[k], minimal=True, backend=backend)
+            for k in range(0, len(res.t), every)]

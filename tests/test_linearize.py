@@ -107,3 +107,13 @@ def test_linearize_refuses_what_it_cannot_differentiate():
         slc.linearize(slc.AttitudeController(P), 0.0, slc.paper_initial_state(P))
     with pytest.raises(slc.ShapeError, match="one state"):
         slc.linearize(slc.PaperController(P), 0.0, np.zeros((2, 18)))
+
+
+def test_the_paper_trajectory_linearizes_to_stabilizable_pairs_in_minimal_coordinates():
+    ctrl = slc.PaperController(P)
+    res = slc.simulate(ctrl, slc.paper_initial_state(P), t_final=2.0)
+    pairs = slc.linearize_along(ctrl, res, every=50)
+    assert len(pairs) == 5 and all(p.A.shape == (14, 14) and p.B.shape == (14, 6) for p in pairs)
+    for lin in pairs:
+        ctrb = np.hstack([np.linalg.matrix_power(lin.A, i) @ lin.B for i in range(14)])
+        assert np.linalg.matrix_rank(ctrb) == 14
