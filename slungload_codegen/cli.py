@@ -338,9 +338,6 @@ def simulate_command(args) -> int:
         (tmp / "summary.json").write_text(json.dumps(info, indent=2) + "\n")
 
     write_outputs(args.out, args.force, write)
-    if args.animate:  # from the folder just written, as `slungload animate` would
-        for path in _animate(args.out, "both", None):
-            print(f"  wrote {path}")
     print(f"{scenario['name']}: {res.status} ({len(res.t)} samples, simulated in {total:.3f} s)")
     if "final_position_error_m" in info:
         print(f"  final position error {info['final_position_error_m'] * 100:.3f} cm, "
@@ -348,6 +345,9 @@ def simulate_command(args) -> int:
               f"tensions {min(info['min_tension_N']):.3f}..{max(info['max_tension_N']):.3f} N")
     print(f"  wrote {args.out}/ (trajectory.npz, summary.json, scenario.toml, viewer.html"
           f"{'' if args.no_figures else f', fig3*.{args.figure_format}'})")
+    if args.animate:  # from the folder just written, as `slungload animate` would
+        for path in _animate(args.out, "both", None):
+            print(f"  wrote {path}")
     return 0 if res.status.ok else 3
 
 
