@@ -63,3 +63,4 @@ study: $(STAMP)
 	done
 	$(PY) studies/report.py results/study docs/study
 	$(PY) studies/control_rate.py docs/study
+	$(PY) studies/floquet.py docs/study
