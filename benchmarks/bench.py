@@ -29,6 +29,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path[:0] = [str(ROOT), str(ROOT / "benchmarks"), str(ROOT / "tests")]
 
 import harness  # noqa: E402
+import natural_casadi  # noqa: E402
 import peers  # noqa: E402
 from test_backends import _random_args  # noqa: E402
 
@@ -98,18 +99,24 @@ def main() -> int:
         t0 = time.perf_counter()
         cas = peers.casadi_functions()
         print(f"(CasADi {ca.__version__}: functions built from our derived math in {time.perf_counter() - t0:.0f} s)")
+        nat = natural_casadi.natural_functions()
+        zc = _random_args(manifest["closed_loop_input"], rng, 1)
+        gap = natural_casadi.check(nat, kc, zc[0][0], rng.normal(0, 10, 6), rng.normal(0, 3, 6), zc[2][0])
+        print(f"(CasADi natural: written from docs/math.md with CasADi's AD, not from our expressions; it agrees with "
+              f"ours to {gap:.1e} relative)")
     else:
-        cas = {}
+        cas, nat = {}, {}
         print("(CasADi is not installed: its columns are skipped. pip install -e '.[bench]' adds it.)")
 
     # 1. operation counts ------------------------------------------------------------------
     print("\n1. Operations (CSE'd expression DAG; composites: plus an 8x6 QR solve for ours)")
-    print(f"   {'function':<28}{'ours':>8}{'CasADi':>9}{'plain sympy':>13}")
+    print(f"   {'function':<28}{'ours':>8}{'CasADi':>9}{'CasADi nat.':>12}{'plain sympy':>13}")
     for name in peers.PEER_KERNELS:
         ours = manifest[name]["ops"] if not manifest[name]["composite"] else "(QR)"
         plain = peers.plain_sympy_ops(name) if not manifest[name]["composite"] else None
+        natural = peers.casadi_ops(nat[name][0]) if name in nat else None
         print(f"   {LABEL[name]:<28}{fmt(ours, 8)}{fmt(peers.casadi_ops(cas[name][0]) if cas else None, 9)}"
-              f"{fmt(plain, 13)}")
+              f"{fmt(natural, 12)}{fmt(plain, 13)}")
 
     # 2. C harness ----------------------------------------------------------------------------------
     inputs = {n: None for n in ("z", "u", "nu", "P", "jets", "gains")}
@@ -117,12 +124,16 @@ def main() -> int:
     inputs.update(z=sample[0], jets=sample[1], P=sample[2], gains=sample[3], u=rng.normal(0, 10, (1000, 6)),
                   nu=rng.normal(0, 3, (1000, 6)))
     c_ns = harness.run(inputs, cas)
+    n_ns = harness.run(inputs, nat) if nat else {}  # its own harness: ours measured again beside it
     print("\n2. C, no Python: ns per evaluation (gcc -O2, through a pointer, median of alternating rounds)")
-    print(f"   {'function':<28}{'ours':>9}{'CasADi':>9}{'CasADi/ours':>13}")
+    print(f"   {'function':<28}{'ours':>9}{'CasADi':>9}{'CasADi/ours':>13}{'ours':>9}{'CasADi nat.':>12}"
+          f"{'nat./ours':>11}")
     for name in peers.PEER_KERNELS:
-        r = c_ns[name]
+        r, q = c_ns[name], n_ns.get(name, {})
         ratio = f"{r['casadi'] / r['ours']:>12.1f}x" if "casadi" in r else fmt(None, 13)
-        print(f"   {LABEL[name]:<28}{r['ours']:>9.1f}{fmt(r.get('casadi'), 9, 1)}{ratio}")
+        nratio = f"{q['casadi'] / q['ours']:>10.2f}x" if "casadi" in q else fmt(None, 11)
+        print(f"   {LABEL[name]:<28}{r['ours']:>9.1f}{fmt(r.get('casadi'), 9, 1)}{ratio}"
+              f"{fmt(q.get('ours'), 9, 1)}{fmt(q.get('casadi'), 12, 1)}{nratio}")
 
     # 3. Python -------------------------------------------------------------------------------------
     print(f"\n3. From Python: µs per state — single call, and a batch of {BATCH} states")
