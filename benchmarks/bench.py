@@ -101,7 +101,8 @@ def main() -> int:
         print(f"(CasADi {ca.__version__}: functions built from our derived math in {time.perf_counter() - t0:.0f} s)")
         nat = natural_casadi.natural_functions()
         zc = _random_args(manifest["closed_loop_input"], rng, 1)
-        gap = natural_casadi.check(nat, kc, zc[0][0], rng.normal(0, 10, 6), rng.normal(0, 3, 6), zc[2][0])
+        gap = natural_casadi.check(nat, kc, zc[0][0], rng.normal(0, 10, 6), rng.normal(0, 3, 6), zc[2][0], zc[1][0],
+                                   zc[3][0])
         print(f"(CasADi natural: written from docs/math.md with CasADi's AD, not from our expressions; it agrees with "
               f"ours to {gap:.1e} relative)")
     else:

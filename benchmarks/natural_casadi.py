@@ -5,20 +5,23 @@ The tensions by CasADi's symbolic 2x2 solve (SPEC §2); the derivatives along th
 own forward AD (``jtimes`` along ż = Z(z, u), SPEC §3), for N, n_N, θ and ψ (SPEC §4); R and its
 affine split by substitution and ``jacobian`` in u (SPEC §5); ū by the normal equations.  Nothing
 here comes from ``derive/`` or ``generated/``: :func:`check` compares the results with our kernels.
-The controller u_cl is not ported (yet): its columns stay those of ``peers.py``.
+The controller (SPEC §7) is ported the same way: U^(1) and the rate of omega_c are CasADi's AD of
+U and omega_c along the thrust-propelled subsystem's flow, and g(z) takes theta', psi', omega_N from
+AD along the positions' rates.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-NATURAL_KERNELS = ("vector_field", "R_affine", "input_transform")
+NATURAL_KERNELS = ("vector_field", "R_affine", "input_transform", "closed_loop_input")
 
 
 def _model():
     import casadi as ca
 
     z, u, P, nu = ca.SX.sym("z", 18), ca.SX.sym("u", 6), ca.SX.sym("P", 8), ca.SX.sym("nu", 6)
+    jets, gains = ca.SX.sym("jets", 15), ca.SX.sym("gains", 15)
     m, m1, m2, l1, l2, w1, w2, g = (P[i] for i in range(8))
     p, p1, p2, v, v1, v2 = (z[3 * i:3 * i + 3] for i in range(6))
     u1, u2 = u[0:3], u[3:6]
@@ -51,7 +54,18 @@ def _model():
     tau = nu[1:4]
     nb = ca.vertcat(nu[0] * nN, tau - nN * ca.dot(nN, tau), nu[4], nu[5])
     ubar = ca.solve(B_R.T @ B_R, B_R.T @ (nb - A_R))
-    return dict(z=z, u=u, P=P, nu=nu, Z=Z, A_R=A_R, B_R=B_R, ubar=ubar)
+
+    # g(z) = (p, v, n_N, omega_N, theta, theta', psi, psi') (SPEC §6), first derivatives by AD
+    Zk = ca.vertcat(v, v1, v2, ca.DM.zeros(9))  # the positions' rates (the velocities' do not enter)
+
+    def first(f):
+        return ca.jtimes(f, z, Zk)
+
+    omegaN = ca.cross(nN, first(N) / normN)
+    x = ca.vertcat(p, v, nN, omegaN, theta, first(theta), psi, first(psi))
+    xs = ca.SX.sym("x", 16)  # the law on symbols (AD needs them), then at x = g(z)
+    ucl = ca.substitute(ubar, nu, ca.substitute(_law(xs, jets, gains, g), xs, x))
+    return dict(z=z, u=u, P=P, nu=nu, jets=jets, gains=gains, Z=Z, A_R=A_R, B_R=B_R, ubar=ubar, ucl=ucl)
 
 
 def natural_functions() -> dict:
@@ -65,14 +79,18 @@ def natural_functions() -> dict:
         "R_affine": (ca.Function("cas_R_affine", [s["z"], s["P"]], [s["A_R"], s["B_R"]], opts), ("z", "P")),
         "input_transform": (ca.Function("cas_input_transform", [s["z"], s["nu"], s["P"]], [s["ubar"]], opts),
                             ("z", "nu", "P")),
+        "closed_loop_input": (ca.Function("cas_closed_loop_input", [s["z"], s["jets"], s["P"], s["gains"]], [s["ucl"]],
+                                          opts), ("z", "jets", "P", "gains")),
     }
 
 
-def check(functions, kernels, z, u, nu, P) -> float:
+def check(functions, kernels, z, u, nu, P, jets=None, gains=None) -> float:
     """The largest relative difference between the natural port and our kernels at one state."""
     worst = 0.0
     for name, (f, names) in functions.items():
-        args = {"z": z, "u": u, "nu": nu, "P": P}
+        args = {"z": z, "u": u, "nu": nu, "P": P, "jets": jets, "gains": gains}
+        if any(args[n] is None for n in names):
+            continue
         theirs = f(*[args[n] for n in names])
         theirs = theirs if isinstance(theirs, (tuple, list)) else (theirs,)
         ours = getattr(kernels, name)(*[args[n] for n in names])
@@ -81,3 +99,36 @@ def check(functions, kernels, z, u, nu, P) -> float:
             b = np.array(b).reshape(a.shape)
             worst = max(worst, float(np.abs(a - b).max() / (1 + np.abs(a).max())))
     return worst
+
+
+def _law(x, jets, gains, grav):
+    """nu_cl(t, x) of SPEC §7, with U^(1) and omega_c^(1) by CasADi's AD along the subsystem's flow."""
+    import casadi as ca
+
+    th_s, k_th, k_wth, k_ps, k_wps, kp, kv, sp_, sv, beta, ka, kd, kVp, kVd = (gains[i] for i in range(14))
+    p, v, n, w = x[0:3], x[3:6], x[6:9], x[9:12]
+    theta, w_theta, psi, w_psi = x[12], x[13], x[14], x[15]
+    e3 = ca.DM([0, 0, 1])
+    tau_theta = -k_th * (theta - th_s) / (theta * (ca.pi / 4 - theta)) - k_wth * w_theta
+    tau_psi = -k_ps * ca.sin(2 * psi) - k_wps * w_psi
+    pd = [jets[3 * k:3 * k + 3] for k in range(5)]
+
+    def sat(s, e):
+        return s * e / ca.sqrt(s**2 + e**2)
+
+    e_p, e_v = p - pd[0], v - pd[1]
+    U = -kp * sat(sp_, e_p) - kv * sat(sv, e_v) + grav * e3 + pd[2]
+    T = ca.dot(U, n)
+    V = ca.sum1(kp * (sp_ * ca.sqrt(e_p**2 + sp_**2) - sp_**2) + beta * sat(sp_, e_p) * sat(sv, e_v) + e_v**2 / 2)
+    b = ca.cross(ca.gradient(V, v), n)
+    # the subsystem's flow on s = (p, v, n, and the jets): omega enters only through the rate of n
+    s = ca.vertcat(p, v, n, pd[0], pd[1], pd[2], pd[3])
+    s_dot = ca.vertcat(v, T * n - grav * e3, ca.cross(w, n), pd[1], pd[2], pd[3], pd[4])
+    U1 = ca.jtimes(U, s, s_dot)
+    nU = ca.norm_2(U)
+    n_c = U / nU
+    w_c = ca.cross(n_c, U1) / nU - ka * ca.cross(n_c, n) + (nU / kVp) * b
+    w_c1 = ca.jtimes(w_c, s, s_dot)  # the exact rate of omega_c: it depends on omega (through n), not on tau
+    inner = w_c1 + ca.dot(w_c, n) * ca.cross(n, w_c) - kd * (w - w_c) + (kVp / kVd) * ca.cross(n, n_c)
+    tau = inner - n * ca.dot(n, inner)
+    return ca.vertcat(T, tau, tau_theta, tau_psi)
