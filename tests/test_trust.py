@@ -279,3 +279,17 @@ def test_a_parameter_too_large_for_a_float_is_named():
     for backend in ("c", "numpy"):
         with pytest.raises(slc.NonFiniteError, match="P holds an integer too large for a float64"):
             slc.load_kernels(backend).tensions(Z0, np.zeros(6), [10**400] + [1] * 7)
+
+
+def test_a_parameter_array_changed_after_a_checked_call_is_checked_again():
+    """Valid P and gains are remembered by their bytes (checked once per set): a mutation is new bytes."""
+    k = slc.load_kernels("c")
+    Pa, G = P.array(), slc.Gains().array()
+    jets = slc.trajectories.paper().jets(0.0).reshape(15)
+    k.closed_loop_input(Z0, jets, Pa, G)
+    Pa[3] = -0.5
+    with pytest.raises(slc.ParameterError, match="cable length l1 must be positive"):
+        k.closed_loop_input(Z0, jets, Pa, G)
+    Pa[3], G[0] = 0.5, 1.0  # theta* = 1 rad is outside (0, pi/4)
+    with pytest.raises(slc.ParameterError, match="theta_star must lie in"):
+        k.closed_loop_input(Z0, jets, Pa, G)
