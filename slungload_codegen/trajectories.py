@@ -72,8 +72,11 @@ class SympyTrajectory(Trajectory):
 
     def _jets(self, t) -> np.ndarray:
         with np.errstate(all="ignore"):  # a value that is not finite is reported by the caller, not warned
-            vals = [np.broadcast_to(np.asarray(v), t.shape) for v in self._f(t if t.ndim else float(t))]
-        out = np.stack(vals, axis=-1).reshape(t.shape + (MAX_ORDER + 1, 3))
+            if t.ndim == 0:  # one time: the lambdified values are scalars (the hot path of ctrl(t, z))
+                out = np.asarray(self._f(float(t))).reshape(MAX_ORDER + 1, 3)
+            else:
+                vals = [np.broadcast_to(np.asarray(v), t.shape) for v in self._f(t)]
+                out = np.stack(vals, axis=-1).reshape(t.shape + (MAX_ORDER + 1, 3))
         if np.iscomplexobj(out):
             bad = np.abs(out.imag) > 0
             if bad.any():
