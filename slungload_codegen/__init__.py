@@ -26,7 +26,7 @@ from .kernels import Kernels, load_kernels
 from .linearize import Linearization, linearize, linearize_along, linearize_plant
 from .params import GAIN_NAMES, PARAM_NAMES, Gains, Params
 from .plant import Plant
-from .results import AttitudeSimulationResult, BatchResult, SimulationResult, Status, StatusCode
+from .results import AttitudeSimulationResult, BatchResult, BatchSummary, SimulationResult, Status, StatusCode
 from .simulation import simulate, simulate_batch
 from .sweeps import SweepResult, sweep
 from .validate import check_state, project
@@ -55,6 +55,7 @@ __all__ = [
     "sweep",
     "SweepResult",
     "BatchResult",
+    "BatchSummary",
     "project",
     "SimulationResult",
     "AttitudeSimulationResult",

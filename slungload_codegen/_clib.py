@@ -16,7 +16,7 @@ import numpy as np
 from .layout import METHODS, SIM_OUTCOMES, STATUS, U, V, Z, ZBAR
 
 __all__ = ["CStop", "CPlant", "loads", "load", "kernel_impl", "kernel_point", "domain_ok", "state_ok", "project", "run",
-           "run_batch", "BAD_ARGUMENT"]
+           "run_into", "run_batch", "BAD_ARGUMENT"]
 
 BAD_ARGUMENT = SIM_OUTCOMES["BAD_ARGUMENT"]
 
@@ -224,16 +224,17 @@ def _plant_struct(plant, model_P, n_steps, dt, substeps: int = 0):
     return s, (P, F, noise)
 
 
+def run_into(lib, z0, jets, P, G, n_steps: int, dt: float, method: str, z, u, T):
+    """One slungload_simulate run into the given (n, ·) buffers; returns ``(n_valid, code, stop)``."""
+    nv, stop = ctypes.c_long(0), CStop()
+    code = lib.slungload_simulate(n_steps, dt, METHODS[method], z0.ctypes.data, jets.ctypes.data, jets.shape[-1],
+                                  P.ctypes.data, G.ctypes.data, z.ctypes.data, u.ctypes.data, T.ctypes.data,
+                                  ctypes.byref(nv), ctypes.byref(stop))
+    _check(code, "slungload_simulate")
+    return int(nv.value), code, stop
+
+
 def run_batch(lib, z0s, jets, Ps, G, n_steps: int, dt: float, method: str, z, u, T, rows) -> list:
     """slungload_simulate for the runs ``rows`` into the preallocated (runs, n, ·) arrays; returns
     ``[(row, n_valid, code, stop)]``.  The call releases the GIL: threads run rows in parallel."""
-    nv, mcode, out = ctypes.c_long(0), METHODS[method], []
-    for r in rows:
-        stop = CStop()
-        code = lib.slungload_simulate(n_steps, dt, mcode, z0s[r].ctypes.data, jets.ctypes.data, jets.shape[-1],
-                                      Ps[r].ctypes.data, G.ctypes.data, z[r].ctypes.data, u[r].ctypes.data,
-                                      T[r].ctypes.data, ctypes.byref(nv), ctypes.byref(stop))
-        _check(code, "slungload_simulate")
-        out.append((r, int(nv.value), code, stop))
-    return out
-
+    return [(r, *run_into(lib, z0s[r], jets, Ps[r], G, n_steps, dt, method, z[r], u[r], T[r])) for r in rows]

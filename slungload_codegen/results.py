@@ -10,7 +10,7 @@ import numpy as np
 
 from .layout import U, X, Z
 
-__all__ = ["StatusCode", "Status", "SimulationResult", "AttitudeSimulationResult", "BatchResult",
+__all__ = ["StatusCode", "Status", "SimulationResult", "AttitudeSimulationResult", "BatchResult", "BatchSummary",
            "STATE_LABELS", "INPUT_LABELS", "TRANSFORMED_LABELS"]
 
 
@@ -201,3 +201,30 @@ class BatchResult:
         x = kernels.state_transform(z, self.params[r]) if kernels is not None and n else np.full((n, X.size), np.nan)
         return SimulationResult(self.t[:n], z, self.u[r, :n], self.tensions[r, :n], x, self.status[r],
                                 self.method, self.dt)
+
+
+@dataclass
+class BatchSummary:
+    """Many runs kept as summaries (``simulate_batch(..., keep="summary")``): memory grows with the
+    number of runs only, not with their length.
+
+    Per run r: ``final_z[r]`` the last valid state, ``final_t[r]`` its time, ``n_valid[r]`` the number of
+    valid samples, ``min_tension[r]`` (2) and ``peak_force[r]`` (2, the largest |u_i|) over the valid
+    samples, ``status[r]`` and ``params[r]``.
+    """
+
+    final_t: np.ndarray  # (runs,)
+    final_z: np.ndarray  # (runs, 18)
+    n_valid: np.ndarray  # (runs,)
+    min_tension: np.ndarray  # (runs, 2)
+    peak_force: np.ndarray  # (runs, 2)
+    status: list
+    method: str
+    dt: float
+    params: np.ndarray  # (runs, 8)
+    wall_time: float = 0.0
+
+    @property
+    def codes(self) -> np.ndarray:
+        """Status codes as an array of strings (``StatusCode.value``)."""
+        return np.array([s.code.value for s in self.status])

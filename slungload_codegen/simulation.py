@@ -19,7 +19,7 @@ from .arrays import as_real_array
 from .control import describe
 from .errors import CompilerError, DomainError, NonFiniteError, ParameterError, ShapeError
 from .layout import ATTITUDE_JETS_WIDTH, SIM_OUTCOMES, U, V, X, Z, ZBAR
-from .results import AttitudeSimulationResult, BatchResult, SimulationResult, StatusCode
+from .results import AttitudeSimulationResult, BatchResult, BatchSummary, SimulationResult, StatusCode
 from .validate import check_state, state_violation_at
 
 __all__ = ["simulate", "simulate_batch", "SIM_MEMORY_LIMIT", "BATCH_MEMORY_LIMIT", "PLANT_STEP"]
@@ -324,7 +324,7 @@ def _check_workers(workers) -> int:
 
 
 def simulate_batch(ctrl, z0s, t_final: float = 10.0, dt: float = 0.01, method: str = "rk4", P=None,
-                   workers: int | None = None) -> BatchResult:
+                   workers: int | None = None, keep: str = "samples"):
     """Simulate many initial states (and parameter sets) of the fully actuated loop in the generated C.
 
     Parameters
@@ -340,12 +340,17 @@ def simulate_batch(ctrl, z0s, t_final: float = 10.0, dt: float = 0.01, method: s
     workers : int, optional
         Threads, a positive integer (default: the number of CPUs).  The C stepper releases the
         GIL, so runs proceed in parallel.
+    keep : {"samples", "summary"}
+        ``"samples"`` keeps every sample of every run; ``"summary"`` keeps per-run summaries only
+        (:class:`BatchSummary`: the final state and time, the smallest tensions, the largest forces,
+        the status), so memory grows with the number of runs, not their length (each thread reuses
+        one run's buffers).
 
     Returns
     -------
-    BatchResult
-        The samples of every run with per-run statuses; a run that stops does not stop the others.
-        The samples of all runs are held in memory (``runs × (n_steps + 1) × 26`` doubles); a batch
+    BatchResult or BatchSummary
+        Per-run statuses; a run that stops does not stop the others.  With ``keep="samples"`` the
+        samples of all runs are held in memory (``runs × (n_steps + 1) × 26`` doubles) and a batch
         needing more than :data:`BATCH_MEMORY_LIMIT` bytes is refused up front with the size it needs.
     """
     from concurrent.futures import ThreadPoolExecutor
@@ -354,6 +359,8 @@ def simulate_batch(ctrl, z0s, t_final: float = 10.0, dt: float = 0.01, method: s
 
     _check_step(dt, t_final, method)
     workers = _check_workers(workers)
+    if keep not in ("samples", "summary"):
+        raise ParameterError(f"keep must be 'samples' or 'summary'; got {keep!r}")
     spec = describe(ctrl)
     if spec.c_stepper != "fully_actuated":
         what = ("the attitude loop of AttitudeController is not batched" if spec.c_stepper == "attitude" else
@@ -372,7 +379,7 @@ def simulate_batch(ctrl, z0s, t_final: float = 10.0, dt: float = 0.01, method: s
     if Ps.shape != (runs, 8):
         raise ShapeError(f"P is expected to have shape ({runs}, 8) or (8,); got {Ps.shape}")
     n_steps = _n_steps(t_final, dt)
-    need = runs * (n_steps + 1) * (Z.size + 6 + 2) * 8
+    need = runs * (n_steps + 1) * (Z.size + 6 + 2) * 8 if keep == "samples" else runs * (Z.size + 8 + 8 + 8) * 8
     if need > BATCH_MEMORY_LIMIT:
         raise ParameterError(f"simulate_batch would hold {need / 2**30:.3g} GiB of samples ({runs} runs of "
                              f"{n_steps + 1} samples), more than BATCH_MEMORY_LIMIT = "
@@ -385,6 +392,8 @@ def simulate_batch(ctrl, z0s, t_final: float = 10.0, dt: float = 0.01, method: s
 
     start = time.perf_counter()
     jets = _half_step_jets(ctrl, n_steps, dt)
+    if keep == "summary":
+        return _batch_summary(k.lib, ctrl, np.ascontiguousarray(z0s), jets, Ps, n_steps, dt, method, workers, start)
     z = np.full((runs, n_steps + 1, Z.size), np.nan)
     u = np.full((runs, n_steps + 1, 6), np.nan)
     T = np.full((runs, n_steps + 1, 2), np.nan)
@@ -406,3 +415,36 @@ def simulate_batch(ctrl, z0s, t_final: float = 10.0, dt: float = 0.01, method: s
         T[r, n:] = np.nan
     return BatchResult(np.arange(n_steps + 1) * dt, z, u, T, n_valid, statuses, method, float(dt), Ps,
                        time.perf_counter() - start)
+
+
+def _batch_summary(lib, ctrl, z0s, jets, Ps, n_steps, dt, method, workers, start) -> BatchSummary:
+    """simulate_batch(keep="summary"): each thread reuses one run's buffers and keeps summaries."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    runs = len(z0s)
+    final_z = np.full((runs, Z.size), np.nan)
+    min_T, peak_u = np.full((runs, 2), np.nan), np.full((runs, 2), np.nan)
+    n_valid = np.zeros(runs, dtype=np.int64)
+    statuses = [None] * runs
+
+    def work(rows):
+        z, u, T = np.empty((n_steps + 1, Z.size)), np.empty((n_steps + 1, U.size)), np.empty((n_steps + 1, 2))
+        for r in rows:
+            n, code, stop = _clib.run_into(lib, z0s[r], jets, Ps[r], ctrl.G, n_steps, dt, method, z, u, T)
+            code = _C_STATUS[code]
+            step = int(stop.step)
+            statuses[r] = loops.stop_status(code, step, int(stop.stage), int(stop.reason),
+                                            np.array(stop.state[: Z.size]),
+                                            T[step] if code is StatusCode.SLACK_CABLE else None, Ps[r], dt)
+            n_valid[r] = n
+            if n:
+                final_z[r] = z[n - 1]
+                min_T[r] = T[:n].min(axis=0)
+                peak_u[r] = np.linalg.norm(u[:n].reshape(n, 2, 3), axis=2).max(axis=0)
+
+    chunks = [range(i, runs, workers) for i in range(min(workers, runs))]
+    with ThreadPoolExecutor(max_workers=max(1, len(chunks))) as pool:
+        list(pool.map(work, chunks))
+    final_t = np.maximum(n_valid - 1, 0) * float(dt)
+    return BatchSummary(final_t, final_z, n_valid, min_T, peak_u, statuses, method, float(dt), Ps,
+                        time.perf_counter() - start)

@@ -293,3 +293,28 @@ def test_a_parameter_array_changed_after_a_checked_call_is_checked_again():
     Pa[3], G[0] = 0.5, 1.0  # theta* = 1 rad is outside (0, pi/4)
     with pytest.raises(slc.ParameterError, match="theta_star must lie in"):
         k.closed_loop_input(Z0, jets, Pa, G)
+
+
+def test_a_batch_kept_as_summaries_agrees_with_the_samples_and_is_bounded():
+    rng = np.random.default_rng(3)
+    z0s = np.stack([Z0] * 6)
+    Ps = np.stack([P.array()] * 6)
+    Ps[:, 0] *= rng.uniform(0.8, 1.2, 6)  # load masses
+    ctrl = slc.PaperController(P)
+    x = ctrl.kernels.state_transform(Z0, P)
+    x[13] = 3.0  # the cable angle opening at 3 rad/s: this run leaves the domain at t = 0.17 s
+    z0s[2] = ctrl.kernels.state_transform_inverse(x, P)
+    full = slc.simulate_batch(ctrl, z0s, t_final=2.0, P=Ps, workers=2)
+    summ = slc.simulate_batch(ctrl, z0s, t_final=2.0, P=Ps, workers=2, keep="summary")
+    assert [str(s) for s in full.status] == [str(s) for s in summ.status]
+    assert not summ.status[2].ok and summ.n_valid[2] < full.t.size
+    assert all(s.ok for i, s in enumerate(summ.status) if i != 2)
+    for r in range(6):
+        n = full.n_valid[r]
+        assert summ.n_valid[r] == n and np.array_equal(summ.final_z[r], full.z[r, n - 1])
+        assert np.array_equal(summ.min_tension[r], full.tensions[r, :n].min(axis=0))
+    # 1e5 runs of 10 s would need 20 GB as samples: refused; as summaries it is a few MB
+    with pytest.raises(slc.ParameterError, match="would hold 19.4 GiB"):
+        slc.simulate_batch(ctrl, np.broadcast_to(Z0, (100_000, 18)), t_final=10.0)
+    with pytest.raises(slc.ParameterError, match="keep must be"):
+        slc.simulate_batch(ctrl, z0s, keep="all")
