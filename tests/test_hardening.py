@@ -133,9 +133,11 @@ def test_non_editable_install_in_a_fresh_environment(tmp_path):
     base = getattr(sys, "_base_executable", sys.executable)
     subprocess.run([base, "-m", "venv", "--system-site-packages", str(venv)], check=True)
     py = venv / "bin" / "python"
-    have = subprocess.run([str(py), "-c", "import numpy, scipy, sympy, jinja2"], capture_output=True)
-    if have.returncode != 0:  # the base interpreter lacks the dependencies: install them
-        subprocess.run([str(py), "-m", "pip", "install", "-q", "-r", str(ROOT / "requirements-dev.txt")], check=True)
+    have = subprocess.run([str(py), "-c", "import numpy, scipy, sympy, matplotlib"], capture_output=True)
+    if have.returncode != 0:  # the base interpreter lacks the runtime dependencies: install those (pinned) only
+        pins = [ln.split("#")[0].strip() for ln in (ROOT / "requirements-dev.txt").read_text().splitlines()]
+        runtime = [p for p in pins if p.split("==")[0] in ("numpy", "scipy", "sympy", "matplotlib")]
+        subprocess.run([str(py), "-m", "pip", "install", "-q", *runtime], check=True)
     subprocess.run([str(py), "-m", "pip", "install", "-q", "--no-deps", str(wheel)], check=True)
     code = ("import slungload_codegen as slc, numpy as np\n"
             "print(slc.kernels.generated_dir())\n"
