@@ -1,9 +1,9 @@
 """Every ctypes call of the package: the generated kernels, the checks and the C steppers.
 
 The rest of the runtime calls the C backend only through this module: the struct mirrors of
-``slungload_stop`` and ``slungload_plant``, the kernels' point and batch calls, and one function
-per stepper (:func:`run`, :func:`run_batch`) that allocates the samples and returns them with the
-stop record.
+``slungload_stop`` and ``slungload_plant``, the kernels' point and batch calls, and the steppers:
+:func:`run` allocates one run's samples and returns them with the stop record, :func:`run_into`
+writes a run into buffers the caller owns (the batches).
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ import numpy as np
 from .layout import METHODS, SIM_OUTCOMES, STATUS, U, V, Z, ZBAR
 
 __all__ = ["CStop", "CPlant", "loads", "load", "kernel_impl", "kernel_point", "domain_ok", "state_ok", "project", "run",
-           "run_into", "run_batch", "BAD_ARGUMENT"]
+           "run_into", "BAD_ARGUMENT"]
 
 BAD_ARGUMENT = SIM_OUTCOMES["BAD_ARGUMENT"]
 
@@ -233,8 +233,3 @@ def run_into(lib, z0, jets, P, G, n_steps: int, dt: float, method: str, z, u, T)
     _check(code, "slungload_simulate")
     return int(nv.value), code, stop
 
-
-def run_batch(lib, z0s, jets, Ps, G, n_steps: int, dt: float, method: str, z, u, T, rows) -> list:
-    """slungload_simulate for the runs ``rows`` into the preallocated (runs, n, ·) arrays; returns
-    ``[(row, n_valid, code, stop)]``.  The call releases the GIL: threads run rows in parallel."""
-    return [(r, *run_into(lib, z0s[r], jets, Ps[r], G, n_steps, dt, method, z[r], u[r], T[r])) for r in rows]

@@ -239,12 +239,7 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float | None = None, method: s
         out = _clib.run(kernels.lib, spec.c_stepper, z0, jets, P, ctrl.G, n_steps, dt, method, plant, substeps)
         wall = time.perf_counter() - start
         n = out["n_valid"]
-        stop = out["stop"]
-        code = _C_STATUS[out["code"]]
-        step, between = int(stop.step), int(stop.substep)
-        T_row = np.array(stop.tensions) if between else out["T"][step] if code is StatusCode.SLACK_CABLE else None
-        status = loops.stop_status(code, step, int(stop.stage), int(stop.reason),
-                                   np.array(stop.state[: spec.state_width]), T_row, Pt, dt, None, between, substeps)
+        status = _c_status(out["code"], out["stop"], out["T"], Pt, dt, spec.state_width, substeps)
         if spec.output == "force":
             res = _force_result(kernels, Pt, dt, method, out["z"][:n], out["u"][:n], out["T"][:n], status, wall)
             if plant is not None:
@@ -353,8 +348,6 @@ def simulate_batch(ctrl, z0s, t_final: float = 10.0, dt: float = 0.01, method: s
         samples of all runs are held in memory (``runs × (n_steps + 1) × 26`` doubles) and a batch
         needing more than :data:`BATCH_MEMORY_LIMIT` bytes is refused up front with the size it needs.
     """
-    from concurrent.futures import ThreadPoolExecutor
-
     from .params import param_array
 
     _check_step(dt, t_final, method)
@@ -398,29 +391,43 @@ def simulate_batch(ctrl, z0s, t_final: float = 10.0, dt: float = 0.01, method: s
     u = np.full((runs, n_steps + 1, 6), np.nan)
     T = np.full((runs, n_steps + 1, 2), np.nan)
     z0s = np.ascontiguousarray(z0s)
-    chunks = [range(i, runs, workers) for i in range(min(workers, runs))]
-    with ThreadPoolExecutor(max_workers=max(1, len(chunks))) as pool:
-        done = [row for rows in pool.map(lambda rows: _clib.run_batch(k.lib, z0s, jets, Ps, ctrl.G, n_steps, dt,
-                                                                      method, z, u, T, rows), chunks) for row in rows]
     n_valid = np.zeros(runs, dtype=np.int64)
     statuses = [None] * runs
-    for r, n, code, stop in done:
-        n_valid[r] = n
-        code = _C_STATUS[code]
-        step = int(stop.step)
-        statuses[r] = loops.stop_status(code, step, int(stop.stage), int(stop.reason), np.array(stop.state[: Z.size]),
-                                        T[r, step] if code is StatusCode.SLACK_CABLE else None, Ps[r], dt)
-        z[r, n:] = np.nan
-        u[r, n:] = np.nan
-        T[r, n:] = np.nan
+
+    def work(rows):
+        for r in rows:
+            n, code, stop = _clib.run_into(k.lib, z0s[r], jets, Ps[r], ctrl.G, n_steps, dt, method, z[r], u[r], T[r])
+            n_valid[r] = n
+            statuses[r] = _c_status(code, stop, T[r], Ps[r], dt, Z.size)
+            z[r, n:] = np.nan
+            u[r, n:] = np.nan
+            T[r, n:] = np.nan
+
+    _over_rows(runs, workers, work)
     return BatchResult(np.arange(n_steps + 1) * dt, z, u, T, n_valid, statuses, method, float(dt), Ps,
                        time.perf_counter() - start)
 
 
-def _batch_summary(lib, ctrl, z0s, jets, Ps, n_steps, dt, method, workers, start) -> BatchSummary:
-    """simulate_batch(keep="summary"): each thread reuses one run's buffers and keeps summaries."""
+def _c_status(code: int, stop, T, P, dt: float, width: int, substeps: int = 0):
+    """The Status of a C run from its outcome number, its stop record and its tensions (n, 2)."""
+    code = _C_STATUS[code]
+    step, between = int(stop.step), int(stop.substep)
+    T_row = np.array(stop.tensions) if between else T[step] if code is StatusCode.SLACK_CABLE else None
+    return loops.stop_status(code, step, int(stop.stage), int(stop.reason), np.array(stop.state[:width]), T_row, P,
+                             dt, None, between, substeps)
+
+
+def _over_rows(runs: int, workers: int, work) -> None:
+    """``work(rows)`` on ``workers`` threads, each a stride of the runs (the C stepper releases the GIL)."""
     from concurrent.futures import ThreadPoolExecutor
 
+    chunks = [range(i, runs, workers) for i in range(min(workers, runs))]
+    with ThreadPoolExecutor(max_workers=max(1, len(chunks))) as pool:
+        list(pool.map(work, chunks))
+
+
+def _batch_summary(lib, ctrl, z0s, jets, Ps, n_steps, dt, method, workers, start) -> BatchSummary:
+    """simulate_batch(keep="summary"): each thread reuses one run's buffers and keeps summaries."""
     runs = len(z0s)
     final_z = np.full((runs, Z.size), np.nan)
     min_T, peak_u = np.full((runs, 2), np.nan), np.full((runs, 2), np.nan)
@@ -431,20 +438,14 @@ def _batch_summary(lib, ctrl, z0s, jets, Ps, n_steps, dt, method, workers, start
         z, u, T = np.empty((n_steps + 1, Z.size)), np.empty((n_steps + 1, U.size)), np.empty((n_steps + 1, 2))
         for r in rows:
             n, code, stop = _clib.run_into(lib, z0s[r], jets, Ps[r], ctrl.G, n_steps, dt, method, z, u, T)
-            code = _C_STATUS[code]
-            step = int(stop.step)
-            statuses[r] = loops.stop_status(code, step, int(stop.stage), int(stop.reason),
-                                            np.array(stop.state[: Z.size]),
-                                            T[step] if code is StatusCode.SLACK_CABLE else None, Ps[r], dt)
+            statuses[r] = _c_status(code, stop, T, Ps[r], dt, Z.size)
             n_valid[r] = n
             if n:
                 final_z[r] = z[n - 1]
                 min_T[r] = T[:n].min(axis=0)
                 peak_u[r] = np.linalg.norm(u[:n].reshape(n, 2, 3), axis=2).max(axis=0)
 
-    chunks = [range(i, runs, workers) for i in range(min(workers, runs))]
-    with ThreadPoolExecutor(max_workers=max(1, len(chunks))) as pool:
-        list(pool.map(work, chunks))
+    _over_rows(runs, workers, work)
     final_t = np.maximum(n_valid - 1, 0) * float(dt)
     return BatchSummary(final_t, final_z, n_valid, min_T, peak_u, statuses, method, float(dt), Ps,
                         time.perf_counter() - start)
