@@ -6,7 +6,7 @@ import casadi  # requirements-dev.txt pins it: the extra is tested, not skipped
 import numpy as np
 import pytest
 from conftest import states
-from hypothesis import given
+from hypothesis import given, settings
 
 import slungload_codegen as slc
 from slungload_codegen.interop import casadi as slca
@@ -35,19 +35,35 @@ def _inputs(meta, z, P, rng):
     return args
 
 
-@given(states())
-def test_every_kernel_equals_the_c_backend(zP):
-    z, P = zP
+def _compare(z, P, evaluate, tol):
     rng = np.random.default_rng(int(1e6 * abs(z[3])) % 2**32)
     for meta in C.manifest["kernels"]:
         args = _inputs(meta, z, P, rng)
         ours = getattr(C, meta["name"])(*args)
         ours = ours if isinstance(ours, tuple) else (ours,)
-        theirs = FUNCTIONS[meta["name"]](*args)
+        theirs = evaluate(meta["name"], args)
         theirs = theirs if isinstance(theirs, (tuple, list)) else (theirs,)
         for o, a, b in zip(meta["outputs"], ours, theirs):
             b = np.array(b).reshape(a.shape)
-            assert np.abs(a - b).max() <= 1e-12 * (1 + np.abs(a).max()), (meta["name"], o["name"])
+            assert np.abs(a - b).max() <= tol * (1 + np.abs(a).max()), (meta["name"], o["name"])
+
+
+@settings(max_examples=8)  # eager DM evaluation is slow; the equality is of operations, not of draws
+@given(states())
+def test_every_kernel_evaluated_on_numbers_equals_the_c_backend(zP):
+    """The emitted expressions, evaluated on casadi.DM numbers, are the C backend's operations: equal
+    to 1e-12 (0 difference seen over 150 random states)."""
+    z, P = zP
+    _compare(z, P, lambda name, args: getattr(MODULE, name)(*[casadi.DM(a) for a in args]), 1e-12)
+
+
+@given(states())
+def test_every_kernel_as_a_casadi_function_equals_the_c_backend_to_casadis_rounding(zP):
+    """As symbolic ``casadi.Function`` s, CasADi simplifies and reorders the SX graph it builds from
+    the same expressions, which changes the rounding: up to 3.6e-12 relative seen (R_affine_rate,
+    closed_loop_input_rate) over 150 random states, so the bound is 1e-11 (C and NumPy: 3.6e-13)."""
+    z, P = zP
+    _compare(z, P, lambda name, args: FUNCTIONS[name](*args), 1e-11)
 
 
 def test_the_module_is_generated_with_the_others_and_names_its_sources():
