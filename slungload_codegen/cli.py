@@ -79,7 +79,7 @@ def _parser() -> argparse.ArgumentParser:
     an = sub.add_parser("animate", help="an MP4 or GIF of a result folder written by simulate")
     an.add_argument("result", type=Path, help="a folder written by slungload simulate")
     an.add_argument("--format", choices=("mp4", "gif", "both"), default="mp4", help="(default mp4)")
-    an.add_argument("--fps", type=_finite, default=30.0, help="frames per second (default 30; gif: 15)")
+    an.add_argument("--fps", type=_finite, help="frames per second (default 30 for mp4, 15 for gif)")
 
     sw = sub.add_parser("sweep", help="many runs over initial conditions, gains and perturbations (TOML spec)")
     sw.add_argument("--spec", type=Path, required=True, help="sweep spec (TOML); see slungload_codegen.sweeps")
@@ -359,8 +359,7 @@ def _animate(folder: Path, fmt: str, fps: float | None) -> list[Path]:
 
 
 def animate_command(args) -> int:
-    fps = args.fps if args.fps != 30.0 or args.format == "mp4" else None
-    for path in _animate(args.result, args.format, fps):
+    for path in _animate(args.result, args.format, args.fps):
         print(f"wrote {path}")
     return 0
 

@@ -37,6 +37,11 @@ def outcome(reason: int) -> StatusCode:
     return StatusCode.LEFT_DOMAIN
 
 
+def _slack(T_row) -> str:
+    i = int(np.argmin(T_row))
+    return f"T{i + 1} = {T_row[i]:.6g} N <= 0: cable {i + 1} is slack"
+
+
 def stop_status(code: StatusCode, step: int, stage: int, reason: int, state, T_row, P, dt: float,
                 detail: str | None = None, substep: int = 0, substeps: int = 0) -> Status:
     """The Status of a run that stopped at sample ``step`` (``stage`` 0) or at RK4 stage ``stage`` (2..4)
@@ -52,16 +57,14 @@ def stop_status(code: StatusCode, step: int, stage: int, reason: int, state, T_r
         t_sub = t + substep * (dt / substeps)
         where = f"between samples, after plant substep {substep} of {substeps} from t = {t:g} s: "
         if code is StatusCode.SLACK_CABLE:
-            i = int(np.argmin(T_row))
-            return Status(code, t_sub, where + f"T{i + 1} = {T_row[i]:.6g} N <= 0: cable {i + 1} is slack")
+            return Status(code, t_sub, where + _slack(T_row))
         return Status(code, t_sub, where + "the state or the tensions are not finite")
     if code is StatusCode.COMPLETED:
         return Status(code, t)
     where = f"at RK4 stage {stage} of the step from t = {t:g} s: " if stage else ""
     state = np.asarray(state, dtype=float)
     if code is StatusCode.SLACK_CABLE:
-        i = int(np.argmin(T_row))
-        return Status(code, t, f"T{i + 1} = {T_row[i]:.6g} N <= 0: cable {i + 1} is slack")
+        return Status(code, t, _slack(T_row))
     if code is StatusCode.ATTITUDE_UNDEFINED:
         return Status(code, t, where + "the attitude law is undefined: r_i.n_i <= 0 or |u_cl,i| = 0 (SPEC §8)")
     if code is StatusCode.NON_FINITE:

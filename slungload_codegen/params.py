@@ -122,9 +122,19 @@ _VALID: dict = {}
 _VALID_GAINS: dict = {}
 
 
+def _known(a, size: int, seen: dict) -> bool:
+    return type(a) is np.ndarray and a.dtype == np.float64 and a.shape == (size,) and a.tobytes() in seen
+
+
+def _remember(a: np.ndarray, seen: dict) -> None:
+    if len(seen) > 4096:  # bounded: a long sweep over many parameter sets does not grow it without end
+        seen.clear()
+    seen[a.tobytes()] = None
+
+
 def validate_params(P, name: str = "P") -> np.ndarray:
     """Check a parameter array (..., 8) and return it as float64 (SPEC §1)."""
-    if type(P) is np.ndarray and P.dtype == np.float64 and P.shape == (P_.size,) and P.tobytes() in _VALID:
+    if _known(P, P_.size, _VALID):
         return P
     P = as_real_array(P, name, P_.size)
     positive = [P_.m, P_.m1, P_.m2, P_.l1, P_.l2, P_.w1, P_.w2]
@@ -132,9 +142,7 @@ def validate_params(P, name: str = "P") -> np.ndarray:
         values = P.tolist()
         if (min(values[j] for j in positive) > 0 and abs(values[P_.w1] + values[P_.w2] - 1) <= WEIGHT_TOL
                 and values[P_.g] >= 0):
-            if len(_VALID) > 4096:
-                _VALID.clear()
-            _VALID[P.tobytes()] = None
+            _remember(P, _VALID)
             return P
     elif ((P[..., positive] > 0).all() and (np.abs(P[..., P_.w1] + P[..., P_.w2] - 1) <= WEIGHT_TOL).all()
           and (P[..., P_.g] >= 0).all()):
@@ -150,14 +158,12 @@ def validate_params(P, name: str = "P") -> np.ndarray:
 
 def validate_gains(G, name: str = "gains") -> np.ndarray:
     """Check a gain array (..., 15) and return it as float64 (SPEC §7)."""
-    if type(G) is np.ndarray and G.dtype == np.float64 and G.shape == (GAINS.size,) and G.tobytes() in _VALID_GAINS:
+    if _known(G, GAINS.size, _VALID_GAINS):
         return G
     G = as_real_array(G, name, GAINS.size)
     if (G > 0).all() and (G[..., GAINS.theta_star] < math.pi / 4).all():
         if G.shape == (GAINS.size,):
-            if len(_VALID_GAINS) > 4096:
-                _VALID_GAINS.clear()
-            _VALID_GAINS[G.tobytes()] = None
+            _remember(G, _VALID_GAINS)
         return G
     th = G[..., GAINS.theta_star]
     _check((th > 0) & (th < math.pi / 4), th, "theta_star must lie in (0, pi/4)", name)

@@ -25,20 +25,16 @@ PERIOD = 10.0
 DT = 0.01
 
 
-def closed_loop_rate(ctrl, t, z):
-    return ctrl.kernels.vector_field(z, ctrl.unchecked(t, z), ctrl.P)
-
-
 def monodromy(ctrl, t0, z0):
-    """Φ(t0 + PERIOD, t0) by RK4 on (z, Φ) together, A at every stage state; returns (Φ, z_end)."""
+    """Φ(t0 + PERIOD, t0) by RK4 on (z, Φ) together, A at every stage state."""
     z, phi = z0.copy(), np.eye(18)
     steps = int(round(PERIOD / DT))
     for k in range(steps):
         t = t0 + k * DT
 
         def f(tt, zz, pp):
-            A = slc.linearize(ctrl, tt, zz).A
-            return closed_loop_rate(ctrl, tt, zz), A @ pp
+            lin = slc.linearize(ctrl, tt, zz)  # its u is u_cl(tt, zz): the rate needs no second evaluation
+            return ctrl.kernels.vector_field(zz, lin.u, ctrl.P), lin.A @ pp
 
         k1z, k1p = f(t, z, phi)
         k2z, k2p = f(t + DT / 2, z + DT / 2 * k1z, phi + DT / 2 * k1p)
@@ -46,19 +42,19 @@ def monodromy(ctrl, t0, z0):
         k4z, k4p = f(t + DT, z + DT * k3z, phi + DT * k3p)
         z = slc.project(z + DT / 6 * (k1z + 2 * k2z + 2 * k3z + k4z), ctrl.P)
         phi = phi + DT / 6 * (k1p + 2 * k2p + 2 * k3p + k4p)
-    return phi, z
+    return phi
 
 
 def main(out_dir="docs/study") -> int:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     ctrl = slc.PaperController(slc.Params())
-    t0 = 3 * PERIOD  # three periods: the orbit is reached to ~1e-9 m (below)
+    t0 = 3 * PERIOD  # three periods onto the orbit (floquet.md reports how closely it repeats)
     settle = slc.simulate(ctrl, slc.paper_initial_state(ctrl.params), t_final=t0 + PERIOD, dt=DT)
     i0 = int(round(t0 / DT))
     z0, z1 = settle.z[i0], settle.z[-1]
     periodic_gap = float(np.abs(z1 - z0).max())
-    phi, z_end = monodromy(ctrl, t0, z0)
+    phi = monodromy(ctrl, t0, z0)
     T = tangent_basis(z0, ctrl.P)
     M = T.T @ phi @ T  # the monodromy in the 14 minimal coordinates (same chart at both ends)
     mu, vecs = np.linalg.eig(M)
