@@ -25,7 +25,8 @@ from .errors import (
 from .kernels import Kernels, load_kernels
 from .linearize import Linearization, linearize, linearize_along, linearize_plant
 from .params import GAIN_NAMES, PARAM_NAMES, Gains, Params
-from .plant import Plant
+from .mujoco_plant import MujocoPlant, Quadrotor
+from .plant import Plant, gust
 from .results import AttitudeSimulationResult, BatchResult, BatchSummary, SimulationResult, Status, StatusCode
 from .simulation import simulate, simulate_batch
 from .sweeps import SweepResult, sweep
@@ -51,6 +52,9 @@ __all__ = [
     "linearize_along",
     "Linearization",
     "Plant",
+    "MujocoPlant",
+    "Quadrotor",
+    "gust",
     "simulate_batch",
     "sweep",
     "SweepResult",

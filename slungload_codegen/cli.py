@@ -75,6 +75,14 @@ def _parser() -> argparse.ArgumentParser:
     pl.add_argument("--noise-std", type=_finite, help="std of the state measurement noise (the controller projects each measurement onto the manifold)")
     pl.add_argument("--seed", type=int, help="seed of the measurement noise (default: the scenario's, 0)")
     pl.add_argument("--thrust-limit", type=_finite, help="largest force magnitude of each vehicle [N]")
+    pl.add_argument("--gust", type=_finite, nargs=5, metavar=("FX", "FY", "FZ", "START", "DURATION"),
+                    help="a force [N] on the load from START for DURATION [s] (on top of --wind)")
+    pl.add_argument("--plant", choices=("model", "mujoco"),
+                    help="model: our model z' = Z(z, u) (default); mujoco: the MuJoCo engine, slack-capable cables "
+                         "(needs --control-rate; pip install 'slungload-codegen[mujoco]'); writes model.xml")
+    pl.add_argument("--vehicles", choices=("point", "rigid"),
+                    help="on --plant mujoco: point masses driven by forces (default), or rigid-body quadrotors with "
+                         "an inner attitude loop, flown by the attitude controller (implies --attitude)")
 
     an = sub.add_parser("animate", help="an MP4 or GIF of a result folder written by simulate")
     an.add_argument("result", type=Path, help="a folder written by slungload simulate")
@@ -122,6 +130,11 @@ def _with_flags(scenario: dict, args) -> dict:
             out[key] = value
     if args.attitude:
         out["attitude"] = True
+    for key in ("plant", "vehicles"):
+        if getattr(args, key) is not None:
+            out[key] = getattr(args, key)
+    if args.vehicles == "rigid":
+        out["attitude"] = True
     fixed = out["fixed"]
     for key, value in (("load_mass_factor", args.load_mass_factor), ("noise_std", args.noise_std),
                        ("thrust_limit", args.thrust_limit), ("control_rate", args.control_rate),
@@ -130,6 +143,8 @@ def _with_flags(scenario: dict, args) -> dict:
             fixed[key] = float(value)
     if args.wind is not None:
         fixed.update({f"wind_{a}": float(v) for a, v in zip("xyz", args.wind)})
+    if args.gust is not None:
+        fixed.update(dict(zip(("gust_x", "gust_y", "gust_z", "gust_start", "gust_duration"), map(float, args.gust))))
     if args.dt is not None and "control_rate" in fixed:
         raise SlungloadError(f"give --dt (continuous feedback) or a control rate, not both; got --dt {args.dt} and "
                              f"control_rate = {fixed['control_rate']}")
@@ -137,7 +152,8 @@ def _with_flags(scenario: dict, args) -> dict:
         raise SlungloadError("--substeps is the plant's steps per control period: give --control-rate too")
     from .sweep_spec import validate_scenario
 
-    return validate_scenario({k: out[k] for k in ("name", "t_final", "dt", "method", "seed", "fixed", "attitude")})
+    return validate_scenario({k: out[k] for k in ("name", "t_final", "dt", "method", "seed", "fixed", "attitude",
+                                                  "plant", "vehicles")})
 
 
 def scenario_toml(scenario: dict) -> str:
@@ -152,7 +168,8 @@ def scenario_toml(scenario: dict) -> str:
         return repr(float(v)) if float(v) != float("inf") else "inf"
 
     lines = ["# written by slungload simulate: `slungload simulate --scenario scenario.toml --out DIR` reruns it"]
-    lines += [f"{k} = {value(scenario[k])}" for k in ("name", "t_final", "dt", "method", "seed", "attitude")]
+    lines += [f"{k} = {value(scenario[k])}" for k in ("name", "t_final", "dt", "method", "seed", "attitude",
+                                                     "plant", "vehicles")]
     lines += ["", "[fixed]"] + [f"{json.dumps(k)} = {value(v)}" for k, v in sorted(scenario["fixed"].items())]
     return "\n".join(lines) + "\n"
 
@@ -173,11 +190,18 @@ def provenance(scenario: dict, ctrl, res, backend: str, argv) -> dict:
     fixed = scenario["fixed"]
     traj = {k[len("traj_"):]: v for k, v in fixed.items() if k.startswith("traj_")}
     plant = {k: v for k, v in fixed.items() if k in ("load_mass_factor", "wind_x", "wind_y", "wind_z", "noise_std",
-                                                      "thrust_limit")}
+                                                      "thrust_limit", "gust_x", "gust_y", "gust_z", "gust_start",
+                                                      "gust_duration")}
+    plant["engine"] = scenario["plant"]
+    if scenario["plant"] == "mujoco":
+        from .mujoco_plant import MUJOCO_VERSION
+
+        plant.update(vehicles=scenario["vehicles"], mujoco_version=MUJOCO_VERSION, engine_steps_per_sample=res.substeps)
     if fixed.get("noise_std"):
         plant["seed"] = scenario["seed"]
     return {
-        "scenario": {k: scenario[k] for k in ("name", "t_final", "dt", "method", "seed", "attitude", "fixed")},
+        "scenario": {k: scenario[k] for k in ("name", "t_final", "dt", "method", "seed", "attitude", "plant",
+                                              "vehicles", "fixed")},
         "params": asdict(ctrl.params),
         "gains": asdict(ctrl.gains),
         "trajectory": {"name": "paper", **traj},  # trajectories.paper(**its parameters)
@@ -197,7 +221,10 @@ def summary(res, ctrl) -> dict:
 
     n = len(res.t)
     out = {"status": res.status.code.value, "status_message": str(res.status), "method": res.method,
-           "dt": res.dt, "samples": n, "t_end": float(res.t[-1]) if n else 0.0, "wall_time_s": res.wall_time}
+           "dt": res.dt, "samples": n, "t_end": float(res.t[-1]) if n else 0.0, "wall_time_s": res.wall_time,
+           "plant": res.plant}
+    if res.slack is not None:
+        out["slack"] = slack_report(res.slack)
     if n:
         err = res.z[:, Z.p] - ctrl.trajectory.position(res.t)
         thrust = np.linalg.norm(res.u.reshape(n, 2, 3), axis=2)
@@ -219,6 +246,19 @@ def summary(res, ctrl) -> dict:
                 max_thrust_N=[float(v) for v in res.thrust.max(axis=0)],
             )
     return out
+
+
+def slack_report(intervals) -> dict:
+    """summary.json's slack report of a MuJoCo run: per cable, how often, from when to when, for how
+    long in all and the worst shortening; and every interval."""
+    cables = {}
+    for i in (1, 2):
+        mine = [s for s in intervals if s.cable == i]
+        cables[f"cable{i}"] = {
+            "intervals": len(mine), "first_s": mine[0].start if mine else None, "last_s": mine[-1].end if mine else None,
+            "total_s": float(sum(s.duration for s in mine)),
+            "max_shortening_m": float(max((s.max_shortening for s in mine), default=0.0))}
+    return {"went_slack": bool(intervals), **cables, "intervals": [s.as_dict() for s in intervals]}
 
 
 MARKER = ".slungload-result"  # written into every folder this tool writes; --force replaces only those
@@ -294,6 +334,7 @@ def write_outputs(out: Path, force: bool, write) -> None:
 
 
 def simulate_command(args) -> int:
+    from .mujoco_plant import MujocoPlant
     from .plots import attitude_panels, fig3_panels
     from .simulation import simulate
     from .viewer import write_viewer
@@ -330,6 +371,8 @@ def simulate_command(args) -> int:
             arrays.update(zbar=res.zbar, thrust=res.thrust, omega_r=res.omega_r, gamma=res.gamma, u_cl=res.u_cl)
         np.savez(tmp / "trajectory.npz", **arrays)
         (tmp / "scenario.toml").write_text(scenario_toml(scenario))
+        if isinstance(plant, MujocoPlant):  # the engine's model, to open in MuJoCo's own viewer
+            (tmp / "model.xml").write_text(plant.mjcf(ctrl.P, res.dt / res.substeps))
         write_viewer(res, tmp / "viewer.html", ctrl.trajectory, title=f"slungload: {scenario['name']}")
         if not args.no_figures:
             fig3_panels(res, ctrl, tmp, args.figure_format)
@@ -339,11 +382,17 @@ def simulate_command(args) -> int:
 
     write_outputs(args.out, args.force, write)
     print(f"{scenario['name']}: {res.status} ({len(res.t)} samples, simulated in {total:.3f} s)")
+    if "slack" in info:
+        rep = info["slack"]
+        print("  slack cables: " + (", ".join(f"cable {i} {rep[f'cable{i}']['intervals']} time(s), "
+                                              f"{rep[f'cable{i}']['total_s']:.3f} s in all"
+                                              for i in (1, 2) if rep[f"cable{i}"]["intervals"]) or "none"))
     if "final_position_error_m" in info:
         print(f"  final position error {info['final_position_error_m'] * 100:.3f} cm, "
               f"theta {info['final_theta_deg']:.3f} deg, psi {info['final_psi_deg']:.4f} deg, "
               f"tensions {min(info['min_tension_N']):.3f}..{max(info['max_tension_N']):.3f} N")
     print(f"  wrote {args.out}/ (trajectory.npz, summary.json, scenario.toml, viewer.html"
+          f"{', model.xml' if isinstance(plant, MujocoPlant) else ''}"
           f"{'' if args.no_figures else f', fig3*.{args.figure_format}'})")
     if args.animate:  # from the folder just written, as `slungload animate` would
         for path in _animate(args.out, "both", None):

@@ -20,7 +20,7 @@ from .errors import ParameterError
 from .layout import Z
 from .params import Params, param_array  # noqa: F401  (Params: docstring example)
 
-__all__ = ["Plant"]
+__all__ = ["Plant", "gust", "Gust"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -104,3 +104,53 @@ class Plant:
 
     def limits(self) -> np.ndarray:
         return np.broadcast_to(np.asarray(self.thrust_limit, dtype=float), (2,)).copy()
+
+
+BODIES = ("load", "vehicle1", "vehicle2")
+
+
+@dataclass(frozen=True)
+class Gust:
+    """A force ``force`` [N] on ``body`` for ``start <= t < start + duration`` [s], on top of a constant
+    ``base`` (9,): a ``Plant(force=...)`` callable, ``f(t) -> (len(t), 9)`` (made by :func:`gust`)."""
+
+    force: tuple
+    start: float
+    duration: float
+    body: str = "load"
+    base: tuple = (0.0,) * 9
+
+    def __call__(self, t):
+        t = np.asarray(t, dtype=float)
+        out = np.broadcast_to(np.asarray(self.base, dtype=float), t.shape + (9,)).copy()
+        on = (t >= self.start) & (t < self.start + self.duration)
+        j = 3 * BODIES.index(self.body)
+        out[on, j:j + 3] += np.asarray(self.force, dtype=float)
+        return out
+
+
+def gust(force, start: float, duration: float, body: str = "load", base=None) -> Gust:
+    """An external force ``force`` (3,) [N] on ``body`` ("load", "vehicle1" or "vehicle2") from
+    ``start`` for ``duration`` seconds, plus a constant ``base`` (9,) (e.g. a steady wind), for
+    ``Plant(force=...)`` and ``MujocoPlant(force=...)``.
+
+    Examples
+    --------
+    >>> g = gust((0, 0, 6.0), start=4.0, duration=0.3)      # 6 N upwards on the load
+    >>> g(np.array([3.9, 4.0, 4.29, 4.3]))[:, 2]
+    array([0., 6., 6., 0.])
+    """
+    f = as_real_array(force, "gust force", 3)
+    if f.shape != (3,):
+        raise ParameterError(f"gust force must be (3,) [N]; got shape {f.shape}")
+    for name, v in (("start", start), ("duration", duration)):
+        if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) or not math.isfinite(v):
+            raise ParameterError(f"gust {name} must be a finite number of seconds; got {v!r}")
+    if duration < 0:
+        raise ParameterError(f"gust duration must be >= 0; got {duration!r}")
+    if body not in BODIES:
+        raise ParameterError(f"gust body must be one of {BODIES}; got {body!r}")
+    b = np.zeros(9) if base is None else as_real_array(base, "gust base", 9)
+    if b.shape != (9,):
+        raise ParameterError(f"gust base must be (9,) [N]; got shape {b.shape}")
+    return Gust(tuple(float(v) for v in f), float(start), float(duration), body, tuple(float(v) for v in b))

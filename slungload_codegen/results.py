@@ -75,6 +75,11 @@ class SimulationResult:
         :class:`~slungload_codegen.Plant` only; None otherwise)
     control_rate, substeps : sampled-data runs: the control rate [Hz] and the plant steps per
         sample (None and 0 for continuous feedback)
+    plant : ``"model"`` (our model ż = Z(z, u), perturbed or not), ``"mujoco-point"`` or
+        ``"mujoco-rigid"`` (:class:`~slungload_codegen.MujocoPlant`)
+    slack : MuJoCo runs: the intervals a cable was slack (a list of
+        :class:`~slungload_codegen.mujoco_plant.SlackInterval`, empty if none); None on our model,
+        where a slack cable ends the run (``status.code`` ``slack_cable``)
 
     ``res.states``/``res.inputs`` are ``z.T``/``u.T`` (python-control's orientation);
     :meth:`to_pandas` and :meth:`plot` show the run.
@@ -92,6 +97,8 @@ class SimulationResult:
     saturated: np.ndarray | None = None
     control_rate: float | None = None
     substeps: int = 0
+    plant: str = "model"
+    slack: list | None = None
 
     state_labels = STATE_LABELS
     input_labels = INPUT_LABELS

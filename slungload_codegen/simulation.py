@@ -166,11 +166,14 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float | None = None, method: s
         trajectory jets precomputed at the half steps; ``"python"`` is the loop over the kernels.
         ``"auto"`` (default) is ``"c"`` where the controller has a C stepper on the C backend.
         Both give the same samples to rounding (tested to 1e-12).
-    plant : Plant, optional
+    plant : Plant or MujocoPlant, optional
         The true plant where it differs from the controller's model (parameters, external
         forces, measurement noise, thrust limits); ``res.saturated`` then flags the samples
         where a thrust limit was active.  ``None`` or ``Plant()``: the model itself.  Force
-        controllers only.
+        controllers only.  A :class:`~slungload_codegen.MujocoPlant` runs the MuJoCo engine
+        instead (needs ``control_rate``; point-mass vehicles for a force controller, rigid-body
+        quadrotors for an attitude controller); a slack cable does not stop it: ``res.slack``
+        lists the intervals.
     P : Params or array_like (8,), optional
         The model's parameters, for a controller that does not carry them (``ctrl.P``);
         the paper's by default.
@@ -205,8 +208,11 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float | None = None, method: s
     is ``z ← project(z + dt·Z(z, (U1 r1, U2 r2)))``, ``r_i ← normalise(r_i + dt·ω_ri × r_i)``;
     ``"rk4"`` is RK4 on ``zbar`` followed by the same projection and normalisation.
     """
+    from .mujoco_plant import MujocoPlant
     from .plant import Plant
 
+    if isinstance(plant, MujocoPlant):
+        return _simulate_mujoco(ctrl, z0, t_final, dt, method, engine, plant, P, control_rate, substeps)
     dt, substeps = _sampling(dt, control_rate, substeps)
     _check_step(dt, t_final, method)
     if engine not in ENGINES:
@@ -272,6 +278,32 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float | None = None, method: s
         res = _attitude_result(kernels, P, dt, method, zs, v, u_cl, r_star, T, status, wall)
     res.control_rate, res.substeps = control_rate, substeps
     return res
+
+
+def _simulate_mujoco(ctrl, z0, t_final, dt, method, engine, plant, P, control_rate, substeps):
+    """simulate() on a MujocoPlant: the sampled loop of :func:`slungload_codegen.mujoco_plant.run`."""
+    from . import mujoco_plant
+
+    if control_rate is None:
+        raise ParameterError("the MuJoCo plant runs sampled-data control: give control_rate (Hz), e.g. "
+                             "control_rate=100; the engine takes its own steps between samples")
+    period, checked = _sampling(dt, control_rate, substeps)  # checks dt, control_rate and substeps
+    substeps = checked if substeps is not None else mujoco_plant._steps(period, plant, None)
+    _check_step(period, t_final, method)
+    if engine not in ("auto", "python"):
+        raise ParameterError(f"the MuJoCo plant runs its own loop in Python around the engine: engine must be "
+                             f"'auto' or 'python'; got {engine!r}")
+    spec = describe(ctrl)
+    P = _model_params(ctrl, P)
+    Pt = plant.true_params(P)
+    name = "z0" if spec.state_width == Z.size else "zbar0"
+    z0 = as_real_array(z0, name, spec.state_width)
+    if z0.shape != (spec.state_width,):
+        raise ShapeError(f"{name} must be one state of shape ({spec.state_width},); got {z0.shape}")
+    _check_initial_state(z0, Pt)
+    n_steps = _n_steps(t_final, period)
+    jets = _half_step_jets(ctrl, n_steps, period) if hasattr(ctrl, "jets") and spec.jet_order is not None else None
+    return mujoco_plant.run(ctrl, spec, z0, P, plant, t_final, period, substeps, method, jets)
 
 
 def _check_initial_state(z0: np.ndarray, P: np.ndarray) -> None:

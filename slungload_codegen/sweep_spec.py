@@ -42,6 +42,11 @@ AXES = {
     "wind_z": ("N", (-math.inf, math.inf)),
     "thrust_limit": ("N", (0.0, math.inf)),
     "noise_std": ("m, m/s", (-1e-300, math.inf)),
+    "gust_x": ("N", (-math.inf, math.inf)),  # a force on the load for gust_duration s from gust_start
+    "gust_y": ("N", (-math.inf, math.inf)),
+    "gust_z": ("N", (-math.inf, math.inf)),
+    "gust_start": ("s", (-1e-300, math.inf)),
+    "gust_duration": ("s", (-1e-300, math.inf)),
     "control_rate": ("Hz", (0.0, math.inf)),  # sampled-data control (instead of the spec's dt)
     "substeps": ("1", (0.5, 1e6 + 0.5)),  # plant steps per control period (with control_rate)
     **{f"gain.{g}": ("", (0.0, math.pi / 4 if g == "theta_star" else math.inf)) for g in GAIN_NAMES},
@@ -50,7 +55,9 @@ MAX_RUNS = 1_000_000  # the most runs one sweep spec may ask for (its rows are h
 SPEC_KEYS = {"name", "t_final", "dt", "method", "sample", "n", "seed", "converge_tol", "axes", "fixed", "plot",
              "chunk_size", "attitude"}
 # a scenario (one run: ``slungload simulate --scenario FILE``) is a sweep spec without axes
-SCENARIO_KEYS = {"name", "t_final", "dt", "method", "seed", "fixed", "attitude"}
+SCENARIO_KEYS = {"name", "t_final", "dt", "method", "seed", "fixed", "attitude", "plant", "vehicles"}
+PLANTS = ("model", "mujoco")  # a scenario's plant: our model (perturbed or not), or the MuJoCo engine
+VEHICLES = ("point", "rigid")  # on MuJoCo: point masses (force controller) or quadrotors (attitude controller)
 
 
 def load_spec(path) -> dict:
@@ -154,7 +161,8 @@ def validate_scenario(spec: dict) -> dict:
         raise ParameterError(f"unknown scenario keys: {sorted(unknown)}; known: {sorted(SCENARIO_KEYS)} "
                              "(the values go under [fixed], named as a sweep's axes)")
     out = {"name": "scenario", "t_final": 10.0, "dt": 0.01, "method": "rk4", "seed": 0, "fixed": {},
-           "attitude": False, "axes": {}, "plot": {}, "n": 1, "chunk_size": 1, "converge_tol": 0.02}
+           "attitude": False, "plant": "model", "vehicles": "point", "axes": {}, "plot": {}, "n": 1,
+           "chunk_size": 1, "converge_tol": 0.02}
     out.update(spec)
     if not isinstance(out["fixed"], dict):
         raise ParameterError(f"[fixed] must be a table; got {out['fixed']!r}")
@@ -162,7 +170,28 @@ def validate_scenario(spec: dict) -> dict:
         if name not in AXES:
             raise ParameterError(f"unknown scenario value {name!r}; known: {', '.join(AXES)}")
     _check_common(out)
+    _check_plant(out)
     return out
+
+
+def _check_plant(out: dict) -> None:
+    """A scenario's plant and vehicles agree with its controller and its sampling."""
+    if out["plant"] not in PLANTS:
+        raise ParameterError(f"plant must be one of {PLANTS}; got {out['plant']!r}")
+    if out["vehicles"] not in VEHICLES:
+        raise ParameterError(f"vehicles must be one of {VEHICLES}; got {out['vehicles']!r}")
+    if out["plant"] == "model":
+        if out["vehicles"] != "point":
+            raise ParameterError("vehicles = 'rigid' (rigid-body quadrotors) needs plant = 'mujoco'")
+        return
+    if "control_rate" not in out["fixed"]:
+        raise ParameterError("plant = 'mujoco' runs sampled-data control: give a control rate "
+                             "(--control-rate HZ, or control_rate under [fixed])")
+    rigid = out["vehicles"] == "rigid"
+    if rigid != out["attitude"]:
+        raise ParameterError("on MuJoCo, rigid-body vehicles fly the attitude controller (attitude = true) and point "
+                             f"masses the force controller (attitude = false); got vehicles = {out['vehicles']!r} "
+                             f"with attitude = {str(out['attitude']).lower()}")
 
 
 def _check_common(out: dict) -> None:

@@ -93,7 +93,8 @@ def build_run(spec: dict, params: dict, backend: str = "c", noise_seed: int | No
     keyword arguments of :func:`~slungload_codegen.simulate` that say how the controller is sampled.
     With no initial-condition key the initial state is the paper's itself (x0 None)."""
     from .control import AttitudeController, PaperController
-    from .plant import Plant
+    from .mujoco_plant import MujocoPlant
+    from .plant import Plant, gust
 
     P = Params()
     gains = {n: params[f"gain.{n}"] for n in GAIN_NAMES if f"gain.{n}" in params}
@@ -105,14 +106,20 @@ def build_run(spec: dict, params: dict, backend: str = "c", noise_seed: int | No
                off_manifold="project" if noisy else "refuse")
     k = ctrl.kernels
     x = _initial_x(k, P, params) if any(key in params for key in INITIAL_KEYS) else None
-    plant = Plant(
-        params=Params(m=P.m * params["load_mass_factor"]) if "load_mass_factor" in params else None,
-        force=[params.get("wind_x", 0.0), params.get("wind_y", 0.0), params.get("wind_z", 0.0)] + [0.0] * 6
-        if any(f"wind_{a}" in params for a in "xyz") else None,
-        noise_std=params.get("noise_std", 0.0),
-        seed=int(spec["seed"]) * 1_000_003 + int(params["run"]) if noise_seed is None else noise_seed,
-        thrust_limit=params.get("thrust_limit", math.inf),
-    )
+    wind = ([params.get("wind_x", 0.0), params.get("wind_y", 0.0), params.get("wind_z", 0.0)] + [0.0] * 6
+            if any(f"wind_{a}" in params for a in "xyz") else None)
+    force = wind
+    if any(k in params for k in GUST_KEYS):  # a gust on the load, on top of the wind
+        force = gust([params.get(f"gust_{a}", 0.0) for a in "xyz"], params.get("gust_start", 0.0),
+                     params.get("gust_duration", 0.0), base=wind)
+    kwargs = dict(params=Params(m=P.m * params["load_mass_factor"]) if "load_mass_factor" in params else None,
+                  force=force, noise_std=params.get("noise_std", 0.0),
+                  seed=int(spec["seed"]) * 1_000_003 + int(params["run"]) if noise_seed is None else noise_seed,
+                  thrust_limit=params.get("thrust_limit", math.inf))
+    if spec.get("plant", "model") == "mujoco":
+        plant = MujocoPlant(vehicles=spec.get("vehicles", "point"), **kwargs)
+    else:
+        plant = Plant(**kwargs)
     rate = params.get("control_rate")  # sampled-data control at that rate, else continuous feedback at dt
     substeps = params.get("substeps")
     sampling = ({"control_rate": rate, "substeps": None if substeps is None else int(substeps)} if rate
@@ -120,6 +127,7 @@ def build_run(spec: dict, params: dict, backend: str = "c", noise_seed: int | No
     return ctrl, x, plant, sampling
 
 
+GUST_KEYS = ("gust_x", "gust_y", "gust_z", "gust_start", "gust_duration")
 INITIAL_KEYS = ("theta0_deg", "psi0_deg", "omega_theta0", "omega_psi0", "offset_x", "offset_y", "offset_z",
                 "velocity_x", "velocity_y", "velocity_z")
 
