@@ -1,0 +1,225 @@
+"""The MuJoCo plant (slc.MujocoPlant): the engine against our own sampled-data plant, slack cables,
+rigid-body quadrotors, the MJCF, the CLI, and a clear error where MuJoCo is missing.
+
+Tolerances come from the engine's settings (slungload_codegen.mujoco_plant's docstring): at a 0.1 ms
+RK4 step, solver tolerance 1e-12 and cable impedance 0.9999 the taut cables stretch by ~3e-9 m and
+the paper run agrees with our plant (0.1 ms RK4 substeps, projection) to 1.2e-7 m over 10 s; the
+constraint force keeps a 1e-4 relative softness (impedance < 1), 3.4e-4 N at most in the tensions.
+"""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import slungload_codegen as slc
+from slungload_codegen.errors import ParameterError, SlungloadError
+from slungload_codegen.layout import X, Z
+from slungload_codegen.mujoco_plant import SlackInterval, _slack_intervals
+
+mujoco = pytest.importorskip("mujoco", reason="the MuJoCo plant's tests need the mujoco extra (make setup installs it)")
+
+P = slc.Params()
+RATE = 100.0
+POS_TOL = 1e-6  # m: 8x the worst measured over 10 s (1.2e-7), far below what the default solver gives (3e-4)
+TENSION_TOL = 1e-3  # N: 3x the impedance's 3.4e-4
+
+
+@pytest.fixture(scope="module")
+def ctrl():
+    return slc.PaperController(P)
+
+
+def _ours(ctrl, t_final, plant=None):
+    """Our own sampled-data plant with the engine's step (0.1 ms RK4, projected)."""
+    return slc.simulate(ctrl, slc.paper_initial_state(P), t_final=t_final, control_rate=RATE, substeps=100,
+                        plant=plant)
+
+
+def test_point_mass_vehicles_on_mujoco_agree_with_our_sampled_plant(ctrl):
+    ref = _ours(ctrl, 2.0)
+    res = slc.simulate(ctrl, slc.paper_initial_state(P), t_final=2.0, control_rate=RATE, plant=slc.MujocoPlant())
+    assert res.status.ok and res.plant == "mujoco-point" and res.slack == [] and res.substeps == 100
+    assert res.t.shape == ref.t.shape and np.array_equal(res.t, ref.t)
+    assert np.abs(res.z - ref.z).max() < POS_TOL
+    assert np.abs(res.u - ref.u).max() < 1e-4  # the law at states POS_TOL apart
+    assert np.abs(res.tensions - ref.tensions).max() < TENSION_TOL
+    assert np.allclose(res.tensions[0], (2.215, 3.322), atol=2e-3)  # SPEC §9's values at t = 0, from the engine
+    lengths = np.linalg.norm(res.z[:, Z.p1] - res.z[:, Z.p], axis=1)
+    assert np.abs(lengths - P.l1).max() < 1e-7  # taut cables barely stretch
+
+
+def test_the_agreement_needs_the_stiff_cable_settings(ctrl):
+    """MuJoCo's default constraint softness (solref 0.02 s, solimp 0.9) moves the vehicles by ~0.3 mm:
+    the point-mass comparison above would fail with it, so it checks the settings, not only the loop."""
+    ref = _ours(ctrl, 1.0)
+    soft = slc.MujocoPlant(cable_timeconst=0.02, cable_impedance=0.9, tolerance=1e-8)
+    res = slc.simulate(ctrl, slc.paper_initial_state(P), t_final=1.0, control_rate=RATE, plant=soft)
+    assert np.abs(res.z - ref.z).max() > 10 * POS_TOL
+
+
+def test_a_load_mass_mismatch_gives_the_final_error_of_our_perturbed_plant(ctrl):
+    heavier = slc.Params(m=1.2 * P.m)
+    ref = _ours(ctrl, 3.0, slc.Plant(params=heavier))
+    res = slc.simulate(ctrl, slc.paper_initial_state(P), t_final=3.0, control_rate=RATE,
+                       plant=slc.MujocoPlant(params=heavier))
+    err = [np.linalg.norm(r.z[-1, Z.p] - ctrl.trajectory.position(3.0)) for r in (ref, res)]
+    assert err[0] > 1e-3  # the mismatch matters ...
+    assert abs(err[0] - err[1]) < POS_TOL and np.abs(res.z - ref.z).max() < POS_TOL  # ... alike on both plants
+    assert np.abs(res.tensions - ref.tensions).max() < TENSION_TOL
+
+
+def test_an_upward_gust_slackens_the_cables_the_slack_is_reported_and_the_loop_reconverges(ctrl):
+    gust = slc.gust((0.0, 0.0, 6.0), start=4.0, duration=0.3)  # more than the load's weight (4.9 N)
+    res = slc.simulate(ctrl, slc.paper_initial_state(P), t_final=10.0, control_rate=RATE,
+                       plant=slc.MujocoPlant(force=gust))
+    assert res.status.ok, res.status
+    assert {s.cable for s in res.slack} == {1, 2}
+    first = min(s.start for s in res.slack)
+    assert 4.0 <= first < 4.05 and max(s.end for s in res.slack) < 5.5
+    assert max(s.max_shortening for s in res.slack) > 1e-3  # centimetres of slack, not solver noise
+    slack_samples = (res.t > 4.0) & (res.t < 4.3)
+    assert (res.tensions[slack_samples] == 0).any()  # the engine reports no force in a slack cable
+    err = np.linalg.norm(res.z[:, Z.p] - ctrl.trajectory.position(res.t), axis=1)
+    assert err[res.t > 4.2].max() > 0.02 and err[-1] < 0.01  # knocked off, then back on the trajectory
+    assert abs(np.degrees(res.x[-1, X.theta]) - 30.0) < 0.1
+    # our own model cannot go on: its taut-cable assumption ends the run at the gust
+    ours = _ours(ctrl, 10.0, slc.Plant(force=gust))
+    assert ours.status.code is slc.StatusCode.SLACK_CABLE and abs(ours.status.time - 4.0) < 0.02
+
+
+def test_a_gust_the_controller_cannot_recover_from_ends_the_run_by_its_domain_check(ctrl):
+    res = slc.simulate(ctrl, slc.paper_initial_state(P), t_final=3.0, control_rate=RATE,
+                       plant=slc.MujocoPlant(force=slc.gust((0.0, 0.0, 30.0), 1.0, 0.5)))
+    assert res.status.code is slc.StatusCode.LEFT_DOMAIN and 1.0 < res.status.time < 1.5
+    assert "theta" in res.status.message and "cannot act" in res.status.message
+    assert res.slack  # it went slack before
+
+
+@pytest.fixture(scope="module")
+def attitude():
+    return slc.AttitudeController(P)
+
+
+def test_rigid_body_quadrotors_fly_the_attitude_loop_short(attitude):
+    res = slc.simulate(attitude, slc.paper_initial_state(P, attitude=True), t_final=2.0, control_rate=RATE,
+                       plant=slc.MujocoPlant(vehicles="rigid"))
+    assert res.status.ok and res.plant == "mujoco-rigid" and res.slack == []
+    assert (res.tensions > 1.0).all()
+    assert np.allclose(np.linalg.norm(res.zbar[:, Z.size:Z.size + 3], axis=1), 1.0)  # body z axes
+    g = np.degrees(res.gamma)
+    assert g[0].max() > 5 and g[-1].max() < 0.5 * g[0].max()  # the thrust directions converge
+
+
+@pytest.mark.slow
+def test_rigid_body_quadrotors_complete_the_paper_run(attitude):
+    res = slc.simulate(attitude, slc.paper_initial_state(P, attitude=True), t_final=10.0, control_rate=RATE,
+                       plant=slc.MujocoPlant(vehicles="rigid"))
+    assert res.status.ok
+    err = np.linalg.norm(res.z[-1, Z.p] - attitude.trajectory.position(10.0))
+    assert err < 0.02  # measured 0.85 cm (ideal thrust-direction kinematics: 0.23 cm)
+    assert abs(np.degrees(res.x[-1, X.theta]) - 30.0) < 0.1
+    assert np.degrees(res.gamma[res.t >= 3.0]).max() < 0.5  # measured 0.06 deg
+    assert (res.tensions > 1.0).all() and not res.saturated.any()
+
+
+def test_the_mjcf_is_made_from_the_params_and_loads_in_mujoco():
+    heavier = slc.Params(m=0.6, l2=0.8)
+    xml = slc.MujocoPlant(params=heavier).mjcf(P)
+    assert xml.startswith("<!-- Generated by slungload-codegen") and "mujoco.viewer" in xml
+    model = mujoco.MjModel.from_xml_string(xml)
+    masses = [model.body(n).mass[0] for n in ("load", "vehicle1", "vehicle2")]
+    assert masses == [0.6, P.m1, P.m2]
+    assert np.allclose(model.tendon_range, [[0, P.l1], [0, 0.8]]) and model.tendon_limited.all()
+    assert model.opt.gravity[2] == -P.g and model.opt.timestep == 1e-4
+    rigid = mujoco.MjModel.from_xml_string(slc.MujocoPlant(vehicles="rigid").mjcf(P))
+    assert rigid.nu == 8 and np.allclose(rigid.body("vehicle1").inertia, P.m1 * np.array([0.0144, 0.0144, 0.0256]))
+
+
+def test_slack_intervals_are_the_steps_a_cable_is_short():
+    short = np.zeros((11, 2))
+    short[3:5, 0] = [0.01, 0.02]
+    short[8, 0] = 1e-3
+    short[2, 1] = 1e-13  # within the margin: taut
+    found = _slack_intervals(short, 0.1, 1e-12)
+    assert found == [SlackInterval(1, 0.3, 0.4, 0.02), SlackInterval(1, 0.8, 0.8, 1e-3)]
+    assert found[0].duration == pytest.approx(0.1)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(plant=slc.MujocoPlant()), "give control_rate"),
+    (dict(plant=slc.MujocoPlant(), control_rate=100, method="euler"), "own RK4"),
+    (dict(plant=slc.MujocoPlant(), control_rate=100, engine="c"), "engine must be"),
+    (dict(plant=slc.MujocoPlant(vehicles="rigid"), control_rate=100), "attitude controller"),
+])
+def test_bad_runs_are_refused_with_a_reason(ctrl, kwargs, match):
+    with pytest.raises(ParameterError, match=match):
+        slc.simulate(ctrl, slc.paper_initial_state(P), t_final=0.1, **kwargs)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(vehicles="jet"), "vehicles"), (dict(timestep=0.0), "timestep"), (dict(cable_impedance=1.0), "impedance"),
+    (dict(quadrotor=slc.Quadrotor), "Quadrotor"), (dict(thrust_limit=-1), "thrust_limit"),
+])
+def test_bad_plants_are_refused(kwargs, match):
+    with pytest.raises(ParameterError, match=match):
+        slc.MujocoPlant(**kwargs)
+
+
+def test_bad_quadrotors_and_gusts_are_refused():
+    with pytest.raises(ParameterError, match="inertia"):
+        slc.Quadrotor(inertia=[[1, 1, 1]])
+    with pytest.raises(ParameterError, match="k_omega"):
+        slc.Quadrotor(k_omega=float("nan"))
+    with pytest.raises(ParameterError, match="body"):
+        slc.gust((0, 0, 1), 0.0, 1.0, body="wing")
+    with pytest.raises(ParameterError, match="duration"):
+        slc.gust((0, 0, 1), 0.0, -1.0)
+
+
+def test_without_mujoco_the_plant_says_how_to_install_it(ctrl, monkeypatch, tmp_path):
+    monkeypatch.setitem(sys.modules, "mujoco", None)  # import mujoco now raises ImportError
+    assert not slc.mujoco_plant.mujoco_available()
+    with pytest.raises(SlungloadError, match=r'pip install "mujoco==4\.0\.1"'):
+        slc.simulate(ctrl, slc.paper_initial_state(P), t_final=0.1, control_rate=100, plant=slc.MujocoPlant())
+    from slungload_codegen.cli import main
+
+    code = main(["simulate", "--plant", "mujoco", "--control-rate", "100", "--t-final", "0.1", "--out",
+                 str(tmp_path / "o"), "--no-figures"])
+    assert code == 2 and not (tmp_path / "o").exists()
+
+
+def _cli(tmp_path, *args):
+    out = tmp_path / "run"
+    proc = subprocess.run([sys.executable, "-m", "slungload_codegen.cli", "simulate", "--scenario", "paper",
+                           "--out", str(out), "--no-figures", *args], capture_output=True, text=True)
+    return proc, out
+
+
+def test_cli_mujoco_run_writes_the_model_and_the_slack_report(tmp_path):
+    proc, out = _cli(tmp_path, "--plant", "mujoco", "--control-rate", "100", "--t-final", "4.6",
+                     "--gust", "0", "0", "6", "4", "0.3")
+    assert proc.returncode == 0, proc.stderr
+    info = json.loads((out / "summary.json").read_text())
+    assert info["plant"] == "mujoco-point" and info["provenance"]["plant"]["engine"] == "mujoco"
+    rep = info["slack"]
+    assert rep["went_slack"] and rep["cable2"]["first_s"] == pytest.approx(4.0, abs=0.01)
+    assert rep["cable1"]["total_s"] > 0.1 and rep["intervals"][0]["max_shortening_m"] > 0
+    assert "slack cables: cable 1" in proc.stdout
+    mujoco.MjModel.from_xml_path(str(out / "model.xml"))  # the file a user opens in MuJoCo's viewer
+    assert 'plant = "mujoco"' in (out / "scenario.toml").read_text()
+
+
+def test_cli_rigid_vehicles_and_the_plant_flags_checked(tmp_path):
+    proc, out = _cli(tmp_path, "--plant", "mujoco", "--vehicles", "rigid", "--control-rate", "100", "--t-final", "0.5")
+    assert proc.returncode == 0, proc.stderr
+    info = json.loads((out / "summary.json").read_text())
+    assert info["plant"] == "mujoco-rigid" and info["attitude"] and not info["slack"]["went_slack"]
+    assert "final_gamma_deg" in info
+    for args, message in ((("--plant", "mujoco"), "give a control rate"),
+                          (("--vehicles", "rigid", "--control-rate", "100"), "needs plant = 'mujoco'"),
+                          (("--plant", "mujoco", "--attitude", "--control-rate", "100"), "rigid-body vehicles fly")):
+        proc, _ = _cli(tmp_path / "bad", *args)
+        assert proc.returncode == 2 and message in proc.stderr and "Traceback" not in proc.stderr
