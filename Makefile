@@ -64,3 +64,4 @@ study: $(STAMP)
 	$(PY) studies/report.py results/study docs/study
 	$(PY) studies/control_rate.py docs/study
 	$(PY) studies/floquet.py docs/study
+	$(PY) studies/realistic_loop.py docs/study

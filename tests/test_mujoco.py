@@ -19,7 +19,10 @@ from slungload_codegen.errors import ParameterError, SlungloadError
 from slungload_codegen.layout import X, Z
 from slungload_codegen.mujoco_plant import SlackInterval, _slack_intervals
 
-mujoco = pytest.importorskip("mujoco", reason="the MuJoCo plant's tests need the mujoco extra (make setup installs it)")
+try:  # make setup installs it (requirements-dev.txt): a missing MuJoCo fails here rather than skipping
+    import mujoco
+except ImportError as exc:  # pragma: no cover
+    raise ImportError(f"the MuJoCo plant's tests need MuJoCo: make setup installs it ({exc})") from None
 
 P = slc.Params()
 RATE = 100.0
