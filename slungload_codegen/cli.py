@@ -223,8 +223,7 @@ def summary(res, ctrl) -> dict:
     out = {"status": res.status.code.value, "status_message": str(res.status), "method": res.method,
            "dt": res.dt, "samples": n, "t_end": float(res.t[-1]) if n else 0.0, "wall_time_s": res.wall_time,
            "plant": res.plant}
-    if res.slack is not None:
-        out["slack"] = slack_report(res.slack)
+    out["slack"] = slack_report(res)
     if n:
         err = res.z[:, Z.p] - ctrl.trajectory.position(res.t)
         thrust = np.linalg.norm(res.u.reshape(n, 2, 3), axis=2)
@@ -248,9 +247,14 @@ def summary(res, ctrl) -> dict:
     return out
 
 
-def slack_report(intervals) -> dict:
-    """summary.json's slack report of a MuJoCo run: per cable, how often, from when to when, for how
-    long in all and the worst shortening; and every interval."""
+def slack_report(res) -> dict:
+    """summary.json's slack report: on MuJoCo, per cable how often, from when to when, for how long in
+    all and the worst shortening, and every interval; on our model, where a slack cable ends the run
+    (status ``slack_cable``), whether it did."""
+    if res.slack is None:
+        return {"went_slack": res.status.code.value == "slack_cable", "ends_the_run": True,
+                "at_s": res.status.time if res.status.code.value == "slack_cable" else None}
+    intervals = res.slack
     cables = {}
     for i in (1, 2):
         mine = [s for s in intervals if s.cable == i]
@@ -258,7 +262,8 @@ def slack_report(intervals) -> dict:
             "intervals": len(mine), "first_s": mine[0].start if mine else None, "last_s": mine[-1].end if mine else None,
             "total_s": float(sum(s.duration for s in mine)),
             "max_shortening_m": float(max((s.max_shortening for s in mine), default=0.0))}
-    return {"went_slack": bool(intervals), **cables, "intervals": [s.as_dict() for s in intervals]}
+    return {"went_slack": bool(intervals), "ends_the_run": False, **cables,
+            "intervals": [s.as_dict() for s in intervals]}
 
 
 MARKER = ".slungload-result"  # written into every folder this tool writes; --force replaces only those
@@ -382,7 +387,7 @@ def simulate_command(args) -> int:
 
     write_outputs(args.out, args.force, write)
     print(f"{scenario['name']}: {res.status} ({len(res.t)} samples, simulated in {total:.3f} s)")
-    if "slack" in info:
+    if "intervals" in info["slack"]:
         rep = info["slack"]
         print("  slack cables: " + (", ".join(f"cable {i} {rep[f'cable{i}']['intervals']} time(s), "
                                               f"{rep[f'cable{i}']['total_s']:.3f} s in all"

@@ -210,9 +210,16 @@ def test_cli_mujoco_run_writes_the_model_and_the_slack_report(tmp_path):
     rep = info["slack"]
     assert rep["went_slack"] and rep["cable2"]["first_s"] == pytest.approx(4.0, abs=0.01)
     assert rep["cable1"]["total_s"] > 0.1 and rep["intervals"][0]["max_shortening_m"] > 0
-    assert "slack cables: cable 1" in proc.stdout
+    assert "slack cables: cable 1" in proc.stdout and not rep["ends_the_run"]
     mujoco.MjModel.from_xml_path(str(out / "model.xml"))  # the file a user opens in MuJoCo's viewer
     assert 'plant = "mujoco"' in (out / "scenario.toml").read_text()
+
+
+def test_cli_on_our_model_reports_a_slack_cable_as_the_end_of_the_run(tmp_path):
+    proc, out = _cli(tmp_path, "--control-rate", "100", "--t-final", "4.5", "--gust", "0", "0", "6", "4", "0.3")
+    assert proc.returncode == 3, proc.stderr  # the run did not complete
+    rep = json.loads((out / "summary.json").read_text())["slack"]
+    assert rep["went_slack"] and rep["ends_the_run"] and rep["at_s"] == pytest.approx(4.0, abs=0.01)
 
 
 def test_cli_rigid_vehicles_and_the_plant_flags_checked(tmp_path):
