@@ -85,6 +85,18 @@ long slungload_tensions_batch(long n, const double *z, long z_stride, const doub
     return first_failure;
 }
 
+int slungload_tensions_checked(const double *z, const double *u, const double *P, double *T)
+{
+    int status;
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(u, 6)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    status = slungload_tensions(z, u, P, T);
+    if (status != SLUNGLOAD_OK) return status;
+    if (!slungload_all_finite(T, 2)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
 int slungload_vector_field(const double *z, const double *u, const double *P, double *zdot)
 {
     /* Total ops: 99 */
@@ -179,6 +191,18 @@ long slungload_vector_field_batch(long n, const double *z, long z_stride, const 
             first_failure = i + 1;
     }
     return first_failure;
+}
+
+int slungload_vector_field_checked(const double *z, const double *u, const double *P, double *zdot)
+{
+    int status;
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(u, 6)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    status = slungload_vector_field(z, u, P, zdot);
+    if (status != SLUNGLOAD_OK) return status;
+    if (!slungload_all_finite(zdot, 18)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
 }
 
 int slungload_vector_field_jacobian(const double *z, const double *u, const double *P, double *dZ_dz, double *dZ_du)
@@ -1030,6 +1054,19 @@ long slungload_vector_field_jacobian_batch(long n, const double *z, long z_strid
     return first_failure;
 }
 
+int slungload_vector_field_jacobian_checked(const double *z, const double *u, const double *P, double *dZ_dz, double *dZ_du)
+{
+    int status;
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(u, 6)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    status = slungload_vector_field_jacobian(z, u, P, dZ_dz, dZ_du);
+    if (status != SLUNGLOAD_OK) return status;
+    if (!slungload_all_finite(dZ_dz, 324)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(dZ_du, 108)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
 int slungload_vector_field_affine(const double *z, const double *P, double *A, double *B)
 {
     /* Total ops: 211 */
@@ -1276,6 +1313,18 @@ long slungload_vector_field_affine_batch(long n, const double *z, long z_stride,
     return first_failure;
 }
 
+int slungload_vector_field_affine_checked(const double *z, const double *P, double *A, double *B)
+{
+    int status;
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    status = slungload_vector_field_affine(z, P, A, B);
+    if (status != SLUNGLOAD_OK) return status;
+    if (!slungload_all_finite(A, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(B, 108)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
 int slungload_N_flow(const double *z, const double *P, double *N, double *N1, double *A_N, double *B_N)
 {
     /* Total ops: 290 */
@@ -1427,6 +1476,20 @@ long slungload_N_flow_batch(long n, const double *z, long z_stride, const double
             first_failure = i + 1;
     }
     return first_failure;
+}
+
+int slungload_N_flow_checked(const double *z, const double *P, double *N, double *N1, double *A_N, double *B_N)
+{
+    int status;
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    status = slungload_N_flow(z, P, N, N1, A_N, B_N);
+    if (status != SLUNGLOAD_OK) return status;
+    if (!slungload_all_finite(N, 3)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(N1, 3)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(A_N, 3)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(B_N, 18)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
 }
 
 int slungload_n_N_flow(const double *z, const double *P, double *n_N, double *omega_N, double *A_nN, double *B_nN)
@@ -1617,6 +1680,20 @@ long slungload_n_N_flow_batch(long n, const double *z, long z_stride, const doub
     return first_failure;
 }
 
+int slungload_n_N_flow_checked(const double *z, const double *P, double *n_N, double *omega_N, double *A_nN, double *B_nN)
+{
+    int status;
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    status = slungload_n_N_flow(z, P, n_N, omega_N, A_nN, B_nN);
+    if (status != SLUNGLOAD_OK) return status;
+    if (!slungload_all_finite(n_N, 3)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(omega_N, 3)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(A_nN, 3)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(B_nN, 18)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
 int slungload_tau_N(const double *z, const double *u, const double *P, double *tau_N)
 {
     /* Total ops: 406 */
@@ -1790,6 +1867,18 @@ long slungload_tau_N_batch(long n, const double *z, long z_stride, const double 
             first_failure = i + 1;
     }
     return first_failure;
+}
+
+int slungload_tau_N_checked(const double *z, const double *u, const double *P, double *tau_N)
+{
+    int status;
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(u, 6)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    status = slungload_tau_N(z, u, P, tau_N);
+    if (status != SLUNGLOAD_OK) return status;
+    if (!slungload_all_finite(tau_N, 3)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
 }
 
 int slungload_theta_flow(const double *z, const double *P, double *theta, double *theta1, double *A_theta, double *B_theta)
@@ -1966,6 +2055,21 @@ long slungload_theta_flow_batch(long n, const double *z, long z_stride, const do
     return first_failure;
 }
 
+int slungload_theta_flow_checked(const double *z, const double *P, double *theta, double *theta1, double *A_theta, double *B_theta)
+{
+    int status;
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (slungload_check_domain(z, P) != SLUNGLOAD_OK) return SLUNGLOAD_OUTSIDE_DOMAIN;
+    status = slungload_theta_flow(z, P, theta, theta1, A_theta, B_theta);
+    if (status != SLUNGLOAD_OK) return status;
+    if (!slungload_all_finite(theta, 1)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(theta1, 1)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(A_theta, 1)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(B_theta, 6)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
 int slungload_psi_flow(const double *z, const double *P, double *psi, double *psi1, double *A_psi, double *B_psi)
 {
     /* Total ops: 284 */
@@ -2100,6 +2204,21 @@ long slungload_psi_flow_batch(long n, const double *z, long z_stride, const doub
             first_failure = i + 1;
     }
     return first_failure;
+}
+
+int slungload_psi_flow_checked(const double *z, const double *P, double *psi, double *psi1, double *A_psi, double *B_psi)
+{
+    int status;
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (slungload_check_domain(z, P) != SLUNGLOAD_OK) return SLUNGLOAD_OUTSIDE_DOMAIN;
+    status = slungload_psi_flow(z, P, psi, psi1, A_psi, B_psi);
+    if (status != SLUNGLOAD_OK) return status;
+    if (!slungload_all_finite(psi, 1)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(psi1, 1)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(A_psi, 1)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(B_psi, 6)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
 }
 
 int slungload_R_affine(const double *z, const double *P, double *A_R, double *B_R)
@@ -2429,6 +2548,19 @@ long slungload_R_affine_batch(long n, const double *z, long z_stride, const doub
     return first_failure;
 }
 
+int slungload_R_affine_checked(const double *z, const double *P, double *A_R, double *B_R)
+{
+    int status;
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (slungload_check_domain(z, P) != SLUNGLOAD_OK) return SLUNGLOAD_OUTSIDE_DOMAIN;
+    status = slungload_R_affine(z, P, A_R, B_R);
+    if (status != SLUNGLOAD_OK) return status;
+    if (!slungload_all_finite(A_R, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(B_R, 48)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
 int slungload_nu_bar(const double *z, const double *nu, const double *P, double *nu_bar)
 {
     /* Total ops: 46 */
@@ -2492,6 +2624,18 @@ long slungload_nu_bar_batch(long n, const double *z, long z_stride, const double
     return first_failure;
 }
 
+int slungload_nu_bar_checked(const double *z, const double *nu, const double *P, double *nu_bar)
+{
+    int status;
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(nu, 6)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    status = slungload_nu_bar(z, nu, P, nu_bar);
+    if (status != SLUNGLOAD_OK) return status;
+    if (!slungload_all_finite(nu_bar, 8)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
 /* slungload_input_transform: composite of R_affine, nu_bar and the least-squares solve of B_R u = nu_bar - A_R (Householder QR);
  * its body is hand-written in runtime/c/composites.c, runtime/numpy/slungload_runtime.py, copied below. */
 
@@ -2503,6 +2647,18 @@ long slungload_input_transform_batch(long n, const double *z, long z_stride, con
             first_failure = i + 1;
     }
     return first_failure;
+}
+
+int slungload_input_transform_checked(const double *z, const double *nu, const double *P, double *u)
+{
+    int status;
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(nu, 6)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    status = slungload_input_transform(z, nu, P, u);
+    if (status != SLUNGLOAD_OK) return status;
+    if (!slungload_all_finite(u, 6)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
 }
 
 int slungload_state_transform(const double *z, const double *P, double *x)
@@ -2591,6 +2747,18 @@ long slungload_state_transform_batch(long n, const double *z, long z_stride, con
             first_failure = i + 1;
     }
     return first_failure;
+}
+
+int slungload_state_transform_checked(const double *z, const double *P, double *x)
+{
+    int status;
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (slungload_check_domain(z, P) != SLUNGLOAD_OK) return SLUNGLOAD_OUTSIDE_DOMAIN;
+    status = slungload_state_transform(z, P, x);
+    if (status != SLUNGLOAD_OK) return status;
+    if (!slungload_all_finite(x, 16)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
 }
 
 int slungload_state_transform_inverse(const double *x, const double *P, double *z)
@@ -3027,6 +3195,23 @@ long slungload_thrust_propelled_terms_batch(long n, const double *x, long x_stri
     return first_failure;
 }
 
+int slungload_thrust_propelled_terms_checked(const double *x, const double *jets, const double *P, const double *gains, double *U, double *U1, double *U2, double *b, double *b1)
+{
+    int status;
+    if (!slungload_all_finite(x, 16)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(jets, 15)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
+    status = slungload_thrust_propelled_terms(x, jets, P, gains, U, U1, U2, b, b1);
+    if (status != SLUNGLOAD_OK) return status;
+    if (!slungload_all_finite(U, 3)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(U1, 3)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(U2, 3)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(b, 3)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(b1, 3)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
 int slungload_backstepping_terms(const double *x, const double *jets, const double *P, const double *gains, double *n_c, double *w_c, double *w_c1)
 {
     /* Total ops: 1021 */
@@ -3356,6 +3541,21 @@ long slungload_backstepping_terms_batch(long n, const double *x, long x_stride, 
             first_failure = i + 1;
     }
     return first_failure;
+}
+
+int slungload_backstepping_terms_checked(const double *x, const double *jets, const double *P, const double *gains, double *n_c, double *w_c, double *w_c1)
+{
+    int status;
+    if (!slungload_all_finite(x, 16)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(jets, 15)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
+    status = slungload_backstepping_terms(x, jets, P, gains, n_c, w_c, w_c1);
+    if (status != SLUNGLOAD_OK) return status;
+    if (!slungload_all_finite(n_c, 3)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(w_c, 3)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(w_c1, 3)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
 }
 
 int slungload_nu_cl(const double *x, const double *jets, const double *P, const double *gains, double *nu)
@@ -3720,6 +3920,19 @@ long slungload_closed_loop_input_batch(long n, const double *z, long z_stride, c
     return first_failure;
 }
 
+int slungload_closed_loop_input_checked(const double *z, const double *jets, const double *P, const double *gains, double *u)
+{
+    int status;
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(jets, 15)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
+    status = slungload_closed_loop_input(z, jets, P, gains, u);
+    if (status != SLUNGLOAD_OK) return status;
+    if (!slungload_all_finite(u, 6)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
 int slungload_attitude_vector_field(const double *zbar, const double *v, const double *P, double *zbar_dot)
 {
     /* Total ops: 125 */
@@ -3828,6 +4041,18 @@ long slungload_attitude_vector_field_batch(long n, const double *zbar, long zbar
             first_failure = i + 1;
     }
     return first_failure;
+}
+
+int slungload_attitude_vector_field_checked(const double *zbar, const double *v, const double *P, double *zbar_dot)
+{
+    int status;
+    if (!slungload_all_finite(zbar, 24)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(v, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    status = slungload_attitude_vector_field(zbar, v, P, zbar_dot);
+    if (status != SLUNGLOAD_OK) return status;
+    if (!slungload_all_finite(zbar_dot, 24)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
 }
 
 int slungload_state_transform_rate(const double *z, const double *zdot, const double *P, double *x, double *x_dot)
@@ -3997,6 +4222,20 @@ long slungload_state_transform_rate_batch(long n, const double *z, long z_stride
             first_failure = i + 1;
     }
     return first_failure;
+}
+
+int slungload_state_transform_rate_checked(const double *z, const double *zdot, const double *P, double *x, double *x_dot)
+{
+    int status;
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(zdot, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (slungload_check_domain(z, P) != SLUNGLOAD_OK) return SLUNGLOAD_OUTSIDE_DOMAIN;
+    status = slungload_state_transform_rate(z, zdot, P, x, x_dot);
+    if (status != SLUNGLOAD_OK) return status;
+    if (!slungload_all_finite(x, 16)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(x_dot, 16)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
 }
 
 int slungload_R_affine_rate(const double *z, const double *zdot, const double *P, double *A_R, double *B_R, double *A_R_dot, double *B_R_dot)
@@ -4863,6 +5102,22 @@ long slungload_R_affine_rate_batch(long n, const double *z, long z_stride, const
     return first_failure;
 }
 
+int slungload_R_affine_rate_checked(const double *z, const double *zdot, const double *P, double *A_R, double *B_R, double *A_R_dot, double *B_R_dot)
+{
+    int status;
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(zdot, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (slungload_check_domain(z, P) != SLUNGLOAD_OK) return SLUNGLOAD_OUTSIDE_DOMAIN;
+    status = slungload_R_affine_rate(z, zdot, P, A_R, B_R, A_R_dot, B_R_dot);
+    if (status != SLUNGLOAD_OK) return status;
+    if (!slungload_all_finite(A_R, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(B_R, 48)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(A_R_dot, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(B_R_dot, 48)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
 int slungload_nu_bar_rate(const double *z, const double *zdot, const double *nu, const double *nudot, const double *P, double *nu_bar, double *nu_bar_dot)
 {
     /* Total ops: 138 */
@@ -4960,6 +5215,21 @@ long slungload_nu_bar_rate_batch(long n, const double *z, long z_stride, const d
             first_failure = i + 1;
     }
     return first_failure;
+}
+
+int slungload_nu_bar_rate_checked(const double *z, const double *zdot, const double *nu, const double *nudot, const double *P, double *nu_bar, double *nu_bar_dot)
+{
+    int status;
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(zdot, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(nu, 6)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(nudot, 6)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    status = slungload_nu_bar_rate(z, zdot, nu, nudot, P, nu_bar, nu_bar_dot);
+    if (status != SLUNGLOAD_OK) return status;
+    if (!slungload_all_finite(nu_bar, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(nu_bar_dot, 8)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
 }
 
 int slungload_nu_cl_rate(const double *x, const double *xdot, const double *jets, const double *jets_dot, const double *P, const double *gains, double *nu, double *nu_dot)
@@ -5886,6 +6156,21 @@ long slungload_closed_loop_input_rate_batch(long n, const double *z, long z_stri
     return first_failure;
 }
 
+int slungload_closed_loop_input_rate_checked(const double *z, const double *zdot, const double *jets, const double *P, const double *gains, double *u, double *u_dot)
+{
+    int status;
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(zdot, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(jets, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
+    status = slungload_closed_loop_input_rate(z, zdot, jets, P, gains, u, u_dot);
+    if (status != SLUNGLOAD_OK) return status;
+    if (!slungload_all_finite(u, 6)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(u_dot, 6)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
 /* slungload_attitude_input: composite of closed_loop_input, vector_field, closed_loop_input_rate and the throttle and the thrust-direction rates of SPEC sec. 8;
  * its body is hand-written in runtime/c/composites.c, runtime/numpy/slungload_runtime.py, copied below. */
 
@@ -5897,6 +6182,21 @@ long slungload_attitude_input_batch(long n, const double *zbar, long zbar_stride
             first_failure = i + 1;
     }
     return first_failure;
+}
+
+int slungload_attitude_input_checked(const double *zbar, const double *jets, const double *P, const double *gains, double *v, double *u, double *r_star)
+{
+    int status;
+    if (!slungload_all_finite(zbar, 24)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(jets, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
+    status = slungload_attitude_input(zbar, jets, P, gains, v, u, r_star);
+    if (status != SLUNGLOAD_OK) return status;
+    if (!slungload_all_finite(v, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(u, 6)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(r_star, 6)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
 }
 
 int slungload_forced_tensions(const double *z, const double *u, const double *f, const double *P, double *T)
@@ -5978,6 +6278,19 @@ long slungload_forced_tensions_batch(long n, const double *z, long z_stride, con
             first_failure = i + 1;
     }
     return first_failure;
+}
+
+int slungload_forced_tensions_checked(const double *z, const double *u, const double *f, const double *P, double *T)
+{
+    int status;
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(u, 6)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(f, 9)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    status = slungload_forced_tensions(z, u, f, P, T);
+    if (status != SLUNGLOAD_OK) return status;
+    if (!slungload_all_finite(T, 2)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
 }
 
 int slungload_forced_vector_field(const double *z, const double *u, const double *f, const double *P, double *zdot)
@@ -6090,6 +6403,19 @@ long slungload_forced_vector_field_batch(long n, const double *z, long z_stride,
             first_failure = i + 1;
     }
     return first_failure;
+}
+
+int slungload_forced_vector_field_checked(const double *z, const double *u, const double *f, const double *P, double *zdot)
+{
+    int status;
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(u, 6)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(f, 9)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    status = slungload_forced_vector_field(z, u, f, P, zdot);
+    if (status != SLUNGLOAD_OK) return status;
+    if (!slungload_all_finite(zdot, 18)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
 }
 
 

@@ -15,7 +15,7 @@ import numpy as np
 
 from .layout import METHODS, SIM_OUTCOMES, STATUS, U, V, Z, ZBAR
 
-__all__ = ["CStop", "CPlant", "loads", "load", "kernel_impl", "kernel_point", "domain_ok", "state_ok", "project", "run",
+__all__ = ["CStop", "CPlant", "loads", "load", "kernel_impl", "kernel_point", "kernel_checked", "domain_ok", "state_ok", "project", "run",
            "run_into", "BAD_ARGUMENT"]
 
 BAD_ARGUMENT = SIM_OUTCOMES["BAD_ARGUMENT"]
@@ -91,10 +91,11 @@ def kernel_impl(lib, meta, point):
     return impl
 
 
-def kernel_point(lib, meta):
+def kernel_point(lib, meta, suffix: str = ""):
     """One-point calls through per-thread scratch buffers whose addresses are known in advance:
-    copying a few numbers in and out is cheaper than taking ctypes pointers of fresh arrays."""
-    fn = getattr(lib, f"slungload_{meta['name']}")
+    copying a few numbers in and out is cheaper than taking ctypes pointers of fresh arrays.
+    ``suffix="_checked"``: the kernel's checked entry (inputs finite, Z~, outputs finite, in C)."""
+    fn = getattr(lib, f"slungload_{meta['name']}{suffix}")
     fn.restype = ctypes.c_int
     fn.argtypes = [ctypes.c_void_p] * (len(meta["inputs"]) + len(meta["outputs"]))
     in_sizes = [a["size"] for a in meta["inputs"]]
@@ -120,6 +121,16 @@ def kernel_point(lib, meta):
     return point
 
 
+
+
+def kernel_checked(lib, meta):
+    """The one-call checked point function of a kernel (``slungload_<name>_checked``), or None where
+    the kernel has none (its domain, X~, is checked in Python only)."""
+    try:
+        getattr(lib, f"slungload_{meta['name']}_checked")
+    except AttributeError:
+        return None
+    return kernel_point(lib, meta, "_checked")
 
 
 def domain_ok(lib):
@@ -150,10 +161,22 @@ def declare(lib) -> None:
     lib.slungload_project.argtypes = [p, p, p]
 
 
+_STATE_SCRATCH = threading.local()
+_OK = STATUS["OK"]
+
+
 def state_ok(lib, z: np.ndarray, P: np.ndarray) -> bool:
-    """slungload_check_state on one state."""
-    z, P = np.ascontiguousarray(z, dtype=float), np.ascontiguousarray(P, dtype=float)
-    return lib.slungload_check_state(z.ctypes.data, P.ctypes.data) == STATUS["OK"]
+    """slungload_check_state on one state (z (18,), P (8,) real), through per-thread scratch buffers
+    (copying 26 numbers is cheaper than taking the ctypes pointers of two arrays)."""
+    try:
+        zb, Pb, za, Pa = _STATE_SCRATCH.buffers
+    except AttributeError:
+        zb, Pb = np.empty(Z.size), np.empty(8)
+        _STATE_SCRATCH.buffers = zb, Pb, zb.ctypes.data, Pb.ctypes.data
+        za, Pa = zb.ctypes.data, Pb.ctypes.data
+    zb[...] = z
+    Pb[...] = P
+    return lib.slungload_check_state(za, Pa) == _OK
 
 
 def project(lib, z: np.ndarray, P: np.ndarray) -> np.ndarray:

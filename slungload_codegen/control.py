@@ -24,6 +24,7 @@ loop with the same projection, domain and tension checks.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
@@ -114,12 +115,20 @@ class _TrackingLaw:
     def jets(self, t) -> np.ndarray:
         """Trajectory jets ``(p*, …, p*^(jet_order))`` flattened in the kernels' order:
         shape ``np.shape(t) + (3 (jet_order + 1),)``."""
+        if isinstance(t, float) and math.isfinite(t):  # one time: the trajectory's scalar path, if it has one
+            fast = getattr(self.trajectory, "_scalar_jets", None)
+            out = fast(t) if fast is not None else None
+            if out is not None:
+                return out[: self.jet_order + 1].reshape(-1)
         j = self.trajectory.jets(t, order=self.jet_order)
         return j.reshape(j.shape[:-2] + (3 * (self.jet_order + 1),))
 
     def measured(self, z) -> np.ndarray:
         """The state the law is evaluated at: ``z`` itself on the manifold; off it, an error
         (``off_manifold="refuse"``) or ``project(z)`` (``off_manifold="project"``)."""
+        if (type(z) is np.ndarray and z.dtype == np.float64 and z.shape == (self.state_width,)
+                and self.P.ndim == 1 and self.kernels.state_ok(z[: Z.size], self.P)):  # the fast path
+            return z
         z = as_real_array(z, "zbar" if self.state_width == ZBAR.size else "z", self.state_width)
         head = z[..., : Z.size]
         if head.ndim == 1 and self.P.ndim == 1 and self.kernels.state_ok(head, self.P):  # the fast path

@@ -20,7 +20,7 @@ from .arrays import all_finite, as_real_array, batch_shape, first_index
 from .errors import AttitudeLawError, DomainError, SingularTransformError
 from ._generated import _manifest, _numpy_module, generated_dir
 from .layout import STATUS, Z
-from .params import gain_array, param_array
+from .params import _VALID, _VALID_GAINS, Gains, Params, _known, gain_array, param_array
 from .validate import state_violation, state_violation_at, transformed_state_violation
 
 __all__ = ["load_kernels", "Kernels", "generated_dir"]
@@ -40,8 +40,11 @@ def _convert(arg: dict, value):
 class Kernel:
     """One generated kernel with its argument checks.  Call it like the generated function."""
 
-    def __init__(self, meta: dict, backend: str, impl, point, domain_ok):
+    def __init__(self, meta: dict, backend: str, impl, point, domain_ok, checked=None):
         self.meta = meta
+        # the one-call fast path for one state of exact float64 arrays (C: slungload_<name>_checked)
+        self._checked = checked
+        self._fast_sig = tuple((a["size"], a["name"]) for a in meta["inputs"])
         self._domain_ok = domain_ok  # (z, P) -> bool for one state: the backend's own check of Z~
         self.name = meta["name"]
         self.backend = backend
@@ -57,6 +60,10 @@ class Kernel:
         return f"<slungload kernel {self.name}({args}) [{self.backend}]>"
 
     def __call__(self, *args):
+        if self._checked is not None and len(args) == len(self._fast_sig):
+            outs = self._fast(args)
+            if outs is not None:
+                return outs[0] if len(outs) == 1 else tuple(outs)
         if len(args) != len(self.inputs):
             names = ", ".join(a["name"] for a in self.inputs)
             raise TypeError(f"{self.name}() takes {len(self.inputs)} arguments ({names}); got {len(args)}")
@@ -83,6 +90,27 @@ class Kernel:
                 )
         return outs[0] if len(outs) == 1 else tuple(outs)
 
+
+    def _fast(self, args):
+        """One state, every argument an exact 1-D float64 array of its size (P and gains known valid,
+        or Params/Gains): one C call checks the inputs' finiteness, Z~ and the outputs' finiteness.
+        None when the arguments or any check ask for the full path, which then says what is wrong."""
+        arrays = []
+        for a, (size, name) in zip(args, self._fast_sig):
+            if type(a) is np.ndarray:
+                if a.dtype != np.float64 or a.shape != (size,):
+                    return None
+                if (name == "P" and not _known(a, size, _VALID)) or (name == "gains" and not _known(a, size, _VALID_GAINS)):
+                    return None
+            elif name == "P" and type(a) is Params:
+                a = a._array
+            elif name == "gains" and type(a) is Gains:
+                a = a._array
+            else:
+                return None
+            arrays.append(a)
+        outs, status = self._checked(arrays)
+        return None if status else outs
 
     def _check_domain(self, arrays, batch):
         requires = self.meta.get("requires", "")
@@ -277,7 +305,8 @@ def _load(backend: str, where: str) -> Kernels:
     impls = {}
     for k in manifest["kernels"]:
         point = _clib.kernel_point(lib, k)  # one set of per-thread scratch buffers, shared by both paths
-        impls[k["name"]] = Kernel(k, backend, _clib.kernel_impl(lib, k, point), point, domain_ok)
+        impls[k["name"]] = Kernel(k, backend, _clib.kernel_impl(lib, k, point), point, domain_ok,
+                                  _clib.kernel_checked(lib, k))
     return Kernels(backend, manifest, impls, lib)
 
 

@@ -12,6 +12,8 @@ p* four times differentiable).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import sympy as sp
 
@@ -31,11 +33,19 @@ class Trajectory:
         """``(p*, p*⁽¹⁾, …, p*⁽ᵒʳᵈᵉʳ⁾)`` at time(s) ``t``: shape ``np.shape(t) + (order + 1, 3)``."""
         if not 0 <= order <= MAX_ORDER:
             raise ParameterError(f"order must lie in 0..{MAX_ORDER}; got {order}")
+        if isinstance(t, float) and math.isfinite(t):  # one time (ctrl(t, z)): no array round trip if it can
+            out = self._scalar_jets(t)
+            if out is not None:
+                return out[: order + 1]
         return self._jets(_time(t))[..., : order + 1, :]
 
     def _jets(self, t: np.ndarray) -> np.ndarray:
         """All MAX_ORDER + 1 jets at the (validated) times t."""
         raise NotImplementedError
+
+    def _scalar_jets(self, t: float):
+        """All jets (MAX_ORDER + 1, 3) at one finite time, or None to take the array path."""
+        return None
 
     def position(self, t) -> np.ndarray:
         """``p*(t)``, shape ``np.shape(t) + (3,)``."""
@@ -69,10 +79,16 @@ class SympyTrajectory(Trajectory):
         self.derivatives = derivs
         flat = [e for d in derivs for e in d]
         self._f = sp.lambdify(t, flat, modules="numpy", cse=True)
+        # one time (the hot path of ctrl(t, z)): the math module's scalar functions, ~10x cheaper than
+        # NumPy's on a float; where they refuse (a complex or overflowing value) the NumPy path decides
+        self._f_scalar = sp.lambdify(t, flat, modules="math", cse=True)
 
     def _jets(self, t) -> np.ndarray:
         with np.errstate(all="ignore"):  # a value that is not finite is reported by the caller, not warned
             if t.ndim == 0:  # one time: the lambdified values are scalars (the hot path of ctrl(t, z))
+                fast = self._scalar_jets(float(t))
+                if fast is not None:
+                    return fast
                 out = np.asarray(self._f(float(t))).reshape(MAX_ORDER + 1, 3)
             else:
                 vals = [np.broadcast_to(np.asarray(v), t.shape) for v in self._f(t)]
@@ -86,6 +102,14 @@ class SympyTrajectory(Trajectory):
                                      f"{out[tuple(where)]} (a square root or log of a negative number?)")
             out = out.real
         return np.asarray(out, dtype=float)
+
+    def _scalar_jets(self, t: float):
+        try:
+            vals = self._f_scalar(t)
+            finite = math.isfinite(sum(vals))  # inf, nan (or inf - inf) anywhere make the sum not finite
+        except (ValueError, OverflowError, TypeError, ZeroDivisionError):  # complex, huge: the NumPy path says
+            return None
+        return np.array(vals, dtype=float).reshape(MAX_ORDER + 1, 3) if finite else None
 
     def __repr__(self):
         return f"SympyTrajectory({list(self.expr)})"

@@ -1,0 +1,107 @@
+"""The one-call checked fast path of single-state kernel calls (C: slungload_<name>_checked) and the
+scalar paths of ctrl(t, z): the same answers and the same errors as the full path."""
+
+import numpy as np
+import pytest
+
+import slungload_codegen as slc
+from slungload_codegen.errors import DomainError, NonFiniteError, ParameterError
+from slungload_codegen.params import param_array
+
+K = slc.load_kernels("c")
+P = param_array(slc.Params())
+CTRL = slc.PaperController(slc.Params())
+
+
+def _states(n=20, seed=0):
+    rng = np.random.default_rng(seed)
+    z0 = slc.paper_initial_state()
+    res = slc.simulate(CTRL, z0, t_final=2.0, dt=0.01)
+    return res.z[rng.integers(0, len(res.z), n)], res.t
+
+
+@pytest.mark.parametrize("name", [n for n in K.names if getattr(K, n)._checked is not None])
+def test_fast_path_equals_the_batch_path_bit_for_bit(name):
+    kernel = getattr(K, name)
+    zs, _ = _states()
+    rng = np.random.default_rng(1)
+    for z in zs:
+        args = []
+        for a in kernel.inputs:
+            if a["name"] in ("z", "zbar"):
+                args.append(z if a["name"] == "z" else np.concatenate([z, [0, 0, 1, 0, 0, 1]]))
+            elif a["name"] == "P":
+                args.append(P)
+            elif a["name"] == "gains":
+                args.append(CTRL.G)
+            elif a["name"] == "jets":
+                args.append(np.ascontiguousarray(CTRL.jets(0.5)[: a["size"]]) if a["size"] == CTRL.jets(0.5).size
+                            else slc.AttitudeController(slc.Params()).jets(0.5))
+            elif a["name"] == "x":
+                args.append(K.state_transform(z, P))
+            else:
+                args.append(rng.normal(size=a["size"]))
+        calls = []
+        checked = kernel._checked
+        kernel._checked = lambda arrays: (calls.append(1), checked(arrays))[1]
+        try:
+            try:
+                fast = kernel(*args)
+            except slc.SlungloadError as exc:
+                fast = exc
+        finally:
+            kernel._checked = checked
+        assert calls, "the fast path was not taken for exact float64 arrays"
+        try:
+            full = kernel(*(a[None] for a in args))
+        except slc.SlungloadError as exc:
+            assert type(fast) is type(exc)
+            continue
+        fast = fast if isinstance(fast, tuple) else (fast,)
+        full = full if isinstance(full, tuple) else (full,)
+        for f, g in zip(fast, full):
+            assert np.array_equal(f, g[0]), name
+
+
+def test_each_failing_check_falls_back_to_the_full_paths_error():
+    z = slc.paper_initial_state()
+    bad = z.copy()
+    bad[0] = np.nan
+    with pytest.raises(NonFiniteError):
+        K.R_affine(bad, P)
+    far = z.copy()
+    far[3:6] = far[0:3] + [0.0, 0.0, -P[3]]  # cable 1 straight down: theta outside the domain
+    with pytest.raises(DomainError, match="R_affine"):
+        K.R_affine(far, P)
+    wrong = P.copy()
+    wrong[0] = -1.0  # never validated: the fast path does not trust it
+    with pytest.raises(ParameterError, match="mass m must be positive"):
+        K.R_affine(z, wrong)
+    with pytest.raises(ParameterError, match="mass m must be positive"):
+        K.vector_field(z, np.zeros(6), wrong)
+
+
+def test_params_objects_and_views_take_the_fast_path_with_the_same_answer():
+    z = slc.paper_initial_state()
+    a = K.R_affine(z, slc.Params())
+    b = K.R_affine(np.repeat(z, 2)[::2], P)  # a strided view of the same numbers
+    c = K.R_affine(z[None], P)
+    for x, y, w in zip(a, b, c):
+        assert np.array_equal(x, y) and np.array_equal(x, w[0])
+
+
+def test_ctrl_scalar_time_path_equals_the_array_path():
+    zs, ts = _states(10, seed=3)
+    for z, t in zip(zs, ts[:10] + 0.123):
+        assert np.array_equal(CTRL.jets(float(t)), CTRL.jets(np.array([t]))[0])
+        assert np.array_equal(CTRL(float(t), z), K.closed_loop_input(z[None], CTRL.jets(np.array([t])), P, CTRL.G)[0])
+
+
+def test_a_trajectory_whose_scalar_path_refuses_takes_the_array_path():
+    import sympy as sp
+
+    t = sp.Symbol("t")
+    traj = slc.trajectories.from_sympy([sp.sqrt(t - 1), 0, 1], t)  # complex for t < 1
+    with pytest.raises(ParameterError, match="not real"):
+        traj.jets(0.5)
+    assert np.array_equal(traj.jets(2.0), traj.jets(np.array([2.0]))[0])
