@@ -153,9 +153,14 @@ def manifest(specs, cses) -> dict:
 
 
 def _check_layout(by_name: dict) -> None:
-    """The hand-written runtime sizes its QR by SLUNGLOAD_R_ROWS x SLUNGLOAD_U_SIZE: B_R must be that."""
+    """The hand-written runtime sizes its solve by SLUNGLOAD_R_ROWS x SLUNGLOAD_U_SIZE and projects R's row
+    blocks (R_BLOCKS): B_R must be that, and the blocks must tile its rows."""
     shape = next(o.shape for o in by_name["R_affine"].outputs if o.name == "B_R")
     if shape != (layout.R_ROWS, layout.INPUT.size):
         raise ValueError(f"B_R is {shape}, derive/layout.py says ({layout.R_ROWS}, {layout.INPUT.size})")
+    starts = [start for _, start, _ in layout.R_BLOCKS]
+    if starts != [sum(size for _, _, size in layout.R_BLOCKS[:i]) for i in range(len(starts))] or \
+            sum(size for _, _, size in layout.R_BLOCKS) != layout.R_ROWS:
+        raise ValueError(f"derive/layout.py's R_BLOCKS {layout.R_BLOCKS} do not tile the {layout.R_ROWS} rows of R")
 
 

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 from .symbols import ATT_INPUT, FORCES, GAINS, INPUT, JETS5, NU, PARAMS, STATE, X, ZBAR, Arg
 
-__all__ = ["Constant", "LAYOUT_ARGS", "STATUS", "SIM_OUTCOMES", "METHODS", "TOLERANCES", "layout", "constants"]
+__all__ = ["Constant", "LAYOUT_ARGS", "R_BLOCKS", "STATUS", "SIM_OUTCOMES", "METHODS", "TOLERANCES", "layout", "constants"]
 
 
 @dataclass(frozen=True)
@@ -35,6 +35,8 @@ LAYOUT_ARGS: tuple[tuple[str, Arg], ...] = (
     ("jets", JETS5), ("v", ATT_INPUT), ("f", FORCES),
 )
 R_ROWS = 8  # rows of R = A_R + B_R u: (sum T_i n_i / m, tau_N, theta^(2), psi^(2)); checked by the emitter
+# the row blocks of R (SPEC sec. 5): the solve projects each onto an orthonormal basis of its range
+R_BLOCKS = (("load", 0, 3), ("tau_N", 3, 3), ("theta", 6, 1), ("psi", 7, 1))
 JETS_WIDTH = 15  # (p*, ..., p*^(4)): the fully actuated law
 ATTITUDE_JETS_WIDTH = 18  # (p*, ..., p*^(5)): the attitude law differentiates u_cl once more
 
@@ -68,7 +70,8 @@ TOLERANCES = (
     Constant("MANIFOLD_TOL", 1e-6, "relative error of the manifold conditions |p_i - p| = l_i, (v_i - v).(p_i - p) = 0"),
     Constant("DEGENERACY_TOL", 1e-4, "|delta| and theta [rad] below this are degenerate: cond(B_R) grows like "
              "1/theta^2 (~1e8 here for the paper's parameters) and u-bar loses every digit closer to the edge"),
-    Constant("RANK_TOL", 1e-12, "QR: B_R is singular when min |R_kk| <= RANK_TOL max |R_kk|"),
+    Constant("RANK_TOL", 1e-12, "the solve: B_R is singular when min |U_kk| <= RANK_TOL max |U_kk| for the LU "
+             "(partial pivoting) of Q^T B_R, Q an orthonormal basis of B_R's range"),
 )
 
 
@@ -102,6 +105,8 @@ def c_defines() -> list[tuple[str, str, str]]:
     """``(name, value, comment)`` of every ``#define`` the header carries, in order."""
     rows = _layout_rows("SLUNGLOAD_")
     rows.append(("SLUNGLOAD_R_ROWS", str(R_ROWS), "rows of A_R and B_R (SPEC sec. 5; 8, SPEC sec. 10.3)"))
+    rows += [(f"SLUNGLOAD_R_{name.upper()}", str(start), f"rows of R: {name}, {size} entr{'y' if size == 1 else 'ies'}")
+             for name, start, size in R_BLOCKS]
     rows.append(("SLUNGLOAD_JETS_WIDTH", str(JETS_WIDTH), "jets row of the fully actuated law: p*, ..., p*^(4)"))
     rows.append(("SLUNGLOAD_ATTITUDE_JETS_WIDTH", str(ATTITUDE_JETS_WIDTH), "jets row of the attitude law: p*, ..., p*^(5)"))
     rows += [(f"SLUNGLOAD_{c.name}", str(c.value), c.doc) for c in STATUS]
@@ -115,6 +120,8 @@ def python_constants() -> list[tuple[str, str, str]]:
     """``(name, value, comment)`` of the NumPy module's constants, in order."""
     rows = _layout_rows("")
     rows.append(("JETS_WIDTH", str(JETS_WIDTH), "jets row of the fully actuated law"))
+    rows += [(f"R_{name.upper()}", str(start), f"rows of R: {name}, {size} entr{'y' if size == 1 else 'ies'}")
+             for name, start, size in R_BLOCKS]
     rows += [(c.name, str(c.value), c.doc) for c in STATUS]
     rows += [(c.name, repr(c.value), c.doc) for c in TOLERANCES]
     return rows

@@ -93,6 +93,10 @@ F_F = 0  # F: 3 entries
 F_F1 = 3  # F1: 3 entries
 F_F2 = 6  # F2: 3 entries
 JETS_WIDTH = 15  # jets row of the fully actuated law
+R_LOAD = 0  # rows of R: load, 3 entries
+R_TAU_N = 3  # rows of R: tau_N, 3 entries
+R_THETA = 6  # rows of R: theta, 1 entry
+R_PSI = 7  # rows of R: psi, 1 entry
 OK = 0  # success
 SINGULAR = 1  # B_R rank-deficient or not finite (outside Z~)
 OFF_MANIFOLD = 2  # | |p_i - p| - l_i | > tol l_i, or (v_i - v).(p_i - p) != 0
@@ -101,7 +105,7 @@ NOT_FINITE = 4  # a value is NaN or infinite
 ATTITUDE_UNDEFINED = 5  # attitude law undefined: r_i.n_i <= 0 or |u_cl,i| = 0
 MANIFOLD_TOL = 1e-06  # relative error of the manifold conditions |p_i - p| = l_i, (v_i - v).(p_i - p) = 0
 DEGENERACY_TOL = 0.0001  # |delta| and theta [rad] below this are degenerate: cond(B_R) grows like 1/theta^2 (~1e8 here for the paper's parameters) and u-bar loses every digit closer to the edge
-RANK_TOL = 1e-12  # QR: B_R is singular when min |R_kk| <= RANK_TOL max |R_kk|
+RANK_TOL = 1e-12  # the solve: B_R is singular when min |U_kk| <= RANK_TOL max |U_kk| for the LU (partial pivoting) of Q^T B_R, Q an orthonormal basis of B_R's range
 
 SIGNATURES = {
     "tensions": ((("z", 18), ("u", 6), ("P", 8), ), (("T", [2]), )),
@@ -1779,7 +1783,7 @@ def nu_bar(z, nu, P):
 
 
 def input_transform(z, nu, P):
-    """Input transformation u = ubar(z, nu) = (B_R^T B_R)^-1 B_R^T (nu_bar - A_R), by Householder QR.
+    """Input transformation u = ubar(z, nu) = (B_R^T B_R)^-1 B_R^T (nu_bar - A_R), solved in an orthonormal basis of B_R's range (LU with partial pivoting of Q^T B_R, 6 x 6).
 
     SPEC §5 (paper eq. 23).  Returns u (6,).
     """
@@ -4966,63 +4970,87 @@ def functions(kind=casadi.SX):
 # Copied verbatim from runtime/casadi/slungload_runtime.py (hand-written; edit it there), after its
 # standalone preamble.
 # =============================================================================
-def _qr(B):
-    """Householder QR of B (m x n, m >= n) as in slungload_qr_factor: the reflectors below the
-    diagonal and R above it (as lists of rows), R's diagonal and the reflectors' beta."""
-    m, n = B.shape
-    A = [[B[i, j] for j in range(n)] for i in range(m)]
-    diag, beta = [], []
-    for k in range(n):
-        norm2 = 0
-        for i in range(k, m):
-            norm2 = norm2 + A[i][k] * A[i][k]
-        norm = casadi.sqrt(norm2)
-        akk = A[k][k]
-        alpha = casadi.if_else(akk > 0, -norm, norm)
-        A[k][k] = akk - alpha
-        bk = 1.0 / (norm2 + norm * casadi.fabs(akk))  # 2 / |v|^2
-        for j in range(k + 1, n):
-            s = 0
-            for i in range(k, m):
-                s = s + A[i][k] * A[i][j]
-            s = s * bk
-            for i in range(k, m):
-                A[i][j] = A[i][j] - s * A[i][k]
-        diag.append(alpha)
-        beta.append(bk)
-    return A, diag, beta
+def _cross(a, b):
+    return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 
 
-def _qr_solve(factored, r):
-    """x = argmin |B x - r| from _qr(B), as slungload_qr_solve."""
-    A, diag, beta = factored
-    m, n = len(A), len(diag)
-    r = [r[i] for i in range(m)]
+def _unit(v):
+    inv = 1.0 / casadi.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+    return [v[i] * inv for i in range(3)]
+
+
+def _range_lu(z, P, B):
+    """slungload_range_lu_factor (runtime/c/linalg.c) as CasADi expressions, operation for operation:
+    M = Q^T B_R in the orthonormal basis Q = blockdiag([s t], [a b], 1, 1) of B_R's range, then LU
+    with partial pivoting, the pivot row chosen with if_else (the first row of largest |M_ik|)."""
+    n1 = [(z[Z_P1 + i] - z[Z_P + i]) / P[P_L1] for i in range(3)]
+    n2 = [(z[Z_P2 + i] - z[Z_P + i]) / P[P_L2] for i in range(3)]
+    s = _unit([n1[i] + n2[i] for i in range(3)])
+    t = _unit([n1[i] - n2[i] for i in range(3)])
+    nN = _unit([P[P_W1] * n1[i] + P[P_W2] * n2[i] for i in range(3)])
+    a = _unit(_cross(n1, n2))
+    b = _cross(nN, a)
+    n = B.shape[1]
+
+    def row(q, block, j):
+        return q[0] * B[block, j] + q[1] * B[block + 1, j] + q[2] * B[block + 2, j]
+
+    A = [[row(s, R_LOAD, j) for j in range(n)], [row(t, R_LOAD, j) for j in range(n)],
+         [row(a, R_TAU_N, j) for j in range(n)], [row(b, R_TAU_N, j) for j in range(n)],
+         [B[R_THETA, j] for j in range(n)], [B[R_PSI, j] for j in range(n)]]
+    pivots, inv_diag = [], []
     for k in range(n):
-        s = 0
-        for i in range(k, m):
-            s = s + A[i][k] * r[i]
-        s = s * beta[k]
-        for i in range(k, m):
-            r[i] = r[i] - s * A[i][k]
-    x = [None] * n
+        big, p = casadi.fabs(A[k][k]), k
+        for i in range(k + 1, n):
+            larger = casadi.fabs(A[i][k]) > big
+            big = casadi.if_else(larger, casadi.fabs(A[i][k]), big)
+            p = casadi.if_else(larger, i, p)
+        top = list(A[k])
+        for i in range(k + 1, n):  # exchange rows k and p (p == k: none)
+            chosen = p == i
+            for j in range(n):
+                top[j], A[i][j] = casadi.if_else(chosen, A[i][j], top[j]), casadi.if_else(chosen, A[k][j], A[i][j])
+        A[k] = top
+        inv = 1.0 / A[k][k]
+        for i in range(k + 1, n):
+            low = A[i][k] * inv
+            A[i][k] = low
+            for j in range(k + 1, n):
+                A[i][j] = A[i][j] - low * A[k][j]
+        pivots.append(p)
+        inv_diag.append(inv)
+    return (s, t, a, b), A, inv_diag, pivots
+
+
+def _range_lu_solve(factored, r):
+    """u = M^-1 Q^T r from _range_lu, as slungload_range_lu_solve."""
+    (s, t, a, b), A, inv_diag, pivots = factored
+    n = len(inv_diag)
+
+    def dot(q, block):
+        return q[0] * r[block] + q[1] * r[block + 1] + q[2] * r[block + 2]
+
+    y = [dot(s, R_LOAD), dot(t, R_LOAD), dot(a, R_TAU_N), dot(b, R_TAU_N), r[R_THETA], r[R_PSI]]
+    for k in range(n):  # the row exchanges, in order, then L (its rows are in their final places)
+        for i in range(k + 1, n):
+            chosen = pivots[k] == i
+            y[k], y[i] = casadi.if_else(chosen, y[i], y[k]), casadi.if_else(chosen, y[k], y[i])
+    for k in range(n):
+        for i in range(k + 1, n):
+            y[i] = y[i] - A[i][k] * y[k]
+    u = [None] * n
     for k in range(n - 1, -1, -1):
-        s = r[k]
+        acc = y[k]
         for j in range(k + 1, n):
-            s = s - A[k][j] * x[j]
-        x[k] = s / diag[k]
-    return casadi.vertcat(*x)
-
-
-def _least_squares(B, r):
-    """argmin |B x - r| for B of full column rank (SPEC §5)."""
-    return _qr_solve(_qr(B), r)
+            acc = acc - A[k][j] * u[j]
+        u[k] = acc * inv_diag[k]
+    return casadi.vertcat(*u)
 
 
 def _input_transform(z, nu, P):
     """u = argmin |B_R u - (nu_bar - A_R)| (SPEC §5)."""
     A_R, B_R = R_affine(z, P)
-    return _least_squares(B_R, nu_bar(z, nu, P) - A_R)
+    return _range_lu_solve(_range_lu(z, P, B_R), nu_bar(z, nu, P) - A_R)
 
 
 def _closed_loop_input(z, jets, P, gains):
@@ -5036,9 +5064,18 @@ def _closed_loop_input_rate(z, zdot, jets, P, gains):
     nu, nud = nu_cl_rate(x, xd, jets[:JETS_WIDTH], jets[JETS_D1:], P, gains)
     A, B, Ad, Bd = R_affine_rate(z, zdot, P)
     nb, nbd = nu_bar_rate(z, zdot, nu, nud, P)
-    factored = _qr(B)  # one factorization, two solves (as runtime/c/composites.c)
-    u = _qr_solve(factored, nb - A)
-    return u, _qr_solve(factored, nbd - Ad - casadi.mtimes(Bd, u))
+    factored = _range_lu(z, P, B)  # one factorization, two solves (as runtime/c/composites.c)
+    u = _range_lu_solve(factored, nb - A)
+    rd = nbd - Ad
+    rd = casadi.vertcat(*[_minus_row(rd[i], Bd, u, i) for i in range(rd.shape[0])])
+    return u, _range_lu_solve(factored, rd)
+
+
+def _minus_row(acc, Bd, u, i):
+    """rd_i - sum_j Bd_ij u_j, one column at a time (as the C loop)."""
+    for j in range(Bd.shape[1]):
+        acc = acc - Bd[i, j] * u[j]
+    return acc
 
 
 def _attitude_input(zbar, jets, P, gains):

@@ -101,6 +101,10 @@ extern "C" {
 #define SLUNGLOAD_F_F1 3  /* F1: 3 entries */
 #define SLUNGLOAD_F_F2 6  /* F2: 3 entries */
 #define SLUNGLOAD_R_ROWS 8  /* rows of A_R and B_R (SPEC sec. 5; 8, SPEC sec. 10.3) */
+#define SLUNGLOAD_R_LOAD 0  /* rows of R: load, 3 entries */
+#define SLUNGLOAD_R_TAU_N 3  /* rows of R: tau_N, 3 entries */
+#define SLUNGLOAD_R_THETA 6  /* rows of R: theta, 1 entry */
+#define SLUNGLOAD_R_PSI 7  /* rows of R: psi, 1 entry */
 #define SLUNGLOAD_JETS_WIDTH 15  /* jets row of the fully actuated law: p*, ..., p*^(4) */
 #define SLUNGLOAD_ATTITUDE_JETS_WIDTH 18  /* jets row of the attitude law: p*, ..., p*^(5) */
 #define SLUNGLOAD_OK 0  /* success */
@@ -119,7 +123,7 @@ extern "C" {
 #define SLUNGLOAD_RK4 1  /* classical RK4, then the same projection */
 #define SLUNGLOAD_MANIFOLD_TOL 1e-06  /* relative error of the manifold conditions |p_i - p| = l_i, (v_i - v).(p_i - p) = 0 */
 #define SLUNGLOAD_DEGENERACY_TOL 0.0001  /* |delta| and theta [rad] below this are degenerate: cond(B_R) grows like 1/theta^2 (~1e8 here for the paper's parameters) and u-bar loses every digit closer to the edge */
-#define SLUNGLOAD_RANK_TOL 1e-12  /* QR: B_R is singular when min |R_kk| <= RANK_TOL max |R_kk| */
+#define SLUNGLOAD_RANK_TOL 1e-12  /* the solve: B_R is singular when min |U_kk| <= RANK_TOL max |U_kk| for the LU (partial pivoting) of Q^T B_R, Q an orthonormal basis of B_R's range */
 
 /* tensions: Cable tensions (T1, T2) that keep the flow tangent to the constraint manifold.
  * SPEC sec. 2 (paper eq. 2). Negative where a cable would have to push: the taut-cable model does not hold there
@@ -641,7 +645,7 @@ long slungload_nu_bar_batch(long n, const double *z, long z_stride, const double
  * wrapper's one-call fast path; it words the error from its own checks). */
 int slungload_nu_bar_checked(const double *z, const double *nu, const double *P, double *nu_bar);
 
-/* input_transform: Input transformation u = ubar(z, nu) = (B_R^T B_R)^-1 B_R^T (nu_bar - A_R), by Householder QR.
+/* input_transform: Input transformation u = ubar(z, nu) = (B_R^T B_R)^-1 B_R^T (nu_bar - A_R), solved in an orthonormal basis of B_R's range (LU with partial pivoting of Q^T B_R, 6 x 6).
  * SPEC sec. 5 (paper eq. 23). Fails (status 1) when B_R is numerically rank-deficient or not finite, i.e. outside the domain.
  * Domain: z in Z~ (slungload_check_domain); checked: status SLUNGLOAD_OUTSIDE_DOMAIN otherwise.
  *
@@ -1869,8 +1873,16 @@ int slungload_simulate_attitude(long n_steps, double dt, int method, const doubl
 /* Internal helpers shared by the runtime files (not a stable API). */
 int slungload_all_finite(const double *a, int n);
 void slungload_fill_nan(double *a, int n);
-int slungload_qr_factor(double *B, double *diag, double *beta);
-int slungload_qr_solve(const double *B, const double *diag, const double *beta, double *r, double *x);
+/* B_R u = r projected onto an orthonormal basis Q (s, t, a, b of linalg.c) of B_R's range, M = Q^T B_R
+ * factored by LU with partial pivoting (runtime/c/linalg.c). */
+typedef struct {
+    double Q[12];                       /* s, t, a, b */
+    double M[SLUNGLOAD_U_SIZE * SLUNGLOAD_U_SIZE]; /* L below the diagonal, U above */
+    double inv_diag[SLUNGLOAD_U_SIZE];  /* 1 / U_kk */
+    int piv[SLUNGLOAD_U_SIZE];          /* row exchanged with row k at step k */
+} slungload_range_lu;
+int slungload_range_lu_factor(const double *z, const double *P, const double *B, slungload_range_lu *f);
+int slungload_range_lu_solve(const slungload_range_lu *f, const double *r, double *u);
 
 #ifdef __cplusplus
 }

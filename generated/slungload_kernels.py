@@ -90,6 +90,10 @@ F_F = 0  # F: 3 entries
 F_F1 = 3  # F1: 3 entries
 F_F2 = 6  # F2: 3 entries
 JETS_WIDTH = 15  # jets row of the fully actuated law
+R_LOAD = 0  # rows of R: load, 3 entries
+R_TAU_N = 3  # rows of R: tau_N, 3 entries
+R_THETA = 6  # rows of R: theta, 1 entry
+R_PSI = 7  # rows of R: psi, 1 entry
 OK = 0  # success
 SINGULAR = 1  # B_R rank-deficient or not finite (outside Z~)
 OFF_MANIFOLD = 2  # | |p_i - p| - l_i | > tol l_i, or (v_i - v).(p_i - p) != 0
@@ -98,7 +102,7 @@ NOT_FINITE = 4  # a value is NaN or infinite
 ATTITUDE_UNDEFINED = 5  # attitude law undefined: r_i.n_i <= 0 or |u_cl,i| = 0
 MANIFOLD_TOL = 1e-06  # relative error of the manifold conditions |p_i - p| = l_i, (v_i - v).(p_i - p) = 0
 DEGENERACY_TOL = 0.0001  # |delta| and theta [rad] below this are degenerate: cond(B_R) grows like 1/theta^2 (~1e8 here for the paper's parameters) and u-bar loses every digit closer to the edge
-RANK_TOL = 1e-12  # QR: B_R is singular when min |R_kk| <= RANK_TOL max |R_kk|
+RANK_TOL = 1e-12  # the solve: B_R is singular when min |U_kk| <= RANK_TOL max |U_kk| for the LU (partial pivoting) of Q^T B_R, Q an orthonormal basis of B_R's range
 
 
 
@@ -2970,7 +2974,7 @@ def nu_bar(z, nu, P):
 
 
 def input_transform(z, nu, P):
-    """Input transformation u = ubar(z, nu) = (B_R^T B_R)^-1 B_R^T (nu_bar - A_R), by Householder QR.
+    """Input transformation u = ubar(z, nu) = (B_R^T B_R)^-1 B_R^T (nu_bar - A_R), solved in an orthonormal basis of B_R's range (LU with partial pivoting of Q^T B_R, 6 x 6).
 
     SPEC §5 (paper eq. 23). Fails (status 1) when B_R is numerically rank-deficient or not finite, i.e. outside the domain.
 
@@ -7528,40 +7532,116 @@ def domain_ok(z):
     return ~numpy.logical_or.reduce(failed)
 
 
-def _least_squares(B, r):
-    """Solve min |B x - r| for a batch of full-column-rank B (..., m, n) by Householder QR.
+def _range_lu_factor(z, P, B):
+    """As slungload_range_lu_factor (runtime/c/linalg.c), batched, operation for operation: M = Q^T B_R
+    in the orthonormal basis Q = blockdiag([s t], [a b], 1, 1) of B_R's range, s, t = (n1 +- n2)/|.|,
+    a = n1 x n2/|.|, b = n_N x a; LU with partial pivoting (the first row of largest |M_ik|).
 
-    Returns x (..., n) and a status array (0: solved, SINGULAR: rank-deficient — min |R_kk| <=
-    RANK_TOL max |R_kk| — or not finite).
-    """
-    batch = B.shape[:-2]
-    n = B.shape[-1]
-    x = numpy.full(batch + (n,), numpy.nan)
-    status = numpy.full(batch, SINGULAR, dtype=numpy.int32)
-    finite = numpy.isfinite(B).all(axis=(-2, -1)) & numpy.isfinite(r).all(axis=-1)
-    if finite.any():
-        Q, R = numpy.linalg.qr(B[finite])
-        diag = numpy.abs(numpy.diagonal(R, axis1=-2, axis2=-1))
-        ok = diag.min(axis=-1) > RANK_TOL * diag.max(axis=-1)
-        y = numpy.einsum("...ij,...i->...j", Q[ok], r[finite][ok])
-        sol = numpy.linalg.solve(R[ok], y[..., None])[..., 0]
-        ok_finite = numpy.isfinite(sol).all(axis=-1)
-        idx = numpy.flatnonzero(finite.ravel())[ok]
-        x.reshape(-1, n)[idx] = sol
-        status.reshape(-1)[idx[ok_finite]] = 0
-    return x, status
+    Returns ``(Q, M, inv_diag, piv, status)``: Q as (..., 4, 3) rows s, t, a, b; status SINGULAR where
+    a pivot is 0 or not finite or min |U_kk| <= RANK_TOL max |U_kk|."""
+    B = numpy.asarray(B, dtype=float)
+    batch = numpy.broadcast_shapes(z.shape[:-1], P.shape[:-1], B.shape[:-2])
+    z, P = numpy.broadcast_to(z, batch + z.shape[-1:]), numpy.broadcast_to(P, batch + P.shape[-1:])
+    B = numpy.broadcast_to(B, batch + B.shape[-2:])
+    n1 = (z[..., Z_P1:Z_P1 + 3] - z[..., Z_P:Z_P + 3]) / P[..., P_L1:P_L1 + 1]
+    n2 = (z[..., Z_P2:Z_P2 + 3] - z[..., Z_P:Z_P + 3]) / P[..., P_L2:P_L2 + 1]
+    s, t = n1 + n2, n1 - n2
+    nN = P[..., P_W1:P_W1 + 1] * n1 + P[..., P_W2:P_W2 + 1] * n2
+    a = numpy.stack([n1[..., 1] * n2[..., 2] - n1[..., 2] * n2[..., 1], n1[..., 2] * n2[..., 0] - n1[..., 0] * n2[..., 2],
+                     n1[..., 0] * n2[..., 1] - n1[..., 1] * n2[..., 0]], axis=-1)
+
+    def inv_norm(v):
+        return 1.0 / numpy.sqrt(v[..., 0] * v[..., 0] + v[..., 1] * v[..., 1] + v[..., 2] * v[..., 2])
+
+    s, t, nN, a = (v * inv_norm(v)[..., None] for v in (s, t, nN, a))
+    b = numpy.stack([nN[..., 1] * a[..., 2] - nN[..., 2] * a[..., 1], nN[..., 2] * a[..., 0] - nN[..., 0] * a[..., 2],
+                     nN[..., 0] * a[..., 1] - nN[..., 1] * a[..., 0]], axis=-1)
+    Q = numpy.stack([s, t, a, b], axis=-2)
+
+    def rows(q, block):
+        return (q[..., 0:1] * B[..., block, :] + q[..., 1:2] * B[..., block + 1, :]) + q[..., 2:3] * B[..., block + 2, :]
+
+    M = numpy.stack([rows(s, R_LOAD), rows(t, R_LOAD), rows(a, R_TAU_N), rows(b, R_TAU_N), B[..., R_THETA, :],
+                     B[..., R_PSI, :]], axis=-2).reshape((-1, 6, 6)).copy()
+    m = M.shape[0]
+    every = numpy.arange(m)
+    n = M.shape[-1]
+    inv_diag = numpy.empty((m, n))
+    piv = numpy.empty((m, n), dtype=numpy.intp)
+    ok = numpy.ones(m, dtype=bool)
+    umax, umin = numpy.zeros(m), numpy.full(m, numpy.inf)
+    with numpy.errstate(all="ignore"):
+        for k in range(n):
+            col = numpy.abs(M[:, k:, k])
+            p = k + numpy.argmax(numpy.where(numpy.isnan(col), -numpy.inf, col), axis=-1)  # NaN never wins, as in C
+            piv[:, k] = p
+            row_k, row_p = M[every, k, :].copy(), M[every, p, :].copy()
+            M[every, p, :] = row_k
+            M[every, k, :] = row_p
+            big = numpy.abs(M[:, k, k])
+            ok &= (big > 0.0) & numpy.isfinite(big)
+            umax, umin = numpy.maximum(umax, big), numpy.minimum(umin, big)
+            inv = 1.0 / M[:, k, k]
+            inv_diag[:, k] = inv
+            lower = M[:, k + 1:, k] * inv[:, None]
+            M[:, k + 1:, k] = lower
+            M[:, k + 1:, k + 1:] -= lower[:, :, None] * M[:, k, None, k + 1:]
+    ok &= umin > RANK_TOL * umax
+    status = numpy.where(ok, 0, SINGULAR).astype(numpy.int32).reshape(batch)
+    shape = batch + (n,)
+    return (Q, M.reshape(batch + (n, n)), inv_diag.reshape(shape), piv.reshape(shape), status)
 
 
-def _solve(B, r):
-    """:func:`_least_squares` with B and r broadcast against each other."""
-    batch = numpy.broadcast_shapes(B.shape[:-2], r.shape[:-1])
-    return _least_squares(numpy.broadcast_to(B, batch + B.shape[-2:]), numpy.broadcast_to(r, batch + r.shape[-1:]))
+def _range_lu_solve(factored, r):
+    """u = M^-1 Q^T r from :func:`_range_lu_factor`, as slungload_range_lu_solve; status SINGULAR where
+    the factorization failed or u is not finite (u NaN there)."""
+    Q, M, inv_diag, piv, status = factored
+    batch = numpy.broadcast_shapes(status.shape, r.shape[:-1])
+    r = numpy.broadcast_to(r, batch + r.shape[-1:])
+    Q, M = numpy.broadcast_to(Q, batch + Q.shape[-2:]), numpy.broadcast_to(M, batch + M.shape[-2:])
+    inv_diag = numpy.broadcast_to(inv_diag, batch + inv_diag.shape[-1:])
+    piv = numpy.broadcast_to(piv, batch + piv.shape[-1:])
+    status = numpy.broadcast_to(status, batch)
+
+    def dot(q, block):
+        return (q[..., 0] * r[..., block] + q[..., 1] * r[..., block + 1]) + q[..., 2] * r[..., block + 2]
+
+    y = numpy.stack([dot(Q[..., 0, :], R_LOAD), dot(Q[..., 1, :], R_LOAD), dot(Q[..., 2, :], R_TAU_N),
+                     dot(Q[..., 3, :], R_TAU_N), r[..., R_THETA], r[..., R_PSI]], axis=-1).reshape(-1, 6).copy()
+    M, inv_diag, piv = M.reshape(-1, 6, 6), inv_diag.reshape(-1, 6), piv.reshape(-1, 6)
+    m, n = y.shape
+    every = numpy.arange(m)
+    u = numpy.empty((m, n))
+    with numpy.errstate(all="ignore"):
+        for k in range(n):  # the row exchanges, in order, then L (its rows are in their final places)
+            p = piv[:, k]
+            yk, yp = y[every, k].copy(), y[every, p].copy()
+            y[every, p] = yk
+            y[every, k] = yp
+        for k in range(n):
+            y[:, k + 1:] -= M[:, k + 1:, k] * y[:, k:k + 1]
+        for k in range(n - 1, -1, -1):
+            acc = y[:, k].copy()
+            for j in range(k + 1, n):
+                acc -= M[:, k, j] * u[:, j]
+            u[:, k] = acc * inv_diag[:, k]
+    u = u.reshape(batch + (n,))
+    status = numpy.where((status == 0) & numpy.isfinite(u).all(axis=-1), 0, SINGULAR).astype(numpy.int32)
+    u[status != 0] = numpy.nan
+    return u, status
+
+
+def _minus_matvec(r, Bd, u):
+    """r - B_dot u, one column at a time (as the C loop)."""
+    for j in range(Bd.shape[-1]):
+        r = r - Bd[..., j] * u[..., None, j]
+    return r
 
 
 def _input_transform(z, nu, P):
     """u = argmin |B_R u - (nu_bar - A_R)| (SPEC §5), status OUTSIDE_DOMAIN outside Z~."""
     A_R, B_R = R_affine(z, P)
-    u, status = _solve(B_R, nu_bar(z, nu, P) - A_R)
+    u, status = _range_lu_solve(_range_lu_factor(z, P, B_R), nu_bar(z, nu, P) - A_R)
     outside = ~numpy.broadcast_to(domain_ok(z), status.shape)
     u[outside] = numpy.nan
     status[outside] = OUTSIDE_DOMAIN
@@ -7581,8 +7661,9 @@ def _closed_loop_input_rate(z, zdot, jets, P, gains):
     nu, nud = nu_cl_rate(x, xd, jets[..., :JETS_WIDTH], jets[..., JETS_D1:], P, gains)
     A, B, Ad, Bd = R_affine_rate(z, zdot, P)
     nb, nbd = nu_bar_rate(z, zdot, nu, nud, P)
-    u, status = _solve(B, nb - A)
-    ud, status_d = _solve(B, nbd - Ad - numpy.einsum("...ij,...j->...i", Bd, u))
+    factored = _range_lu_factor(z, P, B)  # one factorization, two solves (as runtime/c/composites.c)
+    u, status = _range_lu_solve(factored, nb - A)
+    ud, status_d = _range_lu_solve(factored, _minus_matvec(nbd - Ad, Bd, u))
     status = numpy.where(status != 0, status, status_d)
     outside = ~numpy.broadcast_to(domain_ok(z), status.shape)
     status[outside] = OUTSIDE_DOMAIN

@@ -21,8 +21,8 @@ __all__ = ["check_state", "state_violation", "state_violation_at", "transformed_
 
 MANIFOLD_TOL = TOLERANCES["MANIFOLD_TOL"]
 # |delta| and theta below this are degenerate. cond(B_R) grows like 1/theta^2 (~1e8 at 1e-4 rad
-# for the paper's parameters, ~3e15 at 2e-8): below it u-bar carries no correct digits and the C
-# and NumPy QRs, rounding differently, disagree on whether B_R is singular.
+# for the paper's parameters, ~3e15 at 2e-8): below it u-bar carries no correct digits and two
+# solves that round differently (the C and NumPy QRs did) disagree on whether B_R is singular.
 DEGENERACY_TOL = TOLERANCES["DEGENERACY_TOL"]
 
 # how each condition of Z~ (runtime/numpy's domain_failures, the one statement of it) is worded

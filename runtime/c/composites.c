@@ -8,19 +8,26 @@
 
 #define SLUNGLOAD_B_SIZE (SLUNGLOAD_R_ROWS * SLUNGLOAD_U_SIZE)
 
+/* u = B_R^+ (nu_bar - A_R) on Z~, z already checked (SPEC sec. 5) */
+static int input_transform_in_domain(const double *z, const double *nu, const double *P, double *u)
+{
+    double A_R[SLUNGLOAD_R_ROWS], B_R[SLUNGLOAD_B_SIZE], nb[SLUNGLOAD_R_ROWS];
+    slungload_range_lu f;
+    int i, s;
+    slungload_R_affine(z, P, A_R, B_R);
+    slungload_nu_bar(z, nu, P, nb);
+    for (i = 0; i < SLUNGLOAD_R_ROWS; ++i) nb[i] -= A_R[i];
+    s = slungload_range_lu_factor(z, P, B_R, &f);
+    if (s == SLUNGLOAD_OK) return slungload_range_lu_solve(&f, nb, u);
+    slungload_fill_nan(u, SLUNGLOAD_U_SIZE);
+    return s;
+}
+
 /* u = argmin |B_R u - (nu_bar - A_R)| (SPEC sec. 5) */
 int slungload_input_transform(const double *z, const double *nu, const double *P, double *u)
 {
-    double A_R[SLUNGLOAD_R_ROWS], B_R[SLUNGLOAD_B_SIZE], nb[SLUNGLOAD_R_ROWS], diag[SLUNGLOAD_U_SIZE],
-        beta[SLUNGLOAD_U_SIZE];
-    int i, s = slungload_check_domain(z, P);
-    if (s == SLUNGLOAD_OK) {
-        slungload_R_affine(z, P, A_R, B_R);
-        slungload_nu_bar(z, nu, P, nb);
-        for (i = 0; i < SLUNGLOAD_R_ROWS; ++i) nb[i] -= A_R[i];
-        s = slungload_qr_factor(B_R, diag, beta);
-        if (s == SLUNGLOAD_OK) return slungload_qr_solve(B_R, diag, beta, nb, u);
-    }
+    const int s = slungload_check_domain(z, P);
+    if (s == SLUNGLOAD_OK) return input_transform_in_domain(z, nu, P, u);
     slungload_fill_nan(u, SLUNGLOAD_U_SIZE);
     return s;
 }
@@ -36,17 +43,18 @@ int slungload_closed_loop_input(const double *z, const double *jets, const doubl
     }
     slungload_state_transform(z, P, x);
     slungload_nu_cl(x, jets, P, gains, nu);
-    return slungload_input_transform(z, nu, P, u);
+    return input_transform_in_domain(z, nu, P, u);
 }
 
 /* u_cl and its rate along zdot: u = B_R^+ r, r = nu_bar - A_R; differentiating B_R u = r gives
- * u_dot = B_R^+ (r_dot - B_R_dot u) (SPEC sec. 8) */
+ * u_dot = B_R^+ (r_dot - B_R_dot u), whose right side is in B_R's range too (SPEC sec. 8) */
 int slungload_closed_loop_input_rate(const double *z, const double *zdot, const double *jets, const double *P,
                                      const double *gains, double *u, double *u_dot)
 {
     double x[SLUNGLOAD_X_SIZE], xd[SLUNGLOAD_X_SIZE], nu[SLUNGLOAD_NU_SIZE], nud[SLUNGLOAD_NU_SIZE];
     double A[SLUNGLOAD_R_ROWS], B[SLUNGLOAD_B_SIZE], Ad[SLUNGLOAD_R_ROWS], Bd[SLUNGLOAD_B_SIZE];
-    double nb[SLUNGLOAD_R_ROWS], nbd[SLUNGLOAD_R_ROWS], diag[SLUNGLOAD_U_SIZE], beta[SLUNGLOAD_U_SIZE];
+    double nb[SLUNGLOAD_R_ROWS], nbd[SLUNGLOAD_R_ROWS];
+    slungload_range_lu f;
     int i, j, s = slungload_check_domain(z, P);
     if (s == SLUNGLOAD_OK) {
         slungload_state_transform_rate(z, zdot, P, x, xd);
@@ -55,14 +63,14 @@ int slungload_closed_loop_input_rate(const double *z, const double *zdot, const 
         slungload_R_affine_rate(z, zdot, P, A, B, Ad, Bd);
         slungload_nu_bar_rate(z, zdot, nu, nud, P, nb, nbd);
         for (i = 0; i < SLUNGLOAD_R_ROWS; ++i) nb[i] -= A[i];
-        s = slungload_qr_factor(B, diag, beta);
-        if (s == SLUNGLOAD_OK) s = slungload_qr_solve(B, diag, beta, nb, u);
+        s = slungload_range_lu_factor(z, P, B, &f);
+        if (s == SLUNGLOAD_OK) s = slungload_range_lu_solve(&f, nb, u);
         if (s == SLUNGLOAD_OK) {
             for (i = 0; i < SLUNGLOAD_R_ROWS; ++i) {
                 nbd[i] -= Ad[i];
                 for (j = 0; j < SLUNGLOAD_U_SIZE; ++j) nbd[i] -= Bd[i * SLUNGLOAD_U_SIZE + j] * u[j];
             }
-            s = slungload_qr_solve(B, diag, beta, nbd, u_dot);
+            s = slungload_range_lu_solve(&f, nbd, u_dot);
         }
         if (s == SLUNGLOAD_OK) return s;
     }
