@@ -174,6 +174,9 @@ long slungload_tensions_batch(long n, const double *z, long z_stride, const doub
  * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
  * wrapper's one-call fast path; it words the error from its own checks). */
 int slungload_tensions_checked(const double *z, const double *u, const double *P, double *T);
+/* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
+ * (the outputs from there on are not written). */
+long slungload_tensions_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *T);
 
 /* vector_field: Vector field zdot = Z(z, u) of the load and the two vehicles.
  * SPEC sec. 2 (paper eqs. 6-7). The bilateral model: the cables are rods that may push. A negative tension (check it with tensions(z, u, P)) is not physical; slungload's simulations stop there (slack_cable)
@@ -224,6 +227,9 @@ long slungload_vector_field_batch(long n, const double *z, long z_stride, const 
  * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
  * wrapper's one-call fast path; it words the error from its own checks). */
 int slungload_vector_field_checked(const double *z, const double *u, const double *P, double *zdot);
+/* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
+ * (the outputs from there on are not written). */
+long slungload_vector_field_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *zdot);
 
 /* vector_field_jacobian: Jacobians of the vector field: dZ/dz and dZ/du, derived symbolically.
  * SPEC sec. 2 (linearization, with the tensions of SPEC sec. 2 differentiated too)
@@ -275,6 +281,9 @@ long slungload_vector_field_jacobian_batch(long n, const double *z, long z_strid
  * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
  * wrapper's one-call fast path; it words the error from its own checks). */
 int slungload_vector_field_jacobian_checked(const double *z, const double *u, const double *P, double *dZ_dz, double *dZ_du);
+/* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
+ * (the outputs from there on are not written). */
+long slungload_vector_field_jacobian_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *dZ_dz, double *dZ_du);
 
 /* vector_field_affine: Input-affine split Z(z, u) = A(z) + B(z_k) u of the vector field.
  * SPEC sec. 2
@@ -318,6 +327,9 @@ long slungload_vector_field_affine_batch(long n, const double *z, long z_stride,
  * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
  * wrapper's one-call fast path; it words the error from its own checks). */
 int slungload_vector_field_affine_checked(const double *z, const double *P, double *A, double *B);
+/* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
+ * (the outputs from there on are not written). */
+long slungload_vector_field_affine_batch_checked(long n, const double *z, long z_stride, const double *P, long P_stride, double *A, double *B);
 
 /* N_flow: N = w1 n1 + w2 n2 and its derivatives along the flow: N, N^(1), A_N, B_N.
  * SPEC sec. 3-4 (paper eqs. 11, 16)
@@ -363,6 +375,9 @@ long slungload_N_flow_batch(long n, const double *z, long z_stride, const double
  * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
  * wrapper's one-call fast path; it words the error from its own checks). */
 int slungload_N_flow_checked(const double *z, const double *P, double *N, double *N1, double *A_N, double *B_N);
+/* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
+ * (the outputs from there on are not written). */
+long slungload_N_flow_batch_checked(long n, const double *z, long z_stride, const double *P, long P_stride, double *N, double *N1, double *A_N, double *B_N);
 
 /* n_N_flow: Unit vector n_N = N/|N|, its angular velocity omega_N, and tau_N = A_nN + B_nN u.
  * SPEC sec. 3-4 (paper eqs. 12-14)
@@ -408,6 +423,9 @@ long slungload_n_N_flow_batch(long n, const double *z, long z_stride, const doub
  * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
  * wrapper's one-call fast path; it words the error from its own checks). */
 int slungload_n_N_flow_checked(const double *z, const double *P, double *n_N, double *omega_N, double *A_nN, double *B_nN);
+/* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
+ * (the outputs from there on are not written). */
+long slungload_n_N_flow_batch_checked(long n, const double *z, long z_stride, const double *P, long P_stride, double *n_N, double *omega_N, double *A_nN, double *B_nN);
 
 /* tau_N: Angular acceleration tau_N = d/dt omega_N of n_N along Z(z, u).
  * SPEC sec. 3 (paper eq. 14)
@@ -458,6 +476,9 @@ long slungload_tau_N_batch(long n, const double *z, long z_stride, const double 
  * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
  * wrapper's one-call fast path; it words the error from its own checks). */
 int slungload_tau_N_checked(const double *z, const double *u, const double *P, double *tau_N);
+/* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
+ * (the outputs from there on are not written). */
+long slungload_tau_N_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *tau_N);
 
 /* theta_flow: Cable angle theta = arccos(n1.n2), theta^(1), and theta^(2) = A_theta + B_theta u.
  * SPEC sec. 4 (paper eq. 18)
@@ -504,6 +525,9 @@ long slungload_theta_flow_batch(long n, const double *z, long z_stride, const do
  * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
  * wrapper's one-call fast path; it words the error from its own checks). */
 int slungload_theta_flow_checked(const double *z, const double *P, double *theta, double *theta1, double *A_theta, double *B_theta);
+/* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
+ * (the outputs from there on are not written). */
+long slungload_theta_flow_batch_checked(long n, const double *z, long z_stride, const double *P, long P_stride, double *theta, double *theta1, double *A_theta, double *B_theta);
 
 /* psi_flow: Yaw psi of the cable plane, psi^(1), and psi^(2) = A_psi + B_psi u.
  * SPEC sec. 4 (paper eq. 19)
@@ -550,6 +574,9 @@ long slungload_psi_flow_batch(long n, const double *z, long z_stride, const doub
  * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
  * wrapper's one-call fast path; it words the error from its own checks). */
 int slungload_psi_flow_checked(const double *z, const double *P, double *psi, double *psi1, double *A_psi, double *B_psi);
+/* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
+ * (the outputs from there on are not written). */
+long slungload_psi_flow_batch_checked(long n, const double *z, long z_stride, const double *P, long P_stride, double *psi, double *psi1, double *A_psi, double *B_psi);
 
 /* R_affine: Regulated quantities R(z, u) = A_R(z) + B_R(z_k) u: (sum T_i n_i / m, tau_N, theta^(2), psi^(2)).
  * SPEC sec. 5 (paper eq. 23; 8 rows, SPEC sec. 10.3)
@@ -594,6 +621,9 @@ long slungload_R_affine_batch(long n, const double *z, long z_stride, const doub
  * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
  * wrapper's one-call fast path; it words the error from its own checks). */
 int slungload_R_affine_checked(const double *z, const double *P, double *A_R, double *B_R);
+/* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
+ * (the outputs from there on are not written). */
+long slungload_R_affine_batch_checked(long n, const double *z, long z_stride, const double *P, long P_stride, double *A_R, double *B_R);
 
 /* nu_bar: Target of R: nu_bar(z, nu) = (T n_N, Pi(n_N) tau, tau_theta, tau_psi).
  * SPEC sec. 5
@@ -644,6 +674,9 @@ long slungload_nu_bar_batch(long n, const double *z, long z_stride, const double
  * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
  * wrapper's one-call fast path; it words the error from its own checks). */
 int slungload_nu_bar_checked(const double *z, const double *nu, const double *P, double *nu_bar);
+/* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
+ * (the outputs from there on are not written). */
+long slungload_nu_bar_batch_checked(long n, const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *nu_bar);
 
 /* input_transform: Input transformation u = ubar(z, nu) = (B_R^T B_R)^-1 B_R^T (nu_bar - A_R), solved in an orthonormal basis of B_R's range (LU with partial pivoting of Q^T B_R, 6 x 6).
  * SPEC sec. 5 (paper eq. 23). Fails (status 1) when B_R is numerically rank-deficient or not finite, i.e. outside the domain.
@@ -695,6 +728,9 @@ long slungload_input_transform_batch(long n, const double *z, long z_stride, con
  * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
  * wrapper's one-call fast path; it words the error from its own checks). */
 int slungload_input_transform_checked(const double *z, const double *nu, const double *P, double *u);
+/* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
+ * (the outputs from there on are not written). */
+long slungload_input_transform_batch_checked(long n, const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *u);
 
 /* state_transform: State transformation x = g(z) = (p, v, n_N, omega_N, theta, theta^(1), psi, psi^(1)).
  * SPEC sec. 6 (paper eq. 25)
@@ -738,6 +774,9 @@ long slungload_state_transform_batch(long n, const double *z, long z_stride, con
  * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
  * wrapper's one-call fast path; it words the error from its own checks). */
 int slungload_state_transform_checked(const double *z, const double *P, double *x);
+/* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
+ * (the outputs from there on are not written). */
+long slungload_state_transform_batch_checked(long n, const double *z, long z_stride, const double *P, long P_stride, double *x);
 
 /* state_transform_inverse: Inverse state transformation z = h(x) on the branch alpha > 0.
  * SPEC sec. 6. x must lie in X-tilde: |n| = 1, omega.n = 0, theta in (0, pi/4).
@@ -853,6 +892,9 @@ long slungload_thrust_propelled_terms_batch(long n, const double *x, long x_stri
  * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
  * wrapper's one-call fast path; it words the error from its own checks). */
 int slungload_thrust_propelled_terms_checked(const double *x, const double *jets, const double *P, const double *gains, double *U, double *U1, double *U2, double *b, double *b1);
+/* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
+ * (the outputs from there on are not written). */
+long slungload_thrust_propelled_terms_batch_checked(long n, const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *U, double *U1, double *U2, double *b, double *b1);
 
 /* backstepping_terms: Backstepping of the thrust direction: n_c = U/|U|, omega_c and its exact rate omega_c^(1).
  * SPEC sec. 7 (thrust-propelled subsystem)
@@ -929,6 +971,9 @@ long slungload_backstepping_terms_batch(long n, const double *x, long x_stride, 
  * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
  * wrapper's one-call fast path; it words the error from its own checks). */
 int slungload_backstepping_terms_checked(const double *x, const double *jets, const double *P, const double *gains, double *n_c, double *w_c, double *w_c1);
+/* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
+ * (the outputs from there on are not written). */
+long slungload_backstepping_terms_batch_checked(long n, const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *n_c, double *w_c, double *w_c1);
 
 /* nu_cl: Decoupled control law nu_cl(t, x) = (T, tau, tau_theta, tau_psi).
  * SPEC sec. 7 (paper eqs. 8, 28 with the sign of SPEC sec. 10.1)
@@ -1077,6 +1122,9 @@ long slungload_closed_loop_input_batch(long n, const double *z, long z_stride, c
  * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
  * wrapper's one-call fast path; it words the error from its own checks). */
 int slungload_closed_loop_input_checked(const double *z, const double *jets, const double *P, const double *gains, double *u);
+/* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
+ * (the outputs from there on are not written). */
+long slungload_closed_loop_input_batch_checked(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u);
 
 /* attitude_vector_field: Augmented vector field of vehicles that push along r_i: (Z(z, (U1 r1, U2 r2)), w_r1 x r1, w_r2 x r2).
  * SPEC sec. 8
@@ -1135,6 +1183,9 @@ long slungload_attitude_vector_field_batch(long n, const double *zbar, long zbar
  * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
  * wrapper's one-call fast path; it words the error from its own checks). */
 int slungload_attitude_vector_field_checked(const double *zbar, const double *v, const double *P, double *zbar_dot);
+/* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
+ * (the outputs from there on are not written). */
+long slungload_attitude_vector_field_batch_checked(long n, const double *zbar, long zbar_stride, const double *v, long v_stride, const double *P, long P_stride, double *zbar_dot);
 
 /* state_transform_rate: g(z) and its rate Dg(z) zdot along any zdot.
  * SPEC sec. 6, sec. 8
@@ -1199,6 +1250,9 @@ long slungload_state_transform_rate_batch(long n, const double *z, long z_stride
  * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
  * wrapper's one-call fast path; it words the error from its own checks). */
 int slungload_state_transform_rate_checked(const double *z, const double *zdot, const double *P, double *x, double *x_dot);
+/* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
+ * (the outputs from there on are not written). */
+long slungload_state_transform_rate_batch_checked(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *P, long P_stride, double *x, double *x_dot);
 
 /* R_affine_rate: A_R, B_R and their rates along any zdot.
  * SPEC sec. 5, sec. 8
@@ -1265,6 +1319,9 @@ long slungload_R_affine_rate_batch(long n, const double *z, long z_stride, const
  * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
  * wrapper's one-call fast path; it words the error from its own checks). */
 int slungload_R_affine_rate_checked(const double *z, const double *zdot, const double *P, double *A_R, double *B_R, double *A_R_dot, double *B_R_dot);
+/* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
+ * (the outputs from there on are not written). */
+long slungload_R_affine_rate_batch_checked(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *P, long P_stride, double *A_R, double *B_R, double *A_R_dot, double *B_R_dot);
 
 /* nu_bar_rate: nu_bar(z, nu) and its rate along (zdot, nudot).
  * SPEC sec. 5, sec. 8
@@ -1344,6 +1401,9 @@ long slungload_nu_bar_rate_batch(long n, const double *z, long z_stride, const d
  * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
  * wrapper's one-call fast path; it words the error from its own checks). */
 int slungload_nu_bar_rate_checked(const double *z, const double *zdot, const double *nu, const double *nudot, const double *P, double *nu_bar, double *nu_bar_dot);
+/* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
+ * (the outputs from there on are not written). */
+long slungload_nu_bar_rate_batch_checked(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *nu, long nu_stride, const double *nudot, long nudot_stride, const double *P, long P_stride, double *nu_bar, double *nu_bar_dot);
 
 /* nu_cl_rate: nu_cl(t, x) and its rate along (xdot, jets_dot).
  * SPEC sec. 7, sec. 8
@@ -1552,6 +1612,9 @@ long slungload_closed_loop_input_rate_batch(long n, const double *z, long z_stri
  * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
  * wrapper's one-call fast path; it words the error from its own checks). */
 int slungload_closed_loop_input_rate_checked(const double *z, const double *zdot, const double *jets, const double *P, const double *gains, double *u, double *u_dot);
+/* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
+ * (the outputs from there on are not written). */
+long slungload_closed_loop_input_rate_batch_checked(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *u_dot);
 
 /* attitude_input: Attitude loop (SPEC sec. 8): throttle U_i = n_i.u_cl,i / n_i.r_i and w_ri = w_ri* + k_r r_i x r_i*, with r_i* = u_cl,i/|u_cl,i| and w_ri* = r_i* x u_cl,i_dot/|u_cl,i| from the exact rate of u_cl along zdot = Z(z, (U1 r1, U2 r2)).
  * SPEC sec. 8. Fails (status 5) where the law is undefined: r_i.n_i <= 0 or |u_cl,i| = 0
@@ -1640,6 +1703,9 @@ long slungload_attitude_input_batch(long n, const double *zbar, long zbar_stride
  * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
  * wrapper's one-call fast path; it words the error from its own checks). */
 int slungload_attitude_input_checked(const double *zbar, const double *jets, const double *P, const double *gains, double *v, double *u, double *r_star);
+/* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
+ * (the outputs from there on are not written). */
+long slungload_attitude_input_batch_checked(long n, const double *zbar, long zbar_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *v, double *u, double *r_star);
 
 /* forced_tensions: Cable tensions under external forces f = (F, F1, F2) on the load and the vehicles.
  * SPEC sec. 2 with external forces
@@ -1701,6 +1767,9 @@ long slungload_forced_tensions_batch(long n, const double *z, long z_stride, con
  * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
  * wrapper's one-call fast path; it words the error from its own checks). */
 int slungload_forced_tensions_checked(const double *z, const double *u, const double *f, const double *P, double *T);
+/* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
+ * (the outputs from there on are not written). */
+long slungload_forced_tensions_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *P, long P_stride, double *T);
 
 /* forced_vector_field: Vector field under external forces f = (F, F1, F2): the true plant of robustness studies.
  * SPEC sec. 2 with external forces (f = 0 gives vector_field)
@@ -1762,6 +1831,9 @@ long slungload_forced_vector_field_batch(long n, const double *z, long z_stride,
  * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
  * wrapper's one-call fast path; it words the error from its own checks). */
 int slungload_forced_vector_field_checked(const double *z, const double *u, const double *f, const double *P, double *zdot);
+/* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
+ * (the outputs from there on are not written). */
+long slungload_forced_vector_field_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *P, long P_stride, double *zdot);
 
 /* ===========================================================================
  * Copied verbatim from runtime/c/slungload_runtime.h (hand-written; edit it there).

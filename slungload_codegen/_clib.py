@@ -51,9 +51,11 @@ def load(path: str):
     return lib
 
 
-def kernel_impl(lib, meta, point):
-    """The batch call of one kernel: (arrays, batch) -> (outputs, first failing index or None)."""
-    fn = getattr(lib, f"slungload_{meta['name']}_batch")
+def kernel_impl(lib, meta, point, suffix: str = ""):
+    """The batch call of one kernel: (arrays, batch) -> (outputs, first failing index or None).
+    ``suffix="_checked"``: the checked batch (inputs finite, Z~, outputs finite, in C), which stops at
+    its first failure."""
+    fn = getattr(lib, f"slungload_{meta['name']}_batch{suffix}")
     fn.restype = ctypes.c_long
     fn.argtypes = [ctypes.c_long] + [ctypes.c_void_p, ctypes.c_long] * len(meta["inputs"]) + [ctypes.c_void_p] * len(
         meta["outputs"]
@@ -124,13 +126,14 @@ def kernel_point(lib, meta, suffix: str = ""):
 
 
 def kernel_checked(lib, meta):
-    """The one-call checked point function of a kernel (``slungload_<name>_checked``), or None where
-    the kernel has none (its domain, X~, is checked in Python only)."""
+    """The checked point and batch calls of a kernel (``slungload_<name>_checked``,
+    ``…_batch_checked``), or None where the kernel has none (its domain, X~, is checked in Python only)."""
     try:
         getattr(lib, f"slungload_{meta['name']}_checked")
     except AttributeError:
         return None
-    return kernel_point(lib, meta, "_checked")
+    point = kernel_point(lib, meta, "_checked")
+    return point, kernel_impl(lib, meta, point, "_checked")
 
 
 def domain_ok(lib):

@@ -42,8 +42,9 @@ class Kernel:
 
     def __init__(self, meta: dict, backend: str, impl, point, domain_ok, checked=None):
         self.meta = meta
-        # the one-call fast path for one state of exact float64 arrays (C: slungload_<name>_checked)
-        self._checked = checked
+        # the one-call fast paths: one state of exact float64 arrays (C: slungload_<name>_checked), and
+        # batches whose checks (Z~, finite outputs) run in C (slungload_<name>_batch_checked)
+        self._checked, self._checked_batch = checked if checked is not None else (None, None)
         self._fast_sig = tuple((a["size"], a["name"]) for a in meta["inputs"])
         self._domain_ok = domain_ok  # (z, P) -> bool for one state: the backend's own check of Z~
         self.name = meta["name"]
@@ -69,6 +70,11 @@ class Kernel:
             raise TypeError(f"{self.name}() takes {len(self.inputs)} arguments ({names}); got {len(args)}")
         arrays = {a["name"]: _convert(a, v) for a, v in zip(self.inputs, args)}
         batch = batch_shape(arrays)
+        if self._checked_batch is not None and batch != ():
+            outs, first_failure = self._checked_batch(arrays, batch)
+            if first_failure is None:
+                return outs[0] if len(outs) == 1 else tuple(outs)
+            # a check failed: the full path below finds the same state and words the error
         if not self.meta["composite"]:  # composites check the domain themselves (status 3)
             self._check_domain(arrays, batch)
         if self.backend == "c":  # C raises no floating-point warnings

@@ -105,3 +105,38 @@ def test_a_trajectory_whose_scalar_path_refuses_takes_the_array_path():
     with pytest.raises(ParameterError, match="not real"):
         traj.jets(0.5)
     assert np.array_equal(traj.jets(2.0), traj.jets(np.array([2.0]))[0])
+
+
+def test_batches_take_the_checked_c_batch_and_fall_back_with_the_full_paths_error():
+    zs, _ = _states(50, seed=4)
+    kernel = K.R_affine
+    calls = []
+    batch = kernel._checked_batch
+    kernel._checked_batch = lambda arrays, shape: (calls.append(1), batch(arrays, shape))[1]
+    try:
+        A, B = kernel(zs, P)
+        bad = zs.copy()
+        bad[17, 3:6] = bad[17, 0:3] + [0.0, 0.0, -P[3]]  # cable 1 of state 17 straight down: outside Z~
+        with pytest.raises(DomainError, match=r"index \(17,\)|\[17\]|17"):
+            kernel(bad, P)
+    finally:
+        kernel._checked_batch = batch
+    assert len(calls) == 2
+    for i in (0, 17, 49):
+        a, b = kernel(zs[i], P)
+        assert np.array_equal(a, A[i]) and np.array_equal(b, B[i])
+
+
+def test_the_c_finiteness_check_finds_every_kind_of_non_finite_entry():
+    import ctypes
+
+    f = K.lib.slungload_all_finite
+    f.restype, f.argtypes = ctypes.c_int, [ctypes.c_void_p, ctypes.c_int]
+    for n in (1, 3, 4, 5, 48, 56):
+        a = np.resize(np.array([1.7e308, -1.7e308, 5e-324, -0.0, 1.0]), n)  # finite extremes
+        assert f(a.ctypes.data, n) == 1
+        for bad in (np.nan, np.inf, -np.inf):
+            for j in {0, n // 2, n - 1}:
+                b = a.copy()
+                b[j] = bad
+                assert f(b.ctypes.data, n) == 0, (n, j, bad)
