@@ -5,9 +5,10 @@
 2. C, no Python: ns per evaluation from a C harness (calls through a pointer, median of
    alternating rounds), ours beside CasADi's generated C, same compiler and flags.
 3. From Python: µs per state, single call and a batch of 10⁴, for every public kernel on
-   both backends, beside CasADi ``Function`` (single call, ``map`` over 10⁴) and
+   both backends, beside CasADi ``Function`` (single call with DM or NumPy arguments, ``map`` over 10⁴) and
    ``sympy.lambdify`` called once per state (naive, and with ``cse=True``).
-4. ``make derive`` wall time; the paper's 10 s simulation; 1,000 perturbed paper runs.
+4. ``make derive`` wall time; the paper's 10 s simulation (and in C beside CasADi's natural loop,
+   benchmarks/closed_loop.py); 1,000 perturbed paper runs.
 
 CasADi is optional (``pip install -e '.[bench]'``); without it its columns say so.
 The machine is shared and noisy: read the figures as ratios within this run.
@@ -138,7 +139,7 @@ def main() -> int:
 
     # 3. Python -------------------------------------------------------------------------------------
     print(f"\n3. From Python: µs per state — single call, and a batch of {BATCH} states")
-    head = (f"   {'kernel':<26}{'C 1':>8}{'C batch':>9}{'NumPy 1':>9}{'NumPy b.':>10}{'CasADi 1':>10}"
+    head = (f"   {'kernel':<26}{'C 1':>8}{'C batch':>9}{'NumPy 1':>9}{'NumPy b.':>10}{'CasADi 1':>10}{'CasADi np':>10}"
             f"{'CasADi map':>11}{'lambdify':>10}{'lmb. cse':>10}{'lmb.cse / C batch':>19}")
     print(head)
     lam_cse_ubar = c_batch_ubar = None
@@ -153,7 +154,8 @@ def main() -> int:
         if name in cas:
             F, names = cas[name]
             dm = [ca.DM(x) for x in one]
-            row["cas1"] = best(lambda: F(*dm), repeat=3, number=300) * 1e6
+            row["cas1"] = best(lambda: F(*dm), repeat=3, number=300) * 1e6  # arguments pre-converted to DM
+            row["casnp"] = best(lambda: F(*one), repeat=3, number=300) * 1e6  # NumPy arguments, as ours take
             Fm = F.map(BATCH)
             dmb = [ca.DM(np.ascontiguousarray(x.T)) for x in a]
             row["casb"] = best(lambda: Fm(*dmb), repeat=2) / BATCH * 1e6
@@ -166,7 +168,8 @@ def main() -> int:
         if name == "input_transform":
             lam_cse_ubar, c_batch_ubar = row["lam_cse"], row["cb"]
         print(f"   {name:<26}{row['c1']:>8.2f}{row['cb']:>9.3f}{row['numpy1']:>9.1f}{row['numpyb']:>10.3f}"
-              f"{fmt(row.get('cas1'), 10, 1)}{fmt(row.get('casb'), 11, 2)}{fmt(row.get('lam'), 10, 1)}"
+              f"{fmt(row.get('cas1'), 10, 1)}{fmt(row.get('casnp'), 10, 1)}{fmt(row.get('casb'), 11, 2)}"
+              f"{fmt(row.get('lam'), 10, 1)}"
               f"{row['lam_cse']:>10.1f}{ratio:>18.0f}x")
     print(f"   -> input_transform: the C batch is {lam_cse_ubar / c_batch_ubar:.0f}x faster per state than a "
           "per-state sympy.lambdify(cse=True) + numpy.linalg.lstsq call")
@@ -183,6 +186,15 @@ def main() -> int:
         for method in ("rk4", "euler"):
             t = best(lambda: slc.simulate(ctrl, z0, t_final=10.0, dt=0.01, method=method, engine=engine), repeat=3)
             print(f"   paper simulation, 10 s, dt = 0.01, {method:<5} (C backend, {engine:>6} loop): {t * 1e3:9.2f} ms")
+    if casadi_ok:
+        import closed_loop
+
+        loop = closed_loop.run(z0, ctrl.P, ctrl.G, ctrl.jets(np.arange(2001) * 0.005), 1000, 0.01)
+        print(f"   paper simulation, 10 s, dt = 0.01, rk4, in C, no Python: ours {loop['ours']:.2f} ms, CasADi natural "
+              f"(mapaccum of RK4 + projection) {loop['casadi']:.2f} ms: {loop['casadi'] / loop['ours']:.2f}x "
+              f"(final states agree to {loop['final_difference']:.1e})")
+    else:
+        print("   (the closed loop beside CasADi is skipped: CasADi is not installed)")
     cnp = slc.PaperController(slc.Params(), backend="numpy")
     t = best(lambda: slc.simulate(cnp, z0, t_final=10.0, dt=0.01, method="rk4"), repeat=1)
     print(f"   paper simulation, 10 s, dt = 0.01, rk4   (NumPy backend, python loop): {t * 1e3:9.2f} ms")

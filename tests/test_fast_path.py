@@ -140,3 +140,22 @@ def test_the_c_finiteness_check_finds_every_kind_of_non_finite_entry():
                 b = a.copy()
                 b[j] = bad
                 assert f(b.ctypes.data, n) == 0, (n, j, bad)
+
+
+def test_the_numpy_solve_one_state_at_a_time_equals_its_batch_and_the_c_solve():
+    """The NumPy runtime solves one state on Python floats and batches with array operations, both
+    in the C's order of operations: on these states all three give the same bits."""
+    kn = slc.load_kernels("numpy")
+    zs, _ = _states(40, seed=5)
+    nus = np.random.default_rng(6).normal(0, 3, (40, 6))
+    batch = kn.input_transform(zs, nus, P)
+    c = K.input_transform(zs, nus, P)
+    for i in range(40):
+        assert np.array_equal(kn.input_transform(zs[i], nus[i], P), batch[i])
+    assert np.abs(batch - c).max() <= 1e-12 * np.abs(c).max()
+    rate_one = kn.closed_loop_input_rate(zs[3], zs[3] * 0.1, slc.AttitudeController(slc.Params()).jets(0.7), P,
+                                         CTRL.G)
+    rate_batch = kn.closed_loop_input_rate(zs[3:5], zs[3:5] * 0.1, slc.AttitudeController(slc.Params()).jets(0.7),
+                                           P, CTRL.G)
+    for one, many in zip(rate_one, rate_batch):
+        assert np.array_equal(one, many[0])

@@ -59,6 +59,9 @@ def _range_lu_factor(z, P, B):
     batch = numpy.broadcast_shapes(z.shape[:-1], P.shape[:-1], B.shape[:-2])
     z, P = numpy.broadcast_to(z, batch + z.shape[-1:]), numpy.broadcast_to(P, batch + P.shape[-1:])
     B = numpy.broadcast_to(B, batch + B.shape[-2:])
+    if numpy.prod(batch, dtype=int) == 1:  # one state: the same operations on Python floats, ~10x faster
+        return _range_lu_factor_one(z.reshape(-1).tolist(), P.reshape(-1).tolist(), B.reshape(8, 6).tolist(),
+                                    batch)
     n1 = (z[..., Z_P1:Z_P1 + 3] - z[..., Z_P:Z_P + 3]) / P[..., P_L1:P_L1 + 1]
     n2 = (z[..., Z_P2:Z_P2 + 3] - z[..., Z_P:Z_P + 3]) / P[..., P_L2:P_L2 + 1]
     s, t = n1 + n2, n1 - n2
@@ -108,6 +111,64 @@ def _range_lu_factor(z, P, B):
     return (Q, M.reshape(batch + (n, n)), inv_diag.reshape(shape), piv.reshape(shape), status)
 
 
+def _range_lu_factor_one(z, P, B, batch):
+    """:func:`_range_lu_factor` of one state on Python floats (lists), in the C's order of operations."""
+    import math
+
+    n1 = [(z[Z_P1 + i] - z[Z_P + i]) / P[P_L1] for i in range(3)]
+    n2 = [(z[Z_P2 + i] - z[Z_P + i]) / P[P_L2] for i in range(3)]
+
+    def unit(v):
+        inv = 1.0 / math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+        return [v[0] * inv, v[1] * inv, v[2] * inv]
+
+    def cross(a, b):
+        return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+
+    with numpy.errstate(all="ignore"):
+        try:
+            s = unit([n1[i] + n2[i] for i in range(3)])
+            t = unit([n1[i] - n2[i] for i in range(3)])
+            nN = unit([P[P_W1] * n1[i] + P[P_W2] * n2[i] for i in range(3)])
+            a = unit(cross(n1, n2))
+        except (ZeroDivisionError, ValueError):  # a zero or non-finite norm: singular, as in C
+            nan = [math.nan] * 3
+            s = t = nN = a = nan
+    b = cross(nN, a)
+
+    def row(q, block):
+        return [q[0] * B[block][j] + q[1] * B[block + 1][j] + q[2] * B[block + 2][j] for j in range(6)]
+
+    M = [row(s, R_LOAD), row(t, R_LOAD), row(a, R_TAU_N), row(b, R_TAU_N), list(B[R_THETA]), list(B[R_PSI])]
+    n = 6
+    piv, inv_diag, ok = [0] * n, [math.nan] * n, True
+    umax, umin = 0.0, math.inf
+    for k in range(n):
+        p, big = k, abs(M[k][k])
+        for i in range(k + 1, n):
+            if abs(M[i][k]) > big:
+                big, p = abs(M[i][k]), i
+        piv[k] = p
+        M[k], M[p] = M[p], M[k]
+        if not (big > 0.0 and math.isfinite(big)):
+            ok = False
+            break
+        umax, umin = max(umax, big), min(umin, big)
+        inv = 1.0 / M[k][k]
+        inv_diag[k] = inv
+        for i in range(k + 1, n):
+            low = M[i][k] * inv
+            M[i][k] = low
+            Mi, Mk = M[i], M[k]
+            for j in range(k + 1, n):
+                Mi[j] -= low * Mk[j]
+    ok = ok and umin > RANK_TOL * umax
+    shape = batch + (n,)
+    return (numpy.array([s, t, a, b], dtype=float).reshape(batch + (4, 3)), numpy.array(M, dtype=float).reshape(batch + (n, n)),
+            numpy.array(inv_diag, dtype=float).reshape(shape), numpy.array(piv, dtype=numpy.intp).reshape(shape),
+            numpy.full(batch, 0 if ok else SINGULAR, dtype=numpy.int32))
+
+
 def _range_lu_solve(factored, r):
     """u = M^-1 Q^T r from :func:`_range_lu_factor`, as slungload_range_lu_solve; status SINGULAR where
     the factorization failed or u is not finite (u NaN there)."""
@@ -118,6 +179,9 @@ def _range_lu_solve(factored, r):
     inv_diag = numpy.broadcast_to(inv_diag, batch + inv_diag.shape[-1:])
     piv = numpy.broadcast_to(piv, batch + piv.shape[-1:])
     status = numpy.broadcast_to(status, batch)
+    if numpy.prod(batch, dtype=int) == 1:  # one state: Python floats, in the C's order of operations
+        return _range_lu_solve_one(Q.reshape(4, 3).tolist(), M.reshape(6, 6).tolist(), inv_diag.reshape(6).tolist(),
+                                   piv.reshape(6).tolist(), int(status.reshape(-1)[0]), r.reshape(-1).tolist(), batch)
 
     def dot(q, block):
         return (q[..., 0] * r[..., block] + q[..., 1] * r[..., block + 1]) + q[..., 2] * r[..., block + 2]
@@ -145,6 +209,35 @@ def _range_lu_solve(factored, r):
     status = numpy.where((status == 0) & numpy.isfinite(u).all(axis=-1), 0, SINGULAR).astype(numpy.int32)
     u[status != 0] = numpy.nan
     return u, status
+
+
+def _range_lu_solve_one(Q, M, inv_diag, piv, status, r, batch):
+    """:func:`_range_lu_solve` of one state on Python floats."""
+    import math
+
+    s, t, a, b = Q
+
+    def dot(q, block):
+        return q[0] * r[block] + q[1] * r[block + 1] + q[2] * r[block + 2]
+
+    y = [dot(s, R_LOAD), dot(t, R_LOAD), dot(a, R_TAU_N), dot(b, R_TAU_N), r[R_THETA], r[R_PSI]]
+    n = 6
+    for k in range(n):
+        p = piv[k]
+        y[k], y[p] = y[p], y[k]
+    for k in range(n):
+        for i in range(k + 1, n):
+            y[i] -= M[i][k] * y[k]
+    u = [0.0] * n
+    with numpy.errstate(all="ignore"):
+        for k in range(n - 1, -1, -1):
+            acc = y[k]
+            for j in range(k + 1, n):
+                acc -= M[k][j] * u[j]
+            u[k] = acc * inv_diag[k]
+    ok = status == 0 and all(math.isfinite(x) for x in u)
+    out = numpy.array(u if ok else [math.nan] * n, dtype=float).reshape(batch + (n,))
+    return out, numpy.full(batch, 0 if ok else SINGULAR, dtype=numpy.int32)
 
 
 def _minus_matvec(r, Bd, u):
