@@ -111,10 +111,10 @@ def main() -> int:
         print("(CasADi is not installed: its columns are skipped. pip install -e '.[bench]' adds it.)")
 
     # 1. operation counts ------------------------------------------------------------------
-    print("\n1. Operations (CSE'd expression DAG; composites: plus an 8x6 QR solve for ours)")
+    print("\n1. Operations (CSE'd expression DAG; composites: their kernels plus a 6x6 LU solve for ours)")
     print(f"   {'function':<28}{'ours':>8}{'CasADi':>9}{'CasADi nat.':>12}{'plain sympy':>13}")
     for name in peers.PEER_KERNELS:
-        ours = manifest[name]["ops"] if not manifest[name]["composite"] else "(QR)"
+        ours = manifest[name]["ops"] if not manifest[name]["composite"] else "(LU)"
         plain = peers.plain_sympy_ops(name) if not manifest[name]["composite"] else None
         natural = peers.casadi_ops(nat[name][0]) if name in nat else None
         print(f"   {LABEL[name]:<28}{fmt(ours, 8)}{fmt(peers.casadi_ops(cas[name][0]) if cas else None, 9)}"
@@ -173,6 +173,10 @@ def main() -> int:
               f"{row['lam_cse']:>10.1f}{ratio:>18.0f}x")
     print(f"   -> input_transform: the C batch is {lam_cse_ubar / c_batch_ubar:.0f}x faster per state than a "
           "per-state sympy.lambdify(cse=True) + numpy.linalg.lstsq call")
+    law = slc.PaperController(slc.Params(), backend="c")
+    z_one = slc.paper_initial_state()
+    t_law = best(lambda: law(0.3, z_one), repeat=3, number=2000) * 1e6
+    print(f"   -> ctrl(t, z) of PaperController (trajectory jets, manifold check, u_cl), one call: {t_law:.2f} µs")
 
     # 4. derive and simulations -----------------------------------------------------------------
     print("\n4. Wall times")

@@ -112,7 +112,7 @@ def natural_step(dt: float):
     return ca.Function("step", [z, J, P, gains], [ca.vertcat(*out, *vel)], {"cse": True})
 
 
-def run(z0, P, gains, jets, n_steps: int = 1000, dt: float = 0.01, rounds: int = 11) -> dict:
+def run(z0, P, gains, jets, n_steps: int = 1000, dt: float = 0.01, rounds: int = 41) -> dict:
     """{"ours": ms, "casadi": ms, "final_difference": max |z_ours - z_casadi| at the end, "valid": n}."""
     import casadi as ca
 
