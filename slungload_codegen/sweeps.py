@@ -22,7 +22,8 @@ Axes (see :data:`AXES`): the initial cable angle and yaw and their rates, an ini
 of the load, any gain of :class:`~slungload_codegen.Gains`, the shape of the paper's
 trajectory (``traj_radius``, ``traj_period``, ``traj_height``, ``traj_amplitude``; see
 :func:`~slungload_codegen.trajectories.paper`), and perturbations of the true
-plant (load-mass factor, wind on the load, thrust limit, measurement noise), and the control
+plant (load-mass factor, wind on the load, a gust on the load: ``gust_x``, ``gust_y``, ``gust_z`` [N]
+from ``gust_start`` for ``gust_duration`` [s], thrust limit, measurement noise), and the control
 rate (``control_rate`` [Hz]: sampled-data control with a zero-order hold; see
 :func:`~slungload_codegen.simulate`).  Every run
 starts from the paper's initial state with the swept quantities changed (through the
