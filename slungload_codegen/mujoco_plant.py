@@ -14,10 +14,13 @@ measurement noise, thrust limits) integrated by the MuJoCo physics engine instea
   attitude extension (docs/math.md §8).
 
 The controller is sampled (``simulate(..., control_rate=HZ)``): at ``t_k = k/HZ`` it sees the
-engine's state (plus noise), projected onto the constraint manifold (the model's cable lengths),
-and its output is held while the engine takes ``substeps`` steps.  A slack cable does not stop the
-run: it is reported in ``res.slack`` (when, how long, the worst shortening); the controller's own
-domain check (Z̃, SPEC §4) decides whether it can act.
+engine's state (plus noise) and its output is held while the engine takes ``substeps`` steps.
+Taut, the engine's cables are within 1e-8 of l_i, inside the manifold's tolerance.  A slack cable
+does not stop the engine: it is reported in ``res.slack`` (when, how long, the worst shortening),
+and the controller's declared policy decides what it sees: ``off_manifold="project"`` acts on the
+projection onto the manifold (the model's cable lengths), ``"refuse"`` (the paper's laws by
+default) ends the run there with a message; then its domain check (Z̃, SPEC §4) decides whether it
+can act.
 
 The MJCF the engine runs is :meth:`MujocoPlant.mjcf`: a file a user can open in MuJoCo's viewer
 (``python -m mujoco.viewer --mjcf model.xml``).  MuJoCo is an optional dependency
@@ -392,6 +395,14 @@ def run(ctrl, spec, z0, P, plant: MujocoPlant, t_final: float, period: float, su
     tau_max = np.broadcast_to(np.asarray(quad.torque_limit, dtype=float), (3,))
     inner = max(1, round(1.0 / (quad.attitude_rate * h)))  # engine steps per inner-loop update
     k_r = float(ctrl.G[GAINS.k_r]) if rigid and hasattr(ctrl, "G") else 0.0
+    # a controller that declares off_manifold="refuse" (the paper's laws by default) stops the run at a
+    # measured state off the manifold (a slack cable); "project", and controllers without the
+    # declaration (slc.controller(fn)), act on the projection
+    refuses = getattr(ctrl, "off_manifold", "project") == "refuse"
+    if refuses and noise is not None:
+        raise ParameterError("MujocoPlant(noise_std=...) gives the controller measured states off the constraint "
+                             "manifold, and this controller refuses those (off_manifold='refuse'): build it with "
+                             "off_manifold='project' to let it project each measurement onto the manifold first")
 
     zs, records, Ts, saturated = [], [], [], []
     shortening = np.zeros((n * m + 1, 2))
@@ -406,11 +417,19 @@ def run(ctrl, spec, z0, P, plant: MujocoPlant, t_final: float, period: float, su
         z_meas = z_true.copy()
         if noise is not None:
             z_meas[: Z.size] += noise[k]
-        with np.errstate(all="ignore"):  # the controller's model has cables of length l_i: it sees the projection
-            z_meas[: Z.size] = project(z_meas[: Z.size], P)
         if not np.isfinite(z_true).all():
             status = Status(StatusCode.NON_FINITE, t, "the engine's state is not finite")
             break
+        if refuses:  # the controller's policy (trust issue): off the manifold, refuse rather than project
+            with np.errstate(all="ignore"):
+                off = state_violation(z_meas[: Z.size], P, domain=False)
+            if off is not None:
+                status = Status(StatusCode.LEFT_DOMAIN, t, f"the measured state: {off} (a slack cable?); this "
+                                f"controller refuses states off the manifold (off_manifold='refuse'): build it with "
+                                f"off_manifold='project' to act on their projection")
+                break
+        with np.errstate(all="ignore"):  # the controller's model has cables of length l_i: it sees the projection
+            z_meas[: Z.size] = project(z_meas[: Z.size], P)
         reason = check(z_meas)
         if reason is not None:
             with np.errstate(all="ignore"):

@@ -101,7 +101,8 @@ def build_run(spec: dict, params: dict, backend: str = "c", noise_seed: int | No
     gains = {n: params[f"gain.{n}"] for n in GAIN_NAMES if f"gain.{n}" in params}
     shape = tuple(params.get(f"traj_{n}") for n in ("radius", "period", "height", "amplitude"))
     # a noisy measurement is off the manifold: the controller projects it first (documented in Plant)
-    noisy = bool(params.get("noise_std", 0.0))
+    # on MuJoCo a cable can go slack, which puts the measurement off the manifold too
+    noisy = bool(params.get("noise_std", 0.0)) or spec.get("plant", "model") == "mujoco"
     cls = AttitudeController if spec.get("attitude") else PaperController
     ctrl = cls(P, gains=Gains(**gains), trajectory=_paper_trajectory(*shape), backend=backend,
                off_manifold="project" if noisy else "refuse")

@@ -43,8 +43,8 @@ def runs():
                                                                   substeps=100),
         "MuJoCo rigid quadrotors, 100 Hz": slc.simulate(att, zbar0, t_final=10.0, control_rate=RATE,
                                                         plant=slc.MujocoPlant(vehicles="rigid")),
-        "gust on MuJoCo point masses": slc.simulate(ctrl, z0, t_final=10.0, control_rate=RATE,
-                                                    plant=slc.MujocoPlant(force=gust)),
+        "gust on MuJoCo point masses": slc.simulate(slc.PaperController(P, off_manifold="project"), z0,
+                                                    t_final=10.0, control_rate=RATE, plant=slc.MujocoPlant(force=gust)),
         "gust on our model": slc.simulate(ctrl, z0, t_final=10.0, control_rate=RATE, substeps=100,
                                           plant=slc.Plant(force=gust)),
     }

@@ -74,9 +74,17 @@ def test_a_load_mass_mismatch_gives_the_final_error_of_our_perturbed_plant(ctrl)
     assert np.abs(res.tensions - ref.tensions).max() < TENSION_TOL
 
 
-def test_an_upward_gust_slackens_the_cables_the_slack_is_reported_and_the_loop_reconverges(ctrl):
-    gust = slc.gust((0.0, 0.0, 6.0), start=4.0, duration=0.3)  # more than the load's weight (4.9 N)
-    res = slc.simulate(ctrl, slc.paper_initial_state(P), t_final=10.0, control_rate=RATE,
+@pytest.fixture(scope="module")
+def projecting():
+    return slc.PaperController(P, off_manifold="project")  # acts on the projection of a slack state
+
+
+GUST = slc.gust((0.0, 0.0, 6.0), start=4.0, duration=0.3)  # more than the load's weight (4.9 N)
+
+
+def test_an_upward_gust_slackens_the_cables_the_slack_is_reported_and_the_loop_reconverges(ctrl, projecting):
+    gust = GUST
+    res = slc.simulate(projecting, slc.paper_initial_state(P), t_final=10.0, control_rate=RATE,
                        plant=slc.MujocoPlant(force=gust))
     assert res.status.ok, res.status
     assert {s.cable for s in res.slack} == {1, 2}
@@ -93,8 +101,19 @@ def test_an_upward_gust_slackens_the_cables_the_slack_is_reported_and_the_loop_r
     assert ours.status.code is slc.StatusCode.SLACK_CABLE and abs(ours.status.time - 4.0) < 0.02
 
 
-def test_a_gust_the_controller_cannot_recover_from_ends_the_run_by_its_domain_check(ctrl):
-    res = slc.simulate(ctrl, slc.paper_initial_state(P), t_final=3.0, control_rate=RATE,
+def test_a_controller_that_refuses_off_manifold_states_ends_the_run_at_the_slack(ctrl):
+    res = slc.simulate(ctrl, slc.paper_initial_state(P), t_final=6.0, control_rate=RATE,
+                       plant=slc.MujocoPlant(force=GUST))
+    assert res.status.code is slc.StatusCode.LEFT_DOMAIN and 4.0 <= res.status.time < 4.05
+    assert "off_manifold='project'" in res.status.message and "slack" in res.status.message
+    assert res.slack and res.slack[0].start < res.status.time  # the engine saw it go slack first
+    with pytest.raises(ParameterError, match="off_manifold='project'"):
+        slc.simulate(ctrl, slc.paper_initial_state(P), t_final=0.1, control_rate=RATE,
+                     plant=slc.MujocoPlant(noise_std=1e-3))
+
+
+def test_a_gust_the_controller_cannot_recover_from_ends_the_run_by_its_domain_check(projecting):
+    res = slc.simulate(projecting, slc.paper_initial_state(P), t_final=3.0, control_rate=RATE,
                        plant=slc.MujocoPlant(force=slc.gust((0.0, 0.0, 30.0), 1.0, 0.5)))
     assert res.status.code is slc.StatusCode.LEFT_DOMAIN and 1.0 < res.status.time < 1.5
     assert "theta" in res.status.message and "cannot act" in res.status.message
