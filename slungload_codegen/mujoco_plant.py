@@ -176,7 +176,7 @@ class MujocoPlant(Plant):
     Examples
     --------
     >>> import slungload_codegen as slc                                      # doctest: +SKIP
-    >>> ctrl = slc.PaperController(slc.Params())                             # doctest: +SKIP
+    >>> ctrl = slc.PaperController(slc.Params(), off_manifold="project")     # doctest: +SKIP
     >>> res = slc.simulate(ctrl, slc.paper_initial_state(), control_rate=100,
     ...                    plant=slc.MujocoPlant(force=slc.gust((0, 0, 6), 4.0, 0.3)))  # doctest: +SKIP
     >>> res.slack[0].cable, round(res.slack[0].start, 2)                     # doctest: +SKIP
