@@ -24,7 +24,6 @@ loop with the same projection, domain and tension checks.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
@@ -115,11 +114,6 @@ class _TrackingLaw:
     def jets(self, t) -> np.ndarray:
         """Trajectory jets ``(p*, …, p*^(jet_order))`` flattened in the kernels' order:
         shape ``np.shape(t) + (3 (jet_order + 1),)``."""
-        if isinstance(t, float) and math.isfinite(t):  # one time: the trajectory's scalar path, if it has one
-            fast = getattr(self.trajectory, "_scalar_jets", None)
-            out = fast(t) if fast is not None else None
-            if out is not None:
-                return out[: self.jet_order + 1].reshape(-1)
         j = self.trajectory.jets(t, order=self.jet_order)
         return j.reshape(j.shape[:-2] + (3 * (self.jet_order + 1),))
 
