@@ -22,7 +22,7 @@ from .layout import STATUS, U, V, Z, ZBAR
 from .results import Status, StatusCode
 from .validate import project, state_violation
 
-__all__ = ["Loop", "run", "force_loop", "attitude_loop", "stop_status", "outcome"]
+__all__ = ["Loop", "run", "force_loop", "attitude_loop", "stop_status", "outcome", "limit_forces"]
 
 _OK, _SINGULAR, _OUTSIDE_DOMAIN = STATUS["OK"], STATUS["SINGULAR"], STATUS["OUTSIDE_DOMAIN"]
 _NOT_FINITE, _ATTITUDE_UNDEFINED = STATUS["NOT_FINITE"], STATUS["ATTITUDE_UNDEFINED"]
@@ -231,6 +231,19 @@ def _output(ctrl, width: int, jets=None):
     return law
 
 
+def limit_forces(u: np.ndarray, limits) -> tuple[np.ndarray, bool]:
+    """``(u, active)``: each vehicle's force u_i scaled down to its thrust limit (direction kept),
+    a copy where any was (``active``), ``u`` itself otherwise."""
+    active = False
+    for i, block in enumerate((U.u1, U.u2)):
+        norm = float(np.linalg.norm(u[block]))
+        if norm > limits[i]:
+            u = u.copy() if not active else u
+            u[block] *= limits[i] / norm
+            active = True
+    return u, active
+
+
 def force_loop(ctrl, kernels, P, Pt, plant, n_steps: int, dt: float, substeps: int = 0, jets=None) -> Loop:
     """The fully actuated model ż = Z(z, u) (or the perturbed plant's) under ``ctrl``'s forces u.
 
@@ -243,21 +256,12 @@ def force_loop(ctrl, kernels, P, Pt, plant, n_steps: int, dt: float, substeps: i
         m = max(1, substeps)  # sampled-data control: the forces at the plant's substeps
         F, noise, limits = plant.forces(n_steps * m, dt / m), plant.noise(n_steps), plant.limits()
     output = _output(ctrl, U.size, jets)
-    blocks = (U.u1, U.u2)
 
     def control(t, z, step, row):
         if noise is not None:  # the measured state, projected onto the manifold (as the C stepper does)
             with np.errstate(all="ignore"):
                 z = np.ascontiguousarray(project(z + noise[step], P))
-        u = output(t, z, row)
-        active = False
-        for i, block in enumerate(blocks):
-            norm = float(np.linalg.norm(u[block]))
-            if norm > limits[i]:
-                u = u.copy() if not active else u
-                u[block] *= limits[i] / norm
-                active = True
-        return u, active
+        return limit_forces(output(t, z, row), limits)
 
     def field(z, record, j):
         if F is None:

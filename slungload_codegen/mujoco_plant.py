@@ -44,7 +44,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import DomainError, ParameterError, SlungloadError
-from .layout import GAINS, STATUS, U, V, X, Z, ZBAR
+from .layout import GAINS, U, V, X, Z, ZBAR
 from .layout import P as P_
 from .plant import Plant
 from .results import Status, StatusCode
@@ -288,13 +288,6 @@ class MujocoPlant(Plant):
 
 
 _NOCONTACT = 'contype="0" conaffinity="0" mass="0"'
-_NOT_FINITE, _OUTSIDE_DOMAIN = STATUS["NOT_FINITE"], STATUS["OUTSIDE_DOMAIN"]
-
-
-def _steps(period: float, plant: MujocoPlant, substeps) -> int:
-    if substeps is not None:
-        return int(substeps)
-    return max(1, math.ceil(period / plant.timestep - 1e-9))
 
 
 class _Engine:
@@ -302,9 +295,8 @@ class _Engine:
 
     def __init__(self, plant: MujocoPlant, Pt: np.ndarray, h: float):
         mj = _mujoco()
-        self.mj, self.plant, self.rigid = mj, plant, plant.vehicles == "rigid"
-        self.xml = plant.mjcf(Pt, h)
-        self.model = mj.MjModel.from_xml_string(self.xml)
+        self.mj, self.rigid = mj, plant.vehicles == "rigid"
+        self.model = mj.MjModel.from_xml_string(plant.mjcf(Pt, h))
         self.data = mj.MjData(self.model)
         self.L = np.array([Pt[P_.l1], Pt[P_.l2]])
         self.bodies = [self.model.body(n).id for n in ("load", "vehicle1", "vehicle2")]
@@ -359,11 +351,12 @@ def _quat_z_to(r: np.ndarray) -> np.ndarray:
     return q / np.linalg.norm(q)
 
 
-def run(ctrl, spec, z0, P, plant: MujocoPlant, t_final: float, period: float, substeps, method: str, jets):
-    """The sampled loop of ``ctrl`` on ``plant`` (what :func:`slc.simulate` does with a MujocoPlant)."""
+def run(ctrl, spec, z0, P, plant: MujocoPlant, t_final: float, period: float, substeps: int, method: str, jets):
+    """The sampled loop of ``ctrl`` on ``plant`` (what :func:`slc.simulate` does with a MujocoPlant):
+    ``substeps`` engine steps per control period."""
     from . import loops
     from .kernels import load_kernels
-    from .simulation import _attitude_result, _force_result, _n_steps
+    from .simulation import _attitude_result, _force_result, _n_steps, noise_refused
     from .validate import project, state_violation
 
     if method != "rk4":
@@ -374,13 +367,11 @@ def run(ctrl, spec, z0, P, plant: MujocoPlant, t_final: float, period: float, su
                 "attitude": "an attitude controller (AttitudeController, SPEC §8)"}[plant.output()]
         raise ParameterError(f"MujocoPlant(vehicles={plant.vehicles!r}) flies {want}; this controller's output is "
                              f"{spec.output!r}")
-    mj = _mujoco()
-    n = _n_steps(t_final, period)
-    m = _steps(period, plant, substeps)
+    n, m = _n_steps(t_final, period), substeps
     h = period / m
     Pt = plant.true_params(P)
     engine = _Engine(plant, Pt, h)
-    d, model = engine.data, engine.model
+    mj, d, model = engine.mj, engine.data, engine.model
     engine.set_state(z0)
     kernels = getattr(ctrl, "kernels", None) or load_kernels("numpy")
     forces = plant.forces(n * m, h)  # rows 2j are the engine steps' start times j h
@@ -400,9 +391,7 @@ def run(ctrl, spec, z0, P, plant: MujocoPlant, t_final: float, period: float, su
     # declaration (slc.controller(fn)), act on the projection
     refuses = getattr(ctrl, "off_manifold", "project") == "refuse"
     if refuses and noise is not None:
-        raise ParameterError("MujocoPlant(noise_std=...) gives the controller measured states off the constraint "
-                             "manifold, and this controller refuses those (off_manifold='refuse'): build it with "
-                             "off_manifold='project' to let it project each measurement onto the manifold first")
+        raise noise_refused("MujocoPlant")
 
     zs, records, Ts, saturated = [], [], [], []
     shortening = np.zeros((n * m + 1, 2))
@@ -460,12 +449,7 @@ def run(ctrl, spec, z0, P, plant: MujocoPlant, t_final: float, period: float, su
             active |= _attitude_inputs(engine, held, J, quad.k_omega, tau_max, k_r)
             records.append((applied, *record[1:]))
         else:
-            u, active = out.copy(), False
-            for i, block in enumerate((U.u1, U.u2)):
-                norm = float(np.linalg.norm(u[block]))
-                if norm > limits[i]:
-                    u[block] *= limits[i] / norm
-                    active = True
+            u, active = loops.limit_forces(out.copy(), limits)  # the record keeps its own copy
             records.append((u,))
         _apply(engine, forces, 2 * k * m, u)
         zs.append(z_true), Ts.append(engine.tensions()), saturated.append(active)

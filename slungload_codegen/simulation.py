@@ -118,10 +118,10 @@ def _model_params(ctrl, P):
 PLANT_STEP = 1e-3
 
 
-def _sampling(dt, control_rate, substeps):
+def _sampling(dt, control_rate, substeps, max_step: float = PLANT_STEP):
     """``(sample period, substeps)``: continuous feedback (``control_rate`` None: ``dt``, 0 substeps)
     or sampled-data control at ``control_rate`` Hz with ``substeps`` plant steps per sample
-    (default: the fewest that keep the plant step <= PLANT_STEP)."""
+    (default: the fewest that keep the plant step <= ``max_step``)."""
     if control_rate is None:
         if substeps is not None:
             raise ParameterError("substeps is the plant's steps per control period: give control_rate too")
@@ -134,7 +134,7 @@ def _sampling(dt, control_rate, substeps):
         raise ParameterError(f"control_rate must be a positive number of Hz; got {control_rate!r}")
     period = 1.0 / float(control_rate)
     if substeps is None:
-        substeps = max(1, math.ceil(period / PLANT_STEP - 1e-9))
+        substeps = max(1, math.ceil(period / max_step - 1e-9))
     if isinstance(substeps, bool) or not isinstance(substeps, (int, np.integer)) or not 1 <= substeps <= 10**6:
         raise ParameterError(f"substeps must be an integer in 1..1e6; got {substeps!r}")
     return period, int(substeps)
@@ -225,17 +225,10 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float | None = None, method: s
         raise ParameterError(f"plant perturbations are supported for force controllers only; this one's output is "
                              f"{spec.output!r}")
     if plant is not None and plant.has_noise() and getattr(ctrl, "off_manifold", "refuse") != "project":
-        raise ParameterError("Plant(noise_std=...) gives the controller measured states off the constraint manifold, "
-                             "and this controller refuses those (off_manifold='refuse'): build it with "
-                             "off_manifold='project' to let it project each measurement onto the manifold first")
+        raise noise_refused("Plant")
     P = _model_params(ctrl, P)
     Pt = plant.true_params(P) if plant is not None else P  # the true plant's parameters
-    name = "z0" if spec.state_width == Z.size else "zbar0"
-    z0 = as_real_array(z0, name, spec.state_width)
-    if z0.shape != (spec.state_width,):
-        raise ShapeError(f"{name} must be one state of shape ({spec.state_width},); got {z0.shape}"
-                         + (" (simulate_batch runs many)" if spec.output == "force" else ""))
-    _check_initial_state(z0, Pt)
+    z0 = _initial_state(z0, spec, Pt)
     n_steps = _n_steps(t_final, dt)
     kernels = _kernels_for(ctrl)
     engine = _engine(spec, kernels, engine)
@@ -287,23 +280,36 @@ def _simulate_mujoco(ctrl, z0, t_final, dt, method, engine, plant, P, control_ra
     if control_rate is None:
         raise ParameterError("the MuJoCo plant runs sampled-data control: give control_rate (Hz), e.g. "
                              "control_rate=100; the engine takes its own steps between samples")
-    period, checked = _sampling(dt, control_rate, substeps)  # checks dt, control_rate and substeps
-    substeps = checked if substeps is not None else mujoco_plant._steps(period, plant, None)
+    period, substeps = _sampling(dt, control_rate, substeps, plant.timestep)
     _check_step(period, t_final, method)
     if engine not in ("auto", "python"):
         raise ParameterError(f"the MuJoCo plant runs its own loop in Python around the engine: engine must be "
                              f"'auto' or 'python'; got {engine!r}")
     spec = describe(ctrl)
     P = _model_params(ctrl, P)
-    Pt = plant.true_params(P)
-    name = "z0" if spec.state_width == Z.size else "zbar0"
-    z0 = as_real_array(z0, name, spec.state_width)
-    if z0.shape != (spec.state_width,):
-        raise ShapeError(f"{name} must be one state of shape ({spec.state_width},); got {z0.shape}")
-    _check_initial_state(z0, Pt)
+    z0 = _initial_state(z0, spec, plant.true_params(P))
     n_steps = _n_steps(t_final, period)
     jets = _half_step_jets(ctrl, n_steps, period) if hasattr(ctrl, "jets") and spec.jet_order is not None else None
     return mujoco_plant.run(ctrl, spec, z0, P, plant, t_final, period, substeps, method, jets)
+
+
+def noise_refused(plant: str) -> ParameterError:
+    """The error for measurement noise given to a controller that refuses states off the manifold."""
+    return ParameterError(f"{plant}(noise_std=...) gives the controller measured states off the constraint manifold, "
+                          "and this controller refuses those (off_manifold='refuse'): build it with "
+                          "off_manifold='project' to let it project each measurement onto the manifold first")
+
+
+def _initial_state(z0, spec, P: np.ndarray) -> np.ndarray:
+    """``z0`` as one float state of the controller's width, on the manifold and in Z̃ of the true
+    parameters ``P`` (and with unit r_i for the attitude loop); a named error otherwise."""
+    name = "z0" if spec.state_width == Z.size else "zbar0"
+    z0 = as_real_array(z0, name, spec.state_width)
+    if z0.shape != (spec.state_width,):
+        raise ShapeError(f"{name} must be one state of shape ({spec.state_width},); got {z0.shape}"
+                         + (" (simulate_batch runs many)" if spec.output == "force" else ""))
+    _check_initial_state(z0, P)
+    return z0
 
 
 def _check_initial_state(z0: np.ndarray, P: np.ndarray) -> None:
