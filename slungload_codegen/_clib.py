@@ -14,6 +14,7 @@ import threading
 import numpy as np
 
 from .layout import METHODS, SIM_OUTCOMES, STATUS, U, V, Z, ZBAR
+from .layout import P as P_
 
 __all__ = ["CStop", "CPlant", "loads", "load", "kernel_impl", "kernel_point", "kernel_checked", "domain_ok", "state_ok", "project", "run",
            "run_into", "BAD_ARGUMENT"]
@@ -136,11 +137,28 @@ def kernel_checked(lib, meta):
     return point, kernel_impl(lib, meta, point, "_checked")
 
 
+_STATE_SCRATCH = threading.local()
+_OK = STATUS["OK"]
+
+
+def _one_state(z: np.ndarray, P: np.ndarray) -> tuple[int, int]:
+    """The addresses of per-thread scratch copies of one state z (18,) and P (8,), any strides:
+    copying 26 numbers is cheaper than taking the ctypes pointers of two arrays."""
+    try:
+        zb, Pb, za, Pa = _STATE_SCRATCH.buffers
+    except AttributeError:
+        zb, Pb = np.empty(Z.size), np.empty(P_.size)
+        _STATE_SCRATCH.buffers = zb, Pb, zb.ctypes.data, Pb.ctypes.data
+        za, Pa = zb.ctypes.data, Pb.ctypes.data
+    zb[...] = z
+    Pb[...] = P
+    return za, Pa
+
+
 def domain_ok(lib):
     """slungload_check_domain on one state (the arrays are float64 already, maybe not contiguous)."""
     def domain_ok(z, P):
-        z, P = np.ascontiguousarray(z), np.ascontiguousarray(P)
-        return lib.slungload_check_domain(z.ctypes.data, P.ctypes.data) == STATUS["OK"]
+        return lib.slungload_check_domain(*_one_state(z, P)) == _OK
 
     return domain_ok
 
@@ -164,22 +182,9 @@ def declare(lib) -> None:
     lib.slungload_project.argtypes = [p, p, p]
 
 
-_STATE_SCRATCH = threading.local()
-_OK = STATUS["OK"]
-
-
 def state_ok(lib, z: np.ndarray, P: np.ndarray) -> bool:
-    """slungload_check_state on one state (z (18,), P (8,) real), through per-thread scratch buffers
-    (copying 26 numbers is cheaper than taking the ctypes pointers of two arrays)."""
-    try:
-        zb, Pb, za, Pa = _STATE_SCRATCH.buffers
-    except AttributeError:
-        zb, Pb = np.empty(Z.size), np.empty(8)
-        _STATE_SCRATCH.buffers = zb, Pb, zb.ctypes.data, Pb.ctypes.data
-        za, Pa = zb.ctypes.data, Pb.ctypes.data
-    zb[...] = z
-    Pb[...] = P
-    return lib.slungload_check_state(za, Pa) == _OK
+    """slungload_check_state on one state (z (18,), P (8,) real)."""
+    return lib.slungload_check_state(*_one_state(z, P)) == _OK
 
 
 def project(lib, z: np.ndarray, P: np.ndarray) -> np.ndarray:
