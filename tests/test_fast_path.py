@@ -11,6 +11,8 @@ from slungload_codegen.params import param_array
 K = slc.load_kernels("c")
 P = param_array(slc.Params())
 CTRL = slc.PaperController(slc.Params())
+ATT = slc.AttitudeController(slc.Params())
+JETS = {CTRL.jets(0.5).size: CTRL.jets(0.5), ATT.jets(0.5).size: ATT.jets(0.5)}  # by row width: (p*..p*^(4)), ^(5)
 
 
 def _states(n=20, seed=0):
@@ -35,8 +37,7 @@ def test_fast_path_equals_the_batch_path_bit_for_bit(name):
             elif a["name"] == "gains":
                 args.append(CTRL.G)
             elif a["name"] == "jets":
-                args.append(np.ascontiguousarray(CTRL.jets(0.5)[: a["size"]]) if a["size"] == CTRL.jets(0.5).size
-                            else slc.AttitudeController(slc.Params()).jets(0.5))
+                args.append(JETS[a["size"]])
             elif a["name"] == "x":
                 args.append(K.state_transform(z, P))
             else:
@@ -153,9 +154,8 @@ def test_the_numpy_solve_one_state_at_a_time_equals_its_batch_and_the_c_solve():
     for i in range(40):
         assert np.array_equal(kn.input_transform(zs[i], nus[i], P), batch[i])
     assert np.abs(batch - c).max() <= 1e-12 * np.abs(c).max()
-    rate_one = kn.closed_loop_input_rate(zs[3], zs[3] * 0.1, slc.AttitudeController(slc.Params()).jets(0.7), P,
-                                         CTRL.G)
-    rate_batch = kn.closed_loop_input_rate(zs[3:5], zs[3:5] * 0.1, slc.AttitudeController(slc.Params()).jets(0.7),
-                                           P, CTRL.G)
+    jets = ATT.jets(0.7)
+    rate_one = kn.closed_loop_input_rate(zs[3], zs[3] * 0.1, jets, P, CTRL.G)
+    rate_batch = kn.closed_loop_input_rate(zs[3:5], zs[3:5] * 0.1, jets, P, CTRL.G)
     for one, many in zip(rate_one, rate_batch):
         assert np.array_equal(one, many[0])
