@@ -83,6 +83,12 @@ def lambdify_per_state(name, cse):
     return lambda *args: f(*np.concatenate(args))
 
 
+def _chained_ops(manifest, name):
+    """Operations of a composite kernel: those of the generated kernels it chains, recursively."""
+    return sum(manifest[u]["ops"] if not manifest[u]["composite"] else _chained_ops(manifest, u)
+               for u in manifest[name]["uses"])
+
+
 def fmt(v, width, digits=2):
     return f"{v:>{width}.{digits}f}" if isinstance(v, float) else f"{(v if v is not None else '-'):>{width}}"
 
@@ -111,10 +117,10 @@ def main() -> int:
         print("(CasADi is not installed: its columns are skipped. pip install -e '.[bench]' adds it.)")
 
     # 1. operation counts ------------------------------------------------------------------
-    print("\n1. Operations (CSE'd expression DAG; composites: their kernels plus a 6x6 LU solve for ours)")
+    print("\n1. Operations (CSE'd expression DAG; composites: the sum of the kernels they chain, for ours)")
     print(f"   {'function':<28}{'ours':>8}{'CasADi':>9}{'CasADi nat.':>12}{'plain sympy':>13}")
     for name in peers.PEER_KERNELS:
-        ours = manifest[name]["ops"] if not manifest[name]["composite"] else "(LU)"
+        ours = manifest[name]["ops"] if not manifest[name]["composite"] else _chained_ops(manifest, name)
         plain = peers.plain_sympy_ops(name) if not manifest[name]["composite"] else None
         natural = peers.casadi_ops(nat[name][0]) if name in nat else None
         print(f"   {LABEL[name]:<28}{fmt(ours, 8)}{fmt(peers.casadi_ops(cas[name][0]) if cas else None, 9)}"

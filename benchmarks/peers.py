@@ -3,8 +3,8 @@
 * CasADi (optional ``bench`` extra): our derived SymPy expressions, expanded back to
   the inputs (no named intermediates, no structure), are rebuilt as CasADi SX graphs,
   made into ``casadi.Function`` with ``cse=True``, and emitted with CasADi's own
-  C code generator.  ū and u_cl are composed the way CasADi users would: a symbolic
-  ``casadi.solve`` of the normal equations.
+  C code generator.  ū is our closed form (``input_transform_closed_form``) and u_cl
+  composes it with g and ν_cl, as our C does.
 * Plain SymPy: ``sympy.cse`` + ``sympy.ccode`` of the same expanded expressions.
 """
 
@@ -74,8 +74,7 @@ def casadi_functions() -> dict:
     out["R_affine"] = (ca.Function("cas_R_affine", [sym["z"], sym["P"]], [A_R, B_R], opts), ("z", "P"))
 
     def ubar(nu):
-        nb = _sx_outputs("nu_bar", dict(sym, nu=nu))[0]
-        return ca.solve(B_R.T @ B_R, B_R.T @ (nb - A_R))
+        return _sx_outputs("input_transform_closed_form", dict(sym, nu=nu))[0]
 
     out["input_transform"] = (
         ca.Function("cas_input_transform", [sym["z"], sym["nu"], sym["P"]], [ubar(sym["nu"])], opts),

@@ -93,7 +93,12 @@ def _tangent_cse(spec: KernelSpec, primal: KernelSpec, primal_cse):
             dsym = sp.Symbol("d" + sym.name, real=True)
             out_temps.append((dsym, drhs))
             rate[sym] = dsym
-    outs = list(reduced) + [d(e) for e in reduced]
+    wanted, k = [], 0
+    for out in primal.outputs:
+        if not spec.tangent_outputs or out.name in spec.tangent_outputs:
+            wanted += reduced[k:k + out.size]
+        k += out.size
+    outs = list(reduced) + [d(e) for e in wanted]
     # share subexpressions of the local derivatives (the primal part is CSE'd already)
     tangent_rhs = [rhs for sym, rhs in out_temps if sym.name.startswith("d")]
     new_temps, new_exprs = sp.cse(tangent_rhs + outs, symbols=sp.numbered_symbols("_tmpd"), order="canonical")

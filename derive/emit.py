@@ -153,8 +153,8 @@ def manifest(specs, cses) -> dict:
 
 
 def _check_layout(by_name: dict) -> None:
-    """The hand-written runtime sizes its solve by SLUNGLOAD_R_ROWS x SLUNGLOAD_U_SIZE and projects R's row
-    blocks (R_BLOCKS): B_R must be that, and the blocks must tile its rows."""
+    """The layout names R's rows SLUNGLOAD_R_ROWS and its row blocks R_BLOCKS (SLUNGLOAD_R_LOAD, ...): B_R must
+    be R_ROWS x U_SIZE, and the blocks must tile its rows."""
     shape = next(o.shape for o in by_name["R_affine"].outputs if o.name == "B_R")
     if shape != (layout.R_ROWS, layout.INPUT.size):
         raise ValueError(f"B_R is {shape}, derive/layout.py says ({layout.R_ROWS}, {layout.INPUT.size})")

@@ -13,9 +13,10 @@ from dataclasses import dataclass
 import sympy as sp
 
 from .model import Model
-from .symbols import skew
+from .symbols import PARAMS, skew
 
-__all__ = ["lie", "FlowDerivatives", "UnitVectorFlow", "flow_derivatives", "unit_vector_flow", "norm"]
+__all__ = ["lie", "FlowDerivatives", "UnitVectorFlow", "flow_derivatives", "cable_flow_derivatives",
+           "unit_vector_flow", "norm"]
 
 
 def lie(expr, coords: sp.Matrix, rates: sp.Matrix) -> sp.Matrix:
@@ -63,6 +64,24 @@ def flow_derivatives(f, model: Model) -> FlowDerivatives:
     A = lie(f1, model.kin, model.kin_rates) + Df1_dyn * model.dyn_A
     B = Df1_dyn * model.dyn_B
     return FlowDerivatives(f, f1, A, B)
+
+
+def cable_flow_derivatives(f, model: Model) -> FlowDerivatives:
+    """``f(n1, n2)`` and its derivatives with the cable accelerations ``n̈_i`` kept as symbols.
+
+    ``f⁽¹⁾ = Df ṅ``, ``f⁽²⁾ = D(f⁽¹⁾)·(ṅ, n̈)``, with ``n̈ = (model.ndd1, model.ndd2)``: returned
+    as ``A`` (``B`` is an empty 0-column matrix).  The input transformation (SPEC §5) solves
+    for ``n̈`` instead of ``u``; :func:`flow_derivatives` is this with ``n̈ = (a_i − a)/l_i``.
+    """
+    f = sp.Matrix([f]) if not isinstance(f, sp.MatrixBase) else f
+    if f.free_symbols - set(model.n1) - set(model.n2) - set(PARAMS.symbols):
+        raise ValueError("cable_flow_derivatives: f must depend on the cable directions n1, n2 only")
+    n = sp.Matrix.vstack(model.n1, model.n2)
+    nd = sp.Matrix.vstack(model.nd1, model.nd2)
+    ndd = sp.Matrix.vstack(model.ndd1, model.ndd2)
+    f1 = lie(f, n, nd)
+    f2 = lie(f1, n, nd) + f1.jacobian(nd) * ndd
+    return FlowDerivatives(f, f1, f2, sp.zeros(f.rows, 0))
 
 
 def unit_vector_flow(F: FlowDerivatives) -> UnitVectorFlow:

@@ -3,9 +3,9 @@
 A :class:`KernelSpec` names a kernel, documents it (with the SPEC/paper
 equation), lists its array inputs (:class:`~derive.symbols.Arg`, each entry
 documented) and its outputs (:class:`Output`, row-major flattened SymPy
-expressions).  *Composite* kernels (ū, u_cl) are not one expression: they chain
-other kernels and a least-squares solve, written once per backend in the
-templates; their layout is still declared here.
+expressions).  *Composite* kernels (ū with its rank check, u_cl, the attitude law) are not one
+expression: they chain other kernels, written once per backend in runtime/; their
+layout is still declared here.
 
 A new kernel is one entry in :func:`all_kernels`, then ``make derive``.
 """
@@ -99,6 +99,7 @@ class KernelSpec:
     intermediates: tuple = field(default=())  # (symbol, expr) computed inside the kernel, CSE'd with the outputs
     tangent_of: str = ""  # forward-mode kernel: the primal kernel it differentiates ...
     tangent_map: tuple = field(default=())  # ... and ((primal input, its rate input), ...)
+    tangent_outputs: tuple = field(default=())  # ... and the primal outputs whose rates it returns (all if empty)
 
     def expanded_outputs(self) -> list:
         """Every output entry with the named intermediates substituted: expressions of the inputs only."""
@@ -247,15 +248,31 @@ def all_kernels() -> tuple[KernelSpec, ...]:
             (O("nu_bar", tr.nu_bar, "nu_bar (8)"),),
         ),
         KernelSpec(
+            "input_transform_closed_form",
+            "ubar(z, nu) in closed form, without its rank check: the tensions from the load rows of R, the cable "
+            "accelerations from two 2 x 2 systems (in-plane, then out-of-plane), u_i from the vehicle equations.",
+            "SPEC §5 (paper eq. 23)",
+            (z, nu, P),
+            (
+                O("u", tr.ubar.u, "vehicle forces (u1, u2) [N]"),
+                O("rank_margin", tr.ubar.rank_margin,
+                  "sin^2 of the angle between the rows of the in-plane and of the out-of-plane 2 x 2 block; "
+                  "0 where B_R loses rank"),
+            ),
+            intermediates=tr.ubar.intermediates,
+            requires="z_domain",
+            notes="input_transform is this with the rank check (status 1 where a rank_margin <= RANK_TOL^2).",
+        ),
+        KernelSpec(
             "input_transform",
-            "Input transformation u = ubar(z, nu) = (B_R^T B_R)^-1 B_R^T (nu_bar - A_R), solved in an orthonormal "
-            "basis of B_R's range (LU with partial pivoting of Q^T B_R, 6 x 6).",
+            "Input transformation u = ubar(z, nu), the solution of R(z, u) = nu_bar(z, nu) (B_R u = nu_bar - A_R, "
+            "exact on the domain), in closed form.",
             "SPEC §5 (paper eq. 23)",
             (z, nu, P),
             (Output("u", (6,), (), "vehicle forces (u1, u2) [N]"),),
             composite=True,
-            uses=("R_affine", "nu_bar"),
-            solve="the solve of B_R u = nu_bar - A_R in an orthonormal basis of B_R's range (LU of Q^T B_R)",
+            uses=("input_transform_closed_form",),
+            solve="the rank check: B_R is singular where a rank_margin <= RANK_TOL^2",
             runtime=COMPOSITES,
             notes="Fails (status 1) when B_R is numerically rank-deficient or not finite, i.e. outside the domain.",
             requires="z_domain",
@@ -319,7 +336,7 @@ def all_kernels() -> tuple[KernelSpec, ...]:
             (z, jets, P, gains),
             (Output("u", (6,), (), "vehicle forces (u1, u2) [N]"),),
             composite=True,
-            uses=("state_transform", "nu_cl", "input_transform"),
+            uses=("state_transform", "nu_cl", "input_transform_closed_form"),
             runtime=COMPOSITES,
             notes="Fails (status 1) where ubar does.",
             requires="z_domain",
@@ -348,16 +365,18 @@ def all_kernels() -> tuple[KernelSpec, ...]:
 
 
 def _rate(name: str, primal: str, inputs: tuple, primal_outputs: tuple, tangent_map: tuple, summary: str,
-          equation: str, requires: str = "") -> KernelSpec:
-    """A forward-mode kernel: the primal's outputs and their time derivatives along the given input rates.
+          equation: str, requires: str = "", differentiated: tuple = ()) -> KernelSpec:
+    """A forward-mode kernel: the primal's outputs and the time derivatives of those named in
+    ``differentiated`` (all if empty) along the given input rates.
 
     The emitter differentiates the primal's CSE'd expression graph node by node (derive/emit.py).
     """
     outputs = tuple(Output(n, shape, (), doc) for n, shape, doc in primal_outputs) + tuple(
         Output(n + "_dot", shape, (), f"time derivative of {n}") for n, shape, _ in primal_outputs
+        if not differentiated or n in differentiated
     )
     return KernelSpec(name, summary, equation, inputs, outputs, tangent_of=primal, tangent_map=tangent_map,
-                      requires=requires, cse=None)
+                      requires=requires, cse=None, tangent_outputs=differentiated)
 
 
 def _attitude_kernels(M) -> tuple:
@@ -383,19 +402,23 @@ def _attitude_kernels(M) -> tuple:
               (("z", "zdot"),), "A_R, B_R and their rates along any zdot.", "SPEC §5, §8", "z_domain"),
         _rate("nu_bar_rate", "nu_bar", (z, ZDOT, NU, NUDOT, P), (("nu_bar", (8,), "nu_bar"),),
               (("z", "zdot"), ("nu", "nudot")), "nu_bar(z, nu) and its rate along (zdot, nudot).", "SPEC §5, §8"),
+        _rate("input_transform_closed_form_rate", "input_transform_closed_form", (z, ZDOT, NU, NUDOT, P),
+              (("u", (6,), "ubar(z, nu)"), ("rank_margin", (2,), "rank margins of the solve")),
+              (("z", "zdot"), ("nu", "nudot")), "ubar(z, nu) in closed form and its rate along (zdot, nudot).",
+              "SPEC §5, §8", "z_domain", differentiated=("u",)),
         _rate("nu_cl_rate", "nu_cl", (X, XDOT, JETS, JETS_DOT, P, gains), (("nu", (6,), "nu_cl"),),
               (("x", "xdot"), ("jets", "jets_dot")), "nu_cl(t, x) and its rate along (xdot, jets_dot).",
               "SPEC §7, §8", "x_domain"),
         KernelSpec(
             "closed_loop_input_rate",
-            "u_cl(t, z) and its exact time derivative along zdot (any flow): from u = B_R^+ r, "
-            "u_dot = B_R^+ (r_dot - B_R_dot u) with r = nu_bar - A_R.",
+            "u_cl(t, z) and its exact time derivative along zdot (any flow): the forward-mode rate of the "
+            "closed-form ubar along (zdot, nu_cl's rate).",
             "SPEC §8",
             (z, ZDOT, JETS5, P, gains),
             (Output("u", (6,), (), "u_cl [N]"), Output("u_dot", (6,), (), "d/dt u_cl along zdot [N/s]")),
             composite=True,
-            uses=("state_transform_rate", "nu_cl_rate", "R_affine_rate", "nu_bar_rate"),
-            solve="two solves with one LU of Q^T B_R: u, then u_dot = B_R^+ (r_dot - B_R_dot u)",
+            uses=("state_transform_rate", "nu_cl_rate", "input_transform_closed_form_rate"),
+            solve="the rank check of input_transform",
             runtime=COMPOSITES,
             requires="z_domain",
         ),

@@ -70,8 +70,8 @@ TOLERANCES = (
     Constant("MANIFOLD_TOL", 1e-6, "relative error of the manifold conditions |p_i - p| = l_i, (v_i - v).(p_i - p) = 0"),
     Constant("DEGENERACY_TOL", 1e-4, "|delta| and theta [rad] below this are degenerate: cond(B_R) grows like "
              "1/theta^2 (~1e8 here for the paper's parameters) and u-bar loses every digit closer to the edge"),
-    Constant("RANK_TOL", 1e-12, "the solve: B_R is singular when min |U_kk| <= RANK_TOL max |U_kk| for the LU "
-             "(partial pivoting) of Q^T B_R, Q an orthonormal basis of B_R's range"),
+    Constant("RANK_TOL", 1e-12, "the solve: B_R is singular when the rows of its in-plane or out-of-plane 2 x 2 "
+             "block are parallel to within RANK_TOL (the sine of their angle: rank_margin <= RANK_TOL^2)"),
 )
 
 

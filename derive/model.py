@@ -56,6 +56,9 @@ class Model:
     n1, n2, nd1, nd2 : sympy.Matrix
         Symbols for the cable directions ``n_i = (p_i − p)/l_i`` (paper eq. 4; unit on the
         manifold) and their rates ``ṅ_i = (v_i − v)/l_i``.
+    ndd1, ndd2 : sympy.Matrix
+        Symbols for the cable accelerations ``n̈_i``, which the input transformation solves for
+        (derive/transforms.py); ``n̈_i = (a_i − a)/l_i`` along the flow.
     definitions : list of (Symbol, Expr)
         What those symbols stand for, in terms of z and P, in evaluation order.
     T : sympy.Matrix
@@ -80,6 +83,7 @@ class Model:
         # --- kinematics: cable directions and their rates, as named intermediates ---
         self.n1, self.n2 = vec3("n1"), vec3("n2")
         self.nd1, self.nd2 = vec3("nd1"), vec3("nd2")
+        self.ndd1, self.ndd2 = vec3("ndd1"), vec3("ndd2")  # n̈_i, unknowns of the input transformation
         inv_l1, inv_l2, inv_m1, inv_m2 = sp.symbols("inv_l1 inv_l2 inv_m1 inv_m2", positive=True)
         k1, k2 = sp.symbols("k1 k2", positive=True)  # mass ratios m/m_i
         self.definitions = [(inv_l1, 1 / l1), (inv_l2, 1 / l2), (inv_m1, 1 / m1), (inv_m2, 1 / m2),

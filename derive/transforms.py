@@ -1,7 +1,7 @@
 """Controlled quantities, the input transformation and the state transformation (SPEC §4–6).
 
 N, θ, ψ and their flow derivatives → R = A_R + B_R u (paper eq. 23) → ν̄ →
-g (paper eq. 25) → its inverse h on the branch α > 0 (SPEC §6).
+ū in closed form (SPEC §5) → g (paper eq. 25) → its inverse h on the branch α > 0 (SPEC §6).
 """
 
 from __future__ import annotations
@@ -11,7 +11,8 @@ from functools import cache
 
 import sympy as sp
 
-from .flow import FlowDerivatives, UnitVectorFlow, flow_derivatives, lie, unit_vector_flow
+from .flow import (FlowDerivatives, UnitVectorFlow, cable_flow_derivatives, flow_derivatives, lie, norm,
+                   unit_vector_flow)
 from .model import Model, model
 from .symbols import (
     E3,
@@ -20,6 +21,8 @@ from .symbols import (
     l1,
     l2,
     m,
+    m1,
+    m2,
     skew,
     w1,
     w2,
@@ -33,12 +36,23 @@ from .symbols import (
     xw,
 )
 
-__all__ = ["Transforms", "transforms", "inverse_state_transform"]
+__all__ = ["Transforms", "InputSolution", "transforms", "inverse_state_transform"]
 
 
 def cable_yaw(d: sp.Matrix) -> sp.Expr:
     """ψ = ½ atan2(2 d_x d_y, d_x² − d_y²): heading of δ = Π(e3) d modulo π (SPEC §4)."""
     return sp.atan2(2 * d[0] * d[1], d[0] ** 2 - d[1] ** 2) / 2
+
+
+@dataclass
+class InputSolution:
+    """ū(z, ν) in closed form (SPEC §5): ``u`` (6) in terms of the named ``intermediates``
+    ``(γ1, γ2, β1, β2)``, and ``rank_margin`` (2), sin² of the angle between the rows of the
+    in-plane and of the out-of-plane 2×2 block (0 where B_R loses rank)."""
+
+    u: sp.Matrix
+    rank_margin: sp.Matrix
+    intermediates: tuple
 
 
 @dataclass
@@ -55,6 +69,7 @@ class Transforms:
     nu_bar: sp.Matrix
     g: sp.Matrix
     delta: sp.Matrix
+    ubar: InputSolution
 
 
 @cache
@@ -94,7 +109,75 @@ def transforms() -> Transforms:
     assert not (N.f.free_symbols & set(M.zk)), "N must depend on z_k only through n1, n2"
     g = sp.Matrix.vstack(p, v, nvec, nN.omega, theta.f, theta.f1, psi.f, psi.f1)
 
-    return Transforms(M, N, nN, theta, psi, A_R, B_R, nu_bar, g, delta)
+    return Transforms(M, N, nN, theta, psi, A_R, B_R, nu_bar, g, delta, _input_solution(M))
+
+
+def _input_solution(M: Model) -> InputSolution:
+    """ū(z, ν): the solution of R(z, u) = ν̄(z, ν) in closed form (SPEC §5, paper eq. 23).
+
+    R depends on u only through the tensions and the cable accelerations n̈_i = (a_i − a)/l_i, so
+    the 8 × 6 system splits:
+
+    * The load rows, (T1 n1 + T2 n2)/m = T n_N with n_N = N/|N|, N = w1 n1 + w2 n2, give the
+      tensions T_i = m T w_i/|N|, and a = T n_N − g e3.
+    * τ_N, θ⁽²⁾ and ψ⁽²⁾ are affine in n̈.  On the manifold n_iᵀn̈_i = −|ṅ_i|², so
+      n̈_i = γ_i e_i + β_i a − |ṅ_i|² n_i with a = n1 × n2 (normal to the cable plane) and
+      e_i = n_i × a (in the plane, ⊥ n_i).  In the rows aᵀτ_N, θ⁽²⁾, bᵀτ_N (b = N × a), ψ⁽²⁾
+      the coefficients of (γ1, γ2, β1, β2) are block lower triangular,
+      ``[[E, 0], [F, G]]`` (E, G 2 × 2): the in-plane motion sets aᵀτ_N and θ⁽²⁾, the
+      out-of-plane motion bᵀτ_N, and ψ⁽²⁾ sees both.  (aᵀ and bᵀ of Π(n_N)τ are aᵀτ and bᵀτ.)
+      So γ = E⁻¹(…), then β = G⁻¹(… − F γ), by Cramer's rule.
+    * u_i = m_i (l_i n̈_i + a + g e3) + T_i n_i (the vehicle equation of SPEC §2 solved for u_i).
+
+    These tensions are the model's tensions of this u, so R(z, ū) = ν̄ holds exactly on the
+    manifold; B_R has full rank exactly where det E det G ≠ 0.  The zero blocks are checked here,
+    symbolically.
+    """
+    n1, n2, nd1, nd2 = M.n1, M.n2, M.nd1, M.nd2
+    T, tau, tau_theta, tau_psi = NU.symbols[0], sp.Matrix(NU.symbols[1:4]), NU.symbols[4], NU.symbols[5]
+    N = cable_flow_derivatives(w1 * n1 + w2 * n2, M)
+    tau_N = unit_vector_flow(N).A
+    theta2 = cable_flow_derivatives(sp.acos(M.c), M).A[0]
+    d = n1 - n2
+    psi2 = cable_flow_derivatives(sp.atan2(d[1], d[0]), M).A[0]  # ψ⁽²⁾ (see transforms())
+    a = n1.cross(n2)
+    b = N.f.cross(a)
+    e = (n1.cross(a), n2.cross(a))
+    rows = sp.Matrix([(a.T * tau_N)[0], theta2, (b.T * tau_N)[0], psi2])
+    ndd = sp.Matrix.vstack(M.ndd1, M.ndd2)
+    radial = {s: v for s, v in zip(ndd, list(-(nd1.T * nd1)[0] * n1) + list(-(nd2.T * nd2)[0] * n2))}
+    J = rows.jacobian(ndd)  # rows = J n̈ + offset, J depends on n1, n2 only
+
+    def coefficient(r, i, direction):
+        return (J[r, 3 * i:3 * i + 3] * direction)[0]
+
+    C = sp.Matrix(4, 4, lambda r, k: coefficient(r, k % 2, e[k % 2] if k < 2 else a))  # columns γ1 γ2 β1 β2
+    for r, k in ((0, 2), (0, 3), (1, 2), (1, 3), (2, 0), (2, 1)):
+        if sp.expand(C[r, k]) != 0:
+            raise AssertionError(f"input transformation: coefficient ({r}, {k}) should vanish identically")
+    target = sp.Matrix([(a.T * tau)[0], tau_theta, (b.T * tau)[0], tau_psi]) - rows.xreplace(radial)
+    E, F, G = C[0:2, 0:2], C[3, 0:2], C[2:4, 2:4]
+    g1, g2, b1, b2 = sp.symbols("ubar_gamma1 ubar_gamma2 ubar_beta1 ubar_beta2", real=True)
+    det_E = E[0, 0] * E[1, 1] - E[0, 1] * E[1, 0]
+    r4 = target[3] - F[0] * g1 - F[1] * g2
+    det_G = G[0, 0] * G[1, 1] - G[0, 1] * G[1, 0]
+    intermediates = (
+        (g1, (E[1, 1] * target[0] - E[0, 1] * target[1]) / det_E),
+        (g2, (E[0, 0] * target[1] - E[1, 0] * target[0]) / det_E),
+        (b1, (G[1, 1] * target[2] - G[0, 1] * r4) / det_G),
+        (b2, (G[0, 0] * r4 - G[1, 0] * target[2]) / det_G),
+    )
+    T_per_N = T / norm(N.f)
+    forces = []
+    for i, (mi, li, wi, ni, ndi, gi, bi) in enumerate(((m1, l1, w1, n1, nd1, g1, b1), (m2, l2, w2, n2, nd2, g2, b2))):
+        ndd_i = gi * e[i] + bi * a - (ndi.T * ndi)[0] * ni
+        forces.append(mi * li * ndd_i + mi * T_per_N * N.f + m * wi * T_per_N * ni)
+
+    def sin2(A):  # sin² of the angle between the rows of a 2 × 2 block
+        return (A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]) ** 2 / (
+            (A[0, 0] ** 2 + A[0, 1] ** 2) * (A[1, 0] ** 2 + A[1, 1] ** 2))
+
+    return InputSolution(sp.Matrix.vstack(*forces), sp.Matrix([sin2(E), sin2(G)]), intermediates)
 
 
 def inverse_state_transform() -> tuple[sp.Matrix, dict[str, sp.Expr]]:

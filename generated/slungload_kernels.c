@@ -2735,7 +2735,229 @@ long slungload_nu_bar_batch_checked(long n, const double *z, long z_stride, cons
     return 0;
 }
 
-/* slungload_input_transform: composite of R_affine, nu_bar and the solve of B_R u = nu_bar - A_R in an orthonormal basis of B_R's range (LU of Q^T B_R);
+int slungload_input_transform_closed_form(const double *z, const double *nu, const double *P, double *u, double *rank_margin)
+{
+    /* Total ops: 578 */
+
+    /* Input arrays */
+    const double p_x = z[0];
+    const double p_y = z[1];
+    const double p_z = z[2];
+    const double p1_x = z[3];
+    const double p1_y = z[4];
+    const double p1_z = z[5];
+    const double p2_x = z[6];
+    const double p2_y = z[7];
+    const double p2_z = z[8];
+    const double v_x = z[9];
+    const double v_y = z[10];
+    const double v_z = z[11];
+    const double v1_x = z[12];
+    const double v1_y = z[13];
+    const double v1_z = z[14];
+    const double v2_x = z[15];
+    const double v2_y = z[16];
+    const double v2_z = z[17];
+    const double nu_T = nu[0];
+    const double nu_tau_x = nu[1];
+    const double nu_tau_y = nu[2];
+    const double nu_tau_z = nu[3];
+    const double nu_tau_theta = nu[4];
+    const double nu_tau_psi = nu[5];
+    const double m = P[0];
+    const double m1 = P[1];
+    const double m2 = P[2];
+    const double l1 = P[3];
+    const double l2 = P[4];
+    const double w1 = P[5];
+    const double w2 = P[6];
+
+    /* Intermediate terms (138) */
+    const double inv_l1 = 1.0/((l1));
+    const double inv_l2 = 1.0/((l2));
+    const double n1_x = inv_l1*(p1_x - p_x);
+    const double n1_y = inv_l1*(p1_y - p_y);
+    const double n1_z = inv_l1*(p1_z - p_z);
+    const double n2_x = inv_l2*(p2_x - p_x);
+    const double n2_y = inv_l2*(p2_y - p_y);
+    const double n2_z = inv_l2*(p2_z - p_z);
+    const double nd1_x = inv_l1*(v1_x - v_x);
+    const double nd1_y = inv_l1*(v1_y - v_y);
+    const double nd1_z = inv_l1*(v1_z - v_z);
+    const double nd2_x = inv_l2*(v2_x - v_x);
+    const double nd2_y = inv_l2*(v2_y - v_y);
+    const double nd2_z = inv_l2*(v2_z - v_z);
+    const double _tmp0 = n1_x*n2_x;
+    const double _tmp1 = n1_y*n2_y;
+    const double _tmp2 = n1_z*n2_z;
+    const double _tmp3 = _tmp0 + _tmp1 + _tmp2;
+    const double _tmp4 = 1 - ((_tmp3)*(_tmp3));
+    const double _tmp5 = sqrt(_tmp4);
+    const double _tmp6 = 1.0/((_tmp5));
+    const double _tmp7 = n1_x*n2_y;
+    const double _tmp8 = n1_y*n2_x;
+    const double _tmp9 = _tmp7 - _tmp8;
+    const double _tmp10 = _tmp9*n2_y;
+    const double _tmp11 = n1_x*n2_z;
+    const double _tmp12 = _tmp11 - n1_z*n2_x;
+    const double _tmp13 = _tmp10 + _tmp12*n2_z;
+    const double _tmp14 = n1_y*n2_z;
+    const double _tmp15 = n1_z*n2_y;
+    const double _tmp16 = _tmp14 - _tmp15;
+    const double _tmp17 = -_tmp16*n2_z + _tmp9*n2_x;
+    const double _tmp18 = _tmp16*n2_y;
+    const double _tmp19 = _tmp13*n1_x - _tmp17*n1_y + n1_z*(-_tmp12*n2_x - _tmp18);
+    const double _tmp20 = n1_x*w1;
+    const double _tmp21 = n2_x*w2;
+    const double _tmp22 = _tmp20 + _tmp21;
+    const double _tmp23 = n1_y*w1;
+    const double _tmp24 = n2_y*w2;
+    const double _tmp25 = _tmp23 + _tmp24;
+    const double _tmp26 = n1_z*w1;
+    const double _tmp27 = n2_z*w2;
+    const double _tmp28 = _tmp26 + _tmp27;
+    const double _tmp29 = ((_tmp22)*(_tmp22)) + ((_tmp25)*(_tmp25)) + ((_tmp28)*(_tmp28));
+    const double _tmp30 = 1.0/((_tmp29));
+    const double _tmp31 = ((nd1_x)*(nd1_x)) + ((nd1_y)*(nd1_y)) + ((nd1_z)*(nd1_z));
+    const double _tmp32 = ((nd2_x)*(nd2_x)) + ((nd2_y)*(nd2_y)) + ((nd2_z)*(nd2_z));
+    const double _tmp33 = nd1_y*w1 + nd2_y*w2;
+    const double _tmp34 = nd1_x*w1 + nd2_x*w2;
+    const double _tmp35 = nd1_z*w1 + nd2_z*w2;
+    const double _tmp36 = 2*_tmp30*(_tmp22*_tmp34 + _tmp25*_tmp33 + _tmp28*_tmp35);
+    const double _tmp37 = _tmp23*_tmp31 + _tmp24*_tmp32 + _tmp33*_tmp36;
+    const double _tmp38 = _tmp20*_tmp31 + _tmp21*_tmp32 + _tmp34*_tmp36;
+    const double _tmp39 = -_tmp22*_tmp37 + _tmp25*_tmp38;
+    const double _tmp40 = _tmp26*_tmp31 + _tmp27*_tmp32 + _tmp35*_tmp36;
+    const double _tmp41 = _tmp30*(-_tmp22*_tmp40 + _tmp28*_tmp38);
+    const double _tmp42 = _tmp30*(-_tmp25*_tmp40 + _tmp28*_tmp37);
+    const double _tmp43 = _tmp12*_tmp41 + _tmp12*nu_tau_y + _tmp16*_tmp42 - _tmp16*nu_tau_x + _tmp30*_tmp39*_tmp9 - _tmp9*nu_tau_z;
+    const double _tmp44 = _tmp10 + _tmp12*n2_z;
+    const double _tmp45 = _tmp25*_tmp9;
+    const double _tmp46 = _tmp12*_tmp28 + _tmp45;
+    const double _tmp47 = -_tmp16*_tmp28 + _tmp22*_tmp9;
+    const double _tmp48 = _tmp12*n2_x + _tmp18;
+    const double _tmp49 = _tmp16*_tmp25;
+    const double _tmp50 = -_tmp12*_tmp22 - _tmp49;
+    const double _tmp51 = _tmp17*_tmp47 + _tmp44*_tmp46 - _tmp48*_tmp50;
+    const double _tmp52 = -_tmp51*w2;
+    const double _tmp53 = _tmp0*_tmp6;
+    const double _tmp54 = _tmp1*_tmp6;
+    const double _tmp55 = _tmp2*_tmp6;
+    const double _tmp56 = _tmp3/_tmp4;
+    const double _tmp57 = _tmp56*nd2_x;
+    const double _tmp58 = _tmp56*nd2_y;
+    const double _tmp59 = n1_z*n2_x;
+    const double _tmp60 = _tmp56*nd2_z;
+    const double _tmp61 = _tmp56*nd1_y;
+    const double _tmp62 = n2_x*n2_y;
+    const double _tmp63 = _tmp56*nd1_z;
+    const double _tmp64 = _tmp63*n2_z;
+    const double _tmp65 = _tmp56*nd1_x;
+    const double _tmp66 = n1_x*n1_y;
+    const double _tmp67 = _tmp60*n1_z;
+    const double _tmp68 = _tmp30*(-_tmp31*_tmp53 - _tmp31*_tmp54 - _tmp31*_tmp55 - _tmp32*_tmp53 - _tmp32*_tmp54 - _tmp32*_tmp55 + _tmp6*nd1_x*(_tmp0*_tmp57 + _tmp58*_tmp8 + _tmp59*_tmp60 + _tmp61*_tmp62 + _tmp64*n2_x + _tmp65*((n2_x)*(n2_x)) + nd2_x) + _tmp6*nd1_y*(_tmp1*_tmp58 + _tmp15*_tmp60 + _tmp57*_tmp7 + _tmp61*((n2_y)*(n2_y)) + _tmp62*_tmp65 + _tmp64*n2_y + nd2_y) + _tmp6*nd1_z*(_tmp11*_tmp57 + _tmp14*_tmp58 + _tmp2*_tmp60 + _tmp61*n2_y*n2_z + _tmp63*((n2_z)*(n2_z)) + _tmp65*n2_x*n2_z + nd2_z) + _tmp6*nd2_x*(_tmp0*_tmp65 + _tmp11*_tmp63 + _tmp57*((n1_x)*(n1_x)) + _tmp58*_tmp66 + _tmp61*_tmp7 + _tmp67*n1_x + nd1_x) + _tmp6*nd2_y*(_tmp1*_tmp61 + _tmp14*_tmp63 + _tmp57*_tmp66 + _tmp58*((n1_y)*(n1_y)) + _tmp65*_tmp8 + _tmp67*n1_y + nd1_y) + _tmp6*nd2_z*(_tmp15*_tmp61 + _tmp2*_tmp63 + _tmp57*n1_x*n1_z + _tmp58*n1_y*n1_z + _tmp59*_tmp65 + _tmp60*((n1_z)*(n1_z)) + nd1_z) + nu_tau_theta);
+    const double _tmp69 = _tmp9*n1_y;
+    const double _tmp70 = _tmp12*n1_z + _tmp69;
+    const double _tmp71 = -_tmp16*n1_z + _tmp9*n1_x;
+    const double _tmp72 = _tmp16*n1_y;
+    const double _tmp73 = _tmp12*n1_x + _tmp72;
+    const double _tmp74 = _tmp46*_tmp70 + _tmp47*_tmp71 - _tmp50*_tmp73;
+    const double _tmp75 = _tmp12*n1_z + _tmp69;
+    const double _tmp76 = -_tmp19*_tmp74*w1 - _tmp52*(-_tmp71*n2_y + _tmp75*n2_x + n2_z*(-_tmp12*n1_x - _tmp72));
+    const double _tmp77 = _tmp29*_tmp5/_tmp76;
+    const double _tmp78 = _tmp70*n2_x - _tmp71*n2_y - _tmp73*n2_z;
+    const double _tmp79 = n1_x - n2_x;
+    const double _tmp80 = ((_tmp79)*(_tmp79));
+    const double _tmp81 = n1_y - n2_y;
+    const double _tmp82 = _tmp80 + ((_tmp81)*(_tmp81));
+    const double _tmp83 = 1.0/((_tmp82));
+    const double _tmp84 = -_tmp12*_tmp79 - _tmp16*_tmp81;
+    const double _tmp85 = _tmp12*_tmp22 + _tmp49;
+    const double _tmp86 = _tmp12*_tmp28 + _tmp45;
+    const double _tmp87 = _tmp30*_tmp39*_tmp85 - _tmp41*_tmp47 - _tmp42*_tmp86 - _tmp47*nu_tau_y - _tmp85*nu_tau_z + _tmp86*nu_tau_x;
+    const double _tmp88 = -_tmp12*(_tmp22*_tmp85 + _tmp28*_tmp86) + _tmp16*(_tmp25*_tmp50 + _tmp28*_tmp47) + _tmp9*(-_tmp22*_tmp47 - _tmp25*_tmp46);
+    const double _tmp89 = _tmp32*n2_x;
+    const double _tmp90 = -_tmp81*_tmp83;
+    const double _tmp91 = _tmp32*n2_y;
+    const double _tmp92 = _tmp79*_tmp83;
+    const double _tmp93 = _tmp31*n1_x;
+    const double _tmp94 = _tmp31*n1_y;
+    const double _tmp95 = _tmp83*nd1_x;
+    const double _tmp96 = 2*((_tmp81)*(_tmp81));
+    const double _tmp97 = _tmp83*nd2_x;
+    const double _tmp98 = _tmp83*nd1_y;
+    const double _tmp99 = -2*_tmp81;
+    const double _tmp100 = _tmp79*_tmp99;
+    const double _tmp101 = _tmp83*nd2_y;
+    const double _tmp102 = 2*_tmp80;
+    const double _tmp103 = -2*_tmp79;
+    const double _tmp104 = -_tmp103*_tmp81;
+    const double _tmp105 = _tmp103*_tmp79;
+    const double _tmp106 = _tmp81*_tmp99;
+    const double _tmp107 = 2*_tmp79*_tmp81;
+    const double _tmp108 = _tmp12*_tmp79 + _tmp16*_tmp81;
+    const double _tmp109 = -_tmp108*w2 + _tmp84*w1;
+    const double _tmp110 = -_tmp29*_tmp82/(_tmp109*_tmp88);
+    const double _tmp111 = nu_T/sqrt(_tmp29);
+    const double _tmp112 = _tmp111*m;
+    const double _tmp113 = _tmp111*m1;
+    const double _tmp114 = l1*m1;
+    const double _tmp115 = _tmp111*m2;
+    const double _tmp116 = l2*m2;
+    const double _tmp117 = ((w1)*(w1));
+    const double _tmp118 = ((w2)*(w2));
+    const double ubar_gamma1 = _tmp77*(-_tmp19*_tmp43*_tmp6 + _tmp52*_tmp68);
+    const double ubar_gamma2 = _tmp77*(_tmp43*_tmp6*_tmp78 + _tmp68*_tmp74*w1);
+    const double _tmp119 = -_tmp30*_tmp88*(_tmp101*(-_tmp101*_tmp107 + _tmp106*_tmp95 - _tmp106*_tmp97 + _tmp107*_tmp98 + nd1_x - nd2_x) + _tmp83*ubar_gamma1*(-_tmp71*_tmp79 - _tmp75*_tmp81) - _tmp83*ubar_gamma2*(-_tmp13*_tmp81 - _tmp17*_tmp79) + _tmp89*_tmp90 - _tmp90*_tmp93 + _tmp91*_tmp92 - _tmp92*_tmp94 + _tmp95*(-_tmp101*_tmp105 + _tmp104*_tmp95 - _tmp104*_tmp97 + _tmp105*_tmp98 + nd1_y - nd2_y) + _tmp97*(_tmp100*_tmp95 - _tmp100*_tmp97 - _tmp101*_tmp102 + _tmp102*_tmp98 - nd1_y + nd2_y) + _tmp98*(-_tmp100*_tmp101 + _tmp100*_tmp98 + _tmp95*_tmp96 - _tmp96*_tmp97 - nd1_x + nd2_x) - nu_tau_psi);
+    const double ubar_beta1 = _tmp110*(-_tmp119*w2 + _tmp83*_tmp84*_tmp87);
+    const double ubar_beta2 = _tmp110*(-_tmp108*_tmp83*_tmp87 + _tmp119*w1);
+
+    /* Output terms */
+    u[0] = _tmp112*_tmp20 + _tmp113*_tmp22 + _tmp114*(_tmp16*ubar_beta1 + _tmp70*ubar_gamma1 - _tmp93);
+    u[1] = _tmp112*_tmp23 + _tmp113*_tmp25 - _tmp114*(_tmp12*ubar_beta1 + _tmp71*ubar_gamma1 + _tmp94);
+    u[2] = _tmp112*_tmp26 + _tmp113*_tmp28 + _tmp114*(-_tmp31*n1_z - _tmp73*ubar_gamma1 + _tmp9*ubar_beta1);
+    u[3] = _tmp112*_tmp21 + _tmp115*_tmp22 + _tmp116*(_tmp16*ubar_beta2 + _tmp44*ubar_gamma2 - _tmp89);
+    u[4] = _tmp112*_tmp24 + _tmp115*_tmp25 - _tmp116*(_tmp12*ubar_beta2 + _tmp17*ubar_gamma2 + _tmp91);
+    u[5] = _tmp112*_tmp27 + _tmp115*_tmp28 + _tmp116*(-_tmp32*n2_z - _tmp48*ubar_gamma2 + _tmp9*ubar_beta2);
+    rank_margin[0] = ((_tmp76)*(_tmp76))/((((_tmp78)*(_tmp78)) + ((-_tmp17*n1_y + _tmp44*n1_x - _tmp48*n1_z)*(-_tmp17*n1_y + _tmp44*n1_x - _tmp48*n1_z)))*(_tmp117*((_tmp74)*(_tmp74)) + _tmp118*((_tmp51)*(_tmp51))));
+    rank_margin[1] = ((1.0/2.0))*((_tmp109)*(_tmp109))/(((_tmp108)*(_tmp108))*(_tmp117 + _tmp118));
+    return SLUNGLOAD_OK;
+}
+
+long slungload_input_transform_closed_form_batch(long n, const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *u, double *rank_margin)
+{
+    long i, first_failure = 0;
+    for (i = 0; i < n; ++i) {
+        if (slungload_input_transform_closed_form(z + i * z_stride, nu + i * nu_stride, P + i * P_stride, u + i * 6, rank_margin + i * 2) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
+int slungload_input_transform_closed_form_checked(const double *z, const double *nu, const double *P, double *u, double *rank_margin)
+{
+    int status;
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(nu, 6)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (slungload_check_domain(z, P) != SLUNGLOAD_OK) return SLUNGLOAD_OUTSIDE_DOMAIN;
+    status = slungload_input_transform_closed_form(z, nu, P, u, rank_margin);
+    if (status != SLUNGLOAD_OK) return status;
+    if (!slungload_all_finite(u, 6)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(rank_margin, 2)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+long slungload_input_transform_closed_form_batch_checked(long n, const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *u, double *rank_margin)
+{
+    long i;
+    for (i = 0; i < n; ++i)
+        if (slungload_input_transform_closed_form_checked(z + i * z_stride, nu + i * nu_stride, P + i * P_stride, u + i * 6, rank_margin + i * 2) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
+
+/* slungload_input_transform: composite of input_transform_closed_form and the rank check: B_R is singular where a rank_margin <= RANK_TOL^2;
  * its body is hand-written in runtime/c/composites.c, runtime/numpy/slungload_runtime.py, copied below. */
 
 long slungload_input_transform_batch(long n, const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *u)
@@ -4042,7 +4264,7 @@ long slungload_nu_cl_batch(long n, const double *x, long x_stride, const double 
     return first_failure;
 }
 
-/* slungload_closed_loop_input: composite of state_transform, nu_cl, input_transform;
+/* slungload_closed_loop_input: composite of state_transform, nu_cl, input_transform_closed_form;
  * its body is hand-written in runtime/c/composites.c, runtime/numpy/slungload_runtime.py, copied below. */
 
 long slungload_closed_loop_input_batch(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u)
@@ -5412,6 +5634,510 @@ long slungload_nu_bar_rate_batch_checked(long n, const double *z, long z_stride,
     return 0;
 }
 
+int slungload_input_transform_closed_form_rate(const double *z, const double *zdot, const double *nu, const double *nudot, const double *P, double *u, double *rank_margin, double *u_dot)
+{
+    /* Total ops: 1996 */
+
+    /* Input arrays */
+    const double p_x = z[0];
+    const double p_y = z[1];
+    const double p_z = z[2];
+    const double p1_x = z[3];
+    const double p1_y = z[4];
+    const double p1_z = z[5];
+    const double p2_x = z[6];
+    const double p2_y = z[7];
+    const double p2_z = z[8];
+    const double v_x = z[9];
+    const double v_y = z[10];
+    const double v_z = z[11];
+    const double v1_x = z[12];
+    const double v1_y = z[13];
+    const double v1_z = z[14];
+    const double v2_x = z[15];
+    const double v2_y = z[16];
+    const double v2_z = z[17];
+    const double dp_x = zdot[0];
+    const double dp_y = zdot[1];
+    const double dp_z = zdot[2];
+    const double dp1_x = zdot[3];
+    const double dp1_y = zdot[4];
+    const double dp1_z = zdot[5];
+    const double dp2_x = zdot[6];
+    const double dp2_y = zdot[7];
+    const double dp2_z = zdot[8];
+    const double dv_x = zdot[9];
+    const double dv_y = zdot[10];
+    const double dv_z = zdot[11];
+    const double dv1_x = zdot[12];
+    const double dv1_y = zdot[13];
+    const double dv1_z = zdot[14];
+    const double dv2_x = zdot[15];
+    const double dv2_y = zdot[16];
+    const double dv2_z = zdot[17];
+    const double nu_T = nu[0];
+    const double nu_tau_x = nu[1];
+    const double nu_tau_y = nu[2];
+    const double nu_tau_z = nu[3];
+    const double nu_tau_theta = nu[4];
+    const double nu_tau_psi = nu[5];
+    const double dnu_T = nudot[0];
+    const double dnu_tau_x = nudot[1];
+    const double dnu_tau_y = nudot[2];
+    const double dnu_tau_z = nudot[3];
+    const double dnu_tau_theta = nudot[4];
+    const double dnu_tau_psi = nudot[5];
+    const double m = P[0];
+    const double m1 = P[1];
+    const double m2 = P[2];
+    const double l1 = P[3];
+    const double l2 = P[4];
+    const double w1 = P[5];
+    const double w2 = P[6];
+
+    /* Intermediate terms (387) */
+    const double inv_l1 = 1.0/((l1));
+    const double inv_l2 = 1.0/((l2));
+    const double n1_x = inv_l1*(p1_x - p_x);
+    const double dn1_x = dp1_x*inv_l1 - dp_x*inv_l1;
+    const double n1_y = inv_l1*(p1_y - p_y);
+    const double dn1_y = dp1_y*inv_l1 - dp_y*inv_l1;
+    const double n1_z = inv_l1*(p1_z - p_z);
+    const double dn1_z = dp1_z*inv_l1 - dp_z*inv_l1;
+    const double n2_x = inv_l2*(p2_x - p_x);
+    const double dn2_x = dp2_x*inv_l2 - dp_x*inv_l2;
+    const double n2_y = inv_l2*(p2_y - p_y);
+    const double dn2_y = dp2_y*inv_l2 - dp_y*inv_l2;
+    const double n2_z = inv_l2*(p2_z - p_z);
+    const double dn2_z = dp2_z*inv_l2 - dp_z*inv_l2;
+    const double nd1_x = inv_l1*(v1_x - v_x);
+    const double dnd1_x = dv1_x*inv_l1 - dv_x*inv_l1;
+    const double nd1_y = inv_l1*(v1_y - v_y);
+    const double dnd1_y = dv1_y*inv_l1 - dv_y*inv_l1;
+    const double nd1_z = inv_l1*(v1_z - v_z);
+    const double dnd1_z = dv1_z*inv_l1 - dv_z*inv_l1;
+    const double nd2_x = inv_l2*(v2_x - v_x);
+    const double dnd2_x = dv2_x*inv_l2 - dv_x*inv_l2;
+    const double nd2_y = inv_l2*(v2_y - v_y);
+    const double dnd2_y = dv2_y*inv_l2 - dv_y*inv_l2;
+    const double nd2_z = inv_l2*(v2_z - v_z);
+    const double dnd2_z = dv2_z*inv_l2 - dv_z*inv_l2;
+    const double _tmp0 = n1_x*n2_x;
+    const double d_tmp0 = dn1_x*n2_x + dn2_x*n1_x;
+    const double _tmp1 = n1_y*n2_y;
+    const double d_tmp1 = dn1_y*n2_y + dn2_y*n1_y;
+    const double _tmp2 = n1_z*n2_z;
+    const double d_tmp2 = dn1_z*n2_z + dn2_z*n1_z;
+    const double _tmp3 = _tmp0 + _tmp1 + _tmp2;
+    const double d_tmp3 = d_tmp0 + d_tmp1 + d_tmp2;
+    const double _tmp4 = 1 - ((_tmp3)*(_tmp3));
+    const double d_tmp4 = -2*_tmp3*d_tmp3;
+    const double _tmp5 = sqrt(_tmp4);
+    const double d_tmp5 = ((1.0/2.0))*d_tmp4/sqrt(_tmp4);
+    const double _tmp6 = 1.0/((_tmp5));
+    const double d_tmp6 = -d_tmp5/((_tmp5)*(_tmp5));
+    const double _tmp7 = n1_x*n2_y;
+    const double d_tmp7 = dn1_x*n2_y + dn2_y*n1_x;
+    const double _tmp8 = n1_y*n2_x;
+    const double d_tmp8 = dn1_y*n2_x + dn2_x*n1_y;
+    const double _tmp9 = _tmp7 - _tmp8;
+    const double d_tmp9 = d_tmp7 - d_tmp8;
+    const double _tmp10 = _tmp9*n2_y;
+    const double d_tmp10 = _tmp9*dn2_y + d_tmp9*n2_y;
+    const double _tmp11 = n1_x*n2_z;
+    const double _tmp12 = _tmp11 - n1_z*n2_x;
+    const double _tmp13 = _tmp10 + _tmp12*n2_z;
+    const double _tmp14 = n1_y*n2_z;
+    const double d_tmp14 = dn1_y*n2_z + dn2_z*n1_y;
+    const double _tmp15 = n1_z*n2_y;
+    const double d_tmp15 = dn1_z*n2_y + dn2_y*n1_z;
+    const double _tmp16 = _tmp14 - _tmp15;
+    const double d_tmp16 = d_tmp14 - d_tmp15;
+    const double _tmp17 = -_tmp16*n2_z + _tmp9*n2_x;
+    const double d_tmp17 = -_tmp16*dn2_z + _tmp9*dn2_x - d_tmp16*n2_z + d_tmp9*n2_x;
+    const double _tmp18 = _tmp16*n2_y;
+    const double d_tmp18 = _tmp16*dn2_y + d_tmp16*n2_y;
+    const double _tmp19 = _tmp13*n1_x - _tmp17*n1_y + n1_z*(-_tmp12*n2_x - _tmp18);
+    const double _tmp20 = n1_x*w1;
+    const double d_tmp20 = dn1_x*w1;
+    const double _tmp21 = n2_x*w2;
+    const double d_tmp21 = dn2_x*w2;
+    const double _tmp22 = _tmp20 + _tmp21;
+    const double d_tmp22 = d_tmp20 + d_tmp21;
+    const double _tmp23 = n1_y*w1;
+    const double d_tmp23 = dn1_y*w1;
+    const double _tmp24 = n2_y*w2;
+    const double d_tmp24 = dn2_y*w2;
+    const double _tmp25 = _tmp23 + _tmp24;
+    const double d_tmp25 = d_tmp23 + d_tmp24;
+    const double _tmp26 = n1_z*w1;
+    const double d_tmp26 = dn1_z*w1;
+    const double _tmp27 = n2_z*w2;
+    const double d_tmp27 = dn2_z*w2;
+    const double _tmp28 = _tmp26 + _tmp27;
+    const double d_tmp28 = d_tmp26 + d_tmp27;
+    const double _tmp29 = ((_tmp22)*(_tmp22)) + ((_tmp25)*(_tmp25)) + ((_tmp28)*(_tmp28));
+    const double _tmp30 = 1.0/((_tmp29));
+    const double _tmp31 = ((nd1_x)*(nd1_x)) + ((nd1_y)*(nd1_y)) + ((nd1_z)*(nd1_z));
+    const double d_tmp31 = 2*dnd1_x*nd1_x + 2*dnd1_y*nd1_y + 2*dnd1_z*nd1_z;
+    const double _tmp32 = ((nd2_x)*(nd2_x)) + ((nd2_y)*(nd2_y)) + ((nd2_z)*(nd2_z));
+    const double d_tmp32 = 2*dnd2_x*nd2_x + 2*dnd2_y*nd2_y + 2*dnd2_z*nd2_z;
+    const double _tmp33 = nd1_y*w1 + nd2_y*w2;
+    const double d_tmp33 = dnd1_y*w1 + dnd2_y*w2;
+    const double _tmp34 = nd1_x*w1 + nd2_x*w2;
+    const double d_tmp34 = dnd1_x*w1 + dnd2_x*w2;
+    const double _tmp35 = nd1_z*w1 + nd2_z*w2;
+    const double d_tmp35 = dnd1_z*w1 + dnd2_z*w2;
+    const double _tmp36 = 2*_tmp30*(_tmp22*_tmp34 + _tmp25*_tmp33 + _tmp28*_tmp35);
+    const double _tmp37 = _tmp23*_tmp31 + _tmp24*_tmp32 + _tmp33*_tmp36;
+    const double _tmp38 = _tmp20*_tmp31 + _tmp21*_tmp32 + _tmp34*_tmp36;
+    const double _tmp39 = -_tmp22*_tmp37 + _tmp25*_tmp38;
+    const double _tmp40 = _tmp26*_tmp31 + _tmp27*_tmp32 + _tmp35*_tmp36;
+    const double _tmp41 = _tmp30*(-_tmp22*_tmp40 + _tmp28*_tmp38);
+    const double _tmp42 = _tmp30*(-_tmp25*_tmp40 + _tmp28*_tmp37);
+    const double _tmp43 = _tmp12*_tmp41 + _tmp12*nu_tau_y + _tmp16*_tmp42 - _tmp16*nu_tau_x + _tmp30*_tmp39*_tmp9 - _tmp9*nu_tau_z;
+    const double _tmp44 = _tmp10 + _tmp12*n2_z;
+    const double _tmp45 = _tmp25*_tmp9;
+    const double d_tmp45 = _tmp25*d_tmp9 + _tmp9*d_tmp25;
+    const double _tmp46 = _tmp12*_tmp28 + _tmp45;
+    const double _tmp47 = -_tmp16*_tmp28 + _tmp22*_tmp9;
+    const double d_tmp47 = -_tmp16*d_tmp28 + _tmp22*d_tmp9 - _tmp28*d_tmp16 + _tmp9*d_tmp22;
+    const double _tmp48 = _tmp12*n2_x + _tmp18;
+    const double _tmp49 = _tmp16*_tmp25;
+    const double d_tmp49 = _tmp16*d_tmp25 + _tmp25*d_tmp16;
+    const double _tmp50 = -_tmp12*_tmp22 - _tmp49;
+    const double _tmp51 = _tmp17*_tmp47 + _tmp44*_tmp46 - _tmp48*_tmp50;
+    const double _tmp52 = -_tmp51*w2;
+    const double _tmp53 = _tmp0*_tmp6;
+    const double d_tmp53 = _tmp0*d_tmp6 + _tmp6*d_tmp0;
+    const double _tmp54 = _tmp1*_tmp6;
+    const double d_tmp54 = _tmp1*d_tmp6 + _tmp6*d_tmp1;
+    const double _tmp55 = _tmp2*_tmp6;
+    const double d_tmp55 = _tmp2*d_tmp6 + _tmp6*d_tmp2;
+    const double _tmp56 = _tmp3/_tmp4;
+    const double d_tmp56 = -_tmp3*d_tmp4/((_tmp4)*(_tmp4)) + d_tmp3/_tmp4;
+    const double _tmp57 = _tmp56*nd2_x;
+    const double d_tmp57 = _tmp56*dnd2_x + d_tmp56*nd2_x;
+    const double _tmp58 = _tmp56*nd2_y;
+    const double d_tmp58 = _tmp56*dnd2_y + d_tmp56*nd2_y;
+    const double _tmp59 = n1_z*n2_x;
+    const double _tmp60 = _tmp56*nd2_z;
+    const double d_tmp60 = _tmp56*dnd2_z + d_tmp56*nd2_z;
+    const double _tmp61 = _tmp56*nd1_y;
+    const double d_tmp61 = _tmp56*dnd1_y + d_tmp56*nd1_y;
+    const double _tmp62 = n2_x*n2_y;
+    const double d_tmp62 = dn2_x*n2_y + dn2_y*n2_x;
+    const double _tmp63 = _tmp56*nd1_z;
+    const double d_tmp63 = _tmp56*dnd1_z + d_tmp56*nd1_z;
+    const double _tmp64 = _tmp63*n2_z;
+    const double d_tmp64 = _tmp63*dn2_z + d_tmp63*n2_z;
+    const double _tmp65 = _tmp56*nd1_x;
+    const double d_tmp65 = _tmp56*dnd1_x + d_tmp56*nd1_x;
+    const double _tmp66 = n1_x*n1_y;
+    const double d_tmp66 = dn1_x*n1_y + dn1_y*n1_x;
+    const double _tmp67 = _tmp60*n1_z;
+    const double d_tmp67 = _tmp60*dn1_z + d_tmp60*n1_z;
+    const double _tmp68 = _tmp30*(-_tmp31*_tmp53 - _tmp31*_tmp54 - _tmp31*_tmp55 - _tmp32*_tmp53 - _tmp32*_tmp54 - _tmp32*_tmp55 + _tmp6*nd1_x*(_tmp0*_tmp57 + _tmp58*_tmp8 + _tmp59*_tmp60 + _tmp61*_tmp62 + _tmp64*n2_x + _tmp65*((n2_x)*(n2_x)) + nd2_x) + _tmp6*nd1_y*(_tmp1*_tmp58 + _tmp15*_tmp60 + _tmp57*_tmp7 + _tmp61*((n2_y)*(n2_y)) + _tmp62*_tmp65 + _tmp64*n2_y + nd2_y) + _tmp6*nd1_z*(_tmp11*_tmp57 + _tmp14*_tmp58 + _tmp2*_tmp60 + _tmp61*n2_y*n2_z + _tmp63*((n2_z)*(n2_z)) + _tmp65*n2_x*n2_z + nd2_z) + _tmp6*nd2_x*(_tmp0*_tmp65 + _tmp11*_tmp63 + _tmp57*((n1_x)*(n1_x)) + _tmp58*_tmp66 + _tmp61*_tmp7 + _tmp67*n1_x + nd1_x) + _tmp6*nd2_y*(_tmp1*_tmp61 + _tmp14*_tmp63 + _tmp57*_tmp66 + _tmp58*((n1_y)*(n1_y)) + _tmp65*_tmp8 + _tmp67*n1_y + nd1_y) + _tmp6*nd2_z*(_tmp15*_tmp61 + _tmp2*_tmp63 + _tmp57*n1_x*n1_z + _tmp58*n1_y*n1_z + _tmp59*_tmp65 + _tmp60*((n1_z)*(n1_z)) + nd1_z) + nu_tau_theta);
+    const double _tmp69 = _tmp9*n1_y;
+    const double d_tmp69 = _tmp9*dn1_y + d_tmp9*n1_y;
+    const double _tmp70 = _tmp12*n1_z + _tmp69;
+    const double _tmp71 = -_tmp16*n1_z + _tmp9*n1_x;
+    const double d_tmp71 = -_tmp16*dn1_z + _tmp9*dn1_x - d_tmp16*n1_z + d_tmp9*n1_x;
+    const double _tmp72 = _tmp16*n1_y;
+    const double d_tmp72 = _tmp16*dn1_y + d_tmp16*n1_y;
+    const double _tmp73 = _tmp12*n1_x + _tmp72;
+    const double _tmp74 = _tmp46*_tmp70 + _tmp47*_tmp71 - _tmp50*_tmp73;
+    const double _tmp75 = _tmp12*n1_z + _tmp69;
+    const double _tmp76 = -_tmp19*_tmp74*w1 - _tmp52*(-_tmp71*n2_y + _tmp75*n2_x + n2_z*(-_tmp12*n1_x - _tmp72));
+    const double _tmp77 = _tmp29*_tmp5/_tmp76;
+    const double _tmp78 = _tmp70*n2_x - _tmp71*n2_y - _tmp73*n2_z;
+    const double _tmp79 = n1_x - n2_x;
+    const double d_tmp79 = dn1_x - dn2_x;
+    const double _tmp80 = ((_tmp79)*(_tmp79));
+    const double _tmp81 = n1_y - n2_y;
+    const double d_tmp81 = dn1_y - dn2_y;
+    const double _tmp82 = _tmp80 + ((_tmp81)*(_tmp81));
+    const double _tmp83 = 1.0/((_tmp82));
+    const double _tmp84 = -_tmp12*_tmp79 - _tmp16*_tmp81;
+    const double _tmp85 = _tmp12*_tmp22 + _tmp49;
+    const double _tmp86 = _tmp12*_tmp28 + _tmp45;
+    const double _tmp87 = _tmp30*_tmp39*_tmp85 - _tmp41*_tmp47 - _tmp42*_tmp86 - _tmp47*nu_tau_y - _tmp85*nu_tau_z + _tmp86*nu_tau_x;
+    const double _tmp88 = -_tmp12*(_tmp22*_tmp85 + _tmp28*_tmp86) + _tmp16*(_tmp25*_tmp50 + _tmp28*_tmp47) + _tmp9*(-_tmp22*_tmp47 - _tmp25*_tmp46);
+    const double _tmp89 = _tmp32*n2_x;
+    const double d_tmp89 = _tmp32*dn2_x + d_tmp32*n2_x;
+    const double _tmp90 = -_tmp81*_tmp83;
+    const double _tmp91 = _tmp32*n2_y;
+    const double d_tmp91 = _tmp32*dn2_y + d_tmp32*n2_y;
+    const double _tmp92 = _tmp79*_tmp83;
+    const double _tmp93 = _tmp31*n1_x;
+    const double d_tmp93 = _tmp31*dn1_x + d_tmp31*n1_x;
+    const double _tmp94 = _tmp31*n1_y;
+    const double d_tmp94 = _tmp31*dn1_y + d_tmp31*n1_y;
+    const double _tmp95 = _tmp83*nd1_x;
+    const double _tmp96 = 2*((_tmp81)*(_tmp81));
+    const double d_tmp96 = 4*_tmp81*d_tmp81;
+    const double _tmp97 = _tmp83*nd2_x;
+    const double _tmp98 = _tmp83*nd1_y;
+    const double _tmp99 = -2*_tmp81;
+    const double _tmp100 = _tmp79*_tmp99;
+    const double _tmp101 = _tmp83*nd2_y;
+    const double _tmp102 = 2*_tmp80;
+    const double _tmp103 = -2*_tmp79;
+    const double _tmp104 = -_tmp103*_tmp81;
+    const double _tmp105 = _tmp103*_tmp79;
+    const double _tmp106 = _tmp81*_tmp99;
+    const double _tmp107 = 2*_tmp79*_tmp81;
+    const double _tmp108 = _tmp12*_tmp79 + _tmp16*_tmp81;
+    const double _tmp109 = -_tmp108*w2 + _tmp84*w1;
+    const double _tmp110 = -_tmp29*_tmp82/(_tmp109*_tmp88);
+    const double _tmp111 = nu_T/sqrt(_tmp29);
+    const double _tmp112 = _tmp111*m;
+    const double _tmp113 = _tmp111*m1;
+    const double _tmp114 = l1*m1;
+    const double _tmp115 = _tmp111*m2;
+    const double _tmp116 = l2*m2;
+    const double _tmp117 = ((w1)*(w1));
+    const double _tmp118 = ((w2)*(w2));
+    const double ubar_gamma1 = _tmp77*(-_tmp19*_tmp43*_tmp6 + _tmp52*_tmp68);
+    const double ubar_gamma2 = _tmp77*(_tmp43*_tmp6*_tmp78 + _tmp68*_tmp74*w1);
+    const double _tmp119 = -_tmp30*_tmp88*(_tmp101*(-_tmp101*_tmp107 + _tmp106*_tmp95 - _tmp106*_tmp97 + _tmp107*_tmp98 + nd1_x - nd2_x) + _tmp83*ubar_gamma1*(-_tmp71*_tmp79 - _tmp75*_tmp81) - _tmp83*ubar_gamma2*(-_tmp13*_tmp81 - _tmp17*_tmp79) + _tmp89*_tmp90 - _tmp90*_tmp93 + _tmp91*_tmp92 - _tmp92*_tmp94 + _tmp95*(-_tmp101*_tmp105 + _tmp104*_tmp95 - _tmp104*_tmp97 + _tmp105*_tmp98 + nd1_y - nd2_y) + _tmp97*(_tmp100*_tmp95 - _tmp100*_tmp97 - _tmp101*_tmp102 + _tmp102*_tmp98 - nd1_y + nd2_y) + _tmp98*(-_tmp100*_tmp101 + _tmp100*_tmp98 + _tmp95*_tmp96 - _tmp96*_tmp97 - nd1_x + nd2_x) - nu_tau_psi);
+    const double ubar_beta1 = _tmp110*(-_tmp119*w2 + _tmp83*_tmp84*_tmp87);
+    const double ubar_beta2 = _tmp110*(-_tmp108*_tmp83*_tmp87 + _tmp119*w1);
+    const double _tmp120 = dn1_x*n2_z;
+    const double d_tmp11 = _tmp120 + dn2_z*n1_x;
+    const double _tmp121 = dn2_x*n1_z;
+    const double _tmp122 = _tmp121 + dn1_z*n2_x;
+    const double d_tmp12 = -_tmp122 + d_tmp11;
+    const double d_tmp59 = _tmp122;
+    const double d_tmp73 = _tmp12*dn1_x + d_tmp12*n1_x + d_tmp72;
+    const double _tmp123 = d_tmp12*n2_z;
+    const double _tmp124 = _tmp12*dn2_z + _tmp123 + d_tmp10;
+    const double d_tmp13 = _tmp124;
+    const double d_tmp44 = _tmp124;
+    const double _tmp125 = d_tmp12*n2_x;
+    const double d_tmp19 = -_tmp12*_tmp121 - _tmp125*n1_z + _tmp13*dn1_x - _tmp17*dn1_y + d_tmp13*n1_x - d_tmp17*n1_y - d_tmp18*n1_z + dn1_z*(-_tmp12*n2_x - _tmp18);
+    const double d_tmp48 = _tmp12*dn2_x + _tmp125 + d_tmp18;
+    const double _tmp126 = 2*_tmp22;
+    const double _tmp127 = 2*_tmp25;
+    const double _tmp128 = 2*_tmp28;
+    const double d_tmp29 = _tmp126*d_tmp22 + _tmp127*d_tmp25 + _tmp128*d_tmp28;
+    const double d_tmp30 = -d_tmp29/((_tmp29)*(_tmp29));
+    const double d_tmp111 = dnu_T/sqrt(_tmp29) - (1.0/2.0)*d_tmp29*nu_T/((_tmp29)*sqrt(_tmp29));
+    const double d_tmp112 = d_tmp111*m;
+    const double d_tmp113 = d_tmp111*m1;
+    const double d_tmp115 = d_tmp111*m2;
+    const double _tmp129 = 2*_tmp30;
+    const double _tmp130 = _tmp30*d_tmp28;
+    const double d_tmp36 = _tmp126*_tmp30*d_tmp34 + _tmp127*_tmp30*d_tmp33 + _tmp128*_tmp30*d_tmp35 + _tmp129*_tmp33*d_tmp25 + _tmp129*_tmp34*d_tmp22 + 2*_tmp130*_tmp35 + d_tmp30*(_tmp126*_tmp34 + _tmp127*_tmp33 + _tmp128*_tmp35);
+    const double d_tmp37 = _tmp23*d_tmp31 + _tmp24*d_tmp32 + _tmp31*d_tmp23 + _tmp32*d_tmp24 + _tmp33*d_tmp36 + _tmp36*d_tmp33;
+    const double d_tmp38 = _tmp20*d_tmp31 + _tmp21*d_tmp32 + _tmp31*d_tmp20 + _tmp32*d_tmp21 + _tmp34*d_tmp36 + _tmp36*d_tmp34;
+    const double d_tmp39 = -_tmp22*d_tmp37 + _tmp25*d_tmp38 - _tmp37*d_tmp22 + _tmp38*d_tmp25;
+    const double d_tmp40 = _tmp26*d_tmp31 + _tmp27*d_tmp32 + _tmp31*d_tmp26 + _tmp32*d_tmp27 + _tmp35*d_tmp36 + _tmp36*d_tmp35;
+    const double _tmp131 = _tmp28*_tmp30;
+    const double _tmp132 = _tmp30*d_tmp40;
+    const double _tmp133 = _tmp30*_tmp40;
+    const double d_tmp41 = _tmp130*_tmp38 + _tmp131*d_tmp38 - _tmp132*_tmp22 - _tmp133*d_tmp22 + d_tmp30*(-_tmp22*_tmp40 + _tmp28*_tmp38);
+    const double d_tmp42 = _tmp130*_tmp37 + _tmp131*d_tmp37 - _tmp132*_tmp25 - _tmp133*d_tmp25 + d_tmp30*(-_tmp25*_tmp40 + _tmp28*_tmp37);
+    const double _tmp134 = _tmp30*d_tmp39;
+    const double _tmp135 = _tmp39*d_tmp30;
+    const double _tmp136 = _tmp41 + nu_tau_y;
+    const double _tmp137 = _tmp42 - nu_tau_x;
+    const double _tmp138 = _tmp30*_tmp39 - nu_tau_z;
+    const double d_tmp43 = _tmp12*d_tmp41 + _tmp12*dnu_tau_y + _tmp134*_tmp9 + _tmp135*_tmp9 + _tmp136*d_tmp12 + _tmp137*d_tmp16 + _tmp138*d_tmp9 + _tmp16*d_tmp42 - _tmp16*dnu_tau_x - _tmp9*dnu_tau_z;
+    const double _tmp139 = _tmp12*d_tmp28 + _tmp28*d_tmp12 + d_tmp45;
+    const double d_tmp46 = _tmp139;
+    const double d_tmp86 = _tmp139;
+    const double _tmp140 = _tmp12*d_tmp22 + _tmp22*d_tmp12 + d_tmp49;
+    const double d_tmp51 = _tmp140*_tmp48 + _tmp17*d_tmp47 + _tmp44*d_tmp46 + _tmp46*d_tmp44 + _tmp47*d_tmp17 - _tmp50*d_tmp48;
+    const double d_tmp52 = -d_tmp51*w2;
+    const double d_tmp85 = _tmp140;
+    const double d_tmp87 = _tmp134*_tmp85 + _tmp135*_tmp85 - _tmp136*d_tmp47 - _tmp137*d_tmp86 + _tmp138*d_tmp85 - _tmp47*d_tmp41 - _tmp47*dnu_tau_y - _tmp85*dnu_tau_z - _tmp86*d_tmp42 + _tmp86*dnu_tau_x;
+    const double d_tmp88 = -_tmp12*_tmp22*d_tmp85 - _tmp12*_tmp28*d_tmp86 - _tmp140*_tmp16*_tmp25 - _tmp25*_tmp9*d_tmp46 + d_tmp12*(-_tmp22*_tmp85 - _tmp28*_tmp86) + d_tmp16*(_tmp25*_tmp50 + _tmp28*_tmp47) + d_tmp22*(-_tmp12*_tmp85 - _tmp47*_tmp9) + d_tmp25*(_tmp16*_tmp50 - _tmp46*_tmp9) + d_tmp28*(-_tmp12*_tmp86 + _tmp16*_tmp47) + d_tmp47*(_tmp16*_tmp28 - _tmp22*_tmp9) + d_tmp9*(-_tmp22*_tmp47 - _tmp25*_tmp46);
+    const double _tmp141 = _tmp30*(-_tmp31 - _tmp32);
+    const double _tmp142 = _tmp6*nd1_x;
+    const double _tmp143 = _tmp6*nd2_x;
+    const double _tmp144 = _tmp6*nd1_y;
+    const double _tmp145 = _tmp6*nd2_y;
+    const double _tmp146 = _tmp6*nd1_z;
+    const double _tmp147 = _tmp6*nd2_z;
+    const double _tmp148 = _tmp30*(-_tmp53 - _tmp54 - _tmp55);
+    const double _tmp149 = _tmp57*n1_x;
+    const double _tmp150 = _tmp58*n1_y;
+    const double _tmp151 = _tmp61*n2_y;
+    const double _tmp152 = _tmp65*n2_x;
+    const double _tmp153 = _tmp147*n1_z;
+    const double _tmp154 = _tmp146*n2_z;
+    const double _tmp155 = ((n1_z)*(n1_z));
+    const double _tmp156 = ((n2_z)*(n2_z));
+    const double _tmp157 = ((n1_x)*(n1_x));
+    const double _tmp158 = ((n1_y)*(n1_y));
+    const double _tmp159 = ((n2_y)*(n2_y));
+    const double _tmp160 = ((n2_x)*(n2_x));
+    const double _tmp161 = _tmp0*_tmp57 + _tmp160*_tmp65 + _tmp58*_tmp8 + _tmp59*_tmp60 + _tmp61*_tmp62 + _tmp64*n2_x + nd2_x;
+    const double _tmp162 = _tmp30*dnd1_x;
+    const double _tmp163 = _tmp1*_tmp58 + _tmp15*_tmp60 + _tmp159*_tmp61 + _tmp57*_tmp7 + _tmp62*_tmp65 + _tmp64*n2_y + nd2_y;
+    const double _tmp164 = _tmp30*dnd1_y;
+    const double _tmp165 = _tmp0*_tmp65 + _tmp11*_tmp63 + _tmp157*_tmp57 + _tmp58*_tmp66 + _tmp61*_tmp7 + _tmp67*n1_x + nd1_x;
+    const double _tmp166 = _tmp30*dnd2_x;
+    const double _tmp167 = _tmp1*_tmp61 + _tmp14*_tmp63 + _tmp158*_tmp58 + _tmp57*_tmp66 + _tmp65*_tmp8 + _tmp67*n1_y + nd1_y;
+    const double _tmp168 = _tmp30*dnd2_y;
+    const double _tmp169 = _tmp11*_tmp57 + _tmp14*_tmp58 + _tmp151*n2_z + _tmp152*n2_z + _tmp156*_tmp63 + _tmp2*_tmp60 + nd2_z;
+    const double _tmp170 = _tmp149*n1_z + _tmp15*_tmp61 + _tmp150*n1_z + _tmp155*_tmp60 + _tmp2*_tmp63 + _tmp59*_tmp65 + nd1_z;
+    const double _tmp171 = _tmp161*nd1_x;
+    const double _tmp172 = _tmp163*nd1_y;
+    const double _tmp173 = _tmp165*nd2_x;
+    const double _tmp174 = _tmp167*nd2_y;
+    const double _tmp175 = _tmp169*nd1_z;
+    const double _tmp176 = _tmp170*nd2_z;
+    const double d_tmp68 = _tmp141*d_tmp53 + _tmp141*d_tmp54 + _tmp141*d_tmp55 + _tmp146*_tmp30*dn2_z*(_tmp151 + _tmp152 + 2*_tmp63*n2_z) + _tmp147*_tmp30*dn1_z*(_tmp149 + _tmp150 + 2*_tmp60*n1_z) + _tmp148*d_tmp31 + _tmp148*d_tmp32 + _tmp162*(_tmp143 + _tmp161*_tmp6) + _tmp164*(_tmp145 + _tmp163*_tmp6) + _tmp166*(_tmp142 + _tmp165*_tmp6) + _tmp168*(_tmp144 + _tmp167*_tmp6) + _tmp30*d_tmp0*(_tmp142*_tmp57 + _tmp143*_tmp65) + _tmp30*d_tmp1*(_tmp144*_tmp58 + _tmp145*_tmp61) + _tmp30*d_tmp11*(_tmp143*_tmp63 + _tmp146*_tmp57) + _tmp30*d_tmp14*(_tmp145*_tmp63 + _tmp146*_tmp58) + _tmp30*d_tmp15*(_tmp144*_tmp60 + _tmp147*_tmp61) + _tmp30*d_tmp2*(_tmp146*_tmp60 + _tmp147*_tmp63) + _tmp30*d_tmp57*(_tmp0*_tmp142 + _tmp11*_tmp146 + _tmp143*_tmp157 + _tmp144*_tmp7 + _tmp145*_tmp66 + _tmp153*n1_x) + _tmp30*d_tmp58*(_tmp1*_tmp144 + _tmp14*_tmp146 + _tmp142*_tmp8 + _tmp143*_tmp66 + _tmp145*_tmp158 + _tmp153*n1_y) + _tmp30*d_tmp59*(_tmp142*_tmp60 + _tmp147*_tmp65) + _tmp30*d_tmp6*(_tmp171 + _tmp172 + _tmp173 + _tmp174 + _tmp175 + _tmp176) + _tmp30*d_tmp60*(_tmp142*_tmp59 + _tmp144*_tmp15 + _tmp146*_tmp2 + _tmp147*_tmp155) + _tmp30*d_tmp61*(_tmp1*_tmp145 + _tmp142*_tmp62 + _tmp143*_tmp7 + _tmp144*_tmp159 + _tmp147*_tmp15 + _tmp154*n2_y) + _tmp30*d_tmp62*(_tmp142*_tmp61 + _tmp144*_tmp65) + _tmp30*d_tmp63*(_tmp11*_tmp143 + _tmp14*_tmp145 + _tmp146*_tmp156 + _tmp147*_tmp2) + _tmp30*d_tmp64*(_tmp142*n2_x + _tmp144*n2_y) + _tmp30*d_tmp65*(_tmp0*_tmp143 + _tmp142*_tmp160 + _tmp144*_tmp62 + _tmp145*_tmp8 + _tmp147*_tmp59 + _tmp154*n2_x) + _tmp30*d_tmp66*(_tmp143*_tmp58 + _tmp145*_tmp57) + _tmp30*d_tmp67*(_tmp143*n1_x + _tmp145*n1_y) + _tmp30*d_tmp7*(_tmp143*_tmp61 + _tmp144*_tmp57) + _tmp30*d_tmp8*(_tmp142*_tmp58 + _tmp145*_tmp65) + _tmp30*dn1_x*(_tmp143*(2*_tmp149 + _tmp67) + _tmp153*_tmp57) + _tmp30*dn1_y*(_tmp145*(2*_tmp150 + _tmp67) + _tmp153*_tmp58) + _tmp30*dn2_x*(_tmp142*(2*_tmp152 + _tmp64) + _tmp154*_tmp65) + _tmp30*dn2_y*(_tmp144*(2*_tmp151 + _tmp64) + _tmp154*_tmp61) + _tmp30*dnd1_z*(_tmp147 + _tmp169*_tmp6) + _tmp30*dnd2_z*(_tmp146 + _tmp170*_tmp6) + _tmp30*dnu_tau_theta + d_tmp30*(_tmp171*_tmp6 + _tmp172*_tmp6 + _tmp173*_tmp6 + _tmp174*_tmp6 + _tmp175*_tmp6 + _tmp176*_tmp6 - _tmp31*_tmp53 - _tmp31*_tmp54 - _tmp31*_tmp55 - _tmp32*_tmp53 - _tmp32*_tmp54 - _tmp32*_tmp55 + nu_tau_theta);
+    const double _tmp177 = _tmp12*dn1_z + d_tmp12*n1_z + d_tmp69;
+    const double d_tmp70 = _tmp177;
+    const double d_tmp74 = _tmp140*_tmp73 + _tmp46*d_tmp70 + _tmp47*d_tmp71 - _tmp50*d_tmp73 + _tmp70*d_tmp46 + _tmp71*d_tmp47;
+    const double d_tmp75 = _tmp177;
+    const double _tmp178 = _tmp71*dn2_y;
+    const double _tmp179 = d_tmp71*n2_y;
+    const double d_tmp78 = -_tmp178 - _tmp179 + _tmp70*dn2_x - _tmp73*dn2_z + d_tmp70*n2_x - d_tmp73*n2_z;
+    const double _tmp180 = d_tmp74*w1;
+    const double _tmp181 = _tmp74*w1;
+    const double _tmp182 = -_tmp12*n1_x - _tmp72;
+    const double d_tmp76 = _tmp12*_tmp120*_tmp52 + _tmp123*_tmp52*n1_x + _tmp178*_tmp52 + _tmp179*_tmp52 - _tmp180*_tmp19 - _tmp181*d_tmp19 - _tmp182*_tmp52*dn2_z - _tmp52*_tmp75*dn2_x + _tmp52*d_tmp72*n2_z - _tmp52*d_tmp75*n2_x + d_tmp52*(-_tmp182*n2_z + _tmp71*n2_y - _tmp75*n2_x);
+    const double _tmp183 = 1.0/((_tmp76));
+    const double _tmp184 = ((_tmp76)*(_tmp76));
+    const double d_tmp77 = _tmp183*_tmp29*d_tmp5 + _tmp183*_tmp5*d_tmp29 - _tmp29*_tmp5*d_tmp76/_tmp184;
+    const double _tmp185 = 2*d_tmp79;
+    const double d_tmp80 = _tmp185*_tmp79;
+    const double d_tmp102 = 2*d_tmp80;
+    const double d_tmp104 = -_tmp103*d_tmp81 + _tmp185*_tmp81;
+    const double d_tmp105 = _tmp103*d_tmp79 - _tmp185*_tmp79;
+    const double _tmp186 = 2*d_tmp81;
+    const double d_tmp82 = _tmp186*_tmp81 + d_tmp80;
+    const double d_tmp83 = -d_tmp82/((_tmp82)*(_tmp82));
+    const double d_tmp90 = -_tmp81*d_tmp83 - _tmp83*d_tmp81;
+    const double d_tmp92 = _tmp79*d_tmp83 + _tmp83*d_tmp79;
+    const double d_tmp95 = _tmp83*dnd1_x + d_tmp83*nd1_x;
+    const double d_tmp97 = _tmp83*dnd2_x + d_tmp83*nd2_x;
+    const double d_tmp98 = _tmp83*dnd1_y + d_tmp83*nd1_y;
+    const double d_tmp100 = -_tmp186*_tmp79 + _tmp99*d_tmp79;
+    const double d_tmp101 = _tmp83*dnd2_y + d_tmp83*nd2_y;
+    const double d_tmp106 = -_tmp186*_tmp81 + _tmp99*d_tmp81;
+    const double d_tmp107 = _tmp185*_tmp81 + _tmp186*_tmp79;
+    const double _tmp187 = _tmp12*d_tmp79 + _tmp16*d_tmp81 + _tmp79*d_tmp12 + _tmp81*d_tmp16;
+    const double d_tmp108 = _tmp187;
+    const double d_tmp109 = -_tmp187*w1 - d_tmp108*w2;
+    const double _tmp188 = 1.0/((_tmp109));
+    const double _tmp189 = 1.0/((_tmp88));
+    const double _tmp190 = _tmp188*_tmp189;
+    const double _tmp191 = ((_tmp109)*(_tmp109));
+    const double _tmp192 = _tmp29*_tmp82;
+    const double d_tmp110 = _tmp188*_tmp192*d_tmp88/((_tmp88)*(_tmp88)) + _tmp189*_tmp192*d_tmp109/_tmp191 - _tmp190*_tmp29*d_tmp82 - _tmp190*_tmp82*d_tmp29;
+    const double _tmp193 = _tmp19*_tmp77;
+    const double _tmp194 = _tmp43*d_tmp6;
+    const double _tmp195 = _tmp6*d_tmp43;
+    const double _tmp196 = _tmp43*_tmp6;
+    const double _tmp197 = _tmp196*_tmp77;
+    const double dubar_gamma1 = -_tmp193*_tmp194 - _tmp193*_tmp195 - _tmp197*d_tmp19 + _tmp52*_tmp77*d_tmp68 + _tmp68*_tmp77*d_tmp52 + d_tmp77*(-_tmp19*_tmp196 + _tmp52*_tmp68);
+    const double _tmp198 = _tmp77*_tmp78;
+    const double dubar_gamma2 = _tmp180*_tmp68*_tmp77 + _tmp181*_tmp77*d_tmp68 + _tmp194*_tmp198 + _tmp195*_tmp198 + _tmp197*d_tmp78 + d_tmp77*(_tmp181*_tmp68 + _tmp196*_tmp78);
+    const double _tmp199 = _tmp30*_tmp88;
+    const double _tmp200 = _tmp83*ubar_gamma2;
+    const double _tmp201 = _tmp199*_tmp200;
+    const double _tmp202 = _tmp101 - _tmp98;
+    const double _tmp203 = _tmp95 - _tmp97;
+    const double _tmp204 = _tmp101*_tmp199;
+    const double _tmp205 = _tmp199*_tmp95;
+    const double _tmp206 = _tmp17*ubar_gamma2;
+    const double _tmp207 = _tmp71*ubar_gamma1;
+    const double _tmp208 = -_tmp71*_tmp79 - _tmp75*_tmp81;
+    const double _tmp209 = -_tmp13*_tmp81 - _tmp17*_tmp79;
+    const double _tmp210 = _tmp208*ubar_gamma1;
+    const double _tmp211 = _tmp209*ubar_gamma2;
+    const double _tmp212 = _tmp100*_tmp97;
+    const double _tmp213 = _tmp101*_tmp105;
+    const double _tmp214 = _tmp104*_tmp97;
+    const double _tmp215 = _tmp104*_tmp95;
+    const double _tmp216 = _tmp101*_tmp106 + _tmp96*_tmp98 + nd1_y - nd2_y;
+    const double _tmp217 = _tmp100*_tmp101;
+    const double _tmp218 = _tmp96*_tmp97;
+    const double _tmp219 = _tmp100*_tmp98;
+    const double _tmp220 = _tmp101*_tmp107;
+    const double _tmp221 = _tmp220 - nd1_x + nd2_x;
+    const double _tmp222 = _tmp102*_tmp97 + _tmp105*_tmp95;
+    const double _tmp223 = -_tmp106*_tmp95 + _tmp106*_tmp97 - _tmp107*_tmp98;
+    const double _tmp224 = _tmp101*_tmp102;
+    const double _tmp225 = -nd1_y + nd2_y;
+    const double _tmp226 = _tmp101*(-_tmp221 - _tmp223) + _tmp210*_tmp83 - _tmp211*_tmp83 + _tmp89*_tmp90 - _tmp90*_tmp93 + _tmp91*_tmp92 - _tmp92*_tmp94 + _tmp95*(_tmp105*_tmp98 - _tmp213 - _tmp214 + _tmp215 - _tmp225) + _tmp97*(_tmp100*_tmp95 + _tmp102*_tmp98 - _tmp212 - _tmp224 + _tmp225) + _tmp98*(-_tmp217 - _tmp218 + _tmp219 + _tmp95*_tmp96 - nd1_x + nd2_x) - nu_tau_psi;
+    const double d_tmp119 = -_tmp162*_tmp202*_tmp88 - _tmp164*_tmp203*_tmp88 + _tmp166*_tmp202*_tmp88 + _tmp168*_tmp203*_tmp88 + _tmp199*_tmp202*_tmp97*d_tmp102 - _tmp199*_tmp203*_tmp98*d_tmp96 - _tmp199*_tmp208*_tmp83*dubar_gamma1 - _tmp199*_tmp90*d_tmp89 - _tmp199*_tmp92*d_tmp91 - _tmp199*d_tmp100*(-_tmp202*_tmp98 + _tmp203*_tmp97) - _tmp199*d_tmp101*(-_tmp219 - 2*_tmp220 - _tmp222 - _tmp223 + nd1_x - nd2_x) - _tmp199*d_tmp79*(_tmp206*_tmp83 - _tmp207*_tmp83) - _tmp199*d_tmp81*(_tmp13*_tmp200 - _tmp75*_tmp83*ubar_gamma1) - _tmp199*d_tmp83*(_tmp210 - _tmp211) - _tmp199*d_tmp90*(_tmp89 - _tmp93) - _tmp199*d_tmp92*(_tmp91 - _tmp94) - _tmp199*d_tmp95*(_tmp105*_tmp98 + _tmp212 - _tmp213 - _tmp214 + 2*_tmp215 + _tmp216) - _tmp199*d_tmp97*(_tmp100*_tmp95 + _tmp102*_tmp98 - 2*_tmp212 - _tmp215 - _tmp216 - _tmp224) - _tmp199*d_tmp98*(-_tmp217 - _tmp218 + 2*_tmp219 + _tmp221 + _tmp222 + _tmp95*_tmp96) - _tmp201*_tmp79*d_tmp17 - _tmp201*_tmp81*d_tmp13 + _tmp202*_tmp204*d_tmp107 + _tmp202*_tmp205*d_tmp105 - _tmp203*_tmp204*d_tmp106 - _tmp203*_tmp205*d_tmp104 + _tmp209*_tmp30*_tmp83*_tmp88*dubar_gamma2 - _tmp226*_tmp30*d_tmp88 - _tmp226*_tmp88*d_tmp30 + _tmp30*_tmp79*_tmp83*_tmp88*d_tmp71*ubar_gamma1 + _tmp30*_tmp81*_tmp83*_tmp88*d_tmp75*ubar_gamma1 + _tmp30*_tmp88*_tmp90*d_tmp93 + _tmp30*_tmp88*_tmp92*d_tmp94 + _tmp30*_tmp88*dnu_tau_psi;
+    const double _tmp227 = _tmp110*_tmp84;
+    const double _tmp228 = _tmp83*d_tmp87;
+    const double _tmp229 = _tmp83*_tmp87;
+    const double _tmp230 = _tmp110*_tmp229;
+    const double _tmp231 = _tmp87*d_tmp83;
+    const double dubar_beta1 = -_tmp110*d_tmp119*w2 - _tmp187*_tmp230 + _tmp227*_tmp228 + _tmp227*_tmp231 + d_tmp110*(-_tmp119*w2 + _tmp83*_tmp84*_tmp87);
+    const double _tmp232 = _tmp108*_tmp110;
+    const double dubar_beta2 = _tmp110*d_tmp119*w1 - _tmp228*_tmp232 - _tmp230*d_tmp108 - _tmp231*_tmp232 + d_tmp110*(-_tmp108*_tmp229 + _tmp119*w1);
+    const double _tmp233 = _tmp114*dubar_beta1;
+    const double _tmp234 = _tmp114*dubar_gamma1;
+    const double _tmp235 = _tmp114*ubar_beta1;
+    const double _tmp236 = _tmp114*ubar_gamma1;
+    const double _tmp237 = _tmp116*dubar_beta2;
+    const double _tmp238 = _tmp116*dubar_gamma2;
+    const double _tmp239 = _tmp116*ubar_beta2;
+    const double _tmp240 = _tmp116*ubar_gamma2;
+
+    /* Output terms */
+    u[0] = _tmp112*_tmp20 + _tmp113*_tmp22 + _tmp114*(_tmp16*ubar_beta1 + _tmp70*ubar_gamma1 - _tmp93);
+    u[1] = _tmp112*_tmp23 + _tmp113*_tmp25 - _tmp114*(_tmp12*ubar_beta1 + _tmp207 + _tmp94);
+    u[2] = _tmp112*_tmp26 + _tmp113*_tmp28 + _tmp114*(-_tmp31*n1_z - _tmp73*ubar_gamma1 + _tmp9*ubar_beta1);
+    u[3] = _tmp112*_tmp21 + _tmp115*_tmp22 + _tmp116*(_tmp16*ubar_beta2 + _tmp44*ubar_gamma2 - _tmp89);
+    u[4] = _tmp112*_tmp24 + _tmp115*_tmp25 - _tmp116*(_tmp12*ubar_beta2 + _tmp206 + _tmp91);
+    u[5] = _tmp112*_tmp27 + _tmp115*_tmp28 + _tmp116*(-_tmp32*n2_z - _tmp48*ubar_gamma2 + _tmp9*ubar_beta2);
+    rank_margin[0] = _tmp184/((((_tmp78)*(_tmp78)) + ((-_tmp17*n1_y + _tmp44*n1_x - _tmp48*n1_z)*(-_tmp17*n1_y + _tmp44*n1_x - _tmp48*n1_z)))*(_tmp117*((_tmp74)*(_tmp74)) + _tmp118*((_tmp51)*(_tmp51))));
+    rank_margin[1] = ((1.0/2.0))*_tmp191/(((_tmp108)*(_tmp108))*(_tmp117 + _tmp118));
+    u_dot[0] = _tmp112*d_tmp20 + _tmp113*d_tmp22 - _tmp114*d_tmp93 + _tmp16*_tmp233 + _tmp20*d_tmp112 + _tmp22*d_tmp113 + _tmp234*_tmp70 + _tmp235*d_tmp16 + _tmp236*d_tmp70;
+    u_dot[1] = _tmp112*d_tmp23 + _tmp113*d_tmp25 - _tmp114*d_tmp94 - _tmp12*_tmp233 + _tmp23*d_tmp112 - _tmp234*_tmp71 - _tmp235*d_tmp12 - _tmp236*d_tmp71 + _tmp25*d_tmp113;
+    u_dot[2] = _tmp112*d_tmp26 + _tmp113*d_tmp28 - _tmp114*_tmp31*dn1_z - _tmp114*d_tmp31*n1_z + _tmp233*_tmp9 - _tmp234*_tmp73 + _tmp235*d_tmp9 - _tmp236*d_tmp73 + _tmp26*d_tmp112 + _tmp28*d_tmp113;
+    u_dot[3] = _tmp112*d_tmp21 + _tmp115*d_tmp22 - _tmp116*d_tmp89 + _tmp16*_tmp237 + _tmp21*d_tmp112 + _tmp22*d_tmp115 + _tmp238*_tmp44 + _tmp239*d_tmp16 + _tmp240*d_tmp44;
+    u_dot[4] = _tmp112*d_tmp24 + _tmp115*d_tmp25 - _tmp116*d_tmp91 - _tmp12*_tmp237 - _tmp17*_tmp238 - _tmp239*d_tmp12 + _tmp24*d_tmp112 - _tmp240*d_tmp17 + _tmp25*d_tmp115;
+    u_dot[5] = _tmp112*d_tmp27 + _tmp115*d_tmp28 - _tmp116*_tmp32*dn2_z - _tmp116*d_tmp32*n2_z + _tmp237*_tmp9 - _tmp238*_tmp48 + _tmp239*d_tmp9 - _tmp240*d_tmp48 + _tmp27*d_tmp112 + _tmp28*d_tmp115;
+    return SLUNGLOAD_OK;
+}
+
+long slungload_input_transform_closed_form_rate_batch(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *nu, long nu_stride, const double *nudot, long nudot_stride, const double *P, long P_stride, double *u, double *rank_margin, double *u_dot)
+{
+    long i, first_failure = 0;
+    for (i = 0; i < n; ++i) {
+        if (slungload_input_transform_closed_form_rate(z + i * z_stride, zdot + i * zdot_stride, nu + i * nu_stride, nudot + i * nudot_stride, P + i * P_stride, u + i * 6, rank_margin + i * 2, u_dot + i * 6) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
+int slungload_input_transform_closed_form_rate_checked(const double *z, const double *zdot, const double *nu, const double *nudot, const double *P, double *u, double *rank_margin, double *u_dot)
+{
+    int status;
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(zdot, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(nu, 6)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(nudot, 6)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (slungload_check_domain(z, P) != SLUNGLOAD_OK) return SLUNGLOAD_OUTSIDE_DOMAIN;
+    status = slungload_input_transform_closed_form_rate(z, zdot, nu, nudot, P, u, rank_margin, u_dot);
+    if (status != SLUNGLOAD_OK) return status;
+    if (!slungload_all_finite(u, 6)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(rank_margin, 2)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(u_dot, 6)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+long slungload_input_transform_closed_form_rate_batch_checked(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *nu, long nu_stride, const double *nudot, long nudot_stride, const double *P, long P_stride, double *u, double *rank_margin, double *u_dot)
+{
+    long i;
+    for (i = 0; i < n; ++i)
+        if (slungload_input_transform_closed_form_rate_checked(z + i * z_stride, zdot + i * zdot_stride, nu + i * nu_stride, nudot + i * nudot_stride, P + i * P_stride, u + i * 6, rank_margin + i * 2, u_dot + i * 6) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
+
 int slungload_nu_cl_rate(const double *x, const double *xdot, const double *jets, const double *jets_dot, const double *P, const double *gains, double *nu, double *nu_dot)
 {
     /* Total ops: 3638 */
@@ -6323,7 +7049,7 @@ long slungload_nu_cl_rate_batch(long n, const double *x, long x_stride, const do
     return first_failure;
 }
 
-/* slungload_closed_loop_input_rate: composite of state_transform_rate, nu_cl_rate, R_affine_rate, nu_bar_rate and two solves with one LU of Q^T B_R: u, then u_dot = B_R^+ (r_dot - B_R_dot u);
+/* slungload_closed_loop_input_rate: composite of state_transform_rate, nu_cl_rate, input_transform_closed_form_rate and the rank check of input_transform;
  * its body is hand-written in runtime/c/composites.c, runtime/numpy/slungload_runtime.py, copied below. */
 
 long slungload_closed_loop_input_rate_batch(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *u_dot)
@@ -6638,9 +7364,8 @@ long slungload_forced_vector_field_batch_checked(long n, const double *z, long z
 /* ===========================================================================
  * Copied verbatim from runtime/c/linalg.c (hand-written; edit it there).
  * ========================================================================= */
-/* Dense linear algebra of the input transformation (SPEC sec. 5): the solve of B_R u = nu_bar - A_R
- * in an orthonormal basis of B_R's range, and two array helpers.  Hand-written; the emitter copies
- * this file verbatim into generated/slungload_kernels.c. */
+/* Two array helpers of the runtime.  Hand-written; the emitter copies this file verbatim into
+ * generated/slungload_kernels.c. */
 #include "slungload_kernels.h"
 
 #include <math.h>
@@ -6667,124 +7392,6 @@ void slungload_fill_nan(double *a, int n)
 {
     int i;
     for (i = 0; i < n; ++i) a[i] = NAN;
-}
-
-/* The solve of the input transformation (SPEC sec. 5): B_R u = r, with r in the range of B_R
- * (exactly, on Z~).  That range is spanned by the orthonormal columns of
- *     Q = blockdiag([s t], [a b], 1, 1)   (R_ROWS x U_SIZE),
- * s, t = (n1 +- n2)/|n1 +- n2| (the cable plane: R's load block lies in span{n1, n2}),
- * a = n1 x n2/|n1 x n2| and b = n_N x a (the plane normal to n_N: R's tau_N block), and the rows of
- * theta^(2) and psi^(2).  So B_R = Q M with M = Q^T B_R (6 x 6), M has the singular values of B_R,
- * and u = M^-1 Q^T r: the least-squares solution, exactly.  M is factored by LU with partial
- * pivoting (the first row of largest |M_ik| is the pivot); L's multipliers overwrite M below the
- * diagonal, U above it, with U's diagonal as reciprocals in inv_diag.  Returns SLUNGLOAD_SINGULAR
- * when M is numerically rank-deficient (min |U_kk| <= SLUNGLOAD_RANK_TOL max |U_kk|) or not
- * finite.  The NumPy and CasADi runtimes do the same operations in the same order. */
-int slungload_range_lu_factor(const double *z, const double *P, const double *B, slungload_range_lu *f)
-{
-    const int n = SLUNGLOAD_U_SIZE;
-    double n1[3], n2[3], nN[3], ss = 0.0, tt = 0.0, NN = 0.0, aa = 0.0, *s = f->Q, *t = f->Q + 3, *a = f->Q + 6,
-                                                                           *b = f->Q + 9, *M = f->M;
-    double umax = 0.0, umin = HUGE_VAL;
-    int i, j, k;
-    for (i = 0; i < 3; ++i) {
-        n1[i] = (z[SLUNGLOAD_Z_P1 + i] - z[SLUNGLOAD_Z_P + i]) / P[SLUNGLOAD_P_L1];
-        n2[i] = (z[SLUNGLOAD_Z_P2 + i] - z[SLUNGLOAD_Z_P + i]) / P[SLUNGLOAD_P_L2];
-        s[i] = n1[i] + n2[i];
-        t[i] = n1[i] - n2[i];
-        nN[i] = P[SLUNGLOAD_P_W1] * n1[i] + P[SLUNGLOAD_P_W2] * n2[i];
-        ss += s[i] * s[i];
-        tt += t[i] * t[i];
-        NN += nN[i] * nN[i];
-    }
-    a[0] = n1[1] * n2[2] - n1[2] * n2[1];
-    a[1] = n1[2] * n2[0] - n1[0] * n2[2];
-    a[2] = n1[0] * n2[1] - n1[1] * n2[0];
-    for (i = 0; i < 3; ++i) aa += a[i] * a[i];
-    ss = 1.0 / sqrt(ss);
-    tt = 1.0 / sqrt(tt);
-    NN = 1.0 / sqrt(NN);
-    aa = 1.0 / sqrt(aa);
-    for (i = 0; i < 3; ++i) {
-        s[i] *= ss;
-        t[i] *= tt;
-        nN[i] *= NN;
-        a[i] *= aa;
-    }
-    b[0] = nN[1] * a[2] - nN[2] * a[1];
-    b[1] = nN[2] * a[0] - nN[0] * a[2];
-    b[2] = nN[0] * a[1] - nN[1] * a[0];
-    for (j = 0; j < n; ++j) {
-        const double *L = B + SLUNGLOAD_R_LOAD * n + j, *T = B + SLUNGLOAD_R_TAU_N * n + j;
-        M[0 * n + j] = s[0] * L[0] + s[1] * L[n] + s[2] * L[2 * n];
-        M[1 * n + j] = t[0] * L[0] + t[1] * L[n] + t[2] * L[2 * n];
-        M[2 * n + j] = a[0] * T[0] + a[1] * T[n] + a[2] * T[2 * n];
-        M[3 * n + j] = b[0] * T[0] + b[1] * T[n] + b[2] * T[2 * n];
-        M[4 * n + j] = B[SLUNGLOAD_R_THETA * n + j];
-        M[5 * n + j] = B[SLUNGLOAD_R_PSI * n + j];
-    }
-    for (k = 0; k < n; ++k) {
-        int p = k;
-        double big = fabs(M[k * n + k]), inv;
-        for (i = k + 1; i < n; ++i)
-            if (fabs(M[i * n + k]) > big) {
-                big = fabs(M[i * n + k]);
-                p = i;
-            }
-        f->piv[k] = p;
-        if (p != k)
-            for (j = 0; j < n; ++j) {
-                const double tmp = M[k * n + j];
-                M[k * n + j] = M[p * n + j];
-                M[p * n + j] = tmp;
-            }
-        if (!(big > 0.0) || !isfinite(big)) return SLUNGLOAD_SINGULAR;
-        if (big > umax) umax = big;
-        if (big < umin) umin = big;
-        inv = 1.0 / M[k * n + k];
-        f->inv_diag[k] = inv;
-        for (i = k + 1; i < n; ++i) {
-            const double l = M[i * n + k] * inv;
-            M[i * n + k] = l;
-            for (j = k + 1; j < n; ++j) M[i * n + j] -= l * M[k * n + j];
-        }
-    }
-    return umin > SLUNGLOAD_RANK_TOL * umax ? SLUNGLOAD_OK : SLUNGLOAD_SINGULAR;
-}
-
-/* u = M^-1 Q^T r from slungload_range_lu_factor; r has SLUNGLOAD_R_ROWS entries.  Returns
- * SLUNGLOAD_SINGULAR (u NaN) when the solution is not finite. */
-int slungload_range_lu_solve(const slungload_range_lu *f, const double *r, double *u)
-{
-    const int n = SLUNGLOAD_U_SIZE;
-    const double *s = f->Q, *t = f->Q + 3, *a = f->Q + 6, *b = f->Q + 9, *M = f->M;
-    const double *L = r + SLUNGLOAD_R_LOAD, *T = r + SLUNGLOAD_R_TAU_N;
-    double y[SLUNGLOAD_U_SIZE];
-    int i, j, k;
-    y[0] = s[0] * L[0] + s[1] * L[1] + s[2] * L[2];
-    y[1] = t[0] * L[0] + t[1] * L[1] + t[2] * L[2];
-    y[2] = a[0] * T[0] + a[1] * T[1] + a[2] * T[2];
-    y[3] = b[0] * T[0] + b[1] * T[1] + b[2] * T[2];
-    y[4] = r[SLUNGLOAD_R_THETA];
-    y[5] = r[SLUNGLOAD_R_PSI];
-    for (k = 0; k < n; ++k) { /* the row exchanges, in order, then L (its rows are in their final places) */
-        const int p = f->piv[k];
-        if (p != k) {
-            const double tmp = y[k];
-            y[k] = y[p];
-            y[p] = tmp;
-        }
-    }
-    for (k = 0; k < n; ++k)
-        for (i = k + 1; i < n; ++i) y[i] -= M[i * n + k] * y[k];
-    for (k = n - 1; k >= 0; --k) {
-        double acc = y[k];
-        for (j = k + 1; j < n; ++j) acc -= M[k * n + j] * u[j];
-        u[k] = acc * f->inv_diag[k];
-    }
-    if (slungload_all_finite(u, n)) return SLUNGLOAD_OK;
-    slungload_fill_nan(u, n);
-    return SLUNGLOAD_SINGULAR;
 }
 
 /* ===========================================================================
@@ -6882,85 +7489,74 @@ void slungload_project(const double *z, const double *P, double *out)
 /* ===========================================================================
  * Copied verbatim from runtime/c/composites.c (hand-written; edit it there).
  * ========================================================================= */
-/* The composite kernels: chains of generated kernels and a least-squares solve (SPEC sec. 5, 7, 8).
+/* The composite kernels: chains of generated kernels and the rank check of ubar (SPEC sec. 5, 7, 8).
  * Hand-written; the emitter copies this file verbatim into generated/slungload_kernels.c.  Their
  * prototypes, documentation and batch versions are generated from the IR (derive/kernels.py, whose
  * `uses` lists the kernels each one chains). */
 #include "slungload_kernels.h"
 
 #include <math.h>
+#include <stddef.h>
 
-#define SLUNGLOAD_B_SIZE (SLUNGLOAD_R_ROWS * SLUNGLOAD_U_SIZE)
-
-/* u = B_R^+ (nu_bar - A_R) on Z~, z already checked (SPEC sec. 5) */
-static int input_transform_in_domain(const double *z, const double *nu, const double *P, double *u)
+/* The rank check of the closed-form solve: B_R is singular where the rows of either 2 x 2 block are
+ * parallel to within SLUNGLOAD_RANK_TOL (rank_margin = sin^2 of their angle), or the solution is not
+ * finite (SPEC sec. 5).  u and u_dot (NULL: none) are NaN then. */
+static int rank_checked(const double *margin, double *u, double *u_dot)
 {
-    double A_R[SLUNGLOAD_R_ROWS], B_R[SLUNGLOAD_B_SIZE], nb[SLUNGLOAD_R_ROWS];
-    slungload_range_lu f;
-    int i, s;
-    slungload_R_affine(z, P, A_R, B_R);
-    slungload_nu_bar(z, nu, P, nb);
-    for (i = 0; i < SLUNGLOAD_R_ROWS; ++i) nb[i] -= A_R[i];
-    s = slungload_range_lu_factor(z, P, B_R, &f);
-    if (s == SLUNGLOAD_OK) return slungload_range_lu_solve(&f, nb, u);
+    const double tol = SLUNGLOAD_RANK_TOL * SLUNGLOAD_RANK_TOL;
+    if (margin[0] > tol && margin[1] > tol && slungload_all_finite(u, SLUNGLOAD_U_SIZE) &&
+        (u_dot == NULL || slungload_all_finite(u_dot, SLUNGLOAD_U_SIZE)))
+        return SLUNGLOAD_OK;
     slungload_fill_nan(u, SLUNGLOAD_U_SIZE);
-    return s;
+    if (u_dot != NULL) slungload_fill_nan(u_dot, SLUNGLOAD_U_SIZE);
+    return SLUNGLOAD_SINGULAR;
 }
 
-/* u = argmin |B_R u - (nu_bar - A_R)| (SPEC sec. 5) */
+/* u = ubar(z, nu), the solution of B_R u = nu_bar - A_R (SPEC sec. 5) */
 int slungload_input_transform(const double *z, const double *nu, const double *P, double *u)
 {
+    double margin[2];
     const int s = slungload_check_domain(z, P);
-    if (s == SLUNGLOAD_OK) return input_transform_in_domain(z, nu, P, u);
-    slungload_fill_nan(u, SLUNGLOAD_U_SIZE);
-    return s;
+    if (s != SLUNGLOAD_OK) {
+        slungload_fill_nan(u, SLUNGLOAD_U_SIZE);
+        return s;
+    }
+    slungload_input_transform_closed_form(z, nu, P, u, margin);
+    return rank_checked(margin, u, NULL);
 }
 
 /* u_cl(t, z) = ubar(z, nu_cl(t, g(z))) (SPEC sec. 7) */
 int slungload_closed_loop_input(const double *z, const double *jets, const double *P, const double *gains, double *u)
 {
-    double x[SLUNGLOAD_X_SIZE], nu[SLUNGLOAD_NU_SIZE];
-    int s = slungload_check_domain(z, P);
+    double x[SLUNGLOAD_X_SIZE], nu[SLUNGLOAD_NU_SIZE], margin[2];
+    const int s = slungload_check_domain(z, P);
     if (s != SLUNGLOAD_OK) {
         slungload_fill_nan(u, SLUNGLOAD_U_SIZE);
         return s;
     }
     slungload_state_transform(z, P, x);
     slungload_nu_cl(x, jets, P, gains, nu);
-    return input_transform_in_domain(z, nu, P, u);
+    slungload_input_transform_closed_form(z, nu, P, u, margin);
+    return rank_checked(margin, u, NULL);
 }
 
-/* u_cl and its rate along zdot: u = B_R^+ r, r = nu_bar - A_R; differentiating B_R u = r gives
- * u_dot = B_R^+ (r_dot - B_R_dot u), whose right side is in B_R's range too (SPEC sec. 8) */
+/* u_cl and its rate along zdot: the forward-mode rate of the closed-form ubar along (zdot, nu_dot),
+ * nu_dot the rate of nu_cl along (Dg zdot, the trajectory's rate) (SPEC sec. 8) */
 int slungload_closed_loop_input_rate(const double *z, const double *zdot, const double *jets, const double *P,
                                      const double *gains, double *u, double *u_dot)
 {
-    double x[SLUNGLOAD_X_SIZE], xd[SLUNGLOAD_X_SIZE], nu[SLUNGLOAD_NU_SIZE], nud[SLUNGLOAD_NU_SIZE];
-    double A[SLUNGLOAD_R_ROWS], B[SLUNGLOAD_B_SIZE], Ad[SLUNGLOAD_R_ROWS], Bd[SLUNGLOAD_B_SIZE];
-    double nb[SLUNGLOAD_R_ROWS], nbd[SLUNGLOAD_R_ROWS];
-    slungload_range_lu f;
-    int i, j, s = slungload_check_domain(z, P);
-    if (s == SLUNGLOAD_OK) {
-        slungload_state_transform_rate(z, zdot, P, x, xd);
-        /* the law reads (p*, ..., p*^(4)); its rate along time reads (p*^(1), ..., p*^(5)) */
-        slungload_nu_cl_rate(x, xd, jets, jets + SLUNGLOAD_JETS_D1, P, gains, nu, nud);
-        slungload_R_affine_rate(z, zdot, P, A, B, Ad, Bd);
-        slungload_nu_bar_rate(z, zdot, nu, nud, P, nb, nbd);
-        for (i = 0; i < SLUNGLOAD_R_ROWS; ++i) nb[i] -= A[i];
-        s = slungload_range_lu_factor(z, P, B, &f);
-        if (s == SLUNGLOAD_OK) s = slungload_range_lu_solve(&f, nb, u);
-        if (s == SLUNGLOAD_OK) {
-            for (i = 0; i < SLUNGLOAD_R_ROWS; ++i) {
-                nbd[i] -= Ad[i];
-                for (j = 0; j < SLUNGLOAD_U_SIZE; ++j) nbd[i] -= Bd[i * SLUNGLOAD_U_SIZE + j] * u[j];
-            }
-            s = slungload_range_lu_solve(&f, nbd, u_dot);
-        }
-        if (s == SLUNGLOAD_OK) return s;
+    double x[SLUNGLOAD_X_SIZE], xd[SLUNGLOAD_X_SIZE], nu[SLUNGLOAD_NU_SIZE], nud[SLUNGLOAD_NU_SIZE], margin[2];
+    const int s = slungload_check_domain(z, P);
+    if (s != SLUNGLOAD_OK) {
+        slungload_fill_nan(u, SLUNGLOAD_U_SIZE);
+        slungload_fill_nan(u_dot, SLUNGLOAD_U_SIZE);
+        return s;
     }
-    slungload_fill_nan(u, SLUNGLOAD_U_SIZE);
-    slungload_fill_nan(u_dot, SLUNGLOAD_U_SIZE);
-    return s;
+    slungload_state_transform_rate(z, zdot, P, x, xd);
+    /* the law reads (p*, ..., p*^(4)); its rate along time reads (p*^(1), ..., p*^(5)) */
+    slungload_nu_cl_rate(x, xd, jets, jets + SLUNGLOAD_JETS_D1, P, gains, nu, nud);
+    slungload_input_transform_closed_form_rate(z, zdot, nu, nud, P, u, margin, u_dot);
+    return rank_checked(margin, u, u_dot);
 }
 
 /* The attitude loop (SPEC sec. 8): throttle U_i = n_i.u_cl,i / n_i.r_i and

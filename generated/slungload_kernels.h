@@ -123,7 +123,7 @@ extern "C" {
 #define SLUNGLOAD_RK4 1  /* classical RK4, then the same projection */
 #define SLUNGLOAD_MANIFOLD_TOL 1e-06  /* relative error of the manifold conditions |p_i - p| = l_i, (v_i - v).(p_i - p) = 0 */
 #define SLUNGLOAD_DEGENERACY_TOL 0.0001  /* |delta| and theta [rad] below this are degenerate: cond(B_R) grows like 1/theta^2 (~1e8 here for the paper's parameters) and u-bar loses every digit closer to the edge */
-#define SLUNGLOAD_RANK_TOL 1e-12  /* the solve: B_R is singular when min |U_kk| <= RANK_TOL max |U_kk| for the LU (partial pivoting) of Q^T B_R, Q an orthonormal basis of B_R's range */
+#define SLUNGLOAD_RANK_TOL 1e-12  /* the solve: B_R is singular when the rows of its in-plane or out-of-plane 2 x 2 block are parallel to within RANK_TOL (the sine of their angle: rank_margin <= RANK_TOL^2) */
 
 /* tensions: Cable tensions (T1, T2) that keep the flow tangent to the constraint manifold.
  * SPEC sec. 2 (paper eq. 2). Negative where a cable would have to push: the taut-cable model does not hold there
@@ -678,7 +678,62 @@ int slungload_nu_bar_checked(const double *z, const double *nu, const double *P,
  * (the outputs from there on are not written). */
 long slungload_nu_bar_batch_checked(long n, const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *nu_bar);
 
-/* input_transform: Input transformation u = ubar(z, nu) = (B_R^T B_R)^-1 B_R^T (nu_bar - A_R), solved in an orthonormal basis of B_R's range (LU with partial pivoting of Q^T B_R, 6 x 6).
+/* input_transform_closed_form: ubar(z, nu) in closed form, without its rank check: the tensions from the load rows of R, the cable accelerations from two 2 x 2 systems (in-plane, then out-of-plane), u_i from the vehicle equations.
+ * SPEC sec. 5 (paper eq. 23). input_transform is this with the rank check (status 1 where a rank_margin <= RANK_TOL^2).
+ * Domain: z in Z~ (slungload_check_domain); not checked here: outside it the outputs are meaningless.
+ *
+ * z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
+ *     [0] load position p, x component [m]
+ *     [1] load position p, y component [m]
+ *     [2] load position p, z component [m]
+ *     [3] vehicle 1 position p1, x component [m]
+ *     [4] vehicle 1 position p1, y component [m]
+ *     [5] vehicle 1 position p1, z component [m]
+ *     [6] vehicle 2 position p2, x component [m]
+ *     [7] vehicle 2 position p2, y component [m]
+ *     [8] vehicle 2 position p2, z component [m]
+ *     [9] load velocity v, x component [m/s]
+ *     [10] load velocity v, y component [m/s]
+ *     [11] load velocity v, z component [m/s]
+ *     [12] vehicle 1 velocity v1, x component [m/s]
+ *     [13] vehicle 1 velocity v1, y component [m/s]
+ *     [14] vehicle 1 velocity v1, z component [m/s]
+ *     [15] vehicle 2 velocity v2, x component [m/s]
+ *     [16] vehicle 2 velocity v2, y component [m/s]
+ *     [17] vehicle 2 velocity v2, z component [m/s]
+
+ * nu (6): transformed input nu = (T, tau, tau_theta, tau_psi)
+ *     [0] T: thrust per unit load mass along n_N [m/s^2]
+ *     [1] tau, x component: angular acceleration of n_N [rad/s^2]
+ *     [2] tau, y component: angular acceleration of n_N [rad/s^2]
+ *     [3] tau, z component: angular acceleration of n_N [rad/s^2]
+ *     [4] tau_theta: cable-angle acceleration [rad/s^2]
+ *     [5] tau_psi: yaw acceleration of the cable plane [rad/s^2]
+
+ * P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+ *     [0] m: load mass [kg]
+ *     [1] m1: vehicle 1 mass [kg]
+ *     [2] m2: vehicle 2 mass [kg]
+ *     [3] l1: cable 1 length [m]
+ *     [4] l2: cable 2 length [m]
+ *     [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+ *     [6] w2: convex weight of cable 2
+ *     [7] g: gravitational acceleration [m/s^2]
+
+ * out u (6,): vehicle forces (u1, u2) [N]
+ * out rank_margin (2,): sin^2 of the angle between the rows of the in-plane and of the out-of-plane 2 x 2 block; 0 where B_R loses rank
+ */
+int slungload_input_transform_closed_form(const double *z, const double *nu, const double *P, double *u, double *rank_margin);
+long slungload_input_transform_closed_form_batch(long n, const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *u, double *rank_margin);
+/* ..._checked: the same, after checking that every input is finite and z in Z~ (slungload_check_domain),
+ * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
+ * wrapper's one-call fast path; it words the error from its own checks). */
+int slungload_input_transform_closed_form_checked(const double *z, const double *nu, const double *P, double *u, double *rank_margin);
+/* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
+ * (the outputs from there on are not written). */
+long slungload_input_transform_closed_form_batch_checked(long n, const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *u, double *rank_margin);
+
+/* input_transform: Input transformation u = ubar(z, nu), the solution of R(z, u) = nu_bar(z, nu) (B_R u = nu_bar - A_R, exact on the domain), in closed form.
  * SPEC sec. 5 (paper eq. 23). Fails (status 1) when B_R is numerically rank-deficient or not finite, i.e. outside the domain.
  * Domain: z in Z~ (slungload_check_domain); checked: status SLUNGLOAD_OUTSIDE_DOMAIN otherwise.
  *
@@ -1405,6 +1460,90 @@ int slungload_nu_bar_rate_checked(const double *z, const double *zdot, const dou
  * (the outputs from there on are not written). */
 long slungload_nu_bar_rate_batch_checked(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *nu, long nu_stride, const double *nudot, long nudot_stride, const double *P, long P_stride, double *nu_bar, double *nu_bar_dot);
 
+/* input_transform_closed_form_rate: ubar(z, nu) in closed form and its rate along (zdot, nudot).
+ * SPEC sec. 5, sec. 8
+ * Domain: z in Z~ (slungload_check_domain); not checked here: outside it the outputs are meaningless.
+ *
+ * z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
+ *     [0] load position p, x component [m]
+ *     [1] load position p, y component [m]
+ *     [2] load position p, z component [m]
+ *     [3] vehicle 1 position p1, x component [m]
+ *     [4] vehicle 1 position p1, y component [m]
+ *     [5] vehicle 1 position p1, z component [m]
+ *     [6] vehicle 2 position p2, x component [m]
+ *     [7] vehicle 2 position p2, y component [m]
+ *     [8] vehicle 2 position p2, z component [m]
+ *     [9] load velocity v, x component [m/s]
+ *     [10] load velocity v, y component [m/s]
+ *     [11] load velocity v, z component [m/s]
+ *     [12] vehicle 1 velocity v1, x component [m/s]
+ *     [13] vehicle 1 velocity v1, y component [m/s]
+ *     [14] vehicle 1 velocity v1, z component [m/s]
+ *     [15] vehicle 2 velocity v2, x component [m/s]
+ *     [16] vehicle 2 velocity v2, y component [m/s]
+ *     [17] vehicle 2 velocity v2, z component [m/s]
+
+ * zdot (18): time derivative of z
+ *     [0] rate of: load position p, x component [m]
+ *     [1] rate of: load position p, y component [m]
+ *     [2] rate of: load position p, z component [m]
+ *     [3] rate of: vehicle 1 position p1, x component [m]
+ *     [4] rate of: vehicle 1 position p1, y component [m]
+ *     [5] rate of: vehicle 1 position p1, z component [m]
+ *     [6] rate of: vehicle 2 position p2, x component [m]
+ *     [7] rate of: vehicle 2 position p2, y component [m]
+ *     [8] rate of: vehicle 2 position p2, z component [m]
+ *     [9] rate of: load velocity v, x component [m/s]
+ *     [10] rate of: load velocity v, y component [m/s]
+ *     [11] rate of: load velocity v, z component [m/s]
+ *     [12] rate of: vehicle 1 velocity v1, x component [m/s]
+ *     [13] rate of: vehicle 1 velocity v1, y component [m/s]
+ *     [14] rate of: vehicle 1 velocity v1, z component [m/s]
+ *     [15] rate of: vehicle 2 velocity v2, x component [m/s]
+ *     [16] rate of: vehicle 2 velocity v2, y component [m/s]
+ *     [17] rate of: vehicle 2 velocity v2, z component [m/s]
+
+ * nu (6): transformed input nu = (T, tau, tau_theta, tau_psi)
+ *     [0] T: thrust per unit load mass along n_N [m/s^2]
+ *     [1] tau, x component: angular acceleration of n_N [rad/s^2]
+ *     [2] tau, y component: angular acceleration of n_N [rad/s^2]
+ *     [3] tau, z component: angular acceleration of n_N [rad/s^2]
+ *     [4] tau_theta: cable-angle acceleration [rad/s^2]
+ *     [5] tau_psi: yaw acceleration of the cable plane [rad/s^2]
+
+ * nudot (6): time derivative of nu
+ *     [0] rate of: T: thrust per unit load mass along n_N [m/s^2]
+ *     [1] rate of: tau, x component: angular acceleration of n_N [rad/s^2]
+ *     [2] rate of: tau, y component: angular acceleration of n_N [rad/s^2]
+ *     [3] rate of: tau, z component: angular acceleration of n_N [rad/s^2]
+ *     [4] rate of: tau_theta: cable-angle acceleration [rad/s^2]
+ *     [5] rate of: tau_psi: yaw acceleration of the cable plane [rad/s^2]
+
+ * P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+ *     [0] m: load mass [kg]
+ *     [1] m1: vehicle 1 mass [kg]
+ *     [2] m2: vehicle 2 mass [kg]
+ *     [3] l1: cable 1 length [m]
+ *     [4] l2: cable 2 length [m]
+ *     [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+ *     [6] w2: convex weight of cable 2
+ *     [7] g: gravitational acceleration [m/s^2]
+
+ * out u (6,): ubar(z, nu)
+ * out rank_margin (2,): rank margins of the solve
+ * out u_dot (6,): time derivative of u
+ */
+int slungload_input_transform_closed_form_rate(const double *z, const double *zdot, const double *nu, const double *nudot, const double *P, double *u, double *rank_margin, double *u_dot);
+long slungload_input_transform_closed_form_rate_batch(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *nu, long nu_stride, const double *nudot, long nudot_stride, const double *P, long P_stride, double *u, double *rank_margin, double *u_dot);
+/* ..._checked: the same, after checking that every input is finite and z in Z~ (slungload_check_domain),
+ * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
+ * wrapper's one-call fast path; it words the error from its own checks). */
+int slungload_input_transform_closed_form_rate_checked(const double *z, const double *zdot, const double *nu, const double *nudot, const double *P, double *u, double *rank_margin, double *u_dot);
+/* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
+ * (the outputs from there on are not written). */
+long slungload_input_transform_closed_form_rate_batch_checked(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *nu, long nu_stride, const double *nudot, long nudot_stride, const double *P, long P_stride, double *u, double *rank_margin, double *u_dot);
+
 /* nu_cl_rate: nu_cl(t, x) and its rate along (xdot, jets_dot).
  * SPEC sec. 7, sec. 8
  * Domain: |n| = 1 and theta in (0, pi) (not checked here).
@@ -1512,7 +1651,7 @@ long slungload_nu_bar_rate_batch_checked(long n, const double *z, long z_stride,
 int slungload_nu_cl_rate(const double *x, const double *xdot, const double *jets, const double *jets_dot, const double *P, const double *gains, double *nu, double *nu_dot);
 long slungload_nu_cl_rate_batch(long n, const double *x, long x_stride, const double *xdot, long xdot_stride, const double *jets, long jets_stride, const double *jets_dot, long jets_dot_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu, double *nu_dot);
 
-/* closed_loop_input_rate: u_cl(t, z) and its exact time derivative along zdot (any flow): from u = B_R^+ r, u_dot = B_R^+ (r_dot - B_R_dot u) with r = nu_bar - A_R.
+/* closed_loop_input_rate: u_cl(t, z) and its exact time derivative along zdot (any flow): the forward-mode rate of the closed-form ubar along (zdot, nu_cl's rate).
  * SPEC sec. 8
  * Domain: z in Z~ (slungload_check_domain); checked: status SLUNGLOAD_OUTSIDE_DOMAIN otherwise.
  *
@@ -1945,16 +2084,6 @@ int slungload_simulate_attitude(long n_steps, double dt, int method, const doubl
 /* Internal helpers shared by the runtime files (not a stable API). */
 int slungload_all_finite(const double *a, int n);
 void slungload_fill_nan(double *a, int n);
-/* B_R u = r projected onto an orthonormal basis Q (s, t, a, b of linalg.c) of B_R's range, M = Q^T B_R
- * factored by LU with partial pivoting (runtime/c/linalg.c). */
-typedef struct {
-    double Q[12];                       /* s, t, a, b */
-    double M[SLUNGLOAD_U_SIZE * SLUNGLOAD_U_SIZE]; /* L below the diagonal, U above */
-    double inv_diag[SLUNGLOAD_U_SIZE];  /* 1 / U_kk */
-    int piv[SLUNGLOAD_U_SIZE];          /* row exchanged with row k at step k */
-} slungload_range_lu;
-int slungload_range_lu_factor(const double *z, const double *P, const double *B, slungload_range_lu *f);
-int slungload_range_lu_solve(const slungload_range_lu *f, const double *r, double *u);
 
 #ifdef __cplusplus
 }

@@ -102,7 +102,7 @@ NOT_FINITE = 4  # a value is NaN or infinite
 ATTITUDE_UNDEFINED = 5  # attitude law undefined: r_i.n_i <= 0 or |u_cl,i| = 0
 MANIFOLD_TOL = 1e-06  # relative error of the manifold conditions |p_i - p| = l_i, (v_i - v).(p_i - p) = 0
 DEGENERACY_TOL = 0.0001  # |delta| and theta [rad] below this are degenerate: cond(B_R) grows like 1/theta^2 (~1e8 here for the paper's parameters) and u-bar loses every digit closer to the edge
-RANK_TOL = 1e-12  # the solve: B_R is singular when min |U_kk| <= RANK_TOL max |U_kk| for the LU (partial pivoting) of Q^T B_R, Q an orthonormal basis of B_R's range
+RANK_TOL = 1e-12  # the solve: B_R is singular when the rows of its in-plane or out-of-plane 2 x 2 block are parallel to within RANK_TOL (the sine of their angle: rank_margin <= RANK_TOL^2)
 
 
 
@@ -2973,8 +2973,246 @@ def nu_bar(z, nu, P):
     return _nu_bar
 
 
+def input_transform_closed_form(z, nu, P):
+    """ubar(z, nu) in closed form, without its rank check: the tensions from the load rows of R, the cable accelerations from two 2 x 2 systems (in-plane, then out-of-plane), u_i from the vehicle equations.
+
+    SPEC §5 (paper eq. 23). input_transform is this with the rank check (status 1 where a rank_margin <= RANK_TOL^2).
+
+    Inputs:
+    z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
+        [0] load position p, x component [m]
+        [1] load position p, y component [m]
+        [2] load position p, z component [m]
+        [3] vehicle 1 position p1, x component [m]
+        [4] vehicle 1 position p1, y component [m]
+        [5] vehicle 1 position p1, z component [m]
+        [6] vehicle 2 position p2, x component [m]
+        [7] vehicle 2 position p2, y component [m]
+        [8] vehicle 2 position p2, z component [m]
+        [9] load velocity v, x component [m/s]
+        [10] load velocity v, y component [m/s]
+        [11] load velocity v, z component [m/s]
+        [12] vehicle 1 velocity v1, x component [m/s]
+        [13] vehicle 1 velocity v1, y component [m/s]
+        [14] vehicle 1 velocity v1, z component [m/s]
+        [15] vehicle 2 velocity v2, x component [m/s]
+        [16] vehicle 2 velocity v2, y component [m/s]
+        [17] vehicle 2 velocity v2, z component [m/s]
+
+    nu (6): transformed input nu = (T, tau, tau_theta, tau_psi)
+        [0] T: thrust per unit load mass along n_N [m/s^2]
+        [1] tau, x component: angular acceleration of n_N [rad/s^2]
+        [2] tau, y component: angular acceleration of n_N [rad/s^2]
+        [3] tau, z component: angular acceleration of n_N [rad/s^2]
+        [4] tau_theta: cable-angle acceleration [rad/s^2]
+        [5] tau_psi: yaw acceleration of the cable plane [rad/s^2]
+
+    P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+        [0] m: load mass [kg]
+        [1] m1: vehicle 1 mass [kg]
+        [2] m2: vehicle 2 mass [kg]
+        [3] l1: cable 1 length [m]
+        [4] l2: cable 2 length [m]
+        [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+        [6] w2: convex weight of cable 2
+        [7] g: gravitational acceleration [m/s^2]
+
+    Outputs:
+        u (6,): vehicle forces (u1, u2) [N]
+        rank_margin (2,): sin^2 of the angle between the rows of the in-plane and of the out-of-plane 2 x 2 block; 0 where B_R loses rank
+    """
+    # Total ops: 578
+    _batch = broadcast_shapes(z.shape[:-1], nu.shape[:-1], P.shape[:-1])
+
+    # Input arrays
+    p_x = z[..., 0]
+    p_y = z[..., 1]
+    p_z = z[..., 2]
+    p1_x = z[..., 3]
+    p1_y = z[..., 4]
+    p1_z = z[..., 5]
+    p2_x = z[..., 6]
+    p2_y = z[..., 7]
+    p2_z = z[..., 8]
+    v_x = z[..., 9]
+    v_y = z[..., 10]
+    v_z = z[..., 11]
+    v1_x = z[..., 12]
+    v1_y = z[..., 13]
+    v1_z = z[..., 14]
+    v2_x = z[..., 15]
+    v2_y = z[..., 16]
+    v2_z = z[..., 17]
+    nu_T = nu[..., 0]
+    nu_tau_x = nu[..., 1]
+    nu_tau_y = nu[..., 2]
+    nu_tau_z = nu[..., 3]
+    nu_tau_theta = nu[..., 4]
+    nu_tau_psi = nu[..., 5]
+    m = P[..., 0]
+    m1 = P[..., 1]
+    m2 = P[..., 2]
+    l1 = P[..., 3]
+    l2 = P[..., 4]
+    w1 = P[..., 5]
+    w2 = P[..., 6]
+
+    # Intermediate terms (138)
+    inv_l1 = 1.0/((l1))
+    inv_l2 = 1.0/((l2))
+    n1_x = inv_l1*(p1_x - p_x)
+    n1_y = inv_l1*(p1_y - p_y)
+    n1_z = inv_l1*(p1_z - p_z)
+    n2_x = inv_l2*(p2_x - p_x)
+    n2_y = inv_l2*(p2_y - p_y)
+    n2_z = inv_l2*(p2_z - p_z)
+    nd1_x = inv_l1*(v1_x - v_x)
+    nd1_y = inv_l1*(v1_y - v_y)
+    nd1_z = inv_l1*(v1_z - v_z)
+    nd2_x = inv_l2*(v2_x - v_x)
+    nd2_y = inv_l2*(v2_y - v_y)
+    nd2_z = inv_l2*(v2_z - v_z)
+    _tmp0 = n1_x*n2_x
+    _tmp1 = n1_y*n2_y
+    _tmp2 = n1_z*n2_z
+    _tmp3 = _tmp0 + _tmp1 + _tmp2
+    _tmp4 = 1 - ((_tmp3)*(_tmp3))
+    _tmp5 = sqrt(_tmp4)
+    _tmp6 = 1.0/((_tmp5))
+    _tmp7 = n1_x*n2_y
+    _tmp8 = n1_y*n2_x
+    _tmp9 = _tmp7 - _tmp8
+    _tmp10 = _tmp9*n2_y
+    _tmp11 = n1_x*n2_z
+    _tmp12 = _tmp11 - n1_z*n2_x
+    _tmp13 = _tmp10 + _tmp12*n2_z
+    _tmp14 = n1_y*n2_z
+    _tmp15 = n1_z*n2_y
+    _tmp16 = _tmp14 - _tmp15
+    _tmp17 = -_tmp16*n2_z + _tmp9*n2_x
+    _tmp18 = _tmp16*n2_y
+    _tmp19 = _tmp13*n1_x - _tmp17*n1_y + n1_z*(-_tmp12*n2_x - _tmp18)
+    _tmp20 = n1_x*w1
+    _tmp21 = n2_x*w2
+    _tmp22 = _tmp20 + _tmp21
+    _tmp23 = n1_y*w1
+    _tmp24 = n2_y*w2
+    _tmp25 = _tmp23 + _tmp24
+    _tmp26 = n1_z*w1
+    _tmp27 = n2_z*w2
+    _tmp28 = _tmp26 + _tmp27
+    _tmp29 = ((_tmp22)*(_tmp22)) + ((_tmp25)*(_tmp25)) + ((_tmp28)*(_tmp28))
+    _tmp30 = 1.0/((_tmp29))
+    _tmp31 = ((nd1_x)*(nd1_x)) + ((nd1_y)*(nd1_y)) + ((nd1_z)*(nd1_z))
+    _tmp32 = ((nd2_x)*(nd2_x)) + ((nd2_y)*(nd2_y)) + ((nd2_z)*(nd2_z))
+    _tmp33 = nd1_y*w1 + nd2_y*w2
+    _tmp34 = nd1_x*w1 + nd2_x*w2
+    _tmp35 = nd1_z*w1 + nd2_z*w2
+    _tmp36 = 2*_tmp30*(_tmp22*_tmp34 + _tmp25*_tmp33 + _tmp28*_tmp35)
+    _tmp37 = _tmp23*_tmp31 + _tmp24*_tmp32 + _tmp33*_tmp36
+    _tmp38 = _tmp20*_tmp31 + _tmp21*_tmp32 + _tmp34*_tmp36
+    _tmp39 = -_tmp22*_tmp37 + _tmp25*_tmp38
+    _tmp40 = _tmp26*_tmp31 + _tmp27*_tmp32 + _tmp35*_tmp36
+    _tmp41 = _tmp30*(-_tmp22*_tmp40 + _tmp28*_tmp38)
+    _tmp42 = _tmp30*(-_tmp25*_tmp40 + _tmp28*_tmp37)
+    _tmp43 = _tmp12*_tmp41 + _tmp12*nu_tau_y + _tmp16*_tmp42 - _tmp16*nu_tau_x + _tmp30*_tmp39*_tmp9 - _tmp9*nu_tau_z
+    _tmp44 = _tmp10 + _tmp12*n2_z
+    _tmp45 = _tmp25*_tmp9
+    _tmp46 = _tmp12*_tmp28 + _tmp45
+    _tmp47 = -_tmp16*_tmp28 + _tmp22*_tmp9
+    _tmp48 = _tmp12*n2_x + _tmp18
+    _tmp49 = _tmp16*_tmp25
+    _tmp50 = -_tmp12*_tmp22 - _tmp49
+    _tmp51 = _tmp17*_tmp47 + _tmp44*_tmp46 - _tmp48*_tmp50
+    _tmp52 = -_tmp51*w2
+    _tmp53 = _tmp0*_tmp6
+    _tmp54 = _tmp1*_tmp6
+    _tmp55 = _tmp2*_tmp6
+    _tmp56 = _tmp3/_tmp4
+    _tmp57 = _tmp56*nd2_x
+    _tmp58 = _tmp56*nd2_y
+    _tmp59 = n1_z*n2_x
+    _tmp60 = _tmp56*nd2_z
+    _tmp61 = _tmp56*nd1_y
+    _tmp62 = n2_x*n2_y
+    _tmp63 = _tmp56*nd1_z
+    _tmp64 = _tmp63*n2_z
+    _tmp65 = _tmp56*nd1_x
+    _tmp66 = n1_x*n1_y
+    _tmp67 = _tmp60*n1_z
+    _tmp68 = _tmp30*(-_tmp31*_tmp53 - _tmp31*_tmp54 - _tmp31*_tmp55 - _tmp32*_tmp53 - _tmp32*_tmp54 - _tmp32*_tmp55 + _tmp6*nd1_x*(_tmp0*_tmp57 + _tmp58*_tmp8 + _tmp59*_tmp60 + _tmp61*_tmp62 + _tmp64*n2_x + _tmp65*((n2_x)*(n2_x)) + nd2_x) + _tmp6*nd1_y*(_tmp1*_tmp58 + _tmp15*_tmp60 + _tmp57*_tmp7 + _tmp61*((n2_y)*(n2_y)) + _tmp62*_tmp65 + _tmp64*n2_y + nd2_y) + _tmp6*nd1_z*(_tmp11*_tmp57 + _tmp14*_tmp58 + _tmp2*_tmp60 + _tmp61*n2_y*n2_z + _tmp63*((n2_z)*(n2_z)) + _tmp65*n2_x*n2_z + nd2_z) + _tmp6*nd2_x*(_tmp0*_tmp65 + _tmp11*_tmp63 + _tmp57*((n1_x)*(n1_x)) + _tmp58*_tmp66 + _tmp61*_tmp7 + _tmp67*n1_x + nd1_x) + _tmp6*nd2_y*(_tmp1*_tmp61 + _tmp14*_tmp63 + _tmp57*_tmp66 + _tmp58*((n1_y)*(n1_y)) + _tmp65*_tmp8 + _tmp67*n1_y + nd1_y) + _tmp6*nd2_z*(_tmp15*_tmp61 + _tmp2*_tmp63 + _tmp57*n1_x*n1_z + _tmp58*n1_y*n1_z + _tmp59*_tmp65 + _tmp60*((n1_z)*(n1_z)) + nd1_z) + nu_tau_theta)
+    _tmp69 = _tmp9*n1_y
+    _tmp70 = _tmp12*n1_z + _tmp69
+    _tmp71 = -_tmp16*n1_z + _tmp9*n1_x
+    _tmp72 = _tmp16*n1_y
+    _tmp73 = _tmp12*n1_x + _tmp72
+    _tmp74 = _tmp46*_tmp70 + _tmp47*_tmp71 - _tmp50*_tmp73
+    _tmp75 = _tmp12*n1_z + _tmp69
+    _tmp76 = -_tmp19*_tmp74*w1 - _tmp52*(-_tmp71*n2_y + _tmp75*n2_x + n2_z*(-_tmp12*n1_x - _tmp72))
+    _tmp77 = _tmp29*_tmp5/_tmp76
+    _tmp78 = _tmp70*n2_x - _tmp71*n2_y - _tmp73*n2_z
+    _tmp79 = n1_x - n2_x
+    _tmp80 = ((_tmp79)*(_tmp79))
+    _tmp81 = n1_y - n2_y
+    _tmp82 = _tmp80 + ((_tmp81)*(_tmp81))
+    _tmp83 = 1.0/((_tmp82))
+    _tmp84 = -_tmp12*_tmp79 - _tmp16*_tmp81
+    _tmp85 = _tmp12*_tmp22 + _tmp49
+    _tmp86 = _tmp12*_tmp28 + _tmp45
+    _tmp87 = _tmp30*_tmp39*_tmp85 - _tmp41*_tmp47 - _tmp42*_tmp86 - _tmp47*nu_tau_y - _tmp85*nu_tau_z + _tmp86*nu_tau_x
+    _tmp88 = -_tmp12*(_tmp22*_tmp85 + _tmp28*_tmp86) + _tmp16*(_tmp25*_tmp50 + _tmp28*_tmp47) + _tmp9*(-_tmp22*_tmp47 - _tmp25*_tmp46)
+    _tmp89 = _tmp32*n2_x
+    _tmp90 = -_tmp81*_tmp83
+    _tmp91 = _tmp32*n2_y
+    _tmp92 = _tmp79*_tmp83
+    _tmp93 = _tmp31*n1_x
+    _tmp94 = _tmp31*n1_y
+    _tmp95 = _tmp83*nd1_x
+    _tmp96 = 2*((_tmp81)*(_tmp81))
+    _tmp97 = _tmp83*nd2_x
+    _tmp98 = _tmp83*nd1_y
+    _tmp99 = -2*_tmp81
+    _tmp100 = _tmp79*_tmp99
+    _tmp101 = _tmp83*nd2_y
+    _tmp102 = 2*_tmp80
+    _tmp103 = -2*_tmp79
+    _tmp104 = -_tmp103*_tmp81
+    _tmp105 = _tmp103*_tmp79
+    _tmp106 = _tmp81*_tmp99
+    _tmp107 = 2*_tmp79*_tmp81
+    _tmp108 = _tmp12*_tmp79 + _tmp16*_tmp81
+    _tmp109 = -_tmp108*w2 + _tmp84*w1
+    _tmp110 = -_tmp29*_tmp82/(_tmp109*_tmp88)
+    _tmp111 = nu_T/sqrt(_tmp29)
+    _tmp112 = _tmp111*m
+    _tmp113 = _tmp111*m1
+    _tmp114 = l1*m1
+    _tmp115 = _tmp111*m2
+    _tmp116 = l2*m2
+    _tmp117 = ((w1)*(w1))
+    _tmp118 = ((w2)*(w2))
+    ubar_gamma1 = _tmp77*(-_tmp19*_tmp43*_tmp6 + _tmp52*_tmp68)
+    ubar_gamma2 = _tmp77*(_tmp43*_tmp6*_tmp78 + _tmp68*_tmp74*w1)
+    _tmp119 = -_tmp30*_tmp88*(_tmp101*(-_tmp101*_tmp107 + _tmp106*_tmp95 - _tmp106*_tmp97 + _tmp107*_tmp98 + nd1_x - nd2_x) + _tmp83*ubar_gamma1*(-_tmp71*_tmp79 - _tmp75*_tmp81) - _tmp83*ubar_gamma2*(-_tmp13*_tmp81 - _tmp17*_tmp79) + _tmp89*_tmp90 - _tmp90*_tmp93 + _tmp91*_tmp92 - _tmp92*_tmp94 + _tmp95*(-_tmp101*_tmp105 + _tmp104*_tmp95 - _tmp104*_tmp97 + _tmp105*_tmp98 + nd1_y - nd2_y) + _tmp97*(_tmp100*_tmp95 - _tmp100*_tmp97 - _tmp101*_tmp102 + _tmp102*_tmp98 - nd1_y + nd2_y) + _tmp98*(-_tmp100*_tmp101 + _tmp100*_tmp98 + _tmp95*_tmp96 - _tmp96*_tmp97 - nd1_x + nd2_x) - nu_tau_psi)
+    ubar_beta1 = _tmp110*(-_tmp119*w2 + _tmp83*_tmp84*_tmp87)
+    ubar_beta2 = _tmp110*(-_tmp108*_tmp83*_tmp87 + _tmp119*w1)
+
+    # Output terms
+    _u = empty(_batch + (6,))
+    _u[..., 0] = _tmp112*_tmp20 + _tmp113*_tmp22 + _tmp114*(_tmp16*ubar_beta1 + _tmp70*ubar_gamma1 - _tmp93)
+    _u[..., 1] = _tmp112*_tmp23 + _tmp113*_tmp25 - _tmp114*(_tmp12*ubar_beta1 + _tmp71*ubar_gamma1 + _tmp94)
+    _u[..., 2] = _tmp112*_tmp26 + _tmp113*_tmp28 + _tmp114*(-_tmp31*n1_z - _tmp73*ubar_gamma1 + _tmp9*ubar_beta1)
+    _u[..., 3] = _tmp112*_tmp21 + _tmp115*_tmp22 + _tmp116*(_tmp16*ubar_beta2 + _tmp44*ubar_gamma2 - _tmp89)
+    _u[..., 4] = _tmp112*_tmp24 + _tmp115*_tmp25 - _tmp116*(_tmp12*ubar_beta2 + _tmp17*ubar_gamma2 + _tmp91)
+    _u[..., 5] = _tmp112*_tmp27 + _tmp115*_tmp28 + _tmp116*(-_tmp32*n2_z - _tmp48*ubar_gamma2 + _tmp9*ubar_beta2)
+    _rank_margin = empty(_batch + (2,))
+    _rank_margin[..., 0] = ((_tmp76)*(_tmp76))/((((_tmp78)*(_tmp78)) + ((-_tmp17*n1_y + _tmp44*n1_x - _tmp48*n1_z)*(-_tmp17*n1_y + _tmp44*n1_x - _tmp48*n1_z)))*(_tmp117*((_tmp74)*(_tmp74)) + _tmp118*((_tmp51)*(_tmp51))))
+    _rank_margin[..., 1] = ((1.0/2.0))*((_tmp109)*(_tmp109))/(((_tmp108)*(_tmp108))*(_tmp117 + _tmp118))
+    return _u, _rank_margin
+
+
 def input_transform(z, nu, P):
-    """Input transformation u = ubar(z, nu) = (B_R^T B_R)^-1 B_R^T (nu_bar - A_R), solved in an orthonormal basis of B_R's range (LU with partial pivoting of Q^T B_R, 6 x 6).
+    """Input transformation u = ubar(z, nu), the solution of R(z, u) = nu_bar(z, nu) (B_R u = nu_bar - A_R, exact on the domain), in closed form.
 
     SPEC §5 (paper eq. 23). Fails (status 1) when B_R is numerically rank-deficient or not finite, i.e. outside the domain.
 
@@ -6012,6 +6250,553 @@ def nu_bar_rate(z, zdot, nu, nudot, P):
     return _nu_bar, _nu_bar_dot
 
 
+def input_transform_closed_form_rate(z, zdot, nu, nudot, P):
+    """ubar(z, nu) in closed form and its rate along (zdot, nudot).
+
+    SPEC §5, §8
+
+    Inputs:
+    z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
+        [0] load position p, x component [m]
+        [1] load position p, y component [m]
+        [2] load position p, z component [m]
+        [3] vehicle 1 position p1, x component [m]
+        [4] vehicle 1 position p1, y component [m]
+        [5] vehicle 1 position p1, z component [m]
+        [6] vehicle 2 position p2, x component [m]
+        [7] vehicle 2 position p2, y component [m]
+        [8] vehicle 2 position p2, z component [m]
+        [9] load velocity v, x component [m/s]
+        [10] load velocity v, y component [m/s]
+        [11] load velocity v, z component [m/s]
+        [12] vehicle 1 velocity v1, x component [m/s]
+        [13] vehicle 1 velocity v1, y component [m/s]
+        [14] vehicle 1 velocity v1, z component [m/s]
+        [15] vehicle 2 velocity v2, x component [m/s]
+        [16] vehicle 2 velocity v2, y component [m/s]
+        [17] vehicle 2 velocity v2, z component [m/s]
+
+    zdot (18): time derivative of z
+        [0] rate of: load position p, x component [m]
+        [1] rate of: load position p, y component [m]
+        [2] rate of: load position p, z component [m]
+        [3] rate of: vehicle 1 position p1, x component [m]
+        [4] rate of: vehicle 1 position p1, y component [m]
+        [5] rate of: vehicle 1 position p1, z component [m]
+        [6] rate of: vehicle 2 position p2, x component [m]
+        [7] rate of: vehicle 2 position p2, y component [m]
+        [8] rate of: vehicle 2 position p2, z component [m]
+        [9] rate of: load velocity v, x component [m/s]
+        [10] rate of: load velocity v, y component [m/s]
+        [11] rate of: load velocity v, z component [m/s]
+        [12] rate of: vehicle 1 velocity v1, x component [m/s]
+        [13] rate of: vehicle 1 velocity v1, y component [m/s]
+        [14] rate of: vehicle 1 velocity v1, z component [m/s]
+        [15] rate of: vehicle 2 velocity v2, x component [m/s]
+        [16] rate of: vehicle 2 velocity v2, y component [m/s]
+        [17] rate of: vehicle 2 velocity v2, z component [m/s]
+
+    nu (6): transformed input nu = (T, tau, tau_theta, tau_psi)
+        [0] T: thrust per unit load mass along n_N [m/s^2]
+        [1] tau, x component: angular acceleration of n_N [rad/s^2]
+        [2] tau, y component: angular acceleration of n_N [rad/s^2]
+        [3] tau, z component: angular acceleration of n_N [rad/s^2]
+        [4] tau_theta: cable-angle acceleration [rad/s^2]
+        [5] tau_psi: yaw acceleration of the cable plane [rad/s^2]
+
+    nudot (6): time derivative of nu
+        [0] rate of: T: thrust per unit load mass along n_N [m/s^2]
+        [1] rate of: tau, x component: angular acceleration of n_N [rad/s^2]
+        [2] rate of: tau, y component: angular acceleration of n_N [rad/s^2]
+        [3] rate of: tau, z component: angular acceleration of n_N [rad/s^2]
+        [4] rate of: tau_theta: cable-angle acceleration [rad/s^2]
+        [5] rate of: tau_psi: yaw acceleration of the cable plane [rad/s^2]
+
+    P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+        [0] m: load mass [kg]
+        [1] m1: vehicle 1 mass [kg]
+        [2] m2: vehicle 2 mass [kg]
+        [3] l1: cable 1 length [m]
+        [4] l2: cable 2 length [m]
+        [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+        [6] w2: convex weight of cable 2
+        [7] g: gravitational acceleration [m/s^2]
+
+    Outputs:
+        u (6,): ubar(z, nu)
+        rank_margin (2,): rank margins of the solve
+        u_dot (6,): time derivative of u
+    """
+    # Total ops: 1996
+    _batch = broadcast_shapes(z.shape[:-1], zdot.shape[:-1], nu.shape[:-1], nudot.shape[:-1], P.shape[:-1])
+
+    # Input arrays
+    p_x = z[..., 0]
+    p_y = z[..., 1]
+    p_z = z[..., 2]
+    p1_x = z[..., 3]
+    p1_y = z[..., 4]
+    p1_z = z[..., 5]
+    p2_x = z[..., 6]
+    p2_y = z[..., 7]
+    p2_z = z[..., 8]
+    v_x = z[..., 9]
+    v_y = z[..., 10]
+    v_z = z[..., 11]
+    v1_x = z[..., 12]
+    v1_y = z[..., 13]
+    v1_z = z[..., 14]
+    v2_x = z[..., 15]
+    v2_y = z[..., 16]
+    v2_z = z[..., 17]
+    dp_x = zdot[..., 0]
+    dp_y = zdot[..., 1]
+    dp_z = zdot[..., 2]
+    dp1_x = zdot[..., 3]
+    dp1_y = zdot[..., 4]
+    dp1_z = zdot[..., 5]
+    dp2_x = zdot[..., 6]
+    dp2_y = zdot[..., 7]
+    dp2_z = zdot[..., 8]
+    dv_x = zdot[..., 9]
+    dv_y = zdot[..., 10]
+    dv_z = zdot[..., 11]
+    dv1_x = zdot[..., 12]
+    dv1_y = zdot[..., 13]
+    dv1_z = zdot[..., 14]
+    dv2_x = zdot[..., 15]
+    dv2_y = zdot[..., 16]
+    dv2_z = zdot[..., 17]
+    nu_T = nu[..., 0]
+    nu_tau_x = nu[..., 1]
+    nu_tau_y = nu[..., 2]
+    nu_tau_z = nu[..., 3]
+    nu_tau_theta = nu[..., 4]
+    nu_tau_psi = nu[..., 5]
+    dnu_T = nudot[..., 0]
+    dnu_tau_x = nudot[..., 1]
+    dnu_tau_y = nudot[..., 2]
+    dnu_tau_z = nudot[..., 3]
+    dnu_tau_theta = nudot[..., 4]
+    dnu_tau_psi = nudot[..., 5]
+    m = P[..., 0]
+    m1 = P[..., 1]
+    m2 = P[..., 2]
+    l1 = P[..., 3]
+    l2 = P[..., 4]
+    w1 = P[..., 5]
+    w2 = P[..., 6]
+
+    # Intermediate terms (387)
+    inv_l1 = 1.0/((l1))
+    inv_l2 = 1.0/((l2))
+    n1_x = inv_l1*(p1_x - p_x)
+    dn1_x = dp1_x*inv_l1 - dp_x*inv_l1
+    n1_y = inv_l1*(p1_y - p_y)
+    dn1_y = dp1_y*inv_l1 - dp_y*inv_l1
+    n1_z = inv_l1*(p1_z - p_z)
+    dn1_z = dp1_z*inv_l1 - dp_z*inv_l1
+    n2_x = inv_l2*(p2_x - p_x)
+    dn2_x = dp2_x*inv_l2 - dp_x*inv_l2
+    n2_y = inv_l2*(p2_y - p_y)
+    dn2_y = dp2_y*inv_l2 - dp_y*inv_l2
+    n2_z = inv_l2*(p2_z - p_z)
+    dn2_z = dp2_z*inv_l2 - dp_z*inv_l2
+    nd1_x = inv_l1*(v1_x - v_x)
+    dnd1_x = dv1_x*inv_l1 - dv_x*inv_l1
+    nd1_y = inv_l1*(v1_y - v_y)
+    dnd1_y = dv1_y*inv_l1 - dv_y*inv_l1
+    nd1_z = inv_l1*(v1_z - v_z)
+    dnd1_z = dv1_z*inv_l1 - dv_z*inv_l1
+    nd2_x = inv_l2*(v2_x - v_x)
+    dnd2_x = dv2_x*inv_l2 - dv_x*inv_l2
+    nd2_y = inv_l2*(v2_y - v_y)
+    dnd2_y = dv2_y*inv_l2 - dv_y*inv_l2
+    nd2_z = inv_l2*(v2_z - v_z)
+    dnd2_z = dv2_z*inv_l2 - dv_z*inv_l2
+    _tmp0 = n1_x*n2_x
+    d_tmp0 = dn1_x*n2_x + dn2_x*n1_x
+    _tmp1 = n1_y*n2_y
+    d_tmp1 = dn1_y*n2_y + dn2_y*n1_y
+    _tmp2 = n1_z*n2_z
+    d_tmp2 = dn1_z*n2_z + dn2_z*n1_z
+    _tmp3 = _tmp0 + _tmp1 + _tmp2
+    d_tmp3 = d_tmp0 + d_tmp1 + d_tmp2
+    _tmp4 = 1 - ((_tmp3)*(_tmp3))
+    d_tmp4 = -2*_tmp3*d_tmp3
+    _tmp5 = sqrt(_tmp4)
+    d_tmp5 = ((1.0/2.0))*d_tmp4/sqrt(_tmp4)
+    _tmp6 = 1.0/((_tmp5))
+    d_tmp6 = -d_tmp5/((_tmp5)*(_tmp5))
+    _tmp7 = n1_x*n2_y
+    d_tmp7 = dn1_x*n2_y + dn2_y*n1_x
+    _tmp8 = n1_y*n2_x
+    d_tmp8 = dn1_y*n2_x + dn2_x*n1_y
+    _tmp9 = _tmp7 - _tmp8
+    d_tmp9 = d_tmp7 - d_tmp8
+    _tmp10 = _tmp9*n2_y
+    d_tmp10 = _tmp9*dn2_y + d_tmp9*n2_y
+    _tmp11 = n1_x*n2_z
+    _tmp12 = _tmp11 - n1_z*n2_x
+    _tmp13 = _tmp10 + _tmp12*n2_z
+    _tmp14 = n1_y*n2_z
+    d_tmp14 = dn1_y*n2_z + dn2_z*n1_y
+    _tmp15 = n1_z*n2_y
+    d_tmp15 = dn1_z*n2_y + dn2_y*n1_z
+    _tmp16 = _tmp14 - _tmp15
+    d_tmp16 = d_tmp14 - d_tmp15
+    _tmp17 = -_tmp16*n2_z + _tmp9*n2_x
+    d_tmp17 = -_tmp16*dn2_z + _tmp9*dn2_x - d_tmp16*n2_z + d_tmp9*n2_x
+    _tmp18 = _tmp16*n2_y
+    d_tmp18 = _tmp16*dn2_y + d_tmp16*n2_y
+    _tmp19 = _tmp13*n1_x - _tmp17*n1_y + n1_z*(-_tmp12*n2_x - _tmp18)
+    _tmp20 = n1_x*w1
+    d_tmp20 = dn1_x*w1
+    _tmp21 = n2_x*w2
+    d_tmp21 = dn2_x*w2
+    _tmp22 = _tmp20 + _tmp21
+    d_tmp22 = d_tmp20 + d_tmp21
+    _tmp23 = n1_y*w1
+    d_tmp23 = dn1_y*w1
+    _tmp24 = n2_y*w2
+    d_tmp24 = dn2_y*w2
+    _tmp25 = _tmp23 + _tmp24
+    d_tmp25 = d_tmp23 + d_tmp24
+    _tmp26 = n1_z*w1
+    d_tmp26 = dn1_z*w1
+    _tmp27 = n2_z*w2
+    d_tmp27 = dn2_z*w2
+    _tmp28 = _tmp26 + _tmp27
+    d_tmp28 = d_tmp26 + d_tmp27
+    _tmp29 = ((_tmp22)*(_tmp22)) + ((_tmp25)*(_tmp25)) + ((_tmp28)*(_tmp28))
+    _tmp30 = 1.0/((_tmp29))
+    _tmp31 = ((nd1_x)*(nd1_x)) + ((nd1_y)*(nd1_y)) + ((nd1_z)*(nd1_z))
+    d_tmp31 = 2*dnd1_x*nd1_x + 2*dnd1_y*nd1_y + 2*dnd1_z*nd1_z
+    _tmp32 = ((nd2_x)*(nd2_x)) + ((nd2_y)*(nd2_y)) + ((nd2_z)*(nd2_z))
+    d_tmp32 = 2*dnd2_x*nd2_x + 2*dnd2_y*nd2_y + 2*dnd2_z*nd2_z
+    _tmp33 = nd1_y*w1 + nd2_y*w2
+    d_tmp33 = dnd1_y*w1 + dnd2_y*w2
+    _tmp34 = nd1_x*w1 + nd2_x*w2
+    d_tmp34 = dnd1_x*w1 + dnd2_x*w2
+    _tmp35 = nd1_z*w1 + nd2_z*w2
+    d_tmp35 = dnd1_z*w1 + dnd2_z*w2
+    _tmp36 = 2*_tmp30*(_tmp22*_tmp34 + _tmp25*_tmp33 + _tmp28*_tmp35)
+    _tmp37 = _tmp23*_tmp31 + _tmp24*_tmp32 + _tmp33*_tmp36
+    _tmp38 = _tmp20*_tmp31 + _tmp21*_tmp32 + _tmp34*_tmp36
+    _tmp39 = -_tmp22*_tmp37 + _tmp25*_tmp38
+    _tmp40 = _tmp26*_tmp31 + _tmp27*_tmp32 + _tmp35*_tmp36
+    _tmp41 = _tmp30*(-_tmp22*_tmp40 + _tmp28*_tmp38)
+    _tmp42 = _tmp30*(-_tmp25*_tmp40 + _tmp28*_tmp37)
+    _tmp43 = _tmp12*_tmp41 + _tmp12*nu_tau_y + _tmp16*_tmp42 - _tmp16*nu_tau_x + _tmp30*_tmp39*_tmp9 - _tmp9*nu_tau_z
+    _tmp44 = _tmp10 + _tmp12*n2_z
+    _tmp45 = _tmp25*_tmp9
+    d_tmp45 = _tmp25*d_tmp9 + _tmp9*d_tmp25
+    _tmp46 = _tmp12*_tmp28 + _tmp45
+    _tmp47 = -_tmp16*_tmp28 + _tmp22*_tmp9
+    d_tmp47 = -_tmp16*d_tmp28 + _tmp22*d_tmp9 - _tmp28*d_tmp16 + _tmp9*d_tmp22
+    _tmp48 = _tmp12*n2_x + _tmp18
+    _tmp49 = _tmp16*_tmp25
+    d_tmp49 = _tmp16*d_tmp25 + _tmp25*d_tmp16
+    _tmp50 = -_tmp12*_tmp22 - _tmp49
+    _tmp51 = _tmp17*_tmp47 + _tmp44*_tmp46 - _tmp48*_tmp50
+    _tmp52 = -_tmp51*w2
+    _tmp53 = _tmp0*_tmp6
+    d_tmp53 = _tmp0*d_tmp6 + _tmp6*d_tmp0
+    _tmp54 = _tmp1*_tmp6
+    d_tmp54 = _tmp1*d_tmp6 + _tmp6*d_tmp1
+    _tmp55 = _tmp2*_tmp6
+    d_tmp55 = _tmp2*d_tmp6 + _tmp6*d_tmp2
+    _tmp56 = _tmp3/_tmp4
+    d_tmp56 = -_tmp3*d_tmp4/((_tmp4)*(_tmp4)) + d_tmp3/_tmp4
+    _tmp57 = _tmp56*nd2_x
+    d_tmp57 = _tmp56*dnd2_x + d_tmp56*nd2_x
+    _tmp58 = _tmp56*nd2_y
+    d_tmp58 = _tmp56*dnd2_y + d_tmp56*nd2_y
+    _tmp59 = n1_z*n2_x
+    _tmp60 = _tmp56*nd2_z
+    d_tmp60 = _tmp56*dnd2_z + d_tmp56*nd2_z
+    _tmp61 = _tmp56*nd1_y
+    d_tmp61 = _tmp56*dnd1_y + d_tmp56*nd1_y
+    _tmp62 = n2_x*n2_y
+    d_tmp62 = dn2_x*n2_y + dn2_y*n2_x
+    _tmp63 = _tmp56*nd1_z
+    d_tmp63 = _tmp56*dnd1_z + d_tmp56*nd1_z
+    _tmp64 = _tmp63*n2_z
+    d_tmp64 = _tmp63*dn2_z + d_tmp63*n2_z
+    _tmp65 = _tmp56*nd1_x
+    d_tmp65 = _tmp56*dnd1_x + d_tmp56*nd1_x
+    _tmp66 = n1_x*n1_y
+    d_tmp66 = dn1_x*n1_y + dn1_y*n1_x
+    _tmp67 = _tmp60*n1_z
+    d_tmp67 = _tmp60*dn1_z + d_tmp60*n1_z
+    _tmp68 = _tmp30*(-_tmp31*_tmp53 - _tmp31*_tmp54 - _tmp31*_tmp55 - _tmp32*_tmp53 - _tmp32*_tmp54 - _tmp32*_tmp55 + _tmp6*nd1_x*(_tmp0*_tmp57 + _tmp58*_tmp8 + _tmp59*_tmp60 + _tmp61*_tmp62 + _tmp64*n2_x + _tmp65*((n2_x)*(n2_x)) + nd2_x) + _tmp6*nd1_y*(_tmp1*_tmp58 + _tmp15*_tmp60 + _tmp57*_tmp7 + _tmp61*((n2_y)*(n2_y)) + _tmp62*_tmp65 + _tmp64*n2_y + nd2_y) + _tmp6*nd1_z*(_tmp11*_tmp57 + _tmp14*_tmp58 + _tmp2*_tmp60 + _tmp61*n2_y*n2_z + _tmp63*((n2_z)*(n2_z)) + _tmp65*n2_x*n2_z + nd2_z) + _tmp6*nd2_x*(_tmp0*_tmp65 + _tmp11*_tmp63 + _tmp57*((n1_x)*(n1_x)) + _tmp58*_tmp66 + _tmp61*_tmp7 + _tmp67*n1_x + nd1_x) + _tmp6*nd2_y*(_tmp1*_tmp61 + _tmp14*_tmp63 + _tmp57*_tmp66 + _tmp58*((n1_y)*(n1_y)) + _tmp65*_tmp8 + _tmp67*n1_y + nd1_y) + _tmp6*nd2_z*(_tmp15*_tmp61 + _tmp2*_tmp63 + _tmp57*n1_x*n1_z + _tmp58*n1_y*n1_z + _tmp59*_tmp65 + _tmp60*((n1_z)*(n1_z)) + nd1_z) + nu_tau_theta)
+    _tmp69 = _tmp9*n1_y
+    d_tmp69 = _tmp9*dn1_y + d_tmp9*n1_y
+    _tmp70 = _tmp12*n1_z + _tmp69
+    _tmp71 = -_tmp16*n1_z + _tmp9*n1_x
+    d_tmp71 = -_tmp16*dn1_z + _tmp9*dn1_x - d_tmp16*n1_z + d_tmp9*n1_x
+    _tmp72 = _tmp16*n1_y
+    d_tmp72 = _tmp16*dn1_y + d_tmp16*n1_y
+    _tmp73 = _tmp12*n1_x + _tmp72
+    _tmp74 = _tmp46*_tmp70 + _tmp47*_tmp71 - _tmp50*_tmp73
+    _tmp75 = _tmp12*n1_z + _tmp69
+    _tmp76 = -_tmp19*_tmp74*w1 - _tmp52*(-_tmp71*n2_y + _tmp75*n2_x + n2_z*(-_tmp12*n1_x - _tmp72))
+    _tmp77 = _tmp29*_tmp5/_tmp76
+    _tmp78 = _tmp70*n2_x - _tmp71*n2_y - _tmp73*n2_z
+    _tmp79 = n1_x - n2_x
+    d_tmp79 = dn1_x - dn2_x
+    _tmp80 = ((_tmp79)*(_tmp79))
+    _tmp81 = n1_y - n2_y
+    d_tmp81 = dn1_y - dn2_y
+    _tmp82 = _tmp80 + ((_tmp81)*(_tmp81))
+    _tmp83 = 1.0/((_tmp82))
+    _tmp84 = -_tmp12*_tmp79 - _tmp16*_tmp81
+    _tmp85 = _tmp12*_tmp22 + _tmp49
+    _tmp86 = _tmp12*_tmp28 + _tmp45
+    _tmp87 = _tmp30*_tmp39*_tmp85 - _tmp41*_tmp47 - _tmp42*_tmp86 - _tmp47*nu_tau_y - _tmp85*nu_tau_z + _tmp86*nu_tau_x
+    _tmp88 = -_tmp12*(_tmp22*_tmp85 + _tmp28*_tmp86) + _tmp16*(_tmp25*_tmp50 + _tmp28*_tmp47) + _tmp9*(-_tmp22*_tmp47 - _tmp25*_tmp46)
+    _tmp89 = _tmp32*n2_x
+    d_tmp89 = _tmp32*dn2_x + d_tmp32*n2_x
+    _tmp90 = -_tmp81*_tmp83
+    _tmp91 = _tmp32*n2_y
+    d_tmp91 = _tmp32*dn2_y + d_tmp32*n2_y
+    _tmp92 = _tmp79*_tmp83
+    _tmp93 = _tmp31*n1_x
+    d_tmp93 = _tmp31*dn1_x + d_tmp31*n1_x
+    _tmp94 = _tmp31*n1_y
+    d_tmp94 = _tmp31*dn1_y + d_tmp31*n1_y
+    _tmp95 = _tmp83*nd1_x
+    _tmp96 = 2*((_tmp81)*(_tmp81))
+    d_tmp96 = 4*_tmp81*d_tmp81
+    _tmp97 = _tmp83*nd2_x
+    _tmp98 = _tmp83*nd1_y
+    _tmp99 = -2*_tmp81
+    _tmp100 = _tmp79*_tmp99
+    _tmp101 = _tmp83*nd2_y
+    _tmp102 = 2*_tmp80
+    _tmp103 = -2*_tmp79
+    _tmp104 = -_tmp103*_tmp81
+    _tmp105 = _tmp103*_tmp79
+    _tmp106 = _tmp81*_tmp99
+    _tmp107 = 2*_tmp79*_tmp81
+    _tmp108 = _tmp12*_tmp79 + _tmp16*_tmp81
+    _tmp109 = -_tmp108*w2 + _tmp84*w1
+    _tmp110 = -_tmp29*_tmp82/(_tmp109*_tmp88)
+    _tmp111 = nu_T/sqrt(_tmp29)
+    _tmp112 = _tmp111*m
+    _tmp113 = _tmp111*m1
+    _tmp114 = l1*m1
+    _tmp115 = _tmp111*m2
+    _tmp116 = l2*m2
+    _tmp117 = ((w1)*(w1))
+    _tmp118 = ((w2)*(w2))
+    ubar_gamma1 = _tmp77*(-_tmp19*_tmp43*_tmp6 + _tmp52*_tmp68)
+    ubar_gamma2 = _tmp77*(_tmp43*_tmp6*_tmp78 + _tmp68*_tmp74*w1)
+    _tmp119 = -_tmp30*_tmp88*(_tmp101*(-_tmp101*_tmp107 + _tmp106*_tmp95 - _tmp106*_tmp97 + _tmp107*_tmp98 + nd1_x - nd2_x) + _tmp83*ubar_gamma1*(-_tmp71*_tmp79 - _tmp75*_tmp81) - _tmp83*ubar_gamma2*(-_tmp13*_tmp81 - _tmp17*_tmp79) + _tmp89*_tmp90 - _tmp90*_tmp93 + _tmp91*_tmp92 - _tmp92*_tmp94 + _tmp95*(-_tmp101*_tmp105 + _tmp104*_tmp95 - _tmp104*_tmp97 + _tmp105*_tmp98 + nd1_y - nd2_y) + _tmp97*(_tmp100*_tmp95 - _tmp100*_tmp97 - _tmp101*_tmp102 + _tmp102*_tmp98 - nd1_y + nd2_y) + _tmp98*(-_tmp100*_tmp101 + _tmp100*_tmp98 + _tmp95*_tmp96 - _tmp96*_tmp97 - nd1_x + nd2_x) - nu_tau_psi)
+    ubar_beta1 = _tmp110*(-_tmp119*w2 + _tmp83*_tmp84*_tmp87)
+    ubar_beta2 = _tmp110*(-_tmp108*_tmp83*_tmp87 + _tmp119*w1)
+    _tmp120 = dn1_x*n2_z
+    d_tmp11 = _tmp120 + dn2_z*n1_x
+    _tmp121 = dn2_x*n1_z
+    _tmp122 = _tmp121 + dn1_z*n2_x
+    d_tmp12 = -_tmp122 + d_tmp11
+    d_tmp59 = _tmp122
+    d_tmp73 = _tmp12*dn1_x + d_tmp12*n1_x + d_tmp72
+    _tmp123 = d_tmp12*n2_z
+    _tmp124 = _tmp12*dn2_z + _tmp123 + d_tmp10
+    d_tmp13 = _tmp124
+    d_tmp44 = _tmp124
+    _tmp125 = d_tmp12*n2_x
+    d_tmp19 = -_tmp12*_tmp121 - _tmp125*n1_z + _tmp13*dn1_x - _tmp17*dn1_y + d_tmp13*n1_x - d_tmp17*n1_y - d_tmp18*n1_z + dn1_z*(-_tmp12*n2_x - _tmp18)
+    d_tmp48 = _tmp12*dn2_x + _tmp125 + d_tmp18
+    _tmp126 = 2*_tmp22
+    _tmp127 = 2*_tmp25
+    _tmp128 = 2*_tmp28
+    d_tmp29 = _tmp126*d_tmp22 + _tmp127*d_tmp25 + _tmp128*d_tmp28
+    d_tmp30 = -d_tmp29/((_tmp29)*(_tmp29))
+    d_tmp111 = dnu_T/sqrt(_tmp29) - (1.0/2.0)*d_tmp29*nu_T/((_tmp29)*sqrt(_tmp29))
+    d_tmp112 = d_tmp111*m
+    d_tmp113 = d_tmp111*m1
+    d_tmp115 = d_tmp111*m2
+    _tmp129 = 2*_tmp30
+    _tmp130 = _tmp30*d_tmp28
+    d_tmp36 = _tmp126*_tmp30*d_tmp34 + _tmp127*_tmp30*d_tmp33 + _tmp128*_tmp30*d_tmp35 + _tmp129*_tmp33*d_tmp25 + _tmp129*_tmp34*d_tmp22 + 2*_tmp130*_tmp35 + d_tmp30*(_tmp126*_tmp34 + _tmp127*_tmp33 + _tmp128*_tmp35)
+    d_tmp37 = _tmp23*d_tmp31 + _tmp24*d_tmp32 + _tmp31*d_tmp23 + _tmp32*d_tmp24 + _tmp33*d_tmp36 + _tmp36*d_tmp33
+    d_tmp38 = _tmp20*d_tmp31 + _tmp21*d_tmp32 + _tmp31*d_tmp20 + _tmp32*d_tmp21 + _tmp34*d_tmp36 + _tmp36*d_tmp34
+    d_tmp39 = -_tmp22*d_tmp37 + _tmp25*d_tmp38 - _tmp37*d_tmp22 + _tmp38*d_tmp25
+    d_tmp40 = _tmp26*d_tmp31 + _tmp27*d_tmp32 + _tmp31*d_tmp26 + _tmp32*d_tmp27 + _tmp35*d_tmp36 + _tmp36*d_tmp35
+    _tmp131 = _tmp28*_tmp30
+    _tmp132 = _tmp30*d_tmp40
+    _tmp133 = _tmp30*_tmp40
+    d_tmp41 = _tmp130*_tmp38 + _tmp131*d_tmp38 - _tmp132*_tmp22 - _tmp133*d_tmp22 + d_tmp30*(-_tmp22*_tmp40 + _tmp28*_tmp38)
+    d_tmp42 = _tmp130*_tmp37 + _tmp131*d_tmp37 - _tmp132*_tmp25 - _tmp133*d_tmp25 + d_tmp30*(-_tmp25*_tmp40 + _tmp28*_tmp37)
+    _tmp134 = _tmp30*d_tmp39
+    _tmp135 = _tmp39*d_tmp30
+    _tmp136 = _tmp41 + nu_tau_y
+    _tmp137 = _tmp42 - nu_tau_x
+    _tmp138 = _tmp30*_tmp39 - nu_tau_z
+    d_tmp43 = _tmp12*d_tmp41 + _tmp12*dnu_tau_y + _tmp134*_tmp9 + _tmp135*_tmp9 + _tmp136*d_tmp12 + _tmp137*d_tmp16 + _tmp138*d_tmp9 + _tmp16*d_tmp42 - _tmp16*dnu_tau_x - _tmp9*dnu_tau_z
+    _tmp139 = _tmp12*d_tmp28 + _tmp28*d_tmp12 + d_tmp45
+    d_tmp46 = _tmp139
+    d_tmp86 = _tmp139
+    _tmp140 = _tmp12*d_tmp22 + _tmp22*d_tmp12 + d_tmp49
+    d_tmp51 = _tmp140*_tmp48 + _tmp17*d_tmp47 + _tmp44*d_tmp46 + _tmp46*d_tmp44 + _tmp47*d_tmp17 - _tmp50*d_tmp48
+    d_tmp52 = -d_tmp51*w2
+    d_tmp85 = _tmp140
+    d_tmp87 = _tmp134*_tmp85 + _tmp135*_tmp85 - _tmp136*d_tmp47 - _tmp137*d_tmp86 + _tmp138*d_tmp85 - _tmp47*d_tmp41 - _tmp47*dnu_tau_y - _tmp85*dnu_tau_z - _tmp86*d_tmp42 + _tmp86*dnu_tau_x
+    d_tmp88 = -_tmp12*_tmp22*d_tmp85 - _tmp12*_tmp28*d_tmp86 - _tmp140*_tmp16*_tmp25 - _tmp25*_tmp9*d_tmp46 + d_tmp12*(-_tmp22*_tmp85 - _tmp28*_tmp86) + d_tmp16*(_tmp25*_tmp50 + _tmp28*_tmp47) + d_tmp22*(-_tmp12*_tmp85 - _tmp47*_tmp9) + d_tmp25*(_tmp16*_tmp50 - _tmp46*_tmp9) + d_tmp28*(-_tmp12*_tmp86 + _tmp16*_tmp47) + d_tmp47*(_tmp16*_tmp28 - _tmp22*_tmp9) + d_tmp9*(-_tmp22*_tmp47 - _tmp25*_tmp46)
+    _tmp141 = _tmp30*(-_tmp31 - _tmp32)
+    _tmp142 = _tmp6*nd1_x
+    _tmp143 = _tmp6*nd2_x
+    _tmp144 = _tmp6*nd1_y
+    _tmp145 = _tmp6*nd2_y
+    _tmp146 = _tmp6*nd1_z
+    _tmp147 = _tmp6*nd2_z
+    _tmp148 = _tmp30*(-_tmp53 - _tmp54 - _tmp55)
+    _tmp149 = _tmp57*n1_x
+    _tmp150 = _tmp58*n1_y
+    _tmp151 = _tmp61*n2_y
+    _tmp152 = _tmp65*n2_x
+    _tmp153 = _tmp147*n1_z
+    _tmp154 = _tmp146*n2_z
+    _tmp155 = ((n1_z)*(n1_z))
+    _tmp156 = ((n2_z)*(n2_z))
+    _tmp157 = ((n1_x)*(n1_x))
+    _tmp158 = ((n1_y)*(n1_y))
+    _tmp159 = ((n2_y)*(n2_y))
+    _tmp160 = ((n2_x)*(n2_x))
+    _tmp161 = _tmp0*_tmp57 + _tmp160*_tmp65 + _tmp58*_tmp8 + _tmp59*_tmp60 + _tmp61*_tmp62 + _tmp64*n2_x + nd2_x
+    _tmp162 = _tmp30*dnd1_x
+    _tmp163 = _tmp1*_tmp58 + _tmp15*_tmp60 + _tmp159*_tmp61 + _tmp57*_tmp7 + _tmp62*_tmp65 + _tmp64*n2_y + nd2_y
+    _tmp164 = _tmp30*dnd1_y
+    _tmp165 = _tmp0*_tmp65 + _tmp11*_tmp63 + _tmp157*_tmp57 + _tmp58*_tmp66 + _tmp61*_tmp7 + _tmp67*n1_x + nd1_x
+    _tmp166 = _tmp30*dnd2_x
+    _tmp167 = _tmp1*_tmp61 + _tmp14*_tmp63 + _tmp158*_tmp58 + _tmp57*_tmp66 + _tmp65*_tmp8 + _tmp67*n1_y + nd1_y
+    _tmp168 = _tmp30*dnd2_y
+    _tmp169 = _tmp11*_tmp57 + _tmp14*_tmp58 + _tmp151*n2_z + _tmp152*n2_z + _tmp156*_tmp63 + _tmp2*_tmp60 + nd2_z
+    _tmp170 = _tmp149*n1_z + _tmp15*_tmp61 + _tmp150*n1_z + _tmp155*_tmp60 + _tmp2*_tmp63 + _tmp59*_tmp65 + nd1_z
+    _tmp171 = _tmp161*nd1_x
+    _tmp172 = _tmp163*nd1_y
+    _tmp173 = _tmp165*nd2_x
+    _tmp174 = _tmp167*nd2_y
+    _tmp175 = _tmp169*nd1_z
+    _tmp176 = _tmp170*nd2_z
+    d_tmp68 = _tmp141*d_tmp53 + _tmp141*d_tmp54 + _tmp141*d_tmp55 + _tmp146*_tmp30*dn2_z*(_tmp151 + _tmp152 + 2*_tmp63*n2_z) + _tmp147*_tmp30*dn1_z*(_tmp149 + _tmp150 + 2*_tmp60*n1_z) + _tmp148*d_tmp31 + _tmp148*d_tmp32 + _tmp162*(_tmp143 + _tmp161*_tmp6) + _tmp164*(_tmp145 + _tmp163*_tmp6) + _tmp166*(_tmp142 + _tmp165*_tmp6) + _tmp168*(_tmp144 + _tmp167*_tmp6) + _tmp30*d_tmp0*(_tmp142*_tmp57 + _tmp143*_tmp65) + _tmp30*d_tmp1*(_tmp144*_tmp58 + _tmp145*_tmp61) + _tmp30*d_tmp11*(_tmp143*_tmp63 + _tmp146*_tmp57) + _tmp30*d_tmp14*(_tmp145*_tmp63 + _tmp146*_tmp58) + _tmp30*d_tmp15*(_tmp144*_tmp60 + _tmp147*_tmp61) + _tmp30*d_tmp2*(_tmp146*_tmp60 + _tmp147*_tmp63) + _tmp30*d_tmp57*(_tmp0*_tmp142 + _tmp11*_tmp146 + _tmp143*_tmp157 + _tmp144*_tmp7 + _tmp145*_tmp66 + _tmp153*n1_x) + _tmp30*d_tmp58*(_tmp1*_tmp144 + _tmp14*_tmp146 + _tmp142*_tmp8 + _tmp143*_tmp66 + _tmp145*_tmp158 + _tmp153*n1_y) + _tmp30*d_tmp59*(_tmp142*_tmp60 + _tmp147*_tmp65) + _tmp30*d_tmp6*(_tmp171 + _tmp172 + _tmp173 + _tmp174 + _tmp175 + _tmp176) + _tmp30*d_tmp60*(_tmp142*_tmp59 + _tmp144*_tmp15 + _tmp146*_tmp2 + _tmp147*_tmp155) + _tmp30*d_tmp61*(_tmp1*_tmp145 + _tmp142*_tmp62 + _tmp143*_tmp7 + _tmp144*_tmp159 + _tmp147*_tmp15 + _tmp154*n2_y) + _tmp30*d_tmp62*(_tmp142*_tmp61 + _tmp144*_tmp65) + _tmp30*d_tmp63*(_tmp11*_tmp143 + _tmp14*_tmp145 + _tmp146*_tmp156 + _tmp147*_tmp2) + _tmp30*d_tmp64*(_tmp142*n2_x + _tmp144*n2_y) + _tmp30*d_tmp65*(_tmp0*_tmp143 + _tmp142*_tmp160 + _tmp144*_tmp62 + _tmp145*_tmp8 + _tmp147*_tmp59 + _tmp154*n2_x) + _tmp30*d_tmp66*(_tmp143*_tmp58 + _tmp145*_tmp57) + _tmp30*d_tmp67*(_tmp143*n1_x + _tmp145*n1_y) + _tmp30*d_tmp7*(_tmp143*_tmp61 + _tmp144*_tmp57) + _tmp30*d_tmp8*(_tmp142*_tmp58 + _tmp145*_tmp65) + _tmp30*dn1_x*(_tmp143*(2*_tmp149 + _tmp67) + _tmp153*_tmp57) + _tmp30*dn1_y*(_tmp145*(2*_tmp150 + _tmp67) + _tmp153*_tmp58) + _tmp30*dn2_x*(_tmp142*(2*_tmp152 + _tmp64) + _tmp154*_tmp65) + _tmp30*dn2_y*(_tmp144*(2*_tmp151 + _tmp64) + _tmp154*_tmp61) + _tmp30*dnd1_z*(_tmp147 + _tmp169*_tmp6) + _tmp30*dnd2_z*(_tmp146 + _tmp170*_tmp6) + _tmp30*dnu_tau_theta + d_tmp30*(_tmp171*_tmp6 + _tmp172*_tmp6 + _tmp173*_tmp6 + _tmp174*_tmp6 + _tmp175*_tmp6 + _tmp176*_tmp6 - _tmp31*_tmp53 - _tmp31*_tmp54 - _tmp31*_tmp55 - _tmp32*_tmp53 - _tmp32*_tmp54 - _tmp32*_tmp55 + nu_tau_theta)
+    _tmp177 = _tmp12*dn1_z + d_tmp12*n1_z + d_tmp69
+    d_tmp70 = _tmp177
+    d_tmp74 = _tmp140*_tmp73 + _tmp46*d_tmp70 + _tmp47*d_tmp71 - _tmp50*d_tmp73 + _tmp70*d_tmp46 + _tmp71*d_tmp47
+    d_tmp75 = _tmp177
+    _tmp178 = _tmp71*dn2_y
+    _tmp179 = d_tmp71*n2_y
+    d_tmp78 = -_tmp178 - _tmp179 + _tmp70*dn2_x - _tmp73*dn2_z + d_tmp70*n2_x - d_tmp73*n2_z
+    _tmp180 = d_tmp74*w1
+    _tmp181 = _tmp74*w1
+    _tmp182 = -_tmp12*n1_x - _tmp72
+    d_tmp76 = _tmp12*_tmp120*_tmp52 + _tmp123*_tmp52*n1_x + _tmp178*_tmp52 + _tmp179*_tmp52 - _tmp180*_tmp19 - _tmp181*d_tmp19 - _tmp182*_tmp52*dn2_z - _tmp52*_tmp75*dn2_x + _tmp52*d_tmp72*n2_z - _tmp52*d_tmp75*n2_x + d_tmp52*(-_tmp182*n2_z + _tmp71*n2_y - _tmp75*n2_x)
+    _tmp183 = 1.0/((_tmp76))
+    _tmp184 = ((_tmp76)*(_tmp76))
+    d_tmp77 = _tmp183*_tmp29*d_tmp5 + _tmp183*_tmp5*d_tmp29 - _tmp29*_tmp5*d_tmp76/_tmp184
+    _tmp185 = 2*d_tmp79
+    d_tmp80 = _tmp185*_tmp79
+    d_tmp102 = 2*d_tmp80
+    d_tmp104 = -_tmp103*d_tmp81 + _tmp185*_tmp81
+    d_tmp105 = _tmp103*d_tmp79 - _tmp185*_tmp79
+    _tmp186 = 2*d_tmp81
+    d_tmp82 = _tmp186*_tmp81 + d_tmp80
+    d_tmp83 = -d_tmp82/((_tmp82)*(_tmp82))
+    d_tmp90 = -_tmp81*d_tmp83 - _tmp83*d_tmp81
+    d_tmp92 = _tmp79*d_tmp83 + _tmp83*d_tmp79
+    d_tmp95 = _tmp83*dnd1_x + d_tmp83*nd1_x
+    d_tmp97 = _tmp83*dnd2_x + d_tmp83*nd2_x
+    d_tmp98 = _tmp83*dnd1_y + d_tmp83*nd1_y
+    d_tmp100 = -_tmp186*_tmp79 + _tmp99*d_tmp79
+    d_tmp101 = _tmp83*dnd2_y + d_tmp83*nd2_y
+    d_tmp106 = -_tmp186*_tmp81 + _tmp99*d_tmp81
+    d_tmp107 = _tmp185*_tmp81 + _tmp186*_tmp79
+    _tmp187 = _tmp12*d_tmp79 + _tmp16*d_tmp81 + _tmp79*d_tmp12 + _tmp81*d_tmp16
+    d_tmp108 = _tmp187
+    d_tmp109 = -_tmp187*w1 - d_tmp108*w2
+    _tmp188 = 1.0/((_tmp109))
+    _tmp189 = 1.0/((_tmp88))
+    _tmp190 = _tmp188*_tmp189
+    _tmp191 = ((_tmp109)*(_tmp109))
+    _tmp192 = _tmp29*_tmp82
+    d_tmp110 = _tmp188*_tmp192*d_tmp88/((_tmp88)*(_tmp88)) + _tmp189*_tmp192*d_tmp109/_tmp191 - _tmp190*_tmp29*d_tmp82 - _tmp190*_tmp82*d_tmp29
+    _tmp193 = _tmp19*_tmp77
+    _tmp194 = _tmp43*d_tmp6
+    _tmp195 = _tmp6*d_tmp43
+    _tmp196 = _tmp43*_tmp6
+    _tmp197 = _tmp196*_tmp77
+    dubar_gamma1 = -_tmp193*_tmp194 - _tmp193*_tmp195 - _tmp197*d_tmp19 + _tmp52*_tmp77*d_tmp68 + _tmp68*_tmp77*d_tmp52 + d_tmp77*(-_tmp19*_tmp196 + _tmp52*_tmp68)
+    _tmp198 = _tmp77*_tmp78
+    dubar_gamma2 = _tmp180*_tmp68*_tmp77 + _tmp181*_tmp77*d_tmp68 + _tmp194*_tmp198 + _tmp195*_tmp198 + _tmp197*d_tmp78 + d_tmp77*(_tmp181*_tmp68 + _tmp196*_tmp78)
+    _tmp199 = _tmp30*_tmp88
+    _tmp200 = _tmp83*ubar_gamma2
+    _tmp201 = _tmp199*_tmp200
+    _tmp202 = _tmp101 - _tmp98
+    _tmp203 = _tmp95 - _tmp97
+    _tmp204 = _tmp101*_tmp199
+    _tmp205 = _tmp199*_tmp95
+    _tmp206 = _tmp17*ubar_gamma2
+    _tmp207 = _tmp71*ubar_gamma1
+    _tmp208 = -_tmp71*_tmp79 - _tmp75*_tmp81
+    _tmp209 = -_tmp13*_tmp81 - _tmp17*_tmp79
+    _tmp210 = _tmp208*ubar_gamma1
+    _tmp211 = _tmp209*ubar_gamma2
+    _tmp212 = _tmp100*_tmp97
+    _tmp213 = _tmp101*_tmp105
+    _tmp214 = _tmp104*_tmp97
+    _tmp215 = _tmp104*_tmp95
+    _tmp216 = _tmp101*_tmp106 + _tmp96*_tmp98 + nd1_y - nd2_y
+    _tmp217 = _tmp100*_tmp101
+    _tmp218 = _tmp96*_tmp97
+    _tmp219 = _tmp100*_tmp98
+    _tmp220 = _tmp101*_tmp107
+    _tmp221 = _tmp220 - nd1_x + nd2_x
+    _tmp222 = _tmp102*_tmp97 + _tmp105*_tmp95
+    _tmp223 = -_tmp106*_tmp95 + _tmp106*_tmp97 - _tmp107*_tmp98
+    _tmp224 = _tmp101*_tmp102
+    _tmp225 = -nd1_y + nd2_y
+    _tmp226 = _tmp101*(-_tmp221 - _tmp223) + _tmp210*_tmp83 - _tmp211*_tmp83 + _tmp89*_tmp90 - _tmp90*_tmp93 + _tmp91*_tmp92 - _tmp92*_tmp94 + _tmp95*(_tmp105*_tmp98 - _tmp213 - _tmp214 + _tmp215 - _tmp225) + _tmp97*(_tmp100*_tmp95 + _tmp102*_tmp98 - _tmp212 - _tmp224 + _tmp225) + _tmp98*(-_tmp217 - _tmp218 + _tmp219 + _tmp95*_tmp96 - nd1_x + nd2_x) - nu_tau_psi
+    d_tmp119 = -_tmp162*_tmp202*_tmp88 - _tmp164*_tmp203*_tmp88 + _tmp166*_tmp202*_tmp88 + _tmp168*_tmp203*_tmp88 + _tmp199*_tmp202*_tmp97*d_tmp102 - _tmp199*_tmp203*_tmp98*d_tmp96 - _tmp199*_tmp208*_tmp83*dubar_gamma1 - _tmp199*_tmp90*d_tmp89 - _tmp199*_tmp92*d_tmp91 - _tmp199*d_tmp100*(-_tmp202*_tmp98 + _tmp203*_tmp97) - _tmp199*d_tmp101*(-_tmp219 - 2*_tmp220 - _tmp222 - _tmp223 + nd1_x - nd2_x) - _tmp199*d_tmp79*(_tmp206*_tmp83 - _tmp207*_tmp83) - _tmp199*d_tmp81*(_tmp13*_tmp200 - _tmp75*_tmp83*ubar_gamma1) - _tmp199*d_tmp83*(_tmp210 - _tmp211) - _tmp199*d_tmp90*(_tmp89 - _tmp93) - _tmp199*d_tmp92*(_tmp91 - _tmp94) - _tmp199*d_tmp95*(_tmp105*_tmp98 + _tmp212 - _tmp213 - _tmp214 + 2*_tmp215 + _tmp216) - _tmp199*d_tmp97*(_tmp100*_tmp95 + _tmp102*_tmp98 - 2*_tmp212 - _tmp215 - _tmp216 - _tmp224) - _tmp199*d_tmp98*(-_tmp217 - _tmp218 + 2*_tmp219 + _tmp221 + _tmp222 + _tmp95*_tmp96) - _tmp201*_tmp79*d_tmp17 - _tmp201*_tmp81*d_tmp13 + _tmp202*_tmp204*d_tmp107 + _tmp202*_tmp205*d_tmp105 - _tmp203*_tmp204*d_tmp106 - _tmp203*_tmp205*d_tmp104 + _tmp209*_tmp30*_tmp83*_tmp88*dubar_gamma2 - _tmp226*_tmp30*d_tmp88 - _tmp226*_tmp88*d_tmp30 + _tmp30*_tmp79*_tmp83*_tmp88*d_tmp71*ubar_gamma1 + _tmp30*_tmp81*_tmp83*_tmp88*d_tmp75*ubar_gamma1 + _tmp30*_tmp88*_tmp90*d_tmp93 + _tmp30*_tmp88*_tmp92*d_tmp94 + _tmp30*_tmp88*dnu_tau_psi
+    _tmp227 = _tmp110*_tmp84
+    _tmp228 = _tmp83*d_tmp87
+    _tmp229 = _tmp83*_tmp87
+    _tmp230 = _tmp110*_tmp229
+    _tmp231 = _tmp87*d_tmp83
+    dubar_beta1 = -_tmp110*d_tmp119*w2 - _tmp187*_tmp230 + _tmp227*_tmp228 + _tmp227*_tmp231 + d_tmp110*(-_tmp119*w2 + _tmp83*_tmp84*_tmp87)
+    _tmp232 = _tmp108*_tmp110
+    dubar_beta2 = _tmp110*d_tmp119*w1 - _tmp228*_tmp232 - _tmp230*d_tmp108 - _tmp231*_tmp232 + d_tmp110*(-_tmp108*_tmp229 + _tmp119*w1)
+    _tmp233 = _tmp114*dubar_beta1
+    _tmp234 = _tmp114*dubar_gamma1
+    _tmp235 = _tmp114*ubar_beta1
+    _tmp236 = _tmp114*ubar_gamma1
+    _tmp237 = _tmp116*dubar_beta2
+    _tmp238 = _tmp116*dubar_gamma2
+    _tmp239 = _tmp116*ubar_beta2
+    _tmp240 = _tmp116*ubar_gamma2
+
+    # Output terms
+    _u = empty(_batch + (6,))
+    _u[..., 0] = _tmp112*_tmp20 + _tmp113*_tmp22 + _tmp114*(_tmp16*ubar_beta1 + _tmp70*ubar_gamma1 - _tmp93)
+    _u[..., 1] = _tmp112*_tmp23 + _tmp113*_tmp25 - _tmp114*(_tmp12*ubar_beta1 + _tmp207 + _tmp94)
+    _u[..., 2] = _tmp112*_tmp26 + _tmp113*_tmp28 + _tmp114*(-_tmp31*n1_z - _tmp73*ubar_gamma1 + _tmp9*ubar_beta1)
+    _u[..., 3] = _tmp112*_tmp21 + _tmp115*_tmp22 + _tmp116*(_tmp16*ubar_beta2 + _tmp44*ubar_gamma2 - _tmp89)
+    _u[..., 4] = _tmp112*_tmp24 + _tmp115*_tmp25 - _tmp116*(_tmp12*ubar_beta2 + _tmp206 + _tmp91)
+    _u[..., 5] = _tmp112*_tmp27 + _tmp115*_tmp28 + _tmp116*(-_tmp32*n2_z - _tmp48*ubar_gamma2 + _tmp9*ubar_beta2)
+    _rank_margin = empty(_batch + (2,))
+    _rank_margin[..., 0] = _tmp184/((((_tmp78)*(_tmp78)) + ((-_tmp17*n1_y + _tmp44*n1_x - _tmp48*n1_z)*(-_tmp17*n1_y + _tmp44*n1_x - _tmp48*n1_z)))*(_tmp117*((_tmp74)*(_tmp74)) + _tmp118*((_tmp51)*(_tmp51))))
+    _rank_margin[..., 1] = ((1.0/2.0))*_tmp191/(((_tmp108)*(_tmp108))*(_tmp117 + _tmp118))
+    _u_dot = empty(_batch + (6,))
+    _u_dot[..., 0] = _tmp112*d_tmp20 + _tmp113*d_tmp22 - _tmp114*d_tmp93 + _tmp16*_tmp233 + _tmp20*d_tmp112 + _tmp22*d_tmp113 + _tmp234*_tmp70 + _tmp235*d_tmp16 + _tmp236*d_tmp70
+    _u_dot[..., 1] = _tmp112*d_tmp23 + _tmp113*d_tmp25 - _tmp114*d_tmp94 - _tmp12*_tmp233 + _tmp23*d_tmp112 - _tmp234*_tmp71 - _tmp235*d_tmp12 - _tmp236*d_tmp71 + _tmp25*d_tmp113
+    _u_dot[..., 2] = _tmp112*d_tmp26 + _tmp113*d_tmp28 - _tmp114*_tmp31*dn1_z - _tmp114*d_tmp31*n1_z + _tmp233*_tmp9 - _tmp234*_tmp73 + _tmp235*d_tmp9 - _tmp236*d_tmp73 + _tmp26*d_tmp112 + _tmp28*d_tmp113
+    _u_dot[..., 3] = _tmp112*d_tmp21 + _tmp115*d_tmp22 - _tmp116*d_tmp89 + _tmp16*_tmp237 + _tmp21*d_tmp112 + _tmp22*d_tmp115 + _tmp238*_tmp44 + _tmp239*d_tmp16 + _tmp240*d_tmp44
+    _u_dot[..., 4] = _tmp112*d_tmp24 + _tmp115*d_tmp25 - _tmp116*d_tmp91 - _tmp12*_tmp237 - _tmp17*_tmp238 - _tmp239*d_tmp12 + _tmp24*d_tmp112 - _tmp240*d_tmp17 + _tmp25*d_tmp115
+    _u_dot[..., 5] = _tmp112*d_tmp27 + _tmp115*d_tmp28 - _tmp116*_tmp32*dn2_z - _tmp116*d_tmp32*n2_z + _tmp237*_tmp9 - _tmp238*_tmp48 + _tmp239*d_tmp9 - _tmp240*d_tmp48 + _tmp27*d_tmp112 + _tmp28*d_tmp115
+    return _u, _rank_margin, _u_dot
+
+
 def nu_cl_rate(x, xdot, jets, jets_dot, P, gains):
     """nu_cl(t, x) and its rate along (xdot, jets_dot).
 
@@ -7022,7 +7807,7 @@ def nu_cl_rate(x, xdot, jets, jets_dot, P, gains):
 
 
 def closed_loop_input_rate(z, zdot, jets, P, gains):
-    """u_cl(t, z) and its exact time derivative along zdot (any flow): from u = B_R^+ r, u_dot = B_R^+ (r_dot - B_R_dot u) with r = nu_bar - A_R.
+    """u_cl(t, z) and its exact time derivative along zdot (any flow): the forward-mode rate of the closed-form ubar along (zdot, nu_cl's rate).
 
     SPEC §8
 
@@ -7532,213 +8317,25 @@ def domain_ok(z):
     return ~numpy.logical_or.reduce(failed)
 
 
-def _range_lu_factor(z, P, B):
-    """As slungload_range_lu_factor (runtime/c/linalg.c), batched, operation for operation: M = Q^T B_R
-    in the orthonormal basis Q = blockdiag([s t], [a b], 1, 1) of B_R's range, s, t = (n1 +- n2)/|.|,
-    a = n1 x n2/|.|, b = n_N x a; LU with partial pivoting (the first row of largest |M_ik|).
-
-    Returns ``(Q, M, inv_diag, piv, status)``: Q as (..., 4, 3) rows s, t, a, b; status SINGULAR where
-    a pivot is 0 or not finite or min |U_kk| <= RANK_TOL max |U_kk|."""
-    B = numpy.asarray(B, dtype=float)
-    batch = numpy.broadcast_shapes(z.shape[:-1], P.shape[:-1], B.shape[:-2])
-    z, P = numpy.broadcast_to(z, batch + z.shape[-1:]), numpy.broadcast_to(P, batch + P.shape[-1:])
-    B = numpy.broadcast_to(B, batch + B.shape[-2:])
-    if numpy.prod(batch, dtype=int) == 1:  # one state: the same operations on Python floats, ~10x faster
-        return _range_lu_factor_one(z.reshape(-1).tolist(), P.reshape(-1).tolist(), B.reshape(8, 6).tolist(),
-                                    batch)
-    n1 = (z[..., Z_P1:Z_P1 + 3] - z[..., Z_P:Z_P + 3]) / P[..., P_L1:P_L1 + 1]
-    n2 = (z[..., Z_P2:Z_P2 + 3] - z[..., Z_P:Z_P + 3]) / P[..., P_L2:P_L2 + 1]
-    s, t = n1 + n2, n1 - n2
-    nN = P[..., P_W1:P_W1 + 1] * n1 + P[..., P_W2:P_W2 + 1] * n2
-    a = numpy.stack([n1[..., 1] * n2[..., 2] - n1[..., 2] * n2[..., 1], n1[..., 2] * n2[..., 0] - n1[..., 0] * n2[..., 2],
-                     n1[..., 0] * n2[..., 1] - n1[..., 1] * n2[..., 0]], axis=-1)
-
-    def inv_norm(v):
-        return 1.0 / numpy.sqrt(v[..., 0] * v[..., 0] + v[..., 1] * v[..., 1] + v[..., 2] * v[..., 2])
-
-    s, t, nN, a = (v * inv_norm(v)[..., None] for v in (s, t, nN, a))
-    b = numpy.stack([nN[..., 1] * a[..., 2] - nN[..., 2] * a[..., 1], nN[..., 2] * a[..., 0] - nN[..., 0] * a[..., 2],
-                     nN[..., 0] * a[..., 1] - nN[..., 1] * a[..., 0]], axis=-1)
-    Q = numpy.stack([s, t, a, b], axis=-2)
-
-    def rows(q, block):
-        return (q[..., 0:1] * B[..., block, :] + q[..., 1:2] * B[..., block + 1, :]) + q[..., 2:3] * B[..., block + 2, :]
-
-    M = numpy.stack([rows(s, R_LOAD), rows(t, R_LOAD), rows(a, R_TAU_N), rows(b, R_TAU_N), B[..., R_THETA, :],
-                     B[..., R_PSI, :]], axis=-2).reshape((-1, 6, 6)).copy()
-    m = M.shape[0]
-    every = numpy.arange(m)
-    n = M.shape[-1]
-    inv_diag = numpy.empty((m, n))
-    piv = numpy.empty((m, n), dtype=numpy.intp)
-    ok = numpy.ones(m, dtype=bool)
-    umax, umin = numpy.zeros(m), numpy.full(m, numpy.inf)
-    with numpy.errstate(all="ignore"):
-        for k in range(n):
-            col = numpy.abs(M[:, k:, k])
-            p = k + numpy.argmax(numpy.where(numpy.isnan(col), -numpy.inf, col), axis=-1)  # NaN never wins, as in C
-            piv[:, k] = p
-            row_k, row_p = M[every, k, :].copy(), M[every, p, :].copy()
-            M[every, p, :] = row_k
-            M[every, k, :] = row_p
-            big = numpy.abs(M[:, k, k])
-            ok &= (big > 0.0) & numpy.isfinite(big)
-            umax, umin = numpy.maximum(umax, big), numpy.minimum(umin, big)
-            inv = 1.0 / M[:, k, k]
-            inv_diag[:, k] = inv
-            lower = M[:, k + 1:, k] * inv[:, None]
-            M[:, k + 1:, k] = lower
-            M[:, k + 1:, k + 1:] -= lower[:, :, None] * M[:, k, None, k + 1:]
-    ok &= umin > RANK_TOL * umax
-    status = numpy.where(ok, 0, SINGULAR).astype(numpy.int32).reshape(batch)
-    shape = batch + (n,)
-    return (Q, M.reshape(batch + (n, n)), inv_diag.reshape(shape), piv.reshape(shape), status)
-
-
-def _range_lu_factor_one(z, P, B, batch):
-    """:func:`_range_lu_factor` of one state on Python floats (lists), in the C's order of operations."""
-    import math
-
-    n1 = [(z[Z_P1 + i] - z[Z_P + i]) / P[P_L1] for i in range(3)]
-    n2 = [(z[Z_P2 + i] - z[Z_P + i]) / P[P_L2] for i in range(3)]
-
-    def unit(v):
-        inv = 1.0 / math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
-        return [v[0] * inv, v[1] * inv, v[2] * inv]
-
-    def cross(a, b):
-        return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-
-    with numpy.errstate(all="ignore"):
-        try:
-            s = unit([n1[i] + n2[i] for i in range(3)])
-            t = unit([n1[i] - n2[i] for i in range(3)])
-            nN = unit([P[P_W1] * n1[i] + P[P_W2] * n2[i] for i in range(3)])
-            a = unit(cross(n1, n2))
-        except (ZeroDivisionError, ValueError):  # a zero or non-finite norm: singular, as in C
-            nan = [math.nan] * 3
-            s = t = nN = a = nan
-    b = cross(nN, a)
-
-    def row(q, block):
-        return [q[0] * B[block][j] + q[1] * B[block + 1][j] + q[2] * B[block + 2][j] for j in range(6)]
-
-    M = [row(s, R_LOAD), row(t, R_LOAD), row(a, R_TAU_N), row(b, R_TAU_N), list(B[R_THETA]), list(B[R_PSI])]
-    n = 6
-    piv, inv_diag, ok = [0] * n, [math.nan] * n, True
-    umax, umin = 0.0, math.inf
-    for k in range(n):
-        p, big = k, abs(M[k][k])
-        for i in range(k + 1, n):
-            if abs(M[i][k]) > big:
-                big, p = abs(M[i][k]), i
-        piv[k] = p
-        M[k], M[p] = M[p], M[k]
-        if not (big > 0.0 and math.isfinite(big)):
-            ok = False
-            break
-        umax, umin = max(umax, big), min(umin, big)
-        inv = 1.0 / M[k][k]
-        inv_diag[k] = inv
-        for i in range(k + 1, n):
-            low = M[i][k] * inv
-            M[i][k] = low
-            Mi, Mk = M[i], M[k]
-            for j in range(k + 1, n):
-                Mi[j] -= low * Mk[j]
-    ok = ok and umin > RANK_TOL * umax
-    shape = batch + (n,)
-    return (numpy.array([s, t, a, b], dtype=float).reshape(batch + (4, 3)), numpy.array(M, dtype=float).reshape(batch + (n, n)),
-            numpy.array(inv_diag, dtype=float).reshape(shape), numpy.array(piv, dtype=numpy.intp).reshape(shape),
-            numpy.full(batch, 0 if ok else SINGULAR, dtype=numpy.int32))
-
-
-def _range_lu_solve(factored, r):
-    """u = M^-1 Q^T r from :func:`_range_lu_factor`, as slungload_range_lu_solve; status SINGULAR where
-    the factorization failed or u is not finite (u NaN there)."""
-    Q, M, inv_diag, piv, status = factored
-    batch = numpy.broadcast_shapes(status.shape, r.shape[:-1])
-    r = numpy.broadcast_to(r, batch + r.shape[-1:])
-    Q, M = numpy.broadcast_to(Q, batch + Q.shape[-2:]), numpy.broadcast_to(M, batch + M.shape[-2:])
-    inv_diag = numpy.broadcast_to(inv_diag, batch + inv_diag.shape[-1:])
-    piv = numpy.broadcast_to(piv, batch + piv.shape[-1:])
-    status = numpy.broadcast_to(status, batch)
-    if numpy.prod(batch, dtype=int) == 1:  # one state: Python floats, in the C's order of operations
-        return _range_lu_solve_one(Q.reshape(4, 3).tolist(), M.reshape(6, 6).tolist(), inv_diag.reshape(6).tolist(),
-                                   piv.reshape(6).tolist(), int(status.reshape(-1)[0]), r.reshape(-1).tolist(), batch)
-
-    def dot(q, block):
-        return (q[..., 0] * r[..., block] + q[..., 1] * r[..., block + 1]) + q[..., 2] * r[..., block + 2]
-
-    y = numpy.stack([dot(Q[..., 0, :], R_LOAD), dot(Q[..., 1, :], R_LOAD), dot(Q[..., 2, :], R_TAU_N),
-                     dot(Q[..., 3, :], R_TAU_N), r[..., R_THETA], r[..., R_PSI]], axis=-1).reshape(-1, 6).copy()
-    M, inv_diag, piv = M.reshape(-1, 6, 6), inv_diag.reshape(-1, 6), piv.reshape(-1, 6)
-    m, n = y.shape
-    every = numpy.arange(m)
-    u = numpy.empty((m, n))
-    with numpy.errstate(all="ignore"):
-        for k in range(n):  # the row exchanges, in order, then L (its rows are in their final places)
-            p = piv[:, k]
-            yk, yp = y[every, k].copy(), y[every, p].copy()
-            y[every, p] = yk
-            y[every, k] = yp
-        for k in range(n):
-            y[:, k + 1:] -= M[:, k + 1:, k] * y[:, k:k + 1]
-        for k in range(n - 1, -1, -1):
-            acc = y[:, k].copy()
-            for j in range(k + 1, n):
-                acc -= M[:, k, j] * u[:, j]
-            u[:, k] = acc * inv_diag[:, k]
-    u = u.reshape(batch + (n,))
-    status = numpy.where((status == 0) & numpy.isfinite(u).all(axis=-1), 0, SINGULAR).astype(numpy.int32)
-    u[status != 0] = numpy.nan
-    return u, status
-
-
-def _range_lu_solve_one(Q, M, inv_diag, piv, status, r, batch):
-    """:func:`_range_lu_solve` of one state on Python floats."""
-    import math
-
-    s, t, a, b = Q
-
-    def dot(q, block):
-        return q[0] * r[block] + q[1] * r[block + 1] + q[2] * r[block + 2]
-
-    y = [dot(s, R_LOAD), dot(t, R_LOAD), dot(a, R_TAU_N), dot(b, R_TAU_N), r[R_THETA], r[R_PSI]]
-    n = 6
-    for k in range(n):
-        p = piv[k]
-        y[k], y[p] = y[p], y[k]
-    for k in range(n):
-        for i in range(k + 1, n):
-            y[i] -= M[i][k] * y[k]
-    u = [0.0] * n
-    with numpy.errstate(all="ignore"):
-        for k in range(n - 1, -1, -1):
-            acc = y[k]
-            for j in range(k + 1, n):
-                acc -= M[k][j] * u[j]
-            u[k] = acc * inv_diag[k]
-    ok = status == 0 and all(math.isfinite(x) for x in u)
-    out = numpy.array(u if ok else [math.nan] * n, dtype=float).reshape(batch + (n,))
-    return out, numpy.full(batch, 0 if ok else SINGULAR, dtype=numpy.int32)
-
-
-def _minus_matvec(r, Bd, u):
-    """r - B_dot u, one column at a time (as the C loop)."""
-    for j in range(Bd.shape[-1]):
-        r = r - Bd[..., j] * u[..., None, j]
-    return r
+def _rank_checked(z, margin, *outputs):
+    """The rank check of the closed-form solve (as runtime/c/composites.c): status SINGULAR where a
+    rank_margin <= RANK_TOL^2 or an output is not finite, OUTSIDE_DOMAIN outside Z~; outputs NaN there."""
+    with numpy.errstate(invalid="ignore"):
+        ok = numpy.all(margin > RANK_TOL * RANK_TOL, axis=-1)
+    for out in outputs:
+        ok &= numpy.isfinite(out).all(axis=-1)
+    status = numpy.where(ok, 0, SINGULAR).astype(numpy.int32)
+    status = numpy.where(numpy.broadcast_to(domain_ok(z), status.shape), status, OUTSIDE_DOMAIN).astype(numpy.int32)
+    bad = status != 0
+    for out in outputs:
+        out[bad] = numpy.nan
+    return status
 
 
 def _input_transform(z, nu, P):
-    """u = argmin |B_R u - (nu_bar - A_R)| (SPEC §5), status OUTSIDE_DOMAIN outside Z~."""
-    A_R, B_R = R_affine(z, P)
-    u, status = _range_lu_solve(_range_lu_factor(z, P, B_R), nu_bar(z, nu, P) - A_R)
-    outside = ~numpy.broadcast_to(domain_ok(z), status.shape)
-    u[outside] = numpy.nan
-    status[outside] = OUTSIDE_DOMAIN
-    return u, status
+    """u = ubar(z, nu), the solution of B_R u = nu_bar - A_R (SPEC §5), status OUTSIDE_DOMAIN outside Z~."""
+    u, margin = input_transform_closed_form(z, nu, P)
+    return u, _rank_checked(z, margin, u)
 
 
 def _closed_loop_input(z, jets, P, gains):
@@ -7748,22 +8345,12 @@ def _closed_loop_input(z, jets, P, gains):
 
 
 def _closed_loop_input_rate(z, zdot, jets, P, gains):
-    """u = B_R^+ r with r = nu_bar - A_R; differentiating B_R u = r: u_dot = B_R^+ (r_dot - B_R_dot u)."""
+    """u_cl and its rate along zdot: the forward-mode rate of the closed-form ubar (SPEC §8)."""
     x, xd = state_transform_rate(z, zdot, P)
     # the law reads (p*, ..., p*^(4)); its rate along time reads (p*^(1), ..., p*^(5))
     nu, nud = nu_cl_rate(x, xd, jets[..., :JETS_WIDTH], jets[..., JETS_D1:], P, gains)
-    A, B, Ad, Bd = R_affine_rate(z, zdot, P)
-    nb, nbd = nu_bar_rate(z, zdot, nu, nud, P)
-    factored = _range_lu_factor(z, P, B)  # one factorization, two solves (as runtime/c/composites.c)
-    u, status = _range_lu_solve(factored, nb - A)
-    ud, status_d = _range_lu_solve(factored, _minus_matvec(nbd - Ad, Bd, u))
-    status = numpy.where(status != 0, status, status_d)
-    outside = ~numpy.broadcast_to(domain_ok(z), status.shape)
-    status[outside] = OUTSIDE_DOMAIN
-    bad = status != 0
-    u[bad] = numpy.nan
-    ud[bad] = numpy.nan
-    return u, ud, status
+    u, margin, ud = input_transform_closed_form_rate(z, zdot, nu, nud, P)
+    return u, ud, _rank_checked(z, margin, u, ud)
 
 
 def _attitude_input(zbar, jets, P, gains):

@@ -1,6 +1,7 @@
 """SPEC §5–6: the input transformation, the decoupling identities (26a–c), and h = g⁻¹."""
 
 import numpy as np
+import slungload_codegen as slc
 import reference as ref
 from conftest import INPUTS, PAPER_P, params, rel_err, states, transformed_states
 from hypothesis import given
@@ -19,6 +20,36 @@ def test_input_transform_achieves_nu_bar_and_fixes_the_tension_ratio(kernels, zP
     assert rel_err(A_R + B_R @ u, nb) < 1e-9
     T1, T2 = kernels.tensions(z, u, P)
     assert abs(T1 * P[6] - T2 * P[5]) < 1e-9 * (abs(T1) + abs(T2) + 1)
+
+
+@given(states(), INPUTS)
+def test_the_closed_form_blocks_are_B_Rs(kernels, zP, nu):
+    """The closed form's two 2x2 blocks, rebuilt from B_R (R_affine): their rank margins (sin^2 of the
+    angle between the rows) match, and B_R has no coupling where the closed form assumes none.
+
+    gamma_i moves u_i along e_i = n_i x a (a = n1 x n2) by m_i l_i per unit n-double-dot, beta_i along a;
+    neither changes n_i.u_i, so the tensions stay.  Rows: a.tau_N, theta^(2) | b.tau_N, psi^(2), b = N x a."""
+    z, P = zP
+    _, B = kernels.R_affine(z, P)
+    n1, n2 = (z[3:6] - z[0:3]) / P[3], (z[6:9] - z[0:3]) / P[4]
+    a = np.cross(n1, n2)
+    b = np.cross(P[5] * n1 + P[6] * n2, a)
+    rows = np.stack([a @ B[3:6], B[6], b @ B[3:6], B[7]])
+    cols = np.zeros((6, 4))
+    for i, (n, mass, length) in enumerate(((n1, P[1], P[3]), (n2, P[2], P[4]))):
+        cols[3 * i:3 * i + 3, i] = mass * length * np.cross(n, a)  # gamma_i
+        cols[3 * i:3 * i + 3, 2 + i] = mass * length * a  # beta_i
+    C = rows @ cols
+    E, G = C[0:2, 0:2], C[2:4, 2:4]
+    scale = np.abs(C).max()
+    assert np.abs(C[0:2, 2:4]).max() < 1e-10 * scale and np.abs(C[2, 0:2]).max() < 1e-10 * scale
+
+    def sin2(M):
+        return np.linalg.det(M) ** 2 / ((M[0] @ M[0]) * (M[1] @ M[1]))
+
+    _, margin = kernels.input_transform_closed_form(z, nu, P)
+    assert np.allclose(margin, [sin2(E), sin2(G)], rtol=1e-8, atol=1e-12)
+    assert np.all(margin > slc.layout.TOLERANCES["RANK_TOL"] ** 2) and np.all(margin <= 1 + 1e-12)
 
 
 @given(states(), INPUTS)

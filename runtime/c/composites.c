@@ -1,82 +1,71 @@
-/* The composite kernels: chains of generated kernels and a least-squares solve (SPEC sec. 5, 7, 8).
+/* The composite kernels: chains of generated kernels and the rank check of ubar (SPEC sec. 5, 7, 8).
  * Hand-written; the emitter copies this file verbatim into generated/slungload_kernels.c.  Their
  * prototypes, documentation and batch versions are generated from the IR (derive/kernels.py, whose
  * `uses` lists the kernels each one chains). */
 #include "slungload_kernels.h"
 
 #include <math.h>
+#include <stddef.h>
 
-#define SLUNGLOAD_B_SIZE (SLUNGLOAD_R_ROWS * SLUNGLOAD_U_SIZE)
-
-/* u = B_R^+ (nu_bar - A_R) on Z~, z already checked (SPEC sec. 5) */
-static int input_transform_in_domain(const double *z, const double *nu, const double *P, double *u)
+/* The rank check of the closed-form solve: B_R is singular where the rows of either 2 x 2 block are
+ * parallel to within SLUNGLOAD_RANK_TOL (rank_margin = sin^2 of their angle), or the solution is not
+ * finite (SPEC sec. 5).  u and u_dot (NULL: none) are NaN then. */
+static int rank_checked(const double *margin, double *u, double *u_dot)
 {
-    double A_R[SLUNGLOAD_R_ROWS], B_R[SLUNGLOAD_B_SIZE], nb[SLUNGLOAD_R_ROWS];
-    slungload_range_lu f;
-    int i, s;
-    slungload_R_affine(z, P, A_R, B_R);
-    slungload_nu_bar(z, nu, P, nb);
-    for (i = 0; i < SLUNGLOAD_R_ROWS; ++i) nb[i] -= A_R[i];
-    s = slungload_range_lu_factor(z, P, B_R, &f);
-    if (s == SLUNGLOAD_OK) return slungload_range_lu_solve(&f, nb, u);
+    const double tol = SLUNGLOAD_RANK_TOL * SLUNGLOAD_RANK_TOL;
+    if (margin[0] > tol && margin[1] > tol && slungload_all_finite(u, SLUNGLOAD_U_SIZE) &&
+        (u_dot == NULL || slungload_all_finite(u_dot, SLUNGLOAD_U_SIZE)))
+        return SLUNGLOAD_OK;
     slungload_fill_nan(u, SLUNGLOAD_U_SIZE);
-    return s;
+    if (u_dot != NULL) slungload_fill_nan(u_dot, SLUNGLOAD_U_SIZE);
+    return SLUNGLOAD_SINGULAR;
 }
 
-/* u = argmin |B_R u - (nu_bar - A_R)| (SPEC sec. 5) */
+/* u = ubar(z, nu), the solution of B_R u = nu_bar - A_R (SPEC sec. 5) */
 int slungload_input_transform(const double *z, const double *nu, const double *P, double *u)
 {
+    double margin[2];
     const int s = slungload_check_domain(z, P);
-    if (s == SLUNGLOAD_OK) return input_transform_in_domain(z, nu, P, u);
-    slungload_fill_nan(u, SLUNGLOAD_U_SIZE);
-    return s;
+    if (s != SLUNGLOAD_OK) {
+        slungload_fill_nan(u, SLUNGLOAD_U_SIZE);
+        return s;
+    }
+    slungload_input_transform_closed_form(z, nu, P, u, margin);
+    return rank_checked(margin, u, NULL);
 }
 
 /* u_cl(t, z) = ubar(z, nu_cl(t, g(z))) (SPEC sec. 7) */
 int slungload_closed_loop_input(const double *z, const double *jets, const double *P, const double *gains, double *u)
 {
-    double x[SLUNGLOAD_X_SIZE], nu[SLUNGLOAD_NU_SIZE];
-    int s = slungload_check_domain(z, P);
+    double x[SLUNGLOAD_X_SIZE], nu[SLUNGLOAD_NU_SIZE], margin[2];
+    const int s = slungload_check_domain(z, P);
     if (s != SLUNGLOAD_OK) {
         slungload_fill_nan(u, SLUNGLOAD_U_SIZE);
         return s;
     }
     slungload_state_transform(z, P, x);
     slungload_nu_cl(x, jets, P, gains, nu);
-    return input_transform_in_domain(z, nu, P, u);
+    slungload_input_transform_closed_form(z, nu, P, u, margin);
+    return rank_checked(margin, u, NULL);
 }
 
-/* u_cl and its rate along zdot: u = B_R^+ r, r = nu_bar - A_R; differentiating B_R u = r gives
- * u_dot = B_R^+ (r_dot - B_R_dot u), whose right side is in B_R's range too (SPEC sec. 8) */
+/* u_cl and its rate along zdot: the forward-mode rate of the closed-form ubar along (zdot, nu_dot),
+ * nu_dot the rate of nu_cl along (Dg zdot, the trajectory's rate) (SPEC sec. 8) */
 int slungload_closed_loop_input_rate(const double *z, const double *zdot, const double *jets, const double *P,
                                      const double *gains, double *u, double *u_dot)
 {
-    double x[SLUNGLOAD_X_SIZE], xd[SLUNGLOAD_X_SIZE], nu[SLUNGLOAD_NU_SIZE], nud[SLUNGLOAD_NU_SIZE];
-    double A[SLUNGLOAD_R_ROWS], B[SLUNGLOAD_B_SIZE], Ad[SLUNGLOAD_R_ROWS], Bd[SLUNGLOAD_B_SIZE];
-    double nb[SLUNGLOAD_R_ROWS], nbd[SLUNGLOAD_R_ROWS];
-    slungload_range_lu f;
-    int i, j, s = slungload_check_domain(z, P);
-    if (s == SLUNGLOAD_OK) {
-        slungload_state_transform_rate(z, zdot, P, x, xd);
-        /* the law reads (p*, ..., p*^(4)); its rate along time reads (p*^(1), ..., p*^(5)) */
-        slungload_nu_cl_rate(x, xd, jets, jets + SLUNGLOAD_JETS_D1, P, gains, nu, nud);
-        slungload_R_affine_rate(z, zdot, P, A, B, Ad, Bd);
-        slungload_nu_bar_rate(z, zdot, nu, nud, P, nb, nbd);
-        for (i = 0; i < SLUNGLOAD_R_ROWS; ++i) nb[i] -= A[i];
-        s = slungload_range_lu_factor(z, P, B, &f);
-        if (s == SLUNGLOAD_OK) s = slungload_range_lu_solve(&f, nb, u);
-        if (s == SLUNGLOAD_OK) {
-            for (i = 0; i < SLUNGLOAD_R_ROWS; ++i) {
-                nbd[i] -= Ad[i];
-                for (j = 0; j < SLUNGLOAD_U_SIZE; ++j) nbd[i] -= Bd[i * SLUNGLOAD_U_SIZE + j] * u[j];
-            }
-            s = slungload_range_lu_solve(&f, nbd, u_dot);
-        }
-        if (s == SLUNGLOAD_OK) return s;
+    double x[SLUNGLOAD_X_SIZE], xd[SLUNGLOAD_X_SIZE], nu[SLUNGLOAD_NU_SIZE], nud[SLUNGLOAD_NU_SIZE], margin[2];
+    const int s = slungload_check_domain(z, P);
+    if (s != SLUNGLOAD_OK) {
+        slungload_fill_nan(u, SLUNGLOAD_U_SIZE);
+        slungload_fill_nan(u_dot, SLUNGLOAD_U_SIZE);
+        return s;
     }
-    slungload_fill_nan(u, SLUNGLOAD_U_SIZE);
-    slungload_fill_nan(u_dot, SLUNGLOAD_U_SIZE);
-    return s;
+    slungload_state_transform_rate(z, zdot, P, x, xd);
+    /* the law reads (p*, ..., p*^(4)); its rate along time reads (p*^(1), ..., p*^(5)) */
+    slungload_nu_cl_rate(x, xd, jets, jets + SLUNGLOAD_JETS_D1, P, gains, nu, nud);
+    slungload_input_transform_closed_form_rate(z, zdot, nu, nud, P, u, margin, u_dot);
+    return rank_checked(margin, u, u_dot);
 }
 
 /* The attitude loop (SPEC sec. 8): throttle U_i = n_i.u_cl,i / n_i.r_i and

@@ -105,13 +105,3 @@ int slungload_simulate_attitude(long n_steps, double dt, int method, const doubl
 /* Internal helpers shared by the runtime files (not a stable API). */
 int slungload_all_finite(const double *a, int n);
 void slungload_fill_nan(double *a, int n);
-/* B_R u = r projected onto an orthonormal basis Q (s, t, a, b of linalg.c) of B_R's range, M = Q^T B_R
- * factored by LU with partial pivoting (runtime/c/linalg.c). */
-typedef struct {
-    double Q[12];                       /* s, t, a, b */
-    double M[SLUNGLOAD_U_SIZE * SLUNGLOAD_U_SIZE]; /* L below the diagonal, U above */
-    double inv_diag[SLUNGLOAD_U_SIZE];  /* 1 / U_kk */
-    int piv[SLUNGLOAD_U_SIZE];          /* row exchanged with row k at step k */
-} slungload_range_lu;
-int slungload_range_lu_factor(const double *z, const double *P, const double *B, slungload_range_lu *f);
-int slungload_range_lu_solve(const slungload_range_lu *f, const double *r, double *u);
