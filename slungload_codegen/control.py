@@ -42,7 +42,7 @@ OUTPUTS = {"force": (Z.size, U.size), "attitude": (ZBAR.size, V.size)}  # output
 C_STEPPERS = {"fully_actuated": "force", "attitude": "attitude"}  # C stepper: the output it integrates
 
 __all__ = ["Controller", "PaperController", "AttitudeController", "FunctionController", "controller", "describe",
-           "ControllerSpec", "paper_initial_state"]
+           "ControllerSpec", "off_manifold_policy", "paper_initial_state"]
 
 
 @runtime_checkable
@@ -260,9 +260,13 @@ class FunctionController:
     jet_order = None
     c_stepper = None
 
-    def __init__(self, fn, state_width: int = Z.size, output: str | None = None, name: str | None = None):
+    def __init__(self, fn, state_width: int = Z.size, output: str | None = None, name: str | None = None,
+                 off_manifold: str = "refuse"):
         if not callable(fn):
             raise ParameterError(f"controller(fn, ...) needs a callable; got {type(fn).__name__}")
+        if off_manifold not in OFF_MANIFOLD:
+            raise ParameterError(f"off_manifold must be one of {OFF_MANIFOLD}; got {off_manifold!r}")
+        self.off_manifold = off_manifold
         if output is None:
             output = next((o for o, (w, _) in OUTPUTS.items() if w == state_width), None)
         self.fn = fn
@@ -275,14 +279,22 @@ class FunctionController:
         return self.fn(t, z)
 
     def __repr__(self):
-        return f"controller({self.name}, state_width={self.state_width}, output={self.output!r})"
+        return (f"controller({self.name}, state_width={self.state_width}, output={self.output!r}, "
+                f"off_manifold={self.off_manifold!r})")
 
 
-def controller(fn, state_width: int = Z.size, output: str | None = None, name: str | None = None) -> FunctionController:
+def controller(fn, state_width: int = Z.size, output: str | None = None, name: str | None = None,
+               off_manifold: str = "refuse") -> FunctionController:
     """Declare a plain function ``fn(t, z)`` a controller for :func:`slc.simulate`.
 
     ``state_width`` 18 (default) takes ``z`` and returns forces ``u`` (6); 24 takes
     ``zbar = (z, r1, r2)`` and returns ``v = (U1, U2, ω_r1, ω_r2)`` (8).
+
+    ``off_manifold`` declares what the plant may give ``fn`` when the measured state is off the
+    constraint manifold (measurement noise, a slack cable of :class:`slc.MujocoPlant`), as for
+    :class:`PaperController`: ``"refuse"`` (default) — such a state never reaches ``fn``: noise is
+    refused up front and a MuJoCo run ends at the first one (``left_domain``, with the reason);
+    ``"project"`` — ``fn`` gets the measurement projected onto the manifold (:func:`slc.project`).
 
     Examples
     --------
@@ -293,7 +305,17 @@ def controller(fn, state_width: int = Z.size, output: str | None = None, name: s
     >>> slc.simulate(hover, slc.paper_initial_state(P), t_final=0.02, dt=0.01, P=P).status.ok
     True
     """
-    return FunctionController(fn, state_width, output, name)
+    return FunctionController(fn, state_width, output, name, off_manifold)
+
+
+def off_manifold_policy(ctrl) -> str:
+    """What ``ctrl`` does with a measured state off the manifold: its declared ``off_manifold``
+    (``"refuse"`` or ``"project"``), and ``"refuse"`` for a controller that declares nothing, so
+    that no plant changes the state a controller sees without its say.  The one rule for every plant."""
+    policy = getattr(ctrl, "off_manifold", "refuse")
+    if policy not in OFF_MANIFOLD:
+        raise ParameterError(f"{type(ctrl).__name__}.off_manifold must be one of {OFF_MANIFOLD}; got {policy!r}")
+    return policy
 
 
 def paper_initial_state(P=None, attitude: bool = False) -> np.ndarray:

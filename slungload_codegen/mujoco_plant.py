@@ -355,6 +355,7 @@ def run(ctrl, spec, z0, P, plant: MujocoPlant, t_final: float, period: float, su
     """The sampled loop of ``ctrl`` on ``plant`` (what :func:`slc.simulate` does with a MujocoPlant):
     ``substeps`` engine steps per control period."""
     from . import loops
+    from .control import OUTPUTS, off_manifold_policy
     from .kernels import load_kernels
     from .simulation import _attitude_result, _force_result, _n_steps, noise_refused
     from .validate import project, state_violation
@@ -379,17 +380,17 @@ def run(ctrl, spec, z0, P, plant: MujocoPlant, t_final: float, period: float, su
     limits = plant.limits()
     rigid = engine.rigid
     width = spec.state_width
-    output = loops._output(ctrl, width, jets)
+    output = loops._output(ctrl, OUTPUTS[spec.output][1], jets)  # checks the output's width
     check = loops._sample_check(kernels, P, width)
     quad = plant.quadrotor
     J = quad.inertias(Pt)
     tau_max = np.broadcast_to(np.asarray(quad.torque_limit, dtype=float), (3,))
     inner = max(1, round(1.0 / (quad.attitude_rate * h)))  # engine steps per inner-loop update
     k_r = float(ctrl.G[GAINS.k_r]) if rigid and hasattr(ctrl, "G") else 0.0
-    # a controller that declares off_manifold="refuse" (the paper's laws by default) stops the run at a
-    # measured state off the manifold (a slack cable); "project", and controllers without the
-    # declaration (slc.controller(fn)), act on the projection
-    refuses = getattr(ctrl, "off_manifold", "project") == "refuse"
+    # a controller that refuses states off the manifold (the paper's laws and slc.controller(fn) by
+    # default, and any that declares nothing) stops the run at the first such measurement (a slack
+    # cable); one that declares "project" acts on the projection (the rule of control.off_manifold_policy)
+    refuses = off_manifold_policy(ctrl) == "refuse"
     if refuses and noise is not None:
         raise noise_refused("MujocoPlant")
 

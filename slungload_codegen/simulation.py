@@ -16,7 +16,7 @@ import numpy as np
 
 from . import _clib, loops
 from .arrays import as_real_array
-from .control import describe
+from .control import describe, off_manifold_policy
 from .errors import CompilerError, DomainError, NonFiniteError, ParameterError, ShapeError
 from .layout import ATTITUDE_JETS_WIDTH, SIM_OUTCOMES, U, V, X, Z, ZBAR
 from .results import AttitudeSimulationResult, BatchResult, BatchSummary, SimulationResult, StatusCode
@@ -224,7 +224,7 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float | None = None, method: s
     if plant is not None and spec.output != "force":
         raise ParameterError(f"plant perturbations are supported for force controllers only; this one's output is "
                              f"{spec.output!r}")
-    if plant is not None and plant.has_noise() and getattr(ctrl, "off_manifold", "refuse") != "project":
+    if plant is not None and plant.has_noise() and off_manifold_policy(ctrl) != "project":
         raise noise_refused("Plant")
     P = _model_params(ctrl, P)
     Pt = plant.true_params(P) if plant is not None else P  # the true plant's parameters
@@ -297,7 +297,9 @@ def noise_refused(plant: str) -> ParameterError:
     """The error for measurement noise given to a controller that refuses states off the manifold."""
     return ParameterError(f"{plant}(noise_std=...) gives the controller measured states off the constraint manifold, "
                           "and this controller refuses those (off_manifold='refuse'): build it with "
-                          "off_manifold='project' to let it project each measurement onto the manifold first")
+                          "off_manifold='project' (PaperController(..., off_manifold='project'), "
+                          "slc.controller(fn, off_manifold='project')) to let it act on each measurement's "
+                          "projection onto the manifold")
 
 
 def _initial_state(z0, spec, P: np.ndarray) -> np.ndarray:

@@ -112,6 +112,35 @@ def test_a_controller_that_refuses_off_manifold_states_ends_the_run_at_the_slack
                      plant=slc.MujocoPlant(noise_std=1e-3))
 
 
+def test_a_function_controller_follows_the_same_rule(projecting):
+    """slc.controller(fn) refuses off-manifold measurements unless it declares off_manifold='project',
+    as on our own plant: undeclared controllers are not handed projections behind their backs."""
+    seen = []
+
+    def law(t, z):
+        seen.append(slc.validate.state_violation(z, P.array()))
+        return projecting(t, z)
+
+    z0 = slc.paper_initial_state(P)
+    plant = slc.MujocoPlant(force=GUST)
+    res = slc.simulate(slc.controller(law), z0, t_final=4.2, control_rate=RATE, plant=plant)
+    assert res.status.code is slc.StatusCode.LEFT_DOMAIN and 4.0 <= res.status.time < 4.05
+    assert "off_manifold='project'" in res.status.message
+    seen.clear()
+    res = slc.simulate(slc.controller(law, off_manifold="project"), z0, t_final=4.2, control_rate=RATE, plant=plant)
+    assert res.status.ok and res.slack
+    assert seen and all(v is None for v in seen)  # fn saw projections only
+
+    class Undeclared:  # a controller class that says nothing about off-manifold states: refused too
+        state_width, output = 18, "force"
+
+        def __call__(self, t, z):
+            return projecting(t, z)
+
+    res = slc.simulate(Undeclared(), z0, t_final=4.2, control_rate=RATE, plant=plant)
+    assert res.status.code is slc.StatusCode.LEFT_DOMAIN and 4.0 <= res.status.time < 4.05
+
+
 def test_a_gust_the_controller_cannot_recover_from_ends_the_run_by_its_domain_check(projecting):
     res = slc.simulate(projecting, slc.paper_initial_state(P), t_final=3.0, control_rate=RATE,
                        plant=slc.MujocoPlant(force=slc.gust((0.0, 0.0, 30.0), 1.0, 0.5)))

@@ -91,6 +91,24 @@ def test_noisy_measurements_need_a_controller_that_projects_them():
         slc.simulate(slc.PaperController(P), Z0, t_final=0.1, plant=slc.Plant(noise_std=1e-3))
 
 
+def test_a_function_controller_declares_its_policy_too():
+    """Noise reaches slc.controller(fn) only if it declares off_manifold='project', and then projected."""
+    law = slc.PaperController(P, off_manifold="project")
+    with pytest.raises(slc.ParameterError, match=r"slc.controller\(fn, off_manifold='project'\)"):
+        slc.simulate(slc.controller(law), Z0, t_final=0.1, plant=slc.Plant(noise_std=1e-3))
+    seen = []
+
+    def fn(t, z):
+        seen.append(slc.validate.state_violation(z, P.array()))
+        return law(t, z)
+
+    res = slc.simulate(slc.controller(fn, off_manifold="project"), Z0, t_final=0.5,
+                       plant=slc.Plant(noise_std=1e-3, seed=3))
+    assert res.status.ok and seen and all(v is None for v in seen)
+    with pytest.raises(slc.ParameterError, match=r"off_manifold must be one of \('refuse', 'project'\)"):
+        slc.controller(fn, off_manifold="ignore")
+
+
 def test_noise_is_seeded():
     ctrl = slc.PaperController(P, off_manifold="project")
     a = slc.simulate(ctrl, Z0, t_final=2.0, plant=slc.Plant(noise_std=1e-3, seed=1))
