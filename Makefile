@@ -43,7 +43,13 @@ derive: $(STAMP)
 mutation: $(STAMP)
 	mkdir -p results && $(PY) tools/mutation.py --json results/mutation.json
 
-bench: $(STAMP)
+# the peers of make bench beyond the test pins (SymForce; CasADi is pinned for the tests already)
+BENCH_STAMP = $(VENV)/.bench-stamp
+$(BENCH_STAMP): $(STAMP) requirements-bench.txt
+	$(PY) -m pip install --quiet -r requirements-bench.txt
+	touch $(BENCH_STAMP)
+
+bench: $(BENCH_STAMP)
 	$(PY) benchmarks/bench.py
 
 clean:

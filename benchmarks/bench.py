@@ -31,6 +31,7 @@ sys.path[:0] = [str(ROOT), str(ROOT / "benchmarks"), str(ROOT / "tests")]
 
 import harness  # noqa: E402
 import natural_casadi  # noqa: E402
+import natural_symforce  # noqa: E402
 import peers  # noqa: E402
 from test_backends import _random_args  # noqa: E402
 
@@ -115,6 +116,15 @@ def main() -> int:
     else:
         cas, nat = {}, {}
         print("(CasADi is not installed: its columns are skipped. pip install -e '.[bench]' adds it.)")
+    symforce_ok = natural_symforce.available()
+    if symforce_ok:
+        zc = _random_args(manifest["closed_loop_input"], rng, 1)
+        gap = natural_symforce.check(kc, zc[0][0], rng.normal(0, 10, 6), zc[2][0])
+        print(f"(SymForce {natural_symforce.version()} natural: Z and A_R, B_R written from docs/math.md with "
+              f"SymForce's jacobian, its own C++; it agrees with ours to {gap:.1e} relative)")
+    else:
+        print("(SymForce, or the Eigen headers CasADi's wheel carries, is not installed: its row is skipped. "
+              "pip install -r requirements-bench.txt adds both.)")
 
     # 1. operation counts ------------------------------------------------------------------
     print("\n1. Operations (CSE'd expression DAG; composites: the sum of the kernels they chain, for ours)")
@@ -142,6 +152,14 @@ def main() -> int:
         nratio = f"{q['casadi'] / q['ours']:>10.2f}x" if "casadi" in q else fmt(None, 11)
         print(f"   {LABEL[name]:<28}{r['ours']:>9.1f}{fmt(r.get('casadi'), 9, 1)}{ratio}"
               f"{fmt(q.get('ours'), 9, 1)}{fmt(q.get('casadi'), 12, 1)}{nratio}")
+
+    if symforce_ok:
+        s_ns = harness.run(inputs, symforce=True)  # its own harness too
+        print("   SymForce natural (its C++ on Eigen matrices, the same flags, C++14):")
+        print(f"   {'function':<28}{'ours':>9}{'SymForce':>9}{'SymF./ours':>13}")
+        for name in natural_symforce.SYMFORCE_KERNELS:
+            q = s_ns[name]
+            print(f"   {LABEL[name]:<28}{q['ours']:>9.1f}{q['symforce']:>9.1f}{q['symforce'] / q['ours']:>12.2f}x")
 
     # 3. Python -------------------------------------------------------------------------------------
     print(f"\n3. From Python: µs per state — single call, and a batch of {BATCH} states")

@@ -2,8 +2,9 @@
 
 Every function is called through a pointer, over a fixed set of valid inputs,
 in alternating rounds (ours, peer, ours, peer, ...); the median per call is
-reported.  Our kernels and CasADi's generated C are compiled with the same
-compiler and flags into one executable.
+reported.  Our kernels and the peer's generated code (CasADi's C, or SymForce's
+C++ through :mod:`natural_symforce`'s wrappers) are compiled with the same
+compiler and optimization flags into one executable.
 """
 
 from __future__ import annotations
@@ -88,10 +89,12 @@ CASE = r"""
 """
 
 
-def _wrappers(peer_names):
+def _wrappers(peer_names, cxx_names=()):
     lines = []
     for name, (call, _, _) in OURS.items():
         lines.append(f"static void ours_{name}(const double **in, double **out) {{ {call}; }}")
+    for name in cxx_names:  # defined in the C++ object (extern "C")
+        lines.append(f"void peer_{name}(const double **in, double **out);")
     for name in peer_names:
         lines.append(
             f"static casadi_int iw_{name}[256]; static casadi_real w_{name}[65536];\n"
@@ -101,10 +104,17 @@ def _wrappers(peer_names):
     return "\n".join(lines)
 
 
-def run(inputs: dict, peer_functions: dict | None = None, nstates: int = 1000, rounds: int = 41) -> dict:
-    """Compile the harness and return {kernel: {"ours": ns, "casadi": ns}} per call."""
+def run(inputs: dict, peer_functions: dict | None = None, nstates: int = 1000, rounds: int = 41,
+        symforce: bool = False) -> dict:
+    """Compile the harness and return {kernel: {"ours": ns, "casadi": ns}} per call; with
+    ``symforce``, the peer is SymForce's C++ of :mod:`natural_symforce` instead of CasADi."""
     order = ["z", "u", "nu", "P", "jets", "gains"]
     peer_functions = peer_functions or {}
+    cxx_names = ()
+    if symforce:
+        import natural_symforce
+
+        cxx_names = natural_symforce.SYMFORCE_KERNELS
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         peer_include = ""
@@ -120,18 +130,23 @@ def run(inputs: dict, peer_functions: dict | None = None, nstates: int = 1000, r
             peer_src = [str(tmp / "peers.c")]
             for name, (f, _) in peer_functions.items():
                 assert f.sz_iw() <= 256 and f.sz_w() <= 65536 and f.sz_arg() <= 8 and f.sz_res() <= 4, name
+        objects = []
+        if symforce:
+            objects.append(str(natural_symforce.compile_object(tmp, [f for f in CFLAGS if not f.startswith("-std")])))
         cases = []
+        who = "symforce" if symforce else "casadi"
         for name, (_, names, _) in OURS.items():
             which = ", ".join(str(order.index(n)) for n in names)
-            peer = name in peer_functions
+            peer = name in peer_functions or name in cxx_names
             cases.append(CASE.format(
                 name=name, which=which, nin=len(names),
                 peer_round=f"b[r] = round_ns(peer_{name}, {len(names)}, which, out);" if peer else "",
-                peer_print=(f'qsort(b, ROUNDS, sizeof(double), cmp); printf("{name} casadi %.2f\\n", b[ROUNDS / 2]);'
+                peer_print=(f'qsort(b, ROUNDS, sizeof(double), cmp); printf("{name} {who} %.2f\\n", b[ROUNDS / 2]);'
                             if peer else ""),
             ))
         src = SOURCE.format(peer_include=peer_include, nstates=nstates, rounds=rounds,
-                            wrappers=_wrappers(list(peer_functions)), ninputs=len(order), cases="".join(cases))
+                            wrappers=_wrappers(list(peer_functions), cxx_names), ninputs=len(order),
+                            cases="".join(cases))
         (tmp / "harness.c").write_text(src)
         with open(tmp / "inputs.bin", "wb") as fh:
             for n in order:
@@ -139,11 +154,16 @@ def run(inputs: dict, peer_functions: dict | None = None, nstates: int = 1000, r
                 np.array([arr.shape[1]], dtype=np.int64).tofile(fh)
                 arr.tofile(fh)
         exe = tmp / "harness"
-        cmd = ["cc", *CFLAGS, f"-I{ROOT / 'generated'}", f"-I{tmp}", "-o", str(exe), str(tmp / "harness.c"),
-               str(ROOT / "generated" / "slungload_kernels.c"), *peer_src, "-lm"]
-        build = subprocess.run(cmd, capture_output=True, text=True)
+        sources = [str(tmp / "harness.c"), str(ROOT / "generated" / "slungload_kernels.c"), *peer_src]
+        for src in sources:  # C objects, linked by c++ when there is a C++ peer
+            cmd = ["cc", *CFLAGS, f"-I{ROOT / 'generated'}", f"-I{tmp}", "-c", src, "-o", src + ".o"]
+            build = subprocess.run(cmd, capture_output=True, text=True)
+            if build.returncode != 0:
+                raise RuntimeError(f"compiling the benchmark harness failed:\n{build.stderr[-3000:]}")
+        link = ["c++" if objects else "cc", "-o", str(exe), *[s + ".o" for s in sources], *objects, "-lm"]
+        build = subprocess.run(link, capture_output=True, text=True)
         if build.returncode != 0:
-            raise RuntimeError(f"compiling the benchmark harness failed:\n{build.stderr[-3000:]}")
+            raise RuntimeError(f"linking the benchmark harness failed:\n{build.stderr[-3000:]}")
         out = subprocess.run([str(exe), str(tmp / "inputs.bin")], check=True, capture_output=True, text=True).stdout
     result: dict = {}
     for line in out.splitlines():
