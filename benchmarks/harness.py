@@ -155,12 +155,14 @@ def run(inputs: dict, peer_functions: dict | None = None, nstates: int = 1000, r
                 arr.tofile(fh)
         exe = tmp / "harness"
         sources = [str(tmp / "harness.c"), str(ROOT / "generated" / "slungload_kernels.c"), *peer_src]
-        for src in sources:  # C objects, linked by c++ when there is a C++ peer
-            cmd = ["cc", *CFLAGS, f"-I{ROOT / 'generated'}", f"-I{tmp}", "-c", src, "-o", src + ".o"]
+        c_objects = []
+        for src in sources:  # C objects in tmp, linked by c++ when there is a C++ peer
+            c_objects.append(str(tmp / (Path(src).name + ".o")))
+            cmd = ["cc", *CFLAGS, f"-I{ROOT / 'generated'}", f"-I{tmp}", "-c", src, "-o", c_objects[-1]]
             build = subprocess.run(cmd, capture_output=True, text=True)
             if build.returncode != 0:
                 raise RuntimeError(f"compiling the benchmark harness failed:\n{build.stderr[-3000:]}")
-        link = ["c++" if objects else "cc", "-o", str(exe), *[s + ".o" for s in sources], *objects, "-lm"]
+        link = ["c++" if objects else "cc", "-o", str(exe), *c_objects, *objects, "-lm"]
         build = subprocess.run(link, capture_output=True, text=True)
         if build.returncode != 0:
             raise RuntimeError(f"linking the benchmark harness failed:\n{build.stderr[-3000:]}")

@@ -187,14 +187,6 @@ def state_ok(lib, z: np.ndarray, P: np.ndarray) -> bool:
     return lib.slungload_check_state(*_one_state(z, P)) == _OK
 
 
-def project(lib, z: np.ndarray, P: np.ndarray) -> np.ndarray:
-    """slungload_project on one state."""
-    z, P = np.ascontiguousarray(z, dtype=float), np.ascontiguousarray(P, dtype=float)
-    out = np.empty(Z.size)
-    lib.slungload_project(z.ctypes.data, P.ctypes.data, out.ctypes.data)
-    return out
-
-
 def _check(code: int, what: str) -> int:
     if code == BAD_ARGUMENT:  # the Python side checks every argument first: this is a bug
         from .errors import SlungloadError

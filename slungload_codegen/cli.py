@@ -196,7 +196,8 @@ def provenance(scenario: dict, ctrl, res, backend: str, argv) -> dict:
     if scenario["plant"] == "mujoco":
         from .mujoco_plant import MUJOCO_VERSION
 
-        plant.update(vehicles=scenario["vehicles"], mujoco_version=MUJOCO_VERSION, engine_steps_per_sample=res.substeps)
+        plant.update(vehicles=scenario["vehicles"], mujoco_version=MUJOCO_VERSION,
+                     engine_timestep_s=res.dt / res.substeps)  # substeps is at the top level
     if fixed.get("noise_std"):
         plant["seed"] = scenario["seed"]
     return {
