@@ -20,7 +20,7 @@ from . import layout
 from .cse import kernel_cse, printed
 from .files import write  # noqa: F401  (python -m derive writes through emit)
 from .kernels import all_kernels
-from .printing import CPrinter, NumpyPrinter
+from .printing import CPrinter, LaneCPrinter, NumpyPrinter
 
 ROOT = Path(__file__).resolve().parent.parent
 TEMPLATES = ROOT / "templates"
@@ -102,12 +102,16 @@ def render() -> dict[str, str]:
     cprinter, nprinter = CPrinter(), NumpyPrinter()
     c_kernels = [printed(s, c, cprinter) for s, c in zip(specs, cses)]
     np_kernels = [printed(s, c, nprinter) for s, c in zip(specs, cses)]
+    # the same CSE'd forms printed over SLUNGLOAD_LANES states at once (the batches; composites have none)
+    lanes = {s.name: printed(s, c, LaneCPrinter()) for s, c in zip(specs, cses) if not s.composite}
     env = _environment()
     context = {
         "defines": layout.c_defines(),
         "constants": layout.python_constants(),
         "runtime": [runtime_source(r) for r in RUNTIME_C],
         "runtime_header": runtime_source(RUNTIME_H),
+        "lanes": lanes,
+        "lane_functions": _lane_functions(lanes.values()),
     }
     files = {}
     python_runtime = {"numpy/": runtime_source(RUNTIME_NUMPY), "casadi/": runtime_source(RUNTIME_CASADI)}
@@ -121,6 +125,19 @@ def render() -> dict[str, str]:
         files[name] = text
     files["manifest.json"] = json.dumps(manifest(specs, cses), indent=1, sort_keys=False) + "\n"
     return files
+
+
+def _lane_functions(kernels) -> tuple[list, list]:
+    """The libm functions of one and of two arguments the lanes call (their slungload_v_* helpers)."""
+    import re
+
+    used = set()
+    for k in kernels:
+        for code in [c for _, c in k.temps] + [c for _, codes in k.outputs for c in codes]:
+            used |= set(re.findall(r"slungload_v_(\w+)\(", code))
+    used.discard("sqrt")  # the vector instruction, written out in the template
+    two = {"atan2", "pow"}
+    return sorted(used - two), sorted(used & two)
 
 
 def manifest(specs, cses) -> dict:

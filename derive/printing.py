@@ -3,10 +3,12 @@ sqrt, rationals become float divisions, pi a named constant."""
 
 from __future__ import annotations
 
+import re
+
 from sympy.printing.c import C99CodePrinter
 from sympy.printing.numpy import NumPyPrinter
 
-__all__ = ["CPrinter", "NumpyPrinter"]
+__all__ = ["CPrinter", "LaneCPrinter", "NumpyPrinter"]
 
 
 def _pow_parts(printer, expr):
@@ -47,6 +49,21 @@ class CPrinter(C99CodePrinter):
 
     def _print_Pi(self, expr):
         return "SLUNGLOAD_PI"
+
+
+class LaneCPrinter(CPrinter):
+    """The C printer of the batch kernels that evaluate SLUNGLOAD_LANES points at once: every value is
+    a vector over the lanes (GCC/Clang vector extensions, ``slungload_v4d``), so the arithmetic
+    operators act lane by lane and the math functions are the ``slungload_v_*`` helpers of the
+    template (``slungload_v_sqrt`` is the vector square root; the others call libm per lane)."""
+
+    _functions = re.compile(r"\b(sqrt|acos|asin|atan2|atan|cos|sin|tan|exp|log|pow|fabs)\(")
+
+    def doprint(self, expr, assign_to=None):
+        if not getattr(expr, "free_symbols", None):  # a constant: the same value in every lane
+            code = CPrinter().doprint(expr, assign_to)
+            return f"((slungload_v4d){{{code}, {code}, {code}, {code}}})"
+        return self._functions.sub(r"slungload_v_\1(", super().doprint(expr, assign_to))
 
 
 class NumpyPrinter(NumPyPrinter):

@@ -13,6 +13,41 @@
 
 #define SLUNGLOAD_PI 3.14159265358979323846
 
+#if SLUNGLOAD_LANES_AVX
+/* The batch kernels' lanes: SLUNGLOAD_LANES points as one vector (GCC/Clang vector extensions),
+ * compiled for AVX2 and chosen at run time (slungload_lanes_available).  The operators act lane by
+ * lane, the square root is the vector instruction and the other math functions call libm per lane;
+ * no FMA, so every lane rounds as the one-point kernel does. */
+#define SLUNGLOAD_LANES_TARGET __attribute__((target("avx2")))
+typedef double slungload_v4d __attribute__((vector_size(SLUNGLOAD_LANES * sizeof(double))));
+
+SLUNGLOAD_LANES_TARGET static inline slungload_v4d slungload_v_sqrt(slungload_v4d a)
+{
+    return __builtin_ia32_sqrtpd256(a);
+}
+#define SLUNGLOAD_V_LIBM1(f)                                                            \
+    SLUNGLOAD_LANES_TARGET static inline slungload_v4d slungload_v_##f(slungload_v4d a) \
+    {                                                                                   \
+        slungload_v4d r;                                                                \
+        int j;                                                                          \
+        for (j = 0; j < SLUNGLOAD_LANES; ++j) r[j] = f(a[j]);                           \
+        return r;                                                                       \
+    }
+#define SLUNGLOAD_V_LIBM2(f)                                                                             \
+    SLUNGLOAD_LANES_TARGET static inline slungload_v4d slungload_v_##f(slungload_v4d a, slungload_v4d b) \
+    {                                                                                                    \
+        slungload_v4d r;                                                                                 \
+        int j;                                                                                           \
+        for (j = 0; j < SLUNGLOAD_LANES; ++j) r[j] = f(a[j], b[j]);                                      \
+        return r;                                                                                        \
+    }
+SLUNGLOAD_V_LIBM1(acos)
+SLUNGLOAD_V_LIBM1(cos)
+SLUNGLOAD_V_LIBM1(fabs)
+SLUNGLOAD_V_LIBM1(sin)
+SLUNGLOAD_V_LIBM2(atan2)
+#endif
+
 
 int slungload_tensions(const double *z, const double *u, const double *P, double *T)
 {
@@ -74,11 +109,76 @@ int slungload_tensions(const double *z, const double *u, const double *P, double
     T[1] = _tmp5*(-_tmp1*_tmp2 + _tmp3*_tmp4);
     return SLUNGLOAD_OK;
 }
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_tensions at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET static void slungload_tensions_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *T)
+{
+    slungload_v4d out;
+    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
+    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
+    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
+    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
+    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
+    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
+    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
+    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
+    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
+    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
+    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
+    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
+    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
+    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
+    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
+    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
+    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
+    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
+    const slungload_v4d u1_x = {u[0], u[u_stride + 0], u[2 * u_stride + 0], u[3 * u_stride + 0]};
+    const slungload_v4d u1_y = {u[1], u[u_stride + 1], u[2 * u_stride + 1], u[3 * u_stride + 1]};
+    const slungload_v4d u1_z = {u[2], u[u_stride + 2], u[2 * u_stride + 2], u[3 * u_stride + 2]};
+    const slungload_v4d u2_x = {u[3], u[u_stride + 3], u[2 * u_stride + 3], u[3 * u_stride + 3]};
+    const slungload_v4d u2_y = {u[4], u[u_stride + 4], u[2 * u_stride + 4], u[3 * u_stride + 4]};
+    const slungload_v4d u2_z = {u[5], u[u_stride + 5], u[2 * u_stride + 5], u[3 * u_stride + 5]};
+    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
+    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
+    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
+    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
+    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
+    const slungload_v4d inv_l1 = 1.0/((l1));
+    const slungload_v4d inv_l2 = 1.0/((l2));
+    const slungload_v4d inv_m1 = 1.0/((m1));
+    const slungload_v4d inv_m2 = 1.0/((m2));
+    const slungload_v4d k1 = inv_m1*m;
+    const slungload_v4d k2 = inv_m2*m;
+    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
+    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
+    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
+    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
+    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
+    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
+    const slungload_v4d _tmp0 = k2 + 1;
+    const slungload_v4d _tmp1 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z))) + inv_m1*(n1_x*u1_x + n1_y*u1_y + n1_z*u1_z);
+    const slungload_v4d _tmp2 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
+    const slungload_v4d _tmp3 = inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z))) + inv_m2*(n2_x*u2_x + n2_y*u2_y + n2_z*u2_z);
+    const slungload_v4d _tmp4 = k1 + 1;
+    const slungload_v4d _tmp5 = m/(_tmp0*_tmp4 - ((_tmp2)*(_tmp2)));
+    out = _tmp5*(_tmp0*_tmp1 - _tmp2*_tmp3);
+    T[0] = out[0], T[2 + 0] = out[1], T[4 + 0] = out[2], T[6 + 0] = out[3];
+    out = _tmp5*(-_tmp1*_tmp2 + _tmp3*_tmp4);
+    T[1] = out[0], T[2 + 1] = out[1], T[4 + 1] = out[2], T[6 + 1] = out[3];
+}
+#endif
 
 long slungload_tensions_batch(long n, const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *T)
 {
-    long i, first_failure = 0;
-    for (i = 0; i < n; ++i) {
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            slungload_tensions_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, T + i * 2);
+#endif
+    for (; i < n; ++i) {
         if (slungload_tensions(z + i * z_stride, u + i * u_stride, P + i * P_stride, T + i * 2) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
@@ -99,8 +199,25 @@ int slungload_tensions_checked(const double *z, const double *u, const double *P
 
 long slungload_tensions_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *T)
 {
-    long i;
-    for (i = 0; i < n; ++i)
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(u + j * u_stride, 6) || !slungload_all_finite(P + j * P_stride, 8) || 0)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            slungload_tensions_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, T + i * 2);
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(T + j * 2, 2))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
         if (slungload_tensions_checked(z + i * z_stride, u + i * u_stride, P + i * P_stride, T + i * 2) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
@@ -191,11 +308,117 @@ int slungload_vector_field(const double *z, const double *u, const double *P, do
     zdot[17] = -_tmp11*k2 - g + inv_m2*u2_z;
     return SLUNGLOAD_OK;
 }
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_vector_field at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET static void slungload_vector_field_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *zdot)
+{
+    slungload_v4d out;
+    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
+    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
+    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
+    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
+    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
+    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
+    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
+    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
+    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
+    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
+    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
+    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
+    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
+    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
+    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
+    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
+    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
+    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
+    const slungload_v4d u1_x = {u[0], u[u_stride + 0], u[2 * u_stride + 0], u[3 * u_stride + 0]};
+    const slungload_v4d u1_y = {u[1], u[u_stride + 1], u[2 * u_stride + 1], u[3 * u_stride + 1]};
+    const slungload_v4d u1_z = {u[2], u[u_stride + 2], u[2 * u_stride + 2], u[3 * u_stride + 2]};
+    const slungload_v4d u2_x = {u[3], u[u_stride + 3], u[2 * u_stride + 3], u[3 * u_stride + 3]};
+    const slungload_v4d u2_y = {u[4], u[u_stride + 4], u[2 * u_stride + 4], u[3 * u_stride + 4]};
+    const slungload_v4d u2_z = {u[5], u[u_stride + 5], u[2 * u_stride + 5], u[3 * u_stride + 5]};
+    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
+    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
+    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
+    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
+    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
+    const slungload_v4d g = {P[7], P[P_stride + 7], P[2 * P_stride + 7], P[3 * P_stride + 7]};
+    const slungload_v4d inv_l1 = 1.0/((l1));
+    const slungload_v4d inv_l2 = 1.0/((l2));
+    const slungload_v4d inv_m1 = 1.0/((m1));
+    const slungload_v4d inv_m2 = 1.0/((m2));
+    const slungload_v4d k1 = inv_m1*m;
+    const slungload_v4d k2 = inv_m2*m;
+    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
+    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
+    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
+    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
+    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
+    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
+    const slungload_v4d _tmp0 = k1 + 1;
+    const slungload_v4d _tmp1 = k2 + 1;
+    const slungload_v4d _tmp2 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
+    const slungload_v4d _tmp3 = 1.0/((_tmp0*_tmp1 - ((_tmp2)*(_tmp2))));
+    const slungload_v4d _tmp4 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z))) + inv_m1*(n1_x*u1_x + n1_y*u1_y + n1_z*u1_z);
+    const slungload_v4d _tmp5 = inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z))) + inv_m2*(n2_x*u2_x + n2_y*u2_y + n2_z*u2_z);
+    const slungload_v4d T1_per_m = _tmp3*(_tmp1*_tmp4 - _tmp2*_tmp5);
+    const slungload_v4d _tmp6 = T1_per_m*n1_x;
+    const slungload_v4d _tmp7 = T1_per_m*n1_y;
+    const slungload_v4d _tmp8 = T1_per_m*n1_z;
+    const slungload_v4d T2_per_m = _tmp3*(_tmp0*_tmp5 - _tmp2*_tmp4);
+    const slungload_v4d _tmp9 = T2_per_m*n2_x;
+    const slungload_v4d _tmp10 = T2_per_m*n2_y;
+    const slungload_v4d _tmp11 = T2_per_m*n2_z;
+    out = v_x;
+    zdot[0] = out[0], zdot[18 + 0] = out[1], zdot[36 + 0] = out[2], zdot[54 + 0] = out[3];
+    out = v_y;
+    zdot[1] = out[0], zdot[18 + 1] = out[1], zdot[36 + 1] = out[2], zdot[54 + 1] = out[3];
+    out = v_z;
+    zdot[2] = out[0], zdot[18 + 2] = out[1], zdot[36 + 2] = out[2], zdot[54 + 2] = out[3];
+    out = v1_x;
+    zdot[3] = out[0], zdot[18 + 3] = out[1], zdot[36 + 3] = out[2], zdot[54 + 3] = out[3];
+    out = v1_y;
+    zdot[4] = out[0], zdot[18 + 4] = out[1], zdot[36 + 4] = out[2], zdot[54 + 4] = out[3];
+    out = v1_z;
+    zdot[5] = out[0], zdot[18 + 5] = out[1], zdot[36 + 5] = out[2], zdot[54 + 5] = out[3];
+    out = v2_x;
+    zdot[6] = out[0], zdot[18 + 6] = out[1], zdot[36 + 6] = out[2], zdot[54 + 6] = out[3];
+    out = v2_y;
+    zdot[7] = out[0], zdot[18 + 7] = out[1], zdot[36 + 7] = out[2], zdot[54 + 7] = out[3];
+    out = v2_z;
+    zdot[8] = out[0], zdot[18 + 8] = out[1], zdot[36 + 8] = out[2], zdot[54 + 8] = out[3];
+    out = _tmp6 + _tmp9;
+    zdot[9] = out[0], zdot[18 + 9] = out[1], zdot[36 + 9] = out[2], zdot[54 + 9] = out[3];
+    out = _tmp10 + _tmp7;
+    zdot[10] = out[0], zdot[18 + 10] = out[1], zdot[36 + 10] = out[2], zdot[54 + 10] = out[3];
+    out = _tmp11 + _tmp8 - g;
+    zdot[11] = out[0], zdot[18 + 11] = out[1], zdot[36 + 11] = out[2], zdot[54 + 11] = out[3];
+    out = -_tmp6*k1 + inv_m1*u1_x;
+    zdot[12] = out[0], zdot[18 + 12] = out[1], zdot[36 + 12] = out[2], zdot[54 + 12] = out[3];
+    out = -_tmp7*k1 + inv_m1*u1_y;
+    zdot[13] = out[0], zdot[18 + 13] = out[1], zdot[36 + 13] = out[2], zdot[54 + 13] = out[3];
+    out = -_tmp8*k1 - g + inv_m1*u1_z;
+    zdot[14] = out[0], zdot[18 + 14] = out[1], zdot[36 + 14] = out[2], zdot[54 + 14] = out[3];
+    out = -_tmp9*k2 + inv_m2*u2_x;
+    zdot[15] = out[0], zdot[18 + 15] = out[1], zdot[36 + 15] = out[2], zdot[54 + 15] = out[3];
+    out = -_tmp10*k2 + inv_m2*u2_y;
+    zdot[16] = out[0], zdot[18 + 16] = out[1], zdot[36 + 16] = out[2], zdot[54 + 16] = out[3];
+    out = -_tmp11*k2 - g + inv_m2*u2_z;
+    zdot[17] = out[0], zdot[18 + 17] = out[1], zdot[36 + 17] = out[2], zdot[54 + 17] = out[3];
+}
+#endif
 
 long slungload_vector_field_batch(long n, const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *zdot)
 {
-    long i, first_failure = 0;
-    for (i = 0; i < n; ++i) {
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            slungload_vector_field_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, zdot + i * 18);
+#endif
+    for (; i < n; ++i) {
         if (slungload_vector_field(z + i * z_stride, u + i * u_stride, P + i * P_stride, zdot + i * 18) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
@@ -216,8 +439,25 @@ int slungload_vector_field_checked(const double *z, const double *u, const doubl
 
 long slungload_vector_field_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *zdot)
 {
-    long i;
-    for (i = 0; i < n; ++i)
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(u + j * u_stride, 6) || !slungload_all_finite(P + j * P_stride, 8) || 0)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            slungload_vector_field_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, zdot + i * 18);
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(zdot + j * 18, 18))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
         if (slungload_vector_field_checked(z + i * z_stride, u + i * u_stride, P + i * P_stride, zdot + i * 18) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
@@ -1061,11 +1301,1284 @@ int slungload_vector_field_jacobian(const double *z, const double *u, const doub
     dZ_du[107] = _tmp0 - _tmp270*_tmp361;
     return SLUNGLOAD_OK;
 }
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_vector_field_jacobian at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET static void slungload_vector_field_jacobian_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *dZ_dz, double *dZ_du)
+{
+    slungload_v4d out;
+    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
+    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
+    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
+    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
+    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
+    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
+    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
+    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
+    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
+    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
+    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
+    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
+    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
+    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
+    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
+    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
+    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
+    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
+    const slungload_v4d u1_x = {u[0], u[u_stride + 0], u[2 * u_stride + 0], u[3 * u_stride + 0]};
+    const slungload_v4d u1_y = {u[1], u[u_stride + 1], u[2 * u_stride + 1], u[3 * u_stride + 1]};
+    const slungload_v4d u1_z = {u[2], u[u_stride + 2], u[2 * u_stride + 2], u[3 * u_stride + 2]};
+    const slungload_v4d u2_x = {u[3], u[u_stride + 3], u[2 * u_stride + 3], u[3 * u_stride + 3]};
+    const slungload_v4d u2_y = {u[4], u[u_stride + 4], u[2 * u_stride + 4], u[3 * u_stride + 4]};
+    const slungload_v4d u2_z = {u[5], u[u_stride + 5], u[2 * u_stride + 5], u[3 * u_stride + 5]};
+    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
+    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
+    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
+    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
+    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
+    const slungload_v4d _tmp0 = 1.0/((m2));
+    const slungload_v4d _tmp1 = _tmp0*m;
+    const slungload_v4d _tmp2 = _tmp1 + 1;
+    const slungload_v4d _tmp3 = 1.0/((m1));
+    const slungload_v4d _tmp4 = 1.0/((l1));
+    const slungload_v4d _tmp5 = _tmp3*_tmp4;
+    const slungload_v4d _tmp6 = _tmp5*u1_x;
+    const slungload_v4d _tmp7 = _tmp2*_tmp6;
+    const slungload_v4d _tmp8 = p1_x - p_x;
+    const slungload_v4d _tmp9 = _tmp4*_tmp8;
+    const slungload_v4d _tmp10 = 1.0/((l2));
+    const slungload_v4d _tmp11 = p2_x - p_x;
+    const slungload_v4d _tmp12 = _tmp10*_tmp11;
+    const slungload_v4d _tmp13 = _tmp12*_tmp9;
+    const slungload_v4d _tmp14 = p1_y - p_y;
+    const slungload_v4d _tmp15 = _tmp14*_tmp4;
+    const slungload_v4d _tmp16 = p2_y - p_y;
+    const slungload_v4d _tmp17 = _tmp10*_tmp16;
+    const slungload_v4d _tmp18 = _tmp15*_tmp17;
+    const slungload_v4d _tmp19 = p1_z - p_z;
+    const slungload_v4d _tmp20 = _tmp19*_tmp4;
+    const slungload_v4d _tmp21 = p2_z - p_z;
+    const slungload_v4d _tmp22 = _tmp10*_tmp21;
+    const slungload_v4d _tmp23 = _tmp20*_tmp22;
+    const slungload_v4d _tmp24 = _tmp13 + _tmp18 + _tmp23;
+    const slungload_v4d _tmp25 = _tmp0*_tmp10;
+    const slungload_v4d _tmp26 = _tmp25*u2_x;
+    const slungload_v4d _tmp27 = _tmp24*_tmp26;
+    const slungload_v4d _tmp28 = _tmp10*_tmp9;
+    const slungload_v4d _tmp29 = _tmp12*_tmp4;
+    const slungload_v4d _tmp30 = -_tmp28 - _tmp29;
+    const slungload_v4d _tmp31 = _tmp0*(_tmp12*u2_x + _tmp17*u2_y + _tmp22*u2_z) + _tmp10*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z)));
+    const slungload_v4d _tmp32 = _tmp27 - _tmp30*_tmp31 - _tmp7;
+    const slungload_v4d _tmp33 = _tmp3*m;
+    const slungload_v4d _tmp34 = _tmp33 + 1;
+    const slungload_v4d _tmp35 = _tmp2*_tmp34 - ((_tmp24)*(_tmp24));
+    const slungload_v4d _tmp36 = 1.0/((_tmp35));
+    const slungload_v4d _tmp37 = _tmp36*_tmp9;
+    const slungload_v4d _tmp38 = _tmp32*_tmp37;
+    const slungload_v4d _tmp39 = _tmp26*_tmp34;
+    const slungload_v4d _tmp40 = _tmp24*_tmp6;
+    const slungload_v4d _tmp41 = _tmp3*(_tmp15*u1_y + _tmp20*u1_z + _tmp9*u1_x) + _tmp4*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
+    const slungload_v4d _tmp42 = -_tmp30*_tmp41 - _tmp39 + _tmp40;
+    const slungload_v4d _tmp43 = _tmp12*_tmp36;
+    const slungload_v4d _tmp44 = _tmp42*_tmp43;
+    const slungload_v4d _tmp45 = _tmp24/((_tmp35)*(_tmp35));
+    const slungload_v4d _tmp46 = _tmp45*(-2*_tmp28 - 2*_tmp29);
+    const slungload_v4d _tmp47 = _tmp2*_tmp41 - _tmp24*_tmp31;
+    const slungload_v4d _tmp48 = _tmp47*_tmp9;
+    const slungload_v4d _tmp49 = _tmp46*_tmp48;
+    const slungload_v4d _tmp50 = -_tmp24*_tmp41 + _tmp31*_tmp34;
+    const slungload_v4d _tmp51 = _tmp12*_tmp50;
+    const slungload_v4d _tmp52 = _tmp46*_tmp51;
+    const slungload_v4d _tmp53 = _tmp36*_tmp4;
+    const slungload_v4d _tmp54 = _tmp47*_tmp53;
+    const slungload_v4d _tmp55 = _tmp10*_tmp36;
+    const slungload_v4d _tmp56 = _tmp50*_tmp55;
+    const slungload_v4d _tmp57 = -_tmp54 - _tmp56;
+    const slungload_v4d _tmp58 = _tmp5*u1_y;
+    const slungload_v4d _tmp59 = _tmp2*_tmp58;
+    const slungload_v4d _tmp60 = _tmp25*u2_y;
+    const slungload_v4d _tmp61 = _tmp24*_tmp60;
+    const slungload_v4d _tmp62 = _tmp10*_tmp15;
+    const slungload_v4d _tmp63 = _tmp17*_tmp4;
+    const slungload_v4d _tmp64 = -_tmp62 - _tmp63;
+    const slungload_v4d _tmp65 = -_tmp31*_tmp64 - _tmp59 + _tmp61;
+    const slungload_v4d _tmp66 = _tmp37*_tmp65;
+    const slungload_v4d _tmp67 = _tmp34*_tmp60;
+    const slungload_v4d _tmp68 = _tmp24*_tmp58;
+    const slungload_v4d _tmp69 = -_tmp41*_tmp64 - _tmp67 + _tmp68;
+    const slungload_v4d _tmp70 = _tmp43*_tmp69;
+    const slungload_v4d _tmp71 = _tmp45*(-2*_tmp62 - 2*_tmp63);
+    const slungload_v4d _tmp72 = _tmp48*_tmp71;
+    const slungload_v4d _tmp73 = _tmp51*_tmp71;
+    const slungload_v4d _tmp74 = _tmp5*u1_z;
+    const slungload_v4d _tmp75 = _tmp2*_tmp74;
+    const slungload_v4d _tmp76 = _tmp25*u2_z;
+    const slungload_v4d _tmp77 = _tmp24*_tmp76;
+    const slungload_v4d _tmp78 = _tmp10*_tmp20;
+    const slungload_v4d _tmp79 = _tmp22*_tmp4;
+    const slungload_v4d _tmp80 = -_tmp78 - _tmp79;
+    const slungload_v4d _tmp81 = -_tmp31*_tmp80 - _tmp75 + _tmp77;
+    const slungload_v4d _tmp82 = _tmp37*_tmp81;
+    const slungload_v4d _tmp83 = _tmp34*_tmp76;
+    const slungload_v4d _tmp84 = _tmp24*_tmp74;
+    const slungload_v4d _tmp85 = -_tmp41*_tmp80 - _tmp83 + _tmp84;
+    const slungload_v4d _tmp86 = _tmp43*_tmp85;
+    const slungload_v4d _tmp87 = _tmp45*(-2*_tmp78 - 2*_tmp79);
+    const slungload_v4d _tmp88 = _tmp48*_tmp87;
+    const slungload_v4d _tmp89 = _tmp51*_tmp87;
+    const slungload_v4d _tmp90 = -_tmp29*_tmp31 + _tmp7;
+    const slungload_v4d _tmp91 = _tmp37*_tmp90;
+    const slungload_v4d _tmp92 = -_tmp29*_tmp41 - _tmp40;
+    const slungload_v4d _tmp93 = _tmp43*_tmp92;
+    const slungload_v4d _tmp94 = ((_tmp11)*(_tmp11));
+    const slungload_v4d _tmp95 = 1.0/((l2)*(l2));
+    const slungload_v4d _tmp96 = 2*_tmp45;
+    const slungload_v4d _tmp97 = _tmp50*_tmp96;
+    const slungload_v4d _tmp98 = _tmp4*_tmp97;
+    const slungload_v4d _tmp99 = _tmp95*_tmp98;
+    const slungload_v4d _tmp100 = _tmp94*_tmp99;
+    const slungload_v4d _tmp101 = 1.0/((l1)*(l1));
+    const slungload_v4d _tmp102 = _tmp101*_tmp8;
+    const slungload_v4d _tmp103 = _tmp47*_tmp96;
+    const slungload_v4d _tmp104 = _tmp102*_tmp103;
+    const slungload_v4d _tmp105 = _tmp104*_tmp12;
+    const slungload_v4d _tmp106 = -_tmp31*_tmp63 + _tmp59;
+    const slungload_v4d _tmp107 = _tmp106*_tmp37;
+    const slungload_v4d _tmp108 = -_tmp41*_tmp63 - _tmp68;
+    const slungload_v4d _tmp109 = _tmp108*_tmp43;
+    const slungload_v4d _tmp110 = _tmp104*_tmp17;
+    const slungload_v4d _tmp111 = _tmp11*_tmp95;
+    const slungload_v4d _tmp112 = _tmp111*_tmp98;
+    const slungload_v4d _tmp113 = _tmp112*_tmp16;
+    const slungload_v4d _tmp114 = -_tmp31*_tmp79 + _tmp75;
+    const slungload_v4d _tmp115 = _tmp114*_tmp37;
+    const slungload_v4d _tmp116 = -_tmp41*_tmp79 - _tmp84;
+    const slungload_v4d _tmp117 = _tmp116*_tmp43;
+    const slungload_v4d _tmp118 = _tmp104*_tmp22;
+    const slungload_v4d _tmp119 = _tmp112*_tmp21;
+    const slungload_v4d _tmp120 = -_tmp28*_tmp41 + _tmp39;
+    const slungload_v4d _tmp121 = _tmp120*_tmp43;
+    const slungload_v4d _tmp122 = -_tmp27 - _tmp28*_tmp31;
+    const slungload_v4d _tmp123 = _tmp122*_tmp37;
+    const slungload_v4d _tmp124 = ((_tmp8)*(_tmp8));
+    const slungload_v4d _tmp125 = _tmp10*_tmp103;
+    const slungload_v4d _tmp126 = _tmp101*_tmp125;
+    const slungload_v4d _tmp127 = _tmp124*_tmp126;
+    const slungload_v4d _tmp128 = _tmp111*_tmp97;
+    const slungload_v4d _tmp129 = _tmp128*_tmp9;
+    const slungload_v4d _tmp130 = -_tmp41*_tmp62 + _tmp67;
+    const slungload_v4d _tmp131 = _tmp130*_tmp43;
+    const slungload_v4d _tmp132 = -_tmp31*_tmp62 - _tmp61;
+    const slungload_v4d _tmp133 = _tmp132*_tmp37;
+    const slungload_v4d _tmp134 = _tmp102*_tmp125;
+    const slungload_v4d _tmp135 = _tmp134*_tmp14;
+    const slungload_v4d _tmp136 = _tmp128*_tmp15;
+    const slungload_v4d _tmp137 = -_tmp41*_tmp78 + _tmp83;
+    const slungload_v4d _tmp138 = _tmp137*_tmp43;
+    const slungload_v4d _tmp139 = -_tmp31*_tmp78 - _tmp77;
+    const slungload_v4d _tmp140 = _tmp139*_tmp37;
+    const slungload_v4d _tmp141 = _tmp134*_tmp19;
+    const slungload_v4d _tmp142 = _tmp128*_tmp20;
+    const slungload_v4d _tmp143 = -2*v_x;
+    const slungload_v4d _tmp144 = _tmp143 + 2*v1_x;
+    const slungload_v4d _tmp145 = _tmp143 + 2*v2_x;
+    const slungload_v4d _tmp146 = -_tmp10*_tmp145;
+    const slungload_v4d _tmp147 = -_tmp144*_tmp2*_tmp4 - _tmp146*_tmp24;
+    const slungload_v4d _tmp148 = _tmp147*_tmp37;
+    const slungload_v4d _tmp149 = _tmp144*_tmp24*_tmp4 + _tmp146*_tmp34;
+    const slungload_v4d _tmp150 = _tmp149*_tmp43;
+    const slungload_v4d _tmp151 = -2*v_y;
+    const slungload_v4d _tmp152 = _tmp151 + 2*v1_y;
+    const slungload_v4d _tmp153 = _tmp151 + 2*v2_y;
+    const slungload_v4d _tmp154 = -_tmp10*_tmp153;
+    const slungload_v4d _tmp155 = -_tmp152*_tmp2*_tmp4 - _tmp154*_tmp24;
+    const slungload_v4d _tmp156 = _tmp155*_tmp37;
+    const slungload_v4d _tmp157 = _tmp152*_tmp24*_tmp4 + _tmp154*_tmp34;
+    const slungload_v4d _tmp158 = _tmp157*_tmp43;
+    const slungload_v4d _tmp159 = -2*v_z;
+    const slungload_v4d _tmp160 = _tmp159 + 2*v1_z;
+    const slungload_v4d _tmp161 = _tmp159 + 2*v2_z;
+    const slungload_v4d _tmp162 = -_tmp10*_tmp161;
+    const slungload_v4d _tmp163 = -_tmp160*_tmp2*_tmp4 - _tmp162*_tmp24;
+    const slungload_v4d _tmp164 = _tmp163*_tmp37;
+    const slungload_v4d _tmp165 = _tmp160*_tmp24*_tmp4 + _tmp162*_tmp34;
+    const slungload_v4d _tmp166 = _tmp165*_tmp43;
+    const slungload_v4d _tmp167 = _tmp24*_tmp53;
+    const slungload_v4d _tmp168 = _tmp12*_tmp167;
+    const slungload_v4d _tmp169 = _tmp144*_tmp168;
+    const slungload_v4d _tmp170 = _tmp152*_tmp168;
+    const slungload_v4d _tmp171 = _tmp160*_tmp168;
+    const slungload_v4d _tmp172 = _tmp34*_tmp36;
+    const slungload_v4d _tmp173 = _tmp111*_tmp172;
+    const slungload_v4d _tmp174 = _tmp145*_tmp173;
+    const slungload_v4d _tmp175 = _tmp24*_tmp55;
+    const slungload_v4d _tmp176 = _tmp175*_tmp9;
+    const slungload_v4d _tmp177 = _tmp145*_tmp176;
+    const slungload_v4d _tmp178 = _tmp153*_tmp173;
+    const slungload_v4d _tmp179 = _tmp153*_tmp176;
+    const slungload_v4d _tmp180 = _tmp161*_tmp173;
+    const slungload_v4d _tmp181 = _tmp161*_tmp176;
+    const slungload_v4d _tmp182 = _tmp15*_tmp36;
+    const slungload_v4d _tmp183 = _tmp182*_tmp32;
+    const slungload_v4d _tmp184 = _tmp17*_tmp36;
+    const slungload_v4d _tmp185 = _tmp184*_tmp42;
+    const slungload_v4d _tmp186 = _tmp15*_tmp47;
+    const slungload_v4d _tmp187 = _tmp186*_tmp46;
+    const slungload_v4d _tmp188 = _tmp17*_tmp50;
+    const slungload_v4d _tmp189 = _tmp188*_tmp46;
+    const slungload_v4d _tmp190 = _tmp182*_tmp65;
+    const slungload_v4d _tmp191 = _tmp184*_tmp69;
+    const slungload_v4d _tmp192 = _tmp186*_tmp71;
+    const slungload_v4d _tmp193 = _tmp188*_tmp71;
+    const slungload_v4d _tmp194 = _tmp182*_tmp81;
+    const slungload_v4d _tmp195 = _tmp184*_tmp85;
+    const slungload_v4d _tmp196 = _tmp186*_tmp87;
+    const slungload_v4d _tmp197 = _tmp188*_tmp87;
+    const slungload_v4d _tmp198 = _tmp182*_tmp90;
+    const slungload_v4d _tmp199 = _tmp184*_tmp92;
+    const slungload_v4d _tmp200 = _tmp101*_tmp103;
+    const slungload_v4d _tmp201 = _tmp14*_tmp200;
+    const slungload_v4d _tmp202 = _tmp12*_tmp201;
+    const slungload_v4d _tmp203 = _tmp106*_tmp182;
+    const slungload_v4d _tmp204 = _tmp108*_tmp184;
+    const slungload_v4d _tmp205 = ((_tmp16)*(_tmp16));
+    const slungload_v4d _tmp206 = _tmp205*_tmp99;
+    const slungload_v4d _tmp207 = _tmp17*_tmp201;
+    const slungload_v4d _tmp208 = _tmp114*_tmp182;
+    const slungload_v4d _tmp209 = _tmp116*_tmp184;
+    const slungload_v4d _tmp210 = _tmp201*_tmp22;
+    const slungload_v4d _tmp211 = _tmp16*_tmp21*_tmp99;
+    const slungload_v4d _tmp212 = _tmp120*_tmp184;
+    const slungload_v4d _tmp213 = _tmp122*_tmp182;
+    const slungload_v4d _tmp214 = _tmp95*_tmp97;
+    const slungload_v4d _tmp215 = _tmp16*_tmp214;
+    const slungload_v4d _tmp216 = _tmp215*_tmp9;
+    const slungload_v4d _tmp217 = _tmp130*_tmp184;
+    const slungload_v4d _tmp218 = _tmp132*_tmp182;
+    const slungload_v4d _tmp219 = ((_tmp14)*(_tmp14));
+    const slungload_v4d _tmp220 = _tmp126*_tmp219;
+    const slungload_v4d _tmp221 = _tmp15*_tmp215;
+    const slungload_v4d _tmp222 = _tmp137*_tmp184;
+    const slungload_v4d _tmp223 = _tmp139*_tmp182;
+    const slungload_v4d _tmp224 = _tmp126*_tmp14*_tmp19;
+    const slungload_v4d _tmp225 = _tmp20*_tmp215;
+    const slungload_v4d _tmp226 = _tmp147*_tmp182;
+    const slungload_v4d _tmp227 = _tmp149*_tmp184;
+    const slungload_v4d _tmp228 = _tmp155*_tmp182;
+    const slungload_v4d _tmp229 = _tmp157*_tmp184;
+    const slungload_v4d _tmp230 = _tmp163*_tmp182;
+    const slungload_v4d _tmp231 = _tmp165*_tmp184;
+    const slungload_v4d _tmp232 = _tmp167*_tmp17;
+    const slungload_v4d _tmp233 = _tmp144*_tmp232;
+    const slungload_v4d _tmp234 = _tmp152*_tmp232;
+    const slungload_v4d _tmp235 = _tmp160*_tmp232;
+    const slungload_v4d _tmp236 = _tmp172*_tmp95;
+    const slungload_v4d _tmp237 = _tmp16*_tmp236;
+    const slungload_v4d _tmp238 = _tmp145*_tmp237;
+    const slungload_v4d _tmp239 = _tmp15*_tmp175;
+    const slungload_v4d _tmp240 = _tmp145*_tmp239;
+    const slungload_v4d _tmp241 = _tmp153*_tmp237;
+    const slungload_v4d _tmp242 = _tmp153*_tmp239;
+    const slungload_v4d _tmp243 = _tmp161*_tmp237;
+    const slungload_v4d _tmp244 = _tmp161*_tmp239;
+    const slungload_v4d _tmp245 = _tmp20*_tmp36;
+    const slungload_v4d _tmp246 = _tmp245*_tmp32;
+    const slungload_v4d _tmp247 = _tmp22*_tmp36;
+    const slungload_v4d _tmp248 = _tmp247*_tmp42;
+    const slungload_v4d _tmp249 = _tmp20*_tmp47;
+    const slungload_v4d _tmp250 = _tmp249*_tmp46;
+    const slungload_v4d _tmp251 = _tmp22*_tmp50;
+    const slungload_v4d _tmp252 = _tmp251*_tmp46;
+    const slungload_v4d _tmp253 = _tmp245*_tmp65;
+    const slungload_v4d _tmp254 = _tmp247*_tmp69;
+    const slungload_v4d _tmp255 = _tmp249*_tmp71;
+    const slungload_v4d _tmp256 = _tmp251*_tmp71;
+    const slungload_v4d _tmp257 = _tmp245*_tmp81;
+    const slungload_v4d _tmp258 = _tmp247*_tmp85;
+    const slungload_v4d _tmp259 = _tmp249*_tmp87;
+    const slungload_v4d _tmp260 = _tmp251*_tmp87;
+    const slungload_v4d _tmp261 = _tmp245*_tmp90;
+    const slungload_v4d _tmp262 = _tmp247*_tmp92;
+    const slungload_v4d _tmp263 = _tmp19*_tmp200;
+    const slungload_v4d _tmp264 = _tmp12*_tmp263;
+    const slungload_v4d _tmp265 = _tmp106*_tmp245;
+    const slungload_v4d _tmp266 = _tmp108*_tmp247;
+    const slungload_v4d _tmp267 = _tmp17*_tmp263;
+    const slungload_v4d _tmp268 = _tmp114*_tmp245;
+    const slungload_v4d _tmp269 = _tmp116*_tmp247;
+    const slungload_v4d _tmp270 = ((_tmp21)*(_tmp21));
+    const slungload_v4d _tmp271 = _tmp270*_tmp99;
+    const slungload_v4d _tmp272 = _tmp22*_tmp263;
+    const slungload_v4d _tmp273 = _tmp120*_tmp247;
+    const slungload_v4d _tmp274 = _tmp122*_tmp245;
+    const slungload_v4d _tmp275 = _tmp21*_tmp214;
+    const slungload_v4d _tmp276 = _tmp275*_tmp9;
+    const slungload_v4d _tmp277 = _tmp130*_tmp247;
+    const slungload_v4d _tmp278 = _tmp132*_tmp245;
+    const slungload_v4d _tmp279 = _tmp15*_tmp275;
+    const slungload_v4d _tmp280 = _tmp137*_tmp247;
+    const slungload_v4d _tmp281 = _tmp139*_tmp245;
+    const slungload_v4d _tmp282 = ((_tmp19)*(_tmp19));
+    const slungload_v4d _tmp283 = _tmp126*_tmp282;
+    const slungload_v4d _tmp284 = _tmp20*_tmp275;
+    const slungload_v4d _tmp285 = _tmp147*_tmp245;
+    const slungload_v4d _tmp286 = _tmp149*_tmp247;
+    const slungload_v4d _tmp287 = _tmp155*_tmp245;
+    const slungload_v4d _tmp288 = _tmp157*_tmp247;
+    const slungload_v4d _tmp289 = _tmp163*_tmp245;
+    const slungload_v4d _tmp290 = _tmp165*_tmp247;
+    const slungload_v4d _tmp291 = _tmp167*_tmp22;
+    const slungload_v4d _tmp292 = _tmp144*_tmp291;
+    const slungload_v4d _tmp293 = _tmp152*_tmp291;
+    const slungload_v4d _tmp294 = _tmp160*_tmp291;
+    const slungload_v4d _tmp295 = _tmp21*_tmp236;
+    const slungload_v4d _tmp296 = _tmp145*_tmp295;
+    const slungload_v4d _tmp297 = _tmp175*_tmp20;
+    const slungload_v4d _tmp298 = _tmp145*_tmp297;
+    const slungload_v4d _tmp299 = _tmp153*_tmp295;
+    const slungload_v4d _tmp300 = _tmp153*_tmp297;
+    const slungload_v4d _tmp301 = _tmp161*_tmp295;
+    const slungload_v4d _tmp302 = _tmp161*_tmp297;
+    const slungload_v4d _tmp303 = _tmp33*_tmp54;
+    const slungload_v4d _tmp304 = _tmp135*_tmp33;
+    const slungload_v4d _tmp305 = _tmp141*_tmp33;
+    const slungload_v4d _tmp306 = _tmp2*_tmp36;
+    const slungload_v4d _tmp307 = _tmp102*_tmp306;
+    const slungload_v4d _tmp308 = _tmp224*_tmp33;
+    const slungload_v4d _tmp309 = _tmp101*_tmp306;
+    const slungload_v4d _tmp310 = _tmp14*_tmp309;
+    const slungload_v4d _tmp311 = _tmp19*_tmp309;
+    const slungload_v4d _tmp312 = _tmp1*_tmp56;
+    const slungload_v4d _tmp313 = _tmp1*_tmp113;
+    const slungload_v4d _tmp314 = _tmp1*_tmp119;
+    const slungload_v4d _tmp315 = _tmp1*_tmp211;
+    const slungload_v4d _tmp316 = _tmp24*_tmp3;
+    const slungload_v4d _tmp317 = _tmp13*_tmp36;
+    const slungload_v4d _tmp318 = -_tmp101*_tmp14*_tmp2*_tmp3*_tmp36*_tmp8;
+    const slungload_v4d _tmp319 = _tmp316*_tmp43;
+    const slungload_v4d _tmp320 = -_tmp101*_tmp19*_tmp2*_tmp3*_tmp36*_tmp8;
+    const slungload_v4d _tmp321 = _tmp0*_tmp236;
+    const slungload_v4d _tmp322 = _tmp0*_tmp24;
+    const slungload_v4d _tmp323 = _tmp317*_tmp322;
+    const slungload_v4d _tmp324 = _tmp0*_tmp173;
+    const slungload_v4d _tmp325 = _tmp16*_tmp324;
+    const slungload_v4d _tmp326 = _tmp322*_tmp37;
+    const slungload_v4d _tmp327 = _tmp17*_tmp326;
+    const slungload_v4d _tmp328 = _tmp21*_tmp324;
+    const slungload_v4d _tmp329 = _tmp22*_tmp326;
+    const slungload_v4d _tmp330 = _tmp316*_tmp37;
+    const slungload_v4d _tmp331 = _tmp18*_tmp36;
+    const slungload_v4d _tmp332 = -_tmp101*_tmp14*_tmp19*_tmp2*_tmp3*_tmp36;
+    const slungload_v4d _tmp333 = _tmp184*_tmp20;
+    const slungload_v4d _tmp334 = _tmp322*_tmp43;
+    const slungload_v4d _tmp335 = _tmp15*_tmp334;
+    const slungload_v4d _tmp336 = _tmp322*_tmp331;
+    const slungload_v4d _tmp337 = _tmp21*_tmp237;
+    const slungload_v4d _tmp338 = _tmp0*_tmp337;
+    const slungload_v4d _tmp339 = _tmp182*_tmp22;
+    const slungload_v4d _tmp340 = _tmp322*_tmp339;
+    const slungload_v4d _tmp341 = _tmp23*_tmp36;
+    const slungload_v4d _tmp342 = _tmp20*_tmp334;
+    const slungload_v4d _tmp343 = _tmp322*_tmp333;
+    const slungload_v4d _tmp344 = _tmp322*_tmp341;
+    const slungload_v4d _tmp345 = m/((m1)*(m1));
+    const slungload_v4d _tmp346 = _tmp309*_tmp345;
+    const slungload_v4d _tmp347 = _tmp307*_tmp345;
+    const slungload_v4d _tmp348 = -_tmp14*_tmp347;
+    const slungload_v4d _tmp349 = -_tmp19*_tmp347;
+    const slungload_v4d _tmp350 = _tmp323*_tmp33;
+    const slungload_v4d _tmp351 = _tmp327*_tmp33;
+    const slungload_v4d _tmp352 = _tmp329*_tmp33;
+    const slungload_v4d _tmp353 = -_tmp19*_tmp310*_tmp345;
+    const slungload_v4d _tmp354 = _tmp33*_tmp335;
+    const slungload_v4d _tmp355 = _tmp33*_tmp336;
+    const slungload_v4d _tmp356 = _tmp33*_tmp340;
+    const slungload_v4d _tmp357 = _tmp33*_tmp342;
+    const slungload_v4d _tmp358 = _tmp33*_tmp343;
+    const slungload_v4d _tmp359 = _tmp33*_tmp344;
+    const slungload_v4d _tmp360 = m/((m2)*(m2));
+    const slungload_v4d _tmp361 = _tmp236*_tmp360;
+    const slungload_v4d _tmp362 = _tmp173*_tmp360;
+    const slungload_v4d _tmp363 = -_tmp16*_tmp362;
+    const slungload_v4d _tmp364 = -_tmp21*_tmp362;
+    const slungload_v4d _tmp365 = -_tmp337*_tmp360;
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[0] = out[0], dZ_dz[324 + 0] = out[1], dZ_dz[648 + 0] = out[2], dZ_dz[972 + 0] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[1] = out[0], dZ_dz[324 + 1] = out[1], dZ_dz[648 + 1] = out[2], dZ_dz[972 + 1] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[2] = out[0], dZ_dz[324 + 2] = out[1], dZ_dz[648 + 2] = out[2], dZ_dz[972 + 2] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[3] = out[0], dZ_dz[324 + 3] = out[1], dZ_dz[648 + 3] = out[2], dZ_dz[972 + 3] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[4] = out[0], dZ_dz[324 + 4] = out[1], dZ_dz[648 + 4] = out[2], dZ_dz[972 + 4] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[5] = out[0], dZ_dz[324 + 5] = out[1], dZ_dz[648 + 5] = out[2], dZ_dz[972 + 5] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[6] = out[0], dZ_dz[324 + 6] = out[1], dZ_dz[648 + 6] = out[2], dZ_dz[972 + 6] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[7] = out[0], dZ_dz[324 + 7] = out[1], dZ_dz[648 + 7] = out[2], dZ_dz[972 + 7] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[8] = out[0], dZ_dz[324 + 8] = out[1], dZ_dz[648 + 8] = out[2], dZ_dz[972 + 8] = out[3];
+    out = ((slungload_v4d){1, 1, 1, 1});
+    dZ_dz[9] = out[0], dZ_dz[324 + 9] = out[1], dZ_dz[648 + 9] = out[2], dZ_dz[972 + 9] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[10] = out[0], dZ_dz[324 + 10] = out[1], dZ_dz[648 + 10] = out[2], dZ_dz[972 + 10] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[11] = out[0], dZ_dz[324 + 11] = out[1], dZ_dz[648 + 11] = out[2], dZ_dz[972 + 11] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[12] = out[0], dZ_dz[324 + 12] = out[1], dZ_dz[648 + 12] = out[2], dZ_dz[972 + 12] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[13] = out[0], dZ_dz[324 + 13] = out[1], dZ_dz[648 + 13] = out[2], dZ_dz[972 + 13] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[14] = out[0], dZ_dz[324 + 14] = out[1], dZ_dz[648 + 14] = out[2], dZ_dz[972 + 14] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[15] = out[0], dZ_dz[324 + 15] = out[1], dZ_dz[648 + 15] = out[2], dZ_dz[972 + 15] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[16] = out[0], dZ_dz[324 + 16] = out[1], dZ_dz[648 + 16] = out[2], dZ_dz[972 + 16] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[17] = out[0], dZ_dz[324 + 17] = out[1], dZ_dz[648 + 17] = out[2], dZ_dz[972 + 17] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[18] = out[0], dZ_dz[324 + 18] = out[1], dZ_dz[648 + 18] = out[2], dZ_dz[972 + 18] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[19] = out[0], dZ_dz[324 + 19] = out[1], dZ_dz[648 + 19] = out[2], dZ_dz[972 + 19] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[20] = out[0], dZ_dz[324 + 20] = out[1], dZ_dz[648 + 20] = out[2], dZ_dz[972 + 20] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[21] = out[0], dZ_dz[324 + 21] = out[1], dZ_dz[648 + 21] = out[2], dZ_dz[972 + 21] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[22] = out[0], dZ_dz[324 + 22] = out[1], dZ_dz[648 + 22] = out[2], dZ_dz[972 + 22] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[23] = out[0], dZ_dz[324 + 23] = out[1], dZ_dz[648 + 23] = out[2], dZ_dz[972 + 23] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[24] = out[0], dZ_dz[324 + 24] = out[1], dZ_dz[648 + 24] = out[2], dZ_dz[972 + 24] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[25] = out[0], dZ_dz[324 + 25] = out[1], dZ_dz[648 + 25] = out[2], dZ_dz[972 + 25] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[26] = out[0], dZ_dz[324 + 26] = out[1], dZ_dz[648 + 26] = out[2], dZ_dz[972 + 26] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[27] = out[0], dZ_dz[324 + 27] = out[1], dZ_dz[648 + 27] = out[2], dZ_dz[972 + 27] = out[3];
+    out = ((slungload_v4d){1, 1, 1, 1});
+    dZ_dz[28] = out[0], dZ_dz[324 + 28] = out[1], dZ_dz[648 + 28] = out[2], dZ_dz[972 + 28] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[29] = out[0], dZ_dz[324 + 29] = out[1], dZ_dz[648 + 29] = out[2], dZ_dz[972 + 29] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[30] = out[0], dZ_dz[324 + 30] = out[1], dZ_dz[648 + 30] = out[2], dZ_dz[972 + 30] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[31] = out[0], dZ_dz[324 + 31] = out[1], dZ_dz[648 + 31] = out[2], dZ_dz[972 + 31] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[32] = out[0], dZ_dz[324 + 32] = out[1], dZ_dz[648 + 32] = out[2], dZ_dz[972 + 32] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[33] = out[0], dZ_dz[324 + 33] = out[1], dZ_dz[648 + 33] = out[2], dZ_dz[972 + 33] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[34] = out[0], dZ_dz[324 + 34] = out[1], dZ_dz[648 + 34] = out[2], dZ_dz[972 + 34] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[35] = out[0], dZ_dz[324 + 35] = out[1], dZ_dz[648 + 35] = out[2], dZ_dz[972 + 35] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[36] = out[0], dZ_dz[324 + 36] = out[1], dZ_dz[648 + 36] = out[2], dZ_dz[972 + 36] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[37] = out[0], dZ_dz[324 + 37] = out[1], dZ_dz[648 + 37] = out[2], dZ_dz[972 + 37] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[38] = out[0], dZ_dz[324 + 38] = out[1], dZ_dz[648 + 38] = out[2], dZ_dz[972 + 38] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[39] = out[0], dZ_dz[324 + 39] = out[1], dZ_dz[648 + 39] = out[2], dZ_dz[972 + 39] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[40] = out[0], dZ_dz[324 + 40] = out[1], dZ_dz[648 + 40] = out[2], dZ_dz[972 + 40] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[41] = out[0], dZ_dz[324 + 41] = out[1], dZ_dz[648 + 41] = out[2], dZ_dz[972 + 41] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[42] = out[0], dZ_dz[324 + 42] = out[1], dZ_dz[648 + 42] = out[2], dZ_dz[972 + 42] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[43] = out[0], dZ_dz[324 + 43] = out[1], dZ_dz[648 + 43] = out[2], dZ_dz[972 + 43] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[44] = out[0], dZ_dz[324 + 44] = out[1], dZ_dz[648 + 44] = out[2], dZ_dz[972 + 44] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[45] = out[0], dZ_dz[324 + 45] = out[1], dZ_dz[648 + 45] = out[2], dZ_dz[972 + 45] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[46] = out[0], dZ_dz[324 + 46] = out[1], dZ_dz[648 + 46] = out[2], dZ_dz[972 + 46] = out[3];
+    out = ((slungload_v4d){1, 1, 1, 1});
+    dZ_dz[47] = out[0], dZ_dz[324 + 47] = out[1], dZ_dz[648 + 47] = out[2], dZ_dz[972 + 47] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[48] = out[0], dZ_dz[324 + 48] = out[1], dZ_dz[648 + 48] = out[2], dZ_dz[972 + 48] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[49] = out[0], dZ_dz[324 + 49] = out[1], dZ_dz[648 + 49] = out[2], dZ_dz[972 + 49] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[50] = out[0], dZ_dz[324 + 50] = out[1], dZ_dz[648 + 50] = out[2], dZ_dz[972 + 50] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[51] = out[0], dZ_dz[324 + 51] = out[1], dZ_dz[648 + 51] = out[2], dZ_dz[972 + 51] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[52] = out[0], dZ_dz[324 + 52] = out[1], dZ_dz[648 + 52] = out[2], dZ_dz[972 + 52] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[53] = out[0], dZ_dz[324 + 53] = out[1], dZ_dz[648 + 53] = out[2], dZ_dz[972 + 53] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[54] = out[0], dZ_dz[324 + 54] = out[1], dZ_dz[648 + 54] = out[2], dZ_dz[972 + 54] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[55] = out[0], dZ_dz[324 + 55] = out[1], dZ_dz[648 + 55] = out[2], dZ_dz[972 + 55] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[56] = out[0], dZ_dz[324 + 56] = out[1], dZ_dz[648 + 56] = out[2], dZ_dz[972 + 56] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[57] = out[0], dZ_dz[324 + 57] = out[1], dZ_dz[648 + 57] = out[2], dZ_dz[972 + 57] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[58] = out[0], dZ_dz[324 + 58] = out[1], dZ_dz[648 + 58] = out[2], dZ_dz[972 + 58] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[59] = out[0], dZ_dz[324 + 59] = out[1], dZ_dz[648 + 59] = out[2], dZ_dz[972 + 59] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[60] = out[0], dZ_dz[324 + 60] = out[1], dZ_dz[648 + 60] = out[2], dZ_dz[972 + 60] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[61] = out[0], dZ_dz[324 + 61] = out[1], dZ_dz[648 + 61] = out[2], dZ_dz[972 + 61] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[62] = out[0], dZ_dz[324 + 62] = out[1], dZ_dz[648 + 62] = out[2], dZ_dz[972 + 62] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[63] = out[0], dZ_dz[324 + 63] = out[1], dZ_dz[648 + 63] = out[2], dZ_dz[972 + 63] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[64] = out[0], dZ_dz[324 + 64] = out[1], dZ_dz[648 + 64] = out[2], dZ_dz[972 + 64] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[65] = out[0], dZ_dz[324 + 65] = out[1], dZ_dz[648 + 65] = out[2], dZ_dz[972 + 65] = out[3];
+    out = ((slungload_v4d){1, 1, 1, 1});
+    dZ_dz[66] = out[0], dZ_dz[324 + 66] = out[1], dZ_dz[648 + 66] = out[2], dZ_dz[972 + 66] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[67] = out[0], dZ_dz[324 + 67] = out[1], dZ_dz[648 + 67] = out[2], dZ_dz[972 + 67] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[68] = out[0], dZ_dz[324 + 68] = out[1], dZ_dz[648 + 68] = out[2], dZ_dz[972 + 68] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[69] = out[0], dZ_dz[324 + 69] = out[1], dZ_dz[648 + 69] = out[2], dZ_dz[972 + 69] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[70] = out[0], dZ_dz[324 + 70] = out[1], dZ_dz[648 + 70] = out[2], dZ_dz[972 + 70] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[71] = out[0], dZ_dz[324 + 71] = out[1], dZ_dz[648 + 71] = out[2], dZ_dz[972 + 71] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[72] = out[0], dZ_dz[324 + 72] = out[1], dZ_dz[648 + 72] = out[2], dZ_dz[972 + 72] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[73] = out[0], dZ_dz[324 + 73] = out[1], dZ_dz[648 + 73] = out[2], dZ_dz[972 + 73] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[74] = out[0], dZ_dz[324 + 74] = out[1], dZ_dz[648 + 74] = out[2], dZ_dz[972 + 74] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[75] = out[0], dZ_dz[324 + 75] = out[1], dZ_dz[648 + 75] = out[2], dZ_dz[972 + 75] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[76] = out[0], dZ_dz[324 + 76] = out[1], dZ_dz[648 + 76] = out[2], dZ_dz[972 + 76] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[77] = out[0], dZ_dz[324 + 77] = out[1], dZ_dz[648 + 77] = out[2], dZ_dz[972 + 77] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[78] = out[0], dZ_dz[324 + 78] = out[1], dZ_dz[648 + 78] = out[2], dZ_dz[972 + 78] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[79] = out[0], dZ_dz[324 + 79] = out[1], dZ_dz[648 + 79] = out[2], dZ_dz[972 + 79] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[80] = out[0], dZ_dz[324 + 80] = out[1], dZ_dz[648 + 80] = out[2], dZ_dz[972 + 80] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[81] = out[0], dZ_dz[324 + 81] = out[1], dZ_dz[648 + 81] = out[2], dZ_dz[972 + 81] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[82] = out[0], dZ_dz[324 + 82] = out[1], dZ_dz[648 + 82] = out[2], dZ_dz[972 + 82] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[83] = out[0], dZ_dz[324 + 83] = out[1], dZ_dz[648 + 83] = out[2], dZ_dz[972 + 83] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[84] = out[0], dZ_dz[324 + 84] = out[1], dZ_dz[648 + 84] = out[2], dZ_dz[972 + 84] = out[3];
+    out = ((slungload_v4d){1, 1, 1, 1});
+    dZ_dz[85] = out[0], dZ_dz[324 + 85] = out[1], dZ_dz[648 + 85] = out[2], dZ_dz[972 + 85] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[86] = out[0], dZ_dz[324 + 86] = out[1], dZ_dz[648 + 86] = out[2], dZ_dz[972 + 86] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[87] = out[0], dZ_dz[324 + 87] = out[1], dZ_dz[648 + 87] = out[2], dZ_dz[972 + 87] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[88] = out[0], dZ_dz[324 + 88] = out[1], dZ_dz[648 + 88] = out[2], dZ_dz[972 + 88] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[89] = out[0], dZ_dz[324 + 89] = out[1], dZ_dz[648 + 89] = out[2], dZ_dz[972 + 89] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[90] = out[0], dZ_dz[324 + 90] = out[1], dZ_dz[648 + 90] = out[2], dZ_dz[972 + 90] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[91] = out[0], dZ_dz[324 + 91] = out[1], dZ_dz[648 + 91] = out[2], dZ_dz[972 + 91] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[92] = out[0], dZ_dz[324 + 92] = out[1], dZ_dz[648 + 92] = out[2], dZ_dz[972 + 92] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[93] = out[0], dZ_dz[324 + 93] = out[1], dZ_dz[648 + 93] = out[2], dZ_dz[972 + 93] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[94] = out[0], dZ_dz[324 + 94] = out[1], dZ_dz[648 + 94] = out[2], dZ_dz[972 + 94] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[95] = out[0], dZ_dz[324 + 95] = out[1], dZ_dz[648 + 95] = out[2], dZ_dz[972 + 95] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[96] = out[0], dZ_dz[324 + 96] = out[1], dZ_dz[648 + 96] = out[2], dZ_dz[972 + 96] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[97] = out[0], dZ_dz[324 + 97] = out[1], dZ_dz[648 + 97] = out[2], dZ_dz[972 + 97] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[98] = out[0], dZ_dz[324 + 98] = out[1], dZ_dz[648 + 98] = out[2], dZ_dz[972 + 98] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[99] = out[0], dZ_dz[324 + 99] = out[1], dZ_dz[648 + 99] = out[2], dZ_dz[972 + 99] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[100] = out[0], dZ_dz[324 + 100] = out[1], dZ_dz[648 + 100] = out[2], dZ_dz[972 + 100] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[101] = out[0], dZ_dz[324 + 101] = out[1], dZ_dz[648 + 101] = out[2], dZ_dz[972 + 101] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[102] = out[0], dZ_dz[324 + 102] = out[1], dZ_dz[648 + 102] = out[2], dZ_dz[972 + 102] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[103] = out[0], dZ_dz[324 + 103] = out[1], dZ_dz[648 + 103] = out[2], dZ_dz[972 + 103] = out[3];
+    out = ((slungload_v4d){1, 1, 1, 1});
+    dZ_dz[104] = out[0], dZ_dz[324 + 104] = out[1], dZ_dz[648 + 104] = out[2], dZ_dz[972 + 104] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[105] = out[0], dZ_dz[324 + 105] = out[1], dZ_dz[648 + 105] = out[2], dZ_dz[972 + 105] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[106] = out[0], dZ_dz[324 + 106] = out[1], dZ_dz[648 + 106] = out[2], dZ_dz[972 + 106] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[107] = out[0], dZ_dz[324 + 107] = out[1], dZ_dz[648 + 107] = out[2], dZ_dz[972 + 107] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[108] = out[0], dZ_dz[324 + 108] = out[1], dZ_dz[648 + 108] = out[2], dZ_dz[972 + 108] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[109] = out[0], dZ_dz[324 + 109] = out[1], dZ_dz[648 + 109] = out[2], dZ_dz[972 + 109] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[110] = out[0], dZ_dz[324 + 110] = out[1], dZ_dz[648 + 110] = out[2], dZ_dz[972 + 110] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[111] = out[0], dZ_dz[324 + 111] = out[1], dZ_dz[648 + 111] = out[2], dZ_dz[972 + 111] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[112] = out[0], dZ_dz[324 + 112] = out[1], dZ_dz[648 + 112] = out[2], dZ_dz[972 + 112] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[113] = out[0], dZ_dz[324 + 113] = out[1], dZ_dz[648 + 113] = out[2], dZ_dz[972 + 113] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[114] = out[0], dZ_dz[324 + 114] = out[1], dZ_dz[648 + 114] = out[2], dZ_dz[972 + 114] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[115] = out[0], dZ_dz[324 + 115] = out[1], dZ_dz[648 + 115] = out[2], dZ_dz[972 + 115] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[116] = out[0], dZ_dz[324 + 116] = out[1], dZ_dz[648 + 116] = out[2], dZ_dz[972 + 116] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[117] = out[0], dZ_dz[324 + 117] = out[1], dZ_dz[648 + 117] = out[2], dZ_dz[972 + 117] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[118] = out[0], dZ_dz[324 + 118] = out[1], dZ_dz[648 + 118] = out[2], dZ_dz[972 + 118] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[119] = out[0], dZ_dz[324 + 119] = out[1], dZ_dz[648 + 119] = out[2], dZ_dz[972 + 119] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[120] = out[0], dZ_dz[324 + 120] = out[1], dZ_dz[648 + 120] = out[2], dZ_dz[972 + 120] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[121] = out[0], dZ_dz[324 + 121] = out[1], dZ_dz[648 + 121] = out[2], dZ_dz[972 + 121] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[122] = out[0], dZ_dz[324 + 122] = out[1], dZ_dz[648 + 122] = out[2], dZ_dz[972 + 122] = out[3];
+    out = ((slungload_v4d){1, 1, 1, 1});
+    dZ_dz[123] = out[0], dZ_dz[324 + 123] = out[1], dZ_dz[648 + 123] = out[2], dZ_dz[972 + 123] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[124] = out[0], dZ_dz[324 + 124] = out[1], dZ_dz[648 + 124] = out[2], dZ_dz[972 + 124] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[125] = out[0], dZ_dz[324 + 125] = out[1], dZ_dz[648 + 125] = out[2], dZ_dz[972 + 125] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[126] = out[0], dZ_dz[324 + 126] = out[1], dZ_dz[648 + 126] = out[2], dZ_dz[972 + 126] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[127] = out[0], dZ_dz[324 + 127] = out[1], dZ_dz[648 + 127] = out[2], dZ_dz[972 + 127] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[128] = out[0], dZ_dz[324 + 128] = out[1], dZ_dz[648 + 128] = out[2], dZ_dz[972 + 128] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[129] = out[0], dZ_dz[324 + 129] = out[1], dZ_dz[648 + 129] = out[2], dZ_dz[972 + 129] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[130] = out[0], dZ_dz[324 + 130] = out[1], dZ_dz[648 + 130] = out[2], dZ_dz[972 + 130] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[131] = out[0], dZ_dz[324 + 131] = out[1], dZ_dz[648 + 131] = out[2], dZ_dz[972 + 131] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[132] = out[0], dZ_dz[324 + 132] = out[1], dZ_dz[648 + 132] = out[2], dZ_dz[972 + 132] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[133] = out[0], dZ_dz[324 + 133] = out[1], dZ_dz[648 + 133] = out[2], dZ_dz[972 + 133] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[134] = out[0], dZ_dz[324 + 134] = out[1], dZ_dz[648 + 134] = out[2], dZ_dz[972 + 134] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[135] = out[0], dZ_dz[324 + 135] = out[1], dZ_dz[648 + 135] = out[2], dZ_dz[972 + 135] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[136] = out[0], dZ_dz[324 + 136] = out[1], dZ_dz[648 + 136] = out[2], dZ_dz[972 + 136] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[137] = out[0], dZ_dz[324 + 137] = out[1], dZ_dz[648 + 137] = out[2], dZ_dz[972 + 137] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[138] = out[0], dZ_dz[324 + 138] = out[1], dZ_dz[648 + 138] = out[2], dZ_dz[972 + 138] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[139] = out[0], dZ_dz[324 + 139] = out[1], dZ_dz[648 + 139] = out[2], dZ_dz[972 + 139] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[140] = out[0], dZ_dz[324 + 140] = out[1], dZ_dz[648 + 140] = out[2], dZ_dz[972 + 140] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[141] = out[0], dZ_dz[324 + 141] = out[1], dZ_dz[648 + 141] = out[2], dZ_dz[972 + 141] = out[3];
+    out = ((slungload_v4d){1, 1, 1, 1});
+    dZ_dz[142] = out[0], dZ_dz[324 + 142] = out[1], dZ_dz[648 + 142] = out[2], dZ_dz[972 + 142] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[143] = out[0], dZ_dz[324 + 143] = out[1], dZ_dz[648 + 143] = out[2], dZ_dz[972 + 143] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[144] = out[0], dZ_dz[324 + 144] = out[1], dZ_dz[648 + 144] = out[2], dZ_dz[972 + 144] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[145] = out[0], dZ_dz[324 + 145] = out[1], dZ_dz[648 + 145] = out[2], dZ_dz[972 + 145] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[146] = out[0], dZ_dz[324 + 146] = out[1], dZ_dz[648 + 146] = out[2], dZ_dz[972 + 146] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[147] = out[0], dZ_dz[324 + 147] = out[1], dZ_dz[648 + 147] = out[2], dZ_dz[972 + 147] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[148] = out[0], dZ_dz[324 + 148] = out[1], dZ_dz[648 + 148] = out[2], dZ_dz[972 + 148] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[149] = out[0], dZ_dz[324 + 149] = out[1], dZ_dz[648 + 149] = out[2], dZ_dz[972 + 149] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[150] = out[0], dZ_dz[324 + 150] = out[1], dZ_dz[648 + 150] = out[2], dZ_dz[972 + 150] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[151] = out[0], dZ_dz[324 + 151] = out[1], dZ_dz[648 + 151] = out[2], dZ_dz[972 + 151] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[152] = out[0], dZ_dz[324 + 152] = out[1], dZ_dz[648 + 152] = out[2], dZ_dz[972 + 152] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[153] = out[0], dZ_dz[324 + 153] = out[1], dZ_dz[648 + 153] = out[2], dZ_dz[972 + 153] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[154] = out[0], dZ_dz[324 + 154] = out[1], dZ_dz[648 + 154] = out[2], dZ_dz[972 + 154] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[155] = out[0], dZ_dz[324 + 155] = out[1], dZ_dz[648 + 155] = out[2], dZ_dz[972 + 155] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[156] = out[0], dZ_dz[324 + 156] = out[1], dZ_dz[648 + 156] = out[2], dZ_dz[972 + 156] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[157] = out[0], dZ_dz[324 + 157] = out[1], dZ_dz[648 + 157] = out[2], dZ_dz[972 + 157] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[158] = out[0], dZ_dz[324 + 158] = out[1], dZ_dz[648 + 158] = out[2], dZ_dz[972 + 158] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[159] = out[0], dZ_dz[324 + 159] = out[1], dZ_dz[648 + 159] = out[2], dZ_dz[972 + 159] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_dz[160] = out[0], dZ_dz[324 + 160] = out[1], dZ_dz[648 + 160] = out[2], dZ_dz[972 + 160] = out[3];
+    out = ((slungload_v4d){1, 1, 1, 1});
+    dZ_dz[161] = out[0], dZ_dz[324 + 161] = out[1], dZ_dz[648 + 161] = out[2], dZ_dz[972 + 161] = out[3];
+    out = _tmp38 + _tmp44 + _tmp49 + _tmp52 + _tmp57;
+    dZ_dz[162] = out[0], dZ_dz[324 + 162] = out[1], dZ_dz[648 + 162] = out[2], dZ_dz[972 + 162] = out[3];
+    out = _tmp66 + _tmp70 + _tmp72 + _tmp73;
+    dZ_dz[163] = out[0], dZ_dz[324 + 163] = out[1], dZ_dz[648 + 163] = out[2], dZ_dz[972 + 163] = out[3];
+    out = _tmp82 + _tmp86 + _tmp88 + _tmp89;
+    dZ_dz[164] = out[0], dZ_dz[324 + 164] = out[1], dZ_dz[648 + 164] = out[2], dZ_dz[972 + 164] = out[3];
+    out = _tmp100 + _tmp105 + _tmp54 + _tmp91 + _tmp93;
+    dZ_dz[165] = out[0], dZ_dz[324 + 165] = out[1], dZ_dz[648 + 165] = out[2], dZ_dz[972 + 165] = out[3];
+    out = _tmp107 + _tmp109 + _tmp110 + _tmp113;
+    dZ_dz[166] = out[0], dZ_dz[324 + 166] = out[1], dZ_dz[648 + 166] = out[2], dZ_dz[972 + 166] = out[3];
+    out = _tmp115 + _tmp117 + _tmp118 + _tmp119;
+    dZ_dz[167] = out[0], dZ_dz[324 + 167] = out[1], dZ_dz[648 + 167] = out[2], dZ_dz[972 + 167] = out[3];
+    out = _tmp121 + _tmp123 + _tmp127 + _tmp129 + _tmp56;
+    dZ_dz[168] = out[0], dZ_dz[324 + 168] = out[1], dZ_dz[648 + 168] = out[2], dZ_dz[972 + 168] = out[3];
+    out = _tmp131 + _tmp133 + _tmp135 + _tmp136;
+    dZ_dz[169] = out[0], dZ_dz[324 + 169] = out[1], dZ_dz[648 + 169] = out[2], dZ_dz[972 + 169] = out[3];
+    out = _tmp138 + _tmp140 + _tmp141 + _tmp142;
+    dZ_dz[170] = out[0], dZ_dz[324 + 170] = out[1], dZ_dz[648 + 170] = out[2], dZ_dz[972 + 170] = out[3];
+    out = _tmp148 + _tmp150;
+    dZ_dz[171] = out[0], dZ_dz[324 + 171] = out[1], dZ_dz[648 + 171] = out[2], dZ_dz[972 + 171] = out[3];
+    out = _tmp156 + _tmp158;
+    dZ_dz[172] = out[0], dZ_dz[324 + 172] = out[1], dZ_dz[648 + 172] = out[2], dZ_dz[972 + 172] = out[3];
+    out = _tmp164 + _tmp166;
+    dZ_dz[173] = out[0], dZ_dz[324 + 173] = out[1], dZ_dz[648 + 173] = out[2], dZ_dz[972 + 173] = out[3];
+    out = _tmp101*_tmp144*_tmp2*_tmp36*_tmp8 - _tmp169;
+    dZ_dz[174] = out[0], dZ_dz[324 + 174] = out[1], dZ_dz[648 + 174] = out[2], dZ_dz[972 + 174] = out[3];
+    out = _tmp101*_tmp152*_tmp2*_tmp36*_tmp8 - _tmp170;
+    dZ_dz[175] = out[0], dZ_dz[324 + 175] = out[1], dZ_dz[648 + 175] = out[2], dZ_dz[972 + 175] = out[3];
+    out = _tmp101*_tmp160*_tmp2*_tmp36*_tmp8 - _tmp171;
+    dZ_dz[176] = out[0], dZ_dz[324 + 176] = out[1], dZ_dz[648 + 176] = out[2], dZ_dz[972 + 176] = out[3];
+    out = _tmp174 - _tmp177;
+    dZ_dz[177] = out[0], dZ_dz[324 + 177] = out[1], dZ_dz[648 + 177] = out[2], dZ_dz[972 + 177] = out[3];
+    out = _tmp178 - _tmp179;
+    dZ_dz[178] = out[0], dZ_dz[324 + 178] = out[1], dZ_dz[648 + 178] = out[2], dZ_dz[972 + 178] = out[3];
+    out = _tmp180 - _tmp181;
+    dZ_dz[179] = out[0], dZ_dz[324 + 179] = out[1], dZ_dz[648 + 179] = out[2], dZ_dz[972 + 179] = out[3];
+    out = _tmp183 + _tmp185 + _tmp187 + _tmp189;
+    dZ_dz[180] = out[0], dZ_dz[324 + 180] = out[1], dZ_dz[648 + 180] = out[2], dZ_dz[972 + 180] = out[3];
+    out = _tmp190 + _tmp191 + _tmp192 + _tmp193 + _tmp57;
+    dZ_dz[181] = out[0], dZ_dz[324 + 181] = out[1], dZ_dz[648 + 181] = out[2], dZ_dz[972 + 181] = out[3];
+    out = _tmp194 + _tmp195 + _tmp196 + _tmp197;
+    dZ_dz[182] = out[0], dZ_dz[324 + 182] = out[1], dZ_dz[648 + 182] = out[2], dZ_dz[972 + 182] = out[3];
+    out = _tmp113 + _tmp198 + _tmp199 + _tmp202;
+    dZ_dz[183] = out[0], dZ_dz[324 + 183] = out[1], dZ_dz[648 + 183] = out[2], dZ_dz[972 + 183] = out[3];
+    out = _tmp203 + _tmp204 + _tmp206 + _tmp207 + _tmp54;
+    dZ_dz[184] = out[0], dZ_dz[324 + 184] = out[1], dZ_dz[648 + 184] = out[2], dZ_dz[972 + 184] = out[3];
+    out = _tmp208 + _tmp209 + _tmp210 + _tmp211;
+    dZ_dz[185] = out[0], dZ_dz[324 + 185] = out[1], dZ_dz[648 + 185] = out[2], dZ_dz[972 + 185] = out[3];
+    out = _tmp135 + _tmp212 + _tmp213 + _tmp216;
+    dZ_dz[186] = out[0], dZ_dz[324 + 186] = out[1], dZ_dz[648 + 186] = out[2], dZ_dz[972 + 186] = out[3];
+    out = _tmp217 + _tmp218 + _tmp220 + _tmp221 + _tmp56;
+    dZ_dz[187] = out[0], dZ_dz[324 + 187] = out[1], dZ_dz[648 + 187] = out[2], dZ_dz[972 + 187] = out[3];
+    out = _tmp222 + _tmp223 + _tmp224 + _tmp225;
+    dZ_dz[188] = out[0], dZ_dz[324 + 188] = out[1], dZ_dz[648 + 188] = out[2], dZ_dz[972 + 188] = out[3];
+    out = _tmp226 + _tmp227;
+    dZ_dz[189] = out[0], dZ_dz[324 + 189] = out[1], dZ_dz[648 + 189] = out[2], dZ_dz[972 + 189] = out[3];
+    out = _tmp228 + _tmp229;
+    dZ_dz[190] = out[0], dZ_dz[324 + 190] = out[1], dZ_dz[648 + 190] = out[2], dZ_dz[972 + 190] = out[3];
+    out = _tmp230 + _tmp231;
+    dZ_dz[191] = out[0], dZ_dz[324 + 191] = out[1], dZ_dz[648 + 191] = out[2], dZ_dz[972 + 191] = out[3];
+    out = _tmp101*_tmp14*_tmp144*_tmp2*_tmp36 - _tmp233;
+    dZ_dz[192] = out[0], dZ_dz[324 + 192] = out[1], dZ_dz[648 + 192] = out[2], dZ_dz[972 + 192] = out[3];
+    out = _tmp101*_tmp14*_tmp152*_tmp2*_tmp36 - _tmp234;
+    dZ_dz[193] = out[0], dZ_dz[324 + 193] = out[1], dZ_dz[648 + 193] = out[2], dZ_dz[972 + 193] = out[3];
+    out = _tmp101*_tmp14*_tmp160*_tmp2*_tmp36 - _tmp235;
+    dZ_dz[194] = out[0], dZ_dz[324 + 194] = out[1], dZ_dz[648 + 194] = out[2], dZ_dz[972 + 194] = out[3];
+    out = _tmp238 - _tmp240;
+    dZ_dz[195] = out[0], dZ_dz[324 + 195] = out[1], dZ_dz[648 + 195] = out[2], dZ_dz[972 + 195] = out[3];
+    out = _tmp241 - _tmp242;
+    dZ_dz[196] = out[0], dZ_dz[324 + 196] = out[1], dZ_dz[648 + 196] = out[2], dZ_dz[972 + 196] = out[3];
+    out = _tmp243 - _tmp244;
+    dZ_dz[197] = out[0], dZ_dz[324 + 197] = out[1], dZ_dz[648 + 197] = out[2], dZ_dz[972 + 197] = out[3];
+    out = _tmp246 + _tmp248 + _tmp250 + _tmp252;
+    dZ_dz[198] = out[0], dZ_dz[324 + 198] = out[1], dZ_dz[648 + 198] = out[2], dZ_dz[972 + 198] = out[3];
+    out = _tmp253 + _tmp254 + _tmp255 + _tmp256;
+    dZ_dz[199] = out[0], dZ_dz[324 + 199] = out[1], dZ_dz[648 + 199] = out[2], dZ_dz[972 + 199] = out[3];
+    out = _tmp257 + _tmp258 + _tmp259 + _tmp260 + _tmp57;
+    dZ_dz[200] = out[0], dZ_dz[324 + 200] = out[1], dZ_dz[648 + 200] = out[2], dZ_dz[972 + 200] = out[3];
+    out = _tmp119 + _tmp261 + _tmp262 + _tmp264;
+    dZ_dz[201] = out[0], dZ_dz[324 + 201] = out[1], dZ_dz[648 + 201] = out[2], dZ_dz[972 + 201] = out[3];
+    out = _tmp211 + _tmp265 + _tmp266 + _tmp267;
+    dZ_dz[202] = out[0], dZ_dz[324 + 202] = out[1], dZ_dz[648 + 202] = out[2], dZ_dz[972 + 202] = out[3];
+    out = _tmp268 + _tmp269 + _tmp271 + _tmp272 + _tmp54;
+    dZ_dz[203] = out[0], dZ_dz[324 + 203] = out[1], dZ_dz[648 + 203] = out[2], dZ_dz[972 + 203] = out[3];
+    out = _tmp141 + _tmp273 + _tmp274 + _tmp276;
+    dZ_dz[204] = out[0], dZ_dz[324 + 204] = out[1], dZ_dz[648 + 204] = out[2], dZ_dz[972 + 204] = out[3];
+    out = _tmp224 + _tmp277 + _tmp278 + _tmp279;
+    dZ_dz[205] = out[0], dZ_dz[324 + 205] = out[1], dZ_dz[648 + 205] = out[2], dZ_dz[972 + 205] = out[3];
+    out = _tmp280 + _tmp281 + _tmp283 + _tmp284 + _tmp56;
+    dZ_dz[206] = out[0], dZ_dz[324 + 206] = out[1], dZ_dz[648 + 206] = out[2], dZ_dz[972 + 206] = out[3];
+    out = _tmp285 + _tmp286;
+    dZ_dz[207] = out[0], dZ_dz[324 + 207] = out[1], dZ_dz[648 + 207] = out[2], dZ_dz[972 + 207] = out[3];
+    out = _tmp287 + _tmp288;
+    dZ_dz[208] = out[0], dZ_dz[324 + 208] = out[1], dZ_dz[648 + 208] = out[2], dZ_dz[972 + 208] = out[3];
+    out = _tmp289 + _tmp290;
+    dZ_dz[209] = out[0], dZ_dz[324 + 209] = out[1], dZ_dz[648 + 209] = out[2], dZ_dz[972 + 209] = out[3];
+    out = _tmp101*_tmp144*_tmp19*_tmp2*_tmp36 - _tmp292;
+    dZ_dz[210] = out[0], dZ_dz[324 + 210] = out[1], dZ_dz[648 + 210] = out[2], dZ_dz[972 + 210] = out[3];
+    out = _tmp101*_tmp152*_tmp19*_tmp2*_tmp36 - _tmp293;
+    dZ_dz[211] = out[0], dZ_dz[324 + 211] = out[1], dZ_dz[648 + 211] = out[2], dZ_dz[972 + 211] = out[3];
+    out = _tmp101*_tmp160*_tmp19*_tmp2*_tmp36 - _tmp294;
+    dZ_dz[212] = out[0], dZ_dz[324 + 212] = out[1], dZ_dz[648 + 212] = out[2], dZ_dz[972 + 212] = out[3];
+    out = _tmp296 - _tmp298;
+    dZ_dz[213] = out[0], dZ_dz[324 + 213] = out[1], dZ_dz[648 + 213] = out[2], dZ_dz[972 + 213] = out[3];
+    out = _tmp299 - _tmp300;
+    dZ_dz[214] = out[0], dZ_dz[324 + 214] = out[1], dZ_dz[648 + 214] = out[2], dZ_dz[972 + 214] = out[3];
+    out = _tmp301 - _tmp302;
+    dZ_dz[215] = out[0], dZ_dz[324 + 215] = out[1], dZ_dz[648 + 215] = out[2], dZ_dz[972 + 215] = out[3];
+    out = _tmp303 - _tmp33*_tmp38 - _tmp33*_tmp49;
+    dZ_dz[216] = out[0], dZ_dz[324 + 216] = out[1], dZ_dz[648 + 216] = out[2], dZ_dz[972 + 216] = out[3];
+    out = -_tmp33*_tmp66 - _tmp33*_tmp72;
+    dZ_dz[217] = out[0], dZ_dz[324 + 217] = out[1], dZ_dz[648 + 217] = out[2], dZ_dz[972 + 217] = out[3];
+    out = -_tmp33*_tmp82 - _tmp33*_tmp88;
+    dZ_dz[218] = out[0], dZ_dz[324 + 218] = out[1], dZ_dz[648 + 218] = out[2], dZ_dz[972 + 218] = out[3];
+    out = -_tmp105*_tmp33 - _tmp303 - _tmp33*_tmp91;
+    dZ_dz[219] = out[0], dZ_dz[324 + 219] = out[1], dZ_dz[648 + 219] = out[2], dZ_dz[972 + 219] = out[3];
+    out = -_tmp107*_tmp33 - _tmp110*_tmp33;
+    dZ_dz[220] = out[0], dZ_dz[324 + 220] = out[1], dZ_dz[648 + 220] = out[2], dZ_dz[972 + 220] = out[3];
+    out = -_tmp115*_tmp33 - _tmp118*_tmp33;
+    dZ_dz[221] = out[0], dZ_dz[324 + 221] = out[1], dZ_dz[648 + 221] = out[2], dZ_dz[972 + 221] = out[3];
+    out = -_tmp123*_tmp33 - _tmp127*_tmp33;
+    dZ_dz[222] = out[0], dZ_dz[324 + 222] = out[1], dZ_dz[648 + 222] = out[2], dZ_dz[972 + 222] = out[3];
+    out = -_tmp133*_tmp33 - _tmp304;
+    dZ_dz[223] = out[0], dZ_dz[324 + 223] = out[1], dZ_dz[648 + 223] = out[2], dZ_dz[972 + 223] = out[3];
+    out = -_tmp140*_tmp33 - _tmp305;
+    dZ_dz[224] = out[0], dZ_dz[324 + 224] = out[1], dZ_dz[648 + 224] = out[2], dZ_dz[972 + 224] = out[3];
+    out = -_tmp148*_tmp33;
+    dZ_dz[225] = out[0], dZ_dz[324 + 225] = out[1], dZ_dz[648 + 225] = out[2], dZ_dz[972 + 225] = out[3];
+    out = -_tmp156*_tmp33;
+    dZ_dz[226] = out[0], dZ_dz[324 + 226] = out[1], dZ_dz[648 + 226] = out[2], dZ_dz[972 + 226] = out[3];
+    out = -_tmp164*_tmp33;
+    dZ_dz[227] = out[0], dZ_dz[324 + 227] = out[1], dZ_dz[648 + 227] = out[2], dZ_dz[972 + 227] = out[3];
+    out = -_tmp144*_tmp307*_tmp33;
+    dZ_dz[228] = out[0], dZ_dz[324 + 228] = out[1], dZ_dz[648 + 228] = out[2], dZ_dz[972 + 228] = out[3];
+    out = -_tmp152*_tmp307*_tmp33;
+    dZ_dz[229] = out[0], dZ_dz[324 + 229] = out[1], dZ_dz[648 + 229] = out[2], dZ_dz[972 + 229] = out[3];
+    out = -_tmp160*_tmp307*_tmp33;
+    dZ_dz[230] = out[0], dZ_dz[324 + 230] = out[1], dZ_dz[648 + 230] = out[2], dZ_dz[972 + 230] = out[3];
+    out = _tmp177*_tmp33;
+    dZ_dz[231] = out[0], dZ_dz[324 + 231] = out[1], dZ_dz[648 + 231] = out[2], dZ_dz[972 + 231] = out[3];
+    out = _tmp179*_tmp33;
+    dZ_dz[232] = out[0], dZ_dz[324 + 232] = out[1], dZ_dz[648 + 232] = out[2], dZ_dz[972 + 232] = out[3];
+    out = _tmp181*_tmp33;
+    dZ_dz[233] = out[0], dZ_dz[324 + 233] = out[1], dZ_dz[648 + 233] = out[2], dZ_dz[972 + 233] = out[3];
+    out = -_tmp183*_tmp33 - _tmp187*_tmp33;
+    dZ_dz[234] = out[0], dZ_dz[324 + 234] = out[1], dZ_dz[648 + 234] = out[2], dZ_dz[972 + 234] = out[3];
+    out = -_tmp190*_tmp33 - _tmp192*_tmp33 + _tmp303;
+    dZ_dz[235] = out[0], dZ_dz[324 + 235] = out[1], dZ_dz[648 + 235] = out[2], dZ_dz[972 + 235] = out[3];
+    out = -_tmp194*_tmp33 - _tmp196*_tmp33;
+    dZ_dz[236] = out[0], dZ_dz[324 + 236] = out[1], dZ_dz[648 + 236] = out[2], dZ_dz[972 + 236] = out[3];
+    out = -_tmp198*_tmp33 - _tmp202*_tmp33;
+    dZ_dz[237] = out[0], dZ_dz[324 + 237] = out[1], dZ_dz[648 + 237] = out[2], dZ_dz[972 + 237] = out[3];
+    out = -_tmp203*_tmp33 - _tmp207*_tmp33 - _tmp303;
+    dZ_dz[238] = out[0], dZ_dz[324 + 238] = out[1], dZ_dz[648 + 238] = out[2], dZ_dz[972 + 238] = out[3];
+    out = -_tmp208*_tmp33 - _tmp210*_tmp33;
+    dZ_dz[239] = out[0], dZ_dz[324 + 239] = out[1], dZ_dz[648 + 239] = out[2], dZ_dz[972 + 239] = out[3];
+    out = -_tmp213*_tmp33 - _tmp304;
+    dZ_dz[240] = out[0], dZ_dz[324 + 240] = out[1], dZ_dz[648 + 240] = out[2], dZ_dz[972 + 240] = out[3];
+    out = -_tmp218*_tmp33 - _tmp220*_tmp33;
+    dZ_dz[241] = out[0], dZ_dz[324 + 241] = out[1], dZ_dz[648 + 241] = out[2], dZ_dz[972 + 241] = out[3];
+    out = -_tmp223*_tmp33 - _tmp308;
+    dZ_dz[242] = out[0], dZ_dz[324 + 242] = out[1], dZ_dz[648 + 242] = out[2], dZ_dz[972 + 242] = out[3];
+    out = -_tmp226*_tmp33;
+    dZ_dz[243] = out[0], dZ_dz[324 + 243] = out[1], dZ_dz[648 + 243] = out[2], dZ_dz[972 + 243] = out[3];
+    out = -_tmp228*_tmp33;
+    dZ_dz[244] = out[0], dZ_dz[324 + 244] = out[1], dZ_dz[648 + 244] = out[2], dZ_dz[972 + 244] = out[3];
+    out = -_tmp230*_tmp33;
+    dZ_dz[245] = out[0], dZ_dz[324 + 245] = out[1], dZ_dz[648 + 245] = out[2], dZ_dz[972 + 245] = out[3];
+    out = -_tmp144*_tmp310*_tmp33;
+    dZ_dz[246] = out[0], dZ_dz[324 + 246] = out[1], dZ_dz[648 + 246] = out[2], dZ_dz[972 + 246] = out[3];
+    out = -_tmp152*_tmp310*_tmp33;
+    dZ_dz[247] = out[0], dZ_dz[324 + 247] = out[1], dZ_dz[648 + 247] = out[2], dZ_dz[972 + 247] = out[3];
+    out = -_tmp160*_tmp310*_tmp33;
+    dZ_dz[248] = out[0], dZ_dz[324 + 248] = out[1], dZ_dz[648 + 248] = out[2], dZ_dz[972 + 248] = out[3];
+    out = _tmp240*_tmp33;
+    dZ_dz[249] = out[0], dZ_dz[324 + 249] = out[1], dZ_dz[648 + 249] = out[2], dZ_dz[972 + 249] = out[3];
+    out = _tmp242*_tmp33;
+    dZ_dz[250] = out[0], dZ_dz[324 + 250] = out[1], dZ_dz[648 + 250] = out[2], dZ_dz[972 + 250] = out[3];
+    out = _tmp244*_tmp33;
+    dZ_dz[251] = out[0], dZ_dz[324 + 251] = out[1], dZ_dz[648 + 251] = out[2], dZ_dz[972 + 251] = out[3];
+    out = -_tmp246*_tmp33 - _tmp250*_tmp33;
+    dZ_dz[252] = out[0], dZ_dz[324 + 252] = out[1], dZ_dz[648 + 252] = out[2], dZ_dz[972 + 252] = out[3];
+    out = -_tmp253*_tmp33 - _tmp255*_tmp33;
+    dZ_dz[253] = out[0], dZ_dz[324 + 253] = out[1], dZ_dz[648 + 253] = out[2], dZ_dz[972 + 253] = out[3];
+    out = -_tmp257*_tmp33 - _tmp259*_tmp33 + _tmp303;
+    dZ_dz[254] = out[0], dZ_dz[324 + 254] = out[1], dZ_dz[648 + 254] = out[2], dZ_dz[972 + 254] = out[3];
+    out = -_tmp261*_tmp33 - _tmp264*_tmp33;
+    dZ_dz[255] = out[0], dZ_dz[324 + 255] = out[1], dZ_dz[648 + 255] = out[2], dZ_dz[972 + 255] = out[3];
+    out = -_tmp265*_tmp33 - _tmp267*_tmp33;
+    dZ_dz[256] = out[0], dZ_dz[324 + 256] = out[1], dZ_dz[648 + 256] = out[2], dZ_dz[972 + 256] = out[3];
+    out = -_tmp268*_tmp33 - _tmp272*_tmp33 - _tmp303;
+    dZ_dz[257] = out[0], dZ_dz[324 + 257] = out[1], dZ_dz[648 + 257] = out[2], dZ_dz[972 + 257] = out[3];
+    out = -_tmp274*_tmp33 - _tmp305;
+    dZ_dz[258] = out[0], dZ_dz[324 + 258] = out[1], dZ_dz[648 + 258] = out[2], dZ_dz[972 + 258] = out[3];
+    out = -_tmp278*_tmp33 - _tmp308;
+    dZ_dz[259] = out[0], dZ_dz[324 + 259] = out[1], dZ_dz[648 + 259] = out[2], dZ_dz[972 + 259] = out[3];
+    out = -_tmp281*_tmp33 - _tmp283*_tmp33;
+    dZ_dz[260] = out[0], dZ_dz[324 + 260] = out[1], dZ_dz[648 + 260] = out[2], dZ_dz[972 + 260] = out[3];
+    out = -_tmp285*_tmp33;
+    dZ_dz[261] = out[0], dZ_dz[324 + 261] = out[1], dZ_dz[648 + 261] = out[2], dZ_dz[972 + 261] = out[3];
+    out = -_tmp287*_tmp33;
+    dZ_dz[262] = out[0], dZ_dz[324 + 262] = out[1], dZ_dz[648 + 262] = out[2], dZ_dz[972 + 262] = out[3];
+    out = -_tmp289*_tmp33;
+    dZ_dz[263] = out[0], dZ_dz[324 + 263] = out[1], dZ_dz[648 + 263] = out[2], dZ_dz[972 + 263] = out[3];
+    out = -_tmp144*_tmp311*_tmp33;
+    dZ_dz[264] = out[0], dZ_dz[324 + 264] = out[1], dZ_dz[648 + 264] = out[2], dZ_dz[972 + 264] = out[3];
+    out = -_tmp152*_tmp311*_tmp33;
+    dZ_dz[265] = out[0], dZ_dz[324 + 265] = out[1], dZ_dz[648 + 265] = out[2], dZ_dz[972 + 265] = out[3];
+    out = -_tmp160*_tmp311*_tmp33;
+    dZ_dz[266] = out[0], dZ_dz[324 + 266] = out[1], dZ_dz[648 + 266] = out[2], dZ_dz[972 + 266] = out[3];
+    out = _tmp298*_tmp33;
+    dZ_dz[267] = out[0], dZ_dz[324 + 267] = out[1], dZ_dz[648 + 267] = out[2], dZ_dz[972 + 267] = out[3];
+    out = _tmp300*_tmp33;
+    dZ_dz[268] = out[0], dZ_dz[324 + 268] = out[1], dZ_dz[648 + 268] = out[2], dZ_dz[972 + 268] = out[3];
+    out = _tmp302*_tmp33;
+    dZ_dz[269] = out[0], dZ_dz[324 + 269] = out[1], dZ_dz[648 + 269] = out[2], dZ_dz[972 + 269] = out[3];
+    out = -_tmp1*_tmp44 - _tmp1*_tmp52 + _tmp312;
+    dZ_dz[270] = out[0], dZ_dz[324 + 270] = out[1], dZ_dz[648 + 270] = out[2], dZ_dz[972 + 270] = out[3];
+    out = -_tmp1*_tmp70 - _tmp1*_tmp73;
+    dZ_dz[271] = out[0], dZ_dz[324 + 271] = out[1], dZ_dz[648 + 271] = out[2], dZ_dz[972 + 271] = out[3];
+    out = -_tmp1*_tmp86 - _tmp1*_tmp89;
+    dZ_dz[272] = out[0], dZ_dz[324 + 272] = out[1], dZ_dz[648 + 272] = out[2], dZ_dz[972 + 272] = out[3];
+    out = -_tmp1*_tmp100 - _tmp1*_tmp93;
+    dZ_dz[273] = out[0], dZ_dz[324 + 273] = out[1], dZ_dz[648 + 273] = out[2], dZ_dz[972 + 273] = out[3];
+    out = -_tmp1*_tmp109 - _tmp313;
+    dZ_dz[274] = out[0], dZ_dz[324 + 274] = out[1], dZ_dz[648 + 274] = out[2], dZ_dz[972 + 274] = out[3];
+    out = -_tmp1*_tmp117 - _tmp314;
+    dZ_dz[275] = out[0], dZ_dz[324 + 275] = out[1], dZ_dz[648 + 275] = out[2], dZ_dz[972 + 275] = out[3];
+    out = -_tmp1*_tmp121 - _tmp1*_tmp129 - _tmp312;
+    dZ_dz[276] = out[0], dZ_dz[324 + 276] = out[1], dZ_dz[648 + 276] = out[2], dZ_dz[972 + 276] = out[3];
+    out = -_tmp1*_tmp131 - _tmp1*_tmp136;
+    dZ_dz[277] = out[0], dZ_dz[324 + 277] = out[1], dZ_dz[648 + 277] = out[2], dZ_dz[972 + 277] = out[3];
+    out = -_tmp1*_tmp138 - _tmp1*_tmp142;
+    dZ_dz[278] = out[0], dZ_dz[324 + 278] = out[1], dZ_dz[648 + 278] = out[2], dZ_dz[972 + 278] = out[3];
+    out = -_tmp1*_tmp150;
+    dZ_dz[279] = out[0], dZ_dz[324 + 279] = out[1], dZ_dz[648 + 279] = out[2], dZ_dz[972 + 279] = out[3];
+    out = -_tmp1*_tmp158;
+    dZ_dz[280] = out[0], dZ_dz[324 + 280] = out[1], dZ_dz[648 + 280] = out[2], dZ_dz[972 + 280] = out[3];
+    out = -_tmp1*_tmp166;
+    dZ_dz[281] = out[0], dZ_dz[324 + 281] = out[1], dZ_dz[648 + 281] = out[2], dZ_dz[972 + 281] = out[3];
+    out = _tmp1*_tmp169;
+    dZ_dz[282] = out[0], dZ_dz[324 + 282] = out[1], dZ_dz[648 + 282] = out[2], dZ_dz[972 + 282] = out[3];
+    out = _tmp1*_tmp170;
+    dZ_dz[283] = out[0], dZ_dz[324 + 283] = out[1], dZ_dz[648 + 283] = out[2], dZ_dz[972 + 283] = out[3];
+    out = _tmp1*_tmp171;
+    dZ_dz[284] = out[0], dZ_dz[324 + 284] = out[1], dZ_dz[648 + 284] = out[2], dZ_dz[972 + 284] = out[3];
+    out = -_tmp1*_tmp174;
+    dZ_dz[285] = out[0], dZ_dz[324 + 285] = out[1], dZ_dz[648 + 285] = out[2], dZ_dz[972 + 285] = out[3];
+    out = -_tmp1*_tmp178;
+    dZ_dz[286] = out[0], dZ_dz[324 + 286] = out[1], dZ_dz[648 + 286] = out[2], dZ_dz[972 + 286] = out[3];
+    out = -_tmp1*_tmp180;
+    dZ_dz[287] = out[0], dZ_dz[324 + 287] = out[1], dZ_dz[648 + 287] = out[2], dZ_dz[972 + 287] = out[3];
+    out = -_tmp1*_tmp185 - _tmp1*_tmp189;
+    dZ_dz[288] = out[0], dZ_dz[324 + 288] = out[1], dZ_dz[648 + 288] = out[2], dZ_dz[972 + 288] = out[3];
+    out = -_tmp1*_tmp191 - _tmp1*_tmp193 + _tmp312;
+    dZ_dz[289] = out[0], dZ_dz[324 + 289] = out[1], dZ_dz[648 + 289] = out[2], dZ_dz[972 + 289] = out[3];
+    out = -_tmp1*_tmp195 - _tmp1*_tmp197;
+    dZ_dz[290] = out[0], dZ_dz[324 + 290] = out[1], dZ_dz[648 + 290] = out[2], dZ_dz[972 + 290] = out[3];
+    out = -_tmp1*_tmp199 - _tmp313;
+    dZ_dz[291] = out[0], dZ_dz[324 + 291] = out[1], dZ_dz[648 + 291] = out[2], dZ_dz[972 + 291] = out[3];
+    out = -_tmp1*_tmp204 - _tmp1*_tmp206;
+    dZ_dz[292] = out[0], dZ_dz[324 + 292] = out[1], dZ_dz[648 + 292] = out[2], dZ_dz[972 + 292] = out[3];
+    out = -_tmp1*_tmp209 - _tmp315;
+    dZ_dz[293] = out[0], dZ_dz[324 + 293] = out[1], dZ_dz[648 + 293] = out[2], dZ_dz[972 + 293] = out[3];
+    out = -_tmp1*_tmp212 - _tmp1*_tmp216;
+    dZ_dz[294] = out[0], dZ_dz[324 + 294] = out[1], dZ_dz[648 + 294] = out[2], dZ_dz[972 + 294] = out[3];
+    out = -_tmp1*_tmp217 - _tmp1*_tmp221 - _tmp312;
+    dZ_dz[295] = out[0], dZ_dz[324 + 295] = out[1], dZ_dz[648 + 295] = out[2], dZ_dz[972 + 295] = out[3];
+    out = -_tmp1*_tmp222 - _tmp1*_tmp225;
+    dZ_dz[296] = out[0], dZ_dz[324 + 296] = out[1], dZ_dz[648 + 296] = out[2], dZ_dz[972 + 296] = out[3];
+    out = -_tmp1*_tmp227;
+    dZ_dz[297] = out[0], dZ_dz[324 + 297] = out[1], dZ_dz[648 + 297] = out[2], dZ_dz[972 + 297] = out[3];
+    out = -_tmp1*_tmp229;
+    dZ_dz[298] = out[0], dZ_dz[324 + 298] = out[1], dZ_dz[648 + 298] = out[2], dZ_dz[972 + 298] = out[3];
+    out = -_tmp1*_tmp231;
+    dZ_dz[299] = out[0], dZ_dz[324 + 299] = out[1], dZ_dz[648 + 299] = out[2], dZ_dz[972 + 299] = out[3];
+    out = _tmp1*_tmp233;
+    dZ_dz[300] = out[0], dZ_dz[324 + 300] = out[1], dZ_dz[648 + 300] = out[2], dZ_dz[972 + 300] = out[3];
+    out = _tmp1*_tmp234;
+    dZ_dz[301] = out[0], dZ_dz[324 + 301] = out[1], dZ_dz[648 + 301] = out[2], dZ_dz[972 + 301] = out[3];
+    out = _tmp1*_tmp235;
+    dZ_dz[302] = out[0], dZ_dz[324 + 302] = out[1], dZ_dz[648 + 302] = out[2], dZ_dz[972 + 302] = out[3];
+    out = -_tmp1*_tmp238;
+    dZ_dz[303] = out[0], dZ_dz[324 + 303] = out[1], dZ_dz[648 + 303] = out[2], dZ_dz[972 + 303] = out[3];
+    out = -_tmp1*_tmp241;
+    dZ_dz[304] = out[0], dZ_dz[324 + 304] = out[1], dZ_dz[648 + 304] = out[2], dZ_dz[972 + 304] = out[3];
+    out = -_tmp1*_tmp243;
+    dZ_dz[305] = out[0], dZ_dz[324 + 305] = out[1], dZ_dz[648 + 305] = out[2], dZ_dz[972 + 305] = out[3];
+    out = -_tmp1*_tmp248 - _tmp1*_tmp252;
+    dZ_dz[306] = out[0], dZ_dz[324 + 306] = out[1], dZ_dz[648 + 306] = out[2], dZ_dz[972 + 306] = out[3];
+    out = -_tmp1*_tmp254 - _tmp1*_tmp256;
+    dZ_dz[307] = out[0], dZ_dz[324 + 307] = out[1], dZ_dz[648 + 307] = out[2], dZ_dz[972 + 307] = out[3];
+    out = -_tmp1*_tmp258 - _tmp1*_tmp260 + _tmp312;
+    dZ_dz[308] = out[0], dZ_dz[324 + 308] = out[1], dZ_dz[648 + 308] = out[2], dZ_dz[972 + 308] = out[3];
+    out = -_tmp1*_tmp262 - _tmp314;
+    dZ_dz[309] = out[0], dZ_dz[324 + 309] = out[1], dZ_dz[648 + 309] = out[2], dZ_dz[972 + 309] = out[3];
+    out = -_tmp1*_tmp266 - _tmp315;
+    dZ_dz[310] = out[0], dZ_dz[324 + 310] = out[1], dZ_dz[648 + 310] = out[2], dZ_dz[972 + 310] = out[3];
+    out = -_tmp1*_tmp269 - _tmp1*_tmp271;
+    dZ_dz[311] = out[0], dZ_dz[324 + 311] = out[1], dZ_dz[648 + 311] = out[2], dZ_dz[972 + 311] = out[3];
+    out = -_tmp1*_tmp273 - _tmp1*_tmp276;
+    dZ_dz[312] = out[0], dZ_dz[324 + 312] = out[1], dZ_dz[648 + 312] = out[2], dZ_dz[972 + 312] = out[3];
+    out = -_tmp1*_tmp277 - _tmp1*_tmp279;
+    dZ_dz[313] = out[0], dZ_dz[324 + 313] = out[1], dZ_dz[648 + 313] = out[2], dZ_dz[972 + 313] = out[3];
+    out = -_tmp1*_tmp280 - _tmp1*_tmp284 - _tmp312;
+    dZ_dz[314] = out[0], dZ_dz[324 + 314] = out[1], dZ_dz[648 + 314] = out[2], dZ_dz[972 + 314] = out[3];
+    out = -_tmp1*_tmp286;
+    dZ_dz[315] = out[0], dZ_dz[324 + 315] = out[1], dZ_dz[648 + 315] = out[2], dZ_dz[972 + 315] = out[3];
+    out = -_tmp1*_tmp288;
+    dZ_dz[316] = out[0], dZ_dz[324 + 316] = out[1], dZ_dz[648 + 316] = out[2], dZ_dz[972 + 316] = out[3];
+    out = -_tmp1*_tmp290;
+    dZ_dz[317] = out[0], dZ_dz[324 + 317] = out[1], dZ_dz[648 + 317] = out[2], dZ_dz[972 + 317] = out[3];
+    out = _tmp1*_tmp292;
+    dZ_dz[318] = out[0], dZ_dz[324 + 318] = out[1], dZ_dz[648 + 318] = out[2], dZ_dz[972 + 318] = out[3];
+    out = _tmp1*_tmp293;
+    dZ_dz[319] = out[0], dZ_dz[324 + 319] = out[1], dZ_dz[648 + 319] = out[2], dZ_dz[972 + 319] = out[3];
+    out = _tmp1*_tmp294;
+    dZ_dz[320] = out[0], dZ_dz[324 + 320] = out[1], dZ_dz[648 + 320] = out[2], dZ_dz[972 + 320] = out[3];
+    out = -_tmp1*_tmp296;
+    dZ_dz[321] = out[0], dZ_dz[324 + 321] = out[1], dZ_dz[648 + 321] = out[2], dZ_dz[972 + 321] = out[3];
+    out = -_tmp1*_tmp299;
+    dZ_dz[322] = out[0], dZ_dz[324 + 322] = out[1], dZ_dz[648 + 322] = out[2], dZ_dz[972 + 322] = out[3];
+    out = -_tmp1*_tmp301;
+    dZ_dz[323] = out[0], dZ_dz[324 + 323] = out[1], dZ_dz[648 + 323] = out[2], dZ_dz[972 + 323] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[0] = out[0], dZ_du[108 + 0] = out[1], dZ_du[216 + 0] = out[2], dZ_du[324 + 0] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[1] = out[0], dZ_du[108 + 1] = out[1], dZ_du[216 + 1] = out[2], dZ_du[324 + 1] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[2] = out[0], dZ_du[108 + 2] = out[1], dZ_du[216 + 2] = out[2], dZ_du[324 + 2] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[3] = out[0], dZ_du[108 + 3] = out[1], dZ_du[216 + 3] = out[2], dZ_du[324 + 3] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[4] = out[0], dZ_du[108 + 4] = out[1], dZ_du[216 + 4] = out[2], dZ_du[324 + 4] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[5] = out[0], dZ_du[108 + 5] = out[1], dZ_du[216 + 5] = out[2], dZ_du[324 + 5] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[6] = out[0], dZ_du[108 + 6] = out[1], dZ_du[216 + 6] = out[2], dZ_du[324 + 6] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[7] = out[0], dZ_du[108 + 7] = out[1], dZ_du[216 + 7] = out[2], dZ_du[324 + 7] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[8] = out[0], dZ_du[108 + 8] = out[1], dZ_du[216 + 8] = out[2], dZ_du[324 + 8] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[9] = out[0], dZ_du[108 + 9] = out[1], dZ_du[216 + 9] = out[2], dZ_du[324 + 9] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[10] = out[0], dZ_du[108 + 10] = out[1], dZ_du[216 + 10] = out[2], dZ_du[324 + 10] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[11] = out[0], dZ_du[108 + 11] = out[1], dZ_du[216 + 11] = out[2], dZ_du[324 + 11] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[12] = out[0], dZ_du[108 + 12] = out[1], dZ_du[216 + 12] = out[2], dZ_du[324 + 12] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[13] = out[0], dZ_du[108 + 13] = out[1], dZ_du[216 + 13] = out[2], dZ_du[324 + 13] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[14] = out[0], dZ_du[108 + 14] = out[1], dZ_du[216 + 14] = out[2], dZ_du[324 + 14] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[15] = out[0], dZ_du[108 + 15] = out[1], dZ_du[216 + 15] = out[2], dZ_du[324 + 15] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[16] = out[0], dZ_du[108 + 16] = out[1], dZ_du[216 + 16] = out[2], dZ_du[324 + 16] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[17] = out[0], dZ_du[108 + 17] = out[1], dZ_du[216 + 17] = out[2], dZ_du[324 + 17] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[18] = out[0], dZ_du[108 + 18] = out[1], dZ_du[216 + 18] = out[2], dZ_du[324 + 18] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[19] = out[0], dZ_du[108 + 19] = out[1], dZ_du[216 + 19] = out[2], dZ_du[324 + 19] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[20] = out[0], dZ_du[108 + 20] = out[1], dZ_du[216 + 20] = out[2], dZ_du[324 + 20] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[21] = out[0], dZ_du[108 + 21] = out[1], dZ_du[216 + 21] = out[2], dZ_du[324 + 21] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[22] = out[0], dZ_du[108 + 22] = out[1], dZ_du[216 + 22] = out[2], dZ_du[324 + 22] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[23] = out[0], dZ_du[108 + 23] = out[1], dZ_du[216 + 23] = out[2], dZ_du[324 + 23] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[24] = out[0], dZ_du[108 + 24] = out[1], dZ_du[216 + 24] = out[2], dZ_du[324 + 24] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[25] = out[0], dZ_du[108 + 25] = out[1], dZ_du[216 + 25] = out[2], dZ_du[324 + 25] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[26] = out[0], dZ_du[108 + 26] = out[1], dZ_du[216 + 26] = out[2], dZ_du[324 + 26] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[27] = out[0], dZ_du[108 + 27] = out[1], dZ_du[216 + 27] = out[2], dZ_du[324 + 27] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[28] = out[0], dZ_du[108 + 28] = out[1], dZ_du[216 + 28] = out[2], dZ_du[324 + 28] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[29] = out[0], dZ_du[108 + 29] = out[1], dZ_du[216 + 29] = out[2], dZ_du[324 + 29] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[30] = out[0], dZ_du[108 + 30] = out[1], dZ_du[216 + 30] = out[2], dZ_du[324 + 30] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[31] = out[0], dZ_du[108 + 31] = out[1], dZ_du[216 + 31] = out[2], dZ_du[324 + 31] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[32] = out[0], dZ_du[108 + 32] = out[1], dZ_du[216 + 32] = out[2], dZ_du[324 + 32] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[33] = out[0], dZ_du[108 + 33] = out[1], dZ_du[216 + 33] = out[2], dZ_du[324 + 33] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[34] = out[0], dZ_du[108 + 34] = out[1], dZ_du[216 + 34] = out[2], dZ_du[324 + 34] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[35] = out[0], dZ_du[108 + 35] = out[1], dZ_du[216 + 35] = out[2], dZ_du[324 + 35] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[36] = out[0], dZ_du[108 + 36] = out[1], dZ_du[216 + 36] = out[2], dZ_du[324 + 36] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[37] = out[0], dZ_du[108 + 37] = out[1], dZ_du[216 + 37] = out[2], dZ_du[324 + 37] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[38] = out[0], dZ_du[108 + 38] = out[1], dZ_du[216 + 38] = out[2], dZ_du[324 + 38] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[39] = out[0], dZ_du[108 + 39] = out[1], dZ_du[216 + 39] = out[2], dZ_du[324 + 39] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[40] = out[0], dZ_du[108 + 40] = out[1], dZ_du[216 + 40] = out[2], dZ_du[324 + 40] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[41] = out[0], dZ_du[108 + 41] = out[1], dZ_du[216 + 41] = out[2], dZ_du[324 + 41] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[42] = out[0], dZ_du[108 + 42] = out[1], dZ_du[216 + 42] = out[2], dZ_du[324 + 42] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[43] = out[0], dZ_du[108 + 43] = out[1], dZ_du[216 + 43] = out[2], dZ_du[324 + 43] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[44] = out[0], dZ_du[108 + 44] = out[1], dZ_du[216 + 44] = out[2], dZ_du[324 + 44] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[45] = out[0], dZ_du[108 + 45] = out[1], dZ_du[216 + 45] = out[2], dZ_du[324 + 45] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[46] = out[0], dZ_du[108 + 46] = out[1], dZ_du[216 + 46] = out[2], dZ_du[324 + 46] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[47] = out[0], dZ_du[108 + 47] = out[1], dZ_du[216 + 47] = out[2], dZ_du[324 + 47] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[48] = out[0], dZ_du[108 + 48] = out[1], dZ_du[216 + 48] = out[2], dZ_du[324 + 48] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[49] = out[0], dZ_du[108 + 49] = out[1], dZ_du[216 + 49] = out[2], dZ_du[324 + 49] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[50] = out[0], dZ_du[108 + 50] = out[1], dZ_du[216 + 50] = out[2], dZ_du[324 + 50] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[51] = out[0], dZ_du[108 + 51] = out[1], dZ_du[216 + 51] = out[2], dZ_du[324 + 51] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[52] = out[0], dZ_du[108 + 52] = out[1], dZ_du[216 + 52] = out[2], dZ_du[324 + 52] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dZ_du[53] = out[0], dZ_du[108 + 53] = out[1], dZ_du[216 + 53] = out[2], dZ_du[324 + 53] = out[3];
+    out = _tmp101*_tmp124*_tmp2*_tmp3*_tmp36 - _tmp316*_tmp317;
+    dZ_du[54] = out[0], dZ_du[108 + 54] = out[1], dZ_du[216 + 54] = out[2], dZ_du[324 + 54] = out[3];
+    out = -_tmp15*_tmp319 - _tmp318;
+    dZ_du[55] = out[0], dZ_du[108 + 55] = out[1], dZ_du[216 + 55] = out[2], dZ_du[324 + 55] = out[3];
+    out = -_tmp20*_tmp319 - _tmp320;
+    dZ_du[56] = out[0], dZ_du[108 + 56] = out[1], dZ_du[216 + 56] = out[2], dZ_du[324 + 56] = out[3];
+    out = _tmp321*_tmp94 - _tmp323;
+    dZ_du[57] = out[0], dZ_du[108 + 57] = out[1], dZ_du[216 + 57] = out[2], dZ_du[324 + 57] = out[3];
+    out = _tmp325 - _tmp327;
+    dZ_du[58] = out[0], dZ_du[108 + 58] = out[1], dZ_du[216 + 58] = out[2], dZ_du[324 + 58] = out[3];
+    out = _tmp328 - _tmp329;
+    dZ_du[59] = out[0], dZ_du[108 + 59] = out[1], dZ_du[216 + 59] = out[2], dZ_du[324 + 59] = out[3];
+    out = -_tmp17*_tmp330 - _tmp318;
+    dZ_du[60] = out[0], dZ_du[108 + 60] = out[1], dZ_du[216 + 60] = out[2], dZ_du[324 + 60] = out[3];
+    out = _tmp101*_tmp2*_tmp219*_tmp3*_tmp36 - _tmp316*_tmp331;
+    dZ_du[61] = out[0], dZ_du[108 + 61] = out[1], dZ_du[216 + 61] = out[2], dZ_du[324 + 61] = out[3];
+    out = -_tmp316*_tmp333 - _tmp332;
+    dZ_du[62] = out[0], dZ_du[108 + 62] = out[1], dZ_du[216 + 62] = out[2], dZ_du[324 + 62] = out[3];
+    out = _tmp325 - _tmp335;
+    dZ_du[63] = out[0], dZ_du[108 + 63] = out[1], dZ_du[216 + 63] = out[2], dZ_du[324 + 63] = out[3];
+    out = _tmp205*_tmp321 - _tmp336;
+    dZ_du[64] = out[0], dZ_du[108 + 64] = out[1], dZ_du[216 + 64] = out[2], dZ_du[324 + 64] = out[3];
+    out = _tmp338 - _tmp340;
+    dZ_du[65] = out[0], dZ_du[108 + 65] = out[1], dZ_du[216 + 65] = out[2], dZ_du[324 + 65] = out[3];
+    out = -_tmp22*_tmp330 - _tmp320;
+    dZ_du[66] = out[0], dZ_du[108 + 66] = out[1], dZ_du[216 + 66] = out[2], dZ_du[324 + 66] = out[3];
+    out = -_tmp316*_tmp339 - _tmp332;
+    dZ_du[67] = out[0], dZ_du[108 + 67] = out[1], dZ_du[216 + 67] = out[2], dZ_du[324 + 67] = out[3];
+    out = _tmp101*_tmp2*_tmp282*_tmp3*_tmp36 - _tmp316*_tmp341;
+    dZ_du[68] = out[0], dZ_du[108 + 68] = out[1], dZ_du[216 + 68] = out[2], dZ_du[324 + 68] = out[3];
+    out = _tmp328 - _tmp342;
+    dZ_du[69] = out[0], dZ_du[108 + 69] = out[1], dZ_du[216 + 69] = out[2], dZ_du[324 + 69] = out[3];
+    out = _tmp338 - _tmp343;
+    dZ_du[70] = out[0], dZ_du[108 + 70] = out[1], dZ_du[216 + 70] = out[2], dZ_du[324 + 70] = out[3];
+    out = _tmp270*_tmp321 - _tmp344;
+    dZ_du[71] = out[0], dZ_du[108 + 71] = out[1], dZ_du[216 + 71] = out[2], dZ_du[324 + 71] = out[3];
+    out = -_tmp124*_tmp346 + _tmp3;
+    dZ_du[72] = out[0], dZ_du[108 + 72] = out[1], dZ_du[216 + 72] = out[2], dZ_du[324 + 72] = out[3];
+    out = _tmp348;
+    dZ_du[73] = out[0], dZ_du[108 + 73] = out[1], dZ_du[216 + 73] = out[2], dZ_du[324 + 73] = out[3];
+    out = _tmp349;
+    dZ_du[74] = out[0], dZ_du[108 + 74] = out[1], dZ_du[216 + 74] = out[2], dZ_du[324 + 74] = out[3];
+    out = _tmp350;
+    dZ_du[75] = out[0], dZ_du[108 + 75] = out[1], dZ_du[216 + 75] = out[2], dZ_du[324 + 75] = out[3];
+    out = _tmp351;
+    dZ_du[76] = out[0], dZ_du[108 + 76] = out[1], dZ_du[216 + 76] = out[2], dZ_du[324 + 76] = out[3];
+    out = _tmp352;
+    dZ_du[77] = out[0], dZ_du[108 + 77] = out[1], dZ_du[216 + 77] = out[2], dZ_du[324 + 77] = out[3];
+    out = _tmp348;
+    dZ_du[78] = out[0], dZ_du[108 + 78] = out[1], dZ_du[216 + 78] = out[2], dZ_du[324 + 78] = out[3];
+    out = -_tmp219*_tmp346 + _tmp3;
+    dZ_du[79] = out[0], dZ_du[108 + 79] = out[1], dZ_du[216 + 79] = out[2], dZ_du[324 + 79] = out[3];
+    out = _tmp353;
+    dZ_du[80] = out[0], dZ_du[108 + 80] = out[1], dZ_du[216 + 80] = out[2], dZ_du[324 + 80] = out[3];
+    out = _tmp354;
+    dZ_du[81] = out[0], dZ_du[108 + 81] = out[1], dZ_du[216 + 81] = out[2], dZ_du[324 + 81] = out[3];
+    out = _tmp355;
+    dZ_du[82] = out[0], dZ_du[108 + 82] = out[1], dZ_du[216 + 82] = out[2], dZ_du[324 + 82] = out[3];
+    out = _tmp356;
+    dZ_du[83] = out[0], dZ_du[108 + 83] = out[1], dZ_du[216 + 83] = out[2], dZ_du[324 + 83] = out[3];
+    out = _tmp349;
+    dZ_du[84] = out[0], dZ_du[108 + 84] = out[1], dZ_du[216 + 84] = out[2], dZ_du[324 + 84] = out[3];
+    out = _tmp353;
+    dZ_du[85] = out[0], dZ_du[108 + 85] = out[1], dZ_du[216 + 85] = out[2], dZ_du[324 + 85] = out[3];
+    out = -_tmp282*_tmp346 + _tmp3;
+    dZ_du[86] = out[0], dZ_du[108 + 86] = out[1], dZ_du[216 + 86] = out[2], dZ_du[324 + 86] = out[3];
+    out = _tmp357;
+    dZ_du[87] = out[0], dZ_du[108 + 87] = out[1], dZ_du[216 + 87] = out[2], dZ_du[324 + 87] = out[3];
+    out = _tmp358;
+    dZ_du[88] = out[0], dZ_du[108 + 88] = out[1], dZ_du[216 + 88] = out[2], dZ_du[324 + 88] = out[3];
+    out = _tmp359;
+    dZ_du[89] = out[0], dZ_du[108 + 89] = out[1], dZ_du[216 + 89] = out[2], dZ_du[324 + 89] = out[3];
+    out = _tmp350;
+    dZ_du[90] = out[0], dZ_du[108 + 90] = out[1], dZ_du[216 + 90] = out[2], dZ_du[324 + 90] = out[3];
+    out = _tmp354;
+    dZ_du[91] = out[0], dZ_du[108 + 91] = out[1], dZ_du[216 + 91] = out[2], dZ_du[324 + 91] = out[3];
+    out = _tmp357;
+    dZ_du[92] = out[0], dZ_du[108 + 92] = out[1], dZ_du[216 + 92] = out[2], dZ_du[324 + 92] = out[3];
+    out = _tmp0 - _tmp361*_tmp94;
+    dZ_du[93] = out[0], dZ_du[108 + 93] = out[1], dZ_du[216 + 93] = out[2], dZ_du[324 + 93] = out[3];
+    out = _tmp363;
+    dZ_du[94] = out[0], dZ_du[108 + 94] = out[1], dZ_du[216 + 94] = out[2], dZ_du[324 + 94] = out[3];
+    out = _tmp364;
+    dZ_du[95] = out[0], dZ_du[108 + 95] = out[1], dZ_du[216 + 95] = out[2], dZ_du[324 + 95] = out[3];
+    out = _tmp351;
+    dZ_du[96] = out[0], dZ_du[108 + 96] = out[1], dZ_du[216 + 96] = out[2], dZ_du[324 + 96] = out[3];
+    out = _tmp355;
+    dZ_du[97] = out[0], dZ_du[108 + 97] = out[1], dZ_du[216 + 97] = out[2], dZ_du[324 + 97] = out[3];
+    out = _tmp358;
+    dZ_du[98] = out[0], dZ_du[108 + 98] = out[1], dZ_du[216 + 98] = out[2], dZ_du[324 + 98] = out[3];
+    out = _tmp363;
+    dZ_du[99] = out[0], dZ_du[108 + 99] = out[1], dZ_du[216 + 99] = out[2], dZ_du[324 + 99] = out[3];
+    out = _tmp0 - _tmp205*_tmp361;
+    dZ_du[100] = out[0], dZ_du[108 + 100] = out[1], dZ_du[216 + 100] = out[2], dZ_du[324 + 100] = out[3];
+    out = _tmp365;
+    dZ_du[101] = out[0], dZ_du[108 + 101] = out[1], dZ_du[216 + 101] = out[2], dZ_du[324 + 101] = out[3];
+    out = _tmp352;
+    dZ_du[102] = out[0], dZ_du[108 + 102] = out[1], dZ_du[216 + 102] = out[2], dZ_du[324 + 102] = out[3];
+    out = _tmp356;
+    dZ_du[103] = out[0], dZ_du[108 + 103] = out[1], dZ_du[216 + 103] = out[2], dZ_du[324 + 103] = out[3];
+    out = _tmp359;
+    dZ_du[104] = out[0], dZ_du[108 + 104] = out[1], dZ_du[216 + 104] = out[2], dZ_du[324 + 104] = out[3];
+    out = _tmp364;
+    dZ_du[105] = out[0], dZ_du[108 + 105] = out[1], dZ_du[216 + 105] = out[2], dZ_du[324 + 105] = out[3];
+    out = _tmp365;
+    dZ_du[106] = out[0], dZ_du[108 + 106] = out[1], dZ_du[216 + 106] = out[2], dZ_du[324 + 106] = out[3];
+    out = _tmp0 - _tmp270*_tmp361;
+    dZ_du[107] = out[0], dZ_du[108 + 107] = out[1], dZ_du[216 + 107] = out[2], dZ_du[324 + 107] = out[3];
+}
+#endif
 
 long slungload_vector_field_jacobian_batch(long n, const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *dZ_dz, double *dZ_du)
 {
-    long i, first_failure = 0;
-    for (i = 0; i < n; ++i) {
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            slungload_vector_field_jacobian_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, dZ_dz + i * 324, dZ_du + i * 108);
+#endif
+    for (; i < n; ++i) {
         if (slungload_vector_field_jacobian(z + i * z_stride, u + i * u_stride, P + i * P_stride, dZ_dz + i * 324, dZ_du + i * 108) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
@@ -1087,8 +2600,25 @@ int slungload_vector_field_jacobian_checked(const double *z, const double *u, co
 
 long slungload_vector_field_jacobian_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *dZ_dz, double *dZ_du)
 {
-    long i;
-    for (i = 0; i < n; ++i)
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(u + j * u_stride, 6) || !slungload_all_finite(P + j * P_stride, 8) || 0)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            slungload_vector_field_jacobian_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, dZ_dz + i * 324, dZ_du + i * 108);
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(dZ_dz + j * 324, 324) || !slungload_all_finite(dZ_du + j * 108, 108))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
         if (slungload_vector_field_jacobian_checked(z + i * z_stride, u + i * u_stride, P + i * P_stride, dZ_dz + i * 324, dZ_du + i * 108) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
@@ -1329,11 +2859,375 @@ int slungload_vector_field_affine(const double *z, const double *P, double *A, d
     B[107] = inv_m2*(-_tmp54*((n2_z)*(n2_z)) + 1);
     return SLUNGLOAD_OK;
 }
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_vector_field_affine at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET static void slungload_vector_field_affine_lanes(const double *z, long z_stride, const double *P, long P_stride, double *A, double *B)
+{
+    slungload_v4d out;
+    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
+    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
+    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
+    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
+    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
+    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
+    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
+    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
+    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
+    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
+    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
+    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
+    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
+    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
+    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
+    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
+    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
+    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
+    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
+    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
+    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
+    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
+    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
+    const slungload_v4d g = {P[7], P[P_stride + 7], P[2 * P_stride + 7], P[3 * P_stride + 7]};
+    const slungload_v4d inv_l1 = 1.0/((l1));
+    const slungload_v4d inv_l2 = 1.0/((l2));
+    const slungload_v4d inv_m1 = 1.0/((m1));
+    const slungload_v4d inv_m2 = 1.0/((m2));
+    const slungload_v4d k1 = inv_m1*m;
+    const slungload_v4d k2 = inv_m2*m;
+    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
+    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
+    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
+    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
+    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
+    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
+    const slungload_v4d _tmp0 = k1 + 1;
+    const slungload_v4d _tmp1 = k2 + 1;
+    const slungload_v4d _tmp2 = n1_x*n2_x;
+    const slungload_v4d _tmp3 = n1_y*n2_y;
+    const slungload_v4d _tmp4 = n1_z*n2_z;
+    const slungload_v4d _tmp5 = _tmp2 + _tmp3 + _tmp4;
+    const slungload_v4d _tmp6 = 1.0/((_tmp0*_tmp1 - ((_tmp5)*(_tmp5))));
+    const slungload_v4d _tmp7 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
+    const slungload_v4d _tmp8 = inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z)));
+    const slungload_v4d _tmp9 = _tmp1*_tmp7 - _tmp5*_tmp8;
+    const slungload_v4d _tmp10 = _tmp9*n1_x;
+    const slungload_v4d _tmp11 = -_tmp0*_tmp8 + _tmp5*_tmp7;
+    const slungload_v4d _tmp12 = _tmp11*n2_x;
+    const slungload_v4d _tmp13 = _tmp9*n1_y;
+    const slungload_v4d _tmp14 = _tmp11*n2_y;
+    const slungload_v4d _tmp15 = _tmp6*n2_z;
+    const slungload_v4d _tmp16 = _tmp6*k1;
+    const slungload_v4d _tmp17 = _tmp6*n1_z;
+    const slungload_v4d _tmp18 = _tmp6*k2;
+    const slungload_v4d _tmp19 = _tmp1*n1_x;
+    const slungload_v4d _tmp20 = _tmp5*n2_x;
+    const slungload_v4d _tmp21 = inv_m1*(_tmp19 - _tmp20);
+    const slungload_v4d _tmp22 = _tmp21*_tmp6;
+    const slungload_v4d _tmp23 = _tmp5*n1_x;
+    const slungload_v4d _tmp24 = inv_m2*(_tmp0*n2_x - _tmp23);
+    const slungload_v4d _tmp25 = _tmp24*_tmp6;
+    const slungload_v4d _tmp26 = _tmp1*n1_y;
+    const slungload_v4d _tmp27 = _tmp5*n2_y;
+    const slungload_v4d _tmp28 = inv_m1*(_tmp26 - _tmp27);
+    const slungload_v4d _tmp29 = _tmp28*_tmp6;
+    const slungload_v4d _tmp30 = _tmp5*n1_y;
+    const slungload_v4d _tmp31 = inv_m2*(_tmp0*n2_y - _tmp30);
+    const slungload_v4d _tmp32 = _tmp31*_tmp6;
+    const slungload_v4d _tmp33 = inv_m1*(_tmp1*n1_z - _tmp5*n2_z);
+    const slungload_v4d _tmp34 = _tmp33*_tmp6;
+    const slungload_v4d _tmp35 = inv_m2*(_tmp0*n2_z - _tmp5*n1_z);
+    const slungload_v4d _tmp36 = _tmp35*_tmp6;
+    const slungload_v4d _tmp37 = _tmp1*_tmp16;
+    const slungload_v4d _tmp38 = _tmp19*inv_m1;
+    const slungload_v4d _tmp39 = _tmp16*n1_y;
+    const slungload_v4d _tmp40 = -_tmp38*_tmp39;
+    const slungload_v4d _tmp41 = _tmp17*k1;
+    const slungload_v4d _tmp42 = -_tmp38*_tmp41;
+    const slungload_v4d _tmp43 = _tmp16*inv_m2;
+    const slungload_v4d _tmp44 = _tmp2*_tmp5;
+    const slungload_v4d _tmp45 = _tmp23*n2_y;
+    const slungload_v4d _tmp46 = _tmp15*inv_m2;
+    const slungload_v4d _tmp47 = _tmp46*k1;
+    const slungload_v4d _tmp48 = -_tmp26*_tmp41*inv_m1;
+    const slungload_v4d _tmp49 = _tmp20*inv_m2;
+    const slungload_v4d _tmp50 = _tmp43*_tmp5;
+    const slungload_v4d _tmp51 = _tmp18*inv_m1;
+    const slungload_v4d _tmp52 = inv_m1*k2;
+    const slungload_v4d _tmp53 = _tmp17*_tmp52;
+    const slungload_v4d _tmp54 = _tmp0*_tmp18;
+    const slungload_v4d _tmp55 = _tmp0*n2_x;
+    const slungload_v4d _tmp56 = -_tmp18*_tmp55*inv_m2*n2_y;
+    const slungload_v4d _tmp57 = _tmp46*k2;
+    const slungload_v4d _tmp58 = -_tmp55*_tmp57;
+    const slungload_v4d _tmp59 = _tmp5*_tmp51;
+    const slungload_v4d _tmp60 = -_tmp0*_tmp57*n2_y;
+    const slungload_v4d _tmp61 = _tmp15*_tmp52;
+    out = v_x;
+    A[0] = out[0], A[18 + 0] = out[1], A[36 + 0] = out[2], A[54 + 0] = out[3];
+    out = v_y;
+    A[1] = out[0], A[18 + 1] = out[1], A[36 + 1] = out[2], A[54 + 1] = out[3];
+    out = v_z;
+    A[2] = out[0], A[18 + 2] = out[1], A[36 + 2] = out[2], A[54 + 2] = out[3];
+    out = v1_x;
+    A[3] = out[0], A[18 + 3] = out[1], A[36 + 3] = out[2], A[54 + 3] = out[3];
+    out = v1_y;
+    A[4] = out[0], A[18 + 4] = out[1], A[36 + 4] = out[2], A[54 + 4] = out[3];
+    out = v1_z;
+    A[5] = out[0], A[18 + 5] = out[1], A[36 + 5] = out[2], A[54 + 5] = out[3];
+    out = v2_x;
+    A[6] = out[0], A[18 + 6] = out[1], A[36 + 6] = out[2], A[54 + 6] = out[3];
+    out = v2_y;
+    A[7] = out[0], A[18 + 7] = out[1], A[36 + 7] = out[2], A[54 + 7] = out[3];
+    out = v2_z;
+    A[8] = out[0], A[18 + 8] = out[1], A[36 + 8] = out[2], A[54 + 8] = out[3];
+    out = _tmp6*(_tmp10 - _tmp12);
+    A[9] = out[0], A[18 + 9] = out[1], A[36 + 9] = out[2], A[54 + 9] = out[3];
+    out = _tmp6*(_tmp13 - _tmp14);
+    A[10] = out[0], A[18 + 10] = out[1], A[36 + 10] = out[2], A[54 + 10] = out[3];
+    out = -_tmp11*_tmp15 + _tmp6*_tmp9*n1_z - g;
+    A[11] = out[0], A[18 + 11] = out[1], A[36 + 11] = out[2], A[54 + 11] = out[3];
+    out = -_tmp10*_tmp16;
+    A[12] = out[0], A[18 + 12] = out[1], A[36 + 12] = out[2], A[54 + 12] = out[3];
+    out = -_tmp13*_tmp16;
+    A[13] = out[0], A[18 + 13] = out[1], A[36 + 13] = out[2], A[54 + 13] = out[3];
+    out = -_tmp17*_tmp9*k1 - g;
+    A[14] = out[0], A[18 + 14] = out[1], A[36 + 14] = out[2], A[54 + 14] = out[3];
+    out = _tmp12*_tmp18;
+    A[15] = out[0], A[18 + 15] = out[1], A[36 + 15] = out[2], A[54 + 15] = out[3];
+    out = _tmp14*_tmp18;
+    A[16] = out[0], A[18 + 16] = out[1], A[36 + 16] = out[2], A[54 + 16] = out[3];
+    out = _tmp11*_tmp6*k2*n2_z - g;
+    A[17] = out[0], A[18 + 17] = out[1], A[36 + 17] = out[2], A[54 + 17] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[0] = out[0], B[108 + 0] = out[1], B[216 + 0] = out[2], B[324 + 0] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[1] = out[0], B[108 + 1] = out[1], B[216 + 1] = out[2], B[324 + 1] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[2] = out[0], B[108 + 2] = out[1], B[216 + 2] = out[2], B[324 + 2] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[3] = out[0], B[108 + 3] = out[1], B[216 + 3] = out[2], B[324 + 3] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[4] = out[0], B[108 + 4] = out[1], B[216 + 4] = out[2], B[324 + 4] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[5] = out[0], B[108 + 5] = out[1], B[216 + 5] = out[2], B[324 + 5] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[6] = out[0], B[108 + 6] = out[1], B[216 + 6] = out[2], B[324 + 6] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[7] = out[0], B[108 + 7] = out[1], B[216 + 7] = out[2], B[324 + 7] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[8] = out[0], B[108 + 8] = out[1], B[216 + 8] = out[2], B[324 + 8] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[9] = out[0], B[108 + 9] = out[1], B[216 + 9] = out[2], B[324 + 9] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[10] = out[0], B[108 + 10] = out[1], B[216 + 10] = out[2], B[324 + 10] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[11] = out[0], B[108 + 11] = out[1], B[216 + 11] = out[2], B[324 + 11] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[12] = out[0], B[108 + 12] = out[1], B[216 + 12] = out[2], B[324 + 12] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[13] = out[0], B[108 + 13] = out[1], B[216 + 13] = out[2], B[324 + 13] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[14] = out[0], B[108 + 14] = out[1], B[216 + 14] = out[2], B[324 + 14] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[15] = out[0], B[108 + 15] = out[1], B[216 + 15] = out[2], B[324 + 15] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[16] = out[0], B[108 + 16] = out[1], B[216 + 16] = out[2], B[324 + 16] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[17] = out[0], B[108 + 17] = out[1], B[216 + 17] = out[2], B[324 + 17] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[18] = out[0], B[108 + 18] = out[1], B[216 + 18] = out[2], B[324 + 18] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[19] = out[0], B[108 + 19] = out[1], B[216 + 19] = out[2], B[324 + 19] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[20] = out[0], B[108 + 20] = out[1], B[216 + 20] = out[2], B[324 + 20] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[21] = out[0], B[108 + 21] = out[1], B[216 + 21] = out[2], B[324 + 21] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[22] = out[0], B[108 + 22] = out[1], B[216 + 22] = out[2], B[324 + 22] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[23] = out[0], B[108 + 23] = out[1], B[216 + 23] = out[2], B[324 + 23] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[24] = out[0], B[108 + 24] = out[1], B[216 + 24] = out[2], B[324 + 24] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[25] = out[0], B[108 + 25] = out[1], B[216 + 25] = out[2], B[324 + 25] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[26] = out[0], B[108 + 26] = out[1], B[216 + 26] = out[2], B[324 + 26] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[27] = out[0], B[108 + 27] = out[1], B[216 + 27] = out[2], B[324 + 27] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[28] = out[0], B[108 + 28] = out[1], B[216 + 28] = out[2], B[324 + 28] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[29] = out[0], B[108 + 29] = out[1], B[216 + 29] = out[2], B[324 + 29] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[30] = out[0], B[108 + 30] = out[1], B[216 + 30] = out[2], B[324 + 30] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[31] = out[0], B[108 + 31] = out[1], B[216 + 31] = out[2], B[324 + 31] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[32] = out[0], B[108 + 32] = out[1], B[216 + 32] = out[2], B[324 + 32] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[33] = out[0], B[108 + 33] = out[1], B[216 + 33] = out[2], B[324 + 33] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[34] = out[0], B[108 + 34] = out[1], B[216 + 34] = out[2], B[324 + 34] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[35] = out[0], B[108 + 35] = out[1], B[216 + 35] = out[2], B[324 + 35] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[36] = out[0], B[108 + 36] = out[1], B[216 + 36] = out[2], B[324 + 36] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[37] = out[0], B[108 + 37] = out[1], B[216 + 37] = out[2], B[324 + 37] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[38] = out[0], B[108 + 38] = out[1], B[216 + 38] = out[2], B[324 + 38] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[39] = out[0], B[108 + 39] = out[1], B[216 + 39] = out[2], B[324 + 39] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[40] = out[0], B[108 + 40] = out[1], B[216 + 40] = out[2], B[324 + 40] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[41] = out[0], B[108 + 41] = out[1], B[216 + 41] = out[2], B[324 + 41] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[42] = out[0], B[108 + 42] = out[1], B[216 + 42] = out[2], B[324 + 42] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[43] = out[0], B[108 + 43] = out[1], B[216 + 43] = out[2], B[324 + 43] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[44] = out[0], B[108 + 44] = out[1], B[216 + 44] = out[2], B[324 + 44] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[45] = out[0], B[108 + 45] = out[1], B[216 + 45] = out[2], B[324 + 45] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[46] = out[0], B[108 + 46] = out[1], B[216 + 46] = out[2], B[324 + 46] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[47] = out[0], B[108 + 47] = out[1], B[216 + 47] = out[2], B[324 + 47] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[48] = out[0], B[108 + 48] = out[1], B[216 + 48] = out[2], B[324 + 48] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[49] = out[0], B[108 + 49] = out[1], B[216 + 49] = out[2], B[324 + 49] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[50] = out[0], B[108 + 50] = out[1], B[216 + 50] = out[2], B[324 + 50] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[51] = out[0], B[108 + 51] = out[1], B[216 + 51] = out[2], B[324 + 51] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[52] = out[0], B[108 + 52] = out[1], B[216 + 52] = out[2], B[324 + 52] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[53] = out[0], B[108 + 53] = out[1], B[216 + 53] = out[2], B[324 + 53] = out[3];
+    out = _tmp22*n1_x;
+    B[54] = out[0], B[108 + 54] = out[1], B[216 + 54] = out[2], B[324 + 54] = out[3];
+    out = _tmp22*n1_y;
+    B[55] = out[0], B[108 + 55] = out[1], B[216 + 55] = out[2], B[324 + 55] = out[3];
+    out = _tmp17*_tmp21;
+    B[56] = out[0], B[108 + 56] = out[1], B[216 + 56] = out[2], B[324 + 56] = out[3];
+    out = _tmp25*n2_x;
+    B[57] = out[0], B[108 + 57] = out[1], B[216 + 57] = out[2], B[324 + 57] = out[3];
+    out = _tmp25*n2_y;
+    B[58] = out[0], B[108 + 58] = out[1], B[216 + 58] = out[2], B[324 + 58] = out[3];
+    out = _tmp15*_tmp24;
+    B[59] = out[0], B[108 + 59] = out[1], B[216 + 59] = out[2], B[324 + 59] = out[3];
+    out = _tmp29*n1_x;
+    B[60] = out[0], B[108 + 60] = out[1], B[216 + 60] = out[2], B[324 + 60] = out[3];
+    out = _tmp29*n1_y;
+    B[61] = out[0], B[108 + 61] = out[1], B[216 + 61] = out[2], B[324 + 61] = out[3];
+    out = _tmp17*_tmp28;
+    B[62] = out[0], B[108 + 62] = out[1], B[216 + 62] = out[2], B[324 + 62] = out[3];
+    out = _tmp32*n2_x;
+    B[63] = out[0], B[108 + 63] = out[1], B[216 + 63] = out[2], B[324 + 63] = out[3];
+    out = _tmp32*n2_y;
+    B[64] = out[0], B[108 + 64] = out[1], B[216 + 64] = out[2], B[324 + 64] = out[3];
+    out = _tmp15*_tmp31;
+    B[65] = out[0], B[108 + 65] = out[1], B[216 + 65] = out[2], B[324 + 65] = out[3];
+    out = _tmp34*n1_x;
+    B[66] = out[0], B[108 + 66] = out[1], B[216 + 66] = out[2], B[324 + 66] = out[3];
+    out = _tmp34*n1_y;
+    B[67] = out[0], B[108 + 67] = out[1], B[216 + 67] = out[2], B[324 + 67] = out[3];
+    out = _tmp17*_tmp33;
+    B[68] = out[0], B[108 + 68] = out[1], B[216 + 68] = out[2], B[324 + 68] = out[3];
+    out = _tmp36*n2_x;
+    B[69] = out[0], B[108 + 69] = out[1], B[216 + 69] = out[2], B[324 + 69] = out[3];
+    out = _tmp36*n2_y;
+    B[70] = out[0], B[108 + 70] = out[1], B[216 + 70] = out[2], B[324 + 70] = out[3];
+    out = _tmp15*_tmp35;
+    B[71] = out[0], B[108 + 71] = out[1], B[216 + 71] = out[2], B[324 + 71] = out[3];
+    out = inv_m1*(-_tmp37*((n1_x)*(n1_x)) + 1);
+    B[72] = out[0], B[108 + 72] = out[1], B[216 + 72] = out[2], B[324 + 72] = out[3];
+    out = _tmp40;
+    B[73] = out[0], B[108 + 73] = out[1], B[216 + 73] = out[2], B[324 + 73] = out[3];
+    out = _tmp42;
+    B[74] = out[0], B[108 + 74] = out[1], B[216 + 74] = out[2], B[324 + 74] = out[3];
+    out = _tmp43*_tmp44;
+    B[75] = out[0], B[108 + 75] = out[1], B[216 + 75] = out[2], B[324 + 75] = out[3];
+    out = _tmp43*_tmp45;
+    B[76] = out[0], B[108 + 76] = out[1], B[216 + 76] = out[2], B[324 + 76] = out[3];
+    out = _tmp23*_tmp47;
+    B[77] = out[0], B[108 + 77] = out[1], B[216 + 77] = out[2], B[324 + 77] = out[3];
+    out = _tmp40;
+    B[78] = out[0], B[108 + 78] = out[1], B[216 + 78] = out[2], B[324 + 78] = out[3];
+    out = inv_m1*(-_tmp37*((n1_y)*(n1_y)) + 1);
+    B[79] = out[0], B[108 + 79] = out[1], B[216 + 79] = out[2], B[324 + 79] = out[3];
+    out = _tmp48;
+    B[80] = out[0], B[108 + 80] = out[1], B[216 + 80] = out[2], B[324 + 80] = out[3];
+    out = _tmp39*_tmp49;
+    B[81] = out[0], B[108 + 81] = out[1], B[216 + 81] = out[2], B[324 + 81] = out[3];
+    out = _tmp3*_tmp50;
+    B[82] = out[0], B[108 + 82] = out[1], B[216 + 82] = out[2], B[324 + 82] = out[3];
+    out = _tmp30*_tmp47;
+    B[83] = out[0], B[108 + 83] = out[1], B[216 + 83] = out[2], B[324 + 83] = out[3];
+    out = _tmp42;
+    B[84] = out[0], B[108 + 84] = out[1], B[216 + 84] = out[2], B[324 + 84] = out[3];
+    out = _tmp48;
+    B[85] = out[0], B[108 + 85] = out[1], B[216 + 85] = out[2], B[324 + 85] = out[3];
+    out = inv_m1*(-_tmp37*((n1_z)*(n1_z)) + 1);
+    B[86] = out[0], B[108 + 86] = out[1], B[216 + 86] = out[2], B[324 + 86] = out[3];
+    out = _tmp41*_tmp49;
+    B[87] = out[0], B[108 + 87] = out[1], B[216 + 87] = out[2], B[324 + 87] = out[3];
+    out = _tmp27*_tmp41*inv_m2;
+    B[88] = out[0], B[108 + 88] = out[1], B[216 + 88] = out[2], B[324 + 88] = out[3];
+    out = _tmp4*_tmp50;
+    B[89] = out[0], B[108 + 89] = out[1], B[216 + 89] = out[2], B[324 + 89] = out[3];
+    out = _tmp44*_tmp51;
+    B[90] = out[0], B[108 + 90] = out[1], B[216 + 90] = out[2], B[324 + 90] = out[3];
+    out = _tmp20*_tmp51*n1_y;
+    B[91] = out[0], B[108 + 91] = out[1], B[216 + 91] = out[2], B[324 + 91] = out[3];
+    out = _tmp20*_tmp53;
+    B[92] = out[0], B[108 + 92] = out[1], B[216 + 92] = out[2], B[324 + 92] = out[3];
+    out = inv_m2*(-_tmp54*((n2_x)*(n2_x)) + 1);
+    B[93] = out[0], B[108 + 93] = out[1], B[216 + 93] = out[2], B[324 + 93] = out[3];
+    out = _tmp56;
+    B[94] = out[0], B[108 + 94] = out[1], B[216 + 94] = out[2], B[324 + 94] = out[3];
+    out = _tmp58;
+    B[95] = out[0], B[108 + 95] = out[1], B[216 + 95] = out[2], B[324 + 95] = out[3];
+    out = _tmp45*_tmp51;
+    B[96] = out[0], B[108 + 96] = out[1], B[216 + 96] = out[2], B[324 + 96] = out[3];
+    out = _tmp3*_tmp59;
+    B[97] = out[0], B[108 + 97] = out[1], B[216 + 97] = out[2], B[324 + 97] = out[3];
+    out = _tmp27*_tmp53;
+    B[98] = out[0], B[108 + 98] = out[1], B[216 + 98] = out[2], B[324 + 98] = out[3];
+    out = _tmp56;
+    B[99] = out[0], B[108 + 99] = out[1], B[216 + 99] = out[2], B[324 + 99] = out[3];
+    out = inv_m2*(-_tmp54*((n2_y)*(n2_y)) + 1);
+    B[100] = out[0], B[108 + 100] = out[1], B[216 + 100] = out[2], B[324 + 100] = out[3];
+    out = _tmp60;
+    B[101] = out[0], B[108 + 101] = out[1], B[216 + 101] = out[2], B[324 + 101] = out[3];
+    out = _tmp23*_tmp61;
+    B[102] = out[0], B[108 + 102] = out[1], B[216 + 102] = out[2], B[324 + 102] = out[3];
+    out = _tmp30*_tmp61;
+    B[103] = out[0], B[108 + 103] = out[1], B[216 + 103] = out[2], B[324 + 103] = out[3];
+    out = _tmp4*_tmp59;
+    B[104] = out[0], B[108 + 104] = out[1], B[216 + 104] = out[2], B[324 + 104] = out[3];
+    out = _tmp58;
+    B[105] = out[0], B[108 + 105] = out[1], B[216 + 105] = out[2], B[324 + 105] = out[3];
+    out = _tmp60;
+    B[106] = out[0], B[108 + 106] = out[1], B[216 + 106] = out[2], B[324 + 106] = out[3];
+    out = inv_m2*(-_tmp54*((n2_z)*(n2_z)) + 1);
+    B[107] = out[0], B[108 + 107] = out[1], B[216 + 107] = out[2], B[324 + 107] = out[3];
+}
+#endif
 
 long slungload_vector_field_affine_batch(long n, const double *z, long z_stride, const double *P, long P_stride, double *A, double *B)
 {
-    long i, first_failure = 0;
-    for (i = 0; i < n; ++i) {
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            slungload_vector_field_affine_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, A + i * 18, B + i * 108);
+#endif
+    for (; i < n; ++i) {
         if (slungload_vector_field_affine(z + i * z_stride, P + i * P_stride, A + i * 18, B + i * 108) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
@@ -1354,8 +3248,25 @@ int slungload_vector_field_affine_checked(const double *z, const double *P, doub
 
 long slungload_vector_field_affine_batch_checked(long n, const double *z, long z_stride, const double *P, long P_stride, double *A, double *B)
 {
-    long i;
-    for (i = 0; i < n; ++i)
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(P + j * P_stride, 8) || 0)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            slungload_vector_field_affine_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, A + i * 18, B + i * 108);
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(A + j * 18, 18) || !slungload_all_finite(B + j * 108, 108))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
         if (slungload_vector_field_affine_checked(z + i * z_stride, P + i * P_stride, A + i * 18, B + i * 108) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
@@ -1503,11 +3414,183 @@ int slungload_N_flow(const double *z, const double *P, double *N, double *N1, do
     B_N[17] = inv_m2*(_tmp14*_tmp58*_tmp6*n2_z*w1 - _tmp16*(_tmp55 + _tmp60*k2 + _tmp60));
     return SLUNGLOAD_OK;
 }
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_N_flow at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET static void slungload_N_flow_lanes(const double *z, long z_stride, const double *P, long P_stride, double *N, double *N1, double *A_N, double *B_N)
+{
+    slungload_v4d out;
+    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
+    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
+    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
+    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
+    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
+    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
+    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
+    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
+    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
+    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
+    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
+    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
+    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
+    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
+    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
+    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
+    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
+    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
+    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
+    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
+    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
+    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
+    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
+    const slungload_v4d w1 = {P[5], P[P_stride + 5], P[2 * P_stride + 5], P[3 * P_stride + 5]};
+    const slungload_v4d w2 = {P[6], P[P_stride + 6], P[2 * P_stride + 6], P[3 * P_stride + 6]};
+    const slungload_v4d inv_l1 = 1.0/((l1));
+    const slungload_v4d inv_l2 = 1.0/((l2));
+    const slungload_v4d inv_m1 = 1.0/((m1));
+    const slungload_v4d inv_m2 = 1.0/((m2));
+    const slungload_v4d k1 = inv_m1*m;
+    const slungload_v4d k2 = inv_m2*m;
+    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
+    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
+    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
+    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
+    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
+    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
+    const slungload_v4d nd1_x = inv_l1*(v1_x - v_x);
+    const slungload_v4d nd1_y = inv_l1*(v1_y - v_y);
+    const slungload_v4d nd1_z = inv_l1*(v1_z - v_z);
+    const slungload_v4d nd2_x = inv_l2*(v2_x - v_x);
+    const slungload_v4d nd2_y = inv_l2*(v2_y - v_y);
+    const slungload_v4d nd2_z = inv_l2*(v2_z - v_z);
+    const slungload_v4d _tmp0 = k1 + 1;
+    const slungload_v4d _tmp1 = k2 + 1;
+    const slungload_v4d _tmp2 = n1_x*n2_x;
+    const slungload_v4d _tmp3 = n1_y*n2_y;
+    const slungload_v4d _tmp4 = n1_z*n2_z;
+    const slungload_v4d _tmp5 = _tmp2 + _tmp3 + _tmp4;
+    const slungload_v4d _tmp6 = 1.0/((_tmp0*_tmp1 - ((_tmp5)*(_tmp5))));
+    const slungload_v4d _tmp7 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
+    const slungload_v4d _tmp8 = ((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z));
+    const slungload_v4d _tmp9 = _tmp1*_tmp7 - _tmp5*_tmp8*inv_l2;
+    const slungload_v4d _tmp10 = _tmp9*n1_x;
+    const slungload_v4d _tmp11 = _tmp0*_tmp8*inv_l2 - _tmp5*_tmp7;
+    const slungload_v4d _tmp12 = _tmp11*n2_x;
+    const slungload_v4d _tmp13 = _tmp10 + _tmp12;
+    const slungload_v4d _tmp14 = 1.0/((l1));
+    const slungload_v4d _tmp15 = _tmp14*w1;
+    const slungload_v4d _tmp16 = w2/l2;
+    const slungload_v4d _tmp17 = _tmp9*n1_y;
+    const slungload_v4d _tmp18 = _tmp11*n2_y;
+    const slungload_v4d _tmp19 = _tmp17 + _tmp18;
+    const slungload_v4d _tmp20 = _tmp9*n1_z;
+    const slungload_v4d _tmp21 = _tmp11*n2_z;
+    const slungload_v4d _tmp22 = _tmp20 + _tmp21;
+    const slungload_v4d _tmp23 = _tmp1*n1_x;
+    const slungload_v4d _tmp24 = _tmp5*n2_x;
+    const slungload_v4d _tmp25 = _tmp16*(-_tmp23 + _tmp24*k2 + _tmp24);
+    const slungload_v4d _tmp26 = _tmp1*_tmp6;
+    const slungload_v4d _tmp27 = _tmp26*((n1_x)*(n1_x));
+    const slungload_v4d _tmp28 = _tmp5*_tmp6;
+    const slungload_v4d _tmp29 = -_tmp2*_tmp28 - 1;
+    const slungload_v4d _tmp30 = _tmp6*inv_m1;
+    const slungload_v4d _tmp31 = _tmp30*(-_tmp15*(_tmp23*k1 + _tmp23 - _tmp24) + _tmp25);
+    const slungload_v4d _tmp32 = _tmp0*n2_x;
+    const slungload_v4d _tmp33 = _tmp5*n1_x;
+    const slungload_v4d _tmp34 = -_tmp32 + _tmp33*k1 + _tmp33;
+    const slungload_v4d _tmp35 = _tmp0*_tmp6;
+    const slungload_v4d _tmp36 = _tmp35*((n2_x)*(n2_x));
+    const slungload_v4d _tmp37 = _tmp6*inv_m2;
+    const slungload_v4d _tmp38 = _tmp37*(_tmp14*_tmp34*w1 - _tmp16*(_tmp32*k2 + _tmp32 - _tmp33));
+    const slungload_v4d _tmp39 = _tmp1*n1_y;
+    const slungload_v4d _tmp40 = _tmp5*n2_y;
+    const slungload_v4d _tmp41 = _tmp16*(-_tmp39 + _tmp40*k2 + _tmp40);
+    const slungload_v4d _tmp42 = _tmp30*(-_tmp15*(_tmp39*k1 + _tmp39 - _tmp40) + _tmp41);
+    const slungload_v4d _tmp43 = _tmp26*((n1_y)*(n1_y));
+    const slungload_v4d _tmp44 = -_tmp28*_tmp3 - 1;
+    const slungload_v4d _tmp45 = _tmp0*n2_y;
+    const slungload_v4d _tmp46 = _tmp5*n1_y;
+    const slungload_v4d _tmp47 = -_tmp45 + _tmp46*k1 + _tmp46;
+    const slungload_v4d _tmp48 = _tmp37*(_tmp14*_tmp47*w1 - _tmp16*(_tmp45*k2 + _tmp45 - _tmp46));
+    const slungload_v4d _tmp49 = _tmp35*((n2_y)*(n2_y));
+    const slungload_v4d _tmp50 = _tmp1*n1_z;
+    const slungload_v4d _tmp51 = _tmp5*n2_z;
+    const slungload_v4d _tmp52 = _tmp16*(-_tmp50 + _tmp51*k2 + _tmp51);
+    const slungload_v4d _tmp53 = _tmp30*(-_tmp15*(_tmp50*k1 + _tmp50 - _tmp51) + _tmp52);
+    const slungload_v4d _tmp54 = _tmp26*((n1_z)*(n1_z));
+    const slungload_v4d _tmp55 = -_tmp28*_tmp4 - 1;
+    const slungload_v4d _tmp56 = _tmp0*n2_z;
+    const slungload_v4d _tmp57 = _tmp5*n1_z;
+    const slungload_v4d _tmp58 = -_tmp56 + _tmp57*k1 + _tmp57;
+    const slungload_v4d _tmp59 = _tmp37*(_tmp14*_tmp58*w1 - _tmp16*(_tmp56*k2 + _tmp56 - _tmp57));
+    const slungload_v4d _tmp60 = _tmp35*((n2_z)*(n2_z));
+    out = n1_x*w1 + n2_x*w2;
+    N[0] = out[0], N[3 + 0] = out[1], N[6 + 0] = out[2], N[9 + 0] = out[3];
+    out = n1_y*w1 + n2_y*w2;
+    N[1] = out[0], N[3 + 1] = out[1], N[6 + 1] = out[2], N[9 + 1] = out[3];
+    out = n1_z*w1 + n2_z*w2;
+    N[2] = out[0], N[3 + 2] = out[1], N[6 + 2] = out[2], N[9 + 2] = out[3];
+    out = nd1_x*w1 + nd2_x*w2;
+    N1[0] = out[0], N1[3 + 0] = out[1], N1[6 + 0] = out[2], N1[9 + 0] = out[3];
+    out = nd1_y*w1 + nd2_y*w2;
+    N1[1] = out[0], N1[3 + 1] = out[1], N1[6 + 1] = out[2], N1[9 + 1] = out[3];
+    out = nd1_z*w1 + nd2_z*w2;
+    N1[2] = out[0], N1[3 + 2] = out[1], N1[6 + 2] = out[2], N1[9 + 2] = out[3];
+    out = -_tmp6*(_tmp15*(_tmp10*k1 + _tmp13) + _tmp16*(_tmp12*k2 + _tmp13));
+    A_N[0] = out[0], A_N[3 + 0] = out[1], A_N[6 + 0] = out[2], A_N[9 + 0] = out[3];
+    out = -_tmp6*(_tmp15*(_tmp17*k1 + _tmp19) + _tmp16*(_tmp18*k2 + _tmp19));
+    A_N[1] = out[0], A_N[3 + 1] = out[1], A_N[6 + 1] = out[2], A_N[9 + 1] = out[3];
+    out = -_tmp6*(_tmp15*(_tmp20*k1 + _tmp22) + _tmp16*(_tmp21*k2 + _tmp22));
+    A_N[2] = out[0], A_N[3 + 2] = out[1], A_N[6 + 2] = out[2], A_N[9 + 2] = out[3];
+    out = inv_m1*(-_tmp15*(_tmp27*k1 + _tmp27 + _tmp29) + _tmp25*_tmp6*n1_x);
+    B_N[0] = out[0], B_N[18 + 0] = out[1], B_N[36 + 0] = out[2], B_N[54 + 0] = out[3];
+    out = _tmp31*n1_y;
+    B_N[1] = out[0], B_N[18 + 1] = out[1], B_N[36 + 1] = out[2], B_N[54 + 1] = out[3];
+    out = _tmp31*n1_z;
+    B_N[2] = out[0], B_N[18 + 2] = out[1], B_N[36 + 2] = out[2], B_N[54 + 2] = out[3];
+    out = inv_m2*(_tmp14*_tmp34*_tmp6*n2_x*w1 - _tmp16*(_tmp29 + _tmp36*k2 + _tmp36));
+    B_N[3] = out[0], B_N[18 + 3] = out[1], B_N[36 + 3] = out[2], B_N[54 + 3] = out[3];
+    out = _tmp38*n2_y;
+    B_N[4] = out[0], B_N[18 + 4] = out[1], B_N[36 + 4] = out[2], B_N[54 + 4] = out[3];
+    out = _tmp38*n2_z;
+    B_N[5] = out[0], B_N[18 + 5] = out[1], B_N[36 + 5] = out[2], B_N[54 + 5] = out[3];
+    out = _tmp42*n1_x;
+    B_N[6] = out[0], B_N[18 + 6] = out[1], B_N[36 + 6] = out[2], B_N[54 + 6] = out[3];
+    out = inv_m1*(-_tmp15*(_tmp43*k1 + _tmp43 + _tmp44) + _tmp41*_tmp6*n1_y);
+    B_N[7] = out[0], B_N[18 + 7] = out[1], B_N[36 + 7] = out[2], B_N[54 + 7] = out[3];
+    out = _tmp42*n1_z;
+    B_N[8] = out[0], B_N[18 + 8] = out[1], B_N[36 + 8] = out[2], B_N[54 + 8] = out[3];
+    out = _tmp48*n2_x;
+    B_N[9] = out[0], B_N[18 + 9] = out[1], B_N[36 + 9] = out[2], B_N[54 + 9] = out[3];
+    out = inv_m2*(_tmp14*_tmp47*_tmp6*n2_y*w1 - _tmp16*(_tmp44 + _tmp49*k2 + _tmp49));
+    B_N[10] = out[0], B_N[18 + 10] = out[1], B_N[36 + 10] = out[2], B_N[54 + 10] = out[3];
+    out = _tmp48*n2_z;
+    B_N[11] = out[0], B_N[18 + 11] = out[1], B_N[36 + 11] = out[2], B_N[54 + 11] = out[3];
+    out = _tmp53*n1_x;
+    B_N[12] = out[0], B_N[18 + 12] = out[1], B_N[36 + 12] = out[2], B_N[54 + 12] = out[3];
+    out = _tmp53*n1_y;
+    B_N[13] = out[0], B_N[18 + 13] = out[1], B_N[36 + 13] = out[2], B_N[54 + 13] = out[3];
+    out = inv_m1*(-_tmp15*(_tmp54*k1 + _tmp54 + _tmp55) + _tmp52*_tmp6*n1_z);
+    B_N[14] = out[0], B_N[18 + 14] = out[1], B_N[36 + 14] = out[2], B_N[54 + 14] = out[3];
+    out = _tmp59*n2_x;
+    B_N[15] = out[0], B_N[18 + 15] = out[1], B_N[36 + 15] = out[2], B_N[54 + 15] = out[3];
+    out = _tmp59*n2_y;
+    B_N[16] = out[0], B_N[18 + 16] = out[1], B_N[36 + 16] = out[2], B_N[54 + 16] = out[3];
+    out = inv_m2*(_tmp14*_tmp58*_tmp6*n2_z*w1 - _tmp16*(_tmp55 + _tmp60*k2 + _tmp60));
+    B_N[17] = out[0], B_N[18 + 17] = out[1], B_N[36 + 17] = out[2], B_N[54 + 17] = out[3];
+}
+#endif
 
 long slungload_N_flow_batch(long n, const double *z, long z_stride, const double *P, long P_stride, double *N, double *N1, double *A_N, double *B_N)
 {
-    long i, first_failure = 0;
-    for (i = 0; i < n; ++i) {
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            slungload_N_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, N + i * 3, N1 + i * 3, A_N + i * 3, B_N + i * 18);
+#endif
+    for (; i < n; ++i) {
         if (slungload_N_flow(z + i * z_stride, P + i * P_stride, N + i * 3, N1 + i * 3, A_N + i * 3, B_N + i * 18) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
@@ -1530,8 +3613,25 @@ int slungload_N_flow_checked(const double *z, const double *P, double *N, double
 
 long slungload_N_flow_batch_checked(long n, const double *z, long z_stride, const double *P, long P_stride, double *N, double *N1, double *A_N, double *B_N)
 {
-    long i;
-    for (i = 0; i < n; ++i)
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(P + j * P_stride, 8) || 0)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            slungload_N_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, N + i * 3, N1 + i * 3, A_N + i * 3, B_N + i * 18);
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(N + j * 3, 3) || !slungload_all_finite(N1 + j * 3, 3) || !slungload_all_finite(A_N + j * 3, 3) || !slungload_all_finite(B_N + j * 18, 18))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
         if (slungload_N_flow_checked(z + i * z_stride, P + i * P_stride, N + i * 3, N1 + i * 3, A_N + i * 3, B_N + i * 18) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
@@ -1714,11 +3814,218 @@ int slungload_n_N_flow(const double *z, const double *P, double *n_N, double *om
     B_nN[17] = _tmp67*_tmp73*(_tmp1*_tmp91 - _tmp95);
     return SLUNGLOAD_OK;
 }
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_n_N_flow at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET static void slungload_n_N_flow_lanes(const double *z, long z_stride, const double *P, long P_stride, double *n_N, double *omega_N, double *A_nN, double *B_nN)
+{
+    slungload_v4d out;
+    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
+    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
+    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
+    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
+    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
+    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
+    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
+    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
+    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
+    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
+    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
+    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
+    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
+    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
+    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
+    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
+    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
+    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
+    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
+    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
+    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
+    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
+    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
+    const slungload_v4d w1 = {P[5], P[P_stride + 5], P[2 * P_stride + 5], P[3 * P_stride + 5]};
+    const slungload_v4d w2 = {P[6], P[P_stride + 6], P[2 * P_stride + 6], P[3 * P_stride + 6]};
+    const slungload_v4d inv_l1 = 1.0/((l1));
+    const slungload_v4d inv_l2 = 1.0/((l2));
+    const slungload_v4d inv_m1 = 1.0/((m1));
+    const slungload_v4d inv_m2 = 1.0/((m2));
+    const slungload_v4d k1 = inv_m1*m;
+    const slungload_v4d k2 = inv_m2*m;
+    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
+    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
+    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
+    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
+    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
+    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
+    const slungload_v4d nd1_x = inv_l1*(v1_x - v_x);
+    const slungload_v4d nd1_y = inv_l1*(v1_y - v_y);
+    const slungload_v4d nd1_z = inv_l1*(v1_z - v_z);
+    const slungload_v4d nd2_x = inv_l2*(v2_x - v_x);
+    const slungload_v4d nd2_y = inv_l2*(v2_y - v_y);
+    const slungload_v4d nd2_z = inv_l2*(v2_z - v_z);
+    const slungload_v4d _tmp0 = n1_x*w1 + n2_x*w2;
+    const slungload_v4d _tmp1 = n1_y*w1 + n2_y*w2;
+    const slungload_v4d _tmp2 = n1_z*w1 + n2_z*w2;
+    const slungload_v4d _tmp3 = ((_tmp0)*(_tmp0)) + ((_tmp1)*(_tmp1)) + ((_tmp2)*(_tmp2));
+    const slungload_v4d _tmp4 = 1.0/(slungload_v_sqrt(_tmp3));
+    const slungload_v4d _tmp5 = 1.0/((_tmp3));
+    const slungload_v4d _tmp6 = nd1_z*w1 + nd2_z*w2;
+    const slungload_v4d _tmp7 = nd1_y*w1 + nd2_y*w2;
+    const slungload_v4d _tmp8 = nd1_x*w1 + nd2_x*w2;
+    const slungload_v4d _tmp9 = 2*_tmp5*(_tmp0*_tmp8 + _tmp1*_tmp7 + _tmp2*_tmp6);
+    const slungload_v4d _tmp10 = k1 + 1;
+    const slungload_v4d _tmp11 = k2 + 1;
+    const slungload_v4d _tmp12 = n1_x*n2_x;
+    const slungload_v4d _tmp13 = n1_y*n2_y;
+    const slungload_v4d _tmp14 = n1_z*n2_z;
+    const slungload_v4d _tmp15 = _tmp12 + _tmp13 + _tmp14;
+    const slungload_v4d _tmp16 = 1.0/((_tmp10*_tmp11 - ((_tmp15)*(_tmp15))));
+    const slungload_v4d _tmp17 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
+    const slungload_v4d _tmp18 = ((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z));
+    const slungload_v4d _tmp19 = _tmp11*_tmp17 - _tmp15*_tmp18*inv_l2;
+    const slungload_v4d _tmp20 = _tmp19*n1_z;
+    const slungload_v4d _tmp21 = _tmp10*_tmp18*inv_l2 - _tmp15*_tmp17;
+    const slungload_v4d _tmp22 = _tmp21*n2_z;
+    const slungload_v4d _tmp23 = _tmp20 + _tmp22;
+    const slungload_v4d _tmp24 = 1.0/((l1));
+    const slungload_v4d _tmp25 = _tmp24*w1;
+    const slungload_v4d _tmp26 = w2/l2;
+    const slungload_v4d _tmp27 = _tmp16*(_tmp25*(_tmp20*k1 + _tmp23) + _tmp26*(_tmp22*k2 + _tmp23)) + _tmp6*_tmp9;
+    const slungload_v4d _tmp28 = _tmp19*n1_y;
+    const slungload_v4d _tmp29 = _tmp21*n2_y;
+    const slungload_v4d _tmp30 = _tmp28 + _tmp29;
+    const slungload_v4d _tmp31 = _tmp16*(_tmp25*(_tmp28*k1 + _tmp30) + _tmp26*(_tmp29*k2 + _tmp30)) + _tmp7*_tmp9;
+    const slungload_v4d _tmp32 = _tmp19*n1_x;
+    const slungload_v4d _tmp33 = _tmp21*n2_x;
+    const slungload_v4d _tmp34 = _tmp32 + _tmp33;
+    const slungload_v4d _tmp35 = _tmp16*(_tmp25*(_tmp32*k1 + _tmp34) + _tmp26*(_tmp33*k2 + _tmp34)) + _tmp8*_tmp9;
+    const slungload_v4d _tmp36 = _tmp11*n1_z;
+    const slungload_v4d _tmp37 = _tmp15*n2_z;
+    const slungload_v4d _tmp38 = _tmp26*(-_tmp36 + _tmp37*k2 + _tmp37);
+    const slungload_v4d _tmp39 = -_tmp25*(_tmp36*k1 + _tmp36 - _tmp37) + _tmp38;
+    const slungload_v4d _tmp40 = _tmp1*_tmp39;
+    const slungload_v4d _tmp41 = _tmp11*n1_y;
+    const slungload_v4d _tmp42 = _tmp15*n2_y;
+    const slungload_v4d _tmp43 = _tmp26*(-_tmp41 + _tmp42*k2 + _tmp42);
+    const slungload_v4d _tmp44 = -_tmp25*(_tmp41*k1 + _tmp41 - _tmp42) + _tmp43;
+    const slungload_v4d _tmp45 = _tmp2*_tmp44;
+    const slungload_v4d _tmp46 = _tmp5*inv_m1;
+    const slungload_v4d _tmp47 = _tmp16*n1_x;
+    const slungload_v4d _tmp48 = _tmp16*n1_y;
+    const slungload_v4d _tmp49 = _tmp11*_tmp16;
+    const slungload_v4d _tmp50 = _tmp49*((n1_y)*(n1_y));
+    const slungload_v4d _tmp51 = _tmp15*_tmp16;
+    const slungload_v4d _tmp52 = -_tmp13*_tmp51 - 1;
+    const slungload_v4d _tmp53 = -_tmp25*(_tmp50*k1 + _tmp50 + _tmp52) + _tmp43*_tmp48;
+    const slungload_v4d _tmp54 = _tmp16*n1_z;
+    const slungload_v4d _tmp55 = _tmp49*((n1_z)*(n1_z));
+    const slungload_v4d _tmp56 = -_tmp14*_tmp51 - 1;
+    const slungload_v4d _tmp57 = -_tmp25*(_tmp55*k1 + _tmp55 + _tmp56) + _tmp38*_tmp54;
+    const slungload_v4d _tmp58 = _tmp10*n2_z;
+    const slungload_v4d _tmp59 = _tmp15*n1_z;
+    const slungload_v4d _tmp60 = _tmp25*(-_tmp58 + _tmp59*k1 + _tmp59);
+    const slungload_v4d _tmp61 = _tmp26*(_tmp58*k2 + _tmp58 - _tmp59) - _tmp60;
+    const slungload_v4d _tmp62 = _tmp1*_tmp61;
+    const slungload_v4d _tmp63 = _tmp10*n2_y;
+    const slungload_v4d _tmp64 = _tmp15*n1_y;
+    const slungload_v4d _tmp65 = _tmp25*(-_tmp63 + _tmp64*k1 + _tmp64);
+    const slungload_v4d _tmp66 = _tmp26*(_tmp63*k2 + _tmp63 - _tmp64) - _tmp65;
+    const slungload_v4d _tmp67 = _tmp5*inv_m2;
+    const slungload_v4d _tmp68 = _tmp16*n2_x;
+    const slungload_v4d _tmp69 = _tmp16*n2_y;
+    const slungload_v4d _tmp70 = _tmp10*_tmp16;
+    const slungload_v4d _tmp71 = _tmp70*((n2_y)*(n2_y));
+    const slungload_v4d _tmp72 = _tmp26*(_tmp52 + _tmp71*k2 + _tmp71) - _tmp65*_tmp69;
+    const slungload_v4d _tmp73 = _tmp16*n2_z;
+    const slungload_v4d _tmp74 = _tmp70*((n2_z)*(n2_z));
+    const slungload_v4d _tmp75 = _tmp26*(_tmp56 + _tmp74*k2 + _tmp74) - _tmp60*_tmp73;
+    const slungload_v4d _tmp76 = _tmp0*_tmp39;
+    const slungload_v4d _tmp77 = _tmp11*n1_x;
+    const slungload_v4d _tmp78 = _tmp15*n2_x;
+    const slungload_v4d _tmp79 = _tmp26*(-_tmp77 + _tmp78*k2 + _tmp78);
+    const slungload_v4d _tmp80 = _tmp49*((n1_x)*(n1_x));
+    const slungload_v4d _tmp81 = -_tmp12*_tmp51 - 1;
+    const slungload_v4d _tmp82 = -_tmp25*(_tmp80*k1 + _tmp80 + _tmp81) + _tmp47*_tmp79;
+    const slungload_v4d _tmp83 = -_tmp25*(_tmp77*k1 + _tmp77 - _tmp78) + _tmp79;
+    const slungload_v4d _tmp84 = _tmp2*_tmp83;
+    const slungload_v4d _tmp85 = -_tmp0*_tmp61;
+    const slungload_v4d _tmp86 = _tmp10*n2_x;
+    const slungload_v4d _tmp87 = _tmp15*n1_x;
+    const slungload_v4d _tmp88 = -_tmp86 + _tmp87*k1 + _tmp87;
+    const slungload_v4d _tmp89 = _tmp70*((n2_x)*(n2_x));
+    const slungload_v4d _tmp90 = -_tmp16*_tmp24*_tmp88*n2_x*w1 + _tmp26*(_tmp81 + _tmp89*k2 + _tmp89);
+    const slungload_v4d _tmp91 = -_tmp24*_tmp88*w1 + _tmp26*(_tmp86*k2 + _tmp86 - _tmp87);
+    const slungload_v4d _tmp92 = -_tmp2*_tmp91;
+    const slungload_v4d _tmp93 = _tmp0*_tmp44;
+    const slungload_v4d _tmp94 = _tmp1*_tmp83;
+    const slungload_v4d _tmp95 = _tmp0*_tmp66;
+    out = _tmp0*_tmp4;
+    n_N[0] = out[0], n_N[3 + 0] = out[1], n_N[6 + 0] = out[2], n_N[9 + 0] = out[3];
+    out = _tmp1*_tmp4;
+    n_N[1] = out[0], n_N[3 + 1] = out[1], n_N[6 + 1] = out[2], n_N[9 + 1] = out[3];
+    out = _tmp2*_tmp4;
+    n_N[2] = out[0], n_N[3 + 2] = out[1], n_N[6 + 2] = out[2], n_N[9 + 2] = out[3];
+    out = _tmp5*(_tmp1*_tmp6 - _tmp2*_tmp7);
+    omega_N[0] = out[0], omega_N[3 + 0] = out[1], omega_N[6 + 0] = out[2], omega_N[9 + 0] = out[3];
+    out = -_tmp5*(_tmp0*_tmp6 - _tmp2*_tmp8);
+    omega_N[1] = out[0], omega_N[3 + 1] = out[1], omega_N[6 + 1] = out[2], omega_N[9 + 1] = out[3];
+    out = _tmp5*(_tmp0*_tmp7 - _tmp1*_tmp8);
+    omega_N[2] = out[0], omega_N[3 + 2] = out[1], omega_N[6 + 2] = out[2], omega_N[9 + 2] = out[3];
+    out = _tmp5*(-_tmp1*_tmp27 + _tmp2*_tmp31);
+    A_nN[0] = out[0], A_nN[3 + 0] = out[1], A_nN[6 + 0] = out[2], A_nN[9 + 0] = out[3];
+    out = _tmp5*(_tmp0*_tmp27 - _tmp2*_tmp35);
+    A_nN[1] = out[0], A_nN[3 + 1] = out[1], A_nN[6 + 1] = out[2], A_nN[9 + 1] = out[3];
+    out = _tmp5*(-_tmp0*_tmp31 + _tmp1*_tmp35);
+    A_nN[2] = out[0], A_nN[3 + 2] = out[1], A_nN[6 + 2] = out[2], A_nN[9 + 2] = out[3];
+    out = _tmp46*_tmp47*(_tmp40 - _tmp45);
+    B_nN[0] = out[0], B_nN[18 + 0] = out[1], B_nN[36 + 0] = out[2], B_nN[54 + 0] = out[3];
+    out = _tmp46*(-_tmp2*_tmp53 + _tmp40*_tmp48);
+    B_nN[1] = out[0], B_nN[18 + 1] = out[1], B_nN[36 + 1] = out[2], B_nN[54 + 1] = out[3];
+    out = _tmp46*(_tmp1*_tmp57 - _tmp45*_tmp54);
+    B_nN[2] = out[0], B_nN[18 + 2] = out[1], B_nN[36 + 2] = out[2], B_nN[54 + 2] = out[3];
+    out = _tmp67*_tmp68*(_tmp2*_tmp66 - _tmp62);
+    B_nN[3] = out[0], B_nN[18 + 3] = out[1], B_nN[36 + 3] = out[2], B_nN[54 + 3] = out[3];
+    out = _tmp67*(_tmp2*_tmp72 - _tmp62*_tmp69);
+    B_nN[4] = out[0], B_nN[18 + 4] = out[1], B_nN[36 + 4] = out[2], B_nN[54 + 4] = out[3];
+    out = _tmp67*(-_tmp1*_tmp75 + _tmp2*_tmp66*_tmp73);
+    B_nN[5] = out[0], B_nN[18 + 5] = out[1], B_nN[36 + 5] = out[2], B_nN[54 + 5] = out[3];
+    out = -_tmp46*(-_tmp2*_tmp82 + _tmp47*_tmp76);
+    B_nN[6] = out[0], B_nN[18 + 6] = out[1], B_nN[36 + 6] = out[2], B_nN[54 + 6] = out[3];
+    out = -_tmp46*_tmp48*(_tmp76 - _tmp84);
+    B_nN[7] = out[0], B_nN[18 + 7] = out[1], B_nN[36 + 7] = out[2], B_nN[54 + 7] = out[3];
+    out = -_tmp46*(_tmp0*_tmp57 - _tmp54*_tmp84);
+    B_nN[8] = out[0], B_nN[18 + 8] = out[1], B_nN[36 + 8] = out[2], B_nN[54 + 8] = out[3];
+    out = -_tmp67*(_tmp2*_tmp90 + _tmp68*_tmp85);
+    B_nN[9] = out[0], B_nN[18 + 9] = out[1], B_nN[36 + 9] = out[2], B_nN[54 + 9] = out[3];
+    out = -_tmp67*_tmp69*(_tmp85 - _tmp92);
+    B_nN[10] = out[0], B_nN[18 + 10] = out[1], B_nN[36 + 10] = out[2], B_nN[54 + 10] = out[3];
+    out = -_tmp67*(-_tmp0*_tmp75 - _tmp73*_tmp92);
+    B_nN[11] = out[0], B_nN[18 + 11] = out[1], B_nN[36 + 11] = out[2], B_nN[54 + 11] = out[3];
+    out = _tmp46*(-_tmp1*_tmp82 + _tmp47*_tmp93);
+    B_nN[12] = out[0], B_nN[18 + 12] = out[1], B_nN[36 + 12] = out[2], B_nN[54 + 12] = out[3];
+    out = _tmp46*(_tmp0*_tmp53 - _tmp48*_tmp94);
+    B_nN[13] = out[0], B_nN[18 + 13] = out[1], B_nN[36 + 13] = out[2], B_nN[54 + 13] = out[3];
+    out = _tmp46*_tmp54*(_tmp93 - _tmp94);
+    B_nN[14] = out[0], B_nN[18 + 14] = out[1], B_nN[36 + 14] = out[2], B_nN[54 + 14] = out[3];
+    out = _tmp67*(_tmp1*_tmp90 - _tmp68*_tmp95);
+    B_nN[15] = out[0], B_nN[18 + 15] = out[1], B_nN[36 + 15] = out[2], B_nN[54 + 15] = out[3];
+    out = _tmp67*(-_tmp0*_tmp72 + _tmp1*_tmp69*_tmp91);
+    B_nN[16] = out[0], B_nN[18 + 16] = out[1], B_nN[36 + 16] = out[2], B_nN[54 + 16] = out[3];
+    out = _tmp67*_tmp73*(_tmp1*_tmp91 - _tmp95);
+    B_nN[17] = out[0], B_nN[18 + 17] = out[1], B_nN[36 + 17] = out[2], B_nN[54 + 17] = out[3];
+}
+#endif
 
 long slungload_n_N_flow_batch(long n, const double *z, long z_stride, const double *P, long P_stride, double *n_N, double *omega_N, double *A_nN, double *B_nN)
 {
-    long i, first_failure = 0;
-    for (i = 0; i < n; ++i) {
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            slungload_n_N_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, n_N + i * 3, omega_N + i * 3, A_nN + i * 3, B_nN + i * 18);
+#endif
+    for (; i < n; ++i) {
         if (slungload_n_N_flow(z + i * z_stride, P + i * P_stride, n_N + i * 3, omega_N + i * 3, A_nN + i * 3, B_nN + i * 18) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
@@ -1741,8 +4048,25 @@ int slungload_n_N_flow_checked(const double *z, const double *P, double *n_N, do
 
 long slungload_n_N_flow_batch_checked(long n, const double *z, long z_stride, const double *P, long P_stride, double *n_N, double *omega_N, double *A_nN, double *B_nN)
 {
-    long i;
-    for (i = 0; i < n; ++i)
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(P + j * P_stride, 8) || 0)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            slungload_n_N_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, n_N + i * 3, omega_N + i * 3, A_nN + i * 3, B_nN + i * 18);
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(n_N + j * 3, 3) || !slungload_all_finite(omega_N + j * 3, 3) || !slungload_all_finite(A_nN + j * 3, 3) || !slungload_all_finite(B_nN + j * 18, 18))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
         if (slungload_n_N_flow_checked(z + i * z_stride, P + i * P_stride, n_N + i * 3, omega_N + i * 3, A_nN + i * 3, B_nN + i * 18) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
@@ -1912,11 +4236,181 @@ int slungload_tau_N(const double *z, const double *u, const double *P, double *t
     tau_N[2] = _tmp3*(-_tmp0*_tmp69 + _tmp1*_tmp96 + _tmp20*(-_tmp1*(-_tmp11*_tmp89 + _tmp86) + _tmp23*_tmp97) + _tmp33*(_tmp1*(_tmp12*_tmp92 - _tmp90) - _tmp34*_tmp99) + _tmp41*(_tmp0*_tmp40 - _tmp35*_tmp98) + _tmp42*_tmp47*(_tmp97 - _tmp98) + _tmp52*(-_tmp0*_tmp51 + _tmp1*_tmp100*_tmp48) + _tmp53*_tmp57*(_tmp1*_tmp100 - _tmp99));
     return SLUNGLOAD_OK;
 }
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_tau_N at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET static void slungload_tau_N_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *tau_N)
+{
+    slungload_v4d out;
+    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
+    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
+    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
+    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
+    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
+    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
+    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
+    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
+    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
+    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
+    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
+    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
+    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
+    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
+    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
+    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
+    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
+    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
+    const slungload_v4d u1_x = {u[0], u[u_stride + 0], u[2 * u_stride + 0], u[3 * u_stride + 0]};
+    const slungload_v4d u1_y = {u[1], u[u_stride + 1], u[2 * u_stride + 1], u[3 * u_stride + 1]};
+    const slungload_v4d u1_z = {u[2], u[u_stride + 2], u[2 * u_stride + 2], u[3 * u_stride + 2]};
+    const slungload_v4d u2_x = {u[3], u[u_stride + 3], u[2 * u_stride + 3], u[3 * u_stride + 3]};
+    const slungload_v4d u2_y = {u[4], u[u_stride + 4], u[2 * u_stride + 4], u[3 * u_stride + 4]};
+    const slungload_v4d u2_z = {u[5], u[u_stride + 5], u[2 * u_stride + 5], u[3 * u_stride + 5]};
+    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
+    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
+    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
+    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
+    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
+    const slungload_v4d w1 = {P[5], P[P_stride + 5], P[2 * P_stride + 5], P[3 * P_stride + 5]};
+    const slungload_v4d w2 = {P[6], P[P_stride + 6], P[2 * P_stride + 6], P[3 * P_stride + 6]};
+    const slungload_v4d inv_l1 = 1.0/((l1));
+    const slungload_v4d inv_l2 = 1.0/((l2));
+    const slungload_v4d inv_m1 = 1.0/((m1));
+    const slungload_v4d inv_m2 = 1.0/((m2));
+    const slungload_v4d k1 = inv_m1*m;
+    const slungload_v4d k2 = inv_m2*m;
+    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
+    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
+    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
+    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
+    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
+    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
+    const slungload_v4d nd1_x = inv_l1*(v1_x - v_x);
+    const slungload_v4d nd1_y = inv_l1*(v1_y - v_y);
+    const slungload_v4d nd1_z = inv_l1*(v1_z - v_z);
+    const slungload_v4d nd2_x = inv_l2*(v2_x - v_x);
+    const slungload_v4d nd2_y = inv_l2*(v2_y - v_y);
+    const slungload_v4d nd2_z = inv_l2*(v2_z - v_z);
+    const slungload_v4d _tmp0 = n1_x*w1 + n2_x*w2;
+    const slungload_v4d _tmp1 = n1_y*w1 + n2_y*w2;
+    const slungload_v4d _tmp2 = n1_z*w1 + n2_z*w2;
+    const slungload_v4d _tmp3 = 1.0/((((_tmp0)*(_tmp0)) + ((_tmp1)*(_tmp1)) + ((_tmp2)*(_tmp2))));
+    const slungload_v4d _tmp4 = k2 + 1;
+    const slungload_v4d _tmp5 = _tmp4*n1_z;
+    const slungload_v4d _tmp6 = n1_y*n2_y;
+    const slungload_v4d _tmp7 = n1_z*n2_z;
+    const slungload_v4d _tmp8 = _tmp6 + _tmp7 + n1_x*n2_x;
+    const slungload_v4d _tmp9 = _tmp8*n2_z;
+    const slungload_v4d _tmp10 = _tmp5*k1 + _tmp5 - _tmp9;
+    const slungload_v4d _tmp11 = w1/l1;
+    const slungload_v4d _tmp12 = w2/l2;
+    const slungload_v4d _tmp13 = _tmp12*(-_tmp5 + _tmp9*k2 + _tmp9);
+    const slungload_v4d _tmp14 = _tmp1*(-_tmp10*_tmp11 + _tmp13);
+    const slungload_v4d _tmp15 = _tmp4*n1_y;
+    const slungload_v4d _tmp16 = _tmp8*n2_y;
+    const slungload_v4d _tmp17 = _tmp12*(-_tmp15 + _tmp16*k2 + _tmp16);
+    const slungload_v4d _tmp18 = -_tmp11*(_tmp15*k1 + _tmp15 - _tmp16) + _tmp17;
+    const slungload_v4d _tmp19 = _tmp18*_tmp2;
+    const slungload_v4d _tmp20 = inv_m1*u1_x;
+    const slungload_v4d _tmp21 = k1 + 1;
+    const slungload_v4d _tmp22 = 1.0/((_tmp21*_tmp4 - ((_tmp8)*(_tmp8))));
+    const slungload_v4d _tmp23 = _tmp22*n1_x;
+    const slungload_v4d _tmp24 = _tmp21*n2_z;
+    const slungload_v4d _tmp25 = _tmp8*n1_z;
+    const slungload_v4d _tmp26 = _tmp24*k2 + _tmp24 - _tmp25;
+    const slungload_v4d _tmp27 = _tmp11*(-_tmp24 + _tmp25*k1 + _tmp25);
+    const slungload_v4d _tmp28 = _tmp1*(_tmp12*_tmp26 - _tmp27);
+    const slungload_v4d _tmp29 = _tmp21*n2_y;
+    const slungload_v4d _tmp30 = _tmp8*n1_y;
+    const slungload_v4d _tmp31 = _tmp11*(-_tmp29 + _tmp30*k1 + _tmp30);
+    const slungload_v4d _tmp32 = _tmp12*(_tmp29*k2 + _tmp29 - _tmp30) - _tmp31;
+    const slungload_v4d _tmp33 = inv_m2*u2_x;
+    const slungload_v4d _tmp34 = _tmp22*n2_x;
+    const slungload_v4d _tmp35 = _tmp22*n1_y;
+    const slungload_v4d _tmp36 = _tmp22*_tmp4;
+    const slungload_v4d _tmp37 = _tmp36*((n1_y)*(n1_y));
+    const slungload_v4d _tmp38 = _tmp22*_tmp8;
+    const slungload_v4d _tmp39 = -_tmp38*_tmp6 - 1;
+    const slungload_v4d _tmp40 = -_tmp11*(_tmp37*k1 + _tmp37 + _tmp39) + _tmp17*_tmp35;
+    const slungload_v4d _tmp41 = inv_m1*u1_y;
+    const slungload_v4d _tmp42 = _tmp22*n1_z;
+    const slungload_v4d _tmp43 = _tmp13*_tmp42;
+    const slungload_v4d _tmp44 = _tmp36*((n1_z)*(n1_z));
+    const slungload_v4d _tmp45 = -_tmp38*_tmp7 - 1;
+    const slungload_v4d _tmp46 = _tmp44*k1 + _tmp44 + _tmp45;
+    const slungload_v4d _tmp47 = inv_m1*u1_z;
+    const slungload_v4d _tmp48 = _tmp22*n2_y;
+    const slungload_v4d _tmp49 = _tmp21*_tmp22;
+    const slungload_v4d _tmp50 = _tmp49*((n2_y)*(n2_y));
+    const slungload_v4d _tmp51 = _tmp12*(_tmp39 + _tmp50*k2 + _tmp50) - _tmp31*_tmp48;
+    const slungload_v4d _tmp52 = inv_m2*u2_y;
+    const slungload_v4d _tmp53 = _tmp22*n2_z;
+    const slungload_v4d _tmp54 = _tmp27*_tmp53;
+    const slungload_v4d _tmp55 = _tmp49*((n2_z)*(n2_z));
+    const slungload_v4d _tmp56 = _tmp45 + _tmp55*k2 + _tmp55;
+    const slungload_v4d _tmp57 = inv_m2*u2_z;
+    const slungload_v4d _tmp58 = nd1_y*w1 + nd2_y*w2;
+    const slungload_v4d _tmp59 = nd1_x*w1 + nd2_x*w2;
+    const slungload_v4d _tmp60 = nd1_z*w1 + nd2_z*w2;
+    const slungload_v4d _tmp61 = 2*_tmp3*(_tmp0*_tmp59 + _tmp1*_tmp58 + _tmp2*_tmp60);
+    const slungload_v4d _tmp62 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
+    const slungload_v4d _tmp63 = ((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z));
+    const slungload_v4d _tmp64 = _tmp4*_tmp62 - _tmp63*_tmp8*inv_l2;
+    const slungload_v4d _tmp65 = _tmp64*n1_y;
+    const slungload_v4d _tmp66 = _tmp21*_tmp63*inv_l2 - _tmp62*_tmp8;
+    const slungload_v4d _tmp67 = _tmp66*n2_y;
+    const slungload_v4d _tmp68 = _tmp65 + _tmp67;
+    const slungload_v4d _tmp69 = _tmp22*(_tmp11*(_tmp65*k1 + _tmp68) + _tmp12*(_tmp67*k2 + _tmp68)) + _tmp58*_tmp61;
+    const slungload_v4d _tmp70 = _tmp64*n1_z;
+    const slungload_v4d _tmp71 = _tmp66*n2_z;
+    const slungload_v4d _tmp72 = _tmp70 + _tmp71;
+    const slungload_v4d _tmp73 = _tmp22*(_tmp11*(_tmp70*k1 + _tmp72) + _tmp12*(_tmp71*k2 + _tmp72)) + _tmp60*_tmp61;
+    const slungload_v4d _tmp74 = _tmp0*(-_tmp10*_tmp11 + _tmp13);
+    const slungload_v4d _tmp75 = _tmp4*n1_x;
+    const slungload_v4d _tmp76 = _tmp75*k1 + _tmp75 - _tmp8*n2_x;
+    const slungload_v4d _tmp77 = _tmp8*n2_x;
+    const slungload_v4d _tmp78 = _tmp12*(-_tmp75 + _tmp77*k2 + _tmp77);
+    const slungload_v4d _tmp79 = _tmp2*(-_tmp11*_tmp76 + _tmp78);
+    const slungload_v4d _tmp80 = _tmp0*(-_tmp12*_tmp26 + _tmp27);
+    const slungload_v4d _tmp81 = _tmp21*n2_x;
+    const slungload_v4d _tmp82 = -_tmp8*n1_x + _tmp81*k2 + _tmp81;
+    const slungload_v4d _tmp83 = _tmp8*n1_x;
+    const slungload_v4d _tmp84 = _tmp11*(-_tmp81 + _tmp83*k1 + _tmp83);
+    const slungload_v4d _tmp85 = _tmp2*(-_tmp12*_tmp82 + _tmp84);
+    const slungload_v4d _tmp86 = _tmp23*_tmp78;
+    const slungload_v4d _tmp87 = _tmp36*((n1_x)*(n1_x));
+    const slungload_v4d _tmp88 = -_tmp22*_tmp8*n1_x*n2_x - 1;
+    const slungload_v4d _tmp89 = _tmp87*k1 + _tmp87 + _tmp88;
+    const slungload_v4d _tmp90 = _tmp34*_tmp84;
+    const slungload_v4d _tmp91 = _tmp49*((n2_x)*(n2_x));
+    const slungload_v4d _tmp92 = _tmp88 + _tmp91*k2 + _tmp91;
+    const slungload_v4d _tmp93 = _tmp64*n1_x;
+    const slungload_v4d _tmp94 = _tmp66*n2_x;
+    const slungload_v4d _tmp95 = _tmp93 + _tmp94;
+    const slungload_v4d _tmp96 = _tmp22*(_tmp11*(_tmp93*k1 + _tmp95) + _tmp12*(_tmp94*k2 + _tmp95)) + _tmp59*_tmp61;
+    const slungload_v4d _tmp97 = _tmp0*_tmp18;
+    const slungload_v4d _tmp98 = _tmp1*(-_tmp11*_tmp76 + _tmp78);
+    const slungload_v4d _tmp99 = _tmp0*_tmp32;
+    const slungload_v4d _tmp100 = _tmp12*_tmp82 - _tmp84;
+    out = _tmp3*(-_tmp1*_tmp73 + _tmp2*_tmp69 + _tmp20*_tmp23*(_tmp14 - _tmp19) + _tmp33*_tmp34*(_tmp2*_tmp32 - _tmp28) + _tmp41*(_tmp14*_tmp35 - _tmp2*_tmp40) + _tmp47*(_tmp1*(-_tmp11*_tmp46 + _tmp43) - _tmp19*_tmp42) + _tmp52*(_tmp2*_tmp51 - _tmp28*_tmp48) + _tmp57*(-_tmp1*(_tmp12*_tmp56 - _tmp54) + _tmp2*_tmp32*_tmp53));
+    tau_N[0] = out[0], tau_N[3 + 0] = out[1], tau_N[6 + 0] = out[2], tau_N[9 + 0] = out[3];
+    out = _tmp3*(_tmp0*_tmp73 - _tmp2*_tmp96 - _tmp20*(-_tmp2*(-_tmp11*_tmp89 + _tmp86) + _tmp23*_tmp74) - _tmp33*(-_tmp2*(-_tmp12*_tmp92 + _tmp90) + _tmp34*_tmp80) - _tmp35*_tmp41*(_tmp74 - _tmp79) - _tmp47*(_tmp0*(-_tmp11*_tmp46 + _tmp43) - _tmp42*_tmp79) - _tmp48*_tmp52*(_tmp80 - _tmp85) - _tmp57*(_tmp0*(-_tmp12*_tmp56 + _tmp54) - _tmp53*_tmp85));
+    tau_N[1] = out[0], tau_N[3 + 1] = out[1], tau_N[6 + 1] = out[2], tau_N[9 + 1] = out[3];
+    out = _tmp3*(-_tmp0*_tmp69 + _tmp1*_tmp96 + _tmp20*(-_tmp1*(-_tmp11*_tmp89 + _tmp86) + _tmp23*_tmp97) + _tmp33*(_tmp1*(_tmp12*_tmp92 - _tmp90) - _tmp34*_tmp99) + _tmp41*(_tmp0*_tmp40 - _tmp35*_tmp98) + _tmp42*_tmp47*(_tmp97 - _tmp98) + _tmp52*(-_tmp0*_tmp51 + _tmp1*_tmp100*_tmp48) + _tmp53*_tmp57*(_tmp1*_tmp100 - _tmp99));
+    tau_N[2] = out[0], tau_N[3 + 2] = out[1], tau_N[6 + 2] = out[2], tau_N[9 + 2] = out[3];
+}
+#endif
 
 long slungload_tau_N_batch(long n, const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *tau_N)
 {
-    long i, first_failure = 0;
-    for (i = 0; i < n; ++i) {
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            slungload_tau_N_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, tau_N + i * 3);
+#endif
+    for (; i < n; ++i) {
         if (slungload_tau_N(z + i * z_stride, u + i * u_stride, P + i * P_stride, tau_N + i * 3) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
@@ -1937,8 +4431,25 @@ int slungload_tau_N_checked(const double *z, const double *u, const double *P, d
 
 long slungload_tau_N_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *tau_N)
 {
-    long i;
-    for (i = 0; i < n; ++i)
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(u + j * u_stride, 6) || !slungload_all_finite(P + j * P_stride, 8) || 0)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            slungload_tau_N_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, tau_N + i * 3);
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(tau_N + j * 3, 3))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
         if (slungload_tau_N_checked(z + i * z_stride, u + i * u_stride, P + i * P_stride, tau_N + i * 3) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
@@ -2107,11 +4618,186 @@ int slungload_theta_flow(const double *z, const double *P, double *theta, double
     B_theta[5] = _tmp97*(-_tmp28*_tmp90*_tmp94 + _tmp83*n2_z + _tmp85*(_tmp101*k2 + _tmp101 + _tmp81) - _tmp87*_tmp99*n2_z - _tmp88*_tmp93*n2_z + _tmp98*n2_z);
     return SLUNGLOAD_OK;
 }
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_theta_flow at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET static void slungload_theta_flow_lanes(const double *z, long z_stride, const double *P, long P_stride, double *theta, double *theta1, double *A_theta, double *B_theta)
+{
+    slungload_v4d out;
+    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
+    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
+    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
+    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
+    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
+    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
+    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
+    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
+    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
+    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
+    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
+    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
+    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
+    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
+    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
+    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
+    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
+    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
+    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
+    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
+    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
+    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
+    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
+    const slungload_v4d inv_l1 = 1.0/((l1));
+    const slungload_v4d inv_l2 = 1.0/((l2));
+    const slungload_v4d inv_m1 = 1.0/((m1));
+    const slungload_v4d inv_m2 = 1.0/((m2));
+    const slungload_v4d k1 = inv_m1*m;
+    const slungload_v4d k2 = inv_m2*m;
+    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
+    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
+    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
+    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
+    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
+    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
+    const slungload_v4d nd1_x = inv_l1*(v1_x - v_x);
+    const slungload_v4d nd1_y = inv_l1*(v1_y - v_y);
+    const slungload_v4d nd1_z = inv_l1*(v1_z - v_z);
+    const slungload_v4d nd2_x = inv_l2*(v2_x - v_x);
+    const slungload_v4d nd2_y = inv_l2*(v2_y - v_y);
+    const slungload_v4d nd2_z = inv_l2*(v2_z - v_z);
+    const slungload_v4d _tmp0 = n1_x*n2_x;
+    const slungload_v4d _tmp1 = n1_y*n2_y;
+    const slungload_v4d _tmp2 = n1_z*n2_z;
+    const slungload_v4d _tmp3 = _tmp0 + _tmp1 + _tmp2;
+    const slungload_v4d _tmp4 = ((_tmp3)*(_tmp3));
+    const slungload_v4d _tmp5 = 1 - _tmp4;
+    const slungload_v4d _tmp6 = 1.0/(slungload_v_sqrt(_tmp5));
+    const slungload_v4d _tmp7 = n1_x*nd2_x;
+    const slungload_v4d _tmp8 = n1_y*nd2_y;
+    const slungload_v4d _tmp9 = n1_z*nd2_z;
+    const slungload_v4d _tmp10 = n2_x*nd1_x;
+    const slungload_v4d _tmp11 = n2_y*nd1_y;
+    const slungload_v4d _tmp12 = n2_z*nd1_z;
+    const slungload_v4d _tmp13 = 1.0/((_tmp5));
+    const slungload_v4d _tmp14 = _tmp13*_tmp3;
+    const slungload_v4d _tmp15 = _tmp14*nd2_x;
+    const slungload_v4d _tmp16 = _tmp3*n2_x;
+    const slungload_v4d _tmp17 = _tmp13*_tmp16;
+    const slungload_v4d _tmp18 = ((n2_x)*(n2_x));
+    const slungload_v4d _tmp19 = _tmp14*nd1_x;
+    const slungload_v4d _tmp20 = _tmp3*n2_y;
+    const slungload_v4d _tmp21 = _tmp13*_tmp20;
+    const slungload_v4d _tmp22 = _tmp14*nd2_y;
+    const slungload_v4d _tmp23 = ((n2_y)*(n2_y));
+    const slungload_v4d _tmp24 = _tmp14*nd1_y;
+    const slungload_v4d _tmp25 = _tmp3*n2_z;
+    const slungload_v4d _tmp26 = _tmp13*_tmp25;
+    const slungload_v4d _tmp27 = _tmp14*nd2_z;
+    const slungload_v4d _tmp28 = ((n2_z)*(n2_z));
+    const slungload_v4d _tmp29 = _tmp14*nd1_z;
+    const slungload_v4d _tmp30 = _tmp3*n1_x;
+    const slungload_v4d _tmp31 = _tmp13*_tmp30;
+    const slungload_v4d _tmp32 = ((n1_x)*(n1_x));
+    const slungload_v4d _tmp33 = _tmp3*n1_y;
+    const slungload_v4d _tmp34 = _tmp13*_tmp33;
+    const slungload_v4d _tmp35 = ((n1_y)*(n1_y));
+    const slungload_v4d _tmp36 = _tmp3*n1_z;
+    const slungload_v4d _tmp37 = _tmp13*_tmp36;
+    const slungload_v4d _tmp38 = ((n1_z)*(n1_z));
+    const slungload_v4d _tmp39 = 1.0/((l1));
+    const slungload_v4d _tmp40 = k1 + 1;
+    const slungload_v4d _tmp41 = k2 + 1;
+    const slungload_v4d _tmp42 = 1.0/((-_tmp4 + _tmp40*_tmp41));
+    const slungload_v4d _tmp43 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
+    const slungload_v4d _tmp44 = ((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z));
+    const slungload_v4d _tmp45 = -_tmp3*_tmp44*inv_l2 + _tmp41*_tmp43;
+    const slungload_v4d _tmp46 = _tmp45*n1_x;
+    const slungload_v4d _tmp47 = -_tmp3*_tmp43 + _tmp40*_tmp44*inv_l2;
+    const slungload_v4d _tmp48 = _tmp47*n2_x;
+    const slungload_v4d _tmp49 = _tmp46 + _tmp48;
+    const slungload_v4d _tmp50 = _tmp45*n1_y;
+    const slungload_v4d _tmp51 = _tmp47*n2_y;
+    const slungload_v4d _tmp52 = _tmp50 + _tmp51;
+    const slungload_v4d _tmp53 = _tmp45*n1_z;
+    const slungload_v4d _tmp54 = _tmp47*n2_z;
+    const slungload_v4d _tmp55 = _tmp53 + _tmp54;
+    const slungload_v4d _tmp56 = 1.0/((l2));
+    const slungload_v4d _tmp57 = _tmp41*n1_y;
+    const slungload_v4d _tmp58 = -_tmp20 + _tmp57*k1 + _tmp57;
+    const slungload_v4d _tmp59 = _tmp41*n1_z;
+    const slungload_v4d _tmp60 = -_tmp25 + _tmp59*k1 + _tmp59;
+    const slungload_v4d _tmp61 = _tmp20*k2 + _tmp20 - _tmp57;
+    const slungload_v4d _tmp62 = _tmp56*n1_x;
+    const slungload_v4d _tmp63 = _tmp42*_tmp62;
+    const slungload_v4d _tmp64 = _tmp63*n1_y;
+    const slungload_v4d _tmp65 = _tmp25*k2 + _tmp25 - _tmp59;
+    const slungload_v4d _tmp66 = _tmp65*n1_z;
+    const slungload_v4d _tmp67 = _tmp41*n1_x;
+    const slungload_v4d _tmp68 = _tmp16*k2 + _tmp16 - _tmp67;
+    const slungload_v4d _tmp69 = _tmp42*_tmp56;
+    const slungload_v4d _tmp70 = _tmp41*_tmp42;
+    const slungload_v4d _tmp71 = _tmp32*_tmp70;
+    const slungload_v4d _tmp72 = _tmp3*_tmp42;
+    const slungload_v4d _tmp73 = -_tmp0*_tmp72 - 1;
+    const slungload_v4d _tmp74 = _tmp6*inv_m1;
+    const slungload_v4d _tmp75 = -_tmp16 + _tmp67*k1 + _tmp67;
+    const slungload_v4d _tmp76 = _tmp56*n1_y;
+    const slungload_v4d _tmp77 = _tmp42*_tmp76;
+    const slungload_v4d _tmp78 = _tmp35*_tmp70;
+    const slungload_v4d _tmp79 = -_tmp1*_tmp72 - 1;
+    const slungload_v4d _tmp80 = _tmp38*_tmp70;
+    const slungload_v4d _tmp81 = -_tmp2*_tmp72 - 1;
+    const slungload_v4d _tmp82 = _tmp40*n2_y;
+    const slungload_v4d _tmp83 = _tmp77*(-_tmp33 + _tmp82*k2 + _tmp82);
+    const slungload_v4d _tmp84 = _tmp40*n2_z;
+    const slungload_v4d _tmp85 = _tmp56*n1_z;
+    const slungload_v4d _tmp86 = _tmp42*_tmp85*(-_tmp36 + _tmp84*k2 + _tmp84);
+    const slungload_v4d _tmp87 = _tmp33*k1 + _tmp33 - _tmp82;
+    const slungload_v4d _tmp88 = _tmp39*_tmp42*n2_x;
+    const slungload_v4d _tmp89 = _tmp88*n2_y;
+    const slungload_v4d _tmp90 = _tmp36*k1 + _tmp36 - _tmp84;
+    const slungload_v4d _tmp91 = _tmp90*n2_z;
+    const slungload_v4d _tmp92 = _tmp40*n2_x;
+    const slungload_v4d _tmp93 = _tmp30*k1 + _tmp30 - _tmp92;
+    const slungload_v4d _tmp94 = _tmp39*_tmp42;
+    const slungload_v4d _tmp95 = _tmp40*_tmp42;
+    const slungload_v4d _tmp96 = _tmp18*_tmp95;
+    const slungload_v4d _tmp97 = _tmp6*inv_m2;
+    const slungload_v4d _tmp98 = _tmp63*(-_tmp30 + _tmp92*k2 + _tmp92);
+    const slungload_v4d _tmp99 = _tmp39*_tmp42*n2_y;
+    const slungload_v4d _tmp100 = _tmp23*_tmp95;
+    const slungload_v4d _tmp101 = _tmp28*_tmp95;
+    out = slungload_v_acos(_tmp3);
+    theta[0] = out[0], theta[1 + 0] = out[1], theta[2 + 0] = out[2], theta[3 + 0] = out[3];
+    out = -_tmp6*(_tmp10 + _tmp11 + _tmp12 + _tmp7 + _tmp8 + _tmp9);
+    theta1[0] = out[0], theta1[1 + 0] = out[1], theta1[2 + 0] = out[2], theta1[3 + 0] = out[3];
+    out = _tmp6*(_tmp39*_tmp42*n2_x*(_tmp46*k1 + _tmp49) + _tmp39*_tmp42*n2_y*(_tmp50*k1 + _tmp52) + _tmp39*_tmp42*n2_z*(_tmp53*k1 + _tmp55) + _tmp42*_tmp56*n1_x*(_tmp48*k2 + _tmp49) + _tmp42*_tmp56*n1_y*(_tmp51*k2 + _tmp52) + _tmp42*_tmp56*n1_z*(_tmp54*k2 + _tmp55) - nd1_x*(_tmp0*_tmp15 + _tmp11*_tmp17 + _tmp12*_tmp17 + _tmp17*_tmp8 + _tmp17*_tmp9 + _tmp18*_tmp19 + nd2_x) - nd1_y*(_tmp1*_tmp22 + _tmp10*_tmp21 + _tmp12*_tmp21 + _tmp21*_tmp7 + _tmp21*_tmp9 + _tmp23*_tmp24 + nd2_y) - nd1_z*(_tmp10*_tmp26 + _tmp11*_tmp26 + _tmp2*_tmp27 + _tmp26*_tmp7 + _tmp26*_tmp8 + _tmp28*_tmp29 + nd2_z) - nd2_x*(_tmp0*_tmp19 + _tmp11*_tmp31 + _tmp12*_tmp31 + _tmp15*_tmp32 + _tmp31*_tmp8 + _tmp31*_tmp9 + nd1_x) - nd2_y*(_tmp1*_tmp24 + _tmp10*_tmp34 + _tmp12*_tmp34 + _tmp22*_tmp35 + _tmp34*_tmp7 + _tmp34*_tmp9 + nd1_y) - nd2_z*(_tmp10*_tmp37 + _tmp11*_tmp37 + _tmp2*_tmp29 + _tmp27*_tmp38 + _tmp37*_tmp7 + _tmp37*_tmp8 + nd1_z));
+    A_theta[0] = out[0], A_theta[1 + 0] = out[1], A_theta[2 + 0] = out[2], A_theta[3 + 0] = out[3];
+    out = _tmp74*(-_tmp32*_tmp68*_tmp69 + _tmp39*_tmp42*_tmp58*n1_x*n2_y + _tmp39*_tmp42*_tmp60*n1_x*n2_z + _tmp39*n2_x*(_tmp71*k1 + _tmp71 + _tmp73) - _tmp61*_tmp64 - _tmp63*_tmp66);
+    B_theta[0] = out[0], B_theta[6 + 0] = out[1], B_theta[12 + 0] = out[2], B_theta[18 + 0] = out[3];
+    out = _tmp74*(-_tmp35*_tmp61*_tmp69 + _tmp39*_tmp42*_tmp60*n1_y*n2_z + _tmp39*_tmp42*_tmp75*n1_y*n2_x + _tmp39*n2_y*(_tmp78*k1 + _tmp78 + _tmp79) - _tmp64*_tmp68 - _tmp66*_tmp77);
+    B_theta[1] = out[0], B_theta[6 + 1] = out[1], B_theta[12 + 1] = out[2], B_theta[18 + 1] = out[3];
+    out = _tmp74*(-_tmp38*_tmp65*_tmp69 + _tmp39*_tmp42*_tmp58*n1_z*n2_y + _tmp39*_tmp42*_tmp75*n1_z*n2_x + _tmp39*n2_z*(_tmp80*k1 + _tmp80 + _tmp81) - _tmp61*_tmp77*n1_z - _tmp63*_tmp68*n1_z);
+    B_theta[2] = out[0], B_theta[6 + 2] = out[1], B_theta[12 + 2] = out[2], B_theta[18 + 2] = out[3];
+    out = _tmp97*(-_tmp18*_tmp93*_tmp94 + _tmp62*(_tmp73 + _tmp96*k2 + _tmp96) + _tmp83*n2_x + _tmp86*n2_x - _tmp87*_tmp89 - _tmp88*_tmp91);
+    B_theta[3] = out[0], B_theta[6 + 3] = out[1], B_theta[12 + 3] = out[2], B_theta[18 + 3] = out[3];
+    out = _tmp97*(-_tmp23*_tmp87*_tmp94 + _tmp76*(_tmp100*k2 + _tmp100 + _tmp79) + _tmp86*n2_y - _tmp89*_tmp93 - _tmp91*_tmp99 + _tmp98*n2_y);
+    B_theta[4] = out[0], B_theta[6 + 4] = out[1], B_theta[12 + 4] = out[2], B_theta[18 + 4] = out[3];
+    out = _tmp97*(-_tmp28*_tmp90*_tmp94 + _tmp83*n2_z + _tmp85*(_tmp101*k2 + _tmp101 + _tmp81) - _tmp87*_tmp99*n2_z - _tmp88*_tmp93*n2_z + _tmp98*n2_z);
+    B_theta[5] = out[0], B_theta[6 + 5] = out[1], B_theta[12 + 5] = out[2], B_theta[18 + 5] = out[3];
+}
+#endif
 
 long slungload_theta_flow_batch(long n, const double *z, long z_stride, const double *P, long P_stride, double *theta, double *theta1, double *A_theta, double *B_theta)
 {
-    long i, first_failure = 0;
-    for (i = 0; i < n; ++i) {
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            slungload_theta_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, theta + i * 1, theta1 + i * 1, A_theta + i * 1, B_theta + i * 6);
+#endif
+    for (; i < n; ++i) {
         if (slungload_theta_flow(z + i * z_stride, P + i * P_stride, theta + i * 1, theta1 + i * 1, A_theta + i * 1, B_theta + i * 6) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
@@ -2135,8 +4821,25 @@ int slungload_theta_flow_checked(const double *z, const double *P, double *theta
 
 long slungload_theta_flow_batch_checked(long n, const double *z, long z_stride, const double *P, long P_stride, double *theta, double *theta1, double *A_theta, double *B_theta)
 {
-    long i;
-    for (i = 0; i < n; ++i)
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(P + j * P_stride, 8) || slungload_check_domain(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            slungload_theta_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, theta + i * 1, theta1 + i * 1, A_theta + i * 1, B_theta + i * 6);
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(theta + j * 1, 1) || !slungload_all_finite(theta1 + j * 1, 1) || !slungload_all_finite(A_theta + j * 1, 1) || !slungload_all_finite(B_theta + j * 6, 6))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
         if (slungload_theta_flow_checked(z + i * z_stride, P + i * P_stride, theta + i * 1, theta1 + i * 1, A_theta + i * 1, B_theta + i * 6) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
@@ -2267,11 +4970,148 @@ int slungload_psi_flow(const double *z, const double *P, double *psi, double *ps
     B_psi[5] = _tmp20*_tmp62*n2_z*(_tmp53 + _tmp56 - _tmp59 - _tmp63);
     return SLUNGLOAD_OK;
 }
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_psi_flow at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET static void slungload_psi_flow_lanes(const double *z, long z_stride, const double *P, long P_stride, double *psi, double *psi1, double *A_psi, double *B_psi)
+{
+    slungload_v4d out;
+    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
+    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
+    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
+    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
+    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
+    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
+    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
+    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
+    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
+    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
+    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
+    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
+    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
+    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
+    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
+    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
+    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
+    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
+    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
+    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
+    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
+    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
+    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
+    const slungload_v4d inv_l1 = 1.0/((l1));
+    const slungload_v4d inv_l2 = 1.0/((l2));
+    const slungload_v4d inv_m1 = 1.0/((m1));
+    const slungload_v4d inv_m2 = 1.0/((m2));
+    const slungload_v4d k1 = inv_m1*m;
+    const slungload_v4d k2 = inv_m2*m;
+    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
+    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
+    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
+    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
+    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
+    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
+    const slungload_v4d nd1_x = inv_l1*(v1_x - v_x);
+    const slungload_v4d nd1_y = inv_l1*(v1_y - v_y);
+    const slungload_v4d nd2_x = inv_l2*(v2_x - v_x);
+    const slungload_v4d nd2_y = inv_l2*(v2_y - v_y);
+    const slungload_v4d _tmp0 = n1_y - n2_y;
+    const slungload_v4d _tmp1 = n1_x - n2_x;
+    const slungload_v4d _tmp2 = 2*_tmp1;
+    const slungload_v4d _tmp3 = ((_tmp1)*(_tmp1));
+    const slungload_v4d _tmp4 = ((_tmp0)*(_tmp0));
+    const slungload_v4d _tmp5 = 1.0/((_tmp3 + _tmp4));
+    const slungload_v4d _tmp6 = _tmp0*nd1_x;
+    const slungload_v4d _tmp7 = _tmp1*nd2_y;
+    const slungload_v4d _tmp8 = 2*_tmp5;
+    const slungload_v4d _tmp9 = _tmp3*_tmp8;
+    const slungload_v4d _tmp10 = _tmp2*_tmp5;
+    const slungload_v4d _tmp11 = -_tmp0*_tmp10*nd2_x + _tmp10*_tmp6 - _tmp9*nd1_y + _tmp9*nd2_y + nd1_y - nd2_y;
+    const slungload_v4d _tmp12 = _tmp4*_tmp8;
+    const slungload_v4d _tmp13 = _tmp0*_tmp8;
+    const slungload_v4d _tmp14 = -_tmp1*_tmp13*nd1_y + _tmp12*nd1_x - _tmp12*nd2_x + _tmp13*_tmp7 - nd1_x + nd2_x;
+    const slungload_v4d _tmp15 = k1 + 1;
+    const slungload_v4d _tmp16 = k2 + 1;
+    const slungload_v4d _tmp17 = n1_x*n2_x;
+    const slungload_v4d _tmp18 = n1_y*n2_y;
+    const slungload_v4d _tmp19 = _tmp17 + _tmp18 + n1_z*n2_z;
+    const slungload_v4d _tmp20 = 1.0/((_tmp15*_tmp16 - ((_tmp19)*(_tmp19))));
+    const slungload_v4d _tmp21 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
+    const slungload_v4d _tmp22 = inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z)));
+    const slungload_v4d _tmp23 = _tmp16*_tmp21 - _tmp19*_tmp22;
+    const slungload_v4d _tmp24 = _tmp23*n1_x;
+    const slungload_v4d _tmp25 = -_tmp15*_tmp22 + _tmp19*_tmp21;
+    const slungload_v4d _tmp26 = _tmp25*n2_x;
+    const slungload_v4d _tmp27 = 1.0/((l1));
+    const slungload_v4d _tmp28 = _tmp0*_tmp27;
+    const slungload_v4d _tmp29 = _tmp23*n1_y;
+    const slungload_v4d _tmp30 = _tmp25*n2_y;
+    const slungload_v4d _tmp31 = _tmp1*_tmp27;
+    const slungload_v4d _tmp32 = 1.0/((l2));
+    const slungload_v4d _tmp33 = _tmp1*_tmp32;
+    const slungload_v4d _tmp34 = _tmp0*_tmp32;
+    const slungload_v4d _tmp35 = _tmp16*n1_y;
+    const slungload_v4d _tmp36 = _tmp19*n2_y;
+    const slungload_v4d _tmp37 = _tmp31*(_tmp35*k1 + _tmp35 - _tmp36);
+    const slungload_v4d _tmp38 = _tmp20*n1_x;
+    const slungload_v4d _tmp39 = _tmp33*(-_tmp35 + _tmp36*k2 + _tmp36);
+    const slungload_v4d _tmp40 = _tmp16*n1_x;
+    const slungload_v4d _tmp41 = _tmp19*n2_x;
+    const slungload_v4d _tmp42 = -_tmp40 + _tmp41*k2 + _tmp41;
+    const slungload_v4d _tmp43 = _tmp16*_tmp20;
+    const slungload_v4d _tmp44 = _tmp43*((n1_x)*(n1_x));
+    const slungload_v4d _tmp45 = _tmp19*_tmp20;
+    const slungload_v4d _tmp46 = -_tmp17*_tmp45 - 1;
+    const slungload_v4d _tmp47 = _tmp5*inv_m1;
+    const slungload_v4d _tmp48 = _tmp40*k1 + _tmp40 - _tmp41;
+    const slungload_v4d _tmp49 = _tmp43*((n1_y)*(n1_y));
+    const slungload_v4d _tmp50 = -_tmp18*_tmp45 - 1;
+    const slungload_v4d _tmp51 = _tmp15*n2_y;
+    const slungload_v4d _tmp52 = _tmp19*n1_y;
+    const slungload_v4d _tmp53 = _tmp33*(_tmp51*k2 + _tmp51 - _tmp52);
+    const slungload_v4d _tmp54 = _tmp20*n2_x;
+    const slungload_v4d _tmp55 = -_tmp51 + _tmp52*k1 + _tmp52;
+    const slungload_v4d _tmp56 = _tmp31*_tmp55;
+    const slungload_v4d _tmp57 = _tmp15*n2_x;
+    const slungload_v4d _tmp58 = _tmp19*n1_x;
+    const slungload_v4d _tmp59 = _tmp28*(-_tmp57 + _tmp58*k1 + _tmp58);
+    const slungload_v4d _tmp60 = _tmp15*_tmp20;
+    const slungload_v4d _tmp61 = _tmp60*((n2_x)*(n2_x));
+    const slungload_v4d _tmp62 = _tmp5*inv_m2;
+    const slungload_v4d _tmp63 = _tmp34*(_tmp57*k2 + _tmp57 - _tmp58);
+    const slungload_v4d _tmp64 = _tmp20*n2_y;
+    const slungload_v4d _tmp65 = _tmp60*((n2_y)*(n2_y));
+    out = ((1.0/2.0))*slungload_v_atan2(_tmp0*_tmp2, _tmp3 - _tmp4);
+    psi[0] = out[0], psi[1 + 0] = out[1], psi[2 + 0] = out[2], psi[3 + 0] = out[3];
+    out = _tmp5*(_tmp0*nd2_x + _tmp1*nd1_y - _tmp6 - _tmp7);
+    psi1[0] = out[0], psi1[1 + 0] = out[1], psi1[2 + 0] = out[2], psi1[3 + 0] = out[3];
+    out = _tmp5*(_tmp11*nd1_x - _tmp11*nd2_x + _tmp14*nd1_y - _tmp14*nd2_y + _tmp20*_tmp28*(_tmp24*k1 + _tmp24 - _tmp26) - _tmp20*_tmp31*(_tmp29*k1 + _tmp29 - _tmp30) + _tmp20*_tmp33*(_tmp23*n1_y - _tmp30*k2 - _tmp30) - _tmp20*_tmp34*(_tmp23*n1_x - _tmp26*k2 - _tmp26));
+    A_psi[0] = out[0], A_psi[1 + 0] = out[1], A_psi[2 + 0] = out[2], A_psi[3 + 0] = out[3];
+    out = _tmp47*(_tmp0*_tmp20*_tmp32*_tmp42*n1_x + _tmp0*_tmp27*(_tmp44*k1 + _tmp44 + _tmp46) - _tmp37*_tmp38 - _tmp38*_tmp39);
+    B_psi[0] = out[0], B_psi[6 + 0] = out[1], B_psi[12 + 0] = out[2], B_psi[18 + 0] = out[3];
+    out = _tmp47*(_tmp0*_tmp20*_tmp27*_tmp48*n1_y + _tmp0*_tmp20*_tmp32*_tmp42*n1_y - _tmp20*_tmp39*n1_y - _tmp31*(_tmp49*k1 + _tmp49 + _tmp50));
+    B_psi[1] = out[0], B_psi[6 + 1] = out[1], B_psi[12 + 1] = out[2], B_psi[18 + 1] = out[3];
+    out = _tmp20*_tmp47*n1_z*(_tmp0*_tmp27*_tmp48 + _tmp0*_tmp32*_tmp42 - _tmp37 - _tmp39);
+    B_psi[2] = out[0], B_psi[6 + 2] = out[1], B_psi[12 + 2] = out[2], B_psi[18 + 2] = out[3];
+    out = _tmp62*(-_tmp34*(_tmp46 + _tmp61*k2 + _tmp61) + _tmp53*_tmp54 + _tmp54*_tmp56 - _tmp54*_tmp59);
+    B_psi[3] = out[0], B_psi[6 + 3] = out[1], B_psi[12 + 3] = out[2], B_psi[18 + 3] = out[3];
+    out = _tmp62*(_tmp1*_tmp20*_tmp27*_tmp55*n2_y + _tmp1*_tmp32*(_tmp50 + _tmp65*k2 + _tmp65) - _tmp59*_tmp64 - _tmp63*_tmp64);
+    B_psi[4] = out[0], B_psi[6 + 4] = out[1], B_psi[12 + 4] = out[2], B_psi[18 + 4] = out[3];
+    out = _tmp20*_tmp62*n2_z*(_tmp53 + _tmp56 - _tmp59 - _tmp63);
+    B_psi[5] = out[0], B_psi[6 + 5] = out[1], B_psi[12 + 5] = out[2], B_psi[18 + 5] = out[3];
+}
+#endif
 
 long slungload_psi_flow_batch(long n, const double *z, long z_stride, const double *P, long P_stride, double *psi, double *psi1, double *A_psi, double *B_psi)
 {
-    long i, first_failure = 0;
-    for (i = 0; i < n; ++i) {
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            slungload_psi_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, psi + i * 1, psi1 + i * 1, A_psi + i * 1, B_psi + i * 6);
+#endif
+    for (; i < n; ++i) {
         if (slungload_psi_flow(z + i * z_stride, P + i * P_stride, psi + i * 1, psi1 + i * 1, A_psi + i * 1, B_psi + i * 6) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
@@ -2295,8 +5135,25 @@ int slungload_psi_flow_checked(const double *z, const double *P, double *psi, do
 
 long slungload_psi_flow_batch_checked(long n, const double *z, long z_stride, const double *P, long P_stride, double *psi, double *psi1, double *A_psi, double *B_psi)
 {
-    long i;
-    for (i = 0; i < n; ++i)
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(P + j * P_stride, 8) || slungload_check_domain(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            slungload_psi_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, psi + i * 1, psi1 + i * 1, A_psi + i * 1, B_psi + i * 6);
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(psi + j * 1, 1) || !slungload_all_finite(psi1 + j * 1, 1) || !slungload_all_finite(A_psi + j * 1, 1) || !slungload_all_finite(B_psi + j * 6, 6))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
         if (slungload_psi_flow_checked(z + i * z_stride, P + i * P_stride, psi + i * 1, psi1 + i * 1, A_psi + i * 1, B_psi + i * 6) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
@@ -2618,11 +5475,386 @@ int slungload_R_affine(const double *z, const double *P, double *A_R, double *B_
     B_R[47] = _tmp157*_tmp204*(_tmp201 + _tmp202 - _tmp203 - _tmp205);
     return SLUNGLOAD_OK;
 }
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_R_affine at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET static void slungload_R_affine_lanes(const double *z, long z_stride, const double *P, long P_stride, double *A_R, double *B_R)
+{
+    slungload_v4d out;
+    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
+    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
+    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
+    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
+    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
+    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
+    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
+    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
+    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
+    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
+    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
+    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
+    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
+    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
+    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
+    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
+    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
+    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
+    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
+    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
+    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
+    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
+    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
+    const slungload_v4d w1 = {P[5], P[P_stride + 5], P[2 * P_stride + 5], P[3 * P_stride + 5]};
+    const slungload_v4d w2 = {P[6], P[P_stride + 6], P[2 * P_stride + 6], P[3 * P_stride + 6]};
+    const slungload_v4d inv_l1 = 1.0/((l1));
+    const slungload_v4d inv_l2 = 1.0/((l2));
+    const slungload_v4d inv_m1 = 1.0/((m1));
+    const slungload_v4d inv_m2 = 1.0/((m2));
+    const slungload_v4d k1 = inv_m1*m;
+    const slungload_v4d k2 = inv_m2*m;
+    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
+    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
+    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
+    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
+    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
+    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
+    const slungload_v4d nd1_x = inv_l1*(v1_x - v_x);
+    const slungload_v4d nd1_y = inv_l1*(v1_y - v_y);
+    const slungload_v4d nd1_z = inv_l1*(v1_z - v_z);
+    const slungload_v4d nd2_x = inv_l2*(v2_x - v_x);
+    const slungload_v4d nd2_y = inv_l2*(v2_y - v_y);
+    const slungload_v4d nd2_z = inv_l2*(v2_z - v_z);
+    const slungload_v4d _tmp0 = k1 + 1;
+    const slungload_v4d _tmp1 = k2 + 1;
+    const slungload_v4d _tmp2 = n1_x*n2_x;
+    const slungload_v4d _tmp3 = n1_y*n2_y;
+    const slungload_v4d _tmp4 = n1_z*n2_z;
+    const slungload_v4d _tmp5 = _tmp2 + _tmp3 + _tmp4;
+    const slungload_v4d _tmp6 = ((_tmp5)*(_tmp5));
+    const slungload_v4d _tmp7 = 1.0/((_tmp0*_tmp1 - _tmp6));
+    const slungload_v4d _tmp8 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
+    const slungload_v4d _tmp9 = inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z)));
+    const slungload_v4d _tmp10 = _tmp1*_tmp8 - _tmp5*_tmp9;
+    const slungload_v4d _tmp11 = _tmp10*n1_x;
+    const slungload_v4d _tmp12 = -_tmp0*_tmp9 + _tmp5*_tmp8;
+    const slungload_v4d _tmp13 = _tmp12*n2_x;
+    const slungload_v4d _tmp14 = _tmp11 - _tmp13;
+    const slungload_v4d _tmp15 = _tmp10*n1_y;
+    const slungload_v4d _tmp16 = _tmp12*n2_y;
+    const slungload_v4d _tmp17 = _tmp15 - _tmp16;
+    const slungload_v4d _tmp18 = _tmp10*n1_z;
+    const slungload_v4d _tmp19 = n1_x*w1 + n2_x*w2;
+    const slungload_v4d _tmp20 = n1_y*w1 + n2_y*w2;
+    const slungload_v4d _tmp21 = n1_z*w1 + n2_z*w2;
+    const slungload_v4d _tmp22 = 1.0/((((_tmp19)*(_tmp19)) + ((_tmp20)*(_tmp20)) + ((_tmp21)*(_tmp21))));
+    const slungload_v4d _tmp23 = nd1_z*w1 + nd2_z*w2;
+    const slungload_v4d _tmp24 = nd1_x*w1 + nd2_x*w2;
+    const slungload_v4d _tmp25 = nd1_y*w1 + nd2_y*w2;
+    const slungload_v4d _tmp26 = 2*_tmp22*(_tmp19*_tmp24 + _tmp20*_tmp25 + _tmp21*_tmp23);
+    const slungload_v4d _tmp27 = -_tmp12*n2_z;
+    const slungload_v4d _tmp28 = _tmp18 + _tmp27;
+    const slungload_v4d _tmp29 = _tmp18*k1 + _tmp28;
+    const slungload_v4d _tmp30 = 1.0/((l1));
+    const slungload_v4d _tmp31 = _tmp30*w1;
+    const slungload_v4d _tmp32 = _tmp27*k2 + _tmp28;
+    const slungload_v4d _tmp33 = 1.0/((l2));
+    const slungload_v4d _tmp34 = _tmp33*w2;
+    const slungload_v4d _tmp35 = _tmp23*_tmp26 + _tmp7*(_tmp29*_tmp31 + _tmp32*_tmp34);
+    const slungload_v4d _tmp36 = _tmp15*k1;
+    const slungload_v4d _tmp37 = -_tmp12*n2_y;
+    const slungload_v4d _tmp38 = _tmp15 + _tmp37;
+    const slungload_v4d _tmp39 = _tmp36 + _tmp38;
+    const slungload_v4d _tmp40 = _tmp37*k2 + _tmp38;
+    const slungload_v4d _tmp41 = _tmp25*_tmp26 + _tmp7*(_tmp31*_tmp39 + _tmp34*_tmp40);
+    const slungload_v4d _tmp42 = _tmp11*k1;
+    const slungload_v4d _tmp43 = -_tmp12*n2_x;
+    const slungload_v4d _tmp44 = _tmp11 + _tmp43;
+    const slungload_v4d _tmp45 = _tmp42 + _tmp44;
+    const slungload_v4d _tmp46 = _tmp43*k2 + _tmp44;
+    const slungload_v4d _tmp47 = _tmp24*_tmp26 + _tmp7*(_tmp31*_tmp45 + _tmp34*_tmp46);
+    const slungload_v4d _tmp48 = 1 - _tmp6;
+    const slungload_v4d _tmp49 = 1.0/(slungload_v_sqrt(_tmp48));
+    const slungload_v4d _tmp50 = 1.0/((_tmp48));
+    const slungload_v4d _tmp51 = _tmp5*_tmp50;
+    const slungload_v4d _tmp52 = _tmp51*nd2_x;
+    const slungload_v4d _tmp53 = _tmp5*n2_x;
+    const slungload_v4d _tmp54 = _tmp50*_tmp53;
+    const slungload_v4d _tmp55 = n1_y*nd2_y;
+    const slungload_v4d _tmp56 = n1_z*nd2_z;
+    const slungload_v4d _tmp57 = _tmp54*n2_y;
+    const slungload_v4d _tmp58 = n2_z*nd1_z;
+    const slungload_v4d _tmp59 = ((n2_x)*(n2_x));
+    const slungload_v4d _tmp60 = _tmp51*nd1_x;
+    const slungload_v4d _tmp61 = _tmp5*n1_x;
+    const slungload_v4d _tmp62 = _tmp50*_tmp61;
+    const slungload_v4d _tmp63 = _tmp62*nd2_x;
+    const slungload_v4d _tmp64 = _tmp51*nd2_y;
+    const slungload_v4d _tmp65 = _tmp5*n2_y;
+    const slungload_v4d _tmp66 = _tmp50*_tmp65;
+    const slungload_v4d _tmp67 = ((n2_y)*(n2_y));
+    const slungload_v4d _tmp68 = _tmp51*nd1_y;
+    const slungload_v4d _tmp69 = _tmp5*n1_y;
+    const slungload_v4d _tmp70 = _tmp50*_tmp69;
+    const slungload_v4d _tmp71 = _tmp70*nd2_y;
+    const slungload_v4d _tmp72 = _tmp51*nd2_z;
+    const slungload_v4d _tmp73 = _tmp54*nd1_x;
+    const slungload_v4d _tmp74 = _tmp66*nd1_y;
+    const slungload_v4d _tmp75 = ((n2_z)*(n2_z));
+    const slungload_v4d _tmp76 = _tmp51*nd1_z;
+    const slungload_v4d _tmp77 = ((n1_x)*(n1_x));
+    const slungload_v4d _tmp78 = ((n1_y)*(n1_y));
+    const slungload_v4d _tmp79 = ((n1_z)*(n1_z));
+    const slungload_v4d _tmp80 = n1_x - n2_x;
+    const slungload_v4d _tmp81 = ((_tmp80)*(_tmp80));
+    const slungload_v4d _tmp82 = n1_y - n2_y;
+    const slungload_v4d _tmp83 = ((_tmp82)*(_tmp82));
+    const slungload_v4d _tmp84 = 1.0/((_tmp81 + _tmp83));
+    const slungload_v4d _tmp85 = 2*_tmp84;
+    const slungload_v4d _tmp86 = _tmp81*_tmp85;
+    const slungload_v4d _tmp87 = _tmp80*_tmp82*_tmp85;
+    const slungload_v4d _tmp88 = -_tmp86*nd1_y + _tmp86*nd2_y + _tmp87*nd1_x - _tmp87*nd2_x + nd1_y - nd2_y;
+    const slungload_v4d _tmp89 = _tmp83*_tmp85;
+    const slungload_v4d _tmp90 = -_tmp87*nd1_y + _tmp87*nd2_y + _tmp89*nd1_x - _tmp89*nd2_x - nd1_x + nd2_x;
+    const slungload_v4d _tmp91 = _tmp30*_tmp82;
+    const slungload_v4d _tmp92 = _tmp30*_tmp80;
+    const slungload_v4d _tmp93 = _tmp33*_tmp80;
+    const slungload_v4d _tmp94 = _tmp33*_tmp82;
+    const slungload_v4d _tmp95 = _tmp1*n1_x;
+    const slungload_v4d _tmp96 = -_tmp53 + _tmp95;
+    const slungload_v4d _tmp97 = _tmp7*inv_m1;
+    const slungload_v4d _tmp98 = _tmp96*_tmp97;
+    const slungload_v4d _tmp99 = _tmp0*n2_x;
+    const slungload_v4d _tmp100 = _tmp61 - _tmp99;
+    const slungload_v4d _tmp101 = _tmp7*inv_m2;
+    const slungload_v4d _tmp102 = _tmp100*_tmp101;
+    const slungload_v4d _tmp103 = _tmp1*n1_y;
+    const slungload_v4d _tmp104 = _tmp103 - _tmp65;
+    const slungload_v4d _tmp105 = _tmp104*_tmp97;
+    const slungload_v4d _tmp106 = _tmp0*n2_y;
+    const slungload_v4d _tmp107 = -_tmp106 + _tmp69;
+    const slungload_v4d _tmp108 = _tmp101*_tmp107;
+    const slungload_v4d _tmp109 = _tmp1*n1_z;
+    const slungload_v4d _tmp110 = _tmp5*n2_z;
+    const slungload_v4d _tmp111 = _tmp109 - _tmp110;
+    const slungload_v4d _tmp112 = _tmp111*_tmp97;
+    const slungload_v4d _tmp113 = _tmp0*n2_z;
+    const slungload_v4d _tmp114 = _tmp5*n1_z;
+    const slungload_v4d _tmp115 = -_tmp113 + _tmp114;
+    const slungload_v4d _tmp116 = _tmp101*_tmp115;
+    const slungload_v4d _tmp117 = _tmp109*k1 + _tmp111;
+    const slungload_v4d _tmp118 = -_tmp109 + _tmp110*k2 + _tmp110;
+    const slungload_v4d _tmp119 = _tmp118*_tmp34;
+    const slungload_v4d _tmp120 = -_tmp117*_tmp31 + _tmp119;
+    const slungload_v4d _tmp121 = _tmp120*_tmp20;
+    const slungload_v4d _tmp122 = _tmp103*k1 + _tmp104;
+    const slungload_v4d _tmp123 = -_tmp103 + _tmp65*k2 + _tmp65;
+    const slungload_v4d _tmp124 = _tmp123*_tmp34;
+    const slungload_v4d _tmp125 = -_tmp122*_tmp31 + _tmp124;
+    const slungload_v4d _tmp126 = _tmp125*_tmp21;
+    const slungload_v4d _tmp127 = _tmp22*inv_m1;
+    const slungload_v4d _tmp128 = _tmp7*n1_x;
+    const slungload_v4d _tmp129 = _tmp7*n1_y;
+    const slungload_v4d _tmp130 = _tmp1*_tmp7;
+    const slungload_v4d _tmp131 = _tmp130*_tmp78;
+    const slungload_v4d _tmp132 = _tmp5*_tmp7;
+    const slungload_v4d _tmp133 = -_tmp132*_tmp3 - 1;
+    const slungload_v4d _tmp134 = _tmp131*k1 + _tmp131 + _tmp133;
+    const slungload_v4d _tmp135 = _tmp124*_tmp129 - _tmp134*_tmp31;
+    const slungload_v4d _tmp136 = _tmp7*n1_z;
+    const slungload_v4d _tmp137 = _tmp130*_tmp79;
+    const slungload_v4d _tmp138 = -_tmp132*_tmp4 - 1;
+    const slungload_v4d _tmp139 = _tmp137*k1 + _tmp137 + _tmp138;
+    const slungload_v4d _tmp140 = _tmp119*_tmp136 - _tmp139*_tmp31;
+    const slungload_v4d _tmp141 = _tmp113*k2 + _tmp113 - _tmp114;
+    const slungload_v4d _tmp142 = _tmp114*k1 + _tmp115;
+    const slungload_v4d _tmp143 = _tmp142*_tmp31;
+    const slungload_v4d _tmp144 = _tmp141*_tmp34 - _tmp143;
+    const slungload_v4d _tmp145 = _tmp144*_tmp20;
+    const slungload_v4d _tmp146 = _tmp106*k2 + _tmp106 - _tmp69;
+    const slungload_v4d _tmp147 = _tmp107 + _tmp69*k1;
+    const slungload_v4d _tmp148 = _tmp147*_tmp31;
+    const slungload_v4d _tmp149 = _tmp146*_tmp34 - _tmp148;
+    const slungload_v4d _tmp150 = _tmp22*inv_m2;
+    const slungload_v4d _tmp151 = _tmp7*n2_x;
+    const slungload_v4d _tmp152 = _tmp7*n2_y;
+    const slungload_v4d _tmp153 = _tmp0*_tmp7;
+    const slungload_v4d _tmp154 = _tmp153*_tmp67;
+    const slungload_v4d _tmp155 = _tmp133 + _tmp154*k2 + _tmp154;
+    const slungload_v4d _tmp156 = -_tmp148*_tmp152 + _tmp155*_tmp34;
+    const slungload_v4d _tmp157 = _tmp7*n2_z;
+    const slungload_v4d _tmp158 = _tmp153*_tmp75;
+    const slungload_v4d _tmp159 = _tmp138 + _tmp158*k2 + _tmp158;
+    const slungload_v4d _tmp160 = -_tmp143*_tmp157 + _tmp159*_tmp34;
+    const slungload_v4d _tmp161 = _tmp120*_tmp19;
+    const slungload_v4d _tmp162 = _tmp53*k2 + _tmp53 - _tmp95;
+    const slungload_v4d _tmp163 = _tmp162*_tmp34;
+    const slungload_v4d _tmp164 = _tmp130*_tmp77;
+    const slungload_v4d _tmp165 = -_tmp132*_tmp2 - 1;
+    const slungload_v4d _tmp166 = _tmp164*k1 + _tmp164 + _tmp165;
+    const slungload_v4d _tmp167 = _tmp128*_tmp163 - _tmp166*_tmp31;
+    const slungload_v4d _tmp168 = _tmp95*k1 + _tmp96;
+    const slungload_v4d _tmp169 = _tmp163 - _tmp168*_tmp31;
+    const slungload_v4d _tmp170 = _tmp169*_tmp21;
+    const slungload_v4d _tmp171 = -_tmp144*_tmp19;
+    const slungload_v4d _tmp172 = _tmp100 + _tmp61*k1;
+    const slungload_v4d _tmp173 = _tmp153*_tmp59;
+    const slungload_v4d _tmp174 = _tmp165 + _tmp173*k2 + _tmp173;
+    const slungload_v4d _tmp175 = -_tmp172*_tmp30*_tmp7*n2_x*w1 + _tmp174*_tmp34;
+    const slungload_v4d _tmp176 = -_tmp61 + _tmp99*k2 + _tmp99;
+    const slungload_v4d _tmp177 = -_tmp172*_tmp30*w1 + _tmp176*_tmp34;
+    const slungload_v4d _tmp178 = -_tmp177*_tmp21;
+    const slungload_v4d _tmp179 = _tmp125*_tmp19;
+    const slungload_v4d _tmp180 = _tmp169*_tmp20;
+    const slungload_v4d _tmp181 = _tmp149*_tmp19;
+    const slungload_v4d _tmp182 = _tmp33*_tmp7;
+    const slungload_v4d _tmp183 = _tmp182*n1_x;
+    const slungload_v4d _tmp184 = _tmp183*n1_y;
+    const slungload_v4d _tmp185 = _tmp33*n1_z;
+    const slungload_v4d _tmp186 = _tmp185*_tmp7;
+    const slungload_v4d _tmp187 = _tmp118*_tmp186;
+    const slungload_v4d _tmp188 = _tmp49*inv_m1;
+    const slungload_v4d _tmp189 = _tmp146*_tmp182*n1_y;
+    const slungload_v4d _tmp190 = _tmp141*_tmp186;
+    const slungload_v4d _tmp191 = _tmp30*_tmp7;
+    const slungload_v4d _tmp192 = _tmp191*n2_x*n2_y;
+    const slungload_v4d _tmp193 = _tmp30*_tmp7*n2_z;
+    const slungload_v4d _tmp194 = _tmp142*_tmp193;
+    const slungload_v4d _tmp195 = _tmp174*_tmp33;
+    const slungload_v4d _tmp196 = _tmp49*inv_m2;
+    const slungload_v4d _tmp197 = _tmp176*_tmp183;
+    const slungload_v4d _tmp198 = _tmp122*_tmp92;
+    const slungload_v4d _tmp199 = _tmp123*_tmp93;
+    const slungload_v4d _tmp200 = _tmp84*inv_m1;
+    const slungload_v4d _tmp201 = _tmp146*_tmp93;
+    const slungload_v4d _tmp202 = _tmp147*_tmp92;
+    const slungload_v4d _tmp203 = _tmp172*_tmp91;
+    const slungload_v4d _tmp204 = _tmp84*inv_m2;
+    const slungload_v4d _tmp205 = _tmp176*_tmp94;
+    out = _tmp14*_tmp7;
+    A_R[0] = out[0], A_R[8 + 0] = out[1], A_R[16 + 0] = out[2], A_R[24 + 0] = out[3];
+    out = _tmp17*_tmp7;
+    A_R[1] = out[0], A_R[8 + 1] = out[1], A_R[16 + 1] = out[2], A_R[24 + 1] = out[3];
+    out = _tmp7*(-_tmp12*n2_z + _tmp18);
+    A_R[2] = out[0], A_R[8 + 2] = out[1], A_R[16 + 2] = out[2], A_R[24 + 2] = out[3];
+    out = _tmp22*(-_tmp20*_tmp35 + _tmp21*_tmp41);
+    A_R[3] = out[0], A_R[8 + 3] = out[1], A_R[16 + 3] = out[2], A_R[24 + 3] = out[3];
+    out = _tmp22*(_tmp19*_tmp35 - _tmp21*_tmp47);
+    A_R[4] = out[0], A_R[8 + 4] = out[1], A_R[16 + 4] = out[2], A_R[24 + 4] = out[3];
+    out = _tmp22*(-_tmp19*_tmp41 + _tmp20*_tmp47);
+    A_R[5] = out[0], A_R[8 + 5] = out[1], A_R[16 + 5] = out[2], A_R[24 + 5] = out[3];
+    out = _tmp49*(_tmp29*_tmp30*_tmp7*n2_z + _tmp30*_tmp39*_tmp7*n2_y + _tmp30*_tmp45*_tmp7*n2_x + _tmp32*_tmp33*_tmp7*n1_z + _tmp33*_tmp40*_tmp7*n1_y + _tmp33*_tmp46*_tmp7*n1_x - nd1_x*(_tmp2*_tmp52 + _tmp54*_tmp55 + _tmp54*_tmp56 + _tmp54*_tmp58 + _tmp57*nd1_y + _tmp59*_tmp60 + nd2_x) - nd1_y*(_tmp3*_tmp64 + _tmp56*_tmp66 + _tmp57*nd1_x + _tmp58*_tmp66 + _tmp63*n2_y + _tmp67*_tmp68 + nd2_y) - nd1_z*(_tmp4*_tmp72 + _tmp63*n2_z + _tmp71*n2_z + _tmp73*n2_z + _tmp74*n2_z + _tmp75*_tmp76 + nd2_z) - nd2_x*(_tmp2*_tmp60 + _tmp52*_tmp77 + _tmp55*_tmp62 + _tmp56*_tmp62 + _tmp58*_tmp62 + _tmp62*n2_y*nd1_y + nd1_x) - nd2_y*(_tmp3*_tmp68 + _tmp56*_tmp70 + _tmp58*_tmp70 + _tmp63*n1_y + _tmp64*_tmp78 + _tmp73*n1_y + nd1_y) - nd2_z*(_tmp4*_tmp76 + _tmp63*n1_z + _tmp71*n1_z + _tmp72*_tmp79 + _tmp73*n1_z + _tmp74*n1_z + nd1_z));
+    A_R[6] = out[0], A_R[8 + 6] = out[1], A_R[16 + 6] = out[2], A_R[24 + 6] = out[3];
+    out = _tmp84*(_tmp7*_tmp91*(_tmp14 + _tmp42) - _tmp7*_tmp92*(_tmp17 + _tmp36) + _tmp7*_tmp93*(_tmp10*n1_y - _tmp16*k2 - _tmp16) - _tmp7*_tmp94*(_tmp10*n1_x - _tmp13*k2 - _tmp13) + _tmp88*nd1_x - _tmp88*nd2_x + _tmp90*nd1_y - _tmp90*nd2_y);
+    A_R[7] = out[0], A_R[8 + 7] = out[1], A_R[16 + 7] = out[2], A_R[24 + 7] = out[3];
+    out = _tmp98*n1_x;
+    B_R[0] = out[0], B_R[48 + 0] = out[1], B_R[96 + 0] = out[2], B_R[144 + 0] = out[3];
+    out = _tmp98*n1_y;
+    B_R[1] = out[0], B_R[48 + 1] = out[1], B_R[96 + 1] = out[2], B_R[144 + 1] = out[3];
+    out = _tmp98*n1_z;
+    B_R[2] = out[0], B_R[48 + 2] = out[1], B_R[96 + 2] = out[2], B_R[144 + 2] = out[3];
+    out = -_tmp102*n2_x;
+    B_R[3] = out[0], B_R[48 + 3] = out[1], B_R[96 + 3] = out[2], B_R[144 + 3] = out[3];
+    out = -_tmp102*n2_y;
+    B_R[4] = out[0], B_R[48 + 4] = out[1], B_R[96 + 4] = out[2], B_R[144 + 4] = out[3];
+    out = -_tmp102*n2_z;
+    B_R[5] = out[0], B_R[48 + 5] = out[1], B_R[96 + 5] = out[2], B_R[144 + 5] = out[3];
+    out = _tmp105*n1_x;
+    B_R[6] = out[0], B_R[48 + 6] = out[1], B_R[96 + 6] = out[2], B_R[144 + 6] = out[3];
+    out = _tmp105*n1_y;
+    B_R[7] = out[0], B_R[48 + 7] = out[1], B_R[96 + 7] = out[2], B_R[144 + 7] = out[3];
+    out = _tmp105*n1_z;
+    B_R[8] = out[0], B_R[48 + 8] = out[1], B_R[96 + 8] = out[2], B_R[144 + 8] = out[3];
+    out = -_tmp108*n2_x;
+    B_R[9] = out[0], B_R[48 + 9] = out[1], B_R[96 + 9] = out[2], B_R[144 + 9] = out[3];
+    out = -_tmp108*n2_y;
+    B_R[10] = out[0], B_R[48 + 10] = out[1], B_R[96 + 10] = out[2], B_R[144 + 10] = out[3];
+    out = -_tmp108*n2_z;
+    B_R[11] = out[0], B_R[48 + 11] = out[1], B_R[96 + 11] = out[2], B_R[144 + 11] = out[3];
+    out = _tmp112*n1_x;
+    B_R[12] = out[0], B_R[48 + 12] = out[1], B_R[96 + 12] = out[2], B_R[144 + 12] = out[3];
+    out = _tmp112*n1_y;
+    B_R[13] = out[0], B_R[48 + 13] = out[1], B_R[96 + 13] = out[2], B_R[144 + 13] = out[3];
+    out = _tmp112*n1_z;
+    B_R[14] = out[0], B_R[48 + 14] = out[1], B_R[96 + 14] = out[2], B_R[144 + 14] = out[3];
+    out = -_tmp116*n2_x;
+    B_R[15] = out[0], B_R[48 + 15] = out[1], B_R[96 + 15] = out[2], B_R[144 + 15] = out[3];
+    out = -_tmp116*n2_y;
+    B_R[16] = out[0], B_R[48 + 16] = out[1], B_R[96 + 16] = out[2], B_R[144 + 16] = out[3];
+    out = -_tmp116*n2_z;
+    B_R[17] = out[0], B_R[48 + 17] = out[1], B_R[96 + 17] = out[2], B_R[144 + 17] = out[3];
+    out = _tmp127*_tmp128*(_tmp121 - _tmp126);
+    B_R[18] = out[0], B_R[48 + 18] = out[1], B_R[96 + 18] = out[2], B_R[144 + 18] = out[3];
+    out = _tmp127*(_tmp121*_tmp129 - _tmp135*_tmp21);
+    B_R[19] = out[0], B_R[48 + 19] = out[1], B_R[96 + 19] = out[2], B_R[144 + 19] = out[3];
+    out = _tmp127*(-_tmp126*_tmp136 + _tmp140*_tmp20);
+    B_R[20] = out[0], B_R[48 + 20] = out[1], B_R[96 + 20] = out[2], B_R[144 + 20] = out[3];
+    out = _tmp150*_tmp151*(-_tmp145 + _tmp149*_tmp21);
+    B_R[21] = out[0], B_R[48 + 21] = out[1], B_R[96 + 21] = out[2], B_R[144 + 21] = out[3];
+    out = _tmp150*(-_tmp145*_tmp152 + _tmp156*_tmp21);
+    B_R[22] = out[0], B_R[48 + 22] = out[1], B_R[96 + 22] = out[2], B_R[144 + 22] = out[3];
+    out = _tmp150*(_tmp149*_tmp157*_tmp21 - _tmp160*_tmp20);
+    B_R[23] = out[0], B_R[48 + 23] = out[1], B_R[96 + 23] = out[2], B_R[144 + 23] = out[3];
+    out = -_tmp127*(_tmp128*_tmp161 - _tmp167*_tmp21);
+    B_R[24] = out[0], B_R[48 + 24] = out[1], B_R[96 + 24] = out[2], B_R[144 + 24] = out[3];
+    out = -_tmp127*_tmp129*(_tmp161 - _tmp170);
+    B_R[25] = out[0], B_R[48 + 25] = out[1], B_R[96 + 25] = out[2], B_R[144 + 25] = out[3];
+    out = -_tmp127*(-_tmp136*_tmp170 + _tmp140*_tmp19);
+    B_R[26] = out[0], B_R[48 + 26] = out[1], B_R[96 + 26] = out[2], B_R[144 + 26] = out[3];
+    out = -_tmp150*(_tmp151*_tmp171 + _tmp175*_tmp21);
+    B_R[27] = out[0], B_R[48 + 27] = out[1], B_R[96 + 27] = out[2], B_R[144 + 27] = out[3];
+    out = -_tmp150*_tmp152*(_tmp171 - _tmp178);
+    B_R[28] = out[0], B_R[48 + 28] = out[1], B_R[96 + 28] = out[2], B_R[144 + 28] = out[3];
+    out = -_tmp150*(-_tmp157*_tmp178 - _tmp160*_tmp19);
+    B_R[29] = out[0], B_R[48 + 29] = out[1], B_R[96 + 29] = out[2], B_R[144 + 29] = out[3];
+    out = _tmp127*(_tmp128*_tmp179 - _tmp167*_tmp20);
+    B_R[30] = out[0], B_R[48 + 30] = out[1], B_R[96 + 30] = out[2], B_R[144 + 30] = out[3];
+    out = _tmp127*(-_tmp129*_tmp180 + _tmp135*_tmp19);
+    B_R[31] = out[0], B_R[48 + 31] = out[1], B_R[96 + 31] = out[2], B_R[144 + 31] = out[3];
+    out = _tmp127*_tmp136*(_tmp179 - _tmp180);
+    B_R[32] = out[0], B_R[48 + 32] = out[1], B_R[96 + 32] = out[2], B_R[144 + 32] = out[3];
+    out = _tmp150*(-_tmp151*_tmp181 + _tmp175*_tmp20);
+    B_R[33] = out[0], B_R[48 + 33] = out[1], B_R[96 + 33] = out[2], B_R[144 + 33] = out[3];
+    out = _tmp150*(_tmp152*_tmp177*_tmp20 - _tmp156*_tmp19);
+    B_R[34] = out[0], B_R[48 + 34] = out[1], B_R[96 + 34] = out[2], B_R[144 + 34] = out[3];
+    out = _tmp150*_tmp157*(_tmp177*_tmp20 - _tmp181);
+    B_R[35] = out[0], B_R[48 + 35] = out[1], B_R[96 + 35] = out[2], B_R[144 + 35] = out[3];
+    out = _tmp188*(_tmp117*_tmp30*_tmp7*n1_x*n2_z + _tmp122*_tmp30*_tmp7*n1_x*n2_y - _tmp123*_tmp184 - _tmp162*_tmp182*_tmp77 + _tmp166*_tmp30*n2_x - _tmp187*n1_x);
+    B_R[36] = out[0], B_R[48 + 36] = out[1], B_R[96 + 36] = out[2], B_R[144 + 36] = out[3];
+    out = _tmp188*(_tmp117*_tmp30*_tmp7*n1_y*n2_z - _tmp123*_tmp182*_tmp78 + _tmp134*_tmp30*n2_y - _tmp162*_tmp184 + _tmp168*_tmp30*_tmp7*n1_y*n2_x - _tmp187*n1_y);
+    B_R[37] = out[0], B_R[48 + 37] = out[1], B_R[96 + 37] = out[2], B_R[144 + 37] = out[3];
+    out = _tmp188*(-_tmp118*_tmp182*_tmp79 + _tmp122*_tmp30*_tmp7*n1_z*n2_y - _tmp123*_tmp186*n1_y + _tmp139*_tmp30*n2_z - _tmp162*_tmp186*n1_x + _tmp168*_tmp30*_tmp7*n1_z*n2_x);
+    B_R[38] = out[0], B_R[48 + 38] = out[1], B_R[96 + 38] = out[2], B_R[144 + 38] = out[3];
+    out = _tmp196*(-_tmp147*_tmp192 - _tmp172*_tmp191*_tmp59 + _tmp189*n2_x + _tmp190*n2_x - _tmp194*n2_x + _tmp195*n1_x);
+    B_R[39] = out[0], B_R[48 + 39] = out[1], B_R[96 + 39] = out[2], B_R[144 + 39] = out[3];
+    out = _tmp196*(-_tmp147*_tmp191*_tmp67 + _tmp155*_tmp33*n1_y - _tmp172*_tmp192 + _tmp190*n2_y - _tmp194*n2_y + _tmp197*n2_y);
+    B_R[40] = out[0], B_R[48 + 40] = out[1], B_R[96 + 40] = out[2], B_R[144 + 40] = out[3];
+    out = _tmp196*(-_tmp142*_tmp191*_tmp75 - _tmp147*_tmp193*n2_y + _tmp159*_tmp185 - _tmp172*_tmp193*n2_x + _tmp189*n2_z + _tmp197*n2_z);
+    B_R[41] = out[0], B_R[48 + 41] = out[1], B_R[96 + 41] = out[2], B_R[144 + 41] = out[3];
+    out = _tmp200*(-_tmp128*_tmp198 - _tmp128*_tmp199 + _tmp162*_tmp33*_tmp7*_tmp82*n1_x + _tmp166*_tmp30*_tmp82);
+    B_R[42] = out[0], B_R[48 + 42] = out[1], B_R[96 + 42] = out[2], B_R[144 + 42] = out[3];
+    out = _tmp200*(-_tmp129*_tmp199 - _tmp134*_tmp30*_tmp80 + _tmp162*_tmp33*_tmp7*_tmp82*n1_y + _tmp168*_tmp30*_tmp7*_tmp82*n1_y);
+    B_R[43] = out[0], B_R[48 + 43] = out[1], B_R[96 + 43] = out[2], B_R[144 + 43] = out[3];
+    out = _tmp136*_tmp200*(_tmp162*_tmp33*_tmp82 + _tmp168*_tmp30*_tmp82 - _tmp198 - _tmp199);
+    B_R[44] = out[0], B_R[48 + 44] = out[1], B_R[96 + 44] = out[2], B_R[144 + 44] = out[3];
+    out = _tmp204*(_tmp151*_tmp201 + _tmp151*_tmp202 - _tmp151*_tmp203 - _tmp195*_tmp82);
+    B_R[45] = out[0], B_R[48 + 45] = out[1], B_R[96 + 45] = out[2], B_R[144 + 45] = out[3];
+    out = _tmp204*(_tmp147*_tmp30*_tmp7*_tmp80*n2_y - _tmp152*_tmp203 - _tmp152*_tmp205 + _tmp155*_tmp33*_tmp80);
+    B_R[46] = out[0], B_R[48 + 46] = out[1], B_R[96 + 46] = out[2], B_R[144 + 46] = out[3];
+    out = _tmp157*_tmp204*(_tmp201 + _tmp202 - _tmp203 - _tmp205);
+    B_R[47] = out[0], B_R[48 + 47] = out[1], B_R[96 + 47] = out[2], B_R[144 + 47] = out[3];
+}
+#endif
 
 long slungload_R_affine_batch(long n, const double *z, long z_stride, const double *P, long P_stride, double *A_R, double *B_R)
 {
-    long i, first_failure = 0;
-    for (i = 0; i < n; ++i) {
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            slungload_R_affine_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, A_R + i * 8, B_R + i * 48);
+#endif
+    for (; i < n; ++i) {
         if (slungload_R_affine(z + i * z_stride, P + i * P_stride, A_R + i * 8, B_R + i * 48) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
@@ -2644,8 +5876,25 @@ int slungload_R_affine_checked(const double *z, const double *P, double *A_R, do
 
 long slungload_R_affine_batch_checked(long n, const double *z, long z_stride, const double *P, long P_stride, double *A_R, double *B_R)
 {
-    long i;
-    for (i = 0; i < n; ++i)
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(P + j * P_stride, 8) || slungload_check_domain(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            slungload_R_affine_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, A_R + i * 8, B_R + i * 48);
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(A_R + j * 8, 8) || !slungload_all_finite(B_R + j * 48, 48))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
         if (slungload_R_affine_checked(z + i * z_stride, P + i * P_stride, A_R + i * 8, B_R + i * 48) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
@@ -2703,11 +5952,74 @@ int slungload_nu_bar(const double *z, const double *nu, const double *P, double 
     nu_bar[7] = nu_tau_psi;
     return SLUNGLOAD_OK;
 }
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_nu_bar at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET static void slungload_nu_bar_lanes(const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *nu_bar)
+{
+    slungload_v4d out;
+    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
+    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
+    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
+    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
+    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
+    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
+    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
+    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
+    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
+    const slungload_v4d nu_T = {nu[0], nu[nu_stride + 0], nu[2 * nu_stride + 0], nu[3 * nu_stride + 0]};
+    const slungload_v4d nu_tau_x = {nu[1], nu[nu_stride + 1], nu[2 * nu_stride + 1], nu[3 * nu_stride + 1]};
+    const slungload_v4d nu_tau_y = {nu[2], nu[nu_stride + 2], nu[2 * nu_stride + 2], nu[3 * nu_stride + 2]};
+    const slungload_v4d nu_tau_z = {nu[3], nu[nu_stride + 3], nu[2 * nu_stride + 3], nu[3 * nu_stride + 3]};
+    const slungload_v4d nu_tau_theta = {nu[4], nu[nu_stride + 4], nu[2 * nu_stride + 4], nu[3 * nu_stride + 4]};
+    const slungload_v4d nu_tau_psi = {nu[5], nu[nu_stride + 5], nu[2 * nu_stride + 5], nu[3 * nu_stride + 5]};
+    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
+    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
+    const slungload_v4d w1 = {P[5], P[P_stride + 5], P[2 * P_stride + 5], P[3 * P_stride + 5]};
+    const slungload_v4d w2 = {P[6], P[P_stride + 6], P[2 * P_stride + 6], P[3 * P_stride + 6]};
+    const slungload_v4d inv_l1 = 1.0/((l1));
+    const slungload_v4d inv_l2 = 1.0/((l2));
+    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
+    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
+    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
+    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
+    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
+    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
+    const slungload_v4d _tmp0 = n1_x*w1 + n2_x*w2;
+    const slungload_v4d _tmp1 = n1_y*w1 + n2_y*w2;
+    const slungload_v4d _tmp2 = n1_z*w1 + n2_z*w2;
+    const slungload_v4d _tmp3 = ((_tmp0)*(_tmp0)) + ((_tmp1)*(_tmp1)) + ((_tmp2)*(_tmp2));
+    const slungload_v4d _tmp4 = nu_T/slungload_v_sqrt(_tmp3);
+    const slungload_v4d _tmp5 = (_tmp0*nu_tau_x + _tmp1*nu_tau_y + _tmp2*nu_tau_z)/_tmp3;
+    out = _tmp0*_tmp4;
+    nu_bar[0] = out[0], nu_bar[8 + 0] = out[1], nu_bar[16 + 0] = out[2], nu_bar[24 + 0] = out[3];
+    out = _tmp1*_tmp4;
+    nu_bar[1] = out[0], nu_bar[8 + 1] = out[1], nu_bar[16 + 1] = out[2], nu_bar[24 + 1] = out[3];
+    out = _tmp2*_tmp4;
+    nu_bar[2] = out[0], nu_bar[8 + 2] = out[1], nu_bar[16 + 2] = out[2], nu_bar[24 + 2] = out[3];
+    out = -_tmp0*_tmp5 + nu_tau_x;
+    nu_bar[3] = out[0], nu_bar[8 + 3] = out[1], nu_bar[16 + 3] = out[2], nu_bar[24 + 3] = out[3];
+    out = -_tmp1*_tmp5 + nu_tau_y;
+    nu_bar[4] = out[0], nu_bar[8 + 4] = out[1], nu_bar[16 + 4] = out[2], nu_bar[24 + 4] = out[3];
+    out = -_tmp2*_tmp5 + nu_tau_z;
+    nu_bar[5] = out[0], nu_bar[8 + 5] = out[1], nu_bar[16 + 5] = out[2], nu_bar[24 + 5] = out[3];
+    out = nu_tau_theta;
+    nu_bar[6] = out[0], nu_bar[8 + 6] = out[1], nu_bar[16 + 6] = out[2], nu_bar[24 + 6] = out[3];
+    out = nu_tau_psi;
+    nu_bar[7] = out[0], nu_bar[8 + 7] = out[1], nu_bar[16 + 7] = out[2], nu_bar[24 + 7] = out[3];
+}
+#endif
 
 long slungload_nu_bar_batch(long n, const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *nu_bar)
 {
-    long i, first_failure = 0;
-    for (i = 0; i < n; ++i) {
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            slungload_nu_bar_lanes(z + i * z_stride, z_stride, nu + i * nu_stride, nu_stride, P + i * P_stride, P_stride, nu_bar + i * 8);
+#endif
+    for (; i < n; ++i) {
         if (slungload_nu_bar(z + i * z_stride, nu + i * nu_stride, P + i * P_stride, nu_bar + i * 8) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
@@ -2728,8 +6040,25 @@ int slungload_nu_bar_checked(const double *z, const double *nu, const double *P,
 
 long slungload_nu_bar_batch_checked(long n, const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *nu_bar)
 {
-    long i;
-    for (i = 0; i < n; ++i)
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(nu + j * nu_stride, 6) || !slungload_all_finite(P + j * P_stride, 8) || 0)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            slungload_nu_bar_lanes(z + i * z_stride, z_stride, nu + i * nu_stride, nu_stride, P + i * P_stride, P_stride, nu_bar + i * 8);
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(nu_bar + j * 8, 8))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
         if (slungload_nu_bar_checked(z + i * z_stride, nu + i * nu_stride, P + i * P_stride, nu_bar + i * 8) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
@@ -2923,11 +6252,210 @@ int slungload_input_transform_closed_form(const double *z, const double *nu, con
     rank_margin[1] = ((1.0/2.0))*((_tmp109)*(_tmp109))/(((_tmp108)*(_tmp108))*(_tmp117 + _tmp118));
     return SLUNGLOAD_OK;
 }
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_input_transform_closed_form at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET static void slungload_input_transform_closed_form_lanes(const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *u, double *rank_margin)
+{
+    slungload_v4d out;
+    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
+    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
+    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
+    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
+    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
+    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
+    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
+    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
+    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
+    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
+    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
+    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
+    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
+    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
+    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
+    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
+    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
+    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
+    const slungload_v4d nu_T = {nu[0], nu[nu_stride + 0], nu[2 * nu_stride + 0], nu[3 * nu_stride + 0]};
+    const slungload_v4d nu_tau_x = {nu[1], nu[nu_stride + 1], nu[2 * nu_stride + 1], nu[3 * nu_stride + 1]};
+    const slungload_v4d nu_tau_y = {nu[2], nu[nu_stride + 2], nu[2 * nu_stride + 2], nu[3 * nu_stride + 2]};
+    const slungload_v4d nu_tau_z = {nu[3], nu[nu_stride + 3], nu[2 * nu_stride + 3], nu[3 * nu_stride + 3]};
+    const slungload_v4d nu_tau_theta = {nu[4], nu[nu_stride + 4], nu[2 * nu_stride + 4], nu[3 * nu_stride + 4]};
+    const slungload_v4d nu_tau_psi = {nu[5], nu[nu_stride + 5], nu[2 * nu_stride + 5], nu[3 * nu_stride + 5]};
+    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
+    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
+    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
+    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
+    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
+    const slungload_v4d w1 = {P[5], P[P_stride + 5], P[2 * P_stride + 5], P[3 * P_stride + 5]};
+    const slungload_v4d w2 = {P[6], P[P_stride + 6], P[2 * P_stride + 6], P[3 * P_stride + 6]};
+    const slungload_v4d inv_l1 = 1.0/((l1));
+    const slungload_v4d inv_l2 = 1.0/((l2));
+    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
+    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
+    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
+    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
+    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
+    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
+    const slungload_v4d nd1_x = inv_l1*(v1_x - v_x);
+    const slungload_v4d nd1_y = inv_l1*(v1_y - v_y);
+    const slungload_v4d nd1_z = inv_l1*(v1_z - v_z);
+    const slungload_v4d nd2_x = inv_l2*(v2_x - v_x);
+    const slungload_v4d nd2_y = inv_l2*(v2_y - v_y);
+    const slungload_v4d nd2_z = inv_l2*(v2_z - v_z);
+    const slungload_v4d _tmp0 = n1_x*n2_x;
+    const slungload_v4d _tmp1 = n1_y*n2_y;
+    const slungload_v4d _tmp2 = n1_z*n2_z;
+    const slungload_v4d _tmp3 = _tmp0 + _tmp1 + _tmp2;
+    const slungload_v4d _tmp4 = 1 - ((_tmp3)*(_tmp3));
+    const slungload_v4d _tmp5 = slungload_v_sqrt(_tmp4);
+    const slungload_v4d _tmp6 = 1.0/((_tmp5));
+    const slungload_v4d _tmp7 = n1_x*n2_y;
+    const slungload_v4d _tmp8 = n1_y*n2_x;
+    const slungload_v4d _tmp9 = _tmp7 - _tmp8;
+    const slungload_v4d _tmp10 = _tmp9*n2_y;
+    const slungload_v4d _tmp11 = n1_x*n2_z;
+    const slungload_v4d _tmp12 = _tmp11 - n1_z*n2_x;
+    const slungload_v4d _tmp13 = _tmp10 + _tmp12*n2_z;
+    const slungload_v4d _tmp14 = n1_y*n2_z;
+    const slungload_v4d _tmp15 = n1_z*n2_y;
+    const slungload_v4d _tmp16 = _tmp14 - _tmp15;
+    const slungload_v4d _tmp17 = -_tmp16*n2_z + _tmp9*n2_x;
+    const slungload_v4d _tmp18 = _tmp16*n2_y;
+    const slungload_v4d _tmp19 = _tmp13*n1_x - _tmp17*n1_y + n1_z*(-_tmp12*n2_x - _tmp18);
+    const slungload_v4d _tmp20 = n1_x*w1;
+    const slungload_v4d _tmp21 = n2_x*w2;
+    const slungload_v4d _tmp22 = _tmp20 + _tmp21;
+    const slungload_v4d _tmp23 = n1_y*w1;
+    const slungload_v4d _tmp24 = n2_y*w2;
+    const slungload_v4d _tmp25 = _tmp23 + _tmp24;
+    const slungload_v4d _tmp26 = n1_z*w1;
+    const slungload_v4d _tmp27 = n2_z*w2;
+    const slungload_v4d _tmp28 = _tmp26 + _tmp27;
+    const slungload_v4d _tmp29 = ((_tmp22)*(_tmp22)) + ((_tmp25)*(_tmp25)) + ((_tmp28)*(_tmp28));
+    const slungload_v4d _tmp30 = 1.0/((_tmp29));
+    const slungload_v4d _tmp31 = ((nd1_x)*(nd1_x)) + ((nd1_y)*(nd1_y)) + ((nd1_z)*(nd1_z));
+    const slungload_v4d _tmp32 = ((nd2_x)*(nd2_x)) + ((nd2_y)*(nd2_y)) + ((nd2_z)*(nd2_z));
+    const slungload_v4d _tmp33 = nd1_y*w1 + nd2_y*w2;
+    const slungload_v4d _tmp34 = nd1_x*w1 + nd2_x*w2;
+    const slungload_v4d _tmp35 = nd1_z*w1 + nd2_z*w2;
+    const slungload_v4d _tmp36 = 2*_tmp30*(_tmp22*_tmp34 + _tmp25*_tmp33 + _tmp28*_tmp35);
+    const slungload_v4d _tmp37 = _tmp23*_tmp31 + _tmp24*_tmp32 + _tmp33*_tmp36;
+    const slungload_v4d _tmp38 = _tmp20*_tmp31 + _tmp21*_tmp32 + _tmp34*_tmp36;
+    const slungload_v4d _tmp39 = -_tmp22*_tmp37 + _tmp25*_tmp38;
+    const slungload_v4d _tmp40 = _tmp26*_tmp31 + _tmp27*_tmp32 + _tmp35*_tmp36;
+    const slungload_v4d _tmp41 = _tmp30*(-_tmp22*_tmp40 + _tmp28*_tmp38);
+    const slungload_v4d _tmp42 = _tmp30*(-_tmp25*_tmp40 + _tmp28*_tmp37);
+    const slungload_v4d _tmp43 = _tmp12*_tmp41 + _tmp12*nu_tau_y + _tmp16*_tmp42 - _tmp16*nu_tau_x + _tmp30*_tmp39*_tmp9 - _tmp9*nu_tau_z;
+    const slungload_v4d _tmp44 = _tmp10 + _tmp12*n2_z;
+    const slungload_v4d _tmp45 = _tmp25*_tmp9;
+    const slungload_v4d _tmp46 = _tmp12*_tmp28 + _tmp45;
+    const slungload_v4d _tmp47 = -_tmp16*_tmp28 + _tmp22*_tmp9;
+    const slungload_v4d _tmp48 = _tmp12*n2_x + _tmp18;
+    const slungload_v4d _tmp49 = _tmp16*_tmp25;
+    const slungload_v4d _tmp50 = -_tmp12*_tmp22 - _tmp49;
+    const slungload_v4d _tmp51 = _tmp17*_tmp47 + _tmp44*_tmp46 - _tmp48*_tmp50;
+    const slungload_v4d _tmp52 = -_tmp51*w2;
+    const slungload_v4d _tmp53 = _tmp0*_tmp6;
+    const slungload_v4d _tmp54 = _tmp1*_tmp6;
+    const slungload_v4d _tmp55 = _tmp2*_tmp6;
+    const slungload_v4d _tmp56 = _tmp3/_tmp4;
+    const slungload_v4d _tmp57 = _tmp56*nd2_x;
+    const slungload_v4d _tmp58 = _tmp56*nd2_y;
+    const slungload_v4d _tmp59 = n1_z*n2_x;
+    const slungload_v4d _tmp60 = _tmp56*nd2_z;
+    const slungload_v4d _tmp61 = _tmp56*nd1_y;
+    const slungload_v4d _tmp62 = n2_x*n2_y;
+    const slungload_v4d _tmp63 = _tmp56*nd1_z;
+    const slungload_v4d _tmp64 = _tmp63*n2_z;
+    const slungload_v4d _tmp65 = _tmp56*nd1_x;
+    const slungload_v4d _tmp66 = n1_x*n1_y;
+    const slungload_v4d _tmp67 = _tmp60*n1_z;
+    const slungload_v4d _tmp68 = _tmp30*(-_tmp31*_tmp53 - _tmp31*_tmp54 - _tmp31*_tmp55 - _tmp32*_tmp53 - _tmp32*_tmp54 - _tmp32*_tmp55 + _tmp6*nd1_x*(_tmp0*_tmp57 + _tmp58*_tmp8 + _tmp59*_tmp60 + _tmp61*_tmp62 + _tmp64*n2_x + _tmp65*((n2_x)*(n2_x)) + nd2_x) + _tmp6*nd1_y*(_tmp1*_tmp58 + _tmp15*_tmp60 + _tmp57*_tmp7 + _tmp61*((n2_y)*(n2_y)) + _tmp62*_tmp65 + _tmp64*n2_y + nd2_y) + _tmp6*nd1_z*(_tmp11*_tmp57 + _tmp14*_tmp58 + _tmp2*_tmp60 + _tmp61*n2_y*n2_z + _tmp63*((n2_z)*(n2_z)) + _tmp65*n2_x*n2_z + nd2_z) + _tmp6*nd2_x*(_tmp0*_tmp65 + _tmp11*_tmp63 + _tmp57*((n1_x)*(n1_x)) + _tmp58*_tmp66 + _tmp61*_tmp7 + _tmp67*n1_x + nd1_x) + _tmp6*nd2_y*(_tmp1*_tmp61 + _tmp14*_tmp63 + _tmp57*_tmp66 + _tmp58*((n1_y)*(n1_y)) + _tmp65*_tmp8 + _tmp67*n1_y + nd1_y) + _tmp6*nd2_z*(_tmp15*_tmp61 + _tmp2*_tmp63 + _tmp57*n1_x*n1_z + _tmp58*n1_y*n1_z + _tmp59*_tmp65 + _tmp60*((n1_z)*(n1_z)) + nd1_z) + nu_tau_theta);
+    const slungload_v4d _tmp69 = _tmp9*n1_y;
+    const slungload_v4d _tmp70 = _tmp12*n1_z + _tmp69;
+    const slungload_v4d _tmp71 = -_tmp16*n1_z + _tmp9*n1_x;
+    const slungload_v4d _tmp72 = _tmp16*n1_y;
+    const slungload_v4d _tmp73 = _tmp12*n1_x + _tmp72;
+    const slungload_v4d _tmp74 = _tmp46*_tmp70 + _tmp47*_tmp71 - _tmp50*_tmp73;
+    const slungload_v4d _tmp75 = _tmp12*n1_z + _tmp69;
+    const slungload_v4d _tmp76 = -_tmp19*_tmp74*w1 - _tmp52*(-_tmp71*n2_y + _tmp75*n2_x + n2_z*(-_tmp12*n1_x - _tmp72));
+    const slungload_v4d _tmp77 = _tmp29*_tmp5/_tmp76;
+    const slungload_v4d _tmp78 = _tmp70*n2_x - _tmp71*n2_y - _tmp73*n2_z;
+    const slungload_v4d _tmp79 = n1_x - n2_x;
+    const slungload_v4d _tmp80 = ((_tmp79)*(_tmp79));
+    const slungload_v4d _tmp81 = n1_y - n2_y;
+    const slungload_v4d _tmp82 = _tmp80 + ((_tmp81)*(_tmp81));
+    const slungload_v4d _tmp83 = 1.0/((_tmp82));
+    const slungload_v4d _tmp84 = -_tmp12*_tmp79 - _tmp16*_tmp81;
+    const slungload_v4d _tmp85 = _tmp12*_tmp22 + _tmp49;
+    const slungload_v4d _tmp86 = _tmp12*_tmp28 + _tmp45;
+    const slungload_v4d _tmp87 = _tmp30*_tmp39*_tmp85 - _tmp41*_tmp47 - _tmp42*_tmp86 - _tmp47*nu_tau_y - _tmp85*nu_tau_z + _tmp86*nu_tau_x;
+    const slungload_v4d _tmp88 = -_tmp12*(_tmp22*_tmp85 + _tmp28*_tmp86) + _tmp16*(_tmp25*_tmp50 + _tmp28*_tmp47) + _tmp9*(-_tmp22*_tmp47 - _tmp25*_tmp46);
+    const slungload_v4d _tmp89 = _tmp32*n2_x;
+    const slungload_v4d _tmp90 = -_tmp81*_tmp83;
+    const slungload_v4d _tmp91 = _tmp32*n2_y;
+    const slungload_v4d _tmp92 = _tmp79*_tmp83;
+    const slungload_v4d _tmp93 = _tmp31*n1_x;
+    const slungload_v4d _tmp94 = _tmp31*n1_y;
+    const slungload_v4d _tmp95 = _tmp83*nd1_x;
+    const slungload_v4d _tmp96 = 2*((_tmp81)*(_tmp81));
+    const slungload_v4d _tmp97 = _tmp83*nd2_x;
+    const slungload_v4d _tmp98 = _tmp83*nd1_y;
+    const slungload_v4d _tmp99 = -2*_tmp81;
+    const slungload_v4d _tmp100 = _tmp79*_tmp99;
+    const slungload_v4d _tmp101 = _tmp83*nd2_y;
+    const slungload_v4d _tmp102 = 2*_tmp80;
+    const slungload_v4d _tmp103 = -2*_tmp79;
+    const slungload_v4d _tmp104 = -_tmp103*_tmp81;
+    const slungload_v4d _tmp105 = _tmp103*_tmp79;
+    const slungload_v4d _tmp106 = _tmp81*_tmp99;
+    const slungload_v4d _tmp107 = 2*_tmp79*_tmp81;
+    const slungload_v4d _tmp108 = _tmp12*_tmp79 + _tmp16*_tmp81;
+    const slungload_v4d _tmp109 = -_tmp108*w2 + _tmp84*w1;
+    const slungload_v4d _tmp110 = -_tmp29*_tmp82/(_tmp109*_tmp88);
+    const slungload_v4d _tmp111 = nu_T/slungload_v_sqrt(_tmp29);
+    const slungload_v4d _tmp112 = _tmp111*m;
+    const slungload_v4d _tmp113 = _tmp111*m1;
+    const slungload_v4d _tmp114 = l1*m1;
+    const slungload_v4d _tmp115 = _tmp111*m2;
+    const slungload_v4d _tmp116 = l2*m2;
+    const slungload_v4d _tmp117 = ((w1)*(w1));
+    const slungload_v4d _tmp118 = ((w2)*(w2));
+    const slungload_v4d ubar_gamma1 = _tmp77*(-_tmp19*_tmp43*_tmp6 + _tmp52*_tmp68);
+    const slungload_v4d ubar_gamma2 = _tmp77*(_tmp43*_tmp6*_tmp78 + _tmp68*_tmp74*w1);
+    const slungload_v4d _tmp119 = -_tmp30*_tmp88*(_tmp101*(-_tmp101*_tmp107 + _tmp106*_tmp95 - _tmp106*_tmp97 + _tmp107*_tmp98 + nd1_x - nd2_x) + _tmp83*ubar_gamma1*(-_tmp71*_tmp79 - _tmp75*_tmp81) - _tmp83*ubar_gamma2*(-_tmp13*_tmp81 - _tmp17*_tmp79) + _tmp89*_tmp90 - _tmp90*_tmp93 + _tmp91*_tmp92 - _tmp92*_tmp94 + _tmp95*(-_tmp101*_tmp105 + _tmp104*_tmp95 - _tmp104*_tmp97 + _tmp105*_tmp98 + nd1_y - nd2_y) + _tmp97*(_tmp100*_tmp95 - _tmp100*_tmp97 - _tmp101*_tmp102 + _tmp102*_tmp98 - nd1_y + nd2_y) + _tmp98*(-_tmp100*_tmp101 + _tmp100*_tmp98 + _tmp95*_tmp96 - _tmp96*_tmp97 - nd1_x + nd2_x) - nu_tau_psi);
+    const slungload_v4d ubar_beta1 = _tmp110*(-_tmp119*w2 + _tmp83*_tmp84*_tmp87);
+    const slungload_v4d ubar_beta2 = _tmp110*(-_tmp108*_tmp83*_tmp87 + _tmp119*w1);
+    out = _tmp112*_tmp20 + _tmp113*_tmp22 + _tmp114*(_tmp16*ubar_beta1 + _tmp70*ubar_gamma1 - _tmp93);
+    u[0] = out[0], u[6 + 0] = out[1], u[12 + 0] = out[2], u[18 + 0] = out[3];
+    out = _tmp112*_tmp23 + _tmp113*_tmp25 - _tmp114*(_tmp12*ubar_beta1 + _tmp71*ubar_gamma1 + _tmp94);
+    u[1] = out[0], u[6 + 1] = out[1], u[12 + 1] = out[2], u[18 + 1] = out[3];
+    out = _tmp112*_tmp26 + _tmp113*_tmp28 + _tmp114*(-_tmp31*n1_z - _tmp73*ubar_gamma1 + _tmp9*ubar_beta1);
+    u[2] = out[0], u[6 + 2] = out[1], u[12 + 2] = out[2], u[18 + 2] = out[3];
+    out = _tmp112*_tmp21 + _tmp115*_tmp22 + _tmp116*(_tmp16*ubar_beta2 + _tmp44*ubar_gamma2 - _tmp89);
+    u[3] = out[0], u[6 + 3] = out[1], u[12 + 3] = out[2], u[18 + 3] = out[3];
+    out = _tmp112*_tmp24 + _tmp115*_tmp25 - _tmp116*(_tmp12*ubar_beta2 + _tmp17*ubar_gamma2 + _tmp91);
+    u[4] = out[0], u[6 + 4] = out[1], u[12 + 4] = out[2], u[18 + 4] = out[3];
+    out = _tmp112*_tmp27 + _tmp115*_tmp28 + _tmp116*(-_tmp32*n2_z - _tmp48*ubar_gamma2 + _tmp9*ubar_beta2);
+    u[5] = out[0], u[6 + 5] = out[1], u[12 + 5] = out[2], u[18 + 5] = out[3];
+    out = ((_tmp76)*(_tmp76))/((((_tmp78)*(_tmp78)) + ((-_tmp17*n1_y + _tmp44*n1_x - _tmp48*n1_z)*(-_tmp17*n1_y + _tmp44*n1_x - _tmp48*n1_z)))*(_tmp117*((_tmp74)*(_tmp74)) + _tmp118*((_tmp51)*(_tmp51))));
+    rank_margin[0] = out[0], rank_margin[2 + 0] = out[1], rank_margin[4 + 0] = out[2], rank_margin[6 + 0] = out[3];
+    out = ((1.0/2.0))*((_tmp109)*(_tmp109))/(((_tmp108)*(_tmp108))*(_tmp117 + _tmp118));
+    rank_margin[1] = out[0], rank_margin[2 + 1] = out[1], rank_margin[4 + 1] = out[2], rank_margin[6 + 1] = out[3];
+}
+#endif
 
 long slungload_input_transform_closed_form_batch(long n, const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *u, double *rank_margin)
 {
-    long i, first_failure = 0;
-    for (i = 0; i < n; ++i) {
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            slungload_input_transform_closed_form_lanes(z + i * z_stride, z_stride, nu + i * nu_stride, nu_stride, P + i * P_stride, P_stride, u + i * 6, rank_margin + i * 2);
+#endif
+    for (; i < n; ++i) {
         if (slungload_input_transform_closed_form(z + i * z_stride, nu + i * nu_stride, P + i * P_stride, u + i * 6, rank_margin + i * 2) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
@@ -2950,8 +6478,25 @@ int slungload_input_transform_closed_form_checked(const double *z, const double 
 
 long slungload_input_transform_closed_form_batch_checked(long n, const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *u, double *rank_margin)
 {
-    long i;
-    for (i = 0; i < n; ++i)
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(nu + j * nu_stride, 6) || !slungload_all_finite(P + j * P_stride, 8) || slungload_check_domain(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            slungload_input_transform_closed_form_lanes(z + i * z_stride, z_stride, nu + i * nu_stride, nu_stride, P + i * P_stride, P_stride, u + i * 6, rank_margin + i * 2);
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(u + j * 6, 6) || !slungload_all_finite(rank_margin + j * 2, 2))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
         if (slungload_input_transform_closed_form_checked(z + i * z_stride, nu + i * nu_stride, P + i * P_stride, u + i * 6, rank_margin + i * 2) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
@@ -2962,8 +6507,8 @@ long slungload_input_transform_closed_form_batch_checked(long n, const double *z
 
 long slungload_input_transform_batch(long n, const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *u)
 {
-    long i, first_failure = 0;
-    for (i = 0; i < n; ++i) {
+    long i = 0, first_failure = 0;
+    for (; i < n; ++i) {
         if (slungload_input_transform(z + i * z_stride, nu + i * nu_stride, P + i * P_stride, u + i * 6) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
@@ -2984,8 +6529,8 @@ int slungload_input_transform_checked(const double *z, const double *nu, const d
 
 long slungload_input_transform_batch_checked(long n, const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *u)
 {
-    long i;
-    for (i = 0; i < n; ++i)
+    long i = 0;
+    for (; i < n; ++i)
         if (slungload_input_transform_checked(z + i * z_stride, nu + i * nu_stride, P + i * P_stride, u + i * 6) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
@@ -3068,11 +6613,107 @@ int slungload_state_transform(const double *z, const double *P, double *x)
     x[15] = (_tmp10*nd1_y - _tmp10*nd2_y - _tmp11*nd1_x + _tmp11*nd2_x)/(_tmp12 + _tmp13);
     return SLUNGLOAD_OK;
 }
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_state_transform at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET static void slungload_state_transform_lanes(const double *z, long z_stride, const double *P, long P_stride, double *x)
+{
+    slungload_v4d out;
+    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
+    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
+    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
+    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
+    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
+    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
+    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
+    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
+    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
+    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
+    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
+    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
+    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
+    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
+    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
+    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
+    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
+    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
+    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
+    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
+    const slungload_v4d w1 = {P[5], P[P_stride + 5], P[2 * P_stride + 5], P[3 * P_stride + 5]};
+    const slungload_v4d w2 = {P[6], P[P_stride + 6], P[2 * P_stride + 6], P[3 * P_stride + 6]};
+    const slungload_v4d inv_l1 = 1.0/((l1));
+    const slungload_v4d inv_l2 = 1.0/((l2));
+    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
+    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
+    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
+    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
+    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
+    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
+    const slungload_v4d nd1_x = inv_l1*(v1_x - v_x);
+    const slungload_v4d nd1_y = inv_l1*(v1_y - v_y);
+    const slungload_v4d nd1_z = inv_l1*(v1_z - v_z);
+    const slungload_v4d nd2_x = inv_l2*(v2_x - v_x);
+    const slungload_v4d nd2_y = inv_l2*(v2_y - v_y);
+    const slungload_v4d nd2_z = inv_l2*(v2_z - v_z);
+    const slungload_v4d _tmp0 = n1_x*w1 + n2_x*w2;
+    const slungload_v4d _tmp1 = n1_y*w1 + n2_y*w2;
+    const slungload_v4d _tmp2 = n1_z*w1 + n2_z*w2;
+    const slungload_v4d _tmp3 = ((_tmp0)*(_tmp0)) + ((_tmp1)*(_tmp1)) + ((_tmp2)*(_tmp2));
+    const slungload_v4d _tmp4 = 1.0/(slungload_v_sqrt(_tmp3));
+    const slungload_v4d _tmp5 = 1.0/((_tmp3));
+    const slungload_v4d _tmp6 = nd1_z*w1 + nd2_z*w2;
+    const slungload_v4d _tmp7 = nd1_y*w1 + nd2_y*w2;
+    const slungload_v4d _tmp8 = nd1_x*w1 + nd2_x*w2;
+    const slungload_v4d _tmp9 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
+    const slungload_v4d _tmp10 = n1_x - n2_x;
+    const slungload_v4d _tmp11 = n1_y - n2_y;
+    const slungload_v4d _tmp12 = ((_tmp10)*(_tmp10));
+    const slungload_v4d _tmp13 = ((_tmp11)*(_tmp11));
+    out = p_x;
+    x[0] = out[0], x[16 + 0] = out[1], x[32 + 0] = out[2], x[48 + 0] = out[3];
+    out = p_y;
+    x[1] = out[0], x[16 + 1] = out[1], x[32 + 1] = out[2], x[48 + 1] = out[3];
+    out = p_z;
+    x[2] = out[0], x[16 + 2] = out[1], x[32 + 2] = out[2], x[48 + 2] = out[3];
+    out = v_x;
+    x[3] = out[0], x[16 + 3] = out[1], x[32 + 3] = out[2], x[48 + 3] = out[3];
+    out = v_y;
+    x[4] = out[0], x[16 + 4] = out[1], x[32 + 4] = out[2], x[48 + 4] = out[3];
+    out = v_z;
+    x[5] = out[0], x[16 + 5] = out[1], x[32 + 5] = out[2], x[48 + 5] = out[3];
+    out = _tmp0*_tmp4;
+    x[6] = out[0], x[16 + 6] = out[1], x[32 + 6] = out[2], x[48 + 6] = out[3];
+    out = _tmp1*_tmp4;
+    x[7] = out[0], x[16 + 7] = out[1], x[32 + 7] = out[2], x[48 + 7] = out[3];
+    out = _tmp2*_tmp4;
+    x[8] = out[0], x[16 + 8] = out[1], x[32 + 8] = out[2], x[48 + 8] = out[3];
+    out = _tmp5*(_tmp1*_tmp6 - _tmp2*_tmp7);
+    x[9] = out[0], x[16 + 9] = out[1], x[32 + 9] = out[2], x[48 + 9] = out[3];
+    out = -_tmp5*(_tmp0*_tmp6 - _tmp2*_tmp8);
+    x[10] = out[0], x[16 + 10] = out[1], x[32 + 10] = out[2], x[48 + 10] = out[3];
+    out = _tmp5*(_tmp0*_tmp7 - _tmp1*_tmp8);
+    x[11] = out[0], x[16 + 11] = out[1], x[32 + 11] = out[2], x[48 + 11] = out[3];
+    out = slungload_v_acos(_tmp9);
+    x[12] = out[0], x[16 + 12] = out[1], x[32 + 12] = out[2], x[48 + 12] = out[3];
+    out = -(n1_x*nd2_x + n1_y*nd2_y + n1_z*nd2_z + n2_x*nd1_x + n2_y*nd1_y + n2_z*nd1_z)/slungload_v_sqrt(1 - ((_tmp9)*(_tmp9)));
+    x[13] = out[0], x[16 + 13] = out[1], x[32 + 13] = out[2], x[48 + 13] = out[3];
+    out = ((1.0/2.0))*slungload_v_atan2(2*_tmp10*_tmp11, _tmp12 - _tmp13);
+    x[14] = out[0], x[16 + 14] = out[1], x[32 + 14] = out[2], x[48 + 14] = out[3];
+    out = (_tmp10*nd1_y - _tmp10*nd2_y - _tmp11*nd1_x + _tmp11*nd2_x)/(_tmp12 + _tmp13);
+    x[15] = out[0], x[16 + 15] = out[1], x[32 + 15] = out[2], x[48 + 15] = out[3];
+}
+#endif
 
 long slungload_state_transform_batch(long n, const double *z, long z_stride, const double *P, long P_stride, double *x)
 {
-    long i, first_failure = 0;
-    for (i = 0; i < n; ++i) {
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            slungload_state_transform_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, x + i * 16);
+#endif
+    for (; i < n; ++i) {
         if (slungload_state_transform(z + i * z_stride, P + i * P_stride, x + i * 16) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
@@ -3093,8 +6734,25 @@ int slungload_state_transform_checked(const double *z, const double *P, double *
 
 long slungload_state_transform_batch_checked(long n, const double *z, long z_stride, const double *P, long P_stride, double *x)
 {
-    long i;
-    for (i = 0; i < n; ++i)
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(P + j * P_stride, 8) || slungload_check_domain(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            slungload_state_transform_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, x + i * 16);
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(x + j * 16, 16))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
         if (slungload_state_transform_checked(z + i * z_stride, P + i * P_stride, x + i * 16) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
@@ -3232,11 +6890,164 @@ int slungload_state_transform_inverse(const double *x, const double *P, double *
     z[17] = -l2*(_tmp48*(_tmp3 + _tmp34*_tmp74) - _tmp5*_tmp65*_tmp82 + _tmp68*_tmp75*_tmp81 + _tmp76*_tmp82 + _tmp80*(_tmp73 + _tmp79*xn_z)) + xv_z;
     return SLUNGLOAD_OK;
 }
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_state_transform_inverse at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET static void slungload_state_transform_inverse_lanes(const double *x, long x_stride, const double *P, long P_stride, double *z)
+{
+    slungload_v4d out;
+    const slungload_v4d xp_x = {x[0], x[x_stride + 0], x[2 * x_stride + 0], x[3 * x_stride + 0]};
+    const slungload_v4d xp_y = {x[1], x[x_stride + 1], x[2 * x_stride + 1], x[3 * x_stride + 1]};
+    const slungload_v4d xp_z = {x[2], x[x_stride + 2], x[2 * x_stride + 2], x[3 * x_stride + 2]};
+    const slungload_v4d xv_x = {x[3], x[x_stride + 3], x[2 * x_stride + 3], x[3 * x_stride + 3]};
+    const slungload_v4d xv_y = {x[4], x[x_stride + 4], x[2 * x_stride + 4], x[3 * x_stride + 4]};
+    const slungload_v4d xv_z = {x[5], x[x_stride + 5], x[2 * x_stride + 5], x[3 * x_stride + 5]};
+    const slungload_v4d xn_x = {x[6], x[x_stride + 6], x[2 * x_stride + 6], x[3 * x_stride + 6]};
+    const slungload_v4d xn_y = {x[7], x[x_stride + 7], x[2 * x_stride + 7], x[3 * x_stride + 7]};
+    const slungload_v4d xn_z = {x[8], x[x_stride + 8], x[2 * x_stride + 8], x[3 * x_stride + 8]};
+    const slungload_v4d xw_x = {x[9], x[x_stride + 9], x[2 * x_stride + 9], x[3 * x_stride + 9]};
+    const slungload_v4d xw_y = {x[10], x[x_stride + 10], x[2 * x_stride + 10], x[3 * x_stride + 10]};
+    const slungload_v4d xw_z = {x[11], x[x_stride + 11], x[2 * x_stride + 11], x[3 * x_stride + 11]};
+    const slungload_v4d x_theta = {x[12], x[x_stride + 12], x[2 * x_stride + 12], x[3 * x_stride + 12]};
+    const slungload_v4d x_omega_theta = {x[13], x[x_stride + 13], x[2 * x_stride + 13], x[3 * x_stride + 13]};
+    const slungload_v4d x_psi = {x[14], x[x_stride + 14], x[2 * x_stride + 14], x[3 * x_stride + 14]};
+    const slungload_v4d x_omega_psi = {x[15], x[x_stride + 15], x[2 * x_stride + 15], x[3 * x_stride + 15]};
+    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
+    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
+    const slungload_v4d w1 = {P[5], P[P_stride + 5], P[2 * P_stride + 5], P[3 * P_stride + 5]};
+    const slungload_v4d w2 = {P[6], P[P_stride + 6], P[2 * P_stride + 6], P[3 * P_stride + 6]};
+    const slungload_v4d _tmp0 = 2*w2;
+    const slungload_v4d _tmp1 = _tmp0*w1;
+    const slungload_v4d _tmp2 = _tmp1*slungload_v_cos(x_theta) + ((w1)*(w1)) + ((w2)*(w2));
+    const slungload_v4d _tmp3 = slungload_v_sqrt(_tmp2);
+    const slungload_v4d _tmp4 = _tmp3*xn_x;
+    const slungload_v4d _tmp5 = slungload_v_cos(x_psi);
+    const slungload_v4d _tmp6 = slungload_v_sin(x_psi);
+    const slungload_v4d _tmp7 = _tmp5*xn_x + _tmp6*xn_y;
+    const slungload_v4d _tmp8 = ((xn_z)*(xn_z));
+    const slungload_v4d _tmp9 = ((_tmp7)*(_tmp7));
+    const slungload_v4d _tmp10 = _tmp8 + _tmp9;
+    const slungload_v4d _tmp11 = 1.0/((_tmp10));
+    const slungload_v4d _tmp12 = ((1.0/2.0))*x_theta;
+    const slungload_v4d _tmp13 = slungload_v_sin(_tmp12);
+    const slungload_v4d _tmp14 = ((_tmp13)*(_tmp13));
+    const slungload_v4d _tmp15 = _tmp11*_tmp14;
+    const slungload_v4d _tmp16 = 1.0/((_tmp3));
+    const slungload_v4d _tmp17 = w1 - w2;
+    const slungload_v4d _tmp18 = _tmp16*_tmp17;
+    const slungload_v4d _tmp19 = _tmp15*_tmp18;
+    const slungload_v4d _tmp20 = 1.0/(slungload_v_sqrt(_tmp10));
+    const slungload_v4d _tmp21 = ((_tmp17)*(_tmp17));
+    const slungload_v4d _tmp22 = _tmp21/_tmp2;
+    const slungload_v4d _tmp23 = _tmp15*_tmp22;
+    const slungload_v4d _tmp24 = slungload_v_sqrt(1 - _tmp23);
+    const slungload_v4d _tmp25 = slungload_v_fabs(_tmp13);
+    const slungload_v4d _tmp26 = _tmp24*_tmp25;
+    const slungload_v4d _tmp27 = _tmp20*_tmp26;
+    const slungload_v4d _tmp28 = _tmp19*_tmp7 + _tmp27*xn_z;
+    const slungload_v4d _tmp29 = _tmp28*_tmp5;
+    const slungload_v4d _tmp30 = _tmp3*xn_y;
+    const slungload_v4d _tmp31 = _tmp28*_tmp6;
+    const slungload_v4d _tmp32 = _tmp3*xn_z;
+    const slungload_v4d _tmp33 = 2*_tmp19*xn_z - 2*_tmp27*_tmp7;
+    const slungload_v4d _tmp34 = 2*w1;
+    const slungload_v4d _tmp35 = 2*_tmp18;
+    const slungload_v4d _tmp36 = _tmp14*_tmp35/((_tmp10)*(_tmp10));
+    const slungload_v4d _tmp37 = _tmp26/((_tmp10)*slungload_v_sqrt(_tmp10));
+    const slungload_v4d _tmp38 = _tmp7*xn_z;
+    const slungload_v4d _tmp39 = 1/(_tmp24*_tmp25);
+    const slungload_v4d _tmp40 = ((_tmp13)*(_tmp13)*(_tmp13)*(_tmp13))*_tmp22*_tmp39/((_tmp10)*(_tmp10)*slungload_v_sqrt(_tmp10));
+    const slungload_v4d _tmp41 = -_tmp37*_tmp38 + _tmp38*_tmp40;
+    const slungload_v4d _tmp42 = _tmp19 - _tmp36*_tmp9 + _tmp41;
+    const slungload_v4d _tmp43 = _tmp42*_tmp5;
+    const slungload_v4d _tmp44 = xn_x*xw_z - xn_z*xw_x;
+    const slungload_v4d _tmp45 = _tmp0*_tmp6;
+    const slungload_v4d _tmp46 = _tmp44*_tmp45;
+    const slungload_v4d _tmp47 = _tmp0*_tmp5;
+    const slungload_v4d _tmp48 = xn_x*xw_y - xn_y*xw_x;
+    const slungload_v4d _tmp49 = _tmp36*_tmp38;
+    const slungload_v4d _tmp50 = _tmp48*(_tmp27 - _tmp37*_tmp8 + _tmp40*_tmp8 - _tmp49);
+    const slungload_v4d _tmp51 = slungload_v_sin(x_theta);
+    const slungload_v4d _tmp52 = _tmp16*_tmp51;
+    const slungload_v4d _tmp53 = _tmp52*w1;
+    const slungload_v4d _tmp54 = _tmp13*xn_z;
+    const slungload_v4d _tmp55 = slungload_v_cos(_tmp12);
+    const slungload_v4d _tmp56 = _tmp1*_tmp51;
+    const slungload_v4d _tmp57 = _tmp11*((_tmp13)*(_tmp13)*(_tmp13))*_tmp21*_tmp56/((_tmp2)*(_tmp2)) + 2*_tmp23*_tmp55 - _tmp55;
+    const slungload_v4d _tmp58 = -_tmp20*_tmp39*_tmp57;
+    const slungload_v4d _tmp59 = _tmp13*_tmp7;
+    const slungload_v4d _tmp60 = _tmp11*_tmp35*_tmp55;
+    const slungload_v4d _tmp61 = _tmp15*_tmp17*_tmp56/((_tmp2)*slungload_v_sqrt(_tmp2));
+    const slungload_v4d _tmp62 = _tmp59*_tmp60 + _tmp61*_tmp7;
+    const slungload_v4d _tmp63 = _tmp54*_tmp58 + _tmp62;
+    const slungload_v4d _tmp64 = w2*x_omega_theta;
+    const slungload_v4d _tmp65 = xn_y*xw_z - xn_z*xw_y;
+    const slungload_v4d _tmp66 = ((_tmp5)*(_tmp5));
+    const slungload_v4d _tmp67 = _tmp0*_tmp42;
+    const slungload_v4d _tmp68 = -_tmp5*xn_y + _tmp6*xn_x;
+    const slungload_v4d _tmp69 = _tmp0*x_omega_psi;
+    const slungload_v4d _tmp70 = _tmp43*_tmp65;
+    const slungload_v4d _tmp71 = _tmp6*_tmp63;
+    const slungload_v4d _tmp72 = ((_tmp6)*(_tmp6));
+    const slungload_v4d _tmp73 = _tmp54*_tmp60 - _tmp58*_tmp59 + _tmp61*xn_z;
+    const slungload_v4d _tmp74 = -_tmp19 + _tmp36*_tmp8 + _tmp41;
+    const slungload_v4d _tmp75 = _tmp27 - _tmp37*_tmp9 + _tmp40*_tmp9 + _tmp49;
+    const slungload_v4d _tmp76 = _tmp44*_tmp6;
+    const slungload_v4d _tmp77 = _tmp34*_tmp50;
+    const slungload_v4d _tmp78 = _tmp34*_tmp42;
+    const slungload_v4d _tmp79 = _tmp52*w2;
+    const slungload_v4d _tmp80 = w1*x_omega_theta;
+    const slungload_v4d _tmp81 = _tmp34*x_omega_psi;
+    const slungload_v4d _tmp82 = -_tmp34*_tmp75;
+    out = xp_x;
+    z[0] = out[0], z[18 + 0] = out[1], z[36 + 0] = out[2], z[54 + 0] = out[3];
+    out = xp_y;
+    z[1] = out[0], z[18 + 1] = out[1], z[36 + 1] = out[2], z[54 + 1] = out[3];
+    out = xp_z;
+    z[2] = out[0], z[18 + 2] = out[1], z[36 + 2] = out[2], z[54 + 2] = out[3];
+    out = l1*(_tmp0*_tmp29 + _tmp4) + xp_x;
+    z[3] = out[0], z[18 + 3] = out[1], z[36 + 3] = out[2], z[54 + 3] = out[3];
+    out = l1*(_tmp0*_tmp31 + _tmp30) + xp_y;
+    z[4] = out[0], z[18 + 4] = out[1], z[36 + 4] = out[2], z[54 + 4] = out[3];
+    out = l1*(_tmp32 + _tmp33*w2) + xp_z;
+    z[5] = out[0], z[18 + 5] = out[1], z[36 + 5] = out[2], z[54 + 5] = out[3];
+    out = -l2*(_tmp29*_tmp34 - _tmp4) + xp_x;
+    z[6] = out[0], z[18 + 6] = out[1], z[36 + 6] = out[2], z[54 + 6] = out[3];
+    out = -l2*(-_tmp30 + _tmp31*_tmp34) + xp_y;
+    z[7] = out[0], z[18 + 7] = out[1], z[36 + 7] = out[2], z[54 + 7] = out[3];
+    out = -l2*(-_tmp32 + _tmp33*w1) + xp_z;
+    z[8] = out[0], z[18 + 8] = out[1], z[36 + 8] = out[2], z[54 + 8] = out[3];
+    out = xv_x;
+    z[9] = out[0], z[18 + 9] = out[1], z[36 + 9] = out[2], z[54 + 9] = out[3];
+    out = xv_y;
+    z[10] = out[0], z[18 + 10] = out[1], z[36 + 10] = out[2], z[54 + 10] = out[3];
+    out = xv_z;
+    z[11] = out[0], z[18 + 11] = out[1], z[36 + 11] = out[2], z[54 + 11] = out[3];
+    out = -l1*(-_tmp43*_tmp46 + _tmp47*_tmp50 + _tmp64*(-_tmp5*_tmp63 + _tmp53*xn_x) + _tmp65*(_tmp3 + _tmp66*_tmp67) + _tmp69*(_tmp28*_tmp6 + _tmp43*_tmp68)) + xv_x;
+    z[12] = out[0], z[18 + 12] = out[1], z[36 + 12] = out[2], z[54 + 12] = out[3];
+    out = -l1*(-_tmp44*(_tmp3 + _tmp67*_tmp72) + _tmp45*_tmp50 + _tmp45*_tmp70 + _tmp64*(_tmp53*xn_y - _tmp71) - _tmp69*(_tmp29 - _tmp42*_tmp6*_tmp68)) + xv_y;
+    z[13] = out[0], z[18 + 13] = out[1], z[36 + 13] = out[2], z[54 + 13] = out[3];
+    out = -l1*(_tmp46*_tmp75 - _tmp47*_tmp65*_tmp75 + _tmp48*(-_tmp0*_tmp74 + _tmp3) + _tmp64*(_tmp16*_tmp51*w1*xn_z - _tmp73) - _tmp68*_tmp69*_tmp75) + xv_z;
+    z[14] = out[0], z[18 + 14] = out[1], z[36 + 14] = out[2], z[54 + 14] = out[3];
+    out = l2*(-_tmp34*_tmp43*_tmp76 + _tmp5*_tmp77 + _tmp65*(-_tmp3 + _tmp66*_tmp78) - _tmp80*(_tmp5*(-_tmp20*_tmp39*_tmp54*_tmp57 + _tmp62) + _tmp79*xn_x) + _tmp81*(_tmp31 + _tmp43*_tmp68)) + xv_x;
+    z[15] = out[0], z[18 + 15] = out[1], z[36 + 15] = out[2], z[54 + 15] = out[3];
+    out = -l2*(-_tmp34*_tmp6*_tmp70 + _tmp44*(-_tmp3 + _tmp72*_tmp78) - _tmp6*_tmp77 + _tmp80*(_tmp71 + _tmp79*xn_y) + _tmp81*(_tmp29 - _tmp42*_tmp6*_tmp68)) + xv_y;
+    z[16] = out[0], z[18 + 16] = out[1], z[36 + 16] = out[2], z[54 + 16] = out[3];
+    out = -l2*(_tmp48*(_tmp3 + _tmp34*_tmp74) - _tmp5*_tmp65*_tmp82 + _tmp68*_tmp75*_tmp81 + _tmp76*_tmp82 + _tmp80*(_tmp73 + _tmp79*xn_z)) + xv_z;
+    z[17] = out[0], z[18 + 17] = out[1], z[36 + 17] = out[2], z[54 + 17] = out[3];
+}
+#endif
 
 long slungload_state_transform_inverse_batch(long n, const double *x, long x_stride, const double *P, long P_stride, double *z)
 {
-    long i, first_failure = 0;
-    for (i = 0; i < n; ++i) {
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            slungload_state_transform_inverse_lanes(x + i * x_stride, x_stride, P + i * P_stride, P_stride, z + i * 18);
+#endif
+    for (; i < n; ++i) {
         if (slungload_state_transform_inverse(x + i * x_stride, P + i * P_stride, z + i * 18) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
@@ -3523,11 +7334,309 @@ int slungload_thrust_propelled_terms(const double *x, const double *jets, const 
     b1[2] = _tmp103*_tmp190 - _tmp117*_tmp180 - _tmp196*pd2_y*xn_x - _tmp203*pd1_y*xn_x - _tmp207*xn_x*xv_y - _tmp209*_tmp220 + _tmp214*pd2_x*xn_y + _tmp217*pd1_x*xn_y + _tmp218*xn_y*xv_x + _tmp219*_tmp220;
     return SLUNGLOAD_OK;
 }
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_thrust_propelled_terms at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET static void slungload_thrust_propelled_terms_lanes(const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *U, double *U1, double *U2, double *b, double *b1)
+{
+    slungload_v4d out;
+    const slungload_v4d xp_x = {x[0], x[x_stride + 0], x[2 * x_stride + 0], x[3 * x_stride + 0]};
+    const slungload_v4d xp_y = {x[1], x[x_stride + 1], x[2 * x_stride + 1], x[3 * x_stride + 1]};
+    const slungload_v4d xp_z = {x[2], x[x_stride + 2], x[2 * x_stride + 2], x[3 * x_stride + 2]};
+    const slungload_v4d xv_x = {x[3], x[x_stride + 3], x[2 * x_stride + 3], x[3 * x_stride + 3]};
+    const slungload_v4d xv_y = {x[4], x[x_stride + 4], x[2 * x_stride + 4], x[3 * x_stride + 4]};
+    const slungload_v4d xv_z = {x[5], x[x_stride + 5], x[2 * x_stride + 5], x[3 * x_stride + 5]};
+    const slungload_v4d xn_x = {x[6], x[x_stride + 6], x[2 * x_stride + 6], x[3 * x_stride + 6]};
+    const slungload_v4d xn_y = {x[7], x[x_stride + 7], x[2 * x_stride + 7], x[3 * x_stride + 7]};
+    const slungload_v4d xn_z = {x[8], x[x_stride + 8], x[2 * x_stride + 8], x[3 * x_stride + 8]};
+    const slungload_v4d xw_x = {x[9], x[x_stride + 9], x[2 * x_stride + 9], x[3 * x_stride + 9]};
+    const slungload_v4d xw_y = {x[10], x[x_stride + 10], x[2 * x_stride + 10], x[3 * x_stride + 10]};
+    const slungload_v4d xw_z = {x[11], x[x_stride + 11], x[2 * x_stride + 11], x[3 * x_stride + 11]};
+    const slungload_v4d pd0_x = {jets[0], jets[jets_stride + 0], jets[2 * jets_stride + 0], jets[3 * jets_stride + 0]};
+    const slungload_v4d pd0_y = {jets[1], jets[jets_stride + 1], jets[2 * jets_stride + 1], jets[3 * jets_stride + 1]};
+    const slungload_v4d pd0_z = {jets[2], jets[jets_stride + 2], jets[2 * jets_stride + 2], jets[3 * jets_stride + 2]};
+    const slungload_v4d pd1_x = {jets[3], jets[jets_stride + 3], jets[2 * jets_stride + 3], jets[3 * jets_stride + 3]};
+    const slungload_v4d pd1_y = {jets[4], jets[jets_stride + 4], jets[2 * jets_stride + 4], jets[3 * jets_stride + 4]};
+    const slungload_v4d pd1_z = {jets[5], jets[jets_stride + 5], jets[2 * jets_stride + 5], jets[3 * jets_stride + 5]};
+    const slungload_v4d pd2_x = {jets[6], jets[jets_stride + 6], jets[2 * jets_stride + 6], jets[3 * jets_stride + 6]};
+    const slungload_v4d pd2_y = {jets[7], jets[jets_stride + 7], jets[2 * jets_stride + 7], jets[3 * jets_stride + 7]};
+    const slungload_v4d pd2_z = {jets[8], jets[jets_stride + 8], jets[2 * jets_stride + 8], jets[3 * jets_stride + 8]};
+    const slungload_v4d pd3_x = {jets[9], jets[jets_stride + 9], jets[2 * jets_stride + 9], jets[3 * jets_stride + 9]};
+    const slungload_v4d pd3_y = {jets[10], jets[jets_stride + 10], jets[2 * jets_stride + 10], jets[3 * jets_stride + 10]};
+    const slungload_v4d pd3_z = {jets[11], jets[jets_stride + 11], jets[2 * jets_stride + 11], jets[3 * jets_stride + 11]};
+    const slungload_v4d pd4_x = {jets[12], jets[jets_stride + 12], jets[2 * jets_stride + 12], jets[3 * jets_stride + 12]};
+    const slungload_v4d pd4_y = {jets[13], jets[jets_stride + 13], jets[2 * jets_stride + 13], jets[3 * jets_stride + 13]};
+    const slungload_v4d pd4_z = {jets[14], jets[jets_stride + 14], jets[2 * jets_stride + 14], jets[3 * jets_stride + 14]};
+    const slungload_v4d g = {P[7], P[P_stride + 7], P[2 * P_stride + 7], P[3 * P_stride + 7]};
+    const slungload_v4d k_p = {gains[5], gains[gains_stride + 5], gains[2 * gains_stride + 5], gains[3 * gains_stride + 5]};
+    const slungload_v4d k_v = {gains[6], gains[gains_stride + 6], gains[2 * gains_stride + 6], gains[3 * gains_stride + 6]};
+    const slungload_v4d s_p = {gains[7], gains[gains_stride + 7], gains[2 * gains_stride + 7], gains[3 * gains_stride + 7]};
+    const slungload_v4d s_v = {gains[8], gains[gains_stride + 8], gains[2 * gains_stride + 8], gains[3 * gains_stride + 8]};
+    const slungload_v4d beta = {gains[9], gains[gains_stride + 9], gains[2 * gains_stride + 9], gains[3 * gains_stride + 9]};
+    const slungload_v4d _tmp0 = pd0_x - xp_x;
+    const slungload_v4d _tmp1 = ((s_p)*(s_p));
+    const slungload_v4d _tmp2 = ((_tmp0)*(_tmp0));
+    const slungload_v4d _tmp3 = _tmp1 + _tmp2;
+    const slungload_v4d _tmp4 = 1.0/(slungload_v_sqrt(_tmp3));
+    const slungload_v4d _tmp5 = k_p*s_p;
+    const slungload_v4d _tmp6 = _tmp4*_tmp5;
+    const slungload_v4d _tmp7 = pd1_x - xv_x;
+    const slungload_v4d _tmp8 = ((s_v)*(s_v));
+    const slungload_v4d _tmp9 = ((_tmp7)*(_tmp7));
+    const slungload_v4d _tmp10 = _tmp8 + _tmp9;
+    const slungload_v4d _tmp11 = 1.0/(slungload_v_sqrt(_tmp10));
+    const slungload_v4d _tmp12 = k_v*s_v;
+    const slungload_v4d _tmp13 = _tmp11*_tmp12;
+    const slungload_v4d _tmp14 = _tmp0*_tmp6 + _tmp13*_tmp7 + pd2_x;
+    const slungload_v4d _tmp15 = pd0_y - xp_y;
+    const slungload_v4d _tmp16 = ((_tmp15)*(_tmp15));
+    const slungload_v4d _tmp17 = _tmp1 + _tmp16;
+    const slungload_v4d _tmp18 = 1.0/(slungload_v_sqrt(_tmp17));
+    const slungload_v4d _tmp19 = _tmp18*_tmp5;
+    const slungload_v4d _tmp20 = pd1_y - xv_y;
+    const slungload_v4d _tmp21 = ((_tmp20)*(_tmp20));
+    const slungload_v4d _tmp22 = _tmp21 + _tmp8;
+    const slungload_v4d _tmp23 = 1.0/(slungload_v_sqrt(_tmp22));
+    const slungload_v4d _tmp24 = _tmp12*_tmp23;
+    const slungload_v4d _tmp25 = _tmp15*_tmp19 + _tmp20*_tmp24 + pd2_y;
+    const slungload_v4d _tmp26 = pd0_z - xp_z;
+    const slungload_v4d _tmp27 = ((_tmp26)*(_tmp26));
+    const slungload_v4d _tmp28 = _tmp1 + _tmp27;
+    const slungload_v4d _tmp29 = 1.0/(slungload_v_sqrt(_tmp28));
+    const slungload_v4d _tmp30 = _tmp29*_tmp5;
+    const slungload_v4d _tmp31 = pd1_z - xv_z;
+    const slungload_v4d _tmp32 = ((_tmp31)*(_tmp31));
+    const slungload_v4d _tmp33 = _tmp32 + _tmp8;
+    const slungload_v4d _tmp34 = 1.0/(slungload_v_sqrt(_tmp33));
+    const slungload_v4d _tmp35 = _tmp12*_tmp34;
+    const slungload_v4d _tmp36 = _tmp26*_tmp30 + _tmp31*_tmp35 + g + pd2_z;
+    const slungload_v4d _tmp37 = 1.0/((_tmp3)*slungload_v_sqrt(_tmp3));
+    const slungload_v4d _tmp38 = _tmp37*_tmp5;
+    const slungload_v4d _tmp39 = _tmp2*_tmp38;
+    const slungload_v4d _tmp40 = -_tmp39 + _tmp6;
+    const slungload_v4d _tmp41 = _tmp40*pd1_x;
+    const slungload_v4d _tmp42 = 1.0/((_tmp10)*slungload_v_sqrt(_tmp10));
+    const slungload_v4d _tmp43 = _tmp12*_tmp42;
+    const slungload_v4d _tmp44 = _tmp43*_tmp9;
+    const slungload_v4d _tmp45 = _tmp13 - _tmp44;
+    const slungload_v4d _tmp46 = _tmp45*pd2_x;
+    const slungload_v4d _tmp47 = -_tmp0*_tmp38;
+    const slungload_v4d _tmp48 = _tmp0*_tmp47;
+    const slungload_v4d _tmp49 = -_tmp48 - _tmp6;
+    const slungload_v4d _tmp50 = _tmp49*xv_x;
+    const slungload_v4d _tmp51 = -_tmp43*_tmp7;
+    const slungload_v4d _tmp52 = -_tmp13 - _tmp51*_tmp7;
+    const slungload_v4d _tmp53 = _tmp36*xn_z;
+    const slungload_v4d _tmp54 = _tmp14*xn_x;
+    const slungload_v4d _tmp55 = _tmp25*xn_y;
+    const slungload_v4d _tmp56 = _tmp54 + _tmp55;
+    const slungload_v4d _tmp57 = _tmp53 + _tmp56;
+    const slungload_v4d _tmp58 = _tmp52*_tmp57;
+    const slungload_v4d _tmp59 = _tmp58*xn_x;
+    const slungload_v4d _tmp60 = 1.0/((_tmp17)*slungload_v_sqrt(_tmp17));
+    const slungload_v4d _tmp61 = _tmp5*_tmp60;
+    const slungload_v4d _tmp62 = _tmp16*_tmp61;
+    const slungload_v4d _tmp63 = _tmp19 - _tmp62;
+    const slungload_v4d _tmp64 = _tmp63*pd1_y;
+    const slungload_v4d _tmp65 = 1.0/((_tmp22)*slungload_v_sqrt(_tmp22));
+    const slungload_v4d _tmp66 = _tmp12*_tmp65;
+    const slungload_v4d _tmp67 = _tmp21*_tmp66;
+    const slungload_v4d _tmp68 = _tmp24 - _tmp67;
+    const slungload_v4d _tmp69 = _tmp68*pd2_y;
+    const slungload_v4d _tmp70 = -_tmp15*_tmp61;
+    const slungload_v4d _tmp71 = _tmp15*_tmp70;
+    const slungload_v4d _tmp72 = -_tmp19 - _tmp71;
+    const slungload_v4d _tmp73 = _tmp72*xv_y;
+    const slungload_v4d _tmp74 = -_tmp20*_tmp66;
+    const slungload_v4d _tmp75 = -_tmp20*_tmp74 - _tmp24;
+    const slungload_v4d _tmp76 = _tmp57*_tmp75;
+    const slungload_v4d _tmp77 = _tmp76*xn_y;
+    const slungload_v4d _tmp78 = 1.0/((_tmp28)*slungload_v_sqrt(_tmp28));
+    const slungload_v4d _tmp79 = _tmp5*_tmp78;
+    const slungload_v4d _tmp80 = _tmp27*_tmp79;
+    const slungload_v4d _tmp81 = _tmp30 - _tmp80;
+    const slungload_v4d _tmp82 = _tmp81*pd1_z;
+    const slungload_v4d _tmp83 = 1.0/((_tmp33)*slungload_v_sqrt(_tmp33));
+    const slungload_v4d _tmp84 = _tmp12*_tmp83;
+    const slungload_v4d _tmp85 = _tmp32*_tmp84;
+    const slungload_v4d _tmp86 = _tmp35 - _tmp85;
+    const slungload_v4d _tmp87 = _tmp86*pd2_z;
+    const slungload_v4d _tmp88 = -_tmp26*_tmp79;
+    const slungload_v4d _tmp89 = _tmp26*_tmp88;
+    const slungload_v4d _tmp90 = -_tmp30 - _tmp89;
+    const slungload_v4d _tmp91 = _tmp90*xv_z;
+    const slungload_v4d _tmp92 = -_tmp31*_tmp84;
+    const slungload_v4d _tmp93 = -_tmp31*_tmp92 - _tmp35;
+    const slungload_v4d _tmp94 = _tmp57*xn_z - g;
+    const slungload_v4d _tmp95 = _tmp93*_tmp94;
+    const slungload_v4d _tmp96 = _tmp52*xn_x;
+    const slungload_v4d _tmp97 = pd3_y*xn_y;
+    const slungload_v4d _tmp98 = pd3_z*xn_z;
+    const slungload_v4d _tmp99 = _tmp96*xn_y;
+    const slungload_v4d _tmp100 = _tmp96*xn_z;
+    const slungload_v4d _tmp101 = ((xn_x)*(xn_x));
+    const slungload_v4d _tmp102 = _tmp101*_tmp52;
+    const slungload_v4d _tmp103 = xn_x*xw_z - xn_z*xw_x;
+    const slungload_v4d _tmp104 = _tmp103*_tmp25;
+    const slungload_v4d _tmp105 = -xn_x*xw_y + xn_y*xw_x;
+    const slungload_v4d _tmp106 = _tmp105*_tmp36;
+    const slungload_v4d _tmp107 = ((xn_y)*(xn_y));
+    const slungload_v4d _tmp108 = _tmp107*_tmp75;
+    const slungload_v4d _tmp109 = _tmp0*_tmp37*k_p*s_p;
+    const slungload_v4d _tmp110 = 2*pd0_x - 2*xp_x;
+    const slungload_v4d _tmp111 = 3*pd0_x - 3*xp_x;
+    const slungload_v4d _tmp112 = _tmp5/((_tmp3)*(_tmp3)*slungload_v_sqrt(_tmp3));
+    const slungload_v4d _tmp113 = _tmp112*_tmp2;
+    const slungload_v4d _tmp114 = -_tmp0*_tmp37*k_p*s_p;
+    const slungload_v4d _tmp115 = -((_tmp0)*(_tmp0));
+    const slungload_v4d _tmp116 = _tmp112*_tmp115;
+    const slungload_v4d _tmp117 = -xn_y*xw_z + xn_z*xw_y;
+    const slungload_v4d _tmp118 = _tmp42*_tmp7*k_v*s_v;
+    const slungload_v4d _tmp119 = 2*pd1_x - 2*xv_x;
+    const slungload_v4d _tmp120 = 3*pd1_x - 3*xv_x;
+    const slungload_v4d _tmp121 = 1.0/((_tmp10)*(_tmp10)*slungload_v_sqrt(_tmp10));
+    const slungload_v4d _tmp122 = _tmp12*_tmp121;
+    const slungload_v4d _tmp123 = _tmp122*_tmp9;
+    const slungload_v4d _tmp124 = -_tmp42*_tmp7*k_v*s_v;
+    const slungload_v4d _tmp125 = -((_tmp7)*(_tmp7));
+    const slungload_v4d _tmp126 = _tmp122*_tmp125;
+    const slungload_v4d _tmp127 = _tmp57*xn_x;
+    const slungload_v4d _tmp128 = _tmp75*xn_y;
+    const slungload_v4d _tmp129 = pd3_x*xn_x;
+    const slungload_v4d _tmp130 = _tmp128*xn_x;
+    const slungload_v4d _tmp131 = _tmp128*xn_z;
+    const slungload_v4d _tmp132 = _tmp117*_tmp14;
+    const slungload_v4d _tmp133 = _tmp15*_tmp60*k_p*s_p;
+    const slungload_v4d _tmp134 = 2*pd0_y - 2*xp_y;
+    const slungload_v4d _tmp135 = 3*pd0_y - 3*xp_y;
+    const slungload_v4d _tmp136 = _tmp5/((_tmp17)*(_tmp17)*slungload_v_sqrt(_tmp17));
+    const slungload_v4d _tmp137 = _tmp136*_tmp16;
+    const slungload_v4d _tmp138 = -_tmp15*_tmp60*k_p*s_p;
+    const slungload_v4d _tmp139 = -((_tmp15)*(_tmp15));
+    const slungload_v4d _tmp140 = _tmp136*_tmp139;
+    const slungload_v4d _tmp141 = _tmp20*_tmp65*k_v*s_v;
+    const slungload_v4d _tmp142 = 2*pd1_y - 2*xv_y;
+    const slungload_v4d _tmp143 = 3*pd1_y - 3*xv_y;
+    const slungload_v4d _tmp144 = 1.0/((_tmp22)*(_tmp22)*slungload_v_sqrt(_tmp22));
+    const slungload_v4d _tmp145 = _tmp12*_tmp144;
+    const slungload_v4d _tmp146 = _tmp145*_tmp21;
+    const slungload_v4d _tmp147 = -_tmp20*_tmp65*k_v*s_v;
+    const slungload_v4d _tmp148 = -((_tmp20)*(_tmp20));
+    const slungload_v4d _tmp149 = _tmp145*_tmp148;
+    const slungload_v4d _tmp150 = _tmp57*xn_y;
+    const slungload_v4d _tmp151 = _tmp93*xn_z;
+    const slungload_v4d _tmp152 = _tmp151*xn_x;
+    const slungload_v4d _tmp153 = _tmp151*xn_y;
+    const slungload_v4d _tmp154 = ((xn_z)*(xn_z));
+    const slungload_v4d _tmp155 = _tmp154*_tmp93;
+    const slungload_v4d _tmp156 = _tmp57*xn_z;
+    const slungload_v4d _tmp157 = _tmp156*_tmp93;
+    const slungload_v4d _tmp158 = _tmp26*_tmp78*k_p*s_p;
+    const slungload_v4d _tmp159 = 2*pd0_z - 2*xp_z;
+    const slungload_v4d _tmp160 = 3*pd0_z - 3*xp_z;
+    const slungload_v4d _tmp161 = _tmp5/((_tmp28)*(_tmp28)*slungload_v_sqrt(_tmp28));
+    const slungload_v4d _tmp162 = _tmp161*_tmp27;
+    const slungload_v4d _tmp163 = -_tmp26*_tmp78*k_p*s_p;
+    const slungload_v4d _tmp164 = -((_tmp26)*(_tmp26));
+    const slungload_v4d _tmp165 = _tmp161*_tmp164;
+    const slungload_v4d _tmp166 = _tmp31*_tmp83*k_v*s_v;
+    const slungload_v4d _tmp167 = 2*pd1_z - 2*xv_z;
+    const slungload_v4d _tmp168 = 3*pd1_z - 3*xv_z;
+    const slungload_v4d _tmp169 = 1.0/((_tmp33)*(_tmp33)*slungload_v_sqrt(_tmp33));
+    const slungload_v4d _tmp170 = _tmp12*_tmp169;
+    const slungload_v4d _tmp171 = _tmp170*_tmp32;
+    const slungload_v4d _tmp172 = -_tmp31*_tmp83*k_v*s_v;
+    const slungload_v4d _tmp173 = -((_tmp31)*(_tmp31));
+    const slungload_v4d _tmp174 = _tmp170*_tmp173;
+    const slungload_v4d _tmp175 = beta*s_p*s_v;
+    const slungload_v4d _tmp176 = _tmp175*_tmp23;
+    const slungload_v4d _tmp177 = _tmp176*_tmp18;
+    const slungload_v4d _tmp178 = _tmp175*_tmp18*_tmp65;
+    const slungload_v4d _tmp179 = _tmp148*_tmp178;
+    const slungload_v4d _tmp180 = -_tmp15*_tmp177 - _tmp15*_tmp179 - pd1_y + xv_y;
+    const slungload_v4d _tmp181 = _tmp175*_tmp34;
+    const slungload_v4d _tmp182 = _tmp181*_tmp29;
+    const slungload_v4d _tmp183 = _tmp175*_tmp29*_tmp83;
+    const slungload_v4d _tmp184 = _tmp173*_tmp183;
+    const slungload_v4d _tmp185 = -_tmp182*_tmp26 - _tmp184*_tmp26 - pd1_z + xv_z;
+    const slungload_v4d _tmp186 = _tmp11*_tmp175;
+    const slungload_v4d _tmp187 = _tmp186*_tmp4;
+    const slungload_v4d _tmp188 = _tmp175*_tmp4*_tmp42;
+    const slungload_v4d _tmp189 = _tmp125*_tmp188;
+    const slungload_v4d _tmp190 = -_tmp0*_tmp187 - _tmp0*_tmp189 - pd1_x + xv_x;
+    const slungload_v4d _tmp191 = -_tmp15*_tmp178;
+    const slungload_v4d _tmp192 = -_tmp191*_tmp20;
+    const slungload_v4d _tmp193 = _tmp191*_tmp20;
+    const slungload_v4d _tmp194 = _tmp148*_tmp175;
+    const slungload_v4d _tmp195 = -_tmp144*_tmp15*_tmp18*_tmp194;
+    const slungload_v4d _tmp196 = -_tmp143*_tmp195 + 2*_tmp192 - _tmp193 - 1;
+    const slungload_v4d _tmp197 = -_tmp183*_tmp26;
+    const slungload_v4d _tmp198 = _tmp173*_tmp175;
+    const slungload_v4d _tmp199 = -_tmp169*_tmp198*_tmp26*_tmp29;
+    const slungload_v4d _tmp200 = -_tmp168*_tmp199 - 2*_tmp197*_tmp31 + _tmp26*_tmp29*_tmp31*_tmp83*beta*s_p*s_v - 1;
+    const slungload_v4d _tmp201 = _tmp176*_tmp60;
+    const slungload_v4d _tmp202 = _tmp194*_tmp60*_tmp65;
+    const slungload_v4d _tmp203 = _tmp16*_tmp201 + _tmp16*_tmp202 - _tmp177 - _tmp179;
+    const slungload_v4d _tmp204 = _tmp181*_tmp78;
+    const slungload_v4d _tmp205 = _tmp198*_tmp78*_tmp83;
+    const slungload_v4d _tmp206 = -_tmp182 - _tmp184 + _tmp204*_tmp27 + _tmp205*_tmp27;
+    const slungload_v4d _tmp207 = _tmp139*_tmp201 + _tmp139*_tmp202 + _tmp177 + _tmp179;
+    const slungload_v4d _tmp208 = _tmp164*_tmp204 + _tmp164*_tmp205 + _tmp182 + _tmp184;
+    const slungload_v4d _tmp209 = _tmp143*_tmp195 - _tmp192 + 2*_tmp193 + 1;
+    const slungload_v4d _tmp210 = _tmp168*_tmp199 + 2*_tmp197*_tmp31 - _tmp26*_tmp29*_tmp31*_tmp83*beta*s_p*s_v + 1;
+    const slungload_v4d _tmp211 = -_tmp0*_tmp188;
+    const slungload_v4d _tmp212 = _tmp125*_tmp175;
+    const slungload_v4d _tmp213 = -_tmp0*_tmp121*_tmp212*_tmp4;
+    const slungload_v4d _tmp214 = _tmp0*_tmp4*_tmp42*_tmp7*beta*s_p*s_v - _tmp120*_tmp213 - 2*_tmp211*_tmp7 - 1;
+    const slungload_v4d _tmp215 = _tmp186*_tmp37;
+    const slungload_v4d _tmp216 = _tmp212*_tmp37*_tmp42;
+    const slungload_v4d _tmp217 = -_tmp187 - _tmp189 + _tmp2*_tmp215 + _tmp2*_tmp216;
+    const slungload_v4d _tmp218 = _tmp115*_tmp215 + _tmp115*_tmp216 + _tmp187 + _tmp189;
+    const slungload_v4d _tmp219 = -_tmp0*_tmp4*_tmp42*_tmp7*beta*s_p*s_v + _tmp120*_tmp213 + 2*_tmp211*_tmp7 + 1;
+    const slungload_v4d _tmp220 = _tmp127*xn_y;
+    out = _tmp14;
+    U[0] = out[0], U[3 + 0] = out[1], U[6 + 0] = out[2], U[9 + 0] = out[3];
+    out = _tmp25;
+    U[1] = out[0], U[3 + 1] = out[1], U[6 + 1] = out[2], U[9 + 1] = out[3];
+    out = _tmp36;
+    U[2] = out[0], U[3 + 2] = out[1], U[6 + 2] = out[2], U[9 + 2] = out[3];
+    out = _tmp41 + _tmp46 + _tmp50 + _tmp59 + pd3_x;
+    U1[0] = out[0], U1[3 + 0] = out[1], U1[6 + 0] = out[2], U1[9 + 0] = out[3];
+    out = _tmp64 + _tmp69 + _tmp73 + _tmp77 + pd3_y;
+    U1[1] = out[0], U1[3 + 1] = out[1], U1[6 + 1] = out[2], U1[9 + 1] = out[3];
+    out = _tmp82 + _tmp87 + _tmp91 + _tmp95 + pd3_z;
+    U1[2] = out[0], U1[3 + 2] = out[1], U1[6 + 2] = out[2], U1[9 + 2] = out[3];
+    out = _tmp100*_tmp82 + _tmp100*_tmp87 + _tmp100*_tmp91 + _tmp100*_tmp95 + _tmp104*_tmp96 + _tmp106*_tmp96 + _tmp108*_tmp59 + _tmp117*(_tmp52*_tmp54 + _tmp58) + _tmp127*(_tmp101*((_tmp52)*(_tmp52)) + _tmp127*(-_tmp118 - _tmp120*_tmp126 - 2*_tmp43*_tmp7) - _tmp48 - _tmp6 + pd2_x*(_tmp119*_tmp43 - _tmp120*_tmp123 - _tmp124)) + _tmp64*_tmp99 + _tmp69*_tmp99 + _tmp73*_tmp99 + _tmp96*_tmp97 + _tmp96*_tmp98 + pd1_x*(_tmp102*_tmp40 + pd1_x*(-_tmp109 - _tmp110*_tmp38 + _tmp111*_tmp113) + xv_x*(_tmp111*_tmp116 - _tmp114 - 2*_tmp47)) + pd2_x*(_tmp102*_tmp45 + _tmp127*(_tmp120*_tmp126 - _tmp124 - 2*_tmp51) - _tmp39 + _tmp6 + pd2_x*(-_tmp118 - _tmp119*_tmp43 + _tmp120*_tmp123)) + pd3_x*(_tmp102 + _tmp13 - _tmp44) + pd4_x + xv_x*(_tmp102*_tmp49 + pd1_x*(_tmp110*_tmp38 - _tmp111*_tmp113 - _tmp114) + xv_x*(-2*_tmp0*_tmp38 - _tmp109 - _tmp111*_tmp116));
+    U2[0] = out[0], U2[3 + 0] = out[1], U2[6 + 0] = out[2], U2[9 + 0] = out[3];
+    out = _tmp102*_tmp77 + _tmp103*(_tmp55*_tmp75 + _tmp76) + _tmp106*_tmp128 + _tmp128*_tmp129 + _tmp128*_tmp132 + _tmp128*_tmp98 + _tmp130*_tmp41 + _tmp130*_tmp46 + _tmp130*_tmp50 + _tmp131*_tmp82 + _tmp131*_tmp87 + _tmp131*_tmp91 + _tmp131*_tmp95 + _tmp150*(_tmp107*((_tmp75)*(_tmp75)) + _tmp150*(-_tmp141 - _tmp143*_tmp149 - 2*_tmp20*_tmp66) - _tmp19 - _tmp71 + pd2_y*(_tmp142*_tmp66 - _tmp143*_tmp146 - _tmp147)) + pd1_y*(_tmp108*_tmp63 + pd1_y*(-_tmp133 - _tmp134*_tmp61 + _tmp135*_tmp137) + xv_y*(_tmp135*_tmp140 - _tmp138 - 2*_tmp70)) + pd2_y*(_tmp108*_tmp68 + _tmp150*(_tmp143*_tmp149 - _tmp147 - 2*_tmp74) + _tmp19 - _tmp62 + pd2_y*(-_tmp141 - _tmp142*_tmp66 + _tmp143*_tmp146)) + pd3_y*(_tmp108 + _tmp24 - _tmp67) + pd4_y + xv_y*(_tmp108*_tmp72 + pd1_y*(_tmp134*_tmp61 - _tmp135*_tmp137 - _tmp138) + xv_y*(-_tmp133 - _tmp135*_tmp140 - 2*_tmp15*_tmp61));
+    U2[1] = out[0], U2[3 + 1] = out[1], U2[6 + 1] = out[2], U2[9 + 1] = out[3];
+    out = _tmp102*_tmp157 + _tmp104*_tmp151 + _tmp105*_tmp93*(2*_tmp53 + _tmp56) + _tmp108*_tmp157 + _tmp129*_tmp151 + _tmp132*_tmp151 + _tmp151*_tmp97 + _tmp152*_tmp41 + _tmp152*_tmp46 + _tmp152*_tmp50 + _tmp153*_tmp64 + _tmp153*_tmp69 + _tmp153*_tmp73 + _tmp94*(_tmp154*((_tmp93)*(_tmp93)) - _tmp30 - _tmp89 + _tmp94*(-_tmp166 - _tmp168*_tmp174 - 2*_tmp31*_tmp84) + pd2_z*(_tmp167*_tmp84 - _tmp168*_tmp171 - _tmp172)) + pd1_z*(_tmp155*_tmp81 + pd1_z*(-_tmp158 - _tmp159*_tmp79 + _tmp160*_tmp162) + xv_z*(_tmp160*_tmp165 - _tmp163 - 2*_tmp88)) + pd2_z*(_tmp155*_tmp86 + _tmp30 - _tmp80 + _tmp94*(_tmp168*_tmp174 - _tmp172 - 2*_tmp92) + pd2_z*(-_tmp166 - _tmp167*_tmp84 + _tmp168*_tmp171)) + pd3_z*(_tmp155 + _tmp35 - _tmp85) + pd4_z + xv_z*(_tmp155*_tmp90 + pd1_z*(_tmp159*_tmp79 - _tmp160*_tmp162 - _tmp163) + xv_z*(-_tmp158 - _tmp160*_tmp165 - 2*_tmp26*_tmp79));
+    U2[2] = out[0], U2[3 + 2] = out[1], U2[6 + 2] = out[2], U2[9 + 2] = out[3];
+    out = _tmp180*xn_z - _tmp185*xn_y;
+    b[0] = out[0], b[3 + 0] = out[1], b[6 + 0] = out[2], b[9 + 0] = out[3];
+    out = _tmp185*xn_x - _tmp190*xn_z;
+    b[1] = out[0], b[3 + 1] = out[1], b[6 + 1] = out[2], b[9 + 1] = out[3];
+    out = -_tmp180*xn_x + _tmp190*xn_y;
+    b[2] = out[0], b[3 + 2] = out[1], b[6 + 2] = out[2], b[9 + 2] = out[3];
+    out = -_tmp103*_tmp185 + _tmp105*_tmp180 + _tmp156*_tmp209*xn_y + _tmp196*pd2_y*xn_z - _tmp200*pd2_z*xn_y + _tmp203*pd1_y*xn_z - _tmp206*pd1_z*xn_y + _tmp207*xn_z*xv_y - _tmp208*xn_y*xv_z - _tmp210*_tmp94*xn_y;
+    b1[0] = out[0], b1[3 + 0] = out[1], b1[6 + 0] = out[2], b1[9 + 0] = out[3];
+    out = -_tmp105*_tmp190 + _tmp117*_tmp185 - _tmp156*_tmp219*xn_x + _tmp200*pd2_z*xn_x + _tmp206*pd1_z*xn_x + _tmp208*xn_x*xv_z + _tmp210*_tmp94*xn_x - _tmp214*pd2_x*xn_z - _tmp217*pd1_x*xn_z - _tmp218*xn_z*xv_x;
+    b1[1] = out[0], b1[3 + 1] = out[1], b1[6 + 1] = out[2], b1[9 + 1] = out[3];
+    out = _tmp103*_tmp190 - _tmp117*_tmp180 - _tmp196*pd2_y*xn_x - _tmp203*pd1_y*xn_x - _tmp207*xn_x*xv_y - _tmp209*_tmp220 + _tmp214*pd2_x*xn_y + _tmp217*pd1_x*xn_y + _tmp218*xn_y*xv_x + _tmp219*_tmp220;
+    b1[2] = out[0], b1[3 + 2] = out[1], b1[6 + 2] = out[2], b1[9 + 2] = out[3];
+}
+#endif
 
 long slungload_thrust_propelled_terms_batch(long n, const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *U, double *U1, double *U2, double *b, double *b1)
 {
-    long i, first_failure = 0;
-    for (i = 0; i < n; ++i) {
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            slungload_thrust_propelled_terms_lanes(x + i * x_stride, x_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, U + i * 3, U1 + i * 3, U2 + i * 3, b + i * 3, b1 + i * 3);
+#endif
+    for (; i < n; ++i) {
         if (slungload_thrust_propelled_terms(x + i * x_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, U + i * 3, U1 + i * 3, U2 + i * 3, b + i * 3, b1 + i * 3) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
@@ -3553,8 +7662,25 @@ int slungload_thrust_propelled_terms_checked(const double *x, const double *jets
 
 long slungload_thrust_propelled_terms_batch_checked(long n, const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *U, double *U1, double *U2, double *b, double *b1)
 {
-    long i;
-    for (i = 0; i < n; ++i)
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(x + j * x_stride, 16) || !slungload_all_finite(jets + j * jets_stride, 15) || !slungload_all_finite(P + j * P_stride, 8) || !slungload_all_finite(gains + j * gains_stride, 15) || 0)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            slungload_thrust_propelled_terms_lanes(x + i * x_stride, x_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, U + i * 3, U1 + i * 3, U2 + i * 3, b + i * 3, b1 + i * 3);
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(U + j * 3, 3) || !slungload_all_finite(U1 + j * 3, 3) || !slungload_all_finite(U2 + j * 3, 3) || !slungload_all_finite(b + j * 3, 3) || !slungload_all_finite(b1 + j * 3, 3))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
         if (slungload_thrust_propelled_terms_checked(x + i * x_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, U + i * 3, U1 + i * 3, U2 + i * 3, b + i * 3, b1 + i * 3) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
@@ -3880,11 +8006,343 @@ int slungload_backstepping_terms(const double *x, const double *jets, const doub
     w_c1[2] = _tmp105*_tmp178 + _tmp133*_tmp143*_tmp39*_tmp61 - _tmp135*_tmp189 + _tmp14*_tmp230*_tmp39 - _tmp146*_tmp231 + _tmp245*_tmp43 - _tmp263*_tmp41 + _tmp38*_tmp61*(_tmp112*_tmp147 - _tmp155*pd2_y*xn_x - _tmp164*pd1_y*xn_x - _tmp169*xn_x*xv_y - _tmp172*_tmp264 - _tmp190*_tmp52 + _tmp238*pd2_x*xn_y + _tmp241*pd1_x*xn_y + _tmp243*xn_y*xv_x + _tmp244*_tmp264) - xn_z*(-_tmp138 - _tmp232);
     return SLUNGLOAD_OK;
 }
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_backstepping_terms at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET static void slungload_backstepping_terms_lanes(const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *n_c, double *w_c, double *w_c1)
+{
+    slungload_v4d out;
+    const slungload_v4d xp_x = {x[0], x[x_stride + 0], x[2 * x_stride + 0], x[3 * x_stride + 0]};
+    const slungload_v4d xp_y = {x[1], x[x_stride + 1], x[2 * x_stride + 1], x[3 * x_stride + 1]};
+    const slungload_v4d xp_z = {x[2], x[x_stride + 2], x[2 * x_stride + 2], x[3 * x_stride + 2]};
+    const slungload_v4d xv_x = {x[3], x[x_stride + 3], x[2 * x_stride + 3], x[3 * x_stride + 3]};
+    const slungload_v4d xv_y = {x[4], x[x_stride + 4], x[2 * x_stride + 4], x[3 * x_stride + 4]};
+    const slungload_v4d xv_z = {x[5], x[x_stride + 5], x[2 * x_stride + 5], x[3 * x_stride + 5]};
+    const slungload_v4d xn_x = {x[6], x[x_stride + 6], x[2 * x_stride + 6], x[3 * x_stride + 6]};
+    const slungload_v4d xn_y = {x[7], x[x_stride + 7], x[2 * x_stride + 7], x[3 * x_stride + 7]};
+    const slungload_v4d xn_z = {x[8], x[x_stride + 8], x[2 * x_stride + 8], x[3 * x_stride + 8]};
+    const slungload_v4d xw_x = {x[9], x[x_stride + 9], x[2 * x_stride + 9], x[3 * x_stride + 9]};
+    const slungload_v4d xw_y = {x[10], x[x_stride + 10], x[2 * x_stride + 10], x[3 * x_stride + 10]};
+    const slungload_v4d xw_z = {x[11], x[x_stride + 11], x[2 * x_stride + 11], x[3 * x_stride + 11]};
+    const slungload_v4d pd0_x = {jets[0], jets[jets_stride + 0], jets[2 * jets_stride + 0], jets[3 * jets_stride + 0]};
+    const slungload_v4d pd0_y = {jets[1], jets[jets_stride + 1], jets[2 * jets_stride + 1], jets[3 * jets_stride + 1]};
+    const slungload_v4d pd0_z = {jets[2], jets[jets_stride + 2], jets[2 * jets_stride + 2], jets[3 * jets_stride + 2]};
+    const slungload_v4d pd1_x = {jets[3], jets[jets_stride + 3], jets[2 * jets_stride + 3], jets[3 * jets_stride + 3]};
+    const slungload_v4d pd1_y = {jets[4], jets[jets_stride + 4], jets[2 * jets_stride + 4], jets[3 * jets_stride + 4]};
+    const slungload_v4d pd1_z = {jets[5], jets[jets_stride + 5], jets[2 * jets_stride + 5], jets[3 * jets_stride + 5]};
+    const slungload_v4d pd2_x = {jets[6], jets[jets_stride + 6], jets[2 * jets_stride + 6], jets[3 * jets_stride + 6]};
+    const slungload_v4d pd2_y = {jets[7], jets[jets_stride + 7], jets[2 * jets_stride + 7], jets[3 * jets_stride + 7]};
+    const slungload_v4d pd2_z = {jets[8], jets[jets_stride + 8], jets[2 * jets_stride + 8], jets[3 * jets_stride + 8]};
+    const slungload_v4d pd3_x = {jets[9], jets[jets_stride + 9], jets[2 * jets_stride + 9], jets[3 * jets_stride + 9]};
+    const slungload_v4d pd3_y = {jets[10], jets[jets_stride + 10], jets[2 * jets_stride + 10], jets[3 * jets_stride + 10]};
+    const slungload_v4d pd3_z = {jets[11], jets[jets_stride + 11], jets[2 * jets_stride + 11], jets[3 * jets_stride + 11]};
+    const slungload_v4d pd4_x = {jets[12], jets[jets_stride + 12], jets[2 * jets_stride + 12], jets[3 * jets_stride + 12]};
+    const slungload_v4d pd4_y = {jets[13], jets[jets_stride + 13], jets[2 * jets_stride + 13], jets[3 * jets_stride + 13]};
+    const slungload_v4d pd4_z = {jets[14], jets[jets_stride + 14], jets[2 * jets_stride + 14], jets[3 * jets_stride + 14]};
+    const slungload_v4d g = {P[7], P[P_stride + 7], P[2 * P_stride + 7], P[3 * P_stride + 7]};
+    const slungload_v4d k_p = {gains[5], gains[gains_stride + 5], gains[2 * gains_stride + 5], gains[3 * gains_stride + 5]};
+    const slungload_v4d k_v = {gains[6], gains[gains_stride + 6], gains[2 * gains_stride + 6], gains[3 * gains_stride + 6]};
+    const slungload_v4d s_p = {gains[7], gains[gains_stride + 7], gains[2 * gains_stride + 7], gains[3 * gains_stride + 7]};
+    const slungload_v4d s_v = {gains[8], gains[gains_stride + 8], gains[2 * gains_stride + 8], gains[3 * gains_stride + 8]};
+    const slungload_v4d beta = {gains[9], gains[gains_stride + 9], gains[2 * gains_stride + 9], gains[3 * gains_stride + 9]};
+    const slungload_v4d k_a = {gains[10], gains[gains_stride + 10], gains[2 * gains_stride + 10], gains[3 * gains_stride + 10]};
+    const slungload_v4d k_Vp = {gains[12], gains[gains_stride + 12], gains[2 * gains_stride + 12], gains[3 * gains_stride + 12]};
+    const slungload_v4d _tmp0 = pd0_x - xp_x;
+    const slungload_v4d _tmp1 = ((s_p)*(s_p));
+    const slungload_v4d _tmp2 = ((_tmp0)*(_tmp0));
+    const slungload_v4d _tmp3 = _tmp1 + _tmp2;
+    const slungload_v4d _tmp4 = 1.0/(slungload_v_sqrt(_tmp3));
+    const slungload_v4d _tmp5 = k_p*s_p;
+    const slungload_v4d _tmp6 = _tmp4*_tmp5;
+    const slungload_v4d _tmp7 = pd1_x - xv_x;
+    const slungload_v4d _tmp8 = ((s_v)*(s_v));
+    const slungload_v4d _tmp9 = ((_tmp7)*(_tmp7));
+    const slungload_v4d _tmp10 = _tmp8 + _tmp9;
+    const slungload_v4d _tmp11 = 1.0/(slungload_v_sqrt(_tmp10));
+    const slungload_v4d _tmp12 = k_v*s_v;
+    const slungload_v4d _tmp13 = _tmp11*_tmp12;
+    const slungload_v4d _tmp14 = _tmp0*_tmp6 + _tmp13*_tmp7 + pd2_x;
+    const slungload_v4d _tmp15 = pd0_y - xp_y;
+    const slungload_v4d _tmp16 = ((_tmp15)*(_tmp15));
+    const slungload_v4d _tmp17 = _tmp1 + _tmp16;
+    const slungload_v4d _tmp18 = 1.0/(slungload_v_sqrt(_tmp17));
+    const slungload_v4d _tmp19 = _tmp18*_tmp5;
+    const slungload_v4d _tmp20 = pd1_y - xv_y;
+    const slungload_v4d _tmp21 = ((_tmp20)*(_tmp20));
+    const slungload_v4d _tmp22 = _tmp21 + _tmp8;
+    const slungload_v4d _tmp23 = 1.0/(slungload_v_sqrt(_tmp22));
+    const slungload_v4d _tmp24 = _tmp12*_tmp23;
+    const slungload_v4d _tmp25 = _tmp15*_tmp19 + _tmp20*_tmp24 + pd2_y;
+    const slungload_v4d _tmp26 = pd0_z - xp_z;
+    const slungload_v4d _tmp27 = ((_tmp26)*(_tmp26));
+    const slungload_v4d _tmp28 = _tmp1 + _tmp27;
+    const slungload_v4d _tmp29 = 1.0/(slungload_v_sqrt(_tmp28));
+    const slungload_v4d _tmp30 = _tmp29*_tmp5;
+    const slungload_v4d _tmp31 = pd1_z - xv_z;
+    const slungload_v4d _tmp32 = ((_tmp31)*(_tmp31));
+    const slungload_v4d _tmp33 = _tmp32 + _tmp8;
+    const slungload_v4d _tmp34 = 1.0/(slungload_v_sqrt(_tmp33));
+    const slungload_v4d _tmp35 = _tmp12*_tmp34;
+    const slungload_v4d _tmp36 = _tmp26*_tmp30 + _tmp31*_tmp35 + g + pd2_z;
+    const slungload_v4d _tmp37 = ((_tmp14)*(_tmp14)) + ((_tmp25)*(_tmp25)) + ((_tmp36)*(_tmp36));
+    const slungload_v4d _tmp38 = slungload_v_sqrt(_tmp37);
+    const slungload_v4d _tmp39 = 1.0/((_tmp38));
+    const slungload_v4d _tmp40 = _tmp14*_tmp39;
+    const slungload_v4d _tmp41 = _tmp25*_tmp39;
+    const slungload_v4d _tmp42 = _tmp36*_tmp39;
+    const slungload_v4d _tmp43 = k_a*xn_y;
+    const slungload_v4d _tmp44 = k_a*xn_z;
+    const slungload_v4d _tmp45 = beta*s_p*s_v;
+    const slungload_v4d _tmp46 = _tmp23*_tmp45;
+    const slungload_v4d _tmp47 = _tmp18*_tmp46;
+    const slungload_v4d _tmp48 = -((_tmp20)*(_tmp20));
+    const slungload_v4d _tmp49 = 1.0/((_tmp22)*slungload_v_sqrt(_tmp22));
+    const slungload_v4d _tmp50 = _tmp18*_tmp45*_tmp49;
+    const slungload_v4d _tmp51 = _tmp48*_tmp50;
+    const slungload_v4d _tmp52 = -_tmp15*_tmp47 - _tmp15*_tmp51 - pd1_y + xv_y;
+    const slungload_v4d _tmp53 = _tmp34*_tmp45;
+    const slungload_v4d _tmp54 = _tmp29*_tmp53;
+    const slungload_v4d _tmp55 = -((_tmp31)*(_tmp31));
+    const slungload_v4d _tmp56 = 1.0/((_tmp33)*slungload_v_sqrt(_tmp33));
+    const slungload_v4d _tmp57 = _tmp29*_tmp45*_tmp56;
+    const slungload_v4d _tmp58 = _tmp55*_tmp57;
+    const slungload_v4d _tmp59 = -_tmp26*_tmp54 - _tmp26*_tmp58 - pd1_z + xv_z;
+    const slungload_v4d _tmp60 = _tmp52*xn_z - _tmp59*xn_y;
+    const slungload_v4d _tmp61 = 1.0/((k_Vp));
+    const slungload_v4d _tmp62 = _tmp38*_tmp61;
+    const slungload_v4d _tmp63 = 1.0/((_tmp17)*slungload_v_sqrt(_tmp17));
+    const slungload_v4d _tmp64 = _tmp5*_tmp63;
+    const slungload_v4d _tmp65 = _tmp16*_tmp64;
+    const slungload_v4d _tmp66 = _tmp19 - _tmp65;
+    const slungload_v4d _tmp67 = _tmp66*pd1_y;
+    const slungload_v4d _tmp68 = _tmp12*_tmp49;
+    const slungload_v4d _tmp69 = _tmp21*_tmp68;
+    const slungload_v4d _tmp70 = _tmp24 - _tmp69;
+    const slungload_v4d _tmp71 = _tmp70*pd2_y;
+    const slungload_v4d _tmp72 = -_tmp15*_tmp64;
+    const slungload_v4d _tmp73 = _tmp15*_tmp72;
+    const slungload_v4d _tmp74 = -_tmp19 - _tmp73;
+    const slungload_v4d _tmp75 = _tmp74*xv_y;
+    const slungload_v4d _tmp76 = -_tmp20*_tmp68;
+    const slungload_v4d _tmp77 = -_tmp20*_tmp76 - _tmp24;
+    const slungload_v4d _tmp78 = _tmp36*xn_z;
+    const slungload_v4d _tmp79 = _tmp14*xn_x;
+    const slungload_v4d _tmp80 = _tmp25*xn_y;
+    const slungload_v4d _tmp81 = _tmp79 + _tmp80;
+    const slungload_v4d _tmp82 = _tmp78 + _tmp81;
+    const slungload_v4d _tmp83 = _tmp77*_tmp82;
+    const slungload_v4d _tmp84 = _tmp83*xn_y;
+    const slungload_v4d _tmp85 = _tmp67 + _tmp71 + _tmp75 + _tmp84 + pd3_y;
+    const slungload_v4d _tmp86 = 1.0/((_tmp28)*slungload_v_sqrt(_tmp28));
+    const slungload_v4d _tmp87 = _tmp5*_tmp86;
+    const slungload_v4d _tmp88 = _tmp27*_tmp87;
+    const slungload_v4d _tmp89 = _tmp30 - _tmp88;
+    const slungload_v4d _tmp90 = _tmp89*pd1_z;
+    const slungload_v4d _tmp91 = _tmp12*_tmp56;
+    const slungload_v4d _tmp92 = _tmp32*_tmp91;
+    const slungload_v4d _tmp93 = _tmp35 - _tmp92;
+    const slungload_v4d _tmp94 = _tmp93*pd2_z;
+    const slungload_v4d _tmp95 = -_tmp26*_tmp87;
+    const slungload_v4d _tmp96 = _tmp26*_tmp95;
+    const slungload_v4d _tmp97 = -_tmp30 - _tmp96;
+    const slungload_v4d _tmp98 = _tmp97*xv_z;
+    const slungload_v4d _tmp99 = -_tmp31*_tmp91;
+    const slungload_v4d _tmp100 = -_tmp31*_tmp99 - _tmp35;
+    const slungload_v4d _tmp101 = _tmp82*xn_z - g;
+    const slungload_v4d _tmp102 = _tmp100*_tmp101;
+    const slungload_v4d _tmp103 = _tmp102 + _tmp90 + _tmp94 + _tmp98 + pd3_z;
+    const slungload_v4d _tmp104 = _tmp103*_tmp41 - _tmp42*_tmp85;
+    const slungload_v4d _tmp105 = k_a*xn_x;
+    const slungload_v4d _tmp106 = _tmp11*_tmp45;
+    const slungload_v4d _tmp107 = _tmp106*_tmp4;
+    const slungload_v4d _tmp108 = -((_tmp7)*(_tmp7));
+    const slungload_v4d _tmp109 = 1.0/((_tmp10)*slungload_v_sqrt(_tmp10));
+    const slungload_v4d _tmp110 = _tmp109*_tmp4*_tmp45;
+    const slungload_v4d _tmp111 = _tmp108*_tmp110;
+    const slungload_v4d _tmp112 = -_tmp0*_tmp107 - _tmp0*_tmp111 - pd1_x + xv_x;
+    const slungload_v4d _tmp113 = -_tmp112*xn_z + _tmp59*xn_x;
+    const slungload_v4d _tmp114 = 1.0/((_tmp3)*slungload_v_sqrt(_tmp3));
+    const slungload_v4d _tmp115 = _tmp114*_tmp5;
+    const slungload_v4d _tmp116 = _tmp115*_tmp2;
+    const slungload_v4d _tmp117 = -_tmp116 + _tmp6;
+    const slungload_v4d _tmp118 = _tmp117*pd1_x;
+    const slungload_v4d _tmp119 = _tmp109*_tmp12;
+    const slungload_v4d _tmp120 = _tmp119*_tmp9;
+    const slungload_v4d _tmp121 = -_tmp120 + _tmp13;
+    const slungload_v4d _tmp122 = _tmp121*pd2_x;
+    const slungload_v4d _tmp123 = -_tmp0*_tmp115;
+    const slungload_v4d _tmp124 = _tmp0*_tmp123;
+    const slungload_v4d _tmp125 = -_tmp124 - _tmp6;
+    const slungload_v4d _tmp126 = _tmp125*xv_x;
+    const slungload_v4d _tmp127 = -_tmp119*_tmp7;
+    const slungload_v4d _tmp128 = -_tmp127*_tmp7 - _tmp13;
+    const slungload_v4d _tmp129 = _tmp128*_tmp82;
+    const slungload_v4d _tmp130 = _tmp129*xn_x;
+    const slungload_v4d _tmp131 = _tmp118 + _tmp122 + _tmp126 + _tmp130 + pd3_x;
+    const slungload_v4d _tmp132 = -_tmp103*_tmp40 + _tmp131*_tmp36*_tmp39;
+    const slungload_v4d _tmp133 = _tmp112*xn_y - _tmp52*xn_x;
+    const slungload_v4d _tmp134 = -_tmp131*_tmp41 + _tmp40*_tmp85;
+    const slungload_v4d _tmp135 = _tmp41*k_a;
+    const slungload_v4d _tmp136 = xn_z*xw_x;
+    const slungload_v4d _tmp137 = _tmp42*k_a;
+    const slungload_v4d _tmp138 = _tmp135*xw_y;
+    const slungload_v4d _tmp139 = _tmp137*xw_z;
+    const slungload_v4d _tmp140 = _tmp131*_tmp14;
+    const slungload_v4d _tmp141 = _tmp25*_tmp85;
+    const slungload_v4d _tmp142 = _tmp103*_tmp36;
+    const slungload_v4d _tmp143 = _tmp140 + _tmp141 + _tmp142;
+    const slungload_v4d _tmp144 = xn_x*xw_y;
+    const slungload_v4d _tmp145 = -_tmp144 + xn_y*xw_x;
+    const slungload_v4d _tmp146 = xn_x*xw_z;
+    const slungload_v4d _tmp147 = -_tmp136 + _tmp146;
+    const slungload_v4d _tmp148 = -_tmp15*_tmp50;
+    const slungload_v4d _tmp149 = -_tmp148*_tmp20;
+    const slungload_v4d _tmp150 = _tmp148*_tmp20;
+    const slungload_v4d _tmp151 = 3*pd1_y - 3*xv_y;
+    const slungload_v4d _tmp152 = 1.0/((_tmp22)*(_tmp22)*slungload_v_sqrt(_tmp22));
+    const slungload_v4d _tmp153 = _tmp45*_tmp48;
+    const slungload_v4d _tmp154 = -_tmp15*_tmp152*_tmp153*_tmp18;
+    const slungload_v4d _tmp155 = 2*_tmp149 - _tmp150 - _tmp151*_tmp154 - 1;
+    const slungload_v4d _tmp156 = -_tmp26*_tmp57;
+    const slungload_v4d _tmp157 = 3*pd1_z - 3*xv_z;
+    const slungload_v4d _tmp158 = 1.0/((_tmp33)*(_tmp33)*slungload_v_sqrt(_tmp33));
+    const slungload_v4d _tmp159 = _tmp45*_tmp55;
+    const slungload_v4d _tmp160 = -_tmp158*_tmp159*_tmp26*_tmp29;
+    const slungload_v4d _tmp161 = -2*_tmp156*_tmp31 - _tmp157*_tmp160 + _tmp26*_tmp29*_tmp31*_tmp56*beta*s_p*s_v - 1;
+    const slungload_v4d _tmp162 = _tmp46*_tmp63;
+    const slungload_v4d _tmp163 = _tmp153*_tmp49*_tmp63;
+    const slungload_v4d _tmp164 = _tmp16*_tmp162 + _tmp16*_tmp163 - _tmp47 - _tmp51;
+    const slungload_v4d _tmp165 = _tmp53*_tmp86;
+    const slungload_v4d _tmp166 = _tmp159*_tmp56*_tmp86;
+    const slungload_v4d _tmp167 = _tmp165*_tmp27 + _tmp166*_tmp27 - _tmp54 - _tmp58;
+    const slungload_v4d _tmp168 = -((_tmp15)*(_tmp15));
+    const slungload_v4d _tmp169 = _tmp162*_tmp168 + _tmp163*_tmp168 + _tmp47 + _tmp51;
+    const slungload_v4d _tmp170 = -((_tmp26)*(_tmp26));
+    const slungload_v4d _tmp171 = _tmp165*_tmp170 + _tmp166*_tmp170 + _tmp54 + _tmp58;
+    const slungload_v4d _tmp172 = -_tmp149 + 2*_tmp150 + _tmp151*_tmp154 + 1;
+    const slungload_v4d _tmp173 = _tmp82*xn_z;
+    const slungload_v4d _tmp174 = 2*_tmp156*_tmp31 + _tmp157*_tmp160 - _tmp26*_tmp29*_tmp31*_tmp56*beta*s_p*s_v + 1;
+    const slungload_v4d _tmp175 = 1.0/((_tmp37));
+    const slungload_v4d _tmp176 = _tmp14*_tmp175;
+    const slungload_v4d _tmp177 = _tmp104*_tmp175;
+    const slungload_v4d _tmp178 = _tmp134*_tmp176 - _tmp177*_tmp36;
+    const slungload_v4d _tmp179 = _tmp132*_tmp176 - _tmp177*_tmp25;
+    const slungload_v4d _tmp180 = (2*_tmp140 + 2*_tmp141 + 2*_tmp142)/((_tmp37)*slungload_v_sqrt(_tmp37));
+    const slungload_v4d _tmp181 = _tmp100*xn_z;
+    const slungload_v4d _tmp182 = pd3_x*xn_x;
+    const slungload_v4d _tmp183 = pd3_y*xn_y;
+    const slungload_v4d _tmp184 = _tmp181*xn_x;
+    const slungload_v4d _tmp185 = _tmp181*xn_y;
+    const slungload_v4d _tmp186 = ((xn_z)*(xn_z));
+    const slungload_v4d _tmp187 = _tmp100*_tmp186;
+    const slungload_v4d _tmp188 = _tmp147*_tmp25;
+    const slungload_v4d _tmp189 = xn_y*xw_z;
+    const slungload_v4d _tmp190 = -_tmp189 + xn_z*xw_y;
+    const slungload_v4d _tmp191 = _tmp14*_tmp190;
+    const slungload_v4d _tmp192 = ((xn_x)*(xn_x));
+    const slungload_v4d _tmp193 = _tmp128*_tmp192;
+    const slungload_v4d _tmp194 = _tmp100*_tmp173;
+    const slungload_v4d _tmp195 = ((xn_y)*(xn_y));
+    const slungload_v4d _tmp196 = _tmp195*_tmp77;
+    const slungload_v4d _tmp197 = _tmp26*_tmp86*k_p*s_p;
+    const slungload_v4d _tmp198 = 2*pd0_z - 2*xp_z;
+    const slungload_v4d _tmp199 = 3*pd0_z - 3*xp_z;
+    const slungload_v4d _tmp200 = _tmp5/((_tmp28)*(_tmp28)*slungload_v_sqrt(_tmp28));
+    const slungload_v4d _tmp201 = _tmp200*_tmp27;
+    const slungload_v4d _tmp202 = -_tmp26*_tmp86*k_p*s_p;
+    const slungload_v4d _tmp203 = _tmp170*_tmp200;
+    const slungload_v4d _tmp204 = _tmp31*_tmp56*k_v*s_v;
+    const slungload_v4d _tmp205 = 2*pd1_z - 2*xv_z;
+    const slungload_v4d _tmp206 = _tmp12*_tmp158;
+    const slungload_v4d _tmp207 = _tmp206*_tmp32;
+    const slungload_v4d _tmp208 = -_tmp31*_tmp56*k_v*s_v;
+    const slungload_v4d _tmp209 = _tmp206*_tmp55;
+    const slungload_v4d _tmp210 = -_tmp103*_tmp180 + _tmp39*(_tmp100*_tmp145*(2*_tmp78 + _tmp81) + _tmp101*(((_tmp100)*(_tmp100))*_tmp186 + _tmp101*(-_tmp157*_tmp209 - _tmp204 - 2*_tmp31*_tmp91) - _tmp30 - _tmp96 + pd2_z*(-_tmp157*_tmp207 + _tmp205*_tmp91 - _tmp208)) + _tmp118*_tmp184 + _tmp122*_tmp184 + _tmp126*_tmp184 + _tmp181*_tmp182 + _tmp181*_tmp183 + _tmp181*_tmp188 + _tmp181*_tmp191 + _tmp185*_tmp67 + _tmp185*_tmp71 + _tmp185*_tmp75 + _tmp193*_tmp194 + _tmp194*_tmp196 + pd1_z*(_tmp187*_tmp89 + pd1_z*(-_tmp197 - _tmp198*_tmp87 + _tmp199*_tmp201) + xv_z*(_tmp199*_tmp203 - _tmp202 - 2*_tmp95)) + pd2_z*(_tmp101*(_tmp157*_tmp209 - _tmp208 - 2*_tmp99) + _tmp187*_tmp93 + _tmp30 - _tmp88 + pd2_z*(_tmp157*_tmp207 - _tmp204 - _tmp205*_tmp91)) + pd3_z*(_tmp187 + _tmp35 - _tmp92) + pd4_z + xv_z*(_tmp187*_tmp97 + pd1_z*(_tmp198*_tmp87 - _tmp199*_tmp201 - _tmp202) + xv_z*(-_tmp197 - _tmp199*_tmp203 - 2*_tmp26*_tmp87)));
+    const slungload_v4d _tmp211 = _tmp77*xn_y;
+    const slungload_v4d _tmp212 = pd3_z*xn_z;
+    const slungload_v4d _tmp213 = _tmp211*xn_x;
+    const slungload_v4d _tmp214 = _tmp211*xn_z;
+    const slungload_v4d _tmp215 = _tmp145*_tmp36;
+    const slungload_v4d _tmp216 = _tmp15*_tmp63*k_p*s_p;
+    const slungload_v4d _tmp217 = 2*pd0_y - 2*xp_y;
+    const slungload_v4d _tmp218 = 3*pd0_y - 3*xp_y;
+    const slungload_v4d _tmp219 = _tmp5/((_tmp17)*(_tmp17)*slungload_v_sqrt(_tmp17));
+    const slungload_v4d _tmp220 = _tmp16*_tmp219;
+    const slungload_v4d _tmp221 = -_tmp15*_tmp63*k_p*s_p;
+    const slungload_v4d _tmp222 = _tmp168*_tmp219;
+    const slungload_v4d _tmp223 = _tmp20*_tmp49*k_v*s_v;
+    const slungload_v4d _tmp224 = 2*pd1_y - 2*xv_y;
+    const slungload_v4d _tmp225 = _tmp12*_tmp152;
+    const slungload_v4d _tmp226 = _tmp21*_tmp225;
+    const slungload_v4d _tmp227 = -_tmp20*_tmp49*k_v*s_v;
+    const slungload_v4d _tmp228 = _tmp225*_tmp48;
+    const slungload_v4d _tmp229 = _tmp82*xn_y;
+    const slungload_v4d _tmp230 = -_tmp180*_tmp85 + _tmp39*(_tmp102*_tmp214 + _tmp118*_tmp213 + _tmp122*_tmp213 + _tmp126*_tmp213 + _tmp147*(_tmp77*_tmp80 + _tmp83) + _tmp182*_tmp211 + _tmp191*_tmp211 + _tmp193*_tmp84 + _tmp211*_tmp212 + _tmp211*_tmp215 + _tmp214*_tmp90 + _tmp214*_tmp94 + _tmp214*_tmp98 + _tmp229*(-_tmp19 + _tmp195*((_tmp77)*(_tmp77)) + _tmp229*(-_tmp151*_tmp228 - 2*_tmp20*_tmp68 - _tmp223) - _tmp73 + pd2_y*(-_tmp151*_tmp226 + _tmp224*_tmp68 - _tmp227)) + pd1_y*(_tmp196*_tmp66 + pd1_y*(-_tmp216 - _tmp217*_tmp64 + _tmp218*_tmp220) + xv_y*(_tmp218*_tmp222 - _tmp221 - 2*_tmp72)) + pd2_y*(_tmp19 + _tmp196*_tmp70 + _tmp229*(_tmp151*_tmp228 - _tmp227 - 2*_tmp76) - _tmp65 + pd2_y*(_tmp151*_tmp226 - _tmp223 - _tmp224*_tmp68)) + pd3_y*(_tmp196 + _tmp24 - _tmp69) + pd4_y + xv_y*(_tmp196*_tmp74 + pd1_y*(_tmp217*_tmp64 - _tmp218*_tmp220 - _tmp221) + xv_y*(-2*_tmp15*_tmp64 - _tmp216 - _tmp218*_tmp222)));
+    const slungload_v4d _tmp231 = _tmp40*k_a;
+    const slungload_v4d _tmp232 = _tmp231*xw_x;
+    const slungload_v4d _tmp233 = -_tmp0*_tmp110;
+    const slungload_v4d _tmp234 = 3*pd1_x - 3*xv_x;
+    const slungload_v4d _tmp235 = 1.0/((_tmp10)*(_tmp10)*slungload_v_sqrt(_tmp10));
+    const slungload_v4d _tmp236 = _tmp108*_tmp45;
+    const slungload_v4d _tmp237 = -_tmp0*_tmp235*_tmp236*_tmp4;
+    const slungload_v4d _tmp238 = _tmp0*_tmp109*_tmp4*_tmp7*beta*s_p*s_v - 2*_tmp233*_tmp7 - _tmp234*_tmp237 - 1;
+    const slungload_v4d _tmp239 = _tmp106*_tmp114;
+    const slungload_v4d _tmp240 = _tmp109*_tmp114*_tmp236;
+    const slungload_v4d _tmp241 = -_tmp107 - _tmp111 + _tmp2*_tmp239 + _tmp2*_tmp240;
+    const slungload_v4d _tmp242 = -((_tmp0)*(_tmp0));
+    const slungload_v4d _tmp243 = _tmp107 + _tmp111 + _tmp239*_tmp242 + _tmp240*_tmp242;
+    const slungload_v4d _tmp244 = -_tmp0*_tmp109*_tmp4*_tmp7*beta*s_p*s_v + 2*_tmp233*_tmp7 + _tmp234*_tmp237 + 1;
+    const slungload_v4d _tmp245 = -_tmp132*_tmp175*_tmp36 + _tmp134*_tmp175*_tmp25;
+    const slungload_v4d _tmp246 = _tmp128*xn_x;
+    const slungload_v4d _tmp247 = _tmp246*xn_y;
+    const slungload_v4d _tmp248 = _tmp246*xn_z;
+    const slungload_v4d _tmp249 = _tmp0*_tmp114*k_p*s_p;
+    const slungload_v4d _tmp250 = 2*pd0_x - 2*xp_x;
+    const slungload_v4d _tmp251 = 3*pd0_x - 3*xp_x;
+    const slungload_v4d _tmp252 = _tmp5/((_tmp3)*(_tmp3)*slungload_v_sqrt(_tmp3));
+    const slungload_v4d _tmp253 = _tmp2*_tmp252;
+    const slungload_v4d _tmp254 = -_tmp0*_tmp114*k_p*s_p;
+    const slungload_v4d _tmp255 = _tmp242*_tmp252;
+    const slungload_v4d _tmp256 = _tmp109*_tmp7*k_v*s_v;
+    const slungload_v4d _tmp257 = 2*pd1_x - 2*xv_x;
+    const slungload_v4d _tmp258 = _tmp12*_tmp235;
+    const slungload_v4d _tmp259 = _tmp258*_tmp9;
+    const slungload_v4d _tmp260 = -_tmp109*_tmp7*k_v*s_v;
+    const slungload_v4d _tmp261 = _tmp108*_tmp258;
+    const slungload_v4d _tmp262 = _tmp82*xn_x;
+    const slungload_v4d _tmp263 = -_tmp131*_tmp180 + _tmp39*(_tmp102*_tmp248 + _tmp130*_tmp196 + _tmp183*_tmp246 + _tmp188*_tmp246 + _tmp190*(_tmp128*_tmp79 + _tmp129) + _tmp212*_tmp246 + _tmp215*_tmp246 + _tmp247*_tmp67 + _tmp247*_tmp71 + _tmp247*_tmp75 + _tmp248*_tmp90 + _tmp248*_tmp94 + _tmp248*_tmp98 + _tmp262*(-_tmp124 + ((_tmp128)*(_tmp128))*_tmp192 + _tmp262*(-2*_tmp119*_tmp7 - _tmp234*_tmp261 - _tmp256) - _tmp6 + pd2_x*(_tmp119*_tmp257 - _tmp234*_tmp259 - _tmp260)) + pd1_x*(_tmp117*_tmp193 + pd1_x*(-_tmp115*_tmp250 - _tmp249 + _tmp251*_tmp253) + xv_x*(-2*_tmp123 + _tmp251*_tmp255 - _tmp254)) + pd2_x*(-_tmp116 + _tmp121*_tmp193 + _tmp262*(-2*_tmp127 + _tmp234*_tmp261 - _tmp260) + _tmp6 + pd2_x*(-_tmp119*_tmp257 + _tmp234*_tmp259 - _tmp256)) + pd3_x*(-_tmp120 + _tmp13 + _tmp193) + pd4_x + xv_x*(_tmp125*_tmp193 + pd1_x*(_tmp115*_tmp250 - _tmp251*_tmp253 - _tmp254) + xv_x*(-2*_tmp0*_tmp115 - _tmp249 - _tmp251*_tmp255)));
+    const slungload_v4d _tmp264 = _tmp229*xn_x;
+    out = _tmp40;
+    n_c[0] = out[0], n_c[3 + 0] = out[1], n_c[6 + 0] = out[2], n_c[9 + 0] = out[3];
+    out = _tmp41;
+    n_c[1] = out[0], n_c[3 + 1] = out[1], n_c[6 + 1] = out[2], n_c[9 + 1] = out[3];
+    out = _tmp42;
+    n_c[2] = out[0], n_c[3 + 2] = out[1], n_c[6 + 2] = out[2], n_c[9 + 2] = out[3];
+    out = _tmp104*_tmp39 - _tmp41*_tmp44 + _tmp42*_tmp43 + _tmp60*_tmp62;
+    w_c[0] = out[0], w_c[3 + 0] = out[1], w_c[6 + 0] = out[2], w_c[9 + 0] = out[3];
+    out = -_tmp105*_tmp42 + _tmp113*_tmp62 + _tmp132*_tmp39 + _tmp40*_tmp44;
+    w_c[1] = out[0], w_c[3 + 1] = out[1], w_c[6 + 1] = out[2], w_c[9 + 1] = out[3];
+    out = _tmp105*_tmp41 + _tmp133*_tmp62 + _tmp134*_tmp39 - _tmp40*_tmp43;
+    w_c[2] = out[0], w_c[3 + 2] = out[1], w_c[6 + 2] = out[2], w_c[9 + 2] = out[3];
+    out = -_tmp135*xn_y*xw_x - _tmp136*_tmp137 + _tmp143*_tmp39*_tmp60*_tmp61 - _tmp178*_tmp44 - _tmp179*_tmp43 + _tmp210*_tmp25*_tmp39 - _tmp230*_tmp42 + _tmp38*_tmp61*(-_tmp101*_tmp174*xn_y + _tmp145*_tmp52 - _tmp147*_tmp59 + _tmp155*pd2_y*xn_z - _tmp161*pd2_z*xn_y + _tmp164*pd1_y*xn_z - _tmp167*pd1_z*xn_y + _tmp169*xn_z*xv_y - _tmp171*xn_y*xv_z + _tmp172*_tmp173*xn_y) - xn_x*(-_tmp138 - _tmp139);
+    w_c1[0] = out[0], w_c1[3 + 0] = out[1], w_c1[6 + 0] = out[2], w_c1[9 + 0] = out[3];
+    out = _tmp105*_tmp179 + _tmp113*_tmp143*_tmp39*_tmp61 - _tmp137*xn_z*xw_y - _tmp144*_tmp231 - _tmp210*_tmp40 - _tmp245*_tmp44 + _tmp263*_tmp36*_tmp39 + _tmp38*_tmp61*(_tmp101*_tmp174*xn_x - _tmp112*_tmp145 + _tmp161*pd2_z*xn_x + _tmp167*pd1_z*xn_x + _tmp171*xn_x*xv_z - _tmp173*_tmp244*xn_x + _tmp190*_tmp59 - _tmp238*pd2_x*xn_z - _tmp241*pd1_x*xn_z - _tmp243*xn_z*xv_x) - xn_y*(-_tmp139 - _tmp232);
+    w_c1[1] = out[0], w_c1[3 + 1] = out[1], w_c1[6 + 1] = out[2], w_c1[9 + 1] = out[3];
+    out = _tmp105*_tmp178 + _tmp133*_tmp143*_tmp39*_tmp61 - _tmp135*_tmp189 + _tmp14*_tmp230*_tmp39 - _tmp146*_tmp231 + _tmp245*_tmp43 - _tmp263*_tmp41 + _tmp38*_tmp61*(_tmp112*_tmp147 - _tmp155*pd2_y*xn_x - _tmp164*pd1_y*xn_x - _tmp169*xn_x*xv_y - _tmp172*_tmp264 - _tmp190*_tmp52 + _tmp238*pd2_x*xn_y + _tmp241*pd1_x*xn_y + _tmp243*xn_y*xv_x + _tmp244*_tmp264) - xn_z*(-_tmp138 - _tmp232);
+    w_c1[2] = out[0], w_c1[3 + 2] = out[1], w_c1[6 + 2] = out[2], w_c1[9 + 2] = out[3];
+}
+#endif
 
 long slungload_backstepping_terms_batch(long n, const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *n_c, double *w_c, double *w_c1)
 {
-    long i, first_failure = 0;
-    for (i = 0; i < n; ++i) {
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            slungload_backstepping_terms_lanes(x + i * x_stride, x_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, n_c + i * 3, w_c + i * 3, w_c1 + i * 3);
+#endif
+    for (; i < n; ++i) {
         if (slungload_backstepping_terms(x + i * x_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, n_c + i * 3, w_c + i * 3, w_c1 + i * 3) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
@@ -3908,8 +8366,25 @@ int slungload_backstepping_terms_checked(const double *x, const double *jets, co
 
 long slungload_backstepping_terms_batch_checked(long n, const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *n_c, double *w_c, double *w_c1)
 {
-    long i;
-    for (i = 0; i < n; ++i)
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(x + j * x_stride, 16) || !slungload_all_finite(jets + j * jets_stride, 15) || !slungload_all_finite(P + j * P_stride, 8) || !slungload_all_finite(gains + j * gains_stride, 15) || 0)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            slungload_backstepping_terms_lanes(x + i * x_stride, x_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, n_c + i * 3, w_c + i * 3, w_c1 + i * 3);
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(n_c + j * 3, 3) || !slungload_all_finite(w_c + j * 3, 3) || !slungload_all_finite(w_c1 + j * 3, 3))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
         if (slungload_backstepping_terms_checked(x + i * x_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, n_c + i * 3, w_c + i * 3, w_c1 + i * 3) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
@@ -4253,11 +8728,358 @@ int slungload_nu_cl(const double *x, const double *jets, const double *P, const 
     nu[5] = -k_omega_psi*x_omega_psi - k_psi*sin(2*x_psi);
     return SLUNGLOAD_OK;
 }
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_nu_cl at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET static void slungload_nu_cl_lanes(const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu)
+{
+    slungload_v4d out;
+    const slungload_v4d xp_x = {x[0], x[x_stride + 0], x[2 * x_stride + 0], x[3 * x_stride + 0]};
+    const slungload_v4d xp_y = {x[1], x[x_stride + 1], x[2 * x_stride + 1], x[3 * x_stride + 1]};
+    const slungload_v4d xp_z = {x[2], x[x_stride + 2], x[2 * x_stride + 2], x[3 * x_stride + 2]};
+    const slungload_v4d xv_x = {x[3], x[x_stride + 3], x[2 * x_stride + 3], x[3 * x_stride + 3]};
+    const slungload_v4d xv_y = {x[4], x[x_stride + 4], x[2 * x_stride + 4], x[3 * x_stride + 4]};
+    const slungload_v4d xv_z = {x[5], x[x_stride + 5], x[2 * x_stride + 5], x[3 * x_stride + 5]};
+    const slungload_v4d xn_x = {x[6], x[x_stride + 6], x[2 * x_stride + 6], x[3 * x_stride + 6]};
+    const slungload_v4d xn_y = {x[7], x[x_stride + 7], x[2 * x_stride + 7], x[3 * x_stride + 7]};
+    const slungload_v4d xn_z = {x[8], x[x_stride + 8], x[2 * x_stride + 8], x[3 * x_stride + 8]};
+    const slungload_v4d xw_x = {x[9], x[x_stride + 9], x[2 * x_stride + 9], x[3 * x_stride + 9]};
+    const slungload_v4d xw_y = {x[10], x[x_stride + 10], x[2 * x_stride + 10], x[3 * x_stride + 10]};
+    const slungload_v4d xw_z = {x[11], x[x_stride + 11], x[2 * x_stride + 11], x[3 * x_stride + 11]};
+    const slungload_v4d x_theta = {x[12], x[x_stride + 12], x[2 * x_stride + 12], x[3 * x_stride + 12]};
+    const slungload_v4d x_omega_theta = {x[13], x[x_stride + 13], x[2 * x_stride + 13], x[3 * x_stride + 13]};
+    const slungload_v4d x_psi = {x[14], x[x_stride + 14], x[2 * x_stride + 14], x[3 * x_stride + 14]};
+    const slungload_v4d x_omega_psi = {x[15], x[x_stride + 15], x[2 * x_stride + 15], x[3 * x_stride + 15]};
+    const slungload_v4d pd0_x = {jets[0], jets[jets_stride + 0], jets[2 * jets_stride + 0], jets[3 * jets_stride + 0]};
+    const slungload_v4d pd0_y = {jets[1], jets[jets_stride + 1], jets[2 * jets_stride + 1], jets[3 * jets_stride + 1]};
+    const slungload_v4d pd0_z = {jets[2], jets[jets_stride + 2], jets[2 * jets_stride + 2], jets[3 * jets_stride + 2]};
+    const slungload_v4d pd1_x = {jets[3], jets[jets_stride + 3], jets[2 * jets_stride + 3], jets[3 * jets_stride + 3]};
+    const slungload_v4d pd1_y = {jets[4], jets[jets_stride + 4], jets[2 * jets_stride + 4], jets[3 * jets_stride + 4]};
+    const slungload_v4d pd1_z = {jets[5], jets[jets_stride + 5], jets[2 * jets_stride + 5], jets[3 * jets_stride + 5]};
+    const slungload_v4d pd2_x = {jets[6], jets[jets_stride + 6], jets[2 * jets_stride + 6], jets[3 * jets_stride + 6]};
+    const slungload_v4d pd2_y = {jets[7], jets[jets_stride + 7], jets[2 * jets_stride + 7], jets[3 * jets_stride + 7]};
+    const slungload_v4d pd2_z = {jets[8], jets[jets_stride + 8], jets[2 * jets_stride + 8], jets[3 * jets_stride + 8]};
+    const slungload_v4d pd3_x = {jets[9], jets[jets_stride + 9], jets[2 * jets_stride + 9], jets[3 * jets_stride + 9]};
+    const slungload_v4d pd3_y = {jets[10], jets[jets_stride + 10], jets[2 * jets_stride + 10], jets[3 * jets_stride + 10]};
+    const slungload_v4d pd3_z = {jets[11], jets[jets_stride + 11], jets[2 * jets_stride + 11], jets[3 * jets_stride + 11]};
+    const slungload_v4d pd4_x = {jets[12], jets[jets_stride + 12], jets[2 * jets_stride + 12], jets[3 * jets_stride + 12]};
+    const slungload_v4d pd4_y = {jets[13], jets[jets_stride + 13], jets[2 * jets_stride + 13], jets[3 * jets_stride + 13]};
+    const slungload_v4d pd4_z = {jets[14], jets[jets_stride + 14], jets[2 * jets_stride + 14], jets[3 * jets_stride + 14]};
+    const slungload_v4d g = {P[7], P[P_stride + 7], P[2 * P_stride + 7], P[3 * P_stride + 7]};
+    const slungload_v4d theta_star = {gains[0], gains[gains_stride + 0], gains[2 * gains_stride + 0], gains[3 * gains_stride + 0]};
+    const slungload_v4d k_theta = {gains[1], gains[gains_stride + 1], gains[2 * gains_stride + 1], gains[3 * gains_stride + 1]};
+    const slungload_v4d k_omega_theta = {gains[2], gains[gains_stride + 2], gains[2 * gains_stride + 2], gains[3 * gains_stride + 2]};
+    const slungload_v4d k_psi = {gains[3], gains[gains_stride + 3], gains[2 * gains_stride + 3], gains[3 * gains_stride + 3]};
+    const slungload_v4d k_omega_psi = {gains[4], gains[gains_stride + 4], gains[2 * gains_stride + 4], gains[3 * gains_stride + 4]};
+    const slungload_v4d k_p = {gains[5], gains[gains_stride + 5], gains[2 * gains_stride + 5], gains[3 * gains_stride + 5]};
+    const slungload_v4d k_v = {gains[6], gains[gains_stride + 6], gains[2 * gains_stride + 6], gains[3 * gains_stride + 6]};
+    const slungload_v4d s_p = {gains[7], gains[gains_stride + 7], gains[2 * gains_stride + 7], gains[3 * gains_stride + 7]};
+    const slungload_v4d s_v = {gains[8], gains[gains_stride + 8], gains[2 * gains_stride + 8], gains[3 * gains_stride + 8]};
+    const slungload_v4d beta = {gains[9], gains[gains_stride + 9], gains[2 * gains_stride + 9], gains[3 * gains_stride + 9]};
+    const slungload_v4d k_a = {gains[10], gains[gains_stride + 10], gains[2 * gains_stride + 10], gains[3 * gains_stride + 10]};
+    const slungload_v4d k_d = {gains[11], gains[gains_stride + 11], gains[2 * gains_stride + 11], gains[3 * gains_stride + 11]};
+    const slungload_v4d k_Vp = {gains[12], gains[gains_stride + 12], gains[2 * gains_stride + 12], gains[3 * gains_stride + 12]};
+    const slungload_v4d k_Vd = {gains[13], gains[gains_stride + 13], gains[2 * gains_stride + 13], gains[3 * gains_stride + 13]};
+    const slungload_v4d _tmp0 = pd0_z - xp_z;
+    const slungload_v4d _tmp1 = ((s_p)*(s_p));
+    const slungload_v4d _tmp2 = ((_tmp0)*(_tmp0));
+    const slungload_v4d _tmp3 = _tmp1 + _tmp2;
+    const slungload_v4d _tmp4 = 1.0/(slungload_v_sqrt(_tmp3));
+    const slungload_v4d _tmp5 = k_p*s_p;
+    const slungload_v4d _tmp6 = _tmp4*_tmp5;
+    const slungload_v4d _tmp7 = pd1_z - xv_z;
+    const slungload_v4d _tmp8 = ((s_v)*(s_v));
+    const slungload_v4d _tmp9 = ((_tmp7)*(_tmp7));
+    const slungload_v4d _tmp10 = _tmp8 + _tmp9;
+    const slungload_v4d _tmp11 = 1.0/(slungload_v_sqrt(_tmp10));
+    const slungload_v4d _tmp12 = k_v*s_v;
+    const slungload_v4d _tmp13 = _tmp11*_tmp12;
+    const slungload_v4d _tmp14 = _tmp0*_tmp6 + _tmp13*_tmp7 + g + pd2_z;
+    const slungload_v4d _tmp15 = _tmp14*xn_z;
+    const slungload_v4d _tmp16 = pd0_x - xp_x;
+    const slungload_v4d _tmp17 = ((_tmp16)*(_tmp16));
+    const slungload_v4d _tmp18 = _tmp1 + _tmp17;
+    const slungload_v4d _tmp19 = 1.0/(slungload_v_sqrt(_tmp18));
+    const slungload_v4d _tmp20 = _tmp19*_tmp5;
+    const slungload_v4d _tmp21 = pd1_x - xv_x;
+    const slungload_v4d _tmp22 = ((_tmp21)*(_tmp21));
+    const slungload_v4d _tmp23 = _tmp22 + _tmp8;
+    const slungload_v4d _tmp24 = 1.0/(slungload_v_sqrt(_tmp23));
+    const slungload_v4d _tmp25 = _tmp12*_tmp24;
+    const slungload_v4d _tmp26 = _tmp16*_tmp20 + _tmp21*_tmp25 + pd2_x;
+    const slungload_v4d _tmp27 = _tmp26*xn_x;
+    const slungload_v4d _tmp28 = pd0_y - xp_y;
+    const slungload_v4d _tmp29 = ((_tmp28)*(_tmp28));
+    const slungload_v4d _tmp30 = _tmp1 + _tmp29;
+    const slungload_v4d _tmp31 = 1.0/(slungload_v_sqrt(_tmp30));
+    const slungload_v4d _tmp32 = _tmp31*_tmp5;
+    const slungload_v4d _tmp33 = pd1_y - xv_y;
+    const slungload_v4d _tmp34 = ((_tmp33)*(_tmp33));
+    const slungload_v4d _tmp35 = _tmp34 + _tmp8;
+    const slungload_v4d _tmp36 = 1.0/(slungload_v_sqrt(_tmp35));
+    const slungload_v4d _tmp37 = _tmp12*_tmp36;
+    const slungload_v4d _tmp38 = _tmp28*_tmp32 + _tmp33*_tmp37 + pd2_y;
+    const slungload_v4d _tmp39 = _tmp38*xn_y;
+    const slungload_v4d _tmp40 = _tmp27 + _tmp39;
+    const slungload_v4d _tmp41 = _tmp15 + _tmp40;
+    const slungload_v4d _tmp42 = ((_tmp14)*(_tmp14)) + ((_tmp26)*(_tmp26)) + ((_tmp38)*(_tmp38));
+    const slungload_v4d _tmp43 = slungload_v_sqrt(_tmp42);
+    const slungload_v4d _tmp44 = 1.0/((_tmp43));
+    const slungload_v4d _tmp45 = k_a*xw_x;
+    const slungload_v4d _tmp46 = _tmp44*_tmp45;
+    const slungload_v4d _tmp47 = _tmp38*_tmp44;
+    const slungload_v4d _tmp48 = 1.0/((k_Vd));
+    const slungload_v4d _tmp49 = _tmp48*k_Vp;
+    const slungload_v4d _tmp50 = k_a*xw_y;
+    const slungload_v4d _tmp51 = _tmp47*_tmp50;
+    const slungload_v4d _tmp52 = _tmp14*_tmp44;
+    const slungload_v4d _tmp53 = k_a*xw_z;
+    const slungload_v4d _tmp54 = _tmp52*_tmp53;
+    const slungload_v4d _tmp55 = 1.0/((k_Vp));
+    const slungload_v4d _tmp56 = beta*s_p*s_v;
+    const slungload_v4d _tmp57 = _tmp36*_tmp56;
+    const slungload_v4d _tmp58 = _tmp31*_tmp57;
+    const slungload_v4d _tmp59 = -((_tmp33)*(_tmp33));
+    const slungload_v4d _tmp60 = 1.0/((_tmp35)*slungload_v_sqrt(_tmp35));
+    const slungload_v4d _tmp61 = _tmp31*_tmp56*_tmp60;
+    const slungload_v4d _tmp62 = _tmp59*_tmp61;
+    const slungload_v4d _tmp63 = -_tmp28*_tmp58 - _tmp28*_tmp62 - pd1_y + xv_y;
+    const slungload_v4d _tmp64 = _tmp11*_tmp56;
+    const slungload_v4d _tmp65 = _tmp4*_tmp64;
+    const slungload_v4d _tmp66 = -((_tmp7)*(_tmp7));
+    const slungload_v4d _tmp67 = 1.0/((_tmp10)*slungload_v_sqrt(_tmp10));
+    const slungload_v4d _tmp68 = _tmp4*_tmp56*_tmp67;
+    const slungload_v4d _tmp69 = _tmp66*_tmp68;
+    const slungload_v4d _tmp70 = -_tmp0*_tmp65 - _tmp0*_tmp69 - pd1_z + xv_z;
+    const slungload_v4d _tmp71 = _tmp63*xn_z - _tmp70*xn_y;
+    const slungload_v4d _tmp72 = 1.0/((_tmp18)*slungload_v_sqrt(_tmp18));
+    const slungload_v4d _tmp73 = _tmp5*_tmp72;
+    const slungload_v4d _tmp74 = _tmp17*_tmp73;
+    const slungload_v4d _tmp75 = _tmp20 - _tmp74;
+    const slungload_v4d _tmp76 = _tmp75*pd1_x;
+    const slungload_v4d _tmp77 = 1.0/((_tmp23)*slungload_v_sqrt(_tmp23));
+    const slungload_v4d _tmp78 = _tmp12*_tmp77;
+    const slungload_v4d _tmp79 = _tmp22*_tmp78;
+    const slungload_v4d _tmp80 = _tmp25 - _tmp79;
+    const slungload_v4d _tmp81 = _tmp80*pd2_x;
+    const slungload_v4d _tmp82 = -_tmp16*_tmp73;
+    const slungload_v4d _tmp83 = _tmp16*_tmp82;
+    const slungload_v4d _tmp84 = -_tmp20 - _tmp83;
+    const slungload_v4d _tmp85 = _tmp84*xv_x;
+    const slungload_v4d _tmp86 = -_tmp21*_tmp78;
+    const slungload_v4d _tmp87 = -_tmp21*_tmp86 - _tmp25;
+    const slungload_v4d _tmp88 = _tmp41*_tmp87;
+    const slungload_v4d _tmp89 = _tmp88*xn_x;
+    const slungload_v4d _tmp90 = _tmp76 + _tmp81 + _tmp85 + _tmp89 + pd3_x;
+    const slungload_v4d _tmp91 = _tmp26*_tmp90;
+    const slungload_v4d _tmp92 = 1.0/((_tmp30)*slungload_v_sqrt(_tmp30));
+    const slungload_v4d _tmp93 = _tmp5*_tmp92;
+    const slungload_v4d _tmp94 = _tmp29*_tmp93;
+    const slungload_v4d _tmp95 = _tmp32 - _tmp94;
+    const slungload_v4d _tmp96 = _tmp95*pd1_y;
+    const slungload_v4d _tmp97 = _tmp12*_tmp60;
+    const slungload_v4d _tmp98 = _tmp34*_tmp97;
+    const slungload_v4d _tmp99 = _tmp37 - _tmp98;
+    const slungload_v4d _tmp100 = _tmp99*pd2_y;
+    const slungload_v4d _tmp101 = -_tmp28*_tmp93;
+    const slungload_v4d _tmp102 = _tmp101*_tmp28;
+    const slungload_v4d _tmp103 = -_tmp102 - _tmp32;
+    const slungload_v4d _tmp104 = _tmp103*xv_y;
+    const slungload_v4d _tmp105 = -_tmp33*_tmp97;
+    const slungload_v4d _tmp106 = -_tmp105*_tmp33 - _tmp37;
+    const slungload_v4d _tmp107 = _tmp106*_tmp41;
+    const slungload_v4d _tmp108 = _tmp107*xn_y;
+    const slungload_v4d _tmp109 = _tmp100 + _tmp104 + _tmp108 + _tmp96 + pd3_y;
+    const slungload_v4d _tmp110 = _tmp109*_tmp38;
+    const slungload_v4d _tmp111 = 1.0/((_tmp3)*slungload_v_sqrt(_tmp3));
+    const slungload_v4d _tmp112 = _tmp111*_tmp5;
+    const slungload_v4d _tmp113 = _tmp112*_tmp2;
+    const slungload_v4d _tmp114 = -_tmp113 + _tmp6;
+    const slungload_v4d _tmp115 = _tmp114*pd1_z;
+    const slungload_v4d _tmp116 = _tmp12*_tmp67;
+    const slungload_v4d _tmp117 = _tmp116*_tmp9;
+    const slungload_v4d _tmp118 = -_tmp117 + _tmp13;
+    const slungload_v4d _tmp119 = _tmp118*pd2_z;
+    const slungload_v4d _tmp120 = -_tmp0*_tmp112;
+    const slungload_v4d _tmp121 = _tmp0*_tmp120;
+    const slungload_v4d _tmp122 = -_tmp121 - _tmp6;
+    const slungload_v4d _tmp123 = _tmp122*xv_z;
+    const slungload_v4d _tmp124 = -_tmp116*_tmp7;
+    const slungload_v4d _tmp125 = -_tmp124*_tmp7 - _tmp13;
+    const slungload_v4d _tmp126 = _tmp41*xn_z - g;
+    const slungload_v4d _tmp127 = _tmp125*_tmp126;
+    const slungload_v4d _tmp128 = _tmp115 + _tmp119 + _tmp123 + _tmp127 + pd3_z;
+    const slungload_v4d _tmp129 = _tmp128*_tmp14;
+    const slungload_v4d _tmp130 = _tmp110 + _tmp129 + _tmp91;
+    const slungload_v4d _tmp131 = -xn_x*xw_y + xn_y*xw_x;
+    const slungload_v4d _tmp132 = xn_x*xw_z - xn_z*xw_x;
+    const slungload_v4d _tmp133 = -_tmp28*_tmp61;
+    const slungload_v4d _tmp134 = -_tmp133*_tmp33;
+    const slungload_v4d _tmp135 = _tmp133*_tmp33;
+    const slungload_v4d _tmp136 = 3*pd1_y - 3*xv_y;
+    const slungload_v4d _tmp137 = 1.0/((_tmp35)*(_tmp35)*slungload_v_sqrt(_tmp35));
+    const slungload_v4d _tmp138 = _tmp56*_tmp59;
+    const slungload_v4d _tmp139 = -_tmp137*_tmp138*_tmp28*_tmp31;
+    const slungload_v4d _tmp140 = 2*_tmp134 - _tmp135 - _tmp136*_tmp139 - 1;
+    const slungload_v4d _tmp141 = -_tmp0*_tmp68;
+    const slungload_v4d _tmp142 = 3*pd1_z - 3*xv_z;
+    const slungload_v4d _tmp143 = 1.0/((_tmp10)*(_tmp10)*slungload_v_sqrt(_tmp10));
+    const slungload_v4d _tmp144 = _tmp56*_tmp66;
+    const slungload_v4d _tmp145 = -_tmp0*_tmp143*_tmp144*_tmp4;
+    const slungload_v4d _tmp146 = _tmp0*_tmp4*_tmp67*_tmp7*beta*s_p*s_v - 2*_tmp141*_tmp7 - _tmp142*_tmp145 - 1;
+    const slungload_v4d _tmp147 = _tmp57*_tmp92;
+    const slungload_v4d _tmp148 = _tmp138*_tmp60*_tmp92;
+    const slungload_v4d _tmp149 = _tmp147*_tmp29 + _tmp148*_tmp29 - _tmp58 - _tmp62;
+    const slungload_v4d _tmp150 = _tmp111*_tmp64;
+    const slungload_v4d _tmp151 = _tmp111*_tmp144*_tmp67;
+    const slungload_v4d _tmp152 = _tmp150*_tmp2 + _tmp151*_tmp2 - _tmp65 - _tmp69;
+    const slungload_v4d _tmp153 = -((_tmp28)*(_tmp28));
+    const slungload_v4d _tmp154 = _tmp147*_tmp153 + _tmp148*_tmp153 + _tmp58 + _tmp62;
+    const slungload_v4d _tmp155 = -((_tmp0)*(_tmp0));
+    const slungload_v4d _tmp156 = _tmp150*_tmp155 + _tmp151*_tmp155 + _tmp65 + _tmp69;
+    const slungload_v4d _tmp157 = -_tmp134 + 2*_tmp135 + _tmp136*_tmp139 + 1;
+    const slungload_v4d _tmp158 = _tmp41*xn_z;
+    const slungload_v4d _tmp159 = -_tmp0*_tmp4*_tmp67*_tmp7*beta*s_p*s_v + 2*_tmp141*_tmp7 + _tmp142*_tmp145 + 1;
+    const slungload_v4d _tmp160 = k_a*xn_y;
+    const slungload_v4d _tmp161 = k_a*xn_z;
+    const slungload_v4d _tmp162 = _tmp43*_tmp55;
+    const slungload_v4d _tmp163 = _tmp128*_tmp44;
+    const slungload_v4d _tmp164 = -_tmp109*_tmp52 + _tmp163*_tmp38;
+    const slungload_v4d _tmp165 = _tmp160*_tmp52 - _tmp161*_tmp47 + _tmp162*_tmp71 + _tmp164*_tmp44;
+    const slungload_v4d _tmp166 = _tmp26*_tmp44;
+    const slungload_v4d _tmp167 = _tmp109*_tmp166 - _tmp47*_tmp90;
+    const slungload_v4d _tmp168 = 1.0/((_tmp42));
+    const slungload_v4d _tmp169 = _tmp168*_tmp26;
+    const slungload_v4d _tmp170 = _tmp164*_tmp168;
+    const slungload_v4d _tmp171 = -_tmp14*_tmp170 + _tmp167*_tmp169;
+    const slungload_v4d _tmp172 = _tmp14*_tmp44*_tmp90 - _tmp163*_tmp26;
+    const slungload_v4d _tmp173 = _tmp169*_tmp172 - _tmp170*_tmp38;
+    const slungload_v4d _tmp174 = (2*_tmp110 + 2*_tmp129 + 2*_tmp91)/((_tmp42)*slungload_v_sqrt(_tmp42));
+    const slungload_v4d _tmp175 = _tmp125*xn_z;
+    const slungload_v4d _tmp176 = pd3_x*xn_x;
+    const slungload_v4d _tmp177 = pd3_y*xn_y;
+    const slungload_v4d _tmp178 = _tmp175*xn_x;
+    const slungload_v4d _tmp179 = _tmp175*xn_y;
+    const slungload_v4d _tmp180 = ((xn_z)*(xn_z));
+    const slungload_v4d _tmp181 = _tmp125*_tmp180;
+    const slungload_v4d _tmp182 = _tmp132*_tmp38;
+    const slungload_v4d _tmp183 = -xn_y*xw_z + xn_z*xw_y;
+    const slungload_v4d _tmp184 = _tmp183*_tmp26;
+    const slungload_v4d _tmp185 = ((xn_x)*(xn_x));
+    const slungload_v4d _tmp186 = _tmp185*_tmp87;
+    const slungload_v4d _tmp187 = _tmp125*_tmp158;
+    const slungload_v4d _tmp188 = ((xn_y)*(xn_y));
+    const slungload_v4d _tmp189 = _tmp106*_tmp188;
+    const slungload_v4d _tmp190 = _tmp0*_tmp111*k_p*s_p;
+    const slungload_v4d _tmp191 = 2*pd0_z - 2*xp_z;
+    const slungload_v4d _tmp192 = 3*pd0_z - 3*xp_z;
+    const slungload_v4d _tmp193 = _tmp5/((_tmp3)*(_tmp3)*slungload_v_sqrt(_tmp3));
+    const slungload_v4d _tmp194 = _tmp193*_tmp2;
+    const slungload_v4d _tmp195 = -_tmp0*_tmp111*k_p*s_p;
+    const slungload_v4d _tmp196 = _tmp155*_tmp193;
+    const slungload_v4d _tmp197 = _tmp67*_tmp7*k_v*s_v;
+    const slungload_v4d _tmp198 = 2*pd1_z - 2*xv_z;
+    const slungload_v4d _tmp199 = _tmp12*_tmp143;
+    const slungload_v4d _tmp200 = _tmp199*_tmp9;
+    const slungload_v4d _tmp201 = -_tmp67*_tmp7*k_v*s_v;
+    const slungload_v4d _tmp202 = _tmp199*_tmp66;
+    const slungload_v4d _tmp203 = -_tmp128*_tmp174 + _tmp44*(_tmp100*_tmp179 + _tmp104*_tmp179 + _tmp125*_tmp131*(2*_tmp15 + _tmp40) + _tmp126*(-_tmp121 + ((_tmp125)*(_tmp125))*_tmp180 + _tmp126*(-2*_tmp116*_tmp7 - _tmp142*_tmp202 - _tmp197) - _tmp6 + pd2_z*(_tmp116*_tmp198 - _tmp142*_tmp200 - _tmp201)) + _tmp175*_tmp176 + _tmp175*_tmp177 + _tmp175*_tmp182 + _tmp175*_tmp184 + _tmp178*_tmp76 + _tmp178*_tmp81 + _tmp178*_tmp85 + _tmp179*_tmp96 + _tmp186*_tmp187 + _tmp187*_tmp189 + pd1_z*(_tmp114*_tmp181 + pd1_z*(-_tmp112*_tmp191 - _tmp190 + _tmp192*_tmp194) + xv_z*(-2*_tmp120 + _tmp192*_tmp196 - _tmp195)) + pd2_z*(-_tmp113 + _tmp118*_tmp181 + _tmp126*(-2*_tmp124 + _tmp142*_tmp202 - _tmp201) + _tmp6 + pd2_z*(-_tmp116*_tmp198 + _tmp142*_tmp200 - _tmp197)) + pd3_z*(-_tmp117 + _tmp13 + _tmp181) + pd4_z + xv_z*(_tmp122*_tmp181 + pd1_z*(_tmp112*_tmp191 - _tmp192*_tmp194 - _tmp195) + xv_z*(-2*_tmp0*_tmp112 - _tmp190 - _tmp192*_tmp196)));
+    const slungload_v4d _tmp204 = _tmp106*xn_y;
+    const slungload_v4d _tmp205 = pd3_z*xn_z;
+    const slungload_v4d _tmp206 = _tmp204*xn_x;
+    const slungload_v4d _tmp207 = _tmp204*xn_z;
+    const slungload_v4d _tmp208 = _tmp131*_tmp14;
+    const slungload_v4d _tmp209 = _tmp28*_tmp92*k_p*s_p;
+    const slungload_v4d _tmp210 = 2*pd0_y - 2*xp_y;
+    const slungload_v4d _tmp211 = 3*pd0_y - 3*xp_y;
+    const slungload_v4d _tmp212 = _tmp5/((_tmp30)*(_tmp30)*slungload_v_sqrt(_tmp30));
+    const slungload_v4d _tmp213 = _tmp212*_tmp29;
+    const slungload_v4d _tmp214 = -_tmp28*_tmp92*k_p*s_p;
+    const slungload_v4d _tmp215 = _tmp153*_tmp212;
+    const slungload_v4d _tmp216 = _tmp33*_tmp60*k_v*s_v;
+    const slungload_v4d _tmp217 = 2*pd1_y - 2*xv_y;
+    const slungload_v4d _tmp218 = _tmp12*_tmp137;
+    const slungload_v4d _tmp219 = _tmp218*_tmp34;
+    const slungload_v4d _tmp220 = -_tmp33*_tmp60*k_v*s_v;
+    const slungload_v4d _tmp221 = _tmp218*_tmp59;
+    const slungload_v4d _tmp222 = _tmp41*xn_y;
+    const slungload_v4d _tmp223 = -_tmp109*_tmp174 + _tmp44*(_tmp108*_tmp186 + _tmp115*_tmp207 + _tmp119*_tmp207 + _tmp123*_tmp207 + _tmp127*_tmp207 + _tmp132*(_tmp106*_tmp39 + _tmp107) + _tmp176*_tmp204 + _tmp184*_tmp204 + _tmp204*_tmp205 + _tmp204*_tmp208 + _tmp206*_tmp76 + _tmp206*_tmp81 + _tmp206*_tmp85 + _tmp222*(-_tmp102 + ((_tmp106)*(_tmp106))*_tmp188 + _tmp222*(-_tmp136*_tmp221 - _tmp216 - 2*_tmp33*_tmp97) - _tmp32 + pd2_y*(-_tmp136*_tmp219 + _tmp217*_tmp97 - _tmp220)) + pd1_y*(_tmp189*_tmp95 + pd1_y*(-_tmp209 - _tmp210*_tmp93 + _tmp211*_tmp213) + xv_y*(-2*_tmp101 + _tmp211*_tmp215 - _tmp214)) + pd2_y*(_tmp189*_tmp99 + _tmp222*(-2*_tmp105 + _tmp136*_tmp221 - _tmp220) + _tmp32 - _tmp94 + pd2_y*(_tmp136*_tmp219 - _tmp216 - _tmp217*_tmp97)) + pd3_y*(_tmp189 + _tmp37 - _tmp98) + pd4_y + xv_y*(_tmp103*_tmp189 + pd1_y*(_tmp210*_tmp93 - _tmp211*_tmp213 - _tmp214) + xv_y*(-_tmp209 - _tmp211*_tmp215 - 2*_tmp28*_tmp93)));
+    const slungload_v4d _tmp224 = k_a*xn_x;
+    const slungload_v4d _tmp225 = _tmp24*_tmp56;
+    const slungload_v4d _tmp226 = _tmp19*_tmp225;
+    const slungload_v4d _tmp227 = -((_tmp21)*(_tmp21));
+    const slungload_v4d _tmp228 = _tmp19*_tmp56*_tmp77;
+    const slungload_v4d _tmp229 = _tmp227*_tmp228;
+    const slungload_v4d _tmp230 = -_tmp16*_tmp226 - _tmp16*_tmp229 - pd1_x + xv_x;
+    const slungload_v4d _tmp231 = _tmp230*xn_y - _tmp63*xn_x;
+    const slungload_v4d _tmp232 = -_tmp160*_tmp166 + _tmp162*_tmp231 + _tmp167*_tmp44 + _tmp224*_tmp47;
+    const slungload_v4d _tmp233 = -_tmp230*xn_z + _tmp70*xn_x;
+    const slungload_v4d _tmp234 = _tmp161*_tmp166 + _tmp162*_tmp233 + _tmp172*_tmp44 - _tmp224*_tmp52;
+    const slungload_v4d _tmp235 = _tmp165*xn_x + _tmp232*xn_z + _tmp234*xn_y;
+    const slungload_v4d _tmp236 = -_tmp130*_tmp44*_tmp55*_tmp71 - _tmp14*_tmp44*_tmp48*k_Vp*xn_y + _tmp15*_tmp46 + _tmp160*_tmp173 + _tmp161*_tmp171 - _tmp203*_tmp38*_tmp44 + _tmp223*_tmp52 - _tmp232*_tmp235*xn_y + _tmp234*_tmp235*xn_z + _tmp39*_tmp46 - _tmp43*_tmp55*(-_tmp126*_tmp159*xn_y + _tmp131*_tmp63 - _tmp132*_tmp70 + _tmp140*pd2_y*xn_z - _tmp146*pd2_z*xn_y + _tmp149*pd1_y*xn_z - _tmp152*pd1_z*xn_y + _tmp154*xn_z*xv_y - _tmp156*xn_y*xv_z + _tmp157*_tmp158*xn_y) + _tmp47*_tmp49*xn_z + k_d*(-_tmp165 + xw_x) + xn_x*(-_tmp51 - _tmp54);
+    const slungload_v4d _tmp237 = _tmp44*_tmp50;
+    const slungload_v4d _tmp238 = _tmp166*_tmp45;
+    const slungload_v4d _tmp239 = -_tmp16*_tmp228;
+    const slungload_v4d _tmp240 = 3*pd1_x - 3*xv_x;
+    const slungload_v4d _tmp241 = 1.0/((_tmp23)*(_tmp23)*slungload_v_sqrt(_tmp23));
+    const slungload_v4d _tmp242 = _tmp227*_tmp56;
+    const slungload_v4d _tmp243 = -_tmp16*_tmp19*_tmp241*_tmp242;
+    const slungload_v4d _tmp244 = _tmp16*_tmp19*_tmp21*_tmp77*beta*s_p*s_v - 2*_tmp21*_tmp239 - _tmp240*_tmp243 - 1;
+    const slungload_v4d _tmp245 = _tmp225*_tmp72;
+    const slungload_v4d _tmp246 = _tmp242*_tmp72*_tmp77;
+    const slungload_v4d _tmp247 = _tmp17*_tmp245 + _tmp17*_tmp246 - _tmp226 - _tmp229;
+    const slungload_v4d _tmp248 = -((_tmp16)*(_tmp16));
+    const slungload_v4d _tmp249 = _tmp226 + _tmp229 + _tmp245*_tmp248 + _tmp246*_tmp248;
+    const slungload_v4d _tmp250 = -_tmp16*_tmp19*_tmp21*_tmp77*beta*s_p*s_v + 2*_tmp21*_tmp239 + _tmp240*_tmp243 + 1;
+    const slungload_v4d _tmp251 = -_tmp14*_tmp168*_tmp172 + _tmp167*_tmp168*_tmp38;
+    const slungload_v4d _tmp252 = _tmp87*xn_x;
+    const slungload_v4d _tmp253 = _tmp252*xn_y;
+    const slungload_v4d _tmp254 = _tmp252*xn_z;
+    const slungload_v4d _tmp255 = _tmp16*_tmp72*k_p*s_p;
+    const slungload_v4d _tmp256 = 2*pd0_x - 2*xp_x;
+    const slungload_v4d _tmp257 = 3*pd0_x - 3*xp_x;
+    const slungload_v4d _tmp258 = _tmp5/((_tmp18)*(_tmp18)*slungload_v_sqrt(_tmp18));
+    const slungload_v4d _tmp259 = _tmp17*_tmp258;
+    const slungload_v4d _tmp260 = -_tmp16*_tmp72*k_p*s_p;
+    const slungload_v4d _tmp261 = _tmp248*_tmp258;
+    const slungload_v4d _tmp262 = _tmp21*_tmp77*k_v*s_v;
+    const slungload_v4d _tmp263 = 2*pd1_x - 2*xv_x;
+    const slungload_v4d _tmp264 = _tmp12*_tmp241;
+    const slungload_v4d _tmp265 = _tmp22*_tmp264;
+    const slungload_v4d _tmp266 = -_tmp21*_tmp77*k_v*s_v;
+    const slungload_v4d _tmp267 = _tmp227*_tmp264;
+    const slungload_v4d _tmp268 = _tmp41*xn_x;
+    const slungload_v4d _tmp269 = -_tmp174*_tmp90 + _tmp44*(_tmp100*_tmp253 + _tmp104*_tmp253 + _tmp115*_tmp254 + _tmp119*_tmp254 + _tmp123*_tmp254 + _tmp127*_tmp254 + _tmp177*_tmp252 + _tmp182*_tmp252 + _tmp183*(_tmp27*_tmp87 + _tmp88) + _tmp189*_tmp89 + _tmp205*_tmp252 + _tmp208*_tmp252 + _tmp253*_tmp96 + _tmp268*(_tmp185*((_tmp87)*(_tmp87)) - _tmp20 + _tmp268*(-2*_tmp21*_tmp78 - _tmp240*_tmp267 - _tmp262) - _tmp83 + pd2_x*(-_tmp240*_tmp265 + _tmp263*_tmp78 - _tmp266)) + pd1_x*(_tmp186*_tmp75 + pd1_x*(-_tmp255 - _tmp256*_tmp73 + _tmp257*_tmp259) + xv_x*(_tmp257*_tmp261 - _tmp260 - 2*_tmp82)) + pd2_x*(_tmp186*_tmp80 + _tmp20 + _tmp268*(_tmp240*_tmp267 - _tmp266 - 2*_tmp86) - _tmp74 + pd2_x*(_tmp240*_tmp265 - _tmp262 - _tmp263*_tmp78)) + pd3_x*(_tmp186 + _tmp25 - _tmp79) + pd4_x + xv_x*(_tmp186*_tmp84 + pd1_x*(_tmp256*_tmp73 - _tmp257*_tmp259 - _tmp260) + xv_x*(-2*_tmp16*_tmp73 - _tmp255 - _tmp257*_tmp261)));
+    const slungload_v4d _tmp270 = -_tmp130*_tmp233*_tmp44*_tmp55 - _tmp14*_tmp269*_tmp44 + _tmp15*_tmp237 + _tmp161*_tmp251 - _tmp165*_tmp235*xn_z + _tmp166*_tmp203 - _tmp173*_tmp224 + _tmp232*_tmp235*xn_x + _tmp237*_tmp27 - _tmp26*_tmp44*_tmp48*k_Vp*xn_z - _tmp43*_tmp55*(_tmp126*_tmp159*xn_x - _tmp131*_tmp230 + _tmp146*pd2_z*xn_x + _tmp152*pd1_z*xn_x + _tmp156*xn_x*xv_z - _tmp158*_tmp250*xn_x + _tmp183*_tmp70 - _tmp244*pd2_x*xn_z - _tmp247*pd1_x*xn_z - _tmp249*xn_z*xv_x) + _tmp49*_tmp52*xn_x + k_d*(-_tmp234 + xw_y) + xn_y*(-_tmp238 - _tmp54);
+    const slungload_v4d _tmp271 = _tmp44*_tmp53;
+    const slungload_v4d _tmp272 = _tmp222*xn_x;
+    const slungload_v4d _tmp273 = -_tmp130*_tmp231*_tmp44*_tmp55 - _tmp160*_tmp251 + _tmp165*_tmp235*xn_y + _tmp166*_tmp49*xn_y - _tmp171*_tmp224 - _tmp223*_tmp26*_tmp44 - _tmp234*_tmp235*xn_x + _tmp269*_tmp47 + _tmp27*_tmp271 + _tmp271*_tmp39 - _tmp38*_tmp44*_tmp48*k_Vp*xn_x - _tmp43*_tmp55*(_tmp132*_tmp230 - _tmp140*pd2_y*xn_x - _tmp149*pd1_y*xn_x - _tmp154*xn_x*xv_y - _tmp157*_tmp272 - _tmp183*_tmp63 + _tmp244*pd2_x*xn_y + _tmp247*pd1_x*xn_y + _tmp249*xn_y*xv_x + _tmp250*_tmp272) + k_d*(-_tmp232 + xw_z) + xn_z*(-_tmp238 - _tmp51);
+    const slungload_v4d _tmp274 = -_tmp236*xn_x - _tmp270*xn_y - _tmp273*xn_z;
+    out = _tmp41;
+    nu[0] = out[0], nu[6 + 0] = out[1], nu[12 + 0] = out[2], nu[18 + 0] = out[3];
+    out = -_tmp236 - _tmp274*xn_x;
+    nu[1] = out[0], nu[6 + 1] = out[1], nu[12 + 1] = out[2], nu[18 + 1] = out[3];
+    out = -_tmp270 - _tmp274*xn_y;
+    nu[2] = out[0], nu[6 + 2] = out[1], nu[12 + 2] = out[2], nu[18 + 2] = out[3];
+    out = -_tmp273 - _tmp274*xn_z;
+    nu[3] = out[0], nu[6 + 3] = out[1], nu[12 + 3] = out[2], nu[18 + 3] = out[3];
+    out = -k_omega_theta*x_omega_theta - k_theta*(-theta_star + x_theta)/(x_theta*(-x_theta + ((1.0/4.0))*SLUNGLOAD_PI));
+    nu[4] = out[0], nu[6 + 4] = out[1], nu[12 + 4] = out[2], nu[18 + 4] = out[3];
+    out = -k_omega_psi*x_omega_psi - k_psi*slungload_v_sin(2*x_psi);
+    nu[5] = out[0], nu[6 + 5] = out[1], nu[12 + 5] = out[2], nu[18 + 5] = out[3];
+}
+#endif
 
 long slungload_nu_cl_batch(long n, const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu)
 {
-    long i, first_failure = 0;
-    for (i = 0; i < n; ++i) {
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            slungload_nu_cl_lanes(x + i * x_stride, x_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, nu + i * 6);
+#endif
+    for (; i < n; ++i) {
         if (slungload_nu_cl(x + i * x_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, nu + i * 6) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
@@ -4269,8 +9091,8 @@ long slungload_nu_cl_batch(long n, const double *x, long x_stride, const double 
 
 long slungload_closed_loop_input_batch(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u)
 {
-    long i, first_failure = 0;
-    for (i = 0; i < n; ++i) {
+    long i = 0, first_failure = 0;
+    for (; i < n; ++i) {
         if (slungload_closed_loop_input(z + i * z_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
@@ -4292,8 +9114,8 @@ int slungload_closed_loop_input_checked(const double *z, const double *jets, con
 
 long slungload_closed_loop_input_batch_checked(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u)
 {
-    long i;
-    for (i = 0; i < n; ++i)
+    long i = 0;
+    for (; i < n; ++i)
         if (slungload_closed_loop_input_checked(z + i * z_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
@@ -4398,11 +9220,137 @@ int slungload_attitude_vector_field(const double *zbar, const double *v, const d
     zbar_dot[23] = omega_r2_x*r2_y - omega_r2_y*r2_x;
     return SLUNGLOAD_OK;
 }
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_attitude_vector_field at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET static void slungload_attitude_vector_field_lanes(const double *zbar, long zbar_stride, const double *v, long v_stride, const double *P, long P_stride, double *zbar_dot)
+{
+    slungload_v4d out;
+    const slungload_v4d p_x = {zbar[0], zbar[zbar_stride + 0], zbar[2 * zbar_stride + 0], zbar[3 * zbar_stride + 0]};
+    const slungload_v4d p_y = {zbar[1], zbar[zbar_stride + 1], zbar[2 * zbar_stride + 1], zbar[3 * zbar_stride + 1]};
+    const slungload_v4d p_z = {zbar[2], zbar[zbar_stride + 2], zbar[2 * zbar_stride + 2], zbar[3 * zbar_stride + 2]};
+    const slungload_v4d p1_x = {zbar[3], zbar[zbar_stride + 3], zbar[2 * zbar_stride + 3], zbar[3 * zbar_stride + 3]};
+    const slungload_v4d p1_y = {zbar[4], zbar[zbar_stride + 4], zbar[2 * zbar_stride + 4], zbar[3 * zbar_stride + 4]};
+    const slungload_v4d p1_z = {zbar[5], zbar[zbar_stride + 5], zbar[2 * zbar_stride + 5], zbar[3 * zbar_stride + 5]};
+    const slungload_v4d p2_x = {zbar[6], zbar[zbar_stride + 6], zbar[2 * zbar_stride + 6], zbar[3 * zbar_stride + 6]};
+    const slungload_v4d p2_y = {zbar[7], zbar[zbar_stride + 7], zbar[2 * zbar_stride + 7], zbar[3 * zbar_stride + 7]};
+    const slungload_v4d p2_z = {zbar[8], zbar[zbar_stride + 8], zbar[2 * zbar_stride + 8], zbar[3 * zbar_stride + 8]};
+    const slungload_v4d v_x = {zbar[9], zbar[zbar_stride + 9], zbar[2 * zbar_stride + 9], zbar[3 * zbar_stride + 9]};
+    const slungload_v4d v_y = {zbar[10], zbar[zbar_stride + 10], zbar[2 * zbar_stride + 10], zbar[3 * zbar_stride + 10]};
+    const slungload_v4d v_z = {zbar[11], zbar[zbar_stride + 11], zbar[2 * zbar_stride + 11], zbar[3 * zbar_stride + 11]};
+    const slungload_v4d v1_x = {zbar[12], zbar[zbar_stride + 12], zbar[2 * zbar_stride + 12], zbar[3 * zbar_stride + 12]};
+    const slungload_v4d v1_y = {zbar[13], zbar[zbar_stride + 13], zbar[2 * zbar_stride + 13], zbar[3 * zbar_stride + 13]};
+    const slungload_v4d v1_z = {zbar[14], zbar[zbar_stride + 14], zbar[2 * zbar_stride + 14], zbar[3 * zbar_stride + 14]};
+    const slungload_v4d v2_x = {zbar[15], zbar[zbar_stride + 15], zbar[2 * zbar_stride + 15], zbar[3 * zbar_stride + 15]};
+    const slungload_v4d v2_y = {zbar[16], zbar[zbar_stride + 16], zbar[2 * zbar_stride + 16], zbar[3 * zbar_stride + 16]};
+    const slungload_v4d v2_z = {zbar[17], zbar[zbar_stride + 17], zbar[2 * zbar_stride + 17], zbar[3 * zbar_stride + 17]};
+    const slungload_v4d r1_x = {zbar[18], zbar[zbar_stride + 18], zbar[2 * zbar_stride + 18], zbar[3 * zbar_stride + 18]};
+    const slungload_v4d r1_y = {zbar[19], zbar[zbar_stride + 19], zbar[2 * zbar_stride + 19], zbar[3 * zbar_stride + 19]};
+    const slungload_v4d r1_z = {zbar[20], zbar[zbar_stride + 20], zbar[2 * zbar_stride + 20], zbar[3 * zbar_stride + 20]};
+    const slungload_v4d r2_x = {zbar[21], zbar[zbar_stride + 21], zbar[2 * zbar_stride + 21], zbar[3 * zbar_stride + 21]};
+    const slungload_v4d r2_y = {zbar[22], zbar[zbar_stride + 22], zbar[2 * zbar_stride + 22], zbar[3 * zbar_stride + 22]};
+    const slungload_v4d r2_z = {zbar[23], zbar[zbar_stride + 23], zbar[2 * zbar_stride + 23], zbar[3 * zbar_stride + 23]};
+    const slungload_v4d U_1 = {v[0], v[v_stride + 0], v[2 * v_stride + 0], v[3 * v_stride + 0]};
+    const slungload_v4d U_2 = {v[1], v[v_stride + 1], v[2 * v_stride + 1], v[3 * v_stride + 1]};
+    const slungload_v4d omega_r1_x = {v[2], v[v_stride + 2], v[2 * v_stride + 2], v[3 * v_stride + 2]};
+    const slungload_v4d omega_r1_y = {v[3], v[v_stride + 3], v[2 * v_stride + 3], v[3 * v_stride + 3]};
+    const slungload_v4d omega_r1_z = {v[4], v[v_stride + 4], v[2 * v_stride + 4], v[3 * v_stride + 4]};
+    const slungload_v4d omega_r2_x = {v[5], v[v_stride + 5], v[2 * v_stride + 5], v[3 * v_stride + 5]};
+    const slungload_v4d omega_r2_y = {v[6], v[v_stride + 6], v[2 * v_stride + 6], v[3 * v_stride + 6]};
+    const slungload_v4d omega_r2_z = {v[7], v[v_stride + 7], v[2 * v_stride + 7], v[3 * v_stride + 7]};
+    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
+    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
+    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
+    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
+    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
+    const slungload_v4d g = {P[7], P[P_stride + 7], P[2 * P_stride + 7], P[3 * P_stride + 7]};
+    const slungload_v4d inv_l1 = 1.0/((l1));
+    const slungload_v4d inv_l2 = 1.0/((l2));
+    const slungload_v4d inv_m1 = 1.0/((m1));
+    const slungload_v4d inv_m2 = 1.0/((m2));
+    const slungload_v4d k1 = inv_m1*m;
+    const slungload_v4d k2 = inv_m2*m;
+    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
+    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
+    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
+    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
+    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
+    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
+    const slungload_v4d _tmp0 = k1 + 1;
+    const slungload_v4d _tmp1 = k2 + 1;
+    const slungload_v4d _tmp2 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
+    const slungload_v4d _tmp3 = 1.0/((_tmp0*_tmp1 - ((_tmp2)*(_tmp2))));
+    const slungload_v4d _tmp4 = U_1*inv_m1*(n1_x*r1_x + n1_y*r1_y + n1_z*r1_z) + inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
+    const slungload_v4d _tmp5 = U_2*inv_m2*(n2_x*r2_x + n2_y*r2_y + n2_z*r2_z) + inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z)));
+    const slungload_v4d T1_per_m = _tmp3*(_tmp1*_tmp4 - _tmp2*_tmp5);
+    const slungload_v4d _tmp6 = T1_per_m*n1_x;
+    const slungload_v4d _tmp7 = T1_per_m*n1_y;
+    const slungload_v4d _tmp8 = T1_per_m*n1_z;
+    const slungload_v4d T2_per_m = _tmp3*(_tmp0*_tmp5 - _tmp2*_tmp4);
+    const slungload_v4d _tmp9 = T2_per_m*n2_x;
+    const slungload_v4d _tmp10 = T2_per_m*n2_y;
+    const slungload_v4d _tmp11 = T2_per_m*n2_z;
+    out = v_x;
+    zbar_dot[0] = out[0], zbar_dot[24 + 0] = out[1], zbar_dot[48 + 0] = out[2], zbar_dot[72 + 0] = out[3];
+    out = v_y;
+    zbar_dot[1] = out[0], zbar_dot[24 + 1] = out[1], zbar_dot[48 + 1] = out[2], zbar_dot[72 + 1] = out[3];
+    out = v_z;
+    zbar_dot[2] = out[0], zbar_dot[24 + 2] = out[1], zbar_dot[48 + 2] = out[2], zbar_dot[72 + 2] = out[3];
+    out = v1_x;
+    zbar_dot[3] = out[0], zbar_dot[24 + 3] = out[1], zbar_dot[48 + 3] = out[2], zbar_dot[72 + 3] = out[3];
+    out = v1_y;
+    zbar_dot[4] = out[0], zbar_dot[24 + 4] = out[1], zbar_dot[48 + 4] = out[2], zbar_dot[72 + 4] = out[3];
+    out = v1_z;
+    zbar_dot[5] = out[0], zbar_dot[24 + 5] = out[1], zbar_dot[48 + 5] = out[2], zbar_dot[72 + 5] = out[3];
+    out = v2_x;
+    zbar_dot[6] = out[0], zbar_dot[24 + 6] = out[1], zbar_dot[48 + 6] = out[2], zbar_dot[72 + 6] = out[3];
+    out = v2_y;
+    zbar_dot[7] = out[0], zbar_dot[24 + 7] = out[1], zbar_dot[48 + 7] = out[2], zbar_dot[72 + 7] = out[3];
+    out = v2_z;
+    zbar_dot[8] = out[0], zbar_dot[24 + 8] = out[1], zbar_dot[48 + 8] = out[2], zbar_dot[72 + 8] = out[3];
+    out = _tmp6 + _tmp9;
+    zbar_dot[9] = out[0], zbar_dot[24 + 9] = out[1], zbar_dot[48 + 9] = out[2], zbar_dot[72 + 9] = out[3];
+    out = _tmp10 + _tmp7;
+    zbar_dot[10] = out[0], zbar_dot[24 + 10] = out[1], zbar_dot[48 + 10] = out[2], zbar_dot[72 + 10] = out[3];
+    out = _tmp11 + _tmp8 - g;
+    zbar_dot[11] = out[0], zbar_dot[24 + 11] = out[1], zbar_dot[48 + 11] = out[2], zbar_dot[72 + 11] = out[3];
+    out = U_1*inv_m1*r1_x - _tmp6*k1;
+    zbar_dot[12] = out[0], zbar_dot[24 + 12] = out[1], zbar_dot[48 + 12] = out[2], zbar_dot[72 + 12] = out[3];
+    out = U_1*inv_m1*r1_y - _tmp7*k1;
+    zbar_dot[13] = out[0], zbar_dot[24 + 13] = out[1], zbar_dot[48 + 13] = out[2], zbar_dot[72 + 13] = out[3];
+    out = U_1*inv_m1*r1_z - _tmp8*k1 - g;
+    zbar_dot[14] = out[0], zbar_dot[24 + 14] = out[1], zbar_dot[48 + 14] = out[2], zbar_dot[72 + 14] = out[3];
+    out = U_2*inv_m2*r2_x - _tmp9*k2;
+    zbar_dot[15] = out[0], zbar_dot[24 + 15] = out[1], zbar_dot[48 + 15] = out[2], zbar_dot[72 + 15] = out[3];
+    out = U_2*inv_m2*r2_y - _tmp10*k2;
+    zbar_dot[16] = out[0], zbar_dot[24 + 16] = out[1], zbar_dot[48 + 16] = out[2], zbar_dot[72 + 16] = out[3];
+    out = U_2*inv_m2*r2_z - _tmp11*k2 - g;
+    zbar_dot[17] = out[0], zbar_dot[24 + 17] = out[1], zbar_dot[48 + 17] = out[2], zbar_dot[72 + 17] = out[3];
+    out = omega_r1_y*r1_z - omega_r1_z*r1_y;
+    zbar_dot[18] = out[0], zbar_dot[24 + 18] = out[1], zbar_dot[48 + 18] = out[2], zbar_dot[72 + 18] = out[3];
+    out = -omega_r1_x*r1_z + omega_r1_z*r1_x;
+    zbar_dot[19] = out[0], zbar_dot[24 + 19] = out[1], zbar_dot[48 + 19] = out[2], zbar_dot[72 + 19] = out[3];
+    out = omega_r1_x*r1_y - omega_r1_y*r1_x;
+    zbar_dot[20] = out[0], zbar_dot[24 + 20] = out[1], zbar_dot[48 + 20] = out[2], zbar_dot[72 + 20] = out[3];
+    out = omega_r2_y*r2_z - omega_r2_z*r2_y;
+    zbar_dot[21] = out[0], zbar_dot[24 + 21] = out[1], zbar_dot[48 + 21] = out[2], zbar_dot[72 + 21] = out[3];
+    out = -omega_r2_x*r2_z + omega_r2_z*r2_x;
+    zbar_dot[22] = out[0], zbar_dot[24 + 22] = out[1], zbar_dot[48 + 22] = out[2], zbar_dot[72 + 22] = out[3];
+    out = omega_r2_x*r2_y - omega_r2_y*r2_x;
+    zbar_dot[23] = out[0], zbar_dot[24 + 23] = out[1], zbar_dot[48 + 23] = out[2], zbar_dot[72 + 23] = out[3];
+}
+#endif
 
 long slungload_attitude_vector_field_batch(long n, const double *zbar, long zbar_stride, const double *v, long v_stride, const double *P, long P_stride, double *zbar_dot)
 {
-    long i, first_failure = 0;
-    for (i = 0; i < n; ++i) {
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            slungload_attitude_vector_field_lanes(zbar + i * zbar_stride, zbar_stride, v + i * v_stride, v_stride, P + i * P_stride, P_stride, zbar_dot + i * 24);
+#endif
+    for (; i < n; ++i) {
         if (slungload_attitude_vector_field(zbar + i * zbar_stride, v + i * v_stride, P + i * P_stride, zbar_dot + i * 24) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
@@ -4423,8 +9371,25 @@ int slungload_attitude_vector_field_checked(const double *zbar, const double *v,
 
 long slungload_attitude_vector_field_batch_checked(long n, const double *zbar, long zbar_stride, const double *v, long v_stride, const double *P, long P_stride, double *zbar_dot)
 {
-    long i;
-    for (i = 0; i < n; ++i)
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(zbar + j * zbar_stride, 24) || !slungload_all_finite(v + j * v_stride, 8) || !slungload_all_finite(P + j * P_stride, 8) || 0)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            slungload_attitude_vector_field_lanes(zbar + i * zbar_stride, zbar_stride, v + i * v_stride, v_stride, P + i * P_stride, P_stride, zbar_dot + i * 24);
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(zbar_dot + j * 24, 24))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
         if (slungload_attitude_vector_field_checked(zbar + i * zbar_stride, v + i * v_stride, P + i * P_stride, zbar_dot + i * 24) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
@@ -4588,11 +9553,204 @@ int slungload_state_transform_rate(const double *z, const double *zdot, const do
     x_dot[15] = _tmp23*d_tmp10*(nd1_y - nd2_y) + _tmp23*d_tmp11*(-nd1_x + nd2_x) + _tmp32*dnd1_y - _tmp32*dnd2_y - _tmp33*dnd1_x + _tmp33*dnd2_x - _tmp34*d_tmp12 - _tmp34*d_tmp13;
     return SLUNGLOAD_OK;
 }
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_state_transform_rate at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET static void slungload_state_transform_rate_lanes(const double *z, long z_stride, const double *zdot, long zdot_stride, const double *P, long P_stride, double *x, double *x_dot)
+{
+    slungload_v4d out;
+    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
+    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
+    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
+    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
+    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
+    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
+    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
+    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
+    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
+    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
+    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
+    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
+    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
+    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
+    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
+    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
+    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
+    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
+    const slungload_v4d dp_x = {zdot[0], zdot[zdot_stride + 0], zdot[2 * zdot_stride + 0], zdot[3 * zdot_stride + 0]};
+    const slungload_v4d dp_y = {zdot[1], zdot[zdot_stride + 1], zdot[2 * zdot_stride + 1], zdot[3 * zdot_stride + 1]};
+    const slungload_v4d dp_z = {zdot[2], zdot[zdot_stride + 2], zdot[2 * zdot_stride + 2], zdot[3 * zdot_stride + 2]};
+    const slungload_v4d dp1_x = {zdot[3], zdot[zdot_stride + 3], zdot[2 * zdot_stride + 3], zdot[3 * zdot_stride + 3]};
+    const slungload_v4d dp1_y = {zdot[4], zdot[zdot_stride + 4], zdot[2 * zdot_stride + 4], zdot[3 * zdot_stride + 4]};
+    const slungload_v4d dp1_z = {zdot[5], zdot[zdot_stride + 5], zdot[2 * zdot_stride + 5], zdot[3 * zdot_stride + 5]};
+    const slungload_v4d dp2_x = {zdot[6], zdot[zdot_stride + 6], zdot[2 * zdot_stride + 6], zdot[3 * zdot_stride + 6]};
+    const slungload_v4d dp2_y = {zdot[7], zdot[zdot_stride + 7], zdot[2 * zdot_stride + 7], zdot[3 * zdot_stride + 7]};
+    const slungload_v4d dp2_z = {zdot[8], zdot[zdot_stride + 8], zdot[2 * zdot_stride + 8], zdot[3 * zdot_stride + 8]};
+    const slungload_v4d dv_x = {zdot[9], zdot[zdot_stride + 9], zdot[2 * zdot_stride + 9], zdot[3 * zdot_stride + 9]};
+    const slungload_v4d dv_y = {zdot[10], zdot[zdot_stride + 10], zdot[2 * zdot_stride + 10], zdot[3 * zdot_stride + 10]};
+    const slungload_v4d dv_z = {zdot[11], zdot[zdot_stride + 11], zdot[2 * zdot_stride + 11], zdot[3 * zdot_stride + 11]};
+    const slungload_v4d dv1_x = {zdot[12], zdot[zdot_stride + 12], zdot[2 * zdot_stride + 12], zdot[3 * zdot_stride + 12]};
+    const slungload_v4d dv1_y = {zdot[13], zdot[zdot_stride + 13], zdot[2 * zdot_stride + 13], zdot[3 * zdot_stride + 13]};
+    const slungload_v4d dv1_z = {zdot[14], zdot[zdot_stride + 14], zdot[2 * zdot_stride + 14], zdot[3 * zdot_stride + 14]};
+    const slungload_v4d dv2_x = {zdot[15], zdot[zdot_stride + 15], zdot[2 * zdot_stride + 15], zdot[3 * zdot_stride + 15]};
+    const slungload_v4d dv2_y = {zdot[16], zdot[zdot_stride + 16], zdot[2 * zdot_stride + 16], zdot[3 * zdot_stride + 16]};
+    const slungload_v4d dv2_z = {zdot[17], zdot[zdot_stride + 17], zdot[2 * zdot_stride + 17], zdot[3 * zdot_stride + 17]};
+    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
+    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
+    const slungload_v4d w1 = {P[5], P[P_stride + 5], P[2 * P_stride + 5], P[3 * P_stride + 5]};
+    const slungload_v4d w2 = {P[6], P[P_stride + 6], P[2 * P_stride + 6], P[3 * P_stride + 6]};
+    const slungload_v4d inv_l1 = 1.0/((l1));
+    const slungload_v4d inv_l2 = 1.0/((l2));
+    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
+    const slungload_v4d dn1_x = dp1_x*inv_l1 - dp_x*inv_l1;
+    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
+    const slungload_v4d dn1_y = dp1_y*inv_l1 - dp_y*inv_l1;
+    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
+    const slungload_v4d dn1_z = dp1_z*inv_l1 - dp_z*inv_l1;
+    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
+    const slungload_v4d dn2_x = dp2_x*inv_l2 - dp_x*inv_l2;
+    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
+    const slungload_v4d dn2_y = dp2_y*inv_l2 - dp_y*inv_l2;
+    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
+    const slungload_v4d dn2_z = dp2_z*inv_l2 - dp_z*inv_l2;
+    const slungload_v4d nd1_x = inv_l1*(v1_x - v_x);
+    const slungload_v4d dnd1_x = dv1_x*inv_l1 - dv_x*inv_l1;
+    const slungload_v4d nd1_y = inv_l1*(v1_y - v_y);
+    const slungload_v4d dnd1_y = dv1_y*inv_l1 - dv_y*inv_l1;
+    const slungload_v4d nd1_z = inv_l1*(v1_z - v_z);
+    const slungload_v4d dnd1_z = dv1_z*inv_l1 - dv_z*inv_l1;
+    const slungload_v4d nd2_x = inv_l2*(v2_x - v_x);
+    const slungload_v4d dnd2_x = dv2_x*inv_l2 - dv_x*inv_l2;
+    const slungload_v4d nd2_y = inv_l2*(v2_y - v_y);
+    const slungload_v4d dnd2_y = dv2_y*inv_l2 - dv_y*inv_l2;
+    const slungload_v4d nd2_z = inv_l2*(v2_z - v_z);
+    const slungload_v4d dnd2_z = dv2_z*inv_l2 - dv_z*inv_l2;
+    const slungload_v4d _tmp0 = n1_x*w1 + n2_x*w2;
+    const slungload_v4d d_tmp0 = dn1_x*w1 + dn2_x*w2;
+    const slungload_v4d _tmp1 = n1_y*w1 + n2_y*w2;
+    const slungload_v4d d_tmp1 = dn1_y*w1 + dn2_y*w2;
+    const slungload_v4d _tmp2 = n1_z*w1 + n2_z*w2;
+    const slungload_v4d d_tmp2 = dn1_z*w1 + dn2_z*w2;
+    const slungload_v4d _tmp3 = ((_tmp0)*(_tmp0)) + ((_tmp1)*(_tmp1)) + ((_tmp2)*(_tmp2));
+    const slungload_v4d d_tmp3 = 2*_tmp0*d_tmp0 + 2*_tmp1*d_tmp1 + 2*_tmp2*d_tmp2;
+    const slungload_v4d _tmp4 = 1.0/(slungload_v_sqrt(_tmp3));
+    const slungload_v4d d_tmp4 = -(1.0/2.0)*d_tmp3/((_tmp3)*slungload_v_sqrt(_tmp3));
+    const slungload_v4d _tmp5 = 1.0/((_tmp3));
+    const slungload_v4d d_tmp5 = -d_tmp3/((_tmp3)*(_tmp3));
+    const slungload_v4d _tmp6 = nd1_z*w1 + nd2_z*w2;
+    const slungload_v4d d_tmp6 = dnd1_z*w1 + dnd2_z*w2;
+    const slungload_v4d _tmp7 = nd1_y*w1 + nd2_y*w2;
+    const slungload_v4d d_tmp7 = dnd1_y*w1 + dnd2_y*w2;
+    const slungload_v4d _tmp8 = nd1_x*w1 + nd2_x*w2;
+    const slungload_v4d d_tmp8 = dnd1_x*w1 + dnd2_x*w2;
+    const slungload_v4d _tmp9 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
+    const slungload_v4d d_tmp9 = dn1_x*n2_x + dn1_y*n2_y + dn1_z*n2_z + dn2_x*n1_x + dn2_y*n1_y + dn2_z*n1_z;
+    const slungload_v4d _tmp10 = n1_x - n2_x;
+    const slungload_v4d d_tmp10 = dn1_x - dn2_x;
+    const slungload_v4d _tmp11 = n1_y - n2_y;
+    const slungload_v4d d_tmp11 = dn1_y - dn2_y;
+    const slungload_v4d _tmp12 = ((_tmp10)*(_tmp10));
+    const slungload_v4d _tmp13 = ((_tmp11)*(_tmp11));
+    const slungload_v4d d_tmp13 = 2*_tmp11*d_tmp11;
+    const slungload_v4d _tmp14 = 2*_tmp10;
+    const slungload_v4d d_tmp12 = _tmp14*d_tmp10;
+    const slungload_v4d _tmp15 = _tmp1*_tmp6 - _tmp2*_tmp7;
+    const slungload_v4d _tmp16 = _tmp0*_tmp6 - _tmp2*_tmp8;
+    const slungload_v4d _tmp17 = _tmp0*_tmp7 - _tmp1*_tmp8;
+    const slungload_v4d _tmp18 = 1 - ((_tmp9)*(_tmp9));
+    const slungload_v4d _tmp19 = 1.0/(slungload_v_sqrt(_tmp18));
+    const slungload_v4d _tmp20 = n1_x*nd2_x + n1_y*nd2_y + n1_z*nd2_z + n2_x*nd1_x + n2_y*nd1_y + n2_z*nd1_z;
+    const slungload_v4d _tmp21 = _tmp12 - _tmp13;
+    const slungload_v4d _tmp22 = _tmp12 + _tmp13;
+    const slungload_v4d _tmp23 = 1.0/((_tmp22));
+    const slungload_v4d _tmp24 = _tmp10*nd1_y - _tmp10*nd2_y - _tmp11*nd1_x + _tmp11*nd2_x;
+    const slungload_v4d _tmp25 = _tmp5*d_tmp6;
+    const slungload_v4d _tmp26 = _tmp5*_tmp6;
+    const slungload_v4d _tmp27 = _tmp2*_tmp5;
+    const slungload_v4d _tmp28 = _tmp5*d_tmp2;
+    const slungload_v4d _tmp29 = 1.0/((4*((_tmp10)*(_tmp10))*((_tmp11)*(_tmp11)) + ((_tmp21)*(_tmp21))));
+    const slungload_v4d _tmp30 = _tmp10*_tmp29;
+    const slungload_v4d _tmp31 = _tmp11*_tmp30;
+    const slungload_v4d _tmp32 = _tmp10*_tmp23;
+    const slungload_v4d _tmp33 = _tmp11*_tmp23;
+    const slungload_v4d _tmp34 = _tmp24/((_tmp22)*(_tmp22));
+    out = p_x;
+    x[0] = out[0], x[16 + 0] = out[1], x[32 + 0] = out[2], x[48 + 0] = out[3];
+    out = p_y;
+    x[1] = out[0], x[16 + 1] = out[1], x[32 + 1] = out[2], x[48 + 1] = out[3];
+    out = p_z;
+    x[2] = out[0], x[16 + 2] = out[1], x[32 + 2] = out[2], x[48 + 2] = out[3];
+    out = v_x;
+    x[3] = out[0], x[16 + 3] = out[1], x[32 + 3] = out[2], x[48 + 3] = out[3];
+    out = v_y;
+    x[4] = out[0], x[16 + 4] = out[1], x[32 + 4] = out[2], x[48 + 4] = out[3];
+    out = v_z;
+    x[5] = out[0], x[16 + 5] = out[1], x[32 + 5] = out[2], x[48 + 5] = out[3];
+    out = _tmp0*_tmp4;
+    x[6] = out[0], x[16 + 6] = out[1], x[32 + 6] = out[2], x[48 + 6] = out[3];
+    out = _tmp1*_tmp4;
+    x[7] = out[0], x[16 + 7] = out[1], x[32 + 7] = out[2], x[48 + 7] = out[3];
+    out = _tmp2*_tmp4;
+    x[8] = out[0], x[16 + 8] = out[1], x[32 + 8] = out[2], x[48 + 8] = out[3];
+    out = _tmp15*_tmp5;
+    x[9] = out[0], x[16 + 9] = out[1], x[32 + 9] = out[2], x[48 + 9] = out[3];
+    out = -_tmp16*_tmp5;
+    x[10] = out[0], x[16 + 10] = out[1], x[32 + 10] = out[2], x[48 + 10] = out[3];
+    out = _tmp17*_tmp5;
+    x[11] = out[0], x[16 + 11] = out[1], x[32 + 11] = out[2], x[48 + 11] = out[3];
+    out = slungload_v_acos(_tmp9);
+    x[12] = out[0], x[16 + 12] = out[1], x[32 + 12] = out[2], x[48 + 12] = out[3];
+    out = -_tmp19*_tmp20;
+    x[13] = out[0], x[16 + 13] = out[1], x[32 + 13] = out[2], x[48 + 13] = out[3];
+    out = ((1.0/2.0))*slungload_v_atan2(_tmp11*_tmp14, _tmp21);
+    x[14] = out[0], x[16 + 14] = out[1], x[32 + 14] = out[2], x[48 + 14] = out[3];
+    out = _tmp23*_tmp24;
+    x[15] = out[0], x[16 + 15] = out[1], x[32 + 15] = out[2], x[48 + 15] = out[3];
+    out = dp_x;
+    x_dot[0] = out[0], x_dot[16 + 0] = out[1], x_dot[32 + 0] = out[2], x_dot[48 + 0] = out[3];
+    out = dp_y;
+    x_dot[1] = out[0], x_dot[16 + 1] = out[1], x_dot[32 + 1] = out[2], x_dot[48 + 1] = out[3];
+    out = dp_z;
+    x_dot[2] = out[0], x_dot[16 + 2] = out[1], x_dot[32 + 2] = out[2], x_dot[48 + 2] = out[3];
+    out = dv_x;
+    x_dot[3] = out[0], x_dot[16 + 3] = out[1], x_dot[32 + 3] = out[2], x_dot[48 + 3] = out[3];
+    out = dv_y;
+    x_dot[4] = out[0], x_dot[16 + 4] = out[1], x_dot[32 + 4] = out[2], x_dot[48 + 4] = out[3];
+    out = dv_z;
+    x_dot[5] = out[0], x_dot[16 + 5] = out[1], x_dot[32 + 5] = out[2], x_dot[48 + 5] = out[3];
+    out = _tmp0*d_tmp4 + _tmp4*d_tmp0;
+    x_dot[6] = out[0], x_dot[16 + 6] = out[1], x_dot[32 + 6] = out[2], x_dot[48 + 6] = out[3];
+    out = _tmp1*d_tmp4 + _tmp4*d_tmp1;
+    x_dot[7] = out[0], x_dot[16 + 7] = out[1], x_dot[32 + 7] = out[2], x_dot[48 + 7] = out[3];
+    out = _tmp2*d_tmp4 + _tmp4*d_tmp2;
+    x_dot[8] = out[0], x_dot[16 + 8] = out[1], x_dot[32 + 8] = out[2], x_dot[48 + 8] = out[3];
+    out = _tmp1*_tmp25 + _tmp15*d_tmp5 + _tmp26*d_tmp1 - _tmp27*d_tmp7 - _tmp28*_tmp7;
+    x_dot[9] = out[0], x_dot[16 + 9] = out[1], x_dot[32 + 9] = out[2], x_dot[48 + 9] = out[3];
+    out = -_tmp0*_tmp25 - _tmp16*d_tmp5 - _tmp26*d_tmp0 + _tmp27*d_tmp8 + _tmp28*_tmp8;
+    x_dot[10] = out[0], x_dot[16 + 10] = out[1], x_dot[32 + 10] = out[2], x_dot[48 + 10] = out[3];
+    out = _tmp0*_tmp5*d_tmp7 - _tmp1*_tmp5*d_tmp8 + _tmp17*d_tmp5 + _tmp5*_tmp7*d_tmp0 - _tmp5*_tmp8*d_tmp1;
+    x_dot[11] = out[0], x_dot[16 + 11] = out[1], x_dot[32 + 11] = out[2], x_dot[48 + 11] = out[3];
+    out = -_tmp19*d_tmp9;
+    x_dot[12] = out[0], x_dot[16 + 12] = out[1], x_dot[32 + 12] = out[2], x_dot[48 + 12] = out[3];
+    out = -_tmp19*dn1_x*nd2_x - _tmp19*dn1_y*nd2_y - _tmp19*dn1_z*nd2_z - _tmp19*dn2_x*nd1_x - _tmp19*dn2_y*nd1_y - _tmp19*dn2_z*nd1_z - _tmp19*dnd1_x*n2_x - _tmp19*dnd1_y*n2_y - _tmp19*dnd1_z*n2_z - _tmp19*dnd2_x*n1_x - _tmp19*dnd2_y*n1_y - _tmp19*dnd2_z*n1_z - _tmp20*_tmp9*d_tmp9/((_tmp18)*slungload_v_sqrt(_tmp18));
+    x_dot[13] = out[0], x_dot[16 + 13] = out[1], x_dot[32 + 13] = out[2], x_dot[48 + 13] = out[3];
+    out = _tmp11*_tmp21*_tmp29*d_tmp10 + _tmp21*_tmp30*d_tmp11 - _tmp31*d_tmp12 + _tmp31*d_tmp13;
+    x_dot[14] = out[0], x_dot[16 + 14] = out[1], x_dot[32 + 14] = out[2], x_dot[48 + 14] = out[3];
+    out = _tmp23*d_tmp10*(nd1_y - nd2_y) + _tmp23*d_tmp11*(-nd1_x + nd2_x) + _tmp32*dnd1_y - _tmp32*dnd2_y - _tmp33*dnd1_x + _tmp33*dnd2_x - _tmp34*d_tmp12 - _tmp34*d_tmp13;
+    x_dot[15] = out[0], x_dot[16 + 15] = out[1], x_dot[32 + 15] = out[2], x_dot[48 + 15] = out[3];
+}
+#endif
 
 long slungload_state_transform_rate_batch(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *P, long P_stride, double *x, double *x_dot)
 {
-    long i, first_failure = 0;
-    for (i = 0; i < n; ++i) {
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            slungload_state_transform_rate_lanes(z + i * z_stride, z_stride, zdot + i * zdot_stride, zdot_stride, P + i * P_stride, P_stride, x + i * 16, x_dot + i * 16);
+#endif
+    for (; i < n; ++i) {
         if (slungload_state_transform_rate(z + i * z_stride, zdot + i * zdot_stride, P + i * P_stride, x + i * 16, x_dot + i * 16) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
@@ -4615,8 +9773,25 @@ int slungload_state_transform_rate_checked(const double *z, const double *zdot, 
 
 long slungload_state_transform_rate_batch_checked(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *P, long P_stride, double *x, double *x_dot)
 {
-    long i;
-    for (i = 0; i < n; ++i)
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(zdot + j * zdot_stride, 18) || !slungload_all_finite(P + j * P_stride, 8) || slungload_check_domain(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            slungload_state_transform_rate_lanes(z + i * z_stride, z_stride, zdot + i * zdot_stride, zdot_stride, P + i * P_stride, P_stride, x + i * 16, x_dot + i * 16);
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(x + j * 16, 16) || !slungload_all_finite(x_dot + j * 16, 16))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
         if (slungload_state_transform_rate_checked(z + i * z_stride, zdot + i * zdot_stride, P + i * P_stride, x + i * 16, x_dot + i * 16) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
@@ -5475,11 +10650,979 @@ int slungload_R_affine_rate(const double *z, const double *zdot, const double *P
     B_R_dot[47] = _tmp157*_tmp364*d_tmp204 + _tmp204*_tmp364*d_tmp157 + _tmp365*d_tmp201 + _tmp365*d_tmp202 - _tmp365*d_tmp203 - _tmp365*d_tmp205;
     return SLUNGLOAD_OK;
 }
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_R_affine_rate at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET static void slungload_R_affine_rate_lanes(const double *z, long z_stride, const double *zdot, long zdot_stride, const double *P, long P_stride, double *A_R, double *B_R, double *A_R_dot, double *B_R_dot)
+{
+    slungload_v4d out;
+    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
+    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
+    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
+    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
+    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
+    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
+    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
+    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
+    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
+    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
+    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
+    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
+    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
+    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
+    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
+    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
+    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
+    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
+    const slungload_v4d dp_x = {zdot[0], zdot[zdot_stride + 0], zdot[2 * zdot_stride + 0], zdot[3 * zdot_stride + 0]};
+    const slungload_v4d dp_y = {zdot[1], zdot[zdot_stride + 1], zdot[2 * zdot_stride + 1], zdot[3 * zdot_stride + 1]};
+    const slungload_v4d dp_z = {zdot[2], zdot[zdot_stride + 2], zdot[2 * zdot_stride + 2], zdot[3 * zdot_stride + 2]};
+    const slungload_v4d dp1_x = {zdot[3], zdot[zdot_stride + 3], zdot[2 * zdot_stride + 3], zdot[3 * zdot_stride + 3]};
+    const slungload_v4d dp1_y = {zdot[4], zdot[zdot_stride + 4], zdot[2 * zdot_stride + 4], zdot[3 * zdot_stride + 4]};
+    const slungload_v4d dp1_z = {zdot[5], zdot[zdot_stride + 5], zdot[2 * zdot_stride + 5], zdot[3 * zdot_stride + 5]};
+    const slungload_v4d dp2_x = {zdot[6], zdot[zdot_stride + 6], zdot[2 * zdot_stride + 6], zdot[3 * zdot_stride + 6]};
+    const slungload_v4d dp2_y = {zdot[7], zdot[zdot_stride + 7], zdot[2 * zdot_stride + 7], zdot[3 * zdot_stride + 7]};
+    const slungload_v4d dp2_z = {zdot[8], zdot[zdot_stride + 8], zdot[2 * zdot_stride + 8], zdot[3 * zdot_stride + 8]};
+    const slungload_v4d dv_x = {zdot[9], zdot[zdot_stride + 9], zdot[2 * zdot_stride + 9], zdot[3 * zdot_stride + 9]};
+    const slungload_v4d dv_y = {zdot[10], zdot[zdot_stride + 10], zdot[2 * zdot_stride + 10], zdot[3 * zdot_stride + 10]};
+    const slungload_v4d dv_z = {zdot[11], zdot[zdot_stride + 11], zdot[2 * zdot_stride + 11], zdot[3 * zdot_stride + 11]};
+    const slungload_v4d dv1_x = {zdot[12], zdot[zdot_stride + 12], zdot[2 * zdot_stride + 12], zdot[3 * zdot_stride + 12]};
+    const slungload_v4d dv1_y = {zdot[13], zdot[zdot_stride + 13], zdot[2 * zdot_stride + 13], zdot[3 * zdot_stride + 13]};
+    const slungload_v4d dv1_z = {zdot[14], zdot[zdot_stride + 14], zdot[2 * zdot_stride + 14], zdot[3 * zdot_stride + 14]};
+    const slungload_v4d dv2_x = {zdot[15], zdot[zdot_stride + 15], zdot[2 * zdot_stride + 15], zdot[3 * zdot_stride + 15]};
+    const slungload_v4d dv2_y = {zdot[16], zdot[zdot_stride + 16], zdot[2 * zdot_stride + 16], zdot[3 * zdot_stride + 16]};
+    const slungload_v4d dv2_z = {zdot[17], zdot[zdot_stride + 17], zdot[2 * zdot_stride + 17], zdot[3 * zdot_stride + 17]};
+    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
+    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
+    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
+    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
+    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
+    const slungload_v4d w1 = {P[5], P[P_stride + 5], P[2 * P_stride + 5], P[3 * P_stride + 5]};
+    const slungload_v4d w2 = {P[6], P[P_stride + 6], P[2 * P_stride + 6], P[3 * P_stride + 6]};
+    const slungload_v4d inv_l1 = 1.0/((l1));
+    const slungload_v4d inv_l2 = 1.0/((l2));
+    const slungload_v4d inv_m1 = 1.0/((m1));
+    const slungload_v4d inv_m2 = 1.0/((m2));
+    const slungload_v4d k1 = inv_m1*m;
+    const slungload_v4d k2 = inv_m2*m;
+    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
+    const slungload_v4d dn1_x = dp1_x*inv_l1 - dp_x*inv_l1;
+    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
+    const slungload_v4d dn1_y = dp1_y*inv_l1 - dp_y*inv_l1;
+    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
+    const slungload_v4d dn1_z = dp1_z*inv_l1 - dp_z*inv_l1;
+    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
+    const slungload_v4d dn2_x = dp2_x*inv_l2 - dp_x*inv_l2;
+    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
+    const slungload_v4d dn2_y = dp2_y*inv_l2 - dp_y*inv_l2;
+    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
+    const slungload_v4d dn2_z = dp2_z*inv_l2 - dp_z*inv_l2;
+    const slungload_v4d nd1_x = inv_l1*(v1_x - v_x);
+    const slungload_v4d nd1_y = inv_l1*(v1_y - v_y);
+    const slungload_v4d nd1_z = inv_l1*(v1_z - v_z);
+    const slungload_v4d nd2_x = inv_l2*(v2_x - v_x);
+    const slungload_v4d nd2_y = inv_l2*(v2_y - v_y);
+    const slungload_v4d nd2_z = inv_l2*(v2_z - v_z);
+    const slungload_v4d _tmp0 = k1 + 1;
+    const slungload_v4d _tmp1 = k2 + 1;
+    const slungload_v4d _tmp2 = n1_x*n2_x;
+    const slungload_v4d d_tmp2 = dn1_x*n2_x + dn2_x*n1_x;
+    const slungload_v4d _tmp3 = n1_y*n2_y;
+    const slungload_v4d d_tmp3 = dn1_y*n2_y + dn2_y*n1_y;
+    const slungload_v4d _tmp4 = n1_z*n2_z;
+    const slungload_v4d d_tmp4 = dn1_z*n2_z + dn2_z*n1_z;
+    const slungload_v4d _tmp5 = _tmp2 + _tmp3 + _tmp4;
+    const slungload_v4d d_tmp5 = d_tmp2 + d_tmp3 + d_tmp4;
+    const slungload_v4d _tmp6 = ((_tmp5)*(_tmp5));
+    const slungload_v4d d_tmp6 = 2*_tmp5*d_tmp5;
+    const slungload_v4d _tmp7 = 1.0/((_tmp0*_tmp1 - _tmp6));
+    const slungload_v4d d_tmp7 = d_tmp6/((_tmp0*_tmp1 - _tmp6)*(_tmp0*_tmp1 - _tmp6));
+    const slungload_v4d _tmp8 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
+    const slungload_v4d _tmp9 = inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z)));
+    const slungload_v4d _tmp10 = _tmp1*_tmp8 - _tmp5*_tmp9;
+    const slungload_v4d _tmp11 = _tmp10*n1_x;
+    const slungload_v4d _tmp12 = -_tmp0*_tmp9 + _tmp5*_tmp8;
+    const slungload_v4d _tmp13 = _tmp12*n2_x;
+    const slungload_v4d _tmp14 = _tmp11 - _tmp13;
+    const slungload_v4d _tmp15 = _tmp10*n1_y;
+    const slungload_v4d _tmp16 = _tmp12*n2_y;
+    const slungload_v4d _tmp17 = _tmp15 - _tmp16;
+    const slungload_v4d _tmp18 = _tmp10*n1_z;
+    const slungload_v4d _tmp19 = n1_x*w1 + n2_x*w2;
+    const slungload_v4d d_tmp19 = dn1_x*w1 + dn2_x*w2;
+    const slungload_v4d _tmp20 = n1_y*w1 + n2_y*w2;
+    const slungload_v4d d_tmp20 = dn1_y*w1 + dn2_y*w2;
+    const slungload_v4d _tmp21 = n1_z*w1 + n2_z*w2;
+    const slungload_v4d d_tmp21 = dn1_z*w1 + dn2_z*w2;
+    const slungload_v4d _tmp22 = 1.0/((((_tmp19)*(_tmp19)) + ((_tmp20)*(_tmp20)) + ((_tmp21)*(_tmp21))));
+    const slungload_v4d _tmp23 = nd1_z*w1 + nd2_z*w2;
+    const slungload_v4d _tmp24 = nd1_x*w1 + nd2_x*w2;
+    const slungload_v4d _tmp25 = nd1_y*w1 + nd2_y*w2;
+    const slungload_v4d _tmp26 = 2*_tmp22*(_tmp19*_tmp24 + _tmp20*_tmp25 + _tmp21*_tmp23);
+    const slungload_v4d _tmp27 = -_tmp12*n2_z;
+    const slungload_v4d _tmp28 = _tmp18 + _tmp27;
+    const slungload_v4d _tmp29 = _tmp18*k1 + _tmp28;
+    const slungload_v4d _tmp30 = 1.0/((l1));
+    const slungload_v4d _tmp31 = _tmp30*w1;
+    const slungload_v4d _tmp32 = _tmp27*k2 + _tmp28;
+    const slungload_v4d _tmp33 = 1.0/((l2));
+    const slungload_v4d _tmp34 = _tmp33*w2;
+    const slungload_v4d _tmp35 = _tmp23*_tmp26 + _tmp7*(_tmp29*_tmp31 + _tmp32*_tmp34);
+    const slungload_v4d _tmp36 = _tmp15*k1;
+    const slungload_v4d _tmp37 = -_tmp12*n2_y;
+    const slungload_v4d _tmp38 = _tmp15 + _tmp37;
+    const slungload_v4d _tmp39 = _tmp36 + _tmp38;
+    const slungload_v4d _tmp40 = _tmp37*k2 + _tmp38;
+    const slungload_v4d _tmp41 = _tmp25*_tmp26 + _tmp7*(_tmp31*_tmp39 + _tmp34*_tmp40);
+    const slungload_v4d _tmp42 = _tmp11*k1;
+    const slungload_v4d _tmp43 = -_tmp12*n2_x;
+    const slungload_v4d _tmp44 = _tmp11 + _tmp43;
+    const slungload_v4d _tmp45 = _tmp42 + _tmp44;
+    const slungload_v4d _tmp46 = _tmp43*k2 + _tmp44;
+    const slungload_v4d _tmp47 = _tmp24*_tmp26 + _tmp7*(_tmp31*_tmp45 + _tmp34*_tmp46);
+    const slungload_v4d _tmp48 = 1 - _tmp6;
+    const slungload_v4d _tmp49 = 1.0/(slungload_v_sqrt(_tmp48));
+    const slungload_v4d d_tmp49 = ((1.0/2.0))*d_tmp6/((_tmp48)*slungload_v_sqrt(_tmp48));
+    const slungload_v4d _tmp50 = 1.0/((_tmp48));
+    const slungload_v4d d_tmp50 = d_tmp6/((_tmp48)*(_tmp48));
+    const slungload_v4d _tmp51 = _tmp5*_tmp50;
+    const slungload_v4d d_tmp51 = _tmp5*d_tmp50 + _tmp50*d_tmp5;
+    const slungload_v4d _tmp52 = _tmp51*nd2_x;
+    const slungload_v4d _tmp53 = _tmp5*n2_x;
+    const slungload_v4d d_tmp53 = _tmp5*dn2_x + d_tmp5*n2_x;
+    const slungload_v4d _tmp54 = _tmp50*_tmp53;
+    const slungload_v4d d_tmp54 = _tmp50*d_tmp53 + _tmp53*d_tmp50;
+    const slungload_v4d _tmp55 = n1_y*nd2_y;
+    const slungload_v4d _tmp56 = n1_z*nd2_z;
+    const slungload_v4d _tmp57 = _tmp54*n2_y;
+    const slungload_v4d d_tmp57 = _tmp54*dn2_y + d_tmp54*n2_y;
+    const slungload_v4d _tmp58 = n2_z*nd1_z;
+    const slungload_v4d _tmp59 = ((n2_x)*(n2_x));
+    const slungload_v4d d_tmp59 = 2*dn2_x*n2_x;
+    const slungload_v4d _tmp60 = _tmp51*nd1_x;
+    const slungload_v4d _tmp61 = _tmp5*n1_x;
+    const slungload_v4d d_tmp61 = _tmp5*dn1_x + d_tmp5*n1_x;
+    const slungload_v4d _tmp62 = _tmp50*_tmp61;
+    const slungload_v4d d_tmp62 = _tmp50*d_tmp61 + _tmp61*d_tmp50;
+    const slungload_v4d _tmp63 = _tmp62*nd2_x;
+    const slungload_v4d _tmp64 = _tmp51*nd2_y;
+    const slungload_v4d _tmp65 = _tmp5*n2_y;
+    const slungload_v4d d_tmp65 = _tmp5*dn2_y + d_tmp5*n2_y;
+    const slungload_v4d _tmp66 = _tmp50*_tmp65;
+    const slungload_v4d d_tmp66 = _tmp50*d_tmp65 + _tmp65*d_tmp50;
+    const slungload_v4d _tmp67 = ((n2_y)*(n2_y));
+    const slungload_v4d d_tmp67 = 2*dn2_y*n2_y;
+    const slungload_v4d _tmp68 = _tmp51*nd1_y;
+    const slungload_v4d _tmp69 = _tmp5*n1_y;
+    const slungload_v4d d_tmp69 = _tmp5*dn1_y + d_tmp5*n1_y;
+    const slungload_v4d _tmp70 = _tmp50*_tmp69;
+    const slungload_v4d d_tmp70 = _tmp50*d_tmp69 + _tmp69*d_tmp50;
+    const slungload_v4d _tmp71 = _tmp70*nd2_y;
+    const slungload_v4d _tmp72 = _tmp51*nd2_z;
+    const slungload_v4d _tmp73 = _tmp54*nd1_x;
+    const slungload_v4d _tmp74 = _tmp66*nd1_y;
+    const slungload_v4d _tmp75 = ((n2_z)*(n2_z));
+    const slungload_v4d d_tmp75 = 2*dn2_z*n2_z;
+    const slungload_v4d _tmp76 = _tmp51*nd1_z;
+    const slungload_v4d _tmp77 = ((n1_x)*(n1_x));
+    const slungload_v4d d_tmp77 = 2*dn1_x*n1_x;
+    const slungload_v4d _tmp78 = ((n1_y)*(n1_y));
+    const slungload_v4d d_tmp78 = 2*dn1_y*n1_y;
+    const slungload_v4d _tmp79 = ((n1_z)*(n1_z));
+    const slungload_v4d d_tmp79 = 2*dn1_z*n1_z;
+    const slungload_v4d _tmp80 = n1_x - n2_x;
+    const slungload_v4d d_tmp80 = dn1_x - dn2_x;
+    const slungload_v4d _tmp81 = ((_tmp80)*(_tmp80));
+    const slungload_v4d d_tmp81 = 2*_tmp80*d_tmp80;
+    const slungload_v4d _tmp82 = n1_y - n2_y;
+    const slungload_v4d d_tmp82 = dn1_y - dn2_y;
+    const slungload_v4d _tmp83 = ((_tmp82)*(_tmp82));
+    const slungload_v4d d_tmp83 = 2*_tmp82*d_tmp82;
+    const slungload_v4d _tmp84 = 1.0/((_tmp81 + _tmp83));
+    const slungload_v4d _tmp85 = 2*_tmp84;
+    const slungload_v4d _tmp86 = _tmp81*_tmp85;
+    const slungload_v4d _tmp87 = _tmp80*_tmp82*_tmp85;
+    const slungload_v4d _tmp88 = -_tmp86*nd1_y + _tmp86*nd2_y + _tmp87*nd1_x - _tmp87*nd2_x + nd1_y - nd2_y;
+    const slungload_v4d _tmp89 = _tmp83*_tmp85;
+    const slungload_v4d _tmp90 = -_tmp87*nd1_y + _tmp87*nd2_y + _tmp89*nd1_x - _tmp89*nd2_x - nd1_x + nd2_x;
+    const slungload_v4d _tmp91 = _tmp30*_tmp82;
+    const slungload_v4d d_tmp91 = _tmp30*d_tmp82;
+    const slungload_v4d _tmp92 = _tmp30*_tmp80;
+    const slungload_v4d _tmp93 = _tmp33*_tmp80;
+    const slungload_v4d d_tmp93 = _tmp33*d_tmp80;
+    const slungload_v4d _tmp94 = _tmp33*_tmp82;
+    const slungload_v4d d_tmp94 = _tmp33*d_tmp82;
+    const slungload_v4d _tmp95 = _tmp1*n1_x;
+    const slungload_v4d d_tmp95 = _tmp1*dn1_x;
+    const slungload_v4d _tmp96 = -_tmp53 + _tmp95;
+    const slungload_v4d _tmp97 = _tmp7*inv_m1;
+    const slungload_v4d d_tmp97 = d_tmp7*inv_m1;
+    const slungload_v4d _tmp98 = _tmp96*_tmp97;
+    const slungload_v4d _tmp99 = _tmp0*n2_x;
+    const slungload_v4d d_tmp99 = _tmp0*dn2_x;
+    const slungload_v4d _tmp100 = _tmp61 - _tmp99;
+    const slungload_v4d d_tmp100 = d_tmp61 - d_tmp99;
+    const slungload_v4d _tmp101 = _tmp7*inv_m2;
+    const slungload_v4d d_tmp101 = d_tmp7*inv_m2;
+    const slungload_v4d _tmp102 = _tmp100*_tmp101;
+    const slungload_v4d d_tmp102 = _tmp100*d_tmp101 + _tmp101*d_tmp100;
+    const slungload_v4d _tmp103 = _tmp1*n1_y;
+    const slungload_v4d d_tmp103 = _tmp1*dn1_y;
+    const slungload_v4d _tmp104 = _tmp103 - _tmp65;
+    const slungload_v4d d_tmp104 = d_tmp103 - d_tmp65;
+    const slungload_v4d _tmp105 = _tmp104*_tmp97;
+    const slungload_v4d d_tmp105 = _tmp104*d_tmp97 + _tmp97*d_tmp104;
+    const slungload_v4d _tmp106 = _tmp0*n2_y;
+    const slungload_v4d d_tmp106 = _tmp0*dn2_y;
+    const slungload_v4d _tmp107 = -_tmp106 + _tmp69;
+    const slungload_v4d _tmp108 = _tmp101*_tmp107;
+    const slungload_v4d _tmp109 = _tmp1*n1_z;
+    const slungload_v4d d_tmp109 = _tmp1*dn1_z;
+    const slungload_v4d _tmp110 = _tmp5*n2_z;
+    const slungload_v4d d_tmp110 = _tmp5*dn2_z + d_tmp5*n2_z;
+    const slungload_v4d _tmp111 = _tmp109 - _tmp110;
+    const slungload_v4d d_tmp111 = d_tmp109 - d_tmp110;
+    const slungload_v4d _tmp112 = _tmp111*_tmp97;
+    const slungload_v4d d_tmp112 = _tmp111*d_tmp97 + _tmp97*d_tmp111;
+    const slungload_v4d _tmp113 = _tmp0*n2_z;
+    const slungload_v4d d_tmp113 = _tmp0*dn2_z;
+    const slungload_v4d _tmp114 = _tmp5*n1_z;
+    const slungload_v4d d_tmp114 = _tmp5*dn1_z + d_tmp5*n1_z;
+    const slungload_v4d _tmp115 = -_tmp113 + _tmp114;
+    const slungload_v4d _tmp116 = _tmp101*_tmp115;
+    const slungload_v4d _tmp117 = _tmp109*k1 + _tmp111;
+    const slungload_v4d d_tmp117 = d_tmp109*k1 + d_tmp111;
+    const slungload_v4d _tmp118 = -_tmp109 + _tmp110*k2 + _tmp110;
+    const slungload_v4d _tmp119 = _tmp118*_tmp34;
+    const slungload_v4d _tmp120 = -_tmp117*_tmp31 + _tmp119;
+    const slungload_v4d _tmp121 = _tmp120*_tmp20;
+    const slungload_v4d _tmp122 = _tmp103*k1 + _tmp104;
+    const slungload_v4d d_tmp122 = d_tmp103*k1 + d_tmp104;
+    const slungload_v4d _tmp123 = -_tmp103 + _tmp65*k2 + _tmp65;
+    const slungload_v4d _tmp124 = _tmp123*_tmp34;
+    const slungload_v4d _tmp125 = -_tmp122*_tmp31 + _tmp124;
+    const slungload_v4d _tmp126 = _tmp125*_tmp21;
+    const slungload_v4d _tmp127 = _tmp22*inv_m1;
+    const slungload_v4d _tmp128 = _tmp7*n1_x;
+    const slungload_v4d _tmp129 = _tmp7*n1_y;
+    const slungload_v4d d_tmp129 = _tmp7*dn1_y + d_tmp7*n1_y;
+    const slungload_v4d _tmp130 = _tmp1*_tmp7;
+    const slungload_v4d d_tmp130 = _tmp1*d_tmp7;
+    const slungload_v4d _tmp131 = _tmp130*_tmp78;
+    const slungload_v4d d_tmp131 = _tmp130*d_tmp78 + _tmp78*d_tmp130;
+    const slungload_v4d _tmp132 = _tmp5*_tmp7;
+    const slungload_v4d d_tmp132 = _tmp5*d_tmp7 + _tmp7*d_tmp5;
+    const slungload_v4d _tmp133 = -_tmp132*_tmp3 - 1;
+    const slungload_v4d d_tmp133 = -_tmp132*d_tmp3 - _tmp3*d_tmp132;
+    const slungload_v4d _tmp134 = _tmp131*k1 + _tmp131 + _tmp133;
+    const slungload_v4d _tmp135 = _tmp124*_tmp129 - _tmp134*_tmp31;
+    const slungload_v4d _tmp136 = _tmp7*n1_z;
+    const slungload_v4d d_tmp136 = _tmp7*dn1_z + d_tmp7*n1_z;
+    const slungload_v4d _tmp137 = _tmp130*_tmp79;
+    const slungload_v4d d_tmp137 = _tmp130*d_tmp79 + _tmp79*d_tmp130;
+    const slungload_v4d _tmp138 = -_tmp132*_tmp4 - 1;
+    const slungload_v4d d_tmp138 = -_tmp132*d_tmp4 - _tmp4*d_tmp132;
+    const slungload_v4d _tmp139 = _tmp137*k1 + _tmp137 + _tmp138;
+    const slungload_v4d _tmp140 = _tmp119*_tmp136 - _tmp139*_tmp31;
+    const slungload_v4d _tmp141 = _tmp113*k2 + _tmp113 - _tmp114;
+    const slungload_v4d _tmp142 = _tmp114*k1 + _tmp115;
+    const slungload_v4d _tmp143 = _tmp142*_tmp31;
+    const slungload_v4d _tmp144 = _tmp141*_tmp34 - _tmp143;
+    const slungload_v4d _tmp145 = _tmp144*_tmp20;
+    const slungload_v4d _tmp146 = _tmp106*k2 + _tmp106 - _tmp69;
+    const slungload_v4d _tmp147 = _tmp107 + _tmp69*k1;
+    const slungload_v4d _tmp148 = _tmp147*_tmp31;
+    const slungload_v4d _tmp149 = _tmp146*_tmp34 - _tmp148;
+    const slungload_v4d _tmp150 = _tmp22*inv_m2;
+    const slungload_v4d _tmp151 = _tmp7*n2_x;
+    const slungload_v4d _tmp152 = _tmp7*n2_y;
+    const slungload_v4d _tmp153 = _tmp0*_tmp7;
+    const slungload_v4d d_tmp153 = _tmp0*d_tmp7;
+    const slungload_v4d _tmp154 = _tmp153*_tmp67;
+    const slungload_v4d d_tmp154 = _tmp153*d_tmp67 + _tmp67*d_tmp153;
+    const slungload_v4d _tmp155 = _tmp133 + _tmp154*k2 + _tmp154;
+    const slungload_v4d _tmp156 = -_tmp148*_tmp152 + _tmp155*_tmp34;
+    const slungload_v4d _tmp157 = _tmp7*n2_z;
+    const slungload_v4d _tmp158 = _tmp153*_tmp75;
+    const slungload_v4d d_tmp158 = _tmp153*d_tmp75 + _tmp75*d_tmp153;
+    const slungload_v4d _tmp159 = _tmp138 + _tmp158*k2 + _tmp158;
+    const slungload_v4d _tmp160 = -_tmp143*_tmp157 + _tmp159*_tmp34;
+    const slungload_v4d _tmp161 = _tmp120*_tmp19;
+    const slungload_v4d _tmp162 = _tmp53*k2 + _tmp53 - _tmp95;
+    const slungload_v4d _tmp163 = _tmp162*_tmp34;
+    const slungload_v4d _tmp164 = _tmp130*_tmp77;
+    const slungload_v4d d_tmp164 = _tmp130*d_tmp77 + _tmp77*d_tmp130;
+    const slungload_v4d _tmp165 = -_tmp132*_tmp2 - 1;
+    const slungload_v4d d_tmp165 = -_tmp132*d_tmp2 - _tmp2*d_tmp132;
+    const slungload_v4d _tmp166 = _tmp164*k1 + _tmp164 + _tmp165;
+    const slungload_v4d _tmp167 = _tmp128*_tmp163 - _tmp166*_tmp31;
+    const slungload_v4d _tmp168 = _tmp95*k1 + _tmp96;
+    const slungload_v4d _tmp169 = _tmp163 - _tmp168*_tmp31;
+    const slungload_v4d _tmp170 = _tmp169*_tmp21;
+    const slungload_v4d _tmp171 = -_tmp144*_tmp19;
+    const slungload_v4d _tmp172 = _tmp100 + _tmp61*k1;
+    const slungload_v4d d_tmp172 = d_tmp100 + d_tmp61*k1;
+    const slungload_v4d _tmp173 = _tmp153*_tmp59;
+    const slungload_v4d d_tmp173 = _tmp153*d_tmp59 + _tmp59*d_tmp153;
+    const slungload_v4d _tmp174 = _tmp165 + _tmp173*k2 + _tmp173;
+    const slungload_v4d _tmp175 = -_tmp172*_tmp30*_tmp7*n2_x*w1 + _tmp174*_tmp34;
+    const slungload_v4d _tmp176 = -_tmp61 + _tmp99*k2 + _tmp99;
+    const slungload_v4d _tmp177 = -_tmp172*_tmp30*w1 + _tmp176*_tmp34;
+    const slungload_v4d _tmp178 = -_tmp177*_tmp21;
+    const slungload_v4d _tmp179 = _tmp125*_tmp19;
+    const slungload_v4d _tmp180 = _tmp169*_tmp20;
+    const slungload_v4d _tmp181 = _tmp149*_tmp19;
+    const slungload_v4d _tmp182 = _tmp33*_tmp7;
+    const slungload_v4d d_tmp182 = _tmp33*d_tmp7;
+    const slungload_v4d _tmp183 = _tmp182*n1_x;
+    const slungload_v4d d_tmp183 = _tmp182*dn1_x + d_tmp182*n1_x;
+    const slungload_v4d _tmp184 = _tmp183*n1_y;
+    const slungload_v4d d_tmp184 = _tmp183*dn1_y + d_tmp183*n1_y;
+    const slungload_v4d _tmp185 = _tmp33*n1_z;
+    const slungload_v4d d_tmp185 = _tmp33*dn1_z;
+    const slungload_v4d _tmp186 = _tmp185*_tmp7;
+    const slungload_v4d d_tmp186 = _tmp185*d_tmp7 + _tmp7*d_tmp185;
+    const slungload_v4d _tmp187 = _tmp118*_tmp186;
+    const slungload_v4d _tmp188 = _tmp49*inv_m1;
+    const slungload_v4d d_tmp188 = d_tmp49*inv_m1;
+    const slungload_v4d _tmp189 = _tmp146*_tmp182*n1_y;
+    const slungload_v4d _tmp190 = _tmp141*_tmp186;
+    const slungload_v4d _tmp191 = _tmp30*_tmp7;
+    const slungload_v4d d_tmp191 = _tmp30*d_tmp7;
+    const slungload_v4d _tmp192 = _tmp191*n2_x*n2_y;
+    const slungload_v4d d_tmp192 = _tmp191*dn2_x*n2_y + _tmp191*dn2_y*n2_x + d_tmp191*n2_x*n2_y;
+    const slungload_v4d _tmp193 = _tmp30*_tmp7*n2_z;
+    const slungload_v4d _tmp194 = _tmp142*_tmp193;
+    const slungload_v4d _tmp195 = _tmp174*_tmp33;
+    const slungload_v4d _tmp196 = _tmp49*inv_m2;
+    const slungload_v4d d_tmp196 = d_tmp49*inv_m2;
+    const slungload_v4d _tmp197 = _tmp176*_tmp183;
+    const slungload_v4d _tmp198 = _tmp122*_tmp92;
+    const slungload_v4d _tmp199 = _tmp123*_tmp93;
+    const slungload_v4d _tmp200 = _tmp84*inv_m1;
+    const slungload_v4d _tmp201 = _tmp146*_tmp93;
+    const slungload_v4d _tmp202 = _tmp147*_tmp92;
+    const slungload_v4d _tmp203 = _tmp172*_tmp91;
+    const slungload_v4d d_tmp203 = _tmp172*d_tmp91 + _tmp91*d_tmp172;
+    const slungload_v4d _tmp204 = _tmp84*inv_m2;
+    const slungload_v4d _tmp205 = _tmp176*_tmp94;
+    const slungload_v4d _tmp206 = dv1_x*inv_l1;
+    const slungload_v4d _tmp207 = dv_x*inv_l1;
+    const slungload_v4d dnd1_x = _tmp206 - _tmp207;
+    const slungload_v4d d_tmp60 = _tmp51*dnd1_x + d_tmp51*nd1_x;
+    const slungload_v4d _tmp208 = dv1_y*inv_l1;
+    const slungload_v4d _tmp209 = dv_y*inv_l1;
+    const slungload_v4d dnd1_y = _tmp208 - _tmp209;
+    const slungload_v4d d_tmp68 = _tmp51*dnd1_y + d_tmp51*nd1_y;
+    const slungload_v4d _tmp210 = dv1_z*inv_l1;
+    const slungload_v4d _tmp211 = dv_z*inv_l1;
+    const slungload_v4d dnd1_z = _tmp210 - _tmp211;
+    const slungload_v4d d_tmp58 = dn2_z*nd1_z + dnd1_z*n2_z;
+    const slungload_v4d d_tmp76 = _tmp51*dnd1_z + d_tmp51*nd1_z;
+    const slungload_v4d _tmp212 = dv2_x*inv_l2;
+    const slungload_v4d _tmp213 = dv_x*inv_l2;
+    const slungload_v4d dnd2_x = _tmp212 - _tmp213;
+    const slungload_v4d d_tmp24 = dnd1_x*w1 + dnd2_x*w2;
+    const slungload_v4d d_tmp52 = _tmp51*dnd2_x + d_tmp51*nd2_x;
+    const slungload_v4d _tmp214 = dv2_y*inv_l2;
+    const slungload_v4d _tmp215 = dv_y*inv_l2;
+    const slungload_v4d dnd2_y = _tmp214 - _tmp215;
+    const slungload_v4d d_tmp25 = dnd1_y*w1 + dnd2_y*w2;
+    const slungload_v4d d_tmp55 = dn1_y*nd2_y + dnd2_y*n1_y;
+    const slungload_v4d d_tmp64 = _tmp51*dnd2_y + d_tmp51*nd2_y;
+    const slungload_v4d _tmp216 = dv2_z*inv_l2;
+    const slungload_v4d _tmp217 = dv_z*inv_l2;
+    const slungload_v4d dnd2_z = _tmp216 - _tmp217;
+    const slungload_v4d d_tmp23 = dnd1_z*w1 + dnd2_z*w2;
+    const slungload_v4d d_tmp56 = dn1_z*nd2_z + dnd2_z*n1_z;
+    const slungload_v4d d_tmp72 = _tmp51*dnd2_z + d_tmp51*nd2_z;
+    const slungload_v4d _tmp218 = -2*v_x;
+    const slungload_v4d _tmp219 = _tmp218 + 2*v1_x;
+    const slungload_v4d _tmp220 = -2*v_y;
+    const slungload_v4d _tmp221 = _tmp220 + 2*v1_y;
+    const slungload_v4d _tmp222 = -2*v_z;
+    const slungload_v4d _tmp223 = _tmp222 + 2*v1_z;
+    const slungload_v4d d_tmp8 = _tmp206*_tmp219 - _tmp207*_tmp219 + _tmp208*_tmp221 - _tmp209*_tmp221 + _tmp210*_tmp223 - _tmp211*_tmp223;
+    const slungload_v4d _tmp224 = _tmp218 + 2*v2_x;
+    const slungload_v4d _tmp225 = _tmp220 + 2*v2_y;
+    const slungload_v4d _tmp226 = _tmp222 + 2*v2_z;
+    const slungload_v4d d_tmp9 = _tmp212*_tmp224 - _tmp213*_tmp224 + _tmp214*_tmp225 - _tmp215*_tmp225 + _tmp216*_tmp226 - _tmp217*_tmp226;
+    const slungload_v4d d_tmp10 = _tmp1*d_tmp8 - _tmp5*d_tmp9 - _tmp9*d_tmp5;
+    const slungload_v4d d_tmp12 = -_tmp0*d_tmp9 + _tmp5*d_tmp8 + _tmp8*d_tmp5;
+    const slungload_v4d d_tmp18 = _tmp10*dn1_z + d_tmp10*n1_z;
+    const slungload_v4d _tmp227 = _tmp10*dn1_x;
+    const slungload_v4d d_tmp11 = _tmp227 + d_tmp10*n1_x;
+    const slungload_v4d d_tmp42 = d_tmp11*k1;
+    const slungload_v4d _tmp228 = _tmp12*dn2_x + d_tmp12*n2_x;
+    const slungload_v4d d_tmp13 = _tmp228;
+    const slungload_v4d d_tmp14 = d_tmp11 - d_tmp13;
+    const slungload_v4d d_tmp44 = -_tmp228 + d_tmp11;
+    const slungload_v4d d_tmp45 = d_tmp42 + d_tmp44;
+    const slungload_v4d d_tmp46 = -_tmp228*k2 + d_tmp44;
+    const slungload_v4d _tmp229 = _tmp10*dn1_y;
+    const slungload_v4d d_tmp15 = _tmp229 + d_tmp10*n1_y;
+    const slungload_v4d d_tmp36 = d_tmp15*k1;
+    const slungload_v4d _tmp230 = _tmp12*dn2_y + d_tmp12*n2_y;
+    const slungload_v4d d_tmp16 = _tmp230;
+    const slungload_v4d d_tmp17 = d_tmp15 - d_tmp16;
+    const slungload_v4d d_tmp38 = -_tmp230 + d_tmp15;
+    const slungload_v4d d_tmp39 = d_tmp36 + d_tmp38;
+    const slungload_v4d d_tmp40 = -_tmp230*k2 + d_tmp38;
+    const slungload_v4d _tmp231 = 1.0/((((_tmp19)*(_tmp19)) + ((_tmp20)*(_tmp20)) + ((_tmp21)*(_tmp21)))*(((_tmp19)*(_tmp19)) + ((_tmp20)*(_tmp20)) + ((_tmp21)*(_tmp21))));
+    const slungload_v4d _tmp232 = 2*_tmp19;
+    const slungload_v4d _tmp233 = 2*_tmp20;
+    const slungload_v4d _tmp234 = 2*_tmp21;
+    const slungload_v4d d_tmp22 = -_tmp231*_tmp232*d_tmp19 - _tmp231*_tmp233*d_tmp20 - _tmp231*_tmp234*d_tmp21;
+    const slungload_v4d d_tmp127 = d_tmp22*inv_m1;
+    const slungload_v4d d_tmp150 = d_tmp22*inv_m2;
+    const slungload_v4d _tmp235 = _tmp22*d_tmp21;
+    const slungload_v4d _tmp236 = _tmp22*d_tmp19;
+    const slungload_v4d _tmp237 = _tmp22*d_tmp20;
+    const slungload_v4d d_tmp26 = _tmp22*_tmp232*d_tmp24 + _tmp22*_tmp233*d_tmp25 + _tmp22*_tmp234*d_tmp23 + 2*_tmp23*_tmp235 + 2*_tmp236*_tmp24 + 2*_tmp237*_tmp25 + d_tmp22*(_tmp23*_tmp234 + _tmp232*_tmp24 + _tmp233*_tmp25);
+    const slungload_v4d _tmp238 = _tmp12*dn2_z;
+    const slungload_v4d _tmp239 = d_tmp12*n2_z;
+    const slungload_v4d d_tmp27 = -_tmp238 - _tmp239;
+    const slungload_v4d d_tmp28 = d_tmp18 + d_tmp27;
+    const slungload_v4d d_tmp29 = d_tmp18*k1 + d_tmp28;
+    const slungload_v4d d_tmp32 = d_tmp27*k2 + d_tmp28;
+    const slungload_v4d _tmp240 = _tmp31*_tmp7;
+    const slungload_v4d _tmp241 = _tmp34*_tmp7;
+    const slungload_v4d d_tmp35 = _tmp23*d_tmp26 + _tmp240*d_tmp29 + _tmp241*d_tmp32 + _tmp26*d_tmp23 + d_tmp7*(_tmp29*_tmp31 + _tmp32*_tmp34);
+    const slungload_v4d d_tmp41 = _tmp240*d_tmp39 + _tmp241*d_tmp40 + _tmp25*d_tmp26 + _tmp26*d_tmp25 + d_tmp7*(_tmp31*_tmp39 + _tmp34*_tmp40);
+    const slungload_v4d d_tmp47 = _tmp24*d_tmp26 + _tmp240*d_tmp45 + _tmp241*d_tmp46 + _tmp26*d_tmp24 + d_tmp7*(_tmp31*_tmp45 + _tmp34*_tmp46);
+    const slungload_v4d _tmp242 = d_tmp62*nd2_x;
+    const slungload_v4d d_tmp63 = _tmp242 + _tmp62*dnd2_x;
+    const slungload_v4d _tmp243 = d_tmp70*nd2_y;
+    const slungload_v4d d_tmp71 = _tmp243 + _tmp70*dnd2_y;
+    const slungload_v4d _tmp244 = d_tmp54*nd1_x;
+    const slungload_v4d d_tmp73 = _tmp244 + _tmp54*dnd1_x;
+    const slungload_v4d _tmp245 = d_tmp66*nd1_y;
+    const slungload_v4d d_tmp74 = _tmp245 + _tmp66*dnd1_y;
+    const slungload_v4d _tmp246 = 1.0/((_tmp81 + _tmp83)*(_tmp81 + _tmp83));
+    const slungload_v4d d_tmp84 = -_tmp246*d_tmp81 - _tmp246*d_tmp83;
+    const slungload_v4d d_tmp85 = 2*d_tmp84;
+    const slungload_v4d d_tmp86 = _tmp81*d_tmp85 + _tmp85*d_tmp81;
+    const slungload_v4d d_tmp87 = _tmp80*_tmp82*d_tmp85 + _tmp80*_tmp85*d_tmp82 + _tmp82*_tmp85*d_tmp80;
+    const slungload_v4d d_tmp89 = _tmp83*d_tmp85 + _tmp85*d_tmp83;
+    const slungload_v4d d_tmp200 = d_tmp84*inv_m1;
+    const slungload_v4d d_tmp204 = d_tmp84*inv_m2;
+    const slungload_v4d _tmp247 = _tmp86 - 1;
+    const slungload_v4d _tmp248 = nd1_y - nd2_y;
+    const slungload_v4d _tmp249 = nd1_x - nd2_x;
+    const slungload_v4d d_tmp88 = -_tmp247*dnd1_y + _tmp247*dnd2_y - _tmp248*d_tmp86 + _tmp249*d_tmp87 + _tmp87*dnd1_x - _tmp87*dnd2_x;
+    const slungload_v4d _tmp250 = _tmp89 - 1;
+    const slungload_v4d d_tmp90 = -_tmp248*d_tmp87 + _tmp249*d_tmp89 + _tmp250*dnd1_x - _tmp250*dnd2_x - _tmp87*dnd1_y + _tmp87*dnd2_y;
+    const slungload_v4d _tmp251 = _tmp30*d_tmp80;
+    const slungload_v4d d_tmp92 = _tmp251;
+    const slungload_v4d d_tmp198 = _tmp122*d_tmp92 + _tmp92*d_tmp122;
+    const slungload_v4d d_tmp96 = -d_tmp53 + d_tmp95;
+    const slungload_v4d d_tmp98 = _tmp96*d_tmp97 + _tmp97*d_tmp96;
+    const slungload_v4d d_tmp168 = d_tmp95*k1 + d_tmp96;
+    const slungload_v4d d_tmp107 = -d_tmp106 + d_tmp69;
+    const slungload_v4d d_tmp108 = _tmp101*d_tmp107 + _tmp107*d_tmp101;
+    const slungload_v4d d_tmp147 = d_tmp107 + d_tmp69*k1;
+    const slungload_v4d d_tmp148 = _tmp31*d_tmp147;
+    const slungload_v4d d_tmp202 = _tmp147*d_tmp92 + _tmp92*d_tmp147;
+    const slungload_v4d d_tmp115 = -d_tmp113 + d_tmp114;
+    const slungload_v4d d_tmp116 = _tmp101*d_tmp115 + _tmp115*d_tmp101;
+    const slungload_v4d d_tmp142 = d_tmp114*k1 + d_tmp115;
+    const slungload_v4d d_tmp143 = _tmp31*d_tmp142;
+    const slungload_v4d _tmp252 = k2 + 1;
+    const slungload_v4d d_tmp118 = _tmp252*d_tmp110 - d_tmp109;
+    const slungload_v4d d_tmp119 = _tmp34*d_tmp118;
+    const slungload_v4d d_tmp120 = -_tmp31*d_tmp117 + d_tmp119;
+    const slungload_v4d d_tmp121 = _tmp120*d_tmp20 + _tmp20*d_tmp120;
+    const slungload_v4d d_tmp123 = _tmp252*d_tmp65 - d_tmp103;
+    const slungload_v4d d_tmp124 = _tmp34*d_tmp123;
+    const slungload_v4d d_tmp125 = -_tmp31*d_tmp122 + d_tmp124;
+    const slungload_v4d d_tmp126 = _tmp125*d_tmp21 + _tmp21*d_tmp125;
+    const slungload_v4d d_tmp141 = _tmp252*d_tmp113 - d_tmp114;
+    const slungload_v4d d_tmp144 = _tmp34*d_tmp141 - d_tmp143;
+    const slungload_v4d d_tmp145 = _tmp144*d_tmp20 + _tmp20*d_tmp144;
+    const slungload_v4d d_tmp146 = _tmp252*d_tmp106 - d_tmp69;
+    const slungload_v4d d_tmp149 = _tmp34*d_tmp146 - d_tmp148;
+    const slungload_v4d d_tmp155 = _tmp252*d_tmp154 + d_tmp133;
+    const slungload_v4d d_tmp159 = _tmp252*d_tmp158 + d_tmp138;
+    const slungload_v4d d_tmp161 = _tmp120*d_tmp19 + _tmp19*d_tmp120;
+    const slungload_v4d d_tmp162 = _tmp252*d_tmp53 - d_tmp95;
+    const slungload_v4d d_tmp163 = _tmp34*d_tmp162;
+    const slungload_v4d d_tmp169 = -_tmp31*d_tmp168 + d_tmp163;
+    const slungload_v4d d_tmp170 = _tmp169*d_tmp21 + _tmp21*d_tmp169;
+    const slungload_v4d d_tmp171 = -_tmp144*d_tmp19 - _tmp19*d_tmp144;
+    const slungload_v4d d_tmp174 = _tmp252*d_tmp173 + d_tmp165;
+    const slungload_v4d d_tmp176 = _tmp252*d_tmp99 - d_tmp61;
+    const slungload_v4d d_tmp179 = _tmp125*d_tmp19 + _tmp19*d_tmp125;
+    const slungload_v4d d_tmp180 = _tmp169*d_tmp20 + _tmp20*d_tmp169;
+    const slungload_v4d d_tmp181 = _tmp149*d_tmp19 + _tmp19*d_tmp149;
+    const slungload_v4d d_tmp187 = _tmp118*d_tmp186 + _tmp186*d_tmp118;
+    const slungload_v4d d_tmp189 = _tmp146*_tmp182*dn1_y + _tmp146*d_tmp182*n1_y + _tmp182*d_tmp146*n1_y;
+    const slungload_v4d d_tmp190 = _tmp141*d_tmp186 + _tmp186*d_tmp141;
+    const slungload_v4d d_tmp195 = _tmp33*d_tmp174;
+    const slungload_v4d d_tmp197 = _tmp176*d_tmp183 + _tmp183*d_tmp176;
+    const slungload_v4d d_tmp199 = _tmp123*d_tmp93 + _tmp93*d_tmp123;
+    const slungload_v4d d_tmp201 = _tmp146*d_tmp93 + _tmp93*d_tmp146;
+    const slungload_v4d d_tmp205 = _tmp176*d_tmp94 + _tmp94*d_tmp176;
+    const slungload_v4d _tmp253 = _tmp7*dn1_x;
+    const slungload_v4d _tmp254 = d_tmp7*n1_x;
+    const slungload_v4d d_tmp128 = _tmp253 + _tmp254;
+    const slungload_v4d _tmp255 = k1 + 1;
+    const slungload_v4d d_tmp134 = _tmp255*d_tmp131 + d_tmp133;
+    const slungload_v4d d_tmp135 = _tmp124*d_tmp129 + _tmp129*d_tmp124 - _tmp31*d_tmp134;
+    const slungload_v4d d_tmp139 = _tmp255*d_tmp137 + d_tmp138;
+    const slungload_v4d d_tmp140 = _tmp119*d_tmp136 + _tmp136*d_tmp119 - _tmp31*d_tmp139;
+    const slungload_v4d d_tmp166 = _tmp255*d_tmp164 + d_tmp165;
+    const slungload_v4d d_tmp167 = _tmp128*d_tmp163 + _tmp163*d_tmp128 - _tmp31*d_tmp166;
+    const slungload_v4d _tmp256 = _tmp7*dn2_x;
+    const slungload_v4d _tmp257 = d_tmp7*n2_x;
+    const slungload_v4d d_tmp151 = _tmp256 + _tmp257;
+    const slungload_v4d _tmp258 = _tmp7*dn2_y;
+    const slungload_v4d _tmp259 = d_tmp7*n2_y;
+    const slungload_v4d d_tmp152 = _tmp258 + _tmp259;
+    const slungload_v4d d_tmp156 = -_tmp148*d_tmp152 - _tmp152*d_tmp148 + _tmp34*d_tmp155;
+    const slungload_v4d _tmp260 = _tmp7*dn2_z;
+    const slungload_v4d _tmp261 = d_tmp7*n2_z;
+    const slungload_v4d d_tmp157 = _tmp260 + _tmp261;
+    const slungload_v4d d_tmp160 = -_tmp143*d_tmp157 - _tmp157*d_tmp143 + _tmp34*d_tmp159;
+    const slungload_v4d _tmp262 = _tmp30*w1;
+    const slungload_v4d _tmp263 = _tmp172*_tmp262;
+    const slungload_v4d _tmp264 = _tmp262*d_tmp172;
+    const slungload_v4d d_tmp175 = -_tmp256*_tmp263 - _tmp257*_tmp263 - _tmp264*_tmp7*n2_x + _tmp34*d_tmp174;
+    const slungload_v4d d_tmp177 = -_tmp264 + _tmp34*d_tmp176;
+    const slungload_v4d d_tmp178 = -_tmp177*d_tmp21 - _tmp21*d_tmp177;
+    const slungload_v4d _tmp265 = _tmp260*_tmp30;
+    const slungload_v4d d_tmp193 = _tmp261*_tmp30 + _tmp265;
+    const slungload_v4d d_tmp194 = _tmp142*d_tmp193 + _tmp193*d_tmp142;
+    const slungload_v4d _tmp266 = -_tmp12*n2_z + _tmp18;
+    const slungload_v4d _tmp267 = -_tmp20*_tmp35 + _tmp21*_tmp41;
+    const slungload_v4d _tmp268 = _tmp19*_tmp35 - _tmp21*_tmp47;
+    const slungload_v4d _tmp269 = -_tmp19*_tmp41 + _tmp20*_tmp47;
+    const slungload_v4d _tmp270 = _tmp30*n2_z;
+    const slungload_v4d _tmp271 = _tmp270*_tmp29;
+    const slungload_v4d _tmp272 = _tmp30*_tmp39*n2_y;
+    const slungload_v4d _tmp273 = _tmp30*n2_x;
+    const slungload_v4d _tmp274 = _tmp273*_tmp45;
+    const slungload_v4d _tmp275 = _tmp32*_tmp33;
+    const slungload_v4d _tmp276 = _tmp275*n1_z;
+    const slungload_v4d _tmp277 = _tmp33*_tmp40;
+    const slungload_v4d _tmp278 = _tmp277*n1_y;
+    const slungload_v4d _tmp279 = _tmp33*_tmp46;
+    const slungload_v4d _tmp280 = _tmp279*n1_x;
+    const slungload_v4d _tmp281 = _tmp57*nd1_y;
+    const slungload_v4d _tmp282 = _tmp2*_tmp52 + _tmp54*_tmp55 + _tmp54*_tmp56 + _tmp54*_tmp58 + _tmp59*_tmp60;
+    const slungload_v4d _tmp283 = _tmp57*nd1_x;
+    const slungload_v4d _tmp284 = _tmp3*_tmp64 + _tmp56*_tmp66 + _tmp58*_tmp66 + _tmp63*n2_y + _tmp67*_tmp68;
+    const slungload_v4d _tmp285 = _tmp4*_tmp72 + _tmp63*n2_z + _tmp71*n2_z + _tmp73*n2_z + _tmp74*n2_z + _tmp75*_tmp76;
+    const slungload_v4d _tmp286 = _tmp3*_tmp68 + _tmp56*_tmp70 + _tmp58*_tmp70 + _tmp63*n1_y + _tmp64*_tmp78 + _tmp73*n1_y;
+    const slungload_v4d _tmp287 = _tmp4*_tmp76 + _tmp63*n1_z + _tmp71*n1_z + _tmp72*_tmp79 + _tmp73*n1_z + _tmp74*n1_z;
+    const slungload_v4d _tmp288 = n2_y*nd1_y;
+    const slungload_v4d _tmp289 = _tmp2*_tmp60 + _tmp288*_tmp62 + _tmp52*_tmp77 + _tmp55*_tmp62 + _tmp56*_tmp62 + _tmp58*_tmp62;
+    const slungload_v4d _tmp290 = _tmp271*_tmp7 + _tmp272*_tmp7 + _tmp274*_tmp7 + _tmp276*_tmp7 + _tmp278*_tmp7 + _tmp280*_tmp7 - nd1_x*(_tmp281 + _tmp282 + nd2_x) - nd1_y*(_tmp283 + _tmp284 + nd2_y) - nd1_z*(_tmp285 + nd2_z) - nd2_x*(_tmp289 + nd1_x) - nd2_y*(_tmp286 + nd1_y) - nd2_z*(_tmp287 + nd1_z);
+    const slungload_v4d _tmp291 = _tmp14 + _tmp42;
+    const slungload_v4d _tmp292 = _tmp291*_tmp91;
+    const slungload_v4d _tmp293 = _tmp17 + _tmp36;
+    const slungload_v4d _tmp294 = _tmp293*_tmp92;
+    const slungload_v4d _tmp295 = _tmp10*n1_y - _tmp16*k2 - _tmp16;
+    const slungload_v4d _tmp296 = _tmp295*_tmp93;
+    const slungload_v4d _tmp297 = _tmp10*n1_x - _tmp13*k2 - _tmp13;
+    const slungload_v4d _tmp298 = _tmp297*_tmp94;
+    const slungload_v4d _tmp299 = _tmp292*_tmp7 - _tmp294*_tmp7 + _tmp296*_tmp7 - _tmp298*_tmp7 + _tmp88*nd1_x - _tmp88*nd2_x + _tmp90*nd1_y - _tmp90*nd2_y;
+    const slungload_v4d _tmp300 = _tmp121 - _tmp126;
+    const slungload_v4d _tmp301 = _tmp127*_tmp128;
+    const slungload_v4d _tmp302 = _tmp121*_tmp129 - _tmp135*_tmp21;
+    const slungload_v4d _tmp303 = -_tmp126*_tmp136 + _tmp140*_tmp20;
+    const slungload_v4d _tmp304 = -_tmp145 + _tmp149*_tmp21;
+    const slungload_v4d _tmp305 = _tmp150*_tmp304;
+    const slungload_v4d _tmp306 = -_tmp145*_tmp152 + _tmp156*_tmp21;
+    const slungload_v4d _tmp307 = _tmp149*_tmp21;
+    const slungload_v4d _tmp308 = _tmp157*_tmp307 - _tmp160*_tmp20;
+    const slungload_v4d _tmp309 = _tmp128*_tmp161 - _tmp167*_tmp21;
+    const slungload_v4d _tmp310 = _tmp161 - _tmp170;
+    const slungload_v4d _tmp311 = _tmp127*_tmp129;
+    const slungload_v4d _tmp312 = _tmp136*_tmp170 - _tmp140*_tmp19;
+    const slungload_v4d _tmp313 = _tmp151*_tmp171 + _tmp175*_tmp21;
+    const slungload_v4d _tmp314 = _tmp171 - _tmp178;
+    const slungload_v4d _tmp315 = _tmp150*_tmp152;
+    const slungload_v4d _tmp316 = _tmp157*_tmp178 + _tmp160*_tmp19;
+    const slungload_v4d _tmp317 = _tmp128*_tmp179 - _tmp167*_tmp20;
+    const slungload_v4d _tmp318 = -_tmp129*_tmp180 + _tmp135*_tmp19;
+    const slungload_v4d _tmp319 = _tmp179 - _tmp180;
+    const slungload_v4d _tmp320 = _tmp127*_tmp136;
+    const slungload_v4d _tmp321 = -_tmp151*_tmp181 + _tmp175*_tmp20;
+    const slungload_v4d _tmp322 = _tmp177*_tmp20;
+    const slungload_v4d _tmp323 = _tmp152*_tmp322 - _tmp156*_tmp19;
+    const slungload_v4d _tmp324 = -_tmp181 + _tmp322;
+    const slungload_v4d _tmp325 = _tmp150*_tmp157;
+    const slungload_v4d _tmp326 = _tmp166*_tmp30;
+    const slungload_v4d _tmp327 = _tmp162*_tmp182;
+    const slungload_v4d _tmp328 = _tmp7*n1_x;
+    const slungload_v4d _tmp329 = _tmp117*_tmp270;
+    const slungload_v4d _tmp330 = _tmp30*_tmp7;
+    const slungload_v4d _tmp331 = _tmp122*n2_y;
+    const slungload_v4d _tmp332 = _tmp330*_tmp331;
+    const slungload_v4d _tmp333 = -_tmp123*_tmp184 - _tmp187*n1_x + _tmp326*n2_x - _tmp327*_tmp77 + _tmp328*_tmp329 + _tmp332*n1_x;
+    const slungload_v4d _tmp334 = _tmp134*_tmp30;
+    const slungload_v4d _tmp335 = _tmp123*_tmp182;
+    const slungload_v4d _tmp336 = _tmp7*n1_y;
+    const slungload_v4d _tmp337 = _tmp168*_tmp30;
+    const slungload_v4d _tmp338 = _tmp337*n2_x;
+    const slungload_v4d _tmp339 = -_tmp162*_tmp184 - _tmp187*n1_y + _tmp329*_tmp336 + _tmp334*n2_y - _tmp335*_tmp78 + _tmp336*_tmp338;
+    const slungload_v4d _tmp340 = _tmp118*_tmp182;
+    const slungload_v4d _tmp341 = _tmp123*n1_y;
+    const slungload_v4d _tmp342 = _tmp162*n1_x;
+    const slungload_v4d _tmp343 = _tmp122*_tmp30*_tmp7*n1_z*n2_y + _tmp139*_tmp30*n2_z + _tmp168*_tmp30*_tmp7*n1_z*n2_x - _tmp186*_tmp341 - _tmp186*_tmp342 - _tmp340*_tmp79;
+    const slungload_v4d _tmp344 = _tmp172*_tmp191;
+    const slungload_v4d _tmp345 = -_tmp147*_tmp192 + _tmp189*n2_x + _tmp190*n2_x - _tmp194*n2_x + _tmp195*n1_x - _tmp344*_tmp59;
+    const slungload_v4d _tmp346 = _tmp147*_tmp191;
+    const slungload_v4d _tmp347 = _tmp155*_tmp33*n1_y - _tmp172*_tmp192 + _tmp190*n2_y - _tmp194*n2_y + _tmp197*n2_y - _tmp346*_tmp67;
+    const slungload_v4d _tmp348 = _tmp142*_tmp191;
+    const slungload_v4d _tmp349 = _tmp147*n2_y;
+    const slungload_v4d _tmp350 = _tmp172*n2_x;
+    const slungload_v4d _tmp351 = _tmp159*_tmp185 + _tmp189*n2_z - _tmp193*_tmp349 - _tmp193*_tmp350 + _tmp197*n2_z - _tmp348*_tmp75;
+    const slungload_v4d _tmp352 = -_tmp128*_tmp198 - _tmp128*_tmp199 + _tmp162*_tmp33*_tmp7*_tmp82*n1_x + _tmp166*_tmp30*_tmp82;
+    const slungload_v4d _tmp353 = -_tmp129*_tmp199 + _tmp162*_tmp33*_tmp7*_tmp82*n1_y + _tmp168*_tmp30*_tmp7*_tmp82*n1_y - _tmp334*_tmp80;
+    const slungload_v4d _tmp354 = _tmp162*_tmp33;
+    const slungload_v4d _tmp355 = _tmp354*_tmp82;
+    const slungload_v4d _tmp356 = _tmp337*_tmp82;
+    const slungload_v4d _tmp357 = -_tmp198 - _tmp199 + _tmp355 + _tmp356;
+    const slungload_v4d _tmp358 = _tmp136*_tmp357;
+    const slungload_v4d _tmp359 = _tmp151*_tmp201 + _tmp151*_tmp202 - _tmp151*_tmp203 - _tmp195*_tmp82;
+    const slungload_v4d _tmp360 = _tmp155*_tmp33;
+    const slungload_v4d _tmp361 = _tmp330*_tmp349;
+    const slungload_v4d _tmp362 = -_tmp152*_tmp203 - _tmp152*_tmp205 + _tmp360*_tmp80 + _tmp361*_tmp80;
+    const slungload_v4d _tmp363 = _tmp201 + _tmp202 - _tmp203;
+    const slungload_v4d _tmp364 = -_tmp205 + _tmp363;
+    const slungload_v4d _tmp365 = _tmp157*_tmp204;
+    const slungload_v4d _tmp366 = _tmp7*d_tmp14;
+    const slungload_v4d _tmp367 = _tmp7*d_tmp17;
+    const slungload_v4d _tmp368 = _tmp21*_tmp22;
+    const slungload_v4d _tmp369 = _tmp22*d_tmp35;
+    const slungload_v4d _tmp370 = _tmp22*_tmp35;
+    const slungload_v4d _tmp371 = _tmp49*nd1_y;
+    const slungload_v4d _tmp372 = 2*nd1_x;
+    const slungload_v4d _tmp373 = _tmp49*_tmp7;
+    const slungload_v4d _tmp374 = _tmp330*n2_y;
+    const slungload_v4d _tmp375 = _tmp33*_tmp7;
+    const slungload_v4d _tmp376 = _tmp33*_tmp49;
+    const slungload_v4d _tmp377 = _tmp56 + _tmp58;
+    const slungload_v4d _tmp378 = _tmp377*_tmp49;
+    const slungload_v4d _tmp379 = _tmp377 + _tmp55;
+    const slungload_v4d _tmp380 = _tmp62*nd2_x;
+    const slungload_v4d _tmp381 = _tmp380 + _tmp54*nd1_x;
+    const slungload_v4d _tmp382 = n1_z*nd2_z + n2_z*nd1_z;
+    const slungload_v4d _tmp383 = -_tmp382*_tmp49;
+    const slungload_v4d _tmp384 = _tmp63 + _tmp73;
+    const slungload_v4d _tmp385 = _tmp382 + n1_y*nd2_y;
+    const slungload_v4d _tmp386 = _tmp384 + _tmp71 + _tmp74;
+    const slungload_v4d _tmp387 = _tmp49*(-_tmp381 - _tmp66*nd1_y - _tmp70*nd2_y);
+    const slungload_v4d _tmp388 = _tmp84*_tmp88;
+    const slungload_v4d _tmp389 = _tmp84*_tmp90;
+    const slungload_v4d _tmp390 = _tmp84*_tmp91;
+    const slungload_v4d _tmp391 = _tmp7*_tmp84;
+    const slungload_v4d _tmp392 = _tmp391*_tmp93;
+    const slungload_v4d _tmp393 = _tmp391*_tmp94;
+    const slungload_v4d _tmp394 = _tmp127*d_tmp128;
+    const slungload_v4d _tmp395 = _tmp127*d_tmp129;
+    const slungload_v4d _tmp396 = _tmp127*d_tmp21;
+    const slungload_v4d _tmp397 = _tmp127*_tmp21;
+    const slungload_v4d _tmp398 = _tmp127*_tmp140;
+    const slungload_v4d _tmp399 = _tmp127*d_tmp140;
+    const slungload_v4d _tmp400 = _tmp127*d_tmp136;
+    const slungload_v4d _tmp401 = _tmp150*_tmp151;
+    const slungload_v4d _tmp402 = _tmp149*d_tmp21;
+    const slungload_v4d _tmp403 = _tmp21*d_tmp149;
+    const slungload_v4d _tmp404 = _tmp150*d_tmp21;
+    const slungload_v4d _tmp405 = _tmp150*_tmp21;
+    const slungload_v4d _tmp406 = _tmp150*d_tmp152;
+    const slungload_v4d _tmp407 = _tmp150*_tmp160;
+    const slungload_v4d _tmp408 = _tmp150*d_tmp160;
+    const slungload_v4d _tmp409 = _tmp150*d_tmp157;
+    const slungload_v4d _tmp410 = _tmp150*d_tmp151;
+    const slungload_v4d _tmp411 = _tmp177*d_tmp20;
+    const slungload_v4d _tmp412 = _tmp20*d_tmp177;
+    const slungload_v4d _tmp413 = _tmp188*d_tmp184;
+    const slungload_v4d _tmp414 = _tmp184*_tmp188;
+    const slungload_v4d _tmp415 = _tmp188*d_tmp187;
+    const slungload_v4d _tmp416 = _tmp188*_tmp273;
+    const slungload_v4d _tmp417 = _tmp188*_tmp77;
+    const slungload_v4d _tmp418 = _tmp188*n1_x;
+    const slungload_v4d _tmp419 = _tmp117*_tmp265;
+    const slungload_v4d _tmp420 = _tmp188*_tmp30;
+    const slungload_v4d _tmp421 = _tmp122*_tmp258*_tmp420;
+    const slungload_v4d _tmp422 = _tmp188*_tmp270;
+    const slungload_v4d _tmp423 = _tmp422*d_tmp117;
+    const slungload_v4d _tmp424 = _tmp374*d_tmp122;
+    const slungload_v4d _tmp425 = _tmp30*_tmp331;
+    const slungload_v4d _tmp426 = _tmp188*d_tmp7;
+    const slungload_v4d _tmp427 = -_tmp187 + _tmp329*_tmp7;
+    const slungload_v4d _tmp428 = _tmp188*dn1_x;
+    const slungload_v4d _tmp429 = _tmp188*_tmp78;
+    const slungload_v4d _tmp430 = _tmp188*n1_y;
+    const slungload_v4d _tmp431 = _tmp256*_tmp337;
+    const slungload_v4d _tmp432 = _tmp416*d_tmp168;
+    const slungload_v4d _tmp433 = _tmp338*_tmp7;
+    const slungload_v4d _tmp434 = _tmp188*dn1_y;
+    const slungload_v4d _tmp435 = _tmp188*_tmp79;
+    const slungload_v4d _tmp436 = _tmp186*_tmp188;
+    const slungload_v4d _tmp437 = _tmp188*n1_z;
+    const slungload_v4d _tmp438 = _tmp196*d_tmp192;
+    const slungload_v4d _tmp439 = _tmp192*_tmp196;
+    const slungload_v4d _tmp440 = _tmp196*n2_x;
+    const slungload_v4d _tmp441 = _tmp196*_tmp59;
+    const slungload_v4d _tmp442 = _tmp190 - _tmp194;
+    const slungload_v4d _tmp443 = _tmp196*n2_y;
+    const slungload_v4d _tmp444 = _tmp196*_tmp67;
+    const slungload_v4d _tmp445 = _tmp196*_tmp75;
+    const slungload_v4d _tmp446 = _tmp128*_tmp200;
+    const slungload_v4d _tmp447 = _tmp200*_tmp30;
+    const slungload_v4d _tmp448 = _tmp200*_tmp355;
+    const slungload_v4d _tmp449 = _tmp33*d_tmp162;
+    const slungload_v4d _tmp450 = _tmp200*_tmp82;
+    const slungload_v4d _tmp451 = _tmp449*_tmp450;
+    const slungload_v4d _tmp452 = _tmp200*d_tmp82;
+    const slungload_v4d _tmp453 = _tmp200*d_tmp199;
+    const slungload_v4d _tmp454 = _tmp136*_tmp200;
+    const slungload_v4d _tmp455 = _tmp454*_tmp82;
+    const slungload_v4d _tmp456 = _tmp151*_tmp204;
+    const slungload_v4d _tmp457 = _tmp152*_tmp204;
+    const slungload_v4d _tmp458 = _tmp204*_tmp80;
+    const slungload_v4d _tmp459 = _tmp147*_tmp30*_tmp458;
+    out = _tmp14*_tmp7;
+    A_R[0] = out[0], A_R[8 + 0] = out[1], A_R[16 + 0] = out[2], A_R[24 + 0] = out[3];
+    out = _tmp17*_tmp7;
+    A_R[1] = out[0], A_R[8 + 1] = out[1], A_R[16 + 1] = out[2], A_R[24 + 1] = out[3];
+    out = _tmp266*_tmp7;
+    A_R[2] = out[0], A_R[8 + 2] = out[1], A_R[16 + 2] = out[2], A_R[24 + 2] = out[3];
+    out = _tmp22*_tmp267;
+    A_R[3] = out[0], A_R[8 + 3] = out[1], A_R[16 + 3] = out[2], A_R[24 + 3] = out[3];
+    out = _tmp22*_tmp268;
+    A_R[4] = out[0], A_R[8 + 4] = out[1], A_R[16 + 4] = out[2], A_R[24 + 4] = out[3];
+    out = _tmp22*_tmp269;
+    A_R[5] = out[0], A_R[8 + 5] = out[1], A_R[16 + 5] = out[2], A_R[24 + 5] = out[3];
+    out = _tmp290*_tmp49;
+    A_R[6] = out[0], A_R[8 + 6] = out[1], A_R[16 + 6] = out[2], A_R[24 + 6] = out[3];
+    out = _tmp299*_tmp84;
+    A_R[7] = out[0], A_R[8 + 7] = out[1], A_R[16 + 7] = out[2], A_R[24 + 7] = out[3];
+    out = _tmp98*n1_x;
+    B_R[0] = out[0], B_R[48 + 0] = out[1], B_R[96 + 0] = out[2], B_R[144 + 0] = out[3];
+    out = _tmp98*n1_y;
+    B_R[1] = out[0], B_R[48 + 1] = out[1], B_R[96 + 1] = out[2], B_R[144 + 1] = out[3];
+    out = _tmp98*n1_z;
+    B_R[2] = out[0], B_R[48 + 2] = out[1], B_R[96 + 2] = out[2], B_R[144 + 2] = out[3];
+    out = -_tmp102*n2_x;
+    B_R[3] = out[0], B_R[48 + 3] = out[1], B_R[96 + 3] = out[2], B_R[144 + 3] = out[3];
+    out = -_tmp102*n2_y;
+    B_R[4] = out[0], B_R[48 + 4] = out[1], B_R[96 + 4] = out[2], B_R[144 + 4] = out[3];
+    out = -_tmp102*n2_z;
+    B_R[5] = out[0], B_R[48 + 5] = out[1], B_R[96 + 5] = out[2], B_R[144 + 5] = out[3];
+    out = _tmp105*n1_x;
+    B_R[6] = out[0], B_R[48 + 6] = out[1], B_R[96 + 6] = out[2], B_R[144 + 6] = out[3];
+    out = _tmp105*n1_y;
+    B_R[7] = out[0], B_R[48 + 7] = out[1], B_R[96 + 7] = out[2], B_R[144 + 7] = out[3];
+    out = _tmp105*n1_z;
+    B_R[8] = out[0], B_R[48 + 8] = out[1], B_R[96 + 8] = out[2], B_R[144 + 8] = out[3];
+    out = -_tmp108*n2_x;
+    B_R[9] = out[0], B_R[48 + 9] = out[1], B_R[96 + 9] = out[2], B_R[144 + 9] = out[3];
+    out = -_tmp108*n2_y;
+    B_R[10] = out[0], B_R[48 + 10] = out[1], B_R[96 + 10] = out[2], B_R[144 + 10] = out[3];
+    out = -_tmp108*n2_z;
+    B_R[11] = out[0], B_R[48 + 11] = out[1], B_R[96 + 11] = out[2], B_R[144 + 11] = out[3];
+    out = _tmp112*n1_x;
+    B_R[12] = out[0], B_R[48 + 12] = out[1], B_R[96 + 12] = out[2], B_R[144 + 12] = out[3];
+    out = _tmp112*n1_y;
+    B_R[13] = out[0], B_R[48 + 13] = out[1], B_R[96 + 13] = out[2], B_R[144 + 13] = out[3];
+    out = _tmp112*n1_z;
+    B_R[14] = out[0], B_R[48 + 14] = out[1], B_R[96 + 14] = out[2], B_R[144 + 14] = out[3];
+    out = -_tmp116*n2_x;
+    B_R[15] = out[0], B_R[48 + 15] = out[1], B_R[96 + 15] = out[2], B_R[144 + 15] = out[3];
+    out = -_tmp116*n2_y;
+    B_R[16] = out[0], B_R[48 + 16] = out[1], B_R[96 + 16] = out[2], B_R[144 + 16] = out[3];
+    out = -_tmp116*n2_z;
+    B_R[17] = out[0], B_R[48 + 17] = out[1], B_R[96 + 17] = out[2], B_R[144 + 17] = out[3];
+    out = _tmp300*_tmp301;
+    B_R[18] = out[0], B_R[48 + 18] = out[1], B_R[96 + 18] = out[2], B_R[144 + 18] = out[3];
+    out = _tmp127*_tmp302;
+    B_R[19] = out[0], B_R[48 + 19] = out[1], B_R[96 + 19] = out[2], B_R[144 + 19] = out[3];
+    out = _tmp127*_tmp303;
+    B_R[20] = out[0], B_R[48 + 20] = out[1], B_R[96 + 20] = out[2], B_R[144 + 20] = out[3];
+    out = _tmp151*_tmp305;
+    B_R[21] = out[0], B_R[48 + 21] = out[1], B_R[96 + 21] = out[2], B_R[144 + 21] = out[3];
+    out = _tmp150*_tmp306;
+    B_R[22] = out[0], B_R[48 + 22] = out[1], B_R[96 + 22] = out[2], B_R[144 + 22] = out[3];
+    out = _tmp150*_tmp308;
+    B_R[23] = out[0], B_R[48 + 23] = out[1], B_R[96 + 23] = out[2], B_R[144 + 23] = out[3];
+    out = -_tmp127*_tmp309;
+    B_R[24] = out[0], B_R[48 + 24] = out[1], B_R[96 + 24] = out[2], B_R[144 + 24] = out[3];
+    out = -_tmp310*_tmp311;
+    B_R[25] = out[0], B_R[48 + 25] = out[1], B_R[96 + 25] = out[2], B_R[144 + 25] = out[3];
+    out = _tmp127*_tmp312;
+    B_R[26] = out[0], B_R[48 + 26] = out[1], B_R[96 + 26] = out[2], B_R[144 + 26] = out[3];
+    out = -_tmp150*_tmp313;
+    B_R[27] = out[0], B_R[48 + 27] = out[1], B_R[96 + 27] = out[2], B_R[144 + 27] = out[3];
+    out = -_tmp314*_tmp315;
+    B_R[28] = out[0], B_R[48 + 28] = out[1], B_R[96 + 28] = out[2], B_R[144 + 28] = out[3];
+    out = _tmp150*_tmp316;
+    B_R[29] = out[0], B_R[48 + 29] = out[1], B_R[96 + 29] = out[2], B_R[144 + 29] = out[3];
+    out = _tmp127*_tmp317;
+    B_R[30] = out[0], B_R[48 + 30] = out[1], B_R[96 + 30] = out[2], B_R[144 + 30] = out[3];
+    out = _tmp127*_tmp318;
+    B_R[31] = out[0], B_R[48 + 31] = out[1], B_R[96 + 31] = out[2], B_R[144 + 31] = out[3];
+    out = _tmp319*_tmp320;
+    B_R[32] = out[0], B_R[48 + 32] = out[1], B_R[96 + 32] = out[2], B_R[144 + 32] = out[3];
+    out = _tmp150*_tmp321;
+    B_R[33] = out[0], B_R[48 + 33] = out[1], B_R[96 + 33] = out[2], B_R[144 + 33] = out[3];
+    out = _tmp150*_tmp323;
+    B_R[34] = out[0], B_R[48 + 34] = out[1], B_R[96 + 34] = out[2], B_R[144 + 34] = out[3];
+    out = _tmp324*_tmp325;
+    B_R[35] = out[0], B_R[48 + 35] = out[1], B_R[96 + 35] = out[2], B_R[144 + 35] = out[3];
+    out = _tmp188*_tmp333;
+    B_R[36] = out[0], B_R[48 + 36] = out[1], B_R[96 + 36] = out[2], B_R[144 + 36] = out[3];
+    out = _tmp188*_tmp339;
+    B_R[37] = out[0], B_R[48 + 37] = out[1], B_R[96 + 37] = out[2], B_R[144 + 37] = out[3];
+    out = _tmp188*_tmp343;
+    B_R[38] = out[0], B_R[48 + 38] = out[1], B_R[96 + 38] = out[2], B_R[144 + 38] = out[3];
+    out = _tmp196*_tmp345;
+    B_R[39] = out[0], B_R[48 + 39] = out[1], B_R[96 + 39] = out[2], B_R[144 + 39] = out[3];
+    out = _tmp196*_tmp347;
+    B_R[40] = out[0], B_R[48 + 40] = out[1], B_R[96 + 40] = out[2], B_R[144 + 40] = out[3];
+    out = _tmp196*_tmp351;
+    B_R[41] = out[0], B_R[48 + 41] = out[1], B_R[96 + 41] = out[2], B_R[144 + 41] = out[3];
+    out = _tmp200*_tmp352;
+    B_R[42] = out[0], B_R[48 + 42] = out[1], B_R[96 + 42] = out[2], B_R[144 + 42] = out[3];
+    out = _tmp200*_tmp353;
+    B_R[43] = out[0], B_R[48 + 43] = out[1], B_R[96 + 43] = out[2], B_R[144 + 43] = out[3];
+    out = _tmp200*_tmp358;
+    B_R[44] = out[0], B_R[48 + 44] = out[1], B_R[96 + 44] = out[2], B_R[144 + 44] = out[3];
+    out = _tmp204*_tmp359;
+    B_R[45] = out[0], B_R[48 + 45] = out[1], B_R[96 + 45] = out[2], B_R[144 + 45] = out[3];
+    out = _tmp204*_tmp362;
+    B_R[46] = out[0], B_R[48 + 46] = out[1], B_R[96 + 46] = out[2], B_R[144 + 46] = out[3];
+    out = _tmp364*_tmp365;
+    B_R[47] = out[0], B_R[48 + 47] = out[1], B_R[96 + 47] = out[2], B_R[144 + 47] = out[3];
+    out = _tmp14*d_tmp7 + _tmp366;
+    A_R_dot[0] = out[0], A_R_dot[8 + 0] = out[1], A_R_dot[16 + 0] = out[2], A_R_dot[24 + 0] = out[3];
+    out = _tmp17*d_tmp7 + _tmp367;
+    A_R_dot[1] = out[0], A_R_dot[8 + 1] = out[1], A_R_dot[16 + 1] = out[2], A_R_dot[24 + 1] = out[3];
+    out = -_tmp238*_tmp7 - _tmp239*_tmp7 + _tmp266*d_tmp7 + _tmp7*d_tmp18;
+    A_R_dot[2] = out[0], A_R_dot[8 + 2] = out[1], A_R_dot[16 + 2] = out[2], A_R_dot[24 + 2] = out[3];
+    out = -_tmp20*_tmp369 + _tmp235*_tmp41 + _tmp267*d_tmp22 + _tmp368*d_tmp41 - _tmp370*d_tmp20;
+    A_R_dot[3] = out[0], A_R_dot[8 + 3] = out[1], A_R_dot[16 + 3] = out[2], A_R_dot[24 + 3] = out[3];
+    out = _tmp19*_tmp369 - _tmp235*_tmp47 + _tmp268*d_tmp22 - _tmp368*d_tmp47 + _tmp370*d_tmp19;
+    A_R_dot[4] = out[0], A_R_dot[8 + 4] = out[1], A_R_dot[16 + 4] = out[2], A_R_dot[24 + 4] = out[3];
+    out = -_tmp19*_tmp22*d_tmp41 + _tmp20*_tmp22*d_tmp47 - _tmp236*_tmp41 + _tmp237*_tmp47 + _tmp269*d_tmp22;
+    A_R_dot[5] = out[0], A_R_dot[8 + 5] = out[1], A_R_dot[16 + 5] = out[2], A_R_dot[24 + 5] = out[3];
+    out = -_tmp242*_tmp49*(_tmp288 + _tmp379) - _tmp243*_tmp378 - _tmp244*_tmp379*_tmp49 - _tmp245*_tmp378 + _tmp253*_tmp279*_tmp49 + _tmp256*_tmp30*_tmp45*_tmp49 + _tmp270*_tmp373*d_tmp29 + _tmp273*_tmp373*d_tmp45 + _tmp290*d_tmp49 + _tmp328*_tmp376*d_tmp46 + _tmp336*_tmp376*d_tmp40 - _tmp371*_tmp372*d_tmp57 - _tmp371*_tmp68*d_tmp67 + _tmp374*_tmp49*d_tmp39 + _tmp375*_tmp49*d_tmp32*n1_z - _tmp381*_tmp49*d_tmp55 + _tmp383*d_tmp71 + _tmp383*d_tmp74 - _tmp385*_tmp49*d_tmp73 + _tmp387*d_tmp56 + _tmp387*d_tmp58 - _tmp49*_tmp52*d_tmp77*nd2_x - _tmp49*_tmp60*d_tmp59*nd1_x - _tmp49*_tmp64*d_tmp78*nd2_y - _tmp49*_tmp72*d_tmp79*nd2_z - _tmp49*_tmp76*d_tmp75*nd1_z + _tmp49*d_tmp2*(-_tmp52*nd1_x - _tmp60*nd2_x) + _tmp49*d_tmp3*(-_tmp64*nd1_y - _tmp68*nd2_y) + _tmp49*d_tmp4*(-_tmp72*nd1_z - _tmp76*nd2_z) + _tmp49*d_tmp52*(-_tmp2*nd1_x - _tmp77*nd2_x) + _tmp49*d_tmp60*(-_tmp2*nd2_x - _tmp59*nd1_x) + _tmp49*d_tmp63*(-_tmp288 - _tmp385) + _tmp49*d_tmp64*(-_tmp3*nd1_y - _tmp78*nd2_y) + _tmp49*d_tmp68*(-_tmp3*nd2_y - _tmp67*nd1_y) + _tmp49*d_tmp7*(_tmp271 + _tmp272 + _tmp274 + _tmp276 + _tmp278 + _tmp280) + _tmp49*d_tmp72*(-_tmp4*nd1_z - _tmp79*nd2_z) + _tmp49*d_tmp76*(-_tmp4*nd2_z - _tmp75*nd1_z) + _tmp49*dn1_y*(_tmp277*_tmp7 - _tmp384*nd2_y) + _tmp49*dn1_z*(_tmp275*_tmp7 - _tmp386*nd2_z) + _tmp49*dn2_y*(_tmp30*_tmp39*_tmp7 - _tmp380*nd1_y - _tmp63*nd1_y) + _tmp49*dn2_z*(_tmp29*_tmp330 - _tmp386*nd1_z) + _tmp49*dnd1_x*(-2*_tmp281 - _tmp282 - 2*nd2_x) + _tmp49*dnd1_y*(-2*_tmp283 - _tmp284 - _tmp380*n2_y - 2*nd2_y) + _tmp49*dnd1_z*(-_tmp285 - 2*nd2_z) + _tmp49*dnd2_x*(-_tmp289 - _tmp372) + _tmp49*dnd2_y*(-_tmp286 - 2*nd1_y) + _tmp49*dnd2_z*(-_tmp287 - 2*nd1_z);
+    A_R_dot[6] = out[0], A_R_dot[8 + 6] = out[1], A_R_dot[16 + 6] = out[2], A_R_dot[24 + 6] = out[3];
+    out = -_tmp227*_tmp393 + _tmp229*_tmp392 + _tmp248*_tmp84*d_tmp90 + _tmp249*_tmp84*d_tmp88 - _tmp252*_tmp392*d_tmp16 + _tmp252*_tmp393*d_tmp13 + _tmp291*_tmp391*d_tmp91 - _tmp293*_tmp391*d_tmp92 + _tmp295*_tmp391*d_tmp93 - _tmp297*_tmp391*d_tmp94 + _tmp299*d_tmp84 + _tmp366*_tmp390 - _tmp367*_tmp84*_tmp92 + _tmp388*dnd1_x - _tmp388*dnd2_x + _tmp389*dnd1_y - _tmp389*dnd2_y + _tmp390*_tmp7*d_tmp42 - _tmp391*_tmp92*d_tmp36 + _tmp84*d_tmp10*(-_tmp328*_tmp94 + _tmp336*_tmp93) + _tmp84*d_tmp7*(_tmp292 - _tmp294 + _tmp296 - _tmp298);
+    A_R_dot[7] = out[0], A_R_dot[8 + 7] = out[1], A_R_dot[16 + 7] = out[2], A_R_dot[24 + 7] = out[3];
+    out = _tmp98*dn1_x + d_tmp98*n1_x;
+    B_R_dot[0] = out[0], B_R_dot[48 + 0] = out[1], B_R_dot[96 + 0] = out[2], B_R_dot[144 + 0] = out[3];
+    out = _tmp98*dn1_y + d_tmp98*n1_y;
+    B_R_dot[1] = out[0], B_R_dot[48 + 1] = out[1], B_R_dot[96 + 1] = out[2], B_R_dot[144 + 1] = out[3];
+    out = _tmp98*dn1_z + d_tmp98*n1_z;
+    B_R_dot[2] = out[0], B_R_dot[48 + 2] = out[1], B_R_dot[96 + 2] = out[2], B_R_dot[144 + 2] = out[3];
+    out = -_tmp102*dn2_x - d_tmp102*n2_x;
+    B_R_dot[3] = out[0], B_R_dot[48 + 3] = out[1], B_R_dot[96 + 3] = out[2], B_R_dot[144 + 3] = out[3];
+    out = -_tmp102*dn2_y - d_tmp102*n2_y;
+    B_R_dot[4] = out[0], B_R_dot[48 + 4] = out[1], B_R_dot[96 + 4] = out[2], B_R_dot[144 + 4] = out[3];
+    out = -_tmp102*dn2_z - d_tmp102*n2_z;
+    B_R_dot[5] = out[0], B_R_dot[48 + 5] = out[1], B_R_dot[96 + 5] = out[2], B_R_dot[144 + 5] = out[3];
+    out = _tmp105*dn1_x + d_tmp105*n1_x;
+    B_R_dot[6] = out[0], B_R_dot[48 + 6] = out[1], B_R_dot[96 + 6] = out[2], B_R_dot[144 + 6] = out[3];
+    out = _tmp105*dn1_y + d_tmp105*n1_y;
+    B_R_dot[7] = out[0], B_R_dot[48 + 7] = out[1], B_R_dot[96 + 7] = out[2], B_R_dot[144 + 7] = out[3];
+    out = _tmp105*dn1_z + d_tmp105*n1_z;
+    B_R_dot[8] = out[0], B_R_dot[48 + 8] = out[1], B_R_dot[96 + 8] = out[2], B_R_dot[144 + 8] = out[3];
+    out = -_tmp108*dn2_x - d_tmp108*n2_x;
+    B_R_dot[9] = out[0], B_R_dot[48 + 9] = out[1], B_R_dot[96 + 9] = out[2], B_R_dot[144 + 9] = out[3];
+    out = -_tmp108*dn2_y - d_tmp108*n2_y;
+    B_R_dot[10] = out[0], B_R_dot[48 + 10] = out[1], B_R_dot[96 + 10] = out[2], B_R_dot[144 + 10] = out[3];
+    out = -_tmp108*dn2_z - d_tmp108*n2_z;
+    B_R_dot[11] = out[0], B_R_dot[48 + 11] = out[1], B_R_dot[96 + 11] = out[2], B_R_dot[144 + 11] = out[3];
+    out = _tmp112*dn1_x + d_tmp112*n1_x;
+    B_R_dot[12] = out[0], B_R_dot[48 + 12] = out[1], B_R_dot[96 + 12] = out[2], B_R_dot[144 + 12] = out[3];
+    out = _tmp112*dn1_y + d_tmp112*n1_y;
+    B_R_dot[13] = out[0], B_R_dot[48 + 13] = out[1], B_R_dot[96 + 13] = out[2], B_R_dot[144 + 13] = out[3];
+    out = _tmp112*dn1_z + d_tmp112*n1_z;
+    B_R_dot[14] = out[0], B_R_dot[48 + 14] = out[1], B_R_dot[96 + 14] = out[2], B_R_dot[144 + 14] = out[3];
+    out = -_tmp116*dn2_x - d_tmp116*n2_x;
+    B_R_dot[15] = out[0], B_R_dot[48 + 15] = out[1], B_R_dot[96 + 15] = out[2], B_R_dot[144 + 15] = out[3];
+    out = -_tmp116*dn2_y - d_tmp116*n2_y;
+    B_R_dot[16] = out[0], B_R_dot[48 + 16] = out[1], B_R_dot[96 + 16] = out[2], B_R_dot[144 + 16] = out[3];
+    out = -_tmp116*dn2_z - d_tmp116*n2_z;
+    B_R_dot[17] = out[0], B_R_dot[48 + 17] = out[1], B_R_dot[96 + 17] = out[2], B_R_dot[144 + 17] = out[3];
+    out = _tmp128*_tmp300*d_tmp127 + _tmp300*_tmp394 + _tmp301*d_tmp121 - _tmp301*d_tmp126;
+    B_R_dot[18] = out[0], B_R_dot[48 + 18] = out[1], B_R_dot[96 + 18] = out[2], B_R_dot[144 + 18] = out[3];
+    out = _tmp121*_tmp395 - _tmp135*_tmp396 + _tmp302*d_tmp127 + _tmp311*d_tmp121 - _tmp397*d_tmp135;
+    B_R_dot[19] = out[0], B_R_dot[48 + 19] = out[1], B_R_dot[96 + 19] = out[2], B_R_dot[144 + 19] = out[3];
+    out = -_tmp126*_tmp400 + _tmp20*_tmp399 + _tmp303*d_tmp127 - _tmp320*d_tmp126 + _tmp398*d_tmp20;
+    B_R_dot[20] = out[0], B_R_dot[48 + 20] = out[1], B_R_dot[96 + 20] = out[2], B_R_dot[144 + 20] = out[3];
+    out = _tmp151*_tmp304*d_tmp150 + _tmp305*d_tmp151 + _tmp401*_tmp402 + _tmp401*_tmp403 - _tmp401*d_tmp145;
+    B_R_dot[21] = out[0], B_R_dot[48 + 21] = out[1], B_R_dot[96 + 21] = out[2], B_R_dot[144 + 21] = out[3];
+    out = -_tmp145*_tmp406 + _tmp156*_tmp404 + _tmp306*d_tmp150 - _tmp315*d_tmp145 + _tmp405*d_tmp156;
+    B_R_dot[22] = out[0], B_R_dot[48 + 22] = out[1], B_R_dot[96 + 22] = out[2], B_R_dot[144 + 22] = out[3];
+    out = -_tmp20*_tmp408 + _tmp307*_tmp409 + _tmp308*d_tmp150 + _tmp325*_tmp402 + _tmp325*_tmp403 - _tmp407*d_tmp20;
+    B_R_dot[23] = out[0], B_R_dot[48 + 23] = out[1], B_R_dot[96 + 23] = out[2], B_R_dot[144 + 23] = out[3];
+    out = -_tmp161*_tmp394 + _tmp167*_tmp396 - _tmp301*d_tmp161 - _tmp309*d_tmp127 + _tmp397*d_tmp167;
+    B_R_dot[24] = out[0], B_R_dot[48 + 24] = out[1], B_R_dot[96 + 24] = out[2], B_R_dot[144 + 24] = out[3];
+    out = _tmp127*_tmp129*d_tmp170 - _tmp129*_tmp310*d_tmp127 - _tmp310*_tmp395 - _tmp311*d_tmp161;
+    B_R_dot[25] = out[0], B_R_dot[48 + 25] = out[1], B_R_dot[96 + 25] = out[2], B_R_dot[144 + 25] = out[3];
+    out = _tmp170*_tmp400 - _tmp19*_tmp399 + _tmp312*d_tmp127 + _tmp320*d_tmp170 - _tmp398*d_tmp19;
+    B_R_dot[26] = out[0], B_R_dot[48 + 26] = out[1], B_R_dot[96 + 26] = out[2], B_R_dot[144 + 26] = out[3];
+    out = -_tmp171*_tmp410 - _tmp175*_tmp404 - _tmp313*d_tmp150 - _tmp401*d_tmp171 - _tmp405*d_tmp175;
+    B_R_dot[27] = out[0], B_R_dot[48 + 27] = out[1], B_R_dot[96 + 27] = out[2], B_R_dot[144 + 27] = out[3];
+    out = _tmp150*_tmp152*d_tmp178 - _tmp152*_tmp314*d_tmp150 - _tmp314*_tmp406 - _tmp315*d_tmp171;
+    B_R_dot[28] = out[0], B_R_dot[48 + 28] = out[1], B_R_dot[96 + 28] = out[2], B_R_dot[144 + 28] = out[3];
+    out = _tmp178*_tmp409 + _tmp19*_tmp408 + _tmp316*d_tmp150 + _tmp325*d_tmp178 + _tmp407*d_tmp19;
+    B_R_dot[29] = out[0], B_R_dot[48 + 29] = out[1], B_R_dot[96 + 29] = out[2], B_R_dot[144 + 29] = out[3];
+    out = -_tmp127*_tmp167*d_tmp20 - _tmp127*_tmp20*d_tmp167 + _tmp179*_tmp394 + _tmp301*d_tmp179 + _tmp317*d_tmp127;
+    B_R_dot[30] = out[0], B_R_dot[48 + 30] = out[1], B_R_dot[96 + 30] = out[2], B_R_dot[144 + 30] = out[3];
+    out = _tmp127*_tmp135*d_tmp19 + _tmp127*_tmp19*d_tmp135 - _tmp180*_tmp395 - _tmp311*d_tmp180 + _tmp318*d_tmp127;
+    B_R_dot[31] = out[0], B_R_dot[48 + 31] = out[1], B_R_dot[96 + 31] = out[2], B_R_dot[144 + 31] = out[3];
+    out = _tmp136*_tmp319*d_tmp127 + _tmp319*_tmp400 + _tmp320*d_tmp179 - _tmp320*d_tmp180;
+    B_R_dot[32] = out[0], B_R_dot[48 + 32] = out[1], B_R_dot[96 + 32] = out[2], B_R_dot[144 + 32] = out[3];
+    out = _tmp150*_tmp175*d_tmp20 + _tmp150*_tmp20*d_tmp175 - _tmp181*_tmp410 + _tmp321*d_tmp150 - _tmp401*d_tmp181;
+    B_R_dot[33] = out[0], B_R_dot[48 + 33] = out[1], B_R_dot[96 + 33] = out[2], B_R_dot[144 + 33] = out[3];
+    out = -_tmp150*_tmp156*d_tmp19 - _tmp150*_tmp19*d_tmp156 + _tmp315*_tmp411 + _tmp315*_tmp412 + _tmp322*_tmp406 + _tmp323*d_tmp150;
+    B_R_dot[34] = out[0], B_R_dot[48 + 34] = out[1], B_R_dot[96 + 34] = out[2], B_R_dot[144 + 34] = out[3];
+    out = _tmp157*_tmp324*d_tmp150 + _tmp324*_tmp409 + _tmp325*_tmp411 + _tmp325*_tmp412 - _tmp325*d_tmp181;
+    B_R_dot[35] = out[0], B_R_dot[48 + 35] = out[1], B_R_dot[96 + 35] = out[2], B_R_dot[144 + 35] = out[3];
+    out = -_tmp123*_tmp413 - _tmp162*_tmp417*d_tmp182 - _tmp182*_tmp417*d_tmp162 + _tmp188*_tmp326*dn2_x - _tmp188*_tmp327*d_tmp77 + _tmp328*_tmp423 + _tmp333*d_tmp188 - _tmp414*d_tmp123 - _tmp415*n1_x + _tmp416*d_tmp166 + _tmp418*_tmp419 + _tmp418*_tmp424 + _tmp421*n1_x + _tmp426*(_tmp329*n1_x + _tmp425*n1_x) + _tmp428*(_tmp332 + _tmp427);
+    B_R_dot[36] = out[0], B_R_dot[48 + 36] = out[1], B_R_dot[96 + 36] = out[2], B_R_dot[144 + 36] = out[3];
+    out = -_tmp123*_tmp429*d_tmp182 - _tmp162*_tmp413 - _tmp182*_tmp429*d_tmp123 + _tmp188*_tmp334*dn2_y - _tmp188*_tmp335*d_tmp78 + _tmp336*_tmp423 + _tmp336*_tmp432 + _tmp339*d_tmp188 - _tmp414*d_tmp162 - _tmp415*n1_y + _tmp419*_tmp430 + _tmp420*d_tmp134*n2_y + _tmp426*(_tmp329*n1_y + _tmp338*n1_y) + _tmp430*_tmp431 + _tmp434*(_tmp427 + _tmp433);
+    B_R_dot[37] = out[0], B_R_dot[48 + 37] = out[1], B_R_dot[96 + 37] = out[2], B_R_dot[144 + 37] = out[3];
+    out = -_tmp118*_tmp435*d_tmp182 - _tmp123*_tmp186*_tmp434 + _tmp139*_tmp420*dn2_z - _tmp162*_tmp186*_tmp428 - _tmp182*_tmp435*d_tmp118 - _tmp188*_tmp340*d_tmp79 + _tmp188*d_tmp186*(-_tmp341 - _tmp342) + _tmp188*dn1_z*(_tmp332 + _tmp433) + _tmp343*d_tmp188 + _tmp421*n1_z + _tmp422*d_tmp139 + _tmp424*_tmp437 + _tmp426*(_tmp338*n1_z + _tmp425*n1_z) + _tmp431*_tmp437 + _tmp432*_tmp7*n1_z - _tmp436*d_tmp123*n1_y - _tmp436*d_tmp162*n1_x;
+    B_R_dot[38] = out[0], B_R_dot[48 + 38] = out[1], B_R_dot[96 + 38] = out[2], B_R_dot[144 + 38] = out[3];
+    out = -_tmp147*_tmp438 - _tmp172*_tmp441*d_tmp191 - _tmp191*_tmp441*d_tmp172 + _tmp195*_tmp196*dn1_x - _tmp196*_tmp344*d_tmp59 + _tmp196*d_tmp189*n2_x + _tmp196*d_tmp190*n2_x + _tmp196*d_tmp195*n1_x + _tmp196*dn2_x*(_tmp189 + _tmp442) + _tmp345*d_tmp196 - _tmp439*d_tmp147 - _tmp440*d_tmp194;
+    B_R_dot[39] = out[0], B_R_dot[48 + 39] = out[1], B_R_dot[96 + 39] = out[2], B_R_dot[144 + 39] = out[3];
+    out = -_tmp147*_tmp444*d_tmp191 + _tmp155*_tmp196*_tmp33*dn1_y - _tmp172*_tmp438 - _tmp191*_tmp444*d_tmp147 + _tmp196*_tmp33*d_tmp155*n1_y - _tmp196*_tmp346*d_tmp67 + _tmp196*d_tmp190*n2_y + _tmp196*d_tmp197*n2_y + _tmp196*dn2_y*(_tmp197 + _tmp442) + _tmp347*d_tmp196 - _tmp439*d_tmp172 - _tmp443*d_tmp194;
+    B_R_dot[40] = out[0], B_R_dot[48 + 40] = out[1], B_R_dot[96 + 40] = out[2], B_R_dot[144 + 40] = out[3];
+    out = -_tmp142*_tmp445*d_tmp191 - _tmp147*_tmp193*_tmp196*dn2_y + _tmp159*_tmp196*d_tmp185 - _tmp172*_tmp193*_tmp196*dn2_x + _tmp185*_tmp196*d_tmp159 - _tmp191*_tmp445*d_tmp142 - _tmp193*_tmp440*d_tmp172 - _tmp193*_tmp443*d_tmp147 - _tmp196*_tmp348*d_tmp75 + _tmp196*d_tmp189*n2_z + _tmp196*d_tmp193*(-_tmp349 - _tmp350) + _tmp196*d_tmp197*n2_z + _tmp196*dn2_z*(_tmp189 + _tmp197) + _tmp351*d_tmp196;
+    B_R_dot[41] = out[0], B_R_dot[48 + 41] = out[1], B_R_dot[96 + 41] = out[2], B_R_dot[144 + 41] = out[3];
+    out = _tmp200*d_tmp128*(-_tmp198 - _tmp199) + _tmp253*_tmp448 + _tmp254*_tmp448 + _tmp328*_tmp451 + _tmp352*d_tmp200 - _tmp446*d_tmp198 - _tmp446*d_tmp199 + _tmp447*_tmp82*d_tmp166 + _tmp452*(_tmp326 + _tmp342*_tmp375);
+    B_R_dot[42] = out[0], B_R_dot[48 + 42] = out[1], B_R_dot[96 + 42] = out[2], B_R_dot[144 + 42] = out[3];
+    out = -_tmp129*_tmp453 - _tmp134*_tmp200*_tmp251 - _tmp199*_tmp200*d_tmp129 + _tmp200*d_tmp7*(_tmp355*n1_y + _tmp356*n1_y) + _tmp200*dn1_y*(_tmp355*_tmp7 + _tmp356*_tmp7) + _tmp330*_tmp450*d_tmp168*n1_y + _tmp336*_tmp451 + _tmp353*d_tmp200 - _tmp447*_tmp80*d_tmp134 + _tmp452*(_tmp336*_tmp337 + _tmp336*_tmp354);
+    B_R_dot[43] = out[0], B_R_dot[48 + 43] = out[1], B_R_dot[96 + 43] = out[2], B_R_dot[144 + 43] = out[3];
+    out = _tmp136*_tmp452*(_tmp337 + _tmp354) - _tmp136*_tmp453 + _tmp200*_tmp357*d_tmp136 + _tmp30*_tmp455*d_tmp168 + _tmp358*d_tmp200 + _tmp449*_tmp455 - _tmp454*d_tmp198;
+    B_R_dot[44] = out[0], B_R_dot[48 + 44] = out[1], B_R_dot[96 + 44] = out[2], B_R_dot[144 + 44] = out[3];
+    out = -_tmp195*_tmp204*d_tmp82 + _tmp204*_tmp363*d_tmp151 - _tmp204*_tmp82*d_tmp195 + _tmp359*d_tmp204 + _tmp456*d_tmp201 + _tmp456*d_tmp202 - _tmp456*d_tmp203;
+    B_R_dot[45] = out[0], B_R_dot[48 + 45] = out[1], B_R_dot[96 + 45] = out[2], B_R_dot[144 + 45] = out[3];
+    out = _tmp204*d_tmp152*(-_tmp203 - _tmp205) + _tmp204*d_tmp80*(_tmp360 + _tmp361) + _tmp258*_tmp459 + _tmp259*_tmp459 + _tmp33*_tmp458*d_tmp155 + _tmp362*d_tmp204 + _tmp374*_tmp458*d_tmp147 - _tmp457*d_tmp203 - _tmp457*d_tmp205;
+    B_R_dot[46] = out[0], B_R_dot[48 + 46] = out[1], B_R_dot[96 + 46] = out[2], B_R_dot[144 + 46] = out[3];
+    out = _tmp157*_tmp364*d_tmp204 + _tmp204*_tmp364*d_tmp157 + _tmp365*d_tmp201 + _tmp365*d_tmp202 - _tmp365*d_tmp203 - _tmp365*d_tmp205;
+    B_R_dot[47] = out[0], B_R_dot[48 + 47] = out[1], B_R_dot[96 + 47] = out[2], B_R_dot[144 + 47] = out[3];
+}
+#endif
 
 long slungload_R_affine_rate_batch(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *P, long P_stride, double *A_R, double *B_R, double *A_R_dot, double *B_R_dot)
 {
-    long i, first_failure = 0;
-    for (i = 0; i < n; ++i) {
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            slungload_R_affine_rate_lanes(z + i * z_stride, z_stride, zdot + i * zdot_stride, zdot_stride, P + i * P_stride, P_stride, A_R + i * 8, B_R + i * 48, A_R_dot + i * 8, B_R_dot + i * 48);
+#endif
+    for (; i < n; ++i) {
         if (slungload_R_affine_rate(z + i * z_stride, zdot + i * zdot_stride, P + i * P_stride, A_R + i * 8, B_R + i * 48, A_R_dot + i * 8, B_R_dot + i * 48) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
@@ -5504,8 +11647,25 @@ int slungload_R_affine_rate_checked(const double *z, const double *zdot, const d
 
 long slungload_R_affine_rate_batch_checked(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *P, long P_stride, double *A_R, double *B_R, double *A_R_dot, double *B_R_dot)
 {
-    long i;
-    for (i = 0; i < n; ++i)
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(zdot + j * zdot_stride, 18) || !slungload_all_finite(P + j * P_stride, 8) || slungload_check_domain(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            slungload_R_affine_rate_lanes(z + i * z_stride, z_stride, zdot + i * zdot_stride, zdot_stride, P + i * P_stride, P_stride, A_R + i * 8, B_R + i * 48, A_R_dot + i * 8, B_R_dot + i * 48);
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(A_R + j * 8, 8) || !slungload_all_finite(B_R + j * 48, 48) || !slungload_all_finite(A_R_dot + j * 8, 8) || !slungload_all_finite(B_R_dot + j * 48, 48))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
         if (slungload_R_affine_rate_checked(z + i * z_stride, zdot + i * zdot_stride, P + i * P_stride, A_R + i * 8, B_R + i * 48, A_R_dot + i * 8, B_R_dot + i * 48) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
@@ -5599,11 +11759,118 @@ int slungload_nu_bar_rate(const double *z, const double *zdot, const double *nu,
     nu_bar_dot[7] = dnu_tau_psi;
     return SLUNGLOAD_OK;
 }
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_nu_bar_rate at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET static void slungload_nu_bar_rate_lanes(const double *z, long z_stride, const double *zdot, long zdot_stride, const double *nu, long nu_stride, const double *nudot, long nudot_stride, const double *P, long P_stride, double *nu_bar, double *nu_bar_dot)
+{
+    slungload_v4d out;
+    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
+    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
+    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
+    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
+    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
+    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
+    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
+    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
+    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
+    const slungload_v4d dp_x = {zdot[0], zdot[zdot_stride + 0], zdot[2 * zdot_stride + 0], zdot[3 * zdot_stride + 0]};
+    const slungload_v4d dp_y = {zdot[1], zdot[zdot_stride + 1], zdot[2 * zdot_stride + 1], zdot[3 * zdot_stride + 1]};
+    const slungload_v4d dp_z = {zdot[2], zdot[zdot_stride + 2], zdot[2 * zdot_stride + 2], zdot[3 * zdot_stride + 2]};
+    const slungload_v4d dp1_x = {zdot[3], zdot[zdot_stride + 3], zdot[2 * zdot_stride + 3], zdot[3 * zdot_stride + 3]};
+    const slungload_v4d dp1_y = {zdot[4], zdot[zdot_stride + 4], zdot[2 * zdot_stride + 4], zdot[3 * zdot_stride + 4]};
+    const slungload_v4d dp1_z = {zdot[5], zdot[zdot_stride + 5], zdot[2 * zdot_stride + 5], zdot[3 * zdot_stride + 5]};
+    const slungload_v4d dp2_x = {zdot[6], zdot[zdot_stride + 6], zdot[2 * zdot_stride + 6], zdot[3 * zdot_stride + 6]};
+    const slungload_v4d dp2_y = {zdot[7], zdot[zdot_stride + 7], zdot[2 * zdot_stride + 7], zdot[3 * zdot_stride + 7]};
+    const slungload_v4d dp2_z = {zdot[8], zdot[zdot_stride + 8], zdot[2 * zdot_stride + 8], zdot[3 * zdot_stride + 8]};
+    const slungload_v4d nu_T = {nu[0], nu[nu_stride + 0], nu[2 * nu_stride + 0], nu[3 * nu_stride + 0]};
+    const slungload_v4d nu_tau_x = {nu[1], nu[nu_stride + 1], nu[2 * nu_stride + 1], nu[3 * nu_stride + 1]};
+    const slungload_v4d nu_tau_y = {nu[2], nu[nu_stride + 2], nu[2 * nu_stride + 2], nu[3 * nu_stride + 2]};
+    const slungload_v4d nu_tau_z = {nu[3], nu[nu_stride + 3], nu[2 * nu_stride + 3], nu[3 * nu_stride + 3]};
+    const slungload_v4d nu_tau_theta = {nu[4], nu[nu_stride + 4], nu[2 * nu_stride + 4], nu[3 * nu_stride + 4]};
+    const slungload_v4d nu_tau_psi = {nu[5], nu[nu_stride + 5], nu[2 * nu_stride + 5], nu[3 * nu_stride + 5]};
+    const slungload_v4d dnu_T = {nudot[0], nudot[nudot_stride + 0], nudot[2 * nudot_stride + 0], nudot[3 * nudot_stride + 0]};
+    const slungload_v4d dnu_tau_x = {nudot[1], nudot[nudot_stride + 1], nudot[2 * nudot_stride + 1], nudot[3 * nudot_stride + 1]};
+    const slungload_v4d dnu_tau_y = {nudot[2], nudot[nudot_stride + 2], nudot[2 * nudot_stride + 2], nudot[3 * nudot_stride + 2]};
+    const slungload_v4d dnu_tau_z = {nudot[3], nudot[nudot_stride + 3], nudot[2 * nudot_stride + 3], nudot[3 * nudot_stride + 3]};
+    const slungload_v4d dnu_tau_theta = {nudot[4], nudot[nudot_stride + 4], nudot[2 * nudot_stride + 4], nudot[3 * nudot_stride + 4]};
+    const slungload_v4d dnu_tau_psi = {nudot[5], nudot[nudot_stride + 5], nudot[2 * nudot_stride + 5], nudot[3 * nudot_stride + 5]};
+    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
+    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
+    const slungload_v4d w1 = {P[5], P[P_stride + 5], P[2 * P_stride + 5], P[3 * P_stride + 5]};
+    const slungload_v4d w2 = {P[6], P[P_stride + 6], P[2 * P_stride + 6], P[3 * P_stride + 6]};
+    const slungload_v4d inv_l1 = 1.0/((l1));
+    const slungload_v4d inv_l2 = 1.0/((l2));
+    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
+    const slungload_v4d dn1_x = dp1_x*inv_l1 - dp_x*inv_l1;
+    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
+    const slungload_v4d dn1_y = dp1_y*inv_l1 - dp_y*inv_l1;
+    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
+    const slungload_v4d dn1_z = dp1_z*inv_l1 - dp_z*inv_l1;
+    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
+    const slungload_v4d dn2_x = dp2_x*inv_l2 - dp_x*inv_l2;
+    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
+    const slungload_v4d dn2_y = dp2_y*inv_l2 - dp_y*inv_l2;
+    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
+    const slungload_v4d dn2_z = dp2_z*inv_l2 - dp_z*inv_l2;
+    const slungload_v4d _tmp0 = n1_x*w1 + n2_x*w2;
+    const slungload_v4d d_tmp0 = dn1_x*w1 + dn2_x*w2;
+    const slungload_v4d _tmp1 = n1_y*w1 + n2_y*w2;
+    const slungload_v4d d_tmp1 = dn1_y*w1 + dn2_y*w2;
+    const slungload_v4d _tmp2 = n1_z*w1 + n2_z*w2;
+    const slungload_v4d d_tmp2 = dn1_z*w1 + dn2_z*w2;
+    const slungload_v4d _tmp3 = ((_tmp0)*(_tmp0)) + ((_tmp1)*(_tmp1)) + ((_tmp2)*(_tmp2));
+    const slungload_v4d d_tmp3 = 2*_tmp0*d_tmp0 + 2*_tmp1*d_tmp1 + 2*_tmp2*d_tmp2;
+    const slungload_v4d _tmp4 = nu_T/slungload_v_sqrt(_tmp3);
+    const slungload_v4d d_tmp4 = dnu_T/slungload_v_sqrt(_tmp3) - (1.0/2.0)*d_tmp3*nu_T/((_tmp3)*slungload_v_sqrt(_tmp3));
+    const slungload_v4d _tmp5 = (_tmp0*nu_tau_x + _tmp1*nu_tau_y + _tmp2*nu_tau_z)/_tmp3;
+    const slungload_v4d _tmp6 = 1.0/((_tmp3));
+    const slungload_v4d d_tmp5 = _tmp0*_tmp6*dnu_tau_x + _tmp1*_tmp6*dnu_tau_y + _tmp2*_tmp6*dnu_tau_z + _tmp6*d_tmp0*nu_tau_x + _tmp6*d_tmp1*nu_tau_y + _tmp6*d_tmp2*nu_tau_z - d_tmp3*(_tmp0*nu_tau_x + _tmp1*nu_tau_y + _tmp2*nu_tau_z)/((_tmp3)*(_tmp3));
+    out = _tmp0*_tmp4;
+    nu_bar[0] = out[0], nu_bar[8 + 0] = out[1], nu_bar[16 + 0] = out[2], nu_bar[24 + 0] = out[3];
+    out = _tmp1*_tmp4;
+    nu_bar[1] = out[0], nu_bar[8 + 1] = out[1], nu_bar[16 + 1] = out[2], nu_bar[24 + 1] = out[3];
+    out = _tmp2*_tmp4;
+    nu_bar[2] = out[0], nu_bar[8 + 2] = out[1], nu_bar[16 + 2] = out[2], nu_bar[24 + 2] = out[3];
+    out = -_tmp0*_tmp5 + nu_tau_x;
+    nu_bar[3] = out[0], nu_bar[8 + 3] = out[1], nu_bar[16 + 3] = out[2], nu_bar[24 + 3] = out[3];
+    out = -_tmp1*_tmp5 + nu_tau_y;
+    nu_bar[4] = out[0], nu_bar[8 + 4] = out[1], nu_bar[16 + 4] = out[2], nu_bar[24 + 4] = out[3];
+    out = -_tmp2*_tmp5 + nu_tau_z;
+    nu_bar[5] = out[0], nu_bar[8 + 5] = out[1], nu_bar[16 + 5] = out[2], nu_bar[24 + 5] = out[3];
+    out = nu_tau_theta;
+    nu_bar[6] = out[0], nu_bar[8 + 6] = out[1], nu_bar[16 + 6] = out[2], nu_bar[24 + 6] = out[3];
+    out = nu_tau_psi;
+    nu_bar[7] = out[0], nu_bar[8 + 7] = out[1], nu_bar[16 + 7] = out[2], nu_bar[24 + 7] = out[3];
+    out = _tmp0*d_tmp4 + _tmp4*d_tmp0;
+    nu_bar_dot[0] = out[0], nu_bar_dot[8 + 0] = out[1], nu_bar_dot[16 + 0] = out[2], nu_bar_dot[24 + 0] = out[3];
+    out = _tmp1*d_tmp4 + _tmp4*d_tmp1;
+    nu_bar_dot[1] = out[0], nu_bar_dot[8 + 1] = out[1], nu_bar_dot[16 + 1] = out[2], nu_bar_dot[24 + 1] = out[3];
+    out = _tmp2*d_tmp4 + _tmp4*d_tmp2;
+    nu_bar_dot[2] = out[0], nu_bar_dot[8 + 2] = out[1], nu_bar_dot[16 + 2] = out[2], nu_bar_dot[24 + 2] = out[3];
+    out = -_tmp0*d_tmp5 - _tmp5*d_tmp0 + dnu_tau_x;
+    nu_bar_dot[3] = out[0], nu_bar_dot[8 + 3] = out[1], nu_bar_dot[16 + 3] = out[2], nu_bar_dot[24 + 3] = out[3];
+    out = -_tmp1*d_tmp5 - _tmp5*d_tmp1 + dnu_tau_y;
+    nu_bar_dot[4] = out[0], nu_bar_dot[8 + 4] = out[1], nu_bar_dot[16 + 4] = out[2], nu_bar_dot[24 + 4] = out[3];
+    out = -_tmp2*d_tmp5 - _tmp5*d_tmp2 + dnu_tau_z;
+    nu_bar_dot[5] = out[0], nu_bar_dot[8 + 5] = out[1], nu_bar_dot[16 + 5] = out[2], nu_bar_dot[24 + 5] = out[3];
+    out = dnu_tau_theta;
+    nu_bar_dot[6] = out[0], nu_bar_dot[8 + 6] = out[1], nu_bar_dot[16 + 6] = out[2], nu_bar_dot[24 + 6] = out[3];
+    out = dnu_tau_psi;
+    nu_bar_dot[7] = out[0], nu_bar_dot[8 + 7] = out[1], nu_bar_dot[16 + 7] = out[2], nu_bar_dot[24 + 7] = out[3];
+}
+#endif
 
 long slungload_nu_bar_rate_batch(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *nu, long nu_stride, const double *nudot, long nudot_stride, const double *P, long P_stride, double *nu_bar, double *nu_bar_dot)
 {
-    long i, first_failure = 0;
-    for (i = 0; i < n; ++i) {
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            slungload_nu_bar_rate_lanes(z + i * z_stride, z_stride, zdot + i * zdot_stride, zdot_stride, nu + i * nu_stride, nu_stride, nudot + i * nudot_stride, nudot_stride, P + i * P_stride, P_stride, nu_bar + i * 8, nu_bar_dot + i * 8);
+#endif
+    for (; i < n; ++i) {
         if (slungload_nu_bar_rate(z + i * z_stride, zdot + i * zdot_stride, nu + i * nu_stride, nudot + i * nudot_stride, P + i * P_stride, nu_bar + i * 8, nu_bar_dot + i * 8) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
@@ -5627,8 +11894,25 @@ int slungload_nu_bar_rate_checked(const double *z, const double *zdot, const dou
 
 long slungload_nu_bar_rate_batch_checked(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *nu, long nu_stride, const double *nudot, long nudot_stride, const double *P, long P_stride, double *nu_bar, double *nu_bar_dot)
 {
-    long i;
-    for (i = 0; i < n; ++i)
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(zdot + j * zdot_stride, 18) || !slungload_all_finite(nu + j * nu_stride, 6) || !slungload_all_finite(nudot + j * nudot_stride, 6) || !slungload_all_finite(P + j * P_stride, 8) || 0)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            slungload_nu_bar_rate_lanes(z + i * z_stride, z_stride, zdot + i * zdot_stride, zdot_stride, nu + i * nu_stride, nu_stride, nudot + i * nudot_stride, nudot_stride, P + i * P_stride, P_stride, nu_bar + i * 8, nu_bar_dot + i * 8);
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(nu_bar + j * 8, 8) || !slungload_all_finite(nu_bar_dot + j * 8, 8))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
         if (slungload_nu_bar_rate_checked(z + i * z_stride, zdot + i * zdot_stride, nu + i * nu_stride, nudot + i * nudot_stride, P + i * P_stride, nu_bar + i * 8, nu_bar_dot + i * 8) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
@@ -6101,11 +12385,495 @@ int slungload_input_transform_closed_form_rate(const double *z, const double *zd
     u_dot[5] = _tmp112*d_tmp27 + _tmp115*d_tmp28 - _tmp116*_tmp32*dn2_z - _tmp116*d_tmp32*n2_z + _tmp237*_tmp9 - _tmp238*_tmp48 + _tmp239*d_tmp9 - _tmp240*d_tmp48 + _tmp27*d_tmp112 + _tmp28*d_tmp115;
     return SLUNGLOAD_OK;
 }
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_input_transform_closed_form_rate at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET static void slungload_input_transform_closed_form_rate_lanes(const double *z, long z_stride, const double *zdot, long zdot_stride, const double *nu, long nu_stride, const double *nudot, long nudot_stride, const double *P, long P_stride, double *u, double *rank_margin, double *u_dot)
+{
+    slungload_v4d out;
+    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
+    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
+    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
+    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
+    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
+    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
+    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
+    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
+    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
+    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
+    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
+    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
+    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
+    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
+    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
+    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
+    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
+    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
+    const slungload_v4d dp_x = {zdot[0], zdot[zdot_stride + 0], zdot[2 * zdot_stride + 0], zdot[3 * zdot_stride + 0]};
+    const slungload_v4d dp_y = {zdot[1], zdot[zdot_stride + 1], zdot[2 * zdot_stride + 1], zdot[3 * zdot_stride + 1]};
+    const slungload_v4d dp_z = {zdot[2], zdot[zdot_stride + 2], zdot[2 * zdot_stride + 2], zdot[3 * zdot_stride + 2]};
+    const slungload_v4d dp1_x = {zdot[3], zdot[zdot_stride + 3], zdot[2 * zdot_stride + 3], zdot[3 * zdot_stride + 3]};
+    const slungload_v4d dp1_y = {zdot[4], zdot[zdot_stride + 4], zdot[2 * zdot_stride + 4], zdot[3 * zdot_stride + 4]};
+    const slungload_v4d dp1_z = {zdot[5], zdot[zdot_stride + 5], zdot[2 * zdot_stride + 5], zdot[3 * zdot_stride + 5]};
+    const slungload_v4d dp2_x = {zdot[6], zdot[zdot_stride + 6], zdot[2 * zdot_stride + 6], zdot[3 * zdot_stride + 6]};
+    const slungload_v4d dp2_y = {zdot[7], zdot[zdot_stride + 7], zdot[2 * zdot_stride + 7], zdot[3 * zdot_stride + 7]};
+    const slungload_v4d dp2_z = {zdot[8], zdot[zdot_stride + 8], zdot[2 * zdot_stride + 8], zdot[3 * zdot_stride + 8]};
+    const slungload_v4d dv_x = {zdot[9], zdot[zdot_stride + 9], zdot[2 * zdot_stride + 9], zdot[3 * zdot_stride + 9]};
+    const slungload_v4d dv_y = {zdot[10], zdot[zdot_stride + 10], zdot[2 * zdot_stride + 10], zdot[3 * zdot_stride + 10]};
+    const slungload_v4d dv_z = {zdot[11], zdot[zdot_stride + 11], zdot[2 * zdot_stride + 11], zdot[3 * zdot_stride + 11]};
+    const slungload_v4d dv1_x = {zdot[12], zdot[zdot_stride + 12], zdot[2 * zdot_stride + 12], zdot[3 * zdot_stride + 12]};
+    const slungload_v4d dv1_y = {zdot[13], zdot[zdot_stride + 13], zdot[2 * zdot_stride + 13], zdot[3 * zdot_stride + 13]};
+    const slungload_v4d dv1_z = {zdot[14], zdot[zdot_stride + 14], zdot[2 * zdot_stride + 14], zdot[3 * zdot_stride + 14]};
+    const slungload_v4d dv2_x = {zdot[15], zdot[zdot_stride + 15], zdot[2 * zdot_stride + 15], zdot[3 * zdot_stride + 15]};
+    const slungload_v4d dv2_y = {zdot[16], zdot[zdot_stride + 16], zdot[2 * zdot_stride + 16], zdot[3 * zdot_stride + 16]};
+    const slungload_v4d dv2_z = {zdot[17], zdot[zdot_stride + 17], zdot[2 * zdot_stride + 17], zdot[3 * zdot_stride + 17]};
+    const slungload_v4d nu_T = {nu[0], nu[nu_stride + 0], nu[2 * nu_stride + 0], nu[3 * nu_stride + 0]};
+    const slungload_v4d nu_tau_x = {nu[1], nu[nu_stride + 1], nu[2 * nu_stride + 1], nu[3 * nu_stride + 1]};
+    const slungload_v4d nu_tau_y = {nu[2], nu[nu_stride + 2], nu[2 * nu_stride + 2], nu[3 * nu_stride + 2]};
+    const slungload_v4d nu_tau_z = {nu[3], nu[nu_stride + 3], nu[2 * nu_stride + 3], nu[3 * nu_stride + 3]};
+    const slungload_v4d nu_tau_theta = {nu[4], nu[nu_stride + 4], nu[2 * nu_stride + 4], nu[3 * nu_stride + 4]};
+    const slungload_v4d nu_tau_psi = {nu[5], nu[nu_stride + 5], nu[2 * nu_stride + 5], nu[3 * nu_stride + 5]};
+    const slungload_v4d dnu_T = {nudot[0], nudot[nudot_stride + 0], nudot[2 * nudot_stride + 0], nudot[3 * nudot_stride + 0]};
+    const slungload_v4d dnu_tau_x = {nudot[1], nudot[nudot_stride + 1], nudot[2 * nudot_stride + 1], nudot[3 * nudot_stride + 1]};
+    const slungload_v4d dnu_tau_y = {nudot[2], nudot[nudot_stride + 2], nudot[2 * nudot_stride + 2], nudot[3 * nudot_stride + 2]};
+    const slungload_v4d dnu_tau_z = {nudot[3], nudot[nudot_stride + 3], nudot[2 * nudot_stride + 3], nudot[3 * nudot_stride + 3]};
+    const slungload_v4d dnu_tau_theta = {nudot[4], nudot[nudot_stride + 4], nudot[2 * nudot_stride + 4], nudot[3 * nudot_stride + 4]};
+    const slungload_v4d dnu_tau_psi = {nudot[5], nudot[nudot_stride + 5], nudot[2 * nudot_stride + 5], nudot[3 * nudot_stride + 5]};
+    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
+    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
+    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
+    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
+    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
+    const slungload_v4d w1 = {P[5], P[P_stride + 5], P[2 * P_stride + 5], P[3 * P_stride + 5]};
+    const slungload_v4d w2 = {P[6], P[P_stride + 6], P[2 * P_stride + 6], P[3 * P_stride + 6]};
+    const slungload_v4d inv_l1 = 1.0/((l1));
+    const slungload_v4d inv_l2 = 1.0/((l2));
+    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
+    const slungload_v4d dn1_x = dp1_x*inv_l1 - dp_x*inv_l1;
+    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
+    const slungload_v4d dn1_y = dp1_y*inv_l1 - dp_y*inv_l1;
+    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
+    const slungload_v4d dn1_z = dp1_z*inv_l1 - dp_z*inv_l1;
+    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
+    const slungload_v4d dn2_x = dp2_x*inv_l2 - dp_x*inv_l2;
+    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
+    const slungload_v4d dn2_y = dp2_y*inv_l2 - dp_y*inv_l2;
+    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
+    const slungload_v4d dn2_z = dp2_z*inv_l2 - dp_z*inv_l2;
+    const slungload_v4d nd1_x = inv_l1*(v1_x - v_x);
+    const slungload_v4d dnd1_x = dv1_x*inv_l1 - dv_x*inv_l1;
+    const slungload_v4d nd1_y = inv_l1*(v1_y - v_y);
+    const slungload_v4d dnd1_y = dv1_y*inv_l1 - dv_y*inv_l1;
+    const slungload_v4d nd1_z = inv_l1*(v1_z - v_z);
+    const slungload_v4d dnd1_z = dv1_z*inv_l1 - dv_z*inv_l1;
+    const slungload_v4d nd2_x = inv_l2*(v2_x - v_x);
+    const slungload_v4d dnd2_x = dv2_x*inv_l2 - dv_x*inv_l2;
+    const slungload_v4d nd2_y = inv_l2*(v2_y - v_y);
+    const slungload_v4d dnd2_y = dv2_y*inv_l2 - dv_y*inv_l2;
+    const slungload_v4d nd2_z = inv_l2*(v2_z - v_z);
+    const slungload_v4d dnd2_z = dv2_z*inv_l2 - dv_z*inv_l2;
+    const slungload_v4d _tmp0 = n1_x*n2_x;
+    const slungload_v4d d_tmp0 = dn1_x*n2_x + dn2_x*n1_x;
+    const slungload_v4d _tmp1 = n1_y*n2_y;
+    const slungload_v4d d_tmp1 = dn1_y*n2_y + dn2_y*n1_y;
+    const slungload_v4d _tmp2 = n1_z*n2_z;
+    const slungload_v4d d_tmp2 = dn1_z*n2_z + dn2_z*n1_z;
+    const slungload_v4d _tmp3 = _tmp0 + _tmp1 + _tmp2;
+    const slungload_v4d d_tmp3 = d_tmp0 + d_tmp1 + d_tmp2;
+    const slungload_v4d _tmp4 = 1 - ((_tmp3)*(_tmp3));
+    const slungload_v4d d_tmp4 = -2*_tmp3*d_tmp3;
+    const slungload_v4d _tmp5 = slungload_v_sqrt(_tmp4);
+    const slungload_v4d d_tmp5 = ((1.0/2.0))*d_tmp4/slungload_v_sqrt(_tmp4);
+    const slungload_v4d _tmp6 = 1.0/((_tmp5));
+    const slungload_v4d d_tmp6 = -d_tmp5/((_tmp5)*(_tmp5));
+    const slungload_v4d _tmp7 = n1_x*n2_y;
+    const slungload_v4d d_tmp7 = dn1_x*n2_y + dn2_y*n1_x;
+    const slungload_v4d _tmp8 = n1_y*n2_x;
+    const slungload_v4d d_tmp8 = dn1_y*n2_x + dn2_x*n1_y;
+    const slungload_v4d _tmp9 = _tmp7 - _tmp8;
+    const slungload_v4d d_tmp9 = d_tmp7 - d_tmp8;
+    const slungload_v4d _tmp10 = _tmp9*n2_y;
+    const slungload_v4d d_tmp10 = _tmp9*dn2_y + d_tmp9*n2_y;
+    const slungload_v4d _tmp11 = n1_x*n2_z;
+    const slungload_v4d _tmp12 = _tmp11 - n1_z*n2_x;
+    const slungload_v4d _tmp13 = _tmp10 + _tmp12*n2_z;
+    const slungload_v4d _tmp14 = n1_y*n2_z;
+    const slungload_v4d d_tmp14 = dn1_y*n2_z + dn2_z*n1_y;
+    const slungload_v4d _tmp15 = n1_z*n2_y;
+    const slungload_v4d d_tmp15 = dn1_z*n2_y + dn2_y*n1_z;
+    const slungload_v4d _tmp16 = _tmp14 - _tmp15;
+    const slungload_v4d d_tmp16 = d_tmp14 - d_tmp15;
+    const slungload_v4d _tmp17 = -_tmp16*n2_z + _tmp9*n2_x;
+    const slungload_v4d d_tmp17 = -_tmp16*dn2_z + _tmp9*dn2_x - d_tmp16*n2_z + d_tmp9*n2_x;
+    const slungload_v4d _tmp18 = _tmp16*n2_y;
+    const slungload_v4d d_tmp18 = _tmp16*dn2_y + d_tmp16*n2_y;
+    const slungload_v4d _tmp19 = _tmp13*n1_x - _tmp17*n1_y + n1_z*(-_tmp12*n2_x - _tmp18);
+    const slungload_v4d _tmp20 = n1_x*w1;
+    const slungload_v4d d_tmp20 = dn1_x*w1;
+    const slungload_v4d _tmp21 = n2_x*w2;
+    const slungload_v4d d_tmp21 = dn2_x*w2;
+    const slungload_v4d _tmp22 = _tmp20 + _tmp21;
+    const slungload_v4d d_tmp22 = d_tmp20 + d_tmp21;
+    const slungload_v4d _tmp23 = n1_y*w1;
+    const slungload_v4d d_tmp23 = dn1_y*w1;
+    const slungload_v4d _tmp24 = n2_y*w2;
+    const slungload_v4d d_tmp24 = dn2_y*w2;
+    const slungload_v4d _tmp25 = _tmp23 + _tmp24;
+    const slungload_v4d d_tmp25 = d_tmp23 + d_tmp24;
+    const slungload_v4d _tmp26 = n1_z*w1;
+    const slungload_v4d d_tmp26 = dn1_z*w1;
+    const slungload_v4d _tmp27 = n2_z*w2;
+    const slungload_v4d d_tmp27 = dn2_z*w2;
+    const slungload_v4d _tmp28 = _tmp26 + _tmp27;
+    const slungload_v4d d_tmp28 = d_tmp26 + d_tmp27;
+    const slungload_v4d _tmp29 = ((_tmp22)*(_tmp22)) + ((_tmp25)*(_tmp25)) + ((_tmp28)*(_tmp28));
+    const slungload_v4d _tmp30 = 1.0/((_tmp29));
+    const slungload_v4d _tmp31 = ((nd1_x)*(nd1_x)) + ((nd1_y)*(nd1_y)) + ((nd1_z)*(nd1_z));
+    const slungload_v4d d_tmp31 = 2*dnd1_x*nd1_x + 2*dnd1_y*nd1_y + 2*dnd1_z*nd1_z;
+    const slungload_v4d _tmp32 = ((nd2_x)*(nd2_x)) + ((nd2_y)*(nd2_y)) + ((nd2_z)*(nd2_z));
+    const slungload_v4d d_tmp32 = 2*dnd2_x*nd2_x + 2*dnd2_y*nd2_y + 2*dnd2_z*nd2_z;
+    const slungload_v4d _tmp33 = nd1_y*w1 + nd2_y*w2;
+    const slungload_v4d d_tmp33 = dnd1_y*w1 + dnd2_y*w2;
+    const slungload_v4d _tmp34 = nd1_x*w1 + nd2_x*w2;
+    const slungload_v4d d_tmp34 = dnd1_x*w1 + dnd2_x*w2;
+    const slungload_v4d _tmp35 = nd1_z*w1 + nd2_z*w2;
+    const slungload_v4d d_tmp35 = dnd1_z*w1 + dnd2_z*w2;
+    const slungload_v4d _tmp36 = 2*_tmp30*(_tmp22*_tmp34 + _tmp25*_tmp33 + _tmp28*_tmp35);
+    const slungload_v4d _tmp37 = _tmp23*_tmp31 + _tmp24*_tmp32 + _tmp33*_tmp36;
+    const slungload_v4d _tmp38 = _tmp20*_tmp31 + _tmp21*_tmp32 + _tmp34*_tmp36;
+    const slungload_v4d _tmp39 = -_tmp22*_tmp37 + _tmp25*_tmp38;
+    const slungload_v4d _tmp40 = _tmp26*_tmp31 + _tmp27*_tmp32 + _tmp35*_tmp36;
+    const slungload_v4d _tmp41 = _tmp30*(-_tmp22*_tmp40 + _tmp28*_tmp38);
+    const slungload_v4d _tmp42 = _tmp30*(-_tmp25*_tmp40 + _tmp28*_tmp37);
+    const slungload_v4d _tmp43 = _tmp12*_tmp41 + _tmp12*nu_tau_y + _tmp16*_tmp42 - _tmp16*nu_tau_x + _tmp30*_tmp39*_tmp9 - _tmp9*nu_tau_z;
+    const slungload_v4d _tmp44 = _tmp10 + _tmp12*n2_z;
+    const slungload_v4d _tmp45 = _tmp25*_tmp9;
+    const slungload_v4d d_tmp45 = _tmp25*d_tmp9 + _tmp9*d_tmp25;
+    const slungload_v4d _tmp46 = _tmp12*_tmp28 + _tmp45;
+    const slungload_v4d _tmp47 = -_tmp16*_tmp28 + _tmp22*_tmp9;
+    const slungload_v4d d_tmp47 = -_tmp16*d_tmp28 + _tmp22*d_tmp9 - _tmp28*d_tmp16 + _tmp9*d_tmp22;
+    const slungload_v4d _tmp48 = _tmp12*n2_x + _tmp18;
+    const slungload_v4d _tmp49 = _tmp16*_tmp25;
+    const slungload_v4d d_tmp49 = _tmp16*d_tmp25 + _tmp25*d_tmp16;
+    const slungload_v4d _tmp50 = -_tmp12*_tmp22 - _tmp49;
+    const slungload_v4d _tmp51 = _tmp17*_tmp47 + _tmp44*_tmp46 - _tmp48*_tmp50;
+    const slungload_v4d _tmp52 = -_tmp51*w2;
+    const slungload_v4d _tmp53 = _tmp0*_tmp6;
+    const slungload_v4d d_tmp53 = _tmp0*d_tmp6 + _tmp6*d_tmp0;
+    const slungload_v4d _tmp54 = _tmp1*_tmp6;
+    const slungload_v4d d_tmp54 = _tmp1*d_tmp6 + _tmp6*d_tmp1;
+    const slungload_v4d _tmp55 = _tmp2*_tmp6;
+    const slungload_v4d d_tmp55 = _tmp2*d_tmp6 + _tmp6*d_tmp2;
+    const slungload_v4d _tmp56 = _tmp3/_tmp4;
+    const slungload_v4d d_tmp56 = -_tmp3*d_tmp4/((_tmp4)*(_tmp4)) + d_tmp3/_tmp4;
+    const slungload_v4d _tmp57 = _tmp56*nd2_x;
+    const slungload_v4d d_tmp57 = _tmp56*dnd2_x + d_tmp56*nd2_x;
+    const slungload_v4d _tmp58 = _tmp56*nd2_y;
+    const slungload_v4d d_tmp58 = _tmp56*dnd2_y + d_tmp56*nd2_y;
+    const slungload_v4d _tmp59 = n1_z*n2_x;
+    const slungload_v4d _tmp60 = _tmp56*nd2_z;
+    const slungload_v4d d_tmp60 = _tmp56*dnd2_z + d_tmp56*nd2_z;
+    const slungload_v4d _tmp61 = _tmp56*nd1_y;
+    const slungload_v4d d_tmp61 = _tmp56*dnd1_y + d_tmp56*nd1_y;
+    const slungload_v4d _tmp62 = n2_x*n2_y;
+    const slungload_v4d d_tmp62 = dn2_x*n2_y + dn2_y*n2_x;
+    const slungload_v4d _tmp63 = _tmp56*nd1_z;
+    const slungload_v4d d_tmp63 = _tmp56*dnd1_z + d_tmp56*nd1_z;
+    const slungload_v4d _tmp64 = _tmp63*n2_z;
+    const slungload_v4d d_tmp64 = _tmp63*dn2_z + d_tmp63*n2_z;
+    const slungload_v4d _tmp65 = _tmp56*nd1_x;
+    const slungload_v4d d_tmp65 = _tmp56*dnd1_x + d_tmp56*nd1_x;
+    const slungload_v4d _tmp66 = n1_x*n1_y;
+    const slungload_v4d d_tmp66 = dn1_x*n1_y + dn1_y*n1_x;
+    const slungload_v4d _tmp67 = _tmp60*n1_z;
+    const slungload_v4d d_tmp67 = _tmp60*dn1_z + d_tmp60*n1_z;
+    const slungload_v4d _tmp68 = _tmp30*(-_tmp31*_tmp53 - _tmp31*_tmp54 - _tmp31*_tmp55 - _tmp32*_tmp53 - _tmp32*_tmp54 - _tmp32*_tmp55 + _tmp6*nd1_x*(_tmp0*_tmp57 + _tmp58*_tmp8 + _tmp59*_tmp60 + _tmp61*_tmp62 + _tmp64*n2_x + _tmp65*((n2_x)*(n2_x)) + nd2_x) + _tmp6*nd1_y*(_tmp1*_tmp58 + _tmp15*_tmp60 + _tmp57*_tmp7 + _tmp61*((n2_y)*(n2_y)) + _tmp62*_tmp65 + _tmp64*n2_y + nd2_y) + _tmp6*nd1_z*(_tmp11*_tmp57 + _tmp14*_tmp58 + _tmp2*_tmp60 + _tmp61*n2_y*n2_z + _tmp63*((n2_z)*(n2_z)) + _tmp65*n2_x*n2_z + nd2_z) + _tmp6*nd2_x*(_tmp0*_tmp65 + _tmp11*_tmp63 + _tmp57*((n1_x)*(n1_x)) + _tmp58*_tmp66 + _tmp61*_tmp7 + _tmp67*n1_x + nd1_x) + _tmp6*nd2_y*(_tmp1*_tmp61 + _tmp14*_tmp63 + _tmp57*_tmp66 + _tmp58*((n1_y)*(n1_y)) + _tmp65*_tmp8 + _tmp67*n1_y + nd1_y) + _tmp6*nd2_z*(_tmp15*_tmp61 + _tmp2*_tmp63 + _tmp57*n1_x*n1_z + _tmp58*n1_y*n1_z + _tmp59*_tmp65 + _tmp60*((n1_z)*(n1_z)) + nd1_z) + nu_tau_theta);
+    const slungload_v4d _tmp69 = _tmp9*n1_y;
+    const slungload_v4d d_tmp69 = _tmp9*dn1_y + d_tmp9*n1_y;
+    const slungload_v4d _tmp70 = _tmp12*n1_z + _tmp69;
+    const slungload_v4d _tmp71 = -_tmp16*n1_z + _tmp9*n1_x;
+    const slungload_v4d d_tmp71 = -_tmp16*dn1_z + _tmp9*dn1_x - d_tmp16*n1_z + d_tmp9*n1_x;
+    const slungload_v4d _tmp72 = _tmp16*n1_y;
+    const slungload_v4d d_tmp72 = _tmp16*dn1_y + d_tmp16*n1_y;
+    const slungload_v4d _tmp73 = _tmp12*n1_x + _tmp72;
+    const slungload_v4d _tmp74 = _tmp46*_tmp70 + _tmp47*_tmp71 - _tmp50*_tmp73;
+    const slungload_v4d _tmp75 = _tmp12*n1_z + _tmp69;
+    const slungload_v4d _tmp76 = -_tmp19*_tmp74*w1 - _tmp52*(-_tmp71*n2_y + _tmp75*n2_x + n2_z*(-_tmp12*n1_x - _tmp72));
+    const slungload_v4d _tmp77 = _tmp29*_tmp5/_tmp76;
+    const slungload_v4d _tmp78 = _tmp70*n2_x - _tmp71*n2_y - _tmp73*n2_z;
+    const slungload_v4d _tmp79 = n1_x - n2_x;
+    const slungload_v4d d_tmp79 = dn1_x - dn2_x;
+    const slungload_v4d _tmp80 = ((_tmp79)*(_tmp79));
+    const slungload_v4d _tmp81 = n1_y - n2_y;
+    const slungload_v4d d_tmp81 = dn1_y - dn2_y;
+    const slungload_v4d _tmp82 = _tmp80 + ((_tmp81)*(_tmp81));
+    const slungload_v4d _tmp83 = 1.0/((_tmp82));
+    const slungload_v4d _tmp84 = -_tmp12*_tmp79 - _tmp16*_tmp81;
+    const slungload_v4d _tmp85 = _tmp12*_tmp22 + _tmp49;
+    const slungload_v4d _tmp86 = _tmp12*_tmp28 + _tmp45;
+    const slungload_v4d _tmp87 = _tmp30*_tmp39*_tmp85 - _tmp41*_tmp47 - _tmp42*_tmp86 - _tmp47*nu_tau_y - _tmp85*nu_tau_z + _tmp86*nu_tau_x;
+    const slungload_v4d _tmp88 = -_tmp12*(_tmp22*_tmp85 + _tmp28*_tmp86) + _tmp16*(_tmp25*_tmp50 + _tmp28*_tmp47) + _tmp9*(-_tmp22*_tmp47 - _tmp25*_tmp46);
+    const slungload_v4d _tmp89 = _tmp32*n2_x;
+    const slungload_v4d d_tmp89 = _tmp32*dn2_x + d_tmp32*n2_x;
+    const slungload_v4d _tmp90 = -_tmp81*_tmp83;
+    const slungload_v4d _tmp91 = _tmp32*n2_y;
+    const slungload_v4d d_tmp91 = _tmp32*dn2_y + d_tmp32*n2_y;
+    const slungload_v4d _tmp92 = _tmp79*_tmp83;
+    const slungload_v4d _tmp93 = _tmp31*n1_x;
+    const slungload_v4d d_tmp93 = _tmp31*dn1_x + d_tmp31*n1_x;
+    const slungload_v4d _tmp94 = _tmp31*n1_y;
+    const slungload_v4d d_tmp94 = _tmp31*dn1_y + d_tmp31*n1_y;
+    const slungload_v4d _tmp95 = _tmp83*nd1_x;
+    const slungload_v4d _tmp96 = 2*((_tmp81)*(_tmp81));
+    const slungload_v4d d_tmp96 = 4*_tmp81*d_tmp81;
+    const slungload_v4d _tmp97 = _tmp83*nd2_x;
+    const slungload_v4d _tmp98 = _tmp83*nd1_y;
+    const slungload_v4d _tmp99 = -2*_tmp81;
+    const slungload_v4d _tmp100 = _tmp79*_tmp99;
+    const slungload_v4d _tmp101 = _tmp83*nd2_y;
+    const slungload_v4d _tmp102 = 2*_tmp80;
+    const slungload_v4d _tmp103 = -2*_tmp79;
+    const slungload_v4d _tmp104 = -_tmp103*_tmp81;
+    const slungload_v4d _tmp105 = _tmp103*_tmp79;
+    const slungload_v4d _tmp106 = _tmp81*_tmp99;
+    const slungload_v4d _tmp107 = 2*_tmp79*_tmp81;
+    const slungload_v4d _tmp108 = _tmp12*_tmp79 + _tmp16*_tmp81;
+    const slungload_v4d _tmp109 = -_tmp108*w2 + _tmp84*w1;
+    const slungload_v4d _tmp110 = -_tmp29*_tmp82/(_tmp109*_tmp88);
+    const slungload_v4d _tmp111 = nu_T/slungload_v_sqrt(_tmp29);
+    const slungload_v4d _tmp112 = _tmp111*m;
+    const slungload_v4d _tmp113 = _tmp111*m1;
+    const slungload_v4d _tmp114 = l1*m1;
+    const slungload_v4d _tmp115 = _tmp111*m2;
+    const slungload_v4d _tmp116 = l2*m2;
+    const slungload_v4d _tmp117 = ((w1)*(w1));
+    const slungload_v4d _tmp118 = ((w2)*(w2));
+    const slungload_v4d ubar_gamma1 = _tmp77*(-_tmp19*_tmp43*_tmp6 + _tmp52*_tmp68);
+    const slungload_v4d ubar_gamma2 = _tmp77*(_tmp43*_tmp6*_tmp78 + _tmp68*_tmp74*w1);
+    const slungload_v4d _tmp119 = -_tmp30*_tmp88*(_tmp101*(-_tmp101*_tmp107 + _tmp106*_tmp95 - _tmp106*_tmp97 + _tmp107*_tmp98 + nd1_x - nd2_x) + _tmp83*ubar_gamma1*(-_tmp71*_tmp79 - _tmp75*_tmp81) - _tmp83*ubar_gamma2*(-_tmp13*_tmp81 - _tmp17*_tmp79) + _tmp89*_tmp90 - _tmp90*_tmp93 + _tmp91*_tmp92 - _tmp92*_tmp94 + _tmp95*(-_tmp101*_tmp105 + _tmp104*_tmp95 - _tmp104*_tmp97 + _tmp105*_tmp98 + nd1_y - nd2_y) + _tmp97*(_tmp100*_tmp95 - _tmp100*_tmp97 - _tmp101*_tmp102 + _tmp102*_tmp98 - nd1_y + nd2_y) + _tmp98*(-_tmp100*_tmp101 + _tmp100*_tmp98 + _tmp95*_tmp96 - _tmp96*_tmp97 - nd1_x + nd2_x) - nu_tau_psi);
+    const slungload_v4d ubar_beta1 = _tmp110*(-_tmp119*w2 + _tmp83*_tmp84*_tmp87);
+    const slungload_v4d ubar_beta2 = _tmp110*(-_tmp108*_tmp83*_tmp87 + _tmp119*w1);
+    const slungload_v4d _tmp120 = dn1_x*n2_z;
+    const slungload_v4d d_tmp11 = _tmp120 + dn2_z*n1_x;
+    const slungload_v4d _tmp121 = dn2_x*n1_z;
+    const slungload_v4d _tmp122 = _tmp121 + dn1_z*n2_x;
+    const slungload_v4d d_tmp12 = -_tmp122 + d_tmp11;
+    const slungload_v4d d_tmp59 = _tmp122;
+    const slungload_v4d d_tmp73 = _tmp12*dn1_x + d_tmp12*n1_x + d_tmp72;
+    const slungload_v4d _tmp123 = d_tmp12*n2_z;
+    const slungload_v4d _tmp124 = _tmp12*dn2_z + _tmp123 + d_tmp10;
+    const slungload_v4d d_tmp13 = _tmp124;
+    const slungload_v4d d_tmp44 = _tmp124;
+    const slungload_v4d _tmp125 = d_tmp12*n2_x;
+    const slungload_v4d d_tmp19 = -_tmp12*_tmp121 - _tmp125*n1_z + _tmp13*dn1_x - _tmp17*dn1_y + d_tmp13*n1_x - d_tmp17*n1_y - d_tmp18*n1_z + dn1_z*(-_tmp12*n2_x - _tmp18);
+    const slungload_v4d d_tmp48 = _tmp12*dn2_x + _tmp125 + d_tmp18;
+    const slungload_v4d _tmp126 = 2*_tmp22;
+    const slungload_v4d _tmp127 = 2*_tmp25;
+    const slungload_v4d _tmp128 = 2*_tmp28;
+    const slungload_v4d d_tmp29 = _tmp126*d_tmp22 + _tmp127*d_tmp25 + _tmp128*d_tmp28;
+    const slungload_v4d d_tmp30 = -d_tmp29/((_tmp29)*(_tmp29));
+    const slungload_v4d d_tmp111 = dnu_T/slungload_v_sqrt(_tmp29) - (1.0/2.0)*d_tmp29*nu_T/((_tmp29)*slungload_v_sqrt(_tmp29));
+    const slungload_v4d d_tmp112 = d_tmp111*m;
+    const slungload_v4d d_tmp113 = d_tmp111*m1;
+    const slungload_v4d d_tmp115 = d_tmp111*m2;
+    const slungload_v4d _tmp129 = 2*_tmp30;
+    const slungload_v4d _tmp130 = _tmp30*d_tmp28;
+    const slungload_v4d d_tmp36 = _tmp126*_tmp30*d_tmp34 + _tmp127*_tmp30*d_tmp33 + _tmp128*_tmp30*d_tmp35 + _tmp129*_tmp33*d_tmp25 + _tmp129*_tmp34*d_tmp22 + 2*_tmp130*_tmp35 + d_tmp30*(_tmp126*_tmp34 + _tmp127*_tmp33 + _tmp128*_tmp35);
+    const slungload_v4d d_tmp37 = _tmp23*d_tmp31 + _tmp24*d_tmp32 + _tmp31*d_tmp23 + _tmp32*d_tmp24 + _tmp33*d_tmp36 + _tmp36*d_tmp33;
+    const slungload_v4d d_tmp38 = _tmp20*d_tmp31 + _tmp21*d_tmp32 + _tmp31*d_tmp20 + _tmp32*d_tmp21 + _tmp34*d_tmp36 + _tmp36*d_tmp34;
+    const slungload_v4d d_tmp39 = -_tmp22*d_tmp37 + _tmp25*d_tmp38 - _tmp37*d_tmp22 + _tmp38*d_tmp25;
+    const slungload_v4d d_tmp40 = _tmp26*d_tmp31 + _tmp27*d_tmp32 + _tmp31*d_tmp26 + _tmp32*d_tmp27 + _tmp35*d_tmp36 + _tmp36*d_tmp35;
+    const slungload_v4d _tmp131 = _tmp28*_tmp30;
+    const slungload_v4d _tmp132 = _tmp30*d_tmp40;
+    const slungload_v4d _tmp133 = _tmp30*_tmp40;
+    const slungload_v4d d_tmp41 = _tmp130*_tmp38 + _tmp131*d_tmp38 - _tmp132*_tmp22 - _tmp133*d_tmp22 + d_tmp30*(-_tmp22*_tmp40 + _tmp28*_tmp38);
+    const slungload_v4d d_tmp42 = _tmp130*_tmp37 + _tmp131*d_tmp37 - _tmp132*_tmp25 - _tmp133*d_tmp25 + d_tmp30*(-_tmp25*_tmp40 + _tmp28*_tmp37);
+    const slungload_v4d _tmp134 = _tmp30*d_tmp39;
+    const slungload_v4d _tmp135 = _tmp39*d_tmp30;
+    const slungload_v4d _tmp136 = _tmp41 + nu_tau_y;
+    const slungload_v4d _tmp137 = _tmp42 - nu_tau_x;
+    const slungload_v4d _tmp138 = _tmp30*_tmp39 - nu_tau_z;
+    const slungload_v4d d_tmp43 = _tmp12*d_tmp41 + _tmp12*dnu_tau_y + _tmp134*_tmp9 + _tmp135*_tmp9 + _tmp136*d_tmp12 + _tmp137*d_tmp16 + _tmp138*d_tmp9 + _tmp16*d_tmp42 - _tmp16*dnu_tau_x - _tmp9*dnu_tau_z;
+    const slungload_v4d _tmp139 = _tmp12*d_tmp28 + _tmp28*d_tmp12 + d_tmp45;
+    const slungload_v4d d_tmp46 = _tmp139;
+    const slungload_v4d d_tmp86 = _tmp139;
+    const slungload_v4d _tmp140 = _tmp12*d_tmp22 + _tmp22*d_tmp12 + d_tmp49;
+    const slungload_v4d d_tmp51 = _tmp140*_tmp48 + _tmp17*d_tmp47 + _tmp44*d_tmp46 + _tmp46*d_tmp44 + _tmp47*d_tmp17 - _tmp50*d_tmp48;
+    const slungload_v4d d_tmp52 = -d_tmp51*w2;
+    const slungload_v4d d_tmp85 = _tmp140;
+    const slungload_v4d d_tmp87 = _tmp134*_tmp85 + _tmp135*_tmp85 - _tmp136*d_tmp47 - _tmp137*d_tmp86 + _tmp138*d_tmp85 - _tmp47*d_tmp41 - _tmp47*dnu_tau_y - _tmp85*dnu_tau_z - _tmp86*d_tmp42 + _tmp86*dnu_tau_x;
+    const slungload_v4d d_tmp88 = -_tmp12*_tmp22*d_tmp85 - _tmp12*_tmp28*d_tmp86 - _tmp140*_tmp16*_tmp25 - _tmp25*_tmp9*d_tmp46 + d_tmp12*(-_tmp22*_tmp85 - _tmp28*_tmp86) + d_tmp16*(_tmp25*_tmp50 + _tmp28*_tmp47) + d_tmp22*(-_tmp12*_tmp85 - _tmp47*_tmp9) + d_tmp25*(_tmp16*_tmp50 - _tmp46*_tmp9) + d_tmp28*(-_tmp12*_tmp86 + _tmp16*_tmp47) + d_tmp47*(_tmp16*_tmp28 - _tmp22*_tmp9) + d_tmp9*(-_tmp22*_tmp47 - _tmp25*_tmp46);
+    const slungload_v4d _tmp141 = _tmp30*(-_tmp31 - _tmp32);
+    const slungload_v4d _tmp142 = _tmp6*nd1_x;
+    const slungload_v4d _tmp143 = _tmp6*nd2_x;
+    const slungload_v4d _tmp144 = _tmp6*nd1_y;
+    const slungload_v4d _tmp145 = _tmp6*nd2_y;
+    const slungload_v4d _tmp146 = _tmp6*nd1_z;
+    const slungload_v4d _tmp147 = _tmp6*nd2_z;
+    const slungload_v4d _tmp148 = _tmp30*(-_tmp53 - _tmp54 - _tmp55);
+    const slungload_v4d _tmp149 = _tmp57*n1_x;
+    const slungload_v4d _tmp150 = _tmp58*n1_y;
+    const slungload_v4d _tmp151 = _tmp61*n2_y;
+    const slungload_v4d _tmp152 = _tmp65*n2_x;
+    const slungload_v4d _tmp153 = _tmp147*n1_z;
+    const slungload_v4d _tmp154 = _tmp146*n2_z;
+    const slungload_v4d _tmp155 = ((n1_z)*(n1_z));
+    const slungload_v4d _tmp156 = ((n2_z)*(n2_z));
+    const slungload_v4d _tmp157 = ((n1_x)*(n1_x));
+    const slungload_v4d _tmp158 = ((n1_y)*(n1_y));
+    const slungload_v4d _tmp159 = ((n2_y)*(n2_y));
+    const slungload_v4d _tmp160 = ((n2_x)*(n2_x));
+    const slungload_v4d _tmp161 = _tmp0*_tmp57 + _tmp160*_tmp65 + _tmp58*_tmp8 + _tmp59*_tmp60 + _tmp61*_tmp62 + _tmp64*n2_x + nd2_x;
+    const slungload_v4d _tmp162 = _tmp30*dnd1_x;
+    const slungload_v4d _tmp163 = _tmp1*_tmp58 + _tmp15*_tmp60 + _tmp159*_tmp61 + _tmp57*_tmp7 + _tmp62*_tmp65 + _tmp64*n2_y + nd2_y;
+    const slungload_v4d _tmp164 = _tmp30*dnd1_y;
+    const slungload_v4d _tmp165 = _tmp0*_tmp65 + _tmp11*_tmp63 + _tmp157*_tmp57 + _tmp58*_tmp66 + _tmp61*_tmp7 + _tmp67*n1_x + nd1_x;
+    const slungload_v4d _tmp166 = _tmp30*dnd2_x;
+    const slungload_v4d _tmp167 = _tmp1*_tmp61 + _tmp14*_tmp63 + _tmp158*_tmp58 + _tmp57*_tmp66 + _tmp65*_tmp8 + _tmp67*n1_y + nd1_y;
+    const slungload_v4d _tmp168 = _tmp30*dnd2_y;
+    const slungload_v4d _tmp169 = _tmp11*_tmp57 + _tmp14*_tmp58 + _tmp151*n2_z + _tmp152*n2_z + _tmp156*_tmp63 + _tmp2*_tmp60 + nd2_z;
+    const slungload_v4d _tmp170 = _tmp149*n1_z + _tmp15*_tmp61 + _tmp150*n1_z + _tmp155*_tmp60 + _tmp2*_tmp63 + _tmp59*_tmp65 + nd1_z;
+    const slungload_v4d _tmp171 = _tmp161*nd1_x;
+    const slungload_v4d _tmp172 = _tmp163*nd1_y;
+    const slungload_v4d _tmp173 = _tmp165*nd2_x;
+    const slungload_v4d _tmp174 = _tmp167*nd2_y;
+    const slungload_v4d _tmp175 = _tmp169*nd1_z;
+    const slungload_v4d _tmp176 = _tmp170*nd2_z;
+    const slungload_v4d d_tmp68 = _tmp141*d_tmp53 + _tmp141*d_tmp54 + _tmp141*d_tmp55 + _tmp146*_tmp30*dn2_z*(_tmp151 + _tmp152 + 2*_tmp63*n2_z) + _tmp147*_tmp30*dn1_z*(_tmp149 + _tmp150 + 2*_tmp60*n1_z) + _tmp148*d_tmp31 + _tmp148*d_tmp32 + _tmp162*(_tmp143 + _tmp161*_tmp6) + _tmp164*(_tmp145 + _tmp163*_tmp6) + _tmp166*(_tmp142 + _tmp165*_tmp6) + _tmp168*(_tmp144 + _tmp167*_tmp6) + _tmp30*d_tmp0*(_tmp142*_tmp57 + _tmp143*_tmp65) + _tmp30*d_tmp1*(_tmp144*_tmp58 + _tmp145*_tmp61) + _tmp30*d_tmp11*(_tmp143*_tmp63 + _tmp146*_tmp57) + _tmp30*d_tmp14*(_tmp145*_tmp63 + _tmp146*_tmp58) + _tmp30*d_tmp15*(_tmp144*_tmp60 + _tmp147*_tmp61) + _tmp30*d_tmp2*(_tmp146*_tmp60 + _tmp147*_tmp63) + _tmp30*d_tmp57*(_tmp0*_tmp142 + _tmp11*_tmp146 + _tmp143*_tmp157 + _tmp144*_tmp7 + _tmp145*_tmp66 + _tmp153*n1_x) + _tmp30*d_tmp58*(_tmp1*_tmp144 + _tmp14*_tmp146 + _tmp142*_tmp8 + _tmp143*_tmp66 + _tmp145*_tmp158 + _tmp153*n1_y) + _tmp30*d_tmp59*(_tmp142*_tmp60 + _tmp147*_tmp65) + _tmp30*d_tmp6*(_tmp171 + _tmp172 + _tmp173 + _tmp174 + _tmp175 + _tmp176) + _tmp30*d_tmp60*(_tmp142*_tmp59 + _tmp144*_tmp15 + _tmp146*_tmp2 + _tmp147*_tmp155) + _tmp30*d_tmp61*(_tmp1*_tmp145 + _tmp142*_tmp62 + _tmp143*_tmp7 + _tmp144*_tmp159 + _tmp147*_tmp15 + _tmp154*n2_y) + _tmp30*d_tmp62*(_tmp142*_tmp61 + _tmp144*_tmp65) + _tmp30*d_tmp63*(_tmp11*_tmp143 + _tmp14*_tmp145 + _tmp146*_tmp156 + _tmp147*_tmp2) + _tmp30*d_tmp64*(_tmp142*n2_x + _tmp144*n2_y) + _tmp30*d_tmp65*(_tmp0*_tmp143 + _tmp142*_tmp160 + _tmp144*_tmp62 + _tmp145*_tmp8 + _tmp147*_tmp59 + _tmp154*n2_x) + _tmp30*d_tmp66*(_tmp143*_tmp58 + _tmp145*_tmp57) + _tmp30*d_tmp67*(_tmp143*n1_x + _tmp145*n1_y) + _tmp30*d_tmp7*(_tmp143*_tmp61 + _tmp144*_tmp57) + _tmp30*d_tmp8*(_tmp142*_tmp58 + _tmp145*_tmp65) + _tmp30*dn1_x*(_tmp143*(2*_tmp149 + _tmp67) + _tmp153*_tmp57) + _tmp30*dn1_y*(_tmp145*(2*_tmp150 + _tmp67) + _tmp153*_tmp58) + _tmp30*dn2_x*(_tmp142*(2*_tmp152 + _tmp64) + _tmp154*_tmp65) + _tmp30*dn2_y*(_tmp144*(2*_tmp151 + _tmp64) + _tmp154*_tmp61) + _tmp30*dnd1_z*(_tmp147 + _tmp169*_tmp6) + _tmp30*dnd2_z*(_tmp146 + _tmp170*_tmp6) + _tmp30*dnu_tau_theta + d_tmp30*(_tmp171*_tmp6 + _tmp172*_tmp6 + _tmp173*_tmp6 + _tmp174*_tmp6 + _tmp175*_tmp6 + _tmp176*_tmp6 - _tmp31*_tmp53 - _tmp31*_tmp54 - _tmp31*_tmp55 - _tmp32*_tmp53 - _tmp32*_tmp54 - _tmp32*_tmp55 + nu_tau_theta);
+    const slungload_v4d _tmp177 = _tmp12*dn1_z + d_tmp12*n1_z + d_tmp69;
+    const slungload_v4d d_tmp70 = _tmp177;
+    const slungload_v4d d_tmp74 = _tmp140*_tmp73 + _tmp46*d_tmp70 + _tmp47*d_tmp71 - _tmp50*d_tmp73 + _tmp70*d_tmp46 + _tmp71*d_tmp47;
+    const slungload_v4d d_tmp75 = _tmp177;
+    const slungload_v4d _tmp178 = _tmp71*dn2_y;
+    const slungload_v4d _tmp179 = d_tmp71*n2_y;
+    const slungload_v4d d_tmp78 = -_tmp178 - _tmp179 + _tmp70*dn2_x - _tmp73*dn2_z + d_tmp70*n2_x - d_tmp73*n2_z;
+    const slungload_v4d _tmp180 = d_tmp74*w1;
+    const slungload_v4d _tmp181 = _tmp74*w1;
+    const slungload_v4d _tmp182 = -_tmp12*n1_x - _tmp72;
+    const slungload_v4d d_tmp76 = _tmp12*_tmp120*_tmp52 + _tmp123*_tmp52*n1_x + _tmp178*_tmp52 + _tmp179*_tmp52 - _tmp180*_tmp19 - _tmp181*d_tmp19 - _tmp182*_tmp52*dn2_z - _tmp52*_tmp75*dn2_x + _tmp52*d_tmp72*n2_z - _tmp52*d_tmp75*n2_x + d_tmp52*(-_tmp182*n2_z + _tmp71*n2_y - _tmp75*n2_x);
+    const slungload_v4d _tmp183 = 1.0/((_tmp76));
+    const slungload_v4d _tmp184 = ((_tmp76)*(_tmp76));
+    const slungload_v4d d_tmp77 = _tmp183*_tmp29*d_tmp5 + _tmp183*_tmp5*d_tmp29 - _tmp29*_tmp5*d_tmp76/_tmp184;
+    const slungload_v4d _tmp185 = 2*d_tmp79;
+    const slungload_v4d d_tmp80 = _tmp185*_tmp79;
+    const slungload_v4d d_tmp102 = 2*d_tmp80;
+    const slungload_v4d d_tmp104 = -_tmp103*d_tmp81 + _tmp185*_tmp81;
+    const slungload_v4d d_tmp105 = _tmp103*d_tmp79 - _tmp185*_tmp79;
+    const slungload_v4d _tmp186 = 2*d_tmp81;
+    const slungload_v4d d_tmp82 = _tmp186*_tmp81 + d_tmp80;
+    const slungload_v4d d_tmp83 = -d_tmp82/((_tmp82)*(_tmp82));
+    const slungload_v4d d_tmp90 = -_tmp81*d_tmp83 - _tmp83*d_tmp81;
+    const slungload_v4d d_tmp92 = _tmp79*d_tmp83 + _tmp83*d_tmp79;
+    const slungload_v4d d_tmp95 = _tmp83*dnd1_x + d_tmp83*nd1_x;
+    const slungload_v4d d_tmp97 = _tmp83*dnd2_x + d_tmp83*nd2_x;
+    const slungload_v4d d_tmp98 = _tmp83*dnd1_y + d_tmp83*nd1_y;
+    const slungload_v4d d_tmp100 = -_tmp186*_tmp79 + _tmp99*d_tmp79;
+    const slungload_v4d d_tmp101 = _tmp83*dnd2_y + d_tmp83*nd2_y;
+    const slungload_v4d d_tmp106 = -_tmp186*_tmp81 + _tmp99*d_tmp81;
+    const slungload_v4d d_tmp107 = _tmp185*_tmp81 + _tmp186*_tmp79;
+    const slungload_v4d _tmp187 = _tmp12*d_tmp79 + _tmp16*d_tmp81 + _tmp79*d_tmp12 + _tmp81*d_tmp16;
+    const slungload_v4d d_tmp108 = _tmp187;
+    const slungload_v4d d_tmp109 = -_tmp187*w1 - d_tmp108*w2;
+    const slungload_v4d _tmp188 = 1.0/((_tmp109));
+    const slungload_v4d _tmp189 = 1.0/((_tmp88));
+    const slungload_v4d _tmp190 = _tmp188*_tmp189;
+    const slungload_v4d _tmp191 = ((_tmp109)*(_tmp109));
+    const slungload_v4d _tmp192 = _tmp29*_tmp82;
+    const slungload_v4d d_tmp110 = _tmp188*_tmp192*d_tmp88/((_tmp88)*(_tmp88)) + _tmp189*_tmp192*d_tmp109/_tmp191 - _tmp190*_tmp29*d_tmp82 - _tmp190*_tmp82*d_tmp29;
+    const slungload_v4d _tmp193 = _tmp19*_tmp77;
+    const slungload_v4d _tmp194 = _tmp43*d_tmp6;
+    const slungload_v4d _tmp195 = _tmp6*d_tmp43;
+    const slungload_v4d _tmp196 = _tmp43*_tmp6;
+    const slungload_v4d _tmp197 = _tmp196*_tmp77;
+    const slungload_v4d dubar_gamma1 = -_tmp193*_tmp194 - _tmp193*_tmp195 - _tmp197*d_tmp19 + _tmp52*_tmp77*d_tmp68 + _tmp68*_tmp77*d_tmp52 + d_tmp77*(-_tmp19*_tmp196 + _tmp52*_tmp68);
+    const slungload_v4d _tmp198 = _tmp77*_tmp78;
+    const slungload_v4d dubar_gamma2 = _tmp180*_tmp68*_tmp77 + _tmp181*_tmp77*d_tmp68 + _tmp194*_tmp198 + _tmp195*_tmp198 + _tmp197*d_tmp78 + d_tmp77*(_tmp181*_tmp68 + _tmp196*_tmp78);
+    const slungload_v4d _tmp199 = _tmp30*_tmp88;
+    const slungload_v4d _tmp200 = _tmp83*ubar_gamma2;
+    const slungload_v4d _tmp201 = _tmp199*_tmp200;
+    const slungload_v4d _tmp202 = _tmp101 - _tmp98;
+    const slungload_v4d _tmp203 = _tmp95 - _tmp97;
+    const slungload_v4d _tmp204 = _tmp101*_tmp199;
+    const slungload_v4d _tmp205 = _tmp199*_tmp95;
+    const slungload_v4d _tmp206 = _tmp17*ubar_gamma2;
+    const slungload_v4d _tmp207 = _tmp71*ubar_gamma1;
+    const slungload_v4d _tmp208 = -_tmp71*_tmp79 - _tmp75*_tmp81;
+    const slungload_v4d _tmp209 = -_tmp13*_tmp81 - _tmp17*_tmp79;
+    const slungload_v4d _tmp210 = _tmp208*ubar_gamma1;
+    const slungload_v4d _tmp211 = _tmp209*ubar_gamma2;
+    const slungload_v4d _tmp212 = _tmp100*_tmp97;
+    const slungload_v4d _tmp213 = _tmp101*_tmp105;
+    const slungload_v4d _tmp214 = _tmp104*_tmp97;
+    const slungload_v4d _tmp215 = _tmp104*_tmp95;
+    const slungload_v4d _tmp216 = _tmp101*_tmp106 + _tmp96*_tmp98 + nd1_y - nd2_y;
+    const slungload_v4d _tmp217 = _tmp100*_tmp101;
+    const slungload_v4d _tmp218 = _tmp96*_tmp97;
+    const slungload_v4d _tmp219 = _tmp100*_tmp98;
+    const slungload_v4d _tmp220 = _tmp101*_tmp107;
+    const slungload_v4d _tmp221 = _tmp220 - nd1_x + nd2_x;
+    const slungload_v4d _tmp222 = _tmp102*_tmp97 + _tmp105*_tmp95;
+    const slungload_v4d _tmp223 = -_tmp106*_tmp95 + _tmp106*_tmp97 - _tmp107*_tmp98;
+    const slungload_v4d _tmp224 = _tmp101*_tmp102;
+    const slungload_v4d _tmp225 = -nd1_y + nd2_y;
+    const slungload_v4d _tmp226 = _tmp101*(-_tmp221 - _tmp223) + _tmp210*_tmp83 - _tmp211*_tmp83 + _tmp89*_tmp90 - _tmp90*_tmp93 + _tmp91*_tmp92 - _tmp92*_tmp94 + _tmp95*(_tmp105*_tmp98 - _tmp213 - _tmp214 + _tmp215 - _tmp225) + _tmp97*(_tmp100*_tmp95 + _tmp102*_tmp98 - _tmp212 - _tmp224 + _tmp225) + _tmp98*(-_tmp217 - _tmp218 + _tmp219 + _tmp95*_tmp96 - nd1_x + nd2_x) - nu_tau_psi;
+    const slungload_v4d d_tmp119 = -_tmp162*_tmp202*_tmp88 - _tmp164*_tmp203*_tmp88 + _tmp166*_tmp202*_tmp88 + _tmp168*_tmp203*_tmp88 + _tmp199*_tmp202*_tmp97*d_tmp102 - _tmp199*_tmp203*_tmp98*d_tmp96 - _tmp199*_tmp208*_tmp83*dubar_gamma1 - _tmp199*_tmp90*d_tmp89 - _tmp199*_tmp92*d_tmp91 - _tmp199*d_tmp100*(-_tmp202*_tmp98 + _tmp203*_tmp97) - _tmp199*d_tmp101*(-_tmp219 - 2*_tmp220 - _tmp222 - _tmp223 + nd1_x - nd2_x) - _tmp199*d_tmp79*(_tmp206*_tmp83 - _tmp207*_tmp83) - _tmp199*d_tmp81*(_tmp13*_tmp200 - _tmp75*_tmp83*ubar_gamma1) - _tmp199*d_tmp83*(_tmp210 - _tmp211) - _tmp199*d_tmp90*(_tmp89 - _tmp93) - _tmp199*d_tmp92*(_tmp91 - _tmp94) - _tmp199*d_tmp95*(_tmp105*_tmp98 + _tmp212 - _tmp213 - _tmp214 + 2*_tmp215 + _tmp216) - _tmp199*d_tmp97*(_tmp100*_tmp95 + _tmp102*_tmp98 - 2*_tmp212 - _tmp215 - _tmp216 - _tmp224) - _tmp199*d_tmp98*(-_tmp217 - _tmp218 + 2*_tmp219 + _tmp221 + _tmp222 + _tmp95*_tmp96) - _tmp201*_tmp79*d_tmp17 - _tmp201*_tmp81*d_tmp13 + _tmp202*_tmp204*d_tmp107 + _tmp202*_tmp205*d_tmp105 - _tmp203*_tmp204*d_tmp106 - _tmp203*_tmp205*d_tmp104 + _tmp209*_tmp30*_tmp83*_tmp88*dubar_gamma2 - _tmp226*_tmp30*d_tmp88 - _tmp226*_tmp88*d_tmp30 + _tmp30*_tmp79*_tmp83*_tmp88*d_tmp71*ubar_gamma1 + _tmp30*_tmp81*_tmp83*_tmp88*d_tmp75*ubar_gamma1 + _tmp30*_tmp88*_tmp90*d_tmp93 + _tmp30*_tmp88*_tmp92*d_tmp94 + _tmp30*_tmp88*dnu_tau_psi;
+    const slungload_v4d _tmp227 = _tmp110*_tmp84;
+    const slungload_v4d _tmp228 = _tmp83*d_tmp87;
+    const slungload_v4d _tmp229 = _tmp83*_tmp87;
+    const slungload_v4d _tmp230 = _tmp110*_tmp229;
+    const slungload_v4d _tmp231 = _tmp87*d_tmp83;
+    const slungload_v4d dubar_beta1 = -_tmp110*d_tmp119*w2 - _tmp187*_tmp230 + _tmp227*_tmp228 + _tmp227*_tmp231 + d_tmp110*(-_tmp119*w2 + _tmp83*_tmp84*_tmp87);
+    const slungload_v4d _tmp232 = _tmp108*_tmp110;
+    const slungload_v4d dubar_beta2 = _tmp110*d_tmp119*w1 - _tmp228*_tmp232 - _tmp230*d_tmp108 - _tmp231*_tmp232 + d_tmp110*(-_tmp108*_tmp229 + _tmp119*w1);
+    const slungload_v4d _tmp233 = _tmp114*dubar_beta1;
+    const slungload_v4d _tmp234 = _tmp114*dubar_gamma1;
+    const slungload_v4d _tmp235 = _tmp114*ubar_beta1;
+    const slungload_v4d _tmp236 = _tmp114*ubar_gamma1;
+    const slungload_v4d _tmp237 = _tmp116*dubar_beta2;
+    const slungload_v4d _tmp238 = _tmp116*dubar_gamma2;
+    const slungload_v4d _tmp239 = _tmp116*ubar_beta2;
+    const slungload_v4d _tmp240 = _tmp116*ubar_gamma2;
+    out = _tmp112*_tmp20 + _tmp113*_tmp22 + _tmp114*(_tmp16*ubar_beta1 + _tmp70*ubar_gamma1 - _tmp93);
+    u[0] = out[0], u[6 + 0] = out[1], u[12 + 0] = out[2], u[18 + 0] = out[3];
+    out = _tmp112*_tmp23 + _tmp113*_tmp25 - _tmp114*(_tmp12*ubar_beta1 + _tmp207 + _tmp94);
+    u[1] = out[0], u[6 + 1] = out[1], u[12 + 1] = out[2], u[18 + 1] = out[3];
+    out = _tmp112*_tmp26 + _tmp113*_tmp28 + _tmp114*(-_tmp31*n1_z - _tmp73*ubar_gamma1 + _tmp9*ubar_beta1);
+    u[2] = out[0], u[6 + 2] = out[1], u[12 + 2] = out[2], u[18 + 2] = out[3];
+    out = _tmp112*_tmp21 + _tmp115*_tmp22 + _tmp116*(_tmp16*ubar_beta2 + _tmp44*ubar_gamma2 - _tmp89);
+    u[3] = out[0], u[6 + 3] = out[1], u[12 + 3] = out[2], u[18 + 3] = out[3];
+    out = _tmp112*_tmp24 + _tmp115*_tmp25 - _tmp116*(_tmp12*ubar_beta2 + _tmp206 + _tmp91);
+    u[4] = out[0], u[6 + 4] = out[1], u[12 + 4] = out[2], u[18 + 4] = out[3];
+    out = _tmp112*_tmp27 + _tmp115*_tmp28 + _tmp116*(-_tmp32*n2_z - _tmp48*ubar_gamma2 + _tmp9*ubar_beta2);
+    u[5] = out[0], u[6 + 5] = out[1], u[12 + 5] = out[2], u[18 + 5] = out[3];
+    out = _tmp184/((((_tmp78)*(_tmp78)) + ((-_tmp17*n1_y + _tmp44*n1_x - _tmp48*n1_z)*(-_tmp17*n1_y + _tmp44*n1_x - _tmp48*n1_z)))*(_tmp117*((_tmp74)*(_tmp74)) + _tmp118*((_tmp51)*(_tmp51))));
+    rank_margin[0] = out[0], rank_margin[2 + 0] = out[1], rank_margin[4 + 0] = out[2], rank_margin[6 + 0] = out[3];
+    out = ((1.0/2.0))*_tmp191/(((_tmp108)*(_tmp108))*(_tmp117 + _tmp118));
+    rank_margin[1] = out[0], rank_margin[2 + 1] = out[1], rank_margin[4 + 1] = out[2], rank_margin[6 + 1] = out[3];
+    out = _tmp112*d_tmp20 + _tmp113*d_tmp22 - _tmp114*d_tmp93 + _tmp16*_tmp233 + _tmp20*d_tmp112 + _tmp22*d_tmp113 + _tmp234*_tmp70 + _tmp235*d_tmp16 + _tmp236*d_tmp70;
+    u_dot[0] = out[0], u_dot[6 + 0] = out[1], u_dot[12 + 0] = out[2], u_dot[18 + 0] = out[3];
+    out = _tmp112*d_tmp23 + _tmp113*d_tmp25 - _tmp114*d_tmp94 - _tmp12*_tmp233 + _tmp23*d_tmp112 - _tmp234*_tmp71 - _tmp235*d_tmp12 - _tmp236*d_tmp71 + _tmp25*d_tmp113;
+    u_dot[1] = out[0], u_dot[6 + 1] = out[1], u_dot[12 + 1] = out[2], u_dot[18 + 1] = out[3];
+    out = _tmp112*d_tmp26 + _tmp113*d_tmp28 - _tmp114*_tmp31*dn1_z - _tmp114*d_tmp31*n1_z + _tmp233*_tmp9 - _tmp234*_tmp73 + _tmp235*d_tmp9 - _tmp236*d_tmp73 + _tmp26*d_tmp112 + _tmp28*d_tmp113;
+    u_dot[2] = out[0], u_dot[6 + 2] = out[1], u_dot[12 + 2] = out[2], u_dot[18 + 2] = out[3];
+    out = _tmp112*d_tmp21 + _tmp115*d_tmp22 - _tmp116*d_tmp89 + _tmp16*_tmp237 + _tmp21*d_tmp112 + _tmp22*d_tmp115 + _tmp238*_tmp44 + _tmp239*d_tmp16 + _tmp240*d_tmp44;
+    u_dot[3] = out[0], u_dot[6 + 3] = out[1], u_dot[12 + 3] = out[2], u_dot[18 + 3] = out[3];
+    out = _tmp112*d_tmp24 + _tmp115*d_tmp25 - _tmp116*d_tmp91 - _tmp12*_tmp237 - _tmp17*_tmp238 - _tmp239*d_tmp12 + _tmp24*d_tmp112 - _tmp240*d_tmp17 + _tmp25*d_tmp115;
+    u_dot[4] = out[0], u_dot[6 + 4] = out[1], u_dot[12 + 4] = out[2], u_dot[18 + 4] = out[3];
+    out = _tmp112*d_tmp27 + _tmp115*d_tmp28 - _tmp116*_tmp32*dn2_z - _tmp116*d_tmp32*n2_z + _tmp237*_tmp9 - _tmp238*_tmp48 + _tmp239*d_tmp9 - _tmp240*d_tmp48 + _tmp27*d_tmp112 + _tmp28*d_tmp115;
+    u_dot[5] = out[0], u_dot[6 + 5] = out[1], u_dot[12 + 5] = out[2], u_dot[18 + 5] = out[3];
+}
+#endif
 
 long slungload_input_transform_closed_form_rate_batch(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *nu, long nu_stride, const double *nudot, long nudot_stride, const double *P, long P_stride, double *u, double *rank_margin, double *u_dot)
 {
-    long i, first_failure = 0;
-    for (i = 0; i < n; ++i) {
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            slungload_input_transform_closed_form_rate_lanes(z + i * z_stride, z_stride, zdot + i * zdot_stride, zdot_stride, nu + i * nu_stride, nu_stride, nudot + i * nudot_stride, nudot_stride, P + i * P_stride, P_stride, u + i * 6, rank_margin + i * 2, u_dot + i * 6);
+#endif
+    for (; i < n; ++i) {
         if (slungload_input_transform_closed_form_rate(z + i * z_stride, zdot + i * zdot_stride, nu + i * nu_stride, nudot + i * nudot_stride, P + i * P_stride, u + i * 6, rank_margin + i * 2, u_dot + i * 6) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
@@ -6131,8 +12899,25 @@ int slungload_input_transform_closed_form_rate_checked(const double *z, const do
 
 long slungload_input_transform_closed_form_rate_batch_checked(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *nu, long nu_stride, const double *nudot, long nudot_stride, const double *P, long P_stride, double *u, double *rank_margin, double *u_dot)
 {
-    long i;
-    for (i = 0; i < n; ++i)
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(zdot + j * zdot_stride, 18) || !slungload_all_finite(nu + j * nu_stride, 6) || !slungload_all_finite(nudot + j * nudot_stride, 6) || !slungload_all_finite(P + j * P_stride, 8) || slungload_check_domain(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            slungload_input_transform_closed_form_rate_lanes(z + i * z_stride, z_stride, zdot + i * zdot_stride, zdot_stride, nu + i * nu_stride, nu_stride, nudot + i * nudot_stride, nudot_stride, P + i * P_stride, P_stride, u + i * 6, rank_margin + i * 2, u_dot + i * 6);
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(u + j * 6, 6) || !slungload_all_finite(rank_margin + j * 2, 2) || !slungload_all_finite(u_dot + j * 6, 6))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
         if (slungload_input_transform_closed_form_rate_checked(z + i * z_stride, zdot + i * zdot_stride, nu + i * nu_stride, nudot + i * nudot_stride, P + i * P_stride, u + i * 6, rank_margin + i * 2, u_dot + i * 6) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
@@ -7038,11 +13823,926 @@ int slungload_nu_cl_rate(const double *x, const double *xdot, const double *jets
     nu_dot[5] = -dx_omega_psi*k_omega_psi - 2*dx_psi*k_psi*cos(_tmp545);
     return SLUNGLOAD_OK;
 }
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_nu_cl_rate at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET static void slungload_nu_cl_rate_lanes(const double *x, long x_stride, const double *xdot, long xdot_stride, const double *jets, long jets_stride, const double *jets_dot, long jets_dot_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu, double *nu_dot)
+{
+    slungload_v4d out;
+    const slungload_v4d xp_x = {x[0], x[x_stride + 0], x[2 * x_stride + 0], x[3 * x_stride + 0]};
+    const slungload_v4d xp_y = {x[1], x[x_stride + 1], x[2 * x_stride + 1], x[3 * x_stride + 1]};
+    const slungload_v4d xp_z = {x[2], x[x_stride + 2], x[2 * x_stride + 2], x[3 * x_stride + 2]};
+    const slungload_v4d xv_x = {x[3], x[x_stride + 3], x[2 * x_stride + 3], x[3 * x_stride + 3]};
+    const slungload_v4d xv_y = {x[4], x[x_stride + 4], x[2 * x_stride + 4], x[3 * x_stride + 4]};
+    const slungload_v4d xv_z = {x[5], x[x_stride + 5], x[2 * x_stride + 5], x[3 * x_stride + 5]};
+    const slungload_v4d xn_x = {x[6], x[x_stride + 6], x[2 * x_stride + 6], x[3 * x_stride + 6]};
+    const slungload_v4d xn_y = {x[7], x[x_stride + 7], x[2 * x_stride + 7], x[3 * x_stride + 7]};
+    const slungload_v4d xn_z = {x[8], x[x_stride + 8], x[2 * x_stride + 8], x[3 * x_stride + 8]};
+    const slungload_v4d xw_x = {x[9], x[x_stride + 9], x[2 * x_stride + 9], x[3 * x_stride + 9]};
+    const slungload_v4d xw_y = {x[10], x[x_stride + 10], x[2 * x_stride + 10], x[3 * x_stride + 10]};
+    const slungload_v4d xw_z = {x[11], x[x_stride + 11], x[2 * x_stride + 11], x[3 * x_stride + 11]};
+    const slungload_v4d x_theta = {x[12], x[x_stride + 12], x[2 * x_stride + 12], x[3 * x_stride + 12]};
+    const slungload_v4d x_omega_theta = {x[13], x[x_stride + 13], x[2 * x_stride + 13], x[3 * x_stride + 13]};
+    const slungload_v4d x_psi = {x[14], x[x_stride + 14], x[2 * x_stride + 14], x[3 * x_stride + 14]};
+    const slungload_v4d x_omega_psi = {x[15], x[x_stride + 15], x[2 * x_stride + 15], x[3 * x_stride + 15]};
+    const slungload_v4d dxp_x = {xdot[0], xdot[xdot_stride + 0], xdot[2 * xdot_stride + 0], xdot[3 * xdot_stride + 0]};
+    const slungload_v4d dxp_y = {xdot[1], xdot[xdot_stride + 1], xdot[2 * xdot_stride + 1], xdot[3 * xdot_stride + 1]};
+    const slungload_v4d dxp_z = {xdot[2], xdot[xdot_stride + 2], xdot[2 * xdot_stride + 2], xdot[3 * xdot_stride + 2]};
+    const slungload_v4d dxv_x = {xdot[3], xdot[xdot_stride + 3], xdot[2 * xdot_stride + 3], xdot[3 * xdot_stride + 3]};
+    const slungload_v4d dxv_y = {xdot[4], xdot[xdot_stride + 4], xdot[2 * xdot_stride + 4], xdot[3 * xdot_stride + 4]};
+    const slungload_v4d dxv_z = {xdot[5], xdot[xdot_stride + 5], xdot[2 * xdot_stride + 5], xdot[3 * xdot_stride + 5]};
+    const slungload_v4d dxn_x = {xdot[6], xdot[xdot_stride + 6], xdot[2 * xdot_stride + 6], xdot[3 * xdot_stride + 6]};
+    const slungload_v4d dxn_y = {xdot[7], xdot[xdot_stride + 7], xdot[2 * xdot_stride + 7], xdot[3 * xdot_stride + 7]};
+    const slungload_v4d dxn_z = {xdot[8], xdot[xdot_stride + 8], xdot[2 * xdot_stride + 8], xdot[3 * xdot_stride + 8]};
+    const slungload_v4d dxw_x = {xdot[9], xdot[xdot_stride + 9], xdot[2 * xdot_stride + 9], xdot[3 * xdot_stride + 9]};
+    const slungload_v4d dxw_y = {xdot[10], xdot[xdot_stride + 10], xdot[2 * xdot_stride + 10], xdot[3 * xdot_stride + 10]};
+    const slungload_v4d dxw_z = {xdot[11], xdot[xdot_stride + 11], xdot[2 * xdot_stride + 11], xdot[3 * xdot_stride + 11]};
+    const slungload_v4d dx_theta = {xdot[12], xdot[xdot_stride + 12], xdot[2 * xdot_stride + 12], xdot[3 * xdot_stride + 12]};
+    const slungload_v4d dx_omega_theta = {xdot[13], xdot[xdot_stride + 13], xdot[2 * xdot_stride + 13], xdot[3 * xdot_stride + 13]};
+    const slungload_v4d dx_psi = {xdot[14], xdot[xdot_stride + 14], xdot[2 * xdot_stride + 14], xdot[3 * xdot_stride + 14]};
+    const slungload_v4d dx_omega_psi = {xdot[15], xdot[xdot_stride + 15], xdot[2 * xdot_stride + 15], xdot[3 * xdot_stride + 15]};
+    const slungload_v4d pd0_x = {jets[0], jets[jets_stride + 0], jets[2 * jets_stride + 0], jets[3 * jets_stride + 0]};
+    const slungload_v4d pd0_y = {jets[1], jets[jets_stride + 1], jets[2 * jets_stride + 1], jets[3 * jets_stride + 1]};
+    const slungload_v4d pd0_z = {jets[2], jets[jets_stride + 2], jets[2 * jets_stride + 2], jets[3 * jets_stride + 2]};
+    const slungload_v4d pd1_x = {jets[3], jets[jets_stride + 3], jets[2 * jets_stride + 3], jets[3 * jets_stride + 3]};
+    const slungload_v4d pd1_y = {jets[4], jets[jets_stride + 4], jets[2 * jets_stride + 4], jets[3 * jets_stride + 4]};
+    const slungload_v4d pd1_z = {jets[5], jets[jets_stride + 5], jets[2 * jets_stride + 5], jets[3 * jets_stride + 5]};
+    const slungload_v4d pd2_x = {jets[6], jets[jets_stride + 6], jets[2 * jets_stride + 6], jets[3 * jets_stride + 6]};
+    const slungload_v4d pd2_y = {jets[7], jets[jets_stride + 7], jets[2 * jets_stride + 7], jets[3 * jets_stride + 7]};
+    const slungload_v4d pd2_z = {jets[8], jets[jets_stride + 8], jets[2 * jets_stride + 8], jets[3 * jets_stride + 8]};
+    const slungload_v4d pd3_x = {jets[9], jets[jets_stride + 9], jets[2 * jets_stride + 9], jets[3 * jets_stride + 9]};
+    const slungload_v4d pd3_y = {jets[10], jets[jets_stride + 10], jets[2 * jets_stride + 10], jets[3 * jets_stride + 10]};
+    const slungload_v4d pd3_z = {jets[11], jets[jets_stride + 11], jets[2 * jets_stride + 11], jets[3 * jets_stride + 11]};
+    const slungload_v4d pd4_x = {jets[12], jets[jets_stride + 12], jets[2 * jets_stride + 12], jets[3 * jets_stride + 12]};
+    const slungload_v4d pd4_y = {jets[13], jets[jets_stride + 13], jets[2 * jets_stride + 13], jets[3 * jets_stride + 13]};
+    const slungload_v4d pd4_z = {jets[14], jets[jets_stride + 14], jets[2 * jets_stride + 14], jets[3 * jets_stride + 14]};
+    const slungload_v4d dpd0_x = {jets_dot[0], jets_dot[jets_dot_stride + 0], jets_dot[2 * jets_dot_stride + 0], jets_dot[3 * jets_dot_stride + 0]};
+    const slungload_v4d dpd0_y = {jets_dot[1], jets_dot[jets_dot_stride + 1], jets_dot[2 * jets_dot_stride + 1], jets_dot[3 * jets_dot_stride + 1]};
+    const slungload_v4d dpd0_z = {jets_dot[2], jets_dot[jets_dot_stride + 2], jets_dot[2 * jets_dot_stride + 2], jets_dot[3 * jets_dot_stride + 2]};
+    const slungload_v4d dpd1_x = {jets_dot[3], jets_dot[jets_dot_stride + 3], jets_dot[2 * jets_dot_stride + 3], jets_dot[3 * jets_dot_stride + 3]};
+    const slungload_v4d dpd1_y = {jets_dot[4], jets_dot[jets_dot_stride + 4], jets_dot[2 * jets_dot_stride + 4], jets_dot[3 * jets_dot_stride + 4]};
+    const slungload_v4d dpd1_z = {jets_dot[5], jets_dot[jets_dot_stride + 5], jets_dot[2 * jets_dot_stride + 5], jets_dot[3 * jets_dot_stride + 5]};
+    const slungload_v4d dpd2_x = {jets_dot[6], jets_dot[jets_dot_stride + 6], jets_dot[2 * jets_dot_stride + 6], jets_dot[3 * jets_dot_stride + 6]};
+    const slungload_v4d dpd2_y = {jets_dot[7], jets_dot[jets_dot_stride + 7], jets_dot[2 * jets_dot_stride + 7], jets_dot[3 * jets_dot_stride + 7]};
+    const slungload_v4d dpd2_z = {jets_dot[8], jets_dot[jets_dot_stride + 8], jets_dot[2 * jets_dot_stride + 8], jets_dot[3 * jets_dot_stride + 8]};
+    const slungload_v4d dpd3_x = {jets_dot[9], jets_dot[jets_dot_stride + 9], jets_dot[2 * jets_dot_stride + 9], jets_dot[3 * jets_dot_stride + 9]};
+    const slungload_v4d dpd3_y = {jets_dot[10], jets_dot[jets_dot_stride + 10], jets_dot[2 * jets_dot_stride + 10], jets_dot[3 * jets_dot_stride + 10]};
+    const slungload_v4d dpd3_z = {jets_dot[11], jets_dot[jets_dot_stride + 11], jets_dot[2 * jets_dot_stride + 11], jets_dot[3 * jets_dot_stride + 11]};
+    const slungload_v4d dpd4_x = {jets_dot[12], jets_dot[jets_dot_stride + 12], jets_dot[2 * jets_dot_stride + 12], jets_dot[3 * jets_dot_stride + 12]};
+    const slungload_v4d dpd4_y = {jets_dot[13], jets_dot[jets_dot_stride + 13], jets_dot[2 * jets_dot_stride + 13], jets_dot[3 * jets_dot_stride + 13]};
+    const slungload_v4d dpd4_z = {jets_dot[14], jets_dot[jets_dot_stride + 14], jets_dot[2 * jets_dot_stride + 14], jets_dot[3 * jets_dot_stride + 14]};
+    const slungload_v4d g = {P[7], P[P_stride + 7], P[2 * P_stride + 7], P[3 * P_stride + 7]};
+    const slungload_v4d theta_star = {gains[0], gains[gains_stride + 0], gains[2 * gains_stride + 0], gains[3 * gains_stride + 0]};
+    const slungload_v4d k_theta = {gains[1], gains[gains_stride + 1], gains[2 * gains_stride + 1], gains[3 * gains_stride + 1]};
+    const slungload_v4d k_omega_theta = {gains[2], gains[gains_stride + 2], gains[2 * gains_stride + 2], gains[3 * gains_stride + 2]};
+    const slungload_v4d k_psi = {gains[3], gains[gains_stride + 3], gains[2 * gains_stride + 3], gains[3 * gains_stride + 3]};
+    const slungload_v4d k_omega_psi = {gains[4], gains[gains_stride + 4], gains[2 * gains_stride + 4], gains[3 * gains_stride + 4]};
+    const slungload_v4d k_p = {gains[5], gains[gains_stride + 5], gains[2 * gains_stride + 5], gains[3 * gains_stride + 5]};
+    const slungload_v4d k_v = {gains[6], gains[gains_stride + 6], gains[2 * gains_stride + 6], gains[3 * gains_stride + 6]};
+    const slungload_v4d s_p = {gains[7], gains[gains_stride + 7], gains[2 * gains_stride + 7], gains[3 * gains_stride + 7]};
+    const slungload_v4d s_v = {gains[8], gains[gains_stride + 8], gains[2 * gains_stride + 8], gains[3 * gains_stride + 8]};
+    const slungload_v4d beta = {gains[9], gains[gains_stride + 9], gains[2 * gains_stride + 9], gains[3 * gains_stride + 9]};
+    const slungload_v4d k_a = {gains[10], gains[gains_stride + 10], gains[2 * gains_stride + 10], gains[3 * gains_stride + 10]};
+    const slungload_v4d k_d = {gains[11], gains[gains_stride + 11], gains[2 * gains_stride + 11], gains[3 * gains_stride + 11]};
+    const slungload_v4d k_Vp = {gains[12], gains[gains_stride + 12], gains[2 * gains_stride + 12], gains[3 * gains_stride + 12]};
+    const slungload_v4d k_Vd = {gains[13], gains[gains_stride + 13], gains[2 * gains_stride + 13], gains[3 * gains_stride + 13]};
+    const slungload_v4d _tmp0 = pd0_z - xp_z;
+    const slungload_v4d d_tmp0 = dpd0_z - dxp_z;
+    const slungload_v4d _tmp1 = ((s_p)*(s_p));
+    const slungload_v4d _tmp2 = ((_tmp0)*(_tmp0));
+    const slungload_v4d _tmp3 = _tmp1 + _tmp2;
+    const slungload_v4d _tmp4 = 1.0/(slungload_v_sqrt(_tmp3));
+    const slungload_v4d _tmp5 = k_p*s_p;
+    const slungload_v4d _tmp6 = _tmp4*_tmp5;
+    const slungload_v4d _tmp7 = pd1_z - xv_z;
+    const slungload_v4d _tmp8 = ((s_v)*(s_v));
+    const slungload_v4d _tmp9 = ((_tmp7)*(_tmp7));
+    const slungload_v4d _tmp10 = _tmp8 + _tmp9;
+    const slungload_v4d _tmp11 = 1.0/(slungload_v_sqrt(_tmp10));
+    const slungload_v4d _tmp12 = k_v*s_v;
+    const slungload_v4d _tmp13 = _tmp11*_tmp12;
+    const slungload_v4d _tmp14 = _tmp0*_tmp6 + _tmp13*_tmp7 + g + pd2_z;
+    const slungload_v4d _tmp15 = _tmp14*xn_z;
+    const slungload_v4d _tmp16 = pd0_x - xp_x;
+    const slungload_v4d d_tmp16 = dpd0_x - dxp_x;
+    const slungload_v4d _tmp17 = ((_tmp16)*(_tmp16));
+    const slungload_v4d _tmp18 = _tmp1 + _tmp17;
+    const slungload_v4d _tmp19 = 1.0/(slungload_v_sqrt(_tmp18));
+    const slungload_v4d _tmp20 = _tmp19*_tmp5;
+    const slungload_v4d _tmp21 = pd1_x - xv_x;
+    const slungload_v4d _tmp22 = ((_tmp21)*(_tmp21));
+    const slungload_v4d _tmp23 = _tmp22 + _tmp8;
+    const slungload_v4d _tmp24 = 1.0/(slungload_v_sqrt(_tmp23));
+    const slungload_v4d _tmp25 = _tmp12*_tmp24;
+    const slungload_v4d _tmp26 = _tmp16*_tmp20 + _tmp21*_tmp25 + pd2_x;
+    const slungload_v4d _tmp27 = _tmp26*xn_x;
+    const slungload_v4d _tmp28 = pd0_y - xp_y;
+    const slungload_v4d d_tmp28 = dpd0_y - dxp_y;
+    const slungload_v4d _tmp29 = ((_tmp28)*(_tmp28));
+    const slungload_v4d _tmp30 = _tmp1 + _tmp29;
+    const slungload_v4d _tmp31 = 1.0/(slungload_v_sqrt(_tmp30));
+    const slungload_v4d _tmp32 = _tmp31*_tmp5;
+    const slungload_v4d _tmp33 = pd1_y - xv_y;
+    const slungload_v4d _tmp34 = ((_tmp33)*(_tmp33));
+    const slungload_v4d _tmp35 = _tmp34 + _tmp8;
+    const slungload_v4d _tmp36 = 1.0/(slungload_v_sqrt(_tmp35));
+    const slungload_v4d _tmp37 = _tmp12*_tmp36;
+    const slungload_v4d _tmp38 = _tmp28*_tmp32 + _tmp33*_tmp37 + pd2_y;
+    const slungload_v4d _tmp39 = _tmp38*xn_y;
+    const slungload_v4d _tmp40 = _tmp27 + _tmp39;
+    const slungload_v4d _tmp41 = _tmp15 + _tmp40;
+    const slungload_v4d _tmp42 = ((_tmp14)*(_tmp14)) + ((_tmp26)*(_tmp26)) + ((_tmp38)*(_tmp38));
+    const slungload_v4d _tmp43 = slungload_v_sqrt(_tmp42);
+    const slungload_v4d _tmp44 = 1.0/((_tmp43));
+    const slungload_v4d _tmp45 = k_a*xw_x;
+    const slungload_v4d d_tmp45 = dxw_x*k_a;
+    const slungload_v4d _tmp46 = _tmp44*_tmp45;
+    const slungload_v4d _tmp47 = _tmp38*_tmp44;
+    const slungload_v4d _tmp48 = 1.0/((k_Vd));
+    const slungload_v4d _tmp49 = _tmp48*k_Vp;
+    const slungload_v4d _tmp50 = k_a*xw_y;
+    const slungload_v4d d_tmp50 = dxw_y*k_a;
+    const slungload_v4d _tmp51 = _tmp47*_tmp50;
+    const slungload_v4d _tmp52 = _tmp14*_tmp44;
+    const slungload_v4d _tmp53 = k_a*xw_z;
+    const slungload_v4d d_tmp53 = dxw_z*k_a;
+    const slungload_v4d _tmp54 = _tmp52*_tmp53;
+    const slungload_v4d _tmp55 = 1.0/((k_Vp));
+    const slungload_v4d _tmp56 = beta*s_p*s_v;
+    const slungload_v4d _tmp57 = _tmp36*_tmp56;
+    const slungload_v4d _tmp58 = _tmp31*_tmp57;
+    const slungload_v4d _tmp59 = -((_tmp33)*(_tmp33));
+    const slungload_v4d _tmp60 = 1.0/((_tmp35)*slungload_v_sqrt(_tmp35));
+    const slungload_v4d _tmp61 = _tmp31*_tmp56*_tmp60;
+    const slungload_v4d _tmp62 = _tmp59*_tmp61;
+    const slungload_v4d _tmp63 = -_tmp28*_tmp58 - _tmp28*_tmp62 - pd1_y + xv_y;
+    const slungload_v4d _tmp64 = _tmp11*_tmp56;
+    const slungload_v4d _tmp65 = _tmp4*_tmp64;
+    const slungload_v4d _tmp66 = -((_tmp7)*(_tmp7));
+    const slungload_v4d _tmp67 = 1.0/((_tmp10)*slungload_v_sqrt(_tmp10));
+    const slungload_v4d _tmp68 = _tmp4*_tmp56*_tmp67;
+    const slungload_v4d _tmp69 = _tmp66*_tmp68;
+    const slungload_v4d _tmp70 = -_tmp0*_tmp65 - _tmp0*_tmp69 - pd1_z + xv_z;
+    const slungload_v4d _tmp71 = _tmp63*xn_z - _tmp70*xn_y;
+    const slungload_v4d _tmp72 = 1.0/((_tmp18)*slungload_v_sqrt(_tmp18));
+    const slungload_v4d _tmp73 = _tmp5*_tmp72;
+    const slungload_v4d _tmp74 = _tmp17*_tmp73;
+    const slungload_v4d _tmp75 = _tmp20 - _tmp74;
+    const slungload_v4d _tmp76 = _tmp75*pd1_x;
+    const slungload_v4d _tmp77 = 1.0/((_tmp23)*slungload_v_sqrt(_tmp23));
+    const slungload_v4d _tmp78 = _tmp12*_tmp77;
+    const slungload_v4d _tmp79 = _tmp22*_tmp78;
+    const slungload_v4d _tmp80 = _tmp25 - _tmp79;
+    const slungload_v4d _tmp81 = _tmp80*pd2_x;
+    const slungload_v4d _tmp82 = -_tmp16*_tmp73;
+    const slungload_v4d _tmp83 = _tmp16*_tmp82;
+    const slungload_v4d _tmp84 = -_tmp20 - _tmp83;
+    const slungload_v4d _tmp85 = _tmp84*xv_x;
+    const slungload_v4d _tmp86 = -_tmp21*_tmp78;
+    const slungload_v4d _tmp87 = -_tmp21*_tmp86 - _tmp25;
+    const slungload_v4d _tmp88 = _tmp41*_tmp87;
+    const slungload_v4d _tmp89 = _tmp88*xn_x;
+    const slungload_v4d _tmp90 = _tmp76 + _tmp81 + _tmp85 + _tmp89 + pd3_x;
+    const slungload_v4d _tmp91 = _tmp26*_tmp90;
+    const slungload_v4d _tmp92 = 1.0/((_tmp30)*slungload_v_sqrt(_tmp30));
+    const slungload_v4d _tmp93 = _tmp5*_tmp92;
+    const slungload_v4d _tmp94 = _tmp29*_tmp93;
+    const slungload_v4d _tmp95 = _tmp32 - _tmp94;
+    const slungload_v4d _tmp96 = _tmp95*pd1_y;
+    const slungload_v4d _tmp97 = _tmp12*_tmp60;
+    const slungload_v4d _tmp98 = _tmp34*_tmp97;
+    const slungload_v4d _tmp99 = _tmp37 - _tmp98;
+    const slungload_v4d _tmp100 = _tmp99*pd2_y;
+    const slungload_v4d _tmp101 = -_tmp28*_tmp93;
+    const slungload_v4d _tmp102 = _tmp101*_tmp28;
+    const slungload_v4d _tmp103 = -_tmp102 - _tmp32;
+    const slungload_v4d _tmp104 = _tmp103*xv_y;
+    const slungload_v4d _tmp105 = -_tmp33*_tmp97;
+    const slungload_v4d _tmp106 = -_tmp105*_tmp33 - _tmp37;
+    const slungload_v4d _tmp107 = _tmp106*_tmp41;
+    const slungload_v4d _tmp108 = _tmp107*xn_y;
+    const slungload_v4d _tmp109 = _tmp100 + _tmp104 + _tmp108 + _tmp96 + pd3_y;
+    const slungload_v4d _tmp110 = _tmp109*_tmp38;
+    const slungload_v4d _tmp111 = 1.0/((_tmp3)*slungload_v_sqrt(_tmp3));
+    const slungload_v4d _tmp112 = _tmp111*_tmp5;
+    const slungload_v4d _tmp113 = _tmp112*_tmp2;
+    const slungload_v4d _tmp114 = -_tmp113 + _tmp6;
+    const slungload_v4d _tmp115 = _tmp114*pd1_z;
+    const slungload_v4d _tmp116 = _tmp12*_tmp67;
+    const slungload_v4d _tmp117 = _tmp116*_tmp9;
+    const slungload_v4d _tmp118 = -_tmp117 + _tmp13;
+    const slungload_v4d _tmp119 = _tmp118*pd2_z;
+    const slungload_v4d _tmp120 = -_tmp0*_tmp112;
+    const slungload_v4d _tmp121 = _tmp0*_tmp120;
+    const slungload_v4d _tmp122 = -_tmp121 - _tmp6;
+    const slungload_v4d _tmp123 = _tmp122*xv_z;
+    const slungload_v4d _tmp124 = -_tmp116*_tmp7;
+    const slungload_v4d _tmp125 = -_tmp124*_tmp7 - _tmp13;
+    const slungload_v4d _tmp126 = _tmp41*xn_z - g;
+    const slungload_v4d _tmp127 = _tmp125*_tmp126;
+    const slungload_v4d _tmp128 = _tmp115 + _tmp119 + _tmp123 + _tmp127 + pd3_z;
+    const slungload_v4d _tmp129 = _tmp128*_tmp14;
+    const slungload_v4d _tmp130 = _tmp110 + _tmp129 + _tmp91;
+    const slungload_v4d _tmp131 = -xn_x*xw_y + xn_y*xw_x;
+    const slungload_v4d d_tmp131 = -dxn_x*xw_y + dxn_y*xw_x + dxw_x*xn_y - dxw_y*xn_x;
+    const slungload_v4d _tmp132 = xn_x*xw_z - xn_z*xw_x;
+    const slungload_v4d d_tmp132 = dxn_x*xw_z - dxn_z*xw_x - dxw_x*xn_z + dxw_z*xn_x;
+    const slungload_v4d _tmp133 = -_tmp28*_tmp61;
+    const slungload_v4d _tmp134 = -_tmp133*_tmp33;
+    const slungload_v4d _tmp135 = _tmp133*_tmp33;
+    const slungload_v4d _tmp136 = 3*pd1_y - 3*xv_y;
+    const slungload_v4d d_tmp136 = 3*dpd1_y - 3*dxv_y;
+    const slungload_v4d _tmp137 = 1.0/((_tmp35)*(_tmp35)*slungload_v_sqrt(_tmp35));
+    const slungload_v4d _tmp138 = _tmp56*_tmp59;
+    const slungload_v4d _tmp139 = -_tmp137*_tmp138*_tmp28*_tmp31;
+    const slungload_v4d _tmp140 = 2*_tmp134 - _tmp135 - _tmp136*_tmp139 - 1;
+    const slungload_v4d _tmp141 = -_tmp0*_tmp68;
+    const slungload_v4d _tmp142 = 3*pd1_z - 3*xv_z;
+    const slungload_v4d d_tmp142 = 3*dpd1_z - 3*dxv_z;
+    const slungload_v4d _tmp143 = 1.0/((_tmp10)*(_tmp10)*slungload_v_sqrt(_tmp10));
+    const slungload_v4d _tmp144 = _tmp56*_tmp66;
+    const slungload_v4d _tmp145 = -_tmp0*_tmp143*_tmp144*_tmp4;
+    const slungload_v4d _tmp146 = _tmp0*_tmp4*_tmp67*_tmp7*beta*s_p*s_v - 2*_tmp141*_tmp7 - _tmp142*_tmp145 - 1;
+    const slungload_v4d _tmp147 = _tmp57*_tmp92;
+    const slungload_v4d _tmp148 = _tmp138*_tmp60*_tmp92;
+    const slungload_v4d _tmp149 = _tmp147*_tmp29 + _tmp148*_tmp29 - _tmp58 - _tmp62;
+    const slungload_v4d _tmp150 = _tmp111*_tmp64;
+    const slungload_v4d _tmp151 = _tmp111*_tmp144*_tmp67;
+    const slungload_v4d _tmp152 = _tmp150*_tmp2 + _tmp151*_tmp2 - _tmp65 - _tmp69;
+    const slungload_v4d _tmp153 = -((_tmp28)*(_tmp28));
+    const slungload_v4d _tmp154 = _tmp147*_tmp153 + _tmp148*_tmp153 + _tmp58 + _tmp62;
+    const slungload_v4d _tmp155 = -((_tmp0)*(_tmp0));
+    const slungload_v4d _tmp156 = _tmp150*_tmp155 + _tmp151*_tmp155 + _tmp65 + _tmp69;
+    const slungload_v4d _tmp157 = -_tmp134 + 2*_tmp135 + _tmp136*_tmp139 + 1;
+    const slungload_v4d _tmp158 = _tmp41*xn_z;
+    const slungload_v4d _tmp159 = -_tmp0*_tmp4*_tmp67*_tmp7*beta*s_p*s_v + 2*_tmp141*_tmp7 + _tmp142*_tmp145 + 1;
+    const slungload_v4d _tmp160 = k_a*xn_y;
+    const slungload_v4d d_tmp160 = dxn_y*k_a;
+    const slungload_v4d _tmp161 = k_a*xn_z;
+    const slungload_v4d d_tmp161 = dxn_z*k_a;
+    const slungload_v4d _tmp162 = _tmp43*_tmp55;
+    const slungload_v4d _tmp163 = _tmp128*_tmp44;
+    const slungload_v4d _tmp164 = -_tmp109*_tmp52 + _tmp163*_tmp38;
+    const slungload_v4d _tmp165 = _tmp160*_tmp52 - _tmp161*_tmp47 + _tmp162*_tmp71 + _tmp164*_tmp44;
+    const slungload_v4d _tmp166 = _tmp26*_tmp44;
+    const slungload_v4d _tmp167 = _tmp109*_tmp166 - _tmp47*_tmp90;
+    const slungload_v4d _tmp168 = 1.0/((_tmp42));
+    const slungload_v4d _tmp169 = _tmp168*_tmp26;
+    const slungload_v4d _tmp170 = _tmp164*_tmp168;
+    const slungload_v4d _tmp171 = -_tmp14*_tmp170 + _tmp167*_tmp169;
+    const slungload_v4d _tmp172 = _tmp14*_tmp44*_tmp90 - _tmp163*_tmp26;
+    const slungload_v4d _tmp173 = _tmp169*_tmp172 - _tmp170*_tmp38;
+    const slungload_v4d _tmp174 = (2*_tmp110 + 2*_tmp129 + 2*_tmp91)/((_tmp42)*slungload_v_sqrt(_tmp42));
+    const slungload_v4d _tmp175 = _tmp125*xn_z;
+    const slungload_v4d _tmp176 = pd3_x*xn_x;
+    const slungload_v4d d_tmp176 = dpd3_x*xn_x + dxn_x*pd3_x;
+    const slungload_v4d _tmp177 = pd3_y*xn_y;
+    const slungload_v4d d_tmp177 = dpd3_y*xn_y + dxn_y*pd3_y;
+    const slungload_v4d _tmp178 = _tmp175*xn_x;
+    const slungload_v4d _tmp179 = _tmp175*xn_y;
+    const slungload_v4d _tmp180 = ((xn_z)*(xn_z));
+    const slungload_v4d d_tmp180 = 2*dxn_z*xn_z;
+    const slungload_v4d _tmp181 = _tmp125*_tmp180;
+    const slungload_v4d _tmp182 = _tmp132*_tmp38;
+    const slungload_v4d _tmp183 = -xn_y*xw_z + xn_z*xw_y;
+    const slungload_v4d d_tmp183 = -dxn_y*xw_z + dxn_z*xw_y + dxw_y*xn_z - dxw_z*xn_y;
+    const slungload_v4d _tmp184 = _tmp183*_tmp26;
+    const slungload_v4d _tmp185 = ((xn_x)*(xn_x));
+    const slungload_v4d d_tmp185 = 2*dxn_x*xn_x;
+    const slungload_v4d _tmp186 = _tmp185*_tmp87;
+    const slungload_v4d _tmp187 = _tmp125*_tmp158;
+    const slungload_v4d _tmp188 = ((xn_y)*(xn_y));
+    const slungload_v4d d_tmp188 = 2*dxn_y*xn_y;
+    const slungload_v4d _tmp189 = _tmp106*_tmp188;
+    const slungload_v4d _tmp190 = _tmp0*_tmp111*k_p*s_p;
+    const slungload_v4d _tmp191 = 2*pd0_z - 2*xp_z;
+    const slungload_v4d d_tmp191 = 2*dpd0_z - 2*dxp_z;
+    const slungload_v4d _tmp192 = 3*pd0_z - 3*xp_z;
+    const slungload_v4d d_tmp192 = 3*dpd0_z - 3*dxp_z;
+    const slungload_v4d _tmp193 = _tmp5/((_tmp3)*(_tmp3)*slungload_v_sqrt(_tmp3));
+    const slungload_v4d _tmp194 = _tmp193*_tmp2;
+    const slungload_v4d _tmp195 = -_tmp0*_tmp111*k_p*s_p;
+    const slungload_v4d _tmp196 = _tmp155*_tmp193;
+    const slungload_v4d _tmp197 = _tmp67*_tmp7*k_v*s_v;
+    const slungload_v4d _tmp198 = 2*pd1_z - 2*xv_z;
+    const slungload_v4d d_tmp198 = 2*dpd1_z - 2*dxv_z;
+    const slungload_v4d _tmp199 = _tmp12*_tmp143;
+    const slungload_v4d _tmp200 = _tmp199*_tmp9;
+    const slungload_v4d _tmp201 = -_tmp67*_tmp7*k_v*s_v;
+    const slungload_v4d _tmp202 = _tmp199*_tmp66;
+    const slungload_v4d _tmp203 = -_tmp128*_tmp174 + _tmp44*(_tmp100*_tmp179 + _tmp104*_tmp179 + _tmp125*_tmp131*(2*_tmp15 + _tmp40) + _tmp126*(-_tmp121 + ((_tmp125)*(_tmp125))*_tmp180 + _tmp126*(-2*_tmp116*_tmp7 - _tmp142*_tmp202 - _tmp197) - _tmp6 + pd2_z*(_tmp116*_tmp198 - _tmp142*_tmp200 - _tmp201)) + _tmp175*_tmp176 + _tmp175*_tmp177 + _tmp175*_tmp182 + _tmp175*_tmp184 + _tmp178*_tmp76 + _tmp178*_tmp81 + _tmp178*_tmp85 + _tmp179*_tmp96 + _tmp186*_tmp187 + _tmp187*_tmp189 + pd1_z*(_tmp114*_tmp181 + pd1_z*(-_tmp112*_tmp191 - _tmp190 + _tmp192*_tmp194) + xv_z*(-2*_tmp120 + _tmp192*_tmp196 - _tmp195)) + pd2_z*(-_tmp113 + _tmp118*_tmp181 + _tmp126*(-2*_tmp124 + _tmp142*_tmp202 - _tmp201) + _tmp6 + pd2_z*(-_tmp116*_tmp198 + _tmp142*_tmp200 - _tmp197)) + pd3_z*(-_tmp117 + _tmp13 + _tmp181) + pd4_z + xv_z*(_tmp122*_tmp181 + pd1_z*(_tmp112*_tmp191 - _tmp192*_tmp194 - _tmp195) + xv_z*(-2*_tmp0*_tmp112 - _tmp190 - _tmp192*_tmp196)));
+    const slungload_v4d _tmp204 = _tmp106*xn_y;
+    const slungload_v4d _tmp205 = pd3_z*xn_z;
+    const slungload_v4d d_tmp205 = dpd3_z*xn_z + dxn_z*pd3_z;
+    const slungload_v4d _tmp206 = _tmp204*xn_x;
+    const slungload_v4d _tmp207 = _tmp204*xn_z;
+    const slungload_v4d _tmp208 = _tmp131*_tmp14;
+    const slungload_v4d _tmp209 = _tmp28*_tmp92*k_p*s_p;
+    const slungload_v4d _tmp210 = 2*pd0_y - 2*xp_y;
+    const slungload_v4d d_tmp210 = 2*dpd0_y - 2*dxp_y;
+    const slungload_v4d _tmp211 = 3*pd0_y - 3*xp_y;
+    const slungload_v4d d_tmp211 = 3*dpd0_y - 3*dxp_y;
+    const slungload_v4d _tmp212 = _tmp5/((_tmp30)*(_tmp30)*slungload_v_sqrt(_tmp30));
+    const slungload_v4d _tmp213 = _tmp212*_tmp29;
+    const slungload_v4d _tmp214 = -_tmp28*_tmp92*k_p*s_p;
+    const slungload_v4d _tmp215 = _tmp153*_tmp212;
+    const slungload_v4d _tmp216 = _tmp33*_tmp60*k_v*s_v;
+    const slungload_v4d _tmp217 = 2*pd1_y - 2*xv_y;
+    const slungload_v4d d_tmp217 = 2*dpd1_y - 2*dxv_y;
+    const slungload_v4d _tmp218 = _tmp12*_tmp137;
+    const slungload_v4d _tmp219 = _tmp218*_tmp34;
+    const slungload_v4d _tmp220 = -_tmp33*_tmp60*k_v*s_v;
+    const slungload_v4d _tmp221 = _tmp218*_tmp59;
+    const slungload_v4d _tmp222 = _tmp41*xn_y;
+    const slungload_v4d _tmp223 = -_tmp109*_tmp174 + _tmp44*(_tmp108*_tmp186 + _tmp115*_tmp207 + _tmp119*_tmp207 + _tmp123*_tmp207 + _tmp127*_tmp207 + _tmp132*(_tmp106*_tmp39 + _tmp107) + _tmp176*_tmp204 + _tmp184*_tmp204 + _tmp204*_tmp205 + _tmp204*_tmp208 + _tmp206*_tmp76 + _tmp206*_tmp81 + _tmp206*_tmp85 + _tmp222*(-_tmp102 + ((_tmp106)*(_tmp106))*_tmp188 + _tmp222*(-_tmp136*_tmp221 - _tmp216 - 2*_tmp33*_tmp97) - _tmp32 + pd2_y*(-_tmp136*_tmp219 + _tmp217*_tmp97 - _tmp220)) + pd1_y*(_tmp189*_tmp95 + pd1_y*(-_tmp209 - _tmp210*_tmp93 + _tmp211*_tmp213) + xv_y*(-2*_tmp101 + _tmp211*_tmp215 - _tmp214)) + pd2_y*(_tmp189*_tmp99 + _tmp222*(-2*_tmp105 + _tmp136*_tmp221 - _tmp220) + _tmp32 - _tmp94 + pd2_y*(_tmp136*_tmp219 - _tmp216 - _tmp217*_tmp97)) + pd3_y*(_tmp189 + _tmp37 - _tmp98) + pd4_y + xv_y*(_tmp103*_tmp189 + pd1_y*(_tmp210*_tmp93 - _tmp211*_tmp213 - _tmp214) + xv_y*(-_tmp209 - _tmp211*_tmp215 - 2*_tmp28*_tmp93)));
+    const slungload_v4d _tmp224 = k_a*xn_x;
+    const slungload_v4d d_tmp224 = dxn_x*k_a;
+    const slungload_v4d _tmp225 = _tmp24*_tmp56;
+    const slungload_v4d _tmp226 = _tmp19*_tmp225;
+    const slungload_v4d _tmp227 = -((_tmp21)*(_tmp21));
+    const slungload_v4d _tmp228 = _tmp19*_tmp56*_tmp77;
+    const slungload_v4d _tmp229 = _tmp227*_tmp228;
+    const slungload_v4d _tmp230 = -_tmp16*_tmp226 - _tmp16*_tmp229 - pd1_x + xv_x;
+    const slungload_v4d _tmp231 = _tmp230*xn_y - _tmp63*xn_x;
+    const slungload_v4d _tmp232 = -_tmp160*_tmp166 + _tmp162*_tmp231 + _tmp167*_tmp44 + _tmp224*_tmp47;
+    const slungload_v4d _tmp233 = -_tmp230*xn_z + _tmp70*xn_x;
+    const slungload_v4d _tmp234 = _tmp161*_tmp166 + _tmp162*_tmp233 + _tmp172*_tmp44 - _tmp224*_tmp52;
+    const slungload_v4d _tmp235 = _tmp165*xn_x + _tmp232*xn_z + _tmp234*xn_y;
+    const slungload_v4d _tmp236 = -_tmp130*_tmp44*_tmp55*_tmp71 - _tmp14*_tmp44*_tmp48*k_Vp*xn_y + _tmp15*_tmp46 + _tmp160*_tmp173 + _tmp161*_tmp171 - _tmp203*_tmp38*_tmp44 + _tmp223*_tmp52 - _tmp232*_tmp235*xn_y + _tmp234*_tmp235*xn_z + _tmp39*_tmp46 - _tmp43*_tmp55*(-_tmp126*_tmp159*xn_y + _tmp131*_tmp63 - _tmp132*_tmp70 + _tmp140*pd2_y*xn_z - _tmp146*pd2_z*xn_y + _tmp149*pd1_y*xn_z - _tmp152*pd1_z*xn_y + _tmp154*xn_z*xv_y - _tmp156*xn_y*xv_z + _tmp157*_tmp158*xn_y) + _tmp47*_tmp49*xn_z + k_d*(-_tmp165 + xw_x) + xn_x*(-_tmp51 - _tmp54);
+    const slungload_v4d _tmp237 = _tmp44*_tmp50;
+    const slungload_v4d _tmp238 = _tmp166*_tmp45;
+    const slungload_v4d _tmp239 = -_tmp16*_tmp228;
+    const slungload_v4d _tmp240 = 3*pd1_x - 3*xv_x;
+    const slungload_v4d d_tmp240 = 3*dpd1_x - 3*dxv_x;
+    const slungload_v4d _tmp241 = 1.0/((_tmp23)*(_tmp23)*slungload_v_sqrt(_tmp23));
+    const slungload_v4d _tmp242 = _tmp227*_tmp56;
+    const slungload_v4d _tmp243 = -_tmp16*_tmp19*_tmp241*_tmp242;
+    const slungload_v4d _tmp244 = _tmp16*_tmp19*_tmp21*_tmp77*beta*s_p*s_v - 2*_tmp21*_tmp239 - _tmp240*_tmp243 - 1;
+    const slungload_v4d _tmp245 = _tmp225*_tmp72;
+    const slungload_v4d _tmp246 = _tmp242*_tmp72*_tmp77;
+    const slungload_v4d _tmp247 = _tmp17*_tmp245 + _tmp17*_tmp246 - _tmp226 - _tmp229;
+    const slungload_v4d _tmp248 = -((_tmp16)*(_tmp16));
+    const slungload_v4d _tmp249 = _tmp226 + _tmp229 + _tmp245*_tmp248 + _tmp246*_tmp248;
+    const slungload_v4d _tmp250 = -_tmp16*_tmp19*_tmp21*_tmp77*beta*s_p*s_v + 2*_tmp21*_tmp239 + _tmp240*_tmp243 + 1;
+    const slungload_v4d _tmp251 = -_tmp14*_tmp168*_tmp172 + _tmp167*_tmp168*_tmp38;
+    const slungload_v4d _tmp252 = _tmp87*xn_x;
+    const slungload_v4d _tmp253 = _tmp252*xn_y;
+    const slungload_v4d _tmp254 = _tmp252*xn_z;
+    const slungload_v4d _tmp255 = _tmp16*_tmp72*k_p*s_p;
+    const slungload_v4d _tmp256 = 2*pd0_x - 2*xp_x;
+    const slungload_v4d d_tmp256 = 2*dpd0_x - 2*dxp_x;
+    const slungload_v4d _tmp257 = 3*pd0_x - 3*xp_x;
+    const slungload_v4d d_tmp257 = 3*dpd0_x - 3*dxp_x;
+    const slungload_v4d _tmp258 = _tmp5/((_tmp18)*(_tmp18)*slungload_v_sqrt(_tmp18));
+    const slungload_v4d _tmp259 = _tmp17*_tmp258;
+    const slungload_v4d _tmp260 = -_tmp16*_tmp72*k_p*s_p;
+    const slungload_v4d _tmp261 = _tmp248*_tmp258;
+    const slungload_v4d _tmp262 = _tmp21*_tmp77*k_v*s_v;
+    const slungload_v4d _tmp263 = 2*pd1_x - 2*xv_x;
+    const slungload_v4d d_tmp263 = 2*dpd1_x - 2*dxv_x;
+    const slungload_v4d _tmp264 = _tmp12*_tmp241;
+    const slungload_v4d _tmp265 = _tmp22*_tmp264;
+    const slungload_v4d _tmp266 = -_tmp21*_tmp77*k_v*s_v;
+    const slungload_v4d _tmp267 = _tmp227*_tmp264;
+    const slungload_v4d _tmp268 = _tmp41*xn_x;
+    const slungload_v4d _tmp269 = -_tmp174*_tmp90 + _tmp44*(_tmp100*_tmp253 + _tmp104*_tmp253 + _tmp115*_tmp254 + _tmp119*_tmp254 + _tmp123*_tmp254 + _tmp127*_tmp254 + _tmp177*_tmp252 + _tmp182*_tmp252 + _tmp183*(_tmp27*_tmp87 + _tmp88) + _tmp189*_tmp89 + _tmp205*_tmp252 + _tmp208*_tmp252 + _tmp253*_tmp96 + _tmp268*(_tmp185*((_tmp87)*(_tmp87)) - _tmp20 + _tmp268*(-2*_tmp21*_tmp78 - _tmp240*_tmp267 - _tmp262) - _tmp83 + pd2_x*(-_tmp240*_tmp265 + _tmp263*_tmp78 - _tmp266)) + pd1_x*(_tmp186*_tmp75 + pd1_x*(-_tmp255 - _tmp256*_tmp73 + _tmp257*_tmp259) + xv_x*(_tmp257*_tmp261 - _tmp260 - 2*_tmp82)) + pd2_x*(_tmp186*_tmp80 + _tmp20 + _tmp268*(_tmp240*_tmp267 - _tmp266 - 2*_tmp86) - _tmp74 + pd2_x*(_tmp240*_tmp265 - _tmp262 - _tmp263*_tmp78)) + pd3_x*(_tmp186 + _tmp25 - _tmp79) + pd4_x + xv_x*(_tmp186*_tmp84 + pd1_x*(_tmp256*_tmp73 - _tmp257*_tmp259 - _tmp260) + xv_x*(-2*_tmp16*_tmp73 - _tmp255 - _tmp257*_tmp261)));
+    const slungload_v4d _tmp270 = -_tmp130*_tmp233*_tmp44*_tmp55 - _tmp14*_tmp269*_tmp44 + _tmp15*_tmp237 + _tmp161*_tmp251 - _tmp165*_tmp235*xn_z + _tmp166*_tmp203 - _tmp173*_tmp224 + _tmp232*_tmp235*xn_x + _tmp237*_tmp27 - _tmp26*_tmp44*_tmp48*k_Vp*xn_z - _tmp43*_tmp55*(_tmp126*_tmp159*xn_x - _tmp131*_tmp230 + _tmp146*pd2_z*xn_x + _tmp152*pd1_z*xn_x + _tmp156*xn_x*xv_z - _tmp158*_tmp250*xn_x + _tmp183*_tmp70 - _tmp244*pd2_x*xn_z - _tmp247*pd1_x*xn_z - _tmp249*xn_z*xv_x) + _tmp49*_tmp52*xn_x + k_d*(-_tmp234 + xw_y) + xn_y*(-_tmp238 - _tmp54);
+    const slungload_v4d _tmp271 = _tmp44*_tmp53;
+    const slungload_v4d _tmp272 = _tmp222*xn_x;
+    const slungload_v4d _tmp273 = -_tmp130*_tmp231*_tmp44*_tmp55 - _tmp160*_tmp251 + _tmp165*_tmp235*xn_y + _tmp166*_tmp49*xn_y - _tmp171*_tmp224 - _tmp223*_tmp26*_tmp44 - _tmp234*_tmp235*xn_x + _tmp269*_tmp47 + _tmp27*_tmp271 + _tmp271*_tmp39 - _tmp38*_tmp44*_tmp48*k_Vp*xn_x - _tmp43*_tmp55*(_tmp132*_tmp230 - _tmp140*pd2_y*xn_x - _tmp149*pd1_y*xn_x - _tmp154*xn_x*xv_y - _tmp157*_tmp272 - _tmp183*_tmp63 + _tmp244*pd2_x*xn_y + _tmp247*pd1_x*xn_y + _tmp249*xn_y*xv_x + _tmp250*_tmp272) + k_d*(-_tmp232 + xw_z) + xn_z*(-_tmp238 - _tmp51);
+    const slungload_v4d _tmp274 = -_tmp236*xn_x - _tmp270*xn_y - _tmp273*xn_z;
+    const slungload_v4d _tmp275 = 2*_tmp0;
+    const slungload_v4d _tmp276 = _tmp275*d_tmp0;
+    const slungload_v4d d_tmp2 = _tmp276;
+    const slungload_v4d d_tmp3 = d_tmp2;
+    const slungload_v4d d_tmp4 = -(1.0/2.0)*d_tmp3/((_tmp3)*slungload_v_sqrt(_tmp3));
+    const slungload_v4d d_tmp6 = _tmp5*d_tmp4;
+    const slungload_v4d d_tmp111 = -(3.0/2.0)*d_tmp3/((_tmp3)*(_tmp3)*slungload_v_sqrt(_tmp3));
+    const slungload_v4d d_tmp112 = _tmp5*d_tmp111;
+    const slungload_v4d d_tmp113 = _tmp112*d_tmp2 + _tmp2*d_tmp112;
+    const slungload_v4d d_tmp114 = -d_tmp113 + d_tmp6;
+    const slungload_v4d _tmp277 = dpd1_z - dxv_z;
+    const slungload_v4d d_tmp7 = _tmp277;
+    const slungload_v4d _tmp278 = 2*_tmp7;
+    const slungload_v4d _tmp279 = _tmp278*d_tmp7;
+    const slungload_v4d d_tmp9 = _tmp279;
+    const slungload_v4d d_tmp10 = d_tmp9;
+    const slungload_v4d d_tmp11 = -(1.0/2.0)*d_tmp10/((_tmp10)*slungload_v_sqrt(_tmp10));
+    const slungload_v4d d_tmp13 = _tmp12*d_tmp11;
+    const slungload_v4d d_tmp14 = _tmp0*d_tmp6 + _tmp13*d_tmp7 + _tmp6*d_tmp0 + _tmp7*d_tmp13 + dpd2_z;
+    const slungload_v4d d_tmp15 = _tmp14*dxn_z + d_tmp14*xn_z;
+    const slungload_v4d d_tmp64 = _tmp56*d_tmp11;
+    const slungload_v4d d_tmp65 = _tmp4*d_tmp64 + _tmp64*d_tmp4;
+    const slungload_v4d d_tmp67 = -(3.0/2.0)*d_tmp10/((_tmp10)*(_tmp10)*slungload_v_sqrt(_tmp10));
+    const slungload_v4d d_tmp116 = _tmp12*d_tmp67;
+    const slungload_v4d d_tmp117 = _tmp116*d_tmp9 + _tmp9*d_tmp116;
+    const slungload_v4d d_tmp118 = -d_tmp117 + d_tmp13;
+    const slungload_v4d d_tmp143 = -(5.0/2.0)*d_tmp10/((_tmp10)*(_tmp10)*(_tmp10)*slungload_v_sqrt(_tmp10));
+    const slungload_v4d d_tmp144 = -_tmp279*_tmp56;
+    const slungload_v4d d_tmp150 = _tmp111*d_tmp64 + _tmp64*d_tmp111;
+    const slungload_v4d d_tmp151 = _tmp111*_tmp144*d_tmp67 + _tmp111*_tmp67*d_tmp144 + _tmp144*_tmp67*d_tmp111;
+    const slungload_v4d d_tmp199 = _tmp12*d_tmp143;
+    const slungload_v4d d_tmp200 = _tmp199*d_tmp9 + _tmp9*d_tmp199;
+    const slungload_v4d d_tmp202 = -_tmp199*_tmp279 + _tmp66*d_tmp199;
+    const slungload_v4d d_tmp208 = _tmp131*d_tmp14 + _tmp14*d_tmp131;
+    const slungload_v4d _tmp280 = 2*_tmp16;
+    const slungload_v4d _tmp281 = _tmp280*d_tmp16;
+    const slungload_v4d d_tmp17 = _tmp281;
+    const slungload_v4d d_tmp18 = d_tmp17;
+    const slungload_v4d d_tmp19 = -(1.0/2.0)*d_tmp18/((_tmp18)*slungload_v_sqrt(_tmp18));
+    const slungload_v4d d_tmp20 = _tmp5*d_tmp19;
+    const slungload_v4d d_tmp72 = -(3.0/2.0)*d_tmp18/((_tmp18)*(_tmp18)*slungload_v_sqrt(_tmp18));
+    const slungload_v4d d_tmp73 = _tmp5*d_tmp72;
+    const slungload_v4d d_tmp74 = _tmp17*d_tmp73 + _tmp73*d_tmp17;
+    const slungload_v4d d_tmp75 = d_tmp20 - d_tmp74;
+    const slungload_v4d _tmp282 = dpd1_x - dxv_x;
+    const slungload_v4d d_tmp21 = _tmp282;
+    const slungload_v4d _tmp283 = 2*_tmp21;
+    const slungload_v4d _tmp284 = _tmp283*d_tmp21;
+    const slungload_v4d d_tmp22 = _tmp284;
+    const slungload_v4d d_tmp23 = d_tmp22;
+    const slungload_v4d d_tmp24 = -(1.0/2.0)*d_tmp23/((_tmp23)*slungload_v_sqrt(_tmp23));
+    const slungload_v4d d_tmp25 = _tmp12*d_tmp24;
+    const slungload_v4d d_tmp26 = _tmp16*d_tmp20 + _tmp20*d_tmp16 + _tmp21*d_tmp25 + _tmp25*d_tmp21 + dpd2_x;
+    const slungload_v4d d_tmp27 = _tmp26*dxn_x + d_tmp26*xn_x;
+    const slungload_v4d d_tmp77 = -(3.0/2.0)*d_tmp23/((_tmp23)*(_tmp23)*slungload_v_sqrt(_tmp23));
+    const slungload_v4d d_tmp78 = _tmp12*d_tmp77;
+    const slungload_v4d d_tmp79 = _tmp22*d_tmp78 + _tmp78*d_tmp22;
+    const slungload_v4d d_tmp80 = d_tmp25 - d_tmp79;
+    const slungload_v4d d_tmp184 = _tmp183*d_tmp26 + _tmp26*d_tmp183;
+    const slungload_v4d d_tmp225 = _tmp56*d_tmp24;
+    const slungload_v4d d_tmp226 = _tmp19*d_tmp225 + _tmp225*d_tmp19;
+    const slungload_v4d d_tmp241 = -(5.0/2.0)*d_tmp23/((_tmp23)*(_tmp23)*(_tmp23)*slungload_v_sqrt(_tmp23));
+    const slungload_v4d d_tmp242 = -_tmp284*_tmp56;
+    const slungload_v4d d_tmp245 = _tmp225*d_tmp72 + _tmp72*d_tmp225;
+    const slungload_v4d d_tmp246 = _tmp242*_tmp72*d_tmp77 + _tmp242*_tmp77*d_tmp72 + _tmp72*_tmp77*d_tmp242;
+    const slungload_v4d d_tmp264 = _tmp12*d_tmp241;
+    const slungload_v4d d_tmp265 = _tmp22*d_tmp264 + _tmp264*d_tmp22;
+    const slungload_v4d d_tmp267 = _tmp227*d_tmp264 - _tmp264*_tmp284;
+    const slungload_v4d _tmp285 = 2*_tmp28;
+    const slungload_v4d _tmp286 = _tmp285*d_tmp28;
+    const slungload_v4d d_tmp29 = _tmp286;
+    const slungload_v4d d_tmp30 = d_tmp29;
+    const slungload_v4d d_tmp31 = -(1.0/2.0)*d_tmp30/((_tmp30)*slungload_v_sqrt(_tmp30));
+    const slungload_v4d d_tmp32 = _tmp5*d_tmp31;
+    const slungload_v4d d_tmp92 = -(3.0/2.0)*d_tmp30/((_tmp30)*(_tmp30)*slungload_v_sqrt(_tmp30));
+    const slungload_v4d d_tmp93 = _tmp5*d_tmp92;
+    const slungload_v4d d_tmp94 = _tmp29*d_tmp93 + _tmp93*d_tmp29;
+    const slungload_v4d d_tmp95 = d_tmp32 - d_tmp94;
+    const slungload_v4d _tmp287 = dpd1_y - dxv_y;
+    const slungload_v4d d_tmp33 = _tmp287;
+    const slungload_v4d _tmp288 = 2*_tmp33;
+    const slungload_v4d _tmp289 = _tmp288*d_tmp33;
+    const slungload_v4d d_tmp34 = _tmp289;
+    const slungload_v4d d_tmp35 = d_tmp34;
+    const slungload_v4d d_tmp36 = -(1.0/2.0)*d_tmp35/((_tmp35)*slungload_v_sqrt(_tmp35));
+    const slungload_v4d d_tmp37 = _tmp12*d_tmp36;
+    const slungload_v4d d_tmp38 = _tmp28*d_tmp32 + _tmp32*d_tmp28 + _tmp33*d_tmp37 + _tmp37*d_tmp33 + dpd2_y;
+    const slungload_v4d d_tmp39 = _tmp38*dxn_y + d_tmp38*xn_y;
+    const slungload_v4d d_tmp40 = d_tmp27 + d_tmp39;
+    const slungload_v4d d_tmp41 = d_tmp15 + d_tmp40;
+    const slungload_v4d d_tmp42 = 2*_tmp14*d_tmp14 + 2*_tmp26*d_tmp26 + 2*_tmp38*d_tmp38;
+    const slungload_v4d d_tmp43 = ((1.0/2.0))*d_tmp42/slungload_v_sqrt(_tmp42);
+    const slungload_v4d d_tmp44 = -d_tmp43/((_tmp43)*(_tmp43));
+    const slungload_v4d d_tmp46 = _tmp44*d_tmp45 + _tmp45*d_tmp44;
+    const slungload_v4d d_tmp57 = _tmp56*d_tmp36;
+    const slungload_v4d d_tmp58 = _tmp31*d_tmp57 + _tmp57*d_tmp31;
+    const slungload_v4d d_tmp60 = -(3.0/2.0)*d_tmp35/((_tmp35)*(_tmp35)*slungload_v_sqrt(_tmp35));
+    const slungload_v4d d_tmp61 = _tmp31*_tmp56*d_tmp60 + _tmp56*_tmp60*d_tmp31;
+    const slungload_v4d d_tmp62 = -_tmp289*_tmp61 + _tmp59*d_tmp61;
+    const slungload_v4d d_tmp63 = -_tmp28*d_tmp58 - _tmp28*d_tmp62 - _tmp287 + d_tmp28*(-_tmp58 - _tmp62);
+    const slungload_v4d d_tmp97 = _tmp12*d_tmp60;
+    const slungload_v4d d_tmp98 = _tmp34*d_tmp97 + _tmp97*d_tmp34;
+    const slungload_v4d d_tmp99 = d_tmp37 - d_tmp98;
+    const slungload_v4d d_tmp133 = -_tmp28*d_tmp61 - _tmp61*d_tmp28;
+    const slungload_v4d d_tmp137 = -(5.0/2.0)*d_tmp35/((_tmp35)*(_tmp35)*(_tmp35)*slungload_v_sqrt(_tmp35));
+    const slungload_v4d d_tmp138 = -_tmp289*_tmp56;
+    const slungload_v4d d_tmp147 = _tmp57*d_tmp92 + _tmp92*d_tmp57;
+    const slungload_v4d d_tmp148 = _tmp138*_tmp60*d_tmp92 + _tmp138*_tmp92*d_tmp60 + _tmp60*_tmp92*d_tmp138;
+    const slungload_v4d d_tmp168 = -d_tmp42/((_tmp42)*(_tmp42));
+    const slungload_v4d d_tmp169 = _tmp168*d_tmp26 + _tmp26*d_tmp168;
+    const slungload_v4d d_tmp182 = _tmp132*d_tmp38 + _tmp38*d_tmp132;
+    const slungload_v4d d_tmp218 = _tmp12*d_tmp137;
+    const slungload_v4d d_tmp219 = _tmp218*d_tmp34 + _tmp34*d_tmp218;
+    const slungload_v4d d_tmp221 = -_tmp218*_tmp289 + _tmp59*d_tmp218;
+    const slungload_v4d d_tmp222 = _tmp41*dxn_y + d_tmp41*xn_y;
+    const slungload_v4d d_tmp237 = _tmp44*d_tmp50 + _tmp50*d_tmp44;
+    const slungload_v4d d_tmp268 = _tmp41*dxn_x + d_tmp41*xn_x;
+    const slungload_v4d d_tmp271 = _tmp44*d_tmp53 + _tmp53*d_tmp44;
+    const slungload_v4d d_tmp272 = _tmp222*dxn_x + d_tmp222*xn_x;
+    const slungload_v4d _tmp290 = _tmp44*d_tmp38;
+    const slungload_v4d d_tmp47 = _tmp290 + _tmp38*d_tmp44;
+    const slungload_v4d d_tmp51 = _tmp47*d_tmp50 + _tmp50*d_tmp47;
+    const slungload_v4d _tmp291 = _tmp14*d_tmp44;
+    const slungload_v4d _tmp292 = _tmp44*d_tmp14;
+    const slungload_v4d d_tmp52 = _tmp291 + _tmp292;
+    const slungload_v4d d_tmp54 = _tmp52*d_tmp53 + _tmp53*d_tmp52;
+    const slungload_v4d _tmp293 = _tmp4*d_tmp67;
+    const slungload_v4d _tmp294 = _tmp67*d_tmp4;
+    const slungload_v4d d_tmp68 = _tmp293*_tmp56 + _tmp294*_tmp56;
+    const slungload_v4d d_tmp69 = -_tmp279*_tmp68 + _tmp66*d_tmp68;
+    const slungload_v4d d_tmp70 = -_tmp0*d_tmp65 - _tmp0*d_tmp69 - _tmp277 + d_tmp0*(-_tmp65 - _tmp69);
+    const slungload_v4d d_tmp71 = _tmp63*dxn_z - _tmp70*dxn_y + d_tmp63*xn_z - d_tmp70*xn_y;
+    const slungload_v4d d_tmp141 = -_tmp0*d_tmp68 - _tmp68*d_tmp0;
+    const slungload_v4d _tmp295 = d_tmp75*pd1_x;
+    const slungload_v4d d_tmp76 = _tmp295 + _tmp75*dpd1_x;
+    const slungload_v4d _tmp296 = d_tmp80*pd2_x;
+    const slungload_v4d d_tmp81 = _tmp296 + _tmp80*dpd2_x;
+    const slungload_v4d _tmp297 = _tmp73*d_tmp16;
+    const slungload_v4d d_tmp82 = -_tmp16*d_tmp73 - _tmp297;
+    const slungload_v4d d_tmp83 = _tmp16*d_tmp82 + _tmp82*d_tmp16;
+    const slungload_v4d d_tmp84 = -d_tmp20 - d_tmp83;
+    const slungload_v4d _tmp298 = d_tmp84*xv_x;
+    const slungload_v4d d_tmp85 = _tmp298 + _tmp84*dxv_x;
+    const slungload_v4d _tmp299 = _tmp78*d_tmp21;
+    const slungload_v4d d_tmp86 = -_tmp21*d_tmp78 - _tmp299;
+    const slungload_v4d d_tmp87 = -_tmp21*d_tmp86 - _tmp86*d_tmp21 - d_tmp25;
+    const slungload_v4d d_tmp88 = _tmp41*d_tmp87 + _tmp87*d_tmp41;
+    const slungload_v4d d_tmp89 = _tmp88*dxn_x + d_tmp88*xn_x;
+    const slungload_v4d d_tmp90 = d_tmp76 + d_tmp81 + d_tmp85 + d_tmp89 + dpd3_x;
+    const slungload_v4d d_tmp91 = _tmp26*d_tmp90 + _tmp90*d_tmp26;
+    const slungload_v4d d_tmp186 = _tmp185*d_tmp87 + _tmp87*d_tmp185;
+    const slungload_v4d d_tmp252 = _tmp87*dxn_x + d_tmp87*xn_x;
+    const slungload_v4d d_tmp253 = _tmp252*dxn_y + d_tmp252*xn_y;
+    const slungload_v4d d_tmp254 = _tmp252*dxn_z + d_tmp252*xn_z;
+    const slungload_v4d _tmp300 = d_tmp95*pd1_y;
+    const slungload_v4d d_tmp96 = _tmp300 + _tmp95*dpd1_y;
+    const slungload_v4d _tmp301 = d_tmp99*pd2_y;
+    const slungload_v4d d_tmp100 = _tmp301 + _tmp99*dpd2_y;
+    const slungload_v4d _tmp302 = _tmp93*d_tmp28;
+    const slungload_v4d d_tmp101 = -_tmp28*d_tmp93 - _tmp302;
+    const slungload_v4d d_tmp102 = _tmp101*d_tmp28 + _tmp28*d_tmp101;
+    const slungload_v4d d_tmp103 = -d_tmp102 - d_tmp32;
+    const slungload_v4d _tmp303 = d_tmp103*xv_y;
+    const slungload_v4d d_tmp104 = _tmp103*dxv_y + _tmp303;
+    const slungload_v4d _tmp304 = _tmp97*d_tmp33;
+    const slungload_v4d d_tmp105 = -_tmp304 - _tmp33*d_tmp97;
+    const slungload_v4d d_tmp106 = -_tmp105*d_tmp33 - _tmp33*d_tmp105 - d_tmp37;
+    const slungload_v4d d_tmp107 = _tmp106*d_tmp41 + _tmp41*d_tmp106;
+    const slungload_v4d d_tmp108 = _tmp107*dxn_y + d_tmp107*xn_y;
+    const slungload_v4d d_tmp109 = d_tmp100 + d_tmp104 + d_tmp108 + d_tmp96 + dpd3_y;
+    const slungload_v4d d_tmp110 = _tmp109*d_tmp38 + _tmp38*d_tmp109;
+    const slungload_v4d d_tmp189 = _tmp106*d_tmp188 + _tmp188*d_tmp106;
+    const slungload_v4d d_tmp204 = _tmp106*dxn_y + d_tmp106*xn_y;
+    const slungload_v4d d_tmp206 = _tmp204*dxn_x + d_tmp204*xn_x;
+    const slungload_v4d d_tmp207 = _tmp204*dxn_z + d_tmp204*xn_z;
+    const slungload_v4d _tmp305 = d_tmp114*pd1_z;
+    const slungload_v4d d_tmp115 = _tmp114*dpd1_z + _tmp305;
+    const slungload_v4d _tmp306 = d_tmp118*pd2_z;
+    const slungload_v4d d_tmp119 = _tmp118*dpd2_z + _tmp306;
+    const slungload_v4d _tmp307 = _tmp112*d_tmp0;
+    const slungload_v4d d_tmp120 = -_tmp0*d_tmp112 - _tmp307;
+    const slungload_v4d d_tmp121 = _tmp0*d_tmp120 + _tmp120*d_tmp0;
+    const slungload_v4d d_tmp122 = -d_tmp121 - d_tmp6;
+    const slungload_v4d _tmp308 = d_tmp122*xv_z;
+    const slungload_v4d d_tmp123 = _tmp122*dxv_z + _tmp308;
+    const slungload_v4d _tmp309 = _tmp116*d_tmp7;
+    const slungload_v4d d_tmp124 = -_tmp309 - _tmp7*d_tmp116;
+    const slungload_v4d d_tmp125 = -_tmp124*d_tmp7 - _tmp7*d_tmp124 - d_tmp13;
+    const slungload_v4d d_tmp175 = _tmp125*dxn_z + d_tmp125*xn_z;
+    const slungload_v4d d_tmp178 = _tmp175*dxn_x + d_tmp175*xn_x;
+    const slungload_v4d d_tmp179 = _tmp175*dxn_y + d_tmp175*xn_y;
+    const slungload_v4d d_tmp181 = _tmp125*d_tmp180 + _tmp180*d_tmp125;
+    const slungload_v4d _tmp310 = _tmp41*dxn_z + d_tmp41*xn_z;
+    const slungload_v4d d_tmp126 = _tmp310;
+    const slungload_v4d d_tmp127 = _tmp125*d_tmp126 + _tmp126*d_tmp125;
+    const slungload_v4d d_tmp128 = d_tmp115 + d_tmp119 + d_tmp123 + d_tmp127 + dpd3_z;
+    const slungload_v4d d_tmp129 = _tmp128*d_tmp14 + _tmp14*d_tmp128;
+    const slungload_v4d d_tmp130 = d_tmp110 + d_tmp129 + d_tmp91;
+    const slungload_v4d d_tmp158 = _tmp310;
+    const slungload_v4d d_tmp163 = _tmp128*d_tmp44 + _tmp44*d_tmp128;
+    const slungload_v4d d_tmp164 = -_tmp109*d_tmp52 + _tmp163*d_tmp38 + _tmp38*d_tmp163 - _tmp52*d_tmp109;
+    const slungload_v4d d_tmp170 = _tmp164*d_tmp168 + _tmp168*d_tmp164;
+    const slungload_v4d d_tmp187 = _tmp125*d_tmp158 + _tmp158*d_tmp125;
+    const slungload_v4d _tmp311 = _tmp133*d_tmp33 + _tmp33*d_tmp133;
+    const slungload_v4d d_tmp135 = _tmp311;
+    const slungload_v4d _tmp312 = _tmp137*_tmp138;
+    const slungload_v4d _tmp313 = _tmp28*_tmp31;
+    const slungload_v4d d_tmp139 = -_tmp137*_tmp313*d_tmp138 - _tmp138*_tmp313*d_tmp137 - _tmp28*_tmp312*d_tmp31 - _tmp31*_tmp312*d_tmp28;
+    const slungload_v4d _tmp314 = _tmp136*d_tmp139 + _tmp139*d_tmp136;
+    const slungload_v4d d_tmp140 = -2*_tmp311 - _tmp314 - d_tmp135;
+    const slungload_v4d d_tmp157 = _tmp311 + _tmp314 + 2*d_tmp135;
+    const slungload_v4d _tmp315 = _tmp0*_tmp143;
+    const slungload_v4d _tmp316 = _tmp144*_tmp4;
+    const slungload_v4d d_tmp145 = -_tmp0*_tmp316*d_tmp143 - _tmp143*_tmp316*d_tmp0 - _tmp144*_tmp315*d_tmp4 - _tmp315*_tmp4*d_tmp144;
+    const slungload_v4d _tmp317 = _tmp142*d_tmp145;
+    const slungload_v4d _tmp318 = _tmp145*d_tmp142;
+    const slungload_v4d _tmp319 = _tmp278*d_tmp141;
+    const slungload_v4d _tmp320 = beta*s_p*s_v;
+    const slungload_v4d _tmp321 = _tmp0*_tmp320;
+    const slungload_v4d _tmp322 = _tmp321*_tmp7;
+    const slungload_v4d _tmp323 = _tmp293*_tmp322;
+    const slungload_v4d _tmp324 = _tmp294*_tmp322;
+    const slungload_v4d _tmp325 = _tmp4*_tmp67;
+    const slungload_v4d _tmp326 = _tmp320*_tmp325*_tmp7*d_tmp0;
+    const slungload_v4d _tmp327 = -2*_tmp141 + _tmp321*_tmp325;
+    const slungload_v4d d_tmp146 = -_tmp317 - _tmp318 - _tmp319 + _tmp323 + _tmp324 + _tmp326 + _tmp327*d_tmp7;
+    const slungload_v4d d_tmp159 = _tmp317 + _tmp318 + _tmp319 - _tmp323 - _tmp324 - _tmp326 - _tmp327*d_tmp7;
+    const slungload_v4d _tmp328 = _tmp147 + _tmp148;
+    const slungload_v4d d_tmp149 = _tmp29*d_tmp147 + _tmp29*d_tmp148 + _tmp328*d_tmp29 - d_tmp58 - d_tmp62;
+    const slungload_v4d d_tmp154 = _tmp153*d_tmp147 + _tmp153*d_tmp148 - _tmp286*_tmp328 + d_tmp58 + d_tmp62;
+    const slungload_v4d _tmp329 = _tmp150 + _tmp151;
+    const slungload_v4d d_tmp152 = _tmp2*d_tmp150 + _tmp2*d_tmp151 + _tmp329*d_tmp2 - d_tmp65 - d_tmp69;
+    const slungload_v4d d_tmp156 = _tmp155*d_tmp150 + _tmp155*d_tmp151 - _tmp276*_tmp329 + d_tmp65 + d_tmp69;
+    const slungload_v4d _tmp330 = _tmp55*d_tmp43;
+    const slungload_v4d d_tmp162 = _tmp330;
+    const slungload_v4d d_tmp165 = _tmp160*d_tmp52 - _tmp161*d_tmp47 + _tmp162*d_tmp71 + _tmp164*d_tmp44 + _tmp44*d_tmp164 - _tmp47*d_tmp161 + _tmp52*d_tmp160 + _tmp71*d_tmp162;
+    const slungload_v4d _tmp331 = _tmp44*d_tmp26;
+    const slungload_v4d d_tmp166 = _tmp26*d_tmp44 + _tmp331;
+    const slungload_v4d d_tmp167 = _tmp109*d_tmp166 + _tmp166*d_tmp109 - _tmp47*d_tmp90 - _tmp90*d_tmp47;
+    const slungload_v4d d_tmp171 = -_tmp14*d_tmp170 + _tmp167*d_tmp169 + _tmp169*d_tmp167 - _tmp170*d_tmp14;
+    const slungload_v4d d_tmp238 = _tmp166*d_tmp45 + _tmp45*d_tmp166;
+    const slungload_v4d _tmp332 = _tmp14*_tmp44;
+    const slungload_v4d d_tmp172 = -_tmp163*d_tmp26 - _tmp26*d_tmp163 + _tmp291*_tmp90 + _tmp292*_tmp90 + _tmp332*d_tmp90;
+    const slungload_v4d d_tmp173 = _tmp169*d_tmp172 - _tmp170*d_tmp38 + _tmp172*d_tmp169 - _tmp38*d_tmp170;
+    const slungload_v4d d_tmp251 = -_tmp14*_tmp168*d_tmp172 + _tmp167*_tmp168*d_tmp38 - _tmp168*_tmp172*d_tmp14 + _tmp168*_tmp38*d_tmp167 + d_tmp168*(-_tmp14*_tmp172 + _tmp167*_tmp38);
+    const slungload_v4d _tmp333 = 2/((_tmp42)*slungload_v_sqrt(_tmp42));
+    const slungload_v4d d_tmp174 = _tmp333*d_tmp110 + _tmp333*d_tmp129 + _tmp333*d_tmp91 - (3.0/2.0)*d_tmp42*(2*_tmp110 + 2*_tmp129 + 2*_tmp91)/((_tmp42)*(_tmp42)*slungload_v_sqrt(_tmp42));
+    const slungload_v4d _tmp334 = k_p*s_p;
+    const slungload_v4d _tmp335 = _tmp0*_tmp334*d_tmp111 + _tmp111*_tmp334*d_tmp0;
+    const slungload_v4d d_tmp190 = _tmp335;
+    const slungload_v4d _tmp336 = ((5.0/2.0))*_tmp5;
+    const slungload_v4d d_tmp193 = -_tmp336*d_tmp3/((_tmp3)*(_tmp3)*(_tmp3)*slungload_v_sqrt(_tmp3));
+    const slungload_v4d d_tmp194 = _tmp193*d_tmp2 + _tmp2*d_tmp193;
+    const slungload_v4d d_tmp196 = _tmp155*d_tmp193 - _tmp193*_tmp276;
+    const slungload_v4d d_tmp212 = -_tmp336*d_tmp30/((_tmp30)*(_tmp30)*(_tmp30)*slungload_v_sqrt(_tmp30));
+    const slungload_v4d d_tmp213 = _tmp212*d_tmp29 + _tmp29*d_tmp212;
+    const slungload_v4d d_tmp215 = _tmp153*d_tmp212 - _tmp212*_tmp286;
+    const slungload_v4d d_tmp258 = -_tmp336*d_tmp18/((_tmp18)*(_tmp18)*(_tmp18)*slungload_v_sqrt(_tmp18));
+    const slungload_v4d d_tmp259 = _tmp17*d_tmp258 + _tmp258*d_tmp17;
+    const slungload_v4d d_tmp261 = _tmp248*d_tmp258 - _tmp258*_tmp281;
+    const slungload_v4d _tmp337 = k_v*s_v;
+    const slungload_v4d _tmp338 = _tmp337*_tmp67*d_tmp7 + _tmp337*_tmp7*d_tmp67;
+    const slungload_v4d d_tmp197 = _tmp338;
+    const slungload_v4d _tmp339 = _tmp175*_tmp44;
+    const slungload_v4d _tmp340 = _tmp178*_tmp44;
+    const slungload_v4d _tmp341 = _tmp179*_tmp44;
+    const slungload_v4d _tmp342 = _tmp187*_tmp44;
+    const slungload_v4d _tmp343 = _tmp44*pd3_z;
+    const slungload_v4d _tmp344 = _tmp126*_tmp44;
+    const slungload_v4d _tmp345 = _tmp125*_tmp44;
+    const slungload_v4d _tmp346 = _tmp181*_tmp44;
+    const slungload_v4d _tmp347 = 2*_tmp125;
+    const slungload_v4d _tmp348 = _tmp126*pd2_z;
+    const slungload_v4d _tmp349 = 2*_tmp44;
+    const slungload_v4d _tmp350 = _tmp348*_tmp349;
+    const slungload_v4d _tmp351 = pd1_z*xv_z;
+    const slungload_v4d _tmp352 = _tmp349*_tmp351;
+    const slungload_v4d _tmp353 = _tmp44*(_tmp76 + _tmp81 + _tmp85);
+    const slungload_v4d _tmp354 = _tmp44*(_tmp100 + _tmp104 + _tmp96);
+    const slungload_v4d _tmp355 = ((_tmp125)*(_tmp125));
+    const slungload_v4d _tmp356 = _tmp176 + _tmp184;
+    const slungload_v4d _tmp357 = _tmp177 + _tmp182;
+    const slungload_v4d _tmp358 = ((xv_z)*(xv_z));
+    const slungload_v4d _tmp359 = ((_tmp126)*(_tmp126));
+    const slungload_v4d _tmp360 = -_tmp117 + _tmp13 + _tmp181;
+    const slungload_v4d _tmp361 = 2*_tmp15 + _tmp40;
+    const slungload_v4d _tmp362 = ((pd1_z)*(pd1_z));
+    const slungload_v4d _tmp363 = _tmp192*_tmp351;
+    const slungload_v4d _tmp364 = ((pd2_z)*(pd2_z));
+    const slungload_v4d _tmp365 = _tmp142*_tmp348;
+    const slungload_v4d _tmp366 = _tmp131*_tmp361;
+    const slungload_v4d _tmp367 = _tmp126*_tmp202 + _tmp200*pd2_z;
+    const slungload_v4d _tmp368 = _tmp194*pd1_z + _tmp196*xv_z;
+    const slungload_v4d _tmp369 = _tmp192*_tmp194;
+    const slungload_v4d _tmp370 = _tmp112*_tmp191;
+    const slungload_v4d _tmp371 = -_tmp195 - _tmp369 + _tmp370;
+    const slungload_v4d _tmp372 = pd1_z*(-_tmp190 + _tmp369 - _tmp370);
+    const slungload_v4d _tmp373 = _tmp192*_tmp196;
+    const slungload_v4d _tmp374 = -2*_tmp120 - _tmp195 + _tmp373;
+    const slungload_v4d _tmp375 = _tmp114*_tmp181 + _tmp374*xv_z;
+    const slungload_v4d _tmp376 = xv_z*(-_tmp112*_tmp275 - _tmp190 - _tmp373);
+    const slungload_v4d _tmp377 = _tmp122*_tmp181 + _tmp371*pd1_z;
+    const slungload_v4d _tmp378 = _tmp142*_tmp200;
+    const slungload_v4d _tmp379 = _tmp116*_tmp198;
+    const slungload_v4d _tmp380 = -_tmp201 - _tmp378 + _tmp379;
+    const slungload_v4d _tmp381 = pd2_z*(-_tmp197 + _tmp378 - _tmp379);
+    const slungload_v4d _tmp382 = _tmp142*_tmp202;
+    const slungload_v4d _tmp383 = -2*_tmp124 - _tmp201 + _tmp382;
+    const slungload_v4d _tmp384 = -_tmp113 + _tmp118*_tmp181 + _tmp126*_tmp383 + _tmp6;
+    const slungload_v4d _tmp385 = _tmp126*(-_tmp116*_tmp278 - _tmp197 - _tmp382);
+    const slungload_v4d _tmp386 = -_tmp121 + _tmp180*_tmp355 + _tmp380*pd2_z - _tmp6;
+    const slungload_v4d d_tmp203 = -_tmp128*d_tmp174 + _tmp131*_tmp345*d_tmp40 + _tmp131*_tmp347*_tmp44*d_tmp15 - _tmp174*d_tmp128 + _tmp305*_tmp346 + _tmp306*_tmp346 - _tmp307*_tmp349*_tmp358 + _tmp308*_tmp346 - _tmp309*_tmp349*_tmp359 + _tmp335*_tmp352 + _tmp338*_tmp350 + _tmp339*d_tmp176 + _tmp339*d_tmp177 + _tmp339*d_tmp182 + _tmp339*d_tmp184 + _tmp340*d_tmp76 + _tmp340*d_tmp81 + _tmp340*d_tmp85 + _tmp341*d_tmp100 + _tmp341*d_tmp104 + _tmp341*d_tmp96 + _tmp342*d_tmp186 + _tmp342*d_tmp189 - _tmp343*d_tmp117 + _tmp343*d_tmp13 + _tmp344*_tmp355*d_tmp180 - _tmp344*d_tmp121 + _tmp345*_tmp361*d_tmp131 - _tmp350*d_tmp124 - _tmp352*d_tmp120 + _tmp353*d_tmp178 + _tmp354*d_tmp179 + _tmp360*_tmp44*dpd3_z + _tmp44*d_tmp112*(-_tmp191*_tmp362 + xv_z*(_tmp191*pd1_z - _tmp275*xv_z)) - _tmp44*d_tmp113*pd2_z + _tmp44*d_tmp116*(_tmp126*(-_tmp126*_tmp278 + _tmp198*pd2_z) - _tmp198*_tmp364) + _tmp44*d_tmp125*(_tmp126*_tmp180*_tmp347 + _tmp366) + _tmp44*d_tmp126*(_tmp383*pd2_z + 2*_tmp385 + _tmp386) + _tmp44*d_tmp142*(-_tmp126*_tmp367 + _tmp367*pd2_z) + _tmp44*d_tmp175*(_tmp356 + _tmp357) + _tmp44*d_tmp181*(_tmp114*pd1_z + _tmp118*pd2_z + _tmp122*xv_z + pd3_z) + _tmp44*d_tmp187*(_tmp186 + _tmp189) + _tmp44*d_tmp190*(-_tmp358 - _tmp362) + _tmp44*d_tmp191*(-_tmp112*_tmp362 + _tmp112*pd1_z*xv_z) + _tmp44*d_tmp192*(_tmp368*pd1_z - _tmp368*xv_z) + _tmp44*d_tmp194*(_tmp192*_tmp362 - _tmp363) + _tmp44*d_tmp196*(-_tmp192*_tmp358 + _tmp363) + _tmp44*d_tmp197*(-_tmp359 - _tmp364) + _tmp44*d_tmp198*(_tmp116*_tmp348 - _tmp116*_tmp364) + _tmp44*d_tmp200*(_tmp142*_tmp364 - _tmp365) + _tmp44*d_tmp202*(-_tmp142*_tmp359 + _tmp365) + _tmp44*d_tmp6*(-_tmp126 + pd2_z) + _tmp44*dpd1_z*(_tmp371*xv_z + 2*_tmp372 + _tmp375) + _tmp44*dpd2_z*(_tmp126*_tmp380 + 2*_tmp381 + _tmp384) + _tmp44*dpd4_z + _tmp44*dxv_z*(_tmp374*pd1_z + 2*_tmp376 + _tmp377) + d_tmp44*(_tmp100*_tmp179 + _tmp104*_tmp179 + _tmp125*_tmp366 + _tmp126*(_tmp385 + _tmp386) + _tmp175*_tmp176 + _tmp175*_tmp177 + _tmp175*_tmp182 + _tmp175*_tmp184 + _tmp178*_tmp76 + _tmp178*_tmp81 + _tmp178*_tmp85 + _tmp179*_tmp96 + _tmp186*_tmp187 + _tmp187*_tmp189 + _tmp360*pd3_z + pd1_z*(_tmp372 + _tmp375) + pd2_z*(_tmp381 + _tmp384) + pd4_z + xv_z*(_tmp376 + _tmp377));
+    const slungload_v4d _tmp387 = _tmp28*_tmp334*d_tmp92 + _tmp334*_tmp92*d_tmp28;
+    const slungload_v4d d_tmp209 = _tmp387;
+    const slungload_v4d _tmp388 = _tmp33*_tmp337*d_tmp60 + _tmp337*_tmp60*d_tmp33;
+    const slungload_v4d d_tmp216 = _tmp388;
+    const slungload_v4d _tmp389 = _tmp44*d_tmp186;
+    const slungload_v4d _tmp390 = _tmp132*_tmp44;
+    const slungload_v4d _tmp391 = _tmp186*_tmp44;
+    const slungload_v4d _tmp392 = _tmp204*_tmp44;
+    const slungload_v4d _tmp393 = _tmp206*_tmp44;
+    const slungload_v4d _tmp394 = _tmp207*_tmp44;
+    const slungload_v4d _tmp395 = _tmp44*pd3_y;
+    const slungload_v4d _tmp396 = _tmp222*_tmp44;
+    const slungload_v4d _tmp397 = _tmp189*_tmp44;
+    const slungload_v4d _tmp398 = _tmp222*pd2_y;
+    const slungload_v4d _tmp399 = _tmp349*_tmp398;
+    const slungload_v4d _tmp400 = pd1_y*xv_y;
+    const slungload_v4d _tmp401 = _tmp349*_tmp400;
+    const slungload_v4d _tmp402 = ((_tmp106)*(_tmp106));
+    const slungload_v4d _tmp403 = _tmp106*_tmp39 + _tmp107;
+    const slungload_v4d _tmp404 = _tmp205 + _tmp208;
+    const slungload_v4d _tmp405 = _tmp44*(_tmp115 + _tmp119 + _tmp123 + _tmp127);
+    const slungload_v4d _tmp406 = ((_tmp222)*(_tmp222));
+    const slungload_v4d _tmp407 = ((xv_y)*(xv_y));
+    const slungload_v4d _tmp408 = _tmp189 + _tmp37 - _tmp98;
+    const slungload_v4d _tmp409 = _tmp44*d_tmp189;
+    const slungload_v4d _tmp410 = ((pd1_y)*(pd1_y));
+    const slungload_v4d _tmp411 = _tmp211*_tmp400;
+    const slungload_v4d _tmp412 = ((pd2_y)*(pd2_y));
+    const slungload_v4d _tmp413 = _tmp136*_tmp398;
+    const slungload_v4d _tmp414 = _tmp219*pd2_y + _tmp221*_tmp222;
+    const slungload_v4d _tmp415 = _tmp213*pd1_y + _tmp215*xv_y;
+    const slungload_v4d _tmp416 = _tmp211*_tmp213;
+    const slungload_v4d _tmp417 = _tmp210*_tmp93;
+    const slungload_v4d _tmp418 = -_tmp214 - _tmp416 + _tmp417;
+    const slungload_v4d _tmp419 = pd1_y*(-_tmp209 + _tmp416 - _tmp417);
+    const slungload_v4d _tmp420 = _tmp211*_tmp215;
+    const slungload_v4d _tmp421 = -2*_tmp101 - _tmp214 + _tmp420;
+    const slungload_v4d _tmp422 = _tmp189*_tmp95 + _tmp421*xv_y;
+    const slungload_v4d _tmp423 = xv_y*(-_tmp209 - _tmp285*_tmp93 - _tmp420);
+    const slungload_v4d _tmp424 = _tmp103*_tmp189 + _tmp418*pd1_y;
+    const slungload_v4d _tmp425 = _tmp136*_tmp219;
+    const slungload_v4d _tmp426 = _tmp217*_tmp97;
+    const slungload_v4d _tmp427 = -_tmp220 - _tmp425 + _tmp426;
+    const slungload_v4d _tmp428 = pd2_y*(-_tmp216 + _tmp425 - _tmp426);
+    const slungload_v4d _tmp429 = _tmp136*_tmp221;
+    const slungload_v4d _tmp430 = -2*_tmp105 - _tmp220 + _tmp429;
+    const slungload_v4d _tmp431 = _tmp189*_tmp99 + _tmp222*_tmp430 + _tmp32 - _tmp94;
+    const slungload_v4d _tmp432 = _tmp222*(-_tmp216 - _tmp288*_tmp97 - _tmp429);
+    const slungload_v4d _tmp433 = -_tmp102 + _tmp188*_tmp402 - _tmp32 + _tmp427*pd2_y;
+    const slungload_v4d d_tmp223 = _tmp106*_tmp390*d_tmp39 + _tmp108*_tmp389 - _tmp109*d_tmp174 - _tmp174*d_tmp109 + _tmp300*_tmp397 + _tmp301*_tmp397 - _tmp302*_tmp349*_tmp407 + _tmp303*_tmp397 - _tmp304*_tmp349*_tmp406 + _tmp353*d_tmp206 + _tmp387*_tmp401 + _tmp388*_tmp399 + _tmp390*d_tmp107 + _tmp391*d_tmp108 + _tmp392*d_tmp176 + _tmp392*d_tmp184 + _tmp392*d_tmp205 + _tmp392*d_tmp208 + _tmp393*d_tmp76 + _tmp393*d_tmp81 + _tmp393*d_tmp85 + _tmp394*d_tmp115 + _tmp394*d_tmp119 + _tmp394*d_tmp123 + _tmp394*d_tmp127 + _tmp395*d_tmp37 - _tmp395*d_tmp98 + _tmp396*_tmp402*d_tmp188 - _tmp396*d_tmp102 - _tmp399*d_tmp105 - _tmp401*d_tmp101 + _tmp403*_tmp44*d_tmp132 + _tmp405*d_tmp207 + _tmp408*_tmp44*dpd3_y + _tmp409*(_tmp103*xv_y + _tmp95*pd1_y + _tmp99*pd2_y + pd3_y) + _tmp44*d_tmp106*(2*_tmp106*_tmp188*_tmp222 + _tmp132*_tmp39) + _tmp44*d_tmp136*(-_tmp222*_tmp414 + _tmp414*pd2_y) + _tmp44*d_tmp204*(_tmp356 + _tmp404) + _tmp44*d_tmp209*(-_tmp407 - _tmp410) + _tmp44*d_tmp210*(-_tmp410*_tmp93 + _tmp93*pd1_y*xv_y) + _tmp44*d_tmp211*(_tmp415*pd1_y - _tmp415*xv_y) + _tmp44*d_tmp213*(_tmp211*_tmp410 - _tmp411) + _tmp44*d_tmp215*(-_tmp211*_tmp407 + _tmp411) + _tmp44*d_tmp216*(-_tmp406 - _tmp412) + _tmp44*d_tmp217*(_tmp398*_tmp97 - _tmp412*_tmp97) + _tmp44*d_tmp219*(_tmp136*_tmp412 - _tmp413) + _tmp44*d_tmp221*(-_tmp136*_tmp406 + _tmp413) + _tmp44*d_tmp222*(_tmp430*pd2_y + 2*_tmp432 + _tmp433) + _tmp44*d_tmp32*(-_tmp222 + pd2_y) + _tmp44*d_tmp93*(-_tmp210*_tmp410 + xv_y*(_tmp210*pd1_y - _tmp285*xv_y)) - _tmp44*d_tmp94*pd2_y + _tmp44*d_tmp97*(-_tmp217*_tmp412 + _tmp222*(_tmp217*pd2_y - _tmp222*_tmp288)) + _tmp44*dpd1_y*(_tmp418*xv_y + 2*_tmp419 + _tmp422) + _tmp44*dpd2_y*(_tmp222*_tmp427 + 2*_tmp428 + _tmp431) + _tmp44*dpd4_y + _tmp44*dxv_y*(_tmp421*pd1_y + 2*_tmp423 + _tmp424) + d_tmp44*(_tmp108*_tmp186 + _tmp115*_tmp207 + _tmp119*_tmp207 + _tmp123*_tmp207 + _tmp127*_tmp207 + _tmp132*_tmp403 + _tmp176*_tmp204 + _tmp184*_tmp204 + _tmp204*_tmp205 + _tmp204*_tmp208 + _tmp206*_tmp76 + _tmp206*_tmp81 + _tmp206*_tmp85 + _tmp222*(_tmp432 + _tmp433) + _tmp408*pd3_y + pd1_y*(_tmp419 + _tmp422) + pd2_y*(_tmp428 + _tmp431) + pd4_y + xv_y*(_tmp423 + _tmp424));
+    const slungload_v4d _tmp434 = _tmp19*d_tmp77;
+    const slungload_v4d _tmp435 = _tmp77*d_tmp19;
+    const slungload_v4d d_tmp228 = _tmp434*_tmp56 + _tmp435*_tmp56;
+    const slungload_v4d d_tmp229 = _tmp227*d_tmp228 - _tmp228*_tmp284;
+    const slungload_v4d d_tmp230 = -_tmp16*d_tmp226 - _tmp16*d_tmp229 - _tmp282 + d_tmp16*(-_tmp226 - _tmp229);
+    const slungload_v4d d_tmp231 = _tmp230*dxn_y - _tmp63*dxn_x + d_tmp230*xn_y - d_tmp63*xn_x;
+    const slungload_v4d d_tmp232 = -_tmp160*d_tmp166 + _tmp162*d_tmp231 - _tmp166*d_tmp160 + _tmp167*d_tmp44 + _tmp224*d_tmp47 + _tmp231*d_tmp162 + _tmp44*d_tmp167 + _tmp47*d_tmp224;
+    const slungload_v4d d_tmp233 = -_tmp230*dxn_z + _tmp70*dxn_x - d_tmp230*xn_z + d_tmp70*xn_x;
+    const slungload_v4d d_tmp234 = _tmp161*d_tmp166 + _tmp162*d_tmp233 + _tmp166*d_tmp161 + _tmp172*d_tmp44 - _tmp224*d_tmp52 + _tmp233*d_tmp162 + _tmp44*d_tmp172 - _tmp52*d_tmp224;
+    const slungload_v4d d_tmp235 = _tmp165*dxn_x + _tmp232*dxn_z + _tmp234*dxn_y + d_tmp165*xn_x + d_tmp232*xn_z + d_tmp234*xn_y;
+    const slungload_v4d d_tmp239 = -_tmp16*d_tmp228 - _tmp228*d_tmp16;
+    const slungload_v4d _tmp436 = _tmp235*xn_z;
+    const slungload_v4d _tmp437 = _tmp235*d_tmp232;
+    const slungload_v4d _tmp438 = _tmp38*_tmp44;
+    const slungload_v4d _tmp439 = _tmp43*_tmp55;
+    const slungload_v4d _tmp440 = _tmp439*d_tmp70;
+    const slungload_v4d _tmp441 = _tmp439*_tmp70;
+    const slungload_v4d _tmp442 = _tmp130*_tmp55;
+    const slungload_v4d _tmp443 = _tmp44*_tmp442;
+    const slungload_v4d _tmp444 = _tmp131*_tmp439;
+    const slungload_v4d _tmp445 = _tmp439*d_tmp131;
+    const slungload_v4d _tmp446 = _tmp44*_tmp55*d_tmp130;
+    const slungload_v4d _tmp447 = _tmp439*xn_y;
+    const slungload_v4d _tmp448 = _tmp126*d_tmp159;
+    const slungload_v4d _tmp449 = _tmp146*dpd2_z;
+    const slungload_v4d _tmp450 = _tmp152*dpd1_z;
+    const slungload_v4d _tmp451 = _tmp156*dxv_z;
+    const slungload_v4d _tmp452 = _tmp159*d_tmp126;
+    const slungload_v4d _tmp453 = d_tmp146*pd2_z;
+    const slungload_v4d _tmp454 = d_tmp152*pd1_z;
+    const slungload_v4d _tmp455 = d_tmp156*xv_z;
+    const slungload_v4d _tmp456 = _tmp439*xn_z;
+    const slungload_v4d _tmp457 = _tmp48*k_Vp;
+    const slungload_v4d _tmp458 = _tmp457*xn_y;
+    const slungload_v4d _tmp459 = _tmp234*_tmp235;
+    const slungload_v4d _tmp460 = _tmp140*pd2_y;
+    const slungload_v4d _tmp461 = _tmp149*pd1_y;
+    const slungload_v4d _tmp462 = _tmp154*xv_y;
+    const slungload_v4d _tmp463 = _tmp460 + _tmp461 + _tmp462;
+    const slungload_v4d _tmp464 = _tmp232*_tmp235;
+    const slungload_v4d _tmp465 = _tmp126*_tmp159;
+    const slungload_v4d _tmp466 = _tmp146*pd2_z;
+    const slungload_v4d _tmp467 = _tmp152*pd1_z;
+    const slungload_v4d _tmp468 = _tmp156*xv_z;
+    const slungload_v4d _tmp469 = _tmp465 + _tmp466 + _tmp467 + _tmp468;
+    const slungload_v4d d_tmp236 = _tmp132*_tmp440 - _tmp140*_tmp456*dpd2_y - _tmp149*_tmp456*dpd1_y - _tmp154*_tmp456*dxv_y - _tmp157*_tmp447*d_tmp158 - _tmp158*_tmp447*d_tmp157 + _tmp160*d_tmp173 + _tmp161*d_tmp171 + _tmp171*d_tmp161 + _tmp173*d_tmp160 - _tmp203*_tmp290 + _tmp223*d_tmp52 - _tmp292*_tmp458 - _tmp330*(_tmp131*_tmp63 - _tmp132*_tmp70 + _tmp140*pd2_y*xn_z + _tmp149*pd1_y*xn_z + _tmp154*xn_z*xv_y + _tmp157*_tmp158*xn_y - _tmp465*xn_y - _tmp466*xn_y - _tmp467*xn_y - _tmp468*xn_y) + _tmp436*d_tmp234 - _tmp437*xn_y - _tmp438*d_tmp203 + _tmp441*d_tmp132 - _tmp443*d_tmp71 - _tmp444*d_tmp63 - _tmp445*_tmp63 - _tmp446*_tmp71 + _tmp447*_tmp448 + _tmp447*_tmp449 + _tmp447*_tmp450 + _tmp447*_tmp451 + _tmp447*_tmp452 + _tmp447*_tmp453 + _tmp447*_tmp454 + _tmp447*_tmp455 - _tmp456*d_tmp140*pd2_y - _tmp456*d_tmp149*pd1_y - _tmp456*d_tmp154*xv_y + _tmp46*d_tmp15 + _tmp46*d_tmp39 + _tmp49*d_tmp47*xn_z + _tmp52*d_tmp223 - d_tmp165*k_d + d_tmp235*(-_tmp232*xn_y + _tmp234*xn_z) + d_tmp44*(-_tmp14*_tmp458 - _tmp203*_tmp38 - _tmp442*_tmp71) + d_tmp46*(_tmp15 + _tmp39) - d_tmp51*xn_x - d_tmp54*xn_x + dxn_x*(-_tmp51 - _tmp54) + dxn_y*(-_tmp332*_tmp457 - _tmp439*(_tmp157*_tmp158 - _tmp469) - _tmp464) + dxn_z*(-_tmp439*_tmp463 + _tmp459 + _tmp47*_tmp49) + dxw_x*k_d;
+    const slungload_v4d _tmp470 = _tmp16*_tmp19;
+    const slungload_v4d _tmp471 = _tmp241*_tmp242;
+    const slungload_v4d _tmp472 = _tmp19*d_tmp16;
+    const slungload_v4d d_tmp243 = -_tmp16*_tmp471*d_tmp19 - _tmp241*_tmp470*d_tmp242 - _tmp242*_tmp470*d_tmp241 - _tmp471*_tmp472;
+    const slungload_v4d _tmp473 = _tmp283*d_tmp239;
+    const slungload_v4d _tmp474 = _tmp240*d_tmp243;
+    const slungload_v4d _tmp475 = _tmp243*d_tmp240;
+    const slungload_v4d _tmp476 = _tmp16*_tmp21*_tmp320;
+    const slungload_v4d _tmp477 = _tmp434*_tmp476;
+    const slungload_v4d _tmp478 = _tmp435*_tmp476;
+    const slungload_v4d _tmp479 = _tmp320*_tmp77;
+    const slungload_v4d _tmp480 = _tmp21*_tmp472*_tmp479;
+    const slungload_v4d _tmp481 = -2*_tmp239 + _tmp470*_tmp479;
+    const slungload_v4d d_tmp244 = -_tmp473 - _tmp474 - _tmp475 + _tmp477 + _tmp478 + _tmp480 + _tmp481*d_tmp21;
+    const slungload_v4d d_tmp250 = _tmp473 + _tmp474 + _tmp475 - _tmp477 - _tmp478 - _tmp480 - _tmp481*d_tmp21;
+    const slungload_v4d _tmp482 = _tmp245 + _tmp246;
+    const slungload_v4d d_tmp247 = _tmp17*d_tmp245 + _tmp17*d_tmp246 + _tmp482*d_tmp17 - d_tmp226 - d_tmp229;
+    const slungload_v4d d_tmp249 = _tmp248*d_tmp245 + _tmp248*d_tmp246 - _tmp281*_tmp482 + d_tmp226 + d_tmp229;
+    const slungload_v4d _tmp483 = _tmp16*_tmp334*d_tmp72 + _tmp334*_tmp72*d_tmp16;
+    const slungload_v4d d_tmp255 = _tmp483;
+    const slungload_v4d _tmp484 = _tmp21*_tmp337*d_tmp77 + _tmp337*_tmp77*d_tmp21;
+    const slungload_v4d d_tmp262 = _tmp484;
+    const slungload_v4d _tmp485 = _tmp183*_tmp44;
+    const slungload_v4d _tmp486 = _tmp252*_tmp44;
+    const slungload_v4d _tmp487 = _tmp253*_tmp44;
+    const slungload_v4d _tmp488 = _tmp254*_tmp44;
+    const slungload_v4d _tmp489 = _tmp44*pd3_x;
+    const slungload_v4d _tmp490 = _tmp268*_tmp44;
+    const slungload_v4d _tmp491 = _tmp268*pd2_x;
+    const slungload_v4d _tmp492 = _tmp349*_tmp491;
+    const slungload_v4d _tmp493 = pd1_x*xv_x;
+    const slungload_v4d _tmp494 = _tmp349*_tmp493;
+    const slungload_v4d _tmp495 = ((_tmp87)*(_tmp87));
+    const slungload_v4d _tmp496 = _tmp27*_tmp87 + _tmp88;
+    const slungload_v4d _tmp497 = ((_tmp268)*(_tmp268));
+    const slungload_v4d _tmp498 = ((xv_x)*(xv_x));
+    const slungload_v4d _tmp499 = _tmp186 + _tmp25 - _tmp79;
+    const slungload_v4d _tmp500 = ((pd1_x)*(pd1_x));
+    const slungload_v4d _tmp501 = _tmp257*_tmp493;
+    const slungload_v4d _tmp502 = ((pd2_x)*(pd2_x));
+    const slungload_v4d _tmp503 = _tmp240*_tmp491;
+    const slungload_v4d _tmp504 = _tmp265*pd2_x + _tmp267*_tmp268;
+    const slungload_v4d _tmp505 = _tmp259*pd1_x + _tmp261*xv_x;
+    const slungload_v4d _tmp506 = _tmp257*_tmp259;
+    const slungload_v4d _tmp507 = _tmp256*_tmp73;
+    const slungload_v4d _tmp508 = -_tmp260 - _tmp506 + _tmp507;
+    const slungload_v4d _tmp509 = pd1_x*(-_tmp255 + _tmp506 - _tmp507);
+    const slungload_v4d _tmp510 = _tmp257*_tmp261;
+    const slungload_v4d _tmp511 = -_tmp260 + _tmp510 - 2*_tmp82;
+    const slungload_v4d _tmp512 = _tmp186*_tmp75 + _tmp511*xv_x;
+    const slungload_v4d _tmp513 = xv_x*(-_tmp255 - _tmp280*_tmp73 - _tmp510);
+    const slungload_v4d _tmp514 = _tmp186*_tmp84 + _tmp508*pd1_x;
+    const slungload_v4d _tmp515 = _tmp240*_tmp265;
+    const slungload_v4d _tmp516 = _tmp263*_tmp78;
+    const slungload_v4d _tmp517 = -_tmp266 - _tmp515 + _tmp516;
+    const slungload_v4d _tmp518 = pd2_x*(-_tmp262 + _tmp515 - _tmp516);
+    const slungload_v4d _tmp519 = _tmp240*_tmp267;
+    const slungload_v4d _tmp520 = -_tmp266 + _tmp519 - 2*_tmp86;
+    const slungload_v4d _tmp521 = _tmp186*_tmp80 + _tmp20 + _tmp268*_tmp520 - _tmp74;
+    const slungload_v4d _tmp522 = _tmp268*(-_tmp262 - _tmp283*_tmp78 - _tmp519);
+    const slungload_v4d _tmp523 = _tmp185*_tmp495 - _tmp20 + _tmp517*pd2_x - _tmp83;
+    const slungload_v4d d_tmp269 = -_tmp174*d_tmp90 + _tmp295*_tmp391 + _tmp296*_tmp391 - _tmp297*_tmp349*_tmp498 + _tmp298*_tmp391 - _tmp299*_tmp349*_tmp497 + _tmp354*d_tmp253 + _tmp389*(_tmp75*pd1_x + _tmp80*pd2_x + _tmp84*xv_x + pd3_x) + _tmp397*d_tmp89 + _tmp405*d_tmp254 + _tmp409*_tmp89 + _tmp44*_tmp496*d_tmp183 + _tmp44*_tmp499*dpd3_x + _tmp44*d_tmp20*(-_tmp268 + pd2_x) + _tmp44*d_tmp240*(-_tmp268*_tmp504 + _tmp504*pd2_x) + _tmp44*d_tmp252*(_tmp357 + _tmp404) + _tmp44*d_tmp255*(-_tmp498 - _tmp500) + _tmp44*d_tmp256*(-_tmp500*_tmp73 + _tmp73*pd1_x*xv_x) + _tmp44*d_tmp257*(_tmp505*pd1_x - _tmp505*xv_x) + _tmp44*d_tmp259*(_tmp257*_tmp500 - _tmp501) + _tmp44*d_tmp261*(-_tmp257*_tmp498 + _tmp501) + _tmp44*d_tmp262*(-_tmp497 - _tmp502) + _tmp44*d_tmp263*(_tmp491*_tmp78 - _tmp502*_tmp78) + _tmp44*d_tmp265*(_tmp240*_tmp502 - _tmp503) + _tmp44*d_tmp267*(-_tmp240*_tmp497 + _tmp503) + _tmp44*d_tmp268*(_tmp520*pd2_x + 2*_tmp522 + _tmp523) + _tmp44*d_tmp73*(-_tmp256*_tmp500 + xv_x*(_tmp256*pd1_x - _tmp280*xv_x)) - _tmp44*d_tmp74*pd2_x + _tmp44*d_tmp78*(-_tmp263*_tmp502 + _tmp268*(_tmp263*pd2_x - _tmp268*_tmp283)) + _tmp44*d_tmp87*(_tmp183*_tmp27 + 2*_tmp185*_tmp268*_tmp87) + _tmp44*dpd1_x*(_tmp508*xv_x + 2*_tmp509 + _tmp512) + _tmp44*dpd2_x*(_tmp268*_tmp517 + 2*_tmp518 + _tmp521) + _tmp44*dpd4_x + _tmp44*dxv_x*(_tmp511*pd1_x + 2*_tmp513 + _tmp514) + _tmp483*_tmp494 + _tmp484*_tmp492 + _tmp485*_tmp87*d_tmp27 + _tmp485*d_tmp88 + _tmp486*d_tmp177 + _tmp486*d_tmp182 + _tmp486*d_tmp205 + _tmp486*d_tmp208 + _tmp487*d_tmp100 + _tmp487*d_tmp104 + _tmp487*d_tmp96 + _tmp488*d_tmp115 + _tmp488*d_tmp119 + _tmp488*d_tmp123 + _tmp488*d_tmp127 + _tmp489*d_tmp25 - _tmp489*d_tmp79 + _tmp490*_tmp495*d_tmp185 - _tmp490*d_tmp83 - _tmp492*d_tmp86 - _tmp494*d_tmp82 - _tmp90*d_tmp174 + d_tmp44*(_tmp100*_tmp253 + _tmp104*_tmp253 + _tmp115*_tmp254 + _tmp119*_tmp254 + _tmp123*_tmp254 + _tmp127*_tmp254 + _tmp177*_tmp252 + _tmp182*_tmp252 + _tmp183*_tmp496 + _tmp189*_tmp89 + _tmp205*_tmp252 + _tmp208*_tmp252 + _tmp253*_tmp96 + _tmp268*(_tmp522 + _tmp523) + _tmp499*pd3_x + pd1_x*(_tmp509 + _tmp512) + pd2_x*(_tmp518 + _tmp521) + pd4_x + xv_x*(_tmp513 + _tmp514));
+    const slungload_v4d _tmp524 = _tmp439*xn_x;
+    const slungload_v4d _tmp525 = _tmp244*dpd2_x;
+    const slungload_v4d _tmp526 = _tmp247*dpd1_x;
+    const slungload_v4d _tmp527 = _tmp249*dxv_x;
+    const slungload_v4d _tmp528 = d_tmp244*pd2_x;
+    const slungload_v4d _tmp529 = d_tmp247*pd1_x;
+    const slungload_v4d _tmp530 = d_tmp249*xv_x;
+    const slungload_v4d _tmp531 = _tmp457*xn_z;
+    const slungload_v4d _tmp532 = _tmp158*_tmp250;
+    const slungload_v4d _tmp533 = _tmp165*_tmp235;
+    const slungload_v4d _tmp534 = _tmp26*_tmp44;
+    const slungload_v4d _tmp535 = _tmp244*pd2_x;
+    const slungload_v4d _tmp536 = _tmp247*pd1_x;
+    const slungload_v4d _tmp537 = _tmp249*xv_x;
+    const slungload_v4d _tmp538 = _tmp535 + _tmp536 + _tmp537;
+    const slungload_v4d d_tmp270 = _tmp158*_tmp524*d_tmp250 + _tmp161*d_tmp251 + _tmp166*d_tmp203 - _tmp173*d_tmp224 - _tmp183*_tmp440 + _tmp203*d_tmp166 - _tmp224*d_tmp173 + _tmp230*_tmp445 - _tmp233*_tmp446 + _tmp237*d_tmp15 + _tmp237*d_tmp27 + _tmp250*_tmp524*d_tmp158 + _tmp251*d_tmp161 - _tmp269*_tmp292 - _tmp330*(-_tmp131*_tmp230 + _tmp183*_tmp70 + _tmp465*xn_x + _tmp466*xn_x + _tmp467*xn_x + _tmp468*xn_x - _tmp532*xn_x - _tmp535*xn_z - _tmp536*xn_z - _tmp537*xn_z) - _tmp331*_tmp531 - _tmp332*d_tmp269 - _tmp436*d_tmp165 + _tmp437*xn_x - _tmp441*d_tmp183 - _tmp443*d_tmp233 + _tmp444*d_tmp230 - _tmp448*_tmp524 - _tmp449*_tmp524 - _tmp450*_tmp524 - _tmp451*_tmp524 - _tmp452*_tmp524 - _tmp453*_tmp524 - _tmp454*_tmp524 - _tmp455*_tmp524 + _tmp456*_tmp525 + _tmp456*_tmp526 + _tmp456*_tmp527 + _tmp456*_tmp528 + _tmp456*_tmp529 + _tmp456*_tmp530 + _tmp49*d_tmp52*xn_x - d_tmp234*k_d + d_tmp235*(-_tmp165*xn_z + _tmp232*xn_x) + d_tmp237*(_tmp15 + _tmp27) - d_tmp238*xn_y + d_tmp44*(-_tmp14*_tmp269 - _tmp233*_tmp442 - _tmp26*_tmp531) - d_tmp54*xn_y + dxn_x*(-_tmp439*(_tmp469 - _tmp532) + _tmp464 + _tmp49*_tmp52) + dxn_y*(-_tmp238 - _tmp54) + dxn_z*(_tmp439*_tmp538 - _tmp457*_tmp534 - _tmp533) + dxw_y*k_d;
+    const slungload_v4d _tmp539 = _tmp457*xn_x;
+    const slungload_v4d d_tmp273 = -_tmp132*_tmp439*d_tmp230 + _tmp140*_tmp43*_tmp55*dpd2_y*xn_x + _tmp149*_tmp43*_tmp55*dpd1_y*xn_x + _tmp154*_tmp43*_tmp55*dxv_y*xn_x - _tmp160*d_tmp251 - _tmp171*d_tmp224 + _tmp183*_tmp43*_tmp55*d_tmp63 - _tmp223*_tmp331 - _tmp224*d_tmp171 - _tmp230*_tmp439*d_tmp132 - _tmp231*_tmp446 + _tmp235*d_tmp165*xn_y - _tmp235*d_tmp234*xn_x - _tmp251*d_tmp160 + _tmp269*d_tmp47 + _tmp271*d_tmp27 + _tmp271*d_tmp39 + _tmp272*_tmp43*_tmp55*d_tmp157 - _tmp272*_tmp439*d_tmp250 - _tmp290*_tmp539 - _tmp330*(_tmp132*_tmp230 - _tmp157*_tmp272 - _tmp183*_tmp63 + _tmp250*_tmp272 - _tmp460*xn_x - _tmp461*xn_x - _tmp462*xn_x + _tmp535*xn_y + _tmp536*xn_y + _tmp537*xn_y) + _tmp43*_tmp55*_tmp63*d_tmp183 + _tmp43*_tmp55*d_tmp140*pd2_y*xn_x + _tmp43*_tmp55*d_tmp149*pd1_y*xn_x + _tmp43*_tmp55*d_tmp154*xn_x*xv_y - _tmp439*d_tmp272*(-_tmp157 + _tmp250) - _tmp443*d_tmp231 - _tmp447*_tmp525 - _tmp447*_tmp526 - _tmp447*_tmp527 - _tmp447*_tmp528 - _tmp447*_tmp529 - _tmp447*_tmp530 + _tmp47*d_tmp269 + _tmp49*d_tmp166*xn_y - _tmp534*d_tmp223 - d_tmp232*k_d + d_tmp235*(_tmp165*xn_y - _tmp234*xn_x) - d_tmp238*xn_z + d_tmp271*(_tmp27 + _tmp39) + d_tmp44*(-_tmp223*_tmp26 - _tmp231*_tmp442 - _tmp38*_tmp539) - d_tmp51*xn_z + dxn_x*(-_tmp438*_tmp457 + _tmp439*_tmp463 - _tmp459) + dxn_y*(_tmp166*_tmp49 - _tmp439*_tmp538 + _tmp533) + dxn_z*(-_tmp238 - _tmp51) + dxw_z*k_d;
+    const slungload_v4d d_tmp274 = -_tmp236*dxn_x - _tmp270*dxn_y - _tmp273*dxn_z - d_tmp236*xn_x - d_tmp270*xn_y - d_tmp273*xn_z;
+    const slungload_v4d _tmp540 = -theta_star + x_theta;
+    const slungload_v4d _tmp541 = 1.0/((x_theta));
+    const slungload_v4d _tmp542 = -x_theta + ((1.0/4.0))*SLUNGLOAD_PI;
+    const slungload_v4d _tmp543 = 1.0/((_tmp542));
+    const slungload_v4d _tmp544 = _tmp541*_tmp543*k_theta;
+    const slungload_v4d _tmp545 = 2*x_psi;
+    out = _tmp41;
+    nu[0] = out[0], nu[6 + 0] = out[1], nu[12 + 0] = out[2], nu[18 + 0] = out[3];
+    out = -_tmp236 - _tmp274*xn_x;
+    nu[1] = out[0], nu[6 + 1] = out[1], nu[12 + 1] = out[2], nu[18 + 1] = out[3];
+    out = -_tmp270 - _tmp274*xn_y;
+    nu[2] = out[0], nu[6 + 2] = out[1], nu[12 + 2] = out[2], nu[18 + 2] = out[3];
+    out = -_tmp273 - _tmp274*xn_z;
+    nu[3] = out[0], nu[6 + 3] = out[1], nu[12 + 3] = out[2], nu[18 + 3] = out[3];
+    out = -_tmp540*_tmp544 - k_omega_theta*x_omega_theta;
+    nu[4] = out[0], nu[6 + 4] = out[1], nu[12 + 4] = out[2], nu[18 + 4] = out[3];
+    out = -k_omega_psi*x_omega_psi - k_psi*slungload_v_sin(_tmp545);
+    nu[5] = out[0], nu[6 + 5] = out[1], nu[12 + 5] = out[2], nu[18 + 5] = out[3];
+    out = d_tmp41;
+    nu_dot[0] = out[0], nu_dot[6 + 0] = out[1], nu_dot[12 + 0] = out[2], nu_dot[18 + 0] = out[3];
+    out = -_tmp274*dxn_x - d_tmp236 - d_tmp274*xn_x;
+    nu_dot[1] = out[0], nu_dot[6 + 1] = out[1], nu_dot[12 + 1] = out[2], nu_dot[18 + 1] = out[3];
+    out = -_tmp274*dxn_y - d_tmp270 - d_tmp274*xn_y;
+    nu_dot[2] = out[0], nu_dot[6 + 2] = out[1], nu_dot[12 + 2] = out[2], nu_dot[18 + 2] = out[3];
+    out = -_tmp274*dxn_z - d_tmp273 - d_tmp274*xn_z;
+    nu_dot[3] = out[0], nu_dot[6 + 3] = out[1], nu_dot[12 + 3] = out[2], nu_dot[18 + 3] = out[3];
+    out = -dx_omega_theta*k_omega_theta + dx_theta*(-_tmp540*_tmp541*k_theta/((_tmp542)*(_tmp542)) + _tmp540*_tmp543*k_theta/((x_theta)*(x_theta)) - _tmp544);
+    nu_dot[4] = out[0], nu_dot[6 + 4] = out[1], nu_dot[12 + 4] = out[2], nu_dot[18 + 4] = out[3];
+    out = -dx_omega_psi*k_omega_psi - 2*dx_psi*k_psi*slungload_v_cos(_tmp545);
+    nu_dot[5] = out[0], nu_dot[6 + 5] = out[1], nu_dot[12 + 5] = out[2], nu_dot[18 + 5] = out[3];
+}
+#endif
 
 long slungload_nu_cl_rate_batch(long n, const double *x, long x_stride, const double *xdot, long xdot_stride, const double *jets, long jets_stride, const double *jets_dot, long jets_dot_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu, double *nu_dot)
 {
-    long i, first_failure = 0;
-    for (i = 0; i < n; ++i) {
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            slungload_nu_cl_rate_lanes(x + i * x_stride, x_stride, xdot + i * xdot_stride, xdot_stride, jets + i * jets_stride, jets_stride, jets_dot + i * jets_dot_stride, jets_dot_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, nu + i * 6, nu_dot + i * 6);
+#endif
+    for (; i < n; ++i) {
         if (slungload_nu_cl_rate(x + i * x_stride, xdot + i * xdot_stride, jets + i * jets_stride, jets_dot + i * jets_dot_stride, P + i * P_stride, gains + i * gains_stride, nu + i * 6, nu_dot + i * 6) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
@@ -7054,8 +14754,8 @@ long slungload_nu_cl_rate_batch(long n, const double *x, long x_stride, const do
 
 long slungload_closed_loop_input_rate_batch(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *u_dot)
 {
-    long i, first_failure = 0;
-    for (i = 0; i < n; ++i) {
+    long i = 0, first_failure = 0;
+    for (; i < n; ++i) {
         if (slungload_closed_loop_input_rate(z + i * z_stride, zdot + i * zdot_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6, u_dot + i * 6) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
@@ -7079,8 +14779,8 @@ int slungload_closed_loop_input_rate_checked(const double *z, const double *zdot
 
 long slungload_closed_loop_input_rate_batch_checked(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *u_dot)
 {
-    long i;
-    for (i = 0; i < n; ++i)
+    long i = 0;
+    for (; i < n; ++i)
         if (slungload_closed_loop_input_rate_checked(z + i * z_stride, zdot + i * zdot_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6, u_dot + i * 6) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
@@ -7091,8 +14791,8 @@ long slungload_closed_loop_input_rate_batch_checked(long n, const double *z, lon
 
 long slungload_attitude_input_batch(long n, const double *zbar, long zbar_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *v, double *u, double *r_star)
 {
-    long i, first_failure = 0;
-    for (i = 0; i < n; ++i) {
+    long i = 0, first_failure = 0;
+    for (; i < n; ++i) {
         if (slungload_attitude_input(zbar + i * zbar_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, v + i * 8, u + i * 6, r_star + i * 6) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
@@ -7116,8 +14816,8 @@ int slungload_attitude_input_checked(const double *zbar, const double *jets, con
 
 long slungload_attitude_input_batch_checked(long n, const double *zbar, long zbar_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *v, double *u, double *r_star)
 {
-    long i;
-    for (i = 0; i < n; ++i)
+    long i = 0;
+    for (; i < n; ++i)
         if (slungload_attitude_input_checked(zbar + i * zbar_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, v + i * 8, u + i * 6, r_star + i * 6) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
@@ -7193,11 +14893,86 @@ int slungload_forced_tensions(const double *z, const double *u, const double *f,
     T[1] = _tmp6*(-_tmp2*_tmp3 + _tmp4*_tmp5);
     return SLUNGLOAD_OK;
 }
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_forced_tensions at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET static void slungload_forced_tensions_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *P, long P_stride, double *T)
+{
+    slungload_v4d out;
+    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
+    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
+    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
+    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
+    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
+    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
+    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
+    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
+    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
+    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
+    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
+    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
+    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
+    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
+    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
+    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
+    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
+    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
+    const slungload_v4d u1_x = {u[0], u[u_stride + 0], u[2 * u_stride + 0], u[3 * u_stride + 0]};
+    const slungload_v4d u1_y = {u[1], u[u_stride + 1], u[2 * u_stride + 1], u[3 * u_stride + 1]};
+    const slungload_v4d u1_z = {u[2], u[u_stride + 2], u[2 * u_stride + 2], u[3 * u_stride + 2]};
+    const slungload_v4d u2_x = {u[3], u[u_stride + 3], u[2 * u_stride + 3], u[3 * u_stride + 3]};
+    const slungload_v4d u2_y = {u[4], u[u_stride + 4], u[2 * u_stride + 4], u[3 * u_stride + 4]};
+    const slungload_v4d u2_z = {u[5], u[u_stride + 5], u[2 * u_stride + 5], u[3 * u_stride + 5]};
+    const slungload_v4d F_x = {f[0], f[f_stride + 0], f[2 * f_stride + 0], f[3 * f_stride + 0]};
+    const slungload_v4d F_y = {f[1], f[f_stride + 1], f[2 * f_stride + 1], f[3 * f_stride + 1]};
+    const slungload_v4d F_z = {f[2], f[f_stride + 2], f[2 * f_stride + 2], f[3 * f_stride + 2]};
+    const slungload_v4d F1_x = {f[3], f[f_stride + 3], f[2 * f_stride + 3], f[3 * f_stride + 3]};
+    const slungload_v4d F1_y = {f[4], f[f_stride + 4], f[2 * f_stride + 4], f[3 * f_stride + 4]};
+    const slungload_v4d F1_z = {f[5], f[f_stride + 5], f[2 * f_stride + 5], f[3 * f_stride + 5]};
+    const slungload_v4d F2_x = {f[6], f[f_stride + 6], f[2 * f_stride + 6], f[3 * f_stride + 6]};
+    const slungload_v4d F2_y = {f[7], f[f_stride + 7], f[2 * f_stride + 7], f[3 * f_stride + 7]};
+    const slungload_v4d F2_z = {f[8], f[f_stride + 8], f[2 * f_stride + 8], f[3 * f_stride + 8]};
+    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
+    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
+    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
+    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
+    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
+    const slungload_v4d inv_l1 = 1.0/((l1));
+    const slungload_v4d inv_l2 = 1.0/((l2));
+    const slungload_v4d inv_m1 = 1.0/((m1));
+    const slungload_v4d inv_m2 = 1.0/((m2));
+    const slungload_v4d k1 = inv_m1*m;
+    const slungload_v4d k2 = inv_m2*m;
+    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
+    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
+    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
+    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
+    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
+    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
+    const slungload_v4d _tmp0 = k2 + 1;
+    const slungload_v4d _tmp1 = 1.0/((m));
+    const slungload_v4d _tmp2 = -_tmp1*(F_x*n1_x + F_y*n1_y + F_z*n1_z) + inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z))) + inv_m1*(n1_x*(F1_x + u1_x) + n1_y*(F1_y + u1_y) + n1_z*(F1_z + u1_z));
+    const slungload_v4d _tmp3 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
+    const slungload_v4d _tmp4 = -_tmp1*(F_x*n2_x + F_y*n2_y + F_z*n2_z) + inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z))) + inv_m2*(n2_x*(F2_x + u2_x) + n2_y*(F2_y + u2_y) + n2_z*(F2_z + u2_z));
+    const slungload_v4d _tmp5 = k1 + 1;
+    const slungload_v4d _tmp6 = m/(_tmp0*_tmp5 - ((_tmp3)*(_tmp3)));
+    out = _tmp6*(_tmp0*_tmp2 - _tmp3*_tmp4);
+    T[0] = out[0], T[2 + 0] = out[1], T[4 + 0] = out[2], T[6 + 0] = out[3];
+    out = _tmp6*(-_tmp2*_tmp3 + _tmp4*_tmp5);
+    T[1] = out[0], T[2 + 1] = out[1], T[4 + 1] = out[2], T[6 + 1] = out[3];
+}
+#endif
 
 long slungload_forced_tensions_batch(long n, const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *P, long P_stride, double *T)
 {
-    long i, first_failure = 0;
-    for (i = 0; i < n; ++i) {
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            slungload_forced_tensions_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, f + i * f_stride, f_stride, P + i * P_stride, P_stride, T + i * 2);
+#endif
+    for (; i < n; ++i) {
         if (slungload_forced_tensions(z + i * z_stride, u + i * u_stride, f + i * f_stride, P + i * P_stride, T + i * 2) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
@@ -7219,8 +14994,25 @@ int slungload_forced_tensions_checked(const double *z, const double *u, const do
 
 long slungload_forced_tensions_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *P, long P_stride, double *T)
 {
-    long i;
-    for (i = 0; i < n; ++i)
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(u + j * u_stride, 6) || !slungload_all_finite(f + j * f_stride, 9) || !slungload_all_finite(P + j * P_stride, 8) || 0)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            slungload_forced_tensions_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, f + i * f_stride, f_stride, P + i * P_stride, P_stride, T + i * 2);
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(T + j * 2, 2))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
         if (slungload_forced_tensions_checked(z + i * z_stride, u + i * u_stride, f + i * f_stride, P + i * P_stride, T + i * 2) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
@@ -7327,11 +15119,133 @@ int slungload_forced_vector_field(const double *z, const double *u, const double
     zdot[17] = _tmp11*inv_m2 - _tmp18*k2 - g;
     return SLUNGLOAD_OK;
 }
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_forced_vector_field at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET static void slungload_forced_vector_field_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *P, long P_stride, double *zdot)
+{
+    slungload_v4d out;
+    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
+    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
+    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
+    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
+    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
+    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
+    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
+    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
+    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
+    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
+    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
+    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
+    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
+    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
+    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
+    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
+    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
+    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
+    const slungload_v4d u1_x = {u[0], u[u_stride + 0], u[2 * u_stride + 0], u[3 * u_stride + 0]};
+    const slungload_v4d u1_y = {u[1], u[u_stride + 1], u[2 * u_stride + 1], u[3 * u_stride + 1]};
+    const slungload_v4d u1_z = {u[2], u[u_stride + 2], u[2 * u_stride + 2], u[3 * u_stride + 2]};
+    const slungload_v4d u2_x = {u[3], u[u_stride + 3], u[2 * u_stride + 3], u[3 * u_stride + 3]};
+    const slungload_v4d u2_y = {u[4], u[u_stride + 4], u[2 * u_stride + 4], u[3 * u_stride + 4]};
+    const slungload_v4d u2_z = {u[5], u[u_stride + 5], u[2 * u_stride + 5], u[3 * u_stride + 5]};
+    const slungload_v4d F_x = {f[0], f[f_stride + 0], f[2 * f_stride + 0], f[3 * f_stride + 0]};
+    const slungload_v4d F_y = {f[1], f[f_stride + 1], f[2 * f_stride + 1], f[3 * f_stride + 1]};
+    const slungload_v4d F_z = {f[2], f[f_stride + 2], f[2 * f_stride + 2], f[3 * f_stride + 2]};
+    const slungload_v4d F1_x = {f[3], f[f_stride + 3], f[2 * f_stride + 3], f[3 * f_stride + 3]};
+    const slungload_v4d F1_y = {f[4], f[f_stride + 4], f[2 * f_stride + 4], f[3 * f_stride + 4]};
+    const slungload_v4d F1_z = {f[5], f[f_stride + 5], f[2 * f_stride + 5], f[3 * f_stride + 5]};
+    const slungload_v4d F2_x = {f[6], f[f_stride + 6], f[2 * f_stride + 6], f[3 * f_stride + 6]};
+    const slungload_v4d F2_y = {f[7], f[f_stride + 7], f[2 * f_stride + 7], f[3 * f_stride + 7]};
+    const slungload_v4d F2_z = {f[8], f[f_stride + 8], f[2 * f_stride + 8], f[3 * f_stride + 8]};
+    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
+    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
+    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
+    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
+    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
+    const slungload_v4d g = {P[7], P[P_stride + 7], P[2 * P_stride + 7], P[3 * P_stride + 7]};
+    const slungload_v4d inv_l1 = 1.0/((l1));
+    const slungload_v4d inv_l2 = 1.0/((l2));
+    const slungload_v4d inv_m1 = 1.0/((m1));
+    const slungload_v4d inv_m2 = 1.0/((m2));
+    const slungload_v4d k1 = inv_m1*m;
+    const slungload_v4d k2 = inv_m2*m;
+    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
+    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
+    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
+    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
+    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
+    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
+    const slungload_v4d _tmp0 = k1 + 1;
+    const slungload_v4d _tmp1 = k2 + 1;
+    const slungload_v4d _tmp2 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
+    const slungload_v4d _tmp3 = 1.0/((_tmp0*_tmp1 - ((_tmp2)*(_tmp2))));
+    const slungload_v4d _tmp4 = 1.0/((m));
+    const slungload_v4d _tmp5 = F1_x + u1_x;
+    const slungload_v4d _tmp6 = F1_y + u1_y;
+    const slungload_v4d _tmp7 = F1_z + u1_z;
+    const slungload_v4d _tmp8 = -_tmp4*(F_x*n1_x + F_y*n1_y + F_z*n1_z) + inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z))) + inv_m1*(_tmp5*n1_x + _tmp6*n1_y + _tmp7*n1_z);
+    const slungload_v4d _tmp9 = F2_x + u2_x;
+    const slungload_v4d _tmp10 = F2_y + u2_y;
+    const slungload_v4d _tmp11 = F2_z + u2_z;
+    const slungload_v4d _tmp12 = -_tmp4*(F_x*n2_x + F_y*n2_y + F_z*n2_z) + inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z))) + inv_m2*(_tmp10*n2_y + _tmp11*n2_z + _tmp9*n2_x);
+    const slungload_v4d T1_per_m = _tmp3*(_tmp1*_tmp8 - _tmp12*_tmp2);
+    const slungload_v4d _tmp13 = T1_per_m*n1_x;
+    const slungload_v4d _tmp14 = T1_per_m*n1_y;
+    const slungload_v4d _tmp15 = T1_per_m*n1_z;
+    const slungload_v4d T2_per_m = _tmp3*(_tmp0*_tmp12 - _tmp2*_tmp8);
+    const slungload_v4d _tmp16 = T2_per_m*n2_x;
+    const slungload_v4d _tmp17 = T2_per_m*n2_y;
+    const slungload_v4d _tmp18 = T2_per_m*n2_z;
+    out = v_x;
+    zdot[0] = out[0], zdot[18 + 0] = out[1], zdot[36 + 0] = out[2], zdot[54 + 0] = out[3];
+    out = v_y;
+    zdot[1] = out[0], zdot[18 + 1] = out[1], zdot[36 + 1] = out[2], zdot[54 + 1] = out[3];
+    out = v_z;
+    zdot[2] = out[0], zdot[18 + 2] = out[1], zdot[36 + 2] = out[2], zdot[54 + 2] = out[3];
+    out = v1_x;
+    zdot[3] = out[0], zdot[18 + 3] = out[1], zdot[36 + 3] = out[2], zdot[54 + 3] = out[3];
+    out = v1_y;
+    zdot[4] = out[0], zdot[18 + 4] = out[1], zdot[36 + 4] = out[2], zdot[54 + 4] = out[3];
+    out = v1_z;
+    zdot[5] = out[0], zdot[18 + 5] = out[1], zdot[36 + 5] = out[2], zdot[54 + 5] = out[3];
+    out = v2_x;
+    zdot[6] = out[0], zdot[18 + 6] = out[1], zdot[36 + 6] = out[2], zdot[54 + 6] = out[3];
+    out = v2_y;
+    zdot[7] = out[0], zdot[18 + 7] = out[1], zdot[36 + 7] = out[2], zdot[54 + 7] = out[3];
+    out = v2_z;
+    zdot[8] = out[0], zdot[18 + 8] = out[1], zdot[36 + 8] = out[2], zdot[54 + 8] = out[3];
+    out = F_x*_tmp4 + _tmp13 + _tmp16;
+    zdot[9] = out[0], zdot[18 + 9] = out[1], zdot[36 + 9] = out[2], zdot[54 + 9] = out[3];
+    out = F_y*_tmp4 + _tmp14 + _tmp17;
+    zdot[10] = out[0], zdot[18 + 10] = out[1], zdot[36 + 10] = out[2], zdot[54 + 10] = out[3];
+    out = F_z*_tmp4 + _tmp15 + _tmp18 - g;
+    zdot[11] = out[0], zdot[18 + 11] = out[1], zdot[36 + 11] = out[2], zdot[54 + 11] = out[3];
+    out = -_tmp13*k1 + _tmp5*inv_m1;
+    zdot[12] = out[0], zdot[18 + 12] = out[1], zdot[36 + 12] = out[2], zdot[54 + 12] = out[3];
+    out = -_tmp14*k1 + _tmp6*inv_m1;
+    zdot[13] = out[0], zdot[18 + 13] = out[1], zdot[36 + 13] = out[2], zdot[54 + 13] = out[3];
+    out = -_tmp15*k1 + _tmp7*inv_m1 - g;
+    zdot[14] = out[0], zdot[18 + 14] = out[1], zdot[36 + 14] = out[2], zdot[54 + 14] = out[3];
+    out = -_tmp16*k2 + _tmp9*inv_m2;
+    zdot[15] = out[0], zdot[18 + 15] = out[1], zdot[36 + 15] = out[2], zdot[54 + 15] = out[3];
+    out = _tmp10*inv_m2 - _tmp17*k2;
+    zdot[16] = out[0], zdot[18 + 16] = out[1], zdot[36 + 16] = out[2], zdot[54 + 16] = out[3];
+    out = _tmp11*inv_m2 - _tmp18*k2 - g;
+    zdot[17] = out[0], zdot[18 + 17] = out[1], zdot[36 + 17] = out[2], zdot[54 + 17] = out[3];
+}
+#endif
 
 long slungload_forced_vector_field_batch(long n, const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *P, long P_stride, double *zdot)
 {
-    long i, first_failure = 0;
-    for (i = 0; i < n; ++i) {
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            slungload_forced_vector_field_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, f + i * f_stride, f_stride, P + i * P_stride, P_stride, zdot + i * 18);
+#endif
+    for (; i < n; ++i) {
         if (slungload_forced_vector_field(z + i * z_stride, u + i * u_stride, f + i * f_stride, P + i * P_stride, zdot + i * 18) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
@@ -7353,8 +15267,25 @@ int slungload_forced_vector_field_checked(const double *z, const double *u, cons
 
 long slungload_forced_vector_field_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *P, long P_stride, double *zdot)
 {
-    long i;
-    for (i = 0; i < n; ++i)
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(u + j * u_stride, 6) || !slungload_all_finite(f + j * f_stride, 9) || !slungload_all_finite(P + j * P_stride, 8) || 0)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            slungload_forced_vector_field_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, f + i * f_stride, f_stride, P + i * P_stride, P_stride, zdot + i * 18);
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(zdot + j * 18, 18))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
         if (slungload_forced_vector_field_checked(z + i * z_stride, u + i * u_stride, f + i * f_stride, P + i * P_stride, zdot + i * 18) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
@@ -7364,7 +15295,7 @@ long slungload_forced_vector_field_batch_checked(long n, const double *z, long z
 /* ===========================================================================
  * Copied verbatim from runtime/c/linalg.c (hand-written; edit it there).
  * ========================================================================= */
-/* Two array helpers of the runtime.  Hand-written; the emitter copies this file verbatim into
+/* Three helpers of the runtime: two for arrays, one for the batches' lanes.  Hand-written; the emitter copies this file verbatim into
  * generated/slungload_kernels.c. */
 #include "slungload_kernels.h"
 
@@ -7392,6 +15323,16 @@ void slungload_fill_nan(double *a, int n)
 {
     int i;
     for (i = 0; i < n; ++i) a[i] = NAN;
+}
+
+/* 1 where the batches may use their AVX2 lanes (the CPU has AVX2), else 0 */
+int slungload_lanes_available(void)
+{
+#if SLUNGLOAD_LANES_AVX
+    return __builtin_cpu_supports("avx2") ? 1 : 0;
+#else
+    return 0;
+#endif
 }
 
 /* ===========================================================================

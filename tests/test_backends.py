@@ -104,3 +104,42 @@ def test_broadcasting_of_params_against_batch(kernels):
     assert xp.shape == (2, 5, 16)
     assert rel_err(xp[1], x) < 1e-12
     assert kernels.state_transform(np.zeros((0, 18)), PAPER_P).shape == (0, 16)
+
+
+@pytest.mark.parametrize("name", [k["name"] for k in slc.load_kernels("c").manifest["kernels"] if not k["composite"]])
+def test_the_batch_lanes_give_the_one_point_bits(kc, name):
+    """Batches run SLUNGLOAD_LANES points at a time on AVX2 (the lanes of each kernel): every output
+    equals the one-point kernel's bit for bit, in full blocks, in the remainder, with broadcast
+    (stride 0) parameters, and through the checked batch."""
+    meta = next(k for k in kc.manifest["kernels"] if k["name"] == name)
+    n = 11  # two blocks of 4 and a remainder of 3
+    args = _random_args(meta, np.random.default_rng(7), n)
+    f = getattr(kc, name)
+    batch = f(*args)
+    batch = batch if isinstance(batch, tuple) else (batch,)
+    for i in range(n):
+        one = f(*[np.ascontiguousarray(a[i]) for a in args])
+        one = one if isinstance(one, tuple) else (one,)
+        for b, o in zip(batch, one):
+            assert np.array_equal(b[i], o), (name, i)
+    if "P" in [a["name"] for a in meta["inputs"]]:  # one parameter set for the whole batch (stride 0)
+        k = [a["name"] for a in meta["inputs"]].index("P")
+        shared = list(args)
+        shared[k] = args[k][0]
+        z_like = [j for j, a in enumerate(meta["inputs"]) if a["name"] in ("z", "zbar", "x")]
+        if not z_like or name in ("tensions", "vector_field", "vector_field_affine", "forced_tensions",
+                                  "forced_vector_field", "nu_bar", "attitude_vector_field"):
+            out = f(*shared)
+            out = out if isinstance(out, tuple) else (out,)
+            for i in range(n):
+                one = f(*[np.ascontiguousarray(a[i]) if j != k else args[k][0] for j, a in enumerate(shared)])
+                one = one if isinstance(one, tuple) else (one,)
+                for b, o in zip(out, one):
+                    assert np.array_equal(b[i], o), (name, i)
+
+
+def test_the_lanes_run_where_the_cpu_has_avx2(kc):
+    """The test above exercises the lanes only where they are used: on this kind of machine, they are."""
+    with open("/proc/cpuinfo") as fh:
+        avx2 = " avx2" in fh.read()
+    assert kc.lib.slungload_lanes_available() == int(avx2)

@@ -1,4 +1,4 @@
-/* Two array helpers of the runtime.  Hand-written; the emitter copies this file verbatim into
+/* Three helpers of the runtime: two for arrays, one for the batches' lanes.  Hand-written; the emitter copies this file verbatim into
  * generated/slungload_kernels.c. */
 #include "slungload_kernels.h"
 
@@ -26,4 +26,14 @@ void slungload_fill_nan(double *a, int n)
 {
     int i;
     for (i = 0; i < n; ++i) a[i] = NAN;
+}
+
+/* 1 where the batches may use their AVX2 lanes (the CPU has AVX2), else 0 */
+int slungload_lanes_available(void)
+{
+#if SLUNGLOAD_LANES_AVX
+    return __builtin_cpu_supports("avx2") ? 1 : 0;
+#else
+    return 0;
+#endif
 }

@@ -105,3 +105,16 @@ int slungload_simulate_attitude(long n_steps, double dt, int method, const doubl
 /* Internal helpers shared by the runtime files (not a stable API). */
 int slungload_all_finite(const double *a, int n);
 void slungload_fill_nan(double *a, int n);
+
+/* Batches (slungload_NAME_batch, ..._batch_checked) evaluate SLUNGLOAD_LANES points at a time,
+ * vectorized across the points, where the compiler and the CPU allow it: GCC or Clang on x86-64,
+ * with AVX2 detected at run time (slungload_lanes_available); elsewhere, or compiled with
+ * -DSLUNGLOAD_NO_LANES, one point at a time.  The lanes do the one-point kernel's operations in its
+ * order, without FMA, so both give the same bits. */
+#define SLUNGLOAD_LANES 4
+#if !defined(SLUNGLOAD_NO_LANES) && defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define SLUNGLOAD_LANES_AVX 1
+#else
+#define SLUNGLOAD_LANES_AVX 0
+#endif
+int slungload_lanes_available(void);
