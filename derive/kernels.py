@@ -100,6 +100,7 @@ class KernelSpec:
     tangent_of: str = ""  # forward-mode kernel: the primal kernel it differentiates ...
     tangent_map: tuple = field(default=())  # ... and ((primal input, its rate input), ...)
     tangent_outputs: tuple = field(default=())  # ... and the primal outputs whose rates it returns (all if empty)
+    lanes: bool = False  # composite kernels: a hand-written ..._lanes body (the batches' AVX2 path) exists
 
     def expanded_outputs(self) -> list:
         """Every output entry with the named intermediates substituted: expressions of the inputs only."""
@@ -274,6 +275,7 @@ def all_kernels() -> tuple[KernelSpec, ...]:
             uses=("input_transform_closed_form",),
             solve="the rank check: B_R is singular where a rank_margin <= RANK_TOL^2",
             runtime=COMPOSITES,
+            lanes=True,
             notes="Fails (status 1) when B_R is numerically rank-deficient or not finite, i.e. outside the domain.",
             requires="z_domain",
         ),
@@ -338,6 +340,7 @@ def all_kernels() -> tuple[KernelSpec, ...]:
             composite=True,
             uses=("state_transform", "nu_cl", "input_transform_closed_form"),
             runtime=COMPOSITES,
+            lanes=True,
             notes="Fails (status 1) where ubar does.",
             requires="z_domain",
         ),

@@ -113,7 +113,7 @@ int slungload_tensions(const double *z, const double *u, const double *P, double
 
 /* slungload_tensions at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
  * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET static void slungload_tensions_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *T)
+SLUNGLOAD_LANES_TARGET int slungload_tensions_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *T)
 {
     slungload_v4d out;
     const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
@@ -167,6 +167,7 @@ SLUNGLOAD_LANES_TARGET static void slungload_tensions_lanes(const double *z, lon
     T[0] = out[0], T[2 + 0] = out[1], T[4 + 0] = out[2], T[6 + 0] = out[3];
     out = _tmp5*(-_tmp1*_tmp2 + _tmp3*_tmp4);
     T[1] = out[0], T[2 + 1] = out[1], T[4 + 1] = out[2], T[6 + 1] = out[3];
+    return SLUNGLOAD_OK;
 }
 #endif
 
@@ -176,7 +177,8 @@ long slungload_tensions_batch(long n, const double *z, long z_stride, const doub
 #if SLUNGLOAD_LANES_AVX
     if (slungload_lanes_available())
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            slungload_tensions_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, T + i * 2);
+            if (slungload_tensions_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, T + i * 2) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
 #endif
     for (; i < n; ++i) {
         if (slungload_tensions(z + i * z_stride, u + i * u_stride, P + i * P_stride, T + i * 2) != SLUNGLOAD_OK && !first_failure)
@@ -210,7 +212,8 @@ long slungload_tensions_batch_checked(long n, const double *z, long z_stride, co
                 if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(u + j * u_stride, 6) || !slungload_all_finite(P + j * P_stride, 8) || 0)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
-            slungload_tensions_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, T + i * 2);
+            if (slungload_tensions_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, T + i * 2) != SLUNGLOAD_OK)
+                break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
                 if (!slungload_all_finite(T + j * 2, 2))
                     break;
@@ -312,7 +315,7 @@ int slungload_vector_field(const double *z, const double *u, const double *P, do
 
 /* slungload_vector_field at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
  * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET static void slungload_vector_field_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *zdot)
+SLUNGLOAD_LANES_TARGET int slungload_vector_field_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *zdot)
 {
     slungload_v4d out;
     const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
@@ -407,6 +410,7 @@ SLUNGLOAD_LANES_TARGET static void slungload_vector_field_lanes(const double *z,
     zdot[16] = out[0], zdot[18 + 16] = out[1], zdot[36 + 16] = out[2], zdot[54 + 16] = out[3];
     out = -_tmp11*k2 - g + inv_m2*u2_z;
     zdot[17] = out[0], zdot[18 + 17] = out[1], zdot[36 + 17] = out[2], zdot[54 + 17] = out[3];
+    return SLUNGLOAD_OK;
 }
 #endif
 
@@ -416,7 +420,8 @@ long slungload_vector_field_batch(long n, const double *z, long z_stride, const 
 #if SLUNGLOAD_LANES_AVX
     if (slungload_lanes_available())
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            slungload_vector_field_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, zdot + i * 18);
+            if (slungload_vector_field_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, zdot + i * 18) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
 #endif
     for (; i < n; ++i) {
         if (slungload_vector_field(z + i * z_stride, u + i * u_stride, P + i * P_stride, zdot + i * 18) != SLUNGLOAD_OK && !first_failure)
@@ -450,7 +455,8 @@ long slungload_vector_field_batch_checked(long n, const double *z, long z_stride
                 if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(u + j * u_stride, 6) || !slungload_all_finite(P + j * P_stride, 8) || 0)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
-            slungload_vector_field_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, zdot + i * 18);
+            if (slungload_vector_field_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, zdot + i * 18) != SLUNGLOAD_OK)
+                break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
                 if (!slungload_all_finite(zdot + j * 18, 18))
                     break;
@@ -1305,7 +1311,7 @@ int slungload_vector_field_jacobian(const double *z, const double *u, const doub
 
 /* slungload_vector_field_jacobian at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
  * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET static void slungload_vector_field_jacobian_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *dZ_dz, double *dZ_du)
+SLUNGLOAD_LANES_TARGET int slungload_vector_field_jacobian_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *dZ_dz, double *dZ_du)
 {
     slungload_v4d out;
     const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
@@ -2567,6 +2573,7 @@ SLUNGLOAD_LANES_TARGET static void slungload_vector_field_jacobian_lanes(const d
     dZ_du[106] = out[0], dZ_du[108 + 106] = out[1], dZ_du[216 + 106] = out[2], dZ_du[324 + 106] = out[3];
     out = _tmp0 - _tmp270*_tmp361;
     dZ_du[107] = out[0], dZ_du[108 + 107] = out[1], dZ_du[216 + 107] = out[2], dZ_du[324 + 107] = out[3];
+    return SLUNGLOAD_OK;
 }
 #endif
 
@@ -2576,7 +2583,8 @@ long slungload_vector_field_jacobian_batch(long n, const double *z, long z_strid
 #if SLUNGLOAD_LANES_AVX
     if (slungload_lanes_available())
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            slungload_vector_field_jacobian_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, dZ_dz + i * 324, dZ_du + i * 108);
+            if (slungload_vector_field_jacobian_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, dZ_dz + i * 324, dZ_du + i * 108) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
 #endif
     for (; i < n; ++i) {
         if (slungload_vector_field_jacobian(z + i * z_stride, u + i * u_stride, P + i * P_stride, dZ_dz + i * 324, dZ_du + i * 108) != SLUNGLOAD_OK && !first_failure)
@@ -2611,7 +2619,8 @@ long slungload_vector_field_jacobian_batch_checked(long n, const double *z, long
                 if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(u + j * u_stride, 6) || !slungload_all_finite(P + j * P_stride, 8) || 0)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
-            slungload_vector_field_jacobian_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, dZ_dz + i * 324, dZ_du + i * 108);
+            if (slungload_vector_field_jacobian_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, dZ_dz + i * 324, dZ_du + i * 108) != SLUNGLOAD_OK)
+                break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
                 if (!slungload_all_finite(dZ_dz + j * 324, 324) || !slungload_all_finite(dZ_du + j * 108, 108))
                     break;
@@ -2863,7 +2872,7 @@ int slungload_vector_field_affine(const double *z, const double *P, double *A, d
 
 /* slungload_vector_field_affine at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
  * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET static void slungload_vector_field_affine_lanes(const double *z, long z_stride, const double *P, long P_stride, double *A, double *B)
+SLUNGLOAD_LANES_TARGET int slungload_vector_field_affine_lanes(const double *z, long z_stride, const double *P, long P_stride, double *A, double *B)
 {
     slungload_v4d out;
     const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
@@ -3216,6 +3225,7 @@ SLUNGLOAD_LANES_TARGET static void slungload_vector_field_affine_lanes(const dou
     B[106] = out[0], B[108 + 106] = out[1], B[216 + 106] = out[2], B[324 + 106] = out[3];
     out = inv_m2*(-_tmp54*((n2_z)*(n2_z)) + 1);
     B[107] = out[0], B[108 + 107] = out[1], B[216 + 107] = out[2], B[324 + 107] = out[3];
+    return SLUNGLOAD_OK;
 }
 #endif
 
@@ -3225,7 +3235,8 @@ long slungload_vector_field_affine_batch(long n, const double *z, long z_stride,
 #if SLUNGLOAD_LANES_AVX
     if (slungload_lanes_available())
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            slungload_vector_field_affine_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, A + i * 18, B + i * 108);
+            if (slungload_vector_field_affine_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, A + i * 18, B + i * 108) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
 #endif
     for (; i < n; ++i) {
         if (slungload_vector_field_affine(z + i * z_stride, P + i * P_stride, A + i * 18, B + i * 108) != SLUNGLOAD_OK && !first_failure)
@@ -3259,7 +3270,8 @@ long slungload_vector_field_affine_batch_checked(long n, const double *z, long z
                 if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(P + j * P_stride, 8) || 0)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
-            slungload_vector_field_affine_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, A + i * 18, B + i * 108);
+            if (slungload_vector_field_affine_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, A + i * 18, B + i * 108) != SLUNGLOAD_OK)
+                break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
                 if (!slungload_all_finite(A + j * 18, 18) || !slungload_all_finite(B + j * 108, 108))
                     break;
@@ -3418,7 +3430,7 @@ int slungload_N_flow(const double *z, const double *P, double *N, double *N1, do
 
 /* slungload_N_flow at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
  * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET static void slungload_N_flow_lanes(const double *z, long z_stride, const double *P, long P_stride, double *N, double *N1, double *A_N, double *B_N)
+SLUNGLOAD_LANES_TARGET int slungload_N_flow_lanes(const double *z, long z_stride, const double *P, long P_stride, double *N, double *N1, double *A_N, double *B_N)
 {
     slungload_v4d out;
     const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
@@ -3579,6 +3591,7 @@ SLUNGLOAD_LANES_TARGET static void slungload_N_flow_lanes(const double *z, long 
     B_N[16] = out[0], B_N[18 + 16] = out[1], B_N[36 + 16] = out[2], B_N[54 + 16] = out[3];
     out = inv_m2*(_tmp14*_tmp58*_tmp6*n2_z*w1 - _tmp16*(_tmp55 + _tmp60*k2 + _tmp60));
     B_N[17] = out[0], B_N[18 + 17] = out[1], B_N[36 + 17] = out[2], B_N[54 + 17] = out[3];
+    return SLUNGLOAD_OK;
 }
 #endif
 
@@ -3588,7 +3601,8 @@ long slungload_N_flow_batch(long n, const double *z, long z_stride, const double
 #if SLUNGLOAD_LANES_AVX
     if (slungload_lanes_available())
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            slungload_N_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, N + i * 3, N1 + i * 3, A_N + i * 3, B_N + i * 18);
+            if (slungload_N_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, N + i * 3, N1 + i * 3, A_N + i * 3, B_N + i * 18) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
 #endif
     for (; i < n; ++i) {
         if (slungload_N_flow(z + i * z_stride, P + i * P_stride, N + i * 3, N1 + i * 3, A_N + i * 3, B_N + i * 18) != SLUNGLOAD_OK && !first_failure)
@@ -3624,7 +3638,8 @@ long slungload_N_flow_batch_checked(long n, const double *z, long z_stride, cons
                 if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(P + j * P_stride, 8) || 0)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
-            slungload_N_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, N + i * 3, N1 + i * 3, A_N + i * 3, B_N + i * 18);
+            if (slungload_N_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, N + i * 3, N1 + i * 3, A_N + i * 3, B_N + i * 18) != SLUNGLOAD_OK)
+                break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
                 if (!slungload_all_finite(N + j * 3, 3) || !slungload_all_finite(N1 + j * 3, 3) || !slungload_all_finite(A_N + j * 3, 3) || !slungload_all_finite(B_N + j * 18, 18))
                     break;
@@ -3818,7 +3833,7 @@ int slungload_n_N_flow(const double *z, const double *P, double *n_N, double *om
 
 /* slungload_n_N_flow at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
  * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET static void slungload_n_N_flow_lanes(const double *z, long z_stride, const double *P, long P_stride, double *n_N, double *omega_N, double *A_nN, double *B_nN)
+SLUNGLOAD_LANES_TARGET int slungload_n_N_flow_lanes(const double *z, long z_stride, const double *P, long P_stride, double *n_N, double *omega_N, double *A_nN, double *B_nN)
 {
     slungload_v4d out;
     const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
@@ -4014,6 +4029,7 @@ SLUNGLOAD_LANES_TARGET static void slungload_n_N_flow_lanes(const double *z, lon
     B_nN[16] = out[0], B_nN[18 + 16] = out[1], B_nN[36 + 16] = out[2], B_nN[54 + 16] = out[3];
     out = _tmp67*_tmp73*(_tmp1*_tmp91 - _tmp95);
     B_nN[17] = out[0], B_nN[18 + 17] = out[1], B_nN[36 + 17] = out[2], B_nN[54 + 17] = out[3];
+    return SLUNGLOAD_OK;
 }
 #endif
 
@@ -4023,7 +4039,8 @@ long slungload_n_N_flow_batch(long n, const double *z, long z_stride, const doub
 #if SLUNGLOAD_LANES_AVX
     if (slungload_lanes_available())
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            slungload_n_N_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, n_N + i * 3, omega_N + i * 3, A_nN + i * 3, B_nN + i * 18);
+            if (slungload_n_N_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, n_N + i * 3, omega_N + i * 3, A_nN + i * 3, B_nN + i * 18) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
 #endif
     for (; i < n; ++i) {
         if (slungload_n_N_flow(z + i * z_stride, P + i * P_stride, n_N + i * 3, omega_N + i * 3, A_nN + i * 3, B_nN + i * 18) != SLUNGLOAD_OK && !first_failure)
@@ -4059,7 +4076,8 @@ long slungload_n_N_flow_batch_checked(long n, const double *z, long z_stride, co
                 if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(P + j * P_stride, 8) || 0)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
-            slungload_n_N_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, n_N + i * 3, omega_N + i * 3, A_nN + i * 3, B_nN + i * 18);
+            if (slungload_n_N_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, n_N + i * 3, omega_N + i * 3, A_nN + i * 3, B_nN + i * 18) != SLUNGLOAD_OK)
+                break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
                 if (!slungload_all_finite(n_N + j * 3, 3) || !slungload_all_finite(omega_N + j * 3, 3) || !slungload_all_finite(A_nN + j * 3, 3) || !slungload_all_finite(B_nN + j * 18, 18))
                     break;
@@ -4240,7 +4258,7 @@ int slungload_tau_N(const double *z, const double *u, const double *P, double *t
 
 /* slungload_tau_N at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
  * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET static void slungload_tau_N_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *tau_N)
+SLUNGLOAD_LANES_TARGET int slungload_tau_N_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *tau_N)
 {
     slungload_v4d out;
     const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
@@ -4399,6 +4417,7 @@ SLUNGLOAD_LANES_TARGET static void slungload_tau_N_lanes(const double *z, long z
     tau_N[1] = out[0], tau_N[3 + 1] = out[1], tau_N[6 + 1] = out[2], tau_N[9 + 1] = out[3];
     out = _tmp3*(-_tmp0*_tmp69 + _tmp1*_tmp96 + _tmp20*(-_tmp1*(-_tmp11*_tmp89 + _tmp86) + _tmp23*_tmp97) + _tmp33*(_tmp1*(_tmp12*_tmp92 - _tmp90) - _tmp34*_tmp99) + _tmp41*(_tmp0*_tmp40 - _tmp35*_tmp98) + _tmp42*_tmp47*(_tmp97 - _tmp98) + _tmp52*(-_tmp0*_tmp51 + _tmp1*_tmp100*_tmp48) + _tmp53*_tmp57*(_tmp1*_tmp100 - _tmp99));
     tau_N[2] = out[0], tau_N[3 + 2] = out[1], tau_N[6 + 2] = out[2], tau_N[9 + 2] = out[3];
+    return SLUNGLOAD_OK;
 }
 #endif
 
@@ -4408,7 +4427,8 @@ long slungload_tau_N_batch(long n, const double *z, long z_stride, const double 
 #if SLUNGLOAD_LANES_AVX
     if (slungload_lanes_available())
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            slungload_tau_N_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, tau_N + i * 3);
+            if (slungload_tau_N_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, tau_N + i * 3) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
 #endif
     for (; i < n; ++i) {
         if (slungload_tau_N(z + i * z_stride, u + i * u_stride, P + i * P_stride, tau_N + i * 3) != SLUNGLOAD_OK && !first_failure)
@@ -4442,7 +4462,8 @@ long slungload_tau_N_batch_checked(long n, const double *z, long z_stride, const
                 if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(u + j * u_stride, 6) || !slungload_all_finite(P + j * P_stride, 8) || 0)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
-            slungload_tau_N_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, tau_N + i * 3);
+            if (slungload_tau_N_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, tau_N + i * 3) != SLUNGLOAD_OK)
+                break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
                 if (!slungload_all_finite(tau_N + j * 3, 3))
                     break;
@@ -4622,7 +4643,7 @@ int slungload_theta_flow(const double *z, const double *P, double *theta, double
 
 /* slungload_theta_flow at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
  * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET static void slungload_theta_flow_lanes(const double *z, long z_stride, const double *P, long P_stride, double *theta, double *theta1, double *A_theta, double *B_theta)
+SLUNGLOAD_LANES_TARGET int slungload_theta_flow_lanes(const double *z, long z_stride, const double *P, long P_stride, double *theta, double *theta1, double *A_theta, double *B_theta)
 {
     slungload_v4d out;
     const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
@@ -4786,6 +4807,7 @@ SLUNGLOAD_LANES_TARGET static void slungload_theta_flow_lanes(const double *z, l
     B_theta[4] = out[0], B_theta[6 + 4] = out[1], B_theta[12 + 4] = out[2], B_theta[18 + 4] = out[3];
     out = _tmp97*(-_tmp28*_tmp90*_tmp94 + _tmp83*n2_z + _tmp85*(_tmp101*k2 + _tmp101 + _tmp81) - _tmp87*_tmp99*n2_z - _tmp88*_tmp93*n2_z + _tmp98*n2_z);
     B_theta[5] = out[0], B_theta[6 + 5] = out[1], B_theta[12 + 5] = out[2], B_theta[18 + 5] = out[3];
+    return SLUNGLOAD_OK;
 }
 #endif
 
@@ -4795,7 +4817,8 @@ long slungload_theta_flow_batch(long n, const double *z, long z_stride, const do
 #if SLUNGLOAD_LANES_AVX
     if (slungload_lanes_available())
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            slungload_theta_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, theta + i * 1, theta1 + i * 1, A_theta + i * 1, B_theta + i * 6);
+            if (slungload_theta_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, theta + i * 1, theta1 + i * 1, A_theta + i * 1, B_theta + i * 6) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
 #endif
     for (; i < n; ++i) {
         if (slungload_theta_flow(z + i * z_stride, P + i * P_stride, theta + i * 1, theta1 + i * 1, A_theta + i * 1, B_theta + i * 6) != SLUNGLOAD_OK && !first_failure)
@@ -4832,7 +4855,8 @@ long slungload_theta_flow_batch_checked(long n, const double *z, long z_stride, 
                 if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(P + j * P_stride, 8) || slungload_check_domain(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
-            slungload_theta_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, theta + i * 1, theta1 + i * 1, A_theta + i * 1, B_theta + i * 6);
+            if (slungload_theta_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, theta + i * 1, theta1 + i * 1, A_theta + i * 1, B_theta + i * 6) != SLUNGLOAD_OK)
+                break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
                 if (!slungload_all_finite(theta + j * 1, 1) || !slungload_all_finite(theta1 + j * 1, 1) || !slungload_all_finite(A_theta + j * 1, 1) || !slungload_all_finite(B_theta + j * 6, 6))
                     break;
@@ -4974,7 +4998,7 @@ int slungload_psi_flow(const double *z, const double *P, double *psi, double *ps
 
 /* slungload_psi_flow at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
  * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET static void slungload_psi_flow_lanes(const double *z, long z_stride, const double *P, long P_stride, double *psi, double *psi1, double *A_psi, double *B_psi)
+SLUNGLOAD_LANES_TARGET int slungload_psi_flow_lanes(const double *z, long z_stride, const double *P, long P_stride, double *psi, double *psi1, double *A_psi, double *B_psi)
 {
     slungload_v4d out;
     const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
@@ -5100,6 +5124,7 @@ SLUNGLOAD_LANES_TARGET static void slungload_psi_flow_lanes(const double *z, lon
     B_psi[4] = out[0], B_psi[6 + 4] = out[1], B_psi[12 + 4] = out[2], B_psi[18 + 4] = out[3];
     out = _tmp20*_tmp62*n2_z*(_tmp53 + _tmp56 - _tmp59 - _tmp63);
     B_psi[5] = out[0], B_psi[6 + 5] = out[1], B_psi[12 + 5] = out[2], B_psi[18 + 5] = out[3];
+    return SLUNGLOAD_OK;
 }
 #endif
 
@@ -5109,7 +5134,8 @@ long slungload_psi_flow_batch(long n, const double *z, long z_stride, const doub
 #if SLUNGLOAD_LANES_AVX
     if (slungload_lanes_available())
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            slungload_psi_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, psi + i * 1, psi1 + i * 1, A_psi + i * 1, B_psi + i * 6);
+            if (slungload_psi_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, psi + i * 1, psi1 + i * 1, A_psi + i * 1, B_psi + i * 6) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
 #endif
     for (; i < n; ++i) {
         if (slungload_psi_flow(z + i * z_stride, P + i * P_stride, psi + i * 1, psi1 + i * 1, A_psi + i * 1, B_psi + i * 6) != SLUNGLOAD_OK && !first_failure)
@@ -5146,7 +5172,8 @@ long slungload_psi_flow_batch_checked(long n, const double *z, long z_stride, co
                 if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(P + j * P_stride, 8) || slungload_check_domain(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
-            slungload_psi_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, psi + i * 1, psi1 + i * 1, A_psi + i * 1, B_psi + i * 6);
+            if (slungload_psi_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, psi + i * 1, psi1 + i * 1, A_psi + i * 1, B_psi + i * 6) != SLUNGLOAD_OK)
+                break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
                 if (!slungload_all_finite(psi + j * 1, 1) || !slungload_all_finite(psi1 + j * 1, 1) || !slungload_all_finite(A_psi + j * 1, 1) || !slungload_all_finite(B_psi + j * 6, 6))
                     break;
@@ -5479,7 +5506,7 @@ int slungload_R_affine(const double *z, const double *P, double *A_R, double *B_
 
 /* slungload_R_affine at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
  * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET static void slungload_R_affine_lanes(const double *z, long z_stride, const double *P, long P_stride, double *A_R, double *B_R)
+SLUNGLOAD_LANES_TARGET int slungload_R_affine_lanes(const double *z, long z_stride, const double *P, long P_stride, double *A_R, double *B_R)
 {
     slungload_v4d out;
     const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
@@ -5843,6 +5870,7 @@ SLUNGLOAD_LANES_TARGET static void slungload_R_affine_lanes(const double *z, lon
     B_R[46] = out[0], B_R[48 + 46] = out[1], B_R[96 + 46] = out[2], B_R[144 + 46] = out[3];
     out = _tmp157*_tmp204*(_tmp201 + _tmp202 - _tmp203 - _tmp205);
     B_R[47] = out[0], B_R[48 + 47] = out[1], B_R[96 + 47] = out[2], B_R[144 + 47] = out[3];
+    return SLUNGLOAD_OK;
 }
 #endif
 
@@ -5852,7 +5880,8 @@ long slungload_R_affine_batch(long n, const double *z, long z_stride, const doub
 #if SLUNGLOAD_LANES_AVX
     if (slungload_lanes_available())
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            slungload_R_affine_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, A_R + i * 8, B_R + i * 48);
+            if (slungload_R_affine_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, A_R + i * 8, B_R + i * 48) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
 #endif
     for (; i < n; ++i) {
         if (slungload_R_affine(z + i * z_stride, P + i * P_stride, A_R + i * 8, B_R + i * 48) != SLUNGLOAD_OK && !first_failure)
@@ -5887,7 +5916,8 @@ long slungload_R_affine_batch_checked(long n, const double *z, long z_stride, co
                 if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(P + j * P_stride, 8) || slungload_check_domain(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
-            slungload_R_affine_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, A_R + i * 8, B_R + i * 48);
+            if (slungload_R_affine_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, A_R + i * 8, B_R + i * 48) != SLUNGLOAD_OK)
+                break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
                 if (!slungload_all_finite(A_R + j * 8, 8) || !slungload_all_finite(B_R + j * 48, 48))
                     break;
@@ -5956,7 +5986,7 @@ int slungload_nu_bar(const double *z, const double *nu, const double *P, double 
 
 /* slungload_nu_bar at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
  * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET static void slungload_nu_bar_lanes(const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *nu_bar)
+SLUNGLOAD_LANES_TARGET int slungload_nu_bar_lanes(const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *nu_bar)
 {
     slungload_v4d out;
     const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
@@ -6008,6 +6038,7 @@ SLUNGLOAD_LANES_TARGET static void slungload_nu_bar_lanes(const double *z, long 
     nu_bar[6] = out[0], nu_bar[8 + 6] = out[1], nu_bar[16 + 6] = out[2], nu_bar[24 + 6] = out[3];
     out = nu_tau_psi;
     nu_bar[7] = out[0], nu_bar[8 + 7] = out[1], nu_bar[16 + 7] = out[2], nu_bar[24 + 7] = out[3];
+    return SLUNGLOAD_OK;
 }
 #endif
 
@@ -6017,7 +6048,8 @@ long slungload_nu_bar_batch(long n, const double *z, long z_stride, const double
 #if SLUNGLOAD_LANES_AVX
     if (slungload_lanes_available())
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            slungload_nu_bar_lanes(z + i * z_stride, z_stride, nu + i * nu_stride, nu_stride, P + i * P_stride, P_stride, nu_bar + i * 8);
+            if (slungload_nu_bar_lanes(z + i * z_stride, z_stride, nu + i * nu_stride, nu_stride, P + i * P_stride, P_stride, nu_bar + i * 8) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
 #endif
     for (; i < n; ++i) {
         if (slungload_nu_bar(z + i * z_stride, nu + i * nu_stride, P + i * P_stride, nu_bar + i * 8) != SLUNGLOAD_OK && !first_failure)
@@ -6051,7 +6083,8 @@ long slungload_nu_bar_batch_checked(long n, const double *z, long z_stride, cons
                 if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(nu + j * nu_stride, 6) || !slungload_all_finite(P + j * P_stride, 8) || 0)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
-            slungload_nu_bar_lanes(z + i * z_stride, z_stride, nu + i * nu_stride, nu_stride, P + i * P_stride, P_stride, nu_bar + i * 8);
+            if (slungload_nu_bar_lanes(z + i * z_stride, z_stride, nu + i * nu_stride, nu_stride, P + i * P_stride, P_stride, nu_bar + i * 8) != SLUNGLOAD_OK)
+                break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
                 if (!slungload_all_finite(nu_bar + j * 8, 8))
                     break;
@@ -6256,7 +6289,7 @@ int slungload_input_transform_closed_form(const double *z, const double *nu, con
 
 /* slungload_input_transform_closed_form at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
  * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET static void slungload_input_transform_closed_form_lanes(const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *u, double *rank_margin)
+SLUNGLOAD_LANES_TARGET int slungload_input_transform_closed_form_lanes(const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *u, double *rank_margin)
 {
     slungload_v4d out;
     const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
@@ -6444,6 +6477,7 @@ SLUNGLOAD_LANES_TARGET static void slungload_input_transform_closed_form_lanes(c
     rank_margin[0] = out[0], rank_margin[2 + 0] = out[1], rank_margin[4 + 0] = out[2], rank_margin[6 + 0] = out[3];
     out = ((1.0/2.0))*((_tmp109)*(_tmp109))/(((_tmp108)*(_tmp108))*(_tmp117 + _tmp118));
     rank_margin[1] = out[0], rank_margin[2 + 1] = out[1], rank_margin[4 + 1] = out[2], rank_margin[6 + 1] = out[3];
+    return SLUNGLOAD_OK;
 }
 #endif
 
@@ -6453,7 +6487,8 @@ long slungload_input_transform_closed_form_batch(long n, const double *z, long z
 #if SLUNGLOAD_LANES_AVX
     if (slungload_lanes_available())
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            slungload_input_transform_closed_form_lanes(z + i * z_stride, z_stride, nu + i * nu_stride, nu_stride, P + i * P_stride, P_stride, u + i * 6, rank_margin + i * 2);
+            if (slungload_input_transform_closed_form_lanes(z + i * z_stride, z_stride, nu + i * nu_stride, nu_stride, P + i * P_stride, P_stride, u + i * 6, rank_margin + i * 2) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
 #endif
     for (; i < n; ++i) {
         if (slungload_input_transform_closed_form(z + i * z_stride, nu + i * nu_stride, P + i * P_stride, u + i * 6, rank_margin + i * 2) != SLUNGLOAD_OK && !first_failure)
@@ -6489,7 +6524,8 @@ long slungload_input_transform_closed_form_batch_checked(long n, const double *z
                 if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(nu + j * nu_stride, 6) || !slungload_all_finite(P + j * P_stride, 8) || slungload_check_domain(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
-            slungload_input_transform_closed_form_lanes(z + i * z_stride, z_stride, nu + i * nu_stride, nu_stride, P + i * P_stride, P_stride, u + i * 6, rank_margin + i * 2);
+            if (slungload_input_transform_closed_form_lanes(z + i * z_stride, z_stride, nu + i * nu_stride, nu_stride, P + i * P_stride, P_stride, u + i * 6, rank_margin + i * 2) != SLUNGLOAD_OK)
+                break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
                 if (!slungload_all_finite(u + j * 6, 6) || !slungload_all_finite(rank_margin + j * 2, 2))
                     break;
@@ -6508,6 +6544,12 @@ long slungload_input_transform_closed_form_batch_checked(long n, const double *z
 long slungload_input_transform_batch(long n, const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *u)
 {
     long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            if (slungload_input_transform_lanes(z + i * z_stride, z_stride, nu + i * nu_stride, nu_stride, P + i * P_stride, P_stride, u + i * 6) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
+#endif
     for (; i < n; ++i) {
         if (slungload_input_transform(z + i * z_stride, nu + i * nu_stride, P + i * P_stride, u + i * 6) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
@@ -6530,6 +6572,24 @@ int slungload_input_transform_checked(const double *z, const double *nu, const d
 long slungload_input_transform_batch_checked(long n, const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *u)
 {
     long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(nu + j * nu_stride, 6) || !slungload_all_finite(P + j * P_stride, 8) || 0)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            if (slungload_input_transform_lanes(z + i * z_stride, z_stride, nu + i * nu_stride, nu_stride, P + i * P_stride, P_stride, u + i * 6) != SLUNGLOAD_OK)
+                break;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(u + j * 6, 6))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
     for (; i < n; ++i)
         if (slungload_input_transform_checked(z + i * z_stride, nu + i * nu_stride, P + i * P_stride, u + i * 6) != SLUNGLOAD_OK)
             return i + 1;
@@ -6617,7 +6677,7 @@ int slungload_state_transform(const double *z, const double *P, double *x)
 
 /* slungload_state_transform at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
  * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET static void slungload_state_transform_lanes(const double *z, long z_stride, const double *P, long P_stride, double *x)
+SLUNGLOAD_LANES_TARGET int slungload_state_transform_lanes(const double *z, long z_stride, const double *P, long P_stride, double *x)
 {
     slungload_v4d out;
     const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
@@ -6702,6 +6762,7 @@ SLUNGLOAD_LANES_TARGET static void slungload_state_transform_lanes(const double 
     x[14] = out[0], x[16 + 14] = out[1], x[32 + 14] = out[2], x[48 + 14] = out[3];
     out = (_tmp10*nd1_y - _tmp10*nd2_y - _tmp11*nd1_x + _tmp11*nd2_x)/(_tmp12 + _tmp13);
     x[15] = out[0], x[16 + 15] = out[1], x[32 + 15] = out[2], x[48 + 15] = out[3];
+    return SLUNGLOAD_OK;
 }
 #endif
 
@@ -6711,7 +6772,8 @@ long slungload_state_transform_batch(long n, const double *z, long z_stride, con
 #if SLUNGLOAD_LANES_AVX
     if (slungload_lanes_available())
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            slungload_state_transform_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, x + i * 16);
+            if (slungload_state_transform_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, x + i * 16) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
 #endif
     for (; i < n; ++i) {
         if (slungload_state_transform(z + i * z_stride, P + i * P_stride, x + i * 16) != SLUNGLOAD_OK && !first_failure)
@@ -6745,7 +6807,8 @@ long slungload_state_transform_batch_checked(long n, const double *z, long z_str
                 if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(P + j * P_stride, 8) || slungload_check_domain(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
-            slungload_state_transform_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, x + i * 16);
+            if (slungload_state_transform_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, x + i * 16) != SLUNGLOAD_OK)
+                break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
                 if (!slungload_all_finite(x + j * 16, 16))
                     break;
@@ -6894,7 +6957,7 @@ int slungload_state_transform_inverse(const double *x, const double *P, double *
 
 /* slungload_state_transform_inverse at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
  * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET static void slungload_state_transform_inverse_lanes(const double *x, long x_stride, const double *P, long P_stride, double *z)
+SLUNGLOAD_LANES_TARGET int slungload_state_transform_inverse_lanes(const double *x, long x_stride, const double *P, long P_stride, double *z)
 {
     slungload_v4d out;
     const slungload_v4d xp_x = {x[0], x[x_stride + 0], x[2 * x_stride + 0], x[3 * x_stride + 0]};
@@ -7036,6 +7099,7 @@ SLUNGLOAD_LANES_TARGET static void slungload_state_transform_inverse_lanes(const
     z[16] = out[0], z[18 + 16] = out[1], z[36 + 16] = out[2], z[54 + 16] = out[3];
     out = -l2*(_tmp48*(_tmp3 + _tmp34*_tmp74) - _tmp5*_tmp65*_tmp82 + _tmp68*_tmp75*_tmp81 + _tmp76*_tmp82 + _tmp80*(_tmp73 + _tmp79*xn_z)) + xv_z;
     z[17] = out[0], z[18 + 17] = out[1], z[36 + 17] = out[2], z[54 + 17] = out[3];
+    return SLUNGLOAD_OK;
 }
 #endif
 
@@ -7045,7 +7109,8 @@ long slungload_state_transform_inverse_batch(long n, const double *x, long x_str
 #if SLUNGLOAD_LANES_AVX
     if (slungload_lanes_available())
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            slungload_state_transform_inverse_lanes(x + i * x_stride, x_stride, P + i * P_stride, P_stride, z + i * 18);
+            if (slungload_state_transform_inverse_lanes(x + i * x_stride, x_stride, P + i * P_stride, P_stride, z + i * 18) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
 #endif
     for (; i < n; ++i) {
         if (slungload_state_transform_inverse(x + i * x_stride, P + i * P_stride, z + i * 18) != SLUNGLOAD_OK && !first_failure)
@@ -7338,7 +7403,7 @@ int slungload_thrust_propelled_terms(const double *x, const double *jets, const 
 
 /* slungload_thrust_propelled_terms at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
  * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET static void slungload_thrust_propelled_terms_lanes(const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *U, double *U1, double *U2, double *b, double *b1)
+SLUNGLOAD_LANES_TARGET int slungload_thrust_propelled_terms_lanes(const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *U, double *U1, double *U2, double *b, double *b1)
 {
     slungload_v4d out;
     const slungload_v4d xp_x = {x[0], x[x_stride + 0], x[2 * x_stride + 0], x[3 * x_stride + 0]};
@@ -7625,6 +7690,7 @@ SLUNGLOAD_LANES_TARGET static void slungload_thrust_propelled_terms_lanes(const 
     b1[1] = out[0], b1[3 + 1] = out[1], b1[6 + 1] = out[2], b1[9 + 1] = out[3];
     out = _tmp103*_tmp190 - _tmp117*_tmp180 - _tmp196*pd2_y*xn_x - _tmp203*pd1_y*xn_x - _tmp207*xn_x*xv_y - _tmp209*_tmp220 + _tmp214*pd2_x*xn_y + _tmp217*pd1_x*xn_y + _tmp218*xn_y*xv_x + _tmp219*_tmp220;
     b1[2] = out[0], b1[3 + 2] = out[1], b1[6 + 2] = out[2], b1[9 + 2] = out[3];
+    return SLUNGLOAD_OK;
 }
 #endif
 
@@ -7634,7 +7700,8 @@ long slungload_thrust_propelled_terms_batch(long n, const double *x, long x_stri
 #if SLUNGLOAD_LANES_AVX
     if (slungload_lanes_available())
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            slungload_thrust_propelled_terms_lanes(x + i * x_stride, x_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, U + i * 3, U1 + i * 3, U2 + i * 3, b + i * 3, b1 + i * 3);
+            if (slungload_thrust_propelled_terms_lanes(x + i * x_stride, x_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, U + i * 3, U1 + i * 3, U2 + i * 3, b + i * 3, b1 + i * 3) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
 #endif
     for (; i < n; ++i) {
         if (slungload_thrust_propelled_terms(x + i * x_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, U + i * 3, U1 + i * 3, U2 + i * 3, b + i * 3, b1 + i * 3) != SLUNGLOAD_OK && !first_failure)
@@ -7673,7 +7740,8 @@ long slungload_thrust_propelled_terms_batch_checked(long n, const double *x, lon
                 if (!slungload_all_finite(x + j * x_stride, 16) || !slungload_all_finite(jets + j * jets_stride, 15) || !slungload_all_finite(P + j * P_stride, 8) || !slungload_all_finite(gains + j * gains_stride, 15) || 0)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
-            slungload_thrust_propelled_terms_lanes(x + i * x_stride, x_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, U + i * 3, U1 + i * 3, U2 + i * 3, b + i * 3, b1 + i * 3);
+            if (slungload_thrust_propelled_terms_lanes(x + i * x_stride, x_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, U + i * 3, U1 + i * 3, U2 + i * 3, b + i * 3, b1 + i * 3) != SLUNGLOAD_OK)
+                break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
                 if (!slungload_all_finite(U + j * 3, 3) || !slungload_all_finite(U1 + j * 3, 3) || !slungload_all_finite(U2 + j * 3, 3) || !slungload_all_finite(b + j * 3, 3) || !slungload_all_finite(b1 + j * 3, 3))
                     break;
@@ -8010,7 +8078,7 @@ int slungload_backstepping_terms(const double *x, const double *jets, const doub
 
 /* slungload_backstepping_terms at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
  * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET static void slungload_backstepping_terms_lanes(const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *n_c, double *w_c, double *w_c1)
+SLUNGLOAD_LANES_TARGET int slungload_backstepping_terms_lanes(const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *n_c, double *w_c, double *w_c1)
 {
     slungload_v4d out;
     const slungload_v4d xp_x = {x[0], x[x_stride + 0], x[2 * x_stride + 0], x[3 * x_stride + 0]};
@@ -8331,6 +8399,7 @@ SLUNGLOAD_LANES_TARGET static void slungload_backstepping_terms_lanes(const doub
     w_c1[1] = out[0], w_c1[3 + 1] = out[1], w_c1[6 + 1] = out[2], w_c1[9 + 1] = out[3];
     out = _tmp105*_tmp178 + _tmp133*_tmp143*_tmp39*_tmp61 - _tmp135*_tmp189 + _tmp14*_tmp230*_tmp39 - _tmp146*_tmp231 + _tmp245*_tmp43 - _tmp263*_tmp41 + _tmp38*_tmp61*(_tmp112*_tmp147 - _tmp155*pd2_y*xn_x - _tmp164*pd1_y*xn_x - _tmp169*xn_x*xv_y - _tmp172*_tmp264 - _tmp190*_tmp52 + _tmp238*pd2_x*xn_y + _tmp241*pd1_x*xn_y + _tmp243*xn_y*xv_x + _tmp244*_tmp264) - xn_z*(-_tmp138 - _tmp232);
     w_c1[2] = out[0], w_c1[3 + 2] = out[1], w_c1[6 + 2] = out[2], w_c1[9 + 2] = out[3];
+    return SLUNGLOAD_OK;
 }
 #endif
 
@@ -8340,7 +8409,8 @@ long slungload_backstepping_terms_batch(long n, const double *x, long x_stride, 
 #if SLUNGLOAD_LANES_AVX
     if (slungload_lanes_available())
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            slungload_backstepping_terms_lanes(x + i * x_stride, x_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, n_c + i * 3, w_c + i * 3, w_c1 + i * 3);
+            if (slungload_backstepping_terms_lanes(x + i * x_stride, x_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, n_c + i * 3, w_c + i * 3, w_c1 + i * 3) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
 #endif
     for (; i < n; ++i) {
         if (slungload_backstepping_terms(x + i * x_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, n_c + i * 3, w_c + i * 3, w_c1 + i * 3) != SLUNGLOAD_OK && !first_failure)
@@ -8377,7 +8447,8 @@ long slungload_backstepping_terms_batch_checked(long n, const double *x, long x_
                 if (!slungload_all_finite(x + j * x_stride, 16) || !slungload_all_finite(jets + j * jets_stride, 15) || !slungload_all_finite(P + j * P_stride, 8) || !slungload_all_finite(gains + j * gains_stride, 15) || 0)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
-            slungload_backstepping_terms_lanes(x + i * x_stride, x_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, n_c + i * 3, w_c + i * 3, w_c1 + i * 3);
+            if (slungload_backstepping_terms_lanes(x + i * x_stride, x_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, n_c + i * 3, w_c + i * 3, w_c1 + i * 3) != SLUNGLOAD_OK)
+                break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
                 if (!slungload_all_finite(n_c + j * 3, 3) || !slungload_all_finite(w_c + j * 3, 3) || !slungload_all_finite(w_c1 + j * 3, 3))
                     break;
@@ -8732,7 +8803,7 @@ int slungload_nu_cl(const double *x, const double *jets, const double *P, const 
 
 /* slungload_nu_cl at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
  * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET static void slungload_nu_cl_lanes(const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu)
+SLUNGLOAD_LANES_TARGET int slungload_nu_cl_lanes(const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu)
 {
     slungload_v4d out;
     const slungload_v4d xp_x = {x[0], x[x_stride + 0], x[2 * x_stride + 0], x[3 * x_stride + 0]};
@@ -9068,6 +9139,7 @@ SLUNGLOAD_LANES_TARGET static void slungload_nu_cl_lanes(const double *x, long x
     nu[4] = out[0], nu[6 + 4] = out[1], nu[12 + 4] = out[2], nu[18 + 4] = out[3];
     out = -k_omega_psi*x_omega_psi - k_psi*slungload_v_sin(2*x_psi);
     nu[5] = out[0], nu[6 + 5] = out[1], nu[12 + 5] = out[2], nu[18 + 5] = out[3];
+    return SLUNGLOAD_OK;
 }
 #endif
 
@@ -9077,7 +9149,8 @@ long slungload_nu_cl_batch(long n, const double *x, long x_stride, const double 
 #if SLUNGLOAD_LANES_AVX
     if (slungload_lanes_available())
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            slungload_nu_cl_lanes(x + i * x_stride, x_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, nu + i * 6);
+            if (slungload_nu_cl_lanes(x + i * x_stride, x_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, nu + i * 6) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
 #endif
     for (; i < n; ++i) {
         if (slungload_nu_cl(x + i * x_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, nu + i * 6) != SLUNGLOAD_OK && !first_failure)
@@ -9092,6 +9165,12 @@ long slungload_nu_cl_batch(long n, const double *x, long x_stride, const double 
 long slungload_closed_loop_input_batch(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u)
 {
     long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            if (slungload_closed_loop_input_lanes(z + i * z_stride, z_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, u + i * 6) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
+#endif
     for (; i < n; ++i) {
         if (slungload_closed_loop_input(z + i * z_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
@@ -9115,6 +9194,24 @@ int slungload_closed_loop_input_checked(const double *z, const double *jets, con
 long slungload_closed_loop_input_batch_checked(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u)
 {
     long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(jets + j * jets_stride, 15) || !slungload_all_finite(P + j * P_stride, 8) || !slungload_all_finite(gains + j * gains_stride, 15) || 0)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            if (slungload_closed_loop_input_lanes(z + i * z_stride, z_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, u + i * 6) != SLUNGLOAD_OK)
+                break;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_all_finite(u + j * 6, 6))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
     for (; i < n; ++i)
         if (slungload_closed_loop_input_checked(z + i * z_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6) != SLUNGLOAD_OK)
             return i + 1;
@@ -9224,7 +9321,7 @@ int slungload_attitude_vector_field(const double *zbar, const double *v, const d
 
 /* slungload_attitude_vector_field at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
  * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET static void slungload_attitude_vector_field_lanes(const double *zbar, long zbar_stride, const double *v, long v_stride, const double *P, long P_stride, double *zbar_dot)
+SLUNGLOAD_LANES_TARGET int slungload_attitude_vector_field_lanes(const double *zbar, long zbar_stride, const double *v, long v_stride, const double *P, long P_stride, double *zbar_dot)
 {
     slungload_v4d out;
     const slungload_v4d p_x = {zbar[0], zbar[zbar_stride + 0], zbar[2 * zbar_stride + 0], zbar[3 * zbar_stride + 0]};
@@ -9339,6 +9436,7 @@ SLUNGLOAD_LANES_TARGET static void slungload_attitude_vector_field_lanes(const d
     zbar_dot[22] = out[0], zbar_dot[24 + 22] = out[1], zbar_dot[48 + 22] = out[2], zbar_dot[72 + 22] = out[3];
     out = omega_r2_x*r2_y - omega_r2_y*r2_x;
     zbar_dot[23] = out[0], zbar_dot[24 + 23] = out[1], zbar_dot[48 + 23] = out[2], zbar_dot[72 + 23] = out[3];
+    return SLUNGLOAD_OK;
 }
 #endif
 
@@ -9348,7 +9446,8 @@ long slungload_attitude_vector_field_batch(long n, const double *zbar, long zbar
 #if SLUNGLOAD_LANES_AVX
     if (slungload_lanes_available())
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            slungload_attitude_vector_field_lanes(zbar + i * zbar_stride, zbar_stride, v + i * v_stride, v_stride, P + i * P_stride, P_stride, zbar_dot + i * 24);
+            if (slungload_attitude_vector_field_lanes(zbar + i * zbar_stride, zbar_stride, v + i * v_stride, v_stride, P + i * P_stride, P_stride, zbar_dot + i * 24) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
 #endif
     for (; i < n; ++i) {
         if (slungload_attitude_vector_field(zbar + i * zbar_stride, v + i * v_stride, P + i * P_stride, zbar_dot + i * 24) != SLUNGLOAD_OK && !first_failure)
@@ -9382,7 +9481,8 @@ long slungload_attitude_vector_field_batch_checked(long n, const double *zbar, l
                 if (!slungload_all_finite(zbar + j * zbar_stride, 24) || !slungload_all_finite(v + j * v_stride, 8) || !slungload_all_finite(P + j * P_stride, 8) || 0)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
-            slungload_attitude_vector_field_lanes(zbar + i * zbar_stride, zbar_stride, v + i * v_stride, v_stride, P + i * P_stride, P_stride, zbar_dot + i * 24);
+            if (slungload_attitude_vector_field_lanes(zbar + i * zbar_stride, zbar_stride, v + i * v_stride, v_stride, P + i * P_stride, P_stride, zbar_dot + i * 24) != SLUNGLOAD_OK)
+                break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
                 if (!slungload_all_finite(zbar_dot + j * 24, 24))
                     break;
@@ -9557,7 +9657,7 @@ int slungload_state_transform_rate(const double *z, const double *zdot, const do
 
 /* slungload_state_transform_rate at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
  * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET static void slungload_state_transform_rate_lanes(const double *z, long z_stride, const double *zdot, long zdot_stride, const double *P, long P_stride, double *x, double *x_dot)
+SLUNGLOAD_LANES_TARGET int slungload_state_transform_rate_lanes(const double *z, long z_stride, const double *zdot, long zdot_stride, const double *P, long P_stride, double *x, double *x_dot)
 {
     slungload_v4d out;
     const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
@@ -9739,6 +9839,7 @@ SLUNGLOAD_LANES_TARGET static void slungload_state_transform_rate_lanes(const do
     x_dot[14] = out[0], x_dot[16 + 14] = out[1], x_dot[32 + 14] = out[2], x_dot[48 + 14] = out[3];
     out = _tmp23*d_tmp10*(nd1_y - nd2_y) + _tmp23*d_tmp11*(-nd1_x + nd2_x) + _tmp32*dnd1_y - _tmp32*dnd2_y - _tmp33*dnd1_x + _tmp33*dnd2_x - _tmp34*d_tmp12 - _tmp34*d_tmp13;
     x_dot[15] = out[0], x_dot[16 + 15] = out[1], x_dot[32 + 15] = out[2], x_dot[48 + 15] = out[3];
+    return SLUNGLOAD_OK;
 }
 #endif
 
@@ -9748,7 +9849,8 @@ long slungload_state_transform_rate_batch(long n, const double *z, long z_stride
 #if SLUNGLOAD_LANES_AVX
     if (slungload_lanes_available())
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            slungload_state_transform_rate_lanes(z + i * z_stride, z_stride, zdot + i * zdot_stride, zdot_stride, P + i * P_stride, P_stride, x + i * 16, x_dot + i * 16);
+            if (slungload_state_transform_rate_lanes(z + i * z_stride, z_stride, zdot + i * zdot_stride, zdot_stride, P + i * P_stride, P_stride, x + i * 16, x_dot + i * 16) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
 #endif
     for (; i < n; ++i) {
         if (slungload_state_transform_rate(z + i * z_stride, zdot + i * zdot_stride, P + i * P_stride, x + i * 16, x_dot + i * 16) != SLUNGLOAD_OK && !first_failure)
@@ -9784,7 +9886,8 @@ long slungload_state_transform_rate_batch_checked(long n, const double *z, long 
                 if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(zdot + j * zdot_stride, 18) || !slungload_all_finite(P + j * P_stride, 8) || slungload_check_domain(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
-            slungload_state_transform_rate_lanes(z + i * z_stride, z_stride, zdot + i * zdot_stride, zdot_stride, P + i * P_stride, P_stride, x + i * 16, x_dot + i * 16);
+            if (slungload_state_transform_rate_lanes(z + i * z_stride, z_stride, zdot + i * zdot_stride, zdot_stride, P + i * P_stride, P_stride, x + i * 16, x_dot + i * 16) != SLUNGLOAD_OK)
+                break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
                 if (!slungload_all_finite(x + j * 16, 16) || !slungload_all_finite(x_dot + j * 16, 16))
                     break;
@@ -10654,7 +10757,7 @@ int slungload_R_affine_rate(const double *z, const double *zdot, const double *P
 
 /* slungload_R_affine_rate at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
  * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET static void slungload_R_affine_rate_lanes(const double *z, long z_stride, const double *zdot, long zdot_stride, const double *P, long P_stride, double *A_R, double *B_R, double *A_R_dot, double *B_R_dot)
+SLUNGLOAD_LANES_TARGET int slungload_R_affine_rate_lanes(const double *z, long z_stride, const double *zdot, long zdot_stride, const double *P, long P_stride, double *A_R, double *B_R, double *A_R_dot, double *B_R_dot)
 {
     slungload_v4d out;
     const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
@@ -11611,6 +11714,7 @@ SLUNGLOAD_LANES_TARGET static void slungload_R_affine_rate_lanes(const double *z
     B_R_dot[46] = out[0], B_R_dot[48 + 46] = out[1], B_R_dot[96 + 46] = out[2], B_R_dot[144 + 46] = out[3];
     out = _tmp157*_tmp364*d_tmp204 + _tmp204*_tmp364*d_tmp157 + _tmp365*d_tmp201 + _tmp365*d_tmp202 - _tmp365*d_tmp203 - _tmp365*d_tmp205;
     B_R_dot[47] = out[0], B_R_dot[48 + 47] = out[1], B_R_dot[96 + 47] = out[2], B_R_dot[144 + 47] = out[3];
+    return SLUNGLOAD_OK;
 }
 #endif
 
@@ -11620,7 +11724,8 @@ long slungload_R_affine_rate_batch(long n, const double *z, long z_stride, const
 #if SLUNGLOAD_LANES_AVX
     if (slungload_lanes_available())
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            slungload_R_affine_rate_lanes(z + i * z_stride, z_stride, zdot + i * zdot_stride, zdot_stride, P + i * P_stride, P_stride, A_R + i * 8, B_R + i * 48, A_R_dot + i * 8, B_R_dot + i * 48);
+            if (slungload_R_affine_rate_lanes(z + i * z_stride, z_stride, zdot + i * zdot_stride, zdot_stride, P + i * P_stride, P_stride, A_R + i * 8, B_R + i * 48, A_R_dot + i * 8, B_R_dot + i * 48) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
 #endif
     for (; i < n; ++i) {
         if (slungload_R_affine_rate(z + i * z_stride, zdot + i * zdot_stride, P + i * P_stride, A_R + i * 8, B_R + i * 48, A_R_dot + i * 8, B_R_dot + i * 48) != SLUNGLOAD_OK && !first_failure)
@@ -11658,7 +11763,8 @@ long slungload_R_affine_rate_batch_checked(long n, const double *z, long z_strid
                 if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(zdot + j * zdot_stride, 18) || !slungload_all_finite(P + j * P_stride, 8) || slungload_check_domain(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
-            slungload_R_affine_rate_lanes(z + i * z_stride, z_stride, zdot + i * zdot_stride, zdot_stride, P + i * P_stride, P_stride, A_R + i * 8, B_R + i * 48, A_R_dot + i * 8, B_R_dot + i * 48);
+            if (slungload_R_affine_rate_lanes(z + i * z_stride, z_stride, zdot + i * zdot_stride, zdot_stride, P + i * P_stride, P_stride, A_R + i * 8, B_R + i * 48, A_R_dot + i * 8, B_R_dot + i * 48) != SLUNGLOAD_OK)
+                break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
                 if (!slungload_all_finite(A_R + j * 8, 8) || !slungload_all_finite(B_R + j * 48, 48) || !slungload_all_finite(A_R_dot + j * 8, 8) || !slungload_all_finite(B_R_dot + j * 48, 48))
                     break;
@@ -11763,7 +11869,7 @@ int slungload_nu_bar_rate(const double *z, const double *zdot, const double *nu,
 
 /* slungload_nu_bar_rate at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
  * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET static void slungload_nu_bar_rate_lanes(const double *z, long z_stride, const double *zdot, long zdot_stride, const double *nu, long nu_stride, const double *nudot, long nudot_stride, const double *P, long P_stride, double *nu_bar, double *nu_bar_dot)
+SLUNGLOAD_LANES_TARGET int slungload_nu_bar_rate_lanes(const double *z, long z_stride, const double *zdot, long zdot_stride, const double *nu, long nu_stride, const double *nudot, long nudot_stride, const double *P, long P_stride, double *nu_bar, double *nu_bar_dot)
 {
     slungload_v4d out;
     const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
@@ -11859,6 +11965,7 @@ SLUNGLOAD_LANES_TARGET static void slungload_nu_bar_rate_lanes(const double *z, 
     nu_bar_dot[6] = out[0], nu_bar_dot[8 + 6] = out[1], nu_bar_dot[16 + 6] = out[2], nu_bar_dot[24 + 6] = out[3];
     out = dnu_tau_psi;
     nu_bar_dot[7] = out[0], nu_bar_dot[8 + 7] = out[1], nu_bar_dot[16 + 7] = out[2], nu_bar_dot[24 + 7] = out[3];
+    return SLUNGLOAD_OK;
 }
 #endif
 
@@ -11868,7 +11975,8 @@ long slungload_nu_bar_rate_batch(long n, const double *z, long z_stride, const d
 #if SLUNGLOAD_LANES_AVX
     if (slungload_lanes_available())
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            slungload_nu_bar_rate_lanes(z + i * z_stride, z_stride, zdot + i * zdot_stride, zdot_stride, nu + i * nu_stride, nu_stride, nudot + i * nudot_stride, nudot_stride, P + i * P_stride, P_stride, nu_bar + i * 8, nu_bar_dot + i * 8);
+            if (slungload_nu_bar_rate_lanes(z + i * z_stride, z_stride, zdot + i * zdot_stride, zdot_stride, nu + i * nu_stride, nu_stride, nudot + i * nudot_stride, nudot_stride, P + i * P_stride, P_stride, nu_bar + i * 8, nu_bar_dot + i * 8) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
 #endif
     for (; i < n; ++i) {
         if (slungload_nu_bar_rate(z + i * z_stride, zdot + i * zdot_stride, nu + i * nu_stride, nudot + i * nudot_stride, P + i * P_stride, nu_bar + i * 8, nu_bar_dot + i * 8) != SLUNGLOAD_OK && !first_failure)
@@ -11905,7 +12013,8 @@ long slungload_nu_bar_rate_batch_checked(long n, const double *z, long z_stride,
                 if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(zdot + j * zdot_stride, 18) || !slungload_all_finite(nu + j * nu_stride, 6) || !slungload_all_finite(nudot + j * nudot_stride, 6) || !slungload_all_finite(P + j * P_stride, 8) || 0)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
-            slungload_nu_bar_rate_lanes(z + i * z_stride, z_stride, zdot + i * zdot_stride, zdot_stride, nu + i * nu_stride, nu_stride, nudot + i * nudot_stride, nudot_stride, P + i * P_stride, P_stride, nu_bar + i * 8, nu_bar_dot + i * 8);
+            if (slungload_nu_bar_rate_lanes(z + i * z_stride, z_stride, zdot + i * zdot_stride, zdot_stride, nu + i * nu_stride, nu_stride, nudot + i * nudot_stride, nudot_stride, P + i * P_stride, P_stride, nu_bar + i * 8, nu_bar_dot + i * 8) != SLUNGLOAD_OK)
+                break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
                 if (!slungload_all_finite(nu_bar + j * 8, 8) || !slungload_all_finite(nu_bar_dot + j * 8, 8))
                     break;
@@ -12389,7 +12498,7 @@ int slungload_input_transform_closed_form_rate(const double *z, const double *zd
 
 /* slungload_input_transform_closed_form_rate at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
  * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET static void slungload_input_transform_closed_form_rate_lanes(const double *z, long z_stride, const double *zdot, long zdot_stride, const double *nu, long nu_stride, const double *nudot, long nudot_stride, const double *P, long P_stride, double *u, double *rank_margin, double *u_dot)
+SLUNGLOAD_LANES_TARGET int slungload_input_transform_closed_form_rate_lanes(const double *z, long z_stride, const double *zdot, long zdot_stride, const double *nu, long nu_stride, const double *nudot, long nudot_stride, const double *P, long P_stride, double *u, double *rank_margin, double *u_dot)
 {
     slungload_v4d out;
     const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
@@ -12862,6 +12971,7 @@ SLUNGLOAD_LANES_TARGET static void slungload_input_transform_closed_form_rate_la
     u_dot[4] = out[0], u_dot[6 + 4] = out[1], u_dot[12 + 4] = out[2], u_dot[18 + 4] = out[3];
     out = _tmp112*d_tmp27 + _tmp115*d_tmp28 - _tmp116*_tmp32*dn2_z - _tmp116*d_tmp32*n2_z + _tmp237*_tmp9 - _tmp238*_tmp48 + _tmp239*d_tmp9 - _tmp240*d_tmp48 + _tmp27*d_tmp112 + _tmp28*d_tmp115;
     u_dot[5] = out[0], u_dot[6 + 5] = out[1], u_dot[12 + 5] = out[2], u_dot[18 + 5] = out[3];
+    return SLUNGLOAD_OK;
 }
 #endif
 
@@ -12871,7 +12981,8 @@ long slungload_input_transform_closed_form_rate_batch(long n, const double *z, l
 #if SLUNGLOAD_LANES_AVX
     if (slungload_lanes_available())
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            slungload_input_transform_closed_form_rate_lanes(z + i * z_stride, z_stride, zdot + i * zdot_stride, zdot_stride, nu + i * nu_stride, nu_stride, nudot + i * nudot_stride, nudot_stride, P + i * P_stride, P_stride, u + i * 6, rank_margin + i * 2, u_dot + i * 6);
+            if (slungload_input_transform_closed_form_rate_lanes(z + i * z_stride, z_stride, zdot + i * zdot_stride, zdot_stride, nu + i * nu_stride, nu_stride, nudot + i * nudot_stride, nudot_stride, P + i * P_stride, P_stride, u + i * 6, rank_margin + i * 2, u_dot + i * 6) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
 #endif
     for (; i < n; ++i) {
         if (slungload_input_transform_closed_form_rate(z + i * z_stride, zdot + i * zdot_stride, nu + i * nu_stride, nudot + i * nudot_stride, P + i * P_stride, u + i * 6, rank_margin + i * 2, u_dot + i * 6) != SLUNGLOAD_OK && !first_failure)
@@ -12910,7 +13021,8 @@ long slungload_input_transform_closed_form_rate_batch_checked(long n, const doub
                 if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(zdot + j * zdot_stride, 18) || !slungload_all_finite(nu + j * nu_stride, 6) || !slungload_all_finite(nudot + j * nudot_stride, 6) || !slungload_all_finite(P + j * P_stride, 8) || slungload_check_domain(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
-            slungload_input_transform_closed_form_rate_lanes(z + i * z_stride, z_stride, zdot + i * zdot_stride, zdot_stride, nu + i * nu_stride, nu_stride, nudot + i * nudot_stride, nudot_stride, P + i * P_stride, P_stride, u + i * 6, rank_margin + i * 2, u_dot + i * 6);
+            if (slungload_input_transform_closed_form_rate_lanes(z + i * z_stride, z_stride, zdot + i * zdot_stride, zdot_stride, nu + i * nu_stride, nu_stride, nudot + i * nudot_stride, nudot_stride, P + i * P_stride, P_stride, u + i * 6, rank_margin + i * 2, u_dot + i * 6) != SLUNGLOAD_OK)
+                break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
                 if (!slungload_all_finite(u + j * 6, 6) || !slungload_all_finite(rank_margin + j * 2, 2) || !slungload_all_finite(u_dot + j * 6, 6))
                     break;
@@ -13827,7 +13939,7 @@ int slungload_nu_cl_rate(const double *x, const double *xdot, const double *jets
 
 /* slungload_nu_cl_rate at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
  * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET static void slungload_nu_cl_rate_lanes(const double *x, long x_stride, const double *xdot, long xdot_stride, const double *jets, long jets_stride, const double *jets_dot, long jets_dot_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu, double *nu_dot)
+SLUNGLOAD_LANES_TARGET int slungload_nu_cl_rate_lanes(const double *x, long x_stride, const double *xdot, long xdot_stride, const double *jets, long jets_stride, const double *jets_dot, long jets_dot_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu, double *nu_dot)
 {
     slungload_v4d out;
     const slungload_v4d xp_x = {x[0], x[x_stride + 0], x[2 * x_stride + 0], x[3 * x_stride + 0]};
@@ -14731,6 +14843,7 @@ SLUNGLOAD_LANES_TARGET static void slungload_nu_cl_rate_lanes(const double *x, l
     nu_dot[4] = out[0], nu_dot[6 + 4] = out[1], nu_dot[12 + 4] = out[2], nu_dot[18 + 4] = out[3];
     out = -dx_omega_psi*k_omega_psi - 2*dx_psi*k_psi*slungload_v_cos(_tmp545);
     nu_dot[5] = out[0], nu_dot[6 + 5] = out[1], nu_dot[12 + 5] = out[2], nu_dot[18 + 5] = out[3];
+    return SLUNGLOAD_OK;
 }
 #endif
 
@@ -14740,7 +14853,8 @@ long slungload_nu_cl_rate_batch(long n, const double *x, long x_stride, const do
 #if SLUNGLOAD_LANES_AVX
     if (slungload_lanes_available())
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            slungload_nu_cl_rate_lanes(x + i * x_stride, x_stride, xdot + i * xdot_stride, xdot_stride, jets + i * jets_stride, jets_stride, jets_dot + i * jets_dot_stride, jets_dot_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, nu + i * 6, nu_dot + i * 6);
+            if (slungload_nu_cl_rate_lanes(x + i * x_stride, x_stride, xdot + i * xdot_stride, xdot_stride, jets + i * jets_stride, jets_stride, jets_dot + i * jets_dot_stride, jets_dot_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, nu + i * 6, nu_dot + i * 6) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
 #endif
     for (; i < n; ++i) {
         if (slungload_nu_cl_rate(x + i * x_stride, xdot + i * xdot_stride, jets + i * jets_stride, jets_dot + i * jets_dot_stride, P + i * P_stride, gains + i * gains_stride, nu + i * 6, nu_dot + i * 6) != SLUNGLOAD_OK && !first_failure)
@@ -14897,7 +15011,7 @@ int slungload_forced_tensions(const double *z, const double *u, const double *f,
 
 /* slungload_forced_tensions at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
  * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET static void slungload_forced_tensions_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *P, long P_stride, double *T)
+SLUNGLOAD_LANES_TARGET int slungload_forced_tensions_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *P, long P_stride, double *T)
 {
     slungload_v4d out;
     const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
@@ -14961,6 +15075,7 @@ SLUNGLOAD_LANES_TARGET static void slungload_forced_tensions_lanes(const double 
     T[0] = out[0], T[2 + 0] = out[1], T[4 + 0] = out[2], T[6 + 0] = out[3];
     out = _tmp6*(-_tmp2*_tmp3 + _tmp4*_tmp5);
     T[1] = out[0], T[2 + 1] = out[1], T[4 + 1] = out[2], T[6 + 1] = out[3];
+    return SLUNGLOAD_OK;
 }
 #endif
 
@@ -14970,7 +15085,8 @@ long slungload_forced_tensions_batch(long n, const double *z, long z_stride, con
 #if SLUNGLOAD_LANES_AVX
     if (slungload_lanes_available())
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            slungload_forced_tensions_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, f + i * f_stride, f_stride, P + i * P_stride, P_stride, T + i * 2);
+            if (slungload_forced_tensions_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, f + i * f_stride, f_stride, P + i * P_stride, P_stride, T + i * 2) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
 #endif
     for (; i < n; ++i) {
         if (slungload_forced_tensions(z + i * z_stride, u + i * u_stride, f + i * f_stride, P + i * P_stride, T + i * 2) != SLUNGLOAD_OK && !first_failure)
@@ -15005,7 +15121,8 @@ long slungload_forced_tensions_batch_checked(long n, const double *z, long z_str
                 if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(u + j * u_stride, 6) || !slungload_all_finite(f + j * f_stride, 9) || !slungload_all_finite(P + j * P_stride, 8) || 0)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
-            slungload_forced_tensions_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, f + i * f_stride, f_stride, P + i * P_stride, P_stride, T + i * 2);
+            if (slungload_forced_tensions_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, f + i * f_stride, f_stride, P + i * P_stride, P_stride, T + i * 2) != SLUNGLOAD_OK)
+                break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
                 if (!slungload_all_finite(T + j * 2, 2))
                     break;
@@ -15123,7 +15240,7 @@ int slungload_forced_vector_field(const double *z, const double *u, const double
 
 /* slungload_forced_vector_field at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
  * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET static void slungload_forced_vector_field_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *P, long P_stride, double *zdot)
+SLUNGLOAD_LANES_TARGET int slungload_forced_vector_field_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *P, long P_stride, double *zdot)
 {
     slungload_v4d out;
     const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
@@ -15234,6 +15351,7 @@ SLUNGLOAD_LANES_TARGET static void slungload_forced_vector_field_lanes(const dou
     zdot[16] = out[0], zdot[18 + 16] = out[1], zdot[36 + 16] = out[2], zdot[54 + 16] = out[3];
     out = _tmp11*inv_m2 - _tmp18*k2 - g;
     zdot[17] = out[0], zdot[18 + 17] = out[1], zdot[36 + 17] = out[2], zdot[54 + 17] = out[3];
+    return SLUNGLOAD_OK;
 }
 #endif
 
@@ -15243,7 +15361,8 @@ long slungload_forced_vector_field_batch(long n, const double *z, long z_stride,
 #if SLUNGLOAD_LANES_AVX
     if (slungload_lanes_available())
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            slungload_forced_vector_field_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, f + i * f_stride, f_stride, P + i * P_stride, P_stride, zdot + i * 18);
+            if (slungload_forced_vector_field_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, f + i * f_stride, f_stride, P + i * P_stride, P_stride, zdot + i * 18) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
 #endif
     for (; i < n; ++i) {
         if (slungload_forced_vector_field(z + i * z_stride, u + i * u_stride, f + i * f_stride, P + i * P_stride, zdot + i * 18) != SLUNGLOAD_OK && !first_failure)
@@ -15278,7 +15397,8 @@ long slungload_forced_vector_field_batch_checked(long n, const double *z, long z
                 if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(u + j * u_stride, 6) || !slungload_all_finite(f + j * f_stride, 9) || !slungload_all_finite(P + j * P_stride, 8) || 0)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
-            slungload_forced_vector_field_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, f + i * f_stride, f_stride, P + i * P_stride, P_stride, zdot + i * 18);
+            if (slungload_forced_vector_field_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, f + i * f_stride, f_stride, P + i * P_stride, P_stride, zdot + i * 18) != SLUNGLOAD_OK)
+                break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
                 if (!slungload_all_finite(zdot + j * 18, 18))
                     break;
@@ -15442,12 +15562,15 @@ void slungload_project(const double *z, const double *P, double *out)
 /* The rank check of the closed-form solve: B_R is singular where the rows of either 2 x 2 block are
  * parallel to within SLUNGLOAD_RANK_TOL (rank_margin = sin^2 of their angle), or the solution is not
  * finite (SPEC sec. 5).  u and u_dot (NULL: none) are NaN then. */
-static int rank_checked(const double *margin, double *u, double *u_dot)
+static int rank_ok(const double *margin, const double *u)
 {
     const double tol = SLUNGLOAD_RANK_TOL * SLUNGLOAD_RANK_TOL;
-    if (margin[0] > tol && margin[1] > tol && slungload_all_finite(u, SLUNGLOAD_U_SIZE) &&
-        (u_dot == NULL || slungload_all_finite(u_dot, SLUNGLOAD_U_SIZE)))
-        return SLUNGLOAD_OK;
+    return margin[0] > tol && margin[1] > tol && slungload_all_finite(u, SLUNGLOAD_U_SIZE);
+}
+
+static int rank_checked(const double *margin, double *u, double *u_dot)
+{
+    if (rank_ok(margin, u) && (u_dot == NULL || slungload_all_finite(u_dot, SLUNGLOAD_U_SIZE))) return SLUNGLOAD_OK;
     slungload_fill_nan(u, SLUNGLOAD_U_SIZE);
     if (u_dot != NULL) slungload_fill_nan(u_dot, SLUNGLOAD_U_SIZE);
     return SLUNGLOAD_SINGULAR;
@@ -15480,6 +15603,48 @@ int slungload_closed_loop_input(const double *z, const double *jets, const doubl
     slungload_input_transform_closed_form(z, nu, P, u, margin);
     return rank_checked(margin, u, NULL);
 }
+
+#if SLUNGLOAD_LANES_AVX
+/* The two composites at SLUNGLOAD_LANES points (their batches' AVX2 path; strides as the batches'):
+ * Z~ point by point, the generated kernels' lanes, the rank check point by point.  SLUNGLOAD_OK when
+ * every lane is; otherwise the batch redoes the block point by point, which records the failure. */
+static int lanes_in_domain(const double *z, long z_stride, const double *P, long P_stride)
+{
+    int j;
+    for (j = 0; j < SLUNGLOAD_LANES; ++j)
+        if (slungload_check_domain(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK) return 0;
+    return 1;
+}
+
+static int lanes_rank_ok(const double *margin, const double *u)
+{
+    int j;
+    for (j = 0; j < SLUNGLOAD_LANES; ++j)
+        if (!rank_ok(margin + 2 * j, u + SLUNGLOAD_U_SIZE * j)) return 0;
+    return 1;
+}
+
+int slungload_input_transform_lanes(const double *z, long z_stride, const double *nu, long nu_stride, const double *P,
+                                    long P_stride, double *u)
+{
+    double margin[2 * SLUNGLOAD_LANES];
+    if (!lanes_in_domain(z, z_stride, P, P_stride)) return SLUNGLOAD_OUTSIDE_DOMAIN;
+    slungload_input_transform_closed_form_lanes(z, z_stride, nu, nu_stride, P, P_stride, u, margin);
+    return lanes_rank_ok(margin, u) ? SLUNGLOAD_OK : SLUNGLOAD_SINGULAR;
+}
+
+int slungload_closed_loop_input_lanes(const double *z, long z_stride, const double *jets, long jets_stride,
+                                      const double *P, long P_stride, const double *gains, long gains_stride,
+                                      double *u)
+{
+    double x[SLUNGLOAD_LANES * SLUNGLOAD_X_SIZE], nu[SLUNGLOAD_LANES * SLUNGLOAD_NU_SIZE], margin[2 * SLUNGLOAD_LANES];
+    if (!lanes_in_domain(z, z_stride, P, P_stride)) return SLUNGLOAD_OUTSIDE_DOMAIN;
+    slungload_state_transform_lanes(z, z_stride, P, P_stride, x);
+    slungload_nu_cl_lanes(x, SLUNGLOAD_X_SIZE, jets, jets_stride, P, P_stride, gains, gains_stride, nu);
+    slungload_input_transform_closed_form_lanes(z, z_stride, nu, SLUNGLOAD_NU_SIZE, P, P_stride, u, margin);
+    return lanes_rank_ok(margin, u) ? SLUNGLOAD_OK : SLUNGLOAD_SINGULAR;
+}
+#endif
 
 /* u_cl and its rate along zdot: the forward-mode rate of the closed-form ubar along (zdot, nu_dot),
  * nu_dot the rate of nu_cl along (Dg zdot, the trajectory's rate) (SPEC sec. 8) */

@@ -106,7 +106,11 @@ def test_broadcasting_of_params_against_batch(kernels):
     assert kernels.state_transform(np.zeros((0, 18)), PAPER_P).shape == (0, 16)
 
 
-@pytest.mark.parametrize("name", [k["name"] for k in slc.load_kernels("c").manifest["kernels"] if not k["composite"]])
+LANE_COMPOSITES = ("input_transform", "closed_loop_input")  # composites with a hand-written lanes body
+
+
+@pytest.mark.parametrize("name", [k["name"] for k in slc.load_kernels("c").manifest["kernels"]
+                                  if not k["composite"] or k["name"] in LANE_COMPOSITES])
 def test_the_batch_lanes_give_the_one_point_bits(kc, name):
     """Batches run SLUNGLOAD_LANES points at a time on AVX2 (the lanes of each kernel): every output
     equals the one-point kernel's bit for bit, in full blocks, in the remainder, with broadcast
@@ -143,3 +147,14 @@ def test_the_lanes_run_where_the_cpu_has_avx2(kc):
     with open("/proc/cpuinfo") as fh:
         avx2 = " avx2" in fh.read()
     assert kc.lib.slungload_lanes_available() == int(avx2)
+
+
+@pytest.mark.parametrize("name", LANE_COMPOSITES)
+def test_a_failing_point_inside_a_block_of_lanes_is_found_and_named(kc, name):
+    """A point outside Z~ in the middle of a block: the lanes hand the block back, point by point finds it."""
+    meta = next(k for k in kc.manifest["kernels"] if k["name"] == name)
+    args = _random_args(meta, np.random.default_rng(3), 9)
+    z, P = args[0].copy(), args[2]  # (z, nu, P) and (z, jets, P, gains)
+    z[5, 6:9] = z[5, 0:3] + (z[5, 3:6] - z[5, 0:3]) * P[5, 4] / P[5, 3]  # n2 = n1: theta = 0
+    with pytest.raises(slc.DomainError, match=r"index \(5,\)"):
+        getattr(kc, name)(z, *args[1:])

@@ -10,12 +10,15 @@
 /* The rank check of the closed-form solve: B_R is singular where the rows of either 2 x 2 block are
  * parallel to within SLUNGLOAD_RANK_TOL (rank_margin = sin^2 of their angle), or the solution is not
  * finite (SPEC sec. 5).  u and u_dot (NULL: none) are NaN then. */
-static int rank_checked(const double *margin, double *u, double *u_dot)
+static int rank_ok(const double *margin, const double *u)
 {
     const double tol = SLUNGLOAD_RANK_TOL * SLUNGLOAD_RANK_TOL;
-    if (margin[0] > tol && margin[1] > tol && slungload_all_finite(u, SLUNGLOAD_U_SIZE) &&
-        (u_dot == NULL || slungload_all_finite(u_dot, SLUNGLOAD_U_SIZE)))
-        return SLUNGLOAD_OK;
+    return margin[0] > tol && margin[1] > tol && slungload_all_finite(u, SLUNGLOAD_U_SIZE);
+}
+
+static int rank_checked(const double *margin, double *u, double *u_dot)
+{
+    if (rank_ok(margin, u) && (u_dot == NULL || slungload_all_finite(u_dot, SLUNGLOAD_U_SIZE))) return SLUNGLOAD_OK;
     slungload_fill_nan(u, SLUNGLOAD_U_SIZE);
     if (u_dot != NULL) slungload_fill_nan(u_dot, SLUNGLOAD_U_SIZE);
     return SLUNGLOAD_SINGULAR;
@@ -48,6 +51,48 @@ int slungload_closed_loop_input(const double *z, const double *jets, const doubl
     slungload_input_transform_closed_form(z, nu, P, u, margin);
     return rank_checked(margin, u, NULL);
 }
+
+#if SLUNGLOAD_LANES_AVX
+/* The two composites at SLUNGLOAD_LANES points (their batches' AVX2 path; strides as the batches'):
+ * Z~ point by point, the generated kernels' lanes, the rank check point by point.  SLUNGLOAD_OK when
+ * every lane is; otherwise the batch redoes the block point by point, which records the failure. */
+static int lanes_in_domain(const double *z, long z_stride, const double *P, long P_stride)
+{
+    int j;
+    for (j = 0; j < SLUNGLOAD_LANES; ++j)
+        if (slungload_check_domain(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK) return 0;
+    return 1;
+}
+
+static int lanes_rank_ok(const double *margin, const double *u)
+{
+    int j;
+    for (j = 0; j < SLUNGLOAD_LANES; ++j)
+        if (!rank_ok(margin + 2 * j, u + SLUNGLOAD_U_SIZE * j)) return 0;
+    return 1;
+}
+
+int slungload_input_transform_lanes(const double *z, long z_stride, const double *nu, long nu_stride, const double *P,
+                                    long P_stride, double *u)
+{
+    double margin[2 * SLUNGLOAD_LANES];
+    if (!lanes_in_domain(z, z_stride, P, P_stride)) return SLUNGLOAD_OUTSIDE_DOMAIN;
+    slungload_input_transform_closed_form_lanes(z, z_stride, nu, nu_stride, P, P_stride, u, margin);
+    return lanes_rank_ok(margin, u) ? SLUNGLOAD_OK : SLUNGLOAD_SINGULAR;
+}
+
+int slungload_closed_loop_input_lanes(const double *z, long z_stride, const double *jets, long jets_stride,
+                                      const double *P, long P_stride, const double *gains, long gains_stride,
+                                      double *u)
+{
+    double x[SLUNGLOAD_LANES * SLUNGLOAD_X_SIZE], nu[SLUNGLOAD_LANES * SLUNGLOAD_NU_SIZE], margin[2 * SLUNGLOAD_LANES];
+    if (!lanes_in_domain(z, z_stride, P, P_stride)) return SLUNGLOAD_OUTSIDE_DOMAIN;
+    slungload_state_transform_lanes(z, z_stride, P, P_stride, x);
+    slungload_nu_cl_lanes(x, SLUNGLOAD_X_SIZE, jets, jets_stride, P, P_stride, gains, gains_stride, nu);
+    slungload_input_transform_closed_form_lanes(z, z_stride, nu, SLUNGLOAD_NU_SIZE, P, P_stride, u, margin);
+    return lanes_rank_ok(margin, u) ? SLUNGLOAD_OK : SLUNGLOAD_SINGULAR;
+}
+#endif
 
 /* u_cl and its rate along zdot: the forward-mode rate of the closed-form ubar along (zdot, nu_dot),
  * nu_dot the rate of nu_cl along (Dg zdot, the trajectory's rate) (SPEC sec. 8) */
