@@ -17,7 +17,7 @@ import numpy as np
 
 from . import _cbuild, _clib
 from .arrays import all_finite, as_real_array, batch_shape, first_index
-from .errors import AttitudeLawError, DomainError, SingularTransformError
+from .errors import AttitudeLawError, DomainError, SingularTransformError, SlungloadError
 from ._generated import _manifest, _numpy_module, generated_dir
 from .layout import STATUS, Z
 from .params import _VALID, _VALID_GAINS, Gains, Params, _known, gain_array, param_array
@@ -68,9 +68,14 @@ class Kernel:
         if len(args) != len(self.inputs):
             names = ", ".join(a["name"] for a in self.inputs)
             raise TypeError(f"{self.name}() takes {len(self.inputs)} arguments ({names}); got {len(args)}")
+        tried = False  # the checked C batch ran already, and a check failed
+        if self._checked_batch is not None:
+            outs, tried = self._fast_batch(args)
+            if outs is not None:
+                return outs[0] if len(outs) == 1 else tuple(outs)
         arrays = {a["name"]: _convert(a, v) for a, v in zip(self.inputs, args)}
         batch = batch_shape(arrays)
-        if self._checked_batch is not None and batch != ():
+        if self._checked_batch is not None and batch != () and not tried:
             outs, first_failure = self._checked_batch(arrays, batch)
             if first_failure is None:
                 return outs[0] if len(outs) == 1 else tuple(outs)
@@ -117,6 +122,32 @@ class Kernel:
             arrays.append(a)
         outs, status = self._checked(arrays)
         return None if status else outs
+
+    def _fast_batch(self, args):
+        """A batch whose arrays (other than P and gains, validated as always) are float64 of the right
+        width: their finiteness is left to the C checked batch, which checks it with Z~ and the
+        outputs.  ``(outputs, True)``, or ``(None, ran)`` when anything asks for the full path (another
+        type, one state, a failed check: ``ran``), which then converts, checks and words the error."""
+        arrays = {}
+        for meta, a in zip(self.inputs, args):
+            name = meta["name"]
+            if name in ("P", "gains"):
+                try:
+                    arrays[name] = _convert(meta, a)
+                except SlungloadError:  # the full path reports the first bad argument, in order
+                    return None, False
+            elif type(a) is np.ndarray and a.dtype == np.float64 and a.ndim and a.shape[-1] == meta["size"]:
+                arrays[name] = a
+            else:
+                return None, False
+        try:
+            batch = batch_shape(arrays)
+        except SlungloadError:
+            return None, False
+        if batch == () or 0 in batch:  # an empty batch checks nothing in C: the full path checks the arguments
+            return None, False
+        outs, first_failure = self._checked_batch(arrays, batch)
+        return (outs, True) if first_failure is None else (None, True)
 
     def _check_domain(self, arrays, batch):
         requires = self.meta.get("requires", "")
