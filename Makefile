@@ -64,6 +64,7 @@ example-c:
 
 # The README's study: sweeps of studies/*.toml -> docs/study/ (figures, tables)
 study: $(STAMP)
+	rm -rf results/study  # every run computed by these kernels (a sweep refuses to resume other kernels' runs)
 	for s in taut_region yaw_offset mismatch_wind; do \
 	  $(VENV)/bin/slungload sweep --spec studies/$$s.toml --out results/study/$$s --no-progress || exit 1; \
 	done

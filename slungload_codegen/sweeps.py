@@ -53,6 +53,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ._generated import manifest
 from .layout import X, Z
 from ._process import pid_alive
 from .errors import DomainError, ParameterError
@@ -318,7 +319,8 @@ def sweep(spec, out_dir=None, executor: Executor | None = None, progress: bool |
     out_dir : path, optional
         Where ``runs.csv`` (written as runs finish), ``results.csv`` (sorted, with the run
         parameters), ``summary.json`` and the figures go.  Rerunning the same spec into the
-        same folder skips the runs already written.
+        same folder skips the runs already written, if the same kernels (``generated/``'s source
+        hash, recorded in ``spec.json``) computed them; a folder of other kernels is refused.
     executor : concurrent.futures.Executor, optional
         Where the chunks run: a Dask ``Client(...).get_executor()``, a ProcessPoolExecutor, …
         By default a thread pool with one thread per CPU (the C stepper releases the GIL).
@@ -347,6 +349,7 @@ def sweep(spec, out_dir=None, executor: Executor | None = None, progress: bool |
 
 def _sweep(spec, params, out, executor, progress, backend) -> SweepResult:
     h = spec_hash(spec)
+    kernels = manifest()["source_hash"]  # the derivation the runs are computed with
     done: dict = {}
     if out is not None:
         stamp = out / "spec.json"
@@ -361,9 +364,18 @@ def _sweep(spec, params, out, executor, progress, backend) -> SweepResult:
             if previous.get("hash") != h:
                 raise ParameterError(f"{out} holds a different sweep (spec hash {previous.get('hash')}, this one {h}); "
                                      "use another folder")
+            if previous.get("kernels") != kernels:  # rows of two derivations would mix without a word
+                was = str(previous.get("kernels") or "not recorded")[:12]
+                raise ParameterError(f"{out} holds runs of this sweep computed by other kernels (generated/ source "
+                                     f"hash {was}, now {kernels[:12]}); use another folder, or remove it to "
+                                     "compute every run with these")
         done = _read_rows(out / "runs.csv", h)  # refuses rows of another spec, spec.json or not
+        if done and not stamp.exists():
+            raise ParameterError(f"{out / 'runs.csv'} holds runs of this sweep but no spec.json records the kernels "
+                                 "that computed them; use another folder, or remove it to compute every run anew")
         if not stamp.exists():
-            _write_atomic(stamp, json.dumps({"hash": h, "spec": spec}, indent=1, default=float) + "\n")
+            _write_atomic(stamp, json.dumps({"hash": h, "kernels": kernels, "spec": spec}, indent=1, default=float)
+                          + "\n")
     todo = [p for p in params if p["run"] not in done]
     size = max(1, int(spec["chunk_size"]))
     chunks = [todo[i : i + size] for i in range(0, len(todo), size)]

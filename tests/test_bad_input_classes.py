@@ -61,6 +61,25 @@ def test_a_folder_without_spec_json_does_not_adopt_another_specs_rows(tmp_path):
         sweep({"t_final": 0.3, "axes": AXIS}, out_dir=out)
 
 
+def test_a_folder_of_other_kernels_is_not_resumed(tmp_path):
+    """Resuming reuses rows only if the same derivation computed them: rows of two versions of the
+    kernels would otherwise mix in one table without a word."""
+    out = tmp_path / "s"
+    spec = {"t_final": 0.2, "axes": AXIS}
+    sweep(spec, out_dir=out)
+    assert sweep(spec, out_dir=out).computed == 0  # the same kernels: resumed
+    stamp = json.loads((out / "spec.json").read_text())
+    for kernels in ("0123456789abcdef" * 4, None):
+        changed = dict(stamp, kernels=kernels) if kernels else {k: v for k, v in stamp.items() if k != "kernels"}
+        (out / "spec.json").write_text(json.dumps(changed))
+        with pytest.raises(slc.ParameterError, match=r"computed by other kernels \(generated/ source hash "
+                                                     + (r"0123456789ab" if kernels else r"not recorded")):
+            sweep(spec, out_dir=out)
+    (out / "spec.json").unlink()
+    with pytest.raises(slc.ParameterError, match="no spec.json records the kernels"):
+        sweep(spec, out_dir=out)
+
+
 @pytest.mark.parametrize("content", ["", "[1, 2]", "{not json"])
 def test_a_broken_spec_json_is_named(tmp_path, content):
     out = tmp_path / "s"
