@@ -68,18 +68,13 @@ class Kernel:
         if len(args) != len(self.inputs):
             names = ", ".join(a["name"] for a in self.inputs)
             raise TypeError(f"{self.name}() takes {len(self.inputs)} arguments ({names}); got {len(args)}")
-        tried = False  # the checked C batch ran already, and a check failed
         if self._checked_batch is not None:
-            outs, tried = self._fast_batch(args)
+            outs = self._fast_batch(args)
             if outs is not None:
                 return outs[0] if len(outs) == 1 else tuple(outs)
+        # the full path: it converts and checks in argument order, and words the first error
         arrays = {a["name"]: _convert(a, v) for a, v in zip(self.inputs, args)}
         batch = batch_shape(arrays)
-        if self._checked_batch is not None and batch != () and not tried:
-            outs, first_failure = self._checked_batch(arrays, batch)
-            if first_failure is None:
-                return outs[0] if len(outs) == 1 else tuple(outs)
-            # a check failed: the full path below finds the same state and words the error
         if not self.meta["composite"]:  # composites check the domain themselves (status 3)
             self._check_domain(arrays, batch)
         if self.backend == "c":  # C raises no floating-point warnings
@@ -124,30 +119,27 @@ class Kernel:
         return None if status else outs
 
     def _fast_batch(self, args):
-        """A batch whose arrays (other than P and gains, validated as always) are float64 of the right
-        width: their finiteness is left to the C checked batch, which checks it with Z~ and the
-        outputs.  ``(outputs, True)``, or ``(None, ran)`` when anything asks for the full path (another
-        type, one state, a failed check: ``ran``), which then converts, checks and words the error."""
+        """A batch through the C checked batch, which checks the inputs' finiteness, Z~ and the
+        outputs' finiteness: float64 arrays of the right width (other than P and gains, validated as
+        always) go as they are, the others converted and checked as on the full path.  None when
+        anything asks for the full path (a bad argument, one state, an empty batch, where C checks
+        nothing, or a failed check), which then checks in argument order and words the error."""
         arrays = {}
-        for meta, a in zip(self.inputs, args):
-            name = meta["name"]
-            if name in ("P", "gains"):
-                try:
-                    arrays[name] = _convert(meta, a)
-                except SlungloadError:  # the full path reports the first bad argument, in order
-                    return None, False
-            elif type(a) is np.ndarray and a.dtype == np.float64 and a.ndim and a.shape[-1] == meta["size"]:
-                arrays[name] = a
-            else:
-                return None, False
         try:
+            for meta, a in zip(self.inputs, args):
+                name = meta["name"]
+                if (name not in ("P", "gains") and type(a) is np.ndarray and a.dtype == np.float64 and a.ndim
+                        and a.shape[-1] == meta["size"]):
+                    arrays[name] = a  # its finiteness is checked in C
+                else:
+                    arrays[name] = _convert(meta, a)
             batch = batch_shape(arrays)
-        except SlungloadError:
-            return None, False
-        if batch == () or 0 in batch:  # an empty batch checks nothing in C: the full path checks the arguments
-            return None, False
+        except SlungloadError:  # the full path reports the first bad argument, in order
+            return None
+        if batch == () or 0 in batch:
+            return None
         outs, first_failure = self._checked_batch(arrays, batch)
-        return (outs, True) if first_failure is None else (None, True)
+        return outs if first_failure is None else None
 
     def _check_domain(self, arrays, batch):
         requires = self.meta.get("requires", "")
