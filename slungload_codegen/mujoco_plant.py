@@ -368,6 +368,12 @@ def run(ctrl, spec, z0, P, plant: MujocoPlant, t_final: float, period: float, su
                 "attitude": "an attitude controller (AttitudeController, SPEC §8)"}[plant.output()]
         raise ParameterError(f"MujocoPlant(vehicles={plant.vehicles!r}) flies {want}; this controller's output is "
                              f"{spec.output!r}")
+    # a controller that refuses states off the manifold (the paper's laws and slc.controller(fn) by
+    # default, and any that declares nothing) stops the run at the first such measurement (a slack
+    # cable); one that declares "project" acts on the projection (the rule of control.off_manifold_policy)
+    refuses = off_manifold_policy(ctrl) == "refuse"
+    if refuses and plant.has_noise():
+        raise noise_refused("MujocoPlant")
     n, m = _n_steps(t_final, period), substeps
     h = period / m
     Pt = plant.true_params(P)
@@ -387,12 +393,6 @@ def run(ctrl, spec, z0, P, plant: MujocoPlant, t_final: float, period: float, su
     tau_max = np.broadcast_to(np.asarray(quad.torque_limit, dtype=float), (3,))
     inner = max(1, round(1.0 / (quad.attitude_rate * h)))  # engine steps per inner-loop update
     k_r = float(ctrl.G[GAINS.k_r]) if rigid and hasattr(ctrl, "G") else 0.0
-    # a controller that refuses states off the manifold (the paper's laws and slc.controller(fn) by
-    # default, and any that declares nothing) stops the run at the first such measurement (a slack
-    # cable); one that declares "project" acts on the projection (the rule of control.off_manifold_policy)
-    refuses = off_manifold_policy(ctrl) == "refuse"
-    if refuses and noise is not None:
-        raise noise_refused("MujocoPlant")
 
     zs, records, Ts, saturated = [], [], [], []
     shortening = np.zeros((n * m + 1, 2))
@@ -472,17 +472,16 @@ def run(ctrl, spec, z0, P, plant: MujocoPlant, t_final: float, period: float, su
     nv = len(zs)
     z_arr = np.array(zs).reshape(nv, width)
     T_arr = np.array(Ts).reshape(nv, 2)
-    with np.errstate(all="ignore"):
-        zp = project(z_arr[:, : Z.size], Pt) if nv else z_arr[:, : Z.size]
+    with np.errstate(all="ignore"):  # g of the engine's states, projected (a slack cable is off the manifold)
+        x = kernels.state_transform(project(z_arr[:, : Z.size], Pt), Pt) if nv else np.zeros((0, X.size))
     if rigid:
         v = np.array([r[0] for r in records]).reshape(nv, V.size)
         u_cl = np.array([r[1] if len(r) > 1 else np.full(6, np.nan) for r in records]).reshape(nv, 6)
         r_star = np.array([r[2] if len(r) > 2 else np.full(6, np.nan) for r in records]).reshape(nv, 6)
-        res = _attitude_result(kernels, P, period, "rk4", z_arr, v, u_cl, r_star, T_arr, status, wall)
+        res = _attitude_result(kernels, P, period, "rk4", z_arr, v, u_cl, r_star, T_arr, status, wall, x=x)
     else:
         res = _force_result(kernels, Pt, period, "rk4", z_arr, np.array([r[0] for r in records]).reshape(nv, 6),
-                            T_arr, status, wall)
-    res.x = kernels.state_transform(zp, Pt) if nv else np.zeros((0, X.size))
+                            T_arr, status, wall, x=x)
     res.saturated = np.array(saturated, dtype=bool)
     res.control_rate, res.substeps = 1.0 / period, m
     res.plant = "mujoco-" + plant.vehicles

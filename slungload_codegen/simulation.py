@@ -326,14 +326,20 @@ def _check_initial_state(z0: np.ndarray, P: np.ndarray) -> None:
                 raise DomainError(f"initial state: |r{i}| = {norm:.6g}, expected 1 (a unit thrust direction)")
 
 
-def _force_result(k, P, dt, method, z, u, T, status, wall) -> SimulationResult:
+def _transformed(k, P, z, x):
+    """``x = g(z)`` of the samples, unless the caller has it (the MuJoCo loop: g of the projections)."""
+    if x is not None:
+        return x
+    return k.state_transform(z, P) if len(z) else np.zeros((0, X.size))
+
+
+def _force_result(k, P, dt, method, z, u, T, status, wall, x=None) -> SimulationResult:
     n = len(z)
-    return SimulationResult(t=np.arange(n) * dt, z=z, u=u, tensions=T,
-                            x=k.state_transform(z, P) if n else np.zeros((0, X.size)), status=status,
+    return SimulationResult(t=np.arange(n) * dt, z=z, u=u, tensions=T, x=_transformed(k, P, z, x), status=status,
                             method=method, dt=float(dt), wall_time=wall)
 
 
-def _attitude_result(k, P, dt, method, zbar, v, u_cl, r_star, T, status, wall) -> AttitudeSimulationResult:
+def _attitude_result(k, P, dt, method, zbar, v, u_cl, r_star, T, status, wall, x=None) -> AttitudeSimulationResult:
     n = len(zbar)
     r = (zbar[:, ZBAR.r1], zbar[:, ZBAR.r2])
     rs = (r_star[:, 0:3], r_star[:, 3:6])
@@ -344,7 +350,7 @@ def _attitude_result(k, P, dt, method, zbar, v, u_cl, r_star, T, status, wall) -
     z = zbar[:, : Z.size]
     return AttitudeSimulationResult(
         t=np.arange(n) * dt, z=z, u=forces, tensions=T,
-        x=k.state_transform(z, P) if n else np.zeros((0, X.size)), status=status, method=method, dt=float(dt),
+        x=_transformed(k, P, z, x), status=status, method=method, dt=float(dt),
         wall_time=wall, zbar=zbar, thrust=v[:, [V.U1, V.U2]], omega_r=np.concatenate([v[:, V.omega_r1],
                                                                                     v[:, V.omega_r2]], axis=1),
         gamma=gamma, u_cl=u_cl, r_star=r_star)
