@@ -187,16 +187,27 @@ long slungload_tensions_batch(long n, const double *z, long z_stride, const doub
     return first_failure;
 }
 
-int slungload_tensions_checked(const double *z, const double *u, const double *P, double *T)
+/* the checks of slungload_tensions_checked before and after the kernel (one point) */
+static int slungload_tensions_inputs_ok(const double *z, const double *u, const double *P)
 {
-    int status;
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(u, 6)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_tensions_outputs_finite(const double *T)
+{
+    return slungload_all_finite(T, 2);
+}
+
+int slungload_tensions_checked(const double *z, const double *u, const double *P, double *T)
+{
+    int status = slungload_tensions_inputs_ok(z, u, P);
+    if (status != SLUNGLOAD_OK) return status;
     status = slungload_tensions(z, u, P, T);
     if (status != SLUNGLOAD_OK) return status;
-    if (!slungload_all_finite(T, 2)) return SLUNGLOAD_NOT_FINITE;
-    return SLUNGLOAD_OK;
+    return slungload_tensions_outputs_finite(T) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
 long slungload_tensions_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *T)
@@ -209,13 +220,13 @@ long slungload_tensions_batch_checked(long n, const double *z, long z_stride, co
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
             long j;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(u + j * u_stride, 6) || !slungload_all_finite(P + j * P_stride, 8) || 0)
+                if (slungload_tensions_inputs_ok(z + j * z_stride, u + j * u_stride, P + j * P_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
             if (slungload_tensions_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, T + i * 2) != SLUNGLOAD_OK)
                 break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(T + j * 2, 2))
+                if (!slungload_tensions_outputs_finite(T + j * 2))
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
         }
@@ -430,16 +441,27 @@ long slungload_vector_field_batch(long n, const double *z, long z_stride, const 
     return first_failure;
 }
 
-int slungload_vector_field_checked(const double *z, const double *u, const double *P, double *zdot)
+/* the checks of slungload_vector_field_checked before and after the kernel (one point) */
+static int slungload_vector_field_inputs_ok(const double *z, const double *u, const double *P)
 {
-    int status;
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(u, 6)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_vector_field_outputs_finite(const double *zdot)
+{
+    return slungload_all_finite(zdot, 18);
+}
+
+int slungload_vector_field_checked(const double *z, const double *u, const double *P, double *zdot)
+{
+    int status = slungload_vector_field_inputs_ok(z, u, P);
+    if (status != SLUNGLOAD_OK) return status;
     status = slungload_vector_field(z, u, P, zdot);
     if (status != SLUNGLOAD_OK) return status;
-    if (!slungload_all_finite(zdot, 18)) return SLUNGLOAD_NOT_FINITE;
-    return SLUNGLOAD_OK;
+    return slungload_vector_field_outputs_finite(zdot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
 long slungload_vector_field_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *zdot)
@@ -452,13 +474,13 @@ long slungload_vector_field_batch_checked(long n, const double *z, long z_stride
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
             long j;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(u + j * u_stride, 6) || !slungload_all_finite(P + j * P_stride, 8) || 0)
+                if (slungload_vector_field_inputs_ok(z + j * z_stride, u + j * u_stride, P + j * P_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
             if (slungload_vector_field_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, zdot + i * 18) != SLUNGLOAD_OK)
                 break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(zdot + j * 18, 18))
+                if (!slungload_vector_field_outputs_finite(zdot + j * 18))
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
         }
@@ -2593,17 +2615,27 @@ long slungload_vector_field_jacobian_batch(long n, const double *z, long z_strid
     return first_failure;
 }
 
-int slungload_vector_field_jacobian_checked(const double *z, const double *u, const double *P, double *dZ_dz, double *dZ_du)
+/* the checks of slungload_vector_field_jacobian_checked before and after the kernel (one point) */
+static int slungload_vector_field_jacobian_inputs_ok(const double *z, const double *u, const double *P)
 {
-    int status;
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(u, 6)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_vector_field_jacobian_outputs_finite(const double *dZ_dz, const double *dZ_du)
+{
+    return slungload_all_finite(dZ_dz, 324) && slungload_all_finite(dZ_du, 108);
+}
+
+int slungload_vector_field_jacobian_checked(const double *z, const double *u, const double *P, double *dZ_dz, double *dZ_du)
+{
+    int status = slungload_vector_field_jacobian_inputs_ok(z, u, P);
+    if (status != SLUNGLOAD_OK) return status;
     status = slungload_vector_field_jacobian(z, u, P, dZ_dz, dZ_du);
     if (status != SLUNGLOAD_OK) return status;
-    if (!slungload_all_finite(dZ_dz, 324)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(dZ_du, 108)) return SLUNGLOAD_NOT_FINITE;
-    return SLUNGLOAD_OK;
+    return slungload_vector_field_jacobian_outputs_finite(dZ_dz, dZ_du) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
 long slungload_vector_field_jacobian_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *dZ_dz, double *dZ_du)
@@ -2616,13 +2648,13 @@ long slungload_vector_field_jacobian_batch_checked(long n, const double *z, long
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
             long j;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(u + j * u_stride, 6) || !slungload_all_finite(P + j * P_stride, 8) || 0)
+                if (slungload_vector_field_jacobian_inputs_ok(z + j * z_stride, u + j * u_stride, P + j * P_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
             if (slungload_vector_field_jacobian_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, dZ_dz + i * 324, dZ_du + i * 108) != SLUNGLOAD_OK)
                 break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(dZ_dz + j * 324, 324) || !slungload_all_finite(dZ_du + j * 108, 108))
+                if (!slungload_vector_field_jacobian_outputs_finite(dZ_dz + j * 324, dZ_du + j * 108))
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
         }
@@ -3245,16 +3277,26 @@ long slungload_vector_field_affine_batch(long n, const double *z, long z_stride,
     return first_failure;
 }
 
-int slungload_vector_field_affine_checked(const double *z, const double *P, double *A, double *B)
+/* the checks of slungload_vector_field_affine_checked before and after the kernel (one point) */
+static int slungload_vector_field_affine_inputs_ok(const double *z, const double *P)
 {
-    int status;
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_vector_field_affine_outputs_finite(const double *A, const double *B)
+{
+    return slungload_all_finite(A, 18) && slungload_all_finite(B, 108);
+}
+
+int slungload_vector_field_affine_checked(const double *z, const double *P, double *A, double *B)
+{
+    int status = slungload_vector_field_affine_inputs_ok(z, P);
+    if (status != SLUNGLOAD_OK) return status;
     status = slungload_vector_field_affine(z, P, A, B);
     if (status != SLUNGLOAD_OK) return status;
-    if (!slungload_all_finite(A, 18)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(B, 108)) return SLUNGLOAD_NOT_FINITE;
-    return SLUNGLOAD_OK;
+    return slungload_vector_field_affine_outputs_finite(A, B) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
 long slungload_vector_field_affine_batch_checked(long n, const double *z, long z_stride, const double *P, long P_stride, double *A, double *B)
@@ -3267,13 +3309,13 @@ long slungload_vector_field_affine_batch_checked(long n, const double *z, long z
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
             long j;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(P + j * P_stride, 8) || 0)
+                if (slungload_vector_field_affine_inputs_ok(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
             if (slungload_vector_field_affine_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, A + i * 18, B + i * 108) != SLUNGLOAD_OK)
                 break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(A + j * 18, 18) || !slungload_all_finite(B + j * 108, 108))
+                if (!slungload_vector_field_affine_outputs_finite(A + j * 18, B + j * 108))
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
         }
@@ -3611,18 +3653,26 @@ long slungload_N_flow_batch(long n, const double *z, long z_stride, const double
     return first_failure;
 }
 
-int slungload_N_flow_checked(const double *z, const double *P, double *N, double *N1, double *A_N, double *B_N)
+/* the checks of slungload_N_flow_checked before and after the kernel (one point) */
+static int slungload_N_flow_inputs_ok(const double *z, const double *P)
 {
-    int status;
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_N_flow_outputs_finite(const double *N, const double *N1, const double *A_N, const double *B_N)
+{
+    return slungload_all_finite(N, 3) && slungload_all_finite(N1, 3) && slungload_all_finite(A_N, 3) && slungload_all_finite(B_N, 18);
+}
+
+int slungload_N_flow_checked(const double *z, const double *P, double *N, double *N1, double *A_N, double *B_N)
+{
+    int status = slungload_N_flow_inputs_ok(z, P);
+    if (status != SLUNGLOAD_OK) return status;
     status = slungload_N_flow(z, P, N, N1, A_N, B_N);
     if (status != SLUNGLOAD_OK) return status;
-    if (!slungload_all_finite(N, 3)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(N1, 3)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(A_N, 3)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(B_N, 18)) return SLUNGLOAD_NOT_FINITE;
-    return SLUNGLOAD_OK;
+    return slungload_N_flow_outputs_finite(N, N1, A_N, B_N) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
 long slungload_N_flow_batch_checked(long n, const double *z, long z_stride, const double *P, long P_stride, double *N, double *N1, double *A_N, double *B_N)
@@ -3635,13 +3685,13 @@ long slungload_N_flow_batch_checked(long n, const double *z, long z_stride, cons
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
             long j;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(P + j * P_stride, 8) || 0)
+                if (slungload_N_flow_inputs_ok(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
             if (slungload_N_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, N + i * 3, N1 + i * 3, A_N + i * 3, B_N + i * 18) != SLUNGLOAD_OK)
                 break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(N + j * 3, 3) || !slungload_all_finite(N1 + j * 3, 3) || !slungload_all_finite(A_N + j * 3, 3) || !slungload_all_finite(B_N + j * 18, 18))
+                if (!slungload_N_flow_outputs_finite(N + j * 3, N1 + j * 3, A_N + j * 3, B_N + j * 18))
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
         }
@@ -4049,18 +4099,26 @@ long slungload_n_N_flow_batch(long n, const double *z, long z_stride, const doub
     return first_failure;
 }
 
-int slungload_n_N_flow_checked(const double *z, const double *P, double *n_N, double *omega_N, double *A_nN, double *B_nN)
+/* the checks of slungload_n_N_flow_checked before and after the kernel (one point) */
+static int slungload_n_N_flow_inputs_ok(const double *z, const double *P)
 {
-    int status;
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_n_N_flow_outputs_finite(const double *n_N, const double *omega_N, const double *A_nN, const double *B_nN)
+{
+    return slungload_all_finite(n_N, 3) && slungload_all_finite(omega_N, 3) && slungload_all_finite(A_nN, 3) && slungload_all_finite(B_nN, 18);
+}
+
+int slungload_n_N_flow_checked(const double *z, const double *P, double *n_N, double *omega_N, double *A_nN, double *B_nN)
+{
+    int status = slungload_n_N_flow_inputs_ok(z, P);
+    if (status != SLUNGLOAD_OK) return status;
     status = slungload_n_N_flow(z, P, n_N, omega_N, A_nN, B_nN);
     if (status != SLUNGLOAD_OK) return status;
-    if (!slungload_all_finite(n_N, 3)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(omega_N, 3)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(A_nN, 3)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(B_nN, 18)) return SLUNGLOAD_NOT_FINITE;
-    return SLUNGLOAD_OK;
+    return slungload_n_N_flow_outputs_finite(n_N, omega_N, A_nN, B_nN) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
 long slungload_n_N_flow_batch_checked(long n, const double *z, long z_stride, const double *P, long P_stride, double *n_N, double *omega_N, double *A_nN, double *B_nN)
@@ -4073,13 +4131,13 @@ long slungload_n_N_flow_batch_checked(long n, const double *z, long z_stride, co
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
             long j;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(P + j * P_stride, 8) || 0)
+                if (slungload_n_N_flow_inputs_ok(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
             if (slungload_n_N_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, n_N + i * 3, omega_N + i * 3, A_nN + i * 3, B_nN + i * 18) != SLUNGLOAD_OK)
                 break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(n_N + j * 3, 3) || !slungload_all_finite(omega_N + j * 3, 3) || !slungload_all_finite(A_nN + j * 3, 3) || !slungload_all_finite(B_nN + j * 18, 18))
+                if (!slungload_n_N_flow_outputs_finite(n_N + j * 3, omega_N + j * 3, A_nN + j * 3, B_nN + j * 18))
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
         }
@@ -4437,16 +4495,27 @@ long slungload_tau_N_batch(long n, const double *z, long z_stride, const double 
     return first_failure;
 }
 
-int slungload_tau_N_checked(const double *z, const double *u, const double *P, double *tau_N)
+/* the checks of slungload_tau_N_checked before and after the kernel (one point) */
+static int slungload_tau_N_inputs_ok(const double *z, const double *u, const double *P)
 {
-    int status;
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(u, 6)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_tau_N_outputs_finite(const double *tau_N)
+{
+    return slungload_all_finite(tau_N, 3);
+}
+
+int slungload_tau_N_checked(const double *z, const double *u, const double *P, double *tau_N)
+{
+    int status = slungload_tau_N_inputs_ok(z, u, P);
+    if (status != SLUNGLOAD_OK) return status;
     status = slungload_tau_N(z, u, P, tau_N);
     if (status != SLUNGLOAD_OK) return status;
-    if (!slungload_all_finite(tau_N, 3)) return SLUNGLOAD_NOT_FINITE;
-    return SLUNGLOAD_OK;
+    return slungload_tau_N_outputs_finite(tau_N) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
 long slungload_tau_N_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *tau_N)
@@ -4459,13 +4528,13 @@ long slungload_tau_N_batch_checked(long n, const double *z, long z_stride, const
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
             long j;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(u + j * u_stride, 6) || !slungload_all_finite(P + j * P_stride, 8) || 0)
+                if (slungload_tau_N_inputs_ok(z + j * z_stride, u + j * u_stride, P + j * P_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
             if (slungload_tau_N_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, tau_N + i * 3) != SLUNGLOAD_OK)
                 break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(tau_N + j * 3, 3))
+                if (!slungload_tau_N_outputs_finite(tau_N + j * 3))
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
         }
@@ -4827,19 +4896,27 @@ long slungload_theta_flow_batch(long n, const double *z, long z_stride, const do
     return first_failure;
 }
 
-int slungload_theta_flow_checked(const double *z, const double *P, double *theta, double *theta1, double *A_theta, double *B_theta)
+/* the checks of slungload_theta_flow_checked before and after the kernel (one point) */
+static int slungload_theta_flow_inputs_ok(const double *z, const double *P)
 {
-    int status;
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
     if (slungload_check_domain(z, P) != SLUNGLOAD_OK) return SLUNGLOAD_OUTSIDE_DOMAIN;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_theta_flow_outputs_finite(const double *theta, const double *theta1, const double *A_theta, const double *B_theta)
+{
+    return slungload_all_finite(theta, 1) && slungload_all_finite(theta1, 1) && slungload_all_finite(A_theta, 1) && slungload_all_finite(B_theta, 6);
+}
+
+int slungload_theta_flow_checked(const double *z, const double *P, double *theta, double *theta1, double *A_theta, double *B_theta)
+{
+    int status = slungload_theta_flow_inputs_ok(z, P);
+    if (status != SLUNGLOAD_OK) return status;
     status = slungload_theta_flow(z, P, theta, theta1, A_theta, B_theta);
     if (status != SLUNGLOAD_OK) return status;
-    if (!slungload_all_finite(theta, 1)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(theta1, 1)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(A_theta, 1)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(B_theta, 6)) return SLUNGLOAD_NOT_FINITE;
-    return SLUNGLOAD_OK;
+    return slungload_theta_flow_outputs_finite(theta, theta1, A_theta, B_theta) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
 long slungload_theta_flow_batch_checked(long n, const double *z, long z_stride, const double *P, long P_stride, double *theta, double *theta1, double *A_theta, double *B_theta)
@@ -4852,13 +4929,13 @@ long slungload_theta_flow_batch_checked(long n, const double *z, long z_stride, 
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
             long j;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(P + j * P_stride, 8) || slungload_check_domain(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                if (slungload_theta_flow_inputs_ok(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
             if (slungload_theta_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, theta + i * 1, theta1 + i * 1, A_theta + i * 1, B_theta + i * 6) != SLUNGLOAD_OK)
                 break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(theta + j * 1, 1) || !slungload_all_finite(theta1 + j * 1, 1) || !slungload_all_finite(A_theta + j * 1, 1) || !slungload_all_finite(B_theta + j * 6, 6))
+                if (!slungload_theta_flow_outputs_finite(theta + j * 1, theta1 + j * 1, A_theta + j * 1, B_theta + j * 6))
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
         }
@@ -5144,19 +5221,27 @@ long slungload_psi_flow_batch(long n, const double *z, long z_stride, const doub
     return first_failure;
 }
 
-int slungload_psi_flow_checked(const double *z, const double *P, double *psi, double *psi1, double *A_psi, double *B_psi)
+/* the checks of slungload_psi_flow_checked before and after the kernel (one point) */
+static int slungload_psi_flow_inputs_ok(const double *z, const double *P)
 {
-    int status;
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
     if (slungload_check_domain(z, P) != SLUNGLOAD_OK) return SLUNGLOAD_OUTSIDE_DOMAIN;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_psi_flow_outputs_finite(const double *psi, const double *psi1, const double *A_psi, const double *B_psi)
+{
+    return slungload_all_finite(psi, 1) && slungload_all_finite(psi1, 1) && slungload_all_finite(A_psi, 1) && slungload_all_finite(B_psi, 6);
+}
+
+int slungload_psi_flow_checked(const double *z, const double *P, double *psi, double *psi1, double *A_psi, double *B_psi)
+{
+    int status = slungload_psi_flow_inputs_ok(z, P);
+    if (status != SLUNGLOAD_OK) return status;
     status = slungload_psi_flow(z, P, psi, psi1, A_psi, B_psi);
     if (status != SLUNGLOAD_OK) return status;
-    if (!slungload_all_finite(psi, 1)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(psi1, 1)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(A_psi, 1)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(B_psi, 6)) return SLUNGLOAD_NOT_FINITE;
-    return SLUNGLOAD_OK;
+    return slungload_psi_flow_outputs_finite(psi, psi1, A_psi, B_psi) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
 long slungload_psi_flow_batch_checked(long n, const double *z, long z_stride, const double *P, long P_stride, double *psi, double *psi1, double *A_psi, double *B_psi)
@@ -5169,13 +5254,13 @@ long slungload_psi_flow_batch_checked(long n, const double *z, long z_stride, co
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
             long j;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(P + j * P_stride, 8) || slungload_check_domain(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                if (slungload_psi_flow_inputs_ok(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
             if (slungload_psi_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, psi + i * 1, psi1 + i * 1, A_psi + i * 1, B_psi + i * 6) != SLUNGLOAD_OK)
                 break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(psi + j * 1, 1) || !slungload_all_finite(psi1 + j * 1, 1) || !slungload_all_finite(A_psi + j * 1, 1) || !slungload_all_finite(B_psi + j * 6, 6))
+                if (!slungload_psi_flow_outputs_finite(psi + j * 1, psi1 + j * 1, A_psi + j * 1, B_psi + j * 6))
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
         }
@@ -5890,17 +5975,27 @@ long slungload_R_affine_batch(long n, const double *z, long z_stride, const doub
     return first_failure;
 }
 
-int slungload_R_affine_checked(const double *z, const double *P, double *A_R, double *B_R)
+/* the checks of slungload_R_affine_checked before and after the kernel (one point) */
+static int slungload_R_affine_inputs_ok(const double *z, const double *P)
 {
-    int status;
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
     if (slungload_check_domain(z, P) != SLUNGLOAD_OK) return SLUNGLOAD_OUTSIDE_DOMAIN;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_R_affine_outputs_finite(const double *A_R, const double *B_R)
+{
+    return slungload_all_finite(A_R, 8) && slungload_all_finite(B_R, 48);
+}
+
+int slungload_R_affine_checked(const double *z, const double *P, double *A_R, double *B_R)
+{
+    int status = slungload_R_affine_inputs_ok(z, P);
+    if (status != SLUNGLOAD_OK) return status;
     status = slungload_R_affine(z, P, A_R, B_R);
     if (status != SLUNGLOAD_OK) return status;
-    if (!slungload_all_finite(A_R, 8)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(B_R, 48)) return SLUNGLOAD_NOT_FINITE;
-    return SLUNGLOAD_OK;
+    return slungload_R_affine_outputs_finite(A_R, B_R) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
 long slungload_R_affine_batch_checked(long n, const double *z, long z_stride, const double *P, long P_stride, double *A_R, double *B_R)
@@ -5913,13 +6008,13 @@ long slungload_R_affine_batch_checked(long n, const double *z, long z_stride, co
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
             long j;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(P + j * P_stride, 8) || slungload_check_domain(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                if (slungload_R_affine_inputs_ok(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
             if (slungload_R_affine_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, A_R + i * 8, B_R + i * 48) != SLUNGLOAD_OK)
                 break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(A_R + j * 8, 8) || !slungload_all_finite(B_R + j * 48, 48))
+                if (!slungload_R_affine_outputs_finite(A_R + j * 8, B_R + j * 48))
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
         }
@@ -6058,16 +6153,27 @@ long slungload_nu_bar_batch(long n, const double *z, long z_stride, const double
     return first_failure;
 }
 
-int slungload_nu_bar_checked(const double *z, const double *nu, const double *P, double *nu_bar)
+/* the checks of slungload_nu_bar_checked before and after the kernel (one point) */
+static int slungload_nu_bar_inputs_ok(const double *z, const double *nu, const double *P)
 {
-    int status;
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(nu, 6)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_nu_bar_outputs_finite(const double *nu_bar)
+{
+    return slungload_all_finite(nu_bar, 8);
+}
+
+int slungload_nu_bar_checked(const double *z, const double *nu, const double *P, double *nu_bar)
+{
+    int status = slungload_nu_bar_inputs_ok(z, nu, P);
+    if (status != SLUNGLOAD_OK) return status;
     status = slungload_nu_bar(z, nu, P, nu_bar);
     if (status != SLUNGLOAD_OK) return status;
-    if (!slungload_all_finite(nu_bar, 8)) return SLUNGLOAD_NOT_FINITE;
-    return SLUNGLOAD_OK;
+    return slungload_nu_bar_outputs_finite(nu_bar) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
 long slungload_nu_bar_batch_checked(long n, const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *nu_bar)
@@ -6080,13 +6186,13 @@ long slungload_nu_bar_batch_checked(long n, const double *z, long z_stride, cons
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
             long j;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(nu + j * nu_stride, 6) || !slungload_all_finite(P + j * P_stride, 8) || 0)
+                if (slungload_nu_bar_inputs_ok(z + j * z_stride, nu + j * nu_stride, P + j * P_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
             if (slungload_nu_bar_lanes(z + i * z_stride, z_stride, nu + i * nu_stride, nu_stride, P + i * P_stride, P_stride, nu_bar + i * 8) != SLUNGLOAD_OK)
                 break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(nu_bar + j * 8, 8))
+                if (!slungload_nu_bar_outputs_finite(nu_bar + j * 8))
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
         }
@@ -6497,18 +6603,28 @@ long slungload_input_transform_closed_form_batch(long n, const double *z, long z
     return first_failure;
 }
 
-int slungload_input_transform_closed_form_checked(const double *z, const double *nu, const double *P, double *u, double *rank_margin)
+/* the checks of slungload_input_transform_closed_form_checked before and after the kernel (one point) */
+static int slungload_input_transform_closed_form_inputs_ok(const double *z, const double *nu, const double *P)
 {
-    int status;
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(nu, 6)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
     if (slungload_check_domain(z, P) != SLUNGLOAD_OK) return SLUNGLOAD_OUTSIDE_DOMAIN;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_input_transform_closed_form_outputs_finite(const double *u, const double *rank_margin)
+{
+    return slungload_all_finite(u, 6) && slungload_all_finite(rank_margin, 2);
+}
+
+int slungload_input_transform_closed_form_checked(const double *z, const double *nu, const double *P, double *u, double *rank_margin)
+{
+    int status = slungload_input_transform_closed_form_inputs_ok(z, nu, P);
+    if (status != SLUNGLOAD_OK) return status;
     status = slungload_input_transform_closed_form(z, nu, P, u, rank_margin);
     if (status != SLUNGLOAD_OK) return status;
-    if (!slungload_all_finite(u, 6)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(rank_margin, 2)) return SLUNGLOAD_NOT_FINITE;
-    return SLUNGLOAD_OK;
+    return slungload_input_transform_closed_form_outputs_finite(u, rank_margin) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
 long slungload_input_transform_closed_form_batch_checked(long n, const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *u, double *rank_margin)
@@ -6521,13 +6637,13 @@ long slungload_input_transform_closed_form_batch_checked(long n, const double *z
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
             long j;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(nu + j * nu_stride, 6) || !slungload_all_finite(P + j * P_stride, 8) || slungload_check_domain(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                if (slungload_input_transform_closed_form_inputs_ok(z + j * z_stride, nu + j * nu_stride, P + j * P_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
             if (slungload_input_transform_closed_form_lanes(z + i * z_stride, z_stride, nu + i * nu_stride, nu_stride, P + i * P_stride, P_stride, u + i * 6, rank_margin + i * 2) != SLUNGLOAD_OK)
                 break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(u + j * 6, 6) || !slungload_all_finite(rank_margin + j * 2, 2))
+                if (!slungload_input_transform_closed_form_outputs_finite(u + j * 6, rank_margin + j * 2))
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
         }
@@ -6557,16 +6673,27 @@ long slungload_input_transform_batch(long n, const double *z, long z_stride, con
     return first_failure;
 }
 
-int slungload_input_transform_checked(const double *z, const double *nu, const double *P, double *u)
+/* the checks of slungload_input_transform_checked before and after the kernel (one point) */
+static int slungload_input_transform_inputs_ok(const double *z, const double *nu, const double *P)
 {
-    int status;
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(nu, 6)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_input_transform_outputs_finite(const double *u)
+{
+    return slungload_all_finite(u, 6);
+}
+
+int slungload_input_transform_checked(const double *z, const double *nu, const double *P, double *u)
+{
+    int status = slungload_input_transform_inputs_ok(z, nu, P);
+    if (status != SLUNGLOAD_OK) return status;
     status = slungload_input_transform(z, nu, P, u);
     if (status != SLUNGLOAD_OK) return status;
-    if (!slungload_all_finite(u, 6)) return SLUNGLOAD_NOT_FINITE;
-    return SLUNGLOAD_OK;
+    return slungload_input_transform_outputs_finite(u) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
 long slungload_input_transform_batch_checked(long n, const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *u)
@@ -6579,13 +6706,13 @@ long slungload_input_transform_batch_checked(long n, const double *z, long z_str
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
             long j;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(nu + j * nu_stride, 6) || !slungload_all_finite(P + j * P_stride, 8) || 0)
+                if (slungload_input_transform_inputs_ok(z + j * z_stride, nu + j * nu_stride, P + j * P_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
             if (slungload_input_transform_lanes(z + i * z_stride, z_stride, nu + i * nu_stride, nu_stride, P + i * P_stride, P_stride, u + i * 6) != SLUNGLOAD_OK)
                 break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(u + j * 6, 6))
+                if (!slungload_input_transform_outputs_finite(u + j * 6))
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
         }
@@ -6782,16 +6909,27 @@ long slungload_state_transform_batch(long n, const double *z, long z_stride, con
     return first_failure;
 }
 
-int slungload_state_transform_checked(const double *z, const double *P, double *x)
+/* the checks of slungload_state_transform_checked before and after the kernel (one point) */
+static int slungload_state_transform_inputs_ok(const double *z, const double *P)
 {
-    int status;
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
     if (slungload_check_domain(z, P) != SLUNGLOAD_OK) return SLUNGLOAD_OUTSIDE_DOMAIN;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_state_transform_outputs_finite(const double *x)
+{
+    return slungload_all_finite(x, 16);
+}
+
+int slungload_state_transform_checked(const double *z, const double *P, double *x)
+{
+    int status = slungload_state_transform_inputs_ok(z, P);
+    if (status != SLUNGLOAD_OK) return status;
     status = slungload_state_transform(z, P, x);
     if (status != SLUNGLOAD_OK) return status;
-    if (!slungload_all_finite(x, 16)) return SLUNGLOAD_NOT_FINITE;
-    return SLUNGLOAD_OK;
+    return slungload_state_transform_outputs_finite(x) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
 long slungload_state_transform_batch_checked(long n, const double *z, long z_stride, const double *P, long P_stride, double *x)
@@ -6804,13 +6942,13 @@ long slungload_state_transform_batch_checked(long n, const double *z, long z_str
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
             long j;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(P + j * P_stride, 8) || slungload_check_domain(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                if (slungload_state_transform_inputs_ok(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
             if (slungload_state_transform_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, x + i * 16) != SLUNGLOAD_OK)
                 break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(x + j * 16, 16))
+                if (!slungload_state_transform_outputs_finite(x + j * 16))
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
         }
@@ -7710,21 +7848,28 @@ long slungload_thrust_propelled_terms_batch(long n, const double *x, long x_stri
     return first_failure;
 }
 
-int slungload_thrust_propelled_terms_checked(const double *x, const double *jets, const double *P, const double *gains, double *U, double *U1, double *U2, double *b, double *b1)
+/* the checks of slungload_thrust_propelled_terms_checked before and after the kernel (one point) */
+static int slungload_thrust_propelled_terms_inputs_ok(const double *x, const double *jets, const double *P, const double *gains)
 {
-    int status;
     if (!slungload_all_finite(x, 16)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(jets, 15)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_thrust_propelled_terms_outputs_finite(const double *U, const double *U1, const double *U2, const double *b, const double *b1)
+{
+    return slungload_all_finite(U, 3) && slungload_all_finite(U1, 3) && slungload_all_finite(U2, 3) && slungload_all_finite(b, 3) && slungload_all_finite(b1, 3);
+}
+
+int slungload_thrust_propelled_terms_checked(const double *x, const double *jets, const double *P, const double *gains, double *U, double *U1, double *U2, double *b, double *b1)
+{
+    int status = slungload_thrust_propelled_terms_inputs_ok(x, jets, P, gains);
+    if (status != SLUNGLOAD_OK) return status;
     status = slungload_thrust_propelled_terms(x, jets, P, gains, U, U1, U2, b, b1);
     if (status != SLUNGLOAD_OK) return status;
-    if (!slungload_all_finite(U, 3)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(U1, 3)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(U2, 3)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(b, 3)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(b1, 3)) return SLUNGLOAD_NOT_FINITE;
-    return SLUNGLOAD_OK;
+    return slungload_thrust_propelled_terms_outputs_finite(U, U1, U2, b, b1) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
 long slungload_thrust_propelled_terms_batch_checked(long n, const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *U, double *U1, double *U2, double *b, double *b1)
@@ -7737,13 +7882,13 @@ long slungload_thrust_propelled_terms_batch_checked(long n, const double *x, lon
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
             long j;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(x + j * x_stride, 16) || !slungload_all_finite(jets + j * jets_stride, 15) || !slungload_all_finite(P + j * P_stride, 8) || !slungload_all_finite(gains + j * gains_stride, 15) || 0)
+                if (slungload_thrust_propelled_terms_inputs_ok(x + j * x_stride, jets + j * jets_stride, P + j * P_stride, gains + j * gains_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
             if (slungload_thrust_propelled_terms_lanes(x + i * x_stride, x_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, U + i * 3, U1 + i * 3, U2 + i * 3, b + i * 3, b1 + i * 3) != SLUNGLOAD_OK)
                 break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(U + j * 3, 3) || !slungload_all_finite(U1 + j * 3, 3) || !slungload_all_finite(U2 + j * 3, 3) || !slungload_all_finite(b + j * 3, 3) || !slungload_all_finite(b1 + j * 3, 3))
+                if (!slungload_thrust_propelled_terms_outputs_finite(U + j * 3, U1 + j * 3, U2 + j * 3, b + j * 3, b1 + j * 3))
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
         }
@@ -8419,19 +8564,28 @@ long slungload_backstepping_terms_batch(long n, const double *x, long x_stride, 
     return first_failure;
 }
 
-int slungload_backstepping_terms_checked(const double *x, const double *jets, const double *P, const double *gains, double *n_c, double *w_c, double *w_c1)
+/* the checks of slungload_backstepping_terms_checked before and after the kernel (one point) */
+static int slungload_backstepping_terms_inputs_ok(const double *x, const double *jets, const double *P, const double *gains)
 {
-    int status;
     if (!slungload_all_finite(x, 16)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(jets, 15)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_backstepping_terms_outputs_finite(const double *n_c, const double *w_c, const double *w_c1)
+{
+    return slungload_all_finite(n_c, 3) && slungload_all_finite(w_c, 3) && slungload_all_finite(w_c1, 3);
+}
+
+int slungload_backstepping_terms_checked(const double *x, const double *jets, const double *P, const double *gains, double *n_c, double *w_c, double *w_c1)
+{
+    int status = slungload_backstepping_terms_inputs_ok(x, jets, P, gains);
+    if (status != SLUNGLOAD_OK) return status;
     status = slungload_backstepping_terms(x, jets, P, gains, n_c, w_c, w_c1);
     if (status != SLUNGLOAD_OK) return status;
-    if (!slungload_all_finite(n_c, 3)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(w_c, 3)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(w_c1, 3)) return SLUNGLOAD_NOT_FINITE;
-    return SLUNGLOAD_OK;
+    return slungload_backstepping_terms_outputs_finite(n_c, w_c, w_c1) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
 long slungload_backstepping_terms_batch_checked(long n, const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *n_c, double *w_c, double *w_c1)
@@ -8444,13 +8598,13 @@ long slungload_backstepping_terms_batch_checked(long n, const double *x, long x_
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
             long j;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(x + j * x_stride, 16) || !slungload_all_finite(jets + j * jets_stride, 15) || !slungload_all_finite(P + j * P_stride, 8) || !slungload_all_finite(gains + j * gains_stride, 15) || 0)
+                if (slungload_backstepping_terms_inputs_ok(x + j * x_stride, jets + j * jets_stride, P + j * P_stride, gains + j * gains_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
             if (slungload_backstepping_terms_lanes(x + i * x_stride, x_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, n_c + i * 3, w_c + i * 3, w_c1 + i * 3) != SLUNGLOAD_OK)
                 break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(n_c + j * 3, 3) || !slungload_all_finite(w_c + j * 3, 3) || !slungload_all_finite(w_c1 + j * 3, 3))
+                if (!slungload_backstepping_terms_outputs_finite(n_c + j * 3, w_c + j * 3, w_c1 + j * 3))
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
         }
@@ -9178,17 +9332,28 @@ long slungload_closed_loop_input_batch(long n, const double *z, long z_stride, c
     return first_failure;
 }
 
-int slungload_closed_loop_input_checked(const double *z, const double *jets, const double *P, const double *gains, double *u)
+/* the checks of slungload_closed_loop_input_checked before and after the kernel (one point) */
+static int slungload_closed_loop_input_inputs_ok(const double *z, const double *jets, const double *P, const double *gains)
 {
-    int status;
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(jets, 15)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_closed_loop_input_outputs_finite(const double *u)
+{
+    return slungload_all_finite(u, 6);
+}
+
+int slungload_closed_loop_input_checked(const double *z, const double *jets, const double *P, const double *gains, double *u)
+{
+    int status = slungload_closed_loop_input_inputs_ok(z, jets, P, gains);
+    if (status != SLUNGLOAD_OK) return status;
     status = slungload_closed_loop_input(z, jets, P, gains, u);
     if (status != SLUNGLOAD_OK) return status;
-    if (!slungload_all_finite(u, 6)) return SLUNGLOAD_NOT_FINITE;
-    return SLUNGLOAD_OK;
+    return slungload_closed_loop_input_outputs_finite(u) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
 long slungload_closed_loop_input_batch_checked(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u)
@@ -9201,13 +9366,13 @@ long slungload_closed_loop_input_batch_checked(long n, const double *z, long z_s
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
             long j;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(jets + j * jets_stride, 15) || !slungload_all_finite(P + j * P_stride, 8) || !slungload_all_finite(gains + j * gains_stride, 15) || 0)
+                if (slungload_closed_loop_input_inputs_ok(z + j * z_stride, jets + j * jets_stride, P + j * P_stride, gains + j * gains_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
             if (slungload_closed_loop_input_lanes(z + i * z_stride, z_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, u + i * 6) != SLUNGLOAD_OK)
                 break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(u + j * 6, 6))
+                if (!slungload_closed_loop_input_outputs_finite(u + j * 6))
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
         }
@@ -9456,16 +9621,27 @@ long slungload_attitude_vector_field_batch(long n, const double *zbar, long zbar
     return first_failure;
 }
 
-int slungload_attitude_vector_field_checked(const double *zbar, const double *v, const double *P, double *zbar_dot)
+/* the checks of slungload_attitude_vector_field_checked before and after the kernel (one point) */
+static int slungload_attitude_vector_field_inputs_ok(const double *zbar, const double *v, const double *P)
 {
-    int status;
     if (!slungload_all_finite(zbar, 24)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(v, 8)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_attitude_vector_field_outputs_finite(const double *zbar_dot)
+{
+    return slungload_all_finite(zbar_dot, 24);
+}
+
+int slungload_attitude_vector_field_checked(const double *zbar, const double *v, const double *P, double *zbar_dot)
+{
+    int status = slungload_attitude_vector_field_inputs_ok(zbar, v, P);
+    if (status != SLUNGLOAD_OK) return status;
     status = slungload_attitude_vector_field(zbar, v, P, zbar_dot);
     if (status != SLUNGLOAD_OK) return status;
-    if (!slungload_all_finite(zbar_dot, 24)) return SLUNGLOAD_NOT_FINITE;
-    return SLUNGLOAD_OK;
+    return slungload_attitude_vector_field_outputs_finite(zbar_dot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
 long slungload_attitude_vector_field_batch_checked(long n, const double *zbar, long zbar_stride, const double *v, long v_stride, const double *P, long P_stride, double *zbar_dot)
@@ -9478,13 +9654,13 @@ long slungload_attitude_vector_field_batch_checked(long n, const double *zbar, l
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
             long j;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(zbar + j * zbar_stride, 24) || !slungload_all_finite(v + j * v_stride, 8) || !slungload_all_finite(P + j * P_stride, 8) || 0)
+                if (slungload_attitude_vector_field_inputs_ok(zbar + j * zbar_stride, v + j * v_stride, P + j * P_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
             if (slungload_attitude_vector_field_lanes(zbar + i * zbar_stride, zbar_stride, v + i * v_stride, v_stride, P + i * P_stride, P_stride, zbar_dot + i * 24) != SLUNGLOAD_OK)
                 break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(zbar_dot + j * 24, 24))
+                if (!slungload_attitude_vector_field_outputs_finite(zbar_dot + j * 24))
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
         }
@@ -9859,18 +10035,28 @@ long slungload_state_transform_rate_batch(long n, const double *z, long z_stride
     return first_failure;
 }
 
-int slungload_state_transform_rate_checked(const double *z, const double *zdot, const double *P, double *x, double *x_dot)
+/* the checks of slungload_state_transform_rate_checked before and after the kernel (one point) */
+static int slungload_state_transform_rate_inputs_ok(const double *z, const double *zdot, const double *P)
 {
-    int status;
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(zdot, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
     if (slungload_check_domain(z, P) != SLUNGLOAD_OK) return SLUNGLOAD_OUTSIDE_DOMAIN;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_state_transform_rate_outputs_finite(const double *x, const double *x_dot)
+{
+    return slungload_all_finite(x, 16) && slungload_all_finite(x_dot, 16);
+}
+
+int slungload_state_transform_rate_checked(const double *z, const double *zdot, const double *P, double *x, double *x_dot)
+{
+    int status = slungload_state_transform_rate_inputs_ok(z, zdot, P);
+    if (status != SLUNGLOAD_OK) return status;
     status = slungload_state_transform_rate(z, zdot, P, x, x_dot);
     if (status != SLUNGLOAD_OK) return status;
-    if (!slungload_all_finite(x, 16)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(x_dot, 16)) return SLUNGLOAD_NOT_FINITE;
-    return SLUNGLOAD_OK;
+    return slungload_state_transform_rate_outputs_finite(x, x_dot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
 long slungload_state_transform_rate_batch_checked(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *P, long P_stride, double *x, double *x_dot)
@@ -9883,13 +10069,13 @@ long slungload_state_transform_rate_batch_checked(long n, const double *z, long 
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
             long j;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(zdot + j * zdot_stride, 18) || !slungload_all_finite(P + j * P_stride, 8) || slungload_check_domain(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                if (slungload_state_transform_rate_inputs_ok(z + j * z_stride, zdot + j * zdot_stride, P + j * P_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
             if (slungload_state_transform_rate_lanes(z + i * z_stride, z_stride, zdot + i * zdot_stride, zdot_stride, P + i * P_stride, P_stride, x + i * 16, x_dot + i * 16) != SLUNGLOAD_OK)
                 break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(x + j * 16, 16) || !slungload_all_finite(x_dot + j * 16, 16))
+                if (!slungload_state_transform_rate_outputs_finite(x + j * 16, x_dot + j * 16))
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
         }
@@ -11734,20 +11920,28 @@ long slungload_R_affine_rate_batch(long n, const double *z, long z_stride, const
     return first_failure;
 }
 
-int slungload_R_affine_rate_checked(const double *z, const double *zdot, const double *P, double *A_R, double *B_R, double *A_R_dot, double *B_R_dot)
+/* the checks of slungload_R_affine_rate_checked before and after the kernel (one point) */
+static int slungload_R_affine_rate_inputs_ok(const double *z, const double *zdot, const double *P)
 {
-    int status;
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(zdot, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
     if (slungload_check_domain(z, P) != SLUNGLOAD_OK) return SLUNGLOAD_OUTSIDE_DOMAIN;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_R_affine_rate_outputs_finite(const double *A_R, const double *B_R, const double *A_R_dot, const double *B_R_dot)
+{
+    return slungload_all_finite(A_R, 8) && slungload_all_finite(B_R, 48) && slungload_all_finite(A_R_dot, 8) && slungload_all_finite(B_R_dot, 48);
+}
+
+int slungload_R_affine_rate_checked(const double *z, const double *zdot, const double *P, double *A_R, double *B_R, double *A_R_dot, double *B_R_dot)
+{
+    int status = slungload_R_affine_rate_inputs_ok(z, zdot, P);
+    if (status != SLUNGLOAD_OK) return status;
     status = slungload_R_affine_rate(z, zdot, P, A_R, B_R, A_R_dot, B_R_dot);
     if (status != SLUNGLOAD_OK) return status;
-    if (!slungload_all_finite(A_R, 8)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(B_R, 48)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(A_R_dot, 8)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(B_R_dot, 48)) return SLUNGLOAD_NOT_FINITE;
-    return SLUNGLOAD_OK;
+    return slungload_R_affine_rate_outputs_finite(A_R, B_R, A_R_dot, B_R_dot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
 long slungload_R_affine_rate_batch_checked(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *P, long P_stride, double *A_R, double *B_R, double *A_R_dot, double *B_R_dot)
@@ -11760,13 +11954,13 @@ long slungload_R_affine_rate_batch_checked(long n, const double *z, long z_strid
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
             long j;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(zdot + j * zdot_stride, 18) || !slungload_all_finite(P + j * P_stride, 8) || slungload_check_domain(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                if (slungload_R_affine_rate_inputs_ok(z + j * z_stride, zdot + j * zdot_stride, P + j * P_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
             if (slungload_R_affine_rate_lanes(z + i * z_stride, z_stride, zdot + i * zdot_stride, zdot_stride, P + i * P_stride, P_stride, A_R + i * 8, B_R + i * 48, A_R_dot + i * 8, B_R_dot + i * 48) != SLUNGLOAD_OK)
                 break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(A_R + j * 8, 8) || !slungload_all_finite(B_R + j * 48, 48) || !slungload_all_finite(A_R_dot + j * 8, 8) || !slungload_all_finite(B_R_dot + j * 48, 48))
+                if (!slungload_R_affine_rate_outputs_finite(A_R + j * 8, B_R + j * 48, A_R_dot + j * 8, B_R_dot + j * 48))
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
         }
@@ -11985,19 +12179,29 @@ long slungload_nu_bar_rate_batch(long n, const double *z, long z_stride, const d
     return first_failure;
 }
 
-int slungload_nu_bar_rate_checked(const double *z, const double *zdot, const double *nu, const double *nudot, const double *P, double *nu_bar, double *nu_bar_dot)
+/* the checks of slungload_nu_bar_rate_checked before and after the kernel (one point) */
+static int slungload_nu_bar_rate_inputs_ok(const double *z, const double *zdot, const double *nu, const double *nudot, const double *P)
 {
-    int status;
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(zdot, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(nu, 6)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(nudot, 6)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_nu_bar_rate_outputs_finite(const double *nu_bar, const double *nu_bar_dot)
+{
+    return slungload_all_finite(nu_bar, 8) && slungload_all_finite(nu_bar_dot, 8);
+}
+
+int slungload_nu_bar_rate_checked(const double *z, const double *zdot, const double *nu, const double *nudot, const double *P, double *nu_bar, double *nu_bar_dot)
+{
+    int status = slungload_nu_bar_rate_inputs_ok(z, zdot, nu, nudot, P);
+    if (status != SLUNGLOAD_OK) return status;
     status = slungload_nu_bar_rate(z, zdot, nu, nudot, P, nu_bar, nu_bar_dot);
     if (status != SLUNGLOAD_OK) return status;
-    if (!slungload_all_finite(nu_bar, 8)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(nu_bar_dot, 8)) return SLUNGLOAD_NOT_FINITE;
-    return SLUNGLOAD_OK;
+    return slungload_nu_bar_rate_outputs_finite(nu_bar, nu_bar_dot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
 long slungload_nu_bar_rate_batch_checked(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *nu, long nu_stride, const double *nudot, long nudot_stride, const double *P, long P_stride, double *nu_bar, double *nu_bar_dot)
@@ -12010,13 +12214,13 @@ long slungload_nu_bar_rate_batch_checked(long n, const double *z, long z_stride,
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
             long j;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(zdot + j * zdot_stride, 18) || !slungload_all_finite(nu + j * nu_stride, 6) || !slungload_all_finite(nudot + j * nudot_stride, 6) || !slungload_all_finite(P + j * P_stride, 8) || 0)
+                if (slungload_nu_bar_rate_inputs_ok(z + j * z_stride, zdot + j * zdot_stride, nu + j * nu_stride, nudot + j * nudot_stride, P + j * P_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
             if (slungload_nu_bar_rate_lanes(z + i * z_stride, z_stride, zdot + i * zdot_stride, zdot_stride, nu + i * nu_stride, nu_stride, nudot + i * nudot_stride, nudot_stride, P + i * P_stride, P_stride, nu_bar + i * 8, nu_bar_dot + i * 8) != SLUNGLOAD_OK)
                 break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(nu_bar + j * 8, 8) || !slungload_all_finite(nu_bar_dot + j * 8, 8))
+                if (!slungload_nu_bar_rate_outputs_finite(nu_bar + j * 8, nu_bar_dot + j * 8))
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
         }
@@ -12991,21 +13195,30 @@ long slungload_input_transform_closed_form_rate_batch(long n, const double *z, l
     return first_failure;
 }
 
-int slungload_input_transform_closed_form_rate_checked(const double *z, const double *zdot, const double *nu, const double *nudot, const double *P, double *u, double *rank_margin, double *u_dot)
+/* the checks of slungload_input_transform_closed_form_rate_checked before and after the kernel (one point) */
+static int slungload_input_transform_closed_form_rate_inputs_ok(const double *z, const double *zdot, const double *nu, const double *nudot, const double *P)
 {
-    int status;
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(zdot, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(nu, 6)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(nudot, 6)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
     if (slungload_check_domain(z, P) != SLUNGLOAD_OK) return SLUNGLOAD_OUTSIDE_DOMAIN;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_input_transform_closed_form_rate_outputs_finite(const double *u, const double *rank_margin, const double *u_dot)
+{
+    return slungload_all_finite(u, 6) && slungload_all_finite(rank_margin, 2) && slungload_all_finite(u_dot, 6);
+}
+
+int slungload_input_transform_closed_form_rate_checked(const double *z, const double *zdot, const double *nu, const double *nudot, const double *P, double *u, double *rank_margin, double *u_dot)
+{
+    int status = slungload_input_transform_closed_form_rate_inputs_ok(z, zdot, nu, nudot, P);
+    if (status != SLUNGLOAD_OK) return status;
     status = slungload_input_transform_closed_form_rate(z, zdot, nu, nudot, P, u, rank_margin, u_dot);
     if (status != SLUNGLOAD_OK) return status;
-    if (!slungload_all_finite(u, 6)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(rank_margin, 2)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(u_dot, 6)) return SLUNGLOAD_NOT_FINITE;
-    return SLUNGLOAD_OK;
+    return slungload_input_transform_closed_form_rate_outputs_finite(u, rank_margin, u_dot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
 long slungload_input_transform_closed_form_rate_batch_checked(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *nu, long nu_stride, const double *nudot, long nudot_stride, const double *P, long P_stride, double *u, double *rank_margin, double *u_dot)
@@ -13018,13 +13231,13 @@ long slungload_input_transform_closed_form_rate_batch_checked(long n, const doub
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
             long j;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(zdot + j * zdot_stride, 18) || !slungload_all_finite(nu + j * nu_stride, 6) || !slungload_all_finite(nudot + j * nudot_stride, 6) || !slungload_all_finite(P + j * P_stride, 8) || slungload_check_domain(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                if (slungload_input_transform_closed_form_rate_inputs_ok(z + j * z_stride, zdot + j * zdot_stride, nu + j * nu_stride, nudot + j * nudot_stride, P + j * P_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
             if (slungload_input_transform_closed_form_rate_lanes(z + i * z_stride, z_stride, zdot + i * zdot_stride, zdot_stride, nu + i * nu_stride, nu_stride, nudot + i * nudot_stride, nudot_stride, P + i * P_stride, P_stride, u + i * 6, rank_margin + i * 2, u_dot + i * 6) != SLUNGLOAD_OK)
                 break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(u + j * 6, 6) || !slungload_all_finite(rank_margin + j * 2, 2) || !slungload_all_finite(u_dot + j * 6, 6))
+                if (!slungload_input_transform_closed_form_rate_outputs_finite(u + j * 6, rank_margin + j * 2, u_dot + j * 6))
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
         }
@@ -14876,19 +15089,29 @@ long slungload_closed_loop_input_rate_batch(long n, const double *z, long z_stri
     return first_failure;
 }
 
-int slungload_closed_loop_input_rate_checked(const double *z, const double *zdot, const double *jets, const double *P, const double *gains, double *u, double *u_dot)
+/* the checks of slungload_closed_loop_input_rate_checked before and after the kernel (one point) */
+static int slungload_closed_loop_input_rate_inputs_ok(const double *z, const double *zdot, const double *jets, const double *P, const double *gains)
 {
-    int status;
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(zdot, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(jets, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_closed_loop_input_rate_outputs_finite(const double *u, const double *u_dot)
+{
+    return slungload_all_finite(u, 6) && slungload_all_finite(u_dot, 6);
+}
+
+int slungload_closed_loop_input_rate_checked(const double *z, const double *zdot, const double *jets, const double *P, const double *gains, double *u, double *u_dot)
+{
+    int status = slungload_closed_loop_input_rate_inputs_ok(z, zdot, jets, P, gains);
+    if (status != SLUNGLOAD_OK) return status;
     status = slungload_closed_loop_input_rate(z, zdot, jets, P, gains, u, u_dot);
     if (status != SLUNGLOAD_OK) return status;
-    if (!slungload_all_finite(u, 6)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(u_dot, 6)) return SLUNGLOAD_NOT_FINITE;
-    return SLUNGLOAD_OK;
+    return slungload_closed_loop_input_rate_outputs_finite(u, u_dot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
 long slungload_closed_loop_input_rate_batch_checked(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *u_dot)
@@ -14913,19 +15136,28 @@ long slungload_attitude_input_batch(long n, const double *zbar, long zbar_stride
     return first_failure;
 }
 
-int slungload_attitude_input_checked(const double *zbar, const double *jets, const double *P, const double *gains, double *v, double *u, double *r_star)
+/* the checks of slungload_attitude_input_checked before and after the kernel (one point) */
+static int slungload_attitude_input_inputs_ok(const double *zbar, const double *jets, const double *P, const double *gains)
 {
-    int status;
     if (!slungload_all_finite(zbar, 24)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(jets, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_attitude_input_outputs_finite(const double *v, const double *u, const double *r_star)
+{
+    return slungload_all_finite(v, 8) && slungload_all_finite(u, 6) && slungload_all_finite(r_star, 6);
+}
+
+int slungload_attitude_input_checked(const double *zbar, const double *jets, const double *P, const double *gains, double *v, double *u, double *r_star)
+{
+    int status = slungload_attitude_input_inputs_ok(zbar, jets, P, gains);
+    if (status != SLUNGLOAD_OK) return status;
     status = slungload_attitude_input(zbar, jets, P, gains, v, u, r_star);
     if (status != SLUNGLOAD_OK) return status;
-    if (!slungload_all_finite(v, 8)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(u, 6)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(r_star, 6)) return SLUNGLOAD_NOT_FINITE;
-    return SLUNGLOAD_OK;
+    return slungload_attitude_input_outputs_finite(v, u, r_star) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
 long slungload_attitude_input_batch_checked(long n, const double *zbar, long zbar_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *v, double *u, double *r_star)
@@ -15095,17 +15327,28 @@ long slungload_forced_tensions_batch(long n, const double *z, long z_stride, con
     return first_failure;
 }
 
-int slungload_forced_tensions_checked(const double *z, const double *u, const double *f, const double *P, double *T)
+/* the checks of slungload_forced_tensions_checked before and after the kernel (one point) */
+static int slungload_forced_tensions_inputs_ok(const double *z, const double *u, const double *f, const double *P)
 {
-    int status;
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(u, 6)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(f, 9)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_forced_tensions_outputs_finite(const double *T)
+{
+    return slungload_all_finite(T, 2);
+}
+
+int slungload_forced_tensions_checked(const double *z, const double *u, const double *f, const double *P, double *T)
+{
+    int status = slungload_forced_tensions_inputs_ok(z, u, f, P);
+    if (status != SLUNGLOAD_OK) return status;
     status = slungload_forced_tensions(z, u, f, P, T);
     if (status != SLUNGLOAD_OK) return status;
-    if (!slungload_all_finite(T, 2)) return SLUNGLOAD_NOT_FINITE;
-    return SLUNGLOAD_OK;
+    return slungload_forced_tensions_outputs_finite(T) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
 long slungload_forced_tensions_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *P, long P_stride, double *T)
@@ -15118,13 +15361,13 @@ long slungload_forced_tensions_batch_checked(long n, const double *z, long z_str
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
             long j;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(u + j * u_stride, 6) || !slungload_all_finite(f + j * f_stride, 9) || !slungload_all_finite(P + j * P_stride, 8) || 0)
+                if (slungload_forced_tensions_inputs_ok(z + j * z_stride, u + j * u_stride, f + j * f_stride, P + j * P_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
             if (slungload_forced_tensions_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, f + i * f_stride, f_stride, P + i * P_stride, P_stride, T + i * 2) != SLUNGLOAD_OK)
                 break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(T + j * 2, 2))
+                if (!slungload_forced_tensions_outputs_finite(T + j * 2))
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
         }
@@ -15371,17 +15614,28 @@ long slungload_forced_vector_field_batch(long n, const double *z, long z_stride,
     return first_failure;
 }
 
-int slungload_forced_vector_field_checked(const double *z, const double *u, const double *f, const double *P, double *zdot)
+/* the checks of slungload_forced_vector_field_checked before and after the kernel (one point) */
+static int slungload_forced_vector_field_inputs_ok(const double *z, const double *u, const double *f, const double *P)
 {
-    int status;
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(u, 6)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(f, 9)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_forced_vector_field_outputs_finite(const double *zdot)
+{
+    return slungload_all_finite(zdot, 18);
+}
+
+int slungload_forced_vector_field_checked(const double *z, const double *u, const double *f, const double *P, double *zdot)
+{
+    int status = slungload_forced_vector_field_inputs_ok(z, u, f, P);
+    if (status != SLUNGLOAD_OK) return status;
     status = slungload_forced_vector_field(z, u, f, P, zdot);
     if (status != SLUNGLOAD_OK) return status;
-    if (!slungload_all_finite(zdot, 18)) return SLUNGLOAD_NOT_FINITE;
-    return SLUNGLOAD_OK;
+    return slungload_forced_vector_field_outputs_finite(zdot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
 long slungload_forced_vector_field_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *P, long P_stride, double *zdot)
@@ -15394,13 +15648,13 @@ long slungload_forced_vector_field_batch_checked(long n, const double *z, long z
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
             long j;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(z + j * z_stride, 18) || !slungload_all_finite(u + j * u_stride, 6) || !slungload_all_finite(f + j * f_stride, 9) || !slungload_all_finite(P + j * P_stride, 8) || 0)
+                if (slungload_forced_vector_field_inputs_ok(z + j * z_stride, u + j * u_stride, f + j * f_stride, P + j * P_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
             if (slungload_forced_vector_field_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, f + i * f_stride, f_stride, P + i * P_stride, P_stride, zdot + i * 18) != SLUNGLOAD_OK)
                 break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_all_finite(zdot + j * 18, 18))
+                if (!slungload_forced_vector_field_outputs_finite(zdot + j * 18))
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
         }
