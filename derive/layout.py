@@ -35,7 +35,7 @@ LAYOUT_ARGS: tuple[tuple[str, Arg], ...] = (
     ("jets", JETS5), ("v", ATT_INPUT), ("f", FORCES),
 )
 R_ROWS = 8  # rows of R = A_R + B_R u: (sum T_i n_i / m, tau_N, theta^(2), psi^(2)); checked by the emitter
-# the row blocks of R (SPEC sec. 5): the solve projects each onto an orthonormal basis of its range
+# the row blocks of R (SPEC sec. 5), as offsets for indexing A_R and B_R (SLUNGLOAD_R_LOAD, ...)
 R_BLOCKS = (("load", 0, 3), ("tau_N", 3, 3), ("theta", 6, 1), ("psi", 7, 1))
 JETS_WIDTH = 15  # (p*, ..., p*^(4)): the fully actuated law
 ATTITUDE_JETS_WIDTH = 18  # (p*, ..., p*^(5)): the attitude law differentiates u_cl once more

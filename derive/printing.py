@@ -60,10 +60,10 @@ class LaneCPrinter(CPrinter):
     _functions = re.compile(r"\b(sqrt|acos|asin|atan2|atan|cos|sin|tan|exp|log|pow|fabs)\(")
 
     def doprint(self, expr, assign_to=None):
-        if not getattr(expr, "free_symbols", None):  # a constant: the same value in every lane
-            code = CPrinter().doprint(expr, assign_to)
+        code = super().doprint(expr, assign_to)
+        if not getattr(expr, "free_symbols", None):  # a constant: the scalar code, in every lane
             return f"((slungload_v4d){{{code}, {code}, {code}, {code}}})"
-        return self._functions.sub(r"slungload_v_\1(", super().doprint(expr, assign_to))
+        return self._functions.sub(r"slungload_v_\1(", code)
 
 
 class NumpyPrinter(NumPyPrinter):

@@ -15669,8 +15669,8 @@ long slungload_forced_vector_field_batch_checked(long n, const double *z, long z
 /* ===========================================================================
  * Copied verbatim from runtime/c/linalg.c (hand-written; edit it there).
  * ========================================================================= */
-/* Three helpers of the runtime: two for arrays, one for the batches' lanes.  Hand-written; the emitter copies this file verbatim into
- * generated/slungload_kernels.c. */
+/* Three helpers of the runtime: two for arrays, one for the batches' lanes.  Hand-written; the
+ * emitter copies this file verbatim into generated/slungload_kernels.c. */
 #include "slungload_kernels.h"
 
 #include <math.h>
@@ -15815,13 +15815,14 @@ void slungload_project(const double *z, const double *P, double *out)
 
 /* The rank check of the closed-form solve: B_R is singular where the rows of either 2 x 2 block are
  * parallel to within SLUNGLOAD_RANK_TOL (rank_margin = sin^2 of their angle), or the solution is not
- * finite (SPEC sec. 5).  u and u_dot (NULL: none) are NaN then. */
+ * finite (SPEC sec. 5). */
 static int rank_ok(const double *margin, const double *u)
 {
     const double tol = SLUNGLOAD_RANK_TOL * SLUNGLOAD_RANK_TOL;
     return margin[0] > tol && margin[1] > tol && slungload_all_finite(u, SLUNGLOAD_U_SIZE);
 }
 
+/* rank_ok, and u_dot (NULL: none) finite: SLUNGLOAD_OK, else SLUNGLOAD_SINGULAR with u, u_dot NaN */
 static int rank_checked(const double *margin, double *u, double *u_dot)
 {
     if (rank_ok(margin, u) && (u_dot == NULL || slungload_all_finite(u_dot, SLUNGLOAD_U_SIZE))) return SLUNGLOAD_OK;

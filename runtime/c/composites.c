@@ -9,13 +9,14 @@
 
 /* The rank check of the closed-form solve: B_R is singular where the rows of either 2 x 2 block are
  * parallel to within SLUNGLOAD_RANK_TOL (rank_margin = sin^2 of their angle), or the solution is not
- * finite (SPEC sec. 5).  u and u_dot (NULL: none) are NaN then. */
+ * finite (SPEC sec. 5). */
 static int rank_ok(const double *margin, const double *u)
 {
     const double tol = SLUNGLOAD_RANK_TOL * SLUNGLOAD_RANK_TOL;
     return margin[0] > tol && margin[1] > tol && slungload_all_finite(u, SLUNGLOAD_U_SIZE);
 }
 
+/* rank_ok, and u_dot (NULL: none) finite: SLUNGLOAD_OK, else SLUNGLOAD_SINGULAR with u, u_dot NaN */
 static int rank_checked(const double *margin, double *u, double *u_dot)
 {
     if (rank_ok(margin, u) && (u_dot == NULL || slungload_all_finite(u_dot, SLUNGLOAD_U_SIZE))) return SLUNGLOAD_OK;

@@ -1,5 +1,5 @@
-/* Three helpers of the runtime: two for arrays, one for the batches' lanes.  Hand-written; the emitter copies this file verbatim into
- * generated/slungload_kernels.c. */
+/* Three helpers of the runtime: two for arrays, one for the batches' lanes.  Hand-written; the
+ * emitter copies this file verbatim into generated/slungload_kernels.c. */
 #include "slungload_kernels.h"
 
 #include <math.h>
