@@ -130,9 +130,8 @@ def test_the_batch_lanes_give_the_one_point_bits(kc, name):
         k = [a["name"] for a in meta["inputs"]].index("P")
         shared = list(args)
         shared[k] = args[k][0]
-        z_like = [j for j, a in enumerate(meta["inputs"]) if a["name"] in ("z", "zbar", "x")]
-        if not z_like or name in ("tensions", "vector_field", "vector_field_affine", "forced_tensions",
-                                  "forced_vector_field", "nu_bar", "attitude_vector_field"):
+        # the states were drawn for their own P: with P[0] for all, only kernels without a domain take them
+        if not meta["requires"]:
             out = f(*shared)
             out = out if isinstance(out, tuple) else (out,)
             for i in range(n):
