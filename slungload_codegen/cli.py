@@ -21,6 +21,7 @@ import numpy as np
 from ._process import pid_alive
 from .errors import SlungloadError
 from .layout import X, Z
+from .sweep_spec import GUST_KEYS
 
 SCENARIOS = ("paper",)
 DASK_CONNECT_TIMEOUT = "10s"  # how long `sweep --dask ADDRESS` waits for the scheduler
@@ -144,7 +145,7 @@ def _with_flags(scenario: dict, args) -> dict:
     if args.wind is not None:
         fixed.update({f"wind_{a}": float(v) for a, v in zip("xyz", args.wind)})
     if args.gust is not None:
-        fixed.update(dict(zip(("gust_x", "gust_y", "gust_z", "gust_start", "gust_duration"), map(float, args.gust))))
+        fixed.update(dict(zip(GUST_KEYS, map(float, args.gust))))
     if args.dt is not None and "control_rate" in fixed:
         raise SlungloadError(f"give --dt (continuous feedback) or a control rate, not both; got --dt {args.dt} and "
                              f"control_rate = {fixed['control_rate']}")
@@ -190,8 +191,7 @@ def provenance(scenario: dict, ctrl, res, backend: str, argv) -> dict:
     fixed = scenario["fixed"]
     traj = {k[len("traj_"):]: v for k, v in fixed.items() if k.startswith("traj_")}
     plant = {k: v for k, v in fixed.items() if k in ("load_mass_factor", "wind_x", "wind_y", "wind_z", "noise_std",
-                                                      "thrust_limit", "gust_x", "gust_y", "gust_z", "gust_start",
-                                                      "gust_duration")}
+                                                      "thrust_limit", *GUST_KEYS)}
     plant["engine"] = scenario["plant"]
     if scenario["plant"] == "mujoco":
         from .mujoco_plant import MUJOCO_VERSION

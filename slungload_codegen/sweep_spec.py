@@ -51,6 +51,7 @@ AXES = {
     "substeps": ("1", (0.5, 1e6 + 0.5)),  # plant steps per control period (with control_rate)
     **{f"gain.{g}": ("", (0.0, math.pi / 4 if g == "theta_star" else math.inf)) for g in GAIN_NAMES},
 }
+GUST_KEYS = ("gust_x", "gust_y", "gust_z", "gust_start", "gust_duration")  # one gust: the force, from, for
 MAX_RUNS = 1_000_000  # the most runs one sweep spec may ask for (its rows are held in memory)
 SPEC_KEYS = {"name", "t_final", "dt", "method", "sample", "n", "seed", "converge_tol", "axes", "fixed", "plot",
              "chunk_size", "attitude"}

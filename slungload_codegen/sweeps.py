@@ -59,7 +59,7 @@ from ._process import pid_alive
 from .errors import DomainError, ParameterError
 from .params import GAIN_NAMES, Gains, Params
 
-from .sweep_spec import AXES, MAX_RUNS, load_spec, run_parameters, spec_hash, validate_spec  # noqa: F401
+from .sweep_spec import AXES, GUST_KEYS, MAX_RUNS, load_spec, run_parameters, spec_hash, validate_spec  # noqa: F401
 
 __all__ = ["sweep", "load_spec", "validate_spec", "AXES", "SweepResult", "COLUMNS"]
 
@@ -130,7 +130,6 @@ def build_run(spec: dict, params: dict, backend: str = "c", noise_seed: int | No
     return ctrl, x, plant, sampling
 
 
-GUST_KEYS = ("gust_x", "gust_y", "gust_z", "gust_start", "gust_duration")
 INITIAL_KEYS = ("theta0_deg", "psi0_deg", "omega_theta0", "omega_psi0", "offset_x", "offset_y", "offset_z",
                 "velocity_x", "velocity_y", "velocity_z")
 
