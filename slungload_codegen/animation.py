@@ -22,14 +22,35 @@ __all__ = ["animate", "FORMATS"]
 FORMATS = ("mp4", "gif")
 
 
+REQUIRED = ("t", "z", "tensions")  # what a frame needs from trajectory.npz
+MIN_FPS, MAX_FPS = 0.1, 240.0
+
+
 def _load(result_dir: Path) -> dict:
+    """The arrays of ``result_dir/trajectory.npz``, checked: a clear :class:`SlungloadError` for a file
+    that is missing, not an archive NumPy reads (empty, truncated), not one slungload wrote (arrays
+    missing or of other shapes), or that holds no sample."""
     path = Path(result_dir) / "trajectory.npz"
     if not path.is_file():
         raise SlungloadError(f"{result_dir} holds no trajectory.npz: animate a folder written by slungload simulate")
-    with np.load(path) as npz:
-        data = {k: npz[k] for k in npz.files}
-    if len(data["t"]) < 2:
-        raise SlungloadError(f"{path} holds {len(data['t'])} sample(s): nothing to animate")
+    try:
+        with np.load(path, allow_pickle=False) as npz:
+            data = {k: npz[k] for k in npz.files}
+    except Exception as exc:  # zipfile.BadZipFile, EOFError, OSError, ValueError: whatever a damaged file raises
+        raise SlungloadError(f"{path} is not a readable NumPy archive ({type(exc).__name__}: {exc}): "
+                             "rerun slungload simulate") from None
+    missing = [k for k in REQUIRED if k not in data]
+    if missing:
+        raise SlungloadError(f"{path} was not written by slungload simulate: it has no {', '.join(missing)}")
+    n = len(data["t"]) if data["t"].ndim == 1 else -1
+    shapes = {"t": (n,), "z": (n, Z.size), "tensions": (n, 2)}
+    bad = [f"{k} {data[k].shape}" for k, shape in shapes.items() if data[k].shape != shape
+           or data[k].dtype.kind != "f"]
+    if n < 0 or bad:
+        raise SlungloadError(f"{path} was not written by slungload simulate: expected float arrays t (n,), "
+                             f"z (n, {Z.size}), tensions (n, 2); got {', '.join(bad) or 't ' + str(data['t'].shape)}")
+    if n == 0:
+        raise SlungloadError(f"{path} holds no sample (the run stopped at its start): nothing to animate")
     return data
 
 
@@ -49,7 +70,7 @@ def _renderer(data: dict, size=(640, 480), dpi=100):
     pts = np.concatenate([p, p1, p2] + ([data["p_star"]] if "p_star" in data else []))
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     centre, half = (lo + hi) / 2, max(float((hi - lo).max()) / 2, 0.5)
-    tmax = float(T.max())
+    tmax = max(float(np.nanmax(T)), 1e-9) if np.isfinite(T).any() else 1.0
     fig = Figure(figsize=(size[0] / dpi, size[1] / dpi), dpi=dpi)
     canvas = FigureCanvasAgg(fig)
     ax = fig.add_subplot(projection="3d")
@@ -86,8 +107,8 @@ def animate(result_dir, out=None, fmt: str = "mp4", fps: float = 30.0, size=(640
     """Write the run in ``result_dir`` as ``animation.<fmt>`` (or ``out``); returns the path."""
     if fmt not in FORMATS:
         raise ParameterError(f"format must be one of {FORMATS}; got {fmt!r}")
-    if isinstance(fps, bool) or not isinstance(fps, (int, float)) or not 0 < fps <= 240:
-        raise ParameterError(f"fps must be a number in (0, 240]; got {fps!r}")
+    if isinstance(fps, bool) or not isinstance(fps, (int, float)) or not MIN_FPS <= fps <= MAX_FPS:
+        raise ParameterError(f"fps must be a number of frames per second in [{MIN_FPS:g}, {MAX_FPS:g}]; got {fps!r}")
     data = _load(Path(result_dir))
     out = Path(out) if out is not None else Path(result_dir) / f"animation.{fmt}"
     draw = _renderer(data, size)

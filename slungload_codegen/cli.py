@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
+import re
 import shutil
 import sys
 import tempfile
@@ -21,7 +23,7 @@ import numpy as np
 from ._process import pid_alive
 from .errors import SlungloadError
 from .layout import X, Z
-from .sweep_spec import GUST_KEYS
+from .sweep_spec import BACKENDS, GUST_KEYS, SCENARIO_KEYS
 
 SCENARIOS = ("paper",)
 DASK_CONNECT_TIMEOUT = "10s"  # how long `sweep --dask ADDRESS` waits for the scheduler
@@ -47,9 +49,21 @@ def _finite(text: str) -> float:
     return value
 
 
+# argparse takes "-1e3" for an option (its own pattern knows only -1 and -1.5): every number is a value
+_NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|nan)$", re.IGNORECASE)
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser for which any negative number, ``-1e3`` included, is a value."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _NEGATIVE_NUMBER
+
+
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="slungload", description="Slung-load transportation with two aerial vehicles.")
-    sub = parser.add_subparsers(dest="command", required=True)
+    parser = _Parser(prog="slungload", description="Slung-load transportation with two aerial vehicles.")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     sim = sub.add_parser("simulate", help="simulate a scenario and write trajectory, summary and Fig. 3 panels")
     sim.add_argument("--scenario", default="paper",
                      help=f"a scenario file (TOML, the keys of a sweep spec without [axes]) or a shipped one: "
@@ -62,7 +76,7 @@ def _parser() -> argparse.ArgumentParser:
     sim.add_argument("--substeps", type=_positive_int,
                      help="plant steps per control period with --control-rate (default: plant step <= 1 ms)")
     sim.add_argument("--t-final", type=_finite, help="horizon [s] (default: the scenario's, 10)")
-    sim.add_argument("--backend", choices=("c", "numpy"), default="c")
+    sim.add_argument("--backend", choices=BACKENDS, help="kernel backend (default: the scenario's, c)")
     sim.add_argument("--out", type=Path, required=True, help="output folder")
     sim.add_argument("--force", action="store_true", help="replace --out if it exists")
     sim.add_argument("--no-figures", action="store_true", help="skip the Fig. 3 panels")
@@ -117,9 +131,12 @@ def load_scenario(name_or_path) -> dict:
         if not path.is_file():
             raise SlungloadError(f"unknown scenario {text!r}: not a shipped one ({', '.join(SCENARIOS)}) nor a file")
         try:
-            data = tomllib.loads(path.read_text())
+            data = tomllib.loads(path.read_text(encoding="utf-8"))
         except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
             raise SlungloadError(f"--scenario {text}: not a readable TOML file ({exc})") from None
+        except RecursionError:
+            raise SlungloadError(f"--scenario {text}: its arrays or tables are nested too deeply to read "
+                                 "(a scenario needs two levels: the top and [fixed])") from None
     return validate_scenario(data)
 
 
@@ -131,7 +148,7 @@ def _with_flags(scenario: dict, args) -> dict:
             out[key] = value
     if args.attitude:
         out["attitude"] = True
-    for key in ("plant", "vehicles"):
+    for key in ("plant", "vehicles", "backend"):
         if getattr(args, key) is not None:
             out[key] = getattr(args, key)
     if args.vehicles == "rigid":
@@ -153,25 +170,42 @@ def _with_flags(scenario: dict, args) -> dict:
         raise SlungloadError("--substeps is the plant's steps per control period: give --control-rate too")
     from .sweep_spec import validate_scenario
 
-    return validate_scenario({k: out[k] for k in ("name", "t_final", "dt", "method", "seed", "fixed", "attitude",
-                                                  "plant", "vehicles")})
+    return validate_scenario({k: out[k] for k in SCENARIO_KEYS})
+
+
+def _toml_string(text: str) -> str:
+    """A TOML basic string of ``text``: quotes, backslashes and control characters escaped, every
+    other character (an emoji, outside the Basic Multilingual Plane, included) as itself (the file is
+    UTF-8; JSON's surrogate-pair escapes are not TOML)."""
+    out = []
+    for char in text:
+        if char in '"\\':
+            out.append("\\" + char)
+        elif ord(char) < 0x20 or ord(char) == 0x7F:
+            out.append(f"\\u{ord(char):04x}")
+        else:
+            out.append(char)
+    return '"' + "".join(out) + '"'
+
+
+def _toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return _toml_string(v)
+    if isinstance(v, int):
+        return str(v)
+    v = float(v)
+    return repr(v) if math.isfinite(v) else ("inf" if v > 0 else "-inf" if v < 0 else "nan")
 
 
 def scenario_toml(scenario: dict) -> str:
-    """A scenario as the TOML file that reproduces it (``slungload simulate --scenario FILE``)."""
-    def value(v):
-        if isinstance(v, bool):
-            return "true" if v else "false"
-        if isinstance(v, str):
-            return json.dumps(v)
-        if isinstance(v, int):
-            return str(v)
-        return repr(float(v)) if float(v) != float("inf") else "inf"
-
+    """A scenario as the TOML file that reproduces it (``slungload simulate --scenario FILE``): every
+    key of :data:`~slungload_codegen.sweep_spec.SCENARIO_KEYS`, read back by :func:`load_scenario` as
+    the same scenario."""
     lines = ["# written by slungload simulate: `slungload simulate --scenario scenario.toml --out DIR` reruns it"]
-    lines += [f"{k} = {value(scenario[k])}" for k in ("name", "t_final", "dt", "method", "seed", "attitude",
-                                                     "plant", "vehicles")]
-    lines += ["", "[fixed]"] + [f"{json.dumps(k)} = {value(v)}" for k, v in sorted(scenario["fixed"].items())]
+    lines += [f"{k} = {_toml_value(scenario[k])}" for k in SCENARIO_KEYS if k != "fixed"]
+    lines += ["", "[fixed]"] + [f"{_toml_string(k)} = {_toml_value(v)}" for k, v in sorted(scenario["fixed"].items())]
     return "\n".join(lines) + "\n"
 
 
@@ -201,8 +235,7 @@ def provenance(scenario: dict, ctrl, res, backend: str, argv) -> dict:
     if fixed.get("noise_std"):
         plant["seed"] = scenario["seed"]
     return {
-        "scenario": {k: scenario[k] for k in ("name", "t_final", "dt", "method", "seed", "attitude", "plant",
-                                              "vehicles", "fixed")},
+        "scenario": {k: scenario[k] for k in SCENARIO_KEYS},
         "params": asdict(ctrl.params),
         "gains": asdict(ctrl.gains),
         "trajectory": {"name": "paper", **traj},  # trajectories.paper(**its parameters)
@@ -349,16 +382,16 @@ def simulate_command(args) -> int:
 
     check_out_dir(args.out, args.force)  # before the run, not after it
     scenario = _with_flags(load_scenario(args.scenario), args)
-    ctrl, x0, plant, sampling = build_run(scenario, {"run": 0, **scenario["fixed"]}, args.backend,
+    ctrl, x0, plant, sampling = build_run(scenario, {"run": 0, **scenario["fixed"]}, scenario["backend"],
                                           noise_seed=scenario["seed"])
     start = time.perf_counter()
     res = simulate(ctrl, initial_state(ctrl, x0), t_final=scenario["t_final"], method=scenario["method"],
                    plant=plant, **sampling)
     total = time.perf_counter() - start
     info = summary(res, ctrl)
-    info["provenance"] = provenance(scenario, ctrl, res, args.backend, args.argv)
+    info["provenance"] = provenance(scenario, ctrl, res, scenario["backend"], args.argv)
     info["scenario"] = scenario["name"]
-    info["backend"] = args.backend
+    info["backend"] = scenario["backend"]
     info["attitude"] = scenario["attitude"]
     info["control_rate_hz"] = res.control_rate
     info["substeps"] = res.substeps
@@ -376,7 +409,7 @@ def simulate_command(args) -> int:
         if attitude:
             arrays.update(zbar=res.zbar, thrust=res.thrust, omega_r=res.omega_r, gamma=res.gamma, u_cl=res.u_cl)
         np.savez(tmp / "trajectory.npz", **arrays)
-        (tmp / "scenario.toml").write_text(scenario_toml(scenario))
+        (tmp / "scenario.toml").write_text(scenario_toml(scenario), encoding="utf-8")
         if isinstance(plant, MujocoPlant):  # the engine's model, to open in MuJoCo's own viewer
             (tmp / "model.xml").write_text(plant.mjcf(ctrl.P, res.dt / res.substeps))
         write_viewer(res, tmp / "viewer.html", ctrl.trajectory, title=f"slungload: {scenario['name']}")
@@ -400,7 +433,9 @@ def simulate_command(args) -> int:
     print(f"  wrote {args.out}/ (trajectory.npz, summary.json, scenario.toml, viewer.html"
           f"{', model.xml' if isinstance(plant, MujocoPlant) else ''}"
           f"{'' if args.no_figures else f', fig3*.{args.figure_format}'})")
-    if args.animate:  # from the folder just written, as `slungload animate` would
+    if args.animate and not len(res.t):
+        print("  no animation: the run stopped before its first sample")
+    elif args.animate:  # from the folder just written, as `slungload animate` would
         for path in _animate(args.out, "both", None):
             print(f"  wrote {path}")
     return 0 if res.status.ok else 3

@@ -114,12 +114,18 @@ def linearize_plant(P, z, u, minimal: bool = False, backend: str = "c") -> Linea
     return Linearization(T.T @ A @ T, T.T @ B, z, u, basis=T)
 
 
-def input_jacobian(ctrl, t: float, z) -> np.ndarray:
-    """∂u_cl/∂z (6×18) of the paper's fully actuated law at time t (exact, forward mode)."""
+def _paper_law(ctrl, what: str) -> None:
+    """Refuse, with a ParameterError, a controller whose law these exact derivatives do not cover."""
     spec = describe(ctrl)
     if spec.c_stepper != "fully_actuated" or not hasattr(ctrl, "kernels"):
-        raise ParameterError("input_jacobian differentiates the paper's fully actuated law (PaperController); "
-                             f"{type(ctrl).__name__} is not one")
+        raise ParameterError(f"{what} differentiates the paper's fully actuated law (PaperController) exactly; "
+                             f"{ctrl!r} is not one (for another law, linearize_plant gives the open loop's "
+                             "(A, B) and its own Jacobian closes it)")
+
+
+def input_jacobian(ctrl, t: float, z) -> np.ndarray:
+    """∂u_cl/∂z (6×18) of the paper's fully actuated law at time t (exact, forward mode)."""
+    _paper_law(ctrl, "input_jacobian")
     z, P = _state(z, ctrl.P)
     k = ctrl.kernels
     j = ctrl.trajectory.jets(float(t), order=5)
@@ -145,6 +151,7 @@ def linearize(ctrl, t: float, z, minimal: bool = False) -> Linearization:
     >>> lin.A.shape
     (14, 14)
     """
+    _paper_law(ctrl, "linearize")
     z, P = _state(z, ctrl.P)
     K = input_jacobian(ctrl, t, z)
     u = ctrl(float(t), z)

@@ -17,7 +17,7 @@ from typing import Callable
 import numpy as np
 
 from .control import describe
-from .errors import DomainError, ShapeError
+from .errors import DomainError, DTypeError, ShapeError
 from .layout import STATUS, U, V, Z, ZBAR
 from .results import Status, StatusCode
 from .validate import project, state_violation
@@ -215,20 +215,42 @@ def _sample_check(kernels, P, width):
 
 def _output(ctrl, width: int, jets=None):
     """``law(t, z, row)`` of a controller: the paper's laws on the precomputed jets row (the rows the C
-    stepper reads), else its unchecked fast path if it has one, else its call, checked."""
+    stepper reads), else its unchecked fast path if it has one, else its call, checked.
+
+    A foreign controller gets a copy of the loop's state (writing into its argument cannot change
+    the simulated trajectory), and what it returns is checked and copied (a controller that keeps
+    rewriting one buffer does not rewrite the samples already kept)."""
     if jets is not None and hasattr(ctrl, "unchecked_jets"):
         return lambda t, z, row: ctrl.unchecked_jets(jets[row], z)
     if hasattr(ctrl, "unchecked"):
         return lambda t, z, row: ctrl.unchecked(t, z)
 
     def law(t, z, row):
-        out = np.asarray(ctrl(t, z), dtype=float)
-        if out.shape != (width,):
-            raise ShapeError(f"the controller {ctrl!r} returned shape {out.shape} at t = {t:g} s; its output "
-                             f"{describe(ctrl).output!r} has shape ({width},)")
-        return out
+        return controller_output(ctrl(t, z.copy()), ctrl, t, width)
 
     return law
+
+
+def controller_output(out, ctrl, t: float, width: int) -> np.ndarray:
+    """A foreign controller's output at time ``t`` as a fresh float64 array of shape (width,):
+    :class:`DTypeError` for anything but real numbers (a string, a dict, complex numbers: the
+    imaginary part is never dropped), :class:`ShapeError` for another shape.  Non-finite values
+    pass: the loop ends the run on them with status ``non_finite``."""
+    what = f"the controller {ctrl!r} returned"
+    try:
+        arr = np.array(out, copy=True)
+    except (ValueError, TypeError) as exc:
+        raise ShapeError(f"{what} an array that is not rectangular at t = {t:g} s ({exc})") from None
+    if arr.dtype.kind == "O" and arr.ndim and all(isinstance(v, (int, float, np.integer, np.floating))
+                                                  and not isinstance(v, (bool, np.bool_)) for v in arr.flat):
+        arr = arr.astype(np.float64)
+    if arr.dtype.kind not in "fiu":
+        raise DTypeError(f"{what} {type(out).__name__} of dtype {arr.dtype} at t = {t:g} s; its output "
+                         f"{describe(ctrl).output!r} must be ({width},) real numbers")
+    if arr.shape != (width,):
+        raise ShapeError(f"{what} shape {arr.shape} at t = {t:g} s; its output "
+                         f"{describe(ctrl).output!r} has shape ({width},)")
+    return np.ascontiguousarray(arr, dtype=np.float64)
 
 
 def limit_forces(u: np.ndarray, limits) -> tuple[np.ndarray, bool]:

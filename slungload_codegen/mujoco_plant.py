@@ -296,7 +296,12 @@ class _Engine:
     def __init__(self, plant: MujocoPlant, Pt: np.ndarray, h: float):
         mj = _mujoco()
         self.mj, self.rigid = mj, plant.vehicles == "rigid"
-        self.model = mj.MjModel.from_xml_string(plant.mjcf(Pt, h))
+        try:
+            self.model = mj.MjModel.from_xml_string(plant.mjcf(Pt, h))
+        except ValueError as exc:  # MuJoCo's compiler refuses a value (a mass of 1e-300, say)
+            values = ", ".join(f"{k} = {float(Pt[getattr(P_, k)])!r}" for k in P_.names)
+            raise ParameterError(f"MuJoCo cannot compile the plant's model with the true parameters {values} "
+                                 f"and engine step {h!r} s: {str(exc).strip()}") from None
         self.data = mj.MjData(self.model)
         self.L = np.array([Pt[P_.l1], Pt[P_.l2]])
         self.bodies = [self.model.body(n).id for n in ("load", "vehicle1", "vehicle2")]

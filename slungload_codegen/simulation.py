@@ -52,7 +52,10 @@ def _check_step(dt, t_final, method):
 
 
 def _n_steps(t_final: float, dt: float) -> int:
-    """``round(t_final/dt)``, refused up front when the run would not fit in :data:`SIM_MEMORY_LIMIT`."""
+    """The number of steps of dt in ``t_final``: the samples ``k·dt`` that do not pass ``t_final``
+    (``t_final/dt`` rounded down, up to a relative 1e-9 of rounding, so 10 s of 0.01 s is 1000
+    steps and a period longer than ``t_final`` is none).  Refused up front when the run would not
+    fit in :data:`SIM_MEMORY_LIMIT`."""
     with np.errstate(all="ignore"):
         n = t_final / dt
     if not math.isfinite(n) or (n + 1) * _BYTES_PER_SAMPLE > SIM_MEMORY_LIMIT:
@@ -60,7 +63,7 @@ def _n_steps(t_final: float, dt: float) -> int:
         raise ParameterError(f"t_final = {t_final!r} s with dt = {dt!r} s is {n:.4g} steps; their samples would "
                              f"need {need} of memory, more than SIM_MEMORY_LIMIT = {SIM_MEMORY_LIMIT / 2**30:g} GiB: "
                              "use a larger dt or a shorter horizon")
-    return int(round(n))
+    return int(math.floor(n * (1 + 1e-9)))
 
 
 def _engine(spec, kernels, engine: str) -> str:
@@ -156,7 +159,7 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float | None = None, method: s
         Initial state, on the manifold and in Z̃ (checked); with ``output="attitude"`` the
         augmented ``zbar0 = (z0, r1, r2)`` with unit r_i.
     t_final, dt : float
-        Horizon and step (default 0.01 s); samples are at ``t_k = k·dt``, ``k = 0 … round(t_final/dt)``.
+        Horizon and step (default 0.01 s); samples are at ``t_k = k·dt``, ``k = 0, 1, …`` while ``k·dt <= t_final``.
     method : {"rk4", "euler"}
         ``"euler"`` is the companion files' scheme
         ``z_{k+1} = project(z_k + dt·Z(z_k, u(t_k, z_k)))``; ``"rk4"`` is classical

@@ -56,7 +56,9 @@ MAX_RUNS = 1_000_000  # the most runs one sweep spec may ask for (its rows are h
 SPEC_KEYS = {"name", "t_final", "dt", "method", "sample", "n", "seed", "converge_tol", "axes", "fixed", "plot",
              "chunk_size", "attitude"}
 # a scenario (one run: ``slungload simulate --scenario FILE``) is a sweep spec without axes
-SCENARIO_KEYS = {"name", "t_final", "dt", "method", "seed", "fixed", "attitude", "plant", "vehicles"}
+# in the order a scenario file is written (``[fixed]``, a table, last)
+SCENARIO_KEYS = ("name", "t_final", "dt", "method", "seed", "attitude", "plant", "vehicles", "backend", "fixed")
+BACKENDS = ("c", "numpy")  # the kernel backend a scenario runs on
 PLANTS = ("model", "mujoco")  # a scenario's plant: our model (perturbed or not), or the MuJoCo engine
 VEHICLES = ("point", "rigid")  # on MuJoCo: point masses (force controller) or quadrotors (attitude controller)
 
@@ -68,8 +70,11 @@ def load_spec(path) -> dict:
     try:
         with open(path, "rb") as fh:
             spec = tomllib.load(fh)
-    except (OSError, tomllib.TOMLDecodeError) as exc:
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         raise ParameterError(f"cannot read sweep spec {path}: {exc}") from None
+    except RecursionError:
+        raise ParameterError(f"cannot read sweep spec {path}: its arrays or tables are nested too deeply to read "
+                             "(a spec needs three levels: the top, [axes] and an axis)") from None
     return validate_spec(spec)
 
 
@@ -157,12 +162,12 @@ def validate_scenario(spec: dict) -> dict:
     """Check a scenario (one run: the keys of a sweep spec but axes) and return it with defaults filled in."""
     if not isinstance(spec, dict):
         raise ParameterError(f"a scenario is a table; got {type(spec).__name__}")
-    unknown = set(spec) - SCENARIO_KEYS
+    unknown = set(spec) - set(SCENARIO_KEYS)
     if unknown:
         raise ParameterError(f"unknown scenario keys: {sorted(unknown)}; known: {sorted(SCENARIO_KEYS)} "
                              "(the values go under [fixed], named as a sweep's axes)")
     out = {"name": "scenario", "t_final": 10.0, "dt": 0.01, "method": "rk4", "seed": 0, "fixed": {},
-           "attitude": False, "plant": "model", "vehicles": "point", "axes": {}, "plot": {}, "n": 1,
+           "attitude": False, "plant": "model", "vehicles": "point", "backend": "c", "axes": {}, "plot": {}, "n": 1,
            "chunk_size": 1, "converge_tol": 0.02}
     out.update(spec)
     if not isinstance(out["fixed"], dict):
@@ -179,6 +184,8 @@ def _check_plant(out: dict) -> None:
     """A scenario's plant and vehicles agree with its controller and its sampling."""
     if out["plant"] not in PLANTS:
         raise ParameterError(f"plant must be one of {PLANTS}; got {out['plant']!r}")
+    if out["backend"] not in BACKENDS:
+        raise ParameterError(f"backend must be one of {BACKENDS}; got {out['backend']!r}")
     if out["vehicles"] not in VEHICLES:
         raise ParameterError(f"vehicles must be one of {VEHICLES}; got {out['vehicles']!r}")
     if out["plant"] == "model":

@@ -13,14 +13,16 @@ bodies are fixed (:data:`COLORS`) so that a screenshot can be checked against th
 
 from __future__ import annotations
 
+import html
 import json
+import re
 from pathlib import Path
 
 import numpy as np
 
 from .layout import X, Z
 
-__all__ = ["write_viewer", "viewer_html", "COLORS", "CAMERA", "project_to_canvas"]
+__all__ = ["write_viewer", "viewer_html", "script_json", "COLORS", "CAMERA", "project_to_canvas"]
 
 COLORS = {"load": "#000000", "vehicle1": "#ff0000", "vehicle2": "#0000ff"}
 # the default camera: azimuth and elevation [deg] about the scene's centre, distance in scene radii,
@@ -56,8 +58,12 @@ def _frames(res, trajectory):
 
 
 def _scene(data):
-    """Centre and radius of everything drawn (the camera frames them)."""
-    pts = np.concatenate([np.asarray(data[k]).reshape(-1, 3) for k in ("p", "p1", "p2", "desired") if k in data])
+    """Centre and radius of everything drawn (the camera frames them); a run with no samples frames
+    the origin."""
+    pts = np.concatenate([np.asarray(data[k], dtype=float).reshape(-1, 3)
+                          for k in ("p", "p1", "p2", "desired") if k in data])
+    if not len(pts):
+        return np.zeros(3), 0.5
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     centre = (lo + hi) / 2
     radius = max(float(np.linalg.norm(hi - lo)) / 2, 0.5)
@@ -79,15 +85,33 @@ def project_to_canvas(points, centre, radius, camera=CAMERA, width=WIDTH, height
     return np.stack([width / 2 + f * xc / zc, height / 2 - f * yc / zc], axis=-1)
 
 
+def script_json(value) -> str:
+    """``value`` as JSON that is safe inside an HTML ``<script>`` element: ``<``, ``>`` and ``&`` are
+    written as ``\\u003c``-style escapes (no ``</script>`` or ``<!--`` can close the element) and so are
+    U+2028 and U+2029 (line terminators in older JavaScript).  JSON.parse and a JS literal read it as
+    the same value."""
+    text = json.dumps(value, separators=(",", ":"), ensure_ascii=False)
+    for char, escape in (("<", "\\u003c"), (">", "\\u003e"), ("&", "\\u0026"), ("\u2028", "\\u2028"),
+                         ("\u2029", "\\u2029")):
+        text = text.replace(char, escape)
+    return text
+
+
+_SLOT = re.compile(r"__(TITLE|DATA|CONFIG)__")
+
+
 def viewer_html(res, trajectory=None, title: str = "slungload run") -> str:
-    """The viewer page of ``res`` (a SimulationResult) as a string."""
+    """The viewer page of ``res`` (a SimulationResult) as a string.
+
+    The template is filled in one pass, each slot escaped for its context: the title as HTML text,
+    the samples and the settings as JSON inside the page's script (:func:`script_json`), so no text
+    of a run (a stop message, a scenario name) can add markup or fill another slot."""
     data = _frames(res, trajectory)
     centre, radius = _scene(data)
-    config = {"camera": CAMERA, "centre": centre.round(6).tolist(), "radius": round(radius, 6), "colors": COLORS,
-              "width": WIDTH, "height": HEIGHT}
-    return (_PAGE.replace("__TITLE__", title.replace("<", "&lt;"))
-            .replace("__DATA__", json.dumps(data, separators=(",", ":")))
-            .replace("__CONFIG__", json.dumps(config)))
+    config = {"camera": CAMERA, "centre": np.asarray(centre).round(6).tolist(), "radius": round(radius, 6),
+              "colors": COLORS, "width": WIDTH, "height": HEIGHT}
+    values = {"TITLE": html.escape(str(title)), "DATA": script_json(data), "CONFIG": script_json(config)}
+    return _SLOT.sub(lambda m: values[m.group(1)], _PAGE)
 
 
 def write_viewer(res, path, trajectory=None, title: str = "slungload run") -> Path:
@@ -251,7 +275,7 @@ view.onwheel = (e) => { e.preventDefault(); cam.distance = Math.max(0.5, cam.dis
 const asked = new URLSearchParams(location.search).get("t");
 if (asked !== null && n) { const t = parseFloat(asked); while (frame < n - 1 && D.t[frame + 1] <= t + 1e-9) frame++; simTime = D.t[frame]; }
 if (n) draw();
-status.textContent = "ok: " + n + " frames, " + D.status;
+status.textContent = (n ? "ok: " + n + " frames, " : "no samples to play: ") + D.status;
 </script>
 </body></html>
 """

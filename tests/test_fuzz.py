@@ -1,18 +1,17 @@
 """Thousands of fuzzed calls of the public API, in a child process: no crash, no unlisted exception,
 no wrong finite answer (C checked against NumPy).  See tests/fuzz_api.py for what is mangled."""
 
-import subprocess
 import sys
 from pathlib import Path
 
+import progress
 import pytest
 
 
 @pytest.mark.parametrize("seed", [1, 2])
 def test_fuzzed_public_api(seed):
     script = Path(__file__).parent / "fuzz_api.py"
-    run = subprocess.run([sys.executable, "-W", "error::RuntimeWarning", str(script), "3000", str(seed)],
-                         capture_output=True, text=True, timeout=600)
+    run = progress.run([sys.executable, "-W", "error::RuntimeWarning", str(script), "3000", str(seed)])
     if run.returncode < 0:
         pytest.fail(f"the fuzzed process crashed with signal {-run.returncode}:\n{run.stderr[-3000:]}")
     assert run.returncode == 0, run.stderr[-3000:]

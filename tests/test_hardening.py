@@ -11,6 +11,7 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
+import progress
 import pytest
 
 import slungload_codegen as slc
@@ -90,7 +91,7 @@ def test_two_processes_build_the_c_backend_at_once(tmp_path):
     env = dict(os.environ, SLUNGLOAD_CACHE_DIR=str(tmp_path / "cache"))
     procs = [subprocess.Popen([sys.executable, "-c", code], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                               text=True, cwd=tmp_path) for _ in range(3)]
-    outs = [p.communicate(timeout=300) for p in procs]
+    outs = progress.communicate(procs)  # bounded by progress: a loaded machine compiles slowly
     assert all(p.returncode == 0 for p in procs), [o[1] for o in outs]
     assert len({o[0] for o in outs}) == 1
     libs = [p for p in (tmp_path / "cache").iterdir() if p.suffix == ".so"]

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import re
 import shutil
-import subprocess
 
 import numpy as np
+import progress
 import pytest
 
 import slungload_codegen as slc
@@ -42,8 +42,7 @@ FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-
 
 def _browser(tmp_path, url, *args):
     profile = tmp_path / "profile"
-    out = subprocess.run([CHROMIUM, *FLAGS, f"--user-data-dir={profile}", *args, url], capture_output=True,
-                         text=True, timeout=120)
+    out = progress.run([CHROMIUM, *FLAGS, f"--user-data-dir={profile}", *args, url])
     return out
 
 

@@ -26,10 +26,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..arrays import as_real_array
+from ..errors import DomainError, ShapeError
 from ..layout import U, Z
+from ..loops import controller_output
 from ..results import INPUT_LABELS, STATE_LABELS
+from ..validate import state_violation
 
-__all__ = ["plant", "closed_loop"]
+__all__ = ["plant", "closed_loop", "INTEROP_MANIFOLD_TOL"]
 
 
 def _control():
@@ -41,9 +45,33 @@ def _control():
     return control
 
 
+# python-control integrates without projecting onto the manifold and ct.linearize perturbs states by
+# finite differences, so the adapters accept states this close to it (relative), not MANIFOLD_TOL's 1e-6
+INTEROP_MANIFOLD_TOL = 1e-3
+
+
 def _probe(x) -> bool:
     """python-control's all-zero probe (module docstring)."""
     return not np.any(x)
+
+
+def _checked(x, u, Pa):
+    """The state (and input) as the kernels' checked calls take them: one real, finite state of shape
+    (18,) within :data:`INTEROP_MANIFOLD_TOL` of the manifold (a cable twice its length is no state of
+    the model), one finite input (6,); a named error otherwise."""
+    z = as_real_array(x, "the state x", Z.size)
+    if z.shape != (Z.size,):
+        raise ShapeError(f"the state x must have shape ({Z.size},); got {z.shape}")
+    with np.errstate(all="ignore"):
+        message = state_violation(z, Pa, INTEROP_MANIFOLD_TOL, domain=False)
+    if message is not None:
+        raise DomainError(f"the state x is not a state of the model: {message}")
+    if u is None:
+        return np.ascontiguousarray(z), None
+    uu = as_real_array(u, "the input u", U.size)
+    if uu.shape != (U.size,):
+        raise ShapeError(f"the input u must have shape ({U.size},); got {uu.shape}")
+    return np.ascontiguousarray(z), np.ascontiguousarray(uu)
 
 
 def plant(P, backend: str = "c", name: str = "slungload"):
@@ -58,12 +86,12 @@ def plant(P, backend: str = "c", name: str = "slungload"):
     def update(t, x, u, params):
         if _probe(x):
             return np.zeros(Z.size)
-        return k.vector_field.unchecked(np.ascontiguousarray(x, float), np.ascontiguousarray(u, float), Pa)
+        return k.vector_field.unchecked(*_checked(x, u, Pa), Pa)
 
     def output(t, x, u, params):
         if _probe(x):
             return np.zeros(Z.size + 2)
-        z, uu = np.ascontiguousarray(x, float), np.ascontiguousarray(u, float)
+        z, uu = _checked(x, u, Pa)
         return np.concatenate([z, k.tensions.unchecked(z, uu, Pa)])
 
     return ct.NonlinearIOSystem(update, output, states=list(STATE_LABELS), inputs=list(INPUT_LABELS),
@@ -90,18 +118,22 @@ def closed_loop(ctrl, P=None, name: str = "slungload_closed_loop"):
         from ..kernels import load_kernels
 
         kernels = load_kernels("c")
-    law = ctrl.unchecked if hasattr(ctrl, "unchecked") else (lambda t, z: np.asarray(ctrl(t, z), dtype=float))
+    if hasattr(ctrl, "unchecked"):
+        law = ctrl.unchecked
+    else:
+        def law(t, z):
+            return controller_output(ctrl(t, z.copy()), ctrl, t, U.size)
 
     def update(t, x, u, params):
         if _probe(x):
             return np.zeros(Z.size)
-        z = np.ascontiguousarray(x, float)
+        z, _ = _checked(x, None, Pa)
         return kernels.vector_field.unchecked(z, law(float(t), z), Pa)
 
     def output(t, x, u, params):
         if _probe(x):
             return np.zeros(Z.size + U.size + 2)
-        z = np.ascontiguousarray(x, float)
+        z, _ = _checked(x, None, Pa)
         uu = law(float(t), z)
         return np.concatenate([z, uu, kernels.tensions.unchecked(z, uu, Pa)])
 
