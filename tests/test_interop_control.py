@@ -57,3 +57,37 @@ def test_the_all_zero_probe_is_answered_and_nothing_else_is_hidden():
 def test_closed_loop_takes_force_controllers_only():
     with pytest.raises(slc.ParameterError, match="takes a force controller"):
         slctl.closed_loop(slc.AttitudeController(P))
+
+
+@pytest.mark.parametrize("system", ["plant", "closed_loop"])
+def test_the_adapters_check_states_as_the_kernels_do(system):
+    """NaN, a cable twice its length and a wrong-length state are named errors, not NaN tensions,
+    finite nonsense or a broadcast error."""
+    if system == "plant":
+        sys_ = slctl.plant(P)
+        u = slc.PaperController(P)(0.0, Z0)
+    else:
+        sys_ = slctl.closed_loop(slc.PaperController(P))
+        u = np.zeros(0)
+    nan = Z0.copy()
+    nan[4] = np.nan
+    stretched = Z0.copy()
+    stretched[3:6] = 2 * Z0[3:6]  # cable 1 twice its length
+    for fn in (sys_._rhs, sys_._out):
+        with pytest.raises(slc.NonFiniteError, match="the state x holds a non-finite value"):
+            fn(0.0, nan, u)
+        with pytest.raises(slc.DomainError, match=r"not a state of the model: .*\|p1 - p\| = 1"):
+            fn(0.0, stretched, u)
+        with pytest.raises(slc.ShapeError, match=r"shape \(\.\.\., 18\); got \(17,\)"):
+            fn(0.0, Z0[:17], u)
+    if system == "plant":
+        with pytest.raises(slc.ShapeError, match=r"the input u is expected to have shape \(\.\.\., 6\); got \(5,\)"):
+            sys_._rhs(0.0, Z0, u[:5])
+        with pytest.raises(slc.NonFiniteError, match="the input u"):
+            sys_._out(0.0, Z0, np.full(6, np.inf))
+
+
+def test_a_foreign_law_in_the_closed_loop_has_its_output_checked():
+    cl = slctl.closed_loop(slc.controller(lambda t, z: "thrust"))
+    with pytest.raises(slc.DTypeError, match="must be \\(6,\\) real numbers"):
+        cl._rhs(0.0, Z0, np.zeros(0))

@@ -105,6 +105,10 @@ def test_the_open_loop_pair_is_stabilizable_only_in_minimal_coordinates():
 def test_linearize_refuses_what_it_cannot_differentiate():
     with pytest.raises(slc.ParameterError, match="differentiates the paper's fully actuated law"):
         slc.linearize(slc.AttitudeController(P), 0.0, slc.paper_initial_state(P))
+    foreign = slc.controller(lambda t, z: np.zeros(6), name="zero")
+    for fn in (slc.linearize, input_jacobian):  # not an AttributeError on the law's missing P
+        with pytest.raises(slc.ParameterError, match=r"controller\(zero.*is not one .*linearize_plant"):
+            fn(foreign, 0.0, slc.paper_initial_state(P))
     with pytest.raises(slc.ShapeError, match="one state"):
         slc.linearize(slc.PaperController(P), 0.0, np.zeros((2, 18)))
 
