@@ -18,7 +18,7 @@ import numpy as np
 import sympy as sp
 
 from .arrays import as_real_array
-from .errors import ParameterError, ShapeError
+from .errors import NonFiniteError, ParameterError, ShapeError
 
 __all__ = ["Trajectory", "paper", "from_sympy", "from_waypoints", "hover"]
 
@@ -78,6 +78,10 @@ class SympyTrajectory(Trajectory):
             derivs.append(derivs[-1].diff(t))
         self.derivatives = derivs
         flat = [e for d in derivs for e in d]
+        undefined = [str(e) for e in flat if e.has(sp.zoo, sp.oo, -sp.oo, sp.nan)]
+        if undefined:
+            raise ParameterError(f"the trajectory {list(expr)} or one of its first {MAX_ORDER} derivatives is "
+                                 f"undefined or infinite for every t: {undefined[0]}")
         self._f = sp.lambdify(t, flat, modules="numpy", cse=True)
         # one time (the hot path of ctrl(t, z)): the math module's scalar functions, ~10x cheaper than
         # NumPy's on a float; where they refuse (a complex or overflowing value) the NumPy path decides
@@ -91,7 +95,12 @@ class SympyTrajectory(Trajectory):
                     return fast
                 out = np.asarray(self._f(float(t))).reshape(MAX_ORDER + 1, 3)
             else:
-                vals = [np.broadcast_to(np.asarray(v), t.shape) for v in self._f(t)]
+                try:
+                    values = self._f(t)
+                except OverflowError:  # an exact rational too large for a float
+                    raise NonFiniteError(f"the trajectory {list(self.expr)} or its derivatives overflow a "
+                                         "float") from None
+                vals = [np.broadcast_to(np.asarray(v), t.shape) for v in values]
                 out = np.stack(vals, axis=-1).reshape(t.shape + (MAX_ORDER + 1, 3))
         if np.iscomplexobj(out):
             bad = np.abs(out.imag) > 0
@@ -144,9 +153,15 @@ def paper(radius=2, period=10, height=sp.Rational(1, 2), amplitude=sp.Rational(3
             raise ParameterError(f"trajectory {name} must be a finite number; got {value!r}")
     if not float(period) > 0:
         raise ParameterError(f"trajectory period must be positive; got {period!r}")
+    with np.errstate(over="ignore"):
+        top = np.float64(2 * np.pi / float(period)) ** MAX_ORDER * 32 * max(abs(float(radius)), abs(float(amplitude)), 1.0)
+    if not np.isfinite(top):
+        raise ParameterError(f"trajectory period = {period!r} s is too short: the reference's derivatives up to "
+                             f"order {MAX_ORDER} (~ (2 pi/period)^{MAX_ORDER}) overflow a float")
     t = sp.Symbol("t", real=True)
-    w = 2 * sp.pi / sp.nsimplify(period)
-    R, h, a = sp.nsimplify(radius), sp.nsimplify(height), sp.nsimplify(amplitude)
+    # rational=True: the float's own value (nsimplify alone rounds 1e-300 to 0, a period of zero)
+    w = 2 * sp.pi / sp.nsimplify(period, rational=True)
+    R, h, a = (sp.nsimplify(v, rational=True) for v in (radius, height, amplitude))
     return SympyTrajectory([R * sp.cos(w * t), R * sp.sin(w * t), h + a * sp.sin(2 * w * t)], t)
 
 

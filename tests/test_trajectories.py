@@ -58,3 +58,21 @@ def test_a_user_trajectory_drives_the_same_generated_controller():
     res = slc.simulate(ctrl, slc.paper_initial_state(), t_final=12.0, dt=0.01)
     assert res.status.ok
     assert np.linalg.norm(res.z[-1, :3] - [0.5, 0.3, 0.4]) < 0.02
+
+
+@pytest.mark.parametrize("period", [1e-300, 5e-324, 1e-70])
+def test_a_period_too_short_for_a_float_is_named(period):
+    """nsimplify alone rounds 1e-300 to 0 (a KeyError deep in SymPy's printer used to follow)."""
+    with pytest.raises(slc.ParameterError, match="is too short"):
+        slc.trajectories.paper(period=period)
+
+
+def test_a_trajectory_undefined_for_every_t_is_named():
+    t = sp.Symbol("t")
+    with pytest.raises(slc.ParameterError, match="undefined or infinite for every t"):
+        slc.trajectories.from_sympy([1 / (t - t), 0, 0], t)
+
+
+def test_a_short_period_keeps_its_exact_value():
+    traj = slc.trajectories.paper(period=1e-20)
+    assert traj.jets(0.0, order=1)[1, 1] == pytest.approx(2 * 2 * np.pi / 1e-20, rel=1e-12)

@@ -1,18 +1,20 @@
-"""Mutation testing of the derivation: does the test suite notice a wrong formula?
+"""Mutation testing: does the test suite notice a wrong formula, a wrong index, a wrong check?
 
 ``make mutation`` (or ``python tools/mutation.py [--jobs N] [--only NAME ...]``) applies one
-single-term mutation at a time (a sign flip, a dropped term, swapped indices) to
-``derive/controllers.py`` or ``derive/transforms.py`` in a scratch copy of the repository,
-re-derives ``generated/`` there, runs the default test suite (``pytest -m "not slow" -x``) and
-records whether a test failed (the mutant is *killed*) or not (it *survived*).  A mutant whose
-generated kernels are byte-identical to the unmutated ones is *equivalent* (it changes no
-kernel's output) and is not run; one that does not derive is *invalid* (a broken mutant, not a
-kill).  It prints one line per mutant, the kill rate over the
+single-term mutation at a time (a sign flip, a dropped term, swapped indices, a shifted row, a
+weakened check) in a scratch copy of the repository and runs the default test suite there
+(``pytest -m "not slow" -x``), recording whether a test failed (the mutant is *killed*) or not (it
+*survived*).  The mutants cover the derivation (``derive/controllers.py``, ``derive/transforms.py``),
+the C runtime copied into generated/ (``runtime/c/domain.c``, ``runtime/c/stepper.c``) and the
+runtime package (the loop, the plant, the results, linearize, validate).  A mutant of a file that
+feeds generated/ is re-derived first: if its generated kernels are byte-identical to the unmutated
+ones it is *equivalent* (it changes no kernel) and is not run; one that does not derive is
+*invalid* (a broken mutant, not a kill).  It prints one line per mutant, the kill rate over the
 non-equivalent mutants, and the survivors; ``--json FILE`` writes the table.
 
 It first runs the unmutated suite in a scratch copy and stops if that fails (a suite that fails
 anyway would make every mutant look killed).  Not part of ``make test``: each mutant costs a
-derive (~15 s) and a suite run (up to ~2 min; ``-x`` stops at the first failure).
+derive (~15 s, derived files only) and a suite run (up to ~3 min; ``-x`` stops at the first failure).
 """
 
 from __future__ import annotations
@@ -30,6 +32,12 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 C, T = "derive/controllers.py", "derive/transforms.py"
+DOMAIN_C, STEPPER_C = "runtime/c/domain.c", "runtime/c/stepper.c"
+LOOPS, PLANT, RESULTS = "slungload_codegen/loops.py", "slungload_codegen/plant.py", "slungload_codegen/results.py"
+LINEARIZE, VALIDATE = "slungload_codegen/linearize.py", "slungload_codegen/validate.py"
+# files whose text becomes generated/ (a mutant there is re-derived and may be equivalent); the
+# runtime package's own files are used as they are
+DERIVED = ("derive/", "runtime/", "templates/")
 
 # (name, file, exact text, replacement): each text occurs exactly once in its file (checked).
 MUTANTS = [
@@ -67,8 +75,10 @@ MUTANTS = [
     ("tau: drop the projection", C, "tau = inner - n * (n.T * inner)[0]", "tau = inner"),
     ("T: U.n -> |U|", C, "T = (U.T * n)[0]", "T = norm(U)"),
     # --- transforms (SPEC §4-6) ---
-    ("N: w1 <-> w2", T, "flow_derivatives(w1 * n1 + w2 * n2, M)", "flow_derivatives(w2 * n1 + w1 * n2, M)"),
-    ("psi: d = n1 - n2 -> n1 + n2", T, "    d = n1 - n2\n", "    d = n1 + n2\n"),
+    ("N: w1 <-> w2", T, " = flow_derivatives(w1 * n1 + w2 * n2, M)", " = flow_derivatives(w2 * n1 + w1 * n2, M)"),
+    ("closed-form u-bar: N's w1 <-> w2", T, "cable_flow_derivatives(w1 * n1 + w2 * n2, M)",
+     "cable_flow_derivatives(w2 * n1 + w1 * n2, M)"),
+    ("psi: d = n1 - n2 -> n1 + n2", T, "differentiated.\n    d = n1 - n2\n", "differentiated.\n    d = n1 + n2\n"),
     ("A_R: tensions on n2 -> n1", T, "(M.T_A[0] * n1 + M.T_A[1] * n2) / m", "(M.T_A[0] * n1 + M.T_A[1] * n1) / m"),
     ("B_R: sign of the first block", T, "(n1 * M.T_B[0, :] + n2 * M.T_B[1, :]) / m", "-(n1 * M.T_B[0, :] + n2 * M.T_B[1, :]) / m"),
     ("nu_bar: drop the projection of tau", T, "tau - nvec * (nvec.T * tau)[0]", "tau"),
@@ -76,6 +86,28 @@ MUTANTS = [
     ("g: theta rate <-> psi rate", T, "theta.f, theta.f1, psi.f, psi.f1)", "theta.f, psi.f1, psi.f, theta.f1)"),
     ("h: alpha branch sign", T, "alpha = kappa * a / q + b * r / sp.sqrt(q)", "alpha = kappa * a / q - b * r / sp.sqrt(q)"),
     ("h: n2 = N + w1 d", T, "n2 = N - w1 * d", "n2 = N + w1 * d"),
+    # --- the C runtime: domain and stepper (copied verbatim into generated/) ---
+    ("C domain: drop n2.e3 > 0", DOMAIN_C, "r[0][2] > 0.0 && r[1][2] > 0.0", "r[0][2] > 0.0"),
+    ("C domain: theta < pi/4 -> theta < pi/3", DOMAIN_C, "c > SLUNGLOAD_COS_QUARTER_PI", "c > 0.5"),
+    ("C manifold: drop the radial-velocity condition", DOMAIN_C,
+     "        if (!(fabs(radial) <= SLUNGLOAD_MANIFOLD_TOL", "        if (0 && !(fabs(radial) <= SLUNGLOAD_MANIFOLD_TOL"),
+    ("C stepper: forces a half step early", STEPPER_C, "L->forces + SLUNGLOAD_F_SIZE * (2 * k * m)",
+     "L->forces + SLUNGLOAD_F_SIZE * (2 * k * m + 1)"),
+    # --- the Python loop, the plant, the results, linearize, validate ---
+    ("loops: noise projected with the plant's cables", LOOPS, "project(z + noise[step], P)",
+     "project(z + noise[step], Pt)"),
+    ("loops: forces a half step early", LOOPS, "forced_vector_field.unchecked(z, record[0], F[j], Pt)",
+     "forced_vector_field.unchecked(z, record[0], F[min(j + 1, len(F) - 1)], Pt)"),
+    ("loops: the kept output aliases the controller's", LOOPS, "arr = np.array(out, copy=True)",
+     "arr = np.asarray(out)"),
+    ("loops: thrust limit scales by the wrong vehicle", LOOPS, "u[block] *= limits[i] / norm",
+     "u[block] *= limits[1 - i] / norm"),
+    ("plant: the gust lasts one sample more", PLANT, "(t < self.start + self.duration)",
+     "(t <= self.start + self.duration)"),
+    ("results: tension labels swapped", RESULTS, 'TENSION_LABELS = ("T1", "T2")', 'TENSION_LABELS = ("T2", "T1")'),
+    ("linearize: drop d(dv.r)/dp from the constraint Jacobian", LINEARIZE,
+     "C[2 + row, pi_], C[2 + row, Z.p] = dv, -dv", "C[2 + row, pi_] = dv"),
+    ("validate: manifold tolerance x 100", VALIDATE, "np.abs(dist - li) > tol * li", "np.abs(dist - li) > 100 * tol * li"),
 ]
 
 IGNORE = shutil.ignore_patterns(".venv", ".git", "results", "build", ".pytest_cache", ".hypothesis", "__pycache__",
@@ -102,12 +134,15 @@ def run_mutant(mutant, python: str, baseline: dict[str, bytes], keep: bool = Fal
         # CI=1: hypothesis's derandomized profile, so that a kill does not depend on the draw
         env = dict(os.environ, PYTHONHASHSEED="0", SLUNGLOAD_CACHE_DIR=str(work / "cache"), CI="1")
         env.pop("SLUNGLOAD_GENERATED_DIR", None)
-        derive = subprocess.run([python, "-m", "derive"], cwd=repo, env=env, capture_output=True, text=True)
-        if derive.returncode != 0:
-            # a mutant that does not derive is a broken mutant, not a test that caught a wrong formula
-            return {"name": name, "file": rel, "outcome": "invalid", "detail": "derive failed: "
-                    + (derive.stderr.strip().splitlines() or ["?"])[-1][:200], "seconds": time.perf_counter() - start}
-        if rel is not None and _generated_bytes(repo) == baseline:
+        derived = rel is None or rel.startswith(DERIVED)
+        if derived:
+            derive = subprocess.run([python, "-m", "derive"], cwd=repo, env=env, capture_output=True, text=True)
+            if derive.returncode != 0:
+                # a mutant that does not derive is a broken mutant, not a test that caught a wrong formula
+                return {"name": name, "file": rel, "outcome": "invalid", "detail": "derive failed: "
+                        + (derive.stderr.strip().splitlines() or ["?"])[-1][:200],
+                        "seconds": time.perf_counter() - start}
+        if rel is not None and derived and _generated_bytes(repo) == baseline:
             return {"name": name, "file": rel, "outcome": "equivalent", "detail": "generated kernels unchanged",
                     "seconds": time.perf_counter() - start}
         tests = subprocess.run([python, "-m", "pytest", "-q", "-x", "-m", "not slow", "-p", "no:cacheprovider",
@@ -139,7 +174,9 @@ def main(argv=None) -> int:
         print(f"the unmutated suite fails in a scratch copy ({base['detail'] or base['outcome']}): fix that first")
         return 2
     print(f"baseline: the unmutated suite passes in a scratch copy ({base['seconds']:.0f} s)")
-    print(f"{len(mutants)} mutants of {C} and {T}; the default suite runs on each ({args.jobs} at a time)", flush=True)
+    files = sorted({m[1] for m in mutants})
+    print(f"{len(mutants)} mutants of {len(files)} files; the default suite runs on each ({args.jobs} at a time)",
+          flush=True)
     rows = []
 
     def one(m):
