@@ -8,7 +8,7 @@ VENV   ?= .venv
 PY      = $(VENV)/bin/python
 STAMP   = $(VENV)/.installed-stamp
 
-.PHONY: setup demo test test-all browser derive bench clean example-c study mutation
+.PHONY: setup demo test test-all browser derive bench clean example-c study mutation docs
 
 setup: $(STAMP)
 
@@ -25,8 +25,17 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(PY) -m pytest -q -m "not slow"
 
-test-all: $(STAMP) browser
+test-all: $(STAMP) browser docs
 	$(PY) -m pytest -q
+
+# The documentation site: docs/*.md and the API reference from the docstrings -> site/ (warnings are errors)
+DOCS_STAMP = $(VENV)/.docs-stamp
+$(DOCS_STAMP): $(STAMP) requirements-docs.txt
+	$(PY) -m pip install --quiet -r requirements-docs.txt
+	touch $(DOCS_STAMP)
+
+docs: $(DOCS_STAMP)
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict --quiet
 
 # Debian's Chromium for the viewer's browser test (a slow test: make test-all runs it)
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
@@ -39,7 +48,7 @@ browser:
 derive: $(STAMP)
 	$(PY) -m derive
 
-# Mutation testing of derive/ (not part of `make test`: one derive and one suite run per mutant)
+# Mutation testing of derive/, runtime/ and the package (not part of `make test`: a suite run per mutant)
 mutation: $(STAMP)
 	mkdir -p results && $(PY) tools/mutation.py --json results/mutation.json
 
@@ -53,7 +62,7 @@ bench: $(BENCH_STAMP)
 	$(PY) benchmarks/bench.py
 
 clean:
-	rm -rf $(VENV) results .pytest_cache .hypothesis
+	rm -rf $(VENV) results site .pytest_cache .hypothesis
 
 # The generated C on its own: a C99 program that runs the paper's scenario (no Python)
 CSTRICT = -std=c99 -Wall -Wextra -Werror -pedantic -O2

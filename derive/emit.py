@@ -30,6 +30,7 @@ RUNTIME = ROOT / "runtime"
 # the hand-written C, in the order it is copied into slungload_kernels.c (each file compiles on
 # its own against the generated header), and the header part copied into slungload_kernels.h
 RUNTIME_C = ("c/linalg.c", "c/domain.c", "c/composites.c", "c/stepper.c")
+RUNTIME_C_FIRST = ("c/lanes.c",)  # before the kernels: the helpers their lanes call
 RUNTIME_H = "c/slungload_runtime.h"
 RUNTIME_NUMPY = "numpy/slungload_runtime.py"
 RUNTIME_CASADI = "casadi/slungload_runtime.py"
@@ -111,7 +112,7 @@ def render() -> dict[str, str]:
         "runtime": [runtime_source(r) for r in RUNTIME_C],
         "runtime_header": runtime_source(RUNTIME_H),
         "lanes": lanes,
-        "lane_functions": _lane_functions(lanes.values()),
+        "runtime_first": [runtime_source(r) for r in RUNTIME_C_FIRST],
     }
     files = {}
     python_runtime = {"numpy/": runtime_source(RUNTIME_NUMPY), "casadi/": runtime_source(RUNTIME_CASADI)}
@@ -125,19 +126,6 @@ def render() -> dict[str, str]:
         files[name] = text
     files["manifest.json"] = json.dumps(manifest(specs, cses), indent=1, sort_keys=False) + "\n"
     return files
-
-
-def _lane_functions(kernels) -> tuple[list, list]:
-    """The libm functions of one and of two arguments the lanes call (their slungload_v_* helpers)."""
-    import re
-
-    used = set()
-    for k in kernels:
-        for code in [c for _, c in k.temps] + [c for _, codes in k.outputs for c in codes]:
-            used |= set(re.findall(r"slungload_v_(\w+)\(", code))
-    used.discard("sqrt")  # the vector instruction, written out in the template
-    two = {"atan2", "pow"}
-    return sorted(used - two), sorted(used & two)
 
 
 def manifest(specs, cses) -> dict:

@@ -13,11 +13,21 @@
 
 #define SLUNGLOAD_PI 3.14159265358979323846
 
-#if SLUNGLOAD_LANES_AVX
+/* ===========================================================================
+ * Copied verbatim from runtime/c/lanes.c (hand-written; edit it there).
+ * ========================================================================= */
 /* The batch kernels' lanes: SLUNGLOAD_LANES points as one vector (GCC/Clang vector extensions),
  * compiled for AVX2 and chosen at run time (slungload_lanes_available).  The operators act lane by
  * lane, the square root is the vector instruction and the other math functions call libm per lane;
- * no FMA, so every lane rounds as the one-point kernel does. */
+ * no FMA, so every lane rounds as the one-point kernel does.  Hand-written; the emitter copies this
+ * file verbatim into generated/slungload_kernels.c before the kernels, whose lanes
+ * (derive/printing.py, LaneCPrinter) call these helpers: one for each math function that printer
+ * writes. */
+#include "slungload_kernels.h"
+
+#include <math.h>
+
+#if SLUNGLOAD_LANES_AVX
 #define SLUNGLOAD_LANES_TARGET __attribute__((target("avx2")))
 typedef double slungload_v4d __attribute__((vector_size(SLUNGLOAD_LANES * sizeof(double))));
 
@@ -42,11 +52,19 @@ SLUNGLOAD_LANES_TARGET static inline slungload_v4d slungload_v_sqrt(slungload_v4
         return r;                                                                                        \
     }
 SLUNGLOAD_V_LIBM1(acos)
+SLUNGLOAD_V_LIBM1(asin)
+SLUNGLOAD_V_LIBM1(atan)
 SLUNGLOAD_V_LIBM1(cos)
-SLUNGLOAD_V_LIBM1(fabs)
 SLUNGLOAD_V_LIBM1(sin)
+SLUNGLOAD_V_LIBM1(tan)
+SLUNGLOAD_V_LIBM1(exp)
+SLUNGLOAD_V_LIBM1(log)
+SLUNGLOAD_V_LIBM1(fabs)
 SLUNGLOAD_V_LIBM2(atan2)
+SLUNGLOAD_V_LIBM2(pow)
 #endif
+
+typedef int slungload_lanes_unit; /* ISO C: a translation unit must declare something, lanes or not */
 
 
 int slungload_tensions(const double *z, const double *u, const double *P, double *T)
@@ -15715,7 +15733,7 @@ int slungload_lanes_available(void)
 /* The constraint manifold (SPEC sec. 2), the controller domain Z~ (SPEC sec. 4) and the projection
  * onto the manifold.  Hand-written; the emitter copies this file verbatim into
  * generated/slungload_kernels.c.  The one C implementation of these checks: the composite kernels
- * and the steppers call it; slungload_codegen/validate.py states the same conditions in Python. */
+ * and the steppers call it; slungload_codegen/kernels/validate.py states the same conditions in Python. */
 #include "slungload_kernels.h"
 
 #include <math.h>
@@ -16030,7 +16048,7 @@ static void slungload_record_stop(slungload_stop *stop, long step, int stage, in
     for (j = 0; j < SLUNGLOAD_ZBAR_SIZE; ++j) stop->state[j] = j < width ? state[j] : 0.0;
 }
 
-/* the outcome of a check or kernel that failed at a state (_outcome in slungload_codegen/simulate.py) */
+/* the outcome of a check or kernel that failed at a state (outcome in slungload_codegen/sim/status.py) */
 static int slungload_sim_outcome(int kernel_status)
 {
     if (kernel_status == SLUNGLOAD_NOT_FINITE) return SLUNGLOAD_SIM_NON_FINITE;

@@ -8292,7 +8292,7 @@ def domain_failures(z):
 
     The cable directions are ``(p_i - p)/|p_i - p|``; ``failed`` is a boolean batch mask and
     ``value`` the quantity the condition bounds.  The one Python statement of Z~:
-    ``slungload_codegen.validate`` words its messages from it.
+    ``slungload_codegen.kernels.validate`` words its messages from it.
     """
     r1 = z[..., Z_P1:Z_P1 + 3] - z[..., Z_P:Z_P + 3]
     r2 = z[..., Z_P2:Z_P2 + 3] - z[..., Z_P:Z_P + 3]

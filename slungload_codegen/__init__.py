@@ -9,28 +9,34 @@ of Pereira & Dimarogonas (two aerial vehicles, one point-mass load).
 20.63
 """
 
-from . import errors, trajectories
-from .control import AttitudeController, Controller, FunctionController, PaperController, controller, paper_initial_state
+from . import errors, layout
 from .errors import (
+    AttitudeLawError,
     CompilerError,
     DomainError,
     DTypeError,
     NonFiniteError,
     ParameterError,
     ShapeError,
-    AttitudeLawError,
     SingularTransformError,
     SlungloadError,
 )
-from .kernels import Kernels, load_kernels
-from .linearize import Linearization, linearize, linearize_along, linearize_plant
+from .kernels import validate
+from .kernels.loader import Kernels, load_kernels
+from .kernels.validate import check_state, project
 from .params import GAIN_NAMES, PARAM_NAMES, Gains, Params
-from .mujoco_plant import MujocoPlant, Quadrotor
-from .plant import Plant, gust
-from .results import AttitudeSimulationResult, BatchResult, BatchSummary, SimulationResult, Status, StatusCode
-from .simulation import simulate, simulate_batch
-from .sweeps import SweepResult, sweep
-from .validate import check_state, project
+from .sim import control, trajectories
+from .sim.batch import simulate_batch
+from .sim.control import Controller, FunctionController, controller
+from .sim.laws import AttitudeController, PaperController, paper_initial_state
+from .sim.linearize import Linearization, linearize, linearize_along, linearize_plant
+from .sim.mujoco import MujocoPlant, Quadrotor
+from .sim.plant import Plant, gust
+from .sim.results import AttitudeSimulationResult, BatchResult, BatchSummary, SimulationResult, Status, StatusCode
+from .sim.simulate import simulate
+from .studies import sweeps
+from .studies.sweeps import SweepResult, sweep
+from .version import __version__
 
 __all__ = [
     "Params",
@@ -67,6 +73,11 @@ __all__ = [
     "StatusCode",
     "trajectories",
     "errors",
+    "layout",
+    "validate",
+    "control",
+    "sweeps",
+    "__version__",
     "SlungloadError",
     "ShapeError",
     "DTypeError",
@@ -77,4 +88,3 @@ __all__ = [
     "AttitudeLawError",
     "CompilerError",
 ]
-__version__ = "0.1.0"

@@ -9,23 +9,22 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import re
-import shutil
 import sys
-import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
-from ._process import pid_alive
 from .errors import SlungloadError
-from .layout import X, Z
-from .sweep_spec import BACKENDS, GUST_KEYS, SCENARIO_KEYS
+from .outputs.folder import MARKER, check_out_dir, write_outputs
+from .outputs.report import provenance, summary
+from .studies.scenario import SCENARIOS, load_scenario, scenario_toml
+from .studies.spec import BACKENDS, GUST_KEYS, SCENARIO_KEYS, validate_scenario
 
-SCENARIOS = ("paper",)
+__all__ = ["main", "load_scenario", "MARKER"]
+
 DASK_CONNECT_TIMEOUT = "10s"  # how long `sweep --dask ADDRESS` waits for the scheduler
 
 
@@ -105,7 +104,7 @@ def _parser() -> argparse.ArgumentParser:
     an.add_argument("--fps", type=_finite, help="frames per second (default 30 for mp4, 15 for gif)")
 
     sw = sub.add_parser("sweep", help="many runs over initial conditions, gains and perturbations (TOML spec)")
-    sw.add_argument("--spec", type=Path, required=True, help="sweep spec (TOML); see slungload_codegen.sweeps")
+    sw.add_argument("--spec", type=Path, required=True, help="sweep spec (TOML); see slungload_codegen.studies.sweeps")
     sw.add_argument("--out", type=Path, required=True, help="output folder; rerun to resume")
     sw.add_argument("--workers", type=_positive_int, help="threads (default: one per CPU)")
     sw.add_argument("--backend", choices=("c", "numpy"), default="c",
@@ -113,31 +112,6 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("--dask", metavar="ADDRESS", help="run on a Dask cluster: a scheduler address, or 'local'")
     sw.add_argument("--no-progress", action="store_true", help="no progress bar")
     return parser
-
-
-def load_scenario(name_or_path) -> dict:
-    """A scenario: a shipped one by name (``paper``) or a TOML file; checked (``validate_scenario``)."""
-    import tomllib
-
-    from .sweep_spec import validate_scenario
-
-    text = str(name_or_path)
-    if text in SCENARIOS:
-        from importlib.resources import files
-
-        data = tomllib.loads(files("slungload_codegen").joinpath(f"scenarios/{text}.toml").read_text())
-    else:
-        path = Path(text)
-        if not path.is_file():
-            raise SlungloadError(f"unknown scenario {text!r}: not a shipped one ({', '.join(SCENARIOS)}) nor a file")
-        try:
-            data = tomllib.loads(path.read_text(encoding="utf-8"))
-        except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
-            raise SlungloadError(f"--scenario {text}: not a readable TOML file ({exc})") from None
-        except RecursionError:
-            raise SlungloadError(f"--scenario {text}: its arrays or tables are nested too deeply to read "
-                                 "(a scenario needs two levels: the top and [fixed])") from None
-    return validate_scenario(data)
 
 
 def _with_flags(scenario: dict, args) -> dict:
@@ -168,217 +142,15 @@ def _with_flags(scenario: dict, args) -> dict:
                              f"control_rate = {fixed['control_rate']}")
     if "substeps" in fixed and "control_rate" not in fixed:
         raise SlungloadError("--substeps is the plant's steps per control period: give --control-rate too")
-    from .sweep_spec import validate_scenario
-
     return validate_scenario({k: out[k] for k in SCENARIO_KEYS})
 
 
-def _toml_string(text: str) -> str:
-    """A TOML basic string of ``text``: quotes, backslashes and control characters escaped, every
-    other character (an emoji, outside the Basic Multilingual Plane, included) as itself (the file is
-    UTF-8; JSON's surrogate-pair escapes are not TOML)."""
-    out = []
-    for char in text:
-        if char in '"\\':
-            out.append("\\" + char)
-        elif ord(char) < 0x20 or ord(char) == 0x7F:
-            out.append(f"\\u{ord(char):04x}")
-        else:
-            out.append(char)
-    return '"' + "".join(out) + '"'
-
-
-def _toml_value(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, str):
-        return _toml_string(v)
-    if isinstance(v, int):
-        return str(v)
-    v = float(v)
-    return repr(v) if math.isfinite(v) else ("inf" if v > 0 else "-inf" if v < 0 else "nan")
-
-
-def scenario_toml(scenario: dict) -> str:
-    """A scenario as the TOML file that reproduces it (``slungload simulate --scenario FILE``): every
-    key of :data:`~slungload_codegen.sweep_spec.SCENARIO_KEYS`, read back by :func:`load_scenario` as
-    the same scenario."""
-    lines = ["# written by slungload simulate: `slungload simulate --scenario scenario.toml --out DIR` reruns it"]
-    lines += [f"{k} = {_toml_value(scenario[k])}" for k in SCENARIO_KEYS if k != "fixed"]
-    lines += ["", "[fixed]"] + [f"{_toml_string(k)} = {_toml_value(v)}" for k, v in sorted(scenario["fixed"].items())]
-    return "\n".join(lines) + "\n"
-
-
-def provenance(scenario: dict, ctrl, res, backend: str, argv) -> dict:
-    """What produced a result: the scenario, the parameters, gains and trajectory the controller used,
-    the plant, the integrator, the backend, the package version, the generated code and the command."""
-    import hashlib
-    from dataclasses import asdict
-
-    from . import __version__
-    from ._generated import generated_dir, manifest
-
-    h = hashlib.sha256()
-    for path in sorted(generated_dir().iterdir()):
-        if path.suffix in (".c", ".h", ".py", ".json"):
-            h.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
-    fixed = scenario["fixed"]
-    traj = {k[len("traj_"):]: v for k, v in fixed.items() if k.startswith("traj_")}
-    plant = {k: v for k, v in fixed.items() if k in ("load_mass_factor", "wind_x", "wind_y", "wind_z", "noise_std",
-                                                      "thrust_limit", *GUST_KEYS)}
-    plant["engine"] = scenario["plant"]
-    if scenario["plant"] == "mujoco":
-        from .mujoco_plant import MUJOCO_VERSION
-
-        plant.update(vehicles=scenario["vehicles"], mujoco_version=MUJOCO_VERSION,
-                     engine_timestep_s=res.dt / res.substeps)  # substeps is at the top level
-    if fixed.get("noise_std"):
-        plant["seed"] = scenario["seed"]
-    return {
-        "scenario": {k: scenario[k] for k in SCENARIO_KEYS},
-        "params": asdict(ctrl.params),
-        "gains": asdict(ctrl.gains),
-        "trajectory": {"name": "paper", **traj},  # trajectories.paper(**its parameters)
-        "plant": plant,
-        "controller": type(ctrl).__name__,
-        "method": res.method, "dt": res.dt, "control_rate_hz": res.control_rate, "substeps": res.substeps,
-        "backend": backend,
-        "version": __version__,
-        "generated": {"source_hash": manifest()["source_hash"], "files_sha256": h.hexdigest()},
-        "command": ["slungload", *argv],
-    }
-
-
-def summary(res, ctrl) -> dict:
-    """The numbers of ``summary.json`` for a run."""
-    from .results import AttitudeSimulationResult
-
-    n = len(res.t)
-    out = {"status": res.status.code.value, "status_message": str(res.status), "method": res.method,
-           "dt": res.dt, "samples": n, "t_end": float(res.t[-1]) if n else 0.0, "wall_time_s": res.wall_time,
-           "plant": res.plant}
-    out["slack"] = slack_report(res)
-    if n:
-        err = res.z[:, Z.p] - ctrl.trajectory.position(res.t)
-        thrust = np.linalg.norm(res.u.reshape(n, 2, 3), axis=2)
-        out.update(
-            final_position_error_m=float(np.linalg.norm(err[-1])),
-            final_theta_deg=float(np.degrees(res.x[-1, X.theta])),
-            final_psi_deg=float(np.degrees(res.x[-1, X.psi])),
-            min_tension_N=[float(v) for v in res.tensions.min(axis=0)],
-            max_tension_N=[float(v) for v in res.tensions.max(axis=0)],
-            min_thrust_norm_N=[float(v) for v in thrust.min(axis=0)],
-            max_thrust_norm_N=[float(v) for v in thrust.max(axis=0)],
-        )
-        if isinstance(res, AttitudeSimulationResult):
-            after = res.t >= 3.0
-            out.update(
-                final_gamma_deg=[float(v) for v in np.degrees(res.gamma[-1])],
-                max_gamma_after_3s_deg=float(np.degrees(res.gamma[after]).max()) if after.any() else None,
-                min_thrust_N=[float(v) for v in res.thrust.min(axis=0)],
-                max_thrust_N=[float(v) for v in res.thrust.max(axis=0)],
-            )
-    return out
-
-
-def slack_report(res) -> dict:
-    """summary.json's slack report: on MuJoCo, per cable how often, from when to when, for how long in
-    all and the worst shortening, and every interval; on our model, where a slack cable ends the run
-    (status ``slack_cable``), whether it did."""
-    if res.slack is None:
-        return {"went_slack": res.status.code.value == "slack_cable", "ends_the_run": True,
-                "at_s": res.status.time if res.status.code.value == "slack_cable" else None}
-    intervals = res.slack
-    cables = {}
-    for i in (1, 2):
-        mine = [s for s in intervals if s.cable == i]
-        cables[f"cable{i}"] = {
-            "intervals": len(mine), "first_s": mine[0].start if mine else None, "last_s": mine[-1].end if mine else None,
-            "total_s": float(sum(s.duration for s in mine)),
-            "max_shortening_m": float(max((s.max_shortening for s in mine), default=0.0))}
-    return {"went_slack": bool(intervals), "ends_the_run": False, **cables,
-            "intervals": [s.as_dict() for s in intervals]}
-
-
-MARKER = ".slungload-result"  # written into every folder this tool writes; --force replaces only those
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
-def _clean_stale(parent: Path, name: str) -> None:
-    """Remove ``.NAME.tmp-PID-*`` / ``.NAME.old-PID-*`` folders left by a run that was killed (PID is gone)."""
-    for kind in ("tmp", "old"):
-        for stale in parent.glob(f".{name}.{kind}-*"):
-            pid = stale.name[len(f".{name}.{kind}-"):].split("-")[0]
-            if not (pid.isdigit() and pid_alive(int(pid))):
-                shutil.rmtree(stale, ignore_errors=True)
-
-
-def check_out_dir(out: Path, force: bool) -> Path:
-    """Refuse an ``--out`` that cannot hold a result: a file, a dangling symlink, a folder this tool did
-    not write (even with ``--force``), or an existing result without ``--force``."""
-    out = Path(out)
-    if out.is_symlink() and not out.exists():
-        raise SlungloadError(f"--out {out} is a dangling symbolic link (to {os.readlink(out)}); remove it or "
-                             "choose another folder")
-    if out.exists() and not out.is_dir():
-        raise SlungloadError(f"--out {out} is a file, not a folder")
-    resolved = out.resolve()
-    if resolved in (Path.cwd().resolve(), Path.home().resolve(), Path(resolved.anchor)):
-        raise SlungloadError(f"--out {out} is the current, home or root folder; write the result into a folder "
-                             "of its own")
-    if out.exists():
-        if not force:
-            raise SlungloadError(f"{out} exists; pass --force to replace it")
-        if any(out.iterdir()) and not (out / MARKER).exists():
-            raise SlungloadError(f"{out} exists and was not written by slungload (it has no {MARKER} file): "
-                                 "refusing to replace it, even with --force; choose another folder")
-    return out
-
-
-def write_outputs(out: Path, force: bool, write) -> None:
-    """Call ``write(tmp_dir)`` and move tmp_dir to ``out`` once it is complete.
-
-    ``out`` is refused as :func:`check_out_dir` says; the new folder gets the umask's mode (not
-    mkdtemp's 0700) and a :data:`MARKER` file.  Folders left behind by a killed run are removed on
-    the next run; a write that fails (a full disk, a read-only folder) raises SlungloadError."""
-    out = check_out_dir(out, force)
-    try:
-        out.parent.mkdir(parents=True, exist_ok=True)
-        _clean_stale(out.parent, out.name)
-        tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-{os.getpid()}-", dir=out.parent))
-    except OSError as exc:
-        raise SlungloadError(f"cannot write into {out.parent}: {exc.strerror or exc}") from None
-    try:
-        write(tmp)
-        (tmp / MARKER).write_text("written by slungload; `slungload simulate --force` may replace this folder\n")
-        os.chmod(tmp, 0o777 & ~_umask())
-        if out.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-{os.getpid()}-", dir=out.parent))
-            os.replace(out, old / "x")
-            os.replace(tmp, out)
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            os.replace(tmp, out)
-    except OSError as exc:
-        raise SlungloadError(f"cannot write the result to {out}: {exc.strerror or exc}"
-                             + (f" ({exc.filename})" if exc.filename else "")) from None
-    finally:
-        if tmp.exists():
-            shutil.rmtree(tmp, ignore_errors=True)
-
-
 def simulate_command(args) -> int:
-    from .mujoco_plant import MujocoPlant
-    from .plots import attitude_panels, fig3_panels
-    from .simulation import simulate
-    from .viewer import write_viewer
-
-    from .sweeps import build_run, initial_state
+    from .outputs.plots import attitude_panels, fig3_panels
+    from .outputs.viewer import write_viewer
+    from .sim.mujoco import MujocoPlant
+    from .sim.simulate import simulate
+    from .studies.runs import build_run, initial_state
 
     check_out_dir(args.out, args.force)  # before the run, not after it
     scenario = _with_flags(load_scenario(args.scenario), args)
@@ -442,7 +214,7 @@ def simulate_command(args) -> int:
 
 
 def _animate(folder: Path, fmt: str, fps: float | None) -> list[Path]:
-    from .animation import animate
+    from .outputs.animation import animate
 
     formats = ("mp4", "gif") if fmt == "both" else (fmt,)
     return [animate(folder, fmt=f, fps=fps if fps is not None else (30.0 if f == "mp4" else 15.0)) for f in formats]
@@ -457,7 +229,8 @@ def animate_command(args) -> int:
 def sweep_command(args) -> int:
     from concurrent.futures import ThreadPoolExecutor
 
-    from .sweeps import load_spec, summary as sweep_summary, sweep
+    from .studies.sweeps import load_spec, sweep
+    from .studies.sweeps import summary as sweep_summary
 
     spec = load_spec(args.spec)  # checked before anything runs
     client = cluster = executor = None

@@ -11,7 +11,7 @@ own.  Blocks of one entry are indices, longer blocks slices::
 
 from __future__ import annotations
 
-from ._generated import manifest
+from .artifacts import manifest
 
 __all__ = ["Layout", "Z", "ZBAR", "U", "NU", "X", "P", "GAINS", "JETS", "V", "F", "JETS_WIDTH",
            "ATTITUDE_JETS_WIDTH", "STATUS", "SIM_OUTCOMES", "METHODS", "TOLERANCES"]

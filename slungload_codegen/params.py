@@ -11,9 +11,10 @@ from dataclasses import astuple, dataclass, fields
 
 import numpy as np
 
-from .errors import ParameterError, ShapeError
 from .arrays import as_real_array, first_index
-from .layout import GAINS, P as P_
+from .errors import ParameterError, ShapeError
+from .layout import GAINS
+from .layout import P as P_
 
 __all__ = ["Params", "Gains", "PARAM_NAMES", "GAIN_NAMES", "param_array", "gain_array"]
 
@@ -124,6 +125,14 @@ _VALID_GAINS: dict = {}
 
 def _known(a, size: int, seen: dict) -> bool:
     return type(a) is np.ndarray and a.dtype == np.float64 and a.shape == (size,) and a.tobytes() in seen
+
+
+def known_valid(a, kind: str) -> bool:
+    """True when ``a`` is an exact float64 array of parameters (``kind`` "P") or gains ("gains")
+    already found valid: the kernels' fast path skips checking it again."""
+    if kind == "P":
+        return _known(a, P_.size, _VALID)
+    return _known(a, GAINS.size, _VALID_GAINS)
 
 
 def _remember(a: np.ndarray, seen: dict) -> None:

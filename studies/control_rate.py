@@ -18,7 +18,7 @@ import numpy as np
 
 import slungload_codegen as slc
 from slungload_codegen.layout import X, Z
-from slungload_codegen.plots import _plt
+from slungload_codegen.outputs.plots import _plt
 
 RATES = (20, 25, 30, 40, 50, 60, 75, 100, 150, 200, 300, 500, 1000)
 CLAIMS = {"final_error_cm": 2.0, "theta_error_deg": 0.1, "psi_deg": 0.1}

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 import slungload_codegen as slc
-from slungload_codegen.linearize import tangent_basis
+from slungload_codegen.sim.linearize import tangent_basis
 
 PERIOD = 10.0
 DT = 0.01

@@ -23,7 +23,7 @@ import numpy as np
 
 import slungload_codegen as slc
 from slungload_codegen.layout import X, Z
-from slungload_codegen.plots import _plt
+from slungload_codegen.outputs.plots import _plt
 
 RATE = 100.0
 GUST = dict(force=(0.0, 0.0, 6.0), start=4.0, duration=0.3)
@@ -113,7 +113,7 @@ def main(out_dir="docs/study") -> int:
 
     lines = ["# The controller in a realistic loop (studies/realistic_loop.py)", "",
              f"Paper scenario, 10 s, controller at {RATE:g} Hz (zero-order hold) unless continuous; MuJoCo "
-             f"{slc.mujoco_plant.MUJOCO_VERSION}, RK4 at 0.1 ms, cables as tendons [0, l_i]. Gust: "
+             f"{slc.sim.mujoco.MUJOCO_VERSION}, RK4 at 0.1 ms, cables as tendons [0, l_i]. Gust: "
              f"{GUST['force'][2]:g} N up on the load for {GUST['duration']:g} s from t = {GUST['start']:g} s.", "",
              "| run | status | final error [cm] | θ(10 s) [deg] | ψ(10 s) [deg] | min tension [N] | "
              "max γ after 3 s [deg] | slack | wall [s] |", "|---|---|---|---|---|---|---|---|---|"]

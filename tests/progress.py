@@ -97,3 +97,20 @@ def run(args, stall: float = STALL, **kwargs) -> subprocess.CompletedProcess:
     proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kwargs)
     (out, err), = communicate([proc], stall=stall)
     return subprocess.CompletedProcess(args, proc.returncode, out, err)
+
+
+def wait_until(done, proc: subprocess.Popen, stall: float = STALL, poll: float = 0.002) -> None:
+    """Return once ``done()`` is true; raise ``AssertionError`` if ``proc`` ends first, or
+    ``subprocess.TimeoutExpired`` if its tree used no CPU time for ``stall`` seconds (it hangs)."""
+    last, last_change = None, time.monotonic()
+    while not done():
+        if proc.poll() is not None:
+            raise AssertionError(f"the process ended (code {proc.returncode}) before the awaited state")
+        ticks = tree_cpu_ticks(proc.pid)
+        now = time.monotonic()
+        if ticks != last:
+            last, last_change = ticks, now
+        elif now - last_change > stall:
+            proc.kill()
+            raise subprocess.TimeoutExpired(proc.args, stall)
+        time.sleep(poll)

@@ -8,7 +8,7 @@ import pytest
 from PIL import Image
 
 import slungload_codegen as slc
-from slungload_codegen.animation import _frames, animate
+from slungload_codegen.outputs.animation import _frames, animate
 from slungload_codegen.cli import main
 
 

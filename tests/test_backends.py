@@ -1,4 +1,4 @@
-"""C and NumPy agree to 1e-12; both agree with a direct sympy.lambdify of the derived expressions (test 7)."""
+"""C and NumPy agree to 1e-12; both agree with a direct sympy.lambdify of the derived expressions."""
 
 import zlib
 

@@ -1,4 +1,4 @@
-"""Bad input raises the documented error, with a message that names the argument (test 9)."""
+"""Bad input raises the documented error, with a message that names the argument."""
 
 import os
 import subprocess

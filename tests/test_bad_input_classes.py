@@ -1,4 +1,4 @@
-"""Every bad input gets a named error and loses nothing (trust issue §2): several members of each class."""
+"""Every bad input gets a named error and loses nothing: several members of each class of bad input."""
 
 from __future__ import annotations
 
@@ -12,14 +12,14 @@ import numpy as np
 import pytest
 
 import slungload_codegen as slc
-from slungload_codegen import _cbuild
+from slungload_codegen.kernels import build as _cbuild
 from slungload_codegen.cli import MARKER, main
-from slungload_codegen.sweeps import sweep, validate_spec
+from slungload_codegen.studies.sweeps import sweep, validate_spec
 
 AXIS = {"theta0_deg": {"values": [10.0, 20.0]}}
 
 
-# --- sweep specs that used to be accepted but wrong ----------------------------------------------
+# --- sweep specs that look valid but are not --------------------------------------------------------
 @pytest.mark.parametrize("bad, message", [
     ({"axes": {"theta0_deg": {"values": "12"}}}, "values must be a list of numbers"),
     ({"axes": {"theta0_deg": {"start": 10, "stop": 20, "num": True}}}, "num must be an integer; got True"),
@@ -181,13 +181,13 @@ def test_sweep_runs_on_the_numpy_backend(tmp_path, capsys):
 # --- the C build cache ------------------------------------------------------------------------------
 def _fresh_build(monkeypatch, cache):
     monkeypatch.setenv("SLUNGLOAD_CACHE_DIR", str(cache))
-    from slungload_codegen.kernels import generated_dir
+    from slungload_codegen.artifacts import generated_dir
 
     return _cbuild.build(generated_dir())
 
 
 def test_a_truncated_cached_library_is_rebuilt(tmp_path, monkeypatch):
-    built = _cbuild.build(slc.kernels.generated_dir())  # the library of the default cache
+    built = _cbuild.build(slc.artifacts.generated_dir())  # the library of the default cache
     (tmp_path / "cache").mkdir()
     lib = tmp_path / "cache" / built.name
     # What an interrupted earlier process leaves behind. Written as a new file and renamed over

@@ -1,5 +1,6 @@
 """The generated C as a product of its own: C99 + libm, strict warnings, sanitizers, C++ (issue: C API)."""
 
+import ctypes
 import json
 import re
 import shutil
@@ -138,3 +139,51 @@ def test_sanitizers_on_the_paper_scenario_and_fuzzed_inputs(tmp_path):
     exe = build(tmp_path, [tmp_path / "fuzz.c"], flags, "fuzz_asan")
     run = subprocess.run([str(exe)], capture_output=True, text=True)
     assert run.returncode == 0 and "fuzz ok" in run.stdout and "runtime error" not in run.stderr, run.stderr[-2000:]
+
+
+def test_the_ctypes_structs_have_the_c_compilers_layout(tmp_path):
+    """The ctypes mirrors are built from the header (kernels/capi.py); the C compiler says where each
+    field really is.  A field added, dropped, reordered or resized on either side fails here."""
+    from slungload_codegen.kernels import clib
+
+    lines = []
+    for name, struct in clib.STRUCTS.items():
+        lines.append(f'printf("{name} sizeof %zu\\n", sizeof({name}));')
+        for field, _ in struct._fields_:
+            lines.append(f'printf("{name}.{field} %zu %zu\\n", offsetof({name}, {field}), '
+                         f'sizeof((({name} *)0)->{field}));')
+    src = tmp_path / "layout.c"
+    src.write_text('#include <stddef.h>\n#include <stdio.h>\n#include "slungload_kernels.h"\n'
+                   "int main(void) {\n" + "\n".join(lines) + "\nreturn 0;\n}\n")
+    exe = tmp_path / "layout"
+    out = subprocess.run([CC, "-std=c99", f"-I{GEN}", "-o", str(exe), str(src)], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    got = parse(subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout)
+    assert set(clib.STRUCTS) == {"slungload_stop", "slungload_plant"}
+    for name, struct in clib.STRUCTS.items():
+        assert int(got[name].split()[1]) == ctypes.sizeof(struct), name
+        for field, ctype in struct._fields_:
+            offset, size = map(int, got[f"{name}.{field}"].split())
+            assert (getattr(struct, field).offset, ctypes.sizeof(ctype)) == (offset, size), f"{name}.{field}"
+
+
+def test_every_runtime_function_called_through_ctypes_is_declared_by_the_header():
+    """clib calls the hand-written C only by the names the header declares, with its signatures."""
+    from slungload_codegen.kernels import capi, clib
+
+    declared = capi.prototypes(clib._HEADER, clib.STRUCTS)
+    source = Path(clib.__file__).read_text()
+    called = set(re.findall(r"lib\.(slungload_\w+)", source))
+    assert called and called <= set(declared), called - set(declared)
+    lib = slc.load_kernels("c").lib
+    for name, (restype, argtypes) in declared.items():
+        fn = getattr(lib, name)
+        assert fn.restype == restype and list(fn.argtypes or []) == argtypes, name
+    assert len(declared["slungload_simulate_plant"][1]) == 15 and declared["slungload_project"][0] is None
+
+
+def test_the_header_reader_refuses_a_type_it_does_not_know():
+    from slungload_codegen.kernels import capi
+
+    with pytest.raises(ValueError, match="does not know: 'float'"):
+        capi.structs("typedef struct {\n    float x;\n} s;\n")

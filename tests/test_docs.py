@@ -1,16 +1,25 @@
-"""The examples in the docstrings and the README's Python block run as written."""
+"""The examples in the docstrings and the Python blocks of the README and docs/ run as written."""
 
 import doctest
 import importlib
+import pkgutil
 import re
 from pathlib import Path
 
 import pytest
 
+import slungload_codegen
+
 ROOT = Path(__file__).resolve().parent.parent
-MODULES = ["slungload_codegen", "slungload_codegen.params", "slungload_codegen.kernels",
-           "slungload_codegen.validate", "slungload_codegen.trajectories", "slungload_codegen.control",
-           "slungload_codegen.simulation", "slungload_codegen.linearize", "slungload_codegen.viewer", "slungload_codegen.control", "slungload_codegen.layout", "slungload_codegen.results", "slungload_codegen.plant", "slungload_codegen.sweeps"]
+# every module of the package (the generated folder and the optional MuJoCo engine's examples, marked
+# +SKIP where they need the engine, included)
+MODULES = sorted(m.name for m in pkgutil.walk_packages(slungload_codegen.__path__, "slungload_codegen.")
+                 if not m.name.startswith("slungload_codegen.generated"))
+PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+
+
+def test_every_module_is_doctested():
+    assert "slungload_codegen.sim.loop" in MODULES and "slungload_codegen.kernels.loader" in MODULES
 
 
 @pytest.mark.parametrize("name", MODULES)
@@ -20,9 +29,17 @@ def test_docstring_examples(name):
     assert result.failed == 0, f"{result.failed} of {result.attempted} examples failed in {name}"
 
 
-def test_readme_python_blocks_run():
-    text = (ROOT / "README.md").read_text()
-    blocks = re.findall(r"```python\n(.*?)```", text, re.S)
+@pytest.mark.parametrize("page", PAGES, ids=lambda p: p.name)
+def test_python_blocks_of_the_pages_run(page):
+    """Each page's ```python blocks run in order, in one namespace per page."""
+    blocks = re.findall(r"```python\n(.*?)```", page.read_text(), re.S)
+    namespace: dict = {}
+    for block in blocks:
+        exec(compile(block, str(page.relative_to(ROOT)), "exec"), namespace)  # noqa: S102
+
+
+def test_the_readme_has_a_python_tour_that_runs():
+    blocks = re.findall(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), re.S)
     assert blocks
     namespace: dict = {}
     for block in blocks:

@@ -1,4 +1,4 @@
-"""SPEC §3: f⁽¹⁾, f⁽²⁾ = A_f + B_f u, ω_f and τ_f agree with finite differences along the flow (test 2).
+"""SPEC §3: f⁽¹⁾, f⁽²⁾ = A_f + B_f u, ω_f and τ_f agree with finite differences along the flow.
 
 Along ż = Z(z, u) the kinematic state follows z_k(t) = z_k + t z_d + ½ t² ż_d + O(t³)
 and z_d(t) = z_d + t ż_d + O(t²); first and second derivatives at t = 0 depend only on

@@ -1,4 +1,4 @@
-"""generated/ is what derive/ produces, and derive is deterministic (test 8)."""
+"""generated/ is what derive/ produces, and derive is deterministic."""
 
 import difflib
 import os

@@ -141,7 +141,7 @@ def test_non_editable_install_in_a_fresh_environment(tmp_path):
         subprocess.run([str(py), "-m", "pip", "install", "-q", *runtime], check=True)
     subprocess.run([str(py), "-m", "pip", "install", "-q", "--no-deps", str(wheel)], check=True)
     code = ("import slungload_codegen as slc, numpy as np\n"
-            "print(slc.kernels.generated_dir())\n"
+            "print(slc.artifacts.generated_dir())\n"
             "k = slc.load_kernels('c')\n"
             "res = slc.simulate(slc.PaperController(), slc.paper_initial_state(), t_final=1.0)\n"
             "print(res.status.ok, k.tensions(slc.paper_initial_state(), [0, 0, 20, 0, 0, 30], slc.Params()))\n"

@@ -21,7 +21,7 @@ import pytest
 
 import slungload_codegen as slc
 from slungload_codegen.layout import X, Z
-from slungload_codegen.linearize import constraint_jacobian
+from slungload_codegen.sim.linearize import constraint_jacobian
 
 P = slc.Params()
 PA = P.array()

@@ -8,7 +8,7 @@ from conftest import states
 from hypothesis import given
 
 import slungload_codegen as slc
-from slungload_codegen.linearize import constraint_jacobian, input_jacobian, tangent_basis
+from slungload_codegen.sim.linearize import constraint_jacobian, input_jacobian, tangent_basis
 
 P = slc.Params()
 G = slc.Gains()

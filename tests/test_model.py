@@ -8,7 +8,7 @@ from hypothesis import given
 
 @given(states(), INPUTS)
 def test_vector_field_is_tangent_to_the_manifold(kernels, zP, u):
-    """Both constraints' first and second time derivatives vanish along Z (test 1)."""
+    """Both constraints' first and second time derivatives vanish along Z."""
     z, P = zP
     zdot = kernels.vector_field(z, u, P)
     p, v, a = z[0:3], z[9:12], zdot[9:12]
@@ -26,7 +26,7 @@ def test_vector_field_is_tangent_to_the_manifold(kernels, zP, u):
 
 @given(states(), INPUTS)
 def test_affine_split_reproduces_the_vector_field(kernels, zP, u):
-    """A(z) + B(z_k) u = Z(z, u) (test 3); B has zero kinematic rows and no z_d dependence."""
+    """A(z) + B(z_k) u = Z(z, u); B has zero kinematic rows and no z_d dependence."""
     z, P = zP
     A, B = kernels.vector_field_affine(z, P)
     assert rel_err(A + B @ u, kernels.vector_field(z, u, P)) < 1e-12

@@ -1,7 +1,7 @@
 """The MuJoCo plant (slc.MujocoPlant): the engine against our own sampled-data plant, slack cables,
 rigid-body quadrotors, the MJCF, the CLI, and a clear error where MuJoCo is missing.
 
-Tolerances come from the engine's settings (slungload_codegen.mujoco_plant's docstring): at a 0.1 ms
+Tolerances come from the engine's settings (slungload_codegen.sim.mujoco's docstring): at a 0.1 ms
 RK4 step, solver tolerance 1e-12 and cable impedance 0.9999 the taut cables stretch by ~3e-9 m and
 the paper run agrees with our plant (0.1 ms RK4 substeps, projection) to 1.2e-7 m over 10 s; the
 constraint force keeps a 1e-4 relative softness (impedance < 1), 3.4e-4 N at most in the tensions.
@@ -17,7 +17,8 @@ import pytest
 import slungload_codegen as slc
 from slungload_codegen.errors import ParameterError, SlungloadError
 from slungload_codegen.layout import X, Z
-from slungload_codegen.mujoco_plant import SlackInterval, _slack_intervals
+from slungload_codegen.sim.mujoco import SlackInterval
+from slungload_codegen.sim.mujoco_engine import slack_intervals as _slack_intervals
 
 try:  # make setup installs it (requirements-dev.txt): a missing MuJoCo fails here rather than skipping
     import mujoco
@@ -44,7 +45,7 @@ def _ours(ctrl, t_final, plant=None):
 def test_point_mass_vehicles_on_mujoco_agree_with_our_sampled_plant(ctrl):
     ref = _ours(ctrl, 2.0)
     res = slc.simulate(ctrl, slc.paper_initial_state(P), t_final=2.0, control_rate=RATE, plant=slc.MujocoPlant())
-    assert res.status.ok and res.plant == "mujoco-point" and res.slack == [] and res.substeps == 100
+    assert res.status.ok and res.plant == "mujoco-point" and res.slack == () and res.substeps == 100
     assert res.t.shape == ref.t.shape and np.array_equal(res.t, ref.t)
     assert np.abs(res.z - ref.z).max() < POS_TOL
     assert np.abs(res.u - ref.u).max() < 1e-4  # the law at states POS_TOL apart
@@ -157,7 +158,7 @@ def attitude():
 def test_rigid_body_quadrotors_fly_the_attitude_loop_short(attitude):
     res = slc.simulate(attitude, slc.paper_initial_state(P, attitude=True), t_final=2.0, control_rate=RATE,
                        plant=slc.MujocoPlant(vehicles="rigid"))
-    assert res.status.ok and res.plant == "mujoco-rigid" and res.slack == []
+    assert res.status.ok and res.plant == "mujoco-rigid" and res.slack == ()
     assert (res.tensions > 1.0).all()
     assert np.allclose(np.linalg.norm(res.zbar[:, Z.size:Z.size + 3], axis=1), 1.0)  # body z axes
     g = np.degrees(res.gamma)
@@ -232,7 +233,7 @@ def test_bad_quadrotors_and_gusts_are_refused():
 
 def test_without_mujoco_the_plant_says_how_to_install_it(ctrl, monkeypatch, tmp_path):
     monkeypatch.setitem(sys.modules, "mujoco", None)  # import mujoco now raises ImportError
-    assert not slc.mujoco_plant.mujoco_available()
+    assert not slc.sim.mujoco.mujoco_available()
     with pytest.raises(SlungloadError, match=r'pip install "mujoco==4\.0\.1"'):
         slc.simulate(ctrl, slc.paper_initial_state(P), t_final=0.1, control_rate=100, plant=slc.MujocoPlant())
     from slungload_codegen.cli import main
@@ -281,3 +282,10 @@ def test_cli_rigid_vehicles_and_the_plant_flags_checked(tmp_path):
                           (("--plant", "mujoco", "--attitude", "--control-rate", "100"), "rigid-body vehicles fly")):
         proc, _ = _cli(tmp_path / "bad", *args)
         assert proc.returncode == 2 and message in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_a_model_the_engine_cannot_compile_is_a_parameter_error_that_names_the_value():
+    law = slc.PaperController(P, off_manifold="project")
+    with pytest.raises(ParameterError, match=r"MuJoCo cannot compile .* m = 1e-300.*mass and inertia"):
+        slc.simulate(law, slc.paper_initial_state(P), t_final=0.02, control_rate=100,
+                     plant=slc.MujocoPlant(params=slc.Params(m=1e-300)))

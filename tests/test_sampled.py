@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 import slungload_codegen as slc
-from slungload_codegen._clib import CPlant, CStop
+from slungload_codegen.kernels.clib import CPlant, CStop
 from slungload_codegen.cli import main
-from slungload_codegen.validate import project
+from slungload_codegen.kernels.validate import project
 
 P = slc.Params()
 Z0 = slc.paper_initial_state(P)

@@ -20,7 +20,7 @@ import pytest
 
 import slungload_codegen as slc
 from slungload_codegen import layout
-from slungload_codegen._generated import generated_dir, numpy_module
+from slungload_codegen.artifacts import generated_dir, numpy_module
 
 ROOT = Path(__file__).resolve().parent.parent
 RUNTIME_C = sorted((ROOT / "runtime" / "c").glob("*.c"))

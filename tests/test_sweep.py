@@ -5,14 +5,14 @@ import json
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
+import progress
 import pytest
 
 import slungload_codegen as slc
-from slungload_codegen.sweeps import load_spec, sweep
+from slungload_codegen.studies.sweeps import load_spec, sweep
 
 SMALL = {"name": "small", "t_final": 2.0, "axes": {"theta0_deg": {"start": 10, "stop": 40, "num": 4},
                                                      "wind_x": {"values": [0.0, 0.5]}}, "chunk_size": 3}
@@ -75,13 +75,11 @@ def test_a_sweep_resumes_without_recomputing_or_losing_runs(tmp_path):
     total = 60
     full = sweep(RESUMABLE, out_dir=tmp_path / "reference")
     out = tmp_path / "interrupted"
-    code = ("import slungload_codegen.sweeps as s, concurrent.futures as cf\n"
+    code = ("import slungload_codegen.studies.sweeps as s, concurrent.futures as cf\n"
             f"s.sweep({RESUMABLE!r}, out_dir={str(out)!r}, executor=cf.ThreadPoolExecutor(1))\n")
     proc = subprocess.Popen([sys.executable, "-c", code])
     runs = out / "runs.csv"
-    deadline = time.time() + 120
-    while time.time() < deadline and (not runs.exists() or len(runs.read_text().splitlines()) < 2):
-        time.sleep(0.002)
+    progress.wait_until(lambda: runs.exists() and len(runs.read_text().splitlines()) >= 2, proc)
     proc.send_signal(signal.SIGKILL)  # mid-sweep: one thread, 60 runs of ~5 ms, killed after the first
     proc.wait()
     done_before = len({r[0] for r in table(runs)[1:] if len(r) == 10})
@@ -129,7 +127,7 @@ def test_a_line_cut_by_an_interruption_is_computed_again(tmp_path):
 
 
 def test_a_random_sweep_gets_distribution_figures_and_grid_maps_centre_their_cells(tmp_path):
-    from slungload_codegen.plots import _axis_label, _edges
+    from slungload_codegen.outputs.plots import _axis_label, _edges
 
     spec = {"name": "r", "t_final": 0.2, "sample": "random", "n": 6, "axes": {"theta0_deg": {"low": 15, "high": 25}}}
     sweep(spec, out_dir=tmp_path / "r", progress=False)

@@ -62,7 +62,7 @@ def test_a_user_trajectory_drives_the_same_generated_controller():
 
 @pytest.mark.parametrize("period", [1e-300, 5e-324, 1e-70])
 def test_a_period_too_short_for_a_float_is_named(period):
-    """nsimplify alone rounds 1e-300 to 0 (a KeyError deep in SymPy's printer used to follow)."""
+    """A period too short for a float is named (nsimplify alone would round 1e-300 to a period of 0)."""
     with pytest.raises(slc.ParameterError, match="is too short"):
         slc.trajectories.paper(period=period)
 

@@ -12,7 +12,7 @@ E3 = np.array([0.0, 0.0, 1.0])
 
 @given(states(), INPUTS)
 def test_input_transform_achieves_nu_bar_and_fixes_the_tension_ratio(kernels, zP, nu):
-    """R(z, ū(z, ν)) = ν̄(z, ν) exactly, and T1/T2 = w1/w2 (test 4)."""
+    """R(z, ū(z, ν)) = ν̄(z, ν) exactly, and T1/T2 = w1/w2."""
     z, P = zP
     u = kernels.input_transform(z, nu, P)
     A_R, B_R = kernels.R_affine(z, P)
@@ -95,7 +95,7 @@ def test_state_transform_matches_reference(kernels, zP):
 
 @given(transformed_states(), params())
 def test_g_of_h_is_identity_on_X(kernels, x, P):
-    """g(h(x)) = x on X̃ (test 6)."""
+    """g(h(x)) = x on X̃."""
     z = kernels.state_transform_inverse(x, P)
     assert ref.in_domain(z, P)
     assert rel_err(kernels.state_transform(z, P), x) < 1e-9

@@ -10,7 +10,7 @@ import progress
 import pytest
 
 import slungload_codegen as slc
-from slungload_codegen.viewer import COLORS, WIDTH, _frames, _scene, project_to_canvas, viewer_html
+from slungload_codegen.outputs.viewer import COLORS, WIDTH, _frames, _scene, project_to_canvas, viewer_html
 
 CTRL = slc.PaperController()
 RES = slc.simulate(CTRL, slc.paper_initial_state(), t_final=10.0)

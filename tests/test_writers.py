@@ -18,10 +18,10 @@ import numpy as np
 import pytest
 
 import slungload_codegen as slc
-from slungload_codegen.animation import animate
+from slungload_codegen.outputs.animation import animate
 from slungload_codegen.cli import load_scenario, main
-from slungload_codegen.sweep_spec import SCENARIO_KEYS, load_spec
-from slungload_codegen.viewer import script_json, viewer_html
+from slungload_codegen.studies.spec import SCENARIO_KEYS, load_spec
+from slungload_codegen.outputs.viewer import script_json, viewer_html
 
 P = slc.Params()
 Z0 = slc.paper_initial_state(P)

@@ -33,8 +33,10 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 C, T = "derive/controllers.py", "derive/transforms.py"
 DOMAIN_C, STEPPER_C = "runtime/c/domain.c", "runtime/c/stepper.c"
-LOOPS, PLANT, RESULTS = "slungload_codegen/loops.py", "slungload_codegen/plant.py", "slungload_codegen/results.py"
-LINEARIZE, VALIDATE = "slungload_codegen/linearize.py", "slungload_codegen/validate.py"
+MODEL, CONTROL = "slungload_codegen/sim/model_plant.py", "slungload_codegen/sim/control.py"
+PLANT, RESULTS = "slungload_codegen/sim/plant.py", "slungload_codegen/sim/results.py"
+LINEARIZE, VALIDATE = "slungload_codegen/sim/linearize.py", "slungload_codegen/kernels/validate.py"
+LOOP = "slungload_codegen/sim/loop.py"
 # files whose text becomes generated/ (a mutant there is re-derived and may be equivalent); the
 # runtime package's own files are used as they are
 DERIVED = ("derive/", "runtime/", "templates/")
@@ -94,13 +96,15 @@ MUTANTS = [
     ("C stepper: forces a half step early", STEPPER_C, "L->forces + SLUNGLOAD_F_SIZE * (2 * k * m)",
      "L->forces + SLUNGLOAD_F_SIZE * (2 * k * m + 1)"),
     # --- the Python loop, the plant, the results, linearize, validate ---
-    ("loops: noise projected with the plant's cables", LOOPS, "project(z + noise[step], P)",
-     "project(z + noise[step], Pt)"),
-    ("loops: forces a half step early", LOOPS, "forced_vector_field.unchecked(z, record[0], F[j], Pt)",
-     "forced_vector_field.unchecked(z, record[0], F[min(j + 1, len(F) - 1)], Pt)"),
-    ("loops: the kept output aliases the controller's", LOOPS, "arr = np.array(out, copy=True)",
+    ("model plant: noise projected with the plant's cables", MODEL, "project(z + self.noise[k], self.P)",
+     "project(z + self.noise[k], self.Pt)"),
+    ("model plant: forces a half step early", MODEL, "forced_vector_field.unchecked(z, record[0], self.F[j], self.Pt)",
+     "forced_vector_field.unchecked(z, record[0], self.F[min(j + 1, len(self.F) - 1)], self.Pt)"),
+    ("control: the kept output aliases the controller's", CONTROL, "arr = np.array(out, copy=True)",
      "arr = np.asarray(out)"),
-    ("loops: thrust limit scales by the wrong vehicle", LOOPS, "u[block] *= limits[i] / norm",
+    ("control: the controller writes into the loop's state", CONTROL, "ctrl(t, z.copy())", "ctrl(t, z)"),
+    ("loop: continuous feedback's stages read the sample's jets row", LOOP, "2 * k + round(2 * c))", "2 * k)"),
+    ("plant: thrust limit scales by the wrong vehicle", PLANT, "u[block] *= limits[i] / norm",
      "u[block] *= limits[1 - i] / norm"),
     ("plant: the gust lasts one sample more", PLANT, "(t < self.start + self.duration)",
      "(t <= self.start + self.duration)"),

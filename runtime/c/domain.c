@@ -1,7 +1,7 @@
 /* The constraint manifold (SPEC sec. 2), the controller domain Z~ (SPEC sec. 4) and the projection
  * onto the manifold.  Hand-written; the emitter copies this file verbatim into
  * generated/slungload_kernels.c.  The one C implementation of these checks: the composite kernels
- * and the steppers call it; slungload_codegen/validate.py states the same conditions in Python. */
+ * and the steppers call it; slungload_codegen/kernels/validate.py states the same conditions in Python. */
 #include "slungload_kernels.h"
 
 #include <math.h>

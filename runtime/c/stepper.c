@@ -59,7 +59,7 @@ static void slungload_record_stop(slungload_stop *stop, long step, int stage, in
     for (j = 0; j < SLUNGLOAD_ZBAR_SIZE; ++j) stop->state[j] = j < width ? state[j] : 0.0;
 }
 
-/* the outcome of a check or kernel that failed at a state (_outcome in slungload_codegen/simulate.py) */
+/* the outcome of a check or kernel that failed at a state (outcome in slungload_codegen/sim/status.py) */
 static int slungload_sim_outcome(int kernel_status)
 {
     if (kernel_status == SLUNGLOAD_NOT_FINITE) return SLUNGLOAD_SIM_NON_FINITE;

@@ -39,6 +39,6 @@ def _load(where: str):
 
 def kernels():
     """The generated CasADi module: one function per kernel, ``functions()``, ``SIGNATURES``."""
-    from .._generated import generated_dir
+    from ..artifacts import generated_dir
 
     return _load(str(generated_dir()))

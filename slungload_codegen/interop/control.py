@@ -27,11 +27,13 @@ from __future__ import annotations
 import numpy as np
 
 from ..arrays import as_real_array
-from ..errors import DomainError, ShapeError
+from ..errors import DomainError, ParameterError, ShapeError
+from ..kernels.loader import load_kernels
+from ..kernels.validate import state_violation
 from ..layout import U, Z
-from ..loops import controller_output
-from ..results import INPUT_LABELS, STATE_LABELS
-from ..validate import state_violation
+from ..params import Params, param_array
+from ..sim.control import describe
+from ..sim.results import INPUT_LABELS, STATE_LABELS
 
 __all__ = ["plant", "closed_loop", "INTEROP_MANIFOLD_TOL"]
 
@@ -76,9 +78,6 @@ def _checked(x, u, Pa):
 
 def plant(P, backend: str = "c", name: str = "slungload"):
     """The model ``ż = Z(z, u)`` as a ``control.NonlinearIOSystem`` (outputs: z, T1, T2)."""
-    from ..kernels import load_kernels
-    from ..params import param_array
-
     ct = _control()
     k = load_kernels(backend)
     Pa = np.ascontiguousarray(param_array(P))
@@ -104,25 +103,16 @@ def closed_loop(ctrl, P=None, name: str = "slungload_closed_loop"):
     No inputs; outputs ``z``, the controller's output ``u`` and the tensions.  The right-hand side
     uses the controller's unchecked path where it has one (the smooth extension of the law, which an
     integrator's intermediate states need, as in ``slc.simulate``'s RK4 stages)."""
-    from ..control import describe
-    from ..errors import ParameterError
-    from ..params import Params, param_array
-
     ct = _control()
     spec = describe(ctrl)
     if spec.output != "force":
         raise ParameterError(f"closed_loop takes a force controller (output 'force'); this one's is {spec.output!r}")
-    Pa = np.ascontiguousarray(param_array(P if P is not None else getattr(ctrl, "P", Params())))
-    kernels = getattr(ctrl, "kernels", None)
-    if kernels is None:
-        from ..kernels import load_kernels
+    Pa = np.ascontiguousarray(param_array(P if P is not None else spec.P if spec.P is not None else Params()))
+    kernels = spec.kernels if spec.kernels is not None else load_kernels("c")
+    record = spec.law(ctrl)  # the unchecked path where it has one, else the call with its output checked
 
-        kernels = load_kernels("c")
-    if hasattr(ctrl, "unchecked"):
-        law = ctrl.unchecked
-    else:
-        def law(t, z):
-            return controller_output(ctrl(t, z.copy()), ctrl, t, U.size)
+    def law(t, z):
+        return record(t, z, None)[0]
 
     def update(t, x, u, params):
         if _probe(x):

@@ -1,0 +1,57 @@
+"""Where the generated sources are, and the two things the runtime reads from them directly: the
+manifest (kernels, layout, constants) and the NumPy module."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import os
+import threading
+from functools import cache
+from pathlib import Path
+
+__all__ = ["generated_dir", "manifest", "numpy_module"]
+
+_lock = threading.Lock()
+
+
+def generated_dir() -> Path:
+    """Where the generated sources are: ``$SLUNGLOAD_GENERATED_DIR``, the checkout's ``generated/``,
+    or the copy installed as package data."""
+    env = os.environ.get("SLUNGLOAD_GENERATED_DIR")
+    if env:
+        return Path(env)
+    here = Path(__file__).resolve().parent
+    checkout = here.parent / "generated"
+    if (checkout / "manifest.json").exists():
+        return checkout
+    installed = here / "generated"
+    if (installed / "manifest.json").exists():
+        return installed
+    raise FileNotFoundError(f"no generated kernels found (looked in {checkout} and {installed}); run `make derive`")
+
+
+@cache
+def manifest_at(where: str) -> dict:
+    """The manifest of the generated folder ``where`` (read once per folder)."""
+    return json.loads((Path(where) / "manifest.json").read_text())
+
+
+def manifest() -> dict:
+    """The manifest of :func:`generated_dir` (read once per folder)."""
+    return manifest_at(str(generated_dir()))
+
+
+@cache
+def numpy_module_at(where: str):
+    """The generated NumPy module of the folder ``where`` (imported once per folder)."""
+    spec = importlib.util.spec_from_file_location("slungload_generated_kernels", Path(where) / "slungload_kernels.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def numpy_module():
+    """The generated NumPy module of :func:`generated_dir` (imported once per folder)."""
+    with _lock:
+        return numpy_module_at(str(generated_dir()))

@@ -1,0 +1,127 @@
+"""Build the generated C into a shared library, cached by content hash.
+
+The cache key covers the C sources, the compiler command and its version, so
+a stale library is never loaded after ``make derive``.  The library is
+compiled into a temporary file and moved into place, which makes concurrent
+builds (two processes, or two threads) safe: the last rename wins and every
+loader sees a complete file.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+from functools import cache
+from pathlib import Path
+
+from ..errors import CompilerError
+
+CFLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-fno-math-errno")
+SOURCES = ("slungload_kernels.c", "slungload_kernels.h")
+
+
+def cache_dir() -> Path:
+    """``$SLUNGLOAD_CACHE_DIR``, else ``$XDG_CACHE_HOME/slungload_codegen``, else ``~/.cache/slungload_codegen``."""
+    if os.environ.get("SLUNGLOAD_CACHE_DIR"):
+        return Path(os.environ["SLUNGLOAD_CACHE_DIR"])
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "slungload_codegen"
+
+
+@cache
+def find_compiler() -> tuple[str, str]:
+    """The C compiler (``$CC``, else cc, gcc, clang) and its ``--version`` text."""
+    candidates = [os.environ["CC"]] if os.environ.get("CC") else ["cc", "gcc", "clang"]
+    for cc in candidates:
+        path = shutil.which(cc)
+        if path is None:
+            continue
+        try:
+            out = subprocess.run([path, "--version"], capture_output=True, text=True, timeout=60)
+        except (OSError, subprocess.SubprocessError):
+            continue
+        if out.returncode == 0:
+            return path, out.stdout
+    raise CompilerError(
+        "the C backend needs a C compiler, and none was found (looked for "
+        + ", ".join(candidates)
+        + "; set $CC to choose one). " + _NUMPY_HINT
+    )
+
+
+_NUMPY_HINT = ("Without a working C compiler use the NumPy backend: load_kernels('numpy') or "
+               "PaperController(..., backend='numpy') from Python, --backend numpy on the command line.")
+
+
+def _usable_library(path: Path) -> bool:
+    """True when ``path`` is a complete shared library (an ELF/Mach-O file that loads)."""
+    from .clib import loads
+
+    try:
+        return path.is_file() and path.stat().st_size >= 1024 and loads(str(path))
+    except OSError:
+        return False
+
+
+def _writable_dir(preferred: Path) -> Path:
+    """``preferred`` if it is (or can be made) a writable directory, else a per-user temporary one."""
+    try:
+        preferred.mkdir(parents=True, exist_ok=True)
+        if preferred.is_dir() and os.access(preferred, os.W_OK | os.X_OK):
+            return preferred
+    except OSError:
+        pass
+    fallback = Path(tempfile.gettempdir()) / f"slungload_codegen-{os.getuid() if hasattr(os, 'getuid') else 'user'}"
+    try:
+        fallback.mkdir(mode=0o700, exist_ok=True)
+    except OSError as exc:
+        raise CompilerError(f"no writable cache directory for the C backend: {preferred} is not usable and "
+                            f"{fallback} could not be created ({exc}); set $SLUNGLOAD_CACHE_DIR to a writable "
+                            "folder. " + _NUMPY_HINT) from None
+    return fallback
+
+
+def build(src_dir: Path) -> Path:
+    """Compile ``src_dir``'s generated C (if not cached) and return the path of the library.
+
+    A cached library that is truncated or does not load is rebuilt; a cache directory that is
+    not a writable folder (``$SLUNGLOAD_CACHE_DIR`` pointing at a file, a read-only folder) falls
+    back to a per-user temporary folder; a compiler that exits 0 without writing a usable library
+    raises :class:`CompilerError`.
+    """
+    cc, version = find_compiler()
+    h = hashlib.sha256()
+    for name in SOURCES:
+        h.update(name.encode() + b"\0" + (src_dir / name).read_bytes() + b"\0")
+    h.update(" ".join((cc,) + CFLAGS).encode() + b"\0" + version.encode() + sys.platform.encode())
+    key = h.hexdigest()[:24]
+    name = f"libslungload-{key}.so"
+    preferred = cache_dir()
+    if _usable_library(preferred / name):
+        return preferred / name
+    folder = _writable_dir(preferred)
+    lib = folder / name
+    if folder != preferred and _usable_library(lib):
+        return lib
+    fd, tmp = tempfile.mkstemp(prefix=".build-", suffix=".so", dir=folder)
+    os.close(fd)
+    try:
+        cmd = [cc, *CFLAGS, "-o", tmp, str(src_dir / "slungload_kernels.c"), "-lm"]
+        try:
+            out = subprocess.run(cmd, capture_output=True, text=True)
+        except OSError as exc:
+            raise CompilerError(f"could not run the C compiler {cc}: {exc}. " + _NUMPY_HINT) from None
+        if out.returncode != 0:
+            raise CompilerError(f"compiling the generated C failed ({' '.join(cmd)}):\n{out.stderr}\n" + _NUMPY_HINT)
+        if not _usable_library(Path(tmp)):
+            raise CompilerError(f"the C compiler {cc} exited 0 but did not write a loadable library "
+                                f"({' '.join(cmd)}); check $CC. " + _NUMPY_HINT)
+        os.replace(tmp, lib)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return lib

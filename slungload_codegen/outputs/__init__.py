@@ -1,0 +1,1 @@
+"""Outputs: figures, the self-contained viewer page and animations of a result."""

@@ -1,0 +1,98 @@
+"""What ``summary.json`` says of a run: its numbers, its slack report and its provenance."""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import asdict
+
+import numpy as np
+
+from ..artifacts import generated_dir, manifest
+from ..layout import X, Z
+from ..sim.mujoco import MUJOCO_VERSION
+from ..sim.results import AttitudeSimulationResult
+from ..studies.spec import GUST_KEYS, SCENARIO_KEYS
+from ..version import __version__
+
+__all__ = ["summary", "slack_report", "provenance"]
+
+
+def provenance(scenario: dict, ctrl, res, backend: str, argv) -> dict:
+    """What produced a result: the scenario, the parameters, gains and trajectory the controller used,
+    the plant, the integrator, the backend, the package version, the generated code and the command."""
+    h = hashlib.sha256()
+    for path in sorted(generated_dir().iterdir()):
+        if path.suffix in (".c", ".h", ".py", ".json"):
+            h.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+    fixed = scenario["fixed"]
+    traj = {k[len("traj_"):]: v for k, v in fixed.items() if k.startswith("traj_")}
+    plant = {k: v for k, v in fixed.items() if k in ("load_mass_factor", "wind_x", "wind_y", "wind_z", "noise_std",
+                                                      "thrust_limit", *GUST_KEYS)}
+    plant["engine"] = scenario["plant"]
+    if scenario["plant"] == "mujoco":
+        plant.update(vehicles=scenario["vehicles"], mujoco_version=MUJOCO_VERSION,
+                     engine_timestep_s=res.dt / res.substeps)  # substeps is at the top level
+    if fixed.get("noise_std"):
+        plant["seed"] = scenario["seed"]
+    return {
+        "scenario": {k: scenario[k] for k in SCENARIO_KEYS},
+        "params": asdict(ctrl.params),
+        "gains": asdict(ctrl.gains),
+        "trajectory": {"name": "paper", **traj},  # trajectories.paper(**its parameters)
+        "plant": plant,
+        "controller": type(ctrl).__name__,
+        "method": res.method, "dt": res.dt, "control_rate_hz": res.control_rate, "substeps": res.substeps,
+        "backend": backend,
+        "version": __version__,
+        "generated": {"source_hash": manifest()["source_hash"], "files_sha256": h.hexdigest()},
+        "command": ["slungload", *argv],
+    }
+
+
+def summary(res, ctrl) -> dict:
+    """The numbers of ``summary.json`` for a run."""
+    n = len(res.t)
+    out = {"status": res.status.code.value, "status_message": str(res.status), "method": res.method,
+           "dt": res.dt, "samples": n, "t_end": float(res.t[-1]) if n else 0.0, "wall_time_s": res.wall_time,
+           "plant": res.plant}
+    out["slack"] = slack_report(res)
+    if n:
+        err = res.z[:, Z.p] - ctrl.trajectory.position(res.t)
+        thrust = np.linalg.norm(res.u.reshape(n, 2, 3), axis=2)
+        out.update(
+            final_position_error_m=float(np.linalg.norm(err[-1])),
+            final_theta_deg=float(np.degrees(res.x[-1, X.theta])),
+            final_psi_deg=float(np.degrees(res.x[-1, X.psi])),
+            min_tension_N=[float(v) for v in res.tensions.min(axis=0)],
+            max_tension_N=[float(v) for v in res.tensions.max(axis=0)],
+            min_thrust_norm_N=[float(v) for v in thrust.min(axis=0)],
+            max_thrust_norm_N=[float(v) for v in thrust.max(axis=0)],
+        )
+        if isinstance(res, AttitudeSimulationResult):
+            after = res.t >= 3.0
+            out.update(
+                final_gamma_deg=[float(v) for v in np.degrees(res.gamma[-1])],
+                max_gamma_after_3s_deg=float(np.degrees(res.gamma[after]).max()) if after.any() else None,
+                min_thrust_N=[float(v) for v in res.thrust.min(axis=0)],
+                max_thrust_N=[float(v) for v in res.thrust.max(axis=0)],
+            )
+    return out
+
+
+def slack_report(res) -> dict:
+    """summary.json's slack report: on MuJoCo, per cable how often, from when to when, for how long in
+    all and the worst shortening, and every interval; on our model, where a slack cable ends the run
+    (status ``slack_cable``), whether it did."""
+    if res.slack is None:
+        return {"went_slack": res.status.code.value == "slack_cable", "ends_the_run": True,
+                "at_s": res.status.time if res.status.code.value == "slack_cable" else None}
+    intervals = res.slack
+    cables = {}
+    for i in (1, 2):
+        mine = [s for s in intervals if s.cable == i]
+        cables[f"cable{i}"] = {
+            "intervals": len(mine), "first_s": mine[0].start if mine else None, "last_s": mine[-1].end if mine else None,
+            "total_s": float(sum(s.duration for s in mine)),
+            "max_shortening_m": float(max((s.max_shortening for s in mine), default=0.0))}
+    return {"went_slack": bool(intervals), "ends_the_run": False, **cables,
+            "intervals": [s.as_dict() for s in intervals]}

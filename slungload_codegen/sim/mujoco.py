@@ -1,0 +1,287 @@
+"""The load and the two vehicles on MuJoCo: cables that can go slack, rigid-body quadrotors.
+
+:class:`MujocoPlant` is a :class:`~slungload_codegen.Plant` (true parameters, external forces,
+measurement noise, thrust limits) integrated by the MuJoCo physics engine instead of our model
+``ż = Z(z, u)``:
+
+* the load is a point mass (three slide joints); the cables are spatial tendons with range
+  ``[0, l_i]`` from the load to each vehicle, unilateral limits that hold the cable at l_i while it
+  pulls and let it go slack (and tighten again) when it would push;
+* the vehicles are either point masses driven by the forces ``u_i`` (``vehicles="point"``, the
+  paper's model: this validates it), or rigid-body quadrotors (``vehicles="rigid"``): mass, inertia
+  matrix, thrust along the body z axis, body torques, with an inner attitude loop
+  (:class:`Quadrotor`) that makes the body z axis follow the thrust direction ``r_i*`` of the
+  attitude extension (docs/math.md §8).
+
+The controller is sampled (``simulate(..., control_rate=HZ)``): at ``t_k = k/HZ`` it sees the
+engine's state (plus noise) and its output is held while the engine takes ``substeps`` steps.
+Taut, the engine's cables are within 1e-8 of l_i, inside the manifold's tolerance.  A slack cable
+does not stop the engine: it is reported in ``res.slack`` (when, how long, the worst shortening),
+and the controller's declared policy decides what it sees: ``off_manifold="project"`` acts on the
+projection onto the manifold (the model's cable lengths), ``"refuse"`` (the paper's laws by
+default) ends the run there with a message; then its domain check (Z̃, SPEC §4) decides whether it
+can act.
+
+The MJCF the engine runs is :meth:`MujocoPlant.mjcf`: a file a user can open in MuJoCo's viewer
+(``python -m mujoco.viewer --mjcf model.xml``).  MuJoCo is an optional dependency
+(``pip install "slungload-codegen[mujoco]"``, pinned to ``mujoco==4.0.1``).
+
+Solver settings (measured on the paper run, point-mass vehicles, 100 Hz hold, against our own
+sampled-data plant with 0.1 ms RK4 steps): MuJoCo's default cable softness (``solref`` time
+constant 0.02 s, ``solimp`` 0.9) stretches the cables by 0.25 mm and moves the vehicles by 0.3 mm;
+the settings here (time constant twice the step, impedance 0.9999, Newton solver at tolerance
+1e-12, RK4 at 0.1 ms) stretch them by 3e-9 m and agree with our plant to 1.2e-7 m in the positions
+and 1.3e-4 N in the tensions (the impedance, at most 0.9999 in MuJoCo, leaves that 1e-4 relative
+softness in the instantaneous constraint force).  A 1 ms step gives 2.5e-6 m.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import ParameterError, SlungloadError
+from ..layout import P as P_
+from ..params import Params, param_array
+from ..version import __version__
+from .plant import Plant
+
+__all__ = ["MujocoPlant", "Quadrotor", "SlackInterval", "mujoco_available", "mujoco_module", "MUJOCO_VERSION"]
+
+MUJOCO_VERSION = "4.0.1"  #: the version the tests and the figures were made with (the extra pins it)
+INSTALL = f'pip install "mujoco=={MUJOCO_VERSION}"  (or: pip install "slungload-codegen[mujoco]")'
+VEHICLES = ("point", "rigid")
+
+
+def mujoco_available() -> bool:
+    """True when the MuJoCo Python bindings import."""
+    try:
+        import mujoco  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def mujoco_module():
+    """The ``mujoco`` module, or a SlungloadError that says how to install it."""
+    try:
+        import mujoco
+    except ImportError as exc:
+        raise SlungloadError(f"the MuJoCo plant needs the MuJoCo Python bindings, which are not installed "
+                             f"({exc}): {INSTALL}") from None
+    return mujoco
+
+
+@dataclass(frozen=True)
+class Quadrotor:
+    """A rigid-body vehicle and its inner attitude loop (``MujocoPlant(vehicles="rigid")``).
+
+    The body has the vehicle's mass m_i, the principal inertia ``inertia[i]`` [kg m²] (default: a
+    quadrotor with radii of gyration 0.12 m about x, y and 0.16 m about z: ``m_i·(0.12², 0.12²,
+    0.16²)``), the cable attached at its centre of mass, a thrust U_i along its body z axis and
+    body torques τ_i.  The inner loop runs at ``attitude_rate`` Hz on the body's own attitude R_i
+    and body rates Ω_i (an IMU), with the outer sample's output held:
+
+    * thrust direction law (SPEC §8, at the inner rate): ``ω_cmd = ω_ri + k_r (b3 − r_i) × r_i*``,
+      where ``ω_ri = ω_ri* + k_r r_i × r_i*`` is the attitude controller's output at the sample,
+      r_i the body z axis there and b3 the body z axis now (so ``ω_cmd = ω_ri* + k_r b3 × r_i*``);
+    * body-rate loop: ``Ω_d = Rᵀω_cmd`` with its z component (yaw rate) set to 0 (the heading does
+      not act on the load), ``τ = J k_omega (Ω_d − Ω) + Ω × JΩ``, each component clipped to
+      ``torque_limit`` [N m];
+    * thrust ``U_i`` of the sample, clipped to ``[0, thrust_limit]`` (a rotor does not push down).
+
+    Parameters
+    ----------
+    inertia : array_like (2, 3), optional
+    k_omega : float
+        Body-rate gain [1/s] (bandwidth of the rate loop): 30.
+    attitude_rate : float
+        Rate of the inner loop [Hz]: 1000 (rounded to a whole number of engine steps).
+    torque_limit : array_like (3,)
+        Largest body torque about x, y, z [N m]: (1, 1, 0.3).
+    """
+
+    inertia: object = None
+    k_omega: float = 30.0
+    attitude_rate: float = 1000.0
+    torque_limit: object = (1.0, 1.0, 0.3)
+
+    def __post_init__(self):
+        if self.inertia is not None:
+            J = np.asarray(self.inertia, dtype=float)
+            if J.shape != (2, 3) or not (np.isfinite(J).all() and (J > 0).all()):
+                raise ParameterError(f"Quadrotor.inertia must be (2, 3) positive principal inertias; got "
+                                     f"{self.inertia!r}")
+        for name in ("k_omega", "attitude_rate"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+                raise ParameterError(f"Quadrotor.{name} must be a positive number; got {v!r}")
+        lim = np.broadcast_to(np.asarray(self.torque_limit, dtype=float), (3,))
+        if not (lim > 0).all():
+            raise ParameterError(f"Quadrotor.torque_limit must be > 0 (inf: none); got {self.torque_limit!r}")
+
+    def inertias(self, P) -> np.ndarray:
+        """(2, 3) principal inertias of the two vehicles [kg m²]."""
+        if self.inertia is not None:
+            return np.asarray(self.inertia, dtype=float)
+        return np.array([[P[P_.m1]], [P[P_.m2]]]) * np.array([0.12**2, 0.12**2, 0.16**2])
+
+
+@dataclass(frozen=True)
+class SlackInterval:
+    """A time a cable was slack on the MuJoCo plant: from ``start`` to ``end`` [s] (engine steps),
+    ``max_shortening`` the most the load-vehicle distance fell below l_i [m]."""
+
+    cable: int
+    start: float
+    end: float
+    max_shortening: float
+
+    @property
+    def duration(self) -> float:
+        return self.end - self.start
+
+    def as_dict(self) -> dict:
+        return {"cable": self.cable, "start_s": self.start, "end_s": self.end, "duration_s": self.duration,
+                "max_shortening_m": self.max_shortening}
+
+
+@dataclass(frozen=True, eq=False)
+class MujocoPlant(Plant):
+    """The true plant on the MuJoCo engine (a :class:`Plant`: ``params``, ``force``, ``noise_std``,
+    ``seed`` and ``thrust_limit`` mean what they mean there).
+
+    Parameters
+    ----------
+    vehicles : {"point", "rigid"}
+        Point masses driven by the forces u_i (controller output ``"force"``: PaperController), or
+        rigid-body quadrotors (output ``"attitude"``: AttitudeController) with ``quadrotor``'s
+        inner loop.
+    timestep : float
+        The largest engine step [s]: 1e-4.  A control period is split into the fewest equal steps
+        that do not exceed it, unless ``simulate(..., substeps=m)`` says how many.
+    tolerance : float
+        The constraint solver's tolerance: 1e-12 (MuJoCo's default 1e-8 makes tensions jump).
+    cable_timeconst, cable_impedance : float
+        The cables' ``solreflimit`` time constant [s] (default twice the step, the stiffest MuJoCo
+        allows) and ``solimplimit`` impedance (0.9999, the largest it allows).
+    cable_margin : float
+        The tendon margin [m]: 1e-12, so that a cable exactly at l_i (the initial state) is an
+        active limit rather than a free one; it moves the cables' rest length by 1e-12 m.
+    quadrotor : Quadrotor
+        The rigid bodies and their inner loop (``vehicles="rigid"``).
+
+    Examples
+    --------
+    >>> import slungload_codegen as slc                                      # doctest: +SKIP
+    >>> ctrl = slc.PaperController(slc.Params(), off_manifold="project")     # doctest: +SKIP
+    >>> res = slc.simulate(ctrl, slc.paper_initial_state(), control_rate=100,
+    ...                    plant=slc.MujocoPlant(force=slc.gust((0, 0, 6), 4.0, 0.3)))  # doctest: +SKIP
+    >>> res.slack[0].cable, round(res.slack[0].start, 2)                     # doctest: +SKIP
+    (2, 4.0)
+    """
+
+    vehicles: str = "point"
+    timestep: float = 1e-4
+    tolerance: float = 1e-12
+    cable_timeconst: float | None = None
+    cable_impedance: float = 0.9999
+    cable_margin: float = 1e-12
+    quadrotor: Quadrotor = field(default_factory=Quadrotor)
+
+    engine = "mujoco"
+
+    def __post_init__(self):
+        super().__post_init__()
+        if self.vehicles not in VEHICLES:
+            raise ParameterError(f"MujocoPlant.vehicles must be one of {VEHICLES}; got {self.vehicles!r}")
+        for name in ("timestep", "tolerance", "cable_margin"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+                raise ParameterError(f"MujocoPlant.{name} must be a positive number; got {v!r}")
+        if self.cable_timeconst is not None and not (isinstance(self.cable_timeconst, (int, float))
+                                                     and self.cable_timeconst > 0):
+            raise ParameterError(f"MujocoPlant.cable_timeconst must be a positive number (or None: twice the "
+                                 f"step); got {self.cable_timeconst!r}")
+        if not (isinstance(self.cable_impedance, (int, float)) and 0 < self.cable_impedance < 1):
+            raise ParameterError(f"MujocoPlant.cable_impedance must be in (0, 1) (MuJoCo takes at most 0.9999); "
+                                 f"got {self.cable_impedance!r}")
+        if not isinstance(self.quadrotor, Quadrotor):
+            raise ParameterError(f"MujocoPlant.quadrotor must be a slc.Quadrotor; got {self.quadrotor!r}")
+
+    def is_nominal(self) -> bool:
+        return False  # the engine is never the model itself
+
+    def output(self) -> str:
+        """The controller output this plant's vehicles take: ``"force"`` or ``"attitude"``."""
+        return "force" if self.vehicles == "point" else "attitude"
+
+    # --- the model file --------------------------------------------------------------------
+    def mjcf(self, P=None, step: float | None = None) -> str:
+        """The MJCF of this plant with the true parameters (``params``, else ``P``, else the paper's),
+        for an engine step ``step`` (default ``timestep``)."""
+        Pt = param_array(self.params if self.params is not None else (P if P is not None else Params()))
+        m, m1, m2, l1, l2, g = (float(Pt[getattr(P_, k)]) for k in ("m", "m1", "m2", "l1", "l2", "g"))
+        h = float(self.timestep if step is None else step)
+        tc = 2 * h if self.cable_timeconst is None else float(self.cable_timeconst)
+        d = float(self.cable_impedance)
+        rigid = self.vehicles == "rigid"
+        J = self.quadrotor.inertias(Pt)
+
+        def slides(name):
+            return "".join(f'\n      <joint name="{name}_{a}" type="slide" axis="{ax}"/>'
+                           for a, ax in zip("xyz", ("1 0 0", "0 1 0", "0 0 1")))
+
+        def vehicle(i, mass):
+            name = f"vehicle{i}"
+            if rigid:
+                joints = f'\n      <freejoint name="{name}_free"/>'
+                inertia = " ".join(repr(float(v)) for v in J[i - 1])
+                shape = (f'\n      <geom type="box" size="0.18 0.02 0.01" rgba="0.2 0.3 0.8 1" {_NOCONTACT}/>'
+                         f'\n      <geom type="box" size="0.02 0.18 0.01" rgba="0.8 0.3 0.2 1" {_NOCONTACT}/>')
+            else:
+                joints, inertia = slides(name), "1e-6 1e-6 1e-6"
+                shape = f'\n      <geom type="sphere" size="0.05" rgba="0.2 0.3 0.8 1" {_NOCONTACT}/>'
+            return (f'\n    <body name="{name}">{joints}'
+                    f'\n      <inertial pos="0 0 0" mass="{mass!r}" diaginertia="{inertia}"/>'
+                    f'\n      <site name="{name}_site"/>{shape}\n    </body>')
+
+        def cable(i, length):
+            return (f'\n    <spatial name="cable{i}" limited="true" range="0 {length!r}" margin="{self.cable_margin!r}" '
+                    f'solreflimit="{tc!r} 1" solimplimit="{d!r} {d!r} 0.001 0.5 2" width="0.004" rgba="0.1 0.1 0.1 1">'
+                    f'\n      <site site="load_site"/><site site="vehicle{i}_site"/>\n    </spatial>')
+
+        actuators = ""
+        if rigid:
+            actuators = "\n  <actuator>" + "".join(
+                f'\n    <general name="vehicle{i}_{what}" site="vehicle{i}_site" gear="{gear}"/>'
+                for i in (1, 2) for what, gear in (("thrust", "0 0 1 0 0 0"), ("torque_x", "0 0 0 1 0 0"),
+                                                    ("torque_y", "0 0 0 0 1 0"), ("torque_z", "0 0 0 0 0 1"))
+            ) + "\n  </actuator>"
+        return f"""<!-- Generated by slungload-codegen {__version__} (slungload_codegen.MujocoPlant.mjcf): the slung
+     load with two {'rigid-body quadrotors' if rigid else 'point-mass vehicles'}, P = (m, m1, m2, l1, l2, w1, w2, g) =
+     {tuple(float(v) for v in Pt)}.  Cables: spatial tendons with range [0, l_i] (slack-capable).
+     Open it with `python -m mujoco.viewer --mjcf model.xml`. -->
+<mujoco model="slungload">
+  <compiler inertiafromgeom="false" angle="radian"/>
+  <option timestep="{h!r}" integrator="RK4" gravity="0 0 {-g!r}" solver="Newton" tolerance="{self.tolerance!r}"
+          iterations="200" ls_iterations="100"/>
+  <visual><global offwidth="1280" offheight="720"/></visual>
+  <worldbody>
+    <light pos="0 0 6" dir="0 0 -1"/>
+    <geom name="floor" type="plane" pos="0 0 -1" size="5 5 0.1" rgba="0.9 0.9 0.9 1" {_NOCONTACT}/>
+    <body name="load">{slides("load")}
+      <inertial pos="0 0 0" mass="{m!r}" diaginertia="1e-6 1e-6 1e-6"/>
+      <site name="load_site"/>
+      <geom type="sphere" size="0.04" rgba="0.9 0.6 0.1 1" {_NOCONTACT}/>
+    </body>{vehicle(1, m1)}{vehicle(2, m2)}
+  </worldbody>
+  <tendon>{cable(1, l1)}{cable(2, l2)}
+  </tendon>{actuators}
+</mujoco>
+"""
+
+
+_NOCONTACT = 'contype="0" conaffinity="0" mass="0"'

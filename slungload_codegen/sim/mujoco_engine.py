@@ -1,0 +1,258 @@
+"""The MuJoCo engine as a plant of the loop (:class:`~.loop.PlantEngine`), in the project's coordinates.
+
+:class:`MujocoEngine` is one run of a :class:`~.mujoco.MujocoPlant`: the compiled MJCF and its data,
+the controller's sensor (the engine's state plus noise, the controller's off-manifold policy, the
+projection onto its manifold), the held inputs (forces on point masses; thrust and the inner
+attitude loop on rigid quadrotors), ``substeps`` engine steps per sample, and the slack intervals.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import ParameterError
+from ..kernels.loader import load_kernels
+from ..kernels.validate import project, state_violation
+from ..layout import STATUS, ZBAR, U, V, X, Z
+from ..layout import P as P_
+from .model_plant import detail_of, reason_of
+from .mujoco import MujocoPlant, SlackInterval, mujoco_module
+from .plant import limit_forces
+from .results import attitude_result, force_result
+from .status import StatusCode, outcome, stop_status
+
+__all__ = ["MujocoEngine", "slack_intervals"]
+
+_OUTSIDE_DOMAIN, _NOT_FINITE = STATUS["OUTSIDE_DOMAIN"], STATUS["NOT_FINITE"]
+
+
+def _quat_z_to(r: np.ndarray) -> np.ndarray:
+    """The unit quaternion (w, x, y, z) of the shortest rotation taking e3 to the unit vector r."""
+    r = r / np.linalg.norm(r)
+    w = 1.0 + r[2]
+    if w < 1e-12:  # r = -e3: half a turn about x
+        return np.array([0.0, 1.0, 0.0, 0.0])
+    q = np.array([w, -r[1], r[0], 0.0])
+    return q / np.linalg.norm(q)
+
+
+class MujocoEngine:
+    """One run of ``plant`` under a controller declared by ``spec``, from ``z0``: ``n_steps``
+    samples ``period`` apart, ``substeps`` engine steps each (see the module docstring)."""
+
+    continuous = False  # the engine takes its own steps between samples
+
+    def __init__(self, plant: MujocoPlant, spec, z0, P, n_steps: int, period: float, substeps: int):
+        mj = mujoco_module()
+        self.mj, self.plant, self.P, self.period, self.m = mj, plant, P, period, substeps
+        self.h = h = period / substeps
+        self.Pt = Pt = plant.true_params(P)
+        self.rigid = plant.vehicles == "rigid"
+        try:
+            self.model = mj.MjModel.from_xml_string(plant.mjcf(Pt, h))
+        except ValueError as exc:  # MuJoCo's compiler refuses a value (a mass of 1e-300, say)
+            values = ", ".join(f"{k} = {float(Pt[getattr(P_, k)])!r}" for k in P_.names)
+            raise ParameterError(f"MuJoCo cannot compile the plant's model with the true parameters {values} "
+                                 f"and engine step {h!r} s: {str(exc).strip()}") from None
+        self.data = mj.MjData(self.model)
+        self.L = np.array([Pt[P_.l1], Pt[P_.l2]])
+        self.bodies = [self.model.body(n).id for n in ("load", "vehicle1", "vehicle2")]
+        self.limit_row = int(mj.mjtConstraint.mjCNSTR_LIMIT_TENDON)
+        if self.rigid:  # qpos: load (3), vehicle i: position (3) + quaternion (4); qvel: 3 + (3 + 3) + (3 + 3)
+            self.qp, self.qv, self.omega = [slice(3, 6), slice(10, 13)], [slice(3, 6), slice(9, 12)], \
+                [slice(6, 9), slice(12, 15)]
+        else:
+            self.qp = self.qv = [slice(3, 6), slice(6, 9)]
+        self.kernels = spec.kernels if spec.kernels is not None else load_kernels("numpy")
+        self.refuses = spec.off_manifold == "refuse"
+        self.width = spec.state_width
+        self.forces = plant.forces(n_steps * substeps, h)  # rows 2j are the engine steps' start times j h
+        self.noise, self.limits = plant.noise(n_steps), plant.limits()
+        quad = plant.quadrotor
+        self.J, self.k_omega = quad.inertias(Pt), quad.k_omega
+        self.tau_max = np.broadcast_to(np.asarray(quad.torque_limit, dtype=float), (3,))
+        self.inner = max(1, round(1.0 / (quad.attitude_rate * h)))  # engine steps per inner-loop update
+        self.k_r = spec.attitude_gain if self.rigid else 0.0
+        self.shortening = np.zeros((n_steps * substeps + 1, 2))
+        self.steps = 0  # engine steps taken
+        self._set_state(z0)
+
+    # --- the engine's state in the project's coordinates ---------------------------------------
+    def _set_state(self, zbar: np.ndarray) -> None:
+        d = self.data
+        d.qpos[0:3], d.qvel[0:3] = zbar[Z.p], zbar[Z.v]
+        for i, (p, v) in enumerate(((Z.p1, Z.v1), (Z.p2, Z.v2))):
+            d.qpos[self.qp[i]], d.qvel[self.qv[i]] = zbar[p], zbar[v]
+        if self.rigid:  # a body whose z axis is r_i, at rest
+            for i, (block, start) in enumerate(((ZBAR.r1, 6), (ZBAR.r2, 13))):
+                d.qpos[start:start + 4] = _quat_z_to(zbar[block])
+                d.qvel[self.omega[i]] = 0.0
+        self.mj.mj_forward(self.model, d)
+
+    def _z(self) -> np.ndarray:
+        d = self.data
+        out = np.empty(Z.size)
+        out[Z.p], out[Z.v] = d.qpos[0:3], d.qvel[0:3]
+        out[Z.p1], out[Z.v1] = d.qpos[self.qp[0]], d.qvel[self.qv[0]]
+        out[Z.p2], out[Z.v2] = d.qpos[self.qp[1]], d.qvel[self.qv[1]]
+        if self.rigid:
+            return np.concatenate([out, self._rotation(0)[:, 2], self._rotation(1)[:, 2]])
+        return out
+
+    def _rotation(self, i: int) -> np.ndarray:
+        return self.data.xmat[self.bodies[1 + i]].reshape(3, 3)
+
+    def _tensions(self) -> np.ndarray:
+        """The cables' constraint forces [N] at the current state and inputs (0 when slack)."""
+        self.mj.mj_forward(self.model, self.data)
+        d = self.data
+        T = np.zeros(2)
+        rows = np.nonzero(d.efc_type == self.limit_row)[0]
+        T[d.efc_id[rows]] = d.efc_force[rows]
+        return T
+
+    def _stop(self, code, k, message):
+        return stop_status(code, k, 0, _OUTSIDE_DOMAIN, None, None, self.P, self.period, message=message)
+
+    # --- the loop's protocol ------------------------------------------------------------------
+    def check(self, k):
+        self.z_true = self._z()
+        if not np.isfinite(self.z_true).all():
+            return self._stop(StatusCode.NON_FINITE, k, "the engine's state is not finite")
+        return None
+
+    def sense(self, z, k):
+        return z
+
+    def measure(self, k):
+        P = self.P
+        z_meas = self.z_true.copy()
+        if self.noise is not None:
+            z_meas[: Z.size] += self.noise[k]
+        if self.refuses:  # the controller's policy: off the manifold, refuse rather than project
+            with np.errstate(all="ignore"):
+                off = state_violation(z_meas[: Z.size], P, domain=False)
+            if off is not None:
+                return None, self._stop(StatusCode.LEFT_DOMAIN, k, f"the measured state: {off} (a slack cable?); "
+                                        "this controller refuses states off the manifold (off_manifold='refuse'): "
+                                        "build it with off_manifold='project' to act on their projection")
+        with np.errstate(all="ignore"):  # the controller's model has cables of length l_i: it sees the projection
+            z_meas[: Z.size] = project(z_meas[: Z.size], P)
+        reason = None
+        if not np.isfinite(z_meas).all():
+            reason = _NOT_FINITE
+        elif not self.kernels.state_ok(z_meas[: Z.size], P):
+            reason = _OUTSIDE_DOMAIN
+        if reason is not None:
+            with np.errstate(all="ignore"):
+                msg = state_violation(z_meas[: Z.size], P)
+            return None, self._stop(outcome(reason), k, f"the measured state (projected onto the manifold): "
+                                    f"{msg or 'u_cl is undefined'}; the controller cannot act")
+        self.z_meas = z_meas
+        return z_meas, None
+
+    def refused(self, k, z_view, exc):
+        reason = reason_of(exc)
+        return stop_status(outcome(reason), k, 0, reason, z_view, None, self.P, self.period, detail_of(exc))
+
+    def hold(self, k, record):
+        out = np.asarray(record[0], dtype=float)
+        if not np.isfinite(out).all():
+            return self._stop(StatusCode.NON_FINITE, k, "the controller's output is not finite")
+        u = None
+        if self.rigid:
+            thrust = np.clip(out[[V.U1, V.U2]], 0.0, self.limits)
+            active = bool((thrust != out[[V.U1, V.U2]]).any())
+            applied = out.copy()
+            applied[[V.U1, V.U2]] = thrust
+            self.held = (thrust, out, record[2], self.z_meas[ZBAR.r1], self.z_meas[ZBAR.r2])
+            active |= self._attitude_inputs()
+            self.kept = (applied, record[1], record[2])
+        else:
+            u, active = limit_forces(out.copy(), self.limits)  # the sample keeps its own copy
+            self.kept = (u,)
+        self.u = u
+        self._apply(2 * k * self.m)
+        self.T, self.active = self._tensions(), active
+        return None
+
+    def sample(self):
+        return (self.z_true, *self.kept, self.T, self.active)
+
+    def advance(self, k, stage):
+        d, m = self.data, self.m
+        for j in range(m):
+            if self.rigid and j and j % self.inner == 0:
+                self._attitude_inputs()
+            if j and self.forces is not None:
+                self._apply(2 * (k * m + j))
+            self.mj.mj_step(self.model, d)
+            self.steps += 1
+            self.shortening[self.steps] = self.L - d.ten_length
+        if not np.isfinite(d.qpos).all():
+            return self._stop(StatusCode.NON_FINITE, k + 1, "the engine's state is not finite")
+        return None
+
+    def result(self, samples, method: str, wall: float):
+        """The run's result: the engine's states, g of their projections, the slack intervals."""
+        rows, n = samples.rows, len(samples.rows)
+        z = samples.column(0, self.width)
+        with np.errstate(all="ignore"):  # g of the engine's states, projected (a slack cable is off the manifold)
+            x = self.kernels.state_transform(project(z[:, : Z.size], self.Pt), self.Pt) if n else \
+                np.zeros((0, X.size))
+        common = dict(method="rk4", dt=self.period, wall_time=wall, control_rate=1.0 / self.period, substeps=self.m,
+                      plant="mujoco-" + self.plant.vehicles, saturated=np.array([r[-1] for r in rows], dtype=bool),
+                      slack=slack_intervals(self.shortening[: self.steps + 1], self.h, self.plant.cable_margin))
+        T = samples.column(-2, 2)
+        if self.rigid:
+            return attitude_result(z, samples.column(1, V.size), samples.column(2, U.size), samples.column(3, 6), T,
+                                   x, samples.status, **common)
+        return force_result(z, samples.column(1, U.size), T, x, samples.status, **common)
+
+    # --- forces, the inner loop ----------------------------------------------------------------
+    def _apply(self, row: int) -> None:
+        """Forces on the bodies' centres: the external forces (F, F1, F2) of half-step row ``row`` and,
+        on point-mass vehicles, their inputs ``u`` (rigid vehicles push with their actuators)."""
+        xf, u = self.data.xfrc_applied, self.u
+        F = self.forces[row] if self.forces is not None else np.zeros(9)
+        xf[self.bodies[0], :3] = F[0:3]
+        xf[self.bodies[1], :3] = F[3:6] + (u[U.u1] if u is not None else 0.0)
+        xf[self.bodies[2], :3] = F[6:9] + (u[U.u2] if u is not None else 0.0)
+
+    def _attitude_inputs(self) -> bool:
+        """The inner loop of the rigid vehicles: actuator inputs from the held sample and the bodies'
+        state.  Returns True where a torque limit was active."""
+        thrust, out, r_star, r1, r2 = self.held
+        d = self.data
+        active = False
+        for i, (r_k, w_block) in enumerate(((r1, V.omega_r1), (r2, V.omega_r2))):
+            R = self._rotation(i)
+            b3 = R[:, 2]
+            w = out[w_block]
+            rs = r_star[3 * i:3 * i + 3]
+            if np.isfinite(rs).all():
+                w = w + self.k_r * np.cross(b3 - r_k, rs)
+            Om_d = R.T @ w
+            Om_d[2] = 0.0
+            Om = d.qvel[self.omega[i]]
+            Ji = self.J[i]
+            tau = Ji * (self.k_omega * (Om_d - Om)) + np.cross(Om, Ji * Om)
+            clipped = np.clip(tau, -self.tau_max, self.tau_max)
+            active |= bool((clipped != tau).any())
+            d.ctrl[4 * i] = thrust[i]
+            d.ctrl[4 * i + 1:4 * i + 4] = clipped
+        return active
+
+
+def slack_intervals(shortening: np.ndarray, h: float, margin: float) -> list[SlackInterval]:
+    """Intervals where a cable was shorter than l_i (its limit inactive, no force), per engine step."""
+    out = []
+    for i in range(2):
+        slack = shortening[:, i] > margin
+        if not slack.any():
+            continue
+        edges = np.diff(np.concatenate([[0], slack.astype(np.int8), [0]]))
+        for a, b in zip(np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0]):
+            out.append(SlackInterval(i + 1, round(float(a * h), 12), round(float((b - 1) * h), 12),
+                                     float(shortening[a:b, i].max())))
+    return sorted(out, key=lambda s: (s.start, s.cable))

@@ -1,0 +1,171 @@
+"""The true plant, where it differs from the controller's model: robustness studies.
+
+The paper assumes the controller knows the model exactly.  :class:`Plant` says how
+the simulated system differs: other parameters (e.g. a heavier load), external
+forces on the load and on each vehicle (wind), additive noise on the state the
+controller measures (seeded), and a thrust limit per vehicle (saturation, reported
+when active).  ``Plant()`` is the nominal plant: ``simulate`` then reproduces the
+nominal run bit for bit.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..arrays import as_real_array
+from ..errors import ParameterError
+from ..layout import U, Z
+from ..params import Params, param_array  # noqa: F401  (Params: docstring example)
+
+__all__ = ["Plant", "gust", "Gust", "limit_forces"]
+
+
+@dataclass(frozen=True, eq=False)
+class Plant:
+    """How the simulated system differs from the controller's model.
+
+    Parameters
+    ----------
+    params : Params or array_like (8,), optional
+        True parameters (default: the controller's), e.g. ``Params(m=0.6)`` for a 20% heavier load.
+    force : array_like (9,) or callable, optional
+        External forces ``(F, F1, F2)`` [N] on the load and on vehicles 1 and 2: a constant, or
+        ``force(t)`` returning (9,) for an array ``t`` of times as ``(len(t), 9)``.
+    noise_std : float or array_like (18,)
+        Standard deviation of zero-mean Gaussian noise added to the state the controller sees at
+        each sample (held over the step); seeded by ``seed``.  A noisy measurement is off the
+        constraint manifold: the controller must be built with ``off_manifold="project"``, and
+        sees ``project(z + noise)`` (``simulate`` refuses a controller that would refuse it).
+    thrust_limit : float or array_like (2,)
+        Largest force magnitude each vehicle can produce [N]; larger commands are scaled down
+        (direction kept) and the sample is flagged in ``res.saturated``.
+
+    Examples
+    --------
+    >>> wind = Plant(force=[1.0, 0, 0, 0, 0, 0, 0, 0, 0])     # 1 N on the load along x
+    >>> heavier = Plant(params=Params(m=0.6))
+    """
+
+    params: object = None
+    force: object = None
+    noise_std: object = 0.0
+    seed: int = 0
+    thrust_limit: object = math.inf
+
+    engine = "model"  #: what integrates it: our model (this class), "mujoco" (MujocoPlant)
+
+    def __post_init__(self):
+        if self.params is not None:
+            param_array(self.params, "Plant.params")
+        if self.force is not None and not callable(self.force):
+            f = as_real_array(self.force, "Plant.force", 9)
+            if f.shape != (9,):
+                raise ParameterError(f"Plant.force must be (9,) or a callable; got shape {f.shape}")
+        std = np.broadcast_to(np.asarray(self.noise_std, dtype=float), (Z.size,))
+        if not (np.isfinite(std).all() and (std >= 0).all()):
+            raise ParameterError(f"Plant.noise_std must be finite and >= 0; got {self.noise_std!r}")
+        lim = np.broadcast_to(np.asarray(self.thrust_limit, dtype=float), (2,))
+        if not (lim > 0).all():  # also refuses NaN
+            raise ParameterError(f"Plant.thrust_limit must be > 0 (inf: none); got {self.thrust_limit!r}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)):
+            raise ParameterError(f"Plant.seed must be an integer; got {self.seed!r}")
+
+    def has_noise(self) -> bool:
+        """True when the controller sees noisy (hence off-manifold) measurements."""
+        return bool(np.any(self.noise_std))
+
+    def is_nominal(self) -> bool:
+        """True when the plant is the controller's model itself (no perturbation at all)."""
+        return (self.params is None and self.force is None and not np.any(self.noise_std)
+                and bool(np.all(np.isinf(self.thrust_limit))))
+
+    # --- what the steppers need, for a run of n_steps of dt --------------------------------
+    def true_params(self, model_P: np.ndarray) -> np.ndarray:
+        return model_P if self.params is None else np.ascontiguousarray(param_array(self.params, "Plant.params"))
+
+    def forces(self, n_steps: int, dt: float) -> np.ndarray | None:
+        """External forces at t = j dt/2 (2 n_steps + 1, 9), or None when they are all zero."""
+        if self.force is None:
+            return None
+        t = np.arange(2 * n_steps + 1) * (0.5 * dt)
+        f = self.force(t) if callable(self.force) else np.broadcast_to(np.asarray(self.force, float), (t.size, 9))
+        f = np.ascontiguousarray(np.asarray(f, dtype=float).reshape(t.size, 9))
+        if not np.isfinite(f).all():
+            raise ParameterError("Plant.force returned non-finite values")
+        return f if f.any() else None
+
+    def noise(self, n_steps: int) -> np.ndarray | None:
+        """Measurement noise at each sample (n_steps + 1, 18), or None when noise_std is 0."""
+        std = np.broadcast_to(np.asarray(self.noise_std, dtype=float), (Z.size,))
+        if not std.any():
+            return None
+        return np.ascontiguousarray(np.random.default_rng(self.seed).normal(0.0, 1.0, (n_steps + 1, Z.size)) * std)
+
+    def limits(self) -> np.ndarray:
+        return np.broadcast_to(np.asarray(self.thrust_limit, dtype=float), (2,)).copy()
+
+
+def limit_forces(u: np.ndarray, limits) -> tuple[np.ndarray, bool]:
+    """``(u, active)``: each vehicle's force u_i scaled down to its thrust limit (direction kept),
+    a copy where any was (``active``), ``u`` itself otherwise."""
+    active = False
+    for i, block in enumerate((U.u1, U.u2)):
+        norm = float(np.linalg.norm(u[block]))
+        if norm > limits[i]:
+            u = u.copy() if not active else u
+            u[block] *= limits[i] / norm
+            active = True
+    return u, active
+
+
+BODIES = ("load", "vehicle1", "vehicle2")
+
+
+@dataclass(frozen=True)
+class Gust:
+    """A force ``force`` [N] on ``body`` for ``start <= t < start + duration`` [s], on top of a constant
+    ``base`` (9,): a ``Plant(force=...)`` callable, ``f(t) -> (len(t), 9)`` (made by :func:`gust`)."""
+
+    force: tuple
+    start: float
+    duration: float
+    body: str = "load"
+    base: tuple = (0.0,) * 9
+
+    def __call__(self, t):
+        t = np.asarray(t, dtype=float)
+        out = np.broadcast_to(np.asarray(self.base, dtype=float), t.shape + (9,)).copy()
+        on = (t >= self.start) & (t < self.start + self.duration)
+        j = 3 * BODIES.index(self.body)
+        out[on, j:j + 3] += np.asarray(self.force, dtype=float)
+        return out
+
+
+def gust(force, start: float, duration: float, body: str = "load", base=None) -> Gust:
+    """An external force ``force`` (3,) [N] on ``body`` ("load", "vehicle1" or "vehicle2") from
+    ``start`` for ``duration`` seconds, plus a constant ``base`` (9,) (e.g. a steady wind), for
+    ``Plant(force=...)`` and ``MujocoPlant(force=...)``.
+
+    Examples
+    --------
+    >>> g = gust((0, 0, 6.0), start=4.0, duration=0.3)      # 6 N upwards on the load
+    >>> g(np.array([3.9, 4.0, 4.29, 4.3]))[:, 2]
+    array([0., 6., 6., 0.])
+    """
+    f = as_real_array(force, "gust force", 3)
+    if f.shape != (3,):
+        raise ParameterError(f"gust force must be (3,) [N]; got shape {f.shape}")
+    for name, v in (("start", start), ("duration", duration)):
+        if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) or not math.isfinite(v):
+            raise ParameterError(f"gust {name} must be a finite number of seconds; got {v!r}")
+    if duration < 0:
+        raise ParameterError(f"gust duration must be >= 0; got {duration!r}")
+    if body not in BODIES:
+        raise ParameterError(f"gust body must be one of {BODIES}; got {body!r}")
+    b = np.zeros(9) if base is None else as_real_array(base, "gust base", 9)
+    if b.shape != (9,):
+        raise ParameterError(f"gust base must be (9,) [N]; got shape {b.shape}")
+    return Gust(tuple(float(v) for v in f), float(start), float(duration), body, tuple(float(v) for v in b))

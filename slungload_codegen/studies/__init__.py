@@ -1,0 +1,1 @@
+"""Studies: the sweep spec's schema and running sweeps (threads, processes, Dask)."""
