@@ -14,6 +14,8 @@ perturbed, :mod:`.model_plant`), the attitude loop's augmented model, or the MuJ
    control) or, for continuous feedback, with ``stage(c, z)`` giving the controller's record at
    RK4 stage offset c·dt (the controller evaluated at every stage).
 
+``plant.result(samples, wall, control_rate)`` then builds the run's result from what was kept.
+
 Each step returns None or the :class:`~.status.Status` that ends the run, built by
 :func:`~.status.stop_status`.  The C stepper (``runtime/c/stepper.c``) is the same loop for our
 model, compiled; the two agree to rounding (tested to 1e-12).
@@ -50,6 +52,8 @@ class PlantEngine(Protocol):
     def advance(self, k: int, stage: Callable | None) -> Status | None: ...
 
     def sense(self, z: np.ndarray, k: int) -> np.ndarray: ...
+
+    def result(self, samples: "Samples", wall: float, control_rate: float | None): ...
 
 
 @dataclass(frozen=True)

@@ -14,8 +14,9 @@ import numpy as np
 
 from ..errors import DomainError
 from ..kernels.validate import project
-from ..layout import STATUS, ZBAR, V, Z
+from ..layout import STATUS, ZBAR, U, V, Z
 from .plant import limit_forces
+from .results import attitude_result, force_result, transformed
 from .status import StatusCode, outcome, stop_status
 
 __all__ = ["ModelPlant", "AttitudeModelPlant"]
@@ -137,7 +138,7 @@ class ModelPlant(_Integrated):
 
     def __init__(self, kernels, P, Pt, plant, z0, n_steps: int, dt: float, method: str, substeps: int = 0):
         super().__init__(kernels, Pt, z0, dt, method, substeps)
-        self.P, self.Pt = P, Pt
+        self.P, self.Pt, self.perturbed = P, Pt, plant is not None
         if plant is None:
             self.F = self.noise = None
             self.limits = np.full(2, np.inf)
@@ -169,6 +170,14 @@ class ModelPlant(_Integrated):
 
     def sample(self):
         return self.z, self.record[0], self.T, self.record[1]
+
+    def result(self, samples, wall: float, control_rate):
+        """The run's result: the samples, ``x = g(z)`` with the plant's parameters, the stop."""
+        z = samples.column(0, Z.size)
+        saturated = np.array([r[3] for r in samples.rows], dtype=bool) if self.perturbed else None
+        return force_result(z, samples.column(1, U.size), samples.column(2, 2), transformed(self.kernels, self.Pt, z),
+                            samples.status, method=self.method, dt=self.dt, wall_time=wall, saturated=saturated,
+                            control_rate=control_rate, substeps=self.substeps)
 
 
 def _normalise_r(zbar: np.ndarray) -> np.ndarray:
@@ -207,4 +216,12 @@ class AttitudeModelPlant(_Integrated):
     def sample(self):
         v, u_cl, r_star = self.record
         return self.z, v, u_cl, r_star, self.T
+
+    def result(self, samples, wall: float, control_rate):
+        """The run's result: the samples, ``x = g(z)`` of their first 18 entries, the stop."""
+        zbar = samples.column(0, ZBAR.size)
+        return attitude_result(zbar, samples.column(1, V.size), samples.column(2, U.size), samples.column(3, 6),
+                               samples.column(4, 2), transformed(self.kernels, self.P, zbar[:, : Z.size]),
+                               samples.status, method=self.method, dt=self.dt, wall_time=wall,
+                               control_rate=control_rate, substeps=self.substeps)
 

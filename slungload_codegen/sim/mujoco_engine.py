@@ -193,14 +193,14 @@ class MujocoEngine:
             return self._stop(StatusCode.NON_FINITE, k + 1, "the engine's state is not finite")
         return None
 
-    def result(self, samples, method: str, wall: float):
+    def result(self, samples, wall: float, control_rate: float):
         """The run's result: the engine's states, g of their projections, the slack intervals."""
         rows, n = samples.rows, len(samples.rows)
         z = samples.column(0, self.width)
         with np.errstate(all="ignore"):  # g of the engine's states, projected (a slack cable is off the manifold)
             x = self.kernels.state_transform(project(z[:, : Z.size], self.Pt), self.Pt) if n else \
                 np.zeros((0, X.size))
-        common = dict(method="rk4", dt=self.period, wall_time=wall, control_rate=1.0 / self.period, substeps=self.m,
+        common = dict(method="rk4", dt=self.period, wall_time=wall, control_rate=control_rate, substeps=self.m,
                       plant="mujoco-" + self.plant.vehicles, saturated=np.array([r[-1] for r in rows], dtype=bool),
                       slack=slack_intervals(self.shortening[: self.steps + 1], self.h, self.plant.cable_margin))
         T = samples.column(-2, 2)

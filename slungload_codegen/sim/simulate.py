@@ -15,7 +15,7 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..kernels import clib
-from ..layout import SIM_OUTCOMES
+from ..layout import SIM_OUTCOMES, Z
 from . import loop
 from .control import describe
 from .model_plant import AttitudeModelPlant, ModelPlant
@@ -158,26 +158,17 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float | None = None, method: s
                                 **settings)
         zbar = out["zbar"][:nv]
         return attitude_result(zbar, out["v"][:nv], out["u_cl"][:nv], out["r_star"][:nv], out["T"][:nv],
-                               transformed(kernels, P, zbar[:, : spec.state_width - 6]), status, wall_time=wall,
+                               transformed(kernels, P, zbar[:, : Z.size]), status, wall_time=wall,
                                **settings)
     # the same up-front refusal of a trajectory that is not finite, and the rows the C stepper reads
     jets = half_step_jets(spec, n, dt) if spec.jets is not None else None
-    law = spec.law(ctrl, jets)
     if spec.output == "force":
-        engine = ModelPlant(kernels, P, Pt, plant, z0, n, dt, method, substeps)
+        model = ModelPlant(kernels, P, Pt, plant, z0, n, dt, method, substeps)
     else:
-        engine = AttitudeModelPlant(kernels, P, z0, dt, method, substeps)
+        model = AttitudeModelPlant(kernels, P, z0, dt, method, substeps)
     start = time.perf_counter()
-    samples = loop.run(engine, law, n, dt, continuous=not substeps)
-    wall = time.perf_counter() - start
-    z = samples.column(0, spec.state_width)
-    T = samples.column(-2 if spec.output == "force" else -1, 2)
-    if spec.output == "force":
-        return force_result(z, samples.column(1, 6), T, transformed(kernels, Pt, z), samples.status, wall_time=wall,
-                            saturated=np.array([r[3] for r in samples.rows], dtype=bool) if plant is not None
-                            else None, **settings)
-    return attitude_result(z, samples.column(1, 8), samples.column(2, 6), samples.column(3, 6), T,
-                           transformed(kernels, P, z[:, :18]), samples.status, wall_time=wall, **settings)
+    samples = loop.run(model, spec.law(ctrl, jets), n, dt, continuous=not substeps)
+    return model.result(samples, time.perf_counter() - start, control_rate)
 
 
 def _simulate_mujoco(ctrl, z0, t_final, dt, method, engine, plant, P, control_rate, substeps):
@@ -208,10 +199,10 @@ def _simulate_mujoco(ctrl, z0, t_final, dt, method, engine, plant, P, control_ra
     z0 = initial_state(z0, spec, plant.true_params(P))
     n = n_steps(t_final, period)
     jets = half_step_jets(spec, n, period) if spec.jets is not None else None
-    engine = MujocoEngine(plant, spec, z0, P, n, period, substeps)
+    mj = MujocoEngine(plant, spec, z0, P, n, period, substeps)
     start = time.perf_counter()
-    samples = loop.run(engine, spec.law(ctrl, jets), n, period, continuous=False)
-    return engine.result(samples, method, time.perf_counter() - start)
+    samples = loop.run(mj, spec.law(ctrl, jets), n, period, continuous=False)
+    return mj.result(samples, time.perf_counter() - start, control_rate)
 
 
 def c_status(code: int, stop, T, P, dt: float, width: int, substeps: int = 0):
