@@ -20,6 +20,7 @@ import numpy as np
 from .errors import SlungloadError
 from .outputs.folder import MARKER, check_out_dir, write_outputs
 from .outputs.report import provenance, summary
+from .params import PARAM_NAMES
 from .studies.scenario import SCENARIOS, load_scenario, scenario_toml
 from .studies.spec import BACKENDS, GUST_KEYS, SCENARIO_KEYS, validate_scenario
 
@@ -60,6 +61,13 @@ class _Parser(argparse.ArgumentParser):
         self._negative_number_matcher = _NEGATIVE_NUMBER
 
 
+def _param(text: str) -> tuple[str, float]:
+    name, sep, value = text.partition("=")
+    if not sep or name not in PARAM_NAMES:
+        raise argparse.ArgumentTypeError(f"must be NAME=VALUE with NAME one of {', '.join(PARAM_NAMES)}; got {text!r}")
+    return name, _finite(value)
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="slungload", description="Slung-load transportation with two aerial vehicles.")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -83,6 +91,10 @@ def _parser() -> argparse.ArgumentParser:
     sim.add_argument("--animate", action="store_true", help="also write animation.mp4 and animation.gif (slow)")
     sim.add_argument("--attitude", action="store_true",
                      help="vehicles push only along their thrust directions r_i: the attitude loop of SPEC §8")
+    sim.add_argument("--param", action="append", type=_param, metavar="NAME=VALUE", default=[],
+                     help="a physical parameter (m, m1, m2, l1, l2, w1, w2, g; SPEC §1) of the system, for the "
+                          "controller's model and the true plant alike; repeat for several (over the scenario's "
+                          "[params])")
     pl = sim.add_argument_group("true plant (differs from the controller's model; defaults: none)")
     pl.add_argument("--load-mass-factor", type=_finite, help="true load mass = factor x the model's")
     pl.add_argument("--wind", type=_finite, nargs=3, metavar=("FX", "FY", "FZ"), help="constant force on the load [N]")
@@ -127,6 +139,7 @@ def _with_flags(scenario: dict, args) -> dict:
             out[key] = getattr(args, key)
     if args.vehicles == "rigid":
         out["attitude"] = True
+    out["params"] = {**scenario["params"], **dict(args.param)}
     fixed = out["fixed"]
     for key, value in (("load_mass_factor", args.load_mass_factor), ("noise_std", args.noise_std),
                        ("thrust_limit", args.thrust_limit), ("control_rate", args.control_rate),

@@ -4,13 +4,14 @@ parameters name (the vocabulary of :data:`~.spec.AXES`), and the row of the swee
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from functools import lru_cache
 
 import numpy as np
 
 from ..errors import DomainError
 from ..layout import ZBAR, X, Z
-from ..params import GAIN_NAMES, Gains, Params
+from ..params import GAIN_NAMES, PARAM_NAMES, Gains, Params
 from ..sim import trajectories
 from ..sim.laws import AttitudeController, PaperController, paper_initial_state
 from ..sim.mujoco import MujocoPlant
@@ -18,7 +19,14 @@ from ..sim.plant import Plant, gust
 from ..sim.simulate import simulate
 from .spec import GUST_KEYS
 
-__all__ = ["build_run", "initial_state", "run_one", "run_chunk", "INITIAL_KEYS"]
+__all__ = ["build_run", "model_params", "initial_state", "run_one", "run_chunk", "INITIAL_KEYS"]
+
+
+def model_params(spec: dict, params: dict) -> Params:
+    """The system of a run: the paper's parameters, then the spec's ``[params]``, then the run's
+    ``param.NAME`` axes (SPEC §1); the controller's model and the true plant alike."""
+    values = {**spec.get("params", {}), **{n: params[f"param.{n}"] for n in PARAM_NAMES if f"param.{n}" in params}}
+    return Params(**values)
 
 
 def build_run(spec: dict, params: dict, backend: str = "c", noise_seed: int | None = None):
@@ -27,7 +35,7 @@ def build_run(spec: dict, params: dict, backend: str = "c", noise_seed: int | No
     initial state as transformed coordinates x0 (``h(x0)`` is z0; outside X̃ it raises), and the
     keyword arguments of :func:`~slungload_codegen.simulate` that say how the controller is sampled.
     With no initial-condition key the initial state is the paper's itself (x0 None)."""
-    P = Params()
+    P = model_params(spec, params)
     gains = {n: params[f"gain.{n}"] for n in GAIN_NAMES if f"gain.{n}" in params}
     shape = tuple(params.get(f"traj_{n}") for n in ("radius", "period", "height", "amplitude"))
     # a noisy measurement is off the manifold: the controller projects it first (documented in Plant)
@@ -44,7 +52,7 @@ def build_run(spec: dict, params: dict, backend: str = "c", noise_seed: int | No
     if any(k in params for k in GUST_KEYS):  # a gust on the load, on top of the wind
         force = gust([params.get(f"gust_{a}", 0.0) for a in "xyz"], params.get("gust_start", 0.0),
                      params.get("gust_duration", 0.0), base=wind)
-    kwargs = dict(params=Params(m=P.m * params["load_mass_factor"]) if "load_mass_factor" in params else None,
+    kwargs = dict(params=replace(P, m=P.m * params["load_mass_factor"]) if "load_mass_factor" in params else None,
                   force=force, noise_std=params.get("noise_std", 0.0),
                   seed=int(spec["seed"]) * 1_000_003 + int(params["run"]) if noise_seed is None else noise_seed,
                   thrust_limit=params.get("thrust_limit", math.inf))

@@ -61,6 +61,9 @@ def scenario_toml(scenario: dict) -> str:
     key of :data:`~slungload_codegen.studies.spec.SCENARIO_KEYS`, read back by :func:`load_scenario` as
     the same scenario."""
     lines = ["# written by slungload simulate: `slungload simulate --scenario scenario.toml --out DIR` reruns it"]
-    lines += [f"{k} = {_toml_value(scenario[k])}" for k in SCENARIO_KEYS if k != "fixed"]
-    lines += ["", "[fixed]"] + [f"{_toml_string(k)} = {_toml_value(v)}" for k, v in sorted(scenario["fixed"].items())]
+    tables = [k for k in SCENARIO_KEYS if isinstance(scenario[k], dict)]  # [params], [fixed]: after the keys
+    lines += [f"{k} = {_toml_value(scenario[k])}" for k in SCENARIO_KEYS if k not in tables]
+    for table in tables:
+        lines += ["", f"[{table}]"] + [f"{_toml_string(k)} = {_toml_value(v)}"
+                                       for k, v in sorted(scenario[table].items())]
     return "\n".join(lines) + "\n"

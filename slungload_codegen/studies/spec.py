@@ -15,12 +15,13 @@ import math
 import numpy as np
 
 from ..errors import ParameterError
-from ..params import GAIN_NAMES
+from ..params import GAIN_NAMES, PARAM_NAMES, Params
 from ..sim.setup import n_steps
 
 __all__ = ["AXES", "MAX_RUNS", "SPEC_KEYS", "SCENARIO_KEYS", "load_spec", "read_toml", "validate_spec", "validate_scenario",
            "run_parameters", "spec_hash"]
 
+PARAM_UNITS = {"m": "kg", "m1": "kg", "m2": "kg", "l1": "m", "l2": "m", "w1": "1", "w2": "1", "g": "m/s^2"}
 # axis -> (unit, valid range (lo, hi), exclusive bounds)
 AXES = {
     "theta0_deg": ("deg", (0.0, 45.0)),
@@ -51,14 +52,17 @@ AXES = {
     "control_rate": ("Hz", (0.0, math.inf)),  # sampled-data control (instead of the spec's dt)
     "substeps": ("1", (0.5, 1e6 + 0.5)),  # plant steps per control period (with control_rate)
     **{f"gain.{g}": ("", (0.0, math.pi / 4 if g == "theta_star" else math.inf)) for g in GAIN_NAMES},
+    # the system itself (SPEC §1), for the controller's model and the true plant alike
+    **{f"param.{n}": (PARAM_UNITS[n], (-1e-300 if n == "g" else 0.0, math.inf)) for n in PARAM_NAMES},
 }
 GUST_KEYS = ("gust_x", "gust_y", "gust_z", "gust_start", "gust_duration")  # one gust: the force, from, for
 MAX_RUNS = 1_000_000  # the most runs one sweep spec may ask for (its rows are held in memory)
 SPEC_KEYS = {"name", "t_final", "dt", "method", "sample", "n", "seed", "converge_tol", "axes", "fixed", "plot",
-             "chunk_size", "attitude"}
+             "chunk_size", "attitude", "params"}
 # a scenario (one run: ``slungload simulate --scenario FILE``) is a sweep spec without axes
 # in the order a scenario file is written (``[fixed]``, a table, last)
-SCENARIO_KEYS = ("name", "t_final", "dt", "method", "seed", "attitude", "plant", "vehicles", "backend", "fixed")
+SCENARIO_KEYS = ("name", "t_final", "dt", "method", "seed", "attitude", "plant", "vehicles", "backend", "params",
+                 "fixed")
 BACKENDS = ("c", "numpy")  # the kernel backend a scenario runs on
 PLANTS = ("model", "mujoco")  # a scenario's plant: our model (perturbed or not), or the MuJoCo engine
 VEHICLES = ("point", "rigid")  # on MuJoCo: point masses (force controller) or quadrotors (attitude controller)
@@ -148,7 +152,8 @@ def validate_spec(spec: dict) -> dict:
     if unknown:
         raise ParameterError(f"unknown sweep spec keys: {sorted(unknown)}; known: {sorted(SPEC_KEYS)}")
     out = {"name": "sweep", "t_final": 10.0, "dt": 0.01, "method": "rk4", "sample": "grid", "n": 100, "seed": 0,
-           "converge_tol": 0.02, "axes": {}, "fixed": {}, "plot": {}, "chunk_size": 50, "attitude": False}
+           "converge_tol": 0.02, "axes": {}, "fixed": {}, "plot": {}, "chunk_size": 50, "attitude": False,
+           "params": {}}
     out.update(spec)
     for key in ("axes", "fixed"):
         if not isinstance(out[key], dict):
@@ -158,6 +163,10 @@ def validate_spec(spec: dict) -> dict:
                 raise ParameterError(f"unknown sweep axis {name!r}; known axes: {', '.join(AXES)}")
     if not out["axes"]:
         raise ParameterError("a sweep needs at least one axis under [axes]")
+    weights = sorted(set(out["axes"]) & {"param.w1", "param.w2"})
+    if weights:  # each run's w1 + w2 must be 1: one of them alone cannot be swept
+        raise ParameterError(f"the weights cannot be sweep axes ({', '.join(weights)}): w1 + w2 must be 1; set "
+                             "both under [params] (or [fixed]) instead")
     if out["sample"] not in ("grid", "random"):
         raise ParameterError(f"sample must be 'grid' or 'random'; got {out['sample']!r}")
     _check_common(out)
@@ -173,7 +182,8 @@ def validate_scenario(spec: dict) -> dict:
         raise ParameterError(f"unknown scenario keys: {sorted(unknown)}; known: {sorted(SCENARIO_KEYS)} "
                              "(the values go under [fixed], named as a sweep's axes)")
     out = {"name": "scenario", "t_final": 10.0, "dt": 0.01, "method": "rk4", "seed": 0, "fixed": {},
-           "attitude": False, "plant": "model", "vehicles": "point", "backend": "c", "axes": {}, "plot": {}, "n": 1,
+           "attitude": False, "plant": "model", "vehicles": "point", "backend": "c", "params": {}, "axes": {},
+           "plot": {}, "n": 1,
            "chunk_size": 1, "converge_tol": 0.02}
     out.update(spec)
     if not isinstance(out["fixed"], dict):
@@ -208,8 +218,22 @@ def _check_plant(out: dict) -> None:
                              f"with attitude = {str(out['attitude']).lower()}")
 
 
+def _check_params(out: dict) -> None:
+    """``[params]``: physical parameters by name (SPEC §1), a valid set with the defaults they leave."""
+    table = out["params"]
+    if not isinstance(table, dict):
+        raise ParameterError(f"[params] must be a table of {', '.join(PARAM_NAMES)}; got {table!r}")
+    unknown = sorted(set(table) - set(PARAM_NAMES))
+    if unknown:
+        raise ParameterError(f"unknown [params] {unknown}; known: {', '.join(PARAM_NAMES)}")
+    values = {k: _number(v, f"params {k}") for k, v in table.items()}
+    Params(**values)  # positive masses and lengths, w1 + w2 = 1, g >= 0: named errors
+    out["params"] = values
+
+
 def _check_common(out: dict) -> None:
     """The checks a sweep spec and a scenario share."""
+    _check_params(out)
     if not isinstance(out["attitude"], bool):
         raise ParameterError(f"attitude must be true or false; got {out['attitude']!r}")
     if out["method"] not in ("rk4", "euler"):
@@ -269,9 +293,9 @@ def run_parameters(spec: dict) -> list[dict]:
 
 
 def spec_hash(spec: dict) -> str:
-    # attitude = false is the default a spec had before the key existed: its hash stays what it was
+    # attitude = false and no [params] are the defaults a spec had before the keys existed: its hash stays
     keep = {k: spec[k] for k in sorted(spec) if k not in ("plot", "chunk_size", "name")
-            and not (k == "attitude" and not spec[k])}
+            and not (k in ("attitude", "params") and not spec[k])}
     return hashlib.sha256(json.dumps(keep, sort_keys=True, default=float).encode()).hexdigest()[:16]
 
 
