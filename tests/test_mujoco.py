@@ -289,3 +289,16 @@ def test_a_model_the_engine_cannot_compile_is_a_parameter_error_that_names_the_v
     with pytest.raises(ParameterError, match=r"MuJoCo cannot compile .* m = 1e-300.*mass and inertia"):
         slc.simulate(law, slc.paper_initial_state(P), t_final=0.02, control_rate=100,
                      plant=slc.MujocoPlant(params=slc.Params(m=1e-300)))
+
+
+def test_a_sweep_runs_rigid_quadrotors_on_mujoco():
+    """plant and vehicles are words of a spec, at its top or under [fixed]; rigid vehicles fly the attitude law."""
+    spec = {"t_final": 0.1, "fixed": {"plant": "mujoco", "vehicles": "rigid", "control_rate": 100.0, "noise_std": 1e-4},
+            "axes": {"load_mass_factor": {"values": [0.9, 1.1]}}}
+    res = slc.sweep(spec)
+    assert res.spec["plant"] == "mujoco" and res.spec["attitude"] and "plant" not in res.spec["fixed"]
+    assert [r["status"] for r in res.rows] == ["not_converged"] * 2 and res.rows[0]["min_tension"] < res.rows[1]["min_tension"]
+    with pytest.raises(ParameterError, match="plant is given twice"):
+        slc.sweeps.validate_spec({**spec, "plant": "model"})
+    with pytest.raises(ParameterError, match="needs plant = 'mujoco'"):
+        slc.sweeps.validate_spec({"axes": spec["axes"], "vehicles": "rigid"})

@@ -93,3 +93,10 @@ def test_a_spec_without_params_keeps_its_hash():
 def test_the_scenario_file_of_a_result_reads_back_with_its_params(tmp_path):
     out = _simulate(tmp_path, "run", "--t-final", "0.1", "--param", "g=9.80665")
     assert load_scenario(out / "scenario.toml")["params"] == {"g": 9.80665}
+
+
+def test_a_spec_on_our_model_keeps_its_hash_with_the_plant_keys():
+    spec = validate_spec({"axes": {"theta0_deg": {"values": [20.0]}}})
+    assert (spec["plant"], spec["vehicles"]) == ("model", "point")
+    legacy = {k: v for k, v in spec.items() if k not in ("params", "plant", "vehicles")}
+    assert spec_hash(spec) == spec_hash(legacy)

@@ -58,7 +58,10 @@ AXES = {
 GUST_KEYS = ("gust_x", "gust_y", "gust_z", "gust_start", "gust_duration")  # one gust: the force, from, for
 MAX_RUNS = 1_000_000  # the most runs one sweep spec may ask for (its rows are held in memory)
 SPEC_KEYS = {"name", "t_final", "dt", "method", "sample", "n", "seed", "converge_tol", "axes", "fixed", "plot",
-             "chunk_size", "attitude", "params"}
+             "chunk_size", "attitude", "params", "plant", "vehicles"}
+# keys whose value is a word, not a number: written at the top of a spec or, as a convenience, under [fixed]
+WORD_KEYS = ("plant", "vehicles")
+_WORD_DEFAULTS = {"plant": "model", "vehicles": "point"}  # not in a spec's hash: earlier folders still resume
 # a scenario (one run: ``slungload simulate --scenario FILE``) is a sweep spec without axes
 # in the order a scenario file is written (``[fixed]``, a table, last)
 SCENARIO_KEYS = ("name", "t_final", "dt", "method", "seed", "attitude", "plant", "vehicles", "backend", "params",
@@ -153,8 +156,11 @@ def validate_spec(spec: dict) -> dict:
         raise ParameterError(f"unknown sweep spec keys: {sorted(unknown)}; known: {sorted(SPEC_KEYS)}")
     out = {"name": "sweep", "t_final": 10.0, "dt": 0.01, "method": "rk4", "sample": "grid", "n": 100, "seed": 0,
            "converge_tol": 0.02, "axes": {}, "fixed": {}, "plot": {}, "chunk_size": 50, "attitude": False,
-           "params": {}}
+           "params": {}, "plant": "model", "vehicles": "point"}
     out.update(spec)
+    _lift_words(spec, out)
+    if out["vehicles"] == "rigid" and "attitude" not in spec:
+        out["attitude"] = True  # rigid quadrotors fly the attitude controller
     for key in ("axes", "fixed"):
         if not isinstance(out[key], dict):
             raise ParameterError(f"[{key}] must be a table; got {out[key]!r}")
@@ -170,7 +176,22 @@ def validate_spec(spec: dict) -> dict:
     if out["sample"] not in ("grid", "random"):
         raise ParameterError(f"sample must be 'grid' or 'random'; got {out['sample']!r}")
     _check_common(out)
+    _check_plant(out)
     return out
+
+
+def _lift_words(spec: dict, out: dict) -> None:
+    """``plant`` and ``vehicles`` given under ``[fixed]`` move to the top (they are words, not axes)."""
+    fixed = out.get("fixed")
+    if not isinstance(fixed, dict):
+        return
+    words = {k: fixed[k] for k in WORD_KEYS if k in fixed}
+    for key, value in words.items():
+        if key in spec and spec[key] != value:
+            raise ParameterError(f"{key} is given twice: {spec[key]!r} at the top and {value!r} under [fixed]")
+        out[key] = value
+    if words:
+        out["fixed"] = {k: v for k, v in fixed.items() if k not in words}
 
 
 def validate_scenario(spec: dict) -> dict:
@@ -186,6 +207,7 @@ def validate_scenario(spec: dict) -> dict:
            "plot": {}, "n": 1,
            "chunk_size": 1, "converge_tol": 0.02}
     out.update(spec)
+    _lift_words(spec, out)
     if not isinstance(out["fixed"], dict):
         raise ParameterError(f"[fixed] must be a table; got {out['fixed']!r}")
     for name in out["fixed"]:
@@ -200,7 +222,7 @@ def _check_plant(out: dict) -> None:
     """A scenario's plant and vehicles agree with its controller and its sampling."""
     if out["plant"] not in PLANTS:
         raise ParameterError(f"plant must be one of {PLANTS}; got {out['plant']!r}")
-    if out["backend"] not in BACKENDS:
+    if out.get("backend", "c") not in BACKENDS:  # a sweep's backend is the sweep's argument
         raise ParameterError(f"backend must be one of {BACKENDS}; got {out['backend']!r}")
     if out["vehicles"] not in VEHICLES:
         raise ParameterError(f"vehicles must be one of {VEHICLES}; got {out['vehicles']!r}")
@@ -208,7 +230,7 @@ def _check_plant(out: dict) -> None:
         if out["vehicles"] != "point":
             raise ParameterError("vehicles = 'rigid' (rigid-body quadrotors) needs plant = 'mujoco'")
         return
-    if "control_rate" not in out["fixed"]:
+    if "control_rate" not in out["fixed"] and "control_rate" not in out.get("axes", {}):
         raise ParameterError("plant = 'mujoco' runs sampled-data control: give a control rate "
                              "(--control-rate HZ, or control_rate under [fixed])")
     rigid = out["vehicles"] == "rigid"
@@ -295,7 +317,8 @@ def run_parameters(spec: dict) -> list[dict]:
 def spec_hash(spec: dict) -> str:
     # attitude = false and no [params] are the defaults a spec had before the keys existed: its hash stays
     keep = {k: spec[k] for k in sorted(spec) if k not in ("plot", "chunk_size", "name")
-            and not (k in ("attitude", "params") and not spec[k])}
+            and not (k in ("attitude", "params") and not spec[k])
+            and not (k in _WORD_DEFAULTS and spec[k] == _WORD_DEFAULTS[k])}
     return hashlib.sha256(json.dumps(keep, sort_keys=True, default=float).encode()).hexdigest()[:16]
 
 
