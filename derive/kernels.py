@@ -1,116 +1,35 @@
 """The kernel registry: the one intermediate representation between derive/ and the emitters.
 
-A :class:`KernelSpec` names a kernel, documents it (with the SPEC/paper
-equation), lists its array inputs (:class:`~derive.symbols.Arg`, each entry
-documented) and its outputs (:class:`Output`, row-major flattened SymPy
-expressions).  *Composite* kernels (ū with its rank check, u_cl, the attitude law) are not one
-expression: they chain other kernels, written once per backend in runtime/; their
-layout is still declared here.
+Every kernel is a :class:`~derive.ir.KernelSpec` (its types: :mod:`derive.ir`); SPEC §8's
+attitude kernels are listed in :mod:`derive.attitude_kernels`.
 
 A new kernel is one entry in :func:`all_kernels`, then ``make derive``.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from functools import cache
 
 import sympy as sp
 
+from .attitude_kernels import attitude_kernels
 from .controllers import controllers
+from .ir import COMPOSITES, KernelSpec, Output
 from .symbols import (
-    ATT_INPUT,
     FORCES,
     GAINS,
     INPUT,
     JETS,
-    JETS5,
-    JETS_DOT,
     NU,
-    NUDOT,
     PARAMS,
     STATE,
-    X,
-    XDOT,
     ZBAR,
-    ZDOT,
-    r1,
-    r2,
-    skew,
-    thrust1,
-    thrust2,
-    wr1,
-    wr2,
+    X,
 )
 from .transforms import inverse_state_transform, transforms
 
 __all__ = ["Output", "KernelSpec", "all_kernels", "COMPOSITES"]
-
-# where the composite kernels' bodies are written by hand (runtime/c/composites.c for C,
-# runtime/numpy/slungload_runtime.py for NumPy)
-COMPOSITES = "runtime/c/composites.c, runtime/numpy/slungload_runtime.py"
-
-
-@dataclass(frozen=True)
-class Output:
-    """One output array of a kernel: ``exprs`` is its row-major flattening, ``shape`` its shape."""
-
-    name: str
-    shape: tuple
-    exprs: tuple
-    doc: str
-
-    @staticmethod
-    def of(name: str, value, doc: str) -> "Output":
-        if isinstance(value, sp.MatrixBase):
-            shape = (value.rows,) if value.cols == 1 else (value.rows, value.cols)
-            exprs = tuple(value)  # row-major
-        else:
-            shape, exprs = (), (sp.sympify(value),)
-        return Output(name, shape, exprs, doc)
-
-    @property
-    def size(self) -> int:
-        n = 1
-        for s in self.shape:
-            n *= s
-        return n
-
-
-@dataclass(frozen=True)
-class KernelSpec:
-    """A kernel: name, documentation, inputs, outputs (see module docstring)."""
-
-    name: str
-    summary: str
-    equation: str
-    inputs: tuple
-    outputs: tuple
-    composite: bool = False
-    uses: tuple = field(default=())  # composite kernels: the kernels they chain ...
-    solve: str = ""  # ... the solve they end with ...
-    runtime: str = ""  # ... and the hand-written file (per backend, runtime/<c|numpy>/...) with their body
-    notes: str = ""
-    # "z_domain": z must lie in Z~ (SPEC §4); "x_domain": |n| = 1, theta in (0, pi) (X~, SPEC §6);
-    # "x_law_domain": also theta < pi/4, where the cable-angle law's barrier lives (SPEC §7)
-    requires: str = ""
-    definitions: tuple = field(default=())  # named intermediates (symbol, expr) the outputs may use
-    cse: str | None = "basic"  # sympy.cse optimizations
-    intermediates: tuple = field(default=())  # (symbol, expr) computed inside the kernel, CSE'd with the outputs
-    tangent_of: str = ""  # forward-mode kernel: the primal kernel it differentiates ...
-    tangent_map: tuple = field(default=())  # ... and ((primal input, its rate input), ...)
-    tangent_outputs: tuple = field(default=())  # ... and the primal outputs whose rates it returns (all if empty)
-    lanes: bool = False  # composite kernels: a hand-written ..._lanes body (the batches' AVX2 path) exists
-
-    def expanded_outputs(self) -> list:
-        """Every output entry with the named intermediates substituted: expressions of the inputs only."""
-        exprs = [e for o in self.outputs for e in o.exprs]
-        for sym, value in reversed(self.intermediates):
-            exprs = [e.xreplace({sym: value}) for e in exprs]
-        for sym, value in reversed(self.definitions):
-            exprs = [e.xreplace({sym: value}) for e in exprs]
-        return exprs
-
 
 def _jacobian(Z, intermediates, definitions, symbols) -> sp.Matrix:
     """d Z / d symbols with the named intermediates (the tensions) and the model's definitions
@@ -346,7 +265,7 @@ def all_kernels() -> tuple[KernelSpec, ...]:
         ),
     )
     # every kernel of z may use the cable directions n_i and their rates (derive/model.py)
-    specs = specs + _attitude_kernels(M) + (
+    specs = specs + attitude_kernels(M) + (
         KernelSpec(
             "forced_tensions",
             "Cable tensions under external forces f = (F, F1, F2) on the load and the vehicles.",
@@ -367,81 +286,3 @@ def all_kernels() -> tuple[KernelSpec, ...]:
     return tuple(replace(s, definitions=defs) if s.inputs[0] in (z, ZBAR) else s for s in specs)
 
 
-def _rate(name: str, primal: str, inputs: tuple, primal_outputs: tuple, tangent_map: tuple, summary: str,
-          equation: str, requires: str = "", differentiated: tuple = ()) -> KernelSpec:
-    """A forward-mode kernel: the primal's outputs and the time derivatives of those named in
-    ``differentiated`` (all if empty) along the given input rates.
-
-    The emitter differentiates the primal's CSE'd expression graph node by node (derive/emit.py).
-    """
-    outputs = tuple(Output(n, shape, (), doc) for n, shape, doc in primal_outputs) + tuple(
-        Output(n + "_dot", shape, (), f"time derivative of {n}") for n, shape, _ in primal_outputs
-        if not differentiated or n in differentiated
-    )
-    return KernelSpec(name, summary, equation, inputs, outputs, tangent_of=primal, tangent_map=tangent_map,
-                      requires=requires, cse=None, tangent_outputs=differentiated)
-
-
-def _attitude_kernels(M) -> tuple:
-    """SPEC §8: the augmented model and the pieces of the attitude loop (exact u_cl rate)."""
-    z, P, gains = STATE, PARAMS, GAINS
-    # ż = Z(z, (U1 r1, U2 r2)), ṙ_i = ω_ri × r_i
-    forces = {s: e for s, e in zip(M.u, list(thrust1 * r1) + list(thrust2 * r2))}
-    zdot = M.Z_emit.xreplace(forces)
-    inter = tuple((sym, value.xreplace(forces)) for sym, value in M.tension_intermediates)
-    zbar_dot = sp.Matrix.vstack(zdot, skew(wr1) * r1, skew(wr2) * r2)
-    return (
-        KernelSpec(
-            "attitude_vector_field",
-            "Augmented vector field of vehicles that push along r_i: (Z(z, (U1 r1, U2 r2)), w_r1 x r1, w_r2 x r2).",
-            "SPEC §8",
-            (ZBAR, ATT_INPUT, P),
-            (Output.of("zbar_dot", zbar_dot, "time derivative of zbar, in the order of zbar"),),
-            intermediates=inter,
-        ),
-        _rate("state_transform_rate", "state_transform", (z, ZDOT, P), (("x", (16,), "g(z)"),),
-              (("z", "zdot"),), "g(z) and its rate Dg(z) zdot along any zdot.", "SPEC §6, §8", "z_domain"),
-        _rate("R_affine_rate", "R_affine", (z, ZDOT, P), (("A_R", (8,), "A_R"), ("B_R", (8, 6), "B_R")),
-              (("z", "zdot"),), "A_R, B_R and their rates along any zdot.", "SPEC §5, §8", "z_domain"),
-        _rate("nu_bar_rate", "nu_bar", (z, ZDOT, NU, NUDOT, P), (("nu_bar", (8,), "nu_bar"),),
-              (("z", "zdot"), ("nu", "nudot")), "nu_bar(z, nu) and its rate along (zdot, nudot).", "SPEC §5, §8"),
-        _rate("input_transform_closed_form_rate", "input_transform_closed_form", (z, ZDOT, NU, NUDOT, P),
-              (("u", (6,), "ubar(z, nu)"), ("rank_margin", (2,), "rank margins of the solve")),
-              (("z", "zdot"), ("nu", "nudot")), "ubar(z, nu) in closed form and its rate along (zdot, nudot).",
-              "SPEC §5, §8", "z_domain", differentiated=("u",)),
-        _rate("nu_cl_rate", "nu_cl", (X, XDOT, JETS, JETS_DOT, P, gains), (("nu", (6,), "nu_cl"),),
-              (("x", "xdot"), ("jets", "jets_dot")), "nu_cl(t, x) and its rate along (xdot, jets_dot).",
-              "SPEC §7, §8", "x_domain"),
-        KernelSpec(
-            "closed_loop_input_rate",
-            "u_cl(t, z) and its exact time derivative along zdot (any flow): the forward-mode rate of the "
-            "closed-form ubar along (zdot, nu_cl's rate).",
-            "SPEC §8",
-            (z, ZDOT, JETS5, P, gains),
-            (Output("u", (6,), (), "u_cl [N]"), Output("u_dot", (6,), (), "d/dt u_cl along zdot [N/s]")),
-            composite=True,
-            uses=("state_transform_rate", "nu_cl_rate", "input_transform_closed_form_rate"),
-            solve="the rank check of input_transform",
-            runtime=COMPOSITES,
-            requires="z_domain",
-        ),
-        KernelSpec(
-            "attitude_input",
-            "Attitude loop (SPEC §8): throttle U_i = n_i.u_cl,i / n_i.r_i and w_ri = w_ri* + k_r r_i x r_i*, "
-            "with r_i* = u_cl,i/|u_cl,i| and w_ri* = r_i* x u_cl,i_dot/|u_cl,i| from the exact rate of u_cl "
-            "along zdot = Z(z, (U1 r1, U2 r2)).",
-            "SPEC §8",
-            (ZBAR, JETS5, P, gains),
-            (
-                Output("v", (8,), (), "input (U1, U2, omega_r1, omega_r2) of attitude_vector_field"),
-                Output("u", (6,), (), "u_cl, the fully actuated law it follows [N]"),
-                Output("r_star", (6,), (), "desired thrust directions (r1*, r2*)"),
-            ),
-            composite=True,
-            uses=("closed_loop_input", "vector_field", "closed_loop_input_rate"),
-            solve="the throttle and the thrust-direction rates of SPEC §8",
-            runtime=COMPOSITES,
-            requires="z_domain",
-            notes="Fails (status 5) where the law is undefined: r_i.n_i <= 0 or |u_cl,i| = 0",
-        ),
-    )

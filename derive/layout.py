@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .symbols import ATT_INPUT, FORCES, GAINS, INPUT, JETS5, NU, PARAMS, STATE, X, ZBAR, Arg
+from .symbols import ATT_INPUT, FORCES, GAINS, INPUT, JETS5, NU, PARAMS, STATE, ZBAR, Arg, X
 
 __all__ = ["Constant", "LAYOUT_ARGS", "R_BLOCKS", "STATUS", "SIM_OUTCOMES", "METHODS", "TOLERANCES", "layout", "constants"]
 

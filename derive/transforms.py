@@ -11,8 +11,7 @@ from functools import cache
 
 import sympy as sp
 
-from .flow import (FlowDerivatives, UnitVectorFlow, cable_flow_derivatives, flow_derivatives, lie, norm,
-                   unit_vector_flow)
+from .flow import FlowDerivatives, UnitVectorFlow, cable_flow_derivatives, flow_derivatives, lie, norm, unit_vector_flow
 from .model import Model, model
 from .symbols import (
     E3,

@@ -58,7 +58,9 @@ def test_modules_import_only_their_own_or_lower_layers():
 
 
 def test_every_module_stays_within_its_size():
-    big = {str(p.relative_to(ROOT)): n for p in PKG.rglob("*.py") if (n := len(p.read_text().splitlines())) > MAX_LINES}
+    """The runtime and the derivation: a module over 350 lines is two modules."""
+    files = [*PKG.rglob("*.py"), *(ROOT / "derive").glob("*.py")]
+    big = {str(p.relative_to(ROOT)): n for p in files if (n := len(p.read_text().splitlines())) > MAX_LINES}
     assert big == {}
 
 
