@@ -122,7 +122,7 @@ def _generated_bytes(root: Path) -> dict[str, bytes]:
     return {p.name: p.read_bytes() for p in sorted((root / "generated").iterdir()) if p.suffix in (".c", ".h", ".py")}
 
 
-def run_mutant(mutant, python: str, baseline: dict[str, bytes], keep: bool = False) -> dict:
+def run_mutant(mutant, python: str, baseline: dict[str, bytes], keep: bool = False, suite: tuple = ()) -> dict:
     name, rel, old, new = mutant
     work = Path(tempfile.mkdtemp(prefix="slungload-mutant-"))
     start = time.perf_counter()
@@ -150,7 +150,7 @@ def run_mutant(mutant, python: str, baseline: dict[str, bytes], keep: bool = Fal
             return {"name": name, "file": rel, "outcome": "equivalent", "detail": "generated kernels unchanged",
                     "seconds": time.perf_counter() - start}
         tests = subprocess.run([python, "-m", "pytest", "-q", "-x", "-m", "not slow", "-p", "no:cacheprovider",
-                                "-p", "no:randomly"], cwd=repo, env=env, capture_output=True, text=True)
+                                "-p", "no:randomly", *suite], cwd=repo, env=env, capture_output=True, text=True)
         failed = [ln for ln in tests.stdout.splitlines() if ln.startswith(("FAILED", "ERROR"))]
         outcome = "survived" if tests.returncode == 0 else "killed"
         return {"name": name, "file": rel, "outcome": outcome, "detail": failed[0][:200] if failed else "",
@@ -166,6 +166,9 @@ def main(argv=None) -> int:
     parser.add_argument("--only", nargs="*", help="run only the mutants whose name contains one of these")
     parser.add_argument("--json", type=Path, help="write the table here")
     parser.add_argument("--python", default=sys.executable, help="the interpreter with the test dependencies")
+    parser.add_argument("--tests", nargs="*", default=[], metavar="PATH",
+                        help="run these test files on each mutant instead of the whole default suite (quicker; "
+                             "a mutant they miss may still be killed by the others)")
     args = parser.parse_args(argv)
     if args.jobs < 1:
         parser.error(f"--jobs must be >= 1; got {args.jobs}")
@@ -173,18 +176,19 @@ def main(argv=None) -> int:
     if not mutants:
         parser.error("--only matches no mutant")
     baseline = _generated_bytes(ROOT)
-    base = run_mutant(("baseline (no mutation)", None, "", ""), args.python, baseline)
+    suite = tuple(args.tests)
+    base = run_mutant(("baseline (no mutation)", None, "", ""), args.python, baseline, suite=suite)
     if base["outcome"] != "survived":  # the unmutated suite must pass in a scratch copy, or no kill means anything
         print(f"the unmutated suite fails in a scratch copy ({base['detail'] or base['outcome']}): fix that first")
         return 2
     print(f"baseline: the unmutated suite passes in a scratch copy ({base['seconds']:.0f} s)")
     files = sorted({m[1] for m in mutants})
-    print(f"{len(mutants)} mutants of {len(files)} files; the default suite runs on each ({args.jobs} at a time)",
-          flush=True)
+    what = f"{len(suite)} test files" if suite else "the default suite"
+    print(f"{len(mutants)} mutants of {len(files)} files; {what} runs on each ({args.jobs} at a time)", flush=True)
     rows = []
 
     def one(m):
-        row = run_mutant(m, args.python, baseline)
+        row = run_mutant(m, args.python, baseline, suite=suite)
         print(f"  {row['outcome']:<11} {row['name']}  {row.get('detail', '')}", flush=True)
         return row
 
