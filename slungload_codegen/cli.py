@@ -12,7 +12,6 @@ import json
 import os
 import re
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -169,10 +168,8 @@ def simulate_command(args) -> int:
     scenario = _with_flags(load_scenario(args.scenario), args)
     ctrl, x0, plant, sampling = build_run(scenario, {"run": 0, **scenario["fixed"]}, scenario["backend"],
                                           noise_seed=scenario["seed"])
-    start = time.perf_counter()
     res = simulate(ctrl, initial_state(ctrl, x0), t_final=scenario["t_final"], method=scenario["method"],
                    plant=plant, **sampling)
-    total = time.perf_counter() - start
     info = summary(res, ctrl)
     info["provenance"] = provenance(scenario, ctrl, res, scenario["backend"], args.argv)
     info["scenario"] = scenario["name"]
@@ -205,7 +202,8 @@ def simulate_command(args) -> int:
         (tmp / "summary.json").write_text(json.dumps(info, indent=2) + "\n")
 
     write_outputs(args.out, args.force, write)
-    print(f"{scenario['name']}: {res.status} ({len(res.t)} samples, simulated in {total:.3f} s)")
+    # one run time everywhere (here, summary.json's wall_time_s, res.wall_time): the loop's own
+    print(f"{scenario['name']}: {res.status} ({len(res.t)} samples, simulated in {res.wall_time:.3f} s)")
     if "intervals" in info["slack"]:
         rep = info["slack"]
         print("  slack cables: " + (", ".join(f"cable {i} {rep[f'cable{i}']['intervals']} time(s), "

@@ -172,3 +172,10 @@ def test_a_one_sample_run_animates(tmp_path):
     out = _simulate(tmp_path, "run", "--t-final", "0.01", "--control-rate", "50", "--no-figures")
     gif = animate(out, fmt="gif", fps=15.0)
     assert gif.stat().st_size > 100 and not zipfile.is_zipfile(gif)
+
+
+def test_a_run_reports_one_run_time(tmp_path, capsys):
+    """The terminal and summary.json give the same time: the loop's own (res.wall_time)."""
+    out = _simulate(tmp_path, "run", "--t-final", "0.5", "--no-figures")
+    info = json.loads((out / "summary.json").read_text())
+    assert f"simulated in {info['wall_time_s']:.3f} s" in capsys.readouterr().out
