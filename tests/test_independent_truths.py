@@ -185,3 +185,16 @@ def test_measurements_are_projected_with_the_controllers_model(engine):
         assert np.abs(np.linalg.norm(seen[:, block] - seen[:, Z.p], axis=1) - l).max() < 1e-12
     ours = slc.simulate(law, z0, t_final=0.3, plant=plant, engine=engine)
     assert np.abs(ours.z - res.z).max() < 1e-12
+
+
+@pytest.mark.parametrize("theta_deg, inside", [(44.9, True), (45.1, False), (50.0, False), (59.0, False)])
+def test_the_cable_angle_bound_is_pi_over_4_for_every_backend(kernels, theta_deg, inside):
+    """Z̃ holds theta < pi/4 (SPEC §4): cables in the x-z plane at ±theta/2 from the vertical, built by hand."""
+    half = np.radians(theta_deg) / 2
+    z = np.zeros(Z.size)
+    z[Z.p1] = P.l1 * np.array([np.sin(half), 0.0, np.cos(half)])
+    z[Z.p2] = P.l2 * np.array([-np.sin(half), 0.0, np.cos(half)])
+    assert kernels.state_ok(z, PA) is inside
+    if not inside:
+        with pytest.raises(slc.DomainError, match="theta"):
+            slc.check_state(z, PA)
