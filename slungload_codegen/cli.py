@@ -193,7 +193,8 @@ def simulate_command(args) -> int:
         np.savez(tmp / "trajectory.npz", **arrays)
         (tmp / "scenario.toml").write_text(scenario_toml(scenario), encoding="utf-8")
         if isinstance(plant, MujocoPlant):  # the engine's model, to open in MuJoCo's own viewer
-            (tmp / "model.xml").write_text(plant.mjcf(ctrl.P, res.dt / res.substeps))
+            z0 = (res.zbar if attitude else res.z)[0] if len(res.t) else None  # a keyframe: it opens there
+            (tmp / "model.xml").write_text(plant.mjcf(ctrl.P, res.dt / res.substeps, z0))
         write_viewer(res, tmp / "viewer.html", ctrl.trajectory, title=f"slungload: {scenario['name']}")
         if not args.no_figures:
             fig3_panels(res, ctrl, tmp, args.figure_format)

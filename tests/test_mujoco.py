@@ -302,3 +302,25 @@ def test_a_sweep_runs_rigid_quadrotors_on_mujoco():
         slc.sweeps.validate_spec({**spec, "plant": "model"})
     with pytest.raises(ParameterError, match="needs plant = 'mujoco'"):
         slc.sweeps.validate_spec({"axes": spec["axes"], "vehicles": "rigid"})
+
+
+@pytest.mark.parametrize("vehicles", ["point", "rigid"])
+def test_the_model_file_opens_at_the_runs_initial_state(tmp_path, vehicles):
+    """model.xml carries a keyframe of the run's first sample: MuJoCo's own reset puts the bodies there."""
+    from slungload_codegen.cli import main
+
+    out = tmp_path / vehicles
+    argv = ["simulate", "--plant", "mujoco", "--vehicles", vehicles, "--control-rate", "100", "--t-final", "0.02",
+            "--no-figures", "--out", str(out)]
+    assert main(argv) == 0
+    model = mujoco.MjModel.from_xml_path(str(out / "model.xml"))
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("initial").id)
+    mujoco.mj_forward(model, data)
+    z0 = np.load(out / "trajectory.npz")["z"][0]
+    for body, block in (("load", Z.p), ("vehicle1", Z.p1), ("vehicle2", Z.p2)):
+        assert np.abs(data.xpos[model.body(body).id] - z0[block]).max() < 1e-12, body
+    assert np.abs(data.ten_length - [P.l1, P.l2]).max() < 1e-9
+    if vehicles == "rigid":  # the body z axes along the thrust directions r_i (e3 at the paper's start)
+        zbar0 = np.load(out / "trajectory.npz")["zbar"][0]
+        assert np.abs(data.xmat[model.body("vehicle1").id].reshape(3, 3)[:, 2] - zbar0[18:21]).max() < 1e-12

@@ -43,12 +43,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import ParameterError, SlungloadError
+from ..layout import ZBAR, Z
 from ..layout import P as P_
 from ..params import Params, param_array
 from ..version import __version__
 from .plant import Plant
 
-__all__ = ["MujocoPlant", "Quadrotor", "SlackInterval", "mujoco_available", "mujoco_module", "MUJOCO_VERSION"]
+__all__ = ["MujocoPlant", "Quadrotor", "SlackInterval", "mujoco_available", "mujoco_module", "MUJOCO_VERSION",
+           "generalized", "quat_z_to"]
 
 MUJOCO_VERSION = "4.0.1"  #: the version the tests and the figures were made with (the extra pins it)
 INSTALL = f'pip install "mujoco=={MUJOCO_VERSION}"  (or: pip install "slungload-codegen[mujoco]")'
@@ -219,9 +221,10 @@ class MujocoPlant(Plant):
         return "force" if self.vehicles == "point" else "attitude"
 
     # --- the model file --------------------------------------------------------------------
-    def mjcf(self, P=None, step: float | None = None) -> str:
+    def mjcf(self, P=None, step: float | None = None, z0=None) -> str:
         """The MJCF of this plant with the true parameters (``params``, else ``P``, else the paper's),
-        for an engine step ``step`` (default ``timestep``)."""
+        for an engine step ``step`` (default ``timestep``); with a state ``z0`` (``zbar0`` for rigid
+        vehicles) a keyframe ``initial`` holds it, so the model opens there."""
         Pt = param_array(self.params if self.params is not None else (P if P is not None else Params()))
         m, m1, m2, l1, l2, g = (float(Pt[getattr(P_, k)]) for k in ("m", "m1", "m2", "l1", "l2", "g"))
         h = float(self.timestep if step is None else step)
@@ -279,9 +282,42 @@ class MujocoPlant(Plant):
     </body>{vehicle(1, m1)}{vehicle(2, m2)}
   </worldbody>
   <tendon>{cable(1, l1)}{cable(2, l2)}
-  </tendon>{actuators}
+  </tendon>{actuators}{keyframe(z0, rigid)}
 </mujoco>
 """
 
 
 _NOCONTACT = 'contype="0" conaffinity="0" mass="0"'
+
+
+def quat_z_to(r: np.ndarray) -> np.ndarray:
+    """The unit quaternion (w, x, y, z) of the shortest rotation taking e3 to the unit vector r."""
+    r = r / np.linalg.norm(r)
+    w = 1.0 + r[2]
+    if w < 1e-12:  # r = -e3: half a turn about x
+        return np.array([0.0, 1.0, 0.0, 0.0])
+    q = np.array([w, -r[1], r[0], 0.0])
+    return q / np.linalg.norm(q)
+
+
+def generalized(zbar: np.ndarray, rigid: bool) -> tuple[np.ndarray, np.ndarray]:
+    """``(qpos, qvel)`` of the engine for the state ``z`` (point masses: three slide joints per body)
+    or ``zbar`` (rigid vehicles: a free joint each, the body z axis along r_i, at rest)."""
+    zbar = np.asarray(zbar, dtype=float)
+    blocks = ((Z.p1, Z.v1), (Z.p2, Z.v2))
+    if not rigid:
+        qpos = np.concatenate([zbar[Z.p], zbar[Z.p1], zbar[Z.p2]])
+        return qpos, np.concatenate([zbar[Z.v], zbar[Z.v1], zbar[Z.v2]])
+    qpos = np.concatenate([zbar[Z.p]] + [np.concatenate([zbar[p], quat_z_to(zbar[r])])
+                                         for (p, _), r in zip(blocks, (ZBAR.r1, ZBAR.r2))])
+    qvel = np.concatenate([zbar[Z.v]] + [np.concatenate([zbar[v], np.zeros(3)]) for _, v in blocks])
+    return qpos, qvel
+
+
+def keyframe(z0, rigid: bool) -> str:
+    """The MJCF keyframe ``initial`` of the state ``z0`` (nothing without one)."""
+    if z0 is None:
+        return ""
+    qpos, qvel = generalized(z0, rigid)
+    words = lambda a: " ".join(repr(float(v)) for v in a)  # noqa: E731
+    return f'\n  <keyframe>\n    <key name="initial" qpos="{words(qpos)}" qvel="{words(qvel)}"/>\n  </keyframe>'

@@ -16,7 +16,7 @@ from ..kernels.validate import project, state_violation
 from ..layout import STATUS, ZBAR, U, V, X, Z
 from ..layout import P as P_
 from .model_plant import detail_of, reason_of
-from .mujoco import MujocoPlant, SlackInterval, mujoco_module
+from .mujoco import MujocoPlant, SlackInterval, generalized, mujoco_module
 from .plant import limit_forces
 from .results import attitude_result, force_result
 from .status import StatusCode, outcome, stop_status
@@ -24,16 +24,6 @@ from .status import StatusCode, outcome, stop_status
 __all__ = ["MujocoEngine", "slack_intervals"]
 
 _OUTSIDE_DOMAIN, _NOT_FINITE = STATUS["OUTSIDE_DOMAIN"], STATUS["NOT_FINITE"]
-
-
-def _quat_z_to(r: np.ndarray) -> np.ndarray:
-    """The unit quaternion (w, x, y, z) of the shortest rotation taking e3 to the unit vector r."""
-    r = r / np.linalg.norm(r)
-    w = 1.0 + r[2]
-    if w < 1e-12:  # r = -e3: half a turn about x
-        return np.array([0.0, 1.0, 0.0, 0.0])
-    q = np.array([w, -r[1], r[0], 0.0])
-    return q / np.linalg.norm(q)
 
 
 class MujocoEngine:
@@ -79,15 +69,8 @@ class MujocoEngine:
 
     # --- the engine's state in the project's coordinates ---------------------------------------
     def _set_state(self, zbar: np.ndarray) -> None:
-        d = self.data
-        d.qpos[0:3], d.qvel[0:3] = zbar[Z.p], zbar[Z.v]
-        for i, (p, v) in enumerate(((Z.p1, Z.v1), (Z.p2, Z.v2))):
-            d.qpos[self.qp[i]], d.qvel[self.qv[i]] = zbar[p], zbar[v]
-        if self.rigid:  # a body whose z axis is r_i, at rest
-            for i, (block, start) in enumerate(((ZBAR.r1, 6), (ZBAR.r2, 13))):
-                d.qpos[start:start + 4] = _quat_z_to(zbar[block])
-                d.qvel[self.omega[i]] = 0.0
-        self.mj.mj_forward(self.model, d)
+        self.data.qpos[:], self.data.qvel[:] = generalized(zbar, self.rigid)
+        self.mj.mj_forward(self.model, self.data)
 
     def _z(self) -> np.ndarray:
         d = self.data
