@@ -160,3 +160,11 @@ def test_bad_plants_are_refused_before_any_run():
         slc.simulate(slc.PaperController(P), Z0, plant={"wind": 1})
     with pytest.raises(slc.DomainError, match="initial state: z is off the constraint manifold"):
         slc.simulate(slc.PaperController(P), Z0, plant=slc.Plant(params=slc.Params(l1=0.6)))
+
+
+def test_a_gust_acts_on_its_half_open_window():
+    """[start, start + duration): on at its start, off at its end, as the samples of a run see it."""
+    g = slc.gust((0, 0, 6.0), start=4.0, duration=0.3)
+    assert g(np.array([3.9999, 4.0, 4.2999, 4.3, 4.3001]))[:, 2].tolist() == [0.0, 6.0, 6.0, 0.0, 0.0]
+    rows = slc.Plant(force=g).forces(n_steps=1000, dt=0.01)  # at t = j dt/2: 4.3 s is row 860
+    assert rows[800, 2] == 6.0 and rows[859, 2] == 6.0 and rows[860, 2] == 0.0 and rows[799, 2] == 0.0
