@@ -198,3 +198,18 @@ def test_the_cable_angle_bound_is_pi_over_4_for_every_backend(kernels, theta_deg
     if not inside:
         with pytest.raises(slc.DomainError, match="theta"):
             slc.check_state(z, PA)
+
+
+@pytest.mark.parametrize("stretch, on", [(5e-7, True), (-5e-7, True), (5e-6, False), (-5e-6, False), (1e-4, False)])
+def test_the_manifold_tolerance_is_a_relative_1e_6_everywhere(kernels, stretch, on):
+    """|p_i - p| = l_i to a relative MANIFOLD_TOL = 1e-6 (SPEC §2): cable 2 stretched by hand, checked by
+    the Python check, each backend's state check and the controller's refusal."""
+    z = Z0.copy()
+    z[Z.p2] = Z0[Z.p2] * (1 + stretch)
+    assert kernels.state_ok(z, PA) is on
+    found = slc.validate.state_violation(z, PA)
+    assert (found is None) is on
+    if not on:
+        assert "|p2 - p|" in found
+        with pytest.raises(slc.DomainError, match=r"\|p2 - p\|"):
+            slc.PaperController(P, backend=kernels.backend)(0.0, z)
