@@ -37,8 +37,6 @@ __all__ = ["PlantEngine", "Samples", "run"]
 class PlantEngine(Protocol):
     """What :func:`run` needs from a plant for one run (see the module docstring)."""
 
-    continuous: bool  #: True: the controller may be evaluated at the RK4 stages (continuous feedback)
-
     def check(self, k: int) -> Status | None: ...
 
     def measure(self, k: int) -> tuple[np.ndarray | None, Status | None]: ...

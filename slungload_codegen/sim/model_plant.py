@@ -41,8 +41,6 @@ class _Integrated:
     forces), ``tensions(z, record, j)``, ``finish(z_next)`` (back onto the manifold) and
     ``limited(record)`` (the record the plant applies)."""
 
-    continuous = True
-
     def __init__(self, kernels, P_words, z0, dt: float, method: str, substeps: int):
         self.kernels, self.P_words = kernels, P_words
         self.dt, self.method, self.substeps = dt, method, substeps

@@ -30,8 +30,6 @@ class MujocoEngine:
     """One run of ``plant`` under a controller declared by ``spec``, from ``z0``: ``n_steps``
     samples ``period`` apart, ``substeps`` engine steps each (see the module docstring)."""
 
-    continuous = False  # the engine takes its own steps between samples
-
     def __init__(self, plant: MujocoPlant, spec, z0, P, n_steps: int, period: float, substeps: int):
         mj = mujoco_module()
         self.mj, self.plant, self.P, self.period, self.m = mj, plant, P, period, substeps
