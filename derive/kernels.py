@@ -14,6 +14,7 @@ from functools import cache
 import sympy as sp
 
 from .attitude_kernels import attitude_kernels
+from .cables import cable_modes
 from .controllers import controllers
 from .ir import COMPOSITES, KernelSpec, Output
 from .symbols import (
@@ -24,6 +25,8 @@ from .symbols import (
     NU,
     PARAMS,
     STATE,
+    TARGET,
+    TAUT,
     ZBAR,
     X,
 )
@@ -280,6 +283,37 @@ def all_kernels() -> tuple[KernelSpec, ...]:
             (z, u, FORCES, P),
             (O("zdot", M.Z_forced_emit, "time derivative of z, in the order of z"),),
             intermediates=M.forced_intermediates,
+        ),
+    )
+    H = cable_modes()
+    specs = specs + (
+        KernelSpec(
+            "hybrid_tensions",
+            "Cable tensions in the cable mode sigma (1: taut, 0: slack), under external forces f = (F, F1, F2).",
+            "docs/math.md, Slack cables (SPEC §2 restricted to the taut cables)",
+            (z, u, FORCES, TAUT, P),
+            (O("T", H.T, "tensions (T1, T2) [N]; 0 on a slack cable"),),
+            notes="sigma = (1, 1) is forced_tensions.  A taut cable whose tension is negative goes slack",
+        ),
+        KernelSpec(
+            "hybrid_vector_field",
+            "Vector field in the cable mode sigma: slack cables exert no force, taut ones keep |p_i - p| = l_i.",
+            "docs/math.md, Slack cables",
+            (z, u, FORCES, TAUT, P),
+            (O("zdot", H.Z, "time derivative of z, in the order of z"),),
+            intermediates=H.intermediates,
+            notes="sigma = (1, 1) is forced_vector_field; (0, 0) is free flight",
+        ),
+        KernelSpec(
+            "cable_impulse",
+            "Impulses along the cables of sigma that take their rates of stretch n_i.(v_i - v) to the targets b.",
+            "docs/math.md, Slack cables (re-tightening)",
+            (z, TARGET, TAUT, P),
+            (
+                O("z_after", H.z_after, "the state after the impulse (positions kept)"),
+                O("J", H.J, "impulses (J1, J2) [N s] along the cables, >= 0 where a cable pulls"),
+            ),
+            notes="Momentum conserving; b_i = 0 is inelastic, b_i = -e n_i.(v_i - v) restitution e",
         ),
     )
     # every kernel of z may use the cable directions n_i and their rates (derive/model.py)

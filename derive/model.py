@@ -127,6 +127,7 @@ class Model:
         #   = (m/m_i) n_iᵀ(u_i + F_i) + m|v_i − v|²/l_i − n_iᵀF.  Not used by the controller.
         fs1 = inv_m1 * (n1.T * (u1 + f_veh1))[0] + inv_l1 * ((v1 - v).T * (v1 - v))[0] - (n1.T * f_load)[0] / m
         fs2 = inv_m2 * (n2.T * (u2 + f_veh2))[0] + inv_l2 * ((v2 - v).T * (v2 - v))[0] - (n2.T * f_load)[0] / m
+        self.forced_rhs, self.mass_ratios, self.inv_m = (fs1, fs2), (k1, k2), (inv_m1, inv_m2)
         ftau1, ftau2 = (M22 * fs1 - M12 * fs2) / det, (M11 * fs2 - M12 * fs1) / det
         self.T_forced = sp.Matrix([m * ftau1, m * ftau2])
         self.forced_intermediates = ((ts1, ftau1), (ts2, ftau2))

@@ -31,6 +31,8 @@ __all__ = [
     "ZBAR",
     "ATT_INPUT",
     "FORCES",
+    "TAUT",
+    "TARGET",
 ]
 
 
@@ -251,6 +253,23 @@ FORCES = _arg(
     + _vec_entries(f_veh1, "force on vehicle 1 F1", "N")
     + _vec_entries(f_veh2, "force on vehicle 2 F2", "N"),
     [("F", 3), ("F1", 3), ("F2", 3)],
+)
+
+# ---------------------------------------------------------------------------
+# Hybrid cables (docs/math.md "Slack cables"): which cables are taut, and closing-speed targets
+# ---------------------------------------------------------------------------
+sigma1, sigma2 = sp.symbols("sigma1 sigma2", real=True)
+TAUT = _arg(
+    "taut",
+    "cable modes (sigma1, sigma2): 1 where cable i is taut (its constraint active), 0 where it is slack",
+    [(sigma1, "sigma1: 1 if cable 1 is taut, 0 if slack"), (sigma2, "sigma2: 1 if cable 2 is taut, 0 if slack")],
+)
+b1_target, b2_target = sp.symbols("b1 b2", real=True)
+TARGET = _arg(
+    "target",
+    "closing-speed targets b = (b1, b2): n_i.(v_i - v) after an impulse (-e times the closing speed)",
+    [(b1_target, "b1: cable 1's n1.(v1 - v) after the impulse [m/s]"),
+     (b2_target, "b2: cable 2's n2.(v2 - v) after the impulse [m/s]")],
 )
 
 # ---------------------------------------------------------------------------

@@ -137,6 +137,9 @@ SIGNATURES = {
     "attitude_input": ((("zbar", 24), ("jets", 18), ("P", 8), ("gains", 15), ), (("v", [8]), ("u", [6]), ("r_star", [6]), )),
     "forced_tensions": ((("z", 18), ("u", 6), ("f", 9), ("P", 8), ), (("T", [2]), )),
     "forced_vector_field": ((("z", 18), ("u", 6), ("f", 9), ("P", 8), ), (("zdot", [18]), )),
+    "hybrid_tensions": ((("z", 18), ("u", 6), ("f", 9), ("taut", 2), ("P", 8), ), (("T", [2]), )),
+    "hybrid_vector_field": ((("z", 18), ("u", 6), ("f", 9), ("taut", 2), ("P", 8), ), (("zdot", [18]), )),
+    "cable_impulse": ((("z", 18), ("target", 2), ("taut", 2), ("P", 8), ), (("z_after", [18]), ("J", [2]), )),
 }
 
 
@@ -5584,6 +5587,229 @@ def forced_vector_field(z, u, f, P):
     _tmp18 = T2_per_m*n2_z
     _zdot = vertcat(v_x, v_y, v_z, v1_x, v1_y, v1_z, v2_x, v2_y, v2_z, F_x*_tmp4 + _tmp13 + _tmp16, F_y*_tmp4 + _tmp14 + _tmp17, F_z*_tmp4 + _tmp15 + _tmp18 - g, -_tmp13*k1 + _tmp5*inv_m1, -_tmp14*k1 + _tmp6*inv_m1, -_tmp15*k1 + _tmp7*inv_m1 - g, -_tmp16*k2 + _tmp9*inv_m2, _tmp10*inv_m2 - _tmp17*k2, _tmp11*inv_m2 - _tmp18*k2 - g)
     return _zdot
+
+
+def hybrid_tensions(z, u, f, taut, P):
+    """Cable tensions in the cable mode sigma (1: taut, 0: slack), under external forces f = (F, F1, F2).
+
+    docs/math.md, Slack cables (SPEC §2 restricted to the taut cables).  Returns T (2,).
+    """
+    # Total ops: 104
+    p_x = z[0]
+    p_y = z[1]
+    p_z = z[2]
+    p1_x = z[3]
+    p1_y = z[4]
+    p1_z = z[5]
+    p2_x = z[6]
+    p2_y = z[7]
+    p2_z = z[8]
+    v_x = z[9]
+    v_y = z[10]
+    v_z = z[11]
+    v1_x = z[12]
+    v1_y = z[13]
+    v1_z = z[14]
+    v2_x = z[15]
+    v2_y = z[16]
+    v2_z = z[17]
+    u1_x = u[0]
+    u1_y = u[1]
+    u1_z = u[2]
+    u2_x = u[3]
+    u2_y = u[4]
+    u2_z = u[5]
+    F_x = f[0]
+    F_y = f[1]
+    F_z = f[2]
+    F1_x = f[3]
+    F1_y = f[4]
+    F1_z = f[5]
+    F2_x = f[6]
+    F2_y = f[7]
+    F2_z = f[8]
+    sigma1 = taut[0]
+    sigma2 = taut[1]
+    m = P[0]
+    m1 = P[1]
+    m2 = P[2]
+    l1 = P[3]
+    l2 = P[4]
+    inv_l1 = 1.0/((l1))
+    inv_l2 = 1.0/((l2))
+    inv_m1 = 1.0/((m1))
+    inv_m2 = 1.0/((m2))
+    k1 = inv_m1*m
+    k2 = inv_m2*m
+    n1_x = inv_l1*(p1_x - p_x)
+    n1_y = inv_l1*(p1_y - p_y)
+    n1_z = inv_l1*(p1_z - p_z)
+    n2_x = inv_l2*(p2_x - p_x)
+    n2_y = inv_l2*(p2_y - p_y)
+    n2_z = inv_l2*(p2_z - p_z)
+    _tmp0 = sigma2*(k2 + 1) - sigma2 + 1
+    _tmp1 = 1.0/((m))
+    _tmp2 = -_tmp1*(F_x*n1_x + F_y*n1_y + F_z*n1_z) + inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z))) + inv_m1*(n1_x*(F1_x + u1_x) + n1_y*(F1_y + u1_y) + n1_z*(F1_z + u1_z))
+    _tmp3 = ((sigma2)*(sigma2))
+    _tmp4 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z
+    _tmp5 = -_tmp1*(F_x*n2_x + F_y*n2_y + F_z*n2_z) + inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z))) + inv_m2*(n2_x*(F2_x + u2_x) + n2_y*(F2_y + u2_y) + n2_z*(F2_z + u2_z))
+    _tmp6 = ((sigma1)*(sigma1))
+    _tmp7 = sigma1*(k1 + 1) - sigma1 + 1
+    _tmp8 = m/(-_tmp0*_tmp7 + _tmp3*((_tmp4)*(_tmp4))*_tmp6)
+    _T = vertcat(_tmp8*sigma1*(-_tmp0*_tmp2 + _tmp3*_tmp4*_tmp5), _tmp8*sigma2*(_tmp2*_tmp4*_tmp6 - _tmp5*_tmp7))
+    return _T
+
+
+def hybrid_vector_field(z, u, f, taut, P):
+    """Vector field in the cable mode sigma: slack cables exert no force, taut ones keep |p_i - p| = l_i.
+
+    docs/math.md, Slack cables.  Returns zdot (18,).
+    """
+    # Total ops: 140
+    p_x = z[0]
+    p_y = z[1]
+    p_z = z[2]
+    p1_x = z[3]
+    p1_y = z[4]
+    p1_z = z[5]
+    p2_x = z[6]
+    p2_y = z[7]
+    p2_z = z[8]
+    v_x = z[9]
+    v_y = z[10]
+    v_z = z[11]
+    v1_x = z[12]
+    v1_y = z[13]
+    v1_z = z[14]
+    v2_x = z[15]
+    v2_y = z[16]
+    v2_z = z[17]
+    u1_x = u[0]
+    u1_y = u[1]
+    u1_z = u[2]
+    u2_x = u[3]
+    u2_y = u[4]
+    u2_z = u[5]
+    F_x = f[0]
+    F_y = f[1]
+    F_z = f[2]
+    F1_x = f[3]
+    F1_y = f[4]
+    F1_z = f[5]
+    F2_x = f[6]
+    F2_y = f[7]
+    F2_z = f[8]
+    sigma1 = taut[0]
+    sigma2 = taut[1]
+    m = P[0]
+    m1 = P[1]
+    m2 = P[2]
+    l1 = P[3]
+    l2 = P[4]
+    g = P[7]
+    inv_l1 = 1.0/((l1))
+    inv_l2 = 1.0/((l2))
+    inv_m1 = 1.0/((m1))
+    inv_m2 = 1.0/((m2))
+    k1 = inv_m1*m
+    k2 = inv_m2*m
+    n1_x = inv_l1*(p1_x - p_x)
+    n1_y = inv_l1*(p1_y - p_y)
+    n1_z = inv_l1*(p1_z - p_z)
+    n2_x = inv_l2*(p2_x - p_x)
+    n2_y = inv_l2*(p2_y - p_y)
+    n2_z = inv_l2*(p2_z - p_z)
+    _tmp0 = ((sigma1)*(sigma1))
+    _tmp1 = ((sigma2)*(sigma2))
+    _tmp2 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z
+    _tmp3 = sigma1*(k1 + 1) - sigma1 + 1
+    _tmp4 = sigma2*(k2 + 1) - sigma2 + 1
+    _tmp5 = 1.0/((_tmp0*_tmp1*((_tmp2)*(_tmp2)) - _tmp3*_tmp4))
+    _tmp6 = 1.0/((m))
+    _tmp7 = F1_x + u1_x
+    _tmp8 = F1_y + u1_y
+    _tmp9 = F1_z + u1_z
+    _tmp10 = -_tmp6*(F_x*n1_x + F_y*n1_y + F_z*n1_z) + inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z))) + inv_m1*(_tmp7*n1_x + _tmp8*n1_y + _tmp9*n1_z)
+    _tmp11 = F2_x + u2_x
+    _tmp12 = F2_y + u2_y
+    _tmp13 = F2_z + u2_z
+    _tmp14 = -_tmp6*(F_x*n2_x + F_y*n2_y + F_z*n2_z) + inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z))) + inv_m2*(_tmp11*n2_x + _tmp12*n2_y + _tmp13*n2_z)
+    T1_per_m = _tmp5*sigma1*(_tmp1*_tmp14*_tmp2 - _tmp10*_tmp4)
+    _tmp15 = T1_per_m*n1_x
+    _tmp16 = T1_per_m*n1_y
+    _tmp17 = T1_per_m*n1_z
+    T2_per_m = _tmp5*sigma2*(_tmp0*_tmp10*_tmp2 - _tmp14*_tmp3)
+    _tmp18 = T2_per_m*n2_x
+    _tmp19 = T2_per_m*n2_y
+    _tmp20 = T2_per_m*n2_z
+    _zdot = vertcat(v_x, v_y, v_z, v1_x, v1_y, v1_z, v2_x, v2_y, v2_z, F_x*_tmp6 + _tmp15 + _tmp18, F_y*_tmp6 + _tmp16 + _tmp19, F_z*_tmp6 + _tmp17 + _tmp20 - g, -_tmp15*k1 + _tmp7*inv_m1, -_tmp16*k1 + _tmp8*inv_m1, -_tmp17*k1 + _tmp9*inv_m1 - g, _tmp11*inv_m2 - _tmp18*k2, _tmp12*inv_m2 - _tmp19*k2, _tmp13*inv_m2 - _tmp20*k2 - g)
+    return _zdot
+
+
+def cable_impulse(z, target, taut, P):
+    """Impulses along the cables of sigma that take their rates of stretch n_i.(v_i - v) to the targets b.
+
+    docs/math.md, Slack cables (re-tightening).  Returns z_after (18,), J (2,).
+    """
+    # Total ops: 95
+    p_x = z[0]
+    p_y = z[1]
+    p_z = z[2]
+    p1_x = z[3]
+    p1_y = z[4]
+    p1_z = z[5]
+    p2_x = z[6]
+    p2_y = z[7]
+    p2_z = z[8]
+    v_x = z[9]
+    v_y = z[10]
+    v_z = z[11]
+    v1_x = z[12]
+    v1_y = z[13]
+    v1_z = z[14]
+    v2_x = z[15]
+    v2_y = z[16]
+    v2_z = z[17]
+    b1 = target[0]
+    b2 = target[1]
+    sigma1 = taut[0]
+    sigma2 = taut[1]
+    m = P[0]
+    m1 = P[1]
+    m2 = P[2]
+    l1 = P[3]
+    l2 = P[4]
+    inv_l1 = 1.0/((l1))
+    inv_l2 = 1.0/((l2))
+    inv_m1 = 1.0/((m1))
+    inv_m2 = 1.0/((m2))
+    k1 = inv_m1*m
+    k2 = inv_m2*m
+    n1_x = inv_l1*(p1_x - p_x)
+    n1_y = inv_l1*(p1_y - p_y)
+    n1_z = inv_l1*(p1_z - p_z)
+    n2_x = inv_l2*(p2_x - p_x)
+    n2_y = inv_l2*(p2_y - p_y)
+    n2_z = inv_l2*(p2_z - p_z)
+    _tmp0 = ((sigma1)*(sigma1))
+    _tmp1 = ((sigma2)*(sigma2))
+    _tmp2 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z
+    _tmp3 = sigma1*(k1 + 1) - sigma1 + 1
+    _tmp4 = sigma2*(k2 + 1) - sigma2 + 1
+    _tmp5 = 1.0/((_tmp0*_tmp1*((_tmp2)*(_tmp2)) - _tmp3*_tmp4))
+    _tmp6 = -b1 + n1_x*(v1_x - v_x) + n1_y*(v1_y - v_y) + n1_z*(v1_z - v_z)
+    _tmp7 = -b2 + n2_x*(v2_x - v_x) + n2_y*(v2_y - v_y) + n2_z*(v2_z - v_z)
+    _tmp8 = _tmp5*sigma1*(_tmp1*_tmp2*_tmp7 - _tmp4*_tmp6)
+    _tmp9 = _tmp8*n1_x
+    _tmp10 = _tmp5*sigma2*(_tmp0*_tmp2*_tmp6 - _tmp3*_tmp7)
+    _tmp11 = _tmp10*n2_x
+    _tmp12 = _tmp8*n1_y
+    _tmp13 = _tmp10*n2_y
+    _tmp14 = _tmp8*n1_z
+    _tmp15 = _tmp10*n2_z
+    _z_after = vertcat(p_x, p_y, p_z, p1_x, p1_y, p1_z, p2_x, p2_y, p2_z, _tmp11 + _tmp9 + v_x, _tmp12 + _tmp13 + v_y, _tmp14 + _tmp15 + v_z, -_tmp9*k1 + v1_x, -_tmp12*k1 + v1_y, -_tmp14*k1 + v1_z, -_tmp11*k2 + v2_x, -_tmp13*k2 + v2_y, -_tmp15*k2 + v2_z)
+    _J = vertcat(_tmp8*m, _tmp10*m)
+    return _z_after, _J
 
 
 _FUNCTIONS = {}

@@ -15683,6 +15683,779 @@ long slungload_forced_vector_field_batch_checked(long n, const double *z, long z
     return 0;
 }
 
+int slungload_hybrid_tensions(const double *z, const double *u, const double *f, const double *taut, const double *P, double *T)
+{
+    /* Total ops: 104 */
+
+    /* Input arrays */
+    const double p_x = z[0];
+    const double p_y = z[1];
+    const double p_z = z[2];
+    const double p1_x = z[3];
+    const double p1_y = z[4];
+    const double p1_z = z[5];
+    const double p2_x = z[6];
+    const double p2_y = z[7];
+    const double p2_z = z[8];
+    const double v_x = z[9];
+    const double v_y = z[10];
+    const double v_z = z[11];
+    const double v1_x = z[12];
+    const double v1_y = z[13];
+    const double v1_z = z[14];
+    const double v2_x = z[15];
+    const double v2_y = z[16];
+    const double v2_z = z[17];
+    const double u1_x = u[0];
+    const double u1_y = u[1];
+    const double u1_z = u[2];
+    const double u2_x = u[3];
+    const double u2_y = u[4];
+    const double u2_z = u[5];
+    const double F_x = f[0];
+    const double F_y = f[1];
+    const double F_z = f[2];
+    const double F1_x = f[3];
+    const double F1_y = f[4];
+    const double F1_z = f[5];
+    const double F2_x = f[6];
+    const double F2_y = f[7];
+    const double F2_z = f[8];
+    const double sigma1 = taut[0];
+    const double sigma2 = taut[1];
+    const double m = P[0];
+    const double m1 = P[1];
+    const double m2 = P[2];
+    const double l1 = P[3];
+    const double l2 = P[4];
+
+    /* Intermediate terms (21) */
+    const double inv_l1 = 1.0/((l1));
+    const double inv_l2 = 1.0/((l2));
+    const double inv_m1 = 1.0/((m1));
+    const double inv_m2 = 1.0/((m2));
+    const double k1 = inv_m1*m;
+    const double k2 = inv_m2*m;
+    const double n1_x = inv_l1*(p1_x - p_x);
+    const double n1_y = inv_l1*(p1_y - p_y);
+    const double n1_z = inv_l1*(p1_z - p_z);
+    const double n2_x = inv_l2*(p2_x - p_x);
+    const double n2_y = inv_l2*(p2_y - p_y);
+    const double n2_z = inv_l2*(p2_z - p_z);
+    const double _tmp0 = sigma2*(k2 + 1) - sigma2 + 1;
+    const double _tmp1 = 1.0/((m));
+    const double _tmp2 = -_tmp1*(F_x*n1_x + F_y*n1_y + F_z*n1_z) + inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z))) + inv_m1*(n1_x*(F1_x + u1_x) + n1_y*(F1_y + u1_y) + n1_z*(F1_z + u1_z));
+    const double _tmp3 = ((sigma2)*(sigma2));
+    const double _tmp4 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
+    const double _tmp5 = -_tmp1*(F_x*n2_x + F_y*n2_y + F_z*n2_z) + inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z))) + inv_m2*(n2_x*(F2_x + u2_x) + n2_y*(F2_y + u2_y) + n2_z*(F2_z + u2_z));
+    const double _tmp6 = ((sigma1)*(sigma1));
+    const double _tmp7 = sigma1*(k1 + 1) - sigma1 + 1;
+    const double _tmp8 = m/(-_tmp0*_tmp7 + _tmp3*((_tmp4)*(_tmp4))*_tmp6);
+
+    /* Output terms */
+    T[0] = _tmp8*sigma1*(-_tmp0*_tmp2 + _tmp3*_tmp4*_tmp5);
+    T[1] = _tmp8*sigma2*(_tmp2*_tmp4*_tmp6 - _tmp5*_tmp7);
+    return SLUNGLOAD_OK;
+}
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_hybrid_tensions at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET int slungload_hybrid_tensions_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *T)
+{
+    slungload_v4d out;
+    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
+    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
+    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
+    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
+    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
+    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
+    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
+    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
+    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
+    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
+    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
+    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
+    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
+    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
+    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
+    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
+    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
+    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
+    const slungload_v4d u1_x = {u[0], u[u_stride + 0], u[2 * u_stride + 0], u[3 * u_stride + 0]};
+    const slungload_v4d u1_y = {u[1], u[u_stride + 1], u[2 * u_stride + 1], u[3 * u_stride + 1]};
+    const slungload_v4d u1_z = {u[2], u[u_stride + 2], u[2 * u_stride + 2], u[3 * u_stride + 2]};
+    const slungload_v4d u2_x = {u[3], u[u_stride + 3], u[2 * u_stride + 3], u[3 * u_stride + 3]};
+    const slungload_v4d u2_y = {u[4], u[u_stride + 4], u[2 * u_stride + 4], u[3 * u_stride + 4]};
+    const slungload_v4d u2_z = {u[5], u[u_stride + 5], u[2 * u_stride + 5], u[3 * u_stride + 5]};
+    const slungload_v4d F_x = {f[0], f[f_stride + 0], f[2 * f_stride + 0], f[3 * f_stride + 0]};
+    const slungload_v4d F_y = {f[1], f[f_stride + 1], f[2 * f_stride + 1], f[3 * f_stride + 1]};
+    const slungload_v4d F_z = {f[2], f[f_stride + 2], f[2 * f_stride + 2], f[3 * f_stride + 2]};
+    const slungload_v4d F1_x = {f[3], f[f_stride + 3], f[2 * f_stride + 3], f[3 * f_stride + 3]};
+    const slungload_v4d F1_y = {f[4], f[f_stride + 4], f[2 * f_stride + 4], f[3 * f_stride + 4]};
+    const slungload_v4d F1_z = {f[5], f[f_stride + 5], f[2 * f_stride + 5], f[3 * f_stride + 5]};
+    const slungload_v4d F2_x = {f[6], f[f_stride + 6], f[2 * f_stride + 6], f[3 * f_stride + 6]};
+    const slungload_v4d F2_y = {f[7], f[f_stride + 7], f[2 * f_stride + 7], f[3 * f_stride + 7]};
+    const slungload_v4d F2_z = {f[8], f[f_stride + 8], f[2 * f_stride + 8], f[3 * f_stride + 8]};
+    const slungload_v4d sigma1 = {taut[0], taut[taut_stride + 0], taut[2 * taut_stride + 0], taut[3 * taut_stride + 0]};
+    const slungload_v4d sigma2 = {taut[1], taut[taut_stride + 1], taut[2 * taut_stride + 1], taut[3 * taut_stride + 1]};
+    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
+    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
+    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
+    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
+    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
+    const slungload_v4d inv_l1 = 1.0/((l1));
+    const slungload_v4d inv_l2 = 1.0/((l2));
+    const slungload_v4d inv_m1 = 1.0/((m1));
+    const slungload_v4d inv_m2 = 1.0/((m2));
+    const slungload_v4d k1 = inv_m1*m;
+    const slungload_v4d k2 = inv_m2*m;
+    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
+    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
+    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
+    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
+    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
+    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
+    const slungload_v4d _tmp0 = sigma2*(k2 + 1) - sigma2 + 1;
+    const slungload_v4d _tmp1 = 1.0/((m));
+    const slungload_v4d _tmp2 = -_tmp1*(F_x*n1_x + F_y*n1_y + F_z*n1_z) + inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z))) + inv_m1*(n1_x*(F1_x + u1_x) + n1_y*(F1_y + u1_y) + n1_z*(F1_z + u1_z));
+    const slungload_v4d _tmp3 = ((sigma2)*(sigma2));
+    const slungload_v4d _tmp4 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
+    const slungload_v4d _tmp5 = -_tmp1*(F_x*n2_x + F_y*n2_y + F_z*n2_z) + inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z))) + inv_m2*(n2_x*(F2_x + u2_x) + n2_y*(F2_y + u2_y) + n2_z*(F2_z + u2_z));
+    const slungload_v4d _tmp6 = ((sigma1)*(sigma1));
+    const slungload_v4d _tmp7 = sigma1*(k1 + 1) - sigma1 + 1;
+    const slungload_v4d _tmp8 = m/(-_tmp0*_tmp7 + _tmp3*((_tmp4)*(_tmp4))*_tmp6);
+    out = _tmp8*sigma1*(-_tmp0*_tmp2 + _tmp3*_tmp4*_tmp5);
+    T[0] = out[0], T[2 + 0] = out[1], T[4 + 0] = out[2], T[6 + 0] = out[3];
+    out = _tmp8*sigma2*(_tmp2*_tmp4*_tmp6 - _tmp5*_tmp7);
+    T[1] = out[0], T[2 + 1] = out[1], T[4 + 1] = out[2], T[6 + 1] = out[3];
+    return SLUNGLOAD_OK;
+}
+#endif
+
+long slungload_hybrid_tensions_batch(long n, const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *T)
+{
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            if (slungload_hybrid_tensions_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, f + i * f_stride, f_stride, taut + i * taut_stride, taut_stride, P + i * P_stride, P_stride, T + i * 2) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
+#endif
+    for (; i < n; ++i) {
+        if (slungload_hybrid_tensions(z + i * z_stride, u + i * u_stride, f + i * f_stride, taut + i * taut_stride, P + i * P_stride, T + i * 2) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
+/* the checks of slungload_hybrid_tensions_checked before and after the kernel (one point) */
+static int slungload_hybrid_tensions_inputs_ok(const double *z, const double *u, const double *f, const double *taut, const double *P)
+{
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(u, 6)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(f, 9)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(taut, 2)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_hybrid_tensions_outputs_finite(const double *T)
+{
+    return slungload_all_finite(T, 2);
+}
+
+int slungload_hybrid_tensions_checked(const double *z, const double *u, const double *f, const double *taut, const double *P, double *T)
+{
+    int status = slungload_hybrid_tensions_inputs_ok(z, u, f, taut, P);
+    if (status != SLUNGLOAD_OK) return status;
+    status = slungload_hybrid_tensions(z, u, f, taut, P, T);
+    if (status != SLUNGLOAD_OK) return status;
+    return slungload_hybrid_tensions_outputs_finite(T) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+}
+
+long slungload_hybrid_tensions_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *T)
+{
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (slungload_hybrid_tensions_inputs_ok(z + j * z_stride, u + j * u_stride, f + j * f_stride, taut + j * taut_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            if (slungload_hybrid_tensions_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, f + i * f_stride, f_stride, taut + i * taut_stride, taut_stride, P + i * P_stride, P_stride, T + i * 2) != SLUNGLOAD_OK)
+                break;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_hybrid_tensions_outputs_finite(T + j * 2))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
+        if (slungload_hybrid_tensions_checked(z + i * z_stride, u + i * u_stride, f + i * f_stride, taut + i * taut_stride, P + i * P_stride, T + i * 2) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
+
+int slungload_hybrid_vector_field(const double *z, const double *u, const double *f, const double *taut, const double *P, double *zdot)
+{
+    /* Total ops: 140 */
+
+    /* Input arrays */
+    const double p_x = z[0];
+    const double p_y = z[1];
+    const double p_z = z[2];
+    const double p1_x = z[3];
+    const double p1_y = z[4];
+    const double p1_z = z[5];
+    const double p2_x = z[6];
+    const double p2_y = z[7];
+    const double p2_z = z[8];
+    const double v_x = z[9];
+    const double v_y = z[10];
+    const double v_z = z[11];
+    const double v1_x = z[12];
+    const double v1_y = z[13];
+    const double v1_z = z[14];
+    const double v2_x = z[15];
+    const double v2_y = z[16];
+    const double v2_z = z[17];
+    const double u1_x = u[0];
+    const double u1_y = u[1];
+    const double u1_z = u[2];
+    const double u2_x = u[3];
+    const double u2_y = u[4];
+    const double u2_z = u[5];
+    const double F_x = f[0];
+    const double F_y = f[1];
+    const double F_z = f[2];
+    const double F1_x = f[3];
+    const double F1_y = f[4];
+    const double F1_z = f[5];
+    const double F2_x = f[6];
+    const double F2_y = f[7];
+    const double F2_z = f[8];
+    const double sigma1 = taut[0];
+    const double sigma2 = taut[1];
+    const double m = P[0];
+    const double m1 = P[1];
+    const double m2 = P[2];
+    const double l1 = P[3];
+    const double l2 = P[4];
+    const double g = P[7];
+
+    /* Intermediate terms (35) */
+    const double inv_l1 = 1.0/((l1));
+    const double inv_l2 = 1.0/((l2));
+    const double inv_m1 = 1.0/((m1));
+    const double inv_m2 = 1.0/((m2));
+    const double k1 = inv_m1*m;
+    const double k2 = inv_m2*m;
+    const double n1_x = inv_l1*(p1_x - p_x);
+    const double n1_y = inv_l1*(p1_y - p_y);
+    const double n1_z = inv_l1*(p1_z - p_z);
+    const double n2_x = inv_l2*(p2_x - p_x);
+    const double n2_y = inv_l2*(p2_y - p_y);
+    const double n2_z = inv_l2*(p2_z - p_z);
+    const double _tmp0 = ((sigma1)*(sigma1));
+    const double _tmp1 = ((sigma2)*(sigma2));
+    const double _tmp2 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
+    const double _tmp3 = sigma1*(k1 + 1) - sigma1 + 1;
+    const double _tmp4 = sigma2*(k2 + 1) - sigma2 + 1;
+    const double _tmp5 = 1.0/((_tmp0*_tmp1*((_tmp2)*(_tmp2)) - _tmp3*_tmp4));
+    const double _tmp6 = 1.0/((m));
+    const double _tmp7 = F1_x + u1_x;
+    const double _tmp8 = F1_y + u1_y;
+    const double _tmp9 = F1_z + u1_z;
+    const double _tmp10 = -_tmp6*(F_x*n1_x + F_y*n1_y + F_z*n1_z) + inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z))) + inv_m1*(_tmp7*n1_x + _tmp8*n1_y + _tmp9*n1_z);
+    const double _tmp11 = F2_x + u2_x;
+    const double _tmp12 = F2_y + u2_y;
+    const double _tmp13 = F2_z + u2_z;
+    const double _tmp14 = -_tmp6*(F_x*n2_x + F_y*n2_y + F_z*n2_z) + inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z))) + inv_m2*(_tmp11*n2_x + _tmp12*n2_y + _tmp13*n2_z);
+    const double T1_per_m = _tmp5*sigma1*(_tmp1*_tmp14*_tmp2 - _tmp10*_tmp4);
+    const double _tmp15 = T1_per_m*n1_x;
+    const double _tmp16 = T1_per_m*n1_y;
+    const double _tmp17 = T1_per_m*n1_z;
+    const double T2_per_m = _tmp5*sigma2*(_tmp0*_tmp10*_tmp2 - _tmp14*_tmp3);
+    const double _tmp18 = T2_per_m*n2_x;
+    const double _tmp19 = T2_per_m*n2_y;
+    const double _tmp20 = T2_per_m*n2_z;
+
+    /* Output terms */
+    zdot[0] = v_x;
+    zdot[1] = v_y;
+    zdot[2] = v_z;
+    zdot[3] = v1_x;
+    zdot[4] = v1_y;
+    zdot[5] = v1_z;
+    zdot[6] = v2_x;
+    zdot[7] = v2_y;
+    zdot[8] = v2_z;
+    zdot[9] = F_x*_tmp6 + _tmp15 + _tmp18;
+    zdot[10] = F_y*_tmp6 + _tmp16 + _tmp19;
+    zdot[11] = F_z*_tmp6 + _tmp17 + _tmp20 - g;
+    zdot[12] = -_tmp15*k1 + _tmp7*inv_m1;
+    zdot[13] = -_tmp16*k1 + _tmp8*inv_m1;
+    zdot[14] = -_tmp17*k1 + _tmp9*inv_m1 - g;
+    zdot[15] = _tmp11*inv_m2 - _tmp18*k2;
+    zdot[16] = _tmp12*inv_m2 - _tmp19*k2;
+    zdot[17] = _tmp13*inv_m2 - _tmp20*k2 - g;
+    return SLUNGLOAD_OK;
+}
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_hybrid_vector_field at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET int slungload_hybrid_vector_field_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *zdot)
+{
+    slungload_v4d out;
+    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
+    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
+    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
+    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
+    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
+    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
+    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
+    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
+    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
+    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
+    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
+    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
+    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
+    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
+    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
+    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
+    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
+    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
+    const slungload_v4d u1_x = {u[0], u[u_stride + 0], u[2 * u_stride + 0], u[3 * u_stride + 0]};
+    const slungload_v4d u1_y = {u[1], u[u_stride + 1], u[2 * u_stride + 1], u[3 * u_stride + 1]};
+    const slungload_v4d u1_z = {u[2], u[u_stride + 2], u[2 * u_stride + 2], u[3 * u_stride + 2]};
+    const slungload_v4d u2_x = {u[3], u[u_stride + 3], u[2 * u_stride + 3], u[3 * u_stride + 3]};
+    const slungload_v4d u2_y = {u[4], u[u_stride + 4], u[2 * u_stride + 4], u[3 * u_stride + 4]};
+    const slungload_v4d u2_z = {u[5], u[u_stride + 5], u[2 * u_stride + 5], u[3 * u_stride + 5]};
+    const slungload_v4d F_x = {f[0], f[f_stride + 0], f[2 * f_stride + 0], f[3 * f_stride + 0]};
+    const slungload_v4d F_y = {f[1], f[f_stride + 1], f[2 * f_stride + 1], f[3 * f_stride + 1]};
+    const slungload_v4d F_z = {f[2], f[f_stride + 2], f[2 * f_stride + 2], f[3 * f_stride + 2]};
+    const slungload_v4d F1_x = {f[3], f[f_stride + 3], f[2 * f_stride + 3], f[3 * f_stride + 3]};
+    const slungload_v4d F1_y = {f[4], f[f_stride + 4], f[2 * f_stride + 4], f[3 * f_stride + 4]};
+    const slungload_v4d F1_z = {f[5], f[f_stride + 5], f[2 * f_stride + 5], f[3 * f_stride + 5]};
+    const slungload_v4d F2_x = {f[6], f[f_stride + 6], f[2 * f_stride + 6], f[3 * f_stride + 6]};
+    const slungload_v4d F2_y = {f[7], f[f_stride + 7], f[2 * f_stride + 7], f[3 * f_stride + 7]};
+    const slungload_v4d F2_z = {f[8], f[f_stride + 8], f[2 * f_stride + 8], f[3 * f_stride + 8]};
+    const slungload_v4d sigma1 = {taut[0], taut[taut_stride + 0], taut[2 * taut_stride + 0], taut[3 * taut_stride + 0]};
+    const slungload_v4d sigma2 = {taut[1], taut[taut_stride + 1], taut[2 * taut_stride + 1], taut[3 * taut_stride + 1]};
+    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
+    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
+    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
+    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
+    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
+    const slungload_v4d g = {P[7], P[P_stride + 7], P[2 * P_stride + 7], P[3 * P_stride + 7]};
+    const slungload_v4d inv_l1 = 1.0/((l1));
+    const slungload_v4d inv_l2 = 1.0/((l2));
+    const slungload_v4d inv_m1 = 1.0/((m1));
+    const slungload_v4d inv_m2 = 1.0/((m2));
+    const slungload_v4d k1 = inv_m1*m;
+    const slungload_v4d k2 = inv_m2*m;
+    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
+    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
+    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
+    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
+    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
+    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
+    const slungload_v4d _tmp0 = ((sigma1)*(sigma1));
+    const slungload_v4d _tmp1 = ((sigma2)*(sigma2));
+    const slungload_v4d _tmp2 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
+    const slungload_v4d _tmp3 = sigma1*(k1 + 1) - sigma1 + 1;
+    const slungload_v4d _tmp4 = sigma2*(k2 + 1) - sigma2 + 1;
+    const slungload_v4d _tmp5 = 1.0/((_tmp0*_tmp1*((_tmp2)*(_tmp2)) - _tmp3*_tmp4));
+    const slungload_v4d _tmp6 = 1.0/((m));
+    const slungload_v4d _tmp7 = F1_x + u1_x;
+    const slungload_v4d _tmp8 = F1_y + u1_y;
+    const slungload_v4d _tmp9 = F1_z + u1_z;
+    const slungload_v4d _tmp10 = -_tmp6*(F_x*n1_x + F_y*n1_y + F_z*n1_z) + inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z))) + inv_m1*(_tmp7*n1_x + _tmp8*n1_y + _tmp9*n1_z);
+    const slungload_v4d _tmp11 = F2_x + u2_x;
+    const slungload_v4d _tmp12 = F2_y + u2_y;
+    const slungload_v4d _tmp13 = F2_z + u2_z;
+    const slungload_v4d _tmp14 = -_tmp6*(F_x*n2_x + F_y*n2_y + F_z*n2_z) + inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z))) + inv_m2*(_tmp11*n2_x + _tmp12*n2_y + _tmp13*n2_z);
+    const slungload_v4d T1_per_m = _tmp5*sigma1*(_tmp1*_tmp14*_tmp2 - _tmp10*_tmp4);
+    const slungload_v4d _tmp15 = T1_per_m*n1_x;
+    const slungload_v4d _tmp16 = T1_per_m*n1_y;
+    const slungload_v4d _tmp17 = T1_per_m*n1_z;
+    const slungload_v4d T2_per_m = _tmp5*sigma2*(_tmp0*_tmp10*_tmp2 - _tmp14*_tmp3);
+    const slungload_v4d _tmp18 = T2_per_m*n2_x;
+    const slungload_v4d _tmp19 = T2_per_m*n2_y;
+    const slungload_v4d _tmp20 = T2_per_m*n2_z;
+    out = v_x;
+    zdot[0] = out[0], zdot[18 + 0] = out[1], zdot[36 + 0] = out[2], zdot[54 + 0] = out[3];
+    out = v_y;
+    zdot[1] = out[0], zdot[18 + 1] = out[1], zdot[36 + 1] = out[2], zdot[54 + 1] = out[3];
+    out = v_z;
+    zdot[2] = out[0], zdot[18 + 2] = out[1], zdot[36 + 2] = out[2], zdot[54 + 2] = out[3];
+    out = v1_x;
+    zdot[3] = out[0], zdot[18 + 3] = out[1], zdot[36 + 3] = out[2], zdot[54 + 3] = out[3];
+    out = v1_y;
+    zdot[4] = out[0], zdot[18 + 4] = out[1], zdot[36 + 4] = out[2], zdot[54 + 4] = out[3];
+    out = v1_z;
+    zdot[5] = out[0], zdot[18 + 5] = out[1], zdot[36 + 5] = out[2], zdot[54 + 5] = out[3];
+    out = v2_x;
+    zdot[6] = out[0], zdot[18 + 6] = out[1], zdot[36 + 6] = out[2], zdot[54 + 6] = out[3];
+    out = v2_y;
+    zdot[7] = out[0], zdot[18 + 7] = out[1], zdot[36 + 7] = out[2], zdot[54 + 7] = out[3];
+    out = v2_z;
+    zdot[8] = out[0], zdot[18 + 8] = out[1], zdot[36 + 8] = out[2], zdot[54 + 8] = out[3];
+    out = F_x*_tmp6 + _tmp15 + _tmp18;
+    zdot[9] = out[0], zdot[18 + 9] = out[1], zdot[36 + 9] = out[2], zdot[54 + 9] = out[3];
+    out = F_y*_tmp6 + _tmp16 + _tmp19;
+    zdot[10] = out[0], zdot[18 + 10] = out[1], zdot[36 + 10] = out[2], zdot[54 + 10] = out[3];
+    out = F_z*_tmp6 + _tmp17 + _tmp20 - g;
+    zdot[11] = out[0], zdot[18 + 11] = out[1], zdot[36 + 11] = out[2], zdot[54 + 11] = out[3];
+    out = -_tmp15*k1 + _tmp7*inv_m1;
+    zdot[12] = out[0], zdot[18 + 12] = out[1], zdot[36 + 12] = out[2], zdot[54 + 12] = out[3];
+    out = -_tmp16*k1 + _tmp8*inv_m1;
+    zdot[13] = out[0], zdot[18 + 13] = out[1], zdot[36 + 13] = out[2], zdot[54 + 13] = out[3];
+    out = -_tmp17*k1 + _tmp9*inv_m1 - g;
+    zdot[14] = out[0], zdot[18 + 14] = out[1], zdot[36 + 14] = out[2], zdot[54 + 14] = out[3];
+    out = _tmp11*inv_m2 - _tmp18*k2;
+    zdot[15] = out[0], zdot[18 + 15] = out[1], zdot[36 + 15] = out[2], zdot[54 + 15] = out[3];
+    out = _tmp12*inv_m2 - _tmp19*k2;
+    zdot[16] = out[0], zdot[18 + 16] = out[1], zdot[36 + 16] = out[2], zdot[54 + 16] = out[3];
+    out = _tmp13*inv_m2 - _tmp20*k2 - g;
+    zdot[17] = out[0], zdot[18 + 17] = out[1], zdot[36 + 17] = out[2], zdot[54 + 17] = out[3];
+    return SLUNGLOAD_OK;
+}
+#endif
+
+long slungload_hybrid_vector_field_batch(long n, const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *zdot)
+{
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            if (slungload_hybrid_vector_field_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, f + i * f_stride, f_stride, taut + i * taut_stride, taut_stride, P + i * P_stride, P_stride, zdot + i * 18) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
+#endif
+    for (; i < n; ++i) {
+        if (slungload_hybrid_vector_field(z + i * z_stride, u + i * u_stride, f + i * f_stride, taut + i * taut_stride, P + i * P_stride, zdot + i * 18) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
+/* the checks of slungload_hybrid_vector_field_checked before and after the kernel (one point) */
+static int slungload_hybrid_vector_field_inputs_ok(const double *z, const double *u, const double *f, const double *taut, const double *P)
+{
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(u, 6)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(f, 9)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(taut, 2)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_hybrid_vector_field_outputs_finite(const double *zdot)
+{
+    return slungload_all_finite(zdot, 18);
+}
+
+int slungload_hybrid_vector_field_checked(const double *z, const double *u, const double *f, const double *taut, const double *P, double *zdot)
+{
+    int status = slungload_hybrid_vector_field_inputs_ok(z, u, f, taut, P);
+    if (status != SLUNGLOAD_OK) return status;
+    status = slungload_hybrid_vector_field(z, u, f, taut, P, zdot);
+    if (status != SLUNGLOAD_OK) return status;
+    return slungload_hybrid_vector_field_outputs_finite(zdot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+}
+
+long slungload_hybrid_vector_field_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *zdot)
+{
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (slungload_hybrid_vector_field_inputs_ok(z + j * z_stride, u + j * u_stride, f + j * f_stride, taut + j * taut_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            if (slungload_hybrid_vector_field_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, f + i * f_stride, f_stride, taut + i * taut_stride, taut_stride, P + i * P_stride, P_stride, zdot + i * 18) != SLUNGLOAD_OK)
+                break;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_hybrid_vector_field_outputs_finite(zdot + j * 18))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
+        if (slungload_hybrid_vector_field_checked(z + i * z_stride, u + i * u_stride, f + i * f_stride, taut + i * taut_stride, P + i * P_stride, zdot + i * 18) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
+
+int slungload_cable_impulse(const double *z, const double *target, const double *taut, const double *P, double *z_after, double *J)
+{
+    /* Total ops: 95 */
+
+    /* Input arrays */
+    const double p_x = z[0];
+    const double p_y = z[1];
+    const double p_z = z[2];
+    const double p1_x = z[3];
+    const double p1_y = z[4];
+    const double p1_z = z[5];
+    const double p2_x = z[6];
+    const double p2_y = z[7];
+    const double p2_z = z[8];
+    const double v_x = z[9];
+    const double v_y = z[10];
+    const double v_z = z[11];
+    const double v1_x = z[12];
+    const double v1_y = z[13];
+    const double v1_z = z[14];
+    const double v2_x = z[15];
+    const double v2_y = z[16];
+    const double v2_z = z[17];
+    const double b1 = target[0];
+    const double b2 = target[1];
+    const double sigma1 = taut[0];
+    const double sigma2 = taut[1];
+    const double m = P[0];
+    const double m1 = P[1];
+    const double m2 = P[2];
+    const double l1 = P[3];
+    const double l2 = P[4];
+
+    /* Intermediate terms (28) */
+    const double inv_l1 = 1.0/((l1));
+    const double inv_l2 = 1.0/((l2));
+    const double inv_m1 = 1.0/((m1));
+    const double inv_m2 = 1.0/((m2));
+    const double k1 = inv_m1*m;
+    const double k2 = inv_m2*m;
+    const double n1_x = inv_l1*(p1_x - p_x);
+    const double n1_y = inv_l1*(p1_y - p_y);
+    const double n1_z = inv_l1*(p1_z - p_z);
+    const double n2_x = inv_l2*(p2_x - p_x);
+    const double n2_y = inv_l2*(p2_y - p_y);
+    const double n2_z = inv_l2*(p2_z - p_z);
+    const double _tmp0 = ((sigma1)*(sigma1));
+    const double _tmp1 = ((sigma2)*(sigma2));
+    const double _tmp2 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
+    const double _tmp3 = sigma1*(k1 + 1) - sigma1 + 1;
+    const double _tmp4 = sigma2*(k2 + 1) - sigma2 + 1;
+    const double _tmp5 = 1.0/((_tmp0*_tmp1*((_tmp2)*(_tmp2)) - _tmp3*_tmp4));
+    const double _tmp6 = -b1 + n1_x*(v1_x - v_x) + n1_y*(v1_y - v_y) + n1_z*(v1_z - v_z);
+    const double _tmp7 = -b2 + n2_x*(v2_x - v_x) + n2_y*(v2_y - v_y) + n2_z*(v2_z - v_z);
+    const double _tmp8 = _tmp5*sigma1*(_tmp1*_tmp2*_tmp7 - _tmp4*_tmp6);
+    const double _tmp9 = _tmp8*n1_x;
+    const double _tmp10 = _tmp5*sigma2*(_tmp0*_tmp2*_tmp6 - _tmp3*_tmp7);
+    const double _tmp11 = _tmp10*n2_x;
+    const double _tmp12 = _tmp8*n1_y;
+    const double _tmp13 = _tmp10*n2_y;
+    const double _tmp14 = _tmp8*n1_z;
+    const double _tmp15 = _tmp10*n2_z;
+
+    /* Output terms */
+    z_after[0] = p_x;
+    z_after[1] = p_y;
+    z_after[2] = p_z;
+    z_after[3] = p1_x;
+    z_after[4] = p1_y;
+    z_after[5] = p1_z;
+    z_after[6] = p2_x;
+    z_after[7] = p2_y;
+    z_after[8] = p2_z;
+    z_after[9] = _tmp11 + _tmp9 + v_x;
+    z_after[10] = _tmp12 + _tmp13 + v_y;
+    z_after[11] = _tmp14 + _tmp15 + v_z;
+    z_after[12] = -_tmp9*k1 + v1_x;
+    z_after[13] = -_tmp12*k1 + v1_y;
+    z_after[14] = -_tmp14*k1 + v1_z;
+    z_after[15] = -_tmp11*k2 + v2_x;
+    z_after[16] = -_tmp13*k2 + v2_y;
+    z_after[17] = -_tmp15*k2 + v2_z;
+    J[0] = _tmp8*m;
+    J[1] = _tmp10*m;
+    return SLUNGLOAD_OK;
+}
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_cable_impulse at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET int slungload_cable_impulse_lanes(const double *z, long z_stride, const double *target, long target_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *z_after, double *J)
+{
+    slungload_v4d out;
+    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
+    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
+    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
+    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
+    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
+    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
+    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
+    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
+    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
+    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
+    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
+    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
+    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
+    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
+    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
+    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
+    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
+    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
+    const slungload_v4d b1 = {target[0], target[target_stride + 0], target[2 * target_stride + 0], target[3 * target_stride + 0]};
+    const slungload_v4d b2 = {target[1], target[target_stride + 1], target[2 * target_stride + 1], target[3 * target_stride + 1]};
+    const slungload_v4d sigma1 = {taut[0], taut[taut_stride + 0], taut[2 * taut_stride + 0], taut[3 * taut_stride + 0]};
+    const slungload_v4d sigma2 = {taut[1], taut[taut_stride + 1], taut[2 * taut_stride + 1], taut[3 * taut_stride + 1]};
+    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
+    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
+    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
+    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
+    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
+    const slungload_v4d inv_l1 = 1.0/((l1));
+    const slungload_v4d inv_l2 = 1.0/((l2));
+    const slungload_v4d inv_m1 = 1.0/((m1));
+    const slungload_v4d inv_m2 = 1.0/((m2));
+    const slungload_v4d k1 = inv_m1*m;
+    const slungload_v4d k2 = inv_m2*m;
+    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
+    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
+    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
+    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
+    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
+    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
+    const slungload_v4d _tmp0 = ((sigma1)*(sigma1));
+    const slungload_v4d _tmp1 = ((sigma2)*(sigma2));
+    const slungload_v4d _tmp2 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
+    const slungload_v4d _tmp3 = sigma1*(k1 + 1) - sigma1 + 1;
+    const slungload_v4d _tmp4 = sigma2*(k2 + 1) - sigma2 + 1;
+    const slungload_v4d _tmp5 = 1.0/((_tmp0*_tmp1*((_tmp2)*(_tmp2)) - _tmp3*_tmp4));
+    const slungload_v4d _tmp6 = -b1 + n1_x*(v1_x - v_x) + n1_y*(v1_y - v_y) + n1_z*(v1_z - v_z);
+    const slungload_v4d _tmp7 = -b2 + n2_x*(v2_x - v_x) + n2_y*(v2_y - v_y) + n2_z*(v2_z - v_z);
+    const slungload_v4d _tmp8 = _tmp5*sigma1*(_tmp1*_tmp2*_tmp7 - _tmp4*_tmp6);
+    const slungload_v4d _tmp9 = _tmp8*n1_x;
+    const slungload_v4d _tmp10 = _tmp5*sigma2*(_tmp0*_tmp2*_tmp6 - _tmp3*_tmp7);
+    const slungload_v4d _tmp11 = _tmp10*n2_x;
+    const slungload_v4d _tmp12 = _tmp8*n1_y;
+    const slungload_v4d _tmp13 = _tmp10*n2_y;
+    const slungload_v4d _tmp14 = _tmp8*n1_z;
+    const slungload_v4d _tmp15 = _tmp10*n2_z;
+    out = p_x;
+    z_after[0] = out[0], z_after[18 + 0] = out[1], z_after[36 + 0] = out[2], z_after[54 + 0] = out[3];
+    out = p_y;
+    z_after[1] = out[0], z_after[18 + 1] = out[1], z_after[36 + 1] = out[2], z_after[54 + 1] = out[3];
+    out = p_z;
+    z_after[2] = out[0], z_after[18 + 2] = out[1], z_after[36 + 2] = out[2], z_after[54 + 2] = out[3];
+    out = p1_x;
+    z_after[3] = out[0], z_after[18 + 3] = out[1], z_after[36 + 3] = out[2], z_after[54 + 3] = out[3];
+    out = p1_y;
+    z_after[4] = out[0], z_after[18 + 4] = out[1], z_after[36 + 4] = out[2], z_after[54 + 4] = out[3];
+    out = p1_z;
+    z_after[5] = out[0], z_after[18 + 5] = out[1], z_after[36 + 5] = out[2], z_after[54 + 5] = out[3];
+    out = p2_x;
+    z_after[6] = out[0], z_after[18 + 6] = out[1], z_after[36 + 6] = out[2], z_after[54 + 6] = out[3];
+    out = p2_y;
+    z_after[7] = out[0], z_after[18 + 7] = out[1], z_after[36 + 7] = out[2], z_after[54 + 7] = out[3];
+    out = p2_z;
+    z_after[8] = out[0], z_after[18 + 8] = out[1], z_after[36 + 8] = out[2], z_after[54 + 8] = out[3];
+    out = _tmp11 + _tmp9 + v_x;
+    z_after[9] = out[0], z_after[18 + 9] = out[1], z_after[36 + 9] = out[2], z_after[54 + 9] = out[3];
+    out = _tmp12 + _tmp13 + v_y;
+    z_after[10] = out[0], z_after[18 + 10] = out[1], z_after[36 + 10] = out[2], z_after[54 + 10] = out[3];
+    out = _tmp14 + _tmp15 + v_z;
+    z_after[11] = out[0], z_after[18 + 11] = out[1], z_after[36 + 11] = out[2], z_after[54 + 11] = out[3];
+    out = -_tmp9*k1 + v1_x;
+    z_after[12] = out[0], z_after[18 + 12] = out[1], z_after[36 + 12] = out[2], z_after[54 + 12] = out[3];
+    out = -_tmp12*k1 + v1_y;
+    z_after[13] = out[0], z_after[18 + 13] = out[1], z_after[36 + 13] = out[2], z_after[54 + 13] = out[3];
+    out = -_tmp14*k1 + v1_z;
+    z_after[14] = out[0], z_after[18 + 14] = out[1], z_after[36 + 14] = out[2], z_after[54 + 14] = out[3];
+    out = -_tmp11*k2 + v2_x;
+    z_after[15] = out[0], z_after[18 + 15] = out[1], z_after[36 + 15] = out[2], z_after[54 + 15] = out[3];
+    out = -_tmp13*k2 + v2_y;
+    z_after[16] = out[0], z_after[18 + 16] = out[1], z_after[36 + 16] = out[2], z_after[54 + 16] = out[3];
+    out = -_tmp15*k2 + v2_z;
+    z_after[17] = out[0], z_after[18 + 17] = out[1], z_after[36 + 17] = out[2], z_after[54 + 17] = out[3];
+    out = _tmp8*m;
+    J[0] = out[0], J[2 + 0] = out[1], J[4 + 0] = out[2], J[6 + 0] = out[3];
+    out = _tmp10*m;
+    J[1] = out[0], J[2 + 1] = out[1], J[4 + 1] = out[2], J[6 + 1] = out[3];
+    return SLUNGLOAD_OK;
+}
+#endif
+
+long slungload_cable_impulse_batch(long n, const double *z, long z_stride, const double *target, long target_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *z_after, double *J)
+{
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            if (slungload_cable_impulse_lanes(z + i * z_stride, z_stride, target + i * target_stride, target_stride, taut + i * taut_stride, taut_stride, P + i * P_stride, P_stride, z_after + i * 18, J + i * 2) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
+#endif
+    for (; i < n; ++i) {
+        if (slungload_cable_impulse(z + i * z_stride, target + i * target_stride, taut + i * taut_stride, P + i * P_stride, z_after + i * 18, J + i * 2) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
+/* the checks of slungload_cable_impulse_checked before and after the kernel (one point) */
+static int slungload_cable_impulse_inputs_ok(const double *z, const double *target, const double *taut, const double *P)
+{
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(target, 2)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(taut, 2)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_cable_impulse_outputs_finite(const double *z_after, const double *J)
+{
+    return slungload_all_finite(z_after, 18) && slungload_all_finite(J, 2);
+}
+
+int slungload_cable_impulse_checked(const double *z, const double *target, const double *taut, const double *P, double *z_after, double *J)
+{
+    int status = slungload_cable_impulse_inputs_ok(z, target, taut, P);
+    if (status != SLUNGLOAD_OK) return status;
+    status = slungload_cable_impulse(z, target, taut, P, z_after, J);
+    if (status != SLUNGLOAD_OK) return status;
+    return slungload_cable_impulse_outputs_finite(z_after, J) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+}
+
+long slungload_cable_impulse_batch_checked(long n, const double *z, long z_stride, const double *target, long target_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *z_after, double *J)
+{
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (slungload_cable_impulse_inputs_ok(z + j * z_stride, target + j * target_stride, taut + j * taut_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            if (slungload_cable_impulse_lanes(z + i * z_stride, z_stride, target + i * target_stride, target_stride, taut + i * taut_stride, taut_stride, P + i * P_stride, P_stride, z_after + i * 18, J + i * 2) != SLUNGLOAD_OK)
+                break;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_cable_impulse_outputs_finite(z_after + j * 18, J + j * 2))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
+        if (slungload_cable_impulse_checked(z + i * z_stride, target + i * target_stride, taut + i * taut_stride, P + i * P_stride, z_after + i * 18, J + i * 2) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
+
 
 /* ===========================================================================
  * Copied verbatim from runtime/c/linalg.c (hand-written; edit it there).

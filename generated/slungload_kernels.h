@@ -1974,6 +1974,196 @@ int slungload_forced_vector_field_checked(const double *z, const double *u, cons
  * (the outputs from there on are not written). */
 long slungload_forced_vector_field_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *P, long P_stride, double *zdot);
 
+/* hybrid_tensions: Cable tensions in the cable mode sigma (1: taut, 0: slack), under external forces f = (F, F1, F2).
+ * docs/math.md, Slack cables (SPEC sec. 2 restricted to the taut cables). sigma = (1, 1) is forced_tensions.  A taut cable whose tension is negative goes slack
+ *
+ * z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
+ *     [0] load position p, x component [m]
+ *     [1] load position p, y component [m]
+ *     [2] load position p, z component [m]
+ *     [3] vehicle 1 position p1, x component [m]
+ *     [4] vehicle 1 position p1, y component [m]
+ *     [5] vehicle 1 position p1, z component [m]
+ *     [6] vehicle 2 position p2, x component [m]
+ *     [7] vehicle 2 position p2, y component [m]
+ *     [8] vehicle 2 position p2, z component [m]
+ *     [9] load velocity v, x component [m/s]
+ *     [10] load velocity v, y component [m/s]
+ *     [11] load velocity v, z component [m/s]
+ *     [12] vehicle 1 velocity v1, x component [m/s]
+ *     [13] vehicle 1 velocity v1, y component [m/s]
+ *     [14] vehicle 1 velocity v1, z component [m/s]
+ *     [15] vehicle 2 velocity v2, x component [m/s]
+ *     [16] vehicle 2 velocity v2, y component [m/s]
+ *     [17] vehicle 2 velocity v2, z component [m/s]
+
+ * u (6): input u = (u1, u2): force applied by vehicle 1 and by vehicle 2
+ *     [0] vehicle 1 force u1, x component [N]
+ *     [1] vehicle 1 force u1, y component [N]
+ *     [2] vehicle 1 force u1, z component [N]
+ *     [3] vehicle 2 force u2, x component [N]
+ *     [4] vehicle 2 force u2, y component [N]
+ *     [5] vehicle 2 force u2, z component [N]
+
+ * f (9): external forces f = (F, F1, F2) on the load and on each vehicle (wind, contact, model error)
+ *     [0] force on the load F, x component [N]
+ *     [1] force on the load F, y component [N]
+ *     [2] force on the load F, z component [N]
+ *     [3] force on vehicle 1 F1, x component [N]
+ *     [4] force on vehicle 1 F1, y component [N]
+ *     [5] force on vehicle 1 F1, z component [N]
+ *     [6] force on vehicle 2 F2, x component [N]
+ *     [7] force on vehicle 2 F2, y component [N]
+ *     [8] force on vehicle 2 F2, z component [N]
+
+ * taut (2): cable modes (sigma1, sigma2): 1 where cable i is taut (its constraint active), 0 where it is slack
+ *     [0] sigma1: 1 if cable 1 is taut, 0 if slack
+ *     [1] sigma2: 1 if cable 2 is taut, 0 if slack
+
+ * P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+ *     [0] m: load mass [kg]
+ *     [1] m1: vehicle 1 mass [kg]
+ *     [2] m2: vehicle 2 mass [kg]
+ *     [3] l1: cable 1 length [m]
+ *     [4] l2: cable 2 length [m]
+ *     [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+ *     [6] w2: convex weight of cable 2
+ *     [7] g: gravitational acceleration [m/s^2]
+
+ * out T (2,): tensions (T1, T2) [N]; 0 on a slack cable
+ */
+int slungload_hybrid_tensions(const double *z, const double *u, const double *f, const double *taut, const double *P, double *T);
+long slungload_hybrid_tensions_batch(long n, const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *T);
+/* ..._checked: the same, after checking that every input is finite,
+ * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
+ * wrapper's one-call fast path; it words the error from its own checks). */
+int slungload_hybrid_tensions_checked(const double *z, const double *u, const double *f, const double *taut, const double *P, double *T);
+/* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
+ * (the outputs from there on are not written). */
+long slungload_hybrid_tensions_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *T);
+
+/* hybrid_vector_field: Vector field in the cable mode sigma: slack cables exert no force, taut ones keep |p_i - p| = l_i.
+ * docs/math.md, Slack cables. sigma = (1, 1) is forced_vector_field; (0, 0) is free flight
+ *
+ * z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
+ *     [0] load position p, x component [m]
+ *     [1] load position p, y component [m]
+ *     [2] load position p, z component [m]
+ *     [3] vehicle 1 position p1, x component [m]
+ *     [4] vehicle 1 position p1, y component [m]
+ *     [5] vehicle 1 position p1, z component [m]
+ *     [6] vehicle 2 position p2, x component [m]
+ *     [7] vehicle 2 position p2, y component [m]
+ *     [8] vehicle 2 position p2, z component [m]
+ *     [9] load velocity v, x component [m/s]
+ *     [10] load velocity v, y component [m/s]
+ *     [11] load velocity v, z component [m/s]
+ *     [12] vehicle 1 velocity v1, x component [m/s]
+ *     [13] vehicle 1 velocity v1, y component [m/s]
+ *     [14] vehicle 1 velocity v1, z component [m/s]
+ *     [15] vehicle 2 velocity v2, x component [m/s]
+ *     [16] vehicle 2 velocity v2, y component [m/s]
+ *     [17] vehicle 2 velocity v2, z component [m/s]
+
+ * u (6): input u = (u1, u2): force applied by vehicle 1 and by vehicle 2
+ *     [0] vehicle 1 force u1, x component [N]
+ *     [1] vehicle 1 force u1, y component [N]
+ *     [2] vehicle 1 force u1, z component [N]
+ *     [3] vehicle 2 force u2, x component [N]
+ *     [4] vehicle 2 force u2, y component [N]
+ *     [5] vehicle 2 force u2, z component [N]
+
+ * f (9): external forces f = (F, F1, F2) on the load and on each vehicle (wind, contact, model error)
+ *     [0] force on the load F, x component [N]
+ *     [1] force on the load F, y component [N]
+ *     [2] force on the load F, z component [N]
+ *     [3] force on vehicle 1 F1, x component [N]
+ *     [4] force on vehicle 1 F1, y component [N]
+ *     [5] force on vehicle 1 F1, z component [N]
+ *     [6] force on vehicle 2 F2, x component [N]
+ *     [7] force on vehicle 2 F2, y component [N]
+ *     [8] force on vehicle 2 F2, z component [N]
+
+ * taut (2): cable modes (sigma1, sigma2): 1 where cable i is taut (its constraint active), 0 where it is slack
+ *     [0] sigma1: 1 if cable 1 is taut, 0 if slack
+ *     [1] sigma2: 1 if cable 2 is taut, 0 if slack
+
+ * P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+ *     [0] m: load mass [kg]
+ *     [1] m1: vehicle 1 mass [kg]
+ *     [2] m2: vehicle 2 mass [kg]
+ *     [3] l1: cable 1 length [m]
+ *     [4] l2: cable 2 length [m]
+ *     [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+ *     [6] w2: convex weight of cable 2
+ *     [7] g: gravitational acceleration [m/s^2]
+
+ * out zdot (18,): time derivative of z, in the order of z
+ */
+int slungload_hybrid_vector_field(const double *z, const double *u, const double *f, const double *taut, const double *P, double *zdot);
+long slungload_hybrid_vector_field_batch(long n, const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *zdot);
+/* ..._checked: the same, after checking that every input is finite,
+ * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
+ * wrapper's one-call fast path; it words the error from its own checks). */
+int slungload_hybrid_vector_field_checked(const double *z, const double *u, const double *f, const double *taut, const double *P, double *zdot);
+/* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
+ * (the outputs from there on are not written). */
+long slungload_hybrid_vector_field_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *zdot);
+
+/* cable_impulse: Impulses along the cables of sigma that take their rates of stretch n_i.(v_i - v) to the targets b.
+ * docs/math.md, Slack cables (re-tightening). Momentum conserving; b_i = 0 is inelastic, b_i = -e n_i.(v_i - v) restitution e
+ *
+ * z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
+ *     [0] load position p, x component [m]
+ *     [1] load position p, y component [m]
+ *     [2] load position p, z component [m]
+ *     [3] vehicle 1 position p1, x component [m]
+ *     [4] vehicle 1 position p1, y component [m]
+ *     [5] vehicle 1 position p1, z component [m]
+ *     [6] vehicle 2 position p2, x component [m]
+ *     [7] vehicle 2 position p2, y component [m]
+ *     [8] vehicle 2 position p2, z component [m]
+ *     [9] load velocity v, x component [m/s]
+ *     [10] load velocity v, y component [m/s]
+ *     [11] load velocity v, z component [m/s]
+ *     [12] vehicle 1 velocity v1, x component [m/s]
+ *     [13] vehicle 1 velocity v1, y component [m/s]
+ *     [14] vehicle 1 velocity v1, z component [m/s]
+ *     [15] vehicle 2 velocity v2, x component [m/s]
+ *     [16] vehicle 2 velocity v2, y component [m/s]
+ *     [17] vehicle 2 velocity v2, z component [m/s]
+
+ * target (2): closing-speed targets b = (b1, b2): n_i.(v_i - v) after an impulse (-e times the closing speed)
+ *     [0] b1: cable 1's n1.(v1 - v) after the impulse [m/s]
+ *     [1] b2: cable 2's n2.(v2 - v) after the impulse [m/s]
+
+ * taut (2): cable modes (sigma1, sigma2): 1 where cable i is taut (its constraint active), 0 where it is slack
+ *     [0] sigma1: 1 if cable 1 is taut, 0 if slack
+ *     [1] sigma2: 1 if cable 2 is taut, 0 if slack
+
+ * P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+ *     [0] m: load mass [kg]
+ *     [1] m1: vehicle 1 mass [kg]
+ *     [2] m2: vehicle 2 mass [kg]
+ *     [3] l1: cable 1 length [m]
+ *     [4] l2: cable 2 length [m]
+ *     [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+ *     [6] w2: convex weight of cable 2
+ *     [7] g: gravitational acceleration [m/s^2]
+
+ * out z_after (18,): the state after the impulse (positions kept)
+ * out J (2,): impulses (J1, J2) [N s] along the cables, >= 0 where a cable pulls
+ */
+int slungload_cable_impulse(const double *z, const double *target, const double *taut, const double *P, double *z_after, double *J);
+long slungload_cable_impulse_batch(long n, const double *z, long z_stride, const double *target, long target_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *z_after, double *J);
+/* ..._checked: the same, after checking that every input is finite,
+ * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
+ * wrapper's one-call fast path; it words the error from its own checks). */
+int slungload_cable_impulse_checked(const double *z, const double *target, const double *taut, const double *P, double *z_after, double *J);
+/* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
+ * (the outputs from there on are not written). */
+long slungload_cable_impulse_batch_checked(long n, const double *z, long z_stride, const double *target, long target_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *z_after, double *J);
+
 /* ===========================================================================
  * Copied verbatim from runtime/c/slungload_runtime.h (hand-written; edit it there).
  * ========================================================================= */
@@ -2131,6 +2321,9 @@ int slungload_input_transform_closed_form_rate_lanes(const double *z, long z_str
 int slungload_nu_cl_rate_lanes(const double *x, long x_stride, const double *xdot, long xdot_stride, const double *jets, long jets_stride, const double *jets_dot, long jets_dot_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu, double *nu_dot);
 int slungload_forced_tensions_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *P, long P_stride, double *T);
 int slungload_forced_vector_field_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *P, long P_stride, double *zdot);
+int slungload_hybrid_tensions_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *T);
+int slungload_hybrid_vector_field_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *zdot);
+int slungload_cable_impulse_lanes(const double *z, long z_stride, const double *target, long target_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *z_after, double *J);
 #endif
 #ifdef __cplusplus
 }

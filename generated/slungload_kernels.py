@@ -8282,6 +8282,447 @@ def forced_vector_field(z, u, f, P):
     return _zdot
 
 
+def hybrid_tensions(z, u, f, taut, P):
+    """Cable tensions in the cable mode sigma (1: taut, 0: slack), under external forces f = (F, F1, F2).
+
+    docs/math.md, Slack cables (SPEC §2 restricted to the taut cables). sigma = (1, 1) is forced_tensions.  A taut cable whose tension is negative goes slack
+
+    Inputs:
+    z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
+        [0] load position p, x component [m]
+        [1] load position p, y component [m]
+        [2] load position p, z component [m]
+        [3] vehicle 1 position p1, x component [m]
+        [4] vehicle 1 position p1, y component [m]
+        [5] vehicle 1 position p1, z component [m]
+        [6] vehicle 2 position p2, x component [m]
+        [7] vehicle 2 position p2, y component [m]
+        [8] vehicle 2 position p2, z component [m]
+        [9] load velocity v, x component [m/s]
+        [10] load velocity v, y component [m/s]
+        [11] load velocity v, z component [m/s]
+        [12] vehicle 1 velocity v1, x component [m/s]
+        [13] vehicle 1 velocity v1, y component [m/s]
+        [14] vehicle 1 velocity v1, z component [m/s]
+        [15] vehicle 2 velocity v2, x component [m/s]
+        [16] vehicle 2 velocity v2, y component [m/s]
+        [17] vehicle 2 velocity v2, z component [m/s]
+
+    u (6): input u = (u1, u2): force applied by vehicle 1 and by vehicle 2
+        [0] vehicle 1 force u1, x component [N]
+        [1] vehicle 1 force u1, y component [N]
+        [2] vehicle 1 force u1, z component [N]
+        [3] vehicle 2 force u2, x component [N]
+        [4] vehicle 2 force u2, y component [N]
+        [5] vehicle 2 force u2, z component [N]
+
+    f (9): external forces f = (F, F1, F2) on the load and on each vehicle (wind, contact, model error)
+        [0] force on the load F, x component [N]
+        [1] force on the load F, y component [N]
+        [2] force on the load F, z component [N]
+        [3] force on vehicle 1 F1, x component [N]
+        [4] force on vehicle 1 F1, y component [N]
+        [5] force on vehicle 1 F1, z component [N]
+        [6] force on vehicle 2 F2, x component [N]
+        [7] force on vehicle 2 F2, y component [N]
+        [8] force on vehicle 2 F2, z component [N]
+
+    taut (2): cable modes (sigma1, sigma2): 1 where cable i is taut (its constraint active), 0 where it is slack
+        [0] sigma1: 1 if cable 1 is taut, 0 if slack
+        [1] sigma2: 1 if cable 2 is taut, 0 if slack
+
+    P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+        [0] m: load mass [kg]
+        [1] m1: vehicle 1 mass [kg]
+        [2] m2: vehicle 2 mass [kg]
+        [3] l1: cable 1 length [m]
+        [4] l2: cable 2 length [m]
+        [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+        [6] w2: convex weight of cable 2
+        [7] g: gravitational acceleration [m/s^2]
+
+    Outputs:
+        T (2,): tensions (T1, T2) [N]; 0 on a slack cable
+    """
+    # Total ops: 104
+    _batch = broadcast_shapes(z.shape[:-1], u.shape[:-1], f.shape[:-1], taut.shape[:-1], P.shape[:-1])
+
+    # Input arrays
+    p_x = z[..., 0]
+    p_y = z[..., 1]
+    p_z = z[..., 2]
+    p1_x = z[..., 3]
+    p1_y = z[..., 4]
+    p1_z = z[..., 5]
+    p2_x = z[..., 6]
+    p2_y = z[..., 7]
+    p2_z = z[..., 8]
+    v_x = z[..., 9]
+    v_y = z[..., 10]
+    v_z = z[..., 11]
+    v1_x = z[..., 12]
+    v1_y = z[..., 13]
+    v1_z = z[..., 14]
+    v2_x = z[..., 15]
+    v2_y = z[..., 16]
+    v2_z = z[..., 17]
+    u1_x = u[..., 0]
+    u1_y = u[..., 1]
+    u1_z = u[..., 2]
+    u2_x = u[..., 3]
+    u2_y = u[..., 4]
+    u2_z = u[..., 5]
+    F_x = f[..., 0]
+    F_y = f[..., 1]
+    F_z = f[..., 2]
+    F1_x = f[..., 3]
+    F1_y = f[..., 4]
+    F1_z = f[..., 5]
+    F2_x = f[..., 6]
+    F2_y = f[..., 7]
+    F2_z = f[..., 8]
+    sigma1 = taut[..., 0]
+    sigma2 = taut[..., 1]
+    m = P[..., 0]
+    m1 = P[..., 1]
+    m2 = P[..., 2]
+    l1 = P[..., 3]
+    l2 = P[..., 4]
+
+    # Intermediate terms (21)
+    inv_l1 = 1.0/((l1))
+    inv_l2 = 1.0/((l2))
+    inv_m1 = 1.0/((m1))
+    inv_m2 = 1.0/((m2))
+    k1 = inv_m1*m
+    k2 = inv_m2*m
+    n1_x = inv_l1*(p1_x - p_x)
+    n1_y = inv_l1*(p1_y - p_y)
+    n1_z = inv_l1*(p1_z - p_z)
+    n2_x = inv_l2*(p2_x - p_x)
+    n2_y = inv_l2*(p2_y - p_y)
+    n2_z = inv_l2*(p2_z - p_z)
+    _tmp0 = sigma2*(k2 + 1) - sigma2 + 1
+    _tmp1 = 1.0/((m))
+    _tmp2 = -_tmp1*(F_x*n1_x + F_y*n1_y + F_z*n1_z) + inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z))) + inv_m1*(n1_x*(F1_x + u1_x) + n1_y*(F1_y + u1_y) + n1_z*(F1_z + u1_z))
+    _tmp3 = ((sigma2)*(sigma2))
+    _tmp4 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z
+    _tmp5 = -_tmp1*(F_x*n2_x + F_y*n2_y + F_z*n2_z) + inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z))) + inv_m2*(n2_x*(F2_x + u2_x) + n2_y*(F2_y + u2_y) + n2_z*(F2_z + u2_z))
+    _tmp6 = ((sigma1)*(sigma1))
+    _tmp7 = sigma1*(k1 + 1) - sigma1 + 1
+    _tmp8 = m/(-_tmp0*_tmp7 + _tmp3*((_tmp4)*(_tmp4))*_tmp6)
+
+    # Output terms
+    _T = empty(_batch + (2,))
+    _T[..., 0] = _tmp8*sigma1*(-_tmp0*_tmp2 + _tmp3*_tmp4*_tmp5)
+    _T[..., 1] = _tmp8*sigma2*(_tmp2*_tmp4*_tmp6 - _tmp5*_tmp7)
+    return _T
+
+
+def hybrid_vector_field(z, u, f, taut, P):
+    """Vector field in the cable mode sigma: slack cables exert no force, taut ones keep |p_i - p| = l_i.
+
+    docs/math.md, Slack cables. sigma = (1, 1) is forced_vector_field; (0, 0) is free flight
+
+    Inputs:
+    z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
+        [0] load position p, x component [m]
+        [1] load position p, y component [m]
+        [2] load position p, z component [m]
+        [3] vehicle 1 position p1, x component [m]
+        [4] vehicle 1 position p1, y component [m]
+        [5] vehicle 1 position p1, z component [m]
+        [6] vehicle 2 position p2, x component [m]
+        [7] vehicle 2 position p2, y component [m]
+        [8] vehicle 2 position p2, z component [m]
+        [9] load velocity v, x component [m/s]
+        [10] load velocity v, y component [m/s]
+        [11] load velocity v, z component [m/s]
+        [12] vehicle 1 velocity v1, x component [m/s]
+        [13] vehicle 1 velocity v1, y component [m/s]
+        [14] vehicle 1 velocity v1, z component [m/s]
+        [15] vehicle 2 velocity v2, x component [m/s]
+        [16] vehicle 2 velocity v2, y component [m/s]
+        [17] vehicle 2 velocity v2, z component [m/s]
+
+    u (6): input u = (u1, u2): force applied by vehicle 1 and by vehicle 2
+        [0] vehicle 1 force u1, x component [N]
+        [1] vehicle 1 force u1, y component [N]
+        [2] vehicle 1 force u1, z component [N]
+        [3] vehicle 2 force u2, x component [N]
+        [4] vehicle 2 force u2, y component [N]
+        [5] vehicle 2 force u2, z component [N]
+
+    f (9): external forces f = (F, F1, F2) on the load and on each vehicle (wind, contact, model error)
+        [0] force on the load F, x component [N]
+        [1] force on the load F, y component [N]
+        [2] force on the load F, z component [N]
+        [3] force on vehicle 1 F1, x component [N]
+        [4] force on vehicle 1 F1, y component [N]
+        [5] force on vehicle 1 F1, z component [N]
+        [6] force on vehicle 2 F2, x component [N]
+        [7] force on vehicle 2 F2, y component [N]
+        [8] force on vehicle 2 F2, z component [N]
+
+    taut (2): cable modes (sigma1, sigma2): 1 where cable i is taut (its constraint active), 0 where it is slack
+        [0] sigma1: 1 if cable 1 is taut, 0 if slack
+        [1] sigma2: 1 if cable 2 is taut, 0 if slack
+
+    P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+        [0] m: load mass [kg]
+        [1] m1: vehicle 1 mass [kg]
+        [2] m2: vehicle 2 mass [kg]
+        [3] l1: cable 1 length [m]
+        [4] l2: cable 2 length [m]
+        [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+        [6] w2: convex weight of cable 2
+        [7] g: gravitational acceleration [m/s^2]
+
+    Outputs:
+        zdot (18,): time derivative of z, in the order of z
+    """
+    # Total ops: 140
+    _batch = broadcast_shapes(z.shape[:-1], u.shape[:-1], f.shape[:-1], taut.shape[:-1], P.shape[:-1])
+
+    # Input arrays
+    p_x = z[..., 0]
+    p_y = z[..., 1]
+    p_z = z[..., 2]
+    p1_x = z[..., 3]
+    p1_y = z[..., 4]
+    p1_z = z[..., 5]
+    p2_x = z[..., 6]
+    p2_y = z[..., 7]
+    p2_z = z[..., 8]
+    v_x = z[..., 9]
+    v_y = z[..., 10]
+    v_z = z[..., 11]
+    v1_x = z[..., 12]
+    v1_y = z[..., 13]
+    v1_z = z[..., 14]
+    v2_x = z[..., 15]
+    v2_y = z[..., 16]
+    v2_z = z[..., 17]
+    u1_x = u[..., 0]
+    u1_y = u[..., 1]
+    u1_z = u[..., 2]
+    u2_x = u[..., 3]
+    u2_y = u[..., 4]
+    u2_z = u[..., 5]
+    F_x = f[..., 0]
+    F_y = f[..., 1]
+    F_z = f[..., 2]
+    F1_x = f[..., 3]
+    F1_y = f[..., 4]
+    F1_z = f[..., 5]
+    F2_x = f[..., 6]
+    F2_y = f[..., 7]
+    F2_z = f[..., 8]
+    sigma1 = taut[..., 0]
+    sigma2 = taut[..., 1]
+    m = P[..., 0]
+    m1 = P[..., 1]
+    m2 = P[..., 2]
+    l1 = P[..., 3]
+    l2 = P[..., 4]
+    g = P[..., 7]
+
+    # Intermediate terms (35)
+    inv_l1 = 1.0/((l1))
+    inv_l2 = 1.0/((l2))
+    inv_m1 = 1.0/((m1))
+    inv_m2 = 1.0/((m2))
+    k1 = inv_m1*m
+    k2 = inv_m2*m
+    n1_x = inv_l1*(p1_x - p_x)
+    n1_y = inv_l1*(p1_y - p_y)
+    n1_z = inv_l1*(p1_z - p_z)
+    n2_x = inv_l2*(p2_x - p_x)
+    n2_y = inv_l2*(p2_y - p_y)
+    n2_z = inv_l2*(p2_z - p_z)
+    _tmp0 = ((sigma1)*(sigma1))
+    _tmp1 = ((sigma2)*(sigma2))
+    _tmp2 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z
+    _tmp3 = sigma1*(k1 + 1) - sigma1 + 1
+    _tmp4 = sigma2*(k2 + 1) - sigma2 + 1
+    _tmp5 = 1.0/((_tmp0*_tmp1*((_tmp2)*(_tmp2)) - _tmp3*_tmp4))
+    _tmp6 = 1.0/((m))
+    _tmp7 = F1_x + u1_x
+    _tmp8 = F1_y + u1_y
+    _tmp9 = F1_z + u1_z
+    _tmp10 = -_tmp6*(F_x*n1_x + F_y*n1_y + F_z*n1_z) + inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z))) + inv_m1*(_tmp7*n1_x + _tmp8*n1_y + _tmp9*n1_z)
+    _tmp11 = F2_x + u2_x
+    _tmp12 = F2_y + u2_y
+    _tmp13 = F2_z + u2_z
+    _tmp14 = -_tmp6*(F_x*n2_x + F_y*n2_y + F_z*n2_z) + inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z))) + inv_m2*(_tmp11*n2_x + _tmp12*n2_y + _tmp13*n2_z)
+    T1_per_m = _tmp5*sigma1*(_tmp1*_tmp14*_tmp2 - _tmp10*_tmp4)
+    _tmp15 = T1_per_m*n1_x
+    _tmp16 = T1_per_m*n1_y
+    _tmp17 = T1_per_m*n1_z
+    T2_per_m = _tmp5*sigma2*(_tmp0*_tmp10*_tmp2 - _tmp14*_tmp3)
+    _tmp18 = T2_per_m*n2_x
+    _tmp19 = T2_per_m*n2_y
+    _tmp20 = T2_per_m*n2_z
+
+    # Output terms
+    _zdot = empty(_batch + (18,))
+    _zdot[..., 0] = v_x
+    _zdot[..., 1] = v_y
+    _zdot[..., 2] = v_z
+    _zdot[..., 3] = v1_x
+    _zdot[..., 4] = v1_y
+    _zdot[..., 5] = v1_z
+    _zdot[..., 6] = v2_x
+    _zdot[..., 7] = v2_y
+    _zdot[..., 8] = v2_z
+    _zdot[..., 9] = F_x*_tmp6 + _tmp15 + _tmp18
+    _zdot[..., 10] = F_y*_tmp6 + _tmp16 + _tmp19
+    _zdot[..., 11] = F_z*_tmp6 + _tmp17 + _tmp20 - g
+    _zdot[..., 12] = -_tmp15*k1 + _tmp7*inv_m1
+    _zdot[..., 13] = -_tmp16*k1 + _tmp8*inv_m1
+    _zdot[..., 14] = -_tmp17*k1 + _tmp9*inv_m1 - g
+    _zdot[..., 15] = _tmp11*inv_m2 - _tmp18*k2
+    _zdot[..., 16] = _tmp12*inv_m2 - _tmp19*k2
+    _zdot[..., 17] = _tmp13*inv_m2 - _tmp20*k2 - g
+    return _zdot
+
+
+def cable_impulse(z, target, taut, P):
+    """Impulses along the cables of sigma that take their rates of stretch n_i.(v_i - v) to the targets b.
+
+    docs/math.md, Slack cables (re-tightening). Momentum conserving; b_i = 0 is inelastic, b_i = -e n_i.(v_i - v) restitution e
+
+    Inputs:
+    z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
+        [0] load position p, x component [m]
+        [1] load position p, y component [m]
+        [2] load position p, z component [m]
+        [3] vehicle 1 position p1, x component [m]
+        [4] vehicle 1 position p1, y component [m]
+        [5] vehicle 1 position p1, z component [m]
+        [6] vehicle 2 position p2, x component [m]
+        [7] vehicle 2 position p2, y component [m]
+        [8] vehicle 2 position p2, z component [m]
+        [9] load velocity v, x component [m/s]
+        [10] load velocity v, y component [m/s]
+        [11] load velocity v, z component [m/s]
+        [12] vehicle 1 velocity v1, x component [m/s]
+        [13] vehicle 1 velocity v1, y component [m/s]
+        [14] vehicle 1 velocity v1, z component [m/s]
+        [15] vehicle 2 velocity v2, x component [m/s]
+        [16] vehicle 2 velocity v2, y component [m/s]
+        [17] vehicle 2 velocity v2, z component [m/s]
+
+    target (2): closing-speed targets b = (b1, b2): n_i.(v_i - v) after an impulse (-e times the closing speed)
+        [0] b1: cable 1's n1.(v1 - v) after the impulse [m/s]
+        [1] b2: cable 2's n2.(v2 - v) after the impulse [m/s]
+
+    taut (2): cable modes (sigma1, sigma2): 1 where cable i is taut (its constraint active), 0 where it is slack
+        [0] sigma1: 1 if cable 1 is taut, 0 if slack
+        [1] sigma2: 1 if cable 2 is taut, 0 if slack
+
+    P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+        [0] m: load mass [kg]
+        [1] m1: vehicle 1 mass [kg]
+        [2] m2: vehicle 2 mass [kg]
+        [3] l1: cable 1 length [m]
+        [4] l2: cable 2 length [m]
+        [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+        [6] w2: convex weight of cable 2
+        [7] g: gravitational acceleration [m/s^2]
+
+    Outputs:
+        z_after (18,): the state after the impulse (positions kept)
+        J (2,): impulses (J1, J2) [N s] along the cables, >= 0 where a cable pulls
+    """
+    # Total ops: 95
+    _batch = broadcast_shapes(z.shape[:-1], target.shape[:-1], taut.shape[:-1], P.shape[:-1])
+
+    # Input arrays
+    p_x = z[..., 0]
+    p_y = z[..., 1]
+    p_z = z[..., 2]
+    p1_x = z[..., 3]
+    p1_y = z[..., 4]
+    p1_z = z[..., 5]
+    p2_x = z[..., 6]
+    p2_y = z[..., 7]
+    p2_z = z[..., 8]
+    v_x = z[..., 9]
+    v_y = z[..., 10]
+    v_z = z[..., 11]
+    v1_x = z[..., 12]
+    v1_y = z[..., 13]
+    v1_z = z[..., 14]
+    v2_x = z[..., 15]
+    v2_y = z[..., 16]
+    v2_z = z[..., 17]
+    b1 = target[..., 0]
+    b2 = target[..., 1]
+    sigma1 = taut[..., 0]
+    sigma2 = taut[..., 1]
+    m = P[..., 0]
+    m1 = P[..., 1]
+    m2 = P[..., 2]
+    l1 = P[..., 3]
+    l2 = P[..., 4]
+
+    # Intermediate terms (28)
+    inv_l1 = 1.0/((l1))
+    inv_l2 = 1.0/((l2))
+    inv_m1 = 1.0/((m1))
+    inv_m2 = 1.0/((m2))
+    k1 = inv_m1*m
+    k2 = inv_m2*m
+    n1_x = inv_l1*(p1_x - p_x)
+    n1_y = inv_l1*(p1_y - p_y)
+    n1_z = inv_l1*(p1_z - p_z)
+    n2_x = inv_l2*(p2_x - p_x)
+    n2_y = inv_l2*(p2_y - p_y)
+    n2_z = inv_l2*(p2_z - p_z)
+    _tmp0 = ((sigma1)*(sigma1))
+    _tmp1 = ((sigma2)*(sigma2))
+    _tmp2 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z
+    _tmp3 = sigma1*(k1 + 1) - sigma1 + 1
+    _tmp4 = sigma2*(k2 + 1) - sigma2 + 1
+    _tmp5 = 1.0/((_tmp0*_tmp1*((_tmp2)*(_tmp2)) - _tmp3*_tmp4))
+    _tmp6 = -b1 + n1_x*(v1_x - v_x) + n1_y*(v1_y - v_y) + n1_z*(v1_z - v_z)
+    _tmp7 = -b2 + n2_x*(v2_x - v_x) + n2_y*(v2_y - v_y) + n2_z*(v2_z - v_z)
+    _tmp8 = _tmp5*sigma1*(_tmp1*_tmp2*_tmp7 - _tmp4*_tmp6)
+    _tmp9 = _tmp8*n1_x
+    _tmp10 = _tmp5*sigma2*(_tmp0*_tmp2*_tmp6 - _tmp3*_tmp7)
+    _tmp11 = _tmp10*n2_x
+    _tmp12 = _tmp8*n1_y
+    _tmp13 = _tmp10*n2_y
+    _tmp14 = _tmp8*n1_z
+    _tmp15 = _tmp10*n2_z
+
+    # Output terms
+    _z_after = empty(_batch + (18,))
+    _z_after[..., 0] = p_x
+    _z_after[..., 1] = p_y
+    _z_after[..., 2] = p_z
+    _z_after[..., 3] = p1_x
+    _z_after[..., 4] = p1_y
+    _z_after[..., 5] = p1_z
+    _z_after[..., 6] = p2_x
+    _z_after[..., 7] = p2_y
+    _z_after[..., 8] = p2_z
+    _z_after[..., 9] = _tmp11 + _tmp9 + v_x
+    _z_after[..., 10] = _tmp12 + _tmp13 + v_y
+    _z_after[..., 11] = _tmp14 + _tmp15 + v_z
+    _z_after[..., 12] = -_tmp9*k1 + v1_x
+    _z_after[..., 13] = -_tmp12*k1 + v1_y
+    _z_after[..., 14] = -_tmp14*k1 + v1_z
+    _z_after[..., 15] = -_tmp11*k2 + v2_x
+    _z_after[..., 16] = -_tmp13*k2 + v2_y
+    _z_after[..., 17] = -_tmp15*k2 + v2_z
+    _J = empty(_batch + (2,))
+    _J[..., 0] = _tmp8*m
+    _J[..., 1] = _tmp10*m
+    return _z_after, _J
+
+
 
 # =============================================================================
 # Copied verbatim from runtime/numpy/slungload_runtime.py (hand-written; edit it there), after its

@@ -18,7 +18,7 @@ import slungload_codegen as slc
 from slungload_codegen.errors import ParameterError, SlungloadError
 from slungload_codegen.layout import X, Z
 from slungload_codegen.sim.mujoco import SlackInterval
-from slungload_codegen.sim.mujoco_engine import slack_intervals as _slack_intervals
+from slungload_codegen.sim.slack import slack_intervals as _slack_intervals
 
 try:  # make setup installs it (requirements-dev.txt): a missing MuJoCo fails here rather than skipping
     import mujoco

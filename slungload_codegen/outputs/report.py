@@ -11,6 +11,7 @@ from ..artifacts import generated_dir, manifest
 from ..layout import X, Z
 from ..sim.mujoco import MUJOCO_VERSION
 from ..sim.results import AttitudeSimulationResult
+from ..sim.slack import slack_summary
 from ..studies.spec import GUST_KEYS, SCENARIO_KEYS
 from ..version import __version__
 
@@ -80,19 +81,12 @@ def summary(res, ctrl) -> dict:
 
 
 def slack_report(res) -> dict:
-    """summary.json's slack report: on MuJoCo, per cable how often, from when to when, for how long in
-    all and the worst shortening, and every interval; on our model, where a slack cable ends the run
-    (status ``slack_cable``), whether it did."""
+    """summary.json's slack report: on MuJoCo and on the hybrid model (``cables="hybrid"``), per cable
+    how often (deep and shallow episodes), from when to when, for how long in all and the worst
+    shortening, when both were taut again, every interval, and on the hybrid model each
+    re-tightening's impulse (:func:`~slungload_codegen.sim.slack.slack_summary`); on our model with
+    taut cables, where a slack cable ends the run (status ``slack_cable``), whether it did."""
     if res.slack is None:
         return {"went_slack": res.status.code.value == "slack_cable", "ends_the_run": True,
                 "at_s": res.status.time if res.status.code.value == "slack_cable" else None}
-    intervals = res.slack
-    cables = {}
-    for i in (1, 2):
-        mine = [s for s in intervals if s.cable == i]
-        cables[f"cable{i}"] = {
-            "intervals": len(mine), "first_s": mine[0].start if mine else None, "last_s": mine[-1].end if mine else None,
-            "total_s": float(sum(s.duration for s in mine)),
-            "max_shortening_m": float(max((s.max_shortening for s in mine), default=0.0))}
-    return {"went_slack": bool(intervals), "ends_the_run": False, **cables,
-            "intervals": [s.as_dict() for s in intervals]}
+    return slack_summary(res.slack, res.retightenings)

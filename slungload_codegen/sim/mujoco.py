@@ -48,6 +48,7 @@ from ..layout import P as P_
 from ..params import Params, param_array
 from ..version import __version__
 from .plant import Plant
+from .slack import SlackInterval  # noqa: F401  (re-exported: the type of res.slack)
 
 __all__ = ["MujocoPlant", "Quadrotor", "SlackInterval", "mujoco_available", "mujoco_module", "MUJOCO_VERSION",
            "generalized", "quat_z_to"]
@@ -131,25 +132,6 @@ class Quadrotor:
         return np.array([[P[P_.m1]], [P[P_.m2]]]) * np.array([0.12**2, 0.12**2, 0.16**2])
 
 
-@dataclass(frozen=True)
-class SlackInterval:
-    """A time a cable was slack on the MuJoCo plant: from ``start`` to ``end`` [s] (engine steps),
-    ``max_shortening`` the most the load-vehicle distance fell below l_i [m]."""
-
-    cable: int
-    start: float
-    end: float
-    max_shortening: float
-
-    @property
-    def duration(self) -> float:
-        return self.end - self.start
-
-    def as_dict(self) -> dict:
-        return {"cable": self.cable, "start_s": self.start, "end_s": self.end, "duration_s": self.duration,
-                "max_shortening_m": self.max_shortening}
-
-
 @dataclass(frozen=True, eq=False)
 class MujocoPlant(Plant):
     """The true plant on the MuJoCo engine (a :class:`Plant`: ``params``, ``force``, ``noise_std``,
@@ -192,11 +174,19 @@ class MujocoPlant(Plant):
     cable_impedance: float = 0.9999
     cable_margin: float = 1e-12
     quadrotor: Quadrotor = field(default_factory=Quadrotor)
+    cables: str = "hybrid"  # the engine's tendons: slack-capable, nothing else
 
     engine = "mujoco"
 
     def __post_init__(self):
         super().__post_init__()
+        if self.cables != "hybrid":
+            raise ParameterError(f"MujocoPlant's cables are MuJoCo tendons, which go slack: cables must be 'hybrid' "
+                                 f"(the default); got {self.cables!r}")
+        if self.restitution != 0.0 or self.stick_speed != 1e-3:
+            raise ParameterError("restitution and stick_speed are the hybrid model's re-tightening rule "
+                                 "(Plant(cables='hybrid')); MuJoCo's tendons have their own (cable_timeconst, "
+                                 "cable_impedance)")
         if self.vehicles not in VEHICLES:
             raise ParameterError(f"MujocoPlant.vehicles must be one of {VEHICLES}; got {self.vehicles!r}")
         for name in ("timestep", "tolerance", "cable_margin"):

@@ -16,12 +16,13 @@ from ..kernels.validate import project, state_violation
 from ..layout import STATUS, ZBAR, U, V, X, Z
 from ..layout import P as P_
 from .model_plant import detail_of, reason_of
-from .mujoco import MujocoPlant, SlackInterval, generalized, mujoco_module
+from .mujoco import MujocoPlant, generalized, mujoco_module
 from .plant import limit_forces
 from .results import attitude_result, force_result
+from .slack import slack_intervals
 from .status import StatusCode, outcome, stop_status
 
-__all__ = ["MujocoEngine", "slack_intervals"]
+__all__ = ["MujocoEngine"]
 
 _OUTSIDE_DOMAIN, _NOT_FINITE = STATUS["OUTSIDE_DOMAIN"], STATUS["NOT_FINITE"]
 
@@ -223,17 +224,3 @@ class MujocoEngine:
             d.ctrl[4 * i] = thrust[i]
             d.ctrl[4 * i + 1:4 * i + 4] = clipped
         return active
-
-
-def slack_intervals(shortening: np.ndarray, h: float, margin: float) -> list[SlackInterval]:
-    """Intervals where a cable was shorter than l_i (its limit inactive, no force), per engine step."""
-    out = []
-    for i in range(2):
-        slack = shortening[:, i] > margin
-        if not slack.any():
-            continue
-        edges = np.diff(np.concatenate([[0], slack.astype(np.int8), [0]]))
-        for a, b in zip(np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0]):
-            out.append(SlackInterval(i + 1, round(float(a * h), 12), round(float((b - 1) * h), 12),
-                                     float(shortening[a:b, i].max())))
-    return sorted(out, key=lambda s: (s.start, s.cable))

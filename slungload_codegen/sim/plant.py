@@ -20,7 +20,9 @@ from ..errors import ParameterError
 from ..layout import U, Z
 from ..params import Params, param_array  # noqa: F401  (Params: docstring example)
 
-__all__ = ["Plant", "gust", "Gust", "limit_forces"]
+__all__ = ["Plant", "gust", "Gust", "limit_forces", "CABLES"]
+
+CABLES = ("taut", "hybrid")  #: the cable models of our plant: rods that end the run when slack, or slack-capable
 
 
 @dataclass(frozen=True, eq=False)
@@ -42,6 +44,18 @@ class Plant:
     thrust_limit : float or array_like (2,)
         Largest force magnitude each vehicle can produce [N]; larger commands are scaled down
         (direction kept) and the sample is flagged in ``res.saturated``.
+    cables : {"taut", "hybrid"}
+        ``"taut"`` (default, the paper's model): the cables are rods, and a tension that would turn
+        negative ends the run (``slack_cable``).  ``"hybrid"``: a cable whose tension crosses zero
+        goes slack (no force), and snaps taut again where it reaches its length while stretching,
+        with an impulse along it (docs/math.md, "Slack cables"); the events are located inside the
+        plant steps.  Needs sampled-data control (``control_rate``).
+    restitution : float in [0, 1]
+        Hybrid cables: the separation speed after a re-tightening is ``restitution`` times the
+        closing speed (0: inelastic, the cable stays taut).
+    stick_speed : float
+        Hybrid cables: a re-tightening slower than this [m/s] is plastic, held taut together with
+        the other cable if it is taut (the rule that ends accumulating impacts); default 1 mm/s.
 
     Examples
     --------
@@ -54,6 +68,9 @@ class Plant:
     noise_std: object = 0.0
     seed: int = 0
     thrust_limit: object = math.inf
+    cables: str = "taut"
+    restitution: float = 0.0
+    stick_speed: float = 1e-3
 
     engine = "model"  #: what integrates it: our model (this class), "mujoco" (MujocoPlant)
 
@@ -72,6 +89,13 @@ class Plant:
             raise ParameterError(f"Plant.thrust_limit must be > 0 (inf: none); got {self.thrust_limit!r}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)):
             raise ParameterError(f"Plant.seed must be an integer; got {self.seed!r}")
+        if self.cables not in CABLES:
+            raise ParameterError(f"Plant.cables must be one of {CABLES}; got {self.cables!r}")
+        for name, low, high in (("restitution", 0.0, 1.0), ("stick_speed", 0.0, math.inf)):
+            v = getattr(self, name)
+            if (isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating))
+                    or not (low <= v <= high) or not math.isfinite(v)):
+                raise ParameterError(f"Plant.{name} must be a finite number in [{low}, {high}]; got {v!r}")
 
     def has_noise(self) -> bool:
         """True when the controller sees noisy (hence off-manifold) measurements."""
@@ -80,7 +104,7 @@ class Plant:
     def is_nominal(self) -> bool:
         """True when the plant is the controller's model itself (no perturbation at all)."""
         return (self.params is None and self.force is None and not np.any(self.noise_std)
-                and bool(np.all(np.isinf(self.thrust_limit))))
+                and bool(np.all(np.isinf(self.thrust_limit))) and self.cables == "taut")
 
     # --- what the steppers need, for a run of n_steps of dt --------------------------------
     def true_params(self, model_P: np.ndarray) -> np.ndarray:

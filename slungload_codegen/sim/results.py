@@ -73,9 +73,12 @@ class SimulationResult:
         ``"model"`` (our model ż = Z(z, u), perturbed or not), ``"mujoco-point"`` or
         ``"mujoco-rigid"`` (:class:`~slungload_codegen.MujocoPlant`).
     slack : tuple or None
-        MuJoCo runs: the intervals a cable was slack (:class:`~slungload_codegen.sim.mujoco.SlackInterval`,
-        empty if none); None on our model, where a slack cable ends the run (``status.code``
-        ``slack_cable``).
+        MuJoCo runs and hybrid cables (``Plant(cables="hybrid")``): the intervals a cable was slack
+        (:class:`~slungload_codegen.sim.slack.SlackInterval`, empty if none); None on our model with
+        taut cables, where a slack cable ends the run (``status.code`` ``slack_cable``).
+    retightenings : tuple or None
+        Hybrid cables: each re-tightening, its time and impulse
+        (:class:`~slungload_codegen.sim.slack.Retightening`); None otherwise.
 
     """
 
@@ -93,6 +96,7 @@ class SimulationResult:
     substeps: int = 0
     plant: str = "model"
     slack: tuple | None = None
+    retightenings: tuple | None = None
 
     state_labels = STATE_LABELS
     input_labels = INPUT_LABELS
@@ -249,27 +253,28 @@ def transformed(kernels, P, z) -> np.ndarray:
     return kernels.state_transform(z, P) if len(z) else np.zeros((0, X.size))
 
 
-def _settings(method, dt, wall_time, saturated, control_rate, substeps, plant, slack) -> dict:
+def _settings(method, dt, wall_time, saturated, control_rate, substeps, plant, slack, retightenings) -> dict:
     return dict(method=method, dt=float(dt), wall_time=float(wall_time),
                 saturated=None if saturated is None else _frozen(np.asarray(saturated, dtype=bool)),
                 control_rate=control_rate, substeps=int(substeps), plant=plant,
-                slack=None if slack is None else tuple(slack))
+                slack=None if slack is None else tuple(slack),
+                retightenings=None if retightenings is None else tuple(retightenings))
 
 
 def force_result(z, u, T, x, status: Status, *, method: str, dt: float, wall_time: float = 0.0, saturated=None,
                  control_rate: float | None = None, substeps: int = 0, plant: str = "model",
-                 slack=None) -> SimulationResult:
+                 slack=None, retightenings=None) -> SimulationResult:
     """The result of a run of the fully actuated loop: samples ``z`` (n, 18), ``u`` (n, 6), ``T``
     (n, 2) at ``t = k·dt``, ``x = g(z)`` (n, 16), its stop and its settings."""
     n = len(z)
     return SimulationResult(t=_frozen(np.arange(n) * float(dt)), z=_frozen(z), u=_frozen(u), tensions=_frozen(T),
                             x=_frozen(x), status=status,
-                            **_settings(method, dt, wall_time, saturated, control_rate, substeps, plant, slack))
+                            **_settings(method, dt, wall_time, saturated, control_rate, substeps, plant, slack, retightenings))
 
 
 def attitude_result(zbar, v, u_cl, r_star, T, x, status: Status, *, method: str, dt: float, wall_time: float = 0.0,
                     saturated=None, control_rate: float | None = None, substeps: int = 0, plant: str = "model",
-                    slack=None) -> AttitudeSimulationResult:
+                    slack=None, retightenings=None) -> AttitudeSimulationResult:
     """The result of a run of the attitude loop (SPEC §8): samples ``zbar`` (n, 24), the inputs
     ``v`` (n, 8), the law ``u_cl`` (n, 6) and the directions ``r_star`` (n, 6) it follows; the
     applied forces ``U_i r_i`` and the attitude errors γ_i are computed from them here."""
@@ -286,4 +291,4 @@ def attitude_result(zbar, v, u_cl, r_star, T, x, status: Status, *, method: str,
         x=_frozen(x), status=status, zbar=zbar, thrust=_frozen(v[:, [V.U1, V.U2]]),
         omega_r=_frozen(np.concatenate([v[:, V.omega_r1], v[:, V.omega_r2]], axis=1)), gamma=_frozen(gamma),
         u_cl=_frozen(u_cl), r_star=_frozen(r_star),
-        **_settings(method, dt, wall_time, saturated, control_rate, substeps, plant, slack))
+        **_settings(method, dt, wall_time, saturated, control_rate, substeps, plant, slack, retightenings))

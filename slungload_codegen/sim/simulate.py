@@ -18,6 +18,7 @@ from ..kernels import clib
 from ..layout import SIM_OUTCOMES, Z
 from . import loop
 from .control import describe
+from .hybrid import HybridModelPlant
 from .model_plant import AttitudeModelPlant, ModelPlant
 from .mujoco_engine import MujocoEngine
 from .plant import Plant
@@ -137,12 +138,15 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float | None = None, method: s
                              f"{spec.output!r}")
     if plant is not None and plant.has_noise() and spec.off_manifold != "project":
         raise noise_refused("Plant")
+    hybrid = plant is not None and plant.cables == "hybrid"
+    if hybrid:
+        _check_hybrid(spec, substeps, engine)
     P = model_params(spec, P)
     Pt = plant.true_params(P) if plant is not None else P  # the true plant's parameters
     z0 = initial_state(z0, spec, Pt)
     n = n_steps(t_final, dt)
     kernels = kernels_for(spec)
-    engine = _engine(spec, kernels, engine)
+    engine = "python" if hybrid else _engine(spec, kernels, engine)
     settings = dict(method=method, dt=dt, control_rate=control_rate, substeps=substeps)
     if engine == "c":
         jets = half_step_jets(spec, n, dt)  # refuses a trajectory that is not finite, before any step
@@ -162,13 +166,26 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float | None = None, method: s
                                **settings)
     # the same up-front refusal of a trajectory that is not finite, and the rows the C stepper reads
     jets = half_step_jets(spec, n, dt) if spec.jets is not None else None
-    if spec.output == "force":
+    if hybrid:
+        model = HybridModelPlant(kernels, P, Pt, plant, z0, n, dt, method, substeps, spec.off_manifold == "refuse")
+    elif spec.output == "force":
         model = ModelPlant(kernels, P, Pt, plant, z0, n, dt, method, substeps)
     else:
         model = AttitudeModelPlant(kernels, P, z0, dt, method, substeps)
     start = time.perf_counter()
     samples = loop.run(model, spec.law(ctrl, jets), n, dt, continuous=not substeps)
     return model.result(samples, time.perf_counter() - start, control_rate)
+
+
+def _check_hybrid(spec, substeps, engine) -> None:
+    """Hybrid cables (``Plant(cables="hybrid")``) need a sampled force controller."""
+    if not substeps:
+        raise ParameterError("hybrid cables (Plant(cables='hybrid')) run sampled-data control: give control_rate "
+                             "(Hz), e.g. control_rate=100; the plant locates the cable events between samples")
+    if engine not in ENGINES:
+        raise ParameterError(f"engine must be one of {ENGINES}; got {engine!r}")
+    if engine == "c":
+        raise ParameterError("hybrid cables run in the Python loop: engine must be 'auto' or 'python'")
 
 
 def _simulate_mujoco(ctrl, z0, t_final, dt, method, engine, plant, P, control_rate, substeps):

@@ -1,0 +1,330 @@
+"""Hybrid cables on our model: each cable taut or slack, events located inside the plant steps,
+an impulse at each re-tightening (docs/math.md, "Slack cables"; ``Plant(cables="hybrid")``).
+
+:class:`HybridModelPlant` is a plant of the loop (:class:`~.loop.PlantEngine`), the Python twin of
+``slungload_hybrid_step`` (``runtime/c/hybrid.c``); the two agree to 1e-12.  One plant step of h
+from z in the cable mode σ (σ_i = 1 taut, 0 slack), under the held input and the forces rows j, j+1,
+j+2 of its stages:
+
+1. **Mode at the step's start.**  The tensions of σ (``hybrid_tensions``, forces row j); while a
+   taut cable's is negative, the most negative goes slack.
+2. **A step, then its events.**  A step of what remains of h (Euler or RK4 with ``hybrid_vector_field``;
+   its stages' forces are the rows a whole step's stages see: row j at the plant step's start, j + 1
+   inside it, j + 2 at its end); at its end, the event functions: −T_i for a taut cable (with the
+   step's inside forces, row j + 1: it goes slack where its tension crosses zero) and |p_i − p|/l_i − (1 + EVENT_TOL) for a slack one (it snaps taut where it
+   reaches its length).  If none is positive the step is done.
+3. **Location.**  Else each positive one's root in the step is found by the Illinois method on
+   s ↦ q(step(z, s)) (to ``LOCATE_TOL`` relative to h, or ``LOCATE_ITERATIONS`` iterations), the
+   state is advanced to the earliest root (on its far side), and that event is applied:
+   a taut cable goes slack; a slack one is put at its length and takes the impulse of
+   ``cable_impulse`` (the rule below).  Then the mode is chosen again (1.) and 2. goes on with
+   the rest of the step.
+4. **Finish.**  The taut cables are projected onto the manifold (SPEC §9's projection, cable by cable).
+
+**The re-tightening rule.**  Cable i reaching l_i with closing speed s = n_iᵀ(v_i − v) > 0:
+
+* s >= ``stick_speed``: the impulse along the cables of σ ∪ {i} that takes cable i to −e s (e the
+  restitution) and keeps a taut cable j at 0; if that needs cable j to push (J_j < 0), cable j goes
+  slack and cable i's impulse is taken alone.  With e = 0 cable i is taut after, with e > 0 it
+  separates (slack again, a new interval).
+* s < ``stick_speed`` (or after ``STICK_AFTER`` events in one plant step): plastic, e = 0, cable i
+  and a taut cable j held taut together whatever the sign of J_j (rule ``"stick"``).  This is what
+  ends accumulating impacts: each bounce of a cable against the other's slackening is slower than the
+  last, and once under the stick speed both are taut.
+
+More than ``MAX_EVENTS`` events in one plant step stop the run (``slack_cable``, with a message).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import DomainError
+from ..kernels.validate import project, state_violation
+from ..layout import STATUS, U, Z
+from ..layout import P as P_
+from .model_plant import ModelPlant
+from .results import force_result
+from .slack import Retightening, SlackInterval
+from .status import StatusCode, outcome, stop_status
+
+__all__ = ["HybridModelPlant", "project_cables", "EVENT_TOL", "LOCATE_TOL", "LOCATE_ITERATIONS", "STICK_AFTER",
+           "MAX_EVENTS"]
+
+EVENT_TOL = 1e-12  #: a slack cable snaps taut at |p_i − p| = (1 + EVENT_TOL) l_i (a released cable, at l_i, does not)
+LOCATE_TOL = 1e-13  #: the events' location: the bracket's width relative to the plant step
+LOCATE_ITERATIONS = 100  #: at most this many Illinois iterations per event
+STICK_AFTER = 16  #: after this many events in one plant step every re-tightening sticks
+MAX_EVENTS = 64  #: more events than this in one plant step stop the run
+
+_OK, _OUTSIDE_DOMAIN, _NOT_FINITE = STATUS["OK"], STATUS["OUTSIDE_DOMAIN"], STATUS["NOT_FINITE"]
+_ZERO_F = np.zeros(9)
+
+
+def project_cables(z: np.ndarray, P: np.ndarray, taut) -> np.ndarray:
+    """SPEC §9's projection of the taut cables only (``taut[i]`` 1): ``p_i ← p + l_i r_i/|r_i|``,
+    ``v_i ← v + (l_i/|r_i|) Π(n_i)(v_i − v)``; slack cables are left as they are.  With both taut it
+    is :func:`~slungload_codegen.kernels.validate.project`, bit for bit."""
+    z = np.array(z, dtype=float, copy=True)
+    p, v = z[Z.p], z[Z.v]
+    for i, (pi_, vi, li) in enumerate(((Z.p1, Z.v1, P[P_.l1]), (Z.p2, Z.v2, P[P_.l2]))):
+        if not taut[i]:
+            continue
+        r = z[pi_] - p
+        dist = np.linalg.norm(r)
+        n = r / dist
+        dv = z[vi] - v
+        dv = dv - n * np.sum(n * dv)
+        z[pi_] = p + li * n
+        z[vi] = v + (li / dist) * dv
+    return z
+
+
+class HybridModelPlant(ModelPlant):
+    """Our model with slack-capable cables (see the module docstring), under a force controller that
+    is sampled (``substeps`` >= 1).  ``refuses``: the controller's off-manifold policy is "refuse"
+    (a measurement with a slack cable then stops the run, as on MuJoCo).  A sample keeps
+    ``(z, u, T, limited, taut)``."""
+
+    def __init__(self, kernels, P, Pt, plant, z0, n_steps: int, dt: float, method: str, substeps: int,
+                 refuses: bool):
+        super().__init__(kernels, P, Pt, plant, z0, n_steps, dt, method, substeps)
+        self.refuses = refuses
+        self.e, self.stick_speed = float(plant.restitution), float(plant.stick_speed)
+        self.L = np.array([Pt[P_.l1], Pt[P_.l2]], dtype=float)
+        self.taut = np.ones(2)
+        self.open = [None, None]  # per cable: [start, max shortening] of its current slack interval
+        self.intervals, self.retightenings = [], []
+
+    # --- the loop's protocol ----------------------------------------------------------------
+    def check(self, k):
+        if not np.isfinite(self.z).all():
+            return self.stop(outcome(_NOT_FINITE), k, 0, _NOT_FINITE, self.z)
+        return None
+
+    def measure(self, k):
+        z = self.z
+        if self.taut.all() and self.noise is None:
+            z_meas = z
+        else:
+            if self.refuses and not self.taut.all():
+                return None, self._stop(StatusCode.LEFT_DOMAIN, k, (
+                    f"cable {1 + int(np.argmin(self.taut))} is slack: the state is off the manifold, and this "
+                    "controller refuses such states (off_manifold='refuse'): build it with off_manifold='project' "
+                    "to act on their projection"))
+            with np.errstate(all="ignore"):
+                z_meas = np.ascontiguousarray(project(z if self.noise is None else z + self.noise[k], self.P))
+        if not np.isfinite(z_meas).all():
+            return None, self.stop(outcome(_NOT_FINITE), k, 0, _NOT_FINITE, z)
+        if not self.kernels.state_ok(z_meas, self.P):
+            with np.errstate(all="ignore"):
+                msg = state_violation(z_meas, self.P)
+            return None, self.stop(outcome(_OUTSIDE_DOMAIN), k, 0, _OUTSIDE_DOMAIN, z,
+                                   detail=f"the measured state (projected onto the manifold): {msg or 'outside Z~'}")
+        return z_meas, None
+
+    def hold(self, k, record):
+        record = self.limited(record)
+        if not np.isfinite(record[0]).all():
+            return self.stop(StatusCode.NON_FINITE, k, 0, _NOT_FINITE, self.z)
+        self.record = record
+        T = self._select(self.z, 2 * k * self.m, k * self.dt)
+        if not np.isfinite(T).all():
+            return self.stop(StatusCode.NON_FINITE, k, 0, _NOT_FINITE, self.z)
+        self.T = T
+        return None
+
+    def sample(self):
+        return self.z, self.record[0], self.T, self.record[1], self.taut.copy()
+
+    def advance(self, k, stage):
+        if stage is not None:
+            raise DomainError("hybrid cables run sampled-data control only")  # simulate refuses it first
+        for sub in range(self.m):
+            j = 2 * (k * self.m + sub)
+            t0 = (k * self.m + sub) * self.h
+            if sub:
+                self._select(self.z, j, t0)
+            stop = self._plant_step(k, sub, j, t0)
+            if stop is not None:
+                return stop
+        return None
+
+    def result(self, samples, wall: float, control_rate):
+        """The run's result: the samples, ``x = g`` of their projections, the slack intervals (an
+        interval still open at the end has ``end`` None) and the re-tightenings."""
+        z = samples.column(0, Z.size)
+        intervals = list(self.intervals)
+        for i in (0, 1):
+            if self.open[i] is not None:
+                intervals.append(SlackInterval(i + 1, self.open[i][0], None, self.open[i][1]))
+        intervals.sort(key=lambda s: (s.start, s.cable))
+        with np.errstate(all="ignore"):
+            x = (self.kernels.state_transform(project(z, self.Pt), self.Pt) if len(z) else np.zeros((0, 16)))
+        saturated = np.array([r[3] for r in samples.rows], dtype=bool)
+        return force_result(z, samples.column(1, U.size), samples.column(2, 2), x, samples.status,
+                            method=self.method, dt=self.dt, wall_time=wall, saturated=saturated,
+                            control_rate=control_rate, substeps=self.substeps, slack=intervals,
+                            retightenings=self.retightenings)
+
+    def _stop(self, code, k, message):
+        return stop_status(code, k, 0, _OK, None, None, self.P_words, self.dt, message=message)
+
+    # --- the model in a mode ------------------------------------------------------------------
+    def _F(self, j):
+        return self.F[j] if self.F is not None else _ZERO_F
+
+    def _field(self, z, j):
+        return self.kernels.hybrid_vector_field.unchecked(z, self.record[0], self._F(j), self.taut, self.Pt)
+
+    def _tensions(self, z, j):
+        return self.kernels.hybrid_tensions.unchecked(z, self.record[0], self._F(j), self.taut, self.Pt)
+
+    def _partial(self, z, s, j, start, end):
+        """A step of s from z in the current mode.  Its stages' forces: the step's rows as a whole
+        step sees them, the start of the plant step row j, its inside row j + 1, its end row j + 2
+        (``start``, ``end``: this part begins at the plant step's start, ends at its end)."""
+        k1 = self._field(z, j if start else j + 1)
+        if self.method == "euler":
+            return z + s * k1
+        k2 = self._field(z + (0.5 * s) * k1, j + 1)
+        k3 = self._field(z + (0.5 * s) * k2, j + 1)
+        k4 = self._field(z + s * k3, j + 2 if end else j + 1)
+        return z + (s / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+    def _events(self, z, j):
+        """The event functions at z (positive: the event has happened), forces row j."""
+        T = self._tensions(z, j) if self.taut.any() else None
+        q = np.empty(2)
+        for i, (pi_, li) in enumerate(((Z.p1, self.L[0]), (Z.p2, self.L[1]))):
+            if self.taut[i]:
+                q[i] = -T[i]
+            else:
+                q[i] = math.sqrt(float(np.dot(z[pi_] - z[Z.p], z[pi_] - z[Z.p]))) / li - (1.0 + EVENT_TOL)
+        return q
+
+    def _locate(self, z, rem, j, start, i, q_end):
+        """The root in (0, rem] of event i along the rest of the plant step from z: (s, the state
+        there), on the far side of the root.  The events see the step's inside forces (row j + 1)."""
+        a, fa = 0.0, float(self._events(z, j + 1)[i])
+        if fa > 0:  # already past (a slack cable stretched): the event is at the start
+            return 0.0, z
+        b, fb, zb = rem, float(q_end), None
+        side = 0
+        for _ in range(LOCATE_ITERATIONS):
+            if b - a <= LOCATE_TOL * self.h:
+                break
+            c = b - fb * (b - a) / (fb - fa)
+            if not (a < c < b):
+                c = 0.5 * (a + b)
+            zc = self._partial(z, c, j, start, False)
+            fc = float(self._events(zc, j + 1)[i])
+            if fc > 0:
+                b, fb, zb = c, fc, zc
+                if side == 1:
+                    fa *= 0.5
+                side = 1
+            else:
+                a, fa = c, fc
+                if side == -1:
+                    fb *= 0.5
+                side = -1
+        return b, (zb if zb is not None else self._partial(z, b, j, start, b == rem))
+
+    def _select(self, z, j, t):
+        """The mode at z (step 1.): release taut cables with negative tensions; the tensions."""
+        while True:
+            T = self._tensions(z, j)
+            neg = [i for i in (0, 1) if self.taut[i] and T[i] < 0]
+            if not neg:
+                return T
+            i = min(neg, key=lambda i: T[i])
+            self._release(i, t, z)
+
+    def _release(self, i, t, z):
+        self.taut[i] = 0.0
+        self.open[i] = [t, 0.0]
+
+    def _shortening(self, z):
+        for i, pi_ in ((0, Z.p1), (1, Z.p2)):
+            if self.open[i] is not None:
+                d = self.L[i] - math.sqrt(float(np.dot(z[pi_] - z[Z.p], z[pi_] - z[Z.p])))
+                self.open[i][1] = max(self.open[i][1], d)
+
+    def _close(self, i, t):
+        start, short = self.open[i]
+        self.intervals.append(SlackInterval(i + 1, start, t, short))
+        self.open[i] = None
+
+    def _impact(self, z, i, t, count):
+        """Cable i reaches its length at z (time t): the re-tightening rule of the module docstring."""
+        pi_, vi = (Z.p1, Z.v1) if i == 0 else (Z.p2, Z.v2)
+        z = z.copy()
+        r = z[pi_] - z[Z.p]
+        dist = math.sqrt(float(np.dot(r, r)))
+        n = r / dist
+        z[pi_] = z[Z.p] + self.L[i] * n
+        s = float(np.dot(n, z[vi] - z[Z.v]))
+        self._close(i, t)
+        both = self.taut.copy()
+        both[i] = 1.0
+        if s < self.stick_speed or count >= STICK_AFTER:
+            z, J = self.kernels.cable_impulse.unchecked(z, np.zeros(2), both, self.Pt)
+            self.taut = both
+            rule = "stick"
+        else:
+            target = np.zeros(2)
+            target[i] = -self.e * s
+            z_after, J = self.kernels.cable_impulse.unchecked(z, target, both, self.Pt)
+            other = 1 - i
+            if both[other] and J[other] < 0:  # the taut cable would push: it goes slack, cable i alone
+                self._release(other, t, z)
+                both[other] = 0.0
+                z_after, J = self.kernels.cable_impulse.unchecked(z, target, both, self.Pt)
+            z = z_after
+            self.taut = both
+            rule = "restitution"
+            if self.e > 0:  # separating at e s: slack again, a new interval
+                self._release(i, t, z)
+        self.retightenings.append(Retightening(i + 1, t, float(J[i]), s, rule))
+        return np.ascontiguousarray(z)
+
+    def _plant_step(self, k, sub, j, t0):
+        """Steps 2.-4. of the module docstring for the plant step from sample k's substep ``sub``."""
+        z, rem, count, start = self.z, self.h, 0, True
+        while True:
+            with np.errstate(all="ignore"):
+                z_end = self._partial(z, rem, j, start, True)
+                q = self._events(z_end, j + 1)
+            if not np.isfinite(z_end).all():
+                return self.stop(StatusCode.NON_FINITE, k, 0, _NOT_FINITE, z_end, substep=sub + 1)
+            hits = [i for i in (0, 1) if q[i] > 0]
+            if not hits:
+                z = z_end
+                break
+            with np.errstate(all="ignore"):
+                found = [(self._locate(z, rem, j, start, i, q[i]), i) for i in hits]
+            (s, z_s), i = min(found, key=lambda f: (f[0][0], f[1]))
+            t = t0 + (self.h - rem) + s
+            rem = rem - s
+            start = start and s == 0.0
+            self._shortening(z_s)
+            count += 1
+            if count > MAX_EVENTS:
+                return self._stop(StatusCode.SLACK_CABLE, k, (
+                    f"more than {MAX_EVENTS} cable events in one plant step at t = {t:.9g} s: the impacts "
+                    "accumulate faster than the stick rule (Plant.stick_speed) resolves them"))
+            if self.taut[i]:
+                self._release(i, t, z_s)
+                z = z_s
+            else:
+                z = self._impact(z_s, i, t, count)
+            self._select(z, j if start else (j + 2 if rem <= 0.0 else j + 1), t)
+            if rem <= 0.0:
+                break
+        with np.errstate(all="ignore"):
+            self.z = np.ascontiguousarray(project_cables(z, self.Pt, self.taut))
+        self._shortening(self.z)
+        return None
