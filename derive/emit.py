@@ -29,7 +29,7 @@ RUNTIME = ROOT / "runtime"
 
 # the hand-written C, in the order it is copied into slungload_kernels.c (each file compiles on
 # its own against the generated header), and the header part copied into slungload_kernels.h
-RUNTIME_C = ("c/linalg.c", "c/domain.c", "c/composites.c", "c/stepper.c")
+RUNTIME_C = ("c/linalg.c", "c/domain.c", "c/composites.c", "c/stepper.c", "c/hybrid.c")
 RUNTIME_C_FIRST = ("c/lanes.c",)  # before the kernels: the helpers their lanes call
 RUNTIME_H = "c/slungload_runtime.h"
 RUNTIME_NUMPY = "numpy/slungload_runtime.py"

@@ -18,7 +18,8 @@ from dataclasses import dataclass
 
 from .symbols import ATT_INPUT, FORCES, GAINS, INPUT, JETS5, NU, PARAMS, STATE, ZBAR, Arg, X
 
-__all__ = ["Constant", "LAYOUT_ARGS", "R_BLOCKS", "STATUS", "SIM_OUTCOMES", "METHODS", "TOLERANCES", "layout", "constants"]
+__all__ = ["Constant", "LAYOUT_ARGS", "R_BLOCKS", "STATUS", "SIM_OUTCOMES", "METHODS", "TOLERANCES", "CABLE_EVENTS",
+           "HYBRID", "layout", "constants"]
 
 
 @dataclass(frozen=True)
@@ -75,6 +76,23 @@ TOLERANCES = (
 )
 
 
+# Hybrid cables (docs/math.md, "Slack cables"): the kinds of the cable events a run logs ...
+CABLE_EVENTS = (
+    Constant("EVENT_SLACK", 0, "a taut cable went slack: its tension crossed zero (or was negative at a step's start)"),
+    Constant("EVENT_TAUT", 1, "a slack cable snapped taut at its length: impulse by the restitution rule"),
+    Constant("EVENT_STICK", 2, "a slack cable snapped taut slower than the stick speed: plastic, held taut"),
+)
+# ... and the numbers of their event location and re-tightening rule
+HYBRID = (
+    Constant("EVENT_TOL", 1e-12, "a slack cable snaps taut at |p_i - p| = (1 + EVENT_TOL) l_i (one just released, "
+             "at l_i, does not)"),
+    Constant("LOCATE_TOL", 1e-13, "an event is located to a bracket of LOCATE_TOL times the plant step"),
+    Constant("LOCATE_ITERATIONS", 100, "at most this many Illinois iterations per located event"),
+    Constant("STICK_AFTER", 16, "after this many events in one plant step every re-tightening sticks"),
+    Constant("MAX_EVENTS", 64, "more events than this in one plant step stop the run"),
+)
+
+
 def layout() -> dict:
     """``{array: {"size": n, "blocks": [[name, start, size], ...]}}`` for every published array."""
     out = {prefix: {"size": arg.size, "blocks": [list(b) for b in arg.blocks]} for prefix, arg in LAYOUT_ARGS}
@@ -88,7 +106,7 @@ def constants() -> dict:
         return {c.name: {"value": c.value, "doc": c.doc} for c in items}
 
     return {"status": table(STATUS), "sim_outcomes": table(SIM_OUTCOMES), "methods": table(METHODS),
-            "tolerances": table(TOLERANCES)}
+            "tolerances": table(TOLERANCES), "cable_events": table(CABLE_EVENTS), "hybrid": table(HYBRID)}
 
 
 def _layout_rows(prefix: str) -> list[tuple[str, str, str]]:
@@ -113,6 +131,8 @@ def c_defines() -> list[tuple[str, str, str]]:
     rows += [(f"SLUNGLOAD_SIM_{c.name}", str(c.value), c.doc) for c in SIM_OUTCOMES]
     rows += [(f"SLUNGLOAD_{c.name}", str(c.value), c.doc) for c in METHODS]
     rows += [(f"SLUNGLOAD_{c.name}", repr(c.value), c.doc) for c in TOLERANCES]
+    rows += [(f"SLUNGLOAD_{c.name}", str(c.value), c.doc) for c in CABLE_EVENTS]
+    rows += [(f"SLUNGLOAD_HYBRID_{c.name}", repr(c.value), c.doc) for c in HYBRID]
     return rows
 
 

@@ -14,7 +14,7 @@ from __future__ import annotations
 from .artifacts import manifest
 
 __all__ = ["Layout", "Z", "ZBAR", "U", "NU", "X", "P", "GAINS", "JETS", "V", "F", "JETS_WIDTH",
-           "ATTITUDE_JETS_WIDTH", "STATUS", "SIM_OUTCOMES", "METHODS", "TOLERANCES"]
+           "ATTITUDE_JETS_WIDTH", "STATUS", "SIM_OUTCOMES", "METHODS", "TOLERANCES", "CABLE_EVENTS", "HYBRID"]
 
 
 class Layout:
@@ -46,3 +46,5 @@ STATUS = {name: c["value"] for name, c in _constants["status"].items()}  # kerne
 SIM_OUTCOMES = {name: c["value"] for name, c in _constants["sim_outcomes"].items()}  # the C steppers
 METHODS = {name.lower(): c["value"] for name, c in _constants["methods"].items()}  # "euler", "rk4"
 TOLERANCES = {name: c["value"] for name, c in _constants["tolerances"].items()}
+CABLE_EVENTS = {name: c["value"] for name, c in _constants["cable_events"].items()}  # hybrid cables' event kinds
+HYBRID = {name: c["value"] for name, c in _constants["hybrid"].items()}  # their location and re-tightening rule

@@ -102,6 +102,57 @@ int slungload_simulate_attitude(long n_steps, double dt, int method, const doubl
                                 double *zbar, double *v, double *u_cl, double *r_star, double *T, long *n_valid,
                                 slungload_stop *stop);
 
+/* Hybrid cables (docs/math.md, "Slack cables"): the re-tightening rule.
+ *   restitution   e in [0, 1]: the separation speed after a re-tightening is e times the closing speed
+ *   stick_speed   [m/s] >= 0: a re-tightening slower than this is plastic and held taut (with the other
+ *                 cable if it is taut): the rule that ends accumulating impacts
+ *   refuse_slack  1: a sample with a slack cable stops the run (SLUNGLOAD_SIM_LEFT_DOMAIN, reason
+ *                 SLUNGLOAD_OFF_MANIFOLD): the controller refuses states off the manifold; 0: it acts
+ *                 on their projection */
+typedef struct {
+    double restitution;
+    double stick_speed;
+    int refuse_slack;
+} slungload_cables;
+
+/* One event of a hybrid run's cable log.
+ *   t           when [s], located inside the plant step
+ *   cable       1 or 2
+ *   kind        SLUNGLOAD_EVENT_SLACK (went slack), SLUNGLOAD_EVENT_TAUT (snapped taut, restitution rule) or
+ *               SLUNGLOAD_EVENT_STICK (snapped taut slower than the stick speed)
+ *   impulse     [N s] along the cable (taut and stick events)
+ *   speed       the closing speed n_i.(v_i - v) before [m/s] (taut and stick events)
+ *   shortening  the most |p_i - p| fell below l_i in the slack interval this event ends [m] */
+typedef struct {
+    double t;
+    int cable;
+    int kind;
+    double impulse;
+    double speed;
+    double shortening;
+} slungload_cable_event;
+
+/* slungload_simulate_hybrid: the fully actuated law, sampled (plant->substeps = m >= 1), on our model
+ * with slack-capable cables: each plant step locates the events inside it (a taut cable's tension
+ * crossing zero, a slack cable reaching its length) and applies them (slack; an impulse by the rule of
+ * `cables`).  The algorithm and the rule: slungload_codegen/sim/hybrid.py, which this function mirrors.
+ *   plant    as for slungload_simulate_plant (not NULL)
+ *   z, u, T  the samples as for slungload_simulate (T: the tensions of the sample's cable mode, 0 on a
+ *            slack cable); saturated (n_steps + 1); taut (n_steps + 1) x 2: the cable modes (1 taut)
+ *   events   the cable log, max_events entries; *n_events: how many events the run had (more than
+ *            max_events: the log holds the first max_events, run again with a larger one)
+ *   open_shortening  (2): the most each cable still slack at the end has shortened in its interval
+ *   stop     as for slungload_simulate; stage 1: the measured state failed its check (state holds it)
+ * Stops where the measured state cannot be controlled, with SLUNGLOAD_SIM_SLACK_CABLE after more than
+ * SLUNGLOAD_HYBRID_MAX_EVENTS events in one plant step (substep names it), SLUNGLOAD_SIM_NON_FINITE,
+ * or SLUNGLOAD_SIM_BAD_ARGUMENT.  No allocation; thread-safe. */
+int slungload_simulate_hybrid(long n_steps, double dt, int method, const double *z0, const double *jets,
+                              long jets_width, const double *P, const double *gains, const slungload_plant *plant,
+                              const slungload_cables *cables, double *z, double *u, double *T,
+                              unsigned char *saturated, unsigned char *taut, slungload_cable_event *events,
+                              long max_events, long *n_events, double *open_shortening, long *n_valid,
+                              slungload_stop *stop);
+
 /* Internal helpers shared by the runtime files (not a stable API). */
 int slungload_all_finite(const double *a, int n);
 void slungload_fill_nan(double *a, int n);

@@ -18,7 +18,7 @@ from ..layout import METHODS, SIM_OUTCOMES, STATUS, ZBAR, U, V, Z
 from ..layout import P as P_
 from . import capi
 
-__all__ = ["CStop", "CPlant", "STRUCTS", "loads", "load", "kernel_impl", "kernel_point", "kernel_checked", "domain_ok", "state_ok", "run",
+__all__ = ["CStop", "CPlant", "CCables", "CCableEvent", "run_hybrid", "STRUCTS", "loads", "load", "kernel_impl", "kernel_point", "kernel_checked", "domain_ok", "state_ok", "run",
            "run_into", "BAD_ARGUMENT"]
 
 BAD_ARGUMENT = SIM_OUTCOMES["BAD_ARGUMENT"]
@@ -29,6 +29,8 @@ _HEADER = capi.header_text(str(generated_dir() / "slungload_kernels.h"))
 STRUCTS = capi.structs(_HEADER)
 CStop = STRUCTS["slungload_stop"]  #: ctypes mirror of slungload_stop
 CPlant = STRUCTS["slungload_plant"]  #: ctypes mirror of slungload_plant
+CCables = STRUCTS["slungload_cables"]  #: ctypes mirror of slungload_cables
+CCableEvent = STRUCTS["slungload_cable_event"]  #: ctypes mirror of slungload_cable_event
 
 
 def loads(path: str) -> bool:
@@ -213,6 +215,37 @@ def run(lib, stepper: str, z0, jets, P, G, n_steps: int, dt: float, method: str,
     _check(code, f"the {stepper} C stepper")
     out.update(T=T, n_valid=int(nv.value), code=code, stop=stop)
     return out
+
+
+def run_hybrid(lib, z0, jets, P, G, n_steps: int, dt: float, method: str, plant, substeps: int,
+               refuse_slack: bool, max_events: int = 1024) -> dict:
+    """One run of slungload_simulate_hybrid (``plant`` a Plant with ``cables="hybrid"``): the samples,
+    the cable modes ``taut`` (n, 2), the cable log ``events`` as tuples ``(t, cable, kind, impulse,
+    speed, shortening)``, ``open_shortening``, ``n_valid``, the outcome ``code`` and the ``stop``.
+    A log longer than ``max_events`` runs again with room for all of it."""
+    n = n_steps + 1
+    z0 = np.ascontiguousarray(z0, dtype=np.float64)
+    c_plant, keep = _plant_struct(plant, P, n_steps, dt, substeps)
+    cables = CCables(float(plant.restitution), float(plant.stick_speed), int(bool(refuse_slack)))
+    while True:
+        z, u, T = np.empty((n, Z.size)), np.empty((n, U.size)), np.empty((n, 2))
+        sat, taut = np.zeros(n, dtype=np.uint8), np.zeros((n, 2), dtype=np.uint8)
+        events, n_events, short = (CCableEvent * max_events)(), ctypes.c_long(0), np.zeros(2)
+        nv, stop = ctypes.c_long(0), CStop()
+        code = lib.slungload_simulate_hybrid(n_steps, dt, METHODS[method], z0.ctypes.data, jets.ctypes.data,
+                                             jets.shape[-1], P.ctypes.data, G.ctypes.data, ctypes.byref(c_plant),
+                                             ctypes.byref(cables), z.ctypes.data, u.ctypes.data, T.ctypes.data,
+                                             sat.ctypes.data, taut.ctypes.data, events, max_events,
+                                             ctypes.byref(n_events), short.ctypes.data, ctypes.byref(nv),
+                                             ctypes.byref(stop))
+        _check(code, "slungload_simulate_hybrid")
+        if n_events.value <= max_events:
+            break
+        max_events = int(n_events.value)
+    del keep
+    log = [(e.t, e.cable, e.kind, e.impulse, e.speed, e.shortening) for e in events[: n_events.value]]
+    return {"z": z, "u": u, "T": T, "saturated": sat, "taut": taut, "events": log, "open_shortening": short,
+            "n_valid": int(nv.value), "code": code, "stop": stop}
 
 
 def _plant_struct(plant, model_P, n_steps, dt, substeps: int = 0):

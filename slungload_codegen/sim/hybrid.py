@@ -43,21 +43,19 @@ import numpy as np
 
 from ..errors import DomainError
 from ..kernels.validate import project, state_violation
-from ..layout import STATUS, U, Z
+from ..layout import CABLE_EVENTS, HYBRID, STATUS, U, Z
 from ..layout import P as P_
 from .model_plant import ModelPlant
 from .results import force_result
 from .slack import Retightening, SlackInterval
 from .status import StatusCode, outcome, stop_status
 
-__all__ = ["HybridModelPlant", "project_cables", "EVENT_TOL", "LOCATE_TOL", "LOCATE_ITERATIONS", "STICK_AFTER",
-           "MAX_EVENTS"]
+__all__ = ["HybridModelPlant", "project_cables", "from_events", "c_hybrid_status"]
 
-EVENT_TOL = 1e-12  #: a slack cable snaps taut at |p_i − p| = (1 + EVENT_TOL) l_i (a released cable, at l_i, does not)
-LOCATE_TOL = 1e-13  #: the events' location: the bracket's width relative to the plant step
-LOCATE_ITERATIONS = 100  #: at most this many Illinois iterations per event
-STICK_AFTER = 16  #: after this many events in one plant step every re-tightening sticks
-MAX_EVENTS = 64  #: more events than this in one plant step stop the run
+# the numbers of the location and of the rule (derive/layout.py, shared with runtime/c/hybrid.c)
+EVENT_TOL, LOCATE_TOL = HYBRID["EVENT_TOL"], HYBRID["LOCATE_TOL"]
+LOCATE_ITERATIONS, STICK_AFTER, MAX_EVENTS = HYBRID["LOCATE_ITERATIONS"], HYBRID["STICK_AFTER"], HYBRID["MAX_EVENTS"]
+_SLACK, _TAUT, _STICK = CABLE_EVENTS["EVENT_SLACK"], CABLE_EVENTS["EVENT_TAUT"], CABLE_EVENTS["EVENT_STICK"]
 
 _OK, _OUTSIDE_DOMAIN, _NOT_FINITE = STATUS["OK"], STATUS["OUTSIDE_DOMAIN"], STATUS["NOT_FINITE"]
 _ZERO_F = np.zeros(9)
@@ -95,8 +93,8 @@ class HybridModelPlant(ModelPlant):
         self.e, self.stick_speed = float(plant.restitution), float(plant.stick_speed)
         self.L = np.array([Pt[P_.l1], Pt[P_.l2]], dtype=float)
         self.taut = np.ones(2)
-        self.open = [None, None]  # per cable: [start, max shortening] of its current slack interval
-        self.intervals, self.retightenings = [], []
+        self.short = [0.0, 0.0]  # per slack cable: the most it has shortened in its current interval
+        self.events = []  # the cable events: (t, cable, kind, impulse, closing speed, shortening), as C logs them
 
     # --- the loop's protocol ----------------------------------------------------------------
     def check(self, k):
@@ -110,19 +108,12 @@ class HybridModelPlant(ModelPlant):
             z_meas = z
         else:
             if self.refuses and not self.taut.all():
-                return None, self._stop(StatusCode.LEFT_DOMAIN, k, (
-                    f"cable {1 + int(np.argmin(self.taut))} is slack: the state is off the manifold, and this "
-                    "controller refuses such states (off_manifold='refuse'): build it with off_manifold='project' "
-                    "to act on their projection"))
+                return None, self._stop(StatusCode.LEFT_DOMAIN, k, refused_message(self.taut))
             with np.errstate(all="ignore"):
                 z_meas = np.ascontiguousarray(project(z if self.noise is None else z + self.noise[k], self.P))
-        if not np.isfinite(z_meas).all():
-            return None, self.stop(outcome(_NOT_FINITE), k, 0, _NOT_FINITE, z)
-        if not self.kernels.state_ok(z_meas, self.P):
-            with np.errstate(all="ignore"):
-                msg = state_violation(z_meas, self.P)
-            return None, self.stop(outcome(_OUTSIDE_DOMAIN), k, 0, _OUTSIDE_DOMAIN, z,
-                                   detail=f"the measured state (projected onto the manifold): {msg or 'outside Z~'}")
+        if not (np.isfinite(z_meas).all() and self.kernels.state_ok(z_meas, self.P)):
+            code = StatusCode.LEFT_DOMAIN if np.isfinite(z_meas).all() else StatusCode.NON_FINITE
+            return None, self._stop(code, k, measured_message(z_meas, self.P))
         return z_meas, None
 
     def hold(self, k, record):
@@ -156,18 +147,14 @@ class HybridModelPlant(ModelPlant):
         """The run's result: the samples, ``x = g`` of their projections, the slack intervals (an
         interval still open at the end has ``end`` None) and the re-tightenings."""
         z = samples.column(0, Z.size)
-        intervals = list(self.intervals)
-        for i in (0, 1):
-            if self.open[i] is not None:
-                intervals.append(SlackInterval(i + 1, self.open[i][0], None, self.open[i][1]))
-        intervals.sort(key=lambda s: (s.start, s.cable))
+        intervals, retightenings = from_events(self.events, self.short)
         with np.errstate(all="ignore"):
             x = (self.kernels.state_transform(project(z, self.Pt), self.Pt) if len(z) else np.zeros((0, 16)))
         saturated = np.array([r[3] for r in samples.rows], dtype=bool)
         return force_result(z, samples.column(1, U.size), samples.column(2, 2), x, samples.status,
                             method=self.method, dt=self.dt, wall_time=wall, saturated=saturated,
                             control_rate=control_rate, substeps=self.substeps, slack=intervals,
-                            retightenings=self.retightenings)
+                            retightenings=retightenings)
 
     def _stop(self, code, k, message):
         return stop_status(code, k, 0, _OK, None, None, self.P_words, self.dt, message=message)
@@ -245,51 +232,43 @@ class HybridModelPlant(ModelPlant):
 
     def _release(self, i, t, z):
         self.taut[i] = 0.0
-        self.open[i] = [t, 0.0]
+        self.short[i] = 0.0
+        self.events.append((t, i + 1, _SLACK, 0.0, 0.0, 0.0))
 
     def _shortening(self, z):
         for i, pi_ in ((0, Z.p1), (1, Z.p2)):
-            if self.open[i] is not None:
+            if not self.taut[i]:
                 d = self.L[i] - math.sqrt(float(np.dot(z[pi_] - z[Z.p], z[pi_] - z[Z.p])))
-                self.open[i][1] = max(self.open[i][1], d)
-
-    def _close(self, i, t):
-        start, short = self.open[i]
-        self.intervals.append(SlackInterval(i + 1, start, t, short))
-        self.open[i] = None
+                self.short[i] = max(self.short[i], d)
 
     def _impact(self, z, i, t, count):
         """Cable i reaches its length at z (time t): the re-tightening rule of the module docstring."""
         pi_, vi = (Z.p1, Z.v1) if i == 0 else (Z.p2, Z.v2)
         z = z.copy()
         r = z[pi_] - z[Z.p]
-        dist = math.sqrt(float(np.dot(r, r)))
-        n = r / dist
+        n = r / math.sqrt(float(np.dot(r, r)))
         z[pi_] = z[Z.p] + self.L[i] * n
         s = float(np.dot(n, z[vi] - z[Z.v]))
-        self._close(i, t)
+        short = self.short[i]
         both = self.taut.copy()
         both[i] = 1.0
+        target = np.zeros(2)
         if s < self.stick_speed or count >= STICK_AFTER:
-            z, J = self.kernels.cable_impulse.unchecked(z, np.zeros(2), both, self.Pt)
-            self.taut = both
-            rule = "stick"
+            kind = _STICK
         else:
-            target = np.zeros(2)
+            kind = _TAUT
             target[i] = -self.e * s
+        z_after, J = self.kernels.cable_impulse.unchecked(z, target, both, self.Pt)
+        other = 1 - i
+        if kind == _TAUT and both[other] and J[other] < 0:  # the taut cable would push: slack, cable i alone
+            self._release(other, t, z)
+            both[other] = 0.0
             z_after, J = self.kernels.cable_impulse.unchecked(z, target, both, self.Pt)
-            other = 1 - i
-            if both[other] and J[other] < 0:  # the taut cable would push: it goes slack, cable i alone
-                self._release(other, t, z)
-                both[other] = 0.0
-                z_after, J = self.kernels.cable_impulse.unchecked(z, target, both, self.Pt)
-            z = z_after
-            self.taut = both
-            rule = "restitution"
-            if self.e > 0:  # separating at e s: slack again, a new interval
-                self._release(i, t, z)
-        self.retightenings.append(Retightening(i + 1, t, float(J[i]), s, rule))
-        return np.ascontiguousarray(z)
+        self.taut = both
+        self.events.append((t, i + 1, kind, float(J[i]), s, short))
+        if kind == _TAUT and self.e > 0:  # separating at e s: slack again, a new interval
+            self._release(i, t, z_after)
+        return np.ascontiguousarray(z_after)
 
     def _plant_step(self, k, sub, j, t0):
         """Steps 2.-4. of the module docstring for the plant step from sample k's substep ``sub``."""
@@ -313,9 +292,7 @@ class HybridModelPlant(ModelPlant):
             self._shortening(z_s)
             count += 1
             if count > MAX_EVENTS:
-                return self._stop(StatusCode.SLACK_CABLE, k, (
-                    f"more than {MAX_EVENTS} cable events in one plant step at t = {t:.9g} s: the impacts "
-                    "accumulate faster than the stick rule (Plant.stick_speed) resolves them"))
+                return self._stop(StatusCode.SLACK_CABLE, k, events_message(t0))
             if self.taut[i]:
                 self._release(i, t, z_s)
                 z = z_s
@@ -328,3 +305,56 @@ class HybridModelPlant(ModelPlant):
             self.z = np.ascontiguousarray(project_cables(z, self.Pt, self.taut))
         self._shortening(self.z)
         return None
+
+
+def from_events(events, open_shortening) -> tuple[list, list]:
+    """``(intervals, retightenings)`` of a run's cable events ``(t, cable, kind, impulse, speed,
+    shortening)`` (the Python plant's or the C stepper's log), with ``open_shortening[i]`` the most
+    cable i had shortened in an interval still open at the end."""
+    start, intervals, retightenings = {}, [], []
+    for t, cable, kind, impulse, speed, short in events:
+        cable, kind = int(cable), int(kind)
+        if kind == _SLACK:
+            start[cable] = float(t)
+            continue
+        intervals.append(SlackInterval(cable, start.pop(cable), float(t), float(short)))
+        retightenings.append(Retightening(cable, float(t), float(impulse), float(speed),
+                                          "stick" if kind == _STICK else "restitution"))
+    for cable, t in start.items():
+        intervals.append(SlackInterval(cable, t, None, float(open_shortening[cable - 1])))
+    intervals.sort(key=lambda s: (s.start, s.cable))
+    return intervals, retightenings
+
+
+def refused_message(taut) -> str:
+    """Why a controller that refuses states off the manifold stops a hybrid run."""
+    return (f"cable {1 + int(np.argmin(taut))} is slack: the state is off the manifold, and this controller refuses "
+            "such states (off_manifold='refuse'): build it with off_manifold='project' to act on their projection")
+
+
+def measured_message(z_meas, P) -> str:
+    """Why the measured state (the true one, or its projection) cannot be controlled."""
+    with np.errstate(all="ignore"):
+        msg = state_violation(z_meas, P) if np.isfinite(z_meas).all() else "a value is not finite"
+    return f"the measured state (projected onto the manifold where a cable is slack or noisy): {msg}"
+
+
+def events_message(t0: float) -> str:
+    return (f"more than {MAX_EVENTS} cable events in the plant step from t = {t0:.9g} s: the impacts accumulate "
+            "faster than the stick rule (Plant.stick_speed) resolves them")
+
+
+def c_hybrid_status(code, stop, taut, P, Pt, dt: float, substeps: int):
+    """The Status of a C hybrid run (``slungload_simulate_hybrid``) from its outcome and stop record, as
+    :class:`HybridModelPlant` words it (``taut`` its (n, 2) cable modes at the samples; ``P`` the
+    controller's parameters, ``Pt`` the plant's)."""
+    k, stage, sub, reason = int(stop.step), int(stop.stage), int(stop.substep), int(stop.reason)
+    state = np.array(stop.state[: Z.size])
+    if code is StatusCode.SLACK_CABLE:
+        t0 = (k * substeps + sub - 1) * (dt / substeps)
+        return stop_status(code, k, 0, _OK, None, None, Pt, dt, message=events_message(t0))
+    if code is StatusCode.LEFT_DOMAIN and reason == STATUS["OFF_MANIFOLD"] and stage == 0:
+        return stop_status(code, k, 0, reason, None, None, Pt, dt, message=refused_message(taut[k]))
+    if stage == 1:
+        return stop_status(code, k, 0, reason, None, None, Pt, dt, message=measured_message(state, P))
+    return stop_status(code, k, 0, reason, state, None, Pt, dt, None, sub, substeps)

@@ -18,7 +18,8 @@ from ..kernels import clib
 from ..layout import SIM_OUTCOMES, Z
 from . import loop
 from .control import describe
-from .hybrid import HybridModelPlant
+from ..kernels.validate import project
+from .hybrid import HybridModelPlant, c_hybrid_status, from_events
 from .model_plant import AttitudeModelPlant, ModelPlant
 from .mujoco_engine import MujocoEngine
 from .plant import Plant
@@ -146,8 +147,23 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float | None = None, method: s
     z0 = initial_state(z0, spec, Pt)
     n = n_steps(t_final, dt)
     kernels = kernels_for(spec)
-    engine = "python" if hybrid else _engine(spec, kernels, engine)
+    engine = _hybrid_engine(spec, kernels, engine) if hybrid else _engine(spec, kernels, engine)
     settings = dict(method=method, dt=dt, control_rate=control_rate, substeps=substeps)
+    if hybrid and engine == "c":
+        jets = half_step_jets(spec, n, dt)
+        start = time.perf_counter()
+        out = clib.run_hybrid(kernels.lib, z0, jets, P, spec.G, n, dt, method, plant, substeps,
+                              spec.off_manifold == "refuse")
+        wall = time.perf_counter() - start
+        nv = out["n_valid"]
+        status = c_hybrid_status(_C_STATUS[out["code"]], out["stop"], out["taut"], P, Pt, dt, substeps)
+        intervals, retightenings = from_events(out["events"], out["open_shortening"])
+        z = out["z"][:nv]
+        with np.errstate(all="ignore"):
+            x = transformed(kernels, Pt, project(z, Pt))
+        return force_result(z, out["u"][:nv], out["T"][:nv], x, status, wall_time=wall,
+                            saturated=out["saturated"][:nv].astype(bool), slack=intervals,
+                            retightenings=retightenings, **settings)
     if engine == "c":
         jets = half_step_jets(spec, n, dt)  # refuses a trajectory that is not finite, before any step
         start = time.perf_counter()
@@ -184,8 +200,16 @@ def _check_hybrid(spec, substeps, engine) -> None:
                              "(Hz), e.g. control_rate=100; the plant locates the cable events between samples")
     if engine not in ENGINES:
         raise ParameterError(f"engine must be one of {ENGINES}; got {engine!r}")
-    if engine == "c":
-        raise ParameterError("hybrid cables run in the Python loop: engine must be 'auto' or 'python'")
+
+
+def _hybrid_engine(spec, kernels, engine: str) -> str:
+    """The hybrid cables' C stepper runs the paper's fully actuated law (the controller's
+    ``c_stepper`` "fully_actuated") on the C backend; anything else runs in the Python loop."""
+    has_c = spec.c_stepper == "fully_actuated" and kernels.lib is not None
+    if engine == "c" and not has_c:
+        raise ParameterError("engine='c' with hybrid cables needs the paper's force controller on the C backend "
+                             "(its C stepper); this one runs in the Python loop (engine='python' or 'auto')")
+    return "c" if engine in ("auto", "c") and has_c else "python"
 
 
 def _simulate_mujoco(ctrl, z0, t_final, dt, method, engine, plant, P, control_rate, substeps):
