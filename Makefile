@@ -81,3 +81,4 @@ study: $(STAMP)
 	$(PY) studies/control_rate.py docs/study
 	$(PY) studies/floquet.py docs/study
 	$(PY) studies/realistic_loop.py docs/study
+	$(PY) studies/hybrid_gusts.py docs/study

@@ -1,4 +1,4 @@
-"""Hybrid cables: the model of each cable mode, and the re-tightening impulse (docs/math.md, "Slack cables").
+"""Hybrid cables: the model of each cable mode, and the re-tightening impulse (SPEC §11).
 
 A cable is *taut* (its constraint |p_i − p| = l_i active, tension T_i >= 0) or *slack* (no force,
 |p_i − p| < l_i).  The four modes are one expression with the mode flags σ = (σ1, σ2) ∈ {0, 1}² as
@@ -29,7 +29,7 @@ from functools import cache
 import sympy as sp
 
 from .model import model
-from .symbols import E3, TAUT, TARGET, grav, m, u1, u2, f_load, f_veh1, f_veh2, v, v1, v2
+from .symbols import E3, TARGET, TAUT, f_load, f_veh1, f_veh2, grav, m, u1, u2, v, v1, v2
 
 __all__ = ["CableModes", "cable_modes"]
 

@@ -290,7 +290,7 @@ def all_kernels() -> tuple[KernelSpec, ...]:
         KernelSpec(
             "hybrid_tensions",
             "Cable tensions in the cable mode sigma (1: taut, 0: slack), under external forces f = (F, F1, F2).",
-            "docs/math.md, Slack cables (SPEC §2 restricted to the taut cables)",
+            "SPEC §11 (SPEC §2 restricted to the taut cables)",
             (z, u, FORCES, TAUT, P),
             (O("T", H.T, "tensions (T1, T2) [N]; 0 on a slack cable"),),
             notes="sigma = (1, 1) is forced_tensions.  A taut cable whose tension is negative goes slack",
@@ -298,7 +298,7 @@ def all_kernels() -> tuple[KernelSpec, ...]:
         KernelSpec(
             "hybrid_vector_field",
             "Vector field in the cable mode sigma: slack cables exert no force, taut ones keep |p_i - p| = l_i.",
-            "docs/math.md, Slack cables",
+            "SPEC §11",
             (z, u, FORCES, TAUT, P),
             (O("zdot", H.Z, "time derivative of z, in the order of z"),),
             intermediates=H.intermediates,
@@ -307,7 +307,7 @@ def all_kernels() -> tuple[KernelSpec, ...]:
         KernelSpec(
             "cable_impulse",
             "Impulses along the cables of sigma that take their rates of stretch n_i.(v_i - v) to the targets b.",
-            "docs/math.md, Slack cables (re-tightening)",
+            "SPEC §11 (re-tightening)",
             (z, TARGET, TAUT, P),
             (
                 O("z_after", H.z_after, "the state after the impulse (positions kept)"),

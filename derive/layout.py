@@ -76,7 +76,7 @@ TOLERANCES = (
 )
 
 
-# Hybrid cables (docs/math.md, "Slack cables"): the kinds of the cable events a run logs ...
+# Hybrid cables (SPEC §11): the kinds of the cable events a run logs ...
 CABLE_EVENTS = (
     Constant("EVENT_SLACK", 0, "a taut cable went slack: its tension crossed zero (or was negative at a step's start)"),
     Constant("EVENT_TAUT", 1, "a slack cable snapped taut at its length: impulse by the restitution rule"),

@@ -256,7 +256,7 @@ FORCES = _arg(
 )
 
 # ---------------------------------------------------------------------------
-# Hybrid cables (docs/math.md "Slack cables"): which cables are taut, and closing-speed targets
+# Hybrid cables (SPEC §11): which cables are taut, and closing-speed targets
 # ---------------------------------------------------------------------------
 sigma1, sigma2 = sp.symbols("sigma1 sigma2", real=True)
 TAUT = _arg(

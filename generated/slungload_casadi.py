@@ -5592,7 +5592,7 @@ def forced_vector_field(z, u, f, P):
 def hybrid_tensions(z, u, f, taut, P):
     """Cable tensions in the cable mode sigma (1: taut, 0: slack), under external forces f = (F, F1, F2).
 
-    docs/math.md, Slack cables (SPEC §2 restricted to the taut cables).  Returns T (2,).
+    SPEC §11 (SPEC §2 restricted to the taut cables).  Returns T (2,).
     """
     # Total ops: 104
     p_x = z[0]
@@ -5663,7 +5663,7 @@ def hybrid_tensions(z, u, f, taut, P):
 def hybrid_vector_field(z, u, f, taut, P):
     """Vector field in the cable mode sigma: slack cables exert no force, taut ones keep |p_i - p| = l_i.
 
-    docs/math.md, Slack cables.  Returns zdot (18,).
+    SPEC §11.  Returns zdot (18,).
     """
     # Total ops: 140
     p_x = z[0]
@@ -5749,7 +5749,7 @@ def hybrid_vector_field(z, u, f, taut, P):
 def cable_impulse(z, target, taut, P):
     """Impulses along the cables of sigma that take their rates of stretch n_i.(v_i - v) to the targets b.
 
-    docs/math.md, Slack cables (re-tightening).  Returns z_after (18,), J (2,).
+    SPEC §11 (re-tightening).  Returns z_after (18,), J (2,).
     """
     # Total ops: 95
     p_x = z[0]

@@ -16799,7 +16799,7 @@ struct slungload_loop {
 };
 
 /* the arguments every stepper shares; SLUNGLOAD_SIM_BAD_ARGUMENT when one is unusable */
-static int slungload_check_run(long n_steps, double dt, int method, long jets_width, long expected_width)
+int slungload_check_run(long n_steps, double dt, int method, long jets_width, long expected_width)
 {
     if (n_steps < 0 || !(dt > 0.0) || !isfinite(dt)) return SLUNGLOAD_SIM_BAD_ARGUMENT;
     if (method != SLUNGLOAD_EULER && method != SLUNGLOAD_RK4) return SLUNGLOAD_SIM_BAD_ARGUMENT;
@@ -16808,8 +16808,7 @@ static int slungload_check_run(long n_steps, double dt, int method, long jets_wi
 }
 
 /* the stop record: where (sample `step`, or RK4 stage 2..4 of the step from it), why, at which state */
-static void slungload_record_stop(slungload_stop *stop, long step, int stage, int reason, const double *state,
-                                  int width)
+void slungload_record_stop(slungload_stop *stop, long step, int stage, int reason, const double *state, int width)
 {
     int j;
     if (!stop) return;
@@ -16822,7 +16821,7 @@ static void slungload_record_stop(slungload_stop *stop, long step, int stage, in
 }
 
 /* the outcome of a check or kernel that failed at a state (outcome in slungload_codegen/sim/status.py) */
-static int slungload_sim_outcome(int kernel_status)
+int slungload_sim_outcome(int kernel_status)
 {
     if (kernel_status == SLUNGLOAD_NOT_FINITE) return SLUNGLOAD_SIM_NON_FINITE;
     if (kernel_status == SLUNGLOAD_ATTITUDE_UNDEFINED) return SLUNGLOAD_SIM_ATTITUDE_UNDEFINED;
@@ -16959,7 +16958,7 @@ static int slungload_run(const slungload_loop *L, long n_steps, double dt, int m
 /* ---- the fully actuated law on a (perturbable) plant -------------------------------------------- */
 
 /* u_i <- u_i * min(1, limit_i/|u_i|); returns 1 if either vehicle was limited */
-static int slungload_limit_thrust(double *u, const slungload_plant *plant)
+int slungload_limit_thrust(double *u, const slungload_plant *plant)
 {
     int i, j, active = 0;
     if (!plant) return 0;
@@ -17179,11 +17178,11 @@ int slungload_simulate_attitude(long n_steps, double dt, int method, const doubl
 /* ===========================================================================
  * Copied verbatim from runtime/c/hybrid.c (hand-written; edit it there).
  * ========================================================================= */
-/* Hybrid cables in C (docs/math.md, "Slack cables"): the fully actuated law, sampled, on our model
+/* Hybrid cables in C (SPEC sec. 11): the fully actuated law, sampled, on our model
  * with slack-capable cables; events located inside the plant steps, an impulse at each
  * re-tightening.  The C twin of slungload_codegen/sim/hybrid.py, step for step (the two agree to
  * 1e-12; read that module's docstring for the algorithm and the rule).  Hand-written; the emitter
- * copies it verbatim into generated/slungload_kernels.c after stepper.c, whose helpers it uses. */
+ * copies it verbatim into generated/slungload_kernels.c; it shares stepper.c's helpers through the header. */
 #include "slungload_kernels.h"
 
 #include <math.h>
@@ -17197,16 +17196,15 @@ typedef struct {
     double h, L[2];
     double u[SLUNGLOAD_U_SIZE + 1]; /* the held input (and its limited flag) */
     double taut[2];                 /* the mode: 1 taut, 0 slack */
+    double no_forces[SLUNGLOAD_F_SIZE]; /* the forces row of a plant without external forces */
     double shortening[2];           /* per slack cable: the most it has shortened in its interval */
     slungload_cable_event *events;
     long max_events, n_events;
 } slungload_hybrid;
 
-static const double slungload_no_forces[SLUNGLOAD_F_SIZE] = {0.0};
-
 static const double *slungload_hy_forces(const slungload_hybrid *H, long row)
 {
-    return H->forces ? H->forces + SLUNGLOAD_F_SIZE * row : slungload_no_forces;
+    return H->forces ? H->forces + SLUNGLOAD_F_SIZE * row : H->no_forces;
 }
 
 static void slungload_hy_field(const slungload_hybrid *H, const double *z, long row, double *zdot)
@@ -17219,13 +17217,12 @@ static void slungload_hy_tensions(const slungload_hybrid *H, const double *z, lo
     slungload_hybrid_tensions(z, H->u, slungload_hy_forces(H, row), H->taut, H->Pt, T);
 }
 
-/* a step of s from z: stage forces row j at the plant step's start, j + 1 inside, j + 2 at its end */
-static void slungload_hy_partial(const slungload_hybrid *H, const double *z, double s, long j, int start, int end,
-                                 double *out)
+/* a step of s from z in the current mode, with the forces of the plant step's middle (row j + 1) */
+static void slungload_hy_partial(const slungload_hybrid *H, const double *z, double s, long j, double *out)
 {
     double k1[SLUNGLOAD_Z_SIZE], k2[SLUNGLOAD_Z_SIZE], k3[SLUNGLOAD_Z_SIZE], k4[SLUNGLOAD_Z_SIZE], zs[SLUNGLOAD_Z_SIZE];
     int i;
-    slungload_hy_field(H, z, start ? j : j + 1, k1);
+    slungload_hy_field(H, z, j + 1, k1);
     if (H->method == SLUNGLOAD_EULER) {
         for (i = 0; i < SLUNGLOAD_Z_SIZE; ++i) out[i] = z[i] + s * k1[i];
         return;
@@ -17235,7 +17232,7 @@ static void slungload_hy_partial(const slungload_hybrid *H, const double *z, dou
     for (i = 0; i < SLUNGLOAD_Z_SIZE; ++i) zs[i] = z[i] + (0.5 * s) * k2[i];
     slungload_hy_field(H, zs, j + 1, k3);
     for (i = 0; i < SLUNGLOAD_Z_SIZE; ++i) zs[i] = z[i] + s * k3[i];
-    slungload_hy_field(H, zs, end ? j + 2 : j + 1, k4);
+    slungload_hy_field(H, zs, j + 1, k4);
     for (i = 0; i < SLUNGLOAD_Z_SIZE; ++i) out[i] = z[i] + (s / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
 }
 
@@ -17303,7 +17300,7 @@ static void slungload_hy_select(slungload_hybrid *H, const double *z, long row, 
 }
 
 /* the root in (0, rem] of event i along the rest of the plant step from z; zb: the state there */
-static double slungload_hy_locate(const slungload_hybrid *H, const double *z, double rem, long j, int start, int i,
+static double slungload_hy_locate(const slungload_hybrid *H, const double *z, double rem, long j, int i,
                                   double q_end, double *zb)
 {
     double q[2], a = 0.0, fa, b = rem, fb = q_end, zc[SLUNGLOAD_Z_SIZE];
@@ -17319,7 +17316,7 @@ static double slungload_hy_locate(const slungload_hybrid *H, const double *z, do
         if (b - a <= SLUNGLOAD_HYBRID_LOCATE_TOL * H->h) break;
         c = b - fb * (b - a) / (fb - fa);
         if (!(a < c && c < b)) c = 0.5 * (a + b);
-        slungload_hy_partial(H, z, c, j, start, 0, zc);
+        slungload_hy_partial(H, z, c, j, zc);
         slungload_hy_events(H, zc, j + 1, q);
         fc = q[i];
         if (fc > 0.0) {
@@ -17336,7 +17333,7 @@ static double slungload_hy_locate(const slungload_hybrid *H, const double *z, do
             side = -1;
         }
     }
-    if (!have_b) slungload_hy_partial(H, z, b, j, start, b == rem, zb);
+    if (!have_b) slungload_hy_partial(H, z, b, j, zb);
     return b;
 }
 
@@ -17397,18 +17394,18 @@ static void slungload_project_cables(const double *z, const double *P, const dou
     }
 }
 
-/* one plant step of h from z (in place), forces rows j, j+1, j+2, starting at t0: SLUNGLOAD_SIM_COMPLETED,
+/* one plant step of h from z (in place), forces row j + 1 (its middle), starting at t0: SLUNGLOAD_SIM_COMPLETED,
  * SLUNGLOAD_SIM_NON_FINITE or SLUNGLOAD_SIM_SLACK_CABLE (more than MAX_EVENTS events) */
 static int slungload_hy_plant_step(slungload_hybrid *H, double *z, long j, double t0)
 {
     double zc[SLUNGLOAD_Z_SIZE], zend[SLUNGLOAD_Z_SIZE], zs[SLUNGLOAD_Z_SIZE], zloc[SLUNGLOAD_Z_SIZE], q[2], T[2];
     double rem = H->h;
-    int count = 0, start = 1, k;
+    int count = 0, k;
     for (k = 0; k < SLUNGLOAD_Z_SIZE; ++k) zc[k] = z[k];
     for (;;) {
         double s = 0.0, t;
         int i, best = -1;
-        slungload_hy_partial(H, zc, rem, j, start, 1, zend);
+        slungload_hy_partial(H, zc, rem, j, zend);
         slungload_hy_events(H, zend, j + 1, q);
         if (!slungload_all_finite(zend, SLUNGLOAD_Z_SIZE)) return SLUNGLOAD_SIM_NON_FINITE;
         if (!(q[0] > 0.0) && !(q[1] > 0.0)) {
@@ -17418,7 +17415,7 @@ static int slungload_hy_plant_step(slungload_hybrid *H, double *z, long j, doubl
         for (i = 0; i < 2; ++i) {
             double si;
             if (!(q[i] > 0.0)) continue;
-            si = slungload_hy_locate(H, zc, rem, j, start, i, q[i], zloc);
+            si = slungload_hy_locate(H, zc, rem, j, i, q[i], zloc);
             if (best < 0 || si < s) {
                 best = i;
                 s = si;
@@ -17427,7 +17424,6 @@ static int slungload_hy_plant_step(slungload_hybrid *H, double *z, long j, doubl
         }
         t = t0 + (H->h - rem) + s;
         rem = rem - s;
-        start = start && s == 0.0;
         slungload_hy_shortening(H, zs);
         count++;
         if (count > SLUNGLOAD_HYBRID_MAX_EVENTS) return SLUNGLOAD_SIM_SLACK_CABLE;
@@ -17436,7 +17432,7 @@ static int slungload_hy_plant_step(slungload_hybrid *H, double *z, long j, doubl
         else
             slungload_hy_impact(H, zs, best, t, count);
         for (k = 0; k < SLUNGLOAD_Z_SIZE; ++k) zc[k] = zs[k];
-        slungload_hy_select(H, zc, start ? j : (rem <= 0.0 ? j + 2 : j + 1), t, T);
+        slungload_hy_select(H, zc, j + 1, t, T);
         if (rem <= 0.0) break;
     }
     slungload_project_cables(zc, H->Pt, H->taut, z);
@@ -17489,6 +17485,7 @@ int slungload_simulate_hybrid(long n_steps, double dt, int method, const double 
     H.L[0] = H.Pt[SLUNGLOAD_P_L1];
     H.L[1] = H.Pt[SLUNGLOAD_P_L2];
     H.taut[0] = H.taut[1] = 1.0;
+    for (j = 0; j < SLUNGLOAD_F_SIZE; ++j) H.no_forces[j] = 0.0;
     H.shortening[0] = H.shortening[1] = 0.0;
     H.events = events;
     H.max_events = max_events;
@@ -17536,7 +17533,7 @@ int slungload_simulate_hybrid(long n_steps, double dt, int method, const double 
             slungload_hy_stop(stop, k, 0, 0, SLUNGLOAD_NOT_FINITE, zk);
             break;
         }
-        slungload_hy_select(&H, zk, 2 * k * m, (double)k * dt, T + 2 * k);
+        slungload_hy_select(&H, zk, 2 * k * m, (double)k * dt, T + 2 * k); /* the forces at the sample */
         taut[2 * k] = (unsigned char)(H.taut[0] != 0.0);
         taut[2 * k + 1] = (unsigned char)(H.taut[1] != 0.0);
         if (!slungload_all_finite(T + 2 * k, 2)) {
@@ -17553,7 +17550,7 @@ int slungload_simulate_hybrid(long n_steps, double dt, int method, const double 
             const long row = 2 * (k * m + sub);
             const double t0 = (double)(k * m + sub) * H.h;
             double Ts[2];
-            if (sub) slungload_hy_select(&H, zk + SLUNGLOAD_Z_SIZE, row, t0, Ts);
+            slungload_hy_select(&H, zk + SLUNGLOAD_Z_SIZE, row + 1, t0, Ts);
             s = slungload_hy_plant_step(&H, zk + SLUNGLOAD_Z_SIZE, row, t0);
             if (s != SLUNGLOAD_SIM_COMPLETED) {
                 status = s;

@@ -1983,7 +1983,7 @@ int slungload_forced_vector_field_checked(const double *z, const double *u, cons
 long slungload_forced_vector_field_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *P, long P_stride, double *zdot);
 
 /* hybrid_tensions: Cable tensions in the cable mode sigma (1: taut, 0: slack), under external forces f = (F, F1, F2).
- * docs/math.md, Slack cables (SPEC sec. 2 restricted to the taut cables). sigma = (1, 1) is forced_tensions.  A taut cable whose tension is negative goes slack
+ * SPEC sec. 11 (SPEC sec. 2 restricted to the taut cables). sigma = (1, 1) is forced_tensions.  A taut cable whose tension is negative goes slack
  *
  * z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
  *     [0] load position p, x component [m]
@@ -2051,7 +2051,7 @@ int slungload_hybrid_tensions_checked(const double *z, const double *u, const do
 long slungload_hybrid_tensions_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *T);
 
 /* hybrid_vector_field: Vector field in the cable mode sigma: slack cables exert no force, taut ones keep |p_i - p| = l_i.
- * docs/math.md, Slack cables. sigma = (1, 1) is forced_vector_field; (0, 0) is free flight
+ * SPEC sec. 11. sigma = (1, 1) is forced_vector_field; (0, 0) is free flight
  *
  * z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
  *     [0] load position p, x component [m]
@@ -2119,7 +2119,7 @@ int slungload_hybrid_vector_field_checked(const double *z, const double *u, cons
 long slungload_hybrid_vector_field_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *zdot);
 
 /* cable_impulse: Impulses along the cables of sigma that take their rates of stretch n_i.(v_i - v) to the targets b.
- * docs/math.md, Slack cables (re-tightening). Momentum conserving; b_i = 0 is inelastic, b_i = -e n_i.(v_i - v) restitution e
+ * SPEC sec. 11 (re-tightening). Momentum conserving; b_i = 0 is inelastic, b_i = -e n_i.(v_i - v) restitution e
  *
  * z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
  *     [0] load position p, x component [m]
@@ -2279,7 +2279,7 @@ int slungload_simulate_attitude(long n_steps, double dt, int method, const doubl
                                 double *zbar, double *v, double *u_cl, double *r_star, double *T, long *n_valid,
                                 slungload_stop *stop);
 
-/* Hybrid cables (docs/math.md, "Slack cables"): the re-tightening rule.
+/* Hybrid cables (SPEC sec. 11): the re-tightening rule.
  *   restitution   e in [0, 1]: the separation speed after a re-tightening is e times the closing speed
  *   stick_speed   [m/s] >= 0: a re-tightening slower than this is plastic and held taut (with the other
  *                 cable if it is taut): the rule that ends accumulating impacts
@@ -2333,6 +2333,12 @@ int slungload_simulate_hybrid(long n_steps, double dt, int method, const double 
 /* Internal helpers shared by the runtime files (not a stable API). */
 int slungload_all_finite(const double *a, int n);
 void slungload_fill_nan(double *a, int n);
+/* the steppers' (runtime/c/stepper.c): the shared argument checks, the stop record, the outcome of a
+ * failed check, the thrust limit (1 where it was active) */
+int slungload_check_run(long n_steps, double dt, int method, long jets_width, long expected_width);
+void slungload_record_stop(slungload_stop *stop, long step, int stage, int reason, const double *state, int width);
+int slungload_sim_outcome(int kernel_status);
+int slungload_limit_thrust(double *u, const slungload_plant *plant);
 
 /* Batches (slungload_NAME_batch, ..._batch_checked) evaluate SLUNGLOAD_LANES points at a time,
  * vectorized across the points, where the compiler and the CPU allow it: GCC or Clang on x86-64,

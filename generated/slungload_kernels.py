@@ -8285,7 +8285,7 @@ def forced_vector_field(z, u, f, P):
 def hybrid_tensions(z, u, f, taut, P):
     """Cable tensions in the cable mode sigma (1: taut, 0: slack), under external forces f = (F, F1, F2).
 
-    docs/math.md, Slack cables (SPEC §2 restricted to the taut cables). sigma = (1, 1) is forced_tensions.  A taut cable whose tension is negative goes slack
+    SPEC §11 (SPEC §2 restricted to the taut cables). sigma = (1, 1) is forced_tensions.  A taut cable whose tension is negative goes slack
 
     Inputs:
     z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
@@ -8422,7 +8422,7 @@ def hybrid_tensions(z, u, f, taut, P):
 def hybrid_vector_field(z, u, f, taut, P):
     """Vector field in the cable mode sigma: slack cables exert no force, taut ones keep |p_i - p| = l_i.
 
-    docs/math.md, Slack cables. sigma = (1, 1) is forced_vector_field; (0, 0) is free flight
+    SPEC §11. sigma = (1, 1) is forced_vector_field; (0, 0) is free flight
 
     Inputs:
     z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
@@ -8590,7 +8590,7 @@ def hybrid_vector_field(z, u, f, taut, P):
 def cable_impulse(z, target, taut, P):
     """Impulses along the cables of sigma that take their rates of stretch n_i.(v_i - v) to the targets b.
 
-    docs/math.md, Slack cables (re-tightening). Momentum conserving; b_i = 0 is inelastic, b_i = -e n_i.(v_i - v) restitution e
+    SPEC §11 (re-tightening). Momentum conserving; b_i = 0 is inelastic, b_i = -e n_i.(v_i - v) restitution e
 
     Inputs:
     z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities

@@ -105,6 +105,13 @@ def _parser() -> argparse.ArgumentParser:
     pl.add_argument("--plant", choices=("model", "mujoco"),
                     help="model: our model z' = Z(z, u) (default); mujoco: the MuJoCo engine, slack-capable cables "
                          "(needs --control-rate; pip install 'slungload-codegen[mujoco]'); writes model.xml")
+    pl.add_argument("--cables", choices=("taut", "hybrid"),
+                    help="on our model: taut (default, the paper's: a cable that would go slack ends the run) or "
+                         "hybrid (cables go slack and snap taut again, events located inside the plant steps; "
+                         "needs --control-rate)")
+    pl.add_argument("--restitution", type=_finite,
+                    help="with --cables hybrid: separation speed / closing speed at a re-tightening, in [0, 1] "
+                         "(default 0: inelastic)")
     pl.add_argument("--vehicles", choices=("point", "rigid"),
                     help="on --plant mujoco: point masses driven by forces (default), or rigid-body quadrotors with "
                          "an inner attitude loop, flown by the attitude controller (implies --attitude)")
@@ -133,7 +140,7 @@ def _with_flags(scenario: dict, args) -> dict:
             out[key] = value
     if args.attitude:
         out["attitude"] = True
-    for key in ("plant", "vehicles", "backend"):
+    for key in ("plant", "vehicles", "cables", "backend"):
         if getattr(args, key) is not None:
             out[key] = getattr(args, key)
     if args.vehicles == "rigid":
@@ -142,7 +149,7 @@ def _with_flags(scenario: dict, args) -> dict:
     fixed = out["fixed"]
     for key, value in (("load_mass_factor", args.load_mass_factor), ("noise_std", args.noise_std),
                        ("thrust_limit", args.thrust_limit), ("control_rate", args.control_rate),
-                       ("substeps", args.substeps)):
+                       ("substeps", args.substeps), ("restitution", args.restitution)):
         if value is not None:
             fixed[key] = float(value)
     if args.wind is not None:
@@ -210,6 +217,11 @@ def simulate_command(args) -> int:
         print("  slack cables: " + (", ".join(f"cable {i} {rep[f'cable{i}']['intervals']} time(s), "
                                               f"{rep[f'cable{i}']['total_s']:.3f} s in all"
                                               for i in (1, 2) if rep[f"cable{i}"]["intervals"]) or "none"))
+        if rep["went_slack"]:
+            again = rep["both_taut_again_s"]
+            print("  " + (f"both taut again at {again:.4f} s" if again is not None else "a cable is slack at the end")
+                  + (f"; largest re-tightening impulse {rep['max_impulse_Ns']:.4f} N s" if "max_impulse_Ns" in rep
+                     else ""))
     if "final_position_error_m" in info:
         print(f"  final position error {info['final_position_error_m'] * 100:.3f} cm, "
               f"theta {info['final_theta_deg']:.3f} deg, psi {info['final_psi_deg']:.4f} deg, "

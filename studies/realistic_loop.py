@@ -11,7 +11,8 @@ paper's scenario (SPEC §9, 10 s) five ways and writes ``realistic_loop.png``,
   flown by the attitude controller (SPEC §8) at 100 Hz;
 * the attitude controller on our model, sampled at 100 Hz (the rigid bodies' ideal);
 * a gust: 6 N upwards on the load for 0.3 s from t = 4 s (more than its weight) on the MuJoCo
-  point-mass plant, where the cables go slack and re-tighten; on our model it ends the run.
+  point-mass plant, where the cables go slack and re-tighten; on our model with taut cables it ends
+  the run, with hybrid cables (SPEC §11) they go slack and re-tighten as on MuJoCo.
 """
 
 from __future__ import annotations
@@ -47,6 +48,9 @@ def runs():
                                                     t_final=10.0, control_rate=RATE, plant=slc.MujocoPlant(force=gust)),
         "gust on our model": slc.simulate(ctrl, z0, t_final=10.0, control_rate=RATE, substeps=100,
                                           plant=slc.Plant(force=gust)),
+        "gust on our model, hybrid cables": slc.simulate(slc.PaperController(P, off_manifold="project"), z0,
+                                                         t_final=10.0, control_rate=RATE,
+                                                         plant=slc.Plant(force=gust, cables="hybrid")),
     }
 
 
@@ -87,13 +91,18 @@ def main(out_dir="docs/study") -> int:
     plt.close(fig)
 
     res, ours = results["gust on MuJoCo point masses"], results["gust on our model"]
+    hybrid = results["gust on our model, hybrid cables"]
     calm = results["MuJoCo point masses, 100 Hz"]
     fig, axes = plt.subplots(1, 2, figsize=(11, 4))
     dev = np.linalg.norm(res.z[:, Z.p] - calm.z[:, Z.p], axis=1)
     axes[0].plot(res.t, 100 * dev, label="MuJoCo (slack-capable cables)")
-    axes[0].axvline(ours.status.time, color="k", ls=":", label=f"our model stops: {ours.status.code.value}")
+    axes[0].plot(hybrid.t, 100 * np.linalg.norm(hybrid.z[:, Z.p] - calm.z[:, Z.p], axis=1), ls="--",
+                 label="our model, hybrid cables")
+    axes[0].axvline(ours.status.time, color="k", ls=":", label=f"our model, taut cables, stops: {ours.status.code.value}")
     axes[1].plot(res.t, res.tensions[:, 0], label="T1")
     axes[1].plot(res.t, res.tensions[:, 1], label="T2")
+    axes[1].plot(hybrid.t, hybrid.tensions[:, 0], "k:", lw=0.8, label="T1, T2 hybrid model")
+    axes[1].plot(hybrid.t, hybrid.tensions[:, 1], "k:", lw=0.8)
     for ax in axes:
         for s in res.slack:
             ax.axvspan(s.start, s.end, color=("C3" if s.cable == 1 else "C4"), alpha=0.25, lw=0)

@@ -39,7 +39,8 @@ def _random_args(kernel, rng, n):
            "gains": np.tile(slc.Gains().array(), (n, 1)), "zbar": np.concatenate([z] + r, axis=1),
            "v": np.concatenate([rng.uniform(10, 30, (n, 2)), rng.normal(0, 1, (n, 6))], axis=1),
            "zdot": rng.normal(0, 1, (n, 18)), "xdot": rng.normal(0, 1, (n, 16)), "nudot": rng.normal(0, 1, (n, 6)),
-           "jets_dot": rng.normal(size=(n, 15)), "f": rng.normal(0, 2, (n, 9))}
+           "jets_dot": rng.normal(size=(n, 15)), "f": rng.normal(0, 2, (n, 9)),
+           "taut": rng.integers(0, 2, (n, 2)).astype(float), "target": rng.normal(0, 1, (n, 2))}
     return [out[a["name"]] if a["name"] != "jets" else rng.normal(size=(n, a["size"])) for a in kernel["inputs"]]
 
 

@@ -159,7 +159,7 @@ def test_the_ctypes_structs_have_the_c_compilers_layout(tmp_path):
     out = subprocess.run([CC, "-std=c99", f"-I{GEN}", "-o", str(exe), str(src)], capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
     got = parse(subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout)
-    assert set(clib.STRUCTS) == {"slungload_stop", "slungload_plant"}
+    assert set(clib.STRUCTS) == {"slungload_stop", "slungload_plant", "slungload_cables", "slungload_cable_event"}
     for name, struct in clib.STRUCTS.items():
         assert int(got[name].split()[1]) == ctypes.sizeof(struct), name
         for field, ctype in struct._fields_:

@@ -26,7 +26,7 @@ def test_a_scenario_sets_the_system_and_its_provenance_records_it(tmp_path):
     out = _simulate(tmp_path, "run", "--scenario", str(spec))
     prov = json.loads((out / "summary.json").read_text())["provenance"]
     assert prov["params"] == {"m": 0.5, "m1": 1.0, "m2": 1.0, "l1": 1.5, "l2": 1.5, "w1": 0.3, "w2": 0.7, "g": 9.81}
-    assert prov["scenario"]["params"]["l1"] == 1.5 and prov["plant"] == {"engine": "model"}
+    assert prov["scenario"]["params"]["l1"] == 1.5 and prov["plant"] == {"engine": "model", "cables": "taut"}
     npz = np.load(out / "trajectory.npz")
     z, T = npz["z"], npz["tensions"]
     # the cables have the scenario's lengths, and the tensions the ratio of its weights at every sample

@@ -42,7 +42,7 @@ def test_summary_and_npz_record_what_produced_them(tmp_path):
     out = _run(tmp_path, "run", "--t-final", "0.5", "--load-mass-factor", "1.2", "--thrust-limit", "30")
     prov = json.loads((out / "summary.json").read_text())["provenance"]
     assert prov["params"]["m"] == 0.5 and prov["gains"]["k_r"] == 2.5 and prov["trajectory"]["name"] == "paper"
-    assert prov["plant"] == {"load_mass_factor": 1.2, "thrust_limit": 30.0, "engine": "model"}
+    assert prov["plant"] == {"load_mass_factor": 1.2, "thrust_limit": 30.0, "engine": "model", "cables": "taut"}
     assert prov["method"] == "rk4" and prov["dt"] == 0.01 and prov["backend"] == "c"
     assert prov["version"] == slc.__version__ and len(prov["generated"]["files_sha256"]) == 64
     assert prov["generated"]["source_hash"] == slc.load_kernels("numpy").manifest["source_hash"]

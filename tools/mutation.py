@@ -37,6 +37,8 @@ MODEL, CONTROL = "slungload_codegen/sim/model_plant.py", "slungload_codegen/sim/
 PLANT, RESULTS = "slungload_codegen/sim/plant.py", "slungload_codegen/sim/results.py"
 LINEARIZE, VALIDATE = "slungload_codegen/sim/linearize.py", "slungload_codegen/kernels/validate.py"
 LOOP = "slungload_codegen/sim/loop.py"
+CABLES, HYBRID_C = "derive/cables.py", "runtime/c/hybrid.c"
+HYBRID, SLACK = "slungload_codegen/sim/hybrid.py", "slungload_codegen/sim/slack.py"
 # files whose text becomes generated/ (a mutant there is re-derived and may be equivalent); the
 # runtime package's own files are used as they are
 DERIVED = ("derive/", "runtime/", "templates/")
@@ -95,6 +97,19 @@ MUTANTS = [
      "        if (!(fabs(radial) <= SLUNGLOAD_MANIFOLD_TOL", "        if (0 && !(fabs(radial) <= SLUNGLOAD_MANIFOLD_TOL"),
     ("C stepper: forces a half step early", STEPPER_C, "L->forces + SLUNGLOAD_F_SIZE * (2 * k * m)",
      "L->forces + SLUNGLOAD_F_SIZE * (2 * k * m + 1)"),
+    # --- hybrid cables (SPEC §11): the derived modes and impulse, the C and Python plant steps ---
+    ("cables: drop the coupling c of two taut cables", CABLES, "W12 = s1 * s2 * c", "W12 = 0 * s1 * s2 * c"),
+    ("cables: a slack cable keeps its tension", CABLES, "solve(s1 * fs1, s2 * fs2)", "solve(fs1, s2 * fs2)"),
+    ("cables: the impulse pushes vehicle 1 the wrong way", CABLES, "v1a = v1 - k1 * j1 * n1", "v1a = v1 + k1 * j1 * n1"),
+    ("hybrid C: events only at step ends", HYBRID_C, "if (b - a <= SLUNGLOAD_HYBRID_LOCATE_TOL * H->h) break;",
+     "break;"),
+    ("hybrid C: restitution's sign", HYBRID_C, "target[i] = -H->cables->restitution * s;",
+     "target[i] = H->cables->restitution * s;"),
+    ("hybrid C: no stick rule", HYBRID_C, "if (s < H->cables->stick_speed || count", "if (count"),
+    ("hybrid Python: events only at step ends", HYBRID, "if b - a <= LOCATE_TOL * self.h:", "if True:"),
+    ("hybrid Python: the other cable is never released", HYBRID, "if kind == _TAUT and both[other] and J[other] < 0:",
+     "if False:"),
+    ("slack report: deep means 10x deeper", SLACK, "s.max_shortening >= depth", "s.max_shortening >= 10 * depth"),
     # --- the Python loop, the plant, the results, linearize, validate ---
     ("model plant: noise projected with the plant's cables", MODEL, "project(z + self.noise[k], self.P)",
      "project(z + self.noise[k], self.Pt)"),

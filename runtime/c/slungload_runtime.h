@@ -102,7 +102,7 @@ int slungload_simulate_attitude(long n_steps, double dt, int method, const doubl
                                 double *zbar, double *v, double *u_cl, double *r_star, double *T, long *n_valid,
                                 slungload_stop *stop);
 
-/* Hybrid cables (docs/math.md, "Slack cables"): the re-tightening rule.
+/* Hybrid cables (SPEC sec. 11): the re-tightening rule.
  *   restitution   e in [0, 1]: the separation speed after a re-tightening is e times the closing speed
  *   stick_speed   [m/s] >= 0: a re-tightening slower than this is plastic and held taut (with the other
  *                 cable if it is taut): the rule that ends accumulating impacts
@@ -156,6 +156,12 @@ int slungload_simulate_hybrid(long n_steps, double dt, int method, const double 
 /* Internal helpers shared by the runtime files (not a stable API). */
 int slungload_all_finite(const double *a, int n);
 void slungload_fill_nan(double *a, int n);
+/* the steppers' (runtime/c/stepper.c): the shared argument checks, the stop record, the outcome of a
+ * failed check, the thrust limit (1 where it was active) */
+int slungload_check_run(long n_steps, double dt, int method, long jets_width, long expected_width);
+void slungload_record_stop(slungload_stop *stop, long step, int stage, int reason, const double *state, int width);
+int slungload_sim_outcome(int kernel_status);
+int slungload_limit_thrust(double *u, const slungload_plant *plant);
 
 /* Batches (slungload_NAME_batch, ..._batch_checked) evaluate SLUNGLOAD_LANES points at a time,
  * vectorized across the points, where the compiler and the CPU allow it: GCC or Clang on x86-64,

@@ -37,7 +37,7 @@ struct slungload_loop {
 };
 
 /* the arguments every stepper shares; SLUNGLOAD_SIM_BAD_ARGUMENT when one is unusable */
-static int slungload_check_run(long n_steps, double dt, int method, long jets_width, long expected_width)
+int slungload_check_run(long n_steps, double dt, int method, long jets_width, long expected_width)
 {
     if (n_steps < 0 || !(dt > 0.0) || !isfinite(dt)) return SLUNGLOAD_SIM_BAD_ARGUMENT;
     if (method != SLUNGLOAD_EULER && method != SLUNGLOAD_RK4) return SLUNGLOAD_SIM_BAD_ARGUMENT;
@@ -46,8 +46,7 @@ static int slungload_check_run(long n_steps, double dt, int method, long jets_wi
 }
 
 /* the stop record: where (sample `step`, or RK4 stage 2..4 of the step from it), why, at which state */
-static void slungload_record_stop(slungload_stop *stop, long step, int stage, int reason, const double *state,
-                                  int width)
+void slungload_record_stop(slungload_stop *stop, long step, int stage, int reason, const double *state, int width)
 {
     int j;
     if (!stop) return;
@@ -60,7 +59,7 @@ static void slungload_record_stop(slungload_stop *stop, long step, int stage, in
 }
 
 /* the outcome of a check or kernel that failed at a state (outcome in slungload_codegen/sim/status.py) */
-static int slungload_sim_outcome(int kernel_status)
+int slungload_sim_outcome(int kernel_status)
 {
     if (kernel_status == SLUNGLOAD_NOT_FINITE) return SLUNGLOAD_SIM_NON_FINITE;
     if (kernel_status == SLUNGLOAD_ATTITUDE_UNDEFINED) return SLUNGLOAD_SIM_ATTITUDE_UNDEFINED;
@@ -197,7 +196,7 @@ static int slungload_run(const slungload_loop *L, long n_steps, double dt, int m
 /* ---- the fully actuated law on a (perturbable) plant -------------------------------------------- */
 
 /* u_i <- u_i * min(1, limit_i/|u_i|); returns 1 if either vehicle was limited */
-static int slungload_limit_thrust(double *u, const slungload_plant *plant)
+int slungload_limit_thrust(double *u, const slungload_plant *plant)
 {
     int i, j, active = 0;
     if (!plant) return 0;

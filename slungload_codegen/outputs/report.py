@@ -10,6 +10,7 @@ import numpy as np
 from ..artifacts import generated_dir, manifest
 from ..layout import X, Z
 from ..sim.mujoco import MUJOCO_VERSION
+from ..sim.plant import Plant
 from ..sim.results import AttitudeSimulationResult
 from ..sim.slack import slack_summary
 from ..studies.spec import GUST_KEYS, SCENARIO_KEYS
@@ -30,6 +31,10 @@ def provenance(scenario: dict, ctrl, res, backend: str, argv) -> dict:
     plant = {k: v for k, v in fixed.items() if k in ("load_mass_factor", "wind_x", "wind_y", "wind_z", "noise_std",
                                                       "thrust_limit", *GUST_KEYS)}
     plant["engine"] = scenario["plant"]
+    if scenario["plant"] == "model":
+        plant["cables"] = scenario["cables"]
+        if scenario["cables"] == "hybrid":
+            plant.update(restitution=fixed.get("restitution", 0.0), stick_speed_m_s=Plant.stick_speed)  # scenarios keep the default
     if scenario["plant"] == "mujoco":
         plant.update(vehicles=scenario["vehicles"], mujoco_version=MUJOCO_VERSION,
                      engine_timestep_s=res.dt / res.substeps)  # substeps is at the top level

@@ -1,18 +1,18 @@
 """Hybrid cables on our model: each cable taut or slack, events located inside the plant steps,
-an impulse at each re-tightening (docs/math.md, "Slack cables"; ``Plant(cables="hybrid")``).
+an impulse at each re-tightening (SPEC §11; ``Plant(cables="hybrid")``).
 
 :class:`HybridModelPlant` is a plant of the loop (:class:`~.loop.PlantEngine`), the Python twin of
-``slungload_hybrid_step`` (``runtime/c/hybrid.c``); the two agree to 1e-12.  One plant step of h
-from z in the cable mode σ (σ_i = 1 taut, 0 slack), under the held input and the forces rows j, j+1,
-j+2 of its stages:
+``slungload_simulate_hybrid`` (``runtime/c/hybrid.c``); the two agree to 1e-12.  One plant step of h
+from z in the cable mode σ (σ_i = 1 taut, 0 slack), under the held input:
 
-1. **Mode at the step's start.**  The tensions of σ (``hybrid_tensions``, forces row j); while a
-   taut cable's is negative, the most negative goes slack.
-2. **A step, then its events.**  A step of what remains of h (Euler or RK4 with ``hybrid_vector_field``;
-   its stages' forces are the rows a whole step's stages see: row j at the plant step's start, j + 1
-   inside it, j + 2 at its end); at its end, the event functions: −T_i for a taut cable (with the
-   step's inside forces, row j + 1: it goes slack where its tension crosses zero) and |p_i − p|/l_i − (1 + EVENT_TOL) for a slack one (it snaps taut where it
-   reaches its length).  If none is positive the step is done.
+1. **Mode at the step's start.**  The tensions of σ (``hybrid_tensions``); while a taut cable's is
+   negative, the most negative goes slack.  A plant step holds the external forces of its middle
+   (forces row j + 1) throughout: exact for forces that switch at step boundaries (a gust), second
+   order in time for smooth ones.
+2. **A step, then its events.**  A step of what remains of h (Euler or RK4 with
+   ``hybrid_vector_field``); at its end, the event functions: −T_i for a taut cable (it goes slack
+   where its tension crosses zero) and |p_i − p|/l_i − (1 + EVENT_TOL) for a slack one (it snaps taut
+   where it reaches its length).  If none is positive the step is done.
 3. **Location.**  Else each positive one's root in the step is found by the Illinois method on
    s ↦ q(step(z, s)) (to ``LOCATE_TOL`` relative to h, or ``LOCATE_ITERATIONS`` iterations), the
    state is advanced to the earliest root (on its far side), and that event is applied:
@@ -47,10 +47,10 @@ from ..layout import CABLE_EVENTS, HYBRID, STATUS, U, Z
 from ..layout import P as P_
 from .model_plant import ModelPlant
 from .results import force_result
-from .slack import Retightening, SlackInterval
+from .slack import from_events
 from .status import StatusCode, outcome, stop_status
 
-__all__ = ["HybridModelPlant", "project_cables", "from_events", "c_hybrid_status"]
+__all__ = ["HybridModelPlant", "project_cables", "c_hybrid_status"]
 
 # the numbers of the location and of the rule (derive/layout.py, shared with runtime/c/hybrid.c)
 EVENT_TOL, LOCATE_TOL = HYBRID["EVENT_TOL"], HYBRID["LOCATE_TOL"]
@@ -121,7 +121,7 @@ class HybridModelPlant(ModelPlant):
         if not np.isfinite(record[0]).all():
             return self.stop(StatusCode.NON_FINITE, k, 0, _NOT_FINITE, self.z)
         self.record = record
-        T = self._select(self.z, 2 * k * self.m, k * self.dt)
+        T = self._select(self.z, 2 * k * self.m, k * self.dt)  # the forces at the sample's instant
         if not np.isfinite(T).all():
             return self.stop(StatusCode.NON_FINITE, k, 0, _NOT_FINITE, self.z)
         self.T = T
@@ -136,8 +136,7 @@ class HybridModelPlant(ModelPlant):
         for sub in range(self.m):
             j = 2 * (k * self.m + sub)
             t0 = (k * self.m + sub) * self.h
-            if sub:
-                self._select(self.z, j, t0)
+            self._select(self.z, j + 1, t0)
             stop = self._plant_step(k, sub, j, t0)
             if stop is not None:
                 return stop
@@ -169,16 +168,14 @@ class HybridModelPlant(ModelPlant):
     def _tensions(self, z, j):
         return self.kernels.hybrid_tensions.unchecked(z, self.record[0], self._F(j), self.taut, self.Pt)
 
-    def _partial(self, z, s, j, start, end):
-        """A step of s from z in the current mode.  Its stages' forces: the step's rows as a whole
-        step sees them, the start of the plant step row j, its inside row j + 1, its end row j + 2
-        (``start``, ``end``: this part begins at the plant step's start, ends at its end)."""
-        k1 = self._field(z, j if start else j + 1)
+    def _partial(self, z, s, j):
+        """A step of s from z in the current mode, with the forces of the plant step's middle (row j + 1)."""
+        k1 = self._field(z, j + 1)
         if self.method == "euler":
             return z + s * k1
         k2 = self._field(z + (0.5 * s) * k1, j + 1)
         k3 = self._field(z + (0.5 * s) * k2, j + 1)
-        k4 = self._field(z + s * k3, j + 2 if end else j + 1)
+        k4 = self._field(z + s * k3, j + 1)
         return z + (s / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
     def _events(self, z, j):
@@ -192,9 +189,9 @@ class HybridModelPlant(ModelPlant):
                 q[i] = math.sqrt(float(np.dot(z[pi_] - z[Z.p], z[pi_] - z[Z.p]))) / li - (1.0 + EVENT_TOL)
         return q
 
-    def _locate(self, z, rem, j, start, i, q_end):
+    def _locate(self, z, rem, j, i, q_end):
         """The root in (0, rem] of event i along the rest of the plant step from z: (s, the state
-        there), on the far side of the root.  The events see the step's inside forces (row j + 1)."""
+        there), on the far side of the root."""
         a, fa = 0.0, float(self._events(z, j + 1)[i])
         if fa > 0:  # already past (a slack cable stretched): the event is at the start
             return 0.0, z
@@ -206,7 +203,7 @@ class HybridModelPlant(ModelPlant):
             c = b - fb * (b - a) / (fb - fa)
             if not (a < c < b):
                 c = 0.5 * (a + b)
-            zc = self._partial(z, c, j, start, False)
+            zc = self._partial(z, c, j)
             fc = float(self._events(zc, j + 1)[i])
             if fc > 0:
                 b, fb, zb = c, fc, zc
@@ -218,7 +215,7 @@ class HybridModelPlant(ModelPlant):
                 if side == -1:
                     fb *= 0.5
                 side = -1
-        return b, (zb if zb is not None else self._partial(z, b, j, start, b == rem))
+        return b, (zb if zb is not None else self._partial(z, b, j))
 
     def _select(self, z, j, t):
         """The mode at z (step 1.): release taut cables with negative tensions; the tensions."""
@@ -272,10 +269,10 @@ class HybridModelPlant(ModelPlant):
 
     def _plant_step(self, k, sub, j, t0):
         """Steps 2.-4. of the module docstring for the plant step from sample k's substep ``sub``."""
-        z, rem, count, start = self.z, self.h, 0, True
+        z, rem, count = self.z, self.h, 0
         while True:
             with np.errstate(all="ignore"):
-                z_end = self._partial(z, rem, j, start, True)
+                z_end = self._partial(z, rem, j)
                 q = self._events(z_end, j + 1)
             if not np.isfinite(z_end).all():
                 return self.stop(StatusCode.NON_FINITE, k, 0, _NOT_FINITE, z_end, substep=sub + 1)
@@ -284,11 +281,10 @@ class HybridModelPlant(ModelPlant):
                 z = z_end
                 break
             with np.errstate(all="ignore"):
-                found = [(self._locate(z, rem, j, start, i, q[i]), i) for i in hits]
+                found = [(self._locate(z, rem, j, i, q[i]), i) for i in hits]
             (s, z_s), i = min(found, key=lambda f: (f[0][0], f[1]))
             t = t0 + (self.h - rem) + s
             rem = rem - s
-            start = start and s == 0.0
             self._shortening(z_s)
             count += 1
             if count > MAX_EVENTS:
@@ -298,32 +294,13 @@ class HybridModelPlant(ModelPlant):
                 z = z_s
             else:
                 z = self._impact(z_s, i, t, count)
-            self._select(z, j if start else (j + 2 if rem <= 0.0 else j + 1), t)
+            self._select(z, j + 1, t)
             if rem <= 0.0:
                 break
         with np.errstate(all="ignore"):
             self.z = np.ascontiguousarray(project_cables(z, self.Pt, self.taut))
         self._shortening(self.z)
         return None
-
-
-def from_events(events, open_shortening) -> tuple[list, list]:
-    """``(intervals, retightenings)`` of a run's cable events ``(t, cable, kind, impulse, speed,
-    shortening)`` (the Python plant's or the C stepper's log), with ``open_shortening[i]`` the most
-    cable i had shortened in an interval still open at the end."""
-    start, intervals, retightenings = {}, [], []
-    for t, cable, kind, impulse, speed, short in events:
-        cable, kind = int(cable), int(kind)
-        if kind == _SLACK:
-            start[cable] = float(t)
-            continue
-        intervals.append(SlackInterval(cable, start.pop(cable), float(t), float(short)))
-        retightenings.append(Retightening(cable, float(t), float(impulse), float(speed),
-                                          "stick" if kind == _STICK else "restitution"))
-    for cable, t in start.items():
-        intervals.append(SlackInterval(cable, t, None, float(open_shortening[cable - 1])))
-    intervals.sort(key=lambda s: (s.start, s.cable))
-    return intervals, retightenings
 
 
 def refused_message(taut) -> str:

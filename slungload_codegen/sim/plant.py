@@ -48,7 +48,7 @@ class Plant:
         ``"taut"`` (default, the paper's model): the cables are rods, and a tension that would turn
         negative ends the run (``slack_cable``).  ``"hybrid"``: a cable whose tension crosses zero
         goes slack (no force), and snaps taut again where it reaches its length while stretching,
-        with an impulse along it (docs/math.md, "Slack cables"); the events are located inside the
+        with an impulse along it (SPEC §11); the events are located inside the
         plant steps.  Needs sampled-data control (``control_rate``).
     restitution : float in [0, 1]
         Hybrid cables: the separation speed after a re-tightening is ``restitution`` times the

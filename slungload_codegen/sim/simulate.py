@@ -15,11 +15,11 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..kernels import clib
+from ..kernels.validate import project
 from ..layout import SIM_OUTCOMES, Z
 from . import loop
 from .control import describe
-from ..kernels.validate import project
-from .hybrid import HybridModelPlant, c_hybrid_status, from_events
+from .hybrid import HybridModelPlant, c_hybrid_status
 from .model_plant import AttitudeModelPlant, ModelPlant
 from .mujoco_engine import MujocoEngine
 from .plant import Plant
@@ -34,6 +34,7 @@ from .setup import (
     noise_refused,
     sampling,
 )
+from .slack import from_events
 from .status import StatusCode, stop_status
 
 __all__ = ["simulate", "c_status"]

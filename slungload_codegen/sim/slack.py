@@ -11,7 +11,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["SlackInterval", "Retightening", "slack_intervals", "slack_summary", "DEEP_SLACK"]
+from ..layout import CABLE_EVENTS
+
+__all__ = ["SlackInterval", "Retightening", "slack_intervals", "slack_summary", "from_events", "DEEP_SLACK"]
+
+_SLACK, _STICK = CABLE_EVENTS["EVENT_SLACK"], CABLE_EVENTS["EVENT_STICK"]
 
 DEEP_SLACK = 1e-3  #: [m] a slack episode whose cable shortened by at least this is *deep*; shallower ones are counted apart
 
@@ -91,3 +95,23 @@ def slack_summary(intervals, retightenings=None, depth: float = DEEP_SLACK) -> d
         out["retightenings"] = [r.as_dict() for r in retightenings]
         out["max_impulse_Ns"] = float(max((r.impulse for r in retightenings), default=0.0))
     return out
+
+
+def from_events(events, open_shortening) -> tuple[list, list]:
+    """``(intervals, retightenings)`` of a run's cable events ``(t, cable, kind, impulse, speed,
+    shortening)`` (the Python plant's or the C stepper's log), with ``open_shortening[i]`` the most
+    cable i had shortened in an interval still open at the end."""
+    start, intervals, retightenings = {}, [], []
+    for t, cable, kind, impulse, speed, short in events:
+        cable, kind = int(cable), int(kind)
+        if kind == _SLACK:
+            start[cable] = float(t)
+            continue
+        intervals.append(SlackInterval(cable, start.pop(cable), float(t), float(short)))
+        retightenings.append(Retightening(cable, float(t), float(impulse), float(speed),
+                                          "stick" if kind == _STICK else "restitution"))
+    for cable, t in start.items():
+        intervals.append(SlackInterval(cable, t, None, float(open_shortening[cable - 1])))
+    intervals.sort(key=lambda s: (s.start, s.cable))
+    return intervals, retightenings
+

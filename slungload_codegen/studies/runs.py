@@ -40,7 +40,9 @@ def build_run(spec: dict, params: dict, backend: str = "c", noise_seed: int | No
     shape = tuple(params.get(f"traj_{n}") for n in ("radius", "period", "height", "amplitude"))
     # a noisy measurement is off the manifold: the controller projects it first (documented in Plant)
     # on MuJoCo a cable can go slack, which puts the measurement off the manifold too
-    noisy = bool(params.get("noise_std", 0.0)) or spec.get("plant", "model") == "mujoco"
+    # so can a hybrid cable on our model
+    noisy = (bool(params.get("noise_std", 0.0)) or spec.get("plant", "model") == "mujoco"
+             or spec.get("cables", "taut") == "hybrid")
     cls = AttitudeController if spec.get("attitude") else PaperController
     ctrl = cls(P, gains=Gains(**gains), trajectory=_paper_trajectory(*shape), backend=backend,
                off_manifold="project" if noisy else "refuse")
@@ -59,7 +61,7 @@ def build_run(spec: dict, params: dict, backend: str = "c", noise_seed: int | No
     if spec.get("plant", "model") == "mujoco":
         plant = MujocoPlant(vehicles=spec.get("vehicles", "point"), **kwargs)
     else:
-        plant = Plant(**kwargs)
+        plant = Plant(cables=spec.get("cables", "taut"), restitution=params.get("restitution", 0.0), **kwargs)
     rate = params.get("control_rate")  # sampled-data control at that rate, else continuous feedback at dt
     substeps = params.get("substeps")
     sampling = ({"control_rate": rate, "substeps": None if substeps is None else int(substeps)} if rate
