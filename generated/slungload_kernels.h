@@ -2298,6 +2298,7 @@ typedef struct {
  *   kind        SLUNGLOAD_EVENT_SLACK (went slack), SLUNGLOAD_EVENT_TAUT (snapped taut, restitution rule) or
  *               SLUNGLOAD_EVENT_STICK (snapped taut slower than the stick speed)
  *   impulse     [N s] along the cable (taut and stick events)
+ *   other_impulse  [N s] along the other cable, taut and held with it (0 if it was slack or released)
  *   speed       the closing speed n_i.(v_i - v) before [m/s] (taut and stick events)
  *   shortening  the most |p_i - p| fell below l_i in the slack interval this event ends [m] */
 typedef struct {
@@ -2305,6 +2306,7 @@ typedef struct {
     int cable;
     int kind;
     double impulse;
+    double other_impulse;
     double speed;
     double shortening;
 } slungload_cable_event;

@@ -187,11 +187,13 @@ def test_the_c_stepper_is_the_python_loop(projecting, plant):
         assert abs(a.time - b.time) < 1e-12 and abs(a.impulse - b.impulse) < 1e-12
 
 
-def test_the_events_are_located_inside_the_plant_steps(projecting, gust_c):
+@pytest.mark.parametrize("engine", ["c", "python"])
+def test_the_events_are_located_inside_the_plant_steps(projecting, gust_c, engine):
     """The re-tightenings of 1 ms plant steps are where 0.1 ms steps put them, to far less than a step:
     events found only at step ends would be up to 1 ms off."""
     fine = _run(projecting, slc.Plant(force=GUST, cables="hybrid"), "c", substeps=100)
-    coarse = gust_c.retightenings
+    coarse = (gust_c if engine == "c" else _run(projecting, slc.Plant(force=GUST, cables="hybrid"), "python"))
+    coarse = coarse.retightenings
     assert len(coarse) >= 8
     for a, b in zip(coarse[:8], fine.retightenings[:8]):  # the deep ones, before the stick rule's tail
         assert a.cable == b.cable
@@ -200,6 +202,17 @@ def test_the_events_are_located_inside_the_plant_steps(projecting, gust_c):
     h = 1e-3
     off_grid = [abs(r.time / h - round(r.time / h)) for r in coarse]
     assert min(off_grid) > 1e-6  # none falls on a step boundary
+
+
+def test_a_cable_never_pushes(gust_c):
+    """Under the restitution rule the other cable, held with the one that snaps, takes a pulling
+    impulse or goes slack at that instant.  After the README's gust the cables play ping-pong: each
+    snap releases the other cable, which then snaps back a little slower."""
+    rest = [r for r in gust_c.retightenings if r.rule == "restitution"]
+    assert all(r.impulse > 0 and r.other_impulse >= 0 for r in rest)
+    snaps = {(r.cable, r.time) for r in rest}
+    released = [s for s in gust_c.slack if (3 - s.cable, s.start) in snaps]  # slack the instant the other snaps
+    assert len(released) >= 10
 
 
 def test_the_gust_rides_out_on_hybrid_cables_as_on_mujoco(projecting, gust_c):
@@ -235,8 +248,12 @@ def test_with_restitution_a_cable_bounces_off_its_length(projecting):
     res = _run(projecting, slc.Plant(force=GUST, cables="hybrid", restitution=0.6), "c")
     bounces = [r for r in res.retightenings if r.rule == "restitution"]
     assert bounces and res.status.ok
-    starts = {(s.cable, s.start) for s in res.slack}
-    assert all((r.cable, r.time) in starts for r in bounces)  # slack again at the instant of each bounce
+    after = {(s.cable, s.start): s for s in res.slack}
+    assert all((r.cable, r.time) in after for r in bounces)  # slack again at the instant of each bounce
+    # ... and separating: a bounce faster than 5 cm/s flies apart for more than two plant steps before
+    # its cable snaps taut again, and shortens (the worst shortening is sampled at step ends and events)
+    fast = [after[(r.cable, r.time)] for r in bounces if r.closing_speed > 0.05]
+    assert len(fast) >= 10 and all(s.duration > 2e-3 and s.max_shortening > 0 for s in fast)
 
 
 def test_a_controller_that_refuses_off_manifold_states_stops_at_the_first_slack_sample():

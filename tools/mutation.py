@@ -98,7 +98,7 @@ MUTANTS = [
     ("C stepper: forces a half step early", STEPPER_C, "L->forces + SLUNGLOAD_F_SIZE * (2 * k * m)",
      "L->forces + SLUNGLOAD_F_SIZE * (2 * k * m + 1)"),
     # --- hybrid cables (SPEC §11): the derived modes and impulse, the C and Python plant steps ---
-    ("cables: drop the coupling c of two taut cables", CABLES, "W12 = s1 * s2 * c", "W12 = 0 * s1 * s2 * c"),
+    ("cables: drop the coupling c of two taut cables", CABLES, "(1 - s2), s1 * s2 * c", "(1 - s2), 0 * s1 * s2 * c"),
     ("cables: a slack cable keeps its tension", CABLES, "solve(s1 * fs1, s2 * fs2)", "solve(fs1, s2 * fs2)"),
     ("cables: the impulse pushes vehicle 1 the wrong way", CABLES, "v1a = v1 - k1 * j1 * n1", "v1a = v1 + k1 * j1 * n1"),
     ("hybrid C: events only at step ends", HYBRID_C, "if (b - a <= SLUNGLOAD_HYBRID_LOCATE_TOL * H->h) break;",

@@ -74,8 +74,8 @@ static void slungload_hy_events(const slungload_hybrid *H, const double *z, long
         q[i] = H->taut[i] != 0.0 ? -T[i] : slungload_hy_distance(z, i) / H->L[i] - (1.0 + SLUNGLOAD_HYBRID_EVENT_TOL);
 }
 
-static void slungload_hy_log(slungload_hybrid *H, double t, int cable, int kind, double impulse, double speed,
-                             double shortening)
+static void slungload_hy_log(slungload_hybrid *H, double t, int cable, int kind, double impulse, double other,
+                             double speed, double shortening)
 {
     if (H->n_events < H->max_events) {
         slungload_cable_event *e = H->events + H->n_events;
@@ -83,6 +83,7 @@ static void slungload_hy_log(slungload_hybrid *H, double t, int cable, int kind,
         e->cable = cable;
         e->kind = kind;
         e->impulse = impulse;
+        e->other_impulse = other;
         e->speed = speed;
         e->shortening = shortening;
     }
@@ -93,7 +94,7 @@ static void slungload_hy_release(slungload_hybrid *H, int i, double t)
 {
     H->taut[i] = 0.0;
     H->shortening[i] = 0.0;
-    slungload_hy_log(H, t, i + 1, SLUNGLOAD_EVENT_SLACK, 0.0, 0.0, 0.0);
+    slungload_hy_log(H, t, i + 1, SLUNGLOAD_EVENT_SLACK, 0.0, 0.0, 0.0, 0.0);
 }
 
 static void slungload_hy_shortening(slungload_hybrid *H, const double *z)
@@ -186,7 +187,7 @@ static void slungload_hy_impact(slungload_hybrid *H, double *z, int i, double t,
     }
     H->taut[0] = both[0];
     H->taut[1] = both[1];
-    slungload_hy_log(H, t, i + 1, kind, J[i], s, short_i);
+    slungload_hy_log(H, t, i + 1, kind, J[i], J[other], s, short_i);
     if (kind == SLUNGLOAD_EVENT_TAUT && H->cables->restitution > 0.0) slungload_hy_release(H, i, t);
     for (j = 0; j < SLUNGLOAD_Z_SIZE; ++j) z[j] = za[j];
 }

@@ -221,7 +221,7 @@ def run_hybrid(lib, z0, jets, P, G, n_steps: int, dt: float, method: str, plant,
                refuse_slack: bool, max_events: int = 1024) -> dict:
     """One run of slungload_simulate_hybrid (``plant`` a Plant with ``cables="hybrid"``): the samples,
     the cable modes ``taut`` (n, 2), the cable log ``events`` as tuples ``(t, cable, kind, impulse,
-    speed, shortening)``, ``open_shortening``, ``n_valid``, the outcome ``code`` and the ``stop``.
+    other_impulse, speed, shortening)``, ``open_shortening``, ``n_valid``, the outcome ``code`` and the ``stop``.
     A log longer than ``max_events`` runs again with room for all of it."""
     n = n_steps + 1
     z0 = np.ascontiguousarray(z0, dtype=np.float64)
@@ -243,7 +243,7 @@ def run_hybrid(lib, z0, jets, P, G, n_steps: int, dt: float, method: str, plant,
             break
         max_events = int(n_events.value)
     del keep
-    log = [(e.t, e.cable, e.kind, e.impulse, e.speed, e.shortening) for e in events[: n_events.value]]
+    log = [(e.t, e.cable, e.kind, e.impulse, e.other_impulse, e.speed, e.shortening) for e in events[: n_events.value]]
     return {"z": z, "u": u, "T": T, "saturated": sat, "taut": taut, "events": log, "open_shortening": short,
             "n_valid": int(nv.value), "code": code, "stop": stop}
 

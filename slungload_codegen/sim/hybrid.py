@@ -94,7 +94,7 @@ class HybridModelPlant(ModelPlant):
         self.L = np.array([Pt[P_.l1], Pt[P_.l2]], dtype=float)
         self.taut = np.ones(2)
         self.short = [0.0, 0.0]  # per slack cable: the most it has shortened in its current interval
-        self.events = []  # the cable events: (t, cable, kind, impulse, closing speed, shortening), as C logs them
+        self.events = []  # the cable events (t, cable, kind, impulse, other's, closing speed, shortening), as C logs them
 
     # --- the loop's protocol ----------------------------------------------------------------
     def check(self, k):
@@ -230,7 +230,7 @@ class HybridModelPlant(ModelPlant):
     def _release(self, i, t, z):
         self.taut[i] = 0.0
         self.short[i] = 0.0
-        self.events.append((t, i + 1, _SLACK, 0.0, 0.0, 0.0))
+        self.events.append((t, i + 1, _SLACK, 0.0, 0.0, 0.0, 0.0))
 
     def _shortening(self, z):
         for i, pi_ in ((0, Z.p1), (1, Z.p2)):
@@ -262,7 +262,7 @@ class HybridModelPlant(ModelPlant):
             both[other] = 0.0
             z_after, J = self.kernels.cable_impulse.unchecked(z, target, both, self.Pt)
         self.taut = both
-        self.events.append((t, i + 1, kind, float(J[i]), s, short))
+        self.events.append((t, i + 1, kind, float(J[i]), float(J[other]), s, short))
         if kind == _TAUT and self.e > 0:  # separating at e s: slack again, a new interval
             self._release(i, t, z_after)
         return np.ascontiguousarray(z_after)

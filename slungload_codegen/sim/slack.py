@@ -24,7 +24,9 @@ DEEP_SLACK = 1e-3  #: [m] a slack episode whose cable shortened by at least this
 class SlackInterval:
     """A time a cable was slack: from ``start`` to ``end`` [s], ``max_shortening`` the most the
     load-vehicle distance fell below l_i [m].  On MuJoCo the times are engine steps; on the hybrid
-    model they are the located events (``end`` None: still slack when the run ended)."""
+    model they are the located events (``end`` None: still slack when the run ended), and the
+    shortening is sampled at the plant step ends and the events (an episode within one plant step
+    records 0)."""
 
     cable: int
     start: float
@@ -43,18 +45,21 @@ class SlackInterval:
 @dataclass(frozen=True)
 class Retightening:
     """Cable ``cable`` snapping taut at ``time`` [s] on the hybrid model: the impulse ``impulse``
-    [N s] it took, its closing speed ``closing_speed`` n_i·(v_i − v) [m/s] before, and the rule
-    applied (``"restitution"``: e as given; ``"stick"``: slower than the stick speed, plastic and held taut)."""
+    [N s] it took, the impulse ``other_impulse`` the other cable took with it (0 when it was slack or
+    went slack: a cable pulls, so under the restitution rule it is never negative), its closing speed
+    ``closing_speed`` n_i·(v_i − v) [m/s] before, and the rule applied (``"restitution"``: e as
+    given; ``"stick"``: slower than the stick speed, plastic and held taut with the other)."""
 
     cable: int
     time: float
     impulse: float
+    other_impulse: float
     closing_speed: float
     rule: str
 
     def as_dict(self) -> dict:
         return {"cable": self.cable, "time_s": self.time, "impulse_Ns": self.impulse,
-                "closing_speed_m_s": self.closing_speed, "rule": self.rule}
+                "other_impulse_Ns": self.other_impulse, "closing_speed_m_s": self.closing_speed, "rule": self.rule}
 
 
 def slack_intervals(shortening: np.ndarray, h: float, margin: float) -> list[SlackInterval]:
@@ -98,17 +103,17 @@ def slack_summary(intervals, retightenings=None, depth: float = DEEP_SLACK) -> d
 
 
 def from_events(events, open_shortening) -> tuple[list, list]:
-    """``(intervals, retightenings)`` of a run's cable events ``(t, cable, kind, impulse, speed,
-    shortening)`` (the Python plant's or the C stepper's log), with ``open_shortening[i]`` the most
+    """``(intervals, retightenings)`` of a run's cable events ``(t, cable, kind, impulse, other_impulse,
+    speed, shortening)`` (the Python plant's or the C stepper's log), with ``open_shortening[i]`` the most
     cable i had shortened in an interval still open at the end."""
     start, intervals, retightenings = {}, [], []
-    for t, cable, kind, impulse, speed, short in events:
+    for t, cable, kind, impulse, other, speed, short in events:
         cable, kind = int(cable), int(kind)
         if kind == _SLACK:
             start[cable] = float(t)
             continue
         intervals.append(SlackInterval(cable, start.pop(cable), float(t), float(short)))
-        retightenings.append(Retightening(cable, float(t), float(impulse), float(speed),
+        retightenings.append(Retightening(cable, float(t), float(impulse), float(other), float(speed),
                                           "stick" if kind == _STICK else "restitution"))
     for cable, t in start.items():
         intervals.append(SlackInterval(cable, t, None, float(open_shortening[cable - 1])))
