@@ -8,19 +8,15 @@ replaced only with ``--force``.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import re
 import sys
 from pathlib import Path
 
-import numpy as np
-
 from .errors import SlungloadError
-from .outputs.folder import MARKER, check_out_dir, write_outputs
-from .outputs.report import provenance, summary
+from .outputs.folder import MARKER, check_out_dir
 from .params import PARAM_NAMES
-from .studies.scenario import SCENARIOS, load_scenario, scenario_toml
+from .studies.scenario import SCENARIOS, load_scenario
 from .studies.spec import BACKENDS, GUST_KEYS, SCENARIO_KEYS, validate_scenario
 
 __all__ = ["main", "load_scenario", "MARKER"]
@@ -120,6 +116,9 @@ def _parser() -> argparse.ArgumentParser:
     an.add_argument("result", type=Path, help="a folder written by slungload simulate")
     an.add_argument("--format", choices=("mp4", "gif", "both"), default="mp4", help="(default mp4)")
     an.add_argument("--fps", type=_finite, help="frames per second (default 30 for mp4, 15 for gif)")
+    an.add_argument("--renderer", choices=("scene", "mujoco"), default="scene",
+                    help="scene: the viewer's scene drawn with Pillow (default); mujoco: a MuJoCo result through "
+                         "MuJoCo's offscreen renderer (needs EGL or OSMesa)")
 
     sw = sub.add_parser("sweep", help="many runs over initial conditions, gains and perturbations (TOML spec)")
     sw.add_argument("--spec", type=Path, required=True, help="sweep spec (TOML); see slungload_codegen.studies.sweeps")
@@ -165,8 +164,7 @@ def _with_flags(scenario: dict, args) -> dict:
 
 
 def simulate_command(args) -> int:
-    from .outputs.plots import attitude_panels, fig3_panels
-    from .outputs.viewer import write_viewer
+    from .outputs.save import write_result
     from .sim.mujoco import MujocoPlant
     from .sim.simulate import simulate
     from .studies.runs import build_run, initial_state
@@ -177,39 +175,8 @@ def simulate_command(args) -> int:
                                           noise_seed=scenario["seed"])
     res = simulate(ctrl, initial_state(ctrl, x0), t_final=scenario["t_final"], method=scenario["method"],
                    plant=plant, **sampling)
-    info = summary(res, ctrl)
-    info["provenance"] = provenance(scenario, ctrl, res, scenario["backend"], args.argv)
-    info["scenario"] = scenario["name"]
-    info["backend"] = scenario["backend"]
-    info["attitude"] = scenario["attitude"]
-    info["control_rate_hz"] = res.control_rate
-    info["substeps"] = res.substeps
-    if res.saturated is not None:
-        info["saturated_samples"] = int(res.saturated.sum())
-
-    attitude = scenario["attitude"]
-
-    def write(tmp: Path):
-        arrays = dict(t=res.t, z=res.z, u=res.u, tensions=res.tensions, x=res.x,
-                      p_star=ctrl.trajectory.position(res.t) if len(res.t) else np.zeros((0, 3)),
-                      state_labels=np.array(res.state_labels), input_labels=np.array(res.input_labels),
-                      transformed_labels=np.array(res.transformed_labels),
-                      provenance=np.array(json.dumps(info["provenance"])))
-        if attitude:
-            arrays.update(zbar=res.zbar, thrust=res.thrust, omega_r=res.omega_r, gamma=res.gamma, u_cl=res.u_cl)
-        np.savez(tmp / "trajectory.npz", **arrays)
-        (tmp / "scenario.toml").write_text(scenario_toml(scenario), encoding="utf-8")
-        if isinstance(plant, MujocoPlant):  # the engine's model, to open in MuJoCo's own viewer
-            z0 = (res.zbar if attitude else res.z)[0] if len(res.t) else None  # a keyframe: it opens there
-            (tmp / "model.xml").write_text(plant.mjcf(ctrl.P, res.dt / res.substeps, z0))
-        write_viewer(res, tmp / "viewer.html", ctrl.trajectory, title=f"slungload: {scenario['name']}")
-        if not args.no_figures:
-            fig3_panels(res, ctrl, tmp, args.figure_format)
-            if attitude:
-                attitude_panels(res, tmp, args.figure_format)
-        (tmp / "summary.json").write_text(json.dumps(info, indent=2) + "\n")
-
-    write_outputs(args.out, args.force, write)
+    info = write_result(res, ctrl, args.out, scenario=scenario, argv=args.argv, plant=plant, force=args.force,
+                        figures=not args.no_figures, figure_format=args.figure_format)
     # one run time everywhere (here, summary.json's wall_time_s, res.wall_time): the loop's own
     print(f"{scenario['name']}: {res.status} ({len(res.t)} samples, simulated in {res.wall_time:.3f} s)")
     if "intervals" in info["slack"]:
@@ -237,15 +204,15 @@ def simulate_command(args) -> int:
     return 0 if res.status.ok else 3
 
 
-def _animate(folder: Path, fmt: str, fps: float | None) -> list[Path]:
-    from .outputs.animation import animate
+def _animate(folder: Path, fmt: str, fps: float | None, renderer: str = "scene") -> list[Path]:
+    """One pass of frames for every format asked for (``both``: the MP4 and, from every other frame, the GIF)."""
+    from .outputs.animation import animate_all
 
-    formats = ("mp4", "gif") if fmt == "both" else (fmt,)
-    return [animate(folder, fmt=f, fps=fps if fps is not None else (30.0 if f == "mp4" else 15.0)) for f in formats]
+    return animate_all(folder, ("mp4", "gif") if fmt == "both" else (fmt,), fps, renderer=renderer)
 
 
 def animate_command(args) -> int:
-    for path in _animate(args.result, args.format, args.fps):
+    for path in _animate(args.result, args.format, args.fps, args.renderer):
         print(f"wrote {path}")
     return 0
 

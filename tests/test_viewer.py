@@ -10,6 +10,8 @@ import progress
 import pytest
 
 import slungload_codegen as slc
+from slungload_codegen.outputs.palette import TENSION_STOPS, rgb, tension_rgb
+from slungload_codegen.outputs.scene import ROTOR, body_axes, rotor_centres
 from slungload_codegen.outputs.viewer import COLORS, WIDTH, _frames, _scene, project_to_canvas, viewer_html
 
 CTRL = slc.PaperController()
@@ -62,8 +64,9 @@ def test_the_viewer_renders_the_vehicles_where_the_data_says(tmp_path):
         assert shown == f"ok: 1001 frames, {RES.status}", shown  # the script ran to its end, no error
         shot = tmp_path / f"shot-{t}.png"
         _browser(tmp_path, f"file://{page}?t={t}", f"--screenshot={shot}")
-        img = imread(shot)[:, :WIDTH, :3]
+        img = imread(shot)[:600, :WIDTH, :3].copy()  # the 3-D view
         assert img.std() > 0.01  # not blank
+        img[:140, 595:] = 1.0  # the legend's swatches have the bodies' colours too
         k = int(round(t / 0.01))
         for body, key in (("vehicle1", "p1"), ("vehicle2", "p2")):
             want = project_to_canvas(np.array(data[key][k]), centre, radius)
@@ -71,3 +74,85 @@ def test_the_viewer_renders_the_vehicles_where_the_data_says(tmp_path):
             ys, xs = np.nonzero(np.abs(img - rgb).max(axis=2) < 0.1)
             assert len(xs) > 20, f"no {body} drawn at t = {t}"
             assert np.hypot(xs.mean() - want[0], ys.mean() - want[1]) < 4, (body, t, xs.mean(), ys.mean(), want)
+
+
+def _pixels_of(img, color, tol=0.1):
+    """(xs, ys) of the pixels within ``tol`` of ``color`` ("#rrggbb") in every channel."""
+    ys, xs = np.nonzero(np.abs(img - rgb(color) / 255).max(axis=2) < tol)
+    return xs, ys
+
+
+@pytest.mark.slow  # a real browser
+def test_the_viewer_draws_bodies_a_legend_and_a_tension_colour_bar(tmp_path):
+    """The quadrotors' rotor discs where the scene puts them, the legend's entries and colours, the
+    colour bar equal to the palette's map, and each cable in the colour of its tension."""
+    from matplotlib.image import imread
+
+    if CHROMIUM is None:
+        pytest.fail("this test needs Chromium: `make test-all` installs Debian's chromium first (make browser)")
+    page = tmp_path / "viewer.html"
+    page.write_text(viewer_html(RES, CTRL.trajectory))
+    data = _frames(RES, CTRL.trajectory)
+    centre, radius = _scene(data)
+    t, k = 2.5, 250
+    dom = _browser(tmp_path, f"file://{page}?t={t}", "--dump-dom").stdout
+    for label in ("vehicle 1", "vehicle 2", "load", "desired p*", "slack cable", "cable tension [N]"):
+        assert label in dom, label
+    for key in ("vehicle1", "vehicle2"):  # the legend's swatches are the bodies' colours
+        r, g, b = rgb(COLORS[key])
+        assert re.search(rf'id="lg-{key}" style="background: rgb\({r}, {g}, {b}\);', dom), key
+    shot = tmp_path / "shot.png"
+    _browser(tmp_path, f"file://{page}?t={t}", f"--screenshot={shot}")
+    img = imread(shot)[..., :3]
+    # the rotor discs: tinted with the vehicle's colour half a rotor radius off each rotor's centre
+    for key, pos in (("vehicle1", "p1"), ("vehicle2", "p2")):
+        p = np.array(data[pos][k])[None]
+        bx, by = np.array(data["x" + key[-1]][k])[None], np.array(data["y" + key[-1]][k])[None]
+        assert np.allclose(body_axes(np.cross(bx, by))[0], bx, atol=1e-3)  # the frame the page was given
+        for hub in rotor_centres(p, bx, by)[0]:
+            u, v = np.rint(project_to_canvas(hub + 0.5 * ROTOR * by[0], centre, radius)).astype(int)
+            patch = img[v - 1:v + 2, u - 1:u + 2].reshape(-1, 3).mean(axis=0)
+            tint = rgb(COLORS[key]) / 255
+            assert np.dot(patch - 1.0, tint - 1.0) > 0.02, (key, hub, patch)  # off white, towards the colour
+    # the colour bar: find its ends (viridis' first and last stops) in the legend, compare along it
+    legend = img[:150, 600:800]
+    xs0, ys0 = _pixels_of(legend, TENSION_STOPS[0], 0.04)
+    xs1, ys1 = _pixels_of(legend, TENSION_STOPS[-1], 0.04)
+    assert len(xs0) and len(xs1), "no colour bar in the legend"
+    y, a, b = int(np.median(ys0)), xs0.min(), xs1.max()
+    assert b - a > 100
+    bar = legend[y, a:b + 1]
+    want = tension_rgb(np.linspace(0, 1, len(bar))) / 255
+    assert np.abs(bar - want).max() < 0.05
+    # each cable in its tension's colour, at its middle
+    T = np.array(data["T"][k])
+    for i, pos in enumerate(("p1", "p2")):
+        mid = (np.array(data["p"][k]) + np.array(data[pos][k])) / 2
+        u, v = np.rint(project_to_canvas(mid, centre, radius)).astype(int)
+        patch = img[v - 1:v + 2, u - 1:u + 2].reshape(-1, 3)
+        want = tension_rgb(T[i] / data["tmax"]) / 255
+        assert np.abs(patch - want).max(axis=1).min() < 0.08, (i, patch, want)
+
+
+@pytest.mark.slow  # a real browser
+def test_the_time_bar_marks_the_slack_episodes_and_the_follow_camera_centres_the_load(tmp_path):
+    from matplotlib.image import imread
+
+    if CHROMIUM is None:
+        pytest.fail("this test needs Chromium: `make test-all` installs Debian's chromium first (make browser)")
+    ctrl = slc.PaperController(off_manifold="project")
+    res = slc.simulate(ctrl, slc.paper_initial_state(), t_final=6.0, control_rate=100,
+                       plant=slc.Plant(force=slc.gust((0, 0, 6.0), 4.0, 0.3), cables="hybrid"))
+    page = tmp_path / "viewer.html"
+    page.write_text(viewer_html(res, ctrl.trajectory))
+    shot = tmp_path / "follow.png"
+    _browser(tmp_path, f"file://{page}?t=4.6&follow=1", f"--screenshot={shot}")
+    img = imread(shot)[..., :3]
+    xs, ys = _pixels_of(img[260:340, 360:440], COLORS["load"], 0.1)  # the load's dot, at the view's centre
+    assert len(xs) > 20 and np.hypot(xs.mean() + 360 - 400, ys.mean() + 260 - 300) < 3
+    bottom = img[600:, :WIDTH]  # the time bar: cable 2's first slack episode, 4.0 s to its first snap
+    first = next(s for s in res.slack if s.cable == 2)
+    xs, ys = _pixels_of(bottom, COLORS["vehicle2"], 0.05)
+    x_of = lambda t: 4 + (WIDTH - 8) * t / res.t[-1]  # noqa: E731
+    row = xs[(xs > x_of(first.start) + 2) & (xs < x_of(first.end) - 2)]
+    assert len(row) > 0.8 * (x_of(first.end) - x_of(first.start) - 4)

@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from ..layout import GAINS, X, Z
+from .palette import COLORS
 
 __all__ = ["fig3_panels", "attitude_panels", "result_figure"]
 
@@ -77,12 +78,12 @@ def fig3_panels(res, ctrl, out_dir, fmt: str = "png") -> list[Path]:
     ax = fig.add_subplot(projection="3d")
     tt = np.linspace(0, t[-1] if len(t) else 0, 400)
     ps = ctrl.trajectory.position(tt)
-    ax.plot(ps[:, 0], ps[:, 1], ps[:, 2], "k--", lw=1, label="desired $p^*$")
-    ax.plot(*z[:, Z.p].T, color="C0", label="load $p$")
-    ax.plot(*z[:, Z.p1].T, color="C1", lw=0.8, label="vehicle 1 $p_1$")
-    ax.plot(*z[:, Z.p2].T, color="C2", lw=0.8, label="vehicle 2 $p_2$")
+    ax.plot(ps[:, 0], ps[:, 1], ps[:, 2], "--", color=COLORS["desired"], lw=1, label="desired $p^*$")
+    ax.plot(*z[:, Z.p].T, color=COLORS["load"], label="load $p$")
+    ax.plot(*z[:, Z.p1].T, color=COLORS["vehicle1"], lw=0.8, label="vehicle 1 $p_1$")
+    ax.plot(*z[:, Z.p2].T, color=COLORS["vehicle2"], lw=0.8, label="vehicle 2 $p_2$")
     for k in np.linspace(0, len(t) - 1, 9).astype(int) if len(t) else []:
-        for j, c in ((3, "C1"), (6, "C2")):
+        for j, c in ((3, COLORS["vehicle1"]), (6, COLORS["vehicle2"])):
             ax.plot(*(np.stack([z[k, 0:3], z[k, j : j + 3]]).T), color=c, lw=0.6, alpha=0.7)
     ax.set_xlabel("x [m]"), ax.set_ylabel("y [m]"), ax.set_zlabel("z [m]")
     ax.set_title("Fig. 3(a): load and vehicle trajectories")
@@ -91,10 +92,10 @@ def fig3_panels(res, ctrl, out_dir, fmt: str = "png") -> list[Path]:
 
     # (b) the same, seen from above
     fig, ax = plt.subplots(figsize=(5.6, 5.2))
-    ax.plot(ps[:, 0], ps[:, 1], "k--", lw=1, label="desired $p^*$")
-    ax.plot(*z[:, Z.p][:, :2].T, color="C0", label="load $p$")
-    ax.plot(*z[:, Z.p1][:, :2].T, color="C1", lw=0.8, label="vehicle 1 $p_1$")
-    ax.plot(*z[:, Z.p2][:, :2].T, color="C2", lw=0.8, label="vehicle 2 $p_2$")
+    ax.plot(ps[:, 0], ps[:, 1], "--", color=COLORS["desired"], lw=1, label="desired $p^*$")
+    ax.plot(*z[:, Z.p][:, :2].T, color=COLORS["load"], label="load $p$")
+    ax.plot(*z[:, Z.p1][:, :2].T, color=COLORS["vehicle1"], lw=0.8, label="vehicle 1 $p_1$")
+    ax.plot(*z[:, Z.p2][:, :2].T, color=COLORS["vehicle2"], lw=0.8, label="vehicle 2 $p_2$")
     ax.set_aspect("equal"), ax.grid(alpha=0.3), ax.legend(fontsize=8)
     ax.set_xlabel("x [m]"), ax.set_ylabel("y [m]"), ax.set_title("Fig. 3(b): trajectories seen from above")
     save(fig, "fig3b_trajectory_top")
@@ -124,7 +125,7 @@ def fig3_panels(res, ctrl, out_dir, fmt: str = "png") -> list[Path]:
         ui = res.u[:, 3 * i : 3 * i + 3]
         for j, lab in enumerate("xyz"):
             ax.plot(t, ui[:, j], lw=1, label=f"$u_{{{i + 1},{lab}}}$")
-        ax.plot(t, np.linalg.norm(ui, axis=1), "k", lw=1.2, label=rf"$\|u_{i + 1}\|$")
+        ax.plot(t, np.linalg.norm(ui, axis=1), color=COLORS[f"vehicle{i + 1}"], lw=1.4, label=rf"$\|u_{i + 1}\|$")
         ax.set_xlabel("t [s]"), ax.grid(alpha=0.3), ax.legend(fontsize=8)
         ax.set_title(f"Fig. 3(e): vehicle {i + 1} force")
     axes[0].set_ylabel("force [N]")
@@ -132,8 +133,8 @@ def fig3_panels(res, ctrl, out_dir, fmt: str = "png") -> list[Path]:
 
     # (f) tensions
     fig, ax = plt.subplots(figsize=(6.4, 3.6))
-    ax.plot(t, res.tensions[:, 0], label="$T_1$")
-    ax.plot(t, res.tensions[:, 1], label="$T_2$")
+    ax.plot(t, res.tensions[:, 0], color=COLORS["vehicle1"], label="$T_1$ (cable 1, to vehicle 1)")
+    ax.plot(t, res.tensions[:, 1], color=COLORS["vehicle2"], label="$T_2$ (cable 2, to vehicle 2)")
     ax.set_xlabel("t [s]"), ax.set_ylabel("tension [N]"), ax.grid(alpha=0.3), ax.legend(fontsize=8)
     ax.set_title("Fig. 3(f): cable tensions")
     save(fig, "fig3f_tensions")

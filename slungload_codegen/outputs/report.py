@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import sys
 from dataclasses import asdict
 
 import numpy as np
@@ -19,39 +20,47 @@ from ..version import __version__
 __all__ = ["summary", "slack_report", "provenance"]
 
 
-def provenance(scenario: dict, ctrl, res, backend: str, argv) -> dict:
+def provenance(scenario: dict | None, ctrl, res, backend: str, argv) -> dict:
     """What produced a result: the scenario, the parameters, gains and trajectory the controller used,
-    the plant, the integrator, the backend, the package version, the generated code and the command."""
+    the plant, the integrator, the backend, the package version, the generated code and the command.
+    A run from Python (``res.save``, ``scenario`` None) records no scenario, and its command is the
+    interpreter's (``sys.argv``)."""
     h = hashlib.sha256()
     for path in sorted(generated_dir().iterdir()):
         if path.suffix in (".c", ".h", ".py", ".json"):
             h.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
-    fixed = scenario["fixed"]
+    fixed = scenario["fixed"] if scenario else {}
     traj = {k[len("traj_"):]: v for k, v in fixed.items() if k.startswith("traj_")}
     plant = {k: v for k, v in fixed.items() if k in ("load_mass_factor", "wind_x", "wind_y", "wind_z", "noise_std",
                                                       "thrust_limit", *GUST_KEYS)}
-    plant["engine"] = scenario["plant"]
-    if scenario["plant"] == "model":
-        plant["cables"] = scenario["cables"]
-        if scenario["cables"] == "hybrid":
-            plant.update(restitution=fixed.get("restitution", 0.0), stick_speed_m_s=Plant.stick_speed)  # scenarios keep the default
-    if scenario["plant"] == "mujoco":
-        plant.update(vehicles=scenario["vehicles"], mujoco_version=MUJOCO_VERSION,
-                     engine_timestep_s=res.dt / res.substeps)  # substeps is at the top level
-    if fixed.get("noise_std"):
-        plant["seed"] = scenario["seed"]
+    if scenario is None:
+        plant["engine"] = res.plant
+        if res.retightenings is not None:
+            plant["cables"] = "hybrid"
+    else:
+        plant["engine"] = scenario["plant"]
+        if scenario["plant"] == "model":
+            plant["cables"] = scenario["cables"]
+            if scenario["cables"] == "hybrid":  # scenarios keep the default stick speed
+                plant.update(restitution=fixed.get("restitution", 0.0), stick_speed_m_s=Plant.stick_speed)
+        if scenario["plant"] == "mujoco":
+            plant.update(vehicles=scenario["vehicles"], mujoco_version=MUJOCO_VERSION,
+                         engine_timestep_s=res.dt / res.substeps)  # substeps is at the top level
+        if fixed.get("noise_std"):
+            plant["seed"] = scenario["seed"]
+    params, gains = getattr(ctrl, "params", None), getattr(ctrl, "gains", None)
     return {
-        "scenario": {k: scenario[k] for k in SCENARIO_KEYS},
-        "params": asdict(ctrl.params),
-        "gains": asdict(ctrl.gains),
-        "trajectory": {"name": "paper", **traj},  # trajectories.paper(**its parameters)
+        "scenario": {k: scenario[k] for k in SCENARIO_KEYS} if scenario else None,
+        "params": asdict(params) if params is not None else None,
+        "gains": asdict(gains) if gains is not None else None,
+        "trajectory": {"name": "paper", **traj} if scenario else None,  # trajectories.paper(**its parameters)
         "plant": plant,
         "controller": type(ctrl).__name__,
         "method": res.method, "dt": res.dt, "control_rate_hz": res.control_rate, "substeps": res.substeps,
         "backend": backend,
         "version": __version__,
         "generated": {"source_hash": manifest()["source_hash"], "files_sha256": h.hexdigest()},
-        "command": ["slungload", *argv],
+        "command": ["slungload", *argv] if scenario else list(sys.argv if argv is None else argv),
     }
 
 
@@ -62,11 +71,12 @@ def summary(res, ctrl) -> dict:
            "dt": res.dt, "samples": n, "t_end": float(res.t[-1]) if n else 0.0, "wall_time_s": res.wall_time,
            "plant": res.plant}
     out["slack"] = slack_report(res)
+    trajectory = getattr(ctrl, "trajectory", None)  # a foreign law may follow none we know
+    if n and trajectory is not None:
+        out["final_position_error_m"] = float(np.linalg.norm(res.z[-1, Z.p] - trajectory.position(res.t[-1:])[0]))
     if n:
-        err = res.z[:, Z.p] - ctrl.trajectory.position(res.t)
         thrust = np.linalg.norm(res.u.reshape(n, 2, 3), axis=2)
         out.update(
-            final_position_error_m=float(np.linalg.norm(err[-1])),
             final_theta_deg=float(np.degrees(res.x[-1, X.theta])),
             final_psi_deg=float(np.degrees(res.x[-1, X.psi])),
             min_tension_N=[float(v) for v in res.tensions.min(axis=0)],

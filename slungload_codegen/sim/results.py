@@ -79,6 +79,9 @@ class SimulationResult:
     retightenings : tuple or None
         Hybrid cables: each re-tightening, its time and impulse
         (:class:`~slungload_codegen.sim.slack.Retightening`); None otherwise.
+    controller : object
+        The controller that ran (set by :func:`~slungload_codegen.simulate`; :meth:`save` and
+        :meth:`show` take the desired trajectory and the provenance from it).
 
     """
 
@@ -97,6 +100,7 @@ class SimulationResult:
     plant: str = "model"
     slack: tuple | None = None
     retightenings: tuple | None = None
+    controller: object = field(default=None, repr=False, compare=False)
 
     state_labels = STATE_LABELS
     input_labels = INPUT_LABELS
@@ -138,6 +142,40 @@ class SimulationResult:
         from ..outputs.plots import result_figure
 
         return result_figure(self, trajectory)
+
+    def save(self, path, *, force: bool = False, figures: bool = True, figure_format: str = "png",
+             title: str | None = None):
+        """Write the result folder that ``slungload simulate --out`` writes: ``trajectory.npz``,
+        ``summary.json``, ``viewer.html`` and the panels of Fig. 3 (no ``scenario.toml``: a run from
+        Python has no scenario file; its provenance records the interpreter's command).  An existing
+        folder is replaced only with ``force``, and only one this tool wrote.  Returns the path.
+
+        >>> import slungload_codegen as slc, tempfile, pathlib
+        >>> res = slc.simulate(slc.PaperController(backend="numpy"), slc.paper_initial_state(), t_final=0.1)
+        >>> out = res.save(pathlib.Path(tempfile.mkdtemp()) / "run", figures=False)
+        >>> sorted(p.name for p in out.iterdir() if not p.name.startswith("."))
+        ['summary.json', 'trajectory.npz', 'viewer.html']
+        """
+        from pathlib import Path
+
+        from ..outputs.save import write_result
+
+        if self.controller is None:
+            from ..errors import ParameterError
+
+            raise ParameterError("this result does not know the controller that ran it (it was not made by "
+                                 "slc.simulate): save needs it for the desired trajectory and the provenance")
+        write_result(self, self.controller, path, force=force, figures=figures, figure_format=figure_format,
+                     title=title)
+        return Path(path)
+
+    def show(self, title: str | None = None):
+        """The run in the viewer (``viewer.html``), inline in Jupyter: an object whose ``_repr_html_``
+        is the page in an ``<iframe>`` (``.save(path)`` writes the page)."""
+        from ..outputs.viewer import Viewer, viewer_html
+
+        trajectory = getattr(self.controller, "trajectory", None)
+        return Viewer(viewer_html(self, trajectory, title or "slungload run"))
 
 
 @dataclass(frozen=True)
@@ -253,8 +291,9 @@ def transformed(kernels, P, z) -> np.ndarray:
     return kernels.state_transform(z, P) if len(z) else np.zeros((0, X.size))
 
 
-def _settings(method, dt, wall_time, saturated, control_rate, substeps, plant, slack, retightenings) -> dict:
-    return dict(method=method, dt=float(dt), wall_time=float(wall_time),
+def _settings(method, dt, wall_time, saturated, control_rate, substeps, plant, slack, retightenings,
+              controller=None) -> dict:
+    return dict(method=method, dt=float(dt), wall_time=float(wall_time), controller=controller,
                 saturated=None if saturated is None else _frozen(np.asarray(saturated, dtype=bool)),
                 control_rate=control_rate, substeps=int(substeps), plant=plant,
                 slack=None if slack is None else tuple(slack),
@@ -263,18 +302,19 @@ def _settings(method, dt, wall_time, saturated, control_rate, substeps, plant, s
 
 def force_result(z, u, T, x, status: Status, *, method: str, dt: float, wall_time: float = 0.0, saturated=None,
                  control_rate: float | None = None, substeps: int = 0, plant: str = "model",
-                 slack=None, retightenings=None) -> SimulationResult:
+                 slack=None, retightenings=None, controller=None) -> SimulationResult:
     """The result of a run of the fully actuated loop: samples ``z`` (n, 18), ``u`` (n, 6), ``T``
     (n, 2) at ``t = k·dt``, ``x = g(z)`` (n, 16), its stop and its settings."""
     n = len(z)
     return SimulationResult(t=_frozen(np.arange(n) * float(dt)), z=_frozen(z), u=_frozen(u), tensions=_frozen(T),
                             x=_frozen(x), status=status,
-                            **_settings(method, dt, wall_time, saturated, control_rate, substeps, plant, slack, retightenings))
+                            **_settings(method, dt, wall_time, saturated, control_rate, substeps, plant, slack, retightenings,
+                                        controller))
 
 
 def attitude_result(zbar, v, u_cl, r_star, T, x, status: Status, *, method: str, dt: float, wall_time: float = 0.0,
                     saturated=None, control_rate: float | None = None, substeps: int = 0, plant: str = "model",
-                    slack=None, retightenings=None) -> AttitudeSimulationResult:
+                    slack=None, retightenings=None, controller=None) -> AttitudeSimulationResult:
     """The result of a run of the attitude loop (SPEC §8): samples ``zbar`` (n, 24), the inputs
     ``v`` (n, 8), the law ``u_cl`` (n, 6) and the directions ``r_star`` (n, 6) it follows; the
     applied forces ``U_i r_i`` and the attitude errors γ_i are computed from them here."""
@@ -291,4 +331,5 @@ def attitude_result(zbar, v, u_cl, r_star, T, x, status: Status, *, method: str,
         x=_frozen(x), status=status, zbar=zbar, thrust=_frozen(v[:, [V.U1, V.U2]]),
         omega_r=_frozen(np.concatenate([v[:, V.omega_r1], v[:, V.omega_r2]], axis=1)), gamma=_frozen(gamma),
         u_cl=_frozen(u_cl), r_star=_frozen(r_star),
-        **_settings(method, dt, wall_time, saturated, control_rate, substeps, plant, slack, retightenings))
+        **_settings(method, dt, wall_time, saturated, control_rate, substeps, plant, slack, retightenings,
+                                        controller))

@@ -10,6 +10,7 @@ MuJoCo (:mod:`.mujoco_engine`).  Everything here dispatches on what the controll
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -130,7 +131,8 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float | None = None, method: s
     if plant is not None and not isinstance(plant, Plant):
         raise ParameterError(f"plant must be a slc.Plant or slc.MujocoPlant; got {type(plant).__name__}")
     if plant is not None and plant.engine == "mujoco":
-        return _simulate_mujoco(ctrl, z0, t_final, dt, method, engine, plant, P, control_rate, substeps)
+        return replace(_simulate_mujoco(ctrl, z0, t_final, dt, method, engine, plant, P, control_rate, substeps),
+                       controller=ctrl)
     dt, substeps = sampling(dt, control_rate, substeps)
     check_step(dt, t_final, method)
     spec = describe(ctrl)
@@ -164,7 +166,7 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float | None = None, method: s
             x = transformed(kernels, Pt, project(z, Pt))
         return force_result(z, out["u"][:nv], out["T"][:nv], x, status, wall_time=wall,
                             saturated=out["saturated"][:nv].astype(bool), slack=intervals,
-                            retightenings=retightenings, **settings)
+                            retightenings=retightenings, controller=ctrl, **settings)
     if engine == "c":
         jets = half_step_jets(spec, n, dt)  # refuses a trajectory that is not finite, before any step
         start = time.perf_counter()
@@ -176,11 +178,11 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float | None = None, method: s
             z = out["z"][:nv]
             return force_result(z, out["u"][:nv], out["T"][:nv], transformed(kernels, Pt, z), status, wall_time=wall,
                                 saturated=out["saturated"][:nv].astype(bool) if plant is not None else None,
-                                **settings)
+                                controller=ctrl, **settings)
         zbar = out["zbar"][:nv]
         return attitude_result(zbar, out["v"][:nv], out["u_cl"][:nv], out["r_star"][:nv], out["T"][:nv],
                                transformed(kernels, P, zbar[:, : Z.size]), status, wall_time=wall,
-                               **settings)
+                               controller=ctrl, **settings)
     # the same up-front refusal of a trajectory that is not finite, and the rows the C stepper reads
     jets = half_step_jets(spec, n, dt) if spec.jets is not None else None
     if hybrid:
@@ -191,7 +193,7 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float | None = None, method: s
         model = AttitudeModelPlant(kernels, P, z0, dt, method, substeps)
     start = time.perf_counter()
     samples = loop.run(model, spec.law(ctrl, jets), n, dt, continuous=not substeps)
-    return model.result(samples, time.perf_counter() - start, control_rate)
+    return replace(model.result(samples, time.perf_counter() - start, control_rate), controller=ctrl)
 
 
 def _check_hybrid(spec, substeps, engine) -> None:
