@@ -8,9 +8,9 @@ import pytest
 from PIL import Image
 
 import slungload_codegen as slc
+from slungload_codegen.cli import main
 from slungload_codegen.outputs import animation
 from slungload_codegen.outputs.animation import _frames, animate, animate_all
-from slungload_codegen.cli import main
 
 
 @pytest.fixture(scope="module")

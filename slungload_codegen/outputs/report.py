@@ -10,9 +10,9 @@ import numpy as np
 
 from ..artifacts import generated_dir, manifest
 from ..layout import X, Z
+from ..sim.control import describe
 from ..sim.mujoco import MUJOCO_VERSION
 from ..sim.plant import Plant
-from ..sim.results import AttitudeSimulationResult
 from ..sim.slack import slack_summary
 from ..studies.spec import GUST_KEYS, SCENARIO_KEYS
 from ..version import __version__
@@ -48,7 +48,8 @@ def provenance(scenario: dict | None, ctrl, res, backend: str, argv) -> dict:
                          engine_timestep_s=res.dt / res.substeps)  # substeps is at the top level
         if fixed.get("noise_std"):
             plant["seed"] = scenario["seed"]
-    params, gains = getattr(ctrl, "params", None), getattr(ctrl, "gains", None)
+    spec = describe(ctrl)
+    params, gains = spec.params, spec.gains
     return {
         "scenario": {k: scenario[k] for k in SCENARIO_KEYS} if scenario else None,
         "params": asdict(params) if params is not None else None,
@@ -71,7 +72,7 @@ def summary(res, ctrl) -> dict:
            "dt": res.dt, "samples": n, "t_end": float(res.t[-1]) if n else 0.0, "wall_time_s": res.wall_time,
            "plant": res.plant}
     out["slack"] = slack_report(res)
-    trajectory = getattr(ctrl, "trajectory", None)  # a foreign law may follow none we know
+    trajectory = describe(ctrl).trajectory  # a foreign law may follow none we know
     if n and trajectory is not None:
         out["final_position_error_m"] = float(np.linalg.norm(res.z[-1, Z.p] - trajectory.position(res.t[-1:])[0]))
     if n:
@@ -84,7 +85,7 @@ def summary(res, ctrl) -> dict:
             min_thrust_norm_N=[float(v) for v in thrust.min(axis=0)],
             max_thrust_norm_N=[float(v) for v in thrust.max(axis=0)],
         )
-        if isinstance(res, AttitudeSimulationResult):
+        if hasattr(res, "gamma"):  # an attitude run
             after = res.t >= 3.0
             out.update(
                 final_gamma_deg=[float(v) for v in np.degrees(res.gamma[-1])],

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..sim.control import describe
 from .folder import check_out_dir, write_outputs
 from .report import provenance, summary
 from .viewer import write_viewer
@@ -22,7 +23,8 @@ __all__ = ["result_info", "write_result"]
 
 def result_info(res, ctrl, scenario=None, argv=None, backend: str | None = None) -> dict:
     """``summary.json`` of a run: its numbers (:func:`~.report.summary`), its provenance and settings."""
-    backend = backend or (scenario["backend"] if scenario else getattr(getattr(ctrl, "kernels", None), "backend", None))
+    kernels = describe(ctrl).kernels
+    backend = backend or (scenario["backend"] if scenario else getattr(kernels, "backend", None))
     info = summary(res, ctrl)
     info["provenance"] = provenance(scenario, ctrl, res, backend, argv)
     info["scenario"] = scenario["name"] if scenario else None
@@ -48,7 +50,7 @@ def write_result(res, ctrl, out, *, scenario=None, argv=None, plant=None, force:
     check_out_dir(out, force)
     info = result_info(res, ctrl, scenario, argv)
     attitude = hasattr(res, "zbar")
-    trajectory = getattr(ctrl, "trajectory", None)
+    trajectory = describe(ctrl).trajectory
     title = title or (f"slungload: {scenario['name']}" if scenario else "slungload run")
 
     def write(tmp: Path):

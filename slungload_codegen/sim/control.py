@@ -59,7 +59,8 @@ class ControllerSpec:
     ``fast(t, z)`` and ``fast_jets(jets_row, z)`` are its unchecked paths (the paper's laws);
     ``kernels``, ``P`` and ``G`` are the kernels, the model's parameters and the gains it computes
     with (None where it declares none); ``off_manifold`` is its policy for measured states off the
-    manifold (:func:`off_manifold_policy`)."""
+    manifold (:func:`off_manifold_policy`); ``trajectory``, ``params`` and ``gains`` are what a result
+    folder records of it (its desired trajectory, ``Params``, ``Gains``; None where it has none)."""
 
     state_width: int
     output: str
@@ -74,6 +75,10 @@ class ControllerSpec:
     kernels: object = field(default=None, compare=False, repr=False)
     P: np.ndarray | None = field(default=None, compare=False, repr=False)
     G: np.ndarray | None = field(default=None, compare=False, repr=False)
+    # what a result folder records of it: the trajectory it follows, its Params and Gains (None: none)
+    trajectory: object = field(default=None, compare=False, repr=False)
+    params: object = field(default=None, compare=False, repr=False)
+    gains: object = field(default=None, compare=False, repr=False)
 
     @property
     def attitude_gain(self) -> float:
@@ -155,7 +160,8 @@ def describe(ctrl) -> ControllerSpec:
                           jets=getattr(ctrl, "jets", None) if jet_order is not None else None,
                           fast=getattr(ctrl, "unchecked", None), fast_jets=getattr(ctrl, "unchecked_jets", None),
                           kernels=getattr(ctrl, "kernels", None), P=getattr(ctrl, "P", None),
-                          G=getattr(ctrl, "G", None))
+                          G=getattr(ctrl, "G", None), trajectory=getattr(ctrl, "trajectory", None),
+                          params=getattr(ctrl, "params", None), gains=getattr(ctrl, "gains", None))
 
 
 class FunctionController:

@@ -173,8 +173,9 @@ class SimulationResult:
         """The run in the viewer (``viewer.html``), inline in Jupyter: an object whose ``_repr_html_``
         is the page in an ``<iframe>`` (``.save(path)`` writes the page)."""
         from ..outputs.viewer import Viewer, viewer_html
+        from .control import describe
 
-        trajectory = getattr(self.controller, "trajectory", None)
+        trajectory = describe(self.controller).trajectory if self.controller is not None else None
         return Viewer(viewer_html(self, trajectory, title or "slungload run"))
 
 
