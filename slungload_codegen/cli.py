@@ -108,6 +108,15 @@ def _parser() -> argparse.ArgumentParser:
     pl.add_argument("--restitution", type=_finite,
                     help="with --cables hybrid: separation speed / closing speed at a re-tightening, in [0, 1] "
                          "(default 0: inelastic)")
+    pl.add_argument("--turbulence", choices=("none", "dryden"),
+                    help="dryden: Dryden turbulence (MIL-HDBK-1797, seeded by --seed) acting through linear drag on "
+                         "the vehicles and the load (default none)")
+    pl.add_argument("--turbulence-intensity", choices=("light", "moderate", "severe"),
+                    help="the Dryden turbulence's intensity: W20 = 15, 30 or 45 kt (default light)")
+    pl.add_argument("--sensor-rate", type=_finite, help="the sensor's readings per second [Hz] (default: one per "
+                                                       "control sample; needs --control-rate)")
+    pl.add_argument("--sensor-latency", type=_finite, help="how long after it is taken a reading reaches the "
+                                                          "controller [s] (default 0; needs --control-rate)")
     pl.add_argument("--vehicles", choices=("point", "rigid"),
                     help="on --plant mujoco: point masses driven by forces (default), or rigid-body quadrotors with "
                          "an inner attitude loop, flown by the attitude controller (implies --attitude)")
@@ -139,7 +148,7 @@ def _with_flags(scenario: dict, args) -> dict:
             out[key] = value
     if args.attitude:
         out["attitude"] = True
-    for key in ("plant", "vehicles", "cables", "backend"):
+    for key in ("plant", "vehicles", "cables", "turbulence", "turbulence_intensity", "backend"):
         if getattr(args, key) is not None:
             out[key] = getattr(args, key)
     if args.vehicles == "rigid":
@@ -148,7 +157,8 @@ def _with_flags(scenario: dict, args) -> dict:
     fixed = out["fixed"]
     for key, value in (("load_mass_factor", args.load_mass_factor), ("noise_std", args.noise_std),
                        ("thrust_limit", args.thrust_limit), ("control_rate", args.control_rate),
-                       ("substeps", args.substeps), ("restitution", args.restitution)):
+                       ("substeps", args.substeps), ("restitution", args.restitution),
+                       ("sensor_rate", args.sensor_rate), ("sensor_latency", args.sensor_latency)):
         if value is not None:
             fixed[key] = float(value)
     if args.wind is not None:

@@ -113,8 +113,8 @@ MUTANTS = [
     # --- the Python loop, the plant, the results, linearize, validate ---
     ("model plant: noise projected with the plant's cables", MODEL, "project(z + self.noise[k], self.P)",
      "project(z + self.noise[k], self.Pt)"),
-    ("model plant: forces a half step early", MODEL, "forced_vector_field.unchecked(z, record[0], self.F[j], self.Pt)",
-     "forced_vector_field.unchecked(z, record[0], self.F[min(j + 1, len(self.F) - 1)], self.Pt)"),
+    ("model plant: forces a half step early", MODEL, "        if self.drag is None:\n            return self.F[j]",
+     "        if self.drag is None:\n            return self.F[min(j + 1, len(self.F) - 1)]"),
     ("control: the kept output aliases the controller's", CONTROL, "arr = np.array(out, copy=True)",
      "arr = np.asarray(out)"),
     ("control: the controller writes into the loop's state", CONTROL, "ctrl(t, z.copy())", "ctrl(t, z)"),

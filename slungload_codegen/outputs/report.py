@@ -14,6 +14,7 @@ from ..sim.control import describe
 from ..sim.mujoco import MUJOCO_VERSION
 from ..sim.plant import Plant
 from ..sim.slack import slack_summary
+from ..sim.turbulence import Drag, Dryden, dryden_scales
 from ..studies.spec import GUST_KEYS, SCENARIO_KEYS
 from ..version import __version__
 
@@ -32,7 +33,7 @@ def provenance(scenario: dict | None, ctrl, res, backend: str, argv) -> dict:
     fixed = scenario["fixed"] if scenario else {}
     traj = {k[len("traj_"):]: v for k, v in fixed.items() if k.startswith("traj_")}
     plant = {k: v for k, v in fixed.items() if k in ("load_mass_factor", "wind_x", "wind_y", "wind_z", "noise_std",
-                                                      "thrust_limit", *GUST_KEYS)}
+                                                      "thrust_limit", "sensor_rate", "sensor_latency", *GUST_KEYS)}
     if scenario is None:
         plant["engine"] = res.plant
         if res.retightenings is not None:
@@ -48,6 +49,15 @@ def provenance(scenario: dict | None, ctrl, res, backend: str, argv) -> dict:
                          engine_timestep_s=res.dt / res.substeps)  # substeps is at the top level
         if fixed.get("noise_std"):
             plant["seed"] = scenario["seed"]
+        if scenario["turbulence"] != "none":  # what the run's Plant had: slc.Dryden and slc.Drag
+            sigma, lengths = dryden_scales(Dryden().altitude, scenario["turbulence_intensity"])
+            plant["turbulence"] = {"model": "dryden (MIL-HDBK-1797, low altitude)",
+                                   "intensity": scenario["turbulence_intensity"], "altitude_m": Dryden().altitude,
+                                   "airspeed_m_s": Dryden().airspeed, "sigma_m_s": sigma.tolist(),
+                                   "lengths_m": lengths.tolist(), "seed": scenario["seed"] + 1}
+            plant["drag"] = asdict(Drag())
+        if "sensor_rate" in fixed or "sensor_latency" in fixed:
+            plant["sensor"] = {"rate_hz": fixed.get("sensor_rate"), "latency_s": fixed.get("sensor_latency", 0.0)}
     spec = describe(ctrl)
     params, gains = spec.params, spec.gains
     return {

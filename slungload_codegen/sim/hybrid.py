@@ -103,7 +103,7 @@ class HybridModelPlant(ModelPlant):
         return None
 
     def measure(self, k):
-        z = self.z
+        z = self.z if self.sensor is None else self.sensor.read(k * self.m)
         if self.taut.all() and self.noise is None:
             z_meas = z
         else:
@@ -140,6 +140,8 @@ class HybridModelPlant(ModelPlant):
             stop = self._plant_step(k, sub, j, t0)
             if stop is not None:
                 return stop
+            if self.sensor is not None:
+                self.sensor.push(self.z)
         return None
 
     def result(self, samples, wall: float, control_rate):
@@ -159,14 +161,14 @@ class HybridModelPlant(ModelPlant):
         return stop_status(code, k, 0, _OK, None, None, self.P_words, self.dt, message=message)
 
     # --- the model in a mode ------------------------------------------------------------------
-    def _F(self, j):
-        return self.F[j] if self.F is not None else _ZERO_F
+    def _F(self, z, j):
+        return self.external(z, j) if self.F is not None else _ZERO_F
 
     def _field(self, z, j):
-        return self.kernels.hybrid_vector_field.unchecked(z, self.record[0], self._F(j), self.taut, self.Pt)
+        return self.kernels.hybrid_vector_field.unchecked(z, self.record[0], self._F(z, j), self.taut, self.Pt)
 
     def _tensions(self, z, j):
-        return self.kernels.hybrid_tensions.unchecked(z, self.record[0], self._F(j), self.taut, self.Pt)
+        return self.kernels.hybrid_tensions.unchecked(z, self.record[0], self._F(z, j), self.taut, self.Pt)
 
     def _partial(self, z, s, j):
         """A step of s from z in the current mode, with the forces of the plant step's middle (row j + 1)."""

@@ -14,9 +14,10 @@ import numpy as np
 
 from ..errors import DomainError
 from ..kernels.validate import project
-from ..layout import STATUS, ZBAR, U, V, Z
+from ..layout import STATUS, ZBAR, F, U, V, Z
 from .plant import limit_forces
 from .results import attitude_result, force_result, transformed
+from .sensors import SensorBuffer
 from .status import StatusCode, outcome, stop_status
 
 __all__ = ["ModelPlant", "AttitudeModelPlant"]
@@ -48,6 +49,7 @@ class _Integrated:
         self.h = dt / self.m
         self.z = np.ascontiguousarray(z0, dtype=np.float64).copy()
         self.record = self.T = None
+        self.sensor = None  # a SensorBuffer where the plant's sensor has a rate or a latency
 
     def stop(self, code, k, stage, reason, state, T=None, detail=None, substep=0):
         return stop_status(code, k, stage, reason, state, T, self.P_words, self.dt, detail, substep, self.substeps)
@@ -115,6 +117,8 @@ class _Integrated:
             z_next, _ = self._step(zc, k1, self.h, lambda c, zs: record, j)
             with np.errstate(all="ignore"):
                 zc = np.ascontiguousarray(self.finish(z_next))
+            if self.sensor is not None:
+                self.sensor.push(zc)
             if sub == m - 1:
                 break
             Tc = self.tensions(zc, record, j + 2)
@@ -137,12 +141,23 @@ class ModelPlant(_Integrated):
     def __init__(self, kernels, P, Pt, plant, z0, n_steps: int, dt: float, method: str, substeps: int = 0):
         super().__init__(kernels, Pt, z0, dt, method, substeps)
         self.P, self.Pt, self.perturbed = P, Pt, plant is not None
+        self.drag = self.wind = None
         if plant is None:
             self.F = self.noise = None
             self.limits = np.full(2, np.inf)
         else:  # sampled-data control: the forces at the plant's substeps
             self.F = plant.forces(n_steps * self.m, dt / self.m)
             self.noise, self.limits = plant.noise(n_steps), plant.limits()
+            self.drag, self.wind = plant.drag_model(), plant.wind(n_steps * self.m, dt / self.m)
+            if SensorBuffer.wanted(plant):
+                self.sensor = SensorBuffer(z0, self.h, None if plant.sensor_rate is None else 1.0 / plant.sensor_rate,
+                                           plant.sensor_latency)
+        if self.drag is not None and self.F is None:
+            self.F = np.zeros((2 * n_steps * self.m + 1, F.size))
+
+    def measure(self, k):
+        z = self.z if self.sensor is None else self.sensor.read(k * self.m)
+        return self.sense(z, k), None
 
     def sense(self, z, k):
         if self.noise is None:
@@ -150,18 +165,25 @@ class ModelPlant(_Integrated):
         with np.errstate(all="ignore"):  # the measured state, projected onto the model's manifold
             return np.ascontiguousarray(project(z + self.noise[k], self.P))
 
+    def external(self, z, j):
+        """The external forces (F, F1, F2) on the bodies at state z, half-step row j: the plant's
+        forces and, where the air acts, the drag in its wind."""
+        if self.drag is None:
+            return self.F[j]
+        return self.F[j] + self.drag.forces(z, self.wind[j])
+
     def limited(self, record):
         return limit_forces(record[0], self.limits)
 
     def field(self, z, record, j):
         if self.F is None:
             return self.kernels.vector_field.unchecked(z, record[0], self.Pt)
-        return self.kernels.forced_vector_field.unchecked(z, record[0], self.F[j], self.Pt)
+        return self.kernels.forced_vector_field.unchecked(z, record[0], self.external(z, j), self.Pt)
 
     def tensions(self, z, record, j):
         if self.F is None:
             return self.kernels.tensions.unchecked(z, record[0], self.Pt)
-        return self.kernels.forced_tensions.unchecked(z, record[0], self.F[j], self.Pt)
+        return self.kernels.forced_tensions.unchecked(z, record[0], self.external(z, j), self.Pt)
 
     def finish(self, z_next):
         return project(z_next, self.Pt)

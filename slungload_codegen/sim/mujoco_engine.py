@@ -19,6 +19,7 @@ from .model_plant import detail_of, reason_of
 from .mujoco import MujocoPlant, generalized, mujoco_module
 from .plant import limit_forces
 from .results import attitude_result, force_result
+from .sensors import SensorBuffer
 from .slack import slack_intervals
 from .status import StatusCode, outcome, stop_status
 
@@ -57,6 +58,8 @@ class MujocoEngine:
         self.width = spec.state_width
         self.forces = plant.forces(n_steps * substeps, h)  # rows 2j are the engine steps' start times j h
         self.noise, self.limits = plant.noise(n_steps), plant.limits()
+        self.drag, self.wind = plant.drag_model(), plant.wind(n_steps * substeps, h)  # wind rows as the forces'
+        self.sensor = None
         quad = plant.quadrotor
         self.J, self.k_omega = quad.inertias(Pt), quad.k_omega
         self.tau_max = np.broadcast_to(np.asarray(quad.torque_limit, dtype=float), (3,))
@@ -65,6 +68,9 @@ class MujocoEngine:
         self.shortening = np.zeros((n_steps * substeps + 1, 2))
         self.steps = 0  # engine steps taken
         self._set_state(z0)
+        if SensorBuffer.wanted(plant):
+            self.sensor = SensorBuffer(self._z(), h, None if plant.sensor_rate is None else 1.0 / plant.sensor_rate,
+                                       plant.sensor_latency)
 
     # --- the engine's state in the project's coordinates ---------------------------------------
     def _set_state(self, zbar: np.ndarray) -> None:
@@ -108,7 +114,7 @@ class MujocoEngine:
 
     def measure(self, k):
         P = self.P
-        z_meas = self.z_true.copy()
+        z_meas = (self.z_true if self.sensor is None else self.sensor.read(k * self.m)).copy()
         if self.noise is not None:
             z_meas[: Z.size] += self.noise[k]
         if self.refuses:  # the controller's policy: off the manifold, refuse rather than project
@@ -166,11 +172,13 @@ class MujocoEngine:
         for j in range(m):
             if self.rigid and j and j % self.inner == 0:
                 self._attitude_inputs()
-            if j and self.forces is not None:
+            if j and (self.forces is not None or self.drag is not None):
                 self._apply(2 * (k * m + j))
             self.mj.mj_step(self.model, d)
             self.steps += 1
             self.shortening[self.steps] = self.L - d.ten_length
+            if self.sensor is not None:
+                self.sensor.push(self._z())
         if not np.isfinite(d.qpos).all():
             return self._stop(StatusCode.NON_FINITE, k + 1, "the engine's state is not finite")
         return None
@@ -193,10 +201,13 @@ class MujocoEngine:
 
     # --- forces, the inner loop ----------------------------------------------------------------
     def _apply(self, row: int) -> None:
-        """Forces on the bodies' centres: the external forces (F, F1, F2) of half-step row ``row`` and,
-        on point-mass vehicles, their inputs ``u`` (rigid vehicles push with their actuators)."""
+        """Forces on the bodies' centres: the external forces (F, F1, F2) of half-step row ``row``, the
+        drag in the wind there (where the air acts), and, on point-mass vehicles, their inputs ``u``
+        (rigid vehicles push with their actuators)."""
         xf, u = self.data.xfrc_applied, self.u
         F = self.forces[row] if self.forces is not None else np.zeros(9)
+        if self.drag is not None:  # the drag at the step's start, in the wind of its start: held over the step
+            F = F + self.drag.forces(self._z()[: Z.size], self.wind[row])
         xf[self.bodies[0], :3] = F[0:3]
         xf[self.bodies[1], :3] = F[3:6] + (u[U.u1] if u is not None else 0.0)
         xf[self.bodies[2], :3] = F[6:9] + (u[U.u2] if u is not None else 0.0)

@@ -19,6 +19,7 @@ from ..arrays import as_real_array
 from ..errors import ParameterError
 from ..layout import U, Z
 from ..params import Params, param_array  # noqa: F401  (Params: docstring example)
+from .turbulence import Drag, Dryden
 
 __all__ = ["Plant", "gust", "Gust", "limit_forces", "CABLES"]
 
@@ -56,6 +57,16 @@ class Plant:
     stick_speed : float
         Hybrid cables: a re-tightening slower than this [m/s] is plastic, held taut together with
         the other cable if it is taut (the rule that ends accumulating impacts); default 1 mm/s.
+    turbulence : Dryden, optional
+        Wind turbulence (:class:`~slungload_codegen.sim.turbulence.Dryden`, seeded): it acts through
+        ``drag`` on the vehicles and the load.
+    drag : Drag, optional
+        Linear drag in the velocity relative to the air (:class:`~slungload_codegen.sim.turbulence.Drag`);
+        default none, or ``Drag()`` where there is turbulence.
+    sensor_rate, sensor_latency : float
+        The sensor (:mod:`~slungload_codegen.sim.sensors`): readings every 1/``sensor_rate`` s (None:
+        one at every plant step), each available ``sensor_latency`` s after it was taken.  Both
+        whole numbers of plant steps; sampled-data control only.
 
     Examples
     --------
@@ -71,6 +82,10 @@ class Plant:
     cables: str = "taut"
     restitution: float = 0.0
     stick_speed: float = 1e-3
+    turbulence: object = None
+    drag: object = None
+    sensor_rate: float | None = None
+    sensor_latency: float = 0.0
 
     engine = "model"  #: what integrates it: our model (this class), "mujoco" (MujocoPlant)
 
@@ -89,6 +104,17 @@ class Plant:
             raise ParameterError(f"Plant.thrust_limit must be > 0 (inf: none); got {self.thrust_limit!r}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)):
             raise ParameterError(f"Plant.seed must be an integer; got {self.seed!r}")
+        if self.turbulence is not None and not isinstance(self.turbulence, Dryden):
+            raise ParameterError(f"Plant.turbulence must be a slc.Dryden or None; got {self.turbulence!r}")
+        if self.drag is not None and not isinstance(self.drag, Drag):
+            raise ParameterError(f"Plant.drag must be a slc.Drag or None; got {self.drag!r}")
+        rate, latency = self.sensor_rate, self.sensor_latency
+        if rate is not None and (isinstance(rate, bool) or not isinstance(rate, (int, float))
+                                 or not (math.isfinite(rate) and rate > 0)):
+            raise ParameterError(f"Plant.sensor_rate must be a positive number of Hz (or None); got {rate!r}")
+        if isinstance(latency, bool) or not isinstance(latency, (int, float)) or not (math.isfinite(latency)
+                                                                                       and latency >= 0):
+            raise ParameterError(f"Plant.sensor_latency must be a finite number of seconds >= 0; got {latency!r}")
         if self.cables not in CABLES:
             raise ParameterError(f"Plant.cables must be one of {CABLES}; got {self.cables!r}")
         for name, low, high in (("restitution", 0.0, 1.0), ("stick_speed", 0.0, math.inf)):
@@ -104,7 +130,25 @@ class Plant:
     def is_nominal(self) -> bool:
         """True when the plant is the controller's model itself (no perturbation at all)."""
         return (self.params is None and self.force is None and not np.any(self.noise_std)
-                and bool(np.all(np.isinf(self.thrust_limit))) and self.cables == "taut")
+                and bool(np.all(np.isinf(self.thrust_limit))) and self.cables == "taut" and not self.has_air()
+                and self.sensor_rate is None and self.sensor_latency == 0)
+
+    def has_air(self) -> bool:
+        """True when the air acts on the bodies: turbulence or drag."""
+        return self.turbulence is not None or self.drag is not None
+
+    def drag_model(self):
+        """The drag the wind acts through (``Drag()`` where there is turbulence and no drag given)."""
+        return self.drag if self.drag is not None else (Drag() if self.turbulence is not None else None)
+
+    def wind(self, n_steps: int, dt: float) -> np.ndarray | None:
+        """The air's velocity at t = j dt/2 (2 n_steps + 1, 3) [m/s]; zero without turbulence, None
+        where no drag acts."""
+        if not self.has_air():
+            return None
+        if self.turbulence is None:
+            return np.zeros((2 * n_steps + 1, 3))
+        return np.ascontiguousarray(self.turbulence.velocities(np.arange(2 * n_steps + 1) * (0.5 * dt)))
 
     # --- what the steppers need, for a run of n_steps of dt --------------------------------
     def true_params(self, model_P: np.ndarray) -> np.ndarray:

@@ -25,6 +25,7 @@ from .model_plant import AttitudeModelPlant, ModelPlant
 from .mujoco_engine import MujocoEngine
 from .plant import Plant
 from .results import SimulationResult, attitude_result, force_result, transformed
+from .sensors import SensorBuffer
 from .setup import (
     check_step,
     half_step_jets,
@@ -150,6 +151,8 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float | None = None, method: s
     z0 = initial_state(z0, spec, Pt)
     n = n_steps(t_final, dt)
     kernels = kernels_for(spec)
+    if plant is not None and (plant.has_air() or SensorBuffer.wanted(plant)):  # the Python loop's plant only
+        engine = _python_only(plant, engine, substeps)
     engine = _hybrid_engine(spec, kernels, engine) if hybrid else _engine(spec, kernels, engine)
     settings = dict(method=method, dt=dt, control_rate=control_rate, substeps=substeps)
     if hybrid and engine == "c":
@@ -203,6 +206,18 @@ def _check_hybrid(spec, substeps, engine) -> None:
                              "(Hz), e.g. control_rate=100; the plant locates the cable events between samples")
     if engine not in ENGINES:
         raise ParameterError(f"engine must be one of {ENGINES}; got {engine!r}")
+
+
+def _python_only(plant, engine: str, substeps: int) -> str:
+    """Drag, turbulence and a sensor with a rate or a latency run in the Python loop (the C steppers
+    have none of them); a sensor needs sampled-data control."""
+    if SensorBuffer.wanted(plant) and not substeps:
+        raise ParameterError("a sensor rate or latency (Plant.sensor_rate, sensor_latency) needs sampled-data "
+                             "control: give control_rate")
+    if engine == "c":
+        raise ParameterError("drag, turbulence and sensor rates or latencies run in the Python loop: engine must "
+                             "be 'auto' or 'python'")
+    return "python"
 
 
 def _hybrid_engine(spec, kernels, engine: str) -> str:

@@ -17,6 +17,7 @@ from ..sim.laws import AttitudeController, PaperController, paper_initial_state
 from ..sim.mujoco import MujocoPlant
 from ..sim.plant import Plant, gust
 from ..sim.simulate import simulate
+from ..sim.turbulence import Dryden
 from .spec import GUST_KEYS
 
 __all__ = ["build_run", "model_params", "initial_state", "run_one", "run_chunk", "INITIAL_KEYS"]
@@ -42,7 +43,7 @@ def build_run(spec: dict, params: dict, backend: str = "c", noise_seed: int | No
     # on MuJoCo a cable can go slack, which puts the measurement off the manifold too
     # so can a hybrid cable on our model
     noisy = (bool(params.get("noise_std", 0.0)) or spec.get("plant", "model") == "mujoco"
-             or spec.get("cables", "taut") == "hybrid")
+             or spec.get("cables", "taut") == "hybrid" or spec.get("turbulence", "none") != "none")
     cls = AttitudeController if spec.get("attitude") else PaperController
     ctrl = cls(P, gains=Gains(**gains), trajectory=_paper_trajectory(*shape), backend=backend,
                off_manifold="project" if noisy else "refuse")
@@ -54,10 +55,13 @@ def build_run(spec: dict, params: dict, backend: str = "c", noise_seed: int | No
     if any(k in params for k in GUST_KEYS):  # a gust on the load, on top of the wind
         force = gust([params.get(f"gust_{a}", 0.0) for a in "xyz"], params.get("gust_start", 0.0),
                      params.get("gust_duration", 0.0), base=wind)
+    seed = int(spec["seed"]) * 1_000_003 + int(params["run"]) if noise_seed is None else noise_seed
+    turbulence = (Dryden(spec.get("turbulence_intensity", "light"), seed=seed + 1)
+                  if spec.get("turbulence", "none") == "dryden" else None)
     kwargs = dict(params=replace(P, m=P.m * params["load_mass_factor"]) if "load_mass_factor" in params else None,
-                  force=force, noise_std=params.get("noise_std", 0.0),
-                  seed=int(spec["seed"]) * 1_000_003 + int(params["run"]) if noise_seed is None else noise_seed,
-                  thrust_limit=params.get("thrust_limit", math.inf))
+                  force=force, noise_std=params.get("noise_std", 0.0), seed=seed,
+                  thrust_limit=params.get("thrust_limit", math.inf), turbulence=turbulence,
+                  sensor_rate=params.get("sensor_rate"), sensor_latency=params.get("sensor_latency", 0.0))
     if spec.get("plant", "model") == "mujoco":
         plant = MujocoPlant(vehicles=spec.get("vehicles", "point"), **kwargs)
     else:

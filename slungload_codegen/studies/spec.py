@@ -52,6 +52,8 @@ AXES = {
     "control_rate": ("Hz", (0.0, math.inf)),  # sampled-data control (instead of the spec's dt)
     "substeps": ("1", (0.5, 1e6 + 0.5)),  # plant steps per control period (with control_rate)
     "restitution": ("1", (-1e-300, 1.0 + 1e-12)),  # hybrid cables: separation speed / closing speed at a re-tightening
+    "sensor_rate": ("Hz", (0.0, math.inf)),  # the sensor's readings per second (default: one per control sample)
+    "sensor_latency": ("s", (-1e-300, math.inf)),  # how long after it is taken a reading reaches the controller
     **{f"gain.{g}": ("", (0.0, math.pi / 4 if g == "theta_star" else math.inf)) for g in GAIN_NAMES},
     # the system itself (SPEC §1), for the controller's model and the true plant alike
     **{f"param.{n}": (PARAM_UNITS[n], (-1e-300 if n == "g" else 0.0, math.inf)) for n in PARAM_NAMES},
@@ -59,18 +61,21 @@ AXES = {
 GUST_KEYS = ("gust_x", "gust_y", "gust_z", "gust_start", "gust_duration")  # one gust: the force, from, for
 MAX_RUNS = 1_000_000  # the most runs one sweep spec may ask for (its rows are held in memory)
 SPEC_KEYS = {"name", "t_final", "dt", "method", "sample", "n", "seed", "converge_tol", "axes", "fixed", "plot",
-             "chunk_size", "attitude", "params", "plant", "vehicles", "cables"}
+             "chunk_size", "attitude", "params", "plant", "vehicles", "cables", "turbulence", "turbulence_intensity"}
 # keys whose value is a word, not a number: written at the top of a spec or, as a convenience, under [fixed]
-WORD_KEYS = ("plant", "vehicles", "cables")
-_WORD_DEFAULTS = {"plant": "model", "vehicles": "point", "cables": "taut"}  # not in a spec's hash: earlier folders still resume
+WORD_KEYS = ("plant", "vehicles", "cables", "turbulence", "turbulence_intensity")
+_WORD_DEFAULTS = {"plant": "model", "vehicles": "point", "cables": "taut", "turbulence": "none",
+                  "turbulence_intensity": "light"}  # not in a spec's hash: earlier folders still resume
 # a scenario (one run: ``slungload simulate --scenario FILE``) is a sweep spec without axes
 # in the order a scenario file is written (``[fixed]``, a table, last)
-SCENARIO_KEYS = ("name", "t_final", "dt", "method", "seed", "attitude", "plant", "vehicles", "cables", "backend",
-                 "params", "fixed")
+SCENARIO_KEYS = ("name", "t_final", "dt", "method", "seed", "attitude", "plant", "vehicles", "cables", "turbulence",
+                 "turbulence_intensity", "backend", "params", "fixed")
 BACKENDS = ("c", "numpy")  # the kernel backend a scenario runs on
 PLANTS = ("model", "mujoco")  # a scenario's plant: our model (perturbed or not), or the MuJoCo engine
 # our model's cables: rods (a slack cable ends the run) or slack-capable (MuJoCo's tendons are slack-capable anyway)
 CABLES = ("taut", "hybrid")
+TURBULENCE = ("none", "dryden")  # the wind's turbulence (Dryden: slc.Dryden, seeded by the spec's seed)
+TURBULENCE_INTENSITIES = ("light", "moderate", "severe")
 VEHICLES = ("point", "rigid")  # on MuJoCo: point masses (force controller) or quadrotors (attitude controller)
 
 
@@ -159,7 +164,8 @@ def validate_spec(spec: dict) -> dict:
         raise ParameterError(f"unknown sweep spec keys: {sorted(unknown)}; known: {sorted(SPEC_KEYS)}")
     out = {"name": "sweep", "t_final": 10.0, "dt": 0.01, "method": "rk4", "sample": "grid", "n": 100, "seed": 0,
            "converge_tol": 0.02, "axes": {}, "fixed": {}, "plot": {}, "chunk_size": 50, "attitude": False,
-           "params": {}, "plant": "model", "vehicles": "point", "cables": "taut"}
+           "params": {}, "plant": "model", "vehicles": "point", "cables": "taut", "turbulence": "none",
+           "turbulence_intensity": "light"}
     out.update(spec)
     _lift_words(spec, out)
     if out["vehicles"] == "rigid" and "attitude" not in spec:
@@ -206,8 +212,8 @@ def validate_scenario(spec: dict) -> dict:
         raise ParameterError(f"unknown scenario keys: {sorted(unknown)}; known: {sorted(SCENARIO_KEYS)} "
                              "(the values go under [fixed], named as a sweep's axes)")
     out = {"name": "scenario", "t_final": 10.0, "dt": 0.01, "method": "rk4", "seed": 0, "fixed": {},
-           "attitude": False, "plant": "model", "vehicles": "point", "cables": "taut", "backend": "c", "params": {},
-           "axes": {},
+           "attitude": False, "plant": "model", "vehicles": "point", "cables": "taut", "turbulence": "none",
+           "turbulence_intensity": "light", "backend": "c", "params": {}, "axes": {},
            "plot": {}, "n": 1,
            "chunk_size": 1, "converge_tol": 0.02}
     out.update(spec)
@@ -232,7 +238,16 @@ def _check_plant(out: dict) -> None:
         raise ParameterError(f"vehicles must be one of {VEHICLES}; got {out['vehicles']!r}")
     if out["cables"] not in CABLES:
         raise ParameterError(f"cables must be one of {CABLES}; got {out['cables']!r}")
+    if out["turbulence"] not in TURBULENCE:
+        raise ParameterError(f"turbulence must be one of {TURBULENCE}; got {out['turbulence']!r}")
+    if out["turbulence_intensity"] not in TURBULENCE_INTENSITIES:
+        raise ParameterError(f"turbulence_intensity must be one of {TURBULENCE_INTENSITIES}; got "
+                             f"{out['turbulence_intensity']!r}")
     rate = "control_rate" in out["fixed"] or "control_rate" in out.get("axes", {})
+    sensor = [k for k in ("sensor_rate", "sensor_latency") if k in out["fixed"] or k in out.get("axes", {})]
+    if sensor and not rate:
+        raise ParameterError(f"{' and '.join(sensor)} need sampled-data control: give a control rate "
+                             "(--control-rate HZ, or control_rate under [fixed])")
     if "restitution" in out["fixed"] or "restitution" in out.get("axes", {}):
         if out["cables"] != "hybrid" or out["plant"] != "model":
             raise ParameterError("restitution is the hybrid cables' re-tightening rule: it needs cables = 'hybrid' "

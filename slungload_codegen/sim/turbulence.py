@@ -1,0 +1,188 @@
+"""Wind: Dryden turbulence in the MIL-HDBK-1797 form, and the linear drag it acts through.
+
+:class:`Dryden` is a seeded, reproducible gust velocity w(t) = (u, v, w) [m/s] in the world frame
+(u along x, v along y, w vertical), the output of the MIL-HDBK-1797 shaping filters driven by white
+noise (low-altitude model, h below 1000 ft), with the spatial frequencies taken at the airspeed V:
+
+    H_u(s) = σ_u √(2 L_u / (π V)) / (1 + (L_u / V) s)
+    H_v(s) = σ_v √(2 L_v / (π V)) (1 + 2√3 (L_v / V) s) / (1 + 2 (L_v / V) s)²
+    H_w(s) = σ_w √(2 L_w / (π V)) (1 + 2√3 (L_w / V) s) / (1 + 2 (L_w / V) s)²
+
+with, h the altitude in feet, 2 L_w = h, L_u = 2 L_v = h / (0.177 + 0.000823 h)^1.2, σ_w = 0.1 W20 and
+σ_u = σ_v = σ_w / (0.177 + 0.000823 h)^0.4, W20 the wind speed at 20 ft: 15 kt (light), 30 kt
+(moderate) or 45 kt (severe).  Each filter is sampled exactly (its state's transition and noise
+covariance over a step, Van Loan's method), so the sequence has the filter's stationary statistics
+at any step: one-sided PSD S(f) = 2π |H(j 2π f)|², variance σ² (tested against both).
+
+:class:`Drag` is linear in the velocity relative to the air, as RotorPy models rotor drag:
+F = −D (v_body − w) on each vehicle and on the load, D = diag(c_xy, c_xy, c_z).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ParameterError
+
+__all__ = ["Dryden", "Drag", "INTENSITIES", "dryden_scales"]
+
+KNOT, FOOT = 0.514444, 0.3048  # m/s, m
+INTENSITIES = {"light": 15.0, "moderate": 30.0, "severe": 45.0}  #: W20 [kt], MIL-HDBK-1797 low altitude
+
+
+def dryden_scales(altitude: float, intensity: str) -> tuple[np.ndarray, np.ndarray]:
+    """``(sigma, L)``: the standard deviations [m/s] and the lengths L_u, L_v, L_w [m] of the
+    low-altitude model (module docstring) at ``altitude`` [m] (clipped to 10..1000 ft)."""
+    if intensity not in INTENSITIES:
+        raise ParameterError(f"turbulence intensity must be one of {tuple(INTENSITIES)}; got {intensity!r}")
+    h = min(max(altitude / FOOT, 10.0), 1000.0)
+    f = 0.177 + 0.000823 * h
+    sigma_w = 0.1 * INTENSITIES[intensity] * KNOT
+    sigma_uv = sigma_w / f**0.4
+    L_u = h / f**1.2 * FOOT
+    return np.array([sigma_uv, sigma_uv, sigma_w]), np.array([L_u, L_u / 2, h / 2 * FOOT])
+
+
+def _filter(sigma: float, L: float, V: float, first_order: bool):
+    """(A, B, C) of one shaping filter in controllable form, driven by white noise of intensity π (so
+    that its output's variance is σ² and its one-sided PSD 2π |H(j 2π f)|²; B carries the √π)."""
+    k = sigma * math.sqrt(2 * L / (math.pi * V))
+    if first_order:  # k / (1 + a s), a = L/V
+        a = L / V
+        return np.array([[-1 / a]]), np.array([[math.sqrt(math.pi)]]), np.array([[k / a]])
+    a, b = 2 * L / V, 2 * math.sqrt(3) * L / V  # k (1 + b s) / (1 + a s)^2
+    A = np.array([[0.0, 1.0], [-1 / a**2, -2 / a]])
+    return A, np.array([[0.0], [math.sqrt(math.pi)]]), np.array([[k / a**2, k * b / a**2]])
+
+
+def _discrete(A, B, h):
+    """The exact transition Φ = e^{Ah} and noise covariance Q = ∫₀ʰ e^{Aτ} B Bᵀ e^{Aᵀτ} dτ (Van Loan)."""
+    from scipy.linalg import expm
+
+    n = len(A)
+    M = np.zeros((2 * n, 2 * n))
+    M[:n, :n], M[:n, n:], M[n:, n:] = -A, B @ B.T, A.T
+    E = expm(M * h)
+    Phi = E[n:, n:].T
+    return Phi, Phi @ E[:n, n:]
+
+
+@dataclass(frozen=True)
+class Dryden:
+    """Dryden turbulence (module docstring) of ``intensity`` at ``altitude`` [m] and airspeed
+    ``airspeed`` [m/s], seeded by ``seed``; ``mean`` (3,) a steady wind [m/s] it rides on; its filters
+    sampled every ``step`` [s].
+
+    Examples
+    --------
+    >>> w = Dryden("light", seed=1).velocities(np.arange(0, 1, 0.01))
+    >>> w.shape
+    (100, 3)
+    """
+
+    intensity: str = "light"
+    altitude: float = 10.0
+    airspeed: float = 3.0
+    seed: int = 0
+    mean: tuple = (0.0, 0.0, 0.0)
+    step: float = 0.01
+
+    def __post_init__(self):
+        dryden_scales(self.altitude, self.intensity)  # names a wrong intensity
+        for name in ("altitude", "airspeed", "step"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v > 0):
+                raise ParameterError(f"Dryden.{name} must be a positive number; got {v!r}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)):
+            raise ParameterError(f"Dryden.seed must be an integer; got {self.seed!r}")
+        m = np.asarray(self.mean, dtype=float)
+        if m.shape != (3,) or not np.isfinite(m).all():
+            raise ParameterError(f"Dryden.mean must be a finite (3,) wind velocity [m/s]; got {self.mean!r}")
+
+    def velocities(self, t) -> np.ndarray:
+        """The wind velocity (len(t), 3) [m/s] at the times ``t`` [s] (>= 0): one realization, the
+        filters sampled every ``step`` seconds from their stationary distribution at t = 0 and
+        interpolated linearly between, so that the same seed gives the same wind whatever times are
+        asked for (a plant of any step sees the same gusts)."""
+        t = np.asarray(t, dtype=float)
+        if t.size and (not np.isfinite(t).all() or t.min() < 0):
+            raise ParameterError("Dryden.velocities needs finite times >= 0")
+        n = int(np.ceil((t.max() if t.size else 0.0) / self.step)) + 2
+        sigma, L = dryden_scales(self.altitude, self.intensity)
+        blocks = [_filter(sigma[j], L[j], self.airspeed, first_order=j == 0) for j in range(3)]
+        A, B, C = (_block_diag([b[i] for b in blocks]) for i in range(3))
+        Phi, Q = _discrete(A, B, self.step)
+        rng = np.random.default_rng(self.seed)
+        x = np.linalg.cholesky(_stationary(A, B)) @ rng.standard_normal(len(A))
+        G = np.linalg.cholesky(Q)
+        noise = rng.standard_normal((n, len(A))) @ G.T
+        grid = np.empty((n, 3))
+        for k in range(n):
+            grid[k] = C @ x
+            x = Phi @ x + noise[k]
+        times = np.arange(n) * self.step
+        out = np.stack([np.interp(t, times, grid[:, j]) for j in range(3)], axis=-1)
+        return out + np.asarray(self.mean, dtype=float)
+
+    def psd(self, f) -> np.ndarray:
+        """The analytic one-sided PSD (len(f), 3) [(m/s)²/Hz] of (u, v, w): 2π |H(j 2π f)|²."""
+        sigma, L = dryden_scales(self.altitude, self.intensity)
+        s = 2j * math.pi * np.asarray(f, dtype=float)
+        out = []
+        for j in range(3):
+            A, B, C = _filter(sigma[j], L[j], self.airspeed, first_order=j == 0)
+            H = np.array([(C @ np.linalg.solve(sk * np.eye(len(A)) - A, B))[0, 0] for sk in s]) / math.sqrt(math.pi)
+            out.append(2 * math.pi * np.abs(H) ** 2)
+        return np.stack(out, axis=1)
+
+    def variances(self) -> np.ndarray:
+        """The stationary variances of (u, v, w): σ_u², σ_v², σ_w²."""
+        sigma, L = dryden_scales(self.altitude, self.intensity)
+        out = []
+        for j in range(3):
+            A, B, C = _filter(sigma[j], L[j], self.airspeed, first_order=j == 0)
+            out.append(float((C @ _stationary(A, B) @ C.T)[0, 0]))
+        return np.array(out)
+
+
+def _block_diag(mats) -> np.ndarray:
+    rows, cols = sum(m.shape[0] for m in mats), sum(m.shape[1] for m in mats)
+    out, r, c = np.zeros((rows, cols)), 0, 0
+    for m in mats:
+        out[r:r + m.shape[0], c:c + m.shape[1]] = m
+        r, c = r + m.shape[0], c + m.shape[1]
+    return out
+
+
+def _stationary(A, B) -> np.ndarray:
+    """The stationary covariance P of ẋ = A x + B n (unit white noise): A P + P Aᵀ + B Bᵀ = 0."""
+    from scipy.linalg import solve_continuous_lyapunov
+
+    return solve_continuous_lyapunov(A, -B @ B.T)
+
+
+@dataclass(frozen=True)
+class Drag:
+    """Linear drag F = −D (v − w) on each vehicle (D = diag(c_xy, c_xy, c_z) [N s/m]) and on the load
+    (``load`` [N s/m], isotropic), w the wind's velocity.  The defaults are of the order of RotorPy's
+    rotor drag at hover for a small quadrotor (k_d = 1.19e-4 N s/m per rad/s of rotor speed, about
+    6000 rad/s over four rotors: 0.7 N s/m in the rotor plane)."""
+
+    c_xy: float = 0.7
+    c_z: float = 0.2
+    load: float = 0.05
+
+    def __post_init__(self):
+        for name in ("c_xy", "c_z", "load"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v >= 0):
+                raise ParameterError(f"Drag.{name} must be a finite number >= 0 [N s/m]; got {v!r}")
+
+    def forces(self, z: np.ndarray, wind: np.ndarray) -> np.ndarray:
+        """The drag forces (F, F1, F2) (9,) on the load and the vehicles at state ``z`` in the wind
+        velocity ``wind`` (3,)."""
+        D = np.array([self.c_xy, self.c_xy, self.c_z])
+        return np.concatenate([-self.load * (z[9:12] - wind), -D * (z[12:15] - wind), -D * (z[15:18] - wind)])
