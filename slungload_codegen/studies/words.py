@@ -1,0 +1,60 @@
+"""The words a run is described with (``plant``, ``vehicles``, ``cables``, ``turbulence``, ``backend``)
+and the check that they agree with its controller and its sampling (:func:`check_plant`)."""
+
+from __future__ import annotations
+
+from ..errors import ParameterError
+
+__all__ = ["BACKENDS", "PLANTS", "CABLES", "TURBULENCE", "TURBULENCE_INTENSITIES", "VEHICLES", "check_plant"]
+
+BACKENDS = ("c", "numpy")  # the kernel backend a scenario runs on
+PLANTS = ("model", "mujoco")  # a scenario's plant: our model (perturbed or not), or the MuJoCo engine
+# our model's cables: rods (a slack cable ends the run) or slack-capable (MuJoCo's tendons are slack-capable anyway)
+CABLES = ("taut", "hybrid")
+TURBULENCE = ("none", "dryden")  # the wind's turbulence (Dryden: slc.Dryden, seeded by the spec's seed)
+TURBULENCE_INTENSITIES = ("light", "moderate", "severe")
+VEHICLES = ("point", "rigid")  # on MuJoCo: point masses (force controller) or quadrotors (attitude controller)
+
+
+def check_plant(out: dict) -> None:
+    """A scenario's plant and vehicles agree with its controller and its sampling."""
+    if out["plant"] not in PLANTS:
+        raise ParameterError(f"plant must be one of {PLANTS}; got {out['plant']!r}")
+    if out.get("backend", "c") not in BACKENDS:  # a sweep's backend is the sweep's argument
+        raise ParameterError(f"backend must be one of {BACKENDS}; got {out['backend']!r}")
+    if out["vehicles"] not in VEHICLES:
+        raise ParameterError(f"vehicles must be one of {VEHICLES}; got {out['vehicles']!r}")
+    if out["cables"] not in CABLES:
+        raise ParameterError(f"cables must be one of {CABLES}; got {out['cables']!r}")
+    if out["turbulence"] not in TURBULENCE:
+        raise ParameterError(f"turbulence must be one of {TURBULENCE}; got {out['turbulence']!r}")
+    if out["turbulence_intensity"] not in TURBULENCE_INTENSITIES:
+        raise ParameterError(f"turbulence_intensity must be one of {TURBULENCE_INTENSITIES}; got "
+                             f"{out['turbulence_intensity']!r}")
+    rate = "control_rate" in out["fixed"] or "control_rate" in out.get("axes", {})
+    sensor = [k for k in ("sensor_rate", "sensor_latency") if k in out["fixed"] or k in out.get("axes", {})]
+    if sensor and not rate:
+        raise ParameterError(f"{' and '.join(sensor)} need sampled-data control: give a control rate "
+                             "(--control-rate HZ, or control_rate under [fixed])")
+    if "restitution" in out["fixed"] or "restitution" in out.get("axes", {}):
+        if out["cables"] != "hybrid" or out["plant"] != "model":
+            raise ParameterError("restitution is the hybrid cables' re-tightening rule: it needs cables = 'hybrid' "
+                                 "on plant = 'model'")
+    if out["plant"] == "model":
+        if out["vehicles"] != "point":
+            raise ParameterError("vehicles = 'rigid' (rigid-body quadrotors) needs plant = 'mujoco'")
+        if out["cables"] == "hybrid":
+            if not rate:
+                raise ParameterError("cables = 'hybrid' runs sampled-data control: give a control rate "
+                                     "(--control-rate HZ, or control_rate under [fixed])")
+            if out["attitude"]:
+                raise ParameterError("cables = 'hybrid' flies the force controller (attitude = false)")
+        return
+    if "control_rate" not in out["fixed"] and "control_rate" not in out.get("axes", {}):
+        raise ParameterError("plant = 'mujoco' runs sampled-data control: give a control rate "
+                             "(--control-rate HZ, or control_rate under [fixed])")
+    rigid = out["vehicles"] == "rigid"
+    if rigid != out["attitude"]:
+        raise ParameterError("on MuJoCo, rigid-body vehicles fly the attitude controller (attitude = true) and point "
+                             f"masses the force controller (attitude = false); got vehicles = {out['vehicles']!r} "
+                             f"with attitude = {str(out['attitude']).lower()}")
