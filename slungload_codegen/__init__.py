@@ -32,6 +32,7 @@ from .sim.laws import AttitudeController, PaperController, paper_initial_state
 from .sim.linearize import Linearization, linearize, linearize_along, linearize_plant
 from .sim.mujoco import MujocoPlant, Quadrotor
 from .sim.plant import Plant, gust
+from .sim.turbulence import Drag, Dryden
 from .sim.results import AttitudeSimulationResult, BatchResult, BatchSummary, SimulationResult, Status, StatusCode
 from .sim.simulate import simulate
 from .studies import sweeps
@@ -61,6 +62,8 @@ __all__ = [
     "MujocoPlant",
     "Quadrotor",
     "gust",
+    "Dryden",
+    "Drag",
     "simulate_batch",
     "sweep",
     "SweepResult",
