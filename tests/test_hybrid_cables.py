@@ -310,3 +310,18 @@ def test_a_run_that_ends_slack_reports_its_open_intervals(projecting):
         assert report["cable2"]["max_shortening_m"] > 1e-3  # 0.2 s in, deep already
         assert (res.tensions[-1] == 0).all()  # both slack: no force, reported as 0
     assert [s.max_shortening for s in c.slack] == pytest.approx([s.max_shortening for s in py.slack], abs=1e-12)
+
+
+def test_a_sweep_flies_gusts_on_hybrid_cables():
+    """The sweep vocabulary: cables = "hybrid" under [fixed] (a word, lifted to the top), the gust's
+    size as an axis, restitution as a value."""
+    from slungload_codegen import sweep
+
+    spec = {"name": "gusts", "t_final": 10.0, "axes": {"gust_z": {"values": [0.0, 6.0]}},
+            "fixed": {"cables": "hybrid", "control_rate": 100.0, "gust_start": 4.0, "gust_duration": 0.3,
+                      "restitution": 0.0}}
+    rows = sorted(sweep(spec, progress=False).rows, key=lambda r: r["run"])
+    assert [r["status"] for r in rows] == ["converged", "converged"]
+    assert rows[0]["min_tension"] > 1.0 and rows[1]["min_tension"] == 0.0  # the gust slackens the cables
+    with pytest.raises(ParameterError, match="cables = 'hybrid' runs sampled-data control"):
+        sweep({"axes": {"gust_z": {"values": [0.0, 6.0]}}, "cables": "hybrid"}, progress=False)

@@ -94,7 +94,9 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float | None = None, method: s
         controllers only.  A :class:`~slungload_codegen.MujocoPlant` runs the MuJoCo engine
         instead (needs ``control_rate``; point-mass vehicles for a force controller, rigid-body
         quadrotors for an attitude controller); a slack cable does not stop it: ``res.slack``
-        lists the intervals.
+        lists the intervals.  ``Plant(cables="hybrid")`` lets our model's cables go slack too
+        (SPEC §11; sampled-data control, the paper's law in the C stepper); a plant with drag,
+        turbulence or a sensor rate or latency runs in the Python loop.
     P : Params or array_like (8,), optional
         The model's parameters, for a controller that does not carry them (``ctrl.P``);
         the paper's by default.
