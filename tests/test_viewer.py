@@ -156,3 +156,21 @@ def test_the_time_bar_marks_the_slack_episodes_and_the_follow_camera_centres_the
     x_of = lambda t: 4 + (WIDTH - 8) * t / res.t[-1]  # noqa: E731
     row = xs[(xs > x_of(first.start) + 2) & (xs < x_of(first.end) - 2)]
     assert len(row) > 0.8 * (x_of(first.end) - x_of(first.start) - 4)
+
+
+@pytest.mark.slow  # a real browser
+def test_the_time_bar_marks_where_the_run_stopped(tmp_path):
+    from matplotlib.image import imread
+
+    if CHROMIUM is None:
+        pytest.fail("this test needs Chromium: `make test-all` installs Debian's chromium first (make browser)")
+    res = slc.simulate(CTRL, slc.paper_initial_state(), t_final=10.0, control_rate=100,
+                       plant=slc.Plant(force=slc.gust((0, 0, 6.0), 4.0, 0.3)))  # taut cables: slack_cable at 4 s
+    assert res.status.code.value == "slack_cable"
+    page = tmp_path / "viewer.html"
+    page.write_text(viewer_html(res, CTRL.trajectory))
+    shot = tmp_path / "stop.png"
+    _browser(tmp_path, f"file://{page}?t=1.0", f"--screenshot={shot}")
+    xs, _ = _pixels_of(imread(shot)[600:, :WIDTH, :3], COLORS["stop"], 0.05)
+    want = 4 + (WIDTH - 8) * res.status.time / res.t[-1]  # the bar spans the samples kept
+    assert len(xs) > 10 and abs(np.median(xs) - want) < 2.5
