@@ -30,11 +30,12 @@ from .sim.batch import simulate_batch
 from .sim.control import Controller, FunctionController, controller
 from .sim.laws import AttitudeController, PaperController, paper_initial_state
 from .sim.linearize import Linearization, linearize, linearize_along, linearize_plant
+from .sim.motors import Motors
 from .sim.mujoco import MujocoPlant, Quadrotor
 from .sim.plant import Plant, gust
-from .sim.turbulence import Drag, Dryden
 from .sim.results import AttitudeSimulationResult, BatchResult, BatchSummary, SimulationResult, Status, StatusCode
 from .sim.simulate import simulate
+from .sim.turbulence import Drag, Dryden
 from .studies import sweeps
 from .studies.sweeps import SweepResult, sweep
 from .version import __version__
@@ -64,6 +65,7 @@ __all__ = [
     "gust",
     "Dryden",
     "Drag",
+    "Motors",
     "simulate_batch",
     "sweep",
     "SweepResult",

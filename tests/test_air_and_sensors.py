@@ -168,4 +168,5 @@ def test_the_command_line_flies_in_turbulence_with_a_late_sensor_and_records_it(
     plant = json.loads((out / "summary.json").read_text())["provenance"]["plant"]
     assert plant["turbulence"]["model"].startswith("dryden") and plant["turbulence"]["intensity"] == "light"
     assert plant["sensor"] == {"rate_hz": None, "latency_s": 0.005} and plant["drag"]["c_xy"] == 0.7
+    assert plant["motors"]["tau"] == 0.03 and plant["motors"]["k_f"] == slc.Motors().k_f  # rotors and motors
     assert "turbulence = \"dryden\"" in (out / "scenario.toml").read_text()

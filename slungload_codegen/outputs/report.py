@@ -11,7 +11,7 @@ import numpy as np
 from ..artifacts import generated_dir, manifest
 from ..layout import X, Z
 from ..sim.control import describe
-from ..sim.mujoco import MUJOCO_VERSION
+from ..sim.mujoco import MUJOCO_VERSION, Quadrotor
 from ..sim.plant import Plant
 from ..sim.slack import slack_summary
 from ..sim.turbulence import Drag, Dryden, dryden_scales
@@ -47,6 +47,8 @@ def provenance(scenario: dict | None, ctrl, res, backend: str, argv) -> dict:
         if scenario["plant"] == "mujoco":
             plant.update(vehicles=scenario["vehicles"], mujoco_version=MUJOCO_VERSION,
                          engine_timestep_s=res.dt / res.substeps)  # substeps is at the top level
+            if scenario["vehicles"] == "rigid":  # the default Quadrotor's rotors and motors (slc.Motors)
+                plant["motors"] = asdict(Quadrotor().motors)
         if fixed.get("noise_std"):
             plant["seed"] = scenario["seed"]
         if scenario["turbulence"] != "none":  # what the run's Plant had: slc.Dryden and slc.Drag

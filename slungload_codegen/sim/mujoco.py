@@ -47,6 +47,7 @@ from ..layout import ZBAR, Z
 from ..layout import P as P_
 from ..params import Params, param_array
 from ..version import __version__
+from .motors import Motors
 from .plant import Plant
 from .slack import SlackInterval  # noqa: F401  (re-exported: the type of res.slack)
 
@@ -93,7 +94,10 @@ class Quadrotor:
     * body-rate loop: ``Ω_d = Rᵀω_cmd`` with its z component (yaw rate) set to 0 (the heading does
       not act on the load), ``τ = J k_omega (Ω_d − Ω) + Ω × JΩ``, each component clipped to
       ``torque_limit`` [N m];
-    * thrust ``U_i`` of the sample, clipped to ``[0, thrust_limit]`` (a rotor does not push down).
+    * thrust ``U_i`` of the sample, clipped to ``[0, thrust_limit]`` (a rotor does not push down);
+    * with ``motors`` (the default): the thrust and torques through the mixer to four rotors' speed
+      commands, each motor's speed lagging its command, the body driven by the rotors' actual wrench
+      (:mod:`~slungload_codegen.sim.motors`); ``motors=None`` applies them directly.
 
     Parameters
     ----------
@@ -104,12 +108,18 @@ class Quadrotor:
         Rate of the inner loop [Hz]: 1000 (rounded to a whole number of engine steps).
     torque_limit : array_like (3,)
         Largest body torque about x, y, z [N m]: (1, 1, 0.3).
+    motors : Motors or None
+        The rotors and motors (:class:`~slungload_codegen.sim.motors.Motors`): the inner loop's thrust
+        and torques go through the mixer to four motor-speed commands, each speed lags its command
+        (first order, speed limits), and the body gets the wrench of the actual speeds.  None: the
+        thrust and torques act directly (the loop of the previous releases).
     """
 
     inertia: object = None
     k_omega: float = 30.0
     attitude_rate: float = 1000.0
     torque_limit: object = (1.0, 1.0, 0.3)
+    motors: object = field(default_factory=Motors)
 
     def __post_init__(self):
         if self.inertia is not None:
@@ -124,6 +134,8 @@ class Quadrotor:
         lim = np.broadcast_to(np.asarray(self.torque_limit, dtype=float), (3,))
         if not (lim > 0).all():
             raise ParameterError(f"Quadrotor.torque_limit must be > 0 (inf: none); got {self.torque_limit!r}")
+        if self.motors is not None and not isinstance(self.motors, Motors):
+            raise ParameterError(f"Quadrotor.motors must be a slc.Motors or None; got {self.motors!r}")
 
     def inertias(self, P) -> np.ndarray:
         """(2, 3) principal inertias of the two vehicles [kg m²]."""

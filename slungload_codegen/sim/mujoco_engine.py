@@ -65,6 +65,8 @@ class MujocoEngine:
         self.tau_max = np.broadcast_to(np.asarray(quad.torque_limit, dtype=float), (3,))
         self.inner = max(1, round(1.0 / (quad.attitude_rate * h)))  # engine steps per inner-loop update
         self.k_r = spec.attitude_gain if self.rigid else 0.0
+        self.motors = quad.motors if self.rigid else None
+        self.command = self.speeds = None  # the motors' speed commands and speeds (2, 4) [rad/s]
         self.shortening = np.zeros((n_steps * substeps + 1, 2))
         self.steps = 0  # engine steps taken
         self._set_state(z0)
@@ -172,9 +174,13 @@ class MujocoEngine:
         for j in range(m):
             if self.rigid and j and j % self.inner == 0:
                 self._attitude_inputs()
+            if self.motors is not None:
+                self._rotor_wrench()
             if j and (self.forces is not None or self.drag is not None):
                 self._apply(2 * (k * m + j))
             self.mj.mj_step(self.model, d)
+            if self.motors is not None:  # each speed lags its command over the step
+                self.speeds = self.motors.step(self.speeds, self.command, self.h)
             self.steps += 1
             self.shortening[self.steps] = self.L - d.ten_length
             if self.sensor is not None:
@@ -232,6 +238,22 @@ class MujocoEngine:
             tau = Ji * (self.k_omega * (Om_d - Om)) + np.cross(Om, Ji * Om)
             clipped = np.clip(tau, -self.tau_max, self.tau_max)
             active |= bool((clipped != tau).any())
+            if self.motors is not None:  # through the mixer to the motors' speed commands
+                if self.command is None:
+                    self.command = np.zeros((2, 4))
+                self.command[i] = self.motors.mix(thrust[i], clipped)
+                achieved = self.motors.wrench(self.command[i])
+                active |= bool(np.abs(achieved - np.concatenate([[thrust[i]], clipped])).max() > 1e-9)
+                continue
             d.ctrl[4 * i] = thrust[i]
             d.ctrl[4 * i + 1:4 * i + 4] = clipped
+        if self.motors is not None:
+            if self.speeds is None:  # spun up to the first commands
+                self.speeds = self.command.copy()
+            self._rotor_wrench()
         return active
+
+    def _rotor_wrench(self) -> None:
+        """The wrench of the rotors' actual speeds, as the bodies' thrust and torques."""
+        for i in range(2):
+            self.data.ctrl[4 * i:4 * i + 4] = self.motors.wrench(self.speeds[i])

@@ -1,0 +1,57 @@
+"""Rotors and motors of the rigid vehicles (slc.Motors): the mixer inverts the rotors' wrench, each
+motor is the first-order lag it says, and a vehicle with instant motors flies as with direct
+thrust and torques."""
+
+import math
+
+import numpy as np
+import pytest
+
+import slungload_codegen as slc
+from slungload_codegen.errors import ParameterError
+from slungload_codegen.sim.mujoco import Quadrotor
+
+
+def test_the_mixer_inverts_the_rotors_wrench():
+    m = slc.Motors()
+    for U, tau in ((16.0, (0.0, 0.0, 0.0)), (20.0, (0.3, -0.2, 0.05)), (12.0, (-0.5, 0.4, -0.1))):
+        assert np.allclose(m.wrench(m.mix(U, tau)), [U, *tau], rtol=1e-12, atol=1e-12)
+    # by hand: rotor 2 (+y) alone makes τx = arm f2, rotor 3 (−x) τy = arm f3, rotors 1, 3 spin with +k_m
+    f = np.array([0.0, 2.0, 0.0, 0.0])
+    assert np.allclose(m.wrench(np.sqrt(f / m.k_f)), [2.0, m.arm * 2.0, 0.0, -m.k_m / m.k_f * 2.0])
+    top = m.mix(1e4, (0, 0, 0))  # beyond the rotors' range: every speed at its limit
+    assert np.allclose(top, m.omega_max)
+
+
+def test_a_motor_is_a_first_order_lag():
+    """ω(t) = ω_c + (ω_0 − ω_c) e^{−t/τ}: after τ, 63.2 % of a step; after 5 τ, 99.3 %."""
+    m = slc.Motors(tau=0.03)
+    omega, command, h = np.full(4, 600.0), np.full(4, 900.0), 1e-4
+    trace = [omega]
+    for _ in range(1500):
+        omega = m.step(omega, command, h)
+        trace.append(omega)
+    t = np.arange(len(trace)) * h
+    want = 900.0 - 300.0 * np.exp(-t / 0.03)
+    assert np.allclose(np.array(trace)[:, 0], want, rtol=1e-12)
+    assert abs((trace[300][0] - 600) / 300 - (1 - math.exp(-1))) < 1e-12
+
+
+def test_instant_motors_fly_as_direct_thrust_and_torques():
+    att = slc.AttitudeController(slc.Params())
+    zbar0 = slc.paper_initial_state(attitude=True)
+    runs = [slc.simulate(att, zbar0, t_final=1.0, control_rate=100,
+                         plant=slc.MujocoPlant(vehicles="rigid", quadrotor=Quadrotor(motors=motors)))
+            for motors in (None, slc.Motors(tau=1e-7), slc.Motors())]
+    assert all(r.status.ok for r in runs)
+    assert np.abs(runs[0].z - runs[1].z).max() < 1e-4  # the mixer and the wrench add nothing
+    assert np.abs(runs[0].z - runs[2].z).max() > 10 * np.abs(runs[0].z - runs[1].z).max()  # a 30 ms lag shows
+
+
+def test_bad_motors_are_named():
+    with pytest.raises(ParameterError, match="Motors.tau must be a positive number"):
+        slc.Motors(tau=0)
+    with pytest.raises(ParameterError, match="omega_min must be in"):
+        slc.Motors(omega_min=2000.0)
+    with pytest.raises(ParameterError, match="Quadrotor.motors must be"):
+        Quadrotor(motors="yes")
