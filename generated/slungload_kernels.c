@@ -16570,14 +16570,18 @@ int slungload_check_state(const double *z, const double *P)
 
 void slungload_project(const double *z, const double *P, double *out)
 {
+    const double both[2] = {1.0, 1.0};
+    slungload_project_cables(z, P, both, out);
+}
+
+void slungload_project_cables(const double *z, const double *P, const double *cables, double *out)
+{
     int i, j;
-    for (j = 0; j < 3; ++j) {
-        out[SLUNGLOAD_Z_P + j] = z[SLUNGLOAD_Z_P + j];
-        out[SLUNGLOAD_Z_V + j] = z[SLUNGLOAD_Z_V + j];
-    }
+    for (j = 0; j < SLUNGLOAD_Z_SIZE; ++j) out[j] = z[j];
     for (i = 0; i < 2; ++i) {
         const double l = P[SLUNGLOAD_P_L1 + i];
         double r[3], dv[3], dist, radial = 0.0;
+        if (cables[i] == 0.0) continue;
         for (j = 0; j < 3; ++j) {
             r[j] = z[SLUNGLOAD_Z_P1 + 3 * i + j] - z[SLUNGLOAD_Z_P + j];
             dv[j] = z[SLUNGLOAD_Z_V1 + 3 * i + j] - z[SLUNGLOAD_Z_V + j];
@@ -17372,29 +17376,6 @@ static void slungload_hy_impact(slungload_hybrid *H, double *z, int i, double t,
     for (j = 0; j < SLUNGLOAD_Z_SIZE; ++j) z[j] = za[j];
 }
 
-/* SPEC sec. 9's projection of the taut cables only */
-static void slungload_project_cables(const double *z, const double *P, const double *taut, double *out)
-{
-    int i, j;
-    for (j = 0; j < SLUNGLOAD_Z_SIZE; ++j) out[j] = z[j];
-    for (i = 0; i < 2; ++i) {
-        const double l = P[SLUNGLOAD_P_L1 + i];
-        double r[3], dv[3], dist, radial = 0.0;
-        if (taut[i] == 0.0) continue;
-        for (j = 0; j < 3; ++j) {
-            r[j] = z[SLUNGLOAD_Z_P1 + 3 * i + j] - z[SLUNGLOAD_Z_P + j];
-            dv[j] = z[SLUNGLOAD_Z_V1 + 3 * i + j] - z[SLUNGLOAD_Z_V + j];
-        }
-        dist = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
-        for (j = 0; j < 3; ++j) r[j] /= dist;
-        for (j = 0; j < 3; ++j) radial += r[j] * dv[j];
-        for (j = 0; j < 3; ++j) {
-            out[SLUNGLOAD_Z_P1 + 3 * i + j] = z[SLUNGLOAD_Z_P + j] + l * r[j];
-            out[SLUNGLOAD_Z_V1 + 3 * i + j] = z[SLUNGLOAD_Z_V + j] + (l / dist) * (dv[j] - r[j] * radial);
-        }
-    }
-}
-
 /* one plant step of h from z (in place), forces row j + 1 (its middle), starting at t0: SLUNGLOAD_SIM_COMPLETED,
  * SLUNGLOAD_SIM_NON_FINITE or SLUNGLOAD_SIM_SLACK_CABLE (more than MAX_EVENTS events) */
 static int slungload_hy_plant_step(slungload_hybrid *H, double *z, long j, double t0)
@@ -17436,7 +17417,7 @@ static int slungload_hy_plant_step(slungload_hybrid *H, double *z, long j, doubl
         slungload_hy_select(H, zc, j + 1, t, T);
         if (rem <= 0.0) break;
     }
-    slungload_project_cables(zc, H->Pt, H->taut, z);
+    slungload_project_cables(zc, H->Pt, H->taut, z); /* the taut cables only */
     slungload_hy_shortening(H, z);
     return SLUNGLOAD_SIM_COMPLETED;
 }

@@ -65,14 +65,18 @@ int slungload_check_state(const double *z, const double *P)
 
 void slungload_project(const double *z, const double *P, double *out)
 {
+    const double both[2] = {1.0, 1.0};
+    slungload_project_cables(z, P, both, out);
+}
+
+void slungload_project_cables(const double *z, const double *P, const double *cables, double *out)
+{
     int i, j;
-    for (j = 0; j < 3; ++j) {
-        out[SLUNGLOAD_Z_P + j] = z[SLUNGLOAD_Z_P + j];
-        out[SLUNGLOAD_Z_V + j] = z[SLUNGLOAD_Z_V + j];
-    }
+    for (j = 0; j < SLUNGLOAD_Z_SIZE; ++j) out[j] = z[j];
     for (i = 0; i < 2; ++i) {
         const double l = P[SLUNGLOAD_P_L1 + i];
         double r[3], dv[3], dist, radial = 0.0;
+        if (cables[i] == 0.0) continue;
         for (j = 0; j < 3; ++j) {
             r[j] = z[SLUNGLOAD_Z_P1 + 3 * i + j] - z[SLUNGLOAD_Z_P + j];
             dv[j] = z[SLUNGLOAD_Z_V1 + 3 * i + j] - z[SLUNGLOAD_Z_V + j];

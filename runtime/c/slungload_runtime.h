@@ -58,6 +58,10 @@ int slungload_check_state(const double *z, const double *P);
  * out may not alias z. */
 void slungload_project(const double *z, const double *P, double *out);
 
+/* slungload_project_cables: slungload_project of the cables whose flag in cables (2) is nonzero only
+ * (the hybrid cables' taut ones, SPEC sec. 11); the others are copied as they are. */
+void slungload_project_cables(const double *z, const double *P, const double *cables, double *out);
+
 /* slungload_simulate: the closed loop zdot = Z(z, u_cl(t, z)) from z0, n_steps >= 0 steps of dt [s].
  *   method  SLUNGLOAD_EULER: z_{k+1} = project(z_k + dt Z(z_k, u_cl(t_k, z_k)))
  *           SLUNGLOAD_RK4:   classical RK4, then the same projection.  The RK4 stage states are off

@@ -141,15 +141,18 @@ def check_state(z, P, tol: float = MANIFOLD_TOL, domain: bool = True) -> np.ndar
     return np.asarray(z)
 
 
-def project(z: np.ndarray, P: np.ndarray) -> np.ndarray:
+def project(z: np.ndarray, P: np.ndarray, cables=(True, True)) -> np.ndarray:
     """Project onto the manifold (SPEC §9): keep p, v; ``p_i ← p + l_i r_i/|r_i|``;
-    ``v_i ← v + (l_i/|r_i|) Π(n_i)(v_i − v)`` with ``r_i = p_i − p``.
+    ``v_i ← v + (l_i/|r_i|) Π(n_i)(v_i − v)`` with ``r_i = p_i − p``, for the cables ``cables``
+    names (both by default; the hybrid plant projects its taut ones only, SPEC §11).
 
     The Python twin of ``slungload_project`` (runtime/c/domain.c); ``z`` (..., 18), ``P`` (..., 8).
     """
     z = np.array(z, dtype=float, copy=True)
     p, v = z[..., Z.p], z[..., Z.v]
-    for pi_, vi, li in ((Z.p1, Z.v1, P[..., P_.l1]), (Z.p2, Z.v2, P[..., P_.l2])):
+    for on, pi_, vi, li in zip(cables, (Z.p1, Z.p2), (Z.v1, Z.v2), (P[..., P_.l1], P[..., P_.l2])):
+        if not on:
+            continue
         r = z[..., pi_] - p
         dist = np.linalg.norm(r, axis=-1)[..., None]
         n = r / dist

@@ -50,7 +50,7 @@ from .results import force_result
 from .slack import from_events
 from .status import StatusCode, outcome, stop_status
 
-__all__ = ["HybridModelPlant", "project_cables", "c_hybrid_status"]
+__all__ = ["HybridModelPlant", "c_hybrid_status"]
 
 # the numbers of the location and of the rule (derive/layout.py, shared with runtime/c/hybrid.c)
 EVENT_TOL, LOCATE_TOL = HYBRID["EVENT_TOL"], HYBRID["LOCATE_TOL"]
@@ -59,25 +59,6 @@ _SLACK, _TAUT, _STICK = CABLE_EVENTS["EVENT_SLACK"], CABLE_EVENTS["EVENT_TAUT"],
 
 _OK, _OUTSIDE_DOMAIN, _NOT_FINITE = STATUS["OK"], STATUS["OUTSIDE_DOMAIN"], STATUS["NOT_FINITE"]
 _ZERO_F = np.zeros(9)
-
-
-def project_cables(z: np.ndarray, P: np.ndarray, taut) -> np.ndarray:
-    """SPEC §9's projection of the taut cables only (``taut[i]`` 1): ``p_i ← p + l_i r_i/|r_i|``,
-    ``v_i ← v + (l_i/|r_i|) Π(n_i)(v_i − v)``; slack cables are left as they are.  With both taut it
-    is :func:`~slungload_codegen.kernels.validate.project`, bit for bit."""
-    z = np.array(z, dtype=float, copy=True)
-    p, v = z[Z.p], z[Z.v]
-    for i, (pi_, vi, li) in enumerate(((Z.p1, Z.v1, P[P_.l1]), (Z.p2, Z.v2, P[P_.l2]))):
-        if not taut[i]:
-            continue
-        r = z[pi_] - p
-        dist = np.linalg.norm(r)
-        n = r / dist
-        dv = z[vi] - v
-        dv = dv - n * np.sum(n * dv)
-        z[pi_] = p + li * n
-        z[vi] = v + (li / dist) * dv
-    return z
 
 
 class HybridModelPlant(ModelPlant):
@@ -184,11 +165,8 @@ class HybridModelPlant(ModelPlant):
         """The event functions at z (positive: the event has happened), forces row j."""
         T = self._tensions(z, j) if self.taut.any() else None
         q = np.empty(2)
-        for i, (pi_, li) in enumerate(((Z.p1, self.L[0]), (Z.p2, self.L[1]))):
-            if self.taut[i]:
-                q[i] = -T[i]
-            else:
-                q[i] = math.sqrt(float(np.dot(z[pi_] - z[Z.p], z[pi_] - z[Z.p]))) / li - (1.0 + EVENT_TOL)
+        for i in (0, 1):
+            q[i] = -T[i] if self.taut[i] else _distance(z, i) / self.L[i] - (1.0 + EVENT_TOL)
         return q
 
     def _locate(self, z, rem, j, i, q_end):
@@ -227,25 +205,23 @@ class HybridModelPlant(ModelPlant):
             if not neg:
                 return T
             i = min(neg, key=lambda i: T[i])
-            self._release(i, t, z)
+            self._release(i, t)
 
-    def _release(self, i, t, z):
+    def _release(self, i, t):
         self.taut[i] = 0.0
         self.short[i] = 0.0
         self.events.append((t, i + 1, _SLACK, 0.0, 0.0, 0.0, 0.0))
 
     def _shortening(self, z):
-        for i, pi_ in ((0, Z.p1), (1, Z.p2)):
+        for i in (0, 1):
             if not self.taut[i]:
-                d = self.L[i] - math.sqrt(float(np.dot(z[pi_] - z[Z.p], z[pi_] - z[Z.p])))
-                self.short[i] = max(self.short[i], d)
+                self.short[i] = max(self.short[i], self.L[i] - _distance(z, i))
 
     def _impact(self, z, i, t, count):
         """Cable i reaches its length at z (time t): the re-tightening rule of the module docstring."""
         pi_, vi = (Z.p1, Z.v1) if i == 0 else (Z.p2, Z.v2)
         z = z.copy()
-        r = z[pi_] - z[Z.p]
-        n = r / math.sqrt(float(np.dot(r, r)))
+        n = (z[pi_] - z[Z.p]) / _distance(z, i)
         z[pi_] = z[Z.p] + self.L[i] * n
         s = float(np.dot(n, z[vi] - z[Z.v]))
         short = self.short[i]
@@ -260,13 +236,13 @@ class HybridModelPlant(ModelPlant):
         z_after, J = self.kernels.cable_impulse.unchecked(z, target, both, self.Pt)
         other = 1 - i
         if kind == _TAUT and both[other] and J[other] < 0:  # the taut cable would push: slack, cable i alone
-            self._release(other, t, z)
+            self._release(other, t)
             both[other] = 0.0
             z_after, J = self.kernels.cable_impulse.unchecked(z, target, both, self.Pt)
         self.taut = both
         self.events.append((t, i + 1, kind, float(J[i]), float(J[other]), s, short))
         if kind == _TAUT and self.e > 0:  # separating at e s: slack again, a new interval
-            self._release(i, t, z_after)
+            self._release(i, t)
         return np.ascontiguousarray(z_after)
 
     def _plant_step(self, k, sub, j, t0):
@@ -292,7 +268,7 @@ class HybridModelPlant(ModelPlant):
             if count > MAX_EVENTS:
                 return self._stop(StatusCode.SLACK_CABLE, k, events_message(t0))
             if self.taut[i]:
-                self._release(i, t, z_s)
+                self._release(i, t)
                 z = z_s
             else:
                 z = self._impact(z_s, i, t, count)
@@ -300,9 +276,15 @@ class HybridModelPlant(ModelPlant):
             if rem <= 0.0:
                 break
         with np.errstate(all="ignore"):
-            self.z = np.ascontiguousarray(project_cables(z, self.Pt, self.taut))
+            self.z = np.ascontiguousarray(project(z, self.Pt, self.taut))
         self._shortening(self.z)
         return None
+
+
+def _distance(z: np.ndarray, i: int) -> float:
+    """|p_i − p|: cable i's load-vehicle distance (the C twin: slungload_hy_distance)."""
+    r = z[(Z.p1, Z.p2)[i]] - z[Z.p]
+    return math.sqrt(float(np.dot(r, r)))
 
 
 def refused_message(taut) -> str:
