@@ -11,20 +11,20 @@ import numpy as np
 from ..artifacts import generated_dir, manifest
 from ..layout import X, Z
 from ..sim.control import describe
-from ..sim.mujoco import MUJOCO_VERSION, Quadrotor
-from ..sim.plant import Plant
+from ..sim.mujoco import MUJOCO_VERSION
 from ..sim.slack import slack_summary
-from ..sim.turbulence import Drag, Dryden, dryden_scales
+from ..sim.turbulence import dryden_scales
 from ..studies.spec import GUST_KEYS, SCENARIO_KEYS
 from ..version import __version__
 
 __all__ = ["summary", "slack_report", "provenance"]
 
 
-def provenance(scenario: dict | None, ctrl, res, backend: str, argv) -> dict:
+def provenance(scenario: dict | None, ctrl, res, backend: str, argv, plant=None) -> dict:
     """What produced a result: the scenario, the parameters, gains and trajectory the controller used,
-    the plant, the integrator, the backend, the package version, the generated code and the command.
-    A run from Python (``res.save``, ``scenario`` None) records no scenario, and its command is the
+    the plant (its cables, air and motors read off ``plant``, the Plant that ran, where given), the
+    integrator, the backend, the package version, the generated code and the command.  A run from
+    Python (``res.save``, ``scenario`` None) records no scenario, and its command is the
     interpreter's (``sys.argv``)."""
     h = hashlib.sha256()
     for path in sorted(generated_dir().iterdir()):
@@ -32,34 +32,21 @@ def provenance(scenario: dict | None, ctrl, res, backend: str, argv) -> dict:
             h.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
     fixed = scenario["fixed"] if scenario else {}
     traj = {k[len("traj_"):]: v for k, v in fixed.items() if k.startswith("traj_")}
-    plant = {k: v for k, v in fixed.items() if k in ("load_mass_factor", "wind_x", "wind_y", "wind_z", "noise_std",
-                                                      "thrust_limit", "sensor_rate", "sensor_latency", *GUST_KEYS)}
-    if scenario is None:
-        plant["engine"] = res.plant
-        if res.retightenings is not None:
-            plant["cables"] = "hybrid"
-    else:
-        plant["engine"] = scenario["plant"]
-        if scenario["plant"] == "model":
-            plant["cables"] = scenario["cables"]
-            if scenario["cables"] == "hybrid":  # scenarios keep the default stick speed
-                plant.update(restitution=fixed.get("restitution", 0.0), stick_speed_m_s=Plant.stick_speed)
+    record = {k: v for k, v in fixed.items() if k in ("load_mass_factor", "wind_x", "wind_y", "wind_z", "noise_std",
+                                                       "thrust_limit", "sensor_rate", "sensor_latency", *GUST_KEYS)}
+    record["engine"] = scenario["plant"] if scenario else res.plant
+    if plant is not None:
+        record.update(_plant_record(plant))
+    elif res.retightenings is not None:
+        record["cables"] = "hybrid"
+    if scenario is not None:
         if scenario["plant"] == "mujoco":
-            plant.update(vehicles=scenario["vehicles"], mujoco_version=MUJOCO_VERSION,
-                         engine_timestep_s=res.dt / res.substeps)  # substeps is at the top level
-            if scenario["vehicles"] == "rigid":  # the default Quadrotor's rotors and motors (slc.Motors)
-                plant["motors"] = asdict(Quadrotor().motors)
+            record.update(vehicles=scenario["vehicles"], mujoco_version=MUJOCO_VERSION,
+                          engine_timestep_s=res.dt / res.substeps)  # substeps is at the top level
         if fixed.get("noise_std"):
-            plant["seed"] = scenario["seed"]
-        if scenario["turbulence"] != "none":  # what the run's Plant had: slc.Dryden and slc.Drag
-            sigma, lengths = dryden_scales(Dryden().altitude, scenario["turbulence_intensity"])
-            plant["turbulence"] = {"model": "dryden (MIL-HDBK-1797, low altitude)",
-                                   "intensity": scenario["turbulence_intensity"], "altitude_m": Dryden().altitude,
-                                   "airspeed_m_s": Dryden().airspeed, "sigma_m_s": sigma.tolist(),
-                                   "lengths_m": lengths.tolist(), "seed": scenario["seed"] + 1}
-            plant["drag"] = asdict(Drag())
+            record["seed"] = scenario["seed"]
         if "sensor_rate" in fixed or "sensor_latency" in fixed:
-            plant["sensor"] = {"rate_hz": fixed.get("sensor_rate"), "latency_s": fixed.get("sensor_latency", 0.0)}
+            record["sensor"] = {"rate_hz": fixed.get("sensor_rate"), "latency_s": fixed.get("sensor_latency", 0.0)}
     spec = describe(ctrl)
     params, gains = spec.params, spec.gains
     return {
@@ -67,7 +54,7 @@ def provenance(scenario: dict | None, ctrl, res, backend: str, argv) -> dict:
         "params": asdict(params) if params is not None else None,
         "gains": asdict(gains) if gains is not None else None,
         "trajectory": {"name": "paper", **traj} if scenario else None,  # trajectories.paper(**its parameters)
-        "plant": plant,
+        "plant": record,
         "controller": type(ctrl).__name__,
         "method": res.method, "dt": res.dt, "control_rate_hz": res.control_rate, "substeps": res.substeps,
         "backend": backend,
@@ -75,6 +62,27 @@ def provenance(scenario: dict | None, ctrl, res, backend: str, argv) -> dict:
         "generated": {"source_hash": manifest()["source_hash"], "files_sha256": h.hexdigest()},
         "command": ["slungload", *argv] if scenario else list(sys.argv if argv is None else argv),
     }
+
+
+def _plant_record(plant) -> dict:
+    """What the Plant that ran had of cables, air and motors: our model's cables (and the hybrid
+    rule), the turbulence and its scales, the drag the wind acts through, the rigid vehicles' motors."""
+    out = {}
+    if plant.engine == "model":
+        out["cables"] = plant.cables
+        if plant.cables == "hybrid":
+            out.update(restitution=plant.restitution, stick_speed_m_s=plant.stick_speed)
+    d = plant.turbulence
+    if d is not None:
+        sigma, lengths = dryden_scales(d.altitude, d.intensity)
+        out["turbulence"] = {"model": "dryden (MIL-HDBK-1797, low altitude)", "intensity": d.intensity,
+                             "altitude_m": d.altitude, "airspeed_m_s": d.airspeed, "sigma_m_s": sigma.tolist(),
+                             "lengths_m": lengths.tolist(), "seed": d.seed}
+    if plant.drag_model() is not None:
+        out["drag"] = asdict(plant.drag_model())
+    if plant.engine == "mujoco" and plant.vehicles == "rigid" and plant.quadrotor.motors is not None:
+        out["motors"] = asdict(plant.quadrotor.motors)
+    return out
 
 
 def summary(res, ctrl) -> dict:

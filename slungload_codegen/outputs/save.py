@@ -21,12 +21,13 @@ from .viewer import write_viewer
 __all__ = ["result_info", "write_result"]
 
 
-def result_info(res, ctrl, scenario=None, argv=None, backend: str | None = None) -> dict:
-    """``summary.json`` of a run: its numbers (:func:`~.report.summary`), its provenance and settings."""
+def result_info(res, ctrl, scenario=None, argv=None, backend: str | None = None, plant=None) -> dict:
+    """``summary.json`` of a run: its numbers (:func:`~.report.summary`), its provenance (with the Plant
+    ``plant`` that ran, where given) and settings."""
     kernels = describe(ctrl).kernels
     backend = backend or (scenario["backend"] if scenario else getattr(kernels, "backend", None))
     info = summary(res, ctrl)
-    info["provenance"] = provenance(scenario, ctrl, res, backend, argv)
+    info["provenance"] = provenance(scenario, ctrl, res, backend, argv, plant)
     info["scenario"] = scenario["name"] if scenario else None
     info["backend"] = backend
     info["attitude"] = hasattr(res, "zbar")
@@ -40,15 +41,15 @@ def result_info(res, ctrl, scenario=None, argv=None, backend: str | None = None)
 def write_result(res, ctrl, out, *, scenario=None, argv=None, plant=None, force: bool = False, figures: bool = True,
                  figure_format: str = "png", title: str | None = None) -> dict:
     """Write the result folder of ``res`` (run by ``ctrl``) to ``out``; returns its ``summary.json``.
-    ``plant``: the MuJoCo plant it ran on (its ``model.xml`` is written, with a keyframe of the first
-    sample).  An existing folder is replaced only with ``force`` and only if this tool wrote it."""
+    ``plant``: the Plant it ran on, recorded in the provenance (a MuJoCo plant's ``model.xml`` is
+    written too, with a keyframe of the first sample).  An existing folder is replaced only with ``force`` and only if this tool wrote it."""
     from ..sim.mujoco import MujocoPlant
     from ..studies.scenario import scenario_toml
     from .plots import attitude_panels, fig3_panels
 
     out = Path(out)
     check_out_dir(out, force)
-    info = result_info(res, ctrl, scenario, argv)
+    info = result_info(res, ctrl, scenario, argv, plant=plant)
     attitude = hasattr(res, "zbar")
     trajectory = describe(ctrl).trajectory
     title = title or (f"slungload: {scenario['name']}" if scenario else "slungload run")
