@@ -48,23 +48,34 @@ def _browser(tmp_path, url, *args):
     return out
 
 
-@pytest.mark.slow  # a real browser (make test-all installs Debian's chromium and runs it)
-def test_the_viewer_renders_the_vehicles_where_the_data_says(tmp_path):
-    from matplotlib.image import imread
-
+def _page(tmp_path, res, trajectory):
+    """``viewer.html`` of ``res`` written into ``tmp_path`` (the browser tests need Chromium)."""
     if CHROMIUM is None:
         pytest.fail("this test needs Chromium: `make test-all` installs Debian's chromium first (make browser)")
     page = tmp_path / "viewer.html"
-    page.write_text(viewer_html(RES, CTRL.trajectory))
+    page.write_text(viewer_html(res, trajectory))
+    return page
+
+
+def _screenshot(tmp_path, page, query, name):
+    """The page at ``?query`` as an RGB array in [0, 1] (H, W, 3)."""
+    from matplotlib.image import imread
+
+    shot = tmp_path / f"{name}.png"
+    _browser(tmp_path, f"file://{page}?{query}", f"--screenshot={shot}")
+    return imread(shot)[..., :3]
+
+
+@pytest.mark.slow  # a real browser (make test-all installs Debian's chromium and runs it)
+def test_the_viewer_renders_the_vehicles_where_the_data_says(tmp_path):
+    page = _page(tmp_path, RES, CTRL.trajectory)
     data = _frames(RES, CTRL.trajectory)
     centre, radius = _scene(data)
     for t in (2.5, 7.0):
         dom = _browser(tmp_path, f"file://{page}?t={t}", "--dump-dom")
         shown = re.search(r'id="status">([^<]*)<', dom.stdout).group(1)
         assert shown == f"ok: 1001 frames, {RES.status}", shown  # the script ran to its end, no error
-        shot = tmp_path / f"shot-{t}.png"
-        _browser(tmp_path, f"file://{page}?t={t}", f"--screenshot={shot}")
-        img = imread(shot)[:600, :WIDTH, :3].copy()  # the 3-D view
+        img = _screenshot(tmp_path, page, f"t={t}", f"shot-{t}")[:600, :WIDTH].copy()  # the 3-D view
         assert img.std() > 0.01  # not blank
         img[:140, 595:] = 1.0  # the legend's swatches have the bodies' colours too
         k = int(round(t / 0.01))
@@ -86,12 +97,7 @@ def _pixels_of(img, color, tol=0.1):
 def test_the_viewer_draws_bodies_a_legend_and_a_tension_colour_bar(tmp_path):
     """The quadrotors' rotor discs where the scene puts them, the legend's entries and colours, the
     colour bar equal to the palette's map, and each cable in the colour of its tension."""
-    from matplotlib.image import imread
-
-    if CHROMIUM is None:
-        pytest.fail("this test needs Chromium: `make test-all` installs Debian's chromium first (make browser)")
-    page = tmp_path / "viewer.html"
-    page.write_text(viewer_html(RES, CTRL.trajectory))
+    page = _page(tmp_path, RES, CTRL.trajectory)
     data = _frames(RES, CTRL.trajectory)
     centre, radius = _scene(data)
     t, k = 2.5, 250
@@ -101,9 +107,7 @@ def test_the_viewer_draws_bodies_a_legend_and_a_tension_colour_bar(tmp_path):
     for key in ("vehicle1", "vehicle2"):  # the legend's swatches are the bodies' colours
         r, g, b = rgb(COLORS[key])
         assert re.search(rf'id="lg-{key}" style="background: rgb\({r}, {g}, {b}\);', dom), key
-    shot = tmp_path / "shot.png"
-    _browser(tmp_path, f"file://{page}?t={t}", f"--screenshot={shot}")
-    img = imread(shot)[..., :3]
+    img = _screenshot(tmp_path, page, f"t={t}", "shot")
     # the rotor discs: tinted with the vehicle's colour half a rotor radius off each rotor's centre
     for key, pos in (("vehicle1", "p1"), ("vehicle2", "p2")):
         p = np.array(data[pos][k])[None]
@@ -136,18 +140,10 @@ def test_the_viewer_draws_bodies_a_legend_and_a_tension_colour_bar(tmp_path):
 
 @pytest.mark.slow  # a real browser
 def test_the_time_bar_marks_the_slack_episodes_and_the_follow_camera_centres_the_load(tmp_path):
-    from matplotlib.image import imread
-
-    if CHROMIUM is None:
-        pytest.fail("this test needs Chromium: `make test-all` installs Debian's chromium first (make browser)")
     ctrl = slc.PaperController(off_manifold="project")
     res = slc.simulate(ctrl, slc.paper_initial_state(), t_final=6.0, control_rate=100,
                        plant=slc.Plant(force=slc.gust((0, 0, 6.0), 4.0, 0.3), cables="hybrid"))
-    page = tmp_path / "viewer.html"
-    page.write_text(viewer_html(res, ctrl.trajectory))
-    shot = tmp_path / "follow.png"
-    _browser(tmp_path, f"file://{page}?t=4.6&follow=1", f"--screenshot={shot}")
-    img = imread(shot)[..., :3]
+    img = _screenshot(tmp_path, _page(tmp_path, res, ctrl.trajectory), "t=4.6&follow=1", "follow")
     xs, ys = _pixels_of(img[260:340, 360:440], COLORS["load"], 0.1)  # the load's dot, at the view's centre
     assert len(xs) > 20 and np.hypot(xs.mean() + 360 - 400, ys.mean() + 260 - 300) < 3
     bottom = img[600:, :WIDTH]  # the time bar: cable 2's first slack episode, 4.0 s to its first snap
@@ -160,17 +156,10 @@ def test_the_time_bar_marks_the_slack_episodes_and_the_follow_camera_centres_the
 
 @pytest.mark.slow  # a real browser
 def test_the_time_bar_marks_where_the_run_stopped(tmp_path):
-    from matplotlib.image import imread
-
-    if CHROMIUM is None:
-        pytest.fail("this test needs Chromium: `make test-all` installs Debian's chromium first (make browser)")
     res = slc.simulate(CTRL, slc.paper_initial_state(), t_final=10.0, control_rate=100,
                        plant=slc.Plant(force=slc.gust((0, 0, 6.0), 4.0, 0.3)))  # taut cables: slack_cable at 4 s
     assert res.status.code.value == "slack_cable"
-    page = tmp_path / "viewer.html"
-    page.write_text(viewer_html(res, CTRL.trajectory))
-    shot = tmp_path / "stop.png"
-    _browser(tmp_path, f"file://{page}?t=1.0", f"--screenshot={shot}")
-    xs, _ = _pixels_of(imread(shot)[600:, :WIDTH, :3], COLORS["stop"], 0.05)
+    img = _screenshot(tmp_path, _page(tmp_path, res, CTRL.trajectory), "t=1.0", "stop")
+    xs, _ = _pixels_of(img[600:, :WIDTH], COLORS["stop"], 0.05)
     want = 4 + (WIDTH - 8) * res.status.time / res.t[-1]  # the bar spans the samples kept
     assert len(xs) > 10 and abs(np.median(xs) - want) < 2.5
