@@ -166,12 +166,14 @@ def test_rigid_body_quadrotors_fly_the_attitude_loop_short(attitude):
 
 
 @pytest.mark.slow
-def test_rigid_body_quadrotors_complete_the_paper_run(attitude):
+def test_rigid_body_quadrotors_complete_the_paper_run_on_the_rate_loop(attitude):
+    """The thrust-direction + body-rate inner loop (Quadrotor(loop='rate')); the default geometric
+    loop's run is test_attitude_loop's."""
     res = slc.simulate(attitude, slc.paper_initial_state(P, attitude=True), t_final=10.0, control_rate=RATE,
-                       plant=slc.MujocoPlant(vehicles="rigid"))
+                       plant=slc.MujocoPlant(vehicles="rigid", quadrotor=slc.Quadrotor(loop="rate")))
     assert res.status.ok
     err = np.linalg.norm(res.z[-1, Z.p] - attitude.trajectory.position(10.0))
-    assert err < 0.02  # measured 0.85 cm (ideal thrust-direction kinematics: 0.23 cm)
+    assert err < 0.02  # measured 0.81 cm (ideal thrust-direction kinematics: 0.23 cm)
     assert abs(np.degrees(res.x[-1, X.theta]) - 30.0) < 0.1
     assert np.degrees(res.gamma[res.t >= 3.0]).max() < 0.5  # measured 0.06 deg
     assert (res.tensions > 1.0).all() and not res.saturated.any()

@@ -80,8 +80,13 @@ def _plant_record(plant) -> dict:
                              "lengths_m": lengths.tolist(), "seed": d.seed}
     if plant.drag_model() is not None:
         out["drag"] = asdict(plant.drag_model())
-    if plant.engine == "mujoco" and plant.vehicles == "rigid" and plant.quadrotor.motors is not None:
-        out["motors"] = asdict(plant.quadrotor.motors)
+    if plant.engine == "mujoco" and plant.vehicles == "rigid":
+        q = plant.quadrotor
+        gains = {"k_R": q.k_R, "k_Omega": q.k_Omega} if q.loop == "geometric" else {"k_omega": q.k_omega}
+        out["inner_loop"] = {"loop": q.loop, "rate_hz": q.attitude_rate, **gains,
+                             "torque_limit_Nm": np.broadcast_to(np.asarray(q.torque_limit, dtype=float), (3,)).tolist()}
+        if q.motors is not None:
+            out["motors"] = asdict(q.motors)
     return out
 
 

@@ -15,6 +15,7 @@ from ..kernels.loader import load_kernels
 from ..kernels.validate import project, state_violation
 from ..layout import STATUS, ZBAR, U, V, X, Z
 from ..layout import P as P_
+from .attitude_loop import geometric_moment
 from .model_plant import detail_of, reason_of
 from .mujoco import MujocoPlant, generalized, mujoco_module
 from .plant import limit_forces
@@ -61,7 +62,7 @@ class MujocoEngine:
         self.drag, self.wind = plant.drag_model(), plant.wind(n_steps * substeps, h)  # wind rows as the forces'
         self.sensor = None
         quad = plant.quadrotor
-        self.J, self.k_omega = quad.inertias(Pt), quad.k_omega
+        self.J, self.k_omega, self.quad = quad.inertias(Pt), quad.k_omega, quad
         self.tau_max = np.broadcast_to(np.asarray(quad.torque_limit, dtype=float), (3,))
         self.inner = max(1, round(1.0 / (quad.attitude_rate * h)))  # engine steps per inner-loop update
         self.k_r = spec.attitude_gain if self.rigid else 0.0
@@ -173,7 +174,7 @@ class MujocoEngine:
         d, m = self.data, self.m
         for j in range(m):
             if self.rigid and j and j % self.inner == 0:
-                self._attitude_inputs()
+                self._attitude_inputs(j * self.h)
             if self.motors is not None:
                 self._rotor_wrench()
             if j and (self.forces is not None or self.drag is not None):
@@ -218,9 +219,9 @@ class MujocoEngine:
         xf[self.bodies[1], :3] = F[3:6] + (u[U.u1] if u is not None else 0.0)
         xf[self.bodies[2], :3] = F[6:9] + (u[U.u2] if u is not None else 0.0)
 
-    def _attitude_inputs(self) -> bool:
-        """The inner loop of the rigid vehicles: actuator inputs from the held sample and the bodies'
-        state.  Returns True where a torque limit was active."""
+    def _attitude_inputs(self, s: float = 0.0) -> bool:
+        """The inner loop of the rigid vehicles, ``s`` seconds after the sample: actuator inputs from
+        the held sample and the bodies' state.  Returns True where a torque limit was active."""
         thrust, out, r_star, r1, r2 = self.held
         d = self.data
         active = False
@@ -229,13 +230,17 @@ class MujocoEngine:
             b3 = R[:, 2]
             w = out[w_block]
             rs = r_star[3 * i:3 * i + 3]
-            if np.isfinite(rs).all():
-                w = w + self.k_r * np.cross(b3 - r_k, rs)
-            Om_d = R.T @ w
-            Om_d[2] = 0.0
             Om = d.qvel[self.omega[i]]
             Ji = self.J[i]
-            tau = Ji * (self.k_omega * (Om_d - Om)) + np.cross(Om, Ji * Om)
+            if self.quad.loop == "geometric" and np.isfinite(rs).all():
+                w_star = w - self.k_r * np.cross(r_k, rs)  # ω* of the sample: §8's law without its feedback
+                tau = geometric_moment(R, Om, Ji, rs, w_star, s, self.quad.k_R, self.quad.k_Omega)
+            else:
+                if np.isfinite(rs).all():
+                    w = w + self.k_r * np.cross(b3 - r_k, rs)
+                Om_d = R.T @ w
+                Om_d[2] = 0.0
+                tau = Ji * (self.k_omega * (Om_d - Om)) + np.cross(Om, Ji * Om)
             clipped = np.clip(tau, -self.tau_max, self.tau_max)
             active |= bool((clipped != tau).any())
             if self.motors is not None:  # through the mixer to the motors' speed commands
