@@ -205,7 +205,7 @@ def test_slack_intervals_are_the_steps_a_cable_is_short():
 @pytest.mark.parametrize("kwargs, match", [
     (dict(plant=slc.MujocoPlant()), "give control_rate"),
     (dict(plant=slc.MujocoPlant(), control_rate=100, method="euler"), "own RK4"),
-    (dict(plant=slc.MujocoPlant(), control_rate=100, engine="c"), "engine must be"),
+    (dict(plant=slc.MujocoPlant(), control_rate=100, engine="numba"), "got engine=.numba."),
     (dict(plant=slc.MujocoPlant(vehicles="rigid"), control_rate=100), "attitude controller"),
 ])
 def test_bad_runs_are_refused_with_a_reason(ctrl, kwargs, match):

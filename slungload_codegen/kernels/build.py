@@ -93,13 +93,23 @@ def build(src_dir: Path) -> Path:
     back to a per-user temporary folder; a compiler that exits 0 without writing a usable library
     raises :class:`CompilerError`.
     """
-    cc, version = find_compiler()
     h = hashlib.sha256()
     for name in SOURCES:
         h.update(name.encode() + b"\0" + (src_dir / name).read_bytes() + b"\0")
+    return compile_cached("libslungload", h.digest(), [str(src_dir / "slungload_kernels.c"), "-lm"],
+                          "the generated C", _NUMPY_HINT)
+
+
+def compile_cached(prefix: str, key: bytes, args: list[str], what: str, hint: str = "") -> Path:
+    """The shared library ``{prefix}-{hash}.so`` of ``cc CFLAGS -o LIB args``, compiled unless cached.
+
+    ``key`` identifies the sources (the hash adds the compiler command, its version and the
+    platform); the library is compiled into a temporary file and moved into place (see the module
+    docstring); ``what`` and ``hint`` name the sources and the way out in the errors."""
+    cc, version = find_compiler()
+    h = hashlib.sha256(key)
     h.update(" ".join((cc,) + CFLAGS).encode() + b"\0" + version.encode() + sys.platform.encode())
-    key = h.hexdigest()[:24]
-    name = f"libslungload-{key}.so"
+    name = f"{prefix}-{h.hexdigest()[:24]}.so"
     preferred = cache_dir()
     if _usable_library(preferred / name):
         return preferred / name
@@ -110,16 +120,16 @@ def build(src_dir: Path) -> Path:
     fd, tmp = tempfile.mkstemp(prefix=".build-", suffix=".so", dir=folder)
     os.close(fd)
     try:
-        cmd = [cc, *CFLAGS, "-o", tmp, str(src_dir / "slungload_kernels.c"), "-lm"]
+        cmd = [cc, *CFLAGS, "-o", tmp, *args]
         try:
             out = subprocess.run(cmd, capture_output=True, text=True)
         except OSError as exc:
-            raise CompilerError(f"could not run the C compiler {cc}: {exc}. " + _NUMPY_HINT) from None
+            raise CompilerError(f"could not run the C compiler {cc}: {exc}. " + hint) from None
         if out.returncode != 0:
-            raise CompilerError(f"compiling the generated C failed ({' '.join(cmd)}):\n{out.stderr}\n" + _NUMPY_HINT)
+            raise CompilerError(f"compiling {what} failed ({' '.join(cmd)}):\n{out.stderr}\n" + hint)
         if not _usable_library(Path(tmp)):
             raise CompilerError(f"the C compiler {cc} exited 0 but did not write a loadable library "
-                                f"({' '.join(cmd)}); check $CC. " + _NUMPY_HINT)
+                                f"({' '.join(cmd)}); check $CC. " + hint)
         os.replace(tmp, lib)
     finally:
         if os.path.exists(tmp):

@@ -173,6 +173,19 @@ def state_ok(lib, z: np.ndarray, P: np.ndarray) -> bool:
     return lib.slungload_check_state(*_one_state(z, P)) == _OK
 
 
+def state_code(lib, z: np.ndarray, P: np.ndarray) -> int:
+    """slungload_check_state's outcome number on one state (STATUS: OK, OFF_MANIFOLD, …)."""
+    return lib.slungload_check_state(*_one_state(z, P))
+
+
+def project_one(lib, z: np.ndarray, P: np.ndarray) -> np.ndarray:
+    """slungload_project on one state z (18,): the C twin of validate.project, a new array."""
+    za, Pa = _one_state(z, P)
+    out = np.empty(Z.size)
+    lib.slungload_project(za, Pa, out.ctypes.data)
+    return out
+
+
 def _check(code: int, what: str) -> int:
     if code == BAD_ARGUMENT:  # the Python side checks every argument first: this is a bug
         from ..errors import SlungloadError

@@ -10,7 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import ParameterError, SlungloadError
+from ..kernels import clib
 from ..kernels.loader import load_kernels
 from ..kernels.validate import project, state_violation
 from ..layout import STATUS, ZBAR, U, V, X, Z
@@ -18,6 +19,7 @@ from ..layout import P as P_
 from .attitude_loop import geometric_moment
 from .model_plant import detail_of, reason_of
 from .mujoco import MujocoPlant, generalized, mujoco_module
+from .mujoco_c import CEngineSteps, c_engine_steps
 from .plant import limit_forces
 from .results import attitude_result, force_result
 from .sensors import SensorBuffer
@@ -26,14 +28,15 @@ from .status import StatusCode, outcome, stop_status
 
 __all__ = ["MujocoEngine"]
 
-_OUTSIDE_DOMAIN, _NOT_FINITE = STATUS["OUTSIDE_DOMAIN"], STATUS["NOT_FINITE"]
+_OUTSIDE_DOMAIN, _NOT_FINITE, _OK = STATUS["OUTSIDE_DOMAIN"], STATUS["NOT_FINITE"], STATUS["OK"]
 
 
 class MujocoEngine:
     """One run of ``plant`` under a controller declared by ``spec``, from ``z0``: ``n_steps``
     samples ``period`` apart, ``substeps`` engine steps each (see the module docstring)."""
 
-    def __init__(self, plant: MujocoPlant, spec, z0, P, n_steps: int, period: float, substeps: int):
+    def __init__(self, plant: MujocoPlant, spec, z0, P, n_steps: int, period: float, substeps: int,
+                 engine: str = "auto"):
         mj = mujoco_module()
         self.mj, self.plant, self.P, self.period, self.m = mj, plant, P, period, substeps
         self.h = h = period / substeps
@@ -71,6 +74,14 @@ class MujocoEngine:
         self.shortening = np.zeros((n_steps * substeps + 1, 2))
         self.steps = 0  # engine steps taken
         self._set_state(z0)
+        self.c = None  # the engine steps in C (mujoco_c), else this module's Python loop
+        if engine != "python":
+            why = c_engine_steps()
+            if why is not None and engine == "c":
+                raise SlungloadError(f"engine='c' on the MuJoCo plant: the C engine steps are not available here "
+                                     f"({why}); use engine='auto' or 'python'")
+            self.c = CEngineSteps(self) if why is None else None
+        self.stepping = "c" if self.c is not None else "python"
         if SensorBuffer.wanted(plant):
             self.sensor = SensorBuffer(self._z(), h, None if plant.sensor_rate is None else 1.0 / plant.sensor_rate,
                                        plant.sensor_latency)
@@ -116,19 +127,23 @@ class MujocoEngine:
         return z
 
     def measure(self, k):
-        P = self.P
+        P, lib = self.P, self.kernels.lib
         z_meas = (self.z_true if self.sensor is None else self.sensor.read(k * self.m)).copy()
         if self.noise is not None:
             z_meas[: Z.size] += self.noise[k]
-        if self.refuses:  # the controller's policy: off the manifold, refuse rather than project
+        z = z_meas[: Z.size]
+        # on the C backend one C check says "on the manifold and in Z̃" (the common case) before any
+        # message is made; the messages come from validate, which names the condition
+        ok = lib is not None and clib.state_code(lib, z, P) == _OK
+        if self.refuses and not ok:  # the controller's policy: off the manifold, refuse rather than project
             with np.errstate(all="ignore"):
-                off = state_violation(z_meas[: Z.size], P, domain=False)
+                off = state_violation(z, P, domain=False)
             if off is not None:
                 return None, self._stop(StatusCode.LEFT_DOMAIN, k, f"the measured state: {off} (a slack cable?); "
                                         "this controller refuses states off the manifold (off_manifold='refuse'): "
                                         "build it with off_manifold='project' to act on their projection")
         with np.errstate(all="ignore"):  # the controller's model has cables of length l_i: it sees the projection
-            z_meas[: Z.size] = project(z_meas[: Z.size], P)
+            z_meas[: Z.size] = clib.project_one(lib, z, P) if lib is not None else project(z, P)
         reason = None
         if not np.isfinite(z_meas).all():
             reason = _NOT_FINITE
@@ -157,13 +172,22 @@ class MujocoEngine:
             applied = out.copy()
             applied[[V.U1, V.U2]] = thrust
             self.held = (thrust, out, record[2], self.z_meas[ZBAR.r1], self.z_meas[ZBAR.r2])
-            active |= self._attitude_inputs()
+            if self.c is not None:
+                self.c.hold(*self.held)
+                active |= self.c.attitude(0.0)
+            else:
+                active |= self._attitude_inputs()
             self.kept = (applied, record[1], record[2])
         else:
             u, active = limit_forces(out.copy(), self.limits)  # the sample keeps its own copy
             self.kept = (u,)
         self.u = u
-        self._apply(2 * k * self.m)
+        if self.c is not None:
+            if u is not None:
+                self.c.inputs(u)
+            self.c.apply(2 * k * self.m)
+        else:
+            self._apply(2 * k * self.m)
         self.T, self.active = self._tensions(), active
         return None
 
@@ -172,6 +196,16 @@ class MujocoEngine:
 
     def advance(self, k, stage):
         d, m = self.data, self.m
+        if self.c is not None:
+            states = np.empty((m, self.width)) if self.sensor is not None else None
+            ok = self.c.advance(k, self.shortening[self.steps + 1:self.steps + 1 + m], states)
+            self.steps += m
+            if states is not None:
+                for z in states:
+                    self.sensor.push(z)
+            if not ok:
+                return self._stop(StatusCode.NON_FINITE, k + 1, "the engine's state is not finite")
+            return None
         for j in range(m):
             if self.rigid and j and j % self.inner == 0:
                 self._attitude_inputs(j * self.h)

@@ -239,9 +239,9 @@ def _simulate_mujoco(ctrl, z0, t_final, dt, method, engine, plant, P, control_ra
                              "control_rate=100; the engine takes its own steps between samples")
     period, substeps = sampling(dt, control_rate, substeps, plant.timestep)
     check_step(period, t_final, method)
-    if engine not in ("auto", "python"):
-        raise ParameterError(f"the MuJoCo plant runs its own loop in Python around the engine: engine must be "
-                             f"'auto' or 'python'; got {engine!r}")
+    if engine not in ("auto", "c", "python"):
+        raise ParameterError(f"the MuJoCo plant's engine steps run in C ('c', and 'auto' where they build) or in "
+                             f"Python ('python'); got engine={engine!r}")
     spec = describe(ctrl)
     if method != "rk4":
         raise ParameterError(f"the MuJoCo plant integrates with the engine's own RK4; method={method!r} does not "
@@ -260,7 +260,7 @@ def _simulate_mujoco(ctrl, z0, t_final, dt, method, engine, plant, P, control_ra
     z0 = initial_state(z0, spec, plant.true_params(P))
     n = n_steps(t_final, period)
     jets = half_step_jets(spec, n, period) if spec.jets is not None else None
-    mj = MujocoEngine(plant, spec, z0, P, n, period, substeps)
+    mj = MujocoEngine(plant, spec, z0, P, n, period, substeps, engine)
     start = time.perf_counter()
     samples = loop.run(mj, spec.law(ctrl, jets), n, period, continuous=False)
     return mj.result(samples, time.perf_counter() - start, control_rate)
