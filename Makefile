@@ -82,3 +82,4 @@ study: $(STAMP)
 	$(PY) studies/floquet.py docs/study
 	$(PY) studies/realistic_loop.py docs/study
 	$(PY) studies/hybrid_gusts.py docs/study
+	$(PY) studies/monte_carlo.py docs/study

@@ -26,12 +26,13 @@ from .kernels.loader import Kernels, load_kernels
 from .kernels.validate import check_state, project
 from .params import GAIN_NAMES, PARAM_NAMES, Gains, Params
 from .sim import control, trajectories
+from .sim.airframes import AIRFRAMES, Airframe, Quadrotor, airframe
 from .sim.batch import simulate_batch
 from .sim.control import Controller, FunctionController, controller
 from .sim.laws import AttitudeController, PaperController, paper_initial_state
 from .sim.linearize import Linearization, linearize, linearize_along, linearize_plant
 from .sim.motors import Motors
-from .sim.mujoco import MujocoPlant, Quadrotor
+from .sim.mujoco import MujocoPlant
 from .sim.plant import Plant, gust
 from .sim.results import AttitudeSimulationResult, BatchResult, BatchSummary, SimulationResult, Status, StatusCode
 from .sim.simulate import simulate
@@ -62,6 +63,9 @@ __all__ = [
     "Plant",
     "MujocoPlant",
     "Quadrotor",
+    "airframe",
+    "Airframe",
+    "AIRFRAMES",
     "gust",
     "Dryden",
     "Drag",

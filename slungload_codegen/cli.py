@@ -117,6 +117,9 @@ def _parser() -> argparse.ArgumentParser:
                                                        "control sample; needs --control-rate)")
     pl.add_argument("--sensor-latency", type=_finite, help="how long after it is taken a reading reaches the "
                                                           "controller [s] (default 0; needs --control-rate)")
+    pl.add_argument("--airframe", metavar="NAME|FILE",
+                    help="on --vehicles rigid: the vehicles' airframe (masses, body, rotors, motors, drag): generic "
+                         "(default: the paper's vehicles), hummingbird, or the path of an airframe .toml file")
     pl.add_argument("--vehicles", choices=("point", "rigid"),
                     help="on --plant mujoco: point masses driven by forces (default), or rigid-body quadrotors with "
                          "an inner attitude loop, flown by the attitude controller (implies --attitude)")
@@ -148,7 +151,7 @@ def _with_flags(scenario: dict, args) -> dict:
             out[key] = value
     if args.attitude:
         out["attitude"] = True
-    for key in ("plant", "vehicles", "cables", "turbulence", "turbulence_intensity", "backend"):
+    for key in ("plant", "vehicles", "cables", "turbulence", "turbulence_intensity", "airframe", "backend"):
         if getattr(args, key) is not None:
             out[key] = getattr(args, key)
     if args.vehicles == "rigid":

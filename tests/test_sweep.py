@@ -12,7 +12,7 @@ import progress
 import pytest
 
 import slungload_codegen as slc
-from slungload_codegen.studies.sweeps import load_spec, sweep
+from slungload_codegen.studies.sweeps import COLUMNS, load_spec, sweep
 
 SMALL = {"name": "small", "t_final": 2.0, "axes": {"theta0_deg": {"start": 10, "stop": 40, "num": 4},
                                                      "wind_x": {"values": [0.0, 0.5]}}, "chunk_size": 3}
@@ -82,7 +82,7 @@ def test_a_sweep_resumes_without_recomputing_or_losing_runs(tmp_path):
     progress.wait_until(lambda: runs.exists() and len(runs.read_text().splitlines()) >= 2, proc)
     proc.send_signal(signal.SIGKILL)  # mid-sweep: one thread, 60 runs of ~5 ms, killed after the first
     proc.wait()
-    done_before = len({r[0] for r in table(runs)[1:] if len(r) == 10})
+    done_before = len({r[0] for r in table(runs)[1:] if len(r) == len(COLUMNS) + 1})  # whole rows (+ spec)
     assert 1 <= done_before < total
     resumed = sweep(RESUMABLE, out_dir=out)
     assert resumed.computed == total - done_before
@@ -123,7 +123,7 @@ def test_a_line_cut_by_an_interruption_is_computed_again(tmp_path):
     runs.write_text("".join(lines[:2]) + lines[2][: len(lines[2]) // 2])  # header, one row, half a row
     again = sweep(spec, out_dir=tmp_path / "a")
     assert again.computed == 2 and again.rows == full.rows
-    assert all(line.count(",") == 9 for line in runs.read_text().splitlines())
+    assert all(line.count(",") == len(COLUMNS) for line in runs.read_text().splitlines())  # the columns and spec
 
 
 def test_a_random_sweep_gets_distribution_figures_and_grid_maps_centre_their_cells(tmp_path):

@@ -47,7 +47,7 @@ from ..layout import ZBAR, Z
 from ..layout import P as P_
 from ..params import Params, param_array
 from ..version import __version__
-from .motors import Motors
+from .airframes import Quadrotor
 from .plant import Plant
 from .slack import SlackInterval  # noqa: F401  (re-exported: the type of res.slack)
 
@@ -57,7 +57,6 @@ __all__ = ["MujocoPlant", "Quadrotor", "SlackInterval", "mujoco_available", "muj
 MUJOCO_VERSION = "4.0.1"  #: the version the tests and the figures were made with (the extra pins it)
 INSTALL = f'pip install "mujoco=={MUJOCO_VERSION}"  (or: pip install "slungload-codegen[mujoco]")'
 VEHICLES = ("point", "rigid")
-LOOPS = ("geometric", "rate")  # Quadrotor.loop: Lee et al.'s SO(3) controller, or the thrust-direction + rate loop
 
 
 def mujoco_available() -> bool:
@@ -77,91 +76,6 @@ def mujoco_module():
         raise SlungloadError(f"the MuJoCo plant needs the MuJoCo Python bindings, which are not installed "
                              f"({exc}): {INSTALL}") from None
     return mujoco
-
-
-@dataclass(frozen=True)
-class Quadrotor:
-    """A rigid-body vehicle and its inner attitude loop (``MujocoPlant(vehicles="rigid")``).
-
-    The body has the vehicle's mass m_i, the principal inertia ``inertia[i]`` [kg m²] (default: a
-    quadrotor with radii of gyration 0.12 m about x, y and 0.16 m about z: ``m_i·(0.12², 0.12²,
-    0.16²)``), the cable attached at its centre of mass, a thrust U_i along its body z axis and
-    body torques τ_i.  The inner loop runs at ``attitude_rate`` Hz on the body's own attitude R_i
-    and body rates Ω_i (an IMU), with the outer sample's output held:
-
-    * ``loop="geometric"`` (default): the SO(3) controller of Lee, Leok & McClamroch (2010)
-      (:mod:`~slungload_codegen.sim.attitude_loop`) tracking the desired direction the sample's
-      exact u̇ predicts over the hold, ``b3d(s) = exp(s S(ω_i*)) r_i*``, with gains ``k_R``, ``k_Omega``
-      (the attitude error's ω_n² and 2ζω_n: 225 and 27, ω_n = 15 rad/s, ζ = 0.9, below the motors'
-      1/τ_m = 33 rad/s; ω_n = 20 saturates a torque on the paper's first sample);
-    * ``loop="rate"``: the thrust direction law (SPEC §8, at the inner rate)
-      ``ω_cmd = ω_ri + k_r (b3 − r_i) × r_i*``, where ``ω_ri = ω_ri* + k_r r_i × r_i*`` is the attitude
-      controller's output at the sample, r_i the body z axis there and b3 the body z axis now, then
-      the body-rate loop ``Ω_d = Rᵀω_cmd`` with its z component (yaw rate) set to 0,
-      ``τ = J k_omega (Ω_d − Ω) + Ω × JΩ``;
-    * each torque component clipped to ``torque_limit`` [N m]; thrust ``U_i`` of the sample, clipped
-      to ``[0, thrust_limit]`` (a rotor does not push down);
-    * with ``motors`` (the default): the thrust and torques through the mixer to four rotors' speed
-      commands, each motor's speed lagging its command, the body driven by the rotors' actual wrench
-      (:mod:`~slungload_codegen.sim.motors`); ``motors=None`` applies them directly.
-
-    On the paper run at 100 Hz with the default motors the geometric loop gives a final error of
-    0.26 cm and |ψ(10 s)| = 0.025 deg (0.40 cm and 0.073 deg with a zero-order hold on r_i*), the rate loop
-    0.81 cm and 0.124 deg (docs/robustness.md).
-
-    Parameters
-    ----------
-    inertia : array_like (2, 3), optional
-    k_omega : float
-        Body-rate gain [1/s] of ``loop="rate"`` (bandwidth of the rate loop): 30.
-    attitude_rate : float
-        Rate of the inner loop [Hz]: 1000 (rounded to a whole number of engine steps).
-    torque_limit : array_like (3,)
-        Largest body torque about x, y, z [N m]: (1, 1, 0.3).
-    motors : Motors or None
-        The rotors and motors (:class:`~slungload_codegen.sim.motors.Motors`): the inner loop's thrust
-        and torques go through the mixer to four motor-speed commands, each speed lags its command
-        (first order, speed limits), and the body gets the wrench of the actual speeds.  None: the
-        thrust and torques act directly (the loop of the previous releases).
-    loop : {"geometric", "rate"}
-        The attitude loop (above): Lee et al.'s SO(3) controller (default) or the thrust-direction
-        law with a body-rate loop.
-    k_R, k_Omega : float
-        Gains of ``loop="geometric"`` [1/s², 1/s], scaled by the inertia: 225 and 27.
-    """
-
-    inertia: object = None
-    k_omega: float = 30.0
-    attitude_rate: float = 1000.0
-    torque_limit: object = (1.0, 1.0, 0.3)
-    motors: object = field(default_factory=Motors)
-    loop: str = "geometric"
-    k_R: float = 225.0
-    k_Omega: float = 27.0
-
-    def __post_init__(self):
-        if self.inertia is not None:
-            J = np.asarray(self.inertia, dtype=float)
-            if J.shape != (2, 3) or not (np.isfinite(J).all() and (J > 0).all()):
-                raise ParameterError(f"Quadrotor.inertia must be (2, 3) positive principal inertias; got "
-                                     f"{self.inertia!r}")
-        if self.loop not in LOOPS:
-            raise ParameterError(f"Quadrotor.loop must be one of {LOOPS}; got {self.loop!r}")
-        for name in ("k_omega", "attitude_rate", "k_R", "k_Omega"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
-                raise ParameterError(f"Quadrotor.{name} must be a positive number; got {v!r}")
-        lim = np.broadcast_to(np.asarray(self.torque_limit, dtype=float), (3,))
-        if not (lim > 0).all():
-            raise ParameterError(f"Quadrotor.torque_limit must be > 0 (inf: none); got {self.torque_limit!r}")
-        if self.motors is not None and not isinstance(self.motors, Motors):
-            raise ParameterError(f"Quadrotor.motors must be a slc.Motors or None; got {self.motors!r}")
-
-    def inertias(self, P) -> np.ndarray:
-        """(2, 3) principal inertias of the two vehicles [kg m²]."""
-        if self.inertia is not None:
-            return np.asarray(self.inertia, dtype=float)
-        return np.array([[P[P_.m1]], [P[P_.m2]]]) * np.array([0.12**2, 0.12**2, 0.16**2])
 
 
 @dataclass(frozen=True, eq=False)

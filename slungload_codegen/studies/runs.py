@@ -13,6 +13,7 @@ from ..errors import DomainError
 from ..layout import ZBAR, X, Z
 from ..params import GAIN_NAMES, PARAM_NAMES, Gains, Params
 from ..sim import trajectories
+from ..sim.airframes import airframe
 from ..sim.laws import AttitudeController, PaperController, paper_initial_state
 from ..sim.mujoco import MujocoPlant
 from ..sim.plant import Plant, gust
@@ -24,9 +25,12 @@ __all__ = ["build_run", "model_params", "initial_state", "run_one", "run_chunk",
 
 
 def model_params(spec: dict, params: dict) -> Params:
-    """The system of a run: the paper's parameters, then the spec's ``[params]``, then the run's
-    ``param.NAME`` axes (SPEC §1); the controller's model and the true plant alike."""
-    values = {**spec.get("params", {}), **{n: params[f"param.{n}"] for n in PARAM_NAMES if f"param.{n}" in params}}
+    """The system of a run: the paper's parameters, then the airframe's vehicle masses, then the spec's
+    ``[params]``, then the run's ``param.NAME`` axes (SPEC §1); the controller's model and the true
+    plant alike."""
+    frame = airframe(spec.get("airframe", "generic")).params  # the airframe's vehicle masses come first
+    values = {**frame, **spec.get("params", {}),
+              **{n: params[f"param.{n}"] for n in PARAM_NAMES if f"param.{n}" in params}}
     return Params(**values)
 
 
@@ -63,7 +67,11 @@ def build_run(spec: dict, params: dict, backend: str = "c", noise_seed: int | No
                   thrust_limit=params.get("thrust_limit", math.inf), turbulence=turbulence,
                   sensor_rate=params.get("sensor_rate"), sensor_latency=params.get("sensor_latency", 0.0))
     if spec.get("plant", "model") == "mujoco":
-        plant = MujocoPlant(vehicles=spec.get("vehicles", "point"), **kwargs)
+        frame = airframe(spec.get("airframe", "generic"))
+        if turbulence is not None:  # the wind acts through the airframe's drag
+            kwargs["drag"] = frame.drag
+        plant = MujocoPlant(vehicles=spec.get("vehicles", "point"), timestep=params.get("engine_step", 1e-4),
+                            quadrotor=frame.quadrotor(), **kwargs)
     else:
         plant = Plant(cables=spec.get("cables", "taut"), restitution=params.get("restitution", 0.0), **kwargs)
     rate = params.get("control_rate")  # sampled-data control at that rate, else continuous feedback at dt
@@ -114,7 +122,8 @@ def run_one(spec: dict, params: dict, backend: str = "c") -> dict:
     except DomainError as exc:  # the only documented failure of a valid spec: an initial state outside Z~
         return {"run": params["run"], "status": "invalid_initial_state", "t_stop": 0.0, "min_tension": math.nan,
                 "final_error": math.nan, "peak_error": math.nan, "peak_thrust": math.nan,
-                "saturated_fraction": math.nan, "message": str(exc)}
+                "saturated_fraction": math.nan, "final_psi_deg": math.nan, "slack_time": math.nan,
+                "message": str(exc)}
     n = len(res.t)
     err = np.linalg.norm(res.z[:, Z.p] - ctrl.trajectory.position(res.t), axis=1) if n else np.array([math.nan])
     del ctrl
@@ -132,6 +141,9 @@ def run_one(spec: dict, params: dict, backend: str = "c") -> dict:
         "peak_error": float(np.nanmax(err)),
         "peak_thrust": float(np.linalg.norm(res.u.reshape(n, 2, 3), axis=2).max()) if n else math.nan,
         "saturated_fraction": sat,
+        "final_psi_deg": float(np.degrees(res.x[-1, X.psi])) if n else math.nan,
+        # the time a cable was slack, summed over both (one still slack at the end: until then)
+        "slack_time": float(sum((res.status.time if s.end is None else s.end) - s.start for s in res.slack or ())),
         "message": "" if res.status.ok else res.status.message,
     }
 

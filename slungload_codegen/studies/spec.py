@@ -55,6 +55,7 @@ AXES = {
     "restitution": ("1", (-1e-300, 1.0 + 1e-12)),  # hybrid cables: separation speed / closing speed at a re-tightening
     "sensor_rate": ("Hz", (0.0, math.inf)),  # the sensor's readings per second (default: one per control sample)
     "sensor_latency": ("s", (-1e-300, math.inf)),  # how long after it is taken a reading reaches the controller
+    "engine_step": ("s", (0.0, math.inf)),  # the MuJoCo plant's largest engine step (MujocoPlant.timestep, 1e-4)
     **{f"gain.{g}": ("", (0.0, math.pi / 4 if g == "theta_star" else math.inf)) for g in GAIN_NAMES},
     # the system itself (SPEC §1), for the controller's model and the true plant alike
     **{f"param.{n}": (PARAM_UNITS[n], (-1e-300 if n == "g" else 0.0, math.inf)) for n in PARAM_NAMES},
@@ -62,15 +63,16 @@ AXES = {
 GUST_KEYS = ("gust_x", "gust_y", "gust_z", "gust_start", "gust_duration")  # one gust: the force, from, for
 MAX_RUNS = 1_000_000  # the most runs one sweep spec may ask for (its rows are held in memory)
 SPEC_KEYS = {"name", "t_final", "dt", "method", "sample", "n", "seed", "converge_tol", "axes", "fixed", "plot",
-             "chunk_size", "attitude", "params", "plant", "vehicles", "cables", "turbulence", "turbulence_intensity"}
+             "chunk_size", "attitude", "params", "plant", "vehicles", "cables", "turbulence", "turbulence_intensity",
+             "airframe"}
 # keys whose value is a word, not a number: written at the top of a spec or, as a convenience, under [fixed]
-WORD_KEYS = ("plant", "vehicles", "cables", "turbulence", "turbulence_intensity")
+WORD_KEYS = ("plant", "vehicles", "cables", "turbulence", "turbulence_intensity", "airframe")
 _WORD_DEFAULTS = {"plant": "model", "vehicles": "point", "cables": "taut", "turbulence": "none",
-                  "turbulence_intensity": "light"}  # not in a spec's hash: earlier folders still resume
+                  "turbulence_intensity": "light", "airframe": "generic"}  # not in a spec's hash: earlier folders still resume
 # a scenario (one run: ``slungload simulate --scenario FILE``) is a sweep spec without axes
 # in the order a scenario file is written (``[fixed]``, a table, last)
 SCENARIO_KEYS = ("name", "t_final", "dt", "method", "seed", "attitude", "plant", "vehicles", "cables", "turbulence",
-                 "turbulence_intensity", "backend", "params", "fixed")
+                 "turbulence_intensity", "airframe", "backend", "params", "fixed")
 
 
 def read_toml(path, what: str) -> dict:
@@ -159,7 +161,7 @@ def validate_spec(spec: dict) -> dict:
     out = {"name": "sweep", "t_final": 10.0, "dt": 0.01, "method": "rk4", "sample": "grid", "n": 100, "seed": 0,
            "converge_tol": 0.02, "axes": {}, "fixed": {}, "plot": {}, "chunk_size": 50, "attitude": False,
            "params": {}, "plant": "model", "vehicles": "point", "cables": "taut", "turbulence": "none",
-           "turbulence_intensity": "light"}
+           "turbulence_intensity": "light", "airframe": "generic"}
     out.update(spec)
     _lift_words(spec, out)
     if out["vehicles"] == "rigid" and "attitude" not in spec:
@@ -207,11 +209,13 @@ def validate_scenario(spec: dict) -> dict:
                              "(the values go under [fixed], named as a sweep's axes)")
     out = {"name": "scenario", "t_final": 10.0, "dt": 0.01, "method": "rk4", "seed": 0, "fixed": {},
            "attitude": False, "plant": "model", "vehicles": "point", "cables": "taut", "turbulence": "none",
-           "turbulence_intensity": "light", "backend": "c", "params": {}, "axes": {},
+           "turbulence_intensity": "light", "airframe": "generic", "backend": "c", "params": {}, "axes": {},
            "plot": {}, "n": 1,
            "chunk_size": 1, "converge_tol": 0.02}
     out.update(spec)
     _lift_words(spec, out)
+    if out["vehicles"] == "rigid" and "attitude" not in spec:
+        out["attitude"] = True  # rigid quadrotors fly the attitude controller (as in a sweep spec)
     if not isinstance(out["fixed"], dict):
         raise ParameterError(f"[fixed] must be a table; got {out['fixed']!r}")
     for name in out["fixed"]:

@@ -61,7 +61,7 @@ from .spec import AXES, MAX_RUNS, load_spec, run_parameters, spec_hash, validate
 __all__ = ["sweep", "load_spec", "validate_spec", "AXES", "SweepResult", "COLUMNS"]
 
 COLUMNS = ("run", "status", "t_stop", "min_tension", "final_error", "peak_error", "peak_thrust",
-           "saturated_fraction", "message")
+           "saturated_fraction", "final_psi_deg", "slack_time", "message")
 TEXT_COLUMNS = ("status", "message")
 # the outcomes a row can have (the status column); "message" says why for the last four
 OUTCOMES = ("converged", "not_converged", "thrust_saturated", "invalid_initial_state", "left_domain", "slack_cable",

@@ -31,6 +31,16 @@ def check_plant(out: dict) -> None:
     if out["turbulence_intensity"] not in TURBULENCE_INTENSITIES:
         raise ParameterError(f"turbulence_intensity must be one of {TURBULENCE_INTENSITIES}; got "
                              f"{out['turbulence_intensity']!r}")
+    if out.get("airframe", "generic") != "generic":
+        if not isinstance(out["airframe"], str):
+            raise ParameterError(f"airframe must be a name or the path of a .toml file; got {out['airframe']!r}")
+        if out["plant"] != "mujoco" or out["vehicles"] != "rigid":
+            raise ParameterError(f"airframe = {out['airframe']!r} is a rigid vehicle's body, rotors and motors: it needs "
+                                 "plant = 'mujoco' and vehicles = 'rigid' (for its masses alone on our model, set "
+                                 "[params] m1, m2)")
+        from ..sim.airframes import airframe
+
+        airframe(out["airframe"])  # a named error for an unknown or malformed one
     rate = "control_rate" in out["fixed"] or "control_rate" in out.get("axes", {})
     sensor = [k for k in ("sensor_rate", "sensor_latency") if k in out["fixed"] or k in out.get("axes", {})]
     if sensor and not rate:
@@ -41,6 +51,9 @@ def check_plant(out: dict) -> None:
             raise ParameterError("restitution is the hybrid cables' re-tightening rule: it needs cables = 'hybrid' "
                                  "on plant = 'model'")
     if out["plant"] == "model":
+        if "engine_step" in out["fixed"] or "engine_step" in out.get("axes", {}):
+            raise ParameterError("engine_step is the MuJoCo plant's engine step: it needs plant = 'mujoco' (our "
+                                 "model's steps are control_rate and substeps)")
         if out["vehicles"] != "point":
             raise ParameterError("vehicles = 'rigid' (rigid-body quadrotors) needs plant = 'mujoco'")
         if out["cables"] == "hybrid":
