@@ -45,7 +45,7 @@ PANELS = (("final_error", 100.0, "final error |p(10 s) − p*(10 s)| [cm]"),
           ("min_tension", 1.0, "least tension over the run [N]"),
           ("slack_time", 1000.0, "time a cable was slack [ms]"))
 STILL = {**SPEC, "name": "monte-carlo-still-air", "turbulence": "none"}
-CHECKS = 3  # runs flown again at the plant's default 0.1 ms step, and on the Python loop
+CHECKS = 2  # runs of each set flown again at the plant's default 0.1 ms step, and on the Python loop
 
 
 def _cpu_children() -> float:
@@ -74,16 +74,19 @@ def main(out_dir="docs/study", n=1000) -> int:
         res = slc.sweep(spec, executor=pool, progress=False)
     wall, cpu = time.perf_counter() - wall0, _cpu_children() - cpu0  # the workers' CPU time, once they have ended
     with ProcessPoolExecutor(max_workers=workers) as pool:
-        still = slc.sweep({**STILL, "n": max(1, int(n) // 5)}, executor=pool, progress=False).rows
+        still_res = slc.sweep({**STILL, "n": max(1, int(n) // 5)}, executor=pool, progress=False)
+    still = still_res.rows
     rows = res.rows
 
-    # the 1 ms engine step against the default 0.1 ms, and the loop it replaces, on the first runs
+    # the 1 ms engine step against the default 0.1 ms, and the loop it replaces, on the first runs of each set
     checks = []
-    for p in res.params[:CHECKS]:
-        fast, t_fast = replay(res.spec, p, 1e-3, "c")
-        ref, t_ref = replay(res.spec, p, 1e-4, "c")
-        _, t_old = replay(res.spec, p, 1e-4, "python")
-        checks.append((fast, ref, t_fast, t_ref, t_old))
+    for name, table_spec, table_params in (("turbulence", res.spec, res.params[:CHECKS]),
+                                           ("still air", still_res.spec, still_res.params[:CHECKS])):
+        for p in table_params:
+            fast, t_fast = replay(table_spec, p, 1e-3, "c")
+            ref, t_ref = replay(table_spec, p, 1e-4, "c")
+            _, t_old = replay(table_spec, p, 1e-4, "python")
+            checks.append((f"{name}, run {p['run']}", fast, ref, t_fast, t_ref, t_old))
 
     plt = _plt()
     fig, axes = plt.subplots(1, 4, figsize=(15, 3.6))
@@ -131,23 +134,21 @@ def main(out_dir="docs/study", n=1000) -> int:
             lines.append(f"| {label} | {name} | {q[0]:.4g} | {q[1]:.4g} | {q[2]:.4g} | "
                          f"{v.max() if v.size else np.nan:.4g} |")
     per_run = cpu / max(len(rows), 1)
-    t_fast = np.mean([c[2] for c in checks])
-    t_ref = np.mean([c[3] for c in checks])
-    t_old = np.mean([c[4] for c in checks])
+    t_fast, t_ref, t_old = (np.mean([c[i] for c in checks]) for i in (3, 4, 5))
     lines += ["", "![ECDFs](monte_carlo.png)", "", "## Time", "",
-              f"* The sweep: {wall:.1f} s of wall time on {workers} processes, {per_run:.3f} CPU-s per run "
-              f"({len(rows) / wall:.2f} runs per second), measured in this run.",
-              f"* One run, CPU time (mean of {CHECKS}), 1 ms engine step, C engine steps: {t_fast:.3f} s; 0.1 ms, "
-              f"C: {t_ref:.3f} s; 0.1 ms, the Python loop (the loop before the C engine steps): {t_old:.3f} s.",
-              f"* So one run is {t_old / t_fast:.1f}x faster than the Python loop at 0.1 ms "
-              f"({t_old / t_ref:.2f}x from the C steps at the same step, the rest from the step), and the sweep's "
-              f"throughput {t_old * len(rows) / wall:.0f}/{len(rows)} = {t_old / (wall / len(rows)):.1f}x that loop's, "
-              "run one after another.", "",
+              f"* The sweep of {len(rows)} runs: {wall:.1f} s of wall time on {workers} processes, {per_run:.3f} "
+              f"CPU-s per run ({len(rows) / wall:.2f} runs per second), measured in this run.",
+              f"* One run, CPU time (mean of {len(checks)}): 1 ms engine step, C engine steps {t_fast:.3f} s; 0.1 ms, "
+              f"C {t_ref:.3f} s; 0.1 ms, the Python loop (`engine='python'`, the loop before the C engine steps) "
+              f"{t_old:.3f} s.",
+              f"* One run is {t_old / t_fast:.1f}x faster than the Python loop at 0.1 ms ({t_old / t_ref:.2f}x from "
+              f"the C steps at the same step, the rest from the 1 ms step); the sweep's throughput is "
+              f"{t_old / (wall / len(rows)):.1f}x that loop's run one after another.", "",
               "## What the 1 ms engine step costs", "",
               "| run | final error [cm], 1 ms / 0.1 ms | ψ(10 s) [deg], 1 ms / 0.1 ms | least tension [N], 1 ms / 0.1 ms |",
               "|---|---|---|---|"]
-    for i, (fast, ref, *_t) in enumerate(checks):
-        lines.append(f"| {i} | {100 * fast['final_error']:.4f} / {100 * ref['final_error']:.4f} | "
+    for name, fast, ref, *_t in checks:
+        lines.append(f"| {name} | {100 * fast['final_error']:.4f} / {100 * ref['final_error']:.4f} | "
                      f"{fast['final_psi_deg']:.5f} / {ref['final_psi_deg']:.5f} | "
                      f"{fast['min_tension']:.5f} / {ref['min_tension']:.5f} |")
     (out / "monte_carlo.md").write_text("\n".join(lines) + "\n")

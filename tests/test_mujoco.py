@@ -306,6 +306,27 @@ def test_a_sweep_runs_rigid_quadrotors_on_mujoco():
         slc.sweeps.validate_spec({"axes": spec["axes"], "vehicles": "rigid"})
 
 
+def test_a_mujoco_sweep_gives_the_same_table_on_threads_processes_and_dask():
+    """The Monte Carlo's words and keys (airframe, turbulence, engine_step, sensor latency) in a sweep,
+    run in threads (the default), in processes and on a Dask cluster: the same rows."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    import distributed
+
+    spec = {"t_final": 0.3, "sample": "random", "n": 4, "seed": 3, "chunk_size": 1, "plant": "mujoco",
+            "vehicles": "rigid", "airframe": "hummingbird", "turbulence": "dryden",
+            "fixed": {"control_rate": 100.0, "engine_step": 1e-3, "sensor_latency": 0.01, "noise_std": 1e-3},
+            "axes": {"load_mass_factor": {"low": 0.9, "high": 1.1}}}
+    threads = slc.sweep(spec).rows
+    with ProcessPoolExecutor(2) as pool:
+        processes = slc.sweep(spec, executor=pool).rows
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cl, \
+            distributed.Client(cl) as client:
+        dask = slc.sweep(spec, executor=client.get_executor()).rows
+    assert threads == processes == dask and len({r["final_error"] for r in threads}) == 4
+    assert all(r["status"] != "invalid_initial_state" and r["final_psi_deg"] == r["final_psi_deg"] for r in threads)
+
+
 @pytest.mark.parametrize("vehicles", ["point", "rigid"])
 def test_the_model_file_opens_at_the_runs_initial_state(tmp_path, vehicles):
     """model.xml carries a keyframe of the run's first sample: MuJoCo's own reset puts the bodies there."""
@@ -326,3 +347,13 @@ def test_the_model_file_opens_at_the_runs_initial_state(tmp_path, vehicles):
     if vehicles == "rigid":  # the body z axes along the thrust directions r_i (e3 at the paper's start)
         zbar0 = np.load(out / "trajectory.npz")["zbar"][0]
         assert np.abs(data.xmat[model.body("vehicle1").id].reshape(3, 3)[:, 2] - zbar0[18:21]).max() < 1e-12
+
+
+def test_a_1_ms_engine_step_stays_within_a_millimetre_of_the_default(attitude):
+    """The Monte Carlo's engine step (studies/monte_carlo.py): rigid vehicles with motors, 2 s of
+    the paper run, 1 ms against the default 0.1 ms (measured over 10 s: 0.58 mm, 1 mN)."""
+    runs = [slc.simulate(attitude, slc.paper_initial_state(P, attitude=True), t_final=2.0, control_rate=RATE,
+                         plant=slc.MujocoPlant(vehicles="rigid", timestep=h)) for h in (1e-3, 1e-4)]
+    assert runs[0].substeps == 10 and runs[1].substeps == 100
+    gap = np.abs(runs[0].z - runs[1].z).max()
+    assert 1e-7 < gap < 1e-3 and np.abs(runs[0].tensions - runs[1].tensions).max() < 5e-3
