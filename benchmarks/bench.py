@@ -237,6 +237,12 @@ def main() -> int:
         wall = time.perf_counter() - t0
         done = int(sum(s.ok for s in res.status))
         print(f"   1000 perturbed paper simulations, rk4, {workers} thread(s): {wall:6.2f} s ({done} completed)")
+
+    # 5. the MuJoCo loop ------------------------------------------------------------------------
+    print("\n5. The MuJoCo loop (ratios to the Python loop at 0.1 ms in the same air)")
+    import mujoco_loop
+
+    mujoco_loop.main()
     return 0
 
 

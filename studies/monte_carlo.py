@@ -45,6 +45,7 @@ PANELS = (("final_error", 100.0, "final error |p(10 s) − p*(10 s)| [cm]"),
           ("min_tension", 1.0, "least tension over the run [N]"),
           ("slack_time", 1000.0, "time a cable was slack [ms]"))
 STILL = {**SPEC, "name": "monte-carlo-still-air", "turbulence": "none"}
+RUNS = Path("results/study/monte_carlo")  # the sweeps' folders (make study removes results/study first)
 CHECKS = 2  # runs of each set flown again at the plant's default 0.1 ms step, and on the Python loop
 
 
@@ -70,11 +71,15 @@ def main(out_dir="docs/study", n=1000) -> int:
     spec = {**SPEC, "n": int(n)}
     workers = os.cpu_count() or 1
     cpu0, wall0 = _cpu_children(), time.perf_counter()
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        res = slc.sweep(spec, executor=pool, progress=False)
+    with ProcessPoolExecutor(max_workers=workers) as pool:  # the folders let a second call re-plot without re-running
+        res = slc.sweep(spec, out_dir=RUNS / "turbulence", executor=pool, progress=False)
     wall, cpu = time.perf_counter() - wall0, _cpu_children() - cpu0  # the workers' CPU time, once they have ended
+    if res.computed < len(res.rows):
+        print(f"note: {len(res.rows) - res.computed} runs were read from {RUNS}, so the times below are not this "
+              "sweep's; remove the folder to measure them")
     with ProcessPoolExecutor(max_workers=workers) as pool:
-        still_res = slc.sweep({**STILL, "n": max(1, int(n) // 5)}, executor=pool, progress=False)
+        still_res = slc.sweep({**STILL, "n": max(1, int(n) // 5)}, out_dir=RUNS / "still_air", executor=pool,
+                              progress=False)
     still = still_res.rows
     rows = res.rows
 
@@ -97,7 +102,10 @@ def main(out_dir="docs/study", n=1000) -> int:
             v = v[np.isfinite(v)]
             ax.step(v, np.arange(1, v.size + 1) / max(v.size, 1), where="post", color=colour, label=name)
         ax.set_xlabel(label)
+        if key in ("final_error", "final_psi_deg"):
+            ax.set_xscale("log")
         ax.grid(alpha=0.3)
+    axes[-1].set_title("no run went slack" if not any(r["slack_time"] for r in rows + still) else "", fontsize=9)
     axes[0].set_ylabel("fraction of runs")
     axes[0].legend(fontsize=8, loc="lower right")
     fig.suptitle("rigid quadrotors with motors at 100 Hz, 5 ms sensor latency, 1 mm noise, load mass ±10 %",
@@ -125,14 +133,14 @@ def main(out_dir="docs/study", n=1000) -> int:
     lines += [f"| {k} | {outcomes.get(k, 0)} | {calm.get(k, 0)} |" for k in sorted(set(outcomes) | set(calm))]
     lines += ["", "`converged`: the final error is under the sweep's 2 cm; `thrust_saturated`: a thrust, torque or "
               "rotor-speed limit was active at some sample.", "",
-              "## Quantiles", "", "| quantity | air | 5 % | 50 % | 95 % | max |", "|---|---|---|---|---|---|"]
+              "## Quantiles", "", "| quantity | air | min | 5 % | 50 % | 95 % | max |", "|---|---|---|---|---|---|---|"]
     for key, scale, label in PANELS:
         for table, name in ((rows, "turbulence"), (still, "still")):
             v = np.abs(np.array([r[key] for r in table], dtype=float)) * scale
             v = v[np.isfinite(v)]
             q = np.percentile(v, [5, 50, 95]) if v.size else [np.nan] * 3
-            lines.append(f"| {label} | {name} | {q[0]:.4g} | {q[1]:.4g} | {q[2]:.4g} | "
-                         f"{v.max() if v.size else np.nan:.4g} |")
+            lo, hi = (v.min(), v.max()) if v.size else (np.nan, np.nan)
+            lines.append(f"| {label} | {name} | {lo:.4g} | {q[0]:.4g} | {q[1]:.4g} | {q[2]:.4g} | {hi:.4g} |")
     per_run = cpu / max(len(rows), 1)
     t_fast, t_ref, t_old = (np.mean([c[i] for c in checks]) for i in (3, 4, 5))
     lines += ["", "![ECDFs](monte_carlo.png)", "", "## Time", "",

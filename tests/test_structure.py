@@ -35,6 +35,20 @@ def test_each_runtime_c_file_compiles_on_its_own_with_strict_flags(source, tmp_p
     assert out.returncode == 0, out.stderr
 
 
+def test_the_mujoco_engine_steps_compile_with_strict_flags(tmp_path):
+    """sim/mujoco_steps.c against the wheel's headers (theirs as system headers: MuJoCo's own are not
+    pedantic C99)."""
+    import mujoco
+
+    from slungload_codegen.sim.mujoco_c import SOURCE
+
+    include = Path(mujoco.__file__).resolve().parent / "include"
+    cc = shutil.which("cc") or shutil.which("gcc")
+    out = subprocess.run([cc, *STRICT, "-isystem", str(include), "-c", str(SOURCE), "-o", str(tmp_path / "x.o")],
+                         capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+
+
 def test_runtime_files_are_copied_verbatim_with_a_banner():
     c = (generated_dir() / "slungload_kernels.c").read_text()
     for source in RUNTIME_C:

@@ -39,6 +39,8 @@ LINEARIZE, VALIDATE = "slungload_codegen/sim/linearize.py", "slungload_codegen/k
 LOOP = "slungload_codegen/sim/loop.py"
 CABLES, HYBRID_C = "derive/cables.py", "runtime/c/hybrid.c"
 HYBRID, SLACK = "slungload_codegen/sim/hybrid.py", "slungload_codegen/sim/slack.py"
+ATT, MJ_C = "slungload_codegen/sim/attitude_loop.py", "slungload_codegen/sim/mujoco_steps.c"
+MOTORS, AIRFRAMES = "slungload_codegen/sim/motors.py", "slungload_codegen/sim/airframes.py"
 # files whose text becomes generated/ (a mutant there is re-derived and may be equivalent); the
 # runtime package's own files are used as they are
 DERIVED = ("derive/", "runtime/", "templates/")
@@ -127,6 +129,19 @@ MUTANTS = [
     ("linearize: drop d(dv.r)/dp from the constraint Jacobian", LINEARIZE,
      "C[2 + row, pi_], C[2 + row, Z.p] = dv, -dv", "C[2 + row, pi_] = dv"),
     ("validate: manifold tolerance x 100", VALIDATE, "np.abs(dist - li) > tol * li", "np.abs(dist - li) > 100 * tol * li"),
+    # --- the rigid vehicles' SO(3) inner loop, its C twin, the motors, the airframes ---
+    ("SO(3): a zero-order hold on r*", ATT, "b3d = rotate_about(w_star, s, r_star)", "b3d = r_star.copy()"),
+    ("SO(3): drop Lee's S(Omega) R^T R_d Omega_d feed-forward", ATT,
+     "ff = np.cross(Om, J * Om) - J * (np.cross(Om, R.T @ (R_d @ Om_d)))", "ff = np.cross(Om, J * Om)"),
+    ("SO(3): e_R with the wrong sign", ATT, "e_R = 0.5 * _vee(R_d.T @ R - R.T @ R_d)", "e_R = 0.5 * _vee(R.T @ R_d - R_d.T @ R)"),
+    ("MuJoCo C: the motors' lag the other way", MJ_C, "(S->speeds[a] - S->command[a]) * S->decay",
+     "(S->speeds[a] - S->command[a]) * (1.0 - S->decay)"),
+    ("MuJoCo C: 90 % of the vehicles' drag", MJ_C, "F[3 + 3 * i + a] + (-D[a]", "F[3 + 3 * i + a] + (-0.9 * D[a]"),
+    ("MuJoCo C: e_R's x and y swapped", MJ_C, "eR[0] = 0.5 * A[7];\n    eR[1] = 0.5 * A[2];",
+     "eR[0] = 0.5 * A[2];\n    eR[1] = 0.5 * A[7];"),
+    ("motors: the mixer's yaw column sign", MOTORS, "[c, -c, c, -c]", "[c, c, -c, -c]"),
+    ("airframe: the body's inertia ignored", AIRFRAMES, 'inertia = np.tile(np.asarray(b["inertia"], dtype=float), (2, 1))',
+     "inertia = None"),
 ]
 
 IGNORE = shutil.ignore_patterns(".venv", ".git", "results", "build", ".pytest_cache", ".hypothesis", "__pycache__",

@@ -65,7 +65,7 @@ def _library() -> str:
     """The compiled engine steps (built once per source, compiler and MuJoCo version)."""
     version, lib, include = _mujoco_paths()
     key = SOURCE.read_bytes() + b"\0" + version.encode() + str(lib).encode()
-    return str(compile_cached("libslungload-mujoco", key, [f"-I{include}", str(SOURCE), str(lib),
+    return str(compile_cached("libslungload-mujoco", key, ["-isystem", str(include), str(SOURCE), str(lib),
                                                           f"-Wl,-rpath,{lib.parent}", "-lm"],
                               "the MuJoCo engine steps", "Run the MuJoCo plant with engine='python'."))
 

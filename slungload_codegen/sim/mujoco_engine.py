@@ -4,6 +4,10 @@
 the controller's sensor (the engine's state plus noise, the controller's off-manifold policy, the
 projection onto its manifold), the held inputs (forces on point masses; thrust and the inner
 attitude loop on rigid quadrotors), ``substeps`` engine steps per sample, and the slack intervals.
+
+The engine steps between samples (:meth:`MujocoEngine.advance`, with the inner loop,
+:meth:`MujocoEngine._attitude_inputs`) run in C (:mod:`.mujoco_c`) where that builds and
+``engine`` is not ``"python"``; the Python methods here are their reference, step for step.
 """
 
 from __future__ import annotations

@@ -252,7 +252,7 @@ int slungload_mj_advance(const mjModel *m, mjData *d, slungload_mj *S, long k, c
             for (a = 0; a < 8; ++a) S->speeds[a] = S->command[a] + (S->speeds[a] - S->command[a]) * S->decay;
         shortening[2 * j] = S->L[0] - d->ten_length[0];
         shortening[2 * j + 1] = S->L[1] - d->ten_length[1];
-        if (states) state_of(d, S, states + (size_t)S->width * j);
+        if (states) state_of(d, S, states + (size_t)S->width * (size_t)j);
     }
     for (a = 0; a < m->nq; ++a)
         if (!isfinite(d->qpos[a])) return 1;
