@@ -140,7 +140,8 @@ def main(out_dir="docs/study", n=1000) -> int:
             v = v[np.isfinite(v)]
             q = np.percentile(v, [5, 50, 95]) if v.size else [np.nan] * 3
             lo, hi = (v.min(), v.max()) if v.size else (np.nan, np.nan)
-            lines.append(f"| {label} | {name} | {lo:.4g} | {q[0]:.4g} | {q[1]:.4g} | {q[2]:.4g} | {hi:.4g} |")
+            cell = label.replace("|", "\\|")  # a table cell's own bars, escaped
+            lines.append(f"| {cell} | {name} | {lo:.4g} | {q[0]:.4g} | {q[1]:.4g} | {q[2]:.4g} | {hi:.4g} |")
     per_run = cpu / max(len(rows), 1)
     t_fast, t_ref, t_old = (np.mean([c[i] for c in checks]) for i in (3, 4, 5))
     lines += ["", "![ECDFs](monte_carlo.png)", "", "## Time", "",
