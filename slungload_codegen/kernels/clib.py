@@ -59,9 +59,13 @@ def kernel_impl(lib, meta, point, suffix: str = ""):
         meta["outputs"]
     )
 
-    def impl(arrays, batch):
+    def impl(arrays, batch, into=None):
         if batch == ():  # one state: the point function, no stride bookkeeping
             outs, status = point(list(arrays.values()))
+            if into is not None:
+                for dest, o in zip(into, outs):
+                    dest[...] = o
+                outs = into
             return outs, (() if status else None)
         n = int(np.prod(batch, dtype=np.int64))
         args = [n]
@@ -80,7 +84,7 @@ def kernel_impl(lib, meta, point, suffix: str = ""):
                 stride = size
             keep.append(arr)
             args += [arr.ctypes.data, stride]
-        outs = [np.empty(batch + tuple(o["shape"])) for o in meta["outputs"]]
+        outs = into if into is not None else [np.empty(batch + tuple(o["shape"])) for o in meta["outputs"]]
         args += [o.ctypes.data for o in outs]
         if n == 0:
             return outs, None

@@ -20,7 +20,8 @@ from ..artifacts import generated_dir, manifest_at, numpy_module_at
 from ..errors import AttitudeLawError, DomainError, SingularTransformError, SlungloadError
 from ..layout import STATUS, Z
 from ..params import Gains, Params, gain_array, known_valid, param_array
-from . import build, clib
+from . import build, clib, nplib
+from .outputs import check_into, out_arrays
 from .validate import state_violation, state_violation_at, transformed_state_violation
 
 __all__ = ["load_kernels", "Kernels", "generated_dir"]
@@ -60,7 +61,9 @@ class Kernel:
         args = ", ".join(a["name"] for a in self.inputs)
         return f"<slungload kernel {self.name}({args}) [{self.backend}]>"
 
-    def __call__(self, *args):
+    def __call__(self, *args, out=None):
+        if out is not None:
+            return self._call_into(args, out)
         if self._checked is not None and len(args) == len(self._fast_sig):
             outs = self._fast(args)
             if outs is not None:
@@ -72,16 +75,22 @@ class Kernel:
             outs = self._fast_batch(args)
             if outs is not None:
                 return outs[0] if len(outs) == 1 else tuple(outs)
-        # the full path: it converts and checks in argument order, and words the first error
+        outs = self._full(args)
+        return outs[0] if len(outs) == 1 else tuple(outs)
+
+    def _full(self, args, into=None):
+        """The full path: it converts and checks in argument order, and words the first error;
+        ``into``, a function of the batch shape, gives the arrays to write the outputs into."""
         arrays = {a["name"]: _convert(a, v) for a, v in zip(self.inputs, args)}
         batch = batch_shape(arrays)
         if not self.meta["composite"]:  # composites check the domain themselves (status 3)
             self._check_domain(arrays, batch)
+        given = into(batch, arrays) if into is not None else None
         if self.backend == "c":  # C raises no floating-point warnings
-            outs, first_failure = self._impl(arrays, batch)
+            outs, first_failure = self._impl(arrays, batch, given)
         else:
             with np.errstate(all="ignore"):
-                outs, first_failure = self._impl(arrays, batch)
+                outs, first_failure = self._impl(arrays, batch, given)
         if first_failure is not None:
             item = [np.ascontiguousarray(np.broadcast_to(a, batch + a.shape[-1:])[first_failure]) for a in arrays.values()]
             with np.errstate(all="ignore"):
@@ -94,8 +103,24 @@ class Kernel:
                     f"{self.name}: output {o['name']} is not finite at index {index} although every input is: "
                     "the state is outside the domain where this kernel is defined (slc.check_state(z, P) says why)"
                 )
-        return outs[0] if len(outs) == 1 else tuple(outs)
+        return outs
 
+    def _call_into(self, args, out):
+        """``kernel(*args, out=...)``: the outputs written into the caller's arrays (one array, or a
+        tuple of one per output), checked first (:mod:`.outputs`); returns them.  Where the kernel
+        raises, their contents are unspecified."""
+        if len(args) != len(self.inputs):
+            names = ", ".join(a["name"] for a in self.inputs)
+            raise TypeError(f"{self.name}() takes {len(self.inputs)} arguments ({names}); got {len(args)}")
+        given = out_arrays(self.name, self.outputs, out)
+
+        def into(batch, arrays):
+            return check_into(self.name, self.outputs, given, batch, arrays)
+
+        outs = self._fast_batch(args, into) if self._checked_batch is not None else None
+        if outs is None:
+            outs = self._full(args, into)
+        return outs[0] if len(outs) == 1 else tuple(outs)
 
     def _fast(self, args):
         """One state, every argument an exact 1-D float64 array of its size (P and gains known valid,
@@ -118,7 +143,7 @@ class Kernel:
         outs, status = self._checked(arrays)
         return None if status else outs
 
-    def _fast_batch(self, args):
+    def _fast_batch(self, args, into=None):
         """A batch through the C checked batch, which checks the inputs' finiteness, Z~ and the
         outputs' finiteness: float64 arrays of the right width (other than P and gains, validated as
         always) go as they are, the others converted and checked as on the full path.  None when
@@ -138,7 +163,10 @@ class Kernel:
             return None
         if batch == () or 0 in batch:
             return None
-        outs, first_failure = self._checked_batch(arrays, batch)
+        if into is None:
+            outs, first_failure = self._checked_batch(arrays, batch)
+        else:
+            outs, first_failure = self._checked_batch(arrays, batch, into(batch, arrays))
         return outs if first_failure is None else None
 
     def _check_domain(self, arrays, batch):
@@ -208,43 +236,16 @@ def _docstring(meta: dict) -> str:
         lines.append(f"{a['name']} : array_like, shape (..., {a['size']})")
         lines.append(f"    {a['doc']}")
         lines += [f"    [{i}] {e}" for i, e in enumerate(a["entries"])]
+    lines.append("out : ndarray or tuple of ndarrays, optional")
+    lines.append("    Arrays to write the outputs into (float64, C-contiguous, writeable, of the outputs' shapes")
+    lines.append("    for the batch, overlapping no input); they are returned.  Where the kernel raises, their")
+    lines.append("    contents are unspecified.")
     lines += ["", "Returns", "-------"]
     for o in meta["outputs"]:
         shape = ", ".join(["..."] + [str(s) for s in o["shape"]])
         lines.append(f"{o['name']} : ndarray, shape ({shape})")
         lines.append(f"    {o['doc']}")
     return "\n".join(lines)
-
-
-# ---------------------------------------------------------------------------
-# NumPy backend
-# ---------------------------------------------------------------------------
-def _numpy_impl(fn, meta):
-    composite = meta["composite"]
-
-    def impl(arrays, batch):
-        result = fn(*arrays.values())
-        if composite:
-            *outs, status = result
-            first = first_index(np.asarray(status) != 0)
-            return [np.broadcast_to(o, batch + o.shape[-1:]).copy() for o in outs], first
-        result = result if isinstance(result, tuple) else (result,)
-        return [np.broadcast_to(r, batch + tuple(o["shape"])).copy() for r, o in zip(result, meta["outputs"])], None
-
-    return impl
-
-
-def _numpy_point(fn, meta):
-    composite = meta["composite"]
-
-    def point(arrays):
-        result = fn(*arrays)
-        if composite:
-            *outs, status = result
-            return list(outs), int(status)
-        return (list(result) if isinstance(result, tuple) else [result]), 0
-
-    return point
 
 
 # ---------------------------------------------------------------------------
@@ -324,8 +325,8 @@ def _load(backend: str, where: str) -> Kernels:
     if backend == "numpy":
         module = numpy_module_at(where)
         impls = {
-            k["name"]: Kernel(k, backend, _numpy_impl(getattr(module, k["name"]), k),
-                              _numpy_point(getattr(module, k["name"]), k), _numpy_domain_ok(module))
+            k["name"]: Kernel(k, backend, nplib.kernel_impl(getattr(module, k["name"]), k),
+                              nplib.kernel_point(getattr(module, k["name"]), k), nplib.domain_ok(module))
             for k in manifest["kernels"]
         }
         return Kernels(backend, manifest, impls, module=module)
@@ -337,12 +338,3 @@ def _load(backend: str, where: str) -> Kernels:
         impls[k["name"]] = Kernel(k, backend, clib.kernel_impl(lib, k, point), point, domain_ok,
                                   clib.kernel_checked(lib, k))
     return Kernels(backend, manifest, impls, lib)
-
-
-def _numpy_domain_ok(module):
-    def domain_ok(z, P):
-        return bool(module.domain_ok(z))
-
-    return domain_ok
-
-
