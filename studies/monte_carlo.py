@@ -24,6 +24,7 @@ import os
 import resource
 import sys
 import time
+from collections import Counter
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
@@ -72,13 +73,13 @@ def main(out_dir="docs/study", n=1000) -> int:
     workers = os.cpu_count() or 1
     cpu0, wall0 = _cpu_children(), time.perf_counter()
     with ProcessPoolExecutor(max_workers=workers) as pool:  # the folders let a second call re-plot without re-running
-        res = slc.sweep(spec, out_dir=RUNS / "turbulence", executor=pool, progress=False)
+        res = slc.sweep(spec, out_dir=RUNS / f"turbulence-{n}", executor=pool, progress=False)
     wall, cpu = time.perf_counter() - wall0, _cpu_children() - cpu0  # the workers' CPU time, once they have ended
     if res.computed < len(res.rows):
         print(f"note: {len(res.rows) - res.computed} runs were read from {RUNS}, so the times below are not this "
               "sweep's; remove the folder to measure them")
     with ProcessPoolExecutor(max_workers=workers) as pool:
-        still_res = slc.sweep({**STILL, "n": max(1, int(n) // 5)}, out_dir=RUNS / "still_air", executor=pool,
+        still_res = slc.sweep({**STILL, "n": max(1, int(n) // 5)}, out_dir=RUNS / f"still_air-{n}", executor=pool,
                               progress=False)
     still = still_res.rows
     rows = res.rows
@@ -114,13 +115,7 @@ def main(out_dir="docs/study", n=1000) -> int:
     fig.savefig(out / "monte_carlo.png", dpi=110)
     plt.close(fig)
 
-    def outcome_counts(table):
-        counts = {}
-        for r in table:
-            counts[r["status"]] = counts.get(r["status"], 0) + 1
-        return counts
-
-    outcomes, calm = outcome_counts(rows), outcome_counts(still)
+    outcomes, calm = Counter(r["status"] for r in rows), Counter(r["status"] for r in still)
     lines = ["# Monte Carlo of the realistic loop (MuJoCo)", "",
              f"`python studies/monte_carlo.py docs/study {n}` (in `make study`): {len(rows)} runs of the paper's "
              "10 s scenario on MuJoCo's rigid-body quadrotors (default rotors and motors, the geometric inner loop), "

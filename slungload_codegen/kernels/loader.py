@@ -68,15 +68,18 @@ class Kernel:
             outs = self._fast(args)
             if outs is not None:
                 return outs[0] if len(outs) == 1 else tuple(outs)
-        if len(args) != len(self.inputs):
-            names = ", ".join(a["name"] for a in self.inputs)
-            raise TypeError(f"{self.name}() takes {len(self.inputs)} arguments ({names}); got {len(args)}")
+        self._check_arity(args)
         if self._checked_batch is not None:
             outs = self._fast_batch(args)
             if outs is not None:
                 return outs[0] if len(outs) == 1 else tuple(outs)
         outs = self._full(args)
         return outs[0] if len(outs) == 1 else tuple(outs)
+
+    def _check_arity(self, args):
+        if len(args) != len(self.inputs):
+            names = ", ".join(a["name"] for a in self.inputs)
+            raise TypeError(f"{self.name}() takes {len(self.inputs)} arguments ({names}); got {len(args)}")
 
     def _full(self, args, into=None):
         """The full path: it converts and checks in argument order, and words the first error;
@@ -109,9 +112,7 @@ class Kernel:
         """``kernel(*args, out=...)``: the outputs written into the caller's arrays (one array, or a
         tuple of one per output), checked first (:mod:`.outputs`); returns them.  Where the kernel
         raises, their contents are unspecified."""
-        if len(args) != len(self.inputs):
-            names = ", ".join(a["name"] for a in self.inputs)
-            raise TypeError(f"{self.name}() takes {len(self.inputs)} arguments ({names}); got {len(args)}")
+        self._check_arity(args)
         given = out_arrays(self.name, self.outputs, out)
 
         def into(batch, arrays):

@@ -18,7 +18,7 @@ scenario files and sweeps say ``airframe = "NAME"``, the command line ``--airfra
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
 
@@ -157,7 +157,7 @@ class Airframe:
             kw["gyration"] = tuple(float(v) for v in b["radii_of_gyration"])
         if "torque_limit" in b:
             kw["torque_limit"] = tuple(float(v) for v in b["torque_limit"])
-        return replace(Quadrotor(**kw), **overrides) if overrides else Quadrotor(**kw)
+        return Quadrotor(**{**kw, **overrides})
 
 
 @lru_cache(maxsize=64)

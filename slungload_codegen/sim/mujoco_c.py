@@ -110,7 +110,7 @@ class CEngineSteps:
             S.om[:] = [s.start for s in e.omega]
         S.h, S.L[:] = e.h, list(e.L)
         S.J[:] = np.asarray(e.J, dtype=float).ravel().tolist()
-        S.k_omega, S.k_R, S.k_Omega, S.k_r = e.k_omega, e.quad.k_R, e.quad.k_Omega, float(e.k_r)
+        S.k_omega, S.k_R, S.k_Omega, S.k_r = e.quad.k_omega, e.quad.k_R, e.quad.k_Omega, float(e.k_r)
         S.tau_max[:] = list(e.tau_max)
         if e.motors is not None:
             mo = e.motors
@@ -131,8 +131,7 @@ class CEngineSteps:
         S.thrust[:] = [float(thrust[0]), float(thrust[1])]
         S.w[:] = np.concatenate([out[V.omega_r1], out[V.omega_r2]]).tolist()
         rs = np.asarray(r_star, dtype=float)
-        ok = [bool(np.isfinite(rs[0:3]).all()), bool(np.isfinite(rs[3:6]).all())]
-        S.has_rs[:] = [int(ok[0]), int(ok[1])]
+        S.has_rs[:] = [int(np.isfinite(rs[0:3]).all()), int(np.isfinite(rs[3:6]).all())]
         S.r_star[:] = np.where(np.isfinite(rs), rs, 0.0).tolist()
         S.r_k[:] = np.concatenate([r1, r2]).tolist()
 

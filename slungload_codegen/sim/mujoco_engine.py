@@ -69,7 +69,7 @@ class MujocoEngine:
         self.drag, self.wind = plant.drag_model(), plant.wind(n_steps * substeps, h)  # wind rows as the forces'
         self.sensor = None
         quad = plant.quadrotor
-        self.J, self.k_omega, self.quad = quad.inertias(Pt), quad.k_omega, quad
+        self.J, self.quad = quad.inertias(Pt), quad
         self.tau_max = np.broadcast_to(np.asarray(quad.torque_limit, dtype=float), (3,))
         self.inner = max(1, round(1.0 / (quad.attitude_rate * h)))  # engine steps per inner-loop update
         self.k_r = spec.attitude_gain if self.rigid else 0.0
@@ -85,7 +85,6 @@ class MujocoEngine:
                 raise SlungloadError(f"engine='c' on the MuJoCo plant: the C engine steps are not available here "
                                      f"({why}); use engine='auto' or 'python'")
             self.c = CEngineSteps(self) if why is None else None
-        self.stepping = "c" if self.c is not None else "python"
         if SensorBuffer.wanted(plant):
             self.sensor = SensorBuffer(self._z(), h, None if plant.sensor_rate is None else 1.0 / plant.sensor_rate,
                                        plant.sensor_latency)
@@ -136,10 +135,9 @@ class MujocoEngine:
         if self.noise is not None:
             z_meas[: Z.size] += self.noise[k]
         z = z_meas[: Z.size]
-        # on the C backend one C check says "on the manifold and in Z̃" (the common case) before any
-        # message is made; the messages come from validate, which names the condition
-        ok = lib is not None and clib.state_code(lib, z, P) == _OK
-        if self.refuses and not ok:  # the controller's policy: off the manifold, refuse rather than project
+        # the controller's policy: off the manifold, refuse rather than project; on the C backend one C
+        # check says "on the manifold and in Z̃" (the common case) before validate words any message
+        if self.refuses and not (lib is not None and clib.state_code(lib, z, P) == _OK):
             with np.errstate(all="ignore"):
                 off = state_violation(z, P, domain=False)
             if off is not None:
@@ -278,7 +276,7 @@ class MujocoEngine:
                     w = w + self.k_r * np.cross(b3 - r_k, rs)
                 Om_d = R.T @ w
                 Om_d[2] = 0.0
-                tau = Ji * (self.k_omega * (Om_d - Om)) + np.cross(Om, Ji * Om)
+                tau = Ji * (self.quad.k_omega * (Om_d - Om)) + np.cross(Om, Ji * Om)
             clipped = np.clip(tau, -self.tau_max, self.tau_max)
             active |= bool((clipped != tau).any())
             if self.motors is not None:  # through the mixer to the motors' speed commands

@@ -67,8 +67,9 @@ SPEC_KEYS = {"name", "t_final", "dt", "method", "sample", "n", "seed", "converge
              "airframe"}
 # keys whose value is a word, not a number: written at the top of a spec or, as a convenience, under [fixed]
 WORD_KEYS = ("plant", "vehicles", "cables", "turbulence", "turbulence_intensity", "airframe")
+# the words' defaults (the defaults of both validators); not in a spec's hash: earlier folders still resume
 _WORD_DEFAULTS = {"plant": "model", "vehicles": "point", "cables": "taut", "turbulence": "none",
-                  "turbulence_intensity": "light", "airframe": "generic"}  # not in a spec's hash: earlier folders still resume
+                  "turbulence_intensity": "light", "airframe": "generic"}
 # a scenario (one run: ``slungload simulate --scenario FILE``) is a sweep spec without axes
 # in the order a scenario file is written (``[fixed]``, a table, last)
 SCENARIO_KEYS = ("name", "t_final", "dt", "method", "seed", "attitude", "plant", "vehicles", "cables", "turbulence",
@@ -160,12 +161,9 @@ def validate_spec(spec: dict) -> dict:
         raise ParameterError(f"unknown sweep spec keys: {sorted(unknown)}; known: {sorted(SPEC_KEYS)}")
     out = {"name": "sweep", "t_final": 10.0, "dt": 0.01, "method": "rk4", "sample": "grid", "n": 100, "seed": 0,
            "converge_tol": 0.02, "axes": {}, "fixed": {}, "plot": {}, "chunk_size": 50, "attitude": False,
-           "params": {}, "plant": "model", "vehicles": "point", "cables": "taut", "turbulence": "none",
-           "turbulence_intensity": "light", "airframe": "generic"}
+           "params": {}, **_WORD_DEFAULTS}
     out.update(spec)
-    _lift_words(spec, out)
-    if out["vehicles"] == "rigid" and "attitude" not in spec:
-        out["attitude"] = True  # rigid quadrotors fly the attitude controller
+    _settle_words(spec, out)
     for key in ("axes", "fixed"):
         if not isinstance(out[key], dict):
             raise ParameterError(f"[{key}] must be a table; got {out[key]!r}")
@@ -183,6 +181,14 @@ def validate_spec(spec: dict) -> dict:
     _check_common(out)
     check_plant(out)
     return out
+
+
+def _settle_words(spec: dict, out: dict) -> None:
+    """The words of a spec or scenario after its defaults: those under ``[fixed]`` lifted to the top,
+    and rigid quadrotors flying the attitude controller unless ``attitude`` is given."""
+    _lift_words(spec, out)
+    if out["vehicles"] == "rigid" and "attitude" not in spec:
+        out["attitude"] = True
 
 
 def _lift_words(spec: dict, out: dict) -> None:
@@ -208,14 +214,11 @@ def validate_scenario(spec: dict) -> dict:
         raise ParameterError(f"unknown scenario keys: {sorted(unknown)}; known: {sorted(SCENARIO_KEYS)} "
                              "(the values go under [fixed], named as a sweep's axes)")
     out = {"name": "scenario", "t_final": 10.0, "dt": 0.01, "method": "rk4", "seed": 0, "fixed": {},
-           "attitude": False, "plant": "model", "vehicles": "point", "cables": "taut", "turbulence": "none",
-           "turbulence_intensity": "light", "airframe": "generic", "backend": "c", "params": {}, "axes": {},
+           "attitude": False, **_WORD_DEFAULTS, "backend": "c", "params": {}, "axes": {},
            "plot": {}, "n": 1,
            "chunk_size": 1, "converge_tol": 0.02}
     out.update(spec)
-    _lift_words(spec, out)
-    if out["vehicles"] == "rigid" and "attitude" not in spec:
-        out["attitude"] = True  # rigid quadrotors fly the attitude controller (as in a sweep spec)
+    _settle_words(spec, out)
     if not isinstance(out["fixed"], dict):
         raise ParameterError(f"[fixed] must be a table; got {out['fixed']!r}")
     for name in out["fixed"]:
