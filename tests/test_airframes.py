@@ -70,6 +70,7 @@ def test_an_airframe_file_of_ones_own(tmp_path):
     ('source = "x"\n[params]\nm1 = -1.0\n', "params.m1 must be a positive number"),
     ('source = "x"\n[motors]\ntau = 0\n', "Motors.tau must be a positive number"),
     ('source = "x"\n[body]\ninertia = [1, 2]\n', "body.inertia must be 3 positive numbers"),
+    ('source = "x"\n[body]\ninertia = ["a", "b", "c"]\n', "body.inertia must be 3 positive numbers"),
     ('source = "x"\n[body\n', "airframe .*bad.toml"),
 ])
 def test_a_bad_airframe_file_is_named(tmp_path, text, match):

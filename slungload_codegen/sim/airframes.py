@@ -190,7 +190,9 @@ def airframe(name) -> Airframe:
         raise ParameterError(f"airframe {path}: give body.inertia or body.radii_of_gyration, not both")
     for k in ("inertia", "radii_of_gyration", "torque_limit"):
         if k in body:
-            v = np.asarray(body[k], dtype=float) if isinstance(body[k], list) else None
+            numbers = isinstance(body[k], list) and all(isinstance(e, (int, float)) and not isinstance(e, bool)
+                                                         for e in body[k])
+            v = np.asarray(body[k], dtype=float) if numbers else None
             if v is None or v.shape != (3,) or not (np.isfinite(v).all() and (v > 0).all()):
                 raise ParameterError(f"airframe {path}: body.{k} must be 3 positive numbers; got {body[k]!r}")
     try:
