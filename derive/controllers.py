@@ -1,7 +1,7 @@
 """Controllers of the three decoupled subsystems (SPEC §7), with exact time derivatives.
 
-The thrust-propelled controller needs ``U⁽¹⁾``, ``U⁽²⁾`` and ``ḃ``: each is the
-:func:`~derive.flow.lie` derivative along the subsystem's own flow
+The thrust-propelled controller needs ``U⁽¹⁾``, ``U⁽²⁾`` and ``ḃ``: each is the derivative
+(:func:`~derive.flow.lie_forward`, forward mode) along the subsystem's own flow
 ``ė_p = e_v``, ``ė_v = (Uᵀn) n − γ``, ``ṅ = ω × n``, ``γ̇ = p*⁽³⁾``, ``γ̈ = p*⁽⁴⁾``.
 No finite differences anywhere.
 """
@@ -13,7 +13,7 @@ from functools import cache
 
 import sympy as sp
 
-from .flow import lie, norm
+from .flow import lie_forward, norm
 from .symbols import E3, GAIN_SYMBOLS, grav, jet, skew, x_psi, x_theta, x_wpsi, x_wtheta, xn, xp, xv, xw
 
 __all__ = ["Controllers", "controllers", "saturation"]
@@ -79,9 +79,9 @@ def controllers() -> Controllers:
     # the subsystem's flow, written on (p, v, n, p*, p*', p*'', p*^(3))
     coords = sp.Matrix.vstack(xp, xv, n, jet[0], jet[1], jet[2], jet[3])
     rates = sp.Matrix.vstack(xv, T * n - grav * E3, skew(w) * n, jet[1], jet[2], jet[3], jet[4])
-    U1 = lie(U, coords, rates)
-    U2 = lie(U1, coords, rates)
-    b1 = lie(b, coords, rates)
+    U1 = lie_forward(U, coords, rates)
+    U2 = lie_forward(U1, coords, rates)
+    b1 = lie_forward(b, coords, rates)
 
     ka, kd, kVp, kVd = G["k_a"], G["k_d"], G["k_Vp"], G["k_Vd"]
     nU = norm(U)

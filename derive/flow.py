@@ -1,6 +1,8 @@
 """Derivatives along the flow (SPEC §3), for any function of the kinematic state.
 
-One operator, :func:`lie`, differentiates an expression along a vector field.
+One operator, :func:`lie`, differentiates an expression along a vector field; :func:`lie_forward` is
+the same derivative in forward mode, node by node over the expression's CSE'd graph, which keeps
+the chain rule's shared factors shared (the controller's nested rates, SPEC §7).
 :func:`flow_derivatives` applies it twice along ``Z`` to get ``f⁽¹⁾`` and the
 input-affine ``f⁽²⁾ = A_f + B_f u``; :func:`unit_vector_flow` turns the
 derivatives of a vector ``f`` into those of its direction ``n_f``.
@@ -15,7 +17,7 @@ import sympy as sp
 from .model import Model
 from .symbols import PARAMS, skew
 
-__all__ = ["lie", "FlowDerivatives", "UnitVectorFlow", "flow_derivatives", "cable_flow_derivatives",
+__all__ = ["lie", "lie_forward", "FlowDerivatives", "UnitVectorFlow", "flow_derivatives", "cable_flow_derivatives",
            "unit_vector_flow", "norm"]
 
 
@@ -23,6 +25,31 @@ def lie(expr, coords: sp.Matrix, rates: sp.Matrix) -> sp.Matrix:
     """Time derivative of ``expr(coords)`` along ``d coords/dt = rates``: ``D expr · rates``."""
     expr = sp.Matrix([expr]) if not isinstance(expr, sp.MatrixBase) else expr
     return expr.jacobian(coords) * rates
+
+
+def lie_forward(expr, coords: sp.Matrix, rates: sp.Matrix) -> sp.Matrix:
+    """:func:`lie` in forward mode: ``expr`` is CSE'd, and every intermediate ``t = f(a, b, …)`` gets
+    its rate ``ṫ = ∂f/∂a ȧ + ∂f/∂b ḃ + …`` from those before it, seeded by ``rates``.
+
+    The same derivative as ``D expr · rates`` (tests/test_derive.py checks it against :func:`lie`),
+    but its form follows the expression's own graph: differentiating an expanded second derivative
+    (U⁽²⁾ of SPEC §7) repeats the chain rule's factors, which CSE cannot always find again.
+    """
+    expr = sp.Matrix([expr]) if not isinstance(expr, sp.MatrixBase) else expr
+    temps, reduced = sp.cse(list(expr), symbols=sp.numbered_symbols("lf", cls=sp.Dummy), order="canonical")
+    rate = dict(zip(coords, rates))
+
+    def d(e):
+        return sp.Add(*[sp.diff(e, s) * rate[s] for s in sorted(e.free_symbols & rate.keys(), key=sp.default_sort_key)])
+
+    value, dvalue = {}, {}  # each temporary, and its rate, in the coordinates
+    for sym, rhs in temps:
+        dsym = sp.Dummy("d" + sym.name)
+        dvalue[dsym] = d(rhs).xreplace(dvalue).xreplace(value)
+        value[sym] = rhs.xreplace(value)
+        rate[sym] = dsym
+    out = [d(e).xreplace(dvalue).xreplace(value) for e in reduced]
+    return sp.Matrix(expr.rows, expr.cols, out)
 
 
 def norm(f: sp.Matrix) -> sp.Expr:

@@ -102,3 +102,24 @@ def test_n_N_matches_reference(kernels, zP, u):
     n, omega, A_n, B_n = kernels.n_N_flow(z, P)
     rn, rw, rt = ref.nN_jets(z, u, P)
     assert rel_err(n, rn) < 1e-9 and rel_err(omega, rw) < 1e-9 and rel_err(A_n + B_n @ u, rt) < 1e-9
+
+
+def test_lie_forward_is_the_lie_derivative():
+    """derive.flow.lie_forward (forward mode over the CSE'd graph, used for the controller's U⁽¹⁾,
+    U⁽²⁾, ḃ) equals D expr · rates, here on an expression whose subexpressions repeat, and twice."""
+    import sympy as sp
+    from derive.flow import lie, lie_forward
+
+    a, b, c, da, db, dc = sp.symbols("a b c da db dc", real=True)
+    r = sp.sqrt(a**2 + b**2 + 1)
+    e = sp.Matrix([a * b / r, sp.atan2(b, a) * r + sp.exp(c * r), c / (r * (1 - a / r))])
+    coords, rates = sp.Matrix([a, b, c]), sp.Matrix([da, db, dc])
+    # a second derivative along a flow that depends on the state: rates' own rates are chained through
+    flow = sp.Matrix([b * c, -a, a * b])
+    rng = np.random.default_rng(5)
+    for ours, exact in ((lie_forward(e, coords, rates), lie(e, coords, rates)),
+                        (lie_forward(lie_forward(e, coords, flow), coords, flow), lie(lie(e, coords, flow), coords, flow))):
+        f, g = (sp.lambdify([a, b, c, da, db, dc], m, "numpy") for m in (ours, exact))
+        for _ in range(20):
+            v = rng.uniform(0.2, 0.9, 6)
+            np.testing.assert_allclose(np.asarray(f(*v), float), np.asarray(g(*v), float), rtol=1e-12, atol=1e-12)
