@@ -5,10 +5,16 @@
 2. C, no Python: ns per evaluation from a C harness (calls through a pointer, median of
    alternating rounds), ours beside CasADi's generated C, same compiler and flags.
 3. From Python: µs per state, single call and a batch of 10⁴, for every public kernel on
-   both backends, beside CasADi ``Function`` (single call with DM or NumPy arguments, ``map`` over 10⁴) and
-   ``sympy.lambdify`` called once per state (naive, and with ``cse=True``).
+   both backends, beside CasADi ``Function`` (single call with DM or NumPy arguments, ``map`` over 10⁴
+   in CasADi's interpreter and compiled) and ``sympy.lambdify(cse=True)`` called once per state.
 4. ``make derive`` wall time; the paper's 10 s simulation (and in C beside CasADi's natural loop,
-   benchmarks/closed_loop.py); 1,000 perturbed paper runs.
+   benchmarks/closed_loop.py, with ū in closed form and by the normal equations); 1,000 perturbed
+   paper runs.
+5. The MuJoCo loop.
+6. The table of docs/speed.md: each figure against the strongest peer of this run.
+
+Times are CPU time (the process's clock) over alternated rounds, except where threads run
+(``simulate_batch``, wall time) and ``make derive`` (a subprocess, wall time).
 
 CasADi is optional (``pip install -e '.[bench]'``); without it its columns say so.
 The machine is shared and noisy: read the figures as ratios within this run.
@@ -41,7 +47,23 @@ BATCH = 10_000
 KERNELS = ("tensions", "vector_field", "vector_field_affine", "R_affine", "input_transform", "state_transform",
            "state_transform_inverse", "nu_cl", "closed_loop_input")
 LABEL = {"vector_field": "Z (vector_field)", "R_affine": "A_R, B_R (R_affine)", "input_transform": "ū (input_transform)",
-         "closed_loop_input": "u_cl (closed_loop_input)"}
+         "closed_loop_input": "u_cl (closed_loop_input)", "input_transform_normal": "ū (nat.: normal equations)"}
+
+
+def alternated(contestants: dict, rounds: int = 5) -> dict:
+    """{label: CPU seconds per call}: every round runs each contestant ``number`` times in turn
+    (label -> (fn, number)); the median of the rounds.  CPU time: other jobs on a shared machine
+    slow the wall clock, not the process's own clock."""
+    times = {label: [] for label in contestants}
+    for label, (fn, number) in contestants.items():  # warm up (first-call costs, caches)
+        fn()
+    for _ in range(rounds):
+        for label, (fn, number) in contestants.items():
+            t0 = time.process_time()
+            for _ in range(number):
+                fn()
+            times[label].append((time.process_time() - t0) / number)
+    return {label: float(np.median(v)) for label, v in times.items()}
 
 
 def best(fn, repeat=5, number=1):
@@ -146,7 +168,7 @@ def main() -> int:
     print("\n2. C, no Python: ns per evaluation (gcc -O2, through a pointer, median of alternating rounds)")
     print(f"   {'function':<28}{'ours':>9}{'CasADi':>9}{'CasADi/ours':>13}{'ours':>9}{'CasADi nat.':>12}"
           f"{'nat./ours':>11}")
-    for name in peers.PEER_KERNELS:
+    for name in peers.PEER_KERNELS + (("input_transform_normal",) if nat else ()):
         r, q = c_ns[name], n_ns.get(name, {})
         ratio = f"{r['casadi'] / r['ours']:>12.1f}x" if "casadi" in r else fmt(None, 13)
         nratio = f"{q['casadi'] / q['ours']:>10.2f}x" if "casadi" in q else fmt(None, 11)
@@ -162,44 +184,58 @@ def main() -> int:
             print(f"   {LABEL[name]:<28}{q['ours']:>9.1f}{q['symforce']:>9.1f}{q['symforce'] / q['ours']:>12.2f}x")
 
     # 3. Python -------------------------------------------------------------------------------------
-    print(f"\n3. From Python: µs per state — single call, and a batch of {BATCH} states")
-    head = (f"   {'kernel':<26}{'C 1':>8}{'C batch':>9}{'NumPy 1':>9}{'NumPy b.':>10}{'CasADi 1':>10}{'CasADi np':>10}"
-            f"{'CasADi map':>11}{'lambdify':>10}{'lmb. cse':>10}{'lmb.cse / C batch':>19}")
+    print(f"\n3. From Python: µs per state — single call, and a batch of {BATCH} states (CPU time, median of "
+          "alternated rounds)")
+    head = (f"   {'kernel':<26}{'C 1':>7}{'C batch':>9}{'NumPy 1':>9}{'NumPy b.':>9}{'CasADi 1':>9}{'nat. 1':>8}"
+            f"{'CasADi np':>10}{'map':>7}{'map cc':>8}{'nat. cc':>8}{'lmb. cse':>9}{'lmb.cse / C b.':>15}")
     print(head)
     lam_cse_ubar = c_batch_ubar = None
-    for name in KERNELS:
-        a = args[name]
-        one = [np.ascontiguousarray(x[0]) for x in a]
-        row = {}
-        for label, k in (("c", kc), ("numpy", knp)):
-            f = getattr(k, name)
-            row[label + "1"] = best(lambda: f(*one), repeat=3, number=300) * 1e6
-            row[label + "b"] = best(lambda: f(*a), repeat=3) / BATCH * 1e6
-        if name in cas:
-            F, names = cas[name]
-            dm = [ca.DM(x) for x in one]
-            row["cas1"] = best(lambda: F(*dm), repeat=3, number=300) * 1e6  # arguments pre-converted to DM
-            row["casnp"] = best(lambda: F(*one), repeat=3, number=300) * 1e6  # NumPy arguments, as ours take
-            Fm = F.map(BATCH)
-            dmb = [ca.DM(np.ascontiguousarray(x.T)) for x in a]
-            row["casb"] = best(lambda: Fm(*dmb), repeat=2) / BATCH * 1e6
-        for cse in (False, True):
-            if name == "closed_loop_input" and not cse:
-                continue  # ~10 ms a call: see the nu_cl row
-            g = lambdify_per_state(name, cse)
-            row["lam_cse" if cse else "lam"] = best(lambda: g(*one), repeat=3, number=50) * 1e6
-        ratio = row["lam_cse"] / row["cb"]
-        if name == "input_transform":
-            lam_cse_ubar, c_batch_ubar = row["lam_cse"], row["cb"]
-        print(f"   {name:<26}{row['c1']:>8.2f}{row['cb']:>9.3f}{row['numpy1']:>9.1f}{row['numpyb']:>10.3f}"
-              f"{fmt(row.get('cas1'), 10, 1)}{fmt(row.get('casnp'), 10, 1)}{fmt(row.get('casb'), 11, 2)}"
-              f"{fmt(row.get('lam'), 10, 1)}"
-              f"{row['lam_cse']:>10.1f}{ratio:>18.0f}x")
+    python_rows = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for name in KERNELS:
+            a = args[name]
+            one = [np.ascontiguousarray(x[0]) for x in a]
+            singles, batches = {}, {}
+            for label, k in (("c", kc), ("numpy", knp)):
+                f = getattr(k, name)
+                singles[label + "1"] = ((lambda f=f: f(*one)), 300 if label == "c" else 30)
+                batches[label + "b"] = (lambda f=f: f(*a)), 1
+            if name in cas:
+                F, names = cas[name]
+                dm = [ca.DM(x) for x in one]
+                singles["cas1"] = (lambda F=F, dm=dm: F(*dm)), 300  # arguments pre-converted to DM
+                singles["casnp"] = (lambda F=F: F(*one)), 300  # NumPy arguments, as ours take
+                dmb = [ca.DM(np.ascontiguousarray(x.T)) for x in a]
+                Fm, Fc = F.map(BATCH), peers.compiled_map(F, BATCH, tmp)
+                batches["casb"] = (lambda Fm=Fm, dmb=dmb: Fm(*dmb)), 1  # CasADi's interpreter over the map
+                batches["casbc"] = (lambda Fc=Fc, dmb=dmb: Fc(*dmb)), 1  # the map's C, compiled (-O2)
+            if name in nat:
+                F, names = nat[name]
+                dm = [ca.DM(x) for x in one]
+                dmb = [ca.DM(np.ascontiguousarray(x.T)) for x in a]
+                singles["nat1"] = (lambda F=F, dm=dm: F(*dm)), 300
+                Fc = peers.compiled_map(F, BATCH, tmp)
+                batches["natbc"] = (lambda Fc=Fc, dmb=dmb: Fc(*dmb)), 1
+            g = lambdify_per_state(name, True)
+            singles["lam_cse"] = (lambda g=g: g(*one)), 20
+            row = {k: v * 1e6 for k, v in alternated(singles, rounds=5).items()}
+            row.update({k: v / BATCH * 1e6 for k, v in alternated(batches, rounds=3).items()})
+            python_rows[name] = row
+            ratio = row["lam_cse"] / row["cb"]
+            if name == "input_transform":
+                lam_cse_ubar, c_batch_ubar = row["lam_cse"], row["cb"]
+            print(f"   {name:<26}{row['c1']:>7.2f}{row['cb']:>9.3f}{row['numpy1']:>9.1f}{row['numpyb']:>9.3f}"
+                  f"{fmt(row.get('cas1'), 9, 1)}{fmt(row.get('nat1'), 8, 1)}{fmt(row.get('casnp'), 10, 1)}"
+                  f"{fmt(row.get('casb'), 7, 2)}{fmt(row.get('casbc'), 8, 3)}{fmt(row.get('natbc'), 8, 3)}"
+                  f"{row['lam_cse']:>9.1f}{ratio:>14.0f}x")
+    print("   (CasADi 1: a DM call of our math in CasADi; nat. 1: of CasADi written from docs/math.md; map: CasADi's "
+          "interpreter over map(10⁴);\n    map cc, nat. cc: that map's generated C compiled with our flags, through "
+          "casadi.external)")
     print(f"   -> input_transform: the C batch is {lam_cse_ubar / c_batch_ubar:.0f}x faster per state than a "
           "per-state sympy.lambdify(cse=True) + numpy.linalg.lstsq call")
     law = slc.PaperController(slc.Params(), backend="c")
     z_one = slc.paper_initial_state()
-    t_law = best(lambda: law(0.3, z_one), repeat=3, number=2000) * 1e6
+    t_law = alternated({"law": ((lambda: law(0.3, z_one)), 2000)}, rounds=5)["law"] * 1e6
     print(f"   -> ctrl(t, z) of PaperController (trajectory jets, manifold check, u_cl), one call: {t_law:.2f} µs")
 
     # 4. derive and simulations -----------------------------------------------------------------
@@ -210,17 +246,23 @@ def main() -> int:
         print(f"   make derive (python -m derive): {time.perf_counter() - t0:.1f} s")
     z0 = slc.paper_initial_state()
     ctrl = slc.PaperController(slc.Params(), backend="c")
-    for engine in ("c", "python"):
-        for method in ("rk4", "euler"):
-            t = best(lambda: slc.simulate(ctrl, z0, t_final=10.0, dt=0.01, method=method, engine=engine), repeat=3)
-            print(f"   paper simulation, 10 s, dt = 0.01, {method:<5} (C backend, {engine:>6} loop): {t * 1e3:9.2f} ms")
+    sims = {(engine, method): ((lambda engine=engine, method=method: slc.simulate(
+        ctrl, z0, t_final=10.0, dt=0.01, method=method, engine=engine)), 1)
+        for engine in ("c", "python") for method in ("rk4", "euler")}
+    for (engine, method), t in alternated(sims, rounds=3).items():
+        print(f"   paper simulation, 10 s, dt = 0.01, {method:<5} (C backend, {engine:>6} loop): {t * 1e3:9.2f} ms CPU")
+    loops = {}
     if casadi_ok:
         import closed_loop
 
-        loop = closed_loop.run(z0, ctrl.P, ctrl.G, ctrl.jets(np.arange(2001) * 0.005), 1000, 0.01)
-        print(f"   paper simulation, 10 s, dt = 0.01, rk4, in C, no Python: ours {loop['ours']:.2f} ms, CasADi natural "
-              f"(mapaccum of RK4 + projection) {loop['casadi']:.2f} ms: {loop['casadi'] / loop['ours']:.2f}x "
-              f"(final states agree to {loop['final_difference']:.1e})")
+        jets = ctrl.jets(np.arange(2001) * 0.005)
+        for normal in (False, True):
+            loop = loops["normal" if normal else "closed"] = closed_loop.run(z0, ctrl.P, ctrl.G, jets, 1000, 0.01,
+                                                                             normal=normal)
+            how = "ū by the normal equations" if normal else "ū in closed form"
+            print(f"   paper simulation, 10 s, dt = 0.01, rk4, in C, no Python (CPU): ours {loop['ours']:.2f} ms, "
+                  f"CasADi natural ({how}; mapaccum of RK4 + projection) {loop['casadi']:.2f} ms: "
+                  f"{loop['casadi'] / loop['ours']:.2f}x (final states agree to {loop['final_difference']:.1e})")
     else:
         print("   (the closed loop beside CasADi is skipped: CasADi is not installed)")
     cnp = slc.PaperController(slc.Params(), backend="numpy")
@@ -243,7 +285,52 @@ def main() -> int:
     import mujoco_loop
 
     mujoco_loop.main()
+
+    if casadi_ok:
+        summary(c_ns, n_ns, s_ns if symforce_ok else {}, python_rows, loops, t_law)
     return 0
+
+
+def summary(c_ns, n_ns, s_ns, python_rows, loops, t_law):
+    """The docs/speed.md table: each figure of ours against the strongest peer measured in this run
+    (the one with the smallest peer/ours), within the harness that measured both."""
+    print("\n6. Against the strongest peer of this run (peer / ours; above 1: ours is faster)")
+    peers_c = {"casadi": "CasADi of our math", "nat": "CasADi natural", "symforce": "SymForce natural"}
+
+    def strongest(name):
+        cands = []
+        for key, table in (("casadi", c_ns), ("nat", n_ns), ("symforce", s_ns)):
+            row = table.get(name, {})
+            peer = row.get("casadi", row.get("symforce"))
+            if peer is not None:
+                cands.append((peer / row["ours"], row["ours"], peer, peers_c[key]))
+        return min(cands) if cands else None
+
+    print(f"   {'':<44}{'ours':>10}{'peer':>10}{'ratio':>8}  peer")
+    for name in peers.PEER_KERNELS:
+        best_row = strongest(name)
+        if best_row:
+            ratio, ours, peer, who = best_row
+            print(f"   {LABEL[name] + ': ns, C':<44}{ours:>10.1f}{peer:>10.1f}{ratio:>7.2f}x  {who}")
+    for how, loop in loops.items():
+        print(f"   {'10 s closed loop, RK4, in C: ms (' + how + ' ū)':<44}{loop['ours']:>10.2f}{loop['casadi']:>10.2f}"
+              f"{loop['casadi'] / loop['ours']:>7.2f}x  CasADi natural, mapaccum")
+    for name in peers.PEER_KERNELS:
+        row = python_rows[name]
+        dm = [(row[k], k) for k in ("cas1", "nat1") if k in row]
+        if dm:
+            peer, key = min(dm)
+            print(f"   {name + ': checked single call, µs':<44}{row['c1']:>10.2f}{peer:>10.2f}{peer / row['c1']:>7.2f}x  "
+                  f"CasADi DM call ({'natural' if key == 'nat1' else 'our math'})")
+    for name in peers.PEER_KERNELS:
+        row = python_rows[name]
+        mapped = [(row[k], k) for k in ("casbc", "natbc") if k in row]
+        if mapped:
+            peer, key = min(mapped)
+            print(f"   {name + ': batch of 10⁴, ns per state':<44}{row['cb'] * 1e3:>10.1f}{peer * 1e3:>10.1f}"
+                  f"{peer / row['cb']:>7.2f}x  compiled CasADi map ({'natural' if key == 'natbc' else 'our math'})")
+    dm_ucl = min(python_rows["closed_loop_input"][k] for k in ("cas1", "nat1"))
+    print(f"   {'ctrl(t, z), µs':<44}{t_law:>10.2f}{dm_ucl:>10.2f}{dm_ucl / t_law:>7.2f}x  a CasADi DM call of u_cl")
 
 
 if __name__ == "__main__":

@@ -1,10 +1,11 @@
 """The 10 s closed loop in C, ours beside CasADi written the way its users would write it.
 
 CasADi's loop: one RK4 step of ż = Z(z, u_cl(t, z)) followed by the projection onto the manifold
-(docs/math.md §9), built from :mod:`natural_casadi`'s model and law, and ``mapaccum``'ed over the
+(docs/math.md §9), built from :mod:`natural_casadi`'s model and law (ū in closed form, or by the
+normal equations), and ``mapaccum``'ed over the
 steps; each step reads the trajectory's jets at t, t + dt/2 and t + dt (the rows our C stepper
 reads).  Both are compiled with the same compiler and flags into one executable and timed in
-alternating rounds.  Ours (``slungload_simulate``) also checks Z̃, the manifold and the tensions at
+alternating rounds, in CPU time.  Ours (``slungload_simulate``) also checks Z̃, the manifold and the tensions at
 every sample and writes u and the tensions; CasADi's writes the states only and checks nothing.
 """
 
@@ -27,7 +28,7 @@ SOURCE = r"""
 #include "nat_loop.h"
 #define ROUNDS {rounds}
 #define N {n_steps}
-static double now(void) {{ struct timespec t; clock_gettime(CLOCK_MONOTONIC, &t); return t.tv_sec + 1e-9 * t.tv_nsec; }}
+static double now(void) {{ struct timespec t; clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t); return t.tv_sec + 1e-9 * t.tv_nsec; }}
 static int cmp(const void *a, const void *b) {{ double x = *(const double *)a, y = *(const double *)b; return (x > y) - (x < y); }}
 int main(int argc, char **argv) {{
     static double z0[18], P[8], G[15], jets[(2 * N + 1) * 15], J[45 * N], Ps[8 * N], Gs[15 * N];
@@ -79,15 +80,16 @@ int main(int argc, char **argv) {{
 """
 
 
-def natural_step(dt: float):
-    """One RK4 step with projection, as a CasADi Function (z, J (45), P, gains) -> z_next."""
+def natural_step(dt: float, normal: bool = False):
+    """One RK4 step with projection, as a CasADi Function (z, J (45), P, gains) -> z_next; u_cl's ū in
+    closed form, or with ``normal`` by the normal equations of B_R."""
     import casadi as ca
 
     import natural_casadi
 
     s = natural_casadi._model()
     z, P, gains = s["z"], s["P"], s["gains"]
-    ucl = ca.Function("ucl", [z, s["jets"], P, gains], [s["ucl"]])
+    ucl = ca.Function("ucl", [z, s["jets"], P, gains], [s["ucl_normal" if normal else "ucl"]])
     field = ca.Function("field", [z, s["u"], P], [s["Z"]])
     J = ca.SX.sym("J", 45)
 
@@ -112,11 +114,12 @@ def natural_step(dt: float):
     return ca.Function("step", [z, J, P, gains], [ca.vertcat(*out, *vel)], {"cse": True})
 
 
-def run(z0, P, gains, jets, n_steps: int = 1000, dt: float = 0.01, rounds: int = 41) -> dict:
-    """{"ours": ms, "casadi": ms, "final_difference": max |z_ours - z_casadi| at the end, "valid": n}."""
+def run(z0, P, gains, jets, n_steps: int = 1000, dt: float = 0.01, rounds: int = 41, normal: bool = False) -> dict:
+    """{"ours": ms, "casadi": ms, "final_difference": max |z_ours - z_casadi| at the end, "valid": n}
+    (CPU time, medians of alternated rounds)."""
     import casadi as ca
 
-    step = natural_step(dt).mapaccum(n_steps)
+    step = natural_step(dt, normal).mapaccum(n_steps)
     loop = ca.Function("nat_loop", step.mx_in(), step.call(step.mx_in()))  # a stable name for the C symbol
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)

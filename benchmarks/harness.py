@@ -1,8 +1,8 @@
 """A C harness that times generated kernels with no Python in the loop.
 
 Every function is called through a pointer, over a fixed set of valid inputs,
-in alternating rounds (ours, peer, ours, peer, ...); the median per call is
-reported.  Our kernels and the peer's generated code (CasADi's C, or SymForce's
+in alternating rounds (ours, peer, ours, peer, ...), in CPU time (the process's clock); the
+median per call is reported.  Our kernels and the peer's generated code (CasADi's C, or SymForce's
 C++ through :mod:`natural_symforce`'s wrappers) are compiled with the same
 compiler and optimization flags into one executable.
 """
@@ -23,6 +23,8 @@ OURS = {
     "vector_field": ("slungload_vector_field(in[0], in[1], in[2], out[0])", ("z", "u", "P"), (18,)),
     "R_affine": ("slungload_R_affine(in[0], in[1], out[0], out[1])", ("z", "P"), (8, 48)),
     "input_transform": ("slungload_input_transform(in[0], in[1], in[2], out[0])", ("z", "nu", "P"), (6,)),
+    # ours again, beside a peer's second way to ū (the normal equations of B_R)
+    "input_transform_normal": ("slungload_input_transform(in[0], in[1], in[2], out[0])", ("z", "nu", "P"), (6,)),
     "closed_loop_input": ("slungload_closed_loop_input(in[0], in[1], in[2], in[3], out[0])",
                           ("z", "jets", "P", "gains"), (6,)),
 }
@@ -43,7 +45,7 @@ static long sizes[8];
 
 {wrappers}
 
-static double now(void) {{ struct timespec t; clock_gettime(CLOCK_MONOTONIC, &t); return t.tv_sec + 1e-9 * t.tv_nsec; }}
+static double now(void) {{ struct timespec t; clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t); return t.tv_sec + 1e-9 * t.tv_nsec; }}
 static int cmp(const void *a, const void *b) {{ double x = *(const double *)a, y = *(const double *)b; return (x > y) - (x < y); }}
 
 static double round_ns(fn_t volatile f, int nin, const int *which, double **out) {{

@@ -3,7 +3,10 @@ our derived expressions.
 
 The tensions by CasADi's symbolic 2x2 solve (SPEC §2); the derivatives along the flow by CasADi's
 own forward AD (``jtimes`` along ż = Z(z, u), SPEC §3), for N, n_N, θ and ψ (SPEC §4); R and its
-affine split by substitution and ``jacobian`` in u (SPEC §5); ū by the normal equations.  Nothing
+affine split by substitution and ``jacobian`` in u (SPEC §5).  ū two ways: by the normal equations of
+B_R (``ubar_normal``), and in the closed form of docs/math.md §5 (``ubar``, the stronger: tensions from
+the load rows, the cable accelerations from a 4x4 ``solve`` whose rows are CasADi's AD of τ_N, θ and
+ψ twice along the cables' motion, the forces from the vehicle equation).  Nothing
 here comes from ``derive/`` or ``generated/``: :func:`check` compares the results with our kernels.
 The controller (SPEC §7) is ported the same way: U^(1) and the rate of omega_c are CasADi's AD of
 U and omega_c along the thrust-propelled subsystem's flow, and g(z) takes theta', psi', omega_N from
@@ -53,7 +56,8 @@ def _model():
     B_R = ca.jacobian(R, u)
     tau = nu[1:4]
     nb = ca.vertcat(nu[0] * nN, tau - nN * ca.dot(nN, tau), nu[4], nu[5])
-    ubar = ca.solve(B_R.T @ B_R, B_R.T @ (nb - A_R))
+    ubar_normal = ca.solve(B_R.T @ B_R, B_R.T @ (nb - A_R))
+    ubar = _ubar_closed(z, nu, P)
 
     # g(z) = (p, v, n_N, omega_N, theta, theta', psi, psi') (SPEC §6), first derivatives by AD
     Zk = ca.vertcat(v, v1, v2, ca.DM.zeros(9))  # the positions' rates (the velocities' do not enter)
@@ -64,8 +68,51 @@ def _model():
     omegaN = ca.cross(nN, first(N) / normN)
     x = ca.vertcat(p, v, nN, omegaN, theta, first(theta), psi, first(psi))
     xs = ca.SX.sym("x", 16)  # the law on symbols (AD needs them), then at x = g(z)
-    ucl = ca.substitute(ubar, nu, ca.substitute(_law(xs, jets, gains, g), xs, x))
-    return dict(z=z, u=u, P=P, nu=nu, jets=jets, gains=gains, Z=Z, A_R=A_R, B_R=B_R, ubar=ubar, ucl=ucl)
+    law = ca.substitute(_law(xs, jets, gains, g), xs, x)
+    ucl, ucl_normal = ca.substitute(ubar, nu, law), ca.substitute(ubar_normal, nu, law)
+    return dict(z=z, u=u, P=P, nu=nu, jets=jets, gains=gains, Z=Z, A_R=A_R, B_R=B_R, ubar=ubar,
+                ubar_normal=ubar_normal, ucl=ucl, ucl_normal=ucl_normal)
+
+
+def _ubar_closed(z, nu, P):
+    """ū in the closed form of docs/math.md §5, written from the math with CasADi's AD."""
+    import casadi as ca
+
+    m, m1, m2, l1, l2, w1, w2, g = (P[i] for i in range(8))
+    p, p1, p2, v, v1, v2 = (z[3 * i:3 * i + 3] for i in range(6))
+    e3 = ca.DM([0, 0, 1])
+    # the cables' directions as free symbols q, their rates qd and accelerations qdd
+    q, qd, qdd = ca.SX.sym("q", 6), ca.SX.sym("qd", 6), ca.SX.sym("qdd", 6)
+    n1, n2 = q[0:3], q[3:6]
+    N = w1 * n1 + w2 * n2
+    nN = N / ca.norm_2(N)
+    omegaN = ca.cross(nN, ca.jtimes(N, q, qd)) / ca.norm_2(N)
+    qq, qqd = ca.vertcat(q, qd), ca.vertcat(qd, qdd)
+    tauN = ca.jtimes(omegaN, qq, qqd)  # d/dt omega_N along the cables' motion
+    theta = ca.acos(ca.dot(n1, n2))
+    d = n1 - n2
+    psi = 0.5 * ca.atan2(2 * d[0] * d[1], d[0] ** 2 - d[1] ** 2)
+    theta2 = ca.jtimes(ca.jtimes(theta, q, qd), qq, qqd)
+    psi2 = ca.jtimes(ca.jtimes(psi, q, qd), qq, qqd)
+    a = ca.cross(n1, n2)  # normal to the cable plane
+    b = ca.cross(N, a)
+    rows = ca.vertcat(ca.dot(a, tauN), theta2, ca.dot(b, tauN), psi2)
+    # n̈_i = γ_i (n_i × a) + β_i a − |ṅ_i|² n_i keeps n_iᵀn̈_i = −|ṅ_i|² on the manifold
+    gb = ca.SX.sym("gb", 4)
+    ddn = [gb[i] * ca.cross(n, a) + gb[2 + i] * a - ca.sumsqr(qd[3 * i:3 * i + 3]) * n for i, n in enumerate((n1, n2))]
+    rows = ca.substitute(rows, qdd, ca.vertcat(*ddn))
+    tau = nu[1:4]
+    target = ca.vertcat(ca.dot(a, tau), nu[4], ca.dot(b, tau), nu[5])
+    M, r0 = ca.jacobian(rows, gb), ca.substitute(rows, gb, ca.DM.zeros(4))
+    sol = ca.solve(M, target - r0)
+    ddn = [ca.substitute(x, gb, sol) for x in ddn]
+    # tensions from the load rows, the load's acceleration, the forces from the vehicle equation
+    T1, T2 = m * nu[0] * w1 / ca.norm_2(N), m * nu[0] * w2 / ca.norm_2(N)
+    acc = nu[0] * nN - g * e3
+    u1 = m1 * (l1 * ddn[0] + acc + g * e3) + T1 * n1
+    u2 = m2 * (l2 * ddn[1] + acc + g * e3) + T2 * n2
+    at = ca.vertcat((p1 - p) / l1, (p2 - p) / l2, (v1 - v) / l1, (v2 - v) / l2)
+    return ca.substitute(ca.vertcat(u1, u2), ca.vertcat(q, qd), at)
 
 
 def natural_functions() -> dict:
@@ -79,6 +126,8 @@ def natural_functions() -> dict:
         "R_affine": (ca.Function("cas_R_affine", [s["z"], s["P"]], [s["A_R"], s["B_R"]], opts), ("z", "P")),
         "input_transform": (ca.Function("cas_input_transform", [s["z"], s["nu"], s["P"]], [s["ubar"]], opts),
                             ("z", "nu", "P")),
+        "input_transform_normal": (ca.Function("cas_input_transform_normal", [s["z"], s["nu"], s["P"]],
+                                               [s["ubar_normal"]], opts), ("z", "nu", "P")),
         "closed_loop_input": (ca.Function("cas_closed_loop_input", [s["z"], s["jets"], s["P"], s["gains"]], [s["ucl"]],
                                           opts), ("z", "jets", "P", "gains")),
     }
@@ -93,7 +142,7 @@ def check(functions, kernels, z, u, nu, P, jets=None, gains=None) -> float:
             continue
         theirs = f(*[args[n] for n in names])
         theirs = theirs if isinstance(theirs, (tuple, list)) else (theirs,)
-        ours = getattr(kernels, name)(*[args[n] for n in names])
+        ours = getattr(kernels, name.removesuffix("_normal"))(*[args[n] for n in names])
         ours = ours if isinstance(ours, tuple) else (ours,)
         for a, b in zip(ours, theirs):
             b = np.array(b).reshape(a.shape)

@@ -89,6 +89,24 @@ def casadi_functions() -> dict:
     return out
 
 
+def compiled_map(f, n: int, tmp) -> "casadi.Function":
+    """``f.map(n)`` as CasADi users compile it: its generated C built into a shared library with the
+    flags of ours (slungload_codegen/kernels/build.py) and loaded back with ``casadi.external``."""
+    import subprocess
+    from pathlib import Path
+
+    import casadi as ca
+
+    from slungload_codegen.kernels.build import CFLAGS
+
+    name = f"{f.name()}_map"
+    fm = f.map(name, "serial", n, [], [])
+    src, lib = Path(tmp) / f"{name}.c", Path(tmp) / f"{name}.so"
+    fm.generate(str(src), {"casadi_real": "double", "casadi_int": "long long"})
+    subprocess.run(["cc", *CFLAGS, "-o", str(lib), str(src), "-lm"], check=True, capture_output=True)
+    return ca.external(name, str(lib))
+
+
 def casadi_ops(f) -> int:
     """Arithmetic operations of a CasADi SX Function: its instructions less inputs, outputs and constants."""
     import casadi as ca

@@ -213,3 +213,34 @@ def test_the_manifold_tolerance_is_a_relative_1e_6_everywhere(kernels, stretch, 
         assert "|p2 - p|" in found
         with pytest.raises(slc.DomainError, match=r"\|p2 - p\|"):
             slc.PaperController(P, backend=kernels.backend)(0.0, z)
+
+
+def test_casadi_written_from_the_math_agrees_with_the_derived_kernels():
+    """make bench's peer (benchmarks/natural_casadi.py): CasADi's own tensions solve, forward AD
+    along the flow, jacobian in u, ū as a 4x4 solve of AD'd rows (closed form) and by the normal
+    equations, and the law with AD of U and ω_c. None of it comes from derive/, so its agreement
+    checks our derivation, and a wrong peer cannot flatter the benchmark."""
+    from pathlib import Path
+
+    from test_backends import _random_args
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
+    try:
+        import natural_casadi
+    finally:
+        sys.path.pop(0)
+    kc = slc.load_kernels("c")
+    meta = {k["name"]: k for k in kc.manifest["kernels"]}["closed_loop_input"]
+    functions = natural_casadi.natural_functions()
+    rng = np.random.default_rng(11)
+    worst = {name: 0.0 for name in functions}
+    for _ in range(30):
+        z, jets, P_, gains = (a[0] for a in _random_args(meta, rng, 1))
+        u, nu = rng.normal(0, 10, 6), rng.normal(0, 3, 6)
+        for name, f in functions.items():
+            gap = natural_casadi.check({name: f}, kc, z, u, nu, P_, jets, gains)
+            worst[name] = max(worst[name], gap)
+    assert set(worst) >= {"vector_field", "R_affine", "input_transform", "input_transform_normal", "closed_loop_input"}
+    # the normal equations square B_R's condition number; every other way agrees to rounding
+    assert worst.pop("input_transform_normal") < 1e-6, worst
+    assert max(worst.values()) < 1e-10, worst
