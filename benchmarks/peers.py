@@ -102,7 +102,9 @@ def compiled_map(f, n: int, tmp) -> "casadi.Function":
     name = f"{f.name()}_map"
     fm = f.map(name, "serial", n, [], [])
     src, lib = Path(tmp) / f"{name}.c", Path(tmp) / f"{name}.so"
-    fm.generate(str(src), {"casadi_real": "double", "casadi_int": "long long"})
+    cg = ca.CodeGenerator(f"{name}.c", {"casadi_real": "double", "casadi_int": "long long"})
+    cg.add(fm)
+    cg.generate(str(tmp) + "/")
     subprocess.run(["cc", *CFLAGS, "-o", str(lib), str(src), "-lm"], check=True, capture_output=True)
     return ca.external(name, str(lib))
 
