@@ -68,7 +68,7 @@ clean:
 CSTRICT = -std=c99 -Wall -Wextra -Werror -pedantic -O2
 example-c:
 	mkdir -p build
-	$(CC) $(CSTRICT) -Igenerated -o build/paper_scenario examples/c/paper_scenario.c generated/slungload_kernels.c -lm
+	$(CC) $(CSTRICT) -Igenerated -o build/paper_scenario examples/c/paper_scenario.c generated/slungload_*.c -lm
 	./build/paper_scenario
 
 # The README's study: sweeps of studies/*.toml -> docs/study/ (figures, tables)

@@ -156,7 +156,7 @@ def run(inputs: dict, peer_functions: dict | None = None, nstates: int = 1000, r
                 np.array([arr.shape[1]], dtype=np.int64).tofile(fh)
                 arr.tofile(fh)
         exe = tmp / "harness"
-        sources = [str(tmp / "harness.c"), str(ROOT / "generated" / "slungload_kernels.c"), *peer_src]
+        sources = [str(tmp / "harness.c"), *map(str, sorted((ROOT / "generated").glob("slungload_*.c"))), *peer_src]
         c_objects = []
         for src in sources:  # C objects in tmp, linked by c++ when there is a C++ peer
             c_objects.append(str(tmp / (Path(src).name + ".o")))

@@ -43,8 +43,10 @@ def _rate(name: str, primal: str, inputs: tuple, primal_outputs: tuple, tangent_
         Output(n + "_dot", shape, (), f"time derivative of {n}") for n, shape, _ in primal_outputs
         if not differentiated or n in differentiated
     )
+    # no lanes: the attitude loop calls the rates one point at a time (a batch of them still works,
+    # point by point); their lanes were ~40% of the C library's compile time
     return KernelSpec(name, summary, equation, inputs, outputs, tangent_of=primal, tangent_map=tangent_map,
-                      requires=requires, cse=None, tangent_outputs=differentiated)
+                      requires=requires, cse=None, tangent_outputs=differentiated, lanes=False)
 
 
 def attitude_kernels(M) -> tuple:

@@ -27,10 +27,13 @@ TEMPLATES = ROOT / "templates"
 DERIVE = ROOT / "derive"
 RUNTIME = ROOT / "runtime"
 
-# the hand-written C, in the order it is copied into slungload_kernels.c (each file compiles on
+# the hand-written C, in the order it is copied into slungload_runtime.c (each file compiles on
 # its own against the generated header), and the header part copied into slungload_kernels.h
 RUNTIME_C = ("c/linalg.c", "c/domain.c", "c/composites.c", "c/stepper.c", "c/hybrid.c")
-RUNTIME_C_FIRST = ("c/lanes.c",)  # before the kernels: the helpers their lanes call
+RUNTIME_C_FIRST = ("c/lanes.c",)  # before the kernels of every part: the helpers their lanes call
+# the kernels' C is split into this many translation units of about equal size, compiled side by
+# side (slungload_codegen/kernels/build.py): one 950 KB file took 14 s on one core
+C_PARTS = 4
 RUNTIME_H = "c/slungload_runtime.h"
 RUNTIME_NUMPY = "numpy/slungload_runtime.py"
 RUNTIME_CASADI = "casadi/slungload_runtime.py"
@@ -59,7 +62,6 @@ FILES = (
     ("numpy/__init__.py.jinja", "__init__.py"),
     ("numpy/slungload_kernels.py.jinja", "slungload_kernels.py"),
     ("c/slungload_kernels.h.jinja", "slungload_kernels.h"),
-    ("c/slungload_kernels.c.jinja", "slungload_kernels.c"),
     ("casadi/slungload_casadi.py.jinja", "slungload_casadi.py"),
 )
 
@@ -104,7 +106,7 @@ def render() -> dict[str, str]:
     c_kernels = [printed(s, c, cprinter) for s, c in zip(specs, cses)]
     np_kernels = [printed(s, c, nprinter) for s, c in zip(specs, cses)]
     # the same CSE'd forms printed over SLUNGLOAD_LANES states at once (the batches; composites have none)
-    lanes = {s.name: printed(s, c, LaneCPrinter()) for s, c in zip(specs, cses) if not s.composite}
+    lanes = {s.name: printed(s, c, LaneCPrinter()) for s, c in zip(specs, cses) if s.has_lanes and not s.composite}
     env = _environment()
     context = {
         "defines": layout.c_defines(),
@@ -124,12 +126,53 @@ def render() -> dict[str, str]:
         if template.startswith("c/"):
             text = text.replace("§", "sec. ").encode("ascii", "replace").decode("ascii")
         files[name] = text
-    files["manifest.json"] = json.dumps(manifest(specs, cses), indent=1, sort_keys=False) + "\n"
+    c_sources = _c_sources(env, c_kernels, context)
+    files.update(c_sources)
+    files["manifest.json"] = json.dumps(manifest(specs, cses, list(c_sources)), indent=1, sort_keys=False) + "\n"
     return files
 
 
-def manifest(specs, cses) -> dict:
-    """Kernel names, layouts and op counts, with the hash of the sources they came from."""
+def c_parts(kernels, n: int = C_PARTS) -> list[list]:
+    """The kernels in ``n`` parts of about equal compile time (largest first, each to the lightest
+    part), each part in the kernels' order.  A kernel weighs its operations, three times over with
+    lanes (measured: gcc -O2 spends about twice as long on a kernel's lanes as on its one-point body);
+    composites, whose bodies are in the runtime, weigh one."""
+    weight = {k.spec.name: max(k.ops * (3 if k.spec.has_lanes else 1), 1) for k in kernels}
+    parts = [[] for _ in range(n)]
+    load = [0] * n
+    for k in sorted(kernels, key=lambda k: (-weight[k.spec.name], k.spec.name)):
+        i = min(range(n), key=lambda j: (load[j], j))
+        parts[i].append(k.spec.name)
+        load[i] += weight[k.spec.name]
+    order = {k.spec.name: i for i, k in enumerate(kernels)}
+    by_name = {k.spec.name: k for k in kernels}
+    return [[by_name[name] for name in sorted(part, key=order.get)] for part in parts]
+
+
+def _c_sources(env, c_kernels, context) -> dict[str, str]:
+    """slungload_runtime.c (the hand-written C) and slungload_kernels_1.c .. _N.c (the kernels)."""
+    template = "c/slungload_kernels.c.jinja"
+    parts = c_parts(c_kernels)
+    names = ["slungload_runtime.c"] + [f"slungload_kernels_{i + 1}.c" for i in range(len(parts))]
+    out = {}
+    for i, name in enumerate(names):
+        if i == 0:
+            what = "The hand-written runtime: the checks, the composite kernels and the steppers."
+            extra = dict(context, runtime_first=[])
+            kernels = []
+        else:
+            what = f"Kernels, part {i} of {len(parts)} (the parts take about as long to compile)."
+            extra = dict(context, runtime=[])
+            kernels = parts[i - 1]
+        listed = ", ".join(k.spec.name for k in kernels)
+        text = env.get_template(template).render(kernels=kernels, template=template, file_name=name, what=what,
+                                                 sources=names, listed=listed, **extra)
+        out[name] = text.replace("§", "sec. ").encode("ascii", "replace").decode("ascii")
+    return out
+
+
+def manifest(specs, cses, c_sources: list) -> dict:
+    """Kernel names, layouts and op counts, the C files, with the hash of the sources they came from."""
     kernels = []
     for spec, (_, _, ops) in zip(specs, cses):
         kernels.append(
@@ -138,6 +181,7 @@ def manifest(specs, cses) -> dict:
                 "summary": spec.summary,
                 "equation": spec.equation,
                 "composite": spec.composite,
+                "lanes": spec.has_lanes,
                 "uses": list(spec.uses),
                 "solve": spec.solve,
                 "runtime": spec.runtime,
@@ -151,6 +195,7 @@ def manifest(specs, cses) -> dict:
         "generated_by": "derive/emit.py (python -m derive); do not edit, run `make derive`",
         "source_hash": source_hash(),
         "op_count": "sympy.count_ops over the CSE'd intermediates and outputs",
+        "c_sources": c_sources,
         "layout": layout.layout(),
         "constants": layout.constants(),
         "kernels": kernels,

@@ -69,7 +69,13 @@ class KernelSpec:
     tangent_of: str = ""  # forward-mode kernel: the primal kernel it differentiates ...
     tangent_map: tuple = field(default=())  # ... and ((primal input, its rate input), ...)
     tangent_outputs: tuple = field(default=())  # ... and the primal outputs whose rates it returns (all if empty)
-    lanes: bool = False  # composite kernels: a hand-written ..._lanes body (the batches' AVX2 path) exists
+    # the batches' AVX2 path (SLUNGLOAD_LANES points at a time): generated for expression kernels unless
+    # False; composites have one only where a hand-written ..._lanes body exists (True)
+    lanes: bool | None = None
+
+    @property
+    def has_lanes(self) -> bool:
+        return bool(self.lanes) if self.composite or self.lanes is not None else True
 
     def expanded_outputs(self) -> list:
         """Every output entry with the named intermediates substituted: expressions of the inputs only."""

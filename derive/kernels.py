@@ -87,6 +87,7 @@ def all_kernels() -> tuple[KernelSpec, ...]:
                 O("dZ_du", _jacobian(M.Z_emit, M.tension_intermediates, defs, u.symbols), "dZ/du (18x6)"),
             ),
             cse=None,  # "basic" takes 6 s here and saves little
+            lanes=False,  # linearization calls it one point at a time; its 4-wide body was 2 s of the C build
         ),
         KernelSpec(
             "vector_field_affine",

@@ -2367,7 +2367,6 @@ int slungload_lanes_available(void);
  * failed: the batch then redoes the block point by point. */
 int slungload_tensions_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *T);
 int slungload_vector_field_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *zdot);
-int slungload_vector_field_jacobian_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *dZ_dz, double *dZ_du);
 int slungload_vector_field_affine_lanes(const double *z, long z_stride, const double *P, long P_stride, double *A, double *B);
 int slungload_N_flow_lanes(const double *z, long z_stride, const double *P, long P_stride, double *N, double *N1, double *A_N, double *B_N);
 int slungload_n_N_flow_lanes(const double *z, long z_stride, const double *P, long P_stride, double *n_N, double *omega_N, double *A_nN, double *B_nN);
@@ -2385,11 +2384,6 @@ int slungload_backstepping_terms_lanes(const double *x, long x_stride, const dou
 int slungload_nu_cl_lanes(const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu);
 int slungload_closed_loop_input_lanes(const double *z, long z_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u);
 int slungload_attitude_vector_field_lanes(const double *zbar, long zbar_stride, const double *v, long v_stride, const double *P, long P_stride, double *zbar_dot);
-int slungload_state_transform_rate_lanes(const double *z, long z_stride, const double *zdot, long zdot_stride, const double *P, long P_stride, double *x, double *x_dot);
-int slungload_R_affine_rate_lanes(const double *z, long z_stride, const double *zdot, long zdot_stride, const double *P, long P_stride, double *A_R, double *B_R, double *A_R_dot, double *B_R_dot);
-int slungload_nu_bar_rate_lanes(const double *z, long z_stride, const double *zdot, long zdot_stride, const double *nu, long nu_stride, const double *nudot, long nudot_stride, const double *P, long P_stride, double *nu_bar, double *nu_bar_dot);
-int slungload_input_transform_closed_form_rate_lanes(const double *z, long z_stride, const double *zdot, long zdot_stride, const double *nu, long nu_stride, const double *nudot, long nudot_stride, const double *P, long P_stride, double *u, double *rank_margin, double *u_dot);
-int slungload_nu_cl_rate_lanes(const double *x, long x_stride, const double *xdot, long xdot_stride, const double *jets, long jets_stride, const double *jets_dot, long jets_dot_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu, double *nu_dot);
 int slungload_forced_tensions_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *P, long P_stride, double *T);
 int slungload_forced_vector_field_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *P, long P_stride, double *zdot);
 int slungload_hybrid_tensions_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *T);

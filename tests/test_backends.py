@@ -108,10 +108,20 @@ def test_broadcasting_of_params_against_batch(kernels):
 
 
 LANE_COMPOSITES = ("input_transform", "closed_loop_input")  # composites with a hand-written lanes body
+LANE_KERNELS = [k["name"] for k in slc.load_kernels("c").manifest["kernels"] if k["lanes"]]
 
 
-@pytest.mark.parametrize("name", [k["name"] for k in slc.load_kernels("c").manifest["kernels"]
-                                  if not k["composite"] or k["name"] in LANE_COMPOSITES])
+def test_the_kernels_with_lanes_are_the_batch_workhorses():
+    """Every expression kernel has lanes but the forward-mode rates (point by point in the attitude
+    loop) and the Jacobian (point by point in linearization), and the two composites with a
+    hand-written lanes body."""
+    kernels = slc.load_kernels("c").manifest["kernels"]
+    expected = {k["name"] for k in kernels if not k["composite"] and not k["name"].endswith("_rate")
+                and k["name"] != "vector_field_jacobian"}
+    assert set(LANE_KERNELS) == expected | set(LANE_COMPOSITES)
+
+
+@pytest.mark.parametrize("name", LANE_KERNELS)
 def test_the_batch_lanes_give_the_one_point_bits(kc, name):
     """Batches run SLUNGLOAD_LANES points at a time on AVX2 (the lanes of each kernel): every output
     equals the one-point kernel's bit for bit, in full blocks, in the remainder, with broadcast

@@ -16,12 +16,13 @@ ROOT = Path(__file__).resolve().parent.parent
 GEN = ROOT / "generated"
 STRICT = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2"]
 CC = shutil.which("cc") or shutil.which("gcc")
+C_SOURCES = [GEN / n for n in json.loads((GEN / "manifest.json").read_text())["c_sources"]]  # runtime + kernels' parts
 pytestmark = pytest.mark.skipif(CC is None, reason="no C compiler")  # the C backend tests need one anyway
 
 
 def build(tmp_path, sources, flags, name):
     exe = tmp_path / name
-    cmd = [CC, *flags, f"-I{GEN}", "-o", str(exe), *map(str, sources), str(GEN / "slungload_kernels.c"), "-lm"]
+    cmd = [CC, *flags, f"-I{GEN}", "-o", str(exe), *map(str, sources), *map(str, C_SOURCES), "-lm"]
     out = subprocess.run(cmd, capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
     return exe
@@ -32,7 +33,11 @@ def parse(stdout):
 
 
 def test_generated_c_needs_only_c99_and_libm():
-    src = (GEN / "slungload_kernels.c").read_text()
+    from derive.emit import C_PARTS
+
+    assert {p.name for p in C_SOURCES} == {"slungload_runtime.c", *(f"slungload_kernels_{i + 1}.c" for i in range(C_PARTS))}
+    assert sorted(p.name for p in GEN.glob("*.c")) == sorted(p.name for p in C_SOURCES)  # the manifest names them all
+    src = "".join(p.read_text() for p in C_SOURCES)
     includes = set(re.findall(r"#include\s+(\S+)", src))
     assert includes == {'"slungload_kernels.h"', "<math.h>", "<stddef.h>"}  # stddef: NULL only
     assert not re.search(r"\b(malloc|calloc|realloc|free)\s*\(", src)

@@ -72,7 +72,7 @@ def test_interrupted_make_derive_leaves_generated_intact(tmp_path, sig):
     """python -m derive stopped midway: the output folder is as it was (or complete, if it finished)."""
     out = tmp_path / "generated"
     shutil.copytree(ROOT / "generated", out)
-    (out / "slungload_kernels.c").write_text("/* an older version */\n")
+    (out / "slungload_runtime.c").write_text("/* an older version */\n")
     before = _snapshot(out)
     proc = subprocess.Popen([sys.executable, "-m", "derive", "--quiet", "--out", str(out)], cwd=ROOT)
     time.sleep(2.0)

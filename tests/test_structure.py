@@ -50,11 +50,14 @@ def test_the_mujoco_engine_steps_compile_with_strict_flags(tmp_path):
 
 
 def test_runtime_files_are_copied_verbatim_with_a_banner():
-    c = (generated_dir() / "slungload_kernels.c").read_text()
+    parts = {p.name: p.read_text() for p in generated_dir().glob("slungload_*.c")}
     for source in RUNTIME_C:
         rel = source.relative_to(ROOT).as_posix()
-        assert f"Copied verbatim from {rel}" in c
-        assert source.read_text().replace("§", "sec. ") in c
+        # lanes.c goes before the kernels of every part (its helpers are static); the rest, once, in the runtime
+        where = [n for n in parts if n.startswith("slungload_kernels_")] if rel.endswith("lanes.c") else ["slungload_runtime.c"]
+        for name in where:
+            assert f"Copied verbatim from {rel}" in parts[name], (rel, name)
+            assert source.read_text().replace("§", "sec. ") in parts[name], (rel, name)
     h = (generated_dir() / "slungload_kernels.h").read_text()
     assert (ROOT / "runtime/c/slungload_runtime.h").read_text() in h
     for generated, runtime_file in (("slungload_kernels.py", "numpy"), ("slungload_casadi.py", "casadi")):

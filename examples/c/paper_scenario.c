@@ -1,7 +1,7 @@
 /* The paper's simulation (SPEC sec. 9) with nothing but the generated C and libm.
  *
  *   make example-c
- *   cc -std=c99 -O2 -Igenerated examples/c/paper_scenario.c generated/slungload_kernels.c -lm
+ *   cc -std=c99 -O2 -Igenerated examples/c/paper_scenario.c generated/slungload_*.c -lm
  *
  * It fills the trajectory jets of p*(t) = (2 cos(pi t/5), 2 sin(pi t/5), 0.5 + 0.3 sin(pi t/2.5)),
  * runs slungload_simulate (RK4, dt = 0.01, 10 s) from the paper's initial state, and prints the

@@ -1,5 +1,8 @@
 """Build the generated C into a shared library, cached by content hash.
 
+The generated C is several translation units (``slungload_runtime.c`` and the kernels' parts);
+they are compiled to objects side by side, one compiler per CPU, and linked into one library.
+
 The cache key covers the C sources, the compiler command and its version, so
 a stale library is never loaded after ``make derive``.  The library is
 compiled into a temporary file and moved into place, which makes concurrent
@@ -21,7 +24,15 @@ from pathlib import Path
 from ..errors import CompilerError
 
 CFLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-fno-math-errno")
-SOURCES = ("slungload_kernels.c", "slungload_kernels.h")
+HEADER = "slungload_kernels.h"
+
+
+def sources(src_dir: Path) -> list[Path]:
+    """The generated C files of ``src_dir`` (slungload_runtime.c and the kernels' parts), as its
+    manifest names them (not a glob: an old install's files beside them are not compiled)."""
+    from ..artifacts import manifest_at
+
+    return [Path(src_dir) / name for name in manifest_at(str(src_dir)).get("c_sources", [])]
 
 
 def cache_dir() -> Path:
@@ -94,18 +105,46 @@ def build(src_dir: Path) -> Path:
     raises :class:`CompilerError`.
     """
     h = hashlib.sha256()
-    for name in SOURCES:
-        h.update(name.encode() + b"\0" + (src_dir / name).read_bytes() + b"\0")
-    return compile_cached("libslungload", h.digest(), [str(src_dir / "slungload_kernels.c"), "-lm"],
-                          "the generated C", _NUMPY_HINT)
+    files = sources(src_dir)
+    if not files:
+        raise CompilerError(f"no generated C (slungload_*.c) in {src_dir}; run `make derive`. " + _NUMPY_HINT)
+    for path in files + [Path(src_dir) / HEADER]:
+        h.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+    return compile_cached("libslungload", h.digest(), ["-lm"], "the generated C", _NUMPY_HINT,
+                          parts=[str(p) for p in files])
 
 
-def compile_cached(prefix: str, key: bytes, args: list[str], what: str, hint: str = "") -> Path:
+def _compile_objects(cc: str, parts: list[str], folder: str, hint: str, what: str) -> list[str]:
+    """Each of ``parts`` compiled to an object in ``folder``, one compiler per CPU at a time."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    flags = [f for f in CFLAGS if f != "-shared"]
+    objects = [os.path.join(folder, f"{i}-{Path(p).stem}.o") for i, p in enumerate(parts)]
+
+    def one(job):
+        src, obj = job
+        cmd = [cc, *flags, "-c", src, "-o", obj]
+        try:
+            return cmd, subprocess.run(cmd, capture_output=True, text=True)
+        except OSError as exc:
+            raise CompilerError(f"could not run the C compiler {cc}: {exc}. " + hint) from None
+
+    jobs = sorted(zip(parts, objects), key=lambda job: -os.path.getsize(job[0]))  # the longest first
+    with ThreadPoolExecutor(max_workers=max(1, min(len(parts), os.cpu_count() or 1))) as pool:
+        for cmd, out in pool.map(one, jobs):
+            if out.returncode != 0:
+                raise CompilerError(f"compiling {what} failed ({' '.join(cmd)}):\n{out.stderr}\n" + hint)
+    return objects
+
+
+def compile_cached(prefix: str, key: bytes, args: list[str], what: str, hint: str = "",
+                   parts: list[str] = ()) -> Path:
     """The shared library ``{prefix}-{hash}.so`` of ``cc CFLAGS -o LIB args``, compiled unless cached.
 
     ``key`` identifies the sources (the hash adds the compiler command, its version and the
     platform); the library is compiled into a temporary file and moved into place (see the module
-    docstring); ``what`` and ``hint`` name the sources and the way out in the errors."""
+    docstring); ``what`` and ``hint`` name the sources and the way out in the errors.  ``parts``:
+    translation units compiled to objects side by side (one compiler per CPU) and linked with ``args``."""
     cc, version = find_compiler()
     h = hashlib.sha256(key)
     h.update(" ".join((cc,) + CFLAGS).encode() + b"\0" + version.encode() + sys.platform.encode())
@@ -119,8 +158,10 @@ def compile_cached(prefix: str, key: bytes, args: list[str], what: str, hint: st
         return lib
     fd, tmp = tempfile.mkstemp(prefix=".build-", suffix=".so", dir=folder)
     os.close(fd)
+    objects_dir = tempfile.mkdtemp(prefix=".objects-", dir=folder) if parts else None
     try:
-        cmd = [cc, *CFLAGS, "-o", tmp, *args]
+        objects = _compile_objects(cc, list(parts), objects_dir, hint, what) if parts else []
+        cmd = [cc, *CFLAGS, "-o", tmp, *objects, *args]
         try:
             out = subprocess.run(cmd, capture_output=True, text=True)
         except OSError as exc:
@@ -134,4 +175,6 @@ def compile_cached(prefix: str, key: bytes, args: list[str], what: str, hint: st
     finally:
         if os.path.exists(tmp):
             os.unlink(tmp)
+        if objects_dir:
+            shutil.rmtree(objects_dir, ignore_errors=True)
     return lib

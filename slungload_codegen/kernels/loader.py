@@ -301,7 +301,7 @@ def load_kernels(backend: str = "c") -> Kernels:
     Parameters
     ----------
     backend : {"c", "numpy"}
-        ``"c"`` compiles ``generated/slungload_kernels.c`` on first use (cached
+        ``"c"`` compiles ``generated/``'s C files on first use (side by side; cached
         by content hash, see :mod:`slungload_codegen.kernels.build`) and calls it
         through ctypes; it raises :class:`~slungload_codegen.errors.CompilerError`
         when no C compiler is available.  ``"numpy"`` needs nothing but NumPy.
