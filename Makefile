@@ -8,7 +8,7 @@ VENV   ?= .venv
 PY      = $(VENV)/bin/python
 STAMP   = $(VENV)/.installed-stamp
 
-.PHONY: setup demo test test-all browser derive bench clean example-c study mutation docs
+.PHONY: setup demo test test-all browser derive bench clean example-c example-controller study mutation docs
 
 setup: $(STAMP)
 
@@ -70,6 +70,14 @@ example-c:
 	mkdir -p build
 	$(CC) $(CSTRICT) -Igenerated -o build/paper_scenario examples/c/paper_scenario.c generated/slungload_*.c -lm
 	./build/paper_scenario
+
+# The controller alone, as embedded: u_cl at the header's default parameters and gains; the linker
+# keeps only what slungload_closed_loop_input reaches (--gc-sections). Reads z and jets on stdin.
+example-controller:
+	mkdir -p build
+	$(CC) $(CSTRICT) -ffunction-sections -fdata-sections -Igenerated -o build/controller examples/c/controller.c \
+		generated/slungload_*.c -Wl,--gc-sections -lm
+	@echo "build/controller: $$(wc -c < build/controller) bytes; its slungload functions:"; nm build/controller | grep ' T slungload' | cut -c20-
 
 # The README's study: sweeps of studies/*.toml -> docs/study/ (figures, tables)
 study: $(STAMP)

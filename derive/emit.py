@@ -67,10 +67,14 @@ FILES = (
 
 
 def source_hash() -> str:
-    """SHA-256 over derive/*.py, templates/** and runtime/**, the sources of generated/."""
+    """SHA-256 over derive/*.py, templates/**, runtime/** and slungload_codegen/params.py (the defaults
+    in the header), the sources of generated/."""
     h = hashlib.sha256()
+    from .defaults import PARAMS_FILE  # the header's default parameters and gains come from it
+
     files = sorted(DERIVE.glob("*.py")) + sorted(
         p for d in (TEMPLATES, RUNTIME) for p in d.rglob("*") if p.is_file() and "__pycache__" not in p.parts)
+    files.append(PARAMS_FILE)
     for f in files:
         h.update(str(f.relative_to(ROOT)).encode() + b"\0" + f.read_bytes() + b"\0")
     return h.hexdigest()

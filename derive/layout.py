@@ -133,6 +133,25 @@ def c_defines() -> list[tuple[str, str, str]]:
     rows += [(f"SLUNGLOAD_{c.name}", repr(c.value), c.doc) for c in TOLERANCES]
     rows += [(f"SLUNGLOAD_{c.name}", str(c.value), c.doc) for c in CABLE_EVENTS]
     rows += [(f"SLUNGLOAD_HYBRID_{c.name}", repr(c.value), c.doc) for c in HYBRID]
+    rows += _default_rows()
+    return rows
+
+
+def _default_rows() -> list[tuple[str, str, str]]:
+    """SLUNGLOAD_DEFAULT_PARAMS and SLUNGLOAD_DEFAULT_GAINS: the runtime's defaults (the paper's values)
+    as C initializers, each value printed as the shortest decimal that reads back to its double."""
+    from .defaults import defaults
+
+    rows = []
+    for macro, cls, arg, what in (("PARAMS", "Params", PARAMS, "P"), ("GAINS", "Gains", GAINS, "GAINS")):
+        names = [name for name, _, size in arg.blocks]
+        if any(size != 1 for _, _, size in arg.blocks):
+            raise ValueError(f"{arg.name}: the default initializer needs one block per entry")
+        values = ", ".join(repr(v) for v in defaults(cls, names))
+        rows.append((f"SLUNGLOAD_DEFAULT_{macro}", "{" + values + "}",
+                     f"slungload_codegen.params.{cls}() (the paper's values): "
+                     f"double {what.lower() if what == 'GAINS' else what}[SLUNGLOAD_{what.upper()}_SIZE] = "
+                     f"SLUNGLOAD_DEFAULT_{macro};"))
     return rows
 
 

@@ -132,6 +132,8 @@ extern "C" {
 #define SLUNGLOAD_HYBRID_LOCATE_ITERATIONS 100  /* at most this many Illinois iterations per located event */
 #define SLUNGLOAD_HYBRID_STICK_AFTER 16  /* after this many events in one plant step every re-tightening sticks */
 #define SLUNGLOAD_HYBRID_MAX_EVENTS 64  /* more events than this in one plant step stop the run */
+#define SLUNGLOAD_DEFAULT_PARAMS {0.5, 1.4, 2.0, 0.5, 0.7, 0.4, 0.6, 9.81}  /* slungload_codegen.params.Params() (the paper's values): double P[SLUNGLOAD_P_SIZE] = SLUNGLOAD_DEFAULT_PARAMS; */
+#define SLUNGLOAD_DEFAULT_GAINS {0.5235987755982988, 1.2100000000000002, 2.2, 1.44, 1.92, 1.5, 1.7320508075688772, 0.6, 0.6, 0.1, 3.0, 2.4494897427831783, 100.0, 200.0, 2.5}  /* slungload_codegen.params.Gains() (the paper's values): double gains[SLUNGLOAD_GAINS_SIZE] = SLUNGLOAD_DEFAULT_GAINS; */
 
 /* tensions: Cable tensions (T1, T2) that keep the flow tangent to the constraint manifold.
  * SPEC sec. 2 (paper eq. 2). Negative where a cable would have to push: the taut-cable model does not hold there

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 import slungload_codegen as slc
+from slungload_codegen.layout import STATUS
 
 ROOT = Path(__file__).resolve().parent.parent
 GEN = ROOT / "generated"
@@ -58,6 +59,71 @@ def test_example_matches_the_python_api(tmp_path, method):
     assert abs(float(out["final_position_error"]) - err) <= 1e-9 * err
     for i in range(2):
         assert abs(float(out[f"min_tension_{i + 1}"]) - res.tensions[:, i].min()) <= 1e-9
+
+
+def test_the_header_carries_the_runtime_defaults(tmp_path):
+    """SLUNGLOAD_DEFAULT_PARAMS and SLUNGLOAD_DEFAULT_GAINS, read by a C compiler, are Params() and
+    Gains() bit for bit (the emitter reads them from slungload_codegen/params.py)."""
+    src = tmp_path / "defaults.c"
+    src.write_text('#include <stdio.h>\n#include "slungload_kernels.h"\nint main(void) {\n'
+                   "  const double P[SLUNGLOAD_P_SIZE] = SLUNGLOAD_DEFAULT_PARAMS;\n"
+                   "  const double G[SLUNGLOAD_GAINS_SIZE] = SLUNGLOAD_DEFAULT_GAINS;\n  int i;\n"
+                   '  for (i = 0; i < SLUNGLOAD_P_SIZE; ++i) printf("%.17g ", P[i]);\n  printf("\\n");\n'
+                   '  for (i = 0; i < SLUNGLOAD_GAINS_SIZE; ++i) printf("%.17g ", G[i]);\n  return 0;\n}\n')
+    exe = tmp_path / "defaults"
+    out = subprocess.run([CC, *STRICT, f"-I{GEN}", "-o", str(exe), str(src)], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    P_line, G_line = subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout.splitlines()
+    assert np.array_equal(np.array(P_line.split(), float), slc.Params().array())
+    assert np.array_equal(np.array(G_line.split(), float), slc.Gains().array())
+
+
+def test_the_controller_alone_links_only_what_u_cl_reaches(tmp_path):
+    """make example-controller: examples/c/controller.c with --gc-sections keeps exactly u_cl's link
+    closure (the manifest's `uses` of closed_loop_input, its domain check and the finiteness
+    helper), and its u_cl at the header's defaults is the Python API's, bit for bit; a state with a
+    cable pointing down is refused with NaN."""
+    nm = shutil.which("nm")
+    exe = tmp_path / "controller"
+    cmd = [CC, *STRICT, "-ffunction-sections", "-fdata-sections", f"-I{GEN}", "-o", str(exe),
+           str(ROOT / "examples" / "c" / "controller.c"), *map(str, C_SOURCES), "-Wl,--gc-sections", "-lm"]
+    out = subprocess.run(cmd, capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    kc = slc.load_kernels("c")
+    manifest = {k["name"]: k for k in kc.manifest["kernels"]}
+    if nm:
+        symbols = subprocess.run([nm, str(exe)], capture_output=True, text=True, check=True).stdout
+        kept = {line.split()[-1] for line in symbols.splitlines() if " T slungload_" in line}
+        closure = {"slungload_closed_loop_input", "slungload_check_domain", "slungload_all_finite"}
+        closure |= {f"slungload_{u}" for u in manifest["closed_loop_input"]["uses"]}
+        assert kept == closure
+    ctrl = slc.PaperController(slc.Params())
+    P, G = slc.Params().array(), slc.Gains().array()
+    rng = np.random.default_rng(3)
+    x0 = kc.state_transform(slc.paper_initial_state(), P)
+    rows, expected = [], []
+    for _ in range(8):
+        x = x0.copy()
+        x[0:3] += rng.normal(0, 0.3, 3)
+        x[3:6] += rng.normal(0, 0.3, 3)
+        x[12] += rng.uniform(-0.2, 0.2)
+        x[14] += rng.uniform(-0.5, 0.5)
+        z = kc.state_transform_inverse(x, P)
+        jets = ctrl.jets(rng.uniform(0, 10))
+        rows.append(np.concatenate([z, jets]))
+        expected.append(kc.closed_loop_input(z, jets, P, G))
+    down = rows[0].copy()
+    down[5] = down[2] - 0.5 * 0.999  # cable 1 (length 0.5) points down from the load: outside Z~
+    down[3:5] = down[0:2] + [0.5 * np.sqrt(1 - 0.999**2), 0.0]
+    text = "\n".join(" ".join(repr(float(v)) for v in row) for row in rows + [down]) + "\n"
+    lines = subprocess.run([str(exe)], input=text, capture_output=True, text=True, check=True).stdout.splitlines()
+    assert len(lines) == len(rows) + 1
+    for line, u in zip(lines, expected):
+        status, *values = line.split()
+        assert status == "0" and np.array_equal(np.array(values, float), u)
+    status, *values = lines[-1].split()
+    assert int(status) == STATUS["OUTSIDE_DOMAIN"]
+    assert np.isnan(np.array(values, float)).all()
 
 
 def test_header_compiles_as_cpp(tmp_path):

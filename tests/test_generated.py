@@ -73,3 +73,17 @@ def test_manifest_records_source_hash_and_op_counts():
     m = json.loads((ROOT / "generated" / "manifest.json").read_text())
     assert m["source_hash"] == source_hash()
     assert all(k["ops"] > 0 for k in m["kernels"] if not k["composite"])
+
+
+def test_the_header_defaults_are_read_from_params_py():
+    """derive/defaults.py reads the dataclasses' defaults from slungload_codegen/params.py's syntax
+    tree: the values of Params() and Gains(); a field without a default is an error that names it."""
+    import pytest
+
+    import slungload_codegen as slc
+    from derive.defaults import defaults
+
+    assert defaults("Params", list(slc.PARAM_NAMES)) == list(slc.Params().array())
+    assert defaults("Gains", list(slc.GAIN_NAMES)) == list(slc.Gains().array())
+    with pytest.raises(ValueError, match="Gains.k_nope has no default"):
+        defaults("Gains", ["k_nope"])
