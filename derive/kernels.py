@@ -15,7 +15,7 @@ import sympy as sp
 
 from .attitude_kernels import attitude_kernels
 from .cables import cable_modes
-from .controllers import controllers
+from .controllers import controllers, fused_law
 from .ir import COMPOSITES, KernelSpec, Output
 from .symbols import (
     FORCES,
@@ -45,6 +45,25 @@ def _jacobian(Z, intermediates, definitions, symbols) -> sp.Matrix:
 
 def _scalar(M: sp.Matrix) -> sp.Expr:
     return M[0]
+
+
+def _closed_loop_closed_form(tr, C, z, jets, P, gains) -> KernelSpec:
+    """u_cl = ubar(z, nu_cl(t, g(z))) as one expression kernel (derive/controllers.py: fused_law)."""
+    return KernelSpec(
+        "closed_loop_input_closed_form",
+        "u_cl(t, z) = ubar(z, nu_cl(t, g(z))) in one closed form, without the rank check: g, the law and the "
+        "closed-form ubar CSE'd together, the law's sin(2 psi) as 2 d_x d_y / (d_x^2 + d_y^2).",
+        "SPEC §7 (paper eq. 9), §5, §6",
+        (z, jets, P, gains),
+        (
+            Output.of("u", tr.ubar.u, "vehicle forces (u1, u2) [N]"),
+            Output.of("rank_margin", tr.ubar.rank_margin, "rank margins of the solve (as input_transform_closed_form)"),
+        ),
+        intermediates=fused_law(tr, C) + tuple(tr.ubar.intermediates),
+        requires="z_domain",
+        cse=None,
+        notes="closed_loop_input is this with the rank check (status 1 where a rank_margin <= RANK_TOL^2).",
+    )
 
 
 @cache
@@ -254,6 +273,7 @@ def all_kernels() -> tuple[KernelSpec, ...]:
             requires="x_law_domain",
             cse=None,  # "basic" makes this kernel bigger and takes 30 s
         ),
+        _closed_loop_closed_form(tr, C, z, jets, P, gains),
         KernelSpec(
             "closed_loop_input",
             "Closed-loop input u_cl(t, z) = ubar(z, nu_cl(t, g(z))).",
@@ -261,7 +281,7 @@ def all_kernels() -> tuple[KernelSpec, ...]:
             (z, jets, P, gains),
             (Output("u", (6,), (), "vehicle forces (u1, u2) [N]"),),
             composite=True,
-            uses=("state_transform", "nu_cl", "input_transform_closed_form"),
+            uses=("closed_loop_input_closed_form",),
             runtime=COMPOSITES,
             lanes=True,
             notes="Fails (status 1) where ubar does.",

@@ -1111,6 +1111,87 @@ long slungload_backstepping_terms_batch_checked(long n, const double *x, long x_
 int slungload_nu_cl(const double *x, const double *jets, const double *P, const double *gains, double *nu);
 long slungload_nu_cl_batch(long n, const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu);
 
+/* closed_loop_input_closed_form: u_cl(t, z) = ubar(z, nu_cl(t, g(z))) in one closed form, without the rank check: g, the law and the closed-form ubar CSE'd together, the law's sin(2 psi) as 2 d_x d_y / (d_x^2 + d_y^2).
+ * SPEC sec. 7 (paper eq. 9), sec. 5, sec. 6. closed_loop_input is this with the rank check (status 1 where a rank_margin <= RANK_TOL^2).
+ * Domain: z in Z~ (slungload_check_domain); not checked here: outside it the outputs are meaningless.
+ *
+ * z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
+ *     [0] load position p, x component [m]
+ *     [1] load position p, y component [m]
+ *     [2] load position p, z component [m]
+ *     [3] vehicle 1 position p1, x component [m]
+ *     [4] vehicle 1 position p1, y component [m]
+ *     [5] vehicle 1 position p1, z component [m]
+ *     [6] vehicle 2 position p2, x component [m]
+ *     [7] vehicle 2 position p2, y component [m]
+ *     [8] vehicle 2 position p2, z component [m]
+ *     [9] load velocity v, x component [m/s]
+ *     [10] load velocity v, y component [m/s]
+ *     [11] load velocity v, z component [m/s]
+ *     [12] vehicle 1 velocity v1, x component [m/s]
+ *     [13] vehicle 1 velocity v1, y component [m/s]
+ *     [14] vehicle 1 velocity v1, z component [m/s]
+ *     [15] vehicle 2 velocity v2, x component [m/s]
+ *     [16] vehicle 2 velocity v2, y component [m/s]
+ *     [17] vehicle 2 velocity v2, z component [m/s]
+
+ * jets (15): desired load trajectory and its first four time derivatives (p*, p*', p*'', p*^(3), p*^(4)) at time t
+ *     [0] p*, x component [m]
+ *     [1] p*, y component [m]
+ *     [2] p*, z component [m]
+ *     [3] p*^(1), x component [m/s]
+ *     [4] p*^(1), y component [m/s]
+ *     [5] p*^(1), z component [m/s]
+ *     [6] p*^(2), x component [m/s^2]
+ *     [7] p*^(2), y component [m/s^2]
+ *     [8] p*^(2), z component [m/s^2]
+ *     [9] p*^(3), x component [m/s^3]
+ *     [10] p*^(3), y component [m/s^3]
+ *     [11] p*^(3), z component [m/s^3]
+ *     [12] p*^(4), x component [m/s^4]
+ *     [13] p*^(4), y component [m/s^4]
+ *     [14] p*^(4), z component [m/s^4]
+
+ * P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+ *     [0] m: load mass [kg]
+ *     [1] m1: vehicle 1 mass [kg]
+ *     [2] m2: vehicle 2 mass [kg]
+ *     [3] l1: cable 1 length [m]
+ *     [4] l2: cable 2 length [m]
+ *     [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+ *     [6] w2: convex weight of cable 2
+ *     [7] g: gravitational acceleration [m/s^2]
+
+ * gains (15): controller gains (SPEC sec. 7)
+ *     [0] theta*: desired cable angle [rad]
+ *     [1] k_theta: cable-angle stiffness
+ *     [2] k_omega_theta: cable-angle damping
+ *     [3] k_psi: yaw stiffness
+ *     [4] k_omega_psi: yaw damping
+ *     [5] k_p: bounded double integrator, position gain
+ *     [6] k_v: bounded double integrator, velocity gain
+ *     [7] s_p: position saturation level [m]
+ *     [8] s_v: velocity saturation level [m/s]
+ *     [9] beta: cross term of the double-integrator Lyapunov function
+ *     [10] k_a: attitude backstepping gain
+ *     [11] k_d: angular-velocity gain
+ *     [12] k_Vp: Lyapunov weight of the position subsystem
+ *     [13] k_Vd: Lyapunov weight of the attitude subsystem
+ *     [14] k_r: thrust-direction gain of the attitude loop (SPEC sec. 8)
+
+ * out u (6,): vehicle forces (u1, u2) [N]
+ * out rank_margin (2,): rank margins of the solve (as input_transform_closed_form)
+ */
+int slungload_closed_loop_input_closed_form(const double *z, const double *jets, const double *P, const double *gains, double *u, double *rank_margin);
+long slungload_closed_loop_input_closed_form_batch(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *rank_margin);
+/* ..._checked: the same, after checking that every input is finite and z in Z~ (slungload_check_domain),
+ * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
+ * wrapper's one-call fast path; it words the error from its own checks). */
+int slungload_closed_loop_input_closed_form_checked(const double *z, const double *jets, const double *P, const double *gains, double *u, double *rank_margin);
+/* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
+ * (the outputs from there on are not written). */
+long slungload_closed_loop_input_closed_form_batch_checked(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *rank_margin);
+
 /* closed_loop_input: Closed-loop input u_cl(t, z) = ubar(z, nu_cl(t, g(z))).
  * SPEC sec. 7 (paper eq. 9). Fails (status 1) where ubar does.
  * Domain: z in Z~ (slungload_check_domain); checked: status SLUNGLOAD_OUTSIDE_DOMAIN otherwise.
@@ -2384,6 +2465,7 @@ int slungload_state_transform_inverse_lanes(const double *x, long x_stride, cons
 int slungload_thrust_propelled_terms_lanes(const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *U, double *U1, double *U2, double *b, double *b1);
 int slungload_backstepping_terms_lanes(const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *n_c, double *w_c, double *w_c1);
 int slungload_nu_cl_lanes(const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu);
+int slungload_closed_loop_input_closed_form_lanes(const double *z, long z_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *rank_margin);
 int slungload_closed_loop_input_lanes(const double *z, long z_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u);
 int slungload_attitude_vector_field_lanes(const double *zbar, long zbar_stride, const double *v, long v_stride, const double *P, long P_stride, double *zbar_dot);
 int slungload_forced_tensions_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *P, long P_stride, double *T);

@@ -4368,6 +4368,480 @@ def nu_cl(x, jets, P, gains):
     return _nu
 
 
+def closed_loop_input_closed_form(z, jets, P, gains):
+    """u_cl(t, z) = ubar(z, nu_cl(t, g(z))) in one closed form, without the rank check: g, the law and the closed-form ubar CSE'd together, the law's sin(2 psi) as 2 d_x d_y / (d_x^2 + d_y^2).
+
+    SPEC §7 (paper eq. 9), §5, §6. closed_loop_input is this with the rank check (status 1 where a rank_margin <= RANK_TOL^2).
+
+    Inputs:
+    z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
+        [0] load position p, x component [m]
+        [1] load position p, y component [m]
+        [2] load position p, z component [m]
+        [3] vehicle 1 position p1, x component [m]
+        [4] vehicle 1 position p1, y component [m]
+        [5] vehicle 1 position p1, z component [m]
+        [6] vehicle 2 position p2, x component [m]
+        [7] vehicle 2 position p2, y component [m]
+        [8] vehicle 2 position p2, z component [m]
+        [9] load velocity v, x component [m/s]
+        [10] load velocity v, y component [m/s]
+        [11] load velocity v, z component [m/s]
+        [12] vehicle 1 velocity v1, x component [m/s]
+        [13] vehicle 1 velocity v1, y component [m/s]
+        [14] vehicle 1 velocity v1, z component [m/s]
+        [15] vehicle 2 velocity v2, x component [m/s]
+        [16] vehicle 2 velocity v2, y component [m/s]
+        [17] vehicle 2 velocity v2, z component [m/s]
+
+    jets (15): desired load trajectory and its first four time derivatives (p*, p*', p*'', p*^(3), p*^(4)) at time t
+        [0] p*, x component [m]
+        [1] p*, y component [m]
+        [2] p*, z component [m]
+        [3] p*^(1), x component [m/s]
+        [4] p*^(1), y component [m/s]
+        [5] p*^(1), z component [m/s]
+        [6] p*^(2), x component [m/s^2]
+        [7] p*^(2), y component [m/s^2]
+        [8] p*^(2), z component [m/s^2]
+        [9] p*^(3), x component [m/s^3]
+        [10] p*^(3), y component [m/s^3]
+        [11] p*^(3), z component [m/s^3]
+        [12] p*^(4), x component [m/s^4]
+        [13] p*^(4), y component [m/s^4]
+        [14] p*^(4), z component [m/s^4]
+
+    P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+        [0] m: load mass [kg]
+        [1] m1: vehicle 1 mass [kg]
+        [2] m2: vehicle 2 mass [kg]
+        [3] l1: cable 1 length [m]
+        [4] l2: cable 2 length [m]
+        [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+        [6] w2: convex weight of cable 2
+        [7] g: gravitational acceleration [m/s^2]
+
+    gains (15): controller gains (SPEC §7)
+        [0] theta*: desired cable angle [rad]
+        [1] k_theta: cable-angle stiffness
+        [2] k_omega_theta: cable-angle damping
+        [3] k_psi: yaw stiffness
+        [4] k_omega_psi: yaw damping
+        [5] k_p: bounded double integrator, position gain
+        [6] k_v: bounded double integrator, velocity gain
+        [7] s_p: position saturation level [m]
+        [8] s_v: velocity saturation level [m/s]
+        [9] beta: cross term of the double-integrator Lyapunov function
+        [10] k_a: attitude backstepping gain
+        [11] k_d: angular-velocity gain
+        [12] k_Vp: Lyapunov weight of the position subsystem
+        [13] k_Vd: Lyapunov weight of the attitude subsystem
+        [14] k_r: thrust-direction gain of the attitude loop (SPEC §8)
+
+    Outputs:
+        u (6,): vehicle forces (u1, u2) [N]
+        rank_margin (2,): rank margins of the solve (as input_transform_closed_form)
+    """
+    # Total ops: 1345
+    _batch = broadcast_shapes(z.shape[:-1], jets.shape[:-1], P.shape[:-1], gains.shape[:-1])
+
+    # Input arrays
+    p_x = z[..., 0]
+    p_y = z[..., 1]
+    p_z = z[..., 2]
+    p1_x = z[..., 3]
+    p1_y = z[..., 4]
+    p1_z = z[..., 5]
+    p2_x = z[..., 6]
+    p2_y = z[..., 7]
+    p2_z = z[..., 8]
+    v_x = z[..., 9]
+    v_y = z[..., 10]
+    v_z = z[..., 11]
+    v1_x = z[..., 12]
+    v1_y = z[..., 13]
+    v1_z = z[..., 14]
+    v2_x = z[..., 15]
+    v2_y = z[..., 16]
+    v2_z = z[..., 17]
+    pd0_x = jets[..., 0]
+    pd0_y = jets[..., 1]
+    pd0_z = jets[..., 2]
+    pd1_x = jets[..., 3]
+    pd1_y = jets[..., 4]
+    pd1_z = jets[..., 5]
+    pd2_x = jets[..., 6]
+    pd2_y = jets[..., 7]
+    pd2_z = jets[..., 8]
+    pd3_x = jets[..., 9]
+    pd3_y = jets[..., 10]
+    pd3_z = jets[..., 11]
+    pd4_x = jets[..., 12]
+    pd4_y = jets[..., 13]
+    pd4_z = jets[..., 14]
+    m = P[..., 0]
+    m1 = P[..., 1]
+    m2 = P[..., 2]
+    l1 = P[..., 3]
+    l2 = P[..., 4]
+    w1 = P[..., 5]
+    w2 = P[..., 6]
+    g = P[..., 7]
+    theta_star = gains[..., 0]
+    k_theta = gains[..., 1]
+    k_omega_theta = gains[..., 2]
+    k_psi = gains[..., 3]
+    k_omega_psi = gains[..., 4]
+    k_p = gains[..., 5]
+    k_v = gains[..., 6]
+    s_p = gains[..., 7]
+    s_v = gains[..., 8]
+    beta = gains[..., 9]
+    k_a = gains[..., 10]
+    k_d = gains[..., 11]
+    k_Vp = gains[..., 12]
+    k_Vd = gains[..., 13]
+
+    # Intermediate terms (324)
+    inv_l1 = 1.0/((l1))
+    inv_l2 = 1.0/((l2))
+    n1_x = inv_l1*(p1_x - p_x)
+    n1_y = inv_l1*(p1_y - p_y)
+    n1_z = inv_l1*(p1_z - p_z)
+    n2_x = inv_l2*(p2_x - p_x)
+    n2_y = inv_l2*(p2_y - p_y)
+    n2_z = inv_l2*(p2_z - p_z)
+    nd1_x = inv_l1*(v1_x - v_x)
+    nd1_y = inv_l1*(v1_y - v_y)
+    nd1_z = inv_l1*(v1_z - v_z)
+    nd2_x = inv_l2*(v2_x - v_x)
+    nd2_y = inv_l2*(v2_y - v_y)
+    nd2_z = inv_l2*(v2_z - v_z)
+    _tmp0 = n1_x*w1
+    _tmp1 = n2_x*w2
+    _tmp2 = _tmp0 + _tmp1
+    _tmp3 = n1_y*w1
+    _tmp4 = n2_y*w2
+    _tmp5 = _tmp3 + _tmp4
+    _tmp6 = n1_z*w1
+    _tmp7 = n2_z*w2
+    _tmp8 = _tmp6 + _tmp7
+    _tmp9 = ((_tmp2)*(_tmp2)) + ((_tmp5)*(_tmp5)) + ((_tmp8)*(_tmp8))
+    _tmp10 = 1.0/(sqrt(_tmp9))
+    _tmp11 = _tmp10*_tmp2
+    _tmp12 = _tmp10*_tmp5
+    _tmp13 = _tmp10*_tmp8
+    _tmp14 = nd1_z*w1 + nd2_z*w2
+    _tmp15 = nd1_y*w1 + nd2_y*w2
+    _tmp16 = nd1_x*w1 + nd2_x*w2
+    _tmp17 = n1_x*n2_x
+    _tmp18 = n1_y*n2_y
+    _tmp19 = n1_z*n2_z
+    _tmp20 = _tmp17 + _tmp18 + _tmp19
+    _tmp21 = 1 - ((_tmp20)*(_tmp20))
+    _tmp22 = 1.0/(sqrt(_tmp21))
+    _tmp23 = _tmp22*nd2_x
+    _tmp24 = _tmp22*nd2_y
+    _tmp25 = _tmp22*nd2_z
+    _tmp26 = _tmp22*nd1_x
+    _tmp27 = _tmp22*nd1_y
+    _tmp28 = _tmp22*nd1_z
+    _tmp29 = n1_y - n2_y
+    _tmp30 = n1_x - n2_x
+    _tmp31 = ((_tmp29)*(_tmp29)) + ((_tmp30)*(_tmp30))
+    _tmp32 = 1.0/((_tmp31))
+    _tmp33 = _tmp32*nd1_x
+    _tmp34 = _tmp32*nd1_y
+    _tmp35 = _tmp32*nd2_x
+    _tmp36 = _tmp32*nd2_y
+    _tmp37 = ((s_p)*(s_p))
+    _tmp38 = k_p*s_p
+    _tmp39 = ((s_v)*(s_v))
+    _tmp40 = k_v*s_v
+    _tmp41 = g + pd2_z
+    _tmp42 = 1.0/((k_Vd))
+    _tmp43 = _tmp42*k_Vp
+    _tmp44 = 1.0/((k_Vp))
+    _tmp45 = beta*s_p*s_v
+    _tmp46 = 3*_tmp38
+    _tmp47 = 2*n1_x - 2*n2_x
+    _tmp48 = n1_x*n2_y
+    _tmp49 = n1_y*n2_x
+    _tmp50 = _tmp48 - _tmp49
+    _tmp51 = n1_x*n2_z
+    _tmp52 = -_tmp51 + n1_z*n2_x
+    _tmp53 = _tmp50*n2_y - _tmp52*n2_z
+    _tmp54 = n1_y*n2_z
+    _tmp55 = n1_z*n2_y
+    _tmp56 = _tmp54 - _tmp55
+    _tmp57 = -_tmp50*n2_x + _tmp56*n2_z
+    _tmp58 = _tmp52*n2_x - _tmp56*n2_y
+    _tmp59 = -_tmp22*_tmp53*n1_x - _tmp22*_tmp57*n1_y - _tmp22*_tmp58*n1_z
+    _tmp60 = -_tmp50*n1_x + _tmp56*n1_z
+    _tmp61 = _tmp2*_tmp50
+    _tmp62 = 1.0/((_tmp9))
+    _tmp63 = _tmp62*w1
+    _tmp64 = _tmp56*_tmp8
+    _tmp65 = _tmp52*n1_x - _tmp56*n1_y
+    _tmp66 = _tmp2*_tmp52
+    _tmp67 = _tmp50*n1_y - _tmp52*n1_z
+    _tmp68 = _tmp5*_tmp50
+    _tmp69 = _tmp60*(_tmp61*_tmp63 - _tmp63*_tmp64) + _tmp65*(_tmp5*_tmp56*_tmp62*w1 - _tmp63*_tmp66) + _tmp67*(_tmp52*_tmp62*_tmp8*w1 - _tmp63*_tmp68)
+    _tmp70 = -_tmp22*_tmp60*n2_y - _tmp22*_tmp65*n2_z - _tmp22*_tmp67*n2_x
+    _tmp71 = _tmp62*w2
+    _tmp72 = _tmp53*(_tmp52*_tmp62*_tmp8*w2 - _tmp68*_tmp71) + _tmp57*(_tmp61*_tmp71 - _tmp64*_tmp71) + _tmp58*(_tmp5*_tmp56*_tmp62*w2 - _tmp66*_tmp71)
+    _tmp73 = _tmp59*_tmp69 - _tmp70*_tmp72
+    _tmp74 = 1.0/((_tmp73))
+    _tmp75 = ((nd1_x)*(nd1_x)) + ((nd1_y)*(nd1_y)) + ((nd1_z)*(nd1_z))
+    _tmp76 = ((nd2_x)*(nd2_x)) + ((nd2_y)*(nd2_y)) + ((nd2_z)*(nd2_z))
+    _tmp77 = _tmp62*(2*_tmp11*_tmp16 + 2*_tmp12*_tmp15 + 2*_tmp13*_tmp14)
+    _tmp78 = _tmp10*(-_tmp3*_tmp75 - _tmp4*_tmp76) - _tmp15*_tmp77
+    _tmp79 = _tmp10*(-_tmp0*_tmp75 - _tmp1*_tmp76) - _tmp16*_tmp77
+    _tmp80 = _tmp11*_tmp78 - _tmp12*_tmp79
+    _tmp81 = _tmp10*(-_tmp6*_tmp75 - _tmp7*_tmp76) - _tmp14*_tmp77
+    _tmp82 = _tmp10*_tmp79*_tmp8 - _tmp11*_tmp81
+    _tmp83 = _tmp12*_tmp81 - _tmp13*_tmp78
+    _tmp84 = _tmp17*_tmp22
+    _tmp85 = _tmp18*_tmp22
+    _tmp86 = _tmp19*_tmp22
+    _tmp87 = _tmp20/((_tmp21)*sqrt(_tmp21))
+    _tmp88 = _tmp87*nd2_x
+    _tmp89 = _tmp87*nd2_y
+    _tmp90 = n1_z*n2_x
+    _tmp91 = _tmp87*nd2_z
+    _tmp92 = _tmp87*nd1_y
+    _tmp93 = n2_x*n2_y
+    _tmp94 = _tmp87*nd1_z
+    _tmp95 = _tmp94*n2_z
+    _tmp96 = _tmp87*nd1_x
+    _tmp97 = n1_x*n1_y
+    _tmp98 = _tmp91*n1_z
+    _tmp99 = _tmp30*_tmp32
+    _tmp100 = -_tmp29*_tmp32
+    _tmp101 = _tmp100*_tmp56 + _tmp52*_tmp99
+    _tmp102 = _tmp56*_tmp8 - _tmp61
+    _tmp103 = -_tmp52*_tmp8 + _tmp68
+    _tmp104 = -_tmp5*_tmp56 + _tmp66
+    _tmp105 = _tmp104*_tmp2
+    _tmp106 = _tmp103*_tmp8
+    _tmp107 = _tmp50*(-_tmp102*_tmp2*_tmp71 + _tmp103*_tmp5*_tmp62*w2) + _tmp52*(_tmp105*_tmp71 - _tmp106*_tmp71) + _tmp56*(_tmp102*_tmp62*_tmp8*w2 - _tmp104*_tmp5*_tmp71)
+    _tmp108 = _tmp50*(-_tmp102*_tmp2*_tmp63 + _tmp103*_tmp5*_tmp62*w1) + _tmp52*(_tmp105*_tmp63 - _tmp106*_tmp63) + _tmp56*(_tmp102*_tmp62*_tmp8*w1 - _tmp104*_tmp5*_tmp63)
+    _tmp109 = -_tmp101*_tmp107 - _tmp101*_tmp108
+    _tmp110 = 1.0/((_tmp109))
+    _tmp111 = 1.0/((_tmp31)*(_tmp31))
+    _tmp112 = -_tmp111*_tmp47
+    _tmp113 = -_tmp112*_tmp29
+    _tmp114 = _tmp112*_tmp30
+    _tmp115 = 2*n1_y - 2*n2_y
+    _tmp116 = -_tmp111*_tmp115
+    _tmp117 = -_tmp116*_tmp29
+    _tmp118 = _tmp116*_tmp30
+    _tmp119 = _tmp111*_tmp47
+    _tmp120 = -_tmp119*_tmp29
+    _tmp121 = _tmp119*_tmp30
+    _tmp122 = _tmp111*_tmp115
+    _tmp123 = -_tmp122*_tmp29
+    _tmp124 = _tmp122*_tmp30
+    _tmp125 = l1*m1
+    _tmp126 = l2*m2
+    xp_x = p_x
+    _tmp127 = -pd0_x + xp_x
+    _tmp128 = ((_tmp127)*(_tmp127))
+    _tmp129 = _tmp128 + _tmp37
+    _tmp130 = 1.0/(sqrt(_tmp129))
+    _tmp131 = _tmp130*_tmp38
+    _tmp132 = _tmp127*_tmp130*_tmp45
+    _tmp133 = 1.0/((_tmp129)*sqrt(_tmp129))
+    _tmp134 = _tmp128*_tmp133
+    _tmp135 = _tmp134*_tmp38
+    _tmp136 = -_tmp131 + _tmp135
+    xp_y = p_y
+    _tmp137 = -pd0_y + xp_y
+    _tmp138 = ((_tmp137)*(_tmp137))
+    _tmp139 = _tmp138 + _tmp37
+    _tmp140 = 1.0/(sqrt(_tmp139))
+    _tmp141 = _tmp140*_tmp38
+    _tmp142 = _tmp137*_tmp140*_tmp45
+    _tmp143 = 1.0/((_tmp139)*sqrt(_tmp139))
+    _tmp144 = _tmp138*_tmp143
+    _tmp145 = _tmp144*_tmp38
+    _tmp146 = -_tmp141 + _tmp145
+    xp_z = p_z
+    _tmp147 = -pd0_z + xp_z
+    _tmp148 = ((_tmp147)*(_tmp147))
+    _tmp149 = _tmp148 + _tmp37
+    _tmp150 = 1.0/(sqrt(_tmp149))
+    _tmp151 = _tmp150*_tmp38
+    _tmp152 = 1.0/((_tmp149)*sqrt(_tmp149))
+    _tmp153 = _tmp148*_tmp152
+    _tmp154 = _tmp153*_tmp38
+    _tmp155 = -_tmp151 + _tmp154
+    _tmp156 = _tmp147*_tmp150*_tmp45
+    xv_x = v_x
+    _tmp157 = pd1_x - xv_x
+    _tmp158 = ((_tmp157)*(_tmp157))
+    _tmp159 = _tmp158 + _tmp39
+    _tmp160 = 1.0/(sqrt(_tmp159))
+    _tmp161 = _tmp160*_tmp40
+    _tmp162 = -_tmp127*_tmp131 + _tmp157*_tmp161 + pd2_x
+    _tmp163 = 1.0/((_tmp159)*sqrt(_tmp159))
+    _tmp164 = -_tmp157*_tmp163
+    _tmp165 = _tmp157*_tmp164
+    _tmp166 = _tmp132*_tmp160 + _tmp132*_tmp165 - pd1_x + xv_x
+    _tmp167 = _tmp158*_tmp163*_tmp40
+    _tmp168 = -_tmp161 + _tmp167
+    _tmp169 = _tmp132*_tmp163
+    _tmp170 = 1.0/((_tmp159)*(_tmp159)*sqrt(_tmp159))
+    _tmp171 = _tmp158*_tmp46
+    xv_y = v_y
+    _tmp172 = pd1_y - xv_y
+    _tmp173 = ((_tmp172)*(_tmp172))
+    _tmp174 = _tmp173 + _tmp39
+    _tmp175 = 1.0/(sqrt(_tmp174))
+    _tmp176 = _tmp175*_tmp40
+    _tmp177 = -_tmp137*_tmp141 + _tmp172*_tmp176 + pd2_y
+    _tmp178 = 1.0/((_tmp174)*sqrt(_tmp174))
+    _tmp179 = -_tmp172*_tmp178
+    _tmp180 = _tmp172*_tmp179
+    _tmp181 = _tmp142*_tmp175 + _tmp142*_tmp180 - pd1_y + xv_y
+    _tmp182 = _tmp173*_tmp178*_tmp40
+    _tmp183 = -_tmp176 + _tmp182
+    _tmp184 = _tmp142*_tmp178
+    _tmp185 = 1.0/((_tmp174)*(_tmp174)*sqrt(_tmp174))
+    _tmp186 = _tmp173*_tmp46
+    xv_z = v_z
+    _tmp187 = pd1_z - xv_z
+    _tmp188 = ((_tmp187)*(_tmp187))
+    _tmp189 = _tmp188 + _tmp39
+    _tmp190 = 1.0/(sqrt(_tmp189))
+    _tmp191 = _tmp190*_tmp40
+    _tmp192 = -_tmp147*_tmp151 + _tmp187*_tmp191 + _tmp41
+    _tmp193 = ((_tmp162)*(_tmp162)) + ((_tmp177)*(_tmp177)) + ((_tmp192)*(_tmp192))
+    _tmp194 = sqrt(_tmp193)
+    _tmp195 = 1.0/((_tmp194))
+    _tmp196 = _tmp162*_tmp195
+    _tmp197 = _tmp177*_tmp195
+    _tmp198 = 1.0/((_tmp189)*sqrt(_tmp189))
+    _tmp199 = _tmp188*_tmp198*_tmp40
+    _tmp200 = -_tmp191 + _tmp199
+    _tmp201 = _tmp194*_tmp44
+    _tmp202 = 1.0/((_tmp193))
+    _tmp203 = _tmp162*_tmp202
+    _tmp204 = _tmp192*_tmp195
+    _tmp205 = -_tmp187*_tmp198
+    _tmp206 = _tmp187*_tmp205
+    _tmp207 = _tmp156*_tmp190 + _tmp156*_tmp206 - pd1_z + xv_z
+    _tmp208 = _tmp156*_tmp198
+    _tmp209 = 1.0/((_tmp189)*(_tmp189)*sqrt(_tmp189))
+    _tmp210 = _tmp188*_tmp46
+    xn_x = _tmp11
+    _tmp211 = _tmp162*xn_x
+    _tmp212 = k_a*xn_x
+    _tmp213 = -_tmp157*xn_x
+    xn_y = _tmp12
+    _tmp214 = _tmp177*xn_y
+    _tmp215 = _tmp166*xn_y - _tmp181*xn_x
+    _tmp216 = k_a*xn_y
+    _tmp217 = -_tmp172*xn_y
+    xn_z = _tmp13
+    _tmp218 = _tmp192*xn_z
+    _tmp219 = _tmp211 + _tmp214 + _tmp218
+    _tmp220 = -_tmp219*xn_x + pd2_x
+    _tmp221 = -_tmp136*_tmp157 - _tmp168*_tmp220 + pd3_x
+    _tmp222 = _tmp162*_tmp221
+    _tmp223 = -_tmp219*xn_y + pd2_y
+    _tmp224 = -_tmp146*_tmp172 - _tmp183*_tmp223 + pd3_y
+    _tmp225 = _tmp177*_tmp224
+    _tmp226 = -_tmp219*xn_z + _tmp41
+    _tmp227 = -_tmp155*_tmp187 - _tmp200*_tmp226 + pd3_z
+    _tmp228 = _tmp192*_tmp227
+    _tmp229 = _tmp222 + _tmp225 + _tmp228
+    _tmp230 = _tmp162*_tmp195*_tmp224 - _tmp197*_tmp221
+    _tmp231 = _tmp195*_tmp230 - _tmp196*_tmp216 + _tmp197*_tmp212 + _tmp201*_tmp215
+    _tmp232 = _tmp179*_tmp223
+    _tmp233 = _tmp142*_tmp232 - _tmp172*_tmp184*_tmp223 + 2*_tmp172*_tmp223*(((3.0/2.0))*_tmp142*((_tmp172)*(_tmp172))*_tmp185 - (1.0/2.0)*_tmp184) - _tmp172*(_tmp175 + _tmp180)*(_tmp140*beta*s_p*s_v - _tmp144*_tmp45) + _tmp219*xn_y - pd2_y
+    _tmp234 = _tmp164*_tmp220
+    _tmp235 = _tmp132*_tmp234 - _tmp157*_tmp169*_tmp220 + 2*_tmp157*_tmp220*(((3.0/2.0))*_tmp132*((_tmp157)*(_tmp157))*_tmp170 - (1.0/2.0)*_tmp169) - _tmp157*(_tmp160 + _tmp165)*(_tmp130*beta*s_p*s_v - _tmp134*_tmp45) + _tmp219*xn_x - pd2_x
+    _tmp236 = _tmp177*_tmp195*_tmp227 - _tmp204*_tmp224
+    _tmp237 = _tmp202*_tmp236
+    _tmp238 = -_tmp192*_tmp237 + _tmp203*_tmp230
+    _tmp239 = -_tmp162*_tmp195*_tmp227 + _tmp204*_tmp221
+    _tmp240 = _tmp177*_tmp202*_tmp230 - _tmp192*_tmp202*_tmp239
+    _tmp241 = (2*_tmp222 + 2*_tmp225 + 2*_tmp228)/((_tmp193)*sqrt(_tmp193))
+    _tmp242 = ((_tmp220)*(_tmp220))*_tmp40
+    _tmp243 = -_tmp187*xn_z
+    _tmp244 = -_tmp220*xn_x
+    _tmp245 = -_tmp223*xn_y
+    _tmp246 = -_tmp226*xn_z
+    _tmp247 = ((_tmp223)*(_tmp223))*_tmp40
+    _tmp248 = k_a*xn_z
+    _tmp249 = _tmp181*xn_z - _tmp207*xn_y
+    _tmp250 = _tmp195*_tmp236 - _tmp197*_tmp248 + _tmp201*_tmp249 + _tmp204*_tmp216
+    _tmp251 = -_tmp166*xn_z + _tmp207*xn_x
+    _tmp252 = _tmp195*_tmp239 + _tmp196*_tmp248 + _tmp201*_tmp251 - _tmp204*_tmp212
+    _tmp253 = _tmp231*xn_z + _tmp250*xn_x + _tmp252*xn_y
+    _tmp254 = _tmp205*_tmp226
+    _tmp255 = _tmp156*_tmp254 - _tmp187*_tmp208*_tmp226 + 2*_tmp187*_tmp226*(((3.0/2.0))*_tmp156*((_tmp187)*(_tmp187))*_tmp209 - (1.0/2.0)*_tmp208) - _tmp187*(_tmp190 + _tmp206)*(_tmp150*beta*s_p*s_v - _tmp153*_tmp45) + _tmp219*xn_z - g - pd2_z
+    _tmp256 = -_tmp177*_tmp237 + _tmp203*_tmp239
+    _tmp257 = ((_tmp226)*(_tmp226))*_tmp40
+    xw_x = _tmp10*(_tmp12*_tmp14 - _tmp13*_tmp15)
+    _tmp258 = k_a*xw_x
+    _tmp259 = _tmp196*_tmp258
+    _tmp260 = _tmp195*_tmp258
+    xw_y = _tmp10*(_tmp10*_tmp16*_tmp8 - _tmp11*_tmp14)
+    _tmp261 = k_a*xw_y
+    _tmp262 = _tmp197*_tmp261
+    _tmp263 = -xn_x*xw_y + xn_y*xw_x
+    _tmp264 = _tmp195*_tmp261
+    xw_z = _tmp10*(_tmp11*_tmp15 - _tmp12*_tmp16)
+    _tmp265 = k_a*xw_z
+    _tmp266 = _tmp195*_tmp265
+    _tmp267 = -xn_y*xw_z + xn_z*xw_y
+    _tmp268 = xn_x*xw_z - xn_z*xw_x
+    _tmp269 = -_tmp131*_tmp213 + _tmp135*_tmp213 - _tmp141*_tmp217 + _tmp145*_tmp217 - _tmp151*_tmp243 + _tmp154*_tmp243 - _tmp161*_tmp244 + _tmp162*_tmp267 + _tmp167*_tmp244 - _tmp176*_tmp245 + _tmp177*_tmp268 + _tmp182*_tmp245 - _tmp191*_tmp246 + _tmp192*_tmp263 + _tmp199*_tmp246 + pd3_x*xn_x + pd3_y*xn_y + pd3_z*xn_z
+    _tmp270 = _tmp195*(-((_tmp127)*(_tmp127)*(_tmp127))*_tmp171/((_tmp129)*(_tmp129)*sqrt(_tmp129)) + _tmp127*_tmp133*_tmp171 - _tmp136*_tmp220 + 3*((_tmp157)*(_tmp157)*(_tmp157))*_tmp170*_tmp242 + 2*_tmp164*_tmp242 + _tmp168*_tmp219*_tmp267 + _tmp168*_tmp269*xn_x - _tmp168*pd3_x + _tmp220*_tmp234*_tmp40 + pd4_x) - _tmp221*_tmp241
+    _tmp271 = _tmp195*(-((_tmp137)*(_tmp137)*(_tmp137))*_tmp186/((_tmp139)*(_tmp139)*sqrt(_tmp139)) + _tmp137*_tmp143*_tmp186 - _tmp146*_tmp223 + 3*((_tmp172)*(_tmp172)*(_tmp172))*_tmp185*_tmp247 + 2*_tmp179*_tmp247 + _tmp183*_tmp219*_tmp268 + _tmp183*_tmp269*xn_y - _tmp183*pd3_y + _tmp223*_tmp232*_tmp40 + pd4_y) - _tmp224*_tmp241
+    _tmp272 = -_tmp162*_tmp195*_tmp271 - _tmp177*_tmp195*_tmp42*k_Vp*xn_x - _tmp194*_tmp44*(_tmp166*_tmp268 - _tmp181*_tmp267 - _tmp233*xn_x + _tmp235*xn_y) - _tmp195*_tmp215*_tmp229*_tmp44 + _tmp196*_tmp43*xn_y + _tmp197*_tmp270 + _tmp211*_tmp266 - _tmp212*_tmp238 + _tmp214*_tmp266 - _tmp216*_tmp240 + _tmp250*_tmp253*xn_y - _tmp252*_tmp253*xn_x + k_d*(-_tmp231 + xw_z) + xn_z*(-_tmp259 - _tmp262)
+    _tmp273 = _tmp204*_tmp265
+    _tmp274 = _tmp195*(-((_tmp147)*(_tmp147)*(_tmp147))*_tmp210/((_tmp149)*(_tmp149)*sqrt(_tmp149)) + _tmp147*_tmp152*_tmp210 - _tmp155*_tmp226 + 3*((_tmp187)*(_tmp187)*(_tmp187))*_tmp209*_tmp257 + _tmp200*_tmp219*_tmp263 + _tmp200*_tmp269*xn_z - _tmp200*pd3_z + 2*_tmp205*_tmp257 + _tmp226*_tmp254*_tmp40 + pd4_z) - _tmp227*_tmp241
+    _tmp275 = -_tmp177*_tmp195*_tmp274 - _tmp192*_tmp195*_tmp42*k_Vp*xn_y - _tmp194*_tmp44*(_tmp181*_tmp263 - _tmp207*_tmp268 + _tmp233*xn_z - _tmp255*xn_y) - _tmp195*_tmp229*_tmp249*_tmp44 + _tmp197*_tmp43*xn_z + _tmp204*_tmp271 + _tmp214*_tmp260 + _tmp216*_tmp256 + _tmp218*_tmp260 - _tmp231*_tmp253*xn_y + _tmp238*_tmp248 + _tmp252*_tmp253*xn_z + k_d*(-_tmp250 + xw_x) + xn_x*(-_tmp262 - _tmp273)
+    _tmp276 = -_tmp162*_tmp195*_tmp42*k_Vp*xn_z - _tmp192*_tmp195*_tmp270 - _tmp194*_tmp44*(-_tmp166*_tmp263 + _tmp207*_tmp267 - _tmp235*xn_z + _tmp255*xn_x) - _tmp195*_tmp229*_tmp251*_tmp44 + _tmp196*_tmp274 + _tmp204*_tmp43*xn_x + _tmp211*_tmp264 - _tmp212*_tmp256 + _tmp218*_tmp264 + _tmp231*_tmp253*xn_x + _tmp240*_tmp248 - _tmp250*_tmp253*xn_z + k_d*(-_tmp252 + xw_y) + xn_y*(-_tmp259 - _tmp273)
+    _tmp277 = -_tmp272*xn_z - _tmp275*xn_x - _tmp276*xn_y
+    x_theta = arccos(_tmp20)
+    x_omega_theta = -_tmp23*n1_x - _tmp24*n1_y - _tmp25*n1_z - _tmp26*n2_x - _tmp27*n2_y - _tmp28*n2_z
+    x_omega_psi = -_tmp29*_tmp33 + _tmp29*_tmp35 + _tmp30*_tmp34 - _tmp30*_tmp36
+    nu_T = _tmp219
+    _tmp278 = _tmp10*m*nu_T
+    _tmp279 = m1*nu_T
+    _tmp280 = m2*nu_T
+    nu_tau_x = -_tmp275 - _tmp277*xn_x
+    nu_tau_y = -_tmp276 - _tmp277*xn_y
+    nu_tau_z = -_tmp272 - _tmp277*xn_z
+    _tmp281 = -_tmp50*_tmp80 + _tmp50*nu_tau_z - _tmp52*_tmp82 + _tmp52*nu_tau_y - _tmp56*_tmp83 + _tmp56*nu_tau_x
+    _tmp282 = -_tmp102*_tmp82 + _tmp102*nu_tau_y - _tmp103*_tmp83 + _tmp103*nu_tau_x - _tmp104*_tmp80 + _tmp104*nu_tau_z
+    nu_tau_theta = -k_omega_theta*x_omega_theta - k_theta*(-theta_star + x_theta)/(x_theta*(-x_theta + ((1.0/4.0))*pi))
+    _tmp283 = -_tmp75*_tmp84 - _tmp75*_tmp85 - _tmp75*_tmp86 - _tmp76*_tmp84 - _tmp76*_tmp85 - _tmp76*_tmp86 - nd1_x*(-_tmp17*_tmp88 - _tmp23 - _tmp49*_tmp89 - _tmp90*_tmp91 - _tmp92*_tmp93 - _tmp95*n2_x - _tmp96*((n2_x)*(n2_x))) - nd1_y*(-_tmp18*_tmp89 - _tmp24 - _tmp48*_tmp88 - _tmp55*_tmp91 - _tmp92*((n2_y)*(n2_y)) - _tmp93*_tmp96 - _tmp95*n2_y) - nd1_z*(-_tmp19*_tmp91 - _tmp25 - _tmp51*_tmp88 - _tmp54*_tmp89 - _tmp92*n2_y*n2_z - _tmp94*((n2_z)*(n2_z)) - _tmp96*n2_x*n2_z) - nd2_x*(-_tmp17*_tmp96 - _tmp26 - _tmp48*_tmp92 - _tmp51*_tmp94 - _tmp88*((n1_x)*(n1_x)) - _tmp89*_tmp97 - _tmp98*n1_x) - nd2_y*(-_tmp18*_tmp92 - _tmp27 - _tmp49*_tmp96 - _tmp54*_tmp94 - _tmp88*_tmp97 - _tmp89*((n1_y)*(n1_y)) - _tmp98*n1_y) - nd2_z*(-_tmp19*_tmp94 - _tmp28 - _tmp55*_tmp92 - _tmp88*n1_x*n1_z - _tmp89*n1_y*n1_z - _tmp90*_tmp96 - _tmp91*((n1_z)*(n1_z))) + nu_tau_theta
+    nu_tau_psi = -_tmp29*_tmp32*_tmp47*k_psi - k_omega_psi*x_omega_psi
+    ubar_gamma1 = _tmp74*(_tmp281*_tmp59 - _tmp283*_tmp72)
+    ubar_gamma2 = _tmp74*(-_tmp281*_tmp70 + _tmp283*_tmp69)
+    _tmp284 = _tmp100*_tmp75*n1_x + _tmp29*_tmp32*_tmp76*n2_x - _tmp30*_tmp32*_tmp76*n2_y + _tmp75*_tmp99*n1_y - nd1_x*(_tmp113*nd1_x - _tmp113*nd2_x + _tmp114*nd1_y - _tmp114*nd2_y + _tmp34 - _tmp36) - nd1_y*(_tmp117*nd1_x - _tmp117*nd2_x + _tmp118*nd1_y - _tmp118*nd2_y - _tmp33 + _tmp35) - nd2_x*(_tmp120*nd1_x - _tmp120*nd2_x + _tmp121*nd1_y - _tmp121*nd2_y - _tmp34 + _tmp36) - nd2_y*(_tmp123*nd1_x - _tmp123*nd2_x + _tmp124*nd1_y - _tmp124*nd2_y + _tmp33 - _tmp35) + nu_tau_psi - ubar_gamma1*(_tmp100*_tmp67 + _tmp60*_tmp99) - ubar_gamma2*(-_tmp100*_tmp53 - _tmp57*_tmp99)
+    ubar_beta1 = _tmp110*(-_tmp101*_tmp282 - _tmp107*_tmp284)
+    ubar_beta2 = _tmp110*(-_tmp101*_tmp282 + _tmp108*_tmp284)
+
+    # Output terms
+    _u = empty(_batch + (6,))
+    _u[..., 0] = _tmp0*_tmp278 + _tmp11*_tmp279 + _tmp125*(_tmp56*ubar_beta1 + _tmp67*ubar_gamma1 - _tmp75*n1_x)
+    _u[..., 1] = _tmp12*_tmp279 + _tmp125*(_tmp52*ubar_beta1 + _tmp60*ubar_gamma1 - _tmp75*n1_y) + _tmp278*_tmp3
+    _u[..., 2] = _tmp125*(_tmp50*ubar_beta1 + _tmp65*ubar_gamma1 - _tmp75*n1_z) + _tmp13*_tmp279 + _tmp278*_tmp6
+    _u[..., 3] = _tmp1*_tmp278 + _tmp11*_tmp280 + _tmp126*(_tmp53*ubar_gamma2 + _tmp56*ubar_beta2 - _tmp76*n2_x)
+    _u[..., 4] = _tmp12*_tmp280 + _tmp126*(_tmp52*ubar_beta2 + _tmp57*ubar_gamma2 - _tmp76*n2_y) + _tmp278*_tmp4
+    _u[..., 5] = _tmp126*(_tmp50*ubar_beta2 + _tmp58*ubar_gamma2 - _tmp76*n2_z) + _tmp13*_tmp280 + _tmp278*_tmp7
+    _rank_margin = empty(_batch + (2,))
+    _rank_margin[..., 0] = ((_tmp73)*(_tmp73))/((((_tmp59)*(_tmp59)) + ((_tmp70)*(_tmp70)))*(((_tmp69)*(_tmp69)) + ((_tmp72)*(_tmp72))))
+    _rank_margin[..., 1] = ((1.0/2.0))*((_tmp109)*(_tmp109))/(((_tmp101)*(_tmp101))*(((_tmp107)*(_tmp107)) + ((_tmp108)*(_tmp108))))
+    return _u, _rank_margin
+
+
 def closed_loop_input(z, jets, P, gains):
     """Closed-loop input u_cl(t, z) = ubar(z, nu_cl(t, g(z))).
 
@@ -8046,9 +8520,9 @@ def _input_transform(z, nu, P):
 
 
 def _closed_loop_input(z, jets, P, gains):
-    """u_cl(t, z) = ubar(z, nu_cl(t, g(z))) (SPEC §7)."""
-    x = state_transform(z, P)
-    return _input_transform(z, nu_cl(x, jets, P, gains), P)
+    """u_cl(t, z) = ubar(z, nu_cl(t, g(z))) (SPEC §7), the three in one generated closed form."""
+    u, margin = closed_loop_input_closed_form(z, jets, P, gains)
+    return u, _rank_checked(z, margin, u)
 
 
 def _closed_loop_input_rate(z, zdot, jets, P, gains):

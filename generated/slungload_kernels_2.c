@@ -8,8 +8,9 @@
  * One of 5 C files (slungload_runtime.c, slungload_kernels_1.c, slungload_kernels_2.c, slungload_kernels_3.c, slungload_kernels_4.c): compile them all, e.g.
  *   cc -std=c99 -O2 -Igenerated -c generated/slungload_*.c
  * See slungload_kernels.h for the layout of every argument.
- * This part: vector_field_jacobian, psi_flow, R_affine, input_transform_closed_form, state_transform,
- *   nu_bar_rate, hybrid_tensions.
+ * This part: vector_field_jacobian, vector_field_affine, input_transform, thrust_propelled_terms,
+ *   backstepping_terms, closed_loop_input, state_transform_rate, R_affine_rate,
+ *   closed_loop_input_rate, attitude_input, forced_tensions.
  */
 #include "slungload_kernels.h"
 
@@ -953,9 +954,9 @@ long slungload_vector_field_jacobian_batch_checked(long n, const double *z, long
     return 0;
 }
 
-int slungload_psi_flow(const double *z, const double *P, double *psi, double *psi1, double *A_psi, double *B_psi)
+int slungload_vector_field_affine(const double *z, const double *P, double *A, double *B)
 {
-    /* Total ops: 284 */
+    /* Total ops: 211 */
 
     /* Input arrays */
     const double p_x = z[0];
@@ -981,8 +982,9 @@ int slungload_psi_flow(const double *z, const double *P, double *psi, double *ps
     const double m2 = P[2];
     const double l1 = P[3];
     const double l2 = P[4];
+    const double g = P[7];
 
-    /* Intermediate terms (82) */
+    /* Intermediate terms (74) */
     const double inv_l1 = 1.0/((l1));
     const double inv_l2 = 1.0/((l2));
     const double inv_m1 = 1.0/((m1));
@@ -995,94 +997,203 @@ int slungload_psi_flow(const double *z, const double *P, double *psi, double *ps
     const double n2_x = inv_l2*(p2_x - p_x);
     const double n2_y = inv_l2*(p2_y - p_y);
     const double n2_z = inv_l2*(p2_z - p_z);
-    const double nd1_x = inv_l1*(v1_x - v_x);
-    const double nd1_y = inv_l1*(v1_y - v_y);
-    const double nd2_x = inv_l2*(v2_x - v_x);
-    const double nd2_y = inv_l2*(v2_y - v_y);
-    const double _tmp0 = n1_y - n2_y;
-    const double _tmp1 = n1_x - n2_x;
-    const double _tmp2 = 2*_tmp1;
-    const double _tmp3 = ((_tmp1)*(_tmp1));
-    const double _tmp4 = ((_tmp0)*(_tmp0));
-    const double _tmp5 = 1.0/((_tmp3 + _tmp4));
-    const double _tmp6 = _tmp0*nd1_x;
-    const double _tmp7 = _tmp1*nd2_y;
-    const double _tmp8 = 2*_tmp5;
-    const double _tmp9 = _tmp3*_tmp8;
-    const double _tmp10 = _tmp2*_tmp5;
-    const double _tmp11 = -_tmp0*_tmp10*nd2_x + _tmp10*_tmp6 - _tmp9*nd1_y + _tmp9*nd2_y + nd1_y - nd2_y;
-    const double _tmp12 = _tmp4*_tmp8;
-    const double _tmp13 = _tmp0*_tmp8;
-    const double _tmp14 = -_tmp1*_tmp13*nd1_y + _tmp12*nd1_x - _tmp12*nd2_x + _tmp13*_tmp7 - nd1_x + nd2_x;
-    const double _tmp15 = k1 + 1;
-    const double _tmp16 = k2 + 1;
-    const double _tmp17 = n1_x*n2_x;
-    const double _tmp18 = n1_y*n2_y;
-    const double _tmp19 = _tmp17 + _tmp18 + n1_z*n2_z;
-    const double _tmp20 = 1.0/((_tmp15*_tmp16 - ((_tmp19)*(_tmp19))));
-    const double _tmp21 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
-    const double _tmp22 = inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z)));
-    const double _tmp23 = _tmp16*_tmp21 - _tmp19*_tmp22;
-    const double _tmp24 = _tmp23*n1_x;
-    const double _tmp25 = -_tmp15*_tmp22 + _tmp19*_tmp21;
-    const double _tmp26 = _tmp25*n2_x;
-    const double _tmp27 = 1.0/((l1));
-    const double _tmp28 = _tmp0*_tmp27;
-    const double _tmp29 = _tmp23*n1_y;
-    const double _tmp30 = _tmp25*n2_y;
-    const double _tmp31 = _tmp1*_tmp27;
-    const double _tmp32 = 1.0/((l2));
-    const double _tmp33 = _tmp1*_tmp32;
-    const double _tmp34 = _tmp0*_tmp32;
-    const double _tmp35 = _tmp16*n1_y;
-    const double _tmp36 = _tmp19*n2_y;
-    const double _tmp37 = _tmp31*(_tmp35*k1 + _tmp35 - _tmp36);
-    const double _tmp38 = _tmp20*n1_x;
-    const double _tmp39 = _tmp33*(-_tmp35 + _tmp36*k2 + _tmp36);
-    const double _tmp40 = _tmp16*n1_x;
-    const double _tmp41 = _tmp19*n2_x;
-    const double _tmp42 = -_tmp40 + _tmp41*k2 + _tmp41;
-    const double _tmp43 = _tmp16*_tmp20;
-    const double _tmp44 = _tmp43*((n1_x)*(n1_x));
-    const double _tmp45 = _tmp19*_tmp20;
-    const double _tmp46 = -_tmp17*_tmp45 - 1;
-    const double _tmp47 = _tmp5*inv_m1;
-    const double _tmp48 = _tmp40*k1 + _tmp40 - _tmp41;
-    const double _tmp49 = _tmp43*((n1_y)*(n1_y));
-    const double _tmp50 = -_tmp18*_tmp45 - 1;
-    const double _tmp51 = _tmp15*n2_y;
-    const double _tmp52 = _tmp19*n1_y;
-    const double _tmp53 = _tmp33*(_tmp51*k2 + _tmp51 - _tmp52);
-    const double _tmp54 = _tmp20*n2_x;
-    const double _tmp55 = -_tmp51 + _tmp52*k1 + _tmp52;
-    const double _tmp56 = _tmp31*_tmp55;
-    const double _tmp57 = _tmp15*n2_x;
-    const double _tmp58 = _tmp19*n1_x;
-    const double _tmp59 = _tmp28*(-_tmp57 + _tmp58*k1 + _tmp58);
-    const double _tmp60 = _tmp15*_tmp20;
-    const double _tmp61 = _tmp60*((n2_x)*(n2_x));
-    const double _tmp62 = _tmp5*inv_m2;
-    const double _tmp63 = _tmp34*(_tmp57*k2 + _tmp57 - _tmp58);
-    const double _tmp64 = _tmp20*n2_y;
-    const double _tmp65 = _tmp60*((n2_y)*(n2_y));
+    const double _tmp0 = k1 + 1;
+    const double _tmp1 = k2 + 1;
+    const double _tmp2 = n1_x*n2_x;
+    const double _tmp3 = n1_y*n2_y;
+    const double _tmp4 = n1_z*n2_z;
+    const double _tmp5 = _tmp2 + _tmp3 + _tmp4;
+    const double _tmp6 = 1.0/((_tmp0*_tmp1 - ((_tmp5)*(_tmp5))));
+    const double _tmp7 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
+    const double _tmp8 = inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z)));
+    const double _tmp9 = _tmp1*_tmp7 - _tmp5*_tmp8;
+    const double _tmp10 = _tmp9*n1_x;
+    const double _tmp11 = -_tmp0*_tmp8 + _tmp5*_tmp7;
+    const double _tmp12 = _tmp11*n2_x;
+    const double _tmp13 = _tmp9*n1_y;
+    const double _tmp14 = _tmp11*n2_y;
+    const double _tmp15 = _tmp6*n2_z;
+    const double _tmp16 = _tmp6*k1;
+    const double _tmp17 = _tmp6*n1_z;
+    const double _tmp18 = _tmp6*k2;
+    const double _tmp19 = _tmp1*n1_x;
+    const double _tmp20 = _tmp5*n2_x;
+    const double _tmp21 = inv_m1*(_tmp19 - _tmp20);
+    const double _tmp22 = _tmp21*_tmp6;
+    const double _tmp23 = _tmp5*n1_x;
+    const double _tmp24 = inv_m2*(_tmp0*n2_x - _tmp23);
+    const double _tmp25 = _tmp24*_tmp6;
+    const double _tmp26 = _tmp1*n1_y;
+    const double _tmp27 = _tmp5*n2_y;
+    const double _tmp28 = inv_m1*(_tmp26 - _tmp27);
+    const double _tmp29 = _tmp28*_tmp6;
+    const double _tmp30 = _tmp5*n1_y;
+    const double _tmp31 = inv_m2*(_tmp0*n2_y - _tmp30);
+    const double _tmp32 = _tmp31*_tmp6;
+    const double _tmp33 = inv_m1*(_tmp1*n1_z - _tmp5*n2_z);
+    const double _tmp34 = _tmp33*_tmp6;
+    const double _tmp35 = inv_m2*(_tmp0*n2_z - _tmp5*n1_z);
+    const double _tmp36 = _tmp35*_tmp6;
+    const double _tmp37 = _tmp1*_tmp16;
+    const double _tmp38 = _tmp19*inv_m1;
+    const double _tmp39 = _tmp16*n1_y;
+    const double _tmp40 = -_tmp38*_tmp39;
+    const double _tmp41 = _tmp17*k1;
+    const double _tmp42 = -_tmp38*_tmp41;
+    const double _tmp43 = _tmp16*inv_m2;
+    const double _tmp44 = _tmp2*_tmp5;
+    const double _tmp45 = _tmp23*n2_y;
+    const double _tmp46 = _tmp15*inv_m2;
+    const double _tmp47 = _tmp46*k1;
+    const double _tmp48 = -_tmp26*_tmp41*inv_m1;
+    const double _tmp49 = _tmp20*inv_m2;
+    const double _tmp50 = _tmp43*_tmp5;
+    const double _tmp51 = _tmp18*inv_m1;
+    const double _tmp52 = inv_m1*k2;
+    const double _tmp53 = _tmp17*_tmp52;
+    const double _tmp54 = _tmp0*_tmp18;
+    const double _tmp55 = _tmp0*n2_x;
+    const double _tmp56 = -_tmp18*_tmp55*inv_m2*n2_y;
+    const double _tmp57 = _tmp46*k2;
+    const double _tmp58 = -_tmp55*_tmp57;
+    const double _tmp59 = _tmp5*_tmp51;
+    const double _tmp60 = -_tmp0*_tmp57*n2_y;
+    const double _tmp61 = _tmp15*_tmp52;
 
     /* Output terms */
-    psi[0] = ((1.0/2.0))*atan2(_tmp0*_tmp2, _tmp3 - _tmp4);
-    psi1[0] = _tmp5*(_tmp0*nd2_x + _tmp1*nd1_y - _tmp6 - _tmp7);
-    A_psi[0] = _tmp5*(_tmp11*nd1_x - _tmp11*nd2_x + _tmp14*nd1_y - _tmp14*nd2_y + _tmp20*_tmp28*(_tmp24*k1 + _tmp24 - _tmp26) - _tmp20*_tmp31*(_tmp29*k1 + _tmp29 - _tmp30) + _tmp20*_tmp33*(_tmp23*n1_y - _tmp30*k2 - _tmp30) - _tmp20*_tmp34*(_tmp23*n1_x - _tmp26*k2 - _tmp26));
-    B_psi[0] = _tmp47*(_tmp0*_tmp20*_tmp32*_tmp42*n1_x + _tmp0*_tmp27*(_tmp44*k1 + _tmp44 + _tmp46) - _tmp37*_tmp38 - _tmp38*_tmp39);
-    B_psi[1] = _tmp47*(_tmp0*_tmp20*_tmp27*_tmp48*n1_y + _tmp0*_tmp20*_tmp32*_tmp42*n1_y - _tmp20*_tmp39*n1_y - _tmp31*(_tmp49*k1 + _tmp49 + _tmp50));
-    B_psi[2] = _tmp20*_tmp47*n1_z*(_tmp0*_tmp27*_tmp48 + _tmp0*_tmp32*_tmp42 - _tmp37 - _tmp39);
-    B_psi[3] = _tmp62*(-_tmp34*(_tmp46 + _tmp61*k2 + _tmp61) + _tmp53*_tmp54 + _tmp54*_tmp56 - _tmp54*_tmp59);
-    B_psi[4] = _tmp62*(_tmp1*_tmp20*_tmp27*_tmp55*n2_y + _tmp1*_tmp32*(_tmp50 + _tmp65*k2 + _tmp65) - _tmp59*_tmp64 - _tmp63*_tmp64);
-    B_psi[5] = _tmp20*_tmp62*n2_z*(_tmp53 + _tmp56 - _tmp59 - _tmp63);
+    A[0] = v_x;
+    A[1] = v_y;
+    A[2] = v_z;
+    A[3] = v1_x;
+    A[4] = v1_y;
+    A[5] = v1_z;
+    A[6] = v2_x;
+    A[7] = v2_y;
+    A[8] = v2_z;
+    A[9] = _tmp6*(_tmp10 - _tmp12);
+    A[10] = _tmp6*(_tmp13 - _tmp14);
+    A[11] = -_tmp11*_tmp15 + _tmp6*_tmp9*n1_z - g;
+    A[12] = -_tmp10*_tmp16;
+    A[13] = -_tmp13*_tmp16;
+    A[14] = -_tmp17*_tmp9*k1 - g;
+    A[15] = _tmp12*_tmp18;
+    A[16] = _tmp14*_tmp18;
+    A[17] = _tmp11*_tmp6*k2*n2_z - g;
+    B[0] = 0;
+    B[1] = 0;
+    B[2] = 0;
+    B[3] = 0;
+    B[4] = 0;
+    B[5] = 0;
+    B[6] = 0;
+    B[7] = 0;
+    B[8] = 0;
+    B[9] = 0;
+    B[10] = 0;
+    B[11] = 0;
+    B[12] = 0;
+    B[13] = 0;
+    B[14] = 0;
+    B[15] = 0;
+    B[16] = 0;
+    B[17] = 0;
+    B[18] = 0;
+    B[19] = 0;
+    B[20] = 0;
+    B[21] = 0;
+    B[22] = 0;
+    B[23] = 0;
+    B[24] = 0;
+    B[25] = 0;
+    B[26] = 0;
+    B[27] = 0;
+    B[28] = 0;
+    B[29] = 0;
+    B[30] = 0;
+    B[31] = 0;
+    B[32] = 0;
+    B[33] = 0;
+    B[34] = 0;
+    B[35] = 0;
+    B[36] = 0;
+    B[37] = 0;
+    B[38] = 0;
+    B[39] = 0;
+    B[40] = 0;
+    B[41] = 0;
+    B[42] = 0;
+    B[43] = 0;
+    B[44] = 0;
+    B[45] = 0;
+    B[46] = 0;
+    B[47] = 0;
+    B[48] = 0;
+    B[49] = 0;
+    B[50] = 0;
+    B[51] = 0;
+    B[52] = 0;
+    B[53] = 0;
+    B[54] = _tmp22*n1_x;
+    B[55] = _tmp22*n1_y;
+    B[56] = _tmp17*_tmp21;
+    B[57] = _tmp25*n2_x;
+    B[58] = _tmp25*n2_y;
+    B[59] = _tmp15*_tmp24;
+    B[60] = _tmp29*n1_x;
+    B[61] = _tmp29*n1_y;
+    B[62] = _tmp17*_tmp28;
+    B[63] = _tmp32*n2_x;
+    B[64] = _tmp32*n2_y;
+    B[65] = _tmp15*_tmp31;
+    B[66] = _tmp34*n1_x;
+    B[67] = _tmp34*n1_y;
+    B[68] = _tmp17*_tmp33;
+    B[69] = _tmp36*n2_x;
+    B[70] = _tmp36*n2_y;
+    B[71] = _tmp15*_tmp35;
+    B[72] = inv_m1*(-_tmp37*((n1_x)*(n1_x)) + 1);
+    B[73] = _tmp40;
+    B[74] = _tmp42;
+    B[75] = _tmp43*_tmp44;
+    B[76] = _tmp43*_tmp45;
+    B[77] = _tmp23*_tmp47;
+    B[78] = _tmp40;
+    B[79] = inv_m1*(-_tmp37*((n1_y)*(n1_y)) + 1);
+    B[80] = _tmp48;
+    B[81] = _tmp39*_tmp49;
+    B[82] = _tmp3*_tmp50;
+    B[83] = _tmp30*_tmp47;
+    B[84] = _tmp42;
+    B[85] = _tmp48;
+    B[86] = inv_m1*(-_tmp37*((n1_z)*(n1_z)) + 1);
+    B[87] = _tmp41*_tmp49;
+    B[88] = _tmp27*_tmp41*inv_m2;
+    B[89] = _tmp4*_tmp50;
+    B[90] = _tmp44*_tmp51;
+    B[91] = _tmp20*_tmp51*n1_y;
+    B[92] = _tmp20*_tmp53;
+    B[93] = inv_m2*(-_tmp54*((n2_x)*(n2_x)) + 1);
+    B[94] = _tmp56;
+    B[95] = _tmp58;
+    B[96] = _tmp45*_tmp51;
+    B[97] = _tmp3*_tmp59;
+    B[98] = _tmp27*_tmp53;
+    B[99] = _tmp56;
+    B[100] = inv_m2*(-_tmp54*((n2_y)*(n2_y)) + 1);
+    B[101] = _tmp60;
+    B[102] = _tmp23*_tmp61;
+    B[103] = _tmp30*_tmp61;
+    B[104] = _tmp4*_tmp59;
+    B[105] = _tmp58;
+    B[106] = _tmp60;
+    B[107] = inv_m2*(-_tmp54*((n2_z)*(n2_z)) + 1);
     return SLUNGLOAD_OK;
 }
 #if SLUNGLOAD_LANES_AVX
 
-/* slungload_psi_flow at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+/* slungload_vector_field_affine at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
  * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET int slungload_psi_flow_lanes(const double *z, long z_stride, const double *P, long P_stride, double *psi, double *psi1, double *A_psi, double *B_psi)
+SLUNGLOAD_LANES_TARGET int slungload_vector_field_affine_lanes(const double *z, long z_stride, const double *P, long P_stride, double *A, double *B)
 {
     slungload_v4d out;
     const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
@@ -1108,6 +1219,7 @@ SLUNGLOAD_LANES_TARGET int slungload_psi_flow_lanes(const double *z, long z_stri
     const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
     const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
     const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
+    const slungload_v4d g = {P[7], P[P_stride + 7], P[2 * P_stride + 7], P[3 * P_stride + 7]};
     const slungload_v4d inv_l1 = 1.0/((l1));
     const slungload_v4d inv_l2 = 1.0/((l2));
     const slungload_v4d inv_m1 = 1.0/((m1));
@@ -1120,138 +1232,363 @@ SLUNGLOAD_LANES_TARGET int slungload_psi_flow_lanes(const double *z, long z_stri
     const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
     const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
     const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
-    const slungload_v4d nd1_x = inv_l1*(v1_x - v_x);
-    const slungload_v4d nd1_y = inv_l1*(v1_y - v_y);
-    const slungload_v4d nd2_x = inv_l2*(v2_x - v_x);
-    const slungload_v4d nd2_y = inv_l2*(v2_y - v_y);
-    const slungload_v4d _tmp0 = n1_y - n2_y;
-    const slungload_v4d _tmp1 = n1_x - n2_x;
-    const slungload_v4d _tmp2 = 2*_tmp1;
-    const slungload_v4d _tmp3 = ((_tmp1)*(_tmp1));
-    const slungload_v4d _tmp4 = ((_tmp0)*(_tmp0));
-    const slungload_v4d _tmp5 = 1.0/((_tmp3 + _tmp4));
-    const slungload_v4d _tmp6 = _tmp0*nd1_x;
-    const slungload_v4d _tmp7 = _tmp1*nd2_y;
-    const slungload_v4d _tmp8 = 2*_tmp5;
-    const slungload_v4d _tmp9 = _tmp3*_tmp8;
-    const slungload_v4d _tmp10 = _tmp2*_tmp5;
-    const slungload_v4d _tmp11 = -_tmp0*_tmp10*nd2_x + _tmp10*_tmp6 - _tmp9*nd1_y + _tmp9*nd2_y + nd1_y - nd2_y;
-    const slungload_v4d _tmp12 = _tmp4*_tmp8;
-    const slungload_v4d _tmp13 = _tmp0*_tmp8;
-    const slungload_v4d _tmp14 = -_tmp1*_tmp13*nd1_y + _tmp12*nd1_x - _tmp12*nd2_x + _tmp13*_tmp7 - nd1_x + nd2_x;
-    const slungload_v4d _tmp15 = k1 + 1;
-    const slungload_v4d _tmp16 = k2 + 1;
-    const slungload_v4d _tmp17 = n1_x*n2_x;
-    const slungload_v4d _tmp18 = n1_y*n2_y;
-    const slungload_v4d _tmp19 = _tmp17 + _tmp18 + n1_z*n2_z;
-    const slungload_v4d _tmp20 = 1.0/((_tmp15*_tmp16 - ((_tmp19)*(_tmp19))));
-    const slungload_v4d _tmp21 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
-    const slungload_v4d _tmp22 = inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z)));
-    const slungload_v4d _tmp23 = _tmp16*_tmp21 - _tmp19*_tmp22;
-    const slungload_v4d _tmp24 = _tmp23*n1_x;
-    const slungload_v4d _tmp25 = -_tmp15*_tmp22 + _tmp19*_tmp21;
-    const slungload_v4d _tmp26 = _tmp25*n2_x;
-    const slungload_v4d _tmp27 = 1.0/((l1));
-    const slungload_v4d _tmp28 = _tmp0*_tmp27;
-    const slungload_v4d _tmp29 = _tmp23*n1_y;
-    const slungload_v4d _tmp30 = _tmp25*n2_y;
-    const slungload_v4d _tmp31 = _tmp1*_tmp27;
-    const slungload_v4d _tmp32 = 1.0/((l2));
-    const slungload_v4d _tmp33 = _tmp1*_tmp32;
-    const slungload_v4d _tmp34 = _tmp0*_tmp32;
-    const slungload_v4d _tmp35 = _tmp16*n1_y;
-    const slungload_v4d _tmp36 = _tmp19*n2_y;
-    const slungload_v4d _tmp37 = _tmp31*(_tmp35*k1 + _tmp35 - _tmp36);
-    const slungload_v4d _tmp38 = _tmp20*n1_x;
-    const slungload_v4d _tmp39 = _tmp33*(-_tmp35 + _tmp36*k2 + _tmp36);
-    const slungload_v4d _tmp40 = _tmp16*n1_x;
-    const slungload_v4d _tmp41 = _tmp19*n2_x;
-    const slungload_v4d _tmp42 = -_tmp40 + _tmp41*k2 + _tmp41;
-    const slungload_v4d _tmp43 = _tmp16*_tmp20;
-    const slungload_v4d _tmp44 = _tmp43*((n1_x)*(n1_x));
-    const slungload_v4d _tmp45 = _tmp19*_tmp20;
-    const slungload_v4d _tmp46 = -_tmp17*_tmp45 - 1;
-    const slungload_v4d _tmp47 = _tmp5*inv_m1;
-    const slungload_v4d _tmp48 = _tmp40*k1 + _tmp40 - _tmp41;
-    const slungload_v4d _tmp49 = _tmp43*((n1_y)*(n1_y));
-    const slungload_v4d _tmp50 = -_tmp18*_tmp45 - 1;
-    const slungload_v4d _tmp51 = _tmp15*n2_y;
-    const slungload_v4d _tmp52 = _tmp19*n1_y;
-    const slungload_v4d _tmp53 = _tmp33*(_tmp51*k2 + _tmp51 - _tmp52);
-    const slungload_v4d _tmp54 = _tmp20*n2_x;
-    const slungload_v4d _tmp55 = -_tmp51 + _tmp52*k1 + _tmp52;
-    const slungload_v4d _tmp56 = _tmp31*_tmp55;
-    const slungload_v4d _tmp57 = _tmp15*n2_x;
-    const slungload_v4d _tmp58 = _tmp19*n1_x;
-    const slungload_v4d _tmp59 = _tmp28*(-_tmp57 + _tmp58*k1 + _tmp58);
-    const slungload_v4d _tmp60 = _tmp15*_tmp20;
-    const slungload_v4d _tmp61 = _tmp60*((n2_x)*(n2_x));
-    const slungload_v4d _tmp62 = _tmp5*inv_m2;
-    const slungload_v4d _tmp63 = _tmp34*(_tmp57*k2 + _tmp57 - _tmp58);
-    const slungload_v4d _tmp64 = _tmp20*n2_y;
-    const slungload_v4d _tmp65 = _tmp60*((n2_y)*(n2_y));
-    out = ((1.0/2.0))*slungload_v_atan2(_tmp0*_tmp2, _tmp3 - _tmp4);
-    psi[0] = out[0], psi[1 + 0] = out[1], psi[2 + 0] = out[2], psi[3 + 0] = out[3];
-    out = _tmp5*(_tmp0*nd2_x + _tmp1*nd1_y - _tmp6 - _tmp7);
-    psi1[0] = out[0], psi1[1 + 0] = out[1], psi1[2 + 0] = out[2], psi1[3 + 0] = out[3];
-    out = _tmp5*(_tmp11*nd1_x - _tmp11*nd2_x + _tmp14*nd1_y - _tmp14*nd2_y + _tmp20*_tmp28*(_tmp24*k1 + _tmp24 - _tmp26) - _tmp20*_tmp31*(_tmp29*k1 + _tmp29 - _tmp30) + _tmp20*_tmp33*(_tmp23*n1_y - _tmp30*k2 - _tmp30) - _tmp20*_tmp34*(_tmp23*n1_x - _tmp26*k2 - _tmp26));
-    A_psi[0] = out[0], A_psi[1 + 0] = out[1], A_psi[2 + 0] = out[2], A_psi[3 + 0] = out[3];
-    out = _tmp47*(_tmp0*_tmp20*_tmp32*_tmp42*n1_x + _tmp0*_tmp27*(_tmp44*k1 + _tmp44 + _tmp46) - _tmp37*_tmp38 - _tmp38*_tmp39);
-    B_psi[0] = out[0], B_psi[6 + 0] = out[1], B_psi[12 + 0] = out[2], B_psi[18 + 0] = out[3];
-    out = _tmp47*(_tmp0*_tmp20*_tmp27*_tmp48*n1_y + _tmp0*_tmp20*_tmp32*_tmp42*n1_y - _tmp20*_tmp39*n1_y - _tmp31*(_tmp49*k1 + _tmp49 + _tmp50));
-    B_psi[1] = out[0], B_psi[6 + 1] = out[1], B_psi[12 + 1] = out[2], B_psi[18 + 1] = out[3];
-    out = _tmp20*_tmp47*n1_z*(_tmp0*_tmp27*_tmp48 + _tmp0*_tmp32*_tmp42 - _tmp37 - _tmp39);
-    B_psi[2] = out[0], B_psi[6 + 2] = out[1], B_psi[12 + 2] = out[2], B_psi[18 + 2] = out[3];
-    out = _tmp62*(-_tmp34*(_tmp46 + _tmp61*k2 + _tmp61) + _tmp53*_tmp54 + _tmp54*_tmp56 - _tmp54*_tmp59);
-    B_psi[3] = out[0], B_psi[6 + 3] = out[1], B_psi[12 + 3] = out[2], B_psi[18 + 3] = out[3];
-    out = _tmp62*(_tmp1*_tmp20*_tmp27*_tmp55*n2_y + _tmp1*_tmp32*(_tmp50 + _tmp65*k2 + _tmp65) - _tmp59*_tmp64 - _tmp63*_tmp64);
-    B_psi[4] = out[0], B_psi[6 + 4] = out[1], B_psi[12 + 4] = out[2], B_psi[18 + 4] = out[3];
-    out = _tmp20*_tmp62*n2_z*(_tmp53 + _tmp56 - _tmp59 - _tmp63);
-    B_psi[5] = out[0], B_psi[6 + 5] = out[1], B_psi[12 + 5] = out[2], B_psi[18 + 5] = out[3];
+    const slungload_v4d _tmp0 = k1 + 1;
+    const slungload_v4d _tmp1 = k2 + 1;
+    const slungload_v4d _tmp2 = n1_x*n2_x;
+    const slungload_v4d _tmp3 = n1_y*n2_y;
+    const slungload_v4d _tmp4 = n1_z*n2_z;
+    const slungload_v4d _tmp5 = _tmp2 + _tmp3 + _tmp4;
+    const slungload_v4d _tmp6 = 1.0/((_tmp0*_tmp1 - ((_tmp5)*(_tmp5))));
+    const slungload_v4d _tmp7 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
+    const slungload_v4d _tmp8 = inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z)));
+    const slungload_v4d _tmp9 = _tmp1*_tmp7 - _tmp5*_tmp8;
+    const slungload_v4d _tmp10 = _tmp9*n1_x;
+    const slungload_v4d _tmp11 = -_tmp0*_tmp8 + _tmp5*_tmp7;
+    const slungload_v4d _tmp12 = _tmp11*n2_x;
+    const slungload_v4d _tmp13 = _tmp9*n1_y;
+    const slungload_v4d _tmp14 = _tmp11*n2_y;
+    const slungload_v4d _tmp15 = _tmp6*n2_z;
+    const slungload_v4d _tmp16 = _tmp6*k1;
+    const slungload_v4d _tmp17 = _tmp6*n1_z;
+    const slungload_v4d _tmp18 = _tmp6*k2;
+    const slungload_v4d _tmp19 = _tmp1*n1_x;
+    const slungload_v4d _tmp20 = _tmp5*n2_x;
+    const slungload_v4d _tmp21 = inv_m1*(_tmp19 - _tmp20);
+    const slungload_v4d _tmp22 = _tmp21*_tmp6;
+    const slungload_v4d _tmp23 = _tmp5*n1_x;
+    const slungload_v4d _tmp24 = inv_m2*(_tmp0*n2_x - _tmp23);
+    const slungload_v4d _tmp25 = _tmp24*_tmp6;
+    const slungload_v4d _tmp26 = _tmp1*n1_y;
+    const slungload_v4d _tmp27 = _tmp5*n2_y;
+    const slungload_v4d _tmp28 = inv_m1*(_tmp26 - _tmp27);
+    const slungload_v4d _tmp29 = _tmp28*_tmp6;
+    const slungload_v4d _tmp30 = _tmp5*n1_y;
+    const slungload_v4d _tmp31 = inv_m2*(_tmp0*n2_y - _tmp30);
+    const slungload_v4d _tmp32 = _tmp31*_tmp6;
+    const slungload_v4d _tmp33 = inv_m1*(_tmp1*n1_z - _tmp5*n2_z);
+    const slungload_v4d _tmp34 = _tmp33*_tmp6;
+    const slungload_v4d _tmp35 = inv_m2*(_tmp0*n2_z - _tmp5*n1_z);
+    const slungload_v4d _tmp36 = _tmp35*_tmp6;
+    const slungload_v4d _tmp37 = _tmp1*_tmp16;
+    const slungload_v4d _tmp38 = _tmp19*inv_m1;
+    const slungload_v4d _tmp39 = _tmp16*n1_y;
+    const slungload_v4d _tmp40 = -_tmp38*_tmp39;
+    const slungload_v4d _tmp41 = _tmp17*k1;
+    const slungload_v4d _tmp42 = -_tmp38*_tmp41;
+    const slungload_v4d _tmp43 = _tmp16*inv_m2;
+    const slungload_v4d _tmp44 = _tmp2*_tmp5;
+    const slungload_v4d _tmp45 = _tmp23*n2_y;
+    const slungload_v4d _tmp46 = _tmp15*inv_m2;
+    const slungload_v4d _tmp47 = _tmp46*k1;
+    const slungload_v4d _tmp48 = -_tmp26*_tmp41*inv_m1;
+    const slungload_v4d _tmp49 = _tmp20*inv_m2;
+    const slungload_v4d _tmp50 = _tmp43*_tmp5;
+    const slungload_v4d _tmp51 = _tmp18*inv_m1;
+    const slungload_v4d _tmp52 = inv_m1*k2;
+    const slungload_v4d _tmp53 = _tmp17*_tmp52;
+    const slungload_v4d _tmp54 = _tmp0*_tmp18;
+    const slungload_v4d _tmp55 = _tmp0*n2_x;
+    const slungload_v4d _tmp56 = -_tmp18*_tmp55*inv_m2*n2_y;
+    const slungload_v4d _tmp57 = _tmp46*k2;
+    const slungload_v4d _tmp58 = -_tmp55*_tmp57;
+    const slungload_v4d _tmp59 = _tmp5*_tmp51;
+    const slungload_v4d _tmp60 = -_tmp0*_tmp57*n2_y;
+    const slungload_v4d _tmp61 = _tmp15*_tmp52;
+    out = v_x;
+    A[0] = out[0], A[18 + 0] = out[1], A[36 + 0] = out[2], A[54 + 0] = out[3];
+    out = v_y;
+    A[1] = out[0], A[18 + 1] = out[1], A[36 + 1] = out[2], A[54 + 1] = out[3];
+    out = v_z;
+    A[2] = out[0], A[18 + 2] = out[1], A[36 + 2] = out[2], A[54 + 2] = out[3];
+    out = v1_x;
+    A[3] = out[0], A[18 + 3] = out[1], A[36 + 3] = out[2], A[54 + 3] = out[3];
+    out = v1_y;
+    A[4] = out[0], A[18 + 4] = out[1], A[36 + 4] = out[2], A[54 + 4] = out[3];
+    out = v1_z;
+    A[5] = out[0], A[18 + 5] = out[1], A[36 + 5] = out[2], A[54 + 5] = out[3];
+    out = v2_x;
+    A[6] = out[0], A[18 + 6] = out[1], A[36 + 6] = out[2], A[54 + 6] = out[3];
+    out = v2_y;
+    A[7] = out[0], A[18 + 7] = out[1], A[36 + 7] = out[2], A[54 + 7] = out[3];
+    out = v2_z;
+    A[8] = out[0], A[18 + 8] = out[1], A[36 + 8] = out[2], A[54 + 8] = out[3];
+    out = _tmp6*(_tmp10 - _tmp12);
+    A[9] = out[0], A[18 + 9] = out[1], A[36 + 9] = out[2], A[54 + 9] = out[3];
+    out = _tmp6*(_tmp13 - _tmp14);
+    A[10] = out[0], A[18 + 10] = out[1], A[36 + 10] = out[2], A[54 + 10] = out[3];
+    out = -_tmp11*_tmp15 + _tmp6*_tmp9*n1_z - g;
+    A[11] = out[0], A[18 + 11] = out[1], A[36 + 11] = out[2], A[54 + 11] = out[3];
+    out = -_tmp10*_tmp16;
+    A[12] = out[0], A[18 + 12] = out[1], A[36 + 12] = out[2], A[54 + 12] = out[3];
+    out = -_tmp13*_tmp16;
+    A[13] = out[0], A[18 + 13] = out[1], A[36 + 13] = out[2], A[54 + 13] = out[3];
+    out = -_tmp17*_tmp9*k1 - g;
+    A[14] = out[0], A[18 + 14] = out[1], A[36 + 14] = out[2], A[54 + 14] = out[3];
+    out = _tmp12*_tmp18;
+    A[15] = out[0], A[18 + 15] = out[1], A[36 + 15] = out[2], A[54 + 15] = out[3];
+    out = _tmp14*_tmp18;
+    A[16] = out[0], A[18 + 16] = out[1], A[36 + 16] = out[2], A[54 + 16] = out[3];
+    out = _tmp11*_tmp6*k2*n2_z - g;
+    A[17] = out[0], A[18 + 17] = out[1], A[36 + 17] = out[2], A[54 + 17] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[0] = out[0], B[108 + 0] = out[1], B[216 + 0] = out[2], B[324 + 0] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[1] = out[0], B[108 + 1] = out[1], B[216 + 1] = out[2], B[324 + 1] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[2] = out[0], B[108 + 2] = out[1], B[216 + 2] = out[2], B[324 + 2] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[3] = out[0], B[108 + 3] = out[1], B[216 + 3] = out[2], B[324 + 3] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[4] = out[0], B[108 + 4] = out[1], B[216 + 4] = out[2], B[324 + 4] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[5] = out[0], B[108 + 5] = out[1], B[216 + 5] = out[2], B[324 + 5] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[6] = out[0], B[108 + 6] = out[1], B[216 + 6] = out[2], B[324 + 6] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[7] = out[0], B[108 + 7] = out[1], B[216 + 7] = out[2], B[324 + 7] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[8] = out[0], B[108 + 8] = out[1], B[216 + 8] = out[2], B[324 + 8] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[9] = out[0], B[108 + 9] = out[1], B[216 + 9] = out[2], B[324 + 9] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[10] = out[0], B[108 + 10] = out[1], B[216 + 10] = out[2], B[324 + 10] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[11] = out[0], B[108 + 11] = out[1], B[216 + 11] = out[2], B[324 + 11] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[12] = out[0], B[108 + 12] = out[1], B[216 + 12] = out[2], B[324 + 12] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[13] = out[0], B[108 + 13] = out[1], B[216 + 13] = out[2], B[324 + 13] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[14] = out[0], B[108 + 14] = out[1], B[216 + 14] = out[2], B[324 + 14] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[15] = out[0], B[108 + 15] = out[1], B[216 + 15] = out[2], B[324 + 15] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[16] = out[0], B[108 + 16] = out[1], B[216 + 16] = out[2], B[324 + 16] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[17] = out[0], B[108 + 17] = out[1], B[216 + 17] = out[2], B[324 + 17] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[18] = out[0], B[108 + 18] = out[1], B[216 + 18] = out[2], B[324 + 18] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[19] = out[0], B[108 + 19] = out[1], B[216 + 19] = out[2], B[324 + 19] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[20] = out[0], B[108 + 20] = out[1], B[216 + 20] = out[2], B[324 + 20] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[21] = out[0], B[108 + 21] = out[1], B[216 + 21] = out[2], B[324 + 21] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[22] = out[0], B[108 + 22] = out[1], B[216 + 22] = out[2], B[324 + 22] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[23] = out[0], B[108 + 23] = out[1], B[216 + 23] = out[2], B[324 + 23] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[24] = out[0], B[108 + 24] = out[1], B[216 + 24] = out[2], B[324 + 24] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[25] = out[0], B[108 + 25] = out[1], B[216 + 25] = out[2], B[324 + 25] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[26] = out[0], B[108 + 26] = out[1], B[216 + 26] = out[2], B[324 + 26] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[27] = out[0], B[108 + 27] = out[1], B[216 + 27] = out[2], B[324 + 27] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[28] = out[0], B[108 + 28] = out[1], B[216 + 28] = out[2], B[324 + 28] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[29] = out[0], B[108 + 29] = out[1], B[216 + 29] = out[2], B[324 + 29] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[30] = out[0], B[108 + 30] = out[1], B[216 + 30] = out[2], B[324 + 30] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[31] = out[0], B[108 + 31] = out[1], B[216 + 31] = out[2], B[324 + 31] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[32] = out[0], B[108 + 32] = out[1], B[216 + 32] = out[2], B[324 + 32] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[33] = out[0], B[108 + 33] = out[1], B[216 + 33] = out[2], B[324 + 33] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[34] = out[0], B[108 + 34] = out[1], B[216 + 34] = out[2], B[324 + 34] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[35] = out[0], B[108 + 35] = out[1], B[216 + 35] = out[2], B[324 + 35] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[36] = out[0], B[108 + 36] = out[1], B[216 + 36] = out[2], B[324 + 36] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[37] = out[0], B[108 + 37] = out[1], B[216 + 37] = out[2], B[324 + 37] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[38] = out[0], B[108 + 38] = out[1], B[216 + 38] = out[2], B[324 + 38] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[39] = out[0], B[108 + 39] = out[1], B[216 + 39] = out[2], B[324 + 39] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[40] = out[0], B[108 + 40] = out[1], B[216 + 40] = out[2], B[324 + 40] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[41] = out[0], B[108 + 41] = out[1], B[216 + 41] = out[2], B[324 + 41] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[42] = out[0], B[108 + 42] = out[1], B[216 + 42] = out[2], B[324 + 42] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[43] = out[0], B[108 + 43] = out[1], B[216 + 43] = out[2], B[324 + 43] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[44] = out[0], B[108 + 44] = out[1], B[216 + 44] = out[2], B[324 + 44] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[45] = out[0], B[108 + 45] = out[1], B[216 + 45] = out[2], B[324 + 45] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[46] = out[0], B[108 + 46] = out[1], B[216 + 46] = out[2], B[324 + 46] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[47] = out[0], B[108 + 47] = out[1], B[216 + 47] = out[2], B[324 + 47] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[48] = out[0], B[108 + 48] = out[1], B[216 + 48] = out[2], B[324 + 48] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[49] = out[0], B[108 + 49] = out[1], B[216 + 49] = out[2], B[324 + 49] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[50] = out[0], B[108 + 50] = out[1], B[216 + 50] = out[2], B[324 + 50] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[51] = out[0], B[108 + 51] = out[1], B[216 + 51] = out[2], B[324 + 51] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[52] = out[0], B[108 + 52] = out[1], B[216 + 52] = out[2], B[324 + 52] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[53] = out[0], B[108 + 53] = out[1], B[216 + 53] = out[2], B[324 + 53] = out[3];
+    out = _tmp22*n1_x;
+    B[54] = out[0], B[108 + 54] = out[1], B[216 + 54] = out[2], B[324 + 54] = out[3];
+    out = _tmp22*n1_y;
+    B[55] = out[0], B[108 + 55] = out[1], B[216 + 55] = out[2], B[324 + 55] = out[3];
+    out = _tmp17*_tmp21;
+    B[56] = out[0], B[108 + 56] = out[1], B[216 + 56] = out[2], B[324 + 56] = out[3];
+    out = _tmp25*n2_x;
+    B[57] = out[0], B[108 + 57] = out[1], B[216 + 57] = out[2], B[324 + 57] = out[3];
+    out = _tmp25*n2_y;
+    B[58] = out[0], B[108 + 58] = out[1], B[216 + 58] = out[2], B[324 + 58] = out[3];
+    out = _tmp15*_tmp24;
+    B[59] = out[0], B[108 + 59] = out[1], B[216 + 59] = out[2], B[324 + 59] = out[3];
+    out = _tmp29*n1_x;
+    B[60] = out[0], B[108 + 60] = out[1], B[216 + 60] = out[2], B[324 + 60] = out[3];
+    out = _tmp29*n1_y;
+    B[61] = out[0], B[108 + 61] = out[1], B[216 + 61] = out[2], B[324 + 61] = out[3];
+    out = _tmp17*_tmp28;
+    B[62] = out[0], B[108 + 62] = out[1], B[216 + 62] = out[2], B[324 + 62] = out[3];
+    out = _tmp32*n2_x;
+    B[63] = out[0], B[108 + 63] = out[1], B[216 + 63] = out[2], B[324 + 63] = out[3];
+    out = _tmp32*n2_y;
+    B[64] = out[0], B[108 + 64] = out[1], B[216 + 64] = out[2], B[324 + 64] = out[3];
+    out = _tmp15*_tmp31;
+    B[65] = out[0], B[108 + 65] = out[1], B[216 + 65] = out[2], B[324 + 65] = out[3];
+    out = _tmp34*n1_x;
+    B[66] = out[0], B[108 + 66] = out[1], B[216 + 66] = out[2], B[324 + 66] = out[3];
+    out = _tmp34*n1_y;
+    B[67] = out[0], B[108 + 67] = out[1], B[216 + 67] = out[2], B[324 + 67] = out[3];
+    out = _tmp17*_tmp33;
+    B[68] = out[0], B[108 + 68] = out[1], B[216 + 68] = out[2], B[324 + 68] = out[3];
+    out = _tmp36*n2_x;
+    B[69] = out[0], B[108 + 69] = out[1], B[216 + 69] = out[2], B[324 + 69] = out[3];
+    out = _tmp36*n2_y;
+    B[70] = out[0], B[108 + 70] = out[1], B[216 + 70] = out[2], B[324 + 70] = out[3];
+    out = _tmp15*_tmp35;
+    B[71] = out[0], B[108 + 71] = out[1], B[216 + 71] = out[2], B[324 + 71] = out[3];
+    out = inv_m1*(-_tmp37*((n1_x)*(n1_x)) + 1);
+    B[72] = out[0], B[108 + 72] = out[1], B[216 + 72] = out[2], B[324 + 72] = out[3];
+    out = _tmp40;
+    B[73] = out[0], B[108 + 73] = out[1], B[216 + 73] = out[2], B[324 + 73] = out[3];
+    out = _tmp42;
+    B[74] = out[0], B[108 + 74] = out[1], B[216 + 74] = out[2], B[324 + 74] = out[3];
+    out = _tmp43*_tmp44;
+    B[75] = out[0], B[108 + 75] = out[1], B[216 + 75] = out[2], B[324 + 75] = out[3];
+    out = _tmp43*_tmp45;
+    B[76] = out[0], B[108 + 76] = out[1], B[216 + 76] = out[2], B[324 + 76] = out[3];
+    out = _tmp23*_tmp47;
+    B[77] = out[0], B[108 + 77] = out[1], B[216 + 77] = out[2], B[324 + 77] = out[3];
+    out = _tmp40;
+    B[78] = out[0], B[108 + 78] = out[1], B[216 + 78] = out[2], B[324 + 78] = out[3];
+    out = inv_m1*(-_tmp37*((n1_y)*(n1_y)) + 1);
+    B[79] = out[0], B[108 + 79] = out[1], B[216 + 79] = out[2], B[324 + 79] = out[3];
+    out = _tmp48;
+    B[80] = out[0], B[108 + 80] = out[1], B[216 + 80] = out[2], B[324 + 80] = out[3];
+    out = _tmp39*_tmp49;
+    B[81] = out[0], B[108 + 81] = out[1], B[216 + 81] = out[2], B[324 + 81] = out[3];
+    out = _tmp3*_tmp50;
+    B[82] = out[0], B[108 + 82] = out[1], B[216 + 82] = out[2], B[324 + 82] = out[3];
+    out = _tmp30*_tmp47;
+    B[83] = out[0], B[108 + 83] = out[1], B[216 + 83] = out[2], B[324 + 83] = out[3];
+    out = _tmp42;
+    B[84] = out[0], B[108 + 84] = out[1], B[216 + 84] = out[2], B[324 + 84] = out[3];
+    out = _tmp48;
+    B[85] = out[0], B[108 + 85] = out[1], B[216 + 85] = out[2], B[324 + 85] = out[3];
+    out = inv_m1*(-_tmp37*((n1_z)*(n1_z)) + 1);
+    B[86] = out[0], B[108 + 86] = out[1], B[216 + 86] = out[2], B[324 + 86] = out[3];
+    out = _tmp41*_tmp49;
+    B[87] = out[0], B[108 + 87] = out[1], B[216 + 87] = out[2], B[324 + 87] = out[3];
+    out = _tmp27*_tmp41*inv_m2;
+    B[88] = out[0], B[108 + 88] = out[1], B[216 + 88] = out[2], B[324 + 88] = out[3];
+    out = _tmp4*_tmp50;
+    B[89] = out[0], B[108 + 89] = out[1], B[216 + 89] = out[2], B[324 + 89] = out[3];
+    out = _tmp44*_tmp51;
+    B[90] = out[0], B[108 + 90] = out[1], B[216 + 90] = out[2], B[324 + 90] = out[3];
+    out = _tmp20*_tmp51*n1_y;
+    B[91] = out[0], B[108 + 91] = out[1], B[216 + 91] = out[2], B[324 + 91] = out[3];
+    out = _tmp20*_tmp53;
+    B[92] = out[0], B[108 + 92] = out[1], B[216 + 92] = out[2], B[324 + 92] = out[3];
+    out = inv_m2*(-_tmp54*((n2_x)*(n2_x)) + 1);
+    B[93] = out[0], B[108 + 93] = out[1], B[216 + 93] = out[2], B[324 + 93] = out[3];
+    out = _tmp56;
+    B[94] = out[0], B[108 + 94] = out[1], B[216 + 94] = out[2], B[324 + 94] = out[3];
+    out = _tmp58;
+    B[95] = out[0], B[108 + 95] = out[1], B[216 + 95] = out[2], B[324 + 95] = out[3];
+    out = _tmp45*_tmp51;
+    B[96] = out[0], B[108 + 96] = out[1], B[216 + 96] = out[2], B[324 + 96] = out[3];
+    out = _tmp3*_tmp59;
+    B[97] = out[0], B[108 + 97] = out[1], B[216 + 97] = out[2], B[324 + 97] = out[3];
+    out = _tmp27*_tmp53;
+    B[98] = out[0], B[108 + 98] = out[1], B[216 + 98] = out[2], B[324 + 98] = out[3];
+    out = _tmp56;
+    B[99] = out[0], B[108 + 99] = out[1], B[216 + 99] = out[2], B[324 + 99] = out[3];
+    out = inv_m2*(-_tmp54*((n2_y)*(n2_y)) + 1);
+    B[100] = out[0], B[108 + 100] = out[1], B[216 + 100] = out[2], B[324 + 100] = out[3];
+    out = _tmp60;
+    B[101] = out[0], B[108 + 101] = out[1], B[216 + 101] = out[2], B[324 + 101] = out[3];
+    out = _tmp23*_tmp61;
+    B[102] = out[0], B[108 + 102] = out[1], B[216 + 102] = out[2], B[324 + 102] = out[3];
+    out = _tmp30*_tmp61;
+    B[103] = out[0], B[108 + 103] = out[1], B[216 + 103] = out[2], B[324 + 103] = out[3];
+    out = _tmp4*_tmp59;
+    B[104] = out[0], B[108 + 104] = out[1], B[216 + 104] = out[2], B[324 + 104] = out[3];
+    out = _tmp58;
+    B[105] = out[0], B[108 + 105] = out[1], B[216 + 105] = out[2], B[324 + 105] = out[3];
+    out = _tmp60;
+    B[106] = out[0], B[108 + 106] = out[1], B[216 + 106] = out[2], B[324 + 106] = out[3];
+    out = inv_m2*(-_tmp54*((n2_z)*(n2_z)) + 1);
+    B[107] = out[0], B[108 + 107] = out[1], B[216 + 107] = out[2], B[324 + 107] = out[3];
     return SLUNGLOAD_OK;
 }
 #endif
 
-long slungload_psi_flow_batch(long n, const double *z, long z_stride, const double *P, long P_stride, double *psi, double *psi1, double *A_psi, double *B_psi)
+long slungload_vector_field_affine_batch(long n, const double *z, long z_stride, const double *P, long P_stride, double *A, double *B)
 {
     long i = 0, first_failure = 0;
 #if SLUNGLOAD_LANES_AVX
     if (slungload_lanes_available())
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            if (slungload_psi_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, psi + i * 1, psi1 + i * 1, A_psi + i * 1, B_psi + i * 6) != SLUNGLOAD_OK)
+            if (slungload_vector_field_affine_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, A + i * 18, B + i * 108) != SLUNGLOAD_OK)
                 break; /* a lane failed: point by point from this block, which records the failure */
 #endif
     for (; i < n; ++i) {
-        if (slungload_psi_flow(z + i * z_stride, P + i * P_stride, psi + i * 1, psi1 + i * 1, A_psi + i * 1, B_psi + i * 6) != SLUNGLOAD_OK && !first_failure)
+        if (slungload_vector_field_affine(z + i * z_stride, P + i * P_stride, A + i * 18, B + i * 108) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
     return first_failure;
 }
 
-/* the checks of slungload_psi_flow_checked before and after the kernel (one point) */
-static int slungload_psi_flow_inputs_ok(const double *z, const double *P)
+/* the checks of slungload_vector_field_affine_checked before and after the kernel (one point) */
+static int slungload_vector_field_affine_inputs_ok(const double *z, const double *P)
 {
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
-    if (slungload_check_domain(z, P) != SLUNGLOAD_OK) return SLUNGLOAD_OUTSIDE_DOMAIN;
     return SLUNGLOAD_OK;
 }
 
-static int slungload_psi_flow_outputs_finite(const double *psi, const double *psi1, const double *A_psi, const double *B_psi)
+static int slungload_vector_field_affine_outputs_finite(const double *A, const double *B)
 {
-    return slungload_all_finite(psi, 1) && slungload_all_finite(psi1, 1) && slungload_all_finite(A_psi, 1) && slungload_all_finite(B_psi, 6);
+    return slungload_all_finite(A, 18) && slungload_all_finite(B, 108);
 }
 
-int slungload_psi_flow_checked(const double *z, const double *P, double *psi, double *psi1, double *A_psi, double *B_psi)
+int slungload_vector_field_affine_checked(const double *z, const double *P, double *A, double *B)
 {
-    int status = slungload_psi_flow_inputs_ok(z, P);
+    int status = slungload_vector_field_affine_inputs_ok(z, P);
     if (status != SLUNGLOAD_OK) return status;
-    status = slungload_psi_flow(z, P, psi, psi1, A_psi, B_psi);
+    status = slungload_vector_field_affine(z, P, A, B);
     if (status != SLUNGLOAD_OK) return status;
-    return slungload_psi_flow_outputs_finite(psi, psi1, A_psi, B_psi) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+    return slungload_vector_field_affine_outputs_finite(A, B) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
-long slungload_psi_flow_batch_checked(long n, const double *z, long z_stride, const double *P, long P_stride, double *psi, double *psi1, double *A_psi, double *B_psi)
+long slungload_vector_field_affine_batch_checked(long n, const double *z, long z_stride, const double *P, long P_stride, double *A, double *B)
 {
     long i = 0;
 #if SLUNGLOAD_LANES_AVX
@@ -1261,26 +1598,1059 @@ long slungload_psi_flow_batch_checked(long n, const double *z, long z_stride, co
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
             long j;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (slungload_psi_flow_inputs_ok(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                if (slungload_vector_field_affine_inputs_ok(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
-            if (slungload_psi_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, psi + i * 1, psi1 + i * 1, A_psi + i * 1, B_psi + i * 6) != SLUNGLOAD_OK)
+            if (slungload_vector_field_affine_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, A + i * 18, B + i * 108) != SLUNGLOAD_OK)
                 break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_psi_flow_outputs_finite(psi + j * 1, psi1 + j * 1, A_psi + j * 1, B_psi + j * 6))
+                if (!slungload_vector_field_affine_outputs_finite(A + j * 18, B + j * 108))
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
         }
 #endif
     for (; i < n; ++i)
-        if (slungload_psi_flow_checked(z + i * z_stride, P + i * P_stride, psi + i * 1, psi1 + i * 1, A_psi + i * 1, B_psi + i * 6) != SLUNGLOAD_OK)
+        if (slungload_vector_field_affine_checked(z + i * z_stride, P + i * P_stride, A + i * 18, B + i * 108) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
 }
 
-int slungload_R_affine(const double *z, const double *P, double *A_R, double *B_R)
+/* slungload_input_transform: composite of input_transform_closed_form and the rank check: B_R is singular where a rank_margin <= RANK_TOL^2;
+ * its body is hand-written in runtime/c/composites.c, runtime/numpy/slungload_runtime.py, copied below. */
+
+long slungload_input_transform_batch(long n, const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *u)
 {
-    /* Total ops: 813 */
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            if (slungload_input_transform_lanes(z + i * z_stride, z_stride, nu + i * nu_stride, nu_stride, P + i * P_stride, P_stride, u + i * 6) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
+#endif
+    for (; i < n; ++i) {
+        if (slungload_input_transform(z + i * z_stride, nu + i * nu_stride, P + i * P_stride, u + i * 6) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
+/* the checks of slungload_input_transform_checked before and after the kernel (one point) */
+static int slungload_input_transform_inputs_ok(const double *z, const double *nu, const double *P)
+{
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(nu, 6)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_input_transform_outputs_finite(const double *u)
+{
+    return slungload_all_finite(u, 6);
+}
+
+int slungload_input_transform_checked(const double *z, const double *nu, const double *P, double *u)
+{
+    int status = slungload_input_transform_inputs_ok(z, nu, P);
+    if (status != SLUNGLOAD_OK) return status;
+    status = slungload_input_transform(z, nu, P, u);
+    if (status != SLUNGLOAD_OK) return status;
+    return slungload_input_transform_outputs_finite(u) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+}
+
+long slungload_input_transform_batch_checked(long n, const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *u)
+{
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (slungload_input_transform_inputs_ok(z + j * z_stride, nu + j * nu_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            if (slungload_input_transform_lanes(z + i * z_stride, z_stride, nu + i * nu_stride, nu_stride, P + i * P_stride, P_stride, u + i * 6) != SLUNGLOAD_OK)
+                break;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_input_transform_outputs_finite(u + j * 6))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
+        if (slungload_input_transform_checked(z + i * z_stride, nu + i * nu_stride, P + i * P_stride, u + i * 6) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
+
+int slungload_thrust_propelled_terms(const double *x, const double *jets, const double *P, const double *gains, double *U, double *U1, double *U2, double *b, double *b1)
+{
+    /* Total ops: 433 */
+
+    /* Input arrays */
+    const double xp_x = x[0];
+    const double xp_y = x[1];
+    const double xp_z = x[2];
+    const double xv_x = x[3];
+    const double xv_y = x[4];
+    const double xv_z = x[5];
+    const double xn_x = x[6];
+    const double xn_y = x[7];
+    const double xn_z = x[8];
+    const double xw_x = x[9];
+    const double xw_y = x[10];
+    const double xw_z = x[11];
+    const double pd0_x = jets[0];
+    const double pd0_y = jets[1];
+    const double pd0_z = jets[2];
+    const double pd1_x = jets[3];
+    const double pd1_y = jets[4];
+    const double pd1_z = jets[5];
+    const double pd2_x = jets[6];
+    const double pd2_y = jets[7];
+    const double pd2_z = jets[8];
+    const double pd3_x = jets[9];
+    const double pd3_y = jets[10];
+    const double pd3_z = jets[11];
+    const double pd4_x = jets[12];
+    const double pd4_y = jets[13];
+    const double pd4_z = jets[14];
+    const double g = P[7];
+    const double k_p = gains[5];
+    const double k_v = gains[6];
+    const double s_p = gains[7];
+    const double s_v = gains[8];
+    const double beta = gains[9];
+
+    /* Intermediate terms (105) */
+    const double _tmp0 = -pd0_x + xp_x;
+    const double _tmp1 = ((s_p)*(s_p));
+    const double _tmp2 = ((_tmp0)*(_tmp0));
+    const double _tmp3 = _tmp1 + _tmp2;
+    const double _tmp4 = 1.0/(sqrt(_tmp3));
+    const double _tmp5 = k_p*s_p;
+    const double _tmp6 = _tmp4*_tmp5;
+    const double _tmp7 = pd1_x - xv_x;
+    const double _tmp8 = ((s_v)*(s_v));
+    const double _tmp9 = ((_tmp7)*(_tmp7));
+    const double _tmp10 = _tmp8 + _tmp9;
+    const double _tmp11 = 1.0/(sqrt(_tmp10));
+    const double _tmp12 = k_v*s_v;
+    const double _tmp13 = _tmp11*_tmp12;
+    const double _tmp14 = -_tmp0*_tmp6 + _tmp13*_tmp7 + pd2_x;
+    const double _tmp15 = -pd0_y + xp_y;
+    const double _tmp16 = ((_tmp15)*(_tmp15));
+    const double _tmp17 = _tmp1 + _tmp16;
+    const double _tmp18 = 1.0/(sqrt(_tmp17));
+    const double _tmp19 = _tmp18*_tmp5;
+    const double _tmp20 = pd1_y - xv_y;
+    const double _tmp21 = ((_tmp20)*(_tmp20));
+    const double _tmp22 = _tmp21 + _tmp8;
+    const double _tmp23 = 1.0/(sqrt(_tmp22));
+    const double _tmp24 = _tmp12*_tmp23;
+    const double _tmp25 = -_tmp15*_tmp19 + _tmp20*_tmp24 + pd2_y;
+    const double _tmp26 = -pd0_z + xp_z;
+    const double _tmp27 = ((_tmp26)*(_tmp26));
+    const double _tmp28 = _tmp1 + _tmp27;
+    const double _tmp29 = 1.0/(sqrt(_tmp28));
+    const double _tmp30 = _tmp29*_tmp5;
+    const double _tmp31 = pd1_z - xv_z;
+    const double _tmp32 = ((_tmp31)*(_tmp31));
+    const double _tmp33 = _tmp32 + _tmp8;
+    const double _tmp34 = 1.0/(sqrt(_tmp33));
+    const double _tmp35 = _tmp12*_tmp34;
+    const double _tmp36 = g + pd2_z;
+    const double _tmp37 = -_tmp26*_tmp30 + _tmp31*_tmp35 + _tmp36;
+    const double _tmp38 = 1.0/((_tmp3)*sqrt(_tmp3));
+    const double _tmp39 = _tmp2*_tmp38;
+    const double _tmp40 = _tmp39*_tmp5;
+    const double _tmp41 = _tmp40 - _tmp6;
+    const double _tmp42 = 1.0/((_tmp10)*sqrt(_tmp10));
+    const double _tmp43 = _tmp12*_tmp42*_tmp9;
+    const double _tmp44 = -_tmp13 + _tmp43;
+    const double _tmp45 = _tmp14*xn_x + _tmp25*xn_y + _tmp37*xn_z;
+    const double _tmp46 = -_tmp45*xn_x + pd2_x;
+    const double _tmp47 = 1.0/((_tmp17)*sqrt(_tmp17));
+    const double _tmp48 = _tmp16*_tmp47;
+    const double _tmp49 = _tmp48*_tmp5;
+    const double _tmp50 = -_tmp19 + _tmp49;
+    const double _tmp51 = 1.0/((_tmp22)*sqrt(_tmp22));
+    const double _tmp52 = _tmp12*_tmp21*_tmp51;
+    const double _tmp53 = -_tmp24 + _tmp52;
+    const double _tmp54 = -_tmp45*xn_y + pd2_y;
+    const double _tmp55 = 1.0/((_tmp28)*sqrt(_tmp28));
+    const double _tmp56 = _tmp27*_tmp55;
+    const double _tmp57 = _tmp5*_tmp56;
+    const double _tmp58 = -_tmp30 + _tmp57;
+    const double _tmp59 = 1.0/((_tmp33)*sqrt(_tmp33));
+    const double _tmp60 = _tmp12*_tmp32*_tmp59;
+    const double _tmp61 = -_tmp35 + _tmp60;
+    const double _tmp62 = _tmp36 - _tmp45*xn_z;
+    const double _tmp63 = 3*_tmp5;
+    const double _tmp64 = _tmp63*_tmp9;
+    const double _tmp65 = -_tmp42*_tmp7;
+    const double _tmp66 = _tmp12*((_tmp46)*(_tmp46));
+    const double _tmp67 = 1.0/((_tmp10)*(_tmp10)*sqrt(_tmp10));
+    const double _tmp68 = -xn_y*xw_z + xn_z*xw_y;
+    const double _tmp69 = _tmp46*_tmp65;
+    const double _tmp70 = -_tmp7*xn_x;
+    const double _tmp71 = -_tmp20*xn_y;
+    const double _tmp72 = -_tmp31*xn_z;
+    const double _tmp73 = xn_x*xw_z - xn_z*xw_x;
+    const double _tmp74 = -xn_x*xw_y + xn_y*xw_x;
+    const double _tmp75 = -_tmp46*xn_x;
+    const double _tmp76 = -_tmp54*xn_y;
+    const double _tmp77 = -_tmp62*xn_z;
+    const double _tmp78 = -_tmp13*_tmp75 + _tmp14*_tmp68 - _tmp19*_tmp71 - _tmp24*_tmp76 + _tmp25*_tmp73 - _tmp30*_tmp72 - _tmp35*_tmp77 + _tmp37*_tmp74 + _tmp40*_tmp70 + _tmp43*_tmp75 + _tmp49*_tmp71 + _tmp52*_tmp76 + _tmp57*_tmp72 - _tmp6*_tmp70 + _tmp60*_tmp77 + pd3_x*xn_x + pd3_y*xn_y + pd3_z*xn_z;
+    const double _tmp79 = _tmp21*_tmp63;
+    const double _tmp80 = -_tmp20*_tmp51;
+    const double _tmp81 = _tmp12*((_tmp54)*(_tmp54));
+    const double _tmp82 = 1.0/((_tmp22)*(_tmp22)*sqrt(_tmp22));
+    const double _tmp83 = _tmp54*_tmp80;
+    const double _tmp84 = _tmp32*_tmp63;
+    const double _tmp85 = -_tmp31*_tmp59;
+    const double _tmp86 = _tmp12*((_tmp62)*(_tmp62));
+    const double _tmp87 = 1.0/((_tmp33)*(_tmp33)*sqrt(_tmp33));
+    const double _tmp88 = _tmp62*_tmp85;
+    const double _tmp89 = beta*s_p*s_v;
+    const double _tmp90 = _tmp15*_tmp18*_tmp89;
+    const double _tmp91 = _tmp20*_tmp80;
+    const double _tmp92 = _tmp23*_tmp90 + _tmp90*_tmp91 - pd1_y + xv_y;
+    const double _tmp93 = _tmp26*_tmp29*_tmp89;
+    const double _tmp94 = _tmp31*_tmp85;
+    const double _tmp95 = _tmp34*_tmp93 + _tmp93*_tmp94 - pd1_z + xv_z;
+    const double _tmp96 = _tmp0*_tmp4*_tmp89;
+    const double _tmp97 = _tmp65*_tmp7;
+    const double _tmp98 = _tmp11*_tmp96 + _tmp96*_tmp97 - pd1_x + xv_x;
+    const double _tmp99 = _tmp51*_tmp90;
+    const double _tmp100 = -_tmp20*_tmp54*_tmp99 + 2*_tmp20*_tmp54*(((3.0/2.0))*((_tmp20)*(_tmp20))*_tmp82*_tmp90 - (1.0/2.0)*_tmp99) - _tmp20*(_tmp23 + _tmp91)*(_tmp18*beta*s_p*s_v - _tmp48*_tmp89) + _tmp45*xn_y + _tmp83*_tmp90 - pd2_y;
+    const double _tmp101 = _tmp59*_tmp93;
+    const double _tmp102 = -_tmp101*_tmp31*_tmp62 + 2*_tmp31*_tmp62*(-(1.0/2.0)*_tmp101 + ((3.0/2.0))*((_tmp31)*(_tmp31))*_tmp87*_tmp93) - _tmp31*(_tmp34 + _tmp94)*(_tmp29*beta*s_p*s_v - _tmp56*_tmp89) + _tmp45*xn_z + _tmp88*_tmp93 - g - pd2_z;
+    const double _tmp103 = _tmp42*_tmp96;
+    const double _tmp104 = -_tmp103*_tmp46*_tmp7 + _tmp45*xn_x + 2*_tmp46*_tmp7*(-(1.0/2.0)*_tmp103 + ((3.0/2.0))*_tmp67*((_tmp7)*(_tmp7))*_tmp96) + _tmp69*_tmp96 - _tmp7*(_tmp11 + _tmp97)*(-_tmp39*_tmp89 + _tmp4*beta*s_p*s_v) - pd2_x;
+
+    /* Output terms */
+    U[0] = _tmp14;
+    U[1] = _tmp25;
+    U[2] = _tmp37;
+    U1[0] = -_tmp41*_tmp7 - _tmp44*_tmp46 + pd3_x;
+    U1[1] = -_tmp20*_tmp50 - _tmp53*_tmp54 + pd3_y;
+    U1[2] = -_tmp31*_tmp58 - _tmp61*_tmp62 + pd3_z;
+    U2[0] = -((_tmp0)*(_tmp0)*(_tmp0))*_tmp64/((_tmp3)*(_tmp3)*sqrt(_tmp3)) + _tmp0*_tmp38*_tmp64 + _tmp12*_tmp46*_tmp69 - _tmp41*_tmp46 + _tmp44*_tmp45*_tmp68 + _tmp44*_tmp78*xn_x - _tmp44*pd3_x + 2*_tmp65*_tmp66 + 3*_tmp66*_tmp67*((_tmp7)*(_tmp7)*(_tmp7)) + pd4_x;
+    U2[1] = _tmp12*_tmp54*_tmp83 - ((_tmp15)*(_tmp15)*(_tmp15))*_tmp79/((_tmp17)*(_tmp17)*sqrt(_tmp17)) + _tmp15*_tmp47*_tmp79 + 3*((_tmp20)*(_tmp20)*(_tmp20))*_tmp81*_tmp82 + _tmp45*_tmp53*_tmp73 - _tmp50*_tmp54 + _tmp53*_tmp78*xn_y - _tmp53*pd3_y + 2*_tmp80*_tmp81 + pd4_y;
+    U2[2] = _tmp12*_tmp62*_tmp88 - ((_tmp26)*(_tmp26)*(_tmp26))*_tmp84/((_tmp28)*(_tmp28)*sqrt(_tmp28)) + _tmp26*_tmp55*_tmp84 + 3*((_tmp31)*(_tmp31)*(_tmp31))*_tmp86*_tmp87 + _tmp45*_tmp61*_tmp74 - _tmp58*_tmp62 + _tmp61*_tmp78*xn_z - _tmp61*pd3_z + 2*_tmp85*_tmp86 + pd4_z;
+    b[0] = _tmp92*xn_z - _tmp95*xn_y;
+    b[1] = _tmp95*xn_x - _tmp98*xn_z;
+    b[2] = -_tmp92*xn_x + _tmp98*xn_y;
+    b1[0] = _tmp100*xn_z - _tmp102*xn_y - _tmp73*_tmp95 + _tmp74*_tmp92;
+    b1[1] = _tmp102*xn_x - _tmp104*xn_z + _tmp68*_tmp95 - _tmp74*_tmp98;
+    b1[2] = -_tmp100*xn_x + _tmp104*xn_y - _tmp68*_tmp92 + _tmp73*_tmp98;
+    return SLUNGLOAD_OK;
+}
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_thrust_propelled_terms at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET int slungload_thrust_propelled_terms_lanes(const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *U, double *U1, double *U2, double *b, double *b1)
+{
+    slungload_v4d out;
+    const slungload_v4d xp_x = {x[0], x[x_stride + 0], x[2 * x_stride + 0], x[3 * x_stride + 0]};
+    const slungload_v4d xp_y = {x[1], x[x_stride + 1], x[2 * x_stride + 1], x[3 * x_stride + 1]};
+    const slungload_v4d xp_z = {x[2], x[x_stride + 2], x[2 * x_stride + 2], x[3 * x_stride + 2]};
+    const slungload_v4d xv_x = {x[3], x[x_stride + 3], x[2 * x_stride + 3], x[3 * x_stride + 3]};
+    const slungload_v4d xv_y = {x[4], x[x_stride + 4], x[2 * x_stride + 4], x[3 * x_stride + 4]};
+    const slungload_v4d xv_z = {x[5], x[x_stride + 5], x[2 * x_stride + 5], x[3 * x_stride + 5]};
+    const slungload_v4d xn_x = {x[6], x[x_stride + 6], x[2 * x_stride + 6], x[3 * x_stride + 6]};
+    const slungload_v4d xn_y = {x[7], x[x_stride + 7], x[2 * x_stride + 7], x[3 * x_stride + 7]};
+    const slungload_v4d xn_z = {x[8], x[x_stride + 8], x[2 * x_stride + 8], x[3 * x_stride + 8]};
+    const slungload_v4d xw_x = {x[9], x[x_stride + 9], x[2 * x_stride + 9], x[3 * x_stride + 9]};
+    const slungload_v4d xw_y = {x[10], x[x_stride + 10], x[2 * x_stride + 10], x[3 * x_stride + 10]};
+    const slungload_v4d xw_z = {x[11], x[x_stride + 11], x[2 * x_stride + 11], x[3 * x_stride + 11]};
+    const slungload_v4d pd0_x = {jets[0], jets[jets_stride + 0], jets[2 * jets_stride + 0], jets[3 * jets_stride + 0]};
+    const slungload_v4d pd0_y = {jets[1], jets[jets_stride + 1], jets[2 * jets_stride + 1], jets[3 * jets_stride + 1]};
+    const slungload_v4d pd0_z = {jets[2], jets[jets_stride + 2], jets[2 * jets_stride + 2], jets[3 * jets_stride + 2]};
+    const slungload_v4d pd1_x = {jets[3], jets[jets_stride + 3], jets[2 * jets_stride + 3], jets[3 * jets_stride + 3]};
+    const slungload_v4d pd1_y = {jets[4], jets[jets_stride + 4], jets[2 * jets_stride + 4], jets[3 * jets_stride + 4]};
+    const slungload_v4d pd1_z = {jets[5], jets[jets_stride + 5], jets[2 * jets_stride + 5], jets[3 * jets_stride + 5]};
+    const slungload_v4d pd2_x = {jets[6], jets[jets_stride + 6], jets[2 * jets_stride + 6], jets[3 * jets_stride + 6]};
+    const slungload_v4d pd2_y = {jets[7], jets[jets_stride + 7], jets[2 * jets_stride + 7], jets[3 * jets_stride + 7]};
+    const slungload_v4d pd2_z = {jets[8], jets[jets_stride + 8], jets[2 * jets_stride + 8], jets[3 * jets_stride + 8]};
+    const slungload_v4d pd3_x = {jets[9], jets[jets_stride + 9], jets[2 * jets_stride + 9], jets[3 * jets_stride + 9]};
+    const slungload_v4d pd3_y = {jets[10], jets[jets_stride + 10], jets[2 * jets_stride + 10], jets[3 * jets_stride + 10]};
+    const slungload_v4d pd3_z = {jets[11], jets[jets_stride + 11], jets[2 * jets_stride + 11], jets[3 * jets_stride + 11]};
+    const slungload_v4d pd4_x = {jets[12], jets[jets_stride + 12], jets[2 * jets_stride + 12], jets[3 * jets_stride + 12]};
+    const slungload_v4d pd4_y = {jets[13], jets[jets_stride + 13], jets[2 * jets_stride + 13], jets[3 * jets_stride + 13]};
+    const slungload_v4d pd4_z = {jets[14], jets[jets_stride + 14], jets[2 * jets_stride + 14], jets[3 * jets_stride + 14]};
+    const slungload_v4d g = {P[7], P[P_stride + 7], P[2 * P_stride + 7], P[3 * P_stride + 7]};
+    const slungload_v4d k_p = {gains[5], gains[gains_stride + 5], gains[2 * gains_stride + 5], gains[3 * gains_stride + 5]};
+    const slungload_v4d k_v = {gains[6], gains[gains_stride + 6], gains[2 * gains_stride + 6], gains[3 * gains_stride + 6]};
+    const slungload_v4d s_p = {gains[7], gains[gains_stride + 7], gains[2 * gains_stride + 7], gains[3 * gains_stride + 7]};
+    const slungload_v4d s_v = {gains[8], gains[gains_stride + 8], gains[2 * gains_stride + 8], gains[3 * gains_stride + 8]};
+    const slungload_v4d beta = {gains[9], gains[gains_stride + 9], gains[2 * gains_stride + 9], gains[3 * gains_stride + 9]};
+    const slungload_v4d _tmp0 = -pd0_x + xp_x;
+    const slungload_v4d _tmp1 = ((s_p)*(s_p));
+    const slungload_v4d _tmp2 = ((_tmp0)*(_tmp0));
+    const slungload_v4d _tmp3 = _tmp1 + _tmp2;
+    const slungload_v4d _tmp4 = 1.0/(slungload_v_sqrt(_tmp3));
+    const slungload_v4d _tmp5 = k_p*s_p;
+    const slungload_v4d _tmp6 = _tmp4*_tmp5;
+    const slungload_v4d _tmp7 = pd1_x - xv_x;
+    const slungload_v4d _tmp8 = ((s_v)*(s_v));
+    const slungload_v4d _tmp9 = ((_tmp7)*(_tmp7));
+    const slungload_v4d _tmp10 = _tmp8 + _tmp9;
+    const slungload_v4d _tmp11 = 1.0/(slungload_v_sqrt(_tmp10));
+    const slungload_v4d _tmp12 = k_v*s_v;
+    const slungload_v4d _tmp13 = _tmp11*_tmp12;
+    const slungload_v4d _tmp14 = -_tmp0*_tmp6 + _tmp13*_tmp7 + pd2_x;
+    const slungload_v4d _tmp15 = -pd0_y + xp_y;
+    const slungload_v4d _tmp16 = ((_tmp15)*(_tmp15));
+    const slungload_v4d _tmp17 = _tmp1 + _tmp16;
+    const slungload_v4d _tmp18 = 1.0/(slungload_v_sqrt(_tmp17));
+    const slungload_v4d _tmp19 = _tmp18*_tmp5;
+    const slungload_v4d _tmp20 = pd1_y - xv_y;
+    const slungload_v4d _tmp21 = ((_tmp20)*(_tmp20));
+    const slungload_v4d _tmp22 = _tmp21 + _tmp8;
+    const slungload_v4d _tmp23 = 1.0/(slungload_v_sqrt(_tmp22));
+    const slungload_v4d _tmp24 = _tmp12*_tmp23;
+    const slungload_v4d _tmp25 = -_tmp15*_tmp19 + _tmp20*_tmp24 + pd2_y;
+    const slungload_v4d _tmp26 = -pd0_z + xp_z;
+    const slungload_v4d _tmp27 = ((_tmp26)*(_tmp26));
+    const slungload_v4d _tmp28 = _tmp1 + _tmp27;
+    const slungload_v4d _tmp29 = 1.0/(slungload_v_sqrt(_tmp28));
+    const slungload_v4d _tmp30 = _tmp29*_tmp5;
+    const slungload_v4d _tmp31 = pd1_z - xv_z;
+    const slungload_v4d _tmp32 = ((_tmp31)*(_tmp31));
+    const slungload_v4d _tmp33 = _tmp32 + _tmp8;
+    const slungload_v4d _tmp34 = 1.0/(slungload_v_sqrt(_tmp33));
+    const slungload_v4d _tmp35 = _tmp12*_tmp34;
+    const slungload_v4d _tmp36 = g + pd2_z;
+    const slungload_v4d _tmp37 = -_tmp26*_tmp30 + _tmp31*_tmp35 + _tmp36;
+    const slungload_v4d _tmp38 = 1.0/((_tmp3)*slungload_v_sqrt(_tmp3));
+    const slungload_v4d _tmp39 = _tmp2*_tmp38;
+    const slungload_v4d _tmp40 = _tmp39*_tmp5;
+    const slungload_v4d _tmp41 = _tmp40 - _tmp6;
+    const slungload_v4d _tmp42 = 1.0/((_tmp10)*slungload_v_sqrt(_tmp10));
+    const slungload_v4d _tmp43 = _tmp12*_tmp42*_tmp9;
+    const slungload_v4d _tmp44 = -_tmp13 + _tmp43;
+    const slungload_v4d _tmp45 = _tmp14*xn_x + _tmp25*xn_y + _tmp37*xn_z;
+    const slungload_v4d _tmp46 = -_tmp45*xn_x + pd2_x;
+    const slungload_v4d _tmp47 = 1.0/((_tmp17)*slungload_v_sqrt(_tmp17));
+    const slungload_v4d _tmp48 = _tmp16*_tmp47;
+    const slungload_v4d _tmp49 = _tmp48*_tmp5;
+    const slungload_v4d _tmp50 = -_tmp19 + _tmp49;
+    const slungload_v4d _tmp51 = 1.0/((_tmp22)*slungload_v_sqrt(_tmp22));
+    const slungload_v4d _tmp52 = _tmp12*_tmp21*_tmp51;
+    const slungload_v4d _tmp53 = -_tmp24 + _tmp52;
+    const slungload_v4d _tmp54 = -_tmp45*xn_y + pd2_y;
+    const slungload_v4d _tmp55 = 1.0/((_tmp28)*slungload_v_sqrt(_tmp28));
+    const slungload_v4d _tmp56 = _tmp27*_tmp55;
+    const slungload_v4d _tmp57 = _tmp5*_tmp56;
+    const slungload_v4d _tmp58 = -_tmp30 + _tmp57;
+    const slungload_v4d _tmp59 = 1.0/((_tmp33)*slungload_v_sqrt(_tmp33));
+    const slungload_v4d _tmp60 = _tmp12*_tmp32*_tmp59;
+    const slungload_v4d _tmp61 = -_tmp35 + _tmp60;
+    const slungload_v4d _tmp62 = _tmp36 - _tmp45*xn_z;
+    const slungload_v4d _tmp63 = 3*_tmp5;
+    const slungload_v4d _tmp64 = _tmp63*_tmp9;
+    const slungload_v4d _tmp65 = -_tmp42*_tmp7;
+    const slungload_v4d _tmp66 = _tmp12*((_tmp46)*(_tmp46));
+    const slungload_v4d _tmp67 = 1.0/((_tmp10)*(_tmp10)*slungload_v_sqrt(_tmp10));
+    const slungload_v4d _tmp68 = -xn_y*xw_z + xn_z*xw_y;
+    const slungload_v4d _tmp69 = _tmp46*_tmp65;
+    const slungload_v4d _tmp70 = -_tmp7*xn_x;
+    const slungload_v4d _tmp71 = -_tmp20*xn_y;
+    const slungload_v4d _tmp72 = -_tmp31*xn_z;
+    const slungload_v4d _tmp73 = xn_x*xw_z - xn_z*xw_x;
+    const slungload_v4d _tmp74 = -xn_x*xw_y + xn_y*xw_x;
+    const slungload_v4d _tmp75 = -_tmp46*xn_x;
+    const slungload_v4d _tmp76 = -_tmp54*xn_y;
+    const slungload_v4d _tmp77 = -_tmp62*xn_z;
+    const slungload_v4d _tmp78 = -_tmp13*_tmp75 + _tmp14*_tmp68 - _tmp19*_tmp71 - _tmp24*_tmp76 + _tmp25*_tmp73 - _tmp30*_tmp72 - _tmp35*_tmp77 + _tmp37*_tmp74 + _tmp40*_tmp70 + _tmp43*_tmp75 + _tmp49*_tmp71 + _tmp52*_tmp76 + _tmp57*_tmp72 - _tmp6*_tmp70 + _tmp60*_tmp77 + pd3_x*xn_x + pd3_y*xn_y + pd3_z*xn_z;
+    const slungload_v4d _tmp79 = _tmp21*_tmp63;
+    const slungload_v4d _tmp80 = -_tmp20*_tmp51;
+    const slungload_v4d _tmp81 = _tmp12*((_tmp54)*(_tmp54));
+    const slungload_v4d _tmp82 = 1.0/((_tmp22)*(_tmp22)*slungload_v_sqrt(_tmp22));
+    const slungload_v4d _tmp83 = _tmp54*_tmp80;
+    const slungload_v4d _tmp84 = _tmp32*_tmp63;
+    const slungload_v4d _tmp85 = -_tmp31*_tmp59;
+    const slungload_v4d _tmp86 = _tmp12*((_tmp62)*(_tmp62));
+    const slungload_v4d _tmp87 = 1.0/((_tmp33)*(_tmp33)*slungload_v_sqrt(_tmp33));
+    const slungload_v4d _tmp88 = _tmp62*_tmp85;
+    const slungload_v4d _tmp89 = beta*s_p*s_v;
+    const slungload_v4d _tmp90 = _tmp15*_tmp18*_tmp89;
+    const slungload_v4d _tmp91 = _tmp20*_tmp80;
+    const slungload_v4d _tmp92 = _tmp23*_tmp90 + _tmp90*_tmp91 - pd1_y + xv_y;
+    const slungload_v4d _tmp93 = _tmp26*_tmp29*_tmp89;
+    const slungload_v4d _tmp94 = _tmp31*_tmp85;
+    const slungload_v4d _tmp95 = _tmp34*_tmp93 + _tmp93*_tmp94 - pd1_z + xv_z;
+    const slungload_v4d _tmp96 = _tmp0*_tmp4*_tmp89;
+    const slungload_v4d _tmp97 = _tmp65*_tmp7;
+    const slungload_v4d _tmp98 = _tmp11*_tmp96 + _tmp96*_tmp97 - pd1_x + xv_x;
+    const slungload_v4d _tmp99 = _tmp51*_tmp90;
+    const slungload_v4d _tmp100 = -_tmp20*_tmp54*_tmp99 + 2*_tmp20*_tmp54*(((3.0/2.0))*((_tmp20)*(_tmp20))*_tmp82*_tmp90 - (1.0/2.0)*_tmp99) - _tmp20*(_tmp23 + _tmp91)*(_tmp18*beta*s_p*s_v - _tmp48*_tmp89) + _tmp45*xn_y + _tmp83*_tmp90 - pd2_y;
+    const slungload_v4d _tmp101 = _tmp59*_tmp93;
+    const slungload_v4d _tmp102 = -_tmp101*_tmp31*_tmp62 + 2*_tmp31*_tmp62*(-(1.0/2.0)*_tmp101 + ((3.0/2.0))*((_tmp31)*(_tmp31))*_tmp87*_tmp93) - _tmp31*(_tmp34 + _tmp94)*(_tmp29*beta*s_p*s_v - _tmp56*_tmp89) + _tmp45*xn_z + _tmp88*_tmp93 - g - pd2_z;
+    const slungload_v4d _tmp103 = _tmp42*_tmp96;
+    const slungload_v4d _tmp104 = -_tmp103*_tmp46*_tmp7 + _tmp45*xn_x + 2*_tmp46*_tmp7*(-(1.0/2.0)*_tmp103 + ((3.0/2.0))*_tmp67*((_tmp7)*(_tmp7))*_tmp96) + _tmp69*_tmp96 - _tmp7*(_tmp11 + _tmp97)*(-_tmp39*_tmp89 + _tmp4*beta*s_p*s_v) - pd2_x;
+    out = _tmp14;
+    U[0] = out[0], U[3 + 0] = out[1], U[6 + 0] = out[2], U[9 + 0] = out[3];
+    out = _tmp25;
+    U[1] = out[0], U[3 + 1] = out[1], U[6 + 1] = out[2], U[9 + 1] = out[3];
+    out = _tmp37;
+    U[2] = out[0], U[3 + 2] = out[1], U[6 + 2] = out[2], U[9 + 2] = out[3];
+    out = -_tmp41*_tmp7 - _tmp44*_tmp46 + pd3_x;
+    U1[0] = out[0], U1[3 + 0] = out[1], U1[6 + 0] = out[2], U1[9 + 0] = out[3];
+    out = -_tmp20*_tmp50 - _tmp53*_tmp54 + pd3_y;
+    U1[1] = out[0], U1[3 + 1] = out[1], U1[6 + 1] = out[2], U1[9 + 1] = out[3];
+    out = -_tmp31*_tmp58 - _tmp61*_tmp62 + pd3_z;
+    U1[2] = out[0], U1[3 + 2] = out[1], U1[6 + 2] = out[2], U1[9 + 2] = out[3];
+    out = -((_tmp0)*(_tmp0)*(_tmp0))*_tmp64/((_tmp3)*(_tmp3)*slungload_v_sqrt(_tmp3)) + _tmp0*_tmp38*_tmp64 + _tmp12*_tmp46*_tmp69 - _tmp41*_tmp46 + _tmp44*_tmp45*_tmp68 + _tmp44*_tmp78*xn_x - _tmp44*pd3_x + 2*_tmp65*_tmp66 + 3*_tmp66*_tmp67*((_tmp7)*(_tmp7)*(_tmp7)) + pd4_x;
+    U2[0] = out[0], U2[3 + 0] = out[1], U2[6 + 0] = out[2], U2[9 + 0] = out[3];
+    out = _tmp12*_tmp54*_tmp83 - ((_tmp15)*(_tmp15)*(_tmp15))*_tmp79/((_tmp17)*(_tmp17)*slungload_v_sqrt(_tmp17)) + _tmp15*_tmp47*_tmp79 + 3*((_tmp20)*(_tmp20)*(_tmp20))*_tmp81*_tmp82 + _tmp45*_tmp53*_tmp73 - _tmp50*_tmp54 + _tmp53*_tmp78*xn_y - _tmp53*pd3_y + 2*_tmp80*_tmp81 + pd4_y;
+    U2[1] = out[0], U2[3 + 1] = out[1], U2[6 + 1] = out[2], U2[9 + 1] = out[3];
+    out = _tmp12*_tmp62*_tmp88 - ((_tmp26)*(_tmp26)*(_tmp26))*_tmp84/((_tmp28)*(_tmp28)*slungload_v_sqrt(_tmp28)) + _tmp26*_tmp55*_tmp84 + 3*((_tmp31)*(_tmp31)*(_tmp31))*_tmp86*_tmp87 + _tmp45*_tmp61*_tmp74 - _tmp58*_tmp62 + _tmp61*_tmp78*xn_z - _tmp61*pd3_z + 2*_tmp85*_tmp86 + pd4_z;
+    U2[2] = out[0], U2[3 + 2] = out[1], U2[6 + 2] = out[2], U2[9 + 2] = out[3];
+    out = _tmp92*xn_z - _tmp95*xn_y;
+    b[0] = out[0], b[3 + 0] = out[1], b[6 + 0] = out[2], b[9 + 0] = out[3];
+    out = _tmp95*xn_x - _tmp98*xn_z;
+    b[1] = out[0], b[3 + 1] = out[1], b[6 + 1] = out[2], b[9 + 1] = out[3];
+    out = -_tmp92*xn_x + _tmp98*xn_y;
+    b[2] = out[0], b[3 + 2] = out[1], b[6 + 2] = out[2], b[9 + 2] = out[3];
+    out = _tmp100*xn_z - _tmp102*xn_y - _tmp73*_tmp95 + _tmp74*_tmp92;
+    b1[0] = out[0], b1[3 + 0] = out[1], b1[6 + 0] = out[2], b1[9 + 0] = out[3];
+    out = _tmp102*xn_x - _tmp104*xn_z + _tmp68*_tmp95 - _tmp74*_tmp98;
+    b1[1] = out[0], b1[3 + 1] = out[1], b1[6 + 1] = out[2], b1[9 + 1] = out[3];
+    out = -_tmp100*xn_x + _tmp104*xn_y - _tmp68*_tmp92 + _tmp73*_tmp98;
+    b1[2] = out[0], b1[3 + 2] = out[1], b1[6 + 2] = out[2], b1[9 + 2] = out[3];
+    return SLUNGLOAD_OK;
+}
+#endif
+
+long slungload_thrust_propelled_terms_batch(long n, const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *U, double *U1, double *U2, double *b, double *b1)
+{
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            if (slungload_thrust_propelled_terms_lanes(x + i * x_stride, x_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, U + i * 3, U1 + i * 3, U2 + i * 3, b + i * 3, b1 + i * 3) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
+#endif
+    for (; i < n; ++i) {
+        if (slungload_thrust_propelled_terms(x + i * x_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, U + i * 3, U1 + i * 3, U2 + i * 3, b + i * 3, b1 + i * 3) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
+/* the checks of slungload_thrust_propelled_terms_checked before and after the kernel (one point) */
+static int slungload_thrust_propelled_terms_inputs_ok(const double *x, const double *jets, const double *P, const double *gains)
+{
+    if (!slungload_all_finite(x, 16)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(jets, 15)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_thrust_propelled_terms_outputs_finite(const double *U, const double *U1, const double *U2, const double *b, const double *b1)
+{
+    return slungload_all_finite(U, 3) && slungload_all_finite(U1, 3) && slungload_all_finite(U2, 3) && slungload_all_finite(b, 3) && slungload_all_finite(b1, 3);
+}
+
+int slungload_thrust_propelled_terms_checked(const double *x, const double *jets, const double *P, const double *gains, double *U, double *U1, double *U2, double *b, double *b1)
+{
+    int status = slungload_thrust_propelled_terms_inputs_ok(x, jets, P, gains);
+    if (status != SLUNGLOAD_OK) return status;
+    status = slungload_thrust_propelled_terms(x, jets, P, gains, U, U1, U2, b, b1);
+    if (status != SLUNGLOAD_OK) return status;
+    return slungload_thrust_propelled_terms_outputs_finite(U, U1, U2, b, b1) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+}
+
+long slungload_thrust_propelled_terms_batch_checked(long n, const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *U, double *U1, double *U2, double *b, double *b1)
+{
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (slungload_thrust_propelled_terms_inputs_ok(x + j * x_stride, jets + j * jets_stride, P + j * P_stride, gains + j * gains_stride) != SLUNGLOAD_OK)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            if (slungload_thrust_propelled_terms_lanes(x + i * x_stride, x_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, U + i * 3, U1 + i * 3, U2 + i * 3, b + i * 3, b1 + i * 3) != SLUNGLOAD_OK)
+                break;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_thrust_propelled_terms_outputs_finite(U + j * 3, U1 + j * 3, U2 + j * 3, b + j * 3, b1 + j * 3))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
+        if (slungload_thrust_propelled_terms_checked(x + i * x_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, U + i * 3, U1 + i * 3, U2 + i * 3, b + i * 3, b1 + i * 3) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
+
+int slungload_backstepping_terms(const double *x, const double *jets, const double *P, const double *gains, double *n_c, double *w_c, double *w_c1)
+{
+    /* Total ops: 594 */
+
+    /* Input arrays */
+    const double xp_x = x[0];
+    const double xp_y = x[1];
+    const double xp_z = x[2];
+    const double xv_x = x[3];
+    const double xv_y = x[4];
+    const double xv_z = x[5];
+    const double xn_x = x[6];
+    const double xn_y = x[7];
+    const double xn_z = x[8];
+    const double xw_x = x[9];
+    const double xw_y = x[10];
+    const double xw_z = x[11];
+    const double pd0_x = jets[0];
+    const double pd0_y = jets[1];
+    const double pd0_z = jets[2];
+    const double pd1_x = jets[3];
+    const double pd1_y = jets[4];
+    const double pd1_z = jets[5];
+    const double pd2_x = jets[6];
+    const double pd2_y = jets[7];
+    const double pd2_z = jets[8];
+    const double pd3_x = jets[9];
+    const double pd3_y = jets[10];
+    const double pd3_z = jets[11];
+    const double pd4_x = jets[12];
+    const double pd4_y = jets[13];
+    const double pd4_z = jets[14];
+    const double g = P[7];
+    const double k_p = gains[5];
+    const double k_v = gains[6];
+    const double s_p = gains[7];
+    const double s_v = gains[8];
+    const double beta = gains[9];
+    const double k_a = gains[10];
+    const double k_Vp = gains[12];
+
+    /* Intermediate terms (149) */
+    const double _tmp0 = -pd0_x + xp_x;
+    const double _tmp1 = ((s_p)*(s_p));
+    const double _tmp2 = ((_tmp0)*(_tmp0));
+    const double _tmp3 = _tmp1 + _tmp2;
+    const double _tmp4 = 1.0/(sqrt(_tmp3));
+    const double _tmp5 = k_p*s_p;
+    const double _tmp6 = _tmp4*_tmp5;
+    const double _tmp7 = pd1_x - xv_x;
+    const double _tmp8 = ((s_v)*(s_v));
+    const double _tmp9 = ((_tmp7)*(_tmp7));
+    const double _tmp10 = _tmp8 + _tmp9;
+    const double _tmp11 = 1.0/(sqrt(_tmp10));
+    const double _tmp12 = k_v*s_v;
+    const double _tmp13 = _tmp11*_tmp12;
+    const double _tmp14 = -_tmp0*_tmp6 + _tmp13*_tmp7 + pd2_x;
+    const double _tmp15 = -pd0_y + xp_y;
+    const double _tmp16 = ((_tmp15)*(_tmp15));
+    const double _tmp17 = _tmp1 + _tmp16;
+    const double _tmp18 = 1.0/(sqrt(_tmp17));
+    const double _tmp19 = _tmp18*_tmp5;
+    const double _tmp20 = pd1_y - xv_y;
+    const double _tmp21 = ((_tmp20)*(_tmp20));
+    const double _tmp22 = _tmp21 + _tmp8;
+    const double _tmp23 = 1.0/(sqrt(_tmp22));
+    const double _tmp24 = _tmp12*_tmp23;
+    const double _tmp25 = -_tmp15*_tmp19 + _tmp20*_tmp24 + pd2_y;
+    const double _tmp26 = -pd0_z + xp_z;
+    const double _tmp27 = ((_tmp26)*(_tmp26));
+    const double _tmp28 = _tmp1 + _tmp27;
+    const double _tmp29 = 1.0/(sqrt(_tmp28));
+    const double _tmp30 = _tmp29*_tmp5;
+    const double _tmp31 = pd1_z - xv_z;
+    const double _tmp32 = ((_tmp31)*(_tmp31));
+    const double _tmp33 = _tmp32 + _tmp8;
+    const double _tmp34 = 1.0/(sqrt(_tmp33));
+    const double _tmp35 = _tmp12*_tmp34;
+    const double _tmp36 = g + pd2_z;
+    const double _tmp37 = -_tmp26*_tmp30 + _tmp31*_tmp35 + _tmp36;
+    const double _tmp38 = ((_tmp14)*(_tmp14)) + ((_tmp25)*(_tmp25)) + ((_tmp37)*(_tmp37));
+    const double _tmp39 = sqrt(_tmp38);
+    const double _tmp40 = 1.0/((_tmp39));
+    const double _tmp41 = _tmp14*_tmp40;
+    const double _tmp42 = _tmp25*_tmp40;
+    const double _tmp43 = _tmp37*_tmp40;
+    const double _tmp44 = k_a*xn_y;
+    const double _tmp45 = k_a*xn_z;
+    const double _tmp46 = beta*s_p*s_v;
+    const double _tmp47 = _tmp15*_tmp18*_tmp46;
+    const double _tmp48 = 1.0/((_tmp22)*sqrt(_tmp22));
+    const double _tmp49 = -_tmp20*_tmp48;
+    const double _tmp50 = _tmp20*_tmp49;
+    const double _tmp51 = _tmp23*_tmp47 + _tmp47*_tmp50 - pd1_y + xv_y;
+    const double _tmp52 = _tmp26*_tmp29*_tmp46;
+    const double _tmp53 = 1.0/((_tmp33)*sqrt(_tmp33));
+    const double _tmp54 = -_tmp31*_tmp53;
+    const double _tmp55 = _tmp31*_tmp54;
+    const double _tmp56 = _tmp34*_tmp52 + _tmp52*_tmp55 - pd1_z + xv_z;
+    const double _tmp57 = _tmp51*xn_z - _tmp56*xn_y;
+    const double _tmp58 = 1.0/((k_Vp));
+    const double _tmp59 = _tmp39*_tmp58;
+    const double _tmp60 = 1.0/((_tmp17)*sqrt(_tmp17));
+    const double _tmp61 = _tmp16*_tmp60;
+    const double _tmp62 = _tmp5*_tmp61;
+    const double _tmp63 = -_tmp19 + _tmp62;
+    const double _tmp64 = _tmp12*_tmp21*_tmp48;
+    const double _tmp65 = -_tmp24 + _tmp64;
+    const double _tmp66 = _tmp14*xn_x + _tmp25*xn_y + _tmp37*xn_z;
+    const double _tmp67 = -_tmp66*xn_y + pd2_y;
+    const double _tmp68 = -_tmp20*_tmp63 - _tmp65*_tmp67 + pd3_y;
+    const double _tmp69 = 1.0/((_tmp28)*sqrt(_tmp28));
+    const double _tmp70 = _tmp27*_tmp69;
+    const double _tmp71 = _tmp5*_tmp70;
+    const double _tmp72 = -_tmp30 + _tmp71;
+    const double _tmp73 = _tmp12*_tmp32*_tmp53;
+    const double _tmp74 = -_tmp35 + _tmp73;
+    const double _tmp75 = _tmp36 - _tmp66*xn_z;
+    const double _tmp76 = -_tmp31*_tmp72 - _tmp74*_tmp75 + pd3_z;
+    const double _tmp77 = _tmp25*_tmp40*_tmp76 - _tmp43*_tmp68;
+    const double _tmp78 = k_a*xn_x;
+    const double _tmp79 = _tmp0*_tmp4*_tmp46;
+    const double _tmp80 = 1.0/((_tmp10)*sqrt(_tmp10));
+    const double _tmp81 = -_tmp7*_tmp80;
+    const double _tmp82 = _tmp7*_tmp81;
+    const double _tmp83 = _tmp11*_tmp79 + _tmp79*_tmp82 - pd1_x + xv_x;
+    const double _tmp84 = _tmp56*xn_x - _tmp83*xn_z;
+    const double _tmp85 = 1.0/((_tmp3)*sqrt(_tmp3));
+    const double _tmp86 = _tmp2*_tmp85;
+    const double _tmp87 = _tmp5*_tmp86;
+    const double _tmp88 = -_tmp6 + _tmp87;
+    const double _tmp89 = _tmp12*_tmp80*_tmp9;
+    const double _tmp90 = -_tmp13 + _tmp89;
+    const double _tmp91 = -_tmp66*xn_x + pd2_x;
+    const double _tmp92 = -_tmp7*_tmp88 - _tmp90*_tmp91 + pd3_x;
+    const double _tmp93 = -_tmp41*_tmp76 + _tmp43*_tmp92;
+    const double _tmp94 = -_tmp51*xn_x + _tmp83*xn_y;
+    const double _tmp95 = _tmp14*_tmp40*_tmp68 - _tmp42*_tmp92;
+    const double _tmp96 = _tmp42*k_a;
+    const double _tmp97 = xn_z*xw_x;
+    const double _tmp98 = _tmp43*k_a;
+    const double _tmp99 = _tmp96*xw_y;
+    const double _tmp100 = _tmp98*xw_z;
+    const double _tmp101 = _tmp14*_tmp92;
+    const double _tmp102 = _tmp25*_tmp68;
+    const double _tmp103 = _tmp37*_tmp76;
+    const double _tmp104 = _tmp101 + _tmp102 + _tmp103;
+    const double _tmp105 = xn_x*xw_z;
+    const double _tmp106 = _tmp105 - _tmp97;
+    const double _tmp107 = xn_x*xw_y;
+    const double _tmp108 = -_tmp107 + xn_y*xw_x;
+    const double _tmp109 = _tmp49*_tmp67;
+    const double _tmp110 = _tmp47*_tmp48;
+    const double _tmp111 = 1.0/((_tmp22)*(_tmp22)*sqrt(_tmp22));
+    const double _tmp112 = _tmp109*_tmp47 - _tmp110*_tmp20*_tmp67 + 2*_tmp20*_tmp67*(-(1.0/2.0)*_tmp110 + ((3.0/2.0))*_tmp111*((_tmp20)*(_tmp20))*_tmp47) - _tmp20*(_tmp23 + _tmp50)*(_tmp18*beta*s_p*s_v - _tmp46*_tmp61) + _tmp66*xn_y - pd2_y;
+    const double _tmp113 = _tmp54*_tmp75;
+    const double _tmp114 = _tmp52*_tmp53;
+    const double _tmp115 = 1.0/((_tmp33)*(_tmp33)*sqrt(_tmp33));
+    const double _tmp116 = _tmp113*_tmp52 - _tmp114*_tmp31*_tmp75 + 2*_tmp31*_tmp75*(-(1.0/2.0)*_tmp114 + ((3.0/2.0))*_tmp115*((_tmp31)*(_tmp31))*_tmp52) - _tmp31*(_tmp34 + _tmp55)*(_tmp29*beta*s_p*s_v - _tmp46*_tmp70) + _tmp66*xn_z - g - pd2_z;
+    const double _tmp117 = 1.0/((_tmp38));
+    const double _tmp118 = _tmp117*_tmp14;
+    const double _tmp119 = _tmp117*_tmp77;
+    const double _tmp120 = _tmp118*_tmp95 - _tmp119*_tmp37;
+    const double _tmp121 = _tmp118*_tmp93 - _tmp119*_tmp25;
+    const double _tmp122 = (2*_tmp101 + 2*_tmp102 + 2*_tmp103)/((_tmp38)*sqrt(_tmp38));
+    const double _tmp123 = 3*_tmp5;
+    const double _tmp124 = _tmp123*_tmp21;
+    const double _tmp125 = _tmp12*((_tmp67)*(_tmp67));
+    const double _tmp126 = -_tmp7*xn_x;
+    const double _tmp127 = -_tmp20*xn_y;
+    const double _tmp128 = -_tmp31*xn_z;
+    const double _tmp129 = xn_y*xw_z;
+    const double _tmp130 = -_tmp129 + xn_z*xw_y;
+    const double _tmp131 = -_tmp91*xn_x;
+    const double _tmp132 = -_tmp67*xn_y;
+    const double _tmp133 = -_tmp75*xn_z;
+    const double _tmp134 = _tmp106*_tmp25 + _tmp108*_tmp37 - _tmp126*_tmp6 + _tmp126*_tmp87 - _tmp127*_tmp19 + _tmp127*_tmp62 - _tmp128*_tmp30 + _tmp128*_tmp71 - _tmp13*_tmp131 + _tmp130*_tmp14 + _tmp131*_tmp89 - _tmp132*_tmp24 + _tmp132*_tmp64 - _tmp133*_tmp35 + _tmp133*_tmp73 + pd3_x*xn_x + pd3_y*xn_y + pd3_z*xn_z;
+    const double _tmp135 = -_tmp122*_tmp68 + _tmp40*(_tmp106*_tmp65*_tmp66 + _tmp109*_tmp12*_tmp67 + 3*_tmp111*_tmp125*((_tmp20)*(_tmp20)*(_tmp20)) - _tmp124*((_tmp15)*(_tmp15)*(_tmp15))/((_tmp17)*(_tmp17)*sqrt(_tmp17)) + _tmp124*_tmp15*_tmp60 + 2*_tmp125*_tmp49 + _tmp134*_tmp65*xn_y - _tmp63*_tmp67 - _tmp65*pd3_y + pd4_y);
+    const double _tmp136 = _tmp123*_tmp32;
+    const double _tmp137 = _tmp12*((_tmp75)*(_tmp75));
+    const double _tmp138 = -_tmp122*_tmp76 + _tmp40*(_tmp108*_tmp66*_tmp74 + _tmp113*_tmp12*_tmp75 + 3*_tmp115*_tmp137*((_tmp31)*(_tmp31)*(_tmp31)) + _tmp134*_tmp74*xn_z - _tmp136*((_tmp26)*(_tmp26)*(_tmp26))/((_tmp28)*(_tmp28)*sqrt(_tmp28)) + _tmp136*_tmp26*_tmp69 + 2*_tmp137*_tmp54 - _tmp72*_tmp75 - _tmp74*pd3_z + pd4_z);
+    const double _tmp139 = _tmp41*k_a;
+    const double _tmp140 = _tmp139*xw_x;
+    const double _tmp141 = _tmp81*_tmp91;
+    const double _tmp142 = _tmp79*_tmp80;
+    const double _tmp143 = 1.0/((_tmp10)*(_tmp10)*sqrt(_tmp10));
+    const double _tmp144 = _tmp141*_tmp79 - _tmp142*_tmp7*_tmp91 + _tmp66*xn_x + 2*_tmp7*_tmp91*(-(1.0/2.0)*_tmp142 + ((3.0/2.0))*_tmp143*((_tmp7)*(_tmp7))*_tmp79) - _tmp7*(_tmp11 + _tmp82)*(_tmp4*beta*s_p*s_v - _tmp46*_tmp86) - pd2_x;
+    const double _tmp145 = _tmp117*_tmp25*_tmp95 - _tmp117*_tmp37*_tmp93;
+    const double _tmp146 = _tmp123*_tmp9;
+    const double _tmp147 = _tmp12*((_tmp91)*(_tmp91));
+    const double _tmp148 = -_tmp122*_tmp92 + _tmp40*(-((_tmp0)*(_tmp0)*(_tmp0))*_tmp146/((_tmp3)*(_tmp3)*sqrt(_tmp3)) + _tmp0*_tmp146*_tmp85 + _tmp12*_tmp141*_tmp91 + _tmp130*_tmp66*_tmp90 + _tmp134*_tmp90*xn_x + 3*_tmp143*_tmp147*((_tmp7)*(_tmp7)*(_tmp7)) + 2*_tmp147*_tmp81 - _tmp88*_tmp91 - _tmp90*pd3_x + pd4_x);
+
+    /* Output terms */
+    n_c[0] = _tmp41;
+    n_c[1] = _tmp42;
+    n_c[2] = _tmp43;
+    w_c[0] = _tmp40*_tmp77 - _tmp42*_tmp45 + _tmp43*_tmp44 + _tmp57*_tmp59;
+    w_c[1] = _tmp40*_tmp93 + _tmp41*_tmp45 - _tmp43*_tmp78 + _tmp59*_tmp84;
+    w_c[2] = _tmp40*_tmp95 - _tmp41*_tmp44 + _tmp42*_tmp78 + _tmp59*_tmp94;
+    w_c1[0] = _tmp104*_tmp40*_tmp57*_tmp58 - _tmp120*_tmp45 - _tmp121*_tmp44 - _tmp135*_tmp43 + _tmp138*_tmp25*_tmp40 + _tmp39*_tmp58*(-_tmp106*_tmp56 + _tmp108*_tmp51 + _tmp112*xn_z - _tmp116*xn_y) - _tmp96*xn_y*xw_x - _tmp97*_tmp98 - xn_x*(-_tmp100 - _tmp99);
+    w_c1[1] = _tmp104*_tmp40*_tmp58*_tmp84 - _tmp107*_tmp139 + _tmp121*_tmp78 - _tmp138*_tmp41 - _tmp145*_tmp45 + _tmp148*_tmp37*_tmp40 + _tmp39*_tmp58*(-_tmp108*_tmp83 + _tmp116*xn_x + _tmp130*_tmp56 - _tmp144*xn_z) - _tmp98*xn_z*xw_y - xn_y*(-_tmp100 - _tmp140);
+    w_c1[2] = _tmp104*_tmp40*_tmp58*_tmp94 - _tmp105*_tmp139 + _tmp120*_tmp78 - _tmp129*_tmp96 + _tmp135*_tmp14*_tmp40 + _tmp145*_tmp44 - _tmp148*_tmp42 + _tmp39*_tmp58*(_tmp106*_tmp83 - _tmp112*xn_x - _tmp130*_tmp51 + _tmp144*xn_y) - xn_z*(-_tmp140 - _tmp99);
+    return SLUNGLOAD_OK;
+}
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_backstepping_terms at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET int slungload_backstepping_terms_lanes(const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *n_c, double *w_c, double *w_c1)
+{
+    slungload_v4d out;
+    const slungload_v4d xp_x = {x[0], x[x_stride + 0], x[2 * x_stride + 0], x[3 * x_stride + 0]};
+    const slungload_v4d xp_y = {x[1], x[x_stride + 1], x[2 * x_stride + 1], x[3 * x_stride + 1]};
+    const slungload_v4d xp_z = {x[2], x[x_stride + 2], x[2 * x_stride + 2], x[3 * x_stride + 2]};
+    const slungload_v4d xv_x = {x[3], x[x_stride + 3], x[2 * x_stride + 3], x[3 * x_stride + 3]};
+    const slungload_v4d xv_y = {x[4], x[x_stride + 4], x[2 * x_stride + 4], x[3 * x_stride + 4]};
+    const slungload_v4d xv_z = {x[5], x[x_stride + 5], x[2 * x_stride + 5], x[3 * x_stride + 5]};
+    const slungload_v4d xn_x = {x[6], x[x_stride + 6], x[2 * x_stride + 6], x[3 * x_stride + 6]};
+    const slungload_v4d xn_y = {x[7], x[x_stride + 7], x[2 * x_stride + 7], x[3 * x_stride + 7]};
+    const slungload_v4d xn_z = {x[8], x[x_stride + 8], x[2 * x_stride + 8], x[3 * x_stride + 8]};
+    const slungload_v4d xw_x = {x[9], x[x_stride + 9], x[2 * x_stride + 9], x[3 * x_stride + 9]};
+    const slungload_v4d xw_y = {x[10], x[x_stride + 10], x[2 * x_stride + 10], x[3 * x_stride + 10]};
+    const slungload_v4d xw_z = {x[11], x[x_stride + 11], x[2 * x_stride + 11], x[3 * x_stride + 11]};
+    const slungload_v4d pd0_x = {jets[0], jets[jets_stride + 0], jets[2 * jets_stride + 0], jets[3 * jets_stride + 0]};
+    const slungload_v4d pd0_y = {jets[1], jets[jets_stride + 1], jets[2 * jets_stride + 1], jets[3 * jets_stride + 1]};
+    const slungload_v4d pd0_z = {jets[2], jets[jets_stride + 2], jets[2 * jets_stride + 2], jets[3 * jets_stride + 2]};
+    const slungload_v4d pd1_x = {jets[3], jets[jets_stride + 3], jets[2 * jets_stride + 3], jets[3 * jets_stride + 3]};
+    const slungload_v4d pd1_y = {jets[4], jets[jets_stride + 4], jets[2 * jets_stride + 4], jets[3 * jets_stride + 4]};
+    const slungload_v4d pd1_z = {jets[5], jets[jets_stride + 5], jets[2 * jets_stride + 5], jets[3 * jets_stride + 5]};
+    const slungload_v4d pd2_x = {jets[6], jets[jets_stride + 6], jets[2 * jets_stride + 6], jets[3 * jets_stride + 6]};
+    const slungload_v4d pd2_y = {jets[7], jets[jets_stride + 7], jets[2 * jets_stride + 7], jets[3 * jets_stride + 7]};
+    const slungload_v4d pd2_z = {jets[8], jets[jets_stride + 8], jets[2 * jets_stride + 8], jets[3 * jets_stride + 8]};
+    const slungload_v4d pd3_x = {jets[9], jets[jets_stride + 9], jets[2 * jets_stride + 9], jets[3 * jets_stride + 9]};
+    const slungload_v4d pd3_y = {jets[10], jets[jets_stride + 10], jets[2 * jets_stride + 10], jets[3 * jets_stride + 10]};
+    const slungload_v4d pd3_z = {jets[11], jets[jets_stride + 11], jets[2 * jets_stride + 11], jets[3 * jets_stride + 11]};
+    const slungload_v4d pd4_x = {jets[12], jets[jets_stride + 12], jets[2 * jets_stride + 12], jets[3 * jets_stride + 12]};
+    const slungload_v4d pd4_y = {jets[13], jets[jets_stride + 13], jets[2 * jets_stride + 13], jets[3 * jets_stride + 13]};
+    const slungload_v4d pd4_z = {jets[14], jets[jets_stride + 14], jets[2 * jets_stride + 14], jets[3 * jets_stride + 14]};
+    const slungload_v4d g = {P[7], P[P_stride + 7], P[2 * P_stride + 7], P[3 * P_stride + 7]};
+    const slungload_v4d k_p = {gains[5], gains[gains_stride + 5], gains[2 * gains_stride + 5], gains[3 * gains_stride + 5]};
+    const slungload_v4d k_v = {gains[6], gains[gains_stride + 6], gains[2 * gains_stride + 6], gains[3 * gains_stride + 6]};
+    const slungload_v4d s_p = {gains[7], gains[gains_stride + 7], gains[2 * gains_stride + 7], gains[3 * gains_stride + 7]};
+    const slungload_v4d s_v = {gains[8], gains[gains_stride + 8], gains[2 * gains_stride + 8], gains[3 * gains_stride + 8]};
+    const slungload_v4d beta = {gains[9], gains[gains_stride + 9], gains[2 * gains_stride + 9], gains[3 * gains_stride + 9]};
+    const slungload_v4d k_a = {gains[10], gains[gains_stride + 10], gains[2 * gains_stride + 10], gains[3 * gains_stride + 10]};
+    const slungload_v4d k_Vp = {gains[12], gains[gains_stride + 12], gains[2 * gains_stride + 12], gains[3 * gains_stride + 12]};
+    const slungload_v4d _tmp0 = -pd0_x + xp_x;
+    const slungload_v4d _tmp1 = ((s_p)*(s_p));
+    const slungload_v4d _tmp2 = ((_tmp0)*(_tmp0));
+    const slungload_v4d _tmp3 = _tmp1 + _tmp2;
+    const slungload_v4d _tmp4 = 1.0/(slungload_v_sqrt(_tmp3));
+    const slungload_v4d _tmp5 = k_p*s_p;
+    const slungload_v4d _tmp6 = _tmp4*_tmp5;
+    const slungload_v4d _tmp7 = pd1_x - xv_x;
+    const slungload_v4d _tmp8 = ((s_v)*(s_v));
+    const slungload_v4d _tmp9 = ((_tmp7)*(_tmp7));
+    const slungload_v4d _tmp10 = _tmp8 + _tmp9;
+    const slungload_v4d _tmp11 = 1.0/(slungload_v_sqrt(_tmp10));
+    const slungload_v4d _tmp12 = k_v*s_v;
+    const slungload_v4d _tmp13 = _tmp11*_tmp12;
+    const slungload_v4d _tmp14 = -_tmp0*_tmp6 + _tmp13*_tmp7 + pd2_x;
+    const slungload_v4d _tmp15 = -pd0_y + xp_y;
+    const slungload_v4d _tmp16 = ((_tmp15)*(_tmp15));
+    const slungload_v4d _tmp17 = _tmp1 + _tmp16;
+    const slungload_v4d _tmp18 = 1.0/(slungload_v_sqrt(_tmp17));
+    const slungload_v4d _tmp19 = _tmp18*_tmp5;
+    const slungload_v4d _tmp20 = pd1_y - xv_y;
+    const slungload_v4d _tmp21 = ((_tmp20)*(_tmp20));
+    const slungload_v4d _tmp22 = _tmp21 + _tmp8;
+    const slungload_v4d _tmp23 = 1.0/(slungload_v_sqrt(_tmp22));
+    const slungload_v4d _tmp24 = _tmp12*_tmp23;
+    const slungload_v4d _tmp25 = -_tmp15*_tmp19 + _tmp20*_tmp24 + pd2_y;
+    const slungload_v4d _tmp26 = -pd0_z + xp_z;
+    const slungload_v4d _tmp27 = ((_tmp26)*(_tmp26));
+    const slungload_v4d _tmp28 = _tmp1 + _tmp27;
+    const slungload_v4d _tmp29 = 1.0/(slungload_v_sqrt(_tmp28));
+    const slungload_v4d _tmp30 = _tmp29*_tmp5;
+    const slungload_v4d _tmp31 = pd1_z - xv_z;
+    const slungload_v4d _tmp32 = ((_tmp31)*(_tmp31));
+    const slungload_v4d _tmp33 = _tmp32 + _tmp8;
+    const slungload_v4d _tmp34 = 1.0/(slungload_v_sqrt(_tmp33));
+    const slungload_v4d _tmp35 = _tmp12*_tmp34;
+    const slungload_v4d _tmp36 = g + pd2_z;
+    const slungload_v4d _tmp37 = -_tmp26*_tmp30 + _tmp31*_tmp35 + _tmp36;
+    const slungload_v4d _tmp38 = ((_tmp14)*(_tmp14)) + ((_tmp25)*(_tmp25)) + ((_tmp37)*(_tmp37));
+    const slungload_v4d _tmp39 = slungload_v_sqrt(_tmp38);
+    const slungload_v4d _tmp40 = 1.0/((_tmp39));
+    const slungload_v4d _tmp41 = _tmp14*_tmp40;
+    const slungload_v4d _tmp42 = _tmp25*_tmp40;
+    const slungload_v4d _tmp43 = _tmp37*_tmp40;
+    const slungload_v4d _tmp44 = k_a*xn_y;
+    const slungload_v4d _tmp45 = k_a*xn_z;
+    const slungload_v4d _tmp46 = beta*s_p*s_v;
+    const slungload_v4d _tmp47 = _tmp15*_tmp18*_tmp46;
+    const slungload_v4d _tmp48 = 1.0/((_tmp22)*slungload_v_sqrt(_tmp22));
+    const slungload_v4d _tmp49 = -_tmp20*_tmp48;
+    const slungload_v4d _tmp50 = _tmp20*_tmp49;
+    const slungload_v4d _tmp51 = _tmp23*_tmp47 + _tmp47*_tmp50 - pd1_y + xv_y;
+    const slungload_v4d _tmp52 = _tmp26*_tmp29*_tmp46;
+    const slungload_v4d _tmp53 = 1.0/((_tmp33)*slungload_v_sqrt(_tmp33));
+    const slungload_v4d _tmp54 = -_tmp31*_tmp53;
+    const slungload_v4d _tmp55 = _tmp31*_tmp54;
+    const slungload_v4d _tmp56 = _tmp34*_tmp52 + _tmp52*_tmp55 - pd1_z + xv_z;
+    const slungload_v4d _tmp57 = _tmp51*xn_z - _tmp56*xn_y;
+    const slungload_v4d _tmp58 = 1.0/((k_Vp));
+    const slungload_v4d _tmp59 = _tmp39*_tmp58;
+    const slungload_v4d _tmp60 = 1.0/((_tmp17)*slungload_v_sqrt(_tmp17));
+    const slungload_v4d _tmp61 = _tmp16*_tmp60;
+    const slungload_v4d _tmp62 = _tmp5*_tmp61;
+    const slungload_v4d _tmp63 = -_tmp19 + _tmp62;
+    const slungload_v4d _tmp64 = _tmp12*_tmp21*_tmp48;
+    const slungload_v4d _tmp65 = -_tmp24 + _tmp64;
+    const slungload_v4d _tmp66 = _tmp14*xn_x + _tmp25*xn_y + _tmp37*xn_z;
+    const slungload_v4d _tmp67 = -_tmp66*xn_y + pd2_y;
+    const slungload_v4d _tmp68 = -_tmp20*_tmp63 - _tmp65*_tmp67 + pd3_y;
+    const slungload_v4d _tmp69 = 1.0/((_tmp28)*slungload_v_sqrt(_tmp28));
+    const slungload_v4d _tmp70 = _tmp27*_tmp69;
+    const slungload_v4d _tmp71 = _tmp5*_tmp70;
+    const slungload_v4d _tmp72 = -_tmp30 + _tmp71;
+    const slungload_v4d _tmp73 = _tmp12*_tmp32*_tmp53;
+    const slungload_v4d _tmp74 = -_tmp35 + _tmp73;
+    const slungload_v4d _tmp75 = _tmp36 - _tmp66*xn_z;
+    const slungload_v4d _tmp76 = -_tmp31*_tmp72 - _tmp74*_tmp75 + pd3_z;
+    const slungload_v4d _tmp77 = _tmp25*_tmp40*_tmp76 - _tmp43*_tmp68;
+    const slungload_v4d _tmp78 = k_a*xn_x;
+    const slungload_v4d _tmp79 = _tmp0*_tmp4*_tmp46;
+    const slungload_v4d _tmp80 = 1.0/((_tmp10)*slungload_v_sqrt(_tmp10));
+    const slungload_v4d _tmp81 = -_tmp7*_tmp80;
+    const slungload_v4d _tmp82 = _tmp7*_tmp81;
+    const slungload_v4d _tmp83 = _tmp11*_tmp79 + _tmp79*_tmp82 - pd1_x + xv_x;
+    const slungload_v4d _tmp84 = _tmp56*xn_x - _tmp83*xn_z;
+    const slungload_v4d _tmp85 = 1.0/((_tmp3)*slungload_v_sqrt(_tmp3));
+    const slungload_v4d _tmp86 = _tmp2*_tmp85;
+    const slungload_v4d _tmp87 = _tmp5*_tmp86;
+    const slungload_v4d _tmp88 = -_tmp6 + _tmp87;
+    const slungload_v4d _tmp89 = _tmp12*_tmp80*_tmp9;
+    const slungload_v4d _tmp90 = -_tmp13 + _tmp89;
+    const slungload_v4d _tmp91 = -_tmp66*xn_x + pd2_x;
+    const slungload_v4d _tmp92 = -_tmp7*_tmp88 - _tmp90*_tmp91 + pd3_x;
+    const slungload_v4d _tmp93 = -_tmp41*_tmp76 + _tmp43*_tmp92;
+    const slungload_v4d _tmp94 = -_tmp51*xn_x + _tmp83*xn_y;
+    const slungload_v4d _tmp95 = _tmp14*_tmp40*_tmp68 - _tmp42*_tmp92;
+    const slungload_v4d _tmp96 = _tmp42*k_a;
+    const slungload_v4d _tmp97 = xn_z*xw_x;
+    const slungload_v4d _tmp98 = _tmp43*k_a;
+    const slungload_v4d _tmp99 = _tmp96*xw_y;
+    const slungload_v4d _tmp100 = _tmp98*xw_z;
+    const slungload_v4d _tmp101 = _tmp14*_tmp92;
+    const slungload_v4d _tmp102 = _tmp25*_tmp68;
+    const slungload_v4d _tmp103 = _tmp37*_tmp76;
+    const slungload_v4d _tmp104 = _tmp101 + _tmp102 + _tmp103;
+    const slungload_v4d _tmp105 = xn_x*xw_z;
+    const slungload_v4d _tmp106 = _tmp105 - _tmp97;
+    const slungload_v4d _tmp107 = xn_x*xw_y;
+    const slungload_v4d _tmp108 = -_tmp107 + xn_y*xw_x;
+    const slungload_v4d _tmp109 = _tmp49*_tmp67;
+    const slungload_v4d _tmp110 = _tmp47*_tmp48;
+    const slungload_v4d _tmp111 = 1.0/((_tmp22)*(_tmp22)*slungload_v_sqrt(_tmp22));
+    const slungload_v4d _tmp112 = _tmp109*_tmp47 - _tmp110*_tmp20*_tmp67 + 2*_tmp20*_tmp67*(-(1.0/2.0)*_tmp110 + ((3.0/2.0))*_tmp111*((_tmp20)*(_tmp20))*_tmp47) - _tmp20*(_tmp23 + _tmp50)*(_tmp18*beta*s_p*s_v - _tmp46*_tmp61) + _tmp66*xn_y - pd2_y;
+    const slungload_v4d _tmp113 = _tmp54*_tmp75;
+    const slungload_v4d _tmp114 = _tmp52*_tmp53;
+    const slungload_v4d _tmp115 = 1.0/((_tmp33)*(_tmp33)*slungload_v_sqrt(_tmp33));
+    const slungload_v4d _tmp116 = _tmp113*_tmp52 - _tmp114*_tmp31*_tmp75 + 2*_tmp31*_tmp75*(-(1.0/2.0)*_tmp114 + ((3.0/2.0))*_tmp115*((_tmp31)*(_tmp31))*_tmp52) - _tmp31*(_tmp34 + _tmp55)*(_tmp29*beta*s_p*s_v - _tmp46*_tmp70) + _tmp66*xn_z - g - pd2_z;
+    const slungload_v4d _tmp117 = 1.0/((_tmp38));
+    const slungload_v4d _tmp118 = _tmp117*_tmp14;
+    const slungload_v4d _tmp119 = _tmp117*_tmp77;
+    const slungload_v4d _tmp120 = _tmp118*_tmp95 - _tmp119*_tmp37;
+    const slungload_v4d _tmp121 = _tmp118*_tmp93 - _tmp119*_tmp25;
+    const slungload_v4d _tmp122 = (2*_tmp101 + 2*_tmp102 + 2*_tmp103)/((_tmp38)*slungload_v_sqrt(_tmp38));
+    const slungload_v4d _tmp123 = 3*_tmp5;
+    const slungload_v4d _tmp124 = _tmp123*_tmp21;
+    const slungload_v4d _tmp125 = _tmp12*((_tmp67)*(_tmp67));
+    const slungload_v4d _tmp126 = -_tmp7*xn_x;
+    const slungload_v4d _tmp127 = -_tmp20*xn_y;
+    const slungload_v4d _tmp128 = -_tmp31*xn_z;
+    const slungload_v4d _tmp129 = xn_y*xw_z;
+    const slungload_v4d _tmp130 = -_tmp129 + xn_z*xw_y;
+    const slungload_v4d _tmp131 = -_tmp91*xn_x;
+    const slungload_v4d _tmp132 = -_tmp67*xn_y;
+    const slungload_v4d _tmp133 = -_tmp75*xn_z;
+    const slungload_v4d _tmp134 = _tmp106*_tmp25 + _tmp108*_tmp37 - _tmp126*_tmp6 + _tmp126*_tmp87 - _tmp127*_tmp19 + _tmp127*_tmp62 - _tmp128*_tmp30 + _tmp128*_tmp71 - _tmp13*_tmp131 + _tmp130*_tmp14 + _tmp131*_tmp89 - _tmp132*_tmp24 + _tmp132*_tmp64 - _tmp133*_tmp35 + _tmp133*_tmp73 + pd3_x*xn_x + pd3_y*xn_y + pd3_z*xn_z;
+    const slungload_v4d _tmp135 = -_tmp122*_tmp68 + _tmp40*(_tmp106*_tmp65*_tmp66 + _tmp109*_tmp12*_tmp67 + 3*_tmp111*_tmp125*((_tmp20)*(_tmp20)*(_tmp20)) - _tmp124*((_tmp15)*(_tmp15)*(_tmp15))/((_tmp17)*(_tmp17)*slungload_v_sqrt(_tmp17)) + _tmp124*_tmp15*_tmp60 + 2*_tmp125*_tmp49 + _tmp134*_tmp65*xn_y - _tmp63*_tmp67 - _tmp65*pd3_y + pd4_y);
+    const slungload_v4d _tmp136 = _tmp123*_tmp32;
+    const slungload_v4d _tmp137 = _tmp12*((_tmp75)*(_tmp75));
+    const slungload_v4d _tmp138 = -_tmp122*_tmp76 + _tmp40*(_tmp108*_tmp66*_tmp74 + _tmp113*_tmp12*_tmp75 + 3*_tmp115*_tmp137*((_tmp31)*(_tmp31)*(_tmp31)) + _tmp134*_tmp74*xn_z - _tmp136*((_tmp26)*(_tmp26)*(_tmp26))/((_tmp28)*(_tmp28)*slungload_v_sqrt(_tmp28)) + _tmp136*_tmp26*_tmp69 + 2*_tmp137*_tmp54 - _tmp72*_tmp75 - _tmp74*pd3_z + pd4_z);
+    const slungload_v4d _tmp139 = _tmp41*k_a;
+    const slungload_v4d _tmp140 = _tmp139*xw_x;
+    const slungload_v4d _tmp141 = _tmp81*_tmp91;
+    const slungload_v4d _tmp142 = _tmp79*_tmp80;
+    const slungload_v4d _tmp143 = 1.0/((_tmp10)*(_tmp10)*slungload_v_sqrt(_tmp10));
+    const slungload_v4d _tmp144 = _tmp141*_tmp79 - _tmp142*_tmp7*_tmp91 + _tmp66*xn_x + 2*_tmp7*_tmp91*(-(1.0/2.0)*_tmp142 + ((3.0/2.0))*_tmp143*((_tmp7)*(_tmp7))*_tmp79) - _tmp7*(_tmp11 + _tmp82)*(_tmp4*beta*s_p*s_v - _tmp46*_tmp86) - pd2_x;
+    const slungload_v4d _tmp145 = _tmp117*_tmp25*_tmp95 - _tmp117*_tmp37*_tmp93;
+    const slungload_v4d _tmp146 = _tmp123*_tmp9;
+    const slungload_v4d _tmp147 = _tmp12*((_tmp91)*(_tmp91));
+    const slungload_v4d _tmp148 = -_tmp122*_tmp92 + _tmp40*(-((_tmp0)*(_tmp0)*(_tmp0))*_tmp146/((_tmp3)*(_tmp3)*slungload_v_sqrt(_tmp3)) + _tmp0*_tmp146*_tmp85 + _tmp12*_tmp141*_tmp91 + _tmp130*_tmp66*_tmp90 + _tmp134*_tmp90*xn_x + 3*_tmp143*_tmp147*((_tmp7)*(_tmp7)*(_tmp7)) + 2*_tmp147*_tmp81 - _tmp88*_tmp91 - _tmp90*pd3_x + pd4_x);
+    out = _tmp41;
+    n_c[0] = out[0], n_c[3 + 0] = out[1], n_c[6 + 0] = out[2], n_c[9 + 0] = out[3];
+    out = _tmp42;
+    n_c[1] = out[0], n_c[3 + 1] = out[1], n_c[6 + 1] = out[2], n_c[9 + 1] = out[3];
+    out = _tmp43;
+    n_c[2] = out[0], n_c[3 + 2] = out[1], n_c[6 + 2] = out[2], n_c[9 + 2] = out[3];
+    out = _tmp40*_tmp77 - _tmp42*_tmp45 + _tmp43*_tmp44 + _tmp57*_tmp59;
+    w_c[0] = out[0], w_c[3 + 0] = out[1], w_c[6 + 0] = out[2], w_c[9 + 0] = out[3];
+    out = _tmp40*_tmp93 + _tmp41*_tmp45 - _tmp43*_tmp78 + _tmp59*_tmp84;
+    w_c[1] = out[0], w_c[3 + 1] = out[1], w_c[6 + 1] = out[2], w_c[9 + 1] = out[3];
+    out = _tmp40*_tmp95 - _tmp41*_tmp44 + _tmp42*_tmp78 + _tmp59*_tmp94;
+    w_c[2] = out[0], w_c[3 + 2] = out[1], w_c[6 + 2] = out[2], w_c[9 + 2] = out[3];
+    out = _tmp104*_tmp40*_tmp57*_tmp58 - _tmp120*_tmp45 - _tmp121*_tmp44 - _tmp135*_tmp43 + _tmp138*_tmp25*_tmp40 + _tmp39*_tmp58*(-_tmp106*_tmp56 + _tmp108*_tmp51 + _tmp112*xn_z - _tmp116*xn_y) - _tmp96*xn_y*xw_x - _tmp97*_tmp98 - xn_x*(-_tmp100 - _tmp99);
+    w_c1[0] = out[0], w_c1[3 + 0] = out[1], w_c1[6 + 0] = out[2], w_c1[9 + 0] = out[3];
+    out = _tmp104*_tmp40*_tmp58*_tmp84 - _tmp107*_tmp139 + _tmp121*_tmp78 - _tmp138*_tmp41 - _tmp145*_tmp45 + _tmp148*_tmp37*_tmp40 + _tmp39*_tmp58*(-_tmp108*_tmp83 + _tmp116*xn_x + _tmp130*_tmp56 - _tmp144*xn_z) - _tmp98*xn_z*xw_y - xn_y*(-_tmp100 - _tmp140);
+    w_c1[1] = out[0], w_c1[3 + 1] = out[1], w_c1[6 + 1] = out[2], w_c1[9 + 1] = out[3];
+    out = _tmp104*_tmp40*_tmp58*_tmp94 - _tmp105*_tmp139 + _tmp120*_tmp78 - _tmp129*_tmp96 + _tmp135*_tmp14*_tmp40 + _tmp145*_tmp44 - _tmp148*_tmp42 + _tmp39*_tmp58*(_tmp106*_tmp83 - _tmp112*xn_x - _tmp130*_tmp51 + _tmp144*xn_y) - xn_z*(-_tmp140 - _tmp99);
+    w_c1[2] = out[0], w_c1[3 + 2] = out[1], w_c1[6 + 2] = out[2], w_c1[9 + 2] = out[3];
+    return SLUNGLOAD_OK;
+}
+#endif
+
+long slungload_backstepping_terms_batch(long n, const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *n_c, double *w_c, double *w_c1)
+{
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            if (slungload_backstepping_terms_lanes(x + i * x_stride, x_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, n_c + i * 3, w_c + i * 3, w_c1 + i * 3) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
+#endif
+    for (; i < n; ++i) {
+        if (slungload_backstepping_terms(x + i * x_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, n_c + i * 3, w_c + i * 3, w_c1 + i * 3) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
+/* the checks of slungload_backstepping_terms_checked before and after the kernel (one point) */
+static int slungload_backstepping_terms_inputs_ok(const double *x, const double *jets, const double *P, const double *gains)
+{
+    if (!slungload_all_finite(x, 16)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(jets, 15)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_backstepping_terms_outputs_finite(const double *n_c, const double *w_c, const double *w_c1)
+{
+    return slungload_all_finite(n_c, 3) && slungload_all_finite(w_c, 3) && slungload_all_finite(w_c1, 3);
+}
+
+int slungload_backstepping_terms_checked(const double *x, const double *jets, const double *P, const double *gains, double *n_c, double *w_c, double *w_c1)
+{
+    int status = slungload_backstepping_terms_inputs_ok(x, jets, P, gains);
+    if (status != SLUNGLOAD_OK) return status;
+    status = slungload_backstepping_terms(x, jets, P, gains, n_c, w_c, w_c1);
+    if (status != SLUNGLOAD_OK) return status;
+    return slungload_backstepping_terms_outputs_finite(n_c, w_c, w_c1) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+}
+
+long slungload_backstepping_terms_batch_checked(long n, const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *n_c, double *w_c, double *w_c1)
+{
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (slungload_backstepping_terms_inputs_ok(x + j * x_stride, jets + j * jets_stride, P + j * P_stride, gains + j * gains_stride) != SLUNGLOAD_OK)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            if (slungload_backstepping_terms_lanes(x + i * x_stride, x_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, n_c + i * 3, w_c + i * 3, w_c1 + i * 3) != SLUNGLOAD_OK)
+                break;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_backstepping_terms_outputs_finite(n_c + j * 3, w_c + j * 3, w_c1 + j * 3))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
+        if (slungload_backstepping_terms_checked(x + i * x_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, n_c + i * 3, w_c + i * 3, w_c1 + i * 3) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
+
+/* slungload_closed_loop_input: composite of closed_loop_input_closed_form;
+ * its body is hand-written in runtime/c/composites.c, runtime/numpy/slungload_runtime.py, copied below. */
+
+long slungload_closed_loop_input_batch(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u)
+{
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            if (slungload_closed_loop_input_lanes(z + i * z_stride, z_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, u + i * 6) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
+#endif
+    for (; i < n; ++i) {
+        if (slungload_closed_loop_input(z + i * z_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
+/* the checks of slungload_closed_loop_input_checked before and after the kernel (one point) */
+static int slungload_closed_loop_input_inputs_ok(const double *z, const double *jets, const double *P, const double *gains)
+{
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(jets, 15)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_closed_loop_input_outputs_finite(const double *u)
+{
+    return slungload_all_finite(u, 6);
+}
+
+int slungload_closed_loop_input_checked(const double *z, const double *jets, const double *P, const double *gains, double *u)
+{
+    int status = slungload_closed_loop_input_inputs_ok(z, jets, P, gains);
+    if (status != SLUNGLOAD_OK) return status;
+    status = slungload_closed_loop_input(z, jets, P, gains, u);
+    if (status != SLUNGLOAD_OK) return status;
+    return slungload_closed_loop_input_outputs_finite(u) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+}
+
+long slungload_closed_loop_input_batch_checked(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u)
+{
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (slungload_closed_loop_input_inputs_ok(z + j * z_stride, jets + j * jets_stride, P + j * P_stride, gains + j * gains_stride) != SLUNGLOAD_OK)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            if (slungload_closed_loop_input_lanes(z + i * z_stride, z_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, u + i * 6) != SLUNGLOAD_OK)
+                break;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_closed_loop_input_outputs_finite(u + j * 6))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
+        if (slungload_closed_loop_input_checked(z + i * z_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
+
+int slungload_state_transform_rate(const double *z, const double *zdot, const double *P, double *x, double *x_dot)
+{
+    /* Total ops: 328 */
 
     /* Input arrays */
     const double p_x = z[0];
@@ -1301,6 +2671,226 @@ int slungload_R_affine(const double *z, const double *P, double *A_R, double *B_
     const double v2_x = z[15];
     const double v2_y = z[16];
     const double v2_z = z[17];
+    const double dp_x = zdot[0];
+    const double dp_y = zdot[1];
+    const double dp_z = zdot[2];
+    const double dp1_x = zdot[3];
+    const double dp1_y = zdot[4];
+    const double dp1_z = zdot[5];
+    const double dp2_x = zdot[6];
+    const double dp2_y = zdot[7];
+    const double dp2_z = zdot[8];
+    const double dv_x = zdot[9];
+    const double dv_y = zdot[10];
+    const double dv_z = zdot[11];
+    const double dv1_x = zdot[12];
+    const double dv1_y = zdot[13];
+    const double dv1_z = zdot[14];
+    const double dv2_x = zdot[15];
+    const double dv2_y = zdot[16];
+    const double dv2_z = zdot[17];
+    const double l1 = P[3];
+    const double l2 = P[4];
+    const double w1 = P[5];
+    const double w2 = P[6];
+
+    /* Intermediate terms (75) */
+    const double inv_l1 = 1.0/((l1));
+    const double inv_l2 = 1.0/((l2));
+    const double n1_x = inv_l1*(p1_x - p_x);
+    const double dn1_x = dp1_x*inv_l1 - dp_x*inv_l1;
+    const double n1_y = inv_l1*(p1_y - p_y);
+    const double dn1_y = dp1_y*inv_l1 - dp_y*inv_l1;
+    const double n1_z = inv_l1*(p1_z - p_z);
+    const double dn1_z = dp1_z*inv_l1 - dp_z*inv_l1;
+    const double n2_x = inv_l2*(p2_x - p_x);
+    const double dn2_x = dp2_x*inv_l2 - dp_x*inv_l2;
+    const double n2_y = inv_l2*(p2_y - p_y);
+    const double dn2_y = dp2_y*inv_l2 - dp_y*inv_l2;
+    const double n2_z = inv_l2*(p2_z - p_z);
+    const double dn2_z = dp2_z*inv_l2 - dp_z*inv_l2;
+    const double nd1_x = inv_l1*(v1_x - v_x);
+    const double dnd1_x = dv1_x*inv_l1 - dv_x*inv_l1;
+    const double nd1_y = inv_l1*(v1_y - v_y);
+    const double dnd1_y = dv1_y*inv_l1 - dv_y*inv_l1;
+    const double nd1_z = inv_l1*(v1_z - v_z);
+    const double dnd1_z = dv1_z*inv_l1 - dv_z*inv_l1;
+    const double nd2_x = inv_l2*(v2_x - v_x);
+    const double dnd2_x = dv2_x*inv_l2 - dv_x*inv_l2;
+    const double nd2_y = inv_l2*(v2_y - v_y);
+    const double dnd2_y = dv2_y*inv_l2 - dv_y*inv_l2;
+    const double nd2_z = inv_l2*(v2_z - v_z);
+    const double dnd2_z = dv2_z*inv_l2 - dv_z*inv_l2;
+    const double _tmp0 = n1_x*w1 + n2_x*w2;
+    const double d_tmp0 = dn1_x*w1 + dn2_x*w2;
+    const double _tmp1 = n1_y*w1 + n2_y*w2;
+    const double d_tmp1 = dn1_y*w1 + dn2_y*w2;
+    const double _tmp2 = n1_z*w1 + n2_z*w2;
+    const double d_tmp2 = dn1_z*w1 + dn2_z*w2;
+    const double _tmp3 = ((_tmp0)*(_tmp0)) + ((_tmp1)*(_tmp1)) + ((_tmp2)*(_tmp2));
+    const double d_tmp3 = 2*_tmp0*d_tmp0 + 2*_tmp1*d_tmp1 + 2*_tmp2*d_tmp2;
+    const double _tmp4 = 1.0/(sqrt(_tmp3));
+    const double d_tmp4 = -(1.0/2.0)*d_tmp3/((_tmp3)*sqrt(_tmp3));
+    const double _tmp5 = 1.0/((_tmp3));
+    const double d_tmp5 = -d_tmp3/((_tmp3)*(_tmp3));
+    const double _tmp6 = nd1_z*w1 + nd2_z*w2;
+    const double d_tmp6 = dnd1_z*w1 + dnd2_z*w2;
+    const double _tmp7 = nd1_y*w1 + nd2_y*w2;
+    const double d_tmp7 = dnd1_y*w1 + dnd2_y*w2;
+    const double _tmp8 = nd1_x*w1 + nd2_x*w2;
+    const double d_tmp8 = dnd1_x*w1 + dnd2_x*w2;
+    const double _tmp9 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
+    const double d_tmp9 = dn1_x*n2_x + dn1_y*n2_y + dn1_z*n2_z + dn2_x*n1_x + dn2_y*n1_y + dn2_z*n1_z;
+    const double _tmp10 = n1_x - n2_x;
+    const double d_tmp10 = dn1_x - dn2_x;
+    const double _tmp11 = n1_y - n2_y;
+    const double d_tmp11 = dn1_y - dn2_y;
+    const double _tmp12 = ((_tmp10)*(_tmp10));
+    const double _tmp13 = ((_tmp11)*(_tmp11));
+    const double d_tmp13 = 2*_tmp11*d_tmp11;
+    const double _tmp14 = 2*_tmp10;
+    const double d_tmp12 = _tmp14*d_tmp10;
+    const double _tmp15 = _tmp1*_tmp6 - _tmp2*_tmp7;
+    const double _tmp16 = _tmp0*_tmp6 - _tmp2*_tmp8;
+    const double _tmp17 = _tmp0*_tmp7 - _tmp1*_tmp8;
+    const double _tmp18 = 1 - ((_tmp9)*(_tmp9));
+    const double _tmp19 = 1.0/(sqrt(_tmp18));
+    const double _tmp20 = n1_x*nd2_x + n1_y*nd2_y + n1_z*nd2_z + n2_x*nd1_x + n2_y*nd1_y + n2_z*nd1_z;
+    const double _tmp21 = _tmp12 - _tmp13;
+    const double _tmp22 = _tmp12 + _tmp13;
+    const double _tmp23 = 1.0/((_tmp22));
+    const double _tmp24 = _tmp10*nd1_y - _tmp10*nd2_y - _tmp11*nd1_x + _tmp11*nd2_x;
+    const double _tmp25 = _tmp5*d_tmp6;
+    const double _tmp26 = _tmp5*_tmp6;
+    const double _tmp27 = _tmp2*_tmp5;
+    const double _tmp28 = _tmp5*d_tmp2;
+    const double _tmp29 = 1.0/((4*((_tmp10)*(_tmp10))*((_tmp11)*(_tmp11)) + ((_tmp21)*(_tmp21))));
+    const double _tmp30 = _tmp10*_tmp29;
+    const double _tmp31 = _tmp11*_tmp30;
+    const double _tmp32 = _tmp10*_tmp23;
+    const double _tmp33 = _tmp11*_tmp23;
+    const double _tmp34 = _tmp24/((_tmp22)*(_tmp22));
+
+    /* Output terms */
+    x[0] = p_x;
+    x[1] = p_y;
+    x[2] = p_z;
+    x[3] = v_x;
+    x[4] = v_y;
+    x[5] = v_z;
+    x[6] = _tmp0*_tmp4;
+    x[7] = _tmp1*_tmp4;
+    x[8] = _tmp2*_tmp4;
+    x[9] = _tmp15*_tmp5;
+    x[10] = -_tmp16*_tmp5;
+    x[11] = _tmp17*_tmp5;
+    x[12] = acos(_tmp9);
+    x[13] = -_tmp19*_tmp20;
+    x[14] = ((1.0/2.0))*atan2(_tmp11*_tmp14, _tmp21);
+    x[15] = _tmp23*_tmp24;
+    x_dot[0] = dp_x;
+    x_dot[1] = dp_y;
+    x_dot[2] = dp_z;
+    x_dot[3] = dv_x;
+    x_dot[4] = dv_y;
+    x_dot[5] = dv_z;
+    x_dot[6] = _tmp0*d_tmp4 + _tmp4*d_tmp0;
+    x_dot[7] = _tmp1*d_tmp4 + _tmp4*d_tmp1;
+    x_dot[8] = _tmp2*d_tmp4 + _tmp4*d_tmp2;
+    x_dot[9] = _tmp1*_tmp25 + _tmp15*d_tmp5 + _tmp26*d_tmp1 - _tmp27*d_tmp7 - _tmp28*_tmp7;
+    x_dot[10] = -_tmp0*_tmp25 - _tmp16*d_tmp5 - _tmp26*d_tmp0 + _tmp27*d_tmp8 + _tmp28*_tmp8;
+    x_dot[11] = _tmp0*_tmp5*d_tmp7 - _tmp1*_tmp5*d_tmp8 + _tmp17*d_tmp5 + _tmp5*_tmp7*d_tmp0 - _tmp5*_tmp8*d_tmp1;
+    x_dot[12] = -_tmp19*d_tmp9;
+    x_dot[13] = -_tmp19*dn1_x*nd2_x - _tmp19*dn1_y*nd2_y - _tmp19*dn1_z*nd2_z - _tmp19*dn2_x*nd1_x - _tmp19*dn2_y*nd1_y - _tmp19*dn2_z*nd1_z - _tmp19*dnd1_x*n2_x - _tmp19*dnd1_y*n2_y - _tmp19*dnd1_z*n2_z - _tmp19*dnd2_x*n1_x - _tmp19*dnd2_y*n1_y - _tmp19*dnd2_z*n1_z - _tmp20*_tmp9*d_tmp9/((_tmp18)*sqrt(_tmp18));
+    x_dot[14] = _tmp11*_tmp21*_tmp29*d_tmp10 + _tmp21*_tmp30*d_tmp11 - _tmp31*d_tmp12 + _tmp31*d_tmp13;
+    x_dot[15] = _tmp23*d_tmp10*(nd1_y - nd2_y) + _tmp23*d_tmp11*(-nd1_x + nd2_x) + _tmp32*dnd1_y - _tmp32*dnd2_y - _tmp33*dnd1_x + _tmp33*dnd2_x - _tmp34*d_tmp12 - _tmp34*d_tmp13;
+    return SLUNGLOAD_OK;
+}
+
+long slungload_state_transform_rate_batch(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *P, long P_stride, double *x, double *x_dot)
+{
+    long i = 0, first_failure = 0;
+    for (; i < n; ++i) {
+        if (slungload_state_transform_rate(z + i * z_stride, zdot + i * zdot_stride, P + i * P_stride, x + i * 16, x_dot + i * 16) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
+/* the checks of slungload_state_transform_rate_checked before and after the kernel (one point) */
+static int slungload_state_transform_rate_inputs_ok(const double *z, const double *zdot, const double *P)
+{
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(zdot, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (slungload_check_domain(z, P) != SLUNGLOAD_OK) return SLUNGLOAD_OUTSIDE_DOMAIN;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_state_transform_rate_outputs_finite(const double *x, const double *x_dot)
+{
+    return slungload_all_finite(x, 16) && slungload_all_finite(x_dot, 16);
+}
+
+int slungload_state_transform_rate_checked(const double *z, const double *zdot, const double *P, double *x, double *x_dot)
+{
+    int status = slungload_state_transform_rate_inputs_ok(z, zdot, P);
+    if (status != SLUNGLOAD_OK) return status;
+    status = slungload_state_transform_rate(z, zdot, P, x, x_dot);
+    if (status != SLUNGLOAD_OK) return status;
+    return slungload_state_transform_rate_outputs_finite(x, x_dot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+}
+
+long slungload_state_transform_rate_batch_checked(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *P, long P_stride, double *x, double *x_dot)
+{
+    long i = 0;
+    for (; i < n; ++i)
+        if (slungload_state_transform_rate_checked(z + i * z_stride, zdot + i * zdot_stride, P + i * P_stride, x + i * 16, x_dot + i * 16) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
+
+int slungload_R_affine_rate(const double *z, const double *zdot, const double *P, double *A_R, double *B_R, double *A_R_dot, double *B_R_dot)
+{
+    /* Total ops: 2501 */
+
+    /* Input arrays */
+    const double p_x = z[0];
+    const double p_y = z[1];
+    const double p_z = z[2];
+    const double p1_x = z[3];
+    const double p1_y = z[4];
+    const double p1_z = z[5];
+    const double p2_x = z[6];
+    const double p2_y = z[7];
+    const double p2_z = z[8];
+    const double v_x = z[9];
+    const double v_y = z[10];
+    const double v_z = z[11];
+    const double v1_x = z[12];
+    const double v1_y = z[13];
+    const double v1_z = z[14];
+    const double v2_x = z[15];
+    const double v2_y = z[16];
+    const double v2_z = z[17];
+    const double dp_x = zdot[0];
+    const double dp_y = zdot[1];
+    const double dp_z = zdot[2];
+    const double dp1_x = zdot[3];
+    const double dp1_y = zdot[4];
+    const double dp1_z = zdot[5];
+    const double dp2_x = zdot[6];
+    const double dp2_y = zdot[7];
+    const double dp2_z = zdot[8];
+    const double dv_x = zdot[9];
+    const double dv_y = zdot[10];
+    const double dv_z = zdot[11];
+    const double dv1_x = zdot[12];
+    const double dv1_y = zdot[13];
+    const double dv1_z = zdot[14];
+    const double dv2_x = zdot[15];
+    const double dv2_y = zdot[16];
+    const double dv2_z = zdot[17];
     const double m = P[0];
     const double m1 = P[1];
     const double m2 = P[2];
@@ -1309,7 +2899,7 @@ int slungload_R_affine(const double *z, const double *P, double *A_R, double *B_
     const double w1 = P[5];
     const double w2 = P[6];
 
-    /* Intermediate terms (224) */
+    /* Intermediate terms (687) */
     const double inv_l1 = 1.0/((l1));
     const double inv_l2 = 1.0/((l2));
     const double inv_m1 = 1.0/((m1));
@@ -1317,11 +2907,17 @@ int slungload_R_affine(const double *z, const double *P, double *A_R, double *B_
     const double k1 = inv_m1*m;
     const double k2 = inv_m2*m;
     const double n1_x = inv_l1*(p1_x - p_x);
+    const double dn1_x = dp1_x*inv_l1 - dp_x*inv_l1;
     const double n1_y = inv_l1*(p1_y - p_y);
+    const double dn1_y = dp1_y*inv_l1 - dp_y*inv_l1;
     const double n1_z = inv_l1*(p1_z - p_z);
+    const double dn1_z = dp1_z*inv_l1 - dp_z*inv_l1;
     const double n2_x = inv_l2*(p2_x - p_x);
+    const double dn2_x = dp2_x*inv_l2 - dp_x*inv_l2;
     const double n2_y = inv_l2*(p2_y - p_y);
+    const double dn2_y = dp2_y*inv_l2 - dp_y*inv_l2;
     const double n2_z = inv_l2*(p2_z - p_z);
+    const double dn2_z = dp2_z*inv_l2 - dp_z*inv_l2;
     const double nd1_x = inv_l1*(v1_x - v_x);
     const double nd1_y = inv_l1*(v1_y - v_y);
     const double nd1_z = inv_l1*(v1_z - v_z);
@@ -1331,11 +2927,17 @@ int slungload_R_affine(const double *z, const double *P, double *A_R, double *B_
     const double _tmp0 = k1 + 1;
     const double _tmp1 = k2 + 1;
     const double _tmp2 = n1_x*n2_x;
+    const double d_tmp2 = dn1_x*n2_x + dn2_x*n1_x;
     const double _tmp3 = n1_y*n2_y;
+    const double d_tmp3 = dn1_y*n2_y + dn2_y*n1_y;
     const double _tmp4 = n1_z*n2_z;
+    const double d_tmp4 = dn1_z*n2_z + dn2_z*n1_z;
     const double _tmp5 = _tmp2 + _tmp3 + _tmp4;
+    const double d_tmp5 = d_tmp2 + d_tmp3 + d_tmp4;
     const double _tmp6 = ((_tmp5)*(_tmp5));
+    const double d_tmp6 = 2*_tmp5*d_tmp5;
     const double _tmp7 = 1.0/((_tmp0*_tmp1 - _tmp6));
+    const double d_tmp7 = d_tmp6/((_tmp0*_tmp1 - _tmp6)*(_tmp0*_tmp1 - _tmp6));
     const double _tmp8 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
     const double _tmp9 = inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z)));
     const double _tmp10 = _tmp1*_tmp8 - _tmp5*_tmp9;
@@ -1348,8 +2950,11 @@ int slungload_R_affine(const double *z, const double *P, double *A_R, double *B_
     const double _tmp17 = _tmp15 - _tmp16;
     const double _tmp18 = _tmp10*n1_z;
     const double _tmp19 = n1_x*w1 + n2_x*w2;
+    const double d_tmp19 = dn1_x*w1 + dn2_x*w2;
     const double _tmp20 = n1_y*w1 + n2_y*w2;
+    const double d_tmp20 = dn1_y*w1 + dn2_y*w2;
     const double _tmp21 = n1_z*w1 + n2_z*w2;
+    const double d_tmp21 = dn1_z*w1 + dn2_z*w2;
     const double _tmp22 = 1.0/((((_tmp19)*(_tmp19)) + ((_tmp20)*(_tmp20)) + ((_tmp21)*(_tmp21))));
     const double _tmp23 = nd1_z*w1 + nd2_z*w2;
     const double _tmp24 = nd1_x*w1 + nd2_x*w2;
@@ -1378,40 +2983,62 @@ int slungload_R_affine(const double *z, const double *P, double *A_R, double *B_
     const double _tmp47 = _tmp24*_tmp26 + _tmp7*(_tmp31*_tmp45 + _tmp34*_tmp46);
     const double _tmp48 = 1 - _tmp6;
     const double _tmp49 = 1.0/(sqrt(_tmp48));
+    const double d_tmp49 = ((1.0/2.0))*d_tmp6/((_tmp48)*sqrt(_tmp48));
     const double _tmp50 = 1.0/((_tmp48));
+    const double d_tmp50 = d_tmp6/((_tmp48)*(_tmp48));
     const double _tmp51 = _tmp5*_tmp50;
+    const double d_tmp51 = _tmp5*d_tmp50 + _tmp50*d_tmp5;
     const double _tmp52 = _tmp51*nd2_x;
     const double _tmp53 = _tmp5*n2_x;
+    const double d_tmp53 = _tmp5*dn2_x + d_tmp5*n2_x;
     const double _tmp54 = _tmp50*_tmp53;
+    const double d_tmp54 = _tmp50*d_tmp53 + _tmp53*d_tmp50;
     const double _tmp55 = n1_y*nd2_y;
     const double _tmp56 = n1_z*nd2_z;
     const double _tmp57 = _tmp54*n2_y;
+    const double d_tmp57 = _tmp54*dn2_y + d_tmp54*n2_y;
     const double _tmp58 = n2_z*nd1_z;
     const double _tmp59 = ((n2_x)*(n2_x));
+    const double d_tmp59 = 2*dn2_x*n2_x;
     const double _tmp60 = _tmp51*nd1_x;
     const double _tmp61 = _tmp5*n1_x;
+    const double d_tmp61 = _tmp5*dn1_x + d_tmp5*n1_x;
     const double _tmp62 = _tmp50*_tmp61;
+    const double d_tmp62 = _tmp50*d_tmp61 + _tmp61*d_tmp50;
     const double _tmp63 = _tmp62*nd2_x;
     const double _tmp64 = _tmp51*nd2_y;
     const double _tmp65 = _tmp5*n2_y;
+    const double d_tmp65 = _tmp5*dn2_y + d_tmp5*n2_y;
     const double _tmp66 = _tmp50*_tmp65;
+    const double d_tmp66 = _tmp50*d_tmp65 + _tmp65*d_tmp50;
     const double _tmp67 = ((n2_y)*(n2_y));
+    const double d_tmp67 = 2*dn2_y*n2_y;
     const double _tmp68 = _tmp51*nd1_y;
     const double _tmp69 = _tmp5*n1_y;
+    const double d_tmp69 = _tmp5*dn1_y + d_tmp5*n1_y;
     const double _tmp70 = _tmp50*_tmp69;
+    const double d_tmp70 = _tmp50*d_tmp69 + _tmp69*d_tmp50;
     const double _tmp71 = _tmp70*nd2_y;
     const double _tmp72 = _tmp51*nd2_z;
     const double _tmp73 = _tmp54*nd1_x;
     const double _tmp74 = _tmp66*nd1_y;
     const double _tmp75 = ((n2_z)*(n2_z));
+    const double d_tmp75 = 2*dn2_z*n2_z;
     const double _tmp76 = _tmp51*nd1_z;
     const double _tmp77 = ((n1_x)*(n1_x));
+    const double d_tmp77 = 2*dn1_x*n1_x;
     const double _tmp78 = ((n1_y)*(n1_y));
+    const double d_tmp78 = 2*dn1_y*n1_y;
     const double _tmp79 = ((n1_z)*(n1_z));
+    const double d_tmp79 = 2*dn1_z*n1_z;
     const double _tmp80 = n1_x - n2_x;
+    const double d_tmp80 = dn1_x - dn2_x;
     const double _tmp81 = ((_tmp80)*(_tmp80));
+    const double d_tmp81 = 2*_tmp80*d_tmp80;
     const double _tmp82 = n1_y - n2_y;
+    const double d_tmp82 = dn1_y - dn2_y;
     const double _tmp83 = ((_tmp82)*(_tmp82));
+    const double d_tmp83 = 2*_tmp82*d_tmp82;
     const double _tmp84 = 1.0/((_tmp81 + _tmp83));
     const double _tmp85 = 2*_tmp84;
     const double _tmp86 = _tmp81*_tmp85;
@@ -1420,37 +3047,58 @@ int slungload_R_affine(const double *z, const double *P, double *A_R, double *B_
     const double _tmp89 = _tmp83*_tmp85;
     const double _tmp90 = -_tmp87*nd1_y + _tmp87*nd2_y + _tmp89*nd1_x - _tmp89*nd2_x - nd1_x + nd2_x;
     const double _tmp91 = _tmp30*_tmp82;
+    const double d_tmp91 = _tmp30*d_tmp82;
     const double _tmp92 = _tmp30*_tmp80;
     const double _tmp93 = _tmp33*_tmp80;
+    const double d_tmp93 = _tmp33*d_tmp80;
     const double _tmp94 = _tmp33*_tmp82;
+    const double d_tmp94 = _tmp33*d_tmp82;
     const double _tmp95 = _tmp1*n1_x;
+    const double d_tmp95 = _tmp1*dn1_x;
     const double _tmp96 = -_tmp53 + _tmp95;
     const double _tmp97 = _tmp7*inv_m1;
+    const double d_tmp97 = d_tmp7*inv_m1;
     const double _tmp98 = _tmp96*_tmp97;
     const double _tmp99 = _tmp0*n2_x;
+    const double d_tmp99 = _tmp0*dn2_x;
     const double _tmp100 = _tmp61 - _tmp99;
+    const double d_tmp100 = d_tmp61 - d_tmp99;
     const double _tmp101 = _tmp7*inv_m2;
+    const double d_tmp101 = d_tmp7*inv_m2;
     const double _tmp102 = _tmp100*_tmp101;
+    const double d_tmp102 = _tmp100*d_tmp101 + _tmp101*d_tmp100;
     const double _tmp103 = _tmp1*n1_y;
+    const double d_tmp103 = _tmp1*dn1_y;
     const double _tmp104 = _tmp103 - _tmp65;
+    const double d_tmp104 = d_tmp103 - d_tmp65;
     const double _tmp105 = _tmp104*_tmp97;
+    const double d_tmp105 = _tmp104*d_tmp97 + _tmp97*d_tmp104;
     const double _tmp106 = _tmp0*n2_y;
+    const double d_tmp106 = _tmp0*dn2_y;
     const double _tmp107 = -_tmp106 + _tmp69;
     const double _tmp108 = _tmp101*_tmp107;
     const double _tmp109 = _tmp1*n1_z;
+    const double d_tmp109 = _tmp1*dn1_z;
     const double _tmp110 = _tmp5*n2_z;
+    const double d_tmp110 = _tmp5*dn2_z + d_tmp5*n2_z;
     const double _tmp111 = _tmp109 - _tmp110;
+    const double d_tmp111 = d_tmp109 - d_tmp110;
     const double _tmp112 = _tmp111*_tmp97;
+    const double d_tmp112 = _tmp111*d_tmp97 + _tmp97*d_tmp111;
     const double _tmp113 = _tmp0*n2_z;
+    const double d_tmp113 = _tmp0*dn2_z;
     const double _tmp114 = _tmp5*n1_z;
+    const double d_tmp114 = _tmp5*dn1_z + d_tmp5*n1_z;
     const double _tmp115 = -_tmp113 + _tmp114;
     const double _tmp116 = _tmp101*_tmp115;
     const double _tmp117 = _tmp109*k1 + _tmp111;
+    const double d_tmp117 = d_tmp109*k1 + d_tmp111;
     const double _tmp118 = -_tmp109 + _tmp110*k2 + _tmp110;
     const double _tmp119 = _tmp118*_tmp34;
     const double _tmp120 = -_tmp117*_tmp31 + _tmp119;
     const double _tmp121 = _tmp120*_tmp20;
     const double _tmp122 = _tmp103*k1 + _tmp104;
+    const double d_tmp122 = d_tmp103*k1 + d_tmp104;
     const double _tmp123 = -_tmp103 + _tmp65*k2 + _tmp65;
     const double _tmp124 = _tmp123*_tmp34;
     const double _tmp125 = -_tmp122*_tmp31 + _tmp124;
@@ -1458,15 +3106,23 @@ int slungload_R_affine(const double *z, const double *P, double *A_R, double *B_
     const double _tmp127 = _tmp22*inv_m1;
     const double _tmp128 = _tmp7*n1_x;
     const double _tmp129 = _tmp7*n1_y;
+    const double d_tmp129 = _tmp7*dn1_y + d_tmp7*n1_y;
     const double _tmp130 = _tmp1*_tmp7;
+    const double d_tmp130 = _tmp1*d_tmp7;
     const double _tmp131 = _tmp130*_tmp78;
+    const double d_tmp131 = _tmp130*d_tmp78 + _tmp78*d_tmp130;
     const double _tmp132 = _tmp5*_tmp7;
+    const double d_tmp132 = _tmp5*d_tmp7 + _tmp7*d_tmp5;
     const double _tmp133 = -_tmp132*_tmp3 - 1;
+    const double d_tmp133 = -_tmp132*d_tmp3 - _tmp3*d_tmp132;
     const double _tmp134 = _tmp131*k1 + _tmp131 + _tmp133;
     const double _tmp135 = _tmp124*_tmp129 - _tmp134*_tmp31;
     const double _tmp136 = _tmp7*n1_z;
+    const double d_tmp136 = _tmp7*dn1_z + d_tmp7*n1_z;
     const double _tmp137 = _tmp130*_tmp79;
+    const double d_tmp137 = _tmp130*d_tmp79 + _tmp79*d_tmp130;
     const double _tmp138 = -_tmp132*_tmp4 - 1;
+    const double d_tmp138 = -_tmp132*d_tmp4 - _tmp4*d_tmp132;
     const double _tmp139 = _tmp137*k1 + _tmp137 + _tmp138;
     const double _tmp140 = _tmp119*_tmp136 - _tmp139*_tmp31;
     const double _tmp141 = _tmp113*k2 + _tmp113 - _tmp114;
@@ -1482,18 +3138,23 @@ int slungload_R_affine(const double *z, const double *P, double *A_R, double *B_
     const double _tmp151 = _tmp7*n2_x;
     const double _tmp152 = _tmp7*n2_y;
     const double _tmp153 = _tmp0*_tmp7;
+    const double d_tmp153 = _tmp0*d_tmp7;
     const double _tmp154 = _tmp153*_tmp67;
+    const double d_tmp154 = _tmp153*d_tmp67 + _tmp67*d_tmp153;
     const double _tmp155 = _tmp133 + _tmp154*k2 + _tmp154;
     const double _tmp156 = -_tmp148*_tmp152 + _tmp155*_tmp34;
     const double _tmp157 = _tmp7*n2_z;
     const double _tmp158 = _tmp153*_tmp75;
+    const double d_tmp158 = _tmp153*d_tmp75 + _tmp75*d_tmp153;
     const double _tmp159 = _tmp138 + _tmp158*k2 + _tmp158;
     const double _tmp160 = -_tmp143*_tmp157 + _tmp159*_tmp34;
     const double _tmp161 = _tmp120*_tmp19;
     const double _tmp162 = _tmp53*k2 + _tmp53 - _tmp95;
     const double _tmp163 = _tmp162*_tmp34;
     const double _tmp164 = _tmp130*_tmp77;
+    const double d_tmp164 = _tmp130*d_tmp77 + _tmp77*d_tmp130;
     const double _tmp165 = -_tmp132*_tmp2 - 1;
+    const double d_tmp165 = -_tmp132*d_tmp2 - _tmp2*d_tmp132;
     const double _tmp166 = _tmp164*k1 + _tmp164 + _tmp165;
     const double _tmp167 = _tmp128*_tmp163 - _tmp166*_tmp31;
     const double _tmp168 = _tmp95*k1 + _tmp96;
@@ -1501,7 +3162,9 @@ int slungload_R_affine(const double *z, const double *P, double *A_R, double *B_
     const double _tmp170 = _tmp169*_tmp21;
     const double _tmp171 = -_tmp144*_tmp19;
     const double _tmp172 = _tmp100 + _tmp61*k1;
+    const double d_tmp172 = d_tmp100 + d_tmp61*k1;
     const double _tmp173 = _tmp153*_tmp59;
+    const double d_tmp173 = _tmp153*d_tmp59 + _tmp59*d_tmp153;
     const double _tmp174 = _tmp165 + _tmp173*k2 + _tmp173;
     const double _tmp175 = -_tmp172*_tmp30*_tmp7*n2_x*w1 + _tmp174*_tmp34;
     const double _tmp176 = -_tmp61 + _tmp99*k2 + _tmp99;
@@ -1511,20 +3174,29 @@ int slungload_R_affine(const double *z, const double *P, double *A_R, double *B_
     const double _tmp180 = _tmp169*_tmp20;
     const double _tmp181 = _tmp149*_tmp19;
     const double _tmp182 = _tmp33*_tmp7;
+    const double d_tmp182 = _tmp33*d_tmp7;
     const double _tmp183 = _tmp182*n1_x;
+    const double d_tmp183 = _tmp182*dn1_x + d_tmp182*n1_x;
     const double _tmp184 = _tmp183*n1_y;
+    const double d_tmp184 = _tmp183*dn1_y + d_tmp183*n1_y;
     const double _tmp185 = _tmp33*n1_z;
+    const double d_tmp185 = _tmp33*dn1_z;
     const double _tmp186 = _tmp185*_tmp7;
+    const double d_tmp186 = _tmp185*d_tmp7 + _tmp7*d_tmp185;
     const double _tmp187 = _tmp118*_tmp186;
     const double _tmp188 = _tmp49*inv_m1;
+    const double d_tmp188 = d_tmp49*inv_m1;
     const double _tmp189 = _tmp146*_tmp182*n1_y;
     const double _tmp190 = _tmp141*_tmp186;
     const double _tmp191 = _tmp30*_tmp7;
+    const double d_tmp191 = _tmp30*d_tmp7;
     const double _tmp192 = _tmp191*n2_x*n2_y;
+    const double d_tmp192 = _tmp191*dn2_x*n2_y + _tmp191*dn2_y*n2_x + d_tmp191*n2_x*n2_y;
     const double _tmp193 = _tmp30*_tmp7*n2_z;
     const double _tmp194 = _tmp142*_tmp193;
     const double _tmp195 = _tmp174*_tmp33;
     const double _tmp196 = _tmp49*inv_m2;
+    const double d_tmp196 = d_tmp49*inv_m2;
     const double _tmp197 = _tmp176*_tmp183;
     const double _tmp198 = _tmp122*_tmp92;
     const double _tmp199 = _tmp123*_tmp93;
@@ -1532,18 +3204,399 @@ int slungload_R_affine(const double *z, const double *P, double *A_R, double *B_
     const double _tmp201 = _tmp146*_tmp93;
     const double _tmp202 = _tmp147*_tmp92;
     const double _tmp203 = _tmp172*_tmp91;
+    const double d_tmp203 = _tmp172*d_tmp91 + _tmp91*d_tmp172;
     const double _tmp204 = _tmp84*inv_m2;
     const double _tmp205 = _tmp176*_tmp94;
+    const double _tmp206 = dv1_x*inv_l1;
+    const double _tmp207 = dv_x*inv_l1;
+    const double dnd1_x = _tmp206 - _tmp207;
+    const double d_tmp60 = _tmp51*dnd1_x + d_tmp51*nd1_x;
+    const double _tmp208 = dv1_y*inv_l1;
+    const double _tmp209 = dv_y*inv_l1;
+    const double dnd1_y = _tmp208 - _tmp209;
+    const double d_tmp68 = _tmp51*dnd1_y + d_tmp51*nd1_y;
+    const double _tmp210 = dv1_z*inv_l1;
+    const double _tmp211 = dv_z*inv_l1;
+    const double dnd1_z = _tmp210 - _tmp211;
+    const double d_tmp58 = dn2_z*nd1_z + dnd1_z*n2_z;
+    const double d_tmp76 = _tmp51*dnd1_z + d_tmp51*nd1_z;
+    const double _tmp212 = dv2_x*inv_l2;
+    const double _tmp213 = dv_x*inv_l2;
+    const double dnd2_x = _tmp212 - _tmp213;
+    const double d_tmp24 = dnd1_x*w1 + dnd2_x*w2;
+    const double d_tmp52 = _tmp51*dnd2_x + d_tmp51*nd2_x;
+    const double _tmp214 = dv2_y*inv_l2;
+    const double _tmp215 = dv_y*inv_l2;
+    const double dnd2_y = _tmp214 - _tmp215;
+    const double d_tmp25 = dnd1_y*w1 + dnd2_y*w2;
+    const double d_tmp55 = dn1_y*nd2_y + dnd2_y*n1_y;
+    const double d_tmp64 = _tmp51*dnd2_y + d_tmp51*nd2_y;
+    const double _tmp216 = dv2_z*inv_l2;
+    const double _tmp217 = dv_z*inv_l2;
+    const double dnd2_z = _tmp216 - _tmp217;
+    const double d_tmp23 = dnd1_z*w1 + dnd2_z*w2;
+    const double d_tmp56 = dn1_z*nd2_z + dnd2_z*n1_z;
+    const double d_tmp72 = _tmp51*dnd2_z + d_tmp51*nd2_z;
+    const double _tmp218 = -2*v_x;
+    const double _tmp219 = _tmp218 + 2*v1_x;
+    const double _tmp220 = -2*v_y;
+    const double _tmp221 = _tmp220 + 2*v1_y;
+    const double _tmp222 = -2*v_z;
+    const double _tmp223 = _tmp222 + 2*v1_z;
+    const double d_tmp8 = _tmp206*_tmp219 - _tmp207*_tmp219 + _tmp208*_tmp221 - _tmp209*_tmp221 + _tmp210*_tmp223 - _tmp211*_tmp223;
+    const double _tmp224 = _tmp218 + 2*v2_x;
+    const double _tmp225 = _tmp220 + 2*v2_y;
+    const double _tmp226 = _tmp222 + 2*v2_z;
+    const double d_tmp9 = _tmp212*_tmp224 - _tmp213*_tmp224 + _tmp214*_tmp225 - _tmp215*_tmp225 + _tmp216*_tmp226 - _tmp217*_tmp226;
+    const double d_tmp10 = _tmp1*d_tmp8 - _tmp5*d_tmp9 - _tmp9*d_tmp5;
+    const double d_tmp12 = -_tmp0*d_tmp9 + _tmp5*d_tmp8 + _tmp8*d_tmp5;
+    const double d_tmp18 = _tmp10*dn1_z + d_tmp10*n1_z;
+    const double _tmp227 = _tmp10*dn1_x;
+    const double d_tmp11 = _tmp227 + d_tmp10*n1_x;
+    const double d_tmp42 = d_tmp11*k1;
+    const double _tmp228 = _tmp12*dn2_x + d_tmp12*n2_x;
+    const double d_tmp13 = _tmp228;
+    const double d_tmp14 = d_tmp11 - d_tmp13;
+    const double d_tmp44 = -_tmp228 + d_tmp11;
+    const double d_tmp45 = d_tmp42 + d_tmp44;
+    const double d_tmp46 = -_tmp228*k2 + d_tmp44;
+    const double _tmp229 = _tmp10*dn1_y;
+    const double d_tmp15 = _tmp229 + d_tmp10*n1_y;
+    const double d_tmp36 = d_tmp15*k1;
+    const double _tmp230 = _tmp12*dn2_y + d_tmp12*n2_y;
+    const double d_tmp16 = _tmp230;
+    const double d_tmp17 = d_tmp15 - d_tmp16;
+    const double d_tmp38 = -_tmp230 + d_tmp15;
+    const double d_tmp39 = d_tmp36 + d_tmp38;
+    const double d_tmp40 = -_tmp230*k2 + d_tmp38;
+    const double _tmp231 = 1.0/((((_tmp19)*(_tmp19)) + ((_tmp20)*(_tmp20)) + ((_tmp21)*(_tmp21)))*(((_tmp19)*(_tmp19)) + ((_tmp20)*(_tmp20)) + ((_tmp21)*(_tmp21))));
+    const double _tmp232 = 2*_tmp19;
+    const double _tmp233 = 2*_tmp20;
+    const double _tmp234 = 2*_tmp21;
+    const double d_tmp22 = -_tmp231*_tmp232*d_tmp19 - _tmp231*_tmp233*d_tmp20 - _tmp231*_tmp234*d_tmp21;
+    const double d_tmp127 = d_tmp22*inv_m1;
+    const double d_tmp150 = d_tmp22*inv_m2;
+    const double _tmp235 = _tmp22*d_tmp21;
+    const double _tmp236 = _tmp22*d_tmp19;
+    const double _tmp237 = _tmp22*d_tmp20;
+    const double d_tmp26 = _tmp22*_tmp232*d_tmp24 + _tmp22*_tmp233*d_tmp25 + _tmp22*_tmp234*d_tmp23 + 2*_tmp23*_tmp235 + 2*_tmp236*_tmp24 + 2*_tmp237*_tmp25 + d_tmp22*(_tmp23*_tmp234 + _tmp232*_tmp24 + _tmp233*_tmp25);
+    const double _tmp238 = _tmp12*dn2_z;
+    const double _tmp239 = d_tmp12*n2_z;
+    const double d_tmp27 = -_tmp238 - _tmp239;
+    const double d_tmp28 = d_tmp18 + d_tmp27;
+    const double d_tmp29 = d_tmp18*k1 + d_tmp28;
+    const double d_tmp32 = d_tmp27*k2 + d_tmp28;
+    const double _tmp240 = _tmp31*_tmp7;
+    const double _tmp241 = _tmp34*_tmp7;
+    const double d_tmp35 = _tmp23*d_tmp26 + _tmp240*d_tmp29 + _tmp241*d_tmp32 + _tmp26*d_tmp23 + d_tmp7*(_tmp29*_tmp31 + _tmp32*_tmp34);
+    const double d_tmp41 = _tmp240*d_tmp39 + _tmp241*d_tmp40 + _tmp25*d_tmp26 + _tmp26*d_tmp25 + d_tmp7*(_tmp31*_tmp39 + _tmp34*_tmp40);
+    const double d_tmp47 = _tmp24*d_tmp26 + _tmp240*d_tmp45 + _tmp241*d_tmp46 + _tmp26*d_tmp24 + d_tmp7*(_tmp31*_tmp45 + _tmp34*_tmp46);
+    const double _tmp242 = d_tmp62*nd2_x;
+    const double d_tmp63 = _tmp242 + _tmp62*dnd2_x;
+    const double _tmp243 = d_tmp70*nd2_y;
+    const double d_tmp71 = _tmp243 + _tmp70*dnd2_y;
+    const double _tmp244 = d_tmp54*nd1_x;
+    const double d_tmp73 = _tmp244 + _tmp54*dnd1_x;
+    const double _tmp245 = d_tmp66*nd1_y;
+    const double d_tmp74 = _tmp245 + _tmp66*dnd1_y;
+    const double _tmp246 = 1.0/((_tmp81 + _tmp83)*(_tmp81 + _tmp83));
+    const double d_tmp84 = -_tmp246*d_tmp81 - _tmp246*d_tmp83;
+    const double d_tmp85 = 2*d_tmp84;
+    const double d_tmp86 = _tmp81*d_tmp85 + _tmp85*d_tmp81;
+    const double d_tmp87 = _tmp80*_tmp82*d_tmp85 + _tmp80*_tmp85*d_tmp82 + _tmp82*_tmp85*d_tmp80;
+    const double d_tmp89 = _tmp83*d_tmp85 + _tmp85*d_tmp83;
+    const double d_tmp200 = d_tmp84*inv_m1;
+    const double d_tmp204 = d_tmp84*inv_m2;
+    const double _tmp247 = _tmp86 - 1;
+    const double _tmp248 = nd1_y - nd2_y;
+    const double _tmp249 = nd1_x - nd2_x;
+    const double d_tmp88 = -_tmp247*dnd1_y + _tmp247*dnd2_y - _tmp248*d_tmp86 + _tmp249*d_tmp87 + _tmp87*dnd1_x - _tmp87*dnd2_x;
+    const double _tmp250 = _tmp89 - 1;
+    const double d_tmp90 = -_tmp248*d_tmp87 + _tmp249*d_tmp89 + _tmp250*dnd1_x - _tmp250*dnd2_x - _tmp87*dnd1_y + _tmp87*dnd2_y;
+    const double _tmp251 = _tmp30*d_tmp80;
+    const double d_tmp92 = _tmp251;
+    const double d_tmp198 = _tmp122*d_tmp92 + _tmp92*d_tmp122;
+    const double d_tmp96 = -d_tmp53 + d_tmp95;
+    const double d_tmp98 = _tmp96*d_tmp97 + _tmp97*d_tmp96;
+    const double d_tmp168 = d_tmp95*k1 + d_tmp96;
+    const double d_tmp107 = -d_tmp106 + d_tmp69;
+    const double d_tmp108 = _tmp101*d_tmp107 + _tmp107*d_tmp101;
+    const double d_tmp147 = d_tmp107 + d_tmp69*k1;
+    const double d_tmp148 = _tmp31*d_tmp147;
+    const double d_tmp202 = _tmp147*d_tmp92 + _tmp92*d_tmp147;
+    const double d_tmp115 = -d_tmp113 + d_tmp114;
+    const double d_tmp116 = _tmp101*d_tmp115 + _tmp115*d_tmp101;
+    const double d_tmp142 = d_tmp114*k1 + d_tmp115;
+    const double d_tmp143 = _tmp31*d_tmp142;
+    const double _tmp252 = k2 + 1;
+    const double d_tmp118 = _tmp252*d_tmp110 - d_tmp109;
+    const double d_tmp119 = _tmp34*d_tmp118;
+    const double d_tmp120 = -_tmp31*d_tmp117 + d_tmp119;
+    const double d_tmp121 = _tmp120*d_tmp20 + _tmp20*d_tmp120;
+    const double d_tmp123 = _tmp252*d_tmp65 - d_tmp103;
+    const double d_tmp124 = _tmp34*d_tmp123;
+    const double d_tmp125 = -_tmp31*d_tmp122 + d_tmp124;
+    const double d_tmp126 = _tmp125*d_tmp21 + _tmp21*d_tmp125;
+    const double d_tmp141 = _tmp252*d_tmp113 - d_tmp114;
+    const double d_tmp144 = _tmp34*d_tmp141 - d_tmp143;
+    const double d_tmp145 = _tmp144*d_tmp20 + _tmp20*d_tmp144;
+    const double d_tmp146 = _tmp252*d_tmp106 - d_tmp69;
+    const double d_tmp149 = _tmp34*d_tmp146 - d_tmp148;
+    const double d_tmp155 = _tmp252*d_tmp154 + d_tmp133;
+    const double d_tmp159 = _tmp252*d_tmp158 + d_tmp138;
+    const double d_tmp161 = _tmp120*d_tmp19 + _tmp19*d_tmp120;
+    const double d_tmp162 = _tmp252*d_tmp53 - d_tmp95;
+    const double d_tmp163 = _tmp34*d_tmp162;
+    const double d_tmp169 = -_tmp31*d_tmp168 + d_tmp163;
+    const double d_tmp170 = _tmp169*d_tmp21 + _tmp21*d_tmp169;
+    const double d_tmp171 = -_tmp144*d_tmp19 - _tmp19*d_tmp144;
+    const double d_tmp174 = _tmp252*d_tmp173 + d_tmp165;
+    const double d_tmp176 = _tmp252*d_tmp99 - d_tmp61;
+    const double d_tmp179 = _tmp125*d_tmp19 + _tmp19*d_tmp125;
+    const double d_tmp180 = _tmp169*d_tmp20 + _tmp20*d_tmp169;
+    const double d_tmp181 = _tmp149*d_tmp19 + _tmp19*d_tmp149;
+    const double d_tmp187 = _tmp118*d_tmp186 + _tmp186*d_tmp118;
+    const double d_tmp189 = _tmp146*_tmp182*dn1_y + _tmp146*d_tmp182*n1_y + _tmp182*d_tmp146*n1_y;
+    const double d_tmp190 = _tmp141*d_tmp186 + _tmp186*d_tmp141;
+    const double d_tmp195 = _tmp33*d_tmp174;
+    const double d_tmp197 = _tmp176*d_tmp183 + _tmp183*d_tmp176;
+    const double d_tmp199 = _tmp123*d_tmp93 + _tmp93*d_tmp123;
+    const double d_tmp201 = _tmp146*d_tmp93 + _tmp93*d_tmp146;
+    const double d_tmp205 = _tmp176*d_tmp94 + _tmp94*d_tmp176;
+    const double _tmp253 = _tmp7*dn1_x;
+    const double _tmp254 = d_tmp7*n1_x;
+    const double d_tmp128 = _tmp253 + _tmp254;
+    const double _tmp255 = k1 + 1;
+    const double d_tmp134 = _tmp255*d_tmp131 + d_tmp133;
+    const double d_tmp135 = _tmp124*d_tmp129 + _tmp129*d_tmp124 - _tmp31*d_tmp134;
+    const double d_tmp139 = _tmp255*d_tmp137 + d_tmp138;
+    const double d_tmp140 = _tmp119*d_tmp136 + _tmp136*d_tmp119 - _tmp31*d_tmp139;
+    const double d_tmp166 = _tmp255*d_tmp164 + d_tmp165;
+    const double d_tmp167 = _tmp128*d_tmp163 + _tmp163*d_tmp128 - _tmp31*d_tmp166;
+    const double _tmp256 = _tmp7*dn2_x;
+    const double _tmp257 = d_tmp7*n2_x;
+    const double d_tmp151 = _tmp256 + _tmp257;
+    const double _tmp258 = _tmp7*dn2_y;
+    const double _tmp259 = d_tmp7*n2_y;
+    const double d_tmp152 = _tmp258 + _tmp259;
+    const double d_tmp156 = -_tmp148*d_tmp152 - _tmp152*d_tmp148 + _tmp34*d_tmp155;
+    const double _tmp260 = _tmp7*dn2_z;
+    const double _tmp261 = d_tmp7*n2_z;
+    const double d_tmp157 = _tmp260 + _tmp261;
+    const double d_tmp160 = -_tmp143*d_tmp157 - _tmp157*d_tmp143 + _tmp34*d_tmp159;
+    const double _tmp262 = _tmp30*w1;
+    const double _tmp263 = _tmp172*_tmp262;
+    const double _tmp264 = _tmp262*d_tmp172;
+    const double d_tmp175 = -_tmp256*_tmp263 - _tmp257*_tmp263 - _tmp264*_tmp7*n2_x + _tmp34*d_tmp174;
+    const double d_tmp177 = -_tmp264 + _tmp34*d_tmp176;
+    const double d_tmp178 = -_tmp177*d_tmp21 - _tmp21*d_tmp177;
+    const double _tmp265 = _tmp260*_tmp30;
+    const double d_tmp193 = _tmp261*_tmp30 + _tmp265;
+    const double d_tmp194 = _tmp142*d_tmp193 + _tmp193*d_tmp142;
+    const double _tmp266 = -_tmp12*n2_z + _tmp18;
+    const double _tmp267 = -_tmp20*_tmp35 + _tmp21*_tmp41;
+    const double _tmp268 = _tmp19*_tmp35 - _tmp21*_tmp47;
+    const double _tmp269 = -_tmp19*_tmp41 + _tmp20*_tmp47;
+    const double _tmp270 = _tmp30*n2_z;
+    const double _tmp271 = _tmp270*_tmp29;
+    const double _tmp272 = _tmp30*_tmp39*n2_y;
+    const double _tmp273 = _tmp30*n2_x;
+    const double _tmp274 = _tmp273*_tmp45;
+    const double _tmp275 = _tmp32*_tmp33;
+    const double _tmp276 = _tmp275*n1_z;
+    const double _tmp277 = _tmp33*_tmp40;
+    const double _tmp278 = _tmp277*n1_y;
+    const double _tmp279 = _tmp33*_tmp46;
+    const double _tmp280 = _tmp279*n1_x;
+    const double _tmp281 = _tmp57*nd1_y;
+    const double _tmp282 = _tmp2*_tmp52 + _tmp54*_tmp55 + _tmp54*_tmp56 + _tmp54*_tmp58 + _tmp59*_tmp60;
+    const double _tmp283 = _tmp57*nd1_x;
+    const double _tmp284 = _tmp3*_tmp64 + _tmp56*_tmp66 + _tmp58*_tmp66 + _tmp63*n2_y + _tmp67*_tmp68;
+    const double _tmp285 = _tmp4*_tmp72 + _tmp63*n2_z + _tmp71*n2_z + _tmp73*n2_z + _tmp74*n2_z + _tmp75*_tmp76;
+    const double _tmp286 = _tmp3*_tmp68 + _tmp56*_tmp70 + _tmp58*_tmp70 + _tmp63*n1_y + _tmp64*_tmp78 + _tmp73*n1_y;
+    const double _tmp287 = _tmp4*_tmp76 + _tmp63*n1_z + _tmp71*n1_z + _tmp72*_tmp79 + _tmp73*n1_z + _tmp74*n1_z;
+    const double _tmp288 = n2_y*nd1_y;
+    const double _tmp289 = _tmp2*_tmp60 + _tmp288*_tmp62 + _tmp52*_tmp77 + _tmp55*_tmp62 + _tmp56*_tmp62 + _tmp58*_tmp62;
+    const double _tmp290 = _tmp271*_tmp7 + _tmp272*_tmp7 + _tmp274*_tmp7 + _tmp276*_tmp7 + _tmp278*_tmp7 + _tmp280*_tmp7 - nd1_x*(_tmp281 + _tmp282 + nd2_x) - nd1_y*(_tmp283 + _tmp284 + nd2_y) - nd1_z*(_tmp285 + nd2_z) - nd2_x*(_tmp289 + nd1_x) - nd2_y*(_tmp286 + nd1_y) - nd2_z*(_tmp287 + nd1_z);
+    const double _tmp291 = _tmp14 + _tmp42;
+    const double _tmp292 = _tmp291*_tmp91;
+    const double _tmp293 = _tmp17 + _tmp36;
+    const double _tmp294 = _tmp293*_tmp92;
+    const double _tmp295 = _tmp10*n1_y - _tmp16*k2 - _tmp16;
+    const double _tmp296 = _tmp295*_tmp93;
+    const double _tmp297 = _tmp10*n1_x - _tmp13*k2 - _tmp13;
+    const double _tmp298 = _tmp297*_tmp94;
+    const double _tmp299 = _tmp292*_tmp7 - _tmp294*_tmp7 + _tmp296*_tmp7 - _tmp298*_tmp7 + _tmp88*nd1_x - _tmp88*nd2_x + _tmp90*nd1_y - _tmp90*nd2_y;
+    const double _tmp300 = _tmp121 - _tmp126;
+    const double _tmp301 = _tmp127*_tmp128;
+    const double _tmp302 = _tmp121*_tmp129 - _tmp135*_tmp21;
+    const double _tmp303 = -_tmp126*_tmp136 + _tmp140*_tmp20;
+    const double _tmp304 = -_tmp145 + _tmp149*_tmp21;
+    const double _tmp305 = _tmp150*_tmp304;
+    const double _tmp306 = -_tmp145*_tmp152 + _tmp156*_tmp21;
+    const double _tmp307 = _tmp149*_tmp21;
+    const double _tmp308 = _tmp157*_tmp307 - _tmp160*_tmp20;
+    const double _tmp309 = _tmp128*_tmp161 - _tmp167*_tmp21;
+    const double _tmp310 = _tmp161 - _tmp170;
+    const double _tmp311 = _tmp127*_tmp129;
+    const double _tmp312 = _tmp136*_tmp170 - _tmp140*_tmp19;
+    const double _tmp313 = _tmp151*_tmp171 + _tmp175*_tmp21;
+    const double _tmp314 = _tmp171 - _tmp178;
+    const double _tmp315 = _tmp150*_tmp152;
+    const double _tmp316 = _tmp157*_tmp178 + _tmp160*_tmp19;
+    const double _tmp317 = _tmp128*_tmp179 - _tmp167*_tmp20;
+    const double _tmp318 = -_tmp129*_tmp180 + _tmp135*_tmp19;
+    const double _tmp319 = _tmp179 - _tmp180;
+    const double _tmp320 = _tmp127*_tmp136;
+    const double _tmp321 = -_tmp151*_tmp181 + _tmp175*_tmp20;
+    const double _tmp322 = _tmp177*_tmp20;
+    const double _tmp323 = _tmp152*_tmp322 - _tmp156*_tmp19;
+    const double _tmp324 = -_tmp181 + _tmp322;
+    const double _tmp325 = _tmp150*_tmp157;
+    const double _tmp326 = _tmp166*_tmp30;
+    const double _tmp327 = _tmp162*_tmp182;
+    const double _tmp328 = _tmp7*n1_x;
+    const double _tmp329 = _tmp117*_tmp270;
+    const double _tmp330 = _tmp30*_tmp7;
+    const double _tmp331 = _tmp122*n2_y;
+    const double _tmp332 = _tmp330*_tmp331;
+    const double _tmp333 = -_tmp123*_tmp184 - _tmp187*n1_x + _tmp326*n2_x - _tmp327*_tmp77 + _tmp328*_tmp329 + _tmp332*n1_x;
+    const double _tmp334 = _tmp134*_tmp30;
+    const double _tmp335 = _tmp123*_tmp182;
+    const double _tmp336 = _tmp7*n1_y;
+    const double _tmp337 = _tmp168*_tmp30;
+    const double _tmp338 = _tmp337*n2_x;
+    const double _tmp339 = -_tmp162*_tmp184 - _tmp187*n1_y + _tmp329*_tmp336 + _tmp334*n2_y - _tmp335*_tmp78 + _tmp336*_tmp338;
+    const double _tmp340 = _tmp118*_tmp182;
+    const double _tmp341 = _tmp123*n1_y;
+    const double _tmp342 = _tmp162*n1_x;
+    const double _tmp343 = _tmp122*_tmp30*_tmp7*n1_z*n2_y + _tmp139*_tmp30*n2_z + _tmp168*_tmp30*_tmp7*n1_z*n2_x - _tmp186*_tmp341 - _tmp186*_tmp342 - _tmp340*_tmp79;
+    const double _tmp344 = _tmp172*_tmp191;
+    const double _tmp345 = -_tmp147*_tmp192 + _tmp189*n2_x + _tmp190*n2_x - _tmp194*n2_x + _tmp195*n1_x - _tmp344*_tmp59;
+    const double _tmp346 = _tmp147*_tmp191;
+    const double _tmp347 = _tmp155*_tmp33*n1_y - _tmp172*_tmp192 + _tmp190*n2_y - _tmp194*n2_y + _tmp197*n2_y - _tmp346*_tmp67;
+    const double _tmp348 = _tmp142*_tmp191;
+    const double _tmp349 = _tmp147*n2_y;
+    const double _tmp350 = _tmp172*n2_x;
+    const double _tmp351 = _tmp159*_tmp185 + _tmp189*n2_z - _tmp193*_tmp349 - _tmp193*_tmp350 + _tmp197*n2_z - _tmp348*_tmp75;
+    const double _tmp352 = -_tmp128*_tmp198 - _tmp128*_tmp199 + _tmp162*_tmp33*_tmp7*_tmp82*n1_x + _tmp166*_tmp30*_tmp82;
+    const double _tmp353 = -_tmp129*_tmp199 + _tmp162*_tmp33*_tmp7*_tmp82*n1_y + _tmp168*_tmp30*_tmp7*_tmp82*n1_y - _tmp334*_tmp80;
+    const double _tmp354 = _tmp162*_tmp33;
+    const double _tmp355 = _tmp354*_tmp82;
+    const double _tmp356 = _tmp337*_tmp82;
+    const double _tmp357 = -_tmp198 - _tmp199 + _tmp355 + _tmp356;
+    const double _tmp358 = _tmp136*_tmp357;
+    const double _tmp359 = _tmp151*_tmp201 + _tmp151*_tmp202 - _tmp151*_tmp203 - _tmp195*_tmp82;
+    const double _tmp360 = _tmp155*_tmp33;
+    const double _tmp361 = _tmp330*_tmp349;
+    const double _tmp362 = -_tmp152*_tmp203 - _tmp152*_tmp205 + _tmp360*_tmp80 + _tmp361*_tmp80;
+    const double _tmp363 = _tmp201 + _tmp202 - _tmp203;
+    const double _tmp364 = -_tmp205 + _tmp363;
+    const double _tmp365 = _tmp157*_tmp204;
+    const double _tmp366 = _tmp7*d_tmp14;
+    const double _tmp367 = _tmp7*d_tmp17;
+    const double _tmp368 = _tmp21*_tmp22;
+    const double _tmp369 = _tmp22*d_tmp35;
+    const double _tmp370 = _tmp22*_tmp35;
+    const double _tmp371 = _tmp49*nd1_y;
+    const double _tmp372 = 2*nd1_x;
+    const double _tmp373 = _tmp49*_tmp7;
+    const double _tmp374 = _tmp330*n2_y;
+    const double _tmp375 = _tmp33*_tmp7;
+    const double _tmp376 = _tmp33*_tmp49;
+    const double _tmp377 = _tmp56 + _tmp58;
+    const double _tmp378 = _tmp377*_tmp49;
+    const double _tmp379 = _tmp377 + _tmp55;
+    const double _tmp380 = _tmp62*nd2_x;
+    const double _tmp381 = _tmp380 + _tmp54*nd1_x;
+    const double _tmp382 = n1_z*nd2_z + n2_z*nd1_z;
+    const double _tmp383 = -_tmp382*_tmp49;
+    const double _tmp384 = _tmp63 + _tmp73;
+    const double _tmp385 = _tmp382 + n1_y*nd2_y;
+    const double _tmp386 = _tmp384 + _tmp71 + _tmp74;
+    const double _tmp387 = _tmp49*(-_tmp381 - _tmp66*nd1_y - _tmp70*nd2_y);
+    const double _tmp388 = _tmp84*_tmp88;
+    const double _tmp389 = _tmp84*_tmp90;
+    const double _tmp390 = _tmp84*_tmp91;
+    const double _tmp391 = _tmp7*_tmp84;
+    const double _tmp392 = _tmp391*_tmp93;
+    const double _tmp393 = _tmp391*_tmp94;
+    const double _tmp394 = _tmp127*d_tmp128;
+    const double _tmp395 = _tmp127*d_tmp129;
+    const double _tmp396 = _tmp127*d_tmp21;
+    const double _tmp397 = _tmp127*_tmp21;
+    const double _tmp398 = _tmp127*_tmp140;
+    const double _tmp399 = _tmp127*d_tmp140;
+    const double _tmp400 = _tmp127*d_tmp136;
+    const double _tmp401 = _tmp150*_tmp151;
+    const double _tmp402 = _tmp149*d_tmp21;
+    const double _tmp403 = _tmp21*d_tmp149;
+    const double _tmp404 = _tmp150*d_tmp21;
+    const double _tmp405 = _tmp150*_tmp21;
+    const double _tmp406 = _tmp150*d_tmp152;
+    const double _tmp407 = _tmp150*_tmp160;
+    const double _tmp408 = _tmp150*d_tmp160;
+    const double _tmp409 = _tmp150*d_tmp157;
+    const double _tmp410 = _tmp150*d_tmp151;
+    const double _tmp411 = _tmp177*d_tmp20;
+    const double _tmp412 = _tmp20*d_tmp177;
+    const double _tmp413 = _tmp188*d_tmp184;
+    const double _tmp414 = _tmp184*_tmp188;
+    const double _tmp415 = _tmp188*d_tmp187;
+    const double _tmp416 = _tmp188*_tmp273;
+    const double _tmp417 = _tmp188*_tmp77;
+    const double _tmp418 = _tmp188*n1_x;
+    const double _tmp419 = _tmp117*_tmp265;
+    const double _tmp420 = _tmp188*_tmp30;
+    const double _tmp421 = _tmp122*_tmp258*_tmp420;
+    const double _tmp422 = _tmp188*_tmp270;
+    const double _tmp423 = _tmp422*d_tmp117;
+    const double _tmp424 = _tmp374*d_tmp122;
+    const double _tmp425 = _tmp30*_tmp331;
+    const double _tmp426 = _tmp188*d_tmp7;
+    const double _tmp427 = -_tmp187 + _tmp329*_tmp7;
+    const double _tmp428 = _tmp188*dn1_x;
+    const double _tmp429 = _tmp188*_tmp78;
+    const double _tmp430 = _tmp188*n1_y;
+    const double _tmp431 = _tmp256*_tmp337;
+    const double _tmp432 = _tmp416*d_tmp168;
+    const double _tmp433 = _tmp338*_tmp7;
+    const double _tmp434 = _tmp188*dn1_y;
+    const double _tmp435 = _tmp188*_tmp79;
+    const double _tmp436 = _tmp186*_tmp188;
+    const double _tmp437 = _tmp188*n1_z;
+    const double _tmp438 = _tmp196*d_tmp192;
+    const double _tmp439 = _tmp192*_tmp196;
+    const double _tmp440 = _tmp196*n2_x;
+    const double _tmp441 = _tmp196*_tmp59;
+    const double _tmp442 = _tmp190 - _tmp194;
+    const double _tmp443 = _tmp196*n2_y;
+    const double _tmp444 = _tmp196*_tmp67;
+    const double _tmp445 = _tmp196*_tmp75;
+    const double _tmp446 = _tmp128*_tmp200;
+    const double _tmp447 = _tmp200*_tmp30;
+    const double _tmp448 = _tmp200*_tmp355;
+    const double _tmp449 = _tmp33*d_tmp162;
+    const double _tmp450 = _tmp200*_tmp82;
+    const double _tmp451 = _tmp449*_tmp450;
+    const double _tmp452 = _tmp200*d_tmp82;
+    const double _tmp453 = _tmp200*d_tmp199;
+    const double _tmp454 = _tmp136*_tmp200;
+    const double _tmp455 = _tmp454*_tmp82;
+    const double _tmp456 = _tmp151*_tmp204;
+    const double _tmp457 = _tmp152*_tmp204;
+    const double _tmp458 = _tmp204*_tmp80;
+    const double _tmp459 = _tmp147*_tmp30*_tmp458;
 
     /* Output terms */
     A_R[0] = _tmp14*_tmp7;
     A_R[1] = _tmp17*_tmp7;
-    A_R[2] = _tmp7*(-_tmp12*n2_z + _tmp18);
-    A_R[3] = _tmp22*(-_tmp20*_tmp35 + _tmp21*_tmp41);
-    A_R[4] = _tmp22*(_tmp19*_tmp35 - _tmp21*_tmp47);
-    A_R[5] = _tmp22*(-_tmp19*_tmp41 + _tmp20*_tmp47);
-    A_R[6] = _tmp49*(_tmp29*_tmp30*_tmp7*n2_z + _tmp30*_tmp39*_tmp7*n2_y + _tmp30*_tmp45*_tmp7*n2_x + _tmp32*_tmp33*_tmp7*n1_z + _tmp33*_tmp40*_tmp7*n1_y + _tmp33*_tmp46*_tmp7*n1_x - nd1_x*(_tmp2*_tmp52 + _tmp54*_tmp55 + _tmp54*_tmp56 + _tmp54*_tmp58 + _tmp57*nd1_y + _tmp59*_tmp60 + nd2_x) - nd1_y*(_tmp3*_tmp64 + _tmp56*_tmp66 + _tmp57*nd1_x + _tmp58*_tmp66 + _tmp63*n2_y + _tmp67*_tmp68 + nd2_y) - nd1_z*(_tmp4*_tmp72 + _tmp63*n2_z + _tmp71*n2_z + _tmp73*n2_z + _tmp74*n2_z + _tmp75*_tmp76 + nd2_z) - nd2_x*(_tmp2*_tmp60 + _tmp52*_tmp77 + _tmp55*_tmp62 + _tmp56*_tmp62 + _tmp58*_tmp62 + _tmp62*n2_y*nd1_y + nd1_x) - nd2_y*(_tmp3*_tmp68 + _tmp56*_tmp70 + _tmp58*_tmp70 + _tmp63*n1_y + _tmp64*_tmp78 + _tmp73*n1_y + nd1_y) - nd2_z*(_tmp4*_tmp76 + _tmp63*n1_z + _tmp71*n1_z + _tmp72*_tmp79 + _tmp73*n1_z + _tmp74*n1_z + nd1_z));
-    A_R[7] = _tmp84*(_tmp7*_tmp91*(_tmp14 + _tmp42) - _tmp7*_tmp92*(_tmp17 + _tmp36) + _tmp7*_tmp93*(_tmp10*n1_y - _tmp16*k2 - _tmp16) - _tmp7*_tmp94*(_tmp10*n1_x - _tmp13*k2 - _tmp13) + _tmp88*nd1_x - _tmp88*nd2_x + _tmp90*nd1_y - _tmp90*nd2_y);
+    A_R[2] = _tmp266*_tmp7;
+    A_R[3] = _tmp22*_tmp267;
+    A_R[4] = _tmp22*_tmp268;
+    A_R[5] = _tmp22*_tmp269;
+    A_R[6] = _tmp290*_tmp49;
+    A_R[7] = _tmp299*_tmp84;
     B_R[0] = _tmp98*n1_x;
     B_R[1] = _tmp98*n1_y;
     B_R[2] = _tmp98*n1_z;
@@ -1562,1299 +3615,234 @@ int slungload_R_affine(const double *z, const double *P, double *A_R, double *B_
     B_R[15] = -_tmp116*n2_x;
     B_R[16] = -_tmp116*n2_y;
     B_R[17] = -_tmp116*n2_z;
-    B_R[18] = _tmp127*_tmp128*(_tmp121 - _tmp126);
-    B_R[19] = _tmp127*(_tmp121*_tmp129 - _tmp135*_tmp21);
-    B_R[20] = _tmp127*(-_tmp126*_tmp136 + _tmp140*_tmp20);
-    B_R[21] = _tmp150*_tmp151*(-_tmp145 + _tmp149*_tmp21);
-    B_R[22] = _tmp150*(-_tmp145*_tmp152 + _tmp156*_tmp21);
-    B_R[23] = _tmp150*(_tmp149*_tmp157*_tmp21 - _tmp160*_tmp20);
-    B_R[24] = -_tmp127*(_tmp128*_tmp161 - _tmp167*_tmp21);
-    B_R[25] = -_tmp127*_tmp129*(_tmp161 - _tmp170);
-    B_R[26] = -_tmp127*(-_tmp136*_tmp170 + _tmp140*_tmp19);
-    B_R[27] = -_tmp150*(_tmp151*_tmp171 + _tmp175*_tmp21);
-    B_R[28] = -_tmp150*_tmp152*(_tmp171 - _tmp178);
-    B_R[29] = -_tmp150*(-_tmp157*_tmp178 - _tmp160*_tmp19);
-    B_R[30] = _tmp127*(_tmp128*_tmp179 - _tmp167*_tmp20);
-    B_R[31] = _tmp127*(-_tmp129*_tmp180 + _tmp135*_tmp19);
-    B_R[32] = _tmp127*_tmp136*(_tmp179 - _tmp180);
-    B_R[33] = _tmp150*(-_tmp151*_tmp181 + _tmp175*_tmp20);
-    B_R[34] = _tmp150*(_tmp152*_tmp177*_tmp20 - _tmp156*_tmp19);
-    B_R[35] = _tmp150*_tmp157*(_tmp177*_tmp20 - _tmp181);
-    B_R[36] = _tmp188*(_tmp117*_tmp30*_tmp7*n1_x*n2_z + _tmp122*_tmp30*_tmp7*n1_x*n2_y - _tmp123*_tmp184 - _tmp162*_tmp182*_tmp77 + _tmp166*_tmp30*n2_x - _tmp187*n1_x);
-    B_R[37] = _tmp188*(_tmp117*_tmp30*_tmp7*n1_y*n2_z - _tmp123*_tmp182*_tmp78 + _tmp134*_tmp30*n2_y - _tmp162*_tmp184 + _tmp168*_tmp30*_tmp7*n1_y*n2_x - _tmp187*n1_y);
-    B_R[38] = _tmp188*(-_tmp118*_tmp182*_tmp79 + _tmp122*_tmp30*_tmp7*n1_z*n2_y - _tmp123*_tmp186*n1_y + _tmp139*_tmp30*n2_z - _tmp162*_tmp186*n1_x + _tmp168*_tmp30*_tmp7*n1_z*n2_x);
-    B_R[39] = _tmp196*(-_tmp147*_tmp192 - _tmp172*_tmp191*_tmp59 + _tmp189*n2_x + _tmp190*n2_x - _tmp194*n2_x + _tmp195*n1_x);
-    B_R[40] = _tmp196*(-_tmp147*_tmp191*_tmp67 + _tmp155*_tmp33*n1_y - _tmp172*_tmp192 + _tmp190*n2_y - _tmp194*n2_y + _tmp197*n2_y);
-    B_R[41] = _tmp196*(-_tmp142*_tmp191*_tmp75 - _tmp147*_tmp193*n2_y + _tmp159*_tmp185 - _tmp172*_tmp193*n2_x + _tmp189*n2_z + _tmp197*n2_z);
-    B_R[42] = _tmp200*(-_tmp128*_tmp198 - _tmp128*_tmp199 + _tmp162*_tmp33*_tmp7*_tmp82*n1_x + _tmp166*_tmp30*_tmp82);
-    B_R[43] = _tmp200*(-_tmp129*_tmp199 - _tmp134*_tmp30*_tmp80 + _tmp162*_tmp33*_tmp7*_tmp82*n1_y + _tmp168*_tmp30*_tmp7*_tmp82*n1_y);
-    B_R[44] = _tmp136*_tmp200*(_tmp162*_tmp33*_tmp82 + _tmp168*_tmp30*_tmp82 - _tmp198 - _tmp199);
-    B_R[45] = _tmp204*(_tmp151*_tmp201 + _tmp151*_tmp202 - _tmp151*_tmp203 - _tmp195*_tmp82);
-    B_R[46] = _tmp204*(_tmp147*_tmp30*_tmp7*_tmp80*n2_y - _tmp152*_tmp203 - _tmp152*_tmp205 + _tmp155*_tmp33*_tmp80);
-    B_R[47] = _tmp157*_tmp204*(_tmp201 + _tmp202 - _tmp203 - _tmp205);
+    B_R[18] = _tmp300*_tmp301;
+    B_R[19] = _tmp127*_tmp302;
+    B_R[20] = _tmp127*_tmp303;
+    B_R[21] = _tmp151*_tmp305;
+    B_R[22] = _tmp150*_tmp306;
+    B_R[23] = _tmp150*_tmp308;
+    B_R[24] = -_tmp127*_tmp309;
+    B_R[25] = -_tmp310*_tmp311;
+    B_R[26] = _tmp127*_tmp312;
+    B_R[27] = -_tmp150*_tmp313;
+    B_R[28] = -_tmp314*_tmp315;
+    B_R[29] = _tmp150*_tmp316;
+    B_R[30] = _tmp127*_tmp317;
+    B_R[31] = _tmp127*_tmp318;
+    B_R[32] = _tmp319*_tmp320;
+    B_R[33] = _tmp150*_tmp321;
+    B_R[34] = _tmp150*_tmp323;
+    B_R[35] = _tmp324*_tmp325;
+    B_R[36] = _tmp188*_tmp333;
+    B_R[37] = _tmp188*_tmp339;
+    B_R[38] = _tmp188*_tmp343;
+    B_R[39] = _tmp196*_tmp345;
+    B_R[40] = _tmp196*_tmp347;
+    B_R[41] = _tmp196*_tmp351;
+    B_R[42] = _tmp200*_tmp352;
+    B_R[43] = _tmp200*_tmp353;
+    B_R[44] = _tmp200*_tmp358;
+    B_R[45] = _tmp204*_tmp359;
+    B_R[46] = _tmp204*_tmp362;
+    B_R[47] = _tmp364*_tmp365;
+    A_R_dot[0] = _tmp14*d_tmp7 + _tmp366;
+    A_R_dot[1] = _tmp17*d_tmp7 + _tmp367;
+    A_R_dot[2] = -_tmp238*_tmp7 - _tmp239*_tmp7 + _tmp266*d_tmp7 + _tmp7*d_tmp18;
+    A_R_dot[3] = -_tmp20*_tmp369 + _tmp235*_tmp41 + _tmp267*d_tmp22 + _tmp368*d_tmp41 - _tmp370*d_tmp20;
+    A_R_dot[4] = _tmp19*_tmp369 - _tmp235*_tmp47 + _tmp268*d_tmp22 - _tmp368*d_tmp47 + _tmp370*d_tmp19;
+    A_R_dot[5] = -_tmp19*_tmp22*d_tmp41 + _tmp20*_tmp22*d_tmp47 - _tmp236*_tmp41 + _tmp237*_tmp47 + _tmp269*d_tmp22;
+    A_R_dot[6] = -_tmp242*_tmp49*(_tmp288 + _tmp379) - _tmp243*_tmp378 - _tmp244*_tmp379*_tmp49 - _tmp245*_tmp378 + _tmp253*_tmp279*_tmp49 + _tmp256*_tmp30*_tmp45*_tmp49 + _tmp270*_tmp373*d_tmp29 + _tmp273*_tmp373*d_tmp45 + _tmp290*d_tmp49 + _tmp328*_tmp376*d_tmp46 + _tmp336*_tmp376*d_tmp40 - _tmp371*_tmp372*d_tmp57 - _tmp371*_tmp68*d_tmp67 + _tmp374*_tmp49*d_tmp39 + _tmp375*_tmp49*d_tmp32*n1_z - _tmp381*_tmp49*d_tmp55 + _tmp383*d_tmp71 + _tmp383*d_tmp74 - _tmp385*_tmp49*d_tmp73 + _tmp387*d_tmp56 + _tmp387*d_tmp58 - _tmp49*_tmp52*d_tmp77*nd2_x - _tmp49*_tmp60*d_tmp59*nd1_x - _tmp49*_tmp64*d_tmp78*nd2_y - _tmp49*_tmp72*d_tmp79*nd2_z - _tmp49*_tmp76*d_tmp75*nd1_z + _tmp49*d_tmp2*(-_tmp52*nd1_x - _tmp60*nd2_x) + _tmp49*d_tmp3*(-_tmp64*nd1_y - _tmp68*nd2_y) + _tmp49*d_tmp4*(-_tmp72*nd1_z - _tmp76*nd2_z) + _tmp49*d_tmp52*(-_tmp2*nd1_x - _tmp77*nd2_x) + _tmp49*d_tmp60*(-_tmp2*nd2_x - _tmp59*nd1_x) + _tmp49*d_tmp63*(-_tmp288 - _tmp385) + _tmp49*d_tmp64*(-_tmp3*nd1_y - _tmp78*nd2_y) + _tmp49*d_tmp68*(-_tmp3*nd2_y - _tmp67*nd1_y) + _tmp49*d_tmp7*(_tmp271 + _tmp272 + _tmp274 + _tmp276 + _tmp278 + _tmp280) + _tmp49*d_tmp72*(-_tmp4*nd1_z - _tmp79*nd2_z) + _tmp49*d_tmp76*(-_tmp4*nd2_z - _tmp75*nd1_z) + _tmp49*dn1_y*(_tmp277*_tmp7 - _tmp384*nd2_y) + _tmp49*dn1_z*(_tmp275*_tmp7 - _tmp386*nd2_z) + _tmp49*dn2_y*(_tmp30*_tmp39*_tmp7 - _tmp380*nd1_y - _tmp63*nd1_y) + _tmp49*dn2_z*(_tmp29*_tmp330 - _tmp386*nd1_z) + _tmp49*dnd1_x*(-2*_tmp281 - _tmp282 - 2*nd2_x) + _tmp49*dnd1_y*(-2*_tmp283 - _tmp284 - _tmp380*n2_y - 2*nd2_y) + _tmp49*dnd1_z*(-_tmp285 - 2*nd2_z) + _tmp49*dnd2_x*(-_tmp289 - _tmp372) + _tmp49*dnd2_y*(-_tmp286 - 2*nd1_y) + _tmp49*dnd2_z*(-_tmp287 - 2*nd1_z);
+    A_R_dot[7] = -_tmp227*_tmp393 + _tmp229*_tmp392 + _tmp248*_tmp84*d_tmp90 + _tmp249*_tmp84*d_tmp88 - _tmp252*_tmp392*d_tmp16 + _tmp252*_tmp393*d_tmp13 + _tmp291*_tmp391*d_tmp91 - _tmp293*_tmp391*d_tmp92 + _tmp295*_tmp391*d_tmp93 - _tmp297*_tmp391*d_tmp94 + _tmp299*d_tmp84 + _tmp366*_tmp390 - _tmp367*_tmp84*_tmp92 + _tmp388*dnd1_x - _tmp388*dnd2_x + _tmp389*dnd1_y - _tmp389*dnd2_y + _tmp390*_tmp7*d_tmp42 - _tmp391*_tmp92*d_tmp36 + _tmp84*d_tmp10*(-_tmp328*_tmp94 + _tmp336*_tmp93) + _tmp84*d_tmp7*(_tmp292 - _tmp294 + _tmp296 - _tmp298);
+    B_R_dot[0] = _tmp98*dn1_x + d_tmp98*n1_x;
+    B_R_dot[1] = _tmp98*dn1_y + d_tmp98*n1_y;
+    B_R_dot[2] = _tmp98*dn1_z + d_tmp98*n1_z;
+    B_R_dot[3] = -_tmp102*dn2_x - d_tmp102*n2_x;
+    B_R_dot[4] = -_tmp102*dn2_y - d_tmp102*n2_y;
+    B_R_dot[5] = -_tmp102*dn2_z - d_tmp102*n2_z;
+    B_R_dot[6] = _tmp105*dn1_x + d_tmp105*n1_x;
+    B_R_dot[7] = _tmp105*dn1_y + d_tmp105*n1_y;
+    B_R_dot[8] = _tmp105*dn1_z + d_tmp105*n1_z;
+    B_R_dot[9] = -_tmp108*dn2_x - d_tmp108*n2_x;
+    B_R_dot[10] = -_tmp108*dn2_y - d_tmp108*n2_y;
+    B_R_dot[11] = -_tmp108*dn2_z - d_tmp108*n2_z;
+    B_R_dot[12] = _tmp112*dn1_x + d_tmp112*n1_x;
+    B_R_dot[13] = _tmp112*dn1_y + d_tmp112*n1_y;
+    B_R_dot[14] = _tmp112*dn1_z + d_tmp112*n1_z;
+    B_R_dot[15] = -_tmp116*dn2_x - d_tmp116*n2_x;
+    B_R_dot[16] = -_tmp116*dn2_y - d_tmp116*n2_y;
+    B_R_dot[17] = -_tmp116*dn2_z - d_tmp116*n2_z;
+    B_R_dot[18] = _tmp128*_tmp300*d_tmp127 + _tmp300*_tmp394 + _tmp301*d_tmp121 - _tmp301*d_tmp126;
+    B_R_dot[19] = _tmp121*_tmp395 - _tmp135*_tmp396 + _tmp302*d_tmp127 + _tmp311*d_tmp121 - _tmp397*d_tmp135;
+    B_R_dot[20] = -_tmp126*_tmp400 + _tmp20*_tmp399 + _tmp303*d_tmp127 - _tmp320*d_tmp126 + _tmp398*d_tmp20;
+    B_R_dot[21] = _tmp151*_tmp304*d_tmp150 + _tmp305*d_tmp151 + _tmp401*_tmp402 + _tmp401*_tmp403 - _tmp401*d_tmp145;
+    B_R_dot[22] = -_tmp145*_tmp406 + _tmp156*_tmp404 + _tmp306*d_tmp150 - _tmp315*d_tmp145 + _tmp405*d_tmp156;
+    B_R_dot[23] = -_tmp20*_tmp408 + _tmp307*_tmp409 + _tmp308*d_tmp150 + _tmp325*_tmp402 + _tmp325*_tmp403 - _tmp407*d_tmp20;
+    B_R_dot[24] = -_tmp161*_tmp394 + _tmp167*_tmp396 - _tmp301*d_tmp161 - _tmp309*d_tmp127 + _tmp397*d_tmp167;
+    B_R_dot[25] = _tmp127*_tmp129*d_tmp170 - _tmp129*_tmp310*d_tmp127 - _tmp310*_tmp395 - _tmp311*d_tmp161;
+    B_R_dot[26] = _tmp170*_tmp400 - _tmp19*_tmp399 + _tmp312*d_tmp127 + _tmp320*d_tmp170 - _tmp398*d_tmp19;
+    B_R_dot[27] = -_tmp171*_tmp410 - _tmp175*_tmp404 - _tmp313*d_tmp150 - _tmp401*d_tmp171 - _tmp405*d_tmp175;
+    B_R_dot[28] = _tmp150*_tmp152*d_tmp178 - _tmp152*_tmp314*d_tmp150 - _tmp314*_tmp406 - _tmp315*d_tmp171;
+    B_R_dot[29] = _tmp178*_tmp409 + _tmp19*_tmp408 + _tmp316*d_tmp150 + _tmp325*d_tmp178 + _tmp407*d_tmp19;
+    B_R_dot[30] = -_tmp127*_tmp167*d_tmp20 - _tmp127*_tmp20*d_tmp167 + _tmp179*_tmp394 + _tmp301*d_tmp179 + _tmp317*d_tmp127;
+    B_R_dot[31] = _tmp127*_tmp135*d_tmp19 + _tmp127*_tmp19*d_tmp135 - _tmp180*_tmp395 - _tmp311*d_tmp180 + _tmp318*d_tmp127;
+    B_R_dot[32] = _tmp136*_tmp319*d_tmp127 + _tmp319*_tmp400 + _tmp320*d_tmp179 - _tmp320*d_tmp180;
+    B_R_dot[33] = _tmp150*_tmp175*d_tmp20 + _tmp150*_tmp20*d_tmp175 - _tmp181*_tmp410 + _tmp321*d_tmp150 - _tmp401*d_tmp181;
+    B_R_dot[34] = -_tmp150*_tmp156*d_tmp19 - _tmp150*_tmp19*d_tmp156 + _tmp315*_tmp411 + _tmp315*_tmp412 + _tmp322*_tmp406 + _tmp323*d_tmp150;
+    B_R_dot[35] = _tmp157*_tmp324*d_tmp150 + _tmp324*_tmp409 + _tmp325*_tmp411 + _tmp325*_tmp412 - _tmp325*d_tmp181;
+    B_R_dot[36] = -_tmp123*_tmp413 - _tmp162*_tmp417*d_tmp182 - _tmp182*_tmp417*d_tmp162 + _tmp188*_tmp326*dn2_x - _tmp188*_tmp327*d_tmp77 + _tmp328*_tmp423 + _tmp333*d_tmp188 - _tmp414*d_tmp123 - _tmp415*n1_x + _tmp416*d_tmp166 + _tmp418*_tmp419 + _tmp418*_tmp424 + _tmp421*n1_x + _tmp426*(_tmp329*n1_x + _tmp425*n1_x) + _tmp428*(_tmp332 + _tmp427);
+    B_R_dot[37] = -_tmp123*_tmp429*d_tmp182 - _tmp162*_tmp413 - _tmp182*_tmp429*d_tmp123 + _tmp188*_tmp334*dn2_y - _tmp188*_tmp335*d_tmp78 + _tmp336*_tmp423 + _tmp336*_tmp432 + _tmp339*d_tmp188 - _tmp414*d_tmp162 - _tmp415*n1_y + _tmp419*_tmp430 + _tmp420*d_tmp134*n2_y + _tmp426*(_tmp329*n1_y + _tmp338*n1_y) + _tmp430*_tmp431 + _tmp434*(_tmp427 + _tmp433);
+    B_R_dot[38] = -_tmp118*_tmp435*d_tmp182 - _tmp123*_tmp186*_tmp434 + _tmp139*_tmp420*dn2_z - _tmp162*_tmp186*_tmp428 - _tmp182*_tmp435*d_tmp118 - _tmp188*_tmp340*d_tmp79 + _tmp188*d_tmp186*(-_tmp341 - _tmp342) + _tmp188*dn1_z*(_tmp332 + _tmp433) + _tmp343*d_tmp188 + _tmp421*n1_z + _tmp422*d_tmp139 + _tmp424*_tmp437 + _tmp426*(_tmp338*n1_z + _tmp425*n1_z) + _tmp431*_tmp437 + _tmp432*_tmp7*n1_z - _tmp436*d_tmp123*n1_y - _tmp436*d_tmp162*n1_x;
+    B_R_dot[39] = -_tmp147*_tmp438 - _tmp172*_tmp441*d_tmp191 - _tmp191*_tmp441*d_tmp172 + _tmp195*_tmp196*dn1_x - _tmp196*_tmp344*d_tmp59 + _tmp196*d_tmp189*n2_x + _tmp196*d_tmp190*n2_x + _tmp196*d_tmp195*n1_x + _tmp196*dn2_x*(_tmp189 + _tmp442) + _tmp345*d_tmp196 - _tmp439*d_tmp147 - _tmp440*d_tmp194;
+    B_R_dot[40] = -_tmp147*_tmp444*d_tmp191 + _tmp155*_tmp196*_tmp33*dn1_y - _tmp172*_tmp438 - _tmp191*_tmp444*d_tmp147 + _tmp196*_tmp33*d_tmp155*n1_y - _tmp196*_tmp346*d_tmp67 + _tmp196*d_tmp190*n2_y + _tmp196*d_tmp197*n2_y + _tmp196*dn2_y*(_tmp197 + _tmp442) + _tmp347*d_tmp196 - _tmp439*d_tmp172 - _tmp443*d_tmp194;
+    B_R_dot[41] = -_tmp142*_tmp445*d_tmp191 - _tmp147*_tmp193*_tmp196*dn2_y + _tmp159*_tmp196*d_tmp185 - _tmp172*_tmp193*_tmp196*dn2_x + _tmp185*_tmp196*d_tmp159 - _tmp191*_tmp445*d_tmp142 - _tmp193*_tmp440*d_tmp172 - _tmp193*_tmp443*d_tmp147 - _tmp196*_tmp348*d_tmp75 + _tmp196*d_tmp189*n2_z + _tmp196*d_tmp193*(-_tmp349 - _tmp350) + _tmp196*d_tmp197*n2_z + _tmp196*dn2_z*(_tmp189 + _tmp197) + _tmp351*d_tmp196;
+    B_R_dot[42] = _tmp200*d_tmp128*(-_tmp198 - _tmp199) + _tmp253*_tmp448 + _tmp254*_tmp448 + _tmp328*_tmp451 + _tmp352*d_tmp200 - _tmp446*d_tmp198 - _tmp446*d_tmp199 + _tmp447*_tmp82*d_tmp166 + _tmp452*(_tmp326 + _tmp342*_tmp375);
+    B_R_dot[43] = -_tmp129*_tmp453 - _tmp134*_tmp200*_tmp251 - _tmp199*_tmp200*d_tmp129 + _tmp200*d_tmp7*(_tmp355*n1_y + _tmp356*n1_y) + _tmp200*dn1_y*(_tmp355*_tmp7 + _tmp356*_tmp7) + _tmp330*_tmp450*d_tmp168*n1_y + _tmp336*_tmp451 + _tmp353*d_tmp200 - _tmp447*_tmp80*d_tmp134 + _tmp452*(_tmp336*_tmp337 + _tmp336*_tmp354);
+    B_R_dot[44] = _tmp136*_tmp452*(_tmp337 + _tmp354) - _tmp136*_tmp453 + _tmp200*_tmp357*d_tmp136 + _tmp30*_tmp455*d_tmp168 + _tmp358*d_tmp200 + _tmp449*_tmp455 - _tmp454*d_tmp198;
+    B_R_dot[45] = -_tmp195*_tmp204*d_tmp82 + _tmp204*_tmp363*d_tmp151 - _tmp204*_tmp82*d_tmp195 + _tmp359*d_tmp204 + _tmp456*d_tmp201 + _tmp456*d_tmp202 - _tmp456*d_tmp203;
+    B_R_dot[46] = _tmp204*d_tmp152*(-_tmp203 - _tmp205) + _tmp204*d_tmp80*(_tmp360 + _tmp361) + _tmp258*_tmp459 + _tmp259*_tmp459 + _tmp33*_tmp458*d_tmp155 + _tmp362*d_tmp204 + _tmp374*_tmp458*d_tmp147 - _tmp457*d_tmp203 - _tmp457*d_tmp205;
+    B_R_dot[47] = _tmp157*_tmp364*d_tmp204 + _tmp204*_tmp364*d_tmp157 + _tmp365*d_tmp201 + _tmp365*d_tmp202 - _tmp365*d_tmp203 - _tmp365*d_tmp205;
     return SLUNGLOAD_OK;
 }
-#if SLUNGLOAD_LANES_AVX
 
-/* slungload_R_affine at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
- * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET int slungload_R_affine_lanes(const double *z, long z_stride, const double *P, long P_stride, double *A_R, double *B_R)
-{
-    slungload_v4d out;
-    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
-    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
-    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
-    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
-    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
-    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
-    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
-    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
-    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
-    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
-    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
-    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
-    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
-    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
-    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
-    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
-    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
-    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
-    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
-    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
-    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
-    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
-    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
-    const slungload_v4d w1 = {P[5], P[P_stride + 5], P[2 * P_stride + 5], P[3 * P_stride + 5]};
-    const slungload_v4d w2 = {P[6], P[P_stride + 6], P[2 * P_stride + 6], P[3 * P_stride + 6]};
-    const slungload_v4d inv_l1 = 1.0/((l1));
-    const slungload_v4d inv_l2 = 1.0/((l2));
-    const slungload_v4d inv_m1 = 1.0/((m1));
-    const slungload_v4d inv_m2 = 1.0/((m2));
-    const slungload_v4d k1 = inv_m1*m;
-    const slungload_v4d k2 = inv_m2*m;
-    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
-    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
-    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
-    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
-    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
-    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
-    const slungload_v4d nd1_x = inv_l1*(v1_x - v_x);
-    const slungload_v4d nd1_y = inv_l1*(v1_y - v_y);
-    const slungload_v4d nd1_z = inv_l1*(v1_z - v_z);
-    const slungload_v4d nd2_x = inv_l2*(v2_x - v_x);
-    const slungload_v4d nd2_y = inv_l2*(v2_y - v_y);
-    const slungload_v4d nd2_z = inv_l2*(v2_z - v_z);
-    const slungload_v4d _tmp0 = k1 + 1;
-    const slungload_v4d _tmp1 = k2 + 1;
-    const slungload_v4d _tmp2 = n1_x*n2_x;
-    const slungload_v4d _tmp3 = n1_y*n2_y;
-    const slungload_v4d _tmp4 = n1_z*n2_z;
-    const slungload_v4d _tmp5 = _tmp2 + _tmp3 + _tmp4;
-    const slungload_v4d _tmp6 = ((_tmp5)*(_tmp5));
-    const slungload_v4d _tmp7 = 1.0/((_tmp0*_tmp1 - _tmp6));
-    const slungload_v4d _tmp8 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
-    const slungload_v4d _tmp9 = inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z)));
-    const slungload_v4d _tmp10 = _tmp1*_tmp8 - _tmp5*_tmp9;
-    const slungload_v4d _tmp11 = _tmp10*n1_x;
-    const slungload_v4d _tmp12 = -_tmp0*_tmp9 + _tmp5*_tmp8;
-    const slungload_v4d _tmp13 = _tmp12*n2_x;
-    const slungload_v4d _tmp14 = _tmp11 - _tmp13;
-    const slungload_v4d _tmp15 = _tmp10*n1_y;
-    const slungload_v4d _tmp16 = _tmp12*n2_y;
-    const slungload_v4d _tmp17 = _tmp15 - _tmp16;
-    const slungload_v4d _tmp18 = _tmp10*n1_z;
-    const slungload_v4d _tmp19 = n1_x*w1 + n2_x*w2;
-    const slungload_v4d _tmp20 = n1_y*w1 + n2_y*w2;
-    const slungload_v4d _tmp21 = n1_z*w1 + n2_z*w2;
-    const slungload_v4d _tmp22 = 1.0/((((_tmp19)*(_tmp19)) + ((_tmp20)*(_tmp20)) + ((_tmp21)*(_tmp21))));
-    const slungload_v4d _tmp23 = nd1_z*w1 + nd2_z*w2;
-    const slungload_v4d _tmp24 = nd1_x*w1 + nd2_x*w2;
-    const slungload_v4d _tmp25 = nd1_y*w1 + nd2_y*w2;
-    const slungload_v4d _tmp26 = 2*_tmp22*(_tmp19*_tmp24 + _tmp20*_tmp25 + _tmp21*_tmp23);
-    const slungload_v4d _tmp27 = -_tmp12*n2_z;
-    const slungload_v4d _tmp28 = _tmp18 + _tmp27;
-    const slungload_v4d _tmp29 = _tmp18*k1 + _tmp28;
-    const slungload_v4d _tmp30 = 1.0/((l1));
-    const slungload_v4d _tmp31 = _tmp30*w1;
-    const slungload_v4d _tmp32 = _tmp27*k2 + _tmp28;
-    const slungload_v4d _tmp33 = 1.0/((l2));
-    const slungload_v4d _tmp34 = _tmp33*w2;
-    const slungload_v4d _tmp35 = _tmp23*_tmp26 + _tmp7*(_tmp29*_tmp31 + _tmp32*_tmp34);
-    const slungload_v4d _tmp36 = _tmp15*k1;
-    const slungload_v4d _tmp37 = -_tmp12*n2_y;
-    const slungload_v4d _tmp38 = _tmp15 + _tmp37;
-    const slungload_v4d _tmp39 = _tmp36 + _tmp38;
-    const slungload_v4d _tmp40 = _tmp37*k2 + _tmp38;
-    const slungload_v4d _tmp41 = _tmp25*_tmp26 + _tmp7*(_tmp31*_tmp39 + _tmp34*_tmp40);
-    const slungload_v4d _tmp42 = _tmp11*k1;
-    const slungload_v4d _tmp43 = -_tmp12*n2_x;
-    const slungload_v4d _tmp44 = _tmp11 + _tmp43;
-    const slungload_v4d _tmp45 = _tmp42 + _tmp44;
-    const slungload_v4d _tmp46 = _tmp43*k2 + _tmp44;
-    const slungload_v4d _tmp47 = _tmp24*_tmp26 + _tmp7*(_tmp31*_tmp45 + _tmp34*_tmp46);
-    const slungload_v4d _tmp48 = 1 - _tmp6;
-    const slungload_v4d _tmp49 = 1.0/(slungload_v_sqrt(_tmp48));
-    const slungload_v4d _tmp50 = 1.0/((_tmp48));
-    const slungload_v4d _tmp51 = _tmp5*_tmp50;
-    const slungload_v4d _tmp52 = _tmp51*nd2_x;
-    const slungload_v4d _tmp53 = _tmp5*n2_x;
-    const slungload_v4d _tmp54 = _tmp50*_tmp53;
-    const slungload_v4d _tmp55 = n1_y*nd2_y;
-    const slungload_v4d _tmp56 = n1_z*nd2_z;
-    const slungload_v4d _tmp57 = _tmp54*n2_y;
-    const slungload_v4d _tmp58 = n2_z*nd1_z;
-    const slungload_v4d _tmp59 = ((n2_x)*(n2_x));
-    const slungload_v4d _tmp60 = _tmp51*nd1_x;
-    const slungload_v4d _tmp61 = _tmp5*n1_x;
-    const slungload_v4d _tmp62 = _tmp50*_tmp61;
-    const slungload_v4d _tmp63 = _tmp62*nd2_x;
-    const slungload_v4d _tmp64 = _tmp51*nd2_y;
-    const slungload_v4d _tmp65 = _tmp5*n2_y;
-    const slungload_v4d _tmp66 = _tmp50*_tmp65;
-    const slungload_v4d _tmp67 = ((n2_y)*(n2_y));
-    const slungload_v4d _tmp68 = _tmp51*nd1_y;
-    const slungload_v4d _tmp69 = _tmp5*n1_y;
-    const slungload_v4d _tmp70 = _tmp50*_tmp69;
-    const slungload_v4d _tmp71 = _tmp70*nd2_y;
-    const slungload_v4d _tmp72 = _tmp51*nd2_z;
-    const slungload_v4d _tmp73 = _tmp54*nd1_x;
-    const slungload_v4d _tmp74 = _tmp66*nd1_y;
-    const slungload_v4d _tmp75 = ((n2_z)*(n2_z));
-    const slungload_v4d _tmp76 = _tmp51*nd1_z;
-    const slungload_v4d _tmp77 = ((n1_x)*(n1_x));
-    const slungload_v4d _tmp78 = ((n1_y)*(n1_y));
-    const slungload_v4d _tmp79 = ((n1_z)*(n1_z));
-    const slungload_v4d _tmp80 = n1_x - n2_x;
-    const slungload_v4d _tmp81 = ((_tmp80)*(_tmp80));
-    const slungload_v4d _tmp82 = n1_y - n2_y;
-    const slungload_v4d _tmp83 = ((_tmp82)*(_tmp82));
-    const slungload_v4d _tmp84 = 1.0/((_tmp81 + _tmp83));
-    const slungload_v4d _tmp85 = 2*_tmp84;
-    const slungload_v4d _tmp86 = _tmp81*_tmp85;
-    const slungload_v4d _tmp87 = _tmp80*_tmp82*_tmp85;
-    const slungload_v4d _tmp88 = -_tmp86*nd1_y + _tmp86*nd2_y + _tmp87*nd1_x - _tmp87*nd2_x + nd1_y - nd2_y;
-    const slungload_v4d _tmp89 = _tmp83*_tmp85;
-    const slungload_v4d _tmp90 = -_tmp87*nd1_y + _tmp87*nd2_y + _tmp89*nd1_x - _tmp89*nd2_x - nd1_x + nd2_x;
-    const slungload_v4d _tmp91 = _tmp30*_tmp82;
-    const slungload_v4d _tmp92 = _tmp30*_tmp80;
-    const slungload_v4d _tmp93 = _tmp33*_tmp80;
-    const slungload_v4d _tmp94 = _tmp33*_tmp82;
-    const slungload_v4d _tmp95 = _tmp1*n1_x;
-    const slungload_v4d _tmp96 = -_tmp53 + _tmp95;
-    const slungload_v4d _tmp97 = _tmp7*inv_m1;
-    const slungload_v4d _tmp98 = _tmp96*_tmp97;
-    const slungload_v4d _tmp99 = _tmp0*n2_x;
-    const slungload_v4d _tmp100 = _tmp61 - _tmp99;
-    const slungload_v4d _tmp101 = _tmp7*inv_m2;
-    const slungload_v4d _tmp102 = _tmp100*_tmp101;
-    const slungload_v4d _tmp103 = _tmp1*n1_y;
-    const slungload_v4d _tmp104 = _tmp103 - _tmp65;
-    const slungload_v4d _tmp105 = _tmp104*_tmp97;
-    const slungload_v4d _tmp106 = _tmp0*n2_y;
-    const slungload_v4d _tmp107 = -_tmp106 + _tmp69;
-    const slungload_v4d _tmp108 = _tmp101*_tmp107;
-    const slungload_v4d _tmp109 = _tmp1*n1_z;
-    const slungload_v4d _tmp110 = _tmp5*n2_z;
-    const slungload_v4d _tmp111 = _tmp109 - _tmp110;
-    const slungload_v4d _tmp112 = _tmp111*_tmp97;
-    const slungload_v4d _tmp113 = _tmp0*n2_z;
-    const slungload_v4d _tmp114 = _tmp5*n1_z;
-    const slungload_v4d _tmp115 = -_tmp113 + _tmp114;
-    const slungload_v4d _tmp116 = _tmp101*_tmp115;
-    const slungload_v4d _tmp117 = _tmp109*k1 + _tmp111;
-    const slungload_v4d _tmp118 = -_tmp109 + _tmp110*k2 + _tmp110;
-    const slungload_v4d _tmp119 = _tmp118*_tmp34;
-    const slungload_v4d _tmp120 = -_tmp117*_tmp31 + _tmp119;
-    const slungload_v4d _tmp121 = _tmp120*_tmp20;
-    const slungload_v4d _tmp122 = _tmp103*k1 + _tmp104;
-    const slungload_v4d _tmp123 = -_tmp103 + _tmp65*k2 + _tmp65;
-    const slungload_v4d _tmp124 = _tmp123*_tmp34;
-    const slungload_v4d _tmp125 = -_tmp122*_tmp31 + _tmp124;
-    const slungload_v4d _tmp126 = _tmp125*_tmp21;
-    const slungload_v4d _tmp127 = _tmp22*inv_m1;
-    const slungload_v4d _tmp128 = _tmp7*n1_x;
-    const slungload_v4d _tmp129 = _tmp7*n1_y;
-    const slungload_v4d _tmp130 = _tmp1*_tmp7;
-    const slungload_v4d _tmp131 = _tmp130*_tmp78;
-    const slungload_v4d _tmp132 = _tmp5*_tmp7;
-    const slungload_v4d _tmp133 = -_tmp132*_tmp3 - 1;
-    const slungload_v4d _tmp134 = _tmp131*k1 + _tmp131 + _tmp133;
-    const slungload_v4d _tmp135 = _tmp124*_tmp129 - _tmp134*_tmp31;
-    const slungload_v4d _tmp136 = _tmp7*n1_z;
-    const slungload_v4d _tmp137 = _tmp130*_tmp79;
-    const slungload_v4d _tmp138 = -_tmp132*_tmp4 - 1;
-    const slungload_v4d _tmp139 = _tmp137*k1 + _tmp137 + _tmp138;
-    const slungload_v4d _tmp140 = _tmp119*_tmp136 - _tmp139*_tmp31;
-    const slungload_v4d _tmp141 = _tmp113*k2 + _tmp113 - _tmp114;
-    const slungload_v4d _tmp142 = _tmp114*k1 + _tmp115;
-    const slungload_v4d _tmp143 = _tmp142*_tmp31;
-    const slungload_v4d _tmp144 = _tmp141*_tmp34 - _tmp143;
-    const slungload_v4d _tmp145 = _tmp144*_tmp20;
-    const slungload_v4d _tmp146 = _tmp106*k2 + _tmp106 - _tmp69;
-    const slungload_v4d _tmp147 = _tmp107 + _tmp69*k1;
-    const slungload_v4d _tmp148 = _tmp147*_tmp31;
-    const slungload_v4d _tmp149 = _tmp146*_tmp34 - _tmp148;
-    const slungload_v4d _tmp150 = _tmp22*inv_m2;
-    const slungload_v4d _tmp151 = _tmp7*n2_x;
-    const slungload_v4d _tmp152 = _tmp7*n2_y;
-    const slungload_v4d _tmp153 = _tmp0*_tmp7;
-    const slungload_v4d _tmp154 = _tmp153*_tmp67;
-    const slungload_v4d _tmp155 = _tmp133 + _tmp154*k2 + _tmp154;
-    const slungload_v4d _tmp156 = -_tmp148*_tmp152 + _tmp155*_tmp34;
-    const slungload_v4d _tmp157 = _tmp7*n2_z;
-    const slungload_v4d _tmp158 = _tmp153*_tmp75;
-    const slungload_v4d _tmp159 = _tmp138 + _tmp158*k2 + _tmp158;
-    const slungload_v4d _tmp160 = -_tmp143*_tmp157 + _tmp159*_tmp34;
-    const slungload_v4d _tmp161 = _tmp120*_tmp19;
-    const slungload_v4d _tmp162 = _tmp53*k2 + _tmp53 - _tmp95;
-    const slungload_v4d _tmp163 = _tmp162*_tmp34;
-    const slungload_v4d _tmp164 = _tmp130*_tmp77;
-    const slungload_v4d _tmp165 = -_tmp132*_tmp2 - 1;
-    const slungload_v4d _tmp166 = _tmp164*k1 + _tmp164 + _tmp165;
-    const slungload_v4d _tmp167 = _tmp128*_tmp163 - _tmp166*_tmp31;
-    const slungload_v4d _tmp168 = _tmp95*k1 + _tmp96;
-    const slungload_v4d _tmp169 = _tmp163 - _tmp168*_tmp31;
-    const slungload_v4d _tmp170 = _tmp169*_tmp21;
-    const slungload_v4d _tmp171 = -_tmp144*_tmp19;
-    const slungload_v4d _tmp172 = _tmp100 + _tmp61*k1;
-    const slungload_v4d _tmp173 = _tmp153*_tmp59;
-    const slungload_v4d _tmp174 = _tmp165 + _tmp173*k2 + _tmp173;
-    const slungload_v4d _tmp175 = -_tmp172*_tmp30*_tmp7*n2_x*w1 + _tmp174*_tmp34;
-    const slungload_v4d _tmp176 = -_tmp61 + _tmp99*k2 + _tmp99;
-    const slungload_v4d _tmp177 = -_tmp172*_tmp30*w1 + _tmp176*_tmp34;
-    const slungload_v4d _tmp178 = -_tmp177*_tmp21;
-    const slungload_v4d _tmp179 = _tmp125*_tmp19;
-    const slungload_v4d _tmp180 = _tmp169*_tmp20;
-    const slungload_v4d _tmp181 = _tmp149*_tmp19;
-    const slungload_v4d _tmp182 = _tmp33*_tmp7;
-    const slungload_v4d _tmp183 = _tmp182*n1_x;
-    const slungload_v4d _tmp184 = _tmp183*n1_y;
-    const slungload_v4d _tmp185 = _tmp33*n1_z;
-    const slungload_v4d _tmp186 = _tmp185*_tmp7;
-    const slungload_v4d _tmp187 = _tmp118*_tmp186;
-    const slungload_v4d _tmp188 = _tmp49*inv_m1;
-    const slungload_v4d _tmp189 = _tmp146*_tmp182*n1_y;
-    const slungload_v4d _tmp190 = _tmp141*_tmp186;
-    const slungload_v4d _tmp191 = _tmp30*_tmp7;
-    const slungload_v4d _tmp192 = _tmp191*n2_x*n2_y;
-    const slungload_v4d _tmp193 = _tmp30*_tmp7*n2_z;
-    const slungload_v4d _tmp194 = _tmp142*_tmp193;
-    const slungload_v4d _tmp195 = _tmp174*_tmp33;
-    const slungload_v4d _tmp196 = _tmp49*inv_m2;
-    const slungload_v4d _tmp197 = _tmp176*_tmp183;
-    const slungload_v4d _tmp198 = _tmp122*_tmp92;
-    const slungload_v4d _tmp199 = _tmp123*_tmp93;
-    const slungload_v4d _tmp200 = _tmp84*inv_m1;
-    const slungload_v4d _tmp201 = _tmp146*_tmp93;
-    const slungload_v4d _tmp202 = _tmp147*_tmp92;
-    const slungload_v4d _tmp203 = _tmp172*_tmp91;
-    const slungload_v4d _tmp204 = _tmp84*inv_m2;
-    const slungload_v4d _tmp205 = _tmp176*_tmp94;
-    out = _tmp14*_tmp7;
-    A_R[0] = out[0], A_R[8 + 0] = out[1], A_R[16 + 0] = out[2], A_R[24 + 0] = out[3];
-    out = _tmp17*_tmp7;
-    A_R[1] = out[0], A_R[8 + 1] = out[1], A_R[16 + 1] = out[2], A_R[24 + 1] = out[3];
-    out = _tmp7*(-_tmp12*n2_z + _tmp18);
-    A_R[2] = out[0], A_R[8 + 2] = out[1], A_R[16 + 2] = out[2], A_R[24 + 2] = out[3];
-    out = _tmp22*(-_tmp20*_tmp35 + _tmp21*_tmp41);
-    A_R[3] = out[0], A_R[8 + 3] = out[1], A_R[16 + 3] = out[2], A_R[24 + 3] = out[3];
-    out = _tmp22*(_tmp19*_tmp35 - _tmp21*_tmp47);
-    A_R[4] = out[0], A_R[8 + 4] = out[1], A_R[16 + 4] = out[2], A_R[24 + 4] = out[3];
-    out = _tmp22*(-_tmp19*_tmp41 + _tmp20*_tmp47);
-    A_R[5] = out[0], A_R[8 + 5] = out[1], A_R[16 + 5] = out[2], A_R[24 + 5] = out[3];
-    out = _tmp49*(_tmp29*_tmp30*_tmp7*n2_z + _tmp30*_tmp39*_tmp7*n2_y + _tmp30*_tmp45*_tmp7*n2_x + _tmp32*_tmp33*_tmp7*n1_z + _tmp33*_tmp40*_tmp7*n1_y + _tmp33*_tmp46*_tmp7*n1_x - nd1_x*(_tmp2*_tmp52 + _tmp54*_tmp55 + _tmp54*_tmp56 + _tmp54*_tmp58 + _tmp57*nd1_y + _tmp59*_tmp60 + nd2_x) - nd1_y*(_tmp3*_tmp64 + _tmp56*_tmp66 + _tmp57*nd1_x + _tmp58*_tmp66 + _tmp63*n2_y + _tmp67*_tmp68 + nd2_y) - nd1_z*(_tmp4*_tmp72 + _tmp63*n2_z + _tmp71*n2_z + _tmp73*n2_z + _tmp74*n2_z + _tmp75*_tmp76 + nd2_z) - nd2_x*(_tmp2*_tmp60 + _tmp52*_tmp77 + _tmp55*_tmp62 + _tmp56*_tmp62 + _tmp58*_tmp62 + _tmp62*n2_y*nd1_y + nd1_x) - nd2_y*(_tmp3*_tmp68 + _tmp56*_tmp70 + _tmp58*_tmp70 + _tmp63*n1_y + _tmp64*_tmp78 + _tmp73*n1_y + nd1_y) - nd2_z*(_tmp4*_tmp76 + _tmp63*n1_z + _tmp71*n1_z + _tmp72*_tmp79 + _tmp73*n1_z + _tmp74*n1_z + nd1_z));
-    A_R[6] = out[0], A_R[8 + 6] = out[1], A_R[16 + 6] = out[2], A_R[24 + 6] = out[3];
-    out = _tmp84*(_tmp7*_tmp91*(_tmp14 + _tmp42) - _tmp7*_tmp92*(_tmp17 + _tmp36) + _tmp7*_tmp93*(_tmp10*n1_y - _tmp16*k2 - _tmp16) - _tmp7*_tmp94*(_tmp10*n1_x - _tmp13*k2 - _tmp13) + _tmp88*nd1_x - _tmp88*nd2_x + _tmp90*nd1_y - _tmp90*nd2_y);
-    A_R[7] = out[0], A_R[8 + 7] = out[1], A_R[16 + 7] = out[2], A_R[24 + 7] = out[3];
-    out = _tmp98*n1_x;
-    B_R[0] = out[0], B_R[48 + 0] = out[1], B_R[96 + 0] = out[2], B_R[144 + 0] = out[3];
-    out = _tmp98*n1_y;
-    B_R[1] = out[0], B_R[48 + 1] = out[1], B_R[96 + 1] = out[2], B_R[144 + 1] = out[3];
-    out = _tmp98*n1_z;
-    B_R[2] = out[0], B_R[48 + 2] = out[1], B_R[96 + 2] = out[2], B_R[144 + 2] = out[3];
-    out = -_tmp102*n2_x;
-    B_R[3] = out[0], B_R[48 + 3] = out[1], B_R[96 + 3] = out[2], B_R[144 + 3] = out[3];
-    out = -_tmp102*n2_y;
-    B_R[4] = out[0], B_R[48 + 4] = out[1], B_R[96 + 4] = out[2], B_R[144 + 4] = out[3];
-    out = -_tmp102*n2_z;
-    B_R[5] = out[0], B_R[48 + 5] = out[1], B_R[96 + 5] = out[2], B_R[144 + 5] = out[3];
-    out = _tmp105*n1_x;
-    B_R[6] = out[0], B_R[48 + 6] = out[1], B_R[96 + 6] = out[2], B_R[144 + 6] = out[3];
-    out = _tmp105*n1_y;
-    B_R[7] = out[0], B_R[48 + 7] = out[1], B_R[96 + 7] = out[2], B_R[144 + 7] = out[3];
-    out = _tmp105*n1_z;
-    B_R[8] = out[0], B_R[48 + 8] = out[1], B_R[96 + 8] = out[2], B_R[144 + 8] = out[3];
-    out = -_tmp108*n2_x;
-    B_R[9] = out[0], B_R[48 + 9] = out[1], B_R[96 + 9] = out[2], B_R[144 + 9] = out[3];
-    out = -_tmp108*n2_y;
-    B_R[10] = out[0], B_R[48 + 10] = out[1], B_R[96 + 10] = out[2], B_R[144 + 10] = out[3];
-    out = -_tmp108*n2_z;
-    B_R[11] = out[0], B_R[48 + 11] = out[1], B_R[96 + 11] = out[2], B_R[144 + 11] = out[3];
-    out = _tmp112*n1_x;
-    B_R[12] = out[0], B_R[48 + 12] = out[1], B_R[96 + 12] = out[2], B_R[144 + 12] = out[3];
-    out = _tmp112*n1_y;
-    B_R[13] = out[0], B_R[48 + 13] = out[1], B_R[96 + 13] = out[2], B_R[144 + 13] = out[3];
-    out = _tmp112*n1_z;
-    B_R[14] = out[0], B_R[48 + 14] = out[1], B_R[96 + 14] = out[2], B_R[144 + 14] = out[3];
-    out = -_tmp116*n2_x;
-    B_R[15] = out[0], B_R[48 + 15] = out[1], B_R[96 + 15] = out[2], B_R[144 + 15] = out[3];
-    out = -_tmp116*n2_y;
-    B_R[16] = out[0], B_R[48 + 16] = out[1], B_R[96 + 16] = out[2], B_R[144 + 16] = out[3];
-    out = -_tmp116*n2_z;
-    B_R[17] = out[0], B_R[48 + 17] = out[1], B_R[96 + 17] = out[2], B_R[144 + 17] = out[3];
-    out = _tmp127*_tmp128*(_tmp121 - _tmp126);
-    B_R[18] = out[0], B_R[48 + 18] = out[1], B_R[96 + 18] = out[2], B_R[144 + 18] = out[3];
-    out = _tmp127*(_tmp121*_tmp129 - _tmp135*_tmp21);
-    B_R[19] = out[0], B_R[48 + 19] = out[1], B_R[96 + 19] = out[2], B_R[144 + 19] = out[3];
-    out = _tmp127*(-_tmp126*_tmp136 + _tmp140*_tmp20);
-    B_R[20] = out[0], B_R[48 + 20] = out[1], B_R[96 + 20] = out[2], B_R[144 + 20] = out[3];
-    out = _tmp150*_tmp151*(-_tmp145 + _tmp149*_tmp21);
-    B_R[21] = out[0], B_R[48 + 21] = out[1], B_R[96 + 21] = out[2], B_R[144 + 21] = out[3];
-    out = _tmp150*(-_tmp145*_tmp152 + _tmp156*_tmp21);
-    B_R[22] = out[0], B_R[48 + 22] = out[1], B_R[96 + 22] = out[2], B_R[144 + 22] = out[3];
-    out = _tmp150*(_tmp149*_tmp157*_tmp21 - _tmp160*_tmp20);
-    B_R[23] = out[0], B_R[48 + 23] = out[1], B_R[96 + 23] = out[2], B_R[144 + 23] = out[3];
-    out = -_tmp127*(_tmp128*_tmp161 - _tmp167*_tmp21);
-    B_R[24] = out[0], B_R[48 + 24] = out[1], B_R[96 + 24] = out[2], B_R[144 + 24] = out[3];
-    out = -_tmp127*_tmp129*(_tmp161 - _tmp170);
-    B_R[25] = out[0], B_R[48 + 25] = out[1], B_R[96 + 25] = out[2], B_R[144 + 25] = out[3];
-    out = -_tmp127*(-_tmp136*_tmp170 + _tmp140*_tmp19);
-    B_R[26] = out[0], B_R[48 + 26] = out[1], B_R[96 + 26] = out[2], B_R[144 + 26] = out[3];
-    out = -_tmp150*(_tmp151*_tmp171 + _tmp175*_tmp21);
-    B_R[27] = out[0], B_R[48 + 27] = out[1], B_R[96 + 27] = out[2], B_R[144 + 27] = out[3];
-    out = -_tmp150*_tmp152*(_tmp171 - _tmp178);
-    B_R[28] = out[0], B_R[48 + 28] = out[1], B_R[96 + 28] = out[2], B_R[144 + 28] = out[3];
-    out = -_tmp150*(-_tmp157*_tmp178 - _tmp160*_tmp19);
-    B_R[29] = out[0], B_R[48 + 29] = out[1], B_R[96 + 29] = out[2], B_R[144 + 29] = out[3];
-    out = _tmp127*(_tmp128*_tmp179 - _tmp167*_tmp20);
-    B_R[30] = out[0], B_R[48 + 30] = out[1], B_R[96 + 30] = out[2], B_R[144 + 30] = out[3];
-    out = _tmp127*(-_tmp129*_tmp180 + _tmp135*_tmp19);
-    B_R[31] = out[0], B_R[48 + 31] = out[1], B_R[96 + 31] = out[2], B_R[144 + 31] = out[3];
-    out = _tmp127*_tmp136*(_tmp179 - _tmp180);
-    B_R[32] = out[0], B_R[48 + 32] = out[1], B_R[96 + 32] = out[2], B_R[144 + 32] = out[3];
-    out = _tmp150*(-_tmp151*_tmp181 + _tmp175*_tmp20);
-    B_R[33] = out[0], B_R[48 + 33] = out[1], B_R[96 + 33] = out[2], B_R[144 + 33] = out[3];
-    out = _tmp150*(_tmp152*_tmp177*_tmp20 - _tmp156*_tmp19);
-    B_R[34] = out[0], B_R[48 + 34] = out[1], B_R[96 + 34] = out[2], B_R[144 + 34] = out[3];
-    out = _tmp150*_tmp157*(_tmp177*_tmp20 - _tmp181);
-    B_R[35] = out[0], B_R[48 + 35] = out[1], B_R[96 + 35] = out[2], B_R[144 + 35] = out[3];
-    out = _tmp188*(_tmp117*_tmp30*_tmp7*n1_x*n2_z + _tmp122*_tmp30*_tmp7*n1_x*n2_y - _tmp123*_tmp184 - _tmp162*_tmp182*_tmp77 + _tmp166*_tmp30*n2_x - _tmp187*n1_x);
-    B_R[36] = out[0], B_R[48 + 36] = out[1], B_R[96 + 36] = out[2], B_R[144 + 36] = out[3];
-    out = _tmp188*(_tmp117*_tmp30*_tmp7*n1_y*n2_z - _tmp123*_tmp182*_tmp78 + _tmp134*_tmp30*n2_y - _tmp162*_tmp184 + _tmp168*_tmp30*_tmp7*n1_y*n2_x - _tmp187*n1_y);
-    B_R[37] = out[0], B_R[48 + 37] = out[1], B_R[96 + 37] = out[2], B_R[144 + 37] = out[3];
-    out = _tmp188*(-_tmp118*_tmp182*_tmp79 + _tmp122*_tmp30*_tmp7*n1_z*n2_y - _tmp123*_tmp186*n1_y + _tmp139*_tmp30*n2_z - _tmp162*_tmp186*n1_x + _tmp168*_tmp30*_tmp7*n1_z*n2_x);
-    B_R[38] = out[0], B_R[48 + 38] = out[1], B_R[96 + 38] = out[2], B_R[144 + 38] = out[3];
-    out = _tmp196*(-_tmp147*_tmp192 - _tmp172*_tmp191*_tmp59 + _tmp189*n2_x + _tmp190*n2_x - _tmp194*n2_x + _tmp195*n1_x);
-    B_R[39] = out[0], B_R[48 + 39] = out[1], B_R[96 + 39] = out[2], B_R[144 + 39] = out[3];
-    out = _tmp196*(-_tmp147*_tmp191*_tmp67 + _tmp155*_tmp33*n1_y - _tmp172*_tmp192 + _tmp190*n2_y - _tmp194*n2_y + _tmp197*n2_y);
-    B_R[40] = out[0], B_R[48 + 40] = out[1], B_R[96 + 40] = out[2], B_R[144 + 40] = out[3];
-    out = _tmp196*(-_tmp142*_tmp191*_tmp75 - _tmp147*_tmp193*n2_y + _tmp159*_tmp185 - _tmp172*_tmp193*n2_x + _tmp189*n2_z + _tmp197*n2_z);
-    B_R[41] = out[0], B_R[48 + 41] = out[1], B_R[96 + 41] = out[2], B_R[144 + 41] = out[3];
-    out = _tmp200*(-_tmp128*_tmp198 - _tmp128*_tmp199 + _tmp162*_tmp33*_tmp7*_tmp82*n1_x + _tmp166*_tmp30*_tmp82);
-    B_R[42] = out[0], B_R[48 + 42] = out[1], B_R[96 + 42] = out[2], B_R[144 + 42] = out[3];
-    out = _tmp200*(-_tmp129*_tmp199 - _tmp134*_tmp30*_tmp80 + _tmp162*_tmp33*_tmp7*_tmp82*n1_y + _tmp168*_tmp30*_tmp7*_tmp82*n1_y);
-    B_R[43] = out[0], B_R[48 + 43] = out[1], B_R[96 + 43] = out[2], B_R[144 + 43] = out[3];
-    out = _tmp136*_tmp200*(_tmp162*_tmp33*_tmp82 + _tmp168*_tmp30*_tmp82 - _tmp198 - _tmp199);
-    B_R[44] = out[0], B_R[48 + 44] = out[1], B_R[96 + 44] = out[2], B_R[144 + 44] = out[3];
-    out = _tmp204*(_tmp151*_tmp201 + _tmp151*_tmp202 - _tmp151*_tmp203 - _tmp195*_tmp82);
-    B_R[45] = out[0], B_R[48 + 45] = out[1], B_R[96 + 45] = out[2], B_R[144 + 45] = out[3];
-    out = _tmp204*(_tmp147*_tmp30*_tmp7*_tmp80*n2_y - _tmp152*_tmp203 - _tmp152*_tmp205 + _tmp155*_tmp33*_tmp80);
-    B_R[46] = out[0], B_R[48 + 46] = out[1], B_R[96 + 46] = out[2], B_R[144 + 46] = out[3];
-    out = _tmp157*_tmp204*(_tmp201 + _tmp202 - _tmp203 - _tmp205);
-    B_R[47] = out[0], B_R[48 + 47] = out[1], B_R[96 + 47] = out[2], B_R[144 + 47] = out[3];
-    return SLUNGLOAD_OK;
-}
-#endif
-
-long slungload_R_affine_batch(long n, const double *z, long z_stride, const double *P, long P_stride, double *A_R, double *B_R)
+long slungload_R_affine_rate_batch(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *P, long P_stride, double *A_R, double *B_R, double *A_R_dot, double *B_R_dot)
 {
     long i = 0, first_failure = 0;
-#if SLUNGLOAD_LANES_AVX
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            if (slungload_R_affine_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, A_R + i * 8, B_R + i * 48) != SLUNGLOAD_OK)
-                break; /* a lane failed: point by point from this block, which records the failure */
-#endif
     for (; i < n; ++i) {
-        if (slungload_R_affine(z + i * z_stride, P + i * P_stride, A_R + i * 8, B_R + i * 48) != SLUNGLOAD_OK && !first_failure)
+        if (slungload_R_affine_rate(z + i * z_stride, zdot + i * zdot_stride, P + i * P_stride, A_R + i * 8, B_R + i * 48, A_R_dot + i * 8, B_R_dot + i * 48) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
     return first_failure;
 }
 
-/* the checks of slungload_R_affine_checked before and after the kernel (one point) */
-static int slungload_R_affine_inputs_ok(const double *z, const double *P)
-{
-    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
-    if (slungload_check_domain(z, P) != SLUNGLOAD_OK) return SLUNGLOAD_OUTSIDE_DOMAIN;
-    return SLUNGLOAD_OK;
-}
-
-static int slungload_R_affine_outputs_finite(const double *A_R, const double *B_R)
-{
-    return slungload_all_finite(A_R, 8) && slungload_all_finite(B_R, 48);
-}
-
-int slungload_R_affine_checked(const double *z, const double *P, double *A_R, double *B_R)
-{
-    int status = slungload_R_affine_inputs_ok(z, P);
-    if (status != SLUNGLOAD_OK) return status;
-    status = slungload_R_affine(z, P, A_R, B_R);
-    if (status != SLUNGLOAD_OK) return status;
-    return slungload_R_affine_outputs_finite(A_R, B_R) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
-}
-
-long slungload_R_affine_batch_checked(long n, const double *z, long z_stride, const double *P, long P_stride, double *A_R, double *B_R)
-{
-    long i = 0;
-#if SLUNGLOAD_LANES_AVX
-    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
-     * fails, one point at a time (which finds the point and its status) */
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
-            long j;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (slungload_R_affine_inputs_ok(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-            if (slungload_R_affine_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, A_R + i * 8, B_R + i * 48) != SLUNGLOAD_OK)
-                break;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_R_affine_outputs_finite(A_R + j * 8, B_R + j * 48))
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-        }
-#endif
-    for (; i < n; ++i)
-        if (slungload_R_affine_checked(z + i * z_stride, P + i * P_stride, A_R + i * 8, B_R + i * 48) != SLUNGLOAD_OK)
-            return i + 1;
-    return 0;
-}
-
-int slungload_input_transform_closed_form(const double *z, const double *nu, const double *P, double *u, double *rank_margin)
-{
-    /* Total ops: 578 */
-
-    /* Input arrays */
-    const double p_x = z[0];
-    const double p_y = z[1];
-    const double p_z = z[2];
-    const double p1_x = z[3];
-    const double p1_y = z[4];
-    const double p1_z = z[5];
-    const double p2_x = z[6];
-    const double p2_y = z[7];
-    const double p2_z = z[8];
-    const double v_x = z[9];
-    const double v_y = z[10];
-    const double v_z = z[11];
-    const double v1_x = z[12];
-    const double v1_y = z[13];
-    const double v1_z = z[14];
-    const double v2_x = z[15];
-    const double v2_y = z[16];
-    const double v2_z = z[17];
-    const double nu_T = nu[0];
-    const double nu_tau_x = nu[1];
-    const double nu_tau_y = nu[2];
-    const double nu_tau_z = nu[3];
-    const double nu_tau_theta = nu[4];
-    const double nu_tau_psi = nu[5];
-    const double m = P[0];
-    const double m1 = P[1];
-    const double m2 = P[2];
-    const double l1 = P[3];
-    const double l2 = P[4];
-    const double w1 = P[5];
-    const double w2 = P[6];
-
-    /* Intermediate terms (138) */
-    const double inv_l1 = 1.0/((l1));
-    const double inv_l2 = 1.0/((l2));
-    const double n1_x = inv_l1*(p1_x - p_x);
-    const double n1_y = inv_l1*(p1_y - p_y);
-    const double n1_z = inv_l1*(p1_z - p_z);
-    const double n2_x = inv_l2*(p2_x - p_x);
-    const double n2_y = inv_l2*(p2_y - p_y);
-    const double n2_z = inv_l2*(p2_z - p_z);
-    const double nd1_x = inv_l1*(v1_x - v_x);
-    const double nd1_y = inv_l1*(v1_y - v_y);
-    const double nd1_z = inv_l1*(v1_z - v_z);
-    const double nd2_x = inv_l2*(v2_x - v_x);
-    const double nd2_y = inv_l2*(v2_y - v_y);
-    const double nd2_z = inv_l2*(v2_z - v_z);
-    const double _tmp0 = n1_x*n2_x;
-    const double _tmp1 = n1_y*n2_y;
-    const double _tmp2 = n1_z*n2_z;
-    const double _tmp3 = _tmp0 + _tmp1 + _tmp2;
-    const double _tmp4 = 1 - ((_tmp3)*(_tmp3));
-    const double _tmp5 = sqrt(_tmp4);
-    const double _tmp6 = 1.0/((_tmp5));
-    const double _tmp7 = n1_x*n2_y;
-    const double _tmp8 = n1_y*n2_x;
-    const double _tmp9 = _tmp7 - _tmp8;
-    const double _tmp10 = _tmp9*n2_y;
-    const double _tmp11 = n1_x*n2_z;
-    const double _tmp12 = _tmp11 - n1_z*n2_x;
-    const double _tmp13 = _tmp10 + _tmp12*n2_z;
-    const double _tmp14 = n1_y*n2_z;
-    const double _tmp15 = n1_z*n2_y;
-    const double _tmp16 = _tmp14 - _tmp15;
-    const double _tmp17 = -_tmp16*n2_z + _tmp9*n2_x;
-    const double _tmp18 = _tmp16*n2_y;
-    const double _tmp19 = _tmp13*n1_x - _tmp17*n1_y + n1_z*(-_tmp12*n2_x - _tmp18);
-    const double _tmp20 = n1_x*w1;
-    const double _tmp21 = n2_x*w2;
-    const double _tmp22 = _tmp20 + _tmp21;
-    const double _tmp23 = n1_y*w1;
-    const double _tmp24 = n2_y*w2;
-    const double _tmp25 = _tmp23 + _tmp24;
-    const double _tmp26 = n1_z*w1;
-    const double _tmp27 = n2_z*w2;
-    const double _tmp28 = _tmp26 + _tmp27;
-    const double _tmp29 = ((_tmp22)*(_tmp22)) + ((_tmp25)*(_tmp25)) + ((_tmp28)*(_tmp28));
-    const double _tmp30 = 1.0/((_tmp29));
-    const double _tmp31 = ((nd1_x)*(nd1_x)) + ((nd1_y)*(nd1_y)) + ((nd1_z)*(nd1_z));
-    const double _tmp32 = ((nd2_x)*(nd2_x)) + ((nd2_y)*(nd2_y)) + ((nd2_z)*(nd2_z));
-    const double _tmp33 = nd1_y*w1 + nd2_y*w2;
-    const double _tmp34 = nd1_x*w1 + nd2_x*w2;
-    const double _tmp35 = nd1_z*w1 + nd2_z*w2;
-    const double _tmp36 = 2*_tmp30*(_tmp22*_tmp34 + _tmp25*_tmp33 + _tmp28*_tmp35);
-    const double _tmp37 = _tmp23*_tmp31 + _tmp24*_tmp32 + _tmp33*_tmp36;
-    const double _tmp38 = _tmp20*_tmp31 + _tmp21*_tmp32 + _tmp34*_tmp36;
-    const double _tmp39 = -_tmp22*_tmp37 + _tmp25*_tmp38;
-    const double _tmp40 = _tmp26*_tmp31 + _tmp27*_tmp32 + _tmp35*_tmp36;
-    const double _tmp41 = _tmp30*(-_tmp22*_tmp40 + _tmp28*_tmp38);
-    const double _tmp42 = _tmp30*(-_tmp25*_tmp40 + _tmp28*_tmp37);
-    const double _tmp43 = _tmp12*_tmp41 + _tmp12*nu_tau_y + _tmp16*_tmp42 - _tmp16*nu_tau_x + _tmp30*_tmp39*_tmp9 - _tmp9*nu_tau_z;
-    const double _tmp44 = _tmp10 + _tmp12*n2_z;
-    const double _tmp45 = _tmp25*_tmp9;
-    const double _tmp46 = _tmp12*_tmp28 + _tmp45;
-    const double _tmp47 = -_tmp16*_tmp28 + _tmp22*_tmp9;
-    const double _tmp48 = _tmp12*n2_x + _tmp18;
-    const double _tmp49 = _tmp16*_tmp25;
-    const double _tmp50 = -_tmp12*_tmp22 - _tmp49;
-    const double _tmp51 = _tmp17*_tmp47 + _tmp44*_tmp46 - _tmp48*_tmp50;
-    const double _tmp52 = -_tmp51*w2;
-    const double _tmp53 = _tmp0*_tmp6;
-    const double _tmp54 = _tmp1*_tmp6;
-    const double _tmp55 = _tmp2*_tmp6;
-    const double _tmp56 = _tmp3/_tmp4;
-    const double _tmp57 = _tmp56*nd2_x;
-    const double _tmp58 = _tmp56*nd2_y;
-    const double _tmp59 = n1_z*n2_x;
-    const double _tmp60 = _tmp56*nd2_z;
-    const double _tmp61 = _tmp56*nd1_y;
-    const double _tmp62 = n2_x*n2_y;
-    const double _tmp63 = _tmp56*nd1_z;
-    const double _tmp64 = _tmp63*n2_z;
-    const double _tmp65 = _tmp56*nd1_x;
-    const double _tmp66 = n1_x*n1_y;
-    const double _tmp67 = _tmp60*n1_z;
-    const double _tmp68 = _tmp30*(-_tmp31*_tmp53 - _tmp31*_tmp54 - _tmp31*_tmp55 - _tmp32*_tmp53 - _tmp32*_tmp54 - _tmp32*_tmp55 + _tmp6*nd1_x*(_tmp0*_tmp57 + _tmp58*_tmp8 + _tmp59*_tmp60 + _tmp61*_tmp62 + _tmp64*n2_x + _tmp65*((n2_x)*(n2_x)) + nd2_x) + _tmp6*nd1_y*(_tmp1*_tmp58 + _tmp15*_tmp60 + _tmp57*_tmp7 + _tmp61*((n2_y)*(n2_y)) + _tmp62*_tmp65 + _tmp64*n2_y + nd2_y) + _tmp6*nd1_z*(_tmp11*_tmp57 + _tmp14*_tmp58 + _tmp2*_tmp60 + _tmp61*n2_y*n2_z + _tmp63*((n2_z)*(n2_z)) + _tmp65*n2_x*n2_z + nd2_z) + _tmp6*nd2_x*(_tmp0*_tmp65 + _tmp11*_tmp63 + _tmp57*((n1_x)*(n1_x)) + _tmp58*_tmp66 + _tmp61*_tmp7 + _tmp67*n1_x + nd1_x) + _tmp6*nd2_y*(_tmp1*_tmp61 + _tmp14*_tmp63 + _tmp57*_tmp66 + _tmp58*((n1_y)*(n1_y)) + _tmp65*_tmp8 + _tmp67*n1_y + nd1_y) + _tmp6*nd2_z*(_tmp15*_tmp61 + _tmp2*_tmp63 + _tmp57*n1_x*n1_z + _tmp58*n1_y*n1_z + _tmp59*_tmp65 + _tmp60*((n1_z)*(n1_z)) + nd1_z) + nu_tau_theta);
-    const double _tmp69 = _tmp9*n1_y;
-    const double _tmp70 = _tmp12*n1_z + _tmp69;
-    const double _tmp71 = -_tmp16*n1_z + _tmp9*n1_x;
-    const double _tmp72 = _tmp16*n1_y;
-    const double _tmp73 = _tmp12*n1_x + _tmp72;
-    const double _tmp74 = _tmp46*_tmp70 + _tmp47*_tmp71 - _tmp50*_tmp73;
-    const double _tmp75 = _tmp12*n1_z + _tmp69;
-    const double _tmp76 = -_tmp19*_tmp74*w1 - _tmp52*(-_tmp71*n2_y + _tmp75*n2_x + n2_z*(-_tmp12*n1_x - _tmp72));
-    const double _tmp77 = _tmp29*_tmp5/_tmp76;
-    const double _tmp78 = _tmp70*n2_x - _tmp71*n2_y - _tmp73*n2_z;
-    const double _tmp79 = n1_x - n2_x;
-    const double _tmp80 = ((_tmp79)*(_tmp79));
-    const double _tmp81 = n1_y - n2_y;
-    const double _tmp82 = _tmp80 + ((_tmp81)*(_tmp81));
-    const double _tmp83 = 1.0/((_tmp82));
-    const double _tmp84 = -_tmp12*_tmp79 - _tmp16*_tmp81;
-    const double _tmp85 = _tmp12*_tmp22 + _tmp49;
-    const double _tmp86 = _tmp12*_tmp28 + _tmp45;
-    const double _tmp87 = _tmp30*_tmp39*_tmp85 - _tmp41*_tmp47 - _tmp42*_tmp86 - _tmp47*nu_tau_y - _tmp85*nu_tau_z + _tmp86*nu_tau_x;
-    const double _tmp88 = -_tmp12*(_tmp22*_tmp85 + _tmp28*_tmp86) + _tmp16*(_tmp25*_tmp50 + _tmp28*_tmp47) + _tmp9*(-_tmp22*_tmp47 - _tmp25*_tmp46);
-    const double _tmp89 = _tmp32*n2_x;
-    const double _tmp90 = -_tmp81*_tmp83;
-    const double _tmp91 = _tmp32*n2_y;
-    const double _tmp92 = _tmp79*_tmp83;
-    const double _tmp93 = _tmp31*n1_x;
-    const double _tmp94 = _tmp31*n1_y;
-    const double _tmp95 = _tmp83*nd1_x;
-    const double _tmp96 = 2*((_tmp81)*(_tmp81));
-    const double _tmp97 = _tmp83*nd2_x;
-    const double _tmp98 = _tmp83*nd1_y;
-    const double _tmp99 = -2*_tmp81;
-    const double _tmp100 = _tmp79*_tmp99;
-    const double _tmp101 = _tmp83*nd2_y;
-    const double _tmp102 = 2*_tmp80;
-    const double _tmp103 = -2*_tmp79;
-    const double _tmp104 = -_tmp103*_tmp81;
-    const double _tmp105 = _tmp103*_tmp79;
-    const double _tmp106 = _tmp81*_tmp99;
-    const double _tmp107 = 2*_tmp79*_tmp81;
-    const double _tmp108 = _tmp12*_tmp79 + _tmp16*_tmp81;
-    const double _tmp109 = -_tmp108*w2 + _tmp84*w1;
-    const double _tmp110 = -_tmp29*_tmp82/(_tmp109*_tmp88);
-    const double _tmp111 = nu_T/sqrt(_tmp29);
-    const double _tmp112 = _tmp111*m;
-    const double _tmp113 = _tmp111*m1;
-    const double _tmp114 = l1*m1;
-    const double _tmp115 = _tmp111*m2;
-    const double _tmp116 = l2*m2;
-    const double _tmp117 = ((w1)*(w1));
-    const double _tmp118 = ((w2)*(w2));
-    const double ubar_gamma1 = _tmp77*(-_tmp19*_tmp43*_tmp6 + _tmp52*_tmp68);
-    const double ubar_gamma2 = _tmp77*(_tmp43*_tmp6*_tmp78 + _tmp68*_tmp74*w1);
-    const double _tmp119 = -_tmp30*_tmp88*(_tmp101*(-_tmp101*_tmp107 + _tmp106*_tmp95 - _tmp106*_tmp97 + _tmp107*_tmp98 + nd1_x - nd2_x) + _tmp83*ubar_gamma1*(-_tmp71*_tmp79 - _tmp75*_tmp81) - _tmp83*ubar_gamma2*(-_tmp13*_tmp81 - _tmp17*_tmp79) + _tmp89*_tmp90 - _tmp90*_tmp93 + _tmp91*_tmp92 - _tmp92*_tmp94 + _tmp95*(-_tmp101*_tmp105 + _tmp104*_tmp95 - _tmp104*_tmp97 + _tmp105*_tmp98 + nd1_y - nd2_y) + _tmp97*(_tmp100*_tmp95 - _tmp100*_tmp97 - _tmp101*_tmp102 + _tmp102*_tmp98 - nd1_y + nd2_y) + _tmp98*(-_tmp100*_tmp101 + _tmp100*_tmp98 + _tmp95*_tmp96 - _tmp96*_tmp97 - nd1_x + nd2_x) - nu_tau_psi);
-    const double ubar_beta1 = _tmp110*(-_tmp119*w2 + _tmp83*_tmp84*_tmp87);
-    const double ubar_beta2 = _tmp110*(-_tmp108*_tmp83*_tmp87 + _tmp119*w1);
-
-    /* Output terms */
-    u[0] = _tmp112*_tmp20 + _tmp113*_tmp22 + _tmp114*(_tmp16*ubar_beta1 + _tmp70*ubar_gamma1 - _tmp93);
-    u[1] = _tmp112*_tmp23 + _tmp113*_tmp25 - _tmp114*(_tmp12*ubar_beta1 + _tmp71*ubar_gamma1 + _tmp94);
-    u[2] = _tmp112*_tmp26 + _tmp113*_tmp28 + _tmp114*(-_tmp31*n1_z - _tmp73*ubar_gamma1 + _tmp9*ubar_beta1);
-    u[3] = _tmp112*_tmp21 + _tmp115*_tmp22 + _tmp116*(_tmp16*ubar_beta2 + _tmp44*ubar_gamma2 - _tmp89);
-    u[4] = _tmp112*_tmp24 + _tmp115*_tmp25 - _tmp116*(_tmp12*ubar_beta2 + _tmp17*ubar_gamma2 + _tmp91);
-    u[5] = _tmp112*_tmp27 + _tmp115*_tmp28 + _tmp116*(-_tmp32*n2_z - _tmp48*ubar_gamma2 + _tmp9*ubar_beta2);
-    rank_margin[0] = ((_tmp76)*(_tmp76))/((((_tmp78)*(_tmp78)) + ((-_tmp17*n1_y + _tmp44*n1_x - _tmp48*n1_z)*(-_tmp17*n1_y + _tmp44*n1_x - _tmp48*n1_z)))*(_tmp117*((_tmp74)*(_tmp74)) + _tmp118*((_tmp51)*(_tmp51))));
-    rank_margin[1] = ((1.0/2.0))*((_tmp109)*(_tmp109))/(((_tmp108)*(_tmp108))*(_tmp117 + _tmp118));
-    return SLUNGLOAD_OK;
-}
-#if SLUNGLOAD_LANES_AVX
-
-/* slungload_input_transform_closed_form at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
- * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET int slungload_input_transform_closed_form_lanes(const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *u, double *rank_margin)
-{
-    slungload_v4d out;
-    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
-    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
-    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
-    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
-    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
-    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
-    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
-    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
-    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
-    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
-    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
-    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
-    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
-    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
-    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
-    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
-    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
-    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
-    const slungload_v4d nu_T = {nu[0], nu[nu_stride + 0], nu[2 * nu_stride + 0], nu[3 * nu_stride + 0]};
-    const slungload_v4d nu_tau_x = {nu[1], nu[nu_stride + 1], nu[2 * nu_stride + 1], nu[3 * nu_stride + 1]};
-    const slungload_v4d nu_tau_y = {nu[2], nu[nu_stride + 2], nu[2 * nu_stride + 2], nu[3 * nu_stride + 2]};
-    const slungload_v4d nu_tau_z = {nu[3], nu[nu_stride + 3], nu[2 * nu_stride + 3], nu[3 * nu_stride + 3]};
-    const slungload_v4d nu_tau_theta = {nu[4], nu[nu_stride + 4], nu[2 * nu_stride + 4], nu[3 * nu_stride + 4]};
-    const slungload_v4d nu_tau_psi = {nu[5], nu[nu_stride + 5], nu[2 * nu_stride + 5], nu[3 * nu_stride + 5]};
-    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
-    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
-    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
-    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
-    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
-    const slungload_v4d w1 = {P[5], P[P_stride + 5], P[2 * P_stride + 5], P[3 * P_stride + 5]};
-    const slungload_v4d w2 = {P[6], P[P_stride + 6], P[2 * P_stride + 6], P[3 * P_stride + 6]};
-    const slungload_v4d inv_l1 = 1.0/((l1));
-    const slungload_v4d inv_l2 = 1.0/((l2));
-    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
-    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
-    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
-    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
-    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
-    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
-    const slungload_v4d nd1_x = inv_l1*(v1_x - v_x);
-    const slungload_v4d nd1_y = inv_l1*(v1_y - v_y);
-    const slungload_v4d nd1_z = inv_l1*(v1_z - v_z);
-    const slungload_v4d nd2_x = inv_l2*(v2_x - v_x);
-    const slungload_v4d nd2_y = inv_l2*(v2_y - v_y);
-    const slungload_v4d nd2_z = inv_l2*(v2_z - v_z);
-    const slungload_v4d _tmp0 = n1_x*n2_x;
-    const slungload_v4d _tmp1 = n1_y*n2_y;
-    const slungload_v4d _tmp2 = n1_z*n2_z;
-    const slungload_v4d _tmp3 = _tmp0 + _tmp1 + _tmp2;
-    const slungload_v4d _tmp4 = 1 - ((_tmp3)*(_tmp3));
-    const slungload_v4d _tmp5 = slungload_v_sqrt(_tmp4);
-    const slungload_v4d _tmp6 = 1.0/((_tmp5));
-    const slungload_v4d _tmp7 = n1_x*n2_y;
-    const slungload_v4d _tmp8 = n1_y*n2_x;
-    const slungload_v4d _tmp9 = _tmp7 - _tmp8;
-    const slungload_v4d _tmp10 = _tmp9*n2_y;
-    const slungload_v4d _tmp11 = n1_x*n2_z;
-    const slungload_v4d _tmp12 = _tmp11 - n1_z*n2_x;
-    const slungload_v4d _tmp13 = _tmp10 + _tmp12*n2_z;
-    const slungload_v4d _tmp14 = n1_y*n2_z;
-    const slungload_v4d _tmp15 = n1_z*n2_y;
-    const slungload_v4d _tmp16 = _tmp14 - _tmp15;
-    const slungload_v4d _tmp17 = -_tmp16*n2_z + _tmp9*n2_x;
-    const slungload_v4d _tmp18 = _tmp16*n2_y;
-    const slungload_v4d _tmp19 = _tmp13*n1_x - _tmp17*n1_y + n1_z*(-_tmp12*n2_x - _tmp18);
-    const slungload_v4d _tmp20 = n1_x*w1;
-    const slungload_v4d _tmp21 = n2_x*w2;
-    const slungload_v4d _tmp22 = _tmp20 + _tmp21;
-    const slungload_v4d _tmp23 = n1_y*w1;
-    const slungload_v4d _tmp24 = n2_y*w2;
-    const slungload_v4d _tmp25 = _tmp23 + _tmp24;
-    const slungload_v4d _tmp26 = n1_z*w1;
-    const slungload_v4d _tmp27 = n2_z*w2;
-    const slungload_v4d _tmp28 = _tmp26 + _tmp27;
-    const slungload_v4d _tmp29 = ((_tmp22)*(_tmp22)) + ((_tmp25)*(_tmp25)) + ((_tmp28)*(_tmp28));
-    const slungload_v4d _tmp30 = 1.0/((_tmp29));
-    const slungload_v4d _tmp31 = ((nd1_x)*(nd1_x)) + ((nd1_y)*(nd1_y)) + ((nd1_z)*(nd1_z));
-    const slungload_v4d _tmp32 = ((nd2_x)*(nd2_x)) + ((nd2_y)*(nd2_y)) + ((nd2_z)*(nd2_z));
-    const slungload_v4d _tmp33 = nd1_y*w1 + nd2_y*w2;
-    const slungload_v4d _tmp34 = nd1_x*w1 + nd2_x*w2;
-    const slungload_v4d _tmp35 = nd1_z*w1 + nd2_z*w2;
-    const slungload_v4d _tmp36 = 2*_tmp30*(_tmp22*_tmp34 + _tmp25*_tmp33 + _tmp28*_tmp35);
-    const slungload_v4d _tmp37 = _tmp23*_tmp31 + _tmp24*_tmp32 + _tmp33*_tmp36;
-    const slungload_v4d _tmp38 = _tmp20*_tmp31 + _tmp21*_tmp32 + _tmp34*_tmp36;
-    const slungload_v4d _tmp39 = -_tmp22*_tmp37 + _tmp25*_tmp38;
-    const slungload_v4d _tmp40 = _tmp26*_tmp31 + _tmp27*_tmp32 + _tmp35*_tmp36;
-    const slungload_v4d _tmp41 = _tmp30*(-_tmp22*_tmp40 + _tmp28*_tmp38);
-    const slungload_v4d _tmp42 = _tmp30*(-_tmp25*_tmp40 + _tmp28*_tmp37);
-    const slungload_v4d _tmp43 = _tmp12*_tmp41 + _tmp12*nu_tau_y + _tmp16*_tmp42 - _tmp16*nu_tau_x + _tmp30*_tmp39*_tmp9 - _tmp9*nu_tau_z;
-    const slungload_v4d _tmp44 = _tmp10 + _tmp12*n2_z;
-    const slungload_v4d _tmp45 = _tmp25*_tmp9;
-    const slungload_v4d _tmp46 = _tmp12*_tmp28 + _tmp45;
-    const slungload_v4d _tmp47 = -_tmp16*_tmp28 + _tmp22*_tmp9;
-    const slungload_v4d _tmp48 = _tmp12*n2_x + _tmp18;
-    const slungload_v4d _tmp49 = _tmp16*_tmp25;
-    const slungload_v4d _tmp50 = -_tmp12*_tmp22 - _tmp49;
-    const slungload_v4d _tmp51 = _tmp17*_tmp47 + _tmp44*_tmp46 - _tmp48*_tmp50;
-    const slungload_v4d _tmp52 = -_tmp51*w2;
-    const slungload_v4d _tmp53 = _tmp0*_tmp6;
-    const slungload_v4d _tmp54 = _tmp1*_tmp6;
-    const slungload_v4d _tmp55 = _tmp2*_tmp6;
-    const slungload_v4d _tmp56 = _tmp3/_tmp4;
-    const slungload_v4d _tmp57 = _tmp56*nd2_x;
-    const slungload_v4d _tmp58 = _tmp56*nd2_y;
-    const slungload_v4d _tmp59 = n1_z*n2_x;
-    const slungload_v4d _tmp60 = _tmp56*nd2_z;
-    const slungload_v4d _tmp61 = _tmp56*nd1_y;
-    const slungload_v4d _tmp62 = n2_x*n2_y;
-    const slungload_v4d _tmp63 = _tmp56*nd1_z;
-    const slungload_v4d _tmp64 = _tmp63*n2_z;
-    const slungload_v4d _tmp65 = _tmp56*nd1_x;
-    const slungload_v4d _tmp66 = n1_x*n1_y;
-    const slungload_v4d _tmp67 = _tmp60*n1_z;
-    const slungload_v4d _tmp68 = _tmp30*(-_tmp31*_tmp53 - _tmp31*_tmp54 - _tmp31*_tmp55 - _tmp32*_tmp53 - _tmp32*_tmp54 - _tmp32*_tmp55 + _tmp6*nd1_x*(_tmp0*_tmp57 + _tmp58*_tmp8 + _tmp59*_tmp60 + _tmp61*_tmp62 + _tmp64*n2_x + _tmp65*((n2_x)*(n2_x)) + nd2_x) + _tmp6*nd1_y*(_tmp1*_tmp58 + _tmp15*_tmp60 + _tmp57*_tmp7 + _tmp61*((n2_y)*(n2_y)) + _tmp62*_tmp65 + _tmp64*n2_y + nd2_y) + _tmp6*nd1_z*(_tmp11*_tmp57 + _tmp14*_tmp58 + _tmp2*_tmp60 + _tmp61*n2_y*n2_z + _tmp63*((n2_z)*(n2_z)) + _tmp65*n2_x*n2_z + nd2_z) + _tmp6*nd2_x*(_tmp0*_tmp65 + _tmp11*_tmp63 + _tmp57*((n1_x)*(n1_x)) + _tmp58*_tmp66 + _tmp61*_tmp7 + _tmp67*n1_x + nd1_x) + _tmp6*nd2_y*(_tmp1*_tmp61 + _tmp14*_tmp63 + _tmp57*_tmp66 + _tmp58*((n1_y)*(n1_y)) + _tmp65*_tmp8 + _tmp67*n1_y + nd1_y) + _tmp6*nd2_z*(_tmp15*_tmp61 + _tmp2*_tmp63 + _tmp57*n1_x*n1_z + _tmp58*n1_y*n1_z + _tmp59*_tmp65 + _tmp60*((n1_z)*(n1_z)) + nd1_z) + nu_tau_theta);
-    const slungload_v4d _tmp69 = _tmp9*n1_y;
-    const slungload_v4d _tmp70 = _tmp12*n1_z + _tmp69;
-    const slungload_v4d _tmp71 = -_tmp16*n1_z + _tmp9*n1_x;
-    const slungload_v4d _tmp72 = _tmp16*n1_y;
-    const slungload_v4d _tmp73 = _tmp12*n1_x + _tmp72;
-    const slungload_v4d _tmp74 = _tmp46*_tmp70 + _tmp47*_tmp71 - _tmp50*_tmp73;
-    const slungload_v4d _tmp75 = _tmp12*n1_z + _tmp69;
-    const slungload_v4d _tmp76 = -_tmp19*_tmp74*w1 - _tmp52*(-_tmp71*n2_y + _tmp75*n2_x + n2_z*(-_tmp12*n1_x - _tmp72));
-    const slungload_v4d _tmp77 = _tmp29*_tmp5/_tmp76;
-    const slungload_v4d _tmp78 = _tmp70*n2_x - _tmp71*n2_y - _tmp73*n2_z;
-    const slungload_v4d _tmp79 = n1_x - n2_x;
-    const slungload_v4d _tmp80 = ((_tmp79)*(_tmp79));
-    const slungload_v4d _tmp81 = n1_y - n2_y;
-    const slungload_v4d _tmp82 = _tmp80 + ((_tmp81)*(_tmp81));
-    const slungload_v4d _tmp83 = 1.0/((_tmp82));
-    const slungload_v4d _tmp84 = -_tmp12*_tmp79 - _tmp16*_tmp81;
-    const slungload_v4d _tmp85 = _tmp12*_tmp22 + _tmp49;
-    const slungload_v4d _tmp86 = _tmp12*_tmp28 + _tmp45;
-    const slungload_v4d _tmp87 = _tmp30*_tmp39*_tmp85 - _tmp41*_tmp47 - _tmp42*_tmp86 - _tmp47*nu_tau_y - _tmp85*nu_tau_z + _tmp86*nu_tau_x;
-    const slungload_v4d _tmp88 = -_tmp12*(_tmp22*_tmp85 + _tmp28*_tmp86) + _tmp16*(_tmp25*_tmp50 + _tmp28*_tmp47) + _tmp9*(-_tmp22*_tmp47 - _tmp25*_tmp46);
-    const slungload_v4d _tmp89 = _tmp32*n2_x;
-    const slungload_v4d _tmp90 = -_tmp81*_tmp83;
-    const slungload_v4d _tmp91 = _tmp32*n2_y;
-    const slungload_v4d _tmp92 = _tmp79*_tmp83;
-    const slungload_v4d _tmp93 = _tmp31*n1_x;
-    const slungload_v4d _tmp94 = _tmp31*n1_y;
-    const slungload_v4d _tmp95 = _tmp83*nd1_x;
-    const slungload_v4d _tmp96 = 2*((_tmp81)*(_tmp81));
-    const slungload_v4d _tmp97 = _tmp83*nd2_x;
-    const slungload_v4d _tmp98 = _tmp83*nd1_y;
-    const slungload_v4d _tmp99 = -2*_tmp81;
-    const slungload_v4d _tmp100 = _tmp79*_tmp99;
-    const slungload_v4d _tmp101 = _tmp83*nd2_y;
-    const slungload_v4d _tmp102 = 2*_tmp80;
-    const slungload_v4d _tmp103 = -2*_tmp79;
-    const slungload_v4d _tmp104 = -_tmp103*_tmp81;
-    const slungload_v4d _tmp105 = _tmp103*_tmp79;
-    const slungload_v4d _tmp106 = _tmp81*_tmp99;
-    const slungload_v4d _tmp107 = 2*_tmp79*_tmp81;
-    const slungload_v4d _tmp108 = _tmp12*_tmp79 + _tmp16*_tmp81;
-    const slungload_v4d _tmp109 = -_tmp108*w2 + _tmp84*w1;
-    const slungload_v4d _tmp110 = -_tmp29*_tmp82/(_tmp109*_tmp88);
-    const slungload_v4d _tmp111 = nu_T/slungload_v_sqrt(_tmp29);
-    const slungload_v4d _tmp112 = _tmp111*m;
-    const slungload_v4d _tmp113 = _tmp111*m1;
-    const slungload_v4d _tmp114 = l1*m1;
-    const slungload_v4d _tmp115 = _tmp111*m2;
-    const slungload_v4d _tmp116 = l2*m2;
-    const slungload_v4d _tmp117 = ((w1)*(w1));
-    const slungload_v4d _tmp118 = ((w2)*(w2));
-    const slungload_v4d ubar_gamma1 = _tmp77*(-_tmp19*_tmp43*_tmp6 + _tmp52*_tmp68);
-    const slungload_v4d ubar_gamma2 = _tmp77*(_tmp43*_tmp6*_tmp78 + _tmp68*_tmp74*w1);
-    const slungload_v4d _tmp119 = -_tmp30*_tmp88*(_tmp101*(-_tmp101*_tmp107 + _tmp106*_tmp95 - _tmp106*_tmp97 + _tmp107*_tmp98 + nd1_x - nd2_x) + _tmp83*ubar_gamma1*(-_tmp71*_tmp79 - _tmp75*_tmp81) - _tmp83*ubar_gamma2*(-_tmp13*_tmp81 - _tmp17*_tmp79) + _tmp89*_tmp90 - _tmp90*_tmp93 + _tmp91*_tmp92 - _tmp92*_tmp94 + _tmp95*(-_tmp101*_tmp105 + _tmp104*_tmp95 - _tmp104*_tmp97 + _tmp105*_tmp98 + nd1_y - nd2_y) + _tmp97*(_tmp100*_tmp95 - _tmp100*_tmp97 - _tmp101*_tmp102 + _tmp102*_tmp98 - nd1_y + nd2_y) + _tmp98*(-_tmp100*_tmp101 + _tmp100*_tmp98 + _tmp95*_tmp96 - _tmp96*_tmp97 - nd1_x + nd2_x) - nu_tau_psi);
-    const slungload_v4d ubar_beta1 = _tmp110*(-_tmp119*w2 + _tmp83*_tmp84*_tmp87);
-    const slungload_v4d ubar_beta2 = _tmp110*(-_tmp108*_tmp83*_tmp87 + _tmp119*w1);
-    out = _tmp112*_tmp20 + _tmp113*_tmp22 + _tmp114*(_tmp16*ubar_beta1 + _tmp70*ubar_gamma1 - _tmp93);
-    u[0] = out[0], u[6 + 0] = out[1], u[12 + 0] = out[2], u[18 + 0] = out[3];
-    out = _tmp112*_tmp23 + _tmp113*_tmp25 - _tmp114*(_tmp12*ubar_beta1 + _tmp71*ubar_gamma1 + _tmp94);
-    u[1] = out[0], u[6 + 1] = out[1], u[12 + 1] = out[2], u[18 + 1] = out[3];
-    out = _tmp112*_tmp26 + _tmp113*_tmp28 + _tmp114*(-_tmp31*n1_z - _tmp73*ubar_gamma1 + _tmp9*ubar_beta1);
-    u[2] = out[0], u[6 + 2] = out[1], u[12 + 2] = out[2], u[18 + 2] = out[3];
-    out = _tmp112*_tmp21 + _tmp115*_tmp22 + _tmp116*(_tmp16*ubar_beta2 + _tmp44*ubar_gamma2 - _tmp89);
-    u[3] = out[0], u[6 + 3] = out[1], u[12 + 3] = out[2], u[18 + 3] = out[3];
-    out = _tmp112*_tmp24 + _tmp115*_tmp25 - _tmp116*(_tmp12*ubar_beta2 + _tmp17*ubar_gamma2 + _tmp91);
-    u[4] = out[0], u[6 + 4] = out[1], u[12 + 4] = out[2], u[18 + 4] = out[3];
-    out = _tmp112*_tmp27 + _tmp115*_tmp28 + _tmp116*(-_tmp32*n2_z - _tmp48*ubar_gamma2 + _tmp9*ubar_beta2);
-    u[5] = out[0], u[6 + 5] = out[1], u[12 + 5] = out[2], u[18 + 5] = out[3];
-    out = ((_tmp76)*(_tmp76))/((((_tmp78)*(_tmp78)) + ((-_tmp17*n1_y + _tmp44*n1_x - _tmp48*n1_z)*(-_tmp17*n1_y + _tmp44*n1_x - _tmp48*n1_z)))*(_tmp117*((_tmp74)*(_tmp74)) + _tmp118*((_tmp51)*(_tmp51))));
-    rank_margin[0] = out[0], rank_margin[2 + 0] = out[1], rank_margin[4 + 0] = out[2], rank_margin[6 + 0] = out[3];
-    out = ((1.0/2.0))*((_tmp109)*(_tmp109))/(((_tmp108)*(_tmp108))*(_tmp117 + _tmp118));
-    rank_margin[1] = out[0], rank_margin[2 + 1] = out[1], rank_margin[4 + 1] = out[2], rank_margin[6 + 1] = out[3];
-    return SLUNGLOAD_OK;
-}
-#endif
-
-long slungload_input_transform_closed_form_batch(long n, const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *u, double *rank_margin)
-{
-    long i = 0, first_failure = 0;
-#if SLUNGLOAD_LANES_AVX
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            if (slungload_input_transform_closed_form_lanes(z + i * z_stride, z_stride, nu + i * nu_stride, nu_stride, P + i * P_stride, P_stride, u + i * 6, rank_margin + i * 2) != SLUNGLOAD_OK)
-                break; /* a lane failed: point by point from this block, which records the failure */
-#endif
-    for (; i < n; ++i) {
-        if (slungload_input_transform_closed_form(z + i * z_stride, nu + i * nu_stride, P + i * P_stride, u + i * 6, rank_margin + i * 2) != SLUNGLOAD_OK && !first_failure)
-            first_failure = i + 1;
-    }
-    return first_failure;
-}
-
-/* the checks of slungload_input_transform_closed_form_checked before and after the kernel (one point) */
-static int slungload_input_transform_closed_form_inputs_ok(const double *z, const double *nu, const double *P)
-{
-    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(nu, 6)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
-    if (slungload_check_domain(z, P) != SLUNGLOAD_OK) return SLUNGLOAD_OUTSIDE_DOMAIN;
-    return SLUNGLOAD_OK;
-}
-
-static int slungload_input_transform_closed_form_outputs_finite(const double *u, const double *rank_margin)
-{
-    return slungload_all_finite(u, 6) && slungload_all_finite(rank_margin, 2);
-}
-
-int slungload_input_transform_closed_form_checked(const double *z, const double *nu, const double *P, double *u, double *rank_margin)
-{
-    int status = slungload_input_transform_closed_form_inputs_ok(z, nu, P);
-    if (status != SLUNGLOAD_OK) return status;
-    status = slungload_input_transform_closed_form(z, nu, P, u, rank_margin);
-    if (status != SLUNGLOAD_OK) return status;
-    return slungload_input_transform_closed_form_outputs_finite(u, rank_margin) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
-}
-
-long slungload_input_transform_closed_form_batch_checked(long n, const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *u, double *rank_margin)
-{
-    long i = 0;
-#if SLUNGLOAD_LANES_AVX
-    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
-     * fails, one point at a time (which finds the point and its status) */
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
-            long j;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (slungload_input_transform_closed_form_inputs_ok(z + j * z_stride, nu + j * nu_stride, P + j * P_stride) != SLUNGLOAD_OK)
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-            if (slungload_input_transform_closed_form_lanes(z + i * z_stride, z_stride, nu + i * nu_stride, nu_stride, P + i * P_stride, P_stride, u + i * 6, rank_margin + i * 2) != SLUNGLOAD_OK)
-                break;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_input_transform_closed_form_outputs_finite(u + j * 6, rank_margin + j * 2))
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-        }
-#endif
-    for (; i < n; ++i)
-        if (slungload_input_transform_closed_form_checked(z + i * z_stride, nu + i * nu_stride, P + i * P_stride, u + i * 6, rank_margin + i * 2) != SLUNGLOAD_OK)
-            return i + 1;
-    return 0;
-}
-
-int slungload_state_transform(const double *z, const double *P, double *x)
-{
-    /* Total ops: 110 */
-
-    /* Input arrays */
-    const double p_x = z[0];
-    const double p_y = z[1];
-    const double p_z = z[2];
-    const double p1_x = z[3];
-    const double p1_y = z[4];
-    const double p1_z = z[5];
-    const double p2_x = z[6];
-    const double p2_y = z[7];
-    const double p2_z = z[8];
-    const double v_x = z[9];
-    const double v_y = z[10];
-    const double v_z = z[11];
-    const double v1_x = z[12];
-    const double v1_y = z[13];
-    const double v1_z = z[14];
-    const double v2_x = z[15];
-    const double v2_y = z[16];
-    const double v2_z = z[17];
-    const double l1 = P[3];
-    const double l2 = P[4];
-    const double w1 = P[5];
-    const double w2 = P[6];
-
-    /* Intermediate terms (28) */
-    const double inv_l1 = 1.0/((l1));
-    const double inv_l2 = 1.0/((l2));
-    const double n1_x = inv_l1*(p1_x - p_x);
-    const double n1_y = inv_l1*(p1_y - p_y);
-    const double n1_z = inv_l1*(p1_z - p_z);
-    const double n2_x = inv_l2*(p2_x - p_x);
-    const double n2_y = inv_l2*(p2_y - p_y);
-    const double n2_z = inv_l2*(p2_z - p_z);
-    const double nd1_x = inv_l1*(v1_x - v_x);
-    const double nd1_y = inv_l1*(v1_y - v_y);
-    const double nd1_z = inv_l1*(v1_z - v_z);
-    const double nd2_x = inv_l2*(v2_x - v_x);
-    const double nd2_y = inv_l2*(v2_y - v_y);
-    const double nd2_z = inv_l2*(v2_z - v_z);
-    const double _tmp0 = n1_x*w1 + n2_x*w2;
-    const double _tmp1 = n1_y*w1 + n2_y*w2;
-    const double _tmp2 = n1_z*w1 + n2_z*w2;
-    const double _tmp3 = ((_tmp0)*(_tmp0)) + ((_tmp1)*(_tmp1)) + ((_tmp2)*(_tmp2));
-    const double _tmp4 = 1.0/(sqrt(_tmp3));
-    const double _tmp5 = 1.0/((_tmp3));
-    const double _tmp6 = nd1_z*w1 + nd2_z*w2;
-    const double _tmp7 = nd1_y*w1 + nd2_y*w2;
-    const double _tmp8 = nd1_x*w1 + nd2_x*w2;
-    const double _tmp9 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
-    const double _tmp10 = n1_x - n2_x;
-    const double _tmp11 = n1_y - n2_y;
-    const double _tmp12 = ((_tmp10)*(_tmp10));
-    const double _tmp13 = ((_tmp11)*(_tmp11));
-
-    /* Output terms */
-    x[0] = p_x;
-    x[1] = p_y;
-    x[2] = p_z;
-    x[3] = v_x;
-    x[4] = v_y;
-    x[5] = v_z;
-    x[6] = _tmp0*_tmp4;
-    x[7] = _tmp1*_tmp4;
-    x[8] = _tmp2*_tmp4;
-    x[9] = _tmp5*(_tmp1*_tmp6 - _tmp2*_tmp7);
-    x[10] = -_tmp5*(_tmp0*_tmp6 - _tmp2*_tmp8);
-    x[11] = _tmp5*(_tmp0*_tmp7 - _tmp1*_tmp8);
-    x[12] = acos(_tmp9);
-    x[13] = -(n1_x*nd2_x + n1_y*nd2_y + n1_z*nd2_z + n2_x*nd1_x + n2_y*nd1_y + n2_z*nd1_z)/sqrt(1 - ((_tmp9)*(_tmp9)));
-    x[14] = ((1.0/2.0))*atan2(2*_tmp10*_tmp11, _tmp12 - _tmp13);
-    x[15] = (_tmp10*nd1_y - _tmp10*nd2_y - _tmp11*nd1_x + _tmp11*nd2_x)/(_tmp12 + _tmp13);
-    return SLUNGLOAD_OK;
-}
-#if SLUNGLOAD_LANES_AVX
-
-/* slungload_state_transform at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
- * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET int slungload_state_transform_lanes(const double *z, long z_stride, const double *P, long P_stride, double *x)
-{
-    slungload_v4d out;
-    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
-    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
-    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
-    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
-    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
-    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
-    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
-    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
-    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
-    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
-    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
-    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
-    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
-    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
-    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
-    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
-    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
-    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
-    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
-    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
-    const slungload_v4d w1 = {P[5], P[P_stride + 5], P[2 * P_stride + 5], P[3 * P_stride + 5]};
-    const slungload_v4d w2 = {P[6], P[P_stride + 6], P[2 * P_stride + 6], P[3 * P_stride + 6]};
-    const slungload_v4d inv_l1 = 1.0/((l1));
-    const slungload_v4d inv_l2 = 1.0/((l2));
-    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
-    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
-    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
-    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
-    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
-    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
-    const slungload_v4d nd1_x = inv_l1*(v1_x - v_x);
-    const slungload_v4d nd1_y = inv_l1*(v1_y - v_y);
-    const slungload_v4d nd1_z = inv_l1*(v1_z - v_z);
-    const slungload_v4d nd2_x = inv_l2*(v2_x - v_x);
-    const slungload_v4d nd2_y = inv_l2*(v2_y - v_y);
-    const slungload_v4d nd2_z = inv_l2*(v2_z - v_z);
-    const slungload_v4d _tmp0 = n1_x*w1 + n2_x*w2;
-    const slungload_v4d _tmp1 = n1_y*w1 + n2_y*w2;
-    const slungload_v4d _tmp2 = n1_z*w1 + n2_z*w2;
-    const slungload_v4d _tmp3 = ((_tmp0)*(_tmp0)) + ((_tmp1)*(_tmp1)) + ((_tmp2)*(_tmp2));
-    const slungload_v4d _tmp4 = 1.0/(slungload_v_sqrt(_tmp3));
-    const slungload_v4d _tmp5 = 1.0/((_tmp3));
-    const slungload_v4d _tmp6 = nd1_z*w1 + nd2_z*w2;
-    const slungload_v4d _tmp7 = nd1_y*w1 + nd2_y*w2;
-    const slungload_v4d _tmp8 = nd1_x*w1 + nd2_x*w2;
-    const slungload_v4d _tmp9 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
-    const slungload_v4d _tmp10 = n1_x - n2_x;
-    const slungload_v4d _tmp11 = n1_y - n2_y;
-    const slungload_v4d _tmp12 = ((_tmp10)*(_tmp10));
-    const slungload_v4d _tmp13 = ((_tmp11)*(_tmp11));
-    out = p_x;
-    x[0] = out[0], x[16 + 0] = out[1], x[32 + 0] = out[2], x[48 + 0] = out[3];
-    out = p_y;
-    x[1] = out[0], x[16 + 1] = out[1], x[32 + 1] = out[2], x[48 + 1] = out[3];
-    out = p_z;
-    x[2] = out[0], x[16 + 2] = out[1], x[32 + 2] = out[2], x[48 + 2] = out[3];
-    out = v_x;
-    x[3] = out[0], x[16 + 3] = out[1], x[32 + 3] = out[2], x[48 + 3] = out[3];
-    out = v_y;
-    x[4] = out[0], x[16 + 4] = out[1], x[32 + 4] = out[2], x[48 + 4] = out[3];
-    out = v_z;
-    x[5] = out[0], x[16 + 5] = out[1], x[32 + 5] = out[2], x[48 + 5] = out[3];
-    out = _tmp0*_tmp4;
-    x[6] = out[0], x[16 + 6] = out[1], x[32 + 6] = out[2], x[48 + 6] = out[3];
-    out = _tmp1*_tmp4;
-    x[7] = out[0], x[16 + 7] = out[1], x[32 + 7] = out[2], x[48 + 7] = out[3];
-    out = _tmp2*_tmp4;
-    x[8] = out[0], x[16 + 8] = out[1], x[32 + 8] = out[2], x[48 + 8] = out[3];
-    out = _tmp5*(_tmp1*_tmp6 - _tmp2*_tmp7);
-    x[9] = out[0], x[16 + 9] = out[1], x[32 + 9] = out[2], x[48 + 9] = out[3];
-    out = -_tmp5*(_tmp0*_tmp6 - _tmp2*_tmp8);
-    x[10] = out[0], x[16 + 10] = out[1], x[32 + 10] = out[2], x[48 + 10] = out[3];
-    out = _tmp5*(_tmp0*_tmp7 - _tmp1*_tmp8);
-    x[11] = out[0], x[16 + 11] = out[1], x[32 + 11] = out[2], x[48 + 11] = out[3];
-    out = slungload_v_acos(_tmp9);
-    x[12] = out[0], x[16 + 12] = out[1], x[32 + 12] = out[2], x[48 + 12] = out[3];
-    out = -(n1_x*nd2_x + n1_y*nd2_y + n1_z*nd2_z + n2_x*nd1_x + n2_y*nd1_y + n2_z*nd1_z)/slungload_v_sqrt(1 - ((_tmp9)*(_tmp9)));
-    x[13] = out[0], x[16 + 13] = out[1], x[32 + 13] = out[2], x[48 + 13] = out[3];
-    out = ((1.0/2.0))*slungload_v_atan2(2*_tmp10*_tmp11, _tmp12 - _tmp13);
-    x[14] = out[0], x[16 + 14] = out[1], x[32 + 14] = out[2], x[48 + 14] = out[3];
-    out = (_tmp10*nd1_y - _tmp10*nd2_y - _tmp11*nd1_x + _tmp11*nd2_x)/(_tmp12 + _tmp13);
-    x[15] = out[0], x[16 + 15] = out[1], x[32 + 15] = out[2], x[48 + 15] = out[3];
-    return SLUNGLOAD_OK;
-}
-#endif
-
-long slungload_state_transform_batch(long n, const double *z, long z_stride, const double *P, long P_stride, double *x)
-{
-    long i = 0, first_failure = 0;
-#if SLUNGLOAD_LANES_AVX
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            if (slungload_state_transform_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, x + i * 16) != SLUNGLOAD_OK)
-                break; /* a lane failed: point by point from this block, which records the failure */
-#endif
-    for (; i < n; ++i) {
-        if (slungload_state_transform(z + i * z_stride, P + i * P_stride, x + i * 16) != SLUNGLOAD_OK && !first_failure)
-            first_failure = i + 1;
-    }
-    return first_failure;
-}
-
-/* the checks of slungload_state_transform_checked before and after the kernel (one point) */
-static int slungload_state_transform_inputs_ok(const double *z, const double *P)
-{
-    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
-    if (slungload_check_domain(z, P) != SLUNGLOAD_OK) return SLUNGLOAD_OUTSIDE_DOMAIN;
-    return SLUNGLOAD_OK;
-}
-
-static int slungload_state_transform_outputs_finite(const double *x)
-{
-    return slungload_all_finite(x, 16);
-}
-
-int slungload_state_transform_checked(const double *z, const double *P, double *x)
-{
-    int status = slungload_state_transform_inputs_ok(z, P);
-    if (status != SLUNGLOAD_OK) return status;
-    status = slungload_state_transform(z, P, x);
-    if (status != SLUNGLOAD_OK) return status;
-    return slungload_state_transform_outputs_finite(x) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
-}
-
-long slungload_state_transform_batch_checked(long n, const double *z, long z_stride, const double *P, long P_stride, double *x)
-{
-    long i = 0;
-#if SLUNGLOAD_LANES_AVX
-    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
-     * fails, one point at a time (which finds the point and its status) */
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
-            long j;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (slungload_state_transform_inputs_ok(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-            if (slungload_state_transform_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, x + i * 16) != SLUNGLOAD_OK)
-                break;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_state_transform_outputs_finite(x + j * 16))
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-        }
-#endif
-    for (; i < n; ++i)
-        if (slungload_state_transform_checked(z + i * z_stride, P + i * P_stride, x + i * 16) != SLUNGLOAD_OK)
-            return i + 1;
-    return 0;
-}
-
-int slungload_nu_bar_rate(const double *z, const double *zdot, const double *nu, const double *nudot, const double *P, double *nu_bar, double *nu_bar_dot)
-{
-    /* Total ops: 138 */
-
-    /* Input arrays */
-    const double p_x = z[0];
-    const double p_y = z[1];
-    const double p_z = z[2];
-    const double p1_x = z[3];
-    const double p1_y = z[4];
-    const double p1_z = z[5];
-    const double p2_x = z[6];
-    const double p2_y = z[7];
-    const double p2_z = z[8];
-    const double dp_x = zdot[0];
-    const double dp_y = zdot[1];
-    const double dp_z = zdot[2];
-    const double dp1_x = zdot[3];
-    const double dp1_y = zdot[4];
-    const double dp1_z = zdot[5];
-    const double dp2_x = zdot[6];
-    const double dp2_y = zdot[7];
-    const double dp2_z = zdot[8];
-    const double nu_T = nu[0];
-    const double nu_tau_x = nu[1];
-    const double nu_tau_y = nu[2];
-    const double nu_tau_z = nu[3];
-    const double nu_tau_theta = nu[4];
-    const double nu_tau_psi = nu[5];
-    const double dnu_T = nudot[0];
-    const double dnu_tau_x = nudot[1];
-    const double dnu_tau_y = nudot[2];
-    const double dnu_tau_z = nudot[3];
-    const double dnu_tau_theta = nudot[4];
-    const double dnu_tau_psi = nudot[5];
-    const double l1 = P[3];
-    const double l2 = P[4];
-    const double w1 = P[5];
-    const double w2 = P[6];
-
-    /* Intermediate terms (27) */
-    const double inv_l1 = 1.0/((l1));
-    const double inv_l2 = 1.0/((l2));
-    const double n1_x = inv_l1*(p1_x - p_x);
-    const double dn1_x = dp1_x*inv_l1 - dp_x*inv_l1;
-    const double n1_y = inv_l1*(p1_y - p_y);
-    const double dn1_y = dp1_y*inv_l1 - dp_y*inv_l1;
-    const double n1_z = inv_l1*(p1_z - p_z);
-    const double dn1_z = dp1_z*inv_l1 - dp_z*inv_l1;
-    const double n2_x = inv_l2*(p2_x - p_x);
-    const double dn2_x = dp2_x*inv_l2 - dp_x*inv_l2;
-    const double n2_y = inv_l2*(p2_y - p_y);
-    const double dn2_y = dp2_y*inv_l2 - dp_y*inv_l2;
-    const double n2_z = inv_l2*(p2_z - p_z);
-    const double dn2_z = dp2_z*inv_l2 - dp_z*inv_l2;
-    const double _tmp0 = n1_x*w1 + n2_x*w2;
-    const double d_tmp0 = dn1_x*w1 + dn2_x*w2;
-    const double _tmp1 = n1_y*w1 + n2_y*w2;
-    const double d_tmp1 = dn1_y*w1 + dn2_y*w2;
-    const double _tmp2 = n1_z*w1 + n2_z*w2;
-    const double d_tmp2 = dn1_z*w1 + dn2_z*w2;
-    const double _tmp3 = ((_tmp0)*(_tmp0)) + ((_tmp1)*(_tmp1)) + ((_tmp2)*(_tmp2));
-    const double d_tmp3 = 2*_tmp0*d_tmp0 + 2*_tmp1*d_tmp1 + 2*_tmp2*d_tmp2;
-    const double _tmp4 = nu_T/sqrt(_tmp3);
-    const double d_tmp4 = dnu_T/sqrt(_tmp3) - (1.0/2.0)*d_tmp3*nu_T/((_tmp3)*sqrt(_tmp3));
-    const double _tmp5 = (_tmp0*nu_tau_x + _tmp1*nu_tau_y + _tmp2*nu_tau_z)/_tmp3;
-    const double _tmp6 = 1.0/((_tmp3));
-    const double d_tmp5 = _tmp0*_tmp6*dnu_tau_x + _tmp1*_tmp6*dnu_tau_y + _tmp2*_tmp6*dnu_tau_z + _tmp6*d_tmp0*nu_tau_x + _tmp6*d_tmp1*nu_tau_y + _tmp6*d_tmp2*nu_tau_z - d_tmp3*(_tmp0*nu_tau_x + _tmp1*nu_tau_y + _tmp2*nu_tau_z)/((_tmp3)*(_tmp3));
-
-    /* Output terms */
-    nu_bar[0] = _tmp0*_tmp4;
-    nu_bar[1] = _tmp1*_tmp4;
-    nu_bar[2] = _tmp2*_tmp4;
-    nu_bar[3] = -_tmp0*_tmp5 + nu_tau_x;
-    nu_bar[4] = -_tmp1*_tmp5 + nu_tau_y;
-    nu_bar[5] = -_tmp2*_tmp5 + nu_tau_z;
-    nu_bar[6] = nu_tau_theta;
-    nu_bar[7] = nu_tau_psi;
-    nu_bar_dot[0] = _tmp0*d_tmp4 + _tmp4*d_tmp0;
-    nu_bar_dot[1] = _tmp1*d_tmp4 + _tmp4*d_tmp1;
-    nu_bar_dot[2] = _tmp2*d_tmp4 + _tmp4*d_tmp2;
-    nu_bar_dot[3] = -_tmp0*d_tmp5 - _tmp5*d_tmp0 + dnu_tau_x;
-    nu_bar_dot[4] = -_tmp1*d_tmp5 - _tmp5*d_tmp1 + dnu_tau_y;
-    nu_bar_dot[5] = -_tmp2*d_tmp5 - _tmp5*d_tmp2 + dnu_tau_z;
-    nu_bar_dot[6] = dnu_tau_theta;
-    nu_bar_dot[7] = dnu_tau_psi;
-    return SLUNGLOAD_OK;
-}
-
-long slungload_nu_bar_rate_batch(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *nu, long nu_stride, const double *nudot, long nudot_stride, const double *P, long P_stride, double *nu_bar, double *nu_bar_dot)
-{
-    long i = 0, first_failure = 0;
-    for (; i < n; ++i) {
-        if (slungload_nu_bar_rate(z + i * z_stride, zdot + i * zdot_stride, nu + i * nu_stride, nudot + i * nudot_stride, P + i * P_stride, nu_bar + i * 8, nu_bar_dot + i * 8) != SLUNGLOAD_OK && !first_failure)
-            first_failure = i + 1;
-    }
-    return first_failure;
-}
-
-/* the checks of slungload_nu_bar_rate_checked before and after the kernel (one point) */
-static int slungload_nu_bar_rate_inputs_ok(const double *z, const double *zdot, const double *nu, const double *nudot, const double *P)
+/* the checks of slungload_R_affine_rate_checked before and after the kernel (one point) */
+static int slungload_R_affine_rate_inputs_ok(const double *z, const double *zdot, const double *P)
 {
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(zdot, 18)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(nu, 6)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(nudot, 6)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (slungload_check_domain(z, P) != SLUNGLOAD_OK) return SLUNGLOAD_OUTSIDE_DOMAIN;
     return SLUNGLOAD_OK;
 }
 
-static int slungload_nu_bar_rate_outputs_finite(const double *nu_bar, const double *nu_bar_dot)
+static int slungload_R_affine_rate_outputs_finite(const double *A_R, const double *B_R, const double *A_R_dot, const double *B_R_dot)
 {
-    return slungload_all_finite(nu_bar, 8) && slungload_all_finite(nu_bar_dot, 8);
+    return slungload_all_finite(A_R, 8) && slungload_all_finite(B_R, 48) && slungload_all_finite(A_R_dot, 8) && slungload_all_finite(B_R_dot, 48);
 }
 
-int slungload_nu_bar_rate_checked(const double *z, const double *zdot, const double *nu, const double *nudot, const double *P, double *nu_bar, double *nu_bar_dot)
+int slungload_R_affine_rate_checked(const double *z, const double *zdot, const double *P, double *A_R, double *B_R, double *A_R_dot, double *B_R_dot)
 {
-    int status = slungload_nu_bar_rate_inputs_ok(z, zdot, nu, nudot, P);
+    int status = slungload_R_affine_rate_inputs_ok(z, zdot, P);
     if (status != SLUNGLOAD_OK) return status;
-    status = slungload_nu_bar_rate(z, zdot, nu, nudot, P, nu_bar, nu_bar_dot);
+    status = slungload_R_affine_rate(z, zdot, P, A_R, B_R, A_R_dot, B_R_dot);
     if (status != SLUNGLOAD_OK) return status;
-    return slungload_nu_bar_rate_outputs_finite(nu_bar, nu_bar_dot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+    return slungload_R_affine_rate_outputs_finite(A_R, B_R, A_R_dot, B_R_dot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
-long slungload_nu_bar_rate_batch_checked(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *nu, long nu_stride, const double *nudot, long nudot_stride, const double *P, long P_stride, double *nu_bar, double *nu_bar_dot)
+long slungload_R_affine_rate_batch_checked(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *P, long P_stride, double *A_R, double *B_R, double *A_R_dot, double *B_R_dot)
 {
     long i = 0;
     for (; i < n; ++i)
-        if (slungload_nu_bar_rate_checked(z + i * z_stride, zdot + i * zdot_stride, nu + i * nu_stride, nudot + i * nudot_stride, P + i * P_stride, nu_bar + i * 8, nu_bar_dot + i * 8) != SLUNGLOAD_OK)
+        if (slungload_R_affine_rate_checked(z + i * z_stride, zdot + i * zdot_stride, P + i * P_stride, A_R + i * 8, B_R + i * 48, A_R_dot + i * 8, B_R_dot + i * 48) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
 }
 
-int slungload_hybrid_tensions(const double *z, const double *u, const double *f, const double *taut, const double *P, double *T)
+/* slungload_closed_loop_input_rate: composite of state_transform_rate, nu_cl_rate, input_transform_closed_form_rate and the rank check of input_transform;
+ * its body is hand-written in runtime/c/composites.c, runtime/numpy/slungload_runtime.py, copied below. */
+
+long slungload_closed_loop_input_rate_batch(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *u_dot)
 {
-    /* Total ops: 104 */
+    long i = 0, first_failure = 0;
+    for (; i < n; ++i) {
+        if (slungload_closed_loop_input_rate(z + i * z_stride, zdot + i * zdot_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6, u_dot + i * 6) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
+/* the checks of slungload_closed_loop_input_rate_checked before and after the kernel (one point) */
+static int slungload_closed_loop_input_rate_inputs_ok(const double *z, const double *zdot, const double *jets, const double *P, const double *gains)
+{
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(zdot, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(jets, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_closed_loop_input_rate_outputs_finite(const double *u, const double *u_dot)
+{
+    return slungload_all_finite(u, 6) && slungload_all_finite(u_dot, 6);
+}
+
+int slungload_closed_loop_input_rate_checked(const double *z, const double *zdot, const double *jets, const double *P, const double *gains, double *u, double *u_dot)
+{
+    int status = slungload_closed_loop_input_rate_inputs_ok(z, zdot, jets, P, gains);
+    if (status != SLUNGLOAD_OK) return status;
+    status = slungload_closed_loop_input_rate(z, zdot, jets, P, gains, u, u_dot);
+    if (status != SLUNGLOAD_OK) return status;
+    return slungload_closed_loop_input_rate_outputs_finite(u, u_dot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+}
+
+long slungload_closed_loop_input_rate_batch_checked(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *u_dot)
+{
+    long i = 0;
+    for (; i < n; ++i)
+        if (slungload_closed_loop_input_rate_checked(z + i * z_stride, zdot + i * zdot_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6, u_dot + i * 6) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
+
+/* slungload_attitude_input: composite of closed_loop_input, vector_field, closed_loop_input_rate and the throttle and the thrust-direction rates of SPEC sec. 8;
+ * its body is hand-written in runtime/c/composites.c, runtime/numpy/slungload_runtime.py, copied below. */
+
+long slungload_attitude_input_batch(long n, const double *zbar, long zbar_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *v, double *u, double *r_star)
+{
+    long i = 0, first_failure = 0;
+    for (; i < n; ++i) {
+        if (slungload_attitude_input(zbar + i * zbar_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, v + i * 8, u + i * 6, r_star + i * 6) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
+/* the checks of slungload_attitude_input_checked before and after the kernel (one point) */
+static int slungload_attitude_input_inputs_ok(const double *zbar, const double *jets, const double *P, const double *gains)
+{
+    if (!slungload_all_finite(zbar, 24)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(jets, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_attitude_input_outputs_finite(const double *v, const double *u, const double *r_star)
+{
+    return slungload_all_finite(v, 8) && slungload_all_finite(u, 6) && slungload_all_finite(r_star, 6);
+}
+
+int slungload_attitude_input_checked(const double *zbar, const double *jets, const double *P, const double *gains, double *v, double *u, double *r_star)
+{
+    int status = slungload_attitude_input_inputs_ok(zbar, jets, P, gains);
+    if (status != SLUNGLOAD_OK) return status;
+    status = slungload_attitude_input(zbar, jets, P, gains, v, u, r_star);
+    if (status != SLUNGLOAD_OK) return status;
+    return slungload_attitude_input_outputs_finite(v, u, r_star) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+}
+
+long slungload_attitude_input_batch_checked(long n, const double *zbar, long zbar_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *v, double *u, double *r_star)
+{
+    long i = 0;
+    for (; i < n; ++i)
+        if (slungload_attitude_input_checked(zbar + i * zbar_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, v + i * 8, u + i * 6, r_star + i * 6) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
+
+int slungload_forced_tensions(const double *z, const double *u, const double *f, const double *P, double *T)
+{
+    /* Total ops: 90 */
 
     /* Input arrays */
     const double p_x = z[0];
@@ -2890,15 +3878,13 @@ int slungload_hybrid_tensions(const double *z, const double *u, const double *f,
     const double F2_x = f[6];
     const double F2_y = f[7];
     const double F2_z = f[8];
-    const double sigma1 = taut[0];
-    const double sigma2 = taut[1];
     const double m = P[0];
     const double m1 = P[1];
     const double m2 = P[2];
     const double l1 = P[3];
     const double l2 = P[4];
 
-    /* Intermediate terms (21) */
+    /* Intermediate terms (19) */
     const double inv_l1 = 1.0/((l1));
     const double inv_l2 = 1.0/((l2));
     const double inv_m1 = 1.0/((m1));
@@ -2911,26 +3897,24 @@ int slungload_hybrid_tensions(const double *z, const double *u, const double *f,
     const double n2_x = inv_l2*(p2_x - p_x);
     const double n2_y = inv_l2*(p2_y - p_y);
     const double n2_z = inv_l2*(p2_z - p_z);
-    const double _tmp0 = sigma2*(k2 + 1) - sigma2 + 1;
+    const double _tmp0 = k2 + 1;
     const double _tmp1 = 1.0/((m));
     const double _tmp2 = -_tmp1*(F_x*n1_x + F_y*n1_y + F_z*n1_z) + inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z))) + inv_m1*(n1_x*(F1_x + u1_x) + n1_y*(F1_y + u1_y) + n1_z*(F1_z + u1_z));
-    const double _tmp3 = ((sigma2)*(sigma2));
-    const double _tmp4 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
-    const double _tmp5 = -_tmp1*(F_x*n2_x + F_y*n2_y + F_z*n2_z) + inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z))) + inv_m2*(n2_x*(F2_x + u2_x) + n2_y*(F2_y + u2_y) + n2_z*(F2_z + u2_z));
-    const double _tmp6 = ((sigma1)*(sigma1));
-    const double _tmp7 = sigma1*(k1 + 1) - sigma1 + 1;
-    const double _tmp8 = m/(-_tmp0*_tmp7 + _tmp3*((_tmp4)*(_tmp4))*_tmp6);
+    const double _tmp3 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
+    const double _tmp4 = -_tmp1*(F_x*n2_x + F_y*n2_y + F_z*n2_z) + inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z))) + inv_m2*(n2_x*(F2_x + u2_x) + n2_y*(F2_y + u2_y) + n2_z*(F2_z + u2_z));
+    const double _tmp5 = k1 + 1;
+    const double _tmp6 = m/(_tmp0*_tmp5 - ((_tmp3)*(_tmp3)));
 
     /* Output terms */
-    T[0] = _tmp8*sigma1*(-_tmp0*_tmp2 + _tmp3*_tmp4*_tmp5);
-    T[1] = _tmp8*sigma2*(_tmp2*_tmp4*_tmp6 - _tmp5*_tmp7);
+    T[0] = _tmp6*(_tmp0*_tmp2 - _tmp3*_tmp4);
+    T[1] = _tmp6*(-_tmp2*_tmp3 + _tmp4*_tmp5);
     return SLUNGLOAD_OK;
 }
 #if SLUNGLOAD_LANES_AVX
 
-/* slungload_hybrid_tensions at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+/* slungload_forced_tensions at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
  * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET int slungload_hybrid_tensions_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *T)
+SLUNGLOAD_LANES_TARGET int slungload_forced_tensions_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *P, long P_stride, double *T)
 {
     slungload_v4d out;
     const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
@@ -2966,8 +3950,6 @@ SLUNGLOAD_LANES_TARGET int slungload_hybrid_tensions_lanes(const double *z, long
     const slungload_v4d F2_x = {f[6], f[f_stride + 6], f[2 * f_stride + 6], f[3 * f_stride + 6]};
     const slungload_v4d F2_y = {f[7], f[f_stride + 7], f[2 * f_stride + 7], f[3 * f_stride + 7]};
     const slungload_v4d F2_z = {f[8], f[f_stride + 8], f[2 * f_stride + 8], f[3 * f_stride + 8]};
-    const slungload_v4d sigma1 = {taut[0], taut[taut_stride + 0], taut[2 * taut_stride + 0], taut[3 * taut_stride + 0]};
-    const slungload_v4d sigma2 = {taut[1], taut[taut_stride + 1], taut[2 * taut_stride + 1], taut[3 * taut_stride + 1]};
     const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
     const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
     const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
@@ -2985,65 +3967,62 @@ SLUNGLOAD_LANES_TARGET int slungload_hybrid_tensions_lanes(const double *z, long
     const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
     const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
     const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
-    const slungload_v4d _tmp0 = sigma2*(k2 + 1) - sigma2 + 1;
+    const slungload_v4d _tmp0 = k2 + 1;
     const slungload_v4d _tmp1 = 1.0/((m));
     const slungload_v4d _tmp2 = -_tmp1*(F_x*n1_x + F_y*n1_y + F_z*n1_z) + inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z))) + inv_m1*(n1_x*(F1_x + u1_x) + n1_y*(F1_y + u1_y) + n1_z*(F1_z + u1_z));
-    const slungload_v4d _tmp3 = ((sigma2)*(sigma2));
-    const slungload_v4d _tmp4 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
-    const slungload_v4d _tmp5 = -_tmp1*(F_x*n2_x + F_y*n2_y + F_z*n2_z) + inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z))) + inv_m2*(n2_x*(F2_x + u2_x) + n2_y*(F2_y + u2_y) + n2_z*(F2_z + u2_z));
-    const slungload_v4d _tmp6 = ((sigma1)*(sigma1));
-    const slungload_v4d _tmp7 = sigma1*(k1 + 1) - sigma1 + 1;
-    const slungload_v4d _tmp8 = m/(-_tmp0*_tmp7 + _tmp3*((_tmp4)*(_tmp4))*_tmp6);
-    out = _tmp8*sigma1*(-_tmp0*_tmp2 + _tmp3*_tmp4*_tmp5);
+    const slungload_v4d _tmp3 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
+    const slungload_v4d _tmp4 = -_tmp1*(F_x*n2_x + F_y*n2_y + F_z*n2_z) + inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z))) + inv_m2*(n2_x*(F2_x + u2_x) + n2_y*(F2_y + u2_y) + n2_z*(F2_z + u2_z));
+    const slungload_v4d _tmp5 = k1 + 1;
+    const slungload_v4d _tmp6 = m/(_tmp0*_tmp5 - ((_tmp3)*(_tmp3)));
+    out = _tmp6*(_tmp0*_tmp2 - _tmp3*_tmp4);
     T[0] = out[0], T[2 + 0] = out[1], T[4 + 0] = out[2], T[6 + 0] = out[3];
-    out = _tmp8*sigma2*(_tmp2*_tmp4*_tmp6 - _tmp5*_tmp7);
+    out = _tmp6*(-_tmp2*_tmp3 + _tmp4*_tmp5);
     T[1] = out[0], T[2 + 1] = out[1], T[4 + 1] = out[2], T[6 + 1] = out[3];
     return SLUNGLOAD_OK;
 }
 #endif
 
-long slungload_hybrid_tensions_batch(long n, const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *T)
+long slungload_forced_tensions_batch(long n, const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *P, long P_stride, double *T)
 {
     long i = 0, first_failure = 0;
 #if SLUNGLOAD_LANES_AVX
     if (slungload_lanes_available())
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            if (slungload_hybrid_tensions_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, f + i * f_stride, f_stride, taut + i * taut_stride, taut_stride, P + i * P_stride, P_stride, T + i * 2) != SLUNGLOAD_OK)
+            if (slungload_forced_tensions_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, f + i * f_stride, f_stride, P + i * P_stride, P_stride, T + i * 2) != SLUNGLOAD_OK)
                 break; /* a lane failed: point by point from this block, which records the failure */
 #endif
     for (; i < n; ++i) {
-        if (slungload_hybrid_tensions(z + i * z_stride, u + i * u_stride, f + i * f_stride, taut + i * taut_stride, P + i * P_stride, T + i * 2) != SLUNGLOAD_OK && !first_failure)
+        if (slungload_forced_tensions(z + i * z_stride, u + i * u_stride, f + i * f_stride, P + i * P_stride, T + i * 2) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
     return first_failure;
 }
 
-/* the checks of slungload_hybrid_tensions_checked before and after the kernel (one point) */
-static int slungload_hybrid_tensions_inputs_ok(const double *z, const double *u, const double *f, const double *taut, const double *P)
+/* the checks of slungload_forced_tensions_checked before and after the kernel (one point) */
+static int slungload_forced_tensions_inputs_ok(const double *z, const double *u, const double *f, const double *P)
 {
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(u, 6)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(f, 9)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(taut, 2)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
     return SLUNGLOAD_OK;
 }
 
-static int slungload_hybrid_tensions_outputs_finite(const double *T)
+static int slungload_forced_tensions_outputs_finite(const double *T)
 {
     return slungload_all_finite(T, 2);
 }
 
-int slungload_hybrid_tensions_checked(const double *z, const double *u, const double *f, const double *taut, const double *P, double *T)
+int slungload_forced_tensions_checked(const double *z, const double *u, const double *f, const double *P, double *T)
 {
-    int status = slungload_hybrid_tensions_inputs_ok(z, u, f, taut, P);
+    int status = slungload_forced_tensions_inputs_ok(z, u, f, P);
     if (status != SLUNGLOAD_OK) return status;
-    status = slungload_hybrid_tensions(z, u, f, taut, P, T);
+    status = slungload_forced_tensions(z, u, f, P, T);
     if (status != SLUNGLOAD_OK) return status;
-    return slungload_hybrid_tensions_outputs_finite(T) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+    return slungload_forced_tensions_outputs_finite(T) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
-long slungload_hybrid_tensions_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *T)
+long slungload_forced_tensions_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *P, long P_stride, double *T)
 {
     long i = 0;
 #if SLUNGLOAD_LANES_AVX
@@ -3053,19 +4032,19 @@ long slungload_hybrid_tensions_batch_checked(long n, const double *z, long z_str
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
             long j;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (slungload_hybrid_tensions_inputs_ok(z + j * z_stride, u + j * u_stride, f + j * f_stride, taut + j * taut_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                if (slungload_forced_tensions_inputs_ok(z + j * z_stride, u + j * u_stride, f + j * f_stride, P + j * P_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
-            if (slungload_hybrid_tensions_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, f + i * f_stride, f_stride, taut + i * taut_stride, taut_stride, P + i * P_stride, P_stride, T + i * 2) != SLUNGLOAD_OK)
+            if (slungload_forced_tensions_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, f + i * f_stride, f_stride, P + i * P_stride, P_stride, T + i * 2) != SLUNGLOAD_OK)
                 break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_hybrid_tensions_outputs_finite(T + j * 2))
+                if (!slungload_forced_tensions_outputs_finite(T + j * 2))
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
         }
 #endif
     for (; i < n; ++i)
-        if (slungload_hybrid_tensions_checked(z + i * z_stride, u + i * u_stride, f + i * f_stride, taut + i * taut_stride, P + i * P_stride, T + i * 2) != SLUNGLOAD_OK)
+        if (slungload_forced_tensions_checked(z + i * z_stride, u + i * u_stride, f + i * f_stride, P + i * P_stride, T + i * 2) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
 }

@@ -201,18 +201,16 @@ int slungload_input_transform(const double *z, const double *nu, const double *P
     return rank_checked(margin, u, NULL);
 }
 
-/* u_cl(t, z) = ubar(z, nu_cl(t, g(z))) (SPEC sec. 7) */
+/* u_cl(t, z) = ubar(z, nu_cl(t, g(z))) (SPEC sec. 7), the three in one generated closed form */
 int slungload_closed_loop_input(const double *z, const double *jets, const double *P, const double *gains, double *u)
 {
-    double x[SLUNGLOAD_X_SIZE], nu[SLUNGLOAD_NU_SIZE], margin[2];
+    double margin[2];
     const int s = slungload_check_domain(z, P);
     if (s != SLUNGLOAD_OK) {
         slungload_fill_nan(u, SLUNGLOAD_U_SIZE);
         return s;
     }
-    slungload_state_transform(z, P, x);
-    slungload_nu_cl(x, jets, P, gains, nu);
-    slungload_input_transform_closed_form(z, nu, P, u, margin);
+    slungload_closed_loop_input_closed_form(z, jets, P, gains, u, margin);
     return rank_checked(margin, u, NULL);
 }
 
@@ -249,11 +247,10 @@ int slungload_closed_loop_input_lanes(const double *z, long z_stride, const doub
                                       const double *P, long P_stride, const double *gains, long gains_stride,
                                       double *u)
 {
-    double x[SLUNGLOAD_LANES * SLUNGLOAD_X_SIZE], nu[SLUNGLOAD_LANES * SLUNGLOAD_NU_SIZE], margin[2 * SLUNGLOAD_LANES];
+    double margin[2 * SLUNGLOAD_LANES];
     if (!lanes_in_domain(z, z_stride, P, P_stride)) return SLUNGLOAD_OUTSIDE_DOMAIN;
-    slungload_state_transform_lanes(z, z_stride, P, P_stride, x);
-    slungload_nu_cl_lanes(x, SLUNGLOAD_X_SIZE, jets, jets_stride, P, P_stride, gains, gains_stride, nu);
-    slungload_input_transform_closed_form_lanes(z, z_stride, nu, SLUNGLOAD_NU_SIZE, P, P_stride, u, margin);
+    slungload_closed_loop_input_closed_form_lanes(z, z_stride, jets, jets_stride, P, P_stride, gains, gains_stride, u,
+                                                  margin);
     return lanes_rank_ok(margin, u) ? SLUNGLOAD_OK : SLUNGLOAD_SINGULAR;
 }
 #endif

@@ -69,8 +69,11 @@ def derived():
     return {k.name: k for k in all_kernels()}
 
 
+# the fused u_cl is left out: its expanded form (g and nu_cl substituted into ubar) is too large to
+# lambdify; tests/test_controllers.py checks it against the chain of the three kernels tested here
 EXPRESSION_KERNELS = [k["name"] for k in slc.load_kernels("numpy").manifest["kernels"]
-                      if not k["composite"] and not k["name"].endswith("_rate")]
+                      if not k["composite"] and not k["name"].endswith("_rate")
+                      and k["name"] != "closed_loop_input_closed_form"]
 
 
 @pytest.mark.parametrize("name", EXPRESSION_KERNELS)

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 import reference as ref
-from conftest import PAPER_P, rel_err, transformed_states
+from conftest import PAPER_P, rel_err, states, transformed_states
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -79,6 +79,22 @@ def test_nu_cl_matches_the_reference(kernels, x, t):
         [ref.theta_law(x[12], x[13], ref.PAPER_GAINS), ref.psi_law(x[14], x[15], ref.PAPER_GAINS)],
     ])
     assert rel_err(nu, expected) < 1e-9
+
+
+@given(states(), st.floats(0, 10))
+def test_the_fused_u_cl_is_the_chain_of_g_nu_cl_and_ubar(kernels, zP, t):
+    """closed_loop_input_closed_form (g, the law and ū in one CSE'd form, the law's sin(2ψ) written as
+    2 d_x d_y/(d_x² + d_y²)) equals state_transform -> nu_cl -> input_transform_closed_form, with
+    random parameters and every gain distinct (a sign or factor lost in sin(2ψ)'s rewriting, or a
+    gain read from the wrong slot, fails here)."""
+    z, P = zP
+    gains = slc.Gains(**DISTINCT).array()
+    jets = jets_flat(t)
+    u, margin = kernels.closed_loop_input_closed_form(z, jets, P, gains)
+    nu = kernels.nu_cl(kernels.state_transform(z, P), jets, P, gains)
+    u_chain, margin_chain = kernels.input_transform_closed_form(z, nu, P)
+    assert rel_err(u, u_chain) < 1e-10 and rel_err(margin, margin_chain) < 1e-12
+    assert rel_err(kernels.closed_loop_input(z, jets, P, gains), u_chain) < 1e-10
 
 
 # every gain distinct from the others (the paper has s_p = s_v = 0.6: a law that swapped them would

@@ -11,7 +11,7 @@ import casadi
 
 from slungload_casadi import (  # noqa: F401  (the generated module's names; see above)
     GAINS_K_R, JETS_D1, JETS_WIDTH, P_L1, P_L2, U_U1, U_U2, ZBAR_R1, ZBAR_R2, Z_P, Z_P1, Z_P2, Z_SIZE,
-    input_transform_closed_form, input_transform_closed_form_rate, nu_cl, nu_cl_rate, state_transform,
+    closed_loop_input_closed_form, input_transform_closed_form, input_transform_closed_form_rate, nu_cl_rate,
     state_transform_rate, vector_field,
 )
 # --- end of the standalone preamble ---------------------------------------------------------------
@@ -23,8 +23,8 @@ def _input_transform(z, nu, P):
 
 
 def _closed_loop_input(z, jets, P, gains):
-    """u_cl(t, z) = ubar(z, nu_cl(t, g(z))) (SPEC §7)."""
-    return _input_transform(z, nu_cl(state_transform(z, P), jets, P, gains), P)
+    """u_cl(t, z) = ubar(z, nu_cl(t, g(z))) (SPEC §7), the three in one generated closed form."""
+    return closed_loop_input_closed_form(z, jets, P, gains)[0]
 
 
 def _closed_loop_input_rate(z, zdot, jets, P, gains):

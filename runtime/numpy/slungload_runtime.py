@@ -11,8 +11,8 @@ import numpy
 
 from slungload_kernels import (  # noqa: F401  (the generated module's names; see above)
     ATTITUDE_UNDEFINED, DEGENERACY_TOL, GAINS_K_R, NOT_FINITE, OUTSIDE_DOMAIN, P_L1, P_L2, RANK_TOL, SINGULAR,
-    U_U1, U_U2, ZBAR_R1, ZBAR_R2, Z_P, Z_P1, Z_P2, Z_SIZE, JETS_D1, JETS_WIDTH, input_transform_closed_form,
-    input_transform_closed_form_rate, nu_cl, nu_cl_rate, state_transform, state_transform_rate, vector_field,
+    U_U1, U_U2, ZBAR_R1, ZBAR_R2, Z_P, Z_P1, Z_P2, Z_SIZE, JETS_D1, JETS_WIDTH, closed_loop_input_closed_form,
+    input_transform_closed_form, input_transform_closed_form_rate, nu_cl_rate, state_transform_rate, vector_field,
 )
 # --- end of the standalone preamble ---------------------------------------------------------------
 
@@ -69,9 +69,9 @@ def _input_transform(z, nu, P):
 
 
 def _closed_loop_input(z, jets, P, gains):
-    """u_cl(t, z) = ubar(z, nu_cl(t, g(z))) (SPEC §7)."""
-    x = state_transform(z, P)
-    return _input_transform(z, nu_cl(x, jets, P, gains), P)
+    """u_cl(t, z) = ubar(z, nu_cl(t, g(z))) (SPEC §7), the three in one generated closed form."""
+    u, margin = closed_loop_input_closed_form(z, jets, P, gains)
+    return u, _rank_checked(z, margin, u)
 
 
 def _closed_loop_input_rate(z, zdot, jets, P, gains):
