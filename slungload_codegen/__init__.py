@@ -35,6 +35,7 @@ from .sim.motors import Motors
 from .sim.mujoco import MujocoPlant
 from .sim.plant import Plant, gust
 from .sim.results import AttitudeSimulationResult, BatchResult, BatchSummary, SimulationResult, Status, StatusCode
+from .sim.summary import RunSummary
 from .sim.simulate import simulate
 from .sim.turbulence import Drag, Dryden
 from .studies import sweeps
@@ -75,6 +76,7 @@ __all__ = [
     "SweepResult",
     "BatchResult",
     "BatchSummary",
+    "RunSummary",
     "project",
     "SimulationResult",
     "AttitudeSimulationResult",

@@ -44,18 +44,18 @@ def check_step(dt, t_final, method):
         raise ParameterError(f"method must be one of {METHODS}; got {method!r}")
 
 
-def n_steps(t_final: float, dt: float) -> int:
+def n_steps(t_final: float, dt: float, limit: bool = True) -> int:
     """The number of steps of dt in ``t_final``: the samples ``k·dt`` that do not pass ``t_final``
     (``t_final/dt`` rounded down, up to a relative 1e-9 of rounding, so 10 s of 0.01 s is 1000
     steps and a period longer than ``t_final`` is none).  Refused up front when the run would not
     fit in :data:`SIM_MEMORY_LIMIT`."""
     with np.errstate(all="ignore"):
         n = t_final / dt
-    if not math.isfinite(n) or (n + 1) * _BYTES_PER_SAMPLE > SIM_MEMORY_LIMIT:
+    if not math.isfinite(n) or (limit and (n + 1) * _BYTES_PER_SAMPLE > SIM_MEMORY_LIMIT):
         need = "an unbounded amount" if not math.isfinite(n) else f"{(n + 1) * _BYTES_PER_SAMPLE / 2**30:.3g} GiB"
         raise ParameterError(f"t_final = {t_final!r} s with dt = {dt!r} s is {n:.4g} steps; their samples would "
                              f"need {need} of memory, more than SIM_MEMORY_LIMIT = {SIM_MEMORY_LIMIT / 2**30:g} GiB: "
-                             "use a larger dt or a shorter horizon")
+                             "use a larger dt or a shorter horizon, or keep='summary' (memory flat in the steps)")
     return int(math.floor(n * (1 + 1e-9)))
 
 

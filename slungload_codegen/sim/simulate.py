@@ -37,6 +37,7 @@ from .setup import (
     sampling,
 )
 from .slack import from_events
+from .summary import simulate_summary
 from .status import StatusCode, stop_status
 
 __all__ = ["simulate", "c_status"]
@@ -62,7 +63,8 @@ def _engine(spec, kernels, engine: str) -> str:
 
 
 def simulate(ctrl, z0, t_final: float = 10.0, dt: float | None = None, method: str = "rk4", engine: str = "auto",
-             plant=None, P=None, control_rate: float | None = None, substeps: int | None = None) -> SimulationResult:
+             plant=None, P=None, control_rate: float | None = None, substeps: int | None = None,
+             keep: str = "samples") -> SimulationResult:
     """Simulate the closed loop of ``ctrl`` from ``z0``.
 
     Parameters
@@ -111,6 +113,11 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float | None = None, method: s
         Plant steps per control period; default the fewest that keep the plant step at or below
         :data:`PLANT_STEP` (1 ms).  With ``method="euler"`` and ``substeps=1`` a sampled run is
         the continuous Euler run, bit for bit.
+    keep : {"samples", "summary"}
+        ``"summary"`` keeps no samples: a :class:`~slungload_codegen.sim.summary.RunSummary` (the final
+        state, the smallest tensions, the largest forces and tracking error, the status), in memory
+        that does not grow with the number of steps (the C stepper runs in chunks; the same samples
+        bit for bit).  For the fully actuated C stepper on the model itself (``plant`` None).
 
     Returns
     -------
@@ -133,6 +140,10 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float | None = None, method: s
     """
     if plant is not None and not isinstance(plant, Plant):
         raise ParameterError(f"plant must be a slc.Plant or slc.MujocoPlant; got {type(plant).__name__}")
+    if keep not in ("samples", "summary"):
+        raise ParameterError(f"keep must be 'samples' or 'summary'; got {keep!r}")
+    if keep == "summary":
+        return _summary(ctrl, z0, t_final, dt, method, engine, plant, P, control_rate, substeps)
     if plant is not None and plant.engine == "mujoco":
         return replace(_simulate_mujoco(ctrl, z0, t_final, dt, method, engine, plant, P, control_rate, substeps),
                        controller=ctrl)
@@ -201,6 +212,24 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float | None = None, method: s
     return replace(model.result(samples, time.perf_counter() - start, control_rate), controller=ctrl)
 
 
+def _summary(ctrl, z0, t_final, dt, method, engine, plant, P, control_rate, substeps):
+    """simulate(..., keep="summary"): the fully actuated C stepper in chunks (:mod:`.summary`)."""
+    if plant is not None and not (plant.engine != "mujoco" and plant.is_nominal()):
+        raise ParameterError("keep='summary' runs the model itself (plant=None): a perturbed, hybrid or MuJoCo "
+                             "plant keeps its samples (keep='samples')")
+    dt, substeps = sampling(dt, control_rate, substeps)
+    check_step(dt, t_final, method)
+    spec = describe(ctrl)
+    kernels = kernels_for(spec)
+    if _engine(spec, kernels, engine) != "c" or spec.c_stepper != "fully_actuated":
+        raise ParameterError("keep='summary' runs the fully actuated C stepper (PaperController on the C backend, "
+                             "engine 'auto' or 'c'); this run is not one: keep='samples'")
+    P = model_params(spec, P)
+    z0 = initial_state(z0, spec, P)
+    return simulate_summary(ctrl, spec, kernels, z0, P, n_steps(t_final, dt, limit=False), dt, method, substeps,
+                            c_status)
+
+
 def _check_hybrid(spec, substeps, engine) -> None:
     """Hybrid cables (``Plant(cables="hybrid")``) need a sampled force controller."""
     if not substeps:
@@ -266,12 +295,13 @@ def _simulate_mujoco(ctrl, z0, t_final, dt, method, engine, plant, P, control_ra
     return mj.result(samples, time.perf_counter() - start, control_rate)
 
 
-def c_status(code: int, stop, T, P, dt: float, width: int, substeps: int = 0):
-    """The Status of a C run from its outcome number, its stop record and its tensions (n, 2)."""
+def c_status(code: int, stop, T, P, dt: float, width: int, substeps: int = 0, offset: int = 0):
+    """The Status of a C run from its outcome number, its stop record and its tensions (n, 2);
+    ``offset``: the sample the run started from (a chunk of a longer run)."""
     code = _C_STATUS[code]
     step, between = int(stop.step), int(stop.substep)
     T_row = np.array(stop.tensions) if between else T[step] if code is StatusCode.SLACK_CABLE else None
-    return stop_status(code, step, int(stop.stage), int(stop.reason), np.array(stop.state[:width]), T_row, P,
-                             dt, None, between, substeps)
+    return stop_status(code, offset + step, int(stop.stage), int(stop.reason), np.array(stop.state[:width]), T_row,
+                       P, dt, None, between, substeps)
 
 
