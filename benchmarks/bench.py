@@ -244,6 +244,32 @@ def main() -> int:
         t0 = time.perf_counter()
         subprocess.run([sys.executable, "-m", "derive", "--quiet", "--out", tmp], cwd=ROOT, check=True)
         print(f"   make derive (python -m derive): {time.perf_counter() - t0:.1f} s")
+    with tempfile.TemporaryDirectory() as tmp:  # the C library from nothing: its parts side by side
+        from slungload_codegen.artifacts import generated_dir
+        from slungload_codegen.kernels import build as c_build
+
+        old, os.environ["SLUNGLOAD_CACHE_DIR"] = os.environ.get("SLUNGLOAD_CACHE_DIR"), tmp
+        try:
+            t0 = time.perf_counter()
+            c_build.build(generated_dir())
+            print(f"   the C library, built from nothing ({len(c_build.sources(generated_dir()))} translation units, "
+                  f"{os.cpu_count()} compilers at once): {time.perf_counter() - t0:.1f} s wall")
+        finally:
+            os.environ.pop("SLUNGLOAD_CACHE_DIR")
+            if old is not None:
+                os.environ["SLUNGLOAD_CACHE_DIR"] = old
+    import tracemalloc
+
+    paper = slc.PaperController(slc.Params())
+    slc.simulate(paper, slc.paper_initial_state(), t_final=1.0, dt=0.001, keep="summary")  # first-call costs
+    tracemalloc.start()
+    t0 = time.perf_counter()
+    s = slc.simulate(paper, slc.paper_initial_state(), t_final=1000.0, dt=0.001, keep="summary")
+    wall, peak = time.perf_counter() - t0, tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    print(f"   one run of 10^6 steps (1000 s, dt = 1 ms, rk4), keep='summary': {wall:.2f} s, peak "
+          f"{peak / 2**20:.1f} MiB traced ({s.status.code.value}; the samples would take "
+          f"{(s.n_valid * (18 + 6 + 2 + 30) * 8) / 2**20:.0f} MiB with their jets)")
     z0 = slc.paper_initial_state()
     ctrl = slc.PaperController(slc.Params(), backend="c")
     sims = {(engine, method): ((lambda engine=engine, method=method: slc.simulate(
