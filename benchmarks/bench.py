@@ -268,8 +268,8 @@ def main() -> int:
     wall, peak = time.perf_counter() - t0, tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
     print(f"   one run of 10^6 steps (1000 s, dt = 1 ms, rk4), keep='summary': {wall:.2f} s, peak "
-          f"{peak / 2**20:.1f} MiB traced ({s.status.code.value}; the samples would take "
-          f"{(s.n_valid * (18 + 6 + 2 + 30) * 8) / 2**20:.0f} MiB with their jets)")
+          f"{peak / 2**20:.1f} MiB traced ({s.status.code.value}; keep='samples' would hold at least "
+          f"{(s.n_valid * (18 + 6 + 2 + 30) * 8) / 2**20:.0f} MiB: z, u, T and the jets alone)")
     z0 = slc.paper_initial_state()
     ctrl = slc.PaperController(slc.Params(), backend="c")
     sims = {(engine, method): ((lambda engine=engine, method=method: slc.simulate(

@@ -41,6 +41,7 @@ CABLES, HYBRID_C = "derive/cables.py", "runtime/c/hybrid.c"
 HYBRID, SLACK = "slungload_codegen/sim/hybrid.py", "slungload_codegen/sim/slack.py"
 ATT, MJ_C = "slungload_codegen/sim/attitude_loop.py", "slungload_codegen/sim/mujoco_steps.c"
 MOTORS, AIRFRAMES = "slungload_codegen/sim/motors.py", "slungload_codegen/sim/airframes.py"
+FLOW, LAYOUT, SUMMARY = "derive/flow.py", "derive/layout.py", "slungload_codegen/sim/summary.py"
 # files whose text becomes generated/ (a mutant there is re-derived and may be equivalent); the
 # runtime package's own files are used as they are
 DERIVED = ("derive/", "runtime/", "templates/")
@@ -51,7 +52,7 @@ MUTANTS = [
     ("tau_theta: sign of the barrier", C, "tau_theta = -G[\"k_theta\"]", "tau_theta = G[\"k_theta\"]"),
     ("tau_theta: pi/4 - theta -> theta - pi/4", C, "(quarter - x_theta)", "(x_theta - quarter)"),
     ("tau_theta: drop the damping", C, "] * x_wtheta", "] * 0"),
-    ("tau_psi: sin(2 psi) -> sin(psi)", C, "sp.sin(2 * x_psi)", "sp.sin(x_psi)"),
+    ("tau_psi: sin(2 psi) -> sin(psi)", C, "-G[\"k_psi\"] * sp.sin(2 * x_psi)", "-G[\"k_psi\"] * sp.sin(x_psi)"),
     ("tau_psi: sign of the damping", C, "- G[\"k_omega_psi\"] * x_wpsi", "+ G[\"k_omega_psi\"] * x_wpsi"),
     # --- bounded double integrator ---
     ("U: sign of k_v sigma(e_v)", C, "- kv * saturation(s_v, e_v) + gamma", "+ kv * saturation(s_v, e_v) + gamma"),
@@ -140,6 +141,13 @@ MUTANTS = [
     ("MuJoCo C: e_R's x and y swapped", MJ_C, "eR[0] = 0.5 * A[7];\n    eR[1] = 0.5 * A[2];",
      "eR[0] = 0.5 * A[2];\n    eR[1] = 0.5 * A[7];"),
     ("motors: the mixer's yaw column sign", MOTORS, "[c, -c, c, -c]", "[c, c, -c, -c]"),
+    # --- speed, round 3 (issue 26) ---
+    ("forward mode: an intermediate's rate dropped", FLOW, "        rate[sym] = dsym", "        rate[sym] = 0 * dsym"),
+    ("fused u_cl: sin(2 psi) with a wrong denominator", C, "(d[0] ** 2 + d[1] ** 2)", "(d[0] ** 2 + 2 * d[1] ** 2)"),
+    ("header defaults in the reverse order", LAYOUT, "repr(v) for v in defaults(cls, names)",
+     "repr(v) for v in reversed(defaults(cls, names))"),
+    ("summary: a chunk's stop at the chunk's own time", SUMMARY, "substeps, offset=first)", "substeps, offset=0)"),
+    ("summary: valid samples of the last chunk only", SUMMARY, "n_valid = first + nv", "n_valid = nv"),
     ("airframe: the body's inertia ignored", AIRFRAMES, 'inertia = np.tile(np.asarray(b["inertia"], dtype=float), (2, 1))',
      "inertia = None"),
 ]
