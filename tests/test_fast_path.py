@@ -42,25 +42,32 @@ def test_fast_path_equals_the_batch_path_bit_for_bit(name):
                 args.append(K.state_transform(z, P))
             else:
                 args.append(rng.normal(size=a["size"]))
+        try:
+            ext = kernel(*args)  # through the extension where it is built (kernels/fastcall.py)
+        except slc.SlungloadError as exc:
+            ext = exc
         calls = []
-        checked = kernel._checked
+        checked, fast_call = kernel._checked, kernel._fast_call
         kernel._checked = lambda arrays: (calls.append(1), checked(arrays))[1]
+        kernel._fast_call = None  # the ctypes fast path
         try:
             try:
                 fast = kernel(*args)
             except slc.SlungloadError as exc:
                 fast = exc
         finally:
-            kernel._checked = checked
+            kernel._checked, kernel._fast_call = checked, fast_call
         assert calls, "the fast path was not taken for exact float64 arrays"
         try:
             full = kernel(*(a[None] for a in args))
         except slc.SlungloadError as exc:
-            assert type(fast) is type(exc)
+            assert type(fast) is type(exc) and type(ext) is type(exc) and str(ext) == str(fast)
             continue
         fast = fast if isinstance(fast, tuple) else (fast,)
+        ext = ext if isinstance(ext, tuple) else (ext,)
         full = full if isinstance(full, tuple) else (full,)
-        for f, g in zip(fast, full):
+        for e, f, g in zip(ext, fast, full):
+            assert type(e) is np.ndarray and e.shape == f.shape and np.array_equal(e, f), name
             assert np.array_equal(f, g[0]), name
 
 
@@ -159,3 +166,82 @@ def test_the_numpy_solve_one_state_at_a_time_equals_its_batch_and_the_c_solve():
     rate_batch = kn.closed_loop_input_rate(zs[3:5], zs[3:5] * 0.1, jets, P, CTRL.G)
     for one, many in zip(rate_one, rate_batch):
         assert np.array_equal(one, many[0])
+
+
+# --- the CPython extension (kernels/fastcall.py): the same calls without ctypes ---------------------
+def test_the_extension_is_in_use_where_python_headers_exist():
+    """Where Python.h exists (this machine) the extension builds and every kernel with a checked C
+    call of at most 8 arrays takes it; elsewhere the kernels call through ctypes (the tests above)."""
+    import os
+    import sysconfig
+
+    from slungload_codegen.kernels import fastcall
+
+    if not os.path.exists(os.path.join(sysconfig.get_paths()["include"], "Python.h")):
+        pytest.skip("no Python headers: the ctypes path serves")
+    assert fastcall.module() is not None
+    taken = [n for n in K.names if getattr(K, n)._fast_call is not None]
+    assert {"vector_field", "R_affine", "input_transform", "closed_loop_input", "state_transform"} <= set(taken)
+    assert K._state_ok is not None
+
+
+def _ext(kernel, *args):
+    return kernel._fast_call(kernel._fast_kernel, args)
+
+
+def test_the_extension_declines_what_it_does_not_know_and_the_full_path_decides():
+    """None (the full path then checks and words the error) for: P never validated, then taken once
+    the full path has validated it; an invalid P; a non-finite or out-of-domain state; a strided view,
+    a float32 array, a list, a 2-D state, a subclass of ndarray and a wrong arity."""
+    if K.R_affine._fast_call is None:
+        pytest.skip("the extension is not built here")
+    z = slc.paper_initial_state()
+    fresh = P.copy()
+    fresh[0] = 0.512345  # a valid P the validator has not seen
+    assert _ext(K.R_affine, z, fresh) is None
+    K.R_affine(z, fresh)  # the full path validates it ...
+    assert _ext(K.R_affine, z, fresh) is not None  # ... and the extension now knows it
+    wrong = P.copy()
+    wrong[1] = -1.0
+    assert _ext(K.R_affine, z, wrong) is None
+    with pytest.raises(ParameterError, match="mass m1 must be positive"):
+        K.R_affine(z, wrong)
+    bad = z.copy()
+    bad[4] = np.inf
+    assert _ext(K.R_affine, bad, P) is None
+    far = z.copy()
+    far[3:6] = far[0:3] + [0.0, 0.0, -P[3]]
+    assert _ext(K.R_affine, far, P) is None
+    with pytest.raises(DomainError, match="R_affine"):
+        K.R_affine(far, P)
+
+    class Sub(np.ndarray):
+        pass
+
+    for odd in (np.repeat(z, 2)[::2], z.astype(np.float32), list(z), z[None], z.view(Sub)):
+        assert _ext(K.R_affine, odd, P) is None
+        a, b = K.R_affine(odd if not isinstance(odd, np.ndarray) or odd.ndim == 1 else odd, P), K.R_affine(z, P)
+        assert np.allclose(np.asarray(a[0]).reshape(-1), b[0].reshape(-1), rtol=1e-6)
+    assert K.R_affine._fast_call(K.R_affine._fast_kernel, (z,)) is None  # arity: the full path raises
+    with pytest.raises(TypeError, match="takes 2 arguments"):
+        K.R_affine(z)
+
+
+def test_the_extension_keeps_no_reference_and_fresh_outputs():
+    """Many calls leave the inputs' reference counts as they were, and each output is a new array
+    owned by the caller only (no aliasing between calls)."""
+    import sys
+
+    if K.closed_loop_input._fast_call is None:
+        pytest.skip("the extension is not built here")
+    z, jets, G = slc.paper_initial_state(), CTRL.jets(0.5), slc.Gains()
+    held = (z, jets, P, G, G._array)  # a Gains object's array is read through its attribute
+    before = [sys.getrefcount(a) for a in held]
+    outs = [K.closed_loop_input(z, jets, P, G) for _ in range(1000)]
+    assert [sys.getrefcount(a) for a in held] == before
+    plain = [np.empty(6)]
+    assert sys.getrefcount(outs[-1]) == sys.getrefcount(plain[-1])  # held by the list alone, as a new array is
+    outs[0][0] = 123.0
+    assert outs[1][0] != 123.0 and np.array_equal(outs[1], outs[2])
+    theta = K.theta_flow(z, P)  # 0-d outputs, as the ctypes path gives them
+    assert [np.shape(v) for v in theta] == [(), (), (), (6,)]

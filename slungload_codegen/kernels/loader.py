@@ -20,7 +20,7 @@ from ..artifacts import generated_dir, manifest_at, numpy_module_at
 from ..errors import AttitudeLawError, DomainError, SingularTransformError, SlungloadError
 from ..layout import STATUS, Z
 from ..params import Gains, Params, gain_array, known_valid, param_array
-from . import build, clib, nplib
+from . import build, clib, fastcall, nplib
 from .outputs import check_into, out_arrays
 from .validate import state_violation, state_violation_at, transformed_state_violation
 
@@ -41,8 +41,9 @@ def _convert(arg: dict, value):
 class Kernel:
     """One generated kernel with its argument checks.  Call it like the generated function."""
 
-    def __init__(self, meta: dict, backend: str, impl, point, domain_ok, checked=None):
+    def __init__(self, meta: dict, backend: str, impl, point, domain_ok, checked=None, fast=None):
         self.meta = meta
+        self._fast_call, self._fast_kernel = fast if fast is not None else (None, None)  # kernels/fastcall.py
         # the one-call fast paths: one state of exact float64 arrays (C: slungload_<name>_checked), and
         # batches whose checks (Z~, finite outputs) run in C (slungload_<name>_batch_checked)
         self._checked, self._checked_batch = checked if checked is not None else (None, None)
@@ -62,6 +63,10 @@ class Kernel:
         return f"<slungload kernel {self.name}({args}) [{self.backend}]>"
 
     def __call__(self, *args, out=None):
+        if self._fast_call is not None and out is None:  # one state, in the extension: None asks for the rest
+            result = self._fast_call(self._fast_kernel, args)
+            if result is not None:
+                return result
         if out is not None:
             return self._call_into(args, out)
         if self._checked is not None and len(args) == len(self._fast_sig):
@@ -265,6 +270,7 @@ class Kernels:
         self.lib = lib  # the ctypes library of the C backend (None for NumPy)
         self.module = module  # the generated NumPy module (None for C)
         self.names = tuple(impls)
+        self._state_ok = fastcall.function(lib, "slungload_check_state", (Z.size, 8), (0, 0)) if lib else None
         for name, kernel in impls.items():
             setattr(self, name, kernel)
 
@@ -273,8 +279,9 @@ class Kernels:
         check (``slungload_check_state`` in C, :func:`~slungload_codegen.kernels.validate.state_violation`
         otherwise); the fast path of inner loops.  Use :func:`~slungload_codegen.check_state` to
         learn why not."""
-        if self.lib is not None:
-            return clib.state_ok(self.lib, z, P)
+        if self.lib is not None:  # the extension first (kernels/fastcall.py; None: not exact arrays)
+            ok = self._state_ok[0](self._state_ok[1], (z, P)) if self._state_ok is not None else None
+            return clib.state_ok(self.lib, z, P) if ok is None else ok
         with np.errstate(all="ignore"):
             return state_violation(z, P) is None
 
@@ -337,5 +344,5 @@ def _load(backend: str, where: str) -> Kernels:
     for k in manifest["kernels"]:
         point = clib.kernel_point(lib, k)  # one set of per-thread scratch buffers, shared by both paths
         impls[k["name"]] = Kernel(k, backend, clib.kernel_impl(lib, k, point), point, domain_ok,
-                                  clib.kernel_checked(lib, k))
+                                  clib.kernel_checked(lib, k), fastcall.register(lib, k))
     return Kernels(backend, manifest, impls, lib)
