@@ -35,6 +35,8 @@ def test_the_summary_is_the_full_run_chunk_by_chunk(monkeypatch, kwargs):
     assert np.array_equal(s.min_tension, full.tensions.min(axis=0))
     peak, err = _expected(ctrl, full)
     assert np.array_equal(s.peak_force, peak) and s.max_position_error == pytest.approx(err, rel=1e-12)
+    with pytest.raises(ValueError, match="read-only"):
+        s.final_z[0] = 1.0
 
 
 @pytest.mark.parametrize("chunk", [5, 24, 4096])

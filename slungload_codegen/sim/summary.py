@@ -45,6 +45,12 @@ class RunSummary:
     wall_time: float
     controller: object = None
 
+    def __post_init__(self):
+        for name in ("final_z", "min_tension", "peak_force"):  # read-only, as every result's arrays
+            a = np.array(getattr(self, name), dtype=float)
+            a.flags.writeable = False
+            object.__setattr__(self, name, a)
+
     @property
     def ok(self) -> bool:
         return self.status.ok
@@ -95,6 +101,6 @@ def simulate_summary(ctrl, spec, kernels, z0, P, n: int, dt: float, method: str,
             status = c_status(out["code"], out["stop"], out["T"], P, dt, Z.size, substeps, offset=first)
             break
         first += steps
-    return RunSummary(final_t=(n_valid - 1) * dt if n_valid else 0.0, final_z=z.copy(), n_valid=n_valid,
+    return RunSummary(final_t=(n_valid - 1) * dt if n_valid else 0.0, final_z=z, n_valid=n_valid,
                       min_tension=min_T, peak_force=peak_u, max_position_error=max_err, status=status,
                       wall_time=wall, controller=ctrl)
