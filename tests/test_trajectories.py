@@ -6,6 +6,7 @@ import sympy as sp
 
 import slungload_codegen as slc
 from slungload_codegen import trajectories
+from slungload_codegen.errors import NonFiniteError, ParameterError
 
 
 def fd_check(traj, ts, h=1e-4, tol=2e-5):
@@ -76,3 +77,52 @@ def test_a_trajectory_undefined_for_every_t_is_named():
 def test_a_short_period_keeps_its_exact_value():
     traj = slc.trajectories.paper(period=1e-20)
     assert traj.jets(0.0, order=1)[1, 1] == pytest.approx(2 * 2 * np.pi / 1e-20, rel=1e-12)
+
+
+# --- the compiled jets of ctrl(t, z)'s hot path (sim/trajectory_c.py) ---------------------------------
+def _compiled(traj):
+    from slungload_codegen.sim import trajectory_c
+
+    fast = trajectory_c.compile_jets(traj._flat, traj.t, (6, 3))
+    if fast is None:
+        pytest.skip("no fast-call extension or compiler here: the math path serves")
+    return fast
+
+
+def test_compiled_jets_give_the_math_paths_bits_for_the_paper_family():
+    rng = np.random.default_rng(2)
+    for traj in (trajectories.paper(), trajectories.paper(radius=1.3, period=7.5, height=0.8, amplitude=0.21)):
+        call, kernel, _ = _compiled(traj)
+        for t in rng.uniform(-5, 40, 500):
+            assert np.array_equal(call(kernel, (float(t),)), np.array(traj._f_scalar(float(t))).reshape(6, 3))
+
+
+def test_compiled_jets_agree_with_the_math_path_to_rounding_for_any_expression():
+    """Other functions (atan, log, powers) may round once differently in C (1 ulp was seen)."""
+    t = sp.Symbol("t", real=True)
+    traj = trajectories.from_sympy([sp.atan(t) + sp.exp(-t / 3) * sp.cos(2 * t), sp.log(2 + t) - t**3 / 7,
+                                    1 / (1 + t**2) + sp.sqrt(1 + t**2)], t)
+    call, kernel, _ = _compiled(traj)
+    for tt in np.random.default_rng(3).uniform(0, 20, 500):
+        a, b = call(kernel, (float(tt),)), np.array(traj._f_scalar(float(tt))).reshape(6, 3)
+        np.testing.assert_allclose(a, b, rtol=4e-16, atol=1e-300)
+
+
+def test_a_hot_trajectory_switches_to_compiled_jets_and_declines_what_is_not_finite():
+    """After HOT_CALLS single-time calls the jets come from C; where C gives NaN or inf (a pole, a
+    square root of a negative number) it declines and the Python paths raise as before."""
+    from slungload_codegen.sim import trajectory_c
+
+    t = sp.Symbol("t", real=True)
+    traj = trajectories.from_sympy([1 / (t - 1), sp.sqrt(t - 2), 1], t)
+    for k in range(trajectory_c.HOT_CALLS):
+        traj.jets(3.0 + k * 1e-3)
+    if traj._c is None:
+        pytest.skip("no fast-call extension or compiler here: the math path serves")
+    np.testing.assert_allclose(traj.jets(3.5), traj.jets(np.array([3.5]))[0], rtol=4e-16)
+    with pytest.raises(ParameterError, match="not real"):
+        traj.jets(1.5)  # sqrt(t - 2) < 0: NaN in C, complex in the math path
+    at_pole = traj.jets(1.0)  # inf at the pole, as in an array of times (the caller reports it)
+    assert np.array_equal(at_pole, traj.jets(np.array([1.0]))[0], equal_nan=True) and not np.isfinite(at_pole).all()
+    with pytest.raises(NonFiniteError):
+        slc.simulate(slc.PaperController(slc.Params(), trajectory=traj), slc.paper_initial_state(), t_final=1.0)

@@ -18,7 +18,7 @@
 
 #define FASTCALL_MAX 8 /* inputs + outputs of a kernel */
 
-enum { PLAIN = 0, PARAMS = 1, GAINS = 2 };
+enum { PLAIN = 0, PARAMS = 1, GAINS = 2, SCALAR = 3 }; /* SCALAR: a Python float (or a 1-entry array) */
 
 typedef struct {
     void *fn;
@@ -158,7 +158,7 @@ static PyObject *fastcall_call(PyObject *self, PyObject *const *args, Py_ssize_t
 {
     kernel_t *k;
     PyObject *tuple, *outs[FASTCALL_MAX];
-    double *p[FASTCALL_MAX];
+    double *p[FASTCALL_MAX], scalars[FASTCALL_MAX];
     int i, status;
     (void)self;
     if (nargs != 2 || !PyTuple_CheckExact(args[1])) Py_RETURN_NONE;
@@ -168,7 +168,13 @@ static PyObject *fastcall_call(PyObject *self, PyObject *const *args, Py_ssize_t
     if (PyTuple_GET_SIZE(tuple) != k->n_in) Py_RETURN_NONE;
     for (i = 0; i < k->n_in; ++i) {
         PyObject *a = PyTuple_GET_ITEM(tuple, i);
-        p[i] = k->kind[i] == PLAIN ? exact(a, k->size[i]) : valid_parameters(k, k->kind[i], a, k->size[i]);
+        if (k->kind[i] == SCALAR && PyFloat_CheckExact(a)) {
+            scalars[i] = PyFloat_AS_DOUBLE(a);
+            p[i] = &scalars[i];
+            continue;
+        }
+        p[i] = k->kind[i] == PLAIN || k->kind[i] == SCALAR ? exact(a, k->size[i])
+                                                         : valid_parameters(k, k->kind[i], a, k->size[i]);
         if (!p[i]) Py_RETURN_NONE;
     }
     for (i = 0; i < k->n_out; ++i) {

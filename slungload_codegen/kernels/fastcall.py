@@ -61,7 +61,8 @@ def register(lib, meta: dict):
 
 def function(lib, name: str, sizes: tuple, kinds: tuple, shapes: tuple = ()):
     """``(call, kernel)`` for the C function ``name`` of ``lib`` taking arrays of ``sizes`` (each
-    of ``kinds``: 0 any values, 1 valid P, 2 valid gains) and writing arrays of ``shapes``; without
+    of ``kinds``: 0 any values, 1 valid P, 2 valid gains, 3 a Python float or a one-entry array)
+    and writing arrays of ``shapes``; without
     shapes, a check whose call gives True or False.  None where the extension is not available."""
     from .. import params
 

@@ -19,6 +19,7 @@ import sympy as sp
 
 from ..arrays import as_real_array
 from ..errors import NonFiniteError, ParameterError, ShapeError
+from . import trajectory_c
 
 __all__ = ["Trajectory", "paper", "from_sympy", "from_waypoints", "hover"]
 
@@ -82,6 +83,9 @@ class SympyTrajectory(Trajectory):
         if undefined:
             raise ParameterError(f"the trajectory {list(expr)} or one of its first {MAX_ORDER} derivatives is "
                                  f"undefined or infinite for every t: {undefined[0]}")
+        self._flat = flat
+        self._hot = 0  # single-time calls so far; at trajectory_c.HOT_CALLS the jets are compiled to C
+        self._c = None  # (call, kernel, lib) of the compiled jets, once compiled
         self._f = sp.lambdify(t, flat, modules="numpy", cse=True)
         # one time (the hot path of ctrl(t, z)): the math module's scalar functions, ~10x cheaper than
         # NumPy's on a float; where they refuse (a complex or overflowing value) the NumPy path decides
@@ -93,7 +97,10 @@ class SympyTrajectory(Trajectory):
                 fast = self._scalar_jets(float(t))
                 if fast is not None:
                     return fast
-                out = np.asarray(self._f(float(t))).reshape(MAX_ORDER + 1, 3)
+                try:  # on a float a square root of a negative number is complex: "not real" below
+                    out = np.asarray(self._f(float(t))).reshape(MAX_ORDER + 1, 3)
+                except ZeroDivisionError:  # a pole: inf, as in an array of times (the caller reports it)
+                    out = np.asarray(self._f(t)).reshape(MAX_ORDER + 1, 3)
             else:
                 try:
                     values = self._f(t)
@@ -113,6 +120,14 @@ class SympyTrajectory(Trajectory):
         return np.asarray(out, dtype=float)
 
     def _scalar_jets(self, t: float):
+        if self._c is not None:  # compiled (trajectory_c.py); None: not finite, the paths below decide
+            out = self._c[0](self._c[1], (t,))
+            if out is not None:
+                return out
+        elif self._hot is not None:
+            self._hot += 1
+            if self._hot >= trajectory_c.HOT_CALLS:
+                self._c, self._hot = trajectory_c.compile_jets(self._flat, self.t, (MAX_ORDER + 1, 3)), None
         try:
             vals = self._f_scalar(t)
             finite = math.isfinite(sum(vals))  # inf, nan (or inf - inf) anywhere make the sum not finite
