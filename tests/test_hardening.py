@@ -94,8 +94,9 @@ def test_two_processes_build_the_c_backend_at_once(tmp_path):
     outs = progress.communicate(procs)  # bounded by progress: a loaded machine compiles slowly
     assert all(p.returncode == 0 for p in procs), [o[1] for o in outs]
     assert len({o[0] for o in outs}) == 1
-    libs = [p for p in (tmp_path / "cache").iterdir() if p.suffix == ".so"]
-    assert len(libs) == 1 and not [p for p in (tmp_path / "cache").iterdir() if p.name.startswith(".build-")]
+    libs = [p for p in (tmp_path / "cache").iterdir() if p.name.startswith("libslungload-") and p.suffix == ".so"]
+    leftovers = [p for p in (tmp_path / "cache").iterdir() if p.name.startswith((".build-", ".objects-"))]
+    assert len(libs) == 1 and not leftovers  # the kernels' one library (beside it the fast-call extension's)
 
 
 @pytest.mark.parametrize("backend", ["c", "numpy"])
