@@ -245,3 +245,27 @@ def test_the_extension_keeps_no_reference_and_fresh_outputs():
     assert outs[1][0] != 123.0 and np.array_equal(outs[1], outs[2])
     theta = K.theta_flow(z, P)  # 0-d outputs, as the ctypes path gives them
     assert [np.shape(v) for v in theta] == [(), (), (), (6,)]
+
+
+def test_without_the_extension_ctypes_serves_the_same_answers():
+    """SLUNGLOAD_FASTCALL=0 (as on a machine without Python's headers): no extension, the same bits."""
+    import subprocess
+    import sys
+
+    code = ("import numpy as np, slungload_codegen as slc\n"
+            "k = slc.load_kernels('c')\n"
+            "assert k.vector_field._fast_call is None and k._state_ok is None\n"
+            "c = slc.PaperController(slc.Params())\n"
+            "z = slc.paper_initial_state()\n"
+            "for i in range(300): u = c(0.3, z)\n"
+            "assert c.trajectory._c is None\n"
+            "print(repr(u.tolist()))\n")
+    import os
+
+    env = dict(os.environ, SLUNGLOAD_FASTCALL="0")
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    z = slc.paper_initial_state()
+    for _ in range(300):
+        u = CTRL(0.3, z)
+    assert eval(out.stdout) == u.tolist()
