@@ -879,6 +879,13 @@ long slungload_state_transform_batch_checked(long n, const double *z, long z_str
  */
 int slungload_state_transform_inverse(const double *x, const double *P, double *z);
 long slungload_state_transform_inverse_batch(long n, const double *x, long x_stride, const double *P, long P_stride, double *z);
+/* ..._checked: the same, after checking that every input is finite and x in X~ (slungload_check_transformed),
+ * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
+ * wrapper's one-call fast path; it words the error from its own checks). */
+int slungload_state_transform_inverse_checked(const double *x, const double *P, double *z);
+/* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
+ * (the outputs from there on are not written). */
+long slungload_state_transform_inverse_batch_checked(long n, const double *x, long x_stride, const double *P, long P_stride, double *z);
 
 /* thrust_propelled_terms: Desired thrust vector U, its exact derivatives U^(1), U^(2), b and b^(1).
  * SPEC sec. 7 (thrust-propelled subsystem)
@@ -1110,6 +1117,13 @@ long slungload_backstepping_terms_batch_checked(long n, const double *x, long x_
  */
 int slungload_nu_cl(const double *x, const double *jets, const double *P, const double *gains, double *nu);
 long slungload_nu_cl_batch(long n, const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu);
+/* ..._checked: the same, after checking that every input is finite and x in X~ (slungload_check_transformed),
+ * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
+ * wrapper's one-call fast path; it words the error from its own checks). */
+int slungload_nu_cl_checked(const double *x, const double *jets, const double *P, const double *gains, double *nu);
+/* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
+ * (the outputs from there on are not written). */
+long slungload_nu_cl_batch_checked(long n, const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu);
 
 /* closed_loop_input_closed_form: u_cl(t, z) = ubar(z, nu_cl(t, g(z))) in one closed form, without the rank check: g, the law and the closed-form ubar CSE'd together, the law's sin(2 psi) as 2 d_x d_y / (d_x^2 + d_y^2).
  * SPEC sec. 7 (paper eq. 9), sec. 5, sec. 6. closed_loop_input is this with the rank check (status 1 where a rank_margin <= RANK_TOL^2).
@@ -1741,6 +1755,13 @@ long slungload_input_transform_closed_form_rate_batch_checked(long n, const doub
  */
 int slungload_nu_cl_rate(const double *x, const double *xdot, const double *jets, const double *jets_dot, const double *P, const double *gains, double *nu, double *nu_dot);
 long slungload_nu_cl_rate_batch(long n, const double *x, long x_stride, const double *xdot, long xdot_stride, const double *jets, long jets_stride, const double *jets_dot, long jets_dot_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu, double *nu_dot);
+/* ..._checked: the same, after checking that every input is finite and x in X~ (slungload_check_transformed),
+ * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
+ * wrapper's one-call fast path; it words the error from its own checks). */
+int slungload_nu_cl_rate_checked(const double *x, const double *xdot, const double *jets, const double *jets_dot, const double *P, const double *gains, double *nu, double *nu_dot);
+/* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
+ * (the outputs from there on are not written). */
+long slungload_nu_cl_rate_batch_checked(long n, const double *x, long x_stride, const double *xdot, long xdot_stride, const double *jets, long jets_stride, const double *jets_dot, long jets_dot_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu, double *nu_dot);
 
 /* closed_loop_input_rate: u_cl(t, z) and its exact time derivative along zdot (any flow): the forward-mode rate of the closed-form ubar along (zdot, nu_cl's rate).
  * SPEC sec. 8
@@ -2307,6 +2328,12 @@ typedef struct {
  * SLUNGLOAD_OUTSIDE_DOMAIN or SLUNGLOAD_NOT_FINITE.  slungload_input_transform and
  * slungload_closed_loop_input start with this check and return its status (outputs NaN). */
 int slungload_check_domain(const double *z, const double *P);
+
+/* slungload_check_transformed: is the transformed state x in X~ (SPEC sec. 6): |n| = 1 (to
+ * SLUNGLOAD_MANIFOLD_TOL, less a relative 1e-9, so that it never accepts what the Python check
+ * refuses) and 0 < theta < theta_max (pi, or pi/4 where the cable-angle law lives)?
+ * Returns SLUNGLOAD_OK or SLUNGLOAD_OUTSIDE_DOMAIN; x must be finite. */
+int slungload_check_transformed(const double *x, double theta_max);
 
 /* slungload_check_state: is z on the constraint manifold (relative tolerance
  * SLUNGLOAD_MANIFOLD_TOL) and in the controller domain Z~?

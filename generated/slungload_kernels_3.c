@@ -2034,6 +2034,57 @@ long slungload_state_transform_inverse_batch(long n, const double *x, long x_str
     return first_failure;
 }
 
+/* the checks of slungload_state_transform_inverse_checked before and after the kernel (one point) */
+static int slungload_state_transform_inverse_inputs_ok(const double *x, const double *P)
+{
+    if (!slungload_all_finite(x, 16)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (slungload_check_transformed(x, SLUNGLOAD_PI) != SLUNGLOAD_OK)
+        return SLUNGLOAD_OUTSIDE_DOMAIN;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_state_transform_inverse_outputs_finite(const double *z)
+{
+    return slungload_all_finite(z, 18);
+}
+
+int slungload_state_transform_inverse_checked(const double *x, const double *P, double *z)
+{
+    int status = slungload_state_transform_inverse_inputs_ok(x, P);
+    if (status != SLUNGLOAD_OK) return status;
+    status = slungload_state_transform_inverse(x, P, z);
+    if (status != SLUNGLOAD_OK) return status;
+    return slungload_state_transform_inverse_outputs_finite(z) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+}
+
+long slungload_state_transform_inverse_batch_checked(long n, const double *x, long x_stride, const double *P, long P_stride, double *z)
+{
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (slungload_state_transform_inverse_inputs_ok(x + j * x_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            if (slungload_state_transform_inverse_lanes(x + i * x_stride, x_stride, P + i * P_stride, P_stride, z + i * 18) != SLUNGLOAD_OK)
+                break;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_state_transform_inverse_outputs_finite(z + j * 18))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
+        if (slungload_state_transform_inverse_checked(x + i * x_stride, P + i * P_stride, z + i * 18) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
+
 int slungload_input_transform_closed_form_rate(const double *z, const double *zdot, const double *nu, const double *nudot, const double *P, double *u, double *rank_margin, double *u_dot)
 {
     /* Total ops: 1996 */

@@ -1803,6 +1803,59 @@ long slungload_nu_cl_batch(long n, const double *x, long x_stride, const double 
     return first_failure;
 }
 
+/* the checks of slungload_nu_cl_checked before and after the kernel (one point) */
+static int slungload_nu_cl_inputs_ok(const double *x, const double *jets, const double *P, const double *gains)
+{
+    if (!slungload_all_finite(x, 16)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(jets, 15)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
+    if (slungload_check_transformed(x, SLUNGLOAD_PI / 4.0) != SLUNGLOAD_OK)
+        return SLUNGLOAD_OUTSIDE_DOMAIN;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_nu_cl_outputs_finite(const double *nu)
+{
+    return slungload_all_finite(nu, 6);
+}
+
+int slungload_nu_cl_checked(const double *x, const double *jets, const double *P, const double *gains, double *nu)
+{
+    int status = slungload_nu_cl_inputs_ok(x, jets, P, gains);
+    if (status != SLUNGLOAD_OK) return status;
+    status = slungload_nu_cl(x, jets, P, gains, nu);
+    if (status != SLUNGLOAD_OK) return status;
+    return slungload_nu_cl_outputs_finite(nu) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+}
+
+long slungload_nu_cl_batch_checked(long n, const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu)
+{
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (slungload_nu_cl_inputs_ok(x + j * x_stride, jets + j * jets_stride, P + j * P_stride, gains + j * gains_stride) != SLUNGLOAD_OK)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            if (slungload_nu_cl_lanes(x + i * x_stride, x_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, nu + i * 6) != SLUNGLOAD_OK)
+                break;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_nu_cl_outputs_finite(nu + j * 6))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
+        if (slungload_nu_cl_checked(x + i * x_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, nu + i * 6) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
+
 int slungload_nu_cl_rate(const double *x, const double *xdot, const double *jets, const double *jets_dot, const double *P, const double *gains, double *nu, double *nu_dot)
 {
     /* Total ops: 2165 */
@@ -2324,6 +2377,43 @@ long slungload_nu_cl_rate_batch(long n, const double *x, long x_stride, const do
             first_failure = i + 1;
     }
     return first_failure;
+}
+
+/* the checks of slungload_nu_cl_rate_checked before and after the kernel (one point) */
+static int slungload_nu_cl_rate_inputs_ok(const double *x, const double *xdot, const double *jets, const double *jets_dot, const double *P, const double *gains)
+{
+    if (!slungload_all_finite(x, 16)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(xdot, 16)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(jets, 15)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(jets_dot, 15)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
+    if (slungload_check_transformed(x, SLUNGLOAD_PI) != SLUNGLOAD_OK)
+        return SLUNGLOAD_OUTSIDE_DOMAIN;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_nu_cl_rate_outputs_finite(const double *nu, const double *nu_dot)
+{
+    return slungload_all_finite(nu, 6) && slungload_all_finite(nu_dot, 6);
+}
+
+int slungload_nu_cl_rate_checked(const double *x, const double *xdot, const double *jets, const double *jets_dot, const double *P, const double *gains, double *nu, double *nu_dot)
+{
+    int status = slungload_nu_cl_rate_inputs_ok(x, xdot, jets, jets_dot, P, gains);
+    if (status != SLUNGLOAD_OK) return status;
+    status = slungload_nu_cl_rate(x, xdot, jets, jets_dot, P, gains, nu, nu_dot);
+    if (status != SLUNGLOAD_OK) return status;
+    return slungload_nu_cl_rate_outputs_finite(nu, nu_dot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+}
+
+long slungload_nu_cl_rate_batch_checked(long n, const double *x, long x_stride, const double *xdot, long xdot_stride, const double *jets, long jets_stride, const double *jets_dot, long jets_dot_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu, double *nu_dot)
+{
+    long i = 0;
+    for (; i < n; ++i)
+        if (slungload_nu_cl_rate_checked(x + i * x_stride, xdot + i * xdot_stride, jets + i * jets_stride, jets_dot + i * jets_dot_stride, P + i * P_stride, gains + i * gains_stride, nu + i * 6, nu_dot + i * 6) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
 }
 
 int slungload_forced_vector_field(const double *z, const double *u, const double *f, const double *P, double *zdot)

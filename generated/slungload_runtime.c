@@ -102,6 +102,18 @@ int slungload_check_domain(const double *z, const double *P)
     return SLUNGLOAD_OK;
 }
 
+int slungload_check_transformed(const double *x, double theta_max)
+{
+    /* stricter than the tolerance by a relative 1e-9: the C check never accepts what
+     * slungload_codegen/kernels/validate.py:transformed_state_violation refuses */
+    const double n = sqrt(x[SLUNGLOAD_X_N] * x[SLUNGLOAD_X_N] + x[SLUNGLOAD_X_N + 1] * x[SLUNGLOAD_X_N + 1] +
+                          x[SLUNGLOAD_X_N + 2] * x[SLUNGLOAD_X_N + 2]);
+    const double theta = x[SLUNGLOAD_X_THETA];
+    if (!(fabs(n - 1.0) <= SLUNGLOAD_MANIFOLD_TOL * (1.0 - 1e-9))) return SLUNGLOAD_OUTSIDE_DOMAIN;
+    if (!(theta > 0.0 && theta < theta_max)) return SLUNGLOAD_OUTSIDE_DOMAIN;
+    return SLUNGLOAD_OK;
+}
+
 int slungload_check_state(const double *z, const double *P)
 {
     int i, j;

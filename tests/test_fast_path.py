@@ -269,3 +269,31 @@ def test_without_the_extension_ctypes_serves_the_same_answers():
     for _ in range(300):
         u = CTRL(0.3, z)
     assert eval(out.stdout) == u.tolist()
+
+
+def test_the_transformed_domain_in_c_never_accepts_what_python_refuses():
+    """X~ in C (slungload_check_transformed, the checked calls of nu_cl, state_transform_inverse, …)
+    is stricter than the Python check by a relative 1e-9 of the tolerance: at the tolerance's edge C
+    declines and the Python path decides (here: accepts, with the batch path's bits); past it both
+    refuse, with the Python path's words; theta outside (0, pi/4) alike."""
+    from slungload_codegen.kernels.validate import MANIFOLD_TOL
+    from slungload_codegen.layout import X
+
+    z = slc.paper_initial_state()
+    x0 = K.state_transform(z, P)
+    jets, G = CTRL.jets(0.5), CTRL.G
+    for scale, accepted in ((0.5, True), (1 - 1e-11, True), (1 + 1e-6, False)):
+        x = x0.copy()
+        x[X.n] *= 1 + scale * MANIFOLD_TOL
+        c_ok = K.nu_cl._checked([x, jets, P, G])[1] == 0
+        assert c_ok == (scale == 0.5)  # C takes only the clear case
+        if accepted:
+            assert np.array_equal(K.nu_cl(x, jets, P, G), K.nu_cl(x[None], jets, P, G)[0])
+        else:
+            with pytest.raises(DomainError, match=r"nu_cl: x is outside X~: \|n\| = "):
+                K.nu_cl(x, jets, P, G)
+    x = x0.copy()
+    x[X.theta] = np.pi / 4 + 1e-9
+    with pytest.raises(DomainError, match=r"theta = .* is outside \(0, pi/4\)"):
+        K.nu_cl(x, jets, P, G)
+    assert K.state_transform_inverse._checked([x, P])[1] == 0  # X~ of h is theta in (0, pi)

@@ -48,6 +48,12 @@ typedef struct {
  * slungload_closed_loop_input start with this check and return its status (outputs NaN). */
 int slungload_check_domain(const double *z, const double *P);
 
+/* slungload_check_transformed: is the transformed state x in X~ (SPEC sec. 6): |n| = 1 (to
+ * SLUNGLOAD_MANIFOLD_TOL, less a relative 1e-9, so that it never accepts what the Python check
+ * refuses) and 0 < theta < theta_max (pi, or pi/4 where the cable-angle law lives)?
+ * Returns SLUNGLOAD_OK or SLUNGLOAD_OUTSIDE_DOMAIN; x must be finite. */
+int slungload_check_transformed(const double *x, double theta_max);
+
 /* slungload_check_state: is z on the constraint manifold (relative tolerance
  * SLUNGLOAD_MANIFOLD_TOL) and in the controller domain Z~?
  * Returns SLUNGLOAD_OK, SLUNGLOAD_OFF_MANIFOLD, SLUNGLOAD_OUTSIDE_DOMAIN or SLUNGLOAD_NOT_FINITE. */
