@@ -59,18 +59,20 @@ def n_steps(t_final: float, dt: float, limit: bool = True) -> int:
     return int(math.floor(n * (1 + 1e-9)))
 
 
-def half_step_jets(spec, n: int, dt: float) -> np.ndarray:
-    """The controller's trajectory jets at t = j·dt/2, j = 0 … 2 n_steps (what the steppers read).
+def half_step_jets(spec, n: int, dt: float, first: int = 0) -> np.ndarray:
+    """The controller's trajectory jets at t = j·dt/2, j = 2 first … 2 (first + n) (what the steppers
+    read: the whole run, or from sample ``first`` on, a chunk of a longer run).
 
     Raises :class:`NonFiniteError` naming the first time where the trajectory is not finite: the
-    jets are known before the run, so a reference that turns NaN is refused up front."""
-    t = np.arange(2 * n + 1) * (0.5 * dt)
+    jets are known before the steps, so a reference that turns NaN is refused up front."""
+    t = np.arange(2 * first, 2 * (first + n) + 1) * (0.5 * dt)
     jets = np.ascontiguousarray(spec.jets(t), dtype=np.float64)
     bad = ~np.isfinite(jets).all(axis=-1)
     if bad.any():
         j = int(np.argmax(bad))
         raise NonFiniteError(f"the trajectory is not finite at t = {t[j]:g} s (its jets hold "
-                             f"{jets[j][~np.isfinite(jets[j])][0]}): nothing was simulated")
+                             f"{jets[j][~np.isfinite(jets[j])][0]}): "
+                             + ("nothing was simulated" if first == 0 else "the run stopped before it"))
     return jets
 
 

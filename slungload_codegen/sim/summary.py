@@ -4,7 +4,8 @@ The fully actuated C stepper runs the run in chunks of :data:`CHUNK` steps, each
 sample of the one before, with the trajectory's jets of that chunk only; what is kept of the
 samples is folded into a :class:`RunSummary` as they come.  The chunks' samples are the full run's
 bit for bit: a chunk's first sample is the state the last chunk ended at, checked and controlled
-again by the same code, and its jets are computed at the same times ``j·dt/2`` (tested).  So memory
+again by the same code, and its jets are computed at the same times ``j·dt/2``
+(:func:`~.setup.half_step_jets` from the chunk's first sample; tested).  So memory
 is bounded by one chunk, whatever the number of steps (tested: 2·10⁵ and 8·10⁵ steps peak alike).
 """
 
@@ -15,9 +16,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import NonFiniteError, ParameterError
+from ..errors import ParameterError
 from ..kernels import clib
 from ..layout import SIM_OUTCOMES, U, Z
+from .setup import half_step_jets
 from .status import Status
 
 __all__ = ["RunSummary", "CHUNK", "simulate_summary"]
@@ -56,19 +58,6 @@ class RunSummary:
         return self.status.ok
 
 
-def _chunk_jets(spec, first: int, steps: int, dt: float) -> np.ndarray:
-    """The jets rows j = 2·first … 2·(first + steps), at t = j·dt/2 exactly as setup.half_step_jets
-    computes them for the whole run."""
-    t = np.arange(2 * first, 2 * (first + steps) + 1, dtype=float) * (0.5 * dt)
-    jets = np.ascontiguousarray(spec.jets(t), dtype=np.float64)
-    bad = ~np.isfinite(jets).all(axis=-1)
-    if bad.any():
-        j = int(np.argmax(bad))
-        raise NonFiniteError(f"the trajectory is not finite at t = {t[j]:g} s (its jets hold "
-                             f"{jets[j][~np.isfinite(jets[j])][0]}): the run stopped before it")
-    return jets
-
-
 def simulate_summary(ctrl, spec, kernels, z0, P, n: int, dt: float, method: str, substeps: int,
                      c_status) -> RunSummary:
     """The run of ``simulate`` on the fully actuated C stepper, chunk by chunk (see the module docstring)."""
@@ -81,7 +70,7 @@ def simulate_summary(ctrl, spec, kernels, z0, P, n: int, dt: float, method: str,
     first, wall, n_valid = 0, 0.0, 0
     while True:
         steps = min(CHUNK, n - first)
-        jets = _chunk_jets(spec, first, steps, dt)
+        jets = half_step_jets(spec, steps, dt, first)
         start = time.perf_counter()
         out = clib.run(kernels.lib, "fully_actuated", z, jets, P, spec.G, steps, dt, method, None, substeps)
         wall += time.perf_counter() - start
