@@ -41,17 +41,21 @@ typedef int (*f6)(double *, double *, double *, double *, double *, double *);
 typedef int (*f7)(double *, double *, double *, double *, double *, double *, double *);
 typedef int (*f8)(double *, double *, double *, double *, double *, double *, double *, double *);
 
-static void kernel_free(PyObject *capsule)
+static void kernel_release(kernel_t *k)
 {
-    kernel_t *k = (kernel_t *)PyCapsule_GetPointer(capsule, "slungload.kernel");
     int j;
-    if (!k) return;
     for (j = 0; j < 3; ++j) {
         Py_XDECREF(k->valid[j]);
         Py_XDECREF(k->types[j]);
     }
     Py_XDECREF(k->array_name);
     PyMem_Free(k);
+}
+
+static void kernel_free(PyObject *capsule)
+{
+    kernel_t *k = (kernel_t *)PyCapsule_GetPointer(capsule, "slungload.kernel");
+    if (k) kernel_release(k);
 }
 
 /* register(fn, sizes, kinds, shapes, valid_P, valid_gains, Params, Gains) -> capsule */
@@ -104,7 +108,7 @@ static PyObject *fastcall_register(PyObject *self, PyObject *args)
     Py_INCREF(tG);
     k->array_name = PyUnicode_InternFromString("_array");
     capsule = PyCapsule_New(k, "slungload.kernel", kernel_free);
-    if (!capsule) kernel_free(NULL);
+    if (!capsule) kernel_release(k); /* no capsule owns it */
     return capsule;
 }
 
