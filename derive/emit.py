@@ -127,9 +127,7 @@ def render() -> dict[str, str]:
         kernels = c_kernels if lang == "c/" else np_kernels  # CasADi prints as NumPy does, on SX scalars
         extra = dict(context, runtime=python_runtime[lang]) if lang in python_runtime else context
         text = env.get_template(template).render(kernels=kernels, template=template, file_name=name, **extra)
-        if template.startswith("c/"):
-            text = text.replace("§", "sec. ").encode("ascii", "replace").decode("ascii")
-        files[name] = text
+        files[name] = _c_text(text) if template.startswith("c/") else text
     c_sources = _c_sources(env, c_kernels, context)
     files.update(c_sources)
     files["manifest.json"] = json.dumps(manifest(specs, cses, list(c_sources)), indent=1, sort_keys=False) + "\n"
@@ -171,8 +169,13 @@ def _c_sources(env, c_kernels, context) -> dict[str, str]:
         listed = ", ".join(k.spec.name for k in kernels)
         text = env.get_template(template).render(kernels=kernels, template=template, file_name=name, what=what,
                                                  sources=names, listed=listed, **extra)
-        out[name] = text.replace("§", "sec. ").encode("ascii", "replace").decode("ascii")
+        out[name] = _c_text(text)
     return out
+
+
+def _c_text(text: str) -> str:
+    """Generated C is ASCII: SPEC's section sign spelled out, anything else replaced."""
+    return text.replace("§", "sec. ").encode("ascii", "replace").decode("ascii")
 
 
 def manifest(specs, cses, c_sources: list) -> dict:

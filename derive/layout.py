@@ -143,15 +143,14 @@ def _default_rows() -> list[tuple[str, str, str]]:
     from .defaults import defaults
 
     rows = []
-    for macro, cls, arg, what in (("PARAMS", "Params", PARAMS, "P"), ("GAINS", "Gains", GAINS, "GAINS")):
+    for macro, cls, arg, array in (("PARAMS", "Params", PARAMS, "P"), ("GAINS", "Gains", GAINS, "gains")):
         names = [name for name, _, size in arg.blocks]
         if any(size != 1 for _, _, size in arg.blocks):
             raise ValueError(f"{arg.name}: the default initializer needs one block per entry")
         values = ", ".join(repr(v) for v in defaults(cls, names))
         rows.append((f"SLUNGLOAD_DEFAULT_{macro}", "{" + values + "}",
                      f"slungload_codegen.params.{cls}() (the paper's values): "
-                     f"double {what.lower() if what == 'GAINS' else what}[SLUNGLOAD_{what.upper()}_SIZE] = "
-                     f"SLUNGLOAD_DEFAULT_{macro};"))
+                     f"double {array}[SLUNGLOAD_{array.upper()}_SIZE] = SLUNGLOAD_DEFAULT_{macro};"))
     return rows
 
 
