@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from harness import CFLAGS, ROOT
+from slungload_codegen.kernels.build import sources as c_sources
 
 SOURCE = r"""
 #define _POSIX_C_SOURCE 199309L
@@ -132,7 +133,7 @@ def run(z0, P, gains, jets, n_steps: int = 1000, dt: float = 0.01, rounds: int =
                 np.ascontiguousarray(a, dtype=np.float64).tofile(fh)
         exe = tmp / "loop"
         cmd = ["cc", *CFLAGS, f"-I{ROOT / 'generated'}", f"-I{tmp}", "-o", str(exe), str(tmp / "loop.c"),
-               *map(str, sorted((ROOT / "generated").glob("slungload_*.c"))), str(tmp / "nat_loop.c"), "-lm"]
+               *map(str, c_sources(ROOT / "generated")), str(tmp / "nat_loop.c"), "-lm"]
         build = subprocess.run(cmd, capture_output=True, text=True)
         if build.returncode != 0:
             raise RuntimeError(f"compiling the closed-loop benchmark failed:\n{build.stderr[-3000:]}")

@@ -15,6 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
+from slungload_codegen.kernels.build import sources as c_sources
+
 ROOT = Path(__file__).resolve().parent.parent
 CFLAGS = ["-O2", "-std=c99", "-fno-math-errno"]
 
@@ -156,7 +158,7 @@ def run(inputs: dict, peer_functions: dict | None = None, nstates: int = 1000, r
                 np.array([arr.shape[1]], dtype=np.int64).tofile(fh)
                 arr.tofile(fh)
         exe = tmp / "harness"
-        sources = [str(tmp / "harness.c"), *map(str, sorted((ROOT / "generated").glob("slungload_*.c"))), *peer_src]
+        sources = [str(tmp / "harness.c"), *map(str, c_sources(ROOT / "generated")), *peer_src]
         c_objects = []
         for src in sources:  # C objects in tmp, linked by c++ when there is a C++ peer
             c_objects.append(str(tmp / (Path(src).name + ".o")))
