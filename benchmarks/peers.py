@@ -89,7 +89,7 @@ def casadi_functions() -> dict:
     return out
 
 
-def compiled_map(f, n: int, tmp) -> "casadi.Function":
+def compiled_map(f, n: int, tmp):
     """``f.map(n)`` as CasADi users compile it: its generated C built into a shared library with the
     flags of ours (slungload_codegen/kernels/build.py) and loaded back with ``casadi.external``."""
     import subprocess

@@ -35,8 +35,8 @@ from .sim.motors import Motors
 from .sim.mujoco import MujocoPlant
 from .sim.plant import Plant, gust
 from .sim.results import AttitudeSimulationResult, BatchResult, BatchSummary, SimulationResult, Status, StatusCode
-from .sim.summary import RunSummary
 from .sim.simulate import simulate
+from .sim.summary import RunSummary
 from .sim.turbulence import Drag, Dryden
 from .studies import sweeps
 from .studies.sweeps import SweepResult, sweep

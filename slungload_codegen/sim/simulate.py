@@ -37,8 +37,8 @@ from .setup import (
     sampling,
 )
 from .slack import from_events
-from .summary import simulate_summary
 from .status import StatusCode, stop_status
+from .summary import simulate_summary
 
 __all__ = ["simulate", "c_status"]
 
