@@ -15,7 +15,7 @@ from ..params import param_array
 from .control import describe
 from .results import BatchResult, BatchSummary
 from .setup import BATCH_MEMORY_LIMIT, check_step, check_workers, half_step_jets, n_steps
-from .simulate import c_status
+from .status import c_status
 
 __all__ = ["simulate_batch"]
 

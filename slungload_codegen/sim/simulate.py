@@ -17,7 +17,7 @@ import numpy as np
 from ..errors import ParameterError
 from ..kernels import clib
 from ..kernels.validate import project
-from ..layout import SIM_OUTCOMES, Z
+from ..layout import Z
 from . import loop
 from .control import describe
 from .hybrid import HybridModelPlant, c_hybrid_status
@@ -37,14 +37,12 @@ from .setup import (
     sampling,
 )
 from .slack import from_events
-from .status import StatusCode, stop_status
+from .status import C_STATUS, c_status
 from .summary import simulate_summary
 
-__all__ = ["simulate", "c_status"]
+__all__ = ["simulate"]
 
 ENGINES = ("auto", "c", "python")
-# SLUNGLOAD_SIM_* outcome numbers of the C steppers -> StatusCode (BAD_ARGUMENT is raised by clib)
-_C_STATUS = {SIM_OUTCOMES[code.name]: code for code in StatusCode}
 
 
 def _engine(spec, kernels, engine: str) -> str:
@@ -175,7 +173,7 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float | None = None, method: s
                               spec.off_manifold == "refuse")
         wall = time.perf_counter() - start
         nv = out["n_valid"]
-        status = c_hybrid_status(_C_STATUS[out["code"]], out["stop"], out["taut"], P, Pt, dt, substeps)
+        status = c_hybrid_status(C_STATUS[out["code"]], out["stop"], out["taut"], P, Pt, dt, substeps)
         intervals, retightenings = from_events(out["events"], out["open_shortening"])
         z = out["z"][:nv]
         with np.errstate(all="ignore"):
@@ -214,7 +212,7 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float | None = None, method: s
 
 def _summary(ctrl, z0, t_final, dt, method, engine, plant, P, control_rate, substeps):
     """simulate(..., keep="summary"): the fully actuated C stepper in chunks (:mod:`.summary`)."""
-    if plant is not None and not (plant.engine != "mujoco" and plant.is_nominal()):
+    if plant is not None and (plant.engine == "mujoco" or not plant.is_nominal()):
         raise ParameterError("keep='summary' runs the model itself (plant=None): a perturbed, hybrid or MuJoCo "
                              "plant keeps its samples (keep='samples')")
     dt, substeps = sampling(dt, control_rate, substeps)
@@ -226,8 +224,7 @@ def _summary(ctrl, z0, t_final, dt, method, engine, plant, P, control_rate, subs
                              "engine 'auto' or 'c'); this run is not one: keep='samples'")
     P = model_params(spec, P)
     z0 = initial_state(z0, spec, P)
-    return simulate_summary(ctrl, spec, kernels, z0, P, n_steps(t_final, dt, limit=False), dt, method, substeps,
-                            c_status)
+    return simulate_summary(ctrl, spec, kernels, z0, P, n_steps(t_final, dt, limit=False), dt, method, substeps)
 
 
 def _check_hybrid(spec, substeps, engine) -> None:
@@ -293,15 +290,3 @@ def _simulate_mujoco(ctrl, z0, t_final, dt, method, engine, plant, P, control_ra
     start = time.perf_counter()
     samples = loop.run(mj, spec.law(ctrl, jets), n, period, continuous=False)
     return mj.result(samples, time.perf_counter() - start, control_rate)
-
-
-def c_status(code: int, stop, T, P, dt: float, width: int, substeps: int = 0, offset: int = 0):
-    """The Status of a C run from its outcome number, its stop record and its tensions (n, 2);
-    ``offset``: the sample the run started from (a chunk of a longer run)."""
-    code = _C_STATUS[code]
-    step, between = int(stop.step), int(stop.substep)
-    T_row = np.array(stop.tensions) if between else T[step] if code is StatusCode.SLACK_CABLE else None
-    return stop_status(code, offset + step, int(stop.stage), int(stop.reason), np.array(stop.state[:width]), T_row,
-                       P, dt, None, between, substeps)
-
-

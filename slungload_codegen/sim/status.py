@@ -9,9 +9,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..kernels.validate import state_violation
-from ..layout import STATUS, Z
+from ..layout import SIM_OUTCOMES, STATUS, Z
 
-__all__ = ["StatusCode", "Status", "outcome", "stop_status", "completed"]
+__all__ = ["StatusCode", "Status", "outcome", "stop_status", "completed", "c_status", "C_STATUS"]
 
 _OK, _SINGULAR = STATUS["OK"], STATUS["SINGULAR"]
 _NOT_FINITE, _ATTITUDE_UNDEFINED = STATUS["NOT_FINITE"], STATUS["ATTITUDE_UNDEFINED"]
@@ -103,3 +103,17 @@ def stop_status(code: StatusCode, step: int, stage: int, reason: int, state, T_r
         with np.errstate(all="ignore"):
             found = state_violation(state[: Z.size], P, manifold=stage == 0)
     return Status(code, t, where + (found or detail or "u_cl is undefined: B_R is rank-deficient or not finite"))
+
+
+# SLUNGLOAD_SIM_* outcome numbers of the C steppers -> StatusCode (BAD_ARGUMENT is raised by clib)
+C_STATUS = {SIM_OUTCOMES[code.name]: code for code in StatusCode}
+
+
+def c_status(code: int, stop, T, P, dt: float, width: int, substeps: int = 0, offset: int = 0):
+    """The Status of a C run from its outcome number, its stop record and its tensions (n, 2);
+    ``offset``: the sample the run started from (a chunk of a longer run)."""
+    code = C_STATUS[code]
+    step, between = int(stop.step), int(stop.substep)
+    T_row = np.array(stop.tensions) if between else T[step] if code is StatusCode.SLACK_CABLE else None
+    return stop_status(code, offset + step, int(stop.stage), int(stop.reason), np.array(stop.state[:width]), T_row,
+                       P, dt, None, between, substeps)

@@ -20,7 +20,7 @@ from ..errors import ParameterError
 from ..kernels import clib
 from ..layout import SIM_OUTCOMES, U, Z
 from .setup import half_step_jets
-from .status import Status
+from .status import Status, c_status
 
 __all__ = ["RunSummary", "CHUNK", "simulate_summary"]
 
@@ -58,8 +58,7 @@ class RunSummary:
         return self.status.ok
 
 
-def simulate_summary(ctrl, spec, kernels, z0, P, n: int, dt: float, method: str, substeps: int,
-                     c_status) -> RunSummary:
+def simulate_summary(ctrl, spec, kernels, z0, P, n: int, dt: float, method: str, substeps: int) -> RunSummary:
     """The run of ``simulate`` on the fully actuated C stepper, chunk by chunk (see the module docstring)."""
     if spec.c_stepper != "fully_actuated" or kernels.lib is None:
         raise ParameterError("keep='summary' runs the fully actuated C stepper (PaperController on the C "
