@@ -19,6 +19,7 @@ from ..arrays import all_finite, as_real_array, batch_shape, first_index
 from ..artifacts import generated_dir, manifest_at, numpy_module_at
 from ..errors import AttitudeLawError, DomainError, SingularTransformError, SlungloadError
 from ..layout import STATUS, Z
+from ..layout import P as P_
 from ..params import Gains, Params, gain_array, known_valid, param_array
 from . import build, clib, fastcall, nplib
 from .outputs import check_into, out_arrays
@@ -270,7 +271,7 @@ class Kernels:
         self.lib = lib  # the ctypes library of the C backend (None for NumPy)
         self.module = module  # the generated NumPy module (None for C)
         self.names = tuple(impls)
-        self._state_ok = fastcall.function(lib, "slungload_check_state", (Z.size, 8), (0, 0)) if lib else None
+        self._state_ok = fastcall.function(lib, "slungload_check_state", (Z.size, P_.size), (0, 0)) if lib else None
         for name, kernel in impls.items():
             setattr(self, name, kernel)
 
