@@ -8,7 +8,7 @@ VENV   ?= .venv
 PY      = $(VENV)/bin/python
 STAMP   = $(VENV)/.installed-stamp
 
-.PHONY: setup demo test test-all browser derive bench clean example-c example-controller study mutation docs
+.PHONY: setup demo test test-all browser derive bench clean example-c example-controller study mutation docs seeds
 
 setup: $(STAMP)
 
@@ -51,6 +51,10 @@ derive: $(STAMP)
 # Mutation testing of derive/, runtime/ and the package (not part of `make test`: a suite run per mutant)
 mutation: $(STAMP)
 	mkdir -p results && $(PY) tools/mutation.py --json results/mutation.json
+
+# The default suite's property tests under 20 random seeds (does it flake?): tools/seeds.py
+seeds: $(STAMP)
+	$(PY) tools/seeds.py --seeds 1-20
 
 # the peers of make bench beyond the test pins (SymForce; CasADi is pinned for the tests already)
 BENCH_STAMP = $(VENV)/.bench-stamp

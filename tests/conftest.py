@@ -19,8 +19,10 @@ sys.path.insert(0, os.path.dirname(__file__))
 
 import slungload_codegen as slc  # noqa: E402
 
+# tools/seeds.py (make seeds) raises the examples per test through this variable, to look for flakes
+EXAMPLES = int(os.environ.get("SLUNGLOAD_HYPOTHESIS_EXAMPLES", "40"))
 settings.register_profile(
-    "default", deadline=None, max_examples=40, suppress_health_check=[HealthCheck.too_slow]
+    "default", deadline=None, max_examples=EXAMPLES, suppress_health_check=[HealthCheck.too_slow]
 )
 settings.register_profile("ci", deadline=None, max_examples=40, derandomize=True,
                           suppress_health_check=[HealthCheck.too_slow])

@@ -285,26 +285,34 @@ def simulate_euler(z0, P=PAPER_P, t_final=10.0, dt=0.01, G=PAPER_GAINS):
 # ---------------------------------------------------------------------------
 def closed_loop_rate(t, z, zdot, P, G=PAPER_GAINS, h=1e-3):
     """d/dt u_cl(t, z(t)) along ż = zdot, by finite differences (the companion files' way, refined)."""
-    def D(h):
-        return (closed_loop_input(t + h, z + h * zdot, P, G) - closed_loop_input(t - h, z - h * zdot, P, G)) / (2 * h)
-    return (4 * D(h / 2) - D(h)) / 3
+    return closed_loop_rate_estimate(t, z, zdot, P, G, h).value
 
 
-def attitude_law(t, zbar, P, G=PAPER_GAINS):
-    """(U1, U2, ω_r1, ω_r2), u_cl, r* of SPEC §8."""
+def closed_loop_rate_estimate(t, z, zdot, P, G=PAPER_GAINS, h=1e-3):
+    """u̇_cl as above with the difference's own error bound (numdiff.derivative: R(h/2), |R(h) − R(h/2)|)."""
+    from numdiff import derivative
+
+    return derivative(lambda s: closed_loop_input(t + s, z + s * zdot, P, G), h)
+
+
+def attitude_law(t, zbar, P, G=PAPER_GAINS, h=1e-3):
+    """(U1, U2, ω_r1, ω_r2), u_cl, r* of SPEC §8, and a bound on the first's error (max norm).
+
+    Only ω_ri reads u̇_cl, through S(r_i*) u̇_cl,i/|u_cl,i|: its error is at most u̇_cl's bound over |u_cl,i|."""
     z, r = zbar[:18], (zbar[18:21], zbar[21:24])
     u = closed_loop_input(t, z, P, G)
     (n1, n2), _, _ = cable_jets(z, np.zeros(6), P)
     U = [n @ u[3 * i : 3 * i + 3] / (n @ r[i]) for i, n in enumerate((n1, n2))]
     forces = np.concatenate([U[0] * r[0], U[1] * r[1]])
-    udot = closed_loop_rate(t, z, vector_field(z, forces, P), P, G)
-    w, rs = [], []
+    udot = closed_loop_rate_estimate(t, z, vector_field(z, forces, P), P, G, h)
+    w, rs, error = [], [], 0.0
     for i in range(2):
-        ui, udi = u[3 * i : 3 * i + 3], udot[3 * i : 3 * i + 3]
+        ui, udi = u[3 * i : 3 * i + 3], udot.value[3 * i : 3 * i + 3]
         r_star = ui / np.linalg.norm(ui)
         w.append(np.cross(r_star, udi) / np.linalg.norm(ui) + G["k_r"] * np.cross(r[i], r_star))
         rs.append(r_star)
-    return np.concatenate([U, w[0], w[1]]), u, np.concatenate(rs)
+        error = max(error, udot.error / np.linalg.norm(ui))
+    return np.concatenate([U, w[0], w[1]]), u, np.concatenate(rs), error
 
 
 def simulate_attitude_euler(zbar0, P=PAPER_P, t_final=10.0, dt=0.01, G=PAPER_GAINS):

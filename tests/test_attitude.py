@@ -4,8 +4,9 @@ import numpy as np
 import pytest
 import reference as ref
 from conftest import PAPER_P, rel_err, states
-from hypothesis import given
+from hypothesis import example, given
 from hypothesis import strategies as st
+from numdiff import ULPS, EPS, assert_agrees, derivative
 
 import slungload_codegen as slc
 
@@ -34,11 +35,6 @@ def tangent(z, zdot):
     return zdot * (0.2 / norm) if norm > 0.2 else zdot
 
 
-def richardson(f, h):
-    D = lambda h: (f(h) - f(-h)) / (2 * h)  # noqa: E731
-    return (4 * D(h / 2) - D(h)) / 3
-
-
 @given(states(paper_params=True), st.lists(st.floats(-2, 2), min_size=18, max_size=18).map(np.array),
        st.floats(0, 10))
 def test_rate_kernels_agree_with_finite_differences_of_their_primals(kernels, zP, zdot, t):
@@ -48,17 +44,15 @@ def test_rate_kernels_agree_with_finite_differences_of_their_primals(kernels, zP
     h = 1e-4
     x, xd = kernels.state_transform_rate(z, zdot, Pa)
     assert rel_err(x, kernels.state_transform(z, Pa)) < 1e-14
-    fd = richardson(lambda s: kernels.state_transform(z + s * zdot, Pa), h)
-    assert rel_err(xd, fd) < 1e-6
+    assert_agrees(xd, derivative(lambda s: kernels.state_transform(z + s * zdot, Pa), h), what="x'")
     A, B, Ad, Bd = kernels.R_affine_rate(z, zdot, Pa)
-    fdA = richardson(lambda s: kernels.R_affine(z + s * zdot, Pa)[0], h)
-    fdB = richardson(lambda s: kernels.R_affine(z + s * zdot, Pa)[1], h)
-    assert rel_err(Ad, fdA) < 1e-6 and rel_err(Bd, fdB) < 1e-6
+    assert_agrees(Ad, derivative(lambda s: kernels.R_affine(z + s * zdot, Pa)[0], h), what="A_R'")
+    assert_agrees(Bd, derivative(lambda s: kernels.R_affine(z + s * zdot, Pa)[1], h), what="B_R'")
     jets = TRAJ.jets(t).reshape(15)
     jets_dot = TRAJ.jets(t, order=5)[1:].reshape(15)
     nu, nud = kernels.nu_cl_rate(x, xd, jets, jets_dot, Pa, G)
-    fd = richardson(lambda s: kernels.nu_cl(x + s * xd, TRAJ.jets(t + s).reshape(15), Pa, G), h)
-    assert rel_err(nud, fd) < 1e-6
+    assert_agrees(nud, derivative(lambda s: kernels.nu_cl(x + s * xd, TRAJ.jets(t + s).reshape(15), Pa, G), h),
+                  what="nu_cl'")
 
 
 @given(states(paper_params=True), st.lists(st.floats(-2, 2), min_size=18, max_size=18).map(np.array),
@@ -69,8 +63,8 @@ def test_u_cl_rate_agrees_with_a_central_difference_along_the_flow(kernels, zP, 
     zdot = tangent(z, zdot)
     u, ud = kernels.closed_loop_input_rate(z, zdot, jets5(t), Pa, G)
     assert rel_err(u, kernels.closed_loop_input(z, TRAJ.jets(t).reshape(15), Pa, G)) < 1e-12
-    fd = richardson(lambda s: kernels.closed_loop_input(z + s * zdot, TRAJ.jets(t + s).reshape(15), Pa, G), 1e-4)
-    assert rel_err(ud, fd) < 1e-6
+    fd = derivative(lambda s: kernels.closed_loop_input(z + s * zdot, TRAJ.jets(t + s).reshape(15), Pa, G), 1e-4)
+    assert_agrees(ud, fd, what="u_cl'")
 
 
 def random_zbar(z, Pa, rng, spread=0.4):
@@ -82,9 +76,17 @@ def random_zbar(z, Pa, rng, spread=0.4):
     return np.concatenate([z] + r)
 
 
+# issue 38: drawn by the default profile, the reference's u̇_cl (Richardson, h = 1e-3) erred by 1.6e-6 here, where
+# the commanded rates reach ~950: a fixed 1e-6 failed; the reference's own error bound holds
+_ISSUE_38_Z = np.array([0, 0, 0, 0.03747266, 0, 0.49859382, -0.03497448, 0, 0.69912573,
+                        0, 0, 0, 0.79793755, 0, -0.05997034, 0.41973825, 0, 0.02099783])
+
+
 @given(states(paper_params=True), st.integers(0, 2**32 - 1), st.floats(0, 10))
+@example((ref.project(_ISSUE_38_Z, PAPER_P), PAPER_P), 84, 0.0)
 def test_throttle_keeps_the_tensions_and_errs_only_across_the_cables(kernels, zP, seed, t):
-    """Test 2: T(z, (U_i r_i)) = T(z, u_cl) exactly; U_i r_i − u_cl,i ⊥ n_i."""
+    """Test 2: T(z, (U_i r_i)) = T(z, u_cl) exactly; U_i r_i − u_cl,i ⊥ n_i; the law = the reference's,
+    within the reference's own finite-difference error (tests/numdiff.py)."""
     z, Pa = zP
     zbar = random_zbar(z, Pa, np.random.default_rng(seed))
     try:
@@ -96,7 +98,10 @@ def test_throttle_keeps_the_tensions_and_errs_only_across_the_cables(kernels, zP
     for i in (0, 1):
         n = (z[3 + 3 * i : 6 + 3 * i] - z[0:3]) / Pa[3 + i]
         assert abs(n @ (forces[3 * i : 3 * i + 3] - u[3 * i : 3 * i + 3])) < 1e-10 * (1 + np.abs(u).max())
-    assert rel_err(v, ref.attitude_law(t, zbar, Pa)[0]) < 1e-6
+    expected, _, _, error = ref.attitude_law(t, zbar, Pa)
+    gap = np.abs(v - expected).max()
+    bound = error + ULPS * EPS * max(1.0, np.abs(expected).max())
+    assert gap <= bound, f"|law - reference| = {gap:.3g} > the reference's error bound {bound:.3g}"
 
 
 def test_attitude_vector_field(kernels):

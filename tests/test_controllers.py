@@ -6,6 +6,7 @@ import reference as ref
 from conftest import PAPER_P, rel_err, states, transformed_states
 from hypothesis import given
 from hypothesis import strategies as st
+from numdiff import assert_agrees, derivative
 
 import slungload_codegen as slc
 
@@ -34,15 +35,13 @@ def subsystem_rate(kernels, x, t):
 def test_U1_U2_b1_agree_with_finite_differences_along_the_flow(kernels, x, t):
     x = x.copy()
     x[0:3] = TRAJ.position(t) + 0.5 * (x[0:3] / 3)  # within a metre or so of p*
-    h = 1e-5
     rate = subsystem_rate(kernels, x, t)
     terms = lambda s: kernels.thrust_propelled_terms(x + s * rate, jets_flat(t + s), PAPER_P, GA)  # noqa: E731
     U, U1, U2, b, b1 = terms(0.0)
-    plus, minus = terms(h), terms(-h)
-    fd = [(p - m) / (2 * h) for p, m in zip(plus, minus)]
-    assert np.abs(fd[0] - U1).max() < 1e-6 * (1 + np.abs(U1).max())
-    assert np.abs(fd[1] - U2).max() < 1e-6 * (1 + np.abs(U2).max())
-    assert np.abs(fd[3] - b1).max() < 1e-6 * (1 + np.abs(b1).max())
+    fd = derivative(terms, 1e-4 / (1 + np.abs(rate).max()))
+    assert_agrees(U1, fd[0], what="U'")
+    assert_agrees(U2, fd[1], what="U''")
+    assert_agrees(b1, fd[3], what="b'")
 
 
 @given(transformed_states(), st.floats(0, 10))
@@ -50,8 +49,8 @@ def test_omega_c_rate_agrees_with_finite_differences_along_the_closed_loop_flow(
     """ω̇_c, the term of τ a dropped or mis-signed piece hides in, is d/dt ω_c along the flow of ν_cl.
 
     ω_c depends on (p, v, n, t), ω̇_c also on ω; the flow is the subsystem's under the law itself
-    (ω̇ = τ of ν_cl), advanced with the trajectory's time.  Richardson-extrapolated central
-    differences err by ≤ 1.3e-11 here (3000 examples); a term of ω̇_c off by 1e-9 of the largest fails.
+    (ω̇ = τ of ν_cl), advanced with the trajectory's time, against Richardson-extrapolated central
+    differences within their own error bound (tests/numdiff.py; ~1e-11 of the largest term here).
     """
     x = x.copy()
     x[0:3] = TRAJ.position(t) + 0.5 * (x[0:3] / 3)
@@ -61,14 +60,9 @@ def test_omega_c_rate_agrees_with_finite_differences_along_the_closed_loop_flow(
     U = kernels.thrust_propelled_terms(x, jets_flat(t), PAPER_P, GA)[0]
     assert np.abs(n_c - U / np.linalg.norm(U)).max() < 1e-14
 
-    def central(h):
-        plus = kernels.backstepping_terms(x + h * rate, jets_flat(t + h), PAPER_P, GA)[1]
-        minus = kernels.backstepping_terms(x - h * rate, jets_flat(t - h), PAPER_P, GA)[1]
-        return (plus - minus) / (2 * h)
-
-    h = 1e-3 / (1 + np.abs(rate).max())
-    fd = (4 * central(h / 2) - central(h)) / 3
-    assert np.abs(fd - w_c1).max() < 1e-9 * (1 + np.abs(w_c1).max()), np.abs(fd - w_c1).max()
+    fd = derivative(lambda s: kernels.backstepping_terms(x + s * rate, jets_flat(t + s), PAPER_P, GA)[1],
+                    1e-3 / (1 + np.abs(rate).max()))
+    assert_agrees(w_c1, fd, what="w_c'")
 
 
 @given(transformed_states(), st.floats(0, 10))

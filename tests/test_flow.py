@@ -2,15 +2,17 @@
 
 Along ż = Z(z, u) the kinematic state follows z_k(t) = z_k + t z_d + ½ t² ż_d + O(t³)
 and z_d(t) = z_d + t ż_d + O(t²); first and second derivatives at t = 0 depend only on
-that jet, so central differences along it converge to the exact values at O(h²), O(h⁴) after one Richardson step.
+that jet, so central differences along it converge to the exact values at O(h²), O(h⁴) after one Richardson step;
+each is compared within the difference's own error bound (tests/numdiff.py).
 """
 
 import numpy as np
 import reference as ref
 from conftest import INPUTS, rel_err, states
 from hypothesis import given
+from numdiff import assert_agrees, derivative, second_derivative
 
-H = 1e-4
+H1, H2 = 1e-4, 1e-3  # first and second differences (the second's rounding grows as 1/h²)
 
 
 def curve(z, zdot, s):
@@ -20,25 +22,13 @@ def curve(z, zdot, s):
     return out
 
 
-def _d1(f, z, zdot, h):
-    return (f(curve(z, zdot, h)) - f(curve(z, zdot, -h))) / (2 * h)
-
-
-def _d2(f, z, zdot, h):
-    return (f(curve(z, zdot, h)) - 2 * f(z) + f(curve(z, zdot, -h))) / h**2
-
-
 def d1(f, z, zdot):
-    """Central difference with one Richardson step: O(h⁴), robust near the domain's edges."""
-    return (4 * _d1(f, z, zdot, H / 2) - _d1(f, z, zdot, H)) / 3
+    """First derivative along the flow's 2-jet, with its own error bound (tests/numdiff.py)."""
+    return derivative(lambda s: f(curve(z, zdot, s)), H1)
 
 
 def d2(f, z, zdot):
-    return (4 * _d2(f, z, zdot, H / 2) - _d2(f, z, zdot, H)) / 3
-
-
-def fd_tol(scale):
-    return 2e-5 * (1 + scale)
+    return second_derivative(lambda s: f(curve(z, zdot, s)), H2)
 
 
 @given(states(), INPUTS)
@@ -47,9 +37,9 @@ def test_N_flow(kernels, zP, u):
     zdot = kernels.vector_field(z, u, P)
     N, N1, A_N, B_N = kernels.N_flow(z, P)
     fN = lambda s: kernels.N_flow(s, P)[0]  # noqa: E731
-    assert np.abs(d1(fN, z, zdot) - N1).max() < fd_tol(np.abs(N1).max())
+    assert_agrees(N1, d1(fN, z, zdot), what="N1")
     N2 = A_N + B_N @ u
-    assert np.abs(d2(fN, z, zdot) - N2).max() < fd_tol(np.abs(N2).max())
+    assert_agrees(N2, d2(fN, z, zdot), what="N2")
 
 
 @given(states(), INPUTS)
@@ -61,13 +51,13 @@ def test_n_N_omega_N_tau_N(kernels, zP, u):
     fn = lambda s: kernels.n_N_flow(s, P)[0]  # noqa: E731
     fw = lambda s: kernels.n_N_flow(s, P)[1]  # noqa: E731
     ndot = np.cross(omega, n)
-    assert np.abs(d1(fn, z, zdot) - ndot).max() < fd_tol(np.abs(ndot).max())
+    assert_agrees(ndot, d1(fn, z, zdot), what="ndot")
     tau = kernels.tau_N(z, u, P)
     assert rel_err(tau, A_n + B_n @ u) < 1e-12
-    assert np.abs(d1(fw, z, zdot) - tau).max() < fd_tol(np.abs(tau).max())
+    assert_agrees(tau, d1(fw, z, zdot), what="tau")
     # n_N⁽²⁾ = τ × n + ω × (ω × n), by the second difference
     n2 = np.cross(tau, n) + np.cross(omega, ndot)
-    assert np.abs(d2(fn, z, zdot) - n2).max() < fd_tol(np.abs(n2).max())
+    assert_agrees(n2, d2(fn, z, zdot), what="n2")
 
 
 @given(states(), INPUTS)
@@ -76,9 +66,9 @@ def test_theta_flow(kernels, zP, u):
     zdot = kernels.vector_field(z, u, P)
     th, th1, A, B = kernels.theta_flow(z, P)
     f = lambda s: kernels.theta_flow(s, P)[0]  # noqa: E731
-    assert abs(d1(f, z, zdot) - th1) < fd_tol(abs(th1))
+    assert_agrees(th1, d1(f, z, zdot), what="th1")
     th2 = A + B @ u
-    assert abs(d2(f, z, zdot) - th2) < fd_tol(abs(th2))
+    assert_agrees(th2, d2(f, z, zdot), what="th2")
     r = ref.theta_jets(z, u, P)
     assert rel_err([th, th1, th2], r) < 1e-9
 
@@ -89,9 +79,9 @@ def test_psi_flow(kernels, zP, u):
     zdot = kernels.vector_field(z, u, P)
     ps, ps1, A, B = kernels.psi_flow(z, P)
     f = lambda s: kernels.psi_flow(s, P)[0]  # noqa: E731
-    assert abs(d1(f, z, zdot) - ps1) < fd_tol(abs(ps1))
+    assert_agrees(ps1, d1(f, z, zdot), what="ps1")
     ps2 = A + B @ u
-    assert abs(d2(f, z, zdot) - ps2) < fd_tol(abs(ps2))
+    assert_agrees(ps2, d2(f, z, zdot), what="ps2")
     r = ref.psi_jets(z, u, P)
     assert rel_err([ps, ps1, ps2], r) < 1e-9
 

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from conftest import states
 from hypothesis import given
+from numdiff import assert_agrees, derivative
 
 import slungload_codegen as slc
 from slungload_codegen.sim.linearize import constraint_jacobian, input_jacobian, tangent_basis
@@ -15,10 +16,7 @@ G = slc.Gains()
 
 
 def _richardson(f, x, d, h):
-    def central(s):
-        return (f(x + s * d) - f(x - s * d)) / (2 * s)
-
-    return (4 * central(h / 2) - central(h)) / 3
+    return derivative(lambda s: f(x + s * d), h).value
 
 
 @given(states())
@@ -27,10 +25,10 @@ def test_vector_field_jacobians_agree_with_finite_differences(kernels, zP):
     u = np.array([0.3, -0.2, 20.0, -0.1, 0.4, 30.0])
     A, B = kernels.vector_field_jacobian(z, u, Pa)
     h = 1e-4
-    fd_A = np.column_stack([_richardson(lambda zz: kernels.vector_field(zz, u, Pa), z, e, h) for e in np.eye(18)])
-    fd_B = np.column_stack([_richardson(lambda uu: kernels.vector_field(z, uu, Pa), u, e, h) for e in np.eye(6)])
-    scale = 1 + np.abs(fd_A).max()
-    assert np.abs(A - fd_A).max() < 1e-7 * scale and np.abs(B - fd_B).max() < 1e-7 * (1 + np.abs(fd_B).max())
+    for j, e in enumerate(np.eye(18)):
+        assert_agrees(A[:, j], derivative(lambda s: kernels.vector_field(z + s * e, u, Pa), h), what=f"dZ/dz_{j}")
+    for j, e in enumerate(np.eye(6)):
+        assert_agrees(B[:, j], derivative(lambda s: kernels.vector_field(z, u + s * e, Pa), h), what=f"dZ/du_{j}")
 
 
 def test_the_tangent_basis_is_an_orthonormal_chart_of_the_manifold():

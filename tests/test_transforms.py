@@ -6,6 +6,7 @@ import reference as ref
 from conftest import INPUTS, PAPER_P, params, rel_err, states, transformed_states
 from hypothesis import given
 from hypothesis import strategies as st
+from numdiff import assert_agrees, derivative
 
 E3 = np.array([0.0, 0.0, 1.0])
 
@@ -66,25 +67,20 @@ def test_R_affine_matches_reference(kernels, zP, nu):
 def test_decoupling_identities(kernels, zP, nu):
     """Dg(z) Z(z, ū(z, ν)) = (v, T n_N − g e3, ω_N × n_N, Π(n_N) τ, θ⁽¹⁾, τ_θ, ψ⁽¹⁾, τ_ψ) (26a–c, test 5).
 
-    Dg·Z by central differences along the flow's tangent z + s Z, with one Richardson step:
-    D = (4 D(h/2) - D(h)) / 3 errs by O(h⁴) + O(ε/h); with h = 1e-3/|Z| that is ~1e-10, and the
-    identities hold to 1e-8 (a term off by 1e-7 of the largest fails).
+    Dg·Z by central differences along the flow's tangent z + s Z, with one Richardson step, within
+    the difference's own error bound (tests/numdiff.py: O(h⁴) truncation estimated from two step
+    sizes, plus rounding; with h = 1e-3/|Z| that is ~1e-10 of the largest term).
     """
     z, P = zP
     u = kernels.input_transform(z, nu, P)
     zdot = kernels.vector_field(z, u, P)
-
-    def central(h):
-        return (kernels.state_transform(z + h * zdot, P) - kernels.state_transform(z - h * zdot, P)) / (2 * h)
-
-    h = 1e-3 / (1 + np.abs(zdot).max())
-    dg = (4 * central(h / 2) - central(h)) / 3
+    dg = derivative(lambda s: kernels.state_transform(z + s * zdot, P), 1e-3 / (1 + np.abs(zdot).max()))
     x = kernels.state_transform(z, P)
     n, w = x[6:9], x[9:12]
     tau = nu[1:4]
     rhs = np.concatenate([x[3:6], nu[0] * n - P[7] * E3, np.cross(w, n), tau - n * (n @ tau),
                           [x[13], nu[4], x[15], nu[5]]])
-    assert np.abs(dg - rhs).max() < 1e-8 * (1 + np.abs(rhs).max()), np.abs(dg - rhs).max() / (1 + np.abs(rhs).max())
+    assert_agrees(rhs, dg, what="Dg Z(z, ubar)")
 
 
 @given(states())
