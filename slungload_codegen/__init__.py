@@ -20,6 +20,7 @@ from .errors import (
     ShapeError,
     SingularTransformError,
     SlungloadError,
+    UnsafeFolderError,
 )
 from .kernels import validate
 from .kernels.loader import Kernels, load_kernels
@@ -98,4 +99,5 @@ __all__ = [
     "SingularTransformError",
     "AttitudeLawError",
     "CompilerError",
+    "UnsafeFolderError",
 ]

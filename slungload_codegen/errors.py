@@ -16,6 +16,7 @@ __all__ = [
     "SingularTransformError",
     "AttitudeLawError",
     "CompilerError",
+    "UnsafeFolderError",
 ]
 
 
@@ -56,3 +57,8 @@ class AttitudeLawError(DomainError):
 
 class CompilerError(SlungloadError, RuntimeError):
     """The C backend could not be built, e.g. no C compiler is installed."""
+
+
+class UnsafeFolderError(CompilerError):
+    """A folder meant for compiled code is not private (another user's, writable by others, a link):
+    nothing is compiled into it or loaded from it."""

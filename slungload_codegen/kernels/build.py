@@ -1,13 +1,16 @@
-"""Build the generated C into a shared library, cached by content hash.
+"""Build the generated C into a shared library, cached by content hash, in a private folder.
 
 The generated C is several translation units (``slungload_runtime.c`` and the kernels' parts);
 they are compiled to objects side by side, one compiler per CPU, and linked into one library.
 
 The cache key covers the C sources, the compiler command and its version, so
-a stale library is never loaded after ``make derive``.  The library is
-compiled into a temporary file and moved into place, which makes concurrent
-builds (two processes, or two threads) safe: the last rename wins and every
-loader sees a complete file.
+a stale library is never loaded after ``make derive``.  Every build happens inside the cache
+folder, which must be private (:mod:`.private`: ours, mode 0700, no link; a planted or shared one is
+refused with :class:`~slungload_codegen.errors.UnsafeFolderError`): the sources are copied into a
+fresh scratch folder there (files created exclusively), the key is the hash of exactly the bytes
+compiled, the library is linked into a temporary file and renamed into place, which makes
+concurrent builds (two processes, or two threads) safe: the last rename wins and every loader sees
+a complete file that never left the folder.
 """
 
 from __future__ import annotations
@@ -21,7 +24,8 @@ import tempfile
 from functools import cache
 from pathlib import Path
 
-from ..errors import CompilerError
+from ..errors import CompilerError, UnsafeFolderError
+from .private import check_file, private_folder, scratch, write_new
 
 CFLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-fno-math-errno")
 HEADER = "slungload_kernels.h"
@@ -73,27 +77,30 @@ def _usable_library(path: Path) -> bool:
     from .clib import loads
 
     try:
-        return path.is_file() and path.stat().st_size >= 1024 and loads(str(path))
+        return check_file(path) and path.stat().st_size >= 1024 and loads(str(path))
     except OSError:
         return False
 
 
-def _writable_dir(preferred: Path) -> Path:
-    """``preferred`` if it is (or can be made) a writable directory, else a per-user temporary one."""
+def _private_dir(preferred: Path) -> Path:
+    """``preferred`` if it is (or can be made) a private writable folder, else the per-user temporary one
+    (``$TMPDIR/slungload_codegen-UID``, private too).  A folder that exists but is not private is
+    refused (UnsafeFolderError), never silently passed over."""
     try:
-        preferred.mkdir(parents=True, exist_ok=True)
-        if preferred.is_dir() and os.access(preferred, os.W_OK | os.X_OK):
-            return preferred
+        folder = private_folder(preferred)
+        if os.access(folder, os.W_OK | os.X_OK):
+            return folder
+    except UnsafeFolderError:
+        raise
     except OSError:
         pass
     fallback = Path(tempfile.gettempdir()) / f"slungload_codegen-{os.getuid() if hasattr(os, 'getuid') else 'user'}"
     try:
-        fallback.mkdir(mode=0o700, exist_ok=True)
+        return private_folder(fallback, "the fallback cache folder")
     except OSError as exc:
         raise CompilerError(f"no writable cache directory for the C backend: {preferred} is not usable and "
                             f"{fallback} could not be created ({exc}); set $SLUNGLOAD_CACHE_DIR to a writable "
                             "folder. " + _NUMPY_HINT) from None
-    return fallback
 
 
 def build(src_dir: Path) -> Path:
@@ -101,80 +108,68 @@ def build(src_dir: Path) -> Path:
 
     A cached library that is truncated or does not load is rebuilt; a cache directory that is
     not a writable folder (``$SLUNGLOAD_CACHE_DIR`` pointing at a file, a read-only folder) falls
-    back to a per-user temporary folder; a compiler that exits 0 without writing a usable library
-    raises :class:`CompilerError`.
+    back to a per-user temporary folder; one that is not private raises
+    :class:`~slungload_codegen.errors.UnsafeFolderError`; a compiler that exits 0 without writing a
+    usable library raises :class:`CompilerError`.
     """
-    h = hashlib.sha256()
     files = sources(src_dir)
     if not files:
         raise CompilerError(f"no generated C (slungload_*.c) in {src_dir}; run `make derive`. " + _NUMPY_HINT)
-    for path in files + [Path(src_dir) / HEADER]:
-        h.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
-    return compile_cached("libslungload", h.digest(), ["-lm"], "the generated C", _NUMPY_HINT,
-                          parts=[str(p) for p in files])
+    texts = {path.name: path.read_bytes() for path in files + [Path(src_dir) / HEADER]}
+    return compile_cached("libslungload", texts, [], ["-lm"], "the generated C", _NUMPY_HINT)
 
 
-def _compile_objects(cc: str, parts: list[str], folder: str, hint: str, what: str) -> list[str]:
-    """Each of ``parts`` compiled to an object in ``folder``, one compiler per CPU at a time."""
+def _run(cmd: list[str], what: str, hint: str):
+    try:
+        out = subprocess.run(cmd, capture_output=True, text=True)
+    except OSError as exc:
+        raise CompilerError(f"could not run the C compiler {cmd[0]}: {exc}. " + hint) from None
+    if out.returncode != 0:
+        raise CompilerError(f"compiling {what} failed ({' '.join(cmd)}):\n{out.stderr}\n" + hint)
+
+
+def _compile_objects(cc: str, parts: list[Path], flags: list[str], hint: str, what: str) -> list[str]:
+    """Each of ``parts`` compiled to an object beside it, one compiler per CPU at a time."""
     from concurrent.futures import ThreadPoolExecutor
 
-    flags = [f for f in CFLAGS if f != "-shared"]
-    objects = [os.path.join(folder, f"{i}-{Path(p).stem}.o") for i, p in enumerate(parts)]
-
-    def one(job):
-        src, obj = job
-        cmd = [cc, *flags, "-c", src, "-o", obj]
-        try:
-            return cmd, subprocess.run(cmd, capture_output=True, text=True)
-        except OSError as exc:
-            raise CompilerError(f"could not run the C compiler {cc}: {exc}. " + hint) from None
-
-    jobs = sorted(zip(parts, objects), key=lambda job: -os.path.getsize(job[0]))  # the longest first
+    base = [f for f in CFLAGS if f != "-shared"]
+    jobs = sorted(((p, p.with_suffix(".o")) for p in parts), key=lambda job: -job[0].stat().st_size)  # longest first
     with ThreadPoolExecutor(max_workers=max(1, min(len(parts), os.cpu_count() or 1))) as pool:
-        for cmd, out in pool.map(one, jobs):
-            if out.returncode != 0:
-                raise CompilerError(f"compiling {what} failed ({' '.join(cmd)}):\n{out.stderr}\n" + hint)
-    return objects
+        list(pool.map(lambda job: _run([cc, *base, *flags, "-c", str(job[0]), "-o", str(job[1])], what, hint), jobs))
+    return [str(obj) for _, obj in jobs]
 
 
-def compile_cached(prefix: str, key: bytes, args: list[str], what: str, hint: str = "",
-                   parts: list[str] = ()) -> Path:
-    """The shared library ``{prefix}-{hash}.so`` of ``cc CFLAGS -o LIB args``, compiled unless cached.
+def compile_cached(prefix: str, texts: dict[str, bytes], flags: list[str], libs: list[str], what: str,
+                   hint: str = "", key: bytes = b"") -> Path:
+    """The shared library ``{prefix}-{hash}.so`` of the C files ``texts`` (name -> bytes; the ``.c``
+    ones are compiled with ``flags``, side by side, and linked with ``libs``), compiled unless cached.
 
-    ``key`` identifies the sources (the hash adds the compiler command, its version and the
-    platform); the library is compiled into a temporary file and moved into place (see the module
-    docstring); ``what`` and ``hint`` name the sources and the way out in the errors.  ``parts``:
-    translation units compiled to objects side by side (one compiler per CPU) and linked with ``args``."""
+    The hash covers exactly those bytes, ``flags``, ``libs``, ``key`` (what else the build depends on,
+    such as a library's version), the compiler command, its version and the platform.  The files are
+    written into a fresh scratch folder of the private cache folder and compiled there (module
+    docstring); ``what`` and ``hint`` name the sources and the way out in the errors."""
     cc, version = find_compiler()
-    h = hashlib.sha256(key)
-    h.update(" ".join((cc,) + CFLAGS).encode() + b"\0" + version.encode() + sys.platform.encode())
+    h = hashlib.sha256(key + b"\0")
+    for name in sorted(texts):
+        h.update(name.encode() + b"\0" + texts[name] + b"\0")
+    h.update("\0".join((cc,) + CFLAGS + tuple(flags) + ("--",) + tuple(libs)).encode() + b"\0" + version.encode()
+             + sys.platform.encode())
     name = f"{prefix}-{h.hexdigest()[:24]}.so"
-    preferred = cache_dir()
-    if _usable_library(preferred / name):
-        return preferred / name
-    folder = _writable_dir(preferred)
+    folder = _private_dir(cache_dir())
     lib = folder / name
-    if folder != preferred and _usable_library(lib):
+    if _usable_library(lib):
         return lib
-    fd, tmp = tempfile.mkstemp(prefix=".build-", suffix=".so", dir=folder)
-    os.close(fd)
-    objects_dir = tempfile.mkdtemp(prefix=".objects-", dir=folder) if parts else None
+    work = scratch(folder, ".build-")
     try:
-        objects = _compile_objects(cc, list(parts), objects_dir, hint, what) if parts else []
-        cmd = [cc, *CFLAGS, "-o", tmp, *objects, *args]
-        try:
-            out = subprocess.run(cmd, capture_output=True, text=True)
-        except OSError as exc:
-            raise CompilerError(f"could not run the C compiler {cc}: {exc}. " + hint) from None
-        if out.returncode != 0:
-            raise CompilerError(f"compiling {what} failed ({' '.join(cmd)}):\n{out.stderr}\n" + hint)
-        if not _usable_library(Path(tmp)):
+        for file_name, data in texts.items():
+            write_new(work, file_name, data)
+        objects = _compile_objects(cc, [work / n for n in sorted(texts) if n.endswith(".c")], flags, hint, what)
+        out = work / "lib.so"
+        _run([cc, *CFLAGS, "-o", str(out), *objects, *libs], what, hint)
+        if not _usable_library(out):
             raise CompilerError(f"the C compiler {cc} exited 0 but did not write a loadable library "
-                                f"({' '.join(cmd)}); check $CC. " + hint)
-        os.replace(tmp, lib)
+                                f"({cc} ... -o {out}); check $CC. " + hint)
+        os.replace(out, lib)
     finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        if objects_dir:
-            shutil.rmtree(objects_dir, ignore_errors=True)
+        shutil.rmtree(work, ignore_errors=True)
     return lib

@@ -38,10 +38,11 @@ def module():
     include = sysconfig.get_paths().get("include") or ""
     if not os.path.exists(os.path.join(include, "Python.h")):
         return None
-    key = b"\0".join([SOURCE.read_bytes(), sys.version.encode(), np.__version__.encode(), include.encode()])
+    key = b"\0".join([sys.version.encode(), np.__version__.encode()])
     try:
-        lib = compile_cached("slungload-fastcall", key, ["-std=c11", f"-I{include}", f"-I{np.get_include()}",
-                                                        str(SOURCE)], "the fast-call extension")
+        lib = compile_cached("slungload-fastcall", {SOURCE.name: SOURCE.read_bytes()},
+                             ["-std=c11", f"-I{include}", f"-I{np.get_include()}"], [], "the fast-call extension",
+                             key=key)
         loader = importlib.machinery.ExtensionFileLoader("slungload_fastcall", str(lib))
         spec = importlib.util.spec_from_file_location("slungload_fastcall", str(lib), loader=loader)
         mod = importlib.util.module_from_spec(spec)

@@ -64,10 +64,9 @@ def _mujoco_paths():
 def _library() -> str:
     """The compiled engine steps (built once per source, compiler and MuJoCo version)."""
     version, lib, include = _mujoco_paths()
-    key = SOURCE.read_bytes() + b"\0" + version.encode() + str(lib).encode()
-    return str(compile_cached("libslungload-mujoco", key, ["-isystem", str(include), str(SOURCE), str(lib),
-                                                          f"-Wl,-rpath,{lib.parent}", "-lm"],
-                              "the MuJoCo engine steps", "Run the MuJoCo plant with engine='python'."))
+    return str(compile_cached("libslungload-mujoco", {SOURCE.name: SOURCE.read_bytes()}, ["-isystem", str(include)],
+                              [str(lib), f"-Wl,-rpath,{lib.parent}", "-lm"], "the MuJoCo engine steps",
+                              "Run the MuJoCo plant with engine='python'.", key=version.encode()))
 
 
 @cache

@@ -14,9 +14,6 @@ compiler is missing, the math path serves.
 from __future__ import annotations
 
 import ctypes
-import hashlib
-import os
-import tempfile
 
 import sympy as sp
 
@@ -74,18 +71,11 @@ def compile_jets(flat: list, t: sp.Symbol, shape: tuple):
     source = c_source(flat, t)
     if source is None:
         return None
-    digest = hashlib.sha256(source.encode()).hexdigest()[:24]
-    path = os.path.join(tempfile.gettempdir(), f"slungload-jets-{os.getpid()}-{digest}.c")
-    try:
-        with open(path, "w", encoding="utf-8") as fh:
-            fh.write(source)
-        lib_path = compile_cached("slungload-jets", source.encode(), [path, "-lm"], "a trajectory's jets")
+    try:  # compiled from a copy written into the private cache folder, never from a shared one
+        lib_path = compile_cached("slungload-jets", {"jets.c": source.encode()}, [], ["-lm"], "a trajectory's jets")
         lib = ctypes.CDLL(str(lib_path))
     except (CompilerError, OSError):
         return None
-    finally:
-        if os.path.exists(path):
-            os.unlink(path)
     fast = fastcall.function(lib, "slungload_trajectory_jets", (1,), (3,), (tuple(shape),))
     if fast is not None:
         fast = (fast[0], fast[1], lib)  # the library stays loaded while the trajectory lives
