@@ -87,3 +87,50 @@ def test_airframes_need_rigid_vehicles_on_mujoco_and_a_known_name():
         validate_scenario({"airframe": "hummingbird"})
     with pytest.raises(ParameterError, match="unknown airframe"):
         validate_scenario({"airframe": "dji", "plant": "mujoco", "vehicles": "rigid", "fixed": {"control_rate": 100}})
+
+
+def test_an_edited_airframe_file_is_read_again(tmp_path, monkeypatch):
+    """Issue 33: the cache was keyed by the string, so an edit (or the same relative path from another
+    directory) silently flew the old masses."""
+    f = tmp_path / "mine.toml"
+    f.write_text('source = "bench"\n[params]\nm1 = 1.1\nm2 = 1.2\n')
+    assert slc.airframe(str(f)).params == {"m1": 1.1, "m2": 1.2}
+    f.write_text('source = "bench"\n[params]\nm1 = 1.3\nm2 = 1.2\n')  # the same size, the same second
+    assert slc.airframe(str(f)).params == {"m1": 1.3, "m2": 1.2}
+    for folder, m1 in (("a", 0.9), ("b", 2.5)):
+        (tmp_path / folder).mkdir()
+        (tmp_path / folder / "rel.toml").write_text(f'source = "bench"\n[params]\nm1 = {m1}\nm2 = 1.0\n')
+    for folder, m1 in (("a", 0.9), ("b", 2.5)):
+        monkeypatch.chdir(tmp_path / folder)
+        assert slc.airframe("rel.toml").params["m1"] == m1
+
+
+def test_an_own_file_with_a_shipped_name_is_credited_with_its_own_source(tmp_path):
+    f = tmp_path / "copy.toml"
+    f.write_text('name = "hummingbird"\nsource = "my own measurements"\n[params]\nm1 = 0.7\nm2 = 0.7\n')
+    q = slc.airframe(str(f)).quadrotor()
+    from slungload_codegen.outputs.report import _plant_record
+
+    record = _plant_record(slc.MujocoPlant(vehicles="rigid", quadrotor=q))
+    assert record["airframe"] == {"name": "hummingbird", "source": "my own measurements"}
+    shipped = _plant_record(slc.MujocoPlant(vehicles="rigid", quadrotor=slc.airframe("hummingbird").quadrotor()))
+    assert "hummingbird.xacro" in shipped["airframe"]["source"]
+
+
+@pytest.mark.parametrize("bad", [["generic"], 3, None, b"generic"])
+def test_an_airframe_that_is_not_a_name_is_named(bad):
+    with pytest.raises(ParameterError, match="airframe must be a name .* or the path of a .toml file"):
+        slc.airframe(bad)
+
+
+@pytest.mark.parametrize("kw, match", [
+    (dict(gyration="abc"), "gyration must be 3 positive radii"),
+    (dict(gyration=[0.1, "a", 0.2]), "gyration must be 3 positive radii"),
+    (dict(inertia="abc"), r"inertia must be \(2, 3\)"),
+    (dict(torque_limit="abc"), "torque_limit must be one or 3 numbers"),
+    (dict(torque_limit=[1, 1]), "torque_limit must be one or 3 numbers"),
+    (dict(airframe=3), "airframe and airframe_source must be strings"),
+])
+def test_a_quadrotor_of_wrong_types_is_named(kw, match):
+    with pytest.raises(ParameterError, match=match):
+        slc.Quadrotor(**kw)

@@ -15,7 +15,7 @@ MAX_LINES = 350
 
 # the layers of docs/ARCHITECTURE.md, lowest first: a module imports from its own layer or lower ones
 LAYERS = [
-    ("foundation", ["version", "errors", "arrays", "artifacts", "layout", "params", "process"]),
+    ("foundation", ["version", "errors", "arrays", "artifacts", "layout", "params", "process", "strict_json"]),
     ("kernels", ["kernels"]),
     ("sim", ["sim"]),
     ("studies", ["studies"]),

@@ -179,3 +179,41 @@ def test_a_run_reports_one_run_time(tmp_path, capsys):
     out = _simulate(tmp_path, "run", "--t-final", "0.5", "--no-figures")
     info = json.loads((out / "summary.json").read_text())
     assert f"simulated in {info['wall_time_s']:.3f} s" in capsys.readouterr().out
+
+
+# --- strict JSON ----------------------------------------------------------------------------------
+def _strict(text: str):
+    """json.loads as JSON.parse and jq read: a bare NaN or Infinity is an error."""
+    def refuse(word):
+        raise ValueError(f"not JSON: {word}")
+
+    return json.loads(text, parse_constant=refuse)
+
+
+def test_every_json_the_project_writes_is_strict(tmp_path, capsys):
+    """Issue 33: a rigid MuJoCo run under a -1e300 gust has NaN tensions, and summary.json held bare NaN."""
+    out = _simulate(tmp_path, "nan", "--plant", "mujoco", "--vehicles", "rigid", "--control-rate", "100",
+                    "--gust", "0", "0", "-1e300", "0", "0.3", "--t-final", "0.1", "--no-figures", code=None)
+    info = _strict((out / "summary.json").read_text())
+    assert info["min_tension_N"] == [None, None]  # null, and the flag says why
+    assert info["non_finite"]["min_tension_N[0]"] == "nan"
+    _strict(str(np.load(out / "trajectory.npz")["provenance"]))
+    page = (out / "viewer.html").read_text()
+    blobs = re.findall(r"const [DC] = (.*?);\n", page)
+    assert len(blobs) == 2 and all(isinstance(_strict(b), dict) for b in blobs)
+    # a sweep whose every run stops at its start: its summary's least tension is NaN
+    spec = tmp_path / "s.toml"
+    spec.write_text('t_final = 0.1\n[axes]\nwind_z = { values = [1e300, 2e300] }\n')
+    assert main(["sweep", "--spec", str(spec), "--out", str(tmp_path / "sw"), "--no-progress"]) == 0
+    sw = _strict((tmp_path / "sw" / "summary.json").read_text())
+    assert sw["min_tension_overall"] is None and sw["non_finite"]["min_tension_overall"] == "nan"
+    for stamp in (tmp_path / "sw").glob("*.json"):
+        _strict(stamp.read_text())
+
+
+def test_strict_json_keeps_finite_numbers_and_marks_the_rest():
+    from slungload_codegen.strict_json import dumps
+
+    text = dumps({"a": [1.0, float("inf"), np.float64("-inf")], "b": {"c": np.array([np.nan, 2.0])}, "d": 1e300})
+    assert _strict(text) == {"a": [1.0, None, None], "b": {"c": [None, 2.0]}, "d": 1e300,
+                             "non_finite": {"a[1]": "inf", "a[2]": "-inf", "b.c[0]": "nan"}}

@@ -10,7 +10,7 @@ import numpy as np
 
 from ..artifacts import generated_dir, manifest
 from ..layout import X, Z
-from ..sim.airframes import AIRFRAMES, airframe
+from ..sim.airframes import airframe
 from ..sim.control import describe
 from ..sim.mujoco import MUJOCO_VERSION
 from ..sim.slack import slack_summary
@@ -84,8 +84,8 @@ def _plant_record(plant) -> dict:
     if plant.engine == "mujoco" and plant.vehicles == "rigid":
         q = plant.quadrotor
         gains = {"k_R": q.k_R, "k_Omega": q.k_Omega} if q.loop == "geometric" else {"k_omega": q.k_omega}
-        out["airframe"] = {"name": q.airframe, **({"source": airframe(q.airframe).source} if q.airframe in AIRFRAMES
-                                                   else {})}
+        source = q.airframe_source or (airframe("generic").source if q.airframe == "generic" else "")
+        out["airframe"] = {"name": q.airframe, **({"source": source} if source else {})}
         out["inner_loop"] = {"loop": q.loop, "rate_hz": q.attitude_rate, **gains,
                              "torque_limit_Nm": np.broadcast_to(np.asarray(q.torque_limit, dtype=float), (3,)).tolist()}
         if q.motors is not None:

@@ -8,11 +8,11 @@ and ``model.xml`` for a MuJoCo plant; into a temporary folder moved into place o
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
 
+from .. import strict_json
 from ..sim.control import describe
 from .folder import check_out_dir, write_outputs
 from .report import provenance, summary
@@ -58,7 +58,7 @@ def write_result(res, ctrl, out, *, scenario=None, argv=None, plant=None, force:
         arrays = dict(t=res.t, z=res.z, u=res.u, tensions=res.tensions, x=res.x,
                       state_labels=np.array(res.state_labels), input_labels=np.array(res.input_labels),
                       transformed_labels=np.array(res.transformed_labels),
-                      provenance=np.array(json.dumps(info["provenance"])))
+                      provenance=np.array(strict_json.dumps(info["provenance"])))
         if trajectory is not None:
             arrays["p_star"] = trajectory.position(res.t) if len(res.t) else np.zeros((0, 3))
         if attitude:
@@ -74,7 +74,7 @@ def write_result(res, ctrl, out, *, scenario=None, argv=None, plant=None, force:
             fig3_panels(res, ctrl, tmp, figure_format)
             if attitude:
                 attitude_panels(res, tmp, figure_format)
-        (tmp / "summary.json").write_text(json.dumps(info, indent=2) + "\n")
+        (tmp / "summary.json").write_text(strict_json.dumps(info, indent=2) + "\n")
 
     write_outputs(out, force, write)
     return info

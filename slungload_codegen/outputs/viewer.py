@@ -18,7 +18,6 @@ the load).
 from __future__ import annotations
 
 import html
-import json
 import re
 from functools import cache
 from importlib.resources import files
@@ -26,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import strict_json
 from ..layout import X, Z
 from .palette import COLORS, TENSION_STOPS
 from .scene import (
@@ -95,7 +95,7 @@ def script_json(value) -> str:
     written as ``\\u003c``-style escapes (no ``</script>`` or ``<!--`` can close the element) and so are
     U+2028 and U+2029 (line terminators in older JavaScript).  JSON.parse and a JS literal read it as
     the same value."""
-    text = json.dumps(value, separators=(",", ":"), ensure_ascii=False)
+    text = strict_json.dumps(value, separators=(",", ":"), ensure_ascii=False)
     for char, escape in (("<", "\\u003c"), (">", "\\u003e"), ("&", "\\u0026"), ("\u2028", "\\u2028"),
                          ("\u2029", "\\u2029")):
         text = text.replace(char, escape)

@@ -18,6 +18,7 @@ scenario files and sweeps say ``airframe = "NAME"``, the command line ``--airfra
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
@@ -89,6 +90,9 @@ class Quadrotor:
     airframe : str
         The name of the airframe the body, rotors and motors come from (:func:`airframe`), for the
         provenance: "generic" (the defaults above).
+    airframe_source : str
+        Where that airframe's numbers come from (its file's ``source``), for the provenance; empty for
+        the defaults above (the shipped ``generic`` file's source is then recorded).
     """
 
     inertia: object = None
@@ -101,15 +105,16 @@ class Quadrotor:
     k_R: float = 225.0
     k_Omega: float = 27.0
     airframe: str = "generic"
+    airframe_source: str = field(default="", compare=False)  # provenance, not physics
 
     def __post_init__(self):
         if self.inertia is not None:
-            J = np.asarray(self.inertia, dtype=float)
-            if J.shape != (2, 3) or not (np.isfinite(J).all() and (J > 0).all()):
+            J = _numbers(self.inertia)
+            if J is None or J.shape != (2, 3) or not (np.isfinite(J).all() and (J > 0).all()):
                 raise ParameterError(f"Quadrotor.inertia must be (2, 3) positive principal inertias; got "
                                      f"{self.inertia!r}")
-        r = np.asarray(self.gyration, dtype=float)
-        if r.shape != (3,) or not (np.isfinite(r).all() and (r > 0).all()):
+        r = _numbers(self.gyration)
+        if r is None or r.shape != (3,) or not (np.isfinite(r).all() and (r > 0).all()):
             raise ParameterError(f"Quadrotor.gyration must be 3 positive radii of gyration [m]; got {self.gyration!r}")
         if self.loop not in LOOPS:
             raise ParameterError(f"Quadrotor.loop must be one of {LOOPS}; got {self.loop!r}")
@@ -117,9 +122,13 @@ class Quadrotor:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
                 raise ParameterError(f"Quadrotor.{name} must be a positive number; got {v!r}")
-        lim = np.broadcast_to(np.asarray(self.torque_limit, dtype=float), (3,))
-        if not (lim > 0).all():
-            raise ParameterError(f"Quadrotor.torque_limit must be > 0 (inf: none); got {self.torque_limit!r}")
+        lim = _numbers(self.torque_limit)
+        if lim is None or lim.shape not in ((), (3,)) or np.isnan(lim).any() or not (lim > 0).all():
+            raise ParameterError(f"Quadrotor.torque_limit must be one or 3 numbers > 0 [N m] (inf: none); got "
+                                 f"{self.torque_limit!r}")
+        if not isinstance(self.airframe, str) or not isinstance(self.airframe_source, str):
+            raise ParameterError(f"Quadrotor.airframe and airframe_source must be strings; got {self.airframe!r}, "
+                                 f"{self.airframe_source!r}")
         if self.motors is not None and not isinstance(self.motors, Motors):
             raise ParameterError(f"Quadrotor.motors must be a slc.Motors or None; got {self.motors!r}")
 
@@ -128,6 +137,17 @@ class Quadrotor:
         if self.inertia is not None:
             return np.asarray(self.inertia, dtype=float)
         return np.array([[P[P_.m1]], [P[P_.m2]]]) * np.asarray(self.gyration, dtype=float) ** 2
+
+
+def _numbers(value):
+    """``value`` as a float array when it is numbers (not strings, booleans or objects), else None."""
+    try:
+        a = np.asarray(value)
+    except (TypeError, ValueError):
+        return None
+    if a.dtype.kind not in "iuf":
+        return None
+    return a.astype(float)
 
 
 _TABLES = {"params": {"m1", "m2"}, "body": {"inertia", "radii_of_gyration", "torque_limit"},
@@ -145,6 +165,7 @@ class Airframe:
     body: dict
     motors: Motors
     drag: Drag
+    path: str = ""  #: the file it was read from (resolved)
 
     def quadrotor(self, **overrides) -> Quadrotor:
         """The :class:`Quadrotor` of this airframe (its inner loop's defaults, unless ``overrides`` say)."""
@@ -152,7 +173,7 @@ class Airframe:
         inertia = None
         if "inertia" in b:
             inertia = np.tile(np.asarray(b["inertia"], dtype=float), (2, 1))
-        kw = dict(inertia=inertia, motors=self.motors, airframe=self.name)
+        kw = dict(inertia=inertia, motors=self.motors, airframe=self.name, airframe_source=self.source)
         if "radii_of_gyration" in b:
             kw["gyration"] = tuple(float(v) for v in b["radii_of_gyration"])
         if "torque_limit" in b:
@@ -160,18 +181,37 @@ class Airframe:
         return Quadrotor(**{**kw, **overrides})
 
 
-@lru_cache(maxsize=64)
 def airframe(name) -> Airframe:
-    """The airframe ``name`` (one of :data:`AIRFRAMES`) or of the TOML file at path ``name``."""
+    """The airframe ``name`` (one of :data:`AIRFRAMES`) or of the TOML file at path ``name``.
+
+    Read afresh at every call and cached by the file's resolved path and content, so an edited file, or
+    the same relative path from another directory, is never answered with an old reading."""
+    if isinstance(name, os.PathLike):
+        name = os.fspath(name)
+    if not isinstance(name, str):
+        raise ParameterError(f"airframe must be a name ({', '.join(AIRFRAMES)}) or the path of a .toml file; got "
+                             f"{name!r}")
+    path = Path(name) if name.endswith(".toml") else FOLDER / f"{name}.toml"
+    if not path.is_file():
+        raise ParameterError(f"unknown airframe {name!r}: the shipped ones are {AIRFRAMES}, or give the path of "
+                             "a .toml file")
+    path = path.resolve()
+    try:
+        text = path.read_bytes()
+    except OSError as exc:
+        raise ParameterError(f"airframe {path}: {exc}") from None
+    return _read(str(path), text)
+
+
+@lru_cache(maxsize=64)
+def _read(where: str, text: bytes) -> Airframe:
+    """The airframe of file ``where`` whose content is ``text`` (the cache's key is both)."""
     import tomllib
 
-    path = Path(name) if str(name).endswith(".toml") else FOLDER / f"{name}.toml"
-    if not path.is_file():
-        raise ParameterError(f"unknown airframe {str(name)!r}: the shipped ones are {AIRFRAMES}, or give the path of "
-                             "a .toml file")
+    path = Path(where)
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        data = tomllib.loads(text.decode("utf-8"))
+    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         raise ParameterError(f"airframe {path}: {exc}") from None
     unknown = sorted(set(data) - {"name", "description", "source", *_TABLES})
     for table, keys in _TABLES.items():
@@ -201,4 +241,4 @@ def airframe(name) -> Airframe:
         raise ParameterError(f"airframe {path}: {exc}") from None
     return Airframe(name=str(data.get("name", path.stem)), description=str(data.get("description", "")),
                     source=str(data["source"]), params={k: float(v) for k, v in data.get("params", {}).items()},
-                    body=body, motors=motors, drag=drag)
+                    body=body, motors=motors, drag=drag, path=where)

@@ -138,7 +138,7 @@ def run_one(spec: dict, params: dict, backend: str = "c") -> dict:
         "t_stop": float(res.status.time),
         "min_tension": float(res.tensions.min()) if n else math.nan,
         "final_error": float(err[-1]),
-        "peak_error": float(np.nanmax(err)),
+        "peak_error": float(np.nanmax(err)) if n else math.nan,
         "peak_thrust": float(np.linalg.norm(res.u.reshape(n, 2, 3), axis=2).max()) if n else math.nan,
         "saturated_fraction": sat,
         "final_psi_deg": float(np.degrees(res.x[-1, X.psi])) if n else math.nan,

@@ -52,6 +52,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import strict_json
 from ..artifacts import manifest
 from ..errors import ParameterError
 from ..process import pid_alive
@@ -242,7 +243,7 @@ def _sweep(spec, params, out, executor, progress, backend) -> SweepResult:
             raise ParameterError(f"{out / 'runs.csv'} holds runs of this sweep but no spec.json records the kernels "
                                  "that computed them; use another folder, or remove it to compute every run anew")
         if not stamp.exists():
-            _write_atomic(stamp, json.dumps({"hash": h, "kernels": kernels, "spec": spec}, indent=1, default=float)
+            _write_atomic(stamp, strict_json.dumps({"hash": h, "kernels": kernels, "spec": spec}, indent=1, default=float)
                           + "\n")
     todo = [p for p in params if p["run"] not in done]
     size = max(1, int(spec["chunk_size"]))
@@ -281,6 +282,12 @@ def _as_completed(futures):
         yield from futures
 
 
+def _finite_extreme(pick, values) -> float:
+    """``pick`` (min or max) of the values that are not NaN; NaN where none is (written as null)."""
+    kept = [v for v in values if not math.isnan(v)]
+    return float(pick(kept)) if kept else math.nan
+
+
 def summary(result: SweepResult) -> dict:
     status = [r["status"] for r in result.rows]
     counts = {s: status.count(s) for s in sorted(set(status))}
@@ -290,8 +297,8 @@ def summary(result: SweepResult) -> dict:
         "runs": len(result.rows),
         "status_counts": counts,
         "converged_fraction": len(ok) / max(1, len(result.rows)),
-        "min_tension_overall": float(np.nanmin([r["min_tension"] for r in result.rows])),
-        "worst_final_error": float(np.nanmax([r["final_error"] for r in result.rows])),
+        "min_tension_overall": _finite_extreme(min, [r["min_tension"] for r in result.rows]),
+        "worst_final_error": _finite_extreme(max, [r["final_error"] for r in result.rows]),
         "axes": {n: sorted({p[n] for p in result.params}) if result.spec["sample"] == "grid" else "random"
                  for n in result.spec["axes"]},
     }
@@ -309,7 +316,7 @@ def _write_outputs(result: SweepResult, wall: float) -> None:
     info = summary(result)
     info["wall_time_s"] = wall
     info["computed_this_call"] = result.computed
-    (out / "summary.json").write_text(json.dumps(info, indent=2) + "\n")
+    (out / "summary.json").write_text(strict_json.dumps(info, indent=2) + "\n")
     plot = result.spec.get("plot") or {}
     axes_swept = list(result.spec["axes"])
     x = plot.get("x", axes_swept[0])
