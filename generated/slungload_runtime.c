@@ -913,10 +913,14 @@ static double slungload_hy_locate(const slungload_hybrid *H, const double *z, do
     return b;
 }
 
-/* cable i reaches its length at z (time t): the re-tightening rule; z becomes the state after */
-static void slungload_hy_impact(slungload_hybrid *H, double *z, int i, double t, int count)
+/* cable i reaches its length at z (time t), forces row `row`: the re-tightening rule; z becomes the state after.
+ * Under the stick rule the closure is Moreau's over the plant step: each held cable transmits J + T h (its
+ * impact's impulse and its both-taut tension's over the step), logged as its impulse; a cable whose J + T h
+ * would be compressive goes slack, as above the stick speed one whose J is. */
+static void slungload_hy_impact(slungload_hybrid *H, double *z, int i, double t, int count, long row)
 {
-    double n[3], dist, s = 0.0, target[2] = {0.0, 0.0}, both[2], za[SLUNGLOAD_Z_SIZE], J[2], short_i;
+    double n[3], dist, s = 0.0, target[2] = {0.0, 0.0}, both[2], za[SLUNGLOAD_Z_SIZE], J[2], T[2], short_i;
+    double pull[2] = {0.0, 0.0};
     int j, kind, other = 1 - i;
     double *pi = z + SLUNGLOAD_Z_P1 + 3 * i, *vi = z + SLUNGLOAD_Z_V1 + 3 * i;
     for (j = 0; j < 3; ++j) n[j] = pi[j] - z[SLUNGLOAD_Z_P + j];
@@ -935,14 +939,23 @@ static void slungload_hy_impact(slungload_hybrid *H, double *z, int i, double t,
         target[i] = -H->cables->restitution * s;
     }
     slungload_cable_impulse(z, target, both, H->Pt, za, J);
-    if (kind == SLUNGLOAD_EVENT_TAUT && both[other] != 0.0 && J[other] < 0.0) {
+    if (kind == SLUNGLOAD_EVENT_STICK) {
+        slungload_hybrid_tensions(za, H->u, slungload_hy_forces(H, row), both, H->Pt, T);
+        for (j = 0; j < 2; ++j) pull[j] = both[j] != 0.0 ? T[j] * H->h : 0.0;
+    }
+    if (both[other] != 0.0 && J[other] + pull[other] < 0.0) { /* the taut cable would push: slack, cable i alone */
         slungload_hy_release(H, other, t);
         both[other] = 0.0;
         slungload_cable_impulse(z, target, both, H->Pt, za, J);
+        if (kind == SLUNGLOAD_EVENT_STICK) {
+            slungload_hybrid_tensions(za, H->u, slungload_hy_forces(H, row), both, H->Pt, T);
+            pull[i] = T[i] * H->h;
+            pull[other] = 0.0;
+        }
     }
     H->taut[0] = both[0];
     H->taut[1] = both[1];
-    slungload_hy_log(H, t, i + 1, kind, J[i], J[other], s, short_i);
+    slungload_hy_log(H, t, i + 1, kind, J[i] + pull[i], J[other] + pull[other], s, short_i);
     if (kind == SLUNGLOAD_EVENT_TAUT && H->cables->restitution > 0.0) slungload_hy_release(H, i, t);
     for (j = 0; j < SLUNGLOAD_Z_SIZE; ++j) z[j] = za[j];
 }
@@ -983,7 +996,7 @@ static int slungload_hy_plant_step(slungload_hybrid *H, double *z, long j, doubl
         if (H->taut[best] != 0.0)
             slungload_hy_release(H, best, t);
         else
-            slungload_hy_impact(H, zs, best, t, count);
+            slungload_hy_impact(H, zs, best, t, count, j + 1);
         for (k = 0; k < SLUNGLOAD_Z_SIZE; ++k) zc[k] = zs[k];
         slungload_hy_select(H, zc, j + 1, t, T);
         if (rem <= 0.0) break;

@@ -156,6 +156,9 @@ def _with_flags(scenario: dict, args) -> dict:
             out[key] = getattr(args, key)
     if args.vehicles == "rigid":
         out["attitude"] = True
+    if args.turbulence_intensity is not None and out["turbulence"] != "dryden":
+        raise SlungloadError(f"--turbulence-intensity {args.turbulence_intensity} is the Dryden turbulence's: give "
+                             "--turbulence dryden too (or a scenario with turbulence = 'dryden')")
     out["params"] = {**scenario["params"], **dict(args.param)}
     fixed = out["fixed"]
     for key, value in (("load_mass_factor", args.load_mass_factor), ("noise_std", args.noise_std),

@@ -204,14 +204,20 @@ def test_the_events_are_located_inside_the_plant_steps(projecting, gust_c, engin
     assert min(off_grid) > 1e-6  # none falls on a step boundary
 
 
-def test_a_cable_never_pushes(gust_c):
+@pytest.mark.parametrize("engine", ["c", "python"])
+def test_a_cable_never_pushes(projecting, gust_c, engine):
     """Under the restitution rule the other cable, held with the one that snaps, takes a pulling
-    impulse or goes slack at that instant.  After the README's gust the cables play ping-pong: each
-    snap releases the other cable, which then snaps back a little slower."""
-    rest = [r for r in gust_c.retightenings if r.rule == "restitution"]
-    assert all(r.impulse > 0 and r.other_impulse >= 0 for r in rest)
+    impulse or goes slack at that instant; under the stick rule each held cable's impulse over the
+    plant step (its impact's and its tension's, Moreau's closure) pulls.  Issue 33: the README gust's
+    last (stick) closure pushed cable 1 with -3.75e-4 N s in both engines.  After the gust the cables
+    play ping-pong: each snap releases the other cable, which then snaps back a little slower."""
+    res = gust_c if engine == "c" else _run(projecting, slc.Plant(force=GUST, cables="hybrid"), "python")
+    assert {r.rule for r in res.retightenings} == {"restitution", "stick"}
+    assert all(r.impulse > 0 and r.other_impulse >= 0 for r in res.retightenings), min(
+        r.other_impulse for r in res.retightenings)
+    rest = [r for r in res.retightenings if r.rule == "restitution"]
     snaps = {(r.cable, r.time) for r in rest}
-    released = [s for s in gust_c.slack if (3 - s.cable, s.start) in snaps]  # slack the instant the other snaps
+    released = [s for s in res.slack if (3 - s.cable, s.start) in snaps]  # slack the instant the other snaps
     assert len(released) >= 10
 
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import slungload_codegen as slc
-from slungload_codegen.errors import DomainError, DTypeError, ShapeError
+from slungload_codegen.errors import DomainError, DTypeError, ParameterError, ShapeError
 
 P = slc.Params()
 Z0 = slc.paper_initial_state(P)
@@ -54,9 +54,9 @@ def test_out_for_one_state_and_a_composite(k):
 @pytest.mark.parametrize("bad, error, match", [
     (np.empty((N, 17)), ShapeError, r"out zdot must have shape \(37, 18\); got \(37, 17\)"),
     (np.empty((N, 18), dtype=np.float32), DTypeError, "must have dtype float64; got float32"),
-    (np.empty((N, 36))[:, ::2], ValueError, "writeable C-contiguous"),
-    ([1.0] * 18, TypeError, "out zdot must be a NumPy array"),
-    ((np.empty((N, 18)), np.empty((N, 18))), TypeError, r"out must be an array \(zdot\)"),
+    (np.empty((N, 36))[:, ::2], ParameterError, "writeable C-contiguous"),
+    ([1.0] * 18, DTypeError, "out zdot must be a NumPy array"),
+    ((np.empty((N, 18)), np.empty((N, 18))), DTypeError, r"out must be an array \(zdot\)"),
 ])
 def test_bad_out_arrays_are_named(k, bad, error, match):
     z, u = _batch()
@@ -70,13 +70,13 @@ def test_an_out_array_may_not_be_read_only_or_overlap_an_input(k):
     z, u = _batch()
     frozen = np.empty((N, 18))
     frozen.flags.writeable = False
-    with pytest.raises(ValueError, match="writeable"):
+    with pytest.raises(ParameterError, match="writeable"):
         k.vector_field(z, u, P, out=frozen)
     zz = z.copy()
-    with pytest.raises(ValueError, match="out zdot overlaps the input z"):
+    with pytest.raises(ParameterError, match="out zdot overlaps the input z"):  # a named error (issue 33)
         k.vector_field(zz, u, P, out=zz)
     shared = np.empty(N * 8 * 6)
-    with pytest.raises(ValueError, match="overlap each other|C-contiguous"):
+    with pytest.raises(ParameterError, match="overlap each other|C-contiguous"):
         k.R_affine(z, P, out=(shared[: N * 8].reshape(N, 8), shared.reshape(N, 8, 6)))
 
 

@@ -27,7 +27,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..arrays import as_real_array
-from ..errors import DomainError, ParameterError, ShapeError
+from ..errors import DomainError, NonFiniteError, ParameterError, ShapeError
 from ..kernels.loader import load_kernels
 from ..kernels.validate import state_violation
 from ..layout import U, Z
@@ -112,7 +112,11 @@ def closed_loop(ctrl, P=None, name: str = "slungload_closed_loop"):
     record = spec.law(ctrl)  # the unchecked path where it has one, else the call with its output checked
 
     def law(t, z):
-        return record(t, z, None)[0]
+        u = record(t, z, None)[0]
+        if not np.isfinite(u).all():  # N6: a NaN input made NaN derivatives that the integrator went on with
+            raise NonFiniteError(f"the controller {ctrl!r} returned a non-finite input at t = {t:g} s: "
+                                 f"{np.asarray(u).tolist()} (the state is outside the law's domain?)")
+        return u
 
     def update(t, x, u, params):
         if _probe(x):

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import DTypeError, ShapeError
+from ..errors import DTypeError, ParameterError, ShapeError
 
 __all__ = ["out_arrays", "check_into"]
 
@@ -16,7 +16,7 @@ def out_arrays(name: str, outputs: list, out) -> tuple:
     names = [o["name"] for o in outputs]
     if given is None or len(given) != len(names):
         want = "an array" if len(names) == 1 else f"a tuple of {len(names)} arrays"
-        raise TypeError(f"{name}(..., out=...): out must be {want} ({', '.join(names)}); got {out!r:.80}")
+        raise DTypeError(f"{name}(..., out=...): out must be {want} ({', '.join(names)}); got {out!r:.80}")
     return given
 
 
@@ -26,16 +26,16 @@ def check_into(name: str, outputs: list, given: tuple, batch: tuple, arrays: dic
     for meta, o in zip(outputs, given):
         want = batch + tuple(meta["shape"])
         if not isinstance(o, np.ndarray):
-            raise TypeError(f"{name}: out {meta['name']} must be a NumPy array; got {type(o).__name__}")
+            raise DTypeError(f"{name}: out {meta['name']} must be a NumPy array; got {type(o).__name__}")
         if o.dtype != np.float64:
             raise DTypeError(f"{name}: out {meta['name']} must have dtype float64; got {o.dtype}")
         if o.shape != want:
             raise ShapeError(f"{name}: out {meta['name']} must have shape {want}; got {o.shape}")
         if not (o.flags.c_contiguous and o.flags.writeable):
-            raise ValueError(f"{name}: out {meta['name']} must be a writeable C-contiguous array")
+            raise ParameterError(f"{name}: out {meta['name']} must be a writeable C-contiguous array")
         for input_name, a in arrays.items():
             if np.may_share_memory(o, a):
-                raise ValueError(f"{name}: out {meta['name']} overlaps the input {input_name}")
+                raise ParameterError(f"{name}: out {meta['name']} overlaps the input {input_name}")
     if any(np.may_share_memory(a, b) for i, a in enumerate(given) for b in given[i + 1:]):
-        raise ValueError(f"{name}: the out arrays overlap each other")
+        raise ParameterError(f"{name}: the out arrays overlap each other")
     return list(given)

@@ -26,6 +26,7 @@ import numpy as np
 
 from ..errors import ParameterError, SlungloadError
 from ..layout import Z
+from ..process import pid_alive
 from .palette import COLORS, rgb, tension_rgb
 from .scene import (
     CAMERA,
@@ -75,7 +76,20 @@ def load_result(result_dir: Path) -> dict:
                              f"z (n, {Z.size}), tensions (n, 2); got {', '.join(bad) or 't ' + str(data['t'].shape)}")
     if n == 0:
         raise SlungloadError(f"{path} holds no sample (the run stopped at its start): nothing to animate")
+    bad = ~(np.isfinite(data["t"]) & np.isfinite(data["z"]).all(axis=1))
+    if bad.any():
+        k = int(np.argmax(bad))
+        raise SlungloadError(f"{path} holds a sample that is not finite (sample {k}, t = {data['t'][k]:g} s): "
+                             "there is no scene to draw there")
     return data
+
+
+def _remove_stale_partials(folder: Path) -> None:
+    """The ``.animation.partial-PID`` files of renders whose process is gone (killed before its cleanup)."""
+    for p in folder.glob(".animation.partial-*"):
+        pid = p.name.split("-")[-1].split(".")[0]
+        if not (pid.isdigit() and pid_alive(int(pid))):
+            p.unlink(missing_ok=True)
 
 
 def _frames(t: np.ndarray, fps: float) -> np.ndarray:
@@ -218,6 +232,7 @@ def animate_all(result_dir, formats=("mp4",), fps: float | None = None, size=(64
         draw = mujoco_renderer(result_dir, data, size)
     else:
         draw = _renderer(data, size)
+    _remove_stale_partials(result_dir)
     outs = {fmt: result_dir / f"animation.{fmt}" for fmt in formats}
     tmps = {fmt: out.with_name(f".{out.stem}.partial-{os.getpid()}{out.suffix}") for fmt, out in outs.items()}
     writer, gif_frames = None, []

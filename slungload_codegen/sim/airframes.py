@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..arrays import numbers
 from ..errors import ParameterError
 from ..layout import P as P_
 from .motors import Motors
@@ -109,11 +110,11 @@ class Quadrotor:
 
     def __post_init__(self):
         if self.inertia is not None:
-            J = _numbers(self.inertia)
+            J = numbers(self.inertia)
             if J is None or J.shape != (2, 3) or not (np.isfinite(J).all() and (J > 0).all()):
                 raise ParameterError(f"Quadrotor.inertia must be (2, 3) positive principal inertias; got "
                                      f"{self.inertia!r}")
-        r = _numbers(self.gyration)
+        r = numbers(self.gyration)
         if r is None or r.shape != (3,) or not (np.isfinite(r).all() and (r > 0).all()):
             raise ParameterError(f"Quadrotor.gyration must be 3 positive radii of gyration [m]; got {self.gyration!r}")
         if self.loop not in LOOPS:
@@ -122,7 +123,7 @@ class Quadrotor:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
                 raise ParameterError(f"Quadrotor.{name} must be a positive number; got {v!r}")
-        lim = _numbers(self.torque_limit)
+        lim = numbers(self.torque_limit)
         if lim is None or lim.shape not in ((), (3,)) or np.isnan(lim).any() or not (lim > 0).all():
             raise ParameterError(f"Quadrotor.torque_limit must be one or 3 numbers > 0 [N m] (inf: none); got "
                                  f"{self.torque_limit!r}")
@@ -137,17 +138,6 @@ class Quadrotor:
         if self.inertia is not None:
             return np.asarray(self.inertia, dtype=float)
         return np.array([[P[P_.m1]], [P[P_.m2]]]) * np.asarray(self.gyration, dtype=float) ** 2
-
-
-def _numbers(value):
-    """``value`` as a float array when it is numbers (not strings, booleans or objects), else None."""
-    try:
-        a = np.asarray(value)
-    except (TypeError, ValueError):
-        return None
-    if a.dtype.kind not in "iuf":
-        return None
-    return a.astype(float)
 
 
 _TABLES = {"params": {"m1", "m2"}, "body": {"inertia", "radii_of_gyration", "torque_limit"},

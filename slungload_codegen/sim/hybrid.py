@@ -28,9 +28,14 @@ from z in the cable mode σ (σ_i = 1 taut, 0 slack), under the held input:
   slack and cable i's impulse is taken alone.  With e = 0 cable i is taut after, with e > 0 it
   separates (slack again, a new interval).
 * s < ``stick_speed`` (or after ``STICK_AFTER`` events in one plant step): plastic, e = 0, cable i
-  and a taut cable j held taut together whatever the sign of J_j (rule ``"stick"``).  This is what
-  ends accumulating impacts: each bounce of a cable against the other's slackening is slower than the
-  last, and once under the stick speed both are taut.
+  and a taut cable j held taut together (rule ``"stick"``), the contact closed as Moreau's
+  time-stepping does (and MuJoCo's solver): over the plant step h each held cable transmits
+  ``J + T h``, its impact's impulse and its tension's in the both-taut mode, and that is what is logged
+  as its impulse; if it would be compressive for cable j, j goes slack and cable i's is taken alone.
+  This is what ends accumulating impacts: each bounce of a cable against the other's slackening is
+  slower than the last, and once under the stick speed both are taut.  (Releasing j wherever the
+  instant's J_j alone is negative makes the bounces a Zeno series: the README gust then stops after 64
+  events in one plant step.)
 
 More than ``MAX_EVENTS`` events in one plant step stop the run (``slack_cable``, with a message).
 """
@@ -217,8 +222,9 @@ class HybridModelPlant(ModelPlant):
             if not self.taut[i]:
                 self.short[i] = max(self.short[i], self.L[i] - _distance(z, i))
 
-    def _impact(self, z, i, t, count):
-        """Cable i reaches its length at z (time t): the re-tightening rule of the module docstring."""
+    def _impact(self, z, i, t, count, row):
+        """Cable i reaches its length at z (time t, forces row ``row``): the re-tightening rule of the
+        module docstring."""
         pi_, vi = (Z.p1, Z.v1) if i == 0 else (Z.p2, Z.v2)
         z = z.copy()
         n = (z[pi_] - z[Z.p]) / _distance(z, i)
@@ -235,15 +241,22 @@ class HybridModelPlant(ModelPlant):
             target[i] = -self.e * s
         z_after, J = self.kernels.cable_impulse.unchecked(z, target, both, self.Pt)
         other = 1 - i
-        if kind == _TAUT and both[other] and J[other] < 0:  # the taut cable would push: slack, cable i alone
+        pull = self._pull(z_after, both, row) if kind == _STICK else np.zeros(2)
+        if both[other] and J[other] + pull[other] < 0:  # the taut cable would push: slack, cable i alone
             self._release(other, t)
             both[other] = 0.0
             z_after, J = self.kernels.cable_impulse.unchecked(z, target, both, self.Pt)
+            pull = self._pull(z_after, both, row) if kind == _STICK else np.zeros(2)
         self.taut = both
-        self.events.append((t, i + 1, kind, float(J[i]), float(J[other]), s, short))
+        self.events.append((t, i + 1, kind, float(J[i] + pull[i]), float(J[other] + pull[other]), s, short))
         if kind == _TAUT and self.e > 0:  # separating at e s: slack again, a new interval
             self._release(i, t)
         return np.ascontiguousarray(z_after)
+
+    def _pull(self, z, both, row):
+        """Each held cable's tension impulse over one plant step, T h (T its tension in the mode ``both``)."""
+        T = self.kernels.hybrid_tensions.unchecked(z, self.record[0], self._F(z, row), both, self.Pt)
+        return np.where(both != 0, T * self.h, 0.0)
 
     def _plant_step(self, k, sub, j, t0):
         """Steps 2.-4. of the module docstring for the plant step from sample k's substep ``sub``."""
@@ -271,7 +284,7 @@ class HybridModelPlant(ModelPlant):
                 self._release(i, t)
                 z = z_s
             else:
-                z = self._impact(z_s, i, t, count)
+                z = self._impact(z_s, i, t, count, j + 1)
             self._select(z, j + 1, t)
             if rem <= 0.0:
                 break

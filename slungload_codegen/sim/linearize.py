@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..arrays import as_real_array
+from ..arrays import as_real_array, numbers
 from ..errors import ParameterError, ShapeError
 from ..kernels.loader import load_kernels
 from ..layout import P as P_
@@ -123,12 +123,21 @@ def _paper_law(ctrl, what: str) -> None:
                              "(A, B) and its own Jacobian closes it)")
 
 
+def _time(t) -> float:
+    """``t`` as a finite float, or a named error (a string, a complex number, an array)."""
+    a = numbers(t)
+    if a is None or a.shape != () or not np.isfinite(a):
+        raise ParameterError(f"t must be one finite real number of seconds; got {t!r:.80}")
+    return float(a)
+
+
 def input_jacobian(ctrl, t: float, z) -> np.ndarray:
     """∂u_cl/∂z (6×18) of the paper's fully actuated law at time t (exact, forward mode)."""
     _paper_law(ctrl, "input_jacobian")
+    t = _time(t)
     z, P = _state(z, ctrl.P)
     k = ctrl.kernels
-    j = ctrl.trajectory.jets(float(t), order=5)
+    j = ctrl.trajectory.jets(t, order=5)
     jets = np.ascontiguousarray(j.reshape(18))
     rates = np.vstack([np.zeros(Z.size), np.eye(Z.size)])  # ż = 0, then ż = e_j
     _, udot = k.closed_loop_input_rate(np.broadcast_to(z, (Z.size + 1, Z.size)), rates, jets, P, ctrl.G)
@@ -152,6 +161,7 @@ def linearize(ctrl, t: float, z, minimal: bool = False) -> Linearization:
     (14, 14)
     """
     _paper_law(ctrl, "linearize")
+    t = _time(t)
     z, P = _state(z, ctrl.P)
     K = input_jacobian(ctrl, t, z)
     u = ctrl(float(t), z)

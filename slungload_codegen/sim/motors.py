@@ -48,8 +48,14 @@ class Motors:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v > 0):
                 raise ParameterError(f"Motors.{name} must be a positive number; got {v!r}")
-        if not (isinstance(self.omega_min, (int, float)) and 0 <= self.omega_min < self.omega_max):
-            raise ParameterError(f"Motors.omega_min must be in [0, omega_max); got {self.omega_min!r}")
+        if (isinstance(self.omega_min, bool) or not isinstance(self.omega_min, (int, float))
+                or not 0 <= self.omega_min < self.omega_max):
+            raise ParameterError(f"Motors.omega_min must be a number in [0, omega_max); got {self.omega_min!r}")
+        top = float(self.omega_max) * float(self.omega_max)
+        if not math.isfinite(self.k_f * top) or not math.isfinite(self.k_m * top):
+            raise ParameterError(f"Motors: a rotor's most thrust k_f omega_max^2 (and torque k_m omega_max^2) must be "
+                                 f"finite; got omega_max = {self.omega_max!r} rad/s with k_f = {self.k_f!r}, "
+                                 f"k_m = {self.k_m!r}")
 
     @property
     def allocation(self) -> np.ndarray:

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..arrays import as_real_array
+from ..arrays import as_real_array, numbers
 from ..errors import ParameterError
 from ..layout import U, Z
 from ..params import Params, param_array  # noqa: F401  (Params: docstring example)
@@ -96,14 +96,16 @@ class Plant:
             f = as_real_array(self.force, "Plant.force", 9)
             if f.shape != (9,):
                 raise ParameterError(f"Plant.force must be (9,) or a callable; got shape {f.shape}")
-        std = np.broadcast_to(np.asarray(self.noise_std, dtype=float), (Z.size,))
-        if not (np.isfinite(std).all() and (std >= 0).all()):
-            raise ParameterError(f"Plant.noise_std must be finite and >= 0; got {self.noise_std!r}")
-        lim = np.broadcast_to(np.asarray(self.thrust_limit, dtype=float), (2,))
-        if not (lim > 0).all():  # also refuses NaN
-            raise ParameterError(f"Plant.thrust_limit must be > 0 (inf: none); got {self.thrust_limit!r}")
-        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)):
-            raise ParameterError(f"Plant.seed must be an integer; got {self.seed!r}")
+        std = numbers(self.noise_std)
+        if std is None or std.shape not in ((), (Z.size,)) or not (np.isfinite(std).all() and (std >= 0).all()):
+            raise ParameterError(f"Plant.noise_std must be one number or {Z.size} numbers, finite and >= 0 [m, m/s]; "
+                                 f"got {self.noise_std!r}")
+        lim = numbers(self.thrust_limit)
+        if lim is None or lim.shape not in ((), (2,)) or not (lim > 0).all():  # also refuses NaN
+            raise ParameterError(f"Plant.thrust_limit must be one number or 2 numbers > 0 [N] (inf: none); got "
+                                 f"{self.thrust_limit!r}")
+        if isinstance(self.seed, (bool, np.bool_)) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
+            raise ParameterError(f"Plant.seed must be an integer >= 0; got {self.seed!r}")
         if self.turbulence is not None and not isinstance(self.turbulence, Dryden):
             raise ParameterError(f"Plant.turbulence must be a slc.Dryden or None; got {self.turbulence!r}")
         if self.drag is not None and not isinstance(self.drag, Drag):
@@ -122,6 +124,10 @@ class Plant:
             if (isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating))
                     or not (low <= v <= high) or not math.isfinite(v)):
                 raise ParameterError(f"Plant.{name} must be a finite number in [{low}, {high}]; got {v!r}")
+        if self.cables != "hybrid" and (self.restitution != 0.0 or self.stick_speed != 1e-3):
+            raise ParameterError(f"Plant.restitution and stick_speed are the hybrid cables' re-tightening rule: they "
+                                 f"need cables='hybrid'; got restitution={self.restitution!r}, "
+                                 f"stick_speed={self.stick_speed!r} with cables={self.cables!r}")
 
     def has_noise(self) -> bool:
         """True when the controller sees noisy (hence off-manifold) measurements."""

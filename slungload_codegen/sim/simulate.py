@@ -210,6 +210,9 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float | None = None, method: s
     return replace(model.result(samples, time.perf_counter() - start, control_rate), controller=ctrl)
 
 
+SUMMARY_MAX_STEPS = 10**10  # the longest keep="summary" run, a few hours of the C stepper
+
+
 def _summary(ctrl, z0, t_final, dt, method, engine, plant, P, control_rate, substeps):
     """simulate(..., keep="summary"): the fully actuated C stepper in chunks (:mod:`.summary`)."""
     if plant is not None and (plant.engine == "mujoco" or not plant.is_nominal()):
@@ -224,7 +227,12 @@ def _summary(ctrl, z0, t_final, dt, method, engine, plant, P, control_rate, subs
                              "engine 'auto' or 'c'); this run is not one: keep='samples'")
     P = model_params(spec, P)
     z0 = initial_state(z0, spec, P)
-    return simulate_summary(ctrl, spec, kernels, z0, P, n_steps(t_final, dt, limit=False), dt, method, substeps)
+    n = n_steps(t_final, dt, limit=False)
+    if n > SUMMARY_MAX_STEPS:
+        raise ParameterError(f"keep='summary' over t_final = {t_final!r} s with dt = {dt!r} s is {n:.3g} steps: at "
+                             f"about 1 us a step (the C stepper with its jets) that is {n * 1e-6 / 3600:.3g} hours; it "
+                             f"takes at most SUMMARY_MAX_STEPS = {SUMMARY_MAX_STEPS:.0e} steps (split the horizon)")
+    return simulate_summary(ctrl, spec, kernels, z0, P, n, dt, method, substeps)
 
 
 def _check_hybrid(spec, substeps, engine) -> None:

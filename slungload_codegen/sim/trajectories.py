@@ -17,7 +17,7 @@ import math
 import numpy as np
 import sympy as sp
 
-from ..arrays import as_real_array
+from ..arrays import as_real_array, numbers
 from ..errors import NonFiniteError, ParameterError, ShapeError
 from . import trajectory_c
 
@@ -56,11 +56,19 @@ class Trajectory:
         return self.position(t)
 
 
+# what a trajectory's derivatives must not hold: a jump's or kink's derivative (DiracDelta), a derivative
+# SymPy cannot take (floor, ceiling, frac, Mod), a step or a sign
+_NOT_SMOOTH = (sp.DiracDelta, sp.Derivative, sp.Heaviside, sp.sign, sp.floor, sp.ceiling, sp.frac, sp.Mod)
+
+
 def _time(t) -> np.ndarray:
-    t = np.asarray(t, dtype=float)
-    if not np.isfinite(t).all():
-        raise ParameterError(f"t must be finite; got {t}")
-    return t
+    a = numbers(t)
+    if a is None:
+        raise ParameterError(f"t must be real numbers of seconds (not strings, booleans or complex numbers); got "
+                             f"{t!r:.80}")
+    if not np.isfinite(a).all():
+        raise ParameterError(f"t must be finite; got {t!r:.80}")
+    return a
 
 
 class SympyTrajectory(Trajectory):
@@ -79,10 +87,17 @@ class SympyTrajectory(Trajectory):
             derivs.append(derivs[-1].diff(t))
         self.derivatives = derivs
         flat = [e for d in derivs for e in d]
+        for k, d in enumerate(derivs):
+            rough = sorted({str(type(f).__name__) for e in d for f in e.atoms(*_NOT_SMOOTH)})
+            if rough:  # a jump or a kink: SymPy's derivative is a DiracDelta, or it cannot take one
+                raise ParameterError(
+                    f"the trajectory {list(expr)} is not smooth enough: its derivative of order {k} holds "
+                    f"{', '.join(rough)} (from Abs, sign, Heaviside, Max/Min, floor, ceiling or Mod), and the "
+                    f"laws need p* {MAX_ORDER} times continuously differentiable; write it with smooth functions")
         undefined = [str(e) for e in flat if e.has(sp.zoo, sp.oo, -sp.oo, sp.nan)]
         if undefined:
-            raise ParameterError(f"the trajectory {list(expr)} or one of its first {MAX_ORDER} derivatives is "
-                                 f"undefined or infinite for every t: {undefined[0]}")
+            raise ParameterError(f"the trajectory {list(expr)} or one of its first {MAX_ORDER} derivatives holds "
+                                 f"an undefined or infinite value (nan, zoo or oo) for some t: {undefined[0]}")
         self._flat = flat
         self._hot = 0  # single-time calls so far; at trajectory_c.HOT_CALLS the jets are compiled to C
         self._c = None  # (call, kernel, lib) of the compiled jets, once compiled

@@ -25,11 +25,20 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..arrays import numbers
 from ..errors import ParameterError
 
-__all__ = ["Dryden", "Drag", "INTENSITIES", "dryden_scales"]
+__all__ = ["Dryden", "Drag", "INTENSITIES", "RANGES", "GRID_MEMORY_LIMIT", "dryden_scales"]
 
 KNOT, FOOT = 0.514444, 0.3048  # m/s, m
+# Where the model's numbers are meaningful and its filters stay well conditioned in float64: the
+# altitude is clipped to 10..1000 ft anyway; below 0.1 m/s of airspeed the lengths' time constants L/V
+# pass hours and the filters' covariances lose definiteness (1e-10 m/s: Cholesky fails); the step is
+# that of the filters' samples (linear between), from a microsecond to a second.
+RANGES = {"altitude": (1e-3, 1e4), "airspeed": (0.1, 1e3), "step": (1e-6, 1.0)}
+UNITS = {"altitude": "[m]", "airspeed": "[m/s]", "step": "[s]"}
+GRID_MEMORY_LIMIT = 4 * 2**30  # the most memory the filters' sample grid may take (bytes)
+_BYTES_PER_SAMPLE = (3 + 5 + 5) * 8  # a sample's output, noise and state
 INTENSITIES = {"light": 15.0, "moderate": 30.0, "severe": 45.0}  #: W20 [kt], MIL-HDBK-1797 low altitude
 
 
@@ -92,14 +101,14 @@ class Dryden:
 
     def __post_init__(self):
         dryden_scales(self.altitude, self.intensity)  # names a wrong intensity
-        for name in ("altitude", "airspeed", "step"):
+        for name, (lo, hi) in RANGES.items():
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v > 0):
-                raise ParameterError(f"Dryden.{name} must be a positive number; got {v!r}")
-        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)):
-            raise ParameterError(f"Dryden.seed must be an integer; got {self.seed!r}")
-        m = np.asarray(self.mean, dtype=float)
-        if m.shape != (3,) or not np.isfinite(m).all():
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) or not lo <= v <= hi:
+                raise ParameterError(f"Dryden.{name} must be a number in [{lo:g}, {hi:g}] {UNITS[name]}; got {v!r}")
+        if isinstance(self.seed, (bool, np.bool_)) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
+            raise ParameterError(f"Dryden.seed must be an integer >= 0; got {self.seed!r}")
+        m = numbers(self.mean)
+        if m is None or m.shape != (3,) or not np.isfinite(m).all():
             raise ParameterError(f"Dryden.mean must be a finite (3,) wind velocity [m/s]; got {self.mean!r}")
 
     def velocities(self, t) -> np.ndarray:
@@ -110,7 +119,11 @@ class Dryden:
         t = np.asarray(t, dtype=float)
         if t.size and (not np.isfinite(t).all() or t.min() < 0):
             raise ParameterError("Dryden.velocities needs finite times >= 0")
-        n = int(np.ceil((t.max() if t.size else 0.0) / self.step)) + 2
+        n = math.ceil((t.max() if t.size else 0.0) / self.step) + 2
+        if n * _BYTES_PER_SAMPLE > GRID_MEMORY_LIMIT:
+            raise ParameterError(f"Dryden.velocities up to t = {t.max():g} s every step = {self.step:g} s is {n:.4g} "
+                                 f"samples of the filters, {n * _BYTES_PER_SAMPLE / 2**30:.3g} GiB, more than "
+                                 f"GRID_MEMORY_LIMIT = {GRID_MEMORY_LIMIT / 2**30:g} GiB: use a larger step")
         sigma, L = dryden_scales(self.altitude, self.intensity)
         blocks = [_filter(sigma[j], L[j], self.airspeed, first_order=j == 0) for j in range(3)]
         A, B, C = (_block_diag([b[i] for b in blocks]) for i in range(3))

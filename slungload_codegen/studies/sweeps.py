@@ -55,7 +55,7 @@ import numpy as np
 from .. import strict_json
 from ..artifacts import manifest
 from ..errors import ParameterError
-from ..process import pid_alive
+from ..process import pid_alive, process_start
 from .runs import run_chunk
 from .spec import AXES, MAX_RUNS, load_spec, run_parameters, spec_hash, validate_spec  # noqa: F401
 
@@ -66,7 +66,7 @@ COLUMNS = ("run", "status", "t_stop", "min_tension", "final_error", "peak_error"
 TEXT_COLUMNS = ("status", "message")
 # the outcomes a row can have (the status column); "message" says why for the last four
 OUTCOMES = ("converged", "not_converged", "thrust_saturated", "invalid_initial_state", "left_domain", "slack_cable",
-            "non_finite")
+            "non_finite", "attitude_undefined")
 @dataclass
 class SweepResult:
     """The table of a sweep: ``rows`` (one dict per run, sorted by run) and the runs' parameters."""
@@ -106,6 +106,8 @@ def _read_rows(path: Path, spec_id: str) -> dict:
             row["run"] = int(r["run"])
         except (KeyError, TypeError, ValueError):
             continue
+        if row["status"] not in OUTCOMES:  # not a row this tool wrote (edited by hand?): computed again
+            continue
         rows[row["run"]] = row
     return rows
 
@@ -120,27 +122,32 @@ def _write_atomic(path: Path, text: str) -> None:
 
 
 class _FolderLock:
-    """``out/.lock`` holding the pid: one sweep at a time per folder (a lock of a dead process is taken over)."""
+    """``out/.lock`` holding the pid and the start time of the sweep's process: one sweep at a time per
+    folder.  A lock whose process is gone, or whose pid now belongs to another process (pids are
+    reused: a killed sweep's pid may be any process's later), is stale and taken over."""
 
     def __init__(self, out: Path):
         self.path = out / ".lock"
 
     def __enter__(self):
+        me = f"{os.getpid()} {process_start(os.getpid())}"
         for _ in range(2):
             try:
                 fd = os.open(self.path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
             except FileExistsError:
                 try:
-                    pid = int(self.path.read_text() or 0)
+                    pid, _, start = self.path.read_text().strip().partition(" ")
+                    pid = int(pid or 0)
                 except (OSError, ValueError):
-                    pid = 0
-                if pid and pid != os.getpid() and pid_alive(pid):
+                    pid, start = 0, ""
+                live = pid and pid != os.getpid() and pid_alive(pid)
+                if live and (not start or start == process_start(pid)):
                     raise ParameterError(f"{self.path.parent} is in use by another sweep (pid {pid}); wait for it "
-                                         "or use another folder") from None
-                self.path.unlink(missing_ok=True)  # stale: its process is gone
+                                         f"or use another folder (if no sweep runs there, remove {self.path})") from None
+                self.path.unlink(missing_ok=True)  # stale: its process is gone, or the pid is another's now
                 continue
             with os.fdopen(fd, "w") as fh:
-                fh.write(str(os.getpid()))
+                fh.write(me)
             return self
         raise ParameterError(f"could not take the lock {self.path}")
 

@@ -31,6 +31,9 @@ def check_plant(out: dict) -> None:
     if out["turbulence_intensity"] not in TURBULENCE_INTENSITIES:
         raise ParameterError(f"turbulence_intensity must be one of {TURBULENCE_INTENSITIES}; got "
                              f"{out['turbulence_intensity']!r}")
+    if out["turbulence"] == "none" and out["turbulence_intensity"] != "light":
+        raise ParameterError(f"turbulence_intensity = {out['turbulence_intensity']!r} is the Dryden turbulence's: it "
+                             "needs turbulence = 'dryden' (--turbulence dryden)")
     if out.get("airframe", "generic") != "generic":
         if not isinstance(out["airframe"], str):
             raise ParameterError(f"airframe must be a name or the path of a .toml file; got {out['airframe']!r}")
