@@ -8,7 +8,7 @@ import numpy as np
 
 from .errors import DTypeError, NonFiniteError, ShapeError
 
-__all__ = ["as_real_array", "all_finite", "batch_shape", "first_index", "numbers"]
+__all__ = ["as_real_array", "all_finite", "batch_shape", "first_index", "as_numbers"]
 
 
 def as_real_array(a, name: str, size: int) -> np.ndarray:
@@ -69,7 +69,7 @@ def first_index(mask) -> tuple | None:
     return tuple(int(i) for i in bad[0]) if bad.size else None
 
 
-def numbers(value) -> np.ndarray | None:
+def as_numbers(value) -> np.ndarray | None:
     """``value`` as a float64 array when it is real numbers (ints or floats, not booleans, strings,
     complex numbers or objects), else None: the constructors' type check before their range checks."""
     if isinstance(value, (str, bytes, bool, np.bool_)):

@@ -19,16 +19,41 @@ P = slc.Params()
 
 
 # --- Dryden turbulence -----------------------------------------------------------------------------
+# MIL-HDBK-1797 (MIL-F-8785C) low altitude, moderate (W20 = 30 kt), h = 20 m = 65.6 ft, by hand: σ_w = 0.1 W20
+# = 1.5433 m/s, σ_u = σ_v = σ_w/(0.177 + 0.000823 h)^0.4 = 2.7734 m/s, L_u = 2 L_v = h/(0.177 + 0.000823 h)^1.2
+# = 116.06 m, L_w = h/2 = 10 m: the handbook's numbers, written here, not read from the code under test
+HANDBOOK_SIGMA = np.array([2.773401, 2.773401, 1.543332])
+HANDBOOK_L = np.array([116.0619, 58.0310, 10.0000])
+
+
+def _handbook_psd(f, V):
+    """The handbook's one-sided spectra per Hz, S(f) = 2π Φ(Ω)/V at Ω = 2πf/V, with MIL-HDBK-1797's
+    Φ_u = σ_u² (2L_u/π) / (1 + (L_u Ω)²) and Φ_v,w = σ² (2L/π) (1 + 12 (L Ω)²) / (1 + 4 (L Ω)²)², L = L_v, L_w."""
+    out = []
+    for j in range(3):
+        x = 2 * np.pi * f * HANDBOOK_L[j] / V  # L Ω
+        shape = 1 / (1 + x**2) if j == 0 else (1 + 12 * x**2) / (1 + 4 * x**2) ** 2
+        out.append(4 * HANDBOOK_SIGMA[j] ** 2 * HANDBOOK_L[j] / V * shape)
+    return np.stack(out, axis=1)
+
+
+def test_dryden_has_the_handbooks_scales():
+    sigma, L = dryden_scales(20.0, "moderate")
+    assert np.allclose(sigma, HANDBOOK_SIGMA, rtol=1e-6) and np.allclose(L, HANDBOOK_L, rtol=1e-6)
+
+
 def test_dryden_has_its_analytic_variances_and_spectra():
-    """4000 s at 20 Hz (airspeed 10 m/s: the longest correlation time 6.7 s, ~600 of them)."""
+    """4000 s at 20 Hz (airspeed 10 m/s: the longest correlation time 6.7 s, ~600 of them), against the
+    handbook's variances and spectra (HANDBOOK_*: numbers and formulas written here)."""
     d = Dryden("moderate", altitude=20.0, airspeed=10.0, seed=7, step=0.05)
     w = d.velocities(np.arange(0, 4000, 0.05))
-    sigma, _ = dryden_scales(20.0, "moderate")
-    assert np.allclose(d.variances(), sigma**2, rtol=1e-9)  # the filters' stationary variance is σ²
+    sigma = HANDBOOK_SIGMA
+    assert np.allclose(d.variances(), sigma**2, rtol=1e-6)  # the filters' stationary variance is σ²
     assert np.allclose(w.var(axis=0), sigma**2, rtol=0.15)
     f, S = welch(w, fs=20, nperseg=4096, axis=0)
     band = (f > 0.01) & (f < 2.0)
-    ratio = np.median(S[band] / d.psd(f[band]), axis=0)
+    assert np.allclose(d.psd(f[band]), _handbook_psd(f[band], 10.0), rtol=1e-5)
+    ratio = np.median(S[band] / _handbook_psd(f[band], 10.0), axis=0)
     assert np.all(np.abs(ratio - 1) < 0.12), ratio
     # the analytic PSD integrates to σ² (one-sided, per Hz)
     ff = np.linspace(0, 200, 400001)

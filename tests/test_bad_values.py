@@ -26,7 +26,7 @@ T = sp.Symbol("t", real=True)
     (lambda: Dryden(mean="abc"), r"Dryden.mean must be a finite \(3,\) wind velocity"),
     (lambda: Dryden(step=1e-6).velocities(np.array([0.0, 1e5])), r"1e\+11 samples of the filters, .* GiB"),
     (lambda: slc.Motors(omega_max=1e200), r"a rotor's most thrust k_f omega_max\^2 .* must be finite"),
-    (lambda: slc.Motors(omega_min=True), r"Motors.omega_min must be a number in \[0, omega_max\); got True"),
+    (lambda: slc.Motors(omega_min=True), r"Motors.omega_min must be in \[0, omega_max\), a number of rad/s; got True"),
     (lambda: slc.Plant(seed=-1), r"Plant.seed must be an integer >= 0; got -1"),
     (lambda: slc.Plant(noise_std=[1, 2, 3]), r"Plant.noise_std must be one number or 18 numbers"),
     (lambda: slc.Plant(noise_std="abc"), r"Plant.noise_std must be one number or 18 numbers"),

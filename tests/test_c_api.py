@@ -123,6 +123,11 @@ def test_the_controller_alone_links_only_what_u_cl_reaches(tmp_path):
         assert status == "0" and np.array_equal(np.array(values, float), u)
     status, *values = lines[-1].split()
     assert int(status) == STATUS["OUTSIDE_DOMAIN"]
+    # input it cannot read is an error, not a clean end (issue 33: it exited 0): a word, a line cut short
+    for bad, where in (("abc\n", "z[0]"), (text.split("\n")[0].rsplit(" ", 3)[0] + "\n", "jets[12]")):
+        done = subprocess.run([str(exe)], input=bad, capture_output=True, text=True)
+        assert done.returncode == 2 and f"could not read {where}" in done.stderr, (done.returncode, done.stderr)
+    assert subprocess.run([str(exe)], input="", capture_output=True).returncode == 0  # no input: nothing to do
     assert np.isnan(np.array(values, float)).all()
 
 
@@ -258,8 +263,3 @@ def test_the_header_reader_refuses_a_type_it_does_not_know():
 
     with pytest.raises(ValueError, match="does not know: 'float'"):
         capi.structs("typedef struct {\n    float x;\n} s;\n")
-    # input it cannot read is an error, not a clean end (issue 33: it exited 0): a word, a line cut short
-    for bad, where in (("abc\n", "z[0]"), (text.split("\n")[0].rsplit(" ", 3)[0] + "\n", "jets[12]")):
-        done = subprocess.run([str(exe)], input=bad, capture_output=True, text=True)
-        assert done.returncode == 2 and f"could not read {where}" in done.stderr, (done.returncode, done.stderr)
-    assert subprocess.run([str(exe)], input="", capture_output=True).returncode == 0  # no input: nothing to do

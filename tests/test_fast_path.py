@@ -182,6 +182,9 @@ def test_the_extension_is_in_use_where_python_headers_exist():
     assert fastcall.module() is not None
     taken = [n for n in K.names if getattr(K, n)._fast_call is not None]
     assert {"vector_field", "R_affine", "input_transform", "closed_loop_input", "state_transform"} <= set(taken)
+    # its documented cap, MAX_ARGS = 8 arrays in and out: thrust_propelled_terms has 9 and calls through ctypes
+    nine = K.thrust_propelled_terms
+    assert len(nine.inputs) + len(nine.outputs) == 9 and "thrust_propelled_terms" not in taken
     assert K._state_ok is not None
 
 
@@ -297,3 +300,23 @@ def test_the_transformed_domain_in_c_never_accepts_what_python_refuses():
     with pytest.raises(DomainError, match=r"theta = .* is outside \(0, pi/4\)"):
         K.nu_cl(x, jets, P, G)
     assert K.state_transform_inverse._checked([x, P])[1] == 0  # X~ of h is theta in (0, pi)
+
+
+@pytest.mark.parametrize("name", [n for n in K.names if getattr(K, n)._fast_call is not None])
+def test_the_extension_declines_every_wrong_shape_of_every_input(name):
+    """For each input of each kernel the extension takes: one entry too few, one too many, a 0-d
+    array and an empty one are declined (None), and the call then raises the full path's ShapeError
+    (the contract of kernels/loader.py: 'expected to have shape (..., n)'), never reads past an array."""
+    kernel = getattr(K, name)
+    z = slc.paper_initial_state()
+    good = []
+    for a in kernel.inputs:
+        good.append({"z": z, "zbar": np.concatenate([z, [0, 0, 1, 0, 0, 1]]), "P": P, "gains": CTRL.G.copy(),
+                     "x": K.state_transform(z, P)}.get(a["name"], JETS.get(a["size"], np.full(a["size"], 0.1))))
+    for i, a in enumerate(kernel.inputs):
+        for wrong in (np.zeros(a["size"] - 1), np.zeros(a["size"] + 1), np.array(1.0), np.zeros(0)):
+            args = list(good)
+            args[i] = wrong
+            assert _ext(kernel, *args) is None, (name, a["name"], wrong.shape)
+            with pytest.raises(slc.ShapeError, match=rf"{a['name']} is expected to have shape \(\.\.\., {a['size']}\)"):
+                kernel(*args)

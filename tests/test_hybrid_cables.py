@@ -6,6 +6,8 @@ import json
 import subprocess
 import sys
 
+import math
+
 import numpy as np
 import pytest
 from conftest import states
@@ -248,6 +250,20 @@ def test_the_stick_rule_ends_the_accumulating_impacts(projecting):
     assert all(r.retightenings[-1].rule == "stick" for r in runs)
     speeds = [x.closing_speed for x in runs[-1].retightenings if x.rule == "restitution"]
     assert speeds[2:] == sorted(speeds[2:], reverse=True)  # after the first two snaps, ever slower
+
+
+@pytest.mark.parametrize("engine", ["c", "python"])
+def test_without_a_stick_speed_the_sixteenth_event_of_a_step_sticks(projecting, engine):
+    """docs/math.md §11: "after 16 events in one step the impact is plastic": with stick_speed = 0 the
+    bounces are never slow enough, and the accumulation is ended by that count alone."""
+    res = _run(projecting, slc.Plant(force=GUST, cables="hybrid", stick_speed=0.0), engine, t_final=6.0)
+    assert res.status.ok
+    sticks = [r for r in res.retightenings if r.rule == "stick"]
+    assert len(sticks) == 1 and sticks[0].closing_speed > 0.0  # not below the stick speed: the count
+    h = 1e-3  # the plant step of _run (control_rate 100, 10 substeps)
+    step = math.floor(sticks[0].time / h)
+    in_step = [r for r in res.retightenings if math.floor(r.time / h) == step]
+    assert len(in_step) == 16 and in_step[-1] is sticks[0]  # the step's sixteenth located event sticks
 
 
 def test_with_restitution_a_cable_bounces_off_its_length(projecting):

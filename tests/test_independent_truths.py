@@ -187,6 +187,34 @@ def test_measurements_are_projected_with_the_controllers_model(engine):
     assert np.abs(ours.z - res.z).max() < 1e-12
 
 
+@pytest.mark.parametrize("engine", ["c", "python"])
+def test_hybrid_measurements_are_projected_with_the_controllers_model(engine):
+    """The same on hybrid cables, under the README gust (slack cables, then taut again): the law sees
+    the model's cable lengths however long the true ones are, and the plant is the true one."""
+    plant = slc.Plant(params=slc.Params(l1=0.55, l2=0.77), cables="hybrid", noise_std=1e-4, seed=3,
+                      force=slc.gust((0, 0, 6.0), 4.0, 0.3))
+    law = slc.PaperController(P, off_manifold="project")
+    seen = []
+
+    def recorder(t, z):
+        seen.append(np.array(z))
+        return law(t, z)
+
+    z0 = slc.paper_initial_state(plant.params)
+    res = slc.simulate(slc.controller(recorder, off_manifold="project"), z0, t_final=5.0, control_rate=100,
+                       plant=plant, P=P)
+    assert res.status.ok and res.slack and len(seen) == len(res.t)
+    seen = np.array(seen)
+    for block, l in ((Z.p1, P.l1), (Z.p2, P.l2)):
+        assert np.abs(np.linalg.norm(seen[:, block] - seen[:, Z.p], axis=1) - l).max() < 1e-12
+    taut = np.array([s.end is not None for s in res.slack])
+    for block, l in ((Z.p1, 0.55), (Z.p2, 0.77)):  # the true cables keep their own length where taut
+        assert np.abs(np.linalg.norm(res.z[0, block] - res.z[0, Z.p]) - l) < 1e-12
+    assert taut.all()
+    ours = slc.simulate(law, z0, t_final=5.0, control_rate=100, plant=plant, engine=engine)
+    assert np.abs(ours.z - res.z).max() < 1e-9
+
+
 @pytest.mark.parametrize("theta_deg, inside", [(44.9, True), (45.1, False), (50.0, False), (59.0, False)])
 def test_the_cable_angle_bound_is_pi_over_4_for_every_backend(kernels, theta_deg, inside):
     """Z̃ holds theta < pi/4 (SPEC §4): cables in the x-z plane at ±theta/2 from the vertical, built by hand."""

@@ -55,3 +55,29 @@ def test_bad_motors_are_named():
         slc.Motors(omega_min=2000.0)
     with pytest.raises(ParameterError, match="Quadrotor.motors must be"):
         Quadrotor(motors="yes")
+
+
+def test_the_rotors_range_holds_on_its_lower_side_too():
+    """A wrench the rotors cannot make from below is clipped at the slowest speed the motor turns
+    (its datasheet's idle, omega_min), never below: no rotor pulls down."""
+    m = slc.Motors(omega_min=300.0)
+    assert np.array_equal(m.mix(0.0, (0.0, 0.0, 0.0)), np.full(4, 300.0))  # no thrust asked: idle speed
+    assert np.array_equal(m.mix(-50.0, (0.0, 0.0, 0.0)), np.full(4, 300.0))  # a pull down: still idle
+    w = m.mix(8.0, (0.0, 0.0, -2.0))  # a yaw torque beyond what two rotors at idle leave to the others
+    assert w.min() == 300.0 and w.max() > 300.0
+    assert np.isclose(m.wrench(np.full(4, 300.0))[0], 4 * m.k_f * 300.0**2)  # idle thrust: 4 k_f w_min^2
+
+
+def test_torques_and_thrusts_saturate_alike_on_both_sides_in_c_and_python():
+    """A tiny torque limit (2 mN m) and a gust make the inner loop saturate both ways on every axis; the
+    C engine steps and their Python reference then clip at -limit and +limit alike (a lower clip dropped
+    in either would show here: the bodies turn differently)."""
+    q = Quadrotor(torque_limit=(0.002, 0.002, 0.002))
+    ctrl = slc.AttitudeController(slc.Params(), off_manifold="project")
+    zb0 = slc.paper_initial_state(attitude=True)
+    runs = [slc.simulate(ctrl, zb0, t_final=0.5, control_rate=100, engine=e,
+                         plant=slc.MujocoPlant(vehicles="rigid", quadrotor=q, force=slc.gust((0.0, 2.0, 0.0), 0.1, 0.2)))
+            for e in ("python", "c")]
+    assert runs[0].status.code == runs[1].status.code and len(runs[0].t) == len(runs[1].t) > 10
+    assert np.abs(runs[0].zbar - runs[1].zbar).max() < 1e-9
+    assert runs[0].saturated.any()

@@ -148,7 +148,7 @@ def test_a_mismatched_load_still_tracks_but_worse():
 
 
 def test_bad_plants_are_refused_before_any_run():
-    with pytest.raises(slc.ParameterError, match="noise_std must be finite and >= 0"):
+    with pytest.raises(slc.ParameterError, match="noise_std must be one number or 18 numbers, finite and >= 0"):
         slc.Plant(noise_std=-1.0)
     with pytest.raises(slc.ParameterError, match=r"thrust_limit must be > 0"):
         slc.Plant(thrust_limit=0.0)

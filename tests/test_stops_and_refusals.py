@@ -315,3 +315,12 @@ def test_a_batch_kept_as_summaries_agrees_with_the_samples_and_is_bounded():
         slc.simulate_batch(ctrl, np.broadcast_to(Z0, (100_000, 18)), t_final=10.0)
     with pytest.raises(slc.ParameterError, match="keep must be"):
         slc.simulate_batch(ctrl, z0s, keep="all")
+
+
+def test_a_batch_beyond_its_documented_memory_is_refused_before_it_allocates():
+    """sim/setup.py's BATCH_MEMORY_LIMIT = 4 GiB: 3000 runs of 10^4 steps keep 3000 x 10001 x 26 doubles = 5.81 GiB."""
+    z0s = np.repeat(slc.paper_initial_state()[None], 3000, axis=0)
+    with pytest.raises(slc.ParameterError, match=r"would hold 5.81 GiB of samples \(3000 runs of 10001 samples\), "
+                                                 r"more than BATCH_MEMORY_LIMIT = 4 GiB"):
+        slc.simulate_batch(slc.PaperController(), z0s, t_final=100.0, dt=0.01)
+    assert len(slc.simulate_batch(slc.PaperController(), z0s[:2], t_final=100.0, dt=0.01, keep="summary").final_t) == 2

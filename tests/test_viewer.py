@@ -163,3 +163,39 @@ def test_the_time_bar_marks_where_the_run_stopped(tmp_path):
     xs, _ = _pixels_of(img[600:, :WIDTH], COLORS["stop"], 0.05)
     want = 4 + (WIDTH - 8) * res.status.time / res.t[-1]  # the bar spans the samples kept
     assert len(xs) > 10 and abs(np.median(xs) - want) < 2.5
+
+
+def test_the_drawn_bodies_axes_are_the_shortest_rotation_scipy_gives():
+    """outputs/scene.py's body_axes (Rodrigues by hand) against SciPy's rotation about e3 × d by
+    arccos(e3·d): the drawn body frame is that rotation's first two columns, a right-handed frame."""
+    from scipy.spatial.transform import Rotation
+
+    from slungload_codegen.outputs.scene import body_axes
+
+    rng = np.random.default_rng(4)
+    d = rng.normal(size=(200, 3))
+    d[:, 2] = np.abs(d[:, 2]) * rng.choice([1, -1], 200)  # both hemispheres
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    b1, b2 = body_axes(d)
+    e3 = np.array([0.0, 0.0, 1.0])
+    for i in range(len(d)):
+        axis = np.cross(e3, d[i])
+        R = Rotation.from_rotvec(axis / np.linalg.norm(axis) * np.arccos(np.clip(d[i] @ e3, -1, 1))).as_matrix()
+        assert np.allclose(R[:, 2], d[i], atol=1e-12)
+        assert np.allclose(b1[i], R[:, 0], atol=1e-9) and np.allclose(b2[i], R[:, 1], atol=1e-9)
+    assert np.allclose(np.cross(b1, b2), d, atol=1e-9)  # right-handed, with d the body's z axis
+    x_axes, y_axes = body_axes(np.array([[0, 0, 1.0], [0, 0, -1.0]]))  # the poles: identity and half a turn
+    assert np.allclose(np.cross(x_axes, y_axes), [[0, 0, 1], [0, 0, -1]])
+
+
+def test_the_viewer_keeps_at_most_its_documented_frames_and_the_last_sample():
+    """viewer.py's MAX_FRAMES = 2000: a 5001-sample run is thinned to every third sample plus the last."""
+    import json
+    import re
+
+    res = slc.simulate(slc.PaperController(), slc.paper_initial_state(), t_final=50.0, dt=0.01)
+    assert len(res.t) == 5001
+    page = viewer_html(res, slc.trajectories.paper())
+    data = json.loads(re.search(r"const D = (.*?);\n", page).group(1))
+    assert len(data["t"]) == 1668 and len(data["t"]) <= 2001  # ceil(5001 / 2000) = 3: 0, 3, ..., 4998, then 5000
+    assert data["t"][-1] == 50.0 and data["t"][1] == 0.03

@@ -42,6 +42,10 @@ HYBRID, SLACK = "slungload_codegen/sim/hybrid.py", "slungload_codegen/sim/slack.
 ATT, MJ_C = "slungload_codegen/sim/attitude_loop.py", "slungload_codegen/sim/mujoco_steps.c"
 MOTORS, AIRFRAMES = "slungload_codegen/sim/motors.py", "slungload_codegen/sim/airframes.py"
 FLOW, LAYOUT, SUMMARY = "derive/flow.py", "derive/layout.py", "slungload_codegen/sim/summary.py"
+TURB, SCENE, VIEWER = "slungload_codegen/sim/turbulence.py", "slungload_codegen/outputs/scene.py", "slungload_codegen/outputs/viewer.py"
+FASTCALL_C, MJ_ENGINE = "slungload_codegen/kernels/fastcall.c", "slungload_codegen/sim/mujoco_engine.py"
+PRIVATE, STRICT = "slungload_codegen/kernels/private.py", "slungload_codegen/strict_json.py"
+SETUP, ANIMATION = "slungload_codegen/sim/setup.py", "slungload_codegen/outputs/animation.py"
 # files whose text becomes generated/ (a mutant there is re-derived and may be equivalent); the
 # runtime package's own files are used as they are
 DERIVED = ("derive/", "runtime/", "templates/")
@@ -110,7 +114,7 @@ MUTANTS = [
      "target[i] = H->cables->restitution * s;"),
     ("hybrid C: no stick rule", HYBRID_C, "if (s < H->cables->stick_speed || count", "if (count"),
     ("hybrid Python: events only at step ends", HYBRID, "if b - a <= LOCATE_TOL * self.h:", "if True:"),
-    ("hybrid Python: the other cable is never released", HYBRID, "if kind == _TAUT and both[other] and J[other] < 0:",
+    ("hybrid Python: the other cable is never released", HYBRID, "if both[other] and J[other] + pull[other] < 0:",
      "if False:"),
     ("slack report: deep means 10x deeper", SLACK, "s.max_shortening >= depth", "s.max_shortening >= 10 * depth"),
     # --- the Python loop, the plant, the results, linearize, validate ---
@@ -150,6 +154,56 @@ MUTANTS = [
     ("summary: valid samples of the last chunk only", SUMMARY, "n_valid = first + nv", "n_valid = nv"),
     ("airframe: the body's inertia ignored", AIRFRAMES, 'inertia = np.tile(np.asarray(b["inertia"], dtype=float), (2, 1))',
      "inertia = None"),
+    # --- trust, round 4 (issue 33): one class each of what the suite did not check against a truth ---
+    # a spectrum checked with the code's own scale lengths
+    ("Dryden: the scale lengths' 0.000823 -> 0.00823", TURB, "f = 0.177 + 0.000823 * h", "f = 0.177 + 0.00823 * h"),
+    ("Dryden: sigma_w = 0.1 W20 -> 0.11 W20", TURB, "sigma_w = 0.1 * INTENSITIES", "sigma_w = 0.11 * INTENSITIES"),
+    # limits clipped on their lower side
+    ("motors: the rotors' idle speed not a floor", MOTORS, "f = np.clip(f, self.k_f * self.omega_min**2,",
+     "f = np.clip(f, 0.0,"),
+    ("MuJoCo C: torques unclipped below -limit", MJ_C, "clipped[a] = tau[a] < -S->tau_max[a] ? -S->tau_max[a] :",
+     "clipped[a] = tau[a] < -S->tau_max[a] ? tau[a] :"),
+    ("MuJoCo Python: torques unclipped below -limit", MJ_ENGINE, "clipped = np.clip(tau, -self.tau_max, self.tau_max)",
+     "clipped = np.clip(tau, None, self.tau_max)"),
+    ("MuJoCo C: rotor thrust unclipped below f_min", MJ_C, "f[a] = x < S->f_min ? S->f_min :", "f[a] = x < S->f_min ? x :"),
+    # the fast path's shape checks
+    ("fastcall.c: an input's length not checked", FASTCALL_C, "PyArray_NDIM(arr) != 1 || PyArray_DIM(arr, 0) != size ||",
+     "PyArray_NDIM(arr) != 1 ||"),
+    ("fastcall.c: 0-d arrays taken", FASTCALL_C, "PyArray_NDIM(arr) != 1 || PyArray_DIM", "PyArray_NDIM(arr) > 1 || PyArray_DIM"),
+    # drawing geometry that must be a rotation
+    ("scene: the body's x axis off the rotation", SCENE, "b1 = np.stack([1 - ky * ky * w, kx * ky * w, -ky], axis=1)",
+     "b1 = np.stack([1 - ky * ky * w, kx * ky * w, ky], axis=1)"),
+    ("scene: half a turn about y at the pole", SCENE, "b1[down], b2[down] = [1.0, 0.0, 0.0], [0.0, -1.0, 0.0]",
+     "b1[down], b2[down] = [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0]"),
+    # documented caps
+    ("viewer: MAX_FRAMES 2000 -> 1000", VIEWER, "MAX_FRAMES = 2000", "MAX_FRAMES = 1000"),
+    ("viewer: the last sample not kept", VIEWER, "        idx = np.append(idx, n - 1)", "        idx = idx"),
+    ("batch: BATCH_MEMORY_LIMIT 4 -> 8 GiB", SETUP, "BATCH_MEMORY_LIMIT = 4 * 2**30", "BATCH_MEMORY_LIMIT = 8 * 2**30"),
+    ("summary: no cap on keep='summary'", "slungload_codegen/sim/simulate.py", "    if n > SUMMARY_MAX_STEPS:",
+     "    if False:"),
+    # the hybrid plant's measurements where the plant is not the model
+    ("hybrid Python: measurements projected with the plant's cables", HYBRID,
+     "project(z if self.noise is None else z + self.noise[k], self.P))",
+     "project(z if self.noise is None else z + self.noise[k], self.Pt))"),
+    ("hybrid C: measurements projected with the plant's cables", HYBRID_C, "slungload_project(H.noise ? zm : zk, P, zp);",
+     "slungload_project(H.noise ? zm : zk, H.Pt, zp);"),
+    # an accumulation rule's threshold
+    ("hybrid: STICK_AFTER 16 -> 24 events", LAYOUT, 'Constant("STICK_AFTER", 16,', 'Constant("STICK_AFTER", 24,'),
+    ("hybrid Python: sticks one event late", HYBRID, "if s < self.stick_speed or count >= STICK_AFTER:",
+     "if s < self.stick_speed or count > STICK_AFTER:"),
+    # cables never push (Moreau's closure), in both engines
+    ("hybrid C: the stick closure may push", HYBRID_C, "for (j = 0; j < 2; ++j) pull[j] = both[j] != 0.0 ? T[j] * H->h : 0.0;",
+     "for (j = 0; j < 2; ++j) pull[j] = both[j] != 0.0 ? 0.0 * T[j] : 0.0;"),
+    ("hybrid Python: the stick closure logs the instant's impulse", HYBRID,
+     "        self.events.append((t, i + 1, kind, float(J[i] + pull[i]), float(J[other] + pull[other]), s, short))",
+     "        self.events.append((t, i + 1, kind, float(J[i]), float(J[other]), s, short))"),
+    # private folders, strict JSON, animations
+    ("private: a folder others may write is used", PRIVATE, "    if st.st_mode & (stat.S_IWGRP | stat.S_IWOTH):\n        _refuse(path, f\"is writable",
+     "    if False:\n        _refuse(path, f\"is writable"),
+    ("private: a link is followed", PRIVATE, "    if stat.S_ISLNK(st.st_mode):", "    if False:"),
+    ("strict JSON: NaN kept as NaN", STRICT, "    if isinstance(value, float) and not math.isfinite(value):", "    if False:"),
+    ("animation: a non-finite sample drawn", ANIMATION, "    if bad.any():\n        k = int(np.argmax(bad))",
+     "    if False:\n        k = int(np.argmax(bad))"),
 ]
 
 IGNORE = shutil.ignore_patterns(".venv", ".git", "results", "build", ".pytest_cache", ".hypothesis", "__pycache__",

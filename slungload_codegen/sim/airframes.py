@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..arrays import numbers
+from ..arrays import as_numbers
 from ..errors import ParameterError
 from ..layout import P as P_
 from .motors import Motors
@@ -110,11 +110,11 @@ class Quadrotor:
 
     def __post_init__(self):
         if self.inertia is not None:
-            J = numbers(self.inertia)
+            J = as_numbers(self.inertia)
             if J is None or J.shape != (2, 3) or not (np.isfinite(J).all() and (J > 0).all()):
                 raise ParameterError(f"Quadrotor.inertia must be (2, 3) positive principal inertias; got "
                                      f"{self.inertia!r}")
-        r = numbers(self.gyration)
+        r = as_numbers(self.gyration)
         if r is None or r.shape != (3,) or not (np.isfinite(r).all() and (r > 0).all()):
             raise ParameterError(f"Quadrotor.gyration must be 3 positive radii of gyration [m]; got {self.gyration!r}")
         if self.loop not in LOOPS:
@@ -123,7 +123,7 @@ class Quadrotor:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
                 raise ParameterError(f"Quadrotor.{name} must be a positive number; got {v!r}")
-        lim = numbers(self.torque_limit)
+        lim = as_numbers(self.torque_limit)
         if lim is None or lim.shape not in ((), (3,)) or np.isnan(lim).any() or not (lim > 0).all():
             raise ParameterError(f"Quadrotor.torque_limit must be one or 3 numbers > 0 [N m] (inf: none); got "
                                  f"{self.torque_limit!r}")

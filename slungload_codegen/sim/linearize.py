@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..arrays import as_real_array, numbers
+from ..arrays import as_numbers, as_real_array
 from ..errors import ParameterError, ShapeError
 from ..kernels.loader import load_kernels
 from ..layout import P as P_
@@ -125,7 +125,7 @@ def _paper_law(ctrl, what: str) -> None:
 
 def _time(t) -> float:
     """``t`` as a finite float, or a named error (a string, a complex number, an array)."""
-    a = numbers(t)
+    a = as_numbers(t)
     if a is None or a.shape != () or not np.isfinite(a):
         raise ParameterError(f"t must be one finite real number of seconds; got {t!r:.80}")
     return float(a)

@@ -50,7 +50,7 @@ class Motors:
                 raise ParameterError(f"Motors.{name} must be a positive number; got {v!r}")
         if (isinstance(self.omega_min, bool) or not isinstance(self.omega_min, (int, float))
                 or not 0 <= self.omega_min < self.omega_max):
-            raise ParameterError(f"Motors.omega_min must be a number in [0, omega_max); got {self.omega_min!r}")
+            raise ParameterError(f"Motors.omega_min must be in [0, omega_max), a number of rad/s; got {self.omega_min!r}")
         top = float(self.omega_max) * float(self.omega_max)
         if not math.isfinite(self.k_f * top) or not math.isfinite(self.k_m * top):
             raise ParameterError(f"Motors: a rotor's most thrust k_f omega_max^2 (and torque k_m omega_max^2) must be "

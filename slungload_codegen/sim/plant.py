@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..arrays import as_real_array, numbers
+from ..arrays import as_numbers, as_real_array
 from ..errors import ParameterError
 from ..layout import U, Z
 from ..params import Params, param_array  # noqa: F401  (Params: docstring example)
@@ -96,11 +96,11 @@ class Plant:
             f = as_real_array(self.force, "Plant.force", 9)
             if f.shape != (9,):
                 raise ParameterError(f"Plant.force must be (9,) or a callable; got shape {f.shape}")
-        std = numbers(self.noise_std)
+        std = as_numbers(self.noise_std)
         if std is None or std.shape not in ((), (Z.size,)) or not (np.isfinite(std).all() and (std >= 0).all()):
             raise ParameterError(f"Plant.noise_std must be one number or {Z.size} numbers, finite and >= 0 [m, m/s]; "
                                  f"got {self.noise_std!r}")
-        lim = numbers(self.thrust_limit)
+        lim = as_numbers(self.thrust_limit)
         if lim is None or lim.shape not in ((), (2,)) or not (lim > 0).all():  # also refuses NaN
             raise ParameterError(f"Plant.thrust_limit must be one number or 2 numbers > 0 [N] (inf: none); got "
                                  f"{self.thrust_limit!r}")

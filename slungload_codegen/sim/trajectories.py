@@ -17,7 +17,7 @@ import math
 import numpy as np
 import sympy as sp
 
-from ..arrays import as_real_array, numbers
+from ..arrays import as_numbers, as_real_array
 from ..errors import NonFiniteError, ParameterError, ShapeError
 from . import trajectory_c
 
@@ -62,7 +62,7 @@ _NOT_SMOOTH = (sp.DiracDelta, sp.Derivative, sp.Heaviside, sp.sign, sp.floor, sp
 
 
 def _time(t) -> np.ndarray:
-    a = numbers(t)
+    a = as_numbers(t)
     if a is None:
         raise ParameterError(f"t must be real numbers of seconds (not strings, booleans or complex numbers); got "
                              f"{t!r:.80}")
@@ -94,10 +94,11 @@ class SympyTrajectory(Trajectory):
                     f"the trajectory {list(expr)} is not smooth enough: its derivative of order {k} holds "
                     f"{', '.join(rough)} (from Abs, sign, Heaviside, Max/Min, floor, ceiling or Mod), and the "
                     f"laws need p* {MAX_ORDER} times continuously differentiable; write it with smooth functions")
-        undefined = [str(e) for e in flat if e.has(sp.zoo, sp.oo, -sp.oo, sp.nan)]
+        undefined = [e for e in flat if e.has(sp.zoo, sp.oo, -sp.oo, sp.nan)]
         if undefined:
-            raise ParameterError(f"the trajectory {list(expr)} or one of its first {MAX_ORDER} derivatives holds "
-                                 f"an undefined or infinite value (nan, zoo or oo) for some t: {undefined[0]}")
+            where = "for every t" if not undefined[0].free_symbols else "for some t"  # a constant, or a piece of it
+            raise ParameterError(f"the trajectory {list(expr)} or one of its first {MAX_ORDER} derivatives is "
+                                 f"undefined or infinite (nan, zoo or oo) {where}: {undefined[0]}")
         self._flat = flat
         self._hot = 0  # single-time calls so far; at trajectory_c.HOT_CALLS the jets are compiled to C
         self._c = None  # (call, kernel, lib) of the compiled jets, once compiled

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..arrays import numbers
+from ..arrays import as_numbers
 from ..errors import ParameterError
 
 __all__ = ["Dryden", "Drag", "INTENSITIES", "RANGES", "GRID_MEMORY_LIMIT", "dryden_scales"]
@@ -107,7 +107,7 @@ class Dryden:
                 raise ParameterError(f"Dryden.{name} must be a number in [{lo:g}, {hi:g}] {UNITS[name]}; got {v!r}")
         if isinstance(self.seed, (bool, np.bool_)) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
             raise ParameterError(f"Dryden.seed must be an integer >= 0; got {self.seed!r}")
-        m = numbers(self.mean)
+        m = as_numbers(self.mean)
         if m is None or m.shape != (3,) or not np.isfinite(m).all():
             raise ParameterError(f"Dryden.mean must be a finite (3,) wind velocity [m/s]; got {self.mean!r}")
 
