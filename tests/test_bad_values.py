@@ -30,7 +30,7 @@ T = sp.Symbol("t", real=True)
     (lambda: slc.Plant(seed=-1), r"Plant.seed must be an integer >= 0; got -1"),
     (lambda: slc.Plant(noise_std=[1, 2, 3]), r"Plant.noise_std must be one number or 18 numbers"),
     (lambda: slc.Plant(noise_std="abc"), r"Plant.noise_std must be one number or 18 numbers"),
-    (lambda: slc.Plant(thrust_limit="abc"), r"Plant.thrust_limit must be one number or 2 numbers > 0"),
+    (lambda: slc.Plant(thrust_limit="abc"), r"Plant.thrust_limit must be > 0 \[N\], one number or two"),
     (lambda: slc.Plant(restitution=0.9), r"Plant.restitution and stick_speed .* need cables='hybrid'"),
     (lambda: slc.Plant(stick_speed=0.01), r"Plant.restitution and stick_speed .* need cables='hybrid'"),
     (lambda: slc.trajectories.from_sympy([sp.Abs(T - 1), 0, 1], T), r"not smooth enough: its derivative of "
@@ -50,7 +50,7 @@ def test_a_bad_value_is_named(make, match):
 
 def test_a_trajectory_undefined_only_later_is_not_called_undefined_everywhere():
     late = sp.Piecewise((T, T < 0.5), (sp.nan, True))
-    with pytest.raises(slc.ParameterError, match="for some t") as info:
+    with pytest.raises(slc.ParameterError, match="undefined or infinite for some t") as info:
         slc.trajectories.from_sympy([late, 0, 1], T)
     assert "every t" not in str(info.value)
 

@@ -102,7 +102,7 @@ class Plant:
                                  f"got {self.noise_std!r}")
         lim = as_numbers(self.thrust_limit)
         if lim is None or lim.shape not in ((), (2,)) or not (lim > 0).all():  # also refuses NaN
-            raise ParameterError(f"Plant.thrust_limit must be one number or 2 numbers > 0 [N] (inf: none); got "
+            raise ParameterError(f"Plant.thrust_limit must be > 0 [N], one number or two (inf: none); got "
                                  f"{self.thrust_limit!r}")
         if isinstance(self.seed, (bool, np.bool_)) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
             raise ParameterError(f"Plant.seed must be an integer >= 0; got {self.seed!r}")

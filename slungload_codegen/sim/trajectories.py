@@ -98,7 +98,7 @@ class SympyTrajectory(Trajectory):
         if undefined:
             where = "for every t" if not undefined[0].free_symbols else "for some t"  # a constant, or a piece of it
             raise ParameterError(f"the trajectory {list(expr)} or one of its first {MAX_ORDER} derivatives is "
-                                 f"undefined or infinite (nan, zoo or oo) {where}: {undefined[0]}")
+                                 f"undefined or infinite {where} (nan, zoo or oo): {undefined[0]}")
         self._flat = flat
         self._hot = 0  # single-time calls so far; at trajectory_c.HOT_CALLS the jets are compiled to C
         self._c = None  # (call, kernel, lib) of the compiled jets, once compiled
