@@ -29,10 +29,10 @@ from .symbols import (
     wr2,
 )
 
-__all__ = ["attitude_kernels"]
+__all__ = ["attitude_kernels", "rate_kernel"]
 
 
-def _rate(name: str, primal: str, inputs: tuple, primal_outputs: tuple, tangent_map: tuple, summary: str,
+def rate_kernel(name: str, primal: str, inputs: tuple, primal_outputs: tuple, tangent_map: tuple, summary: str,
           equation: str, requires: str = "", differentiated: tuple = ()) -> KernelSpec:
     """A forward-mode kernel: the primal's outputs and the time derivatives of those named in
     ``differentiated`` (all if empty) along the given input rates.
@@ -66,17 +66,17 @@ def attitude_kernels(M) -> tuple:
             (Output.of("zbar_dot", zbar_dot, "time derivative of zbar, in the order of zbar"),),
             intermediates=inter,
         ),
-        _rate("state_transform_rate", "state_transform", (z, ZDOT, P), (("x", (16,), "g(z)"),),
+        rate_kernel("state_transform_rate", "state_transform", (z, ZDOT, P), (("x", (16,), "g(z)"),),
               (("z", "zdot"),), "g(z) and its rate Dg(z) zdot along any zdot.", "SPEC §6, §8", "z_domain"),
-        _rate("R_affine_rate", "R_affine", (z, ZDOT, P), (("A_R", (8,), "A_R"), ("B_R", (8, 6), "B_R")),
+        rate_kernel("R_affine_rate", "R_affine", (z, ZDOT, P), (("A_R", (8,), "A_R"), ("B_R", (8, 6), "B_R")),
               (("z", "zdot"),), "A_R, B_R and their rates along any zdot.", "SPEC §5, §8", "z_domain"),
-        _rate("nu_bar_rate", "nu_bar", (z, ZDOT, NU, NUDOT, P), (("nu_bar", (8,), "nu_bar"),),
+        rate_kernel("nu_bar_rate", "nu_bar", (z, ZDOT, NU, NUDOT, P), (("nu_bar", (8,), "nu_bar"),),
               (("z", "zdot"), ("nu", "nudot")), "nu_bar(z, nu) and its rate along (zdot, nudot).", "SPEC §5, §8"),
-        _rate("input_transform_closed_form_rate", "input_transform_closed_form", (z, ZDOT, NU, NUDOT, P),
+        rate_kernel("input_transform_closed_form_rate", "input_transform_closed_form", (z, ZDOT, NU, NUDOT, P),
               (("u", (6,), "ubar(z, nu)"), ("rank_margin", (2,), "rank margins of the solve")),
               (("z", "zdot"), ("nu", "nudot")), "ubar(z, nu) in closed form and its rate along (zdot, nudot).",
               "SPEC §5, §8", "z_domain", differentiated=("u",)),
-        _rate("nu_cl_rate", "nu_cl", (X, XDOT, JETS, JETS_DOT, P, gains), (("nu", (6,), "nu_cl"),),
+        rate_kernel("nu_cl_rate", "nu_cl", (X, XDOT, JETS, JETS_DOT, P, gains), (("nu", (6,), "nu_cl"),),
               (("x", "xdot"), ("jets", "jets_dot")), "nu_cl(t, x) and its rate along (xdot, jets_dot).",
               "SPEC §7, §8", "x_domain"),
         KernelSpec(

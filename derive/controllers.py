@@ -106,16 +106,17 @@ def controllers() -> Controllers:
     return Controllers(tau_theta, tau_psi, U, U1, U2, b, b1, T, tau, nu, V, n_c, w_c, w_c1)
 
 
-def fused_law(tr, C: Controllers) -> tuple:
+def fused_law(tr, C: Controllers, nu: sp.Matrix | None = None) -> tuple:
     """The named intermediates that make u_cl = ubar(z, nu_cl(t, g(z))) one closed form in z: x = g(z)
     (SPEC §6), then nu = nu_cl(t, x) with its sin(2 psi) written from the cables.  With d = n1 - n2,
     2 psi = atan2(2 d_x d_y, d_x^2 - d_y^2) (SPEC §4), so sin(2 psi) = 2 d_x d_y / (d_x^2 + d_y^2): no
     atan2 and no sin, and psi itself is not needed (unless the law reads it otherwise; then it is
     computed as g does).  tests/test_controllers.py checks the fused kernel against the chain
-    state_transform -> nu_cl -> input_transform_closed_form."""
+    state_transform -> nu_cl -> input_transform_closed_form.  ``nu``: another law's ν in x (the
+    rejecting law of derive/rejection.py), fused the same way."""
     d = tr.model.n1 - tr.model.n2
     sin2psi = 2 * d[0] * d[1] / (d[0] ** 2 + d[1] ** 2)
-    law = [e.xreplace({sp.sin(2 * x_psi): sin2psi}) for e in C.nu]
+    law = [e.xreplace({sp.sin(2 * x_psi): sin2psi}) for e in (C.nu if nu is None else nu)]
     needs_psi = any(e.has(x_psi) for e in law)  # a law that reads psi otherwise keeps its atan2
     x_defs = tuple((s, e) for s, e in zip(X.symbols, tr.g) if s != x_psi or needs_psi)
     return x_defs + tuple(zip(NU.symbols, law))

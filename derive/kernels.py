@@ -17,6 +17,7 @@ from .attitude_kernels import attitude_kernels
 from .cables import cable_modes
 from .controllers import controllers, fused_law
 from .ir import COMPOSITES, KernelSpec, Output
+from .rejection import rejection_kernels
 from .symbols import (
     FORCES,
     GAINS,
@@ -306,6 +307,7 @@ def all_kernels() -> tuple[KernelSpec, ...]:
             intermediates=M.forced_intermediates,
         ),
     )
+    specs = specs + rejection_kernels(tr, C)
     H = cable_modes()
     specs = specs + (
         KernelSpec(

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .symbols import ATT_INPUT, FORCES, GAINS, INPUT, JETS5, NU, PARAMS, STATE, ZBAR, Arg, X
+from .symbols import ATT_INPUT, DHAT, FORCES, GAINS, INPUT, JETS5, NU, OBS, OBSERVER, PARAMS, STATE, ZBAR, Arg, X
 
 __all__ = ["Constant", "LAYOUT_ARGS", "R_BLOCKS", "STATUS", "SIM_OUTCOMES", "METHODS", "TOLERANCES", "CABLE_EVENTS",
            "HYBRID", "layout", "constants"]
@@ -33,7 +33,7 @@ class Constant:
 # attitude loop's six blocks d0..d5 (p*, ..., p*^(5)); the fully actuated law reads d0..d4.
 LAYOUT_ARGS: tuple[tuple[str, Arg], ...] = (
     ("z", STATE), ("zbar", ZBAR), ("u", INPUT), ("nu", NU), ("x", X), ("P", PARAMS), ("gains", GAINS),
-    ("jets", JETS5), ("v", ATT_INPUT), ("f", FORCES),
+    ("jets", JETS5), ("v", ATT_INPUT), ("f", FORCES), ("dhat", DHAT), ("obs", OBS), ("observer", OBSERVER),
 )
 R_ROWS = 8  # rows of R = A_R + B_R u: (sum T_i n_i / m, tau_N, theta^(2), psi^(2)); checked by the emitter
 # the row blocks of R (SPEC sec. 5), as offsets for indexing A_R and B_R (SLUNGLOAD_R_LOAD, ...)
@@ -151,6 +151,11 @@ def _default_rows() -> list[tuple[str, str, str]]:
         rows.append((f"SLUNGLOAD_DEFAULT_{macro}", "{" + values + "}",
                      f"slungload_codegen.params.{cls}() (the paper's values): "
                      f"double {array}[SLUNGLOAD_{array.upper()}_SIZE] = SLUNGLOAD_DEFAULT_{macro};"))
+    # the disturbance observer's bandwidths (docs/math.md §12): the observer array is (omega_p, omega_a, h)
+    for name, value in zip(("omega_p", "omega_a"), defaults("RejectionGains", ["omega_p", "omega_a"])):
+        rows.append((f"SLUNGLOAD_DEFAULT_{name.upper()}", repr(value),
+                     f"slungload_codegen.params.RejectionGains().{name} [rad/s]: double observer[SLUNGLOAD_OBSERVER_SIZE] "
+                     "= {SLUNGLOAD_DEFAULT_OMEGA_P, SLUNGLOAD_DEFAULT_OMEGA_A, h};"))
     return rows
 
 

@@ -33,6 +33,11 @@ __all__ = [
     "FORCES",
     "TAUT",
     "TARGET",
+    "CHANNELS",
+    "DHAT",
+    "DHAT_RATE",
+    "OBS",
+    "OBSERVER",
 ]
 
 
@@ -293,4 +298,49 @@ ATT_INPUT = _arg(
     + _vec_entries(wr1, "omega_r1: angular velocity of r1", "rad/s")
     + _vec_entries(wr2, "omega_r2: angular velocity of r2", "rad/s"),
     [("U1", 1), ("U2", 1), ("omega_r1", 3), ("omega_r2", 3)],
+)
+
+# ---------------------------------------------------------------------------
+# Disturbance rejection (docs/math.md §12): the decoupled channels' accelerations, their
+# estimated disturbances, the observer's state and settings
+# ---------------------------------------------------------------------------
+# the eight rate channels of x (SPEC §6): v (3), omega (3), omega_theta, omega_psi, whose rates are
+# the regulated quantities R = (sum T_i n_i / m, tau_N, theta^(2), psi^(2)) less gravity
+_CHANNEL_BLOCKS = [("v", 3), ("omega", 3), ("theta", 1), ("psi", 1)]
+_CHANNEL_WHAT = (["load acceleration, " + a for a in "xyz"] + ["angular acceleration of n_N, " + a for a in "xyz"]
+                 + ["cable-angle acceleration", "yaw acceleration of the cable plane"])
+_CHANNEL_UNITS = ["m/s^2"] * 3 + ["rad/s^2"] * 5
+
+
+def _channels(name: str, prefix: str, doc: str, what: str) -> Arg:
+    syms = sp.symbols(" ".join(f"{prefix}{i}" for i in range(8)), real=True)
+    return _arg(name, doc, [(s, f"{what}: {w} [{u}]") for s, w, u in zip(syms, _CHANNEL_WHAT, _CHANNEL_UNITS)],
+                _CHANNEL_BLOCKS)
+
+
+CHANNELS = _channels("b", "b_", "the channels' accelerations under an input: R(z, u) less gravity, in the order of "
+                     "x's rates (v', omega', omega_theta', omega_psi')", "the model's")
+DHAT = _channels("dhat", "dhat_", "estimated disturbances of the channels: what acts on v', omega', omega_theta', "
+                 "omega_psi' beyond the model (external forces, model error)", "estimated disturbance")
+DHAT_RATE = _rate_arg(DHAT, "dhat_rate")  # the estimate's rate: the law models d as a ramp between samples
+_OBS_PARTS = (  # (prefix, what, the units of the v channels and of the angular ones)
+    ("yhat", "rate estimate", "m/s", "rad/s"),
+    ("dobs", "disturbance estimate", "m/s^2", "rad/s^2"),
+    ("robs", "disturbance rate estimate", "m/s^3", "rad/s^3"),
+)
+OBS = _arg(
+    "obs",
+    "the disturbance observer's state: per channel (in the order of b) the rate estimate, the disturbance "
+    "estimate and the disturbance's rate",
+    [(sp.Symbol(f"{prefix}_{i}", real=True), f"{what}, {_CHANNEL_WHAT[i]} channel [{lin if i < 3 else ang}]")
+     for prefix, what, lin, ang in _OBS_PARTS for i in range(8)],
+    [("y", 8), ("d", 8), ("r", 8)],
+)
+obs_omega_p, obs_omega_a, obs_h = sp.symbols("omega_p omega_a h_obs", positive=True)
+OBSERVER = _arg(
+    "observer",
+    "the observer's settings: its bandwidths and the sample period",
+    [(obs_omega_p, "omega_p: bandwidth of the load-velocity channels [rad/s] (triple pole)"),
+     (obs_omega_a, "omega_a: bandwidth of the angular channels [rad/s] (triple pole)"),
+     (obs_h, "h: the sample period the observer steps over [s]")],
 )

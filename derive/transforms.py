@@ -35,7 +35,7 @@ from .symbols import (
     xw,
 )
 
-__all__ = ["Transforms", "InputSolution", "transforms", "inverse_state_transform"]
+__all__ = ["Transforms", "InputSolution", "CableBlocks", "cable_blocks", "transforms", "inverse_state_transform"]
 
 
 def cable_yaw(d: sp.Matrix) -> sp.Expr:
@@ -111,6 +111,60 @@ def transforms() -> Transforms:
     return Transforms(M, N, nN, theta, psi, A_R, B_R, nu_bar, g, delta, _input_solution(M))
 
 
+@dataclass
+class CableBlocks:
+    """The rows aᵀτ_N, θ⁽²⁾, bᵀτ_N, ψ⁽²⁾ as affine functions of the cable accelerations n̈ (``rows``,
+    with the coefficients ``C`` of n̈_i = γ_i e_i + β_i a, block lower triangular [[E, 0], [F, G]]) and the
+    directions a = n1 × n2, b = N × a, e_i = n_i × a (:func:`_input_solution`'s docstring)."""
+
+    rows: sp.Matrix
+    C: sp.Matrix
+    a: sp.Matrix
+    b: sp.Matrix
+    e: tuple
+    N: FlowDerivatives
+
+    def solve(self, target: sp.Matrix, unknowns: tuple) -> tuple:
+        """``((γ1, ·), (γ2, ·), (β1, ·), (β2, ·))``: C (γ, β) = target by Cramer's rule, block by block."""
+        C = self.C
+        E, F, G = C[0:2, 0:2], C[3, 0:2], C[2:4, 2:4]
+        g1, g2, b1, b2 = unknowns
+        det_E = E[0, 0] * E[1, 1] - E[0, 1] * E[1, 0]
+        r4 = target[3] - F[0] * g1 - F[1] * g2
+        det_G = G[0, 0] * G[1, 1] - G[0, 1] * G[1, 0]
+        return (
+            (g1, (E[1, 1] * target[0] - E[0, 1] * target[1]) / det_E),
+            (g2, (E[0, 0] * target[1] - E[1, 0] * target[0]) / det_E),
+            (b1, (G[1, 1] * target[2] - G[0, 1] * r4) / det_G),
+            (b2, (G[0, 0] * r4 - G[1, 0] * target[2]) / det_G),
+        )
+
+
+@cache
+def cable_blocks(M: Model) -> CableBlocks:
+    """The cable-acceleration structure shared by ū (SPEC §5) and the disturbance flow (docs/math.md §12)."""
+    n1, n2 = M.n1, M.n2
+    N = cable_flow_derivatives(w1 * n1 + w2 * n2, M)
+    tau_N = unit_vector_flow(N).A
+    theta2 = cable_flow_derivatives(sp.acos(M.c), M).A[0]
+    d = n1 - n2
+    psi2 = cable_flow_derivatives(sp.atan2(d[1], d[0]), M).A[0]  # ψ⁽²⁾ (see transforms())
+    a = n1.cross(n2)
+    b = N.f.cross(a)
+    e = (n1.cross(a), n2.cross(a))
+    rows = sp.Matrix([(a.T * tau_N)[0], theta2, (b.T * tau_N)[0], psi2])
+    J = rows.jacobian(sp.Matrix.vstack(M.ndd1, M.ndd2))  # rows = J n̈ + offset, J depends on n1, n2 only
+
+    def coefficient(r, i, direction):
+        return (J[r, 3 * i:3 * i + 3] * direction)[0]
+
+    C = sp.Matrix(4, 4, lambda r, k: coefficient(r, k % 2, e[k % 2] if k < 2 else a))  # columns γ1 γ2 β1 β2
+    for r, k in ((0, 2), (0, 3), (1, 2), (1, 3), (2, 0), (2, 1)):
+        if sp.expand(C[r, k]) != 0:
+            raise AssertionError(f"input transformation: coefficient ({r}, {k}) should vanish identically")
+    return CableBlocks(rows, C, a, b, e, N)
+
+
 def _input_solution(M: Model) -> InputSolution:
     """ū(z, ν): the solution of R(z, u) = ν̄(z, ν) in closed form (SPEC §5, paper eq. 23).
 
@@ -134,38 +188,13 @@ def _input_solution(M: Model) -> InputSolution:
     """
     n1, n2, nd1, nd2 = M.n1, M.n2, M.nd1, M.nd2
     T, tau, tau_theta, tau_psi = NU.symbols[0], sp.Matrix(NU.symbols[1:4]), NU.symbols[4], NU.symbols[5]
-    N = cable_flow_derivatives(w1 * n1 + w2 * n2, M)
-    tau_N = unit_vector_flow(N).A
-    theta2 = cable_flow_derivatives(sp.acos(M.c), M).A[0]
-    d = n1 - n2
-    psi2 = cable_flow_derivatives(sp.atan2(d[1], d[0]), M).A[0]  # ψ⁽²⁾ (see transforms())
-    a = n1.cross(n2)
-    b = N.f.cross(a)
-    e = (n1.cross(a), n2.cross(a))
-    rows = sp.Matrix([(a.T * tau_N)[0], theta2, (b.T * tau_N)[0], psi2])
+    K = cable_blocks(M)
+    a, b, e, N = K.a, K.b, K.e, K.N
     ndd = sp.Matrix.vstack(M.ndd1, M.ndd2)
     radial = {s: v for s, v in zip(ndd, list(-(nd1.T * nd1)[0] * n1) + list(-(nd2.T * nd2)[0] * n2))}
-    J = rows.jacobian(ndd)  # rows = J n̈ + offset, J depends on n1, n2 only
-
-    def coefficient(r, i, direction):
-        return (J[r, 3 * i:3 * i + 3] * direction)[0]
-
-    C = sp.Matrix(4, 4, lambda r, k: coefficient(r, k % 2, e[k % 2] if k < 2 else a))  # columns γ1 γ2 β1 β2
-    for r, k in ((0, 2), (0, 3), (1, 2), (1, 3), (2, 0), (2, 1)):
-        if sp.expand(C[r, k]) != 0:
-            raise AssertionError(f"input transformation: coefficient ({r}, {k}) should vanish identically")
-    target = sp.Matrix([(a.T * tau)[0], tau_theta, (b.T * tau)[0], tau_psi]) - rows.xreplace(radial)
-    E, F, G = C[0:2, 0:2], C[3, 0:2], C[2:4, 2:4]
+    target = sp.Matrix([(a.T * tau)[0], tau_theta, (b.T * tau)[0], tau_psi]) - K.rows.xreplace(radial)
     g1, g2, b1, b2 = sp.symbols("ubar_gamma1 ubar_gamma2 ubar_beta1 ubar_beta2", real=True)
-    det_E = E[0, 0] * E[1, 1] - E[0, 1] * E[1, 0]
-    r4 = target[3] - F[0] * g1 - F[1] * g2
-    det_G = G[0, 0] * G[1, 1] - G[0, 1] * G[1, 0]
-    intermediates = (
-        (g1, (E[1, 1] * target[0] - E[0, 1] * target[1]) / det_E),
-        (g2, (E[0, 0] * target[1] - E[1, 0] * target[0]) / det_E),
-        (b1, (G[1, 1] * target[2] - G[0, 1] * r4) / det_G),
-        (b2, (G[0, 0] * r4 - G[1, 0] * target[2]) / det_G),
-    )
+    intermediates = K.solve(target, (g1, g2, b1, b2))
     T_per_N = T / norm(N.f)
     forces = []
     for i, (mi, li, wi, ni, ndi, gi, bi) in enumerate(((m1, l1, w1, n1, nd1, g1, b1), (m2, l2, w2, n2, nd2, g2, b2))):
@@ -176,7 +205,7 @@ def _input_solution(M: Model) -> InputSolution:
         return (A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]) ** 2 / (
             (A[0, 0] ** 2 + A[0, 1] ** 2) * (A[1, 0] ** 2 + A[1, 1] ** 2))
 
-    return InputSolution(sp.Matrix.vstack(*forces), sp.Matrix([sin2(E), sin2(G)]), intermediates)
+    return InputSolution(sp.Matrix.vstack(*forces), sp.Matrix([sin2(K.C[0:2, 0:2]), sin2(K.C[2:4, 2:4])]), intermediates)
 
 
 def inverse_state_transform() -> tuple[sp.Matrix, dict[str, sp.Expr]]:

@@ -100,6 +100,19 @@ extern "C" {
 #define SLUNGLOAD_F_F 0  /* F: 3 entries */
 #define SLUNGLOAD_F_F1 3  /* F1: 3 entries */
 #define SLUNGLOAD_F_F2 6  /* F2: 3 entries */
+#define SLUNGLOAD_DHAT_SIZE 8  /* entries of dhat */
+#define SLUNGLOAD_DHAT_V 0  /* v: 3 entries */
+#define SLUNGLOAD_DHAT_OMEGA 3  /* omega: 3 entries */
+#define SLUNGLOAD_DHAT_THETA 6  /* theta: 1 entry */
+#define SLUNGLOAD_DHAT_PSI 7  /* psi: 1 entry */
+#define SLUNGLOAD_OBS_SIZE 24  /* entries of obs */
+#define SLUNGLOAD_OBS_Y 0  /* y: 8 entries */
+#define SLUNGLOAD_OBS_D 8  /* d: 8 entries */
+#define SLUNGLOAD_OBS_R 16  /* r: 8 entries */
+#define SLUNGLOAD_OBSERVER_SIZE 3  /* entries of observer */
+#define SLUNGLOAD_OBSERVER_OMEGA_P 0  /* omega_p: 1 entry */
+#define SLUNGLOAD_OBSERVER_OMEGA_A 1  /* omega_a: 1 entry */
+#define SLUNGLOAD_OBSERVER_H_OBS 2  /* h_obs: 1 entry */
 #define SLUNGLOAD_R_ROWS 8  /* rows of A_R and B_R (SPEC sec. 5; 8, SPEC sec. 10.3) */
 #define SLUNGLOAD_R_LOAD 0  /* rows of R: load, 3 entries */
 #define SLUNGLOAD_R_TAU_N 3  /* rows of R: tau_N, 3 entries */
@@ -134,6 +147,8 @@ extern "C" {
 #define SLUNGLOAD_HYBRID_MAX_EVENTS 64  /* more events than this in one plant step stop the run */
 #define SLUNGLOAD_DEFAULT_PARAMS {0.5, 1.4, 2.0, 0.5, 0.7, 0.4, 0.6, 9.81}  /* slungload_codegen.params.Params() (the paper's values): double P[SLUNGLOAD_P_SIZE] = SLUNGLOAD_DEFAULT_PARAMS; */
 #define SLUNGLOAD_DEFAULT_GAINS {0.5235987755982988, 1.2100000000000002, 2.2, 1.44, 1.92, 1.5, 1.7320508075688772, 0.6, 0.6, 0.1, 3.0, 2.4494897427831783, 100.0, 200.0, 2.5}  /* slungload_codegen.params.Gains() (the paper's values): double gains[SLUNGLOAD_GAINS_SIZE] = SLUNGLOAD_DEFAULT_GAINS; */
+#define SLUNGLOAD_DEFAULT_OMEGA_P 15.0  /* slungload_codegen.params.RejectionGains().omega_p [rad/s]: double observer[SLUNGLOAD_OBSERVER_SIZE] = {SLUNGLOAD_DEFAULT_OMEGA_P, SLUNGLOAD_DEFAULT_OMEGA_A, h}; */
+#define SLUNGLOAD_DEFAULT_OMEGA_A 30.0  /* slungload_codegen.params.RejectionGains().omega_a [rad/s]: double observer[SLUNGLOAD_OBSERVER_SIZE] = {SLUNGLOAD_DEFAULT_OMEGA_P, SLUNGLOAD_DEFAULT_OMEGA_A, h}; */
 
 /* tensions: Cable tensions (T1, T2) that keep the flow tangent to the constraint manifold.
  * SPEC sec. 2 (paper eq. 2). Negative where a cable would have to push: the taut-cable model does not hold there
@@ -2086,6 +2101,858 @@ int slungload_forced_vector_field_checked(const double *z, const double *u, cons
  * (the outputs from there on are not written). */
 long slungload_forced_vector_field_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *P, long P_stride, double *zdot);
 
+/* rejection_channels: The decoupled channels' accelerations under u: b(z, u) = R(z, u) - (g e3, 0), in the order of x's rates.
+ * docs/math.md sec. 12 (SPEC sec. 5)
+ * Domain: z in Z~ (slungload_check_domain); not checked here: outside it the outputs are meaningless.
+ *
+ * z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
+ *     [0] load position p, x component [m]
+ *     [1] load position p, y component [m]
+ *     [2] load position p, z component [m]
+ *     [3] vehicle 1 position p1, x component [m]
+ *     [4] vehicle 1 position p1, y component [m]
+ *     [5] vehicle 1 position p1, z component [m]
+ *     [6] vehicle 2 position p2, x component [m]
+ *     [7] vehicle 2 position p2, y component [m]
+ *     [8] vehicle 2 position p2, z component [m]
+ *     [9] load velocity v, x component [m/s]
+ *     [10] load velocity v, y component [m/s]
+ *     [11] load velocity v, z component [m/s]
+ *     [12] vehicle 1 velocity v1, x component [m/s]
+ *     [13] vehicle 1 velocity v1, y component [m/s]
+ *     [14] vehicle 1 velocity v1, z component [m/s]
+ *     [15] vehicle 2 velocity v2, x component [m/s]
+ *     [16] vehicle 2 velocity v2, y component [m/s]
+ *     [17] vehicle 2 velocity v2, z component [m/s]
+
+ * u (6): input u = (u1, u2): force applied by vehicle 1 and by vehicle 2
+ *     [0] vehicle 1 force u1, x component [N]
+ *     [1] vehicle 1 force u1, y component [N]
+ *     [2] vehicle 1 force u1, z component [N]
+ *     [3] vehicle 2 force u2, x component [N]
+ *     [4] vehicle 2 force u2, y component [N]
+ *     [5] vehicle 2 force u2, z component [N]
+
+ * P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+ *     [0] m: load mass [kg]
+ *     [1] m1: vehicle 1 mass [kg]
+ *     [2] m2: vehicle 2 mass [kg]
+ *     [3] l1: cable 1 length [m]
+ *     [4] l2: cable 2 length [m]
+ *     [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+ *     [6] w2: convex weight of cable 2
+ *     [7] g: gravitational acceleration [m/s^2]
+
+ * out b (8,): b = (v', omega', omega_theta', omega_psi')
+ */
+int slungload_rejection_channels(const double *z, const double *u, const double *P, double *b);
+long slungload_rejection_channels_batch(long n, const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *b);
+/* ..._checked: the same, after checking that every input is finite and z in Z~ (slungload_check_domain),
+ * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
+ * wrapper's one-call fast path; it words the error from its own checks). */
+int slungload_rejection_channels_checked(const double *z, const double *u, const double *P, double *b);
+/* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
+ * (the outputs from there on are not written). */
+long slungload_rejection_channels_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *b);
+
+/* rejection_observer_step: One sample period of the disturbance observer: predicted under the held input's channel accelerations b, corrected with the rates of the new measured x.
+ * docs/math.md sec. 12. Triple eigenvalue exp(-omega h) of the error's map per channel: a step or ramp is estimated without steady error
+ *
+ * x (16): transformed state x = (p, v, n, omega, theta, omega_theta, psi, omega_psi)
+ *     [0] load position p, x component [m]
+ *     [1] load position p, y component [m]
+ *     [2] load position p, z component [m]
+ *     [3] load velocity v, x component [m/s]
+ *     [4] load velocity v, y component [m/s]
+ *     [5] load velocity v, z component [m/s]
+ *     [6] unit vector n = n_N, x component [1]
+ *     [7] unit vector n = n_N, y component [1]
+ *     [8] unit vector n = n_N, z component [1]
+ *     [9] angular velocity omega = omega_N of n, x component [rad/s]
+ *     [10] angular velocity omega = omega_N of n, y component [rad/s]
+ *     [11] angular velocity omega = omega_N of n, z component [rad/s]
+ *     [12] theta: angle between the cables [rad]
+ *     [13] omega_theta: its rate [rad/s]
+ *     [14] psi: yaw of the cable plane [rad]
+ *     [15] omega_psi: its rate [rad/s]
+
+ * b (8): the channels' accelerations under an input: R(z, u) less gravity, in the order of x's rates (v', omega', omega_theta', omega_psi')
+ *     [0] the model's: load acceleration, x [m/s^2]
+ *     [1] the model's: load acceleration, y [m/s^2]
+ *     [2] the model's: load acceleration, z [m/s^2]
+ *     [3] the model's: angular acceleration of n_N, x [rad/s^2]
+ *     [4] the model's: angular acceleration of n_N, y [rad/s^2]
+ *     [5] the model's: angular acceleration of n_N, z [rad/s^2]
+ *     [6] the model's: cable-angle acceleration [rad/s^2]
+ *     [7] the model's: yaw acceleration of the cable plane [rad/s^2]
+
+ * obs (24): the disturbance observer's state: per channel (in the order of b) the rate estimate, the disturbance estimate and the disturbance's rate
+ *     [0] rate estimate, load acceleration, x channel [m/s]
+ *     [1] rate estimate, load acceleration, y channel [m/s]
+ *     [2] rate estimate, load acceleration, z channel [m/s]
+ *     [3] rate estimate, angular acceleration of n_N, x channel [rad/s]
+ *     [4] rate estimate, angular acceleration of n_N, y channel [rad/s]
+ *     [5] rate estimate, angular acceleration of n_N, z channel [rad/s]
+ *     [6] rate estimate, cable-angle acceleration channel [rad/s]
+ *     [7] rate estimate, yaw acceleration of the cable plane channel [rad/s]
+ *     [8] disturbance estimate, load acceleration, x channel [m/s^2]
+ *     [9] disturbance estimate, load acceleration, y channel [m/s^2]
+ *     [10] disturbance estimate, load acceleration, z channel [m/s^2]
+ *     [11] disturbance estimate, angular acceleration of n_N, x channel [rad/s^2]
+ *     [12] disturbance estimate, angular acceleration of n_N, y channel [rad/s^2]
+ *     [13] disturbance estimate, angular acceleration of n_N, z channel [rad/s^2]
+ *     [14] disturbance estimate, cable-angle acceleration channel [rad/s^2]
+ *     [15] disturbance estimate, yaw acceleration of the cable plane channel [rad/s^2]
+ *     [16] disturbance rate estimate, load acceleration, x channel [m/s^3]
+ *     [17] disturbance rate estimate, load acceleration, y channel [m/s^3]
+ *     [18] disturbance rate estimate, load acceleration, z channel [m/s^3]
+ *     [19] disturbance rate estimate, angular acceleration of n_N, x channel [rad/s^3]
+ *     [20] disturbance rate estimate, angular acceleration of n_N, y channel [rad/s^3]
+ *     [21] disturbance rate estimate, angular acceleration of n_N, z channel [rad/s^3]
+ *     [22] disturbance rate estimate, cable-angle acceleration channel [rad/s^3]
+ *     [23] disturbance rate estimate, yaw acceleration of the cable plane channel [rad/s^3]
+
+ * observer (3): the observer's settings: its bandwidths and the sample period
+ *     [0] omega_p: bandwidth of the load-velocity channels [rad/s] (triple pole)
+ *     [1] omega_a: bandwidth of the angular channels [rad/s] (triple pole)
+ *     [2] h: the sample period the observer steps over [s]
+
+ * out obs_next (24,): the observer's state at the new sample
+ */
+int slungload_rejection_observer_step(const double *x, const double *b, const double *obs, const double *observer, double *obs_next);
+long slungload_rejection_observer_step_batch(long n, const double *x, long x_stride, const double *b, long b_stride, const double *obs, long obs_stride, const double *observer, long observer_stride, double *obs_next);
+/* ..._checked: the same, after checking that every input is finite,
+ * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
+ * wrapper's one-call fast path; it words the error from its own checks). */
+int slungload_rejection_observer_step_checked(const double *x, const double *b, const double *obs, const double *observer, double *obs_next);
+/* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
+ * (the outputs from there on are not written). */
+long slungload_rejection_observer_step_batch_checked(long n, const double *x, long x_stride, const double *b, long b_stride, const double *obs, long obs_stride, const double *observer, long observer_stride, double *obs_next);
+
+/* rejection_flow: The accelerations a channel disturbance d adds to the model's flow: dzdot (18), on the manifold, whose channels' accelerations are d (but for d_omega's component along n_N, always 0).
+ * docs/math.md sec. 12 (the cable accelerations of SPEC sec. 5's solve)
+ * Domain: z in Z~ (slungload_check_domain); not checked here: outside it the outputs are meaningless.
+ *
+ * z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
+ *     [0] load position p, x component [m]
+ *     [1] load position p, y component [m]
+ *     [2] load position p, z component [m]
+ *     [3] vehicle 1 position p1, x component [m]
+ *     [4] vehicle 1 position p1, y component [m]
+ *     [5] vehicle 1 position p1, z component [m]
+ *     [6] vehicle 2 position p2, x component [m]
+ *     [7] vehicle 2 position p2, y component [m]
+ *     [8] vehicle 2 position p2, z component [m]
+ *     [9] load velocity v, x component [m/s]
+ *     [10] load velocity v, y component [m/s]
+ *     [11] load velocity v, z component [m/s]
+ *     [12] vehicle 1 velocity v1, x component [m/s]
+ *     [13] vehicle 1 velocity v1, y component [m/s]
+ *     [14] vehicle 1 velocity v1, z component [m/s]
+ *     [15] vehicle 2 velocity v2, x component [m/s]
+ *     [16] vehicle 2 velocity v2, y component [m/s]
+ *     [17] vehicle 2 velocity v2, z component [m/s]
+
+ * dhat (8): estimated disturbances of the channels: what acts on v', omega', omega_theta', omega_psi' beyond the model (external forces, model error)
+ *     [0] estimated disturbance: load acceleration, x [m/s^2]
+ *     [1] estimated disturbance: load acceleration, y [m/s^2]
+ *     [2] estimated disturbance: load acceleration, z [m/s^2]
+ *     [3] estimated disturbance: angular acceleration of n_N, x [rad/s^2]
+ *     [4] estimated disturbance: angular acceleration of n_N, y [rad/s^2]
+ *     [5] estimated disturbance: angular acceleration of n_N, z [rad/s^2]
+ *     [6] estimated disturbance: cable-angle acceleration [rad/s^2]
+ *     [7] estimated disturbance: yaw acceleration of the cable plane [rad/s^2]
+
+ * P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+ *     [0] m: load mass [kg]
+ *     [1] m1: vehicle 1 mass [kg]
+ *     [2] m2: vehicle 2 mass [kg]
+ *     [3] l1: cable 1 length [m]
+ *     [4] l2: cable 2 length [m]
+ *     [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+ *     [6] w2: convex weight of cable 2
+ *     [7] g: gravitational acceleration [m/s^2]
+
+ * out dzdot (18,): the added time derivative of z (zero in the positions)
+ */
+int slungload_rejection_flow(const double *z, const double *dhat, const double *P, double *dzdot);
+long slungload_rejection_flow_batch(long n, const double *z, long z_stride, const double *dhat, long dhat_stride, const double *P, long P_stride, double *dzdot);
+/* ..._checked: the same, after checking that every input is finite and z in Z~ (slungload_check_domain),
+ * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
+ * wrapper's one-call fast path; it words the error from its own checks). */
+int slungload_rejection_flow_checked(const double *z, const double *dhat, const double *P, double *dzdot);
+/* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
+ * (the outputs from there on are not written). */
+long slungload_rejection_flow_batch_checked(long n, const double *z, long z_stride, const double *dhat, long dhat_stride, const double *P, long P_stride, double *dzdot);
+
+/* nu_rejecting: The rejecting law nu(t, x, dhat): nu_cl with U = u_DI + gamma - dhat_v, then tau - Pi(n) dhat_omega, tau_theta - dhat_theta, tau_psi - dhat_psi.
+ * docs/math.md sec. 12 (SPEC sec. 7)
+ * Domain: |n| = 1 and theta in (0, pi/4) (not checked here).
+ *
+ * x (16): transformed state x = (p, v, n, omega, theta, omega_theta, psi, omega_psi)
+ *     [0] load position p, x component [m]
+ *     [1] load position p, y component [m]
+ *     [2] load position p, z component [m]
+ *     [3] load velocity v, x component [m/s]
+ *     [4] load velocity v, y component [m/s]
+ *     [5] load velocity v, z component [m/s]
+ *     [6] unit vector n = n_N, x component [1]
+ *     [7] unit vector n = n_N, y component [1]
+ *     [8] unit vector n = n_N, z component [1]
+ *     [9] angular velocity omega = omega_N of n, x component [rad/s]
+ *     [10] angular velocity omega = omega_N of n, y component [rad/s]
+ *     [11] angular velocity omega = omega_N of n, z component [rad/s]
+ *     [12] theta: angle between the cables [rad]
+ *     [13] omega_theta: its rate [rad/s]
+ *     [14] psi: yaw of the cable plane [rad]
+ *     [15] omega_psi: its rate [rad/s]
+
+ * jets (15): desired load trajectory and its first four time derivatives (p*, p*', p*'', p*^(3), p*^(4)) at time t
+ *     [0] p*, x component [m]
+ *     [1] p*, y component [m]
+ *     [2] p*, z component [m]
+ *     [3] p*^(1), x component [m/s]
+ *     [4] p*^(1), y component [m/s]
+ *     [5] p*^(1), z component [m/s]
+ *     [6] p*^(2), x component [m/s^2]
+ *     [7] p*^(2), y component [m/s^2]
+ *     [8] p*^(2), z component [m/s^2]
+ *     [9] p*^(3), x component [m/s^3]
+ *     [10] p*^(3), y component [m/s^3]
+ *     [11] p*^(3), z component [m/s^3]
+ *     [12] p*^(4), x component [m/s^4]
+ *     [13] p*^(4), y component [m/s^4]
+ *     [14] p*^(4), z component [m/s^4]
+
+ * dhat (8): estimated disturbances of the channels: what acts on v', omega', omega_theta', omega_psi' beyond the model (external forces, model error)
+ *     [0] estimated disturbance: load acceleration, x [m/s^2]
+ *     [1] estimated disturbance: load acceleration, y [m/s^2]
+ *     [2] estimated disturbance: load acceleration, z [m/s^2]
+ *     [3] estimated disturbance: angular acceleration of n_N, x [rad/s^2]
+ *     [4] estimated disturbance: angular acceleration of n_N, y [rad/s^2]
+ *     [5] estimated disturbance: angular acceleration of n_N, z [rad/s^2]
+ *     [6] estimated disturbance: cable-angle acceleration [rad/s^2]
+ *     [7] estimated disturbance: yaw acceleration of the cable plane [rad/s^2]
+
+ * dhat_rate (8): time derivative of dhat
+ *     [0] rate of: estimated disturbance: load acceleration, x [m/s^2]
+ *     [1] rate of: estimated disturbance: load acceleration, y [m/s^2]
+ *     [2] rate of: estimated disturbance: load acceleration, z [m/s^2]
+ *     [3] rate of: estimated disturbance: angular acceleration of n_N, x [rad/s^2]
+ *     [4] rate of: estimated disturbance: angular acceleration of n_N, y [rad/s^2]
+ *     [5] rate of: estimated disturbance: angular acceleration of n_N, z [rad/s^2]
+ *     [6] rate of: estimated disturbance: cable-angle acceleration [rad/s^2]
+ *     [7] rate of: estimated disturbance: yaw acceleration of the cable plane [rad/s^2]
+
+ * P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+ *     [0] m: load mass [kg]
+ *     [1] m1: vehicle 1 mass [kg]
+ *     [2] m2: vehicle 2 mass [kg]
+ *     [3] l1: cable 1 length [m]
+ *     [4] l2: cable 2 length [m]
+ *     [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+ *     [6] w2: convex weight of cable 2
+ *     [7] g: gravitational acceleration [m/s^2]
+
+ * gains (15): controller gains (SPEC sec. 7)
+ *     [0] theta*: desired cable angle [rad]
+ *     [1] k_theta: cable-angle stiffness
+ *     [2] k_omega_theta: cable-angle damping
+ *     [3] k_psi: yaw stiffness
+ *     [4] k_omega_psi: yaw damping
+ *     [5] k_p: bounded double integrator, position gain
+ *     [6] k_v: bounded double integrator, velocity gain
+ *     [7] s_p: position saturation level [m]
+ *     [8] s_v: velocity saturation level [m/s]
+ *     [9] beta: cross term of the double-integrator Lyapunov function
+ *     [10] k_a: attitude backstepping gain
+ *     [11] k_d: angular-velocity gain
+ *     [12] k_Vp: Lyapunov weight of the position subsystem
+ *     [13] k_Vd: Lyapunov weight of the attitude subsystem
+ *     [14] k_r: thrust-direction gain of the attitude loop (SPEC sec. 8)
+
+ * out nu (6,): transformed input nu (6)
+ */
+int slungload_nu_rejecting(const double *x, const double *jets, const double *dhat, const double *dhat_rate, const double *P, const double *gains, double *nu);
+long slungload_nu_rejecting_batch(long n, const double *x, long x_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu);
+/* ..._checked: the same, after checking that every input is finite and x in X~ (slungload_check_transformed),
+ * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
+ * wrapper's one-call fast path; it words the error from its own checks). */
+int slungload_nu_rejecting_checked(const double *x, const double *jets, const double *dhat, const double *dhat_rate, const double *P, const double *gains, double *nu);
+/* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
+ * (the outputs from there on are not written). */
+long slungload_nu_rejecting_batch_checked(long n, const double *x, long x_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu);
+
+/* closed_loop_input_rejecting_closed_form: u(t, z, dhat) = ubar(z, nu_rejecting(t, g(z), dhat)) in one closed form, without the rank check.
+ * docs/math.md sec. 12, SPEC sec. 5-7
+ * Domain: z in Z~ (slungload_check_domain); not checked here: outside it the outputs are meaningless.
+ *
+ * z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
+ *     [0] load position p, x component [m]
+ *     [1] load position p, y component [m]
+ *     [2] load position p, z component [m]
+ *     [3] vehicle 1 position p1, x component [m]
+ *     [4] vehicle 1 position p1, y component [m]
+ *     [5] vehicle 1 position p1, z component [m]
+ *     [6] vehicle 2 position p2, x component [m]
+ *     [7] vehicle 2 position p2, y component [m]
+ *     [8] vehicle 2 position p2, z component [m]
+ *     [9] load velocity v, x component [m/s]
+ *     [10] load velocity v, y component [m/s]
+ *     [11] load velocity v, z component [m/s]
+ *     [12] vehicle 1 velocity v1, x component [m/s]
+ *     [13] vehicle 1 velocity v1, y component [m/s]
+ *     [14] vehicle 1 velocity v1, z component [m/s]
+ *     [15] vehicle 2 velocity v2, x component [m/s]
+ *     [16] vehicle 2 velocity v2, y component [m/s]
+ *     [17] vehicle 2 velocity v2, z component [m/s]
+
+ * jets (15): desired load trajectory and its first four time derivatives (p*, p*', p*'', p*^(3), p*^(4)) at time t
+ *     [0] p*, x component [m]
+ *     [1] p*, y component [m]
+ *     [2] p*, z component [m]
+ *     [3] p*^(1), x component [m/s]
+ *     [4] p*^(1), y component [m/s]
+ *     [5] p*^(1), z component [m/s]
+ *     [6] p*^(2), x component [m/s^2]
+ *     [7] p*^(2), y component [m/s^2]
+ *     [8] p*^(2), z component [m/s^2]
+ *     [9] p*^(3), x component [m/s^3]
+ *     [10] p*^(3), y component [m/s^3]
+ *     [11] p*^(3), z component [m/s^3]
+ *     [12] p*^(4), x component [m/s^4]
+ *     [13] p*^(4), y component [m/s^4]
+ *     [14] p*^(4), z component [m/s^4]
+
+ * dhat (8): estimated disturbances of the channels: what acts on v', omega', omega_theta', omega_psi' beyond the model (external forces, model error)
+ *     [0] estimated disturbance: load acceleration, x [m/s^2]
+ *     [1] estimated disturbance: load acceleration, y [m/s^2]
+ *     [2] estimated disturbance: load acceleration, z [m/s^2]
+ *     [3] estimated disturbance: angular acceleration of n_N, x [rad/s^2]
+ *     [4] estimated disturbance: angular acceleration of n_N, y [rad/s^2]
+ *     [5] estimated disturbance: angular acceleration of n_N, z [rad/s^2]
+ *     [6] estimated disturbance: cable-angle acceleration [rad/s^2]
+ *     [7] estimated disturbance: yaw acceleration of the cable plane [rad/s^2]
+
+ * dhat_rate (8): time derivative of dhat
+ *     [0] rate of: estimated disturbance: load acceleration, x [m/s^2]
+ *     [1] rate of: estimated disturbance: load acceleration, y [m/s^2]
+ *     [2] rate of: estimated disturbance: load acceleration, z [m/s^2]
+ *     [3] rate of: estimated disturbance: angular acceleration of n_N, x [rad/s^2]
+ *     [4] rate of: estimated disturbance: angular acceleration of n_N, y [rad/s^2]
+ *     [5] rate of: estimated disturbance: angular acceleration of n_N, z [rad/s^2]
+ *     [6] rate of: estimated disturbance: cable-angle acceleration [rad/s^2]
+ *     [7] rate of: estimated disturbance: yaw acceleration of the cable plane [rad/s^2]
+
+ * P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+ *     [0] m: load mass [kg]
+ *     [1] m1: vehicle 1 mass [kg]
+ *     [2] m2: vehicle 2 mass [kg]
+ *     [3] l1: cable 1 length [m]
+ *     [4] l2: cable 2 length [m]
+ *     [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+ *     [6] w2: convex weight of cable 2
+ *     [7] g: gravitational acceleration [m/s^2]
+
+ * gains (15): controller gains (SPEC sec. 7)
+ *     [0] theta*: desired cable angle [rad]
+ *     [1] k_theta: cable-angle stiffness
+ *     [2] k_omega_theta: cable-angle damping
+ *     [3] k_psi: yaw stiffness
+ *     [4] k_omega_psi: yaw damping
+ *     [5] k_p: bounded double integrator, position gain
+ *     [6] k_v: bounded double integrator, velocity gain
+ *     [7] s_p: position saturation level [m]
+ *     [8] s_v: velocity saturation level [m/s]
+ *     [9] beta: cross term of the double-integrator Lyapunov function
+ *     [10] k_a: attitude backstepping gain
+ *     [11] k_d: angular-velocity gain
+ *     [12] k_Vp: Lyapunov weight of the position subsystem
+ *     [13] k_Vd: Lyapunov weight of the attitude subsystem
+ *     [14] k_r: thrust-direction gain of the attitude loop (SPEC sec. 8)
+
+ * out u (6,): vehicle forces (u1, u2) [N]
+ * out rank_margin (2,): rank margins of the solve
+ */
+int slungload_closed_loop_input_rejecting_closed_form(const double *z, const double *jets, const double *dhat, const double *dhat_rate, const double *P, const double *gains, double *u, double *rank_margin);
+long slungload_closed_loop_input_rejecting_closed_form_batch(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *rank_margin);
+/* ..._checked: the same, after checking that every input is finite and z in Z~ (slungload_check_domain),
+ * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
+ * wrapper's one-call fast path; it words the error from its own checks). */
+int slungload_closed_loop_input_rejecting_closed_form_checked(const double *z, const double *jets, const double *dhat, const double *dhat_rate, const double *P, const double *gains, double *u, double *rank_margin);
+/* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
+ * (the outputs from there on are not written). */
+long slungload_closed_loop_input_rejecting_closed_form_batch_checked(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *rank_margin);
+
+/* closed_loop_input_rejecting: The rejecting closed-loop input u(t, z, dhat) = ubar(z, nu_rejecting(t, g(z), dhat)).
+ * docs/math.md sec. 12. dhat = 0 is closed_loop_input (to rounding).  Fails (status 1) where ubar does.
+ * Domain: z in Z~ (slungload_check_domain); checked: status SLUNGLOAD_OUTSIDE_DOMAIN otherwise.
+ *
+ * z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
+ *     [0] load position p, x component [m]
+ *     [1] load position p, y component [m]
+ *     [2] load position p, z component [m]
+ *     [3] vehicle 1 position p1, x component [m]
+ *     [4] vehicle 1 position p1, y component [m]
+ *     [5] vehicle 1 position p1, z component [m]
+ *     [6] vehicle 2 position p2, x component [m]
+ *     [7] vehicle 2 position p2, y component [m]
+ *     [8] vehicle 2 position p2, z component [m]
+ *     [9] load velocity v, x component [m/s]
+ *     [10] load velocity v, y component [m/s]
+ *     [11] load velocity v, z component [m/s]
+ *     [12] vehicle 1 velocity v1, x component [m/s]
+ *     [13] vehicle 1 velocity v1, y component [m/s]
+ *     [14] vehicle 1 velocity v1, z component [m/s]
+ *     [15] vehicle 2 velocity v2, x component [m/s]
+ *     [16] vehicle 2 velocity v2, y component [m/s]
+ *     [17] vehicle 2 velocity v2, z component [m/s]
+
+ * jets (15): desired load trajectory and its first four time derivatives (p*, p*', p*'', p*^(3), p*^(4)) at time t
+ *     [0] p*, x component [m]
+ *     [1] p*, y component [m]
+ *     [2] p*, z component [m]
+ *     [3] p*^(1), x component [m/s]
+ *     [4] p*^(1), y component [m/s]
+ *     [5] p*^(1), z component [m/s]
+ *     [6] p*^(2), x component [m/s^2]
+ *     [7] p*^(2), y component [m/s^2]
+ *     [8] p*^(2), z component [m/s^2]
+ *     [9] p*^(3), x component [m/s^3]
+ *     [10] p*^(3), y component [m/s^3]
+ *     [11] p*^(3), z component [m/s^3]
+ *     [12] p*^(4), x component [m/s^4]
+ *     [13] p*^(4), y component [m/s^4]
+ *     [14] p*^(4), z component [m/s^4]
+
+ * dhat (8): estimated disturbances of the channels: what acts on v', omega', omega_theta', omega_psi' beyond the model (external forces, model error)
+ *     [0] estimated disturbance: load acceleration, x [m/s^2]
+ *     [1] estimated disturbance: load acceleration, y [m/s^2]
+ *     [2] estimated disturbance: load acceleration, z [m/s^2]
+ *     [3] estimated disturbance: angular acceleration of n_N, x [rad/s^2]
+ *     [4] estimated disturbance: angular acceleration of n_N, y [rad/s^2]
+ *     [5] estimated disturbance: angular acceleration of n_N, z [rad/s^2]
+ *     [6] estimated disturbance: cable-angle acceleration [rad/s^2]
+ *     [7] estimated disturbance: yaw acceleration of the cable plane [rad/s^2]
+
+ * dhat_rate (8): time derivative of dhat
+ *     [0] rate of: estimated disturbance: load acceleration, x [m/s^2]
+ *     [1] rate of: estimated disturbance: load acceleration, y [m/s^2]
+ *     [2] rate of: estimated disturbance: load acceleration, z [m/s^2]
+ *     [3] rate of: estimated disturbance: angular acceleration of n_N, x [rad/s^2]
+ *     [4] rate of: estimated disturbance: angular acceleration of n_N, y [rad/s^2]
+ *     [5] rate of: estimated disturbance: angular acceleration of n_N, z [rad/s^2]
+ *     [6] rate of: estimated disturbance: cable-angle acceleration [rad/s^2]
+ *     [7] rate of: estimated disturbance: yaw acceleration of the cable plane [rad/s^2]
+
+ * P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+ *     [0] m: load mass [kg]
+ *     [1] m1: vehicle 1 mass [kg]
+ *     [2] m2: vehicle 2 mass [kg]
+ *     [3] l1: cable 1 length [m]
+ *     [4] l2: cable 2 length [m]
+ *     [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+ *     [6] w2: convex weight of cable 2
+ *     [7] g: gravitational acceleration [m/s^2]
+
+ * gains (15): controller gains (SPEC sec. 7)
+ *     [0] theta*: desired cable angle [rad]
+ *     [1] k_theta: cable-angle stiffness
+ *     [2] k_omega_theta: cable-angle damping
+ *     [3] k_psi: yaw stiffness
+ *     [4] k_omega_psi: yaw damping
+ *     [5] k_p: bounded double integrator, position gain
+ *     [6] k_v: bounded double integrator, velocity gain
+ *     [7] s_p: position saturation level [m]
+ *     [8] s_v: velocity saturation level [m/s]
+ *     [9] beta: cross term of the double-integrator Lyapunov function
+ *     [10] k_a: attitude backstepping gain
+ *     [11] k_d: angular-velocity gain
+ *     [12] k_Vp: Lyapunov weight of the position subsystem
+ *     [13] k_Vd: Lyapunov weight of the attitude subsystem
+ *     [14] k_r: thrust-direction gain of the attitude loop (SPEC sec. 8)
+
+ * out u (6,): vehicle forces (u1, u2) [N]
+ */
+int slungload_closed_loop_input_rejecting(const double *z, const double *jets, const double *dhat, const double *dhat_rate, const double *P, const double *gains, double *u);
+long slungload_closed_loop_input_rejecting_batch(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u);
+/* ..._checked: the same, after checking that every input is finite,
+ * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
+ * wrapper's one-call fast path; it words the error from its own checks). */
+int slungload_closed_loop_input_rejecting_checked(const double *z, const double *jets, const double *dhat, const double *dhat_rate, const double *P, const double *gains, double *u);
+/* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
+ * (the outputs from there on are not written). */
+long slungload_closed_loop_input_rejecting_batch_checked(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u);
+
+/* nu_rejecting_rate: nu_rejecting and its rate along (xdot, jets_dot, dhat_rate): d a ramp between samples.
+ * docs/math.md sec. 12
+ * Domain: |n| = 1 and theta in (0, pi) (not checked here).
+ *
+ * x (16): transformed state x = (p, v, n, omega, theta, omega_theta, psi, omega_psi)
+ *     [0] load position p, x component [m]
+ *     [1] load position p, y component [m]
+ *     [2] load position p, z component [m]
+ *     [3] load velocity v, x component [m/s]
+ *     [4] load velocity v, y component [m/s]
+ *     [5] load velocity v, z component [m/s]
+ *     [6] unit vector n = n_N, x component [1]
+ *     [7] unit vector n = n_N, y component [1]
+ *     [8] unit vector n = n_N, z component [1]
+ *     [9] angular velocity omega = omega_N of n, x component [rad/s]
+ *     [10] angular velocity omega = omega_N of n, y component [rad/s]
+ *     [11] angular velocity omega = omega_N of n, z component [rad/s]
+ *     [12] theta: angle between the cables [rad]
+ *     [13] omega_theta: its rate [rad/s]
+ *     [14] psi: yaw of the cable plane [rad]
+ *     [15] omega_psi: its rate [rad/s]
+
+ * xdot (16): time derivative of x
+ *     [0] rate of: load position p, x component [m]
+ *     [1] rate of: load position p, y component [m]
+ *     [2] rate of: load position p, z component [m]
+ *     [3] rate of: load velocity v, x component [m/s]
+ *     [4] rate of: load velocity v, y component [m/s]
+ *     [5] rate of: load velocity v, z component [m/s]
+ *     [6] rate of: unit vector n = n_N, x component [1]
+ *     [7] rate of: unit vector n = n_N, y component [1]
+ *     [8] rate of: unit vector n = n_N, z component [1]
+ *     [9] rate of: angular velocity omega = omega_N of n, x component [rad/s]
+ *     [10] rate of: angular velocity omega = omega_N of n, y component [rad/s]
+ *     [11] rate of: angular velocity omega = omega_N of n, z component [rad/s]
+ *     [12] rate of: theta: angle between the cables [rad]
+ *     [13] rate of: omega_theta: its rate [rad/s]
+ *     [14] rate of: psi: yaw of the cable plane [rad]
+ *     [15] rate of: omega_psi: its rate [rad/s]
+
+ * jets (15): desired load trajectory and its first four time derivatives (p*, p*', p*'', p*^(3), p*^(4)) at time t
+ *     [0] p*, x component [m]
+ *     [1] p*, y component [m]
+ *     [2] p*, z component [m]
+ *     [3] p*^(1), x component [m/s]
+ *     [4] p*^(1), y component [m/s]
+ *     [5] p*^(1), z component [m/s]
+ *     [6] p*^(2), x component [m/s^2]
+ *     [7] p*^(2), y component [m/s^2]
+ *     [8] p*^(2), z component [m/s^2]
+ *     [9] p*^(3), x component [m/s^3]
+ *     [10] p*^(3), y component [m/s^3]
+ *     [11] p*^(3), z component [m/s^3]
+ *     [12] p*^(4), x component [m/s^4]
+ *     [13] p*^(4), y component [m/s^4]
+ *     [14] p*^(4), z component [m/s^4]
+
+ * jets_dot (15): time derivative of the jets: (p*^(1), ..., p*^(5))
+ *     [0] p*^(1), x component [m/s]
+ *     [1] p*^(1), y component [m/s]
+ *     [2] p*^(1), z component [m/s]
+ *     [3] p*^(2), x component [m/s^2]
+ *     [4] p*^(2), y component [m/s^2]
+ *     [5] p*^(2), z component [m/s^2]
+ *     [6] p*^(3), x component [m/s^3]
+ *     [7] p*^(3), y component [m/s^3]
+ *     [8] p*^(3), z component [m/s^3]
+ *     [9] p*^(4), x component [m/s^4]
+ *     [10] p*^(4), y component [m/s^4]
+ *     [11] p*^(4), z component [m/s^4]
+ *     [12] p*^(5), x component [m/s^5]
+ *     [13] p*^(5), y component [m/s^5]
+ *     [14] p*^(5), z component [m/s^5]
+
+ * dhat (8): estimated disturbances of the channels: what acts on v', omega', omega_theta', omega_psi' beyond the model (external forces, model error)
+ *     [0] estimated disturbance: load acceleration, x [m/s^2]
+ *     [1] estimated disturbance: load acceleration, y [m/s^2]
+ *     [2] estimated disturbance: load acceleration, z [m/s^2]
+ *     [3] estimated disturbance: angular acceleration of n_N, x [rad/s^2]
+ *     [4] estimated disturbance: angular acceleration of n_N, y [rad/s^2]
+ *     [5] estimated disturbance: angular acceleration of n_N, z [rad/s^2]
+ *     [6] estimated disturbance: cable-angle acceleration [rad/s^2]
+ *     [7] estimated disturbance: yaw acceleration of the cable plane [rad/s^2]
+
+ * dhat_rate (8): time derivative of dhat
+ *     [0] rate of: estimated disturbance: load acceleration, x [m/s^2]
+ *     [1] rate of: estimated disturbance: load acceleration, y [m/s^2]
+ *     [2] rate of: estimated disturbance: load acceleration, z [m/s^2]
+ *     [3] rate of: estimated disturbance: angular acceleration of n_N, x [rad/s^2]
+ *     [4] rate of: estimated disturbance: angular acceleration of n_N, y [rad/s^2]
+ *     [5] rate of: estimated disturbance: angular acceleration of n_N, z [rad/s^2]
+ *     [6] rate of: estimated disturbance: cable-angle acceleration [rad/s^2]
+ *     [7] rate of: estimated disturbance: yaw acceleration of the cable plane [rad/s^2]
+
+ * P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+ *     [0] m: load mass [kg]
+ *     [1] m1: vehicle 1 mass [kg]
+ *     [2] m2: vehicle 2 mass [kg]
+ *     [3] l1: cable 1 length [m]
+ *     [4] l2: cable 2 length [m]
+ *     [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+ *     [6] w2: convex weight of cable 2
+ *     [7] g: gravitational acceleration [m/s^2]
+
+ * gains (15): controller gains (SPEC sec. 7)
+ *     [0] theta*: desired cable angle [rad]
+ *     [1] k_theta: cable-angle stiffness
+ *     [2] k_omega_theta: cable-angle damping
+ *     [3] k_psi: yaw stiffness
+ *     [4] k_omega_psi: yaw damping
+ *     [5] k_p: bounded double integrator, position gain
+ *     [6] k_v: bounded double integrator, velocity gain
+ *     [7] s_p: position saturation level [m]
+ *     [8] s_v: velocity saturation level [m/s]
+ *     [9] beta: cross term of the double-integrator Lyapunov function
+ *     [10] k_a: attitude backstepping gain
+ *     [11] k_d: angular-velocity gain
+ *     [12] k_Vp: Lyapunov weight of the position subsystem
+ *     [13] k_Vd: Lyapunov weight of the attitude subsystem
+ *     [14] k_r: thrust-direction gain of the attitude loop (SPEC sec. 8)
+
+ * out nu (6,): nu of the rejecting law
+ * out nu_dot (6,): time derivative of nu
+ */
+int slungload_nu_rejecting_rate(const double *x, const double *xdot, const double *jets, const double *jets_dot, const double *dhat, const double *dhat_rate, const double *P, const double *gains, double *nu, double *nu_dot);
+long slungload_nu_rejecting_rate_batch(long n, const double *x, long x_stride, const double *xdot, long xdot_stride, const double *jets, long jets_stride, const double *jets_dot, long jets_dot_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu, double *nu_dot);
+/* ..._checked: the same, after checking that every input is finite and x in X~ (slungload_check_transformed),
+ * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
+ * wrapper's one-call fast path; it words the error from its own checks). */
+int slungload_nu_rejecting_rate_checked(const double *x, const double *xdot, const double *jets, const double *jets_dot, const double *dhat, const double *dhat_rate, const double *P, const double *gains, double *nu, double *nu_dot);
+/* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
+ * (the outputs from there on are not written). */
+long slungload_nu_rejecting_rate_batch_checked(long n, const double *x, long x_stride, const double *xdot, long xdot_stride, const double *jets, long jets_stride, const double *jets_dot, long jets_dot_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu, double *nu_dot);
+
+/* closed_loop_input_rejecting_rate: The rejecting u(t, z, dhat) and its exact time derivative along zdot, d the ramp dhat + dhat_rate t.
+ * docs/math.md sec. 12, SPEC sec. 8
+ * Domain: z in Z~ (slungload_check_domain); checked: status SLUNGLOAD_OUTSIDE_DOMAIN otherwise.
+ *
+ * z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
+ *     [0] load position p, x component [m]
+ *     [1] load position p, y component [m]
+ *     [2] load position p, z component [m]
+ *     [3] vehicle 1 position p1, x component [m]
+ *     [4] vehicle 1 position p1, y component [m]
+ *     [5] vehicle 1 position p1, z component [m]
+ *     [6] vehicle 2 position p2, x component [m]
+ *     [7] vehicle 2 position p2, y component [m]
+ *     [8] vehicle 2 position p2, z component [m]
+ *     [9] load velocity v, x component [m/s]
+ *     [10] load velocity v, y component [m/s]
+ *     [11] load velocity v, z component [m/s]
+ *     [12] vehicle 1 velocity v1, x component [m/s]
+ *     [13] vehicle 1 velocity v1, y component [m/s]
+ *     [14] vehicle 1 velocity v1, z component [m/s]
+ *     [15] vehicle 2 velocity v2, x component [m/s]
+ *     [16] vehicle 2 velocity v2, y component [m/s]
+ *     [17] vehicle 2 velocity v2, z component [m/s]
+
+ * zdot (18): time derivative of z
+ *     [0] rate of: load position p, x component [m]
+ *     [1] rate of: load position p, y component [m]
+ *     [2] rate of: load position p, z component [m]
+ *     [3] rate of: vehicle 1 position p1, x component [m]
+ *     [4] rate of: vehicle 1 position p1, y component [m]
+ *     [5] rate of: vehicle 1 position p1, z component [m]
+ *     [6] rate of: vehicle 2 position p2, x component [m]
+ *     [7] rate of: vehicle 2 position p2, y component [m]
+ *     [8] rate of: vehicle 2 position p2, z component [m]
+ *     [9] rate of: load velocity v, x component [m/s]
+ *     [10] rate of: load velocity v, y component [m/s]
+ *     [11] rate of: load velocity v, z component [m/s]
+ *     [12] rate of: vehicle 1 velocity v1, x component [m/s]
+ *     [13] rate of: vehicle 1 velocity v1, y component [m/s]
+ *     [14] rate of: vehicle 1 velocity v1, z component [m/s]
+ *     [15] rate of: vehicle 2 velocity v2, x component [m/s]
+ *     [16] rate of: vehicle 2 velocity v2, y component [m/s]
+ *     [17] rate of: vehicle 2 velocity v2, z component [m/s]
+
+ * jets (18): desired load trajectory and its first five time derivatives (p*, p*^(1), ..., p*^(5)) at time t
+ *     [0] p*, x component [m]
+ *     [1] p*, y component [m]
+ *     [2] p*, z component [m]
+ *     [3] p*^(1), x component [m/s]
+ *     [4] p*^(1), y component [m/s]
+ *     [5] p*^(1), z component [m/s]
+ *     [6] p*^(2), x component [m/s^2]
+ *     [7] p*^(2), y component [m/s^2]
+ *     [8] p*^(2), z component [m/s^2]
+ *     [9] p*^(3), x component [m/s^3]
+ *     [10] p*^(3), y component [m/s^3]
+ *     [11] p*^(3), z component [m/s^3]
+ *     [12] p*^(4), x component [m/s^4]
+ *     [13] p*^(4), y component [m/s^4]
+ *     [14] p*^(4), z component [m/s^4]
+ *     [15] p*^(5), x component [m/s^5]
+ *     [16] p*^(5), y component [m/s^5]
+ *     [17] p*^(5), z component [m/s^5]
+
+ * dhat (8): estimated disturbances of the channels: what acts on v', omega', omega_theta', omega_psi' beyond the model (external forces, model error)
+ *     [0] estimated disturbance: load acceleration, x [m/s^2]
+ *     [1] estimated disturbance: load acceleration, y [m/s^2]
+ *     [2] estimated disturbance: load acceleration, z [m/s^2]
+ *     [3] estimated disturbance: angular acceleration of n_N, x [rad/s^2]
+ *     [4] estimated disturbance: angular acceleration of n_N, y [rad/s^2]
+ *     [5] estimated disturbance: angular acceleration of n_N, z [rad/s^2]
+ *     [6] estimated disturbance: cable-angle acceleration [rad/s^2]
+ *     [7] estimated disturbance: yaw acceleration of the cable plane [rad/s^2]
+
+ * dhat_rate (8): time derivative of dhat
+ *     [0] rate of: estimated disturbance: load acceleration, x [m/s^2]
+ *     [1] rate of: estimated disturbance: load acceleration, y [m/s^2]
+ *     [2] rate of: estimated disturbance: load acceleration, z [m/s^2]
+ *     [3] rate of: estimated disturbance: angular acceleration of n_N, x [rad/s^2]
+ *     [4] rate of: estimated disturbance: angular acceleration of n_N, y [rad/s^2]
+ *     [5] rate of: estimated disturbance: angular acceleration of n_N, z [rad/s^2]
+ *     [6] rate of: estimated disturbance: cable-angle acceleration [rad/s^2]
+ *     [7] rate of: estimated disturbance: yaw acceleration of the cable plane [rad/s^2]
+
+ * P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+ *     [0] m: load mass [kg]
+ *     [1] m1: vehicle 1 mass [kg]
+ *     [2] m2: vehicle 2 mass [kg]
+ *     [3] l1: cable 1 length [m]
+ *     [4] l2: cable 2 length [m]
+ *     [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+ *     [6] w2: convex weight of cable 2
+ *     [7] g: gravitational acceleration [m/s^2]
+
+ * gains (15): controller gains (SPEC sec. 7)
+ *     [0] theta*: desired cable angle [rad]
+ *     [1] k_theta: cable-angle stiffness
+ *     [2] k_omega_theta: cable-angle damping
+ *     [3] k_psi: yaw stiffness
+ *     [4] k_omega_psi: yaw damping
+ *     [5] k_p: bounded double integrator, position gain
+ *     [6] k_v: bounded double integrator, velocity gain
+ *     [7] s_p: position saturation level [m]
+ *     [8] s_v: velocity saturation level [m/s]
+ *     [9] beta: cross term of the double-integrator Lyapunov function
+ *     [10] k_a: attitude backstepping gain
+ *     [11] k_d: angular-velocity gain
+ *     [12] k_Vp: Lyapunov weight of the position subsystem
+ *     [13] k_Vd: Lyapunov weight of the attitude subsystem
+ *     [14] k_r: thrust-direction gain of the attitude loop (SPEC sec. 8)
+
+ * out u (6,): u [N]
+ * out u_dot (6,): d/dt u along zdot [N/s]
+ */
+int slungload_closed_loop_input_rejecting_rate(const double *z, const double *zdot, const double *jets, const double *dhat, const double *dhat_rate, const double *P, const double *gains, double *u, double *u_dot);
+long slungload_closed_loop_input_rejecting_rate_batch(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *u_dot);
+/* ..._checked: the same, after checking that every input is finite,
+ * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
+ * wrapper's one-call fast path; it words the error from its own checks). */
+int slungload_closed_loop_input_rejecting_rate_checked(const double *z, const double *zdot, const double *jets, const double *dhat, const double *dhat_rate, const double *P, const double *gains, double *u, double *u_dot);
+/* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
+ * (the outputs from there on are not written). */
+long slungload_closed_loop_input_rejecting_rate_batch_checked(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *u_dot);
+
+/* attitude_input_rejecting: The attitude loop (SPEC sec. 8) on the rejecting law: throttle and thrust-direction rates from u(t, z, dhat) and its exact rate along zdot = Z(z, (U1 r1, U2 r2)) + dzdot(dhat), d the ramp dhat + dhat_rate t.
+ * docs/math.md sec. 12, SPEC sec. 8. Fails (status 5) where the law is undefined: r_i.n_i <= 0 or |u_i| = 0
+ * Domain: z in Z~ (slungload_check_domain); checked: status SLUNGLOAD_OUTSIDE_DOMAIN otherwise.
+ *
+ * zbar (24): augmented state zbar = (z, r1, r2): z as above, then the unit thrust direction of each vehicle
+ *     [0] load position p, x component [m]
+ *     [1] load position p, y component [m]
+ *     [2] load position p, z component [m]
+ *     [3] vehicle 1 position p1, x component [m]
+ *     [4] vehicle 1 position p1, y component [m]
+ *     [5] vehicle 1 position p1, z component [m]
+ *     [6] vehicle 2 position p2, x component [m]
+ *     [7] vehicle 2 position p2, y component [m]
+ *     [8] vehicle 2 position p2, z component [m]
+ *     [9] load velocity v, x component [m/s]
+ *     [10] load velocity v, y component [m/s]
+ *     [11] load velocity v, z component [m/s]
+ *     [12] vehicle 1 velocity v1, x component [m/s]
+ *     [13] vehicle 1 velocity v1, y component [m/s]
+ *     [14] vehicle 1 velocity v1, z component [m/s]
+ *     [15] vehicle 2 velocity v2, x component [m/s]
+ *     [16] vehicle 2 velocity v2, y component [m/s]
+ *     [17] vehicle 2 velocity v2, z component [m/s]
+ *     [18] vehicle 1 thrust direction r1 (unit), x component [1]
+ *     [19] vehicle 1 thrust direction r1 (unit), y component [1]
+ *     [20] vehicle 1 thrust direction r1 (unit), z component [1]
+ *     [21] vehicle 2 thrust direction r2 (unit), x component [1]
+ *     [22] vehicle 2 thrust direction r2 (unit), y component [1]
+ *     [23] vehicle 2 thrust direction r2 (unit), z component [1]
+
+ * jets (18): desired load trajectory and its first five time derivatives (p*, p*^(1), ..., p*^(5)) at time t
+ *     [0] p*, x component [m]
+ *     [1] p*, y component [m]
+ *     [2] p*, z component [m]
+ *     [3] p*^(1), x component [m/s]
+ *     [4] p*^(1), y component [m/s]
+ *     [5] p*^(1), z component [m/s]
+ *     [6] p*^(2), x component [m/s^2]
+ *     [7] p*^(2), y component [m/s^2]
+ *     [8] p*^(2), z component [m/s^2]
+ *     [9] p*^(3), x component [m/s^3]
+ *     [10] p*^(3), y component [m/s^3]
+ *     [11] p*^(3), z component [m/s^3]
+ *     [12] p*^(4), x component [m/s^4]
+ *     [13] p*^(4), y component [m/s^4]
+ *     [14] p*^(4), z component [m/s^4]
+ *     [15] p*^(5), x component [m/s^5]
+ *     [16] p*^(5), y component [m/s^5]
+ *     [17] p*^(5), z component [m/s^5]
+
+ * dhat (8): estimated disturbances of the channels: what acts on v', omega', omega_theta', omega_psi' beyond the model (external forces, model error)
+ *     [0] estimated disturbance: load acceleration, x [m/s^2]
+ *     [1] estimated disturbance: load acceleration, y [m/s^2]
+ *     [2] estimated disturbance: load acceleration, z [m/s^2]
+ *     [3] estimated disturbance: angular acceleration of n_N, x [rad/s^2]
+ *     [4] estimated disturbance: angular acceleration of n_N, y [rad/s^2]
+ *     [5] estimated disturbance: angular acceleration of n_N, z [rad/s^2]
+ *     [6] estimated disturbance: cable-angle acceleration [rad/s^2]
+ *     [7] estimated disturbance: yaw acceleration of the cable plane [rad/s^2]
+
+ * dhat_rate (8): time derivative of dhat
+ *     [0] rate of: estimated disturbance: load acceleration, x [m/s^2]
+ *     [1] rate of: estimated disturbance: load acceleration, y [m/s^2]
+ *     [2] rate of: estimated disturbance: load acceleration, z [m/s^2]
+ *     [3] rate of: estimated disturbance: angular acceleration of n_N, x [rad/s^2]
+ *     [4] rate of: estimated disturbance: angular acceleration of n_N, y [rad/s^2]
+ *     [5] rate of: estimated disturbance: angular acceleration of n_N, z [rad/s^2]
+ *     [6] rate of: estimated disturbance: cable-angle acceleration [rad/s^2]
+ *     [7] rate of: estimated disturbance: yaw acceleration of the cable plane [rad/s^2]
+
+ * P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+ *     [0] m: load mass [kg]
+ *     [1] m1: vehicle 1 mass [kg]
+ *     [2] m2: vehicle 2 mass [kg]
+ *     [3] l1: cable 1 length [m]
+ *     [4] l2: cable 2 length [m]
+ *     [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+ *     [6] w2: convex weight of cable 2
+ *     [7] g: gravitational acceleration [m/s^2]
+
+ * gains (15): controller gains (SPEC sec. 7)
+ *     [0] theta*: desired cable angle [rad]
+ *     [1] k_theta: cable-angle stiffness
+ *     [2] k_omega_theta: cable-angle damping
+ *     [3] k_psi: yaw stiffness
+ *     [4] k_omega_psi: yaw damping
+ *     [5] k_p: bounded double integrator, position gain
+ *     [6] k_v: bounded double integrator, velocity gain
+ *     [7] s_p: position saturation level [m]
+ *     [8] s_v: velocity saturation level [m/s]
+ *     [9] beta: cross term of the double-integrator Lyapunov function
+ *     [10] k_a: attitude backstepping gain
+ *     [11] k_d: angular-velocity gain
+ *     [12] k_Vp: Lyapunov weight of the position subsystem
+ *     [13] k_Vd: Lyapunov weight of the attitude subsystem
+ *     [14] k_r: thrust-direction gain of the attitude loop (SPEC sec. 8)
+
+ * out v (8,): input (U1, U2, omega_r1, omega_r2) of attitude_vector_field
+ * out u (6,): the fully actuated rejecting law it follows [N]
+ * out r_star (6,): desired thrust directions (r1*, r2*)
+ */
+int slungload_attitude_input_rejecting(const double *zbar, const double *jets, const double *dhat, const double *dhat_rate, const double *P, const double *gains, double *v, double *u, double *r_star);
+long slungload_attitude_input_rejecting_batch(long n, const double *zbar, long zbar_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *v, double *u, double *r_star);
+/* ..._checked: the same, after checking that every input is finite,
+ * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
+ * wrapper's one-call fast path; it words the error from its own checks). */
+int slungload_attitude_input_rejecting_checked(const double *zbar, const double *jets, const double *dhat, const double *dhat_rate, const double *P, const double *gains, double *v, double *u, double *r_star);
+/* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
+ * (the outputs from there on are not written). */
+long slungload_attitude_input_rejecting_batch_checked(long n, const double *zbar, long zbar_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *v, double *u, double *r_star);
+
 /* hybrid_tensions: Cable tensions in the cable mode sigma (1: taut, 0: slack), under external forces f = (F, F1, F2).
  * SPEC sec. 11 (SPEC sec. 2 restricted to the taut cables). sigma = (1, 1) is forced_tensions.  A taut cable whose tension is negative goes slack
  *
@@ -2497,6 +3364,11 @@ int slungload_closed_loop_input_lanes(const double *z, long z_stride, const doub
 int slungload_attitude_vector_field_lanes(const double *zbar, long zbar_stride, const double *v, long v_stride, const double *P, long P_stride, double *zbar_dot);
 int slungload_forced_tensions_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *P, long P_stride, double *T);
 int slungload_forced_vector_field_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *P, long P_stride, double *zdot);
+int slungload_rejection_channels_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *b);
+int slungload_rejection_observer_step_lanes(const double *x, long x_stride, const double *b, long b_stride, const double *obs, long obs_stride, const double *observer, long observer_stride, double *obs_next);
+int slungload_rejection_flow_lanes(const double *z, long z_stride, const double *dhat, long dhat_stride, const double *P, long P_stride, double *dzdot);
+int slungload_nu_rejecting_lanes(const double *x, long x_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu);
+int slungload_closed_loop_input_rejecting_closed_form_lanes(const double *z, long z_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *rank_margin);
 int slungload_hybrid_tensions_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *T);
 int slungload_hybrid_vector_field_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *zdot);
 int slungload_cable_impulse_lanes(const double *z, long z_stride, const double *target, long target_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *z_after, double *J);

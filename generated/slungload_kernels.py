@@ -89,6 +89,19 @@ F_SIZE = 9  # entries of f
 F_F = 0  # F: 3 entries
 F_F1 = 3  # F1: 3 entries
 F_F2 = 6  # F2: 3 entries
+DHAT_SIZE = 8  # entries of dhat
+DHAT_V = 0  # v: 3 entries
+DHAT_OMEGA = 3  # omega: 3 entries
+DHAT_THETA = 6  # theta: 1 entry
+DHAT_PSI = 7  # psi: 1 entry
+OBS_SIZE = 24  # entries of obs
+OBS_Y = 0  # y: 8 entries
+OBS_D = 8  # d: 8 entries
+OBS_R = 16  # r: 8 entries
+OBSERVER_SIZE = 3  # entries of observer
+OBSERVER_OMEGA_P = 0  # omega_p: 1 entry
+OBSERVER_OMEGA_A = 1  # omega_a: 1 entry
+OBSERVER_H_OBS = 2  # h_obs: 1 entry
 JETS_WIDTH = 15  # jets row of the fully actuated law
 R_LOAD = 0  # rows of R: load, 3 entries
 R_TAU_N = 3  # rows of R: tau_N, 3 entries
@@ -8022,6 +8035,2511 @@ def forced_vector_field(z, u, f, P):
     return _zdot
 
 
+def rejection_channels(z, u, P):
+    """The decoupled channels' accelerations under u: b(z, u) = R(z, u) - (g e3, 0), in the order of x's rates.
+
+    docs/math.md §12 (SPEC §5)
+
+    Inputs:
+    z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
+        [0] load position p, x component [m]
+        [1] load position p, y component [m]
+        [2] load position p, z component [m]
+        [3] vehicle 1 position p1, x component [m]
+        [4] vehicle 1 position p1, y component [m]
+        [5] vehicle 1 position p1, z component [m]
+        [6] vehicle 2 position p2, x component [m]
+        [7] vehicle 2 position p2, y component [m]
+        [8] vehicle 2 position p2, z component [m]
+        [9] load velocity v, x component [m/s]
+        [10] load velocity v, y component [m/s]
+        [11] load velocity v, z component [m/s]
+        [12] vehicle 1 velocity v1, x component [m/s]
+        [13] vehicle 1 velocity v1, y component [m/s]
+        [14] vehicle 1 velocity v1, z component [m/s]
+        [15] vehicle 2 velocity v2, x component [m/s]
+        [16] vehicle 2 velocity v2, y component [m/s]
+        [17] vehicle 2 velocity v2, z component [m/s]
+
+    u (6): input u = (u1, u2): force applied by vehicle 1 and by vehicle 2
+        [0] vehicle 1 force u1, x component [N]
+        [1] vehicle 1 force u1, y component [N]
+        [2] vehicle 1 force u1, z component [N]
+        [3] vehicle 2 force u2, x component [N]
+        [4] vehicle 2 force u2, y component [N]
+        [5] vehicle 2 force u2, z component [N]
+
+    P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+        [0] m: load mass [kg]
+        [1] m1: vehicle 1 mass [kg]
+        [2] m2: vehicle 2 mass [kg]
+        [3] l1: cable 1 length [m]
+        [4] l2: cable 2 length [m]
+        [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+        [6] w2: convex weight of cable 2
+        [7] g: gravitational acceleration [m/s^2]
+
+    Outputs:
+        b (8,): b = (v', omega', omega_theta', omega_psi')
+    """
+    # Total ops: 839
+    _batch = broadcast_shapes(z.shape[:-1], u.shape[:-1], P.shape[:-1])
+
+    # Input arrays
+    p_x = z[..., 0]
+    p_y = z[..., 1]
+    p_z = z[..., 2]
+    p1_x = z[..., 3]
+    p1_y = z[..., 4]
+    p1_z = z[..., 5]
+    p2_x = z[..., 6]
+    p2_y = z[..., 7]
+    p2_z = z[..., 8]
+    v_x = z[..., 9]
+    v_y = z[..., 10]
+    v_z = z[..., 11]
+    v1_x = z[..., 12]
+    v1_y = z[..., 13]
+    v1_z = z[..., 14]
+    v2_x = z[..., 15]
+    v2_y = z[..., 16]
+    v2_z = z[..., 17]
+    u1_x = u[..., 0]
+    u1_y = u[..., 1]
+    u1_z = u[..., 2]
+    u2_x = u[..., 3]
+    u2_y = u[..., 4]
+    u2_z = u[..., 5]
+    m = P[..., 0]
+    m1 = P[..., 1]
+    m2 = P[..., 2]
+    l1 = P[..., 3]
+    l2 = P[..., 4]
+    w1 = P[..., 5]
+    w2 = P[..., 6]
+    g = P[..., 7]
+
+    # Intermediate terms (223)
+    inv_l1 = 1.0/((l1))
+    inv_l2 = 1.0/((l2))
+    inv_m1 = 1.0/((m1))
+    inv_m2 = 1.0/((m2))
+    k1 = inv_m1*m
+    k2 = inv_m2*m
+    n1_x = inv_l1*(p1_x - p_x)
+    n1_y = inv_l1*(p1_y - p_y)
+    n1_z = inv_l1*(p1_z - p_z)
+    n2_x = inv_l2*(p2_x - p_x)
+    n2_y = inv_l2*(p2_y - p_y)
+    n2_z = inv_l2*(p2_z - p_z)
+    nd1_x = inv_l1*(v1_x - v_x)
+    nd1_y = inv_l1*(v1_y - v_y)
+    nd1_z = inv_l1*(v1_z - v_z)
+    nd2_x = inv_l2*(v2_x - v_x)
+    nd2_y = inv_l2*(v2_y - v_y)
+    nd2_z = inv_l2*(v2_z - v_z)
+    _tmp0 = k1 + 1
+    _tmp1 = k2 + 1
+    _tmp2 = n1_x*n2_x
+    _tmp3 = n1_y*n2_y
+    _tmp4 = n1_z*n2_z
+    _tmp5 = _tmp2 + _tmp3 + _tmp4
+    _tmp6 = ((_tmp5)*(_tmp5))
+    _tmp7 = 1.0/((_tmp0*_tmp1 - _tmp6))
+    _tmp8 = _tmp1*n1_x
+    _tmp9 = _tmp5*n2_x
+    _tmp10 = _tmp8 - _tmp9
+    _tmp11 = inv_m1*u1_x
+    _tmp12 = _tmp11*n1_x
+    _tmp13 = inv_m1*u1_y
+    _tmp14 = _tmp13*n1_y
+    _tmp15 = inv_m1*u1_z
+    _tmp16 = _tmp15*n1_z
+    _tmp17 = _tmp0*n2_x
+    _tmp18 = _tmp5*n1_x
+    _tmp19 = -_tmp17 + _tmp18
+    _tmp20 = inv_m2*u2_x
+    _tmp21 = _tmp20*n2_x
+    _tmp22 = inv_m2*u2_y
+    _tmp23 = _tmp22*n2_y
+    _tmp24 = inv_m2*u2_z
+    _tmp25 = _tmp24*n2_z
+    _tmp26 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)))
+    _tmp27 = inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z)))
+    _tmp28 = _tmp1*_tmp26 - _tmp27*_tmp5
+    _tmp29 = _tmp28*n1_x
+    _tmp30 = -_tmp0*_tmp27 + _tmp26*_tmp5
+    _tmp31 = _tmp1*n1_y
+    _tmp32 = _tmp5*n2_y
+    _tmp33 = _tmp31 - _tmp32
+    _tmp34 = _tmp0*n2_y
+    _tmp35 = _tmp5*n1_y
+    _tmp36 = -_tmp34 + _tmp35
+    _tmp37 = _tmp28*n1_y
+    _tmp38 = _tmp0*n2_z
+    _tmp39 = _tmp5*n1_z
+    _tmp40 = -_tmp38 + _tmp39
+    _tmp41 = _tmp40*_tmp7
+    _tmp42 = _tmp1*n1_z
+    _tmp43 = _tmp5*n2_z
+    _tmp44 = _tmp42 - _tmp43
+    _tmp45 = _tmp28*n1_z
+    _tmp46 = n1_x*w1 + n2_x*w2
+    _tmp47 = n1_y*w1 + n2_y*w2
+    _tmp48 = n1_z*w1 + n2_z*w2
+    _tmp49 = 1.0/((((_tmp46)*(_tmp46)) + ((_tmp47)*(_tmp47)) + ((_tmp48)*(_tmp48))))
+    _tmp50 = _tmp42*k1 + _tmp44
+    _tmp51 = 1.0/((l1))
+    _tmp52 = _tmp51*w1
+    _tmp53 = -_tmp42 + _tmp43*k2 + _tmp43
+    _tmp54 = 1.0/((l2))
+    _tmp55 = _tmp54*w2
+    _tmp56 = _tmp53*_tmp55
+    _tmp57 = _tmp47*(-_tmp50*_tmp52 + _tmp56)
+    _tmp58 = _tmp31*k1 + _tmp33
+    _tmp59 = -_tmp31 + _tmp32*k2 + _tmp32
+    _tmp60 = _tmp55*_tmp59
+    _tmp61 = -_tmp52*_tmp58 + _tmp60
+    _tmp62 = _tmp48*_tmp61
+    _tmp63 = _tmp38*k2 + _tmp38 - _tmp39
+    _tmp64 = _tmp39*k1 + _tmp40
+    _tmp65 = _tmp52*_tmp64
+    _tmp66 = _tmp47*(_tmp55*_tmp63 - _tmp65)
+    _tmp67 = _tmp34*k2 + _tmp34 - _tmp35
+    _tmp68 = _tmp35*k1 + _tmp36
+    _tmp69 = _tmp52*_tmp68
+    _tmp70 = _tmp55*_tmp67 - _tmp69
+    _tmp71 = _tmp7*n1_y
+    _tmp72 = ((n1_y)*(n1_y))
+    _tmp73 = _tmp1*_tmp7
+    _tmp74 = _tmp72*_tmp73
+    _tmp75 = _tmp5*_tmp7
+    _tmp76 = -_tmp3*_tmp75 - 1
+    _tmp77 = _tmp74*k1 + _tmp74 + _tmp76
+    _tmp78 = -_tmp52*_tmp77 + _tmp60*_tmp71
+    _tmp79 = _tmp7*n1_z
+    _tmp80 = _tmp56*_tmp79
+    _tmp81 = ((n1_z)*(n1_z))
+    _tmp82 = _tmp73*_tmp81
+    _tmp83 = -_tmp4*_tmp75 - 1
+    _tmp84 = _tmp82*k1 + _tmp82 + _tmp83
+    _tmp85 = _tmp7*n2_y
+    _tmp86 = ((n2_y)*(n2_y))
+    _tmp87 = _tmp0*_tmp7
+    _tmp88 = _tmp86*_tmp87
+    _tmp89 = _tmp76 + _tmp88*k2 + _tmp88
+    _tmp90 = _tmp55*_tmp89 - _tmp69*_tmp85
+    _tmp91 = _tmp7*n2_z
+    _tmp92 = _tmp65*_tmp91
+    _tmp93 = ((n2_z)*(n2_z))
+    _tmp94 = _tmp87*_tmp93
+    _tmp95 = _tmp83 + _tmp94*k2 + _tmp94
+    _tmp96 = nd1_y*w1 + nd2_y*w2
+    _tmp97 = nd1_x*w1 + nd2_x*w2
+    _tmp98 = nd1_z*w1 + nd2_z*w2
+    _tmp99 = 2*_tmp49*(_tmp46*_tmp97 + _tmp47*_tmp96 + _tmp48*_tmp98)
+    _tmp100 = -_tmp30*n2_y
+    _tmp101 = _tmp100 + _tmp37
+    _tmp102 = _tmp101 + _tmp37*k1
+    _tmp103 = _tmp100*k2 + _tmp101
+    _tmp104 = _tmp7*(_tmp102*_tmp52 + _tmp103*_tmp55) + _tmp96*_tmp99
+    _tmp105 = -_tmp30*n2_z
+    _tmp106 = _tmp105 + _tmp45
+    _tmp107 = _tmp106 + _tmp45*k1
+    _tmp108 = _tmp105*k2 + _tmp106
+    _tmp109 = _tmp7*(_tmp107*_tmp52 + _tmp108*_tmp55) + _tmp98*_tmp99
+    _tmp110 = _tmp46*(-_tmp50*_tmp52 + _tmp56)
+    _tmp111 = _tmp10 + _tmp8*k1
+    _tmp112 = -_tmp8 + _tmp9*k2 + _tmp9
+    _tmp113 = _tmp112*_tmp55
+    _tmp114 = _tmp48*(-_tmp111*_tmp52 + _tmp113)
+    _tmp115 = _tmp46*(-_tmp55*_tmp63 + _tmp65)
+    _tmp116 = _tmp17*k2 + _tmp17 - _tmp5*n1_x
+    _tmp117 = _tmp18*k1 + _tmp19
+    _tmp118 = _tmp117*_tmp52
+    _tmp119 = _tmp48*(-_tmp116*_tmp55 + _tmp118)
+    _tmp120 = _tmp7*n1_x
+    _tmp121 = _tmp113*_tmp120
+    _tmp122 = ((n1_x)*(n1_x))
+    _tmp123 = _tmp122*_tmp73
+    _tmp124 = -_tmp5*_tmp7*n1_x*n2_x - 1
+    _tmp125 = _tmp123*k1 + _tmp123 + _tmp124
+    _tmp126 = _tmp7*n2_x
+    _tmp127 = _tmp118*_tmp126
+    _tmp128 = ((n2_x)*(n2_x))
+    _tmp129 = _tmp128*_tmp87
+    _tmp130 = _tmp124 + _tmp129*k2 + _tmp129
+    _tmp131 = -_tmp30*n2_x
+    _tmp132 = _tmp131 + _tmp29
+    _tmp133 = _tmp132 + _tmp29*k1
+    _tmp134 = _tmp131*k2 + _tmp132
+    _tmp135 = _tmp7*(_tmp133*_tmp52 + _tmp134*_tmp55) + _tmp97*_tmp99
+    _tmp136 = _tmp46*_tmp61
+    _tmp137 = _tmp47*(-_tmp111*_tmp52 + _tmp113)
+    _tmp138 = _tmp16*_tmp7
+    _tmp139 = _tmp46*_tmp70
+    _tmp140 = _tmp116*_tmp55 - _tmp118
+    _tmp141 = _tmp25*_tmp7
+    _tmp142 = 1 - _tmp6
+    _tmp143 = 1.0/((_tmp142))
+    _tmp144 = _tmp143*_tmp5
+    _tmp145 = _tmp144*nd2_x
+    _tmp146 = _tmp143*_tmp9
+    _tmp147 = n1_y*nd2_y
+    _tmp148 = n1_z*nd2_z
+    _tmp149 = _tmp146*n2_y
+    _tmp150 = n2_z*nd1_z
+    _tmp151 = _tmp144*nd1_x
+    _tmp152 = _tmp143*_tmp18
+    _tmp153 = _tmp152*nd2_x
+    _tmp154 = _tmp144*nd2_y
+    _tmp155 = _tmp143*_tmp32
+    _tmp156 = _tmp144*nd1_y
+    _tmp157 = _tmp143*_tmp35
+    _tmp158 = _tmp157*nd2_y
+    _tmp159 = _tmp144*nd2_z
+    _tmp160 = _tmp146*nd1_x
+    _tmp161 = _tmp155*nd1_y
+    _tmp162 = _tmp144*nd1_z
+    _tmp163 = _tmp51*_tmp85
+    _tmp164 = _tmp51*n2_z
+    _tmp165 = -_tmp164*_tmp50
+    _tmp166 = _tmp54*_tmp71
+    _tmp167 = _tmp166*n1_x
+    _tmp168 = _tmp54*n1_z
+    _tmp169 = _tmp168*_tmp53
+    _tmp170 = _tmp54*_tmp7
+    _tmp171 = -_tmp125*_tmp51
+    _tmp172 = -_tmp111*_tmp51*n2_x
+    _tmp173 = -_tmp51*_tmp77
+    _tmp174 = -_tmp166*_tmp67
+    _tmp175 = -_tmp168*_tmp63
+    _tmp176 = _tmp163*n2_x
+    _tmp177 = _tmp164*_tmp64
+    _tmp178 = _tmp51*_tmp7
+    _tmp179 = -_tmp130*_tmp54
+    _tmp180 = -_tmp116*_tmp54*n1_x
+    _tmp181 = -_tmp54*_tmp89
+    _tmp182 = n1_x - n2_x
+    _tmp183 = ((_tmp182)*(_tmp182))
+    _tmp184 = n1_y - n2_y
+    _tmp185 = ((_tmp184)*(_tmp184))
+    _tmp186 = 1.0/((_tmp183 + _tmp185))
+    _tmp187 = 2*_tmp186
+    _tmp188 = _tmp183*_tmp187
+    _tmp189 = _tmp182*_tmp184*_tmp187
+    _tmp190 = -_tmp188*nd1_y + _tmp188*nd2_y + _tmp189*nd1_x - _tmp189*nd2_x + nd1_y - nd2_y
+    _tmp191 = _tmp185*_tmp187
+    _tmp192 = -_tmp189*nd1_y + _tmp189*nd2_y + _tmp191*nd1_x - _tmp191*nd2_x - nd1_x + nd2_x
+    _tmp193 = _tmp182*_tmp51
+    _tmp194 = -_tmp193*_tmp58
+    _tmp195 = -_tmp184*_tmp51
+    _tmp196 = -_tmp111*_tmp195
+    _tmp197 = _tmp182*_tmp54
+    _tmp198 = _tmp197*_tmp59
+    _tmp199 = -_tmp184*_tmp54
+    _tmp200 = _tmp112*_tmp199
+    _tmp201 = -_tmp197*_tmp67
+    _tmp202 = -_tmp116*_tmp199
+    _tmp203 = _tmp193*_tmp68
+    _tmp204 = _tmp117*_tmp195
+
+    # Output terms
+    _b = empty(_batch + (8,))
+    _b[..., 0] = _tmp7*(_tmp10*_tmp12 + _tmp10*_tmp14 + _tmp10*_tmp16 - _tmp19*_tmp21 - _tmp19*_tmp23 - _tmp19*_tmp25 + _tmp29 - _tmp30*n2_x)
+    _b[..., 1] = _tmp7*(_tmp12*_tmp33 + _tmp14*_tmp33 + _tmp16*_tmp33 - _tmp21*_tmp36 - _tmp23*_tmp36 - _tmp25*_tmp36 - _tmp30*n2_y + _tmp37)
+    _b[..., 2] = -_tmp21*_tmp41 - _tmp23*_tmp41 - _tmp25*_tmp41 + _tmp44*_tmp7*inv_m1*n1_x*u1_x + _tmp44*_tmp7*inv_m1*n1_y*u1_y + _tmp44*_tmp7*inv_m1*n1_z*u1_z + _tmp7*(-_tmp30*n2_z + _tmp45) - g
+    _b[..., 3] = _tmp49*(_tmp104*_tmp48 - _tmp109*_tmp47 + _tmp12*_tmp7*(_tmp57 - _tmp62) + _tmp13*(-_tmp48*_tmp78 + _tmp57*_tmp71) + _tmp15*(_tmp47*(-_tmp52*_tmp84 + _tmp80) - _tmp62*_tmp79) + _tmp21*_tmp7*(_tmp48*_tmp70 - _tmp66) + _tmp22*(_tmp48*_tmp90 - _tmp66*_tmp85) + _tmp24*(-_tmp47*(_tmp55*_tmp95 - _tmp92) + _tmp48*_tmp70*_tmp91))
+    _b[..., 4] = _tmp49*(_tmp109*_tmp46 - _tmp11*(_tmp110*_tmp120 - _tmp48*(_tmp121 - _tmp125*_tmp52)) - _tmp135*_tmp48 - _tmp14*_tmp7*(_tmp110 - _tmp114) - _tmp15*(-_tmp114*_tmp79 + _tmp46*(-_tmp52*_tmp84 + _tmp80)) - _tmp20*(_tmp115*_tmp126 - _tmp48*(_tmp127 - _tmp130*_tmp55)) - _tmp23*_tmp7*(_tmp115 - _tmp119) - _tmp24*(-_tmp119*_tmp91 + _tmp46*(-_tmp55*_tmp95 + _tmp92)))
+    _b[..., 5] = _tmp49*(-_tmp104*_tmp46 + _tmp11*(_tmp120*_tmp136 - _tmp47*(_tmp121 - _tmp125*_tmp52)) + _tmp13*(-_tmp137*_tmp71 + _tmp46*_tmp78) + _tmp135*_tmp47 + _tmp138*(_tmp136 - _tmp137) + _tmp141*(-_tmp139 + _tmp140*_tmp47) + _tmp20*(-_tmp126*_tmp139 + _tmp47*(-_tmp127 + _tmp130*_tmp55)) + _tmp22*(_tmp140*_tmp47*_tmp85 - _tmp46*_tmp90))
+    _b[..., 6] = (_tmp102*_tmp51*_tmp7*n2_y + _tmp103*_tmp54*_tmp7*n1_y + _tmp107*_tmp51*_tmp7*n2_z + _tmp108*_tmp54*_tmp7*n1_z - _tmp11*(_tmp112*_tmp122*_tmp170 + _tmp120*_tmp165 + _tmp120*_tmp169 - _tmp163*_tmp58*n1_x + _tmp167*_tmp59 + _tmp171*n2_x) - _tmp13*(_tmp112*_tmp167 + _tmp165*_tmp71 + _tmp169*_tmp71 + _tmp170*_tmp59*_tmp72 + _tmp172*_tmp71 + _tmp173*n2_y) + _tmp133*_tmp51*_tmp7*n2_x + _tmp134*_tmp54*_tmp7*n1_x - _tmp15*(_tmp112*_tmp120*_tmp168 - _tmp164*_tmp84 + _tmp168*_tmp59*_tmp71 + _tmp170*_tmp53*_tmp81 + _tmp172*_tmp79 - _tmp51*_tmp58*_tmp79*n2_y) - _tmp20*(_tmp117*_tmp128*_tmp178 + _tmp126*_tmp175 + _tmp126*_tmp177 + _tmp174*n2_x + _tmp176*_tmp68 + _tmp179*n1_x) - _tmp22*(_tmp117*_tmp176 + _tmp175*_tmp85 + _tmp177*_tmp85 + _tmp178*_tmp68*_tmp86 + _tmp180*_tmp85 + _tmp181*n1_y) - _tmp24*(_tmp117*_tmp126*_tmp164 + _tmp164*_tmp68*_tmp85 - _tmp168*_tmp95 + _tmp174*n2_z + _tmp178*_tmp64*_tmp93 + _tmp180*_tmp91) - nd1_x*(_tmp128*_tmp151 + _tmp145*_tmp2 + _tmp146*_tmp147 + _tmp146*_tmp148 + _tmp146*_tmp150 + _tmp149*nd1_y + nd2_x) - nd1_y*(_tmp148*_tmp155 + _tmp149*nd1_x + _tmp150*_tmp155 + _tmp153*n2_y + _tmp154*_tmp3 + _tmp156*_tmp86 + nd2_y) - nd1_z*(_tmp153*n2_z + _tmp158*n2_z + _tmp159*_tmp4 + _tmp160*n2_z + _tmp161*n2_z + _tmp162*_tmp93 + nd2_z) - nd2_x*(_tmp122*_tmp145 + _tmp147*_tmp152 + _tmp148*_tmp152 + _tmp150*_tmp152 + _tmp151*_tmp2 + _tmp152*n2_y*nd1_y + nd1_x) - nd2_y*(_tmp148*_tmp157 + _tmp150*_tmp157 + _tmp153*n1_y + _tmp154*_tmp72 + _tmp156*_tmp3 + _tmp160*n1_y + nd1_y) - nd2_z*(_tmp153*n1_z + _tmp158*n1_z + _tmp159*_tmp81 + _tmp160*n1_z + _tmp161*n1_z + _tmp162*_tmp4 + nd1_z))/sqrt(_tmp142)
+    _b[..., 7] = _tmp186*(-_tmp102*_tmp193*_tmp7 + _tmp103*_tmp182*_tmp54*_tmp7 - _tmp11*(-_tmp120*_tmp194 + _tmp120*_tmp198 + _tmp120*_tmp200 + _tmp171*_tmp184) - _tmp13*(-_tmp173*_tmp182 - _tmp196*_tmp71 + _tmp198*_tmp71 + _tmp200*_tmp71) + _tmp133*_tmp184*_tmp51*_tmp7 - _tmp134*_tmp170*_tmp184 - _tmp138*(-_tmp194 - _tmp196 + _tmp198 + _tmp200) - _tmp141*(_tmp201 + _tmp202 - _tmp203 - _tmp204) + _tmp190*nd1_x - _tmp190*nd2_x + _tmp192*nd1_y - _tmp192*nd2_y - _tmp20*(_tmp126*_tmp201 - _tmp126*_tmp203 - _tmp126*_tmp204 - _tmp179*_tmp184) - _tmp22*(_tmp181*_tmp182 + _tmp202*_tmp85 - _tmp203*_tmp85 - _tmp204*_tmp85))
+    return _b
+
+
+def rejection_observer_step(x, b, obs, observer):
+    """One sample period of the disturbance observer: predicted under the held input's channel accelerations b, corrected with the rates of the new measured x.
+
+    docs/math.md §12. Triple eigenvalue exp(-omega h) of the error's map per channel: a step or ramp is estimated without steady error
+
+    Inputs:
+    x (16): transformed state x = (p, v, n, omega, theta, omega_theta, psi, omega_psi)
+        [0] load position p, x component [m]
+        [1] load position p, y component [m]
+        [2] load position p, z component [m]
+        [3] load velocity v, x component [m/s]
+        [4] load velocity v, y component [m/s]
+        [5] load velocity v, z component [m/s]
+        [6] unit vector n = n_N, x component [1]
+        [7] unit vector n = n_N, y component [1]
+        [8] unit vector n = n_N, z component [1]
+        [9] angular velocity omega = omega_N of n, x component [rad/s]
+        [10] angular velocity omega = omega_N of n, y component [rad/s]
+        [11] angular velocity omega = omega_N of n, z component [rad/s]
+        [12] theta: angle between the cables [rad]
+        [13] omega_theta: its rate [rad/s]
+        [14] psi: yaw of the cable plane [rad]
+        [15] omega_psi: its rate [rad/s]
+
+    b (8): the channels' accelerations under an input: R(z, u) less gravity, in the order of x's rates (v', omega', omega_theta', omega_psi')
+        [0] the model's: load acceleration, x [m/s^2]
+        [1] the model's: load acceleration, y [m/s^2]
+        [2] the model's: load acceleration, z [m/s^2]
+        [3] the model's: angular acceleration of n_N, x [rad/s^2]
+        [4] the model's: angular acceleration of n_N, y [rad/s^2]
+        [5] the model's: angular acceleration of n_N, z [rad/s^2]
+        [6] the model's: cable-angle acceleration [rad/s^2]
+        [7] the model's: yaw acceleration of the cable plane [rad/s^2]
+
+    obs (24): the disturbance observer's state: per channel (in the order of b) the rate estimate, the disturbance estimate and the disturbance's rate
+        [0] rate estimate, load acceleration, x channel [m/s]
+        [1] rate estimate, load acceleration, y channel [m/s]
+        [2] rate estimate, load acceleration, z channel [m/s]
+        [3] rate estimate, angular acceleration of n_N, x channel [rad/s]
+        [4] rate estimate, angular acceleration of n_N, y channel [rad/s]
+        [5] rate estimate, angular acceleration of n_N, z channel [rad/s]
+        [6] rate estimate, cable-angle acceleration channel [rad/s]
+        [7] rate estimate, yaw acceleration of the cable plane channel [rad/s]
+        [8] disturbance estimate, load acceleration, x channel [m/s^2]
+        [9] disturbance estimate, load acceleration, y channel [m/s^2]
+        [10] disturbance estimate, load acceleration, z channel [m/s^2]
+        [11] disturbance estimate, angular acceleration of n_N, x channel [rad/s^2]
+        [12] disturbance estimate, angular acceleration of n_N, y channel [rad/s^2]
+        [13] disturbance estimate, angular acceleration of n_N, z channel [rad/s^2]
+        [14] disturbance estimate, cable-angle acceleration channel [rad/s^2]
+        [15] disturbance estimate, yaw acceleration of the cable plane channel [rad/s^2]
+        [16] disturbance rate estimate, load acceleration, x channel [m/s^3]
+        [17] disturbance rate estimate, load acceleration, y channel [m/s^3]
+        [18] disturbance rate estimate, load acceleration, z channel [m/s^3]
+        [19] disturbance rate estimate, angular acceleration of n_N, x channel [rad/s^3]
+        [20] disturbance rate estimate, angular acceleration of n_N, y channel [rad/s^3]
+        [21] disturbance rate estimate, angular acceleration of n_N, z channel [rad/s^3]
+        [22] disturbance rate estimate, cable-angle acceleration channel [rad/s^3]
+        [23] disturbance rate estimate, yaw acceleration of the cable plane channel [rad/s^3]
+
+    observer (3): the observer's settings: its bandwidths and the sample period
+        [0] omega_p: bandwidth of the load-velocity channels [rad/s] (triple pole)
+        [1] omega_a: bandwidth of the angular channels [rad/s] (triple pole)
+        [2] h: the sample period the observer steps over [s]
+
+    Outputs:
+        obs_next (24,): the observer's state at the new sample
+    """
+    # Total ops: 197
+    _batch = broadcast_shapes(x.shape[:-1], b.shape[:-1], obs.shape[:-1], observer.shape[:-1])
+
+    # Input arrays
+    xv_x = x[..., 3]
+    xv_y = x[..., 4]
+    xv_z = x[..., 5]
+    xw_x = x[..., 9]
+    xw_y = x[..., 10]
+    xw_z = x[..., 11]
+    x_omega_theta = x[..., 13]
+    x_omega_psi = x[..., 15]
+    b_0 = b[..., 0]
+    b_1 = b[..., 1]
+    b_2 = b[..., 2]
+    b_3 = b[..., 3]
+    b_4 = b[..., 4]
+    b_5 = b[..., 5]
+    b_6 = b[..., 6]
+    b_7 = b[..., 7]
+    yhat_0 = obs[..., 0]
+    yhat_1 = obs[..., 1]
+    yhat_2 = obs[..., 2]
+    yhat_3 = obs[..., 3]
+    yhat_4 = obs[..., 4]
+    yhat_5 = obs[..., 5]
+    yhat_6 = obs[..., 6]
+    yhat_7 = obs[..., 7]
+    dobs_0 = obs[..., 8]
+    dobs_1 = obs[..., 9]
+    dobs_2 = obs[..., 10]
+    dobs_3 = obs[..., 11]
+    dobs_4 = obs[..., 12]
+    dobs_5 = obs[..., 13]
+    dobs_6 = obs[..., 14]
+    dobs_7 = obs[..., 15]
+    robs_0 = obs[..., 16]
+    robs_1 = obs[..., 17]
+    robs_2 = obs[..., 18]
+    robs_3 = obs[..., 19]
+    robs_4 = obs[..., 20]
+    robs_5 = obs[..., 21]
+    robs_6 = obs[..., 22]
+    robs_7 = obs[..., 23]
+    omega_p = observer[..., 0]
+    omega_a = observer[..., 1]
+    h_obs = observer[..., 2]
+
+    # Intermediate terms (39)
+    _tmp0 = h_obs*(b_0 + dobs_0)
+    _tmp1 = ((h_obs)*(h_obs))
+    _tmp2 = _tmp1*robs_0
+    _tmp3 = 2*_tmp0 + _tmp2 - 2*xv_x + 2*yhat_0
+    _tmp4 = h_obs*omega_p
+    _tmp5 = (1.0/2.0) - (1.0/2.0)*exp(-3*_tmp4)
+    _tmp6 = h_obs*(b_1 + dobs_1)
+    _tmp7 = _tmp1*robs_1
+    _tmp8 = 2*_tmp6 + _tmp7 - 2*xv_y + 2*yhat_1
+    _tmp9 = h_obs*(b_2 + dobs_2)
+    _tmp10 = _tmp1*robs_2
+    _tmp11 = _tmp10 + 2*_tmp9 - 2*xv_z + 2*yhat_2
+    _tmp12 = h_obs*(b_3 + dobs_3)
+    _tmp13 = _tmp1*robs_3
+    _tmp14 = 2*_tmp12 + _tmp13 - 2*xw_x + 2*yhat_3
+    _tmp15 = h_obs*omega_a
+    _tmp16 = (1.0/2.0) - (1.0/2.0)*exp(-3*_tmp15)
+    _tmp17 = h_obs*(b_4 + dobs_4)
+    _tmp18 = _tmp1*robs_4
+    _tmp19 = 2*_tmp17 + _tmp18 - 2*xw_y + 2*yhat_4
+    _tmp20 = h_obs*(b_5 + dobs_5)
+    _tmp21 = _tmp1*robs_5
+    _tmp22 = 2*_tmp20 + _tmp21 - 2*xw_z + 2*yhat_5
+    _tmp23 = h_obs*(b_6 + dobs_6)
+    _tmp24 = _tmp1*robs_6
+    _tmp25 = 2*_tmp23 + _tmp24 - 2*x_omega_theta + 2*yhat_6
+    _tmp26 = h_obs*(b_7 + dobs_7)
+    _tmp27 = _tmp1*robs_7
+    _tmp28 = 2*_tmp26 + _tmp27 - 2*x_omega_psi + 2*yhat_7
+    _tmp29 = exp(-_tmp4)
+    _tmp30 = 1 - _tmp29
+    _tmp31 = ((3.0/4.0))/h_obs
+    _tmp32 = ((_tmp30)*(_tmp30))*_tmp31*(_tmp29 + 1)
+    _tmp33 = exp(-_tmp15)
+    _tmp34 = 1 - _tmp33
+    _tmp35 = _tmp31*((_tmp34)*(_tmp34))*(_tmp33 + 1)
+    _tmp36 = ((1.0/2.0))/_tmp1
+    _tmp37 = ((_tmp30)*(_tmp30)*(_tmp30))*_tmp36
+    _tmp38 = ((_tmp34)*(_tmp34)*(_tmp34))*_tmp36
+
+    # Output terms
+    _obs_next = empty(_batch + (24,))
+    _obs_next[..., 0] = _tmp0 + ((1.0/2.0))*_tmp2 - _tmp3*_tmp5 + yhat_0
+    _obs_next[..., 1] = -_tmp5*_tmp8 + _tmp6 + ((1.0/2.0))*_tmp7 + yhat_1
+    _obs_next[..., 2] = ((1.0/2.0))*_tmp10 - _tmp11*_tmp5 + _tmp9 + yhat_2
+    _obs_next[..., 3] = _tmp12 + ((1.0/2.0))*_tmp13 - _tmp14*_tmp16 + yhat_3
+    _obs_next[..., 4] = -_tmp16*_tmp19 + _tmp17 + ((1.0/2.0))*_tmp18 + yhat_4
+    _obs_next[..., 5] = -_tmp16*_tmp22 + _tmp20 + ((1.0/2.0))*_tmp21 + yhat_5
+    _obs_next[..., 6] = -_tmp16*_tmp25 + _tmp23 + ((1.0/2.0))*_tmp24 + yhat_6
+    _obs_next[..., 7] = -_tmp16*_tmp28 + _tmp26 + ((1.0/2.0))*_tmp27 + yhat_7
+    _obs_next[..., 8] = -_tmp3*_tmp32 + dobs_0 + h_obs*robs_0
+    _obs_next[..., 9] = -_tmp32*_tmp8 + dobs_1 + h_obs*robs_1
+    _obs_next[..., 10] = -_tmp11*_tmp32 + dobs_2 + h_obs*robs_2
+    _obs_next[..., 11] = -_tmp14*_tmp35 + dobs_3 + h_obs*robs_3
+    _obs_next[..., 12] = -_tmp19*_tmp35 + dobs_4 + h_obs*robs_4
+    _obs_next[..., 13] = -_tmp22*_tmp35 + dobs_5 + h_obs*robs_5
+    _obs_next[..., 14] = -_tmp25*_tmp35 + dobs_6 + h_obs*robs_6
+    _obs_next[..., 15] = -_tmp28*_tmp35 + dobs_7 + h_obs*robs_7
+    _obs_next[..., 16] = -_tmp3*_tmp37 + robs_0
+    _obs_next[..., 17] = -_tmp37*_tmp8 + robs_1
+    _obs_next[..., 18] = -_tmp11*_tmp37 + robs_2
+    _obs_next[..., 19] = -_tmp14*_tmp38 + robs_3
+    _obs_next[..., 20] = -_tmp19*_tmp38 + robs_4
+    _obs_next[..., 21] = -_tmp22*_tmp38 + robs_5
+    _obs_next[..., 22] = -_tmp25*_tmp38 + robs_6
+    _obs_next[..., 23] = -_tmp28*_tmp38 + robs_7
+    return _obs_next
+
+
+def rejection_flow(z, dhat, P):
+    """The accelerations a channel disturbance d adds to the model's flow: dzdot (18), on the manifold, whose channels' accelerations are d (but for d_omega's component along n_N, always 0).
+
+    docs/math.md §12 (the cable accelerations of SPEC §5's solve)
+
+    Inputs:
+    z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
+        [0] load position p, x component [m]
+        [1] load position p, y component [m]
+        [2] load position p, z component [m]
+        [3] vehicle 1 position p1, x component [m]
+        [4] vehicle 1 position p1, y component [m]
+        [5] vehicle 1 position p1, z component [m]
+        [6] vehicle 2 position p2, x component [m]
+        [7] vehicle 2 position p2, y component [m]
+        [8] vehicle 2 position p2, z component [m]
+        [9] load velocity v, x component [m/s]
+        [10] load velocity v, y component [m/s]
+        [11] load velocity v, z component [m/s]
+        [12] vehicle 1 velocity v1, x component [m/s]
+        [13] vehicle 1 velocity v1, y component [m/s]
+        [14] vehicle 1 velocity v1, z component [m/s]
+        [15] vehicle 2 velocity v2, x component [m/s]
+        [16] vehicle 2 velocity v2, y component [m/s]
+        [17] vehicle 2 velocity v2, z component [m/s]
+
+    dhat (8): estimated disturbances of the channels: what acts on v', omega', omega_theta', omega_psi' beyond the model (external forces, model error)
+        [0] estimated disturbance: load acceleration, x [m/s^2]
+        [1] estimated disturbance: load acceleration, y [m/s^2]
+        [2] estimated disturbance: load acceleration, z [m/s^2]
+        [3] estimated disturbance: angular acceleration of n_N, x [rad/s^2]
+        [4] estimated disturbance: angular acceleration of n_N, y [rad/s^2]
+        [5] estimated disturbance: angular acceleration of n_N, z [rad/s^2]
+        [6] estimated disturbance: cable-angle acceleration [rad/s^2]
+        [7] estimated disturbance: yaw acceleration of the cable plane [rad/s^2]
+
+    P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+        [0] m: load mass [kg]
+        [1] m1: vehicle 1 mass [kg]
+        [2] m2: vehicle 2 mass [kg]
+        [3] l1: cable 1 length [m]
+        [4] l2: cable 2 length [m]
+        [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+        [6] w2: convex weight of cable 2
+        [7] g: gravitational acceleration [m/s^2]
+
+    Outputs:
+        dzdot (18,): the added time derivative of z (zero in the positions)
+    """
+    # Total ops: 236
+    _batch = broadcast_shapes(z.shape[:-1], dhat.shape[:-1], P.shape[:-1])
+
+    # Input arrays
+    p_x = z[..., 0]
+    p_y = z[..., 1]
+    p_z = z[..., 2]
+    p1_x = z[..., 3]
+    p1_y = z[..., 4]
+    p1_z = z[..., 5]
+    p2_x = z[..., 6]
+    p2_y = z[..., 7]
+    p2_z = z[..., 8]
+    dhat_0 = dhat[..., 0]
+    dhat_1 = dhat[..., 1]
+    dhat_2 = dhat[..., 2]
+    dhat_3 = dhat[..., 3]
+    dhat_4 = dhat[..., 4]
+    dhat_5 = dhat[..., 5]
+    dhat_6 = dhat[..., 6]
+    dhat_7 = dhat[..., 7]
+    l1 = P[..., 3]
+    l2 = P[..., 4]
+    w1 = P[..., 5]
+    w2 = P[..., 6]
+
+    # Intermediate terms (57)
+    inv_l1 = 1.0/((l1))
+    inv_l2 = 1.0/((l2))
+    n1_x = inv_l1*(p1_x - p_x)
+    n1_y = inv_l1*(p1_y - p_y)
+    n1_z = inv_l1*(p1_z - p_z)
+    n2_x = inv_l2*(p2_x - p_x)
+    n2_y = inv_l2*(p2_y - p_y)
+    n2_z = inv_l2*(p2_z - p_z)
+    _tmp0 = n1_x*n2_y - n1_y*n2_x
+    _tmp1 = _tmp0*n2_y
+    _tmp2 = n1_x*n2_z - n1_z*n2_x
+    _tmp3 = _tmp1 + _tmp2*n2_z
+    _tmp4 = n1_y*n2_z - n1_z*n2_y
+    _tmp5 = _tmp0*n2_x - _tmp4*n2_z
+    _tmp6 = _tmp4*n2_y
+    _tmp7 = _tmp3*n1_x - _tmp5*n1_y + n1_z*(-_tmp2*n2_x - _tmp6)
+    _tmp8 = sqrt(1 - ((n1_x*n2_x + n1_y*n2_y + n1_z*n2_z)*(n1_x*n2_x + n1_y*n2_y + n1_z*n2_z)))
+    _tmp9 = 1.0/((_tmp8))
+    _tmp10 = _tmp0*dhat_5 - _tmp2*dhat_4 + _tmp4*dhat_3
+    _tmp11 = _tmp1 + _tmp2*n2_z
+    _tmp12 = n1_y*w1 + n2_y*w2
+    _tmp13 = _tmp0*_tmp12
+    _tmp14 = n1_z*w1 + n2_z*w2
+    _tmp15 = _tmp13 + _tmp14*_tmp2
+    _tmp16 = n1_x*w1 + n2_x*w2
+    _tmp17 = _tmp0*_tmp16 - _tmp14*_tmp4
+    _tmp18 = _tmp2*n2_x + _tmp6
+    _tmp19 = _tmp12*_tmp4
+    _tmp20 = -_tmp16*_tmp2 - _tmp19
+    _tmp21 = w2*(-_tmp11*_tmp15 - _tmp17*_tmp5 + _tmp18*_tmp20)
+    _tmp22 = ((_tmp12)*(_tmp12)) + ((_tmp14)*(_tmp14)) + ((_tmp16)*(_tmp16))
+    _tmp23 = 1.0/((_tmp22))
+    _tmp24 = _tmp23*dhat_6
+    _tmp25 = _tmp0*n1_y
+    _tmp26 = _tmp2*n1_z + _tmp25
+    _tmp27 = _tmp0*n1_x - _tmp4*n1_z
+    _tmp28 = _tmp4*n1_y
+    _tmp29 = _tmp2*n1_x + _tmp28
+    _tmp30 = _tmp15*_tmp26 + _tmp17*_tmp27 - _tmp20*_tmp29
+    _tmp31 = _tmp2*n1_z + _tmp25
+    _tmp32 = _tmp22*_tmp8/(-_tmp21*(-_tmp27*n2_y + _tmp31*n2_x + n2_z*(-_tmp2*n1_x - _tmp28)) - _tmp30*_tmp7*w1)
+    _tmp33 = n1_x - n2_x
+    _tmp34 = n1_y - n2_y
+    _tmp35 = ((_tmp33)*(_tmp33)) + ((_tmp34)*(_tmp34))
+    _tmp36 = 1.0/((_tmp35))
+    _tmp37 = -_tmp2*_tmp33 - _tmp34*_tmp4
+    _tmp38 = _tmp16*_tmp2 + _tmp19
+    _tmp39 = _tmp13 + _tmp14*_tmp2
+    _tmp40 = -_tmp17*dhat_4 - _tmp38*dhat_5 + _tmp39*dhat_3
+    _tmp41 = -_tmp0*(-_tmp12*_tmp15 - _tmp16*_tmp17) + _tmp2*(_tmp14*_tmp39 + _tmp16*_tmp38) - _tmp4*(_tmp12*_tmp20 + _tmp14*_tmp17)
+    _tmp42 = _tmp2*_tmp33 + _tmp34*_tmp4
+    _tmp43 = _tmp22*_tmp35/(_tmp41*(_tmp37*w1 - _tmp42*w2))
+    dflow_gamma1 = _tmp32*(_tmp10*_tmp7*_tmp9 + _tmp21*_tmp24)
+    dflow_gamma2 = -_tmp32*(_tmp10*_tmp9*(_tmp26*n2_x - _tmp27*n2_y - _tmp29*n2_z) - _tmp24*_tmp30*w1)
+    _tmp44 = _tmp23*_tmp41*(_tmp36*dflow_gamma1*(-_tmp27*_tmp33 - _tmp31*_tmp34) - _tmp36*dflow_gamma2*(-_tmp3*_tmp34 - _tmp33*_tmp5) - dhat_7)
+    dflow_beta1 = _tmp43*(_tmp36*_tmp37*_tmp40 - _tmp44*w2)
+    dflow_beta2 = _tmp43*(-_tmp36*_tmp40*_tmp42 + _tmp44*w1)
+
+    # Output terms
+    _dzdot = empty(_batch + (18,))
+    _dzdot[..., 0] = 0
+    _dzdot[..., 1] = 0
+    _dzdot[..., 2] = 0
+    _dzdot[..., 3] = 0
+    _dzdot[..., 4] = 0
+    _dzdot[..., 5] = 0
+    _dzdot[..., 6] = 0
+    _dzdot[..., 7] = 0
+    _dzdot[..., 8] = 0
+    _dzdot[..., 9] = dhat_0
+    _dzdot[..., 10] = dhat_1
+    _dzdot[..., 11] = dhat_2
+    _dzdot[..., 12] = dhat_0 + l1*(_tmp26*dflow_gamma1 + _tmp4*dflow_beta1)
+    _dzdot[..., 13] = dhat_1 - l1*(_tmp2*dflow_beta1 + _tmp27*dflow_gamma1)
+    _dzdot[..., 14] = dhat_2 + l1*(_tmp0*dflow_beta1 - _tmp29*dflow_gamma1)
+    _dzdot[..., 15] = dhat_0 + l2*(_tmp11*dflow_gamma2 + _tmp4*dflow_beta2)
+    _dzdot[..., 16] = dhat_1 - l2*(_tmp2*dflow_beta2 + _tmp5*dflow_gamma2)
+    _dzdot[..., 17] = dhat_2 + l2*(_tmp0*dflow_beta2 - _tmp18*dflow_gamma2)
+    return _dzdot
+
+
+def nu_rejecting(x, jets, dhat, dhat_rate, P, gains):
+    """The rejecting law nu(t, x, dhat): nu_cl with U = u_DI + gamma - dhat_v, then tau - Pi(n) dhat_omega, tau_theta - dhat_theta, tau_psi - dhat_psi.
+
+    docs/math.md §12 (SPEC §7)
+
+    Inputs:
+    x (16): transformed state x = (p, v, n, omega, theta, omega_theta, psi, omega_psi)
+        [0] load position p, x component [m]
+        [1] load position p, y component [m]
+        [2] load position p, z component [m]
+        [3] load velocity v, x component [m/s]
+        [4] load velocity v, y component [m/s]
+        [5] load velocity v, z component [m/s]
+        [6] unit vector n = n_N, x component [1]
+        [7] unit vector n = n_N, y component [1]
+        [8] unit vector n = n_N, z component [1]
+        [9] angular velocity omega = omega_N of n, x component [rad/s]
+        [10] angular velocity omega = omega_N of n, y component [rad/s]
+        [11] angular velocity omega = omega_N of n, z component [rad/s]
+        [12] theta: angle between the cables [rad]
+        [13] omega_theta: its rate [rad/s]
+        [14] psi: yaw of the cable plane [rad]
+        [15] omega_psi: its rate [rad/s]
+
+    jets (15): desired load trajectory and its first four time derivatives (p*, p*', p*'', p*^(3), p*^(4)) at time t
+        [0] p*, x component [m]
+        [1] p*, y component [m]
+        [2] p*, z component [m]
+        [3] p*^(1), x component [m/s]
+        [4] p*^(1), y component [m/s]
+        [5] p*^(1), z component [m/s]
+        [6] p*^(2), x component [m/s^2]
+        [7] p*^(2), y component [m/s^2]
+        [8] p*^(2), z component [m/s^2]
+        [9] p*^(3), x component [m/s^3]
+        [10] p*^(3), y component [m/s^3]
+        [11] p*^(3), z component [m/s^3]
+        [12] p*^(4), x component [m/s^4]
+        [13] p*^(4), y component [m/s^4]
+        [14] p*^(4), z component [m/s^4]
+
+    dhat (8): estimated disturbances of the channels: what acts on v', omega', omega_theta', omega_psi' beyond the model (external forces, model error)
+        [0] estimated disturbance: load acceleration, x [m/s^2]
+        [1] estimated disturbance: load acceleration, y [m/s^2]
+        [2] estimated disturbance: load acceleration, z [m/s^2]
+        [3] estimated disturbance: angular acceleration of n_N, x [rad/s^2]
+        [4] estimated disturbance: angular acceleration of n_N, y [rad/s^2]
+        [5] estimated disturbance: angular acceleration of n_N, z [rad/s^2]
+        [6] estimated disturbance: cable-angle acceleration [rad/s^2]
+        [7] estimated disturbance: yaw acceleration of the cable plane [rad/s^2]
+
+    dhat_rate (8): time derivative of dhat
+        [0] rate of: estimated disturbance: load acceleration, x [m/s^2]
+        [1] rate of: estimated disturbance: load acceleration, y [m/s^2]
+        [2] rate of: estimated disturbance: load acceleration, z [m/s^2]
+        [3] rate of: estimated disturbance: angular acceleration of n_N, x [rad/s^2]
+        [4] rate of: estimated disturbance: angular acceleration of n_N, y [rad/s^2]
+        [5] rate of: estimated disturbance: angular acceleration of n_N, z [rad/s^2]
+        [6] rate of: estimated disturbance: cable-angle acceleration [rad/s^2]
+        [7] rate of: estimated disturbance: yaw acceleration of the cable plane [rad/s^2]
+
+    P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+        [0] m: load mass [kg]
+        [1] m1: vehicle 1 mass [kg]
+        [2] m2: vehicle 2 mass [kg]
+        [3] l1: cable 1 length [m]
+        [4] l2: cable 2 length [m]
+        [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+        [6] w2: convex weight of cable 2
+        [7] g: gravitational acceleration [m/s^2]
+
+    gains (15): controller gains (SPEC §7)
+        [0] theta*: desired cable angle [rad]
+        [1] k_theta: cable-angle stiffness
+        [2] k_omega_theta: cable-angle damping
+        [3] k_psi: yaw stiffness
+        [4] k_omega_psi: yaw damping
+        [5] k_p: bounded double integrator, position gain
+        [6] k_v: bounded double integrator, velocity gain
+        [7] s_p: position saturation level [m]
+        [8] s_v: velocity saturation level [m/s]
+        [9] beta: cross term of the double-integrator Lyapunov function
+        [10] k_a: attitude backstepping gain
+        [11] k_d: angular-velocity gain
+        [12] k_Vp: Lyapunov weight of the position subsystem
+        [13] k_Vd: Lyapunov weight of the attitude subsystem
+        [14] k_r: thrust-direction gain of the attitude loop (SPEC §8)
+
+    Outputs:
+        nu (6,): transformed input nu (6)
+    """
+    # Total ops: 699
+    _batch = broadcast_shapes(x.shape[:-1], jets.shape[:-1], dhat.shape[:-1], dhat_rate.shape[:-1], P.shape[:-1], gains.shape[:-1])
+
+    # Input arrays
+    xp_x = x[..., 0]
+    xp_y = x[..., 1]
+    xp_z = x[..., 2]
+    xv_x = x[..., 3]
+    xv_y = x[..., 4]
+    xv_z = x[..., 5]
+    xn_x = x[..., 6]
+    xn_y = x[..., 7]
+    xn_z = x[..., 8]
+    xw_x = x[..., 9]
+    xw_y = x[..., 10]
+    xw_z = x[..., 11]
+    x_theta = x[..., 12]
+    x_omega_theta = x[..., 13]
+    x_psi = x[..., 14]
+    x_omega_psi = x[..., 15]
+    pd0_x = jets[..., 0]
+    pd0_y = jets[..., 1]
+    pd0_z = jets[..., 2]
+    pd1_x = jets[..., 3]
+    pd1_y = jets[..., 4]
+    pd1_z = jets[..., 5]
+    pd2_x = jets[..., 6]
+    pd2_y = jets[..., 7]
+    pd2_z = jets[..., 8]
+    pd3_x = jets[..., 9]
+    pd3_y = jets[..., 10]
+    pd3_z = jets[..., 11]
+    pd4_x = jets[..., 12]
+    pd4_y = jets[..., 13]
+    pd4_z = jets[..., 14]
+    dhat_0 = dhat[..., 0]
+    dhat_1 = dhat[..., 1]
+    dhat_2 = dhat[..., 2]
+    dhat_3 = dhat[..., 3]
+    dhat_4 = dhat[..., 4]
+    dhat_5 = dhat[..., 5]
+    dhat_6 = dhat[..., 6]
+    dhat_7 = dhat[..., 7]
+    ddhat_0 = dhat_rate[..., 0]
+    ddhat_1 = dhat_rate[..., 1]
+    ddhat_2 = dhat_rate[..., 2]
+    g = P[..., 7]
+    theta_star = gains[..., 0]
+    k_theta = gains[..., 1]
+    k_omega_theta = gains[..., 2]
+    k_psi = gains[..., 3]
+    k_omega_psi = gains[..., 4]
+    k_p = gains[..., 5]
+    k_v = gains[..., 6]
+    s_p = gains[..., 7]
+    s_v = gains[..., 8]
+    beta = gains[..., 9]
+    k_a = gains[..., 10]
+    k_d = gains[..., 11]
+    k_Vp = gains[..., 12]
+    k_Vd = gains[..., 13]
+
+    # Intermediate terms (167)
+    _tmp0 = -pd0_x + xp_x
+    _tmp1 = ((s_p)*(s_p))
+    _tmp2 = ((_tmp0)*(_tmp0))
+    _tmp3 = _tmp1 + _tmp2
+    _tmp4 = 1.0/(sqrt(_tmp3))
+    _tmp5 = k_p*s_p
+    _tmp6 = _tmp4*_tmp5
+    _tmp7 = pd1_x - xv_x
+    _tmp8 = ((s_v)*(s_v))
+    _tmp9 = ((_tmp7)*(_tmp7))
+    _tmp10 = _tmp8 + _tmp9
+    _tmp11 = 1.0/(sqrt(_tmp10))
+    _tmp12 = k_v*s_v
+    _tmp13 = _tmp11*_tmp12
+    _tmp14 = dhat_0 - pd2_x
+    _tmp15 = -_tmp0*_tmp6 + _tmp13*_tmp7 - _tmp14
+    _tmp16 = _tmp15*xn_x
+    _tmp17 = -pd0_y + xp_y
+    _tmp18 = ((_tmp17)*(_tmp17))
+    _tmp19 = _tmp1 + _tmp18
+    _tmp20 = 1.0/(sqrt(_tmp19))
+    _tmp21 = _tmp20*_tmp5
+    _tmp22 = pd1_y - xv_y
+    _tmp23 = ((_tmp22)*(_tmp22))
+    _tmp24 = _tmp23 + _tmp8
+    _tmp25 = 1.0/(sqrt(_tmp24))
+    _tmp26 = _tmp12*_tmp25
+    _tmp27 = dhat_1 - pd2_y
+    _tmp28 = -_tmp17*_tmp21 + _tmp22*_tmp26 - _tmp27
+    _tmp29 = _tmp28*xn_y
+    _tmp30 = -pd0_z + xp_z
+    _tmp31 = ((_tmp30)*(_tmp30))
+    _tmp32 = _tmp1 + _tmp31
+    _tmp33 = 1.0/(sqrt(_tmp32))
+    _tmp34 = _tmp33*_tmp5
+    _tmp35 = pd1_z - xv_z
+    _tmp36 = ((_tmp35)*(_tmp35))
+    _tmp37 = _tmp36 + _tmp8
+    _tmp38 = 1.0/(sqrt(_tmp37))
+    _tmp39 = _tmp12*_tmp38
+    _tmp40 = dhat_2 - g - pd2_z
+    _tmp41 = -_tmp30*_tmp34 + _tmp35*_tmp39 - _tmp40
+    _tmp42 = _tmp41*xn_z
+    _tmp43 = _tmp16 + _tmp29 + _tmp42
+    _tmp44 = ((_tmp15)*(_tmp15)) + ((_tmp28)*(_tmp28)) + ((_tmp41)*(_tmp41))
+    _tmp45 = sqrt(_tmp44)
+    _tmp46 = 1.0/((_tmp45))
+    _tmp47 = k_a*xw_z
+    _tmp48 = _tmp46*_tmp47
+    _tmp49 = _tmp15*_tmp46
+    _tmp50 = 1.0/((k_Vd))
+    _tmp51 = _tmp50*k_Vp
+    _tmp52 = k_a*xw_x
+    _tmp53 = _tmp49*_tmp52
+    _tmp54 = _tmp28*_tmp46
+    _tmp55 = k_a*xw_y
+    _tmp56 = _tmp54*_tmp55
+    _tmp57 = 1.0/((k_Vp))
+    _tmp58 = beta*s_p*s_v
+    _tmp59 = _tmp0*_tmp4*_tmp58
+    _tmp60 = 1.0/((_tmp10)*sqrt(_tmp10))
+    _tmp61 = -_tmp60*_tmp7
+    _tmp62 = _tmp61*_tmp7
+    _tmp63 = _tmp11*_tmp59 + _tmp59*_tmp62 - pd1_x + xv_x
+    _tmp64 = _tmp17*_tmp20*_tmp58
+    _tmp65 = 1.0/((_tmp24)*sqrt(_tmp24))
+    _tmp66 = -_tmp22*_tmp65
+    _tmp67 = _tmp22*_tmp66
+    _tmp68 = _tmp25*_tmp64 + _tmp64*_tmp67 - pd1_y + xv_y
+    _tmp69 = _tmp63*xn_y - _tmp68*xn_x
+    _tmp70 = 1.0/((_tmp3)*sqrt(_tmp3))
+    _tmp71 = _tmp2*_tmp70
+    _tmp72 = _tmp5*_tmp71
+    _tmp73 = -_tmp6 + _tmp72
+    _tmp74 = _tmp12*_tmp60*_tmp9
+    _tmp75 = -_tmp13 + _tmp74
+    _tmp76 = _tmp14 + _tmp43*xn_x
+    _tmp77 = -_tmp7*_tmp73 + _tmp75*_tmp76 - ddhat_0 + pd3_x
+    _tmp78 = _tmp15*_tmp77
+    _tmp79 = 1.0/((_tmp19)*sqrt(_tmp19))
+    _tmp80 = _tmp18*_tmp79
+    _tmp81 = _tmp5*_tmp80
+    _tmp82 = -_tmp21 + _tmp81
+    _tmp83 = _tmp12*_tmp23*_tmp65
+    _tmp84 = -_tmp26 + _tmp83
+    _tmp85 = _tmp27 + _tmp43*xn_y
+    _tmp86 = -_tmp22*_tmp82 + _tmp84*_tmp85 - ddhat_1 + pd3_y
+    _tmp87 = _tmp28*_tmp86
+    _tmp88 = 1.0/((_tmp32)*sqrt(_tmp32))
+    _tmp89 = _tmp31*_tmp88
+    _tmp90 = _tmp5*_tmp89
+    _tmp91 = -_tmp34 + _tmp90
+    _tmp92 = 1.0/((_tmp37)*sqrt(_tmp37))
+    _tmp93 = _tmp12*_tmp36*_tmp92
+    _tmp94 = -_tmp39 + _tmp93
+    _tmp95 = _tmp40 + _tmp43*xn_z
+    _tmp96 = -_tmp35*_tmp91 + _tmp94*_tmp95 - ddhat_2 + pd3_z
+    _tmp97 = _tmp41*_tmp96
+    _tmp98 = _tmp78 + _tmp87 + _tmp97
+    _tmp99 = k_a*xn_x
+    _tmp100 = k_a*xn_y
+    _tmp101 = _tmp45*_tmp57
+    _tmp102 = _tmp15*_tmp46*_tmp86 - _tmp54*_tmp77
+    _tmp103 = -_tmp100*_tmp49 + _tmp101*_tmp69 + _tmp102*_tmp46 + _tmp54*_tmp99
+    _tmp104 = -xn_y*xw_z + xn_z*xw_y
+    _tmp105 = xn_x*xw_z - xn_z*xw_x
+    _tmp106 = _tmp64*_tmp65
+    _tmp107 = 1.0/((_tmp24)*(_tmp24)*sqrt(_tmp24))
+    _tmp108 = -_tmp66*_tmp85
+    _tmp109 = _tmp106*_tmp22*_tmp85 + _tmp108*_tmp64 - 2*_tmp22*_tmp85*(-(1.0/2.0)*_tmp106 + ((3.0/2.0))*_tmp107*((_tmp22)*(_tmp22))*_tmp64) - _tmp22*(_tmp25 + _tmp67)*(_tmp20*beta*s_p*s_v - _tmp58*_tmp80) + _tmp85
+    _tmp110 = _tmp59*_tmp60
+    _tmp111 = 1.0/((_tmp10)*(_tmp10)*sqrt(_tmp10))
+    _tmp112 = -_tmp61*_tmp76
+    _tmp113 = _tmp110*_tmp7*_tmp76 + _tmp112*_tmp59 - 2*_tmp7*_tmp76*(-(1.0/2.0)*_tmp110 + ((3.0/2.0))*_tmp111*_tmp59*((_tmp7)*(_tmp7))) - _tmp7*(_tmp11 + _tmp62)*(_tmp4*beta*s_p*s_v - _tmp58*_tmp71) + _tmp76
+    _tmp114 = 1.0/((_tmp44))
+    _tmp115 = _tmp114*_tmp15
+    _tmp116 = _tmp41*_tmp46
+    _tmp117 = -_tmp116*_tmp86 + _tmp28*_tmp46*_tmp96
+    _tmp118 = _tmp114*_tmp117
+    _tmp119 = _tmp102*_tmp115 - _tmp118*_tmp41
+    _tmp120 = _tmp116*_tmp77 - _tmp15*_tmp46*_tmp96
+    _tmp121 = _tmp102*_tmp114*_tmp28 - _tmp114*_tmp120*_tmp41
+    _tmp122 = (2*_tmp78 + 2*_tmp87 + 2*_tmp97)/((_tmp44)*sqrt(_tmp44))
+    _tmp123 = 3*_tmp5
+    _tmp124 = _tmp123*_tmp9
+    _tmp125 = -ddhat_0 + pd3_x
+    _tmp126 = _tmp12*((_tmp76)*(_tmp76))
+    _tmp127 = -ddhat_1 + pd3_y
+    _tmp128 = -ddhat_2 + pd3_z
+    _tmp129 = -_tmp7*xn_x
+    _tmp130 = -_tmp22*xn_y
+    _tmp131 = -_tmp35*xn_z
+    _tmp132 = -xn_x*xw_y + xn_y*xw_x
+    _tmp133 = _tmp76*xn_x
+    _tmp134 = _tmp85*xn_y
+    _tmp135 = _tmp95*xn_z
+    _tmp136 = _tmp104*_tmp15 + _tmp105*_tmp28 + _tmp125*xn_x + _tmp127*xn_y + _tmp128*xn_z - _tmp129*_tmp6 + _tmp129*_tmp72 - _tmp13*_tmp133 - _tmp130*_tmp21 + _tmp130*_tmp81 - _tmp131*_tmp34 + _tmp131*_tmp90 + _tmp132*_tmp41 + _tmp133*_tmp74 - _tmp134*_tmp26 + _tmp134*_tmp83 - _tmp135*_tmp39 + _tmp135*_tmp93
+    _tmp137 = -_tmp122*_tmp77 + _tmp46*(-((_tmp0)*(_tmp0)*(_tmp0))*_tmp124/((_tmp3)*(_tmp3)*sqrt(_tmp3)) + _tmp0*_tmp124*_tmp70 + _tmp104*_tmp43*_tmp75 + 3*_tmp111*_tmp126*((_tmp7)*(_tmp7)*(_tmp7)) - _tmp112*_tmp12*_tmp76 - _tmp125*_tmp75 + 2*_tmp126*_tmp61 + _tmp136*_tmp75*xn_x + _tmp73*_tmp76 + pd4_x)
+    _tmp138 = _tmp123*_tmp23
+    _tmp139 = _tmp12*((_tmp85)*(_tmp85))
+    _tmp140 = -_tmp122*_tmp86 + _tmp46*(_tmp105*_tmp43*_tmp84 + 3*_tmp107*_tmp139*((_tmp22)*(_tmp22)*(_tmp22)) - _tmp108*_tmp12*_tmp85 - _tmp127*_tmp84 + _tmp136*_tmp84*xn_y - _tmp138*((_tmp17)*(_tmp17)*(_tmp17))/((_tmp19)*(_tmp19)*sqrt(_tmp19)) + _tmp138*_tmp17*_tmp79 + 2*_tmp139*_tmp66 + _tmp82*_tmp85 + pd4_y)
+    _tmp141 = k_a*xn_z
+    _tmp142 = _tmp30*_tmp33*_tmp58
+    _tmp143 = -_tmp35*_tmp92
+    _tmp144 = _tmp143*_tmp35
+    _tmp145 = _tmp142*_tmp144 + _tmp142*_tmp38 - pd1_z + xv_z
+    _tmp146 = -_tmp145*xn_y + _tmp68*xn_z
+    _tmp147 = _tmp100*_tmp116 + _tmp101*_tmp146 + _tmp117*_tmp46 - _tmp141*_tmp54
+    _tmp148 = _tmp145*xn_x - _tmp63*xn_z
+    _tmp149 = _tmp101*_tmp148 - _tmp116*_tmp99 + _tmp120*_tmp46 + _tmp141*_tmp49
+    _tmp150 = _tmp103*xn_z + _tmp147*xn_x + _tmp149*xn_y
+    _tmp151 = -_tmp100*_tmp121 - _tmp119*_tmp99 + _tmp137*_tmp54 - _tmp140*_tmp15*_tmp46 + _tmp147*_tmp150*xn_y - _tmp149*_tmp150*xn_x + _tmp16*_tmp48 - _tmp28*_tmp46*_tmp50*k_Vp*xn_x + _tmp29*_tmp48 - _tmp45*_tmp57*(-_tmp104*_tmp68 + _tmp105*_tmp63 - _tmp109*xn_x + _tmp113*xn_y) - _tmp46*_tmp57*_tmp69*_tmp98 + _tmp49*_tmp51*xn_y + k_d*(-_tmp103 + xw_z) + xn_z*(-_tmp53 - _tmp56)
+    _tmp152 = _tmp46*_tmp52
+    _tmp153 = _tmp116*_tmp47
+    _tmp154 = _tmp142*_tmp92
+    _tmp155 = 1.0/((_tmp37)*(_tmp37)*sqrt(_tmp37))
+    _tmp156 = -_tmp143*_tmp95
+    _tmp157 = _tmp142*_tmp156 + _tmp154*_tmp35*_tmp95 - 2*_tmp35*_tmp95*(((3.0/2.0))*_tmp142*_tmp155*((_tmp35)*(_tmp35)) - (1.0/2.0)*_tmp154) - _tmp35*(_tmp144 + _tmp38)*(_tmp33*beta*s_p*s_v - _tmp58*_tmp89) + _tmp95
+    _tmp158 = _tmp115*_tmp120 - _tmp118*_tmp28
+    _tmp159 = _tmp123*_tmp36
+    _tmp160 = _tmp12*((_tmp95)*(_tmp95))
+    _tmp161 = -_tmp122*_tmp96 + _tmp46*(-_tmp12*_tmp156*_tmp95 - _tmp128*_tmp94 + _tmp132*_tmp43*_tmp94 + _tmp136*_tmp94*xn_z + 2*_tmp143*_tmp160 + 3*_tmp155*_tmp160*((_tmp35)*(_tmp35)*(_tmp35)) - _tmp159*((_tmp30)*(_tmp30)*(_tmp30))/((_tmp32)*(_tmp32)*sqrt(_tmp32)) + _tmp159*_tmp30*_tmp88 + _tmp91*_tmp95 + pd4_z)
+    _tmp162 = _tmp100*_tmp158 - _tmp103*_tmp150*xn_y + _tmp116*_tmp140 + _tmp119*_tmp141 - _tmp146*_tmp46*_tmp57*_tmp98 + _tmp149*_tmp150*xn_z + _tmp152*_tmp29 + _tmp152*_tmp42 - _tmp161*_tmp28*_tmp46 - _tmp41*_tmp46*_tmp50*k_Vp*xn_y - _tmp45*_tmp57*(-_tmp105*_tmp145 + _tmp109*xn_z + _tmp132*_tmp68 - _tmp157*xn_y) + _tmp51*_tmp54*xn_z + k_d*(-_tmp147 + xw_x) + xn_x*(-_tmp153 - _tmp56)
+    _tmp163 = _tmp46*_tmp55
+    _tmp164 = _tmp103*_tmp150*xn_x + _tmp116*_tmp51*xn_x + _tmp121*_tmp141 - _tmp137*_tmp41*_tmp46 - _tmp147*_tmp150*xn_z - _tmp148*_tmp46*_tmp57*_tmp98 - _tmp15*_tmp46*_tmp50*k_Vp*xn_z - _tmp158*_tmp99 + _tmp16*_tmp163 + _tmp161*_tmp49 + _tmp163*_tmp42 - _tmp45*_tmp57*(_tmp104*_tmp145 - _tmp113*xn_z - _tmp132*_tmp63 + _tmp157*xn_x) + k_d*(-_tmp149 + xw_y) + xn_y*(-_tmp153 - _tmp53)
+    _tmp165 = -_tmp151*xn_z - _tmp162*xn_x - _tmp164*xn_y
+    _tmp166 = dhat_3*xn_x + dhat_4*xn_y + dhat_5*xn_z
+
+    # Output terms
+    _nu = empty(_batch + (6,))
+    _nu[..., 0] = _tmp43
+    _nu[..., 1] = -_tmp162 - _tmp165*xn_x + _tmp166*xn_x - dhat_3
+    _nu[..., 2] = -_tmp164 - _tmp165*xn_y + _tmp166*xn_y - dhat_4
+    _nu[..., 3] = -_tmp151 - _tmp165*xn_z + _tmp166*xn_z - dhat_5
+    _nu[..., 4] = -dhat_6 - k_omega_theta*x_omega_theta - k_theta*(-theta_star + x_theta)/(x_theta*(-x_theta + ((1.0/4.0))*pi))
+    _nu[..., 5] = -dhat_7 - k_omega_psi*x_omega_psi - k_psi*sin(2*x_psi)
+    return _nu
+
+
+def closed_loop_input_rejecting_closed_form(z, jets, dhat, dhat_rate, P, gains):
+    """u(t, z, dhat) = ubar(z, nu_rejecting(t, g(z), dhat)) in one closed form, without the rank check.
+
+    docs/math.md §12, SPEC §5-7
+
+    Inputs:
+    z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
+        [0] load position p, x component [m]
+        [1] load position p, y component [m]
+        [2] load position p, z component [m]
+        [3] vehicle 1 position p1, x component [m]
+        [4] vehicle 1 position p1, y component [m]
+        [5] vehicle 1 position p1, z component [m]
+        [6] vehicle 2 position p2, x component [m]
+        [7] vehicle 2 position p2, y component [m]
+        [8] vehicle 2 position p2, z component [m]
+        [9] load velocity v, x component [m/s]
+        [10] load velocity v, y component [m/s]
+        [11] load velocity v, z component [m/s]
+        [12] vehicle 1 velocity v1, x component [m/s]
+        [13] vehicle 1 velocity v1, y component [m/s]
+        [14] vehicle 1 velocity v1, z component [m/s]
+        [15] vehicle 2 velocity v2, x component [m/s]
+        [16] vehicle 2 velocity v2, y component [m/s]
+        [17] vehicle 2 velocity v2, z component [m/s]
+
+    jets (15): desired load trajectory and its first four time derivatives (p*, p*', p*'', p*^(3), p*^(4)) at time t
+        [0] p*, x component [m]
+        [1] p*, y component [m]
+        [2] p*, z component [m]
+        [3] p*^(1), x component [m/s]
+        [4] p*^(1), y component [m/s]
+        [5] p*^(1), z component [m/s]
+        [6] p*^(2), x component [m/s^2]
+        [7] p*^(2), y component [m/s^2]
+        [8] p*^(2), z component [m/s^2]
+        [9] p*^(3), x component [m/s^3]
+        [10] p*^(3), y component [m/s^3]
+        [11] p*^(3), z component [m/s^3]
+        [12] p*^(4), x component [m/s^4]
+        [13] p*^(4), y component [m/s^4]
+        [14] p*^(4), z component [m/s^4]
+
+    dhat (8): estimated disturbances of the channels: what acts on v', omega', omega_theta', omega_psi' beyond the model (external forces, model error)
+        [0] estimated disturbance: load acceleration, x [m/s^2]
+        [1] estimated disturbance: load acceleration, y [m/s^2]
+        [2] estimated disturbance: load acceleration, z [m/s^2]
+        [3] estimated disturbance: angular acceleration of n_N, x [rad/s^2]
+        [4] estimated disturbance: angular acceleration of n_N, y [rad/s^2]
+        [5] estimated disturbance: angular acceleration of n_N, z [rad/s^2]
+        [6] estimated disturbance: cable-angle acceleration [rad/s^2]
+        [7] estimated disturbance: yaw acceleration of the cable plane [rad/s^2]
+
+    dhat_rate (8): time derivative of dhat
+        [0] rate of: estimated disturbance: load acceleration, x [m/s^2]
+        [1] rate of: estimated disturbance: load acceleration, y [m/s^2]
+        [2] rate of: estimated disturbance: load acceleration, z [m/s^2]
+        [3] rate of: estimated disturbance: angular acceleration of n_N, x [rad/s^2]
+        [4] rate of: estimated disturbance: angular acceleration of n_N, y [rad/s^2]
+        [5] rate of: estimated disturbance: angular acceleration of n_N, z [rad/s^2]
+        [6] rate of: estimated disturbance: cable-angle acceleration [rad/s^2]
+        [7] rate of: estimated disturbance: yaw acceleration of the cable plane [rad/s^2]
+
+    P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+        [0] m: load mass [kg]
+        [1] m1: vehicle 1 mass [kg]
+        [2] m2: vehicle 2 mass [kg]
+        [3] l1: cable 1 length [m]
+        [4] l2: cable 2 length [m]
+        [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+        [6] w2: convex weight of cable 2
+        [7] g: gravitational acceleration [m/s^2]
+
+    gains (15): controller gains (SPEC §7)
+        [0] theta*: desired cable angle [rad]
+        [1] k_theta: cable-angle stiffness
+        [2] k_omega_theta: cable-angle damping
+        [3] k_psi: yaw stiffness
+        [4] k_omega_psi: yaw damping
+        [5] k_p: bounded double integrator, position gain
+        [6] k_v: bounded double integrator, velocity gain
+        [7] s_p: position saturation level [m]
+        [8] s_v: velocity saturation level [m/s]
+        [9] beta: cross term of the double-integrator Lyapunov function
+        [10] k_a: attitude backstepping gain
+        [11] k_d: angular-velocity gain
+        [12] k_Vp: Lyapunov weight of the position subsystem
+        [13] k_Vd: Lyapunov weight of the attitude subsystem
+        [14] k_r: thrust-direction gain of the attitude loop (SPEC §8)
+
+    Outputs:
+        u (6,): vehicle forces (u1, u2) [N]
+        rank_margin (2,): rank margins of the solve
+    """
+    # Total ops: 1360
+    _batch = broadcast_shapes(z.shape[:-1], jets.shape[:-1], dhat.shape[:-1], dhat_rate.shape[:-1], P.shape[:-1], gains.shape[:-1])
+
+    # Input arrays
+    p_x = z[..., 0]
+    p_y = z[..., 1]
+    p_z = z[..., 2]
+    p1_x = z[..., 3]
+    p1_y = z[..., 4]
+    p1_z = z[..., 5]
+    p2_x = z[..., 6]
+    p2_y = z[..., 7]
+    p2_z = z[..., 8]
+    v_x = z[..., 9]
+    v_y = z[..., 10]
+    v_z = z[..., 11]
+    v1_x = z[..., 12]
+    v1_y = z[..., 13]
+    v1_z = z[..., 14]
+    v2_x = z[..., 15]
+    v2_y = z[..., 16]
+    v2_z = z[..., 17]
+    pd0_x = jets[..., 0]
+    pd0_y = jets[..., 1]
+    pd0_z = jets[..., 2]
+    pd1_x = jets[..., 3]
+    pd1_y = jets[..., 4]
+    pd1_z = jets[..., 5]
+    pd2_x = jets[..., 6]
+    pd2_y = jets[..., 7]
+    pd2_z = jets[..., 8]
+    pd3_x = jets[..., 9]
+    pd3_y = jets[..., 10]
+    pd3_z = jets[..., 11]
+    pd4_x = jets[..., 12]
+    pd4_y = jets[..., 13]
+    pd4_z = jets[..., 14]
+    dhat_0 = dhat[..., 0]
+    dhat_1 = dhat[..., 1]
+    dhat_2 = dhat[..., 2]
+    dhat_3 = dhat[..., 3]
+    dhat_4 = dhat[..., 4]
+    dhat_5 = dhat[..., 5]
+    dhat_6 = dhat[..., 6]
+    dhat_7 = dhat[..., 7]
+    ddhat_0 = dhat_rate[..., 0]
+    ddhat_1 = dhat_rate[..., 1]
+    ddhat_2 = dhat_rate[..., 2]
+    m = P[..., 0]
+    m1 = P[..., 1]
+    m2 = P[..., 2]
+    l1 = P[..., 3]
+    l2 = P[..., 4]
+    w1 = P[..., 5]
+    w2 = P[..., 6]
+    g = P[..., 7]
+    theta_star = gains[..., 0]
+    k_theta = gains[..., 1]
+    k_omega_theta = gains[..., 2]
+    k_psi = gains[..., 3]
+    k_omega_psi = gains[..., 4]
+    k_p = gains[..., 5]
+    k_v = gains[..., 6]
+    s_p = gains[..., 7]
+    s_v = gains[..., 8]
+    beta = gains[..., 9]
+    k_a = gains[..., 10]
+    k_d = gains[..., 11]
+    k_Vp = gains[..., 12]
+    k_Vd = gains[..., 13]
+
+    # Intermediate terms (330)
+    inv_l1 = 1.0/((l1))
+    inv_l2 = 1.0/((l2))
+    n1_x = inv_l1*(p1_x - p_x)
+    n1_y = inv_l1*(p1_y - p_y)
+    n1_z = inv_l1*(p1_z - p_z)
+    n2_x = inv_l2*(p2_x - p_x)
+    n2_y = inv_l2*(p2_y - p_y)
+    n2_z = inv_l2*(p2_z - p_z)
+    nd1_x = inv_l1*(v1_x - v_x)
+    nd1_y = inv_l1*(v1_y - v_y)
+    nd1_z = inv_l1*(v1_z - v_z)
+    nd2_x = inv_l2*(v2_x - v_x)
+    nd2_y = inv_l2*(v2_y - v_y)
+    nd2_z = inv_l2*(v2_z - v_z)
+    _tmp0 = n1_x*w1
+    _tmp1 = n2_x*w2
+    _tmp2 = _tmp0 + _tmp1
+    _tmp3 = n1_y*w1
+    _tmp4 = n2_y*w2
+    _tmp5 = _tmp3 + _tmp4
+    _tmp6 = n1_z*w1
+    _tmp7 = n2_z*w2
+    _tmp8 = _tmp6 + _tmp7
+    _tmp9 = ((_tmp2)*(_tmp2)) + ((_tmp5)*(_tmp5)) + ((_tmp8)*(_tmp8))
+    _tmp10 = 1.0/(sqrt(_tmp9))
+    _tmp11 = _tmp10*_tmp2
+    _tmp12 = _tmp10*_tmp5
+    _tmp13 = _tmp10*_tmp8
+    _tmp14 = nd1_z*w1 + nd2_z*w2
+    _tmp15 = nd1_y*w1 + nd2_y*w2
+    _tmp16 = nd1_x*w1 + nd2_x*w2
+    _tmp17 = n1_x*n2_x
+    _tmp18 = n1_y*n2_y
+    _tmp19 = n1_z*n2_z
+    _tmp20 = _tmp17 + _tmp18 + _tmp19
+    _tmp21 = 1 - ((_tmp20)*(_tmp20))
+    _tmp22 = 1.0/(sqrt(_tmp21))
+    _tmp23 = _tmp22*nd2_x
+    _tmp24 = _tmp22*nd2_y
+    _tmp25 = _tmp22*nd2_z
+    _tmp26 = _tmp22*nd1_x
+    _tmp27 = _tmp22*nd1_y
+    _tmp28 = _tmp22*nd1_z
+    _tmp29 = n1_y - n2_y
+    _tmp30 = n1_x - n2_x
+    _tmp31 = ((_tmp29)*(_tmp29)) + ((_tmp30)*(_tmp30))
+    _tmp32 = 1.0/((_tmp31))
+    _tmp33 = _tmp32*nd1_x
+    _tmp34 = _tmp32*nd1_y
+    _tmp35 = _tmp32*nd2_x
+    _tmp36 = _tmp32*nd2_y
+    _tmp37 = ((s_p)*(s_p))
+    _tmp38 = k_p*s_p
+    _tmp39 = ((s_v)*(s_v))
+    _tmp40 = k_v*s_v
+    _tmp41 = dhat_0 - pd2_x
+    _tmp42 = dhat_1 - pd2_y
+    _tmp43 = dhat_2 - g - pd2_z
+    _tmp44 = 1.0/((k_Vd))
+    _tmp45 = _tmp44*k_Vp
+    _tmp46 = 1.0/((k_Vp))
+    _tmp47 = beta*s_p*s_v
+    _tmp48 = 3*_tmp38
+    _tmp49 = -ddhat_0 + pd3_x
+    _tmp50 = -ddhat_1 + pd3_y
+    _tmp51 = -ddhat_2 + pd3_z
+    _tmp52 = 2*n1_x - 2*n2_x
+    _tmp53 = n1_x*n2_y
+    _tmp54 = n1_y*n2_x
+    _tmp55 = _tmp53 - _tmp54
+    _tmp56 = n1_x*n2_z
+    _tmp57 = -_tmp56 + n1_z*n2_x
+    _tmp58 = _tmp55*n2_y - _tmp57*n2_z
+    _tmp59 = n1_y*n2_z
+    _tmp60 = n1_z*n2_y
+    _tmp61 = _tmp59 - _tmp60
+    _tmp62 = -_tmp55*n2_x + _tmp61*n2_z
+    _tmp63 = _tmp57*n2_x - _tmp61*n2_y
+    _tmp64 = -_tmp22*_tmp58*n1_x - _tmp22*_tmp62*n1_y - _tmp22*_tmp63*n1_z
+    _tmp65 = -_tmp55*n1_x + _tmp61*n1_z
+    _tmp66 = _tmp2*_tmp55
+    _tmp67 = 1.0/((_tmp9))
+    _tmp68 = _tmp67*w1
+    _tmp69 = _tmp61*_tmp8
+    _tmp70 = _tmp57*n1_x - _tmp61*n1_y
+    _tmp71 = _tmp2*_tmp57
+    _tmp72 = _tmp55*n1_y - _tmp57*n1_z
+    _tmp73 = _tmp5*_tmp55
+    _tmp74 = _tmp65*(_tmp66*_tmp68 - _tmp68*_tmp69) + _tmp70*(_tmp5*_tmp61*_tmp67*w1 - _tmp68*_tmp71) + _tmp72*(_tmp57*_tmp67*_tmp8*w1 - _tmp68*_tmp73)
+    _tmp75 = -_tmp22*_tmp65*n2_y - _tmp22*_tmp70*n2_z - _tmp22*_tmp72*n2_x
+    _tmp76 = _tmp67*w2
+    _tmp77 = _tmp58*(_tmp57*_tmp67*_tmp8*w2 - _tmp73*_tmp76) + _tmp62*(_tmp66*_tmp76 - _tmp69*_tmp76) + _tmp63*(_tmp5*_tmp61*_tmp67*w2 - _tmp71*_tmp76)
+    _tmp78 = _tmp64*_tmp74 - _tmp75*_tmp77
+    _tmp79 = 1.0/((_tmp78))
+    _tmp80 = ((nd1_x)*(nd1_x)) + ((nd1_y)*(nd1_y)) + ((nd1_z)*(nd1_z))
+    _tmp81 = ((nd2_x)*(nd2_x)) + ((nd2_y)*(nd2_y)) + ((nd2_z)*(nd2_z))
+    _tmp82 = _tmp67*(2*_tmp11*_tmp16 + 2*_tmp12*_tmp15 + 2*_tmp13*_tmp14)
+    _tmp83 = _tmp10*(-_tmp3*_tmp80 - _tmp4*_tmp81) - _tmp15*_tmp82
+    _tmp84 = _tmp10*(-_tmp0*_tmp80 - _tmp1*_tmp81) - _tmp16*_tmp82
+    _tmp85 = _tmp11*_tmp83 - _tmp12*_tmp84
+    _tmp86 = _tmp10*(-_tmp6*_tmp80 - _tmp7*_tmp81) - _tmp14*_tmp82
+    _tmp87 = _tmp10*_tmp8*_tmp84 - _tmp11*_tmp86
+    _tmp88 = _tmp12*_tmp86 - _tmp13*_tmp83
+    _tmp89 = _tmp17*_tmp22
+    _tmp90 = _tmp18*_tmp22
+    _tmp91 = _tmp19*_tmp22
+    _tmp92 = _tmp20/((_tmp21)*sqrt(_tmp21))
+    _tmp93 = _tmp92*nd2_x
+    _tmp94 = _tmp92*nd2_y
+    _tmp95 = n1_z*n2_x
+    _tmp96 = _tmp92*nd2_z
+    _tmp97 = _tmp92*nd1_y
+    _tmp98 = n2_x*n2_y
+    _tmp99 = _tmp92*nd1_z
+    _tmp100 = _tmp99*n2_z
+    _tmp101 = _tmp92*nd1_x
+    _tmp102 = n1_x*n1_y
+    _tmp103 = _tmp96*n1_z
+    _tmp104 = _tmp30*_tmp32
+    _tmp105 = -_tmp29*_tmp32
+    _tmp106 = _tmp104*_tmp57 + _tmp105*_tmp61
+    _tmp107 = _tmp61*_tmp8 - _tmp66
+    _tmp108 = -_tmp57*_tmp8 + _tmp73
+    _tmp109 = -_tmp5*_tmp61 + _tmp71
+    _tmp110 = _tmp109*_tmp2
+    _tmp111 = _tmp108*_tmp8
+    _tmp112 = _tmp55*(-_tmp107*_tmp2*_tmp76 + _tmp108*_tmp5*_tmp67*w2) + _tmp57*(_tmp110*_tmp76 - _tmp111*_tmp76) + _tmp61*(_tmp107*_tmp67*_tmp8*w2 - _tmp109*_tmp5*_tmp76)
+    _tmp113 = _tmp55*(-_tmp107*_tmp2*_tmp68 + _tmp108*_tmp5*_tmp67*w1) + _tmp57*(_tmp110*_tmp68 - _tmp111*_tmp68) + _tmp61*(_tmp107*_tmp67*_tmp8*w1 - _tmp109*_tmp5*_tmp68)
+    _tmp114 = -_tmp106*_tmp112 - _tmp106*_tmp113
+    _tmp115 = 1.0/((_tmp114))
+    _tmp116 = 1.0/((_tmp31)*(_tmp31))
+    _tmp117 = -_tmp116*_tmp52
+    _tmp118 = -_tmp117*_tmp29
+    _tmp119 = _tmp117*_tmp30
+    _tmp120 = 2*n1_y - 2*n2_y
+    _tmp121 = -_tmp116*_tmp120
+    _tmp122 = -_tmp121*_tmp29
+    _tmp123 = _tmp121*_tmp30
+    _tmp124 = _tmp116*_tmp52
+    _tmp125 = -_tmp124*_tmp29
+    _tmp126 = _tmp124*_tmp30
+    _tmp127 = _tmp116*_tmp120
+    _tmp128 = -_tmp127*_tmp29
+    _tmp129 = _tmp127*_tmp30
+    _tmp130 = l1*m1
+    _tmp131 = l2*m2
+    xp_x = p_x
+    _tmp132 = -pd0_x + xp_x
+    _tmp133 = ((_tmp132)*(_tmp132))
+    _tmp134 = _tmp133 + _tmp37
+    _tmp135 = 1.0/(sqrt(_tmp134))
+    _tmp136 = _tmp135*_tmp38
+    _tmp137 = _tmp132*_tmp135*_tmp47
+    _tmp138 = 1.0/((_tmp134)*sqrt(_tmp134))
+    _tmp139 = _tmp133*_tmp138
+    _tmp140 = _tmp139*_tmp38
+    _tmp141 = -_tmp136 + _tmp140
+    xp_y = p_y
+    _tmp142 = -pd0_y + xp_y
+    _tmp143 = ((_tmp142)*(_tmp142))
+    _tmp144 = _tmp143 + _tmp37
+    _tmp145 = 1.0/(sqrt(_tmp144))
+    _tmp146 = _tmp145*_tmp38
+    _tmp147 = _tmp142*_tmp145*_tmp47
+    _tmp148 = 1.0/((_tmp144)*sqrt(_tmp144))
+    _tmp149 = _tmp143*_tmp148
+    _tmp150 = _tmp149*_tmp38
+    _tmp151 = -_tmp146 + _tmp150
+    xp_z = p_z
+    _tmp152 = -pd0_z + xp_z
+    _tmp153 = ((_tmp152)*(_tmp152))
+    _tmp154 = _tmp153 + _tmp37
+    _tmp155 = 1.0/(sqrt(_tmp154))
+    _tmp156 = _tmp155*_tmp38
+    _tmp157 = 1.0/((_tmp154)*sqrt(_tmp154))
+    _tmp158 = _tmp153*_tmp157
+    _tmp159 = _tmp158*_tmp38
+    _tmp160 = -_tmp156 + _tmp159
+    _tmp161 = _tmp152*_tmp155*_tmp47
+    xv_x = v_x
+    _tmp162 = pd1_x - xv_x
+    _tmp163 = ((_tmp162)*(_tmp162))
+    _tmp164 = _tmp163 + _tmp39
+    _tmp165 = 1.0/(sqrt(_tmp164))
+    _tmp166 = _tmp165*_tmp40
+    _tmp167 = -_tmp132*_tmp136 + _tmp162*_tmp166 - _tmp41
+    _tmp168 = 1.0/((_tmp164)*sqrt(_tmp164))
+    _tmp169 = -_tmp162*_tmp168
+    _tmp170 = _tmp162*_tmp169
+    _tmp171 = _tmp137*_tmp165 + _tmp137*_tmp170 - pd1_x + xv_x
+    _tmp172 = _tmp163*_tmp168*_tmp40
+    _tmp173 = -_tmp166 + _tmp172
+    _tmp174 = _tmp137*_tmp168
+    _tmp175 = 1.0/((_tmp164)*(_tmp164)*sqrt(_tmp164))
+    _tmp176 = _tmp163*_tmp48
+    xv_y = v_y
+    _tmp177 = pd1_y - xv_y
+    _tmp178 = ((_tmp177)*(_tmp177))
+    _tmp179 = _tmp178 + _tmp39
+    _tmp180 = 1.0/(sqrt(_tmp179))
+    _tmp181 = _tmp180*_tmp40
+    _tmp182 = -_tmp142*_tmp146 + _tmp177*_tmp181 - _tmp42
+    _tmp183 = 1.0/((_tmp179)*sqrt(_tmp179))
+    _tmp184 = -_tmp177*_tmp183
+    _tmp185 = _tmp177*_tmp184
+    _tmp186 = _tmp147*_tmp180 + _tmp147*_tmp185 - pd1_y + xv_y
+    _tmp187 = _tmp178*_tmp183*_tmp40
+    _tmp188 = -_tmp181 + _tmp187
+    _tmp189 = _tmp147*_tmp183
+    _tmp190 = 1.0/((_tmp179)*(_tmp179)*sqrt(_tmp179))
+    _tmp191 = _tmp178*_tmp48
+    xv_z = v_z
+    _tmp192 = pd1_z - xv_z
+    _tmp193 = ((_tmp192)*(_tmp192))
+    _tmp194 = _tmp193 + _tmp39
+    _tmp195 = 1.0/(sqrt(_tmp194))
+    _tmp196 = _tmp195*_tmp40
+    _tmp197 = -_tmp152*_tmp156 + _tmp192*_tmp196 - _tmp43
+    _tmp198 = ((_tmp167)*(_tmp167)) + ((_tmp182)*(_tmp182)) + ((_tmp197)*(_tmp197))
+    _tmp199 = sqrt(_tmp198)
+    _tmp200 = 1.0/((_tmp199))
+    _tmp201 = _tmp167*_tmp200
+    _tmp202 = _tmp182*_tmp200
+    _tmp203 = 1.0/((_tmp194)*sqrt(_tmp194))
+    _tmp204 = _tmp193*_tmp203*_tmp40
+    _tmp205 = -_tmp196 + _tmp204
+    _tmp206 = _tmp199*_tmp46
+    _tmp207 = 1.0/((_tmp198))
+    _tmp208 = _tmp167*_tmp207
+    _tmp209 = _tmp197*_tmp200
+    _tmp210 = -_tmp192*_tmp203
+    _tmp211 = _tmp192*_tmp210
+    _tmp212 = _tmp161*_tmp195 + _tmp161*_tmp211 - pd1_z + xv_z
+    _tmp213 = _tmp161*_tmp203
+    _tmp214 = 1.0/((_tmp194)*(_tmp194)*sqrt(_tmp194))
+    _tmp215 = _tmp193*_tmp48
+    xn_x = _tmp11
+    _tmp216 = _tmp167*xn_x
+    _tmp217 = k_a*xn_x
+    _tmp218 = -_tmp162*xn_x
+    xn_y = _tmp12
+    _tmp219 = _tmp182*xn_y
+    _tmp220 = _tmp171*xn_y - _tmp186*xn_x
+    _tmp221 = k_a*xn_y
+    _tmp222 = -_tmp177*xn_y
+    xn_z = _tmp13
+    _tmp223 = _tmp197*xn_z
+    _tmp224 = _tmp216 + _tmp219 + _tmp223
+    _tmp225 = _tmp224*xn_x + _tmp41
+    _tmp226 = -_tmp141*_tmp162 + _tmp173*_tmp225 - ddhat_0 + pd3_x
+    _tmp227 = _tmp167*_tmp226
+    _tmp228 = _tmp224*xn_y + _tmp42
+    _tmp229 = -_tmp151*_tmp177 + _tmp188*_tmp228 - ddhat_1 + pd3_y
+    _tmp230 = _tmp182*_tmp229
+    _tmp231 = _tmp224*xn_z + _tmp43
+    _tmp232 = -_tmp160*_tmp192 + _tmp205*_tmp231 - ddhat_2 + pd3_z
+    _tmp233 = _tmp197*_tmp232
+    _tmp234 = _tmp227 + _tmp230 + _tmp233
+    _tmp235 = _tmp167*_tmp200*_tmp229 - _tmp202*_tmp226
+    _tmp236 = _tmp200*_tmp235 - _tmp201*_tmp221 + _tmp202*_tmp217 + _tmp206*_tmp220
+    _tmp237 = -_tmp184*_tmp228
+    _tmp238 = _tmp147*_tmp237 + _tmp177*_tmp189*_tmp228 - 2*_tmp177*_tmp228*(((3.0/2.0))*_tmp147*((_tmp177)*(_tmp177))*_tmp190 - (1.0/2.0)*_tmp189) - _tmp177*(_tmp180 + _tmp185)*(_tmp145*beta*s_p*s_v - _tmp149*_tmp47) + _tmp228
+    _tmp239 = -_tmp169*_tmp225
+    _tmp240 = _tmp137*_tmp239 + _tmp162*_tmp174*_tmp225 - 2*_tmp162*_tmp225*(((3.0/2.0))*_tmp137*((_tmp162)*(_tmp162))*_tmp175 - (1.0/2.0)*_tmp174) - _tmp162*(_tmp165 + _tmp170)*(_tmp135*beta*s_p*s_v - _tmp139*_tmp47) + _tmp225
+    _tmp241 = _tmp182*_tmp200*_tmp232 - _tmp209*_tmp229
+    _tmp242 = _tmp207*_tmp241
+    _tmp243 = -_tmp197*_tmp242 + _tmp208*_tmp235
+    _tmp244 = -_tmp167*_tmp200*_tmp232 + _tmp209*_tmp226
+    _tmp245 = _tmp182*_tmp207*_tmp235 - _tmp197*_tmp207*_tmp244
+    _tmp246 = (2*_tmp227 + 2*_tmp230 + 2*_tmp233)/((_tmp198)*sqrt(_tmp198))
+    _tmp247 = ((_tmp225)*(_tmp225))*_tmp40
+    _tmp248 = -_tmp192*xn_z
+    _tmp249 = _tmp225*xn_x
+    _tmp250 = _tmp228*xn_y
+    _tmp251 = _tmp231*xn_z
+    _tmp252 = ((_tmp228)*(_tmp228))*_tmp40
+    _tmp253 = k_a*xn_z
+    _tmp254 = _tmp186*xn_z - _tmp212*xn_y
+    _tmp255 = _tmp200*_tmp241 - _tmp202*_tmp253 + _tmp206*_tmp254 + _tmp209*_tmp221
+    _tmp256 = -_tmp171*xn_z + _tmp212*xn_x
+    _tmp257 = _tmp200*_tmp244 + _tmp201*_tmp253 + _tmp206*_tmp256 - _tmp209*_tmp217
+    _tmp258 = _tmp236*xn_z + _tmp255*xn_x + _tmp257*xn_y
+    _tmp259 = -_tmp210*_tmp231
+    _tmp260 = _tmp161*_tmp259 + _tmp192*_tmp213*_tmp231 - 2*_tmp192*_tmp231*(((3.0/2.0))*_tmp161*((_tmp192)*(_tmp192))*_tmp214 - (1.0/2.0)*_tmp213) - _tmp192*(_tmp195 + _tmp211)*(_tmp155*beta*s_p*s_v - _tmp158*_tmp47) + _tmp231
+    _tmp261 = -_tmp182*_tmp242 + _tmp208*_tmp244
+    _tmp262 = ((_tmp231)*(_tmp231))*_tmp40
+    _tmp263 = dhat_3*xn_x + dhat_4*xn_y + dhat_5*xn_z
+    xw_x = _tmp10*(_tmp12*_tmp14 - _tmp13*_tmp15)
+    _tmp264 = k_a*xw_x
+    _tmp265 = _tmp201*_tmp264
+    _tmp266 = _tmp200*_tmp264
+    xw_y = _tmp10*(_tmp10*_tmp16*_tmp8 - _tmp11*_tmp14)
+    _tmp267 = k_a*xw_y
+    _tmp268 = _tmp202*_tmp267
+    _tmp269 = -xn_x*xw_y + xn_y*xw_x
+    _tmp270 = _tmp200*_tmp267
+    xw_z = _tmp10*(_tmp11*_tmp15 - _tmp12*_tmp16)
+    _tmp271 = k_a*xw_z
+    _tmp272 = _tmp200*_tmp271
+    _tmp273 = -xn_y*xw_z + xn_z*xw_y
+    _tmp274 = xn_x*xw_z - xn_z*xw_x
+    _tmp275 = -_tmp136*_tmp218 + _tmp140*_tmp218 - _tmp146*_tmp222 + _tmp150*_tmp222 - _tmp156*_tmp248 + _tmp159*_tmp248 - _tmp166*_tmp249 + _tmp167*_tmp273 + _tmp172*_tmp249 - _tmp181*_tmp250 + _tmp182*_tmp274 + _tmp187*_tmp250 - _tmp196*_tmp251 + _tmp197*_tmp269 + _tmp204*_tmp251 + _tmp49*xn_x + _tmp50*xn_y + _tmp51*xn_z
+    _tmp276 = _tmp200*(-((_tmp132)*(_tmp132)*(_tmp132))*_tmp176/((_tmp134)*(_tmp134)*sqrt(_tmp134)) + _tmp132*_tmp138*_tmp176 + _tmp141*_tmp225 + 3*((_tmp162)*(_tmp162)*(_tmp162))*_tmp175*_tmp247 + 2*_tmp169*_tmp247 + _tmp173*_tmp224*_tmp273 + _tmp173*_tmp275*xn_x - _tmp173*_tmp49 - _tmp225*_tmp239*_tmp40 + pd4_x) - _tmp226*_tmp246
+    _tmp277 = _tmp200*(-((_tmp142)*(_tmp142)*(_tmp142))*_tmp191/((_tmp144)*(_tmp144)*sqrt(_tmp144)) + _tmp142*_tmp148*_tmp191 + _tmp151*_tmp228 + 3*((_tmp177)*(_tmp177)*(_tmp177))*_tmp190*_tmp252 + 2*_tmp184*_tmp252 + _tmp188*_tmp224*_tmp274 + _tmp188*_tmp275*xn_y - _tmp188*_tmp50 - _tmp228*_tmp237*_tmp40 + pd4_y) - _tmp229*_tmp246
+    _tmp278 = -_tmp167*_tmp200*_tmp277 - _tmp182*_tmp200*_tmp44*k_Vp*xn_x - _tmp199*_tmp46*(_tmp171*_tmp274 - _tmp186*_tmp273 - _tmp238*xn_x + _tmp240*xn_y) - _tmp200*_tmp220*_tmp234*_tmp46 + _tmp201*_tmp45*xn_y + _tmp202*_tmp276 + _tmp216*_tmp272 - _tmp217*_tmp243 + _tmp219*_tmp272 - _tmp221*_tmp245 + _tmp255*_tmp258*xn_y - _tmp257*_tmp258*xn_x + k_d*(-_tmp236 + xw_z) + xn_z*(-_tmp265 - _tmp268)
+    _tmp279 = _tmp209*_tmp271
+    _tmp280 = _tmp200*(-((_tmp152)*(_tmp152)*(_tmp152))*_tmp215/((_tmp154)*(_tmp154)*sqrt(_tmp154)) + _tmp152*_tmp157*_tmp215 + _tmp160*_tmp231 + 3*((_tmp192)*(_tmp192)*(_tmp192))*_tmp214*_tmp262 + _tmp205*_tmp224*_tmp269 + _tmp205*_tmp275*xn_z - _tmp205*_tmp51 + 2*_tmp210*_tmp262 - _tmp231*_tmp259*_tmp40 + pd4_z) - _tmp232*_tmp246
+    _tmp281 = -_tmp182*_tmp200*_tmp280 - _tmp197*_tmp200*_tmp44*k_Vp*xn_y - _tmp199*_tmp46*(_tmp186*_tmp269 - _tmp212*_tmp274 + _tmp238*xn_z - _tmp260*xn_y) - _tmp200*_tmp234*_tmp254*_tmp46 + _tmp202*_tmp45*xn_z + _tmp209*_tmp277 + _tmp219*_tmp266 + _tmp221*_tmp261 + _tmp223*_tmp266 - _tmp236*_tmp258*xn_y + _tmp243*_tmp253 + _tmp257*_tmp258*xn_z + k_d*(-_tmp255 + xw_x) + xn_x*(-_tmp268 - _tmp279)
+    _tmp282 = -_tmp167*_tmp200*_tmp44*k_Vp*xn_z - _tmp197*_tmp200*_tmp276 - _tmp199*_tmp46*(-_tmp171*_tmp269 + _tmp212*_tmp273 - _tmp240*xn_z + _tmp260*xn_x) - _tmp200*_tmp234*_tmp256*_tmp46 + _tmp201*_tmp280 + _tmp209*_tmp45*xn_x + _tmp216*_tmp270 - _tmp217*_tmp261 + _tmp223*_tmp270 + _tmp236*_tmp258*xn_x + _tmp245*_tmp253 - _tmp255*_tmp258*xn_z + k_d*(-_tmp257 + xw_y) + xn_y*(-_tmp265 - _tmp279)
+    _tmp283 = -_tmp278*xn_z - _tmp281*xn_x - _tmp282*xn_y
+    x_theta = arccos(_tmp20)
+    x_omega_theta = -_tmp23*n1_x - _tmp24*n1_y - _tmp25*n1_z - _tmp26*n2_x - _tmp27*n2_y - _tmp28*n2_z
+    x_omega_psi = -_tmp29*_tmp33 + _tmp29*_tmp35 + _tmp30*_tmp34 - _tmp30*_tmp36
+    nu_T = _tmp224
+    _tmp284 = _tmp10*m*nu_T
+    _tmp285 = m1*nu_T
+    _tmp286 = m2*nu_T
+    nu_tau_x = _tmp263*xn_x - _tmp281 - _tmp283*xn_x - dhat_3
+    nu_tau_y = _tmp263*xn_y - _tmp282 - _tmp283*xn_y - dhat_4
+    nu_tau_z = _tmp263*xn_z - _tmp278 - _tmp283*xn_z - dhat_5
+    _tmp287 = -_tmp55*_tmp85 + _tmp55*nu_tau_z - _tmp57*_tmp87 + _tmp57*nu_tau_y - _tmp61*_tmp88 + _tmp61*nu_tau_x
+    _tmp288 = -_tmp107*_tmp87 + _tmp107*nu_tau_y - _tmp108*_tmp88 + _tmp108*nu_tau_x - _tmp109*_tmp85 + _tmp109*nu_tau_z
+    nu_tau_theta = -dhat_6 - k_omega_theta*x_omega_theta - k_theta*(-theta_star + x_theta)/(x_theta*(-x_theta + ((1.0/4.0))*pi))
+    _tmp289 = -_tmp80*_tmp89 - _tmp80*_tmp90 - _tmp80*_tmp91 - _tmp81*_tmp89 - _tmp81*_tmp90 - _tmp81*_tmp91 - nd1_x*(-_tmp100*n2_x - _tmp101*((n2_x)*(n2_x)) - _tmp17*_tmp93 - _tmp23 - _tmp54*_tmp94 - _tmp95*_tmp96 - _tmp97*_tmp98) - nd1_y*(-_tmp100*n2_y - _tmp101*_tmp98 - _tmp18*_tmp94 - _tmp24 - _tmp53*_tmp93 - _tmp60*_tmp96 - _tmp97*((n2_y)*(n2_y))) - nd1_z*(-_tmp101*n2_x*n2_z - _tmp19*_tmp96 - _tmp25 - _tmp56*_tmp93 - _tmp59*_tmp94 - _tmp97*n2_y*n2_z - _tmp99*((n2_z)*(n2_z))) - nd2_x*(-_tmp101*_tmp17 - _tmp102*_tmp94 - _tmp103*n1_x - _tmp26 - _tmp53*_tmp97 - _tmp56*_tmp99 - _tmp93*((n1_x)*(n1_x))) - nd2_y*(-_tmp101*_tmp54 - _tmp102*_tmp93 - _tmp103*n1_y - _tmp18*_tmp97 - _tmp27 - _tmp59*_tmp99 - _tmp94*((n1_y)*(n1_y))) - nd2_z*(-_tmp101*_tmp95 - _tmp19*_tmp99 - _tmp28 - _tmp60*_tmp97 - _tmp93*n1_x*n1_z - _tmp94*n1_y*n1_z - _tmp96*((n1_z)*(n1_z))) + nu_tau_theta
+    nu_tau_psi = -_tmp29*_tmp32*_tmp52*k_psi - dhat_7 - k_omega_psi*x_omega_psi
+    ubar_gamma1 = _tmp79*(_tmp287*_tmp64 - _tmp289*_tmp77)
+    ubar_gamma2 = _tmp79*(-_tmp287*_tmp75 + _tmp289*_tmp74)
+    _tmp290 = _tmp104*_tmp80*n1_y + _tmp105*_tmp80*n1_x + _tmp29*_tmp32*_tmp81*n2_x - _tmp30*_tmp32*_tmp81*n2_y - nd1_x*(_tmp118*nd1_x - _tmp118*nd2_x + _tmp119*nd1_y - _tmp119*nd2_y + _tmp34 - _tmp36) - nd1_y*(_tmp122*nd1_x - _tmp122*nd2_x + _tmp123*nd1_y - _tmp123*nd2_y - _tmp33 + _tmp35) - nd2_x*(_tmp125*nd1_x - _tmp125*nd2_x + _tmp126*nd1_y - _tmp126*nd2_y - _tmp34 + _tmp36) - nd2_y*(_tmp128*nd1_x - _tmp128*nd2_x + _tmp129*nd1_y - _tmp129*nd2_y + _tmp33 - _tmp35) + nu_tau_psi - ubar_gamma1*(_tmp104*_tmp65 + _tmp105*_tmp72) - ubar_gamma2*(-_tmp104*_tmp62 - _tmp105*_tmp58)
+    ubar_beta1 = _tmp115*(-_tmp106*_tmp288 - _tmp112*_tmp290)
+    ubar_beta2 = _tmp115*(-_tmp106*_tmp288 + _tmp113*_tmp290)
+
+    # Output terms
+    _u = empty(_batch + (6,))
+    _u[..., 0] = _tmp0*_tmp284 + _tmp11*_tmp285 + _tmp130*(_tmp61*ubar_beta1 + _tmp72*ubar_gamma1 - _tmp80*n1_x)
+    _u[..., 1] = _tmp12*_tmp285 + _tmp130*(_tmp57*ubar_beta1 + _tmp65*ubar_gamma1 - _tmp80*n1_y) + _tmp284*_tmp3
+    _u[..., 2] = _tmp13*_tmp285 + _tmp130*(_tmp55*ubar_beta1 + _tmp70*ubar_gamma1 - _tmp80*n1_z) + _tmp284*_tmp6
+    _u[..., 3] = _tmp1*_tmp284 + _tmp11*_tmp286 + _tmp131*(_tmp58*ubar_gamma2 + _tmp61*ubar_beta2 - _tmp81*n2_x)
+    _u[..., 4] = _tmp12*_tmp286 + _tmp131*(_tmp57*ubar_beta2 + _tmp62*ubar_gamma2 - _tmp81*n2_y) + _tmp284*_tmp4
+    _u[..., 5] = _tmp13*_tmp286 + _tmp131*(_tmp55*ubar_beta2 + _tmp63*ubar_gamma2 - _tmp81*n2_z) + _tmp284*_tmp7
+    _rank_margin = empty(_batch + (2,))
+    _rank_margin[..., 0] = ((_tmp78)*(_tmp78))/((((_tmp64)*(_tmp64)) + ((_tmp75)*(_tmp75)))*(((_tmp74)*(_tmp74)) + ((_tmp77)*(_tmp77))))
+    _rank_margin[..., 1] = ((1.0/2.0))*((_tmp114)*(_tmp114))/(((_tmp106)*(_tmp106))*(((_tmp112)*(_tmp112)) + ((_tmp113)*(_tmp113))))
+    return _u, _rank_margin
+
+
+def closed_loop_input_rejecting(z, jets, dhat, dhat_rate, P, gains):
+    """The rejecting closed-loop input u(t, z, dhat) = ubar(z, nu_rejecting(t, g(z), dhat)).
+
+    docs/math.md §12. dhat = 0 is closed_loop_input (to rounding).  Fails (status 1) where ubar does.
+
+    Inputs:
+    z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
+        [0] load position p, x component [m]
+        [1] load position p, y component [m]
+        [2] load position p, z component [m]
+        [3] vehicle 1 position p1, x component [m]
+        [4] vehicle 1 position p1, y component [m]
+        [5] vehicle 1 position p1, z component [m]
+        [6] vehicle 2 position p2, x component [m]
+        [7] vehicle 2 position p2, y component [m]
+        [8] vehicle 2 position p2, z component [m]
+        [9] load velocity v, x component [m/s]
+        [10] load velocity v, y component [m/s]
+        [11] load velocity v, z component [m/s]
+        [12] vehicle 1 velocity v1, x component [m/s]
+        [13] vehicle 1 velocity v1, y component [m/s]
+        [14] vehicle 1 velocity v1, z component [m/s]
+        [15] vehicle 2 velocity v2, x component [m/s]
+        [16] vehicle 2 velocity v2, y component [m/s]
+        [17] vehicle 2 velocity v2, z component [m/s]
+
+    jets (15): desired load trajectory and its first four time derivatives (p*, p*', p*'', p*^(3), p*^(4)) at time t
+        [0] p*, x component [m]
+        [1] p*, y component [m]
+        [2] p*, z component [m]
+        [3] p*^(1), x component [m/s]
+        [4] p*^(1), y component [m/s]
+        [5] p*^(1), z component [m/s]
+        [6] p*^(2), x component [m/s^2]
+        [7] p*^(2), y component [m/s^2]
+        [8] p*^(2), z component [m/s^2]
+        [9] p*^(3), x component [m/s^3]
+        [10] p*^(3), y component [m/s^3]
+        [11] p*^(3), z component [m/s^3]
+        [12] p*^(4), x component [m/s^4]
+        [13] p*^(4), y component [m/s^4]
+        [14] p*^(4), z component [m/s^4]
+
+    dhat (8): estimated disturbances of the channels: what acts on v', omega', omega_theta', omega_psi' beyond the model (external forces, model error)
+        [0] estimated disturbance: load acceleration, x [m/s^2]
+        [1] estimated disturbance: load acceleration, y [m/s^2]
+        [2] estimated disturbance: load acceleration, z [m/s^2]
+        [3] estimated disturbance: angular acceleration of n_N, x [rad/s^2]
+        [4] estimated disturbance: angular acceleration of n_N, y [rad/s^2]
+        [5] estimated disturbance: angular acceleration of n_N, z [rad/s^2]
+        [6] estimated disturbance: cable-angle acceleration [rad/s^2]
+        [7] estimated disturbance: yaw acceleration of the cable plane [rad/s^2]
+
+    dhat_rate (8): time derivative of dhat
+        [0] rate of: estimated disturbance: load acceleration, x [m/s^2]
+        [1] rate of: estimated disturbance: load acceleration, y [m/s^2]
+        [2] rate of: estimated disturbance: load acceleration, z [m/s^2]
+        [3] rate of: estimated disturbance: angular acceleration of n_N, x [rad/s^2]
+        [4] rate of: estimated disturbance: angular acceleration of n_N, y [rad/s^2]
+        [5] rate of: estimated disturbance: angular acceleration of n_N, z [rad/s^2]
+        [6] rate of: estimated disturbance: cable-angle acceleration [rad/s^2]
+        [7] rate of: estimated disturbance: yaw acceleration of the cable plane [rad/s^2]
+
+    P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+        [0] m: load mass [kg]
+        [1] m1: vehicle 1 mass [kg]
+        [2] m2: vehicle 2 mass [kg]
+        [3] l1: cable 1 length [m]
+        [4] l2: cable 2 length [m]
+        [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+        [6] w2: convex weight of cable 2
+        [7] g: gravitational acceleration [m/s^2]
+
+    gains (15): controller gains (SPEC §7)
+        [0] theta*: desired cable angle [rad]
+        [1] k_theta: cable-angle stiffness
+        [2] k_omega_theta: cable-angle damping
+        [3] k_psi: yaw stiffness
+        [4] k_omega_psi: yaw damping
+        [5] k_p: bounded double integrator, position gain
+        [6] k_v: bounded double integrator, velocity gain
+        [7] s_p: position saturation level [m]
+        [8] s_v: velocity saturation level [m/s]
+        [9] beta: cross term of the double-integrator Lyapunov function
+        [10] k_a: attitude backstepping gain
+        [11] k_d: angular-velocity gain
+        [12] k_Vp: Lyapunov weight of the position subsystem
+        [13] k_Vd: Lyapunov weight of the attitude subsystem
+        [14] k_r: thrust-direction gain of the attitude loop (SPEC §8)
+
+    Outputs:
+        u (6,): vehicle forces (u1, u2) [N]
+    """
+    return _closed_loop_input_rejecting(z, jets, dhat, dhat_rate, P, gains)
+
+
+def nu_rejecting_rate(x, xdot, jets, jets_dot, dhat, dhat_rate, P, gains):
+    """nu_rejecting and its rate along (xdot, jets_dot, dhat_rate): d a ramp between samples.
+
+    docs/math.md §12
+
+    Inputs:
+    x (16): transformed state x = (p, v, n, omega, theta, omega_theta, psi, omega_psi)
+        [0] load position p, x component [m]
+        [1] load position p, y component [m]
+        [2] load position p, z component [m]
+        [3] load velocity v, x component [m/s]
+        [4] load velocity v, y component [m/s]
+        [5] load velocity v, z component [m/s]
+        [6] unit vector n = n_N, x component [1]
+        [7] unit vector n = n_N, y component [1]
+        [8] unit vector n = n_N, z component [1]
+        [9] angular velocity omega = omega_N of n, x component [rad/s]
+        [10] angular velocity omega = omega_N of n, y component [rad/s]
+        [11] angular velocity omega = omega_N of n, z component [rad/s]
+        [12] theta: angle between the cables [rad]
+        [13] omega_theta: its rate [rad/s]
+        [14] psi: yaw of the cable plane [rad]
+        [15] omega_psi: its rate [rad/s]
+
+    xdot (16): time derivative of x
+        [0] rate of: load position p, x component [m]
+        [1] rate of: load position p, y component [m]
+        [2] rate of: load position p, z component [m]
+        [3] rate of: load velocity v, x component [m/s]
+        [4] rate of: load velocity v, y component [m/s]
+        [5] rate of: load velocity v, z component [m/s]
+        [6] rate of: unit vector n = n_N, x component [1]
+        [7] rate of: unit vector n = n_N, y component [1]
+        [8] rate of: unit vector n = n_N, z component [1]
+        [9] rate of: angular velocity omega = omega_N of n, x component [rad/s]
+        [10] rate of: angular velocity omega = omega_N of n, y component [rad/s]
+        [11] rate of: angular velocity omega = omega_N of n, z component [rad/s]
+        [12] rate of: theta: angle between the cables [rad]
+        [13] rate of: omega_theta: its rate [rad/s]
+        [14] rate of: psi: yaw of the cable plane [rad]
+        [15] rate of: omega_psi: its rate [rad/s]
+
+    jets (15): desired load trajectory and its first four time derivatives (p*, p*', p*'', p*^(3), p*^(4)) at time t
+        [0] p*, x component [m]
+        [1] p*, y component [m]
+        [2] p*, z component [m]
+        [3] p*^(1), x component [m/s]
+        [4] p*^(1), y component [m/s]
+        [5] p*^(1), z component [m/s]
+        [6] p*^(2), x component [m/s^2]
+        [7] p*^(2), y component [m/s^2]
+        [8] p*^(2), z component [m/s^2]
+        [9] p*^(3), x component [m/s^3]
+        [10] p*^(3), y component [m/s^3]
+        [11] p*^(3), z component [m/s^3]
+        [12] p*^(4), x component [m/s^4]
+        [13] p*^(4), y component [m/s^4]
+        [14] p*^(4), z component [m/s^4]
+
+    jets_dot (15): time derivative of the jets: (p*^(1), ..., p*^(5))
+        [0] p*^(1), x component [m/s]
+        [1] p*^(1), y component [m/s]
+        [2] p*^(1), z component [m/s]
+        [3] p*^(2), x component [m/s^2]
+        [4] p*^(2), y component [m/s^2]
+        [5] p*^(2), z component [m/s^2]
+        [6] p*^(3), x component [m/s^3]
+        [7] p*^(3), y component [m/s^3]
+        [8] p*^(3), z component [m/s^3]
+        [9] p*^(4), x component [m/s^4]
+        [10] p*^(4), y component [m/s^4]
+        [11] p*^(4), z component [m/s^4]
+        [12] p*^(5), x component [m/s^5]
+        [13] p*^(5), y component [m/s^5]
+        [14] p*^(5), z component [m/s^5]
+
+    dhat (8): estimated disturbances of the channels: what acts on v', omega', omega_theta', omega_psi' beyond the model (external forces, model error)
+        [0] estimated disturbance: load acceleration, x [m/s^2]
+        [1] estimated disturbance: load acceleration, y [m/s^2]
+        [2] estimated disturbance: load acceleration, z [m/s^2]
+        [3] estimated disturbance: angular acceleration of n_N, x [rad/s^2]
+        [4] estimated disturbance: angular acceleration of n_N, y [rad/s^2]
+        [5] estimated disturbance: angular acceleration of n_N, z [rad/s^2]
+        [6] estimated disturbance: cable-angle acceleration [rad/s^2]
+        [7] estimated disturbance: yaw acceleration of the cable plane [rad/s^2]
+
+    dhat_rate (8): time derivative of dhat
+        [0] rate of: estimated disturbance: load acceleration, x [m/s^2]
+        [1] rate of: estimated disturbance: load acceleration, y [m/s^2]
+        [2] rate of: estimated disturbance: load acceleration, z [m/s^2]
+        [3] rate of: estimated disturbance: angular acceleration of n_N, x [rad/s^2]
+        [4] rate of: estimated disturbance: angular acceleration of n_N, y [rad/s^2]
+        [5] rate of: estimated disturbance: angular acceleration of n_N, z [rad/s^2]
+        [6] rate of: estimated disturbance: cable-angle acceleration [rad/s^2]
+        [7] rate of: estimated disturbance: yaw acceleration of the cable plane [rad/s^2]
+
+    P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+        [0] m: load mass [kg]
+        [1] m1: vehicle 1 mass [kg]
+        [2] m2: vehicle 2 mass [kg]
+        [3] l1: cable 1 length [m]
+        [4] l2: cable 2 length [m]
+        [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+        [6] w2: convex weight of cable 2
+        [7] g: gravitational acceleration [m/s^2]
+
+    gains (15): controller gains (SPEC §7)
+        [0] theta*: desired cable angle [rad]
+        [1] k_theta: cable-angle stiffness
+        [2] k_omega_theta: cable-angle damping
+        [3] k_psi: yaw stiffness
+        [4] k_omega_psi: yaw damping
+        [5] k_p: bounded double integrator, position gain
+        [6] k_v: bounded double integrator, velocity gain
+        [7] s_p: position saturation level [m]
+        [8] s_v: velocity saturation level [m/s]
+        [9] beta: cross term of the double-integrator Lyapunov function
+        [10] k_a: attitude backstepping gain
+        [11] k_d: angular-velocity gain
+        [12] k_Vp: Lyapunov weight of the position subsystem
+        [13] k_Vd: Lyapunov weight of the attitude subsystem
+        [14] k_r: thrust-direction gain of the attitude loop (SPEC §8)
+
+    Outputs:
+        nu (6,): nu of the rejecting law
+        nu_dot (6,): time derivative of nu
+    """
+    # Total ops: 2195
+    _batch = broadcast_shapes(x.shape[:-1], xdot.shape[:-1], jets.shape[:-1], jets_dot.shape[:-1], dhat.shape[:-1], dhat_rate.shape[:-1], P.shape[:-1], gains.shape[:-1])
+
+    # Input arrays
+    xp_x = x[..., 0]
+    xp_y = x[..., 1]
+    xp_z = x[..., 2]
+    xv_x = x[..., 3]
+    xv_y = x[..., 4]
+    xv_z = x[..., 5]
+    xn_x = x[..., 6]
+    xn_y = x[..., 7]
+    xn_z = x[..., 8]
+    xw_x = x[..., 9]
+    xw_y = x[..., 10]
+    xw_z = x[..., 11]
+    x_theta = x[..., 12]
+    x_omega_theta = x[..., 13]
+    x_psi = x[..., 14]
+    x_omega_psi = x[..., 15]
+    dxp_x = xdot[..., 0]
+    dxp_y = xdot[..., 1]
+    dxp_z = xdot[..., 2]
+    dxv_x = xdot[..., 3]
+    dxv_y = xdot[..., 4]
+    dxv_z = xdot[..., 5]
+    dxn_x = xdot[..., 6]
+    dxn_y = xdot[..., 7]
+    dxn_z = xdot[..., 8]
+    dxw_x = xdot[..., 9]
+    dxw_y = xdot[..., 10]
+    dxw_z = xdot[..., 11]
+    dx_theta = xdot[..., 12]
+    dx_omega_theta = xdot[..., 13]
+    dx_psi = xdot[..., 14]
+    dx_omega_psi = xdot[..., 15]
+    pd0_x = jets[..., 0]
+    pd0_y = jets[..., 1]
+    pd0_z = jets[..., 2]
+    pd1_x = jets[..., 3]
+    pd1_y = jets[..., 4]
+    pd1_z = jets[..., 5]
+    pd2_x = jets[..., 6]
+    pd2_y = jets[..., 7]
+    pd2_z = jets[..., 8]
+    pd3_x = jets[..., 9]
+    pd3_y = jets[..., 10]
+    pd3_z = jets[..., 11]
+    pd4_x = jets[..., 12]
+    pd4_y = jets[..., 13]
+    pd4_z = jets[..., 14]
+    dpd0_x = jets_dot[..., 0]
+    dpd0_y = jets_dot[..., 1]
+    dpd0_z = jets_dot[..., 2]
+    dpd1_x = jets_dot[..., 3]
+    dpd1_y = jets_dot[..., 4]
+    dpd1_z = jets_dot[..., 5]
+    dpd2_x = jets_dot[..., 6]
+    dpd2_y = jets_dot[..., 7]
+    dpd2_z = jets_dot[..., 8]
+    dpd3_x = jets_dot[..., 9]
+    dpd3_y = jets_dot[..., 10]
+    dpd3_z = jets_dot[..., 11]
+    dpd4_x = jets_dot[..., 12]
+    dpd4_y = jets_dot[..., 13]
+    dpd4_z = jets_dot[..., 14]
+    dhat_0 = dhat[..., 0]
+    dhat_1 = dhat[..., 1]
+    dhat_2 = dhat[..., 2]
+    dhat_3 = dhat[..., 3]
+    dhat_4 = dhat[..., 4]
+    dhat_5 = dhat[..., 5]
+    dhat_6 = dhat[..., 6]
+    dhat_7 = dhat[..., 7]
+    ddhat_0 = dhat_rate[..., 0]
+    ddhat_1 = dhat_rate[..., 1]
+    ddhat_2 = dhat_rate[..., 2]
+    ddhat_3 = dhat_rate[..., 3]
+    ddhat_4 = dhat_rate[..., 4]
+    ddhat_5 = dhat_rate[..., 5]
+    ddhat_6 = dhat_rate[..., 6]
+    ddhat_7 = dhat_rate[..., 7]
+    g = P[..., 7]
+    theta_star = gains[..., 0]
+    k_theta = gains[..., 1]
+    k_omega_theta = gains[..., 2]
+    k_psi = gains[..., 3]
+    k_omega_psi = gains[..., 4]
+    k_p = gains[..., 5]
+    k_v = gains[..., 6]
+    s_p = gains[..., 7]
+    s_v = gains[..., 8]
+    beta = gains[..., 9]
+    k_a = gains[..., 10]
+    k_d = gains[..., 11]
+    k_Vp = gains[..., 12]
+    k_Vd = gains[..., 13]
+
+    # Intermediate terms (428)
+    _tmp0 = -pd0_x + xp_x
+    d_tmp0 = -dpd0_x + dxp_x
+    _tmp1 = ((s_p)*(s_p))
+    _tmp2 = ((_tmp0)*(_tmp0))
+    d_tmp2 = 2*_tmp0*d_tmp0
+    _tmp3 = _tmp1 + _tmp2
+    d_tmp3 = d_tmp2
+    _tmp4 = 1.0/(sqrt(_tmp3))
+    d_tmp4 = -(1.0/2.0)*d_tmp3/((_tmp3)*sqrt(_tmp3))
+    _tmp5 = k_p*s_p
+    _tmp6 = _tmp4*_tmp5
+    d_tmp6 = _tmp5*d_tmp4
+    _tmp7 = pd1_x - xv_x
+    d_tmp7 = dpd1_x - dxv_x
+    _tmp8 = ((s_v)*(s_v))
+    _tmp9 = ((_tmp7)*(_tmp7))
+    _tmp10 = _tmp8 + _tmp9
+    _tmp11 = 1.0/(sqrt(_tmp10))
+    _tmp12 = k_v*s_v
+    _tmp13 = _tmp11*_tmp12
+    _tmp14 = dhat_0 - pd2_x
+    d_tmp14 = ddhat_0 - dpd2_x
+    _tmp15 = -_tmp0*_tmp6 + _tmp13*_tmp7 - _tmp14
+    _tmp16 = _tmp15*xn_x
+    _tmp17 = -pd0_y + xp_y
+    d_tmp17 = -dpd0_y + dxp_y
+    _tmp18 = ((_tmp17)*(_tmp17))
+    d_tmp18 = 2*_tmp17*d_tmp17
+    _tmp19 = _tmp1 + _tmp18
+    d_tmp19 = d_tmp18
+    _tmp20 = 1.0/(sqrt(_tmp19))
+    d_tmp20 = -(1.0/2.0)*d_tmp19/((_tmp19)*sqrt(_tmp19))
+    _tmp21 = _tmp20*_tmp5
+    d_tmp21 = _tmp5*d_tmp20
+    _tmp22 = pd1_y - xv_y
+    d_tmp22 = dpd1_y - dxv_y
+    _tmp23 = ((_tmp22)*(_tmp22))
+    _tmp24 = _tmp23 + _tmp8
+    _tmp25 = 1.0/(sqrt(_tmp24))
+    _tmp26 = _tmp12*_tmp25
+    _tmp27 = dhat_1 - pd2_y
+    d_tmp27 = ddhat_1 - dpd2_y
+    _tmp28 = -_tmp17*_tmp21 + _tmp22*_tmp26 - _tmp27
+    _tmp29 = _tmp28*xn_y
+    _tmp30 = -pd0_z + xp_z
+    d_tmp30 = -dpd0_z + dxp_z
+    _tmp31 = ((_tmp30)*(_tmp30))
+    d_tmp31 = 2*_tmp30*d_tmp30
+    _tmp32 = _tmp1 + _tmp31
+    d_tmp32 = d_tmp31
+    _tmp33 = 1.0/(sqrt(_tmp32))
+    d_tmp33 = -(1.0/2.0)*d_tmp32/((_tmp32)*sqrt(_tmp32))
+    _tmp34 = _tmp33*_tmp5
+    d_tmp34 = _tmp5*d_tmp33
+    _tmp35 = pd1_z - xv_z
+    d_tmp35 = dpd1_z - dxv_z
+    _tmp36 = ((_tmp35)*(_tmp35))
+    _tmp37 = _tmp36 + _tmp8
+    _tmp38 = 1.0/(sqrt(_tmp37))
+    _tmp39 = _tmp12*_tmp38
+    _tmp40 = dhat_2 - g - pd2_z
+    d_tmp40 = ddhat_2 - dpd2_z
+    _tmp41 = -_tmp30*_tmp34 + _tmp35*_tmp39 - _tmp40
+    _tmp42 = _tmp41*xn_z
+    _tmp43 = _tmp16 + _tmp29 + _tmp42
+    _tmp44 = ((_tmp15)*(_tmp15)) + ((_tmp28)*(_tmp28)) + ((_tmp41)*(_tmp41))
+    _tmp45 = sqrt(_tmp44)
+    _tmp46 = 1.0/((_tmp45))
+    _tmp47 = k_a*xw_z
+    d_tmp47 = dxw_z*k_a
+    _tmp48 = _tmp46*_tmp47
+    _tmp49 = _tmp15*_tmp46
+    _tmp50 = 1.0/((k_Vd))
+    _tmp51 = _tmp50*k_Vp
+    _tmp52 = k_a*xw_x
+    d_tmp52 = dxw_x*k_a
+    _tmp53 = _tmp49*_tmp52
+    _tmp54 = _tmp28*_tmp46
+    _tmp55 = k_a*xw_y
+    d_tmp55 = dxw_y*k_a
+    _tmp56 = _tmp54*_tmp55
+    _tmp57 = 1.0/((k_Vp))
+    _tmp58 = beta*s_p*s_v
+    _tmp59 = _tmp0*_tmp4*_tmp58
+    d_tmp59 = _tmp0*_tmp58*d_tmp4 + _tmp4*_tmp58*d_tmp0
+    _tmp60 = 1.0/((_tmp10)*sqrt(_tmp10))
+    _tmp61 = -_tmp60*_tmp7
+    _tmp62 = _tmp61*_tmp7
+    _tmp63 = _tmp11*_tmp59 + _tmp59*_tmp62 - pd1_x + xv_x
+    _tmp64 = _tmp17*_tmp20*_tmp58
+    d_tmp64 = _tmp17*_tmp58*d_tmp20 + _tmp20*_tmp58*d_tmp17
+    _tmp65 = 1.0/((_tmp24)*sqrt(_tmp24))
+    _tmp66 = -_tmp22*_tmp65
+    _tmp67 = _tmp22*_tmp66
+    _tmp68 = _tmp25*_tmp64 + _tmp64*_tmp67 - pd1_y + xv_y
+    _tmp69 = _tmp63*xn_y - _tmp68*xn_x
+    _tmp70 = 1.0/((_tmp3)*sqrt(_tmp3))
+    _tmp71 = _tmp2*_tmp70
+    _tmp72 = _tmp5*_tmp71
+    _tmp73 = -_tmp6 + _tmp72
+    _tmp74 = _tmp12*_tmp60*_tmp9
+    _tmp75 = -_tmp13 + _tmp74
+    _tmp76 = _tmp14 + _tmp43*xn_x
+    _tmp77 = -_tmp7*_tmp73 + _tmp75*_tmp76 - ddhat_0 + pd3_x
+    _tmp78 = _tmp15*_tmp77
+    _tmp79 = 1.0/((_tmp19)*sqrt(_tmp19))
+    _tmp80 = _tmp18*_tmp79
+    _tmp81 = _tmp5*_tmp80
+    _tmp82 = -_tmp21 + _tmp81
+    _tmp83 = _tmp12*_tmp23*_tmp65
+    _tmp84 = -_tmp26 + _tmp83
+    _tmp85 = _tmp27 + _tmp43*xn_y
+    _tmp86 = -_tmp22*_tmp82 + _tmp84*_tmp85 - ddhat_1 + pd3_y
+    _tmp87 = _tmp28*_tmp86
+    _tmp88 = 1.0/((_tmp32)*sqrt(_tmp32))
+    _tmp89 = _tmp31*_tmp88
+    _tmp90 = _tmp5*_tmp89
+    _tmp91 = -_tmp34 + _tmp90
+    _tmp92 = 1.0/((_tmp37)*sqrt(_tmp37))
+    _tmp93 = _tmp12*_tmp36*_tmp92
+    _tmp94 = -_tmp39 + _tmp93
+    _tmp95 = _tmp40 + _tmp43*xn_z
+    _tmp96 = -_tmp35*_tmp91 + _tmp94*_tmp95 - ddhat_2 + pd3_z
+    _tmp97 = _tmp41*_tmp96
+    _tmp98 = _tmp78 + _tmp87 + _tmp97
+    _tmp99 = k_a*xn_x
+    d_tmp99 = dxn_x*k_a
+    _tmp100 = k_a*xn_y
+    d_tmp100 = dxn_y*k_a
+    _tmp101 = _tmp45*_tmp57
+    _tmp102 = _tmp15*_tmp46*_tmp86 - _tmp54*_tmp77
+    _tmp103 = -_tmp100*_tmp49 + _tmp101*_tmp69 + _tmp102*_tmp46 + _tmp54*_tmp99
+    _tmp104 = -xn_y*xw_z + xn_z*xw_y
+    d_tmp104 = -dxn_y*xw_z + dxn_z*xw_y + dxw_y*xn_z - dxw_z*xn_y
+    _tmp105 = xn_x*xw_z - xn_z*xw_x
+    d_tmp105 = dxn_x*xw_z - dxn_z*xw_x - dxw_x*xn_z + dxw_z*xn_x
+    _tmp106 = _tmp64*_tmp65
+    _tmp107 = 1.0/((_tmp24)*(_tmp24)*sqrt(_tmp24))
+    _tmp108 = -_tmp66*_tmp85
+    _tmp109 = _tmp106*_tmp22*_tmp85 + _tmp108*_tmp64 - 2*_tmp22*_tmp85*(-(1.0/2.0)*_tmp106 + ((3.0/2.0))*_tmp107*((_tmp22)*(_tmp22))*_tmp64) - _tmp22*(_tmp25 + _tmp67)*(_tmp20*beta*s_p*s_v - _tmp58*_tmp80) + _tmp85
+    _tmp110 = _tmp59*_tmp60
+    _tmp111 = 1.0/((_tmp10)*(_tmp10)*sqrt(_tmp10))
+    _tmp112 = -_tmp61*_tmp76
+    _tmp113 = _tmp110*_tmp7*_tmp76 + _tmp112*_tmp59 - 2*_tmp7*_tmp76*(-(1.0/2.0)*_tmp110 + ((3.0/2.0))*_tmp111*_tmp59*((_tmp7)*(_tmp7))) - _tmp7*(_tmp11 + _tmp62)*(_tmp4*beta*s_p*s_v - _tmp58*_tmp71) + _tmp76
+    _tmp114 = 1.0/((_tmp44))
+    _tmp115 = _tmp114*_tmp15
+    _tmp116 = _tmp41*_tmp46
+    _tmp117 = -_tmp116*_tmp86 + _tmp28*_tmp46*_tmp96
+    _tmp118 = _tmp114*_tmp117
+    _tmp119 = _tmp102*_tmp115 - _tmp118*_tmp41
+    _tmp120 = _tmp116*_tmp77 - _tmp15*_tmp46*_tmp96
+    _tmp121 = _tmp102*_tmp114*_tmp28 - _tmp114*_tmp120*_tmp41
+    _tmp122 = (2*_tmp78 + 2*_tmp87 + 2*_tmp97)/((_tmp44)*sqrt(_tmp44))
+    _tmp123 = 3*_tmp5
+    _tmp124 = _tmp123*_tmp9
+    _tmp125 = -ddhat_0 + pd3_x
+    d_tmp125 = dpd3_x
+    _tmp126 = _tmp12*((_tmp76)*(_tmp76))
+    _tmp127 = -ddhat_1 + pd3_y
+    d_tmp127 = dpd3_y
+    _tmp128 = -ddhat_2 + pd3_z
+    d_tmp128 = dpd3_z
+    _tmp129 = -_tmp7*xn_x
+    d_tmp129 = -_tmp7*dxn_x - d_tmp7*xn_x
+    _tmp130 = -_tmp22*xn_y
+    d_tmp130 = -_tmp22*dxn_y - d_tmp22*xn_y
+    _tmp131 = -_tmp35*xn_z
+    d_tmp131 = -_tmp35*dxn_z - d_tmp35*xn_z
+    _tmp132 = -xn_x*xw_y + xn_y*xw_x
+    d_tmp132 = -dxn_x*xw_y + dxn_y*xw_x + dxw_x*xn_y - dxw_y*xn_x
+    _tmp133 = _tmp76*xn_x
+    _tmp134 = _tmp85*xn_y
+    _tmp135 = _tmp95*xn_z
+    _tmp136 = _tmp104*_tmp15 + _tmp105*_tmp28 + _tmp125*xn_x + _tmp127*xn_y + _tmp128*xn_z - _tmp129*_tmp6 + _tmp129*_tmp72 - _tmp13*_tmp133 - _tmp130*_tmp21 + _tmp130*_tmp81 - _tmp131*_tmp34 + _tmp131*_tmp90 + _tmp132*_tmp41 + _tmp133*_tmp74 - _tmp134*_tmp26 + _tmp134*_tmp83 - _tmp135*_tmp39 + _tmp135*_tmp93
+    _tmp137 = -_tmp122*_tmp77 + _tmp46*(-((_tmp0)*(_tmp0)*(_tmp0))*_tmp124/((_tmp3)*(_tmp3)*sqrt(_tmp3)) + _tmp0*_tmp124*_tmp70 + _tmp104*_tmp43*_tmp75 + 3*_tmp111*_tmp126*((_tmp7)*(_tmp7)*(_tmp7)) - _tmp112*_tmp12*_tmp76 - _tmp125*_tmp75 + 2*_tmp126*_tmp61 + _tmp136*_tmp75*xn_x + _tmp73*_tmp76 + pd4_x)
+    _tmp138 = _tmp123*_tmp23
+    _tmp139 = _tmp12*((_tmp85)*(_tmp85))
+    _tmp140 = -_tmp122*_tmp86 + _tmp46*(_tmp105*_tmp43*_tmp84 + 3*_tmp107*_tmp139*((_tmp22)*(_tmp22)*(_tmp22)) - _tmp108*_tmp12*_tmp85 - _tmp127*_tmp84 + _tmp136*_tmp84*xn_y - _tmp138*((_tmp17)*(_tmp17)*(_tmp17))/((_tmp19)*(_tmp19)*sqrt(_tmp19)) + _tmp138*_tmp17*_tmp79 + 2*_tmp139*_tmp66 + _tmp82*_tmp85 + pd4_y)
+    _tmp141 = k_a*xn_z
+    d_tmp141 = dxn_z*k_a
+    _tmp142 = _tmp30*_tmp33*_tmp58
+    d_tmp142 = _tmp30*_tmp58*d_tmp33 + _tmp33*_tmp58*d_tmp30
+    _tmp143 = -_tmp35*_tmp92
+    _tmp144 = _tmp143*_tmp35
+    _tmp145 = _tmp142*_tmp144 + _tmp142*_tmp38 - pd1_z + xv_z
+    _tmp146 = -_tmp145*xn_y + _tmp68*xn_z
+    _tmp147 = _tmp100*_tmp116 + _tmp101*_tmp146 + _tmp117*_tmp46 - _tmp141*_tmp54
+    _tmp148 = _tmp145*xn_x - _tmp63*xn_z
+    _tmp149 = _tmp101*_tmp148 - _tmp116*_tmp99 + _tmp120*_tmp46 + _tmp141*_tmp49
+    _tmp150 = _tmp103*xn_z + _tmp147*xn_x + _tmp149*xn_y
+    _tmp151 = -_tmp100*_tmp121 - _tmp119*_tmp99 + _tmp137*_tmp54 - _tmp140*_tmp15*_tmp46 + _tmp147*_tmp150*xn_y - _tmp149*_tmp150*xn_x + _tmp16*_tmp48 - _tmp28*_tmp46*_tmp50*k_Vp*xn_x + _tmp29*_tmp48 - _tmp45*_tmp57*(-_tmp104*_tmp68 + _tmp105*_tmp63 - _tmp109*xn_x + _tmp113*xn_y) - _tmp46*_tmp57*_tmp69*_tmp98 + _tmp49*_tmp51*xn_y + k_d*(-_tmp103 + xw_z) + xn_z*(-_tmp53 - _tmp56)
+    _tmp152 = _tmp46*_tmp52
+    _tmp153 = _tmp116*_tmp47
+    _tmp154 = _tmp142*_tmp92
+    _tmp155 = 1.0/((_tmp37)*(_tmp37)*sqrt(_tmp37))
+    _tmp156 = -_tmp143*_tmp95
+    _tmp157 = _tmp142*_tmp156 + _tmp154*_tmp35*_tmp95 - 2*_tmp35*_tmp95*(((3.0/2.0))*_tmp142*_tmp155*((_tmp35)*(_tmp35)) - (1.0/2.0)*_tmp154) - _tmp35*(_tmp144 + _tmp38)*(_tmp33*beta*s_p*s_v - _tmp58*_tmp89) + _tmp95
+    _tmp158 = _tmp115*_tmp120 - _tmp118*_tmp28
+    _tmp159 = _tmp123*_tmp36
+    _tmp160 = _tmp12*((_tmp95)*(_tmp95))
+    _tmp161 = -_tmp122*_tmp96 + _tmp46*(-_tmp12*_tmp156*_tmp95 - _tmp128*_tmp94 + _tmp132*_tmp43*_tmp94 + _tmp136*_tmp94*xn_z + 2*_tmp143*_tmp160 + 3*_tmp155*_tmp160*((_tmp35)*(_tmp35)*(_tmp35)) - _tmp159*((_tmp30)*(_tmp30)*(_tmp30))/((_tmp32)*(_tmp32)*sqrt(_tmp32)) + _tmp159*_tmp30*_tmp88 + _tmp91*_tmp95 + pd4_z)
+    _tmp162 = _tmp100*_tmp158 - _tmp103*_tmp150*xn_y + _tmp116*_tmp140 + _tmp119*_tmp141 - _tmp146*_tmp46*_tmp57*_tmp98 + _tmp149*_tmp150*xn_z + _tmp152*_tmp29 + _tmp152*_tmp42 - _tmp161*_tmp28*_tmp46 - _tmp41*_tmp46*_tmp50*k_Vp*xn_y - _tmp45*_tmp57*(-_tmp105*_tmp145 + _tmp109*xn_z + _tmp132*_tmp68 - _tmp157*xn_y) + _tmp51*_tmp54*xn_z + k_d*(-_tmp147 + xw_x) + xn_x*(-_tmp153 - _tmp56)
+    _tmp163 = _tmp46*_tmp55
+    _tmp164 = _tmp103*_tmp150*xn_x + _tmp116*_tmp51*xn_x + _tmp121*_tmp141 - _tmp137*_tmp41*_tmp46 - _tmp147*_tmp150*xn_z - _tmp148*_tmp46*_tmp57*_tmp98 - _tmp15*_tmp46*_tmp50*k_Vp*xn_z - _tmp158*_tmp99 + _tmp16*_tmp163 + _tmp161*_tmp49 + _tmp163*_tmp42 - _tmp45*_tmp57*(_tmp104*_tmp145 - _tmp113*xn_z - _tmp132*_tmp63 + _tmp157*xn_x) + k_d*(-_tmp149 + xw_y) + xn_y*(-_tmp153 - _tmp53)
+    _tmp165 = -_tmp151*xn_z - _tmp162*xn_x - _tmp164*xn_y
+    _tmp166 = dhat_3*xn_x + dhat_4*xn_y + dhat_5*xn_z
+    d_tmp166 = ddhat_3*xn_x + ddhat_4*xn_y + ddhat_5*xn_z + dhat_3*dxn_x + dhat_4*dxn_y + dhat_5*dxn_z
+    _tmp167 = 2*_tmp7
+    d_tmp9 = _tmp167*d_tmp7
+    d_tmp10 = d_tmp9
+    d_tmp11 = -(1.0/2.0)*d_tmp10/((_tmp10)*sqrt(_tmp10))
+    d_tmp13 = _tmp12*d_tmp11
+    d_tmp15 = -_tmp0*d_tmp6 + _tmp13*d_tmp7 - _tmp6*d_tmp0 + _tmp7*d_tmp13 - d_tmp14
+    d_tmp16 = _tmp15*dxn_x + d_tmp15*xn_x
+    d_tmp60 = -(3.0/2.0)*d_tmp10/((_tmp10)*(_tmp10)*sqrt(_tmp10))
+    d_tmp61 = -_tmp60*d_tmp7 - _tmp7*d_tmp60
+    d_tmp62 = _tmp61*d_tmp7 + _tmp7*d_tmp61
+    d_tmp74 = _tmp12*_tmp60*d_tmp9 + _tmp12*_tmp9*d_tmp60
+    d_tmp75 = -d_tmp13 + d_tmp74
+    d_tmp110 = _tmp59*d_tmp60 + _tmp60*d_tmp59
+    d_tmp111 = -(5.0/2.0)*d_tmp10/((_tmp10)*(_tmp10)*(_tmp10)*sqrt(_tmp10))
+    d_tmp124 = _tmp123*d_tmp9
+    _tmp168 = 2*_tmp22
+    d_tmp23 = _tmp168*d_tmp22
+    d_tmp24 = d_tmp23
+    d_tmp25 = -(1.0/2.0)*d_tmp24/((_tmp24)*sqrt(_tmp24))
+    d_tmp26 = _tmp12*d_tmp25
+    d_tmp28 = -_tmp17*d_tmp21 - _tmp21*d_tmp17 + _tmp22*d_tmp26 + _tmp26*d_tmp22 - d_tmp27
+    d_tmp29 = _tmp28*dxn_y + d_tmp28*xn_y
+    d_tmp65 = -(3.0/2.0)*d_tmp24/((_tmp24)*(_tmp24)*sqrt(_tmp24))
+    d_tmp66 = -_tmp22*d_tmp65 - _tmp65*d_tmp22
+    d_tmp67 = _tmp22*d_tmp66 + _tmp66*d_tmp22
+    d_tmp83 = _tmp12*_tmp23*d_tmp65 + _tmp12*_tmp65*d_tmp23
+    d_tmp84 = -d_tmp26 + d_tmp83
+    d_tmp106 = _tmp64*d_tmp65 + _tmp65*d_tmp64
+    d_tmp107 = -(5.0/2.0)*d_tmp24/((_tmp24)*(_tmp24)*(_tmp24)*sqrt(_tmp24))
+    d_tmp138 = _tmp123*d_tmp23
+    _tmp169 = 2*_tmp35
+    d_tmp36 = _tmp169*d_tmp35
+    d_tmp37 = d_tmp36
+    d_tmp38 = -(1.0/2.0)*d_tmp37/((_tmp37)*sqrt(_tmp37))
+    d_tmp39 = _tmp12*d_tmp38
+    d_tmp41 = -_tmp30*d_tmp34 - _tmp34*d_tmp30 + _tmp35*d_tmp39 + _tmp39*d_tmp35 - d_tmp40
+    d_tmp42 = _tmp41*dxn_z + d_tmp41*xn_z
+    d_tmp43 = d_tmp16 + d_tmp29 + d_tmp42
+    d_tmp44 = 2*_tmp15*d_tmp15 + 2*_tmp28*d_tmp28 + 2*_tmp41*d_tmp41
+    d_tmp45 = ((1.0/2.0))*d_tmp44/sqrt(_tmp44)
+    d_tmp46 = -d_tmp45/((_tmp45)*(_tmp45))
+    d_tmp48 = _tmp46*d_tmp47 + _tmp47*d_tmp46
+    d_tmp76 = _tmp43*dxn_x + d_tmp14 + d_tmp43*xn_x
+    d_tmp85 = _tmp43*dxn_y + d_tmp27 + d_tmp43*xn_y
+    d_tmp92 = -(3.0/2.0)*d_tmp37/((_tmp37)*(_tmp37)*sqrt(_tmp37))
+    d_tmp93 = _tmp12*_tmp36*d_tmp92 + _tmp12*_tmp92*d_tmp36
+    d_tmp94 = -d_tmp39 + d_tmp93
+    d_tmp95 = _tmp43*dxn_z + d_tmp40 + d_tmp43*xn_z
+    d_tmp108 = -_tmp66*d_tmp85 - _tmp85*d_tmp66
+    d_tmp112 = -_tmp61*d_tmp76 - _tmp76*d_tmp61
+    d_tmp114 = -d_tmp44/((_tmp44)*(_tmp44))
+    d_tmp115 = _tmp114*d_tmp15 + _tmp15*d_tmp114
+    d_tmp133 = _tmp76*dxn_x + d_tmp76*xn_x
+    d_tmp134 = _tmp85*dxn_y + d_tmp85*xn_y
+    d_tmp135 = _tmp95*dxn_z + d_tmp95*xn_z
+    d_tmp143 = -_tmp35*d_tmp92 - _tmp92*d_tmp35
+    d_tmp144 = _tmp143*d_tmp35 + _tmp35*d_tmp143
+    d_tmp152 = _tmp46*d_tmp52 + _tmp52*d_tmp46
+    d_tmp154 = _tmp142*d_tmp92 + _tmp92*d_tmp142
+    d_tmp155 = -(5.0/2.0)*d_tmp37/((_tmp37)*(_tmp37)*(_tmp37)*sqrt(_tmp37))
+    d_tmp156 = -_tmp143*d_tmp95 - _tmp95*d_tmp143
+    d_tmp159 = _tmp123*d_tmp36
+    d_tmp163 = _tmp46*d_tmp55 + _tmp55*d_tmp46
+    _tmp170 = _tmp15*d_tmp46
+    _tmp171 = _tmp46*d_tmp15
+    d_tmp49 = _tmp170 + _tmp171
+    d_tmp53 = _tmp49*d_tmp52 + _tmp52*d_tmp49
+    _tmp172 = _tmp28*d_tmp46
+    _tmp173 = _tmp46*d_tmp28
+    d_tmp54 = _tmp172 + _tmp173
+    d_tmp56 = _tmp54*d_tmp55 + _tmp55*d_tmp54
+    _tmp174 = _tmp11 + _tmp62
+    d_tmp63 = _tmp174*d_tmp59 + _tmp59*d_tmp11 + _tmp59*d_tmp62 - dpd1_x + dxv_x
+    _tmp175 = _tmp25 + _tmp67
+    d_tmp68 = _tmp175*d_tmp64 + _tmp64*d_tmp25 + _tmp64*d_tmp67 - dpd1_y + dxv_y
+    d_tmp69 = _tmp63*dxn_y - _tmp68*dxn_x + d_tmp63*xn_y - d_tmp68*xn_x
+    _tmp176 = 1.0/((_tmp3)*(_tmp3)*sqrt(_tmp3))
+    d_tmp70 = -(3.0/2.0)*_tmp176*d_tmp3
+    d_tmp71 = _tmp2*d_tmp70 + _tmp70*d_tmp2
+    d_tmp72 = _tmp5*d_tmp71
+    d_tmp73 = -d_tmp6 + d_tmp72
+    d_tmp77 = -_tmp7*d_tmp73 - _tmp73*d_tmp7 + _tmp75*d_tmp76 + _tmp76*d_tmp75 + dpd3_x
+    d_tmp78 = _tmp15*d_tmp77 + _tmp77*d_tmp15
+    _tmp177 = 1.0/((_tmp19)*(_tmp19)*sqrt(_tmp19))
+    d_tmp79 = -(3.0/2.0)*_tmp177*d_tmp19
+    d_tmp80 = _tmp18*d_tmp79 + _tmp79*d_tmp18
+    d_tmp81 = _tmp5*d_tmp80
+    d_tmp82 = -d_tmp21 + d_tmp81
+    d_tmp86 = -_tmp22*d_tmp82 - _tmp82*d_tmp22 + _tmp84*d_tmp85 + _tmp85*d_tmp84 + dpd3_y
+    d_tmp87 = _tmp28*d_tmp86 + _tmp86*d_tmp28
+    _tmp178 = 1.0/((_tmp32)*(_tmp32)*sqrt(_tmp32))
+    d_tmp88 = -(3.0/2.0)*_tmp178*d_tmp32
+    d_tmp89 = _tmp31*d_tmp88 + _tmp88*d_tmp31
+    d_tmp90 = _tmp5*d_tmp89
+    d_tmp91 = -d_tmp34 + d_tmp90
+    d_tmp96 = -_tmp35*d_tmp91 - _tmp91*d_tmp35 + _tmp94*d_tmp95 + _tmp95*d_tmp94 + dpd3_z
+    d_tmp97 = _tmp41*d_tmp96 + _tmp96*d_tmp41
+    d_tmp98 = d_tmp78 + d_tmp87 + d_tmp97
+    d_tmp136 = _tmp104*d_tmp15 + _tmp105*d_tmp28 + _tmp125*dxn_x + _tmp127*dxn_y + _tmp128*dxn_z - _tmp129*d_tmp6 + _tmp129*d_tmp72 - _tmp130*d_tmp21 + _tmp130*d_tmp81 - _tmp131*d_tmp34 + _tmp131*d_tmp90 + _tmp132*d_tmp41 - _tmp133*d_tmp13 + _tmp133*d_tmp74 - _tmp134*d_tmp26 + _tmp134*d_tmp83 - _tmp135*d_tmp39 + _tmp135*d_tmp93 + _tmp15*d_tmp104 + _tmp28*d_tmp105 + _tmp41*d_tmp132 + d_tmp125*xn_x + d_tmp127*xn_y + d_tmp128*xn_z + d_tmp129*(-_tmp6 + _tmp72) + d_tmp130*(-_tmp21 + _tmp81) + d_tmp131*(-_tmp34 + _tmp90) + d_tmp133*(-_tmp13 + _tmp74) + d_tmp134*(-_tmp26 + _tmp83) + d_tmp135*(-_tmp39 + _tmp93)
+    _tmp179 = _tmp57*d_tmp45
+    d_tmp101 = _tmp179
+    _tmp180 = _tmp15*_tmp46
+    d_tmp102 = _tmp170*_tmp86 + _tmp171*_tmp86 + _tmp180*d_tmp86 - _tmp54*d_tmp77 - _tmp77*d_tmp54
+    d_tmp103 = -_tmp100*d_tmp49 + _tmp101*d_tmp69 + _tmp102*d_tmp46 + _tmp46*d_tmp102 - _tmp49*d_tmp100 + _tmp54*d_tmp99 + _tmp69*d_tmp101 + _tmp99*d_tmp54
+    _tmp181 = _tmp175*_tmp22
+    _tmp182 = 3*((_tmp22)*(_tmp22)*(_tmp22))
+    _tmp183 = _tmp182*d_tmp107
+    _tmp184 = beta*s_p*s_v
+    _tmp185 = _tmp107*_tmp182
+    _tmp186 = _tmp184*_tmp20 - _tmp58*_tmp80
+    _tmp187 = _tmp186*_tmp22
+    _tmp188 = ((_tmp22)*(_tmp22))
+    _tmp189 = -(1.0/2.0)*_tmp106 + ((3.0/2.0))*_tmp107*_tmp188*_tmp64
+    _tmp190 = _tmp107*_tmp188
+    _tmp191 = 2*_tmp85
+    d_tmp109 = _tmp168*_tmp85*d_tmp106 - _tmp181*_tmp184*d_tmp20 + _tmp181*_tmp58*d_tmp80 - _tmp183*_tmp64*_tmp85 - _tmp187*d_tmp25 - _tmp187*d_tmp67 + _tmp64*d_tmp108 + d_tmp22*(_tmp106*_tmp85 - _tmp175*_tmp186 - _tmp189*_tmp191 - 6*_tmp190*_tmp64*_tmp85) + d_tmp64*(_tmp108 - _tmp185*_tmp85) + d_tmp85*(_tmp106*_tmp22 - _tmp168*_tmp189 + 1)
+    d_tmp139 = _tmp12*_tmp191*d_tmp85
+    _tmp192 = _tmp174*_tmp7
+    _tmp193 = 3*((_tmp7)*(_tmp7)*(_tmp7))
+    _tmp194 = _tmp193*d_tmp111
+    _tmp195 = _tmp111*_tmp193
+    _tmp196 = _tmp184*_tmp4 - _tmp58*_tmp71
+    _tmp197 = _tmp196*_tmp7
+    _tmp198 = ((_tmp7)*(_tmp7))
+    _tmp199 = -(1.0/2.0)*_tmp110 + ((3.0/2.0))*_tmp111*_tmp198*_tmp59
+    _tmp200 = _tmp111*_tmp198
+    _tmp201 = 2*_tmp76
+    d_tmp113 = _tmp167*_tmp76*d_tmp110 - _tmp184*_tmp192*d_tmp4 + _tmp192*_tmp58*d_tmp71 - _tmp194*_tmp59*_tmp76 - _tmp197*d_tmp11 - _tmp197*d_tmp62 + _tmp59*d_tmp112 + d_tmp59*(_tmp112 - _tmp195*_tmp76) + d_tmp7*(_tmp110*_tmp76 - _tmp174*_tmp196 - _tmp199*_tmp201 - 6*_tmp200*_tmp59*_tmp76) + d_tmp76*(_tmp110*_tmp7 - _tmp167*_tmp199 + 1)
+    d_tmp126 = _tmp12*_tmp201*d_tmp76
+    _tmp202 = _tmp46*d_tmp41
+    d_tmp116 = _tmp202 + _tmp41*d_tmp46
+    d_tmp120 = _tmp116*d_tmp77 - _tmp170*_tmp96 - _tmp171*_tmp96 - _tmp180*d_tmp96 + _tmp77*d_tmp116
+    d_tmp121 = _tmp102*_tmp114*d_tmp28 - _tmp114*_tmp120*d_tmp41 + _tmp114*_tmp28*d_tmp102 - _tmp114*_tmp41*d_tmp120 + d_tmp114*(_tmp102*_tmp28 - _tmp120*_tmp41)
+    d_tmp153 = _tmp116*d_tmp47 + _tmp47*d_tmp116
+    _tmp203 = _tmp28*_tmp46
+    d_tmp117 = -_tmp116*d_tmp86 + _tmp172*_tmp96 + _tmp173*_tmp96 + _tmp203*d_tmp96 - _tmp86*d_tmp116
+    d_tmp118 = _tmp114*d_tmp117 + _tmp117*d_tmp114
+    d_tmp119 = _tmp102*d_tmp115 + _tmp115*d_tmp102 - _tmp118*d_tmp41 - _tmp41*d_tmp118
+    d_tmp158 = _tmp115*d_tmp120 - _tmp118*d_tmp28 + _tmp120*d_tmp115 - _tmp28*d_tmp118
+    _tmp204 = 2/((_tmp44)*sqrt(_tmp44))
+    d_tmp122 = _tmp204*d_tmp78 + _tmp204*d_tmp87 + _tmp204*d_tmp97 - (3.0/2.0)*d_tmp44*(2*_tmp78 + 2*_tmp87 + 2*_tmp97)/((_tmp44)*(_tmp44)*sqrt(_tmp44))
+    _tmp205 = _tmp46*_tmp76
+    _tmp206 = 2*_tmp46
+    _tmp207 = _tmp46*_tmp75
+    _tmp208 = _tmp124*_tmp46
+    _tmp209 = _tmp126*_tmp46
+    _tmp210 = _tmp112*_tmp12
+    _tmp211 = ((_tmp0)*(_tmp0)*(_tmp0))
+    _tmp212 = 2*_tmp61
+    _tmp213 = _tmp104*_tmp43
+    _tmp214 = _tmp136*xn_x
+    _tmp215 = _tmp176*_tmp211
+    d_tmp137 = _tmp0*_tmp208*d_tmp70 + _tmp104*_tmp207*d_tmp43 - _tmp12*_tmp205*d_tmp112 - _tmp122*d_tmp77 + _tmp126*_tmp206*d_tmp61 + _tmp136*_tmp207*dxn_x + _tmp194*_tmp209 + 9*_tmp200*_tmp209*d_tmp7 + _tmp205*d_tmp73 + _tmp207*_tmp43*d_tmp104 - _tmp207*d_tmp125 + _tmp207*d_tmp136*xn_x + ((5.0/2.0))*_tmp208*_tmp211*d_tmp3/((_tmp3)*(_tmp3)*(_tmp3)*sqrt(_tmp3)) + _tmp46*d_tmp0*(-3*((_tmp0)*(_tmp0))*_tmp124*_tmp176 + _tmp124*_tmp70) + _tmp46*d_tmp124*(_tmp0*_tmp70 - _tmp215) + _tmp46*d_tmp126*(_tmp195 + _tmp212) + _tmp46*d_tmp75*(-_tmp125 + _tmp213 + _tmp214) + _tmp46*d_tmp76*(-_tmp210 + _tmp73) + _tmp46*dpd4_x - _tmp77*d_tmp122 + d_tmp46*(_tmp0*_tmp124*_tmp70 - _tmp124*_tmp215 - _tmp125*_tmp75 + _tmp126*_tmp195 + _tmp126*_tmp212 - _tmp210*_tmp76 + _tmp213*_tmp75 + _tmp214*_tmp75 + _tmp73*_tmp76 + pd4_x)
+    _tmp216 = _tmp46*_tmp85
+    _tmp217 = _tmp46*_tmp84
+    _tmp218 = _tmp138*_tmp46
+    _tmp219 = _tmp139*_tmp46
+    _tmp220 = _tmp108*_tmp12
+    _tmp221 = ((_tmp17)*(_tmp17)*(_tmp17))
+    _tmp222 = 2*_tmp66
+    _tmp223 = _tmp105*_tmp43
+    _tmp224 = _tmp136*xn_y
+    _tmp225 = _tmp177*_tmp221
+    d_tmp140 = _tmp105*_tmp217*d_tmp43 - _tmp12*_tmp216*d_tmp108 - _tmp122*d_tmp86 + _tmp136*_tmp217*dxn_y + _tmp139*_tmp206*d_tmp66 + _tmp17*_tmp218*d_tmp79 + _tmp183*_tmp219 + 9*_tmp190*_tmp219*d_tmp22 + _tmp216*d_tmp82 + _tmp217*_tmp43*d_tmp105 - _tmp217*d_tmp127 + _tmp217*d_tmp136*xn_y + _tmp46*d_tmp138*(_tmp17*_tmp79 - _tmp225) + _tmp46*d_tmp139*(_tmp185 + _tmp222) + _tmp46*d_tmp17*(-3*_tmp138*((_tmp17)*(_tmp17))*_tmp177 + _tmp138*_tmp79) + _tmp46*d_tmp84*(-_tmp127 + _tmp223 + _tmp224) + _tmp46*d_tmp85*(-_tmp220 + _tmp82) + _tmp46*dpd4_y - _tmp86*d_tmp122 + d_tmp46*(-_tmp127*_tmp84 + _tmp138*_tmp17*_tmp79 - _tmp138*_tmp225 + _tmp139*_tmp185 + _tmp139*_tmp222 - _tmp220*_tmp85 + _tmp223*_tmp84 + _tmp224*_tmp84 + _tmp82*_tmp85 + pd4_y) + ((5.0/2.0))*_tmp218*_tmp221*d_tmp19/((_tmp19)*(_tmp19)*(_tmp19)*sqrt(_tmp19))
+    _tmp226 = _tmp144 + _tmp38
+    d_tmp145 = _tmp142*d_tmp144 + _tmp142*d_tmp38 + _tmp226*d_tmp142 - dpd1_z + dxv_z
+    d_tmp146 = -_tmp145*dxn_y + _tmp68*dxn_z - d_tmp145*xn_y + d_tmp68*xn_z
+    d_tmp147 = _tmp100*d_tmp116 + _tmp101*d_tmp146 + _tmp116*d_tmp100 + _tmp117*d_tmp46 - _tmp141*d_tmp54 + _tmp146*d_tmp101 + _tmp46*d_tmp117 - _tmp54*d_tmp141
+    d_tmp148 = _tmp145*dxn_x - _tmp63*dxn_z + d_tmp145*xn_x - d_tmp63*xn_z
+    d_tmp149 = _tmp101*d_tmp148 - _tmp116*d_tmp99 + _tmp120*d_tmp46 + _tmp141*d_tmp49 + _tmp148*d_tmp101 + _tmp46*d_tmp120 + _tmp49*d_tmp141 - _tmp99*d_tmp116
+    d_tmp150 = _tmp103*dxn_z + _tmp147*dxn_x + _tmp149*dxn_y + d_tmp103*xn_z + d_tmp147*xn_x + d_tmp149*xn_y
+    _tmp227 = _tmp150*d_tmp149
+    _tmp228 = _tmp45*_tmp57
+    _tmp229 = _tmp105*_tmp228
+    _tmp230 = _tmp228*d_tmp105
+    _tmp231 = _tmp228*xn_y
+    _tmp232 = _tmp46*_tmp57*d_tmp98
+    _tmp233 = _tmp57*_tmp98
+    _tmp234 = _tmp233*_tmp46
+    _tmp235 = _tmp50*k_Vp
+    _tmp236 = _tmp235*xn_x
+    _tmp237 = -_tmp113*_tmp228 + _tmp147*_tmp150
+    _tmp238 = -_tmp109*_tmp228 + _tmp149*_tmp150
+    d_tmp151 = -_tmp100*d_tmp121 + _tmp104*_tmp45*_tmp57*d_tmp68 - _tmp119*d_tmp99 - _tmp121*d_tmp100 + _tmp137*d_tmp54 - _tmp140*_tmp171 + _tmp150*d_tmp147*xn_y - _tmp173*_tmp236 - _tmp179*(-_tmp104*_tmp68 + _tmp105*_tmp63 - _tmp109*xn_x + _tmp113*xn_y) - _tmp180*d_tmp140 - _tmp227*xn_x - _tmp229*d_tmp63 - _tmp230*_tmp63 - _tmp231*d_tmp113 - _tmp232*_tmp69 - _tmp234*d_tmp69 + _tmp45*_tmp57*_tmp68*d_tmp104 + _tmp45*_tmp57*d_tmp109*xn_x + _tmp48*d_tmp16 + _tmp48*d_tmp29 + _tmp51*d_tmp49*xn_y + _tmp54*d_tmp137 - _tmp99*d_tmp119 - d_tmp103*k_d + d_tmp150*(_tmp147*xn_y - _tmp149*xn_x) + d_tmp46*(-_tmp140*_tmp15 - _tmp233*_tmp69 - _tmp236*_tmp28) + d_tmp48*(_tmp16 + _tmp29) - d_tmp53*xn_z - d_tmp56*xn_z + dxn_x*(-_tmp203*_tmp235 - _tmp238) + dxn_y*(_tmp237 + _tmp49*_tmp51) + dxn_z*(-_tmp53 - _tmp56) + dxw_z*k_d
+    _tmp239 = _tmp226*_tmp35
+    _tmp240 = 3*((_tmp35)*(_tmp35)*(_tmp35))
+    _tmp241 = _tmp240*d_tmp155
+    _tmp242 = _tmp155*_tmp240
+    _tmp243 = _tmp184*_tmp33 - _tmp58*_tmp89
+    _tmp244 = _tmp243*_tmp35
+    _tmp245 = _tmp155*((_tmp35)*(_tmp35))
+    _tmp246 = _tmp142*_tmp245
+    _tmp247 = -(1.0/2.0)*_tmp154 + ((3.0/2.0))*_tmp246
+    _tmp248 = 2*_tmp95
+    d_tmp157 = -_tmp142*_tmp241*_tmp95 + _tmp142*d_tmp156 + _tmp169*_tmp95*d_tmp154 - _tmp184*_tmp239*d_tmp33 + _tmp239*_tmp58*d_tmp89 - _tmp244*d_tmp144 - _tmp244*d_tmp38 + d_tmp142*(_tmp156 - _tmp242*_tmp95) + d_tmp35*(_tmp154*_tmp95 - _tmp226*_tmp243 - 6*_tmp246*_tmp95 - _tmp247*_tmp248) + d_tmp95*(_tmp154*_tmp35 - _tmp169*_tmp247 + 1)
+    d_tmp160 = _tmp12*_tmp248*d_tmp95
+    _tmp249 = _tmp46*_tmp95
+    _tmp250 = _tmp46*_tmp94
+    _tmp251 = _tmp159*_tmp46
+    _tmp252 = _tmp160*_tmp46
+    _tmp253 = _tmp12*_tmp156
+    _tmp254 = ((_tmp30)*(_tmp30)*(_tmp30))
+    _tmp255 = 2*_tmp143
+    _tmp256 = _tmp132*_tmp43
+    _tmp257 = _tmp136*xn_z
+    _tmp258 = _tmp178*_tmp254
+    d_tmp161 = -_tmp12*_tmp249*d_tmp156 - _tmp122*d_tmp96 + _tmp132*_tmp250*d_tmp43 + _tmp136*_tmp250*dxn_z + _tmp160*_tmp206*d_tmp143 + _tmp241*_tmp252 + 9*_tmp245*_tmp252*d_tmp35 + _tmp249*d_tmp91 + _tmp250*_tmp43*d_tmp132 - _tmp250*d_tmp128 + _tmp250*d_tmp136*xn_z + ((5.0/2.0))*_tmp251*_tmp254*d_tmp32/((_tmp32)*(_tmp32)*(_tmp32)*sqrt(_tmp32)) + _tmp251*_tmp30*d_tmp88 + _tmp46*d_tmp159*(-_tmp258 + _tmp30*_tmp88) + _tmp46*d_tmp160*(_tmp242 + _tmp255) + _tmp46*d_tmp30*(-3*_tmp159*_tmp178*((_tmp30)*(_tmp30)) + _tmp159*_tmp88) + _tmp46*d_tmp94*(-_tmp128 + _tmp256 + _tmp257) + _tmp46*d_tmp95*(-_tmp253 + _tmp91) + _tmp46*dpd4_z - _tmp96*d_tmp122 + d_tmp46*(-_tmp128*_tmp94 - _tmp159*_tmp258 + _tmp159*_tmp30*_tmp88 + _tmp160*_tmp242 + _tmp160*_tmp255 - _tmp253*_tmp95 + _tmp256*_tmp94 + _tmp257*_tmp94 + _tmp91*_tmp95 + pd4_z)
+    _tmp259 = _tmp235*xn_y
+    _tmp260 = _tmp41*_tmp46
+    _tmp261 = _tmp103*_tmp150 - _tmp157*_tmp228
+    d_tmp162 = _tmp100*d_tmp158 + _tmp116*d_tmp140 + _tmp119*d_tmp141 - _tmp132*_tmp228*d_tmp68 + _tmp140*d_tmp116 + _tmp141*d_tmp119 + _tmp145*_tmp230 - _tmp146*_tmp232 - _tmp150*d_tmp103*xn_y + _tmp152*d_tmp29 + _tmp152*d_tmp42 + _tmp158*d_tmp100 - _tmp161*_tmp173 - _tmp179*(-_tmp105*_tmp145 + _tmp109*xn_z + _tmp132*_tmp68 - _tmp157*xn_y) - _tmp202*_tmp259 - _tmp203*d_tmp161 + _tmp227*xn_z - _tmp228*_tmp68*d_tmp132 - _tmp228*d_tmp109*xn_z + _tmp229*d_tmp145 + _tmp231*d_tmp157 - _tmp234*d_tmp146 + _tmp51*d_tmp54*xn_z - d_tmp147*k_d + d_tmp150*(-_tmp103*xn_y + _tmp149*xn_z) + d_tmp152*(_tmp29 + _tmp42) - d_tmp153*xn_x + d_tmp46*(-_tmp146*_tmp233 - _tmp161*_tmp28 - _tmp259*_tmp41) - d_tmp56*xn_x + dxn_x*(-_tmp153 - _tmp56) + dxn_y*(-_tmp235*_tmp260 - _tmp261) + dxn_z*(_tmp238 + _tmp51*_tmp54) + dxw_x*k_d
+    _tmp262 = _tmp235*xn_z
+    d_tmp164 = -_tmp104*_tmp228*d_tmp145 + _tmp121*d_tmp141 + _tmp132*_tmp228*d_tmp63 - _tmp137*_tmp202 + _tmp141*d_tmp121 - _tmp145*_tmp228*d_tmp104 - _tmp148*_tmp232 + _tmp150*d_tmp103*xn_x - _tmp150*d_tmp147*xn_z - _tmp158*d_tmp99 + _tmp161*d_tmp49 + _tmp163*d_tmp16 + _tmp163*d_tmp42 - _tmp171*_tmp262 - _tmp179*(_tmp104*_tmp145 - _tmp113*xn_z - _tmp132*_tmp63 + _tmp157*xn_x) + _tmp228*_tmp63*d_tmp132 + _tmp228*d_tmp113*xn_z - _tmp228*d_tmp157*xn_x - _tmp234*d_tmp148 - _tmp260*d_tmp137 + _tmp49*d_tmp161 + _tmp51*d_tmp116*xn_x - _tmp99*d_tmp158 - d_tmp149*k_d + d_tmp150*(_tmp103*xn_x - _tmp147*xn_z) - d_tmp153*xn_y + d_tmp163*(_tmp16 + _tmp42) + d_tmp46*(-_tmp137*_tmp41 - _tmp148*_tmp233 - _tmp15*_tmp262) - d_tmp53*xn_y + dxn_x*(_tmp116*_tmp51 + _tmp261) + dxn_y*(-_tmp153 - _tmp53) + dxn_z*(-_tmp180*_tmp235 - _tmp237) + dxw_y*k_d
+    d_tmp165 = -_tmp151*dxn_z - _tmp162*dxn_x - _tmp164*dxn_y - d_tmp151*xn_z - d_tmp162*xn_x - d_tmp164*xn_y
+    _tmp263 = -theta_star + x_theta
+    _tmp264 = 1.0/((x_theta))
+    _tmp265 = -x_theta + ((1.0/4.0))*pi
+    _tmp266 = 1.0/((_tmp265))
+    _tmp267 = _tmp264*_tmp266*k_theta
+    _tmp268 = 2*x_psi
+    _tmp269 = -_tmp165 + _tmp166
+
+    # Output terms
+    _nu = empty(_batch + (6,))
+    _nu[..., 0] = _tmp43
+    _nu[..., 1] = -_tmp162 - _tmp165*xn_x + _tmp166*xn_x - dhat_3
+    _nu[..., 2] = -_tmp164 - _tmp165*xn_y + _tmp166*xn_y - dhat_4
+    _nu[..., 3] = -_tmp151 - _tmp165*xn_z + _tmp166*xn_z - dhat_5
+    _nu[..., 4] = -_tmp263*_tmp267 - dhat_6 - k_omega_theta*x_omega_theta
+    _nu[..., 5] = -dhat_7 - k_omega_psi*x_omega_psi - k_psi*sin(_tmp268)
+    _nu_dot = empty(_batch + (6,))
+    _nu_dot[..., 0] = d_tmp43
+    _nu_dot[..., 1] = _tmp269*dxn_x - d_tmp162 - d_tmp165*xn_x + d_tmp166*xn_x - ddhat_3
+    _nu_dot[..., 2] = _tmp269*dxn_y - d_tmp164 - d_tmp165*xn_y + d_tmp166*xn_y - ddhat_4
+    _nu_dot[..., 3] = _tmp269*dxn_z - d_tmp151 - d_tmp165*xn_z + d_tmp166*xn_z - ddhat_5
+    _nu_dot[..., 4] = -ddhat_6 - dx_omega_theta*k_omega_theta + dx_theta*(-_tmp263*_tmp264*k_theta/((_tmp265)*(_tmp265)) + _tmp263*_tmp266*k_theta/((x_theta)*(x_theta)) - _tmp267)
+    _nu_dot[..., 5] = -ddhat_7 - dx_omega_psi*k_omega_psi - 2*dx_psi*k_psi*cos(_tmp268)
+    return _nu, _nu_dot
+
+
+def closed_loop_input_rejecting_rate(z, zdot, jets, dhat, dhat_rate, P, gains):
+    """The rejecting u(t, z, dhat) and its exact time derivative along zdot, d the ramp dhat + dhat_rate t.
+
+    docs/math.md §12, SPEC §8
+
+    Inputs:
+    z (18): state z = (p, p1, p2, v, v1, v2): load, vehicle 1 and vehicle 2 positions, then their velocities
+        [0] load position p, x component [m]
+        [1] load position p, y component [m]
+        [2] load position p, z component [m]
+        [3] vehicle 1 position p1, x component [m]
+        [4] vehicle 1 position p1, y component [m]
+        [5] vehicle 1 position p1, z component [m]
+        [6] vehicle 2 position p2, x component [m]
+        [7] vehicle 2 position p2, y component [m]
+        [8] vehicle 2 position p2, z component [m]
+        [9] load velocity v, x component [m/s]
+        [10] load velocity v, y component [m/s]
+        [11] load velocity v, z component [m/s]
+        [12] vehicle 1 velocity v1, x component [m/s]
+        [13] vehicle 1 velocity v1, y component [m/s]
+        [14] vehicle 1 velocity v1, z component [m/s]
+        [15] vehicle 2 velocity v2, x component [m/s]
+        [16] vehicle 2 velocity v2, y component [m/s]
+        [17] vehicle 2 velocity v2, z component [m/s]
+
+    zdot (18): time derivative of z
+        [0] rate of: load position p, x component [m]
+        [1] rate of: load position p, y component [m]
+        [2] rate of: load position p, z component [m]
+        [3] rate of: vehicle 1 position p1, x component [m]
+        [4] rate of: vehicle 1 position p1, y component [m]
+        [5] rate of: vehicle 1 position p1, z component [m]
+        [6] rate of: vehicle 2 position p2, x component [m]
+        [7] rate of: vehicle 2 position p2, y component [m]
+        [8] rate of: vehicle 2 position p2, z component [m]
+        [9] rate of: load velocity v, x component [m/s]
+        [10] rate of: load velocity v, y component [m/s]
+        [11] rate of: load velocity v, z component [m/s]
+        [12] rate of: vehicle 1 velocity v1, x component [m/s]
+        [13] rate of: vehicle 1 velocity v1, y component [m/s]
+        [14] rate of: vehicle 1 velocity v1, z component [m/s]
+        [15] rate of: vehicle 2 velocity v2, x component [m/s]
+        [16] rate of: vehicle 2 velocity v2, y component [m/s]
+        [17] rate of: vehicle 2 velocity v2, z component [m/s]
+
+    jets (18): desired load trajectory and its first five time derivatives (p*, p*^(1), ..., p*^(5)) at time t
+        [0] p*, x component [m]
+        [1] p*, y component [m]
+        [2] p*, z component [m]
+        [3] p*^(1), x component [m/s]
+        [4] p*^(1), y component [m/s]
+        [5] p*^(1), z component [m/s]
+        [6] p*^(2), x component [m/s^2]
+        [7] p*^(2), y component [m/s^2]
+        [8] p*^(2), z component [m/s^2]
+        [9] p*^(3), x component [m/s^3]
+        [10] p*^(3), y component [m/s^3]
+        [11] p*^(3), z component [m/s^3]
+        [12] p*^(4), x component [m/s^4]
+        [13] p*^(4), y component [m/s^4]
+        [14] p*^(4), z component [m/s^4]
+        [15] p*^(5), x component [m/s^5]
+        [16] p*^(5), y component [m/s^5]
+        [17] p*^(5), z component [m/s^5]
+
+    dhat (8): estimated disturbances of the channels: what acts on v', omega', omega_theta', omega_psi' beyond the model (external forces, model error)
+        [0] estimated disturbance: load acceleration, x [m/s^2]
+        [1] estimated disturbance: load acceleration, y [m/s^2]
+        [2] estimated disturbance: load acceleration, z [m/s^2]
+        [3] estimated disturbance: angular acceleration of n_N, x [rad/s^2]
+        [4] estimated disturbance: angular acceleration of n_N, y [rad/s^2]
+        [5] estimated disturbance: angular acceleration of n_N, z [rad/s^2]
+        [6] estimated disturbance: cable-angle acceleration [rad/s^2]
+        [7] estimated disturbance: yaw acceleration of the cable plane [rad/s^2]
+
+    dhat_rate (8): time derivative of dhat
+        [0] rate of: estimated disturbance: load acceleration, x [m/s^2]
+        [1] rate of: estimated disturbance: load acceleration, y [m/s^2]
+        [2] rate of: estimated disturbance: load acceleration, z [m/s^2]
+        [3] rate of: estimated disturbance: angular acceleration of n_N, x [rad/s^2]
+        [4] rate of: estimated disturbance: angular acceleration of n_N, y [rad/s^2]
+        [5] rate of: estimated disturbance: angular acceleration of n_N, z [rad/s^2]
+        [6] rate of: estimated disturbance: cable-angle acceleration [rad/s^2]
+        [7] rate of: estimated disturbance: yaw acceleration of the cable plane [rad/s^2]
+
+    P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+        [0] m: load mass [kg]
+        [1] m1: vehicle 1 mass [kg]
+        [2] m2: vehicle 2 mass [kg]
+        [3] l1: cable 1 length [m]
+        [4] l2: cable 2 length [m]
+        [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+        [6] w2: convex weight of cable 2
+        [7] g: gravitational acceleration [m/s^2]
+
+    gains (15): controller gains (SPEC §7)
+        [0] theta*: desired cable angle [rad]
+        [1] k_theta: cable-angle stiffness
+        [2] k_omega_theta: cable-angle damping
+        [3] k_psi: yaw stiffness
+        [4] k_omega_psi: yaw damping
+        [5] k_p: bounded double integrator, position gain
+        [6] k_v: bounded double integrator, velocity gain
+        [7] s_p: position saturation level [m]
+        [8] s_v: velocity saturation level [m/s]
+        [9] beta: cross term of the double-integrator Lyapunov function
+        [10] k_a: attitude backstepping gain
+        [11] k_d: angular-velocity gain
+        [12] k_Vp: Lyapunov weight of the position subsystem
+        [13] k_Vd: Lyapunov weight of the attitude subsystem
+        [14] k_r: thrust-direction gain of the attitude loop (SPEC §8)
+
+    Outputs:
+        u (6,): u [N]
+        u_dot (6,): d/dt u along zdot [N/s]
+    """
+    return _closed_loop_input_rejecting_rate(z, zdot, jets, dhat, dhat_rate, P, gains)
+
+
+def attitude_input_rejecting(zbar, jets, dhat, dhat_rate, P, gains):
+    """The attitude loop (SPEC §8) on the rejecting law: throttle and thrust-direction rates from u(t, z, dhat) and its exact rate along zdot = Z(z, (U1 r1, U2 r2)) + dzdot(dhat), d the ramp dhat + dhat_rate t.
+
+    docs/math.md §12, SPEC §8. Fails (status 5) where the law is undefined: r_i.n_i <= 0 or |u_i| = 0
+
+    Inputs:
+    zbar (24): augmented state zbar = (z, r1, r2): z as above, then the unit thrust direction of each vehicle
+        [0] load position p, x component [m]
+        [1] load position p, y component [m]
+        [2] load position p, z component [m]
+        [3] vehicle 1 position p1, x component [m]
+        [4] vehicle 1 position p1, y component [m]
+        [5] vehicle 1 position p1, z component [m]
+        [6] vehicle 2 position p2, x component [m]
+        [7] vehicle 2 position p2, y component [m]
+        [8] vehicle 2 position p2, z component [m]
+        [9] load velocity v, x component [m/s]
+        [10] load velocity v, y component [m/s]
+        [11] load velocity v, z component [m/s]
+        [12] vehicle 1 velocity v1, x component [m/s]
+        [13] vehicle 1 velocity v1, y component [m/s]
+        [14] vehicle 1 velocity v1, z component [m/s]
+        [15] vehicle 2 velocity v2, x component [m/s]
+        [16] vehicle 2 velocity v2, y component [m/s]
+        [17] vehicle 2 velocity v2, z component [m/s]
+        [18] vehicle 1 thrust direction r1 (unit), x component [1]
+        [19] vehicle 1 thrust direction r1 (unit), y component [1]
+        [20] vehicle 1 thrust direction r1 (unit), z component [1]
+        [21] vehicle 2 thrust direction r2 (unit), x component [1]
+        [22] vehicle 2 thrust direction r2 (unit), y component [1]
+        [23] vehicle 2 thrust direction r2 (unit), z component [1]
+
+    jets (18): desired load trajectory and its first five time derivatives (p*, p*^(1), ..., p*^(5)) at time t
+        [0] p*, x component [m]
+        [1] p*, y component [m]
+        [2] p*, z component [m]
+        [3] p*^(1), x component [m/s]
+        [4] p*^(1), y component [m/s]
+        [5] p*^(1), z component [m/s]
+        [6] p*^(2), x component [m/s^2]
+        [7] p*^(2), y component [m/s^2]
+        [8] p*^(2), z component [m/s^2]
+        [9] p*^(3), x component [m/s^3]
+        [10] p*^(3), y component [m/s^3]
+        [11] p*^(3), z component [m/s^3]
+        [12] p*^(4), x component [m/s^4]
+        [13] p*^(4), y component [m/s^4]
+        [14] p*^(4), z component [m/s^4]
+        [15] p*^(5), x component [m/s^5]
+        [16] p*^(5), y component [m/s^5]
+        [17] p*^(5), z component [m/s^5]
+
+    dhat (8): estimated disturbances of the channels: what acts on v', omega', omega_theta', omega_psi' beyond the model (external forces, model error)
+        [0] estimated disturbance: load acceleration, x [m/s^2]
+        [1] estimated disturbance: load acceleration, y [m/s^2]
+        [2] estimated disturbance: load acceleration, z [m/s^2]
+        [3] estimated disturbance: angular acceleration of n_N, x [rad/s^2]
+        [4] estimated disturbance: angular acceleration of n_N, y [rad/s^2]
+        [5] estimated disturbance: angular acceleration of n_N, z [rad/s^2]
+        [6] estimated disturbance: cable-angle acceleration [rad/s^2]
+        [7] estimated disturbance: yaw acceleration of the cable plane [rad/s^2]
+
+    dhat_rate (8): time derivative of dhat
+        [0] rate of: estimated disturbance: load acceleration, x [m/s^2]
+        [1] rate of: estimated disturbance: load acceleration, y [m/s^2]
+        [2] rate of: estimated disturbance: load acceleration, z [m/s^2]
+        [3] rate of: estimated disturbance: angular acceleration of n_N, x [rad/s^2]
+        [4] rate of: estimated disturbance: angular acceleration of n_N, y [rad/s^2]
+        [5] rate of: estimated disturbance: angular acceleration of n_N, z [rad/s^2]
+        [6] rate of: estimated disturbance: cable-angle acceleration [rad/s^2]
+        [7] rate of: estimated disturbance: yaw acceleration of the cable plane [rad/s^2]
+
+    P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
+        [0] m: load mass [kg]
+        [1] m1: vehicle 1 mass [kg]
+        [2] m2: vehicle 2 mass [kg]
+        [3] l1: cable 1 length [m]
+        [4] l2: cable 2 length [m]
+        [5] w1: convex weight of cable 1 (w1 + w2 = 1)
+        [6] w2: convex weight of cable 2
+        [7] g: gravitational acceleration [m/s^2]
+
+    gains (15): controller gains (SPEC §7)
+        [0] theta*: desired cable angle [rad]
+        [1] k_theta: cable-angle stiffness
+        [2] k_omega_theta: cable-angle damping
+        [3] k_psi: yaw stiffness
+        [4] k_omega_psi: yaw damping
+        [5] k_p: bounded double integrator, position gain
+        [6] k_v: bounded double integrator, velocity gain
+        [7] s_p: position saturation level [m]
+        [8] s_v: velocity saturation level [m/s]
+        [9] beta: cross term of the double-integrator Lyapunov function
+        [10] k_a: attitude backstepping gain
+        [11] k_d: angular-velocity gain
+        [12] k_Vp: Lyapunov weight of the position subsystem
+        [13] k_Vd: Lyapunov weight of the attitude subsystem
+        [14] k_r: thrust-direction gain of the attitude loop (SPEC §8)
+
+    Outputs:
+        v (8,): input (U1, U2, omega_r1, omega_r2) of attitude_vector_field
+        u (6,): the fully actuated rejecting law it follows [N]
+        r_star (6,): desired thrust directions (r1*, r2*)
+    """
+    return _attitude_input_rejecting(zbar, jets, dhat, dhat_rate, P, gains)
+
+
 def hybrid_tensions(z, u, f, taut, P):
     """Cable tensions in the cable mode sigma (1: taut, 0: slack), under external forces f = (F, F1, F2).
 
@@ -8525,21 +11043,53 @@ def _closed_loop_input(z, jets, P, gains):
     return u, _rank_checked(z, margin, u)
 
 
-def _closed_loop_input_rate(z, zdot, jets, P, gains):
-    """u_cl and its rate along zdot: the forward-mode rate of the closed-form ubar (SPEC §8)."""
+def _closed_loop_input_rejecting(z, jets, dhat, dhat_rate, P, gains):
+    """The rejecting law u(t, z, dhat) = ubar(z, nu_rejecting(t, g(z), dhat)) (docs/math.md §12), in one closed form."""
+    u, margin = closed_loop_input_rejecting_closed_form(z, jets, dhat, dhat_rate, P, gains)
+    return u, _rank_checked(z, margin, u)
+
+
+def _law_rate(z, zdot, jets, P, gains, dhat=None, dhat_rate=None):
+    """u_cl (dhat None) or the rejecting law (d the ramp dhat + dhat_rate t), and its rate along zdot: the
+    forward-mode rate of the closed-form ubar along (zdot, the law's rate) (SPEC §8)."""
     x, xd = state_transform_rate(z, zdot, P)
     # the law reads (p*, ..., p*^(4)); its rate along time reads (p*^(1), ..., p*^(5))
-    nu, nud = nu_cl_rate(x, xd, jets[..., :JETS_WIDTH], jets[..., JETS_D1:], P, gains)
+    if dhat is None:
+        nu, nud = nu_cl_rate(x, xd, jets[..., :JETS_WIDTH], jets[..., JETS_D1:], P, gains)
+    else:
+        nu, nud = nu_rejecting_rate(x, xd, jets[..., :JETS_WIDTH], jets[..., JETS_D1:], dhat, dhat_rate, P, gains)
     u, margin, ud = input_transform_closed_form_rate(z, zdot, nu, nud, P)
     return u, ud, _rank_checked(z, margin, u, ud)
+
+
+def _closed_loop_input_rate(z, zdot, jets, P, gains):
+    """u_cl and its rate along zdot (SPEC §8)."""
+    return _law_rate(z, zdot, jets, P, gains)
+
+
+def _closed_loop_input_rejecting_rate(z, zdot, jets, dhat, dhat_rate, P, gains):
+    """The rejecting law and its rate along zdot, d the ramp dhat + dhat_rate t (docs/math.md §12)."""
+    return _law_rate(z, zdot, jets, P, gains, dhat, dhat_rate)
 
 
 def _attitude_input(zbar, jets, P, gains):
     """The attitude loop (SPEC §8): throttle U_i = n_i.u_cl,i / n_i.r_i and
     w_ri = r_i* x u_cl,i_dot/|u_cl,i| + k_r r_i x r_i*, with u_cl_dot along the actual flow."""
+    return _attitude_law(zbar, jets, P, gains)
+
+
+def _attitude_input_rejecting(zbar, jets, dhat, dhat_rate, P, gains):
+    """The attitude loop on the rejecting law (docs/math.md §12), d the ramp dhat + dhat_rate t."""
+    return _attitude_law(zbar, jets, P, gains, dhat, dhat_rate)
+
+
+def _attitude_law(zbar, jets, P, gains, dhat=None, dhat_rate=None):
     z = zbar[..., :Z_SIZE]
     r1, r2 = zbar[..., ZBAR_R1:ZBAR_R1 + 3], zbar[..., ZBAR_R2:ZBAR_R2 + 3]
-    u, status = _closed_loop_input(z, jets[..., :JETS_WIDTH], P, gains)
+    if dhat is None:
+        u, status = _closed_loop_input(z, jets[..., :JETS_WIDTH], P, gains)
+    else:
+        u, status = _closed_loop_input_rejecting(z, jets[..., :JETS_WIDTH], dhat, dhat_rate, P, gains)
     n1 = (z[..., Z_P1:Z_P1 + 3] - z[..., Z_P:Z_P + 3]) / P[..., P_L1:P_L1 + 1]
     n2 = (z[..., Z_P2:Z_P2 + 3] - z[..., Z_P:Z_P + 3]) / P[..., P_L2:P_L2 + 1]
     u1, u2 = u[..., U_U1:U_U1 + 3], u[..., U_U2:U_U2 + 3]
@@ -8549,8 +11099,10 @@ def _attitude_input(zbar, jets, P, gains):
     U1 = numpy.sum(n1 * u1, axis=-1) / nr1  # throttle U_i = n_i.u_cl,i / n_i.r_i
     U2 = numpy.sum(n2 * u2, axis=-1) / nr2
     forces = numpy.concatenate([U1[..., None] * r1, U2[..., None] * r2], axis=-1)
-    zd = vector_field(z, forces, P)  # the actual flow
-    _, ud, status_d = _closed_loop_input_rate(z, zd, jets, P, gains)
+    zd = vector_field(z, forces, P)  # the actual flow ...
+    if dhat is not None:  # ... with the estimated disturbance's accelerations
+        zd = zd + rejection_flow(z, dhat, P)
+    _, ud, status_d = _law_rate(z, zd, jets, P, gains, dhat, dhat_rate)
     k_r = gains[..., GAINS_K_R:GAINS_K_R + 1]
     rs1, rs2 = u1 / norm1[..., None], u2 / norm2[..., None]
     w1 = numpy.cross(rs1, ud[..., U_U1:U_U1 + 3]) / norm1[..., None] + k_r * numpy.cross(r1, rs1)

@@ -8,8 +8,9 @@
  * One of 5 C files (slungload_runtime.c, slungload_kernels_1.c, slungload_kernels_2.c, slungload_kernels_3.c, slungload_kernels_4.c): compile them all, e.g.
  *   cc -std=c99 -O2 -Igenerated -c generated/slungload_*.c
  * See slungload_kernels.h for the layout of every argument.
- * This part: vector_field, N_flow, input_transform_closed_form, closed_loop_input_closed_form,
- *   attitude_vector_field, nu_bar_rate, hybrid_vector_field.
+ * This part: n_N_flow, state_transform, backstepping_terms, closed_loop_input_rate, rejection_flow,
+ *   nu_rejecting, closed_loop_input_rejecting_closed_form, closed_loop_input_rejecting_rate,
+ *   hybrid_vector_field, cable_impulse.
  */
 #include "slungload_kernels.h"
 
@@ -72,9 +73,9 @@ SLUNGLOAD_V_LIBM2(pow)
 typedef int slungload_lanes_unit; /* ISO C: a translation unit must declare something, lanes or not */
 
 
-int slungload_vector_field(const double *z, const double *u, const double *P, double *zdot)
+int slungload_n_N_flow(const double *z, const double *P, double *n_N, double *omega_N, double *A_nN, double *B_nN)
 {
-    /* Total ops: 99 */
+    /* Total ops: 397 */
 
     /* Input arrays */
     const double p_x = z[0];
@@ -95,20 +96,15 @@ int slungload_vector_field(const double *z, const double *u, const double *P, do
     const double v2_x = z[15];
     const double v2_y = z[16];
     const double v2_z = z[17];
-    const double u1_x = u[0];
-    const double u1_y = u[1];
-    const double u1_z = u[2];
-    const double u2_x = u[3];
-    const double u2_y = u[4];
-    const double u2_z = u[5];
     const double m = P[0];
     const double m1 = P[1];
     const double m2 = P[2];
     const double l1 = P[3];
     const double l2 = P[4];
-    const double g = P[7];
+    const double w1 = P[5];
+    const double w2 = P[6];
 
-    /* Intermediate terms (26) */
+    /* Intermediate terms (114) */
     const double inv_l1 = 1.0/((l1));
     const double inv_l2 = 1.0/((l2));
     const double inv_m1 = 1.0/((m1));
@@ -121,47 +117,144 @@ int slungload_vector_field(const double *z, const double *u, const double *P, do
     const double n2_x = inv_l2*(p2_x - p_x);
     const double n2_y = inv_l2*(p2_y - p_y);
     const double n2_z = inv_l2*(p2_z - p_z);
-    const double _tmp0 = k1 + 1;
-    const double _tmp1 = k2 + 1;
-    const double _tmp2 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
-    const double _tmp3 = 1.0/((_tmp0*_tmp1 - ((_tmp2)*(_tmp2))));
-    const double _tmp4 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z))) + inv_m1*(n1_x*u1_x + n1_y*u1_y + n1_z*u1_z);
-    const double _tmp5 = inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z))) + inv_m2*(n2_x*u2_x + n2_y*u2_y + n2_z*u2_z);
-    const double T1_per_m = _tmp3*(_tmp1*_tmp4 - _tmp2*_tmp5);
-    const double _tmp6 = T1_per_m*n1_x;
-    const double _tmp7 = T1_per_m*n1_y;
-    const double _tmp8 = T1_per_m*n1_z;
-    const double T2_per_m = _tmp3*(_tmp0*_tmp5 - _tmp2*_tmp4);
-    const double _tmp9 = T2_per_m*n2_x;
-    const double _tmp10 = T2_per_m*n2_y;
-    const double _tmp11 = T2_per_m*n2_z;
+    const double nd1_x = inv_l1*(v1_x - v_x);
+    const double nd1_y = inv_l1*(v1_y - v_y);
+    const double nd1_z = inv_l1*(v1_z - v_z);
+    const double nd2_x = inv_l2*(v2_x - v_x);
+    const double nd2_y = inv_l2*(v2_y - v_y);
+    const double nd2_z = inv_l2*(v2_z - v_z);
+    const double _tmp0 = n1_x*w1 + n2_x*w2;
+    const double _tmp1 = n1_y*w1 + n2_y*w2;
+    const double _tmp2 = n1_z*w1 + n2_z*w2;
+    const double _tmp3 = ((_tmp0)*(_tmp0)) + ((_tmp1)*(_tmp1)) + ((_tmp2)*(_tmp2));
+    const double _tmp4 = 1.0/(sqrt(_tmp3));
+    const double _tmp5 = 1.0/((_tmp3));
+    const double _tmp6 = nd1_z*w1 + nd2_z*w2;
+    const double _tmp7 = nd1_y*w1 + nd2_y*w2;
+    const double _tmp8 = nd1_x*w1 + nd2_x*w2;
+    const double _tmp9 = 2*_tmp5*(_tmp0*_tmp8 + _tmp1*_tmp7 + _tmp2*_tmp6);
+    const double _tmp10 = k1 + 1;
+    const double _tmp11 = k2 + 1;
+    const double _tmp12 = n1_x*n2_x;
+    const double _tmp13 = n1_y*n2_y;
+    const double _tmp14 = n1_z*n2_z;
+    const double _tmp15 = _tmp12 + _tmp13 + _tmp14;
+    const double _tmp16 = 1.0/((_tmp10*_tmp11 - ((_tmp15)*(_tmp15))));
+    const double _tmp17 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
+    const double _tmp18 = ((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z));
+    const double _tmp19 = _tmp11*_tmp17 - _tmp15*_tmp18*inv_l2;
+    const double _tmp20 = _tmp19*n1_z;
+    const double _tmp21 = _tmp10*_tmp18*inv_l2 - _tmp15*_tmp17;
+    const double _tmp22 = _tmp21*n2_z;
+    const double _tmp23 = _tmp20 + _tmp22;
+    const double _tmp24 = 1.0/((l1));
+    const double _tmp25 = _tmp24*w1;
+    const double _tmp26 = w2/l2;
+    const double _tmp27 = _tmp16*(_tmp25*(_tmp20*k1 + _tmp23) + _tmp26*(_tmp22*k2 + _tmp23)) + _tmp6*_tmp9;
+    const double _tmp28 = _tmp19*n1_y;
+    const double _tmp29 = _tmp21*n2_y;
+    const double _tmp30 = _tmp28 + _tmp29;
+    const double _tmp31 = _tmp16*(_tmp25*(_tmp28*k1 + _tmp30) + _tmp26*(_tmp29*k2 + _tmp30)) + _tmp7*_tmp9;
+    const double _tmp32 = _tmp19*n1_x;
+    const double _tmp33 = _tmp21*n2_x;
+    const double _tmp34 = _tmp32 + _tmp33;
+    const double _tmp35 = _tmp16*(_tmp25*(_tmp32*k1 + _tmp34) + _tmp26*(_tmp33*k2 + _tmp34)) + _tmp8*_tmp9;
+    const double _tmp36 = _tmp11*n1_z;
+    const double _tmp37 = _tmp15*n2_z;
+    const double _tmp38 = _tmp26*(-_tmp36 + _tmp37*k2 + _tmp37);
+    const double _tmp39 = -_tmp25*(_tmp36*k1 + _tmp36 - _tmp37) + _tmp38;
+    const double _tmp40 = _tmp1*_tmp39;
+    const double _tmp41 = _tmp11*n1_y;
+    const double _tmp42 = _tmp15*n2_y;
+    const double _tmp43 = _tmp26*(-_tmp41 + _tmp42*k2 + _tmp42);
+    const double _tmp44 = -_tmp25*(_tmp41*k1 + _tmp41 - _tmp42) + _tmp43;
+    const double _tmp45 = _tmp2*_tmp44;
+    const double _tmp46 = _tmp5*inv_m1;
+    const double _tmp47 = _tmp16*n1_x;
+    const double _tmp48 = _tmp16*n1_y;
+    const double _tmp49 = _tmp11*_tmp16;
+    const double _tmp50 = _tmp49*((n1_y)*(n1_y));
+    const double _tmp51 = _tmp15*_tmp16;
+    const double _tmp52 = -_tmp13*_tmp51 - 1;
+    const double _tmp53 = -_tmp25*(_tmp50*k1 + _tmp50 + _tmp52) + _tmp43*_tmp48;
+    const double _tmp54 = _tmp16*n1_z;
+    const double _tmp55 = _tmp49*((n1_z)*(n1_z));
+    const double _tmp56 = -_tmp14*_tmp51 - 1;
+    const double _tmp57 = -_tmp25*(_tmp55*k1 + _tmp55 + _tmp56) + _tmp38*_tmp54;
+    const double _tmp58 = _tmp10*n2_z;
+    const double _tmp59 = _tmp15*n1_z;
+    const double _tmp60 = _tmp25*(-_tmp58 + _tmp59*k1 + _tmp59);
+    const double _tmp61 = _tmp26*(_tmp58*k2 + _tmp58 - _tmp59) - _tmp60;
+    const double _tmp62 = _tmp1*_tmp61;
+    const double _tmp63 = _tmp10*n2_y;
+    const double _tmp64 = _tmp15*n1_y;
+    const double _tmp65 = _tmp25*(-_tmp63 + _tmp64*k1 + _tmp64);
+    const double _tmp66 = _tmp26*(_tmp63*k2 + _tmp63 - _tmp64) - _tmp65;
+    const double _tmp67 = _tmp5*inv_m2;
+    const double _tmp68 = _tmp16*n2_x;
+    const double _tmp69 = _tmp16*n2_y;
+    const double _tmp70 = _tmp10*_tmp16;
+    const double _tmp71 = _tmp70*((n2_y)*(n2_y));
+    const double _tmp72 = _tmp26*(_tmp52 + _tmp71*k2 + _tmp71) - _tmp65*_tmp69;
+    const double _tmp73 = _tmp16*n2_z;
+    const double _tmp74 = _tmp70*((n2_z)*(n2_z));
+    const double _tmp75 = _tmp26*(_tmp56 + _tmp74*k2 + _tmp74) - _tmp60*_tmp73;
+    const double _tmp76 = _tmp0*_tmp39;
+    const double _tmp77 = _tmp11*n1_x;
+    const double _tmp78 = _tmp15*n2_x;
+    const double _tmp79 = _tmp26*(-_tmp77 + _tmp78*k2 + _tmp78);
+    const double _tmp80 = _tmp49*((n1_x)*(n1_x));
+    const double _tmp81 = -_tmp12*_tmp51 - 1;
+    const double _tmp82 = -_tmp25*(_tmp80*k1 + _tmp80 + _tmp81) + _tmp47*_tmp79;
+    const double _tmp83 = -_tmp25*(_tmp77*k1 + _tmp77 - _tmp78) + _tmp79;
+    const double _tmp84 = _tmp2*_tmp83;
+    const double _tmp85 = -_tmp0*_tmp61;
+    const double _tmp86 = _tmp10*n2_x;
+    const double _tmp87 = _tmp15*n1_x;
+    const double _tmp88 = -_tmp86 + _tmp87*k1 + _tmp87;
+    const double _tmp89 = _tmp70*((n2_x)*(n2_x));
+    const double _tmp90 = -_tmp16*_tmp24*_tmp88*n2_x*w1 + _tmp26*(_tmp81 + _tmp89*k2 + _tmp89);
+    const double _tmp91 = -_tmp24*_tmp88*w1 + _tmp26*(_tmp86*k2 + _tmp86 - _tmp87);
+    const double _tmp92 = -_tmp2*_tmp91;
+    const double _tmp93 = _tmp0*_tmp44;
+    const double _tmp94 = _tmp1*_tmp83;
+    const double _tmp95 = _tmp0*_tmp66;
 
     /* Output terms */
-    zdot[0] = v_x;
-    zdot[1] = v_y;
-    zdot[2] = v_z;
-    zdot[3] = v1_x;
-    zdot[4] = v1_y;
-    zdot[5] = v1_z;
-    zdot[6] = v2_x;
-    zdot[7] = v2_y;
-    zdot[8] = v2_z;
-    zdot[9] = _tmp6 + _tmp9;
-    zdot[10] = _tmp10 + _tmp7;
-    zdot[11] = _tmp11 + _tmp8 - g;
-    zdot[12] = -_tmp6*k1 + inv_m1*u1_x;
-    zdot[13] = -_tmp7*k1 + inv_m1*u1_y;
-    zdot[14] = -_tmp8*k1 - g + inv_m1*u1_z;
-    zdot[15] = -_tmp9*k2 + inv_m2*u2_x;
-    zdot[16] = -_tmp10*k2 + inv_m2*u2_y;
-    zdot[17] = -_tmp11*k2 - g + inv_m2*u2_z;
+    n_N[0] = _tmp0*_tmp4;
+    n_N[1] = _tmp1*_tmp4;
+    n_N[2] = _tmp2*_tmp4;
+    omega_N[0] = _tmp5*(_tmp1*_tmp6 - _tmp2*_tmp7);
+    omega_N[1] = -_tmp5*(_tmp0*_tmp6 - _tmp2*_tmp8);
+    omega_N[2] = _tmp5*(_tmp0*_tmp7 - _tmp1*_tmp8);
+    A_nN[0] = _tmp5*(-_tmp1*_tmp27 + _tmp2*_tmp31);
+    A_nN[1] = _tmp5*(_tmp0*_tmp27 - _tmp2*_tmp35);
+    A_nN[2] = _tmp5*(-_tmp0*_tmp31 + _tmp1*_tmp35);
+    B_nN[0] = _tmp46*_tmp47*(_tmp40 - _tmp45);
+    B_nN[1] = _tmp46*(-_tmp2*_tmp53 + _tmp40*_tmp48);
+    B_nN[2] = _tmp46*(_tmp1*_tmp57 - _tmp45*_tmp54);
+    B_nN[3] = _tmp67*_tmp68*(_tmp2*_tmp66 - _tmp62);
+    B_nN[4] = _tmp67*(_tmp2*_tmp72 - _tmp62*_tmp69);
+    B_nN[5] = _tmp67*(-_tmp1*_tmp75 + _tmp2*_tmp66*_tmp73);
+    B_nN[6] = -_tmp46*(-_tmp2*_tmp82 + _tmp47*_tmp76);
+    B_nN[7] = -_tmp46*_tmp48*(_tmp76 - _tmp84);
+    B_nN[8] = -_tmp46*(_tmp0*_tmp57 - _tmp54*_tmp84);
+    B_nN[9] = -_tmp67*(_tmp2*_tmp90 + _tmp68*_tmp85);
+    B_nN[10] = -_tmp67*_tmp69*(_tmp85 - _tmp92);
+    B_nN[11] = -_tmp67*(-_tmp0*_tmp75 - _tmp73*_tmp92);
+    B_nN[12] = _tmp46*(-_tmp1*_tmp82 + _tmp47*_tmp93);
+    B_nN[13] = _tmp46*(_tmp0*_tmp53 - _tmp48*_tmp94);
+    B_nN[14] = _tmp46*_tmp54*(_tmp93 - _tmp94);
+    B_nN[15] = _tmp67*(_tmp1*_tmp90 - _tmp68*_tmp95);
+    B_nN[16] = _tmp67*(-_tmp0*_tmp72 + _tmp1*_tmp69*_tmp91);
+    B_nN[17] = _tmp67*_tmp73*(_tmp1*_tmp91 - _tmp95);
     return SLUNGLOAD_OK;
 }
 #if SLUNGLOAD_LANES_AVX
 
-/* slungload_vector_field at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+/* slungload_n_N_flow at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
  * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET int slungload_vector_field_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *zdot)
+SLUNGLOAD_LANES_TARGET int slungload_n_N_flow_lanes(const double *z, long z_stride, const double *P, long P_stride, double *n_N, double *omega_N, double *A_nN, double *B_nN)
 {
     slungload_v4d out;
     const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
@@ -182,18 +275,13 @@ SLUNGLOAD_LANES_TARGET int slungload_vector_field_lanes(const double *z, long z_
     const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
     const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
     const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
-    const slungload_v4d u1_x = {u[0], u[u_stride + 0], u[2 * u_stride + 0], u[3 * u_stride + 0]};
-    const slungload_v4d u1_y = {u[1], u[u_stride + 1], u[2 * u_stride + 1], u[3 * u_stride + 1]};
-    const slungload_v4d u1_z = {u[2], u[u_stride + 2], u[2 * u_stride + 2], u[3 * u_stride + 2]};
-    const slungload_v4d u2_x = {u[3], u[u_stride + 3], u[2 * u_stride + 3], u[3 * u_stride + 3]};
-    const slungload_v4d u2_y = {u[4], u[u_stride + 4], u[2 * u_stride + 4], u[3 * u_stride + 4]};
-    const slungload_v4d u2_z = {u[5], u[u_stride + 5], u[2 * u_stride + 5], u[3 * u_stride + 5]};
     const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
     const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
     const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
     const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
     const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
-    const slungload_v4d g = {P[7], P[P_stride + 7], P[2 * P_stride + 7], P[3 * P_stride + 7]};
+    const slungload_v4d w1 = {P[5], P[P_stride + 5], P[2 * P_stride + 5], P[3 * P_stride + 5]};
+    const slungload_v4d w2 = {P[6], P[P_stride + 6], P[2 * P_stride + 6], P[3 * P_stride + 6]};
     const slungload_v4d inv_l1 = 1.0/((l1));
     const slungload_v4d inv_l2 = 1.0/((l2));
     const slungload_v4d inv_m1 = 1.0/((m1));
@@ -206,927 +294,441 @@ SLUNGLOAD_LANES_TARGET int slungload_vector_field_lanes(const double *z, long z_
     const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
     const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
     const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
-    const slungload_v4d _tmp0 = k1 + 1;
-    const slungload_v4d _tmp1 = k2 + 1;
-    const slungload_v4d _tmp2 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
-    const slungload_v4d _tmp3 = 1.0/((_tmp0*_tmp1 - ((_tmp2)*(_tmp2))));
-    const slungload_v4d _tmp4 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z))) + inv_m1*(n1_x*u1_x + n1_y*u1_y + n1_z*u1_z);
-    const slungload_v4d _tmp5 = inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z))) + inv_m2*(n2_x*u2_x + n2_y*u2_y + n2_z*u2_z);
-    const slungload_v4d T1_per_m = _tmp3*(_tmp1*_tmp4 - _tmp2*_tmp5);
-    const slungload_v4d _tmp6 = T1_per_m*n1_x;
-    const slungload_v4d _tmp7 = T1_per_m*n1_y;
-    const slungload_v4d _tmp8 = T1_per_m*n1_z;
-    const slungload_v4d T2_per_m = _tmp3*(_tmp0*_tmp5 - _tmp2*_tmp4);
-    const slungload_v4d _tmp9 = T2_per_m*n2_x;
-    const slungload_v4d _tmp10 = T2_per_m*n2_y;
-    const slungload_v4d _tmp11 = T2_per_m*n2_z;
+    const slungload_v4d nd1_x = inv_l1*(v1_x - v_x);
+    const slungload_v4d nd1_y = inv_l1*(v1_y - v_y);
+    const slungload_v4d nd1_z = inv_l1*(v1_z - v_z);
+    const slungload_v4d nd2_x = inv_l2*(v2_x - v_x);
+    const slungload_v4d nd2_y = inv_l2*(v2_y - v_y);
+    const slungload_v4d nd2_z = inv_l2*(v2_z - v_z);
+    const slungload_v4d _tmp0 = n1_x*w1 + n2_x*w2;
+    const slungload_v4d _tmp1 = n1_y*w1 + n2_y*w2;
+    const slungload_v4d _tmp2 = n1_z*w1 + n2_z*w2;
+    const slungload_v4d _tmp3 = ((_tmp0)*(_tmp0)) + ((_tmp1)*(_tmp1)) + ((_tmp2)*(_tmp2));
+    const slungload_v4d _tmp4 = 1.0/(slungload_v_sqrt(_tmp3));
+    const slungload_v4d _tmp5 = 1.0/((_tmp3));
+    const slungload_v4d _tmp6 = nd1_z*w1 + nd2_z*w2;
+    const slungload_v4d _tmp7 = nd1_y*w1 + nd2_y*w2;
+    const slungload_v4d _tmp8 = nd1_x*w1 + nd2_x*w2;
+    const slungload_v4d _tmp9 = 2*_tmp5*(_tmp0*_tmp8 + _tmp1*_tmp7 + _tmp2*_tmp6);
+    const slungload_v4d _tmp10 = k1 + 1;
+    const slungload_v4d _tmp11 = k2 + 1;
+    const slungload_v4d _tmp12 = n1_x*n2_x;
+    const slungload_v4d _tmp13 = n1_y*n2_y;
+    const slungload_v4d _tmp14 = n1_z*n2_z;
+    const slungload_v4d _tmp15 = _tmp12 + _tmp13 + _tmp14;
+    const slungload_v4d _tmp16 = 1.0/((_tmp10*_tmp11 - ((_tmp15)*(_tmp15))));
+    const slungload_v4d _tmp17 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
+    const slungload_v4d _tmp18 = ((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z));
+    const slungload_v4d _tmp19 = _tmp11*_tmp17 - _tmp15*_tmp18*inv_l2;
+    const slungload_v4d _tmp20 = _tmp19*n1_z;
+    const slungload_v4d _tmp21 = _tmp10*_tmp18*inv_l2 - _tmp15*_tmp17;
+    const slungload_v4d _tmp22 = _tmp21*n2_z;
+    const slungload_v4d _tmp23 = _tmp20 + _tmp22;
+    const slungload_v4d _tmp24 = 1.0/((l1));
+    const slungload_v4d _tmp25 = _tmp24*w1;
+    const slungload_v4d _tmp26 = w2/l2;
+    const slungload_v4d _tmp27 = _tmp16*(_tmp25*(_tmp20*k1 + _tmp23) + _tmp26*(_tmp22*k2 + _tmp23)) + _tmp6*_tmp9;
+    const slungload_v4d _tmp28 = _tmp19*n1_y;
+    const slungload_v4d _tmp29 = _tmp21*n2_y;
+    const slungload_v4d _tmp30 = _tmp28 + _tmp29;
+    const slungload_v4d _tmp31 = _tmp16*(_tmp25*(_tmp28*k1 + _tmp30) + _tmp26*(_tmp29*k2 + _tmp30)) + _tmp7*_tmp9;
+    const slungload_v4d _tmp32 = _tmp19*n1_x;
+    const slungload_v4d _tmp33 = _tmp21*n2_x;
+    const slungload_v4d _tmp34 = _tmp32 + _tmp33;
+    const slungload_v4d _tmp35 = _tmp16*(_tmp25*(_tmp32*k1 + _tmp34) + _tmp26*(_tmp33*k2 + _tmp34)) + _tmp8*_tmp9;
+    const slungload_v4d _tmp36 = _tmp11*n1_z;
+    const slungload_v4d _tmp37 = _tmp15*n2_z;
+    const slungload_v4d _tmp38 = _tmp26*(-_tmp36 + _tmp37*k2 + _tmp37);
+    const slungload_v4d _tmp39 = -_tmp25*(_tmp36*k1 + _tmp36 - _tmp37) + _tmp38;
+    const slungload_v4d _tmp40 = _tmp1*_tmp39;
+    const slungload_v4d _tmp41 = _tmp11*n1_y;
+    const slungload_v4d _tmp42 = _tmp15*n2_y;
+    const slungload_v4d _tmp43 = _tmp26*(-_tmp41 + _tmp42*k2 + _tmp42);
+    const slungload_v4d _tmp44 = -_tmp25*(_tmp41*k1 + _tmp41 - _tmp42) + _tmp43;
+    const slungload_v4d _tmp45 = _tmp2*_tmp44;
+    const slungload_v4d _tmp46 = _tmp5*inv_m1;
+    const slungload_v4d _tmp47 = _tmp16*n1_x;
+    const slungload_v4d _tmp48 = _tmp16*n1_y;
+    const slungload_v4d _tmp49 = _tmp11*_tmp16;
+    const slungload_v4d _tmp50 = _tmp49*((n1_y)*(n1_y));
+    const slungload_v4d _tmp51 = _tmp15*_tmp16;
+    const slungload_v4d _tmp52 = -_tmp13*_tmp51 - 1;
+    const slungload_v4d _tmp53 = -_tmp25*(_tmp50*k1 + _tmp50 + _tmp52) + _tmp43*_tmp48;
+    const slungload_v4d _tmp54 = _tmp16*n1_z;
+    const slungload_v4d _tmp55 = _tmp49*((n1_z)*(n1_z));
+    const slungload_v4d _tmp56 = -_tmp14*_tmp51 - 1;
+    const slungload_v4d _tmp57 = -_tmp25*(_tmp55*k1 + _tmp55 + _tmp56) + _tmp38*_tmp54;
+    const slungload_v4d _tmp58 = _tmp10*n2_z;
+    const slungload_v4d _tmp59 = _tmp15*n1_z;
+    const slungload_v4d _tmp60 = _tmp25*(-_tmp58 + _tmp59*k1 + _tmp59);
+    const slungload_v4d _tmp61 = _tmp26*(_tmp58*k2 + _tmp58 - _tmp59) - _tmp60;
+    const slungload_v4d _tmp62 = _tmp1*_tmp61;
+    const slungload_v4d _tmp63 = _tmp10*n2_y;
+    const slungload_v4d _tmp64 = _tmp15*n1_y;
+    const slungload_v4d _tmp65 = _tmp25*(-_tmp63 + _tmp64*k1 + _tmp64);
+    const slungload_v4d _tmp66 = _tmp26*(_tmp63*k2 + _tmp63 - _tmp64) - _tmp65;
+    const slungload_v4d _tmp67 = _tmp5*inv_m2;
+    const slungload_v4d _tmp68 = _tmp16*n2_x;
+    const slungload_v4d _tmp69 = _tmp16*n2_y;
+    const slungload_v4d _tmp70 = _tmp10*_tmp16;
+    const slungload_v4d _tmp71 = _tmp70*((n2_y)*(n2_y));
+    const slungload_v4d _tmp72 = _tmp26*(_tmp52 + _tmp71*k2 + _tmp71) - _tmp65*_tmp69;
+    const slungload_v4d _tmp73 = _tmp16*n2_z;
+    const slungload_v4d _tmp74 = _tmp70*((n2_z)*(n2_z));
+    const slungload_v4d _tmp75 = _tmp26*(_tmp56 + _tmp74*k2 + _tmp74) - _tmp60*_tmp73;
+    const slungload_v4d _tmp76 = _tmp0*_tmp39;
+    const slungload_v4d _tmp77 = _tmp11*n1_x;
+    const slungload_v4d _tmp78 = _tmp15*n2_x;
+    const slungload_v4d _tmp79 = _tmp26*(-_tmp77 + _tmp78*k2 + _tmp78);
+    const slungload_v4d _tmp80 = _tmp49*((n1_x)*(n1_x));
+    const slungload_v4d _tmp81 = -_tmp12*_tmp51 - 1;
+    const slungload_v4d _tmp82 = -_tmp25*(_tmp80*k1 + _tmp80 + _tmp81) + _tmp47*_tmp79;
+    const slungload_v4d _tmp83 = -_tmp25*(_tmp77*k1 + _tmp77 - _tmp78) + _tmp79;
+    const slungload_v4d _tmp84 = _tmp2*_tmp83;
+    const slungload_v4d _tmp85 = -_tmp0*_tmp61;
+    const slungload_v4d _tmp86 = _tmp10*n2_x;
+    const slungload_v4d _tmp87 = _tmp15*n1_x;
+    const slungload_v4d _tmp88 = -_tmp86 + _tmp87*k1 + _tmp87;
+    const slungload_v4d _tmp89 = _tmp70*((n2_x)*(n2_x));
+    const slungload_v4d _tmp90 = -_tmp16*_tmp24*_tmp88*n2_x*w1 + _tmp26*(_tmp81 + _tmp89*k2 + _tmp89);
+    const slungload_v4d _tmp91 = -_tmp24*_tmp88*w1 + _tmp26*(_tmp86*k2 + _tmp86 - _tmp87);
+    const slungload_v4d _tmp92 = -_tmp2*_tmp91;
+    const slungload_v4d _tmp93 = _tmp0*_tmp44;
+    const slungload_v4d _tmp94 = _tmp1*_tmp83;
+    const slungload_v4d _tmp95 = _tmp0*_tmp66;
+    out = _tmp0*_tmp4;
+    n_N[0] = out[0], n_N[3 + 0] = out[1], n_N[6 + 0] = out[2], n_N[9 + 0] = out[3];
+    out = _tmp1*_tmp4;
+    n_N[1] = out[0], n_N[3 + 1] = out[1], n_N[6 + 1] = out[2], n_N[9 + 1] = out[3];
+    out = _tmp2*_tmp4;
+    n_N[2] = out[0], n_N[3 + 2] = out[1], n_N[6 + 2] = out[2], n_N[9 + 2] = out[3];
+    out = _tmp5*(_tmp1*_tmp6 - _tmp2*_tmp7);
+    omega_N[0] = out[0], omega_N[3 + 0] = out[1], omega_N[6 + 0] = out[2], omega_N[9 + 0] = out[3];
+    out = -_tmp5*(_tmp0*_tmp6 - _tmp2*_tmp8);
+    omega_N[1] = out[0], omega_N[3 + 1] = out[1], omega_N[6 + 1] = out[2], omega_N[9 + 1] = out[3];
+    out = _tmp5*(_tmp0*_tmp7 - _tmp1*_tmp8);
+    omega_N[2] = out[0], omega_N[3 + 2] = out[1], omega_N[6 + 2] = out[2], omega_N[9 + 2] = out[3];
+    out = _tmp5*(-_tmp1*_tmp27 + _tmp2*_tmp31);
+    A_nN[0] = out[0], A_nN[3 + 0] = out[1], A_nN[6 + 0] = out[2], A_nN[9 + 0] = out[3];
+    out = _tmp5*(_tmp0*_tmp27 - _tmp2*_tmp35);
+    A_nN[1] = out[0], A_nN[3 + 1] = out[1], A_nN[6 + 1] = out[2], A_nN[9 + 1] = out[3];
+    out = _tmp5*(-_tmp0*_tmp31 + _tmp1*_tmp35);
+    A_nN[2] = out[0], A_nN[3 + 2] = out[1], A_nN[6 + 2] = out[2], A_nN[9 + 2] = out[3];
+    out = _tmp46*_tmp47*(_tmp40 - _tmp45);
+    B_nN[0] = out[0], B_nN[18 + 0] = out[1], B_nN[36 + 0] = out[2], B_nN[54 + 0] = out[3];
+    out = _tmp46*(-_tmp2*_tmp53 + _tmp40*_tmp48);
+    B_nN[1] = out[0], B_nN[18 + 1] = out[1], B_nN[36 + 1] = out[2], B_nN[54 + 1] = out[3];
+    out = _tmp46*(_tmp1*_tmp57 - _tmp45*_tmp54);
+    B_nN[2] = out[0], B_nN[18 + 2] = out[1], B_nN[36 + 2] = out[2], B_nN[54 + 2] = out[3];
+    out = _tmp67*_tmp68*(_tmp2*_tmp66 - _tmp62);
+    B_nN[3] = out[0], B_nN[18 + 3] = out[1], B_nN[36 + 3] = out[2], B_nN[54 + 3] = out[3];
+    out = _tmp67*(_tmp2*_tmp72 - _tmp62*_tmp69);
+    B_nN[4] = out[0], B_nN[18 + 4] = out[1], B_nN[36 + 4] = out[2], B_nN[54 + 4] = out[3];
+    out = _tmp67*(-_tmp1*_tmp75 + _tmp2*_tmp66*_tmp73);
+    B_nN[5] = out[0], B_nN[18 + 5] = out[1], B_nN[36 + 5] = out[2], B_nN[54 + 5] = out[3];
+    out = -_tmp46*(-_tmp2*_tmp82 + _tmp47*_tmp76);
+    B_nN[6] = out[0], B_nN[18 + 6] = out[1], B_nN[36 + 6] = out[2], B_nN[54 + 6] = out[3];
+    out = -_tmp46*_tmp48*(_tmp76 - _tmp84);
+    B_nN[7] = out[0], B_nN[18 + 7] = out[1], B_nN[36 + 7] = out[2], B_nN[54 + 7] = out[3];
+    out = -_tmp46*(_tmp0*_tmp57 - _tmp54*_tmp84);
+    B_nN[8] = out[0], B_nN[18 + 8] = out[1], B_nN[36 + 8] = out[2], B_nN[54 + 8] = out[3];
+    out = -_tmp67*(_tmp2*_tmp90 + _tmp68*_tmp85);
+    B_nN[9] = out[0], B_nN[18 + 9] = out[1], B_nN[36 + 9] = out[2], B_nN[54 + 9] = out[3];
+    out = -_tmp67*_tmp69*(_tmp85 - _tmp92);
+    B_nN[10] = out[0], B_nN[18 + 10] = out[1], B_nN[36 + 10] = out[2], B_nN[54 + 10] = out[3];
+    out = -_tmp67*(-_tmp0*_tmp75 - _tmp73*_tmp92);
+    B_nN[11] = out[0], B_nN[18 + 11] = out[1], B_nN[36 + 11] = out[2], B_nN[54 + 11] = out[3];
+    out = _tmp46*(-_tmp1*_tmp82 + _tmp47*_tmp93);
+    B_nN[12] = out[0], B_nN[18 + 12] = out[1], B_nN[36 + 12] = out[2], B_nN[54 + 12] = out[3];
+    out = _tmp46*(_tmp0*_tmp53 - _tmp48*_tmp94);
+    B_nN[13] = out[0], B_nN[18 + 13] = out[1], B_nN[36 + 13] = out[2], B_nN[54 + 13] = out[3];
+    out = _tmp46*_tmp54*(_tmp93 - _tmp94);
+    B_nN[14] = out[0], B_nN[18 + 14] = out[1], B_nN[36 + 14] = out[2], B_nN[54 + 14] = out[3];
+    out = _tmp67*(_tmp1*_tmp90 - _tmp68*_tmp95);
+    B_nN[15] = out[0], B_nN[18 + 15] = out[1], B_nN[36 + 15] = out[2], B_nN[54 + 15] = out[3];
+    out = _tmp67*(-_tmp0*_tmp72 + _tmp1*_tmp69*_tmp91);
+    B_nN[16] = out[0], B_nN[18 + 16] = out[1], B_nN[36 + 16] = out[2], B_nN[54 + 16] = out[3];
+    out = _tmp67*_tmp73*(_tmp1*_tmp91 - _tmp95);
+    B_nN[17] = out[0], B_nN[18 + 17] = out[1], B_nN[36 + 17] = out[2], B_nN[54 + 17] = out[3];
+    return SLUNGLOAD_OK;
+}
+#endif
+
+long slungload_n_N_flow_batch(long n, const double *z, long z_stride, const double *P, long P_stride, double *n_N, double *omega_N, double *A_nN, double *B_nN)
+{
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            if (slungload_n_N_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, n_N + i * 3, omega_N + i * 3, A_nN + i * 3, B_nN + i * 18) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
+#endif
+    for (; i < n; ++i) {
+        if (slungload_n_N_flow(z + i * z_stride, P + i * P_stride, n_N + i * 3, omega_N + i * 3, A_nN + i * 3, B_nN + i * 18) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
+/* the checks of slungload_n_N_flow_checked before and after the kernel (one point) */
+static int slungload_n_N_flow_inputs_ok(const double *z, const double *P)
+{
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_n_N_flow_outputs_finite(const double *n_N, const double *omega_N, const double *A_nN, const double *B_nN)
+{
+    return slungload_all_finite(n_N, 3) && slungload_all_finite(omega_N, 3) && slungload_all_finite(A_nN, 3) && slungload_all_finite(B_nN, 18);
+}
+
+int slungload_n_N_flow_checked(const double *z, const double *P, double *n_N, double *omega_N, double *A_nN, double *B_nN)
+{
+    int status = slungload_n_N_flow_inputs_ok(z, P);
+    if (status != SLUNGLOAD_OK) return status;
+    status = slungload_n_N_flow(z, P, n_N, omega_N, A_nN, B_nN);
+    if (status != SLUNGLOAD_OK) return status;
+    return slungload_n_N_flow_outputs_finite(n_N, omega_N, A_nN, B_nN) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+}
+
+long slungload_n_N_flow_batch_checked(long n, const double *z, long z_stride, const double *P, long P_stride, double *n_N, double *omega_N, double *A_nN, double *B_nN)
+{
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (slungload_n_N_flow_inputs_ok(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            if (slungload_n_N_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, n_N + i * 3, omega_N + i * 3, A_nN + i * 3, B_nN + i * 18) != SLUNGLOAD_OK)
+                break;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_n_N_flow_outputs_finite(n_N + j * 3, omega_N + j * 3, A_nN + j * 3, B_nN + j * 18))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
+        if (slungload_n_N_flow_checked(z + i * z_stride, P + i * P_stride, n_N + i * 3, omega_N + i * 3, A_nN + i * 3, B_nN + i * 18) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
+
+int slungload_state_transform(const double *z, const double *P, double *x)
+{
+    /* Total ops: 110 */
+
+    /* Input arrays */
+    const double p_x = z[0];
+    const double p_y = z[1];
+    const double p_z = z[2];
+    const double p1_x = z[3];
+    const double p1_y = z[4];
+    const double p1_z = z[5];
+    const double p2_x = z[6];
+    const double p2_y = z[7];
+    const double p2_z = z[8];
+    const double v_x = z[9];
+    const double v_y = z[10];
+    const double v_z = z[11];
+    const double v1_x = z[12];
+    const double v1_y = z[13];
+    const double v1_z = z[14];
+    const double v2_x = z[15];
+    const double v2_y = z[16];
+    const double v2_z = z[17];
+    const double l1 = P[3];
+    const double l2 = P[4];
+    const double w1 = P[5];
+    const double w2 = P[6];
+
+    /* Intermediate terms (28) */
+    const double inv_l1 = 1.0/((l1));
+    const double inv_l2 = 1.0/((l2));
+    const double n1_x = inv_l1*(p1_x - p_x);
+    const double n1_y = inv_l1*(p1_y - p_y);
+    const double n1_z = inv_l1*(p1_z - p_z);
+    const double n2_x = inv_l2*(p2_x - p_x);
+    const double n2_y = inv_l2*(p2_y - p_y);
+    const double n2_z = inv_l2*(p2_z - p_z);
+    const double nd1_x = inv_l1*(v1_x - v_x);
+    const double nd1_y = inv_l1*(v1_y - v_y);
+    const double nd1_z = inv_l1*(v1_z - v_z);
+    const double nd2_x = inv_l2*(v2_x - v_x);
+    const double nd2_y = inv_l2*(v2_y - v_y);
+    const double nd2_z = inv_l2*(v2_z - v_z);
+    const double _tmp0 = n1_x*w1 + n2_x*w2;
+    const double _tmp1 = n1_y*w1 + n2_y*w2;
+    const double _tmp2 = n1_z*w1 + n2_z*w2;
+    const double _tmp3 = ((_tmp0)*(_tmp0)) + ((_tmp1)*(_tmp1)) + ((_tmp2)*(_tmp2));
+    const double _tmp4 = 1.0/(sqrt(_tmp3));
+    const double _tmp5 = 1.0/((_tmp3));
+    const double _tmp6 = nd1_z*w1 + nd2_z*w2;
+    const double _tmp7 = nd1_y*w1 + nd2_y*w2;
+    const double _tmp8 = nd1_x*w1 + nd2_x*w2;
+    const double _tmp9 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
+    const double _tmp10 = n1_x - n2_x;
+    const double _tmp11 = n1_y - n2_y;
+    const double _tmp12 = ((_tmp10)*(_tmp10));
+    const double _tmp13 = ((_tmp11)*(_tmp11));
+
+    /* Output terms */
+    x[0] = p_x;
+    x[1] = p_y;
+    x[2] = p_z;
+    x[3] = v_x;
+    x[4] = v_y;
+    x[5] = v_z;
+    x[6] = _tmp0*_tmp4;
+    x[7] = _tmp1*_tmp4;
+    x[8] = _tmp2*_tmp4;
+    x[9] = _tmp5*(_tmp1*_tmp6 - _tmp2*_tmp7);
+    x[10] = -_tmp5*(_tmp0*_tmp6 - _tmp2*_tmp8);
+    x[11] = _tmp5*(_tmp0*_tmp7 - _tmp1*_tmp8);
+    x[12] = acos(_tmp9);
+    x[13] = -(n1_x*nd2_x + n1_y*nd2_y + n1_z*nd2_z + n2_x*nd1_x + n2_y*nd1_y + n2_z*nd1_z)/sqrt(1 - ((_tmp9)*(_tmp9)));
+    x[14] = ((1.0/2.0))*atan2(2*_tmp10*_tmp11, _tmp12 - _tmp13);
+    x[15] = (_tmp10*nd1_y - _tmp10*nd2_y - _tmp11*nd1_x + _tmp11*nd2_x)/(_tmp12 + _tmp13);
+    return SLUNGLOAD_OK;
+}
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_state_transform at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET int slungload_state_transform_lanes(const double *z, long z_stride, const double *P, long P_stride, double *x)
+{
+    slungload_v4d out;
+    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
+    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
+    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
+    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
+    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
+    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
+    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
+    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
+    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
+    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
+    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
+    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
+    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
+    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
+    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
+    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
+    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
+    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
+    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
+    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
+    const slungload_v4d w1 = {P[5], P[P_stride + 5], P[2 * P_stride + 5], P[3 * P_stride + 5]};
+    const slungload_v4d w2 = {P[6], P[P_stride + 6], P[2 * P_stride + 6], P[3 * P_stride + 6]};
+    const slungload_v4d inv_l1 = 1.0/((l1));
+    const slungload_v4d inv_l2 = 1.0/((l2));
+    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
+    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
+    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
+    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
+    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
+    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
+    const slungload_v4d nd1_x = inv_l1*(v1_x - v_x);
+    const slungload_v4d nd1_y = inv_l1*(v1_y - v_y);
+    const slungload_v4d nd1_z = inv_l1*(v1_z - v_z);
+    const slungload_v4d nd2_x = inv_l2*(v2_x - v_x);
+    const slungload_v4d nd2_y = inv_l2*(v2_y - v_y);
+    const slungload_v4d nd2_z = inv_l2*(v2_z - v_z);
+    const slungload_v4d _tmp0 = n1_x*w1 + n2_x*w2;
+    const slungload_v4d _tmp1 = n1_y*w1 + n2_y*w2;
+    const slungload_v4d _tmp2 = n1_z*w1 + n2_z*w2;
+    const slungload_v4d _tmp3 = ((_tmp0)*(_tmp0)) + ((_tmp1)*(_tmp1)) + ((_tmp2)*(_tmp2));
+    const slungload_v4d _tmp4 = 1.0/(slungload_v_sqrt(_tmp3));
+    const slungload_v4d _tmp5 = 1.0/((_tmp3));
+    const slungload_v4d _tmp6 = nd1_z*w1 + nd2_z*w2;
+    const slungload_v4d _tmp7 = nd1_y*w1 + nd2_y*w2;
+    const slungload_v4d _tmp8 = nd1_x*w1 + nd2_x*w2;
+    const slungload_v4d _tmp9 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
+    const slungload_v4d _tmp10 = n1_x - n2_x;
+    const slungload_v4d _tmp11 = n1_y - n2_y;
+    const slungload_v4d _tmp12 = ((_tmp10)*(_tmp10));
+    const slungload_v4d _tmp13 = ((_tmp11)*(_tmp11));
+    out = p_x;
+    x[0] = out[0], x[16 + 0] = out[1], x[32 + 0] = out[2], x[48 + 0] = out[3];
+    out = p_y;
+    x[1] = out[0], x[16 + 1] = out[1], x[32 + 1] = out[2], x[48 + 1] = out[3];
+    out = p_z;
+    x[2] = out[0], x[16 + 2] = out[1], x[32 + 2] = out[2], x[48 + 2] = out[3];
     out = v_x;
-    zdot[0] = out[0], zdot[18 + 0] = out[1], zdot[36 + 0] = out[2], zdot[54 + 0] = out[3];
+    x[3] = out[0], x[16 + 3] = out[1], x[32 + 3] = out[2], x[48 + 3] = out[3];
     out = v_y;
-    zdot[1] = out[0], zdot[18 + 1] = out[1], zdot[36 + 1] = out[2], zdot[54 + 1] = out[3];
+    x[4] = out[0], x[16 + 4] = out[1], x[32 + 4] = out[2], x[48 + 4] = out[3];
     out = v_z;
-    zdot[2] = out[0], zdot[18 + 2] = out[1], zdot[36 + 2] = out[2], zdot[54 + 2] = out[3];
-    out = v1_x;
-    zdot[3] = out[0], zdot[18 + 3] = out[1], zdot[36 + 3] = out[2], zdot[54 + 3] = out[3];
-    out = v1_y;
-    zdot[4] = out[0], zdot[18 + 4] = out[1], zdot[36 + 4] = out[2], zdot[54 + 4] = out[3];
-    out = v1_z;
-    zdot[5] = out[0], zdot[18 + 5] = out[1], zdot[36 + 5] = out[2], zdot[54 + 5] = out[3];
-    out = v2_x;
-    zdot[6] = out[0], zdot[18 + 6] = out[1], zdot[36 + 6] = out[2], zdot[54 + 6] = out[3];
-    out = v2_y;
-    zdot[7] = out[0], zdot[18 + 7] = out[1], zdot[36 + 7] = out[2], zdot[54 + 7] = out[3];
-    out = v2_z;
-    zdot[8] = out[0], zdot[18 + 8] = out[1], zdot[36 + 8] = out[2], zdot[54 + 8] = out[3];
-    out = _tmp6 + _tmp9;
-    zdot[9] = out[0], zdot[18 + 9] = out[1], zdot[36 + 9] = out[2], zdot[54 + 9] = out[3];
-    out = _tmp10 + _tmp7;
-    zdot[10] = out[0], zdot[18 + 10] = out[1], zdot[36 + 10] = out[2], zdot[54 + 10] = out[3];
-    out = _tmp11 + _tmp8 - g;
-    zdot[11] = out[0], zdot[18 + 11] = out[1], zdot[36 + 11] = out[2], zdot[54 + 11] = out[3];
-    out = -_tmp6*k1 + inv_m1*u1_x;
-    zdot[12] = out[0], zdot[18 + 12] = out[1], zdot[36 + 12] = out[2], zdot[54 + 12] = out[3];
-    out = -_tmp7*k1 + inv_m1*u1_y;
-    zdot[13] = out[0], zdot[18 + 13] = out[1], zdot[36 + 13] = out[2], zdot[54 + 13] = out[3];
-    out = -_tmp8*k1 - g + inv_m1*u1_z;
-    zdot[14] = out[0], zdot[18 + 14] = out[1], zdot[36 + 14] = out[2], zdot[54 + 14] = out[3];
-    out = -_tmp9*k2 + inv_m2*u2_x;
-    zdot[15] = out[0], zdot[18 + 15] = out[1], zdot[36 + 15] = out[2], zdot[54 + 15] = out[3];
-    out = -_tmp10*k2 + inv_m2*u2_y;
-    zdot[16] = out[0], zdot[18 + 16] = out[1], zdot[36 + 16] = out[2], zdot[54 + 16] = out[3];
-    out = -_tmp11*k2 - g + inv_m2*u2_z;
-    zdot[17] = out[0], zdot[18 + 17] = out[1], zdot[36 + 17] = out[2], zdot[54 + 17] = out[3];
+    x[5] = out[0], x[16 + 5] = out[1], x[32 + 5] = out[2], x[48 + 5] = out[3];
+    out = _tmp0*_tmp4;
+    x[6] = out[0], x[16 + 6] = out[1], x[32 + 6] = out[2], x[48 + 6] = out[3];
+    out = _tmp1*_tmp4;
+    x[7] = out[0], x[16 + 7] = out[1], x[32 + 7] = out[2], x[48 + 7] = out[3];
+    out = _tmp2*_tmp4;
+    x[8] = out[0], x[16 + 8] = out[1], x[32 + 8] = out[2], x[48 + 8] = out[3];
+    out = _tmp5*(_tmp1*_tmp6 - _tmp2*_tmp7);
+    x[9] = out[0], x[16 + 9] = out[1], x[32 + 9] = out[2], x[48 + 9] = out[3];
+    out = -_tmp5*(_tmp0*_tmp6 - _tmp2*_tmp8);
+    x[10] = out[0], x[16 + 10] = out[1], x[32 + 10] = out[2], x[48 + 10] = out[3];
+    out = _tmp5*(_tmp0*_tmp7 - _tmp1*_tmp8);
+    x[11] = out[0], x[16 + 11] = out[1], x[32 + 11] = out[2], x[48 + 11] = out[3];
+    out = slungload_v_acos(_tmp9);
+    x[12] = out[0], x[16 + 12] = out[1], x[32 + 12] = out[2], x[48 + 12] = out[3];
+    out = -(n1_x*nd2_x + n1_y*nd2_y + n1_z*nd2_z + n2_x*nd1_x + n2_y*nd1_y + n2_z*nd1_z)/slungload_v_sqrt(1 - ((_tmp9)*(_tmp9)));
+    x[13] = out[0], x[16 + 13] = out[1], x[32 + 13] = out[2], x[48 + 13] = out[3];
+    out = ((1.0/2.0))*slungload_v_atan2(2*_tmp10*_tmp11, _tmp12 - _tmp13);
+    x[14] = out[0], x[16 + 14] = out[1], x[32 + 14] = out[2], x[48 + 14] = out[3];
+    out = (_tmp10*nd1_y - _tmp10*nd2_y - _tmp11*nd1_x + _tmp11*nd2_x)/(_tmp12 + _tmp13);
+    x[15] = out[0], x[16 + 15] = out[1], x[32 + 15] = out[2], x[48 + 15] = out[3];
     return SLUNGLOAD_OK;
 }
 #endif
 
-long slungload_vector_field_batch(long n, const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *zdot)
+long slungload_state_transform_batch(long n, const double *z, long z_stride, const double *P, long P_stride, double *x)
 {
     long i = 0, first_failure = 0;
 #if SLUNGLOAD_LANES_AVX
     if (slungload_lanes_available())
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            if (slungload_vector_field_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, zdot + i * 18) != SLUNGLOAD_OK)
+            if (slungload_state_transform_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, x + i * 16) != SLUNGLOAD_OK)
                 break; /* a lane failed: point by point from this block, which records the failure */
 #endif
     for (; i < n; ++i) {
-        if (slungload_vector_field(z + i * z_stride, u + i * u_stride, P + i * P_stride, zdot + i * 18) != SLUNGLOAD_OK && !first_failure)
+        if (slungload_state_transform(z + i * z_stride, P + i * P_stride, x + i * 16) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
     return first_failure;
 }
 
-/* the checks of slungload_vector_field_checked before and after the kernel (one point) */
-static int slungload_vector_field_inputs_ok(const double *z, const double *u, const double *P)
+/* the checks of slungload_state_transform_checked before and after the kernel (one point) */
+static int slungload_state_transform_inputs_ok(const double *z, const double *P)
 {
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(u, 6)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
-    return SLUNGLOAD_OK;
-}
-
-static int slungload_vector_field_outputs_finite(const double *zdot)
-{
-    return slungload_all_finite(zdot, 18);
-}
-
-int slungload_vector_field_checked(const double *z, const double *u, const double *P, double *zdot)
-{
-    int status = slungload_vector_field_inputs_ok(z, u, P);
-    if (status != SLUNGLOAD_OK) return status;
-    status = slungload_vector_field(z, u, P, zdot);
-    if (status != SLUNGLOAD_OK) return status;
-    return slungload_vector_field_outputs_finite(zdot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
-}
-
-long slungload_vector_field_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *zdot)
-{
-    long i = 0;
-#if SLUNGLOAD_LANES_AVX
-    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
-     * fails, one point at a time (which finds the point and its status) */
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
-            long j;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (slungload_vector_field_inputs_ok(z + j * z_stride, u + j * u_stride, P + j * P_stride) != SLUNGLOAD_OK)
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-            if (slungload_vector_field_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, zdot + i * 18) != SLUNGLOAD_OK)
-                break;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_vector_field_outputs_finite(zdot + j * 18))
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-        }
-#endif
-    for (; i < n; ++i)
-        if (slungload_vector_field_checked(z + i * z_stride, u + i * u_stride, P + i * P_stride, zdot + i * 18) != SLUNGLOAD_OK)
-            return i + 1;
-    return 0;
-}
-
-int slungload_N_flow(const double *z, const double *P, double *N, double *N1, double *A_N, double *B_N)
-{
-    /* Total ops: 290 */
-
-    /* Input arrays */
-    const double p_x = z[0];
-    const double p_y = z[1];
-    const double p_z = z[2];
-    const double p1_x = z[3];
-    const double p1_y = z[4];
-    const double p1_z = z[5];
-    const double p2_x = z[6];
-    const double p2_y = z[7];
-    const double p2_z = z[8];
-    const double v_x = z[9];
-    const double v_y = z[10];
-    const double v_z = z[11];
-    const double v1_x = z[12];
-    const double v1_y = z[13];
-    const double v1_z = z[14];
-    const double v2_x = z[15];
-    const double v2_y = z[16];
-    const double v2_z = z[17];
-    const double m = P[0];
-    const double m1 = P[1];
-    const double m2 = P[2];
-    const double l1 = P[3];
-    const double l2 = P[4];
-    const double w1 = P[5];
-    const double w2 = P[6];
-
-    /* Intermediate terms (79) */
-    const double inv_l1 = 1.0/((l1));
-    const double inv_l2 = 1.0/((l2));
-    const double inv_m1 = 1.0/((m1));
-    const double inv_m2 = 1.0/((m2));
-    const double k1 = inv_m1*m;
-    const double k2 = inv_m2*m;
-    const double n1_x = inv_l1*(p1_x - p_x);
-    const double n1_y = inv_l1*(p1_y - p_y);
-    const double n1_z = inv_l1*(p1_z - p_z);
-    const double n2_x = inv_l2*(p2_x - p_x);
-    const double n2_y = inv_l2*(p2_y - p_y);
-    const double n2_z = inv_l2*(p2_z - p_z);
-    const double nd1_x = inv_l1*(v1_x - v_x);
-    const double nd1_y = inv_l1*(v1_y - v_y);
-    const double nd1_z = inv_l1*(v1_z - v_z);
-    const double nd2_x = inv_l2*(v2_x - v_x);
-    const double nd2_y = inv_l2*(v2_y - v_y);
-    const double nd2_z = inv_l2*(v2_z - v_z);
-    const double _tmp0 = k1 + 1;
-    const double _tmp1 = k2 + 1;
-    const double _tmp2 = n1_x*n2_x;
-    const double _tmp3 = n1_y*n2_y;
-    const double _tmp4 = n1_z*n2_z;
-    const double _tmp5 = _tmp2 + _tmp3 + _tmp4;
-    const double _tmp6 = 1.0/((_tmp0*_tmp1 - ((_tmp5)*(_tmp5))));
-    const double _tmp7 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
-    const double _tmp8 = ((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z));
-    const double _tmp9 = _tmp1*_tmp7 - _tmp5*_tmp8*inv_l2;
-    const double _tmp10 = _tmp9*n1_x;
-    const double _tmp11 = _tmp0*_tmp8*inv_l2 - _tmp5*_tmp7;
-    const double _tmp12 = _tmp11*n2_x;
-    const double _tmp13 = _tmp10 + _tmp12;
-    const double _tmp14 = 1.0/((l1));
-    const double _tmp15 = _tmp14*w1;
-    const double _tmp16 = w2/l2;
-    const double _tmp17 = _tmp9*n1_y;
-    const double _tmp18 = _tmp11*n2_y;
-    const double _tmp19 = _tmp17 + _tmp18;
-    const double _tmp20 = _tmp9*n1_z;
-    const double _tmp21 = _tmp11*n2_z;
-    const double _tmp22 = _tmp20 + _tmp21;
-    const double _tmp23 = _tmp1*n1_x;
-    const double _tmp24 = _tmp5*n2_x;
-    const double _tmp25 = _tmp16*(-_tmp23 + _tmp24*k2 + _tmp24);
-    const double _tmp26 = _tmp1*_tmp6;
-    const double _tmp27 = _tmp26*((n1_x)*(n1_x));
-    const double _tmp28 = _tmp5*_tmp6;
-    const double _tmp29 = -_tmp2*_tmp28 - 1;
-    const double _tmp30 = _tmp6*inv_m1;
-    const double _tmp31 = _tmp30*(-_tmp15*(_tmp23*k1 + _tmp23 - _tmp24) + _tmp25);
-    const double _tmp32 = _tmp0*n2_x;
-    const double _tmp33 = _tmp5*n1_x;
-    const double _tmp34 = -_tmp32 + _tmp33*k1 + _tmp33;
-    const double _tmp35 = _tmp0*_tmp6;
-    const double _tmp36 = _tmp35*((n2_x)*(n2_x));
-    const double _tmp37 = _tmp6*inv_m2;
-    const double _tmp38 = _tmp37*(_tmp14*_tmp34*w1 - _tmp16*(_tmp32*k2 + _tmp32 - _tmp33));
-    const double _tmp39 = _tmp1*n1_y;
-    const double _tmp40 = _tmp5*n2_y;
-    const double _tmp41 = _tmp16*(-_tmp39 + _tmp40*k2 + _tmp40);
-    const double _tmp42 = _tmp30*(-_tmp15*(_tmp39*k1 + _tmp39 - _tmp40) + _tmp41);
-    const double _tmp43 = _tmp26*((n1_y)*(n1_y));
-    const double _tmp44 = -_tmp28*_tmp3 - 1;
-    const double _tmp45 = _tmp0*n2_y;
-    const double _tmp46 = _tmp5*n1_y;
-    const double _tmp47 = -_tmp45 + _tmp46*k1 + _tmp46;
-    const double _tmp48 = _tmp37*(_tmp14*_tmp47*w1 - _tmp16*(_tmp45*k2 + _tmp45 - _tmp46));
-    const double _tmp49 = _tmp35*((n2_y)*(n2_y));
-    const double _tmp50 = _tmp1*n1_z;
-    const double _tmp51 = _tmp5*n2_z;
-    const double _tmp52 = _tmp16*(-_tmp50 + _tmp51*k2 + _tmp51);
-    const double _tmp53 = _tmp30*(-_tmp15*(_tmp50*k1 + _tmp50 - _tmp51) + _tmp52);
-    const double _tmp54 = _tmp26*((n1_z)*(n1_z));
-    const double _tmp55 = -_tmp28*_tmp4 - 1;
-    const double _tmp56 = _tmp0*n2_z;
-    const double _tmp57 = _tmp5*n1_z;
-    const double _tmp58 = -_tmp56 + _tmp57*k1 + _tmp57;
-    const double _tmp59 = _tmp37*(_tmp14*_tmp58*w1 - _tmp16*(_tmp56*k2 + _tmp56 - _tmp57));
-    const double _tmp60 = _tmp35*((n2_z)*(n2_z));
-
-    /* Output terms */
-    N[0] = n1_x*w1 + n2_x*w2;
-    N[1] = n1_y*w1 + n2_y*w2;
-    N[2] = n1_z*w1 + n2_z*w2;
-    N1[0] = nd1_x*w1 + nd2_x*w2;
-    N1[1] = nd1_y*w1 + nd2_y*w2;
-    N1[2] = nd1_z*w1 + nd2_z*w2;
-    A_N[0] = -_tmp6*(_tmp15*(_tmp10*k1 + _tmp13) + _tmp16*(_tmp12*k2 + _tmp13));
-    A_N[1] = -_tmp6*(_tmp15*(_tmp17*k1 + _tmp19) + _tmp16*(_tmp18*k2 + _tmp19));
-    A_N[2] = -_tmp6*(_tmp15*(_tmp20*k1 + _tmp22) + _tmp16*(_tmp21*k2 + _tmp22));
-    B_N[0] = inv_m1*(-_tmp15*(_tmp27*k1 + _tmp27 + _tmp29) + _tmp25*_tmp6*n1_x);
-    B_N[1] = _tmp31*n1_y;
-    B_N[2] = _tmp31*n1_z;
-    B_N[3] = inv_m2*(_tmp14*_tmp34*_tmp6*n2_x*w1 - _tmp16*(_tmp29 + _tmp36*k2 + _tmp36));
-    B_N[4] = _tmp38*n2_y;
-    B_N[5] = _tmp38*n2_z;
-    B_N[6] = _tmp42*n1_x;
-    B_N[7] = inv_m1*(-_tmp15*(_tmp43*k1 + _tmp43 + _tmp44) + _tmp41*_tmp6*n1_y);
-    B_N[8] = _tmp42*n1_z;
-    B_N[9] = _tmp48*n2_x;
-    B_N[10] = inv_m2*(_tmp14*_tmp47*_tmp6*n2_y*w1 - _tmp16*(_tmp44 + _tmp49*k2 + _tmp49));
-    B_N[11] = _tmp48*n2_z;
-    B_N[12] = _tmp53*n1_x;
-    B_N[13] = _tmp53*n1_y;
-    B_N[14] = inv_m1*(-_tmp15*(_tmp54*k1 + _tmp54 + _tmp55) + _tmp52*_tmp6*n1_z);
-    B_N[15] = _tmp59*n2_x;
-    B_N[16] = _tmp59*n2_y;
-    B_N[17] = inv_m2*(_tmp14*_tmp58*_tmp6*n2_z*w1 - _tmp16*(_tmp55 + _tmp60*k2 + _tmp60));
-    return SLUNGLOAD_OK;
-}
-#if SLUNGLOAD_LANES_AVX
-
-/* slungload_N_flow at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
- * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET int slungload_N_flow_lanes(const double *z, long z_stride, const double *P, long P_stride, double *N, double *N1, double *A_N, double *B_N)
-{
-    slungload_v4d out;
-    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
-    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
-    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
-    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
-    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
-    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
-    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
-    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
-    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
-    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
-    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
-    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
-    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
-    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
-    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
-    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
-    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
-    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
-    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
-    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
-    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
-    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
-    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
-    const slungload_v4d w1 = {P[5], P[P_stride + 5], P[2 * P_stride + 5], P[3 * P_stride + 5]};
-    const slungload_v4d w2 = {P[6], P[P_stride + 6], P[2 * P_stride + 6], P[3 * P_stride + 6]};
-    const slungload_v4d inv_l1 = 1.0/((l1));
-    const slungload_v4d inv_l2 = 1.0/((l2));
-    const slungload_v4d inv_m1 = 1.0/((m1));
-    const slungload_v4d inv_m2 = 1.0/((m2));
-    const slungload_v4d k1 = inv_m1*m;
-    const slungload_v4d k2 = inv_m2*m;
-    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
-    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
-    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
-    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
-    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
-    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
-    const slungload_v4d nd1_x = inv_l1*(v1_x - v_x);
-    const slungload_v4d nd1_y = inv_l1*(v1_y - v_y);
-    const slungload_v4d nd1_z = inv_l1*(v1_z - v_z);
-    const slungload_v4d nd2_x = inv_l2*(v2_x - v_x);
-    const slungload_v4d nd2_y = inv_l2*(v2_y - v_y);
-    const slungload_v4d nd2_z = inv_l2*(v2_z - v_z);
-    const slungload_v4d _tmp0 = k1 + 1;
-    const slungload_v4d _tmp1 = k2 + 1;
-    const slungload_v4d _tmp2 = n1_x*n2_x;
-    const slungload_v4d _tmp3 = n1_y*n2_y;
-    const slungload_v4d _tmp4 = n1_z*n2_z;
-    const slungload_v4d _tmp5 = _tmp2 + _tmp3 + _tmp4;
-    const slungload_v4d _tmp6 = 1.0/((_tmp0*_tmp1 - ((_tmp5)*(_tmp5))));
-    const slungload_v4d _tmp7 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
-    const slungload_v4d _tmp8 = ((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z));
-    const slungload_v4d _tmp9 = _tmp1*_tmp7 - _tmp5*_tmp8*inv_l2;
-    const slungload_v4d _tmp10 = _tmp9*n1_x;
-    const slungload_v4d _tmp11 = _tmp0*_tmp8*inv_l2 - _tmp5*_tmp7;
-    const slungload_v4d _tmp12 = _tmp11*n2_x;
-    const slungload_v4d _tmp13 = _tmp10 + _tmp12;
-    const slungload_v4d _tmp14 = 1.0/((l1));
-    const slungload_v4d _tmp15 = _tmp14*w1;
-    const slungload_v4d _tmp16 = w2/l2;
-    const slungload_v4d _tmp17 = _tmp9*n1_y;
-    const slungload_v4d _tmp18 = _tmp11*n2_y;
-    const slungload_v4d _tmp19 = _tmp17 + _tmp18;
-    const slungload_v4d _tmp20 = _tmp9*n1_z;
-    const slungload_v4d _tmp21 = _tmp11*n2_z;
-    const slungload_v4d _tmp22 = _tmp20 + _tmp21;
-    const slungload_v4d _tmp23 = _tmp1*n1_x;
-    const slungload_v4d _tmp24 = _tmp5*n2_x;
-    const slungload_v4d _tmp25 = _tmp16*(-_tmp23 + _tmp24*k2 + _tmp24);
-    const slungload_v4d _tmp26 = _tmp1*_tmp6;
-    const slungload_v4d _tmp27 = _tmp26*((n1_x)*(n1_x));
-    const slungload_v4d _tmp28 = _tmp5*_tmp6;
-    const slungload_v4d _tmp29 = -_tmp2*_tmp28 - 1;
-    const slungload_v4d _tmp30 = _tmp6*inv_m1;
-    const slungload_v4d _tmp31 = _tmp30*(-_tmp15*(_tmp23*k1 + _tmp23 - _tmp24) + _tmp25);
-    const slungload_v4d _tmp32 = _tmp0*n2_x;
-    const slungload_v4d _tmp33 = _tmp5*n1_x;
-    const slungload_v4d _tmp34 = -_tmp32 + _tmp33*k1 + _tmp33;
-    const slungload_v4d _tmp35 = _tmp0*_tmp6;
-    const slungload_v4d _tmp36 = _tmp35*((n2_x)*(n2_x));
-    const slungload_v4d _tmp37 = _tmp6*inv_m2;
-    const slungload_v4d _tmp38 = _tmp37*(_tmp14*_tmp34*w1 - _tmp16*(_tmp32*k2 + _tmp32 - _tmp33));
-    const slungload_v4d _tmp39 = _tmp1*n1_y;
-    const slungload_v4d _tmp40 = _tmp5*n2_y;
-    const slungload_v4d _tmp41 = _tmp16*(-_tmp39 + _tmp40*k2 + _tmp40);
-    const slungload_v4d _tmp42 = _tmp30*(-_tmp15*(_tmp39*k1 + _tmp39 - _tmp40) + _tmp41);
-    const slungload_v4d _tmp43 = _tmp26*((n1_y)*(n1_y));
-    const slungload_v4d _tmp44 = -_tmp28*_tmp3 - 1;
-    const slungload_v4d _tmp45 = _tmp0*n2_y;
-    const slungload_v4d _tmp46 = _tmp5*n1_y;
-    const slungload_v4d _tmp47 = -_tmp45 + _tmp46*k1 + _tmp46;
-    const slungload_v4d _tmp48 = _tmp37*(_tmp14*_tmp47*w1 - _tmp16*(_tmp45*k2 + _tmp45 - _tmp46));
-    const slungload_v4d _tmp49 = _tmp35*((n2_y)*(n2_y));
-    const slungload_v4d _tmp50 = _tmp1*n1_z;
-    const slungload_v4d _tmp51 = _tmp5*n2_z;
-    const slungload_v4d _tmp52 = _tmp16*(-_tmp50 + _tmp51*k2 + _tmp51);
-    const slungload_v4d _tmp53 = _tmp30*(-_tmp15*(_tmp50*k1 + _tmp50 - _tmp51) + _tmp52);
-    const slungload_v4d _tmp54 = _tmp26*((n1_z)*(n1_z));
-    const slungload_v4d _tmp55 = -_tmp28*_tmp4 - 1;
-    const slungload_v4d _tmp56 = _tmp0*n2_z;
-    const slungload_v4d _tmp57 = _tmp5*n1_z;
-    const slungload_v4d _tmp58 = -_tmp56 + _tmp57*k1 + _tmp57;
-    const slungload_v4d _tmp59 = _tmp37*(_tmp14*_tmp58*w1 - _tmp16*(_tmp56*k2 + _tmp56 - _tmp57));
-    const slungload_v4d _tmp60 = _tmp35*((n2_z)*(n2_z));
-    out = n1_x*w1 + n2_x*w2;
-    N[0] = out[0], N[3 + 0] = out[1], N[6 + 0] = out[2], N[9 + 0] = out[3];
-    out = n1_y*w1 + n2_y*w2;
-    N[1] = out[0], N[3 + 1] = out[1], N[6 + 1] = out[2], N[9 + 1] = out[3];
-    out = n1_z*w1 + n2_z*w2;
-    N[2] = out[0], N[3 + 2] = out[1], N[6 + 2] = out[2], N[9 + 2] = out[3];
-    out = nd1_x*w1 + nd2_x*w2;
-    N1[0] = out[0], N1[3 + 0] = out[1], N1[6 + 0] = out[2], N1[9 + 0] = out[3];
-    out = nd1_y*w1 + nd2_y*w2;
-    N1[1] = out[0], N1[3 + 1] = out[1], N1[6 + 1] = out[2], N1[9 + 1] = out[3];
-    out = nd1_z*w1 + nd2_z*w2;
-    N1[2] = out[0], N1[3 + 2] = out[1], N1[6 + 2] = out[2], N1[9 + 2] = out[3];
-    out = -_tmp6*(_tmp15*(_tmp10*k1 + _tmp13) + _tmp16*(_tmp12*k2 + _tmp13));
-    A_N[0] = out[0], A_N[3 + 0] = out[1], A_N[6 + 0] = out[2], A_N[9 + 0] = out[3];
-    out = -_tmp6*(_tmp15*(_tmp17*k1 + _tmp19) + _tmp16*(_tmp18*k2 + _tmp19));
-    A_N[1] = out[0], A_N[3 + 1] = out[1], A_N[6 + 1] = out[2], A_N[9 + 1] = out[3];
-    out = -_tmp6*(_tmp15*(_tmp20*k1 + _tmp22) + _tmp16*(_tmp21*k2 + _tmp22));
-    A_N[2] = out[0], A_N[3 + 2] = out[1], A_N[6 + 2] = out[2], A_N[9 + 2] = out[3];
-    out = inv_m1*(-_tmp15*(_tmp27*k1 + _tmp27 + _tmp29) + _tmp25*_tmp6*n1_x);
-    B_N[0] = out[0], B_N[18 + 0] = out[1], B_N[36 + 0] = out[2], B_N[54 + 0] = out[3];
-    out = _tmp31*n1_y;
-    B_N[1] = out[0], B_N[18 + 1] = out[1], B_N[36 + 1] = out[2], B_N[54 + 1] = out[3];
-    out = _tmp31*n1_z;
-    B_N[2] = out[0], B_N[18 + 2] = out[1], B_N[36 + 2] = out[2], B_N[54 + 2] = out[3];
-    out = inv_m2*(_tmp14*_tmp34*_tmp6*n2_x*w1 - _tmp16*(_tmp29 + _tmp36*k2 + _tmp36));
-    B_N[3] = out[0], B_N[18 + 3] = out[1], B_N[36 + 3] = out[2], B_N[54 + 3] = out[3];
-    out = _tmp38*n2_y;
-    B_N[4] = out[0], B_N[18 + 4] = out[1], B_N[36 + 4] = out[2], B_N[54 + 4] = out[3];
-    out = _tmp38*n2_z;
-    B_N[5] = out[0], B_N[18 + 5] = out[1], B_N[36 + 5] = out[2], B_N[54 + 5] = out[3];
-    out = _tmp42*n1_x;
-    B_N[6] = out[0], B_N[18 + 6] = out[1], B_N[36 + 6] = out[2], B_N[54 + 6] = out[3];
-    out = inv_m1*(-_tmp15*(_tmp43*k1 + _tmp43 + _tmp44) + _tmp41*_tmp6*n1_y);
-    B_N[7] = out[0], B_N[18 + 7] = out[1], B_N[36 + 7] = out[2], B_N[54 + 7] = out[3];
-    out = _tmp42*n1_z;
-    B_N[8] = out[0], B_N[18 + 8] = out[1], B_N[36 + 8] = out[2], B_N[54 + 8] = out[3];
-    out = _tmp48*n2_x;
-    B_N[9] = out[0], B_N[18 + 9] = out[1], B_N[36 + 9] = out[2], B_N[54 + 9] = out[3];
-    out = inv_m2*(_tmp14*_tmp47*_tmp6*n2_y*w1 - _tmp16*(_tmp44 + _tmp49*k2 + _tmp49));
-    B_N[10] = out[0], B_N[18 + 10] = out[1], B_N[36 + 10] = out[2], B_N[54 + 10] = out[3];
-    out = _tmp48*n2_z;
-    B_N[11] = out[0], B_N[18 + 11] = out[1], B_N[36 + 11] = out[2], B_N[54 + 11] = out[3];
-    out = _tmp53*n1_x;
-    B_N[12] = out[0], B_N[18 + 12] = out[1], B_N[36 + 12] = out[2], B_N[54 + 12] = out[3];
-    out = _tmp53*n1_y;
-    B_N[13] = out[0], B_N[18 + 13] = out[1], B_N[36 + 13] = out[2], B_N[54 + 13] = out[3];
-    out = inv_m1*(-_tmp15*(_tmp54*k1 + _tmp54 + _tmp55) + _tmp52*_tmp6*n1_z);
-    B_N[14] = out[0], B_N[18 + 14] = out[1], B_N[36 + 14] = out[2], B_N[54 + 14] = out[3];
-    out = _tmp59*n2_x;
-    B_N[15] = out[0], B_N[18 + 15] = out[1], B_N[36 + 15] = out[2], B_N[54 + 15] = out[3];
-    out = _tmp59*n2_y;
-    B_N[16] = out[0], B_N[18 + 16] = out[1], B_N[36 + 16] = out[2], B_N[54 + 16] = out[3];
-    out = inv_m2*(_tmp14*_tmp58*_tmp6*n2_z*w1 - _tmp16*(_tmp55 + _tmp60*k2 + _tmp60));
-    B_N[17] = out[0], B_N[18 + 17] = out[1], B_N[36 + 17] = out[2], B_N[54 + 17] = out[3];
-    return SLUNGLOAD_OK;
-}
-#endif
-
-long slungload_N_flow_batch(long n, const double *z, long z_stride, const double *P, long P_stride, double *N, double *N1, double *A_N, double *B_N)
-{
-    long i = 0, first_failure = 0;
-#if SLUNGLOAD_LANES_AVX
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            if (slungload_N_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, N + i * 3, N1 + i * 3, A_N + i * 3, B_N + i * 18) != SLUNGLOAD_OK)
-                break; /* a lane failed: point by point from this block, which records the failure */
-#endif
-    for (; i < n; ++i) {
-        if (slungload_N_flow(z + i * z_stride, P + i * P_stride, N + i * 3, N1 + i * 3, A_N + i * 3, B_N + i * 18) != SLUNGLOAD_OK && !first_failure)
-            first_failure = i + 1;
-    }
-    return first_failure;
-}
-
-/* the checks of slungload_N_flow_checked before and after the kernel (one point) */
-static int slungload_N_flow_inputs_ok(const double *z, const double *P)
-{
-    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
-    return SLUNGLOAD_OK;
-}
-
-static int slungload_N_flow_outputs_finite(const double *N, const double *N1, const double *A_N, const double *B_N)
-{
-    return slungload_all_finite(N, 3) && slungload_all_finite(N1, 3) && slungload_all_finite(A_N, 3) && slungload_all_finite(B_N, 18);
-}
-
-int slungload_N_flow_checked(const double *z, const double *P, double *N, double *N1, double *A_N, double *B_N)
-{
-    int status = slungload_N_flow_inputs_ok(z, P);
-    if (status != SLUNGLOAD_OK) return status;
-    status = slungload_N_flow(z, P, N, N1, A_N, B_N);
-    if (status != SLUNGLOAD_OK) return status;
-    return slungload_N_flow_outputs_finite(N, N1, A_N, B_N) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
-}
-
-long slungload_N_flow_batch_checked(long n, const double *z, long z_stride, const double *P, long P_stride, double *N, double *N1, double *A_N, double *B_N)
-{
-    long i = 0;
-#if SLUNGLOAD_LANES_AVX
-    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
-     * fails, one point at a time (which finds the point and its status) */
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
-            long j;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (slungload_N_flow_inputs_ok(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-            if (slungload_N_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, N + i * 3, N1 + i * 3, A_N + i * 3, B_N + i * 18) != SLUNGLOAD_OK)
-                break;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_N_flow_outputs_finite(N + j * 3, N1 + j * 3, A_N + j * 3, B_N + j * 18))
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-        }
-#endif
-    for (; i < n; ++i)
-        if (slungload_N_flow_checked(z + i * z_stride, P + i * P_stride, N + i * 3, N1 + i * 3, A_N + i * 3, B_N + i * 18) != SLUNGLOAD_OK)
-            return i + 1;
-    return 0;
-}
-
-int slungload_input_transform_closed_form(const double *z, const double *nu, const double *P, double *u, double *rank_margin)
-{
-    /* Total ops: 578 */
-
-    /* Input arrays */
-    const double p_x = z[0];
-    const double p_y = z[1];
-    const double p_z = z[2];
-    const double p1_x = z[3];
-    const double p1_y = z[4];
-    const double p1_z = z[5];
-    const double p2_x = z[6];
-    const double p2_y = z[7];
-    const double p2_z = z[8];
-    const double v_x = z[9];
-    const double v_y = z[10];
-    const double v_z = z[11];
-    const double v1_x = z[12];
-    const double v1_y = z[13];
-    const double v1_z = z[14];
-    const double v2_x = z[15];
-    const double v2_y = z[16];
-    const double v2_z = z[17];
-    const double nu_T = nu[0];
-    const double nu_tau_x = nu[1];
-    const double nu_tau_y = nu[2];
-    const double nu_tau_z = nu[3];
-    const double nu_tau_theta = nu[4];
-    const double nu_tau_psi = nu[5];
-    const double m = P[0];
-    const double m1 = P[1];
-    const double m2 = P[2];
-    const double l1 = P[3];
-    const double l2 = P[4];
-    const double w1 = P[5];
-    const double w2 = P[6];
-
-    /* Intermediate terms (138) */
-    const double inv_l1 = 1.0/((l1));
-    const double inv_l2 = 1.0/((l2));
-    const double n1_x = inv_l1*(p1_x - p_x);
-    const double n1_y = inv_l1*(p1_y - p_y);
-    const double n1_z = inv_l1*(p1_z - p_z);
-    const double n2_x = inv_l2*(p2_x - p_x);
-    const double n2_y = inv_l2*(p2_y - p_y);
-    const double n2_z = inv_l2*(p2_z - p_z);
-    const double nd1_x = inv_l1*(v1_x - v_x);
-    const double nd1_y = inv_l1*(v1_y - v_y);
-    const double nd1_z = inv_l1*(v1_z - v_z);
-    const double nd2_x = inv_l2*(v2_x - v_x);
-    const double nd2_y = inv_l2*(v2_y - v_y);
-    const double nd2_z = inv_l2*(v2_z - v_z);
-    const double _tmp0 = n1_x*n2_x;
-    const double _tmp1 = n1_y*n2_y;
-    const double _tmp2 = n1_z*n2_z;
-    const double _tmp3 = _tmp0 + _tmp1 + _tmp2;
-    const double _tmp4 = 1 - ((_tmp3)*(_tmp3));
-    const double _tmp5 = sqrt(_tmp4);
-    const double _tmp6 = 1.0/((_tmp5));
-    const double _tmp7 = n1_x*n2_y;
-    const double _tmp8 = n1_y*n2_x;
-    const double _tmp9 = _tmp7 - _tmp8;
-    const double _tmp10 = _tmp9*n2_y;
-    const double _tmp11 = n1_x*n2_z;
-    const double _tmp12 = _tmp11 - n1_z*n2_x;
-    const double _tmp13 = _tmp10 + _tmp12*n2_z;
-    const double _tmp14 = n1_y*n2_z;
-    const double _tmp15 = n1_z*n2_y;
-    const double _tmp16 = _tmp14 - _tmp15;
-    const double _tmp17 = -_tmp16*n2_z + _tmp9*n2_x;
-    const double _tmp18 = _tmp16*n2_y;
-    const double _tmp19 = _tmp13*n1_x - _tmp17*n1_y + n1_z*(-_tmp12*n2_x - _tmp18);
-    const double _tmp20 = n1_x*w1;
-    const double _tmp21 = n2_x*w2;
-    const double _tmp22 = _tmp20 + _tmp21;
-    const double _tmp23 = n1_y*w1;
-    const double _tmp24 = n2_y*w2;
-    const double _tmp25 = _tmp23 + _tmp24;
-    const double _tmp26 = n1_z*w1;
-    const double _tmp27 = n2_z*w2;
-    const double _tmp28 = _tmp26 + _tmp27;
-    const double _tmp29 = ((_tmp22)*(_tmp22)) + ((_tmp25)*(_tmp25)) + ((_tmp28)*(_tmp28));
-    const double _tmp30 = 1.0/((_tmp29));
-    const double _tmp31 = ((nd1_x)*(nd1_x)) + ((nd1_y)*(nd1_y)) + ((nd1_z)*(nd1_z));
-    const double _tmp32 = ((nd2_x)*(nd2_x)) + ((nd2_y)*(nd2_y)) + ((nd2_z)*(nd2_z));
-    const double _tmp33 = nd1_y*w1 + nd2_y*w2;
-    const double _tmp34 = nd1_x*w1 + nd2_x*w2;
-    const double _tmp35 = nd1_z*w1 + nd2_z*w2;
-    const double _tmp36 = 2*_tmp30*(_tmp22*_tmp34 + _tmp25*_tmp33 + _tmp28*_tmp35);
-    const double _tmp37 = _tmp23*_tmp31 + _tmp24*_tmp32 + _tmp33*_tmp36;
-    const double _tmp38 = _tmp20*_tmp31 + _tmp21*_tmp32 + _tmp34*_tmp36;
-    const double _tmp39 = -_tmp22*_tmp37 + _tmp25*_tmp38;
-    const double _tmp40 = _tmp26*_tmp31 + _tmp27*_tmp32 + _tmp35*_tmp36;
-    const double _tmp41 = _tmp30*(-_tmp22*_tmp40 + _tmp28*_tmp38);
-    const double _tmp42 = _tmp30*(-_tmp25*_tmp40 + _tmp28*_tmp37);
-    const double _tmp43 = _tmp12*_tmp41 + _tmp12*nu_tau_y + _tmp16*_tmp42 - _tmp16*nu_tau_x + _tmp30*_tmp39*_tmp9 - _tmp9*nu_tau_z;
-    const double _tmp44 = _tmp10 + _tmp12*n2_z;
-    const double _tmp45 = _tmp25*_tmp9;
-    const double _tmp46 = _tmp12*_tmp28 + _tmp45;
-    const double _tmp47 = -_tmp16*_tmp28 + _tmp22*_tmp9;
-    const double _tmp48 = _tmp12*n2_x + _tmp18;
-    const double _tmp49 = _tmp16*_tmp25;
-    const double _tmp50 = -_tmp12*_tmp22 - _tmp49;
-    const double _tmp51 = _tmp17*_tmp47 + _tmp44*_tmp46 - _tmp48*_tmp50;
-    const double _tmp52 = -_tmp51*w2;
-    const double _tmp53 = _tmp0*_tmp6;
-    const double _tmp54 = _tmp1*_tmp6;
-    const double _tmp55 = _tmp2*_tmp6;
-    const double _tmp56 = _tmp3/_tmp4;
-    const double _tmp57 = _tmp56*nd2_x;
-    const double _tmp58 = _tmp56*nd2_y;
-    const double _tmp59 = n1_z*n2_x;
-    const double _tmp60 = _tmp56*nd2_z;
-    const double _tmp61 = _tmp56*nd1_y;
-    const double _tmp62 = n2_x*n2_y;
-    const double _tmp63 = _tmp56*nd1_z;
-    const double _tmp64 = _tmp63*n2_z;
-    const double _tmp65 = _tmp56*nd1_x;
-    const double _tmp66 = n1_x*n1_y;
-    const double _tmp67 = _tmp60*n1_z;
-    const double _tmp68 = _tmp30*(-_tmp31*_tmp53 - _tmp31*_tmp54 - _tmp31*_tmp55 - _tmp32*_tmp53 - _tmp32*_tmp54 - _tmp32*_tmp55 + _tmp6*nd1_x*(_tmp0*_tmp57 + _tmp58*_tmp8 + _tmp59*_tmp60 + _tmp61*_tmp62 + _tmp64*n2_x + _tmp65*((n2_x)*(n2_x)) + nd2_x) + _tmp6*nd1_y*(_tmp1*_tmp58 + _tmp15*_tmp60 + _tmp57*_tmp7 + _tmp61*((n2_y)*(n2_y)) + _tmp62*_tmp65 + _tmp64*n2_y + nd2_y) + _tmp6*nd1_z*(_tmp11*_tmp57 + _tmp14*_tmp58 + _tmp2*_tmp60 + _tmp61*n2_y*n2_z + _tmp63*((n2_z)*(n2_z)) + _tmp65*n2_x*n2_z + nd2_z) + _tmp6*nd2_x*(_tmp0*_tmp65 + _tmp11*_tmp63 + _tmp57*((n1_x)*(n1_x)) + _tmp58*_tmp66 + _tmp61*_tmp7 + _tmp67*n1_x + nd1_x) + _tmp6*nd2_y*(_tmp1*_tmp61 + _tmp14*_tmp63 + _tmp57*_tmp66 + _tmp58*((n1_y)*(n1_y)) + _tmp65*_tmp8 + _tmp67*n1_y + nd1_y) + _tmp6*nd2_z*(_tmp15*_tmp61 + _tmp2*_tmp63 + _tmp57*n1_x*n1_z + _tmp58*n1_y*n1_z + _tmp59*_tmp65 + _tmp60*((n1_z)*(n1_z)) + nd1_z) + nu_tau_theta);
-    const double _tmp69 = _tmp9*n1_y;
-    const double _tmp70 = _tmp12*n1_z + _tmp69;
-    const double _tmp71 = -_tmp16*n1_z + _tmp9*n1_x;
-    const double _tmp72 = _tmp16*n1_y;
-    const double _tmp73 = _tmp12*n1_x + _tmp72;
-    const double _tmp74 = _tmp46*_tmp70 + _tmp47*_tmp71 - _tmp50*_tmp73;
-    const double _tmp75 = _tmp12*n1_z + _tmp69;
-    const double _tmp76 = -_tmp19*_tmp74*w1 - _tmp52*(-_tmp71*n2_y + _tmp75*n2_x + n2_z*(-_tmp12*n1_x - _tmp72));
-    const double _tmp77 = _tmp29*_tmp5/_tmp76;
-    const double _tmp78 = _tmp70*n2_x - _tmp71*n2_y - _tmp73*n2_z;
-    const double _tmp79 = n1_x - n2_x;
-    const double _tmp80 = ((_tmp79)*(_tmp79));
-    const double _tmp81 = n1_y - n2_y;
-    const double _tmp82 = _tmp80 + ((_tmp81)*(_tmp81));
-    const double _tmp83 = 1.0/((_tmp82));
-    const double _tmp84 = -_tmp12*_tmp79 - _tmp16*_tmp81;
-    const double _tmp85 = _tmp12*_tmp22 + _tmp49;
-    const double _tmp86 = _tmp12*_tmp28 + _tmp45;
-    const double _tmp87 = _tmp30*_tmp39*_tmp85 - _tmp41*_tmp47 - _tmp42*_tmp86 - _tmp47*nu_tau_y - _tmp85*nu_tau_z + _tmp86*nu_tau_x;
-    const double _tmp88 = -_tmp12*(_tmp22*_tmp85 + _tmp28*_tmp86) + _tmp16*(_tmp25*_tmp50 + _tmp28*_tmp47) + _tmp9*(-_tmp22*_tmp47 - _tmp25*_tmp46);
-    const double _tmp89 = _tmp32*n2_x;
-    const double _tmp90 = -_tmp81*_tmp83;
-    const double _tmp91 = _tmp32*n2_y;
-    const double _tmp92 = _tmp79*_tmp83;
-    const double _tmp93 = _tmp31*n1_x;
-    const double _tmp94 = _tmp31*n1_y;
-    const double _tmp95 = _tmp83*nd1_x;
-    const double _tmp96 = 2*((_tmp81)*(_tmp81));
-    const double _tmp97 = _tmp83*nd2_x;
-    const double _tmp98 = _tmp83*nd1_y;
-    const double _tmp99 = -2*_tmp81;
-    const double _tmp100 = _tmp79*_tmp99;
-    const double _tmp101 = _tmp83*nd2_y;
-    const double _tmp102 = 2*_tmp80;
-    const double _tmp103 = -2*_tmp79;
-    const double _tmp104 = -_tmp103*_tmp81;
-    const double _tmp105 = _tmp103*_tmp79;
-    const double _tmp106 = _tmp81*_tmp99;
-    const double _tmp107 = 2*_tmp79*_tmp81;
-    const double _tmp108 = _tmp12*_tmp79 + _tmp16*_tmp81;
-    const double _tmp109 = -_tmp108*w2 + _tmp84*w1;
-    const double _tmp110 = -_tmp29*_tmp82/(_tmp109*_tmp88);
-    const double _tmp111 = nu_T/sqrt(_tmp29);
-    const double _tmp112 = _tmp111*m;
-    const double _tmp113 = _tmp111*m1;
-    const double _tmp114 = l1*m1;
-    const double _tmp115 = _tmp111*m2;
-    const double _tmp116 = l2*m2;
-    const double _tmp117 = ((w1)*(w1));
-    const double _tmp118 = ((w2)*(w2));
-    const double ubar_gamma1 = _tmp77*(-_tmp19*_tmp43*_tmp6 + _tmp52*_tmp68);
-    const double ubar_gamma2 = _tmp77*(_tmp43*_tmp6*_tmp78 + _tmp68*_tmp74*w1);
-    const double _tmp119 = -_tmp30*_tmp88*(_tmp101*(-_tmp101*_tmp107 + _tmp106*_tmp95 - _tmp106*_tmp97 + _tmp107*_tmp98 + nd1_x - nd2_x) + _tmp83*ubar_gamma1*(-_tmp71*_tmp79 - _tmp75*_tmp81) - _tmp83*ubar_gamma2*(-_tmp13*_tmp81 - _tmp17*_tmp79) + _tmp89*_tmp90 - _tmp90*_tmp93 + _tmp91*_tmp92 - _tmp92*_tmp94 + _tmp95*(-_tmp101*_tmp105 + _tmp104*_tmp95 - _tmp104*_tmp97 + _tmp105*_tmp98 + nd1_y - nd2_y) + _tmp97*(_tmp100*_tmp95 - _tmp100*_tmp97 - _tmp101*_tmp102 + _tmp102*_tmp98 - nd1_y + nd2_y) + _tmp98*(-_tmp100*_tmp101 + _tmp100*_tmp98 + _tmp95*_tmp96 - _tmp96*_tmp97 - nd1_x + nd2_x) - nu_tau_psi);
-    const double ubar_beta1 = _tmp110*(-_tmp119*w2 + _tmp83*_tmp84*_tmp87);
-    const double ubar_beta2 = _tmp110*(-_tmp108*_tmp83*_tmp87 + _tmp119*w1);
-
-    /* Output terms */
-    u[0] = _tmp112*_tmp20 + _tmp113*_tmp22 + _tmp114*(_tmp16*ubar_beta1 + _tmp70*ubar_gamma1 - _tmp93);
-    u[1] = _tmp112*_tmp23 + _tmp113*_tmp25 - _tmp114*(_tmp12*ubar_beta1 + _tmp71*ubar_gamma1 + _tmp94);
-    u[2] = _tmp112*_tmp26 + _tmp113*_tmp28 + _tmp114*(-_tmp31*n1_z - _tmp73*ubar_gamma1 + _tmp9*ubar_beta1);
-    u[3] = _tmp112*_tmp21 + _tmp115*_tmp22 + _tmp116*(_tmp16*ubar_beta2 + _tmp44*ubar_gamma2 - _tmp89);
-    u[4] = _tmp112*_tmp24 + _tmp115*_tmp25 - _tmp116*(_tmp12*ubar_beta2 + _tmp17*ubar_gamma2 + _tmp91);
-    u[5] = _tmp112*_tmp27 + _tmp115*_tmp28 + _tmp116*(-_tmp32*n2_z - _tmp48*ubar_gamma2 + _tmp9*ubar_beta2);
-    rank_margin[0] = ((_tmp76)*(_tmp76))/((((_tmp78)*(_tmp78)) + ((-_tmp17*n1_y + _tmp44*n1_x - _tmp48*n1_z)*(-_tmp17*n1_y + _tmp44*n1_x - _tmp48*n1_z)))*(_tmp117*((_tmp74)*(_tmp74)) + _tmp118*((_tmp51)*(_tmp51))));
-    rank_margin[1] = ((1.0/2.0))*((_tmp109)*(_tmp109))/(((_tmp108)*(_tmp108))*(_tmp117 + _tmp118));
-    return SLUNGLOAD_OK;
-}
-#if SLUNGLOAD_LANES_AVX
-
-/* slungload_input_transform_closed_form at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
- * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET int slungload_input_transform_closed_form_lanes(const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *u, double *rank_margin)
-{
-    slungload_v4d out;
-    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
-    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
-    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
-    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
-    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
-    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
-    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
-    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
-    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
-    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
-    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
-    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
-    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
-    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
-    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
-    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
-    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
-    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
-    const slungload_v4d nu_T = {nu[0], nu[nu_stride + 0], nu[2 * nu_stride + 0], nu[3 * nu_stride + 0]};
-    const slungload_v4d nu_tau_x = {nu[1], nu[nu_stride + 1], nu[2 * nu_stride + 1], nu[3 * nu_stride + 1]};
-    const slungload_v4d nu_tau_y = {nu[2], nu[nu_stride + 2], nu[2 * nu_stride + 2], nu[3 * nu_stride + 2]};
-    const slungload_v4d nu_tau_z = {nu[3], nu[nu_stride + 3], nu[2 * nu_stride + 3], nu[3 * nu_stride + 3]};
-    const slungload_v4d nu_tau_theta = {nu[4], nu[nu_stride + 4], nu[2 * nu_stride + 4], nu[3 * nu_stride + 4]};
-    const slungload_v4d nu_tau_psi = {nu[5], nu[nu_stride + 5], nu[2 * nu_stride + 5], nu[3 * nu_stride + 5]};
-    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
-    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
-    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
-    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
-    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
-    const slungload_v4d w1 = {P[5], P[P_stride + 5], P[2 * P_stride + 5], P[3 * P_stride + 5]};
-    const slungload_v4d w2 = {P[6], P[P_stride + 6], P[2 * P_stride + 6], P[3 * P_stride + 6]};
-    const slungload_v4d inv_l1 = 1.0/((l1));
-    const slungload_v4d inv_l2 = 1.0/((l2));
-    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
-    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
-    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
-    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
-    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
-    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
-    const slungload_v4d nd1_x = inv_l1*(v1_x - v_x);
-    const slungload_v4d nd1_y = inv_l1*(v1_y - v_y);
-    const slungload_v4d nd1_z = inv_l1*(v1_z - v_z);
-    const slungload_v4d nd2_x = inv_l2*(v2_x - v_x);
-    const slungload_v4d nd2_y = inv_l2*(v2_y - v_y);
-    const slungload_v4d nd2_z = inv_l2*(v2_z - v_z);
-    const slungload_v4d _tmp0 = n1_x*n2_x;
-    const slungload_v4d _tmp1 = n1_y*n2_y;
-    const slungload_v4d _tmp2 = n1_z*n2_z;
-    const slungload_v4d _tmp3 = _tmp0 + _tmp1 + _tmp2;
-    const slungload_v4d _tmp4 = 1 - ((_tmp3)*(_tmp3));
-    const slungload_v4d _tmp5 = slungload_v_sqrt(_tmp4);
-    const slungload_v4d _tmp6 = 1.0/((_tmp5));
-    const slungload_v4d _tmp7 = n1_x*n2_y;
-    const slungload_v4d _tmp8 = n1_y*n2_x;
-    const slungload_v4d _tmp9 = _tmp7 - _tmp8;
-    const slungload_v4d _tmp10 = _tmp9*n2_y;
-    const slungload_v4d _tmp11 = n1_x*n2_z;
-    const slungload_v4d _tmp12 = _tmp11 - n1_z*n2_x;
-    const slungload_v4d _tmp13 = _tmp10 + _tmp12*n2_z;
-    const slungload_v4d _tmp14 = n1_y*n2_z;
-    const slungload_v4d _tmp15 = n1_z*n2_y;
-    const slungload_v4d _tmp16 = _tmp14 - _tmp15;
-    const slungload_v4d _tmp17 = -_tmp16*n2_z + _tmp9*n2_x;
-    const slungload_v4d _tmp18 = _tmp16*n2_y;
-    const slungload_v4d _tmp19 = _tmp13*n1_x - _tmp17*n1_y + n1_z*(-_tmp12*n2_x - _tmp18);
-    const slungload_v4d _tmp20 = n1_x*w1;
-    const slungload_v4d _tmp21 = n2_x*w2;
-    const slungload_v4d _tmp22 = _tmp20 + _tmp21;
-    const slungload_v4d _tmp23 = n1_y*w1;
-    const slungload_v4d _tmp24 = n2_y*w2;
-    const slungload_v4d _tmp25 = _tmp23 + _tmp24;
-    const slungload_v4d _tmp26 = n1_z*w1;
-    const slungload_v4d _tmp27 = n2_z*w2;
-    const slungload_v4d _tmp28 = _tmp26 + _tmp27;
-    const slungload_v4d _tmp29 = ((_tmp22)*(_tmp22)) + ((_tmp25)*(_tmp25)) + ((_tmp28)*(_tmp28));
-    const slungload_v4d _tmp30 = 1.0/((_tmp29));
-    const slungload_v4d _tmp31 = ((nd1_x)*(nd1_x)) + ((nd1_y)*(nd1_y)) + ((nd1_z)*(nd1_z));
-    const slungload_v4d _tmp32 = ((nd2_x)*(nd2_x)) + ((nd2_y)*(nd2_y)) + ((nd2_z)*(nd2_z));
-    const slungload_v4d _tmp33 = nd1_y*w1 + nd2_y*w2;
-    const slungload_v4d _tmp34 = nd1_x*w1 + nd2_x*w2;
-    const slungload_v4d _tmp35 = nd1_z*w1 + nd2_z*w2;
-    const slungload_v4d _tmp36 = 2*_tmp30*(_tmp22*_tmp34 + _tmp25*_tmp33 + _tmp28*_tmp35);
-    const slungload_v4d _tmp37 = _tmp23*_tmp31 + _tmp24*_tmp32 + _tmp33*_tmp36;
-    const slungload_v4d _tmp38 = _tmp20*_tmp31 + _tmp21*_tmp32 + _tmp34*_tmp36;
-    const slungload_v4d _tmp39 = -_tmp22*_tmp37 + _tmp25*_tmp38;
-    const slungload_v4d _tmp40 = _tmp26*_tmp31 + _tmp27*_tmp32 + _tmp35*_tmp36;
-    const slungload_v4d _tmp41 = _tmp30*(-_tmp22*_tmp40 + _tmp28*_tmp38);
-    const slungload_v4d _tmp42 = _tmp30*(-_tmp25*_tmp40 + _tmp28*_tmp37);
-    const slungload_v4d _tmp43 = _tmp12*_tmp41 + _tmp12*nu_tau_y + _tmp16*_tmp42 - _tmp16*nu_tau_x + _tmp30*_tmp39*_tmp9 - _tmp9*nu_tau_z;
-    const slungload_v4d _tmp44 = _tmp10 + _tmp12*n2_z;
-    const slungload_v4d _tmp45 = _tmp25*_tmp9;
-    const slungload_v4d _tmp46 = _tmp12*_tmp28 + _tmp45;
-    const slungload_v4d _tmp47 = -_tmp16*_tmp28 + _tmp22*_tmp9;
-    const slungload_v4d _tmp48 = _tmp12*n2_x + _tmp18;
-    const slungload_v4d _tmp49 = _tmp16*_tmp25;
-    const slungload_v4d _tmp50 = -_tmp12*_tmp22 - _tmp49;
-    const slungload_v4d _tmp51 = _tmp17*_tmp47 + _tmp44*_tmp46 - _tmp48*_tmp50;
-    const slungload_v4d _tmp52 = -_tmp51*w2;
-    const slungload_v4d _tmp53 = _tmp0*_tmp6;
-    const slungload_v4d _tmp54 = _tmp1*_tmp6;
-    const slungload_v4d _tmp55 = _tmp2*_tmp6;
-    const slungload_v4d _tmp56 = _tmp3/_tmp4;
-    const slungload_v4d _tmp57 = _tmp56*nd2_x;
-    const slungload_v4d _tmp58 = _tmp56*nd2_y;
-    const slungload_v4d _tmp59 = n1_z*n2_x;
-    const slungload_v4d _tmp60 = _tmp56*nd2_z;
-    const slungload_v4d _tmp61 = _tmp56*nd1_y;
-    const slungload_v4d _tmp62 = n2_x*n2_y;
-    const slungload_v4d _tmp63 = _tmp56*nd1_z;
-    const slungload_v4d _tmp64 = _tmp63*n2_z;
-    const slungload_v4d _tmp65 = _tmp56*nd1_x;
-    const slungload_v4d _tmp66 = n1_x*n1_y;
-    const slungload_v4d _tmp67 = _tmp60*n1_z;
-    const slungload_v4d _tmp68 = _tmp30*(-_tmp31*_tmp53 - _tmp31*_tmp54 - _tmp31*_tmp55 - _tmp32*_tmp53 - _tmp32*_tmp54 - _tmp32*_tmp55 + _tmp6*nd1_x*(_tmp0*_tmp57 + _tmp58*_tmp8 + _tmp59*_tmp60 + _tmp61*_tmp62 + _tmp64*n2_x + _tmp65*((n2_x)*(n2_x)) + nd2_x) + _tmp6*nd1_y*(_tmp1*_tmp58 + _tmp15*_tmp60 + _tmp57*_tmp7 + _tmp61*((n2_y)*(n2_y)) + _tmp62*_tmp65 + _tmp64*n2_y + nd2_y) + _tmp6*nd1_z*(_tmp11*_tmp57 + _tmp14*_tmp58 + _tmp2*_tmp60 + _tmp61*n2_y*n2_z + _tmp63*((n2_z)*(n2_z)) + _tmp65*n2_x*n2_z + nd2_z) + _tmp6*nd2_x*(_tmp0*_tmp65 + _tmp11*_tmp63 + _tmp57*((n1_x)*(n1_x)) + _tmp58*_tmp66 + _tmp61*_tmp7 + _tmp67*n1_x + nd1_x) + _tmp6*nd2_y*(_tmp1*_tmp61 + _tmp14*_tmp63 + _tmp57*_tmp66 + _tmp58*((n1_y)*(n1_y)) + _tmp65*_tmp8 + _tmp67*n1_y + nd1_y) + _tmp6*nd2_z*(_tmp15*_tmp61 + _tmp2*_tmp63 + _tmp57*n1_x*n1_z + _tmp58*n1_y*n1_z + _tmp59*_tmp65 + _tmp60*((n1_z)*(n1_z)) + nd1_z) + nu_tau_theta);
-    const slungload_v4d _tmp69 = _tmp9*n1_y;
-    const slungload_v4d _tmp70 = _tmp12*n1_z + _tmp69;
-    const slungload_v4d _tmp71 = -_tmp16*n1_z + _tmp9*n1_x;
-    const slungload_v4d _tmp72 = _tmp16*n1_y;
-    const slungload_v4d _tmp73 = _tmp12*n1_x + _tmp72;
-    const slungload_v4d _tmp74 = _tmp46*_tmp70 + _tmp47*_tmp71 - _tmp50*_tmp73;
-    const slungload_v4d _tmp75 = _tmp12*n1_z + _tmp69;
-    const slungload_v4d _tmp76 = -_tmp19*_tmp74*w1 - _tmp52*(-_tmp71*n2_y + _tmp75*n2_x + n2_z*(-_tmp12*n1_x - _tmp72));
-    const slungload_v4d _tmp77 = _tmp29*_tmp5/_tmp76;
-    const slungload_v4d _tmp78 = _tmp70*n2_x - _tmp71*n2_y - _tmp73*n2_z;
-    const slungload_v4d _tmp79 = n1_x - n2_x;
-    const slungload_v4d _tmp80 = ((_tmp79)*(_tmp79));
-    const slungload_v4d _tmp81 = n1_y - n2_y;
-    const slungload_v4d _tmp82 = _tmp80 + ((_tmp81)*(_tmp81));
-    const slungload_v4d _tmp83 = 1.0/((_tmp82));
-    const slungload_v4d _tmp84 = -_tmp12*_tmp79 - _tmp16*_tmp81;
-    const slungload_v4d _tmp85 = _tmp12*_tmp22 + _tmp49;
-    const slungload_v4d _tmp86 = _tmp12*_tmp28 + _tmp45;
-    const slungload_v4d _tmp87 = _tmp30*_tmp39*_tmp85 - _tmp41*_tmp47 - _tmp42*_tmp86 - _tmp47*nu_tau_y - _tmp85*nu_tau_z + _tmp86*nu_tau_x;
-    const slungload_v4d _tmp88 = -_tmp12*(_tmp22*_tmp85 + _tmp28*_tmp86) + _tmp16*(_tmp25*_tmp50 + _tmp28*_tmp47) + _tmp9*(-_tmp22*_tmp47 - _tmp25*_tmp46);
-    const slungload_v4d _tmp89 = _tmp32*n2_x;
-    const slungload_v4d _tmp90 = -_tmp81*_tmp83;
-    const slungload_v4d _tmp91 = _tmp32*n2_y;
-    const slungload_v4d _tmp92 = _tmp79*_tmp83;
-    const slungload_v4d _tmp93 = _tmp31*n1_x;
-    const slungload_v4d _tmp94 = _tmp31*n1_y;
-    const slungload_v4d _tmp95 = _tmp83*nd1_x;
-    const slungload_v4d _tmp96 = 2*((_tmp81)*(_tmp81));
-    const slungload_v4d _tmp97 = _tmp83*nd2_x;
-    const slungload_v4d _tmp98 = _tmp83*nd1_y;
-    const slungload_v4d _tmp99 = -2*_tmp81;
-    const slungload_v4d _tmp100 = _tmp79*_tmp99;
-    const slungload_v4d _tmp101 = _tmp83*nd2_y;
-    const slungload_v4d _tmp102 = 2*_tmp80;
-    const slungload_v4d _tmp103 = -2*_tmp79;
-    const slungload_v4d _tmp104 = -_tmp103*_tmp81;
-    const slungload_v4d _tmp105 = _tmp103*_tmp79;
-    const slungload_v4d _tmp106 = _tmp81*_tmp99;
-    const slungload_v4d _tmp107 = 2*_tmp79*_tmp81;
-    const slungload_v4d _tmp108 = _tmp12*_tmp79 + _tmp16*_tmp81;
-    const slungload_v4d _tmp109 = -_tmp108*w2 + _tmp84*w1;
-    const slungload_v4d _tmp110 = -_tmp29*_tmp82/(_tmp109*_tmp88);
-    const slungload_v4d _tmp111 = nu_T/slungload_v_sqrt(_tmp29);
-    const slungload_v4d _tmp112 = _tmp111*m;
-    const slungload_v4d _tmp113 = _tmp111*m1;
-    const slungload_v4d _tmp114 = l1*m1;
-    const slungload_v4d _tmp115 = _tmp111*m2;
-    const slungload_v4d _tmp116 = l2*m2;
-    const slungload_v4d _tmp117 = ((w1)*(w1));
-    const slungload_v4d _tmp118 = ((w2)*(w2));
-    const slungload_v4d ubar_gamma1 = _tmp77*(-_tmp19*_tmp43*_tmp6 + _tmp52*_tmp68);
-    const slungload_v4d ubar_gamma2 = _tmp77*(_tmp43*_tmp6*_tmp78 + _tmp68*_tmp74*w1);
-    const slungload_v4d _tmp119 = -_tmp30*_tmp88*(_tmp101*(-_tmp101*_tmp107 + _tmp106*_tmp95 - _tmp106*_tmp97 + _tmp107*_tmp98 + nd1_x - nd2_x) + _tmp83*ubar_gamma1*(-_tmp71*_tmp79 - _tmp75*_tmp81) - _tmp83*ubar_gamma2*(-_tmp13*_tmp81 - _tmp17*_tmp79) + _tmp89*_tmp90 - _tmp90*_tmp93 + _tmp91*_tmp92 - _tmp92*_tmp94 + _tmp95*(-_tmp101*_tmp105 + _tmp104*_tmp95 - _tmp104*_tmp97 + _tmp105*_tmp98 + nd1_y - nd2_y) + _tmp97*(_tmp100*_tmp95 - _tmp100*_tmp97 - _tmp101*_tmp102 + _tmp102*_tmp98 - nd1_y + nd2_y) + _tmp98*(-_tmp100*_tmp101 + _tmp100*_tmp98 + _tmp95*_tmp96 - _tmp96*_tmp97 - nd1_x + nd2_x) - nu_tau_psi);
-    const slungload_v4d ubar_beta1 = _tmp110*(-_tmp119*w2 + _tmp83*_tmp84*_tmp87);
-    const slungload_v4d ubar_beta2 = _tmp110*(-_tmp108*_tmp83*_tmp87 + _tmp119*w1);
-    out = _tmp112*_tmp20 + _tmp113*_tmp22 + _tmp114*(_tmp16*ubar_beta1 + _tmp70*ubar_gamma1 - _tmp93);
-    u[0] = out[0], u[6 + 0] = out[1], u[12 + 0] = out[2], u[18 + 0] = out[3];
-    out = _tmp112*_tmp23 + _tmp113*_tmp25 - _tmp114*(_tmp12*ubar_beta1 + _tmp71*ubar_gamma1 + _tmp94);
-    u[1] = out[0], u[6 + 1] = out[1], u[12 + 1] = out[2], u[18 + 1] = out[3];
-    out = _tmp112*_tmp26 + _tmp113*_tmp28 + _tmp114*(-_tmp31*n1_z - _tmp73*ubar_gamma1 + _tmp9*ubar_beta1);
-    u[2] = out[0], u[6 + 2] = out[1], u[12 + 2] = out[2], u[18 + 2] = out[3];
-    out = _tmp112*_tmp21 + _tmp115*_tmp22 + _tmp116*(_tmp16*ubar_beta2 + _tmp44*ubar_gamma2 - _tmp89);
-    u[3] = out[0], u[6 + 3] = out[1], u[12 + 3] = out[2], u[18 + 3] = out[3];
-    out = _tmp112*_tmp24 + _tmp115*_tmp25 - _tmp116*(_tmp12*ubar_beta2 + _tmp17*ubar_gamma2 + _tmp91);
-    u[4] = out[0], u[6 + 4] = out[1], u[12 + 4] = out[2], u[18 + 4] = out[3];
-    out = _tmp112*_tmp27 + _tmp115*_tmp28 + _tmp116*(-_tmp32*n2_z - _tmp48*ubar_gamma2 + _tmp9*ubar_beta2);
-    u[5] = out[0], u[6 + 5] = out[1], u[12 + 5] = out[2], u[18 + 5] = out[3];
-    out = ((_tmp76)*(_tmp76))/((((_tmp78)*(_tmp78)) + ((-_tmp17*n1_y + _tmp44*n1_x - _tmp48*n1_z)*(-_tmp17*n1_y + _tmp44*n1_x - _tmp48*n1_z)))*(_tmp117*((_tmp74)*(_tmp74)) + _tmp118*((_tmp51)*(_tmp51))));
-    rank_margin[0] = out[0], rank_margin[2 + 0] = out[1], rank_margin[4 + 0] = out[2], rank_margin[6 + 0] = out[3];
-    out = ((1.0/2.0))*((_tmp109)*(_tmp109))/(((_tmp108)*(_tmp108))*(_tmp117 + _tmp118));
-    rank_margin[1] = out[0], rank_margin[2 + 1] = out[1], rank_margin[4 + 1] = out[2], rank_margin[6 + 1] = out[3];
-    return SLUNGLOAD_OK;
-}
-#endif
-
-long slungload_input_transform_closed_form_batch(long n, const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *u, double *rank_margin)
-{
-    long i = 0, first_failure = 0;
-#if SLUNGLOAD_LANES_AVX
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            if (slungload_input_transform_closed_form_lanes(z + i * z_stride, z_stride, nu + i * nu_stride, nu_stride, P + i * P_stride, P_stride, u + i * 6, rank_margin + i * 2) != SLUNGLOAD_OK)
-                break; /* a lane failed: point by point from this block, which records the failure */
-#endif
-    for (; i < n; ++i) {
-        if (slungload_input_transform_closed_form(z + i * z_stride, nu + i * nu_stride, P + i * P_stride, u + i * 6, rank_margin + i * 2) != SLUNGLOAD_OK && !first_failure)
-            first_failure = i + 1;
-    }
-    return first_failure;
-}
-
-/* the checks of slungload_input_transform_closed_form_checked before and after the kernel (one point) */
-static int slungload_input_transform_closed_form_inputs_ok(const double *z, const double *nu, const double *P)
-{
-    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(nu, 6)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
     if (slungload_check_domain(z, P) != SLUNGLOAD_OK) return SLUNGLOAD_OUTSIDE_DOMAIN;
     return SLUNGLOAD_OK;
 }
 
-static int slungload_input_transform_closed_form_outputs_finite(const double *u, const double *rank_margin)
+static int slungload_state_transform_outputs_finite(const double *x)
 {
-    return slungload_all_finite(u, 6) && slungload_all_finite(rank_margin, 2);
+    return slungload_all_finite(x, 16);
 }
 
-int slungload_input_transform_closed_form_checked(const double *z, const double *nu, const double *P, double *u, double *rank_margin)
+int slungload_state_transform_checked(const double *z, const double *P, double *x)
 {
-    int status = slungload_input_transform_closed_form_inputs_ok(z, nu, P);
+    int status = slungload_state_transform_inputs_ok(z, P);
     if (status != SLUNGLOAD_OK) return status;
-    status = slungload_input_transform_closed_form(z, nu, P, u, rank_margin);
+    status = slungload_state_transform(z, P, x);
     if (status != SLUNGLOAD_OK) return status;
-    return slungload_input_transform_closed_form_outputs_finite(u, rank_margin) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+    return slungload_state_transform_outputs_finite(x) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
-long slungload_input_transform_closed_form_batch_checked(long n, const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *u, double *rank_margin)
+long slungload_state_transform_batch_checked(long n, const double *z, long z_stride, const double *P, long P_stride, double *x)
 {
     long i = 0;
 #if SLUNGLOAD_LANES_AVX
@@ -1136,26 +738,1415 @@ long slungload_input_transform_closed_form_batch_checked(long n, const double *z
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
             long j;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (slungload_input_transform_closed_form_inputs_ok(z + j * z_stride, nu + j * nu_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                if (slungload_state_transform_inputs_ok(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
-            if (slungload_input_transform_closed_form_lanes(z + i * z_stride, z_stride, nu + i * nu_stride, nu_stride, P + i * P_stride, P_stride, u + i * 6, rank_margin + i * 2) != SLUNGLOAD_OK)
+            if (slungload_state_transform_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, x + i * 16) != SLUNGLOAD_OK)
                 break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_input_transform_closed_form_outputs_finite(u + j * 6, rank_margin + j * 2))
+                if (!slungload_state_transform_outputs_finite(x + j * 16))
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
         }
 #endif
     for (; i < n; ++i)
-        if (slungload_input_transform_closed_form_checked(z + i * z_stride, nu + i * nu_stride, P + i * P_stride, u + i * 6, rank_margin + i * 2) != SLUNGLOAD_OK)
+        if (slungload_state_transform_checked(z + i * z_stride, P + i * P_stride, x + i * 16) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
 }
 
-int slungload_closed_loop_input_closed_form(const double *z, const double *jets, const double *P, const double *gains, double *u, double *rank_margin)
+int slungload_backstepping_terms(const double *x, const double *jets, const double *P, const double *gains, double *n_c, double *w_c, double *w_c1)
 {
-    /* Total ops: 1345 */
+    /* Total ops: 594 */
+
+    /* Input arrays */
+    const double xp_x = x[0];
+    const double xp_y = x[1];
+    const double xp_z = x[2];
+    const double xv_x = x[3];
+    const double xv_y = x[4];
+    const double xv_z = x[5];
+    const double xn_x = x[6];
+    const double xn_y = x[7];
+    const double xn_z = x[8];
+    const double xw_x = x[9];
+    const double xw_y = x[10];
+    const double xw_z = x[11];
+    const double pd0_x = jets[0];
+    const double pd0_y = jets[1];
+    const double pd0_z = jets[2];
+    const double pd1_x = jets[3];
+    const double pd1_y = jets[4];
+    const double pd1_z = jets[5];
+    const double pd2_x = jets[6];
+    const double pd2_y = jets[7];
+    const double pd2_z = jets[8];
+    const double pd3_x = jets[9];
+    const double pd3_y = jets[10];
+    const double pd3_z = jets[11];
+    const double pd4_x = jets[12];
+    const double pd4_y = jets[13];
+    const double pd4_z = jets[14];
+    const double g = P[7];
+    const double k_p = gains[5];
+    const double k_v = gains[6];
+    const double s_p = gains[7];
+    const double s_v = gains[8];
+    const double beta = gains[9];
+    const double k_a = gains[10];
+    const double k_Vp = gains[12];
+
+    /* Intermediate terms (149) */
+    const double _tmp0 = -pd0_x + xp_x;
+    const double _tmp1 = ((s_p)*(s_p));
+    const double _tmp2 = ((_tmp0)*(_tmp0));
+    const double _tmp3 = _tmp1 + _tmp2;
+    const double _tmp4 = 1.0/(sqrt(_tmp3));
+    const double _tmp5 = k_p*s_p;
+    const double _tmp6 = _tmp4*_tmp5;
+    const double _tmp7 = pd1_x - xv_x;
+    const double _tmp8 = ((s_v)*(s_v));
+    const double _tmp9 = ((_tmp7)*(_tmp7));
+    const double _tmp10 = _tmp8 + _tmp9;
+    const double _tmp11 = 1.0/(sqrt(_tmp10));
+    const double _tmp12 = k_v*s_v;
+    const double _tmp13 = _tmp11*_tmp12;
+    const double _tmp14 = -_tmp0*_tmp6 + _tmp13*_tmp7 + pd2_x;
+    const double _tmp15 = -pd0_y + xp_y;
+    const double _tmp16 = ((_tmp15)*(_tmp15));
+    const double _tmp17 = _tmp1 + _tmp16;
+    const double _tmp18 = 1.0/(sqrt(_tmp17));
+    const double _tmp19 = _tmp18*_tmp5;
+    const double _tmp20 = pd1_y - xv_y;
+    const double _tmp21 = ((_tmp20)*(_tmp20));
+    const double _tmp22 = _tmp21 + _tmp8;
+    const double _tmp23 = 1.0/(sqrt(_tmp22));
+    const double _tmp24 = _tmp12*_tmp23;
+    const double _tmp25 = -_tmp15*_tmp19 + _tmp20*_tmp24 + pd2_y;
+    const double _tmp26 = -pd0_z + xp_z;
+    const double _tmp27 = ((_tmp26)*(_tmp26));
+    const double _tmp28 = _tmp1 + _tmp27;
+    const double _tmp29 = 1.0/(sqrt(_tmp28));
+    const double _tmp30 = _tmp29*_tmp5;
+    const double _tmp31 = pd1_z - xv_z;
+    const double _tmp32 = ((_tmp31)*(_tmp31));
+    const double _tmp33 = _tmp32 + _tmp8;
+    const double _tmp34 = 1.0/(sqrt(_tmp33));
+    const double _tmp35 = _tmp12*_tmp34;
+    const double _tmp36 = g + pd2_z;
+    const double _tmp37 = -_tmp26*_tmp30 + _tmp31*_tmp35 + _tmp36;
+    const double _tmp38 = ((_tmp14)*(_tmp14)) + ((_tmp25)*(_tmp25)) + ((_tmp37)*(_tmp37));
+    const double _tmp39 = sqrt(_tmp38);
+    const double _tmp40 = 1.0/((_tmp39));
+    const double _tmp41 = _tmp14*_tmp40;
+    const double _tmp42 = _tmp25*_tmp40;
+    const double _tmp43 = _tmp37*_tmp40;
+    const double _tmp44 = k_a*xn_y;
+    const double _tmp45 = k_a*xn_z;
+    const double _tmp46 = beta*s_p*s_v;
+    const double _tmp47 = _tmp15*_tmp18*_tmp46;
+    const double _tmp48 = 1.0/((_tmp22)*sqrt(_tmp22));
+    const double _tmp49 = -_tmp20*_tmp48;
+    const double _tmp50 = _tmp20*_tmp49;
+    const double _tmp51 = _tmp23*_tmp47 + _tmp47*_tmp50 - pd1_y + xv_y;
+    const double _tmp52 = _tmp26*_tmp29*_tmp46;
+    const double _tmp53 = 1.0/((_tmp33)*sqrt(_tmp33));
+    const double _tmp54 = -_tmp31*_tmp53;
+    const double _tmp55 = _tmp31*_tmp54;
+    const double _tmp56 = _tmp34*_tmp52 + _tmp52*_tmp55 - pd1_z + xv_z;
+    const double _tmp57 = _tmp51*xn_z - _tmp56*xn_y;
+    const double _tmp58 = 1.0/((k_Vp));
+    const double _tmp59 = _tmp39*_tmp58;
+    const double _tmp60 = 1.0/((_tmp17)*sqrt(_tmp17));
+    const double _tmp61 = _tmp16*_tmp60;
+    const double _tmp62 = _tmp5*_tmp61;
+    const double _tmp63 = -_tmp19 + _tmp62;
+    const double _tmp64 = _tmp12*_tmp21*_tmp48;
+    const double _tmp65 = -_tmp24 + _tmp64;
+    const double _tmp66 = _tmp14*xn_x + _tmp25*xn_y + _tmp37*xn_z;
+    const double _tmp67 = -_tmp66*xn_y + pd2_y;
+    const double _tmp68 = -_tmp20*_tmp63 - _tmp65*_tmp67 + pd3_y;
+    const double _tmp69 = 1.0/((_tmp28)*sqrt(_tmp28));
+    const double _tmp70 = _tmp27*_tmp69;
+    const double _tmp71 = _tmp5*_tmp70;
+    const double _tmp72 = -_tmp30 + _tmp71;
+    const double _tmp73 = _tmp12*_tmp32*_tmp53;
+    const double _tmp74 = -_tmp35 + _tmp73;
+    const double _tmp75 = _tmp36 - _tmp66*xn_z;
+    const double _tmp76 = -_tmp31*_tmp72 - _tmp74*_tmp75 + pd3_z;
+    const double _tmp77 = _tmp25*_tmp40*_tmp76 - _tmp43*_tmp68;
+    const double _tmp78 = k_a*xn_x;
+    const double _tmp79 = _tmp0*_tmp4*_tmp46;
+    const double _tmp80 = 1.0/((_tmp10)*sqrt(_tmp10));
+    const double _tmp81 = -_tmp7*_tmp80;
+    const double _tmp82 = _tmp7*_tmp81;
+    const double _tmp83 = _tmp11*_tmp79 + _tmp79*_tmp82 - pd1_x + xv_x;
+    const double _tmp84 = _tmp56*xn_x - _tmp83*xn_z;
+    const double _tmp85 = 1.0/((_tmp3)*sqrt(_tmp3));
+    const double _tmp86 = _tmp2*_tmp85;
+    const double _tmp87 = _tmp5*_tmp86;
+    const double _tmp88 = -_tmp6 + _tmp87;
+    const double _tmp89 = _tmp12*_tmp80*_tmp9;
+    const double _tmp90 = -_tmp13 + _tmp89;
+    const double _tmp91 = -_tmp66*xn_x + pd2_x;
+    const double _tmp92 = -_tmp7*_tmp88 - _tmp90*_tmp91 + pd3_x;
+    const double _tmp93 = -_tmp41*_tmp76 + _tmp43*_tmp92;
+    const double _tmp94 = -_tmp51*xn_x + _tmp83*xn_y;
+    const double _tmp95 = _tmp14*_tmp40*_tmp68 - _tmp42*_tmp92;
+    const double _tmp96 = _tmp42*k_a;
+    const double _tmp97 = xn_z*xw_x;
+    const double _tmp98 = _tmp43*k_a;
+    const double _tmp99 = _tmp96*xw_y;
+    const double _tmp100 = _tmp98*xw_z;
+    const double _tmp101 = _tmp14*_tmp92;
+    const double _tmp102 = _tmp25*_tmp68;
+    const double _tmp103 = _tmp37*_tmp76;
+    const double _tmp104 = _tmp101 + _tmp102 + _tmp103;
+    const double _tmp105 = xn_x*xw_z;
+    const double _tmp106 = _tmp105 - _tmp97;
+    const double _tmp107 = xn_x*xw_y;
+    const double _tmp108 = -_tmp107 + xn_y*xw_x;
+    const double _tmp109 = _tmp49*_tmp67;
+    const double _tmp110 = _tmp47*_tmp48;
+    const double _tmp111 = 1.0/((_tmp22)*(_tmp22)*sqrt(_tmp22));
+    const double _tmp112 = _tmp109*_tmp47 - _tmp110*_tmp20*_tmp67 + 2*_tmp20*_tmp67*(-(1.0/2.0)*_tmp110 + ((3.0/2.0))*_tmp111*((_tmp20)*(_tmp20))*_tmp47) - _tmp20*(_tmp23 + _tmp50)*(_tmp18*beta*s_p*s_v - _tmp46*_tmp61) + _tmp66*xn_y - pd2_y;
+    const double _tmp113 = _tmp54*_tmp75;
+    const double _tmp114 = _tmp52*_tmp53;
+    const double _tmp115 = 1.0/((_tmp33)*(_tmp33)*sqrt(_tmp33));
+    const double _tmp116 = _tmp113*_tmp52 - _tmp114*_tmp31*_tmp75 + 2*_tmp31*_tmp75*(-(1.0/2.0)*_tmp114 + ((3.0/2.0))*_tmp115*((_tmp31)*(_tmp31))*_tmp52) - _tmp31*(_tmp34 + _tmp55)*(_tmp29*beta*s_p*s_v - _tmp46*_tmp70) + _tmp66*xn_z - g - pd2_z;
+    const double _tmp117 = 1.0/((_tmp38));
+    const double _tmp118 = _tmp117*_tmp14;
+    const double _tmp119 = _tmp117*_tmp77;
+    const double _tmp120 = _tmp118*_tmp95 - _tmp119*_tmp37;
+    const double _tmp121 = _tmp118*_tmp93 - _tmp119*_tmp25;
+    const double _tmp122 = (2*_tmp101 + 2*_tmp102 + 2*_tmp103)/((_tmp38)*sqrt(_tmp38));
+    const double _tmp123 = 3*_tmp5;
+    const double _tmp124 = _tmp123*_tmp21;
+    const double _tmp125 = _tmp12*((_tmp67)*(_tmp67));
+    const double _tmp126 = -_tmp7*xn_x;
+    const double _tmp127 = -_tmp20*xn_y;
+    const double _tmp128 = -_tmp31*xn_z;
+    const double _tmp129 = xn_y*xw_z;
+    const double _tmp130 = -_tmp129 + xn_z*xw_y;
+    const double _tmp131 = -_tmp91*xn_x;
+    const double _tmp132 = -_tmp67*xn_y;
+    const double _tmp133 = -_tmp75*xn_z;
+    const double _tmp134 = _tmp106*_tmp25 + _tmp108*_tmp37 - _tmp126*_tmp6 + _tmp126*_tmp87 - _tmp127*_tmp19 + _tmp127*_tmp62 - _tmp128*_tmp30 + _tmp128*_tmp71 - _tmp13*_tmp131 + _tmp130*_tmp14 + _tmp131*_tmp89 - _tmp132*_tmp24 + _tmp132*_tmp64 - _tmp133*_tmp35 + _tmp133*_tmp73 + pd3_x*xn_x + pd3_y*xn_y + pd3_z*xn_z;
+    const double _tmp135 = -_tmp122*_tmp68 + _tmp40*(_tmp106*_tmp65*_tmp66 + _tmp109*_tmp12*_tmp67 + 3*_tmp111*_tmp125*((_tmp20)*(_tmp20)*(_tmp20)) - _tmp124*((_tmp15)*(_tmp15)*(_tmp15))/((_tmp17)*(_tmp17)*sqrt(_tmp17)) + _tmp124*_tmp15*_tmp60 + 2*_tmp125*_tmp49 + _tmp134*_tmp65*xn_y - _tmp63*_tmp67 - _tmp65*pd3_y + pd4_y);
+    const double _tmp136 = _tmp123*_tmp32;
+    const double _tmp137 = _tmp12*((_tmp75)*(_tmp75));
+    const double _tmp138 = -_tmp122*_tmp76 + _tmp40*(_tmp108*_tmp66*_tmp74 + _tmp113*_tmp12*_tmp75 + 3*_tmp115*_tmp137*((_tmp31)*(_tmp31)*(_tmp31)) + _tmp134*_tmp74*xn_z - _tmp136*((_tmp26)*(_tmp26)*(_tmp26))/((_tmp28)*(_tmp28)*sqrt(_tmp28)) + _tmp136*_tmp26*_tmp69 + 2*_tmp137*_tmp54 - _tmp72*_tmp75 - _tmp74*pd3_z + pd4_z);
+    const double _tmp139 = _tmp41*k_a;
+    const double _tmp140 = _tmp139*xw_x;
+    const double _tmp141 = _tmp81*_tmp91;
+    const double _tmp142 = _tmp79*_tmp80;
+    const double _tmp143 = 1.0/((_tmp10)*(_tmp10)*sqrt(_tmp10));
+    const double _tmp144 = _tmp141*_tmp79 - _tmp142*_tmp7*_tmp91 + _tmp66*xn_x + 2*_tmp7*_tmp91*(-(1.0/2.0)*_tmp142 + ((3.0/2.0))*_tmp143*((_tmp7)*(_tmp7))*_tmp79) - _tmp7*(_tmp11 + _tmp82)*(_tmp4*beta*s_p*s_v - _tmp46*_tmp86) - pd2_x;
+    const double _tmp145 = _tmp117*_tmp25*_tmp95 - _tmp117*_tmp37*_tmp93;
+    const double _tmp146 = _tmp123*_tmp9;
+    const double _tmp147 = _tmp12*((_tmp91)*(_tmp91));
+    const double _tmp148 = -_tmp122*_tmp92 + _tmp40*(-((_tmp0)*(_tmp0)*(_tmp0))*_tmp146/((_tmp3)*(_tmp3)*sqrt(_tmp3)) + _tmp0*_tmp146*_tmp85 + _tmp12*_tmp141*_tmp91 + _tmp130*_tmp66*_tmp90 + _tmp134*_tmp90*xn_x + 3*_tmp143*_tmp147*((_tmp7)*(_tmp7)*(_tmp7)) + 2*_tmp147*_tmp81 - _tmp88*_tmp91 - _tmp90*pd3_x + pd4_x);
+
+    /* Output terms */
+    n_c[0] = _tmp41;
+    n_c[1] = _tmp42;
+    n_c[2] = _tmp43;
+    w_c[0] = _tmp40*_tmp77 - _tmp42*_tmp45 + _tmp43*_tmp44 + _tmp57*_tmp59;
+    w_c[1] = _tmp40*_tmp93 + _tmp41*_tmp45 - _tmp43*_tmp78 + _tmp59*_tmp84;
+    w_c[2] = _tmp40*_tmp95 - _tmp41*_tmp44 + _tmp42*_tmp78 + _tmp59*_tmp94;
+    w_c1[0] = _tmp104*_tmp40*_tmp57*_tmp58 - _tmp120*_tmp45 - _tmp121*_tmp44 - _tmp135*_tmp43 + _tmp138*_tmp25*_tmp40 + _tmp39*_tmp58*(-_tmp106*_tmp56 + _tmp108*_tmp51 + _tmp112*xn_z - _tmp116*xn_y) - _tmp96*xn_y*xw_x - _tmp97*_tmp98 - xn_x*(-_tmp100 - _tmp99);
+    w_c1[1] = _tmp104*_tmp40*_tmp58*_tmp84 - _tmp107*_tmp139 + _tmp121*_tmp78 - _tmp138*_tmp41 - _tmp145*_tmp45 + _tmp148*_tmp37*_tmp40 + _tmp39*_tmp58*(-_tmp108*_tmp83 + _tmp116*xn_x + _tmp130*_tmp56 - _tmp144*xn_z) - _tmp98*xn_z*xw_y - xn_y*(-_tmp100 - _tmp140);
+    w_c1[2] = _tmp104*_tmp40*_tmp58*_tmp94 - _tmp105*_tmp139 + _tmp120*_tmp78 - _tmp129*_tmp96 + _tmp135*_tmp14*_tmp40 + _tmp145*_tmp44 - _tmp148*_tmp42 + _tmp39*_tmp58*(_tmp106*_tmp83 - _tmp112*xn_x - _tmp130*_tmp51 + _tmp144*xn_y) - xn_z*(-_tmp140 - _tmp99);
+    return SLUNGLOAD_OK;
+}
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_backstepping_terms at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET int slungload_backstepping_terms_lanes(const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *n_c, double *w_c, double *w_c1)
+{
+    slungload_v4d out;
+    const slungload_v4d xp_x = {x[0], x[x_stride + 0], x[2 * x_stride + 0], x[3 * x_stride + 0]};
+    const slungload_v4d xp_y = {x[1], x[x_stride + 1], x[2 * x_stride + 1], x[3 * x_stride + 1]};
+    const slungload_v4d xp_z = {x[2], x[x_stride + 2], x[2 * x_stride + 2], x[3 * x_stride + 2]};
+    const slungload_v4d xv_x = {x[3], x[x_stride + 3], x[2 * x_stride + 3], x[3 * x_stride + 3]};
+    const slungload_v4d xv_y = {x[4], x[x_stride + 4], x[2 * x_stride + 4], x[3 * x_stride + 4]};
+    const slungload_v4d xv_z = {x[5], x[x_stride + 5], x[2 * x_stride + 5], x[3 * x_stride + 5]};
+    const slungload_v4d xn_x = {x[6], x[x_stride + 6], x[2 * x_stride + 6], x[3 * x_stride + 6]};
+    const slungload_v4d xn_y = {x[7], x[x_stride + 7], x[2 * x_stride + 7], x[3 * x_stride + 7]};
+    const slungload_v4d xn_z = {x[8], x[x_stride + 8], x[2 * x_stride + 8], x[3 * x_stride + 8]};
+    const slungload_v4d xw_x = {x[9], x[x_stride + 9], x[2 * x_stride + 9], x[3 * x_stride + 9]};
+    const slungload_v4d xw_y = {x[10], x[x_stride + 10], x[2 * x_stride + 10], x[3 * x_stride + 10]};
+    const slungload_v4d xw_z = {x[11], x[x_stride + 11], x[2 * x_stride + 11], x[3 * x_stride + 11]};
+    const slungload_v4d pd0_x = {jets[0], jets[jets_stride + 0], jets[2 * jets_stride + 0], jets[3 * jets_stride + 0]};
+    const slungload_v4d pd0_y = {jets[1], jets[jets_stride + 1], jets[2 * jets_stride + 1], jets[3 * jets_stride + 1]};
+    const slungload_v4d pd0_z = {jets[2], jets[jets_stride + 2], jets[2 * jets_stride + 2], jets[3 * jets_stride + 2]};
+    const slungload_v4d pd1_x = {jets[3], jets[jets_stride + 3], jets[2 * jets_stride + 3], jets[3 * jets_stride + 3]};
+    const slungload_v4d pd1_y = {jets[4], jets[jets_stride + 4], jets[2 * jets_stride + 4], jets[3 * jets_stride + 4]};
+    const slungload_v4d pd1_z = {jets[5], jets[jets_stride + 5], jets[2 * jets_stride + 5], jets[3 * jets_stride + 5]};
+    const slungload_v4d pd2_x = {jets[6], jets[jets_stride + 6], jets[2 * jets_stride + 6], jets[3 * jets_stride + 6]};
+    const slungload_v4d pd2_y = {jets[7], jets[jets_stride + 7], jets[2 * jets_stride + 7], jets[3 * jets_stride + 7]};
+    const slungload_v4d pd2_z = {jets[8], jets[jets_stride + 8], jets[2 * jets_stride + 8], jets[3 * jets_stride + 8]};
+    const slungload_v4d pd3_x = {jets[9], jets[jets_stride + 9], jets[2 * jets_stride + 9], jets[3 * jets_stride + 9]};
+    const slungload_v4d pd3_y = {jets[10], jets[jets_stride + 10], jets[2 * jets_stride + 10], jets[3 * jets_stride + 10]};
+    const slungload_v4d pd3_z = {jets[11], jets[jets_stride + 11], jets[2 * jets_stride + 11], jets[3 * jets_stride + 11]};
+    const slungload_v4d pd4_x = {jets[12], jets[jets_stride + 12], jets[2 * jets_stride + 12], jets[3 * jets_stride + 12]};
+    const slungload_v4d pd4_y = {jets[13], jets[jets_stride + 13], jets[2 * jets_stride + 13], jets[3 * jets_stride + 13]};
+    const slungload_v4d pd4_z = {jets[14], jets[jets_stride + 14], jets[2 * jets_stride + 14], jets[3 * jets_stride + 14]};
+    const slungload_v4d g = {P[7], P[P_stride + 7], P[2 * P_stride + 7], P[3 * P_stride + 7]};
+    const slungload_v4d k_p = {gains[5], gains[gains_stride + 5], gains[2 * gains_stride + 5], gains[3 * gains_stride + 5]};
+    const slungload_v4d k_v = {gains[6], gains[gains_stride + 6], gains[2 * gains_stride + 6], gains[3 * gains_stride + 6]};
+    const slungload_v4d s_p = {gains[7], gains[gains_stride + 7], gains[2 * gains_stride + 7], gains[3 * gains_stride + 7]};
+    const slungload_v4d s_v = {gains[8], gains[gains_stride + 8], gains[2 * gains_stride + 8], gains[3 * gains_stride + 8]};
+    const slungload_v4d beta = {gains[9], gains[gains_stride + 9], gains[2 * gains_stride + 9], gains[3 * gains_stride + 9]};
+    const slungload_v4d k_a = {gains[10], gains[gains_stride + 10], gains[2 * gains_stride + 10], gains[3 * gains_stride + 10]};
+    const slungload_v4d k_Vp = {gains[12], gains[gains_stride + 12], gains[2 * gains_stride + 12], gains[3 * gains_stride + 12]};
+    const slungload_v4d _tmp0 = -pd0_x + xp_x;
+    const slungload_v4d _tmp1 = ((s_p)*(s_p));
+    const slungload_v4d _tmp2 = ((_tmp0)*(_tmp0));
+    const slungload_v4d _tmp3 = _tmp1 + _tmp2;
+    const slungload_v4d _tmp4 = 1.0/(slungload_v_sqrt(_tmp3));
+    const slungload_v4d _tmp5 = k_p*s_p;
+    const slungload_v4d _tmp6 = _tmp4*_tmp5;
+    const slungload_v4d _tmp7 = pd1_x - xv_x;
+    const slungload_v4d _tmp8 = ((s_v)*(s_v));
+    const slungload_v4d _tmp9 = ((_tmp7)*(_tmp7));
+    const slungload_v4d _tmp10 = _tmp8 + _tmp9;
+    const slungload_v4d _tmp11 = 1.0/(slungload_v_sqrt(_tmp10));
+    const slungload_v4d _tmp12 = k_v*s_v;
+    const slungload_v4d _tmp13 = _tmp11*_tmp12;
+    const slungload_v4d _tmp14 = -_tmp0*_tmp6 + _tmp13*_tmp7 + pd2_x;
+    const slungload_v4d _tmp15 = -pd0_y + xp_y;
+    const slungload_v4d _tmp16 = ((_tmp15)*(_tmp15));
+    const slungload_v4d _tmp17 = _tmp1 + _tmp16;
+    const slungload_v4d _tmp18 = 1.0/(slungload_v_sqrt(_tmp17));
+    const slungload_v4d _tmp19 = _tmp18*_tmp5;
+    const slungload_v4d _tmp20 = pd1_y - xv_y;
+    const slungload_v4d _tmp21 = ((_tmp20)*(_tmp20));
+    const slungload_v4d _tmp22 = _tmp21 + _tmp8;
+    const slungload_v4d _tmp23 = 1.0/(slungload_v_sqrt(_tmp22));
+    const slungload_v4d _tmp24 = _tmp12*_tmp23;
+    const slungload_v4d _tmp25 = -_tmp15*_tmp19 + _tmp20*_tmp24 + pd2_y;
+    const slungload_v4d _tmp26 = -pd0_z + xp_z;
+    const slungload_v4d _tmp27 = ((_tmp26)*(_tmp26));
+    const slungload_v4d _tmp28 = _tmp1 + _tmp27;
+    const slungload_v4d _tmp29 = 1.0/(slungload_v_sqrt(_tmp28));
+    const slungload_v4d _tmp30 = _tmp29*_tmp5;
+    const slungload_v4d _tmp31 = pd1_z - xv_z;
+    const slungload_v4d _tmp32 = ((_tmp31)*(_tmp31));
+    const slungload_v4d _tmp33 = _tmp32 + _tmp8;
+    const slungload_v4d _tmp34 = 1.0/(slungload_v_sqrt(_tmp33));
+    const slungload_v4d _tmp35 = _tmp12*_tmp34;
+    const slungload_v4d _tmp36 = g + pd2_z;
+    const slungload_v4d _tmp37 = -_tmp26*_tmp30 + _tmp31*_tmp35 + _tmp36;
+    const slungload_v4d _tmp38 = ((_tmp14)*(_tmp14)) + ((_tmp25)*(_tmp25)) + ((_tmp37)*(_tmp37));
+    const slungload_v4d _tmp39 = slungload_v_sqrt(_tmp38);
+    const slungload_v4d _tmp40 = 1.0/((_tmp39));
+    const slungload_v4d _tmp41 = _tmp14*_tmp40;
+    const slungload_v4d _tmp42 = _tmp25*_tmp40;
+    const slungload_v4d _tmp43 = _tmp37*_tmp40;
+    const slungload_v4d _tmp44 = k_a*xn_y;
+    const slungload_v4d _tmp45 = k_a*xn_z;
+    const slungload_v4d _tmp46 = beta*s_p*s_v;
+    const slungload_v4d _tmp47 = _tmp15*_tmp18*_tmp46;
+    const slungload_v4d _tmp48 = 1.0/((_tmp22)*slungload_v_sqrt(_tmp22));
+    const slungload_v4d _tmp49 = -_tmp20*_tmp48;
+    const slungload_v4d _tmp50 = _tmp20*_tmp49;
+    const slungload_v4d _tmp51 = _tmp23*_tmp47 + _tmp47*_tmp50 - pd1_y + xv_y;
+    const slungload_v4d _tmp52 = _tmp26*_tmp29*_tmp46;
+    const slungload_v4d _tmp53 = 1.0/((_tmp33)*slungload_v_sqrt(_tmp33));
+    const slungload_v4d _tmp54 = -_tmp31*_tmp53;
+    const slungload_v4d _tmp55 = _tmp31*_tmp54;
+    const slungload_v4d _tmp56 = _tmp34*_tmp52 + _tmp52*_tmp55 - pd1_z + xv_z;
+    const slungload_v4d _tmp57 = _tmp51*xn_z - _tmp56*xn_y;
+    const slungload_v4d _tmp58 = 1.0/((k_Vp));
+    const slungload_v4d _tmp59 = _tmp39*_tmp58;
+    const slungload_v4d _tmp60 = 1.0/((_tmp17)*slungload_v_sqrt(_tmp17));
+    const slungload_v4d _tmp61 = _tmp16*_tmp60;
+    const slungload_v4d _tmp62 = _tmp5*_tmp61;
+    const slungload_v4d _tmp63 = -_tmp19 + _tmp62;
+    const slungload_v4d _tmp64 = _tmp12*_tmp21*_tmp48;
+    const slungload_v4d _tmp65 = -_tmp24 + _tmp64;
+    const slungload_v4d _tmp66 = _tmp14*xn_x + _tmp25*xn_y + _tmp37*xn_z;
+    const slungload_v4d _tmp67 = -_tmp66*xn_y + pd2_y;
+    const slungload_v4d _tmp68 = -_tmp20*_tmp63 - _tmp65*_tmp67 + pd3_y;
+    const slungload_v4d _tmp69 = 1.0/((_tmp28)*slungload_v_sqrt(_tmp28));
+    const slungload_v4d _tmp70 = _tmp27*_tmp69;
+    const slungload_v4d _tmp71 = _tmp5*_tmp70;
+    const slungload_v4d _tmp72 = -_tmp30 + _tmp71;
+    const slungload_v4d _tmp73 = _tmp12*_tmp32*_tmp53;
+    const slungload_v4d _tmp74 = -_tmp35 + _tmp73;
+    const slungload_v4d _tmp75 = _tmp36 - _tmp66*xn_z;
+    const slungload_v4d _tmp76 = -_tmp31*_tmp72 - _tmp74*_tmp75 + pd3_z;
+    const slungload_v4d _tmp77 = _tmp25*_tmp40*_tmp76 - _tmp43*_tmp68;
+    const slungload_v4d _tmp78 = k_a*xn_x;
+    const slungload_v4d _tmp79 = _tmp0*_tmp4*_tmp46;
+    const slungload_v4d _tmp80 = 1.0/((_tmp10)*slungload_v_sqrt(_tmp10));
+    const slungload_v4d _tmp81 = -_tmp7*_tmp80;
+    const slungload_v4d _tmp82 = _tmp7*_tmp81;
+    const slungload_v4d _tmp83 = _tmp11*_tmp79 + _tmp79*_tmp82 - pd1_x + xv_x;
+    const slungload_v4d _tmp84 = _tmp56*xn_x - _tmp83*xn_z;
+    const slungload_v4d _tmp85 = 1.0/((_tmp3)*slungload_v_sqrt(_tmp3));
+    const slungload_v4d _tmp86 = _tmp2*_tmp85;
+    const slungload_v4d _tmp87 = _tmp5*_tmp86;
+    const slungload_v4d _tmp88 = -_tmp6 + _tmp87;
+    const slungload_v4d _tmp89 = _tmp12*_tmp80*_tmp9;
+    const slungload_v4d _tmp90 = -_tmp13 + _tmp89;
+    const slungload_v4d _tmp91 = -_tmp66*xn_x + pd2_x;
+    const slungload_v4d _tmp92 = -_tmp7*_tmp88 - _tmp90*_tmp91 + pd3_x;
+    const slungload_v4d _tmp93 = -_tmp41*_tmp76 + _tmp43*_tmp92;
+    const slungload_v4d _tmp94 = -_tmp51*xn_x + _tmp83*xn_y;
+    const slungload_v4d _tmp95 = _tmp14*_tmp40*_tmp68 - _tmp42*_tmp92;
+    const slungload_v4d _tmp96 = _tmp42*k_a;
+    const slungload_v4d _tmp97 = xn_z*xw_x;
+    const slungload_v4d _tmp98 = _tmp43*k_a;
+    const slungload_v4d _tmp99 = _tmp96*xw_y;
+    const slungload_v4d _tmp100 = _tmp98*xw_z;
+    const slungload_v4d _tmp101 = _tmp14*_tmp92;
+    const slungload_v4d _tmp102 = _tmp25*_tmp68;
+    const slungload_v4d _tmp103 = _tmp37*_tmp76;
+    const slungload_v4d _tmp104 = _tmp101 + _tmp102 + _tmp103;
+    const slungload_v4d _tmp105 = xn_x*xw_z;
+    const slungload_v4d _tmp106 = _tmp105 - _tmp97;
+    const slungload_v4d _tmp107 = xn_x*xw_y;
+    const slungload_v4d _tmp108 = -_tmp107 + xn_y*xw_x;
+    const slungload_v4d _tmp109 = _tmp49*_tmp67;
+    const slungload_v4d _tmp110 = _tmp47*_tmp48;
+    const slungload_v4d _tmp111 = 1.0/((_tmp22)*(_tmp22)*slungload_v_sqrt(_tmp22));
+    const slungload_v4d _tmp112 = _tmp109*_tmp47 - _tmp110*_tmp20*_tmp67 + 2*_tmp20*_tmp67*(-(1.0/2.0)*_tmp110 + ((3.0/2.0))*_tmp111*((_tmp20)*(_tmp20))*_tmp47) - _tmp20*(_tmp23 + _tmp50)*(_tmp18*beta*s_p*s_v - _tmp46*_tmp61) + _tmp66*xn_y - pd2_y;
+    const slungload_v4d _tmp113 = _tmp54*_tmp75;
+    const slungload_v4d _tmp114 = _tmp52*_tmp53;
+    const slungload_v4d _tmp115 = 1.0/((_tmp33)*(_tmp33)*slungload_v_sqrt(_tmp33));
+    const slungload_v4d _tmp116 = _tmp113*_tmp52 - _tmp114*_tmp31*_tmp75 + 2*_tmp31*_tmp75*(-(1.0/2.0)*_tmp114 + ((3.0/2.0))*_tmp115*((_tmp31)*(_tmp31))*_tmp52) - _tmp31*(_tmp34 + _tmp55)*(_tmp29*beta*s_p*s_v - _tmp46*_tmp70) + _tmp66*xn_z - g - pd2_z;
+    const slungload_v4d _tmp117 = 1.0/((_tmp38));
+    const slungload_v4d _tmp118 = _tmp117*_tmp14;
+    const slungload_v4d _tmp119 = _tmp117*_tmp77;
+    const slungload_v4d _tmp120 = _tmp118*_tmp95 - _tmp119*_tmp37;
+    const slungload_v4d _tmp121 = _tmp118*_tmp93 - _tmp119*_tmp25;
+    const slungload_v4d _tmp122 = (2*_tmp101 + 2*_tmp102 + 2*_tmp103)/((_tmp38)*slungload_v_sqrt(_tmp38));
+    const slungload_v4d _tmp123 = 3*_tmp5;
+    const slungload_v4d _tmp124 = _tmp123*_tmp21;
+    const slungload_v4d _tmp125 = _tmp12*((_tmp67)*(_tmp67));
+    const slungload_v4d _tmp126 = -_tmp7*xn_x;
+    const slungload_v4d _tmp127 = -_tmp20*xn_y;
+    const slungload_v4d _tmp128 = -_tmp31*xn_z;
+    const slungload_v4d _tmp129 = xn_y*xw_z;
+    const slungload_v4d _tmp130 = -_tmp129 + xn_z*xw_y;
+    const slungload_v4d _tmp131 = -_tmp91*xn_x;
+    const slungload_v4d _tmp132 = -_tmp67*xn_y;
+    const slungload_v4d _tmp133 = -_tmp75*xn_z;
+    const slungload_v4d _tmp134 = _tmp106*_tmp25 + _tmp108*_tmp37 - _tmp126*_tmp6 + _tmp126*_tmp87 - _tmp127*_tmp19 + _tmp127*_tmp62 - _tmp128*_tmp30 + _tmp128*_tmp71 - _tmp13*_tmp131 + _tmp130*_tmp14 + _tmp131*_tmp89 - _tmp132*_tmp24 + _tmp132*_tmp64 - _tmp133*_tmp35 + _tmp133*_tmp73 + pd3_x*xn_x + pd3_y*xn_y + pd3_z*xn_z;
+    const slungload_v4d _tmp135 = -_tmp122*_tmp68 + _tmp40*(_tmp106*_tmp65*_tmp66 + _tmp109*_tmp12*_tmp67 + 3*_tmp111*_tmp125*((_tmp20)*(_tmp20)*(_tmp20)) - _tmp124*((_tmp15)*(_tmp15)*(_tmp15))/((_tmp17)*(_tmp17)*slungload_v_sqrt(_tmp17)) + _tmp124*_tmp15*_tmp60 + 2*_tmp125*_tmp49 + _tmp134*_tmp65*xn_y - _tmp63*_tmp67 - _tmp65*pd3_y + pd4_y);
+    const slungload_v4d _tmp136 = _tmp123*_tmp32;
+    const slungload_v4d _tmp137 = _tmp12*((_tmp75)*(_tmp75));
+    const slungload_v4d _tmp138 = -_tmp122*_tmp76 + _tmp40*(_tmp108*_tmp66*_tmp74 + _tmp113*_tmp12*_tmp75 + 3*_tmp115*_tmp137*((_tmp31)*(_tmp31)*(_tmp31)) + _tmp134*_tmp74*xn_z - _tmp136*((_tmp26)*(_tmp26)*(_tmp26))/((_tmp28)*(_tmp28)*slungload_v_sqrt(_tmp28)) + _tmp136*_tmp26*_tmp69 + 2*_tmp137*_tmp54 - _tmp72*_tmp75 - _tmp74*pd3_z + pd4_z);
+    const slungload_v4d _tmp139 = _tmp41*k_a;
+    const slungload_v4d _tmp140 = _tmp139*xw_x;
+    const slungload_v4d _tmp141 = _tmp81*_tmp91;
+    const slungload_v4d _tmp142 = _tmp79*_tmp80;
+    const slungload_v4d _tmp143 = 1.0/((_tmp10)*(_tmp10)*slungload_v_sqrt(_tmp10));
+    const slungload_v4d _tmp144 = _tmp141*_tmp79 - _tmp142*_tmp7*_tmp91 + _tmp66*xn_x + 2*_tmp7*_tmp91*(-(1.0/2.0)*_tmp142 + ((3.0/2.0))*_tmp143*((_tmp7)*(_tmp7))*_tmp79) - _tmp7*(_tmp11 + _tmp82)*(_tmp4*beta*s_p*s_v - _tmp46*_tmp86) - pd2_x;
+    const slungload_v4d _tmp145 = _tmp117*_tmp25*_tmp95 - _tmp117*_tmp37*_tmp93;
+    const slungload_v4d _tmp146 = _tmp123*_tmp9;
+    const slungload_v4d _tmp147 = _tmp12*((_tmp91)*(_tmp91));
+    const slungload_v4d _tmp148 = -_tmp122*_tmp92 + _tmp40*(-((_tmp0)*(_tmp0)*(_tmp0))*_tmp146/((_tmp3)*(_tmp3)*slungload_v_sqrt(_tmp3)) + _tmp0*_tmp146*_tmp85 + _tmp12*_tmp141*_tmp91 + _tmp130*_tmp66*_tmp90 + _tmp134*_tmp90*xn_x + 3*_tmp143*_tmp147*((_tmp7)*(_tmp7)*(_tmp7)) + 2*_tmp147*_tmp81 - _tmp88*_tmp91 - _tmp90*pd3_x + pd4_x);
+    out = _tmp41;
+    n_c[0] = out[0], n_c[3 + 0] = out[1], n_c[6 + 0] = out[2], n_c[9 + 0] = out[3];
+    out = _tmp42;
+    n_c[1] = out[0], n_c[3 + 1] = out[1], n_c[6 + 1] = out[2], n_c[9 + 1] = out[3];
+    out = _tmp43;
+    n_c[2] = out[0], n_c[3 + 2] = out[1], n_c[6 + 2] = out[2], n_c[9 + 2] = out[3];
+    out = _tmp40*_tmp77 - _tmp42*_tmp45 + _tmp43*_tmp44 + _tmp57*_tmp59;
+    w_c[0] = out[0], w_c[3 + 0] = out[1], w_c[6 + 0] = out[2], w_c[9 + 0] = out[3];
+    out = _tmp40*_tmp93 + _tmp41*_tmp45 - _tmp43*_tmp78 + _tmp59*_tmp84;
+    w_c[1] = out[0], w_c[3 + 1] = out[1], w_c[6 + 1] = out[2], w_c[9 + 1] = out[3];
+    out = _tmp40*_tmp95 - _tmp41*_tmp44 + _tmp42*_tmp78 + _tmp59*_tmp94;
+    w_c[2] = out[0], w_c[3 + 2] = out[1], w_c[6 + 2] = out[2], w_c[9 + 2] = out[3];
+    out = _tmp104*_tmp40*_tmp57*_tmp58 - _tmp120*_tmp45 - _tmp121*_tmp44 - _tmp135*_tmp43 + _tmp138*_tmp25*_tmp40 + _tmp39*_tmp58*(-_tmp106*_tmp56 + _tmp108*_tmp51 + _tmp112*xn_z - _tmp116*xn_y) - _tmp96*xn_y*xw_x - _tmp97*_tmp98 - xn_x*(-_tmp100 - _tmp99);
+    w_c1[0] = out[0], w_c1[3 + 0] = out[1], w_c1[6 + 0] = out[2], w_c1[9 + 0] = out[3];
+    out = _tmp104*_tmp40*_tmp58*_tmp84 - _tmp107*_tmp139 + _tmp121*_tmp78 - _tmp138*_tmp41 - _tmp145*_tmp45 + _tmp148*_tmp37*_tmp40 + _tmp39*_tmp58*(-_tmp108*_tmp83 + _tmp116*xn_x + _tmp130*_tmp56 - _tmp144*xn_z) - _tmp98*xn_z*xw_y - xn_y*(-_tmp100 - _tmp140);
+    w_c1[1] = out[0], w_c1[3 + 1] = out[1], w_c1[6 + 1] = out[2], w_c1[9 + 1] = out[3];
+    out = _tmp104*_tmp40*_tmp58*_tmp94 - _tmp105*_tmp139 + _tmp120*_tmp78 - _tmp129*_tmp96 + _tmp135*_tmp14*_tmp40 + _tmp145*_tmp44 - _tmp148*_tmp42 + _tmp39*_tmp58*(_tmp106*_tmp83 - _tmp112*xn_x - _tmp130*_tmp51 + _tmp144*xn_y) - xn_z*(-_tmp140 - _tmp99);
+    w_c1[2] = out[0], w_c1[3 + 2] = out[1], w_c1[6 + 2] = out[2], w_c1[9 + 2] = out[3];
+    return SLUNGLOAD_OK;
+}
+#endif
+
+long slungload_backstepping_terms_batch(long n, const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *n_c, double *w_c, double *w_c1)
+{
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            if (slungload_backstepping_terms_lanes(x + i * x_stride, x_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, n_c + i * 3, w_c + i * 3, w_c1 + i * 3) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
+#endif
+    for (; i < n; ++i) {
+        if (slungload_backstepping_terms(x + i * x_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, n_c + i * 3, w_c + i * 3, w_c1 + i * 3) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
+/* the checks of slungload_backstepping_terms_checked before and after the kernel (one point) */
+static int slungload_backstepping_terms_inputs_ok(const double *x, const double *jets, const double *P, const double *gains)
+{
+    if (!slungload_all_finite(x, 16)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(jets, 15)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_backstepping_terms_outputs_finite(const double *n_c, const double *w_c, const double *w_c1)
+{
+    return slungload_all_finite(n_c, 3) && slungload_all_finite(w_c, 3) && slungload_all_finite(w_c1, 3);
+}
+
+int slungload_backstepping_terms_checked(const double *x, const double *jets, const double *P, const double *gains, double *n_c, double *w_c, double *w_c1)
+{
+    int status = slungload_backstepping_terms_inputs_ok(x, jets, P, gains);
+    if (status != SLUNGLOAD_OK) return status;
+    status = slungload_backstepping_terms(x, jets, P, gains, n_c, w_c, w_c1);
+    if (status != SLUNGLOAD_OK) return status;
+    return slungload_backstepping_terms_outputs_finite(n_c, w_c, w_c1) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+}
+
+long slungload_backstepping_terms_batch_checked(long n, const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *n_c, double *w_c, double *w_c1)
+{
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (slungload_backstepping_terms_inputs_ok(x + j * x_stride, jets + j * jets_stride, P + j * P_stride, gains + j * gains_stride) != SLUNGLOAD_OK)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            if (slungload_backstepping_terms_lanes(x + i * x_stride, x_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, n_c + i * 3, w_c + i * 3, w_c1 + i * 3) != SLUNGLOAD_OK)
+                break;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_backstepping_terms_outputs_finite(n_c + j * 3, w_c + j * 3, w_c1 + j * 3))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
+        if (slungload_backstepping_terms_checked(x + i * x_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, n_c + i * 3, w_c + i * 3, w_c1 + i * 3) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
+
+/* slungload_closed_loop_input_rate: composite of state_transform_rate, nu_cl_rate, input_transform_closed_form_rate and the rank check of input_transform;
+ * its body is hand-written in runtime/c/composites.c, runtime/numpy/slungload_runtime.py, copied below. */
+
+long slungload_closed_loop_input_rate_batch(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *u_dot)
+{
+    long i = 0, first_failure = 0;
+    for (; i < n; ++i) {
+        if (slungload_closed_loop_input_rate(z + i * z_stride, zdot + i * zdot_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6, u_dot + i * 6) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
+/* the checks of slungload_closed_loop_input_rate_checked before and after the kernel (one point) */
+static int slungload_closed_loop_input_rate_inputs_ok(const double *z, const double *zdot, const double *jets, const double *P, const double *gains)
+{
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(zdot, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(jets, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_closed_loop_input_rate_outputs_finite(const double *u, const double *u_dot)
+{
+    return slungload_all_finite(u, 6) && slungload_all_finite(u_dot, 6);
+}
+
+int slungload_closed_loop_input_rate_checked(const double *z, const double *zdot, const double *jets, const double *P, const double *gains, double *u, double *u_dot)
+{
+    int status = slungload_closed_loop_input_rate_inputs_ok(z, zdot, jets, P, gains);
+    if (status != SLUNGLOAD_OK) return status;
+    status = slungload_closed_loop_input_rate(z, zdot, jets, P, gains, u, u_dot);
+    if (status != SLUNGLOAD_OK) return status;
+    return slungload_closed_loop_input_rate_outputs_finite(u, u_dot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+}
+
+long slungload_closed_loop_input_rate_batch_checked(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *u_dot)
+{
+    long i = 0;
+    for (; i < n; ++i)
+        if (slungload_closed_loop_input_rate_checked(z + i * z_stride, zdot + i * zdot_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6, u_dot + i * 6) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
+
+int slungload_rejection_flow(const double *z, const double *dhat, const double *P, double *dzdot)
+{
+    /* Total ops: 236 */
+
+    /* Input arrays */
+    const double p_x = z[0];
+    const double p_y = z[1];
+    const double p_z = z[2];
+    const double p1_x = z[3];
+    const double p1_y = z[4];
+    const double p1_z = z[5];
+    const double p2_x = z[6];
+    const double p2_y = z[7];
+    const double p2_z = z[8];
+    const double dhat_0 = dhat[0];
+    const double dhat_1 = dhat[1];
+    const double dhat_2 = dhat[2];
+    const double dhat_3 = dhat[3];
+    const double dhat_4 = dhat[4];
+    const double dhat_5 = dhat[5];
+    const double dhat_6 = dhat[6];
+    const double dhat_7 = dhat[7];
+    const double l1 = P[3];
+    const double l2 = P[4];
+    const double w1 = P[5];
+    const double w2 = P[6];
+
+    /* Intermediate terms (57) */
+    const double inv_l1 = 1.0/((l1));
+    const double inv_l2 = 1.0/((l2));
+    const double n1_x = inv_l1*(p1_x - p_x);
+    const double n1_y = inv_l1*(p1_y - p_y);
+    const double n1_z = inv_l1*(p1_z - p_z);
+    const double n2_x = inv_l2*(p2_x - p_x);
+    const double n2_y = inv_l2*(p2_y - p_y);
+    const double n2_z = inv_l2*(p2_z - p_z);
+    const double _tmp0 = n1_x*n2_y - n1_y*n2_x;
+    const double _tmp1 = _tmp0*n2_y;
+    const double _tmp2 = n1_x*n2_z - n1_z*n2_x;
+    const double _tmp3 = _tmp1 + _tmp2*n2_z;
+    const double _tmp4 = n1_y*n2_z - n1_z*n2_y;
+    const double _tmp5 = _tmp0*n2_x - _tmp4*n2_z;
+    const double _tmp6 = _tmp4*n2_y;
+    const double _tmp7 = _tmp3*n1_x - _tmp5*n1_y + n1_z*(-_tmp2*n2_x - _tmp6);
+    const double _tmp8 = sqrt(1 - ((n1_x*n2_x + n1_y*n2_y + n1_z*n2_z)*(n1_x*n2_x + n1_y*n2_y + n1_z*n2_z)));
+    const double _tmp9 = 1.0/((_tmp8));
+    const double _tmp10 = _tmp0*dhat_5 - _tmp2*dhat_4 + _tmp4*dhat_3;
+    const double _tmp11 = _tmp1 + _tmp2*n2_z;
+    const double _tmp12 = n1_y*w1 + n2_y*w2;
+    const double _tmp13 = _tmp0*_tmp12;
+    const double _tmp14 = n1_z*w1 + n2_z*w2;
+    const double _tmp15 = _tmp13 + _tmp14*_tmp2;
+    const double _tmp16 = n1_x*w1 + n2_x*w2;
+    const double _tmp17 = _tmp0*_tmp16 - _tmp14*_tmp4;
+    const double _tmp18 = _tmp2*n2_x + _tmp6;
+    const double _tmp19 = _tmp12*_tmp4;
+    const double _tmp20 = -_tmp16*_tmp2 - _tmp19;
+    const double _tmp21 = w2*(-_tmp11*_tmp15 - _tmp17*_tmp5 + _tmp18*_tmp20);
+    const double _tmp22 = ((_tmp12)*(_tmp12)) + ((_tmp14)*(_tmp14)) + ((_tmp16)*(_tmp16));
+    const double _tmp23 = 1.0/((_tmp22));
+    const double _tmp24 = _tmp23*dhat_6;
+    const double _tmp25 = _tmp0*n1_y;
+    const double _tmp26 = _tmp2*n1_z + _tmp25;
+    const double _tmp27 = _tmp0*n1_x - _tmp4*n1_z;
+    const double _tmp28 = _tmp4*n1_y;
+    const double _tmp29 = _tmp2*n1_x + _tmp28;
+    const double _tmp30 = _tmp15*_tmp26 + _tmp17*_tmp27 - _tmp20*_tmp29;
+    const double _tmp31 = _tmp2*n1_z + _tmp25;
+    const double _tmp32 = _tmp22*_tmp8/(-_tmp21*(-_tmp27*n2_y + _tmp31*n2_x + n2_z*(-_tmp2*n1_x - _tmp28)) - _tmp30*_tmp7*w1);
+    const double _tmp33 = n1_x - n2_x;
+    const double _tmp34 = n1_y - n2_y;
+    const double _tmp35 = ((_tmp33)*(_tmp33)) + ((_tmp34)*(_tmp34));
+    const double _tmp36 = 1.0/((_tmp35));
+    const double _tmp37 = -_tmp2*_tmp33 - _tmp34*_tmp4;
+    const double _tmp38 = _tmp16*_tmp2 + _tmp19;
+    const double _tmp39 = _tmp13 + _tmp14*_tmp2;
+    const double _tmp40 = -_tmp17*dhat_4 - _tmp38*dhat_5 + _tmp39*dhat_3;
+    const double _tmp41 = -_tmp0*(-_tmp12*_tmp15 - _tmp16*_tmp17) + _tmp2*(_tmp14*_tmp39 + _tmp16*_tmp38) - _tmp4*(_tmp12*_tmp20 + _tmp14*_tmp17);
+    const double _tmp42 = _tmp2*_tmp33 + _tmp34*_tmp4;
+    const double _tmp43 = _tmp22*_tmp35/(_tmp41*(_tmp37*w1 - _tmp42*w2));
+    const double dflow_gamma1 = _tmp32*(_tmp10*_tmp7*_tmp9 + _tmp21*_tmp24);
+    const double dflow_gamma2 = -_tmp32*(_tmp10*_tmp9*(_tmp26*n2_x - _tmp27*n2_y - _tmp29*n2_z) - _tmp24*_tmp30*w1);
+    const double _tmp44 = _tmp23*_tmp41*(_tmp36*dflow_gamma1*(-_tmp27*_tmp33 - _tmp31*_tmp34) - _tmp36*dflow_gamma2*(-_tmp3*_tmp34 - _tmp33*_tmp5) - dhat_7);
+    const double dflow_beta1 = _tmp43*(_tmp36*_tmp37*_tmp40 - _tmp44*w2);
+    const double dflow_beta2 = _tmp43*(-_tmp36*_tmp40*_tmp42 + _tmp44*w1);
+
+    /* Output terms */
+    dzdot[0] = 0;
+    dzdot[1] = 0;
+    dzdot[2] = 0;
+    dzdot[3] = 0;
+    dzdot[4] = 0;
+    dzdot[5] = 0;
+    dzdot[6] = 0;
+    dzdot[7] = 0;
+    dzdot[8] = 0;
+    dzdot[9] = dhat_0;
+    dzdot[10] = dhat_1;
+    dzdot[11] = dhat_2;
+    dzdot[12] = dhat_0 + l1*(_tmp26*dflow_gamma1 + _tmp4*dflow_beta1);
+    dzdot[13] = dhat_1 - l1*(_tmp2*dflow_beta1 + _tmp27*dflow_gamma1);
+    dzdot[14] = dhat_2 + l1*(_tmp0*dflow_beta1 - _tmp29*dflow_gamma1);
+    dzdot[15] = dhat_0 + l2*(_tmp11*dflow_gamma2 + _tmp4*dflow_beta2);
+    dzdot[16] = dhat_1 - l2*(_tmp2*dflow_beta2 + _tmp5*dflow_gamma2);
+    dzdot[17] = dhat_2 + l2*(_tmp0*dflow_beta2 - _tmp18*dflow_gamma2);
+    return SLUNGLOAD_OK;
+}
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_rejection_flow at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET int slungload_rejection_flow_lanes(const double *z, long z_stride, const double *dhat, long dhat_stride, const double *P, long P_stride, double *dzdot)
+{
+    slungload_v4d out;
+    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
+    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
+    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
+    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
+    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
+    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
+    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
+    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
+    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
+    const slungload_v4d dhat_0 = {dhat[0], dhat[dhat_stride + 0], dhat[2 * dhat_stride + 0], dhat[3 * dhat_stride + 0]};
+    const slungload_v4d dhat_1 = {dhat[1], dhat[dhat_stride + 1], dhat[2 * dhat_stride + 1], dhat[3 * dhat_stride + 1]};
+    const slungload_v4d dhat_2 = {dhat[2], dhat[dhat_stride + 2], dhat[2 * dhat_stride + 2], dhat[3 * dhat_stride + 2]};
+    const slungload_v4d dhat_3 = {dhat[3], dhat[dhat_stride + 3], dhat[2 * dhat_stride + 3], dhat[3 * dhat_stride + 3]};
+    const slungload_v4d dhat_4 = {dhat[4], dhat[dhat_stride + 4], dhat[2 * dhat_stride + 4], dhat[3 * dhat_stride + 4]};
+    const slungload_v4d dhat_5 = {dhat[5], dhat[dhat_stride + 5], dhat[2 * dhat_stride + 5], dhat[3 * dhat_stride + 5]};
+    const slungload_v4d dhat_6 = {dhat[6], dhat[dhat_stride + 6], dhat[2 * dhat_stride + 6], dhat[3 * dhat_stride + 6]};
+    const slungload_v4d dhat_7 = {dhat[7], dhat[dhat_stride + 7], dhat[2 * dhat_stride + 7], dhat[3 * dhat_stride + 7]};
+    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
+    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
+    const slungload_v4d w1 = {P[5], P[P_stride + 5], P[2 * P_stride + 5], P[3 * P_stride + 5]};
+    const slungload_v4d w2 = {P[6], P[P_stride + 6], P[2 * P_stride + 6], P[3 * P_stride + 6]};
+    const slungload_v4d inv_l1 = 1.0/((l1));
+    const slungload_v4d inv_l2 = 1.0/((l2));
+    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
+    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
+    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
+    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
+    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
+    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
+    const slungload_v4d _tmp0 = n1_x*n2_y - n1_y*n2_x;
+    const slungload_v4d _tmp1 = _tmp0*n2_y;
+    const slungload_v4d _tmp2 = n1_x*n2_z - n1_z*n2_x;
+    const slungload_v4d _tmp3 = _tmp1 + _tmp2*n2_z;
+    const slungload_v4d _tmp4 = n1_y*n2_z - n1_z*n2_y;
+    const slungload_v4d _tmp5 = _tmp0*n2_x - _tmp4*n2_z;
+    const slungload_v4d _tmp6 = _tmp4*n2_y;
+    const slungload_v4d _tmp7 = _tmp3*n1_x - _tmp5*n1_y + n1_z*(-_tmp2*n2_x - _tmp6);
+    const slungload_v4d _tmp8 = slungload_v_sqrt(1 - ((n1_x*n2_x + n1_y*n2_y + n1_z*n2_z)*(n1_x*n2_x + n1_y*n2_y + n1_z*n2_z)));
+    const slungload_v4d _tmp9 = 1.0/((_tmp8));
+    const slungload_v4d _tmp10 = _tmp0*dhat_5 - _tmp2*dhat_4 + _tmp4*dhat_3;
+    const slungload_v4d _tmp11 = _tmp1 + _tmp2*n2_z;
+    const slungload_v4d _tmp12 = n1_y*w1 + n2_y*w2;
+    const slungload_v4d _tmp13 = _tmp0*_tmp12;
+    const slungload_v4d _tmp14 = n1_z*w1 + n2_z*w2;
+    const slungload_v4d _tmp15 = _tmp13 + _tmp14*_tmp2;
+    const slungload_v4d _tmp16 = n1_x*w1 + n2_x*w2;
+    const slungload_v4d _tmp17 = _tmp0*_tmp16 - _tmp14*_tmp4;
+    const slungload_v4d _tmp18 = _tmp2*n2_x + _tmp6;
+    const slungload_v4d _tmp19 = _tmp12*_tmp4;
+    const slungload_v4d _tmp20 = -_tmp16*_tmp2 - _tmp19;
+    const slungload_v4d _tmp21 = w2*(-_tmp11*_tmp15 - _tmp17*_tmp5 + _tmp18*_tmp20);
+    const slungload_v4d _tmp22 = ((_tmp12)*(_tmp12)) + ((_tmp14)*(_tmp14)) + ((_tmp16)*(_tmp16));
+    const slungload_v4d _tmp23 = 1.0/((_tmp22));
+    const slungload_v4d _tmp24 = _tmp23*dhat_6;
+    const slungload_v4d _tmp25 = _tmp0*n1_y;
+    const slungload_v4d _tmp26 = _tmp2*n1_z + _tmp25;
+    const slungload_v4d _tmp27 = _tmp0*n1_x - _tmp4*n1_z;
+    const slungload_v4d _tmp28 = _tmp4*n1_y;
+    const slungload_v4d _tmp29 = _tmp2*n1_x + _tmp28;
+    const slungload_v4d _tmp30 = _tmp15*_tmp26 + _tmp17*_tmp27 - _tmp20*_tmp29;
+    const slungload_v4d _tmp31 = _tmp2*n1_z + _tmp25;
+    const slungload_v4d _tmp32 = _tmp22*_tmp8/(-_tmp21*(-_tmp27*n2_y + _tmp31*n2_x + n2_z*(-_tmp2*n1_x - _tmp28)) - _tmp30*_tmp7*w1);
+    const slungload_v4d _tmp33 = n1_x - n2_x;
+    const slungload_v4d _tmp34 = n1_y - n2_y;
+    const slungload_v4d _tmp35 = ((_tmp33)*(_tmp33)) + ((_tmp34)*(_tmp34));
+    const slungload_v4d _tmp36 = 1.0/((_tmp35));
+    const slungload_v4d _tmp37 = -_tmp2*_tmp33 - _tmp34*_tmp4;
+    const slungload_v4d _tmp38 = _tmp16*_tmp2 + _tmp19;
+    const slungload_v4d _tmp39 = _tmp13 + _tmp14*_tmp2;
+    const slungload_v4d _tmp40 = -_tmp17*dhat_4 - _tmp38*dhat_5 + _tmp39*dhat_3;
+    const slungload_v4d _tmp41 = -_tmp0*(-_tmp12*_tmp15 - _tmp16*_tmp17) + _tmp2*(_tmp14*_tmp39 + _tmp16*_tmp38) - _tmp4*(_tmp12*_tmp20 + _tmp14*_tmp17);
+    const slungload_v4d _tmp42 = _tmp2*_tmp33 + _tmp34*_tmp4;
+    const slungload_v4d _tmp43 = _tmp22*_tmp35/(_tmp41*(_tmp37*w1 - _tmp42*w2));
+    const slungload_v4d dflow_gamma1 = _tmp32*(_tmp10*_tmp7*_tmp9 + _tmp21*_tmp24);
+    const slungload_v4d dflow_gamma2 = -_tmp32*(_tmp10*_tmp9*(_tmp26*n2_x - _tmp27*n2_y - _tmp29*n2_z) - _tmp24*_tmp30*w1);
+    const slungload_v4d _tmp44 = _tmp23*_tmp41*(_tmp36*dflow_gamma1*(-_tmp27*_tmp33 - _tmp31*_tmp34) - _tmp36*dflow_gamma2*(-_tmp3*_tmp34 - _tmp33*_tmp5) - dhat_7);
+    const slungload_v4d dflow_beta1 = _tmp43*(_tmp36*_tmp37*_tmp40 - _tmp44*w2);
+    const slungload_v4d dflow_beta2 = _tmp43*(-_tmp36*_tmp40*_tmp42 + _tmp44*w1);
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dzdot[0] = out[0], dzdot[18 + 0] = out[1], dzdot[36 + 0] = out[2], dzdot[54 + 0] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dzdot[1] = out[0], dzdot[18 + 1] = out[1], dzdot[36 + 1] = out[2], dzdot[54 + 1] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dzdot[2] = out[0], dzdot[18 + 2] = out[1], dzdot[36 + 2] = out[2], dzdot[54 + 2] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dzdot[3] = out[0], dzdot[18 + 3] = out[1], dzdot[36 + 3] = out[2], dzdot[54 + 3] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dzdot[4] = out[0], dzdot[18 + 4] = out[1], dzdot[36 + 4] = out[2], dzdot[54 + 4] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dzdot[5] = out[0], dzdot[18 + 5] = out[1], dzdot[36 + 5] = out[2], dzdot[54 + 5] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dzdot[6] = out[0], dzdot[18 + 6] = out[1], dzdot[36 + 6] = out[2], dzdot[54 + 6] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dzdot[7] = out[0], dzdot[18 + 7] = out[1], dzdot[36 + 7] = out[2], dzdot[54 + 7] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    dzdot[8] = out[0], dzdot[18 + 8] = out[1], dzdot[36 + 8] = out[2], dzdot[54 + 8] = out[3];
+    out = dhat_0;
+    dzdot[9] = out[0], dzdot[18 + 9] = out[1], dzdot[36 + 9] = out[2], dzdot[54 + 9] = out[3];
+    out = dhat_1;
+    dzdot[10] = out[0], dzdot[18 + 10] = out[1], dzdot[36 + 10] = out[2], dzdot[54 + 10] = out[3];
+    out = dhat_2;
+    dzdot[11] = out[0], dzdot[18 + 11] = out[1], dzdot[36 + 11] = out[2], dzdot[54 + 11] = out[3];
+    out = dhat_0 + l1*(_tmp26*dflow_gamma1 + _tmp4*dflow_beta1);
+    dzdot[12] = out[0], dzdot[18 + 12] = out[1], dzdot[36 + 12] = out[2], dzdot[54 + 12] = out[3];
+    out = dhat_1 - l1*(_tmp2*dflow_beta1 + _tmp27*dflow_gamma1);
+    dzdot[13] = out[0], dzdot[18 + 13] = out[1], dzdot[36 + 13] = out[2], dzdot[54 + 13] = out[3];
+    out = dhat_2 + l1*(_tmp0*dflow_beta1 - _tmp29*dflow_gamma1);
+    dzdot[14] = out[0], dzdot[18 + 14] = out[1], dzdot[36 + 14] = out[2], dzdot[54 + 14] = out[3];
+    out = dhat_0 + l2*(_tmp11*dflow_gamma2 + _tmp4*dflow_beta2);
+    dzdot[15] = out[0], dzdot[18 + 15] = out[1], dzdot[36 + 15] = out[2], dzdot[54 + 15] = out[3];
+    out = dhat_1 - l2*(_tmp2*dflow_beta2 + _tmp5*dflow_gamma2);
+    dzdot[16] = out[0], dzdot[18 + 16] = out[1], dzdot[36 + 16] = out[2], dzdot[54 + 16] = out[3];
+    out = dhat_2 + l2*(_tmp0*dflow_beta2 - _tmp18*dflow_gamma2);
+    dzdot[17] = out[0], dzdot[18 + 17] = out[1], dzdot[36 + 17] = out[2], dzdot[54 + 17] = out[3];
+    return SLUNGLOAD_OK;
+}
+#endif
+
+long slungload_rejection_flow_batch(long n, const double *z, long z_stride, const double *dhat, long dhat_stride, const double *P, long P_stride, double *dzdot)
+{
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            if (slungload_rejection_flow_lanes(z + i * z_stride, z_stride, dhat + i * dhat_stride, dhat_stride, P + i * P_stride, P_stride, dzdot + i * 18) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
+#endif
+    for (; i < n; ++i) {
+        if (slungload_rejection_flow(z + i * z_stride, dhat + i * dhat_stride, P + i * P_stride, dzdot + i * 18) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
+/* the checks of slungload_rejection_flow_checked before and after the kernel (one point) */
+static int slungload_rejection_flow_inputs_ok(const double *z, const double *dhat, const double *P)
+{
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(dhat, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (slungload_check_domain(z, P) != SLUNGLOAD_OK) return SLUNGLOAD_OUTSIDE_DOMAIN;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_rejection_flow_outputs_finite(const double *dzdot)
+{
+    return slungload_all_finite(dzdot, 18);
+}
+
+int slungload_rejection_flow_checked(const double *z, const double *dhat, const double *P, double *dzdot)
+{
+    int status = slungload_rejection_flow_inputs_ok(z, dhat, P);
+    if (status != SLUNGLOAD_OK) return status;
+    status = slungload_rejection_flow(z, dhat, P, dzdot);
+    if (status != SLUNGLOAD_OK) return status;
+    return slungload_rejection_flow_outputs_finite(dzdot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+}
+
+long slungload_rejection_flow_batch_checked(long n, const double *z, long z_stride, const double *dhat, long dhat_stride, const double *P, long P_stride, double *dzdot)
+{
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (slungload_rejection_flow_inputs_ok(z + j * z_stride, dhat + j * dhat_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            if (slungload_rejection_flow_lanes(z + i * z_stride, z_stride, dhat + i * dhat_stride, dhat_stride, P + i * P_stride, P_stride, dzdot + i * 18) != SLUNGLOAD_OK)
+                break;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_rejection_flow_outputs_finite(dzdot + j * 18))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
+        if (slungload_rejection_flow_checked(z + i * z_stride, dhat + i * dhat_stride, P + i * P_stride, dzdot + i * 18) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
+
+int slungload_nu_rejecting(const double *x, const double *jets, const double *dhat, const double *dhat_rate, const double *P, const double *gains, double *nu)
+{
+    /* Total ops: 699 */
+
+    /* Input arrays */
+    const double xp_x = x[0];
+    const double xp_y = x[1];
+    const double xp_z = x[2];
+    const double xv_x = x[3];
+    const double xv_y = x[4];
+    const double xv_z = x[5];
+    const double xn_x = x[6];
+    const double xn_y = x[7];
+    const double xn_z = x[8];
+    const double xw_x = x[9];
+    const double xw_y = x[10];
+    const double xw_z = x[11];
+    const double x_theta = x[12];
+    const double x_omega_theta = x[13];
+    const double x_psi = x[14];
+    const double x_omega_psi = x[15];
+    const double pd0_x = jets[0];
+    const double pd0_y = jets[1];
+    const double pd0_z = jets[2];
+    const double pd1_x = jets[3];
+    const double pd1_y = jets[4];
+    const double pd1_z = jets[5];
+    const double pd2_x = jets[6];
+    const double pd2_y = jets[7];
+    const double pd2_z = jets[8];
+    const double pd3_x = jets[9];
+    const double pd3_y = jets[10];
+    const double pd3_z = jets[11];
+    const double pd4_x = jets[12];
+    const double pd4_y = jets[13];
+    const double pd4_z = jets[14];
+    const double dhat_0 = dhat[0];
+    const double dhat_1 = dhat[1];
+    const double dhat_2 = dhat[2];
+    const double dhat_3 = dhat[3];
+    const double dhat_4 = dhat[4];
+    const double dhat_5 = dhat[5];
+    const double dhat_6 = dhat[6];
+    const double dhat_7 = dhat[7];
+    const double ddhat_0 = dhat_rate[0];
+    const double ddhat_1 = dhat_rate[1];
+    const double ddhat_2 = dhat_rate[2];
+    const double g = P[7];
+    const double theta_star = gains[0];
+    const double k_theta = gains[1];
+    const double k_omega_theta = gains[2];
+    const double k_psi = gains[3];
+    const double k_omega_psi = gains[4];
+    const double k_p = gains[5];
+    const double k_v = gains[6];
+    const double s_p = gains[7];
+    const double s_v = gains[8];
+    const double beta = gains[9];
+    const double k_a = gains[10];
+    const double k_d = gains[11];
+    const double k_Vp = gains[12];
+    const double k_Vd = gains[13];
+
+    /* Intermediate terms (167) */
+    const double _tmp0 = -pd0_x + xp_x;
+    const double _tmp1 = ((s_p)*(s_p));
+    const double _tmp2 = ((_tmp0)*(_tmp0));
+    const double _tmp3 = _tmp1 + _tmp2;
+    const double _tmp4 = 1.0/(sqrt(_tmp3));
+    const double _tmp5 = k_p*s_p;
+    const double _tmp6 = _tmp4*_tmp5;
+    const double _tmp7 = pd1_x - xv_x;
+    const double _tmp8 = ((s_v)*(s_v));
+    const double _tmp9 = ((_tmp7)*(_tmp7));
+    const double _tmp10 = _tmp8 + _tmp9;
+    const double _tmp11 = 1.0/(sqrt(_tmp10));
+    const double _tmp12 = k_v*s_v;
+    const double _tmp13 = _tmp11*_tmp12;
+    const double _tmp14 = dhat_0 - pd2_x;
+    const double _tmp15 = -_tmp0*_tmp6 + _tmp13*_tmp7 - _tmp14;
+    const double _tmp16 = _tmp15*xn_x;
+    const double _tmp17 = -pd0_y + xp_y;
+    const double _tmp18 = ((_tmp17)*(_tmp17));
+    const double _tmp19 = _tmp1 + _tmp18;
+    const double _tmp20 = 1.0/(sqrt(_tmp19));
+    const double _tmp21 = _tmp20*_tmp5;
+    const double _tmp22 = pd1_y - xv_y;
+    const double _tmp23 = ((_tmp22)*(_tmp22));
+    const double _tmp24 = _tmp23 + _tmp8;
+    const double _tmp25 = 1.0/(sqrt(_tmp24));
+    const double _tmp26 = _tmp12*_tmp25;
+    const double _tmp27 = dhat_1 - pd2_y;
+    const double _tmp28 = -_tmp17*_tmp21 + _tmp22*_tmp26 - _tmp27;
+    const double _tmp29 = _tmp28*xn_y;
+    const double _tmp30 = -pd0_z + xp_z;
+    const double _tmp31 = ((_tmp30)*(_tmp30));
+    const double _tmp32 = _tmp1 + _tmp31;
+    const double _tmp33 = 1.0/(sqrt(_tmp32));
+    const double _tmp34 = _tmp33*_tmp5;
+    const double _tmp35 = pd1_z - xv_z;
+    const double _tmp36 = ((_tmp35)*(_tmp35));
+    const double _tmp37 = _tmp36 + _tmp8;
+    const double _tmp38 = 1.0/(sqrt(_tmp37));
+    const double _tmp39 = _tmp12*_tmp38;
+    const double _tmp40 = dhat_2 - g - pd2_z;
+    const double _tmp41 = -_tmp30*_tmp34 + _tmp35*_tmp39 - _tmp40;
+    const double _tmp42 = _tmp41*xn_z;
+    const double _tmp43 = _tmp16 + _tmp29 + _tmp42;
+    const double _tmp44 = ((_tmp15)*(_tmp15)) + ((_tmp28)*(_tmp28)) + ((_tmp41)*(_tmp41));
+    const double _tmp45 = sqrt(_tmp44);
+    const double _tmp46 = 1.0/((_tmp45));
+    const double _tmp47 = k_a*xw_z;
+    const double _tmp48 = _tmp46*_tmp47;
+    const double _tmp49 = _tmp15*_tmp46;
+    const double _tmp50 = 1.0/((k_Vd));
+    const double _tmp51 = _tmp50*k_Vp;
+    const double _tmp52 = k_a*xw_x;
+    const double _tmp53 = _tmp49*_tmp52;
+    const double _tmp54 = _tmp28*_tmp46;
+    const double _tmp55 = k_a*xw_y;
+    const double _tmp56 = _tmp54*_tmp55;
+    const double _tmp57 = 1.0/((k_Vp));
+    const double _tmp58 = beta*s_p*s_v;
+    const double _tmp59 = _tmp0*_tmp4*_tmp58;
+    const double _tmp60 = 1.0/((_tmp10)*sqrt(_tmp10));
+    const double _tmp61 = -_tmp60*_tmp7;
+    const double _tmp62 = _tmp61*_tmp7;
+    const double _tmp63 = _tmp11*_tmp59 + _tmp59*_tmp62 - pd1_x + xv_x;
+    const double _tmp64 = _tmp17*_tmp20*_tmp58;
+    const double _tmp65 = 1.0/((_tmp24)*sqrt(_tmp24));
+    const double _tmp66 = -_tmp22*_tmp65;
+    const double _tmp67 = _tmp22*_tmp66;
+    const double _tmp68 = _tmp25*_tmp64 + _tmp64*_tmp67 - pd1_y + xv_y;
+    const double _tmp69 = _tmp63*xn_y - _tmp68*xn_x;
+    const double _tmp70 = 1.0/((_tmp3)*sqrt(_tmp3));
+    const double _tmp71 = _tmp2*_tmp70;
+    const double _tmp72 = _tmp5*_tmp71;
+    const double _tmp73 = -_tmp6 + _tmp72;
+    const double _tmp74 = _tmp12*_tmp60*_tmp9;
+    const double _tmp75 = -_tmp13 + _tmp74;
+    const double _tmp76 = _tmp14 + _tmp43*xn_x;
+    const double _tmp77 = -_tmp7*_tmp73 + _tmp75*_tmp76 - ddhat_0 + pd3_x;
+    const double _tmp78 = _tmp15*_tmp77;
+    const double _tmp79 = 1.0/((_tmp19)*sqrt(_tmp19));
+    const double _tmp80 = _tmp18*_tmp79;
+    const double _tmp81 = _tmp5*_tmp80;
+    const double _tmp82 = -_tmp21 + _tmp81;
+    const double _tmp83 = _tmp12*_tmp23*_tmp65;
+    const double _tmp84 = -_tmp26 + _tmp83;
+    const double _tmp85 = _tmp27 + _tmp43*xn_y;
+    const double _tmp86 = -_tmp22*_tmp82 + _tmp84*_tmp85 - ddhat_1 + pd3_y;
+    const double _tmp87 = _tmp28*_tmp86;
+    const double _tmp88 = 1.0/((_tmp32)*sqrt(_tmp32));
+    const double _tmp89 = _tmp31*_tmp88;
+    const double _tmp90 = _tmp5*_tmp89;
+    const double _tmp91 = -_tmp34 + _tmp90;
+    const double _tmp92 = 1.0/((_tmp37)*sqrt(_tmp37));
+    const double _tmp93 = _tmp12*_tmp36*_tmp92;
+    const double _tmp94 = -_tmp39 + _tmp93;
+    const double _tmp95 = _tmp40 + _tmp43*xn_z;
+    const double _tmp96 = -_tmp35*_tmp91 + _tmp94*_tmp95 - ddhat_2 + pd3_z;
+    const double _tmp97 = _tmp41*_tmp96;
+    const double _tmp98 = _tmp78 + _tmp87 + _tmp97;
+    const double _tmp99 = k_a*xn_x;
+    const double _tmp100 = k_a*xn_y;
+    const double _tmp101 = _tmp45*_tmp57;
+    const double _tmp102 = _tmp15*_tmp46*_tmp86 - _tmp54*_tmp77;
+    const double _tmp103 = -_tmp100*_tmp49 + _tmp101*_tmp69 + _tmp102*_tmp46 + _tmp54*_tmp99;
+    const double _tmp104 = -xn_y*xw_z + xn_z*xw_y;
+    const double _tmp105 = xn_x*xw_z - xn_z*xw_x;
+    const double _tmp106 = _tmp64*_tmp65;
+    const double _tmp107 = 1.0/((_tmp24)*(_tmp24)*sqrt(_tmp24));
+    const double _tmp108 = -_tmp66*_tmp85;
+    const double _tmp109 = _tmp106*_tmp22*_tmp85 + _tmp108*_tmp64 - 2*_tmp22*_tmp85*(-(1.0/2.0)*_tmp106 + ((3.0/2.0))*_tmp107*((_tmp22)*(_tmp22))*_tmp64) - _tmp22*(_tmp25 + _tmp67)*(_tmp20*beta*s_p*s_v - _tmp58*_tmp80) + _tmp85;
+    const double _tmp110 = _tmp59*_tmp60;
+    const double _tmp111 = 1.0/((_tmp10)*(_tmp10)*sqrt(_tmp10));
+    const double _tmp112 = -_tmp61*_tmp76;
+    const double _tmp113 = _tmp110*_tmp7*_tmp76 + _tmp112*_tmp59 - 2*_tmp7*_tmp76*(-(1.0/2.0)*_tmp110 + ((3.0/2.0))*_tmp111*_tmp59*((_tmp7)*(_tmp7))) - _tmp7*(_tmp11 + _tmp62)*(_tmp4*beta*s_p*s_v - _tmp58*_tmp71) + _tmp76;
+    const double _tmp114 = 1.0/((_tmp44));
+    const double _tmp115 = _tmp114*_tmp15;
+    const double _tmp116 = _tmp41*_tmp46;
+    const double _tmp117 = -_tmp116*_tmp86 + _tmp28*_tmp46*_tmp96;
+    const double _tmp118 = _tmp114*_tmp117;
+    const double _tmp119 = _tmp102*_tmp115 - _tmp118*_tmp41;
+    const double _tmp120 = _tmp116*_tmp77 - _tmp15*_tmp46*_tmp96;
+    const double _tmp121 = _tmp102*_tmp114*_tmp28 - _tmp114*_tmp120*_tmp41;
+    const double _tmp122 = (2*_tmp78 + 2*_tmp87 + 2*_tmp97)/((_tmp44)*sqrt(_tmp44));
+    const double _tmp123 = 3*_tmp5;
+    const double _tmp124 = _tmp123*_tmp9;
+    const double _tmp125 = -ddhat_0 + pd3_x;
+    const double _tmp126 = _tmp12*((_tmp76)*(_tmp76));
+    const double _tmp127 = -ddhat_1 + pd3_y;
+    const double _tmp128 = -ddhat_2 + pd3_z;
+    const double _tmp129 = -_tmp7*xn_x;
+    const double _tmp130 = -_tmp22*xn_y;
+    const double _tmp131 = -_tmp35*xn_z;
+    const double _tmp132 = -xn_x*xw_y + xn_y*xw_x;
+    const double _tmp133 = _tmp76*xn_x;
+    const double _tmp134 = _tmp85*xn_y;
+    const double _tmp135 = _tmp95*xn_z;
+    const double _tmp136 = _tmp104*_tmp15 + _tmp105*_tmp28 + _tmp125*xn_x + _tmp127*xn_y + _tmp128*xn_z - _tmp129*_tmp6 + _tmp129*_tmp72 - _tmp13*_tmp133 - _tmp130*_tmp21 + _tmp130*_tmp81 - _tmp131*_tmp34 + _tmp131*_tmp90 + _tmp132*_tmp41 + _tmp133*_tmp74 - _tmp134*_tmp26 + _tmp134*_tmp83 - _tmp135*_tmp39 + _tmp135*_tmp93;
+    const double _tmp137 = -_tmp122*_tmp77 + _tmp46*(-((_tmp0)*(_tmp0)*(_tmp0))*_tmp124/((_tmp3)*(_tmp3)*sqrt(_tmp3)) + _tmp0*_tmp124*_tmp70 + _tmp104*_tmp43*_tmp75 + 3*_tmp111*_tmp126*((_tmp7)*(_tmp7)*(_tmp7)) - _tmp112*_tmp12*_tmp76 - _tmp125*_tmp75 + 2*_tmp126*_tmp61 + _tmp136*_tmp75*xn_x + _tmp73*_tmp76 + pd4_x);
+    const double _tmp138 = _tmp123*_tmp23;
+    const double _tmp139 = _tmp12*((_tmp85)*(_tmp85));
+    const double _tmp140 = -_tmp122*_tmp86 + _tmp46*(_tmp105*_tmp43*_tmp84 + 3*_tmp107*_tmp139*((_tmp22)*(_tmp22)*(_tmp22)) - _tmp108*_tmp12*_tmp85 - _tmp127*_tmp84 + _tmp136*_tmp84*xn_y - _tmp138*((_tmp17)*(_tmp17)*(_tmp17))/((_tmp19)*(_tmp19)*sqrt(_tmp19)) + _tmp138*_tmp17*_tmp79 + 2*_tmp139*_tmp66 + _tmp82*_tmp85 + pd4_y);
+    const double _tmp141 = k_a*xn_z;
+    const double _tmp142 = _tmp30*_tmp33*_tmp58;
+    const double _tmp143 = -_tmp35*_tmp92;
+    const double _tmp144 = _tmp143*_tmp35;
+    const double _tmp145 = _tmp142*_tmp144 + _tmp142*_tmp38 - pd1_z + xv_z;
+    const double _tmp146 = -_tmp145*xn_y + _tmp68*xn_z;
+    const double _tmp147 = _tmp100*_tmp116 + _tmp101*_tmp146 + _tmp117*_tmp46 - _tmp141*_tmp54;
+    const double _tmp148 = _tmp145*xn_x - _tmp63*xn_z;
+    const double _tmp149 = _tmp101*_tmp148 - _tmp116*_tmp99 + _tmp120*_tmp46 + _tmp141*_tmp49;
+    const double _tmp150 = _tmp103*xn_z + _tmp147*xn_x + _tmp149*xn_y;
+    const double _tmp151 = -_tmp100*_tmp121 - _tmp119*_tmp99 + _tmp137*_tmp54 - _tmp140*_tmp15*_tmp46 + _tmp147*_tmp150*xn_y - _tmp149*_tmp150*xn_x + _tmp16*_tmp48 - _tmp28*_tmp46*_tmp50*k_Vp*xn_x + _tmp29*_tmp48 - _tmp45*_tmp57*(-_tmp104*_tmp68 + _tmp105*_tmp63 - _tmp109*xn_x + _tmp113*xn_y) - _tmp46*_tmp57*_tmp69*_tmp98 + _tmp49*_tmp51*xn_y + k_d*(-_tmp103 + xw_z) + xn_z*(-_tmp53 - _tmp56);
+    const double _tmp152 = _tmp46*_tmp52;
+    const double _tmp153 = _tmp116*_tmp47;
+    const double _tmp154 = _tmp142*_tmp92;
+    const double _tmp155 = 1.0/((_tmp37)*(_tmp37)*sqrt(_tmp37));
+    const double _tmp156 = -_tmp143*_tmp95;
+    const double _tmp157 = _tmp142*_tmp156 + _tmp154*_tmp35*_tmp95 - 2*_tmp35*_tmp95*(((3.0/2.0))*_tmp142*_tmp155*((_tmp35)*(_tmp35)) - (1.0/2.0)*_tmp154) - _tmp35*(_tmp144 + _tmp38)*(_tmp33*beta*s_p*s_v - _tmp58*_tmp89) + _tmp95;
+    const double _tmp158 = _tmp115*_tmp120 - _tmp118*_tmp28;
+    const double _tmp159 = _tmp123*_tmp36;
+    const double _tmp160 = _tmp12*((_tmp95)*(_tmp95));
+    const double _tmp161 = -_tmp122*_tmp96 + _tmp46*(-_tmp12*_tmp156*_tmp95 - _tmp128*_tmp94 + _tmp132*_tmp43*_tmp94 + _tmp136*_tmp94*xn_z + 2*_tmp143*_tmp160 + 3*_tmp155*_tmp160*((_tmp35)*(_tmp35)*(_tmp35)) - _tmp159*((_tmp30)*(_tmp30)*(_tmp30))/((_tmp32)*(_tmp32)*sqrt(_tmp32)) + _tmp159*_tmp30*_tmp88 + _tmp91*_tmp95 + pd4_z);
+    const double _tmp162 = _tmp100*_tmp158 - _tmp103*_tmp150*xn_y + _tmp116*_tmp140 + _tmp119*_tmp141 - _tmp146*_tmp46*_tmp57*_tmp98 + _tmp149*_tmp150*xn_z + _tmp152*_tmp29 + _tmp152*_tmp42 - _tmp161*_tmp28*_tmp46 - _tmp41*_tmp46*_tmp50*k_Vp*xn_y - _tmp45*_tmp57*(-_tmp105*_tmp145 + _tmp109*xn_z + _tmp132*_tmp68 - _tmp157*xn_y) + _tmp51*_tmp54*xn_z + k_d*(-_tmp147 + xw_x) + xn_x*(-_tmp153 - _tmp56);
+    const double _tmp163 = _tmp46*_tmp55;
+    const double _tmp164 = _tmp103*_tmp150*xn_x + _tmp116*_tmp51*xn_x + _tmp121*_tmp141 - _tmp137*_tmp41*_tmp46 - _tmp147*_tmp150*xn_z - _tmp148*_tmp46*_tmp57*_tmp98 - _tmp15*_tmp46*_tmp50*k_Vp*xn_z - _tmp158*_tmp99 + _tmp16*_tmp163 + _tmp161*_tmp49 + _tmp163*_tmp42 - _tmp45*_tmp57*(_tmp104*_tmp145 - _tmp113*xn_z - _tmp132*_tmp63 + _tmp157*xn_x) + k_d*(-_tmp149 + xw_y) + xn_y*(-_tmp153 - _tmp53);
+    const double _tmp165 = -_tmp151*xn_z - _tmp162*xn_x - _tmp164*xn_y;
+    const double _tmp166 = dhat_3*xn_x + dhat_4*xn_y + dhat_5*xn_z;
+
+    /* Output terms */
+    nu[0] = _tmp43;
+    nu[1] = -_tmp162 - _tmp165*xn_x + _tmp166*xn_x - dhat_3;
+    nu[2] = -_tmp164 - _tmp165*xn_y + _tmp166*xn_y - dhat_4;
+    nu[3] = -_tmp151 - _tmp165*xn_z + _tmp166*xn_z - dhat_5;
+    nu[4] = -dhat_6 - k_omega_theta*x_omega_theta - k_theta*(-theta_star + x_theta)/(x_theta*(-x_theta + ((1.0/4.0))*SLUNGLOAD_PI));
+    nu[5] = -dhat_7 - k_omega_psi*x_omega_psi - k_psi*sin(2*x_psi);
+    return SLUNGLOAD_OK;
+}
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_nu_rejecting at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET int slungload_nu_rejecting_lanes(const double *x, long x_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu)
+{
+    slungload_v4d out;
+    const slungload_v4d xp_x = {x[0], x[x_stride + 0], x[2 * x_stride + 0], x[3 * x_stride + 0]};
+    const slungload_v4d xp_y = {x[1], x[x_stride + 1], x[2 * x_stride + 1], x[3 * x_stride + 1]};
+    const slungload_v4d xp_z = {x[2], x[x_stride + 2], x[2 * x_stride + 2], x[3 * x_stride + 2]};
+    const slungload_v4d xv_x = {x[3], x[x_stride + 3], x[2 * x_stride + 3], x[3 * x_stride + 3]};
+    const slungload_v4d xv_y = {x[4], x[x_stride + 4], x[2 * x_stride + 4], x[3 * x_stride + 4]};
+    const slungload_v4d xv_z = {x[5], x[x_stride + 5], x[2 * x_stride + 5], x[3 * x_stride + 5]};
+    const slungload_v4d xn_x = {x[6], x[x_stride + 6], x[2 * x_stride + 6], x[3 * x_stride + 6]};
+    const slungload_v4d xn_y = {x[7], x[x_stride + 7], x[2 * x_stride + 7], x[3 * x_stride + 7]};
+    const slungload_v4d xn_z = {x[8], x[x_stride + 8], x[2 * x_stride + 8], x[3 * x_stride + 8]};
+    const slungload_v4d xw_x = {x[9], x[x_stride + 9], x[2 * x_stride + 9], x[3 * x_stride + 9]};
+    const slungload_v4d xw_y = {x[10], x[x_stride + 10], x[2 * x_stride + 10], x[3 * x_stride + 10]};
+    const slungload_v4d xw_z = {x[11], x[x_stride + 11], x[2 * x_stride + 11], x[3 * x_stride + 11]};
+    const slungload_v4d x_theta = {x[12], x[x_stride + 12], x[2 * x_stride + 12], x[3 * x_stride + 12]};
+    const slungload_v4d x_omega_theta = {x[13], x[x_stride + 13], x[2 * x_stride + 13], x[3 * x_stride + 13]};
+    const slungload_v4d x_psi = {x[14], x[x_stride + 14], x[2 * x_stride + 14], x[3 * x_stride + 14]};
+    const slungload_v4d x_omega_psi = {x[15], x[x_stride + 15], x[2 * x_stride + 15], x[3 * x_stride + 15]};
+    const slungload_v4d pd0_x = {jets[0], jets[jets_stride + 0], jets[2 * jets_stride + 0], jets[3 * jets_stride + 0]};
+    const slungload_v4d pd0_y = {jets[1], jets[jets_stride + 1], jets[2 * jets_stride + 1], jets[3 * jets_stride + 1]};
+    const slungload_v4d pd0_z = {jets[2], jets[jets_stride + 2], jets[2 * jets_stride + 2], jets[3 * jets_stride + 2]};
+    const slungload_v4d pd1_x = {jets[3], jets[jets_stride + 3], jets[2 * jets_stride + 3], jets[3 * jets_stride + 3]};
+    const slungload_v4d pd1_y = {jets[4], jets[jets_stride + 4], jets[2 * jets_stride + 4], jets[3 * jets_stride + 4]};
+    const slungload_v4d pd1_z = {jets[5], jets[jets_stride + 5], jets[2 * jets_stride + 5], jets[3 * jets_stride + 5]};
+    const slungload_v4d pd2_x = {jets[6], jets[jets_stride + 6], jets[2 * jets_stride + 6], jets[3 * jets_stride + 6]};
+    const slungload_v4d pd2_y = {jets[7], jets[jets_stride + 7], jets[2 * jets_stride + 7], jets[3 * jets_stride + 7]};
+    const slungload_v4d pd2_z = {jets[8], jets[jets_stride + 8], jets[2 * jets_stride + 8], jets[3 * jets_stride + 8]};
+    const slungload_v4d pd3_x = {jets[9], jets[jets_stride + 9], jets[2 * jets_stride + 9], jets[3 * jets_stride + 9]};
+    const slungload_v4d pd3_y = {jets[10], jets[jets_stride + 10], jets[2 * jets_stride + 10], jets[3 * jets_stride + 10]};
+    const slungload_v4d pd3_z = {jets[11], jets[jets_stride + 11], jets[2 * jets_stride + 11], jets[3 * jets_stride + 11]};
+    const slungload_v4d pd4_x = {jets[12], jets[jets_stride + 12], jets[2 * jets_stride + 12], jets[3 * jets_stride + 12]};
+    const slungload_v4d pd4_y = {jets[13], jets[jets_stride + 13], jets[2 * jets_stride + 13], jets[3 * jets_stride + 13]};
+    const slungload_v4d pd4_z = {jets[14], jets[jets_stride + 14], jets[2 * jets_stride + 14], jets[3 * jets_stride + 14]};
+    const slungload_v4d dhat_0 = {dhat[0], dhat[dhat_stride + 0], dhat[2 * dhat_stride + 0], dhat[3 * dhat_stride + 0]};
+    const slungload_v4d dhat_1 = {dhat[1], dhat[dhat_stride + 1], dhat[2 * dhat_stride + 1], dhat[3 * dhat_stride + 1]};
+    const slungload_v4d dhat_2 = {dhat[2], dhat[dhat_stride + 2], dhat[2 * dhat_stride + 2], dhat[3 * dhat_stride + 2]};
+    const slungload_v4d dhat_3 = {dhat[3], dhat[dhat_stride + 3], dhat[2 * dhat_stride + 3], dhat[3 * dhat_stride + 3]};
+    const slungload_v4d dhat_4 = {dhat[4], dhat[dhat_stride + 4], dhat[2 * dhat_stride + 4], dhat[3 * dhat_stride + 4]};
+    const slungload_v4d dhat_5 = {dhat[5], dhat[dhat_stride + 5], dhat[2 * dhat_stride + 5], dhat[3 * dhat_stride + 5]};
+    const slungload_v4d dhat_6 = {dhat[6], dhat[dhat_stride + 6], dhat[2 * dhat_stride + 6], dhat[3 * dhat_stride + 6]};
+    const slungload_v4d dhat_7 = {dhat[7], dhat[dhat_stride + 7], dhat[2 * dhat_stride + 7], dhat[3 * dhat_stride + 7]};
+    const slungload_v4d ddhat_0 = {dhat_rate[0], dhat_rate[dhat_rate_stride + 0], dhat_rate[2 * dhat_rate_stride + 0], dhat_rate[3 * dhat_rate_stride + 0]};
+    const slungload_v4d ddhat_1 = {dhat_rate[1], dhat_rate[dhat_rate_stride + 1], dhat_rate[2 * dhat_rate_stride + 1], dhat_rate[3 * dhat_rate_stride + 1]};
+    const slungload_v4d ddhat_2 = {dhat_rate[2], dhat_rate[dhat_rate_stride + 2], dhat_rate[2 * dhat_rate_stride + 2], dhat_rate[3 * dhat_rate_stride + 2]};
+    const slungload_v4d g = {P[7], P[P_stride + 7], P[2 * P_stride + 7], P[3 * P_stride + 7]};
+    const slungload_v4d theta_star = {gains[0], gains[gains_stride + 0], gains[2 * gains_stride + 0], gains[3 * gains_stride + 0]};
+    const slungload_v4d k_theta = {gains[1], gains[gains_stride + 1], gains[2 * gains_stride + 1], gains[3 * gains_stride + 1]};
+    const slungload_v4d k_omega_theta = {gains[2], gains[gains_stride + 2], gains[2 * gains_stride + 2], gains[3 * gains_stride + 2]};
+    const slungload_v4d k_psi = {gains[3], gains[gains_stride + 3], gains[2 * gains_stride + 3], gains[3 * gains_stride + 3]};
+    const slungload_v4d k_omega_psi = {gains[4], gains[gains_stride + 4], gains[2 * gains_stride + 4], gains[3 * gains_stride + 4]};
+    const slungload_v4d k_p = {gains[5], gains[gains_stride + 5], gains[2 * gains_stride + 5], gains[3 * gains_stride + 5]};
+    const slungload_v4d k_v = {gains[6], gains[gains_stride + 6], gains[2 * gains_stride + 6], gains[3 * gains_stride + 6]};
+    const slungload_v4d s_p = {gains[7], gains[gains_stride + 7], gains[2 * gains_stride + 7], gains[3 * gains_stride + 7]};
+    const slungload_v4d s_v = {gains[8], gains[gains_stride + 8], gains[2 * gains_stride + 8], gains[3 * gains_stride + 8]};
+    const slungload_v4d beta = {gains[9], gains[gains_stride + 9], gains[2 * gains_stride + 9], gains[3 * gains_stride + 9]};
+    const slungload_v4d k_a = {gains[10], gains[gains_stride + 10], gains[2 * gains_stride + 10], gains[3 * gains_stride + 10]};
+    const slungload_v4d k_d = {gains[11], gains[gains_stride + 11], gains[2 * gains_stride + 11], gains[3 * gains_stride + 11]};
+    const slungload_v4d k_Vp = {gains[12], gains[gains_stride + 12], gains[2 * gains_stride + 12], gains[3 * gains_stride + 12]};
+    const slungload_v4d k_Vd = {gains[13], gains[gains_stride + 13], gains[2 * gains_stride + 13], gains[3 * gains_stride + 13]};
+    const slungload_v4d _tmp0 = -pd0_x + xp_x;
+    const slungload_v4d _tmp1 = ((s_p)*(s_p));
+    const slungload_v4d _tmp2 = ((_tmp0)*(_tmp0));
+    const slungload_v4d _tmp3 = _tmp1 + _tmp2;
+    const slungload_v4d _tmp4 = 1.0/(slungload_v_sqrt(_tmp3));
+    const slungload_v4d _tmp5 = k_p*s_p;
+    const slungload_v4d _tmp6 = _tmp4*_tmp5;
+    const slungload_v4d _tmp7 = pd1_x - xv_x;
+    const slungload_v4d _tmp8 = ((s_v)*(s_v));
+    const slungload_v4d _tmp9 = ((_tmp7)*(_tmp7));
+    const slungload_v4d _tmp10 = _tmp8 + _tmp9;
+    const slungload_v4d _tmp11 = 1.0/(slungload_v_sqrt(_tmp10));
+    const slungload_v4d _tmp12 = k_v*s_v;
+    const slungload_v4d _tmp13 = _tmp11*_tmp12;
+    const slungload_v4d _tmp14 = dhat_0 - pd2_x;
+    const slungload_v4d _tmp15 = -_tmp0*_tmp6 + _tmp13*_tmp7 - _tmp14;
+    const slungload_v4d _tmp16 = _tmp15*xn_x;
+    const slungload_v4d _tmp17 = -pd0_y + xp_y;
+    const slungload_v4d _tmp18 = ((_tmp17)*(_tmp17));
+    const slungload_v4d _tmp19 = _tmp1 + _tmp18;
+    const slungload_v4d _tmp20 = 1.0/(slungload_v_sqrt(_tmp19));
+    const slungload_v4d _tmp21 = _tmp20*_tmp5;
+    const slungload_v4d _tmp22 = pd1_y - xv_y;
+    const slungload_v4d _tmp23 = ((_tmp22)*(_tmp22));
+    const slungload_v4d _tmp24 = _tmp23 + _tmp8;
+    const slungload_v4d _tmp25 = 1.0/(slungload_v_sqrt(_tmp24));
+    const slungload_v4d _tmp26 = _tmp12*_tmp25;
+    const slungload_v4d _tmp27 = dhat_1 - pd2_y;
+    const slungload_v4d _tmp28 = -_tmp17*_tmp21 + _tmp22*_tmp26 - _tmp27;
+    const slungload_v4d _tmp29 = _tmp28*xn_y;
+    const slungload_v4d _tmp30 = -pd0_z + xp_z;
+    const slungload_v4d _tmp31 = ((_tmp30)*(_tmp30));
+    const slungload_v4d _tmp32 = _tmp1 + _tmp31;
+    const slungload_v4d _tmp33 = 1.0/(slungload_v_sqrt(_tmp32));
+    const slungload_v4d _tmp34 = _tmp33*_tmp5;
+    const slungload_v4d _tmp35 = pd1_z - xv_z;
+    const slungload_v4d _tmp36 = ((_tmp35)*(_tmp35));
+    const slungload_v4d _tmp37 = _tmp36 + _tmp8;
+    const slungload_v4d _tmp38 = 1.0/(slungload_v_sqrt(_tmp37));
+    const slungload_v4d _tmp39 = _tmp12*_tmp38;
+    const slungload_v4d _tmp40 = dhat_2 - g - pd2_z;
+    const slungload_v4d _tmp41 = -_tmp30*_tmp34 + _tmp35*_tmp39 - _tmp40;
+    const slungload_v4d _tmp42 = _tmp41*xn_z;
+    const slungload_v4d _tmp43 = _tmp16 + _tmp29 + _tmp42;
+    const slungload_v4d _tmp44 = ((_tmp15)*(_tmp15)) + ((_tmp28)*(_tmp28)) + ((_tmp41)*(_tmp41));
+    const slungload_v4d _tmp45 = slungload_v_sqrt(_tmp44);
+    const slungload_v4d _tmp46 = 1.0/((_tmp45));
+    const slungload_v4d _tmp47 = k_a*xw_z;
+    const slungload_v4d _tmp48 = _tmp46*_tmp47;
+    const slungload_v4d _tmp49 = _tmp15*_tmp46;
+    const slungload_v4d _tmp50 = 1.0/((k_Vd));
+    const slungload_v4d _tmp51 = _tmp50*k_Vp;
+    const slungload_v4d _tmp52 = k_a*xw_x;
+    const slungload_v4d _tmp53 = _tmp49*_tmp52;
+    const slungload_v4d _tmp54 = _tmp28*_tmp46;
+    const slungload_v4d _tmp55 = k_a*xw_y;
+    const slungload_v4d _tmp56 = _tmp54*_tmp55;
+    const slungload_v4d _tmp57 = 1.0/((k_Vp));
+    const slungload_v4d _tmp58 = beta*s_p*s_v;
+    const slungload_v4d _tmp59 = _tmp0*_tmp4*_tmp58;
+    const slungload_v4d _tmp60 = 1.0/((_tmp10)*slungload_v_sqrt(_tmp10));
+    const slungload_v4d _tmp61 = -_tmp60*_tmp7;
+    const slungload_v4d _tmp62 = _tmp61*_tmp7;
+    const slungload_v4d _tmp63 = _tmp11*_tmp59 + _tmp59*_tmp62 - pd1_x + xv_x;
+    const slungload_v4d _tmp64 = _tmp17*_tmp20*_tmp58;
+    const slungload_v4d _tmp65 = 1.0/((_tmp24)*slungload_v_sqrt(_tmp24));
+    const slungload_v4d _tmp66 = -_tmp22*_tmp65;
+    const slungload_v4d _tmp67 = _tmp22*_tmp66;
+    const slungload_v4d _tmp68 = _tmp25*_tmp64 + _tmp64*_tmp67 - pd1_y + xv_y;
+    const slungload_v4d _tmp69 = _tmp63*xn_y - _tmp68*xn_x;
+    const slungload_v4d _tmp70 = 1.0/((_tmp3)*slungload_v_sqrt(_tmp3));
+    const slungload_v4d _tmp71 = _tmp2*_tmp70;
+    const slungload_v4d _tmp72 = _tmp5*_tmp71;
+    const slungload_v4d _tmp73 = -_tmp6 + _tmp72;
+    const slungload_v4d _tmp74 = _tmp12*_tmp60*_tmp9;
+    const slungload_v4d _tmp75 = -_tmp13 + _tmp74;
+    const slungload_v4d _tmp76 = _tmp14 + _tmp43*xn_x;
+    const slungload_v4d _tmp77 = -_tmp7*_tmp73 + _tmp75*_tmp76 - ddhat_0 + pd3_x;
+    const slungload_v4d _tmp78 = _tmp15*_tmp77;
+    const slungload_v4d _tmp79 = 1.0/((_tmp19)*slungload_v_sqrt(_tmp19));
+    const slungload_v4d _tmp80 = _tmp18*_tmp79;
+    const slungload_v4d _tmp81 = _tmp5*_tmp80;
+    const slungload_v4d _tmp82 = -_tmp21 + _tmp81;
+    const slungload_v4d _tmp83 = _tmp12*_tmp23*_tmp65;
+    const slungload_v4d _tmp84 = -_tmp26 + _tmp83;
+    const slungload_v4d _tmp85 = _tmp27 + _tmp43*xn_y;
+    const slungload_v4d _tmp86 = -_tmp22*_tmp82 + _tmp84*_tmp85 - ddhat_1 + pd3_y;
+    const slungload_v4d _tmp87 = _tmp28*_tmp86;
+    const slungload_v4d _tmp88 = 1.0/((_tmp32)*slungload_v_sqrt(_tmp32));
+    const slungload_v4d _tmp89 = _tmp31*_tmp88;
+    const slungload_v4d _tmp90 = _tmp5*_tmp89;
+    const slungload_v4d _tmp91 = -_tmp34 + _tmp90;
+    const slungload_v4d _tmp92 = 1.0/((_tmp37)*slungload_v_sqrt(_tmp37));
+    const slungload_v4d _tmp93 = _tmp12*_tmp36*_tmp92;
+    const slungload_v4d _tmp94 = -_tmp39 + _tmp93;
+    const slungload_v4d _tmp95 = _tmp40 + _tmp43*xn_z;
+    const slungload_v4d _tmp96 = -_tmp35*_tmp91 + _tmp94*_tmp95 - ddhat_2 + pd3_z;
+    const slungload_v4d _tmp97 = _tmp41*_tmp96;
+    const slungload_v4d _tmp98 = _tmp78 + _tmp87 + _tmp97;
+    const slungload_v4d _tmp99 = k_a*xn_x;
+    const slungload_v4d _tmp100 = k_a*xn_y;
+    const slungload_v4d _tmp101 = _tmp45*_tmp57;
+    const slungload_v4d _tmp102 = _tmp15*_tmp46*_tmp86 - _tmp54*_tmp77;
+    const slungload_v4d _tmp103 = -_tmp100*_tmp49 + _tmp101*_tmp69 + _tmp102*_tmp46 + _tmp54*_tmp99;
+    const slungload_v4d _tmp104 = -xn_y*xw_z + xn_z*xw_y;
+    const slungload_v4d _tmp105 = xn_x*xw_z - xn_z*xw_x;
+    const slungload_v4d _tmp106 = _tmp64*_tmp65;
+    const slungload_v4d _tmp107 = 1.0/((_tmp24)*(_tmp24)*slungload_v_sqrt(_tmp24));
+    const slungload_v4d _tmp108 = -_tmp66*_tmp85;
+    const slungload_v4d _tmp109 = _tmp106*_tmp22*_tmp85 + _tmp108*_tmp64 - 2*_tmp22*_tmp85*(-(1.0/2.0)*_tmp106 + ((3.0/2.0))*_tmp107*((_tmp22)*(_tmp22))*_tmp64) - _tmp22*(_tmp25 + _tmp67)*(_tmp20*beta*s_p*s_v - _tmp58*_tmp80) + _tmp85;
+    const slungload_v4d _tmp110 = _tmp59*_tmp60;
+    const slungload_v4d _tmp111 = 1.0/((_tmp10)*(_tmp10)*slungload_v_sqrt(_tmp10));
+    const slungload_v4d _tmp112 = -_tmp61*_tmp76;
+    const slungload_v4d _tmp113 = _tmp110*_tmp7*_tmp76 + _tmp112*_tmp59 - 2*_tmp7*_tmp76*(-(1.0/2.0)*_tmp110 + ((3.0/2.0))*_tmp111*_tmp59*((_tmp7)*(_tmp7))) - _tmp7*(_tmp11 + _tmp62)*(_tmp4*beta*s_p*s_v - _tmp58*_tmp71) + _tmp76;
+    const slungload_v4d _tmp114 = 1.0/((_tmp44));
+    const slungload_v4d _tmp115 = _tmp114*_tmp15;
+    const slungload_v4d _tmp116 = _tmp41*_tmp46;
+    const slungload_v4d _tmp117 = -_tmp116*_tmp86 + _tmp28*_tmp46*_tmp96;
+    const slungload_v4d _tmp118 = _tmp114*_tmp117;
+    const slungload_v4d _tmp119 = _tmp102*_tmp115 - _tmp118*_tmp41;
+    const slungload_v4d _tmp120 = _tmp116*_tmp77 - _tmp15*_tmp46*_tmp96;
+    const slungload_v4d _tmp121 = _tmp102*_tmp114*_tmp28 - _tmp114*_tmp120*_tmp41;
+    const slungload_v4d _tmp122 = (2*_tmp78 + 2*_tmp87 + 2*_tmp97)/((_tmp44)*slungload_v_sqrt(_tmp44));
+    const slungload_v4d _tmp123 = 3*_tmp5;
+    const slungload_v4d _tmp124 = _tmp123*_tmp9;
+    const slungload_v4d _tmp125 = -ddhat_0 + pd3_x;
+    const slungload_v4d _tmp126 = _tmp12*((_tmp76)*(_tmp76));
+    const slungload_v4d _tmp127 = -ddhat_1 + pd3_y;
+    const slungload_v4d _tmp128 = -ddhat_2 + pd3_z;
+    const slungload_v4d _tmp129 = -_tmp7*xn_x;
+    const slungload_v4d _tmp130 = -_tmp22*xn_y;
+    const slungload_v4d _tmp131 = -_tmp35*xn_z;
+    const slungload_v4d _tmp132 = -xn_x*xw_y + xn_y*xw_x;
+    const slungload_v4d _tmp133 = _tmp76*xn_x;
+    const slungload_v4d _tmp134 = _tmp85*xn_y;
+    const slungload_v4d _tmp135 = _tmp95*xn_z;
+    const slungload_v4d _tmp136 = _tmp104*_tmp15 + _tmp105*_tmp28 + _tmp125*xn_x + _tmp127*xn_y + _tmp128*xn_z - _tmp129*_tmp6 + _tmp129*_tmp72 - _tmp13*_tmp133 - _tmp130*_tmp21 + _tmp130*_tmp81 - _tmp131*_tmp34 + _tmp131*_tmp90 + _tmp132*_tmp41 + _tmp133*_tmp74 - _tmp134*_tmp26 + _tmp134*_tmp83 - _tmp135*_tmp39 + _tmp135*_tmp93;
+    const slungload_v4d _tmp137 = -_tmp122*_tmp77 + _tmp46*(-((_tmp0)*(_tmp0)*(_tmp0))*_tmp124/((_tmp3)*(_tmp3)*slungload_v_sqrt(_tmp3)) + _tmp0*_tmp124*_tmp70 + _tmp104*_tmp43*_tmp75 + 3*_tmp111*_tmp126*((_tmp7)*(_tmp7)*(_tmp7)) - _tmp112*_tmp12*_tmp76 - _tmp125*_tmp75 + 2*_tmp126*_tmp61 + _tmp136*_tmp75*xn_x + _tmp73*_tmp76 + pd4_x);
+    const slungload_v4d _tmp138 = _tmp123*_tmp23;
+    const slungload_v4d _tmp139 = _tmp12*((_tmp85)*(_tmp85));
+    const slungload_v4d _tmp140 = -_tmp122*_tmp86 + _tmp46*(_tmp105*_tmp43*_tmp84 + 3*_tmp107*_tmp139*((_tmp22)*(_tmp22)*(_tmp22)) - _tmp108*_tmp12*_tmp85 - _tmp127*_tmp84 + _tmp136*_tmp84*xn_y - _tmp138*((_tmp17)*(_tmp17)*(_tmp17))/((_tmp19)*(_tmp19)*slungload_v_sqrt(_tmp19)) + _tmp138*_tmp17*_tmp79 + 2*_tmp139*_tmp66 + _tmp82*_tmp85 + pd4_y);
+    const slungload_v4d _tmp141 = k_a*xn_z;
+    const slungload_v4d _tmp142 = _tmp30*_tmp33*_tmp58;
+    const slungload_v4d _tmp143 = -_tmp35*_tmp92;
+    const slungload_v4d _tmp144 = _tmp143*_tmp35;
+    const slungload_v4d _tmp145 = _tmp142*_tmp144 + _tmp142*_tmp38 - pd1_z + xv_z;
+    const slungload_v4d _tmp146 = -_tmp145*xn_y + _tmp68*xn_z;
+    const slungload_v4d _tmp147 = _tmp100*_tmp116 + _tmp101*_tmp146 + _tmp117*_tmp46 - _tmp141*_tmp54;
+    const slungload_v4d _tmp148 = _tmp145*xn_x - _tmp63*xn_z;
+    const slungload_v4d _tmp149 = _tmp101*_tmp148 - _tmp116*_tmp99 + _tmp120*_tmp46 + _tmp141*_tmp49;
+    const slungload_v4d _tmp150 = _tmp103*xn_z + _tmp147*xn_x + _tmp149*xn_y;
+    const slungload_v4d _tmp151 = -_tmp100*_tmp121 - _tmp119*_tmp99 + _tmp137*_tmp54 - _tmp140*_tmp15*_tmp46 + _tmp147*_tmp150*xn_y - _tmp149*_tmp150*xn_x + _tmp16*_tmp48 - _tmp28*_tmp46*_tmp50*k_Vp*xn_x + _tmp29*_tmp48 - _tmp45*_tmp57*(-_tmp104*_tmp68 + _tmp105*_tmp63 - _tmp109*xn_x + _tmp113*xn_y) - _tmp46*_tmp57*_tmp69*_tmp98 + _tmp49*_tmp51*xn_y + k_d*(-_tmp103 + xw_z) + xn_z*(-_tmp53 - _tmp56);
+    const slungload_v4d _tmp152 = _tmp46*_tmp52;
+    const slungload_v4d _tmp153 = _tmp116*_tmp47;
+    const slungload_v4d _tmp154 = _tmp142*_tmp92;
+    const slungload_v4d _tmp155 = 1.0/((_tmp37)*(_tmp37)*slungload_v_sqrt(_tmp37));
+    const slungload_v4d _tmp156 = -_tmp143*_tmp95;
+    const slungload_v4d _tmp157 = _tmp142*_tmp156 + _tmp154*_tmp35*_tmp95 - 2*_tmp35*_tmp95*(((3.0/2.0))*_tmp142*_tmp155*((_tmp35)*(_tmp35)) - (1.0/2.0)*_tmp154) - _tmp35*(_tmp144 + _tmp38)*(_tmp33*beta*s_p*s_v - _tmp58*_tmp89) + _tmp95;
+    const slungload_v4d _tmp158 = _tmp115*_tmp120 - _tmp118*_tmp28;
+    const slungload_v4d _tmp159 = _tmp123*_tmp36;
+    const slungload_v4d _tmp160 = _tmp12*((_tmp95)*(_tmp95));
+    const slungload_v4d _tmp161 = -_tmp122*_tmp96 + _tmp46*(-_tmp12*_tmp156*_tmp95 - _tmp128*_tmp94 + _tmp132*_tmp43*_tmp94 + _tmp136*_tmp94*xn_z + 2*_tmp143*_tmp160 + 3*_tmp155*_tmp160*((_tmp35)*(_tmp35)*(_tmp35)) - _tmp159*((_tmp30)*(_tmp30)*(_tmp30))/((_tmp32)*(_tmp32)*slungload_v_sqrt(_tmp32)) + _tmp159*_tmp30*_tmp88 + _tmp91*_tmp95 + pd4_z);
+    const slungload_v4d _tmp162 = _tmp100*_tmp158 - _tmp103*_tmp150*xn_y + _tmp116*_tmp140 + _tmp119*_tmp141 - _tmp146*_tmp46*_tmp57*_tmp98 + _tmp149*_tmp150*xn_z + _tmp152*_tmp29 + _tmp152*_tmp42 - _tmp161*_tmp28*_tmp46 - _tmp41*_tmp46*_tmp50*k_Vp*xn_y - _tmp45*_tmp57*(-_tmp105*_tmp145 + _tmp109*xn_z + _tmp132*_tmp68 - _tmp157*xn_y) + _tmp51*_tmp54*xn_z + k_d*(-_tmp147 + xw_x) + xn_x*(-_tmp153 - _tmp56);
+    const slungload_v4d _tmp163 = _tmp46*_tmp55;
+    const slungload_v4d _tmp164 = _tmp103*_tmp150*xn_x + _tmp116*_tmp51*xn_x + _tmp121*_tmp141 - _tmp137*_tmp41*_tmp46 - _tmp147*_tmp150*xn_z - _tmp148*_tmp46*_tmp57*_tmp98 - _tmp15*_tmp46*_tmp50*k_Vp*xn_z - _tmp158*_tmp99 + _tmp16*_tmp163 + _tmp161*_tmp49 + _tmp163*_tmp42 - _tmp45*_tmp57*(_tmp104*_tmp145 - _tmp113*xn_z - _tmp132*_tmp63 + _tmp157*xn_x) + k_d*(-_tmp149 + xw_y) + xn_y*(-_tmp153 - _tmp53);
+    const slungload_v4d _tmp165 = -_tmp151*xn_z - _tmp162*xn_x - _tmp164*xn_y;
+    const slungload_v4d _tmp166 = dhat_3*xn_x + dhat_4*xn_y + dhat_5*xn_z;
+    out = _tmp43;
+    nu[0] = out[0], nu[6 + 0] = out[1], nu[12 + 0] = out[2], nu[18 + 0] = out[3];
+    out = -_tmp162 - _tmp165*xn_x + _tmp166*xn_x - dhat_3;
+    nu[1] = out[0], nu[6 + 1] = out[1], nu[12 + 1] = out[2], nu[18 + 1] = out[3];
+    out = -_tmp164 - _tmp165*xn_y + _tmp166*xn_y - dhat_4;
+    nu[2] = out[0], nu[6 + 2] = out[1], nu[12 + 2] = out[2], nu[18 + 2] = out[3];
+    out = -_tmp151 - _tmp165*xn_z + _tmp166*xn_z - dhat_5;
+    nu[3] = out[0], nu[6 + 3] = out[1], nu[12 + 3] = out[2], nu[18 + 3] = out[3];
+    out = -dhat_6 - k_omega_theta*x_omega_theta - k_theta*(-theta_star + x_theta)/(x_theta*(-x_theta + ((1.0/4.0))*SLUNGLOAD_PI));
+    nu[4] = out[0], nu[6 + 4] = out[1], nu[12 + 4] = out[2], nu[18 + 4] = out[3];
+    out = -dhat_7 - k_omega_psi*x_omega_psi - k_psi*slungload_v_sin(2*x_psi);
+    nu[5] = out[0], nu[6 + 5] = out[1], nu[12 + 5] = out[2], nu[18 + 5] = out[3];
+    return SLUNGLOAD_OK;
+}
+#endif
+
+long slungload_nu_rejecting_batch(long n, const double *x, long x_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu)
+{
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            if (slungload_nu_rejecting_lanes(x + i * x_stride, x_stride, jets + i * jets_stride, jets_stride, dhat + i * dhat_stride, dhat_stride, dhat_rate + i * dhat_rate_stride, dhat_rate_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, nu + i * 6) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
+#endif
+    for (; i < n; ++i) {
+        if (slungload_nu_rejecting(x + i * x_stride, jets + i * jets_stride, dhat + i * dhat_stride, dhat_rate + i * dhat_rate_stride, P + i * P_stride, gains + i * gains_stride, nu + i * 6) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
+/* the checks of slungload_nu_rejecting_checked before and after the kernel (one point) */
+static int slungload_nu_rejecting_inputs_ok(const double *x, const double *jets, const double *dhat, const double *dhat_rate, const double *P, const double *gains)
+{
+    if (!slungload_all_finite(x, 16)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(jets, 15)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(dhat, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(dhat_rate, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
+    if (slungload_check_transformed(x, SLUNGLOAD_PI / 4.0) != SLUNGLOAD_OK)
+        return SLUNGLOAD_OUTSIDE_DOMAIN;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_nu_rejecting_outputs_finite(const double *nu)
+{
+    return slungload_all_finite(nu, 6);
+}
+
+int slungload_nu_rejecting_checked(const double *x, const double *jets, const double *dhat, const double *dhat_rate, const double *P, const double *gains, double *nu)
+{
+    int status = slungload_nu_rejecting_inputs_ok(x, jets, dhat, dhat_rate, P, gains);
+    if (status != SLUNGLOAD_OK) return status;
+    status = slungload_nu_rejecting(x, jets, dhat, dhat_rate, P, gains, nu);
+    if (status != SLUNGLOAD_OK) return status;
+    return slungload_nu_rejecting_outputs_finite(nu) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+}
+
+long slungload_nu_rejecting_batch_checked(long n, const double *x, long x_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu)
+{
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (slungload_nu_rejecting_inputs_ok(x + j * x_stride, jets + j * jets_stride, dhat + j * dhat_stride, dhat_rate + j * dhat_rate_stride, P + j * P_stride, gains + j * gains_stride) != SLUNGLOAD_OK)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            if (slungload_nu_rejecting_lanes(x + i * x_stride, x_stride, jets + i * jets_stride, jets_stride, dhat + i * dhat_stride, dhat_stride, dhat_rate + i * dhat_rate_stride, dhat_rate_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, nu + i * 6) != SLUNGLOAD_OK)
+                break;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_nu_rejecting_outputs_finite(nu + j * 6))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
+        if (slungload_nu_rejecting_checked(x + i * x_stride, jets + i * jets_stride, dhat + i * dhat_stride, dhat_rate + i * dhat_rate_stride, P + i * P_stride, gains + i * gains_stride, nu + i * 6) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
+
+int slungload_closed_loop_input_rejecting_closed_form(const double *z, const double *jets, const double *dhat, const double *dhat_rate, const double *P, const double *gains, double *u, double *rank_margin)
+{
+    /* Total ops: 1360 */
 
     /* Input arrays */
     const double p_x = z[0];
@@ -1191,6 +2182,17 @@ int slungload_closed_loop_input_closed_form(const double *z, const double *jets,
     const double pd4_x = jets[12];
     const double pd4_y = jets[13];
     const double pd4_z = jets[14];
+    const double dhat_0 = dhat[0];
+    const double dhat_1 = dhat[1];
+    const double dhat_2 = dhat[2];
+    const double dhat_3 = dhat[3];
+    const double dhat_4 = dhat[4];
+    const double dhat_5 = dhat[5];
+    const double dhat_6 = dhat[6];
+    const double dhat_7 = dhat[7];
+    const double ddhat_0 = dhat_rate[0];
+    const double ddhat_1 = dhat_rate[1];
+    const double ddhat_2 = dhat_rate[2];
     const double m = P[0];
     const double m1 = P[1];
     const double m2 = P[2];
@@ -1214,7 +2216,7 @@ int slungload_closed_loop_input_closed_form(const double *z, const double *jets,
     const double k_Vp = gains[12];
     const double k_Vd = gains[13];
 
-    /* Intermediate terms (324) */
+    /* Intermediate terms (330) */
     const double inv_l1 = 1.0/((l1));
     const double inv_l2 = 1.0/((l2));
     const double n1_x = inv_l1*(p1_x - p_x);
@@ -1270,292 +2272,298 @@ int slungload_closed_loop_input_closed_form(const double *z, const double *jets,
     const double _tmp38 = k_p*s_p;
     const double _tmp39 = ((s_v)*(s_v));
     const double _tmp40 = k_v*s_v;
-    const double _tmp41 = g + pd2_z;
-    const double _tmp42 = 1.0/((k_Vd));
-    const double _tmp43 = _tmp42*k_Vp;
-    const double _tmp44 = 1.0/((k_Vp));
-    const double _tmp45 = beta*s_p*s_v;
-    const double _tmp46 = 3*_tmp38;
-    const double _tmp47 = 2*n1_x - 2*n2_x;
-    const double _tmp48 = n1_x*n2_y;
-    const double _tmp49 = n1_y*n2_x;
-    const double _tmp50 = _tmp48 - _tmp49;
-    const double _tmp51 = n1_x*n2_z;
-    const double _tmp52 = -_tmp51 + n1_z*n2_x;
-    const double _tmp53 = _tmp50*n2_y - _tmp52*n2_z;
-    const double _tmp54 = n1_y*n2_z;
-    const double _tmp55 = n1_z*n2_y;
-    const double _tmp56 = _tmp54 - _tmp55;
-    const double _tmp57 = -_tmp50*n2_x + _tmp56*n2_z;
-    const double _tmp58 = _tmp52*n2_x - _tmp56*n2_y;
-    const double _tmp59 = -_tmp22*_tmp53*n1_x - _tmp22*_tmp57*n1_y - _tmp22*_tmp58*n1_z;
-    const double _tmp60 = -_tmp50*n1_x + _tmp56*n1_z;
-    const double _tmp61 = _tmp2*_tmp50;
-    const double _tmp62 = 1.0/((_tmp9));
-    const double _tmp63 = _tmp62*w1;
-    const double _tmp64 = _tmp56*_tmp8;
-    const double _tmp65 = _tmp52*n1_x - _tmp56*n1_y;
-    const double _tmp66 = _tmp2*_tmp52;
-    const double _tmp67 = _tmp50*n1_y - _tmp52*n1_z;
-    const double _tmp68 = _tmp5*_tmp50;
-    const double _tmp69 = _tmp60*(_tmp61*_tmp63 - _tmp63*_tmp64) + _tmp65*(_tmp5*_tmp56*_tmp62*w1 - _tmp63*_tmp66) + _tmp67*(_tmp52*_tmp62*_tmp8*w1 - _tmp63*_tmp68);
-    const double _tmp70 = -_tmp22*_tmp60*n2_y - _tmp22*_tmp65*n2_z - _tmp22*_tmp67*n2_x;
-    const double _tmp71 = _tmp62*w2;
-    const double _tmp72 = _tmp53*(_tmp52*_tmp62*_tmp8*w2 - _tmp68*_tmp71) + _tmp57*(_tmp61*_tmp71 - _tmp64*_tmp71) + _tmp58*(_tmp5*_tmp56*_tmp62*w2 - _tmp66*_tmp71);
-    const double _tmp73 = _tmp59*_tmp69 - _tmp70*_tmp72;
-    const double _tmp74 = 1.0/((_tmp73));
-    const double _tmp75 = ((nd1_x)*(nd1_x)) + ((nd1_y)*(nd1_y)) + ((nd1_z)*(nd1_z));
-    const double _tmp76 = ((nd2_x)*(nd2_x)) + ((nd2_y)*(nd2_y)) + ((nd2_z)*(nd2_z));
-    const double _tmp77 = _tmp62*(2*_tmp11*_tmp16 + 2*_tmp12*_tmp15 + 2*_tmp13*_tmp14);
-    const double _tmp78 = _tmp10*(-_tmp3*_tmp75 - _tmp4*_tmp76) - _tmp15*_tmp77;
-    const double _tmp79 = _tmp10*(-_tmp0*_tmp75 - _tmp1*_tmp76) - _tmp16*_tmp77;
-    const double _tmp80 = _tmp11*_tmp78 - _tmp12*_tmp79;
-    const double _tmp81 = _tmp10*(-_tmp6*_tmp75 - _tmp7*_tmp76) - _tmp14*_tmp77;
-    const double _tmp82 = _tmp10*_tmp79*_tmp8 - _tmp11*_tmp81;
-    const double _tmp83 = _tmp12*_tmp81 - _tmp13*_tmp78;
-    const double _tmp84 = _tmp17*_tmp22;
-    const double _tmp85 = _tmp18*_tmp22;
-    const double _tmp86 = _tmp19*_tmp22;
-    const double _tmp87 = _tmp20/((_tmp21)*sqrt(_tmp21));
-    const double _tmp88 = _tmp87*nd2_x;
-    const double _tmp89 = _tmp87*nd2_y;
-    const double _tmp90 = n1_z*n2_x;
-    const double _tmp91 = _tmp87*nd2_z;
-    const double _tmp92 = _tmp87*nd1_y;
-    const double _tmp93 = n2_x*n2_y;
-    const double _tmp94 = _tmp87*nd1_z;
-    const double _tmp95 = _tmp94*n2_z;
-    const double _tmp96 = _tmp87*nd1_x;
-    const double _tmp97 = n1_x*n1_y;
-    const double _tmp98 = _tmp91*n1_z;
-    const double _tmp99 = _tmp30*_tmp32;
-    const double _tmp100 = -_tmp29*_tmp32;
-    const double _tmp101 = _tmp100*_tmp56 + _tmp52*_tmp99;
-    const double _tmp102 = _tmp56*_tmp8 - _tmp61;
-    const double _tmp103 = -_tmp52*_tmp8 + _tmp68;
-    const double _tmp104 = -_tmp5*_tmp56 + _tmp66;
-    const double _tmp105 = _tmp104*_tmp2;
-    const double _tmp106 = _tmp103*_tmp8;
-    const double _tmp107 = _tmp50*(-_tmp102*_tmp2*_tmp71 + _tmp103*_tmp5*_tmp62*w2) + _tmp52*(_tmp105*_tmp71 - _tmp106*_tmp71) + _tmp56*(_tmp102*_tmp62*_tmp8*w2 - _tmp104*_tmp5*_tmp71);
-    const double _tmp108 = _tmp50*(-_tmp102*_tmp2*_tmp63 + _tmp103*_tmp5*_tmp62*w1) + _tmp52*(_tmp105*_tmp63 - _tmp106*_tmp63) + _tmp56*(_tmp102*_tmp62*_tmp8*w1 - _tmp104*_tmp5*_tmp63);
-    const double _tmp109 = -_tmp101*_tmp107 - _tmp101*_tmp108;
-    const double _tmp110 = 1.0/((_tmp109));
-    const double _tmp111 = 1.0/((_tmp31)*(_tmp31));
-    const double _tmp112 = -_tmp111*_tmp47;
-    const double _tmp113 = -_tmp112*_tmp29;
-    const double _tmp114 = _tmp112*_tmp30;
-    const double _tmp115 = 2*n1_y - 2*n2_y;
-    const double _tmp116 = -_tmp111*_tmp115;
-    const double _tmp117 = -_tmp116*_tmp29;
-    const double _tmp118 = _tmp116*_tmp30;
-    const double _tmp119 = _tmp111*_tmp47;
-    const double _tmp120 = -_tmp119*_tmp29;
-    const double _tmp121 = _tmp119*_tmp30;
-    const double _tmp122 = _tmp111*_tmp115;
-    const double _tmp123 = -_tmp122*_tmp29;
-    const double _tmp124 = _tmp122*_tmp30;
-    const double _tmp125 = l1*m1;
-    const double _tmp126 = l2*m2;
+    const double _tmp41 = dhat_0 - pd2_x;
+    const double _tmp42 = dhat_1 - pd2_y;
+    const double _tmp43 = dhat_2 - g - pd2_z;
+    const double _tmp44 = 1.0/((k_Vd));
+    const double _tmp45 = _tmp44*k_Vp;
+    const double _tmp46 = 1.0/((k_Vp));
+    const double _tmp47 = beta*s_p*s_v;
+    const double _tmp48 = 3*_tmp38;
+    const double _tmp49 = -ddhat_0 + pd3_x;
+    const double _tmp50 = -ddhat_1 + pd3_y;
+    const double _tmp51 = -ddhat_2 + pd3_z;
+    const double _tmp52 = 2*n1_x - 2*n2_x;
+    const double _tmp53 = n1_x*n2_y;
+    const double _tmp54 = n1_y*n2_x;
+    const double _tmp55 = _tmp53 - _tmp54;
+    const double _tmp56 = n1_x*n2_z;
+    const double _tmp57 = -_tmp56 + n1_z*n2_x;
+    const double _tmp58 = _tmp55*n2_y - _tmp57*n2_z;
+    const double _tmp59 = n1_y*n2_z;
+    const double _tmp60 = n1_z*n2_y;
+    const double _tmp61 = _tmp59 - _tmp60;
+    const double _tmp62 = -_tmp55*n2_x + _tmp61*n2_z;
+    const double _tmp63 = _tmp57*n2_x - _tmp61*n2_y;
+    const double _tmp64 = -_tmp22*_tmp58*n1_x - _tmp22*_tmp62*n1_y - _tmp22*_tmp63*n1_z;
+    const double _tmp65 = -_tmp55*n1_x + _tmp61*n1_z;
+    const double _tmp66 = _tmp2*_tmp55;
+    const double _tmp67 = 1.0/((_tmp9));
+    const double _tmp68 = _tmp67*w1;
+    const double _tmp69 = _tmp61*_tmp8;
+    const double _tmp70 = _tmp57*n1_x - _tmp61*n1_y;
+    const double _tmp71 = _tmp2*_tmp57;
+    const double _tmp72 = _tmp55*n1_y - _tmp57*n1_z;
+    const double _tmp73 = _tmp5*_tmp55;
+    const double _tmp74 = _tmp65*(_tmp66*_tmp68 - _tmp68*_tmp69) + _tmp70*(_tmp5*_tmp61*_tmp67*w1 - _tmp68*_tmp71) + _tmp72*(_tmp57*_tmp67*_tmp8*w1 - _tmp68*_tmp73);
+    const double _tmp75 = -_tmp22*_tmp65*n2_y - _tmp22*_tmp70*n2_z - _tmp22*_tmp72*n2_x;
+    const double _tmp76 = _tmp67*w2;
+    const double _tmp77 = _tmp58*(_tmp57*_tmp67*_tmp8*w2 - _tmp73*_tmp76) + _tmp62*(_tmp66*_tmp76 - _tmp69*_tmp76) + _tmp63*(_tmp5*_tmp61*_tmp67*w2 - _tmp71*_tmp76);
+    const double _tmp78 = _tmp64*_tmp74 - _tmp75*_tmp77;
+    const double _tmp79 = 1.0/((_tmp78));
+    const double _tmp80 = ((nd1_x)*(nd1_x)) + ((nd1_y)*(nd1_y)) + ((nd1_z)*(nd1_z));
+    const double _tmp81 = ((nd2_x)*(nd2_x)) + ((nd2_y)*(nd2_y)) + ((nd2_z)*(nd2_z));
+    const double _tmp82 = _tmp67*(2*_tmp11*_tmp16 + 2*_tmp12*_tmp15 + 2*_tmp13*_tmp14);
+    const double _tmp83 = _tmp10*(-_tmp3*_tmp80 - _tmp4*_tmp81) - _tmp15*_tmp82;
+    const double _tmp84 = _tmp10*(-_tmp0*_tmp80 - _tmp1*_tmp81) - _tmp16*_tmp82;
+    const double _tmp85 = _tmp11*_tmp83 - _tmp12*_tmp84;
+    const double _tmp86 = _tmp10*(-_tmp6*_tmp80 - _tmp7*_tmp81) - _tmp14*_tmp82;
+    const double _tmp87 = _tmp10*_tmp8*_tmp84 - _tmp11*_tmp86;
+    const double _tmp88 = _tmp12*_tmp86 - _tmp13*_tmp83;
+    const double _tmp89 = _tmp17*_tmp22;
+    const double _tmp90 = _tmp18*_tmp22;
+    const double _tmp91 = _tmp19*_tmp22;
+    const double _tmp92 = _tmp20/((_tmp21)*sqrt(_tmp21));
+    const double _tmp93 = _tmp92*nd2_x;
+    const double _tmp94 = _tmp92*nd2_y;
+    const double _tmp95 = n1_z*n2_x;
+    const double _tmp96 = _tmp92*nd2_z;
+    const double _tmp97 = _tmp92*nd1_y;
+    const double _tmp98 = n2_x*n2_y;
+    const double _tmp99 = _tmp92*nd1_z;
+    const double _tmp100 = _tmp99*n2_z;
+    const double _tmp101 = _tmp92*nd1_x;
+    const double _tmp102 = n1_x*n1_y;
+    const double _tmp103 = _tmp96*n1_z;
+    const double _tmp104 = _tmp30*_tmp32;
+    const double _tmp105 = -_tmp29*_tmp32;
+    const double _tmp106 = _tmp104*_tmp57 + _tmp105*_tmp61;
+    const double _tmp107 = _tmp61*_tmp8 - _tmp66;
+    const double _tmp108 = -_tmp57*_tmp8 + _tmp73;
+    const double _tmp109 = -_tmp5*_tmp61 + _tmp71;
+    const double _tmp110 = _tmp109*_tmp2;
+    const double _tmp111 = _tmp108*_tmp8;
+    const double _tmp112 = _tmp55*(-_tmp107*_tmp2*_tmp76 + _tmp108*_tmp5*_tmp67*w2) + _tmp57*(_tmp110*_tmp76 - _tmp111*_tmp76) + _tmp61*(_tmp107*_tmp67*_tmp8*w2 - _tmp109*_tmp5*_tmp76);
+    const double _tmp113 = _tmp55*(-_tmp107*_tmp2*_tmp68 + _tmp108*_tmp5*_tmp67*w1) + _tmp57*(_tmp110*_tmp68 - _tmp111*_tmp68) + _tmp61*(_tmp107*_tmp67*_tmp8*w1 - _tmp109*_tmp5*_tmp68);
+    const double _tmp114 = -_tmp106*_tmp112 - _tmp106*_tmp113;
+    const double _tmp115 = 1.0/((_tmp114));
+    const double _tmp116 = 1.0/((_tmp31)*(_tmp31));
+    const double _tmp117 = -_tmp116*_tmp52;
+    const double _tmp118 = -_tmp117*_tmp29;
+    const double _tmp119 = _tmp117*_tmp30;
+    const double _tmp120 = 2*n1_y - 2*n2_y;
+    const double _tmp121 = -_tmp116*_tmp120;
+    const double _tmp122 = -_tmp121*_tmp29;
+    const double _tmp123 = _tmp121*_tmp30;
+    const double _tmp124 = _tmp116*_tmp52;
+    const double _tmp125 = -_tmp124*_tmp29;
+    const double _tmp126 = _tmp124*_tmp30;
+    const double _tmp127 = _tmp116*_tmp120;
+    const double _tmp128 = -_tmp127*_tmp29;
+    const double _tmp129 = _tmp127*_tmp30;
+    const double _tmp130 = l1*m1;
+    const double _tmp131 = l2*m2;
     const double xp_x = p_x;
-    const double _tmp127 = -pd0_x + xp_x;
-    const double _tmp128 = ((_tmp127)*(_tmp127));
-    const double _tmp129 = _tmp128 + _tmp37;
-    const double _tmp130 = 1.0/(sqrt(_tmp129));
-    const double _tmp131 = _tmp130*_tmp38;
-    const double _tmp132 = _tmp127*_tmp130*_tmp45;
-    const double _tmp133 = 1.0/((_tmp129)*sqrt(_tmp129));
-    const double _tmp134 = _tmp128*_tmp133;
-    const double _tmp135 = _tmp134*_tmp38;
-    const double _tmp136 = -_tmp131 + _tmp135;
+    const double _tmp132 = -pd0_x + xp_x;
+    const double _tmp133 = ((_tmp132)*(_tmp132));
+    const double _tmp134 = _tmp133 + _tmp37;
+    const double _tmp135 = 1.0/(sqrt(_tmp134));
+    const double _tmp136 = _tmp135*_tmp38;
+    const double _tmp137 = _tmp132*_tmp135*_tmp47;
+    const double _tmp138 = 1.0/((_tmp134)*sqrt(_tmp134));
+    const double _tmp139 = _tmp133*_tmp138;
+    const double _tmp140 = _tmp139*_tmp38;
+    const double _tmp141 = -_tmp136 + _tmp140;
     const double xp_y = p_y;
-    const double _tmp137 = -pd0_y + xp_y;
-    const double _tmp138 = ((_tmp137)*(_tmp137));
-    const double _tmp139 = _tmp138 + _tmp37;
-    const double _tmp140 = 1.0/(sqrt(_tmp139));
-    const double _tmp141 = _tmp140*_tmp38;
-    const double _tmp142 = _tmp137*_tmp140*_tmp45;
-    const double _tmp143 = 1.0/((_tmp139)*sqrt(_tmp139));
-    const double _tmp144 = _tmp138*_tmp143;
-    const double _tmp145 = _tmp144*_tmp38;
-    const double _tmp146 = -_tmp141 + _tmp145;
+    const double _tmp142 = -pd0_y + xp_y;
+    const double _tmp143 = ((_tmp142)*(_tmp142));
+    const double _tmp144 = _tmp143 + _tmp37;
+    const double _tmp145 = 1.0/(sqrt(_tmp144));
+    const double _tmp146 = _tmp145*_tmp38;
+    const double _tmp147 = _tmp142*_tmp145*_tmp47;
+    const double _tmp148 = 1.0/((_tmp144)*sqrt(_tmp144));
+    const double _tmp149 = _tmp143*_tmp148;
+    const double _tmp150 = _tmp149*_tmp38;
+    const double _tmp151 = -_tmp146 + _tmp150;
     const double xp_z = p_z;
-    const double _tmp147 = -pd0_z + xp_z;
-    const double _tmp148 = ((_tmp147)*(_tmp147));
-    const double _tmp149 = _tmp148 + _tmp37;
-    const double _tmp150 = 1.0/(sqrt(_tmp149));
-    const double _tmp151 = _tmp150*_tmp38;
-    const double _tmp152 = 1.0/((_tmp149)*sqrt(_tmp149));
-    const double _tmp153 = _tmp148*_tmp152;
-    const double _tmp154 = _tmp153*_tmp38;
-    const double _tmp155 = -_tmp151 + _tmp154;
-    const double _tmp156 = _tmp147*_tmp150*_tmp45;
+    const double _tmp152 = -pd0_z + xp_z;
+    const double _tmp153 = ((_tmp152)*(_tmp152));
+    const double _tmp154 = _tmp153 + _tmp37;
+    const double _tmp155 = 1.0/(sqrt(_tmp154));
+    const double _tmp156 = _tmp155*_tmp38;
+    const double _tmp157 = 1.0/((_tmp154)*sqrt(_tmp154));
+    const double _tmp158 = _tmp153*_tmp157;
+    const double _tmp159 = _tmp158*_tmp38;
+    const double _tmp160 = -_tmp156 + _tmp159;
+    const double _tmp161 = _tmp152*_tmp155*_tmp47;
     const double xv_x = v_x;
-    const double _tmp157 = pd1_x - xv_x;
-    const double _tmp158 = ((_tmp157)*(_tmp157));
-    const double _tmp159 = _tmp158 + _tmp39;
-    const double _tmp160 = 1.0/(sqrt(_tmp159));
-    const double _tmp161 = _tmp160*_tmp40;
-    const double _tmp162 = -_tmp127*_tmp131 + _tmp157*_tmp161 + pd2_x;
-    const double _tmp163 = 1.0/((_tmp159)*sqrt(_tmp159));
-    const double _tmp164 = -_tmp157*_tmp163;
-    const double _tmp165 = _tmp157*_tmp164;
-    const double _tmp166 = _tmp132*_tmp160 + _tmp132*_tmp165 - pd1_x + xv_x;
-    const double _tmp167 = _tmp158*_tmp163*_tmp40;
-    const double _tmp168 = -_tmp161 + _tmp167;
-    const double _tmp169 = _tmp132*_tmp163;
-    const double _tmp170 = 1.0/((_tmp159)*(_tmp159)*sqrt(_tmp159));
-    const double _tmp171 = _tmp158*_tmp46;
+    const double _tmp162 = pd1_x - xv_x;
+    const double _tmp163 = ((_tmp162)*(_tmp162));
+    const double _tmp164 = _tmp163 + _tmp39;
+    const double _tmp165 = 1.0/(sqrt(_tmp164));
+    const double _tmp166 = _tmp165*_tmp40;
+    const double _tmp167 = -_tmp132*_tmp136 + _tmp162*_tmp166 - _tmp41;
+    const double _tmp168 = 1.0/((_tmp164)*sqrt(_tmp164));
+    const double _tmp169 = -_tmp162*_tmp168;
+    const double _tmp170 = _tmp162*_tmp169;
+    const double _tmp171 = _tmp137*_tmp165 + _tmp137*_tmp170 - pd1_x + xv_x;
+    const double _tmp172 = _tmp163*_tmp168*_tmp40;
+    const double _tmp173 = -_tmp166 + _tmp172;
+    const double _tmp174 = _tmp137*_tmp168;
+    const double _tmp175 = 1.0/((_tmp164)*(_tmp164)*sqrt(_tmp164));
+    const double _tmp176 = _tmp163*_tmp48;
     const double xv_y = v_y;
-    const double _tmp172 = pd1_y - xv_y;
-    const double _tmp173 = ((_tmp172)*(_tmp172));
-    const double _tmp174 = _tmp173 + _tmp39;
-    const double _tmp175 = 1.0/(sqrt(_tmp174));
-    const double _tmp176 = _tmp175*_tmp40;
-    const double _tmp177 = -_tmp137*_tmp141 + _tmp172*_tmp176 + pd2_y;
-    const double _tmp178 = 1.0/((_tmp174)*sqrt(_tmp174));
-    const double _tmp179 = -_tmp172*_tmp178;
-    const double _tmp180 = _tmp172*_tmp179;
-    const double _tmp181 = _tmp142*_tmp175 + _tmp142*_tmp180 - pd1_y + xv_y;
-    const double _tmp182 = _tmp173*_tmp178*_tmp40;
-    const double _tmp183 = -_tmp176 + _tmp182;
-    const double _tmp184 = _tmp142*_tmp178;
-    const double _tmp185 = 1.0/((_tmp174)*(_tmp174)*sqrt(_tmp174));
-    const double _tmp186 = _tmp173*_tmp46;
+    const double _tmp177 = pd1_y - xv_y;
+    const double _tmp178 = ((_tmp177)*(_tmp177));
+    const double _tmp179 = _tmp178 + _tmp39;
+    const double _tmp180 = 1.0/(sqrt(_tmp179));
+    const double _tmp181 = _tmp180*_tmp40;
+    const double _tmp182 = -_tmp142*_tmp146 + _tmp177*_tmp181 - _tmp42;
+    const double _tmp183 = 1.0/((_tmp179)*sqrt(_tmp179));
+    const double _tmp184 = -_tmp177*_tmp183;
+    const double _tmp185 = _tmp177*_tmp184;
+    const double _tmp186 = _tmp147*_tmp180 + _tmp147*_tmp185 - pd1_y + xv_y;
+    const double _tmp187 = _tmp178*_tmp183*_tmp40;
+    const double _tmp188 = -_tmp181 + _tmp187;
+    const double _tmp189 = _tmp147*_tmp183;
+    const double _tmp190 = 1.0/((_tmp179)*(_tmp179)*sqrt(_tmp179));
+    const double _tmp191 = _tmp178*_tmp48;
     const double xv_z = v_z;
-    const double _tmp187 = pd1_z - xv_z;
-    const double _tmp188 = ((_tmp187)*(_tmp187));
-    const double _tmp189 = _tmp188 + _tmp39;
-    const double _tmp190 = 1.0/(sqrt(_tmp189));
-    const double _tmp191 = _tmp190*_tmp40;
-    const double _tmp192 = -_tmp147*_tmp151 + _tmp187*_tmp191 + _tmp41;
-    const double _tmp193 = ((_tmp162)*(_tmp162)) + ((_tmp177)*(_tmp177)) + ((_tmp192)*(_tmp192));
-    const double _tmp194 = sqrt(_tmp193);
-    const double _tmp195 = 1.0/((_tmp194));
-    const double _tmp196 = _tmp162*_tmp195;
-    const double _tmp197 = _tmp177*_tmp195;
-    const double _tmp198 = 1.0/((_tmp189)*sqrt(_tmp189));
-    const double _tmp199 = _tmp188*_tmp198*_tmp40;
-    const double _tmp200 = -_tmp191 + _tmp199;
-    const double _tmp201 = _tmp194*_tmp44;
-    const double _tmp202 = 1.0/((_tmp193));
-    const double _tmp203 = _tmp162*_tmp202;
-    const double _tmp204 = _tmp192*_tmp195;
-    const double _tmp205 = -_tmp187*_tmp198;
-    const double _tmp206 = _tmp187*_tmp205;
-    const double _tmp207 = _tmp156*_tmp190 + _tmp156*_tmp206 - pd1_z + xv_z;
-    const double _tmp208 = _tmp156*_tmp198;
-    const double _tmp209 = 1.0/((_tmp189)*(_tmp189)*sqrt(_tmp189));
-    const double _tmp210 = _tmp188*_tmp46;
+    const double _tmp192 = pd1_z - xv_z;
+    const double _tmp193 = ((_tmp192)*(_tmp192));
+    const double _tmp194 = _tmp193 + _tmp39;
+    const double _tmp195 = 1.0/(sqrt(_tmp194));
+    const double _tmp196 = _tmp195*_tmp40;
+    const double _tmp197 = -_tmp152*_tmp156 + _tmp192*_tmp196 - _tmp43;
+    const double _tmp198 = ((_tmp167)*(_tmp167)) + ((_tmp182)*(_tmp182)) + ((_tmp197)*(_tmp197));
+    const double _tmp199 = sqrt(_tmp198);
+    const double _tmp200 = 1.0/((_tmp199));
+    const double _tmp201 = _tmp167*_tmp200;
+    const double _tmp202 = _tmp182*_tmp200;
+    const double _tmp203 = 1.0/((_tmp194)*sqrt(_tmp194));
+    const double _tmp204 = _tmp193*_tmp203*_tmp40;
+    const double _tmp205 = -_tmp196 + _tmp204;
+    const double _tmp206 = _tmp199*_tmp46;
+    const double _tmp207 = 1.0/((_tmp198));
+    const double _tmp208 = _tmp167*_tmp207;
+    const double _tmp209 = _tmp197*_tmp200;
+    const double _tmp210 = -_tmp192*_tmp203;
+    const double _tmp211 = _tmp192*_tmp210;
+    const double _tmp212 = _tmp161*_tmp195 + _tmp161*_tmp211 - pd1_z + xv_z;
+    const double _tmp213 = _tmp161*_tmp203;
+    const double _tmp214 = 1.0/((_tmp194)*(_tmp194)*sqrt(_tmp194));
+    const double _tmp215 = _tmp193*_tmp48;
     const double xn_x = _tmp11;
-    const double _tmp211 = _tmp162*xn_x;
-    const double _tmp212 = k_a*xn_x;
-    const double _tmp213 = -_tmp157*xn_x;
+    const double _tmp216 = _tmp167*xn_x;
+    const double _tmp217 = k_a*xn_x;
+    const double _tmp218 = -_tmp162*xn_x;
     const double xn_y = _tmp12;
-    const double _tmp214 = _tmp177*xn_y;
-    const double _tmp215 = _tmp166*xn_y - _tmp181*xn_x;
-    const double _tmp216 = k_a*xn_y;
-    const double _tmp217 = -_tmp172*xn_y;
+    const double _tmp219 = _tmp182*xn_y;
+    const double _tmp220 = _tmp171*xn_y - _tmp186*xn_x;
+    const double _tmp221 = k_a*xn_y;
+    const double _tmp222 = -_tmp177*xn_y;
     const double xn_z = _tmp13;
-    const double _tmp218 = _tmp192*xn_z;
-    const double _tmp219 = _tmp211 + _tmp214 + _tmp218;
-    const double _tmp220 = -_tmp219*xn_x + pd2_x;
-    const double _tmp221 = -_tmp136*_tmp157 - _tmp168*_tmp220 + pd3_x;
-    const double _tmp222 = _tmp162*_tmp221;
-    const double _tmp223 = -_tmp219*xn_y + pd2_y;
-    const double _tmp224 = -_tmp146*_tmp172 - _tmp183*_tmp223 + pd3_y;
-    const double _tmp225 = _tmp177*_tmp224;
-    const double _tmp226 = -_tmp219*xn_z + _tmp41;
-    const double _tmp227 = -_tmp155*_tmp187 - _tmp200*_tmp226 + pd3_z;
-    const double _tmp228 = _tmp192*_tmp227;
-    const double _tmp229 = _tmp222 + _tmp225 + _tmp228;
-    const double _tmp230 = _tmp162*_tmp195*_tmp224 - _tmp197*_tmp221;
-    const double _tmp231 = _tmp195*_tmp230 - _tmp196*_tmp216 + _tmp197*_tmp212 + _tmp201*_tmp215;
-    const double _tmp232 = _tmp179*_tmp223;
-    const double _tmp233 = _tmp142*_tmp232 - _tmp172*_tmp184*_tmp223 + 2*_tmp172*_tmp223*(((3.0/2.0))*_tmp142*((_tmp172)*(_tmp172))*_tmp185 - (1.0/2.0)*_tmp184) - _tmp172*(_tmp175 + _tmp180)*(_tmp140*beta*s_p*s_v - _tmp144*_tmp45) + _tmp219*xn_y - pd2_y;
-    const double _tmp234 = _tmp164*_tmp220;
-    const double _tmp235 = _tmp132*_tmp234 - _tmp157*_tmp169*_tmp220 + 2*_tmp157*_tmp220*(((3.0/2.0))*_tmp132*((_tmp157)*(_tmp157))*_tmp170 - (1.0/2.0)*_tmp169) - _tmp157*(_tmp160 + _tmp165)*(_tmp130*beta*s_p*s_v - _tmp134*_tmp45) + _tmp219*xn_x - pd2_x;
-    const double _tmp236 = _tmp177*_tmp195*_tmp227 - _tmp204*_tmp224;
-    const double _tmp237 = _tmp202*_tmp236;
-    const double _tmp238 = -_tmp192*_tmp237 + _tmp203*_tmp230;
-    const double _tmp239 = -_tmp162*_tmp195*_tmp227 + _tmp204*_tmp221;
-    const double _tmp240 = _tmp177*_tmp202*_tmp230 - _tmp192*_tmp202*_tmp239;
-    const double _tmp241 = (2*_tmp222 + 2*_tmp225 + 2*_tmp228)/((_tmp193)*sqrt(_tmp193));
-    const double _tmp242 = ((_tmp220)*(_tmp220))*_tmp40;
-    const double _tmp243 = -_tmp187*xn_z;
-    const double _tmp244 = -_tmp220*xn_x;
-    const double _tmp245 = -_tmp223*xn_y;
-    const double _tmp246 = -_tmp226*xn_z;
-    const double _tmp247 = ((_tmp223)*(_tmp223))*_tmp40;
-    const double _tmp248 = k_a*xn_z;
-    const double _tmp249 = _tmp181*xn_z - _tmp207*xn_y;
-    const double _tmp250 = _tmp195*_tmp236 - _tmp197*_tmp248 + _tmp201*_tmp249 + _tmp204*_tmp216;
-    const double _tmp251 = -_tmp166*xn_z + _tmp207*xn_x;
-    const double _tmp252 = _tmp195*_tmp239 + _tmp196*_tmp248 + _tmp201*_tmp251 - _tmp204*_tmp212;
-    const double _tmp253 = _tmp231*xn_z + _tmp250*xn_x + _tmp252*xn_y;
-    const double _tmp254 = _tmp205*_tmp226;
-    const double _tmp255 = _tmp156*_tmp254 - _tmp187*_tmp208*_tmp226 + 2*_tmp187*_tmp226*(((3.0/2.0))*_tmp156*((_tmp187)*(_tmp187))*_tmp209 - (1.0/2.0)*_tmp208) - _tmp187*(_tmp190 + _tmp206)*(_tmp150*beta*s_p*s_v - _tmp153*_tmp45) + _tmp219*xn_z - g - pd2_z;
-    const double _tmp256 = -_tmp177*_tmp237 + _tmp203*_tmp239;
-    const double _tmp257 = ((_tmp226)*(_tmp226))*_tmp40;
+    const double _tmp223 = _tmp197*xn_z;
+    const double _tmp224 = _tmp216 + _tmp219 + _tmp223;
+    const double _tmp225 = _tmp224*xn_x + _tmp41;
+    const double _tmp226 = -_tmp141*_tmp162 + _tmp173*_tmp225 - ddhat_0 + pd3_x;
+    const double _tmp227 = _tmp167*_tmp226;
+    const double _tmp228 = _tmp224*xn_y + _tmp42;
+    const double _tmp229 = -_tmp151*_tmp177 + _tmp188*_tmp228 - ddhat_1 + pd3_y;
+    const double _tmp230 = _tmp182*_tmp229;
+    const double _tmp231 = _tmp224*xn_z + _tmp43;
+    const double _tmp232 = -_tmp160*_tmp192 + _tmp205*_tmp231 - ddhat_2 + pd3_z;
+    const double _tmp233 = _tmp197*_tmp232;
+    const double _tmp234 = _tmp227 + _tmp230 + _tmp233;
+    const double _tmp235 = _tmp167*_tmp200*_tmp229 - _tmp202*_tmp226;
+    const double _tmp236 = _tmp200*_tmp235 - _tmp201*_tmp221 + _tmp202*_tmp217 + _tmp206*_tmp220;
+    const double _tmp237 = -_tmp184*_tmp228;
+    const double _tmp238 = _tmp147*_tmp237 + _tmp177*_tmp189*_tmp228 - 2*_tmp177*_tmp228*(((3.0/2.0))*_tmp147*((_tmp177)*(_tmp177))*_tmp190 - (1.0/2.0)*_tmp189) - _tmp177*(_tmp180 + _tmp185)*(_tmp145*beta*s_p*s_v - _tmp149*_tmp47) + _tmp228;
+    const double _tmp239 = -_tmp169*_tmp225;
+    const double _tmp240 = _tmp137*_tmp239 + _tmp162*_tmp174*_tmp225 - 2*_tmp162*_tmp225*(((3.0/2.0))*_tmp137*((_tmp162)*(_tmp162))*_tmp175 - (1.0/2.0)*_tmp174) - _tmp162*(_tmp165 + _tmp170)*(_tmp135*beta*s_p*s_v - _tmp139*_tmp47) + _tmp225;
+    const double _tmp241 = _tmp182*_tmp200*_tmp232 - _tmp209*_tmp229;
+    const double _tmp242 = _tmp207*_tmp241;
+    const double _tmp243 = -_tmp197*_tmp242 + _tmp208*_tmp235;
+    const double _tmp244 = -_tmp167*_tmp200*_tmp232 + _tmp209*_tmp226;
+    const double _tmp245 = _tmp182*_tmp207*_tmp235 - _tmp197*_tmp207*_tmp244;
+    const double _tmp246 = (2*_tmp227 + 2*_tmp230 + 2*_tmp233)/((_tmp198)*sqrt(_tmp198));
+    const double _tmp247 = ((_tmp225)*(_tmp225))*_tmp40;
+    const double _tmp248 = -_tmp192*xn_z;
+    const double _tmp249 = _tmp225*xn_x;
+    const double _tmp250 = _tmp228*xn_y;
+    const double _tmp251 = _tmp231*xn_z;
+    const double _tmp252 = ((_tmp228)*(_tmp228))*_tmp40;
+    const double _tmp253 = k_a*xn_z;
+    const double _tmp254 = _tmp186*xn_z - _tmp212*xn_y;
+    const double _tmp255 = _tmp200*_tmp241 - _tmp202*_tmp253 + _tmp206*_tmp254 + _tmp209*_tmp221;
+    const double _tmp256 = -_tmp171*xn_z + _tmp212*xn_x;
+    const double _tmp257 = _tmp200*_tmp244 + _tmp201*_tmp253 + _tmp206*_tmp256 - _tmp209*_tmp217;
+    const double _tmp258 = _tmp236*xn_z + _tmp255*xn_x + _tmp257*xn_y;
+    const double _tmp259 = -_tmp210*_tmp231;
+    const double _tmp260 = _tmp161*_tmp259 + _tmp192*_tmp213*_tmp231 - 2*_tmp192*_tmp231*(((3.0/2.0))*_tmp161*((_tmp192)*(_tmp192))*_tmp214 - (1.0/2.0)*_tmp213) - _tmp192*(_tmp195 + _tmp211)*(_tmp155*beta*s_p*s_v - _tmp158*_tmp47) + _tmp231;
+    const double _tmp261 = -_tmp182*_tmp242 + _tmp208*_tmp244;
+    const double _tmp262 = ((_tmp231)*(_tmp231))*_tmp40;
+    const double _tmp263 = dhat_3*xn_x + dhat_4*xn_y + dhat_5*xn_z;
     const double xw_x = _tmp10*(_tmp12*_tmp14 - _tmp13*_tmp15);
-    const double _tmp258 = k_a*xw_x;
-    const double _tmp259 = _tmp196*_tmp258;
-    const double _tmp260 = _tmp195*_tmp258;
+    const double _tmp264 = k_a*xw_x;
+    const double _tmp265 = _tmp201*_tmp264;
+    const double _tmp266 = _tmp200*_tmp264;
     const double xw_y = _tmp10*(_tmp10*_tmp16*_tmp8 - _tmp11*_tmp14);
-    const double _tmp261 = k_a*xw_y;
-    const double _tmp262 = _tmp197*_tmp261;
-    const double _tmp263 = -xn_x*xw_y + xn_y*xw_x;
-    const double _tmp264 = _tmp195*_tmp261;
+    const double _tmp267 = k_a*xw_y;
+    const double _tmp268 = _tmp202*_tmp267;
+    const double _tmp269 = -xn_x*xw_y + xn_y*xw_x;
+    const double _tmp270 = _tmp200*_tmp267;
     const double xw_z = _tmp10*(_tmp11*_tmp15 - _tmp12*_tmp16);
-    const double _tmp265 = k_a*xw_z;
-    const double _tmp266 = _tmp195*_tmp265;
-    const double _tmp267 = -xn_y*xw_z + xn_z*xw_y;
-    const double _tmp268 = xn_x*xw_z - xn_z*xw_x;
-    const double _tmp269 = -_tmp131*_tmp213 + _tmp135*_tmp213 - _tmp141*_tmp217 + _tmp145*_tmp217 - _tmp151*_tmp243 + _tmp154*_tmp243 - _tmp161*_tmp244 + _tmp162*_tmp267 + _tmp167*_tmp244 - _tmp176*_tmp245 + _tmp177*_tmp268 + _tmp182*_tmp245 - _tmp191*_tmp246 + _tmp192*_tmp263 + _tmp199*_tmp246 + pd3_x*xn_x + pd3_y*xn_y + pd3_z*xn_z;
-    const double _tmp270 = _tmp195*(-((_tmp127)*(_tmp127)*(_tmp127))*_tmp171/((_tmp129)*(_tmp129)*sqrt(_tmp129)) + _tmp127*_tmp133*_tmp171 - _tmp136*_tmp220 + 3*((_tmp157)*(_tmp157)*(_tmp157))*_tmp170*_tmp242 + 2*_tmp164*_tmp242 + _tmp168*_tmp219*_tmp267 + _tmp168*_tmp269*xn_x - _tmp168*pd3_x + _tmp220*_tmp234*_tmp40 + pd4_x) - _tmp221*_tmp241;
-    const double _tmp271 = _tmp195*(-((_tmp137)*(_tmp137)*(_tmp137))*_tmp186/((_tmp139)*(_tmp139)*sqrt(_tmp139)) + _tmp137*_tmp143*_tmp186 - _tmp146*_tmp223 + 3*((_tmp172)*(_tmp172)*(_tmp172))*_tmp185*_tmp247 + 2*_tmp179*_tmp247 + _tmp183*_tmp219*_tmp268 + _tmp183*_tmp269*xn_y - _tmp183*pd3_y + _tmp223*_tmp232*_tmp40 + pd4_y) - _tmp224*_tmp241;
-    const double _tmp272 = -_tmp162*_tmp195*_tmp271 - _tmp177*_tmp195*_tmp42*k_Vp*xn_x - _tmp194*_tmp44*(_tmp166*_tmp268 - _tmp181*_tmp267 - _tmp233*xn_x + _tmp235*xn_y) - _tmp195*_tmp215*_tmp229*_tmp44 + _tmp196*_tmp43*xn_y + _tmp197*_tmp270 + _tmp211*_tmp266 - _tmp212*_tmp238 + _tmp214*_tmp266 - _tmp216*_tmp240 + _tmp250*_tmp253*xn_y - _tmp252*_tmp253*xn_x + k_d*(-_tmp231 + xw_z) + xn_z*(-_tmp259 - _tmp262);
-    const double _tmp273 = _tmp204*_tmp265;
-    const double _tmp274 = _tmp195*(-((_tmp147)*(_tmp147)*(_tmp147))*_tmp210/((_tmp149)*(_tmp149)*sqrt(_tmp149)) + _tmp147*_tmp152*_tmp210 - _tmp155*_tmp226 + 3*((_tmp187)*(_tmp187)*(_tmp187))*_tmp209*_tmp257 + _tmp200*_tmp219*_tmp263 + _tmp200*_tmp269*xn_z - _tmp200*pd3_z + 2*_tmp205*_tmp257 + _tmp226*_tmp254*_tmp40 + pd4_z) - _tmp227*_tmp241;
-    const double _tmp275 = -_tmp177*_tmp195*_tmp274 - _tmp192*_tmp195*_tmp42*k_Vp*xn_y - _tmp194*_tmp44*(_tmp181*_tmp263 - _tmp207*_tmp268 + _tmp233*xn_z - _tmp255*xn_y) - _tmp195*_tmp229*_tmp249*_tmp44 + _tmp197*_tmp43*xn_z + _tmp204*_tmp271 + _tmp214*_tmp260 + _tmp216*_tmp256 + _tmp218*_tmp260 - _tmp231*_tmp253*xn_y + _tmp238*_tmp248 + _tmp252*_tmp253*xn_z + k_d*(-_tmp250 + xw_x) + xn_x*(-_tmp262 - _tmp273);
-    const double _tmp276 = -_tmp162*_tmp195*_tmp42*k_Vp*xn_z - _tmp192*_tmp195*_tmp270 - _tmp194*_tmp44*(-_tmp166*_tmp263 + _tmp207*_tmp267 - _tmp235*xn_z + _tmp255*xn_x) - _tmp195*_tmp229*_tmp251*_tmp44 + _tmp196*_tmp274 + _tmp204*_tmp43*xn_x + _tmp211*_tmp264 - _tmp212*_tmp256 + _tmp218*_tmp264 + _tmp231*_tmp253*xn_x + _tmp240*_tmp248 - _tmp250*_tmp253*xn_z + k_d*(-_tmp252 + xw_y) + xn_y*(-_tmp259 - _tmp273);
-    const double _tmp277 = -_tmp272*xn_z - _tmp275*xn_x - _tmp276*xn_y;
+    const double _tmp271 = k_a*xw_z;
+    const double _tmp272 = _tmp200*_tmp271;
+    const double _tmp273 = -xn_y*xw_z + xn_z*xw_y;
+    const double _tmp274 = xn_x*xw_z - xn_z*xw_x;
+    const double _tmp275 = -_tmp136*_tmp218 + _tmp140*_tmp218 - _tmp146*_tmp222 + _tmp150*_tmp222 - _tmp156*_tmp248 + _tmp159*_tmp248 - _tmp166*_tmp249 + _tmp167*_tmp273 + _tmp172*_tmp249 - _tmp181*_tmp250 + _tmp182*_tmp274 + _tmp187*_tmp250 - _tmp196*_tmp251 + _tmp197*_tmp269 + _tmp204*_tmp251 + _tmp49*xn_x + _tmp50*xn_y + _tmp51*xn_z;
+    const double _tmp276 = _tmp200*(-((_tmp132)*(_tmp132)*(_tmp132))*_tmp176/((_tmp134)*(_tmp134)*sqrt(_tmp134)) + _tmp132*_tmp138*_tmp176 + _tmp141*_tmp225 + 3*((_tmp162)*(_tmp162)*(_tmp162))*_tmp175*_tmp247 + 2*_tmp169*_tmp247 + _tmp173*_tmp224*_tmp273 + _tmp173*_tmp275*xn_x - _tmp173*_tmp49 - _tmp225*_tmp239*_tmp40 + pd4_x) - _tmp226*_tmp246;
+    const double _tmp277 = _tmp200*(-((_tmp142)*(_tmp142)*(_tmp142))*_tmp191/((_tmp144)*(_tmp144)*sqrt(_tmp144)) + _tmp142*_tmp148*_tmp191 + _tmp151*_tmp228 + 3*((_tmp177)*(_tmp177)*(_tmp177))*_tmp190*_tmp252 + 2*_tmp184*_tmp252 + _tmp188*_tmp224*_tmp274 + _tmp188*_tmp275*xn_y - _tmp188*_tmp50 - _tmp228*_tmp237*_tmp40 + pd4_y) - _tmp229*_tmp246;
+    const double _tmp278 = -_tmp167*_tmp200*_tmp277 - _tmp182*_tmp200*_tmp44*k_Vp*xn_x - _tmp199*_tmp46*(_tmp171*_tmp274 - _tmp186*_tmp273 - _tmp238*xn_x + _tmp240*xn_y) - _tmp200*_tmp220*_tmp234*_tmp46 + _tmp201*_tmp45*xn_y + _tmp202*_tmp276 + _tmp216*_tmp272 - _tmp217*_tmp243 + _tmp219*_tmp272 - _tmp221*_tmp245 + _tmp255*_tmp258*xn_y - _tmp257*_tmp258*xn_x + k_d*(-_tmp236 + xw_z) + xn_z*(-_tmp265 - _tmp268);
+    const double _tmp279 = _tmp209*_tmp271;
+    const double _tmp280 = _tmp200*(-((_tmp152)*(_tmp152)*(_tmp152))*_tmp215/((_tmp154)*(_tmp154)*sqrt(_tmp154)) + _tmp152*_tmp157*_tmp215 + _tmp160*_tmp231 + 3*((_tmp192)*(_tmp192)*(_tmp192))*_tmp214*_tmp262 + _tmp205*_tmp224*_tmp269 + _tmp205*_tmp275*xn_z - _tmp205*_tmp51 + 2*_tmp210*_tmp262 - _tmp231*_tmp259*_tmp40 + pd4_z) - _tmp232*_tmp246;
+    const double _tmp281 = -_tmp182*_tmp200*_tmp280 - _tmp197*_tmp200*_tmp44*k_Vp*xn_y - _tmp199*_tmp46*(_tmp186*_tmp269 - _tmp212*_tmp274 + _tmp238*xn_z - _tmp260*xn_y) - _tmp200*_tmp234*_tmp254*_tmp46 + _tmp202*_tmp45*xn_z + _tmp209*_tmp277 + _tmp219*_tmp266 + _tmp221*_tmp261 + _tmp223*_tmp266 - _tmp236*_tmp258*xn_y + _tmp243*_tmp253 + _tmp257*_tmp258*xn_z + k_d*(-_tmp255 + xw_x) + xn_x*(-_tmp268 - _tmp279);
+    const double _tmp282 = -_tmp167*_tmp200*_tmp44*k_Vp*xn_z - _tmp197*_tmp200*_tmp276 - _tmp199*_tmp46*(-_tmp171*_tmp269 + _tmp212*_tmp273 - _tmp240*xn_z + _tmp260*xn_x) - _tmp200*_tmp234*_tmp256*_tmp46 + _tmp201*_tmp280 + _tmp209*_tmp45*xn_x + _tmp216*_tmp270 - _tmp217*_tmp261 + _tmp223*_tmp270 + _tmp236*_tmp258*xn_x + _tmp245*_tmp253 - _tmp255*_tmp258*xn_z + k_d*(-_tmp257 + xw_y) + xn_y*(-_tmp265 - _tmp279);
+    const double _tmp283 = -_tmp278*xn_z - _tmp281*xn_x - _tmp282*xn_y;
     const double x_theta = acos(_tmp20);
     const double x_omega_theta = -_tmp23*n1_x - _tmp24*n1_y - _tmp25*n1_z - _tmp26*n2_x - _tmp27*n2_y - _tmp28*n2_z;
     const double x_omega_psi = -_tmp29*_tmp33 + _tmp29*_tmp35 + _tmp30*_tmp34 - _tmp30*_tmp36;
-    const double nu_T = _tmp219;
-    const double _tmp278 = _tmp10*m*nu_T;
-    const double _tmp279 = m1*nu_T;
-    const double _tmp280 = m2*nu_T;
-    const double nu_tau_x = -_tmp275 - _tmp277*xn_x;
-    const double nu_tau_y = -_tmp276 - _tmp277*xn_y;
-    const double nu_tau_z = -_tmp272 - _tmp277*xn_z;
-    const double _tmp281 = -_tmp50*_tmp80 + _tmp50*nu_tau_z - _tmp52*_tmp82 + _tmp52*nu_tau_y - _tmp56*_tmp83 + _tmp56*nu_tau_x;
-    const double _tmp282 = -_tmp102*_tmp82 + _tmp102*nu_tau_y - _tmp103*_tmp83 + _tmp103*nu_tau_x - _tmp104*_tmp80 + _tmp104*nu_tau_z;
-    const double nu_tau_theta = -k_omega_theta*x_omega_theta - k_theta*(-theta_star + x_theta)/(x_theta*(-x_theta + ((1.0/4.0))*SLUNGLOAD_PI));
-    const double _tmp283 = -_tmp75*_tmp84 - _tmp75*_tmp85 - _tmp75*_tmp86 - _tmp76*_tmp84 - _tmp76*_tmp85 - _tmp76*_tmp86 - nd1_x*(-_tmp17*_tmp88 - _tmp23 - _tmp49*_tmp89 - _tmp90*_tmp91 - _tmp92*_tmp93 - _tmp95*n2_x - _tmp96*((n2_x)*(n2_x))) - nd1_y*(-_tmp18*_tmp89 - _tmp24 - _tmp48*_tmp88 - _tmp55*_tmp91 - _tmp92*((n2_y)*(n2_y)) - _tmp93*_tmp96 - _tmp95*n2_y) - nd1_z*(-_tmp19*_tmp91 - _tmp25 - _tmp51*_tmp88 - _tmp54*_tmp89 - _tmp92*n2_y*n2_z - _tmp94*((n2_z)*(n2_z)) - _tmp96*n2_x*n2_z) - nd2_x*(-_tmp17*_tmp96 - _tmp26 - _tmp48*_tmp92 - _tmp51*_tmp94 - _tmp88*((n1_x)*(n1_x)) - _tmp89*_tmp97 - _tmp98*n1_x) - nd2_y*(-_tmp18*_tmp92 - _tmp27 - _tmp49*_tmp96 - _tmp54*_tmp94 - _tmp88*_tmp97 - _tmp89*((n1_y)*(n1_y)) - _tmp98*n1_y) - nd2_z*(-_tmp19*_tmp94 - _tmp28 - _tmp55*_tmp92 - _tmp88*n1_x*n1_z - _tmp89*n1_y*n1_z - _tmp90*_tmp96 - _tmp91*((n1_z)*(n1_z))) + nu_tau_theta;
-    const double nu_tau_psi = -_tmp29*_tmp32*_tmp47*k_psi - k_omega_psi*x_omega_psi;
-    const double ubar_gamma1 = _tmp74*(_tmp281*_tmp59 - _tmp283*_tmp72);
-    const double ubar_gamma2 = _tmp74*(-_tmp281*_tmp70 + _tmp283*_tmp69);
-    const double _tmp284 = _tmp100*_tmp75*n1_x + _tmp29*_tmp32*_tmp76*n2_x - _tmp30*_tmp32*_tmp76*n2_y + _tmp75*_tmp99*n1_y - nd1_x*(_tmp113*nd1_x - _tmp113*nd2_x + _tmp114*nd1_y - _tmp114*nd2_y + _tmp34 - _tmp36) - nd1_y*(_tmp117*nd1_x - _tmp117*nd2_x + _tmp118*nd1_y - _tmp118*nd2_y - _tmp33 + _tmp35) - nd2_x*(_tmp120*nd1_x - _tmp120*nd2_x + _tmp121*nd1_y - _tmp121*nd2_y - _tmp34 + _tmp36) - nd2_y*(_tmp123*nd1_x - _tmp123*nd2_x + _tmp124*nd1_y - _tmp124*nd2_y + _tmp33 - _tmp35) + nu_tau_psi - ubar_gamma1*(_tmp100*_tmp67 + _tmp60*_tmp99) - ubar_gamma2*(-_tmp100*_tmp53 - _tmp57*_tmp99);
-    const double ubar_beta1 = _tmp110*(-_tmp101*_tmp282 - _tmp107*_tmp284);
-    const double ubar_beta2 = _tmp110*(-_tmp101*_tmp282 + _tmp108*_tmp284);
+    const double nu_T = _tmp224;
+    const double _tmp284 = _tmp10*m*nu_T;
+    const double _tmp285 = m1*nu_T;
+    const double _tmp286 = m2*nu_T;
+    const double nu_tau_x = _tmp263*xn_x - _tmp281 - _tmp283*xn_x - dhat_3;
+    const double nu_tau_y = _tmp263*xn_y - _tmp282 - _tmp283*xn_y - dhat_4;
+    const double nu_tau_z = _tmp263*xn_z - _tmp278 - _tmp283*xn_z - dhat_5;
+    const double _tmp287 = -_tmp55*_tmp85 + _tmp55*nu_tau_z - _tmp57*_tmp87 + _tmp57*nu_tau_y - _tmp61*_tmp88 + _tmp61*nu_tau_x;
+    const double _tmp288 = -_tmp107*_tmp87 + _tmp107*nu_tau_y - _tmp108*_tmp88 + _tmp108*nu_tau_x - _tmp109*_tmp85 + _tmp109*nu_tau_z;
+    const double nu_tau_theta = -dhat_6 - k_omega_theta*x_omega_theta - k_theta*(-theta_star + x_theta)/(x_theta*(-x_theta + ((1.0/4.0))*SLUNGLOAD_PI));
+    const double _tmp289 = -_tmp80*_tmp89 - _tmp80*_tmp90 - _tmp80*_tmp91 - _tmp81*_tmp89 - _tmp81*_tmp90 - _tmp81*_tmp91 - nd1_x*(-_tmp100*n2_x - _tmp101*((n2_x)*(n2_x)) - _tmp17*_tmp93 - _tmp23 - _tmp54*_tmp94 - _tmp95*_tmp96 - _tmp97*_tmp98) - nd1_y*(-_tmp100*n2_y - _tmp101*_tmp98 - _tmp18*_tmp94 - _tmp24 - _tmp53*_tmp93 - _tmp60*_tmp96 - _tmp97*((n2_y)*(n2_y))) - nd1_z*(-_tmp101*n2_x*n2_z - _tmp19*_tmp96 - _tmp25 - _tmp56*_tmp93 - _tmp59*_tmp94 - _tmp97*n2_y*n2_z - _tmp99*((n2_z)*(n2_z))) - nd2_x*(-_tmp101*_tmp17 - _tmp102*_tmp94 - _tmp103*n1_x - _tmp26 - _tmp53*_tmp97 - _tmp56*_tmp99 - _tmp93*((n1_x)*(n1_x))) - nd2_y*(-_tmp101*_tmp54 - _tmp102*_tmp93 - _tmp103*n1_y - _tmp18*_tmp97 - _tmp27 - _tmp59*_tmp99 - _tmp94*((n1_y)*(n1_y))) - nd2_z*(-_tmp101*_tmp95 - _tmp19*_tmp99 - _tmp28 - _tmp60*_tmp97 - _tmp93*n1_x*n1_z - _tmp94*n1_y*n1_z - _tmp96*((n1_z)*(n1_z))) + nu_tau_theta;
+    const double nu_tau_psi = -_tmp29*_tmp32*_tmp52*k_psi - dhat_7 - k_omega_psi*x_omega_psi;
+    const double ubar_gamma1 = _tmp79*(_tmp287*_tmp64 - _tmp289*_tmp77);
+    const double ubar_gamma2 = _tmp79*(-_tmp287*_tmp75 + _tmp289*_tmp74);
+    const double _tmp290 = _tmp104*_tmp80*n1_y + _tmp105*_tmp80*n1_x + _tmp29*_tmp32*_tmp81*n2_x - _tmp30*_tmp32*_tmp81*n2_y - nd1_x*(_tmp118*nd1_x - _tmp118*nd2_x + _tmp119*nd1_y - _tmp119*nd2_y + _tmp34 - _tmp36) - nd1_y*(_tmp122*nd1_x - _tmp122*nd2_x + _tmp123*nd1_y - _tmp123*nd2_y - _tmp33 + _tmp35) - nd2_x*(_tmp125*nd1_x - _tmp125*nd2_x + _tmp126*nd1_y - _tmp126*nd2_y - _tmp34 + _tmp36) - nd2_y*(_tmp128*nd1_x - _tmp128*nd2_x + _tmp129*nd1_y - _tmp129*nd2_y + _tmp33 - _tmp35) + nu_tau_psi - ubar_gamma1*(_tmp104*_tmp65 + _tmp105*_tmp72) - ubar_gamma2*(-_tmp104*_tmp62 - _tmp105*_tmp58);
+    const double ubar_beta1 = _tmp115*(-_tmp106*_tmp288 - _tmp112*_tmp290);
+    const double ubar_beta2 = _tmp115*(-_tmp106*_tmp288 + _tmp113*_tmp290);
 
     /* Output terms */
-    u[0] = _tmp0*_tmp278 + _tmp11*_tmp279 + _tmp125*(_tmp56*ubar_beta1 + _tmp67*ubar_gamma1 - _tmp75*n1_x);
-    u[1] = _tmp12*_tmp279 + _tmp125*(_tmp52*ubar_beta1 + _tmp60*ubar_gamma1 - _tmp75*n1_y) + _tmp278*_tmp3;
-    u[2] = _tmp125*(_tmp50*ubar_beta1 + _tmp65*ubar_gamma1 - _tmp75*n1_z) + _tmp13*_tmp279 + _tmp278*_tmp6;
-    u[3] = _tmp1*_tmp278 + _tmp11*_tmp280 + _tmp126*(_tmp53*ubar_gamma2 + _tmp56*ubar_beta2 - _tmp76*n2_x);
-    u[4] = _tmp12*_tmp280 + _tmp126*(_tmp52*ubar_beta2 + _tmp57*ubar_gamma2 - _tmp76*n2_y) + _tmp278*_tmp4;
-    u[5] = _tmp126*(_tmp50*ubar_beta2 + _tmp58*ubar_gamma2 - _tmp76*n2_z) + _tmp13*_tmp280 + _tmp278*_tmp7;
-    rank_margin[0] = ((_tmp73)*(_tmp73))/((((_tmp59)*(_tmp59)) + ((_tmp70)*(_tmp70)))*(((_tmp69)*(_tmp69)) + ((_tmp72)*(_tmp72))));
-    rank_margin[1] = ((1.0/2.0))*((_tmp109)*(_tmp109))/(((_tmp101)*(_tmp101))*(((_tmp107)*(_tmp107)) + ((_tmp108)*(_tmp108))));
+    u[0] = _tmp0*_tmp284 + _tmp11*_tmp285 + _tmp130*(_tmp61*ubar_beta1 + _tmp72*ubar_gamma1 - _tmp80*n1_x);
+    u[1] = _tmp12*_tmp285 + _tmp130*(_tmp57*ubar_beta1 + _tmp65*ubar_gamma1 - _tmp80*n1_y) + _tmp284*_tmp3;
+    u[2] = _tmp13*_tmp285 + _tmp130*(_tmp55*ubar_beta1 + _tmp70*ubar_gamma1 - _tmp80*n1_z) + _tmp284*_tmp6;
+    u[3] = _tmp1*_tmp284 + _tmp11*_tmp286 + _tmp131*(_tmp58*ubar_gamma2 + _tmp61*ubar_beta2 - _tmp81*n2_x);
+    u[4] = _tmp12*_tmp286 + _tmp131*(_tmp57*ubar_beta2 + _tmp62*ubar_gamma2 - _tmp81*n2_y) + _tmp284*_tmp4;
+    u[5] = _tmp13*_tmp286 + _tmp131*(_tmp55*ubar_beta2 + _tmp63*ubar_gamma2 - _tmp81*n2_z) + _tmp284*_tmp7;
+    rank_margin[0] = ((_tmp78)*(_tmp78))/((((_tmp64)*(_tmp64)) + ((_tmp75)*(_tmp75)))*(((_tmp74)*(_tmp74)) + ((_tmp77)*(_tmp77))));
+    rank_margin[1] = ((1.0/2.0))*((_tmp114)*(_tmp114))/(((_tmp106)*(_tmp106))*(((_tmp112)*(_tmp112)) + ((_tmp113)*(_tmp113))));
     return SLUNGLOAD_OK;
 }
 #if SLUNGLOAD_LANES_AVX
 
-/* slungload_closed_loop_input_closed_form at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+/* slungload_closed_loop_input_rejecting_closed_form at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
  * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET int slungload_closed_loop_input_closed_form_lanes(const double *z, long z_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *rank_margin)
+SLUNGLOAD_LANES_TARGET int slungload_closed_loop_input_rejecting_closed_form_lanes(const double *z, long z_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *rank_margin)
 {
     slungload_v4d out;
     const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
@@ -1591,6 +2599,17 @@ SLUNGLOAD_LANES_TARGET int slungload_closed_loop_input_closed_form_lanes(const d
     const slungload_v4d pd4_x = {jets[12], jets[jets_stride + 12], jets[2 * jets_stride + 12], jets[3 * jets_stride + 12]};
     const slungload_v4d pd4_y = {jets[13], jets[jets_stride + 13], jets[2 * jets_stride + 13], jets[3 * jets_stride + 13]};
     const slungload_v4d pd4_z = {jets[14], jets[jets_stride + 14], jets[2 * jets_stride + 14], jets[3 * jets_stride + 14]};
+    const slungload_v4d dhat_0 = {dhat[0], dhat[dhat_stride + 0], dhat[2 * dhat_stride + 0], dhat[3 * dhat_stride + 0]};
+    const slungload_v4d dhat_1 = {dhat[1], dhat[dhat_stride + 1], dhat[2 * dhat_stride + 1], dhat[3 * dhat_stride + 1]};
+    const slungload_v4d dhat_2 = {dhat[2], dhat[dhat_stride + 2], dhat[2 * dhat_stride + 2], dhat[3 * dhat_stride + 2]};
+    const slungload_v4d dhat_3 = {dhat[3], dhat[dhat_stride + 3], dhat[2 * dhat_stride + 3], dhat[3 * dhat_stride + 3]};
+    const slungload_v4d dhat_4 = {dhat[4], dhat[dhat_stride + 4], dhat[2 * dhat_stride + 4], dhat[3 * dhat_stride + 4]};
+    const slungload_v4d dhat_5 = {dhat[5], dhat[dhat_stride + 5], dhat[2 * dhat_stride + 5], dhat[3 * dhat_stride + 5]};
+    const slungload_v4d dhat_6 = {dhat[6], dhat[dhat_stride + 6], dhat[2 * dhat_stride + 6], dhat[3 * dhat_stride + 6]};
+    const slungload_v4d dhat_7 = {dhat[7], dhat[dhat_stride + 7], dhat[2 * dhat_stride + 7], dhat[3 * dhat_stride + 7]};
+    const slungload_v4d ddhat_0 = {dhat_rate[0], dhat_rate[dhat_rate_stride + 0], dhat_rate[2 * dhat_rate_stride + 0], dhat_rate[3 * dhat_rate_stride + 0]};
+    const slungload_v4d ddhat_1 = {dhat_rate[1], dhat_rate[dhat_rate_stride + 1], dhat_rate[2 * dhat_rate_stride + 1], dhat_rate[3 * dhat_rate_stride + 1]};
+    const slungload_v4d ddhat_2 = {dhat_rate[2], dhat_rate[dhat_rate_stride + 2], dhat_rate[2 * dhat_rate_stride + 2], dhat_rate[3 * dhat_rate_stride + 2]};
     const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
     const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
     const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
@@ -1668,337 +2687,345 @@ SLUNGLOAD_LANES_TARGET int slungload_closed_loop_input_closed_form_lanes(const d
     const slungload_v4d _tmp38 = k_p*s_p;
     const slungload_v4d _tmp39 = ((s_v)*(s_v));
     const slungload_v4d _tmp40 = k_v*s_v;
-    const slungload_v4d _tmp41 = g + pd2_z;
-    const slungload_v4d _tmp42 = 1.0/((k_Vd));
-    const slungload_v4d _tmp43 = _tmp42*k_Vp;
-    const slungload_v4d _tmp44 = 1.0/((k_Vp));
-    const slungload_v4d _tmp45 = beta*s_p*s_v;
-    const slungload_v4d _tmp46 = 3*_tmp38;
-    const slungload_v4d _tmp47 = 2*n1_x - 2*n2_x;
-    const slungload_v4d _tmp48 = n1_x*n2_y;
-    const slungload_v4d _tmp49 = n1_y*n2_x;
-    const slungload_v4d _tmp50 = _tmp48 - _tmp49;
-    const slungload_v4d _tmp51 = n1_x*n2_z;
-    const slungload_v4d _tmp52 = -_tmp51 + n1_z*n2_x;
-    const slungload_v4d _tmp53 = _tmp50*n2_y - _tmp52*n2_z;
-    const slungload_v4d _tmp54 = n1_y*n2_z;
-    const slungload_v4d _tmp55 = n1_z*n2_y;
-    const slungload_v4d _tmp56 = _tmp54 - _tmp55;
-    const slungload_v4d _tmp57 = -_tmp50*n2_x + _tmp56*n2_z;
-    const slungload_v4d _tmp58 = _tmp52*n2_x - _tmp56*n2_y;
-    const slungload_v4d _tmp59 = -_tmp22*_tmp53*n1_x - _tmp22*_tmp57*n1_y - _tmp22*_tmp58*n1_z;
-    const slungload_v4d _tmp60 = -_tmp50*n1_x + _tmp56*n1_z;
-    const slungload_v4d _tmp61 = _tmp2*_tmp50;
-    const slungload_v4d _tmp62 = 1.0/((_tmp9));
-    const slungload_v4d _tmp63 = _tmp62*w1;
-    const slungload_v4d _tmp64 = _tmp56*_tmp8;
-    const slungload_v4d _tmp65 = _tmp52*n1_x - _tmp56*n1_y;
-    const slungload_v4d _tmp66 = _tmp2*_tmp52;
-    const slungload_v4d _tmp67 = _tmp50*n1_y - _tmp52*n1_z;
-    const slungload_v4d _tmp68 = _tmp5*_tmp50;
-    const slungload_v4d _tmp69 = _tmp60*(_tmp61*_tmp63 - _tmp63*_tmp64) + _tmp65*(_tmp5*_tmp56*_tmp62*w1 - _tmp63*_tmp66) + _tmp67*(_tmp52*_tmp62*_tmp8*w1 - _tmp63*_tmp68);
-    const slungload_v4d _tmp70 = -_tmp22*_tmp60*n2_y - _tmp22*_tmp65*n2_z - _tmp22*_tmp67*n2_x;
-    const slungload_v4d _tmp71 = _tmp62*w2;
-    const slungload_v4d _tmp72 = _tmp53*(_tmp52*_tmp62*_tmp8*w2 - _tmp68*_tmp71) + _tmp57*(_tmp61*_tmp71 - _tmp64*_tmp71) + _tmp58*(_tmp5*_tmp56*_tmp62*w2 - _tmp66*_tmp71);
-    const slungload_v4d _tmp73 = _tmp59*_tmp69 - _tmp70*_tmp72;
-    const slungload_v4d _tmp74 = 1.0/((_tmp73));
-    const slungload_v4d _tmp75 = ((nd1_x)*(nd1_x)) + ((nd1_y)*(nd1_y)) + ((nd1_z)*(nd1_z));
-    const slungload_v4d _tmp76 = ((nd2_x)*(nd2_x)) + ((nd2_y)*(nd2_y)) + ((nd2_z)*(nd2_z));
-    const slungload_v4d _tmp77 = _tmp62*(2*_tmp11*_tmp16 + 2*_tmp12*_tmp15 + 2*_tmp13*_tmp14);
-    const slungload_v4d _tmp78 = _tmp10*(-_tmp3*_tmp75 - _tmp4*_tmp76) - _tmp15*_tmp77;
-    const slungload_v4d _tmp79 = _tmp10*(-_tmp0*_tmp75 - _tmp1*_tmp76) - _tmp16*_tmp77;
-    const slungload_v4d _tmp80 = _tmp11*_tmp78 - _tmp12*_tmp79;
-    const slungload_v4d _tmp81 = _tmp10*(-_tmp6*_tmp75 - _tmp7*_tmp76) - _tmp14*_tmp77;
-    const slungload_v4d _tmp82 = _tmp10*_tmp79*_tmp8 - _tmp11*_tmp81;
-    const slungload_v4d _tmp83 = _tmp12*_tmp81 - _tmp13*_tmp78;
-    const slungload_v4d _tmp84 = _tmp17*_tmp22;
-    const slungload_v4d _tmp85 = _tmp18*_tmp22;
-    const slungload_v4d _tmp86 = _tmp19*_tmp22;
-    const slungload_v4d _tmp87 = _tmp20/((_tmp21)*slungload_v_sqrt(_tmp21));
-    const slungload_v4d _tmp88 = _tmp87*nd2_x;
-    const slungload_v4d _tmp89 = _tmp87*nd2_y;
-    const slungload_v4d _tmp90 = n1_z*n2_x;
-    const slungload_v4d _tmp91 = _tmp87*nd2_z;
-    const slungload_v4d _tmp92 = _tmp87*nd1_y;
-    const slungload_v4d _tmp93 = n2_x*n2_y;
-    const slungload_v4d _tmp94 = _tmp87*nd1_z;
-    const slungload_v4d _tmp95 = _tmp94*n2_z;
-    const slungload_v4d _tmp96 = _tmp87*nd1_x;
-    const slungload_v4d _tmp97 = n1_x*n1_y;
-    const slungload_v4d _tmp98 = _tmp91*n1_z;
-    const slungload_v4d _tmp99 = _tmp30*_tmp32;
-    const slungload_v4d _tmp100 = -_tmp29*_tmp32;
-    const slungload_v4d _tmp101 = _tmp100*_tmp56 + _tmp52*_tmp99;
-    const slungload_v4d _tmp102 = _tmp56*_tmp8 - _tmp61;
-    const slungload_v4d _tmp103 = -_tmp52*_tmp8 + _tmp68;
-    const slungload_v4d _tmp104 = -_tmp5*_tmp56 + _tmp66;
-    const slungload_v4d _tmp105 = _tmp104*_tmp2;
-    const slungload_v4d _tmp106 = _tmp103*_tmp8;
-    const slungload_v4d _tmp107 = _tmp50*(-_tmp102*_tmp2*_tmp71 + _tmp103*_tmp5*_tmp62*w2) + _tmp52*(_tmp105*_tmp71 - _tmp106*_tmp71) + _tmp56*(_tmp102*_tmp62*_tmp8*w2 - _tmp104*_tmp5*_tmp71);
-    const slungload_v4d _tmp108 = _tmp50*(-_tmp102*_tmp2*_tmp63 + _tmp103*_tmp5*_tmp62*w1) + _tmp52*(_tmp105*_tmp63 - _tmp106*_tmp63) + _tmp56*(_tmp102*_tmp62*_tmp8*w1 - _tmp104*_tmp5*_tmp63);
-    const slungload_v4d _tmp109 = -_tmp101*_tmp107 - _tmp101*_tmp108;
-    const slungload_v4d _tmp110 = 1.0/((_tmp109));
-    const slungload_v4d _tmp111 = 1.0/((_tmp31)*(_tmp31));
-    const slungload_v4d _tmp112 = -_tmp111*_tmp47;
-    const slungload_v4d _tmp113 = -_tmp112*_tmp29;
-    const slungload_v4d _tmp114 = _tmp112*_tmp30;
-    const slungload_v4d _tmp115 = 2*n1_y - 2*n2_y;
-    const slungload_v4d _tmp116 = -_tmp111*_tmp115;
-    const slungload_v4d _tmp117 = -_tmp116*_tmp29;
-    const slungload_v4d _tmp118 = _tmp116*_tmp30;
-    const slungload_v4d _tmp119 = _tmp111*_tmp47;
-    const slungload_v4d _tmp120 = -_tmp119*_tmp29;
-    const slungload_v4d _tmp121 = _tmp119*_tmp30;
-    const slungload_v4d _tmp122 = _tmp111*_tmp115;
-    const slungload_v4d _tmp123 = -_tmp122*_tmp29;
-    const slungload_v4d _tmp124 = _tmp122*_tmp30;
-    const slungload_v4d _tmp125 = l1*m1;
-    const slungload_v4d _tmp126 = l2*m2;
+    const slungload_v4d _tmp41 = dhat_0 - pd2_x;
+    const slungload_v4d _tmp42 = dhat_1 - pd2_y;
+    const slungload_v4d _tmp43 = dhat_2 - g - pd2_z;
+    const slungload_v4d _tmp44 = 1.0/((k_Vd));
+    const slungload_v4d _tmp45 = _tmp44*k_Vp;
+    const slungload_v4d _tmp46 = 1.0/((k_Vp));
+    const slungload_v4d _tmp47 = beta*s_p*s_v;
+    const slungload_v4d _tmp48 = 3*_tmp38;
+    const slungload_v4d _tmp49 = -ddhat_0 + pd3_x;
+    const slungload_v4d _tmp50 = -ddhat_1 + pd3_y;
+    const slungload_v4d _tmp51 = -ddhat_2 + pd3_z;
+    const slungload_v4d _tmp52 = 2*n1_x - 2*n2_x;
+    const slungload_v4d _tmp53 = n1_x*n2_y;
+    const slungload_v4d _tmp54 = n1_y*n2_x;
+    const slungload_v4d _tmp55 = _tmp53 - _tmp54;
+    const slungload_v4d _tmp56 = n1_x*n2_z;
+    const slungload_v4d _tmp57 = -_tmp56 + n1_z*n2_x;
+    const slungload_v4d _tmp58 = _tmp55*n2_y - _tmp57*n2_z;
+    const slungload_v4d _tmp59 = n1_y*n2_z;
+    const slungload_v4d _tmp60 = n1_z*n2_y;
+    const slungload_v4d _tmp61 = _tmp59 - _tmp60;
+    const slungload_v4d _tmp62 = -_tmp55*n2_x + _tmp61*n2_z;
+    const slungload_v4d _tmp63 = _tmp57*n2_x - _tmp61*n2_y;
+    const slungload_v4d _tmp64 = -_tmp22*_tmp58*n1_x - _tmp22*_tmp62*n1_y - _tmp22*_tmp63*n1_z;
+    const slungload_v4d _tmp65 = -_tmp55*n1_x + _tmp61*n1_z;
+    const slungload_v4d _tmp66 = _tmp2*_tmp55;
+    const slungload_v4d _tmp67 = 1.0/((_tmp9));
+    const slungload_v4d _tmp68 = _tmp67*w1;
+    const slungload_v4d _tmp69 = _tmp61*_tmp8;
+    const slungload_v4d _tmp70 = _tmp57*n1_x - _tmp61*n1_y;
+    const slungload_v4d _tmp71 = _tmp2*_tmp57;
+    const slungload_v4d _tmp72 = _tmp55*n1_y - _tmp57*n1_z;
+    const slungload_v4d _tmp73 = _tmp5*_tmp55;
+    const slungload_v4d _tmp74 = _tmp65*(_tmp66*_tmp68 - _tmp68*_tmp69) + _tmp70*(_tmp5*_tmp61*_tmp67*w1 - _tmp68*_tmp71) + _tmp72*(_tmp57*_tmp67*_tmp8*w1 - _tmp68*_tmp73);
+    const slungload_v4d _tmp75 = -_tmp22*_tmp65*n2_y - _tmp22*_tmp70*n2_z - _tmp22*_tmp72*n2_x;
+    const slungload_v4d _tmp76 = _tmp67*w2;
+    const slungload_v4d _tmp77 = _tmp58*(_tmp57*_tmp67*_tmp8*w2 - _tmp73*_tmp76) + _tmp62*(_tmp66*_tmp76 - _tmp69*_tmp76) + _tmp63*(_tmp5*_tmp61*_tmp67*w2 - _tmp71*_tmp76);
+    const slungload_v4d _tmp78 = _tmp64*_tmp74 - _tmp75*_tmp77;
+    const slungload_v4d _tmp79 = 1.0/((_tmp78));
+    const slungload_v4d _tmp80 = ((nd1_x)*(nd1_x)) + ((nd1_y)*(nd1_y)) + ((nd1_z)*(nd1_z));
+    const slungload_v4d _tmp81 = ((nd2_x)*(nd2_x)) + ((nd2_y)*(nd2_y)) + ((nd2_z)*(nd2_z));
+    const slungload_v4d _tmp82 = _tmp67*(2*_tmp11*_tmp16 + 2*_tmp12*_tmp15 + 2*_tmp13*_tmp14);
+    const slungload_v4d _tmp83 = _tmp10*(-_tmp3*_tmp80 - _tmp4*_tmp81) - _tmp15*_tmp82;
+    const slungload_v4d _tmp84 = _tmp10*(-_tmp0*_tmp80 - _tmp1*_tmp81) - _tmp16*_tmp82;
+    const slungload_v4d _tmp85 = _tmp11*_tmp83 - _tmp12*_tmp84;
+    const slungload_v4d _tmp86 = _tmp10*(-_tmp6*_tmp80 - _tmp7*_tmp81) - _tmp14*_tmp82;
+    const slungload_v4d _tmp87 = _tmp10*_tmp8*_tmp84 - _tmp11*_tmp86;
+    const slungload_v4d _tmp88 = _tmp12*_tmp86 - _tmp13*_tmp83;
+    const slungload_v4d _tmp89 = _tmp17*_tmp22;
+    const slungload_v4d _tmp90 = _tmp18*_tmp22;
+    const slungload_v4d _tmp91 = _tmp19*_tmp22;
+    const slungload_v4d _tmp92 = _tmp20/((_tmp21)*slungload_v_sqrt(_tmp21));
+    const slungload_v4d _tmp93 = _tmp92*nd2_x;
+    const slungload_v4d _tmp94 = _tmp92*nd2_y;
+    const slungload_v4d _tmp95 = n1_z*n2_x;
+    const slungload_v4d _tmp96 = _tmp92*nd2_z;
+    const slungload_v4d _tmp97 = _tmp92*nd1_y;
+    const slungload_v4d _tmp98 = n2_x*n2_y;
+    const slungload_v4d _tmp99 = _tmp92*nd1_z;
+    const slungload_v4d _tmp100 = _tmp99*n2_z;
+    const slungload_v4d _tmp101 = _tmp92*nd1_x;
+    const slungload_v4d _tmp102 = n1_x*n1_y;
+    const slungload_v4d _tmp103 = _tmp96*n1_z;
+    const slungload_v4d _tmp104 = _tmp30*_tmp32;
+    const slungload_v4d _tmp105 = -_tmp29*_tmp32;
+    const slungload_v4d _tmp106 = _tmp104*_tmp57 + _tmp105*_tmp61;
+    const slungload_v4d _tmp107 = _tmp61*_tmp8 - _tmp66;
+    const slungload_v4d _tmp108 = -_tmp57*_tmp8 + _tmp73;
+    const slungload_v4d _tmp109 = -_tmp5*_tmp61 + _tmp71;
+    const slungload_v4d _tmp110 = _tmp109*_tmp2;
+    const slungload_v4d _tmp111 = _tmp108*_tmp8;
+    const slungload_v4d _tmp112 = _tmp55*(-_tmp107*_tmp2*_tmp76 + _tmp108*_tmp5*_tmp67*w2) + _tmp57*(_tmp110*_tmp76 - _tmp111*_tmp76) + _tmp61*(_tmp107*_tmp67*_tmp8*w2 - _tmp109*_tmp5*_tmp76);
+    const slungload_v4d _tmp113 = _tmp55*(-_tmp107*_tmp2*_tmp68 + _tmp108*_tmp5*_tmp67*w1) + _tmp57*(_tmp110*_tmp68 - _tmp111*_tmp68) + _tmp61*(_tmp107*_tmp67*_tmp8*w1 - _tmp109*_tmp5*_tmp68);
+    const slungload_v4d _tmp114 = -_tmp106*_tmp112 - _tmp106*_tmp113;
+    const slungload_v4d _tmp115 = 1.0/((_tmp114));
+    const slungload_v4d _tmp116 = 1.0/((_tmp31)*(_tmp31));
+    const slungload_v4d _tmp117 = -_tmp116*_tmp52;
+    const slungload_v4d _tmp118 = -_tmp117*_tmp29;
+    const slungload_v4d _tmp119 = _tmp117*_tmp30;
+    const slungload_v4d _tmp120 = 2*n1_y - 2*n2_y;
+    const slungload_v4d _tmp121 = -_tmp116*_tmp120;
+    const slungload_v4d _tmp122 = -_tmp121*_tmp29;
+    const slungload_v4d _tmp123 = _tmp121*_tmp30;
+    const slungload_v4d _tmp124 = _tmp116*_tmp52;
+    const slungload_v4d _tmp125 = -_tmp124*_tmp29;
+    const slungload_v4d _tmp126 = _tmp124*_tmp30;
+    const slungload_v4d _tmp127 = _tmp116*_tmp120;
+    const slungload_v4d _tmp128 = -_tmp127*_tmp29;
+    const slungload_v4d _tmp129 = _tmp127*_tmp30;
+    const slungload_v4d _tmp130 = l1*m1;
+    const slungload_v4d _tmp131 = l2*m2;
     const slungload_v4d xp_x = p_x;
-    const slungload_v4d _tmp127 = -pd0_x + xp_x;
-    const slungload_v4d _tmp128 = ((_tmp127)*(_tmp127));
-    const slungload_v4d _tmp129 = _tmp128 + _tmp37;
-    const slungload_v4d _tmp130 = 1.0/(slungload_v_sqrt(_tmp129));
-    const slungload_v4d _tmp131 = _tmp130*_tmp38;
-    const slungload_v4d _tmp132 = _tmp127*_tmp130*_tmp45;
-    const slungload_v4d _tmp133 = 1.0/((_tmp129)*slungload_v_sqrt(_tmp129));
-    const slungload_v4d _tmp134 = _tmp128*_tmp133;
-    const slungload_v4d _tmp135 = _tmp134*_tmp38;
-    const slungload_v4d _tmp136 = -_tmp131 + _tmp135;
+    const slungload_v4d _tmp132 = -pd0_x + xp_x;
+    const slungload_v4d _tmp133 = ((_tmp132)*(_tmp132));
+    const slungload_v4d _tmp134 = _tmp133 + _tmp37;
+    const slungload_v4d _tmp135 = 1.0/(slungload_v_sqrt(_tmp134));
+    const slungload_v4d _tmp136 = _tmp135*_tmp38;
+    const slungload_v4d _tmp137 = _tmp132*_tmp135*_tmp47;
+    const slungload_v4d _tmp138 = 1.0/((_tmp134)*slungload_v_sqrt(_tmp134));
+    const slungload_v4d _tmp139 = _tmp133*_tmp138;
+    const slungload_v4d _tmp140 = _tmp139*_tmp38;
+    const slungload_v4d _tmp141 = -_tmp136 + _tmp140;
     const slungload_v4d xp_y = p_y;
-    const slungload_v4d _tmp137 = -pd0_y + xp_y;
-    const slungload_v4d _tmp138 = ((_tmp137)*(_tmp137));
-    const slungload_v4d _tmp139 = _tmp138 + _tmp37;
-    const slungload_v4d _tmp140 = 1.0/(slungload_v_sqrt(_tmp139));
-    const slungload_v4d _tmp141 = _tmp140*_tmp38;
-    const slungload_v4d _tmp142 = _tmp137*_tmp140*_tmp45;
-    const slungload_v4d _tmp143 = 1.0/((_tmp139)*slungload_v_sqrt(_tmp139));
-    const slungload_v4d _tmp144 = _tmp138*_tmp143;
-    const slungload_v4d _tmp145 = _tmp144*_tmp38;
-    const slungload_v4d _tmp146 = -_tmp141 + _tmp145;
+    const slungload_v4d _tmp142 = -pd0_y + xp_y;
+    const slungload_v4d _tmp143 = ((_tmp142)*(_tmp142));
+    const slungload_v4d _tmp144 = _tmp143 + _tmp37;
+    const slungload_v4d _tmp145 = 1.0/(slungload_v_sqrt(_tmp144));
+    const slungload_v4d _tmp146 = _tmp145*_tmp38;
+    const slungload_v4d _tmp147 = _tmp142*_tmp145*_tmp47;
+    const slungload_v4d _tmp148 = 1.0/((_tmp144)*slungload_v_sqrt(_tmp144));
+    const slungload_v4d _tmp149 = _tmp143*_tmp148;
+    const slungload_v4d _tmp150 = _tmp149*_tmp38;
+    const slungload_v4d _tmp151 = -_tmp146 + _tmp150;
     const slungload_v4d xp_z = p_z;
-    const slungload_v4d _tmp147 = -pd0_z + xp_z;
-    const slungload_v4d _tmp148 = ((_tmp147)*(_tmp147));
-    const slungload_v4d _tmp149 = _tmp148 + _tmp37;
-    const slungload_v4d _tmp150 = 1.0/(slungload_v_sqrt(_tmp149));
-    const slungload_v4d _tmp151 = _tmp150*_tmp38;
-    const slungload_v4d _tmp152 = 1.0/((_tmp149)*slungload_v_sqrt(_tmp149));
-    const slungload_v4d _tmp153 = _tmp148*_tmp152;
-    const slungload_v4d _tmp154 = _tmp153*_tmp38;
-    const slungload_v4d _tmp155 = -_tmp151 + _tmp154;
-    const slungload_v4d _tmp156 = _tmp147*_tmp150*_tmp45;
+    const slungload_v4d _tmp152 = -pd0_z + xp_z;
+    const slungload_v4d _tmp153 = ((_tmp152)*(_tmp152));
+    const slungload_v4d _tmp154 = _tmp153 + _tmp37;
+    const slungload_v4d _tmp155 = 1.0/(slungload_v_sqrt(_tmp154));
+    const slungload_v4d _tmp156 = _tmp155*_tmp38;
+    const slungload_v4d _tmp157 = 1.0/((_tmp154)*slungload_v_sqrt(_tmp154));
+    const slungload_v4d _tmp158 = _tmp153*_tmp157;
+    const slungload_v4d _tmp159 = _tmp158*_tmp38;
+    const slungload_v4d _tmp160 = -_tmp156 + _tmp159;
+    const slungload_v4d _tmp161 = _tmp152*_tmp155*_tmp47;
     const slungload_v4d xv_x = v_x;
-    const slungload_v4d _tmp157 = pd1_x - xv_x;
-    const slungload_v4d _tmp158 = ((_tmp157)*(_tmp157));
-    const slungload_v4d _tmp159 = _tmp158 + _tmp39;
-    const slungload_v4d _tmp160 = 1.0/(slungload_v_sqrt(_tmp159));
-    const slungload_v4d _tmp161 = _tmp160*_tmp40;
-    const slungload_v4d _tmp162 = -_tmp127*_tmp131 + _tmp157*_tmp161 + pd2_x;
-    const slungload_v4d _tmp163 = 1.0/((_tmp159)*slungload_v_sqrt(_tmp159));
-    const slungload_v4d _tmp164 = -_tmp157*_tmp163;
-    const slungload_v4d _tmp165 = _tmp157*_tmp164;
-    const slungload_v4d _tmp166 = _tmp132*_tmp160 + _tmp132*_tmp165 - pd1_x + xv_x;
-    const slungload_v4d _tmp167 = _tmp158*_tmp163*_tmp40;
-    const slungload_v4d _tmp168 = -_tmp161 + _tmp167;
-    const slungload_v4d _tmp169 = _tmp132*_tmp163;
-    const slungload_v4d _tmp170 = 1.0/((_tmp159)*(_tmp159)*slungload_v_sqrt(_tmp159));
-    const slungload_v4d _tmp171 = _tmp158*_tmp46;
+    const slungload_v4d _tmp162 = pd1_x - xv_x;
+    const slungload_v4d _tmp163 = ((_tmp162)*(_tmp162));
+    const slungload_v4d _tmp164 = _tmp163 + _tmp39;
+    const slungload_v4d _tmp165 = 1.0/(slungload_v_sqrt(_tmp164));
+    const slungload_v4d _tmp166 = _tmp165*_tmp40;
+    const slungload_v4d _tmp167 = -_tmp132*_tmp136 + _tmp162*_tmp166 - _tmp41;
+    const slungload_v4d _tmp168 = 1.0/((_tmp164)*slungload_v_sqrt(_tmp164));
+    const slungload_v4d _tmp169 = -_tmp162*_tmp168;
+    const slungload_v4d _tmp170 = _tmp162*_tmp169;
+    const slungload_v4d _tmp171 = _tmp137*_tmp165 + _tmp137*_tmp170 - pd1_x + xv_x;
+    const slungload_v4d _tmp172 = _tmp163*_tmp168*_tmp40;
+    const slungload_v4d _tmp173 = -_tmp166 + _tmp172;
+    const slungload_v4d _tmp174 = _tmp137*_tmp168;
+    const slungload_v4d _tmp175 = 1.0/((_tmp164)*(_tmp164)*slungload_v_sqrt(_tmp164));
+    const slungload_v4d _tmp176 = _tmp163*_tmp48;
     const slungload_v4d xv_y = v_y;
-    const slungload_v4d _tmp172 = pd1_y - xv_y;
-    const slungload_v4d _tmp173 = ((_tmp172)*(_tmp172));
-    const slungload_v4d _tmp174 = _tmp173 + _tmp39;
-    const slungload_v4d _tmp175 = 1.0/(slungload_v_sqrt(_tmp174));
-    const slungload_v4d _tmp176 = _tmp175*_tmp40;
-    const slungload_v4d _tmp177 = -_tmp137*_tmp141 + _tmp172*_tmp176 + pd2_y;
-    const slungload_v4d _tmp178 = 1.0/((_tmp174)*slungload_v_sqrt(_tmp174));
-    const slungload_v4d _tmp179 = -_tmp172*_tmp178;
-    const slungload_v4d _tmp180 = _tmp172*_tmp179;
-    const slungload_v4d _tmp181 = _tmp142*_tmp175 + _tmp142*_tmp180 - pd1_y + xv_y;
-    const slungload_v4d _tmp182 = _tmp173*_tmp178*_tmp40;
-    const slungload_v4d _tmp183 = -_tmp176 + _tmp182;
-    const slungload_v4d _tmp184 = _tmp142*_tmp178;
-    const slungload_v4d _tmp185 = 1.0/((_tmp174)*(_tmp174)*slungload_v_sqrt(_tmp174));
-    const slungload_v4d _tmp186 = _tmp173*_tmp46;
+    const slungload_v4d _tmp177 = pd1_y - xv_y;
+    const slungload_v4d _tmp178 = ((_tmp177)*(_tmp177));
+    const slungload_v4d _tmp179 = _tmp178 + _tmp39;
+    const slungload_v4d _tmp180 = 1.0/(slungload_v_sqrt(_tmp179));
+    const slungload_v4d _tmp181 = _tmp180*_tmp40;
+    const slungload_v4d _tmp182 = -_tmp142*_tmp146 + _tmp177*_tmp181 - _tmp42;
+    const slungload_v4d _tmp183 = 1.0/((_tmp179)*slungload_v_sqrt(_tmp179));
+    const slungload_v4d _tmp184 = -_tmp177*_tmp183;
+    const slungload_v4d _tmp185 = _tmp177*_tmp184;
+    const slungload_v4d _tmp186 = _tmp147*_tmp180 + _tmp147*_tmp185 - pd1_y + xv_y;
+    const slungload_v4d _tmp187 = _tmp178*_tmp183*_tmp40;
+    const slungload_v4d _tmp188 = -_tmp181 + _tmp187;
+    const slungload_v4d _tmp189 = _tmp147*_tmp183;
+    const slungload_v4d _tmp190 = 1.0/((_tmp179)*(_tmp179)*slungload_v_sqrt(_tmp179));
+    const slungload_v4d _tmp191 = _tmp178*_tmp48;
     const slungload_v4d xv_z = v_z;
-    const slungload_v4d _tmp187 = pd1_z - xv_z;
-    const slungload_v4d _tmp188 = ((_tmp187)*(_tmp187));
-    const slungload_v4d _tmp189 = _tmp188 + _tmp39;
-    const slungload_v4d _tmp190 = 1.0/(slungload_v_sqrt(_tmp189));
-    const slungload_v4d _tmp191 = _tmp190*_tmp40;
-    const slungload_v4d _tmp192 = -_tmp147*_tmp151 + _tmp187*_tmp191 + _tmp41;
-    const slungload_v4d _tmp193 = ((_tmp162)*(_tmp162)) + ((_tmp177)*(_tmp177)) + ((_tmp192)*(_tmp192));
-    const slungload_v4d _tmp194 = slungload_v_sqrt(_tmp193);
-    const slungload_v4d _tmp195 = 1.0/((_tmp194));
-    const slungload_v4d _tmp196 = _tmp162*_tmp195;
-    const slungload_v4d _tmp197 = _tmp177*_tmp195;
-    const slungload_v4d _tmp198 = 1.0/((_tmp189)*slungload_v_sqrt(_tmp189));
-    const slungload_v4d _tmp199 = _tmp188*_tmp198*_tmp40;
-    const slungload_v4d _tmp200 = -_tmp191 + _tmp199;
-    const slungload_v4d _tmp201 = _tmp194*_tmp44;
-    const slungload_v4d _tmp202 = 1.0/((_tmp193));
-    const slungload_v4d _tmp203 = _tmp162*_tmp202;
-    const slungload_v4d _tmp204 = _tmp192*_tmp195;
-    const slungload_v4d _tmp205 = -_tmp187*_tmp198;
-    const slungload_v4d _tmp206 = _tmp187*_tmp205;
-    const slungload_v4d _tmp207 = _tmp156*_tmp190 + _tmp156*_tmp206 - pd1_z + xv_z;
-    const slungload_v4d _tmp208 = _tmp156*_tmp198;
-    const slungload_v4d _tmp209 = 1.0/((_tmp189)*(_tmp189)*slungload_v_sqrt(_tmp189));
-    const slungload_v4d _tmp210 = _tmp188*_tmp46;
+    const slungload_v4d _tmp192 = pd1_z - xv_z;
+    const slungload_v4d _tmp193 = ((_tmp192)*(_tmp192));
+    const slungload_v4d _tmp194 = _tmp193 + _tmp39;
+    const slungload_v4d _tmp195 = 1.0/(slungload_v_sqrt(_tmp194));
+    const slungload_v4d _tmp196 = _tmp195*_tmp40;
+    const slungload_v4d _tmp197 = -_tmp152*_tmp156 + _tmp192*_tmp196 - _tmp43;
+    const slungload_v4d _tmp198 = ((_tmp167)*(_tmp167)) + ((_tmp182)*(_tmp182)) + ((_tmp197)*(_tmp197));
+    const slungload_v4d _tmp199 = slungload_v_sqrt(_tmp198);
+    const slungload_v4d _tmp200 = 1.0/((_tmp199));
+    const slungload_v4d _tmp201 = _tmp167*_tmp200;
+    const slungload_v4d _tmp202 = _tmp182*_tmp200;
+    const slungload_v4d _tmp203 = 1.0/((_tmp194)*slungload_v_sqrt(_tmp194));
+    const slungload_v4d _tmp204 = _tmp193*_tmp203*_tmp40;
+    const slungload_v4d _tmp205 = -_tmp196 + _tmp204;
+    const slungload_v4d _tmp206 = _tmp199*_tmp46;
+    const slungload_v4d _tmp207 = 1.0/((_tmp198));
+    const slungload_v4d _tmp208 = _tmp167*_tmp207;
+    const slungload_v4d _tmp209 = _tmp197*_tmp200;
+    const slungload_v4d _tmp210 = -_tmp192*_tmp203;
+    const slungload_v4d _tmp211 = _tmp192*_tmp210;
+    const slungload_v4d _tmp212 = _tmp161*_tmp195 + _tmp161*_tmp211 - pd1_z + xv_z;
+    const slungload_v4d _tmp213 = _tmp161*_tmp203;
+    const slungload_v4d _tmp214 = 1.0/((_tmp194)*(_tmp194)*slungload_v_sqrt(_tmp194));
+    const slungload_v4d _tmp215 = _tmp193*_tmp48;
     const slungload_v4d xn_x = _tmp11;
-    const slungload_v4d _tmp211 = _tmp162*xn_x;
-    const slungload_v4d _tmp212 = k_a*xn_x;
-    const slungload_v4d _tmp213 = -_tmp157*xn_x;
+    const slungload_v4d _tmp216 = _tmp167*xn_x;
+    const slungload_v4d _tmp217 = k_a*xn_x;
+    const slungload_v4d _tmp218 = -_tmp162*xn_x;
     const slungload_v4d xn_y = _tmp12;
-    const slungload_v4d _tmp214 = _tmp177*xn_y;
-    const slungload_v4d _tmp215 = _tmp166*xn_y - _tmp181*xn_x;
-    const slungload_v4d _tmp216 = k_a*xn_y;
-    const slungload_v4d _tmp217 = -_tmp172*xn_y;
+    const slungload_v4d _tmp219 = _tmp182*xn_y;
+    const slungload_v4d _tmp220 = _tmp171*xn_y - _tmp186*xn_x;
+    const slungload_v4d _tmp221 = k_a*xn_y;
+    const slungload_v4d _tmp222 = -_tmp177*xn_y;
     const slungload_v4d xn_z = _tmp13;
-    const slungload_v4d _tmp218 = _tmp192*xn_z;
-    const slungload_v4d _tmp219 = _tmp211 + _tmp214 + _tmp218;
-    const slungload_v4d _tmp220 = -_tmp219*xn_x + pd2_x;
-    const slungload_v4d _tmp221 = -_tmp136*_tmp157 - _tmp168*_tmp220 + pd3_x;
-    const slungload_v4d _tmp222 = _tmp162*_tmp221;
-    const slungload_v4d _tmp223 = -_tmp219*xn_y + pd2_y;
-    const slungload_v4d _tmp224 = -_tmp146*_tmp172 - _tmp183*_tmp223 + pd3_y;
-    const slungload_v4d _tmp225 = _tmp177*_tmp224;
-    const slungload_v4d _tmp226 = -_tmp219*xn_z + _tmp41;
-    const slungload_v4d _tmp227 = -_tmp155*_tmp187 - _tmp200*_tmp226 + pd3_z;
-    const slungload_v4d _tmp228 = _tmp192*_tmp227;
-    const slungload_v4d _tmp229 = _tmp222 + _tmp225 + _tmp228;
-    const slungload_v4d _tmp230 = _tmp162*_tmp195*_tmp224 - _tmp197*_tmp221;
-    const slungload_v4d _tmp231 = _tmp195*_tmp230 - _tmp196*_tmp216 + _tmp197*_tmp212 + _tmp201*_tmp215;
-    const slungload_v4d _tmp232 = _tmp179*_tmp223;
-    const slungload_v4d _tmp233 = _tmp142*_tmp232 - _tmp172*_tmp184*_tmp223 + 2*_tmp172*_tmp223*(((3.0/2.0))*_tmp142*((_tmp172)*(_tmp172))*_tmp185 - (1.0/2.0)*_tmp184) - _tmp172*(_tmp175 + _tmp180)*(_tmp140*beta*s_p*s_v - _tmp144*_tmp45) + _tmp219*xn_y - pd2_y;
-    const slungload_v4d _tmp234 = _tmp164*_tmp220;
-    const slungload_v4d _tmp235 = _tmp132*_tmp234 - _tmp157*_tmp169*_tmp220 + 2*_tmp157*_tmp220*(((3.0/2.0))*_tmp132*((_tmp157)*(_tmp157))*_tmp170 - (1.0/2.0)*_tmp169) - _tmp157*(_tmp160 + _tmp165)*(_tmp130*beta*s_p*s_v - _tmp134*_tmp45) + _tmp219*xn_x - pd2_x;
-    const slungload_v4d _tmp236 = _tmp177*_tmp195*_tmp227 - _tmp204*_tmp224;
-    const slungload_v4d _tmp237 = _tmp202*_tmp236;
-    const slungload_v4d _tmp238 = -_tmp192*_tmp237 + _tmp203*_tmp230;
-    const slungload_v4d _tmp239 = -_tmp162*_tmp195*_tmp227 + _tmp204*_tmp221;
-    const slungload_v4d _tmp240 = _tmp177*_tmp202*_tmp230 - _tmp192*_tmp202*_tmp239;
-    const slungload_v4d _tmp241 = (2*_tmp222 + 2*_tmp225 + 2*_tmp228)/((_tmp193)*slungload_v_sqrt(_tmp193));
-    const slungload_v4d _tmp242 = ((_tmp220)*(_tmp220))*_tmp40;
-    const slungload_v4d _tmp243 = -_tmp187*xn_z;
-    const slungload_v4d _tmp244 = -_tmp220*xn_x;
-    const slungload_v4d _tmp245 = -_tmp223*xn_y;
-    const slungload_v4d _tmp246 = -_tmp226*xn_z;
-    const slungload_v4d _tmp247 = ((_tmp223)*(_tmp223))*_tmp40;
-    const slungload_v4d _tmp248 = k_a*xn_z;
-    const slungload_v4d _tmp249 = _tmp181*xn_z - _tmp207*xn_y;
-    const slungload_v4d _tmp250 = _tmp195*_tmp236 - _tmp197*_tmp248 + _tmp201*_tmp249 + _tmp204*_tmp216;
-    const slungload_v4d _tmp251 = -_tmp166*xn_z + _tmp207*xn_x;
-    const slungload_v4d _tmp252 = _tmp195*_tmp239 + _tmp196*_tmp248 + _tmp201*_tmp251 - _tmp204*_tmp212;
-    const slungload_v4d _tmp253 = _tmp231*xn_z + _tmp250*xn_x + _tmp252*xn_y;
-    const slungload_v4d _tmp254 = _tmp205*_tmp226;
-    const slungload_v4d _tmp255 = _tmp156*_tmp254 - _tmp187*_tmp208*_tmp226 + 2*_tmp187*_tmp226*(((3.0/2.0))*_tmp156*((_tmp187)*(_tmp187))*_tmp209 - (1.0/2.0)*_tmp208) - _tmp187*(_tmp190 + _tmp206)*(_tmp150*beta*s_p*s_v - _tmp153*_tmp45) + _tmp219*xn_z - g - pd2_z;
-    const slungload_v4d _tmp256 = -_tmp177*_tmp237 + _tmp203*_tmp239;
-    const slungload_v4d _tmp257 = ((_tmp226)*(_tmp226))*_tmp40;
+    const slungload_v4d _tmp223 = _tmp197*xn_z;
+    const slungload_v4d _tmp224 = _tmp216 + _tmp219 + _tmp223;
+    const slungload_v4d _tmp225 = _tmp224*xn_x + _tmp41;
+    const slungload_v4d _tmp226 = -_tmp141*_tmp162 + _tmp173*_tmp225 - ddhat_0 + pd3_x;
+    const slungload_v4d _tmp227 = _tmp167*_tmp226;
+    const slungload_v4d _tmp228 = _tmp224*xn_y + _tmp42;
+    const slungload_v4d _tmp229 = -_tmp151*_tmp177 + _tmp188*_tmp228 - ddhat_1 + pd3_y;
+    const slungload_v4d _tmp230 = _tmp182*_tmp229;
+    const slungload_v4d _tmp231 = _tmp224*xn_z + _tmp43;
+    const slungload_v4d _tmp232 = -_tmp160*_tmp192 + _tmp205*_tmp231 - ddhat_2 + pd3_z;
+    const slungload_v4d _tmp233 = _tmp197*_tmp232;
+    const slungload_v4d _tmp234 = _tmp227 + _tmp230 + _tmp233;
+    const slungload_v4d _tmp235 = _tmp167*_tmp200*_tmp229 - _tmp202*_tmp226;
+    const slungload_v4d _tmp236 = _tmp200*_tmp235 - _tmp201*_tmp221 + _tmp202*_tmp217 + _tmp206*_tmp220;
+    const slungload_v4d _tmp237 = -_tmp184*_tmp228;
+    const slungload_v4d _tmp238 = _tmp147*_tmp237 + _tmp177*_tmp189*_tmp228 - 2*_tmp177*_tmp228*(((3.0/2.0))*_tmp147*((_tmp177)*(_tmp177))*_tmp190 - (1.0/2.0)*_tmp189) - _tmp177*(_tmp180 + _tmp185)*(_tmp145*beta*s_p*s_v - _tmp149*_tmp47) + _tmp228;
+    const slungload_v4d _tmp239 = -_tmp169*_tmp225;
+    const slungload_v4d _tmp240 = _tmp137*_tmp239 + _tmp162*_tmp174*_tmp225 - 2*_tmp162*_tmp225*(((3.0/2.0))*_tmp137*((_tmp162)*(_tmp162))*_tmp175 - (1.0/2.0)*_tmp174) - _tmp162*(_tmp165 + _tmp170)*(_tmp135*beta*s_p*s_v - _tmp139*_tmp47) + _tmp225;
+    const slungload_v4d _tmp241 = _tmp182*_tmp200*_tmp232 - _tmp209*_tmp229;
+    const slungload_v4d _tmp242 = _tmp207*_tmp241;
+    const slungload_v4d _tmp243 = -_tmp197*_tmp242 + _tmp208*_tmp235;
+    const slungload_v4d _tmp244 = -_tmp167*_tmp200*_tmp232 + _tmp209*_tmp226;
+    const slungload_v4d _tmp245 = _tmp182*_tmp207*_tmp235 - _tmp197*_tmp207*_tmp244;
+    const slungload_v4d _tmp246 = (2*_tmp227 + 2*_tmp230 + 2*_tmp233)/((_tmp198)*slungload_v_sqrt(_tmp198));
+    const slungload_v4d _tmp247 = ((_tmp225)*(_tmp225))*_tmp40;
+    const slungload_v4d _tmp248 = -_tmp192*xn_z;
+    const slungload_v4d _tmp249 = _tmp225*xn_x;
+    const slungload_v4d _tmp250 = _tmp228*xn_y;
+    const slungload_v4d _tmp251 = _tmp231*xn_z;
+    const slungload_v4d _tmp252 = ((_tmp228)*(_tmp228))*_tmp40;
+    const slungload_v4d _tmp253 = k_a*xn_z;
+    const slungload_v4d _tmp254 = _tmp186*xn_z - _tmp212*xn_y;
+    const slungload_v4d _tmp255 = _tmp200*_tmp241 - _tmp202*_tmp253 + _tmp206*_tmp254 + _tmp209*_tmp221;
+    const slungload_v4d _tmp256 = -_tmp171*xn_z + _tmp212*xn_x;
+    const slungload_v4d _tmp257 = _tmp200*_tmp244 + _tmp201*_tmp253 + _tmp206*_tmp256 - _tmp209*_tmp217;
+    const slungload_v4d _tmp258 = _tmp236*xn_z + _tmp255*xn_x + _tmp257*xn_y;
+    const slungload_v4d _tmp259 = -_tmp210*_tmp231;
+    const slungload_v4d _tmp260 = _tmp161*_tmp259 + _tmp192*_tmp213*_tmp231 - 2*_tmp192*_tmp231*(((3.0/2.0))*_tmp161*((_tmp192)*(_tmp192))*_tmp214 - (1.0/2.0)*_tmp213) - _tmp192*(_tmp195 + _tmp211)*(_tmp155*beta*s_p*s_v - _tmp158*_tmp47) + _tmp231;
+    const slungload_v4d _tmp261 = -_tmp182*_tmp242 + _tmp208*_tmp244;
+    const slungload_v4d _tmp262 = ((_tmp231)*(_tmp231))*_tmp40;
+    const slungload_v4d _tmp263 = dhat_3*xn_x + dhat_4*xn_y + dhat_5*xn_z;
     const slungload_v4d xw_x = _tmp10*(_tmp12*_tmp14 - _tmp13*_tmp15);
-    const slungload_v4d _tmp258 = k_a*xw_x;
-    const slungload_v4d _tmp259 = _tmp196*_tmp258;
-    const slungload_v4d _tmp260 = _tmp195*_tmp258;
+    const slungload_v4d _tmp264 = k_a*xw_x;
+    const slungload_v4d _tmp265 = _tmp201*_tmp264;
+    const slungload_v4d _tmp266 = _tmp200*_tmp264;
     const slungload_v4d xw_y = _tmp10*(_tmp10*_tmp16*_tmp8 - _tmp11*_tmp14);
-    const slungload_v4d _tmp261 = k_a*xw_y;
-    const slungload_v4d _tmp262 = _tmp197*_tmp261;
-    const slungload_v4d _tmp263 = -xn_x*xw_y + xn_y*xw_x;
-    const slungload_v4d _tmp264 = _tmp195*_tmp261;
+    const slungload_v4d _tmp267 = k_a*xw_y;
+    const slungload_v4d _tmp268 = _tmp202*_tmp267;
+    const slungload_v4d _tmp269 = -xn_x*xw_y + xn_y*xw_x;
+    const slungload_v4d _tmp270 = _tmp200*_tmp267;
     const slungload_v4d xw_z = _tmp10*(_tmp11*_tmp15 - _tmp12*_tmp16);
-    const slungload_v4d _tmp265 = k_a*xw_z;
-    const slungload_v4d _tmp266 = _tmp195*_tmp265;
-    const slungload_v4d _tmp267 = -xn_y*xw_z + xn_z*xw_y;
-    const slungload_v4d _tmp268 = xn_x*xw_z - xn_z*xw_x;
-    const slungload_v4d _tmp269 = -_tmp131*_tmp213 + _tmp135*_tmp213 - _tmp141*_tmp217 + _tmp145*_tmp217 - _tmp151*_tmp243 + _tmp154*_tmp243 - _tmp161*_tmp244 + _tmp162*_tmp267 + _tmp167*_tmp244 - _tmp176*_tmp245 + _tmp177*_tmp268 + _tmp182*_tmp245 - _tmp191*_tmp246 + _tmp192*_tmp263 + _tmp199*_tmp246 + pd3_x*xn_x + pd3_y*xn_y + pd3_z*xn_z;
-    const slungload_v4d _tmp270 = _tmp195*(-((_tmp127)*(_tmp127)*(_tmp127))*_tmp171/((_tmp129)*(_tmp129)*slungload_v_sqrt(_tmp129)) + _tmp127*_tmp133*_tmp171 - _tmp136*_tmp220 + 3*((_tmp157)*(_tmp157)*(_tmp157))*_tmp170*_tmp242 + 2*_tmp164*_tmp242 + _tmp168*_tmp219*_tmp267 + _tmp168*_tmp269*xn_x - _tmp168*pd3_x + _tmp220*_tmp234*_tmp40 + pd4_x) - _tmp221*_tmp241;
-    const slungload_v4d _tmp271 = _tmp195*(-((_tmp137)*(_tmp137)*(_tmp137))*_tmp186/((_tmp139)*(_tmp139)*slungload_v_sqrt(_tmp139)) + _tmp137*_tmp143*_tmp186 - _tmp146*_tmp223 + 3*((_tmp172)*(_tmp172)*(_tmp172))*_tmp185*_tmp247 + 2*_tmp179*_tmp247 + _tmp183*_tmp219*_tmp268 + _tmp183*_tmp269*xn_y - _tmp183*pd3_y + _tmp223*_tmp232*_tmp40 + pd4_y) - _tmp224*_tmp241;
-    const slungload_v4d _tmp272 = -_tmp162*_tmp195*_tmp271 - _tmp177*_tmp195*_tmp42*k_Vp*xn_x - _tmp194*_tmp44*(_tmp166*_tmp268 - _tmp181*_tmp267 - _tmp233*xn_x + _tmp235*xn_y) - _tmp195*_tmp215*_tmp229*_tmp44 + _tmp196*_tmp43*xn_y + _tmp197*_tmp270 + _tmp211*_tmp266 - _tmp212*_tmp238 + _tmp214*_tmp266 - _tmp216*_tmp240 + _tmp250*_tmp253*xn_y - _tmp252*_tmp253*xn_x + k_d*(-_tmp231 + xw_z) + xn_z*(-_tmp259 - _tmp262);
-    const slungload_v4d _tmp273 = _tmp204*_tmp265;
-    const slungload_v4d _tmp274 = _tmp195*(-((_tmp147)*(_tmp147)*(_tmp147))*_tmp210/((_tmp149)*(_tmp149)*slungload_v_sqrt(_tmp149)) + _tmp147*_tmp152*_tmp210 - _tmp155*_tmp226 + 3*((_tmp187)*(_tmp187)*(_tmp187))*_tmp209*_tmp257 + _tmp200*_tmp219*_tmp263 + _tmp200*_tmp269*xn_z - _tmp200*pd3_z + 2*_tmp205*_tmp257 + _tmp226*_tmp254*_tmp40 + pd4_z) - _tmp227*_tmp241;
-    const slungload_v4d _tmp275 = -_tmp177*_tmp195*_tmp274 - _tmp192*_tmp195*_tmp42*k_Vp*xn_y - _tmp194*_tmp44*(_tmp181*_tmp263 - _tmp207*_tmp268 + _tmp233*xn_z - _tmp255*xn_y) - _tmp195*_tmp229*_tmp249*_tmp44 + _tmp197*_tmp43*xn_z + _tmp204*_tmp271 + _tmp214*_tmp260 + _tmp216*_tmp256 + _tmp218*_tmp260 - _tmp231*_tmp253*xn_y + _tmp238*_tmp248 + _tmp252*_tmp253*xn_z + k_d*(-_tmp250 + xw_x) + xn_x*(-_tmp262 - _tmp273);
-    const slungload_v4d _tmp276 = -_tmp162*_tmp195*_tmp42*k_Vp*xn_z - _tmp192*_tmp195*_tmp270 - _tmp194*_tmp44*(-_tmp166*_tmp263 + _tmp207*_tmp267 - _tmp235*xn_z + _tmp255*xn_x) - _tmp195*_tmp229*_tmp251*_tmp44 + _tmp196*_tmp274 + _tmp204*_tmp43*xn_x + _tmp211*_tmp264 - _tmp212*_tmp256 + _tmp218*_tmp264 + _tmp231*_tmp253*xn_x + _tmp240*_tmp248 - _tmp250*_tmp253*xn_z + k_d*(-_tmp252 + xw_y) + xn_y*(-_tmp259 - _tmp273);
-    const slungload_v4d _tmp277 = -_tmp272*xn_z - _tmp275*xn_x - _tmp276*xn_y;
+    const slungload_v4d _tmp271 = k_a*xw_z;
+    const slungload_v4d _tmp272 = _tmp200*_tmp271;
+    const slungload_v4d _tmp273 = -xn_y*xw_z + xn_z*xw_y;
+    const slungload_v4d _tmp274 = xn_x*xw_z - xn_z*xw_x;
+    const slungload_v4d _tmp275 = -_tmp136*_tmp218 + _tmp140*_tmp218 - _tmp146*_tmp222 + _tmp150*_tmp222 - _tmp156*_tmp248 + _tmp159*_tmp248 - _tmp166*_tmp249 + _tmp167*_tmp273 + _tmp172*_tmp249 - _tmp181*_tmp250 + _tmp182*_tmp274 + _tmp187*_tmp250 - _tmp196*_tmp251 + _tmp197*_tmp269 + _tmp204*_tmp251 + _tmp49*xn_x + _tmp50*xn_y + _tmp51*xn_z;
+    const slungload_v4d _tmp276 = _tmp200*(-((_tmp132)*(_tmp132)*(_tmp132))*_tmp176/((_tmp134)*(_tmp134)*slungload_v_sqrt(_tmp134)) + _tmp132*_tmp138*_tmp176 + _tmp141*_tmp225 + 3*((_tmp162)*(_tmp162)*(_tmp162))*_tmp175*_tmp247 + 2*_tmp169*_tmp247 + _tmp173*_tmp224*_tmp273 + _tmp173*_tmp275*xn_x - _tmp173*_tmp49 - _tmp225*_tmp239*_tmp40 + pd4_x) - _tmp226*_tmp246;
+    const slungload_v4d _tmp277 = _tmp200*(-((_tmp142)*(_tmp142)*(_tmp142))*_tmp191/((_tmp144)*(_tmp144)*slungload_v_sqrt(_tmp144)) + _tmp142*_tmp148*_tmp191 + _tmp151*_tmp228 + 3*((_tmp177)*(_tmp177)*(_tmp177))*_tmp190*_tmp252 + 2*_tmp184*_tmp252 + _tmp188*_tmp224*_tmp274 + _tmp188*_tmp275*xn_y - _tmp188*_tmp50 - _tmp228*_tmp237*_tmp40 + pd4_y) - _tmp229*_tmp246;
+    const slungload_v4d _tmp278 = -_tmp167*_tmp200*_tmp277 - _tmp182*_tmp200*_tmp44*k_Vp*xn_x - _tmp199*_tmp46*(_tmp171*_tmp274 - _tmp186*_tmp273 - _tmp238*xn_x + _tmp240*xn_y) - _tmp200*_tmp220*_tmp234*_tmp46 + _tmp201*_tmp45*xn_y + _tmp202*_tmp276 + _tmp216*_tmp272 - _tmp217*_tmp243 + _tmp219*_tmp272 - _tmp221*_tmp245 + _tmp255*_tmp258*xn_y - _tmp257*_tmp258*xn_x + k_d*(-_tmp236 + xw_z) + xn_z*(-_tmp265 - _tmp268);
+    const slungload_v4d _tmp279 = _tmp209*_tmp271;
+    const slungload_v4d _tmp280 = _tmp200*(-((_tmp152)*(_tmp152)*(_tmp152))*_tmp215/((_tmp154)*(_tmp154)*slungload_v_sqrt(_tmp154)) + _tmp152*_tmp157*_tmp215 + _tmp160*_tmp231 + 3*((_tmp192)*(_tmp192)*(_tmp192))*_tmp214*_tmp262 + _tmp205*_tmp224*_tmp269 + _tmp205*_tmp275*xn_z - _tmp205*_tmp51 + 2*_tmp210*_tmp262 - _tmp231*_tmp259*_tmp40 + pd4_z) - _tmp232*_tmp246;
+    const slungload_v4d _tmp281 = -_tmp182*_tmp200*_tmp280 - _tmp197*_tmp200*_tmp44*k_Vp*xn_y - _tmp199*_tmp46*(_tmp186*_tmp269 - _tmp212*_tmp274 + _tmp238*xn_z - _tmp260*xn_y) - _tmp200*_tmp234*_tmp254*_tmp46 + _tmp202*_tmp45*xn_z + _tmp209*_tmp277 + _tmp219*_tmp266 + _tmp221*_tmp261 + _tmp223*_tmp266 - _tmp236*_tmp258*xn_y + _tmp243*_tmp253 + _tmp257*_tmp258*xn_z + k_d*(-_tmp255 + xw_x) + xn_x*(-_tmp268 - _tmp279);
+    const slungload_v4d _tmp282 = -_tmp167*_tmp200*_tmp44*k_Vp*xn_z - _tmp197*_tmp200*_tmp276 - _tmp199*_tmp46*(-_tmp171*_tmp269 + _tmp212*_tmp273 - _tmp240*xn_z + _tmp260*xn_x) - _tmp200*_tmp234*_tmp256*_tmp46 + _tmp201*_tmp280 + _tmp209*_tmp45*xn_x + _tmp216*_tmp270 - _tmp217*_tmp261 + _tmp223*_tmp270 + _tmp236*_tmp258*xn_x + _tmp245*_tmp253 - _tmp255*_tmp258*xn_z + k_d*(-_tmp257 + xw_y) + xn_y*(-_tmp265 - _tmp279);
+    const slungload_v4d _tmp283 = -_tmp278*xn_z - _tmp281*xn_x - _tmp282*xn_y;
     const slungload_v4d x_theta = slungload_v_acos(_tmp20);
     const slungload_v4d x_omega_theta = -_tmp23*n1_x - _tmp24*n1_y - _tmp25*n1_z - _tmp26*n2_x - _tmp27*n2_y - _tmp28*n2_z;
     const slungload_v4d x_omega_psi = -_tmp29*_tmp33 + _tmp29*_tmp35 + _tmp30*_tmp34 - _tmp30*_tmp36;
-    const slungload_v4d nu_T = _tmp219;
-    const slungload_v4d _tmp278 = _tmp10*m*nu_T;
-    const slungload_v4d _tmp279 = m1*nu_T;
-    const slungload_v4d _tmp280 = m2*nu_T;
-    const slungload_v4d nu_tau_x = -_tmp275 - _tmp277*xn_x;
-    const slungload_v4d nu_tau_y = -_tmp276 - _tmp277*xn_y;
-    const slungload_v4d nu_tau_z = -_tmp272 - _tmp277*xn_z;
-    const slungload_v4d _tmp281 = -_tmp50*_tmp80 + _tmp50*nu_tau_z - _tmp52*_tmp82 + _tmp52*nu_tau_y - _tmp56*_tmp83 + _tmp56*nu_tau_x;
-    const slungload_v4d _tmp282 = -_tmp102*_tmp82 + _tmp102*nu_tau_y - _tmp103*_tmp83 + _tmp103*nu_tau_x - _tmp104*_tmp80 + _tmp104*nu_tau_z;
-    const slungload_v4d nu_tau_theta = -k_omega_theta*x_omega_theta - k_theta*(-theta_star + x_theta)/(x_theta*(-x_theta + ((1.0/4.0))*SLUNGLOAD_PI));
-    const slungload_v4d _tmp283 = -_tmp75*_tmp84 - _tmp75*_tmp85 - _tmp75*_tmp86 - _tmp76*_tmp84 - _tmp76*_tmp85 - _tmp76*_tmp86 - nd1_x*(-_tmp17*_tmp88 - _tmp23 - _tmp49*_tmp89 - _tmp90*_tmp91 - _tmp92*_tmp93 - _tmp95*n2_x - _tmp96*((n2_x)*(n2_x))) - nd1_y*(-_tmp18*_tmp89 - _tmp24 - _tmp48*_tmp88 - _tmp55*_tmp91 - _tmp92*((n2_y)*(n2_y)) - _tmp93*_tmp96 - _tmp95*n2_y) - nd1_z*(-_tmp19*_tmp91 - _tmp25 - _tmp51*_tmp88 - _tmp54*_tmp89 - _tmp92*n2_y*n2_z - _tmp94*((n2_z)*(n2_z)) - _tmp96*n2_x*n2_z) - nd2_x*(-_tmp17*_tmp96 - _tmp26 - _tmp48*_tmp92 - _tmp51*_tmp94 - _tmp88*((n1_x)*(n1_x)) - _tmp89*_tmp97 - _tmp98*n1_x) - nd2_y*(-_tmp18*_tmp92 - _tmp27 - _tmp49*_tmp96 - _tmp54*_tmp94 - _tmp88*_tmp97 - _tmp89*((n1_y)*(n1_y)) - _tmp98*n1_y) - nd2_z*(-_tmp19*_tmp94 - _tmp28 - _tmp55*_tmp92 - _tmp88*n1_x*n1_z - _tmp89*n1_y*n1_z - _tmp90*_tmp96 - _tmp91*((n1_z)*(n1_z))) + nu_tau_theta;
-    const slungload_v4d nu_tau_psi = -_tmp29*_tmp32*_tmp47*k_psi - k_omega_psi*x_omega_psi;
-    const slungload_v4d ubar_gamma1 = _tmp74*(_tmp281*_tmp59 - _tmp283*_tmp72);
-    const slungload_v4d ubar_gamma2 = _tmp74*(-_tmp281*_tmp70 + _tmp283*_tmp69);
-    const slungload_v4d _tmp284 = _tmp100*_tmp75*n1_x + _tmp29*_tmp32*_tmp76*n2_x - _tmp30*_tmp32*_tmp76*n2_y + _tmp75*_tmp99*n1_y - nd1_x*(_tmp113*nd1_x - _tmp113*nd2_x + _tmp114*nd1_y - _tmp114*nd2_y + _tmp34 - _tmp36) - nd1_y*(_tmp117*nd1_x - _tmp117*nd2_x + _tmp118*nd1_y - _tmp118*nd2_y - _tmp33 + _tmp35) - nd2_x*(_tmp120*nd1_x - _tmp120*nd2_x + _tmp121*nd1_y - _tmp121*nd2_y - _tmp34 + _tmp36) - nd2_y*(_tmp123*nd1_x - _tmp123*nd2_x + _tmp124*nd1_y - _tmp124*nd2_y + _tmp33 - _tmp35) + nu_tau_psi - ubar_gamma1*(_tmp100*_tmp67 + _tmp60*_tmp99) - ubar_gamma2*(-_tmp100*_tmp53 - _tmp57*_tmp99);
-    const slungload_v4d ubar_beta1 = _tmp110*(-_tmp101*_tmp282 - _tmp107*_tmp284);
-    const slungload_v4d ubar_beta2 = _tmp110*(-_tmp101*_tmp282 + _tmp108*_tmp284);
-    out = _tmp0*_tmp278 + _tmp11*_tmp279 + _tmp125*(_tmp56*ubar_beta1 + _tmp67*ubar_gamma1 - _tmp75*n1_x);
+    const slungload_v4d nu_T = _tmp224;
+    const slungload_v4d _tmp284 = _tmp10*m*nu_T;
+    const slungload_v4d _tmp285 = m1*nu_T;
+    const slungload_v4d _tmp286 = m2*nu_T;
+    const slungload_v4d nu_tau_x = _tmp263*xn_x - _tmp281 - _tmp283*xn_x - dhat_3;
+    const slungload_v4d nu_tau_y = _tmp263*xn_y - _tmp282 - _tmp283*xn_y - dhat_4;
+    const slungload_v4d nu_tau_z = _tmp263*xn_z - _tmp278 - _tmp283*xn_z - dhat_5;
+    const slungload_v4d _tmp287 = -_tmp55*_tmp85 + _tmp55*nu_tau_z - _tmp57*_tmp87 + _tmp57*nu_tau_y - _tmp61*_tmp88 + _tmp61*nu_tau_x;
+    const slungload_v4d _tmp288 = -_tmp107*_tmp87 + _tmp107*nu_tau_y - _tmp108*_tmp88 + _tmp108*nu_tau_x - _tmp109*_tmp85 + _tmp109*nu_tau_z;
+    const slungload_v4d nu_tau_theta = -dhat_6 - k_omega_theta*x_omega_theta - k_theta*(-theta_star + x_theta)/(x_theta*(-x_theta + ((1.0/4.0))*SLUNGLOAD_PI));
+    const slungload_v4d _tmp289 = -_tmp80*_tmp89 - _tmp80*_tmp90 - _tmp80*_tmp91 - _tmp81*_tmp89 - _tmp81*_tmp90 - _tmp81*_tmp91 - nd1_x*(-_tmp100*n2_x - _tmp101*((n2_x)*(n2_x)) - _tmp17*_tmp93 - _tmp23 - _tmp54*_tmp94 - _tmp95*_tmp96 - _tmp97*_tmp98) - nd1_y*(-_tmp100*n2_y - _tmp101*_tmp98 - _tmp18*_tmp94 - _tmp24 - _tmp53*_tmp93 - _tmp60*_tmp96 - _tmp97*((n2_y)*(n2_y))) - nd1_z*(-_tmp101*n2_x*n2_z - _tmp19*_tmp96 - _tmp25 - _tmp56*_tmp93 - _tmp59*_tmp94 - _tmp97*n2_y*n2_z - _tmp99*((n2_z)*(n2_z))) - nd2_x*(-_tmp101*_tmp17 - _tmp102*_tmp94 - _tmp103*n1_x - _tmp26 - _tmp53*_tmp97 - _tmp56*_tmp99 - _tmp93*((n1_x)*(n1_x))) - nd2_y*(-_tmp101*_tmp54 - _tmp102*_tmp93 - _tmp103*n1_y - _tmp18*_tmp97 - _tmp27 - _tmp59*_tmp99 - _tmp94*((n1_y)*(n1_y))) - nd2_z*(-_tmp101*_tmp95 - _tmp19*_tmp99 - _tmp28 - _tmp60*_tmp97 - _tmp93*n1_x*n1_z - _tmp94*n1_y*n1_z - _tmp96*((n1_z)*(n1_z))) + nu_tau_theta;
+    const slungload_v4d nu_tau_psi = -_tmp29*_tmp32*_tmp52*k_psi - dhat_7 - k_omega_psi*x_omega_psi;
+    const slungload_v4d ubar_gamma1 = _tmp79*(_tmp287*_tmp64 - _tmp289*_tmp77);
+    const slungload_v4d ubar_gamma2 = _tmp79*(-_tmp287*_tmp75 + _tmp289*_tmp74);
+    const slungload_v4d _tmp290 = _tmp104*_tmp80*n1_y + _tmp105*_tmp80*n1_x + _tmp29*_tmp32*_tmp81*n2_x - _tmp30*_tmp32*_tmp81*n2_y - nd1_x*(_tmp118*nd1_x - _tmp118*nd2_x + _tmp119*nd1_y - _tmp119*nd2_y + _tmp34 - _tmp36) - nd1_y*(_tmp122*nd1_x - _tmp122*nd2_x + _tmp123*nd1_y - _tmp123*nd2_y - _tmp33 + _tmp35) - nd2_x*(_tmp125*nd1_x - _tmp125*nd2_x + _tmp126*nd1_y - _tmp126*nd2_y - _tmp34 + _tmp36) - nd2_y*(_tmp128*nd1_x - _tmp128*nd2_x + _tmp129*nd1_y - _tmp129*nd2_y + _tmp33 - _tmp35) + nu_tau_psi - ubar_gamma1*(_tmp104*_tmp65 + _tmp105*_tmp72) - ubar_gamma2*(-_tmp104*_tmp62 - _tmp105*_tmp58);
+    const slungload_v4d ubar_beta1 = _tmp115*(-_tmp106*_tmp288 - _tmp112*_tmp290);
+    const slungload_v4d ubar_beta2 = _tmp115*(-_tmp106*_tmp288 + _tmp113*_tmp290);
+    out = _tmp0*_tmp284 + _tmp11*_tmp285 + _tmp130*(_tmp61*ubar_beta1 + _tmp72*ubar_gamma1 - _tmp80*n1_x);
     u[0] = out[0], u[6 + 0] = out[1], u[12 + 0] = out[2], u[18 + 0] = out[3];
-    out = _tmp12*_tmp279 + _tmp125*(_tmp52*ubar_beta1 + _tmp60*ubar_gamma1 - _tmp75*n1_y) + _tmp278*_tmp3;
+    out = _tmp12*_tmp285 + _tmp130*(_tmp57*ubar_beta1 + _tmp65*ubar_gamma1 - _tmp80*n1_y) + _tmp284*_tmp3;
     u[1] = out[0], u[6 + 1] = out[1], u[12 + 1] = out[2], u[18 + 1] = out[3];
-    out = _tmp125*(_tmp50*ubar_beta1 + _tmp65*ubar_gamma1 - _tmp75*n1_z) + _tmp13*_tmp279 + _tmp278*_tmp6;
+    out = _tmp13*_tmp285 + _tmp130*(_tmp55*ubar_beta1 + _tmp70*ubar_gamma1 - _tmp80*n1_z) + _tmp284*_tmp6;
     u[2] = out[0], u[6 + 2] = out[1], u[12 + 2] = out[2], u[18 + 2] = out[3];
-    out = _tmp1*_tmp278 + _tmp11*_tmp280 + _tmp126*(_tmp53*ubar_gamma2 + _tmp56*ubar_beta2 - _tmp76*n2_x);
+    out = _tmp1*_tmp284 + _tmp11*_tmp286 + _tmp131*(_tmp58*ubar_gamma2 + _tmp61*ubar_beta2 - _tmp81*n2_x);
     u[3] = out[0], u[6 + 3] = out[1], u[12 + 3] = out[2], u[18 + 3] = out[3];
-    out = _tmp12*_tmp280 + _tmp126*(_tmp52*ubar_beta2 + _tmp57*ubar_gamma2 - _tmp76*n2_y) + _tmp278*_tmp4;
+    out = _tmp12*_tmp286 + _tmp131*(_tmp57*ubar_beta2 + _tmp62*ubar_gamma2 - _tmp81*n2_y) + _tmp284*_tmp4;
     u[4] = out[0], u[6 + 4] = out[1], u[12 + 4] = out[2], u[18 + 4] = out[3];
-    out = _tmp126*(_tmp50*ubar_beta2 + _tmp58*ubar_gamma2 - _tmp76*n2_z) + _tmp13*_tmp280 + _tmp278*_tmp7;
+    out = _tmp13*_tmp286 + _tmp131*(_tmp55*ubar_beta2 + _tmp63*ubar_gamma2 - _tmp81*n2_z) + _tmp284*_tmp7;
     u[5] = out[0], u[6 + 5] = out[1], u[12 + 5] = out[2], u[18 + 5] = out[3];
-    out = ((_tmp73)*(_tmp73))/((((_tmp59)*(_tmp59)) + ((_tmp70)*(_tmp70)))*(((_tmp69)*(_tmp69)) + ((_tmp72)*(_tmp72))));
+    out = ((_tmp78)*(_tmp78))/((((_tmp64)*(_tmp64)) + ((_tmp75)*(_tmp75)))*(((_tmp74)*(_tmp74)) + ((_tmp77)*(_tmp77))));
     rank_margin[0] = out[0], rank_margin[2 + 0] = out[1], rank_margin[4 + 0] = out[2], rank_margin[6 + 0] = out[3];
-    out = ((1.0/2.0))*((_tmp109)*(_tmp109))/(((_tmp101)*(_tmp101))*(((_tmp107)*(_tmp107)) + ((_tmp108)*(_tmp108))));
+    out = ((1.0/2.0))*((_tmp114)*(_tmp114))/(((_tmp106)*(_tmp106))*(((_tmp112)*(_tmp112)) + ((_tmp113)*(_tmp113))));
     rank_margin[1] = out[0], rank_margin[2 + 1] = out[1], rank_margin[4 + 1] = out[2], rank_margin[6 + 1] = out[3];
     return SLUNGLOAD_OK;
 }
 #endif
 
-long slungload_closed_loop_input_closed_form_batch(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *rank_margin)
+long slungload_closed_loop_input_rejecting_closed_form_batch(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *rank_margin)
 {
     long i = 0, first_failure = 0;
 #if SLUNGLOAD_LANES_AVX
     if (slungload_lanes_available())
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            if (slungload_closed_loop_input_closed_form_lanes(z + i * z_stride, z_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, u + i * 6, rank_margin + i * 2) != SLUNGLOAD_OK)
+            if (slungload_closed_loop_input_rejecting_closed_form_lanes(z + i * z_stride, z_stride, jets + i * jets_stride, jets_stride, dhat + i * dhat_stride, dhat_stride, dhat_rate + i * dhat_rate_stride, dhat_rate_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, u + i * 6, rank_margin + i * 2) != SLUNGLOAD_OK)
                 break; /* a lane failed: point by point from this block, which records the failure */
 #endif
     for (; i < n; ++i) {
-        if (slungload_closed_loop_input_closed_form(z + i * z_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6, rank_margin + i * 2) != SLUNGLOAD_OK && !first_failure)
+        if (slungload_closed_loop_input_rejecting_closed_form(z + i * z_stride, jets + i * jets_stride, dhat + i * dhat_stride, dhat_rate + i * dhat_rate_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6, rank_margin + i * 2) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
     return first_failure;
 }
 
-/* the checks of slungload_closed_loop_input_closed_form_checked before and after the kernel (one point) */
-static int slungload_closed_loop_input_closed_form_inputs_ok(const double *z, const double *jets, const double *P, const double *gains)
+/* the checks of slungload_closed_loop_input_rejecting_closed_form_checked before and after the kernel (one point) */
+static int slungload_closed_loop_input_rejecting_closed_form_inputs_ok(const double *z, const double *jets, const double *dhat, const double *dhat_rate, const double *P, const double *gains)
 {
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(jets, 15)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(dhat, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(dhat_rate, 8)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
     if (slungload_check_domain(z, P) != SLUNGLOAD_OK) return SLUNGLOAD_OUTSIDE_DOMAIN;
     return SLUNGLOAD_OK;
 }
 
-static int slungload_closed_loop_input_closed_form_outputs_finite(const double *u, const double *rank_margin)
+static int slungload_closed_loop_input_rejecting_closed_form_outputs_finite(const double *u, const double *rank_margin)
 {
     return slungload_all_finite(u, 6) && slungload_all_finite(rank_margin, 2);
 }
 
-int slungload_closed_loop_input_closed_form_checked(const double *z, const double *jets, const double *P, const double *gains, double *u, double *rank_margin)
+int slungload_closed_loop_input_rejecting_closed_form_checked(const double *z, const double *jets, const double *dhat, const double *dhat_rate, const double *P, const double *gains, double *u, double *rank_margin)
 {
-    int status = slungload_closed_loop_input_closed_form_inputs_ok(z, jets, P, gains);
+    int status = slungload_closed_loop_input_rejecting_closed_form_inputs_ok(z, jets, dhat, dhat_rate, P, gains);
     if (status != SLUNGLOAD_OK) return status;
-    status = slungload_closed_loop_input_closed_form(z, jets, P, gains, u, rank_margin);
+    status = slungload_closed_loop_input_rejecting_closed_form(z, jets, dhat, dhat_rate, P, gains, u, rank_margin);
     if (status != SLUNGLOAD_OK) return status;
-    return slungload_closed_loop_input_closed_form_outputs_finite(u, rank_margin) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+    return slungload_closed_loop_input_rejecting_closed_form_outputs_finite(u, rank_margin) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
-long slungload_closed_loop_input_closed_form_batch_checked(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *rank_margin)
+long slungload_closed_loop_input_rejecting_closed_form_batch_checked(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *rank_margin)
 {
     long i = 0;
 #if SLUNGLOAD_LANES_AVX
@@ -2008,440 +3035,68 @@ long slungload_closed_loop_input_closed_form_batch_checked(long n, const double 
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
             long j;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (slungload_closed_loop_input_closed_form_inputs_ok(z + j * z_stride, jets + j * jets_stride, P + j * P_stride, gains + j * gains_stride) != SLUNGLOAD_OK)
+                if (slungload_closed_loop_input_rejecting_closed_form_inputs_ok(z + j * z_stride, jets + j * jets_stride, dhat + j * dhat_stride, dhat_rate + j * dhat_rate_stride, P + j * P_stride, gains + j * gains_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
-            if (slungload_closed_loop_input_closed_form_lanes(z + i * z_stride, z_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, u + i * 6, rank_margin + i * 2) != SLUNGLOAD_OK)
+            if (slungload_closed_loop_input_rejecting_closed_form_lanes(z + i * z_stride, z_stride, jets + i * jets_stride, jets_stride, dhat + i * dhat_stride, dhat_stride, dhat_rate + i * dhat_rate_stride, dhat_rate_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, u + i * 6, rank_margin + i * 2) != SLUNGLOAD_OK)
                 break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_closed_loop_input_closed_form_outputs_finite(u + j * 6, rank_margin + j * 2))
+                if (!slungload_closed_loop_input_rejecting_closed_form_outputs_finite(u + j * 6, rank_margin + j * 2))
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
         }
 #endif
     for (; i < n; ++i)
-        if (slungload_closed_loop_input_closed_form_checked(z + i * z_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6, rank_margin + i * 2) != SLUNGLOAD_OK)
+        if (slungload_closed_loop_input_rejecting_closed_form_checked(z + i * z_stride, jets + i * jets_stride, dhat + i * dhat_stride, dhat_rate + i * dhat_rate_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6, rank_margin + i * 2) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
 }
 
-int slungload_attitude_vector_field(const double *zbar, const double *v, const double *P, double *zbar_dot)
-{
-    /* Total ops: 125 */
+/* slungload_closed_loop_input_rejecting_rate: composite of state_transform_rate, nu_rejecting_rate, input_transform_closed_form_rate and the rank check of input_transform;
+ * its body is hand-written in runtime/c/composites.c, runtime/numpy/slungload_runtime.py, copied below. */
 
-    /* Input arrays */
-    const double p_x = zbar[0];
-    const double p_y = zbar[1];
-    const double p_z = zbar[2];
-    const double p1_x = zbar[3];
-    const double p1_y = zbar[4];
-    const double p1_z = zbar[5];
-    const double p2_x = zbar[6];
-    const double p2_y = zbar[7];
-    const double p2_z = zbar[8];
-    const double v_x = zbar[9];
-    const double v_y = zbar[10];
-    const double v_z = zbar[11];
-    const double v1_x = zbar[12];
-    const double v1_y = zbar[13];
-    const double v1_z = zbar[14];
-    const double v2_x = zbar[15];
-    const double v2_y = zbar[16];
-    const double v2_z = zbar[17];
-    const double r1_x = zbar[18];
-    const double r1_y = zbar[19];
-    const double r1_z = zbar[20];
-    const double r2_x = zbar[21];
-    const double r2_y = zbar[22];
-    const double r2_z = zbar[23];
-    const double U_1 = v[0];
-    const double U_2 = v[1];
-    const double omega_r1_x = v[2];
-    const double omega_r1_y = v[3];
-    const double omega_r1_z = v[4];
-    const double omega_r2_x = v[5];
-    const double omega_r2_y = v[6];
-    const double omega_r2_z = v[7];
-    const double m = P[0];
-    const double m1 = P[1];
-    const double m2 = P[2];
-    const double l1 = P[3];
-    const double l2 = P[4];
-    const double g = P[7];
-
-    /* Intermediate terms (26) */
-    const double inv_l1 = 1.0/((l1));
-    const double inv_l2 = 1.0/((l2));
-    const double inv_m1 = 1.0/((m1));
-    const double inv_m2 = 1.0/((m2));
-    const double k1 = inv_m1*m;
-    const double k2 = inv_m2*m;
-    const double n1_x = inv_l1*(p1_x - p_x);
-    const double n1_y = inv_l1*(p1_y - p_y);
-    const double n1_z = inv_l1*(p1_z - p_z);
-    const double n2_x = inv_l2*(p2_x - p_x);
-    const double n2_y = inv_l2*(p2_y - p_y);
-    const double n2_z = inv_l2*(p2_z - p_z);
-    const double _tmp0 = k1 + 1;
-    const double _tmp1 = k2 + 1;
-    const double _tmp2 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
-    const double _tmp3 = 1.0/((_tmp0*_tmp1 - ((_tmp2)*(_tmp2))));
-    const double _tmp4 = U_1*inv_m1*(n1_x*r1_x + n1_y*r1_y + n1_z*r1_z) + inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
-    const double _tmp5 = U_2*inv_m2*(n2_x*r2_x + n2_y*r2_y + n2_z*r2_z) + inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z)));
-    const double T1_per_m = _tmp3*(_tmp1*_tmp4 - _tmp2*_tmp5);
-    const double _tmp6 = T1_per_m*n1_x;
-    const double _tmp7 = T1_per_m*n1_y;
-    const double _tmp8 = T1_per_m*n1_z;
-    const double T2_per_m = _tmp3*(_tmp0*_tmp5 - _tmp2*_tmp4);
-    const double _tmp9 = T2_per_m*n2_x;
-    const double _tmp10 = T2_per_m*n2_y;
-    const double _tmp11 = T2_per_m*n2_z;
-
-    /* Output terms */
-    zbar_dot[0] = v_x;
-    zbar_dot[1] = v_y;
-    zbar_dot[2] = v_z;
-    zbar_dot[3] = v1_x;
-    zbar_dot[4] = v1_y;
-    zbar_dot[5] = v1_z;
-    zbar_dot[6] = v2_x;
-    zbar_dot[7] = v2_y;
-    zbar_dot[8] = v2_z;
-    zbar_dot[9] = _tmp6 + _tmp9;
-    zbar_dot[10] = _tmp10 + _tmp7;
-    zbar_dot[11] = _tmp11 + _tmp8 - g;
-    zbar_dot[12] = U_1*inv_m1*r1_x - _tmp6*k1;
-    zbar_dot[13] = U_1*inv_m1*r1_y - _tmp7*k1;
-    zbar_dot[14] = U_1*inv_m1*r1_z - _tmp8*k1 - g;
-    zbar_dot[15] = U_2*inv_m2*r2_x - _tmp9*k2;
-    zbar_dot[16] = U_2*inv_m2*r2_y - _tmp10*k2;
-    zbar_dot[17] = U_2*inv_m2*r2_z - _tmp11*k2 - g;
-    zbar_dot[18] = omega_r1_y*r1_z - omega_r1_z*r1_y;
-    zbar_dot[19] = -omega_r1_x*r1_z + omega_r1_z*r1_x;
-    zbar_dot[20] = omega_r1_x*r1_y - omega_r1_y*r1_x;
-    zbar_dot[21] = omega_r2_y*r2_z - omega_r2_z*r2_y;
-    zbar_dot[22] = -omega_r2_x*r2_z + omega_r2_z*r2_x;
-    zbar_dot[23] = omega_r2_x*r2_y - omega_r2_y*r2_x;
-    return SLUNGLOAD_OK;
-}
-#if SLUNGLOAD_LANES_AVX
-
-/* slungload_attitude_vector_field at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
- * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET int slungload_attitude_vector_field_lanes(const double *zbar, long zbar_stride, const double *v, long v_stride, const double *P, long P_stride, double *zbar_dot)
-{
-    slungload_v4d out;
-    const slungload_v4d p_x = {zbar[0], zbar[zbar_stride + 0], zbar[2 * zbar_stride + 0], zbar[3 * zbar_stride + 0]};
-    const slungload_v4d p_y = {zbar[1], zbar[zbar_stride + 1], zbar[2 * zbar_stride + 1], zbar[3 * zbar_stride + 1]};
-    const slungload_v4d p_z = {zbar[2], zbar[zbar_stride + 2], zbar[2 * zbar_stride + 2], zbar[3 * zbar_stride + 2]};
-    const slungload_v4d p1_x = {zbar[3], zbar[zbar_stride + 3], zbar[2 * zbar_stride + 3], zbar[3 * zbar_stride + 3]};
-    const slungload_v4d p1_y = {zbar[4], zbar[zbar_stride + 4], zbar[2 * zbar_stride + 4], zbar[3 * zbar_stride + 4]};
-    const slungload_v4d p1_z = {zbar[5], zbar[zbar_stride + 5], zbar[2 * zbar_stride + 5], zbar[3 * zbar_stride + 5]};
-    const slungload_v4d p2_x = {zbar[6], zbar[zbar_stride + 6], zbar[2 * zbar_stride + 6], zbar[3 * zbar_stride + 6]};
-    const slungload_v4d p2_y = {zbar[7], zbar[zbar_stride + 7], zbar[2 * zbar_stride + 7], zbar[3 * zbar_stride + 7]};
-    const slungload_v4d p2_z = {zbar[8], zbar[zbar_stride + 8], zbar[2 * zbar_stride + 8], zbar[3 * zbar_stride + 8]};
-    const slungload_v4d v_x = {zbar[9], zbar[zbar_stride + 9], zbar[2 * zbar_stride + 9], zbar[3 * zbar_stride + 9]};
-    const slungload_v4d v_y = {zbar[10], zbar[zbar_stride + 10], zbar[2 * zbar_stride + 10], zbar[3 * zbar_stride + 10]};
-    const slungload_v4d v_z = {zbar[11], zbar[zbar_stride + 11], zbar[2 * zbar_stride + 11], zbar[3 * zbar_stride + 11]};
-    const slungload_v4d v1_x = {zbar[12], zbar[zbar_stride + 12], zbar[2 * zbar_stride + 12], zbar[3 * zbar_stride + 12]};
-    const slungload_v4d v1_y = {zbar[13], zbar[zbar_stride + 13], zbar[2 * zbar_stride + 13], zbar[3 * zbar_stride + 13]};
-    const slungload_v4d v1_z = {zbar[14], zbar[zbar_stride + 14], zbar[2 * zbar_stride + 14], zbar[3 * zbar_stride + 14]};
-    const slungload_v4d v2_x = {zbar[15], zbar[zbar_stride + 15], zbar[2 * zbar_stride + 15], zbar[3 * zbar_stride + 15]};
-    const slungload_v4d v2_y = {zbar[16], zbar[zbar_stride + 16], zbar[2 * zbar_stride + 16], zbar[3 * zbar_stride + 16]};
-    const slungload_v4d v2_z = {zbar[17], zbar[zbar_stride + 17], zbar[2 * zbar_stride + 17], zbar[3 * zbar_stride + 17]};
-    const slungload_v4d r1_x = {zbar[18], zbar[zbar_stride + 18], zbar[2 * zbar_stride + 18], zbar[3 * zbar_stride + 18]};
-    const slungload_v4d r1_y = {zbar[19], zbar[zbar_stride + 19], zbar[2 * zbar_stride + 19], zbar[3 * zbar_stride + 19]};
-    const slungload_v4d r1_z = {zbar[20], zbar[zbar_stride + 20], zbar[2 * zbar_stride + 20], zbar[3 * zbar_stride + 20]};
-    const slungload_v4d r2_x = {zbar[21], zbar[zbar_stride + 21], zbar[2 * zbar_stride + 21], zbar[3 * zbar_stride + 21]};
-    const slungload_v4d r2_y = {zbar[22], zbar[zbar_stride + 22], zbar[2 * zbar_stride + 22], zbar[3 * zbar_stride + 22]};
-    const slungload_v4d r2_z = {zbar[23], zbar[zbar_stride + 23], zbar[2 * zbar_stride + 23], zbar[3 * zbar_stride + 23]};
-    const slungload_v4d U_1 = {v[0], v[v_stride + 0], v[2 * v_stride + 0], v[3 * v_stride + 0]};
-    const slungload_v4d U_2 = {v[1], v[v_stride + 1], v[2 * v_stride + 1], v[3 * v_stride + 1]};
-    const slungload_v4d omega_r1_x = {v[2], v[v_stride + 2], v[2 * v_stride + 2], v[3 * v_stride + 2]};
-    const slungload_v4d omega_r1_y = {v[3], v[v_stride + 3], v[2 * v_stride + 3], v[3 * v_stride + 3]};
-    const slungload_v4d omega_r1_z = {v[4], v[v_stride + 4], v[2 * v_stride + 4], v[3 * v_stride + 4]};
-    const slungload_v4d omega_r2_x = {v[5], v[v_stride + 5], v[2 * v_stride + 5], v[3 * v_stride + 5]};
-    const slungload_v4d omega_r2_y = {v[6], v[v_stride + 6], v[2 * v_stride + 6], v[3 * v_stride + 6]};
-    const slungload_v4d omega_r2_z = {v[7], v[v_stride + 7], v[2 * v_stride + 7], v[3 * v_stride + 7]};
-    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
-    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
-    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
-    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
-    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
-    const slungload_v4d g = {P[7], P[P_stride + 7], P[2 * P_stride + 7], P[3 * P_stride + 7]};
-    const slungload_v4d inv_l1 = 1.0/((l1));
-    const slungload_v4d inv_l2 = 1.0/((l2));
-    const slungload_v4d inv_m1 = 1.0/((m1));
-    const slungload_v4d inv_m2 = 1.0/((m2));
-    const slungload_v4d k1 = inv_m1*m;
-    const slungload_v4d k2 = inv_m2*m;
-    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
-    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
-    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
-    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
-    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
-    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
-    const slungload_v4d _tmp0 = k1 + 1;
-    const slungload_v4d _tmp1 = k2 + 1;
-    const slungload_v4d _tmp2 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
-    const slungload_v4d _tmp3 = 1.0/((_tmp0*_tmp1 - ((_tmp2)*(_tmp2))));
-    const slungload_v4d _tmp4 = U_1*inv_m1*(n1_x*r1_x + n1_y*r1_y + n1_z*r1_z) + inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
-    const slungload_v4d _tmp5 = U_2*inv_m2*(n2_x*r2_x + n2_y*r2_y + n2_z*r2_z) + inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z)));
-    const slungload_v4d T1_per_m = _tmp3*(_tmp1*_tmp4 - _tmp2*_tmp5);
-    const slungload_v4d _tmp6 = T1_per_m*n1_x;
-    const slungload_v4d _tmp7 = T1_per_m*n1_y;
-    const slungload_v4d _tmp8 = T1_per_m*n1_z;
-    const slungload_v4d T2_per_m = _tmp3*(_tmp0*_tmp5 - _tmp2*_tmp4);
-    const slungload_v4d _tmp9 = T2_per_m*n2_x;
-    const slungload_v4d _tmp10 = T2_per_m*n2_y;
-    const slungload_v4d _tmp11 = T2_per_m*n2_z;
-    out = v_x;
-    zbar_dot[0] = out[0], zbar_dot[24 + 0] = out[1], zbar_dot[48 + 0] = out[2], zbar_dot[72 + 0] = out[3];
-    out = v_y;
-    zbar_dot[1] = out[0], zbar_dot[24 + 1] = out[1], zbar_dot[48 + 1] = out[2], zbar_dot[72 + 1] = out[3];
-    out = v_z;
-    zbar_dot[2] = out[0], zbar_dot[24 + 2] = out[1], zbar_dot[48 + 2] = out[2], zbar_dot[72 + 2] = out[3];
-    out = v1_x;
-    zbar_dot[3] = out[0], zbar_dot[24 + 3] = out[1], zbar_dot[48 + 3] = out[2], zbar_dot[72 + 3] = out[3];
-    out = v1_y;
-    zbar_dot[4] = out[0], zbar_dot[24 + 4] = out[1], zbar_dot[48 + 4] = out[2], zbar_dot[72 + 4] = out[3];
-    out = v1_z;
-    zbar_dot[5] = out[0], zbar_dot[24 + 5] = out[1], zbar_dot[48 + 5] = out[2], zbar_dot[72 + 5] = out[3];
-    out = v2_x;
-    zbar_dot[6] = out[0], zbar_dot[24 + 6] = out[1], zbar_dot[48 + 6] = out[2], zbar_dot[72 + 6] = out[3];
-    out = v2_y;
-    zbar_dot[7] = out[0], zbar_dot[24 + 7] = out[1], zbar_dot[48 + 7] = out[2], zbar_dot[72 + 7] = out[3];
-    out = v2_z;
-    zbar_dot[8] = out[0], zbar_dot[24 + 8] = out[1], zbar_dot[48 + 8] = out[2], zbar_dot[72 + 8] = out[3];
-    out = _tmp6 + _tmp9;
-    zbar_dot[9] = out[0], zbar_dot[24 + 9] = out[1], zbar_dot[48 + 9] = out[2], zbar_dot[72 + 9] = out[3];
-    out = _tmp10 + _tmp7;
-    zbar_dot[10] = out[0], zbar_dot[24 + 10] = out[1], zbar_dot[48 + 10] = out[2], zbar_dot[72 + 10] = out[3];
-    out = _tmp11 + _tmp8 - g;
-    zbar_dot[11] = out[0], zbar_dot[24 + 11] = out[1], zbar_dot[48 + 11] = out[2], zbar_dot[72 + 11] = out[3];
-    out = U_1*inv_m1*r1_x - _tmp6*k1;
-    zbar_dot[12] = out[0], zbar_dot[24 + 12] = out[1], zbar_dot[48 + 12] = out[2], zbar_dot[72 + 12] = out[3];
-    out = U_1*inv_m1*r1_y - _tmp7*k1;
-    zbar_dot[13] = out[0], zbar_dot[24 + 13] = out[1], zbar_dot[48 + 13] = out[2], zbar_dot[72 + 13] = out[3];
-    out = U_1*inv_m1*r1_z - _tmp8*k1 - g;
-    zbar_dot[14] = out[0], zbar_dot[24 + 14] = out[1], zbar_dot[48 + 14] = out[2], zbar_dot[72 + 14] = out[3];
-    out = U_2*inv_m2*r2_x - _tmp9*k2;
-    zbar_dot[15] = out[0], zbar_dot[24 + 15] = out[1], zbar_dot[48 + 15] = out[2], zbar_dot[72 + 15] = out[3];
-    out = U_2*inv_m2*r2_y - _tmp10*k2;
-    zbar_dot[16] = out[0], zbar_dot[24 + 16] = out[1], zbar_dot[48 + 16] = out[2], zbar_dot[72 + 16] = out[3];
-    out = U_2*inv_m2*r2_z - _tmp11*k2 - g;
-    zbar_dot[17] = out[0], zbar_dot[24 + 17] = out[1], zbar_dot[48 + 17] = out[2], zbar_dot[72 + 17] = out[3];
-    out = omega_r1_y*r1_z - omega_r1_z*r1_y;
-    zbar_dot[18] = out[0], zbar_dot[24 + 18] = out[1], zbar_dot[48 + 18] = out[2], zbar_dot[72 + 18] = out[3];
-    out = -omega_r1_x*r1_z + omega_r1_z*r1_x;
-    zbar_dot[19] = out[0], zbar_dot[24 + 19] = out[1], zbar_dot[48 + 19] = out[2], zbar_dot[72 + 19] = out[3];
-    out = omega_r1_x*r1_y - omega_r1_y*r1_x;
-    zbar_dot[20] = out[0], zbar_dot[24 + 20] = out[1], zbar_dot[48 + 20] = out[2], zbar_dot[72 + 20] = out[3];
-    out = omega_r2_y*r2_z - omega_r2_z*r2_y;
-    zbar_dot[21] = out[0], zbar_dot[24 + 21] = out[1], zbar_dot[48 + 21] = out[2], zbar_dot[72 + 21] = out[3];
-    out = -omega_r2_x*r2_z + omega_r2_z*r2_x;
-    zbar_dot[22] = out[0], zbar_dot[24 + 22] = out[1], zbar_dot[48 + 22] = out[2], zbar_dot[72 + 22] = out[3];
-    out = omega_r2_x*r2_y - omega_r2_y*r2_x;
-    zbar_dot[23] = out[0], zbar_dot[24 + 23] = out[1], zbar_dot[48 + 23] = out[2], zbar_dot[72 + 23] = out[3];
-    return SLUNGLOAD_OK;
-}
-#endif
-
-long slungload_attitude_vector_field_batch(long n, const double *zbar, long zbar_stride, const double *v, long v_stride, const double *P, long P_stride, double *zbar_dot)
+long slungload_closed_loop_input_rejecting_rate_batch(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *u_dot)
 {
     long i = 0, first_failure = 0;
-#if SLUNGLOAD_LANES_AVX
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            if (slungload_attitude_vector_field_lanes(zbar + i * zbar_stride, zbar_stride, v + i * v_stride, v_stride, P + i * P_stride, P_stride, zbar_dot + i * 24) != SLUNGLOAD_OK)
-                break; /* a lane failed: point by point from this block, which records the failure */
-#endif
     for (; i < n; ++i) {
-        if (slungload_attitude_vector_field(zbar + i * zbar_stride, v + i * v_stride, P + i * P_stride, zbar_dot + i * 24) != SLUNGLOAD_OK && !first_failure)
+        if (slungload_closed_loop_input_rejecting_rate(z + i * z_stride, zdot + i * zdot_stride, jets + i * jets_stride, dhat + i * dhat_stride, dhat_rate + i * dhat_rate_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6, u_dot + i * 6) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
     return first_failure;
 }
 
-/* the checks of slungload_attitude_vector_field_checked before and after the kernel (one point) */
-static int slungload_attitude_vector_field_inputs_ok(const double *zbar, const double *v, const double *P)
-{
-    if (!slungload_all_finite(zbar, 24)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(v, 8)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
-    return SLUNGLOAD_OK;
-}
-
-static int slungload_attitude_vector_field_outputs_finite(const double *zbar_dot)
-{
-    return slungload_all_finite(zbar_dot, 24);
-}
-
-int slungload_attitude_vector_field_checked(const double *zbar, const double *v, const double *P, double *zbar_dot)
-{
-    int status = slungload_attitude_vector_field_inputs_ok(zbar, v, P);
-    if (status != SLUNGLOAD_OK) return status;
-    status = slungload_attitude_vector_field(zbar, v, P, zbar_dot);
-    if (status != SLUNGLOAD_OK) return status;
-    return slungload_attitude_vector_field_outputs_finite(zbar_dot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
-}
-
-long slungload_attitude_vector_field_batch_checked(long n, const double *zbar, long zbar_stride, const double *v, long v_stride, const double *P, long P_stride, double *zbar_dot)
-{
-    long i = 0;
-#if SLUNGLOAD_LANES_AVX
-    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
-     * fails, one point at a time (which finds the point and its status) */
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
-            long j;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (slungload_attitude_vector_field_inputs_ok(zbar + j * zbar_stride, v + j * v_stride, P + j * P_stride) != SLUNGLOAD_OK)
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-            if (slungload_attitude_vector_field_lanes(zbar + i * zbar_stride, zbar_stride, v + i * v_stride, v_stride, P + i * P_stride, P_stride, zbar_dot + i * 24) != SLUNGLOAD_OK)
-                break;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_attitude_vector_field_outputs_finite(zbar_dot + j * 24))
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-        }
-#endif
-    for (; i < n; ++i)
-        if (slungload_attitude_vector_field_checked(zbar + i * zbar_stride, v + i * v_stride, P + i * P_stride, zbar_dot + i * 24) != SLUNGLOAD_OK)
-            return i + 1;
-    return 0;
-}
-
-int slungload_nu_bar_rate(const double *z, const double *zdot, const double *nu, const double *nudot, const double *P, double *nu_bar, double *nu_bar_dot)
-{
-    /* Total ops: 138 */
-
-    /* Input arrays */
-    const double p_x = z[0];
-    const double p_y = z[1];
-    const double p_z = z[2];
-    const double p1_x = z[3];
-    const double p1_y = z[4];
-    const double p1_z = z[5];
-    const double p2_x = z[6];
-    const double p2_y = z[7];
-    const double p2_z = z[8];
-    const double dp_x = zdot[0];
-    const double dp_y = zdot[1];
-    const double dp_z = zdot[2];
-    const double dp1_x = zdot[3];
-    const double dp1_y = zdot[4];
-    const double dp1_z = zdot[5];
-    const double dp2_x = zdot[6];
-    const double dp2_y = zdot[7];
-    const double dp2_z = zdot[8];
-    const double nu_T = nu[0];
-    const double nu_tau_x = nu[1];
-    const double nu_tau_y = nu[2];
-    const double nu_tau_z = nu[3];
-    const double nu_tau_theta = nu[4];
-    const double nu_tau_psi = nu[5];
-    const double dnu_T = nudot[0];
-    const double dnu_tau_x = nudot[1];
-    const double dnu_tau_y = nudot[2];
-    const double dnu_tau_z = nudot[3];
-    const double dnu_tau_theta = nudot[4];
-    const double dnu_tau_psi = nudot[5];
-    const double l1 = P[3];
-    const double l2 = P[4];
-    const double w1 = P[5];
-    const double w2 = P[6];
-
-    /* Intermediate terms (27) */
-    const double inv_l1 = 1.0/((l1));
-    const double inv_l2 = 1.0/((l2));
-    const double n1_x = inv_l1*(p1_x - p_x);
-    const double dn1_x = dp1_x*inv_l1 - dp_x*inv_l1;
-    const double n1_y = inv_l1*(p1_y - p_y);
-    const double dn1_y = dp1_y*inv_l1 - dp_y*inv_l1;
-    const double n1_z = inv_l1*(p1_z - p_z);
-    const double dn1_z = dp1_z*inv_l1 - dp_z*inv_l1;
-    const double n2_x = inv_l2*(p2_x - p_x);
-    const double dn2_x = dp2_x*inv_l2 - dp_x*inv_l2;
-    const double n2_y = inv_l2*(p2_y - p_y);
-    const double dn2_y = dp2_y*inv_l2 - dp_y*inv_l2;
-    const double n2_z = inv_l2*(p2_z - p_z);
-    const double dn2_z = dp2_z*inv_l2 - dp_z*inv_l2;
-    const double _tmp0 = n1_x*w1 + n2_x*w2;
-    const double d_tmp0 = dn1_x*w1 + dn2_x*w2;
-    const double _tmp1 = n1_y*w1 + n2_y*w2;
-    const double d_tmp1 = dn1_y*w1 + dn2_y*w2;
-    const double _tmp2 = n1_z*w1 + n2_z*w2;
-    const double d_tmp2 = dn1_z*w1 + dn2_z*w2;
-    const double _tmp3 = ((_tmp0)*(_tmp0)) + ((_tmp1)*(_tmp1)) + ((_tmp2)*(_tmp2));
-    const double d_tmp3 = 2*_tmp0*d_tmp0 + 2*_tmp1*d_tmp1 + 2*_tmp2*d_tmp2;
-    const double _tmp4 = nu_T/sqrt(_tmp3);
-    const double d_tmp4 = dnu_T/sqrt(_tmp3) - (1.0/2.0)*d_tmp3*nu_T/((_tmp3)*sqrt(_tmp3));
-    const double _tmp5 = (_tmp0*nu_tau_x + _tmp1*nu_tau_y + _tmp2*nu_tau_z)/_tmp3;
-    const double _tmp6 = 1.0/((_tmp3));
-    const double d_tmp5 = _tmp0*_tmp6*dnu_tau_x + _tmp1*_tmp6*dnu_tau_y + _tmp2*_tmp6*dnu_tau_z + _tmp6*d_tmp0*nu_tau_x + _tmp6*d_tmp1*nu_tau_y + _tmp6*d_tmp2*nu_tau_z - d_tmp3*(_tmp0*nu_tau_x + _tmp1*nu_tau_y + _tmp2*nu_tau_z)/((_tmp3)*(_tmp3));
-
-    /* Output terms */
-    nu_bar[0] = _tmp0*_tmp4;
-    nu_bar[1] = _tmp1*_tmp4;
-    nu_bar[2] = _tmp2*_tmp4;
-    nu_bar[3] = -_tmp0*_tmp5 + nu_tau_x;
-    nu_bar[4] = -_tmp1*_tmp5 + nu_tau_y;
-    nu_bar[5] = -_tmp2*_tmp5 + nu_tau_z;
-    nu_bar[6] = nu_tau_theta;
-    nu_bar[7] = nu_tau_psi;
-    nu_bar_dot[0] = _tmp0*d_tmp4 + _tmp4*d_tmp0;
-    nu_bar_dot[1] = _tmp1*d_tmp4 + _tmp4*d_tmp1;
-    nu_bar_dot[2] = _tmp2*d_tmp4 + _tmp4*d_tmp2;
-    nu_bar_dot[3] = -_tmp0*d_tmp5 - _tmp5*d_tmp0 + dnu_tau_x;
-    nu_bar_dot[4] = -_tmp1*d_tmp5 - _tmp5*d_tmp1 + dnu_tau_y;
-    nu_bar_dot[5] = -_tmp2*d_tmp5 - _tmp5*d_tmp2 + dnu_tau_z;
-    nu_bar_dot[6] = dnu_tau_theta;
-    nu_bar_dot[7] = dnu_tau_psi;
-    return SLUNGLOAD_OK;
-}
-
-long slungload_nu_bar_rate_batch(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *nu, long nu_stride, const double *nudot, long nudot_stride, const double *P, long P_stride, double *nu_bar, double *nu_bar_dot)
-{
-    long i = 0, first_failure = 0;
-    for (; i < n; ++i) {
-        if (slungload_nu_bar_rate(z + i * z_stride, zdot + i * zdot_stride, nu + i * nu_stride, nudot + i * nudot_stride, P + i * P_stride, nu_bar + i * 8, nu_bar_dot + i * 8) != SLUNGLOAD_OK && !first_failure)
-            first_failure = i + 1;
-    }
-    return first_failure;
-}
-
-/* the checks of slungload_nu_bar_rate_checked before and after the kernel (one point) */
-static int slungload_nu_bar_rate_inputs_ok(const double *z, const double *zdot, const double *nu, const double *nudot, const double *P)
+/* the checks of slungload_closed_loop_input_rejecting_rate_checked before and after the kernel (one point) */
+static int slungload_closed_loop_input_rejecting_rate_inputs_ok(const double *z, const double *zdot, const double *jets, const double *dhat, const double *dhat_rate, const double *P, const double *gains)
 {
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(zdot, 18)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(nu, 6)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(nudot, 6)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(jets, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(dhat, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(dhat_rate, 8)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
     return SLUNGLOAD_OK;
 }
 
-static int slungload_nu_bar_rate_outputs_finite(const double *nu_bar, const double *nu_bar_dot)
+static int slungload_closed_loop_input_rejecting_rate_outputs_finite(const double *u, const double *u_dot)
 {
-    return slungload_all_finite(nu_bar, 8) && slungload_all_finite(nu_bar_dot, 8);
+    return slungload_all_finite(u, 6) && slungload_all_finite(u_dot, 6);
 }
 
-int slungload_nu_bar_rate_checked(const double *z, const double *zdot, const double *nu, const double *nudot, const double *P, double *nu_bar, double *nu_bar_dot)
+int slungload_closed_loop_input_rejecting_rate_checked(const double *z, const double *zdot, const double *jets, const double *dhat, const double *dhat_rate, const double *P, const double *gains, double *u, double *u_dot)
 {
-    int status = slungload_nu_bar_rate_inputs_ok(z, zdot, nu, nudot, P);
+    int status = slungload_closed_loop_input_rejecting_rate_inputs_ok(z, zdot, jets, dhat, dhat_rate, P, gains);
     if (status != SLUNGLOAD_OK) return status;
-    status = slungload_nu_bar_rate(z, zdot, nu, nudot, P, nu_bar, nu_bar_dot);
+    status = slungload_closed_loop_input_rejecting_rate(z, zdot, jets, dhat, dhat_rate, P, gains, u, u_dot);
     if (status != SLUNGLOAD_OK) return status;
-    return slungload_nu_bar_rate_outputs_finite(nu_bar, nu_bar_dot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+    return slungload_closed_loop_input_rejecting_rate_outputs_finite(u, u_dot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
-long slungload_nu_bar_rate_batch_checked(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *nu, long nu_stride, const double *nudot, long nudot_stride, const double *P, long P_stride, double *nu_bar, double *nu_bar_dot)
+long slungload_closed_loop_input_rejecting_rate_batch_checked(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *u_dot)
 {
     long i = 0;
     for (; i < n; ++i)
-        if (slungload_nu_bar_rate_checked(z + i * z_stride, zdot + i * zdot_stride, nu + i * nu_stride, nudot + i * nudot_stride, P + i * P_stride, nu_bar + i * 8, nu_bar_dot + i * 8) != SLUNGLOAD_OK)
+        if (slungload_closed_loop_input_rejecting_rate_checked(z + i * z_stride, zdot + i * zdot_stride, jets + i * jets_stride, dhat + i * dhat_stride, dhat_rate + i * dhat_rate_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6, u_dot + i * 6) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
 }
@@ -2738,6 +3393,265 @@ long slungload_hybrid_vector_field_batch_checked(long n, const double *z, long z
 #endif
     for (; i < n; ++i)
         if (slungload_hybrid_vector_field_checked(z + i * z_stride, u + i * u_stride, f + i * f_stride, taut + i * taut_stride, P + i * P_stride, zdot + i * 18) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
+
+int slungload_cable_impulse(const double *z, const double *target, const double *taut, const double *P, double *z_after, double *J)
+{
+    /* Total ops: 95 */
+
+    /* Input arrays */
+    const double p_x = z[0];
+    const double p_y = z[1];
+    const double p_z = z[2];
+    const double p1_x = z[3];
+    const double p1_y = z[4];
+    const double p1_z = z[5];
+    const double p2_x = z[6];
+    const double p2_y = z[7];
+    const double p2_z = z[8];
+    const double v_x = z[9];
+    const double v_y = z[10];
+    const double v_z = z[11];
+    const double v1_x = z[12];
+    const double v1_y = z[13];
+    const double v1_z = z[14];
+    const double v2_x = z[15];
+    const double v2_y = z[16];
+    const double v2_z = z[17];
+    const double b1 = target[0];
+    const double b2 = target[1];
+    const double sigma1 = taut[0];
+    const double sigma2 = taut[1];
+    const double m = P[0];
+    const double m1 = P[1];
+    const double m2 = P[2];
+    const double l1 = P[3];
+    const double l2 = P[4];
+
+    /* Intermediate terms (28) */
+    const double inv_l1 = 1.0/((l1));
+    const double inv_l2 = 1.0/((l2));
+    const double inv_m1 = 1.0/((m1));
+    const double inv_m2 = 1.0/((m2));
+    const double k1 = inv_m1*m;
+    const double k2 = inv_m2*m;
+    const double n1_x = inv_l1*(p1_x - p_x);
+    const double n1_y = inv_l1*(p1_y - p_y);
+    const double n1_z = inv_l1*(p1_z - p_z);
+    const double n2_x = inv_l2*(p2_x - p_x);
+    const double n2_y = inv_l2*(p2_y - p_y);
+    const double n2_z = inv_l2*(p2_z - p_z);
+    const double _tmp0 = ((sigma1)*(sigma1));
+    const double _tmp1 = ((sigma2)*(sigma2));
+    const double _tmp2 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
+    const double _tmp3 = sigma1*(k1 + 1) - sigma1 + 1;
+    const double _tmp4 = sigma2*(k2 + 1) - sigma2 + 1;
+    const double _tmp5 = 1.0/((_tmp0*_tmp1*((_tmp2)*(_tmp2)) - _tmp3*_tmp4));
+    const double _tmp6 = -b1 + n1_x*(v1_x - v_x) + n1_y*(v1_y - v_y) + n1_z*(v1_z - v_z);
+    const double _tmp7 = -b2 + n2_x*(v2_x - v_x) + n2_y*(v2_y - v_y) + n2_z*(v2_z - v_z);
+    const double _tmp8 = _tmp5*sigma1*(_tmp1*_tmp2*_tmp7 - _tmp4*_tmp6);
+    const double _tmp9 = _tmp8*n1_x;
+    const double _tmp10 = _tmp5*sigma2*(_tmp0*_tmp2*_tmp6 - _tmp3*_tmp7);
+    const double _tmp11 = _tmp10*n2_x;
+    const double _tmp12 = _tmp8*n1_y;
+    const double _tmp13 = _tmp10*n2_y;
+    const double _tmp14 = _tmp8*n1_z;
+    const double _tmp15 = _tmp10*n2_z;
+
+    /* Output terms */
+    z_after[0] = p_x;
+    z_after[1] = p_y;
+    z_after[2] = p_z;
+    z_after[3] = p1_x;
+    z_after[4] = p1_y;
+    z_after[5] = p1_z;
+    z_after[6] = p2_x;
+    z_after[7] = p2_y;
+    z_after[8] = p2_z;
+    z_after[9] = _tmp11 + _tmp9 + v_x;
+    z_after[10] = _tmp12 + _tmp13 + v_y;
+    z_after[11] = _tmp14 + _tmp15 + v_z;
+    z_after[12] = -_tmp9*k1 + v1_x;
+    z_after[13] = -_tmp12*k1 + v1_y;
+    z_after[14] = -_tmp14*k1 + v1_z;
+    z_after[15] = -_tmp11*k2 + v2_x;
+    z_after[16] = -_tmp13*k2 + v2_y;
+    z_after[17] = -_tmp15*k2 + v2_z;
+    J[0] = _tmp8*m;
+    J[1] = _tmp10*m;
+    return SLUNGLOAD_OK;
+}
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_cable_impulse at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET int slungload_cable_impulse_lanes(const double *z, long z_stride, const double *target, long target_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *z_after, double *J)
+{
+    slungload_v4d out;
+    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
+    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
+    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
+    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
+    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
+    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
+    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
+    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
+    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
+    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
+    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
+    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
+    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
+    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
+    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
+    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
+    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
+    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
+    const slungload_v4d b1 = {target[0], target[target_stride + 0], target[2 * target_stride + 0], target[3 * target_stride + 0]};
+    const slungload_v4d b2 = {target[1], target[target_stride + 1], target[2 * target_stride + 1], target[3 * target_stride + 1]};
+    const slungload_v4d sigma1 = {taut[0], taut[taut_stride + 0], taut[2 * taut_stride + 0], taut[3 * taut_stride + 0]};
+    const slungload_v4d sigma2 = {taut[1], taut[taut_stride + 1], taut[2 * taut_stride + 1], taut[3 * taut_stride + 1]};
+    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
+    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
+    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
+    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
+    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
+    const slungload_v4d inv_l1 = 1.0/((l1));
+    const slungload_v4d inv_l2 = 1.0/((l2));
+    const slungload_v4d inv_m1 = 1.0/((m1));
+    const slungload_v4d inv_m2 = 1.0/((m2));
+    const slungload_v4d k1 = inv_m1*m;
+    const slungload_v4d k2 = inv_m2*m;
+    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
+    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
+    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
+    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
+    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
+    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
+    const slungload_v4d _tmp0 = ((sigma1)*(sigma1));
+    const slungload_v4d _tmp1 = ((sigma2)*(sigma2));
+    const slungload_v4d _tmp2 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
+    const slungload_v4d _tmp3 = sigma1*(k1 + 1) - sigma1 + 1;
+    const slungload_v4d _tmp4 = sigma2*(k2 + 1) - sigma2 + 1;
+    const slungload_v4d _tmp5 = 1.0/((_tmp0*_tmp1*((_tmp2)*(_tmp2)) - _tmp3*_tmp4));
+    const slungload_v4d _tmp6 = -b1 + n1_x*(v1_x - v_x) + n1_y*(v1_y - v_y) + n1_z*(v1_z - v_z);
+    const slungload_v4d _tmp7 = -b2 + n2_x*(v2_x - v_x) + n2_y*(v2_y - v_y) + n2_z*(v2_z - v_z);
+    const slungload_v4d _tmp8 = _tmp5*sigma1*(_tmp1*_tmp2*_tmp7 - _tmp4*_tmp6);
+    const slungload_v4d _tmp9 = _tmp8*n1_x;
+    const slungload_v4d _tmp10 = _tmp5*sigma2*(_tmp0*_tmp2*_tmp6 - _tmp3*_tmp7);
+    const slungload_v4d _tmp11 = _tmp10*n2_x;
+    const slungload_v4d _tmp12 = _tmp8*n1_y;
+    const slungload_v4d _tmp13 = _tmp10*n2_y;
+    const slungload_v4d _tmp14 = _tmp8*n1_z;
+    const slungload_v4d _tmp15 = _tmp10*n2_z;
+    out = p_x;
+    z_after[0] = out[0], z_after[18 + 0] = out[1], z_after[36 + 0] = out[2], z_after[54 + 0] = out[3];
+    out = p_y;
+    z_after[1] = out[0], z_after[18 + 1] = out[1], z_after[36 + 1] = out[2], z_after[54 + 1] = out[3];
+    out = p_z;
+    z_after[2] = out[0], z_after[18 + 2] = out[1], z_after[36 + 2] = out[2], z_after[54 + 2] = out[3];
+    out = p1_x;
+    z_after[3] = out[0], z_after[18 + 3] = out[1], z_after[36 + 3] = out[2], z_after[54 + 3] = out[3];
+    out = p1_y;
+    z_after[4] = out[0], z_after[18 + 4] = out[1], z_after[36 + 4] = out[2], z_after[54 + 4] = out[3];
+    out = p1_z;
+    z_after[5] = out[0], z_after[18 + 5] = out[1], z_after[36 + 5] = out[2], z_after[54 + 5] = out[3];
+    out = p2_x;
+    z_after[6] = out[0], z_after[18 + 6] = out[1], z_after[36 + 6] = out[2], z_after[54 + 6] = out[3];
+    out = p2_y;
+    z_after[7] = out[0], z_after[18 + 7] = out[1], z_after[36 + 7] = out[2], z_after[54 + 7] = out[3];
+    out = p2_z;
+    z_after[8] = out[0], z_after[18 + 8] = out[1], z_after[36 + 8] = out[2], z_after[54 + 8] = out[3];
+    out = _tmp11 + _tmp9 + v_x;
+    z_after[9] = out[0], z_after[18 + 9] = out[1], z_after[36 + 9] = out[2], z_after[54 + 9] = out[3];
+    out = _tmp12 + _tmp13 + v_y;
+    z_after[10] = out[0], z_after[18 + 10] = out[1], z_after[36 + 10] = out[2], z_after[54 + 10] = out[3];
+    out = _tmp14 + _tmp15 + v_z;
+    z_after[11] = out[0], z_after[18 + 11] = out[1], z_after[36 + 11] = out[2], z_after[54 + 11] = out[3];
+    out = -_tmp9*k1 + v1_x;
+    z_after[12] = out[0], z_after[18 + 12] = out[1], z_after[36 + 12] = out[2], z_after[54 + 12] = out[3];
+    out = -_tmp12*k1 + v1_y;
+    z_after[13] = out[0], z_after[18 + 13] = out[1], z_after[36 + 13] = out[2], z_after[54 + 13] = out[3];
+    out = -_tmp14*k1 + v1_z;
+    z_after[14] = out[0], z_after[18 + 14] = out[1], z_after[36 + 14] = out[2], z_after[54 + 14] = out[3];
+    out = -_tmp11*k2 + v2_x;
+    z_after[15] = out[0], z_after[18 + 15] = out[1], z_after[36 + 15] = out[2], z_after[54 + 15] = out[3];
+    out = -_tmp13*k2 + v2_y;
+    z_after[16] = out[0], z_after[18 + 16] = out[1], z_after[36 + 16] = out[2], z_after[54 + 16] = out[3];
+    out = -_tmp15*k2 + v2_z;
+    z_after[17] = out[0], z_after[18 + 17] = out[1], z_after[36 + 17] = out[2], z_after[54 + 17] = out[3];
+    out = _tmp8*m;
+    J[0] = out[0], J[2 + 0] = out[1], J[4 + 0] = out[2], J[6 + 0] = out[3];
+    out = _tmp10*m;
+    J[1] = out[0], J[2 + 1] = out[1], J[4 + 1] = out[2], J[6 + 1] = out[3];
+    return SLUNGLOAD_OK;
+}
+#endif
+
+long slungload_cable_impulse_batch(long n, const double *z, long z_stride, const double *target, long target_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *z_after, double *J)
+{
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            if (slungload_cable_impulse_lanes(z + i * z_stride, z_stride, target + i * target_stride, target_stride, taut + i * taut_stride, taut_stride, P + i * P_stride, P_stride, z_after + i * 18, J + i * 2) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
+#endif
+    for (; i < n; ++i) {
+        if (slungload_cable_impulse(z + i * z_stride, target + i * target_stride, taut + i * taut_stride, P + i * P_stride, z_after + i * 18, J + i * 2) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
+/* the checks of slungload_cable_impulse_checked before and after the kernel (one point) */
+static int slungload_cable_impulse_inputs_ok(const double *z, const double *target, const double *taut, const double *P)
+{
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(target, 2)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(taut, 2)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_cable_impulse_outputs_finite(const double *z_after, const double *J)
+{
+    return slungload_all_finite(z_after, 18) && slungload_all_finite(J, 2);
+}
+
+int slungload_cable_impulse_checked(const double *z, const double *target, const double *taut, const double *P, double *z_after, double *J)
+{
+    int status = slungload_cable_impulse_inputs_ok(z, target, taut, P);
+    if (status != SLUNGLOAD_OK) return status;
+    status = slungload_cable_impulse(z, target, taut, P, z_after, J);
+    if (status != SLUNGLOAD_OK) return status;
+    return slungload_cable_impulse_outputs_finite(z_after, J) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+}
+
+long slungload_cable_impulse_batch_checked(long n, const double *z, long z_stride, const double *target, long target_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *z_after, double *J)
+{
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (slungload_cable_impulse_inputs_ok(z + j * z_stride, target + j * target_stride, taut + j * taut_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            if (slungload_cable_impulse_lanes(z + i * z_stride, z_stride, target + i * target_stride, target_stride, taut + i * taut_stride, taut_stride, P + i * P_stride, P_stride, z_after + i * 18, J + i * 2) != SLUNGLOAD_OK)
+                break;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_cable_impulse_outputs_finite(z_after + j * 18, J + j * 2))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
+        if (slungload_cable_impulse_checked(z + i * z_stride, target + i * target_stride, taut + i * taut_stride, P + i * P_stride, z_after + i * 18, J + i * 2) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
 }

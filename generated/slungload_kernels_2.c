@@ -8,9 +8,8 @@
  * One of 5 C files (slungload_runtime.c, slungload_kernels_1.c, slungload_kernels_2.c, slungload_kernels_3.c, slungload_kernels_4.c): compile them all, e.g.
  *   cc -std=c99 -O2 -Igenerated -c generated/slungload_*.c
  * See slungload_kernels.h for the layout of every argument.
- * This part: vector_field_jacobian, vector_field_affine, input_transform, thrust_propelled_terms,
- *   backstepping_terms, closed_loop_input, state_transform_rate, R_affine_rate,
- *   closed_loop_input_rate, attitude_input, forced_tensions.
+ * This part: vector_field, vector_field_affine, tau_N, input_transform_closed_form,
+ *   closed_loop_input_closed_form, nu_cl_rate, forced_tensions, rejection_observer_step.
  */
 #include "slungload_kernels.h"
 
@@ -73,9 +72,9 @@ SLUNGLOAD_V_LIBM2(pow)
 typedef int slungload_lanes_unit; /* ISO C: a translation unit must declare something, lanes or not */
 
 
-int slungload_vector_field_jacobian(const double *z, const double *u, const double *P, double *dZ_dz, double *dZ_du)
+int slungload_vector_field(const double *z, const double *u, const double *P, double *zdot)
 {
-    /* Total ops: 1033 */
+    /* Total ops: 99 */
 
     /* Input arrays */
     const double p_x = z[0];
@@ -107,823 +106,178 @@ int slungload_vector_field_jacobian(const double *z, const double *u, const doub
     const double m2 = P[2];
     const double l1 = P[3];
     const double l2 = P[4];
+    const double g = P[7];
 
-    /* Intermediate terms (366) */
-    const double _tmp0 = 1.0/((m2));
-    const double _tmp1 = _tmp0*m;
-    const double _tmp2 = _tmp1 + 1;
-    const double _tmp3 = 1.0/((m1));
-    const double _tmp4 = 1.0/((l1));
-    const double _tmp5 = _tmp3*_tmp4;
-    const double _tmp6 = _tmp5*u1_x;
-    const double _tmp7 = _tmp2*_tmp6;
-    const double _tmp8 = p1_x - p_x;
-    const double _tmp9 = _tmp4*_tmp8;
-    const double _tmp10 = 1.0/((l2));
-    const double _tmp11 = p2_x - p_x;
-    const double _tmp12 = _tmp10*_tmp11;
-    const double _tmp13 = _tmp12*_tmp9;
-    const double _tmp14 = p1_y - p_y;
-    const double _tmp15 = _tmp14*_tmp4;
-    const double _tmp16 = p2_y - p_y;
-    const double _tmp17 = _tmp10*_tmp16;
-    const double _tmp18 = _tmp15*_tmp17;
-    const double _tmp19 = p1_z - p_z;
-    const double _tmp20 = _tmp19*_tmp4;
-    const double _tmp21 = p2_z - p_z;
-    const double _tmp22 = _tmp10*_tmp21;
-    const double _tmp23 = _tmp20*_tmp22;
-    const double _tmp24 = _tmp13 + _tmp18 + _tmp23;
-    const double _tmp25 = _tmp0*_tmp10;
-    const double _tmp26 = _tmp25*u2_x;
-    const double _tmp27 = _tmp24*_tmp26;
-    const double _tmp28 = _tmp10*_tmp9;
-    const double _tmp29 = _tmp12*_tmp4;
-    const double _tmp30 = -_tmp28 - _tmp29;
-    const double _tmp31 = _tmp0*(_tmp12*u2_x + _tmp17*u2_y + _tmp22*u2_z) + _tmp10*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z)));
-    const double _tmp32 = _tmp27 - _tmp30*_tmp31 - _tmp7;
-    const double _tmp33 = _tmp3*m;
-    const double _tmp34 = _tmp33 + 1;
-    const double _tmp35 = _tmp2*_tmp34 - ((_tmp24)*(_tmp24));
-    const double _tmp36 = 1.0/((_tmp35));
-    const double _tmp37 = _tmp36*_tmp9;
-    const double _tmp38 = _tmp32*_tmp37;
-    const double _tmp39 = _tmp26*_tmp34;
-    const double _tmp40 = _tmp24*_tmp6;
-    const double _tmp41 = _tmp3*(_tmp15*u1_y + _tmp20*u1_z + _tmp9*u1_x) + _tmp4*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
-    const double _tmp42 = -_tmp30*_tmp41 - _tmp39 + _tmp40;
-    const double _tmp43 = _tmp12*_tmp36;
-    const double _tmp44 = _tmp42*_tmp43;
-    const double _tmp45 = _tmp24/((_tmp35)*(_tmp35));
-    const double _tmp46 = _tmp45*(-2*_tmp28 - 2*_tmp29);
-    const double _tmp47 = _tmp2*_tmp41 - _tmp24*_tmp31;
-    const double _tmp48 = _tmp47*_tmp9;
-    const double _tmp49 = _tmp46*_tmp48;
-    const double _tmp50 = -_tmp24*_tmp41 + _tmp31*_tmp34;
-    const double _tmp51 = _tmp12*_tmp50;
-    const double _tmp52 = _tmp46*_tmp51;
-    const double _tmp53 = _tmp36*_tmp4;
-    const double _tmp54 = _tmp47*_tmp53;
-    const double _tmp55 = _tmp10*_tmp36;
-    const double _tmp56 = _tmp50*_tmp55;
-    const double _tmp57 = -_tmp54 - _tmp56;
-    const double _tmp58 = _tmp5*u1_y;
-    const double _tmp59 = _tmp2*_tmp58;
-    const double _tmp60 = _tmp25*u2_y;
-    const double _tmp61 = _tmp24*_tmp60;
-    const double _tmp62 = _tmp10*_tmp15;
-    const double _tmp63 = _tmp17*_tmp4;
-    const double _tmp64 = -_tmp62 - _tmp63;
-    const double _tmp65 = -_tmp31*_tmp64 - _tmp59 + _tmp61;
-    const double _tmp66 = _tmp37*_tmp65;
-    const double _tmp67 = _tmp34*_tmp60;
-    const double _tmp68 = _tmp24*_tmp58;
-    const double _tmp69 = -_tmp41*_tmp64 - _tmp67 + _tmp68;
-    const double _tmp70 = _tmp43*_tmp69;
-    const double _tmp71 = _tmp45*(-2*_tmp62 - 2*_tmp63);
-    const double _tmp72 = _tmp48*_tmp71;
-    const double _tmp73 = _tmp51*_tmp71;
-    const double _tmp74 = _tmp5*u1_z;
-    const double _tmp75 = _tmp2*_tmp74;
-    const double _tmp76 = _tmp25*u2_z;
-    const double _tmp77 = _tmp24*_tmp76;
-    const double _tmp78 = _tmp10*_tmp20;
-    const double _tmp79 = _tmp22*_tmp4;
-    const double _tmp80 = -_tmp78 - _tmp79;
-    const double _tmp81 = -_tmp31*_tmp80 - _tmp75 + _tmp77;
-    const double _tmp82 = _tmp37*_tmp81;
-    const double _tmp83 = _tmp34*_tmp76;
-    const double _tmp84 = _tmp24*_tmp74;
-    const double _tmp85 = -_tmp41*_tmp80 - _tmp83 + _tmp84;
-    const double _tmp86 = _tmp43*_tmp85;
-    const double _tmp87 = _tmp45*(-2*_tmp78 - 2*_tmp79);
-    const double _tmp88 = _tmp48*_tmp87;
-    const double _tmp89 = _tmp51*_tmp87;
-    const double _tmp90 = -_tmp29*_tmp31 + _tmp7;
-    const double _tmp91 = _tmp37*_tmp90;
-    const double _tmp92 = -_tmp29*_tmp41 - _tmp40;
-    const double _tmp93 = _tmp43*_tmp92;
-    const double _tmp94 = ((_tmp11)*(_tmp11));
-    const double _tmp95 = 1.0/((l2)*(l2));
-    const double _tmp96 = 2*_tmp45;
-    const double _tmp97 = _tmp50*_tmp96;
-    const double _tmp98 = _tmp4*_tmp97;
-    const double _tmp99 = _tmp95*_tmp98;
-    const double _tmp100 = _tmp94*_tmp99;
-    const double _tmp101 = 1.0/((l1)*(l1));
-    const double _tmp102 = _tmp101*_tmp8;
-    const double _tmp103 = _tmp47*_tmp96;
-    const double _tmp104 = _tmp102*_tmp103;
-    const double _tmp105 = _tmp104*_tmp12;
-    const double _tmp106 = -_tmp31*_tmp63 + _tmp59;
-    const double _tmp107 = _tmp106*_tmp37;
-    const double _tmp108 = -_tmp41*_tmp63 - _tmp68;
-    const double _tmp109 = _tmp108*_tmp43;
-    const double _tmp110 = _tmp104*_tmp17;
-    const double _tmp111 = _tmp11*_tmp95;
-    const double _tmp112 = _tmp111*_tmp98;
-    const double _tmp113 = _tmp112*_tmp16;
-    const double _tmp114 = -_tmp31*_tmp79 + _tmp75;
-    const double _tmp115 = _tmp114*_tmp37;
-    const double _tmp116 = -_tmp41*_tmp79 - _tmp84;
-    const double _tmp117 = _tmp116*_tmp43;
-    const double _tmp118 = _tmp104*_tmp22;
-    const double _tmp119 = _tmp112*_tmp21;
-    const double _tmp120 = -_tmp28*_tmp41 + _tmp39;
-    const double _tmp121 = _tmp120*_tmp43;
-    const double _tmp122 = -_tmp27 - _tmp28*_tmp31;
-    const double _tmp123 = _tmp122*_tmp37;
-    const double _tmp124 = ((_tmp8)*(_tmp8));
-    const double _tmp125 = _tmp10*_tmp103;
-    const double _tmp126 = _tmp101*_tmp125;
-    const double _tmp127 = _tmp124*_tmp126;
-    const double _tmp128 = _tmp111*_tmp97;
-    const double _tmp129 = _tmp128*_tmp9;
-    const double _tmp130 = -_tmp41*_tmp62 + _tmp67;
-    const double _tmp131 = _tmp130*_tmp43;
-    const double _tmp132 = -_tmp31*_tmp62 - _tmp61;
-    const double _tmp133 = _tmp132*_tmp37;
-    const double _tmp134 = _tmp102*_tmp125;
-    const double _tmp135 = _tmp134*_tmp14;
-    const double _tmp136 = _tmp128*_tmp15;
-    const double _tmp137 = -_tmp41*_tmp78 + _tmp83;
-    const double _tmp138 = _tmp137*_tmp43;
-    const double _tmp139 = -_tmp31*_tmp78 - _tmp77;
-    const double _tmp140 = _tmp139*_tmp37;
-    const double _tmp141 = _tmp134*_tmp19;
-    const double _tmp142 = _tmp128*_tmp20;
-    const double _tmp143 = -2*v_x;
-    const double _tmp144 = _tmp143 + 2*v1_x;
-    const double _tmp145 = _tmp143 + 2*v2_x;
-    const double _tmp146 = -_tmp10*_tmp145;
-    const double _tmp147 = -_tmp144*_tmp2*_tmp4 - _tmp146*_tmp24;
-    const double _tmp148 = _tmp147*_tmp37;
-    const double _tmp149 = _tmp144*_tmp24*_tmp4 + _tmp146*_tmp34;
-    const double _tmp150 = _tmp149*_tmp43;
-    const double _tmp151 = -2*v_y;
-    const double _tmp152 = _tmp151 + 2*v1_y;
-    const double _tmp153 = _tmp151 + 2*v2_y;
-    const double _tmp154 = -_tmp10*_tmp153;
-    const double _tmp155 = -_tmp152*_tmp2*_tmp4 - _tmp154*_tmp24;
-    const double _tmp156 = _tmp155*_tmp37;
-    const double _tmp157 = _tmp152*_tmp24*_tmp4 + _tmp154*_tmp34;
-    const double _tmp158 = _tmp157*_tmp43;
-    const double _tmp159 = -2*v_z;
-    const double _tmp160 = _tmp159 + 2*v1_z;
-    const double _tmp161 = _tmp159 + 2*v2_z;
-    const double _tmp162 = -_tmp10*_tmp161;
-    const double _tmp163 = -_tmp160*_tmp2*_tmp4 - _tmp162*_tmp24;
-    const double _tmp164 = _tmp163*_tmp37;
-    const double _tmp165 = _tmp160*_tmp24*_tmp4 + _tmp162*_tmp34;
-    const double _tmp166 = _tmp165*_tmp43;
-    const double _tmp167 = _tmp24*_tmp53;
-    const double _tmp168 = _tmp12*_tmp167;
-    const double _tmp169 = _tmp144*_tmp168;
-    const double _tmp170 = _tmp152*_tmp168;
-    const double _tmp171 = _tmp160*_tmp168;
-    const double _tmp172 = _tmp34*_tmp36;
-    const double _tmp173 = _tmp111*_tmp172;
-    const double _tmp174 = _tmp145*_tmp173;
-    const double _tmp175 = _tmp24*_tmp55;
-    const double _tmp176 = _tmp175*_tmp9;
-    const double _tmp177 = _tmp145*_tmp176;
-    const double _tmp178 = _tmp153*_tmp173;
-    const double _tmp179 = _tmp153*_tmp176;
-    const double _tmp180 = _tmp161*_tmp173;
-    const double _tmp181 = _tmp161*_tmp176;
-    const double _tmp182 = _tmp15*_tmp36;
-    const double _tmp183 = _tmp182*_tmp32;
-    const double _tmp184 = _tmp17*_tmp36;
-    const double _tmp185 = _tmp184*_tmp42;
-    const double _tmp186 = _tmp15*_tmp47;
-    const double _tmp187 = _tmp186*_tmp46;
-    const double _tmp188 = _tmp17*_tmp50;
-    const double _tmp189 = _tmp188*_tmp46;
-    const double _tmp190 = _tmp182*_tmp65;
-    const double _tmp191 = _tmp184*_tmp69;
-    const double _tmp192 = _tmp186*_tmp71;
-    const double _tmp193 = _tmp188*_tmp71;
-    const double _tmp194 = _tmp182*_tmp81;
-    const double _tmp195 = _tmp184*_tmp85;
-    const double _tmp196 = _tmp186*_tmp87;
-    const double _tmp197 = _tmp188*_tmp87;
-    const double _tmp198 = _tmp182*_tmp90;
-    const double _tmp199 = _tmp184*_tmp92;
-    const double _tmp200 = _tmp101*_tmp103;
-    const double _tmp201 = _tmp14*_tmp200;
-    const double _tmp202 = _tmp12*_tmp201;
-    const double _tmp203 = _tmp106*_tmp182;
-    const double _tmp204 = _tmp108*_tmp184;
-    const double _tmp205 = ((_tmp16)*(_tmp16));
-    const double _tmp206 = _tmp205*_tmp99;
-    const double _tmp207 = _tmp17*_tmp201;
-    const double _tmp208 = _tmp114*_tmp182;
-    const double _tmp209 = _tmp116*_tmp184;
-    const double _tmp210 = _tmp201*_tmp22;
-    const double _tmp211 = _tmp16*_tmp21*_tmp99;
-    const double _tmp212 = _tmp120*_tmp184;
-    const double _tmp213 = _tmp122*_tmp182;
-    const double _tmp214 = _tmp95*_tmp97;
-    const double _tmp215 = _tmp16*_tmp214;
-    const double _tmp216 = _tmp215*_tmp9;
-    const double _tmp217 = _tmp130*_tmp184;
-    const double _tmp218 = _tmp132*_tmp182;
-    const double _tmp219 = ((_tmp14)*(_tmp14));
-    const double _tmp220 = _tmp126*_tmp219;
-    const double _tmp221 = _tmp15*_tmp215;
-    const double _tmp222 = _tmp137*_tmp184;
-    const double _tmp223 = _tmp139*_tmp182;
-    const double _tmp224 = _tmp126*_tmp14*_tmp19;
-    const double _tmp225 = _tmp20*_tmp215;
-    const double _tmp226 = _tmp147*_tmp182;
-    const double _tmp227 = _tmp149*_tmp184;
-    const double _tmp228 = _tmp155*_tmp182;
-    const double _tmp229 = _tmp157*_tmp184;
-    const double _tmp230 = _tmp163*_tmp182;
-    const double _tmp231 = _tmp165*_tmp184;
-    const double _tmp232 = _tmp167*_tmp17;
-    const double _tmp233 = _tmp144*_tmp232;
-    const double _tmp234 = _tmp152*_tmp232;
-    const double _tmp235 = _tmp160*_tmp232;
-    const double _tmp236 = _tmp172*_tmp95;
-    const double _tmp237 = _tmp16*_tmp236;
-    const double _tmp238 = _tmp145*_tmp237;
-    const double _tmp239 = _tmp15*_tmp175;
-    const double _tmp240 = _tmp145*_tmp239;
-    const double _tmp241 = _tmp153*_tmp237;
-    const double _tmp242 = _tmp153*_tmp239;
-    const double _tmp243 = _tmp161*_tmp237;
-    const double _tmp244 = _tmp161*_tmp239;
-    const double _tmp245 = _tmp20*_tmp36;
-    const double _tmp246 = _tmp245*_tmp32;
-    const double _tmp247 = _tmp22*_tmp36;
-    const double _tmp248 = _tmp247*_tmp42;
-    const double _tmp249 = _tmp20*_tmp47;
-    const double _tmp250 = _tmp249*_tmp46;
-    const double _tmp251 = _tmp22*_tmp50;
-    const double _tmp252 = _tmp251*_tmp46;
-    const double _tmp253 = _tmp245*_tmp65;
-    const double _tmp254 = _tmp247*_tmp69;
-    const double _tmp255 = _tmp249*_tmp71;
-    const double _tmp256 = _tmp251*_tmp71;
-    const double _tmp257 = _tmp245*_tmp81;
-    const double _tmp258 = _tmp247*_tmp85;
-    const double _tmp259 = _tmp249*_tmp87;
-    const double _tmp260 = _tmp251*_tmp87;
-    const double _tmp261 = _tmp245*_tmp90;
-    const double _tmp262 = _tmp247*_tmp92;
-    const double _tmp263 = _tmp19*_tmp200;
-    const double _tmp264 = _tmp12*_tmp263;
-    const double _tmp265 = _tmp106*_tmp245;
-    const double _tmp266 = _tmp108*_tmp247;
-    const double _tmp267 = _tmp17*_tmp263;
-    const double _tmp268 = _tmp114*_tmp245;
-    const double _tmp269 = _tmp116*_tmp247;
-    const double _tmp270 = ((_tmp21)*(_tmp21));
-    const double _tmp271 = _tmp270*_tmp99;
-    const double _tmp272 = _tmp22*_tmp263;
-    const double _tmp273 = _tmp120*_tmp247;
-    const double _tmp274 = _tmp122*_tmp245;
-    const double _tmp275 = _tmp21*_tmp214;
-    const double _tmp276 = _tmp275*_tmp9;
-    const double _tmp277 = _tmp130*_tmp247;
-    const double _tmp278 = _tmp132*_tmp245;
-    const double _tmp279 = _tmp15*_tmp275;
-    const double _tmp280 = _tmp137*_tmp247;
-    const double _tmp281 = _tmp139*_tmp245;
-    const double _tmp282 = ((_tmp19)*(_tmp19));
-    const double _tmp283 = _tmp126*_tmp282;
-    const double _tmp284 = _tmp20*_tmp275;
-    const double _tmp285 = _tmp147*_tmp245;
-    const double _tmp286 = _tmp149*_tmp247;
-    const double _tmp287 = _tmp155*_tmp245;
-    const double _tmp288 = _tmp157*_tmp247;
-    const double _tmp289 = _tmp163*_tmp245;
-    const double _tmp290 = _tmp165*_tmp247;
-    const double _tmp291 = _tmp167*_tmp22;
-    const double _tmp292 = _tmp144*_tmp291;
-    const double _tmp293 = _tmp152*_tmp291;
-    const double _tmp294 = _tmp160*_tmp291;
-    const double _tmp295 = _tmp21*_tmp236;
-    const double _tmp296 = _tmp145*_tmp295;
-    const double _tmp297 = _tmp175*_tmp20;
-    const double _tmp298 = _tmp145*_tmp297;
-    const double _tmp299 = _tmp153*_tmp295;
-    const double _tmp300 = _tmp153*_tmp297;
-    const double _tmp301 = _tmp161*_tmp295;
-    const double _tmp302 = _tmp161*_tmp297;
-    const double _tmp303 = _tmp33*_tmp54;
-    const double _tmp304 = _tmp135*_tmp33;
-    const double _tmp305 = _tmp141*_tmp33;
-    const double _tmp306 = _tmp2*_tmp36;
-    const double _tmp307 = _tmp102*_tmp306;
-    const double _tmp308 = _tmp224*_tmp33;
-    const double _tmp309 = _tmp101*_tmp306;
-    const double _tmp310 = _tmp14*_tmp309;
-    const double _tmp311 = _tmp19*_tmp309;
-    const double _tmp312 = _tmp1*_tmp56;
-    const double _tmp313 = _tmp1*_tmp113;
-    const double _tmp314 = _tmp1*_tmp119;
-    const double _tmp315 = _tmp1*_tmp211;
-    const double _tmp316 = _tmp24*_tmp3;
-    const double _tmp317 = _tmp13*_tmp36;
-    const double _tmp318 = -_tmp101*_tmp14*_tmp2*_tmp3*_tmp36*_tmp8;
-    const double _tmp319 = _tmp316*_tmp43;
-    const double _tmp320 = -_tmp101*_tmp19*_tmp2*_tmp3*_tmp36*_tmp8;
-    const double _tmp321 = _tmp0*_tmp236;
-    const double _tmp322 = _tmp0*_tmp24;
-    const double _tmp323 = _tmp317*_tmp322;
-    const double _tmp324 = _tmp0*_tmp173;
-    const double _tmp325 = _tmp16*_tmp324;
-    const double _tmp326 = _tmp322*_tmp37;
-    const double _tmp327 = _tmp17*_tmp326;
-    const double _tmp328 = _tmp21*_tmp324;
-    const double _tmp329 = _tmp22*_tmp326;
-    const double _tmp330 = _tmp316*_tmp37;
-    const double _tmp331 = _tmp18*_tmp36;
-    const double _tmp332 = -_tmp101*_tmp14*_tmp19*_tmp2*_tmp3*_tmp36;
-    const double _tmp333 = _tmp184*_tmp20;
-    const double _tmp334 = _tmp322*_tmp43;
-    const double _tmp335 = _tmp15*_tmp334;
-    const double _tmp336 = _tmp322*_tmp331;
-    const double _tmp337 = _tmp21*_tmp237;
-    const double _tmp338 = _tmp0*_tmp337;
-    const double _tmp339 = _tmp182*_tmp22;
-    const double _tmp340 = _tmp322*_tmp339;
-    const double _tmp341 = _tmp23*_tmp36;
-    const double _tmp342 = _tmp20*_tmp334;
-    const double _tmp343 = _tmp322*_tmp333;
-    const double _tmp344 = _tmp322*_tmp341;
-    const double _tmp345 = m/((m1)*(m1));
-    const double _tmp346 = _tmp309*_tmp345;
-    const double _tmp347 = _tmp307*_tmp345;
-    const double _tmp348 = -_tmp14*_tmp347;
-    const double _tmp349 = -_tmp19*_tmp347;
-    const double _tmp350 = _tmp323*_tmp33;
-    const double _tmp351 = _tmp327*_tmp33;
-    const double _tmp352 = _tmp329*_tmp33;
-    const double _tmp353 = -_tmp19*_tmp310*_tmp345;
-    const double _tmp354 = _tmp33*_tmp335;
-    const double _tmp355 = _tmp33*_tmp336;
-    const double _tmp356 = _tmp33*_tmp340;
-    const double _tmp357 = _tmp33*_tmp342;
-    const double _tmp358 = _tmp33*_tmp343;
-    const double _tmp359 = _tmp33*_tmp344;
-    const double _tmp360 = m/((m2)*(m2));
-    const double _tmp361 = _tmp236*_tmp360;
-    const double _tmp362 = _tmp173*_tmp360;
-    const double _tmp363 = -_tmp16*_tmp362;
-    const double _tmp364 = -_tmp21*_tmp362;
-    const double _tmp365 = -_tmp337*_tmp360;
+    /* Intermediate terms (26) */
+    const double inv_l1 = 1.0/((l1));
+    const double inv_l2 = 1.0/((l2));
+    const double inv_m1 = 1.0/((m1));
+    const double inv_m2 = 1.0/((m2));
+    const double k1 = inv_m1*m;
+    const double k2 = inv_m2*m;
+    const double n1_x = inv_l1*(p1_x - p_x);
+    const double n1_y = inv_l1*(p1_y - p_y);
+    const double n1_z = inv_l1*(p1_z - p_z);
+    const double n2_x = inv_l2*(p2_x - p_x);
+    const double n2_y = inv_l2*(p2_y - p_y);
+    const double n2_z = inv_l2*(p2_z - p_z);
+    const double _tmp0 = k1 + 1;
+    const double _tmp1 = k2 + 1;
+    const double _tmp2 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
+    const double _tmp3 = 1.0/((_tmp0*_tmp1 - ((_tmp2)*(_tmp2))));
+    const double _tmp4 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z))) + inv_m1*(n1_x*u1_x + n1_y*u1_y + n1_z*u1_z);
+    const double _tmp5 = inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z))) + inv_m2*(n2_x*u2_x + n2_y*u2_y + n2_z*u2_z);
+    const double T1_per_m = _tmp3*(_tmp1*_tmp4 - _tmp2*_tmp5);
+    const double _tmp6 = T1_per_m*n1_x;
+    const double _tmp7 = T1_per_m*n1_y;
+    const double _tmp8 = T1_per_m*n1_z;
+    const double T2_per_m = _tmp3*(_tmp0*_tmp5 - _tmp2*_tmp4);
+    const double _tmp9 = T2_per_m*n2_x;
+    const double _tmp10 = T2_per_m*n2_y;
+    const double _tmp11 = T2_per_m*n2_z;
 
     /* Output terms */
-    dZ_dz[0] = 0;
-    dZ_dz[1] = 0;
-    dZ_dz[2] = 0;
-    dZ_dz[3] = 0;
-    dZ_dz[4] = 0;
-    dZ_dz[5] = 0;
-    dZ_dz[6] = 0;
-    dZ_dz[7] = 0;
-    dZ_dz[8] = 0;
-    dZ_dz[9] = 1;
-    dZ_dz[10] = 0;
-    dZ_dz[11] = 0;
-    dZ_dz[12] = 0;
-    dZ_dz[13] = 0;
-    dZ_dz[14] = 0;
-    dZ_dz[15] = 0;
-    dZ_dz[16] = 0;
-    dZ_dz[17] = 0;
-    dZ_dz[18] = 0;
-    dZ_dz[19] = 0;
-    dZ_dz[20] = 0;
-    dZ_dz[21] = 0;
-    dZ_dz[22] = 0;
-    dZ_dz[23] = 0;
-    dZ_dz[24] = 0;
-    dZ_dz[25] = 0;
-    dZ_dz[26] = 0;
-    dZ_dz[27] = 0;
-    dZ_dz[28] = 1;
-    dZ_dz[29] = 0;
-    dZ_dz[30] = 0;
-    dZ_dz[31] = 0;
-    dZ_dz[32] = 0;
-    dZ_dz[33] = 0;
-    dZ_dz[34] = 0;
-    dZ_dz[35] = 0;
-    dZ_dz[36] = 0;
-    dZ_dz[37] = 0;
-    dZ_dz[38] = 0;
-    dZ_dz[39] = 0;
-    dZ_dz[40] = 0;
-    dZ_dz[41] = 0;
-    dZ_dz[42] = 0;
-    dZ_dz[43] = 0;
-    dZ_dz[44] = 0;
-    dZ_dz[45] = 0;
-    dZ_dz[46] = 0;
-    dZ_dz[47] = 1;
-    dZ_dz[48] = 0;
-    dZ_dz[49] = 0;
-    dZ_dz[50] = 0;
-    dZ_dz[51] = 0;
-    dZ_dz[52] = 0;
-    dZ_dz[53] = 0;
-    dZ_dz[54] = 0;
-    dZ_dz[55] = 0;
-    dZ_dz[56] = 0;
-    dZ_dz[57] = 0;
-    dZ_dz[58] = 0;
-    dZ_dz[59] = 0;
-    dZ_dz[60] = 0;
-    dZ_dz[61] = 0;
-    dZ_dz[62] = 0;
-    dZ_dz[63] = 0;
-    dZ_dz[64] = 0;
-    dZ_dz[65] = 0;
-    dZ_dz[66] = 1;
-    dZ_dz[67] = 0;
-    dZ_dz[68] = 0;
-    dZ_dz[69] = 0;
-    dZ_dz[70] = 0;
-    dZ_dz[71] = 0;
-    dZ_dz[72] = 0;
-    dZ_dz[73] = 0;
-    dZ_dz[74] = 0;
-    dZ_dz[75] = 0;
-    dZ_dz[76] = 0;
-    dZ_dz[77] = 0;
-    dZ_dz[78] = 0;
-    dZ_dz[79] = 0;
-    dZ_dz[80] = 0;
-    dZ_dz[81] = 0;
-    dZ_dz[82] = 0;
-    dZ_dz[83] = 0;
-    dZ_dz[84] = 0;
-    dZ_dz[85] = 1;
-    dZ_dz[86] = 0;
-    dZ_dz[87] = 0;
-    dZ_dz[88] = 0;
-    dZ_dz[89] = 0;
-    dZ_dz[90] = 0;
-    dZ_dz[91] = 0;
-    dZ_dz[92] = 0;
-    dZ_dz[93] = 0;
-    dZ_dz[94] = 0;
-    dZ_dz[95] = 0;
-    dZ_dz[96] = 0;
-    dZ_dz[97] = 0;
-    dZ_dz[98] = 0;
-    dZ_dz[99] = 0;
-    dZ_dz[100] = 0;
-    dZ_dz[101] = 0;
-    dZ_dz[102] = 0;
-    dZ_dz[103] = 0;
-    dZ_dz[104] = 1;
-    dZ_dz[105] = 0;
-    dZ_dz[106] = 0;
-    dZ_dz[107] = 0;
-    dZ_dz[108] = 0;
-    dZ_dz[109] = 0;
-    dZ_dz[110] = 0;
-    dZ_dz[111] = 0;
-    dZ_dz[112] = 0;
-    dZ_dz[113] = 0;
-    dZ_dz[114] = 0;
-    dZ_dz[115] = 0;
-    dZ_dz[116] = 0;
-    dZ_dz[117] = 0;
-    dZ_dz[118] = 0;
-    dZ_dz[119] = 0;
-    dZ_dz[120] = 0;
-    dZ_dz[121] = 0;
-    dZ_dz[122] = 0;
-    dZ_dz[123] = 1;
-    dZ_dz[124] = 0;
-    dZ_dz[125] = 0;
-    dZ_dz[126] = 0;
-    dZ_dz[127] = 0;
-    dZ_dz[128] = 0;
-    dZ_dz[129] = 0;
-    dZ_dz[130] = 0;
-    dZ_dz[131] = 0;
-    dZ_dz[132] = 0;
-    dZ_dz[133] = 0;
-    dZ_dz[134] = 0;
-    dZ_dz[135] = 0;
-    dZ_dz[136] = 0;
-    dZ_dz[137] = 0;
-    dZ_dz[138] = 0;
-    dZ_dz[139] = 0;
-    dZ_dz[140] = 0;
-    dZ_dz[141] = 0;
-    dZ_dz[142] = 1;
-    dZ_dz[143] = 0;
-    dZ_dz[144] = 0;
-    dZ_dz[145] = 0;
-    dZ_dz[146] = 0;
-    dZ_dz[147] = 0;
-    dZ_dz[148] = 0;
-    dZ_dz[149] = 0;
-    dZ_dz[150] = 0;
-    dZ_dz[151] = 0;
-    dZ_dz[152] = 0;
-    dZ_dz[153] = 0;
-    dZ_dz[154] = 0;
-    dZ_dz[155] = 0;
-    dZ_dz[156] = 0;
-    dZ_dz[157] = 0;
-    dZ_dz[158] = 0;
-    dZ_dz[159] = 0;
-    dZ_dz[160] = 0;
-    dZ_dz[161] = 1;
-    dZ_dz[162] = _tmp38 + _tmp44 + _tmp49 + _tmp52 + _tmp57;
-    dZ_dz[163] = _tmp66 + _tmp70 + _tmp72 + _tmp73;
-    dZ_dz[164] = _tmp82 + _tmp86 + _tmp88 + _tmp89;
-    dZ_dz[165] = _tmp100 + _tmp105 + _tmp54 + _tmp91 + _tmp93;
-    dZ_dz[166] = _tmp107 + _tmp109 + _tmp110 + _tmp113;
-    dZ_dz[167] = _tmp115 + _tmp117 + _tmp118 + _tmp119;
-    dZ_dz[168] = _tmp121 + _tmp123 + _tmp127 + _tmp129 + _tmp56;
-    dZ_dz[169] = _tmp131 + _tmp133 + _tmp135 + _tmp136;
-    dZ_dz[170] = _tmp138 + _tmp140 + _tmp141 + _tmp142;
-    dZ_dz[171] = _tmp148 + _tmp150;
-    dZ_dz[172] = _tmp156 + _tmp158;
-    dZ_dz[173] = _tmp164 + _tmp166;
-    dZ_dz[174] = _tmp101*_tmp144*_tmp2*_tmp36*_tmp8 - _tmp169;
-    dZ_dz[175] = _tmp101*_tmp152*_tmp2*_tmp36*_tmp8 - _tmp170;
-    dZ_dz[176] = _tmp101*_tmp160*_tmp2*_tmp36*_tmp8 - _tmp171;
-    dZ_dz[177] = _tmp174 - _tmp177;
-    dZ_dz[178] = _tmp178 - _tmp179;
-    dZ_dz[179] = _tmp180 - _tmp181;
-    dZ_dz[180] = _tmp183 + _tmp185 + _tmp187 + _tmp189;
-    dZ_dz[181] = _tmp190 + _tmp191 + _tmp192 + _tmp193 + _tmp57;
-    dZ_dz[182] = _tmp194 + _tmp195 + _tmp196 + _tmp197;
-    dZ_dz[183] = _tmp113 + _tmp198 + _tmp199 + _tmp202;
-    dZ_dz[184] = _tmp203 + _tmp204 + _tmp206 + _tmp207 + _tmp54;
-    dZ_dz[185] = _tmp208 + _tmp209 + _tmp210 + _tmp211;
-    dZ_dz[186] = _tmp135 + _tmp212 + _tmp213 + _tmp216;
-    dZ_dz[187] = _tmp217 + _tmp218 + _tmp220 + _tmp221 + _tmp56;
-    dZ_dz[188] = _tmp222 + _tmp223 + _tmp224 + _tmp225;
-    dZ_dz[189] = _tmp226 + _tmp227;
-    dZ_dz[190] = _tmp228 + _tmp229;
-    dZ_dz[191] = _tmp230 + _tmp231;
-    dZ_dz[192] = _tmp101*_tmp14*_tmp144*_tmp2*_tmp36 - _tmp233;
-    dZ_dz[193] = _tmp101*_tmp14*_tmp152*_tmp2*_tmp36 - _tmp234;
-    dZ_dz[194] = _tmp101*_tmp14*_tmp160*_tmp2*_tmp36 - _tmp235;
-    dZ_dz[195] = _tmp238 - _tmp240;
-    dZ_dz[196] = _tmp241 - _tmp242;
-    dZ_dz[197] = _tmp243 - _tmp244;
-    dZ_dz[198] = _tmp246 + _tmp248 + _tmp250 + _tmp252;
-    dZ_dz[199] = _tmp253 + _tmp254 + _tmp255 + _tmp256;
-    dZ_dz[200] = _tmp257 + _tmp258 + _tmp259 + _tmp260 + _tmp57;
-    dZ_dz[201] = _tmp119 + _tmp261 + _tmp262 + _tmp264;
-    dZ_dz[202] = _tmp211 + _tmp265 + _tmp266 + _tmp267;
-    dZ_dz[203] = _tmp268 + _tmp269 + _tmp271 + _tmp272 + _tmp54;
-    dZ_dz[204] = _tmp141 + _tmp273 + _tmp274 + _tmp276;
-    dZ_dz[205] = _tmp224 + _tmp277 + _tmp278 + _tmp279;
-    dZ_dz[206] = _tmp280 + _tmp281 + _tmp283 + _tmp284 + _tmp56;
-    dZ_dz[207] = _tmp285 + _tmp286;
-    dZ_dz[208] = _tmp287 + _tmp288;
-    dZ_dz[209] = _tmp289 + _tmp290;
-    dZ_dz[210] = _tmp101*_tmp144*_tmp19*_tmp2*_tmp36 - _tmp292;
-    dZ_dz[211] = _tmp101*_tmp152*_tmp19*_tmp2*_tmp36 - _tmp293;
-    dZ_dz[212] = _tmp101*_tmp160*_tmp19*_tmp2*_tmp36 - _tmp294;
-    dZ_dz[213] = _tmp296 - _tmp298;
-    dZ_dz[214] = _tmp299 - _tmp300;
-    dZ_dz[215] = _tmp301 - _tmp302;
-    dZ_dz[216] = _tmp303 - _tmp33*_tmp38 - _tmp33*_tmp49;
-    dZ_dz[217] = -_tmp33*_tmp66 - _tmp33*_tmp72;
-    dZ_dz[218] = -_tmp33*_tmp82 - _tmp33*_tmp88;
-    dZ_dz[219] = -_tmp105*_tmp33 - _tmp303 - _tmp33*_tmp91;
-    dZ_dz[220] = -_tmp107*_tmp33 - _tmp110*_tmp33;
-    dZ_dz[221] = -_tmp115*_tmp33 - _tmp118*_tmp33;
-    dZ_dz[222] = -_tmp123*_tmp33 - _tmp127*_tmp33;
-    dZ_dz[223] = -_tmp133*_tmp33 - _tmp304;
-    dZ_dz[224] = -_tmp140*_tmp33 - _tmp305;
-    dZ_dz[225] = -_tmp148*_tmp33;
-    dZ_dz[226] = -_tmp156*_tmp33;
-    dZ_dz[227] = -_tmp164*_tmp33;
-    dZ_dz[228] = -_tmp144*_tmp307*_tmp33;
-    dZ_dz[229] = -_tmp152*_tmp307*_tmp33;
-    dZ_dz[230] = -_tmp160*_tmp307*_tmp33;
-    dZ_dz[231] = _tmp177*_tmp33;
-    dZ_dz[232] = _tmp179*_tmp33;
-    dZ_dz[233] = _tmp181*_tmp33;
-    dZ_dz[234] = -_tmp183*_tmp33 - _tmp187*_tmp33;
-    dZ_dz[235] = -_tmp190*_tmp33 - _tmp192*_tmp33 + _tmp303;
-    dZ_dz[236] = -_tmp194*_tmp33 - _tmp196*_tmp33;
-    dZ_dz[237] = -_tmp198*_tmp33 - _tmp202*_tmp33;
-    dZ_dz[238] = -_tmp203*_tmp33 - _tmp207*_tmp33 - _tmp303;
-    dZ_dz[239] = -_tmp208*_tmp33 - _tmp210*_tmp33;
-    dZ_dz[240] = -_tmp213*_tmp33 - _tmp304;
-    dZ_dz[241] = -_tmp218*_tmp33 - _tmp220*_tmp33;
-    dZ_dz[242] = -_tmp223*_tmp33 - _tmp308;
-    dZ_dz[243] = -_tmp226*_tmp33;
-    dZ_dz[244] = -_tmp228*_tmp33;
-    dZ_dz[245] = -_tmp230*_tmp33;
-    dZ_dz[246] = -_tmp144*_tmp310*_tmp33;
-    dZ_dz[247] = -_tmp152*_tmp310*_tmp33;
-    dZ_dz[248] = -_tmp160*_tmp310*_tmp33;
-    dZ_dz[249] = _tmp240*_tmp33;
-    dZ_dz[250] = _tmp242*_tmp33;
-    dZ_dz[251] = _tmp244*_tmp33;
-    dZ_dz[252] = -_tmp246*_tmp33 - _tmp250*_tmp33;
-    dZ_dz[253] = -_tmp253*_tmp33 - _tmp255*_tmp33;
-    dZ_dz[254] = -_tmp257*_tmp33 - _tmp259*_tmp33 + _tmp303;
-    dZ_dz[255] = -_tmp261*_tmp33 - _tmp264*_tmp33;
-    dZ_dz[256] = -_tmp265*_tmp33 - _tmp267*_tmp33;
-    dZ_dz[257] = -_tmp268*_tmp33 - _tmp272*_tmp33 - _tmp303;
-    dZ_dz[258] = -_tmp274*_tmp33 - _tmp305;
-    dZ_dz[259] = -_tmp278*_tmp33 - _tmp308;
-    dZ_dz[260] = -_tmp281*_tmp33 - _tmp283*_tmp33;
-    dZ_dz[261] = -_tmp285*_tmp33;
-    dZ_dz[262] = -_tmp287*_tmp33;
-    dZ_dz[263] = -_tmp289*_tmp33;
-    dZ_dz[264] = -_tmp144*_tmp311*_tmp33;
-    dZ_dz[265] = -_tmp152*_tmp311*_tmp33;
-    dZ_dz[266] = -_tmp160*_tmp311*_tmp33;
-    dZ_dz[267] = _tmp298*_tmp33;
-    dZ_dz[268] = _tmp300*_tmp33;
-    dZ_dz[269] = _tmp302*_tmp33;
-    dZ_dz[270] = -_tmp1*_tmp44 - _tmp1*_tmp52 + _tmp312;
-    dZ_dz[271] = -_tmp1*_tmp70 - _tmp1*_tmp73;
-    dZ_dz[272] = -_tmp1*_tmp86 - _tmp1*_tmp89;
-    dZ_dz[273] = -_tmp1*_tmp100 - _tmp1*_tmp93;
-    dZ_dz[274] = -_tmp1*_tmp109 - _tmp313;
-    dZ_dz[275] = -_tmp1*_tmp117 - _tmp314;
-    dZ_dz[276] = -_tmp1*_tmp121 - _tmp1*_tmp129 - _tmp312;
-    dZ_dz[277] = -_tmp1*_tmp131 - _tmp1*_tmp136;
-    dZ_dz[278] = -_tmp1*_tmp138 - _tmp1*_tmp142;
-    dZ_dz[279] = -_tmp1*_tmp150;
-    dZ_dz[280] = -_tmp1*_tmp158;
-    dZ_dz[281] = -_tmp1*_tmp166;
-    dZ_dz[282] = _tmp1*_tmp169;
-    dZ_dz[283] = _tmp1*_tmp170;
-    dZ_dz[284] = _tmp1*_tmp171;
-    dZ_dz[285] = -_tmp1*_tmp174;
-    dZ_dz[286] = -_tmp1*_tmp178;
-    dZ_dz[287] = -_tmp1*_tmp180;
-    dZ_dz[288] = -_tmp1*_tmp185 - _tmp1*_tmp189;
-    dZ_dz[289] = -_tmp1*_tmp191 - _tmp1*_tmp193 + _tmp312;
-    dZ_dz[290] = -_tmp1*_tmp195 - _tmp1*_tmp197;
-    dZ_dz[291] = -_tmp1*_tmp199 - _tmp313;
-    dZ_dz[292] = -_tmp1*_tmp204 - _tmp1*_tmp206;
-    dZ_dz[293] = -_tmp1*_tmp209 - _tmp315;
-    dZ_dz[294] = -_tmp1*_tmp212 - _tmp1*_tmp216;
-    dZ_dz[295] = -_tmp1*_tmp217 - _tmp1*_tmp221 - _tmp312;
-    dZ_dz[296] = -_tmp1*_tmp222 - _tmp1*_tmp225;
-    dZ_dz[297] = -_tmp1*_tmp227;
-    dZ_dz[298] = -_tmp1*_tmp229;
-    dZ_dz[299] = -_tmp1*_tmp231;
-    dZ_dz[300] = _tmp1*_tmp233;
-    dZ_dz[301] = _tmp1*_tmp234;
-    dZ_dz[302] = _tmp1*_tmp235;
-    dZ_dz[303] = -_tmp1*_tmp238;
-    dZ_dz[304] = -_tmp1*_tmp241;
-    dZ_dz[305] = -_tmp1*_tmp243;
-    dZ_dz[306] = -_tmp1*_tmp248 - _tmp1*_tmp252;
-    dZ_dz[307] = -_tmp1*_tmp254 - _tmp1*_tmp256;
-    dZ_dz[308] = -_tmp1*_tmp258 - _tmp1*_tmp260 + _tmp312;
-    dZ_dz[309] = -_tmp1*_tmp262 - _tmp314;
-    dZ_dz[310] = -_tmp1*_tmp266 - _tmp315;
-    dZ_dz[311] = -_tmp1*_tmp269 - _tmp1*_tmp271;
-    dZ_dz[312] = -_tmp1*_tmp273 - _tmp1*_tmp276;
-    dZ_dz[313] = -_tmp1*_tmp277 - _tmp1*_tmp279;
-    dZ_dz[314] = -_tmp1*_tmp280 - _tmp1*_tmp284 - _tmp312;
-    dZ_dz[315] = -_tmp1*_tmp286;
-    dZ_dz[316] = -_tmp1*_tmp288;
-    dZ_dz[317] = -_tmp1*_tmp290;
-    dZ_dz[318] = _tmp1*_tmp292;
-    dZ_dz[319] = _tmp1*_tmp293;
-    dZ_dz[320] = _tmp1*_tmp294;
-    dZ_dz[321] = -_tmp1*_tmp296;
-    dZ_dz[322] = -_tmp1*_tmp299;
-    dZ_dz[323] = -_tmp1*_tmp301;
-    dZ_du[0] = 0;
-    dZ_du[1] = 0;
-    dZ_du[2] = 0;
-    dZ_du[3] = 0;
-    dZ_du[4] = 0;
-    dZ_du[5] = 0;
-    dZ_du[6] = 0;
-    dZ_du[7] = 0;
-    dZ_du[8] = 0;
-    dZ_du[9] = 0;
-    dZ_du[10] = 0;
-    dZ_du[11] = 0;
-    dZ_du[12] = 0;
-    dZ_du[13] = 0;
-    dZ_du[14] = 0;
-    dZ_du[15] = 0;
-    dZ_du[16] = 0;
-    dZ_du[17] = 0;
-    dZ_du[18] = 0;
-    dZ_du[19] = 0;
-    dZ_du[20] = 0;
-    dZ_du[21] = 0;
-    dZ_du[22] = 0;
-    dZ_du[23] = 0;
-    dZ_du[24] = 0;
-    dZ_du[25] = 0;
-    dZ_du[26] = 0;
-    dZ_du[27] = 0;
-    dZ_du[28] = 0;
-    dZ_du[29] = 0;
-    dZ_du[30] = 0;
-    dZ_du[31] = 0;
-    dZ_du[32] = 0;
-    dZ_du[33] = 0;
-    dZ_du[34] = 0;
-    dZ_du[35] = 0;
-    dZ_du[36] = 0;
-    dZ_du[37] = 0;
-    dZ_du[38] = 0;
-    dZ_du[39] = 0;
-    dZ_du[40] = 0;
-    dZ_du[41] = 0;
-    dZ_du[42] = 0;
-    dZ_du[43] = 0;
-    dZ_du[44] = 0;
-    dZ_du[45] = 0;
-    dZ_du[46] = 0;
-    dZ_du[47] = 0;
-    dZ_du[48] = 0;
-    dZ_du[49] = 0;
-    dZ_du[50] = 0;
-    dZ_du[51] = 0;
-    dZ_du[52] = 0;
-    dZ_du[53] = 0;
-    dZ_du[54] = _tmp101*_tmp124*_tmp2*_tmp3*_tmp36 - _tmp316*_tmp317;
-    dZ_du[55] = -_tmp15*_tmp319 - _tmp318;
-    dZ_du[56] = -_tmp20*_tmp319 - _tmp320;
-    dZ_du[57] = _tmp321*_tmp94 - _tmp323;
-    dZ_du[58] = _tmp325 - _tmp327;
-    dZ_du[59] = _tmp328 - _tmp329;
-    dZ_du[60] = -_tmp17*_tmp330 - _tmp318;
-    dZ_du[61] = _tmp101*_tmp2*_tmp219*_tmp3*_tmp36 - _tmp316*_tmp331;
-    dZ_du[62] = -_tmp316*_tmp333 - _tmp332;
-    dZ_du[63] = _tmp325 - _tmp335;
-    dZ_du[64] = _tmp205*_tmp321 - _tmp336;
-    dZ_du[65] = _tmp338 - _tmp340;
-    dZ_du[66] = -_tmp22*_tmp330 - _tmp320;
-    dZ_du[67] = -_tmp316*_tmp339 - _tmp332;
-    dZ_du[68] = _tmp101*_tmp2*_tmp282*_tmp3*_tmp36 - _tmp316*_tmp341;
-    dZ_du[69] = _tmp328 - _tmp342;
-    dZ_du[70] = _tmp338 - _tmp343;
-    dZ_du[71] = _tmp270*_tmp321 - _tmp344;
-    dZ_du[72] = -_tmp124*_tmp346 + _tmp3;
-    dZ_du[73] = _tmp348;
-    dZ_du[74] = _tmp349;
-    dZ_du[75] = _tmp350;
-    dZ_du[76] = _tmp351;
-    dZ_du[77] = _tmp352;
-    dZ_du[78] = _tmp348;
-    dZ_du[79] = -_tmp219*_tmp346 + _tmp3;
-    dZ_du[80] = _tmp353;
-    dZ_du[81] = _tmp354;
-    dZ_du[82] = _tmp355;
-    dZ_du[83] = _tmp356;
-    dZ_du[84] = _tmp349;
-    dZ_du[85] = _tmp353;
-    dZ_du[86] = -_tmp282*_tmp346 + _tmp3;
-    dZ_du[87] = _tmp357;
-    dZ_du[88] = _tmp358;
-    dZ_du[89] = _tmp359;
-    dZ_du[90] = _tmp350;
-    dZ_du[91] = _tmp354;
-    dZ_du[92] = _tmp357;
-    dZ_du[93] = _tmp0 - _tmp361*_tmp94;
-    dZ_du[94] = _tmp363;
-    dZ_du[95] = _tmp364;
-    dZ_du[96] = _tmp351;
-    dZ_du[97] = _tmp355;
-    dZ_du[98] = _tmp358;
-    dZ_du[99] = _tmp363;
-    dZ_du[100] = _tmp0 - _tmp205*_tmp361;
-    dZ_du[101] = _tmp365;
-    dZ_du[102] = _tmp352;
-    dZ_du[103] = _tmp356;
-    dZ_du[104] = _tmp359;
-    dZ_du[105] = _tmp364;
-    dZ_du[106] = _tmp365;
-    dZ_du[107] = _tmp0 - _tmp270*_tmp361;
+    zdot[0] = v_x;
+    zdot[1] = v_y;
+    zdot[2] = v_z;
+    zdot[3] = v1_x;
+    zdot[4] = v1_y;
+    zdot[5] = v1_z;
+    zdot[6] = v2_x;
+    zdot[7] = v2_y;
+    zdot[8] = v2_z;
+    zdot[9] = _tmp6 + _tmp9;
+    zdot[10] = _tmp10 + _tmp7;
+    zdot[11] = _tmp11 + _tmp8 - g;
+    zdot[12] = -_tmp6*k1 + inv_m1*u1_x;
+    zdot[13] = -_tmp7*k1 + inv_m1*u1_y;
+    zdot[14] = -_tmp8*k1 - g + inv_m1*u1_z;
+    zdot[15] = -_tmp9*k2 + inv_m2*u2_x;
+    zdot[16] = -_tmp10*k2 + inv_m2*u2_y;
+    zdot[17] = -_tmp11*k2 - g + inv_m2*u2_z;
     return SLUNGLOAD_OK;
 }
+#if SLUNGLOAD_LANES_AVX
 
-long slungload_vector_field_jacobian_batch(long n, const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *dZ_dz, double *dZ_du)
+/* slungload_vector_field at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET int slungload_vector_field_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *zdot)
+{
+    slungload_v4d out;
+    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
+    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
+    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
+    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
+    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
+    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
+    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
+    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
+    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
+    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
+    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
+    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
+    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
+    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
+    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
+    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
+    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
+    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
+    const slungload_v4d u1_x = {u[0], u[u_stride + 0], u[2 * u_stride + 0], u[3 * u_stride + 0]};
+    const slungload_v4d u1_y = {u[1], u[u_stride + 1], u[2 * u_stride + 1], u[3 * u_stride + 1]};
+    const slungload_v4d u1_z = {u[2], u[u_stride + 2], u[2 * u_stride + 2], u[3 * u_stride + 2]};
+    const slungload_v4d u2_x = {u[3], u[u_stride + 3], u[2 * u_stride + 3], u[3 * u_stride + 3]};
+    const slungload_v4d u2_y = {u[4], u[u_stride + 4], u[2 * u_stride + 4], u[3 * u_stride + 4]};
+    const slungload_v4d u2_z = {u[5], u[u_stride + 5], u[2 * u_stride + 5], u[3 * u_stride + 5]};
+    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
+    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
+    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
+    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
+    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
+    const slungload_v4d g = {P[7], P[P_stride + 7], P[2 * P_stride + 7], P[3 * P_stride + 7]};
+    const slungload_v4d inv_l1 = 1.0/((l1));
+    const slungload_v4d inv_l2 = 1.0/((l2));
+    const slungload_v4d inv_m1 = 1.0/((m1));
+    const slungload_v4d inv_m2 = 1.0/((m2));
+    const slungload_v4d k1 = inv_m1*m;
+    const slungload_v4d k2 = inv_m2*m;
+    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
+    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
+    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
+    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
+    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
+    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
+    const slungload_v4d _tmp0 = k1 + 1;
+    const slungload_v4d _tmp1 = k2 + 1;
+    const slungload_v4d _tmp2 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
+    const slungload_v4d _tmp3 = 1.0/((_tmp0*_tmp1 - ((_tmp2)*(_tmp2))));
+    const slungload_v4d _tmp4 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z))) + inv_m1*(n1_x*u1_x + n1_y*u1_y + n1_z*u1_z);
+    const slungload_v4d _tmp5 = inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z))) + inv_m2*(n2_x*u2_x + n2_y*u2_y + n2_z*u2_z);
+    const slungload_v4d T1_per_m = _tmp3*(_tmp1*_tmp4 - _tmp2*_tmp5);
+    const slungload_v4d _tmp6 = T1_per_m*n1_x;
+    const slungload_v4d _tmp7 = T1_per_m*n1_y;
+    const slungload_v4d _tmp8 = T1_per_m*n1_z;
+    const slungload_v4d T2_per_m = _tmp3*(_tmp0*_tmp5 - _tmp2*_tmp4);
+    const slungload_v4d _tmp9 = T2_per_m*n2_x;
+    const slungload_v4d _tmp10 = T2_per_m*n2_y;
+    const slungload_v4d _tmp11 = T2_per_m*n2_z;
+    out = v_x;
+    zdot[0] = out[0], zdot[18 + 0] = out[1], zdot[36 + 0] = out[2], zdot[54 + 0] = out[3];
+    out = v_y;
+    zdot[1] = out[0], zdot[18 + 1] = out[1], zdot[36 + 1] = out[2], zdot[54 + 1] = out[3];
+    out = v_z;
+    zdot[2] = out[0], zdot[18 + 2] = out[1], zdot[36 + 2] = out[2], zdot[54 + 2] = out[3];
+    out = v1_x;
+    zdot[3] = out[0], zdot[18 + 3] = out[1], zdot[36 + 3] = out[2], zdot[54 + 3] = out[3];
+    out = v1_y;
+    zdot[4] = out[0], zdot[18 + 4] = out[1], zdot[36 + 4] = out[2], zdot[54 + 4] = out[3];
+    out = v1_z;
+    zdot[5] = out[0], zdot[18 + 5] = out[1], zdot[36 + 5] = out[2], zdot[54 + 5] = out[3];
+    out = v2_x;
+    zdot[6] = out[0], zdot[18 + 6] = out[1], zdot[36 + 6] = out[2], zdot[54 + 6] = out[3];
+    out = v2_y;
+    zdot[7] = out[0], zdot[18 + 7] = out[1], zdot[36 + 7] = out[2], zdot[54 + 7] = out[3];
+    out = v2_z;
+    zdot[8] = out[0], zdot[18 + 8] = out[1], zdot[36 + 8] = out[2], zdot[54 + 8] = out[3];
+    out = _tmp6 + _tmp9;
+    zdot[9] = out[0], zdot[18 + 9] = out[1], zdot[36 + 9] = out[2], zdot[54 + 9] = out[3];
+    out = _tmp10 + _tmp7;
+    zdot[10] = out[0], zdot[18 + 10] = out[1], zdot[36 + 10] = out[2], zdot[54 + 10] = out[3];
+    out = _tmp11 + _tmp8 - g;
+    zdot[11] = out[0], zdot[18 + 11] = out[1], zdot[36 + 11] = out[2], zdot[54 + 11] = out[3];
+    out = -_tmp6*k1 + inv_m1*u1_x;
+    zdot[12] = out[0], zdot[18 + 12] = out[1], zdot[36 + 12] = out[2], zdot[54 + 12] = out[3];
+    out = -_tmp7*k1 + inv_m1*u1_y;
+    zdot[13] = out[0], zdot[18 + 13] = out[1], zdot[36 + 13] = out[2], zdot[54 + 13] = out[3];
+    out = -_tmp8*k1 - g + inv_m1*u1_z;
+    zdot[14] = out[0], zdot[18 + 14] = out[1], zdot[36 + 14] = out[2], zdot[54 + 14] = out[3];
+    out = -_tmp9*k2 + inv_m2*u2_x;
+    zdot[15] = out[0], zdot[18 + 15] = out[1], zdot[36 + 15] = out[2], zdot[54 + 15] = out[3];
+    out = -_tmp10*k2 + inv_m2*u2_y;
+    zdot[16] = out[0], zdot[18 + 16] = out[1], zdot[36 + 16] = out[2], zdot[54 + 16] = out[3];
+    out = -_tmp11*k2 - g + inv_m2*u2_z;
+    zdot[17] = out[0], zdot[18 + 17] = out[1], zdot[36 + 17] = out[2], zdot[54 + 17] = out[3];
+    return SLUNGLOAD_OK;
+}
+#endif
+
+long slungload_vector_field_batch(long n, const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *zdot)
 {
     long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            if (slungload_vector_field_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, zdot + i * 18) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
+#endif
     for (; i < n; ++i) {
-        if (slungload_vector_field_jacobian(z + i * z_stride, u + i * u_stride, P + i * P_stride, dZ_dz + i * 324, dZ_du + i * 108) != SLUNGLOAD_OK && !first_failure)
+        if (slungload_vector_field(z + i * z_stride, u + i * u_stride, P + i * P_stride, zdot + i * 18) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
     return first_failure;
 }
 
-/* the checks of slungload_vector_field_jacobian_checked before and after the kernel (one point) */
-static int slungload_vector_field_jacobian_inputs_ok(const double *z, const double *u, const double *P)
+/* the checks of slungload_vector_field_checked before and after the kernel (one point) */
+static int slungload_vector_field_inputs_ok(const double *z, const double *u, const double *P)
 {
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(u, 6)) return SLUNGLOAD_NOT_FINITE;
@@ -931,25 +285,43 @@ static int slungload_vector_field_jacobian_inputs_ok(const double *z, const doub
     return SLUNGLOAD_OK;
 }
 
-static int slungload_vector_field_jacobian_outputs_finite(const double *dZ_dz, const double *dZ_du)
+static int slungload_vector_field_outputs_finite(const double *zdot)
 {
-    return slungload_all_finite(dZ_dz, 324) && slungload_all_finite(dZ_du, 108);
+    return slungload_all_finite(zdot, 18);
 }
 
-int slungload_vector_field_jacobian_checked(const double *z, const double *u, const double *P, double *dZ_dz, double *dZ_du)
+int slungload_vector_field_checked(const double *z, const double *u, const double *P, double *zdot)
 {
-    int status = slungload_vector_field_jacobian_inputs_ok(z, u, P);
+    int status = slungload_vector_field_inputs_ok(z, u, P);
     if (status != SLUNGLOAD_OK) return status;
-    status = slungload_vector_field_jacobian(z, u, P, dZ_dz, dZ_du);
+    status = slungload_vector_field(z, u, P, zdot);
     if (status != SLUNGLOAD_OK) return status;
-    return slungload_vector_field_jacobian_outputs_finite(dZ_dz, dZ_du) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+    return slungload_vector_field_outputs_finite(zdot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
-long slungload_vector_field_jacobian_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *dZ_dz, double *dZ_du)
+long slungload_vector_field_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *zdot)
 {
     long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (slungload_vector_field_inputs_ok(z + j * z_stride, u + j * u_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            if (slungload_vector_field_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, zdot + i * 18) != SLUNGLOAD_OK)
+                break;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_vector_field_outputs_finite(zdot + j * 18))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
     for (; i < n; ++i)
-        if (slungload_vector_field_jacobian_checked(z + i * z_stride, u + i * u_stride, P + i * P_stride, dZ_dz + i * 324, dZ_du + i * 108) != SLUNGLOAD_OK)
+        if (slungload_vector_field_checked(z + i * z_stride, u + i * u_stride, P + i * P_stride, zdot + i * 18) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
 }
@@ -1615,1042 +987,9 @@ long slungload_vector_field_affine_batch_checked(long n, const double *z, long z
     return 0;
 }
 
-/* slungload_input_transform: composite of input_transform_closed_form and the rank check: B_R is singular where a rank_margin <= RANK_TOL^2;
- * its body is hand-written in runtime/c/composites.c, runtime/numpy/slungload_runtime.py, copied below. */
-
-long slungload_input_transform_batch(long n, const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *u)
+int slungload_tau_N(const double *z, const double *u, const double *P, double *tau_N)
 {
-    long i = 0, first_failure = 0;
-#if SLUNGLOAD_LANES_AVX
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            if (slungload_input_transform_lanes(z + i * z_stride, z_stride, nu + i * nu_stride, nu_stride, P + i * P_stride, P_stride, u + i * 6) != SLUNGLOAD_OK)
-                break; /* a lane failed: point by point from this block, which records the failure */
-#endif
-    for (; i < n; ++i) {
-        if (slungload_input_transform(z + i * z_stride, nu + i * nu_stride, P + i * P_stride, u + i * 6) != SLUNGLOAD_OK && !first_failure)
-            first_failure = i + 1;
-    }
-    return first_failure;
-}
-
-/* the checks of slungload_input_transform_checked before and after the kernel (one point) */
-static int slungload_input_transform_inputs_ok(const double *z, const double *nu, const double *P)
-{
-    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(nu, 6)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
-    return SLUNGLOAD_OK;
-}
-
-static int slungload_input_transform_outputs_finite(const double *u)
-{
-    return slungload_all_finite(u, 6);
-}
-
-int slungload_input_transform_checked(const double *z, const double *nu, const double *P, double *u)
-{
-    int status = slungload_input_transform_inputs_ok(z, nu, P);
-    if (status != SLUNGLOAD_OK) return status;
-    status = slungload_input_transform(z, nu, P, u);
-    if (status != SLUNGLOAD_OK) return status;
-    return slungload_input_transform_outputs_finite(u) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
-}
-
-long slungload_input_transform_batch_checked(long n, const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *u)
-{
-    long i = 0;
-#if SLUNGLOAD_LANES_AVX
-    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
-     * fails, one point at a time (which finds the point and its status) */
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
-            long j;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (slungload_input_transform_inputs_ok(z + j * z_stride, nu + j * nu_stride, P + j * P_stride) != SLUNGLOAD_OK)
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-            if (slungload_input_transform_lanes(z + i * z_stride, z_stride, nu + i * nu_stride, nu_stride, P + i * P_stride, P_stride, u + i * 6) != SLUNGLOAD_OK)
-                break;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_input_transform_outputs_finite(u + j * 6))
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-        }
-#endif
-    for (; i < n; ++i)
-        if (slungload_input_transform_checked(z + i * z_stride, nu + i * nu_stride, P + i * P_stride, u + i * 6) != SLUNGLOAD_OK)
-            return i + 1;
-    return 0;
-}
-
-int slungload_thrust_propelled_terms(const double *x, const double *jets, const double *P, const double *gains, double *U, double *U1, double *U2, double *b, double *b1)
-{
-    /* Total ops: 433 */
-
-    /* Input arrays */
-    const double xp_x = x[0];
-    const double xp_y = x[1];
-    const double xp_z = x[2];
-    const double xv_x = x[3];
-    const double xv_y = x[4];
-    const double xv_z = x[5];
-    const double xn_x = x[6];
-    const double xn_y = x[7];
-    const double xn_z = x[8];
-    const double xw_x = x[9];
-    const double xw_y = x[10];
-    const double xw_z = x[11];
-    const double pd0_x = jets[0];
-    const double pd0_y = jets[1];
-    const double pd0_z = jets[2];
-    const double pd1_x = jets[3];
-    const double pd1_y = jets[4];
-    const double pd1_z = jets[5];
-    const double pd2_x = jets[6];
-    const double pd2_y = jets[7];
-    const double pd2_z = jets[8];
-    const double pd3_x = jets[9];
-    const double pd3_y = jets[10];
-    const double pd3_z = jets[11];
-    const double pd4_x = jets[12];
-    const double pd4_y = jets[13];
-    const double pd4_z = jets[14];
-    const double g = P[7];
-    const double k_p = gains[5];
-    const double k_v = gains[6];
-    const double s_p = gains[7];
-    const double s_v = gains[8];
-    const double beta = gains[9];
-
-    /* Intermediate terms (105) */
-    const double _tmp0 = -pd0_x + xp_x;
-    const double _tmp1 = ((s_p)*(s_p));
-    const double _tmp2 = ((_tmp0)*(_tmp0));
-    const double _tmp3 = _tmp1 + _tmp2;
-    const double _tmp4 = 1.0/(sqrt(_tmp3));
-    const double _tmp5 = k_p*s_p;
-    const double _tmp6 = _tmp4*_tmp5;
-    const double _tmp7 = pd1_x - xv_x;
-    const double _tmp8 = ((s_v)*(s_v));
-    const double _tmp9 = ((_tmp7)*(_tmp7));
-    const double _tmp10 = _tmp8 + _tmp9;
-    const double _tmp11 = 1.0/(sqrt(_tmp10));
-    const double _tmp12 = k_v*s_v;
-    const double _tmp13 = _tmp11*_tmp12;
-    const double _tmp14 = -_tmp0*_tmp6 + _tmp13*_tmp7 + pd2_x;
-    const double _tmp15 = -pd0_y + xp_y;
-    const double _tmp16 = ((_tmp15)*(_tmp15));
-    const double _tmp17 = _tmp1 + _tmp16;
-    const double _tmp18 = 1.0/(sqrt(_tmp17));
-    const double _tmp19 = _tmp18*_tmp5;
-    const double _tmp20 = pd1_y - xv_y;
-    const double _tmp21 = ((_tmp20)*(_tmp20));
-    const double _tmp22 = _tmp21 + _tmp8;
-    const double _tmp23 = 1.0/(sqrt(_tmp22));
-    const double _tmp24 = _tmp12*_tmp23;
-    const double _tmp25 = -_tmp15*_tmp19 + _tmp20*_tmp24 + pd2_y;
-    const double _tmp26 = -pd0_z + xp_z;
-    const double _tmp27 = ((_tmp26)*(_tmp26));
-    const double _tmp28 = _tmp1 + _tmp27;
-    const double _tmp29 = 1.0/(sqrt(_tmp28));
-    const double _tmp30 = _tmp29*_tmp5;
-    const double _tmp31 = pd1_z - xv_z;
-    const double _tmp32 = ((_tmp31)*(_tmp31));
-    const double _tmp33 = _tmp32 + _tmp8;
-    const double _tmp34 = 1.0/(sqrt(_tmp33));
-    const double _tmp35 = _tmp12*_tmp34;
-    const double _tmp36 = g + pd2_z;
-    const double _tmp37 = -_tmp26*_tmp30 + _tmp31*_tmp35 + _tmp36;
-    const double _tmp38 = 1.0/((_tmp3)*sqrt(_tmp3));
-    const double _tmp39 = _tmp2*_tmp38;
-    const double _tmp40 = _tmp39*_tmp5;
-    const double _tmp41 = _tmp40 - _tmp6;
-    const double _tmp42 = 1.0/((_tmp10)*sqrt(_tmp10));
-    const double _tmp43 = _tmp12*_tmp42*_tmp9;
-    const double _tmp44 = -_tmp13 + _tmp43;
-    const double _tmp45 = _tmp14*xn_x + _tmp25*xn_y + _tmp37*xn_z;
-    const double _tmp46 = -_tmp45*xn_x + pd2_x;
-    const double _tmp47 = 1.0/((_tmp17)*sqrt(_tmp17));
-    const double _tmp48 = _tmp16*_tmp47;
-    const double _tmp49 = _tmp48*_tmp5;
-    const double _tmp50 = -_tmp19 + _tmp49;
-    const double _tmp51 = 1.0/((_tmp22)*sqrt(_tmp22));
-    const double _tmp52 = _tmp12*_tmp21*_tmp51;
-    const double _tmp53 = -_tmp24 + _tmp52;
-    const double _tmp54 = -_tmp45*xn_y + pd2_y;
-    const double _tmp55 = 1.0/((_tmp28)*sqrt(_tmp28));
-    const double _tmp56 = _tmp27*_tmp55;
-    const double _tmp57 = _tmp5*_tmp56;
-    const double _tmp58 = -_tmp30 + _tmp57;
-    const double _tmp59 = 1.0/((_tmp33)*sqrt(_tmp33));
-    const double _tmp60 = _tmp12*_tmp32*_tmp59;
-    const double _tmp61 = -_tmp35 + _tmp60;
-    const double _tmp62 = _tmp36 - _tmp45*xn_z;
-    const double _tmp63 = 3*_tmp5;
-    const double _tmp64 = _tmp63*_tmp9;
-    const double _tmp65 = -_tmp42*_tmp7;
-    const double _tmp66 = _tmp12*((_tmp46)*(_tmp46));
-    const double _tmp67 = 1.0/((_tmp10)*(_tmp10)*sqrt(_tmp10));
-    const double _tmp68 = -xn_y*xw_z + xn_z*xw_y;
-    const double _tmp69 = _tmp46*_tmp65;
-    const double _tmp70 = -_tmp7*xn_x;
-    const double _tmp71 = -_tmp20*xn_y;
-    const double _tmp72 = -_tmp31*xn_z;
-    const double _tmp73 = xn_x*xw_z - xn_z*xw_x;
-    const double _tmp74 = -xn_x*xw_y + xn_y*xw_x;
-    const double _tmp75 = -_tmp46*xn_x;
-    const double _tmp76 = -_tmp54*xn_y;
-    const double _tmp77 = -_tmp62*xn_z;
-    const double _tmp78 = -_tmp13*_tmp75 + _tmp14*_tmp68 - _tmp19*_tmp71 - _tmp24*_tmp76 + _tmp25*_tmp73 - _tmp30*_tmp72 - _tmp35*_tmp77 + _tmp37*_tmp74 + _tmp40*_tmp70 + _tmp43*_tmp75 + _tmp49*_tmp71 + _tmp52*_tmp76 + _tmp57*_tmp72 - _tmp6*_tmp70 + _tmp60*_tmp77 + pd3_x*xn_x + pd3_y*xn_y + pd3_z*xn_z;
-    const double _tmp79 = _tmp21*_tmp63;
-    const double _tmp80 = -_tmp20*_tmp51;
-    const double _tmp81 = _tmp12*((_tmp54)*(_tmp54));
-    const double _tmp82 = 1.0/((_tmp22)*(_tmp22)*sqrt(_tmp22));
-    const double _tmp83 = _tmp54*_tmp80;
-    const double _tmp84 = _tmp32*_tmp63;
-    const double _tmp85 = -_tmp31*_tmp59;
-    const double _tmp86 = _tmp12*((_tmp62)*(_tmp62));
-    const double _tmp87 = 1.0/((_tmp33)*(_tmp33)*sqrt(_tmp33));
-    const double _tmp88 = _tmp62*_tmp85;
-    const double _tmp89 = beta*s_p*s_v;
-    const double _tmp90 = _tmp15*_tmp18*_tmp89;
-    const double _tmp91 = _tmp20*_tmp80;
-    const double _tmp92 = _tmp23*_tmp90 + _tmp90*_tmp91 - pd1_y + xv_y;
-    const double _tmp93 = _tmp26*_tmp29*_tmp89;
-    const double _tmp94 = _tmp31*_tmp85;
-    const double _tmp95 = _tmp34*_tmp93 + _tmp93*_tmp94 - pd1_z + xv_z;
-    const double _tmp96 = _tmp0*_tmp4*_tmp89;
-    const double _tmp97 = _tmp65*_tmp7;
-    const double _tmp98 = _tmp11*_tmp96 + _tmp96*_tmp97 - pd1_x + xv_x;
-    const double _tmp99 = _tmp51*_tmp90;
-    const double _tmp100 = -_tmp20*_tmp54*_tmp99 + 2*_tmp20*_tmp54*(((3.0/2.0))*((_tmp20)*(_tmp20))*_tmp82*_tmp90 - (1.0/2.0)*_tmp99) - _tmp20*(_tmp23 + _tmp91)*(_tmp18*beta*s_p*s_v - _tmp48*_tmp89) + _tmp45*xn_y + _tmp83*_tmp90 - pd2_y;
-    const double _tmp101 = _tmp59*_tmp93;
-    const double _tmp102 = -_tmp101*_tmp31*_tmp62 + 2*_tmp31*_tmp62*(-(1.0/2.0)*_tmp101 + ((3.0/2.0))*((_tmp31)*(_tmp31))*_tmp87*_tmp93) - _tmp31*(_tmp34 + _tmp94)*(_tmp29*beta*s_p*s_v - _tmp56*_tmp89) + _tmp45*xn_z + _tmp88*_tmp93 - g - pd2_z;
-    const double _tmp103 = _tmp42*_tmp96;
-    const double _tmp104 = -_tmp103*_tmp46*_tmp7 + _tmp45*xn_x + 2*_tmp46*_tmp7*(-(1.0/2.0)*_tmp103 + ((3.0/2.0))*_tmp67*((_tmp7)*(_tmp7))*_tmp96) + _tmp69*_tmp96 - _tmp7*(_tmp11 + _tmp97)*(-_tmp39*_tmp89 + _tmp4*beta*s_p*s_v) - pd2_x;
-
-    /* Output terms */
-    U[0] = _tmp14;
-    U[1] = _tmp25;
-    U[2] = _tmp37;
-    U1[0] = -_tmp41*_tmp7 - _tmp44*_tmp46 + pd3_x;
-    U1[1] = -_tmp20*_tmp50 - _tmp53*_tmp54 + pd3_y;
-    U1[2] = -_tmp31*_tmp58 - _tmp61*_tmp62 + pd3_z;
-    U2[0] = -((_tmp0)*(_tmp0)*(_tmp0))*_tmp64/((_tmp3)*(_tmp3)*sqrt(_tmp3)) + _tmp0*_tmp38*_tmp64 + _tmp12*_tmp46*_tmp69 - _tmp41*_tmp46 + _tmp44*_tmp45*_tmp68 + _tmp44*_tmp78*xn_x - _tmp44*pd3_x + 2*_tmp65*_tmp66 + 3*_tmp66*_tmp67*((_tmp7)*(_tmp7)*(_tmp7)) + pd4_x;
-    U2[1] = _tmp12*_tmp54*_tmp83 - ((_tmp15)*(_tmp15)*(_tmp15))*_tmp79/((_tmp17)*(_tmp17)*sqrt(_tmp17)) + _tmp15*_tmp47*_tmp79 + 3*((_tmp20)*(_tmp20)*(_tmp20))*_tmp81*_tmp82 + _tmp45*_tmp53*_tmp73 - _tmp50*_tmp54 + _tmp53*_tmp78*xn_y - _tmp53*pd3_y + 2*_tmp80*_tmp81 + pd4_y;
-    U2[2] = _tmp12*_tmp62*_tmp88 - ((_tmp26)*(_tmp26)*(_tmp26))*_tmp84/((_tmp28)*(_tmp28)*sqrt(_tmp28)) + _tmp26*_tmp55*_tmp84 + 3*((_tmp31)*(_tmp31)*(_tmp31))*_tmp86*_tmp87 + _tmp45*_tmp61*_tmp74 - _tmp58*_tmp62 + _tmp61*_tmp78*xn_z - _tmp61*pd3_z + 2*_tmp85*_tmp86 + pd4_z;
-    b[0] = _tmp92*xn_z - _tmp95*xn_y;
-    b[1] = _tmp95*xn_x - _tmp98*xn_z;
-    b[2] = -_tmp92*xn_x + _tmp98*xn_y;
-    b1[0] = _tmp100*xn_z - _tmp102*xn_y - _tmp73*_tmp95 + _tmp74*_tmp92;
-    b1[1] = _tmp102*xn_x - _tmp104*xn_z + _tmp68*_tmp95 - _tmp74*_tmp98;
-    b1[2] = -_tmp100*xn_x + _tmp104*xn_y - _tmp68*_tmp92 + _tmp73*_tmp98;
-    return SLUNGLOAD_OK;
-}
-#if SLUNGLOAD_LANES_AVX
-
-/* slungload_thrust_propelled_terms at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
- * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET int slungload_thrust_propelled_terms_lanes(const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *U, double *U1, double *U2, double *b, double *b1)
-{
-    slungload_v4d out;
-    const slungload_v4d xp_x = {x[0], x[x_stride + 0], x[2 * x_stride + 0], x[3 * x_stride + 0]};
-    const slungload_v4d xp_y = {x[1], x[x_stride + 1], x[2 * x_stride + 1], x[3 * x_stride + 1]};
-    const slungload_v4d xp_z = {x[2], x[x_stride + 2], x[2 * x_stride + 2], x[3 * x_stride + 2]};
-    const slungload_v4d xv_x = {x[3], x[x_stride + 3], x[2 * x_stride + 3], x[3 * x_stride + 3]};
-    const slungload_v4d xv_y = {x[4], x[x_stride + 4], x[2 * x_stride + 4], x[3 * x_stride + 4]};
-    const slungload_v4d xv_z = {x[5], x[x_stride + 5], x[2 * x_stride + 5], x[3 * x_stride + 5]};
-    const slungload_v4d xn_x = {x[6], x[x_stride + 6], x[2 * x_stride + 6], x[3 * x_stride + 6]};
-    const slungload_v4d xn_y = {x[7], x[x_stride + 7], x[2 * x_stride + 7], x[3 * x_stride + 7]};
-    const slungload_v4d xn_z = {x[8], x[x_stride + 8], x[2 * x_stride + 8], x[3 * x_stride + 8]};
-    const slungload_v4d xw_x = {x[9], x[x_stride + 9], x[2 * x_stride + 9], x[3 * x_stride + 9]};
-    const slungload_v4d xw_y = {x[10], x[x_stride + 10], x[2 * x_stride + 10], x[3 * x_stride + 10]};
-    const slungload_v4d xw_z = {x[11], x[x_stride + 11], x[2 * x_stride + 11], x[3 * x_stride + 11]};
-    const slungload_v4d pd0_x = {jets[0], jets[jets_stride + 0], jets[2 * jets_stride + 0], jets[3 * jets_stride + 0]};
-    const slungload_v4d pd0_y = {jets[1], jets[jets_stride + 1], jets[2 * jets_stride + 1], jets[3 * jets_stride + 1]};
-    const slungload_v4d pd0_z = {jets[2], jets[jets_stride + 2], jets[2 * jets_stride + 2], jets[3 * jets_stride + 2]};
-    const slungload_v4d pd1_x = {jets[3], jets[jets_stride + 3], jets[2 * jets_stride + 3], jets[3 * jets_stride + 3]};
-    const slungload_v4d pd1_y = {jets[4], jets[jets_stride + 4], jets[2 * jets_stride + 4], jets[3 * jets_stride + 4]};
-    const slungload_v4d pd1_z = {jets[5], jets[jets_stride + 5], jets[2 * jets_stride + 5], jets[3 * jets_stride + 5]};
-    const slungload_v4d pd2_x = {jets[6], jets[jets_stride + 6], jets[2 * jets_stride + 6], jets[3 * jets_stride + 6]};
-    const slungload_v4d pd2_y = {jets[7], jets[jets_stride + 7], jets[2 * jets_stride + 7], jets[3 * jets_stride + 7]};
-    const slungload_v4d pd2_z = {jets[8], jets[jets_stride + 8], jets[2 * jets_stride + 8], jets[3 * jets_stride + 8]};
-    const slungload_v4d pd3_x = {jets[9], jets[jets_stride + 9], jets[2 * jets_stride + 9], jets[3 * jets_stride + 9]};
-    const slungload_v4d pd3_y = {jets[10], jets[jets_stride + 10], jets[2 * jets_stride + 10], jets[3 * jets_stride + 10]};
-    const slungload_v4d pd3_z = {jets[11], jets[jets_stride + 11], jets[2 * jets_stride + 11], jets[3 * jets_stride + 11]};
-    const slungload_v4d pd4_x = {jets[12], jets[jets_stride + 12], jets[2 * jets_stride + 12], jets[3 * jets_stride + 12]};
-    const slungload_v4d pd4_y = {jets[13], jets[jets_stride + 13], jets[2 * jets_stride + 13], jets[3 * jets_stride + 13]};
-    const slungload_v4d pd4_z = {jets[14], jets[jets_stride + 14], jets[2 * jets_stride + 14], jets[3 * jets_stride + 14]};
-    const slungload_v4d g = {P[7], P[P_stride + 7], P[2 * P_stride + 7], P[3 * P_stride + 7]};
-    const slungload_v4d k_p = {gains[5], gains[gains_stride + 5], gains[2 * gains_stride + 5], gains[3 * gains_stride + 5]};
-    const slungload_v4d k_v = {gains[6], gains[gains_stride + 6], gains[2 * gains_stride + 6], gains[3 * gains_stride + 6]};
-    const slungload_v4d s_p = {gains[7], gains[gains_stride + 7], gains[2 * gains_stride + 7], gains[3 * gains_stride + 7]};
-    const slungload_v4d s_v = {gains[8], gains[gains_stride + 8], gains[2 * gains_stride + 8], gains[3 * gains_stride + 8]};
-    const slungload_v4d beta = {gains[9], gains[gains_stride + 9], gains[2 * gains_stride + 9], gains[3 * gains_stride + 9]};
-    const slungload_v4d _tmp0 = -pd0_x + xp_x;
-    const slungload_v4d _tmp1 = ((s_p)*(s_p));
-    const slungload_v4d _tmp2 = ((_tmp0)*(_tmp0));
-    const slungload_v4d _tmp3 = _tmp1 + _tmp2;
-    const slungload_v4d _tmp4 = 1.0/(slungload_v_sqrt(_tmp3));
-    const slungload_v4d _tmp5 = k_p*s_p;
-    const slungload_v4d _tmp6 = _tmp4*_tmp5;
-    const slungload_v4d _tmp7 = pd1_x - xv_x;
-    const slungload_v4d _tmp8 = ((s_v)*(s_v));
-    const slungload_v4d _tmp9 = ((_tmp7)*(_tmp7));
-    const slungload_v4d _tmp10 = _tmp8 + _tmp9;
-    const slungload_v4d _tmp11 = 1.0/(slungload_v_sqrt(_tmp10));
-    const slungload_v4d _tmp12 = k_v*s_v;
-    const slungload_v4d _tmp13 = _tmp11*_tmp12;
-    const slungload_v4d _tmp14 = -_tmp0*_tmp6 + _tmp13*_tmp7 + pd2_x;
-    const slungload_v4d _tmp15 = -pd0_y + xp_y;
-    const slungload_v4d _tmp16 = ((_tmp15)*(_tmp15));
-    const slungload_v4d _tmp17 = _tmp1 + _tmp16;
-    const slungload_v4d _tmp18 = 1.0/(slungload_v_sqrt(_tmp17));
-    const slungload_v4d _tmp19 = _tmp18*_tmp5;
-    const slungload_v4d _tmp20 = pd1_y - xv_y;
-    const slungload_v4d _tmp21 = ((_tmp20)*(_tmp20));
-    const slungload_v4d _tmp22 = _tmp21 + _tmp8;
-    const slungload_v4d _tmp23 = 1.0/(slungload_v_sqrt(_tmp22));
-    const slungload_v4d _tmp24 = _tmp12*_tmp23;
-    const slungload_v4d _tmp25 = -_tmp15*_tmp19 + _tmp20*_tmp24 + pd2_y;
-    const slungload_v4d _tmp26 = -pd0_z + xp_z;
-    const slungload_v4d _tmp27 = ((_tmp26)*(_tmp26));
-    const slungload_v4d _tmp28 = _tmp1 + _tmp27;
-    const slungload_v4d _tmp29 = 1.0/(slungload_v_sqrt(_tmp28));
-    const slungload_v4d _tmp30 = _tmp29*_tmp5;
-    const slungload_v4d _tmp31 = pd1_z - xv_z;
-    const slungload_v4d _tmp32 = ((_tmp31)*(_tmp31));
-    const slungload_v4d _tmp33 = _tmp32 + _tmp8;
-    const slungload_v4d _tmp34 = 1.0/(slungload_v_sqrt(_tmp33));
-    const slungload_v4d _tmp35 = _tmp12*_tmp34;
-    const slungload_v4d _tmp36 = g + pd2_z;
-    const slungload_v4d _tmp37 = -_tmp26*_tmp30 + _tmp31*_tmp35 + _tmp36;
-    const slungload_v4d _tmp38 = 1.0/((_tmp3)*slungload_v_sqrt(_tmp3));
-    const slungload_v4d _tmp39 = _tmp2*_tmp38;
-    const slungload_v4d _tmp40 = _tmp39*_tmp5;
-    const slungload_v4d _tmp41 = _tmp40 - _tmp6;
-    const slungload_v4d _tmp42 = 1.0/((_tmp10)*slungload_v_sqrt(_tmp10));
-    const slungload_v4d _tmp43 = _tmp12*_tmp42*_tmp9;
-    const slungload_v4d _tmp44 = -_tmp13 + _tmp43;
-    const slungload_v4d _tmp45 = _tmp14*xn_x + _tmp25*xn_y + _tmp37*xn_z;
-    const slungload_v4d _tmp46 = -_tmp45*xn_x + pd2_x;
-    const slungload_v4d _tmp47 = 1.0/((_tmp17)*slungload_v_sqrt(_tmp17));
-    const slungload_v4d _tmp48 = _tmp16*_tmp47;
-    const slungload_v4d _tmp49 = _tmp48*_tmp5;
-    const slungload_v4d _tmp50 = -_tmp19 + _tmp49;
-    const slungload_v4d _tmp51 = 1.0/((_tmp22)*slungload_v_sqrt(_tmp22));
-    const slungload_v4d _tmp52 = _tmp12*_tmp21*_tmp51;
-    const slungload_v4d _tmp53 = -_tmp24 + _tmp52;
-    const slungload_v4d _tmp54 = -_tmp45*xn_y + pd2_y;
-    const slungload_v4d _tmp55 = 1.0/((_tmp28)*slungload_v_sqrt(_tmp28));
-    const slungload_v4d _tmp56 = _tmp27*_tmp55;
-    const slungload_v4d _tmp57 = _tmp5*_tmp56;
-    const slungload_v4d _tmp58 = -_tmp30 + _tmp57;
-    const slungload_v4d _tmp59 = 1.0/((_tmp33)*slungload_v_sqrt(_tmp33));
-    const slungload_v4d _tmp60 = _tmp12*_tmp32*_tmp59;
-    const slungload_v4d _tmp61 = -_tmp35 + _tmp60;
-    const slungload_v4d _tmp62 = _tmp36 - _tmp45*xn_z;
-    const slungload_v4d _tmp63 = 3*_tmp5;
-    const slungload_v4d _tmp64 = _tmp63*_tmp9;
-    const slungload_v4d _tmp65 = -_tmp42*_tmp7;
-    const slungload_v4d _tmp66 = _tmp12*((_tmp46)*(_tmp46));
-    const slungload_v4d _tmp67 = 1.0/((_tmp10)*(_tmp10)*slungload_v_sqrt(_tmp10));
-    const slungload_v4d _tmp68 = -xn_y*xw_z + xn_z*xw_y;
-    const slungload_v4d _tmp69 = _tmp46*_tmp65;
-    const slungload_v4d _tmp70 = -_tmp7*xn_x;
-    const slungload_v4d _tmp71 = -_tmp20*xn_y;
-    const slungload_v4d _tmp72 = -_tmp31*xn_z;
-    const slungload_v4d _tmp73 = xn_x*xw_z - xn_z*xw_x;
-    const slungload_v4d _tmp74 = -xn_x*xw_y + xn_y*xw_x;
-    const slungload_v4d _tmp75 = -_tmp46*xn_x;
-    const slungload_v4d _tmp76 = -_tmp54*xn_y;
-    const slungload_v4d _tmp77 = -_tmp62*xn_z;
-    const slungload_v4d _tmp78 = -_tmp13*_tmp75 + _tmp14*_tmp68 - _tmp19*_tmp71 - _tmp24*_tmp76 + _tmp25*_tmp73 - _tmp30*_tmp72 - _tmp35*_tmp77 + _tmp37*_tmp74 + _tmp40*_tmp70 + _tmp43*_tmp75 + _tmp49*_tmp71 + _tmp52*_tmp76 + _tmp57*_tmp72 - _tmp6*_tmp70 + _tmp60*_tmp77 + pd3_x*xn_x + pd3_y*xn_y + pd3_z*xn_z;
-    const slungload_v4d _tmp79 = _tmp21*_tmp63;
-    const slungload_v4d _tmp80 = -_tmp20*_tmp51;
-    const slungload_v4d _tmp81 = _tmp12*((_tmp54)*(_tmp54));
-    const slungload_v4d _tmp82 = 1.0/((_tmp22)*(_tmp22)*slungload_v_sqrt(_tmp22));
-    const slungload_v4d _tmp83 = _tmp54*_tmp80;
-    const slungload_v4d _tmp84 = _tmp32*_tmp63;
-    const slungload_v4d _tmp85 = -_tmp31*_tmp59;
-    const slungload_v4d _tmp86 = _tmp12*((_tmp62)*(_tmp62));
-    const slungload_v4d _tmp87 = 1.0/((_tmp33)*(_tmp33)*slungload_v_sqrt(_tmp33));
-    const slungload_v4d _tmp88 = _tmp62*_tmp85;
-    const slungload_v4d _tmp89 = beta*s_p*s_v;
-    const slungload_v4d _tmp90 = _tmp15*_tmp18*_tmp89;
-    const slungload_v4d _tmp91 = _tmp20*_tmp80;
-    const slungload_v4d _tmp92 = _tmp23*_tmp90 + _tmp90*_tmp91 - pd1_y + xv_y;
-    const slungload_v4d _tmp93 = _tmp26*_tmp29*_tmp89;
-    const slungload_v4d _tmp94 = _tmp31*_tmp85;
-    const slungload_v4d _tmp95 = _tmp34*_tmp93 + _tmp93*_tmp94 - pd1_z + xv_z;
-    const slungload_v4d _tmp96 = _tmp0*_tmp4*_tmp89;
-    const slungload_v4d _tmp97 = _tmp65*_tmp7;
-    const slungload_v4d _tmp98 = _tmp11*_tmp96 + _tmp96*_tmp97 - pd1_x + xv_x;
-    const slungload_v4d _tmp99 = _tmp51*_tmp90;
-    const slungload_v4d _tmp100 = -_tmp20*_tmp54*_tmp99 + 2*_tmp20*_tmp54*(((3.0/2.0))*((_tmp20)*(_tmp20))*_tmp82*_tmp90 - (1.0/2.0)*_tmp99) - _tmp20*(_tmp23 + _tmp91)*(_tmp18*beta*s_p*s_v - _tmp48*_tmp89) + _tmp45*xn_y + _tmp83*_tmp90 - pd2_y;
-    const slungload_v4d _tmp101 = _tmp59*_tmp93;
-    const slungload_v4d _tmp102 = -_tmp101*_tmp31*_tmp62 + 2*_tmp31*_tmp62*(-(1.0/2.0)*_tmp101 + ((3.0/2.0))*((_tmp31)*(_tmp31))*_tmp87*_tmp93) - _tmp31*(_tmp34 + _tmp94)*(_tmp29*beta*s_p*s_v - _tmp56*_tmp89) + _tmp45*xn_z + _tmp88*_tmp93 - g - pd2_z;
-    const slungload_v4d _tmp103 = _tmp42*_tmp96;
-    const slungload_v4d _tmp104 = -_tmp103*_tmp46*_tmp7 + _tmp45*xn_x + 2*_tmp46*_tmp7*(-(1.0/2.0)*_tmp103 + ((3.0/2.0))*_tmp67*((_tmp7)*(_tmp7))*_tmp96) + _tmp69*_tmp96 - _tmp7*(_tmp11 + _tmp97)*(-_tmp39*_tmp89 + _tmp4*beta*s_p*s_v) - pd2_x;
-    out = _tmp14;
-    U[0] = out[0], U[3 + 0] = out[1], U[6 + 0] = out[2], U[9 + 0] = out[3];
-    out = _tmp25;
-    U[1] = out[0], U[3 + 1] = out[1], U[6 + 1] = out[2], U[9 + 1] = out[3];
-    out = _tmp37;
-    U[2] = out[0], U[3 + 2] = out[1], U[6 + 2] = out[2], U[9 + 2] = out[3];
-    out = -_tmp41*_tmp7 - _tmp44*_tmp46 + pd3_x;
-    U1[0] = out[0], U1[3 + 0] = out[1], U1[6 + 0] = out[2], U1[9 + 0] = out[3];
-    out = -_tmp20*_tmp50 - _tmp53*_tmp54 + pd3_y;
-    U1[1] = out[0], U1[3 + 1] = out[1], U1[6 + 1] = out[2], U1[9 + 1] = out[3];
-    out = -_tmp31*_tmp58 - _tmp61*_tmp62 + pd3_z;
-    U1[2] = out[0], U1[3 + 2] = out[1], U1[6 + 2] = out[2], U1[9 + 2] = out[3];
-    out = -((_tmp0)*(_tmp0)*(_tmp0))*_tmp64/((_tmp3)*(_tmp3)*slungload_v_sqrt(_tmp3)) + _tmp0*_tmp38*_tmp64 + _tmp12*_tmp46*_tmp69 - _tmp41*_tmp46 + _tmp44*_tmp45*_tmp68 + _tmp44*_tmp78*xn_x - _tmp44*pd3_x + 2*_tmp65*_tmp66 + 3*_tmp66*_tmp67*((_tmp7)*(_tmp7)*(_tmp7)) + pd4_x;
-    U2[0] = out[0], U2[3 + 0] = out[1], U2[6 + 0] = out[2], U2[9 + 0] = out[3];
-    out = _tmp12*_tmp54*_tmp83 - ((_tmp15)*(_tmp15)*(_tmp15))*_tmp79/((_tmp17)*(_tmp17)*slungload_v_sqrt(_tmp17)) + _tmp15*_tmp47*_tmp79 + 3*((_tmp20)*(_tmp20)*(_tmp20))*_tmp81*_tmp82 + _tmp45*_tmp53*_tmp73 - _tmp50*_tmp54 + _tmp53*_tmp78*xn_y - _tmp53*pd3_y + 2*_tmp80*_tmp81 + pd4_y;
-    U2[1] = out[0], U2[3 + 1] = out[1], U2[6 + 1] = out[2], U2[9 + 1] = out[3];
-    out = _tmp12*_tmp62*_tmp88 - ((_tmp26)*(_tmp26)*(_tmp26))*_tmp84/((_tmp28)*(_tmp28)*slungload_v_sqrt(_tmp28)) + _tmp26*_tmp55*_tmp84 + 3*((_tmp31)*(_tmp31)*(_tmp31))*_tmp86*_tmp87 + _tmp45*_tmp61*_tmp74 - _tmp58*_tmp62 + _tmp61*_tmp78*xn_z - _tmp61*pd3_z + 2*_tmp85*_tmp86 + pd4_z;
-    U2[2] = out[0], U2[3 + 2] = out[1], U2[6 + 2] = out[2], U2[9 + 2] = out[3];
-    out = _tmp92*xn_z - _tmp95*xn_y;
-    b[0] = out[0], b[3 + 0] = out[1], b[6 + 0] = out[2], b[9 + 0] = out[3];
-    out = _tmp95*xn_x - _tmp98*xn_z;
-    b[1] = out[0], b[3 + 1] = out[1], b[6 + 1] = out[2], b[9 + 1] = out[3];
-    out = -_tmp92*xn_x + _tmp98*xn_y;
-    b[2] = out[0], b[3 + 2] = out[1], b[6 + 2] = out[2], b[9 + 2] = out[3];
-    out = _tmp100*xn_z - _tmp102*xn_y - _tmp73*_tmp95 + _tmp74*_tmp92;
-    b1[0] = out[0], b1[3 + 0] = out[1], b1[6 + 0] = out[2], b1[9 + 0] = out[3];
-    out = _tmp102*xn_x - _tmp104*xn_z + _tmp68*_tmp95 - _tmp74*_tmp98;
-    b1[1] = out[0], b1[3 + 1] = out[1], b1[6 + 1] = out[2], b1[9 + 1] = out[3];
-    out = -_tmp100*xn_x + _tmp104*xn_y - _tmp68*_tmp92 + _tmp73*_tmp98;
-    b1[2] = out[0], b1[3 + 2] = out[1], b1[6 + 2] = out[2], b1[9 + 2] = out[3];
-    return SLUNGLOAD_OK;
-}
-#endif
-
-long slungload_thrust_propelled_terms_batch(long n, const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *U, double *U1, double *U2, double *b, double *b1)
-{
-    long i = 0, first_failure = 0;
-#if SLUNGLOAD_LANES_AVX
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            if (slungload_thrust_propelled_terms_lanes(x + i * x_stride, x_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, U + i * 3, U1 + i * 3, U2 + i * 3, b + i * 3, b1 + i * 3) != SLUNGLOAD_OK)
-                break; /* a lane failed: point by point from this block, which records the failure */
-#endif
-    for (; i < n; ++i) {
-        if (slungload_thrust_propelled_terms(x + i * x_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, U + i * 3, U1 + i * 3, U2 + i * 3, b + i * 3, b1 + i * 3) != SLUNGLOAD_OK && !first_failure)
-            first_failure = i + 1;
-    }
-    return first_failure;
-}
-
-/* the checks of slungload_thrust_propelled_terms_checked before and after the kernel (one point) */
-static int slungload_thrust_propelled_terms_inputs_ok(const double *x, const double *jets, const double *P, const double *gains)
-{
-    if (!slungload_all_finite(x, 16)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(jets, 15)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
-    return SLUNGLOAD_OK;
-}
-
-static int slungload_thrust_propelled_terms_outputs_finite(const double *U, const double *U1, const double *U2, const double *b, const double *b1)
-{
-    return slungload_all_finite(U, 3) && slungload_all_finite(U1, 3) && slungload_all_finite(U2, 3) && slungload_all_finite(b, 3) && slungload_all_finite(b1, 3);
-}
-
-int slungload_thrust_propelled_terms_checked(const double *x, const double *jets, const double *P, const double *gains, double *U, double *U1, double *U2, double *b, double *b1)
-{
-    int status = slungload_thrust_propelled_terms_inputs_ok(x, jets, P, gains);
-    if (status != SLUNGLOAD_OK) return status;
-    status = slungload_thrust_propelled_terms(x, jets, P, gains, U, U1, U2, b, b1);
-    if (status != SLUNGLOAD_OK) return status;
-    return slungload_thrust_propelled_terms_outputs_finite(U, U1, U2, b, b1) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
-}
-
-long slungload_thrust_propelled_terms_batch_checked(long n, const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *U, double *U1, double *U2, double *b, double *b1)
-{
-    long i = 0;
-#if SLUNGLOAD_LANES_AVX
-    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
-     * fails, one point at a time (which finds the point and its status) */
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
-            long j;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (slungload_thrust_propelled_terms_inputs_ok(x + j * x_stride, jets + j * jets_stride, P + j * P_stride, gains + j * gains_stride) != SLUNGLOAD_OK)
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-            if (slungload_thrust_propelled_terms_lanes(x + i * x_stride, x_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, U + i * 3, U1 + i * 3, U2 + i * 3, b + i * 3, b1 + i * 3) != SLUNGLOAD_OK)
-                break;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_thrust_propelled_terms_outputs_finite(U + j * 3, U1 + j * 3, U2 + j * 3, b + j * 3, b1 + j * 3))
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-        }
-#endif
-    for (; i < n; ++i)
-        if (slungload_thrust_propelled_terms_checked(x + i * x_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, U + i * 3, U1 + i * 3, U2 + i * 3, b + i * 3, b1 + i * 3) != SLUNGLOAD_OK)
-            return i + 1;
-    return 0;
-}
-
-int slungload_backstepping_terms(const double *x, const double *jets, const double *P, const double *gains, double *n_c, double *w_c, double *w_c1)
-{
-    /* Total ops: 594 */
-
-    /* Input arrays */
-    const double xp_x = x[0];
-    const double xp_y = x[1];
-    const double xp_z = x[2];
-    const double xv_x = x[3];
-    const double xv_y = x[4];
-    const double xv_z = x[5];
-    const double xn_x = x[6];
-    const double xn_y = x[7];
-    const double xn_z = x[8];
-    const double xw_x = x[9];
-    const double xw_y = x[10];
-    const double xw_z = x[11];
-    const double pd0_x = jets[0];
-    const double pd0_y = jets[1];
-    const double pd0_z = jets[2];
-    const double pd1_x = jets[3];
-    const double pd1_y = jets[4];
-    const double pd1_z = jets[5];
-    const double pd2_x = jets[6];
-    const double pd2_y = jets[7];
-    const double pd2_z = jets[8];
-    const double pd3_x = jets[9];
-    const double pd3_y = jets[10];
-    const double pd3_z = jets[11];
-    const double pd4_x = jets[12];
-    const double pd4_y = jets[13];
-    const double pd4_z = jets[14];
-    const double g = P[7];
-    const double k_p = gains[5];
-    const double k_v = gains[6];
-    const double s_p = gains[7];
-    const double s_v = gains[8];
-    const double beta = gains[9];
-    const double k_a = gains[10];
-    const double k_Vp = gains[12];
-
-    /* Intermediate terms (149) */
-    const double _tmp0 = -pd0_x + xp_x;
-    const double _tmp1 = ((s_p)*(s_p));
-    const double _tmp2 = ((_tmp0)*(_tmp0));
-    const double _tmp3 = _tmp1 + _tmp2;
-    const double _tmp4 = 1.0/(sqrt(_tmp3));
-    const double _tmp5 = k_p*s_p;
-    const double _tmp6 = _tmp4*_tmp5;
-    const double _tmp7 = pd1_x - xv_x;
-    const double _tmp8 = ((s_v)*(s_v));
-    const double _tmp9 = ((_tmp7)*(_tmp7));
-    const double _tmp10 = _tmp8 + _tmp9;
-    const double _tmp11 = 1.0/(sqrt(_tmp10));
-    const double _tmp12 = k_v*s_v;
-    const double _tmp13 = _tmp11*_tmp12;
-    const double _tmp14 = -_tmp0*_tmp6 + _tmp13*_tmp7 + pd2_x;
-    const double _tmp15 = -pd0_y + xp_y;
-    const double _tmp16 = ((_tmp15)*(_tmp15));
-    const double _tmp17 = _tmp1 + _tmp16;
-    const double _tmp18 = 1.0/(sqrt(_tmp17));
-    const double _tmp19 = _tmp18*_tmp5;
-    const double _tmp20 = pd1_y - xv_y;
-    const double _tmp21 = ((_tmp20)*(_tmp20));
-    const double _tmp22 = _tmp21 + _tmp8;
-    const double _tmp23 = 1.0/(sqrt(_tmp22));
-    const double _tmp24 = _tmp12*_tmp23;
-    const double _tmp25 = -_tmp15*_tmp19 + _tmp20*_tmp24 + pd2_y;
-    const double _tmp26 = -pd0_z + xp_z;
-    const double _tmp27 = ((_tmp26)*(_tmp26));
-    const double _tmp28 = _tmp1 + _tmp27;
-    const double _tmp29 = 1.0/(sqrt(_tmp28));
-    const double _tmp30 = _tmp29*_tmp5;
-    const double _tmp31 = pd1_z - xv_z;
-    const double _tmp32 = ((_tmp31)*(_tmp31));
-    const double _tmp33 = _tmp32 + _tmp8;
-    const double _tmp34 = 1.0/(sqrt(_tmp33));
-    const double _tmp35 = _tmp12*_tmp34;
-    const double _tmp36 = g + pd2_z;
-    const double _tmp37 = -_tmp26*_tmp30 + _tmp31*_tmp35 + _tmp36;
-    const double _tmp38 = ((_tmp14)*(_tmp14)) + ((_tmp25)*(_tmp25)) + ((_tmp37)*(_tmp37));
-    const double _tmp39 = sqrt(_tmp38);
-    const double _tmp40 = 1.0/((_tmp39));
-    const double _tmp41 = _tmp14*_tmp40;
-    const double _tmp42 = _tmp25*_tmp40;
-    const double _tmp43 = _tmp37*_tmp40;
-    const double _tmp44 = k_a*xn_y;
-    const double _tmp45 = k_a*xn_z;
-    const double _tmp46 = beta*s_p*s_v;
-    const double _tmp47 = _tmp15*_tmp18*_tmp46;
-    const double _tmp48 = 1.0/((_tmp22)*sqrt(_tmp22));
-    const double _tmp49 = -_tmp20*_tmp48;
-    const double _tmp50 = _tmp20*_tmp49;
-    const double _tmp51 = _tmp23*_tmp47 + _tmp47*_tmp50 - pd1_y + xv_y;
-    const double _tmp52 = _tmp26*_tmp29*_tmp46;
-    const double _tmp53 = 1.0/((_tmp33)*sqrt(_tmp33));
-    const double _tmp54 = -_tmp31*_tmp53;
-    const double _tmp55 = _tmp31*_tmp54;
-    const double _tmp56 = _tmp34*_tmp52 + _tmp52*_tmp55 - pd1_z + xv_z;
-    const double _tmp57 = _tmp51*xn_z - _tmp56*xn_y;
-    const double _tmp58 = 1.0/((k_Vp));
-    const double _tmp59 = _tmp39*_tmp58;
-    const double _tmp60 = 1.0/((_tmp17)*sqrt(_tmp17));
-    const double _tmp61 = _tmp16*_tmp60;
-    const double _tmp62 = _tmp5*_tmp61;
-    const double _tmp63 = -_tmp19 + _tmp62;
-    const double _tmp64 = _tmp12*_tmp21*_tmp48;
-    const double _tmp65 = -_tmp24 + _tmp64;
-    const double _tmp66 = _tmp14*xn_x + _tmp25*xn_y + _tmp37*xn_z;
-    const double _tmp67 = -_tmp66*xn_y + pd2_y;
-    const double _tmp68 = -_tmp20*_tmp63 - _tmp65*_tmp67 + pd3_y;
-    const double _tmp69 = 1.0/((_tmp28)*sqrt(_tmp28));
-    const double _tmp70 = _tmp27*_tmp69;
-    const double _tmp71 = _tmp5*_tmp70;
-    const double _tmp72 = -_tmp30 + _tmp71;
-    const double _tmp73 = _tmp12*_tmp32*_tmp53;
-    const double _tmp74 = -_tmp35 + _tmp73;
-    const double _tmp75 = _tmp36 - _tmp66*xn_z;
-    const double _tmp76 = -_tmp31*_tmp72 - _tmp74*_tmp75 + pd3_z;
-    const double _tmp77 = _tmp25*_tmp40*_tmp76 - _tmp43*_tmp68;
-    const double _tmp78 = k_a*xn_x;
-    const double _tmp79 = _tmp0*_tmp4*_tmp46;
-    const double _tmp80 = 1.0/((_tmp10)*sqrt(_tmp10));
-    const double _tmp81 = -_tmp7*_tmp80;
-    const double _tmp82 = _tmp7*_tmp81;
-    const double _tmp83 = _tmp11*_tmp79 + _tmp79*_tmp82 - pd1_x + xv_x;
-    const double _tmp84 = _tmp56*xn_x - _tmp83*xn_z;
-    const double _tmp85 = 1.0/((_tmp3)*sqrt(_tmp3));
-    const double _tmp86 = _tmp2*_tmp85;
-    const double _tmp87 = _tmp5*_tmp86;
-    const double _tmp88 = -_tmp6 + _tmp87;
-    const double _tmp89 = _tmp12*_tmp80*_tmp9;
-    const double _tmp90 = -_tmp13 + _tmp89;
-    const double _tmp91 = -_tmp66*xn_x + pd2_x;
-    const double _tmp92 = -_tmp7*_tmp88 - _tmp90*_tmp91 + pd3_x;
-    const double _tmp93 = -_tmp41*_tmp76 + _tmp43*_tmp92;
-    const double _tmp94 = -_tmp51*xn_x + _tmp83*xn_y;
-    const double _tmp95 = _tmp14*_tmp40*_tmp68 - _tmp42*_tmp92;
-    const double _tmp96 = _tmp42*k_a;
-    const double _tmp97 = xn_z*xw_x;
-    const double _tmp98 = _tmp43*k_a;
-    const double _tmp99 = _tmp96*xw_y;
-    const double _tmp100 = _tmp98*xw_z;
-    const double _tmp101 = _tmp14*_tmp92;
-    const double _tmp102 = _tmp25*_tmp68;
-    const double _tmp103 = _tmp37*_tmp76;
-    const double _tmp104 = _tmp101 + _tmp102 + _tmp103;
-    const double _tmp105 = xn_x*xw_z;
-    const double _tmp106 = _tmp105 - _tmp97;
-    const double _tmp107 = xn_x*xw_y;
-    const double _tmp108 = -_tmp107 + xn_y*xw_x;
-    const double _tmp109 = _tmp49*_tmp67;
-    const double _tmp110 = _tmp47*_tmp48;
-    const double _tmp111 = 1.0/((_tmp22)*(_tmp22)*sqrt(_tmp22));
-    const double _tmp112 = _tmp109*_tmp47 - _tmp110*_tmp20*_tmp67 + 2*_tmp20*_tmp67*(-(1.0/2.0)*_tmp110 + ((3.0/2.0))*_tmp111*((_tmp20)*(_tmp20))*_tmp47) - _tmp20*(_tmp23 + _tmp50)*(_tmp18*beta*s_p*s_v - _tmp46*_tmp61) + _tmp66*xn_y - pd2_y;
-    const double _tmp113 = _tmp54*_tmp75;
-    const double _tmp114 = _tmp52*_tmp53;
-    const double _tmp115 = 1.0/((_tmp33)*(_tmp33)*sqrt(_tmp33));
-    const double _tmp116 = _tmp113*_tmp52 - _tmp114*_tmp31*_tmp75 + 2*_tmp31*_tmp75*(-(1.0/2.0)*_tmp114 + ((3.0/2.0))*_tmp115*((_tmp31)*(_tmp31))*_tmp52) - _tmp31*(_tmp34 + _tmp55)*(_tmp29*beta*s_p*s_v - _tmp46*_tmp70) + _tmp66*xn_z - g - pd2_z;
-    const double _tmp117 = 1.0/((_tmp38));
-    const double _tmp118 = _tmp117*_tmp14;
-    const double _tmp119 = _tmp117*_tmp77;
-    const double _tmp120 = _tmp118*_tmp95 - _tmp119*_tmp37;
-    const double _tmp121 = _tmp118*_tmp93 - _tmp119*_tmp25;
-    const double _tmp122 = (2*_tmp101 + 2*_tmp102 + 2*_tmp103)/((_tmp38)*sqrt(_tmp38));
-    const double _tmp123 = 3*_tmp5;
-    const double _tmp124 = _tmp123*_tmp21;
-    const double _tmp125 = _tmp12*((_tmp67)*(_tmp67));
-    const double _tmp126 = -_tmp7*xn_x;
-    const double _tmp127 = -_tmp20*xn_y;
-    const double _tmp128 = -_tmp31*xn_z;
-    const double _tmp129 = xn_y*xw_z;
-    const double _tmp130 = -_tmp129 + xn_z*xw_y;
-    const double _tmp131 = -_tmp91*xn_x;
-    const double _tmp132 = -_tmp67*xn_y;
-    const double _tmp133 = -_tmp75*xn_z;
-    const double _tmp134 = _tmp106*_tmp25 + _tmp108*_tmp37 - _tmp126*_tmp6 + _tmp126*_tmp87 - _tmp127*_tmp19 + _tmp127*_tmp62 - _tmp128*_tmp30 + _tmp128*_tmp71 - _tmp13*_tmp131 + _tmp130*_tmp14 + _tmp131*_tmp89 - _tmp132*_tmp24 + _tmp132*_tmp64 - _tmp133*_tmp35 + _tmp133*_tmp73 + pd3_x*xn_x + pd3_y*xn_y + pd3_z*xn_z;
-    const double _tmp135 = -_tmp122*_tmp68 + _tmp40*(_tmp106*_tmp65*_tmp66 + _tmp109*_tmp12*_tmp67 + 3*_tmp111*_tmp125*((_tmp20)*(_tmp20)*(_tmp20)) - _tmp124*((_tmp15)*(_tmp15)*(_tmp15))/((_tmp17)*(_tmp17)*sqrt(_tmp17)) + _tmp124*_tmp15*_tmp60 + 2*_tmp125*_tmp49 + _tmp134*_tmp65*xn_y - _tmp63*_tmp67 - _tmp65*pd3_y + pd4_y);
-    const double _tmp136 = _tmp123*_tmp32;
-    const double _tmp137 = _tmp12*((_tmp75)*(_tmp75));
-    const double _tmp138 = -_tmp122*_tmp76 + _tmp40*(_tmp108*_tmp66*_tmp74 + _tmp113*_tmp12*_tmp75 + 3*_tmp115*_tmp137*((_tmp31)*(_tmp31)*(_tmp31)) + _tmp134*_tmp74*xn_z - _tmp136*((_tmp26)*(_tmp26)*(_tmp26))/((_tmp28)*(_tmp28)*sqrt(_tmp28)) + _tmp136*_tmp26*_tmp69 + 2*_tmp137*_tmp54 - _tmp72*_tmp75 - _tmp74*pd3_z + pd4_z);
-    const double _tmp139 = _tmp41*k_a;
-    const double _tmp140 = _tmp139*xw_x;
-    const double _tmp141 = _tmp81*_tmp91;
-    const double _tmp142 = _tmp79*_tmp80;
-    const double _tmp143 = 1.0/((_tmp10)*(_tmp10)*sqrt(_tmp10));
-    const double _tmp144 = _tmp141*_tmp79 - _tmp142*_tmp7*_tmp91 + _tmp66*xn_x + 2*_tmp7*_tmp91*(-(1.0/2.0)*_tmp142 + ((3.0/2.0))*_tmp143*((_tmp7)*(_tmp7))*_tmp79) - _tmp7*(_tmp11 + _tmp82)*(_tmp4*beta*s_p*s_v - _tmp46*_tmp86) - pd2_x;
-    const double _tmp145 = _tmp117*_tmp25*_tmp95 - _tmp117*_tmp37*_tmp93;
-    const double _tmp146 = _tmp123*_tmp9;
-    const double _tmp147 = _tmp12*((_tmp91)*(_tmp91));
-    const double _tmp148 = -_tmp122*_tmp92 + _tmp40*(-((_tmp0)*(_tmp0)*(_tmp0))*_tmp146/((_tmp3)*(_tmp3)*sqrt(_tmp3)) + _tmp0*_tmp146*_tmp85 + _tmp12*_tmp141*_tmp91 + _tmp130*_tmp66*_tmp90 + _tmp134*_tmp90*xn_x + 3*_tmp143*_tmp147*((_tmp7)*(_tmp7)*(_tmp7)) + 2*_tmp147*_tmp81 - _tmp88*_tmp91 - _tmp90*pd3_x + pd4_x);
-
-    /* Output terms */
-    n_c[0] = _tmp41;
-    n_c[1] = _tmp42;
-    n_c[2] = _tmp43;
-    w_c[0] = _tmp40*_tmp77 - _tmp42*_tmp45 + _tmp43*_tmp44 + _tmp57*_tmp59;
-    w_c[1] = _tmp40*_tmp93 + _tmp41*_tmp45 - _tmp43*_tmp78 + _tmp59*_tmp84;
-    w_c[2] = _tmp40*_tmp95 - _tmp41*_tmp44 + _tmp42*_tmp78 + _tmp59*_tmp94;
-    w_c1[0] = _tmp104*_tmp40*_tmp57*_tmp58 - _tmp120*_tmp45 - _tmp121*_tmp44 - _tmp135*_tmp43 + _tmp138*_tmp25*_tmp40 + _tmp39*_tmp58*(-_tmp106*_tmp56 + _tmp108*_tmp51 + _tmp112*xn_z - _tmp116*xn_y) - _tmp96*xn_y*xw_x - _tmp97*_tmp98 - xn_x*(-_tmp100 - _tmp99);
-    w_c1[1] = _tmp104*_tmp40*_tmp58*_tmp84 - _tmp107*_tmp139 + _tmp121*_tmp78 - _tmp138*_tmp41 - _tmp145*_tmp45 + _tmp148*_tmp37*_tmp40 + _tmp39*_tmp58*(-_tmp108*_tmp83 + _tmp116*xn_x + _tmp130*_tmp56 - _tmp144*xn_z) - _tmp98*xn_z*xw_y - xn_y*(-_tmp100 - _tmp140);
-    w_c1[2] = _tmp104*_tmp40*_tmp58*_tmp94 - _tmp105*_tmp139 + _tmp120*_tmp78 - _tmp129*_tmp96 + _tmp135*_tmp14*_tmp40 + _tmp145*_tmp44 - _tmp148*_tmp42 + _tmp39*_tmp58*(_tmp106*_tmp83 - _tmp112*xn_x - _tmp130*_tmp51 + _tmp144*xn_y) - xn_z*(-_tmp140 - _tmp99);
-    return SLUNGLOAD_OK;
-}
-#if SLUNGLOAD_LANES_AVX
-
-/* slungload_backstepping_terms at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
- * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET int slungload_backstepping_terms_lanes(const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *n_c, double *w_c, double *w_c1)
-{
-    slungload_v4d out;
-    const slungload_v4d xp_x = {x[0], x[x_stride + 0], x[2 * x_stride + 0], x[3 * x_stride + 0]};
-    const slungload_v4d xp_y = {x[1], x[x_stride + 1], x[2 * x_stride + 1], x[3 * x_stride + 1]};
-    const slungload_v4d xp_z = {x[2], x[x_stride + 2], x[2 * x_stride + 2], x[3 * x_stride + 2]};
-    const slungload_v4d xv_x = {x[3], x[x_stride + 3], x[2 * x_stride + 3], x[3 * x_stride + 3]};
-    const slungload_v4d xv_y = {x[4], x[x_stride + 4], x[2 * x_stride + 4], x[3 * x_stride + 4]};
-    const slungload_v4d xv_z = {x[5], x[x_stride + 5], x[2 * x_stride + 5], x[3 * x_stride + 5]};
-    const slungload_v4d xn_x = {x[6], x[x_stride + 6], x[2 * x_stride + 6], x[3 * x_stride + 6]};
-    const slungload_v4d xn_y = {x[7], x[x_stride + 7], x[2 * x_stride + 7], x[3 * x_stride + 7]};
-    const slungload_v4d xn_z = {x[8], x[x_stride + 8], x[2 * x_stride + 8], x[3 * x_stride + 8]};
-    const slungload_v4d xw_x = {x[9], x[x_stride + 9], x[2 * x_stride + 9], x[3 * x_stride + 9]};
-    const slungload_v4d xw_y = {x[10], x[x_stride + 10], x[2 * x_stride + 10], x[3 * x_stride + 10]};
-    const slungload_v4d xw_z = {x[11], x[x_stride + 11], x[2 * x_stride + 11], x[3 * x_stride + 11]};
-    const slungload_v4d pd0_x = {jets[0], jets[jets_stride + 0], jets[2 * jets_stride + 0], jets[3 * jets_stride + 0]};
-    const slungload_v4d pd0_y = {jets[1], jets[jets_stride + 1], jets[2 * jets_stride + 1], jets[3 * jets_stride + 1]};
-    const slungload_v4d pd0_z = {jets[2], jets[jets_stride + 2], jets[2 * jets_stride + 2], jets[3 * jets_stride + 2]};
-    const slungload_v4d pd1_x = {jets[3], jets[jets_stride + 3], jets[2 * jets_stride + 3], jets[3 * jets_stride + 3]};
-    const slungload_v4d pd1_y = {jets[4], jets[jets_stride + 4], jets[2 * jets_stride + 4], jets[3 * jets_stride + 4]};
-    const slungload_v4d pd1_z = {jets[5], jets[jets_stride + 5], jets[2 * jets_stride + 5], jets[3 * jets_stride + 5]};
-    const slungload_v4d pd2_x = {jets[6], jets[jets_stride + 6], jets[2 * jets_stride + 6], jets[3 * jets_stride + 6]};
-    const slungload_v4d pd2_y = {jets[7], jets[jets_stride + 7], jets[2 * jets_stride + 7], jets[3 * jets_stride + 7]};
-    const slungload_v4d pd2_z = {jets[8], jets[jets_stride + 8], jets[2 * jets_stride + 8], jets[3 * jets_stride + 8]};
-    const slungload_v4d pd3_x = {jets[9], jets[jets_stride + 9], jets[2 * jets_stride + 9], jets[3 * jets_stride + 9]};
-    const slungload_v4d pd3_y = {jets[10], jets[jets_stride + 10], jets[2 * jets_stride + 10], jets[3 * jets_stride + 10]};
-    const slungload_v4d pd3_z = {jets[11], jets[jets_stride + 11], jets[2 * jets_stride + 11], jets[3 * jets_stride + 11]};
-    const slungload_v4d pd4_x = {jets[12], jets[jets_stride + 12], jets[2 * jets_stride + 12], jets[3 * jets_stride + 12]};
-    const slungload_v4d pd4_y = {jets[13], jets[jets_stride + 13], jets[2 * jets_stride + 13], jets[3 * jets_stride + 13]};
-    const slungload_v4d pd4_z = {jets[14], jets[jets_stride + 14], jets[2 * jets_stride + 14], jets[3 * jets_stride + 14]};
-    const slungload_v4d g = {P[7], P[P_stride + 7], P[2 * P_stride + 7], P[3 * P_stride + 7]};
-    const slungload_v4d k_p = {gains[5], gains[gains_stride + 5], gains[2 * gains_stride + 5], gains[3 * gains_stride + 5]};
-    const slungload_v4d k_v = {gains[6], gains[gains_stride + 6], gains[2 * gains_stride + 6], gains[3 * gains_stride + 6]};
-    const slungload_v4d s_p = {gains[7], gains[gains_stride + 7], gains[2 * gains_stride + 7], gains[3 * gains_stride + 7]};
-    const slungload_v4d s_v = {gains[8], gains[gains_stride + 8], gains[2 * gains_stride + 8], gains[3 * gains_stride + 8]};
-    const slungload_v4d beta = {gains[9], gains[gains_stride + 9], gains[2 * gains_stride + 9], gains[3 * gains_stride + 9]};
-    const slungload_v4d k_a = {gains[10], gains[gains_stride + 10], gains[2 * gains_stride + 10], gains[3 * gains_stride + 10]};
-    const slungload_v4d k_Vp = {gains[12], gains[gains_stride + 12], gains[2 * gains_stride + 12], gains[3 * gains_stride + 12]};
-    const slungload_v4d _tmp0 = -pd0_x + xp_x;
-    const slungload_v4d _tmp1 = ((s_p)*(s_p));
-    const slungload_v4d _tmp2 = ((_tmp0)*(_tmp0));
-    const slungload_v4d _tmp3 = _tmp1 + _tmp2;
-    const slungload_v4d _tmp4 = 1.0/(slungload_v_sqrt(_tmp3));
-    const slungload_v4d _tmp5 = k_p*s_p;
-    const slungload_v4d _tmp6 = _tmp4*_tmp5;
-    const slungload_v4d _tmp7 = pd1_x - xv_x;
-    const slungload_v4d _tmp8 = ((s_v)*(s_v));
-    const slungload_v4d _tmp9 = ((_tmp7)*(_tmp7));
-    const slungload_v4d _tmp10 = _tmp8 + _tmp9;
-    const slungload_v4d _tmp11 = 1.0/(slungload_v_sqrt(_tmp10));
-    const slungload_v4d _tmp12 = k_v*s_v;
-    const slungload_v4d _tmp13 = _tmp11*_tmp12;
-    const slungload_v4d _tmp14 = -_tmp0*_tmp6 + _tmp13*_tmp7 + pd2_x;
-    const slungload_v4d _tmp15 = -pd0_y + xp_y;
-    const slungload_v4d _tmp16 = ((_tmp15)*(_tmp15));
-    const slungload_v4d _tmp17 = _tmp1 + _tmp16;
-    const slungload_v4d _tmp18 = 1.0/(slungload_v_sqrt(_tmp17));
-    const slungload_v4d _tmp19 = _tmp18*_tmp5;
-    const slungload_v4d _tmp20 = pd1_y - xv_y;
-    const slungload_v4d _tmp21 = ((_tmp20)*(_tmp20));
-    const slungload_v4d _tmp22 = _tmp21 + _tmp8;
-    const slungload_v4d _tmp23 = 1.0/(slungload_v_sqrt(_tmp22));
-    const slungload_v4d _tmp24 = _tmp12*_tmp23;
-    const slungload_v4d _tmp25 = -_tmp15*_tmp19 + _tmp20*_tmp24 + pd2_y;
-    const slungload_v4d _tmp26 = -pd0_z + xp_z;
-    const slungload_v4d _tmp27 = ((_tmp26)*(_tmp26));
-    const slungload_v4d _tmp28 = _tmp1 + _tmp27;
-    const slungload_v4d _tmp29 = 1.0/(slungload_v_sqrt(_tmp28));
-    const slungload_v4d _tmp30 = _tmp29*_tmp5;
-    const slungload_v4d _tmp31 = pd1_z - xv_z;
-    const slungload_v4d _tmp32 = ((_tmp31)*(_tmp31));
-    const slungload_v4d _tmp33 = _tmp32 + _tmp8;
-    const slungload_v4d _tmp34 = 1.0/(slungload_v_sqrt(_tmp33));
-    const slungload_v4d _tmp35 = _tmp12*_tmp34;
-    const slungload_v4d _tmp36 = g + pd2_z;
-    const slungload_v4d _tmp37 = -_tmp26*_tmp30 + _tmp31*_tmp35 + _tmp36;
-    const slungload_v4d _tmp38 = ((_tmp14)*(_tmp14)) + ((_tmp25)*(_tmp25)) + ((_tmp37)*(_tmp37));
-    const slungload_v4d _tmp39 = slungload_v_sqrt(_tmp38);
-    const slungload_v4d _tmp40 = 1.0/((_tmp39));
-    const slungload_v4d _tmp41 = _tmp14*_tmp40;
-    const slungload_v4d _tmp42 = _tmp25*_tmp40;
-    const slungload_v4d _tmp43 = _tmp37*_tmp40;
-    const slungload_v4d _tmp44 = k_a*xn_y;
-    const slungload_v4d _tmp45 = k_a*xn_z;
-    const slungload_v4d _tmp46 = beta*s_p*s_v;
-    const slungload_v4d _tmp47 = _tmp15*_tmp18*_tmp46;
-    const slungload_v4d _tmp48 = 1.0/((_tmp22)*slungload_v_sqrt(_tmp22));
-    const slungload_v4d _tmp49 = -_tmp20*_tmp48;
-    const slungload_v4d _tmp50 = _tmp20*_tmp49;
-    const slungload_v4d _tmp51 = _tmp23*_tmp47 + _tmp47*_tmp50 - pd1_y + xv_y;
-    const slungload_v4d _tmp52 = _tmp26*_tmp29*_tmp46;
-    const slungload_v4d _tmp53 = 1.0/((_tmp33)*slungload_v_sqrt(_tmp33));
-    const slungload_v4d _tmp54 = -_tmp31*_tmp53;
-    const slungload_v4d _tmp55 = _tmp31*_tmp54;
-    const slungload_v4d _tmp56 = _tmp34*_tmp52 + _tmp52*_tmp55 - pd1_z + xv_z;
-    const slungload_v4d _tmp57 = _tmp51*xn_z - _tmp56*xn_y;
-    const slungload_v4d _tmp58 = 1.0/((k_Vp));
-    const slungload_v4d _tmp59 = _tmp39*_tmp58;
-    const slungload_v4d _tmp60 = 1.0/((_tmp17)*slungload_v_sqrt(_tmp17));
-    const slungload_v4d _tmp61 = _tmp16*_tmp60;
-    const slungload_v4d _tmp62 = _tmp5*_tmp61;
-    const slungload_v4d _tmp63 = -_tmp19 + _tmp62;
-    const slungload_v4d _tmp64 = _tmp12*_tmp21*_tmp48;
-    const slungload_v4d _tmp65 = -_tmp24 + _tmp64;
-    const slungload_v4d _tmp66 = _tmp14*xn_x + _tmp25*xn_y + _tmp37*xn_z;
-    const slungload_v4d _tmp67 = -_tmp66*xn_y + pd2_y;
-    const slungload_v4d _tmp68 = -_tmp20*_tmp63 - _tmp65*_tmp67 + pd3_y;
-    const slungload_v4d _tmp69 = 1.0/((_tmp28)*slungload_v_sqrt(_tmp28));
-    const slungload_v4d _tmp70 = _tmp27*_tmp69;
-    const slungload_v4d _tmp71 = _tmp5*_tmp70;
-    const slungload_v4d _tmp72 = -_tmp30 + _tmp71;
-    const slungload_v4d _tmp73 = _tmp12*_tmp32*_tmp53;
-    const slungload_v4d _tmp74 = -_tmp35 + _tmp73;
-    const slungload_v4d _tmp75 = _tmp36 - _tmp66*xn_z;
-    const slungload_v4d _tmp76 = -_tmp31*_tmp72 - _tmp74*_tmp75 + pd3_z;
-    const slungload_v4d _tmp77 = _tmp25*_tmp40*_tmp76 - _tmp43*_tmp68;
-    const slungload_v4d _tmp78 = k_a*xn_x;
-    const slungload_v4d _tmp79 = _tmp0*_tmp4*_tmp46;
-    const slungload_v4d _tmp80 = 1.0/((_tmp10)*slungload_v_sqrt(_tmp10));
-    const slungload_v4d _tmp81 = -_tmp7*_tmp80;
-    const slungload_v4d _tmp82 = _tmp7*_tmp81;
-    const slungload_v4d _tmp83 = _tmp11*_tmp79 + _tmp79*_tmp82 - pd1_x + xv_x;
-    const slungload_v4d _tmp84 = _tmp56*xn_x - _tmp83*xn_z;
-    const slungload_v4d _tmp85 = 1.0/((_tmp3)*slungload_v_sqrt(_tmp3));
-    const slungload_v4d _tmp86 = _tmp2*_tmp85;
-    const slungload_v4d _tmp87 = _tmp5*_tmp86;
-    const slungload_v4d _tmp88 = -_tmp6 + _tmp87;
-    const slungload_v4d _tmp89 = _tmp12*_tmp80*_tmp9;
-    const slungload_v4d _tmp90 = -_tmp13 + _tmp89;
-    const slungload_v4d _tmp91 = -_tmp66*xn_x + pd2_x;
-    const slungload_v4d _tmp92 = -_tmp7*_tmp88 - _tmp90*_tmp91 + pd3_x;
-    const slungload_v4d _tmp93 = -_tmp41*_tmp76 + _tmp43*_tmp92;
-    const slungload_v4d _tmp94 = -_tmp51*xn_x + _tmp83*xn_y;
-    const slungload_v4d _tmp95 = _tmp14*_tmp40*_tmp68 - _tmp42*_tmp92;
-    const slungload_v4d _tmp96 = _tmp42*k_a;
-    const slungload_v4d _tmp97 = xn_z*xw_x;
-    const slungload_v4d _tmp98 = _tmp43*k_a;
-    const slungload_v4d _tmp99 = _tmp96*xw_y;
-    const slungload_v4d _tmp100 = _tmp98*xw_z;
-    const slungload_v4d _tmp101 = _tmp14*_tmp92;
-    const slungload_v4d _tmp102 = _tmp25*_tmp68;
-    const slungload_v4d _tmp103 = _tmp37*_tmp76;
-    const slungload_v4d _tmp104 = _tmp101 + _tmp102 + _tmp103;
-    const slungload_v4d _tmp105 = xn_x*xw_z;
-    const slungload_v4d _tmp106 = _tmp105 - _tmp97;
-    const slungload_v4d _tmp107 = xn_x*xw_y;
-    const slungload_v4d _tmp108 = -_tmp107 + xn_y*xw_x;
-    const slungload_v4d _tmp109 = _tmp49*_tmp67;
-    const slungload_v4d _tmp110 = _tmp47*_tmp48;
-    const slungload_v4d _tmp111 = 1.0/((_tmp22)*(_tmp22)*slungload_v_sqrt(_tmp22));
-    const slungload_v4d _tmp112 = _tmp109*_tmp47 - _tmp110*_tmp20*_tmp67 + 2*_tmp20*_tmp67*(-(1.0/2.0)*_tmp110 + ((3.0/2.0))*_tmp111*((_tmp20)*(_tmp20))*_tmp47) - _tmp20*(_tmp23 + _tmp50)*(_tmp18*beta*s_p*s_v - _tmp46*_tmp61) + _tmp66*xn_y - pd2_y;
-    const slungload_v4d _tmp113 = _tmp54*_tmp75;
-    const slungload_v4d _tmp114 = _tmp52*_tmp53;
-    const slungload_v4d _tmp115 = 1.0/((_tmp33)*(_tmp33)*slungload_v_sqrt(_tmp33));
-    const slungload_v4d _tmp116 = _tmp113*_tmp52 - _tmp114*_tmp31*_tmp75 + 2*_tmp31*_tmp75*(-(1.0/2.0)*_tmp114 + ((3.0/2.0))*_tmp115*((_tmp31)*(_tmp31))*_tmp52) - _tmp31*(_tmp34 + _tmp55)*(_tmp29*beta*s_p*s_v - _tmp46*_tmp70) + _tmp66*xn_z - g - pd2_z;
-    const slungload_v4d _tmp117 = 1.0/((_tmp38));
-    const slungload_v4d _tmp118 = _tmp117*_tmp14;
-    const slungload_v4d _tmp119 = _tmp117*_tmp77;
-    const slungload_v4d _tmp120 = _tmp118*_tmp95 - _tmp119*_tmp37;
-    const slungload_v4d _tmp121 = _tmp118*_tmp93 - _tmp119*_tmp25;
-    const slungload_v4d _tmp122 = (2*_tmp101 + 2*_tmp102 + 2*_tmp103)/((_tmp38)*slungload_v_sqrt(_tmp38));
-    const slungload_v4d _tmp123 = 3*_tmp5;
-    const slungload_v4d _tmp124 = _tmp123*_tmp21;
-    const slungload_v4d _tmp125 = _tmp12*((_tmp67)*(_tmp67));
-    const slungload_v4d _tmp126 = -_tmp7*xn_x;
-    const slungload_v4d _tmp127 = -_tmp20*xn_y;
-    const slungload_v4d _tmp128 = -_tmp31*xn_z;
-    const slungload_v4d _tmp129 = xn_y*xw_z;
-    const slungload_v4d _tmp130 = -_tmp129 + xn_z*xw_y;
-    const slungload_v4d _tmp131 = -_tmp91*xn_x;
-    const slungload_v4d _tmp132 = -_tmp67*xn_y;
-    const slungload_v4d _tmp133 = -_tmp75*xn_z;
-    const slungload_v4d _tmp134 = _tmp106*_tmp25 + _tmp108*_tmp37 - _tmp126*_tmp6 + _tmp126*_tmp87 - _tmp127*_tmp19 + _tmp127*_tmp62 - _tmp128*_tmp30 + _tmp128*_tmp71 - _tmp13*_tmp131 + _tmp130*_tmp14 + _tmp131*_tmp89 - _tmp132*_tmp24 + _tmp132*_tmp64 - _tmp133*_tmp35 + _tmp133*_tmp73 + pd3_x*xn_x + pd3_y*xn_y + pd3_z*xn_z;
-    const slungload_v4d _tmp135 = -_tmp122*_tmp68 + _tmp40*(_tmp106*_tmp65*_tmp66 + _tmp109*_tmp12*_tmp67 + 3*_tmp111*_tmp125*((_tmp20)*(_tmp20)*(_tmp20)) - _tmp124*((_tmp15)*(_tmp15)*(_tmp15))/((_tmp17)*(_tmp17)*slungload_v_sqrt(_tmp17)) + _tmp124*_tmp15*_tmp60 + 2*_tmp125*_tmp49 + _tmp134*_tmp65*xn_y - _tmp63*_tmp67 - _tmp65*pd3_y + pd4_y);
-    const slungload_v4d _tmp136 = _tmp123*_tmp32;
-    const slungload_v4d _tmp137 = _tmp12*((_tmp75)*(_tmp75));
-    const slungload_v4d _tmp138 = -_tmp122*_tmp76 + _tmp40*(_tmp108*_tmp66*_tmp74 + _tmp113*_tmp12*_tmp75 + 3*_tmp115*_tmp137*((_tmp31)*(_tmp31)*(_tmp31)) + _tmp134*_tmp74*xn_z - _tmp136*((_tmp26)*(_tmp26)*(_tmp26))/((_tmp28)*(_tmp28)*slungload_v_sqrt(_tmp28)) + _tmp136*_tmp26*_tmp69 + 2*_tmp137*_tmp54 - _tmp72*_tmp75 - _tmp74*pd3_z + pd4_z);
-    const slungload_v4d _tmp139 = _tmp41*k_a;
-    const slungload_v4d _tmp140 = _tmp139*xw_x;
-    const slungload_v4d _tmp141 = _tmp81*_tmp91;
-    const slungload_v4d _tmp142 = _tmp79*_tmp80;
-    const slungload_v4d _tmp143 = 1.0/((_tmp10)*(_tmp10)*slungload_v_sqrt(_tmp10));
-    const slungload_v4d _tmp144 = _tmp141*_tmp79 - _tmp142*_tmp7*_tmp91 + _tmp66*xn_x + 2*_tmp7*_tmp91*(-(1.0/2.0)*_tmp142 + ((3.0/2.0))*_tmp143*((_tmp7)*(_tmp7))*_tmp79) - _tmp7*(_tmp11 + _tmp82)*(_tmp4*beta*s_p*s_v - _tmp46*_tmp86) - pd2_x;
-    const slungload_v4d _tmp145 = _tmp117*_tmp25*_tmp95 - _tmp117*_tmp37*_tmp93;
-    const slungload_v4d _tmp146 = _tmp123*_tmp9;
-    const slungload_v4d _tmp147 = _tmp12*((_tmp91)*(_tmp91));
-    const slungload_v4d _tmp148 = -_tmp122*_tmp92 + _tmp40*(-((_tmp0)*(_tmp0)*(_tmp0))*_tmp146/((_tmp3)*(_tmp3)*slungload_v_sqrt(_tmp3)) + _tmp0*_tmp146*_tmp85 + _tmp12*_tmp141*_tmp91 + _tmp130*_tmp66*_tmp90 + _tmp134*_tmp90*xn_x + 3*_tmp143*_tmp147*((_tmp7)*(_tmp7)*(_tmp7)) + 2*_tmp147*_tmp81 - _tmp88*_tmp91 - _tmp90*pd3_x + pd4_x);
-    out = _tmp41;
-    n_c[0] = out[0], n_c[3 + 0] = out[1], n_c[6 + 0] = out[2], n_c[9 + 0] = out[3];
-    out = _tmp42;
-    n_c[1] = out[0], n_c[3 + 1] = out[1], n_c[6 + 1] = out[2], n_c[9 + 1] = out[3];
-    out = _tmp43;
-    n_c[2] = out[0], n_c[3 + 2] = out[1], n_c[6 + 2] = out[2], n_c[9 + 2] = out[3];
-    out = _tmp40*_tmp77 - _tmp42*_tmp45 + _tmp43*_tmp44 + _tmp57*_tmp59;
-    w_c[0] = out[0], w_c[3 + 0] = out[1], w_c[6 + 0] = out[2], w_c[9 + 0] = out[3];
-    out = _tmp40*_tmp93 + _tmp41*_tmp45 - _tmp43*_tmp78 + _tmp59*_tmp84;
-    w_c[1] = out[0], w_c[3 + 1] = out[1], w_c[6 + 1] = out[2], w_c[9 + 1] = out[3];
-    out = _tmp40*_tmp95 - _tmp41*_tmp44 + _tmp42*_tmp78 + _tmp59*_tmp94;
-    w_c[2] = out[0], w_c[3 + 2] = out[1], w_c[6 + 2] = out[2], w_c[9 + 2] = out[3];
-    out = _tmp104*_tmp40*_tmp57*_tmp58 - _tmp120*_tmp45 - _tmp121*_tmp44 - _tmp135*_tmp43 + _tmp138*_tmp25*_tmp40 + _tmp39*_tmp58*(-_tmp106*_tmp56 + _tmp108*_tmp51 + _tmp112*xn_z - _tmp116*xn_y) - _tmp96*xn_y*xw_x - _tmp97*_tmp98 - xn_x*(-_tmp100 - _tmp99);
-    w_c1[0] = out[0], w_c1[3 + 0] = out[1], w_c1[6 + 0] = out[2], w_c1[9 + 0] = out[3];
-    out = _tmp104*_tmp40*_tmp58*_tmp84 - _tmp107*_tmp139 + _tmp121*_tmp78 - _tmp138*_tmp41 - _tmp145*_tmp45 + _tmp148*_tmp37*_tmp40 + _tmp39*_tmp58*(-_tmp108*_tmp83 + _tmp116*xn_x + _tmp130*_tmp56 - _tmp144*xn_z) - _tmp98*xn_z*xw_y - xn_y*(-_tmp100 - _tmp140);
-    w_c1[1] = out[0], w_c1[3 + 1] = out[1], w_c1[6 + 1] = out[2], w_c1[9 + 1] = out[3];
-    out = _tmp104*_tmp40*_tmp58*_tmp94 - _tmp105*_tmp139 + _tmp120*_tmp78 - _tmp129*_tmp96 + _tmp135*_tmp14*_tmp40 + _tmp145*_tmp44 - _tmp148*_tmp42 + _tmp39*_tmp58*(_tmp106*_tmp83 - _tmp112*xn_x - _tmp130*_tmp51 + _tmp144*xn_y) - xn_z*(-_tmp140 - _tmp99);
-    w_c1[2] = out[0], w_c1[3 + 2] = out[1], w_c1[6 + 2] = out[2], w_c1[9 + 2] = out[3];
-    return SLUNGLOAD_OK;
-}
-#endif
-
-long slungload_backstepping_terms_batch(long n, const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *n_c, double *w_c, double *w_c1)
-{
-    long i = 0, first_failure = 0;
-#if SLUNGLOAD_LANES_AVX
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            if (slungload_backstepping_terms_lanes(x + i * x_stride, x_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, n_c + i * 3, w_c + i * 3, w_c1 + i * 3) != SLUNGLOAD_OK)
-                break; /* a lane failed: point by point from this block, which records the failure */
-#endif
-    for (; i < n; ++i) {
-        if (slungload_backstepping_terms(x + i * x_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, n_c + i * 3, w_c + i * 3, w_c1 + i * 3) != SLUNGLOAD_OK && !first_failure)
-            first_failure = i + 1;
-    }
-    return first_failure;
-}
-
-/* the checks of slungload_backstepping_terms_checked before and after the kernel (one point) */
-static int slungload_backstepping_terms_inputs_ok(const double *x, const double *jets, const double *P, const double *gains)
-{
-    if (!slungload_all_finite(x, 16)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(jets, 15)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
-    return SLUNGLOAD_OK;
-}
-
-static int slungload_backstepping_terms_outputs_finite(const double *n_c, const double *w_c, const double *w_c1)
-{
-    return slungload_all_finite(n_c, 3) && slungload_all_finite(w_c, 3) && slungload_all_finite(w_c1, 3);
-}
-
-int slungload_backstepping_terms_checked(const double *x, const double *jets, const double *P, const double *gains, double *n_c, double *w_c, double *w_c1)
-{
-    int status = slungload_backstepping_terms_inputs_ok(x, jets, P, gains);
-    if (status != SLUNGLOAD_OK) return status;
-    status = slungload_backstepping_terms(x, jets, P, gains, n_c, w_c, w_c1);
-    if (status != SLUNGLOAD_OK) return status;
-    return slungload_backstepping_terms_outputs_finite(n_c, w_c, w_c1) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
-}
-
-long slungload_backstepping_terms_batch_checked(long n, const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *n_c, double *w_c, double *w_c1)
-{
-    long i = 0;
-#if SLUNGLOAD_LANES_AVX
-    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
-     * fails, one point at a time (which finds the point and its status) */
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
-            long j;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (slungload_backstepping_terms_inputs_ok(x + j * x_stride, jets + j * jets_stride, P + j * P_stride, gains + j * gains_stride) != SLUNGLOAD_OK)
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-            if (slungload_backstepping_terms_lanes(x + i * x_stride, x_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, n_c + i * 3, w_c + i * 3, w_c1 + i * 3) != SLUNGLOAD_OK)
-                break;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_backstepping_terms_outputs_finite(n_c + j * 3, w_c + j * 3, w_c1 + j * 3))
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-        }
-#endif
-    for (; i < n; ++i)
-        if (slungload_backstepping_terms_checked(x + i * x_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, n_c + i * 3, w_c + i * 3, w_c1 + i * 3) != SLUNGLOAD_OK)
-            return i + 1;
-    return 0;
-}
-
-/* slungload_closed_loop_input: composite of closed_loop_input_closed_form;
- * its body is hand-written in runtime/c/composites.c, runtime/numpy/slungload_runtime.py, copied below. */
-
-long slungload_closed_loop_input_batch(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u)
-{
-    long i = 0, first_failure = 0;
-#if SLUNGLOAD_LANES_AVX
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            if (slungload_closed_loop_input_lanes(z + i * z_stride, z_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, u + i * 6) != SLUNGLOAD_OK)
-                break; /* a lane failed: point by point from this block, which records the failure */
-#endif
-    for (; i < n; ++i) {
-        if (slungload_closed_loop_input(z + i * z_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6) != SLUNGLOAD_OK && !first_failure)
-            first_failure = i + 1;
-    }
-    return first_failure;
-}
-
-/* the checks of slungload_closed_loop_input_checked before and after the kernel (one point) */
-static int slungload_closed_loop_input_inputs_ok(const double *z, const double *jets, const double *P, const double *gains)
-{
-    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(jets, 15)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
-    return SLUNGLOAD_OK;
-}
-
-static int slungload_closed_loop_input_outputs_finite(const double *u)
-{
-    return slungload_all_finite(u, 6);
-}
-
-int slungload_closed_loop_input_checked(const double *z, const double *jets, const double *P, const double *gains, double *u)
-{
-    int status = slungload_closed_loop_input_inputs_ok(z, jets, P, gains);
-    if (status != SLUNGLOAD_OK) return status;
-    status = slungload_closed_loop_input(z, jets, P, gains, u);
-    if (status != SLUNGLOAD_OK) return status;
-    return slungload_closed_loop_input_outputs_finite(u) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
-}
-
-long slungload_closed_loop_input_batch_checked(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u)
-{
-    long i = 0;
-#if SLUNGLOAD_LANES_AVX
-    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
-     * fails, one point at a time (which finds the point and its status) */
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
-            long j;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (slungload_closed_loop_input_inputs_ok(z + j * z_stride, jets + j * jets_stride, P + j * P_stride, gains + j * gains_stride) != SLUNGLOAD_OK)
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-            if (slungload_closed_loop_input_lanes(z + i * z_stride, z_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, u + i * 6) != SLUNGLOAD_OK)
-                break;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_closed_loop_input_outputs_finite(u + j * 6))
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-        }
-#endif
-    for (; i < n; ++i)
-        if (slungload_closed_loop_input_checked(z + i * z_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6) != SLUNGLOAD_OK)
-            return i + 1;
-    return 0;
-}
-
-int slungload_state_transform_rate(const double *z, const double *zdot, const double *P, double *x, double *x_dot)
-{
-    /* Total ops: 328 */
+    /* Total ops: 406 */
 
     /* Input arrays */
     const double p_x = z[0];
@@ -2671,226 +1010,12 @@ int slungload_state_transform_rate(const double *z, const double *zdot, const do
     const double v2_x = z[15];
     const double v2_y = z[16];
     const double v2_z = z[17];
-    const double dp_x = zdot[0];
-    const double dp_y = zdot[1];
-    const double dp_z = zdot[2];
-    const double dp1_x = zdot[3];
-    const double dp1_y = zdot[4];
-    const double dp1_z = zdot[5];
-    const double dp2_x = zdot[6];
-    const double dp2_y = zdot[7];
-    const double dp2_z = zdot[8];
-    const double dv_x = zdot[9];
-    const double dv_y = zdot[10];
-    const double dv_z = zdot[11];
-    const double dv1_x = zdot[12];
-    const double dv1_y = zdot[13];
-    const double dv1_z = zdot[14];
-    const double dv2_x = zdot[15];
-    const double dv2_y = zdot[16];
-    const double dv2_z = zdot[17];
-    const double l1 = P[3];
-    const double l2 = P[4];
-    const double w1 = P[5];
-    const double w2 = P[6];
-
-    /* Intermediate terms (75) */
-    const double inv_l1 = 1.0/((l1));
-    const double inv_l2 = 1.0/((l2));
-    const double n1_x = inv_l1*(p1_x - p_x);
-    const double dn1_x = dp1_x*inv_l1 - dp_x*inv_l1;
-    const double n1_y = inv_l1*(p1_y - p_y);
-    const double dn1_y = dp1_y*inv_l1 - dp_y*inv_l1;
-    const double n1_z = inv_l1*(p1_z - p_z);
-    const double dn1_z = dp1_z*inv_l1 - dp_z*inv_l1;
-    const double n2_x = inv_l2*(p2_x - p_x);
-    const double dn2_x = dp2_x*inv_l2 - dp_x*inv_l2;
-    const double n2_y = inv_l2*(p2_y - p_y);
-    const double dn2_y = dp2_y*inv_l2 - dp_y*inv_l2;
-    const double n2_z = inv_l2*(p2_z - p_z);
-    const double dn2_z = dp2_z*inv_l2 - dp_z*inv_l2;
-    const double nd1_x = inv_l1*(v1_x - v_x);
-    const double dnd1_x = dv1_x*inv_l1 - dv_x*inv_l1;
-    const double nd1_y = inv_l1*(v1_y - v_y);
-    const double dnd1_y = dv1_y*inv_l1 - dv_y*inv_l1;
-    const double nd1_z = inv_l1*(v1_z - v_z);
-    const double dnd1_z = dv1_z*inv_l1 - dv_z*inv_l1;
-    const double nd2_x = inv_l2*(v2_x - v_x);
-    const double dnd2_x = dv2_x*inv_l2 - dv_x*inv_l2;
-    const double nd2_y = inv_l2*(v2_y - v_y);
-    const double dnd2_y = dv2_y*inv_l2 - dv_y*inv_l2;
-    const double nd2_z = inv_l2*(v2_z - v_z);
-    const double dnd2_z = dv2_z*inv_l2 - dv_z*inv_l2;
-    const double _tmp0 = n1_x*w1 + n2_x*w2;
-    const double d_tmp0 = dn1_x*w1 + dn2_x*w2;
-    const double _tmp1 = n1_y*w1 + n2_y*w2;
-    const double d_tmp1 = dn1_y*w1 + dn2_y*w2;
-    const double _tmp2 = n1_z*w1 + n2_z*w2;
-    const double d_tmp2 = dn1_z*w1 + dn2_z*w2;
-    const double _tmp3 = ((_tmp0)*(_tmp0)) + ((_tmp1)*(_tmp1)) + ((_tmp2)*(_tmp2));
-    const double d_tmp3 = 2*_tmp0*d_tmp0 + 2*_tmp1*d_tmp1 + 2*_tmp2*d_tmp2;
-    const double _tmp4 = 1.0/(sqrt(_tmp3));
-    const double d_tmp4 = -(1.0/2.0)*d_tmp3/((_tmp3)*sqrt(_tmp3));
-    const double _tmp5 = 1.0/((_tmp3));
-    const double d_tmp5 = -d_tmp3/((_tmp3)*(_tmp3));
-    const double _tmp6 = nd1_z*w1 + nd2_z*w2;
-    const double d_tmp6 = dnd1_z*w1 + dnd2_z*w2;
-    const double _tmp7 = nd1_y*w1 + nd2_y*w2;
-    const double d_tmp7 = dnd1_y*w1 + dnd2_y*w2;
-    const double _tmp8 = nd1_x*w1 + nd2_x*w2;
-    const double d_tmp8 = dnd1_x*w1 + dnd2_x*w2;
-    const double _tmp9 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
-    const double d_tmp9 = dn1_x*n2_x + dn1_y*n2_y + dn1_z*n2_z + dn2_x*n1_x + dn2_y*n1_y + dn2_z*n1_z;
-    const double _tmp10 = n1_x - n2_x;
-    const double d_tmp10 = dn1_x - dn2_x;
-    const double _tmp11 = n1_y - n2_y;
-    const double d_tmp11 = dn1_y - dn2_y;
-    const double _tmp12 = ((_tmp10)*(_tmp10));
-    const double _tmp13 = ((_tmp11)*(_tmp11));
-    const double d_tmp13 = 2*_tmp11*d_tmp11;
-    const double _tmp14 = 2*_tmp10;
-    const double d_tmp12 = _tmp14*d_tmp10;
-    const double _tmp15 = _tmp1*_tmp6 - _tmp2*_tmp7;
-    const double _tmp16 = _tmp0*_tmp6 - _tmp2*_tmp8;
-    const double _tmp17 = _tmp0*_tmp7 - _tmp1*_tmp8;
-    const double _tmp18 = 1 - ((_tmp9)*(_tmp9));
-    const double _tmp19 = 1.0/(sqrt(_tmp18));
-    const double _tmp20 = n1_x*nd2_x + n1_y*nd2_y + n1_z*nd2_z + n2_x*nd1_x + n2_y*nd1_y + n2_z*nd1_z;
-    const double _tmp21 = _tmp12 - _tmp13;
-    const double _tmp22 = _tmp12 + _tmp13;
-    const double _tmp23 = 1.0/((_tmp22));
-    const double _tmp24 = _tmp10*nd1_y - _tmp10*nd2_y - _tmp11*nd1_x + _tmp11*nd2_x;
-    const double _tmp25 = _tmp5*d_tmp6;
-    const double _tmp26 = _tmp5*_tmp6;
-    const double _tmp27 = _tmp2*_tmp5;
-    const double _tmp28 = _tmp5*d_tmp2;
-    const double _tmp29 = 1.0/((4*((_tmp10)*(_tmp10))*((_tmp11)*(_tmp11)) + ((_tmp21)*(_tmp21))));
-    const double _tmp30 = _tmp10*_tmp29;
-    const double _tmp31 = _tmp11*_tmp30;
-    const double _tmp32 = _tmp10*_tmp23;
-    const double _tmp33 = _tmp11*_tmp23;
-    const double _tmp34 = _tmp24/((_tmp22)*(_tmp22));
-
-    /* Output terms */
-    x[0] = p_x;
-    x[1] = p_y;
-    x[2] = p_z;
-    x[3] = v_x;
-    x[4] = v_y;
-    x[5] = v_z;
-    x[6] = _tmp0*_tmp4;
-    x[7] = _tmp1*_tmp4;
-    x[8] = _tmp2*_tmp4;
-    x[9] = _tmp15*_tmp5;
-    x[10] = -_tmp16*_tmp5;
-    x[11] = _tmp17*_tmp5;
-    x[12] = acos(_tmp9);
-    x[13] = -_tmp19*_tmp20;
-    x[14] = ((1.0/2.0))*atan2(_tmp11*_tmp14, _tmp21);
-    x[15] = _tmp23*_tmp24;
-    x_dot[0] = dp_x;
-    x_dot[1] = dp_y;
-    x_dot[2] = dp_z;
-    x_dot[3] = dv_x;
-    x_dot[4] = dv_y;
-    x_dot[5] = dv_z;
-    x_dot[6] = _tmp0*d_tmp4 + _tmp4*d_tmp0;
-    x_dot[7] = _tmp1*d_tmp4 + _tmp4*d_tmp1;
-    x_dot[8] = _tmp2*d_tmp4 + _tmp4*d_tmp2;
-    x_dot[9] = _tmp1*_tmp25 + _tmp15*d_tmp5 + _tmp26*d_tmp1 - _tmp27*d_tmp7 - _tmp28*_tmp7;
-    x_dot[10] = -_tmp0*_tmp25 - _tmp16*d_tmp5 - _tmp26*d_tmp0 + _tmp27*d_tmp8 + _tmp28*_tmp8;
-    x_dot[11] = _tmp0*_tmp5*d_tmp7 - _tmp1*_tmp5*d_tmp8 + _tmp17*d_tmp5 + _tmp5*_tmp7*d_tmp0 - _tmp5*_tmp8*d_tmp1;
-    x_dot[12] = -_tmp19*d_tmp9;
-    x_dot[13] = -_tmp19*dn1_x*nd2_x - _tmp19*dn1_y*nd2_y - _tmp19*dn1_z*nd2_z - _tmp19*dn2_x*nd1_x - _tmp19*dn2_y*nd1_y - _tmp19*dn2_z*nd1_z - _tmp19*dnd1_x*n2_x - _tmp19*dnd1_y*n2_y - _tmp19*dnd1_z*n2_z - _tmp19*dnd2_x*n1_x - _tmp19*dnd2_y*n1_y - _tmp19*dnd2_z*n1_z - _tmp20*_tmp9*d_tmp9/((_tmp18)*sqrt(_tmp18));
-    x_dot[14] = _tmp11*_tmp21*_tmp29*d_tmp10 + _tmp21*_tmp30*d_tmp11 - _tmp31*d_tmp12 + _tmp31*d_tmp13;
-    x_dot[15] = _tmp23*d_tmp10*(nd1_y - nd2_y) + _tmp23*d_tmp11*(-nd1_x + nd2_x) + _tmp32*dnd1_y - _tmp32*dnd2_y - _tmp33*dnd1_x + _tmp33*dnd2_x - _tmp34*d_tmp12 - _tmp34*d_tmp13;
-    return SLUNGLOAD_OK;
-}
-
-long slungload_state_transform_rate_batch(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *P, long P_stride, double *x, double *x_dot)
-{
-    long i = 0, first_failure = 0;
-    for (; i < n; ++i) {
-        if (slungload_state_transform_rate(z + i * z_stride, zdot + i * zdot_stride, P + i * P_stride, x + i * 16, x_dot + i * 16) != SLUNGLOAD_OK && !first_failure)
-            first_failure = i + 1;
-    }
-    return first_failure;
-}
-
-/* the checks of slungload_state_transform_rate_checked before and after the kernel (one point) */
-static int slungload_state_transform_rate_inputs_ok(const double *z, const double *zdot, const double *P)
-{
-    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(zdot, 18)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
-    if (slungload_check_domain(z, P) != SLUNGLOAD_OK) return SLUNGLOAD_OUTSIDE_DOMAIN;
-    return SLUNGLOAD_OK;
-}
-
-static int slungload_state_transform_rate_outputs_finite(const double *x, const double *x_dot)
-{
-    return slungload_all_finite(x, 16) && slungload_all_finite(x_dot, 16);
-}
-
-int slungload_state_transform_rate_checked(const double *z, const double *zdot, const double *P, double *x, double *x_dot)
-{
-    int status = slungload_state_transform_rate_inputs_ok(z, zdot, P);
-    if (status != SLUNGLOAD_OK) return status;
-    status = slungload_state_transform_rate(z, zdot, P, x, x_dot);
-    if (status != SLUNGLOAD_OK) return status;
-    return slungload_state_transform_rate_outputs_finite(x, x_dot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
-}
-
-long slungload_state_transform_rate_batch_checked(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *P, long P_stride, double *x, double *x_dot)
-{
-    long i = 0;
-    for (; i < n; ++i)
-        if (slungload_state_transform_rate_checked(z + i * z_stride, zdot + i * zdot_stride, P + i * P_stride, x + i * 16, x_dot + i * 16) != SLUNGLOAD_OK)
-            return i + 1;
-    return 0;
-}
-
-int slungload_R_affine_rate(const double *z, const double *zdot, const double *P, double *A_R, double *B_R, double *A_R_dot, double *B_R_dot)
-{
-    /* Total ops: 2501 */
-
-    /* Input arrays */
-    const double p_x = z[0];
-    const double p_y = z[1];
-    const double p_z = z[2];
-    const double p1_x = z[3];
-    const double p1_y = z[4];
-    const double p1_z = z[5];
-    const double p2_x = z[6];
-    const double p2_y = z[7];
-    const double p2_z = z[8];
-    const double v_x = z[9];
-    const double v_y = z[10];
-    const double v_z = z[11];
-    const double v1_x = z[12];
-    const double v1_y = z[13];
-    const double v1_z = z[14];
-    const double v2_x = z[15];
-    const double v2_y = z[16];
-    const double v2_z = z[17];
-    const double dp_x = zdot[0];
-    const double dp_y = zdot[1];
-    const double dp_z = zdot[2];
-    const double dp1_x = zdot[3];
-    const double dp1_y = zdot[4];
-    const double dp1_z = zdot[5];
-    const double dp2_x = zdot[6];
-    const double dp2_y = zdot[7];
-    const double dp2_z = zdot[8];
-    const double dv_x = zdot[9];
-    const double dv_y = zdot[10];
-    const double dv_z = zdot[11];
-    const double dv1_x = zdot[12];
-    const double dv1_y = zdot[13];
-    const double dv1_z = zdot[14];
-    const double dv2_x = zdot[15];
-    const double dv2_y = zdot[16];
-    const double dv2_z = zdot[17];
+    const double u1_x = u[0];
+    const double u1_y = u[1];
+    const double u1_z = u[2];
+    const double u2_x = u[3];
+    const double u2_y = u[4];
+    const double u2_z = u[5];
     const double m = P[0];
     const double m1 = P[1];
     const double m2 = P[2];
@@ -2899,7 +1024,7 @@ int slungload_R_affine_rate(const double *z, const double *zdot, const double *P
     const double w1 = P[5];
     const double w2 = P[6];
 
-    /* Intermediate terms (687) */
+    /* Intermediate terms (119) */
     const double inv_l1 = 1.0/((l1));
     const double inv_l2 = 1.0/((l2));
     const double inv_m1 = 1.0/((m1));
@@ -2907,935 +1032,2237 @@ int slungload_R_affine_rate(const double *z, const double *zdot, const double *P
     const double k1 = inv_m1*m;
     const double k2 = inv_m2*m;
     const double n1_x = inv_l1*(p1_x - p_x);
-    const double dn1_x = dp1_x*inv_l1 - dp_x*inv_l1;
     const double n1_y = inv_l1*(p1_y - p_y);
-    const double dn1_y = dp1_y*inv_l1 - dp_y*inv_l1;
     const double n1_z = inv_l1*(p1_z - p_z);
-    const double dn1_z = dp1_z*inv_l1 - dp_z*inv_l1;
     const double n2_x = inv_l2*(p2_x - p_x);
-    const double dn2_x = dp2_x*inv_l2 - dp_x*inv_l2;
     const double n2_y = inv_l2*(p2_y - p_y);
-    const double dn2_y = dp2_y*inv_l2 - dp_y*inv_l2;
     const double n2_z = inv_l2*(p2_z - p_z);
-    const double dn2_z = dp2_z*inv_l2 - dp_z*inv_l2;
     const double nd1_x = inv_l1*(v1_x - v_x);
     const double nd1_y = inv_l1*(v1_y - v_y);
     const double nd1_z = inv_l1*(v1_z - v_z);
     const double nd2_x = inv_l2*(v2_x - v_x);
     const double nd2_y = inv_l2*(v2_y - v_y);
     const double nd2_z = inv_l2*(v2_z - v_z);
-    const double _tmp0 = k1 + 1;
-    const double _tmp1 = k2 + 1;
-    const double _tmp2 = n1_x*n2_x;
-    const double d_tmp2 = dn1_x*n2_x + dn2_x*n1_x;
-    const double _tmp3 = n1_y*n2_y;
-    const double d_tmp3 = dn1_y*n2_y + dn2_y*n1_y;
-    const double _tmp4 = n1_z*n2_z;
-    const double d_tmp4 = dn1_z*n2_z + dn2_z*n1_z;
-    const double _tmp5 = _tmp2 + _tmp3 + _tmp4;
-    const double d_tmp5 = d_tmp2 + d_tmp3 + d_tmp4;
-    const double _tmp6 = ((_tmp5)*(_tmp5));
-    const double d_tmp6 = 2*_tmp5*d_tmp5;
-    const double _tmp7 = 1.0/((_tmp0*_tmp1 - _tmp6));
-    const double d_tmp7 = d_tmp6/((_tmp0*_tmp1 - _tmp6)*(_tmp0*_tmp1 - _tmp6));
-    const double _tmp8 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
-    const double _tmp9 = inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z)));
-    const double _tmp10 = _tmp1*_tmp8 - _tmp5*_tmp9;
-    const double _tmp11 = _tmp10*n1_x;
-    const double _tmp12 = -_tmp0*_tmp9 + _tmp5*_tmp8;
-    const double _tmp13 = _tmp12*n2_x;
-    const double _tmp14 = _tmp11 - _tmp13;
-    const double _tmp15 = _tmp10*n1_y;
-    const double _tmp16 = _tmp12*n2_y;
-    const double _tmp17 = _tmp15 - _tmp16;
-    const double _tmp18 = _tmp10*n1_z;
-    const double _tmp19 = n1_x*w1 + n2_x*w2;
-    const double d_tmp19 = dn1_x*w1 + dn2_x*w2;
-    const double _tmp20 = n1_y*w1 + n2_y*w2;
-    const double d_tmp20 = dn1_y*w1 + dn2_y*w2;
-    const double _tmp21 = n1_z*w1 + n2_z*w2;
-    const double d_tmp21 = dn1_z*w1 + dn2_z*w2;
-    const double _tmp22 = 1.0/((((_tmp19)*(_tmp19)) + ((_tmp20)*(_tmp20)) + ((_tmp21)*(_tmp21))));
-    const double _tmp23 = nd1_z*w1 + nd2_z*w2;
-    const double _tmp24 = nd1_x*w1 + nd2_x*w2;
-    const double _tmp25 = nd1_y*w1 + nd2_y*w2;
-    const double _tmp26 = 2*_tmp22*(_tmp19*_tmp24 + _tmp20*_tmp25 + _tmp21*_tmp23);
-    const double _tmp27 = -_tmp12*n2_z;
-    const double _tmp28 = _tmp18 + _tmp27;
-    const double _tmp29 = _tmp18*k1 + _tmp28;
-    const double _tmp30 = 1.0/((l1));
-    const double _tmp31 = _tmp30*w1;
-    const double _tmp32 = _tmp27*k2 + _tmp28;
-    const double _tmp33 = 1.0/((l2));
-    const double _tmp34 = _tmp33*w2;
-    const double _tmp35 = _tmp23*_tmp26 + _tmp7*(_tmp29*_tmp31 + _tmp32*_tmp34);
-    const double _tmp36 = _tmp15*k1;
-    const double _tmp37 = -_tmp12*n2_y;
-    const double _tmp38 = _tmp15 + _tmp37;
-    const double _tmp39 = _tmp36 + _tmp38;
-    const double _tmp40 = _tmp37*k2 + _tmp38;
-    const double _tmp41 = _tmp25*_tmp26 + _tmp7*(_tmp31*_tmp39 + _tmp34*_tmp40);
-    const double _tmp42 = _tmp11*k1;
-    const double _tmp43 = -_tmp12*n2_x;
-    const double _tmp44 = _tmp11 + _tmp43;
-    const double _tmp45 = _tmp42 + _tmp44;
-    const double _tmp46 = _tmp43*k2 + _tmp44;
-    const double _tmp47 = _tmp24*_tmp26 + _tmp7*(_tmp31*_tmp45 + _tmp34*_tmp46);
-    const double _tmp48 = 1 - _tmp6;
-    const double _tmp49 = 1.0/(sqrt(_tmp48));
-    const double d_tmp49 = ((1.0/2.0))*d_tmp6/((_tmp48)*sqrt(_tmp48));
-    const double _tmp50 = 1.0/((_tmp48));
-    const double d_tmp50 = d_tmp6/((_tmp48)*(_tmp48));
-    const double _tmp51 = _tmp5*_tmp50;
-    const double d_tmp51 = _tmp5*d_tmp50 + _tmp50*d_tmp5;
-    const double _tmp52 = _tmp51*nd2_x;
-    const double _tmp53 = _tmp5*n2_x;
-    const double d_tmp53 = _tmp5*dn2_x + d_tmp5*n2_x;
-    const double _tmp54 = _tmp50*_tmp53;
-    const double d_tmp54 = _tmp50*d_tmp53 + _tmp53*d_tmp50;
-    const double _tmp55 = n1_y*nd2_y;
-    const double _tmp56 = n1_z*nd2_z;
-    const double _tmp57 = _tmp54*n2_y;
-    const double d_tmp57 = _tmp54*dn2_y + d_tmp54*n2_y;
-    const double _tmp58 = n2_z*nd1_z;
-    const double _tmp59 = ((n2_x)*(n2_x));
-    const double d_tmp59 = 2*dn2_x*n2_x;
-    const double _tmp60 = _tmp51*nd1_x;
-    const double _tmp61 = _tmp5*n1_x;
-    const double d_tmp61 = _tmp5*dn1_x + d_tmp5*n1_x;
-    const double _tmp62 = _tmp50*_tmp61;
-    const double d_tmp62 = _tmp50*d_tmp61 + _tmp61*d_tmp50;
-    const double _tmp63 = _tmp62*nd2_x;
-    const double _tmp64 = _tmp51*nd2_y;
-    const double _tmp65 = _tmp5*n2_y;
-    const double d_tmp65 = _tmp5*dn2_y + d_tmp5*n2_y;
-    const double _tmp66 = _tmp50*_tmp65;
-    const double d_tmp66 = _tmp50*d_tmp65 + _tmp65*d_tmp50;
-    const double _tmp67 = ((n2_y)*(n2_y));
-    const double d_tmp67 = 2*dn2_y*n2_y;
-    const double _tmp68 = _tmp51*nd1_y;
-    const double _tmp69 = _tmp5*n1_y;
-    const double d_tmp69 = _tmp5*dn1_y + d_tmp5*n1_y;
-    const double _tmp70 = _tmp50*_tmp69;
-    const double d_tmp70 = _tmp50*d_tmp69 + _tmp69*d_tmp50;
-    const double _tmp71 = _tmp70*nd2_y;
-    const double _tmp72 = _tmp51*nd2_z;
-    const double _tmp73 = _tmp54*nd1_x;
-    const double _tmp74 = _tmp66*nd1_y;
-    const double _tmp75 = ((n2_z)*(n2_z));
-    const double d_tmp75 = 2*dn2_z*n2_z;
-    const double _tmp76 = _tmp51*nd1_z;
-    const double _tmp77 = ((n1_x)*(n1_x));
-    const double d_tmp77 = 2*dn1_x*n1_x;
-    const double _tmp78 = ((n1_y)*(n1_y));
-    const double d_tmp78 = 2*dn1_y*n1_y;
-    const double _tmp79 = ((n1_z)*(n1_z));
-    const double d_tmp79 = 2*dn1_z*n1_z;
-    const double _tmp80 = n1_x - n2_x;
-    const double d_tmp80 = dn1_x - dn2_x;
-    const double _tmp81 = ((_tmp80)*(_tmp80));
-    const double d_tmp81 = 2*_tmp80*d_tmp80;
-    const double _tmp82 = n1_y - n2_y;
-    const double d_tmp82 = dn1_y - dn2_y;
-    const double _tmp83 = ((_tmp82)*(_tmp82));
-    const double d_tmp83 = 2*_tmp82*d_tmp82;
-    const double _tmp84 = 1.0/((_tmp81 + _tmp83));
-    const double _tmp85 = 2*_tmp84;
-    const double _tmp86 = _tmp81*_tmp85;
-    const double _tmp87 = _tmp80*_tmp82*_tmp85;
-    const double _tmp88 = -_tmp86*nd1_y + _tmp86*nd2_y + _tmp87*nd1_x - _tmp87*nd2_x + nd1_y - nd2_y;
-    const double _tmp89 = _tmp83*_tmp85;
-    const double _tmp90 = -_tmp87*nd1_y + _tmp87*nd2_y + _tmp89*nd1_x - _tmp89*nd2_x - nd1_x + nd2_x;
-    const double _tmp91 = _tmp30*_tmp82;
-    const double d_tmp91 = _tmp30*d_tmp82;
-    const double _tmp92 = _tmp30*_tmp80;
-    const double _tmp93 = _tmp33*_tmp80;
-    const double d_tmp93 = _tmp33*d_tmp80;
-    const double _tmp94 = _tmp33*_tmp82;
-    const double d_tmp94 = _tmp33*d_tmp82;
-    const double _tmp95 = _tmp1*n1_x;
-    const double d_tmp95 = _tmp1*dn1_x;
-    const double _tmp96 = -_tmp53 + _tmp95;
-    const double _tmp97 = _tmp7*inv_m1;
-    const double d_tmp97 = d_tmp7*inv_m1;
-    const double _tmp98 = _tmp96*_tmp97;
-    const double _tmp99 = _tmp0*n2_x;
-    const double d_tmp99 = _tmp0*dn2_x;
-    const double _tmp100 = _tmp61 - _tmp99;
-    const double d_tmp100 = d_tmp61 - d_tmp99;
-    const double _tmp101 = _tmp7*inv_m2;
-    const double d_tmp101 = d_tmp7*inv_m2;
-    const double _tmp102 = _tmp100*_tmp101;
-    const double d_tmp102 = _tmp100*d_tmp101 + _tmp101*d_tmp100;
-    const double _tmp103 = _tmp1*n1_y;
-    const double d_tmp103 = _tmp1*dn1_y;
-    const double _tmp104 = _tmp103 - _tmp65;
-    const double d_tmp104 = d_tmp103 - d_tmp65;
-    const double _tmp105 = _tmp104*_tmp97;
-    const double d_tmp105 = _tmp104*d_tmp97 + _tmp97*d_tmp104;
-    const double _tmp106 = _tmp0*n2_y;
-    const double d_tmp106 = _tmp0*dn2_y;
-    const double _tmp107 = -_tmp106 + _tmp69;
-    const double _tmp108 = _tmp101*_tmp107;
-    const double _tmp109 = _tmp1*n1_z;
-    const double d_tmp109 = _tmp1*dn1_z;
-    const double _tmp110 = _tmp5*n2_z;
-    const double d_tmp110 = _tmp5*dn2_z + d_tmp5*n2_z;
-    const double _tmp111 = _tmp109 - _tmp110;
-    const double d_tmp111 = d_tmp109 - d_tmp110;
-    const double _tmp112 = _tmp111*_tmp97;
-    const double d_tmp112 = _tmp111*d_tmp97 + _tmp97*d_tmp111;
-    const double _tmp113 = _tmp0*n2_z;
-    const double d_tmp113 = _tmp0*dn2_z;
-    const double _tmp114 = _tmp5*n1_z;
-    const double d_tmp114 = _tmp5*dn1_z + d_tmp5*n1_z;
-    const double _tmp115 = -_tmp113 + _tmp114;
-    const double _tmp116 = _tmp101*_tmp115;
-    const double _tmp117 = _tmp109*k1 + _tmp111;
-    const double d_tmp117 = d_tmp109*k1 + d_tmp111;
-    const double _tmp118 = -_tmp109 + _tmp110*k2 + _tmp110;
-    const double _tmp119 = _tmp118*_tmp34;
-    const double _tmp120 = -_tmp117*_tmp31 + _tmp119;
-    const double _tmp121 = _tmp120*_tmp20;
-    const double _tmp122 = _tmp103*k1 + _tmp104;
-    const double d_tmp122 = d_tmp103*k1 + d_tmp104;
-    const double _tmp123 = -_tmp103 + _tmp65*k2 + _tmp65;
-    const double _tmp124 = _tmp123*_tmp34;
-    const double _tmp125 = -_tmp122*_tmp31 + _tmp124;
-    const double _tmp126 = _tmp125*_tmp21;
-    const double _tmp127 = _tmp22*inv_m1;
-    const double _tmp128 = _tmp7*n1_x;
-    const double _tmp129 = _tmp7*n1_y;
-    const double d_tmp129 = _tmp7*dn1_y + d_tmp7*n1_y;
-    const double _tmp130 = _tmp1*_tmp7;
-    const double d_tmp130 = _tmp1*d_tmp7;
-    const double _tmp131 = _tmp130*_tmp78;
-    const double d_tmp131 = _tmp130*d_tmp78 + _tmp78*d_tmp130;
-    const double _tmp132 = _tmp5*_tmp7;
-    const double d_tmp132 = _tmp5*d_tmp7 + _tmp7*d_tmp5;
-    const double _tmp133 = -_tmp132*_tmp3 - 1;
-    const double d_tmp133 = -_tmp132*d_tmp3 - _tmp3*d_tmp132;
-    const double _tmp134 = _tmp131*k1 + _tmp131 + _tmp133;
-    const double _tmp135 = _tmp124*_tmp129 - _tmp134*_tmp31;
-    const double _tmp136 = _tmp7*n1_z;
-    const double d_tmp136 = _tmp7*dn1_z + d_tmp7*n1_z;
-    const double _tmp137 = _tmp130*_tmp79;
-    const double d_tmp137 = _tmp130*d_tmp79 + _tmp79*d_tmp130;
-    const double _tmp138 = -_tmp132*_tmp4 - 1;
-    const double d_tmp138 = -_tmp132*d_tmp4 - _tmp4*d_tmp132;
-    const double _tmp139 = _tmp137*k1 + _tmp137 + _tmp138;
-    const double _tmp140 = _tmp119*_tmp136 - _tmp139*_tmp31;
-    const double _tmp141 = _tmp113*k2 + _tmp113 - _tmp114;
-    const double _tmp142 = _tmp114*k1 + _tmp115;
-    const double _tmp143 = _tmp142*_tmp31;
-    const double _tmp144 = _tmp141*_tmp34 - _tmp143;
-    const double _tmp145 = _tmp144*_tmp20;
-    const double _tmp146 = _tmp106*k2 + _tmp106 - _tmp69;
-    const double _tmp147 = _tmp107 + _tmp69*k1;
-    const double _tmp148 = _tmp147*_tmp31;
-    const double _tmp149 = _tmp146*_tmp34 - _tmp148;
-    const double _tmp150 = _tmp22*inv_m2;
-    const double _tmp151 = _tmp7*n2_x;
-    const double _tmp152 = _tmp7*n2_y;
-    const double _tmp153 = _tmp0*_tmp7;
-    const double d_tmp153 = _tmp0*d_tmp7;
-    const double _tmp154 = _tmp153*_tmp67;
-    const double d_tmp154 = _tmp153*d_tmp67 + _tmp67*d_tmp153;
-    const double _tmp155 = _tmp133 + _tmp154*k2 + _tmp154;
-    const double _tmp156 = -_tmp148*_tmp152 + _tmp155*_tmp34;
-    const double _tmp157 = _tmp7*n2_z;
-    const double _tmp158 = _tmp153*_tmp75;
-    const double d_tmp158 = _tmp153*d_tmp75 + _tmp75*d_tmp153;
-    const double _tmp159 = _tmp138 + _tmp158*k2 + _tmp158;
-    const double _tmp160 = -_tmp143*_tmp157 + _tmp159*_tmp34;
-    const double _tmp161 = _tmp120*_tmp19;
-    const double _tmp162 = _tmp53*k2 + _tmp53 - _tmp95;
-    const double _tmp163 = _tmp162*_tmp34;
-    const double _tmp164 = _tmp130*_tmp77;
-    const double d_tmp164 = _tmp130*d_tmp77 + _tmp77*d_tmp130;
-    const double _tmp165 = -_tmp132*_tmp2 - 1;
-    const double d_tmp165 = -_tmp132*d_tmp2 - _tmp2*d_tmp132;
-    const double _tmp166 = _tmp164*k1 + _tmp164 + _tmp165;
-    const double _tmp167 = _tmp128*_tmp163 - _tmp166*_tmp31;
-    const double _tmp168 = _tmp95*k1 + _tmp96;
-    const double _tmp169 = _tmp163 - _tmp168*_tmp31;
-    const double _tmp170 = _tmp169*_tmp21;
-    const double _tmp171 = -_tmp144*_tmp19;
-    const double _tmp172 = _tmp100 + _tmp61*k1;
-    const double d_tmp172 = d_tmp100 + d_tmp61*k1;
-    const double _tmp173 = _tmp153*_tmp59;
-    const double d_tmp173 = _tmp153*d_tmp59 + _tmp59*d_tmp153;
-    const double _tmp174 = _tmp165 + _tmp173*k2 + _tmp173;
-    const double _tmp175 = -_tmp172*_tmp30*_tmp7*n2_x*w1 + _tmp174*_tmp34;
-    const double _tmp176 = -_tmp61 + _tmp99*k2 + _tmp99;
-    const double _tmp177 = -_tmp172*_tmp30*w1 + _tmp176*_tmp34;
-    const double _tmp178 = -_tmp177*_tmp21;
-    const double _tmp179 = _tmp125*_tmp19;
-    const double _tmp180 = _tmp169*_tmp20;
-    const double _tmp181 = _tmp149*_tmp19;
-    const double _tmp182 = _tmp33*_tmp7;
-    const double d_tmp182 = _tmp33*d_tmp7;
-    const double _tmp183 = _tmp182*n1_x;
-    const double d_tmp183 = _tmp182*dn1_x + d_tmp182*n1_x;
-    const double _tmp184 = _tmp183*n1_y;
-    const double d_tmp184 = _tmp183*dn1_y + d_tmp183*n1_y;
-    const double _tmp185 = _tmp33*n1_z;
-    const double d_tmp185 = _tmp33*dn1_z;
-    const double _tmp186 = _tmp185*_tmp7;
-    const double d_tmp186 = _tmp185*d_tmp7 + _tmp7*d_tmp185;
-    const double _tmp187 = _tmp118*_tmp186;
-    const double _tmp188 = _tmp49*inv_m1;
-    const double d_tmp188 = d_tmp49*inv_m1;
-    const double _tmp189 = _tmp146*_tmp182*n1_y;
-    const double _tmp190 = _tmp141*_tmp186;
-    const double _tmp191 = _tmp30*_tmp7;
-    const double d_tmp191 = _tmp30*d_tmp7;
-    const double _tmp192 = _tmp191*n2_x*n2_y;
-    const double d_tmp192 = _tmp191*dn2_x*n2_y + _tmp191*dn2_y*n2_x + d_tmp191*n2_x*n2_y;
-    const double _tmp193 = _tmp30*_tmp7*n2_z;
-    const double _tmp194 = _tmp142*_tmp193;
-    const double _tmp195 = _tmp174*_tmp33;
-    const double _tmp196 = _tmp49*inv_m2;
-    const double d_tmp196 = d_tmp49*inv_m2;
-    const double _tmp197 = _tmp176*_tmp183;
-    const double _tmp198 = _tmp122*_tmp92;
-    const double _tmp199 = _tmp123*_tmp93;
-    const double _tmp200 = _tmp84*inv_m1;
-    const double _tmp201 = _tmp146*_tmp93;
-    const double _tmp202 = _tmp147*_tmp92;
-    const double _tmp203 = _tmp172*_tmp91;
-    const double d_tmp203 = _tmp172*d_tmp91 + _tmp91*d_tmp172;
-    const double _tmp204 = _tmp84*inv_m2;
-    const double _tmp205 = _tmp176*_tmp94;
-    const double _tmp206 = dv1_x*inv_l1;
-    const double _tmp207 = dv_x*inv_l1;
-    const double dnd1_x = _tmp206 - _tmp207;
-    const double d_tmp60 = _tmp51*dnd1_x + d_tmp51*nd1_x;
-    const double _tmp208 = dv1_y*inv_l1;
-    const double _tmp209 = dv_y*inv_l1;
-    const double dnd1_y = _tmp208 - _tmp209;
-    const double d_tmp68 = _tmp51*dnd1_y + d_tmp51*nd1_y;
-    const double _tmp210 = dv1_z*inv_l1;
-    const double _tmp211 = dv_z*inv_l1;
-    const double dnd1_z = _tmp210 - _tmp211;
-    const double d_tmp58 = dn2_z*nd1_z + dnd1_z*n2_z;
-    const double d_tmp76 = _tmp51*dnd1_z + d_tmp51*nd1_z;
-    const double _tmp212 = dv2_x*inv_l2;
-    const double _tmp213 = dv_x*inv_l2;
-    const double dnd2_x = _tmp212 - _tmp213;
-    const double d_tmp24 = dnd1_x*w1 + dnd2_x*w2;
-    const double d_tmp52 = _tmp51*dnd2_x + d_tmp51*nd2_x;
-    const double _tmp214 = dv2_y*inv_l2;
-    const double _tmp215 = dv_y*inv_l2;
-    const double dnd2_y = _tmp214 - _tmp215;
-    const double d_tmp25 = dnd1_y*w1 + dnd2_y*w2;
-    const double d_tmp55 = dn1_y*nd2_y + dnd2_y*n1_y;
-    const double d_tmp64 = _tmp51*dnd2_y + d_tmp51*nd2_y;
-    const double _tmp216 = dv2_z*inv_l2;
-    const double _tmp217 = dv_z*inv_l2;
-    const double dnd2_z = _tmp216 - _tmp217;
-    const double d_tmp23 = dnd1_z*w1 + dnd2_z*w2;
-    const double d_tmp56 = dn1_z*nd2_z + dnd2_z*n1_z;
-    const double d_tmp72 = _tmp51*dnd2_z + d_tmp51*nd2_z;
-    const double _tmp218 = -2*v_x;
-    const double _tmp219 = _tmp218 + 2*v1_x;
-    const double _tmp220 = -2*v_y;
-    const double _tmp221 = _tmp220 + 2*v1_y;
-    const double _tmp222 = -2*v_z;
-    const double _tmp223 = _tmp222 + 2*v1_z;
-    const double d_tmp8 = _tmp206*_tmp219 - _tmp207*_tmp219 + _tmp208*_tmp221 - _tmp209*_tmp221 + _tmp210*_tmp223 - _tmp211*_tmp223;
-    const double _tmp224 = _tmp218 + 2*v2_x;
-    const double _tmp225 = _tmp220 + 2*v2_y;
-    const double _tmp226 = _tmp222 + 2*v2_z;
-    const double d_tmp9 = _tmp212*_tmp224 - _tmp213*_tmp224 + _tmp214*_tmp225 - _tmp215*_tmp225 + _tmp216*_tmp226 - _tmp217*_tmp226;
-    const double d_tmp10 = _tmp1*d_tmp8 - _tmp5*d_tmp9 - _tmp9*d_tmp5;
-    const double d_tmp12 = -_tmp0*d_tmp9 + _tmp5*d_tmp8 + _tmp8*d_tmp5;
-    const double d_tmp18 = _tmp10*dn1_z + d_tmp10*n1_z;
-    const double _tmp227 = _tmp10*dn1_x;
-    const double d_tmp11 = _tmp227 + d_tmp10*n1_x;
-    const double d_tmp42 = d_tmp11*k1;
-    const double _tmp228 = _tmp12*dn2_x + d_tmp12*n2_x;
-    const double d_tmp13 = _tmp228;
-    const double d_tmp14 = d_tmp11 - d_tmp13;
-    const double d_tmp44 = -_tmp228 + d_tmp11;
-    const double d_tmp45 = d_tmp42 + d_tmp44;
-    const double d_tmp46 = -_tmp228*k2 + d_tmp44;
-    const double _tmp229 = _tmp10*dn1_y;
-    const double d_tmp15 = _tmp229 + d_tmp10*n1_y;
-    const double d_tmp36 = d_tmp15*k1;
-    const double _tmp230 = _tmp12*dn2_y + d_tmp12*n2_y;
-    const double d_tmp16 = _tmp230;
-    const double d_tmp17 = d_tmp15 - d_tmp16;
-    const double d_tmp38 = -_tmp230 + d_tmp15;
-    const double d_tmp39 = d_tmp36 + d_tmp38;
-    const double d_tmp40 = -_tmp230*k2 + d_tmp38;
-    const double _tmp231 = 1.0/((((_tmp19)*(_tmp19)) + ((_tmp20)*(_tmp20)) + ((_tmp21)*(_tmp21)))*(((_tmp19)*(_tmp19)) + ((_tmp20)*(_tmp20)) + ((_tmp21)*(_tmp21))));
-    const double _tmp232 = 2*_tmp19;
-    const double _tmp233 = 2*_tmp20;
-    const double _tmp234 = 2*_tmp21;
-    const double d_tmp22 = -_tmp231*_tmp232*d_tmp19 - _tmp231*_tmp233*d_tmp20 - _tmp231*_tmp234*d_tmp21;
-    const double d_tmp127 = d_tmp22*inv_m1;
-    const double d_tmp150 = d_tmp22*inv_m2;
-    const double _tmp235 = _tmp22*d_tmp21;
-    const double _tmp236 = _tmp22*d_tmp19;
-    const double _tmp237 = _tmp22*d_tmp20;
-    const double d_tmp26 = _tmp22*_tmp232*d_tmp24 + _tmp22*_tmp233*d_tmp25 + _tmp22*_tmp234*d_tmp23 + 2*_tmp23*_tmp235 + 2*_tmp236*_tmp24 + 2*_tmp237*_tmp25 + d_tmp22*(_tmp23*_tmp234 + _tmp232*_tmp24 + _tmp233*_tmp25);
-    const double _tmp238 = _tmp12*dn2_z;
-    const double _tmp239 = d_tmp12*n2_z;
-    const double d_tmp27 = -_tmp238 - _tmp239;
-    const double d_tmp28 = d_tmp18 + d_tmp27;
-    const double d_tmp29 = d_tmp18*k1 + d_tmp28;
-    const double d_tmp32 = d_tmp27*k2 + d_tmp28;
-    const double _tmp240 = _tmp31*_tmp7;
-    const double _tmp241 = _tmp34*_tmp7;
-    const double d_tmp35 = _tmp23*d_tmp26 + _tmp240*d_tmp29 + _tmp241*d_tmp32 + _tmp26*d_tmp23 + d_tmp7*(_tmp29*_tmp31 + _tmp32*_tmp34);
-    const double d_tmp41 = _tmp240*d_tmp39 + _tmp241*d_tmp40 + _tmp25*d_tmp26 + _tmp26*d_tmp25 + d_tmp7*(_tmp31*_tmp39 + _tmp34*_tmp40);
-    const double d_tmp47 = _tmp24*d_tmp26 + _tmp240*d_tmp45 + _tmp241*d_tmp46 + _tmp26*d_tmp24 + d_tmp7*(_tmp31*_tmp45 + _tmp34*_tmp46);
-    const double _tmp242 = d_tmp62*nd2_x;
-    const double d_tmp63 = _tmp242 + _tmp62*dnd2_x;
-    const double _tmp243 = d_tmp70*nd2_y;
-    const double d_tmp71 = _tmp243 + _tmp70*dnd2_y;
-    const double _tmp244 = d_tmp54*nd1_x;
-    const double d_tmp73 = _tmp244 + _tmp54*dnd1_x;
-    const double _tmp245 = d_tmp66*nd1_y;
-    const double d_tmp74 = _tmp245 + _tmp66*dnd1_y;
-    const double _tmp246 = 1.0/((_tmp81 + _tmp83)*(_tmp81 + _tmp83));
-    const double d_tmp84 = -_tmp246*d_tmp81 - _tmp246*d_tmp83;
-    const double d_tmp85 = 2*d_tmp84;
-    const double d_tmp86 = _tmp81*d_tmp85 + _tmp85*d_tmp81;
-    const double d_tmp87 = _tmp80*_tmp82*d_tmp85 + _tmp80*_tmp85*d_tmp82 + _tmp82*_tmp85*d_tmp80;
-    const double d_tmp89 = _tmp83*d_tmp85 + _tmp85*d_tmp83;
-    const double d_tmp200 = d_tmp84*inv_m1;
-    const double d_tmp204 = d_tmp84*inv_m2;
-    const double _tmp247 = _tmp86 - 1;
-    const double _tmp248 = nd1_y - nd2_y;
-    const double _tmp249 = nd1_x - nd2_x;
-    const double d_tmp88 = -_tmp247*dnd1_y + _tmp247*dnd2_y - _tmp248*d_tmp86 + _tmp249*d_tmp87 + _tmp87*dnd1_x - _tmp87*dnd2_x;
-    const double _tmp250 = _tmp89 - 1;
-    const double d_tmp90 = -_tmp248*d_tmp87 + _tmp249*d_tmp89 + _tmp250*dnd1_x - _tmp250*dnd2_x - _tmp87*dnd1_y + _tmp87*dnd2_y;
-    const double _tmp251 = _tmp30*d_tmp80;
-    const double d_tmp92 = _tmp251;
-    const double d_tmp198 = _tmp122*d_tmp92 + _tmp92*d_tmp122;
-    const double d_tmp96 = -d_tmp53 + d_tmp95;
-    const double d_tmp98 = _tmp96*d_tmp97 + _tmp97*d_tmp96;
-    const double d_tmp168 = d_tmp95*k1 + d_tmp96;
-    const double d_tmp107 = -d_tmp106 + d_tmp69;
-    const double d_tmp108 = _tmp101*d_tmp107 + _tmp107*d_tmp101;
-    const double d_tmp147 = d_tmp107 + d_tmp69*k1;
-    const double d_tmp148 = _tmp31*d_tmp147;
-    const double d_tmp202 = _tmp147*d_tmp92 + _tmp92*d_tmp147;
-    const double d_tmp115 = -d_tmp113 + d_tmp114;
-    const double d_tmp116 = _tmp101*d_tmp115 + _tmp115*d_tmp101;
-    const double d_tmp142 = d_tmp114*k1 + d_tmp115;
-    const double d_tmp143 = _tmp31*d_tmp142;
-    const double _tmp252 = k2 + 1;
-    const double d_tmp118 = _tmp252*d_tmp110 - d_tmp109;
-    const double d_tmp119 = _tmp34*d_tmp118;
-    const double d_tmp120 = -_tmp31*d_tmp117 + d_tmp119;
-    const double d_tmp121 = _tmp120*d_tmp20 + _tmp20*d_tmp120;
-    const double d_tmp123 = _tmp252*d_tmp65 - d_tmp103;
-    const double d_tmp124 = _tmp34*d_tmp123;
-    const double d_tmp125 = -_tmp31*d_tmp122 + d_tmp124;
-    const double d_tmp126 = _tmp125*d_tmp21 + _tmp21*d_tmp125;
-    const double d_tmp141 = _tmp252*d_tmp113 - d_tmp114;
-    const double d_tmp144 = _tmp34*d_tmp141 - d_tmp143;
-    const double d_tmp145 = _tmp144*d_tmp20 + _tmp20*d_tmp144;
-    const double d_tmp146 = _tmp252*d_tmp106 - d_tmp69;
-    const double d_tmp149 = _tmp34*d_tmp146 - d_tmp148;
-    const double d_tmp155 = _tmp252*d_tmp154 + d_tmp133;
-    const double d_tmp159 = _tmp252*d_tmp158 + d_tmp138;
-    const double d_tmp161 = _tmp120*d_tmp19 + _tmp19*d_tmp120;
-    const double d_tmp162 = _tmp252*d_tmp53 - d_tmp95;
-    const double d_tmp163 = _tmp34*d_tmp162;
-    const double d_tmp169 = -_tmp31*d_tmp168 + d_tmp163;
-    const double d_tmp170 = _tmp169*d_tmp21 + _tmp21*d_tmp169;
-    const double d_tmp171 = -_tmp144*d_tmp19 - _tmp19*d_tmp144;
-    const double d_tmp174 = _tmp252*d_tmp173 + d_tmp165;
-    const double d_tmp176 = _tmp252*d_tmp99 - d_tmp61;
-    const double d_tmp179 = _tmp125*d_tmp19 + _tmp19*d_tmp125;
-    const double d_tmp180 = _tmp169*d_tmp20 + _tmp20*d_tmp169;
-    const double d_tmp181 = _tmp149*d_tmp19 + _tmp19*d_tmp149;
-    const double d_tmp187 = _tmp118*d_tmp186 + _tmp186*d_tmp118;
-    const double d_tmp189 = _tmp146*_tmp182*dn1_y + _tmp146*d_tmp182*n1_y + _tmp182*d_tmp146*n1_y;
-    const double d_tmp190 = _tmp141*d_tmp186 + _tmp186*d_tmp141;
-    const double d_tmp195 = _tmp33*d_tmp174;
-    const double d_tmp197 = _tmp176*d_tmp183 + _tmp183*d_tmp176;
-    const double d_tmp199 = _tmp123*d_tmp93 + _tmp93*d_tmp123;
-    const double d_tmp201 = _tmp146*d_tmp93 + _tmp93*d_tmp146;
-    const double d_tmp205 = _tmp176*d_tmp94 + _tmp94*d_tmp176;
-    const double _tmp253 = _tmp7*dn1_x;
-    const double _tmp254 = d_tmp7*n1_x;
-    const double d_tmp128 = _tmp253 + _tmp254;
-    const double _tmp255 = k1 + 1;
-    const double d_tmp134 = _tmp255*d_tmp131 + d_tmp133;
-    const double d_tmp135 = _tmp124*d_tmp129 + _tmp129*d_tmp124 - _tmp31*d_tmp134;
-    const double d_tmp139 = _tmp255*d_tmp137 + d_tmp138;
-    const double d_tmp140 = _tmp119*d_tmp136 + _tmp136*d_tmp119 - _tmp31*d_tmp139;
-    const double d_tmp166 = _tmp255*d_tmp164 + d_tmp165;
-    const double d_tmp167 = _tmp128*d_tmp163 + _tmp163*d_tmp128 - _tmp31*d_tmp166;
-    const double _tmp256 = _tmp7*dn2_x;
-    const double _tmp257 = d_tmp7*n2_x;
-    const double d_tmp151 = _tmp256 + _tmp257;
-    const double _tmp258 = _tmp7*dn2_y;
-    const double _tmp259 = d_tmp7*n2_y;
-    const double d_tmp152 = _tmp258 + _tmp259;
-    const double d_tmp156 = -_tmp148*d_tmp152 - _tmp152*d_tmp148 + _tmp34*d_tmp155;
-    const double _tmp260 = _tmp7*dn2_z;
-    const double _tmp261 = d_tmp7*n2_z;
-    const double d_tmp157 = _tmp260 + _tmp261;
-    const double d_tmp160 = -_tmp143*d_tmp157 - _tmp157*d_tmp143 + _tmp34*d_tmp159;
-    const double _tmp262 = _tmp30*w1;
-    const double _tmp263 = _tmp172*_tmp262;
-    const double _tmp264 = _tmp262*d_tmp172;
-    const double d_tmp175 = -_tmp256*_tmp263 - _tmp257*_tmp263 - _tmp264*_tmp7*n2_x + _tmp34*d_tmp174;
-    const double d_tmp177 = -_tmp264 + _tmp34*d_tmp176;
-    const double d_tmp178 = -_tmp177*d_tmp21 - _tmp21*d_tmp177;
-    const double _tmp265 = _tmp260*_tmp30;
-    const double d_tmp193 = _tmp261*_tmp30 + _tmp265;
-    const double d_tmp194 = _tmp142*d_tmp193 + _tmp193*d_tmp142;
-    const double _tmp266 = -_tmp12*n2_z + _tmp18;
-    const double _tmp267 = -_tmp20*_tmp35 + _tmp21*_tmp41;
-    const double _tmp268 = _tmp19*_tmp35 - _tmp21*_tmp47;
-    const double _tmp269 = -_tmp19*_tmp41 + _tmp20*_tmp47;
-    const double _tmp270 = _tmp30*n2_z;
-    const double _tmp271 = _tmp270*_tmp29;
-    const double _tmp272 = _tmp30*_tmp39*n2_y;
-    const double _tmp273 = _tmp30*n2_x;
-    const double _tmp274 = _tmp273*_tmp45;
-    const double _tmp275 = _tmp32*_tmp33;
-    const double _tmp276 = _tmp275*n1_z;
-    const double _tmp277 = _tmp33*_tmp40;
-    const double _tmp278 = _tmp277*n1_y;
-    const double _tmp279 = _tmp33*_tmp46;
-    const double _tmp280 = _tmp279*n1_x;
-    const double _tmp281 = _tmp57*nd1_y;
-    const double _tmp282 = _tmp2*_tmp52 + _tmp54*_tmp55 + _tmp54*_tmp56 + _tmp54*_tmp58 + _tmp59*_tmp60;
-    const double _tmp283 = _tmp57*nd1_x;
-    const double _tmp284 = _tmp3*_tmp64 + _tmp56*_tmp66 + _tmp58*_tmp66 + _tmp63*n2_y + _tmp67*_tmp68;
-    const double _tmp285 = _tmp4*_tmp72 + _tmp63*n2_z + _tmp71*n2_z + _tmp73*n2_z + _tmp74*n2_z + _tmp75*_tmp76;
-    const double _tmp286 = _tmp3*_tmp68 + _tmp56*_tmp70 + _tmp58*_tmp70 + _tmp63*n1_y + _tmp64*_tmp78 + _tmp73*n1_y;
-    const double _tmp287 = _tmp4*_tmp76 + _tmp63*n1_z + _tmp71*n1_z + _tmp72*_tmp79 + _tmp73*n1_z + _tmp74*n1_z;
-    const double _tmp288 = n2_y*nd1_y;
-    const double _tmp289 = _tmp2*_tmp60 + _tmp288*_tmp62 + _tmp52*_tmp77 + _tmp55*_tmp62 + _tmp56*_tmp62 + _tmp58*_tmp62;
-    const double _tmp290 = _tmp271*_tmp7 + _tmp272*_tmp7 + _tmp274*_tmp7 + _tmp276*_tmp7 + _tmp278*_tmp7 + _tmp280*_tmp7 - nd1_x*(_tmp281 + _tmp282 + nd2_x) - nd1_y*(_tmp283 + _tmp284 + nd2_y) - nd1_z*(_tmp285 + nd2_z) - nd2_x*(_tmp289 + nd1_x) - nd2_y*(_tmp286 + nd1_y) - nd2_z*(_tmp287 + nd1_z);
-    const double _tmp291 = _tmp14 + _tmp42;
-    const double _tmp292 = _tmp291*_tmp91;
-    const double _tmp293 = _tmp17 + _tmp36;
-    const double _tmp294 = _tmp293*_tmp92;
-    const double _tmp295 = _tmp10*n1_y - _tmp16*k2 - _tmp16;
-    const double _tmp296 = _tmp295*_tmp93;
-    const double _tmp297 = _tmp10*n1_x - _tmp13*k2 - _tmp13;
-    const double _tmp298 = _tmp297*_tmp94;
-    const double _tmp299 = _tmp292*_tmp7 - _tmp294*_tmp7 + _tmp296*_tmp7 - _tmp298*_tmp7 + _tmp88*nd1_x - _tmp88*nd2_x + _tmp90*nd1_y - _tmp90*nd2_y;
-    const double _tmp300 = _tmp121 - _tmp126;
-    const double _tmp301 = _tmp127*_tmp128;
-    const double _tmp302 = _tmp121*_tmp129 - _tmp135*_tmp21;
-    const double _tmp303 = -_tmp126*_tmp136 + _tmp140*_tmp20;
-    const double _tmp304 = -_tmp145 + _tmp149*_tmp21;
-    const double _tmp305 = _tmp150*_tmp304;
-    const double _tmp306 = -_tmp145*_tmp152 + _tmp156*_tmp21;
-    const double _tmp307 = _tmp149*_tmp21;
-    const double _tmp308 = _tmp157*_tmp307 - _tmp160*_tmp20;
-    const double _tmp309 = _tmp128*_tmp161 - _tmp167*_tmp21;
-    const double _tmp310 = _tmp161 - _tmp170;
-    const double _tmp311 = _tmp127*_tmp129;
-    const double _tmp312 = _tmp136*_tmp170 - _tmp140*_tmp19;
-    const double _tmp313 = _tmp151*_tmp171 + _tmp175*_tmp21;
-    const double _tmp314 = _tmp171 - _tmp178;
-    const double _tmp315 = _tmp150*_tmp152;
-    const double _tmp316 = _tmp157*_tmp178 + _tmp160*_tmp19;
-    const double _tmp317 = _tmp128*_tmp179 - _tmp167*_tmp20;
-    const double _tmp318 = -_tmp129*_tmp180 + _tmp135*_tmp19;
-    const double _tmp319 = _tmp179 - _tmp180;
-    const double _tmp320 = _tmp127*_tmp136;
-    const double _tmp321 = -_tmp151*_tmp181 + _tmp175*_tmp20;
-    const double _tmp322 = _tmp177*_tmp20;
-    const double _tmp323 = _tmp152*_tmp322 - _tmp156*_tmp19;
-    const double _tmp324 = -_tmp181 + _tmp322;
-    const double _tmp325 = _tmp150*_tmp157;
-    const double _tmp326 = _tmp166*_tmp30;
-    const double _tmp327 = _tmp162*_tmp182;
-    const double _tmp328 = _tmp7*n1_x;
-    const double _tmp329 = _tmp117*_tmp270;
-    const double _tmp330 = _tmp30*_tmp7;
-    const double _tmp331 = _tmp122*n2_y;
-    const double _tmp332 = _tmp330*_tmp331;
-    const double _tmp333 = -_tmp123*_tmp184 - _tmp187*n1_x + _tmp326*n2_x - _tmp327*_tmp77 + _tmp328*_tmp329 + _tmp332*n1_x;
-    const double _tmp334 = _tmp134*_tmp30;
-    const double _tmp335 = _tmp123*_tmp182;
-    const double _tmp336 = _tmp7*n1_y;
-    const double _tmp337 = _tmp168*_tmp30;
-    const double _tmp338 = _tmp337*n2_x;
-    const double _tmp339 = -_tmp162*_tmp184 - _tmp187*n1_y + _tmp329*_tmp336 + _tmp334*n2_y - _tmp335*_tmp78 + _tmp336*_tmp338;
-    const double _tmp340 = _tmp118*_tmp182;
-    const double _tmp341 = _tmp123*n1_y;
-    const double _tmp342 = _tmp162*n1_x;
-    const double _tmp343 = _tmp122*_tmp30*_tmp7*n1_z*n2_y + _tmp139*_tmp30*n2_z + _tmp168*_tmp30*_tmp7*n1_z*n2_x - _tmp186*_tmp341 - _tmp186*_tmp342 - _tmp340*_tmp79;
-    const double _tmp344 = _tmp172*_tmp191;
-    const double _tmp345 = -_tmp147*_tmp192 + _tmp189*n2_x + _tmp190*n2_x - _tmp194*n2_x + _tmp195*n1_x - _tmp344*_tmp59;
-    const double _tmp346 = _tmp147*_tmp191;
-    const double _tmp347 = _tmp155*_tmp33*n1_y - _tmp172*_tmp192 + _tmp190*n2_y - _tmp194*n2_y + _tmp197*n2_y - _tmp346*_tmp67;
-    const double _tmp348 = _tmp142*_tmp191;
-    const double _tmp349 = _tmp147*n2_y;
-    const double _tmp350 = _tmp172*n2_x;
-    const double _tmp351 = _tmp159*_tmp185 + _tmp189*n2_z - _tmp193*_tmp349 - _tmp193*_tmp350 + _tmp197*n2_z - _tmp348*_tmp75;
-    const double _tmp352 = -_tmp128*_tmp198 - _tmp128*_tmp199 + _tmp162*_tmp33*_tmp7*_tmp82*n1_x + _tmp166*_tmp30*_tmp82;
-    const double _tmp353 = -_tmp129*_tmp199 + _tmp162*_tmp33*_tmp7*_tmp82*n1_y + _tmp168*_tmp30*_tmp7*_tmp82*n1_y - _tmp334*_tmp80;
-    const double _tmp354 = _tmp162*_tmp33;
-    const double _tmp355 = _tmp354*_tmp82;
-    const double _tmp356 = _tmp337*_tmp82;
-    const double _tmp357 = -_tmp198 - _tmp199 + _tmp355 + _tmp356;
-    const double _tmp358 = _tmp136*_tmp357;
-    const double _tmp359 = _tmp151*_tmp201 + _tmp151*_tmp202 - _tmp151*_tmp203 - _tmp195*_tmp82;
-    const double _tmp360 = _tmp155*_tmp33;
-    const double _tmp361 = _tmp330*_tmp349;
-    const double _tmp362 = -_tmp152*_tmp203 - _tmp152*_tmp205 + _tmp360*_tmp80 + _tmp361*_tmp80;
-    const double _tmp363 = _tmp201 + _tmp202 - _tmp203;
-    const double _tmp364 = -_tmp205 + _tmp363;
-    const double _tmp365 = _tmp157*_tmp204;
-    const double _tmp366 = _tmp7*d_tmp14;
-    const double _tmp367 = _tmp7*d_tmp17;
-    const double _tmp368 = _tmp21*_tmp22;
-    const double _tmp369 = _tmp22*d_tmp35;
-    const double _tmp370 = _tmp22*_tmp35;
-    const double _tmp371 = _tmp49*nd1_y;
-    const double _tmp372 = 2*nd1_x;
-    const double _tmp373 = _tmp49*_tmp7;
-    const double _tmp374 = _tmp330*n2_y;
-    const double _tmp375 = _tmp33*_tmp7;
-    const double _tmp376 = _tmp33*_tmp49;
-    const double _tmp377 = _tmp56 + _tmp58;
-    const double _tmp378 = _tmp377*_tmp49;
-    const double _tmp379 = _tmp377 + _tmp55;
-    const double _tmp380 = _tmp62*nd2_x;
-    const double _tmp381 = _tmp380 + _tmp54*nd1_x;
-    const double _tmp382 = n1_z*nd2_z + n2_z*nd1_z;
-    const double _tmp383 = -_tmp382*_tmp49;
-    const double _tmp384 = _tmp63 + _tmp73;
-    const double _tmp385 = _tmp382 + n1_y*nd2_y;
-    const double _tmp386 = _tmp384 + _tmp71 + _tmp74;
-    const double _tmp387 = _tmp49*(-_tmp381 - _tmp66*nd1_y - _tmp70*nd2_y);
-    const double _tmp388 = _tmp84*_tmp88;
-    const double _tmp389 = _tmp84*_tmp90;
-    const double _tmp390 = _tmp84*_tmp91;
-    const double _tmp391 = _tmp7*_tmp84;
-    const double _tmp392 = _tmp391*_tmp93;
-    const double _tmp393 = _tmp391*_tmp94;
-    const double _tmp394 = _tmp127*d_tmp128;
-    const double _tmp395 = _tmp127*d_tmp129;
-    const double _tmp396 = _tmp127*d_tmp21;
-    const double _tmp397 = _tmp127*_tmp21;
-    const double _tmp398 = _tmp127*_tmp140;
-    const double _tmp399 = _tmp127*d_tmp140;
-    const double _tmp400 = _tmp127*d_tmp136;
-    const double _tmp401 = _tmp150*_tmp151;
-    const double _tmp402 = _tmp149*d_tmp21;
-    const double _tmp403 = _tmp21*d_tmp149;
-    const double _tmp404 = _tmp150*d_tmp21;
-    const double _tmp405 = _tmp150*_tmp21;
-    const double _tmp406 = _tmp150*d_tmp152;
-    const double _tmp407 = _tmp150*_tmp160;
-    const double _tmp408 = _tmp150*d_tmp160;
-    const double _tmp409 = _tmp150*d_tmp157;
-    const double _tmp410 = _tmp150*d_tmp151;
-    const double _tmp411 = _tmp177*d_tmp20;
-    const double _tmp412 = _tmp20*d_tmp177;
-    const double _tmp413 = _tmp188*d_tmp184;
-    const double _tmp414 = _tmp184*_tmp188;
-    const double _tmp415 = _tmp188*d_tmp187;
-    const double _tmp416 = _tmp188*_tmp273;
-    const double _tmp417 = _tmp188*_tmp77;
-    const double _tmp418 = _tmp188*n1_x;
-    const double _tmp419 = _tmp117*_tmp265;
-    const double _tmp420 = _tmp188*_tmp30;
-    const double _tmp421 = _tmp122*_tmp258*_tmp420;
-    const double _tmp422 = _tmp188*_tmp270;
-    const double _tmp423 = _tmp422*d_tmp117;
-    const double _tmp424 = _tmp374*d_tmp122;
-    const double _tmp425 = _tmp30*_tmp331;
-    const double _tmp426 = _tmp188*d_tmp7;
-    const double _tmp427 = -_tmp187 + _tmp329*_tmp7;
-    const double _tmp428 = _tmp188*dn1_x;
-    const double _tmp429 = _tmp188*_tmp78;
-    const double _tmp430 = _tmp188*n1_y;
-    const double _tmp431 = _tmp256*_tmp337;
-    const double _tmp432 = _tmp416*d_tmp168;
-    const double _tmp433 = _tmp338*_tmp7;
-    const double _tmp434 = _tmp188*dn1_y;
-    const double _tmp435 = _tmp188*_tmp79;
-    const double _tmp436 = _tmp186*_tmp188;
-    const double _tmp437 = _tmp188*n1_z;
-    const double _tmp438 = _tmp196*d_tmp192;
-    const double _tmp439 = _tmp192*_tmp196;
-    const double _tmp440 = _tmp196*n2_x;
-    const double _tmp441 = _tmp196*_tmp59;
-    const double _tmp442 = _tmp190 - _tmp194;
-    const double _tmp443 = _tmp196*n2_y;
-    const double _tmp444 = _tmp196*_tmp67;
-    const double _tmp445 = _tmp196*_tmp75;
-    const double _tmp446 = _tmp128*_tmp200;
-    const double _tmp447 = _tmp200*_tmp30;
-    const double _tmp448 = _tmp200*_tmp355;
-    const double _tmp449 = _tmp33*d_tmp162;
-    const double _tmp450 = _tmp200*_tmp82;
-    const double _tmp451 = _tmp449*_tmp450;
-    const double _tmp452 = _tmp200*d_tmp82;
-    const double _tmp453 = _tmp200*d_tmp199;
-    const double _tmp454 = _tmp136*_tmp200;
-    const double _tmp455 = _tmp454*_tmp82;
-    const double _tmp456 = _tmp151*_tmp204;
-    const double _tmp457 = _tmp152*_tmp204;
-    const double _tmp458 = _tmp204*_tmp80;
-    const double _tmp459 = _tmp147*_tmp30*_tmp458;
+    const double _tmp0 = n1_x*w1 + n2_x*w2;
+    const double _tmp1 = n1_y*w1 + n2_y*w2;
+    const double _tmp2 = n1_z*w1 + n2_z*w2;
+    const double _tmp3 = 1.0/((((_tmp0)*(_tmp0)) + ((_tmp1)*(_tmp1)) + ((_tmp2)*(_tmp2))));
+    const double _tmp4 = k2 + 1;
+    const double _tmp5 = _tmp4*n1_z;
+    const double _tmp6 = n1_y*n2_y;
+    const double _tmp7 = n1_z*n2_z;
+    const double _tmp8 = _tmp6 + _tmp7 + n1_x*n2_x;
+    const double _tmp9 = _tmp8*n2_z;
+    const double _tmp10 = _tmp5*k1 + _tmp5 - _tmp9;
+    const double _tmp11 = w1/l1;
+    const double _tmp12 = w2/l2;
+    const double _tmp13 = _tmp12*(-_tmp5 + _tmp9*k2 + _tmp9);
+    const double _tmp14 = _tmp1*(-_tmp10*_tmp11 + _tmp13);
+    const double _tmp15 = _tmp4*n1_y;
+    const double _tmp16 = _tmp8*n2_y;
+    const double _tmp17 = _tmp12*(-_tmp15 + _tmp16*k2 + _tmp16);
+    const double _tmp18 = -_tmp11*(_tmp15*k1 + _tmp15 - _tmp16) + _tmp17;
+    const double _tmp19 = _tmp18*_tmp2;
+    const double _tmp20 = inv_m1*u1_x;
+    const double _tmp21 = k1 + 1;
+    const double _tmp22 = 1.0/((_tmp21*_tmp4 - ((_tmp8)*(_tmp8))));
+    const double _tmp23 = _tmp22*n1_x;
+    const double _tmp24 = _tmp21*n2_z;
+    const double _tmp25 = _tmp8*n1_z;
+    const double _tmp26 = _tmp24*k2 + _tmp24 - _tmp25;
+    const double _tmp27 = _tmp11*(-_tmp24 + _tmp25*k1 + _tmp25);
+    const double _tmp28 = _tmp1*(_tmp12*_tmp26 - _tmp27);
+    const double _tmp29 = _tmp21*n2_y;
+    const double _tmp30 = _tmp8*n1_y;
+    const double _tmp31 = _tmp11*(-_tmp29 + _tmp30*k1 + _tmp30);
+    const double _tmp32 = _tmp12*(_tmp29*k2 + _tmp29 - _tmp30) - _tmp31;
+    const double _tmp33 = inv_m2*u2_x;
+    const double _tmp34 = _tmp22*n2_x;
+    const double _tmp35 = _tmp22*n1_y;
+    const double _tmp36 = _tmp22*_tmp4;
+    const double _tmp37 = _tmp36*((n1_y)*(n1_y));
+    const double _tmp38 = _tmp22*_tmp8;
+    const double _tmp39 = -_tmp38*_tmp6 - 1;
+    const double _tmp40 = -_tmp11*(_tmp37*k1 + _tmp37 + _tmp39) + _tmp17*_tmp35;
+    const double _tmp41 = inv_m1*u1_y;
+    const double _tmp42 = _tmp22*n1_z;
+    const double _tmp43 = _tmp13*_tmp42;
+    const double _tmp44 = _tmp36*((n1_z)*(n1_z));
+    const double _tmp45 = -_tmp38*_tmp7 - 1;
+    const double _tmp46 = _tmp44*k1 + _tmp44 + _tmp45;
+    const double _tmp47 = inv_m1*u1_z;
+    const double _tmp48 = _tmp22*n2_y;
+    const double _tmp49 = _tmp21*_tmp22;
+    const double _tmp50 = _tmp49*((n2_y)*(n2_y));
+    const double _tmp51 = _tmp12*(_tmp39 + _tmp50*k2 + _tmp50) - _tmp31*_tmp48;
+    const double _tmp52 = inv_m2*u2_y;
+    const double _tmp53 = _tmp22*n2_z;
+    const double _tmp54 = _tmp27*_tmp53;
+    const double _tmp55 = _tmp49*((n2_z)*(n2_z));
+    const double _tmp56 = _tmp45 + _tmp55*k2 + _tmp55;
+    const double _tmp57 = inv_m2*u2_z;
+    const double _tmp58 = nd1_y*w1 + nd2_y*w2;
+    const double _tmp59 = nd1_x*w1 + nd2_x*w2;
+    const double _tmp60 = nd1_z*w1 + nd2_z*w2;
+    const double _tmp61 = 2*_tmp3*(_tmp0*_tmp59 + _tmp1*_tmp58 + _tmp2*_tmp60);
+    const double _tmp62 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
+    const double _tmp63 = ((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z));
+    const double _tmp64 = _tmp4*_tmp62 - _tmp63*_tmp8*inv_l2;
+    const double _tmp65 = _tmp64*n1_y;
+    const double _tmp66 = _tmp21*_tmp63*inv_l2 - _tmp62*_tmp8;
+    const double _tmp67 = _tmp66*n2_y;
+    const double _tmp68 = _tmp65 + _tmp67;
+    const double _tmp69 = _tmp22*(_tmp11*(_tmp65*k1 + _tmp68) + _tmp12*(_tmp67*k2 + _tmp68)) + _tmp58*_tmp61;
+    const double _tmp70 = _tmp64*n1_z;
+    const double _tmp71 = _tmp66*n2_z;
+    const double _tmp72 = _tmp70 + _tmp71;
+    const double _tmp73 = _tmp22*(_tmp11*(_tmp70*k1 + _tmp72) + _tmp12*(_tmp71*k2 + _tmp72)) + _tmp60*_tmp61;
+    const double _tmp74 = _tmp0*(-_tmp10*_tmp11 + _tmp13);
+    const double _tmp75 = _tmp4*n1_x;
+    const double _tmp76 = _tmp75*k1 + _tmp75 - _tmp8*n2_x;
+    const double _tmp77 = _tmp8*n2_x;
+    const double _tmp78 = _tmp12*(-_tmp75 + _tmp77*k2 + _tmp77);
+    const double _tmp79 = _tmp2*(-_tmp11*_tmp76 + _tmp78);
+    const double _tmp80 = _tmp0*(-_tmp12*_tmp26 + _tmp27);
+    const double _tmp81 = _tmp21*n2_x;
+    const double _tmp82 = -_tmp8*n1_x + _tmp81*k2 + _tmp81;
+    const double _tmp83 = _tmp8*n1_x;
+    const double _tmp84 = _tmp11*(-_tmp81 + _tmp83*k1 + _tmp83);
+    const double _tmp85 = _tmp2*(-_tmp12*_tmp82 + _tmp84);
+    const double _tmp86 = _tmp23*_tmp78;
+    const double _tmp87 = _tmp36*((n1_x)*(n1_x));
+    const double _tmp88 = -_tmp22*_tmp8*n1_x*n2_x - 1;
+    const double _tmp89 = _tmp87*k1 + _tmp87 + _tmp88;
+    const double _tmp90 = _tmp34*_tmp84;
+    const double _tmp91 = _tmp49*((n2_x)*(n2_x));
+    const double _tmp92 = _tmp88 + _tmp91*k2 + _tmp91;
+    const double _tmp93 = _tmp64*n1_x;
+    const double _tmp94 = _tmp66*n2_x;
+    const double _tmp95 = _tmp93 + _tmp94;
+    const double _tmp96 = _tmp22*(_tmp11*(_tmp93*k1 + _tmp95) + _tmp12*(_tmp94*k2 + _tmp95)) + _tmp59*_tmp61;
+    const double _tmp97 = _tmp0*_tmp18;
+    const double _tmp98 = _tmp1*(-_tmp11*_tmp76 + _tmp78);
+    const double _tmp99 = _tmp0*_tmp32;
+    const double _tmp100 = _tmp12*_tmp82 - _tmp84;
 
     /* Output terms */
-    A_R[0] = _tmp14*_tmp7;
-    A_R[1] = _tmp17*_tmp7;
-    A_R[2] = _tmp266*_tmp7;
-    A_R[3] = _tmp22*_tmp267;
-    A_R[4] = _tmp22*_tmp268;
-    A_R[5] = _tmp22*_tmp269;
-    A_R[6] = _tmp290*_tmp49;
-    A_R[7] = _tmp299*_tmp84;
-    B_R[0] = _tmp98*n1_x;
-    B_R[1] = _tmp98*n1_y;
-    B_R[2] = _tmp98*n1_z;
-    B_R[3] = -_tmp102*n2_x;
-    B_R[4] = -_tmp102*n2_y;
-    B_R[5] = -_tmp102*n2_z;
-    B_R[6] = _tmp105*n1_x;
-    B_R[7] = _tmp105*n1_y;
-    B_R[8] = _tmp105*n1_z;
-    B_R[9] = -_tmp108*n2_x;
-    B_R[10] = -_tmp108*n2_y;
-    B_R[11] = -_tmp108*n2_z;
-    B_R[12] = _tmp112*n1_x;
-    B_R[13] = _tmp112*n1_y;
-    B_R[14] = _tmp112*n1_z;
-    B_R[15] = -_tmp116*n2_x;
-    B_R[16] = -_tmp116*n2_y;
-    B_R[17] = -_tmp116*n2_z;
-    B_R[18] = _tmp300*_tmp301;
-    B_R[19] = _tmp127*_tmp302;
-    B_R[20] = _tmp127*_tmp303;
-    B_R[21] = _tmp151*_tmp305;
-    B_R[22] = _tmp150*_tmp306;
-    B_R[23] = _tmp150*_tmp308;
-    B_R[24] = -_tmp127*_tmp309;
-    B_R[25] = -_tmp310*_tmp311;
-    B_R[26] = _tmp127*_tmp312;
-    B_R[27] = -_tmp150*_tmp313;
-    B_R[28] = -_tmp314*_tmp315;
-    B_R[29] = _tmp150*_tmp316;
-    B_R[30] = _tmp127*_tmp317;
-    B_R[31] = _tmp127*_tmp318;
-    B_R[32] = _tmp319*_tmp320;
-    B_R[33] = _tmp150*_tmp321;
-    B_R[34] = _tmp150*_tmp323;
-    B_R[35] = _tmp324*_tmp325;
-    B_R[36] = _tmp188*_tmp333;
-    B_R[37] = _tmp188*_tmp339;
-    B_R[38] = _tmp188*_tmp343;
-    B_R[39] = _tmp196*_tmp345;
-    B_R[40] = _tmp196*_tmp347;
-    B_R[41] = _tmp196*_tmp351;
-    B_R[42] = _tmp200*_tmp352;
-    B_R[43] = _tmp200*_tmp353;
-    B_R[44] = _tmp200*_tmp358;
-    B_R[45] = _tmp204*_tmp359;
-    B_R[46] = _tmp204*_tmp362;
-    B_R[47] = _tmp364*_tmp365;
-    A_R_dot[0] = _tmp14*d_tmp7 + _tmp366;
-    A_R_dot[1] = _tmp17*d_tmp7 + _tmp367;
-    A_R_dot[2] = -_tmp238*_tmp7 - _tmp239*_tmp7 + _tmp266*d_tmp7 + _tmp7*d_tmp18;
-    A_R_dot[3] = -_tmp20*_tmp369 + _tmp235*_tmp41 + _tmp267*d_tmp22 + _tmp368*d_tmp41 - _tmp370*d_tmp20;
-    A_R_dot[4] = _tmp19*_tmp369 - _tmp235*_tmp47 + _tmp268*d_tmp22 - _tmp368*d_tmp47 + _tmp370*d_tmp19;
-    A_R_dot[5] = -_tmp19*_tmp22*d_tmp41 + _tmp20*_tmp22*d_tmp47 - _tmp236*_tmp41 + _tmp237*_tmp47 + _tmp269*d_tmp22;
-    A_R_dot[6] = -_tmp242*_tmp49*(_tmp288 + _tmp379) - _tmp243*_tmp378 - _tmp244*_tmp379*_tmp49 - _tmp245*_tmp378 + _tmp253*_tmp279*_tmp49 + _tmp256*_tmp30*_tmp45*_tmp49 + _tmp270*_tmp373*d_tmp29 + _tmp273*_tmp373*d_tmp45 + _tmp290*d_tmp49 + _tmp328*_tmp376*d_tmp46 + _tmp336*_tmp376*d_tmp40 - _tmp371*_tmp372*d_tmp57 - _tmp371*_tmp68*d_tmp67 + _tmp374*_tmp49*d_tmp39 + _tmp375*_tmp49*d_tmp32*n1_z - _tmp381*_tmp49*d_tmp55 + _tmp383*d_tmp71 + _tmp383*d_tmp74 - _tmp385*_tmp49*d_tmp73 + _tmp387*d_tmp56 + _tmp387*d_tmp58 - _tmp49*_tmp52*d_tmp77*nd2_x - _tmp49*_tmp60*d_tmp59*nd1_x - _tmp49*_tmp64*d_tmp78*nd2_y - _tmp49*_tmp72*d_tmp79*nd2_z - _tmp49*_tmp76*d_tmp75*nd1_z + _tmp49*d_tmp2*(-_tmp52*nd1_x - _tmp60*nd2_x) + _tmp49*d_tmp3*(-_tmp64*nd1_y - _tmp68*nd2_y) + _tmp49*d_tmp4*(-_tmp72*nd1_z - _tmp76*nd2_z) + _tmp49*d_tmp52*(-_tmp2*nd1_x - _tmp77*nd2_x) + _tmp49*d_tmp60*(-_tmp2*nd2_x - _tmp59*nd1_x) + _tmp49*d_tmp63*(-_tmp288 - _tmp385) + _tmp49*d_tmp64*(-_tmp3*nd1_y - _tmp78*nd2_y) + _tmp49*d_tmp68*(-_tmp3*nd2_y - _tmp67*nd1_y) + _tmp49*d_tmp7*(_tmp271 + _tmp272 + _tmp274 + _tmp276 + _tmp278 + _tmp280) + _tmp49*d_tmp72*(-_tmp4*nd1_z - _tmp79*nd2_z) + _tmp49*d_tmp76*(-_tmp4*nd2_z - _tmp75*nd1_z) + _tmp49*dn1_y*(_tmp277*_tmp7 - _tmp384*nd2_y) + _tmp49*dn1_z*(_tmp275*_tmp7 - _tmp386*nd2_z) + _tmp49*dn2_y*(_tmp30*_tmp39*_tmp7 - _tmp380*nd1_y - _tmp63*nd1_y) + _tmp49*dn2_z*(_tmp29*_tmp330 - _tmp386*nd1_z) + _tmp49*dnd1_x*(-2*_tmp281 - _tmp282 - 2*nd2_x) + _tmp49*dnd1_y*(-2*_tmp283 - _tmp284 - _tmp380*n2_y - 2*nd2_y) + _tmp49*dnd1_z*(-_tmp285 - 2*nd2_z) + _tmp49*dnd2_x*(-_tmp289 - _tmp372) + _tmp49*dnd2_y*(-_tmp286 - 2*nd1_y) + _tmp49*dnd2_z*(-_tmp287 - 2*nd1_z);
-    A_R_dot[7] = -_tmp227*_tmp393 + _tmp229*_tmp392 + _tmp248*_tmp84*d_tmp90 + _tmp249*_tmp84*d_tmp88 - _tmp252*_tmp392*d_tmp16 + _tmp252*_tmp393*d_tmp13 + _tmp291*_tmp391*d_tmp91 - _tmp293*_tmp391*d_tmp92 + _tmp295*_tmp391*d_tmp93 - _tmp297*_tmp391*d_tmp94 + _tmp299*d_tmp84 + _tmp366*_tmp390 - _tmp367*_tmp84*_tmp92 + _tmp388*dnd1_x - _tmp388*dnd2_x + _tmp389*dnd1_y - _tmp389*dnd2_y + _tmp390*_tmp7*d_tmp42 - _tmp391*_tmp92*d_tmp36 + _tmp84*d_tmp10*(-_tmp328*_tmp94 + _tmp336*_tmp93) + _tmp84*d_tmp7*(_tmp292 - _tmp294 + _tmp296 - _tmp298);
-    B_R_dot[0] = _tmp98*dn1_x + d_tmp98*n1_x;
-    B_R_dot[1] = _tmp98*dn1_y + d_tmp98*n1_y;
-    B_R_dot[2] = _tmp98*dn1_z + d_tmp98*n1_z;
-    B_R_dot[3] = -_tmp102*dn2_x - d_tmp102*n2_x;
-    B_R_dot[4] = -_tmp102*dn2_y - d_tmp102*n2_y;
-    B_R_dot[5] = -_tmp102*dn2_z - d_tmp102*n2_z;
-    B_R_dot[6] = _tmp105*dn1_x + d_tmp105*n1_x;
-    B_R_dot[7] = _tmp105*dn1_y + d_tmp105*n1_y;
-    B_R_dot[8] = _tmp105*dn1_z + d_tmp105*n1_z;
-    B_R_dot[9] = -_tmp108*dn2_x - d_tmp108*n2_x;
-    B_R_dot[10] = -_tmp108*dn2_y - d_tmp108*n2_y;
-    B_R_dot[11] = -_tmp108*dn2_z - d_tmp108*n2_z;
-    B_R_dot[12] = _tmp112*dn1_x + d_tmp112*n1_x;
-    B_R_dot[13] = _tmp112*dn1_y + d_tmp112*n1_y;
-    B_R_dot[14] = _tmp112*dn1_z + d_tmp112*n1_z;
-    B_R_dot[15] = -_tmp116*dn2_x - d_tmp116*n2_x;
-    B_R_dot[16] = -_tmp116*dn2_y - d_tmp116*n2_y;
-    B_R_dot[17] = -_tmp116*dn2_z - d_tmp116*n2_z;
-    B_R_dot[18] = _tmp128*_tmp300*d_tmp127 + _tmp300*_tmp394 + _tmp301*d_tmp121 - _tmp301*d_tmp126;
-    B_R_dot[19] = _tmp121*_tmp395 - _tmp135*_tmp396 + _tmp302*d_tmp127 + _tmp311*d_tmp121 - _tmp397*d_tmp135;
-    B_R_dot[20] = -_tmp126*_tmp400 + _tmp20*_tmp399 + _tmp303*d_tmp127 - _tmp320*d_tmp126 + _tmp398*d_tmp20;
-    B_R_dot[21] = _tmp151*_tmp304*d_tmp150 + _tmp305*d_tmp151 + _tmp401*_tmp402 + _tmp401*_tmp403 - _tmp401*d_tmp145;
-    B_R_dot[22] = -_tmp145*_tmp406 + _tmp156*_tmp404 + _tmp306*d_tmp150 - _tmp315*d_tmp145 + _tmp405*d_tmp156;
-    B_R_dot[23] = -_tmp20*_tmp408 + _tmp307*_tmp409 + _tmp308*d_tmp150 + _tmp325*_tmp402 + _tmp325*_tmp403 - _tmp407*d_tmp20;
-    B_R_dot[24] = -_tmp161*_tmp394 + _tmp167*_tmp396 - _tmp301*d_tmp161 - _tmp309*d_tmp127 + _tmp397*d_tmp167;
-    B_R_dot[25] = _tmp127*_tmp129*d_tmp170 - _tmp129*_tmp310*d_tmp127 - _tmp310*_tmp395 - _tmp311*d_tmp161;
-    B_R_dot[26] = _tmp170*_tmp400 - _tmp19*_tmp399 + _tmp312*d_tmp127 + _tmp320*d_tmp170 - _tmp398*d_tmp19;
-    B_R_dot[27] = -_tmp171*_tmp410 - _tmp175*_tmp404 - _tmp313*d_tmp150 - _tmp401*d_tmp171 - _tmp405*d_tmp175;
-    B_R_dot[28] = _tmp150*_tmp152*d_tmp178 - _tmp152*_tmp314*d_tmp150 - _tmp314*_tmp406 - _tmp315*d_tmp171;
-    B_R_dot[29] = _tmp178*_tmp409 + _tmp19*_tmp408 + _tmp316*d_tmp150 + _tmp325*d_tmp178 + _tmp407*d_tmp19;
-    B_R_dot[30] = -_tmp127*_tmp167*d_tmp20 - _tmp127*_tmp20*d_tmp167 + _tmp179*_tmp394 + _tmp301*d_tmp179 + _tmp317*d_tmp127;
-    B_R_dot[31] = _tmp127*_tmp135*d_tmp19 + _tmp127*_tmp19*d_tmp135 - _tmp180*_tmp395 - _tmp311*d_tmp180 + _tmp318*d_tmp127;
-    B_R_dot[32] = _tmp136*_tmp319*d_tmp127 + _tmp319*_tmp400 + _tmp320*d_tmp179 - _tmp320*d_tmp180;
-    B_R_dot[33] = _tmp150*_tmp175*d_tmp20 + _tmp150*_tmp20*d_tmp175 - _tmp181*_tmp410 + _tmp321*d_tmp150 - _tmp401*d_tmp181;
-    B_R_dot[34] = -_tmp150*_tmp156*d_tmp19 - _tmp150*_tmp19*d_tmp156 + _tmp315*_tmp411 + _tmp315*_tmp412 + _tmp322*_tmp406 + _tmp323*d_tmp150;
-    B_R_dot[35] = _tmp157*_tmp324*d_tmp150 + _tmp324*_tmp409 + _tmp325*_tmp411 + _tmp325*_tmp412 - _tmp325*d_tmp181;
-    B_R_dot[36] = -_tmp123*_tmp413 - _tmp162*_tmp417*d_tmp182 - _tmp182*_tmp417*d_tmp162 + _tmp188*_tmp326*dn2_x - _tmp188*_tmp327*d_tmp77 + _tmp328*_tmp423 + _tmp333*d_tmp188 - _tmp414*d_tmp123 - _tmp415*n1_x + _tmp416*d_tmp166 + _tmp418*_tmp419 + _tmp418*_tmp424 + _tmp421*n1_x + _tmp426*(_tmp329*n1_x + _tmp425*n1_x) + _tmp428*(_tmp332 + _tmp427);
-    B_R_dot[37] = -_tmp123*_tmp429*d_tmp182 - _tmp162*_tmp413 - _tmp182*_tmp429*d_tmp123 + _tmp188*_tmp334*dn2_y - _tmp188*_tmp335*d_tmp78 + _tmp336*_tmp423 + _tmp336*_tmp432 + _tmp339*d_tmp188 - _tmp414*d_tmp162 - _tmp415*n1_y + _tmp419*_tmp430 + _tmp420*d_tmp134*n2_y + _tmp426*(_tmp329*n1_y + _tmp338*n1_y) + _tmp430*_tmp431 + _tmp434*(_tmp427 + _tmp433);
-    B_R_dot[38] = -_tmp118*_tmp435*d_tmp182 - _tmp123*_tmp186*_tmp434 + _tmp139*_tmp420*dn2_z - _tmp162*_tmp186*_tmp428 - _tmp182*_tmp435*d_tmp118 - _tmp188*_tmp340*d_tmp79 + _tmp188*d_tmp186*(-_tmp341 - _tmp342) + _tmp188*dn1_z*(_tmp332 + _tmp433) + _tmp343*d_tmp188 + _tmp421*n1_z + _tmp422*d_tmp139 + _tmp424*_tmp437 + _tmp426*(_tmp338*n1_z + _tmp425*n1_z) + _tmp431*_tmp437 + _tmp432*_tmp7*n1_z - _tmp436*d_tmp123*n1_y - _tmp436*d_tmp162*n1_x;
-    B_R_dot[39] = -_tmp147*_tmp438 - _tmp172*_tmp441*d_tmp191 - _tmp191*_tmp441*d_tmp172 + _tmp195*_tmp196*dn1_x - _tmp196*_tmp344*d_tmp59 + _tmp196*d_tmp189*n2_x + _tmp196*d_tmp190*n2_x + _tmp196*d_tmp195*n1_x + _tmp196*dn2_x*(_tmp189 + _tmp442) + _tmp345*d_tmp196 - _tmp439*d_tmp147 - _tmp440*d_tmp194;
-    B_R_dot[40] = -_tmp147*_tmp444*d_tmp191 + _tmp155*_tmp196*_tmp33*dn1_y - _tmp172*_tmp438 - _tmp191*_tmp444*d_tmp147 + _tmp196*_tmp33*d_tmp155*n1_y - _tmp196*_tmp346*d_tmp67 + _tmp196*d_tmp190*n2_y + _tmp196*d_tmp197*n2_y + _tmp196*dn2_y*(_tmp197 + _tmp442) + _tmp347*d_tmp196 - _tmp439*d_tmp172 - _tmp443*d_tmp194;
-    B_R_dot[41] = -_tmp142*_tmp445*d_tmp191 - _tmp147*_tmp193*_tmp196*dn2_y + _tmp159*_tmp196*d_tmp185 - _tmp172*_tmp193*_tmp196*dn2_x + _tmp185*_tmp196*d_tmp159 - _tmp191*_tmp445*d_tmp142 - _tmp193*_tmp440*d_tmp172 - _tmp193*_tmp443*d_tmp147 - _tmp196*_tmp348*d_tmp75 + _tmp196*d_tmp189*n2_z + _tmp196*d_tmp193*(-_tmp349 - _tmp350) + _tmp196*d_tmp197*n2_z + _tmp196*dn2_z*(_tmp189 + _tmp197) + _tmp351*d_tmp196;
-    B_R_dot[42] = _tmp200*d_tmp128*(-_tmp198 - _tmp199) + _tmp253*_tmp448 + _tmp254*_tmp448 + _tmp328*_tmp451 + _tmp352*d_tmp200 - _tmp446*d_tmp198 - _tmp446*d_tmp199 + _tmp447*_tmp82*d_tmp166 + _tmp452*(_tmp326 + _tmp342*_tmp375);
-    B_R_dot[43] = -_tmp129*_tmp453 - _tmp134*_tmp200*_tmp251 - _tmp199*_tmp200*d_tmp129 + _tmp200*d_tmp7*(_tmp355*n1_y + _tmp356*n1_y) + _tmp200*dn1_y*(_tmp355*_tmp7 + _tmp356*_tmp7) + _tmp330*_tmp450*d_tmp168*n1_y + _tmp336*_tmp451 + _tmp353*d_tmp200 - _tmp447*_tmp80*d_tmp134 + _tmp452*(_tmp336*_tmp337 + _tmp336*_tmp354);
-    B_R_dot[44] = _tmp136*_tmp452*(_tmp337 + _tmp354) - _tmp136*_tmp453 + _tmp200*_tmp357*d_tmp136 + _tmp30*_tmp455*d_tmp168 + _tmp358*d_tmp200 + _tmp449*_tmp455 - _tmp454*d_tmp198;
-    B_R_dot[45] = -_tmp195*_tmp204*d_tmp82 + _tmp204*_tmp363*d_tmp151 - _tmp204*_tmp82*d_tmp195 + _tmp359*d_tmp204 + _tmp456*d_tmp201 + _tmp456*d_tmp202 - _tmp456*d_tmp203;
-    B_R_dot[46] = _tmp204*d_tmp152*(-_tmp203 - _tmp205) + _tmp204*d_tmp80*(_tmp360 + _tmp361) + _tmp258*_tmp459 + _tmp259*_tmp459 + _tmp33*_tmp458*d_tmp155 + _tmp362*d_tmp204 + _tmp374*_tmp458*d_tmp147 - _tmp457*d_tmp203 - _tmp457*d_tmp205;
-    B_R_dot[47] = _tmp157*_tmp364*d_tmp204 + _tmp204*_tmp364*d_tmp157 + _tmp365*d_tmp201 + _tmp365*d_tmp202 - _tmp365*d_tmp203 - _tmp365*d_tmp205;
+    tau_N[0] = _tmp3*(-_tmp1*_tmp73 + _tmp2*_tmp69 + _tmp20*_tmp23*(_tmp14 - _tmp19) + _tmp33*_tmp34*(_tmp2*_tmp32 - _tmp28) + _tmp41*(_tmp14*_tmp35 - _tmp2*_tmp40) + _tmp47*(_tmp1*(-_tmp11*_tmp46 + _tmp43) - _tmp19*_tmp42) + _tmp52*(_tmp2*_tmp51 - _tmp28*_tmp48) + _tmp57*(-_tmp1*(_tmp12*_tmp56 - _tmp54) + _tmp2*_tmp32*_tmp53));
+    tau_N[1] = _tmp3*(_tmp0*_tmp73 - _tmp2*_tmp96 - _tmp20*(-_tmp2*(-_tmp11*_tmp89 + _tmp86) + _tmp23*_tmp74) - _tmp33*(-_tmp2*(-_tmp12*_tmp92 + _tmp90) + _tmp34*_tmp80) - _tmp35*_tmp41*(_tmp74 - _tmp79) - _tmp47*(_tmp0*(-_tmp11*_tmp46 + _tmp43) - _tmp42*_tmp79) - _tmp48*_tmp52*(_tmp80 - _tmp85) - _tmp57*(_tmp0*(-_tmp12*_tmp56 + _tmp54) - _tmp53*_tmp85));
+    tau_N[2] = _tmp3*(-_tmp0*_tmp69 + _tmp1*_tmp96 + _tmp20*(-_tmp1*(-_tmp11*_tmp89 + _tmp86) + _tmp23*_tmp97) + _tmp33*(_tmp1*(_tmp12*_tmp92 - _tmp90) - _tmp34*_tmp99) + _tmp41*(_tmp0*_tmp40 - _tmp35*_tmp98) + _tmp42*_tmp47*(_tmp97 - _tmp98) + _tmp52*(-_tmp0*_tmp51 + _tmp1*_tmp100*_tmp48) + _tmp53*_tmp57*(_tmp1*_tmp100 - _tmp99));
     return SLUNGLOAD_OK;
 }
+#if SLUNGLOAD_LANES_AVX
 
-long slungload_R_affine_rate_batch(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *P, long P_stride, double *A_R, double *B_R, double *A_R_dot, double *B_R_dot)
+/* slungload_tau_N at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET int slungload_tau_N_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *tau_N)
+{
+    slungload_v4d out;
+    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
+    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
+    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
+    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
+    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
+    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
+    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
+    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
+    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
+    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
+    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
+    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
+    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
+    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
+    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
+    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
+    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
+    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
+    const slungload_v4d u1_x = {u[0], u[u_stride + 0], u[2 * u_stride + 0], u[3 * u_stride + 0]};
+    const slungload_v4d u1_y = {u[1], u[u_stride + 1], u[2 * u_stride + 1], u[3 * u_stride + 1]};
+    const slungload_v4d u1_z = {u[2], u[u_stride + 2], u[2 * u_stride + 2], u[3 * u_stride + 2]};
+    const slungload_v4d u2_x = {u[3], u[u_stride + 3], u[2 * u_stride + 3], u[3 * u_stride + 3]};
+    const slungload_v4d u2_y = {u[4], u[u_stride + 4], u[2 * u_stride + 4], u[3 * u_stride + 4]};
+    const slungload_v4d u2_z = {u[5], u[u_stride + 5], u[2 * u_stride + 5], u[3 * u_stride + 5]};
+    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
+    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
+    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
+    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
+    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
+    const slungload_v4d w1 = {P[5], P[P_stride + 5], P[2 * P_stride + 5], P[3 * P_stride + 5]};
+    const slungload_v4d w2 = {P[6], P[P_stride + 6], P[2 * P_stride + 6], P[3 * P_stride + 6]};
+    const slungload_v4d inv_l1 = 1.0/((l1));
+    const slungload_v4d inv_l2 = 1.0/((l2));
+    const slungload_v4d inv_m1 = 1.0/((m1));
+    const slungload_v4d inv_m2 = 1.0/((m2));
+    const slungload_v4d k1 = inv_m1*m;
+    const slungload_v4d k2 = inv_m2*m;
+    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
+    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
+    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
+    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
+    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
+    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
+    const slungload_v4d nd1_x = inv_l1*(v1_x - v_x);
+    const slungload_v4d nd1_y = inv_l1*(v1_y - v_y);
+    const slungload_v4d nd1_z = inv_l1*(v1_z - v_z);
+    const slungload_v4d nd2_x = inv_l2*(v2_x - v_x);
+    const slungload_v4d nd2_y = inv_l2*(v2_y - v_y);
+    const slungload_v4d nd2_z = inv_l2*(v2_z - v_z);
+    const slungload_v4d _tmp0 = n1_x*w1 + n2_x*w2;
+    const slungload_v4d _tmp1 = n1_y*w1 + n2_y*w2;
+    const slungload_v4d _tmp2 = n1_z*w1 + n2_z*w2;
+    const slungload_v4d _tmp3 = 1.0/((((_tmp0)*(_tmp0)) + ((_tmp1)*(_tmp1)) + ((_tmp2)*(_tmp2))));
+    const slungload_v4d _tmp4 = k2 + 1;
+    const slungload_v4d _tmp5 = _tmp4*n1_z;
+    const slungload_v4d _tmp6 = n1_y*n2_y;
+    const slungload_v4d _tmp7 = n1_z*n2_z;
+    const slungload_v4d _tmp8 = _tmp6 + _tmp7 + n1_x*n2_x;
+    const slungload_v4d _tmp9 = _tmp8*n2_z;
+    const slungload_v4d _tmp10 = _tmp5*k1 + _tmp5 - _tmp9;
+    const slungload_v4d _tmp11 = w1/l1;
+    const slungload_v4d _tmp12 = w2/l2;
+    const slungload_v4d _tmp13 = _tmp12*(-_tmp5 + _tmp9*k2 + _tmp9);
+    const slungload_v4d _tmp14 = _tmp1*(-_tmp10*_tmp11 + _tmp13);
+    const slungload_v4d _tmp15 = _tmp4*n1_y;
+    const slungload_v4d _tmp16 = _tmp8*n2_y;
+    const slungload_v4d _tmp17 = _tmp12*(-_tmp15 + _tmp16*k2 + _tmp16);
+    const slungload_v4d _tmp18 = -_tmp11*(_tmp15*k1 + _tmp15 - _tmp16) + _tmp17;
+    const slungload_v4d _tmp19 = _tmp18*_tmp2;
+    const slungload_v4d _tmp20 = inv_m1*u1_x;
+    const slungload_v4d _tmp21 = k1 + 1;
+    const slungload_v4d _tmp22 = 1.0/((_tmp21*_tmp4 - ((_tmp8)*(_tmp8))));
+    const slungload_v4d _tmp23 = _tmp22*n1_x;
+    const slungload_v4d _tmp24 = _tmp21*n2_z;
+    const slungload_v4d _tmp25 = _tmp8*n1_z;
+    const slungload_v4d _tmp26 = _tmp24*k2 + _tmp24 - _tmp25;
+    const slungload_v4d _tmp27 = _tmp11*(-_tmp24 + _tmp25*k1 + _tmp25);
+    const slungload_v4d _tmp28 = _tmp1*(_tmp12*_tmp26 - _tmp27);
+    const slungload_v4d _tmp29 = _tmp21*n2_y;
+    const slungload_v4d _tmp30 = _tmp8*n1_y;
+    const slungload_v4d _tmp31 = _tmp11*(-_tmp29 + _tmp30*k1 + _tmp30);
+    const slungload_v4d _tmp32 = _tmp12*(_tmp29*k2 + _tmp29 - _tmp30) - _tmp31;
+    const slungload_v4d _tmp33 = inv_m2*u2_x;
+    const slungload_v4d _tmp34 = _tmp22*n2_x;
+    const slungload_v4d _tmp35 = _tmp22*n1_y;
+    const slungload_v4d _tmp36 = _tmp22*_tmp4;
+    const slungload_v4d _tmp37 = _tmp36*((n1_y)*(n1_y));
+    const slungload_v4d _tmp38 = _tmp22*_tmp8;
+    const slungload_v4d _tmp39 = -_tmp38*_tmp6 - 1;
+    const slungload_v4d _tmp40 = -_tmp11*(_tmp37*k1 + _tmp37 + _tmp39) + _tmp17*_tmp35;
+    const slungload_v4d _tmp41 = inv_m1*u1_y;
+    const slungload_v4d _tmp42 = _tmp22*n1_z;
+    const slungload_v4d _tmp43 = _tmp13*_tmp42;
+    const slungload_v4d _tmp44 = _tmp36*((n1_z)*(n1_z));
+    const slungload_v4d _tmp45 = -_tmp38*_tmp7 - 1;
+    const slungload_v4d _tmp46 = _tmp44*k1 + _tmp44 + _tmp45;
+    const slungload_v4d _tmp47 = inv_m1*u1_z;
+    const slungload_v4d _tmp48 = _tmp22*n2_y;
+    const slungload_v4d _tmp49 = _tmp21*_tmp22;
+    const slungload_v4d _tmp50 = _tmp49*((n2_y)*(n2_y));
+    const slungload_v4d _tmp51 = _tmp12*(_tmp39 + _tmp50*k2 + _tmp50) - _tmp31*_tmp48;
+    const slungload_v4d _tmp52 = inv_m2*u2_y;
+    const slungload_v4d _tmp53 = _tmp22*n2_z;
+    const slungload_v4d _tmp54 = _tmp27*_tmp53;
+    const slungload_v4d _tmp55 = _tmp49*((n2_z)*(n2_z));
+    const slungload_v4d _tmp56 = _tmp45 + _tmp55*k2 + _tmp55;
+    const slungload_v4d _tmp57 = inv_m2*u2_z;
+    const slungload_v4d _tmp58 = nd1_y*w1 + nd2_y*w2;
+    const slungload_v4d _tmp59 = nd1_x*w1 + nd2_x*w2;
+    const slungload_v4d _tmp60 = nd1_z*w1 + nd2_z*w2;
+    const slungload_v4d _tmp61 = 2*_tmp3*(_tmp0*_tmp59 + _tmp1*_tmp58 + _tmp2*_tmp60);
+    const slungload_v4d _tmp62 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
+    const slungload_v4d _tmp63 = ((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z));
+    const slungload_v4d _tmp64 = _tmp4*_tmp62 - _tmp63*_tmp8*inv_l2;
+    const slungload_v4d _tmp65 = _tmp64*n1_y;
+    const slungload_v4d _tmp66 = _tmp21*_tmp63*inv_l2 - _tmp62*_tmp8;
+    const slungload_v4d _tmp67 = _tmp66*n2_y;
+    const slungload_v4d _tmp68 = _tmp65 + _tmp67;
+    const slungload_v4d _tmp69 = _tmp22*(_tmp11*(_tmp65*k1 + _tmp68) + _tmp12*(_tmp67*k2 + _tmp68)) + _tmp58*_tmp61;
+    const slungload_v4d _tmp70 = _tmp64*n1_z;
+    const slungload_v4d _tmp71 = _tmp66*n2_z;
+    const slungload_v4d _tmp72 = _tmp70 + _tmp71;
+    const slungload_v4d _tmp73 = _tmp22*(_tmp11*(_tmp70*k1 + _tmp72) + _tmp12*(_tmp71*k2 + _tmp72)) + _tmp60*_tmp61;
+    const slungload_v4d _tmp74 = _tmp0*(-_tmp10*_tmp11 + _tmp13);
+    const slungload_v4d _tmp75 = _tmp4*n1_x;
+    const slungload_v4d _tmp76 = _tmp75*k1 + _tmp75 - _tmp8*n2_x;
+    const slungload_v4d _tmp77 = _tmp8*n2_x;
+    const slungload_v4d _tmp78 = _tmp12*(-_tmp75 + _tmp77*k2 + _tmp77);
+    const slungload_v4d _tmp79 = _tmp2*(-_tmp11*_tmp76 + _tmp78);
+    const slungload_v4d _tmp80 = _tmp0*(-_tmp12*_tmp26 + _tmp27);
+    const slungload_v4d _tmp81 = _tmp21*n2_x;
+    const slungload_v4d _tmp82 = -_tmp8*n1_x + _tmp81*k2 + _tmp81;
+    const slungload_v4d _tmp83 = _tmp8*n1_x;
+    const slungload_v4d _tmp84 = _tmp11*(-_tmp81 + _tmp83*k1 + _tmp83);
+    const slungload_v4d _tmp85 = _tmp2*(-_tmp12*_tmp82 + _tmp84);
+    const slungload_v4d _tmp86 = _tmp23*_tmp78;
+    const slungload_v4d _tmp87 = _tmp36*((n1_x)*(n1_x));
+    const slungload_v4d _tmp88 = -_tmp22*_tmp8*n1_x*n2_x - 1;
+    const slungload_v4d _tmp89 = _tmp87*k1 + _tmp87 + _tmp88;
+    const slungload_v4d _tmp90 = _tmp34*_tmp84;
+    const slungload_v4d _tmp91 = _tmp49*((n2_x)*(n2_x));
+    const slungload_v4d _tmp92 = _tmp88 + _tmp91*k2 + _tmp91;
+    const slungload_v4d _tmp93 = _tmp64*n1_x;
+    const slungload_v4d _tmp94 = _tmp66*n2_x;
+    const slungload_v4d _tmp95 = _tmp93 + _tmp94;
+    const slungload_v4d _tmp96 = _tmp22*(_tmp11*(_tmp93*k1 + _tmp95) + _tmp12*(_tmp94*k2 + _tmp95)) + _tmp59*_tmp61;
+    const slungload_v4d _tmp97 = _tmp0*_tmp18;
+    const slungload_v4d _tmp98 = _tmp1*(-_tmp11*_tmp76 + _tmp78);
+    const slungload_v4d _tmp99 = _tmp0*_tmp32;
+    const slungload_v4d _tmp100 = _tmp12*_tmp82 - _tmp84;
+    out = _tmp3*(-_tmp1*_tmp73 + _tmp2*_tmp69 + _tmp20*_tmp23*(_tmp14 - _tmp19) + _tmp33*_tmp34*(_tmp2*_tmp32 - _tmp28) + _tmp41*(_tmp14*_tmp35 - _tmp2*_tmp40) + _tmp47*(_tmp1*(-_tmp11*_tmp46 + _tmp43) - _tmp19*_tmp42) + _tmp52*(_tmp2*_tmp51 - _tmp28*_tmp48) + _tmp57*(-_tmp1*(_tmp12*_tmp56 - _tmp54) + _tmp2*_tmp32*_tmp53));
+    tau_N[0] = out[0], tau_N[3 + 0] = out[1], tau_N[6 + 0] = out[2], tau_N[9 + 0] = out[3];
+    out = _tmp3*(_tmp0*_tmp73 - _tmp2*_tmp96 - _tmp20*(-_tmp2*(-_tmp11*_tmp89 + _tmp86) + _tmp23*_tmp74) - _tmp33*(-_tmp2*(-_tmp12*_tmp92 + _tmp90) + _tmp34*_tmp80) - _tmp35*_tmp41*(_tmp74 - _tmp79) - _tmp47*(_tmp0*(-_tmp11*_tmp46 + _tmp43) - _tmp42*_tmp79) - _tmp48*_tmp52*(_tmp80 - _tmp85) - _tmp57*(_tmp0*(-_tmp12*_tmp56 + _tmp54) - _tmp53*_tmp85));
+    tau_N[1] = out[0], tau_N[3 + 1] = out[1], tau_N[6 + 1] = out[2], tau_N[9 + 1] = out[3];
+    out = _tmp3*(-_tmp0*_tmp69 + _tmp1*_tmp96 + _tmp20*(-_tmp1*(-_tmp11*_tmp89 + _tmp86) + _tmp23*_tmp97) + _tmp33*(_tmp1*(_tmp12*_tmp92 - _tmp90) - _tmp34*_tmp99) + _tmp41*(_tmp0*_tmp40 - _tmp35*_tmp98) + _tmp42*_tmp47*(_tmp97 - _tmp98) + _tmp52*(-_tmp0*_tmp51 + _tmp1*_tmp100*_tmp48) + _tmp53*_tmp57*(_tmp1*_tmp100 - _tmp99));
+    tau_N[2] = out[0], tau_N[3 + 2] = out[1], tau_N[6 + 2] = out[2], tau_N[9 + 2] = out[3];
+    return SLUNGLOAD_OK;
+}
+#endif
+
+long slungload_tau_N_batch(long n, const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *tau_N)
 {
     long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            if (slungload_tau_N_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, tau_N + i * 3) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
+#endif
     for (; i < n; ++i) {
-        if (slungload_R_affine_rate(z + i * z_stride, zdot + i * zdot_stride, P + i * P_stride, A_R + i * 8, B_R + i * 48, A_R_dot + i * 8, B_R_dot + i * 48) != SLUNGLOAD_OK && !first_failure)
+        if (slungload_tau_N(z + i * z_stride, u + i * u_stride, P + i * P_stride, tau_N + i * 3) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
     return first_failure;
 }
 
-/* the checks of slungload_R_affine_rate_checked before and after the kernel (one point) */
-static int slungload_R_affine_rate_inputs_ok(const double *z, const double *zdot, const double *P)
+/* the checks of slungload_tau_N_checked before and after the kernel (one point) */
+static int slungload_tau_N_inputs_ok(const double *z, const double *u, const double *P)
 {
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(zdot, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(u, 6)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_tau_N_outputs_finite(const double *tau_N)
+{
+    return slungload_all_finite(tau_N, 3);
+}
+
+int slungload_tau_N_checked(const double *z, const double *u, const double *P, double *tau_N)
+{
+    int status = slungload_tau_N_inputs_ok(z, u, P);
+    if (status != SLUNGLOAD_OK) return status;
+    status = slungload_tau_N(z, u, P, tau_N);
+    if (status != SLUNGLOAD_OK) return status;
+    return slungload_tau_N_outputs_finite(tau_N) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+}
+
+long slungload_tau_N_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *tau_N)
+{
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (slungload_tau_N_inputs_ok(z + j * z_stride, u + j * u_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            if (slungload_tau_N_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, tau_N + i * 3) != SLUNGLOAD_OK)
+                break;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_tau_N_outputs_finite(tau_N + j * 3))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
+        if (slungload_tau_N_checked(z + i * z_stride, u + i * u_stride, P + i * P_stride, tau_N + i * 3) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
+
+int slungload_input_transform_closed_form(const double *z, const double *nu, const double *P, double *u, double *rank_margin)
+{
+    /* Total ops: 578 */
+
+    /* Input arrays */
+    const double p_x = z[0];
+    const double p_y = z[1];
+    const double p_z = z[2];
+    const double p1_x = z[3];
+    const double p1_y = z[4];
+    const double p1_z = z[5];
+    const double p2_x = z[6];
+    const double p2_y = z[7];
+    const double p2_z = z[8];
+    const double v_x = z[9];
+    const double v_y = z[10];
+    const double v_z = z[11];
+    const double v1_x = z[12];
+    const double v1_y = z[13];
+    const double v1_z = z[14];
+    const double v2_x = z[15];
+    const double v2_y = z[16];
+    const double v2_z = z[17];
+    const double nu_T = nu[0];
+    const double nu_tau_x = nu[1];
+    const double nu_tau_y = nu[2];
+    const double nu_tau_z = nu[3];
+    const double nu_tau_theta = nu[4];
+    const double nu_tau_psi = nu[5];
+    const double m = P[0];
+    const double m1 = P[1];
+    const double m2 = P[2];
+    const double l1 = P[3];
+    const double l2 = P[4];
+    const double w1 = P[5];
+    const double w2 = P[6];
+
+    /* Intermediate terms (138) */
+    const double inv_l1 = 1.0/((l1));
+    const double inv_l2 = 1.0/((l2));
+    const double n1_x = inv_l1*(p1_x - p_x);
+    const double n1_y = inv_l1*(p1_y - p_y);
+    const double n1_z = inv_l1*(p1_z - p_z);
+    const double n2_x = inv_l2*(p2_x - p_x);
+    const double n2_y = inv_l2*(p2_y - p_y);
+    const double n2_z = inv_l2*(p2_z - p_z);
+    const double nd1_x = inv_l1*(v1_x - v_x);
+    const double nd1_y = inv_l1*(v1_y - v_y);
+    const double nd1_z = inv_l1*(v1_z - v_z);
+    const double nd2_x = inv_l2*(v2_x - v_x);
+    const double nd2_y = inv_l2*(v2_y - v_y);
+    const double nd2_z = inv_l2*(v2_z - v_z);
+    const double _tmp0 = n1_x*n2_x;
+    const double _tmp1 = n1_y*n2_y;
+    const double _tmp2 = n1_z*n2_z;
+    const double _tmp3 = _tmp0 + _tmp1 + _tmp2;
+    const double _tmp4 = 1 - ((_tmp3)*(_tmp3));
+    const double _tmp5 = sqrt(_tmp4);
+    const double _tmp6 = 1.0/((_tmp5));
+    const double _tmp7 = n1_x*n2_y;
+    const double _tmp8 = n1_y*n2_x;
+    const double _tmp9 = _tmp7 - _tmp8;
+    const double _tmp10 = _tmp9*n2_y;
+    const double _tmp11 = n1_x*n2_z;
+    const double _tmp12 = _tmp11 - n1_z*n2_x;
+    const double _tmp13 = _tmp10 + _tmp12*n2_z;
+    const double _tmp14 = n1_y*n2_z;
+    const double _tmp15 = n1_z*n2_y;
+    const double _tmp16 = _tmp14 - _tmp15;
+    const double _tmp17 = -_tmp16*n2_z + _tmp9*n2_x;
+    const double _tmp18 = _tmp16*n2_y;
+    const double _tmp19 = _tmp13*n1_x - _tmp17*n1_y + n1_z*(-_tmp12*n2_x - _tmp18);
+    const double _tmp20 = n1_x*w1;
+    const double _tmp21 = n2_x*w2;
+    const double _tmp22 = _tmp20 + _tmp21;
+    const double _tmp23 = n1_y*w1;
+    const double _tmp24 = n2_y*w2;
+    const double _tmp25 = _tmp23 + _tmp24;
+    const double _tmp26 = n1_z*w1;
+    const double _tmp27 = n2_z*w2;
+    const double _tmp28 = _tmp26 + _tmp27;
+    const double _tmp29 = ((_tmp22)*(_tmp22)) + ((_tmp25)*(_tmp25)) + ((_tmp28)*(_tmp28));
+    const double _tmp30 = 1.0/((_tmp29));
+    const double _tmp31 = ((nd1_x)*(nd1_x)) + ((nd1_y)*(nd1_y)) + ((nd1_z)*(nd1_z));
+    const double _tmp32 = ((nd2_x)*(nd2_x)) + ((nd2_y)*(nd2_y)) + ((nd2_z)*(nd2_z));
+    const double _tmp33 = nd1_y*w1 + nd2_y*w2;
+    const double _tmp34 = nd1_x*w1 + nd2_x*w2;
+    const double _tmp35 = nd1_z*w1 + nd2_z*w2;
+    const double _tmp36 = 2*_tmp30*(_tmp22*_tmp34 + _tmp25*_tmp33 + _tmp28*_tmp35);
+    const double _tmp37 = _tmp23*_tmp31 + _tmp24*_tmp32 + _tmp33*_tmp36;
+    const double _tmp38 = _tmp20*_tmp31 + _tmp21*_tmp32 + _tmp34*_tmp36;
+    const double _tmp39 = -_tmp22*_tmp37 + _tmp25*_tmp38;
+    const double _tmp40 = _tmp26*_tmp31 + _tmp27*_tmp32 + _tmp35*_tmp36;
+    const double _tmp41 = _tmp30*(-_tmp22*_tmp40 + _tmp28*_tmp38);
+    const double _tmp42 = _tmp30*(-_tmp25*_tmp40 + _tmp28*_tmp37);
+    const double _tmp43 = _tmp12*_tmp41 + _tmp12*nu_tau_y + _tmp16*_tmp42 - _tmp16*nu_tau_x + _tmp30*_tmp39*_tmp9 - _tmp9*nu_tau_z;
+    const double _tmp44 = _tmp10 + _tmp12*n2_z;
+    const double _tmp45 = _tmp25*_tmp9;
+    const double _tmp46 = _tmp12*_tmp28 + _tmp45;
+    const double _tmp47 = -_tmp16*_tmp28 + _tmp22*_tmp9;
+    const double _tmp48 = _tmp12*n2_x + _tmp18;
+    const double _tmp49 = _tmp16*_tmp25;
+    const double _tmp50 = -_tmp12*_tmp22 - _tmp49;
+    const double _tmp51 = _tmp17*_tmp47 + _tmp44*_tmp46 - _tmp48*_tmp50;
+    const double _tmp52 = -_tmp51*w2;
+    const double _tmp53 = _tmp0*_tmp6;
+    const double _tmp54 = _tmp1*_tmp6;
+    const double _tmp55 = _tmp2*_tmp6;
+    const double _tmp56 = _tmp3/_tmp4;
+    const double _tmp57 = _tmp56*nd2_x;
+    const double _tmp58 = _tmp56*nd2_y;
+    const double _tmp59 = n1_z*n2_x;
+    const double _tmp60 = _tmp56*nd2_z;
+    const double _tmp61 = _tmp56*nd1_y;
+    const double _tmp62 = n2_x*n2_y;
+    const double _tmp63 = _tmp56*nd1_z;
+    const double _tmp64 = _tmp63*n2_z;
+    const double _tmp65 = _tmp56*nd1_x;
+    const double _tmp66 = n1_x*n1_y;
+    const double _tmp67 = _tmp60*n1_z;
+    const double _tmp68 = _tmp30*(-_tmp31*_tmp53 - _tmp31*_tmp54 - _tmp31*_tmp55 - _tmp32*_tmp53 - _tmp32*_tmp54 - _tmp32*_tmp55 + _tmp6*nd1_x*(_tmp0*_tmp57 + _tmp58*_tmp8 + _tmp59*_tmp60 + _tmp61*_tmp62 + _tmp64*n2_x + _tmp65*((n2_x)*(n2_x)) + nd2_x) + _tmp6*nd1_y*(_tmp1*_tmp58 + _tmp15*_tmp60 + _tmp57*_tmp7 + _tmp61*((n2_y)*(n2_y)) + _tmp62*_tmp65 + _tmp64*n2_y + nd2_y) + _tmp6*nd1_z*(_tmp11*_tmp57 + _tmp14*_tmp58 + _tmp2*_tmp60 + _tmp61*n2_y*n2_z + _tmp63*((n2_z)*(n2_z)) + _tmp65*n2_x*n2_z + nd2_z) + _tmp6*nd2_x*(_tmp0*_tmp65 + _tmp11*_tmp63 + _tmp57*((n1_x)*(n1_x)) + _tmp58*_tmp66 + _tmp61*_tmp7 + _tmp67*n1_x + nd1_x) + _tmp6*nd2_y*(_tmp1*_tmp61 + _tmp14*_tmp63 + _tmp57*_tmp66 + _tmp58*((n1_y)*(n1_y)) + _tmp65*_tmp8 + _tmp67*n1_y + nd1_y) + _tmp6*nd2_z*(_tmp15*_tmp61 + _tmp2*_tmp63 + _tmp57*n1_x*n1_z + _tmp58*n1_y*n1_z + _tmp59*_tmp65 + _tmp60*((n1_z)*(n1_z)) + nd1_z) + nu_tau_theta);
+    const double _tmp69 = _tmp9*n1_y;
+    const double _tmp70 = _tmp12*n1_z + _tmp69;
+    const double _tmp71 = -_tmp16*n1_z + _tmp9*n1_x;
+    const double _tmp72 = _tmp16*n1_y;
+    const double _tmp73 = _tmp12*n1_x + _tmp72;
+    const double _tmp74 = _tmp46*_tmp70 + _tmp47*_tmp71 - _tmp50*_tmp73;
+    const double _tmp75 = _tmp12*n1_z + _tmp69;
+    const double _tmp76 = -_tmp19*_tmp74*w1 - _tmp52*(-_tmp71*n2_y + _tmp75*n2_x + n2_z*(-_tmp12*n1_x - _tmp72));
+    const double _tmp77 = _tmp29*_tmp5/_tmp76;
+    const double _tmp78 = _tmp70*n2_x - _tmp71*n2_y - _tmp73*n2_z;
+    const double _tmp79 = n1_x - n2_x;
+    const double _tmp80 = ((_tmp79)*(_tmp79));
+    const double _tmp81 = n1_y - n2_y;
+    const double _tmp82 = _tmp80 + ((_tmp81)*(_tmp81));
+    const double _tmp83 = 1.0/((_tmp82));
+    const double _tmp84 = -_tmp12*_tmp79 - _tmp16*_tmp81;
+    const double _tmp85 = _tmp12*_tmp22 + _tmp49;
+    const double _tmp86 = _tmp12*_tmp28 + _tmp45;
+    const double _tmp87 = _tmp30*_tmp39*_tmp85 - _tmp41*_tmp47 - _tmp42*_tmp86 - _tmp47*nu_tau_y - _tmp85*nu_tau_z + _tmp86*nu_tau_x;
+    const double _tmp88 = -_tmp12*(_tmp22*_tmp85 + _tmp28*_tmp86) + _tmp16*(_tmp25*_tmp50 + _tmp28*_tmp47) + _tmp9*(-_tmp22*_tmp47 - _tmp25*_tmp46);
+    const double _tmp89 = _tmp32*n2_x;
+    const double _tmp90 = -_tmp81*_tmp83;
+    const double _tmp91 = _tmp32*n2_y;
+    const double _tmp92 = _tmp79*_tmp83;
+    const double _tmp93 = _tmp31*n1_x;
+    const double _tmp94 = _tmp31*n1_y;
+    const double _tmp95 = _tmp83*nd1_x;
+    const double _tmp96 = 2*((_tmp81)*(_tmp81));
+    const double _tmp97 = _tmp83*nd2_x;
+    const double _tmp98 = _tmp83*nd1_y;
+    const double _tmp99 = -2*_tmp81;
+    const double _tmp100 = _tmp79*_tmp99;
+    const double _tmp101 = _tmp83*nd2_y;
+    const double _tmp102 = 2*_tmp80;
+    const double _tmp103 = -2*_tmp79;
+    const double _tmp104 = -_tmp103*_tmp81;
+    const double _tmp105 = _tmp103*_tmp79;
+    const double _tmp106 = _tmp81*_tmp99;
+    const double _tmp107 = 2*_tmp79*_tmp81;
+    const double _tmp108 = _tmp12*_tmp79 + _tmp16*_tmp81;
+    const double _tmp109 = -_tmp108*w2 + _tmp84*w1;
+    const double _tmp110 = -_tmp29*_tmp82/(_tmp109*_tmp88);
+    const double _tmp111 = nu_T/sqrt(_tmp29);
+    const double _tmp112 = _tmp111*m;
+    const double _tmp113 = _tmp111*m1;
+    const double _tmp114 = l1*m1;
+    const double _tmp115 = _tmp111*m2;
+    const double _tmp116 = l2*m2;
+    const double _tmp117 = ((w1)*(w1));
+    const double _tmp118 = ((w2)*(w2));
+    const double ubar_gamma1 = _tmp77*(-_tmp19*_tmp43*_tmp6 + _tmp52*_tmp68);
+    const double ubar_gamma2 = _tmp77*(_tmp43*_tmp6*_tmp78 + _tmp68*_tmp74*w1);
+    const double _tmp119 = -_tmp30*_tmp88*(_tmp101*(-_tmp101*_tmp107 + _tmp106*_tmp95 - _tmp106*_tmp97 + _tmp107*_tmp98 + nd1_x - nd2_x) + _tmp83*ubar_gamma1*(-_tmp71*_tmp79 - _tmp75*_tmp81) - _tmp83*ubar_gamma2*(-_tmp13*_tmp81 - _tmp17*_tmp79) + _tmp89*_tmp90 - _tmp90*_tmp93 + _tmp91*_tmp92 - _tmp92*_tmp94 + _tmp95*(-_tmp101*_tmp105 + _tmp104*_tmp95 - _tmp104*_tmp97 + _tmp105*_tmp98 + nd1_y - nd2_y) + _tmp97*(_tmp100*_tmp95 - _tmp100*_tmp97 - _tmp101*_tmp102 + _tmp102*_tmp98 - nd1_y + nd2_y) + _tmp98*(-_tmp100*_tmp101 + _tmp100*_tmp98 + _tmp95*_tmp96 - _tmp96*_tmp97 - nd1_x + nd2_x) - nu_tau_psi);
+    const double ubar_beta1 = _tmp110*(-_tmp119*w2 + _tmp83*_tmp84*_tmp87);
+    const double ubar_beta2 = _tmp110*(-_tmp108*_tmp83*_tmp87 + _tmp119*w1);
+
+    /* Output terms */
+    u[0] = _tmp112*_tmp20 + _tmp113*_tmp22 + _tmp114*(_tmp16*ubar_beta1 + _tmp70*ubar_gamma1 - _tmp93);
+    u[1] = _tmp112*_tmp23 + _tmp113*_tmp25 - _tmp114*(_tmp12*ubar_beta1 + _tmp71*ubar_gamma1 + _tmp94);
+    u[2] = _tmp112*_tmp26 + _tmp113*_tmp28 + _tmp114*(-_tmp31*n1_z - _tmp73*ubar_gamma1 + _tmp9*ubar_beta1);
+    u[3] = _tmp112*_tmp21 + _tmp115*_tmp22 + _tmp116*(_tmp16*ubar_beta2 + _tmp44*ubar_gamma2 - _tmp89);
+    u[4] = _tmp112*_tmp24 + _tmp115*_tmp25 - _tmp116*(_tmp12*ubar_beta2 + _tmp17*ubar_gamma2 + _tmp91);
+    u[5] = _tmp112*_tmp27 + _tmp115*_tmp28 + _tmp116*(-_tmp32*n2_z - _tmp48*ubar_gamma2 + _tmp9*ubar_beta2);
+    rank_margin[0] = ((_tmp76)*(_tmp76))/((((_tmp78)*(_tmp78)) + ((-_tmp17*n1_y + _tmp44*n1_x - _tmp48*n1_z)*(-_tmp17*n1_y + _tmp44*n1_x - _tmp48*n1_z)))*(_tmp117*((_tmp74)*(_tmp74)) + _tmp118*((_tmp51)*(_tmp51))));
+    rank_margin[1] = ((1.0/2.0))*((_tmp109)*(_tmp109))/(((_tmp108)*(_tmp108))*(_tmp117 + _tmp118));
+    return SLUNGLOAD_OK;
+}
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_input_transform_closed_form at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET int slungload_input_transform_closed_form_lanes(const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *u, double *rank_margin)
+{
+    slungload_v4d out;
+    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
+    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
+    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
+    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
+    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
+    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
+    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
+    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
+    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
+    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
+    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
+    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
+    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
+    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
+    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
+    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
+    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
+    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
+    const slungload_v4d nu_T = {nu[0], nu[nu_stride + 0], nu[2 * nu_stride + 0], nu[3 * nu_stride + 0]};
+    const slungload_v4d nu_tau_x = {nu[1], nu[nu_stride + 1], nu[2 * nu_stride + 1], nu[3 * nu_stride + 1]};
+    const slungload_v4d nu_tau_y = {nu[2], nu[nu_stride + 2], nu[2 * nu_stride + 2], nu[3 * nu_stride + 2]};
+    const slungload_v4d nu_tau_z = {nu[3], nu[nu_stride + 3], nu[2 * nu_stride + 3], nu[3 * nu_stride + 3]};
+    const slungload_v4d nu_tau_theta = {nu[4], nu[nu_stride + 4], nu[2 * nu_stride + 4], nu[3 * nu_stride + 4]};
+    const slungload_v4d nu_tau_psi = {nu[5], nu[nu_stride + 5], nu[2 * nu_stride + 5], nu[3 * nu_stride + 5]};
+    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
+    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
+    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
+    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
+    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
+    const slungload_v4d w1 = {P[5], P[P_stride + 5], P[2 * P_stride + 5], P[3 * P_stride + 5]};
+    const slungload_v4d w2 = {P[6], P[P_stride + 6], P[2 * P_stride + 6], P[3 * P_stride + 6]};
+    const slungload_v4d inv_l1 = 1.0/((l1));
+    const slungload_v4d inv_l2 = 1.0/((l2));
+    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
+    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
+    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
+    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
+    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
+    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
+    const slungload_v4d nd1_x = inv_l1*(v1_x - v_x);
+    const slungload_v4d nd1_y = inv_l1*(v1_y - v_y);
+    const slungload_v4d nd1_z = inv_l1*(v1_z - v_z);
+    const slungload_v4d nd2_x = inv_l2*(v2_x - v_x);
+    const slungload_v4d nd2_y = inv_l2*(v2_y - v_y);
+    const slungload_v4d nd2_z = inv_l2*(v2_z - v_z);
+    const slungload_v4d _tmp0 = n1_x*n2_x;
+    const slungload_v4d _tmp1 = n1_y*n2_y;
+    const slungload_v4d _tmp2 = n1_z*n2_z;
+    const slungload_v4d _tmp3 = _tmp0 + _tmp1 + _tmp2;
+    const slungload_v4d _tmp4 = 1 - ((_tmp3)*(_tmp3));
+    const slungload_v4d _tmp5 = slungload_v_sqrt(_tmp4);
+    const slungload_v4d _tmp6 = 1.0/((_tmp5));
+    const slungload_v4d _tmp7 = n1_x*n2_y;
+    const slungload_v4d _tmp8 = n1_y*n2_x;
+    const slungload_v4d _tmp9 = _tmp7 - _tmp8;
+    const slungload_v4d _tmp10 = _tmp9*n2_y;
+    const slungload_v4d _tmp11 = n1_x*n2_z;
+    const slungload_v4d _tmp12 = _tmp11 - n1_z*n2_x;
+    const slungload_v4d _tmp13 = _tmp10 + _tmp12*n2_z;
+    const slungload_v4d _tmp14 = n1_y*n2_z;
+    const slungload_v4d _tmp15 = n1_z*n2_y;
+    const slungload_v4d _tmp16 = _tmp14 - _tmp15;
+    const slungload_v4d _tmp17 = -_tmp16*n2_z + _tmp9*n2_x;
+    const slungload_v4d _tmp18 = _tmp16*n2_y;
+    const slungload_v4d _tmp19 = _tmp13*n1_x - _tmp17*n1_y + n1_z*(-_tmp12*n2_x - _tmp18);
+    const slungload_v4d _tmp20 = n1_x*w1;
+    const slungload_v4d _tmp21 = n2_x*w2;
+    const slungload_v4d _tmp22 = _tmp20 + _tmp21;
+    const slungload_v4d _tmp23 = n1_y*w1;
+    const slungload_v4d _tmp24 = n2_y*w2;
+    const slungload_v4d _tmp25 = _tmp23 + _tmp24;
+    const slungload_v4d _tmp26 = n1_z*w1;
+    const slungload_v4d _tmp27 = n2_z*w2;
+    const slungload_v4d _tmp28 = _tmp26 + _tmp27;
+    const slungload_v4d _tmp29 = ((_tmp22)*(_tmp22)) + ((_tmp25)*(_tmp25)) + ((_tmp28)*(_tmp28));
+    const slungload_v4d _tmp30 = 1.0/((_tmp29));
+    const slungload_v4d _tmp31 = ((nd1_x)*(nd1_x)) + ((nd1_y)*(nd1_y)) + ((nd1_z)*(nd1_z));
+    const slungload_v4d _tmp32 = ((nd2_x)*(nd2_x)) + ((nd2_y)*(nd2_y)) + ((nd2_z)*(nd2_z));
+    const slungload_v4d _tmp33 = nd1_y*w1 + nd2_y*w2;
+    const slungload_v4d _tmp34 = nd1_x*w1 + nd2_x*w2;
+    const slungload_v4d _tmp35 = nd1_z*w1 + nd2_z*w2;
+    const slungload_v4d _tmp36 = 2*_tmp30*(_tmp22*_tmp34 + _tmp25*_tmp33 + _tmp28*_tmp35);
+    const slungload_v4d _tmp37 = _tmp23*_tmp31 + _tmp24*_tmp32 + _tmp33*_tmp36;
+    const slungload_v4d _tmp38 = _tmp20*_tmp31 + _tmp21*_tmp32 + _tmp34*_tmp36;
+    const slungload_v4d _tmp39 = -_tmp22*_tmp37 + _tmp25*_tmp38;
+    const slungload_v4d _tmp40 = _tmp26*_tmp31 + _tmp27*_tmp32 + _tmp35*_tmp36;
+    const slungload_v4d _tmp41 = _tmp30*(-_tmp22*_tmp40 + _tmp28*_tmp38);
+    const slungload_v4d _tmp42 = _tmp30*(-_tmp25*_tmp40 + _tmp28*_tmp37);
+    const slungload_v4d _tmp43 = _tmp12*_tmp41 + _tmp12*nu_tau_y + _tmp16*_tmp42 - _tmp16*nu_tau_x + _tmp30*_tmp39*_tmp9 - _tmp9*nu_tau_z;
+    const slungload_v4d _tmp44 = _tmp10 + _tmp12*n2_z;
+    const slungload_v4d _tmp45 = _tmp25*_tmp9;
+    const slungload_v4d _tmp46 = _tmp12*_tmp28 + _tmp45;
+    const slungload_v4d _tmp47 = -_tmp16*_tmp28 + _tmp22*_tmp9;
+    const slungload_v4d _tmp48 = _tmp12*n2_x + _tmp18;
+    const slungload_v4d _tmp49 = _tmp16*_tmp25;
+    const slungload_v4d _tmp50 = -_tmp12*_tmp22 - _tmp49;
+    const slungload_v4d _tmp51 = _tmp17*_tmp47 + _tmp44*_tmp46 - _tmp48*_tmp50;
+    const slungload_v4d _tmp52 = -_tmp51*w2;
+    const slungload_v4d _tmp53 = _tmp0*_tmp6;
+    const slungload_v4d _tmp54 = _tmp1*_tmp6;
+    const slungload_v4d _tmp55 = _tmp2*_tmp6;
+    const slungload_v4d _tmp56 = _tmp3/_tmp4;
+    const slungload_v4d _tmp57 = _tmp56*nd2_x;
+    const slungload_v4d _tmp58 = _tmp56*nd2_y;
+    const slungload_v4d _tmp59 = n1_z*n2_x;
+    const slungload_v4d _tmp60 = _tmp56*nd2_z;
+    const slungload_v4d _tmp61 = _tmp56*nd1_y;
+    const slungload_v4d _tmp62 = n2_x*n2_y;
+    const slungload_v4d _tmp63 = _tmp56*nd1_z;
+    const slungload_v4d _tmp64 = _tmp63*n2_z;
+    const slungload_v4d _tmp65 = _tmp56*nd1_x;
+    const slungload_v4d _tmp66 = n1_x*n1_y;
+    const slungload_v4d _tmp67 = _tmp60*n1_z;
+    const slungload_v4d _tmp68 = _tmp30*(-_tmp31*_tmp53 - _tmp31*_tmp54 - _tmp31*_tmp55 - _tmp32*_tmp53 - _tmp32*_tmp54 - _tmp32*_tmp55 + _tmp6*nd1_x*(_tmp0*_tmp57 + _tmp58*_tmp8 + _tmp59*_tmp60 + _tmp61*_tmp62 + _tmp64*n2_x + _tmp65*((n2_x)*(n2_x)) + nd2_x) + _tmp6*nd1_y*(_tmp1*_tmp58 + _tmp15*_tmp60 + _tmp57*_tmp7 + _tmp61*((n2_y)*(n2_y)) + _tmp62*_tmp65 + _tmp64*n2_y + nd2_y) + _tmp6*nd1_z*(_tmp11*_tmp57 + _tmp14*_tmp58 + _tmp2*_tmp60 + _tmp61*n2_y*n2_z + _tmp63*((n2_z)*(n2_z)) + _tmp65*n2_x*n2_z + nd2_z) + _tmp6*nd2_x*(_tmp0*_tmp65 + _tmp11*_tmp63 + _tmp57*((n1_x)*(n1_x)) + _tmp58*_tmp66 + _tmp61*_tmp7 + _tmp67*n1_x + nd1_x) + _tmp6*nd2_y*(_tmp1*_tmp61 + _tmp14*_tmp63 + _tmp57*_tmp66 + _tmp58*((n1_y)*(n1_y)) + _tmp65*_tmp8 + _tmp67*n1_y + nd1_y) + _tmp6*nd2_z*(_tmp15*_tmp61 + _tmp2*_tmp63 + _tmp57*n1_x*n1_z + _tmp58*n1_y*n1_z + _tmp59*_tmp65 + _tmp60*((n1_z)*(n1_z)) + nd1_z) + nu_tau_theta);
+    const slungload_v4d _tmp69 = _tmp9*n1_y;
+    const slungload_v4d _tmp70 = _tmp12*n1_z + _tmp69;
+    const slungload_v4d _tmp71 = -_tmp16*n1_z + _tmp9*n1_x;
+    const slungload_v4d _tmp72 = _tmp16*n1_y;
+    const slungload_v4d _tmp73 = _tmp12*n1_x + _tmp72;
+    const slungload_v4d _tmp74 = _tmp46*_tmp70 + _tmp47*_tmp71 - _tmp50*_tmp73;
+    const slungload_v4d _tmp75 = _tmp12*n1_z + _tmp69;
+    const slungload_v4d _tmp76 = -_tmp19*_tmp74*w1 - _tmp52*(-_tmp71*n2_y + _tmp75*n2_x + n2_z*(-_tmp12*n1_x - _tmp72));
+    const slungload_v4d _tmp77 = _tmp29*_tmp5/_tmp76;
+    const slungload_v4d _tmp78 = _tmp70*n2_x - _tmp71*n2_y - _tmp73*n2_z;
+    const slungload_v4d _tmp79 = n1_x - n2_x;
+    const slungload_v4d _tmp80 = ((_tmp79)*(_tmp79));
+    const slungload_v4d _tmp81 = n1_y - n2_y;
+    const slungload_v4d _tmp82 = _tmp80 + ((_tmp81)*(_tmp81));
+    const slungload_v4d _tmp83 = 1.0/((_tmp82));
+    const slungload_v4d _tmp84 = -_tmp12*_tmp79 - _tmp16*_tmp81;
+    const slungload_v4d _tmp85 = _tmp12*_tmp22 + _tmp49;
+    const slungload_v4d _tmp86 = _tmp12*_tmp28 + _tmp45;
+    const slungload_v4d _tmp87 = _tmp30*_tmp39*_tmp85 - _tmp41*_tmp47 - _tmp42*_tmp86 - _tmp47*nu_tau_y - _tmp85*nu_tau_z + _tmp86*nu_tau_x;
+    const slungload_v4d _tmp88 = -_tmp12*(_tmp22*_tmp85 + _tmp28*_tmp86) + _tmp16*(_tmp25*_tmp50 + _tmp28*_tmp47) + _tmp9*(-_tmp22*_tmp47 - _tmp25*_tmp46);
+    const slungload_v4d _tmp89 = _tmp32*n2_x;
+    const slungload_v4d _tmp90 = -_tmp81*_tmp83;
+    const slungload_v4d _tmp91 = _tmp32*n2_y;
+    const slungload_v4d _tmp92 = _tmp79*_tmp83;
+    const slungload_v4d _tmp93 = _tmp31*n1_x;
+    const slungload_v4d _tmp94 = _tmp31*n1_y;
+    const slungload_v4d _tmp95 = _tmp83*nd1_x;
+    const slungload_v4d _tmp96 = 2*((_tmp81)*(_tmp81));
+    const slungload_v4d _tmp97 = _tmp83*nd2_x;
+    const slungload_v4d _tmp98 = _tmp83*nd1_y;
+    const slungload_v4d _tmp99 = -2*_tmp81;
+    const slungload_v4d _tmp100 = _tmp79*_tmp99;
+    const slungload_v4d _tmp101 = _tmp83*nd2_y;
+    const slungload_v4d _tmp102 = 2*_tmp80;
+    const slungload_v4d _tmp103 = -2*_tmp79;
+    const slungload_v4d _tmp104 = -_tmp103*_tmp81;
+    const slungload_v4d _tmp105 = _tmp103*_tmp79;
+    const slungload_v4d _tmp106 = _tmp81*_tmp99;
+    const slungload_v4d _tmp107 = 2*_tmp79*_tmp81;
+    const slungload_v4d _tmp108 = _tmp12*_tmp79 + _tmp16*_tmp81;
+    const slungload_v4d _tmp109 = -_tmp108*w2 + _tmp84*w1;
+    const slungload_v4d _tmp110 = -_tmp29*_tmp82/(_tmp109*_tmp88);
+    const slungload_v4d _tmp111 = nu_T/slungload_v_sqrt(_tmp29);
+    const slungload_v4d _tmp112 = _tmp111*m;
+    const slungload_v4d _tmp113 = _tmp111*m1;
+    const slungload_v4d _tmp114 = l1*m1;
+    const slungload_v4d _tmp115 = _tmp111*m2;
+    const slungload_v4d _tmp116 = l2*m2;
+    const slungload_v4d _tmp117 = ((w1)*(w1));
+    const slungload_v4d _tmp118 = ((w2)*(w2));
+    const slungload_v4d ubar_gamma1 = _tmp77*(-_tmp19*_tmp43*_tmp6 + _tmp52*_tmp68);
+    const slungload_v4d ubar_gamma2 = _tmp77*(_tmp43*_tmp6*_tmp78 + _tmp68*_tmp74*w1);
+    const slungload_v4d _tmp119 = -_tmp30*_tmp88*(_tmp101*(-_tmp101*_tmp107 + _tmp106*_tmp95 - _tmp106*_tmp97 + _tmp107*_tmp98 + nd1_x - nd2_x) + _tmp83*ubar_gamma1*(-_tmp71*_tmp79 - _tmp75*_tmp81) - _tmp83*ubar_gamma2*(-_tmp13*_tmp81 - _tmp17*_tmp79) + _tmp89*_tmp90 - _tmp90*_tmp93 + _tmp91*_tmp92 - _tmp92*_tmp94 + _tmp95*(-_tmp101*_tmp105 + _tmp104*_tmp95 - _tmp104*_tmp97 + _tmp105*_tmp98 + nd1_y - nd2_y) + _tmp97*(_tmp100*_tmp95 - _tmp100*_tmp97 - _tmp101*_tmp102 + _tmp102*_tmp98 - nd1_y + nd2_y) + _tmp98*(-_tmp100*_tmp101 + _tmp100*_tmp98 + _tmp95*_tmp96 - _tmp96*_tmp97 - nd1_x + nd2_x) - nu_tau_psi);
+    const slungload_v4d ubar_beta1 = _tmp110*(-_tmp119*w2 + _tmp83*_tmp84*_tmp87);
+    const slungload_v4d ubar_beta2 = _tmp110*(-_tmp108*_tmp83*_tmp87 + _tmp119*w1);
+    out = _tmp112*_tmp20 + _tmp113*_tmp22 + _tmp114*(_tmp16*ubar_beta1 + _tmp70*ubar_gamma1 - _tmp93);
+    u[0] = out[0], u[6 + 0] = out[1], u[12 + 0] = out[2], u[18 + 0] = out[3];
+    out = _tmp112*_tmp23 + _tmp113*_tmp25 - _tmp114*(_tmp12*ubar_beta1 + _tmp71*ubar_gamma1 + _tmp94);
+    u[1] = out[0], u[6 + 1] = out[1], u[12 + 1] = out[2], u[18 + 1] = out[3];
+    out = _tmp112*_tmp26 + _tmp113*_tmp28 + _tmp114*(-_tmp31*n1_z - _tmp73*ubar_gamma1 + _tmp9*ubar_beta1);
+    u[2] = out[0], u[6 + 2] = out[1], u[12 + 2] = out[2], u[18 + 2] = out[3];
+    out = _tmp112*_tmp21 + _tmp115*_tmp22 + _tmp116*(_tmp16*ubar_beta2 + _tmp44*ubar_gamma2 - _tmp89);
+    u[3] = out[0], u[6 + 3] = out[1], u[12 + 3] = out[2], u[18 + 3] = out[3];
+    out = _tmp112*_tmp24 + _tmp115*_tmp25 - _tmp116*(_tmp12*ubar_beta2 + _tmp17*ubar_gamma2 + _tmp91);
+    u[4] = out[0], u[6 + 4] = out[1], u[12 + 4] = out[2], u[18 + 4] = out[3];
+    out = _tmp112*_tmp27 + _tmp115*_tmp28 + _tmp116*(-_tmp32*n2_z - _tmp48*ubar_gamma2 + _tmp9*ubar_beta2);
+    u[5] = out[0], u[6 + 5] = out[1], u[12 + 5] = out[2], u[18 + 5] = out[3];
+    out = ((_tmp76)*(_tmp76))/((((_tmp78)*(_tmp78)) + ((-_tmp17*n1_y + _tmp44*n1_x - _tmp48*n1_z)*(-_tmp17*n1_y + _tmp44*n1_x - _tmp48*n1_z)))*(_tmp117*((_tmp74)*(_tmp74)) + _tmp118*((_tmp51)*(_tmp51))));
+    rank_margin[0] = out[0], rank_margin[2 + 0] = out[1], rank_margin[4 + 0] = out[2], rank_margin[6 + 0] = out[3];
+    out = ((1.0/2.0))*((_tmp109)*(_tmp109))/(((_tmp108)*(_tmp108))*(_tmp117 + _tmp118));
+    rank_margin[1] = out[0], rank_margin[2 + 1] = out[1], rank_margin[4 + 1] = out[2], rank_margin[6 + 1] = out[3];
+    return SLUNGLOAD_OK;
+}
+#endif
+
+long slungload_input_transform_closed_form_batch(long n, const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *u, double *rank_margin)
+{
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            if (slungload_input_transform_closed_form_lanes(z + i * z_stride, z_stride, nu + i * nu_stride, nu_stride, P + i * P_stride, P_stride, u + i * 6, rank_margin + i * 2) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
+#endif
+    for (; i < n; ++i) {
+        if (slungload_input_transform_closed_form(z + i * z_stride, nu + i * nu_stride, P + i * P_stride, u + i * 6, rank_margin + i * 2) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
+/* the checks of slungload_input_transform_closed_form_checked before and after the kernel (one point) */
+static int slungload_input_transform_closed_form_inputs_ok(const double *z, const double *nu, const double *P)
+{
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(nu, 6)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
     if (slungload_check_domain(z, P) != SLUNGLOAD_OK) return SLUNGLOAD_OUTSIDE_DOMAIN;
     return SLUNGLOAD_OK;
 }
 
-static int slungload_R_affine_rate_outputs_finite(const double *A_R, const double *B_R, const double *A_R_dot, const double *B_R_dot)
+static int slungload_input_transform_closed_form_outputs_finite(const double *u, const double *rank_margin)
 {
-    return slungload_all_finite(A_R, 8) && slungload_all_finite(B_R, 48) && slungload_all_finite(A_R_dot, 8) && slungload_all_finite(B_R_dot, 48);
+    return slungload_all_finite(u, 6) && slungload_all_finite(rank_margin, 2);
 }
 
-int slungload_R_affine_rate_checked(const double *z, const double *zdot, const double *P, double *A_R, double *B_R, double *A_R_dot, double *B_R_dot)
+int slungload_input_transform_closed_form_checked(const double *z, const double *nu, const double *P, double *u, double *rank_margin)
 {
-    int status = slungload_R_affine_rate_inputs_ok(z, zdot, P);
+    int status = slungload_input_transform_closed_form_inputs_ok(z, nu, P);
     if (status != SLUNGLOAD_OK) return status;
-    status = slungload_R_affine_rate(z, zdot, P, A_R, B_R, A_R_dot, B_R_dot);
+    status = slungload_input_transform_closed_form(z, nu, P, u, rank_margin);
     if (status != SLUNGLOAD_OK) return status;
-    return slungload_R_affine_rate_outputs_finite(A_R, B_R, A_R_dot, B_R_dot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+    return slungload_input_transform_closed_form_outputs_finite(u, rank_margin) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
-long slungload_R_affine_rate_batch_checked(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *P, long P_stride, double *A_R, double *B_R, double *A_R_dot, double *B_R_dot)
+long slungload_input_transform_closed_form_batch_checked(long n, const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *u, double *rank_margin)
 {
     long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (slungload_input_transform_closed_form_inputs_ok(z + j * z_stride, nu + j * nu_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            if (slungload_input_transform_closed_form_lanes(z + i * z_stride, z_stride, nu + i * nu_stride, nu_stride, P + i * P_stride, P_stride, u + i * 6, rank_margin + i * 2) != SLUNGLOAD_OK)
+                break;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_input_transform_closed_form_outputs_finite(u + j * 6, rank_margin + j * 2))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
     for (; i < n; ++i)
-        if (slungload_R_affine_rate_checked(z + i * z_stride, zdot + i * zdot_stride, P + i * P_stride, A_R + i * 8, B_R + i * 48, A_R_dot + i * 8, B_R_dot + i * 48) != SLUNGLOAD_OK)
+        if (slungload_input_transform_closed_form_checked(z + i * z_stride, nu + i * nu_stride, P + i * P_stride, u + i * 6, rank_margin + i * 2) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
 }
 
-/* slungload_closed_loop_input_rate: composite of state_transform_rate, nu_cl_rate, input_transform_closed_form_rate and the rank check of input_transform;
- * its body is hand-written in runtime/c/composites.c, runtime/numpy/slungload_runtime.py, copied below. */
+int slungload_closed_loop_input_closed_form(const double *z, const double *jets, const double *P, const double *gains, double *u, double *rank_margin)
+{
+    /* Total ops: 1345 */
 
-long slungload_closed_loop_input_rate_batch(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *u_dot)
+    /* Input arrays */
+    const double p_x = z[0];
+    const double p_y = z[1];
+    const double p_z = z[2];
+    const double p1_x = z[3];
+    const double p1_y = z[4];
+    const double p1_z = z[5];
+    const double p2_x = z[6];
+    const double p2_y = z[7];
+    const double p2_z = z[8];
+    const double v_x = z[9];
+    const double v_y = z[10];
+    const double v_z = z[11];
+    const double v1_x = z[12];
+    const double v1_y = z[13];
+    const double v1_z = z[14];
+    const double v2_x = z[15];
+    const double v2_y = z[16];
+    const double v2_z = z[17];
+    const double pd0_x = jets[0];
+    const double pd0_y = jets[1];
+    const double pd0_z = jets[2];
+    const double pd1_x = jets[3];
+    const double pd1_y = jets[4];
+    const double pd1_z = jets[5];
+    const double pd2_x = jets[6];
+    const double pd2_y = jets[7];
+    const double pd2_z = jets[8];
+    const double pd3_x = jets[9];
+    const double pd3_y = jets[10];
+    const double pd3_z = jets[11];
+    const double pd4_x = jets[12];
+    const double pd4_y = jets[13];
+    const double pd4_z = jets[14];
+    const double m = P[0];
+    const double m1 = P[1];
+    const double m2 = P[2];
+    const double l1 = P[3];
+    const double l2 = P[4];
+    const double w1 = P[5];
+    const double w2 = P[6];
+    const double g = P[7];
+    const double theta_star = gains[0];
+    const double k_theta = gains[1];
+    const double k_omega_theta = gains[2];
+    const double k_psi = gains[3];
+    const double k_omega_psi = gains[4];
+    const double k_p = gains[5];
+    const double k_v = gains[6];
+    const double s_p = gains[7];
+    const double s_v = gains[8];
+    const double beta = gains[9];
+    const double k_a = gains[10];
+    const double k_d = gains[11];
+    const double k_Vp = gains[12];
+    const double k_Vd = gains[13];
+
+    /* Intermediate terms (324) */
+    const double inv_l1 = 1.0/((l1));
+    const double inv_l2 = 1.0/((l2));
+    const double n1_x = inv_l1*(p1_x - p_x);
+    const double n1_y = inv_l1*(p1_y - p_y);
+    const double n1_z = inv_l1*(p1_z - p_z);
+    const double n2_x = inv_l2*(p2_x - p_x);
+    const double n2_y = inv_l2*(p2_y - p_y);
+    const double n2_z = inv_l2*(p2_z - p_z);
+    const double nd1_x = inv_l1*(v1_x - v_x);
+    const double nd1_y = inv_l1*(v1_y - v_y);
+    const double nd1_z = inv_l1*(v1_z - v_z);
+    const double nd2_x = inv_l2*(v2_x - v_x);
+    const double nd2_y = inv_l2*(v2_y - v_y);
+    const double nd2_z = inv_l2*(v2_z - v_z);
+    const double _tmp0 = n1_x*w1;
+    const double _tmp1 = n2_x*w2;
+    const double _tmp2 = _tmp0 + _tmp1;
+    const double _tmp3 = n1_y*w1;
+    const double _tmp4 = n2_y*w2;
+    const double _tmp5 = _tmp3 + _tmp4;
+    const double _tmp6 = n1_z*w1;
+    const double _tmp7 = n2_z*w2;
+    const double _tmp8 = _tmp6 + _tmp7;
+    const double _tmp9 = ((_tmp2)*(_tmp2)) + ((_tmp5)*(_tmp5)) + ((_tmp8)*(_tmp8));
+    const double _tmp10 = 1.0/(sqrt(_tmp9));
+    const double _tmp11 = _tmp10*_tmp2;
+    const double _tmp12 = _tmp10*_tmp5;
+    const double _tmp13 = _tmp10*_tmp8;
+    const double _tmp14 = nd1_z*w1 + nd2_z*w2;
+    const double _tmp15 = nd1_y*w1 + nd2_y*w2;
+    const double _tmp16 = nd1_x*w1 + nd2_x*w2;
+    const double _tmp17 = n1_x*n2_x;
+    const double _tmp18 = n1_y*n2_y;
+    const double _tmp19 = n1_z*n2_z;
+    const double _tmp20 = _tmp17 + _tmp18 + _tmp19;
+    const double _tmp21 = 1 - ((_tmp20)*(_tmp20));
+    const double _tmp22 = 1.0/(sqrt(_tmp21));
+    const double _tmp23 = _tmp22*nd2_x;
+    const double _tmp24 = _tmp22*nd2_y;
+    const double _tmp25 = _tmp22*nd2_z;
+    const double _tmp26 = _tmp22*nd1_x;
+    const double _tmp27 = _tmp22*nd1_y;
+    const double _tmp28 = _tmp22*nd1_z;
+    const double _tmp29 = n1_y - n2_y;
+    const double _tmp30 = n1_x - n2_x;
+    const double _tmp31 = ((_tmp29)*(_tmp29)) + ((_tmp30)*(_tmp30));
+    const double _tmp32 = 1.0/((_tmp31));
+    const double _tmp33 = _tmp32*nd1_x;
+    const double _tmp34 = _tmp32*nd1_y;
+    const double _tmp35 = _tmp32*nd2_x;
+    const double _tmp36 = _tmp32*nd2_y;
+    const double _tmp37 = ((s_p)*(s_p));
+    const double _tmp38 = k_p*s_p;
+    const double _tmp39 = ((s_v)*(s_v));
+    const double _tmp40 = k_v*s_v;
+    const double _tmp41 = g + pd2_z;
+    const double _tmp42 = 1.0/((k_Vd));
+    const double _tmp43 = _tmp42*k_Vp;
+    const double _tmp44 = 1.0/((k_Vp));
+    const double _tmp45 = beta*s_p*s_v;
+    const double _tmp46 = 3*_tmp38;
+    const double _tmp47 = 2*n1_x - 2*n2_x;
+    const double _tmp48 = n1_x*n2_y;
+    const double _tmp49 = n1_y*n2_x;
+    const double _tmp50 = _tmp48 - _tmp49;
+    const double _tmp51 = n1_x*n2_z;
+    const double _tmp52 = -_tmp51 + n1_z*n2_x;
+    const double _tmp53 = _tmp50*n2_y - _tmp52*n2_z;
+    const double _tmp54 = n1_y*n2_z;
+    const double _tmp55 = n1_z*n2_y;
+    const double _tmp56 = _tmp54 - _tmp55;
+    const double _tmp57 = -_tmp50*n2_x + _tmp56*n2_z;
+    const double _tmp58 = _tmp52*n2_x - _tmp56*n2_y;
+    const double _tmp59 = -_tmp22*_tmp53*n1_x - _tmp22*_tmp57*n1_y - _tmp22*_tmp58*n1_z;
+    const double _tmp60 = -_tmp50*n1_x + _tmp56*n1_z;
+    const double _tmp61 = _tmp2*_tmp50;
+    const double _tmp62 = 1.0/((_tmp9));
+    const double _tmp63 = _tmp62*w1;
+    const double _tmp64 = _tmp56*_tmp8;
+    const double _tmp65 = _tmp52*n1_x - _tmp56*n1_y;
+    const double _tmp66 = _tmp2*_tmp52;
+    const double _tmp67 = _tmp50*n1_y - _tmp52*n1_z;
+    const double _tmp68 = _tmp5*_tmp50;
+    const double _tmp69 = _tmp60*(_tmp61*_tmp63 - _tmp63*_tmp64) + _tmp65*(_tmp5*_tmp56*_tmp62*w1 - _tmp63*_tmp66) + _tmp67*(_tmp52*_tmp62*_tmp8*w1 - _tmp63*_tmp68);
+    const double _tmp70 = -_tmp22*_tmp60*n2_y - _tmp22*_tmp65*n2_z - _tmp22*_tmp67*n2_x;
+    const double _tmp71 = _tmp62*w2;
+    const double _tmp72 = _tmp53*(_tmp52*_tmp62*_tmp8*w2 - _tmp68*_tmp71) + _tmp57*(_tmp61*_tmp71 - _tmp64*_tmp71) + _tmp58*(_tmp5*_tmp56*_tmp62*w2 - _tmp66*_tmp71);
+    const double _tmp73 = _tmp59*_tmp69 - _tmp70*_tmp72;
+    const double _tmp74 = 1.0/((_tmp73));
+    const double _tmp75 = ((nd1_x)*(nd1_x)) + ((nd1_y)*(nd1_y)) + ((nd1_z)*(nd1_z));
+    const double _tmp76 = ((nd2_x)*(nd2_x)) + ((nd2_y)*(nd2_y)) + ((nd2_z)*(nd2_z));
+    const double _tmp77 = _tmp62*(2*_tmp11*_tmp16 + 2*_tmp12*_tmp15 + 2*_tmp13*_tmp14);
+    const double _tmp78 = _tmp10*(-_tmp3*_tmp75 - _tmp4*_tmp76) - _tmp15*_tmp77;
+    const double _tmp79 = _tmp10*(-_tmp0*_tmp75 - _tmp1*_tmp76) - _tmp16*_tmp77;
+    const double _tmp80 = _tmp11*_tmp78 - _tmp12*_tmp79;
+    const double _tmp81 = _tmp10*(-_tmp6*_tmp75 - _tmp7*_tmp76) - _tmp14*_tmp77;
+    const double _tmp82 = _tmp10*_tmp79*_tmp8 - _tmp11*_tmp81;
+    const double _tmp83 = _tmp12*_tmp81 - _tmp13*_tmp78;
+    const double _tmp84 = _tmp17*_tmp22;
+    const double _tmp85 = _tmp18*_tmp22;
+    const double _tmp86 = _tmp19*_tmp22;
+    const double _tmp87 = _tmp20/((_tmp21)*sqrt(_tmp21));
+    const double _tmp88 = _tmp87*nd2_x;
+    const double _tmp89 = _tmp87*nd2_y;
+    const double _tmp90 = n1_z*n2_x;
+    const double _tmp91 = _tmp87*nd2_z;
+    const double _tmp92 = _tmp87*nd1_y;
+    const double _tmp93 = n2_x*n2_y;
+    const double _tmp94 = _tmp87*nd1_z;
+    const double _tmp95 = _tmp94*n2_z;
+    const double _tmp96 = _tmp87*nd1_x;
+    const double _tmp97 = n1_x*n1_y;
+    const double _tmp98 = _tmp91*n1_z;
+    const double _tmp99 = _tmp30*_tmp32;
+    const double _tmp100 = -_tmp29*_tmp32;
+    const double _tmp101 = _tmp100*_tmp56 + _tmp52*_tmp99;
+    const double _tmp102 = _tmp56*_tmp8 - _tmp61;
+    const double _tmp103 = -_tmp52*_tmp8 + _tmp68;
+    const double _tmp104 = -_tmp5*_tmp56 + _tmp66;
+    const double _tmp105 = _tmp104*_tmp2;
+    const double _tmp106 = _tmp103*_tmp8;
+    const double _tmp107 = _tmp50*(-_tmp102*_tmp2*_tmp71 + _tmp103*_tmp5*_tmp62*w2) + _tmp52*(_tmp105*_tmp71 - _tmp106*_tmp71) + _tmp56*(_tmp102*_tmp62*_tmp8*w2 - _tmp104*_tmp5*_tmp71);
+    const double _tmp108 = _tmp50*(-_tmp102*_tmp2*_tmp63 + _tmp103*_tmp5*_tmp62*w1) + _tmp52*(_tmp105*_tmp63 - _tmp106*_tmp63) + _tmp56*(_tmp102*_tmp62*_tmp8*w1 - _tmp104*_tmp5*_tmp63);
+    const double _tmp109 = -_tmp101*_tmp107 - _tmp101*_tmp108;
+    const double _tmp110 = 1.0/((_tmp109));
+    const double _tmp111 = 1.0/((_tmp31)*(_tmp31));
+    const double _tmp112 = -_tmp111*_tmp47;
+    const double _tmp113 = -_tmp112*_tmp29;
+    const double _tmp114 = _tmp112*_tmp30;
+    const double _tmp115 = 2*n1_y - 2*n2_y;
+    const double _tmp116 = -_tmp111*_tmp115;
+    const double _tmp117 = -_tmp116*_tmp29;
+    const double _tmp118 = _tmp116*_tmp30;
+    const double _tmp119 = _tmp111*_tmp47;
+    const double _tmp120 = -_tmp119*_tmp29;
+    const double _tmp121 = _tmp119*_tmp30;
+    const double _tmp122 = _tmp111*_tmp115;
+    const double _tmp123 = -_tmp122*_tmp29;
+    const double _tmp124 = _tmp122*_tmp30;
+    const double _tmp125 = l1*m1;
+    const double _tmp126 = l2*m2;
+    const double xp_x = p_x;
+    const double _tmp127 = -pd0_x + xp_x;
+    const double _tmp128 = ((_tmp127)*(_tmp127));
+    const double _tmp129 = _tmp128 + _tmp37;
+    const double _tmp130 = 1.0/(sqrt(_tmp129));
+    const double _tmp131 = _tmp130*_tmp38;
+    const double _tmp132 = _tmp127*_tmp130*_tmp45;
+    const double _tmp133 = 1.0/((_tmp129)*sqrt(_tmp129));
+    const double _tmp134 = _tmp128*_tmp133;
+    const double _tmp135 = _tmp134*_tmp38;
+    const double _tmp136 = -_tmp131 + _tmp135;
+    const double xp_y = p_y;
+    const double _tmp137 = -pd0_y + xp_y;
+    const double _tmp138 = ((_tmp137)*(_tmp137));
+    const double _tmp139 = _tmp138 + _tmp37;
+    const double _tmp140 = 1.0/(sqrt(_tmp139));
+    const double _tmp141 = _tmp140*_tmp38;
+    const double _tmp142 = _tmp137*_tmp140*_tmp45;
+    const double _tmp143 = 1.0/((_tmp139)*sqrt(_tmp139));
+    const double _tmp144 = _tmp138*_tmp143;
+    const double _tmp145 = _tmp144*_tmp38;
+    const double _tmp146 = -_tmp141 + _tmp145;
+    const double xp_z = p_z;
+    const double _tmp147 = -pd0_z + xp_z;
+    const double _tmp148 = ((_tmp147)*(_tmp147));
+    const double _tmp149 = _tmp148 + _tmp37;
+    const double _tmp150 = 1.0/(sqrt(_tmp149));
+    const double _tmp151 = _tmp150*_tmp38;
+    const double _tmp152 = 1.0/((_tmp149)*sqrt(_tmp149));
+    const double _tmp153 = _tmp148*_tmp152;
+    const double _tmp154 = _tmp153*_tmp38;
+    const double _tmp155 = -_tmp151 + _tmp154;
+    const double _tmp156 = _tmp147*_tmp150*_tmp45;
+    const double xv_x = v_x;
+    const double _tmp157 = pd1_x - xv_x;
+    const double _tmp158 = ((_tmp157)*(_tmp157));
+    const double _tmp159 = _tmp158 + _tmp39;
+    const double _tmp160 = 1.0/(sqrt(_tmp159));
+    const double _tmp161 = _tmp160*_tmp40;
+    const double _tmp162 = -_tmp127*_tmp131 + _tmp157*_tmp161 + pd2_x;
+    const double _tmp163 = 1.0/((_tmp159)*sqrt(_tmp159));
+    const double _tmp164 = -_tmp157*_tmp163;
+    const double _tmp165 = _tmp157*_tmp164;
+    const double _tmp166 = _tmp132*_tmp160 + _tmp132*_tmp165 - pd1_x + xv_x;
+    const double _tmp167 = _tmp158*_tmp163*_tmp40;
+    const double _tmp168 = -_tmp161 + _tmp167;
+    const double _tmp169 = _tmp132*_tmp163;
+    const double _tmp170 = 1.0/((_tmp159)*(_tmp159)*sqrt(_tmp159));
+    const double _tmp171 = _tmp158*_tmp46;
+    const double xv_y = v_y;
+    const double _tmp172 = pd1_y - xv_y;
+    const double _tmp173 = ((_tmp172)*(_tmp172));
+    const double _tmp174 = _tmp173 + _tmp39;
+    const double _tmp175 = 1.0/(sqrt(_tmp174));
+    const double _tmp176 = _tmp175*_tmp40;
+    const double _tmp177 = -_tmp137*_tmp141 + _tmp172*_tmp176 + pd2_y;
+    const double _tmp178 = 1.0/((_tmp174)*sqrt(_tmp174));
+    const double _tmp179 = -_tmp172*_tmp178;
+    const double _tmp180 = _tmp172*_tmp179;
+    const double _tmp181 = _tmp142*_tmp175 + _tmp142*_tmp180 - pd1_y + xv_y;
+    const double _tmp182 = _tmp173*_tmp178*_tmp40;
+    const double _tmp183 = -_tmp176 + _tmp182;
+    const double _tmp184 = _tmp142*_tmp178;
+    const double _tmp185 = 1.0/((_tmp174)*(_tmp174)*sqrt(_tmp174));
+    const double _tmp186 = _tmp173*_tmp46;
+    const double xv_z = v_z;
+    const double _tmp187 = pd1_z - xv_z;
+    const double _tmp188 = ((_tmp187)*(_tmp187));
+    const double _tmp189 = _tmp188 + _tmp39;
+    const double _tmp190 = 1.0/(sqrt(_tmp189));
+    const double _tmp191 = _tmp190*_tmp40;
+    const double _tmp192 = -_tmp147*_tmp151 + _tmp187*_tmp191 + _tmp41;
+    const double _tmp193 = ((_tmp162)*(_tmp162)) + ((_tmp177)*(_tmp177)) + ((_tmp192)*(_tmp192));
+    const double _tmp194 = sqrt(_tmp193);
+    const double _tmp195 = 1.0/((_tmp194));
+    const double _tmp196 = _tmp162*_tmp195;
+    const double _tmp197 = _tmp177*_tmp195;
+    const double _tmp198 = 1.0/((_tmp189)*sqrt(_tmp189));
+    const double _tmp199 = _tmp188*_tmp198*_tmp40;
+    const double _tmp200 = -_tmp191 + _tmp199;
+    const double _tmp201 = _tmp194*_tmp44;
+    const double _tmp202 = 1.0/((_tmp193));
+    const double _tmp203 = _tmp162*_tmp202;
+    const double _tmp204 = _tmp192*_tmp195;
+    const double _tmp205 = -_tmp187*_tmp198;
+    const double _tmp206 = _tmp187*_tmp205;
+    const double _tmp207 = _tmp156*_tmp190 + _tmp156*_tmp206 - pd1_z + xv_z;
+    const double _tmp208 = _tmp156*_tmp198;
+    const double _tmp209 = 1.0/((_tmp189)*(_tmp189)*sqrt(_tmp189));
+    const double _tmp210 = _tmp188*_tmp46;
+    const double xn_x = _tmp11;
+    const double _tmp211 = _tmp162*xn_x;
+    const double _tmp212 = k_a*xn_x;
+    const double _tmp213 = -_tmp157*xn_x;
+    const double xn_y = _tmp12;
+    const double _tmp214 = _tmp177*xn_y;
+    const double _tmp215 = _tmp166*xn_y - _tmp181*xn_x;
+    const double _tmp216 = k_a*xn_y;
+    const double _tmp217 = -_tmp172*xn_y;
+    const double xn_z = _tmp13;
+    const double _tmp218 = _tmp192*xn_z;
+    const double _tmp219 = _tmp211 + _tmp214 + _tmp218;
+    const double _tmp220 = -_tmp219*xn_x + pd2_x;
+    const double _tmp221 = -_tmp136*_tmp157 - _tmp168*_tmp220 + pd3_x;
+    const double _tmp222 = _tmp162*_tmp221;
+    const double _tmp223 = -_tmp219*xn_y + pd2_y;
+    const double _tmp224 = -_tmp146*_tmp172 - _tmp183*_tmp223 + pd3_y;
+    const double _tmp225 = _tmp177*_tmp224;
+    const double _tmp226 = -_tmp219*xn_z + _tmp41;
+    const double _tmp227 = -_tmp155*_tmp187 - _tmp200*_tmp226 + pd3_z;
+    const double _tmp228 = _tmp192*_tmp227;
+    const double _tmp229 = _tmp222 + _tmp225 + _tmp228;
+    const double _tmp230 = _tmp162*_tmp195*_tmp224 - _tmp197*_tmp221;
+    const double _tmp231 = _tmp195*_tmp230 - _tmp196*_tmp216 + _tmp197*_tmp212 + _tmp201*_tmp215;
+    const double _tmp232 = _tmp179*_tmp223;
+    const double _tmp233 = _tmp142*_tmp232 - _tmp172*_tmp184*_tmp223 + 2*_tmp172*_tmp223*(((3.0/2.0))*_tmp142*((_tmp172)*(_tmp172))*_tmp185 - (1.0/2.0)*_tmp184) - _tmp172*(_tmp175 + _tmp180)*(_tmp140*beta*s_p*s_v - _tmp144*_tmp45) + _tmp219*xn_y - pd2_y;
+    const double _tmp234 = _tmp164*_tmp220;
+    const double _tmp235 = _tmp132*_tmp234 - _tmp157*_tmp169*_tmp220 + 2*_tmp157*_tmp220*(((3.0/2.0))*_tmp132*((_tmp157)*(_tmp157))*_tmp170 - (1.0/2.0)*_tmp169) - _tmp157*(_tmp160 + _tmp165)*(_tmp130*beta*s_p*s_v - _tmp134*_tmp45) + _tmp219*xn_x - pd2_x;
+    const double _tmp236 = _tmp177*_tmp195*_tmp227 - _tmp204*_tmp224;
+    const double _tmp237 = _tmp202*_tmp236;
+    const double _tmp238 = -_tmp192*_tmp237 + _tmp203*_tmp230;
+    const double _tmp239 = -_tmp162*_tmp195*_tmp227 + _tmp204*_tmp221;
+    const double _tmp240 = _tmp177*_tmp202*_tmp230 - _tmp192*_tmp202*_tmp239;
+    const double _tmp241 = (2*_tmp222 + 2*_tmp225 + 2*_tmp228)/((_tmp193)*sqrt(_tmp193));
+    const double _tmp242 = ((_tmp220)*(_tmp220))*_tmp40;
+    const double _tmp243 = -_tmp187*xn_z;
+    const double _tmp244 = -_tmp220*xn_x;
+    const double _tmp245 = -_tmp223*xn_y;
+    const double _tmp246 = -_tmp226*xn_z;
+    const double _tmp247 = ((_tmp223)*(_tmp223))*_tmp40;
+    const double _tmp248 = k_a*xn_z;
+    const double _tmp249 = _tmp181*xn_z - _tmp207*xn_y;
+    const double _tmp250 = _tmp195*_tmp236 - _tmp197*_tmp248 + _tmp201*_tmp249 + _tmp204*_tmp216;
+    const double _tmp251 = -_tmp166*xn_z + _tmp207*xn_x;
+    const double _tmp252 = _tmp195*_tmp239 + _tmp196*_tmp248 + _tmp201*_tmp251 - _tmp204*_tmp212;
+    const double _tmp253 = _tmp231*xn_z + _tmp250*xn_x + _tmp252*xn_y;
+    const double _tmp254 = _tmp205*_tmp226;
+    const double _tmp255 = _tmp156*_tmp254 - _tmp187*_tmp208*_tmp226 + 2*_tmp187*_tmp226*(((3.0/2.0))*_tmp156*((_tmp187)*(_tmp187))*_tmp209 - (1.0/2.0)*_tmp208) - _tmp187*(_tmp190 + _tmp206)*(_tmp150*beta*s_p*s_v - _tmp153*_tmp45) + _tmp219*xn_z - g - pd2_z;
+    const double _tmp256 = -_tmp177*_tmp237 + _tmp203*_tmp239;
+    const double _tmp257 = ((_tmp226)*(_tmp226))*_tmp40;
+    const double xw_x = _tmp10*(_tmp12*_tmp14 - _tmp13*_tmp15);
+    const double _tmp258 = k_a*xw_x;
+    const double _tmp259 = _tmp196*_tmp258;
+    const double _tmp260 = _tmp195*_tmp258;
+    const double xw_y = _tmp10*(_tmp10*_tmp16*_tmp8 - _tmp11*_tmp14);
+    const double _tmp261 = k_a*xw_y;
+    const double _tmp262 = _tmp197*_tmp261;
+    const double _tmp263 = -xn_x*xw_y + xn_y*xw_x;
+    const double _tmp264 = _tmp195*_tmp261;
+    const double xw_z = _tmp10*(_tmp11*_tmp15 - _tmp12*_tmp16);
+    const double _tmp265 = k_a*xw_z;
+    const double _tmp266 = _tmp195*_tmp265;
+    const double _tmp267 = -xn_y*xw_z + xn_z*xw_y;
+    const double _tmp268 = xn_x*xw_z - xn_z*xw_x;
+    const double _tmp269 = -_tmp131*_tmp213 + _tmp135*_tmp213 - _tmp141*_tmp217 + _tmp145*_tmp217 - _tmp151*_tmp243 + _tmp154*_tmp243 - _tmp161*_tmp244 + _tmp162*_tmp267 + _tmp167*_tmp244 - _tmp176*_tmp245 + _tmp177*_tmp268 + _tmp182*_tmp245 - _tmp191*_tmp246 + _tmp192*_tmp263 + _tmp199*_tmp246 + pd3_x*xn_x + pd3_y*xn_y + pd3_z*xn_z;
+    const double _tmp270 = _tmp195*(-((_tmp127)*(_tmp127)*(_tmp127))*_tmp171/((_tmp129)*(_tmp129)*sqrt(_tmp129)) + _tmp127*_tmp133*_tmp171 - _tmp136*_tmp220 + 3*((_tmp157)*(_tmp157)*(_tmp157))*_tmp170*_tmp242 + 2*_tmp164*_tmp242 + _tmp168*_tmp219*_tmp267 + _tmp168*_tmp269*xn_x - _tmp168*pd3_x + _tmp220*_tmp234*_tmp40 + pd4_x) - _tmp221*_tmp241;
+    const double _tmp271 = _tmp195*(-((_tmp137)*(_tmp137)*(_tmp137))*_tmp186/((_tmp139)*(_tmp139)*sqrt(_tmp139)) + _tmp137*_tmp143*_tmp186 - _tmp146*_tmp223 + 3*((_tmp172)*(_tmp172)*(_tmp172))*_tmp185*_tmp247 + 2*_tmp179*_tmp247 + _tmp183*_tmp219*_tmp268 + _tmp183*_tmp269*xn_y - _tmp183*pd3_y + _tmp223*_tmp232*_tmp40 + pd4_y) - _tmp224*_tmp241;
+    const double _tmp272 = -_tmp162*_tmp195*_tmp271 - _tmp177*_tmp195*_tmp42*k_Vp*xn_x - _tmp194*_tmp44*(_tmp166*_tmp268 - _tmp181*_tmp267 - _tmp233*xn_x + _tmp235*xn_y) - _tmp195*_tmp215*_tmp229*_tmp44 + _tmp196*_tmp43*xn_y + _tmp197*_tmp270 + _tmp211*_tmp266 - _tmp212*_tmp238 + _tmp214*_tmp266 - _tmp216*_tmp240 + _tmp250*_tmp253*xn_y - _tmp252*_tmp253*xn_x + k_d*(-_tmp231 + xw_z) + xn_z*(-_tmp259 - _tmp262);
+    const double _tmp273 = _tmp204*_tmp265;
+    const double _tmp274 = _tmp195*(-((_tmp147)*(_tmp147)*(_tmp147))*_tmp210/((_tmp149)*(_tmp149)*sqrt(_tmp149)) + _tmp147*_tmp152*_tmp210 - _tmp155*_tmp226 + 3*((_tmp187)*(_tmp187)*(_tmp187))*_tmp209*_tmp257 + _tmp200*_tmp219*_tmp263 + _tmp200*_tmp269*xn_z - _tmp200*pd3_z + 2*_tmp205*_tmp257 + _tmp226*_tmp254*_tmp40 + pd4_z) - _tmp227*_tmp241;
+    const double _tmp275 = -_tmp177*_tmp195*_tmp274 - _tmp192*_tmp195*_tmp42*k_Vp*xn_y - _tmp194*_tmp44*(_tmp181*_tmp263 - _tmp207*_tmp268 + _tmp233*xn_z - _tmp255*xn_y) - _tmp195*_tmp229*_tmp249*_tmp44 + _tmp197*_tmp43*xn_z + _tmp204*_tmp271 + _tmp214*_tmp260 + _tmp216*_tmp256 + _tmp218*_tmp260 - _tmp231*_tmp253*xn_y + _tmp238*_tmp248 + _tmp252*_tmp253*xn_z + k_d*(-_tmp250 + xw_x) + xn_x*(-_tmp262 - _tmp273);
+    const double _tmp276 = -_tmp162*_tmp195*_tmp42*k_Vp*xn_z - _tmp192*_tmp195*_tmp270 - _tmp194*_tmp44*(-_tmp166*_tmp263 + _tmp207*_tmp267 - _tmp235*xn_z + _tmp255*xn_x) - _tmp195*_tmp229*_tmp251*_tmp44 + _tmp196*_tmp274 + _tmp204*_tmp43*xn_x + _tmp211*_tmp264 - _tmp212*_tmp256 + _tmp218*_tmp264 + _tmp231*_tmp253*xn_x + _tmp240*_tmp248 - _tmp250*_tmp253*xn_z + k_d*(-_tmp252 + xw_y) + xn_y*(-_tmp259 - _tmp273);
+    const double _tmp277 = -_tmp272*xn_z - _tmp275*xn_x - _tmp276*xn_y;
+    const double x_theta = acos(_tmp20);
+    const double x_omega_theta = -_tmp23*n1_x - _tmp24*n1_y - _tmp25*n1_z - _tmp26*n2_x - _tmp27*n2_y - _tmp28*n2_z;
+    const double x_omega_psi = -_tmp29*_tmp33 + _tmp29*_tmp35 + _tmp30*_tmp34 - _tmp30*_tmp36;
+    const double nu_T = _tmp219;
+    const double _tmp278 = _tmp10*m*nu_T;
+    const double _tmp279 = m1*nu_T;
+    const double _tmp280 = m2*nu_T;
+    const double nu_tau_x = -_tmp275 - _tmp277*xn_x;
+    const double nu_tau_y = -_tmp276 - _tmp277*xn_y;
+    const double nu_tau_z = -_tmp272 - _tmp277*xn_z;
+    const double _tmp281 = -_tmp50*_tmp80 + _tmp50*nu_tau_z - _tmp52*_tmp82 + _tmp52*nu_tau_y - _tmp56*_tmp83 + _tmp56*nu_tau_x;
+    const double _tmp282 = -_tmp102*_tmp82 + _tmp102*nu_tau_y - _tmp103*_tmp83 + _tmp103*nu_tau_x - _tmp104*_tmp80 + _tmp104*nu_tau_z;
+    const double nu_tau_theta = -k_omega_theta*x_omega_theta - k_theta*(-theta_star + x_theta)/(x_theta*(-x_theta + ((1.0/4.0))*SLUNGLOAD_PI));
+    const double _tmp283 = -_tmp75*_tmp84 - _tmp75*_tmp85 - _tmp75*_tmp86 - _tmp76*_tmp84 - _tmp76*_tmp85 - _tmp76*_tmp86 - nd1_x*(-_tmp17*_tmp88 - _tmp23 - _tmp49*_tmp89 - _tmp90*_tmp91 - _tmp92*_tmp93 - _tmp95*n2_x - _tmp96*((n2_x)*(n2_x))) - nd1_y*(-_tmp18*_tmp89 - _tmp24 - _tmp48*_tmp88 - _tmp55*_tmp91 - _tmp92*((n2_y)*(n2_y)) - _tmp93*_tmp96 - _tmp95*n2_y) - nd1_z*(-_tmp19*_tmp91 - _tmp25 - _tmp51*_tmp88 - _tmp54*_tmp89 - _tmp92*n2_y*n2_z - _tmp94*((n2_z)*(n2_z)) - _tmp96*n2_x*n2_z) - nd2_x*(-_tmp17*_tmp96 - _tmp26 - _tmp48*_tmp92 - _tmp51*_tmp94 - _tmp88*((n1_x)*(n1_x)) - _tmp89*_tmp97 - _tmp98*n1_x) - nd2_y*(-_tmp18*_tmp92 - _tmp27 - _tmp49*_tmp96 - _tmp54*_tmp94 - _tmp88*_tmp97 - _tmp89*((n1_y)*(n1_y)) - _tmp98*n1_y) - nd2_z*(-_tmp19*_tmp94 - _tmp28 - _tmp55*_tmp92 - _tmp88*n1_x*n1_z - _tmp89*n1_y*n1_z - _tmp90*_tmp96 - _tmp91*((n1_z)*(n1_z))) + nu_tau_theta;
+    const double nu_tau_psi = -_tmp29*_tmp32*_tmp47*k_psi - k_omega_psi*x_omega_psi;
+    const double ubar_gamma1 = _tmp74*(_tmp281*_tmp59 - _tmp283*_tmp72);
+    const double ubar_gamma2 = _tmp74*(-_tmp281*_tmp70 + _tmp283*_tmp69);
+    const double _tmp284 = _tmp100*_tmp75*n1_x + _tmp29*_tmp32*_tmp76*n2_x - _tmp30*_tmp32*_tmp76*n2_y + _tmp75*_tmp99*n1_y - nd1_x*(_tmp113*nd1_x - _tmp113*nd2_x + _tmp114*nd1_y - _tmp114*nd2_y + _tmp34 - _tmp36) - nd1_y*(_tmp117*nd1_x - _tmp117*nd2_x + _tmp118*nd1_y - _tmp118*nd2_y - _tmp33 + _tmp35) - nd2_x*(_tmp120*nd1_x - _tmp120*nd2_x + _tmp121*nd1_y - _tmp121*nd2_y - _tmp34 + _tmp36) - nd2_y*(_tmp123*nd1_x - _tmp123*nd2_x + _tmp124*nd1_y - _tmp124*nd2_y + _tmp33 - _tmp35) + nu_tau_psi - ubar_gamma1*(_tmp100*_tmp67 + _tmp60*_tmp99) - ubar_gamma2*(-_tmp100*_tmp53 - _tmp57*_tmp99);
+    const double ubar_beta1 = _tmp110*(-_tmp101*_tmp282 - _tmp107*_tmp284);
+    const double ubar_beta2 = _tmp110*(-_tmp101*_tmp282 + _tmp108*_tmp284);
+
+    /* Output terms */
+    u[0] = _tmp0*_tmp278 + _tmp11*_tmp279 + _tmp125*(_tmp56*ubar_beta1 + _tmp67*ubar_gamma1 - _tmp75*n1_x);
+    u[1] = _tmp12*_tmp279 + _tmp125*(_tmp52*ubar_beta1 + _tmp60*ubar_gamma1 - _tmp75*n1_y) + _tmp278*_tmp3;
+    u[2] = _tmp125*(_tmp50*ubar_beta1 + _tmp65*ubar_gamma1 - _tmp75*n1_z) + _tmp13*_tmp279 + _tmp278*_tmp6;
+    u[3] = _tmp1*_tmp278 + _tmp11*_tmp280 + _tmp126*(_tmp53*ubar_gamma2 + _tmp56*ubar_beta2 - _tmp76*n2_x);
+    u[4] = _tmp12*_tmp280 + _tmp126*(_tmp52*ubar_beta2 + _tmp57*ubar_gamma2 - _tmp76*n2_y) + _tmp278*_tmp4;
+    u[5] = _tmp126*(_tmp50*ubar_beta2 + _tmp58*ubar_gamma2 - _tmp76*n2_z) + _tmp13*_tmp280 + _tmp278*_tmp7;
+    rank_margin[0] = ((_tmp73)*(_tmp73))/((((_tmp59)*(_tmp59)) + ((_tmp70)*(_tmp70)))*(((_tmp69)*(_tmp69)) + ((_tmp72)*(_tmp72))));
+    rank_margin[1] = ((1.0/2.0))*((_tmp109)*(_tmp109))/(((_tmp101)*(_tmp101))*(((_tmp107)*(_tmp107)) + ((_tmp108)*(_tmp108))));
+    return SLUNGLOAD_OK;
+}
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_closed_loop_input_closed_form at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET int slungload_closed_loop_input_closed_form_lanes(const double *z, long z_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *rank_margin)
+{
+    slungload_v4d out;
+    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
+    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
+    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
+    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
+    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
+    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
+    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
+    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
+    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
+    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
+    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
+    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
+    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
+    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
+    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
+    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
+    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
+    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
+    const slungload_v4d pd0_x = {jets[0], jets[jets_stride + 0], jets[2 * jets_stride + 0], jets[3 * jets_stride + 0]};
+    const slungload_v4d pd0_y = {jets[1], jets[jets_stride + 1], jets[2 * jets_stride + 1], jets[3 * jets_stride + 1]};
+    const slungload_v4d pd0_z = {jets[2], jets[jets_stride + 2], jets[2 * jets_stride + 2], jets[3 * jets_stride + 2]};
+    const slungload_v4d pd1_x = {jets[3], jets[jets_stride + 3], jets[2 * jets_stride + 3], jets[3 * jets_stride + 3]};
+    const slungload_v4d pd1_y = {jets[4], jets[jets_stride + 4], jets[2 * jets_stride + 4], jets[3 * jets_stride + 4]};
+    const slungload_v4d pd1_z = {jets[5], jets[jets_stride + 5], jets[2 * jets_stride + 5], jets[3 * jets_stride + 5]};
+    const slungload_v4d pd2_x = {jets[6], jets[jets_stride + 6], jets[2 * jets_stride + 6], jets[3 * jets_stride + 6]};
+    const slungload_v4d pd2_y = {jets[7], jets[jets_stride + 7], jets[2 * jets_stride + 7], jets[3 * jets_stride + 7]};
+    const slungload_v4d pd2_z = {jets[8], jets[jets_stride + 8], jets[2 * jets_stride + 8], jets[3 * jets_stride + 8]};
+    const slungload_v4d pd3_x = {jets[9], jets[jets_stride + 9], jets[2 * jets_stride + 9], jets[3 * jets_stride + 9]};
+    const slungload_v4d pd3_y = {jets[10], jets[jets_stride + 10], jets[2 * jets_stride + 10], jets[3 * jets_stride + 10]};
+    const slungload_v4d pd3_z = {jets[11], jets[jets_stride + 11], jets[2 * jets_stride + 11], jets[3 * jets_stride + 11]};
+    const slungload_v4d pd4_x = {jets[12], jets[jets_stride + 12], jets[2 * jets_stride + 12], jets[3 * jets_stride + 12]};
+    const slungload_v4d pd4_y = {jets[13], jets[jets_stride + 13], jets[2 * jets_stride + 13], jets[3 * jets_stride + 13]};
+    const slungload_v4d pd4_z = {jets[14], jets[jets_stride + 14], jets[2 * jets_stride + 14], jets[3 * jets_stride + 14]};
+    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
+    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
+    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
+    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
+    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
+    const slungload_v4d w1 = {P[5], P[P_stride + 5], P[2 * P_stride + 5], P[3 * P_stride + 5]};
+    const slungload_v4d w2 = {P[6], P[P_stride + 6], P[2 * P_stride + 6], P[3 * P_stride + 6]};
+    const slungload_v4d g = {P[7], P[P_stride + 7], P[2 * P_stride + 7], P[3 * P_stride + 7]};
+    const slungload_v4d theta_star = {gains[0], gains[gains_stride + 0], gains[2 * gains_stride + 0], gains[3 * gains_stride + 0]};
+    const slungload_v4d k_theta = {gains[1], gains[gains_stride + 1], gains[2 * gains_stride + 1], gains[3 * gains_stride + 1]};
+    const slungload_v4d k_omega_theta = {gains[2], gains[gains_stride + 2], gains[2 * gains_stride + 2], gains[3 * gains_stride + 2]};
+    const slungload_v4d k_psi = {gains[3], gains[gains_stride + 3], gains[2 * gains_stride + 3], gains[3 * gains_stride + 3]};
+    const slungload_v4d k_omega_psi = {gains[4], gains[gains_stride + 4], gains[2 * gains_stride + 4], gains[3 * gains_stride + 4]};
+    const slungload_v4d k_p = {gains[5], gains[gains_stride + 5], gains[2 * gains_stride + 5], gains[3 * gains_stride + 5]};
+    const slungload_v4d k_v = {gains[6], gains[gains_stride + 6], gains[2 * gains_stride + 6], gains[3 * gains_stride + 6]};
+    const slungload_v4d s_p = {gains[7], gains[gains_stride + 7], gains[2 * gains_stride + 7], gains[3 * gains_stride + 7]};
+    const slungload_v4d s_v = {gains[8], gains[gains_stride + 8], gains[2 * gains_stride + 8], gains[3 * gains_stride + 8]};
+    const slungload_v4d beta = {gains[9], gains[gains_stride + 9], gains[2 * gains_stride + 9], gains[3 * gains_stride + 9]};
+    const slungload_v4d k_a = {gains[10], gains[gains_stride + 10], gains[2 * gains_stride + 10], gains[3 * gains_stride + 10]};
+    const slungload_v4d k_d = {gains[11], gains[gains_stride + 11], gains[2 * gains_stride + 11], gains[3 * gains_stride + 11]};
+    const slungload_v4d k_Vp = {gains[12], gains[gains_stride + 12], gains[2 * gains_stride + 12], gains[3 * gains_stride + 12]};
+    const slungload_v4d k_Vd = {gains[13], gains[gains_stride + 13], gains[2 * gains_stride + 13], gains[3 * gains_stride + 13]};
+    const slungload_v4d inv_l1 = 1.0/((l1));
+    const slungload_v4d inv_l2 = 1.0/((l2));
+    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
+    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
+    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
+    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
+    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
+    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
+    const slungload_v4d nd1_x = inv_l1*(v1_x - v_x);
+    const slungload_v4d nd1_y = inv_l1*(v1_y - v_y);
+    const slungload_v4d nd1_z = inv_l1*(v1_z - v_z);
+    const slungload_v4d nd2_x = inv_l2*(v2_x - v_x);
+    const slungload_v4d nd2_y = inv_l2*(v2_y - v_y);
+    const slungload_v4d nd2_z = inv_l2*(v2_z - v_z);
+    const slungload_v4d _tmp0 = n1_x*w1;
+    const slungload_v4d _tmp1 = n2_x*w2;
+    const slungload_v4d _tmp2 = _tmp0 + _tmp1;
+    const slungload_v4d _tmp3 = n1_y*w1;
+    const slungload_v4d _tmp4 = n2_y*w2;
+    const slungload_v4d _tmp5 = _tmp3 + _tmp4;
+    const slungload_v4d _tmp6 = n1_z*w1;
+    const slungload_v4d _tmp7 = n2_z*w2;
+    const slungload_v4d _tmp8 = _tmp6 + _tmp7;
+    const slungload_v4d _tmp9 = ((_tmp2)*(_tmp2)) + ((_tmp5)*(_tmp5)) + ((_tmp8)*(_tmp8));
+    const slungload_v4d _tmp10 = 1.0/(slungload_v_sqrt(_tmp9));
+    const slungload_v4d _tmp11 = _tmp10*_tmp2;
+    const slungload_v4d _tmp12 = _tmp10*_tmp5;
+    const slungload_v4d _tmp13 = _tmp10*_tmp8;
+    const slungload_v4d _tmp14 = nd1_z*w1 + nd2_z*w2;
+    const slungload_v4d _tmp15 = nd1_y*w1 + nd2_y*w2;
+    const slungload_v4d _tmp16 = nd1_x*w1 + nd2_x*w2;
+    const slungload_v4d _tmp17 = n1_x*n2_x;
+    const slungload_v4d _tmp18 = n1_y*n2_y;
+    const slungload_v4d _tmp19 = n1_z*n2_z;
+    const slungload_v4d _tmp20 = _tmp17 + _tmp18 + _tmp19;
+    const slungload_v4d _tmp21 = 1 - ((_tmp20)*(_tmp20));
+    const slungload_v4d _tmp22 = 1.0/(slungload_v_sqrt(_tmp21));
+    const slungload_v4d _tmp23 = _tmp22*nd2_x;
+    const slungload_v4d _tmp24 = _tmp22*nd2_y;
+    const slungload_v4d _tmp25 = _tmp22*nd2_z;
+    const slungload_v4d _tmp26 = _tmp22*nd1_x;
+    const slungload_v4d _tmp27 = _tmp22*nd1_y;
+    const slungload_v4d _tmp28 = _tmp22*nd1_z;
+    const slungload_v4d _tmp29 = n1_y - n2_y;
+    const slungload_v4d _tmp30 = n1_x - n2_x;
+    const slungload_v4d _tmp31 = ((_tmp29)*(_tmp29)) + ((_tmp30)*(_tmp30));
+    const slungload_v4d _tmp32 = 1.0/((_tmp31));
+    const slungload_v4d _tmp33 = _tmp32*nd1_x;
+    const slungload_v4d _tmp34 = _tmp32*nd1_y;
+    const slungload_v4d _tmp35 = _tmp32*nd2_x;
+    const slungload_v4d _tmp36 = _tmp32*nd2_y;
+    const slungload_v4d _tmp37 = ((s_p)*(s_p));
+    const slungload_v4d _tmp38 = k_p*s_p;
+    const slungload_v4d _tmp39 = ((s_v)*(s_v));
+    const slungload_v4d _tmp40 = k_v*s_v;
+    const slungload_v4d _tmp41 = g + pd2_z;
+    const slungload_v4d _tmp42 = 1.0/((k_Vd));
+    const slungload_v4d _tmp43 = _tmp42*k_Vp;
+    const slungload_v4d _tmp44 = 1.0/((k_Vp));
+    const slungload_v4d _tmp45 = beta*s_p*s_v;
+    const slungload_v4d _tmp46 = 3*_tmp38;
+    const slungload_v4d _tmp47 = 2*n1_x - 2*n2_x;
+    const slungload_v4d _tmp48 = n1_x*n2_y;
+    const slungload_v4d _tmp49 = n1_y*n2_x;
+    const slungload_v4d _tmp50 = _tmp48 - _tmp49;
+    const slungload_v4d _tmp51 = n1_x*n2_z;
+    const slungload_v4d _tmp52 = -_tmp51 + n1_z*n2_x;
+    const slungload_v4d _tmp53 = _tmp50*n2_y - _tmp52*n2_z;
+    const slungload_v4d _tmp54 = n1_y*n2_z;
+    const slungload_v4d _tmp55 = n1_z*n2_y;
+    const slungload_v4d _tmp56 = _tmp54 - _tmp55;
+    const slungload_v4d _tmp57 = -_tmp50*n2_x + _tmp56*n2_z;
+    const slungload_v4d _tmp58 = _tmp52*n2_x - _tmp56*n2_y;
+    const slungload_v4d _tmp59 = -_tmp22*_tmp53*n1_x - _tmp22*_tmp57*n1_y - _tmp22*_tmp58*n1_z;
+    const slungload_v4d _tmp60 = -_tmp50*n1_x + _tmp56*n1_z;
+    const slungload_v4d _tmp61 = _tmp2*_tmp50;
+    const slungload_v4d _tmp62 = 1.0/((_tmp9));
+    const slungload_v4d _tmp63 = _tmp62*w1;
+    const slungload_v4d _tmp64 = _tmp56*_tmp8;
+    const slungload_v4d _tmp65 = _tmp52*n1_x - _tmp56*n1_y;
+    const slungload_v4d _tmp66 = _tmp2*_tmp52;
+    const slungload_v4d _tmp67 = _tmp50*n1_y - _tmp52*n1_z;
+    const slungload_v4d _tmp68 = _tmp5*_tmp50;
+    const slungload_v4d _tmp69 = _tmp60*(_tmp61*_tmp63 - _tmp63*_tmp64) + _tmp65*(_tmp5*_tmp56*_tmp62*w1 - _tmp63*_tmp66) + _tmp67*(_tmp52*_tmp62*_tmp8*w1 - _tmp63*_tmp68);
+    const slungload_v4d _tmp70 = -_tmp22*_tmp60*n2_y - _tmp22*_tmp65*n2_z - _tmp22*_tmp67*n2_x;
+    const slungload_v4d _tmp71 = _tmp62*w2;
+    const slungload_v4d _tmp72 = _tmp53*(_tmp52*_tmp62*_tmp8*w2 - _tmp68*_tmp71) + _tmp57*(_tmp61*_tmp71 - _tmp64*_tmp71) + _tmp58*(_tmp5*_tmp56*_tmp62*w2 - _tmp66*_tmp71);
+    const slungload_v4d _tmp73 = _tmp59*_tmp69 - _tmp70*_tmp72;
+    const slungload_v4d _tmp74 = 1.0/((_tmp73));
+    const slungload_v4d _tmp75 = ((nd1_x)*(nd1_x)) + ((nd1_y)*(nd1_y)) + ((nd1_z)*(nd1_z));
+    const slungload_v4d _tmp76 = ((nd2_x)*(nd2_x)) + ((nd2_y)*(nd2_y)) + ((nd2_z)*(nd2_z));
+    const slungload_v4d _tmp77 = _tmp62*(2*_tmp11*_tmp16 + 2*_tmp12*_tmp15 + 2*_tmp13*_tmp14);
+    const slungload_v4d _tmp78 = _tmp10*(-_tmp3*_tmp75 - _tmp4*_tmp76) - _tmp15*_tmp77;
+    const slungload_v4d _tmp79 = _tmp10*(-_tmp0*_tmp75 - _tmp1*_tmp76) - _tmp16*_tmp77;
+    const slungload_v4d _tmp80 = _tmp11*_tmp78 - _tmp12*_tmp79;
+    const slungload_v4d _tmp81 = _tmp10*(-_tmp6*_tmp75 - _tmp7*_tmp76) - _tmp14*_tmp77;
+    const slungload_v4d _tmp82 = _tmp10*_tmp79*_tmp8 - _tmp11*_tmp81;
+    const slungload_v4d _tmp83 = _tmp12*_tmp81 - _tmp13*_tmp78;
+    const slungload_v4d _tmp84 = _tmp17*_tmp22;
+    const slungload_v4d _tmp85 = _tmp18*_tmp22;
+    const slungload_v4d _tmp86 = _tmp19*_tmp22;
+    const slungload_v4d _tmp87 = _tmp20/((_tmp21)*slungload_v_sqrt(_tmp21));
+    const slungload_v4d _tmp88 = _tmp87*nd2_x;
+    const slungload_v4d _tmp89 = _tmp87*nd2_y;
+    const slungload_v4d _tmp90 = n1_z*n2_x;
+    const slungload_v4d _tmp91 = _tmp87*nd2_z;
+    const slungload_v4d _tmp92 = _tmp87*nd1_y;
+    const slungload_v4d _tmp93 = n2_x*n2_y;
+    const slungload_v4d _tmp94 = _tmp87*nd1_z;
+    const slungload_v4d _tmp95 = _tmp94*n2_z;
+    const slungload_v4d _tmp96 = _tmp87*nd1_x;
+    const slungload_v4d _tmp97 = n1_x*n1_y;
+    const slungload_v4d _tmp98 = _tmp91*n1_z;
+    const slungload_v4d _tmp99 = _tmp30*_tmp32;
+    const slungload_v4d _tmp100 = -_tmp29*_tmp32;
+    const slungload_v4d _tmp101 = _tmp100*_tmp56 + _tmp52*_tmp99;
+    const slungload_v4d _tmp102 = _tmp56*_tmp8 - _tmp61;
+    const slungload_v4d _tmp103 = -_tmp52*_tmp8 + _tmp68;
+    const slungload_v4d _tmp104 = -_tmp5*_tmp56 + _tmp66;
+    const slungload_v4d _tmp105 = _tmp104*_tmp2;
+    const slungload_v4d _tmp106 = _tmp103*_tmp8;
+    const slungload_v4d _tmp107 = _tmp50*(-_tmp102*_tmp2*_tmp71 + _tmp103*_tmp5*_tmp62*w2) + _tmp52*(_tmp105*_tmp71 - _tmp106*_tmp71) + _tmp56*(_tmp102*_tmp62*_tmp8*w2 - _tmp104*_tmp5*_tmp71);
+    const slungload_v4d _tmp108 = _tmp50*(-_tmp102*_tmp2*_tmp63 + _tmp103*_tmp5*_tmp62*w1) + _tmp52*(_tmp105*_tmp63 - _tmp106*_tmp63) + _tmp56*(_tmp102*_tmp62*_tmp8*w1 - _tmp104*_tmp5*_tmp63);
+    const slungload_v4d _tmp109 = -_tmp101*_tmp107 - _tmp101*_tmp108;
+    const slungload_v4d _tmp110 = 1.0/((_tmp109));
+    const slungload_v4d _tmp111 = 1.0/((_tmp31)*(_tmp31));
+    const slungload_v4d _tmp112 = -_tmp111*_tmp47;
+    const slungload_v4d _tmp113 = -_tmp112*_tmp29;
+    const slungload_v4d _tmp114 = _tmp112*_tmp30;
+    const slungload_v4d _tmp115 = 2*n1_y - 2*n2_y;
+    const slungload_v4d _tmp116 = -_tmp111*_tmp115;
+    const slungload_v4d _tmp117 = -_tmp116*_tmp29;
+    const slungload_v4d _tmp118 = _tmp116*_tmp30;
+    const slungload_v4d _tmp119 = _tmp111*_tmp47;
+    const slungload_v4d _tmp120 = -_tmp119*_tmp29;
+    const slungload_v4d _tmp121 = _tmp119*_tmp30;
+    const slungload_v4d _tmp122 = _tmp111*_tmp115;
+    const slungload_v4d _tmp123 = -_tmp122*_tmp29;
+    const slungload_v4d _tmp124 = _tmp122*_tmp30;
+    const slungload_v4d _tmp125 = l1*m1;
+    const slungload_v4d _tmp126 = l2*m2;
+    const slungload_v4d xp_x = p_x;
+    const slungload_v4d _tmp127 = -pd0_x + xp_x;
+    const slungload_v4d _tmp128 = ((_tmp127)*(_tmp127));
+    const slungload_v4d _tmp129 = _tmp128 + _tmp37;
+    const slungload_v4d _tmp130 = 1.0/(slungload_v_sqrt(_tmp129));
+    const slungload_v4d _tmp131 = _tmp130*_tmp38;
+    const slungload_v4d _tmp132 = _tmp127*_tmp130*_tmp45;
+    const slungload_v4d _tmp133 = 1.0/((_tmp129)*slungload_v_sqrt(_tmp129));
+    const slungload_v4d _tmp134 = _tmp128*_tmp133;
+    const slungload_v4d _tmp135 = _tmp134*_tmp38;
+    const slungload_v4d _tmp136 = -_tmp131 + _tmp135;
+    const slungload_v4d xp_y = p_y;
+    const slungload_v4d _tmp137 = -pd0_y + xp_y;
+    const slungload_v4d _tmp138 = ((_tmp137)*(_tmp137));
+    const slungload_v4d _tmp139 = _tmp138 + _tmp37;
+    const slungload_v4d _tmp140 = 1.0/(slungload_v_sqrt(_tmp139));
+    const slungload_v4d _tmp141 = _tmp140*_tmp38;
+    const slungload_v4d _tmp142 = _tmp137*_tmp140*_tmp45;
+    const slungload_v4d _tmp143 = 1.0/((_tmp139)*slungload_v_sqrt(_tmp139));
+    const slungload_v4d _tmp144 = _tmp138*_tmp143;
+    const slungload_v4d _tmp145 = _tmp144*_tmp38;
+    const slungload_v4d _tmp146 = -_tmp141 + _tmp145;
+    const slungload_v4d xp_z = p_z;
+    const slungload_v4d _tmp147 = -pd0_z + xp_z;
+    const slungload_v4d _tmp148 = ((_tmp147)*(_tmp147));
+    const slungload_v4d _tmp149 = _tmp148 + _tmp37;
+    const slungload_v4d _tmp150 = 1.0/(slungload_v_sqrt(_tmp149));
+    const slungload_v4d _tmp151 = _tmp150*_tmp38;
+    const slungload_v4d _tmp152 = 1.0/((_tmp149)*slungload_v_sqrt(_tmp149));
+    const slungload_v4d _tmp153 = _tmp148*_tmp152;
+    const slungload_v4d _tmp154 = _tmp153*_tmp38;
+    const slungload_v4d _tmp155 = -_tmp151 + _tmp154;
+    const slungload_v4d _tmp156 = _tmp147*_tmp150*_tmp45;
+    const slungload_v4d xv_x = v_x;
+    const slungload_v4d _tmp157 = pd1_x - xv_x;
+    const slungload_v4d _tmp158 = ((_tmp157)*(_tmp157));
+    const slungload_v4d _tmp159 = _tmp158 + _tmp39;
+    const slungload_v4d _tmp160 = 1.0/(slungload_v_sqrt(_tmp159));
+    const slungload_v4d _tmp161 = _tmp160*_tmp40;
+    const slungload_v4d _tmp162 = -_tmp127*_tmp131 + _tmp157*_tmp161 + pd2_x;
+    const slungload_v4d _tmp163 = 1.0/((_tmp159)*slungload_v_sqrt(_tmp159));
+    const slungload_v4d _tmp164 = -_tmp157*_tmp163;
+    const slungload_v4d _tmp165 = _tmp157*_tmp164;
+    const slungload_v4d _tmp166 = _tmp132*_tmp160 + _tmp132*_tmp165 - pd1_x + xv_x;
+    const slungload_v4d _tmp167 = _tmp158*_tmp163*_tmp40;
+    const slungload_v4d _tmp168 = -_tmp161 + _tmp167;
+    const slungload_v4d _tmp169 = _tmp132*_tmp163;
+    const slungload_v4d _tmp170 = 1.0/((_tmp159)*(_tmp159)*slungload_v_sqrt(_tmp159));
+    const slungload_v4d _tmp171 = _tmp158*_tmp46;
+    const slungload_v4d xv_y = v_y;
+    const slungload_v4d _tmp172 = pd1_y - xv_y;
+    const slungload_v4d _tmp173 = ((_tmp172)*(_tmp172));
+    const slungload_v4d _tmp174 = _tmp173 + _tmp39;
+    const slungload_v4d _tmp175 = 1.0/(slungload_v_sqrt(_tmp174));
+    const slungload_v4d _tmp176 = _tmp175*_tmp40;
+    const slungload_v4d _tmp177 = -_tmp137*_tmp141 + _tmp172*_tmp176 + pd2_y;
+    const slungload_v4d _tmp178 = 1.0/((_tmp174)*slungload_v_sqrt(_tmp174));
+    const slungload_v4d _tmp179 = -_tmp172*_tmp178;
+    const slungload_v4d _tmp180 = _tmp172*_tmp179;
+    const slungload_v4d _tmp181 = _tmp142*_tmp175 + _tmp142*_tmp180 - pd1_y + xv_y;
+    const slungload_v4d _tmp182 = _tmp173*_tmp178*_tmp40;
+    const slungload_v4d _tmp183 = -_tmp176 + _tmp182;
+    const slungload_v4d _tmp184 = _tmp142*_tmp178;
+    const slungload_v4d _tmp185 = 1.0/((_tmp174)*(_tmp174)*slungload_v_sqrt(_tmp174));
+    const slungload_v4d _tmp186 = _tmp173*_tmp46;
+    const slungload_v4d xv_z = v_z;
+    const slungload_v4d _tmp187 = pd1_z - xv_z;
+    const slungload_v4d _tmp188 = ((_tmp187)*(_tmp187));
+    const slungload_v4d _tmp189 = _tmp188 + _tmp39;
+    const slungload_v4d _tmp190 = 1.0/(slungload_v_sqrt(_tmp189));
+    const slungload_v4d _tmp191 = _tmp190*_tmp40;
+    const slungload_v4d _tmp192 = -_tmp147*_tmp151 + _tmp187*_tmp191 + _tmp41;
+    const slungload_v4d _tmp193 = ((_tmp162)*(_tmp162)) + ((_tmp177)*(_tmp177)) + ((_tmp192)*(_tmp192));
+    const slungload_v4d _tmp194 = slungload_v_sqrt(_tmp193);
+    const slungload_v4d _tmp195 = 1.0/((_tmp194));
+    const slungload_v4d _tmp196 = _tmp162*_tmp195;
+    const slungload_v4d _tmp197 = _tmp177*_tmp195;
+    const slungload_v4d _tmp198 = 1.0/((_tmp189)*slungload_v_sqrt(_tmp189));
+    const slungload_v4d _tmp199 = _tmp188*_tmp198*_tmp40;
+    const slungload_v4d _tmp200 = -_tmp191 + _tmp199;
+    const slungload_v4d _tmp201 = _tmp194*_tmp44;
+    const slungload_v4d _tmp202 = 1.0/((_tmp193));
+    const slungload_v4d _tmp203 = _tmp162*_tmp202;
+    const slungload_v4d _tmp204 = _tmp192*_tmp195;
+    const slungload_v4d _tmp205 = -_tmp187*_tmp198;
+    const slungload_v4d _tmp206 = _tmp187*_tmp205;
+    const slungload_v4d _tmp207 = _tmp156*_tmp190 + _tmp156*_tmp206 - pd1_z + xv_z;
+    const slungload_v4d _tmp208 = _tmp156*_tmp198;
+    const slungload_v4d _tmp209 = 1.0/((_tmp189)*(_tmp189)*slungload_v_sqrt(_tmp189));
+    const slungload_v4d _tmp210 = _tmp188*_tmp46;
+    const slungload_v4d xn_x = _tmp11;
+    const slungload_v4d _tmp211 = _tmp162*xn_x;
+    const slungload_v4d _tmp212 = k_a*xn_x;
+    const slungload_v4d _tmp213 = -_tmp157*xn_x;
+    const slungload_v4d xn_y = _tmp12;
+    const slungload_v4d _tmp214 = _tmp177*xn_y;
+    const slungload_v4d _tmp215 = _tmp166*xn_y - _tmp181*xn_x;
+    const slungload_v4d _tmp216 = k_a*xn_y;
+    const slungload_v4d _tmp217 = -_tmp172*xn_y;
+    const slungload_v4d xn_z = _tmp13;
+    const slungload_v4d _tmp218 = _tmp192*xn_z;
+    const slungload_v4d _tmp219 = _tmp211 + _tmp214 + _tmp218;
+    const slungload_v4d _tmp220 = -_tmp219*xn_x + pd2_x;
+    const slungload_v4d _tmp221 = -_tmp136*_tmp157 - _tmp168*_tmp220 + pd3_x;
+    const slungload_v4d _tmp222 = _tmp162*_tmp221;
+    const slungload_v4d _tmp223 = -_tmp219*xn_y + pd2_y;
+    const slungload_v4d _tmp224 = -_tmp146*_tmp172 - _tmp183*_tmp223 + pd3_y;
+    const slungload_v4d _tmp225 = _tmp177*_tmp224;
+    const slungload_v4d _tmp226 = -_tmp219*xn_z + _tmp41;
+    const slungload_v4d _tmp227 = -_tmp155*_tmp187 - _tmp200*_tmp226 + pd3_z;
+    const slungload_v4d _tmp228 = _tmp192*_tmp227;
+    const slungload_v4d _tmp229 = _tmp222 + _tmp225 + _tmp228;
+    const slungload_v4d _tmp230 = _tmp162*_tmp195*_tmp224 - _tmp197*_tmp221;
+    const slungload_v4d _tmp231 = _tmp195*_tmp230 - _tmp196*_tmp216 + _tmp197*_tmp212 + _tmp201*_tmp215;
+    const slungload_v4d _tmp232 = _tmp179*_tmp223;
+    const slungload_v4d _tmp233 = _tmp142*_tmp232 - _tmp172*_tmp184*_tmp223 + 2*_tmp172*_tmp223*(((3.0/2.0))*_tmp142*((_tmp172)*(_tmp172))*_tmp185 - (1.0/2.0)*_tmp184) - _tmp172*(_tmp175 + _tmp180)*(_tmp140*beta*s_p*s_v - _tmp144*_tmp45) + _tmp219*xn_y - pd2_y;
+    const slungload_v4d _tmp234 = _tmp164*_tmp220;
+    const slungload_v4d _tmp235 = _tmp132*_tmp234 - _tmp157*_tmp169*_tmp220 + 2*_tmp157*_tmp220*(((3.0/2.0))*_tmp132*((_tmp157)*(_tmp157))*_tmp170 - (1.0/2.0)*_tmp169) - _tmp157*(_tmp160 + _tmp165)*(_tmp130*beta*s_p*s_v - _tmp134*_tmp45) + _tmp219*xn_x - pd2_x;
+    const slungload_v4d _tmp236 = _tmp177*_tmp195*_tmp227 - _tmp204*_tmp224;
+    const slungload_v4d _tmp237 = _tmp202*_tmp236;
+    const slungload_v4d _tmp238 = -_tmp192*_tmp237 + _tmp203*_tmp230;
+    const slungload_v4d _tmp239 = -_tmp162*_tmp195*_tmp227 + _tmp204*_tmp221;
+    const slungload_v4d _tmp240 = _tmp177*_tmp202*_tmp230 - _tmp192*_tmp202*_tmp239;
+    const slungload_v4d _tmp241 = (2*_tmp222 + 2*_tmp225 + 2*_tmp228)/((_tmp193)*slungload_v_sqrt(_tmp193));
+    const slungload_v4d _tmp242 = ((_tmp220)*(_tmp220))*_tmp40;
+    const slungload_v4d _tmp243 = -_tmp187*xn_z;
+    const slungload_v4d _tmp244 = -_tmp220*xn_x;
+    const slungload_v4d _tmp245 = -_tmp223*xn_y;
+    const slungload_v4d _tmp246 = -_tmp226*xn_z;
+    const slungload_v4d _tmp247 = ((_tmp223)*(_tmp223))*_tmp40;
+    const slungload_v4d _tmp248 = k_a*xn_z;
+    const slungload_v4d _tmp249 = _tmp181*xn_z - _tmp207*xn_y;
+    const slungload_v4d _tmp250 = _tmp195*_tmp236 - _tmp197*_tmp248 + _tmp201*_tmp249 + _tmp204*_tmp216;
+    const slungload_v4d _tmp251 = -_tmp166*xn_z + _tmp207*xn_x;
+    const slungload_v4d _tmp252 = _tmp195*_tmp239 + _tmp196*_tmp248 + _tmp201*_tmp251 - _tmp204*_tmp212;
+    const slungload_v4d _tmp253 = _tmp231*xn_z + _tmp250*xn_x + _tmp252*xn_y;
+    const slungload_v4d _tmp254 = _tmp205*_tmp226;
+    const slungload_v4d _tmp255 = _tmp156*_tmp254 - _tmp187*_tmp208*_tmp226 + 2*_tmp187*_tmp226*(((3.0/2.0))*_tmp156*((_tmp187)*(_tmp187))*_tmp209 - (1.0/2.0)*_tmp208) - _tmp187*(_tmp190 + _tmp206)*(_tmp150*beta*s_p*s_v - _tmp153*_tmp45) + _tmp219*xn_z - g - pd2_z;
+    const slungload_v4d _tmp256 = -_tmp177*_tmp237 + _tmp203*_tmp239;
+    const slungload_v4d _tmp257 = ((_tmp226)*(_tmp226))*_tmp40;
+    const slungload_v4d xw_x = _tmp10*(_tmp12*_tmp14 - _tmp13*_tmp15);
+    const slungload_v4d _tmp258 = k_a*xw_x;
+    const slungload_v4d _tmp259 = _tmp196*_tmp258;
+    const slungload_v4d _tmp260 = _tmp195*_tmp258;
+    const slungload_v4d xw_y = _tmp10*(_tmp10*_tmp16*_tmp8 - _tmp11*_tmp14);
+    const slungload_v4d _tmp261 = k_a*xw_y;
+    const slungload_v4d _tmp262 = _tmp197*_tmp261;
+    const slungload_v4d _tmp263 = -xn_x*xw_y + xn_y*xw_x;
+    const slungload_v4d _tmp264 = _tmp195*_tmp261;
+    const slungload_v4d xw_z = _tmp10*(_tmp11*_tmp15 - _tmp12*_tmp16);
+    const slungload_v4d _tmp265 = k_a*xw_z;
+    const slungload_v4d _tmp266 = _tmp195*_tmp265;
+    const slungload_v4d _tmp267 = -xn_y*xw_z + xn_z*xw_y;
+    const slungload_v4d _tmp268 = xn_x*xw_z - xn_z*xw_x;
+    const slungload_v4d _tmp269 = -_tmp131*_tmp213 + _tmp135*_tmp213 - _tmp141*_tmp217 + _tmp145*_tmp217 - _tmp151*_tmp243 + _tmp154*_tmp243 - _tmp161*_tmp244 + _tmp162*_tmp267 + _tmp167*_tmp244 - _tmp176*_tmp245 + _tmp177*_tmp268 + _tmp182*_tmp245 - _tmp191*_tmp246 + _tmp192*_tmp263 + _tmp199*_tmp246 + pd3_x*xn_x + pd3_y*xn_y + pd3_z*xn_z;
+    const slungload_v4d _tmp270 = _tmp195*(-((_tmp127)*(_tmp127)*(_tmp127))*_tmp171/((_tmp129)*(_tmp129)*slungload_v_sqrt(_tmp129)) + _tmp127*_tmp133*_tmp171 - _tmp136*_tmp220 + 3*((_tmp157)*(_tmp157)*(_tmp157))*_tmp170*_tmp242 + 2*_tmp164*_tmp242 + _tmp168*_tmp219*_tmp267 + _tmp168*_tmp269*xn_x - _tmp168*pd3_x + _tmp220*_tmp234*_tmp40 + pd4_x) - _tmp221*_tmp241;
+    const slungload_v4d _tmp271 = _tmp195*(-((_tmp137)*(_tmp137)*(_tmp137))*_tmp186/((_tmp139)*(_tmp139)*slungload_v_sqrt(_tmp139)) + _tmp137*_tmp143*_tmp186 - _tmp146*_tmp223 + 3*((_tmp172)*(_tmp172)*(_tmp172))*_tmp185*_tmp247 + 2*_tmp179*_tmp247 + _tmp183*_tmp219*_tmp268 + _tmp183*_tmp269*xn_y - _tmp183*pd3_y + _tmp223*_tmp232*_tmp40 + pd4_y) - _tmp224*_tmp241;
+    const slungload_v4d _tmp272 = -_tmp162*_tmp195*_tmp271 - _tmp177*_tmp195*_tmp42*k_Vp*xn_x - _tmp194*_tmp44*(_tmp166*_tmp268 - _tmp181*_tmp267 - _tmp233*xn_x + _tmp235*xn_y) - _tmp195*_tmp215*_tmp229*_tmp44 + _tmp196*_tmp43*xn_y + _tmp197*_tmp270 + _tmp211*_tmp266 - _tmp212*_tmp238 + _tmp214*_tmp266 - _tmp216*_tmp240 + _tmp250*_tmp253*xn_y - _tmp252*_tmp253*xn_x + k_d*(-_tmp231 + xw_z) + xn_z*(-_tmp259 - _tmp262);
+    const slungload_v4d _tmp273 = _tmp204*_tmp265;
+    const slungload_v4d _tmp274 = _tmp195*(-((_tmp147)*(_tmp147)*(_tmp147))*_tmp210/((_tmp149)*(_tmp149)*slungload_v_sqrt(_tmp149)) + _tmp147*_tmp152*_tmp210 - _tmp155*_tmp226 + 3*((_tmp187)*(_tmp187)*(_tmp187))*_tmp209*_tmp257 + _tmp200*_tmp219*_tmp263 + _tmp200*_tmp269*xn_z - _tmp200*pd3_z + 2*_tmp205*_tmp257 + _tmp226*_tmp254*_tmp40 + pd4_z) - _tmp227*_tmp241;
+    const slungload_v4d _tmp275 = -_tmp177*_tmp195*_tmp274 - _tmp192*_tmp195*_tmp42*k_Vp*xn_y - _tmp194*_tmp44*(_tmp181*_tmp263 - _tmp207*_tmp268 + _tmp233*xn_z - _tmp255*xn_y) - _tmp195*_tmp229*_tmp249*_tmp44 + _tmp197*_tmp43*xn_z + _tmp204*_tmp271 + _tmp214*_tmp260 + _tmp216*_tmp256 + _tmp218*_tmp260 - _tmp231*_tmp253*xn_y + _tmp238*_tmp248 + _tmp252*_tmp253*xn_z + k_d*(-_tmp250 + xw_x) + xn_x*(-_tmp262 - _tmp273);
+    const slungload_v4d _tmp276 = -_tmp162*_tmp195*_tmp42*k_Vp*xn_z - _tmp192*_tmp195*_tmp270 - _tmp194*_tmp44*(-_tmp166*_tmp263 + _tmp207*_tmp267 - _tmp235*xn_z + _tmp255*xn_x) - _tmp195*_tmp229*_tmp251*_tmp44 + _tmp196*_tmp274 + _tmp204*_tmp43*xn_x + _tmp211*_tmp264 - _tmp212*_tmp256 + _tmp218*_tmp264 + _tmp231*_tmp253*xn_x + _tmp240*_tmp248 - _tmp250*_tmp253*xn_z + k_d*(-_tmp252 + xw_y) + xn_y*(-_tmp259 - _tmp273);
+    const slungload_v4d _tmp277 = -_tmp272*xn_z - _tmp275*xn_x - _tmp276*xn_y;
+    const slungload_v4d x_theta = slungload_v_acos(_tmp20);
+    const slungload_v4d x_omega_theta = -_tmp23*n1_x - _tmp24*n1_y - _tmp25*n1_z - _tmp26*n2_x - _tmp27*n2_y - _tmp28*n2_z;
+    const slungload_v4d x_omega_psi = -_tmp29*_tmp33 + _tmp29*_tmp35 + _tmp30*_tmp34 - _tmp30*_tmp36;
+    const slungload_v4d nu_T = _tmp219;
+    const slungload_v4d _tmp278 = _tmp10*m*nu_T;
+    const slungload_v4d _tmp279 = m1*nu_T;
+    const slungload_v4d _tmp280 = m2*nu_T;
+    const slungload_v4d nu_tau_x = -_tmp275 - _tmp277*xn_x;
+    const slungload_v4d nu_tau_y = -_tmp276 - _tmp277*xn_y;
+    const slungload_v4d nu_tau_z = -_tmp272 - _tmp277*xn_z;
+    const slungload_v4d _tmp281 = -_tmp50*_tmp80 + _tmp50*nu_tau_z - _tmp52*_tmp82 + _tmp52*nu_tau_y - _tmp56*_tmp83 + _tmp56*nu_tau_x;
+    const slungload_v4d _tmp282 = -_tmp102*_tmp82 + _tmp102*nu_tau_y - _tmp103*_tmp83 + _tmp103*nu_tau_x - _tmp104*_tmp80 + _tmp104*nu_tau_z;
+    const slungload_v4d nu_tau_theta = -k_omega_theta*x_omega_theta - k_theta*(-theta_star + x_theta)/(x_theta*(-x_theta + ((1.0/4.0))*SLUNGLOAD_PI));
+    const slungload_v4d _tmp283 = -_tmp75*_tmp84 - _tmp75*_tmp85 - _tmp75*_tmp86 - _tmp76*_tmp84 - _tmp76*_tmp85 - _tmp76*_tmp86 - nd1_x*(-_tmp17*_tmp88 - _tmp23 - _tmp49*_tmp89 - _tmp90*_tmp91 - _tmp92*_tmp93 - _tmp95*n2_x - _tmp96*((n2_x)*(n2_x))) - nd1_y*(-_tmp18*_tmp89 - _tmp24 - _tmp48*_tmp88 - _tmp55*_tmp91 - _tmp92*((n2_y)*(n2_y)) - _tmp93*_tmp96 - _tmp95*n2_y) - nd1_z*(-_tmp19*_tmp91 - _tmp25 - _tmp51*_tmp88 - _tmp54*_tmp89 - _tmp92*n2_y*n2_z - _tmp94*((n2_z)*(n2_z)) - _tmp96*n2_x*n2_z) - nd2_x*(-_tmp17*_tmp96 - _tmp26 - _tmp48*_tmp92 - _tmp51*_tmp94 - _tmp88*((n1_x)*(n1_x)) - _tmp89*_tmp97 - _tmp98*n1_x) - nd2_y*(-_tmp18*_tmp92 - _tmp27 - _tmp49*_tmp96 - _tmp54*_tmp94 - _tmp88*_tmp97 - _tmp89*((n1_y)*(n1_y)) - _tmp98*n1_y) - nd2_z*(-_tmp19*_tmp94 - _tmp28 - _tmp55*_tmp92 - _tmp88*n1_x*n1_z - _tmp89*n1_y*n1_z - _tmp90*_tmp96 - _tmp91*((n1_z)*(n1_z))) + nu_tau_theta;
+    const slungload_v4d nu_tau_psi = -_tmp29*_tmp32*_tmp47*k_psi - k_omega_psi*x_omega_psi;
+    const slungload_v4d ubar_gamma1 = _tmp74*(_tmp281*_tmp59 - _tmp283*_tmp72);
+    const slungload_v4d ubar_gamma2 = _tmp74*(-_tmp281*_tmp70 + _tmp283*_tmp69);
+    const slungload_v4d _tmp284 = _tmp100*_tmp75*n1_x + _tmp29*_tmp32*_tmp76*n2_x - _tmp30*_tmp32*_tmp76*n2_y + _tmp75*_tmp99*n1_y - nd1_x*(_tmp113*nd1_x - _tmp113*nd2_x + _tmp114*nd1_y - _tmp114*nd2_y + _tmp34 - _tmp36) - nd1_y*(_tmp117*nd1_x - _tmp117*nd2_x + _tmp118*nd1_y - _tmp118*nd2_y - _tmp33 + _tmp35) - nd2_x*(_tmp120*nd1_x - _tmp120*nd2_x + _tmp121*nd1_y - _tmp121*nd2_y - _tmp34 + _tmp36) - nd2_y*(_tmp123*nd1_x - _tmp123*nd2_x + _tmp124*nd1_y - _tmp124*nd2_y + _tmp33 - _tmp35) + nu_tau_psi - ubar_gamma1*(_tmp100*_tmp67 + _tmp60*_tmp99) - ubar_gamma2*(-_tmp100*_tmp53 - _tmp57*_tmp99);
+    const slungload_v4d ubar_beta1 = _tmp110*(-_tmp101*_tmp282 - _tmp107*_tmp284);
+    const slungload_v4d ubar_beta2 = _tmp110*(-_tmp101*_tmp282 + _tmp108*_tmp284);
+    out = _tmp0*_tmp278 + _tmp11*_tmp279 + _tmp125*(_tmp56*ubar_beta1 + _tmp67*ubar_gamma1 - _tmp75*n1_x);
+    u[0] = out[0], u[6 + 0] = out[1], u[12 + 0] = out[2], u[18 + 0] = out[3];
+    out = _tmp12*_tmp279 + _tmp125*(_tmp52*ubar_beta1 + _tmp60*ubar_gamma1 - _tmp75*n1_y) + _tmp278*_tmp3;
+    u[1] = out[0], u[6 + 1] = out[1], u[12 + 1] = out[2], u[18 + 1] = out[3];
+    out = _tmp125*(_tmp50*ubar_beta1 + _tmp65*ubar_gamma1 - _tmp75*n1_z) + _tmp13*_tmp279 + _tmp278*_tmp6;
+    u[2] = out[0], u[6 + 2] = out[1], u[12 + 2] = out[2], u[18 + 2] = out[3];
+    out = _tmp1*_tmp278 + _tmp11*_tmp280 + _tmp126*(_tmp53*ubar_gamma2 + _tmp56*ubar_beta2 - _tmp76*n2_x);
+    u[3] = out[0], u[6 + 3] = out[1], u[12 + 3] = out[2], u[18 + 3] = out[3];
+    out = _tmp12*_tmp280 + _tmp126*(_tmp52*ubar_beta2 + _tmp57*ubar_gamma2 - _tmp76*n2_y) + _tmp278*_tmp4;
+    u[4] = out[0], u[6 + 4] = out[1], u[12 + 4] = out[2], u[18 + 4] = out[3];
+    out = _tmp126*(_tmp50*ubar_beta2 + _tmp58*ubar_gamma2 - _tmp76*n2_z) + _tmp13*_tmp280 + _tmp278*_tmp7;
+    u[5] = out[0], u[6 + 5] = out[1], u[12 + 5] = out[2], u[18 + 5] = out[3];
+    out = ((_tmp73)*(_tmp73))/((((_tmp59)*(_tmp59)) + ((_tmp70)*(_tmp70)))*(((_tmp69)*(_tmp69)) + ((_tmp72)*(_tmp72))));
+    rank_margin[0] = out[0], rank_margin[2 + 0] = out[1], rank_margin[4 + 0] = out[2], rank_margin[6 + 0] = out[3];
+    out = ((1.0/2.0))*((_tmp109)*(_tmp109))/(((_tmp101)*(_tmp101))*(((_tmp107)*(_tmp107)) + ((_tmp108)*(_tmp108))));
+    rank_margin[1] = out[0], rank_margin[2 + 1] = out[1], rank_margin[4 + 1] = out[2], rank_margin[6 + 1] = out[3];
+    return SLUNGLOAD_OK;
+}
+#endif
+
+long slungload_closed_loop_input_closed_form_batch(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *rank_margin)
 {
     long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            if (slungload_closed_loop_input_closed_form_lanes(z + i * z_stride, z_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, u + i * 6, rank_margin + i * 2) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
+#endif
     for (; i < n; ++i) {
-        if (slungload_closed_loop_input_rate(z + i * z_stride, zdot + i * zdot_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6, u_dot + i * 6) != SLUNGLOAD_OK && !first_failure)
+        if (slungload_closed_loop_input_closed_form(z + i * z_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6, rank_margin + i * 2) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
     return first_failure;
 }
 
-/* the checks of slungload_closed_loop_input_rate_checked before and after the kernel (one point) */
-static int slungload_closed_loop_input_rate_inputs_ok(const double *z, const double *zdot, const double *jets, const double *P, const double *gains)
+/* the checks of slungload_closed_loop_input_closed_form_checked before and after the kernel (one point) */
+static int slungload_closed_loop_input_closed_form_inputs_ok(const double *z, const double *jets, const double *P, const double *gains)
 {
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(zdot, 18)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(jets, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(jets, 15)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
+    if (slungload_check_domain(z, P) != SLUNGLOAD_OK) return SLUNGLOAD_OUTSIDE_DOMAIN;
     return SLUNGLOAD_OK;
 }
 
-static int slungload_closed_loop_input_rate_outputs_finite(const double *u, const double *u_dot)
+static int slungload_closed_loop_input_closed_form_outputs_finite(const double *u, const double *rank_margin)
 {
-    return slungload_all_finite(u, 6) && slungload_all_finite(u_dot, 6);
+    return slungload_all_finite(u, 6) && slungload_all_finite(rank_margin, 2);
 }
 
-int slungload_closed_loop_input_rate_checked(const double *z, const double *zdot, const double *jets, const double *P, const double *gains, double *u, double *u_dot)
+int slungload_closed_loop_input_closed_form_checked(const double *z, const double *jets, const double *P, const double *gains, double *u, double *rank_margin)
 {
-    int status = slungload_closed_loop_input_rate_inputs_ok(z, zdot, jets, P, gains);
+    int status = slungload_closed_loop_input_closed_form_inputs_ok(z, jets, P, gains);
     if (status != SLUNGLOAD_OK) return status;
-    status = slungload_closed_loop_input_rate(z, zdot, jets, P, gains, u, u_dot);
+    status = slungload_closed_loop_input_closed_form(z, jets, P, gains, u, rank_margin);
     if (status != SLUNGLOAD_OK) return status;
-    return slungload_closed_loop_input_rate_outputs_finite(u, u_dot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+    return slungload_closed_loop_input_closed_form_outputs_finite(u, rank_margin) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
-long slungload_closed_loop_input_rate_batch_checked(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *u_dot)
+long slungload_closed_loop_input_closed_form_batch_checked(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *rank_margin)
 {
     long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (slungload_closed_loop_input_closed_form_inputs_ok(z + j * z_stride, jets + j * jets_stride, P + j * P_stride, gains + j * gains_stride) != SLUNGLOAD_OK)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            if (slungload_closed_loop_input_closed_form_lanes(z + i * z_stride, z_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, u + i * 6, rank_margin + i * 2) != SLUNGLOAD_OK)
+                break;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_closed_loop_input_closed_form_outputs_finite(u + j * 6, rank_margin + j * 2))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
     for (; i < n; ++i)
-        if (slungload_closed_loop_input_rate_checked(z + i * z_stride, zdot + i * zdot_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6, u_dot + i * 6) != SLUNGLOAD_OK)
+        if (slungload_closed_loop_input_closed_form_checked(z + i * z_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6, rank_margin + i * 2) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
 }
 
-/* slungload_attitude_input: composite of closed_loop_input, vector_field, closed_loop_input_rate and the throttle and the thrust-direction rates of SPEC sec. 8;
- * its body is hand-written in runtime/c/composites.c, runtime/numpy/slungload_runtime.py, copied below. */
+int slungload_nu_cl_rate(const double *x, const double *xdot, const double *jets, const double *jets_dot, const double *P, const double *gains, double *nu, double *nu_dot)
+{
+    /* Total ops: 2165 */
 
-long slungload_attitude_input_batch(long n, const double *zbar, long zbar_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *v, double *u, double *r_star)
+    /* Input arrays */
+    const double xp_x = x[0];
+    const double xp_y = x[1];
+    const double xp_z = x[2];
+    const double xv_x = x[3];
+    const double xv_y = x[4];
+    const double xv_z = x[5];
+    const double xn_x = x[6];
+    const double xn_y = x[7];
+    const double xn_z = x[8];
+    const double xw_x = x[9];
+    const double xw_y = x[10];
+    const double xw_z = x[11];
+    const double x_theta = x[12];
+    const double x_omega_theta = x[13];
+    const double x_psi = x[14];
+    const double x_omega_psi = x[15];
+    const double dxp_x = xdot[0];
+    const double dxp_y = xdot[1];
+    const double dxp_z = xdot[2];
+    const double dxv_x = xdot[3];
+    const double dxv_y = xdot[4];
+    const double dxv_z = xdot[5];
+    const double dxn_x = xdot[6];
+    const double dxn_y = xdot[7];
+    const double dxn_z = xdot[8];
+    const double dxw_x = xdot[9];
+    const double dxw_y = xdot[10];
+    const double dxw_z = xdot[11];
+    const double dx_theta = xdot[12];
+    const double dx_omega_theta = xdot[13];
+    const double dx_psi = xdot[14];
+    const double dx_omega_psi = xdot[15];
+    const double pd0_x = jets[0];
+    const double pd0_y = jets[1];
+    const double pd0_z = jets[2];
+    const double pd1_x = jets[3];
+    const double pd1_y = jets[4];
+    const double pd1_z = jets[5];
+    const double pd2_x = jets[6];
+    const double pd2_y = jets[7];
+    const double pd2_z = jets[8];
+    const double pd3_x = jets[9];
+    const double pd3_y = jets[10];
+    const double pd3_z = jets[11];
+    const double pd4_x = jets[12];
+    const double pd4_y = jets[13];
+    const double pd4_z = jets[14];
+    const double dpd0_x = jets_dot[0];
+    const double dpd0_y = jets_dot[1];
+    const double dpd0_z = jets_dot[2];
+    const double dpd1_x = jets_dot[3];
+    const double dpd1_y = jets_dot[4];
+    const double dpd1_z = jets_dot[5];
+    const double dpd2_x = jets_dot[6];
+    const double dpd2_y = jets_dot[7];
+    const double dpd2_z = jets_dot[8];
+    const double dpd3_x = jets_dot[9];
+    const double dpd3_y = jets_dot[10];
+    const double dpd3_z = jets_dot[11];
+    const double dpd4_x = jets_dot[12];
+    const double dpd4_y = jets_dot[13];
+    const double dpd4_z = jets_dot[14];
+    const double g = P[7];
+    const double theta_star = gains[0];
+    const double k_theta = gains[1];
+    const double k_omega_theta = gains[2];
+    const double k_psi = gains[3];
+    const double k_omega_psi = gains[4];
+    const double k_p = gains[5];
+    const double k_v = gains[6];
+    const double s_p = gains[7];
+    const double s_v = gains[8];
+    const double beta = gains[9];
+    const double k_a = gains[10];
+    const double k_d = gains[11];
+    const double k_Vp = gains[12];
+    const double k_Vd = gains[13];
+
+    /* Intermediate terms (412) */
+    const double _tmp0 = -pd0_x + xp_x;
+    const double d_tmp0 = -dpd0_x + dxp_x;
+    const double _tmp1 = ((s_p)*(s_p));
+    const double _tmp2 = ((_tmp0)*(_tmp0));
+    const double d_tmp2 = 2*_tmp0*d_tmp0;
+    const double _tmp3 = _tmp1 + _tmp2;
+    const double d_tmp3 = d_tmp2;
+    const double _tmp4 = 1.0/(sqrt(_tmp3));
+    const double d_tmp4 = -(1.0/2.0)*d_tmp3/((_tmp3)*sqrt(_tmp3));
+    const double _tmp5 = k_p*s_p;
+    const double _tmp6 = _tmp4*_tmp5;
+    const double d_tmp6 = _tmp5*d_tmp4;
+    const double _tmp7 = pd1_x - xv_x;
+    const double d_tmp7 = dpd1_x - dxv_x;
+    const double _tmp8 = ((s_v)*(s_v));
+    const double _tmp9 = ((_tmp7)*(_tmp7));
+    const double _tmp10 = _tmp8 + _tmp9;
+    const double _tmp11 = 1.0/(sqrt(_tmp10));
+    const double _tmp12 = k_v*s_v;
+    const double _tmp13 = _tmp11*_tmp12;
+    const double _tmp14 = -_tmp0*_tmp6 + _tmp13*_tmp7 + pd2_x;
+    const double _tmp15 = _tmp14*xn_x;
+    const double _tmp16 = -pd0_y + xp_y;
+    const double d_tmp16 = -dpd0_y + dxp_y;
+    const double _tmp17 = ((_tmp16)*(_tmp16));
+    const double d_tmp17 = 2*_tmp16*d_tmp16;
+    const double _tmp18 = _tmp1 + _tmp17;
+    const double d_tmp18 = d_tmp17;
+    const double _tmp19 = 1.0/(sqrt(_tmp18));
+    const double d_tmp19 = -(1.0/2.0)*d_tmp18/((_tmp18)*sqrt(_tmp18));
+    const double _tmp20 = _tmp19*_tmp5;
+    const double d_tmp20 = _tmp5*d_tmp19;
+    const double _tmp21 = pd1_y - xv_y;
+    const double d_tmp21 = dpd1_y - dxv_y;
+    const double _tmp22 = ((_tmp21)*(_tmp21));
+    const double _tmp23 = _tmp22 + _tmp8;
+    const double _tmp24 = 1.0/(sqrt(_tmp23));
+    const double _tmp25 = _tmp12*_tmp24;
+    const double _tmp26 = -_tmp16*_tmp20 + _tmp21*_tmp25 + pd2_y;
+    const double _tmp27 = _tmp26*xn_y;
+    const double _tmp28 = -pd0_z + xp_z;
+    const double d_tmp28 = -dpd0_z + dxp_z;
+    const double _tmp29 = ((_tmp28)*(_tmp28));
+    const double d_tmp29 = 2*_tmp28*d_tmp28;
+    const double _tmp30 = _tmp1 + _tmp29;
+    const double d_tmp30 = d_tmp29;
+    const double _tmp31 = 1.0/(sqrt(_tmp30));
+    const double d_tmp31 = -(1.0/2.0)*d_tmp30/((_tmp30)*sqrt(_tmp30));
+    const double _tmp32 = _tmp31*_tmp5;
+    const double d_tmp32 = _tmp5*d_tmp31;
+    const double _tmp33 = pd1_z - xv_z;
+    const double d_tmp33 = dpd1_z - dxv_z;
+    const double _tmp34 = ((_tmp33)*(_tmp33));
+    const double _tmp35 = _tmp34 + _tmp8;
+    const double _tmp36 = 1.0/(sqrt(_tmp35));
+    const double _tmp37 = _tmp12*_tmp36;
+    const double _tmp38 = g + pd2_z;
+    const double d_tmp38 = dpd2_z;
+    const double _tmp39 = -_tmp28*_tmp32 + _tmp33*_tmp37 + _tmp38;
+    const double _tmp40 = _tmp39*xn_z;
+    const double _tmp41 = _tmp15 + _tmp27 + _tmp40;
+    const double _tmp42 = ((_tmp14)*(_tmp14)) + ((_tmp26)*(_tmp26)) + ((_tmp39)*(_tmp39));
+    const double _tmp43 = sqrt(_tmp42);
+    const double _tmp44 = 1.0/((_tmp43));
+    const double _tmp45 = k_a*xw_z;
+    const double d_tmp45 = dxw_z*k_a;
+    const double _tmp46 = _tmp44*_tmp45;
+    const double _tmp47 = _tmp14*_tmp44;
+    const double _tmp48 = 1.0/((k_Vd));
+    const double _tmp49 = _tmp48*k_Vp;
+    const double _tmp50 = k_a*xw_x;
+    const double d_tmp50 = dxw_x*k_a;
+    const double _tmp51 = _tmp47*_tmp50;
+    const double _tmp52 = _tmp26*_tmp44;
+    const double _tmp53 = k_a*xw_y;
+    const double d_tmp53 = dxw_y*k_a;
+    const double _tmp54 = _tmp52*_tmp53;
+    const double _tmp55 = 1.0/((k_Vp));
+    const double _tmp56 = beta*s_p*s_v;
+    const double _tmp57 = _tmp0*_tmp4*_tmp56;
+    const double d_tmp57 = _tmp0*_tmp56*d_tmp4 + _tmp4*_tmp56*d_tmp0;
+    const double _tmp58 = 1.0/((_tmp10)*sqrt(_tmp10));
+    const double _tmp59 = -_tmp58*_tmp7;
+    const double _tmp60 = _tmp59*_tmp7;
+    const double _tmp61 = _tmp11*_tmp57 + _tmp57*_tmp60 - pd1_x + xv_x;
+    const double _tmp62 = _tmp16*_tmp19*_tmp56;
+    const double d_tmp62 = _tmp16*_tmp56*d_tmp19 + _tmp19*_tmp56*d_tmp16;
+    const double _tmp63 = 1.0/((_tmp23)*sqrt(_tmp23));
+    const double _tmp64 = -_tmp21*_tmp63;
+    const double _tmp65 = _tmp21*_tmp64;
+    const double _tmp66 = _tmp24*_tmp62 + _tmp62*_tmp65 - pd1_y + xv_y;
+    const double _tmp67 = _tmp61*xn_y - _tmp66*xn_x;
+    const double _tmp68 = 1.0/((_tmp3)*sqrt(_tmp3));
+    const double _tmp69 = _tmp2*_tmp68;
+    const double _tmp70 = _tmp5*_tmp69;
+    const double _tmp71 = -_tmp6 + _tmp70;
+    const double _tmp72 = _tmp12*_tmp58*_tmp9;
+    const double _tmp73 = -_tmp13 + _tmp72;
+    const double _tmp74 = -_tmp41*xn_x + pd2_x;
+    const double _tmp75 = -_tmp7*_tmp71 - _tmp73*_tmp74 + pd3_x;
+    const double _tmp76 = _tmp14*_tmp75;
+    const double _tmp77 = 1.0/((_tmp18)*sqrt(_tmp18));
+    const double _tmp78 = _tmp17*_tmp77;
+    const double _tmp79 = _tmp5*_tmp78;
+    const double _tmp80 = -_tmp20 + _tmp79;
+    const double _tmp81 = _tmp12*_tmp22*_tmp63;
+    const double _tmp82 = -_tmp25 + _tmp81;
+    const double _tmp83 = -_tmp41*xn_y + pd2_y;
+    const double _tmp84 = -_tmp21*_tmp80 - _tmp82*_tmp83 + pd3_y;
+    const double _tmp85 = _tmp26*_tmp84;
+    const double _tmp86 = 1.0/((_tmp30)*sqrt(_tmp30));
+    const double _tmp87 = _tmp29*_tmp86;
+    const double _tmp88 = _tmp5*_tmp87;
+    const double _tmp89 = -_tmp32 + _tmp88;
+    const double _tmp90 = 1.0/((_tmp35)*sqrt(_tmp35));
+    const double _tmp91 = _tmp12*_tmp34*_tmp90;
+    const double _tmp92 = -_tmp37 + _tmp91;
+    const double _tmp93 = _tmp38 - _tmp41*xn_z;
+    const double _tmp94 = -_tmp33*_tmp89 - _tmp92*_tmp93 + pd3_z;
+    const double _tmp95 = _tmp39*_tmp94;
+    const double _tmp96 = _tmp76 + _tmp85 + _tmp95;
+    const double _tmp97 = k_a*xn_x;
+    const double d_tmp97 = dxn_x*k_a;
+    const double _tmp98 = k_a*xn_y;
+    const double d_tmp98 = dxn_y*k_a;
+    const double _tmp99 = _tmp43*_tmp55;
+    const double _tmp100 = _tmp14*_tmp44*_tmp84 - _tmp52*_tmp75;
+    const double _tmp101 = _tmp100*_tmp44 - _tmp47*_tmp98 + _tmp52*_tmp97 + _tmp67*_tmp99;
+    const double _tmp102 = -xn_y*xw_z + xn_z*xw_y;
+    const double d_tmp102 = -dxn_y*xw_z + dxn_z*xw_y + dxw_y*xn_z - dxw_z*xn_y;
+    const double _tmp103 = xn_x*xw_z - xn_z*xw_x;
+    const double d_tmp103 = dxn_x*xw_z - dxn_z*xw_x - dxw_x*xn_z + dxw_z*xn_x;
+    const double _tmp104 = _tmp64*_tmp83;
+    const double _tmp105 = _tmp62*_tmp63;
+    const double _tmp106 = 1.0/((_tmp23)*(_tmp23)*sqrt(_tmp23));
+    const double _tmp107 = _tmp104*_tmp62 - _tmp105*_tmp21*_tmp83 + 2*_tmp21*_tmp83*(-(1.0/2.0)*_tmp105 + ((3.0/2.0))*_tmp106*((_tmp21)*(_tmp21))*_tmp62) - _tmp21*(_tmp24 + _tmp65)*(_tmp19*beta*s_p*s_v - _tmp56*_tmp78) + _tmp41*xn_y - pd2_y;
+    const double _tmp108 = _tmp59*_tmp74;
+    const double _tmp109 = _tmp57*_tmp58;
+    const double _tmp110 = 1.0/((_tmp10)*(_tmp10)*sqrt(_tmp10));
+    const double _tmp111 = _tmp108*_tmp57 - _tmp109*_tmp7*_tmp74 + _tmp41*xn_x + 2*_tmp7*_tmp74*(-(1.0/2.0)*_tmp109 + ((3.0/2.0))*_tmp110*_tmp57*((_tmp7)*(_tmp7))) - _tmp7*(_tmp11 + _tmp60)*(_tmp4*beta*s_p*s_v - _tmp56*_tmp69) - pd2_x;
+    const double _tmp112 = 1.0/((_tmp42));
+    const double _tmp113 = _tmp112*_tmp14;
+    const double _tmp114 = _tmp39*_tmp44;
+    const double _tmp115 = -_tmp114*_tmp84 + _tmp26*_tmp44*_tmp94;
+    const double _tmp116 = _tmp112*_tmp115;
+    const double _tmp117 = _tmp100*_tmp113 - _tmp116*_tmp39;
+    const double _tmp118 = _tmp114*_tmp75 - _tmp14*_tmp44*_tmp94;
+    const double _tmp119 = _tmp100*_tmp112*_tmp26 - _tmp112*_tmp118*_tmp39;
+    const double _tmp120 = (2*_tmp76 + 2*_tmp85 + 2*_tmp95)/((_tmp42)*sqrt(_tmp42));
+    const double _tmp121 = 3*_tmp5;
+    const double _tmp122 = _tmp121*_tmp9;
+    const double _tmp123 = _tmp12*((_tmp74)*(_tmp74));
+    const double _tmp124 = -_tmp7*xn_x;
+    const double d_tmp124 = -_tmp7*dxn_x - d_tmp7*xn_x;
+    const double _tmp125 = -_tmp21*xn_y;
+    const double d_tmp125 = -_tmp21*dxn_y - d_tmp21*xn_y;
+    const double _tmp126 = -_tmp33*xn_z;
+    const double d_tmp126 = -_tmp33*dxn_z - d_tmp33*xn_z;
+    const double _tmp127 = -xn_x*xw_y + xn_y*xw_x;
+    const double d_tmp127 = -dxn_x*xw_y + dxn_y*xw_x + dxw_x*xn_y - dxw_y*xn_x;
+    const double _tmp128 = -_tmp74*xn_x;
+    const double _tmp129 = -_tmp83*xn_y;
+    const double _tmp130 = -_tmp93*xn_z;
+    const double _tmp131 = _tmp102*_tmp14 + _tmp103*_tmp26 - _tmp124*_tmp6 + _tmp124*_tmp70 - _tmp125*_tmp20 + _tmp125*_tmp79 - _tmp126*_tmp32 + _tmp126*_tmp88 + _tmp127*_tmp39 - _tmp128*_tmp13 + _tmp128*_tmp72 - _tmp129*_tmp25 + _tmp129*_tmp81 - _tmp130*_tmp37 + _tmp130*_tmp91 + pd3_x*xn_x + pd3_y*xn_y + pd3_z*xn_z;
+    const double _tmp132 = -_tmp120*_tmp75 + _tmp44*(-((_tmp0)*(_tmp0)*(_tmp0))*_tmp122/((_tmp3)*(_tmp3)*sqrt(_tmp3)) + _tmp0*_tmp122*_tmp68 + _tmp102*_tmp41*_tmp73 + _tmp108*_tmp12*_tmp74 + 3*_tmp110*_tmp123*((_tmp7)*(_tmp7)*(_tmp7)) + 2*_tmp123*_tmp59 + _tmp131*_tmp73*xn_x - _tmp71*_tmp74 - _tmp73*pd3_x + pd4_x);
+    const double _tmp133 = _tmp121*_tmp22;
+    const double _tmp134 = _tmp12*((_tmp83)*(_tmp83));
+    const double _tmp135 = -_tmp120*_tmp84 + _tmp44*(_tmp103*_tmp41*_tmp82 + _tmp104*_tmp12*_tmp83 + 3*_tmp106*_tmp134*((_tmp21)*(_tmp21)*(_tmp21)) + _tmp131*_tmp82*xn_y - _tmp133*((_tmp16)*(_tmp16)*(_tmp16))/((_tmp18)*(_tmp18)*sqrt(_tmp18)) + _tmp133*_tmp16*_tmp77 + 2*_tmp134*_tmp64 - _tmp80*_tmp83 - _tmp82*pd3_y + pd4_y);
+    const double _tmp136 = k_a*xn_z;
+    const double d_tmp136 = dxn_z*k_a;
+    const double _tmp137 = _tmp28*_tmp31*_tmp56;
+    const double d_tmp137 = _tmp28*_tmp56*d_tmp31 + _tmp31*_tmp56*d_tmp28;
+    const double _tmp138 = -_tmp33*_tmp90;
+    const double _tmp139 = _tmp138*_tmp33;
+    const double _tmp140 = _tmp137*_tmp139 + _tmp137*_tmp36 - pd1_z + xv_z;
+    const double _tmp141 = -_tmp140*xn_y + _tmp66*xn_z;
+    const double _tmp142 = _tmp114*_tmp98 + _tmp115*_tmp44 - _tmp136*_tmp52 + _tmp141*_tmp99;
+    const double _tmp143 = _tmp140*xn_x - _tmp61*xn_z;
+    const double _tmp144 = -_tmp114*_tmp97 + _tmp118*_tmp44 + _tmp136*_tmp47 + _tmp143*_tmp99;
+    const double _tmp145 = _tmp101*xn_z + _tmp142*xn_x + _tmp144*xn_y;
+    const double _tmp146 = -_tmp117*_tmp97 - _tmp119*_tmp98 + _tmp132*_tmp52 - _tmp135*_tmp14*_tmp44 + _tmp142*_tmp145*xn_y - _tmp144*_tmp145*xn_x + _tmp15*_tmp46 - _tmp26*_tmp44*_tmp48*k_Vp*xn_x + _tmp27*_tmp46 - _tmp43*_tmp55*(-_tmp102*_tmp66 + _tmp103*_tmp61 - _tmp107*xn_x + _tmp111*xn_y) - _tmp44*_tmp55*_tmp67*_tmp96 + _tmp47*_tmp49*xn_y + k_d*(-_tmp101 + xw_z) + xn_z*(-_tmp51 - _tmp54);
+    const double _tmp147 = _tmp44*_tmp50;
+    const double _tmp148 = _tmp114*_tmp45;
+    const double _tmp149 = _tmp138*_tmp93;
+    const double _tmp150 = _tmp137*_tmp90;
+    const double _tmp151 = 1.0/((_tmp35)*(_tmp35)*sqrt(_tmp35));
+    const double _tmp152 = _tmp137*_tmp149 - _tmp150*_tmp33*_tmp93 + 2*_tmp33*_tmp93*(((3.0/2.0))*_tmp137*_tmp151*((_tmp33)*(_tmp33)) - (1.0/2.0)*_tmp150) - _tmp33*(_tmp139 + _tmp36)*(_tmp31*beta*s_p*s_v - _tmp56*_tmp87) + _tmp41*xn_z - g - pd2_z;
+    const double _tmp153 = _tmp113*_tmp118 - _tmp116*_tmp26;
+    const double _tmp154 = _tmp121*_tmp34;
+    const double _tmp155 = _tmp12*((_tmp93)*(_tmp93));
+    const double _tmp156 = -_tmp120*_tmp94 + _tmp44*(_tmp12*_tmp149*_tmp93 + _tmp127*_tmp41*_tmp92 + _tmp131*_tmp92*xn_z + 2*_tmp138*_tmp155 + 3*_tmp151*_tmp155*((_tmp33)*(_tmp33)*(_tmp33)) - _tmp154*((_tmp28)*(_tmp28)*(_tmp28))/((_tmp30)*(_tmp30)*sqrt(_tmp30)) + _tmp154*_tmp28*_tmp86 - _tmp89*_tmp93 - _tmp92*pd3_z + pd4_z);
+    const double _tmp157 = -_tmp101*_tmp145*xn_y + _tmp114*_tmp135 + _tmp117*_tmp136 - _tmp141*_tmp44*_tmp55*_tmp96 + _tmp144*_tmp145*xn_z + _tmp147*_tmp27 + _tmp147*_tmp40 + _tmp153*_tmp98 - _tmp156*_tmp26*_tmp44 - _tmp39*_tmp44*_tmp48*k_Vp*xn_y - _tmp43*_tmp55*(-_tmp103*_tmp140 + _tmp107*xn_z + _tmp127*_tmp66 - _tmp152*xn_y) + _tmp49*_tmp52*xn_z + k_d*(-_tmp142 + xw_x) + xn_x*(-_tmp148 - _tmp54);
+    const double _tmp158 = _tmp44*_tmp53;
+    const double _tmp159 = _tmp101*_tmp145*xn_x + _tmp114*_tmp49*xn_x + _tmp119*_tmp136 - _tmp132*_tmp39*_tmp44 - _tmp14*_tmp44*_tmp48*k_Vp*xn_z - _tmp142*_tmp145*xn_z - _tmp143*_tmp44*_tmp55*_tmp96 + _tmp15*_tmp158 - _tmp153*_tmp97 + _tmp156*_tmp47 + _tmp158*_tmp40 - _tmp43*_tmp55*(_tmp102*_tmp140 - _tmp111*xn_z - _tmp127*_tmp61 + _tmp152*xn_x) + k_d*(-_tmp144 + xw_y) + xn_y*(-_tmp148 - _tmp51);
+    const double _tmp160 = -_tmp146*xn_z - _tmp157*xn_x - _tmp159*xn_y;
+    const double _tmp161 = 2*_tmp7;
+    const double d_tmp9 = _tmp161*d_tmp7;
+    const double d_tmp10 = d_tmp9;
+    const double d_tmp11 = -(1.0/2.0)*d_tmp10/((_tmp10)*sqrt(_tmp10));
+    const double d_tmp13 = _tmp12*d_tmp11;
+    const double d_tmp14 = -_tmp0*d_tmp6 + _tmp13*d_tmp7 - _tmp6*d_tmp0 + _tmp7*d_tmp13 + dpd2_x;
+    const double d_tmp15 = _tmp14*dxn_x + d_tmp14*xn_x;
+    const double d_tmp58 = -(3.0/2.0)*d_tmp10/((_tmp10)*(_tmp10)*sqrt(_tmp10));
+    const double d_tmp59 = -_tmp58*d_tmp7 - _tmp7*d_tmp58;
+    const double d_tmp60 = _tmp59*d_tmp7 + _tmp7*d_tmp59;
+    const double d_tmp72 = _tmp12*_tmp58*d_tmp9 + _tmp12*_tmp9*d_tmp58;
+    const double d_tmp73 = -d_tmp13 + d_tmp72;
+    const double d_tmp109 = _tmp57*d_tmp58 + _tmp58*d_tmp57;
+    const double d_tmp110 = -(5.0/2.0)*d_tmp10/((_tmp10)*(_tmp10)*(_tmp10)*sqrt(_tmp10));
+    const double d_tmp122 = _tmp121*d_tmp9;
+    const double _tmp162 = 2*_tmp21;
+    const double d_tmp22 = _tmp162*d_tmp21;
+    const double d_tmp23 = d_tmp22;
+    const double d_tmp24 = -(1.0/2.0)*d_tmp23/((_tmp23)*sqrt(_tmp23));
+    const double d_tmp25 = _tmp12*d_tmp24;
+    const double d_tmp26 = -_tmp16*d_tmp20 - _tmp20*d_tmp16 + _tmp21*d_tmp25 + _tmp25*d_tmp21 + dpd2_y;
+    const double d_tmp27 = _tmp26*dxn_y + d_tmp26*xn_y;
+    const double d_tmp63 = -(3.0/2.0)*d_tmp23/((_tmp23)*(_tmp23)*sqrt(_tmp23));
+    const double d_tmp64 = -_tmp21*d_tmp63 - _tmp63*d_tmp21;
+    const double d_tmp65 = _tmp21*d_tmp64 + _tmp64*d_tmp21;
+    const double d_tmp81 = _tmp12*_tmp22*d_tmp63 + _tmp12*_tmp63*d_tmp22;
+    const double d_tmp82 = -d_tmp25 + d_tmp81;
+    const double d_tmp105 = _tmp62*d_tmp63 + _tmp63*d_tmp62;
+    const double d_tmp106 = -(5.0/2.0)*d_tmp23/((_tmp23)*(_tmp23)*(_tmp23)*sqrt(_tmp23));
+    const double d_tmp133 = _tmp121*d_tmp22;
+    const double _tmp163 = 2*_tmp33;
+    const double d_tmp34 = _tmp163*d_tmp33;
+    const double d_tmp35 = d_tmp34;
+    const double d_tmp36 = -(1.0/2.0)*d_tmp35/((_tmp35)*sqrt(_tmp35));
+    const double d_tmp37 = _tmp12*d_tmp36;
+    const double d_tmp39 = -_tmp28*d_tmp32 - _tmp32*d_tmp28 + _tmp33*d_tmp37 + _tmp37*d_tmp33 + d_tmp38;
+    const double d_tmp40 = _tmp39*dxn_z + d_tmp39*xn_z;
+    const double d_tmp41 = d_tmp15 + d_tmp27 + d_tmp40;
+    const double d_tmp42 = 2*_tmp14*d_tmp14 + 2*_tmp26*d_tmp26 + 2*_tmp39*d_tmp39;
+    const double d_tmp43 = ((1.0/2.0))*d_tmp42/sqrt(_tmp42);
+    const double d_tmp44 = -d_tmp43/((_tmp43)*(_tmp43));
+    const double d_tmp46 = _tmp44*d_tmp45 + _tmp45*d_tmp44;
+    const double d_tmp90 = -(3.0/2.0)*d_tmp35/((_tmp35)*(_tmp35)*sqrt(_tmp35));
+    const double d_tmp91 = _tmp12*_tmp34*d_tmp90 + _tmp12*_tmp90*d_tmp34;
+    const double d_tmp92 = -d_tmp37 + d_tmp91;
+    const double d_tmp112 = -d_tmp42/((_tmp42)*(_tmp42));
+    const double d_tmp113 = _tmp112*d_tmp14 + _tmp14*d_tmp112;
+    const double d_tmp138 = -_tmp33*d_tmp90 - _tmp90*d_tmp33;
+    const double d_tmp139 = _tmp138*d_tmp33 + _tmp33*d_tmp138;
+    const double d_tmp147 = _tmp44*d_tmp50 + _tmp50*d_tmp44;
+    const double d_tmp150 = _tmp137*d_tmp90 + _tmp90*d_tmp137;
+    const double d_tmp151 = -(5.0/2.0)*d_tmp35/((_tmp35)*(_tmp35)*(_tmp35)*sqrt(_tmp35));
+    const double d_tmp154 = _tmp121*d_tmp34;
+    const double d_tmp158 = _tmp44*d_tmp53 + _tmp53*d_tmp44;
+    const double _tmp164 = _tmp14*d_tmp44;
+    const double _tmp165 = _tmp44*d_tmp14;
+    const double d_tmp47 = _tmp164 + _tmp165;
+    const double d_tmp51 = _tmp47*d_tmp50 + _tmp50*d_tmp47;
+    const double _tmp166 = _tmp26*d_tmp44;
+    const double _tmp167 = _tmp44*d_tmp26;
+    const double d_tmp52 = _tmp166 + _tmp167;
+    const double d_tmp54 = _tmp52*d_tmp53 + _tmp53*d_tmp52;
+    const double _tmp168 = _tmp11 + _tmp60;
+    const double d_tmp61 = _tmp168*d_tmp57 + _tmp57*d_tmp11 + _tmp57*d_tmp60 - dpd1_x + dxv_x;
+    const double _tmp169 = _tmp24 + _tmp65;
+    const double d_tmp66 = _tmp169*d_tmp62 + _tmp62*d_tmp24 + _tmp62*d_tmp65 - dpd1_y + dxv_y;
+    const double d_tmp67 = _tmp61*dxn_y - _tmp66*dxn_x + d_tmp61*xn_y - d_tmp66*xn_x;
+    const double _tmp170 = 1.0/((_tmp3)*(_tmp3)*sqrt(_tmp3));
+    const double d_tmp68 = -(3.0/2.0)*_tmp170*d_tmp3;
+    const double d_tmp69 = _tmp2*d_tmp68 + _tmp68*d_tmp2;
+    const double d_tmp70 = _tmp5*d_tmp69;
+    const double d_tmp71 = -d_tmp6 + d_tmp70;
+    const double _tmp171 = _tmp41*dxn_x + d_tmp41*xn_x - dpd2_x;
+    const double d_tmp75 = _tmp171*_tmp73 - _tmp7*d_tmp71 - _tmp71*d_tmp7 - _tmp74*d_tmp73 + dpd3_x;
+    const double d_tmp76 = _tmp14*d_tmp75 + _tmp75*d_tmp14;
+    const double d_tmp108 = -_tmp171*_tmp59 + _tmp74*d_tmp59;
+    const double d_tmp123 = -2*_tmp12*_tmp171*_tmp74;
+    const double d_tmp128 = _tmp171*xn_x - _tmp74*dxn_x;
+    const double _tmp172 = 1.0/((_tmp18)*(_tmp18)*sqrt(_tmp18));
+    const double d_tmp77 = -(3.0/2.0)*_tmp172*d_tmp18;
+    const double d_tmp78 = _tmp17*d_tmp77 + _tmp77*d_tmp17;
+    const double d_tmp79 = _tmp5*d_tmp78;
+    const double d_tmp80 = -d_tmp20 + d_tmp79;
+    const double _tmp173 = _tmp41*dxn_y + d_tmp41*xn_y - dpd2_y;
+    const double d_tmp84 = _tmp173*_tmp82 - _tmp21*d_tmp80 - _tmp80*d_tmp21 - _tmp83*d_tmp82 + dpd3_y;
+    const double d_tmp85 = _tmp26*d_tmp84 + _tmp84*d_tmp26;
+    const double d_tmp104 = -_tmp173*_tmp64 + _tmp83*d_tmp64;
+    const double d_tmp129 = _tmp173*xn_y - _tmp83*dxn_y;
+    const double d_tmp134 = -2*_tmp12*_tmp173*_tmp83;
+    const double _tmp174 = 1.0/((_tmp30)*(_tmp30)*sqrt(_tmp30));
+    const double d_tmp86 = -(3.0/2.0)*_tmp174*d_tmp30;
+    const double d_tmp87 = _tmp29*d_tmp86 + _tmp86*d_tmp29;
+    const double d_tmp88 = _tmp5*d_tmp87;
+    const double d_tmp89 = -d_tmp32 + d_tmp88;
+    const double _tmp175 = _tmp41*dxn_z + d_tmp41*xn_z;
+    const double d_tmp93 = -_tmp175 + d_tmp38;
+    const double d_tmp94 = -_tmp33*d_tmp89 - _tmp89*d_tmp33 - _tmp92*d_tmp93 - _tmp93*d_tmp92 + dpd3_z;
+    const double d_tmp95 = _tmp39*d_tmp94 + _tmp94*d_tmp39;
+    const double d_tmp96 = d_tmp76 + d_tmp85 + d_tmp95;
+    const double d_tmp130 = -_tmp93*dxn_z - d_tmp93*xn_z;
+    const double d_tmp131 = _tmp102*d_tmp14 + _tmp103*d_tmp26 - _tmp124*d_tmp6 + _tmp124*d_tmp70 - _tmp125*d_tmp20 + _tmp125*d_tmp79 - _tmp126*d_tmp32 + _tmp126*d_tmp88 + _tmp127*d_tmp39 - _tmp128*d_tmp13 + _tmp128*d_tmp72 - _tmp129*d_tmp25 + _tmp129*d_tmp81 - _tmp130*d_tmp37 + _tmp130*d_tmp91 + _tmp14*d_tmp102 + _tmp26*d_tmp103 + _tmp39*d_tmp127 + d_tmp124*(-_tmp6 + _tmp70) + d_tmp125*(-_tmp20 + _tmp79) + d_tmp126*(-_tmp32 + _tmp88) + d_tmp128*(-_tmp13 + _tmp72) + d_tmp129*(-_tmp25 + _tmp81) + d_tmp130*(-_tmp37 + _tmp91) + dpd3_x*xn_x + dpd3_y*xn_y + dpd3_z*xn_z + dxn_x*pd3_x + dxn_y*pd3_y + dxn_z*pd3_z;
+    const double d_tmp149 = _tmp138*d_tmp93 + _tmp93*d_tmp138;
+    const double _tmp176 = _tmp55*d_tmp43;
+    const double d_tmp99 = _tmp176;
+    const double _tmp177 = _tmp14*_tmp44;
+    const double d_tmp100 = _tmp164*_tmp84 + _tmp165*_tmp84 + _tmp177*d_tmp84 - _tmp52*d_tmp75 - _tmp75*d_tmp52;
+    const double d_tmp101 = _tmp100*d_tmp44 + _tmp44*d_tmp100 - _tmp47*d_tmp98 + _tmp52*d_tmp97 + _tmp67*d_tmp99 + _tmp97*d_tmp52 - _tmp98*d_tmp47 + _tmp99*d_tmp67;
+    const double _tmp178 = ((_tmp21)*(_tmp21));
+    const double _tmp179 = -(1.0/2.0)*_tmp105 + ((3.0/2.0))*_tmp106*_tmp178*_tmp62;
+    const double _tmp180 = beta*s_p*s_v;
+    const double _tmp181 = _tmp180*_tmp19 - _tmp56*_tmp78;
+    const double _tmp182 = 3*((_tmp21)*(_tmp21)*(_tmp21));
+    const double _tmp183 = _tmp106*_tmp182;
+    const double _tmp184 = _tmp181*_tmp21;
+    const double _tmp185 = _tmp169*_tmp21;
+    const double _tmp186 = _tmp182*d_tmp106;
+    const double d_tmp107 = -_tmp162*_tmp83*d_tmp105 - _tmp173*(-_tmp105*_tmp21 + 2*_tmp179*_tmp21) + _tmp173 - _tmp180*_tmp185*d_tmp19 - _tmp184*d_tmp24 - _tmp184*d_tmp65 + _tmp185*_tmp56*d_tmp78 + _tmp186*_tmp62*_tmp83 + _tmp62*d_tmp104 + d_tmp21*(-_tmp105*_tmp83 + 6*_tmp106*_tmp178*_tmp62*_tmp83 - _tmp169*_tmp181 + 2*_tmp179*_tmp83) + d_tmp62*(_tmp104 + _tmp183*_tmp83);
+    const double _tmp187 = 3*((_tmp7)*(_tmp7)*(_tmp7));
+    const double _tmp188 = _tmp110*_tmp187;
+    const double _tmp189 = ((_tmp7)*(_tmp7));
+    const double _tmp190 = -(1.0/2.0)*_tmp109 + ((3.0/2.0))*_tmp110*_tmp189*_tmp57;
+    const double _tmp191 = _tmp180*_tmp4 - _tmp56*_tmp69;
+    const double _tmp192 = _tmp191*_tmp7;
+    const double _tmp193 = _tmp168*_tmp7;
+    const double _tmp194 = _tmp187*d_tmp110;
+    const double d_tmp111 = -_tmp161*_tmp74*d_tmp109 - _tmp171*(-_tmp109*_tmp7 + 2*_tmp190*_tmp7) + _tmp171 - _tmp180*_tmp193*d_tmp4 - _tmp192*d_tmp11 - _tmp192*d_tmp60 + _tmp193*_tmp56*d_tmp69 + _tmp194*_tmp57*_tmp74 + _tmp57*d_tmp108 + d_tmp57*(_tmp108 + _tmp188*_tmp74) + d_tmp7*(-_tmp109*_tmp74 + 6*_tmp110*_tmp189*_tmp57*_tmp74 - _tmp168*_tmp191 + 2*_tmp190*_tmp74);
+    const double _tmp195 = _tmp44*d_tmp39;
+    const double d_tmp114 = _tmp195 + _tmp39*d_tmp44;
+    const double d_tmp118 = _tmp114*d_tmp75 - _tmp164*_tmp94 - _tmp165*_tmp94 - _tmp177*d_tmp94 + _tmp75*d_tmp114;
+    const double d_tmp119 = _tmp100*_tmp112*d_tmp26 - _tmp112*_tmp118*d_tmp39 + _tmp112*_tmp26*d_tmp100 - _tmp112*_tmp39*d_tmp118 + d_tmp112*(_tmp100*_tmp26 - _tmp118*_tmp39);
+    const double d_tmp148 = _tmp114*d_tmp45 + _tmp45*d_tmp114;
+    const double _tmp196 = _tmp26*_tmp44;
+    const double d_tmp115 = -_tmp114*d_tmp84 + _tmp166*_tmp94 + _tmp167*_tmp94 + _tmp196*d_tmp94 - _tmp84*d_tmp114;
+    const double d_tmp116 = _tmp112*d_tmp115 + _tmp115*d_tmp112;
+    const double d_tmp117 = _tmp100*d_tmp113 + _tmp113*d_tmp100 - _tmp116*d_tmp39 - _tmp39*d_tmp116;
+    const double d_tmp153 = _tmp113*d_tmp118 - _tmp116*d_tmp26 + _tmp118*d_tmp113 - _tmp26*d_tmp116;
+    const double _tmp197 = 2/((_tmp42)*sqrt(_tmp42));
+    const double d_tmp120 = _tmp197*d_tmp76 + _tmp197*d_tmp85 + _tmp197*d_tmp95 - (3.0/2.0)*d_tmp42*(2*_tmp76 + 2*_tmp85 + 2*_tmp95)/((_tmp42)*(_tmp42)*sqrt(_tmp42));
+    const double _tmp198 = 2*_tmp44;
+    const double _tmp199 = _tmp44*_tmp73;
+    const double _tmp200 = _tmp44*_tmp74;
+    const double _tmp201 = _tmp122*_tmp44;
+    const double _tmp202 = _tmp123*_tmp44;
+    const double _tmp203 = _tmp108*_tmp12;
+    const double _tmp204 = ((_tmp0)*(_tmp0)*(_tmp0));
+    const double _tmp205 = 2*_tmp59;
+    const double _tmp206 = _tmp102*_tmp41;
+    const double _tmp207 = _tmp131*xn_x;
+    const double _tmp208 = _tmp170*_tmp204;
+    const double d_tmp132 = _tmp0*_tmp201*d_tmp68 + _tmp102*_tmp199*d_tmp41 + 9*_tmp110*_tmp189*_tmp202*d_tmp7 + _tmp12*_tmp200*d_tmp108 - _tmp120*d_tmp75 + _tmp123*_tmp198*d_tmp59 + _tmp131*_tmp199*dxn_x - _tmp171*_tmp44*(_tmp203 - _tmp71) + _tmp194*_tmp202 + _tmp199*_tmp41*d_tmp102 + _tmp199*d_tmp131*xn_x - _tmp199*dpd3_x - _tmp200*d_tmp71 + ((5.0/2.0))*_tmp201*_tmp204*d_tmp3/((_tmp3)*(_tmp3)*(_tmp3)*sqrt(_tmp3)) + _tmp44*d_tmp0*(-3*((_tmp0)*(_tmp0))*_tmp122*_tmp170 + _tmp122*_tmp68) + _tmp44*d_tmp122*(_tmp0*_tmp68 - _tmp208) + _tmp44*d_tmp123*(_tmp188 + _tmp205) + _tmp44*d_tmp73*(_tmp206 + _tmp207 - pd3_x) + _tmp44*dpd4_x - _tmp75*d_tmp120 + d_tmp44*(_tmp0*_tmp122*_tmp68 - _tmp122*_tmp208 + _tmp123*_tmp188 + _tmp123*_tmp205 + _tmp203*_tmp74 + _tmp206*_tmp73 + _tmp207*_tmp73 - _tmp71*_tmp74 - _tmp73*pd3_x + pd4_x);
+    const double _tmp209 = _tmp44*_tmp82;
+    const double _tmp210 = _tmp44*_tmp83;
+    const double _tmp211 = _tmp133*_tmp44;
+    const double _tmp212 = _tmp134*_tmp44;
+    const double _tmp213 = _tmp104*_tmp12;
+    const double _tmp214 = ((_tmp16)*(_tmp16)*(_tmp16));
+    const double _tmp215 = 2*_tmp64;
+    const double _tmp216 = _tmp103*_tmp41;
+    const double _tmp217 = _tmp131*xn_y;
+    const double _tmp218 = _tmp172*_tmp214;
+    const double d_tmp135 = _tmp103*_tmp209*d_tmp41 + 9*_tmp106*_tmp178*_tmp212*d_tmp21 + _tmp12*_tmp210*d_tmp104 - _tmp120*d_tmp84 + _tmp131*_tmp209*dxn_y + _tmp134*_tmp198*d_tmp64 + _tmp16*_tmp211*d_tmp77 - _tmp173*_tmp44*(_tmp213 - _tmp80) + _tmp186*_tmp212 + _tmp209*_tmp41*d_tmp103 + _tmp209*d_tmp131*xn_y - _tmp209*dpd3_y - _tmp210*d_tmp80 + _tmp44*d_tmp133*(_tmp16*_tmp77 - _tmp218) + _tmp44*d_tmp134*(_tmp183 + _tmp215) + _tmp44*d_tmp16*(-3*_tmp133*((_tmp16)*(_tmp16))*_tmp172 + _tmp133*_tmp77) + _tmp44*d_tmp82*(_tmp216 + _tmp217 - pd3_y) + _tmp44*dpd4_y - _tmp84*d_tmp120 + d_tmp44*(_tmp133*_tmp16*_tmp77 - _tmp133*_tmp218 + _tmp134*_tmp183 + _tmp134*_tmp215 + _tmp213*_tmp83 + _tmp216*_tmp82 + _tmp217*_tmp82 - _tmp80*_tmp83 - _tmp82*pd3_y + pd4_y) + ((5.0/2.0))*_tmp211*_tmp214*d_tmp18/((_tmp18)*(_tmp18)*(_tmp18)*sqrt(_tmp18));
+    const double _tmp219 = _tmp139 + _tmp36;
+    const double d_tmp140 = _tmp137*d_tmp139 + _tmp137*d_tmp36 + _tmp219*d_tmp137 - dpd1_z + dxv_z;
+    const double d_tmp141 = -_tmp140*dxn_y + _tmp66*dxn_z - d_tmp140*xn_y + d_tmp66*xn_z;
+    const double d_tmp142 = _tmp114*d_tmp98 + _tmp115*d_tmp44 - _tmp136*d_tmp52 + _tmp141*d_tmp99 + _tmp44*d_tmp115 - _tmp52*d_tmp136 + _tmp98*d_tmp114 + _tmp99*d_tmp141;
+    const double d_tmp143 = _tmp140*dxn_x - _tmp61*dxn_z + d_tmp140*xn_x - d_tmp61*xn_z;
+    const double d_tmp144 = -_tmp114*d_tmp97 + _tmp118*d_tmp44 + _tmp136*d_tmp47 + _tmp143*d_tmp99 + _tmp44*d_tmp118 + _tmp47*d_tmp136 - _tmp97*d_tmp114 + _tmp99*d_tmp143;
+    const double d_tmp145 = _tmp101*dxn_z + _tmp142*dxn_x + _tmp144*dxn_y + d_tmp101*xn_z + d_tmp142*xn_x + d_tmp144*xn_y;
+    const double _tmp220 = _tmp145*d_tmp144;
+    const double _tmp221 = _tmp43*_tmp55;
+    const double _tmp222 = _tmp103*_tmp221;
+    const double _tmp223 = _tmp221*d_tmp103;
+    const double _tmp224 = _tmp221*xn_y;
+    const double _tmp225 = _tmp44*_tmp55*d_tmp96;
+    const double _tmp226 = _tmp55*_tmp96;
+    const double _tmp227 = _tmp226*_tmp44;
+    const double _tmp228 = _tmp48*k_Vp;
+    const double _tmp229 = _tmp228*xn_x;
+    const double _tmp230 = -_tmp111*_tmp221 + _tmp142*_tmp145;
+    const double _tmp231 = -_tmp107*_tmp221 + _tmp144*_tmp145;
+    const double d_tmp146 = _tmp102*_tmp43*_tmp55*d_tmp66 - _tmp117*d_tmp97 - _tmp119*d_tmp98 + _tmp132*d_tmp52 - _tmp135*_tmp165 + _tmp145*d_tmp142*xn_y - _tmp167*_tmp229 - _tmp176*(-_tmp102*_tmp66 + _tmp103*_tmp61 - _tmp107*xn_x + _tmp111*xn_y) - _tmp177*d_tmp135 - _tmp220*xn_x - _tmp222*d_tmp61 - _tmp223*_tmp61 - _tmp224*d_tmp111 - _tmp225*_tmp67 - _tmp227*d_tmp67 + _tmp43*_tmp55*_tmp66*d_tmp102 + _tmp43*_tmp55*d_tmp107*xn_x + _tmp46*d_tmp15 + _tmp46*d_tmp27 + _tmp49*d_tmp47*xn_y + _tmp52*d_tmp132 - _tmp97*d_tmp117 - _tmp98*d_tmp119 - d_tmp101*k_d + d_tmp145*(_tmp142*xn_y - _tmp144*xn_x) + d_tmp44*(-_tmp135*_tmp14 - _tmp226*_tmp67 - _tmp229*_tmp26) + d_tmp46*(_tmp15 + _tmp27) - d_tmp51*xn_z - d_tmp54*xn_z + dxn_x*(-_tmp196*_tmp228 - _tmp231) + dxn_y*(_tmp230 + _tmp47*_tmp49) + dxn_z*(-_tmp51 - _tmp54) + dxw_z*k_d;
+    const double _tmp232 = 3*((_tmp33)*(_tmp33)*(_tmp33));
+    const double _tmp233 = _tmp151*_tmp232;
+    const double _tmp234 = _tmp151*((_tmp33)*(_tmp33));
+    const double _tmp235 = _tmp137*_tmp234;
+    const double _tmp236 = -(1.0/2.0)*_tmp150 + ((3.0/2.0))*_tmp235;
+    const double _tmp237 = 2*_tmp93;
+    const double d_tmp155 = _tmp12*_tmp237*d_tmp93;
+    const double _tmp238 = _tmp180*_tmp31 - _tmp56*_tmp87;
+    const double _tmp239 = _tmp238*_tmp33;
+    const double _tmp240 = _tmp219*_tmp33;
+    const double _tmp241 = _tmp232*d_tmp151;
+    const double d_tmp152 = _tmp137*_tmp241*_tmp93 + _tmp137*d_tmp149 - _tmp163*_tmp93*d_tmp150 + _tmp175 - _tmp180*_tmp240*d_tmp31 - _tmp239*d_tmp139 - _tmp239*d_tmp36 + _tmp240*_tmp56*d_tmp87 + d_tmp137*(_tmp149 + _tmp233*_tmp93) + d_tmp33*(-_tmp150*_tmp93 - _tmp219*_tmp238 + 6*_tmp235*_tmp93 + _tmp236*_tmp237) + d_tmp93*(-_tmp150*_tmp33 + 2*_tmp236*_tmp33) - dpd2_z;
+    const double _tmp242 = _tmp44*_tmp92;
+    const double _tmp243 = _tmp44*_tmp93;
+    const double _tmp244 = _tmp154*_tmp44;
+    const double _tmp245 = _tmp155*_tmp44;
+    const double _tmp246 = _tmp12*_tmp149;
+    const double _tmp247 = ((_tmp28)*(_tmp28)*(_tmp28));
+    const double _tmp248 = 2*_tmp138;
+    const double _tmp249 = _tmp127*_tmp41;
+    const double _tmp250 = _tmp131*xn_z;
+    const double _tmp251 = _tmp174*_tmp247;
+    const double d_tmp156 = _tmp12*_tmp243*d_tmp149 - _tmp120*d_tmp94 + _tmp127*_tmp242*d_tmp41 + _tmp131*_tmp242*dxn_z + _tmp155*_tmp198*d_tmp138 + 9*_tmp234*_tmp245*d_tmp33 + _tmp241*_tmp245 + _tmp242*_tmp41*d_tmp127 + _tmp242*d_tmp131*xn_z - _tmp242*dpd3_z - _tmp243*d_tmp89 + ((5.0/2.0))*_tmp244*_tmp247*d_tmp30/((_tmp30)*(_tmp30)*(_tmp30)*sqrt(_tmp30)) + _tmp244*_tmp28*d_tmp86 + _tmp44*d_tmp154*(-_tmp251 + _tmp28*_tmp86) + _tmp44*d_tmp155*(_tmp233 + _tmp248) + _tmp44*d_tmp28*(-3*_tmp154*_tmp174*((_tmp28)*(_tmp28)) + _tmp154*_tmp86) + _tmp44*d_tmp92*(_tmp249 + _tmp250 - pd3_z) + _tmp44*d_tmp93*(_tmp246 - _tmp89) + _tmp44*dpd4_z - _tmp94*d_tmp120 + d_tmp44*(-_tmp154*_tmp251 + _tmp154*_tmp28*_tmp86 + _tmp155*_tmp233 + _tmp155*_tmp248 + _tmp246*_tmp93 + _tmp249*_tmp92 + _tmp250*_tmp92 - _tmp89*_tmp93 - _tmp92*pd3_z + pd4_z);
+    const double _tmp252 = _tmp228*xn_y;
+    const double _tmp253 = _tmp39*_tmp44;
+    const double _tmp254 = _tmp101*_tmp145 - _tmp152*_tmp221;
+    const double d_tmp157 = _tmp114*d_tmp135 + _tmp117*d_tmp136 - _tmp127*_tmp221*d_tmp66 + _tmp135*d_tmp114 + _tmp136*d_tmp117 + _tmp140*_tmp223 - _tmp141*_tmp225 - _tmp145*d_tmp101*xn_y + _tmp147*d_tmp27 + _tmp147*d_tmp40 + _tmp153*d_tmp98 - _tmp156*_tmp167 - _tmp176*(-_tmp103*_tmp140 + _tmp107*xn_z + _tmp127*_tmp66 - _tmp152*xn_y) - _tmp195*_tmp252 - _tmp196*d_tmp156 + _tmp220*xn_z - _tmp221*_tmp66*d_tmp127 - _tmp221*d_tmp107*xn_z + _tmp222*d_tmp140 + _tmp224*d_tmp152 - _tmp227*d_tmp141 + _tmp49*d_tmp52*xn_z + _tmp98*d_tmp153 - d_tmp142*k_d + d_tmp145*(-_tmp101*xn_y + _tmp144*xn_z) + d_tmp147*(_tmp27 + _tmp40) - d_tmp148*xn_x + d_tmp44*(-_tmp141*_tmp226 - _tmp156*_tmp26 - _tmp252*_tmp39) - d_tmp54*xn_x + dxn_x*(-_tmp148 - _tmp54) + dxn_y*(-_tmp228*_tmp253 - _tmp254) + dxn_z*(_tmp231 + _tmp49*_tmp52) + dxw_x*k_d;
+    const double _tmp255 = _tmp228*xn_z;
+    const double d_tmp159 = -_tmp102*_tmp221*d_tmp140 + _tmp119*d_tmp136 + _tmp127*_tmp221*d_tmp61 - _tmp132*_tmp195 + _tmp136*d_tmp119 - _tmp140*_tmp221*d_tmp102 - _tmp143*_tmp225 + _tmp145*d_tmp101*xn_x - _tmp145*d_tmp142*xn_z - _tmp153*d_tmp97 + _tmp156*d_tmp47 + _tmp158*d_tmp15 + _tmp158*d_tmp40 - _tmp165*_tmp255 - _tmp176*(_tmp102*_tmp140 - _tmp111*xn_z - _tmp127*_tmp61 + _tmp152*xn_x) + _tmp221*_tmp61*d_tmp127 + _tmp221*d_tmp111*xn_z - _tmp221*d_tmp152*xn_x - _tmp227*d_tmp143 - _tmp253*d_tmp132 + _tmp47*d_tmp156 + _tmp49*d_tmp114*xn_x - _tmp97*d_tmp153 - d_tmp144*k_d + d_tmp145*(_tmp101*xn_x - _tmp142*xn_z) - d_tmp148*xn_y + d_tmp158*(_tmp15 + _tmp40) + d_tmp44*(-_tmp132*_tmp39 - _tmp14*_tmp255 - _tmp143*_tmp226) - d_tmp51*xn_y + dxn_x*(_tmp114*_tmp49 + _tmp254) + dxn_y*(-_tmp148 - _tmp51) + dxn_z*(-_tmp177*_tmp228 - _tmp230) + dxw_y*k_d;
+    const double d_tmp160 = -_tmp146*dxn_z - _tmp157*dxn_x - _tmp159*dxn_y - d_tmp146*xn_z - d_tmp157*xn_x - d_tmp159*xn_y;
+    const double _tmp256 = -theta_star + x_theta;
+    const double _tmp257 = 1.0/((x_theta));
+    const double _tmp258 = -x_theta + ((1.0/4.0))*SLUNGLOAD_PI;
+    const double _tmp259 = 1.0/((_tmp258));
+    const double _tmp260 = _tmp257*_tmp259*k_theta;
+    const double _tmp261 = 2*x_psi;
+
+    /* Output terms */
+    nu[0] = _tmp41;
+    nu[1] = -_tmp157 - _tmp160*xn_x;
+    nu[2] = -_tmp159 - _tmp160*xn_y;
+    nu[3] = -_tmp146 - _tmp160*xn_z;
+    nu[4] = -_tmp256*_tmp260 - k_omega_theta*x_omega_theta;
+    nu[5] = -k_omega_psi*x_omega_psi - k_psi*sin(_tmp261);
+    nu_dot[0] = d_tmp41;
+    nu_dot[1] = -_tmp160*dxn_x - d_tmp157 - d_tmp160*xn_x;
+    nu_dot[2] = -_tmp160*dxn_y - d_tmp159 - d_tmp160*xn_y;
+    nu_dot[3] = -_tmp160*dxn_z - d_tmp146 - d_tmp160*xn_z;
+    nu_dot[4] = -dx_omega_theta*k_omega_theta + dx_theta*(-_tmp256*_tmp257*k_theta/((_tmp258)*(_tmp258)) + _tmp256*_tmp259*k_theta/((x_theta)*(x_theta)) - _tmp260);
+    nu_dot[5] = -dx_omega_psi*k_omega_psi - 2*dx_psi*k_psi*cos(_tmp261);
+    return SLUNGLOAD_OK;
+}
+
+long slungload_nu_cl_rate_batch(long n, const double *x, long x_stride, const double *xdot, long xdot_stride, const double *jets, long jets_stride, const double *jets_dot, long jets_dot_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu, double *nu_dot)
 {
     long i = 0, first_failure = 0;
     for (; i < n; ++i) {
-        if (slungload_attitude_input(zbar + i * zbar_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, v + i * 8, u + i * 6, r_star + i * 6) != SLUNGLOAD_OK && !first_failure)
+        if (slungload_nu_cl_rate(x + i * x_stride, xdot + i * xdot_stride, jets + i * jets_stride, jets_dot + i * jets_dot_stride, P + i * P_stride, gains + i * gains_stride, nu + i * 6, nu_dot + i * 6) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
     return first_failure;
 }
 
-/* the checks of slungload_attitude_input_checked before and after the kernel (one point) */
-static int slungload_attitude_input_inputs_ok(const double *zbar, const double *jets, const double *P, const double *gains)
+/* the checks of slungload_nu_cl_rate_checked before and after the kernel (one point) */
+static int slungload_nu_cl_rate_inputs_ok(const double *x, const double *xdot, const double *jets, const double *jets_dot, const double *P, const double *gains)
 {
-    if (!slungload_all_finite(zbar, 24)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(jets, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(x, 16)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(xdot, 16)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(jets, 15)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(jets_dot, 15)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
+    if (slungload_check_transformed(x, SLUNGLOAD_PI) != SLUNGLOAD_OK)
+        return SLUNGLOAD_OUTSIDE_DOMAIN;
     return SLUNGLOAD_OK;
 }
 
-static int slungload_attitude_input_outputs_finite(const double *v, const double *u, const double *r_star)
+static int slungload_nu_cl_rate_outputs_finite(const double *nu, const double *nu_dot)
 {
-    return slungload_all_finite(v, 8) && slungload_all_finite(u, 6) && slungload_all_finite(r_star, 6);
+    return slungload_all_finite(nu, 6) && slungload_all_finite(nu_dot, 6);
 }
 
-int slungload_attitude_input_checked(const double *zbar, const double *jets, const double *P, const double *gains, double *v, double *u, double *r_star)
+int slungload_nu_cl_rate_checked(const double *x, const double *xdot, const double *jets, const double *jets_dot, const double *P, const double *gains, double *nu, double *nu_dot)
 {
-    int status = slungload_attitude_input_inputs_ok(zbar, jets, P, gains);
+    int status = slungload_nu_cl_rate_inputs_ok(x, xdot, jets, jets_dot, P, gains);
     if (status != SLUNGLOAD_OK) return status;
-    status = slungload_attitude_input(zbar, jets, P, gains, v, u, r_star);
+    status = slungload_nu_cl_rate(x, xdot, jets, jets_dot, P, gains, nu, nu_dot);
     if (status != SLUNGLOAD_OK) return status;
-    return slungload_attitude_input_outputs_finite(v, u, r_star) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+    return slungload_nu_cl_rate_outputs_finite(nu, nu_dot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
-long slungload_attitude_input_batch_checked(long n, const double *zbar, long zbar_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *v, double *u, double *r_star)
+long slungload_nu_cl_rate_batch_checked(long n, const double *x, long x_stride, const double *xdot, long xdot_stride, const double *jets, long jets_stride, const double *jets_dot, long jets_dot_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu, double *nu_dot)
 {
     long i = 0;
     for (; i < n; ++i)
-        if (slungload_attitude_input_checked(zbar + i * zbar_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, v + i * 8, u + i * 6, r_star + i * 6) != SLUNGLOAD_OK)
+        if (slungload_nu_cl_rate_checked(x + i * x_stride, xdot + i * xdot_stride, jets + i * jets_stride, jets_dot + i * jets_dot_stride, P + i * P_stride, gains + i * gains_stride, nu + i * 6, nu_dot + i * 6) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
 }
@@ -4045,6 +3472,331 @@ long slungload_forced_tensions_batch_checked(long n, const double *z, long z_str
 #endif
     for (; i < n; ++i)
         if (slungload_forced_tensions_checked(z + i * z_stride, u + i * u_stride, f + i * f_stride, P + i * P_stride, T + i * 2) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
+
+int slungload_rejection_observer_step(const double *x, const double *b, const double *obs, const double *observer, double *obs_next)
+{
+    /* Total ops: 197 */
+
+    /* Input arrays */
+    const double xv_x = x[3];
+    const double xv_y = x[4];
+    const double xv_z = x[5];
+    const double xw_x = x[9];
+    const double xw_y = x[10];
+    const double xw_z = x[11];
+    const double x_omega_theta = x[13];
+    const double x_omega_psi = x[15];
+    const double b_0 = b[0];
+    const double b_1 = b[1];
+    const double b_2 = b[2];
+    const double b_3 = b[3];
+    const double b_4 = b[4];
+    const double b_5 = b[5];
+    const double b_6 = b[6];
+    const double b_7 = b[7];
+    const double yhat_0 = obs[0];
+    const double yhat_1 = obs[1];
+    const double yhat_2 = obs[2];
+    const double yhat_3 = obs[3];
+    const double yhat_4 = obs[4];
+    const double yhat_5 = obs[5];
+    const double yhat_6 = obs[6];
+    const double yhat_7 = obs[7];
+    const double dobs_0 = obs[8];
+    const double dobs_1 = obs[9];
+    const double dobs_2 = obs[10];
+    const double dobs_3 = obs[11];
+    const double dobs_4 = obs[12];
+    const double dobs_5 = obs[13];
+    const double dobs_6 = obs[14];
+    const double dobs_7 = obs[15];
+    const double robs_0 = obs[16];
+    const double robs_1 = obs[17];
+    const double robs_2 = obs[18];
+    const double robs_3 = obs[19];
+    const double robs_4 = obs[20];
+    const double robs_5 = obs[21];
+    const double robs_6 = obs[22];
+    const double robs_7 = obs[23];
+    const double omega_p = observer[0];
+    const double omega_a = observer[1];
+    const double h_obs = observer[2];
+
+    /* Intermediate terms (39) */
+    const double _tmp0 = h_obs*(b_0 + dobs_0);
+    const double _tmp1 = ((h_obs)*(h_obs));
+    const double _tmp2 = _tmp1*robs_0;
+    const double _tmp3 = 2*_tmp0 + _tmp2 - 2*xv_x + 2*yhat_0;
+    const double _tmp4 = h_obs*omega_p;
+    const double _tmp5 = (1.0/2.0) - (1.0/2.0)*exp(-3*_tmp4);
+    const double _tmp6 = h_obs*(b_1 + dobs_1);
+    const double _tmp7 = _tmp1*robs_1;
+    const double _tmp8 = 2*_tmp6 + _tmp7 - 2*xv_y + 2*yhat_1;
+    const double _tmp9 = h_obs*(b_2 + dobs_2);
+    const double _tmp10 = _tmp1*robs_2;
+    const double _tmp11 = _tmp10 + 2*_tmp9 - 2*xv_z + 2*yhat_2;
+    const double _tmp12 = h_obs*(b_3 + dobs_3);
+    const double _tmp13 = _tmp1*robs_3;
+    const double _tmp14 = 2*_tmp12 + _tmp13 - 2*xw_x + 2*yhat_3;
+    const double _tmp15 = h_obs*omega_a;
+    const double _tmp16 = (1.0/2.0) - (1.0/2.0)*exp(-3*_tmp15);
+    const double _tmp17 = h_obs*(b_4 + dobs_4);
+    const double _tmp18 = _tmp1*robs_4;
+    const double _tmp19 = 2*_tmp17 + _tmp18 - 2*xw_y + 2*yhat_4;
+    const double _tmp20 = h_obs*(b_5 + dobs_5);
+    const double _tmp21 = _tmp1*robs_5;
+    const double _tmp22 = 2*_tmp20 + _tmp21 - 2*xw_z + 2*yhat_5;
+    const double _tmp23 = h_obs*(b_6 + dobs_6);
+    const double _tmp24 = _tmp1*robs_6;
+    const double _tmp25 = 2*_tmp23 + _tmp24 - 2*x_omega_theta + 2*yhat_6;
+    const double _tmp26 = h_obs*(b_7 + dobs_7);
+    const double _tmp27 = _tmp1*robs_7;
+    const double _tmp28 = 2*_tmp26 + _tmp27 - 2*x_omega_psi + 2*yhat_7;
+    const double _tmp29 = exp(-_tmp4);
+    const double _tmp30 = 1 - _tmp29;
+    const double _tmp31 = ((3.0/4.0))/h_obs;
+    const double _tmp32 = ((_tmp30)*(_tmp30))*_tmp31*(_tmp29 + 1);
+    const double _tmp33 = exp(-_tmp15);
+    const double _tmp34 = 1 - _tmp33;
+    const double _tmp35 = _tmp31*((_tmp34)*(_tmp34))*(_tmp33 + 1);
+    const double _tmp36 = ((1.0/2.0))/_tmp1;
+    const double _tmp37 = ((_tmp30)*(_tmp30)*(_tmp30))*_tmp36;
+    const double _tmp38 = ((_tmp34)*(_tmp34)*(_tmp34))*_tmp36;
+
+    /* Output terms */
+    obs_next[0] = _tmp0 + ((1.0/2.0))*_tmp2 - _tmp3*_tmp5 + yhat_0;
+    obs_next[1] = -_tmp5*_tmp8 + _tmp6 + ((1.0/2.0))*_tmp7 + yhat_1;
+    obs_next[2] = ((1.0/2.0))*_tmp10 - _tmp11*_tmp5 + _tmp9 + yhat_2;
+    obs_next[3] = _tmp12 + ((1.0/2.0))*_tmp13 - _tmp14*_tmp16 + yhat_3;
+    obs_next[4] = -_tmp16*_tmp19 + _tmp17 + ((1.0/2.0))*_tmp18 + yhat_4;
+    obs_next[5] = -_tmp16*_tmp22 + _tmp20 + ((1.0/2.0))*_tmp21 + yhat_5;
+    obs_next[6] = -_tmp16*_tmp25 + _tmp23 + ((1.0/2.0))*_tmp24 + yhat_6;
+    obs_next[7] = -_tmp16*_tmp28 + _tmp26 + ((1.0/2.0))*_tmp27 + yhat_7;
+    obs_next[8] = -_tmp3*_tmp32 + dobs_0 + h_obs*robs_0;
+    obs_next[9] = -_tmp32*_tmp8 + dobs_1 + h_obs*robs_1;
+    obs_next[10] = -_tmp11*_tmp32 + dobs_2 + h_obs*robs_2;
+    obs_next[11] = -_tmp14*_tmp35 + dobs_3 + h_obs*robs_3;
+    obs_next[12] = -_tmp19*_tmp35 + dobs_4 + h_obs*robs_4;
+    obs_next[13] = -_tmp22*_tmp35 + dobs_5 + h_obs*robs_5;
+    obs_next[14] = -_tmp25*_tmp35 + dobs_6 + h_obs*robs_6;
+    obs_next[15] = -_tmp28*_tmp35 + dobs_7 + h_obs*robs_7;
+    obs_next[16] = -_tmp3*_tmp37 + robs_0;
+    obs_next[17] = -_tmp37*_tmp8 + robs_1;
+    obs_next[18] = -_tmp11*_tmp37 + robs_2;
+    obs_next[19] = -_tmp14*_tmp38 + robs_3;
+    obs_next[20] = -_tmp19*_tmp38 + robs_4;
+    obs_next[21] = -_tmp22*_tmp38 + robs_5;
+    obs_next[22] = -_tmp25*_tmp38 + robs_6;
+    obs_next[23] = -_tmp28*_tmp38 + robs_7;
+    return SLUNGLOAD_OK;
+}
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_rejection_observer_step at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET int slungload_rejection_observer_step_lanes(const double *x, long x_stride, const double *b, long b_stride, const double *obs, long obs_stride, const double *observer, long observer_stride, double *obs_next)
+{
+    slungload_v4d out;
+    const slungload_v4d xv_x = {x[3], x[x_stride + 3], x[2 * x_stride + 3], x[3 * x_stride + 3]};
+    const slungload_v4d xv_y = {x[4], x[x_stride + 4], x[2 * x_stride + 4], x[3 * x_stride + 4]};
+    const slungload_v4d xv_z = {x[5], x[x_stride + 5], x[2 * x_stride + 5], x[3 * x_stride + 5]};
+    const slungload_v4d xw_x = {x[9], x[x_stride + 9], x[2 * x_stride + 9], x[3 * x_stride + 9]};
+    const slungload_v4d xw_y = {x[10], x[x_stride + 10], x[2 * x_stride + 10], x[3 * x_stride + 10]};
+    const slungload_v4d xw_z = {x[11], x[x_stride + 11], x[2 * x_stride + 11], x[3 * x_stride + 11]};
+    const slungload_v4d x_omega_theta = {x[13], x[x_stride + 13], x[2 * x_stride + 13], x[3 * x_stride + 13]};
+    const slungload_v4d x_omega_psi = {x[15], x[x_stride + 15], x[2 * x_stride + 15], x[3 * x_stride + 15]};
+    const slungload_v4d b_0 = {b[0], b[b_stride + 0], b[2 * b_stride + 0], b[3 * b_stride + 0]};
+    const slungload_v4d b_1 = {b[1], b[b_stride + 1], b[2 * b_stride + 1], b[3 * b_stride + 1]};
+    const slungload_v4d b_2 = {b[2], b[b_stride + 2], b[2 * b_stride + 2], b[3 * b_stride + 2]};
+    const slungload_v4d b_3 = {b[3], b[b_stride + 3], b[2 * b_stride + 3], b[3 * b_stride + 3]};
+    const slungload_v4d b_4 = {b[4], b[b_stride + 4], b[2 * b_stride + 4], b[3 * b_stride + 4]};
+    const slungload_v4d b_5 = {b[5], b[b_stride + 5], b[2 * b_stride + 5], b[3 * b_stride + 5]};
+    const slungload_v4d b_6 = {b[6], b[b_stride + 6], b[2 * b_stride + 6], b[3 * b_stride + 6]};
+    const slungload_v4d b_7 = {b[7], b[b_stride + 7], b[2 * b_stride + 7], b[3 * b_stride + 7]};
+    const slungload_v4d yhat_0 = {obs[0], obs[obs_stride + 0], obs[2 * obs_stride + 0], obs[3 * obs_stride + 0]};
+    const slungload_v4d yhat_1 = {obs[1], obs[obs_stride + 1], obs[2 * obs_stride + 1], obs[3 * obs_stride + 1]};
+    const slungload_v4d yhat_2 = {obs[2], obs[obs_stride + 2], obs[2 * obs_stride + 2], obs[3 * obs_stride + 2]};
+    const slungload_v4d yhat_3 = {obs[3], obs[obs_stride + 3], obs[2 * obs_stride + 3], obs[3 * obs_stride + 3]};
+    const slungload_v4d yhat_4 = {obs[4], obs[obs_stride + 4], obs[2 * obs_stride + 4], obs[3 * obs_stride + 4]};
+    const slungload_v4d yhat_5 = {obs[5], obs[obs_stride + 5], obs[2 * obs_stride + 5], obs[3 * obs_stride + 5]};
+    const slungload_v4d yhat_6 = {obs[6], obs[obs_stride + 6], obs[2 * obs_stride + 6], obs[3 * obs_stride + 6]};
+    const slungload_v4d yhat_7 = {obs[7], obs[obs_stride + 7], obs[2 * obs_stride + 7], obs[3 * obs_stride + 7]};
+    const slungload_v4d dobs_0 = {obs[8], obs[obs_stride + 8], obs[2 * obs_stride + 8], obs[3 * obs_stride + 8]};
+    const slungload_v4d dobs_1 = {obs[9], obs[obs_stride + 9], obs[2 * obs_stride + 9], obs[3 * obs_stride + 9]};
+    const slungload_v4d dobs_2 = {obs[10], obs[obs_stride + 10], obs[2 * obs_stride + 10], obs[3 * obs_stride + 10]};
+    const slungload_v4d dobs_3 = {obs[11], obs[obs_stride + 11], obs[2 * obs_stride + 11], obs[3 * obs_stride + 11]};
+    const slungload_v4d dobs_4 = {obs[12], obs[obs_stride + 12], obs[2 * obs_stride + 12], obs[3 * obs_stride + 12]};
+    const slungload_v4d dobs_5 = {obs[13], obs[obs_stride + 13], obs[2 * obs_stride + 13], obs[3 * obs_stride + 13]};
+    const slungload_v4d dobs_6 = {obs[14], obs[obs_stride + 14], obs[2 * obs_stride + 14], obs[3 * obs_stride + 14]};
+    const slungload_v4d dobs_7 = {obs[15], obs[obs_stride + 15], obs[2 * obs_stride + 15], obs[3 * obs_stride + 15]};
+    const slungload_v4d robs_0 = {obs[16], obs[obs_stride + 16], obs[2 * obs_stride + 16], obs[3 * obs_stride + 16]};
+    const slungload_v4d robs_1 = {obs[17], obs[obs_stride + 17], obs[2 * obs_stride + 17], obs[3 * obs_stride + 17]};
+    const slungload_v4d robs_2 = {obs[18], obs[obs_stride + 18], obs[2 * obs_stride + 18], obs[3 * obs_stride + 18]};
+    const slungload_v4d robs_3 = {obs[19], obs[obs_stride + 19], obs[2 * obs_stride + 19], obs[3 * obs_stride + 19]};
+    const slungload_v4d robs_4 = {obs[20], obs[obs_stride + 20], obs[2 * obs_stride + 20], obs[3 * obs_stride + 20]};
+    const slungload_v4d robs_5 = {obs[21], obs[obs_stride + 21], obs[2 * obs_stride + 21], obs[3 * obs_stride + 21]};
+    const slungload_v4d robs_6 = {obs[22], obs[obs_stride + 22], obs[2 * obs_stride + 22], obs[3 * obs_stride + 22]};
+    const slungload_v4d robs_7 = {obs[23], obs[obs_stride + 23], obs[2 * obs_stride + 23], obs[3 * obs_stride + 23]};
+    const slungload_v4d omega_p = {observer[0], observer[observer_stride + 0], observer[2 * observer_stride + 0], observer[3 * observer_stride + 0]};
+    const slungload_v4d omega_a = {observer[1], observer[observer_stride + 1], observer[2 * observer_stride + 1], observer[3 * observer_stride + 1]};
+    const slungload_v4d h_obs = {observer[2], observer[observer_stride + 2], observer[2 * observer_stride + 2], observer[3 * observer_stride + 2]};
+    const slungload_v4d _tmp0 = h_obs*(b_0 + dobs_0);
+    const slungload_v4d _tmp1 = ((h_obs)*(h_obs));
+    const slungload_v4d _tmp2 = _tmp1*robs_0;
+    const slungload_v4d _tmp3 = 2*_tmp0 + _tmp2 - 2*xv_x + 2*yhat_0;
+    const slungload_v4d _tmp4 = h_obs*omega_p;
+    const slungload_v4d _tmp5 = (1.0/2.0) - (1.0/2.0)*slungload_v_exp(-3*_tmp4);
+    const slungload_v4d _tmp6 = h_obs*(b_1 + dobs_1);
+    const slungload_v4d _tmp7 = _tmp1*robs_1;
+    const slungload_v4d _tmp8 = 2*_tmp6 + _tmp7 - 2*xv_y + 2*yhat_1;
+    const slungload_v4d _tmp9 = h_obs*(b_2 + dobs_2);
+    const slungload_v4d _tmp10 = _tmp1*robs_2;
+    const slungload_v4d _tmp11 = _tmp10 + 2*_tmp9 - 2*xv_z + 2*yhat_2;
+    const slungload_v4d _tmp12 = h_obs*(b_3 + dobs_3);
+    const slungload_v4d _tmp13 = _tmp1*robs_3;
+    const slungload_v4d _tmp14 = 2*_tmp12 + _tmp13 - 2*xw_x + 2*yhat_3;
+    const slungload_v4d _tmp15 = h_obs*omega_a;
+    const slungload_v4d _tmp16 = (1.0/2.0) - (1.0/2.0)*slungload_v_exp(-3*_tmp15);
+    const slungload_v4d _tmp17 = h_obs*(b_4 + dobs_4);
+    const slungload_v4d _tmp18 = _tmp1*robs_4;
+    const slungload_v4d _tmp19 = 2*_tmp17 + _tmp18 - 2*xw_y + 2*yhat_4;
+    const slungload_v4d _tmp20 = h_obs*(b_5 + dobs_5);
+    const slungload_v4d _tmp21 = _tmp1*robs_5;
+    const slungload_v4d _tmp22 = 2*_tmp20 + _tmp21 - 2*xw_z + 2*yhat_5;
+    const slungload_v4d _tmp23 = h_obs*(b_6 + dobs_6);
+    const slungload_v4d _tmp24 = _tmp1*robs_6;
+    const slungload_v4d _tmp25 = 2*_tmp23 + _tmp24 - 2*x_omega_theta + 2*yhat_6;
+    const slungload_v4d _tmp26 = h_obs*(b_7 + dobs_7);
+    const slungload_v4d _tmp27 = _tmp1*robs_7;
+    const slungload_v4d _tmp28 = 2*_tmp26 + _tmp27 - 2*x_omega_psi + 2*yhat_7;
+    const slungload_v4d _tmp29 = slungload_v_exp(-_tmp4);
+    const slungload_v4d _tmp30 = 1 - _tmp29;
+    const slungload_v4d _tmp31 = ((3.0/4.0))/h_obs;
+    const slungload_v4d _tmp32 = ((_tmp30)*(_tmp30))*_tmp31*(_tmp29 + 1);
+    const slungload_v4d _tmp33 = slungload_v_exp(-_tmp15);
+    const slungload_v4d _tmp34 = 1 - _tmp33;
+    const slungload_v4d _tmp35 = _tmp31*((_tmp34)*(_tmp34))*(_tmp33 + 1);
+    const slungload_v4d _tmp36 = ((1.0/2.0))/_tmp1;
+    const slungload_v4d _tmp37 = ((_tmp30)*(_tmp30)*(_tmp30))*_tmp36;
+    const slungload_v4d _tmp38 = ((_tmp34)*(_tmp34)*(_tmp34))*_tmp36;
+    out = _tmp0 + ((1.0/2.0))*_tmp2 - _tmp3*_tmp5 + yhat_0;
+    obs_next[0] = out[0], obs_next[24 + 0] = out[1], obs_next[48 + 0] = out[2], obs_next[72 + 0] = out[3];
+    out = -_tmp5*_tmp8 + _tmp6 + ((1.0/2.0))*_tmp7 + yhat_1;
+    obs_next[1] = out[0], obs_next[24 + 1] = out[1], obs_next[48 + 1] = out[2], obs_next[72 + 1] = out[3];
+    out = ((1.0/2.0))*_tmp10 - _tmp11*_tmp5 + _tmp9 + yhat_2;
+    obs_next[2] = out[0], obs_next[24 + 2] = out[1], obs_next[48 + 2] = out[2], obs_next[72 + 2] = out[3];
+    out = _tmp12 + ((1.0/2.0))*_tmp13 - _tmp14*_tmp16 + yhat_3;
+    obs_next[3] = out[0], obs_next[24 + 3] = out[1], obs_next[48 + 3] = out[2], obs_next[72 + 3] = out[3];
+    out = -_tmp16*_tmp19 + _tmp17 + ((1.0/2.0))*_tmp18 + yhat_4;
+    obs_next[4] = out[0], obs_next[24 + 4] = out[1], obs_next[48 + 4] = out[2], obs_next[72 + 4] = out[3];
+    out = -_tmp16*_tmp22 + _tmp20 + ((1.0/2.0))*_tmp21 + yhat_5;
+    obs_next[5] = out[0], obs_next[24 + 5] = out[1], obs_next[48 + 5] = out[2], obs_next[72 + 5] = out[3];
+    out = -_tmp16*_tmp25 + _tmp23 + ((1.0/2.0))*_tmp24 + yhat_6;
+    obs_next[6] = out[0], obs_next[24 + 6] = out[1], obs_next[48 + 6] = out[2], obs_next[72 + 6] = out[3];
+    out = -_tmp16*_tmp28 + _tmp26 + ((1.0/2.0))*_tmp27 + yhat_7;
+    obs_next[7] = out[0], obs_next[24 + 7] = out[1], obs_next[48 + 7] = out[2], obs_next[72 + 7] = out[3];
+    out = -_tmp3*_tmp32 + dobs_0 + h_obs*robs_0;
+    obs_next[8] = out[0], obs_next[24 + 8] = out[1], obs_next[48 + 8] = out[2], obs_next[72 + 8] = out[3];
+    out = -_tmp32*_tmp8 + dobs_1 + h_obs*robs_1;
+    obs_next[9] = out[0], obs_next[24 + 9] = out[1], obs_next[48 + 9] = out[2], obs_next[72 + 9] = out[3];
+    out = -_tmp11*_tmp32 + dobs_2 + h_obs*robs_2;
+    obs_next[10] = out[0], obs_next[24 + 10] = out[1], obs_next[48 + 10] = out[2], obs_next[72 + 10] = out[3];
+    out = -_tmp14*_tmp35 + dobs_3 + h_obs*robs_3;
+    obs_next[11] = out[0], obs_next[24 + 11] = out[1], obs_next[48 + 11] = out[2], obs_next[72 + 11] = out[3];
+    out = -_tmp19*_tmp35 + dobs_4 + h_obs*robs_4;
+    obs_next[12] = out[0], obs_next[24 + 12] = out[1], obs_next[48 + 12] = out[2], obs_next[72 + 12] = out[3];
+    out = -_tmp22*_tmp35 + dobs_5 + h_obs*robs_5;
+    obs_next[13] = out[0], obs_next[24 + 13] = out[1], obs_next[48 + 13] = out[2], obs_next[72 + 13] = out[3];
+    out = -_tmp25*_tmp35 + dobs_6 + h_obs*robs_6;
+    obs_next[14] = out[0], obs_next[24 + 14] = out[1], obs_next[48 + 14] = out[2], obs_next[72 + 14] = out[3];
+    out = -_tmp28*_tmp35 + dobs_7 + h_obs*robs_7;
+    obs_next[15] = out[0], obs_next[24 + 15] = out[1], obs_next[48 + 15] = out[2], obs_next[72 + 15] = out[3];
+    out = -_tmp3*_tmp37 + robs_0;
+    obs_next[16] = out[0], obs_next[24 + 16] = out[1], obs_next[48 + 16] = out[2], obs_next[72 + 16] = out[3];
+    out = -_tmp37*_tmp8 + robs_1;
+    obs_next[17] = out[0], obs_next[24 + 17] = out[1], obs_next[48 + 17] = out[2], obs_next[72 + 17] = out[3];
+    out = -_tmp11*_tmp37 + robs_2;
+    obs_next[18] = out[0], obs_next[24 + 18] = out[1], obs_next[48 + 18] = out[2], obs_next[72 + 18] = out[3];
+    out = -_tmp14*_tmp38 + robs_3;
+    obs_next[19] = out[0], obs_next[24 + 19] = out[1], obs_next[48 + 19] = out[2], obs_next[72 + 19] = out[3];
+    out = -_tmp19*_tmp38 + robs_4;
+    obs_next[20] = out[0], obs_next[24 + 20] = out[1], obs_next[48 + 20] = out[2], obs_next[72 + 20] = out[3];
+    out = -_tmp22*_tmp38 + robs_5;
+    obs_next[21] = out[0], obs_next[24 + 21] = out[1], obs_next[48 + 21] = out[2], obs_next[72 + 21] = out[3];
+    out = -_tmp25*_tmp38 + robs_6;
+    obs_next[22] = out[0], obs_next[24 + 22] = out[1], obs_next[48 + 22] = out[2], obs_next[72 + 22] = out[3];
+    out = -_tmp28*_tmp38 + robs_7;
+    obs_next[23] = out[0], obs_next[24 + 23] = out[1], obs_next[48 + 23] = out[2], obs_next[72 + 23] = out[3];
+    return SLUNGLOAD_OK;
+}
+#endif
+
+long slungload_rejection_observer_step_batch(long n, const double *x, long x_stride, const double *b, long b_stride, const double *obs, long obs_stride, const double *observer, long observer_stride, double *obs_next)
+{
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            if (slungload_rejection_observer_step_lanes(x + i * x_stride, x_stride, b + i * b_stride, b_stride, obs + i * obs_stride, obs_stride, observer + i * observer_stride, observer_stride, obs_next + i * 24) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
+#endif
+    for (; i < n; ++i) {
+        if (slungload_rejection_observer_step(x + i * x_stride, b + i * b_stride, obs + i * obs_stride, observer + i * observer_stride, obs_next + i * 24) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
+/* the checks of slungload_rejection_observer_step_checked before and after the kernel (one point) */
+static int slungload_rejection_observer_step_inputs_ok(const double *x, const double *b, const double *obs, const double *observer)
+{
+    if (!slungload_all_finite(x, 16)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(b, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(obs, 24)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(observer, 3)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_rejection_observer_step_outputs_finite(const double *obs_next)
+{
+    return slungload_all_finite(obs_next, 24);
+}
+
+int slungload_rejection_observer_step_checked(const double *x, const double *b, const double *obs, const double *observer, double *obs_next)
+{
+    int status = slungload_rejection_observer_step_inputs_ok(x, b, obs, observer);
+    if (status != SLUNGLOAD_OK) return status;
+    status = slungload_rejection_observer_step(x, b, obs, observer, obs_next);
+    if (status != SLUNGLOAD_OK) return status;
+    return slungload_rejection_observer_step_outputs_finite(obs_next) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+}
+
+long slungload_rejection_observer_step_batch_checked(long n, const double *x, long x_stride, const double *b, long b_stride, const double *obs, long obs_stride, const double *observer, long observer_stride, double *obs_next)
+{
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (slungload_rejection_observer_step_inputs_ok(x + j * x_stride, b + j * b_stride, obs + j * obs_stride, observer + j * observer_stride) != SLUNGLOAD_OK)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            if (slungload_rejection_observer_step_lanes(x + i * x_stride, x_stride, b + i * b_stride, b_stride, obs + i * obs_stride, obs_stride, observer + i * observer_stride, observer_stride, obs_next + i * 24) != SLUNGLOAD_OK)
+                break;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_rejection_observer_step_outputs_finite(obs_next + j * 24))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
+        if (slungload_rejection_observer_step_checked(x + i * x_stride, b + i * b_stride, obs + i * obs_stride, observer + i * observer_stride, obs_next + i * 24) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
 }

@@ -8,8 +8,9 @@
  * One of 5 C files (slungload_runtime.c, slungload_kernels_1.c, slungload_kernels_2.c, slungload_kernels_3.c, slungload_kernels_4.c): compile them all, e.g.
  *   cc -std=c99 -O2 -Igenerated -c generated/slungload_*.c
  * See slungload_kernels.h for the layout of every argument.
- * This part: tensions, tau_N, psi_flow, R_affine, state_transform_inverse,
- *   input_transform_closed_form_rate, hybrid_tensions.
+ * This part: tensions, vector_field_jacobian, N_flow, theta_flow, input_transform, nu_cl,
+ *   closed_loop_input, attitude_vector_field, attitude_input, rejection_channels,
+ *   closed_loop_input_rejecting, nu_rejecting_rate, attitude_input_rejecting, hybrid_tensions.
  */
 #include "slungload_kernels.h"
 
@@ -260,9 +261,9 @@ long slungload_tensions_batch_checked(long n, const double *z, long z_stride, co
     return 0;
 }
 
-int slungload_tau_N(const double *z, const double *u, const double *P, double *tau_N)
+int slungload_vector_field_jacobian(const double *z, const double *u, const double *P, double *dZ_dz, double *dZ_du)
 {
-    /* Total ops: 406 */
+    /* Total ops: 1033 */
 
     /* Input arrays */
     const double p_x = z[0];
@@ -294,321 +295,823 @@ int slungload_tau_N(const double *z, const double *u, const double *P, double *t
     const double m2 = P[2];
     const double l1 = P[3];
     const double l2 = P[4];
-    const double w1 = P[5];
-    const double w2 = P[6];
 
-    /* Intermediate terms (119) */
-    const double inv_l1 = 1.0/((l1));
-    const double inv_l2 = 1.0/((l2));
-    const double inv_m1 = 1.0/((m1));
-    const double inv_m2 = 1.0/((m2));
-    const double k1 = inv_m1*m;
-    const double k2 = inv_m2*m;
-    const double n1_x = inv_l1*(p1_x - p_x);
-    const double n1_y = inv_l1*(p1_y - p_y);
-    const double n1_z = inv_l1*(p1_z - p_z);
-    const double n2_x = inv_l2*(p2_x - p_x);
-    const double n2_y = inv_l2*(p2_y - p_y);
-    const double n2_z = inv_l2*(p2_z - p_z);
-    const double nd1_x = inv_l1*(v1_x - v_x);
-    const double nd1_y = inv_l1*(v1_y - v_y);
-    const double nd1_z = inv_l1*(v1_z - v_z);
-    const double nd2_x = inv_l2*(v2_x - v_x);
-    const double nd2_y = inv_l2*(v2_y - v_y);
-    const double nd2_z = inv_l2*(v2_z - v_z);
-    const double _tmp0 = n1_x*w1 + n2_x*w2;
-    const double _tmp1 = n1_y*w1 + n2_y*w2;
-    const double _tmp2 = n1_z*w1 + n2_z*w2;
-    const double _tmp3 = 1.0/((((_tmp0)*(_tmp0)) + ((_tmp1)*(_tmp1)) + ((_tmp2)*(_tmp2))));
-    const double _tmp4 = k2 + 1;
-    const double _tmp5 = _tmp4*n1_z;
-    const double _tmp6 = n1_y*n2_y;
-    const double _tmp7 = n1_z*n2_z;
-    const double _tmp8 = _tmp6 + _tmp7 + n1_x*n2_x;
-    const double _tmp9 = _tmp8*n2_z;
-    const double _tmp10 = _tmp5*k1 + _tmp5 - _tmp9;
-    const double _tmp11 = w1/l1;
-    const double _tmp12 = w2/l2;
-    const double _tmp13 = _tmp12*(-_tmp5 + _tmp9*k2 + _tmp9);
-    const double _tmp14 = _tmp1*(-_tmp10*_tmp11 + _tmp13);
-    const double _tmp15 = _tmp4*n1_y;
-    const double _tmp16 = _tmp8*n2_y;
-    const double _tmp17 = _tmp12*(-_tmp15 + _tmp16*k2 + _tmp16);
-    const double _tmp18 = -_tmp11*(_tmp15*k1 + _tmp15 - _tmp16) + _tmp17;
-    const double _tmp19 = _tmp18*_tmp2;
-    const double _tmp20 = inv_m1*u1_x;
-    const double _tmp21 = k1 + 1;
-    const double _tmp22 = 1.0/((_tmp21*_tmp4 - ((_tmp8)*(_tmp8))));
-    const double _tmp23 = _tmp22*n1_x;
-    const double _tmp24 = _tmp21*n2_z;
-    const double _tmp25 = _tmp8*n1_z;
-    const double _tmp26 = _tmp24*k2 + _tmp24 - _tmp25;
-    const double _tmp27 = _tmp11*(-_tmp24 + _tmp25*k1 + _tmp25);
-    const double _tmp28 = _tmp1*(_tmp12*_tmp26 - _tmp27);
-    const double _tmp29 = _tmp21*n2_y;
-    const double _tmp30 = _tmp8*n1_y;
-    const double _tmp31 = _tmp11*(-_tmp29 + _tmp30*k1 + _tmp30);
-    const double _tmp32 = _tmp12*(_tmp29*k2 + _tmp29 - _tmp30) - _tmp31;
-    const double _tmp33 = inv_m2*u2_x;
-    const double _tmp34 = _tmp22*n2_x;
-    const double _tmp35 = _tmp22*n1_y;
-    const double _tmp36 = _tmp22*_tmp4;
-    const double _tmp37 = _tmp36*((n1_y)*(n1_y));
-    const double _tmp38 = _tmp22*_tmp8;
-    const double _tmp39 = -_tmp38*_tmp6 - 1;
-    const double _tmp40 = -_tmp11*(_tmp37*k1 + _tmp37 + _tmp39) + _tmp17*_tmp35;
-    const double _tmp41 = inv_m1*u1_y;
-    const double _tmp42 = _tmp22*n1_z;
-    const double _tmp43 = _tmp13*_tmp42;
-    const double _tmp44 = _tmp36*((n1_z)*(n1_z));
-    const double _tmp45 = -_tmp38*_tmp7 - 1;
-    const double _tmp46 = _tmp44*k1 + _tmp44 + _tmp45;
-    const double _tmp47 = inv_m1*u1_z;
-    const double _tmp48 = _tmp22*n2_y;
-    const double _tmp49 = _tmp21*_tmp22;
-    const double _tmp50 = _tmp49*((n2_y)*(n2_y));
-    const double _tmp51 = _tmp12*(_tmp39 + _tmp50*k2 + _tmp50) - _tmp31*_tmp48;
-    const double _tmp52 = inv_m2*u2_y;
-    const double _tmp53 = _tmp22*n2_z;
-    const double _tmp54 = _tmp27*_tmp53;
-    const double _tmp55 = _tmp49*((n2_z)*(n2_z));
-    const double _tmp56 = _tmp45 + _tmp55*k2 + _tmp55;
-    const double _tmp57 = inv_m2*u2_z;
-    const double _tmp58 = nd1_y*w1 + nd2_y*w2;
-    const double _tmp59 = nd1_x*w1 + nd2_x*w2;
-    const double _tmp60 = nd1_z*w1 + nd2_z*w2;
-    const double _tmp61 = 2*_tmp3*(_tmp0*_tmp59 + _tmp1*_tmp58 + _tmp2*_tmp60);
-    const double _tmp62 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
-    const double _tmp63 = ((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z));
-    const double _tmp64 = _tmp4*_tmp62 - _tmp63*_tmp8*inv_l2;
-    const double _tmp65 = _tmp64*n1_y;
-    const double _tmp66 = _tmp21*_tmp63*inv_l2 - _tmp62*_tmp8;
-    const double _tmp67 = _tmp66*n2_y;
-    const double _tmp68 = _tmp65 + _tmp67;
-    const double _tmp69 = _tmp22*(_tmp11*(_tmp65*k1 + _tmp68) + _tmp12*(_tmp67*k2 + _tmp68)) + _tmp58*_tmp61;
-    const double _tmp70 = _tmp64*n1_z;
-    const double _tmp71 = _tmp66*n2_z;
-    const double _tmp72 = _tmp70 + _tmp71;
-    const double _tmp73 = _tmp22*(_tmp11*(_tmp70*k1 + _tmp72) + _tmp12*(_tmp71*k2 + _tmp72)) + _tmp60*_tmp61;
-    const double _tmp74 = _tmp0*(-_tmp10*_tmp11 + _tmp13);
-    const double _tmp75 = _tmp4*n1_x;
-    const double _tmp76 = _tmp75*k1 + _tmp75 - _tmp8*n2_x;
-    const double _tmp77 = _tmp8*n2_x;
-    const double _tmp78 = _tmp12*(-_tmp75 + _tmp77*k2 + _tmp77);
-    const double _tmp79 = _tmp2*(-_tmp11*_tmp76 + _tmp78);
-    const double _tmp80 = _tmp0*(-_tmp12*_tmp26 + _tmp27);
-    const double _tmp81 = _tmp21*n2_x;
-    const double _tmp82 = -_tmp8*n1_x + _tmp81*k2 + _tmp81;
-    const double _tmp83 = _tmp8*n1_x;
-    const double _tmp84 = _tmp11*(-_tmp81 + _tmp83*k1 + _tmp83);
-    const double _tmp85 = _tmp2*(-_tmp12*_tmp82 + _tmp84);
-    const double _tmp86 = _tmp23*_tmp78;
-    const double _tmp87 = _tmp36*((n1_x)*(n1_x));
-    const double _tmp88 = -_tmp22*_tmp8*n1_x*n2_x - 1;
-    const double _tmp89 = _tmp87*k1 + _tmp87 + _tmp88;
-    const double _tmp90 = _tmp34*_tmp84;
-    const double _tmp91 = _tmp49*((n2_x)*(n2_x));
-    const double _tmp92 = _tmp88 + _tmp91*k2 + _tmp91;
-    const double _tmp93 = _tmp64*n1_x;
-    const double _tmp94 = _tmp66*n2_x;
-    const double _tmp95 = _tmp93 + _tmp94;
-    const double _tmp96 = _tmp22*(_tmp11*(_tmp93*k1 + _tmp95) + _tmp12*(_tmp94*k2 + _tmp95)) + _tmp59*_tmp61;
-    const double _tmp97 = _tmp0*_tmp18;
-    const double _tmp98 = _tmp1*(-_tmp11*_tmp76 + _tmp78);
-    const double _tmp99 = _tmp0*_tmp32;
-    const double _tmp100 = _tmp12*_tmp82 - _tmp84;
+    /* Intermediate terms (366) */
+    const double _tmp0 = 1.0/((m2));
+    const double _tmp1 = _tmp0*m;
+    const double _tmp2 = _tmp1 + 1;
+    const double _tmp3 = 1.0/((m1));
+    const double _tmp4 = 1.0/((l1));
+    const double _tmp5 = _tmp3*_tmp4;
+    const double _tmp6 = _tmp5*u1_x;
+    const double _tmp7 = _tmp2*_tmp6;
+    const double _tmp8 = p1_x - p_x;
+    const double _tmp9 = _tmp4*_tmp8;
+    const double _tmp10 = 1.0/((l2));
+    const double _tmp11 = p2_x - p_x;
+    const double _tmp12 = _tmp10*_tmp11;
+    const double _tmp13 = _tmp12*_tmp9;
+    const double _tmp14 = p1_y - p_y;
+    const double _tmp15 = _tmp14*_tmp4;
+    const double _tmp16 = p2_y - p_y;
+    const double _tmp17 = _tmp10*_tmp16;
+    const double _tmp18 = _tmp15*_tmp17;
+    const double _tmp19 = p1_z - p_z;
+    const double _tmp20 = _tmp19*_tmp4;
+    const double _tmp21 = p2_z - p_z;
+    const double _tmp22 = _tmp10*_tmp21;
+    const double _tmp23 = _tmp20*_tmp22;
+    const double _tmp24 = _tmp13 + _tmp18 + _tmp23;
+    const double _tmp25 = _tmp0*_tmp10;
+    const double _tmp26 = _tmp25*u2_x;
+    const double _tmp27 = _tmp24*_tmp26;
+    const double _tmp28 = _tmp10*_tmp9;
+    const double _tmp29 = _tmp12*_tmp4;
+    const double _tmp30 = -_tmp28 - _tmp29;
+    const double _tmp31 = _tmp0*(_tmp12*u2_x + _tmp17*u2_y + _tmp22*u2_z) + _tmp10*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z)));
+    const double _tmp32 = _tmp27 - _tmp30*_tmp31 - _tmp7;
+    const double _tmp33 = _tmp3*m;
+    const double _tmp34 = _tmp33 + 1;
+    const double _tmp35 = _tmp2*_tmp34 - ((_tmp24)*(_tmp24));
+    const double _tmp36 = 1.0/((_tmp35));
+    const double _tmp37 = _tmp36*_tmp9;
+    const double _tmp38 = _tmp32*_tmp37;
+    const double _tmp39 = _tmp26*_tmp34;
+    const double _tmp40 = _tmp24*_tmp6;
+    const double _tmp41 = _tmp3*(_tmp15*u1_y + _tmp20*u1_z + _tmp9*u1_x) + _tmp4*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
+    const double _tmp42 = -_tmp30*_tmp41 - _tmp39 + _tmp40;
+    const double _tmp43 = _tmp12*_tmp36;
+    const double _tmp44 = _tmp42*_tmp43;
+    const double _tmp45 = _tmp24/((_tmp35)*(_tmp35));
+    const double _tmp46 = _tmp45*(-2*_tmp28 - 2*_tmp29);
+    const double _tmp47 = _tmp2*_tmp41 - _tmp24*_tmp31;
+    const double _tmp48 = _tmp47*_tmp9;
+    const double _tmp49 = _tmp46*_tmp48;
+    const double _tmp50 = -_tmp24*_tmp41 + _tmp31*_tmp34;
+    const double _tmp51 = _tmp12*_tmp50;
+    const double _tmp52 = _tmp46*_tmp51;
+    const double _tmp53 = _tmp36*_tmp4;
+    const double _tmp54 = _tmp47*_tmp53;
+    const double _tmp55 = _tmp10*_tmp36;
+    const double _tmp56 = _tmp50*_tmp55;
+    const double _tmp57 = -_tmp54 - _tmp56;
+    const double _tmp58 = _tmp5*u1_y;
+    const double _tmp59 = _tmp2*_tmp58;
+    const double _tmp60 = _tmp25*u2_y;
+    const double _tmp61 = _tmp24*_tmp60;
+    const double _tmp62 = _tmp10*_tmp15;
+    const double _tmp63 = _tmp17*_tmp4;
+    const double _tmp64 = -_tmp62 - _tmp63;
+    const double _tmp65 = -_tmp31*_tmp64 - _tmp59 + _tmp61;
+    const double _tmp66 = _tmp37*_tmp65;
+    const double _tmp67 = _tmp34*_tmp60;
+    const double _tmp68 = _tmp24*_tmp58;
+    const double _tmp69 = -_tmp41*_tmp64 - _tmp67 + _tmp68;
+    const double _tmp70 = _tmp43*_tmp69;
+    const double _tmp71 = _tmp45*(-2*_tmp62 - 2*_tmp63);
+    const double _tmp72 = _tmp48*_tmp71;
+    const double _tmp73 = _tmp51*_tmp71;
+    const double _tmp74 = _tmp5*u1_z;
+    const double _tmp75 = _tmp2*_tmp74;
+    const double _tmp76 = _tmp25*u2_z;
+    const double _tmp77 = _tmp24*_tmp76;
+    const double _tmp78 = _tmp10*_tmp20;
+    const double _tmp79 = _tmp22*_tmp4;
+    const double _tmp80 = -_tmp78 - _tmp79;
+    const double _tmp81 = -_tmp31*_tmp80 - _tmp75 + _tmp77;
+    const double _tmp82 = _tmp37*_tmp81;
+    const double _tmp83 = _tmp34*_tmp76;
+    const double _tmp84 = _tmp24*_tmp74;
+    const double _tmp85 = -_tmp41*_tmp80 - _tmp83 + _tmp84;
+    const double _tmp86 = _tmp43*_tmp85;
+    const double _tmp87 = _tmp45*(-2*_tmp78 - 2*_tmp79);
+    const double _tmp88 = _tmp48*_tmp87;
+    const double _tmp89 = _tmp51*_tmp87;
+    const double _tmp90 = -_tmp29*_tmp31 + _tmp7;
+    const double _tmp91 = _tmp37*_tmp90;
+    const double _tmp92 = -_tmp29*_tmp41 - _tmp40;
+    const double _tmp93 = _tmp43*_tmp92;
+    const double _tmp94 = ((_tmp11)*(_tmp11));
+    const double _tmp95 = 1.0/((l2)*(l2));
+    const double _tmp96 = 2*_tmp45;
+    const double _tmp97 = _tmp50*_tmp96;
+    const double _tmp98 = _tmp4*_tmp97;
+    const double _tmp99 = _tmp95*_tmp98;
+    const double _tmp100 = _tmp94*_tmp99;
+    const double _tmp101 = 1.0/((l1)*(l1));
+    const double _tmp102 = _tmp101*_tmp8;
+    const double _tmp103 = _tmp47*_tmp96;
+    const double _tmp104 = _tmp102*_tmp103;
+    const double _tmp105 = _tmp104*_tmp12;
+    const double _tmp106 = -_tmp31*_tmp63 + _tmp59;
+    const double _tmp107 = _tmp106*_tmp37;
+    const double _tmp108 = -_tmp41*_tmp63 - _tmp68;
+    const double _tmp109 = _tmp108*_tmp43;
+    const double _tmp110 = _tmp104*_tmp17;
+    const double _tmp111 = _tmp11*_tmp95;
+    const double _tmp112 = _tmp111*_tmp98;
+    const double _tmp113 = _tmp112*_tmp16;
+    const double _tmp114 = -_tmp31*_tmp79 + _tmp75;
+    const double _tmp115 = _tmp114*_tmp37;
+    const double _tmp116 = -_tmp41*_tmp79 - _tmp84;
+    const double _tmp117 = _tmp116*_tmp43;
+    const double _tmp118 = _tmp104*_tmp22;
+    const double _tmp119 = _tmp112*_tmp21;
+    const double _tmp120 = -_tmp28*_tmp41 + _tmp39;
+    const double _tmp121 = _tmp120*_tmp43;
+    const double _tmp122 = -_tmp27 - _tmp28*_tmp31;
+    const double _tmp123 = _tmp122*_tmp37;
+    const double _tmp124 = ((_tmp8)*(_tmp8));
+    const double _tmp125 = _tmp10*_tmp103;
+    const double _tmp126 = _tmp101*_tmp125;
+    const double _tmp127 = _tmp124*_tmp126;
+    const double _tmp128 = _tmp111*_tmp97;
+    const double _tmp129 = _tmp128*_tmp9;
+    const double _tmp130 = -_tmp41*_tmp62 + _tmp67;
+    const double _tmp131 = _tmp130*_tmp43;
+    const double _tmp132 = -_tmp31*_tmp62 - _tmp61;
+    const double _tmp133 = _tmp132*_tmp37;
+    const double _tmp134 = _tmp102*_tmp125;
+    const double _tmp135 = _tmp134*_tmp14;
+    const double _tmp136 = _tmp128*_tmp15;
+    const double _tmp137 = -_tmp41*_tmp78 + _tmp83;
+    const double _tmp138 = _tmp137*_tmp43;
+    const double _tmp139 = -_tmp31*_tmp78 - _tmp77;
+    const double _tmp140 = _tmp139*_tmp37;
+    const double _tmp141 = _tmp134*_tmp19;
+    const double _tmp142 = _tmp128*_tmp20;
+    const double _tmp143 = -2*v_x;
+    const double _tmp144 = _tmp143 + 2*v1_x;
+    const double _tmp145 = _tmp143 + 2*v2_x;
+    const double _tmp146 = -_tmp10*_tmp145;
+    const double _tmp147 = -_tmp144*_tmp2*_tmp4 - _tmp146*_tmp24;
+    const double _tmp148 = _tmp147*_tmp37;
+    const double _tmp149 = _tmp144*_tmp24*_tmp4 + _tmp146*_tmp34;
+    const double _tmp150 = _tmp149*_tmp43;
+    const double _tmp151 = -2*v_y;
+    const double _tmp152 = _tmp151 + 2*v1_y;
+    const double _tmp153 = _tmp151 + 2*v2_y;
+    const double _tmp154 = -_tmp10*_tmp153;
+    const double _tmp155 = -_tmp152*_tmp2*_tmp4 - _tmp154*_tmp24;
+    const double _tmp156 = _tmp155*_tmp37;
+    const double _tmp157 = _tmp152*_tmp24*_tmp4 + _tmp154*_tmp34;
+    const double _tmp158 = _tmp157*_tmp43;
+    const double _tmp159 = -2*v_z;
+    const double _tmp160 = _tmp159 + 2*v1_z;
+    const double _tmp161 = _tmp159 + 2*v2_z;
+    const double _tmp162 = -_tmp10*_tmp161;
+    const double _tmp163 = -_tmp160*_tmp2*_tmp4 - _tmp162*_tmp24;
+    const double _tmp164 = _tmp163*_tmp37;
+    const double _tmp165 = _tmp160*_tmp24*_tmp4 + _tmp162*_tmp34;
+    const double _tmp166 = _tmp165*_tmp43;
+    const double _tmp167 = _tmp24*_tmp53;
+    const double _tmp168 = _tmp12*_tmp167;
+    const double _tmp169 = _tmp144*_tmp168;
+    const double _tmp170 = _tmp152*_tmp168;
+    const double _tmp171 = _tmp160*_tmp168;
+    const double _tmp172 = _tmp34*_tmp36;
+    const double _tmp173 = _tmp111*_tmp172;
+    const double _tmp174 = _tmp145*_tmp173;
+    const double _tmp175 = _tmp24*_tmp55;
+    const double _tmp176 = _tmp175*_tmp9;
+    const double _tmp177 = _tmp145*_tmp176;
+    const double _tmp178 = _tmp153*_tmp173;
+    const double _tmp179 = _tmp153*_tmp176;
+    const double _tmp180 = _tmp161*_tmp173;
+    const double _tmp181 = _tmp161*_tmp176;
+    const double _tmp182 = _tmp15*_tmp36;
+    const double _tmp183 = _tmp182*_tmp32;
+    const double _tmp184 = _tmp17*_tmp36;
+    const double _tmp185 = _tmp184*_tmp42;
+    const double _tmp186 = _tmp15*_tmp47;
+    const double _tmp187 = _tmp186*_tmp46;
+    const double _tmp188 = _tmp17*_tmp50;
+    const double _tmp189 = _tmp188*_tmp46;
+    const double _tmp190 = _tmp182*_tmp65;
+    const double _tmp191 = _tmp184*_tmp69;
+    const double _tmp192 = _tmp186*_tmp71;
+    const double _tmp193 = _tmp188*_tmp71;
+    const double _tmp194 = _tmp182*_tmp81;
+    const double _tmp195 = _tmp184*_tmp85;
+    const double _tmp196 = _tmp186*_tmp87;
+    const double _tmp197 = _tmp188*_tmp87;
+    const double _tmp198 = _tmp182*_tmp90;
+    const double _tmp199 = _tmp184*_tmp92;
+    const double _tmp200 = _tmp101*_tmp103;
+    const double _tmp201 = _tmp14*_tmp200;
+    const double _tmp202 = _tmp12*_tmp201;
+    const double _tmp203 = _tmp106*_tmp182;
+    const double _tmp204 = _tmp108*_tmp184;
+    const double _tmp205 = ((_tmp16)*(_tmp16));
+    const double _tmp206 = _tmp205*_tmp99;
+    const double _tmp207 = _tmp17*_tmp201;
+    const double _tmp208 = _tmp114*_tmp182;
+    const double _tmp209 = _tmp116*_tmp184;
+    const double _tmp210 = _tmp201*_tmp22;
+    const double _tmp211 = _tmp16*_tmp21*_tmp99;
+    const double _tmp212 = _tmp120*_tmp184;
+    const double _tmp213 = _tmp122*_tmp182;
+    const double _tmp214 = _tmp95*_tmp97;
+    const double _tmp215 = _tmp16*_tmp214;
+    const double _tmp216 = _tmp215*_tmp9;
+    const double _tmp217 = _tmp130*_tmp184;
+    const double _tmp218 = _tmp132*_tmp182;
+    const double _tmp219 = ((_tmp14)*(_tmp14));
+    const double _tmp220 = _tmp126*_tmp219;
+    const double _tmp221 = _tmp15*_tmp215;
+    const double _tmp222 = _tmp137*_tmp184;
+    const double _tmp223 = _tmp139*_tmp182;
+    const double _tmp224 = _tmp126*_tmp14*_tmp19;
+    const double _tmp225 = _tmp20*_tmp215;
+    const double _tmp226 = _tmp147*_tmp182;
+    const double _tmp227 = _tmp149*_tmp184;
+    const double _tmp228 = _tmp155*_tmp182;
+    const double _tmp229 = _tmp157*_tmp184;
+    const double _tmp230 = _tmp163*_tmp182;
+    const double _tmp231 = _tmp165*_tmp184;
+    const double _tmp232 = _tmp167*_tmp17;
+    const double _tmp233 = _tmp144*_tmp232;
+    const double _tmp234 = _tmp152*_tmp232;
+    const double _tmp235 = _tmp160*_tmp232;
+    const double _tmp236 = _tmp172*_tmp95;
+    const double _tmp237 = _tmp16*_tmp236;
+    const double _tmp238 = _tmp145*_tmp237;
+    const double _tmp239 = _tmp15*_tmp175;
+    const double _tmp240 = _tmp145*_tmp239;
+    const double _tmp241 = _tmp153*_tmp237;
+    const double _tmp242 = _tmp153*_tmp239;
+    const double _tmp243 = _tmp161*_tmp237;
+    const double _tmp244 = _tmp161*_tmp239;
+    const double _tmp245 = _tmp20*_tmp36;
+    const double _tmp246 = _tmp245*_tmp32;
+    const double _tmp247 = _tmp22*_tmp36;
+    const double _tmp248 = _tmp247*_tmp42;
+    const double _tmp249 = _tmp20*_tmp47;
+    const double _tmp250 = _tmp249*_tmp46;
+    const double _tmp251 = _tmp22*_tmp50;
+    const double _tmp252 = _tmp251*_tmp46;
+    const double _tmp253 = _tmp245*_tmp65;
+    const double _tmp254 = _tmp247*_tmp69;
+    const double _tmp255 = _tmp249*_tmp71;
+    const double _tmp256 = _tmp251*_tmp71;
+    const double _tmp257 = _tmp245*_tmp81;
+    const double _tmp258 = _tmp247*_tmp85;
+    const double _tmp259 = _tmp249*_tmp87;
+    const double _tmp260 = _tmp251*_tmp87;
+    const double _tmp261 = _tmp245*_tmp90;
+    const double _tmp262 = _tmp247*_tmp92;
+    const double _tmp263 = _tmp19*_tmp200;
+    const double _tmp264 = _tmp12*_tmp263;
+    const double _tmp265 = _tmp106*_tmp245;
+    const double _tmp266 = _tmp108*_tmp247;
+    const double _tmp267 = _tmp17*_tmp263;
+    const double _tmp268 = _tmp114*_tmp245;
+    const double _tmp269 = _tmp116*_tmp247;
+    const double _tmp270 = ((_tmp21)*(_tmp21));
+    const double _tmp271 = _tmp270*_tmp99;
+    const double _tmp272 = _tmp22*_tmp263;
+    const double _tmp273 = _tmp120*_tmp247;
+    const double _tmp274 = _tmp122*_tmp245;
+    const double _tmp275 = _tmp21*_tmp214;
+    const double _tmp276 = _tmp275*_tmp9;
+    const double _tmp277 = _tmp130*_tmp247;
+    const double _tmp278 = _tmp132*_tmp245;
+    const double _tmp279 = _tmp15*_tmp275;
+    const double _tmp280 = _tmp137*_tmp247;
+    const double _tmp281 = _tmp139*_tmp245;
+    const double _tmp282 = ((_tmp19)*(_tmp19));
+    const double _tmp283 = _tmp126*_tmp282;
+    const double _tmp284 = _tmp20*_tmp275;
+    const double _tmp285 = _tmp147*_tmp245;
+    const double _tmp286 = _tmp149*_tmp247;
+    const double _tmp287 = _tmp155*_tmp245;
+    const double _tmp288 = _tmp157*_tmp247;
+    const double _tmp289 = _tmp163*_tmp245;
+    const double _tmp290 = _tmp165*_tmp247;
+    const double _tmp291 = _tmp167*_tmp22;
+    const double _tmp292 = _tmp144*_tmp291;
+    const double _tmp293 = _tmp152*_tmp291;
+    const double _tmp294 = _tmp160*_tmp291;
+    const double _tmp295 = _tmp21*_tmp236;
+    const double _tmp296 = _tmp145*_tmp295;
+    const double _tmp297 = _tmp175*_tmp20;
+    const double _tmp298 = _tmp145*_tmp297;
+    const double _tmp299 = _tmp153*_tmp295;
+    const double _tmp300 = _tmp153*_tmp297;
+    const double _tmp301 = _tmp161*_tmp295;
+    const double _tmp302 = _tmp161*_tmp297;
+    const double _tmp303 = _tmp33*_tmp54;
+    const double _tmp304 = _tmp135*_tmp33;
+    const double _tmp305 = _tmp141*_tmp33;
+    const double _tmp306 = _tmp2*_tmp36;
+    const double _tmp307 = _tmp102*_tmp306;
+    const double _tmp308 = _tmp224*_tmp33;
+    const double _tmp309 = _tmp101*_tmp306;
+    const double _tmp310 = _tmp14*_tmp309;
+    const double _tmp311 = _tmp19*_tmp309;
+    const double _tmp312 = _tmp1*_tmp56;
+    const double _tmp313 = _tmp1*_tmp113;
+    const double _tmp314 = _tmp1*_tmp119;
+    const double _tmp315 = _tmp1*_tmp211;
+    const double _tmp316 = _tmp24*_tmp3;
+    const double _tmp317 = _tmp13*_tmp36;
+    const double _tmp318 = -_tmp101*_tmp14*_tmp2*_tmp3*_tmp36*_tmp8;
+    const double _tmp319 = _tmp316*_tmp43;
+    const double _tmp320 = -_tmp101*_tmp19*_tmp2*_tmp3*_tmp36*_tmp8;
+    const double _tmp321 = _tmp0*_tmp236;
+    const double _tmp322 = _tmp0*_tmp24;
+    const double _tmp323 = _tmp317*_tmp322;
+    const double _tmp324 = _tmp0*_tmp173;
+    const double _tmp325 = _tmp16*_tmp324;
+    const double _tmp326 = _tmp322*_tmp37;
+    const double _tmp327 = _tmp17*_tmp326;
+    const double _tmp328 = _tmp21*_tmp324;
+    const double _tmp329 = _tmp22*_tmp326;
+    const double _tmp330 = _tmp316*_tmp37;
+    const double _tmp331 = _tmp18*_tmp36;
+    const double _tmp332 = -_tmp101*_tmp14*_tmp19*_tmp2*_tmp3*_tmp36;
+    const double _tmp333 = _tmp184*_tmp20;
+    const double _tmp334 = _tmp322*_tmp43;
+    const double _tmp335 = _tmp15*_tmp334;
+    const double _tmp336 = _tmp322*_tmp331;
+    const double _tmp337 = _tmp21*_tmp237;
+    const double _tmp338 = _tmp0*_tmp337;
+    const double _tmp339 = _tmp182*_tmp22;
+    const double _tmp340 = _tmp322*_tmp339;
+    const double _tmp341 = _tmp23*_tmp36;
+    const double _tmp342 = _tmp20*_tmp334;
+    const double _tmp343 = _tmp322*_tmp333;
+    const double _tmp344 = _tmp322*_tmp341;
+    const double _tmp345 = m/((m1)*(m1));
+    const double _tmp346 = _tmp309*_tmp345;
+    const double _tmp347 = _tmp307*_tmp345;
+    const double _tmp348 = -_tmp14*_tmp347;
+    const double _tmp349 = -_tmp19*_tmp347;
+    const double _tmp350 = _tmp323*_tmp33;
+    const double _tmp351 = _tmp327*_tmp33;
+    const double _tmp352 = _tmp329*_tmp33;
+    const double _tmp353 = -_tmp19*_tmp310*_tmp345;
+    const double _tmp354 = _tmp33*_tmp335;
+    const double _tmp355 = _tmp33*_tmp336;
+    const double _tmp356 = _tmp33*_tmp340;
+    const double _tmp357 = _tmp33*_tmp342;
+    const double _tmp358 = _tmp33*_tmp343;
+    const double _tmp359 = _tmp33*_tmp344;
+    const double _tmp360 = m/((m2)*(m2));
+    const double _tmp361 = _tmp236*_tmp360;
+    const double _tmp362 = _tmp173*_tmp360;
+    const double _tmp363 = -_tmp16*_tmp362;
+    const double _tmp364 = -_tmp21*_tmp362;
+    const double _tmp365 = -_tmp337*_tmp360;
 
     /* Output terms */
-    tau_N[0] = _tmp3*(-_tmp1*_tmp73 + _tmp2*_tmp69 + _tmp20*_tmp23*(_tmp14 - _tmp19) + _tmp33*_tmp34*(_tmp2*_tmp32 - _tmp28) + _tmp41*(_tmp14*_tmp35 - _tmp2*_tmp40) + _tmp47*(_tmp1*(-_tmp11*_tmp46 + _tmp43) - _tmp19*_tmp42) + _tmp52*(_tmp2*_tmp51 - _tmp28*_tmp48) + _tmp57*(-_tmp1*(_tmp12*_tmp56 - _tmp54) + _tmp2*_tmp32*_tmp53));
-    tau_N[1] = _tmp3*(_tmp0*_tmp73 - _tmp2*_tmp96 - _tmp20*(-_tmp2*(-_tmp11*_tmp89 + _tmp86) + _tmp23*_tmp74) - _tmp33*(-_tmp2*(-_tmp12*_tmp92 + _tmp90) + _tmp34*_tmp80) - _tmp35*_tmp41*(_tmp74 - _tmp79) - _tmp47*(_tmp0*(-_tmp11*_tmp46 + _tmp43) - _tmp42*_tmp79) - _tmp48*_tmp52*(_tmp80 - _tmp85) - _tmp57*(_tmp0*(-_tmp12*_tmp56 + _tmp54) - _tmp53*_tmp85));
-    tau_N[2] = _tmp3*(-_tmp0*_tmp69 + _tmp1*_tmp96 + _tmp20*(-_tmp1*(-_tmp11*_tmp89 + _tmp86) + _tmp23*_tmp97) + _tmp33*(_tmp1*(_tmp12*_tmp92 - _tmp90) - _tmp34*_tmp99) + _tmp41*(_tmp0*_tmp40 - _tmp35*_tmp98) + _tmp42*_tmp47*(_tmp97 - _tmp98) + _tmp52*(-_tmp0*_tmp51 + _tmp1*_tmp100*_tmp48) + _tmp53*_tmp57*(_tmp1*_tmp100 - _tmp99));
+    dZ_dz[0] = 0;
+    dZ_dz[1] = 0;
+    dZ_dz[2] = 0;
+    dZ_dz[3] = 0;
+    dZ_dz[4] = 0;
+    dZ_dz[5] = 0;
+    dZ_dz[6] = 0;
+    dZ_dz[7] = 0;
+    dZ_dz[8] = 0;
+    dZ_dz[9] = 1;
+    dZ_dz[10] = 0;
+    dZ_dz[11] = 0;
+    dZ_dz[12] = 0;
+    dZ_dz[13] = 0;
+    dZ_dz[14] = 0;
+    dZ_dz[15] = 0;
+    dZ_dz[16] = 0;
+    dZ_dz[17] = 0;
+    dZ_dz[18] = 0;
+    dZ_dz[19] = 0;
+    dZ_dz[20] = 0;
+    dZ_dz[21] = 0;
+    dZ_dz[22] = 0;
+    dZ_dz[23] = 0;
+    dZ_dz[24] = 0;
+    dZ_dz[25] = 0;
+    dZ_dz[26] = 0;
+    dZ_dz[27] = 0;
+    dZ_dz[28] = 1;
+    dZ_dz[29] = 0;
+    dZ_dz[30] = 0;
+    dZ_dz[31] = 0;
+    dZ_dz[32] = 0;
+    dZ_dz[33] = 0;
+    dZ_dz[34] = 0;
+    dZ_dz[35] = 0;
+    dZ_dz[36] = 0;
+    dZ_dz[37] = 0;
+    dZ_dz[38] = 0;
+    dZ_dz[39] = 0;
+    dZ_dz[40] = 0;
+    dZ_dz[41] = 0;
+    dZ_dz[42] = 0;
+    dZ_dz[43] = 0;
+    dZ_dz[44] = 0;
+    dZ_dz[45] = 0;
+    dZ_dz[46] = 0;
+    dZ_dz[47] = 1;
+    dZ_dz[48] = 0;
+    dZ_dz[49] = 0;
+    dZ_dz[50] = 0;
+    dZ_dz[51] = 0;
+    dZ_dz[52] = 0;
+    dZ_dz[53] = 0;
+    dZ_dz[54] = 0;
+    dZ_dz[55] = 0;
+    dZ_dz[56] = 0;
+    dZ_dz[57] = 0;
+    dZ_dz[58] = 0;
+    dZ_dz[59] = 0;
+    dZ_dz[60] = 0;
+    dZ_dz[61] = 0;
+    dZ_dz[62] = 0;
+    dZ_dz[63] = 0;
+    dZ_dz[64] = 0;
+    dZ_dz[65] = 0;
+    dZ_dz[66] = 1;
+    dZ_dz[67] = 0;
+    dZ_dz[68] = 0;
+    dZ_dz[69] = 0;
+    dZ_dz[70] = 0;
+    dZ_dz[71] = 0;
+    dZ_dz[72] = 0;
+    dZ_dz[73] = 0;
+    dZ_dz[74] = 0;
+    dZ_dz[75] = 0;
+    dZ_dz[76] = 0;
+    dZ_dz[77] = 0;
+    dZ_dz[78] = 0;
+    dZ_dz[79] = 0;
+    dZ_dz[80] = 0;
+    dZ_dz[81] = 0;
+    dZ_dz[82] = 0;
+    dZ_dz[83] = 0;
+    dZ_dz[84] = 0;
+    dZ_dz[85] = 1;
+    dZ_dz[86] = 0;
+    dZ_dz[87] = 0;
+    dZ_dz[88] = 0;
+    dZ_dz[89] = 0;
+    dZ_dz[90] = 0;
+    dZ_dz[91] = 0;
+    dZ_dz[92] = 0;
+    dZ_dz[93] = 0;
+    dZ_dz[94] = 0;
+    dZ_dz[95] = 0;
+    dZ_dz[96] = 0;
+    dZ_dz[97] = 0;
+    dZ_dz[98] = 0;
+    dZ_dz[99] = 0;
+    dZ_dz[100] = 0;
+    dZ_dz[101] = 0;
+    dZ_dz[102] = 0;
+    dZ_dz[103] = 0;
+    dZ_dz[104] = 1;
+    dZ_dz[105] = 0;
+    dZ_dz[106] = 0;
+    dZ_dz[107] = 0;
+    dZ_dz[108] = 0;
+    dZ_dz[109] = 0;
+    dZ_dz[110] = 0;
+    dZ_dz[111] = 0;
+    dZ_dz[112] = 0;
+    dZ_dz[113] = 0;
+    dZ_dz[114] = 0;
+    dZ_dz[115] = 0;
+    dZ_dz[116] = 0;
+    dZ_dz[117] = 0;
+    dZ_dz[118] = 0;
+    dZ_dz[119] = 0;
+    dZ_dz[120] = 0;
+    dZ_dz[121] = 0;
+    dZ_dz[122] = 0;
+    dZ_dz[123] = 1;
+    dZ_dz[124] = 0;
+    dZ_dz[125] = 0;
+    dZ_dz[126] = 0;
+    dZ_dz[127] = 0;
+    dZ_dz[128] = 0;
+    dZ_dz[129] = 0;
+    dZ_dz[130] = 0;
+    dZ_dz[131] = 0;
+    dZ_dz[132] = 0;
+    dZ_dz[133] = 0;
+    dZ_dz[134] = 0;
+    dZ_dz[135] = 0;
+    dZ_dz[136] = 0;
+    dZ_dz[137] = 0;
+    dZ_dz[138] = 0;
+    dZ_dz[139] = 0;
+    dZ_dz[140] = 0;
+    dZ_dz[141] = 0;
+    dZ_dz[142] = 1;
+    dZ_dz[143] = 0;
+    dZ_dz[144] = 0;
+    dZ_dz[145] = 0;
+    dZ_dz[146] = 0;
+    dZ_dz[147] = 0;
+    dZ_dz[148] = 0;
+    dZ_dz[149] = 0;
+    dZ_dz[150] = 0;
+    dZ_dz[151] = 0;
+    dZ_dz[152] = 0;
+    dZ_dz[153] = 0;
+    dZ_dz[154] = 0;
+    dZ_dz[155] = 0;
+    dZ_dz[156] = 0;
+    dZ_dz[157] = 0;
+    dZ_dz[158] = 0;
+    dZ_dz[159] = 0;
+    dZ_dz[160] = 0;
+    dZ_dz[161] = 1;
+    dZ_dz[162] = _tmp38 + _tmp44 + _tmp49 + _tmp52 + _tmp57;
+    dZ_dz[163] = _tmp66 + _tmp70 + _tmp72 + _tmp73;
+    dZ_dz[164] = _tmp82 + _tmp86 + _tmp88 + _tmp89;
+    dZ_dz[165] = _tmp100 + _tmp105 + _tmp54 + _tmp91 + _tmp93;
+    dZ_dz[166] = _tmp107 + _tmp109 + _tmp110 + _tmp113;
+    dZ_dz[167] = _tmp115 + _tmp117 + _tmp118 + _tmp119;
+    dZ_dz[168] = _tmp121 + _tmp123 + _tmp127 + _tmp129 + _tmp56;
+    dZ_dz[169] = _tmp131 + _tmp133 + _tmp135 + _tmp136;
+    dZ_dz[170] = _tmp138 + _tmp140 + _tmp141 + _tmp142;
+    dZ_dz[171] = _tmp148 + _tmp150;
+    dZ_dz[172] = _tmp156 + _tmp158;
+    dZ_dz[173] = _tmp164 + _tmp166;
+    dZ_dz[174] = _tmp101*_tmp144*_tmp2*_tmp36*_tmp8 - _tmp169;
+    dZ_dz[175] = _tmp101*_tmp152*_tmp2*_tmp36*_tmp8 - _tmp170;
+    dZ_dz[176] = _tmp101*_tmp160*_tmp2*_tmp36*_tmp8 - _tmp171;
+    dZ_dz[177] = _tmp174 - _tmp177;
+    dZ_dz[178] = _tmp178 - _tmp179;
+    dZ_dz[179] = _tmp180 - _tmp181;
+    dZ_dz[180] = _tmp183 + _tmp185 + _tmp187 + _tmp189;
+    dZ_dz[181] = _tmp190 + _tmp191 + _tmp192 + _tmp193 + _tmp57;
+    dZ_dz[182] = _tmp194 + _tmp195 + _tmp196 + _tmp197;
+    dZ_dz[183] = _tmp113 + _tmp198 + _tmp199 + _tmp202;
+    dZ_dz[184] = _tmp203 + _tmp204 + _tmp206 + _tmp207 + _tmp54;
+    dZ_dz[185] = _tmp208 + _tmp209 + _tmp210 + _tmp211;
+    dZ_dz[186] = _tmp135 + _tmp212 + _tmp213 + _tmp216;
+    dZ_dz[187] = _tmp217 + _tmp218 + _tmp220 + _tmp221 + _tmp56;
+    dZ_dz[188] = _tmp222 + _tmp223 + _tmp224 + _tmp225;
+    dZ_dz[189] = _tmp226 + _tmp227;
+    dZ_dz[190] = _tmp228 + _tmp229;
+    dZ_dz[191] = _tmp230 + _tmp231;
+    dZ_dz[192] = _tmp101*_tmp14*_tmp144*_tmp2*_tmp36 - _tmp233;
+    dZ_dz[193] = _tmp101*_tmp14*_tmp152*_tmp2*_tmp36 - _tmp234;
+    dZ_dz[194] = _tmp101*_tmp14*_tmp160*_tmp2*_tmp36 - _tmp235;
+    dZ_dz[195] = _tmp238 - _tmp240;
+    dZ_dz[196] = _tmp241 - _tmp242;
+    dZ_dz[197] = _tmp243 - _tmp244;
+    dZ_dz[198] = _tmp246 + _tmp248 + _tmp250 + _tmp252;
+    dZ_dz[199] = _tmp253 + _tmp254 + _tmp255 + _tmp256;
+    dZ_dz[200] = _tmp257 + _tmp258 + _tmp259 + _tmp260 + _tmp57;
+    dZ_dz[201] = _tmp119 + _tmp261 + _tmp262 + _tmp264;
+    dZ_dz[202] = _tmp211 + _tmp265 + _tmp266 + _tmp267;
+    dZ_dz[203] = _tmp268 + _tmp269 + _tmp271 + _tmp272 + _tmp54;
+    dZ_dz[204] = _tmp141 + _tmp273 + _tmp274 + _tmp276;
+    dZ_dz[205] = _tmp224 + _tmp277 + _tmp278 + _tmp279;
+    dZ_dz[206] = _tmp280 + _tmp281 + _tmp283 + _tmp284 + _tmp56;
+    dZ_dz[207] = _tmp285 + _tmp286;
+    dZ_dz[208] = _tmp287 + _tmp288;
+    dZ_dz[209] = _tmp289 + _tmp290;
+    dZ_dz[210] = _tmp101*_tmp144*_tmp19*_tmp2*_tmp36 - _tmp292;
+    dZ_dz[211] = _tmp101*_tmp152*_tmp19*_tmp2*_tmp36 - _tmp293;
+    dZ_dz[212] = _tmp101*_tmp160*_tmp19*_tmp2*_tmp36 - _tmp294;
+    dZ_dz[213] = _tmp296 - _tmp298;
+    dZ_dz[214] = _tmp299 - _tmp300;
+    dZ_dz[215] = _tmp301 - _tmp302;
+    dZ_dz[216] = _tmp303 - _tmp33*_tmp38 - _tmp33*_tmp49;
+    dZ_dz[217] = -_tmp33*_tmp66 - _tmp33*_tmp72;
+    dZ_dz[218] = -_tmp33*_tmp82 - _tmp33*_tmp88;
+    dZ_dz[219] = -_tmp105*_tmp33 - _tmp303 - _tmp33*_tmp91;
+    dZ_dz[220] = -_tmp107*_tmp33 - _tmp110*_tmp33;
+    dZ_dz[221] = -_tmp115*_tmp33 - _tmp118*_tmp33;
+    dZ_dz[222] = -_tmp123*_tmp33 - _tmp127*_tmp33;
+    dZ_dz[223] = -_tmp133*_tmp33 - _tmp304;
+    dZ_dz[224] = -_tmp140*_tmp33 - _tmp305;
+    dZ_dz[225] = -_tmp148*_tmp33;
+    dZ_dz[226] = -_tmp156*_tmp33;
+    dZ_dz[227] = -_tmp164*_tmp33;
+    dZ_dz[228] = -_tmp144*_tmp307*_tmp33;
+    dZ_dz[229] = -_tmp152*_tmp307*_tmp33;
+    dZ_dz[230] = -_tmp160*_tmp307*_tmp33;
+    dZ_dz[231] = _tmp177*_tmp33;
+    dZ_dz[232] = _tmp179*_tmp33;
+    dZ_dz[233] = _tmp181*_tmp33;
+    dZ_dz[234] = -_tmp183*_tmp33 - _tmp187*_tmp33;
+    dZ_dz[235] = -_tmp190*_tmp33 - _tmp192*_tmp33 + _tmp303;
+    dZ_dz[236] = -_tmp194*_tmp33 - _tmp196*_tmp33;
+    dZ_dz[237] = -_tmp198*_tmp33 - _tmp202*_tmp33;
+    dZ_dz[238] = -_tmp203*_tmp33 - _tmp207*_tmp33 - _tmp303;
+    dZ_dz[239] = -_tmp208*_tmp33 - _tmp210*_tmp33;
+    dZ_dz[240] = -_tmp213*_tmp33 - _tmp304;
+    dZ_dz[241] = -_tmp218*_tmp33 - _tmp220*_tmp33;
+    dZ_dz[242] = -_tmp223*_tmp33 - _tmp308;
+    dZ_dz[243] = -_tmp226*_tmp33;
+    dZ_dz[244] = -_tmp228*_tmp33;
+    dZ_dz[245] = -_tmp230*_tmp33;
+    dZ_dz[246] = -_tmp144*_tmp310*_tmp33;
+    dZ_dz[247] = -_tmp152*_tmp310*_tmp33;
+    dZ_dz[248] = -_tmp160*_tmp310*_tmp33;
+    dZ_dz[249] = _tmp240*_tmp33;
+    dZ_dz[250] = _tmp242*_tmp33;
+    dZ_dz[251] = _tmp244*_tmp33;
+    dZ_dz[252] = -_tmp246*_tmp33 - _tmp250*_tmp33;
+    dZ_dz[253] = -_tmp253*_tmp33 - _tmp255*_tmp33;
+    dZ_dz[254] = -_tmp257*_tmp33 - _tmp259*_tmp33 + _tmp303;
+    dZ_dz[255] = -_tmp261*_tmp33 - _tmp264*_tmp33;
+    dZ_dz[256] = -_tmp265*_tmp33 - _tmp267*_tmp33;
+    dZ_dz[257] = -_tmp268*_tmp33 - _tmp272*_tmp33 - _tmp303;
+    dZ_dz[258] = -_tmp274*_tmp33 - _tmp305;
+    dZ_dz[259] = -_tmp278*_tmp33 - _tmp308;
+    dZ_dz[260] = -_tmp281*_tmp33 - _tmp283*_tmp33;
+    dZ_dz[261] = -_tmp285*_tmp33;
+    dZ_dz[262] = -_tmp287*_tmp33;
+    dZ_dz[263] = -_tmp289*_tmp33;
+    dZ_dz[264] = -_tmp144*_tmp311*_tmp33;
+    dZ_dz[265] = -_tmp152*_tmp311*_tmp33;
+    dZ_dz[266] = -_tmp160*_tmp311*_tmp33;
+    dZ_dz[267] = _tmp298*_tmp33;
+    dZ_dz[268] = _tmp300*_tmp33;
+    dZ_dz[269] = _tmp302*_tmp33;
+    dZ_dz[270] = -_tmp1*_tmp44 - _tmp1*_tmp52 + _tmp312;
+    dZ_dz[271] = -_tmp1*_tmp70 - _tmp1*_tmp73;
+    dZ_dz[272] = -_tmp1*_tmp86 - _tmp1*_tmp89;
+    dZ_dz[273] = -_tmp1*_tmp100 - _tmp1*_tmp93;
+    dZ_dz[274] = -_tmp1*_tmp109 - _tmp313;
+    dZ_dz[275] = -_tmp1*_tmp117 - _tmp314;
+    dZ_dz[276] = -_tmp1*_tmp121 - _tmp1*_tmp129 - _tmp312;
+    dZ_dz[277] = -_tmp1*_tmp131 - _tmp1*_tmp136;
+    dZ_dz[278] = -_tmp1*_tmp138 - _tmp1*_tmp142;
+    dZ_dz[279] = -_tmp1*_tmp150;
+    dZ_dz[280] = -_tmp1*_tmp158;
+    dZ_dz[281] = -_tmp1*_tmp166;
+    dZ_dz[282] = _tmp1*_tmp169;
+    dZ_dz[283] = _tmp1*_tmp170;
+    dZ_dz[284] = _tmp1*_tmp171;
+    dZ_dz[285] = -_tmp1*_tmp174;
+    dZ_dz[286] = -_tmp1*_tmp178;
+    dZ_dz[287] = -_tmp1*_tmp180;
+    dZ_dz[288] = -_tmp1*_tmp185 - _tmp1*_tmp189;
+    dZ_dz[289] = -_tmp1*_tmp191 - _tmp1*_tmp193 + _tmp312;
+    dZ_dz[290] = -_tmp1*_tmp195 - _tmp1*_tmp197;
+    dZ_dz[291] = -_tmp1*_tmp199 - _tmp313;
+    dZ_dz[292] = -_tmp1*_tmp204 - _tmp1*_tmp206;
+    dZ_dz[293] = -_tmp1*_tmp209 - _tmp315;
+    dZ_dz[294] = -_tmp1*_tmp212 - _tmp1*_tmp216;
+    dZ_dz[295] = -_tmp1*_tmp217 - _tmp1*_tmp221 - _tmp312;
+    dZ_dz[296] = -_tmp1*_tmp222 - _tmp1*_tmp225;
+    dZ_dz[297] = -_tmp1*_tmp227;
+    dZ_dz[298] = -_tmp1*_tmp229;
+    dZ_dz[299] = -_tmp1*_tmp231;
+    dZ_dz[300] = _tmp1*_tmp233;
+    dZ_dz[301] = _tmp1*_tmp234;
+    dZ_dz[302] = _tmp1*_tmp235;
+    dZ_dz[303] = -_tmp1*_tmp238;
+    dZ_dz[304] = -_tmp1*_tmp241;
+    dZ_dz[305] = -_tmp1*_tmp243;
+    dZ_dz[306] = -_tmp1*_tmp248 - _tmp1*_tmp252;
+    dZ_dz[307] = -_tmp1*_tmp254 - _tmp1*_tmp256;
+    dZ_dz[308] = -_tmp1*_tmp258 - _tmp1*_tmp260 + _tmp312;
+    dZ_dz[309] = -_tmp1*_tmp262 - _tmp314;
+    dZ_dz[310] = -_tmp1*_tmp266 - _tmp315;
+    dZ_dz[311] = -_tmp1*_tmp269 - _tmp1*_tmp271;
+    dZ_dz[312] = -_tmp1*_tmp273 - _tmp1*_tmp276;
+    dZ_dz[313] = -_tmp1*_tmp277 - _tmp1*_tmp279;
+    dZ_dz[314] = -_tmp1*_tmp280 - _tmp1*_tmp284 - _tmp312;
+    dZ_dz[315] = -_tmp1*_tmp286;
+    dZ_dz[316] = -_tmp1*_tmp288;
+    dZ_dz[317] = -_tmp1*_tmp290;
+    dZ_dz[318] = _tmp1*_tmp292;
+    dZ_dz[319] = _tmp1*_tmp293;
+    dZ_dz[320] = _tmp1*_tmp294;
+    dZ_dz[321] = -_tmp1*_tmp296;
+    dZ_dz[322] = -_tmp1*_tmp299;
+    dZ_dz[323] = -_tmp1*_tmp301;
+    dZ_du[0] = 0;
+    dZ_du[1] = 0;
+    dZ_du[2] = 0;
+    dZ_du[3] = 0;
+    dZ_du[4] = 0;
+    dZ_du[5] = 0;
+    dZ_du[6] = 0;
+    dZ_du[7] = 0;
+    dZ_du[8] = 0;
+    dZ_du[9] = 0;
+    dZ_du[10] = 0;
+    dZ_du[11] = 0;
+    dZ_du[12] = 0;
+    dZ_du[13] = 0;
+    dZ_du[14] = 0;
+    dZ_du[15] = 0;
+    dZ_du[16] = 0;
+    dZ_du[17] = 0;
+    dZ_du[18] = 0;
+    dZ_du[19] = 0;
+    dZ_du[20] = 0;
+    dZ_du[21] = 0;
+    dZ_du[22] = 0;
+    dZ_du[23] = 0;
+    dZ_du[24] = 0;
+    dZ_du[25] = 0;
+    dZ_du[26] = 0;
+    dZ_du[27] = 0;
+    dZ_du[28] = 0;
+    dZ_du[29] = 0;
+    dZ_du[30] = 0;
+    dZ_du[31] = 0;
+    dZ_du[32] = 0;
+    dZ_du[33] = 0;
+    dZ_du[34] = 0;
+    dZ_du[35] = 0;
+    dZ_du[36] = 0;
+    dZ_du[37] = 0;
+    dZ_du[38] = 0;
+    dZ_du[39] = 0;
+    dZ_du[40] = 0;
+    dZ_du[41] = 0;
+    dZ_du[42] = 0;
+    dZ_du[43] = 0;
+    dZ_du[44] = 0;
+    dZ_du[45] = 0;
+    dZ_du[46] = 0;
+    dZ_du[47] = 0;
+    dZ_du[48] = 0;
+    dZ_du[49] = 0;
+    dZ_du[50] = 0;
+    dZ_du[51] = 0;
+    dZ_du[52] = 0;
+    dZ_du[53] = 0;
+    dZ_du[54] = _tmp101*_tmp124*_tmp2*_tmp3*_tmp36 - _tmp316*_tmp317;
+    dZ_du[55] = -_tmp15*_tmp319 - _tmp318;
+    dZ_du[56] = -_tmp20*_tmp319 - _tmp320;
+    dZ_du[57] = _tmp321*_tmp94 - _tmp323;
+    dZ_du[58] = _tmp325 - _tmp327;
+    dZ_du[59] = _tmp328 - _tmp329;
+    dZ_du[60] = -_tmp17*_tmp330 - _tmp318;
+    dZ_du[61] = _tmp101*_tmp2*_tmp219*_tmp3*_tmp36 - _tmp316*_tmp331;
+    dZ_du[62] = -_tmp316*_tmp333 - _tmp332;
+    dZ_du[63] = _tmp325 - _tmp335;
+    dZ_du[64] = _tmp205*_tmp321 - _tmp336;
+    dZ_du[65] = _tmp338 - _tmp340;
+    dZ_du[66] = -_tmp22*_tmp330 - _tmp320;
+    dZ_du[67] = -_tmp316*_tmp339 - _tmp332;
+    dZ_du[68] = _tmp101*_tmp2*_tmp282*_tmp3*_tmp36 - _tmp316*_tmp341;
+    dZ_du[69] = _tmp328 - _tmp342;
+    dZ_du[70] = _tmp338 - _tmp343;
+    dZ_du[71] = _tmp270*_tmp321 - _tmp344;
+    dZ_du[72] = -_tmp124*_tmp346 + _tmp3;
+    dZ_du[73] = _tmp348;
+    dZ_du[74] = _tmp349;
+    dZ_du[75] = _tmp350;
+    dZ_du[76] = _tmp351;
+    dZ_du[77] = _tmp352;
+    dZ_du[78] = _tmp348;
+    dZ_du[79] = -_tmp219*_tmp346 + _tmp3;
+    dZ_du[80] = _tmp353;
+    dZ_du[81] = _tmp354;
+    dZ_du[82] = _tmp355;
+    dZ_du[83] = _tmp356;
+    dZ_du[84] = _tmp349;
+    dZ_du[85] = _tmp353;
+    dZ_du[86] = -_tmp282*_tmp346 + _tmp3;
+    dZ_du[87] = _tmp357;
+    dZ_du[88] = _tmp358;
+    dZ_du[89] = _tmp359;
+    dZ_du[90] = _tmp350;
+    dZ_du[91] = _tmp354;
+    dZ_du[92] = _tmp357;
+    dZ_du[93] = _tmp0 - _tmp361*_tmp94;
+    dZ_du[94] = _tmp363;
+    dZ_du[95] = _tmp364;
+    dZ_du[96] = _tmp351;
+    dZ_du[97] = _tmp355;
+    dZ_du[98] = _tmp358;
+    dZ_du[99] = _tmp363;
+    dZ_du[100] = _tmp0 - _tmp205*_tmp361;
+    dZ_du[101] = _tmp365;
+    dZ_du[102] = _tmp352;
+    dZ_du[103] = _tmp356;
+    dZ_du[104] = _tmp359;
+    dZ_du[105] = _tmp364;
+    dZ_du[106] = _tmp365;
+    dZ_du[107] = _tmp0 - _tmp270*_tmp361;
     return SLUNGLOAD_OK;
 }
-#if SLUNGLOAD_LANES_AVX
 
-/* slungload_tau_N at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
- * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET int slungload_tau_N_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *tau_N)
-{
-    slungload_v4d out;
-    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
-    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
-    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
-    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
-    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
-    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
-    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
-    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
-    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
-    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
-    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
-    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
-    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
-    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
-    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
-    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
-    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
-    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
-    const slungload_v4d u1_x = {u[0], u[u_stride + 0], u[2 * u_stride + 0], u[3 * u_stride + 0]};
-    const slungload_v4d u1_y = {u[1], u[u_stride + 1], u[2 * u_stride + 1], u[3 * u_stride + 1]};
-    const slungload_v4d u1_z = {u[2], u[u_stride + 2], u[2 * u_stride + 2], u[3 * u_stride + 2]};
-    const slungload_v4d u2_x = {u[3], u[u_stride + 3], u[2 * u_stride + 3], u[3 * u_stride + 3]};
-    const slungload_v4d u2_y = {u[4], u[u_stride + 4], u[2 * u_stride + 4], u[3 * u_stride + 4]};
-    const slungload_v4d u2_z = {u[5], u[u_stride + 5], u[2 * u_stride + 5], u[3 * u_stride + 5]};
-    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
-    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
-    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
-    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
-    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
-    const slungload_v4d w1 = {P[5], P[P_stride + 5], P[2 * P_stride + 5], P[3 * P_stride + 5]};
-    const slungload_v4d w2 = {P[6], P[P_stride + 6], P[2 * P_stride + 6], P[3 * P_stride + 6]};
-    const slungload_v4d inv_l1 = 1.0/((l1));
-    const slungload_v4d inv_l2 = 1.0/((l2));
-    const slungload_v4d inv_m1 = 1.0/((m1));
-    const slungload_v4d inv_m2 = 1.0/((m2));
-    const slungload_v4d k1 = inv_m1*m;
-    const slungload_v4d k2 = inv_m2*m;
-    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
-    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
-    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
-    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
-    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
-    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
-    const slungload_v4d nd1_x = inv_l1*(v1_x - v_x);
-    const slungload_v4d nd1_y = inv_l1*(v1_y - v_y);
-    const slungload_v4d nd1_z = inv_l1*(v1_z - v_z);
-    const slungload_v4d nd2_x = inv_l2*(v2_x - v_x);
-    const slungload_v4d nd2_y = inv_l2*(v2_y - v_y);
-    const slungload_v4d nd2_z = inv_l2*(v2_z - v_z);
-    const slungload_v4d _tmp0 = n1_x*w1 + n2_x*w2;
-    const slungload_v4d _tmp1 = n1_y*w1 + n2_y*w2;
-    const slungload_v4d _tmp2 = n1_z*w1 + n2_z*w2;
-    const slungload_v4d _tmp3 = 1.0/((((_tmp0)*(_tmp0)) + ((_tmp1)*(_tmp1)) + ((_tmp2)*(_tmp2))));
-    const slungload_v4d _tmp4 = k2 + 1;
-    const slungload_v4d _tmp5 = _tmp4*n1_z;
-    const slungload_v4d _tmp6 = n1_y*n2_y;
-    const slungload_v4d _tmp7 = n1_z*n2_z;
-    const slungload_v4d _tmp8 = _tmp6 + _tmp7 + n1_x*n2_x;
-    const slungload_v4d _tmp9 = _tmp8*n2_z;
-    const slungload_v4d _tmp10 = _tmp5*k1 + _tmp5 - _tmp9;
-    const slungload_v4d _tmp11 = w1/l1;
-    const slungload_v4d _tmp12 = w2/l2;
-    const slungload_v4d _tmp13 = _tmp12*(-_tmp5 + _tmp9*k2 + _tmp9);
-    const slungload_v4d _tmp14 = _tmp1*(-_tmp10*_tmp11 + _tmp13);
-    const slungload_v4d _tmp15 = _tmp4*n1_y;
-    const slungload_v4d _tmp16 = _tmp8*n2_y;
-    const slungload_v4d _tmp17 = _tmp12*(-_tmp15 + _tmp16*k2 + _tmp16);
-    const slungload_v4d _tmp18 = -_tmp11*(_tmp15*k1 + _tmp15 - _tmp16) + _tmp17;
-    const slungload_v4d _tmp19 = _tmp18*_tmp2;
-    const slungload_v4d _tmp20 = inv_m1*u1_x;
-    const slungload_v4d _tmp21 = k1 + 1;
-    const slungload_v4d _tmp22 = 1.0/((_tmp21*_tmp4 - ((_tmp8)*(_tmp8))));
-    const slungload_v4d _tmp23 = _tmp22*n1_x;
-    const slungload_v4d _tmp24 = _tmp21*n2_z;
-    const slungload_v4d _tmp25 = _tmp8*n1_z;
-    const slungload_v4d _tmp26 = _tmp24*k2 + _tmp24 - _tmp25;
-    const slungload_v4d _tmp27 = _tmp11*(-_tmp24 + _tmp25*k1 + _tmp25);
-    const slungload_v4d _tmp28 = _tmp1*(_tmp12*_tmp26 - _tmp27);
-    const slungload_v4d _tmp29 = _tmp21*n2_y;
-    const slungload_v4d _tmp30 = _tmp8*n1_y;
-    const slungload_v4d _tmp31 = _tmp11*(-_tmp29 + _tmp30*k1 + _tmp30);
-    const slungload_v4d _tmp32 = _tmp12*(_tmp29*k2 + _tmp29 - _tmp30) - _tmp31;
-    const slungload_v4d _tmp33 = inv_m2*u2_x;
-    const slungload_v4d _tmp34 = _tmp22*n2_x;
-    const slungload_v4d _tmp35 = _tmp22*n1_y;
-    const slungload_v4d _tmp36 = _tmp22*_tmp4;
-    const slungload_v4d _tmp37 = _tmp36*((n1_y)*(n1_y));
-    const slungload_v4d _tmp38 = _tmp22*_tmp8;
-    const slungload_v4d _tmp39 = -_tmp38*_tmp6 - 1;
-    const slungload_v4d _tmp40 = -_tmp11*(_tmp37*k1 + _tmp37 + _tmp39) + _tmp17*_tmp35;
-    const slungload_v4d _tmp41 = inv_m1*u1_y;
-    const slungload_v4d _tmp42 = _tmp22*n1_z;
-    const slungload_v4d _tmp43 = _tmp13*_tmp42;
-    const slungload_v4d _tmp44 = _tmp36*((n1_z)*(n1_z));
-    const slungload_v4d _tmp45 = -_tmp38*_tmp7 - 1;
-    const slungload_v4d _tmp46 = _tmp44*k1 + _tmp44 + _tmp45;
-    const slungload_v4d _tmp47 = inv_m1*u1_z;
-    const slungload_v4d _tmp48 = _tmp22*n2_y;
-    const slungload_v4d _tmp49 = _tmp21*_tmp22;
-    const slungload_v4d _tmp50 = _tmp49*((n2_y)*(n2_y));
-    const slungload_v4d _tmp51 = _tmp12*(_tmp39 + _tmp50*k2 + _tmp50) - _tmp31*_tmp48;
-    const slungload_v4d _tmp52 = inv_m2*u2_y;
-    const slungload_v4d _tmp53 = _tmp22*n2_z;
-    const slungload_v4d _tmp54 = _tmp27*_tmp53;
-    const slungload_v4d _tmp55 = _tmp49*((n2_z)*(n2_z));
-    const slungload_v4d _tmp56 = _tmp45 + _tmp55*k2 + _tmp55;
-    const slungload_v4d _tmp57 = inv_m2*u2_z;
-    const slungload_v4d _tmp58 = nd1_y*w1 + nd2_y*w2;
-    const slungload_v4d _tmp59 = nd1_x*w1 + nd2_x*w2;
-    const slungload_v4d _tmp60 = nd1_z*w1 + nd2_z*w2;
-    const slungload_v4d _tmp61 = 2*_tmp3*(_tmp0*_tmp59 + _tmp1*_tmp58 + _tmp2*_tmp60);
-    const slungload_v4d _tmp62 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
-    const slungload_v4d _tmp63 = ((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z));
-    const slungload_v4d _tmp64 = _tmp4*_tmp62 - _tmp63*_tmp8*inv_l2;
-    const slungload_v4d _tmp65 = _tmp64*n1_y;
-    const slungload_v4d _tmp66 = _tmp21*_tmp63*inv_l2 - _tmp62*_tmp8;
-    const slungload_v4d _tmp67 = _tmp66*n2_y;
-    const slungload_v4d _tmp68 = _tmp65 + _tmp67;
-    const slungload_v4d _tmp69 = _tmp22*(_tmp11*(_tmp65*k1 + _tmp68) + _tmp12*(_tmp67*k2 + _tmp68)) + _tmp58*_tmp61;
-    const slungload_v4d _tmp70 = _tmp64*n1_z;
-    const slungload_v4d _tmp71 = _tmp66*n2_z;
-    const slungload_v4d _tmp72 = _tmp70 + _tmp71;
-    const slungload_v4d _tmp73 = _tmp22*(_tmp11*(_tmp70*k1 + _tmp72) + _tmp12*(_tmp71*k2 + _tmp72)) + _tmp60*_tmp61;
-    const slungload_v4d _tmp74 = _tmp0*(-_tmp10*_tmp11 + _tmp13);
-    const slungload_v4d _tmp75 = _tmp4*n1_x;
-    const slungload_v4d _tmp76 = _tmp75*k1 + _tmp75 - _tmp8*n2_x;
-    const slungload_v4d _tmp77 = _tmp8*n2_x;
-    const slungload_v4d _tmp78 = _tmp12*(-_tmp75 + _tmp77*k2 + _tmp77);
-    const slungload_v4d _tmp79 = _tmp2*(-_tmp11*_tmp76 + _tmp78);
-    const slungload_v4d _tmp80 = _tmp0*(-_tmp12*_tmp26 + _tmp27);
-    const slungload_v4d _tmp81 = _tmp21*n2_x;
-    const slungload_v4d _tmp82 = -_tmp8*n1_x + _tmp81*k2 + _tmp81;
-    const slungload_v4d _tmp83 = _tmp8*n1_x;
-    const slungload_v4d _tmp84 = _tmp11*(-_tmp81 + _tmp83*k1 + _tmp83);
-    const slungload_v4d _tmp85 = _tmp2*(-_tmp12*_tmp82 + _tmp84);
-    const slungload_v4d _tmp86 = _tmp23*_tmp78;
-    const slungload_v4d _tmp87 = _tmp36*((n1_x)*(n1_x));
-    const slungload_v4d _tmp88 = -_tmp22*_tmp8*n1_x*n2_x - 1;
-    const slungload_v4d _tmp89 = _tmp87*k1 + _tmp87 + _tmp88;
-    const slungload_v4d _tmp90 = _tmp34*_tmp84;
-    const slungload_v4d _tmp91 = _tmp49*((n2_x)*(n2_x));
-    const slungload_v4d _tmp92 = _tmp88 + _tmp91*k2 + _tmp91;
-    const slungload_v4d _tmp93 = _tmp64*n1_x;
-    const slungload_v4d _tmp94 = _tmp66*n2_x;
-    const slungload_v4d _tmp95 = _tmp93 + _tmp94;
-    const slungload_v4d _tmp96 = _tmp22*(_tmp11*(_tmp93*k1 + _tmp95) + _tmp12*(_tmp94*k2 + _tmp95)) + _tmp59*_tmp61;
-    const slungload_v4d _tmp97 = _tmp0*_tmp18;
-    const slungload_v4d _tmp98 = _tmp1*(-_tmp11*_tmp76 + _tmp78);
-    const slungload_v4d _tmp99 = _tmp0*_tmp32;
-    const slungload_v4d _tmp100 = _tmp12*_tmp82 - _tmp84;
-    out = _tmp3*(-_tmp1*_tmp73 + _tmp2*_tmp69 + _tmp20*_tmp23*(_tmp14 - _tmp19) + _tmp33*_tmp34*(_tmp2*_tmp32 - _tmp28) + _tmp41*(_tmp14*_tmp35 - _tmp2*_tmp40) + _tmp47*(_tmp1*(-_tmp11*_tmp46 + _tmp43) - _tmp19*_tmp42) + _tmp52*(_tmp2*_tmp51 - _tmp28*_tmp48) + _tmp57*(-_tmp1*(_tmp12*_tmp56 - _tmp54) + _tmp2*_tmp32*_tmp53));
-    tau_N[0] = out[0], tau_N[3 + 0] = out[1], tau_N[6 + 0] = out[2], tau_N[9 + 0] = out[3];
-    out = _tmp3*(_tmp0*_tmp73 - _tmp2*_tmp96 - _tmp20*(-_tmp2*(-_tmp11*_tmp89 + _tmp86) + _tmp23*_tmp74) - _tmp33*(-_tmp2*(-_tmp12*_tmp92 + _tmp90) + _tmp34*_tmp80) - _tmp35*_tmp41*(_tmp74 - _tmp79) - _tmp47*(_tmp0*(-_tmp11*_tmp46 + _tmp43) - _tmp42*_tmp79) - _tmp48*_tmp52*(_tmp80 - _tmp85) - _tmp57*(_tmp0*(-_tmp12*_tmp56 + _tmp54) - _tmp53*_tmp85));
-    tau_N[1] = out[0], tau_N[3 + 1] = out[1], tau_N[6 + 1] = out[2], tau_N[9 + 1] = out[3];
-    out = _tmp3*(-_tmp0*_tmp69 + _tmp1*_tmp96 + _tmp20*(-_tmp1*(-_tmp11*_tmp89 + _tmp86) + _tmp23*_tmp97) + _tmp33*(_tmp1*(_tmp12*_tmp92 - _tmp90) - _tmp34*_tmp99) + _tmp41*(_tmp0*_tmp40 - _tmp35*_tmp98) + _tmp42*_tmp47*(_tmp97 - _tmp98) + _tmp52*(-_tmp0*_tmp51 + _tmp1*_tmp100*_tmp48) + _tmp53*_tmp57*(_tmp1*_tmp100 - _tmp99));
-    tau_N[2] = out[0], tau_N[3 + 2] = out[1], tau_N[6 + 2] = out[2], tau_N[9 + 2] = out[3];
-    return SLUNGLOAD_OK;
-}
-#endif
-
-long slungload_tau_N_batch(long n, const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *tau_N)
+long slungload_vector_field_jacobian_batch(long n, const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *dZ_dz, double *dZ_du)
 {
     long i = 0, first_failure = 0;
-#if SLUNGLOAD_LANES_AVX
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            if (slungload_tau_N_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, tau_N + i * 3) != SLUNGLOAD_OK)
-                break; /* a lane failed: point by point from this block, which records the failure */
-#endif
     for (; i < n; ++i) {
-        if (slungload_tau_N(z + i * z_stride, u + i * u_stride, P + i * P_stride, tau_N + i * 3) != SLUNGLOAD_OK && !first_failure)
+        if (slungload_vector_field_jacobian(z + i * z_stride, u + i * u_stride, P + i * P_stride, dZ_dz + i * 324, dZ_du + i * 108) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
     return first_failure;
 }
 
-/* the checks of slungload_tau_N_checked before and after the kernel (one point) */
-static int slungload_tau_N_inputs_ok(const double *z, const double *u, const double *P)
+/* the checks of slungload_vector_field_jacobian_checked before and after the kernel (one point) */
+static int slungload_vector_field_jacobian_inputs_ok(const double *z, const double *u, const double *P)
 {
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(u, 6)) return SLUNGLOAD_NOT_FINITE;
@@ -616,375 +1119,32 @@ static int slungload_tau_N_inputs_ok(const double *z, const double *u, const dou
     return SLUNGLOAD_OK;
 }
 
-static int slungload_tau_N_outputs_finite(const double *tau_N)
+static int slungload_vector_field_jacobian_outputs_finite(const double *dZ_dz, const double *dZ_du)
 {
-    return slungload_all_finite(tau_N, 3);
+    return slungload_all_finite(dZ_dz, 324) && slungload_all_finite(dZ_du, 108);
 }
 
-int slungload_tau_N_checked(const double *z, const double *u, const double *P, double *tau_N)
+int slungload_vector_field_jacobian_checked(const double *z, const double *u, const double *P, double *dZ_dz, double *dZ_du)
 {
-    int status = slungload_tau_N_inputs_ok(z, u, P);
+    int status = slungload_vector_field_jacobian_inputs_ok(z, u, P);
     if (status != SLUNGLOAD_OK) return status;
-    status = slungload_tau_N(z, u, P, tau_N);
+    status = slungload_vector_field_jacobian(z, u, P, dZ_dz, dZ_du);
     if (status != SLUNGLOAD_OK) return status;
-    return slungload_tau_N_outputs_finite(tau_N) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+    return slungload_vector_field_jacobian_outputs_finite(dZ_dz, dZ_du) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
-long slungload_tau_N_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *tau_N)
+long slungload_vector_field_jacobian_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *dZ_dz, double *dZ_du)
 {
     long i = 0;
-#if SLUNGLOAD_LANES_AVX
-    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
-     * fails, one point at a time (which finds the point and its status) */
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
-            long j;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (slungload_tau_N_inputs_ok(z + j * z_stride, u + j * u_stride, P + j * P_stride) != SLUNGLOAD_OK)
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-            if (slungload_tau_N_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, tau_N + i * 3) != SLUNGLOAD_OK)
-                break;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_tau_N_outputs_finite(tau_N + j * 3))
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-        }
-#endif
     for (; i < n; ++i)
-        if (slungload_tau_N_checked(z + i * z_stride, u + i * u_stride, P + i * P_stride, tau_N + i * 3) != SLUNGLOAD_OK)
+        if (slungload_vector_field_jacobian_checked(z + i * z_stride, u + i * u_stride, P + i * P_stride, dZ_dz + i * 324, dZ_du + i * 108) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
 }
 
-int slungload_psi_flow(const double *z, const double *P, double *psi, double *psi1, double *A_psi, double *B_psi)
+int slungload_N_flow(const double *z, const double *P, double *N, double *N1, double *A_N, double *B_N)
 {
-    /* Total ops: 284 */
-
-    /* Input arrays */
-    const double p_x = z[0];
-    const double p_y = z[1];
-    const double p_z = z[2];
-    const double p1_x = z[3];
-    const double p1_y = z[4];
-    const double p1_z = z[5];
-    const double p2_x = z[6];
-    const double p2_y = z[7];
-    const double p2_z = z[8];
-    const double v_x = z[9];
-    const double v_y = z[10];
-    const double v_z = z[11];
-    const double v1_x = z[12];
-    const double v1_y = z[13];
-    const double v1_z = z[14];
-    const double v2_x = z[15];
-    const double v2_y = z[16];
-    const double v2_z = z[17];
-    const double m = P[0];
-    const double m1 = P[1];
-    const double m2 = P[2];
-    const double l1 = P[3];
-    const double l2 = P[4];
-
-    /* Intermediate terms (82) */
-    const double inv_l1 = 1.0/((l1));
-    const double inv_l2 = 1.0/((l2));
-    const double inv_m1 = 1.0/((m1));
-    const double inv_m2 = 1.0/((m2));
-    const double k1 = inv_m1*m;
-    const double k2 = inv_m2*m;
-    const double n1_x = inv_l1*(p1_x - p_x);
-    const double n1_y = inv_l1*(p1_y - p_y);
-    const double n1_z = inv_l1*(p1_z - p_z);
-    const double n2_x = inv_l2*(p2_x - p_x);
-    const double n2_y = inv_l2*(p2_y - p_y);
-    const double n2_z = inv_l2*(p2_z - p_z);
-    const double nd1_x = inv_l1*(v1_x - v_x);
-    const double nd1_y = inv_l1*(v1_y - v_y);
-    const double nd2_x = inv_l2*(v2_x - v_x);
-    const double nd2_y = inv_l2*(v2_y - v_y);
-    const double _tmp0 = n1_y - n2_y;
-    const double _tmp1 = n1_x - n2_x;
-    const double _tmp2 = 2*_tmp1;
-    const double _tmp3 = ((_tmp1)*(_tmp1));
-    const double _tmp4 = ((_tmp0)*(_tmp0));
-    const double _tmp5 = 1.0/((_tmp3 + _tmp4));
-    const double _tmp6 = _tmp0*nd1_x;
-    const double _tmp7 = _tmp1*nd2_y;
-    const double _tmp8 = 2*_tmp5;
-    const double _tmp9 = _tmp3*_tmp8;
-    const double _tmp10 = _tmp2*_tmp5;
-    const double _tmp11 = -_tmp0*_tmp10*nd2_x + _tmp10*_tmp6 - _tmp9*nd1_y + _tmp9*nd2_y + nd1_y - nd2_y;
-    const double _tmp12 = _tmp4*_tmp8;
-    const double _tmp13 = _tmp0*_tmp8;
-    const double _tmp14 = -_tmp1*_tmp13*nd1_y + _tmp12*nd1_x - _tmp12*nd2_x + _tmp13*_tmp7 - nd1_x + nd2_x;
-    const double _tmp15 = k1 + 1;
-    const double _tmp16 = k2 + 1;
-    const double _tmp17 = n1_x*n2_x;
-    const double _tmp18 = n1_y*n2_y;
-    const double _tmp19 = _tmp17 + _tmp18 + n1_z*n2_z;
-    const double _tmp20 = 1.0/((_tmp15*_tmp16 - ((_tmp19)*(_tmp19))));
-    const double _tmp21 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
-    const double _tmp22 = inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z)));
-    const double _tmp23 = _tmp16*_tmp21 - _tmp19*_tmp22;
-    const double _tmp24 = _tmp23*n1_x;
-    const double _tmp25 = -_tmp15*_tmp22 + _tmp19*_tmp21;
-    const double _tmp26 = _tmp25*n2_x;
-    const double _tmp27 = 1.0/((l1));
-    const double _tmp28 = _tmp0*_tmp27;
-    const double _tmp29 = _tmp23*n1_y;
-    const double _tmp30 = _tmp25*n2_y;
-    const double _tmp31 = _tmp1*_tmp27;
-    const double _tmp32 = 1.0/((l2));
-    const double _tmp33 = _tmp1*_tmp32;
-    const double _tmp34 = _tmp0*_tmp32;
-    const double _tmp35 = _tmp16*n1_y;
-    const double _tmp36 = _tmp19*n2_y;
-    const double _tmp37 = _tmp31*(_tmp35*k1 + _tmp35 - _tmp36);
-    const double _tmp38 = _tmp20*n1_x;
-    const double _tmp39 = _tmp33*(-_tmp35 + _tmp36*k2 + _tmp36);
-    const double _tmp40 = _tmp16*n1_x;
-    const double _tmp41 = _tmp19*n2_x;
-    const double _tmp42 = -_tmp40 + _tmp41*k2 + _tmp41;
-    const double _tmp43 = _tmp16*_tmp20;
-    const double _tmp44 = _tmp43*((n1_x)*(n1_x));
-    const double _tmp45 = _tmp19*_tmp20;
-    const double _tmp46 = -_tmp17*_tmp45 - 1;
-    const double _tmp47 = _tmp5*inv_m1;
-    const double _tmp48 = _tmp40*k1 + _tmp40 - _tmp41;
-    const double _tmp49 = _tmp43*((n1_y)*(n1_y));
-    const double _tmp50 = -_tmp18*_tmp45 - 1;
-    const double _tmp51 = _tmp15*n2_y;
-    const double _tmp52 = _tmp19*n1_y;
-    const double _tmp53 = _tmp33*(_tmp51*k2 + _tmp51 - _tmp52);
-    const double _tmp54 = _tmp20*n2_x;
-    const double _tmp55 = -_tmp51 + _tmp52*k1 + _tmp52;
-    const double _tmp56 = _tmp31*_tmp55;
-    const double _tmp57 = _tmp15*n2_x;
-    const double _tmp58 = _tmp19*n1_x;
-    const double _tmp59 = _tmp28*(-_tmp57 + _tmp58*k1 + _tmp58);
-    const double _tmp60 = _tmp15*_tmp20;
-    const double _tmp61 = _tmp60*((n2_x)*(n2_x));
-    const double _tmp62 = _tmp5*inv_m2;
-    const double _tmp63 = _tmp34*(_tmp57*k2 + _tmp57 - _tmp58);
-    const double _tmp64 = _tmp20*n2_y;
-    const double _tmp65 = _tmp60*((n2_y)*(n2_y));
-
-    /* Output terms */
-    psi[0] = ((1.0/2.0))*atan2(_tmp0*_tmp2, _tmp3 - _tmp4);
-    psi1[0] = _tmp5*(_tmp0*nd2_x + _tmp1*nd1_y - _tmp6 - _tmp7);
-    A_psi[0] = _tmp5*(_tmp11*nd1_x - _tmp11*nd2_x + _tmp14*nd1_y - _tmp14*nd2_y + _tmp20*_tmp28*(_tmp24*k1 + _tmp24 - _tmp26) - _tmp20*_tmp31*(_tmp29*k1 + _tmp29 - _tmp30) + _tmp20*_tmp33*(_tmp23*n1_y - _tmp30*k2 - _tmp30) - _tmp20*_tmp34*(_tmp23*n1_x - _tmp26*k2 - _tmp26));
-    B_psi[0] = _tmp47*(_tmp0*_tmp20*_tmp32*_tmp42*n1_x + _tmp0*_tmp27*(_tmp44*k1 + _tmp44 + _tmp46) - _tmp37*_tmp38 - _tmp38*_tmp39);
-    B_psi[1] = _tmp47*(_tmp0*_tmp20*_tmp27*_tmp48*n1_y + _tmp0*_tmp20*_tmp32*_tmp42*n1_y - _tmp20*_tmp39*n1_y - _tmp31*(_tmp49*k1 + _tmp49 + _tmp50));
-    B_psi[2] = _tmp20*_tmp47*n1_z*(_tmp0*_tmp27*_tmp48 + _tmp0*_tmp32*_tmp42 - _tmp37 - _tmp39);
-    B_psi[3] = _tmp62*(-_tmp34*(_tmp46 + _tmp61*k2 + _tmp61) + _tmp53*_tmp54 + _tmp54*_tmp56 - _tmp54*_tmp59);
-    B_psi[4] = _tmp62*(_tmp1*_tmp20*_tmp27*_tmp55*n2_y + _tmp1*_tmp32*(_tmp50 + _tmp65*k2 + _tmp65) - _tmp59*_tmp64 - _tmp63*_tmp64);
-    B_psi[5] = _tmp20*_tmp62*n2_z*(_tmp53 + _tmp56 - _tmp59 - _tmp63);
-    return SLUNGLOAD_OK;
-}
-#if SLUNGLOAD_LANES_AVX
-
-/* slungload_psi_flow at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
- * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET int slungload_psi_flow_lanes(const double *z, long z_stride, const double *P, long P_stride, double *psi, double *psi1, double *A_psi, double *B_psi)
-{
-    slungload_v4d out;
-    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
-    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
-    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
-    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
-    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
-    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
-    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
-    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
-    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
-    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
-    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
-    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
-    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
-    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
-    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
-    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
-    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
-    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
-    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
-    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
-    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
-    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
-    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
-    const slungload_v4d inv_l1 = 1.0/((l1));
-    const slungload_v4d inv_l2 = 1.0/((l2));
-    const slungload_v4d inv_m1 = 1.0/((m1));
-    const slungload_v4d inv_m2 = 1.0/((m2));
-    const slungload_v4d k1 = inv_m1*m;
-    const slungload_v4d k2 = inv_m2*m;
-    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
-    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
-    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
-    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
-    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
-    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
-    const slungload_v4d nd1_x = inv_l1*(v1_x - v_x);
-    const slungload_v4d nd1_y = inv_l1*(v1_y - v_y);
-    const slungload_v4d nd2_x = inv_l2*(v2_x - v_x);
-    const slungload_v4d nd2_y = inv_l2*(v2_y - v_y);
-    const slungload_v4d _tmp0 = n1_y - n2_y;
-    const slungload_v4d _tmp1 = n1_x - n2_x;
-    const slungload_v4d _tmp2 = 2*_tmp1;
-    const slungload_v4d _tmp3 = ((_tmp1)*(_tmp1));
-    const slungload_v4d _tmp4 = ((_tmp0)*(_tmp0));
-    const slungload_v4d _tmp5 = 1.0/((_tmp3 + _tmp4));
-    const slungload_v4d _tmp6 = _tmp0*nd1_x;
-    const slungload_v4d _tmp7 = _tmp1*nd2_y;
-    const slungload_v4d _tmp8 = 2*_tmp5;
-    const slungload_v4d _tmp9 = _tmp3*_tmp8;
-    const slungload_v4d _tmp10 = _tmp2*_tmp5;
-    const slungload_v4d _tmp11 = -_tmp0*_tmp10*nd2_x + _tmp10*_tmp6 - _tmp9*nd1_y + _tmp9*nd2_y + nd1_y - nd2_y;
-    const slungload_v4d _tmp12 = _tmp4*_tmp8;
-    const slungload_v4d _tmp13 = _tmp0*_tmp8;
-    const slungload_v4d _tmp14 = -_tmp1*_tmp13*nd1_y + _tmp12*nd1_x - _tmp12*nd2_x + _tmp13*_tmp7 - nd1_x + nd2_x;
-    const slungload_v4d _tmp15 = k1 + 1;
-    const slungload_v4d _tmp16 = k2 + 1;
-    const slungload_v4d _tmp17 = n1_x*n2_x;
-    const slungload_v4d _tmp18 = n1_y*n2_y;
-    const slungload_v4d _tmp19 = _tmp17 + _tmp18 + n1_z*n2_z;
-    const slungload_v4d _tmp20 = 1.0/((_tmp15*_tmp16 - ((_tmp19)*(_tmp19))));
-    const slungload_v4d _tmp21 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
-    const slungload_v4d _tmp22 = inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z)));
-    const slungload_v4d _tmp23 = _tmp16*_tmp21 - _tmp19*_tmp22;
-    const slungload_v4d _tmp24 = _tmp23*n1_x;
-    const slungload_v4d _tmp25 = -_tmp15*_tmp22 + _tmp19*_tmp21;
-    const slungload_v4d _tmp26 = _tmp25*n2_x;
-    const slungload_v4d _tmp27 = 1.0/((l1));
-    const slungload_v4d _tmp28 = _tmp0*_tmp27;
-    const slungload_v4d _tmp29 = _tmp23*n1_y;
-    const slungload_v4d _tmp30 = _tmp25*n2_y;
-    const slungload_v4d _tmp31 = _tmp1*_tmp27;
-    const slungload_v4d _tmp32 = 1.0/((l2));
-    const slungload_v4d _tmp33 = _tmp1*_tmp32;
-    const slungload_v4d _tmp34 = _tmp0*_tmp32;
-    const slungload_v4d _tmp35 = _tmp16*n1_y;
-    const slungload_v4d _tmp36 = _tmp19*n2_y;
-    const slungload_v4d _tmp37 = _tmp31*(_tmp35*k1 + _tmp35 - _tmp36);
-    const slungload_v4d _tmp38 = _tmp20*n1_x;
-    const slungload_v4d _tmp39 = _tmp33*(-_tmp35 + _tmp36*k2 + _tmp36);
-    const slungload_v4d _tmp40 = _tmp16*n1_x;
-    const slungload_v4d _tmp41 = _tmp19*n2_x;
-    const slungload_v4d _tmp42 = -_tmp40 + _tmp41*k2 + _tmp41;
-    const slungload_v4d _tmp43 = _tmp16*_tmp20;
-    const slungload_v4d _tmp44 = _tmp43*((n1_x)*(n1_x));
-    const slungload_v4d _tmp45 = _tmp19*_tmp20;
-    const slungload_v4d _tmp46 = -_tmp17*_tmp45 - 1;
-    const slungload_v4d _tmp47 = _tmp5*inv_m1;
-    const slungload_v4d _tmp48 = _tmp40*k1 + _tmp40 - _tmp41;
-    const slungload_v4d _tmp49 = _tmp43*((n1_y)*(n1_y));
-    const slungload_v4d _tmp50 = -_tmp18*_tmp45 - 1;
-    const slungload_v4d _tmp51 = _tmp15*n2_y;
-    const slungload_v4d _tmp52 = _tmp19*n1_y;
-    const slungload_v4d _tmp53 = _tmp33*(_tmp51*k2 + _tmp51 - _tmp52);
-    const slungload_v4d _tmp54 = _tmp20*n2_x;
-    const slungload_v4d _tmp55 = -_tmp51 + _tmp52*k1 + _tmp52;
-    const slungload_v4d _tmp56 = _tmp31*_tmp55;
-    const slungload_v4d _tmp57 = _tmp15*n2_x;
-    const slungload_v4d _tmp58 = _tmp19*n1_x;
-    const slungload_v4d _tmp59 = _tmp28*(-_tmp57 + _tmp58*k1 + _tmp58);
-    const slungload_v4d _tmp60 = _tmp15*_tmp20;
-    const slungload_v4d _tmp61 = _tmp60*((n2_x)*(n2_x));
-    const slungload_v4d _tmp62 = _tmp5*inv_m2;
-    const slungload_v4d _tmp63 = _tmp34*(_tmp57*k2 + _tmp57 - _tmp58);
-    const slungload_v4d _tmp64 = _tmp20*n2_y;
-    const slungload_v4d _tmp65 = _tmp60*((n2_y)*(n2_y));
-    out = ((1.0/2.0))*slungload_v_atan2(_tmp0*_tmp2, _tmp3 - _tmp4);
-    psi[0] = out[0], psi[1 + 0] = out[1], psi[2 + 0] = out[2], psi[3 + 0] = out[3];
-    out = _tmp5*(_tmp0*nd2_x + _tmp1*nd1_y - _tmp6 - _tmp7);
-    psi1[0] = out[0], psi1[1 + 0] = out[1], psi1[2 + 0] = out[2], psi1[3 + 0] = out[3];
-    out = _tmp5*(_tmp11*nd1_x - _tmp11*nd2_x + _tmp14*nd1_y - _tmp14*nd2_y + _tmp20*_tmp28*(_tmp24*k1 + _tmp24 - _tmp26) - _tmp20*_tmp31*(_tmp29*k1 + _tmp29 - _tmp30) + _tmp20*_tmp33*(_tmp23*n1_y - _tmp30*k2 - _tmp30) - _tmp20*_tmp34*(_tmp23*n1_x - _tmp26*k2 - _tmp26));
-    A_psi[0] = out[0], A_psi[1 + 0] = out[1], A_psi[2 + 0] = out[2], A_psi[3 + 0] = out[3];
-    out = _tmp47*(_tmp0*_tmp20*_tmp32*_tmp42*n1_x + _tmp0*_tmp27*(_tmp44*k1 + _tmp44 + _tmp46) - _tmp37*_tmp38 - _tmp38*_tmp39);
-    B_psi[0] = out[0], B_psi[6 + 0] = out[1], B_psi[12 + 0] = out[2], B_psi[18 + 0] = out[3];
-    out = _tmp47*(_tmp0*_tmp20*_tmp27*_tmp48*n1_y + _tmp0*_tmp20*_tmp32*_tmp42*n1_y - _tmp20*_tmp39*n1_y - _tmp31*(_tmp49*k1 + _tmp49 + _tmp50));
-    B_psi[1] = out[0], B_psi[6 + 1] = out[1], B_psi[12 + 1] = out[2], B_psi[18 + 1] = out[3];
-    out = _tmp20*_tmp47*n1_z*(_tmp0*_tmp27*_tmp48 + _tmp0*_tmp32*_tmp42 - _tmp37 - _tmp39);
-    B_psi[2] = out[0], B_psi[6 + 2] = out[1], B_psi[12 + 2] = out[2], B_psi[18 + 2] = out[3];
-    out = _tmp62*(-_tmp34*(_tmp46 + _tmp61*k2 + _tmp61) + _tmp53*_tmp54 + _tmp54*_tmp56 - _tmp54*_tmp59);
-    B_psi[3] = out[0], B_psi[6 + 3] = out[1], B_psi[12 + 3] = out[2], B_psi[18 + 3] = out[3];
-    out = _tmp62*(_tmp1*_tmp20*_tmp27*_tmp55*n2_y + _tmp1*_tmp32*(_tmp50 + _tmp65*k2 + _tmp65) - _tmp59*_tmp64 - _tmp63*_tmp64);
-    B_psi[4] = out[0], B_psi[6 + 4] = out[1], B_psi[12 + 4] = out[2], B_psi[18 + 4] = out[3];
-    out = _tmp20*_tmp62*n2_z*(_tmp53 + _tmp56 - _tmp59 - _tmp63);
-    B_psi[5] = out[0], B_psi[6 + 5] = out[1], B_psi[12 + 5] = out[2], B_psi[18 + 5] = out[3];
-    return SLUNGLOAD_OK;
-}
-#endif
-
-long slungload_psi_flow_batch(long n, const double *z, long z_stride, const double *P, long P_stride, double *psi, double *psi1, double *A_psi, double *B_psi)
-{
-    long i = 0, first_failure = 0;
-#if SLUNGLOAD_LANES_AVX
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            if (slungload_psi_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, psi + i * 1, psi1 + i * 1, A_psi + i * 1, B_psi + i * 6) != SLUNGLOAD_OK)
-                break; /* a lane failed: point by point from this block, which records the failure */
-#endif
-    for (; i < n; ++i) {
-        if (slungload_psi_flow(z + i * z_stride, P + i * P_stride, psi + i * 1, psi1 + i * 1, A_psi + i * 1, B_psi + i * 6) != SLUNGLOAD_OK && !first_failure)
-            first_failure = i + 1;
-    }
-    return first_failure;
-}
-
-/* the checks of slungload_psi_flow_checked before and after the kernel (one point) */
-static int slungload_psi_flow_inputs_ok(const double *z, const double *P)
-{
-    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
-    if (slungload_check_domain(z, P) != SLUNGLOAD_OK) return SLUNGLOAD_OUTSIDE_DOMAIN;
-    return SLUNGLOAD_OK;
-}
-
-static int slungload_psi_flow_outputs_finite(const double *psi, const double *psi1, const double *A_psi, const double *B_psi)
-{
-    return slungload_all_finite(psi, 1) && slungload_all_finite(psi1, 1) && slungload_all_finite(A_psi, 1) && slungload_all_finite(B_psi, 6);
-}
-
-int slungload_psi_flow_checked(const double *z, const double *P, double *psi, double *psi1, double *A_psi, double *B_psi)
-{
-    int status = slungload_psi_flow_inputs_ok(z, P);
-    if (status != SLUNGLOAD_OK) return status;
-    status = slungload_psi_flow(z, P, psi, psi1, A_psi, B_psi);
-    if (status != SLUNGLOAD_OK) return status;
-    return slungload_psi_flow_outputs_finite(psi, psi1, A_psi, B_psi) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
-}
-
-long slungload_psi_flow_batch_checked(long n, const double *z, long z_stride, const double *P, long P_stride, double *psi, double *psi1, double *A_psi, double *B_psi)
-{
-    long i = 0;
-#if SLUNGLOAD_LANES_AVX
-    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
-     * fails, one point at a time (which finds the point and its status) */
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
-            long j;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (slungload_psi_flow_inputs_ok(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-            if (slungload_psi_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, psi + i * 1, psi1 + i * 1, A_psi + i * 1, B_psi + i * 6) != SLUNGLOAD_OK)
-                break;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_psi_flow_outputs_finite(psi + j * 1, psi1 + j * 1, A_psi + j * 1, B_psi + j * 6))
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-        }
-#endif
-    for (; i < n; ++i)
-        if (slungload_psi_flow_checked(z + i * z_stride, P + i * P_stride, psi + i * 1, psi1 + i * 1, A_psi + i * 1, B_psi + i * 6) != SLUNGLOAD_OK)
-            return i + 1;
-    return 0;
-}
-
-int slungload_R_affine(const double *z, const double *P, double *A_R, double *B_R)
-{
-    /* Total ops: 813 */
+    /* Total ops: 290 */
 
     /* Input arrays */
     const double p_x = z[0];
@@ -1013,7 +1173,7 @@ int slungload_R_affine(const double *z, const double *P, double *A_R, double *B_
     const double w1 = P[5];
     const double w2 = P[6];
 
-    /* Intermediate terms (224) */
+    /* Intermediate terms (79) */
     const double inv_l1 = 1.0/((l1));
     const double inv_l2 = 1.0/((l2));
     const double inv_m1 = 1.0/((m1));
@@ -1038,271 +1198,97 @@ int slungload_R_affine(const double *z, const double *P, double *A_R, double *B_
     const double _tmp3 = n1_y*n2_y;
     const double _tmp4 = n1_z*n2_z;
     const double _tmp5 = _tmp2 + _tmp3 + _tmp4;
-    const double _tmp6 = ((_tmp5)*(_tmp5));
-    const double _tmp7 = 1.0/((_tmp0*_tmp1 - _tmp6));
-    const double _tmp8 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
-    const double _tmp9 = inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z)));
-    const double _tmp10 = _tmp1*_tmp8 - _tmp5*_tmp9;
-    const double _tmp11 = _tmp10*n1_x;
-    const double _tmp12 = -_tmp0*_tmp9 + _tmp5*_tmp8;
-    const double _tmp13 = _tmp12*n2_x;
-    const double _tmp14 = _tmp11 - _tmp13;
-    const double _tmp15 = _tmp10*n1_y;
-    const double _tmp16 = _tmp12*n2_y;
-    const double _tmp17 = _tmp15 - _tmp16;
-    const double _tmp18 = _tmp10*n1_z;
-    const double _tmp19 = n1_x*w1 + n2_x*w2;
-    const double _tmp20 = n1_y*w1 + n2_y*w2;
-    const double _tmp21 = n1_z*w1 + n2_z*w2;
-    const double _tmp22 = 1.0/((((_tmp19)*(_tmp19)) + ((_tmp20)*(_tmp20)) + ((_tmp21)*(_tmp21))));
-    const double _tmp23 = nd1_z*w1 + nd2_z*w2;
-    const double _tmp24 = nd1_x*w1 + nd2_x*w2;
-    const double _tmp25 = nd1_y*w1 + nd2_y*w2;
-    const double _tmp26 = 2*_tmp22*(_tmp19*_tmp24 + _tmp20*_tmp25 + _tmp21*_tmp23);
-    const double _tmp27 = -_tmp12*n2_z;
-    const double _tmp28 = _tmp18 + _tmp27;
-    const double _tmp29 = _tmp18*k1 + _tmp28;
-    const double _tmp30 = 1.0/((l1));
-    const double _tmp31 = _tmp30*w1;
-    const double _tmp32 = _tmp27*k2 + _tmp28;
-    const double _tmp33 = 1.0/((l2));
-    const double _tmp34 = _tmp33*w2;
-    const double _tmp35 = _tmp23*_tmp26 + _tmp7*(_tmp29*_tmp31 + _tmp32*_tmp34);
-    const double _tmp36 = _tmp15*k1;
-    const double _tmp37 = -_tmp12*n2_y;
-    const double _tmp38 = _tmp15 + _tmp37;
-    const double _tmp39 = _tmp36 + _tmp38;
-    const double _tmp40 = _tmp37*k2 + _tmp38;
-    const double _tmp41 = _tmp25*_tmp26 + _tmp7*(_tmp31*_tmp39 + _tmp34*_tmp40);
-    const double _tmp42 = _tmp11*k1;
-    const double _tmp43 = -_tmp12*n2_x;
-    const double _tmp44 = _tmp11 + _tmp43;
-    const double _tmp45 = _tmp42 + _tmp44;
-    const double _tmp46 = _tmp43*k2 + _tmp44;
-    const double _tmp47 = _tmp24*_tmp26 + _tmp7*(_tmp31*_tmp45 + _tmp34*_tmp46);
-    const double _tmp48 = 1 - _tmp6;
-    const double _tmp49 = 1.0/(sqrt(_tmp48));
-    const double _tmp50 = 1.0/((_tmp48));
-    const double _tmp51 = _tmp5*_tmp50;
-    const double _tmp52 = _tmp51*nd2_x;
-    const double _tmp53 = _tmp5*n2_x;
-    const double _tmp54 = _tmp50*_tmp53;
-    const double _tmp55 = n1_y*nd2_y;
-    const double _tmp56 = n1_z*nd2_z;
-    const double _tmp57 = _tmp54*n2_y;
-    const double _tmp58 = n2_z*nd1_z;
-    const double _tmp59 = ((n2_x)*(n2_x));
-    const double _tmp60 = _tmp51*nd1_x;
-    const double _tmp61 = _tmp5*n1_x;
-    const double _tmp62 = _tmp50*_tmp61;
-    const double _tmp63 = _tmp62*nd2_x;
-    const double _tmp64 = _tmp51*nd2_y;
-    const double _tmp65 = _tmp5*n2_y;
-    const double _tmp66 = _tmp50*_tmp65;
-    const double _tmp67 = ((n2_y)*(n2_y));
-    const double _tmp68 = _tmp51*nd1_y;
-    const double _tmp69 = _tmp5*n1_y;
-    const double _tmp70 = _tmp50*_tmp69;
-    const double _tmp71 = _tmp70*nd2_y;
-    const double _tmp72 = _tmp51*nd2_z;
-    const double _tmp73 = _tmp54*nd1_x;
-    const double _tmp74 = _tmp66*nd1_y;
-    const double _tmp75 = ((n2_z)*(n2_z));
-    const double _tmp76 = _tmp51*nd1_z;
-    const double _tmp77 = ((n1_x)*(n1_x));
-    const double _tmp78 = ((n1_y)*(n1_y));
-    const double _tmp79 = ((n1_z)*(n1_z));
-    const double _tmp80 = n1_x - n2_x;
-    const double _tmp81 = ((_tmp80)*(_tmp80));
-    const double _tmp82 = n1_y - n2_y;
-    const double _tmp83 = ((_tmp82)*(_tmp82));
-    const double _tmp84 = 1.0/((_tmp81 + _tmp83));
-    const double _tmp85 = 2*_tmp84;
-    const double _tmp86 = _tmp81*_tmp85;
-    const double _tmp87 = _tmp80*_tmp82*_tmp85;
-    const double _tmp88 = -_tmp86*nd1_y + _tmp86*nd2_y + _tmp87*nd1_x - _tmp87*nd2_x + nd1_y - nd2_y;
-    const double _tmp89 = _tmp83*_tmp85;
-    const double _tmp90 = -_tmp87*nd1_y + _tmp87*nd2_y + _tmp89*nd1_x - _tmp89*nd2_x - nd1_x + nd2_x;
-    const double _tmp91 = _tmp30*_tmp82;
-    const double _tmp92 = _tmp30*_tmp80;
-    const double _tmp93 = _tmp33*_tmp80;
-    const double _tmp94 = _tmp33*_tmp82;
-    const double _tmp95 = _tmp1*n1_x;
-    const double _tmp96 = -_tmp53 + _tmp95;
-    const double _tmp97 = _tmp7*inv_m1;
-    const double _tmp98 = _tmp96*_tmp97;
-    const double _tmp99 = _tmp0*n2_x;
-    const double _tmp100 = _tmp61 - _tmp99;
-    const double _tmp101 = _tmp7*inv_m2;
-    const double _tmp102 = _tmp100*_tmp101;
-    const double _tmp103 = _tmp1*n1_y;
-    const double _tmp104 = _tmp103 - _tmp65;
-    const double _tmp105 = _tmp104*_tmp97;
-    const double _tmp106 = _tmp0*n2_y;
-    const double _tmp107 = -_tmp106 + _tmp69;
-    const double _tmp108 = _tmp101*_tmp107;
-    const double _tmp109 = _tmp1*n1_z;
-    const double _tmp110 = _tmp5*n2_z;
-    const double _tmp111 = _tmp109 - _tmp110;
-    const double _tmp112 = _tmp111*_tmp97;
-    const double _tmp113 = _tmp0*n2_z;
-    const double _tmp114 = _tmp5*n1_z;
-    const double _tmp115 = -_tmp113 + _tmp114;
-    const double _tmp116 = _tmp101*_tmp115;
-    const double _tmp117 = _tmp109*k1 + _tmp111;
-    const double _tmp118 = -_tmp109 + _tmp110*k2 + _tmp110;
-    const double _tmp119 = _tmp118*_tmp34;
-    const double _tmp120 = -_tmp117*_tmp31 + _tmp119;
-    const double _tmp121 = _tmp120*_tmp20;
-    const double _tmp122 = _tmp103*k1 + _tmp104;
-    const double _tmp123 = -_tmp103 + _tmp65*k2 + _tmp65;
-    const double _tmp124 = _tmp123*_tmp34;
-    const double _tmp125 = -_tmp122*_tmp31 + _tmp124;
-    const double _tmp126 = _tmp125*_tmp21;
-    const double _tmp127 = _tmp22*inv_m1;
-    const double _tmp128 = _tmp7*n1_x;
-    const double _tmp129 = _tmp7*n1_y;
-    const double _tmp130 = _tmp1*_tmp7;
-    const double _tmp131 = _tmp130*_tmp78;
-    const double _tmp132 = _tmp5*_tmp7;
-    const double _tmp133 = -_tmp132*_tmp3 - 1;
-    const double _tmp134 = _tmp131*k1 + _tmp131 + _tmp133;
-    const double _tmp135 = _tmp124*_tmp129 - _tmp134*_tmp31;
-    const double _tmp136 = _tmp7*n1_z;
-    const double _tmp137 = _tmp130*_tmp79;
-    const double _tmp138 = -_tmp132*_tmp4 - 1;
-    const double _tmp139 = _tmp137*k1 + _tmp137 + _tmp138;
-    const double _tmp140 = _tmp119*_tmp136 - _tmp139*_tmp31;
-    const double _tmp141 = _tmp113*k2 + _tmp113 - _tmp114;
-    const double _tmp142 = _tmp114*k1 + _tmp115;
-    const double _tmp143 = _tmp142*_tmp31;
-    const double _tmp144 = _tmp141*_tmp34 - _tmp143;
-    const double _tmp145 = _tmp144*_tmp20;
-    const double _tmp146 = _tmp106*k2 + _tmp106 - _tmp69;
-    const double _tmp147 = _tmp107 + _tmp69*k1;
-    const double _tmp148 = _tmp147*_tmp31;
-    const double _tmp149 = _tmp146*_tmp34 - _tmp148;
-    const double _tmp150 = _tmp22*inv_m2;
-    const double _tmp151 = _tmp7*n2_x;
-    const double _tmp152 = _tmp7*n2_y;
-    const double _tmp153 = _tmp0*_tmp7;
-    const double _tmp154 = _tmp153*_tmp67;
-    const double _tmp155 = _tmp133 + _tmp154*k2 + _tmp154;
-    const double _tmp156 = -_tmp148*_tmp152 + _tmp155*_tmp34;
-    const double _tmp157 = _tmp7*n2_z;
-    const double _tmp158 = _tmp153*_tmp75;
-    const double _tmp159 = _tmp138 + _tmp158*k2 + _tmp158;
-    const double _tmp160 = -_tmp143*_tmp157 + _tmp159*_tmp34;
-    const double _tmp161 = _tmp120*_tmp19;
-    const double _tmp162 = _tmp53*k2 + _tmp53 - _tmp95;
-    const double _tmp163 = _tmp162*_tmp34;
-    const double _tmp164 = _tmp130*_tmp77;
-    const double _tmp165 = -_tmp132*_tmp2 - 1;
-    const double _tmp166 = _tmp164*k1 + _tmp164 + _tmp165;
-    const double _tmp167 = _tmp128*_tmp163 - _tmp166*_tmp31;
-    const double _tmp168 = _tmp95*k1 + _tmp96;
-    const double _tmp169 = _tmp163 - _tmp168*_tmp31;
-    const double _tmp170 = _tmp169*_tmp21;
-    const double _tmp171 = -_tmp144*_tmp19;
-    const double _tmp172 = _tmp100 + _tmp61*k1;
-    const double _tmp173 = _tmp153*_tmp59;
-    const double _tmp174 = _tmp165 + _tmp173*k2 + _tmp173;
-    const double _tmp175 = -_tmp172*_tmp30*_tmp7*n2_x*w1 + _tmp174*_tmp34;
-    const double _tmp176 = -_tmp61 + _tmp99*k2 + _tmp99;
-    const double _tmp177 = -_tmp172*_tmp30*w1 + _tmp176*_tmp34;
-    const double _tmp178 = -_tmp177*_tmp21;
-    const double _tmp179 = _tmp125*_tmp19;
-    const double _tmp180 = _tmp169*_tmp20;
-    const double _tmp181 = _tmp149*_tmp19;
-    const double _tmp182 = _tmp33*_tmp7;
-    const double _tmp183 = _tmp182*n1_x;
-    const double _tmp184 = _tmp183*n1_y;
-    const double _tmp185 = _tmp33*n1_z;
-    const double _tmp186 = _tmp185*_tmp7;
-    const double _tmp187 = _tmp118*_tmp186;
-    const double _tmp188 = _tmp49*inv_m1;
-    const double _tmp189 = _tmp146*_tmp182*n1_y;
-    const double _tmp190 = _tmp141*_tmp186;
-    const double _tmp191 = _tmp30*_tmp7;
-    const double _tmp192 = _tmp191*n2_x*n2_y;
-    const double _tmp193 = _tmp30*_tmp7*n2_z;
-    const double _tmp194 = _tmp142*_tmp193;
-    const double _tmp195 = _tmp174*_tmp33;
-    const double _tmp196 = _tmp49*inv_m2;
-    const double _tmp197 = _tmp176*_tmp183;
-    const double _tmp198 = _tmp122*_tmp92;
-    const double _tmp199 = _tmp123*_tmp93;
-    const double _tmp200 = _tmp84*inv_m1;
-    const double _tmp201 = _tmp146*_tmp93;
-    const double _tmp202 = _tmp147*_tmp92;
-    const double _tmp203 = _tmp172*_tmp91;
-    const double _tmp204 = _tmp84*inv_m2;
-    const double _tmp205 = _tmp176*_tmp94;
+    const double _tmp6 = 1.0/((_tmp0*_tmp1 - ((_tmp5)*(_tmp5))));
+    const double _tmp7 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
+    const double _tmp8 = ((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z));
+    const double _tmp9 = _tmp1*_tmp7 - _tmp5*_tmp8*inv_l2;
+    const double _tmp10 = _tmp9*n1_x;
+    const double _tmp11 = _tmp0*_tmp8*inv_l2 - _tmp5*_tmp7;
+    const double _tmp12 = _tmp11*n2_x;
+    const double _tmp13 = _tmp10 + _tmp12;
+    const double _tmp14 = 1.0/((l1));
+    const double _tmp15 = _tmp14*w1;
+    const double _tmp16 = w2/l2;
+    const double _tmp17 = _tmp9*n1_y;
+    const double _tmp18 = _tmp11*n2_y;
+    const double _tmp19 = _tmp17 + _tmp18;
+    const double _tmp20 = _tmp9*n1_z;
+    const double _tmp21 = _tmp11*n2_z;
+    const double _tmp22 = _tmp20 + _tmp21;
+    const double _tmp23 = _tmp1*n1_x;
+    const double _tmp24 = _tmp5*n2_x;
+    const double _tmp25 = _tmp16*(-_tmp23 + _tmp24*k2 + _tmp24);
+    const double _tmp26 = _tmp1*_tmp6;
+    const double _tmp27 = _tmp26*((n1_x)*(n1_x));
+    const double _tmp28 = _tmp5*_tmp6;
+    const double _tmp29 = -_tmp2*_tmp28 - 1;
+    const double _tmp30 = _tmp6*inv_m1;
+    const double _tmp31 = _tmp30*(-_tmp15*(_tmp23*k1 + _tmp23 - _tmp24) + _tmp25);
+    const double _tmp32 = _tmp0*n2_x;
+    const double _tmp33 = _tmp5*n1_x;
+    const double _tmp34 = -_tmp32 + _tmp33*k1 + _tmp33;
+    const double _tmp35 = _tmp0*_tmp6;
+    const double _tmp36 = _tmp35*((n2_x)*(n2_x));
+    const double _tmp37 = _tmp6*inv_m2;
+    const double _tmp38 = _tmp37*(_tmp14*_tmp34*w1 - _tmp16*(_tmp32*k2 + _tmp32 - _tmp33));
+    const double _tmp39 = _tmp1*n1_y;
+    const double _tmp40 = _tmp5*n2_y;
+    const double _tmp41 = _tmp16*(-_tmp39 + _tmp40*k2 + _tmp40);
+    const double _tmp42 = _tmp30*(-_tmp15*(_tmp39*k1 + _tmp39 - _tmp40) + _tmp41);
+    const double _tmp43 = _tmp26*((n1_y)*(n1_y));
+    const double _tmp44 = -_tmp28*_tmp3 - 1;
+    const double _tmp45 = _tmp0*n2_y;
+    const double _tmp46 = _tmp5*n1_y;
+    const double _tmp47 = -_tmp45 + _tmp46*k1 + _tmp46;
+    const double _tmp48 = _tmp37*(_tmp14*_tmp47*w1 - _tmp16*(_tmp45*k2 + _tmp45 - _tmp46));
+    const double _tmp49 = _tmp35*((n2_y)*(n2_y));
+    const double _tmp50 = _tmp1*n1_z;
+    const double _tmp51 = _tmp5*n2_z;
+    const double _tmp52 = _tmp16*(-_tmp50 + _tmp51*k2 + _tmp51);
+    const double _tmp53 = _tmp30*(-_tmp15*(_tmp50*k1 + _tmp50 - _tmp51) + _tmp52);
+    const double _tmp54 = _tmp26*((n1_z)*(n1_z));
+    const double _tmp55 = -_tmp28*_tmp4 - 1;
+    const double _tmp56 = _tmp0*n2_z;
+    const double _tmp57 = _tmp5*n1_z;
+    const double _tmp58 = -_tmp56 + _tmp57*k1 + _tmp57;
+    const double _tmp59 = _tmp37*(_tmp14*_tmp58*w1 - _tmp16*(_tmp56*k2 + _tmp56 - _tmp57));
+    const double _tmp60 = _tmp35*((n2_z)*(n2_z));
 
     /* Output terms */
-    A_R[0] = _tmp14*_tmp7;
-    A_R[1] = _tmp17*_tmp7;
-    A_R[2] = _tmp7*(-_tmp12*n2_z + _tmp18);
-    A_R[3] = _tmp22*(-_tmp20*_tmp35 + _tmp21*_tmp41);
-    A_R[4] = _tmp22*(_tmp19*_tmp35 - _tmp21*_tmp47);
-    A_R[5] = _tmp22*(-_tmp19*_tmp41 + _tmp20*_tmp47);
-    A_R[6] = _tmp49*(_tmp29*_tmp30*_tmp7*n2_z + _tmp30*_tmp39*_tmp7*n2_y + _tmp30*_tmp45*_tmp7*n2_x + _tmp32*_tmp33*_tmp7*n1_z + _tmp33*_tmp40*_tmp7*n1_y + _tmp33*_tmp46*_tmp7*n1_x - nd1_x*(_tmp2*_tmp52 + _tmp54*_tmp55 + _tmp54*_tmp56 + _tmp54*_tmp58 + _tmp57*nd1_y + _tmp59*_tmp60 + nd2_x) - nd1_y*(_tmp3*_tmp64 + _tmp56*_tmp66 + _tmp57*nd1_x + _tmp58*_tmp66 + _tmp63*n2_y + _tmp67*_tmp68 + nd2_y) - nd1_z*(_tmp4*_tmp72 + _tmp63*n2_z + _tmp71*n2_z + _tmp73*n2_z + _tmp74*n2_z + _tmp75*_tmp76 + nd2_z) - nd2_x*(_tmp2*_tmp60 + _tmp52*_tmp77 + _tmp55*_tmp62 + _tmp56*_tmp62 + _tmp58*_tmp62 + _tmp62*n2_y*nd1_y + nd1_x) - nd2_y*(_tmp3*_tmp68 + _tmp56*_tmp70 + _tmp58*_tmp70 + _tmp63*n1_y + _tmp64*_tmp78 + _tmp73*n1_y + nd1_y) - nd2_z*(_tmp4*_tmp76 + _tmp63*n1_z + _tmp71*n1_z + _tmp72*_tmp79 + _tmp73*n1_z + _tmp74*n1_z + nd1_z));
-    A_R[7] = _tmp84*(_tmp7*_tmp91*(_tmp14 + _tmp42) - _tmp7*_tmp92*(_tmp17 + _tmp36) + _tmp7*_tmp93*(_tmp10*n1_y - _tmp16*k2 - _tmp16) - _tmp7*_tmp94*(_tmp10*n1_x - _tmp13*k2 - _tmp13) + _tmp88*nd1_x - _tmp88*nd2_x + _tmp90*nd1_y - _tmp90*nd2_y);
-    B_R[0] = _tmp98*n1_x;
-    B_R[1] = _tmp98*n1_y;
-    B_R[2] = _tmp98*n1_z;
-    B_R[3] = -_tmp102*n2_x;
-    B_R[4] = -_tmp102*n2_y;
-    B_R[5] = -_tmp102*n2_z;
-    B_R[6] = _tmp105*n1_x;
-    B_R[7] = _tmp105*n1_y;
-    B_R[8] = _tmp105*n1_z;
-    B_R[9] = -_tmp108*n2_x;
-    B_R[10] = -_tmp108*n2_y;
-    B_R[11] = -_tmp108*n2_z;
-    B_R[12] = _tmp112*n1_x;
-    B_R[13] = _tmp112*n1_y;
-    B_R[14] = _tmp112*n1_z;
-    B_R[15] = -_tmp116*n2_x;
-    B_R[16] = -_tmp116*n2_y;
-    B_R[17] = -_tmp116*n2_z;
-    B_R[18] = _tmp127*_tmp128*(_tmp121 - _tmp126);
-    B_R[19] = _tmp127*(_tmp121*_tmp129 - _tmp135*_tmp21);
-    B_R[20] = _tmp127*(-_tmp126*_tmp136 + _tmp140*_tmp20);
-    B_R[21] = _tmp150*_tmp151*(-_tmp145 + _tmp149*_tmp21);
-    B_R[22] = _tmp150*(-_tmp145*_tmp152 + _tmp156*_tmp21);
-    B_R[23] = _tmp150*(_tmp149*_tmp157*_tmp21 - _tmp160*_tmp20);
-    B_R[24] = -_tmp127*(_tmp128*_tmp161 - _tmp167*_tmp21);
-    B_R[25] = -_tmp127*_tmp129*(_tmp161 - _tmp170);
-    B_R[26] = -_tmp127*(-_tmp136*_tmp170 + _tmp140*_tmp19);
-    B_R[27] = -_tmp150*(_tmp151*_tmp171 + _tmp175*_tmp21);
-    B_R[28] = -_tmp150*_tmp152*(_tmp171 - _tmp178);
-    B_R[29] = -_tmp150*(-_tmp157*_tmp178 - _tmp160*_tmp19);
-    B_R[30] = _tmp127*(_tmp128*_tmp179 - _tmp167*_tmp20);
-    B_R[31] = _tmp127*(-_tmp129*_tmp180 + _tmp135*_tmp19);
-    B_R[32] = _tmp127*_tmp136*(_tmp179 - _tmp180);
-    B_R[33] = _tmp150*(-_tmp151*_tmp181 + _tmp175*_tmp20);
-    B_R[34] = _tmp150*(_tmp152*_tmp177*_tmp20 - _tmp156*_tmp19);
-    B_R[35] = _tmp150*_tmp157*(_tmp177*_tmp20 - _tmp181);
-    B_R[36] = _tmp188*(_tmp117*_tmp30*_tmp7*n1_x*n2_z + _tmp122*_tmp30*_tmp7*n1_x*n2_y - _tmp123*_tmp184 - _tmp162*_tmp182*_tmp77 + _tmp166*_tmp30*n2_x - _tmp187*n1_x);
-    B_R[37] = _tmp188*(_tmp117*_tmp30*_tmp7*n1_y*n2_z - _tmp123*_tmp182*_tmp78 + _tmp134*_tmp30*n2_y - _tmp162*_tmp184 + _tmp168*_tmp30*_tmp7*n1_y*n2_x - _tmp187*n1_y);
-    B_R[38] = _tmp188*(-_tmp118*_tmp182*_tmp79 + _tmp122*_tmp30*_tmp7*n1_z*n2_y - _tmp123*_tmp186*n1_y + _tmp139*_tmp30*n2_z - _tmp162*_tmp186*n1_x + _tmp168*_tmp30*_tmp7*n1_z*n2_x);
-    B_R[39] = _tmp196*(-_tmp147*_tmp192 - _tmp172*_tmp191*_tmp59 + _tmp189*n2_x + _tmp190*n2_x - _tmp194*n2_x + _tmp195*n1_x);
-    B_R[40] = _tmp196*(-_tmp147*_tmp191*_tmp67 + _tmp155*_tmp33*n1_y - _tmp172*_tmp192 + _tmp190*n2_y - _tmp194*n2_y + _tmp197*n2_y);
-    B_R[41] = _tmp196*(-_tmp142*_tmp191*_tmp75 - _tmp147*_tmp193*n2_y + _tmp159*_tmp185 - _tmp172*_tmp193*n2_x + _tmp189*n2_z + _tmp197*n2_z);
-    B_R[42] = _tmp200*(-_tmp128*_tmp198 - _tmp128*_tmp199 + _tmp162*_tmp33*_tmp7*_tmp82*n1_x + _tmp166*_tmp30*_tmp82);
-    B_R[43] = _tmp200*(-_tmp129*_tmp199 - _tmp134*_tmp30*_tmp80 + _tmp162*_tmp33*_tmp7*_tmp82*n1_y + _tmp168*_tmp30*_tmp7*_tmp82*n1_y);
-    B_R[44] = _tmp136*_tmp200*(_tmp162*_tmp33*_tmp82 + _tmp168*_tmp30*_tmp82 - _tmp198 - _tmp199);
-    B_R[45] = _tmp204*(_tmp151*_tmp201 + _tmp151*_tmp202 - _tmp151*_tmp203 - _tmp195*_tmp82);
-    B_R[46] = _tmp204*(_tmp147*_tmp30*_tmp7*_tmp80*n2_y - _tmp152*_tmp203 - _tmp152*_tmp205 + _tmp155*_tmp33*_tmp80);
-    B_R[47] = _tmp157*_tmp204*(_tmp201 + _tmp202 - _tmp203 - _tmp205);
+    N[0] = n1_x*w1 + n2_x*w2;
+    N[1] = n1_y*w1 + n2_y*w2;
+    N[2] = n1_z*w1 + n2_z*w2;
+    N1[0] = nd1_x*w1 + nd2_x*w2;
+    N1[1] = nd1_y*w1 + nd2_y*w2;
+    N1[2] = nd1_z*w1 + nd2_z*w2;
+    A_N[0] = -_tmp6*(_tmp15*(_tmp10*k1 + _tmp13) + _tmp16*(_tmp12*k2 + _tmp13));
+    A_N[1] = -_tmp6*(_tmp15*(_tmp17*k1 + _tmp19) + _tmp16*(_tmp18*k2 + _tmp19));
+    A_N[2] = -_tmp6*(_tmp15*(_tmp20*k1 + _tmp22) + _tmp16*(_tmp21*k2 + _tmp22));
+    B_N[0] = inv_m1*(-_tmp15*(_tmp27*k1 + _tmp27 + _tmp29) + _tmp25*_tmp6*n1_x);
+    B_N[1] = _tmp31*n1_y;
+    B_N[2] = _tmp31*n1_z;
+    B_N[3] = inv_m2*(_tmp14*_tmp34*_tmp6*n2_x*w1 - _tmp16*(_tmp29 + _tmp36*k2 + _tmp36));
+    B_N[4] = _tmp38*n2_y;
+    B_N[5] = _tmp38*n2_z;
+    B_N[6] = _tmp42*n1_x;
+    B_N[7] = inv_m1*(-_tmp15*(_tmp43*k1 + _tmp43 + _tmp44) + _tmp41*_tmp6*n1_y);
+    B_N[8] = _tmp42*n1_z;
+    B_N[9] = _tmp48*n2_x;
+    B_N[10] = inv_m2*(_tmp14*_tmp47*_tmp6*n2_y*w1 - _tmp16*(_tmp44 + _tmp49*k2 + _tmp49));
+    B_N[11] = _tmp48*n2_z;
+    B_N[12] = _tmp53*n1_x;
+    B_N[13] = _tmp53*n1_y;
+    B_N[14] = inv_m1*(-_tmp15*(_tmp54*k1 + _tmp54 + _tmp55) + _tmp52*_tmp6*n1_z);
+    B_N[15] = _tmp59*n2_x;
+    B_N[16] = _tmp59*n2_y;
+    B_N[17] = inv_m2*(_tmp14*_tmp58*_tmp6*n2_z*w1 - _tmp16*(_tmp55 + _tmp60*k2 + _tmp60));
     return SLUNGLOAD_OK;
 }
 #if SLUNGLOAD_LANES_AVX
 
-/* slungload_R_affine at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+/* slungload_N_flow at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
  * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET int slungload_R_affine_lanes(const double *z, long z_stride, const double *P, long P_stride, double *A_R, double *B_R)
+SLUNGLOAD_LANES_TARGET int slungload_N_flow_lanes(const double *z, long z_stride, const double *P, long P_stride, double *N, double *N1, double *A_N, double *B_N)
 {
     slungload_v4d out;
     const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
@@ -1354,362 +1340,158 @@ SLUNGLOAD_LANES_TARGET int slungload_R_affine_lanes(const double *z, long z_stri
     const slungload_v4d _tmp3 = n1_y*n2_y;
     const slungload_v4d _tmp4 = n1_z*n2_z;
     const slungload_v4d _tmp5 = _tmp2 + _tmp3 + _tmp4;
-    const slungload_v4d _tmp6 = ((_tmp5)*(_tmp5));
-    const slungload_v4d _tmp7 = 1.0/((_tmp0*_tmp1 - _tmp6));
-    const slungload_v4d _tmp8 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
-    const slungload_v4d _tmp9 = inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z)));
-    const slungload_v4d _tmp10 = _tmp1*_tmp8 - _tmp5*_tmp9;
-    const slungload_v4d _tmp11 = _tmp10*n1_x;
-    const slungload_v4d _tmp12 = -_tmp0*_tmp9 + _tmp5*_tmp8;
-    const slungload_v4d _tmp13 = _tmp12*n2_x;
-    const slungload_v4d _tmp14 = _tmp11 - _tmp13;
-    const slungload_v4d _tmp15 = _tmp10*n1_y;
-    const slungload_v4d _tmp16 = _tmp12*n2_y;
-    const slungload_v4d _tmp17 = _tmp15 - _tmp16;
-    const slungload_v4d _tmp18 = _tmp10*n1_z;
-    const slungload_v4d _tmp19 = n1_x*w1 + n2_x*w2;
-    const slungload_v4d _tmp20 = n1_y*w1 + n2_y*w2;
-    const slungload_v4d _tmp21 = n1_z*w1 + n2_z*w2;
-    const slungload_v4d _tmp22 = 1.0/((((_tmp19)*(_tmp19)) + ((_tmp20)*(_tmp20)) + ((_tmp21)*(_tmp21))));
-    const slungload_v4d _tmp23 = nd1_z*w1 + nd2_z*w2;
-    const slungload_v4d _tmp24 = nd1_x*w1 + nd2_x*w2;
-    const slungload_v4d _tmp25 = nd1_y*w1 + nd2_y*w2;
-    const slungload_v4d _tmp26 = 2*_tmp22*(_tmp19*_tmp24 + _tmp20*_tmp25 + _tmp21*_tmp23);
-    const slungload_v4d _tmp27 = -_tmp12*n2_z;
-    const slungload_v4d _tmp28 = _tmp18 + _tmp27;
-    const slungload_v4d _tmp29 = _tmp18*k1 + _tmp28;
-    const slungload_v4d _tmp30 = 1.0/((l1));
-    const slungload_v4d _tmp31 = _tmp30*w1;
-    const slungload_v4d _tmp32 = _tmp27*k2 + _tmp28;
-    const slungload_v4d _tmp33 = 1.0/((l2));
-    const slungload_v4d _tmp34 = _tmp33*w2;
-    const slungload_v4d _tmp35 = _tmp23*_tmp26 + _tmp7*(_tmp29*_tmp31 + _tmp32*_tmp34);
-    const slungload_v4d _tmp36 = _tmp15*k1;
-    const slungload_v4d _tmp37 = -_tmp12*n2_y;
-    const slungload_v4d _tmp38 = _tmp15 + _tmp37;
-    const slungload_v4d _tmp39 = _tmp36 + _tmp38;
-    const slungload_v4d _tmp40 = _tmp37*k2 + _tmp38;
-    const slungload_v4d _tmp41 = _tmp25*_tmp26 + _tmp7*(_tmp31*_tmp39 + _tmp34*_tmp40);
-    const slungload_v4d _tmp42 = _tmp11*k1;
-    const slungload_v4d _tmp43 = -_tmp12*n2_x;
-    const slungload_v4d _tmp44 = _tmp11 + _tmp43;
-    const slungload_v4d _tmp45 = _tmp42 + _tmp44;
-    const slungload_v4d _tmp46 = _tmp43*k2 + _tmp44;
-    const slungload_v4d _tmp47 = _tmp24*_tmp26 + _tmp7*(_tmp31*_tmp45 + _tmp34*_tmp46);
-    const slungload_v4d _tmp48 = 1 - _tmp6;
-    const slungload_v4d _tmp49 = 1.0/(slungload_v_sqrt(_tmp48));
-    const slungload_v4d _tmp50 = 1.0/((_tmp48));
-    const slungload_v4d _tmp51 = _tmp5*_tmp50;
-    const slungload_v4d _tmp52 = _tmp51*nd2_x;
-    const slungload_v4d _tmp53 = _tmp5*n2_x;
-    const slungload_v4d _tmp54 = _tmp50*_tmp53;
-    const slungload_v4d _tmp55 = n1_y*nd2_y;
-    const slungload_v4d _tmp56 = n1_z*nd2_z;
-    const slungload_v4d _tmp57 = _tmp54*n2_y;
-    const slungload_v4d _tmp58 = n2_z*nd1_z;
-    const slungload_v4d _tmp59 = ((n2_x)*(n2_x));
-    const slungload_v4d _tmp60 = _tmp51*nd1_x;
-    const slungload_v4d _tmp61 = _tmp5*n1_x;
-    const slungload_v4d _tmp62 = _tmp50*_tmp61;
-    const slungload_v4d _tmp63 = _tmp62*nd2_x;
-    const slungload_v4d _tmp64 = _tmp51*nd2_y;
-    const slungload_v4d _tmp65 = _tmp5*n2_y;
-    const slungload_v4d _tmp66 = _tmp50*_tmp65;
-    const slungload_v4d _tmp67 = ((n2_y)*(n2_y));
-    const slungload_v4d _tmp68 = _tmp51*nd1_y;
-    const slungload_v4d _tmp69 = _tmp5*n1_y;
-    const slungload_v4d _tmp70 = _tmp50*_tmp69;
-    const slungload_v4d _tmp71 = _tmp70*nd2_y;
-    const slungload_v4d _tmp72 = _tmp51*nd2_z;
-    const slungload_v4d _tmp73 = _tmp54*nd1_x;
-    const slungload_v4d _tmp74 = _tmp66*nd1_y;
-    const slungload_v4d _tmp75 = ((n2_z)*(n2_z));
-    const slungload_v4d _tmp76 = _tmp51*nd1_z;
-    const slungload_v4d _tmp77 = ((n1_x)*(n1_x));
-    const slungload_v4d _tmp78 = ((n1_y)*(n1_y));
-    const slungload_v4d _tmp79 = ((n1_z)*(n1_z));
-    const slungload_v4d _tmp80 = n1_x - n2_x;
-    const slungload_v4d _tmp81 = ((_tmp80)*(_tmp80));
-    const slungload_v4d _tmp82 = n1_y - n2_y;
-    const slungload_v4d _tmp83 = ((_tmp82)*(_tmp82));
-    const slungload_v4d _tmp84 = 1.0/((_tmp81 + _tmp83));
-    const slungload_v4d _tmp85 = 2*_tmp84;
-    const slungload_v4d _tmp86 = _tmp81*_tmp85;
-    const slungload_v4d _tmp87 = _tmp80*_tmp82*_tmp85;
-    const slungload_v4d _tmp88 = -_tmp86*nd1_y + _tmp86*nd2_y + _tmp87*nd1_x - _tmp87*nd2_x + nd1_y - nd2_y;
-    const slungload_v4d _tmp89 = _tmp83*_tmp85;
-    const slungload_v4d _tmp90 = -_tmp87*nd1_y + _tmp87*nd2_y + _tmp89*nd1_x - _tmp89*nd2_x - nd1_x + nd2_x;
-    const slungload_v4d _tmp91 = _tmp30*_tmp82;
-    const slungload_v4d _tmp92 = _tmp30*_tmp80;
-    const slungload_v4d _tmp93 = _tmp33*_tmp80;
-    const slungload_v4d _tmp94 = _tmp33*_tmp82;
-    const slungload_v4d _tmp95 = _tmp1*n1_x;
-    const slungload_v4d _tmp96 = -_tmp53 + _tmp95;
-    const slungload_v4d _tmp97 = _tmp7*inv_m1;
-    const slungload_v4d _tmp98 = _tmp96*_tmp97;
-    const slungload_v4d _tmp99 = _tmp0*n2_x;
-    const slungload_v4d _tmp100 = _tmp61 - _tmp99;
-    const slungload_v4d _tmp101 = _tmp7*inv_m2;
-    const slungload_v4d _tmp102 = _tmp100*_tmp101;
-    const slungload_v4d _tmp103 = _tmp1*n1_y;
-    const slungload_v4d _tmp104 = _tmp103 - _tmp65;
-    const slungload_v4d _tmp105 = _tmp104*_tmp97;
-    const slungload_v4d _tmp106 = _tmp0*n2_y;
-    const slungload_v4d _tmp107 = -_tmp106 + _tmp69;
-    const slungload_v4d _tmp108 = _tmp101*_tmp107;
-    const slungload_v4d _tmp109 = _tmp1*n1_z;
-    const slungload_v4d _tmp110 = _tmp5*n2_z;
-    const slungload_v4d _tmp111 = _tmp109 - _tmp110;
-    const slungload_v4d _tmp112 = _tmp111*_tmp97;
-    const slungload_v4d _tmp113 = _tmp0*n2_z;
-    const slungload_v4d _tmp114 = _tmp5*n1_z;
-    const slungload_v4d _tmp115 = -_tmp113 + _tmp114;
-    const slungload_v4d _tmp116 = _tmp101*_tmp115;
-    const slungload_v4d _tmp117 = _tmp109*k1 + _tmp111;
-    const slungload_v4d _tmp118 = -_tmp109 + _tmp110*k2 + _tmp110;
-    const slungload_v4d _tmp119 = _tmp118*_tmp34;
-    const slungload_v4d _tmp120 = -_tmp117*_tmp31 + _tmp119;
-    const slungload_v4d _tmp121 = _tmp120*_tmp20;
-    const slungload_v4d _tmp122 = _tmp103*k1 + _tmp104;
-    const slungload_v4d _tmp123 = -_tmp103 + _tmp65*k2 + _tmp65;
-    const slungload_v4d _tmp124 = _tmp123*_tmp34;
-    const slungload_v4d _tmp125 = -_tmp122*_tmp31 + _tmp124;
-    const slungload_v4d _tmp126 = _tmp125*_tmp21;
-    const slungload_v4d _tmp127 = _tmp22*inv_m1;
-    const slungload_v4d _tmp128 = _tmp7*n1_x;
-    const slungload_v4d _tmp129 = _tmp7*n1_y;
-    const slungload_v4d _tmp130 = _tmp1*_tmp7;
-    const slungload_v4d _tmp131 = _tmp130*_tmp78;
-    const slungload_v4d _tmp132 = _tmp5*_tmp7;
-    const slungload_v4d _tmp133 = -_tmp132*_tmp3 - 1;
-    const slungload_v4d _tmp134 = _tmp131*k1 + _tmp131 + _tmp133;
-    const slungload_v4d _tmp135 = _tmp124*_tmp129 - _tmp134*_tmp31;
-    const slungload_v4d _tmp136 = _tmp7*n1_z;
-    const slungload_v4d _tmp137 = _tmp130*_tmp79;
-    const slungload_v4d _tmp138 = -_tmp132*_tmp4 - 1;
-    const slungload_v4d _tmp139 = _tmp137*k1 + _tmp137 + _tmp138;
-    const slungload_v4d _tmp140 = _tmp119*_tmp136 - _tmp139*_tmp31;
-    const slungload_v4d _tmp141 = _tmp113*k2 + _tmp113 - _tmp114;
-    const slungload_v4d _tmp142 = _tmp114*k1 + _tmp115;
-    const slungload_v4d _tmp143 = _tmp142*_tmp31;
-    const slungload_v4d _tmp144 = _tmp141*_tmp34 - _tmp143;
-    const slungload_v4d _tmp145 = _tmp144*_tmp20;
-    const slungload_v4d _tmp146 = _tmp106*k2 + _tmp106 - _tmp69;
-    const slungload_v4d _tmp147 = _tmp107 + _tmp69*k1;
-    const slungload_v4d _tmp148 = _tmp147*_tmp31;
-    const slungload_v4d _tmp149 = _tmp146*_tmp34 - _tmp148;
-    const slungload_v4d _tmp150 = _tmp22*inv_m2;
-    const slungload_v4d _tmp151 = _tmp7*n2_x;
-    const slungload_v4d _tmp152 = _tmp7*n2_y;
-    const slungload_v4d _tmp153 = _tmp0*_tmp7;
-    const slungload_v4d _tmp154 = _tmp153*_tmp67;
-    const slungload_v4d _tmp155 = _tmp133 + _tmp154*k2 + _tmp154;
-    const slungload_v4d _tmp156 = -_tmp148*_tmp152 + _tmp155*_tmp34;
-    const slungload_v4d _tmp157 = _tmp7*n2_z;
-    const slungload_v4d _tmp158 = _tmp153*_tmp75;
-    const slungload_v4d _tmp159 = _tmp138 + _tmp158*k2 + _tmp158;
-    const slungload_v4d _tmp160 = -_tmp143*_tmp157 + _tmp159*_tmp34;
-    const slungload_v4d _tmp161 = _tmp120*_tmp19;
-    const slungload_v4d _tmp162 = _tmp53*k2 + _tmp53 - _tmp95;
-    const slungload_v4d _tmp163 = _tmp162*_tmp34;
-    const slungload_v4d _tmp164 = _tmp130*_tmp77;
-    const slungload_v4d _tmp165 = -_tmp132*_tmp2 - 1;
-    const slungload_v4d _tmp166 = _tmp164*k1 + _tmp164 + _tmp165;
-    const slungload_v4d _tmp167 = _tmp128*_tmp163 - _tmp166*_tmp31;
-    const slungload_v4d _tmp168 = _tmp95*k1 + _tmp96;
-    const slungload_v4d _tmp169 = _tmp163 - _tmp168*_tmp31;
-    const slungload_v4d _tmp170 = _tmp169*_tmp21;
-    const slungload_v4d _tmp171 = -_tmp144*_tmp19;
-    const slungload_v4d _tmp172 = _tmp100 + _tmp61*k1;
-    const slungload_v4d _tmp173 = _tmp153*_tmp59;
-    const slungload_v4d _tmp174 = _tmp165 + _tmp173*k2 + _tmp173;
-    const slungload_v4d _tmp175 = -_tmp172*_tmp30*_tmp7*n2_x*w1 + _tmp174*_tmp34;
-    const slungload_v4d _tmp176 = -_tmp61 + _tmp99*k2 + _tmp99;
-    const slungload_v4d _tmp177 = -_tmp172*_tmp30*w1 + _tmp176*_tmp34;
-    const slungload_v4d _tmp178 = -_tmp177*_tmp21;
-    const slungload_v4d _tmp179 = _tmp125*_tmp19;
-    const slungload_v4d _tmp180 = _tmp169*_tmp20;
-    const slungload_v4d _tmp181 = _tmp149*_tmp19;
-    const slungload_v4d _tmp182 = _tmp33*_tmp7;
-    const slungload_v4d _tmp183 = _tmp182*n1_x;
-    const slungload_v4d _tmp184 = _tmp183*n1_y;
-    const slungload_v4d _tmp185 = _tmp33*n1_z;
-    const slungload_v4d _tmp186 = _tmp185*_tmp7;
-    const slungload_v4d _tmp187 = _tmp118*_tmp186;
-    const slungload_v4d _tmp188 = _tmp49*inv_m1;
-    const slungload_v4d _tmp189 = _tmp146*_tmp182*n1_y;
-    const slungload_v4d _tmp190 = _tmp141*_tmp186;
-    const slungload_v4d _tmp191 = _tmp30*_tmp7;
-    const slungload_v4d _tmp192 = _tmp191*n2_x*n2_y;
-    const slungload_v4d _tmp193 = _tmp30*_tmp7*n2_z;
-    const slungload_v4d _tmp194 = _tmp142*_tmp193;
-    const slungload_v4d _tmp195 = _tmp174*_tmp33;
-    const slungload_v4d _tmp196 = _tmp49*inv_m2;
-    const slungload_v4d _tmp197 = _tmp176*_tmp183;
-    const slungload_v4d _tmp198 = _tmp122*_tmp92;
-    const slungload_v4d _tmp199 = _tmp123*_tmp93;
-    const slungload_v4d _tmp200 = _tmp84*inv_m1;
-    const slungload_v4d _tmp201 = _tmp146*_tmp93;
-    const slungload_v4d _tmp202 = _tmp147*_tmp92;
-    const slungload_v4d _tmp203 = _tmp172*_tmp91;
-    const slungload_v4d _tmp204 = _tmp84*inv_m2;
-    const slungload_v4d _tmp205 = _tmp176*_tmp94;
-    out = _tmp14*_tmp7;
-    A_R[0] = out[0], A_R[8 + 0] = out[1], A_R[16 + 0] = out[2], A_R[24 + 0] = out[3];
-    out = _tmp17*_tmp7;
-    A_R[1] = out[0], A_R[8 + 1] = out[1], A_R[16 + 1] = out[2], A_R[24 + 1] = out[3];
-    out = _tmp7*(-_tmp12*n2_z + _tmp18);
-    A_R[2] = out[0], A_R[8 + 2] = out[1], A_R[16 + 2] = out[2], A_R[24 + 2] = out[3];
-    out = _tmp22*(-_tmp20*_tmp35 + _tmp21*_tmp41);
-    A_R[3] = out[0], A_R[8 + 3] = out[1], A_R[16 + 3] = out[2], A_R[24 + 3] = out[3];
-    out = _tmp22*(_tmp19*_tmp35 - _tmp21*_tmp47);
-    A_R[4] = out[0], A_R[8 + 4] = out[1], A_R[16 + 4] = out[2], A_R[24 + 4] = out[3];
-    out = _tmp22*(-_tmp19*_tmp41 + _tmp20*_tmp47);
-    A_R[5] = out[0], A_R[8 + 5] = out[1], A_R[16 + 5] = out[2], A_R[24 + 5] = out[3];
-    out = _tmp49*(_tmp29*_tmp30*_tmp7*n2_z + _tmp30*_tmp39*_tmp7*n2_y + _tmp30*_tmp45*_tmp7*n2_x + _tmp32*_tmp33*_tmp7*n1_z + _tmp33*_tmp40*_tmp7*n1_y + _tmp33*_tmp46*_tmp7*n1_x - nd1_x*(_tmp2*_tmp52 + _tmp54*_tmp55 + _tmp54*_tmp56 + _tmp54*_tmp58 + _tmp57*nd1_y + _tmp59*_tmp60 + nd2_x) - nd1_y*(_tmp3*_tmp64 + _tmp56*_tmp66 + _tmp57*nd1_x + _tmp58*_tmp66 + _tmp63*n2_y + _tmp67*_tmp68 + nd2_y) - nd1_z*(_tmp4*_tmp72 + _tmp63*n2_z + _tmp71*n2_z + _tmp73*n2_z + _tmp74*n2_z + _tmp75*_tmp76 + nd2_z) - nd2_x*(_tmp2*_tmp60 + _tmp52*_tmp77 + _tmp55*_tmp62 + _tmp56*_tmp62 + _tmp58*_tmp62 + _tmp62*n2_y*nd1_y + nd1_x) - nd2_y*(_tmp3*_tmp68 + _tmp56*_tmp70 + _tmp58*_tmp70 + _tmp63*n1_y + _tmp64*_tmp78 + _tmp73*n1_y + nd1_y) - nd2_z*(_tmp4*_tmp76 + _tmp63*n1_z + _tmp71*n1_z + _tmp72*_tmp79 + _tmp73*n1_z + _tmp74*n1_z + nd1_z));
-    A_R[6] = out[0], A_R[8 + 6] = out[1], A_R[16 + 6] = out[2], A_R[24 + 6] = out[3];
-    out = _tmp84*(_tmp7*_tmp91*(_tmp14 + _tmp42) - _tmp7*_tmp92*(_tmp17 + _tmp36) + _tmp7*_tmp93*(_tmp10*n1_y - _tmp16*k2 - _tmp16) - _tmp7*_tmp94*(_tmp10*n1_x - _tmp13*k2 - _tmp13) + _tmp88*nd1_x - _tmp88*nd2_x + _tmp90*nd1_y - _tmp90*nd2_y);
-    A_R[7] = out[0], A_R[8 + 7] = out[1], A_R[16 + 7] = out[2], A_R[24 + 7] = out[3];
-    out = _tmp98*n1_x;
-    B_R[0] = out[0], B_R[48 + 0] = out[1], B_R[96 + 0] = out[2], B_R[144 + 0] = out[3];
-    out = _tmp98*n1_y;
-    B_R[1] = out[0], B_R[48 + 1] = out[1], B_R[96 + 1] = out[2], B_R[144 + 1] = out[3];
-    out = _tmp98*n1_z;
-    B_R[2] = out[0], B_R[48 + 2] = out[1], B_R[96 + 2] = out[2], B_R[144 + 2] = out[3];
-    out = -_tmp102*n2_x;
-    B_R[3] = out[0], B_R[48 + 3] = out[1], B_R[96 + 3] = out[2], B_R[144 + 3] = out[3];
-    out = -_tmp102*n2_y;
-    B_R[4] = out[0], B_R[48 + 4] = out[1], B_R[96 + 4] = out[2], B_R[144 + 4] = out[3];
-    out = -_tmp102*n2_z;
-    B_R[5] = out[0], B_R[48 + 5] = out[1], B_R[96 + 5] = out[2], B_R[144 + 5] = out[3];
-    out = _tmp105*n1_x;
-    B_R[6] = out[0], B_R[48 + 6] = out[1], B_R[96 + 6] = out[2], B_R[144 + 6] = out[3];
-    out = _tmp105*n1_y;
-    B_R[7] = out[0], B_R[48 + 7] = out[1], B_R[96 + 7] = out[2], B_R[144 + 7] = out[3];
-    out = _tmp105*n1_z;
-    B_R[8] = out[0], B_R[48 + 8] = out[1], B_R[96 + 8] = out[2], B_R[144 + 8] = out[3];
-    out = -_tmp108*n2_x;
-    B_R[9] = out[0], B_R[48 + 9] = out[1], B_R[96 + 9] = out[2], B_R[144 + 9] = out[3];
-    out = -_tmp108*n2_y;
-    B_R[10] = out[0], B_R[48 + 10] = out[1], B_R[96 + 10] = out[2], B_R[144 + 10] = out[3];
-    out = -_tmp108*n2_z;
-    B_R[11] = out[0], B_R[48 + 11] = out[1], B_R[96 + 11] = out[2], B_R[144 + 11] = out[3];
-    out = _tmp112*n1_x;
-    B_R[12] = out[0], B_R[48 + 12] = out[1], B_R[96 + 12] = out[2], B_R[144 + 12] = out[3];
-    out = _tmp112*n1_y;
-    B_R[13] = out[0], B_R[48 + 13] = out[1], B_R[96 + 13] = out[2], B_R[144 + 13] = out[3];
-    out = _tmp112*n1_z;
-    B_R[14] = out[0], B_R[48 + 14] = out[1], B_R[96 + 14] = out[2], B_R[144 + 14] = out[3];
-    out = -_tmp116*n2_x;
-    B_R[15] = out[0], B_R[48 + 15] = out[1], B_R[96 + 15] = out[2], B_R[144 + 15] = out[3];
-    out = -_tmp116*n2_y;
-    B_R[16] = out[0], B_R[48 + 16] = out[1], B_R[96 + 16] = out[2], B_R[144 + 16] = out[3];
-    out = -_tmp116*n2_z;
-    B_R[17] = out[0], B_R[48 + 17] = out[1], B_R[96 + 17] = out[2], B_R[144 + 17] = out[3];
-    out = _tmp127*_tmp128*(_tmp121 - _tmp126);
-    B_R[18] = out[0], B_R[48 + 18] = out[1], B_R[96 + 18] = out[2], B_R[144 + 18] = out[3];
-    out = _tmp127*(_tmp121*_tmp129 - _tmp135*_tmp21);
-    B_R[19] = out[0], B_R[48 + 19] = out[1], B_R[96 + 19] = out[2], B_R[144 + 19] = out[3];
-    out = _tmp127*(-_tmp126*_tmp136 + _tmp140*_tmp20);
-    B_R[20] = out[0], B_R[48 + 20] = out[1], B_R[96 + 20] = out[2], B_R[144 + 20] = out[3];
-    out = _tmp150*_tmp151*(-_tmp145 + _tmp149*_tmp21);
-    B_R[21] = out[0], B_R[48 + 21] = out[1], B_R[96 + 21] = out[2], B_R[144 + 21] = out[3];
-    out = _tmp150*(-_tmp145*_tmp152 + _tmp156*_tmp21);
-    B_R[22] = out[0], B_R[48 + 22] = out[1], B_R[96 + 22] = out[2], B_R[144 + 22] = out[3];
-    out = _tmp150*(_tmp149*_tmp157*_tmp21 - _tmp160*_tmp20);
-    B_R[23] = out[0], B_R[48 + 23] = out[1], B_R[96 + 23] = out[2], B_R[144 + 23] = out[3];
-    out = -_tmp127*(_tmp128*_tmp161 - _tmp167*_tmp21);
-    B_R[24] = out[0], B_R[48 + 24] = out[1], B_R[96 + 24] = out[2], B_R[144 + 24] = out[3];
-    out = -_tmp127*_tmp129*(_tmp161 - _tmp170);
-    B_R[25] = out[0], B_R[48 + 25] = out[1], B_R[96 + 25] = out[2], B_R[144 + 25] = out[3];
-    out = -_tmp127*(-_tmp136*_tmp170 + _tmp140*_tmp19);
-    B_R[26] = out[0], B_R[48 + 26] = out[1], B_R[96 + 26] = out[2], B_R[144 + 26] = out[3];
-    out = -_tmp150*(_tmp151*_tmp171 + _tmp175*_tmp21);
-    B_R[27] = out[0], B_R[48 + 27] = out[1], B_R[96 + 27] = out[2], B_R[144 + 27] = out[3];
-    out = -_tmp150*_tmp152*(_tmp171 - _tmp178);
-    B_R[28] = out[0], B_R[48 + 28] = out[1], B_R[96 + 28] = out[2], B_R[144 + 28] = out[3];
-    out = -_tmp150*(-_tmp157*_tmp178 - _tmp160*_tmp19);
-    B_R[29] = out[0], B_R[48 + 29] = out[1], B_R[96 + 29] = out[2], B_R[144 + 29] = out[3];
-    out = _tmp127*(_tmp128*_tmp179 - _tmp167*_tmp20);
-    B_R[30] = out[0], B_R[48 + 30] = out[1], B_R[96 + 30] = out[2], B_R[144 + 30] = out[3];
-    out = _tmp127*(-_tmp129*_tmp180 + _tmp135*_tmp19);
-    B_R[31] = out[0], B_R[48 + 31] = out[1], B_R[96 + 31] = out[2], B_R[144 + 31] = out[3];
-    out = _tmp127*_tmp136*(_tmp179 - _tmp180);
-    B_R[32] = out[0], B_R[48 + 32] = out[1], B_R[96 + 32] = out[2], B_R[144 + 32] = out[3];
-    out = _tmp150*(-_tmp151*_tmp181 + _tmp175*_tmp20);
-    B_R[33] = out[0], B_R[48 + 33] = out[1], B_R[96 + 33] = out[2], B_R[144 + 33] = out[3];
-    out = _tmp150*(_tmp152*_tmp177*_tmp20 - _tmp156*_tmp19);
-    B_R[34] = out[0], B_R[48 + 34] = out[1], B_R[96 + 34] = out[2], B_R[144 + 34] = out[3];
-    out = _tmp150*_tmp157*(_tmp177*_tmp20 - _tmp181);
-    B_R[35] = out[0], B_R[48 + 35] = out[1], B_R[96 + 35] = out[2], B_R[144 + 35] = out[3];
-    out = _tmp188*(_tmp117*_tmp30*_tmp7*n1_x*n2_z + _tmp122*_tmp30*_tmp7*n1_x*n2_y - _tmp123*_tmp184 - _tmp162*_tmp182*_tmp77 + _tmp166*_tmp30*n2_x - _tmp187*n1_x);
-    B_R[36] = out[0], B_R[48 + 36] = out[1], B_R[96 + 36] = out[2], B_R[144 + 36] = out[3];
-    out = _tmp188*(_tmp117*_tmp30*_tmp7*n1_y*n2_z - _tmp123*_tmp182*_tmp78 + _tmp134*_tmp30*n2_y - _tmp162*_tmp184 + _tmp168*_tmp30*_tmp7*n1_y*n2_x - _tmp187*n1_y);
-    B_R[37] = out[0], B_R[48 + 37] = out[1], B_R[96 + 37] = out[2], B_R[144 + 37] = out[3];
-    out = _tmp188*(-_tmp118*_tmp182*_tmp79 + _tmp122*_tmp30*_tmp7*n1_z*n2_y - _tmp123*_tmp186*n1_y + _tmp139*_tmp30*n2_z - _tmp162*_tmp186*n1_x + _tmp168*_tmp30*_tmp7*n1_z*n2_x);
-    B_R[38] = out[0], B_R[48 + 38] = out[1], B_R[96 + 38] = out[2], B_R[144 + 38] = out[3];
-    out = _tmp196*(-_tmp147*_tmp192 - _tmp172*_tmp191*_tmp59 + _tmp189*n2_x + _tmp190*n2_x - _tmp194*n2_x + _tmp195*n1_x);
-    B_R[39] = out[0], B_R[48 + 39] = out[1], B_R[96 + 39] = out[2], B_R[144 + 39] = out[3];
-    out = _tmp196*(-_tmp147*_tmp191*_tmp67 + _tmp155*_tmp33*n1_y - _tmp172*_tmp192 + _tmp190*n2_y - _tmp194*n2_y + _tmp197*n2_y);
-    B_R[40] = out[0], B_R[48 + 40] = out[1], B_R[96 + 40] = out[2], B_R[144 + 40] = out[3];
-    out = _tmp196*(-_tmp142*_tmp191*_tmp75 - _tmp147*_tmp193*n2_y + _tmp159*_tmp185 - _tmp172*_tmp193*n2_x + _tmp189*n2_z + _tmp197*n2_z);
-    B_R[41] = out[0], B_R[48 + 41] = out[1], B_R[96 + 41] = out[2], B_R[144 + 41] = out[3];
-    out = _tmp200*(-_tmp128*_tmp198 - _tmp128*_tmp199 + _tmp162*_tmp33*_tmp7*_tmp82*n1_x + _tmp166*_tmp30*_tmp82);
-    B_R[42] = out[0], B_R[48 + 42] = out[1], B_R[96 + 42] = out[2], B_R[144 + 42] = out[3];
-    out = _tmp200*(-_tmp129*_tmp199 - _tmp134*_tmp30*_tmp80 + _tmp162*_tmp33*_tmp7*_tmp82*n1_y + _tmp168*_tmp30*_tmp7*_tmp82*n1_y);
-    B_R[43] = out[0], B_R[48 + 43] = out[1], B_R[96 + 43] = out[2], B_R[144 + 43] = out[3];
-    out = _tmp136*_tmp200*(_tmp162*_tmp33*_tmp82 + _tmp168*_tmp30*_tmp82 - _tmp198 - _tmp199);
-    B_R[44] = out[0], B_R[48 + 44] = out[1], B_R[96 + 44] = out[2], B_R[144 + 44] = out[3];
-    out = _tmp204*(_tmp151*_tmp201 + _tmp151*_tmp202 - _tmp151*_tmp203 - _tmp195*_tmp82);
-    B_R[45] = out[0], B_R[48 + 45] = out[1], B_R[96 + 45] = out[2], B_R[144 + 45] = out[3];
-    out = _tmp204*(_tmp147*_tmp30*_tmp7*_tmp80*n2_y - _tmp152*_tmp203 - _tmp152*_tmp205 + _tmp155*_tmp33*_tmp80);
-    B_R[46] = out[0], B_R[48 + 46] = out[1], B_R[96 + 46] = out[2], B_R[144 + 46] = out[3];
-    out = _tmp157*_tmp204*(_tmp201 + _tmp202 - _tmp203 - _tmp205);
-    B_R[47] = out[0], B_R[48 + 47] = out[1], B_R[96 + 47] = out[2], B_R[144 + 47] = out[3];
+    const slungload_v4d _tmp6 = 1.0/((_tmp0*_tmp1 - ((_tmp5)*(_tmp5))));
+    const slungload_v4d _tmp7 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
+    const slungload_v4d _tmp8 = ((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z));
+    const slungload_v4d _tmp9 = _tmp1*_tmp7 - _tmp5*_tmp8*inv_l2;
+    const slungload_v4d _tmp10 = _tmp9*n1_x;
+    const slungload_v4d _tmp11 = _tmp0*_tmp8*inv_l2 - _tmp5*_tmp7;
+    const slungload_v4d _tmp12 = _tmp11*n2_x;
+    const slungload_v4d _tmp13 = _tmp10 + _tmp12;
+    const slungload_v4d _tmp14 = 1.0/((l1));
+    const slungload_v4d _tmp15 = _tmp14*w1;
+    const slungload_v4d _tmp16 = w2/l2;
+    const slungload_v4d _tmp17 = _tmp9*n1_y;
+    const slungload_v4d _tmp18 = _tmp11*n2_y;
+    const slungload_v4d _tmp19 = _tmp17 + _tmp18;
+    const slungload_v4d _tmp20 = _tmp9*n1_z;
+    const slungload_v4d _tmp21 = _tmp11*n2_z;
+    const slungload_v4d _tmp22 = _tmp20 + _tmp21;
+    const slungload_v4d _tmp23 = _tmp1*n1_x;
+    const slungload_v4d _tmp24 = _tmp5*n2_x;
+    const slungload_v4d _tmp25 = _tmp16*(-_tmp23 + _tmp24*k2 + _tmp24);
+    const slungload_v4d _tmp26 = _tmp1*_tmp6;
+    const slungload_v4d _tmp27 = _tmp26*((n1_x)*(n1_x));
+    const slungload_v4d _tmp28 = _tmp5*_tmp6;
+    const slungload_v4d _tmp29 = -_tmp2*_tmp28 - 1;
+    const slungload_v4d _tmp30 = _tmp6*inv_m1;
+    const slungload_v4d _tmp31 = _tmp30*(-_tmp15*(_tmp23*k1 + _tmp23 - _tmp24) + _tmp25);
+    const slungload_v4d _tmp32 = _tmp0*n2_x;
+    const slungload_v4d _tmp33 = _tmp5*n1_x;
+    const slungload_v4d _tmp34 = -_tmp32 + _tmp33*k1 + _tmp33;
+    const slungload_v4d _tmp35 = _tmp0*_tmp6;
+    const slungload_v4d _tmp36 = _tmp35*((n2_x)*(n2_x));
+    const slungload_v4d _tmp37 = _tmp6*inv_m2;
+    const slungload_v4d _tmp38 = _tmp37*(_tmp14*_tmp34*w1 - _tmp16*(_tmp32*k2 + _tmp32 - _tmp33));
+    const slungload_v4d _tmp39 = _tmp1*n1_y;
+    const slungload_v4d _tmp40 = _tmp5*n2_y;
+    const slungload_v4d _tmp41 = _tmp16*(-_tmp39 + _tmp40*k2 + _tmp40);
+    const slungload_v4d _tmp42 = _tmp30*(-_tmp15*(_tmp39*k1 + _tmp39 - _tmp40) + _tmp41);
+    const slungload_v4d _tmp43 = _tmp26*((n1_y)*(n1_y));
+    const slungload_v4d _tmp44 = -_tmp28*_tmp3 - 1;
+    const slungload_v4d _tmp45 = _tmp0*n2_y;
+    const slungload_v4d _tmp46 = _tmp5*n1_y;
+    const slungload_v4d _tmp47 = -_tmp45 + _tmp46*k1 + _tmp46;
+    const slungload_v4d _tmp48 = _tmp37*(_tmp14*_tmp47*w1 - _tmp16*(_tmp45*k2 + _tmp45 - _tmp46));
+    const slungload_v4d _tmp49 = _tmp35*((n2_y)*(n2_y));
+    const slungload_v4d _tmp50 = _tmp1*n1_z;
+    const slungload_v4d _tmp51 = _tmp5*n2_z;
+    const slungload_v4d _tmp52 = _tmp16*(-_tmp50 + _tmp51*k2 + _tmp51);
+    const slungload_v4d _tmp53 = _tmp30*(-_tmp15*(_tmp50*k1 + _tmp50 - _tmp51) + _tmp52);
+    const slungload_v4d _tmp54 = _tmp26*((n1_z)*(n1_z));
+    const slungload_v4d _tmp55 = -_tmp28*_tmp4 - 1;
+    const slungload_v4d _tmp56 = _tmp0*n2_z;
+    const slungload_v4d _tmp57 = _tmp5*n1_z;
+    const slungload_v4d _tmp58 = -_tmp56 + _tmp57*k1 + _tmp57;
+    const slungload_v4d _tmp59 = _tmp37*(_tmp14*_tmp58*w1 - _tmp16*(_tmp56*k2 + _tmp56 - _tmp57));
+    const slungload_v4d _tmp60 = _tmp35*((n2_z)*(n2_z));
+    out = n1_x*w1 + n2_x*w2;
+    N[0] = out[0], N[3 + 0] = out[1], N[6 + 0] = out[2], N[9 + 0] = out[3];
+    out = n1_y*w1 + n2_y*w2;
+    N[1] = out[0], N[3 + 1] = out[1], N[6 + 1] = out[2], N[9 + 1] = out[3];
+    out = n1_z*w1 + n2_z*w2;
+    N[2] = out[0], N[3 + 2] = out[1], N[6 + 2] = out[2], N[9 + 2] = out[3];
+    out = nd1_x*w1 + nd2_x*w2;
+    N1[0] = out[0], N1[3 + 0] = out[1], N1[6 + 0] = out[2], N1[9 + 0] = out[3];
+    out = nd1_y*w1 + nd2_y*w2;
+    N1[1] = out[0], N1[3 + 1] = out[1], N1[6 + 1] = out[2], N1[9 + 1] = out[3];
+    out = nd1_z*w1 + nd2_z*w2;
+    N1[2] = out[0], N1[3 + 2] = out[1], N1[6 + 2] = out[2], N1[9 + 2] = out[3];
+    out = -_tmp6*(_tmp15*(_tmp10*k1 + _tmp13) + _tmp16*(_tmp12*k2 + _tmp13));
+    A_N[0] = out[0], A_N[3 + 0] = out[1], A_N[6 + 0] = out[2], A_N[9 + 0] = out[3];
+    out = -_tmp6*(_tmp15*(_tmp17*k1 + _tmp19) + _tmp16*(_tmp18*k2 + _tmp19));
+    A_N[1] = out[0], A_N[3 + 1] = out[1], A_N[6 + 1] = out[2], A_N[9 + 1] = out[3];
+    out = -_tmp6*(_tmp15*(_tmp20*k1 + _tmp22) + _tmp16*(_tmp21*k2 + _tmp22));
+    A_N[2] = out[0], A_N[3 + 2] = out[1], A_N[6 + 2] = out[2], A_N[9 + 2] = out[3];
+    out = inv_m1*(-_tmp15*(_tmp27*k1 + _tmp27 + _tmp29) + _tmp25*_tmp6*n1_x);
+    B_N[0] = out[0], B_N[18 + 0] = out[1], B_N[36 + 0] = out[2], B_N[54 + 0] = out[3];
+    out = _tmp31*n1_y;
+    B_N[1] = out[0], B_N[18 + 1] = out[1], B_N[36 + 1] = out[2], B_N[54 + 1] = out[3];
+    out = _tmp31*n1_z;
+    B_N[2] = out[0], B_N[18 + 2] = out[1], B_N[36 + 2] = out[2], B_N[54 + 2] = out[3];
+    out = inv_m2*(_tmp14*_tmp34*_tmp6*n2_x*w1 - _tmp16*(_tmp29 + _tmp36*k2 + _tmp36));
+    B_N[3] = out[0], B_N[18 + 3] = out[1], B_N[36 + 3] = out[2], B_N[54 + 3] = out[3];
+    out = _tmp38*n2_y;
+    B_N[4] = out[0], B_N[18 + 4] = out[1], B_N[36 + 4] = out[2], B_N[54 + 4] = out[3];
+    out = _tmp38*n2_z;
+    B_N[5] = out[0], B_N[18 + 5] = out[1], B_N[36 + 5] = out[2], B_N[54 + 5] = out[3];
+    out = _tmp42*n1_x;
+    B_N[6] = out[0], B_N[18 + 6] = out[1], B_N[36 + 6] = out[2], B_N[54 + 6] = out[3];
+    out = inv_m1*(-_tmp15*(_tmp43*k1 + _tmp43 + _tmp44) + _tmp41*_tmp6*n1_y);
+    B_N[7] = out[0], B_N[18 + 7] = out[1], B_N[36 + 7] = out[2], B_N[54 + 7] = out[3];
+    out = _tmp42*n1_z;
+    B_N[8] = out[0], B_N[18 + 8] = out[1], B_N[36 + 8] = out[2], B_N[54 + 8] = out[3];
+    out = _tmp48*n2_x;
+    B_N[9] = out[0], B_N[18 + 9] = out[1], B_N[36 + 9] = out[2], B_N[54 + 9] = out[3];
+    out = inv_m2*(_tmp14*_tmp47*_tmp6*n2_y*w1 - _tmp16*(_tmp44 + _tmp49*k2 + _tmp49));
+    B_N[10] = out[0], B_N[18 + 10] = out[1], B_N[36 + 10] = out[2], B_N[54 + 10] = out[3];
+    out = _tmp48*n2_z;
+    B_N[11] = out[0], B_N[18 + 11] = out[1], B_N[36 + 11] = out[2], B_N[54 + 11] = out[3];
+    out = _tmp53*n1_x;
+    B_N[12] = out[0], B_N[18 + 12] = out[1], B_N[36 + 12] = out[2], B_N[54 + 12] = out[3];
+    out = _tmp53*n1_y;
+    B_N[13] = out[0], B_N[18 + 13] = out[1], B_N[36 + 13] = out[2], B_N[54 + 13] = out[3];
+    out = inv_m1*(-_tmp15*(_tmp54*k1 + _tmp54 + _tmp55) + _tmp52*_tmp6*n1_z);
+    B_N[14] = out[0], B_N[18 + 14] = out[1], B_N[36 + 14] = out[2], B_N[54 + 14] = out[3];
+    out = _tmp59*n2_x;
+    B_N[15] = out[0], B_N[18 + 15] = out[1], B_N[36 + 15] = out[2], B_N[54 + 15] = out[3];
+    out = _tmp59*n2_y;
+    B_N[16] = out[0], B_N[18 + 16] = out[1], B_N[36 + 16] = out[2], B_N[54 + 16] = out[3];
+    out = inv_m2*(_tmp14*_tmp58*_tmp6*n2_z*w1 - _tmp16*(_tmp55 + _tmp60*k2 + _tmp60));
+    B_N[17] = out[0], B_N[18 + 17] = out[1], B_N[36 + 17] = out[2], B_N[54 + 17] = out[3];
     return SLUNGLOAD_OK;
 }
 #endif
 
-long slungload_R_affine_batch(long n, const double *z, long z_stride, const double *P, long P_stride, double *A_R, double *B_R)
+long slungload_N_flow_batch(long n, const double *z, long z_stride, const double *P, long P_stride, double *N, double *N1, double *A_N, double *B_N)
 {
     long i = 0, first_failure = 0;
 #if SLUNGLOAD_LANES_AVX
     if (slungload_lanes_available())
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            if (slungload_R_affine_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, A_R + i * 8, B_R + i * 48) != SLUNGLOAD_OK)
+            if (slungload_N_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, N + i * 3, N1 + i * 3, A_N + i * 3, B_N + i * 18) != SLUNGLOAD_OK)
                 break; /* a lane failed: point by point from this block, which records the failure */
 #endif
     for (; i < n; ++i) {
-        if (slungload_R_affine(z + i * z_stride, P + i * P_stride, A_R + i * 8, B_R + i * 48) != SLUNGLOAD_OK && !first_failure)
+        if (slungload_N_flow(z + i * z_stride, P + i * P_stride, N + i * 3, N1 + i * 3, A_N + i * 3, B_N + i * 18) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
     return first_failure;
 }
 
-/* the checks of slungload_R_affine_checked before and after the kernel (one point) */
-static int slungload_R_affine_inputs_ok(const double *z, const double *P)
+/* the checks of slungload_N_flow_checked before and after the kernel (one point) */
+static int slungload_N_flow_inputs_ok(const double *z, const double *P)
 {
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
-    if (slungload_check_domain(z, P) != SLUNGLOAD_OK) return SLUNGLOAD_OUTSIDE_DOMAIN;
     return SLUNGLOAD_OK;
 }
 
-static int slungload_R_affine_outputs_finite(const double *A_R, const double *B_R)
+static int slungload_N_flow_outputs_finite(const double *N, const double *N1, const double *A_N, const double *B_N)
 {
-    return slungload_all_finite(A_R, 8) && slungload_all_finite(B_R, 48);
+    return slungload_all_finite(N, 3) && slungload_all_finite(N1, 3) && slungload_all_finite(A_N, 3) && slungload_all_finite(B_N, 18);
 }
 
-int slungload_R_affine_checked(const double *z, const double *P, double *A_R, double *B_R)
+int slungload_N_flow_checked(const double *z, const double *P, double *N, double *N1, double *A_N, double *B_N)
 {
-    int status = slungload_R_affine_inputs_ok(z, P);
+    int status = slungload_N_flow_inputs_ok(z, P);
     if (status != SLUNGLOAD_OK) return status;
-    status = slungload_R_affine(z, P, A_R, B_R);
+    status = slungload_N_flow(z, P, N, N1, A_N, B_N);
     if (status != SLUNGLOAD_OK) return status;
-    return slungload_R_affine_outputs_finite(A_R, B_R) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+    return slungload_N_flow_outputs_finite(N, N1, A_N, B_N) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
-long slungload_R_affine_batch_checked(long n, const double *z, long z_stride, const double *P, long P_stride, double *A_R, double *B_R)
+long slungload_N_flow_batch_checked(long n, const double *z, long z_stride, const double *P, long P_stride, double *N, double *N1, double *A_N, double *B_N)
 {
     long i = 0;
 #if SLUNGLOAD_LANES_AVX
@@ -1719,375 +1501,26 @@ long slungload_R_affine_batch_checked(long n, const double *z, long z_stride, co
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
             long j;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (slungload_R_affine_inputs_ok(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                if (slungload_N_flow_inputs_ok(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
-            if (slungload_R_affine_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, A_R + i * 8, B_R + i * 48) != SLUNGLOAD_OK)
+            if (slungload_N_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, N + i * 3, N1 + i * 3, A_N + i * 3, B_N + i * 18) != SLUNGLOAD_OK)
                 break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_R_affine_outputs_finite(A_R + j * 8, B_R + j * 48))
+                if (!slungload_N_flow_outputs_finite(N + j * 3, N1 + j * 3, A_N + j * 3, B_N + j * 18))
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
         }
 #endif
     for (; i < n; ++i)
-        if (slungload_R_affine_checked(z + i * z_stride, P + i * P_stride, A_R + i * 8, B_R + i * 48) != SLUNGLOAD_OK)
+        if (slungload_N_flow_checked(z + i * z_stride, P + i * P_stride, N + i * 3, N1 + i * 3, A_N + i * 3, B_N + i * 18) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
 }
 
-int slungload_state_transform_inverse(const double *x, const double *P, double *z)
+int slungload_theta_flow(const double *z, const double *P, double *theta, double *theta1, double *A_theta, double *B_theta)
 {
-    /* Total ops: 297 */
-
-    /* Input arrays */
-    const double xp_x = x[0];
-    const double xp_y = x[1];
-    const double xp_z = x[2];
-    const double xv_x = x[3];
-    const double xv_y = x[4];
-    const double xv_z = x[5];
-    const double xn_x = x[6];
-    const double xn_y = x[7];
-    const double xn_z = x[8];
-    const double xw_x = x[9];
-    const double xw_y = x[10];
-    const double xw_z = x[11];
-    const double x_theta = x[12];
-    const double x_omega_theta = x[13];
-    const double x_psi = x[14];
-    const double x_omega_psi = x[15];
-    const double l1 = P[3];
-    const double l2 = P[4];
-    const double w1 = P[5];
-    const double w2 = P[6];
-
-    /* Intermediate terms (83) */
-    const double _tmp0 = 2*w2;
-    const double _tmp1 = _tmp0*w1;
-    const double _tmp2 = _tmp1*cos(x_theta) + ((w1)*(w1)) + ((w2)*(w2));
-    const double _tmp3 = sqrt(_tmp2);
-    const double _tmp4 = _tmp3*xn_x;
-    const double _tmp5 = cos(x_psi);
-    const double _tmp6 = sin(x_psi);
-    const double _tmp7 = _tmp5*xn_x + _tmp6*xn_y;
-    const double _tmp8 = ((xn_z)*(xn_z));
-    const double _tmp9 = ((_tmp7)*(_tmp7));
-    const double _tmp10 = _tmp8 + _tmp9;
-    const double _tmp11 = 1.0/((_tmp10));
-    const double _tmp12 = ((1.0/2.0))*x_theta;
-    const double _tmp13 = sin(_tmp12);
-    const double _tmp14 = ((_tmp13)*(_tmp13));
-    const double _tmp15 = _tmp11*_tmp14;
-    const double _tmp16 = 1.0/((_tmp3));
-    const double _tmp17 = w1 - w2;
-    const double _tmp18 = _tmp16*_tmp17;
-    const double _tmp19 = _tmp15*_tmp18;
-    const double _tmp20 = 1.0/(sqrt(_tmp10));
-    const double _tmp21 = ((_tmp17)*(_tmp17));
-    const double _tmp22 = _tmp21/_tmp2;
-    const double _tmp23 = _tmp15*_tmp22;
-    const double _tmp24 = sqrt(1 - _tmp23);
-    const double _tmp25 = fabs(_tmp13);
-    const double _tmp26 = _tmp24*_tmp25;
-    const double _tmp27 = _tmp20*_tmp26;
-    const double _tmp28 = _tmp19*_tmp7 + _tmp27*xn_z;
-    const double _tmp29 = _tmp28*_tmp5;
-    const double _tmp30 = _tmp3*xn_y;
-    const double _tmp31 = _tmp28*_tmp6;
-    const double _tmp32 = _tmp3*xn_z;
-    const double _tmp33 = 2*_tmp19*xn_z - 2*_tmp27*_tmp7;
-    const double _tmp34 = 2*w1;
-    const double _tmp35 = 2*_tmp18;
-    const double _tmp36 = _tmp14*_tmp35/((_tmp10)*(_tmp10));
-    const double _tmp37 = _tmp26/((_tmp10)*sqrt(_tmp10));
-    const double _tmp38 = _tmp7*xn_z;
-    const double _tmp39 = 1/(_tmp24*_tmp25);
-    const double _tmp40 = ((_tmp13)*(_tmp13)*(_tmp13)*(_tmp13))*_tmp22*_tmp39/((_tmp10)*(_tmp10)*sqrt(_tmp10));
-    const double _tmp41 = -_tmp37*_tmp38 + _tmp38*_tmp40;
-    const double _tmp42 = _tmp19 - _tmp36*_tmp9 + _tmp41;
-    const double _tmp43 = _tmp42*_tmp5;
-    const double _tmp44 = xn_x*xw_z - xn_z*xw_x;
-    const double _tmp45 = _tmp0*_tmp6;
-    const double _tmp46 = _tmp44*_tmp45;
-    const double _tmp47 = _tmp0*_tmp5;
-    const double _tmp48 = xn_x*xw_y - xn_y*xw_x;
-    const double _tmp49 = _tmp36*_tmp38;
-    const double _tmp50 = _tmp48*(_tmp27 - _tmp37*_tmp8 + _tmp40*_tmp8 - _tmp49);
-    const double _tmp51 = sin(x_theta);
-    const double _tmp52 = _tmp16*_tmp51;
-    const double _tmp53 = _tmp52*w1;
-    const double _tmp54 = _tmp13*xn_z;
-    const double _tmp55 = cos(_tmp12);
-    const double _tmp56 = _tmp1*_tmp51;
-    const double _tmp57 = _tmp11*((_tmp13)*(_tmp13)*(_tmp13))*_tmp21*_tmp56/((_tmp2)*(_tmp2)) + 2*_tmp23*_tmp55 - _tmp55;
-    const double _tmp58 = -_tmp20*_tmp39*_tmp57;
-    const double _tmp59 = _tmp13*_tmp7;
-    const double _tmp60 = _tmp11*_tmp35*_tmp55;
-    const double _tmp61 = _tmp15*_tmp17*_tmp56/((_tmp2)*sqrt(_tmp2));
-    const double _tmp62 = _tmp59*_tmp60 + _tmp61*_tmp7;
-    const double _tmp63 = _tmp54*_tmp58 + _tmp62;
-    const double _tmp64 = w2*x_omega_theta;
-    const double _tmp65 = xn_y*xw_z - xn_z*xw_y;
-    const double _tmp66 = ((_tmp5)*(_tmp5));
-    const double _tmp67 = _tmp0*_tmp42;
-    const double _tmp68 = -_tmp5*xn_y + _tmp6*xn_x;
-    const double _tmp69 = _tmp0*x_omega_psi;
-    const double _tmp70 = _tmp43*_tmp65;
-    const double _tmp71 = _tmp6*_tmp63;
-    const double _tmp72 = ((_tmp6)*(_tmp6));
-    const double _tmp73 = _tmp54*_tmp60 - _tmp58*_tmp59 + _tmp61*xn_z;
-    const double _tmp74 = -_tmp19 + _tmp36*_tmp8 + _tmp41;
-    const double _tmp75 = _tmp27 - _tmp37*_tmp9 + _tmp40*_tmp9 + _tmp49;
-    const double _tmp76 = _tmp44*_tmp6;
-    const double _tmp77 = _tmp34*_tmp50;
-    const double _tmp78 = _tmp34*_tmp42;
-    const double _tmp79 = _tmp52*w2;
-    const double _tmp80 = w1*x_omega_theta;
-    const double _tmp81 = _tmp34*x_omega_psi;
-    const double _tmp82 = -_tmp34*_tmp75;
-
-    /* Output terms */
-    z[0] = xp_x;
-    z[1] = xp_y;
-    z[2] = xp_z;
-    z[3] = l1*(_tmp0*_tmp29 + _tmp4) + xp_x;
-    z[4] = l1*(_tmp0*_tmp31 + _tmp30) + xp_y;
-    z[5] = l1*(_tmp32 + _tmp33*w2) + xp_z;
-    z[6] = -l2*(_tmp29*_tmp34 - _tmp4) + xp_x;
-    z[7] = -l2*(-_tmp30 + _tmp31*_tmp34) + xp_y;
-    z[8] = -l2*(-_tmp32 + _tmp33*w1) + xp_z;
-    z[9] = xv_x;
-    z[10] = xv_y;
-    z[11] = xv_z;
-    z[12] = -l1*(-_tmp43*_tmp46 + _tmp47*_tmp50 + _tmp64*(-_tmp5*_tmp63 + _tmp53*xn_x) + _tmp65*(_tmp3 + _tmp66*_tmp67) + _tmp69*(_tmp28*_tmp6 + _tmp43*_tmp68)) + xv_x;
-    z[13] = -l1*(-_tmp44*(_tmp3 + _tmp67*_tmp72) + _tmp45*_tmp50 + _tmp45*_tmp70 + _tmp64*(_tmp53*xn_y - _tmp71) - _tmp69*(_tmp29 - _tmp42*_tmp6*_tmp68)) + xv_y;
-    z[14] = -l1*(_tmp46*_tmp75 - _tmp47*_tmp65*_tmp75 + _tmp48*(-_tmp0*_tmp74 + _tmp3) + _tmp64*(_tmp16*_tmp51*w1*xn_z - _tmp73) - _tmp68*_tmp69*_tmp75) + xv_z;
-    z[15] = l2*(-_tmp34*_tmp43*_tmp76 + _tmp5*_tmp77 + _tmp65*(-_tmp3 + _tmp66*_tmp78) - _tmp80*(_tmp5*(-_tmp20*_tmp39*_tmp54*_tmp57 + _tmp62) + _tmp79*xn_x) + _tmp81*(_tmp31 + _tmp43*_tmp68)) + xv_x;
-    z[16] = -l2*(-_tmp34*_tmp6*_tmp70 + _tmp44*(-_tmp3 + _tmp72*_tmp78) - _tmp6*_tmp77 + _tmp80*(_tmp71 + _tmp79*xn_y) + _tmp81*(_tmp29 - _tmp42*_tmp6*_tmp68)) + xv_y;
-    z[17] = -l2*(_tmp48*(_tmp3 + _tmp34*_tmp74) - _tmp5*_tmp65*_tmp82 + _tmp68*_tmp75*_tmp81 + _tmp76*_tmp82 + _tmp80*(_tmp73 + _tmp79*xn_z)) + xv_z;
-    return SLUNGLOAD_OK;
-}
-#if SLUNGLOAD_LANES_AVX
-
-/* slungload_state_transform_inverse at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
- * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET int slungload_state_transform_inverse_lanes(const double *x, long x_stride, const double *P, long P_stride, double *z)
-{
-    slungload_v4d out;
-    const slungload_v4d xp_x = {x[0], x[x_stride + 0], x[2 * x_stride + 0], x[3 * x_stride + 0]};
-    const slungload_v4d xp_y = {x[1], x[x_stride + 1], x[2 * x_stride + 1], x[3 * x_stride + 1]};
-    const slungload_v4d xp_z = {x[2], x[x_stride + 2], x[2 * x_stride + 2], x[3 * x_stride + 2]};
-    const slungload_v4d xv_x = {x[3], x[x_stride + 3], x[2 * x_stride + 3], x[3 * x_stride + 3]};
-    const slungload_v4d xv_y = {x[4], x[x_stride + 4], x[2 * x_stride + 4], x[3 * x_stride + 4]};
-    const slungload_v4d xv_z = {x[5], x[x_stride + 5], x[2 * x_stride + 5], x[3 * x_stride + 5]};
-    const slungload_v4d xn_x = {x[6], x[x_stride + 6], x[2 * x_stride + 6], x[3 * x_stride + 6]};
-    const slungload_v4d xn_y = {x[7], x[x_stride + 7], x[2 * x_stride + 7], x[3 * x_stride + 7]};
-    const slungload_v4d xn_z = {x[8], x[x_stride + 8], x[2 * x_stride + 8], x[3 * x_stride + 8]};
-    const slungload_v4d xw_x = {x[9], x[x_stride + 9], x[2 * x_stride + 9], x[3 * x_stride + 9]};
-    const slungload_v4d xw_y = {x[10], x[x_stride + 10], x[2 * x_stride + 10], x[3 * x_stride + 10]};
-    const slungload_v4d xw_z = {x[11], x[x_stride + 11], x[2 * x_stride + 11], x[3 * x_stride + 11]};
-    const slungload_v4d x_theta = {x[12], x[x_stride + 12], x[2 * x_stride + 12], x[3 * x_stride + 12]};
-    const slungload_v4d x_omega_theta = {x[13], x[x_stride + 13], x[2 * x_stride + 13], x[3 * x_stride + 13]};
-    const slungload_v4d x_psi = {x[14], x[x_stride + 14], x[2 * x_stride + 14], x[3 * x_stride + 14]};
-    const slungload_v4d x_omega_psi = {x[15], x[x_stride + 15], x[2 * x_stride + 15], x[3 * x_stride + 15]};
-    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
-    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
-    const slungload_v4d w1 = {P[5], P[P_stride + 5], P[2 * P_stride + 5], P[3 * P_stride + 5]};
-    const slungload_v4d w2 = {P[6], P[P_stride + 6], P[2 * P_stride + 6], P[3 * P_stride + 6]};
-    const slungload_v4d _tmp0 = 2*w2;
-    const slungload_v4d _tmp1 = _tmp0*w1;
-    const slungload_v4d _tmp2 = _tmp1*slungload_v_cos(x_theta) + ((w1)*(w1)) + ((w2)*(w2));
-    const slungload_v4d _tmp3 = slungload_v_sqrt(_tmp2);
-    const slungload_v4d _tmp4 = _tmp3*xn_x;
-    const slungload_v4d _tmp5 = slungload_v_cos(x_psi);
-    const slungload_v4d _tmp6 = slungload_v_sin(x_psi);
-    const slungload_v4d _tmp7 = _tmp5*xn_x + _tmp6*xn_y;
-    const slungload_v4d _tmp8 = ((xn_z)*(xn_z));
-    const slungload_v4d _tmp9 = ((_tmp7)*(_tmp7));
-    const slungload_v4d _tmp10 = _tmp8 + _tmp9;
-    const slungload_v4d _tmp11 = 1.0/((_tmp10));
-    const slungload_v4d _tmp12 = ((1.0/2.0))*x_theta;
-    const slungload_v4d _tmp13 = slungload_v_sin(_tmp12);
-    const slungload_v4d _tmp14 = ((_tmp13)*(_tmp13));
-    const slungload_v4d _tmp15 = _tmp11*_tmp14;
-    const slungload_v4d _tmp16 = 1.0/((_tmp3));
-    const slungload_v4d _tmp17 = w1 - w2;
-    const slungload_v4d _tmp18 = _tmp16*_tmp17;
-    const slungload_v4d _tmp19 = _tmp15*_tmp18;
-    const slungload_v4d _tmp20 = 1.0/(slungload_v_sqrt(_tmp10));
-    const slungload_v4d _tmp21 = ((_tmp17)*(_tmp17));
-    const slungload_v4d _tmp22 = _tmp21/_tmp2;
-    const slungload_v4d _tmp23 = _tmp15*_tmp22;
-    const slungload_v4d _tmp24 = slungload_v_sqrt(1 - _tmp23);
-    const slungload_v4d _tmp25 = slungload_v_fabs(_tmp13);
-    const slungload_v4d _tmp26 = _tmp24*_tmp25;
-    const slungload_v4d _tmp27 = _tmp20*_tmp26;
-    const slungload_v4d _tmp28 = _tmp19*_tmp7 + _tmp27*xn_z;
-    const slungload_v4d _tmp29 = _tmp28*_tmp5;
-    const slungload_v4d _tmp30 = _tmp3*xn_y;
-    const slungload_v4d _tmp31 = _tmp28*_tmp6;
-    const slungload_v4d _tmp32 = _tmp3*xn_z;
-    const slungload_v4d _tmp33 = 2*_tmp19*xn_z - 2*_tmp27*_tmp7;
-    const slungload_v4d _tmp34 = 2*w1;
-    const slungload_v4d _tmp35 = 2*_tmp18;
-    const slungload_v4d _tmp36 = _tmp14*_tmp35/((_tmp10)*(_tmp10));
-    const slungload_v4d _tmp37 = _tmp26/((_tmp10)*slungload_v_sqrt(_tmp10));
-    const slungload_v4d _tmp38 = _tmp7*xn_z;
-    const slungload_v4d _tmp39 = 1/(_tmp24*_tmp25);
-    const slungload_v4d _tmp40 = ((_tmp13)*(_tmp13)*(_tmp13)*(_tmp13))*_tmp22*_tmp39/((_tmp10)*(_tmp10)*slungload_v_sqrt(_tmp10));
-    const slungload_v4d _tmp41 = -_tmp37*_tmp38 + _tmp38*_tmp40;
-    const slungload_v4d _tmp42 = _tmp19 - _tmp36*_tmp9 + _tmp41;
-    const slungload_v4d _tmp43 = _tmp42*_tmp5;
-    const slungload_v4d _tmp44 = xn_x*xw_z - xn_z*xw_x;
-    const slungload_v4d _tmp45 = _tmp0*_tmp6;
-    const slungload_v4d _tmp46 = _tmp44*_tmp45;
-    const slungload_v4d _tmp47 = _tmp0*_tmp5;
-    const slungload_v4d _tmp48 = xn_x*xw_y - xn_y*xw_x;
-    const slungload_v4d _tmp49 = _tmp36*_tmp38;
-    const slungload_v4d _tmp50 = _tmp48*(_tmp27 - _tmp37*_tmp8 + _tmp40*_tmp8 - _tmp49);
-    const slungload_v4d _tmp51 = slungload_v_sin(x_theta);
-    const slungload_v4d _tmp52 = _tmp16*_tmp51;
-    const slungload_v4d _tmp53 = _tmp52*w1;
-    const slungload_v4d _tmp54 = _tmp13*xn_z;
-    const slungload_v4d _tmp55 = slungload_v_cos(_tmp12);
-    const slungload_v4d _tmp56 = _tmp1*_tmp51;
-    const slungload_v4d _tmp57 = _tmp11*((_tmp13)*(_tmp13)*(_tmp13))*_tmp21*_tmp56/((_tmp2)*(_tmp2)) + 2*_tmp23*_tmp55 - _tmp55;
-    const slungload_v4d _tmp58 = -_tmp20*_tmp39*_tmp57;
-    const slungload_v4d _tmp59 = _tmp13*_tmp7;
-    const slungload_v4d _tmp60 = _tmp11*_tmp35*_tmp55;
-    const slungload_v4d _tmp61 = _tmp15*_tmp17*_tmp56/((_tmp2)*slungload_v_sqrt(_tmp2));
-    const slungload_v4d _tmp62 = _tmp59*_tmp60 + _tmp61*_tmp7;
-    const slungload_v4d _tmp63 = _tmp54*_tmp58 + _tmp62;
-    const slungload_v4d _tmp64 = w2*x_omega_theta;
-    const slungload_v4d _tmp65 = xn_y*xw_z - xn_z*xw_y;
-    const slungload_v4d _tmp66 = ((_tmp5)*(_tmp5));
-    const slungload_v4d _tmp67 = _tmp0*_tmp42;
-    const slungload_v4d _tmp68 = -_tmp5*xn_y + _tmp6*xn_x;
-    const slungload_v4d _tmp69 = _tmp0*x_omega_psi;
-    const slungload_v4d _tmp70 = _tmp43*_tmp65;
-    const slungload_v4d _tmp71 = _tmp6*_tmp63;
-    const slungload_v4d _tmp72 = ((_tmp6)*(_tmp6));
-    const slungload_v4d _tmp73 = _tmp54*_tmp60 - _tmp58*_tmp59 + _tmp61*xn_z;
-    const slungload_v4d _tmp74 = -_tmp19 + _tmp36*_tmp8 + _tmp41;
-    const slungload_v4d _tmp75 = _tmp27 - _tmp37*_tmp9 + _tmp40*_tmp9 + _tmp49;
-    const slungload_v4d _tmp76 = _tmp44*_tmp6;
-    const slungload_v4d _tmp77 = _tmp34*_tmp50;
-    const slungload_v4d _tmp78 = _tmp34*_tmp42;
-    const slungload_v4d _tmp79 = _tmp52*w2;
-    const slungload_v4d _tmp80 = w1*x_omega_theta;
-    const slungload_v4d _tmp81 = _tmp34*x_omega_psi;
-    const slungload_v4d _tmp82 = -_tmp34*_tmp75;
-    out = xp_x;
-    z[0] = out[0], z[18 + 0] = out[1], z[36 + 0] = out[2], z[54 + 0] = out[3];
-    out = xp_y;
-    z[1] = out[0], z[18 + 1] = out[1], z[36 + 1] = out[2], z[54 + 1] = out[3];
-    out = xp_z;
-    z[2] = out[0], z[18 + 2] = out[1], z[36 + 2] = out[2], z[54 + 2] = out[3];
-    out = l1*(_tmp0*_tmp29 + _tmp4) + xp_x;
-    z[3] = out[0], z[18 + 3] = out[1], z[36 + 3] = out[2], z[54 + 3] = out[3];
-    out = l1*(_tmp0*_tmp31 + _tmp30) + xp_y;
-    z[4] = out[0], z[18 + 4] = out[1], z[36 + 4] = out[2], z[54 + 4] = out[3];
-    out = l1*(_tmp32 + _tmp33*w2) + xp_z;
-    z[5] = out[0], z[18 + 5] = out[1], z[36 + 5] = out[2], z[54 + 5] = out[3];
-    out = -l2*(_tmp29*_tmp34 - _tmp4) + xp_x;
-    z[6] = out[0], z[18 + 6] = out[1], z[36 + 6] = out[2], z[54 + 6] = out[3];
-    out = -l2*(-_tmp30 + _tmp31*_tmp34) + xp_y;
-    z[7] = out[0], z[18 + 7] = out[1], z[36 + 7] = out[2], z[54 + 7] = out[3];
-    out = -l2*(-_tmp32 + _tmp33*w1) + xp_z;
-    z[8] = out[0], z[18 + 8] = out[1], z[36 + 8] = out[2], z[54 + 8] = out[3];
-    out = xv_x;
-    z[9] = out[0], z[18 + 9] = out[1], z[36 + 9] = out[2], z[54 + 9] = out[3];
-    out = xv_y;
-    z[10] = out[0], z[18 + 10] = out[1], z[36 + 10] = out[2], z[54 + 10] = out[3];
-    out = xv_z;
-    z[11] = out[0], z[18 + 11] = out[1], z[36 + 11] = out[2], z[54 + 11] = out[3];
-    out = -l1*(-_tmp43*_tmp46 + _tmp47*_tmp50 + _tmp64*(-_tmp5*_tmp63 + _tmp53*xn_x) + _tmp65*(_tmp3 + _tmp66*_tmp67) + _tmp69*(_tmp28*_tmp6 + _tmp43*_tmp68)) + xv_x;
-    z[12] = out[0], z[18 + 12] = out[1], z[36 + 12] = out[2], z[54 + 12] = out[3];
-    out = -l1*(-_tmp44*(_tmp3 + _tmp67*_tmp72) + _tmp45*_tmp50 + _tmp45*_tmp70 + _tmp64*(_tmp53*xn_y - _tmp71) - _tmp69*(_tmp29 - _tmp42*_tmp6*_tmp68)) + xv_y;
-    z[13] = out[0], z[18 + 13] = out[1], z[36 + 13] = out[2], z[54 + 13] = out[3];
-    out = -l1*(_tmp46*_tmp75 - _tmp47*_tmp65*_tmp75 + _tmp48*(-_tmp0*_tmp74 + _tmp3) + _tmp64*(_tmp16*_tmp51*w1*xn_z - _tmp73) - _tmp68*_tmp69*_tmp75) + xv_z;
-    z[14] = out[0], z[18 + 14] = out[1], z[36 + 14] = out[2], z[54 + 14] = out[3];
-    out = l2*(-_tmp34*_tmp43*_tmp76 + _tmp5*_tmp77 + _tmp65*(-_tmp3 + _tmp66*_tmp78) - _tmp80*(_tmp5*(-_tmp20*_tmp39*_tmp54*_tmp57 + _tmp62) + _tmp79*xn_x) + _tmp81*(_tmp31 + _tmp43*_tmp68)) + xv_x;
-    z[15] = out[0], z[18 + 15] = out[1], z[36 + 15] = out[2], z[54 + 15] = out[3];
-    out = -l2*(-_tmp34*_tmp6*_tmp70 + _tmp44*(-_tmp3 + _tmp72*_tmp78) - _tmp6*_tmp77 + _tmp80*(_tmp71 + _tmp79*xn_y) + _tmp81*(_tmp29 - _tmp42*_tmp6*_tmp68)) + xv_y;
-    z[16] = out[0], z[18 + 16] = out[1], z[36 + 16] = out[2], z[54 + 16] = out[3];
-    out = -l2*(_tmp48*(_tmp3 + _tmp34*_tmp74) - _tmp5*_tmp65*_tmp82 + _tmp68*_tmp75*_tmp81 + _tmp76*_tmp82 + _tmp80*(_tmp73 + _tmp79*xn_z)) + xv_z;
-    z[17] = out[0], z[18 + 17] = out[1], z[36 + 17] = out[2], z[54 + 17] = out[3];
-    return SLUNGLOAD_OK;
-}
-#endif
-
-long slungload_state_transform_inverse_batch(long n, const double *x, long x_stride, const double *P, long P_stride, double *z)
-{
-    long i = 0, first_failure = 0;
-#if SLUNGLOAD_LANES_AVX
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            if (slungload_state_transform_inverse_lanes(x + i * x_stride, x_stride, P + i * P_stride, P_stride, z + i * 18) != SLUNGLOAD_OK)
-                break; /* a lane failed: point by point from this block, which records the failure */
-#endif
-    for (; i < n; ++i) {
-        if (slungload_state_transform_inverse(x + i * x_stride, P + i * P_stride, z + i * 18) != SLUNGLOAD_OK && !first_failure)
-            first_failure = i + 1;
-    }
-    return first_failure;
-}
-
-/* the checks of slungload_state_transform_inverse_checked before and after the kernel (one point) */
-static int slungload_state_transform_inverse_inputs_ok(const double *x, const double *P)
-{
-    if (!slungload_all_finite(x, 16)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
-    if (slungload_check_transformed(x, SLUNGLOAD_PI) != SLUNGLOAD_OK)
-        return SLUNGLOAD_OUTSIDE_DOMAIN;
-    return SLUNGLOAD_OK;
-}
-
-static int slungload_state_transform_inverse_outputs_finite(const double *z)
-{
-    return slungload_all_finite(z, 18);
-}
-
-int slungload_state_transform_inverse_checked(const double *x, const double *P, double *z)
-{
-    int status = slungload_state_transform_inverse_inputs_ok(x, P);
-    if (status != SLUNGLOAD_OK) return status;
-    status = slungload_state_transform_inverse(x, P, z);
-    if (status != SLUNGLOAD_OK) return status;
-    return slungload_state_transform_inverse_outputs_finite(z) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
-}
-
-long slungload_state_transform_inverse_batch_checked(long n, const double *x, long x_stride, const double *P, long P_stride, double *z)
-{
-    long i = 0;
-#if SLUNGLOAD_LANES_AVX
-    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
-     * fails, one point at a time (which finds the point and its status) */
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
-            long j;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (slungload_state_transform_inverse_inputs_ok(x + j * x_stride, P + j * P_stride) != SLUNGLOAD_OK)
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-            if (slungload_state_transform_inverse_lanes(x + i * x_stride, x_stride, P + i * P_stride, P_stride, z + i * 18) != SLUNGLOAD_OK)
-                break;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_state_transform_inverse_outputs_finite(z + j * 18))
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-        }
-#endif
-    for (; i < n; ++i)
-        if (slungload_state_transform_inverse_checked(x + i * x_stride, P + i * P_stride, z + i * 18) != SLUNGLOAD_OK)
-            return i + 1;
-    return 0;
-}
-
-int slungload_input_transform_closed_form_rate(const double *z, const double *zdot, const double *nu, const double *nudot, const double *P, double *u, double *rank_margin, double *u_dot)
-{
-    /* Total ops: 1996 */
+    /* Total ops: 443 */
 
     /* Input arrays */
     const double p_x = z[0];
@@ -2108,36 +1541,1409 @@ int slungload_input_transform_closed_form_rate(const double *z, const double *zd
     const double v2_x = z[15];
     const double v2_y = z[16];
     const double v2_z = z[17];
-    const double dp_x = zdot[0];
-    const double dp_y = zdot[1];
-    const double dp_z = zdot[2];
-    const double dp1_x = zdot[3];
-    const double dp1_y = zdot[4];
-    const double dp1_z = zdot[5];
-    const double dp2_x = zdot[6];
-    const double dp2_y = zdot[7];
-    const double dp2_z = zdot[8];
-    const double dv_x = zdot[9];
-    const double dv_y = zdot[10];
-    const double dv_z = zdot[11];
-    const double dv1_x = zdot[12];
-    const double dv1_y = zdot[13];
-    const double dv1_z = zdot[14];
-    const double dv2_x = zdot[15];
-    const double dv2_y = zdot[16];
-    const double dv2_z = zdot[17];
-    const double nu_T = nu[0];
-    const double nu_tau_x = nu[1];
-    const double nu_tau_y = nu[2];
-    const double nu_tau_z = nu[3];
-    const double nu_tau_theta = nu[4];
-    const double nu_tau_psi = nu[5];
-    const double dnu_T = nudot[0];
-    const double dnu_tau_x = nudot[1];
-    const double dnu_tau_y = nudot[2];
-    const double dnu_tau_z = nudot[3];
-    const double dnu_tau_theta = nudot[4];
-    const double dnu_tau_psi = nudot[5];
+    const double m = P[0];
+    const double m1 = P[1];
+    const double m2 = P[2];
+    const double l1 = P[3];
+    const double l2 = P[4];
+
+    /* Intermediate terms (120) */
+    const double inv_l1 = 1.0/((l1));
+    const double inv_l2 = 1.0/((l2));
+    const double inv_m1 = 1.0/((m1));
+    const double inv_m2 = 1.0/((m2));
+    const double k1 = inv_m1*m;
+    const double k2 = inv_m2*m;
+    const double n1_x = inv_l1*(p1_x - p_x);
+    const double n1_y = inv_l1*(p1_y - p_y);
+    const double n1_z = inv_l1*(p1_z - p_z);
+    const double n2_x = inv_l2*(p2_x - p_x);
+    const double n2_y = inv_l2*(p2_y - p_y);
+    const double n2_z = inv_l2*(p2_z - p_z);
+    const double nd1_x = inv_l1*(v1_x - v_x);
+    const double nd1_y = inv_l1*(v1_y - v_y);
+    const double nd1_z = inv_l1*(v1_z - v_z);
+    const double nd2_x = inv_l2*(v2_x - v_x);
+    const double nd2_y = inv_l2*(v2_y - v_y);
+    const double nd2_z = inv_l2*(v2_z - v_z);
+    const double _tmp0 = n1_x*n2_x;
+    const double _tmp1 = n1_y*n2_y;
+    const double _tmp2 = n1_z*n2_z;
+    const double _tmp3 = _tmp0 + _tmp1 + _tmp2;
+    const double _tmp4 = ((_tmp3)*(_tmp3));
+    const double _tmp5 = 1 - _tmp4;
+    const double _tmp6 = 1.0/(sqrt(_tmp5));
+    const double _tmp7 = n1_x*nd2_x;
+    const double _tmp8 = n1_y*nd2_y;
+    const double _tmp9 = n1_z*nd2_z;
+    const double _tmp10 = n2_x*nd1_x;
+    const double _tmp11 = n2_y*nd1_y;
+    const double _tmp12 = n2_z*nd1_z;
+    const double _tmp13 = 1.0/((_tmp5));
+    const double _tmp14 = _tmp13*_tmp3;
+    const double _tmp15 = _tmp14*nd2_x;
+    const double _tmp16 = _tmp3*n2_x;
+    const double _tmp17 = _tmp13*_tmp16;
+    const double _tmp18 = ((n2_x)*(n2_x));
+    const double _tmp19 = _tmp14*nd1_x;
+    const double _tmp20 = _tmp3*n2_y;
+    const double _tmp21 = _tmp13*_tmp20;
+    const double _tmp22 = _tmp14*nd2_y;
+    const double _tmp23 = ((n2_y)*(n2_y));
+    const double _tmp24 = _tmp14*nd1_y;
+    const double _tmp25 = _tmp3*n2_z;
+    const double _tmp26 = _tmp13*_tmp25;
+    const double _tmp27 = _tmp14*nd2_z;
+    const double _tmp28 = ((n2_z)*(n2_z));
+    const double _tmp29 = _tmp14*nd1_z;
+    const double _tmp30 = _tmp3*n1_x;
+    const double _tmp31 = _tmp13*_tmp30;
+    const double _tmp32 = ((n1_x)*(n1_x));
+    const double _tmp33 = _tmp3*n1_y;
+    const double _tmp34 = _tmp13*_tmp33;
+    const double _tmp35 = ((n1_y)*(n1_y));
+    const double _tmp36 = _tmp3*n1_z;
+    const double _tmp37 = _tmp13*_tmp36;
+    const double _tmp38 = ((n1_z)*(n1_z));
+    const double _tmp39 = 1.0/((l1));
+    const double _tmp40 = k1 + 1;
+    const double _tmp41 = k2 + 1;
+    const double _tmp42 = 1.0/((-_tmp4 + _tmp40*_tmp41));
+    const double _tmp43 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
+    const double _tmp44 = ((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z));
+    const double _tmp45 = -_tmp3*_tmp44*inv_l2 + _tmp41*_tmp43;
+    const double _tmp46 = _tmp45*n1_x;
+    const double _tmp47 = -_tmp3*_tmp43 + _tmp40*_tmp44*inv_l2;
+    const double _tmp48 = _tmp47*n2_x;
+    const double _tmp49 = _tmp46 + _tmp48;
+    const double _tmp50 = _tmp45*n1_y;
+    const double _tmp51 = _tmp47*n2_y;
+    const double _tmp52 = _tmp50 + _tmp51;
+    const double _tmp53 = _tmp45*n1_z;
+    const double _tmp54 = _tmp47*n2_z;
+    const double _tmp55 = _tmp53 + _tmp54;
+    const double _tmp56 = 1.0/((l2));
+    const double _tmp57 = _tmp41*n1_y;
+    const double _tmp58 = -_tmp20 + _tmp57*k1 + _tmp57;
+    const double _tmp59 = _tmp41*n1_z;
+    const double _tmp60 = -_tmp25 + _tmp59*k1 + _tmp59;
+    const double _tmp61 = _tmp20*k2 + _tmp20 - _tmp57;
+    const double _tmp62 = _tmp56*n1_x;
+    const double _tmp63 = _tmp42*_tmp62;
+    const double _tmp64 = _tmp63*n1_y;
+    const double _tmp65 = _tmp25*k2 + _tmp25 - _tmp59;
+    const double _tmp66 = _tmp65*n1_z;
+    const double _tmp67 = _tmp41*n1_x;
+    const double _tmp68 = _tmp16*k2 + _tmp16 - _tmp67;
+    const double _tmp69 = _tmp42*_tmp56;
+    const double _tmp70 = _tmp41*_tmp42;
+    const double _tmp71 = _tmp32*_tmp70;
+    const double _tmp72 = _tmp3*_tmp42;
+    const double _tmp73 = -_tmp0*_tmp72 - 1;
+    const double _tmp74 = _tmp6*inv_m1;
+    const double _tmp75 = -_tmp16 + _tmp67*k1 + _tmp67;
+    const double _tmp76 = _tmp56*n1_y;
+    const double _tmp77 = _tmp42*_tmp76;
+    const double _tmp78 = _tmp35*_tmp70;
+    const double _tmp79 = -_tmp1*_tmp72 - 1;
+    const double _tmp80 = _tmp38*_tmp70;
+    const double _tmp81 = -_tmp2*_tmp72 - 1;
+    const double _tmp82 = _tmp40*n2_y;
+    const double _tmp83 = _tmp77*(-_tmp33 + _tmp82*k2 + _tmp82);
+    const double _tmp84 = _tmp40*n2_z;
+    const double _tmp85 = _tmp56*n1_z;
+    const double _tmp86 = _tmp42*_tmp85*(-_tmp36 + _tmp84*k2 + _tmp84);
+    const double _tmp87 = _tmp33*k1 + _tmp33 - _tmp82;
+    const double _tmp88 = _tmp39*_tmp42*n2_x;
+    const double _tmp89 = _tmp88*n2_y;
+    const double _tmp90 = _tmp36*k1 + _tmp36 - _tmp84;
+    const double _tmp91 = _tmp90*n2_z;
+    const double _tmp92 = _tmp40*n2_x;
+    const double _tmp93 = _tmp30*k1 + _tmp30 - _tmp92;
+    const double _tmp94 = _tmp39*_tmp42;
+    const double _tmp95 = _tmp40*_tmp42;
+    const double _tmp96 = _tmp18*_tmp95;
+    const double _tmp97 = _tmp6*inv_m2;
+    const double _tmp98 = _tmp63*(-_tmp30 + _tmp92*k2 + _tmp92);
+    const double _tmp99 = _tmp39*_tmp42*n2_y;
+    const double _tmp100 = _tmp23*_tmp95;
+    const double _tmp101 = _tmp28*_tmp95;
+
+    /* Output terms */
+    theta[0] = acos(_tmp3);
+    theta1[0] = -_tmp6*(_tmp10 + _tmp11 + _tmp12 + _tmp7 + _tmp8 + _tmp9);
+    A_theta[0] = _tmp6*(_tmp39*_tmp42*n2_x*(_tmp46*k1 + _tmp49) + _tmp39*_tmp42*n2_y*(_tmp50*k1 + _tmp52) + _tmp39*_tmp42*n2_z*(_tmp53*k1 + _tmp55) + _tmp42*_tmp56*n1_x*(_tmp48*k2 + _tmp49) + _tmp42*_tmp56*n1_y*(_tmp51*k2 + _tmp52) + _tmp42*_tmp56*n1_z*(_tmp54*k2 + _tmp55) - nd1_x*(_tmp0*_tmp15 + _tmp11*_tmp17 + _tmp12*_tmp17 + _tmp17*_tmp8 + _tmp17*_tmp9 + _tmp18*_tmp19 + nd2_x) - nd1_y*(_tmp1*_tmp22 + _tmp10*_tmp21 + _tmp12*_tmp21 + _tmp21*_tmp7 + _tmp21*_tmp9 + _tmp23*_tmp24 + nd2_y) - nd1_z*(_tmp10*_tmp26 + _tmp11*_tmp26 + _tmp2*_tmp27 + _tmp26*_tmp7 + _tmp26*_tmp8 + _tmp28*_tmp29 + nd2_z) - nd2_x*(_tmp0*_tmp19 + _tmp11*_tmp31 + _tmp12*_tmp31 + _tmp15*_tmp32 + _tmp31*_tmp8 + _tmp31*_tmp9 + nd1_x) - nd2_y*(_tmp1*_tmp24 + _tmp10*_tmp34 + _tmp12*_tmp34 + _tmp22*_tmp35 + _tmp34*_tmp7 + _tmp34*_tmp9 + nd1_y) - nd2_z*(_tmp10*_tmp37 + _tmp11*_tmp37 + _tmp2*_tmp29 + _tmp27*_tmp38 + _tmp37*_tmp7 + _tmp37*_tmp8 + nd1_z));
+    B_theta[0] = _tmp74*(-_tmp32*_tmp68*_tmp69 + _tmp39*_tmp42*_tmp58*n1_x*n2_y + _tmp39*_tmp42*_tmp60*n1_x*n2_z + _tmp39*n2_x*(_tmp71*k1 + _tmp71 + _tmp73) - _tmp61*_tmp64 - _tmp63*_tmp66);
+    B_theta[1] = _tmp74*(-_tmp35*_tmp61*_tmp69 + _tmp39*_tmp42*_tmp60*n1_y*n2_z + _tmp39*_tmp42*_tmp75*n1_y*n2_x + _tmp39*n2_y*(_tmp78*k1 + _tmp78 + _tmp79) - _tmp64*_tmp68 - _tmp66*_tmp77);
+    B_theta[2] = _tmp74*(-_tmp38*_tmp65*_tmp69 + _tmp39*_tmp42*_tmp58*n1_z*n2_y + _tmp39*_tmp42*_tmp75*n1_z*n2_x + _tmp39*n2_z*(_tmp80*k1 + _tmp80 + _tmp81) - _tmp61*_tmp77*n1_z - _tmp63*_tmp68*n1_z);
+    B_theta[3] = _tmp97*(-_tmp18*_tmp93*_tmp94 + _tmp62*(_tmp73 + _tmp96*k2 + _tmp96) + _tmp83*n2_x + _tmp86*n2_x - _tmp87*_tmp89 - _tmp88*_tmp91);
+    B_theta[4] = _tmp97*(-_tmp23*_tmp87*_tmp94 + _tmp76*(_tmp100*k2 + _tmp100 + _tmp79) + _tmp86*n2_y - _tmp89*_tmp93 - _tmp91*_tmp99 + _tmp98*n2_y);
+    B_theta[5] = _tmp97*(-_tmp28*_tmp90*_tmp94 + _tmp83*n2_z + _tmp85*(_tmp101*k2 + _tmp101 + _tmp81) - _tmp87*_tmp99*n2_z - _tmp88*_tmp93*n2_z + _tmp98*n2_z);
+    return SLUNGLOAD_OK;
+}
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_theta_flow at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET int slungload_theta_flow_lanes(const double *z, long z_stride, const double *P, long P_stride, double *theta, double *theta1, double *A_theta, double *B_theta)
+{
+    slungload_v4d out;
+    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
+    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
+    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
+    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
+    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
+    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
+    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
+    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
+    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
+    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
+    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
+    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
+    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
+    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
+    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
+    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
+    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
+    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
+    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
+    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
+    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
+    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
+    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
+    const slungload_v4d inv_l1 = 1.0/((l1));
+    const slungload_v4d inv_l2 = 1.0/((l2));
+    const slungload_v4d inv_m1 = 1.0/((m1));
+    const slungload_v4d inv_m2 = 1.0/((m2));
+    const slungload_v4d k1 = inv_m1*m;
+    const slungload_v4d k2 = inv_m2*m;
+    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
+    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
+    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
+    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
+    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
+    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
+    const slungload_v4d nd1_x = inv_l1*(v1_x - v_x);
+    const slungload_v4d nd1_y = inv_l1*(v1_y - v_y);
+    const slungload_v4d nd1_z = inv_l1*(v1_z - v_z);
+    const slungload_v4d nd2_x = inv_l2*(v2_x - v_x);
+    const slungload_v4d nd2_y = inv_l2*(v2_y - v_y);
+    const slungload_v4d nd2_z = inv_l2*(v2_z - v_z);
+    const slungload_v4d _tmp0 = n1_x*n2_x;
+    const slungload_v4d _tmp1 = n1_y*n2_y;
+    const slungload_v4d _tmp2 = n1_z*n2_z;
+    const slungload_v4d _tmp3 = _tmp0 + _tmp1 + _tmp2;
+    const slungload_v4d _tmp4 = ((_tmp3)*(_tmp3));
+    const slungload_v4d _tmp5 = 1 - _tmp4;
+    const slungload_v4d _tmp6 = 1.0/(slungload_v_sqrt(_tmp5));
+    const slungload_v4d _tmp7 = n1_x*nd2_x;
+    const slungload_v4d _tmp8 = n1_y*nd2_y;
+    const slungload_v4d _tmp9 = n1_z*nd2_z;
+    const slungload_v4d _tmp10 = n2_x*nd1_x;
+    const slungload_v4d _tmp11 = n2_y*nd1_y;
+    const slungload_v4d _tmp12 = n2_z*nd1_z;
+    const slungload_v4d _tmp13 = 1.0/((_tmp5));
+    const slungload_v4d _tmp14 = _tmp13*_tmp3;
+    const slungload_v4d _tmp15 = _tmp14*nd2_x;
+    const slungload_v4d _tmp16 = _tmp3*n2_x;
+    const slungload_v4d _tmp17 = _tmp13*_tmp16;
+    const slungload_v4d _tmp18 = ((n2_x)*(n2_x));
+    const slungload_v4d _tmp19 = _tmp14*nd1_x;
+    const slungload_v4d _tmp20 = _tmp3*n2_y;
+    const slungload_v4d _tmp21 = _tmp13*_tmp20;
+    const slungload_v4d _tmp22 = _tmp14*nd2_y;
+    const slungload_v4d _tmp23 = ((n2_y)*(n2_y));
+    const slungload_v4d _tmp24 = _tmp14*nd1_y;
+    const slungload_v4d _tmp25 = _tmp3*n2_z;
+    const slungload_v4d _tmp26 = _tmp13*_tmp25;
+    const slungload_v4d _tmp27 = _tmp14*nd2_z;
+    const slungload_v4d _tmp28 = ((n2_z)*(n2_z));
+    const slungload_v4d _tmp29 = _tmp14*nd1_z;
+    const slungload_v4d _tmp30 = _tmp3*n1_x;
+    const slungload_v4d _tmp31 = _tmp13*_tmp30;
+    const slungload_v4d _tmp32 = ((n1_x)*(n1_x));
+    const slungload_v4d _tmp33 = _tmp3*n1_y;
+    const slungload_v4d _tmp34 = _tmp13*_tmp33;
+    const slungload_v4d _tmp35 = ((n1_y)*(n1_y));
+    const slungload_v4d _tmp36 = _tmp3*n1_z;
+    const slungload_v4d _tmp37 = _tmp13*_tmp36;
+    const slungload_v4d _tmp38 = ((n1_z)*(n1_z));
+    const slungload_v4d _tmp39 = 1.0/((l1));
+    const slungload_v4d _tmp40 = k1 + 1;
+    const slungload_v4d _tmp41 = k2 + 1;
+    const slungload_v4d _tmp42 = 1.0/((-_tmp4 + _tmp40*_tmp41));
+    const slungload_v4d _tmp43 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
+    const slungload_v4d _tmp44 = ((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z));
+    const slungload_v4d _tmp45 = -_tmp3*_tmp44*inv_l2 + _tmp41*_tmp43;
+    const slungload_v4d _tmp46 = _tmp45*n1_x;
+    const slungload_v4d _tmp47 = -_tmp3*_tmp43 + _tmp40*_tmp44*inv_l2;
+    const slungload_v4d _tmp48 = _tmp47*n2_x;
+    const slungload_v4d _tmp49 = _tmp46 + _tmp48;
+    const slungload_v4d _tmp50 = _tmp45*n1_y;
+    const slungload_v4d _tmp51 = _tmp47*n2_y;
+    const slungload_v4d _tmp52 = _tmp50 + _tmp51;
+    const slungload_v4d _tmp53 = _tmp45*n1_z;
+    const slungload_v4d _tmp54 = _tmp47*n2_z;
+    const slungload_v4d _tmp55 = _tmp53 + _tmp54;
+    const slungload_v4d _tmp56 = 1.0/((l2));
+    const slungload_v4d _tmp57 = _tmp41*n1_y;
+    const slungload_v4d _tmp58 = -_tmp20 + _tmp57*k1 + _tmp57;
+    const slungload_v4d _tmp59 = _tmp41*n1_z;
+    const slungload_v4d _tmp60 = -_tmp25 + _tmp59*k1 + _tmp59;
+    const slungload_v4d _tmp61 = _tmp20*k2 + _tmp20 - _tmp57;
+    const slungload_v4d _tmp62 = _tmp56*n1_x;
+    const slungload_v4d _tmp63 = _tmp42*_tmp62;
+    const slungload_v4d _tmp64 = _tmp63*n1_y;
+    const slungload_v4d _tmp65 = _tmp25*k2 + _tmp25 - _tmp59;
+    const slungload_v4d _tmp66 = _tmp65*n1_z;
+    const slungload_v4d _tmp67 = _tmp41*n1_x;
+    const slungload_v4d _tmp68 = _tmp16*k2 + _tmp16 - _tmp67;
+    const slungload_v4d _tmp69 = _tmp42*_tmp56;
+    const slungload_v4d _tmp70 = _tmp41*_tmp42;
+    const slungload_v4d _tmp71 = _tmp32*_tmp70;
+    const slungload_v4d _tmp72 = _tmp3*_tmp42;
+    const slungload_v4d _tmp73 = -_tmp0*_tmp72 - 1;
+    const slungload_v4d _tmp74 = _tmp6*inv_m1;
+    const slungload_v4d _tmp75 = -_tmp16 + _tmp67*k1 + _tmp67;
+    const slungload_v4d _tmp76 = _tmp56*n1_y;
+    const slungload_v4d _tmp77 = _tmp42*_tmp76;
+    const slungload_v4d _tmp78 = _tmp35*_tmp70;
+    const slungload_v4d _tmp79 = -_tmp1*_tmp72 - 1;
+    const slungload_v4d _tmp80 = _tmp38*_tmp70;
+    const slungload_v4d _tmp81 = -_tmp2*_tmp72 - 1;
+    const slungload_v4d _tmp82 = _tmp40*n2_y;
+    const slungload_v4d _tmp83 = _tmp77*(-_tmp33 + _tmp82*k2 + _tmp82);
+    const slungload_v4d _tmp84 = _tmp40*n2_z;
+    const slungload_v4d _tmp85 = _tmp56*n1_z;
+    const slungload_v4d _tmp86 = _tmp42*_tmp85*(-_tmp36 + _tmp84*k2 + _tmp84);
+    const slungload_v4d _tmp87 = _tmp33*k1 + _tmp33 - _tmp82;
+    const slungload_v4d _tmp88 = _tmp39*_tmp42*n2_x;
+    const slungload_v4d _tmp89 = _tmp88*n2_y;
+    const slungload_v4d _tmp90 = _tmp36*k1 + _tmp36 - _tmp84;
+    const slungload_v4d _tmp91 = _tmp90*n2_z;
+    const slungload_v4d _tmp92 = _tmp40*n2_x;
+    const slungload_v4d _tmp93 = _tmp30*k1 + _tmp30 - _tmp92;
+    const slungload_v4d _tmp94 = _tmp39*_tmp42;
+    const slungload_v4d _tmp95 = _tmp40*_tmp42;
+    const slungload_v4d _tmp96 = _tmp18*_tmp95;
+    const slungload_v4d _tmp97 = _tmp6*inv_m2;
+    const slungload_v4d _tmp98 = _tmp63*(-_tmp30 + _tmp92*k2 + _tmp92);
+    const slungload_v4d _tmp99 = _tmp39*_tmp42*n2_y;
+    const slungload_v4d _tmp100 = _tmp23*_tmp95;
+    const slungload_v4d _tmp101 = _tmp28*_tmp95;
+    out = slungload_v_acos(_tmp3);
+    theta[0] = out[0], theta[1 + 0] = out[1], theta[2 + 0] = out[2], theta[3 + 0] = out[3];
+    out = -_tmp6*(_tmp10 + _tmp11 + _tmp12 + _tmp7 + _tmp8 + _tmp9);
+    theta1[0] = out[0], theta1[1 + 0] = out[1], theta1[2 + 0] = out[2], theta1[3 + 0] = out[3];
+    out = _tmp6*(_tmp39*_tmp42*n2_x*(_tmp46*k1 + _tmp49) + _tmp39*_tmp42*n2_y*(_tmp50*k1 + _tmp52) + _tmp39*_tmp42*n2_z*(_tmp53*k1 + _tmp55) + _tmp42*_tmp56*n1_x*(_tmp48*k2 + _tmp49) + _tmp42*_tmp56*n1_y*(_tmp51*k2 + _tmp52) + _tmp42*_tmp56*n1_z*(_tmp54*k2 + _tmp55) - nd1_x*(_tmp0*_tmp15 + _tmp11*_tmp17 + _tmp12*_tmp17 + _tmp17*_tmp8 + _tmp17*_tmp9 + _tmp18*_tmp19 + nd2_x) - nd1_y*(_tmp1*_tmp22 + _tmp10*_tmp21 + _tmp12*_tmp21 + _tmp21*_tmp7 + _tmp21*_tmp9 + _tmp23*_tmp24 + nd2_y) - nd1_z*(_tmp10*_tmp26 + _tmp11*_tmp26 + _tmp2*_tmp27 + _tmp26*_tmp7 + _tmp26*_tmp8 + _tmp28*_tmp29 + nd2_z) - nd2_x*(_tmp0*_tmp19 + _tmp11*_tmp31 + _tmp12*_tmp31 + _tmp15*_tmp32 + _tmp31*_tmp8 + _tmp31*_tmp9 + nd1_x) - nd2_y*(_tmp1*_tmp24 + _tmp10*_tmp34 + _tmp12*_tmp34 + _tmp22*_tmp35 + _tmp34*_tmp7 + _tmp34*_tmp9 + nd1_y) - nd2_z*(_tmp10*_tmp37 + _tmp11*_tmp37 + _tmp2*_tmp29 + _tmp27*_tmp38 + _tmp37*_tmp7 + _tmp37*_tmp8 + nd1_z));
+    A_theta[0] = out[0], A_theta[1 + 0] = out[1], A_theta[2 + 0] = out[2], A_theta[3 + 0] = out[3];
+    out = _tmp74*(-_tmp32*_tmp68*_tmp69 + _tmp39*_tmp42*_tmp58*n1_x*n2_y + _tmp39*_tmp42*_tmp60*n1_x*n2_z + _tmp39*n2_x*(_tmp71*k1 + _tmp71 + _tmp73) - _tmp61*_tmp64 - _tmp63*_tmp66);
+    B_theta[0] = out[0], B_theta[6 + 0] = out[1], B_theta[12 + 0] = out[2], B_theta[18 + 0] = out[3];
+    out = _tmp74*(-_tmp35*_tmp61*_tmp69 + _tmp39*_tmp42*_tmp60*n1_y*n2_z + _tmp39*_tmp42*_tmp75*n1_y*n2_x + _tmp39*n2_y*(_tmp78*k1 + _tmp78 + _tmp79) - _tmp64*_tmp68 - _tmp66*_tmp77);
+    B_theta[1] = out[0], B_theta[6 + 1] = out[1], B_theta[12 + 1] = out[2], B_theta[18 + 1] = out[3];
+    out = _tmp74*(-_tmp38*_tmp65*_tmp69 + _tmp39*_tmp42*_tmp58*n1_z*n2_y + _tmp39*_tmp42*_tmp75*n1_z*n2_x + _tmp39*n2_z*(_tmp80*k1 + _tmp80 + _tmp81) - _tmp61*_tmp77*n1_z - _tmp63*_tmp68*n1_z);
+    B_theta[2] = out[0], B_theta[6 + 2] = out[1], B_theta[12 + 2] = out[2], B_theta[18 + 2] = out[3];
+    out = _tmp97*(-_tmp18*_tmp93*_tmp94 + _tmp62*(_tmp73 + _tmp96*k2 + _tmp96) + _tmp83*n2_x + _tmp86*n2_x - _tmp87*_tmp89 - _tmp88*_tmp91);
+    B_theta[3] = out[0], B_theta[6 + 3] = out[1], B_theta[12 + 3] = out[2], B_theta[18 + 3] = out[3];
+    out = _tmp97*(-_tmp23*_tmp87*_tmp94 + _tmp76*(_tmp100*k2 + _tmp100 + _tmp79) + _tmp86*n2_y - _tmp89*_tmp93 - _tmp91*_tmp99 + _tmp98*n2_y);
+    B_theta[4] = out[0], B_theta[6 + 4] = out[1], B_theta[12 + 4] = out[2], B_theta[18 + 4] = out[3];
+    out = _tmp97*(-_tmp28*_tmp90*_tmp94 + _tmp83*n2_z + _tmp85*(_tmp101*k2 + _tmp101 + _tmp81) - _tmp87*_tmp99*n2_z - _tmp88*_tmp93*n2_z + _tmp98*n2_z);
+    B_theta[5] = out[0], B_theta[6 + 5] = out[1], B_theta[12 + 5] = out[2], B_theta[18 + 5] = out[3];
+    return SLUNGLOAD_OK;
+}
+#endif
+
+long slungload_theta_flow_batch(long n, const double *z, long z_stride, const double *P, long P_stride, double *theta, double *theta1, double *A_theta, double *B_theta)
+{
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            if (slungload_theta_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, theta + i * 1, theta1 + i * 1, A_theta + i * 1, B_theta + i * 6) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
+#endif
+    for (; i < n; ++i) {
+        if (slungload_theta_flow(z + i * z_stride, P + i * P_stride, theta + i * 1, theta1 + i * 1, A_theta + i * 1, B_theta + i * 6) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
+/* the checks of slungload_theta_flow_checked before and after the kernel (one point) */
+static int slungload_theta_flow_inputs_ok(const double *z, const double *P)
+{
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (slungload_check_domain(z, P) != SLUNGLOAD_OK) return SLUNGLOAD_OUTSIDE_DOMAIN;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_theta_flow_outputs_finite(const double *theta, const double *theta1, const double *A_theta, const double *B_theta)
+{
+    return slungload_all_finite(theta, 1) && slungload_all_finite(theta1, 1) && slungload_all_finite(A_theta, 1) && slungload_all_finite(B_theta, 6);
+}
+
+int slungload_theta_flow_checked(const double *z, const double *P, double *theta, double *theta1, double *A_theta, double *B_theta)
+{
+    int status = slungload_theta_flow_inputs_ok(z, P);
+    if (status != SLUNGLOAD_OK) return status;
+    status = slungload_theta_flow(z, P, theta, theta1, A_theta, B_theta);
+    if (status != SLUNGLOAD_OK) return status;
+    return slungload_theta_flow_outputs_finite(theta, theta1, A_theta, B_theta) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+}
+
+long slungload_theta_flow_batch_checked(long n, const double *z, long z_stride, const double *P, long P_stride, double *theta, double *theta1, double *A_theta, double *B_theta)
+{
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (slungload_theta_flow_inputs_ok(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            if (slungload_theta_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, theta + i * 1, theta1 + i * 1, A_theta + i * 1, B_theta + i * 6) != SLUNGLOAD_OK)
+                break;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_theta_flow_outputs_finite(theta + j * 1, theta1 + j * 1, A_theta + j * 1, B_theta + j * 6))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
+        if (slungload_theta_flow_checked(z + i * z_stride, P + i * P_stride, theta + i * 1, theta1 + i * 1, A_theta + i * 1, B_theta + i * 6) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
+
+/* slungload_input_transform: composite of input_transform_closed_form and the rank check: B_R is singular where a rank_margin <= RANK_TOL^2;
+ * its body is hand-written in runtime/c/composites.c, runtime/numpy/slungload_runtime.py, copied below. */
+
+long slungload_input_transform_batch(long n, const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *u)
+{
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            if (slungload_input_transform_lanes(z + i * z_stride, z_stride, nu + i * nu_stride, nu_stride, P + i * P_stride, P_stride, u + i * 6) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
+#endif
+    for (; i < n; ++i) {
+        if (slungload_input_transform(z + i * z_stride, nu + i * nu_stride, P + i * P_stride, u + i * 6) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
+/* the checks of slungload_input_transform_checked before and after the kernel (one point) */
+static int slungload_input_transform_inputs_ok(const double *z, const double *nu, const double *P)
+{
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(nu, 6)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_input_transform_outputs_finite(const double *u)
+{
+    return slungload_all_finite(u, 6);
+}
+
+int slungload_input_transform_checked(const double *z, const double *nu, const double *P, double *u)
+{
+    int status = slungload_input_transform_inputs_ok(z, nu, P);
+    if (status != SLUNGLOAD_OK) return status;
+    status = slungload_input_transform(z, nu, P, u);
+    if (status != SLUNGLOAD_OK) return status;
+    return slungload_input_transform_outputs_finite(u) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+}
+
+long slungload_input_transform_batch_checked(long n, const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *u)
+{
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (slungload_input_transform_inputs_ok(z + j * z_stride, nu + j * nu_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            if (slungload_input_transform_lanes(z + i * z_stride, z_stride, nu + i * nu_stride, nu_stride, P + i * P_stride, P_stride, u + i * 6) != SLUNGLOAD_OK)
+                break;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_input_transform_outputs_finite(u + j * 6))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
+        if (slungload_input_transform_checked(z + i * z_stride, nu + i * nu_stride, P + i * P_stride, u + i * 6) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
+
+int slungload_nu_cl(const double *x, const double *jets, const double *P, const double *gains, double *nu)
+{
+    /* Total ops: 684 */
+
+    /* Input arrays */
+    const double xp_x = x[0];
+    const double xp_y = x[1];
+    const double xp_z = x[2];
+    const double xv_x = x[3];
+    const double xv_y = x[4];
+    const double xv_z = x[5];
+    const double xn_x = x[6];
+    const double xn_y = x[7];
+    const double xn_z = x[8];
+    const double xw_x = x[9];
+    const double xw_y = x[10];
+    const double xw_z = x[11];
+    const double x_theta = x[12];
+    const double x_omega_theta = x[13];
+    const double x_psi = x[14];
+    const double x_omega_psi = x[15];
+    const double pd0_x = jets[0];
+    const double pd0_y = jets[1];
+    const double pd0_z = jets[2];
+    const double pd1_x = jets[3];
+    const double pd1_y = jets[4];
+    const double pd1_z = jets[5];
+    const double pd2_x = jets[6];
+    const double pd2_y = jets[7];
+    const double pd2_z = jets[8];
+    const double pd3_x = jets[9];
+    const double pd3_y = jets[10];
+    const double pd3_z = jets[11];
+    const double pd4_x = jets[12];
+    const double pd4_y = jets[13];
+    const double pd4_z = jets[14];
+    const double g = P[7];
+    const double theta_star = gains[0];
+    const double k_theta = gains[1];
+    const double k_omega_theta = gains[2];
+    const double k_psi = gains[3];
+    const double k_omega_psi = gains[4];
+    const double k_p = gains[5];
+    const double k_v = gains[6];
+    const double s_p = gains[7];
+    const double s_v = gains[8];
+    const double beta = gains[9];
+    const double k_a = gains[10];
+    const double k_d = gains[11];
+    const double k_Vp = gains[12];
+    const double k_Vd = gains[13];
+
+    /* Intermediate terms (161) */
+    const double _tmp0 = -pd0_x + xp_x;
+    const double _tmp1 = ((s_p)*(s_p));
+    const double _tmp2 = ((_tmp0)*(_tmp0));
+    const double _tmp3 = _tmp1 + _tmp2;
+    const double _tmp4 = 1.0/(sqrt(_tmp3));
+    const double _tmp5 = k_p*s_p;
+    const double _tmp6 = _tmp4*_tmp5;
+    const double _tmp7 = pd1_x - xv_x;
+    const double _tmp8 = ((s_v)*(s_v));
+    const double _tmp9 = ((_tmp7)*(_tmp7));
+    const double _tmp10 = _tmp8 + _tmp9;
+    const double _tmp11 = 1.0/(sqrt(_tmp10));
+    const double _tmp12 = k_v*s_v;
+    const double _tmp13 = _tmp11*_tmp12;
+    const double _tmp14 = -_tmp0*_tmp6 + _tmp13*_tmp7 + pd2_x;
+    const double _tmp15 = _tmp14*xn_x;
+    const double _tmp16 = -pd0_y + xp_y;
+    const double _tmp17 = ((_tmp16)*(_tmp16));
+    const double _tmp18 = _tmp1 + _tmp17;
+    const double _tmp19 = 1.0/(sqrt(_tmp18));
+    const double _tmp20 = _tmp19*_tmp5;
+    const double _tmp21 = pd1_y - xv_y;
+    const double _tmp22 = ((_tmp21)*(_tmp21));
+    const double _tmp23 = _tmp22 + _tmp8;
+    const double _tmp24 = 1.0/(sqrt(_tmp23));
+    const double _tmp25 = _tmp12*_tmp24;
+    const double _tmp26 = -_tmp16*_tmp20 + _tmp21*_tmp25 + pd2_y;
+    const double _tmp27 = _tmp26*xn_y;
+    const double _tmp28 = -pd0_z + xp_z;
+    const double _tmp29 = ((_tmp28)*(_tmp28));
+    const double _tmp30 = _tmp1 + _tmp29;
+    const double _tmp31 = 1.0/(sqrt(_tmp30));
+    const double _tmp32 = _tmp31*_tmp5;
+    const double _tmp33 = pd1_z - xv_z;
+    const double _tmp34 = ((_tmp33)*(_tmp33));
+    const double _tmp35 = _tmp34 + _tmp8;
+    const double _tmp36 = 1.0/(sqrt(_tmp35));
+    const double _tmp37 = _tmp12*_tmp36;
+    const double _tmp38 = g + pd2_z;
+    const double _tmp39 = -_tmp28*_tmp32 + _tmp33*_tmp37 + _tmp38;
+    const double _tmp40 = _tmp39*xn_z;
+    const double _tmp41 = _tmp15 + _tmp27 + _tmp40;
+    const double _tmp42 = ((_tmp14)*(_tmp14)) + ((_tmp26)*(_tmp26)) + ((_tmp39)*(_tmp39));
+    const double _tmp43 = sqrt(_tmp42);
+    const double _tmp44 = 1.0/((_tmp43));
+    const double _tmp45 = k_a*xw_z;
+    const double _tmp46 = _tmp44*_tmp45;
+    const double _tmp47 = _tmp14*_tmp44;
+    const double _tmp48 = 1.0/((k_Vd));
+    const double _tmp49 = _tmp48*k_Vp;
+    const double _tmp50 = k_a*xw_x;
+    const double _tmp51 = _tmp47*_tmp50;
+    const double _tmp52 = _tmp26*_tmp44;
+    const double _tmp53 = k_a*xw_y;
+    const double _tmp54 = _tmp52*_tmp53;
+    const double _tmp55 = 1.0/((k_Vp));
+    const double _tmp56 = beta*s_p*s_v;
+    const double _tmp57 = _tmp0*_tmp4*_tmp56;
+    const double _tmp58 = 1.0/((_tmp10)*sqrt(_tmp10));
+    const double _tmp59 = -_tmp58*_tmp7;
+    const double _tmp60 = _tmp59*_tmp7;
+    const double _tmp61 = _tmp11*_tmp57 + _tmp57*_tmp60 - pd1_x + xv_x;
+    const double _tmp62 = _tmp16*_tmp19*_tmp56;
+    const double _tmp63 = 1.0/((_tmp23)*sqrt(_tmp23));
+    const double _tmp64 = -_tmp21*_tmp63;
+    const double _tmp65 = _tmp21*_tmp64;
+    const double _tmp66 = _tmp24*_tmp62 + _tmp62*_tmp65 - pd1_y + xv_y;
+    const double _tmp67 = _tmp61*xn_y - _tmp66*xn_x;
+    const double _tmp68 = 1.0/((_tmp3)*sqrt(_tmp3));
+    const double _tmp69 = _tmp2*_tmp68;
+    const double _tmp70 = _tmp5*_tmp69;
+    const double _tmp71 = -_tmp6 + _tmp70;
+    const double _tmp72 = _tmp12*_tmp58*_tmp9;
+    const double _tmp73 = -_tmp13 + _tmp72;
+    const double _tmp74 = -_tmp41*xn_x + pd2_x;
+    const double _tmp75 = -_tmp7*_tmp71 - _tmp73*_tmp74 + pd3_x;
+    const double _tmp76 = _tmp14*_tmp75;
+    const double _tmp77 = 1.0/((_tmp18)*sqrt(_tmp18));
+    const double _tmp78 = _tmp17*_tmp77;
+    const double _tmp79 = _tmp5*_tmp78;
+    const double _tmp80 = -_tmp20 + _tmp79;
+    const double _tmp81 = _tmp12*_tmp22*_tmp63;
+    const double _tmp82 = -_tmp25 + _tmp81;
+    const double _tmp83 = -_tmp41*xn_y + pd2_y;
+    const double _tmp84 = -_tmp21*_tmp80 - _tmp82*_tmp83 + pd3_y;
+    const double _tmp85 = _tmp26*_tmp84;
+    const double _tmp86 = 1.0/((_tmp30)*sqrt(_tmp30));
+    const double _tmp87 = _tmp29*_tmp86;
+    const double _tmp88 = _tmp5*_tmp87;
+    const double _tmp89 = -_tmp32 + _tmp88;
+    const double _tmp90 = 1.0/((_tmp35)*sqrt(_tmp35));
+    const double _tmp91 = _tmp12*_tmp34*_tmp90;
+    const double _tmp92 = -_tmp37 + _tmp91;
+    const double _tmp93 = _tmp38 - _tmp41*xn_z;
+    const double _tmp94 = -_tmp33*_tmp89 - _tmp92*_tmp93 + pd3_z;
+    const double _tmp95 = _tmp39*_tmp94;
+    const double _tmp96 = _tmp76 + _tmp85 + _tmp95;
+    const double _tmp97 = k_a*xn_x;
+    const double _tmp98 = k_a*xn_y;
+    const double _tmp99 = _tmp43*_tmp55;
+    const double _tmp100 = _tmp14*_tmp44*_tmp84 - _tmp52*_tmp75;
+    const double _tmp101 = _tmp100*_tmp44 - _tmp47*_tmp98 + _tmp52*_tmp97 + _tmp67*_tmp99;
+    const double _tmp102 = -xn_y*xw_z + xn_z*xw_y;
+    const double _tmp103 = xn_x*xw_z - xn_z*xw_x;
+    const double _tmp104 = _tmp64*_tmp83;
+    const double _tmp105 = _tmp62*_tmp63;
+    const double _tmp106 = 1.0/((_tmp23)*(_tmp23)*sqrt(_tmp23));
+    const double _tmp107 = _tmp104*_tmp62 - _tmp105*_tmp21*_tmp83 + 2*_tmp21*_tmp83*(-(1.0/2.0)*_tmp105 + ((3.0/2.0))*_tmp106*((_tmp21)*(_tmp21))*_tmp62) - _tmp21*(_tmp24 + _tmp65)*(_tmp19*beta*s_p*s_v - _tmp56*_tmp78) + _tmp41*xn_y - pd2_y;
+    const double _tmp108 = _tmp59*_tmp74;
+    const double _tmp109 = _tmp57*_tmp58;
+    const double _tmp110 = 1.0/((_tmp10)*(_tmp10)*sqrt(_tmp10));
+    const double _tmp111 = _tmp108*_tmp57 - _tmp109*_tmp7*_tmp74 + _tmp41*xn_x + 2*_tmp7*_tmp74*(-(1.0/2.0)*_tmp109 + ((3.0/2.0))*_tmp110*_tmp57*((_tmp7)*(_tmp7))) - _tmp7*(_tmp11 + _tmp60)*(_tmp4*beta*s_p*s_v - _tmp56*_tmp69) - pd2_x;
+    const double _tmp112 = 1.0/((_tmp42));
+    const double _tmp113 = _tmp112*_tmp14;
+    const double _tmp114 = _tmp39*_tmp44;
+    const double _tmp115 = -_tmp114*_tmp84 + _tmp26*_tmp44*_tmp94;
+    const double _tmp116 = _tmp112*_tmp115;
+    const double _tmp117 = _tmp100*_tmp113 - _tmp116*_tmp39;
+    const double _tmp118 = _tmp114*_tmp75 - _tmp14*_tmp44*_tmp94;
+    const double _tmp119 = _tmp100*_tmp112*_tmp26 - _tmp112*_tmp118*_tmp39;
+    const double _tmp120 = (2*_tmp76 + 2*_tmp85 + 2*_tmp95)/((_tmp42)*sqrt(_tmp42));
+    const double _tmp121 = 3*_tmp5;
+    const double _tmp122 = _tmp121*_tmp9;
+    const double _tmp123 = _tmp12*((_tmp74)*(_tmp74));
+    const double _tmp124 = -_tmp7*xn_x;
+    const double _tmp125 = -_tmp21*xn_y;
+    const double _tmp126 = -_tmp33*xn_z;
+    const double _tmp127 = -xn_x*xw_y + xn_y*xw_x;
+    const double _tmp128 = -_tmp74*xn_x;
+    const double _tmp129 = -_tmp83*xn_y;
+    const double _tmp130 = -_tmp93*xn_z;
+    const double _tmp131 = _tmp102*_tmp14 + _tmp103*_tmp26 - _tmp124*_tmp6 + _tmp124*_tmp70 - _tmp125*_tmp20 + _tmp125*_tmp79 - _tmp126*_tmp32 + _tmp126*_tmp88 + _tmp127*_tmp39 - _tmp128*_tmp13 + _tmp128*_tmp72 - _tmp129*_tmp25 + _tmp129*_tmp81 - _tmp130*_tmp37 + _tmp130*_tmp91 + pd3_x*xn_x + pd3_y*xn_y + pd3_z*xn_z;
+    const double _tmp132 = -_tmp120*_tmp75 + _tmp44*(-((_tmp0)*(_tmp0)*(_tmp0))*_tmp122/((_tmp3)*(_tmp3)*sqrt(_tmp3)) + _tmp0*_tmp122*_tmp68 + _tmp102*_tmp41*_tmp73 + _tmp108*_tmp12*_tmp74 + 3*_tmp110*_tmp123*((_tmp7)*(_tmp7)*(_tmp7)) + 2*_tmp123*_tmp59 + _tmp131*_tmp73*xn_x - _tmp71*_tmp74 - _tmp73*pd3_x + pd4_x);
+    const double _tmp133 = _tmp121*_tmp22;
+    const double _tmp134 = _tmp12*((_tmp83)*(_tmp83));
+    const double _tmp135 = -_tmp120*_tmp84 + _tmp44*(_tmp103*_tmp41*_tmp82 + _tmp104*_tmp12*_tmp83 + 3*_tmp106*_tmp134*((_tmp21)*(_tmp21)*(_tmp21)) + _tmp131*_tmp82*xn_y - _tmp133*((_tmp16)*(_tmp16)*(_tmp16))/((_tmp18)*(_tmp18)*sqrt(_tmp18)) + _tmp133*_tmp16*_tmp77 + 2*_tmp134*_tmp64 - _tmp80*_tmp83 - _tmp82*pd3_y + pd4_y);
+    const double _tmp136 = k_a*xn_z;
+    const double _tmp137 = _tmp28*_tmp31*_tmp56;
+    const double _tmp138 = -_tmp33*_tmp90;
+    const double _tmp139 = _tmp138*_tmp33;
+    const double _tmp140 = _tmp137*_tmp139 + _tmp137*_tmp36 - pd1_z + xv_z;
+    const double _tmp141 = -_tmp140*xn_y + _tmp66*xn_z;
+    const double _tmp142 = _tmp114*_tmp98 + _tmp115*_tmp44 - _tmp136*_tmp52 + _tmp141*_tmp99;
+    const double _tmp143 = _tmp140*xn_x - _tmp61*xn_z;
+    const double _tmp144 = -_tmp114*_tmp97 + _tmp118*_tmp44 + _tmp136*_tmp47 + _tmp143*_tmp99;
+    const double _tmp145 = _tmp101*xn_z + _tmp142*xn_x + _tmp144*xn_y;
+    const double _tmp146 = -_tmp117*_tmp97 - _tmp119*_tmp98 + _tmp132*_tmp52 - _tmp135*_tmp14*_tmp44 + _tmp142*_tmp145*xn_y - _tmp144*_tmp145*xn_x + _tmp15*_tmp46 - _tmp26*_tmp44*_tmp48*k_Vp*xn_x + _tmp27*_tmp46 - _tmp43*_tmp55*(-_tmp102*_tmp66 + _tmp103*_tmp61 - _tmp107*xn_x + _tmp111*xn_y) - _tmp44*_tmp55*_tmp67*_tmp96 + _tmp47*_tmp49*xn_y + k_d*(-_tmp101 + xw_z) + xn_z*(-_tmp51 - _tmp54);
+    const double _tmp147 = _tmp44*_tmp50;
+    const double _tmp148 = _tmp114*_tmp45;
+    const double _tmp149 = _tmp138*_tmp93;
+    const double _tmp150 = _tmp137*_tmp90;
+    const double _tmp151 = 1.0/((_tmp35)*(_tmp35)*sqrt(_tmp35));
+    const double _tmp152 = _tmp137*_tmp149 - _tmp150*_tmp33*_tmp93 + 2*_tmp33*_tmp93*(((3.0/2.0))*_tmp137*_tmp151*((_tmp33)*(_tmp33)) - (1.0/2.0)*_tmp150) - _tmp33*(_tmp139 + _tmp36)*(_tmp31*beta*s_p*s_v - _tmp56*_tmp87) + _tmp41*xn_z - g - pd2_z;
+    const double _tmp153 = _tmp113*_tmp118 - _tmp116*_tmp26;
+    const double _tmp154 = _tmp121*_tmp34;
+    const double _tmp155 = _tmp12*((_tmp93)*(_tmp93));
+    const double _tmp156 = -_tmp120*_tmp94 + _tmp44*(_tmp12*_tmp149*_tmp93 + _tmp127*_tmp41*_tmp92 + _tmp131*_tmp92*xn_z + 2*_tmp138*_tmp155 + 3*_tmp151*_tmp155*((_tmp33)*(_tmp33)*(_tmp33)) - _tmp154*((_tmp28)*(_tmp28)*(_tmp28))/((_tmp30)*(_tmp30)*sqrt(_tmp30)) + _tmp154*_tmp28*_tmp86 - _tmp89*_tmp93 - _tmp92*pd3_z + pd4_z);
+    const double _tmp157 = -_tmp101*_tmp145*xn_y + _tmp114*_tmp135 + _tmp117*_tmp136 - _tmp141*_tmp44*_tmp55*_tmp96 + _tmp144*_tmp145*xn_z + _tmp147*_tmp27 + _tmp147*_tmp40 + _tmp153*_tmp98 - _tmp156*_tmp26*_tmp44 - _tmp39*_tmp44*_tmp48*k_Vp*xn_y - _tmp43*_tmp55*(-_tmp103*_tmp140 + _tmp107*xn_z + _tmp127*_tmp66 - _tmp152*xn_y) + _tmp49*_tmp52*xn_z + k_d*(-_tmp142 + xw_x) + xn_x*(-_tmp148 - _tmp54);
+    const double _tmp158 = _tmp44*_tmp53;
+    const double _tmp159 = _tmp101*_tmp145*xn_x + _tmp114*_tmp49*xn_x + _tmp119*_tmp136 - _tmp132*_tmp39*_tmp44 - _tmp14*_tmp44*_tmp48*k_Vp*xn_z - _tmp142*_tmp145*xn_z - _tmp143*_tmp44*_tmp55*_tmp96 + _tmp15*_tmp158 - _tmp153*_tmp97 + _tmp156*_tmp47 + _tmp158*_tmp40 - _tmp43*_tmp55*(_tmp102*_tmp140 - _tmp111*xn_z - _tmp127*_tmp61 + _tmp152*xn_x) + k_d*(-_tmp144 + xw_y) + xn_y*(-_tmp148 - _tmp51);
+    const double _tmp160 = -_tmp146*xn_z - _tmp157*xn_x - _tmp159*xn_y;
+
+    /* Output terms */
+    nu[0] = _tmp41;
+    nu[1] = -_tmp157 - _tmp160*xn_x;
+    nu[2] = -_tmp159 - _tmp160*xn_y;
+    nu[3] = -_tmp146 - _tmp160*xn_z;
+    nu[4] = -k_omega_theta*x_omega_theta - k_theta*(-theta_star + x_theta)/(x_theta*(-x_theta + ((1.0/4.0))*SLUNGLOAD_PI));
+    nu[5] = -k_omega_psi*x_omega_psi - k_psi*sin(2*x_psi);
+    return SLUNGLOAD_OK;
+}
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_nu_cl at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET int slungload_nu_cl_lanes(const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu)
+{
+    slungload_v4d out;
+    const slungload_v4d xp_x = {x[0], x[x_stride + 0], x[2 * x_stride + 0], x[3 * x_stride + 0]};
+    const slungload_v4d xp_y = {x[1], x[x_stride + 1], x[2 * x_stride + 1], x[3 * x_stride + 1]};
+    const slungload_v4d xp_z = {x[2], x[x_stride + 2], x[2 * x_stride + 2], x[3 * x_stride + 2]};
+    const slungload_v4d xv_x = {x[3], x[x_stride + 3], x[2 * x_stride + 3], x[3 * x_stride + 3]};
+    const slungload_v4d xv_y = {x[4], x[x_stride + 4], x[2 * x_stride + 4], x[3 * x_stride + 4]};
+    const slungload_v4d xv_z = {x[5], x[x_stride + 5], x[2 * x_stride + 5], x[3 * x_stride + 5]};
+    const slungload_v4d xn_x = {x[6], x[x_stride + 6], x[2 * x_stride + 6], x[3 * x_stride + 6]};
+    const slungload_v4d xn_y = {x[7], x[x_stride + 7], x[2 * x_stride + 7], x[3 * x_stride + 7]};
+    const slungload_v4d xn_z = {x[8], x[x_stride + 8], x[2 * x_stride + 8], x[3 * x_stride + 8]};
+    const slungload_v4d xw_x = {x[9], x[x_stride + 9], x[2 * x_stride + 9], x[3 * x_stride + 9]};
+    const slungload_v4d xw_y = {x[10], x[x_stride + 10], x[2 * x_stride + 10], x[3 * x_stride + 10]};
+    const slungload_v4d xw_z = {x[11], x[x_stride + 11], x[2 * x_stride + 11], x[3 * x_stride + 11]};
+    const slungload_v4d x_theta = {x[12], x[x_stride + 12], x[2 * x_stride + 12], x[3 * x_stride + 12]};
+    const slungload_v4d x_omega_theta = {x[13], x[x_stride + 13], x[2 * x_stride + 13], x[3 * x_stride + 13]};
+    const slungload_v4d x_psi = {x[14], x[x_stride + 14], x[2 * x_stride + 14], x[3 * x_stride + 14]};
+    const slungload_v4d x_omega_psi = {x[15], x[x_stride + 15], x[2 * x_stride + 15], x[3 * x_stride + 15]};
+    const slungload_v4d pd0_x = {jets[0], jets[jets_stride + 0], jets[2 * jets_stride + 0], jets[3 * jets_stride + 0]};
+    const slungload_v4d pd0_y = {jets[1], jets[jets_stride + 1], jets[2 * jets_stride + 1], jets[3 * jets_stride + 1]};
+    const slungload_v4d pd0_z = {jets[2], jets[jets_stride + 2], jets[2 * jets_stride + 2], jets[3 * jets_stride + 2]};
+    const slungload_v4d pd1_x = {jets[3], jets[jets_stride + 3], jets[2 * jets_stride + 3], jets[3 * jets_stride + 3]};
+    const slungload_v4d pd1_y = {jets[4], jets[jets_stride + 4], jets[2 * jets_stride + 4], jets[3 * jets_stride + 4]};
+    const slungload_v4d pd1_z = {jets[5], jets[jets_stride + 5], jets[2 * jets_stride + 5], jets[3 * jets_stride + 5]};
+    const slungload_v4d pd2_x = {jets[6], jets[jets_stride + 6], jets[2 * jets_stride + 6], jets[3 * jets_stride + 6]};
+    const slungload_v4d pd2_y = {jets[7], jets[jets_stride + 7], jets[2 * jets_stride + 7], jets[3 * jets_stride + 7]};
+    const slungload_v4d pd2_z = {jets[8], jets[jets_stride + 8], jets[2 * jets_stride + 8], jets[3 * jets_stride + 8]};
+    const slungload_v4d pd3_x = {jets[9], jets[jets_stride + 9], jets[2 * jets_stride + 9], jets[3 * jets_stride + 9]};
+    const slungload_v4d pd3_y = {jets[10], jets[jets_stride + 10], jets[2 * jets_stride + 10], jets[3 * jets_stride + 10]};
+    const slungload_v4d pd3_z = {jets[11], jets[jets_stride + 11], jets[2 * jets_stride + 11], jets[3 * jets_stride + 11]};
+    const slungload_v4d pd4_x = {jets[12], jets[jets_stride + 12], jets[2 * jets_stride + 12], jets[3 * jets_stride + 12]};
+    const slungload_v4d pd4_y = {jets[13], jets[jets_stride + 13], jets[2 * jets_stride + 13], jets[3 * jets_stride + 13]};
+    const slungload_v4d pd4_z = {jets[14], jets[jets_stride + 14], jets[2 * jets_stride + 14], jets[3 * jets_stride + 14]};
+    const slungload_v4d g = {P[7], P[P_stride + 7], P[2 * P_stride + 7], P[3 * P_stride + 7]};
+    const slungload_v4d theta_star = {gains[0], gains[gains_stride + 0], gains[2 * gains_stride + 0], gains[3 * gains_stride + 0]};
+    const slungload_v4d k_theta = {gains[1], gains[gains_stride + 1], gains[2 * gains_stride + 1], gains[3 * gains_stride + 1]};
+    const slungload_v4d k_omega_theta = {gains[2], gains[gains_stride + 2], gains[2 * gains_stride + 2], gains[3 * gains_stride + 2]};
+    const slungload_v4d k_psi = {gains[3], gains[gains_stride + 3], gains[2 * gains_stride + 3], gains[3 * gains_stride + 3]};
+    const slungload_v4d k_omega_psi = {gains[4], gains[gains_stride + 4], gains[2 * gains_stride + 4], gains[3 * gains_stride + 4]};
+    const slungload_v4d k_p = {gains[5], gains[gains_stride + 5], gains[2 * gains_stride + 5], gains[3 * gains_stride + 5]};
+    const slungload_v4d k_v = {gains[6], gains[gains_stride + 6], gains[2 * gains_stride + 6], gains[3 * gains_stride + 6]};
+    const slungload_v4d s_p = {gains[7], gains[gains_stride + 7], gains[2 * gains_stride + 7], gains[3 * gains_stride + 7]};
+    const slungload_v4d s_v = {gains[8], gains[gains_stride + 8], gains[2 * gains_stride + 8], gains[3 * gains_stride + 8]};
+    const slungload_v4d beta = {gains[9], gains[gains_stride + 9], gains[2 * gains_stride + 9], gains[3 * gains_stride + 9]};
+    const slungload_v4d k_a = {gains[10], gains[gains_stride + 10], gains[2 * gains_stride + 10], gains[3 * gains_stride + 10]};
+    const slungload_v4d k_d = {gains[11], gains[gains_stride + 11], gains[2 * gains_stride + 11], gains[3 * gains_stride + 11]};
+    const slungload_v4d k_Vp = {gains[12], gains[gains_stride + 12], gains[2 * gains_stride + 12], gains[3 * gains_stride + 12]};
+    const slungload_v4d k_Vd = {gains[13], gains[gains_stride + 13], gains[2 * gains_stride + 13], gains[3 * gains_stride + 13]};
+    const slungload_v4d _tmp0 = -pd0_x + xp_x;
+    const slungload_v4d _tmp1 = ((s_p)*(s_p));
+    const slungload_v4d _tmp2 = ((_tmp0)*(_tmp0));
+    const slungload_v4d _tmp3 = _tmp1 + _tmp2;
+    const slungload_v4d _tmp4 = 1.0/(slungload_v_sqrt(_tmp3));
+    const slungload_v4d _tmp5 = k_p*s_p;
+    const slungload_v4d _tmp6 = _tmp4*_tmp5;
+    const slungload_v4d _tmp7 = pd1_x - xv_x;
+    const slungload_v4d _tmp8 = ((s_v)*(s_v));
+    const slungload_v4d _tmp9 = ((_tmp7)*(_tmp7));
+    const slungload_v4d _tmp10 = _tmp8 + _tmp9;
+    const slungload_v4d _tmp11 = 1.0/(slungload_v_sqrt(_tmp10));
+    const slungload_v4d _tmp12 = k_v*s_v;
+    const slungload_v4d _tmp13 = _tmp11*_tmp12;
+    const slungload_v4d _tmp14 = -_tmp0*_tmp6 + _tmp13*_tmp7 + pd2_x;
+    const slungload_v4d _tmp15 = _tmp14*xn_x;
+    const slungload_v4d _tmp16 = -pd0_y + xp_y;
+    const slungload_v4d _tmp17 = ((_tmp16)*(_tmp16));
+    const slungload_v4d _tmp18 = _tmp1 + _tmp17;
+    const slungload_v4d _tmp19 = 1.0/(slungload_v_sqrt(_tmp18));
+    const slungload_v4d _tmp20 = _tmp19*_tmp5;
+    const slungload_v4d _tmp21 = pd1_y - xv_y;
+    const slungload_v4d _tmp22 = ((_tmp21)*(_tmp21));
+    const slungload_v4d _tmp23 = _tmp22 + _tmp8;
+    const slungload_v4d _tmp24 = 1.0/(slungload_v_sqrt(_tmp23));
+    const slungload_v4d _tmp25 = _tmp12*_tmp24;
+    const slungload_v4d _tmp26 = -_tmp16*_tmp20 + _tmp21*_tmp25 + pd2_y;
+    const slungload_v4d _tmp27 = _tmp26*xn_y;
+    const slungload_v4d _tmp28 = -pd0_z + xp_z;
+    const slungload_v4d _tmp29 = ((_tmp28)*(_tmp28));
+    const slungload_v4d _tmp30 = _tmp1 + _tmp29;
+    const slungload_v4d _tmp31 = 1.0/(slungload_v_sqrt(_tmp30));
+    const slungload_v4d _tmp32 = _tmp31*_tmp5;
+    const slungload_v4d _tmp33 = pd1_z - xv_z;
+    const slungload_v4d _tmp34 = ((_tmp33)*(_tmp33));
+    const slungload_v4d _tmp35 = _tmp34 + _tmp8;
+    const slungload_v4d _tmp36 = 1.0/(slungload_v_sqrt(_tmp35));
+    const slungload_v4d _tmp37 = _tmp12*_tmp36;
+    const slungload_v4d _tmp38 = g + pd2_z;
+    const slungload_v4d _tmp39 = -_tmp28*_tmp32 + _tmp33*_tmp37 + _tmp38;
+    const slungload_v4d _tmp40 = _tmp39*xn_z;
+    const slungload_v4d _tmp41 = _tmp15 + _tmp27 + _tmp40;
+    const slungload_v4d _tmp42 = ((_tmp14)*(_tmp14)) + ((_tmp26)*(_tmp26)) + ((_tmp39)*(_tmp39));
+    const slungload_v4d _tmp43 = slungload_v_sqrt(_tmp42);
+    const slungload_v4d _tmp44 = 1.0/((_tmp43));
+    const slungload_v4d _tmp45 = k_a*xw_z;
+    const slungload_v4d _tmp46 = _tmp44*_tmp45;
+    const slungload_v4d _tmp47 = _tmp14*_tmp44;
+    const slungload_v4d _tmp48 = 1.0/((k_Vd));
+    const slungload_v4d _tmp49 = _tmp48*k_Vp;
+    const slungload_v4d _tmp50 = k_a*xw_x;
+    const slungload_v4d _tmp51 = _tmp47*_tmp50;
+    const slungload_v4d _tmp52 = _tmp26*_tmp44;
+    const slungload_v4d _tmp53 = k_a*xw_y;
+    const slungload_v4d _tmp54 = _tmp52*_tmp53;
+    const slungload_v4d _tmp55 = 1.0/((k_Vp));
+    const slungload_v4d _tmp56 = beta*s_p*s_v;
+    const slungload_v4d _tmp57 = _tmp0*_tmp4*_tmp56;
+    const slungload_v4d _tmp58 = 1.0/((_tmp10)*slungload_v_sqrt(_tmp10));
+    const slungload_v4d _tmp59 = -_tmp58*_tmp7;
+    const slungload_v4d _tmp60 = _tmp59*_tmp7;
+    const slungload_v4d _tmp61 = _tmp11*_tmp57 + _tmp57*_tmp60 - pd1_x + xv_x;
+    const slungload_v4d _tmp62 = _tmp16*_tmp19*_tmp56;
+    const slungload_v4d _tmp63 = 1.0/((_tmp23)*slungload_v_sqrt(_tmp23));
+    const slungload_v4d _tmp64 = -_tmp21*_tmp63;
+    const slungload_v4d _tmp65 = _tmp21*_tmp64;
+    const slungload_v4d _tmp66 = _tmp24*_tmp62 + _tmp62*_tmp65 - pd1_y + xv_y;
+    const slungload_v4d _tmp67 = _tmp61*xn_y - _tmp66*xn_x;
+    const slungload_v4d _tmp68 = 1.0/((_tmp3)*slungload_v_sqrt(_tmp3));
+    const slungload_v4d _tmp69 = _tmp2*_tmp68;
+    const slungload_v4d _tmp70 = _tmp5*_tmp69;
+    const slungload_v4d _tmp71 = -_tmp6 + _tmp70;
+    const slungload_v4d _tmp72 = _tmp12*_tmp58*_tmp9;
+    const slungload_v4d _tmp73 = -_tmp13 + _tmp72;
+    const slungload_v4d _tmp74 = -_tmp41*xn_x + pd2_x;
+    const slungload_v4d _tmp75 = -_tmp7*_tmp71 - _tmp73*_tmp74 + pd3_x;
+    const slungload_v4d _tmp76 = _tmp14*_tmp75;
+    const slungload_v4d _tmp77 = 1.0/((_tmp18)*slungload_v_sqrt(_tmp18));
+    const slungload_v4d _tmp78 = _tmp17*_tmp77;
+    const slungload_v4d _tmp79 = _tmp5*_tmp78;
+    const slungload_v4d _tmp80 = -_tmp20 + _tmp79;
+    const slungload_v4d _tmp81 = _tmp12*_tmp22*_tmp63;
+    const slungload_v4d _tmp82 = -_tmp25 + _tmp81;
+    const slungload_v4d _tmp83 = -_tmp41*xn_y + pd2_y;
+    const slungload_v4d _tmp84 = -_tmp21*_tmp80 - _tmp82*_tmp83 + pd3_y;
+    const slungload_v4d _tmp85 = _tmp26*_tmp84;
+    const slungload_v4d _tmp86 = 1.0/((_tmp30)*slungload_v_sqrt(_tmp30));
+    const slungload_v4d _tmp87 = _tmp29*_tmp86;
+    const slungload_v4d _tmp88 = _tmp5*_tmp87;
+    const slungload_v4d _tmp89 = -_tmp32 + _tmp88;
+    const slungload_v4d _tmp90 = 1.0/((_tmp35)*slungload_v_sqrt(_tmp35));
+    const slungload_v4d _tmp91 = _tmp12*_tmp34*_tmp90;
+    const slungload_v4d _tmp92 = -_tmp37 + _tmp91;
+    const slungload_v4d _tmp93 = _tmp38 - _tmp41*xn_z;
+    const slungload_v4d _tmp94 = -_tmp33*_tmp89 - _tmp92*_tmp93 + pd3_z;
+    const slungload_v4d _tmp95 = _tmp39*_tmp94;
+    const slungload_v4d _tmp96 = _tmp76 + _tmp85 + _tmp95;
+    const slungload_v4d _tmp97 = k_a*xn_x;
+    const slungload_v4d _tmp98 = k_a*xn_y;
+    const slungload_v4d _tmp99 = _tmp43*_tmp55;
+    const slungload_v4d _tmp100 = _tmp14*_tmp44*_tmp84 - _tmp52*_tmp75;
+    const slungload_v4d _tmp101 = _tmp100*_tmp44 - _tmp47*_tmp98 + _tmp52*_tmp97 + _tmp67*_tmp99;
+    const slungload_v4d _tmp102 = -xn_y*xw_z + xn_z*xw_y;
+    const slungload_v4d _tmp103 = xn_x*xw_z - xn_z*xw_x;
+    const slungload_v4d _tmp104 = _tmp64*_tmp83;
+    const slungload_v4d _tmp105 = _tmp62*_tmp63;
+    const slungload_v4d _tmp106 = 1.0/((_tmp23)*(_tmp23)*slungload_v_sqrt(_tmp23));
+    const slungload_v4d _tmp107 = _tmp104*_tmp62 - _tmp105*_tmp21*_tmp83 + 2*_tmp21*_tmp83*(-(1.0/2.0)*_tmp105 + ((3.0/2.0))*_tmp106*((_tmp21)*(_tmp21))*_tmp62) - _tmp21*(_tmp24 + _tmp65)*(_tmp19*beta*s_p*s_v - _tmp56*_tmp78) + _tmp41*xn_y - pd2_y;
+    const slungload_v4d _tmp108 = _tmp59*_tmp74;
+    const slungload_v4d _tmp109 = _tmp57*_tmp58;
+    const slungload_v4d _tmp110 = 1.0/((_tmp10)*(_tmp10)*slungload_v_sqrt(_tmp10));
+    const slungload_v4d _tmp111 = _tmp108*_tmp57 - _tmp109*_tmp7*_tmp74 + _tmp41*xn_x + 2*_tmp7*_tmp74*(-(1.0/2.0)*_tmp109 + ((3.0/2.0))*_tmp110*_tmp57*((_tmp7)*(_tmp7))) - _tmp7*(_tmp11 + _tmp60)*(_tmp4*beta*s_p*s_v - _tmp56*_tmp69) - pd2_x;
+    const slungload_v4d _tmp112 = 1.0/((_tmp42));
+    const slungload_v4d _tmp113 = _tmp112*_tmp14;
+    const slungload_v4d _tmp114 = _tmp39*_tmp44;
+    const slungload_v4d _tmp115 = -_tmp114*_tmp84 + _tmp26*_tmp44*_tmp94;
+    const slungload_v4d _tmp116 = _tmp112*_tmp115;
+    const slungload_v4d _tmp117 = _tmp100*_tmp113 - _tmp116*_tmp39;
+    const slungload_v4d _tmp118 = _tmp114*_tmp75 - _tmp14*_tmp44*_tmp94;
+    const slungload_v4d _tmp119 = _tmp100*_tmp112*_tmp26 - _tmp112*_tmp118*_tmp39;
+    const slungload_v4d _tmp120 = (2*_tmp76 + 2*_tmp85 + 2*_tmp95)/((_tmp42)*slungload_v_sqrt(_tmp42));
+    const slungload_v4d _tmp121 = 3*_tmp5;
+    const slungload_v4d _tmp122 = _tmp121*_tmp9;
+    const slungload_v4d _tmp123 = _tmp12*((_tmp74)*(_tmp74));
+    const slungload_v4d _tmp124 = -_tmp7*xn_x;
+    const slungload_v4d _tmp125 = -_tmp21*xn_y;
+    const slungload_v4d _tmp126 = -_tmp33*xn_z;
+    const slungload_v4d _tmp127 = -xn_x*xw_y + xn_y*xw_x;
+    const slungload_v4d _tmp128 = -_tmp74*xn_x;
+    const slungload_v4d _tmp129 = -_tmp83*xn_y;
+    const slungload_v4d _tmp130 = -_tmp93*xn_z;
+    const slungload_v4d _tmp131 = _tmp102*_tmp14 + _tmp103*_tmp26 - _tmp124*_tmp6 + _tmp124*_tmp70 - _tmp125*_tmp20 + _tmp125*_tmp79 - _tmp126*_tmp32 + _tmp126*_tmp88 + _tmp127*_tmp39 - _tmp128*_tmp13 + _tmp128*_tmp72 - _tmp129*_tmp25 + _tmp129*_tmp81 - _tmp130*_tmp37 + _tmp130*_tmp91 + pd3_x*xn_x + pd3_y*xn_y + pd3_z*xn_z;
+    const slungload_v4d _tmp132 = -_tmp120*_tmp75 + _tmp44*(-((_tmp0)*(_tmp0)*(_tmp0))*_tmp122/((_tmp3)*(_tmp3)*slungload_v_sqrt(_tmp3)) + _tmp0*_tmp122*_tmp68 + _tmp102*_tmp41*_tmp73 + _tmp108*_tmp12*_tmp74 + 3*_tmp110*_tmp123*((_tmp7)*(_tmp7)*(_tmp7)) + 2*_tmp123*_tmp59 + _tmp131*_tmp73*xn_x - _tmp71*_tmp74 - _tmp73*pd3_x + pd4_x);
+    const slungload_v4d _tmp133 = _tmp121*_tmp22;
+    const slungload_v4d _tmp134 = _tmp12*((_tmp83)*(_tmp83));
+    const slungload_v4d _tmp135 = -_tmp120*_tmp84 + _tmp44*(_tmp103*_tmp41*_tmp82 + _tmp104*_tmp12*_tmp83 + 3*_tmp106*_tmp134*((_tmp21)*(_tmp21)*(_tmp21)) + _tmp131*_tmp82*xn_y - _tmp133*((_tmp16)*(_tmp16)*(_tmp16))/((_tmp18)*(_tmp18)*slungload_v_sqrt(_tmp18)) + _tmp133*_tmp16*_tmp77 + 2*_tmp134*_tmp64 - _tmp80*_tmp83 - _tmp82*pd3_y + pd4_y);
+    const slungload_v4d _tmp136 = k_a*xn_z;
+    const slungload_v4d _tmp137 = _tmp28*_tmp31*_tmp56;
+    const slungload_v4d _tmp138 = -_tmp33*_tmp90;
+    const slungload_v4d _tmp139 = _tmp138*_tmp33;
+    const slungload_v4d _tmp140 = _tmp137*_tmp139 + _tmp137*_tmp36 - pd1_z + xv_z;
+    const slungload_v4d _tmp141 = -_tmp140*xn_y + _tmp66*xn_z;
+    const slungload_v4d _tmp142 = _tmp114*_tmp98 + _tmp115*_tmp44 - _tmp136*_tmp52 + _tmp141*_tmp99;
+    const slungload_v4d _tmp143 = _tmp140*xn_x - _tmp61*xn_z;
+    const slungload_v4d _tmp144 = -_tmp114*_tmp97 + _tmp118*_tmp44 + _tmp136*_tmp47 + _tmp143*_tmp99;
+    const slungload_v4d _tmp145 = _tmp101*xn_z + _tmp142*xn_x + _tmp144*xn_y;
+    const slungload_v4d _tmp146 = -_tmp117*_tmp97 - _tmp119*_tmp98 + _tmp132*_tmp52 - _tmp135*_tmp14*_tmp44 + _tmp142*_tmp145*xn_y - _tmp144*_tmp145*xn_x + _tmp15*_tmp46 - _tmp26*_tmp44*_tmp48*k_Vp*xn_x + _tmp27*_tmp46 - _tmp43*_tmp55*(-_tmp102*_tmp66 + _tmp103*_tmp61 - _tmp107*xn_x + _tmp111*xn_y) - _tmp44*_tmp55*_tmp67*_tmp96 + _tmp47*_tmp49*xn_y + k_d*(-_tmp101 + xw_z) + xn_z*(-_tmp51 - _tmp54);
+    const slungload_v4d _tmp147 = _tmp44*_tmp50;
+    const slungload_v4d _tmp148 = _tmp114*_tmp45;
+    const slungload_v4d _tmp149 = _tmp138*_tmp93;
+    const slungload_v4d _tmp150 = _tmp137*_tmp90;
+    const slungload_v4d _tmp151 = 1.0/((_tmp35)*(_tmp35)*slungload_v_sqrt(_tmp35));
+    const slungload_v4d _tmp152 = _tmp137*_tmp149 - _tmp150*_tmp33*_tmp93 + 2*_tmp33*_tmp93*(((3.0/2.0))*_tmp137*_tmp151*((_tmp33)*(_tmp33)) - (1.0/2.0)*_tmp150) - _tmp33*(_tmp139 + _tmp36)*(_tmp31*beta*s_p*s_v - _tmp56*_tmp87) + _tmp41*xn_z - g - pd2_z;
+    const slungload_v4d _tmp153 = _tmp113*_tmp118 - _tmp116*_tmp26;
+    const slungload_v4d _tmp154 = _tmp121*_tmp34;
+    const slungload_v4d _tmp155 = _tmp12*((_tmp93)*(_tmp93));
+    const slungload_v4d _tmp156 = -_tmp120*_tmp94 + _tmp44*(_tmp12*_tmp149*_tmp93 + _tmp127*_tmp41*_tmp92 + _tmp131*_tmp92*xn_z + 2*_tmp138*_tmp155 + 3*_tmp151*_tmp155*((_tmp33)*(_tmp33)*(_tmp33)) - _tmp154*((_tmp28)*(_tmp28)*(_tmp28))/((_tmp30)*(_tmp30)*slungload_v_sqrt(_tmp30)) + _tmp154*_tmp28*_tmp86 - _tmp89*_tmp93 - _tmp92*pd3_z + pd4_z);
+    const slungload_v4d _tmp157 = -_tmp101*_tmp145*xn_y + _tmp114*_tmp135 + _tmp117*_tmp136 - _tmp141*_tmp44*_tmp55*_tmp96 + _tmp144*_tmp145*xn_z + _tmp147*_tmp27 + _tmp147*_tmp40 + _tmp153*_tmp98 - _tmp156*_tmp26*_tmp44 - _tmp39*_tmp44*_tmp48*k_Vp*xn_y - _tmp43*_tmp55*(-_tmp103*_tmp140 + _tmp107*xn_z + _tmp127*_tmp66 - _tmp152*xn_y) + _tmp49*_tmp52*xn_z + k_d*(-_tmp142 + xw_x) + xn_x*(-_tmp148 - _tmp54);
+    const slungload_v4d _tmp158 = _tmp44*_tmp53;
+    const slungload_v4d _tmp159 = _tmp101*_tmp145*xn_x + _tmp114*_tmp49*xn_x + _tmp119*_tmp136 - _tmp132*_tmp39*_tmp44 - _tmp14*_tmp44*_tmp48*k_Vp*xn_z - _tmp142*_tmp145*xn_z - _tmp143*_tmp44*_tmp55*_tmp96 + _tmp15*_tmp158 - _tmp153*_tmp97 + _tmp156*_tmp47 + _tmp158*_tmp40 - _tmp43*_tmp55*(_tmp102*_tmp140 - _tmp111*xn_z - _tmp127*_tmp61 + _tmp152*xn_x) + k_d*(-_tmp144 + xw_y) + xn_y*(-_tmp148 - _tmp51);
+    const slungload_v4d _tmp160 = -_tmp146*xn_z - _tmp157*xn_x - _tmp159*xn_y;
+    out = _tmp41;
+    nu[0] = out[0], nu[6 + 0] = out[1], nu[12 + 0] = out[2], nu[18 + 0] = out[3];
+    out = -_tmp157 - _tmp160*xn_x;
+    nu[1] = out[0], nu[6 + 1] = out[1], nu[12 + 1] = out[2], nu[18 + 1] = out[3];
+    out = -_tmp159 - _tmp160*xn_y;
+    nu[2] = out[0], nu[6 + 2] = out[1], nu[12 + 2] = out[2], nu[18 + 2] = out[3];
+    out = -_tmp146 - _tmp160*xn_z;
+    nu[3] = out[0], nu[6 + 3] = out[1], nu[12 + 3] = out[2], nu[18 + 3] = out[3];
+    out = -k_omega_theta*x_omega_theta - k_theta*(-theta_star + x_theta)/(x_theta*(-x_theta + ((1.0/4.0))*SLUNGLOAD_PI));
+    nu[4] = out[0], nu[6 + 4] = out[1], nu[12 + 4] = out[2], nu[18 + 4] = out[3];
+    out = -k_omega_psi*x_omega_psi - k_psi*slungload_v_sin(2*x_psi);
+    nu[5] = out[0], nu[6 + 5] = out[1], nu[12 + 5] = out[2], nu[18 + 5] = out[3];
+    return SLUNGLOAD_OK;
+}
+#endif
+
+long slungload_nu_cl_batch(long n, const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu)
+{
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            if (slungload_nu_cl_lanes(x + i * x_stride, x_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, nu + i * 6) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
+#endif
+    for (; i < n; ++i) {
+        if (slungload_nu_cl(x + i * x_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, nu + i * 6) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
+/* the checks of slungload_nu_cl_checked before and after the kernel (one point) */
+static int slungload_nu_cl_inputs_ok(const double *x, const double *jets, const double *P, const double *gains)
+{
+    if (!slungload_all_finite(x, 16)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(jets, 15)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
+    if (slungload_check_transformed(x, SLUNGLOAD_PI / 4.0) != SLUNGLOAD_OK)
+        return SLUNGLOAD_OUTSIDE_DOMAIN;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_nu_cl_outputs_finite(const double *nu)
+{
+    return slungload_all_finite(nu, 6);
+}
+
+int slungload_nu_cl_checked(const double *x, const double *jets, const double *P, const double *gains, double *nu)
+{
+    int status = slungload_nu_cl_inputs_ok(x, jets, P, gains);
+    if (status != SLUNGLOAD_OK) return status;
+    status = slungload_nu_cl(x, jets, P, gains, nu);
+    if (status != SLUNGLOAD_OK) return status;
+    return slungload_nu_cl_outputs_finite(nu) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+}
+
+long slungload_nu_cl_batch_checked(long n, const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu)
+{
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (slungload_nu_cl_inputs_ok(x + j * x_stride, jets + j * jets_stride, P + j * P_stride, gains + j * gains_stride) != SLUNGLOAD_OK)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            if (slungload_nu_cl_lanes(x + i * x_stride, x_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, nu + i * 6) != SLUNGLOAD_OK)
+                break;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_nu_cl_outputs_finite(nu + j * 6))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
+        if (slungload_nu_cl_checked(x + i * x_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, nu + i * 6) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
+
+/* slungload_closed_loop_input: composite of closed_loop_input_closed_form;
+ * its body is hand-written in runtime/c/composites.c, runtime/numpy/slungload_runtime.py, copied below. */
+
+long slungload_closed_loop_input_batch(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u)
+{
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            if (slungload_closed_loop_input_lanes(z + i * z_stride, z_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, u + i * 6) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
+#endif
+    for (; i < n; ++i) {
+        if (slungload_closed_loop_input(z + i * z_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
+/* the checks of slungload_closed_loop_input_checked before and after the kernel (one point) */
+static int slungload_closed_loop_input_inputs_ok(const double *z, const double *jets, const double *P, const double *gains)
+{
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(jets, 15)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_closed_loop_input_outputs_finite(const double *u)
+{
+    return slungload_all_finite(u, 6);
+}
+
+int slungload_closed_loop_input_checked(const double *z, const double *jets, const double *P, const double *gains, double *u)
+{
+    int status = slungload_closed_loop_input_inputs_ok(z, jets, P, gains);
+    if (status != SLUNGLOAD_OK) return status;
+    status = slungload_closed_loop_input(z, jets, P, gains, u);
+    if (status != SLUNGLOAD_OK) return status;
+    return slungload_closed_loop_input_outputs_finite(u) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+}
+
+long slungload_closed_loop_input_batch_checked(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u)
+{
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (slungload_closed_loop_input_inputs_ok(z + j * z_stride, jets + j * jets_stride, P + j * P_stride, gains + j * gains_stride) != SLUNGLOAD_OK)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            if (slungload_closed_loop_input_lanes(z + i * z_stride, z_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, u + i * 6) != SLUNGLOAD_OK)
+                break;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_closed_loop_input_outputs_finite(u + j * 6))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
+        if (slungload_closed_loop_input_checked(z + i * z_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
+
+int slungload_attitude_vector_field(const double *zbar, const double *v, const double *P, double *zbar_dot)
+{
+    /* Total ops: 125 */
+
+    /* Input arrays */
+    const double p_x = zbar[0];
+    const double p_y = zbar[1];
+    const double p_z = zbar[2];
+    const double p1_x = zbar[3];
+    const double p1_y = zbar[4];
+    const double p1_z = zbar[5];
+    const double p2_x = zbar[6];
+    const double p2_y = zbar[7];
+    const double p2_z = zbar[8];
+    const double v_x = zbar[9];
+    const double v_y = zbar[10];
+    const double v_z = zbar[11];
+    const double v1_x = zbar[12];
+    const double v1_y = zbar[13];
+    const double v1_z = zbar[14];
+    const double v2_x = zbar[15];
+    const double v2_y = zbar[16];
+    const double v2_z = zbar[17];
+    const double r1_x = zbar[18];
+    const double r1_y = zbar[19];
+    const double r1_z = zbar[20];
+    const double r2_x = zbar[21];
+    const double r2_y = zbar[22];
+    const double r2_z = zbar[23];
+    const double U_1 = v[0];
+    const double U_2 = v[1];
+    const double omega_r1_x = v[2];
+    const double omega_r1_y = v[3];
+    const double omega_r1_z = v[4];
+    const double omega_r2_x = v[5];
+    const double omega_r2_y = v[6];
+    const double omega_r2_z = v[7];
+    const double m = P[0];
+    const double m1 = P[1];
+    const double m2 = P[2];
+    const double l1 = P[3];
+    const double l2 = P[4];
+    const double g = P[7];
+
+    /* Intermediate terms (26) */
+    const double inv_l1 = 1.0/((l1));
+    const double inv_l2 = 1.0/((l2));
+    const double inv_m1 = 1.0/((m1));
+    const double inv_m2 = 1.0/((m2));
+    const double k1 = inv_m1*m;
+    const double k2 = inv_m2*m;
+    const double n1_x = inv_l1*(p1_x - p_x);
+    const double n1_y = inv_l1*(p1_y - p_y);
+    const double n1_z = inv_l1*(p1_z - p_z);
+    const double n2_x = inv_l2*(p2_x - p_x);
+    const double n2_y = inv_l2*(p2_y - p_y);
+    const double n2_z = inv_l2*(p2_z - p_z);
+    const double _tmp0 = k1 + 1;
+    const double _tmp1 = k2 + 1;
+    const double _tmp2 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
+    const double _tmp3 = 1.0/((_tmp0*_tmp1 - ((_tmp2)*(_tmp2))));
+    const double _tmp4 = U_1*inv_m1*(n1_x*r1_x + n1_y*r1_y + n1_z*r1_z) + inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
+    const double _tmp5 = U_2*inv_m2*(n2_x*r2_x + n2_y*r2_y + n2_z*r2_z) + inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z)));
+    const double T1_per_m = _tmp3*(_tmp1*_tmp4 - _tmp2*_tmp5);
+    const double _tmp6 = T1_per_m*n1_x;
+    const double _tmp7 = T1_per_m*n1_y;
+    const double _tmp8 = T1_per_m*n1_z;
+    const double T2_per_m = _tmp3*(_tmp0*_tmp5 - _tmp2*_tmp4);
+    const double _tmp9 = T2_per_m*n2_x;
+    const double _tmp10 = T2_per_m*n2_y;
+    const double _tmp11 = T2_per_m*n2_z;
+
+    /* Output terms */
+    zbar_dot[0] = v_x;
+    zbar_dot[1] = v_y;
+    zbar_dot[2] = v_z;
+    zbar_dot[3] = v1_x;
+    zbar_dot[4] = v1_y;
+    zbar_dot[5] = v1_z;
+    zbar_dot[6] = v2_x;
+    zbar_dot[7] = v2_y;
+    zbar_dot[8] = v2_z;
+    zbar_dot[9] = _tmp6 + _tmp9;
+    zbar_dot[10] = _tmp10 + _tmp7;
+    zbar_dot[11] = _tmp11 + _tmp8 - g;
+    zbar_dot[12] = U_1*inv_m1*r1_x - _tmp6*k1;
+    zbar_dot[13] = U_1*inv_m1*r1_y - _tmp7*k1;
+    zbar_dot[14] = U_1*inv_m1*r1_z - _tmp8*k1 - g;
+    zbar_dot[15] = U_2*inv_m2*r2_x - _tmp9*k2;
+    zbar_dot[16] = U_2*inv_m2*r2_y - _tmp10*k2;
+    zbar_dot[17] = U_2*inv_m2*r2_z - _tmp11*k2 - g;
+    zbar_dot[18] = omega_r1_y*r1_z - omega_r1_z*r1_y;
+    zbar_dot[19] = -omega_r1_x*r1_z + omega_r1_z*r1_x;
+    zbar_dot[20] = omega_r1_x*r1_y - omega_r1_y*r1_x;
+    zbar_dot[21] = omega_r2_y*r2_z - omega_r2_z*r2_y;
+    zbar_dot[22] = -omega_r2_x*r2_z + omega_r2_z*r2_x;
+    zbar_dot[23] = omega_r2_x*r2_y - omega_r2_y*r2_x;
+    return SLUNGLOAD_OK;
+}
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_attitude_vector_field at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET int slungload_attitude_vector_field_lanes(const double *zbar, long zbar_stride, const double *v, long v_stride, const double *P, long P_stride, double *zbar_dot)
+{
+    slungload_v4d out;
+    const slungload_v4d p_x = {zbar[0], zbar[zbar_stride + 0], zbar[2 * zbar_stride + 0], zbar[3 * zbar_stride + 0]};
+    const slungload_v4d p_y = {zbar[1], zbar[zbar_stride + 1], zbar[2 * zbar_stride + 1], zbar[3 * zbar_stride + 1]};
+    const slungload_v4d p_z = {zbar[2], zbar[zbar_stride + 2], zbar[2 * zbar_stride + 2], zbar[3 * zbar_stride + 2]};
+    const slungload_v4d p1_x = {zbar[3], zbar[zbar_stride + 3], zbar[2 * zbar_stride + 3], zbar[3 * zbar_stride + 3]};
+    const slungload_v4d p1_y = {zbar[4], zbar[zbar_stride + 4], zbar[2 * zbar_stride + 4], zbar[3 * zbar_stride + 4]};
+    const slungload_v4d p1_z = {zbar[5], zbar[zbar_stride + 5], zbar[2 * zbar_stride + 5], zbar[3 * zbar_stride + 5]};
+    const slungload_v4d p2_x = {zbar[6], zbar[zbar_stride + 6], zbar[2 * zbar_stride + 6], zbar[3 * zbar_stride + 6]};
+    const slungload_v4d p2_y = {zbar[7], zbar[zbar_stride + 7], zbar[2 * zbar_stride + 7], zbar[3 * zbar_stride + 7]};
+    const slungload_v4d p2_z = {zbar[8], zbar[zbar_stride + 8], zbar[2 * zbar_stride + 8], zbar[3 * zbar_stride + 8]};
+    const slungload_v4d v_x = {zbar[9], zbar[zbar_stride + 9], zbar[2 * zbar_stride + 9], zbar[3 * zbar_stride + 9]};
+    const slungload_v4d v_y = {zbar[10], zbar[zbar_stride + 10], zbar[2 * zbar_stride + 10], zbar[3 * zbar_stride + 10]};
+    const slungload_v4d v_z = {zbar[11], zbar[zbar_stride + 11], zbar[2 * zbar_stride + 11], zbar[3 * zbar_stride + 11]};
+    const slungload_v4d v1_x = {zbar[12], zbar[zbar_stride + 12], zbar[2 * zbar_stride + 12], zbar[3 * zbar_stride + 12]};
+    const slungload_v4d v1_y = {zbar[13], zbar[zbar_stride + 13], zbar[2 * zbar_stride + 13], zbar[3 * zbar_stride + 13]};
+    const slungload_v4d v1_z = {zbar[14], zbar[zbar_stride + 14], zbar[2 * zbar_stride + 14], zbar[3 * zbar_stride + 14]};
+    const slungload_v4d v2_x = {zbar[15], zbar[zbar_stride + 15], zbar[2 * zbar_stride + 15], zbar[3 * zbar_stride + 15]};
+    const slungload_v4d v2_y = {zbar[16], zbar[zbar_stride + 16], zbar[2 * zbar_stride + 16], zbar[3 * zbar_stride + 16]};
+    const slungload_v4d v2_z = {zbar[17], zbar[zbar_stride + 17], zbar[2 * zbar_stride + 17], zbar[3 * zbar_stride + 17]};
+    const slungload_v4d r1_x = {zbar[18], zbar[zbar_stride + 18], zbar[2 * zbar_stride + 18], zbar[3 * zbar_stride + 18]};
+    const slungload_v4d r1_y = {zbar[19], zbar[zbar_stride + 19], zbar[2 * zbar_stride + 19], zbar[3 * zbar_stride + 19]};
+    const slungload_v4d r1_z = {zbar[20], zbar[zbar_stride + 20], zbar[2 * zbar_stride + 20], zbar[3 * zbar_stride + 20]};
+    const slungload_v4d r2_x = {zbar[21], zbar[zbar_stride + 21], zbar[2 * zbar_stride + 21], zbar[3 * zbar_stride + 21]};
+    const slungload_v4d r2_y = {zbar[22], zbar[zbar_stride + 22], zbar[2 * zbar_stride + 22], zbar[3 * zbar_stride + 22]};
+    const slungload_v4d r2_z = {zbar[23], zbar[zbar_stride + 23], zbar[2 * zbar_stride + 23], zbar[3 * zbar_stride + 23]};
+    const slungload_v4d U_1 = {v[0], v[v_stride + 0], v[2 * v_stride + 0], v[3 * v_stride + 0]};
+    const slungload_v4d U_2 = {v[1], v[v_stride + 1], v[2 * v_stride + 1], v[3 * v_stride + 1]};
+    const slungload_v4d omega_r1_x = {v[2], v[v_stride + 2], v[2 * v_stride + 2], v[3 * v_stride + 2]};
+    const slungload_v4d omega_r1_y = {v[3], v[v_stride + 3], v[2 * v_stride + 3], v[3 * v_stride + 3]};
+    const slungload_v4d omega_r1_z = {v[4], v[v_stride + 4], v[2 * v_stride + 4], v[3 * v_stride + 4]};
+    const slungload_v4d omega_r2_x = {v[5], v[v_stride + 5], v[2 * v_stride + 5], v[3 * v_stride + 5]};
+    const slungload_v4d omega_r2_y = {v[6], v[v_stride + 6], v[2 * v_stride + 6], v[3 * v_stride + 6]};
+    const slungload_v4d omega_r2_z = {v[7], v[v_stride + 7], v[2 * v_stride + 7], v[3 * v_stride + 7]};
+    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
+    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
+    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
+    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
+    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
+    const slungload_v4d g = {P[7], P[P_stride + 7], P[2 * P_stride + 7], P[3 * P_stride + 7]};
+    const slungload_v4d inv_l1 = 1.0/((l1));
+    const slungload_v4d inv_l2 = 1.0/((l2));
+    const slungload_v4d inv_m1 = 1.0/((m1));
+    const slungload_v4d inv_m2 = 1.0/((m2));
+    const slungload_v4d k1 = inv_m1*m;
+    const slungload_v4d k2 = inv_m2*m;
+    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
+    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
+    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
+    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
+    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
+    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
+    const slungload_v4d _tmp0 = k1 + 1;
+    const slungload_v4d _tmp1 = k2 + 1;
+    const slungload_v4d _tmp2 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
+    const slungload_v4d _tmp3 = 1.0/((_tmp0*_tmp1 - ((_tmp2)*(_tmp2))));
+    const slungload_v4d _tmp4 = U_1*inv_m1*(n1_x*r1_x + n1_y*r1_y + n1_z*r1_z) + inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
+    const slungload_v4d _tmp5 = U_2*inv_m2*(n2_x*r2_x + n2_y*r2_y + n2_z*r2_z) + inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z)));
+    const slungload_v4d T1_per_m = _tmp3*(_tmp1*_tmp4 - _tmp2*_tmp5);
+    const slungload_v4d _tmp6 = T1_per_m*n1_x;
+    const slungload_v4d _tmp7 = T1_per_m*n1_y;
+    const slungload_v4d _tmp8 = T1_per_m*n1_z;
+    const slungload_v4d T2_per_m = _tmp3*(_tmp0*_tmp5 - _tmp2*_tmp4);
+    const slungload_v4d _tmp9 = T2_per_m*n2_x;
+    const slungload_v4d _tmp10 = T2_per_m*n2_y;
+    const slungload_v4d _tmp11 = T2_per_m*n2_z;
+    out = v_x;
+    zbar_dot[0] = out[0], zbar_dot[24 + 0] = out[1], zbar_dot[48 + 0] = out[2], zbar_dot[72 + 0] = out[3];
+    out = v_y;
+    zbar_dot[1] = out[0], zbar_dot[24 + 1] = out[1], zbar_dot[48 + 1] = out[2], zbar_dot[72 + 1] = out[3];
+    out = v_z;
+    zbar_dot[2] = out[0], zbar_dot[24 + 2] = out[1], zbar_dot[48 + 2] = out[2], zbar_dot[72 + 2] = out[3];
+    out = v1_x;
+    zbar_dot[3] = out[0], zbar_dot[24 + 3] = out[1], zbar_dot[48 + 3] = out[2], zbar_dot[72 + 3] = out[3];
+    out = v1_y;
+    zbar_dot[4] = out[0], zbar_dot[24 + 4] = out[1], zbar_dot[48 + 4] = out[2], zbar_dot[72 + 4] = out[3];
+    out = v1_z;
+    zbar_dot[5] = out[0], zbar_dot[24 + 5] = out[1], zbar_dot[48 + 5] = out[2], zbar_dot[72 + 5] = out[3];
+    out = v2_x;
+    zbar_dot[6] = out[0], zbar_dot[24 + 6] = out[1], zbar_dot[48 + 6] = out[2], zbar_dot[72 + 6] = out[3];
+    out = v2_y;
+    zbar_dot[7] = out[0], zbar_dot[24 + 7] = out[1], zbar_dot[48 + 7] = out[2], zbar_dot[72 + 7] = out[3];
+    out = v2_z;
+    zbar_dot[8] = out[0], zbar_dot[24 + 8] = out[1], zbar_dot[48 + 8] = out[2], zbar_dot[72 + 8] = out[3];
+    out = _tmp6 + _tmp9;
+    zbar_dot[9] = out[0], zbar_dot[24 + 9] = out[1], zbar_dot[48 + 9] = out[2], zbar_dot[72 + 9] = out[3];
+    out = _tmp10 + _tmp7;
+    zbar_dot[10] = out[0], zbar_dot[24 + 10] = out[1], zbar_dot[48 + 10] = out[2], zbar_dot[72 + 10] = out[3];
+    out = _tmp11 + _tmp8 - g;
+    zbar_dot[11] = out[0], zbar_dot[24 + 11] = out[1], zbar_dot[48 + 11] = out[2], zbar_dot[72 + 11] = out[3];
+    out = U_1*inv_m1*r1_x - _tmp6*k1;
+    zbar_dot[12] = out[0], zbar_dot[24 + 12] = out[1], zbar_dot[48 + 12] = out[2], zbar_dot[72 + 12] = out[3];
+    out = U_1*inv_m1*r1_y - _tmp7*k1;
+    zbar_dot[13] = out[0], zbar_dot[24 + 13] = out[1], zbar_dot[48 + 13] = out[2], zbar_dot[72 + 13] = out[3];
+    out = U_1*inv_m1*r1_z - _tmp8*k1 - g;
+    zbar_dot[14] = out[0], zbar_dot[24 + 14] = out[1], zbar_dot[48 + 14] = out[2], zbar_dot[72 + 14] = out[3];
+    out = U_2*inv_m2*r2_x - _tmp9*k2;
+    zbar_dot[15] = out[0], zbar_dot[24 + 15] = out[1], zbar_dot[48 + 15] = out[2], zbar_dot[72 + 15] = out[3];
+    out = U_2*inv_m2*r2_y - _tmp10*k2;
+    zbar_dot[16] = out[0], zbar_dot[24 + 16] = out[1], zbar_dot[48 + 16] = out[2], zbar_dot[72 + 16] = out[3];
+    out = U_2*inv_m2*r2_z - _tmp11*k2 - g;
+    zbar_dot[17] = out[0], zbar_dot[24 + 17] = out[1], zbar_dot[48 + 17] = out[2], zbar_dot[72 + 17] = out[3];
+    out = omega_r1_y*r1_z - omega_r1_z*r1_y;
+    zbar_dot[18] = out[0], zbar_dot[24 + 18] = out[1], zbar_dot[48 + 18] = out[2], zbar_dot[72 + 18] = out[3];
+    out = -omega_r1_x*r1_z + omega_r1_z*r1_x;
+    zbar_dot[19] = out[0], zbar_dot[24 + 19] = out[1], zbar_dot[48 + 19] = out[2], zbar_dot[72 + 19] = out[3];
+    out = omega_r1_x*r1_y - omega_r1_y*r1_x;
+    zbar_dot[20] = out[0], zbar_dot[24 + 20] = out[1], zbar_dot[48 + 20] = out[2], zbar_dot[72 + 20] = out[3];
+    out = omega_r2_y*r2_z - omega_r2_z*r2_y;
+    zbar_dot[21] = out[0], zbar_dot[24 + 21] = out[1], zbar_dot[48 + 21] = out[2], zbar_dot[72 + 21] = out[3];
+    out = -omega_r2_x*r2_z + omega_r2_z*r2_x;
+    zbar_dot[22] = out[0], zbar_dot[24 + 22] = out[1], zbar_dot[48 + 22] = out[2], zbar_dot[72 + 22] = out[3];
+    out = omega_r2_x*r2_y - omega_r2_y*r2_x;
+    zbar_dot[23] = out[0], zbar_dot[24 + 23] = out[1], zbar_dot[48 + 23] = out[2], zbar_dot[72 + 23] = out[3];
+    return SLUNGLOAD_OK;
+}
+#endif
+
+long slungload_attitude_vector_field_batch(long n, const double *zbar, long zbar_stride, const double *v, long v_stride, const double *P, long P_stride, double *zbar_dot)
+{
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            if (slungload_attitude_vector_field_lanes(zbar + i * zbar_stride, zbar_stride, v + i * v_stride, v_stride, P + i * P_stride, P_stride, zbar_dot + i * 24) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
+#endif
+    for (; i < n; ++i) {
+        if (slungload_attitude_vector_field(zbar + i * zbar_stride, v + i * v_stride, P + i * P_stride, zbar_dot + i * 24) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
+/* the checks of slungload_attitude_vector_field_checked before and after the kernel (one point) */
+static int slungload_attitude_vector_field_inputs_ok(const double *zbar, const double *v, const double *P)
+{
+    if (!slungload_all_finite(zbar, 24)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(v, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_attitude_vector_field_outputs_finite(const double *zbar_dot)
+{
+    return slungload_all_finite(zbar_dot, 24);
+}
+
+int slungload_attitude_vector_field_checked(const double *zbar, const double *v, const double *P, double *zbar_dot)
+{
+    int status = slungload_attitude_vector_field_inputs_ok(zbar, v, P);
+    if (status != SLUNGLOAD_OK) return status;
+    status = slungload_attitude_vector_field(zbar, v, P, zbar_dot);
+    if (status != SLUNGLOAD_OK) return status;
+    return slungload_attitude_vector_field_outputs_finite(zbar_dot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+}
+
+long slungload_attitude_vector_field_batch_checked(long n, const double *zbar, long zbar_stride, const double *v, long v_stride, const double *P, long P_stride, double *zbar_dot)
+{
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (slungload_attitude_vector_field_inputs_ok(zbar + j * zbar_stride, v + j * v_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            if (slungload_attitude_vector_field_lanes(zbar + i * zbar_stride, zbar_stride, v + i * v_stride, v_stride, P + i * P_stride, P_stride, zbar_dot + i * 24) != SLUNGLOAD_OK)
+                break;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_attitude_vector_field_outputs_finite(zbar_dot + j * 24))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
+        if (slungload_attitude_vector_field_checked(zbar + i * zbar_stride, v + i * v_stride, P + i * P_stride, zbar_dot + i * 24) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
+
+/* slungload_attitude_input: composite of closed_loop_input, vector_field, closed_loop_input_rate and the throttle and the thrust-direction rates of SPEC sec. 8;
+ * its body is hand-written in runtime/c/composites.c, runtime/numpy/slungload_runtime.py, copied below. */
+
+long slungload_attitude_input_batch(long n, const double *zbar, long zbar_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *v, double *u, double *r_star)
+{
+    long i = 0, first_failure = 0;
+    for (; i < n; ++i) {
+        if (slungload_attitude_input(zbar + i * zbar_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, v + i * 8, u + i * 6, r_star + i * 6) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
+/* the checks of slungload_attitude_input_checked before and after the kernel (one point) */
+static int slungload_attitude_input_inputs_ok(const double *zbar, const double *jets, const double *P, const double *gains)
+{
+    if (!slungload_all_finite(zbar, 24)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(jets, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_attitude_input_outputs_finite(const double *v, const double *u, const double *r_star)
+{
+    return slungload_all_finite(v, 8) && slungload_all_finite(u, 6) && slungload_all_finite(r_star, 6);
+}
+
+int slungload_attitude_input_checked(const double *zbar, const double *jets, const double *P, const double *gains, double *v, double *u, double *r_star)
+{
+    int status = slungload_attitude_input_inputs_ok(zbar, jets, P, gains);
+    if (status != SLUNGLOAD_OK) return status;
+    status = slungload_attitude_input(zbar, jets, P, gains, v, u, r_star);
+    if (status != SLUNGLOAD_OK) return status;
+    return slungload_attitude_input_outputs_finite(v, u, r_star) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+}
+
+long slungload_attitude_input_batch_checked(long n, const double *zbar, long zbar_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *v, double *u, double *r_star)
+{
+    long i = 0;
+    for (; i < n; ++i)
+        if (slungload_attitude_input_checked(zbar + i * zbar_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, v + i * 8, u + i * 6, r_star + i * 6) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
+
+int slungload_rejection_channels(const double *z, const double *u, const double *P, double *b)
+{
+    /* Total ops: 839 */
+
+    /* Input arrays */
+    const double p_x = z[0];
+    const double p_y = z[1];
+    const double p_z = z[2];
+    const double p1_x = z[3];
+    const double p1_y = z[4];
+    const double p1_z = z[5];
+    const double p2_x = z[6];
+    const double p2_y = z[7];
+    const double p2_z = z[8];
+    const double v_x = z[9];
+    const double v_y = z[10];
+    const double v_z = z[11];
+    const double v1_x = z[12];
+    const double v1_y = z[13];
+    const double v1_z = z[14];
+    const double v2_x = z[15];
+    const double v2_y = z[16];
+    const double v2_z = z[17];
+    const double u1_x = u[0];
+    const double u1_y = u[1];
+    const double u1_z = u[2];
+    const double u2_x = u[3];
+    const double u2_y = u[4];
+    const double u2_z = u[5];
     const double m = P[0];
     const double m1 = P[1];
     const double m2 = P[2];
@@ -2145,455 +2951,1279 @@ int slungload_input_transform_closed_form_rate(const double *z, const double *zd
     const double l2 = P[4];
     const double w1 = P[5];
     const double w2 = P[6];
+    const double g = P[7];
 
-    /* Intermediate terms (387) */
+    /* Intermediate terms (223) */
     const double inv_l1 = 1.0/((l1));
     const double inv_l2 = 1.0/((l2));
+    const double inv_m1 = 1.0/((m1));
+    const double inv_m2 = 1.0/((m2));
+    const double k1 = inv_m1*m;
+    const double k2 = inv_m2*m;
     const double n1_x = inv_l1*(p1_x - p_x);
-    const double dn1_x = dp1_x*inv_l1 - dp_x*inv_l1;
     const double n1_y = inv_l1*(p1_y - p_y);
-    const double dn1_y = dp1_y*inv_l1 - dp_y*inv_l1;
     const double n1_z = inv_l1*(p1_z - p_z);
-    const double dn1_z = dp1_z*inv_l1 - dp_z*inv_l1;
     const double n2_x = inv_l2*(p2_x - p_x);
-    const double dn2_x = dp2_x*inv_l2 - dp_x*inv_l2;
     const double n2_y = inv_l2*(p2_y - p_y);
-    const double dn2_y = dp2_y*inv_l2 - dp_y*inv_l2;
     const double n2_z = inv_l2*(p2_z - p_z);
-    const double dn2_z = dp2_z*inv_l2 - dp_z*inv_l2;
     const double nd1_x = inv_l1*(v1_x - v_x);
-    const double dnd1_x = dv1_x*inv_l1 - dv_x*inv_l1;
     const double nd1_y = inv_l1*(v1_y - v_y);
-    const double dnd1_y = dv1_y*inv_l1 - dv_y*inv_l1;
     const double nd1_z = inv_l1*(v1_z - v_z);
-    const double dnd1_z = dv1_z*inv_l1 - dv_z*inv_l1;
     const double nd2_x = inv_l2*(v2_x - v_x);
-    const double dnd2_x = dv2_x*inv_l2 - dv_x*inv_l2;
     const double nd2_y = inv_l2*(v2_y - v_y);
-    const double dnd2_y = dv2_y*inv_l2 - dv_y*inv_l2;
     const double nd2_z = inv_l2*(v2_z - v_z);
-    const double dnd2_z = dv2_z*inv_l2 - dv_z*inv_l2;
-    const double _tmp0 = n1_x*n2_x;
-    const double d_tmp0 = dn1_x*n2_x + dn2_x*n1_x;
-    const double _tmp1 = n1_y*n2_y;
-    const double d_tmp1 = dn1_y*n2_y + dn2_y*n1_y;
-    const double _tmp2 = n1_z*n2_z;
-    const double d_tmp2 = dn1_z*n2_z + dn2_z*n1_z;
-    const double _tmp3 = _tmp0 + _tmp1 + _tmp2;
-    const double d_tmp3 = d_tmp0 + d_tmp1 + d_tmp2;
-    const double _tmp4 = 1 - ((_tmp3)*(_tmp3));
-    const double d_tmp4 = -2*_tmp3*d_tmp3;
-    const double _tmp5 = sqrt(_tmp4);
-    const double d_tmp5 = ((1.0/2.0))*d_tmp4/sqrt(_tmp4);
-    const double _tmp6 = 1.0/((_tmp5));
-    const double d_tmp6 = -d_tmp5/((_tmp5)*(_tmp5));
-    const double _tmp7 = n1_x*n2_y;
-    const double d_tmp7 = dn1_x*n2_y + dn2_y*n1_x;
-    const double _tmp8 = n1_y*n2_x;
-    const double d_tmp8 = dn1_y*n2_x + dn2_x*n1_y;
-    const double _tmp9 = _tmp7 - _tmp8;
-    const double d_tmp9 = d_tmp7 - d_tmp8;
-    const double _tmp10 = _tmp9*n2_y;
-    const double d_tmp10 = _tmp9*dn2_y + d_tmp9*n2_y;
-    const double _tmp11 = n1_x*n2_z;
-    const double _tmp12 = _tmp11 - n1_z*n2_x;
-    const double _tmp13 = _tmp10 + _tmp12*n2_z;
-    const double _tmp14 = n1_y*n2_z;
-    const double d_tmp14 = dn1_y*n2_z + dn2_z*n1_y;
-    const double _tmp15 = n1_z*n2_y;
-    const double d_tmp15 = dn1_z*n2_y + dn2_y*n1_z;
-    const double _tmp16 = _tmp14 - _tmp15;
-    const double d_tmp16 = d_tmp14 - d_tmp15;
-    const double _tmp17 = -_tmp16*n2_z + _tmp9*n2_x;
-    const double d_tmp17 = -_tmp16*dn2_z + _tmp9*dn2_x - d_tmp16*n2_z + d_tmp9*n2_x;
-    const double _tmp18 = _tmp16*n2_y;
-    const double d_tmp18 = _tmp16*dn2_y + d_tmp16*n2_y;
-    const double _tmp19 = _tmp13*n1_x - _tmp17*n1_y + n1_z*(-_tmp12*n2_x - _tmp18);
-    const double _tmp20 = n1_x*w1;
-    const double d_tmp20 = dn1_x*w1;
-    const double _tmp21 = n2_x*w2;
-    const double d_tmp21 = dn2_x*w2;
-    const double _tmp22 = _tmp20 + _tmp21;
-    const double d_tmp22 = d_tmp20 + d_tmp21;
-    const double _tmp23 = n1_y*w1;
-    const double d_tmp23 = dn1_y*w1;
-    const double _tmp24 = n2_y*w2;
-    const double d_tmp24 = dn2_y*w2;
-    const double _tmp25 = _tmp23 + _tmp24;
-    const double d_tmp25 = d_tmp23 + d_tmp24;
-    const double _tmp26 = n1_z*w1;
-    const double d_tmp26 = dn1_z*w1;
-    const double _tmp27 = n2_z*w2;
-    const double d_tmp27 = dn2_z*w2;
-    const double _tmp28 = _tmp26 + _tmp27;
-    const double d_tmp28 = d_tmp26 + d_tmp27;
-    const double _tmp29 = ((_tmp22)*(_tmp22)) + ((_tmp25)*(_tmp25)) + ((_tmp28)*(_tmp28));
-    const double _tmp30 = 1.0/((_tmp29));
-    const double _tmp31 = ((nd1_x)*(nd1_x)) + ((nd1_y)*(nd1_y)) + ((nd1_z)*(nd1_z));
-    const double d_tmp31 = 2*dnd1_x*nd1_x + 2*dnd1_y*nd1_y + 2*dnd1_z*nd1_z;
-    const double _tmp32 = ((nd2_x)*(nd2_x)) + ((nd2_y)*(nd2_y)) + ((nd2_z)*(nd2_z));
-    const double d_tmp32 = 2*dnd2_x*nd2_x + 2*dnd2_y*nd2_y + 2*dnd2_z*nd2_z;
-    const double _tmp33 = nd1_y*w1 + nd2_y*w2;
-    const double d_tmp33 = dnd1_y*w1 + dnd2_y*w2;
-    const double _tmp34 = nd1_x*w1 + nd2_x*w2;
-    const double d_tmp34 = dnd1_x*w1 + dnd2_x*w2;
-    const double _tmp35 = nd1_z*w1 + nd2_z*w2;
-    const double d_tmp35 = dnd1_z*w1 + dnd2_z*w2;
-    const double _tmp36 = 2*_tmp30*(_tmp22*_tmp34 + _tmp25*_tmp33 + _tmp28*_tmp35);
-    const double _tmp37 = _tmp23*_tmp31 + _tmp24*_tmp32 + _tmp33*_tmp36;
-    const double _tmp38 = _tmp20*_tmp31 + _tmp21*_tmp32 + _tmp34*_tmp36;
-    const double _tmp39 = -_tmp22*_tmp37 + _tmp25*_tmp38;
-    const double _tmp40 = _tmp26*_tmp31 + _tmp27*_tmp32 + _tmp35*_tmp36;
-    const double _tmp41 = _tmp30*(-_tmp22*_tmp40 + _tmp28*_tmp38);
-    const double _tmp42 = _tmp30*(-_tmp25*_tmp40 + _tmp28*_tmp37);
-    const double _tmp43 = _tmp12*_tmp41 + _tmp12*nu_tau_y + _tmp16*_tmp42 - _tmp16*nu_tau_x + _tmp30*_tmp39*_tmp9 - _tmp9*nu_tau_z;
-    const double _tmp44 = _tmp10 + _tmp12*n2_z;
-    const double _tmp45 = _tmp25*_tmp9;
-    const double d_tmp45 = _tmp25*d_tmp9 + _tmp9*d_tmp25;
-    const double _tmp46 = _tmp12*_tmp28 + _tmp45;
-    const double _tmp47 = -_tmp16*_tmp28 + _tmp22*_tmp9;
-    const double d_tmp47 = -_tmp16*d_tmp28 + _tmp22*d_tmp9 - _tmp28*d_tmp16 + _tmp9*d_tmp22;
-    const double _tmp48 = _tmp12*n2_x + _tmp18;
-    const double _tmp49 = _tmp16*_tmp25;
-    const double d_tmp49 = _tmp16*d_tmp25 + _tmp25*d_tmp16;
-    const double _tmp50 = -_tmp12*_tmp22 - _tmp49;
-    const double _tmp51 = _tmp17*_tmp47 + _tmp44*_tmp46 - _tmp48*_tmp50;
-    const double _tmp52 = -_tmp51*w2;
-    const double _tmp53 = _tmp0*_tmp6;
-    const double d_tmp53 = _tmp0*d_tmp6 + _tmp6*d_tmp0;
-    const double _tmp54 = _tmp1*_tmp6;
-    const double d_tmp54 = _tmp1*d_tmp6 + _tmp6*d_tmp1;
-    const double _tmp55 = _tmp2*_tmp6;
-    const double d_tmp55 = _tmp2*d_tmp6 + _tmp6*d_tmp2;
-    const double _tmp56 = _tmp3/_tmp4;
-    const double d_tmp56 = -_tmp3*d_tmp4/((_tmp4)*(_tmp4)) + d_tmp3/_tmp4;
-    const double _tmp57 = _tmp56*nd2_x;
-    const double d_tmp57 = _tmp56*dnd2_x + d_tmp56*nd2_x;
-    const double _tmp58 = _tmp56*nd2_y;
-    const double d_tmp58 = _tmp56*dnd2_y + d_tmp56*nd2_y;
-    const double _tmp59 = n1_z*n2_x;
-    const double _tmp60 = _tmp56*nd2_z;
-    const double d_tmp60 = _tmp56*dnd2_z + d_tmp56*nd2_z;
-    const double _tmp61 = _tmp56*nd1_y;
-    const double d_tmp61 = _tmp56*dnd1_y + d_tmp56*nd1_y;
-    const double _tmp62 = n2_x*n2_y;
-    const double d_tmp62 = dn2_x*n2_y + dn2_y*n2_x;
-    const double _tmp63 = _tmp56*nd1_z;
-    const double d_tmp63 = _tmp56*dnd1_z + d_tmp56*nd1_z;
-    const double _tmp64 = _tmp63*n2_z;
-    const double d_tmp64 = _tmp63*dn2_z + d_tmp63*n2_z;
-    const double _tmp65 = _tmp56*nd1_x;
-    const double d_tmp65 = _tmp56*dnd1_x + d_tmp56*nd1_x;
-    const double _tmp66 = n1_x*n1_y;
-    const double d_tmp66 = dn1_x*n1_y + dn1_y*n1_x;
-    const double _tmp67 = _tmp60*n1_z;
-    const double d_tmp67 = _tmp60*dn1_z + d_tmp60*n1_z;
-    const double _tmp68 = _tmp30*(-_tmp31*_tmp53 - _tmp31*_tmp54 - _tmp31*_tmp55 - _tmp32*_tmp53 - _tmp32*_tmp54 - _tmp32*_tmp55 + _tmp6*nd1_x*(_tmp0*_tmp57 + _tmp58*_tmp8 + _tmp59*_tmp60 + _tmp61*_tmp62 + _tmp64*n2_x + _tmp65*((n2_x)*(n2_x)) + nd2_x) + _tmp6*nd1_y*(_tmp1*_tmp58 + _tmp15*_tmp60 + _tmp57*_tmp7 + _tmp61*((n2_y)*(n2_y)) + _tmp62*_tmp65 + _tmp64*n2_y + nd2_y) + _tmp6*nd1_z*(_tmp11*_tmp57 + _tmp14*_tmp58 + _tmp2*_tmp60 + _tmp61*n2_y*n2_z + _tmp63*((n2_z)*(n2_z)) + _tmp65*n2_x*n2_z + nd2_z) + _tmp6*nd2_x*(_tmp0*_tmp65 + _tmp11*_tmp63 + _tmp57*((n1_x)*(n1_x)) + _tmp58*_tmp66 + _tmp61*_tmp7 + _tmp67*n1_x + nd1_x) + _tmp6*nd2_y*(_tmp1*_tmp61 + _tmp14*_tmp63 + _tmp57*_tmp66 + _tmp58*((n1_y)*(n1_y)) + _tmp65*_tmp8 + _tmp67*n1_y + nd1_y) + _tmp6*nd2_z*(_tmp15*_tmp61 + _tmp2*_tmp63 + _tmp57*n1_x*n1_z + _tmp58*n1_y*n1_z + _tmp59*_tmp65 + _tmp60*((n1_z)*(n1_z)) + nd1_z) + nu_tau_theta);
-    const double _tmp69 = _tmp9*n1_y;
-    const double d_tmp69 = _tmp9*dn1_y + d_tmp9*n1_y;
-    const double _tmp70 = _tmp12*n1_z + _tmp69;
-    const double _tmp71 = -_tmp16*n1_z + _tmp9*n1_x;
-    const double d_tmp71 = -_tmp16*dn1_z + _tmp9*dn1_x - d_tmp16*n1_z + d_tmp9*n1_x;
-    const double _tmp72 = _tmp16*n1_y;
-    const double d_tmp72 = _tmp16*dn1_y + d_tmp16*n1_y;
-    const double _tmp73 = _tmp12*n1_x + _tmp72;
-    const double _tmp74 = _tmp46*_tmp70 + _tmp47*_tmp71 - _tmp50*_tmp73;
-    const double _tmp75 = _tmp12*n1_z + _tmp69;
-    const double _tmp76 = -_tmp19*_tmp74*w1 - _tmp52*(-_tmp71*n2_y + _tmp75*n2_x + n2_z*(-_tmp12*n1_x - _tmp72));
-    const double _tmp77 = _tmp29*_tmp5/_tmp76;
-    const double _tmp78 = _tmp70*n2_x - _tmp71*n2_y - _tmp73*n2_z;
-    const double _tmp79 = n1_x - n2_x;
-    const double d_tmp79 = dn1_x - dn2_x;
-    const double _tmp80 = ((_tmp79)*(_tmp79));
-    const double _tmp81 = n1_y - n2_y;
-    const double d_tmp81 = dn1_y - dn2_y;
-    const double _tmp82 = _tmp80 + ((_tmp81)*(_tmp81));
-    const double _tmp83 = 1.0/((_tmp82));
-    const double _tmp84 = -_tmp12*_tmp79 - _tmp16*_tmp81;
-    const double _tmp85 = _tmp12*_tmp22 + _tmp49;
-    const double _tmp86 = _tmp12*_tmp28 + _tmp45;
-    const double _tmp87 = _tmp30*_tmp39*_tmp85 - _tmp41*_tmp47 - _tmp42*_tmp86 - _tmp47*nu_tau_y - _tmp85*nu_tau_z + _tmp86*nu_tau_x;
-    const double _tmp88 = -_tmp12*(_tmp22*_tmp85 + _tmp28*_tmp86) + _tmp16*(_tmp25*_tmp50 + _tmp28*_tmp47) + _tmp9*(-_tmp22*_tmp47 - _tmp25*_tmp46);
-    const double _tmp89 = _tmp32*n2_x;
-    const double d_tmp89 = _tmp32*dn2_x + d_tmp32*n2_x;
-    const double _tmp90 = -_tmp81*_tmp83;
-    const double _tmp91 = _tmp32*n2_y;
-    const double d_tmp91 = _tmp32*dn2_y + d_tmp32*n2_y;
-    const double _tmp92 = _tmp79*_tmp83;
-    const double _tmp93 = _tmp31*n1_x;
-    const double d_tmp93 = _tmp31*dn1_x + d_tmp31*n1_x;
-    const double _tmp94 = _tmp31*n1_y;
-    const double d_tmp94 = _tmp31*dn1_y + d_tmp31*n1_y;
-    const double _tmp95 = _tmp83*nd1_x;
-    const double _tmp96 = 2*((_tmp81)*(_tmp81));
-    const double d_tmp96 = 4*_tmp81*d_tmp81;
-    const double _tmp97 = _tmp83*nd2_x;
-    const double _tmp98 = _tmp83*nd1_y;
-    const double _tmp99 = -2*_tmp81;
-    const double _tmp100 = _tmp79*_tmp99;
-    const double _tmp101 = _tmp83*nd2_y;
-    const double _tmp102 = 2*_tmp80;
-    const double _tmp103 = -2*_tmp79;
-    const double _tmp104 = -_tmp103*_tmp81;
-    const double _tmp105 = _tmp103*_tmp79;
-    const double _tmp106 = _tmp81*_tmp99;
-    const double _tmp107 = 2*_tmp79*_tmp81;
-    const double _tmp108 = _tmp12*_tmp79 + _tmp16*_tmp81;
-    const double _tmp109 = -_tmp108*w2 + _tmp84*w1;
-    const double _tmp110 = -_tmp29*_tmp82/(_tmp109*_tmp88);
-    const double _tmp111 = nu_T/sqrt(_tmp29);
-    const double _tmp112 = _tmp111*m;
-    const double _tmp113 = _tmp111*m1;
-    const double _tmp114 = l1*m1;
-    const double _tmp115 = _tmp111*m2;
-    const double _tmp116 = l2*m2;
-    const double _tmp117 = ((w1)*(w1));
-    const double _tmp118 = ((w2)*(w2));
-    const double ubar_gamma1 = _tmp77*(-_tmp19*_tmp43*_tmp6 + _tmp52*_tmp68);
-    const double ubar_gamma2 = _tmp77*(_tmp43*_tmp6*_tmp78 + _tmp68*_tmp74*w1);
-    const double _tmp119 = -_tmp30*_tmp88*(_tmp101*(-_tmp101*_tmp107 + _tmp106*_tmp95 - _tmp106*_tmp97 + _tmp107*_tmp98 + nd1_x - nd2_x) + _tmp83*ubar_gamma1*(-_tmp71*_tmp79 - _tmp75*_tmp81) - _tmp83*ubar_gamma2*(-_tmp13*_tmp81 - _tmp17*_tmp79) + _tmp89*_tmp90 - _tmp90*_tmp93 + _tmp91*_tmp92 - _tmp92*_tmp94 + _tmp95*(-_tmp101*_tmp105 + _tmp104*_tmp95 - _tmp104*_tmp97 + _tmp105*_tmp98 + nd1_y - nd2_y) + _tmp97*(_tmp100*_tmp95 - _tmp100*_tmp97 - _tmp101*_tmp102 + _tmp102*_tmp98 - nd1_y + nd2_y) + _tmp98*(-_tmp100*_tmp101 + _tmp100*_tmp98 + _tmp95*_tmp96 - _tmp96*_tmp97 - nd1_x + nd2_x) - nu_tau_psi);
-    const double ubar_beta1 = _tmp110*(-_tmp119*w2 + _tmp83*_tmp84*_tmp87);
-    const double ubar_beta2 = _tmp110*(-_tmp108*_tmp83*_tmp87 + _tmp119*w1);
-    const double _tmp120 = dn1_x*n2_z;
-    const double d_tmp11 = _tmp120 + dn2_z*n1_x;
-    const double _tmp121 = dn2_x*n1_z;
-    const double _tmp122 = _tmp121 + dn1_z*n2_x;
-    const double d_tmp12 = -_tmp122 + d_tmp11;
-    const double d_tmp59 = _tmp122;
-    const double d_tmp73 = _tmp12*dn1_x + d_tmp12*n1_x + d_tmp72;
-    const double _tmp123 = d_tmp12*n2_z;
-    const double _tmp124 = _tmp12*dn2_z + _tmp123 + d_tmp10;
-    const double d_tmp13 = _tmp124;
-    const double d_tmp44 = _tmp124;
-    const double _tmp125 = d_tmp12*n2_x;
-    const double d_tmp19 = -_tmp12*_tmp121 - _tmp125*n1_z + _tmp13*dn1_x - _tmp17*dn1_y + d_tmp13*n1_x - d_tmp17*n1_y - d_tmp18*n1_z + dn1_z*(-_tmp12*n2_x - _tmp18);
-    const double d_tmp48 = _tmp12*dn2_x + _tmp125 + d_tmp18;
-    const double _tmp126 = 2*_tmp22;
-    const double _tmp127 = 2*_tmp25;
-    const double _tmp128 = 2*_tmp28;
-    const double d_tmp29 = _tmp126*d_tmp22 + _tmp127*d_tmp25 + _tmp128*d_tmp28;
-    const double d_tmp30 = -d_tmp29/((_tmp29)*(_tmp29));
-    const double d_tmp111 = dnu_T/sqrt(_tmp29) - (1.0/2.0)*d_tmp29*nu_T/((_tmp29)*sqrt(_tmp29));
-    const double d_tmp112 = d_tmp111*m;
-    const double d_tmp113 = d_tmp111*m1;
-    const double d_tmp115 = d_tmp111*m2;
-    const double _tmp129 = 2*_tmp30;
-    const double _tmp130 = _tmp30*d_tmp28;
-    const double d_tmp36 = _tmp126*_tmp30*d_tmp34 + _tmp127*_tmp30*d_tmp33 + _tmp128*_tmp30*d_tmp35 + _tmp129*_tmp33*d_tmp25 + _tmp129*_tmp34*d_tmp22 + 2*_tmp130*_tmp35 + d_tmp30*(_tmp126*_tmp34 + _tmp127*_tmp33 + _tmp128*_tmp35);
-    const double d_tmp37 = _tmp23*d_tmp31 + _tmp24*d_tmp32 + _tmp31*d_tmp23 + _tmp32*d_tmp24 + _tmp33*d_tmp36 + _tmp36*d_tmp33;
-    const double d_tmp38 = _tmp20*d_tmp31 + _tmp21*d_tmp32 + _tmp31*d_tmp20 + _tmp32*d_tmp21 + _tmp34*d_tmp36 + _tmp36*d_tmp34;
-    const double d_tmp39 = -_tmp22*d_tmp37 + _tmp25*d_tmp38 - _tmp37*d_tmp22 + _tmp38*d_tmp25;
-    const double d_tmp40 = _tmp26*d_tmp31 + _tmp27*d_tmp32 + _tmp31*d_tmp26 + _tmp32*d_tmp27 + _tmp35*d_tmp36 + _tmp36*d_tmp35;
-    const double _tmp131 = _tmp28*_tmp30;
-    const double _tmp132 = _tmp30*d_tmp40;
-    const double _tmp133 = _tmp30*_tmp40;
-    const double d_tmp41 = _tmp130*_tmp38 + _tmp131*d_tmp38 - _tmp132*_tmp22 - _tmp133*d_tmp22 + d_tmp30*(-_tmp22*_tmp40 + _tmp28*_tmp38);
-    const double d_tmp42 = _tmp130*_tmp37 + _tmp131*d_tmp37 - _tmp132*_tmp25 - _tmp133*d_tmp25 + d_tmp30*(-_tmp25*_tmp40 + _tmp28*_tmp37);
-    const double _tmp134 = _tmp30*d_tmp39;
-    const double _tmp135 = _tmp39*d_tmp30;
-    const double _tmp136 = _tmp41 + nu_tau_y;
-    const double _tmp137 = _tmp42 - nu_tau_x;
-    const double _tmp138 = _tmp30*_tmp39 - nu_tau_z;
-    const double d_tmp43 = _tmp12*d_tmp41 + _tmp12*dnu_tau_y + _tmp134*_tmp9 + _tmp135*_tmp9 + _tmp136*d_tmp12 + _tmp137*d_tmp16 + _tmp138*d_tmp9 + _tmp16*d_tmp42 - _tmp16*dnu_tau_x - _tmp9*dnu_tau_z;
-    const double _tmp139 = _tmp12*d_tmp28 + _tmp28*d_tmp12 + d_tmp45;
-    const double d_tmp46 = _tmp139;
-    const double d_tmp86 = _tmp139;
-    const double _tmp140 = _tmp12*d_tmp22 + _tmp22*d_tmp12 + d_tmp49;
-    const double d_tmp51 = _tmp140*_tmp48 + _tmp17*d_tmp47 + _tmp44*d_tmp46 + _tmp46*d_tmp44 + _tmp47*d_tmp17 - _tmp50*d_tmp48;
-    const double d_tmp52 = -d_tmp51*w2;
-    const double d_tmp85 = _tmp140;
-    const double d_tmp87 = _tmp134*_tmp85 + _tmp135*_tmp85 - _tmp136*d_tmp47 - _tmp137*d_tmp86 + _tmp138*d_tmp85 - _tmp47*d_tmp41 - _tmp47*dnu_tau_y - _tmp85*dnu_tau_z - _tmp86*d_tmp42 + _tmp86*dnu_tau_x;
-    const double d_tmp88 = -_tmp12*_tmp22*d_tmp85 - _tmp12*_tmp28*d_tmp86 - _tmp140*_tmp16*_tmp25 - _tmp25*_tmp9*d_tmp46 + d_tmp12*(-_tmp22*_tmp85 - _tmp28*_tmp86) + d_tmp16*(_tmp25*_tmp50 + _tmp28*_tmp47) + d_tmp22*(-_tmp12*_tmp85 - _tmp47*_tmp9) + d_tmp25*(_tmp16*_tmp50 - _tmp46*_tmp9) + d_tmp28*(-_tmp12*_tmp86 + _tmp16*_tmp47) + d_tmp47*(_tmp16*_tmp28 - _tmp22*_tmp9) + d_tmp9*(-_tmp22*_tmp47 - _tmp25*_tmp46);
-    const double _tmp141 = _tmp30*(-_tmp31 - _tmp32);
-    const double _tmp142 = _tmp6*nd1_x;
-    const double _tmp143 = _tmp6*nd2_x;
-    const double _tmp144 = _tmp6*nd1_y;
-    const double _tmp145 = _tmp6*nd2_y;
-    const double _tmp146 = _tmp6*nd1_z;
-    const double _tmp147 = _tmp6*nd2_z;
-    const double _tmp148 = _tmp30*(-_tmp53 - _tmp54 - _tmp55);
-    const double _tmp149 = _tmp57*n1_x;
-    const double _tmp150 = _tmp58*n1_y;
-    const double _tmp151 = _tmp61*n2_y;
-    const double _tmp152 = _tmp65*n2_x;
-    const double _tmp153 = _tmp147*n1_z;
-    const double _tmp154 = _tmp146*n2_z;
-    const double _tmp155 = ((n1_z)*(n1_z));
-    const double _tmp156 = ((n2_z)*(n2_z));
-    const double _tmp157 = ((n1_x)*(n1_x));
-    const double _tmp158 = ((n1_y)*(n1_y));
-    const double _tmp159 = ((n2_y)*(n2_y));
-    const double _tmp160 = ((n2_x)*(n2_x));
-    const double _tmp161 = _tmp0*_tmp57 + _tmp160*_tmp65 + _tmp58*_tmp8 + _tmp59*_tmp60 + _tmp61*_tmp62 + _tmp64*n2_x + nd2_x;
-    const double _tmp162 = _tmp30*dnd1_x;
-    const double _tmp163 = _tmp1*_tmp58 + _tmp15*_tmp60 + _tmp159*_tmp61 + _tmp57*_tmp7 + _tmp62*_tmp65 + _tmp64*n2_y + nd2_y;
-    const double _tmp164 = _tmp30*dnd1_y;
-    const double _tmp165 = _tmp0*_tmp65 + _tmp11*_tmp63 + _tmp157*_tmp57 + _tmp58*_tmp66 + _tmp61*_tmp7 + _tmp67*n1_x + nd1_x;
-    const double _tmp166 = _tmp30*dnd2_x;
-    const double _tmp167 = _tmp1*_tmp61 + _tmp14*_tmp63 + _tmp158*_tmp58 + _tmp57*_tmp66 + _tmp65*_tmp8 + _tmp67*n1_y + nd1_y;
-    const double _tmp168 = _tmp30*dnd2_y;
-    const double _tmp169 = _tmp11*_tmp57 + _tmp14*_tmp58 + _tmp151*n2_z + _tmp152*n2_z + _tmp156*_tmp63 + _tmp2*_tmp60 + nd2_z;
-    const double _tmp170 = _tmp149*n1_z + _tmp15*_tmp61 + _tmp150*n1_z + _tmp155*_tmp60 + _tmp2*_tmp63 + _tmp59*_tmp65 + nd1_z;
-    const double _tmp171 = _tmp161*nd1_x;
-    const double _tmp172 = _tmp163*nd1_y;
-    const double _tmp173 = _tmp165*nd2_x;
-    const double _tmp174 = _tmp167*nd2_y;
-    const double _tmp175 = _tmp169*nd1_z;
-    const double _tmp176 = _tmp170*nd2_z;
-    const double d_tmp68 = _tmp141*d_tmp53 + _tmp141*d_tmp54 + _tmp141*d_tmp55 + _tmp146*_tmp30*dn2_z*(_tmp151 + _tmp152 + 2*_tmp63*n2_z) + _tmp147*_tmp30*dn1_z*(_tmp149 + _tmp150 + 2*_tmp60*n1_z) + _tmp148*d_tmp31 + _tmp148*d_tmp32 + _tmp162*(_tmp143 + _tmp161*_tmp6) + _tmp164*(_tmp145 + _tmp163*_tmp6) + _tmp166*(_tmp142 + _tmp165*_tmp6) + _tmp168*(_tmp144 + _tmp167*_tmp6) + _tmp30*d_tmp0*(_tmp142*_tmp57 + _tmp143*_tmp65) + _tmp30*d_tmp1*(_tmp144*_tmp58 + _tmp145*_tmp61) + _tmp30*d_tmp11*(_tmp143*_tmp63 + _tmp146*_tmp57) + _tmp30*d_tmp14*(_tmp145*_tmp63 + _tmp146*_tmp58) + _tmp30*d_tmp15*(_tmp144*_tmp60 + _tmp147*_tmp61) + _tmp30*d_tmp2*(_tmp146*_tmp60 + _tmp147*_tmp63) + _tmp30*d_tmp57*(_tmp0*_tmp142 + _tmp11*_tmp146 + _tmp143*_tmp157 + _tmp144*_tmp7 + _tmp145*_tmp66 + _tmp153*n1_x) + _tmp30*d_tmp58*(_tmp1*_tmp144 + _tmp14*_tmp146 + _tmp142*_tmp8 + _tmp143*_tmp66 + _tmp145*_tmp158 + _tmp153*n1_y) + _tmp30*d_tmp59*(_tmp142*_tmp60 + _tmp147*_tmp65) + _tmp30*d_tmp6*(_tmp171 + _tmp172 + _tmp173 + _tmp174 + _tmp175 + _tmp176) + _tmp30*d_tmp60*(_tmp142*_tmp59 + _tmp144*_tmp15 + _tmp146*_tmp2 + _tmp147*_tmp155) + _tmp30*d_tmp61*(_tmp1*_tmp145 + _tmp142*_tmp62 + _tmp143*_tmp7 + _tmp144*_tmp159 + _tmp147*_tmp15 + _tmp154*n2_y) + _tmp30*d_tmp62*(_tmp142*_tmp61 + _tmp144*_tmp65) + _tmp30*d_tmp63*(_tmp11*_tmp143 + _tmp14*_tmp145 + _tmp146*_tmp156 + _tmp147*_tmp2) + _tmp30*d_tmp64*(_tmp142*n2_x + _tmp144*n2_y) + _tmp30*d_tmp65*(_tmp0*_tmp143 + _tmp142*_tmp160 + _tmp144*_tmp62 + _tmp145*_tmp8 + _tmp147*_tmp59 + _tmp154*n2_x) + _tmp30*d_tmp66*(_tmp143*_tmp58 + _tmp145*_tmp57) + _tmp30*d_tmp67*(_tmp143*n1_x + _tmp145*n1_y) + _tmp30*d_tmp7*(_tmp143*_tmp61 + _tmp144*_tmp57) + _tmp30*d_tmp8*(_tmp142*_tmp58 + _tmp145*_tmp65) + _tmp30*dn1_x*(_tmp143*(2*_tmp149 + _tmp67) + _tmp153*_tmp57) + _tmp30*dn1_y*(_tmp145*(2*_tmp150 + _tmp67) + _tmp153*_tmp58) + _tmp30*dn2_x*(_tmp142*(2*_tmp152 + _tmp64) + _tmp154*_tmp65) + _tmp30*dn2_y*(_tmp144*(2*_tmp151 + _tmp64) + _tmp154*_tmp61) + _tmp30*dnd1_z*(_tmp147 + _tmp169*_tmp6) + _tmp30*dnd2_z*(_tmp146 + _tmp170*_tmp6) + _tmp30*dnu_tau_theta + d_tmp30*(_tmp171*_tmp6 + _tmp172*_tmp6 + _tmp173*_tmp6 + _tmp174*_tmp6 + _tmp175*_tmp6 + _tmp176*_tmp6 - _tmp31*_tmp53 - _tmp31*_tmp54 - _tmp31*_tmp55 - _tmp32*_tmp53 - _tmp32*_tmp54 - _tmp32*_tmp55 + nu_tau_theta);
-    const double _tmp177 = _tmp12*dn1_z + d_tmp12*n1_z + d_tmp69;
-    const double d_tmp70 = _tmp177;
-    const double d_tmp74 = _tmp140*_tmp73 + _tmp46*d_tmp70 + _tmp47*d_tmp71 - _tmp50*d_tmp73 + _tmp70*d_tmp46 + _tmp71*d_tmp47;
-    const double d_tmp75 = _tmp177;
-    const double _tmp178 = _tmp71*dn2_y;
-    const double _tmp179 = d_tmp71*n2_y;
-    const double d_tmp78 = -_tmp178 - _tmp179 + _tmp70*dn2_x - _tmp73*dn2_z + d_tmp70*n2_x - d_tmp73*n2_z;
-    const double _tmp180 = d_tmp74*w1;
-    const double _tmp181 = _tmp74*w1;
-    const double _tmp182 = -_tmp12*n1_x - _tmp72;
-    const double d_tmp76 = _tmp12*_tmp120*_tmp52 + _tmp123*_tmp52*n1_x + _tmp178*_tmp52 + _tmp179*_tmp52 - _tmp180*_tmp19 - _tmp181*d_tmp19 - _tmp182*_tmp52*dn2_z - _tmp52*_tmp75*dn2_x + _tmp52*d_tmp72*n2_z - _tmp52*d_tmp75*n2_x + d_tmp52*(-_tmp182*n2_z + _tmp71*n2_y - _tmp75*n2_x);
-    const double _tmp183 = 1.0/((_tmp76));
-    const double _tmp184 = ((_tmp76)*(_tmp76));
-    const double d_tmp77 = _tmp183*_tmp29*d_tmp5 + _tmp183*_tmp5*d_tmp29 - _tmp29*_tmp5*d_tmp76/_tmp184;
-    const double _tmp185 = 2*d_tmp79;
-    const double d_tmp80 = _tmp185*_tmp79;
-    const double d_tmp102 = 2*d_tmp80;
-    const double d_tmp104 = -_tmp103*d_tmp81 + _tmp185*_tmp81;
-    const double d_tmp105 = _tmp103*d_tmp79 - _tmp185*_tmp79;
-    const double _tmp186 = 2*d_tmp81;
-    const double d_tmp82 = _tmp186*_tmp81 + d_tmp80;
-    const double d_tmp83 = -d_tmp82/((_tmp82)*(_tmp82));
-    const double d_tmp90 = -_tmp81*d_tmp83 - _tmp83*d_tmp81;
-    const double d_tmp92 = _tmp79*d_tmp83 + _tmp83*d_tmp79;
-    const double d_tmp95 = _tmp83*dnd1_x + d_tmp83*nd1_x;
-    const double d_tmp97 = _tmp83*dnd2_x + d_tmp83*nd2_x;
-    const double d_tmp98 = _tmp83*dnd1_y + d_tmp83*nd1_y;
-    const double d_tmp100 = -_tmp186*_tmp79 + _tmp99*d_tmp79;
-    const double d_tmp101 = _tmp83*dnd2_y + d_tmp83*nd2_y;
-    const double d_tmp106 = -_tmp186*_tmp81 + _tmp99*d_tmp81;
-    const double d_tmp107 = _tmp185*_tmp81 + _tmp186*_tmp79;
-    const double _tmp187 = _tmp12*d_tmp79 + _tmp16*d_tmp81 + _tmp79*d_tmp12 + _tmp81*d_tmp16;
-    const double d_tmp108 = _tmp187;
-    const double d_tmp109 = -_tmp187*w1 - d_tmp108*w2;
-    const double _tmp188 = 1.0/((_tmp109));
-    const double _tmp189 = 1.0/((_tmp88));
-    const double _tmp190 = _tmp188*_tmp189;
-    const double _tmp191 = ((_tmp109)*(_tmp109));
-    const double _tmp192 = _tmp29*_tmp82;
-    const double d_tmp110 = _tmp188*_tmp192*d_tmp88/((_tmp88)*(_tmp88)) + _tmp189*_tmp192*d_tmp109/_tmp191 - _tmp190*_tmp29*d_tmp82 - _tmp190*_tmp82*d_tmp29;
-    const double _tmp193 = _tmp19*_tmp77;
-    const double _tmp194 = _tmp43*d_tmp6;
-    const double _tmp195 = _tmp6*d_tmp43;
-    const double _tmp196 = _tmp43*_tmp6;
-    const double _tmp197 = _tmp196*_tmp77;
-    const double dubar_gamma1 = -_tmp193*_tmp194 - _tmp193*_tmp195 - _tmp197*d_tmp19 + _tmp52*_tmp77*d_tmp68 + _tmp68*_tmp77*d_tmp52 + d_tmp77*(-_tmp19*_tmp196 + _tmp52*_tmp68);
-    const double _tmp198 = _tmp77*_tmp78;
-    const double dubar_gamma2 = _tmp180*_tmp68*_tmp77 + _tmp181*_tmp77*d_tmp68 + _tmp194*_tmp198 + _tmp195*_tmp198 + _tmp197*d_tmp78 + d_tmp77*(_tmp181*_tmp68 + _tmp196*_tmp78);
-    const double _tmp199 = _tmp30*_tmp88;
-    const double _tmp200 = _tmp83*ubar_gamma2;
-    const double _tmp201 = _tmp199*_tmp200;
-    const double _tmp202 = _tmp101 - _tmp98;
-    const double _tmp203 = _tmp95 - _tmp97;
-    const double _tmp204 = _tmp101*_tmp199;
-    const double _tmp205 = _tmp199*_tmp95;
-    const double _tmp206 = _tmp17*ubar_gamma2;
-    const double _tmp207 = _tmp71*ubar_gamma1;
-    const double _tmp208 = -_tmp71*_tmp79 - _tmp75*_tmp81;
-    const double _tmp209 = -_tmp13*_tmp81 - _tmp17*_tmp79;
-    const double _tmp210 = _tmp208*ubar_gamma1;
-    const double _tmp211 = _tmp209*ubar_gamma2;
-    const double _tmp212 = _tmp100*_tmp97;
-    const double _tmp213 = _tmp101*_tmp105;
-    const double _tmp214 = _tmp104*_tmp97;
-    const double _tmp215 = _tmp104*_tmp95;
-    const double _tmp216 = _tmp101*_tmp106 + _tmp96*_tmp98 + nd1_y - nd2_y;
-    const double _tmp217 = _tmp100*_tmp101;
-    const double _tmp218 = _tmp96*_tmp97;
-    const double _tmp219 = _tmp100*_tmp98;
-    const double _tmp220 = _tmp101*_tmp107;
-    const double _tmp221 = _tmp220 - nd1_x + nd2_x;
-    const double _tmp222 = _tmp102*_tmp97 + _tmp105*_tmp95;
-    const double _tmp223 = -_tmp106*_tmp95 + _tmp106*_tmp97 - _tmp107*_tmp98;
-    const double _tmp224 = _tmp101*_tmp102;
-    const double _tmp225 = -nd1_y + nd2_y;
-    const double _tmp226 = _tmp101*(-_tmp221 - _tmp223) + _tmp210*_tmp83 - _tmp211*_tmp83 + _tmp89*_tmp90 - _tmp90*_tmp93 + _tmp91*_tmp92 - _tmp92*_tmp94 + _tmp95*(_tmp105*_tmp98 - _tmp213 - _tmp214 + _tmp215 - _tmp225) + _tmp97*(_tmp100*_tmp95 + _tmp102*_tmp98 - _tmp212 - _tmp224 + _tmp225) + _tmp98*(-_tmp217 - _tmp218 + _tmp219 + _tmp95*_tmp96 - nd1_x + nd2_x) - nu_tau_psi;
-    const double d_tmp119 = -_tmp162*_tmp202*_tmp88 - _tmp164*_tmp203*_tmp88 + _tmp166*_tmp202*_tmp88 + _tmp168*_tmp203*_tmp88 + _tmp199*_tmp202*_tmp97*d_tmp102 - _tmp199*_tmp203*_tmp98*d_tmp96 - _tmp199*_tmp208*_tmp83*dubar_gamma1 - _tmp199*_tmp90*d_tmp89 - _tmp199*_tmp92*d_tmp91 - _tmp199*d_tmp100*(-_tmp202*_tmp98 + _tmp203*_tmp97) - _tmp199*d_tmp101*(-_tmp219 - 2*_tmp220 - _tmp222 - _tmp223 + nd1_x - nd2_x) - _tmp199*d_tmp79*(_tmp206*_tmp83 - _tmp207*_tmp83) - _tmp199*d_tmp81*(_tmp13*_tmp200 - _tmp75*_tmp83*ubar_gamma1) - _tmp199*d_tmp83*(_tmp210 - _tmp211) - _tmp199*d_tmp90*(_tmp89 - _tmp93) - _tmp199*d_tmp92*(_tmp91 - _tmp94) - _tmp199*d_tmp95*(_tmp105*_tmp98 + _tmp212 - _tmp213 - _tmp214 + 2*_tmp215 + _tmp216) - _tmp199*d_tmp97*(_tmp100*_tmp95 + _tmp102*_tmp98 - 2*_tmp212 - _tmp215 - _tmp216 - _tmp224) - _tmp199*d_tmp98*(-_tmp217 - _tmp218 + 2*_tmp219 + _tmp221 + _tmp222 + _tmp95*_tmp96) - _tmp201*_tmp79*d_tmp17 - _tmp201*_tmp81*d_tmp13 + _tmp202*_tmp204*d_tmp107 + _tmp202*_tmp205*d_tmp105 - _tmp203*_tmp204*d_tmp106 - _tmp203*_tmp205*d_tmp104 + _tmp209*_tmp30*_tmp83*_tmp88*dubar_gamma2 - _tmp226*_tmp30*d_tmp88 - _tmp226*_tmp88*d_tmp30 + _tmp30*_tmp79*_tmp83*_tmp88*d_tmp71*ubar_gamma1 + _tmp30*_tmp81*_tmp83*_tmp88*d_tmp75*ubar_gamma1 + _tmp30*_tmp88*_tmp90*d_tmp93 + _tmp30*_tmp88*_tmp92*d_tmp94 + _tmp30*_tmp88*dnu_tau_psi;
-    const double _tmp227 = _tmp110*_tmp84;
-    const double _tmp228 = _tmp83*d_tmp87;
-    const double _tmp229 = _tmp83*_tmp87;
-    const double _tmp230 = _tmp110*_tmp229;
-    const double _tmp231 = _tmp87*d_tmp83;
-    const double dubar_beta1 = -_tmp110*d_tmp119*w2 - _tmp187*_tmp230 + _tmp227*_tmp228 + _tmp227*_tmp231 + d_tmp110*(-_tmp119*w2 + _tmp83*_tmp84*_tmp87);
-    const double _tmp232 = _tmp108*_tmp110;
-    const double dubar_beta2 = _tmp110*d_tmp119*w1 - _tmp228*_tmp232 - _tmp230*d_tmp108 - _tmp231*_tmp232 + d_tmp110*(-_tmp108*_tmp229 + _tmp119*w1);
-    const double _tmp233 = _tmp114*dubar_beta1;
-    const double _tmp234 = _tmp114*dubar_gamma1;
-    const double _tmp235 = _tmp114*ubar_beta1;
-    const double _tmp236 = _tmp114*ubar_gamma1;
-    const double _tmp237 = _tmp116*dubar_beta2;
-    const double _tmp238 = _tmp116*dubar_gamma2;
-    const double _tmp239 = _tmp116*ubar_beta2;
-    const double _tmp240 = _tmp116*ubar_gamma2;
+    const double _tmp0 = k1 + 1;
+    const double _tmp1 = k2 + 1;
+    const double _tmp2 = n1_x*n2_x;
+    const double _tmp3 = n1_y*n2_y;
+    const double _tmp4 = n1_z*n2_z;
+    const double _tmp5 = _tmp2 + _tmp3 + _tmp4;
+    const double _tmp6 = ((_tmp5)*(_tmp5));
+    const double _tmp7 = 1.0/((_tmp0*_tmp1 - _tmp6));
+    const double _tmp8 = _tmp1*n1_x;
+    const double _tmp9 = _tmp5*n2_x;
+    const double _tmp10 = _tmp8 - _tmp9;
+    const double _tmp11 = inv_m1*u1_x;
+    const double _tmp12 = _tmp11*n1_x;
+    const double _tmp13 = inv_m1*u1_y;
+    const double _tmp14 = _tmp13*n1_y;
+    const double _tmp15 = inv_m1*u1_z;
+    const double _tmp16 = _tmp15*n1_z;
+    const double _tmp17 = _tmp0*n2_x;
+    const double _tmp18 = _tmp5*n1_x;
+    const double _tmp19 = -_tmp17 + _tmp18;
+    const double _tmp20 = inv_m2*u2_x;
+    const double _tmp21 = _tmp20*n2_x;
+    const double _tmp22 = inv_m2*u2_y;
+    const double _tmp23 = _tmp22*n2_y;
+    const double _tmp24 = inv_m2*u2_z;
+    const double _tmp25 = _tmp24*n2_z;
+    const double _tmp26 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
+    const double _tmp27 = inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z)));
+    const double _tmp28 = _tmp1*_tmp26 - _tmp27*_tmp5;
+    const double _tmp29 = _tmp28*n1_x;
+    const double _tmp30 = -_tmp0*_tmp27 + _tmp26*_tmp5;
+    const double _tmp31 = _tmp1*n1_y;
+    const double _tmp32 = _tmp5*n2_y;
+    const double _tmp33 = _tmp31 - _tmp32;
+    const double _tmp34 = _tmp0*n2_y;
+    const double _tmp35 = _tmp5*n1_y;
+    const double _tmp36 = -_tmp34 + _tmp35;
+    const double _tmp37 = _tmp28*n1_y;
+    const double _tmp38 = _tmp0*n2_z;
+    const double _tmp39 = _tmp5*n1_z;
+    const double _tmp40 = -_tmp38 + _tmp39;
+    const double _tmp41 = _tmp40*_tmp7;
+    const double _tmp42 = _tmp1*n1_z;
+    const double _tmp43 = _tmp5*n2_z;
+    const double _tmp44 = _tmp42 - _tmp43;
+    const double _tmp45 = _tmp28*n1_z;
+    const double _tmp46 = n1_x*w1 + n2_x*w2;
+    const double _tmp47 = n1_y*w1 + n2_y*w2;
+    const double _tmp48 = n1_z*w1 + n2_z*w2;
+    const double _tmp49 = 1.0/((((_tmp46)*(_tmp46)) + ((_tmp47)*(_tmp47)) + ((_tmp48)*(_tmp48))));
+    const double _tmp50 = _tmp42*k1 + _tmp44;
+    const double _tmp51 = 1.0/((l1));
+    const double _tmp52 = _tmp51*w1;
+    const double _tmp53 = -_tmp42 + _tmp43*k2 + _tmp43;
+    const double _tmp54 = 1.0/((l2));
+    const double _tmp55 = _tmp54*w2;
+    const double _tmp56 = _tmp53*_tmp55;
+    const double _tmp57 = _tmp47*(-_tmp50*_tmp52 + _tmp56);
+    const double _tmp58 = _tmp31*k1 + _tmp33;
+    const double _tmp59 = -_tmp31 + _tmp32*k2 + _tmp32;
+    const double _tmp60 = _tmp55*_tmp59;
+    const double _tmp61 = -_tmp52*_tmp58 + _tmp60;
+    const double _tmp62 = _tmp48*_tmp61;
+    const double _tmp63 = _tmp38*k2 + _tmp38 - _tmp39;
+    const double _tmp64 = _tmp39*k1 + _tmp40;
+    const double _tmp65 = _tmp52*_tmp64;
+    const double _tmp66 = _tmp47*(_tmp55*_tmp63 - _tmp65);
+    const double _tmp67 = _tmp34*k2 + _tmp34 - _tmp35;
+    const double _tmp68 = _tmp35*k1 + _tmp36;
+    const double _tmp69 = _tmp52*_tmp68;
+    const double _tmp70 = _tmp55*_tmp67 - _tmp69;
+    const double _tmp71 = _tmp7*n1_y;
+    const double _tmp72 = ((n1_y)*(n1_y));
+    const double _tmp73 = _tmp1*_tmp7;
+    const double _tmp74 = _tmp72*_tmp73;
+    const double _tmp75 = _tmp5*_tmp7;
+    const double _tmp76 = -_tmp3*_tmp75 - 1;
+    const double _tmp77 = _tmp74*k1 + _tmp74 + _tmp76;
+    const double _tmp78 = -_tmp52*_tmp77 + _tmp60*_tmp71;
+    const double _tmp79 = _tmp7*n1_z;
+    const double _tmp80 = _tmp56*_tmp79;
+    const double _tmp81 = ((n1_z)*(n1_z));
+    const double _tmp82 = _tmp73*_tmp81;
+    const double _tmp83 = -_tmp4*_tmp75 - 1;
+    const double _tmp84 = _tmp82*k1 + _tmp82 + _tmp83;
+    const double _tmp85 = _tmp7*n2_y;
+    const double _tmp86 = ((n2_y)*(n2_y));
+    const double _tmp87 = _tmp0*_tmp7;
+    const double _tmp88 = _tmp86*_tmp87;
+    const double _tmp89 = _tmp76 + _tmp88*k2 + _tmp88;
+    const double _tmp90 = _tmp55*_tmp89 - _tmp69*_tmp85;
+    const double _tmp91 = _tmp7*n2_z;
+    const double _tmp92 = _tmp65*_tmp91;
+    const double _tmp93 = ((n2_z)*(n2_z));
+    const double _tmp94 = _tmp87*_tmp93;
+    const double _tmp95 = _tmp83 + _tmp94*k2 + _tmp94;
+    const double _tmp96 = nd1_y*w1 + nd2_y*w2;
+    const double _tmp97 = nd1_x*w1 + nd2_x*w2;
+    const double _tmp98 = nd1_z*w1 + nd2_z*w2;
+    const double _tmp99 = 2*_tmp49*(_tmp46*_tmp97 + _tmp47*_tmp96 + _tmp48*_tmp98);
+    const double _tmp100 = -_tmp30*n2_y;
+    const double _tmp101 = _tmp100 + _tmp37;
+    const double _tmp102 = _tmp101 + _tmp37*k1;
+    const double _tmp103 = _tmp100*k2 + _tmp101;
+    const double _tmp104 = _tmp7*(_tmp102*_tmp52 + _tmp103*_tmp55) + _tmp96*_tmp99;
+    const double _tmp105 = -_tmp30*n2_z;
+    const double _tmp106 = _tmp105 + _tmp45;
+    const double _tmp107 = _tmp106 + _tmp45*k1;
+    const double _tmp108 = _tmp105*k2 + _tmp106;
+    const double _tmp109 = _tmp7*(_tmp107*_tmp52 + _tmp108*_tmp55) + _tmp98*_tmp99;
+    const double _tmp110 = _tmp46*(-_tmp50*_tmp52 + _tmp56);
+    const double _tmp111 = _tmp10 + _tmp8*k1;
+    const double _tmp112 = -_tmp8 + _tmp9*k2 + _tmp9;
+    const double _tmp113 = _tmp112*_tmp55;
+    const double _tmp114 = _tmp48*(-_tmp111*_tmp52 + _tmp113);
+    const double _tmp115 = _tmp46*(-_tmp55*_tmp63 + _tmp65);
+    const double _tmp116 = _tmp17*k2 + _tmp17 - _tmp5*n1_x;
+    const double _tmp117 = _tmp18*k1 + _tmp19;
+    const double _tmp118 = _tmp117*_tmp52;
+    const double _tmp119 = _tmp48*(-_tmp116*_tmp55 + _tmp118);
+    const double _tmp120 = _tmp7*n1_x;
+    const double _tmp121 = _tmp113*_tmp120;
+    const double _tmp122 = ((n1_x)*(n1_x));
+    const double _tmp123 = _tmp122*_tmp73;
+    const double _tmp124 = -_tmp5*_tmp7*n1_x*n2_x - 1;
+    const double _tmp125 = _tmp123*k1 + _tmp123 + _tmp124;
+    const double _tmp126 = _tmp7*n2_x;
+    const double _tmp127 = _tmp118*_tmp126;
+    const double _tmp128 = ((n2_x)*(n2_x));
+    const double _tmp129 = _tmp128*_tmp87;
+    const double _tmp130 = _tmp124 + _tmp129*k2 + _tmp129;
+    const double _tmp131 = -_tmp30*n2_x;
+    const double _tmp132 = _tmp131 + _tmp29;
+    const double _tmp133 = _tmp132 + _tmp29*k1;
+    const double _tmp134 = _tmp131*k2 + _tmp132;
+    const double _tmp135 = _tmp7*(_tmp133*_tmp52 + _tmp134*_tmp55) + _tmp97*_tmp99;
+    const double _tmp136 = _tmp46*_tmp61;
+    const double _tmp137 = _tmp47*(-_tmp111*_tmp52 + _tmp113);
+    const double _tmp138 = _tmp16*_tmp7;
+    const double _tmp139 = _tmp46*_tmp70;
+    const double _tmp140 = _tmp116*_tmp55 - _tmp118;
+    const double _tmp141 = _tmp25*_tmp7;
+    const double _tmp142 = 1 - _tmp6;
+    const double _tmp143 = 1.0/((_tmp142));
+    const double _tmp144 = _tmp143*_tmp5;
+    const double _tmp145 = _tmp144*nd2_x;
+    const double _tmp146 = _tmp143*_tmp9;
+    const double _tmp147 = n1_y*nd2_y;
+    const double _tmp148 = n1_z*nd2_z;
+    const double _tmp149 = _tmp146*n2_y;
+    const double _tmp150 = n2_z*nd1_z;
+    const double _tmp151 = _tmp144*nd1_x;
+    const double _tmp152 = _tmp143*_tmp18;
+    const double _tmp153 = _tmp152*nd2_x;
+    const double _tmp154 = _tmp144*nd2_y;
+    const double _tmp155 = _tmp143*_tmp32;
+    const double _tmp156 = _tmp144*nd1_y;
+    const double _tmp157 = _tmp143*_tmp35;
+    const double _tmp158 = _tmp157*nd2_y;
+    const double _tmp159 = _tmp144*nd2_z;
+    const double _tmp160 = _tmp146*nd1_x;
+    const double _tmp161 = _tmp155*nd1_y;
+    const double _tmp162 = _tmp144*nd1_z;
+    const double _tmp163 = _tmp51*_tmp85;
+    const double _tmp164 = _tmp51*n2_z;
+    const double _tmp165 = -_tmp164*_tmp50;
+    const double _tmp166 = _tmp54*_tmp71;
+    const double _tmp167 = _tmp166*n1_x;
+    const double _tmp168 = _tmp54*n1_z;
+    const double _tmp169 = _tmp168*_tmp53;
+    const double _tmp170 = _tmp54*_tmp7;
+    const double _tmp171 = -_tmp125*_tmp51;
+    const double _tmp172 = -_tmp111*_tmp51*n2_x;
+    const double _tmp173 = -_tmp51*_tmp77;
+    const double _tmp174 = -_tmp166*_tmp67;
+    const double _tmp175 = -_tmp168*_tmp63;
+    const double _tmp176 = _tmp163*n2_x;
+    const double _tmp177 = _tmp164*_tmp64;
+    const double _tmp178 = _tmp51*_tmp7;
+    const double _tmp179 = -_tmp130*_tmp54;
+    const double _tmp180 = -_tmp116*_tmp54*n1_x;
+    const double _tmp181 = -_tmp54*_tmp89;
+    const double _tmp182 = n1_x - n2_x;
+    const double _tmp183 = ((_tmp182)*(_tmp182));
+    const double _tmp184 = n1_y - n2_y;
+    const double _tmp185 = ((_tmp184)*(_tmp184));
+    const double _tmp186 = 1.0/((_tmp183 + _tmp185));
+    const double _tmp187 = 2*_tmp186;
+    const double _tmp188 = _tmp183*_tmp187;
+    const double _tmp189 = _tmp182*_tmp184*_tmp187;
+    const double _tmp190 = -_tmp188*nd1_y + _tmp188*nd2_y + _tmp189*nd1_x - _tmp189*nd2_x + nd1_y - nd2_y;
+    const double _tmp191 = _tmp185*_tmp187;
+    const double _tmp192 = -_tmp189*nd1_y + _tmp189*nd2_y + _tmp191*nd1_x - _tmp191*nd2_x - nd1_x + nd2_x;
+    const double _tmp193 = _tmp182*_tmp51;
+    const double _tmp194 = -_tmp193*_tmp58;
+    const double _tmp195 = -_tmp184*_tmp51;
+    const double _tmp196 = -_tmp111*_tmp195;
+    const double _tmp197 = _tmp182*_tmp54;
+    const double _tmp198 = _tmp197*_tmp59;
+    const double _tmp199 = -_tmp184*_tmp54;
+    const double _tmp200 = _tmp112*_tmp199;
+    const double _tmp201 = -_tmp197*_tmp67;
+    const double _tmp202 = -_tmp116*_tmp199;
+    const double _tmp203 = _tmp193*_tmp68;
+    const double _tmp204 = _tmp117*_tmp195;
 
     /* Output terms */
-    u[0] = _tmp112*_tmp20 + _tmp113*_tmp22 + _tmp114*(_tmp16*ubar_beta1 + _tmp70*ubar_gamma1 - _tmp93);
-    u[1] = _tmp112*_tmp23 + _tmp113*_tmp25 - _tmp114*(_tmp12*ubar_beta1 + _tmp207 + _tmp94);
-    u[2] = _tmp112*_tmp26 + _tmp113*_tmp28 + _tmp114*(-_tmp31*n1_z - _tmp73*ubar_gamma1 + _tmp9*ubar_beta1);
-    u[3] = _tmp112*_tmp21 + _tmp115*_tmp22 + _tmp116*(_tmp16*ubar_beta2 + _tmp44*ubar_gamma2 - _tmp89);
-    u[4] = _tmp112*_tmp24 + _tmp115*_tmp25 - _tmp116*(_tmp12*ubar_beta2 + _tmp206 + _tmp91);
-    u[5] = _tmp112*_tmp27 + _tmp115*_tmp28 + _tmp116*(-_tmp32*n2_z - _tmp48*ubar_gamma2 + _tmp9*ubar_beta2);
-    rank_margin[0] = _tmp184/((((_tmp78)*(_tmp78)) + ((-_tmp17*n1_y + _tmp44*n1_x - _tmp48*n1_z)*(-_tmp17*n1_y + _tmp44*n1_x - _tmp48*n1_z)))*(_tmp117*((_tmp74)*(_tmp74)) + _tmp118*((_tmp51)*(_tmp51))));
-    rank_margin[1] = ((1.0/2.0))*_tmp191/(((_tmp108)*(_tmp108))*(_tmp117 + _tmp118));
-    u_dot[0] = _tmp112*d_tmp20 + _tmp113*d_tmp22 - _tmp114*d_tmp93 + _tmp16*_tmp233 + _tmp20*d_tmp112 + _tmp22*d_tmp113 + _tmp234*_tmp70 + _tmp235*d_tmp16 + _tmp236*d_tmp70;
-    u_dot[1] = _tmp112*d_tmp23 + _tmp113*d_tmp25 - _tmp114*d_tmp94 - _tmp12*_tmp233 + _tmp23*d_tmp112 - _tmp234*_tmp71 - _tmp235*d_tmp12 - _tmp236*d_tmp71 + _tmp25*d_tmp113;
-    u_dot[2] = _tmp112*d_tmp26 + _tmp113*d_tmp28 - _tmp114*_tmp31*dn1_z - _tmp114*d_tmp31*n1_z + _tmp233*_tmp9 - _tmp234*_tmp73 + _tmp235*d_tmp9 - _tmp236*d_tmp73 + _tmp26*d_tmp112 + _tmp28*d_tmp113;
-    u_dot[3] = _tmp112*d_tmp21 + _tmp115*d_tmp22 - _tmp116*d_tmp89 + _tmp16*_tmp237 + _tmp21*d_tmp112 + _tmp22*d_tmp115 + _tmp238*_tmp44 + _tmp239*d_tmp16 + _tmp240*d_tmp44;
-    u_dot[4] = _tmp112*d_tmp24 + _tmp115*d_tmp25 - _tmp116*d_tmp91 - _tmp12*_tmp237 - _tmp17*_tmp238 - _tmp239*d_tmp12 + _tmp24*d_tmp112 - _tmp240*d_tmp17 + _tmp25*d_tmp115;
-    u_dot[5] = _tmp112*d_tmp27 + _tmp115*d_tmp28 - _tmp116*_tmp32*dn2_z - _tmp116*d_tmp32*n2_z + _tmp237*_tmp9 - _tmp238*_tmp48 + _tmp239*d_tmp9 - _tmp240*d_tmp48 + _tmp27*d_tmp112 + _tmp28*d_tmp115;
+    b[0] = _tmp7*(_tmp10*_tmp12 + _tmp10*_tmp14 + _tmp10*_tmp16 - _tmp19*_tmp21 - _tmp19*_tmp23 - _tmp19*_tmp25 + _tmp29 - _tmp30*n2_x);
+    b[1] = _tmp7*(_tmp12*_tmp33 + _tmp14*_tmp33 + _tmp16*_tmp33 - _tmp21*_tmp36 - _tmp23*_tmp36 - _tmp25*_tmp36 - _tmp30*n2_y + _tmp37);
+    b[2] = -_tmp21*_tmp41 - _tmp23*_tmp41 - _tmp25*_tmp41 + _tmp44*_tmp7*inv_m1*n1_x*u1_x + _tmp44*_tmp7*inv_m1*n1_y*u1_y + _tmp44*_tmp7*inv_m1*n1_z*u1_z + _tmp7*(-_tmp30*n2_z + _tmp45) - g;
+    b[3] = _tmp49*(_tmp104*_tmp48 - _tmp109*_tmp47 + _tmp12*_tmp7*(_tmp57 - _tmp62) + _tmp13*(-_tmp48*_tmp78 + _tmp57*_tmp71) + _tmp15*(_tmp47*(-_tmp52*_tmp84 + _tmp80) - _tmp62*_tmp79) + _tmp21*_tmp7*(_tmp48*_tmp70 - _tmp66) + _tmp22*(_tmp48*_tmp90 - _tmp66*_tmp85) + _tmp24*(-_tmp47*(_tmp55*_tmp95 - _tmp92) + _tmp48*_tmp70*_tmp91));
+    b[4] = _tmp49*(_tmp109*_tmp46 - _tmp11*(_tmp110*_tmp120 - _tmp48*(_tmp121 - _tmp125*_tmp52)) - _tmp135*_tmp48 - _tmp14*_tmp7*(_tmp110 - _tmp114) - _tmp15*(-_tmp114*_tmp79 + _tmp46*(-_tmp52*_tmp84 + _tmp80)) - _tmp20*(_tmp115*_tmp126 - _tmp48*(_tmp127 - _tmp130*_tmp55)) - _tmp23*_tmp7*(_tmp115 - _tmp119) - _tmp24*(-_tmp119*_tmp91 + _tmp46*(-_tmp55*_tmp95 + _tmp92)));
+    b[5] = _tmp49*(-_tmp104*_tmp46 + _tmp11*(_tmp120*_tmp136 - _tmp47*(_tmp121 - _tmp125*_tmp52)) + _tmp13*(-_tmp137*_tmp71 + _tmp46*_tmp78) + _tmp135*_tmp47 + _tmp138*(_tmp136 - _tmp137) + _tmp141*(-_tmp139 + _tmp140*_tmp47) + _tmp20*(-_tmp126*_tmp139 + _tmp47*(-_tmp127 + _tmp130*_tmp55)) + _tmp22*(_tmp140*_tmp47*_tmp85 - _tmp46*_tmp90));
+    b[6] = (_tmp102*_tmp51*_tmp7*n2_y + _tmp103*_tmp54*_tmp7*n1_y + _tmp107*_tmp51*_tmp7*n2_z + _tmp108*_tmp54*_tmp7*n1_z - _tmp11*(_tmp112*_tmp122*_tmp170 + _tmp120*_tmp165 + _tmp120*_tmp169 - _tmp163*_tmp58*n1_x + _tmp167*_tmp59 + _tmp171*n2_x) - _tmp13*(_tmp112*_tmp167 + _tmp165*_tmp71 + _tmp169*_tmp71 + _tmp170*_tmp59*_tmp72 + _tmp172*_tmp71 + _tmp173*n2_y) + _tmp133*_tmp51*_tmp7*n2_x + _tmp134*_tmp54*_tmp7*n1_x - _tmp15*(_tmp112*_tmp120*_tmp168 - _tmp164*_tmp84 + _tmp168*_tmp59*_tmp71 + _tmp170*_tmp53*_tmp81 + _tmp172*_tmp79 - _tmp51*_tmp58*_tmp79*n2_y) - _tmp20*(_tmp117*_tmp128*_tmp178 + _tmp126*_tmp175 + _tmp126*_tmp177 + _tmp174*n2_x + _tmp176*_tmp68 + _tmp179*n1_x) - _tmp22*(_tmp117*_tmp176 + _tmp175*_tmp85 + _tmp177*_tmp85 + _tmp178*_tmp68*_tmp86 + _tmp180*_tmp85 + _tmp181*n1_y) - _tmp24*(_tmp117*_tmp126*_tmp164 + _tmp164*_tmp68*_tmp85 - _tmp168*_tmp95 + _tmp174*n2_z + _tmp178*_tmp64*_tmp93 + _tmp180*_tmp91) - nd1_x*(_tmp128*_tmp151 + _tmp145*_tmp2 + _tmp146*_tmp147 + _tmp146*_tmp148 + _tmp146*_tmp150 + _tmp149*nd1_y + nd2_x) - nd1_y*(_tmp148*_tmp155 + _tmp149*nd1_x + _tmp150*_tmp155 + _tmp153*n2_y + _tmp154*_tmp3 + _tmp156*_tmp86 + nd2_y) - nd1_z*(_tmp153*n2_z + _tmp158*n2_z + _tmp159*_tmp4 + _tmp160*n2_z + _tmp161*n2_z + _tmp162*_tmp93 + nd2_z) - nd2_x*(_tmp122*_tmp145 + _tmp147*_tmp152 + _tmp148*_tmp152 + _tmp150*_tmp152 + _tmp151*_tmp2 + _tmp152*n2_y*nd1_y + nd1_x) - nd2_y*(_tmp148*_tmp157 + _tmp150*_tmp157 + _tmp153*n1_y + _tmp154*_tmp72 + _tmp156*_tmp3 + _tmp160*n1_y + nd1_y) - nd2_z*(_tmp153*n1_z + _tmp158*n1_z + _tmp159*_tmp81 + _tmp160*n1_z + _tmp161*n1_z + _tmp162*_tmp4 + nd1_z))/sqrt(_tmp142);
+    b[7] = _tmp186*(-_tmp102*_tmp193*_tmp7 + _tmp103*_tmp182*_tmp54*_tmp7 - _tmp11*(-_tmp120*_tmp194 + _tmp120*_tmp198 + _tmp120*_tmp200 + _tmp171*_tmp184) - _tmp13*(-_tmp173*_tmp182 - _tmp196*_tmp71 + _tmp198*_tmp71 + _tmp200*_tmp71) + _tmp133*_tmp184*_tmp51*_tmp7 - _tmp134*_tmp170*_tmp184 - _tmp138*(-_tmp194 - _tmp196 + _tmp198 + _tmp200) - _tmp141*(_tmp201 + _tmp202 - _tmp203 - _tmp204) + _tmp190*nd1_x - _tmp190*nd2_x + _tmp192*nd1_y - _tmp192*nd2_y - _tmp20*(_tmp126*_tmp201 - _tmp126*_tmp203 - _tmp126*_tmp204 - _tmp179*_tmp184) - _tmp22*(_tmp181*_tmp182 + _tmp202*_tmp85 - _tmp203*_tmp85 - _tmp204*_tmp85));
     return SLUNGLOAD_OK;
 }
+#if SLUNGLOAD_LANES_AVX
 
-long slungload_input_transform_closed_form_rate_batch(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *nu, long nu_stride, const double *nudot, long nudot_stride, const double *P, long P_stride, double *u, double *rank_margin, double *u_dot)
+/* slungload_rejection_channels at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET int slungload_rejection_channels_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *b)
+{
+    slungload_v4d out;
+    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
+    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
+    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
+    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
+    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
+    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
+    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
+    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
+    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
+    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
+    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
+    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
+    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
+    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
+    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
+    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
+    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
+    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
+    const slungload_v4d u1_x = {u[0], u[u_stride + 0], u[2 * u_stride + 0], u[3 * u_stride + 0]};
+    const slungload_v4d u1_y = {u[1], u[u_stride + 1], u[2 * u_stride + 1], u[3 * u_stride + 1]};
+    const slungload_v4d u1_z = {u[2], u[u_stride + 2], u[2 * u_stride + 2], u[3 * u_stride + 2]};
+    const slungload_v4d u2_x = {u[3], u[u_stride + 3], u[2 * u_stride + 3], u[3 * u_stride + 3]};
+    const slungload_v4d u2_y = {u[4], u[u_stride + 4], u[2 * u_stride + 4], u[3 * u_stride + 4]};
+    const slungload_v4d u2_z = {u[5], u[u_stride + 5], u[2 * u_stride + 5], u[3 * u_stride + 5]};
+    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
+    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
+    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
+    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
+    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
+    const slungload_v4d w1 = {P[5], P[P_stride + 5], P[2 * P_stride + 5], P[3 * P_stride + 5]};
+    const slungload_v4d w2 = {P[6], P[P_stride + 6], P[2 * P_stride + 6], P[3 * P_stride + 6]};
+    const slungload_v4d g = {P[7], P[P_stride + 7], P[2 * P_stride + 7], P[3 * P_stride + 7]};
+    const slungload_v4d inv_l1 = 1.0/((l1));
+    const slungload_v4d inv_l2 = 1.0/((l2));
+    const slungload_v4d inv_m1 = 1.0/((m1));
+    const slungload_v4d inv_m2 = 1.0/((m2));
+    const slungload_v4d k1 = inv_m1*m;
+    const slungload_v4d k2 = inv_m2*m;
+    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
+    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
+    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
+    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
+    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
+    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
+    const slungload_v4d nd1_x = inv_l1*(v1_x - v_x);
+    const slungload_v4d nd1_y = inv_l1*(v1_y - v_y);
+    const slungload_v4d nd1_z = inv_l1*(v1_z - v_z);
+    const slungload_v4d nd2_x = inv_l2*(v2_x - v_x);
+    const slungload_v4d nd2_y = inv_l2*(v2_y - v_y);
+    const slungload_v4d nd2_z = inv_l2*(v2_z - v_z);
+    const slungload_v4d _tmp0 = k1 + 1;
+    const slungload_v4d _tmp1 = k2 + 1;
+    const slungload_v4d _tmp2 = n1_x*n2_x;
+    const slungload_v4d _tmp3 = n1_y*n2_y;
+    const slungload_v4d _tmp4 = n1_z*n2_z;
+    const slungload_v4d _tmp5 = _tmp2 + _tmp3 + _tmp4;
+    const slungload_v4d _tmp6 = ((_tmp5)*(_tmp5));
+    const slungload_v4d _tmp7 = 1.0/((_tmp0*_tmp1 - _tmp6));
+    const slungload_v4d _tmp8 = _tmp1*n1_x;
+    const slungload_v4d _tmp9 = _tmp5*n2_x;
+    const slungload_v4d _tmp10 = _tmp8 - _tmp9;
+    const slungload_v4d _tmp11 = inv_m1*u1_x;
+    const slungload_v4d _tmp12 = _tmp11*n1_x;
+    const slungload_v4d _tmp13 = inv_m1*u1_y;
+    const slungload_v4d _tmp14 = _tmp13*n1_y;
+    const slungload_v4d _tmp15 = inv_m1*u1_z;
+    const slungload_v4d _tmp16 = _tmp15*n1_z;
+    const slungload_v4d _tmp17 = _tmp0*n2_x;
+    const slungload_v4d _tmp18 = _tmp5*n1_x;
+    const slungload_v4d _tmp19 = -_tmp17 + _tmp18;
+    const slungload_v4d _tmp20 = inv_m2*u2_x;
+    const slungload_v4d _tmp21 = _tmp20*n2_x;
+    const slungload_v4d _tmp22 = inv_m2*u2_y;
+    const slungload_v4d _tmp23 = _tmp22*n2_y;
+    const slungload_v4d _tmp24 = inv_m2*u2_z;
+    const slungload_v4d _tmp25 = _tmp24*n2_z;
+    const slungload_v4d _tmp26 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
+    const slungload_v4d _tmp27 = inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z)));
+    const slungload_v4d _tmp28 = _tmp1*_tmp26 - _tmp27*_tmp5;
+    const slungload_v4d _tmp29 = _tmp28*n1_x;
+    const slungload_v4d _tmp30 = -_tmp0*_tmp27 + _tmp26*_tmp5;
+    const slungload_v4d _tmp31 = _tmp1*n1_y;
+    const slungload_v4d _tmp32 = _tmp5*n2_y;
+    const slungload_v4d _tmp33 = _tmp31 - _tmp32;
+    const slungload_v4d _tmp34 = _tmp0*n2_y;
+    const slungload_v4d _tmp35 = _tmp5*n1_y;
+    const slungload_v4d _tmp36 = -_tmp34 + _tmp35;
+    const slungload_v4d _tmp37 = _tmp28*n1_y;
+    const slungload_v4d _tmp38 = _tmp0*n2_z;
+    const slungload_v4d _tmp39 = _tmp5*n1_z;
+    const slungload_v4d _tmp40 = -_tmp38 + _tmp39;
+    const slungload_v4d _tmp41 = _tmp40*_tmp7;
+    const slungload_v4d _tmp42 = _tmp1*n1_z;
+    const slungload_v4d _tmp43 = _tmp5*n2_z;
+    const slungload_v4d _tmp44 = _tmp42 - _tmp43;
+    const slungload_v4d _tmp45 = _tmp28*n1_z;
+    const slungload_v4d _tmp46 = n1_x*w1 + n2_x*w2;
+    const slungload_v4d _tmp47 = n1_y*w1 + n2_y*w2;
+    const slungload_v4d _tmp48 = n1_z*w1 + n2_z*w2;
+    const slungload_v4d _tmp49 = 1.0/((((_tmp46)*(_tmp46)) + ((_tmp47)*(_tmp47)) + ((_tmp48)*(_tmp48))));
+    const slungload_v4d _tmp50 = _tmp42*k1 + _tmp44;
+    const slungload_v4d _tmp51 = 1.0/((l1));
+    const slungload_v4d _tmp52 = _tmp51*w1;
+    const slungload_v4d _tmp53 = -_tmp42 + _tmp43*k2 + _tmp43;
+    const slungload_v4d _tmp54 = 1.0/((l2));
+    const slungload_v4d _tmp55 = _tmp54*w2;
+    const slungload_v4d _tmp56 = _tmp53*_tmp55;
+    const slungload_v4d _tmp57 = _tmp47*(-_tmp50*_tmp52 + _tmp56);
+    const slungload_v4d _tmp58 = _tmp31*k1 + _tmp33;
+    const slungload_v4d _tmp59 = -_tmp31 + _tmp32*k2 + _tmp32;
+    const slungload_v4d _tmp60 = _tmp55*_tmp59;
+    const slungload_v4d _tmp61 = -_tmp52*_tmp58 + _tmp60;
+    const slungload_v4d _tmp62 = _tmp48*_tmp61;
+    const slungload_v4d _tmp63 = _tmp38*k2 + _tmp38 - _tmp39;
+    const slungload_v4d _tmp64 = _tmp39*k1 + _tmp40;
+    const slungload_v4d _tmp65 = _tmp52*_tmp64;
+    const slungload_v4d _tmp66 = _tmp47*(_tmp55*_tmp63 - _tmp65);
+    const slungload_v4d _tmp67 = _tmp34*k2 + _tmp34 - _tmp35;
+    const slungload_v4d _tmp68 = _tmp35*k1 + _tmp36;
+    const slungload_v4d _tmp69 = _tmp52*_tmp68;
+    const slungload_v4d _tmp70 = _tmp55*_tmp67 - _tmp69;
+    const slungload_v4d _tmp71 = _tmp7*n1_y;
+    const slungload_v4d _tmp72 = ((n1_y)*(n1_y));
+    const slungload_v4d _tmp73 = _tmp1*_tmp7;
+    const slungload_v4d _tmp74 = _tmp72*_tmp73;
+    const slungload_v4d _tmp75 = _tmp5*_tmp7;
+    const slungload_v4d _tmp76 = -_tmp3*_tmp75 - 1;
+    const slungload_v4d _tmp77 = _tmp74*k1 + _tmp74 + _tmp76;
+    const slungload_v4d _tmp78 = -_tmp52*_tmp77 + _tmp60*_tmp71;
+    const slungload_v4d _tmp79 = _tmp7*n1_z;
+    const slungload_v4d _tmp80 = _tmp56*_tmp79;
+    const slungload_v4d _tmp81 = ((n1_z)*(n1_z));
+    const slungload_v4d _tmp82 = _tmp73*_tmp81;
+    const slungload_v4d _tmp83 = -_tmp4*_tmp75 - 1;
+    const slungload_v4d _tmp84 = _tmp82*k1 + _tmp82 + _tmp83;
+    const slungload_v4d _tmp85 = _tmp7*n2_y;
+    const slungload_v4d _tmp86 = ((n2_y)*(n2_y));
+    const slungload_v4d _tmp87 = _tmp0*_tmp7;
+    const slungload_v4d _tmp88 = _tmp86*_tmp87;
+    const slungload_v4d _tmp89 = _tmp76 + _tmp88*k2 + _tmp88;
+    const slungload_v4d _tmp90 = _tmp55*_tmp89 - _tmp69*_tmp85;
+    const slungload_v4d _tmp91 = _tmp7*n2_z;
+    const slungload_v4d _tmp92 = _tmp65*_tmp91;
+    const slungload_v4d _tmp93 = ((n2_z)*(n2_z));
+    const slungload_v4d _tmp94 = _tmp87*_tmp93;
+    const slungload_v4d _tmp95 = _tmp83 + _tmp94*k2 + _tmp94;
+    const slungload_v4d _tmp96 = nd1_y*w1 + nd2_y*w2;
+    const slungload_v4d _tmp97 = nd1_x*w1 + nd2_x*w2;
+    const slungload_v4d _tmp98 = nd1_z*w1 + nd2_z*w2;
+    const slungload_v4d _tmp99 = 2*_tmp49*(_tmp46*_tmp97 + _tmp47*_tmp96 + _tmp48*_tmp98);
+    const slungload_v4d _tmp100 = -_tmp30*n2_y;
+    const slungload_v4d _tmp101 = _tmp100 + _tmp37;
+    const slungload_v4d _tmp102 = _tmp101 + _tmp37*k1;
+    const slungload_v4d _tmp103 = _tmp100*k2 + _tmp101;
+    const slungload_v4d _tmp104 = _tmp7*(_tmp102*_tmp52 + _tmp103*_tmp55) + _tmp96*_tmp99;
+    const slungload_v4d _tmp105 = -_tmp30*n2_z;
+    const slungload_v4d _tmp106 = _tmp105 + _tmp45;
+    const slungload_v4d _tmp107 = _tmp106 + _tmp45*k1;
+    const slungload_v4d _tmp108 = _tmp105*k2 + _tmp106;
+    const slungload_v4d _tmp109 = _tmp7*(_tmp107*_tmp52 + _tmp108*_tmp55) + _tmp98*_tmp99;
+    const slungload_v4d _tmp110 = _tmp46*(-_tmp50*_tmp52 + _tmp56);
+    const slungload_v4d _tmp111 = _tmp10 + _tmp8*k1;
+    const slungload_v4d _tmp112 = -_tmp8 + _tmp9*k2 + _tmp9;
+    const slungload_v4d _tmp113 = _tmp112*_tmp55;
+    const slungload_v4d _tmp114 = _tmp48*(-_tmp111*_tmp52 + _tmp113);
+    const slungload_v4d _tmp115 = _tmp46*(-_tmp55*_tmp63 + _tmp65);
+    const slungload_v4d _tmp116 = _tmp17*k2 + _tmp17 - _tmp5*n1_x;
+    const slungload_v4d _tmp117 = _tmp18*k1 + _tmp19;
+    const slungload_v4d _tmp118 = _tmp117*_tmp52;
+    const slungload_v4d _tmp119 = _tmp48*(-_tmp116*_tmp55 + _tmp118);
+    const slungload_v4d _tmp120 = _tmp7*n1_x;
+    const slungload_v4d _tmp121 = _tmp113*_tmp120;
+    const slungload_v4d _tmp122 = ((n1_x)*(n1_x));
+    const slungload_v4d _tmp123 = _tmp122*_tmp73;
+    const slungload_v4d _tmp124 = -_tmp5*_tmp7*n1_x*n2_x - 1;
+    const slungload_v4d _tmp125 = _tmp123*k1 + _tmp123 + _tmp124;
+    const slungload_v4d _tmp126 = _tmp7*n2_x;
+    const slungload_v4d _tmp127 = _tmp118*_tmp126;
+    const slungload_v4d _tmp128 = ((n2_x)*(n2_x));
+    const slungload_v4d _tmp129 = _tmp128*_tmp87;
+    const slungload_v4d _tmp130 = _tmp124 + _tmp129*k2 + _tmp129;
+    const slungload_v4d _tmp131 = -_tmp30*n2_x;
+    const slungload_v4d _tmp132 = _tmp131 + _tmp29;
+    const slungload_v4d _tmp133 = _tmp132 + _tmp29*k1;
+    const slungload_v4d _tmp134 = _tmp131*k2 + _tmp132;
+    const slungload_v4d _tmp135 = _tmp7*(_tmp133*_tmp52 + _tmp134*_tmp55) + _tmp97*_tmp99;
+    const slungload_v4d _tmp136 = _tmp46*_tmp61;
+    const slungload_v4d _tmp137 = _tmp47*(-_tmp111*_tmp52 + _tmp113);
+    const slungload_v4d _tmp138 = _tmp16*_tmp7;
+    const slungload_v4d _tmp139 = _tmp46*_tmp70;
+    const slungload_v4d _tmp140 = _tmp116*_tmp55 - _tmp118;
+    const slungload_v4d _tmp141 = _tmp25*_tmp7;
+    const slungload_v4d _tmp142 = 1 - _tmp6;
+    const slungload_v4d _tmp143 = 1.0/((_tmp142));
+    const slungload_v4d _tmp144 = _tmp143*_tmp5;
+    const slungload_v4d _tmp145 = _tmp144*nd2_x;
+    const slungload_v4d _tmp146 = _tmp143*_tmp9;
+    const slungload_v4d _tmp147 = n1_y*nd2_y;
+    const slungload_v4d _tmp148 = n1_z*nd2_z;
+    const slungload_v4d _tmp149 = _tmp146*n2_y;
+    const slungload_v4d _tmp150 = n2_z*nd1_z;
+    const slungload_v4d _tmp151 = _tmp144*nd1_x;
+    const slungload_v4d _tmp152 = _tmp143*_tmp18;
+    const slungload_v4d _tmp153 = _tmp152*nd2_x;
+    const slungload_v4d _tmp154 = _tmp144*nd2_y;
+    const slungload_v4d _tmp155 = _tmp143*_tmp32;
+    const slungload_v4d _tmp156 = _tmp144*nd1_y;
+    const slungload_v4d _tmp157 = _tmp143*_tmp35;
+    const slungload_v4d _tmp158 = _tmp157*nd2_y;
+    const slungload_v4d _tmp159 = _tmp144*nd2_z;
+    const slungload_v4d _tmp160 = _tmp146*nd1_x;
+    const slungload_v4d _tmp161 = _tmp155*nd1_y;
+    const slungload_v4d _tmp162 = _tmp144*nd1_z;
+    const slungload_v4d _tmp163 = _tmp51*_tmp85;
+    const slungload_v4d _tmp164 = _tmp51*n2_z;
+    const slungload_v4d _tmp165 = -_tmp164*_tmp50;
+    const slungload_v4d _tmp166 = _tmp54*_tmp71;
+    const slungload_v4d _tmp167 = _tmp166*n1_x;
+    const slungload_v4d _tmp168 = _tmp54*n1_z;
+    const slungload_v4d _tmp169 = _tmp168*_tmp53;
+    const slungload_v4d _tmp170 = _tmp54*_tmp7;
+    const slungload_v4d _tmp171 = -_tmp125*_tmp51;
+    const slungload_v4d _tmp172 = -_tmp111*_tmp51*n2_x;
+    const slungload_v4d _tmp173 = -_tmp51*_tmp77;
+    const slungload_v4d _tmp174 = -_tmp166*_tmp67;
+    const slungload_v4d _tmp175 = -_tmp168*_tmp63;
+    const slungload_v4d _tmp176 = _tmp163*n2_x;
+    const slungload_v4d _tmp177 = _tmp164*_tmp64;
+    const slungload_v4d _tmp178 = _tmp51*_tmp7;
+    const slungload_v4d _tmp179 = -_tmp130*_tmp54;
+    const slungload_v4d _tmp180 = -_tmp116*_tmp54*n1_x;
+    const slungload_v4d _tmp181 = -_tmp54*_tmp89;
+    const slungload_v4d _tmp182 = n1_x - n2_x;
+    const slungload_v4d _tmp183 = ((_tmp182)*(_tmp182));
+    const slungload_v4d _tmp184 = n1_y - n2_y;
+    const slungload_v4d _tmp185 = ((_tmp184)*(_tmp184));
+    const slungload_v4d _tmp186 = 1.0/((_tmp183 + _tmp185));
+    const slungload_v4d _tmp187 = 2*_tmp186;
+    const slungload_v4d _tmp188 = _tmp183*_tmp187;
+    const slungload_v4d _tmp189 = _tmp182*_tmp184*_tmp187;
+    const slungload_v4d _tmp190 = -_tmp188*nd1_y + _tmp188*nd2_y + _tmp189*nd1_x - _tmp189*nd2_x + nd1_y - nd2_y;
+    const slungload_v4d _tmp191 = _tmp185*_tmp187;
+    const slungload_v4d _tmp192 = -_tmp189*nd1_y + _tmp189*nd2_y + _tmp191*nd1_x - _tmp191*nd2_x - nd1_x + nd2_x;
+    const slungload_v4d _tmp193 = _tmp182*_tmp51;
+    const slungload_v4d _tmp194 = -_tmp193*_tmp58;
+    const slungload_v4d _tmp195 = -_tmp184*_tmp51;
+    const slungload_v4d _tmp196 = -_tmp111*_tmp195;
+    const slungload_v4d _tmp197 = _tmp182*_tmp54;
+    const slungload_v4d _tmp198 = _tmp197*_tmp59;
+    const slungload_v4d _tmp199 = -_tmp184*_tmp54;
+    const slungload_v4d _tmp200 = _tmp112*_tmp199;
+    const slungload_v4d _tmp201 = -_tmp197*_tmp67;
+    const slungload_v4d _tmp202 = -_tmp116*_tmp199;
+    const slungload_v4d _tmp203 = _tmp193*_tmp68;
+    const slungload_v4d _tmp204 = _tmp117*_tmp195;
+    out = _tmp7*(_tmp10*_tmp12 + _tmp10*_tmp14 + _tmp10*_tmp16 - _tmp19*_tmp21 - _tmp19*_tmp23 - _tmp19*_tmp25 + _tmp29 - _tmp30*n2_x);
+    b[0] = out[0], b[8 + 0] = out[1], b[16 + 0] = out[2], b[24 + 0] = out[3];
+    out = _tmp7*(_tmp12*_tmp33 + _tmp14*_tmp33 + _tmp16*_tmp33 - _tmp21*_tmp36 - _tmp23*_tmp36 - _tmp25*_tmp36 - _tmp30*n2_y + _tmp37);
+    b[1] = out[0], b[8 + 1] = out[1], b[16 + 1] = out[2], b[24 + 1] = out[3];
+    out = -_tmp21*_tmp41 - _tmp23*_tmp41 - _tmp25*_tmp41 + _tmp44*_tmp7*inv_m1*n1_x*u1_x + _tmp44*_tmp7*inv_m1*n1_y*u1_y + _tmp44*_tmp7*inv_m1*n1_z*u1_z + _tmp7*(-_tmp30*n2_z + _tmp45) - g;
+    b[2] = out[0], b[8 + 2] = out[1], b[16 + 2] = out[2], b[24 + 2] = out[3];
+    out = _tmp49*(_tmp104*_tmp48 - _tmp109*_tmp47 + _tmp12*_tmp7*(_tmp57 - _tmp62) + _tmp13*(-_tmp48*_tmp78 + _tmp57*_tmp71) + _tmp15*(_tmp47*(-_tmp52*_tmp84 + _tmp80) - _tmp62*_tmp79) + _tmp21*_tmp7*(_tmp48*_tmp70 - _tmp66) + _tmp22*(_tmp48*_tmp90 - _tmp66*_tmp85) + _tmp24*(-_tmp47*(_tmp55*_tmp95 - _tmp92) + _tmp48*_tmp70*_tmp91));
+    b[3] = out[0], b[8 + 3] = out[1], b[16 + 3] = out[2], b[24 + 3] = out[3];
+    out = _tmp49*(_tmp109*_tmp46 - _tmp11*(_tmp110*_tmp120 - _tmp48*(_tmp121 - _tmp125*_tmp52)) - _tmp135*_tmp48 - _tmp14*_tmp7*(_tmp110 - _tmp114) - _tmp15*(-_tmp114*_tmp79 + _tmp46*(-_tmp52*_tmp84 + _tmp80)) - _tmp20*(_tmp115*_tmp126 - _tmp48*(_tmp127 - _tmp130*_tmp55)) - _tmp23*_tmp7*(_tmp115 - _tmp119) - _tmp24*(-_tmp119*_tmp91 + _tmp46*(-_tmp55*_tmp95 + _tmp92)));
+    b[4] = out[0], b[8 + 4] = out[1], b[16 + 4] = out[2], b[24 + 4] = out[3];
+    out = _tmp49*(-_tmp104*_tmp46 + _tmp11*(_tmp120*_tmp136 - _tmp47*(_tmp121 - _tmp125*_tmp52)) + _tmp13*(-_tmp137*_tmp71 + _tmp46*_tmp78) + _tmp135*_tmp47 + _tmp138*(_tmp136 - _tmp137) + _tmp141*(-_tmp139 + _tmp140*_tmp47) + _tmp20*(-_tmp126*_tmp139 + _tmp47*(-_tmp127 + _tmp130*_tmp55)) + _tmp22*(_tmp140*_tmp47*_tmp85 - _tmp46*_tmp90));
+    b[5] = out[0], b[8 + 5] = out[1], b[16 + 5] = out[2], b[24 + 5] = out[3];
+    out = (_tmp102*_tmp51*_tmp7*n2_y + _tmp103*_tmp54*_tmp7*n1_y + _tmp107*_tmp51*_tmp7*n2_z + _tmp108*_tmp54*_tmp7*n1_z - _tmp11*(_tmp112*_tmp122*_tmp170 + _tmp120*_tmp165 + _tmp120*_tmp169 - _tmp163*_tmp58*n1_x + _tmp167*_tmp59 + _tmp171*n2_x) - _tmp13*(_tmp112*_tmp167 + _tmp165*_tmp71 + _tmp169*_tmp71 + _tmp170*_tmp59*_tmp72 + _tmp172*_tmp71 + _tmp173*n2_y) + _tmp133*_tmp51*_tmp7*n2_x + _tmp134*_tmp54*_tmp7*n1_x - _tmp15*(_tmp112*_tmp120*_tmp168 - _tmp164*_tmp84 + _tmp168*_tmp59*_tmp71 + _tmp170*_tmp53*_tmp81 + _tmp172*_tmp79 - _tmp51*_tmp58*_tmp79*n2_y) - _tmp20*(_tmp117*_tmp128*_tmp178 + _tmp126*_tmp175 + _tmp126*_tmp177 + _tmp174*n2_x + _tmp176*_tmp68 + _tmp179*n1_x) - _tmp22*(_tmp117*_tmp176 + _tmp175*_tmp85 + _tmp177*_tmp85 + _tmp178*_tmp68*_tmp86 + _tmp180*_tmp85 + _tmp181*n1_y) - _tmp24*(_tmp117*_tmp126*_tmp164 + _tmp164*_tmp68*_tmp85 - _tmp168*_tmp95 + _tmp174*n2_z + _tmp178*_tmp64*_tmp93 + _tmp180*_tmp91) - nd1_x*(_tmp128*_tmp151 + _tmp145*_tmp2 + _tmp146*_tmp147 + _tmp146*_tmp148 + _tmp146*_tmp150 + _tmp149*nd1_y + nd2_x) - nd1_y*(_tmp148*_tmp155 + _tmp149*nd1_x + _tmp150*_tmp155 + _tmp153*n2_y + _tmp154*_tmp3 + _tmp156*_tmp86 + nd2_y) - nd1_z*(_tmp153*n2_z + _tmp158*n2_z + _tmp159*_tmp4 + _tmp160*n2_z + _tmp161*n2_z + _tmp162*_tmp93 + nd2_z) - nd2_x*(_tmp122*_tmp145 + _tmp147*_tmp152 + _tmp148*_tmp152 + _tmp150*_tmp152 + _tmp151*_tmp2 + _tmp152*n2_y*nd1_y + nd1_x) - nd2_y*(_tmp148*_tmp157 + _tmp150*_tmp157 + _tmp153*n1_y + _tmp154*_tmp72 + _tmp156*_tmp3 + _tmp160*n1_y + nd1_y) - nd2_z*(_tmp153*n1_z + _tmp158*n1_z + _tmp159*_tmp81 + _tmp160*n1_z + _tmp161*n1_z + _tmp162*_tmp4 + nd1_z))/slungload_v_sqrt(_tmp142);
+    b[6] = out[0], b[8 + 6] = out[1], b[16 + 6] = out[2], b[24 + 6] = out[3];
+    out = _tmp186*(-_tmp102*_tmp193*_tmp7 + _tmp103*_tmp182*_tmp54*_tmp7 - _tmp11*(-_tmp120*_tmp194 + _tmp120*_tmp198 + _tmp120*_tmp200 + _tmp171*_tmp184) - _tmp13*(-_tmp173*_tmp182 - _tmp196*_tmp71 + _tmp198*_tmp71 + _tmp200*_tmp71) + _tmp133*_tmp184*_tmp51*_tmp7 - _tmp134*_tmp170*_tmp184 - _tmp138*(-_tmp194 - _tmp196 + _tmp198 + _tmp200) - _tmp141*(_tmp201 + _tmp202 - _tmp203 - _tmp204) + _tmp190*nd1_x - _tmp190*nd2_x + _tmp192*nd1_y - _tmp192*nd2_y - _tmp20*(_tmp126*_tmp201 - _tmp126*_tmp203 - _tmp126*_tmp204 - _tmp179*_tmp184) - _tmp22*(_tmp181*_tmp182 + _tmp202*_tmp85 - _tmp203*_tmp85 - _tmp204*_tmp85));
+    b[7] = out[0], b[8 + 7] = out[1], b[16 + 7] = out[2], b[24 + 7] = out[3];
+    return SLUNGLOAD_OK;
+}
+#endif
+
+long slungload_rejection_channels_batch(long n, const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *b)
 {
     long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            if (slungload_rejection_channels_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, b + i * 8) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
+#endif
     for (; i < n; ++i) {
-        if (slungload_input_transform_closed_form_rate(z + i * z_stride, zdot + i * zdot_stride, nu + i * nu_stride, nudot + i * nudot_stride, P + i * P_stride, u + i * 6, rank_margin + i * 2, u_dot + i * 6) != SLUNGLOAD_OK && !first_failure)
+        if (slungload_rejection_channels(z + i * z_stride, u + i * u_stride, P + i * P_stride, b + i * 8) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
     return first_failure;
 }
 
-/* the checks of slungload_input_transform_closed_form_rate_checked before and after the kernel (one point) */
-static int slungload_input_transform_closed_form_rate_inputs_ok(const double *z, const double *zdot, const double *nu, const double *nudot, const double *P)
+/* the checks of slungload_rejection_channels_checked before and after the kernel (one point) */
+static int slungload_rejection_channels_inputs_ok(const double *z, const double *u, const double *P)
 {
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(zdot, 18)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(nu, 6)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(nudot, 6)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(u, 6)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
     if (slungload_check_domain(z, P) != SLUNGLOAD_OK) return SLUNGLOAD_OUTSIDE_DOMAIN;
     return SLUNGLOAD_OK;
 }
 
-static int slungload_input_transform_closed_form_rate_outputs_finite(const double *u, const double *rank_margin, const double *u_dot)
+static int slungload_rejection_channels_outputs_finite(const double *b)
 {
-    return slungload_all_finite(u, 6) && slungload_all_finite(rank_margin, 2) && slungload_all_finite(u_dot, 6);
+    return slungload_all_finite(b, 8);
 }
 
-int slungload_input_transform_closed_form_rate_checked(const double *z, const double *zdot, const double *nu, const double *nudot, const double *P, double *u, double *rank_margin, double *u_dot)
+int slungload_rejection_channels_checked(const double *z, const double *u, const double *P, double *b)
 {
-    int status = slungload_input_transform_closed_form_rate_inputs_ok(z, zdot, nu, nudot, P);
+    int status = slungload_rejection_channels_inputs_ok(z, u, P);
     if (status != SLUNGLOAD_OK) return status;
-    status = slungload_input_transform_closed_form_rate(z, zdot, nu, nudot, P, u, rank_margin, u_dot);
+    status = slungload_rejection_channels(z, u, P, b);
     if (status != SLUNGLOAD_OK) return status;
-    return slungload_input_transform_closed_form_rate_outputs_finite(u, rank_margin, u_dot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+    return slungload_rejection_channels_outputs_finite(b) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
-long slungload_input_transform_closed_form_rate_batch_checked(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *nu, long nu_stride, const double *nudot, long nudot_stride, const double *P, long P_stride, double *u, double *rank_margin, double *u_dot)
+long slungload_rejection_channels_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *b)
+{
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (slungload_rejection_channels_inputs_ok(z + j * z_stride, u + j * u_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            if (slungload_rejection_channels_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, b + i * 8) != SLUNGLOAD_OK)
+                break;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_rejection_channels_outputs_finite(b + j * 8))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
+        if (slungload_rejection_channels_checked(z + i * z_stride, u + i * u_stride, P + i * P_stride, b + i * 8) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
+
+/* slungload_closed_loop_input_rejecting: composite of closed_loop_input_rejecting_closed_form;
+ * its body is hand-written in runtime/c/composites.c, runtime/numpy/slungload_runtime.py, copied below. */
+
+long slungload_closed_loop_input_rejecting_batch(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u)
+{
+    long i = 0, first_failure = 0;
+    for (; i < n; ++i) {
+        if (slungload_closed_loop_input_rejecting(z + i * z_stride, jets + i * jets_stride, dhat + i * dhat_stride, dhat_rate + i * dhat_rate_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
+/* the checks of slungload_closed_loop_input_rejecting_checked before and after the kernel (one point) */
+static int slungload_closed_loop_input_rejecting_inputs_ok(const double *z, const double *jets, const double *dhat, const double *dhat_rate, const double *P, const double *gains)
+{
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(jets, 15)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(dhat, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(dhat_rate, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_closed_loop_input_rejecting_outputs_finite(const double *u)
+{
+    return slungload_all_finite(u, 6);
+}
+
+int slungload_closed_loop_input_rejecting_checked(const double *z, const double *jets, const double *dhat, const double *dhat_rate, const double *P, const double *gains, double *u)
+{
+    int status = slungload_closed_loop_input_rejecting_inputs_ok(z, jets, dhat, dhat_rate, P, gains);
+    if (status != SLUNGLOAD_OK) return status;
+    status = slungload_closed_loop_input_rejecting(z, jets, dhat, dhat_rate, P, gains, u);
+    if (status != SLUNGLOAD_OK) return status;
+    return slungload_closed_loop_input_rejecting_outputs_finite(u) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+}
+
+long slungload_closed_loop_input_rejecting_batch_checked(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u)
 {
     long i = 0;
     for (; i < n; ++i)
-        if (slungload_input_transform_closed_form_rate_checked(z + i * z_stride, zdot + i * zdot_stride, nu + i * nu_stride, nudot + i * nudot_stride, P + i * P_stride, u + i * 6, rank_margin + i * 2, u_dot + i * 6) != SLUNGLOAD_OK)
+        if (slungload_closed_loop_input_rejecting_checked(z + i * z_stride, jets + i * jets_stride, dhat + i * dhat_stride, dhat_rate + i * dhat_rate_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
+
+int slungload_nu_rejecting_rate(const double *x, const double *xdot, const double *jets, const double *jets_dot, const double *dhat, const double *dhat_rate, const double *P, const double *gains, double *nu, double *nu_dot)
+{
+    /* Total ops: 2195 */
+
+    /* Input arrays */
+    const double xp_x = x[0];
+    const double xp_y = x[1];
+    const double xp_z = x[2];
+    const double xv_x = x[3];
+    const double xv_y = x[4];
+    const double xv_z = x[5];
+    const double xn_x = x[6];
+    const double xn_y = x[7];
+    const double xn_z = x[8];
+    const double xw_x = x[9];
+    const double xw_y = x[10];
+    const double xw_z = x[11];
+    const double x_theta = x[12];
+    const double x_omega_theta = x[13];
+    const double x_psi = x[14];
+    const double x_omega_psi = x[15];
+    const double dxp_x = xdot[0];
+    const double dxp_y = xdot[1];
+    const double dxp_z = xdot[2];
+    const double dxv_x = xdot[3];
+    const double dxv_y = xdot[4];
+    const double dxv_z = xdot[5];
+    const double dxn_x = xdot[6];
+    const double dxn_y = xdot[7];
+    const double dxn_z = xdot[8];
+    const double dxw_x = xdot[9];
+    const double dxw_y = xdot[10];
+    const double dxw_z = xdot[11];
+    const double dx_theta = xdot[12];
+    const double dx_omega_theta = xdot[13];
+    const double dx_psi = xdot[14];
+    const double dx_omega_psi = xdot[15];
+    const double pd0_x = jets[0];
+    const double pd0_y = jets[1];
+    const double pd0_z = jets[2];
+    const double pd1_x = jets[3];
+    const double pd1_y = jets[4];
+    const double pd1_z = jets[5];
+    const double pd2_x = jets[6];
+    const double pd2_y = jets[7];
+    const double pd2_z = jets[8];
+    const double pd3_x = jets[9];
+    const double pd3_y = jets[10];
+    const double pd3_z = jets[11];
+    const double pd4_x = jets[12];
+    const double pd4_y = jets[13];
+    const double pd4_z = jets[14];
+    const double dpd0_x = jets_dot[0];
+    const double dpd0_y = jets_dot[1];
+    const double dpd0_z = jets_dot[2];
+    const double dpd1_x = jets_dot[3];
+    const double dpd1_y = jets_dot[4];
+    const double dpd1_z = jets_dot[5];
+    const double dpd2_x = jets_dot[6];
+    const double dpd2_y = jets_dot[7];
+    const double dpd2_z = jets_dot[8];
+    const double dpd3_x = jets_dot[9];
+    const double dpd3_y = jets_dot[10];
+    const double dpd3_z = jets_dot[11];
+    const double dpd4_x = jets_dot[12];
+    const double dpd4_y = jets_dot[13];
+    const double dpd4_z = jets_dot[14];
+    const double dhat_0 = dhat[0];
+    const double dhat_1 = dhat[1];
+    const double dhat_2 = dhat[2];
+    const double dhat_3 = dhat[3];
+    const double dhat_4 = dhat[4];
+    const double dhat_5 = dhat[5];
+    const double dhat_6 = dhat[6];
+    const double dhat_7 = dhat[7];
+    const double ddhat_0 = dhat_rate[0];
+    const double ddhat_1 = dhat_rate[1];
+    const double ddhat_2 = dhat_rate[2];
+    const double ddhat_3 = dhat_rate[3];
+    const double ddhat_4 = dhat_rate[4];
+    const double ddhat_5 = dhat_rate[5];
+    const double ddhat_6 = dhat_rate[6];
+    const double ddhat_7 = dhat_rate[7];
+    const double g = P[7];
+    const double theta_star = gains[0];
+    const double k_theta = gains[1];
+    const double k_omega_theta = gains[2];
+    const double k_psi = gains[3];
+    const double k_omega_psi = gains[4];
+    const double k_p = gains[5];
+    const double k_v = gains[6];
+    const double s_p = gains[7];
+    const double s_v = gains[8];
+    const double beta = gains[9];
+    const double k_a = gains[10];
+    const double k_d = gains[11];
+    const double k_Vp = gains[12];
+    const double k_Vd = gains[13];
+
+    /* Intermediate terms (428) */
+    const double _tmp0 = -pd0_x + xp_x;
+    const double d_tmp0 = -dpd0_x + dxp_x;
+    const double _tmp1 = ((s_p)*(s_p));
+    const double _tmp2 = ((_tmp0)*(_tmp0));
+    const double d_tmp2 = 2*_tmp0*d_tmp0;
+    const double _tmp3 = _tmp1 + _tmp2;
+    const double d_tmp3 = d_tmp2;
+    const double _tmp4 = 1.0/(sqrt(_tmp3));
+    const double d_tmp4 = -(1.0/2.0)*d_tmp3/((_tmp3)*sqrt(_tmp3));
+    const double _tmp5 = k_p*s_p;
+    const double _tmp6 = _tmp4*_tmp5;
+    const double d_tmp6 = _tmp5*d_tmp4;
+    const double _tmp7 = pd1_x - xv_x;
+    const double d_tmp7 = dpd1_x - dxv_x;
+    const double _tmp8 = ((s_v)*(s_v));
+    const double _tmp9 = ((_tmp7)*(_tmp7));
+    const double _tmp10 = _tmp8 + _tmp9;
+    const double _tmp11 = 1.0/(sqrt(_tmp10));
+    const double _tmp12 = k_v*s_v;
+    const double _tmp13 = _tmp11*_tmp12;
+    const double _tmp14 = dhat_0 - pd2_x;
+    const double d_tmp14 = ddhat_0 - dpd2_x;
+    const double _tmp15 = -_tmp0*_tmp6 + _tmp13*_tmp7 - _tmp14;
+    const double _tmp16 = _tmp15*xn_x;
+    const double _tmp17 = -pd0_y + xp_y;
+    const double d_tmp17 = -dpd0_y + dxp_y;
+    const double _tmp18 = ((_tmp17)*(_tmp17));
+    const double d_tmp18 = 2*_tmp17*d_tmp17;
+    const double _tmp19 = _tmp1 + _tmp18;
+    const double d_tmp19 = d_tmp18;
+    const double _tmp20 = 1.0/(sqrt(_tmp19));
+    const double d_tmp20 = -(1.0/2.0)*d_tmp19/((_tmp19)*sqrt(_tmp19));
+    const double _tmp21 = _tmp20*_tmp5;
+    const double d_tmp21 = _tmp5*d_tmp20;
+    const double _tmp22 = pd1_y - xv_y;
+    const double d_tmp22 = dpd1_y - dxv_y;
+    const double _tmp23 = ((_tmp22)*(_tmp22));
+    const double _tmp24 = _tmp23 + _tmp8;
+    const double _tmp25 = 1.0/(sqrt(_tmp24));
+    const double _tmp26 = _tmp12*_tmp25;
+    const double _tmp27 = dhat_1 - pd2_y;
+    const double d_tmp27 = ddhat_1 - dpd2_y;
+    const double _tmp28 = -_tmp17*_tmp21 + _tmp22*_tmp26 - _tmp27;
+    const double _tmp29 = _tmp28*xn_y;
+    const double _tmp30 = -pd0_z + xp_z;
+    const double d_tmp30 = -dpd0_z + dxp_z;
+    const double _tmp31 = ((_tmp30)*(_tmp30));
+    const double d_tmp31 = 2*_tmp30*d_tmp30;
+    const double _tmp32 = _tmp1 + _tmp31;
+    const double d_tmp32 = d_tmp31;
+    const double _tmp33 = 1.0/(sqrt(_tmp32));
+    const double d_tmp33 = -(1.0/2.0)*d_tmp32/((_tmp32)*sqrt(_tmp32));
+    const double _tmp34 = _tmp33*_tmp5;
+    const double d_tmp34 = _tmp5*d_tmp33;
+    const double _tmp35 = pd1_z - xv_z;
+    const double d_tmp35 = dpd1_z - dxv_z;
+    const double _tmp36 = ((_tmp35)*(_tmp35));
+    const double _tmp37 = _tmp36 + _tmp8;
+    const double _tmp38 = 1.0/(sqrt(_tmp37));
+    const double _tmp39 = _tmp12*_tmp38;
+    const double _tmp40 = dhat_2 - g - pd2_z;
+    const double d_tmp40 = ddhat_2 - dpd2_z;
+    const double _tmp41 = -_tmp30*_tmp34 + _tmp35*_tmp39 - _tmp40;
+    const double _tmp42 = _tmp41*xn_z;
+    const double _tmp43 = _tmp16 + _tmp29 + _tmp42;
+    const double _tmp44 = ((_tmp15)*(_tmp15)) + ((_tmp28)*(_tmp28)) + ((_tmp41)*(_tmp41));
+    const double _tmp45 = sqrt(_tmp44);
+    const double _tmp46 = 1.0/((_tmp45));
+    const double _tmp47 = k_a*xw_z;
+    const double d_tmp47 = dxw_z*k_a;
+    const double _tmp48 = _tmp46*_tmp47;
+    const double _tmp49 = _tmp15*_tmp46;
+    const double _tmp50 = 1.0/((k_Vd));
+    const double _tmp51 = _tmp50*k_Vp;
+    const double _tmp52 = k_a*xw_x;
+    const double d_tmp52 = dxw_x*k_a;
+    const double _tmp53 = _tmp49*_tmp52;
+    const double _tmp54 = _tmp28*_tmp46;
+    const double _tmp55 = k_a*xw_y;
+    const double d_tmp55 = dxw_y*k_a;
+    const double _tmp56 = _tmp54*_tmp55;
+    const double _tmp57 = 1.0/((k_Vp));
+    const double _tmp58 = beta*s_p*s_v;
+    const double _tmp59 = _tmp0*_tmp4*_tmp58;
+    const double d_tmp59 = _tmp0*_tmp58*d_tmp4 + _tmp4*_tmp58*d_tmp0;
+    const double _tmp60 = 1.0/((_tmp10)*sqrt(_tmp10));
+    const double _tmp61 = -_tmp60*_tmp7;
+    const double _tmp62 = _tmp61*_tmp7;
+    const double _tmp63 = _tmp11*_tmp59 + _tmp59*_tmp62 - pd1_x + xv_x;
+    const double _tmp64 = _tmp17*_tmp20*_tmp58;
+    const double d_tmp64 = _tmp17*_tmp58*d_tmp20 + _tmp20*_tmp58*d_tmp17;
+    const double _tmp65 = 1.0/((_tmp24)*sqrt(_tmp24));
+    const double _tmp66 = -_tmp22*_tmp65;
+    const double _tmp67 = _tmp22*_tmp66;
+    const double _tmp68 = _tmp25*_tmp64 + _tmp64*_tmp67 - pd1_y + xv_y;
+    const double _tmp69 = _tmp63*xn_y - _tmp68*xn_x;
+    const double _tmp70 = 1.0/((_tmp3)*sqrt(_tmp3));
+    const double _tmp71 = _tmp2*_tmp70;
+    const double _tmp72 = _tmp5*_tmp71;
+    const double _tmp73 = -_tmp6 + _tmp72;
+    const double _tmp74 = _tmp12*_tmp60*_tmp9;
+    const double _tmp75 = -_tmp13 + _tmp74;
+    const double _tmp76 = _tmp14 + _tmp43*xn_x;
+    const double _tmp77 = -_tmp7*_tmp73 + _tmp75*_tmp76 - ddhat_0 + pd3_x;
+    const double _tmp78 = _tmp15*_tmp77;
+    const double _tmp79 = 1.0/((_tmp19)*sqrt(_tmp19));
+    const double _tmp80 = _tmp18*_tmp79;
+    const double _tmp81 = _tmp5*_tmp80;
+    const double _tmp82 = -_tmp21 + _tmp81;
+    const double _tmp83 = _tmp12*_tmp23*_tmp65;
+    const double _tmp84 = -_tmp26 + _tmp83;
+    const double _tmp85 = _tmp27 + _tmp43*xn_y;
+    const double _tmp86 = -_tmp22*_tmp82 + _tmp84*_tmp85 - ddhat_1 + pd3_y;
+    const double _tmp87 = _tmp28*_tmp86;
+    const double _tmp88 = 1.0/((_tmp32)*sqrt(_tmp32));
+    const double _tmp89 = _tmp31*_tmp88;
+    const double _tmp90 = _tmp5*_tmp89;
+    const double _tmp91 = -_tmp34 + _tmp90;
+    const double _tmp92 = 1.0/((_tmp37)*sqrt(_tmp37));
+    const double _tmp93 = _tmp12*_tmp36*_tmp92;
+    const double _tmp94 = -_tmp39 + _tmp93;
+    const double _tmp95 = _tmp40 + _tmp43*xn_z;
+    const double _tmp96 = -_tmp35*_tmp91 + _tmp94*_tmp95 - ddhat_2 + pd3_z;
+    const double _tmp97 = _tmp41*_tmp96;
+    const double _tmp98 = _tmp78 + _tmp87 + _tmp97;
+    const double _tmp99 = k_a*xn_x;
+    const double d_tmp99 = dxn_x*k_a;
+    const double _tmp100 = k_a*xn_y;
+    const double d_tmp100 = dxn_y*k_a;
+    const double _tmp101 = _tmp45*_tmp57;
+    const double _tmp102 = _tmp15*_tmp46*_tmp86 - _tmp54*_tmp77;
+    const double _tmp103 = -_tmp100*_tmp49 + _tmp101*_tmp69 + _tmp102*_tmp46 + _tmp54*_tmp99;
+    const double _tmp104 = -xn_y*xw_z + xn_z*xw_y;
+    const double d_tmp104 = -dxn_y*xw_z + dxn_z*xw_y + dxw_y*xn_z - dxw_z*xn_y;
+    const double _tmp105 = xn_x*xw_z - xn_z*xw_x;
+    const double d_tmp105 = dxn_x*xw_z - dxn_z*xw_x - dxw_x*xn_z + dxw_z*xn_x;
+    const double _tmp106 = _tmp64*_tmp65;
+    const double _tmp107 = 1.0/((_tmp24)*(_tmp24)*sqrt(_tmp24));
+    const double _tmp108 = -_tmp66*_tmp85;
+    const double _tmp109 = _tmp106*_tmp22*_tmp85 + _tmp108*_tmp64 - 2*_tmp22*_tmp85*(-(1.0/2.0)*_tmp106 + ((3.0/2.0))*_tmp107*((_tmp22)*(_tmp22))*_tmp64) - _tmp22*(_tmp25 + _tmp67)*(_tmp20*beta*s_p*s_v - _tmp58*_tmp80) + _tmp85;
+    const double _tmp110 = _tmp59*_tmp60;
+    const double _tmp111 = 1.0/((_tmp10)*(_tmp10)*sqrt(_tmp10));
+    const double _tmp112 = -_tmp61*_tmp76;
+    const double _tmp113 = _tmp110*_tmp7*_tmp76 + _tmp112*_tmp59 - 2*_tmp7*_tmp76*(-(1.0/2.0)*_tmp110 + ((3.0/2.0))*_tmp111*_tmp59*((_tmp7)*(_tmp7))) - _tmp7*(_tmp11 + _tmp62)*(_tmp4*beta*s_p*s_v - _tmp58*_tmp71) + _tmp76;
+    const double _tmp114 = 1.0/((_tmp44));
+    const double _tmp115 = _tmp114*_tmp15;
+    const double _tmp116 = _tmp41*_tmp46;
+    const double _tmp117 = -_tmp116*_tmp86 + _tmp28*_tmp46*_tmp96;
+    const double _tmp118 = _tmp114*_tmp117;
+    const double _tmp119 = _tmp102*_tmp115 - _tmp118*_tmp41;
+    const double _tmp120 = _tmp116*_tmp77 - _tmp15*_tmp46*_tmp96;
+    const double _tmp121 = _tmp102*_tmp114*_tmp28 - _tmp114*_tmp120*_tmp41;
+    const double _tmp122 = (2*_tmp78 + 2*_tmp87 + 2*_tmp97)/((_tmp44)*sqrt(_tmp44));
+    const double _tmp123 = 3*_tmp5;
+    const double _tmp124 = _tmp123*_tmp9;
+    const double _tmp125 = -ddhat_0 + pd3_x;
+    const double d_tmp125 = dpd3_x;
+    const double _tmp126 = _tmp12*((_tmp76)*(_tmp76));
+    const double _tmp127 = -ddhat_1 + pd3_y;
+    const double d_tmp127 = dpd3_y;
+    const double _tmp128 = -ddhat_2 + pd3_z;
+    const double d_tmp128 = dpd3_z;
+    const double _tmp129 = -_tmp7*xn_x;
+    const double d_tmp129 = -_tmp7*dxn_x - d_tmp7*xn_x;
+    const double _tmp130 = -_tmp22*xn_y;
+    const double d_tmp130 = -_tmp22*dxn_y - d_tmp22*xn_y;
+    const double _tmp131 = -_tmp35*xn_z;
+    const double d_tmp131 = -_tmp35*dxn_z - d_tmp35*xn_z;
+    const double _tmp132 = -xn_x*xw_y + xn_y*xw_x;
+    const double d_tmp132 = -dxn_x*xw_y + dxn_y*xw_x + dxw_x*xn_y - dxw_y*xn_x;
+    const double _tmp133 = _tmp76*xn_x;
+    const double _tmp134 = _tmp85*xn_y;
+    const double _tmp135 = _tmp95*xn_z;
+    const double _tmp136 = _tmp104*_tmp15 + _tmp105*_tmp28 + _tmp125*xn_x + _tmp127*xn_y + _tmp128*xn_z - _tmp129*_tmp6 + _tmp129*_tmp72 - _tmp13*_tmp133 - _tmp130*_tmp21 + _tmp130*_tmp81 - _tmp131*_tmp34 + _tmp131*_tmp90 + _tmp132*_tmp41 + _tmp133*_tmp74 - _tmp134*_tmp26 + _tmp134*_tmp83 - _tmp135*_tmp39 + _tmp135*_tmp93;
+    const double _tmp137 = -_tmp122*_tmp77 + _tmp46*(-((_tmp0)*(_tmp0)*(_tmp0))*_tmp124/((_tmp3)*(_tmp3)*sqrt(_tmp3)) + _tmp0*_tmp124*_tmp70 + _tmp104*_tmp43*_tmp75 + 3*_tmp111*_tmp126*((_tmp7)*(_tmp7)*(_tmp7)) - _tmp112*_tmp12*_tmp76 - _tmp125*_tmp75 + 2*_tmp126*_tmp61 + _tmp136*_tmp75*xn_x + _tmp73*_tmp76 + pd4_x);
+    const double _tmp138 = _tmp123*_tmp23;
+    const double _tmp139 = _tmp12*((_tmp85)*(_tmp85));
+    const double _tmp140 = -_tmp122*_tmp86 + _tmp46*(_tmp105*_tmp43*_tmp84 + 3*_tmp107*_tmp139*((_tmp22)*(_tmp22)*(_tmp22)) - _tmp108*_tmp12*_tmp85 - _tmp127*_tmp84 + _tmp136*_tmp84*xn_y - _tmp138*((_tmp17)*(_tmp17)*(_tmp17))/((_tmp19)*(_tmp19)*sqrt(_tmp19)) + _tmp138*_tmp17*_tmp79 + 2*_tmp139*_tmp66 + _tmp82*_tmp85 + pd4_y);
+    const double _tmp141 = k_a*xn_z;
+    const double d_tmp141 = dxn_z*k_a;
+    const double _tmp142 = _tmp30*_tmp33*_tmp58;
+    const double d_tmp142 = _tmp30*_tmp58*d_tmp33 + _tmp33*_tmp58*d_tmp30;
+    const double _tmp143 = -_tmp35*_tmp92;
+    const double _tmp144 = _tmp143*_tmp35;
+    const double _tmp145 = _tmp142*_tmp144 + _tmp142*_tmp38 - pd1_z + xv_z;
+    const double _tmp146 = -_tmp145*xn_y + _tmp68*xn_z;
+    const double _tmp147 = _tmp100*_tmp116 + _tmp101*_tmp146 + _tmp117*_tmp46 - _tmp141*_tmp54;
+    const double _tmp148 = _tmp145*xn_x - _tmp63*xn_z;
+    const double _tmp149 = _tmp101*_tmp148 - _tmp116*_tmp99 + _tmp120*_tmp46 + _tmp141*_tmp49;
+    const double _tmp150 = _tmp103*xn_z + _tmp147*xn_x + _tmp149*xn_y;
+    const double _tmp151 = -_tmp100*_tmp121 - _tmp119*_tmp99 + _tmp137*_tmp54 - _tmp140*_tmp15*_tmp46 + _tmp147*_tmp150*xn_y - _tmp149*_tmp150*xn_x + _tmp16*_tmp48 - _tmp28*_tmp46*_tmp50*k_Vp*xn_x + _tmp29*_tmp48 - _tmp45*_tmp57*(-_tmp104*_tmp68 + _tmp105*_tmp63 - _tmp109*xn_x + _tmp113*xn_y) - _tmp46*_tmp57*_tmp69*_tmp98 + _tmp49*_tmp51*xn_y + k_d*(-_tmp103 + xw_z) + xn_z*(-_tmp53 - _tmp56);
+    const double _tmp152 = _tmp46*_tmp52;
+    const double _tmp153 = _tmp116*_tmp47;
+    const double _tmp154 = _tmp142*_tmp92;
+    const double _tmp155 = 1.0/((_tmp37)*(_tmp37)*sqrt(_tmp37));
+    const double _tmp156 = -_tmp143*_tmp95;
+    const double _tmp157 = _tmp142*_tmp156 + _tmp154*_tmp35*_tmp95 - 2*_tmp35*_tmp95*(((3.0/2.0))*_tmp142*_tmp155*((_tmp35)*(_tmp35)) - (1.0/2.0)*_tmp154) - _tmp35*(_tmp144 + _tmp38)*(_tmp33*beta*s_p*s_v - _tmp58*_tmp89) + _tmp95;
+    const double _tmp158 = _tmp115*_tmp120 - _tmp118*_tmp28;
+    const double _tmp159 = _tmp123*_tmp36;
+    const double _tmp160 = _tmp12*((_tmp95)*(_tmp95));
+    const double _tmp161 = -_tmp122*_tmp96 + _tmp46*(-_tmp12*_tmp156*_tmp95 - _tmp128*_tmp94 + _tmp132*_tmp43*_tmp94 + _tmp136*_tmp94*xn_z + 2*_tmp143*_tmp160 + 3*_tmp155*_tmp160*((_tmp35)*(_tmp35)*(_tmp35)) - _tmp159*((_tmp30)*(_tmp30)*(_tmp30))/((_tmp32)*(_tmp32)*sqrt(_tmp32)) + _tmp159*_tmp30*_tmp88 + _tmp91*_tmp95 + pd4_z);
+    const double _tmp162 = _tmp100*_tmp158 - _tmp103*_tmp150*xn_y + _tmp116*_tmp140 + _tmp119*_tmp141 - _tmp146*_tmp46*_tmp57*_tmp98 + _tmp149*_tmp150*xn_z + _tmp152*_tmp29 + _tmp152*_tmp42 - _tmp161*_tmp28*_tmp46 - _tmp41*_tmp46*_tmp50*k_Vp*xn_y - _tmp45*_tmp57*(-_tmp105*_tmp145 + _tmp109*xn_z + _tmp132*_tmp68 - _tmp157*xn_y) + _tmp51*_tmp54*xn_z + k_d*(-_tmp147 + xw_x) + xn_x*(-_tmp153 - _tmp56);
+    const double _tmp163 = _tmp46*_tmp55;
+    const double _tmp164 = _tmp103*_tmp150*xn_x + _tmp116*_tmp51*xn_x + _tmp121*_tmp141 - _tmp137*_tmp41*_tmp46 - _tmp147*_tmp150*xn_z - _tmp148*_tmp46*_tmp57*_tmp98 - _tmp15*_tmp46*_tmp50*k_Vp*xn_z - _tmp158*_tmp99 + _tmp16*_tmp163 + _tmp161*_tmp49 + _tmp163*_tmp42 - _tmp45*_tmp57*(_tmp104*_tmp145 - _tmp113*xn_z - _tmp132*_tmp63 + _tmp157*xn_x) + k_d*(-_tmp149 + xw_y) + xn_y*(-_tmp153 - _tmp53);
+    const double _tmp165 = -_tmp151*xn_z - _tmp162*xn_x - _tmp164*xn_y;
+    const double _tmp166 = dhat_3*xn_x + dhat_4*xn_y + dhat_5*xn_z;
+    const double d_tmp166 = ddhat_3*xn_x + ddhat_4*xn_y + ddhat_5*xn_z + dhat_3*dxn_x + dhat_4*dxn_y + dhat_5*dxn_z;
+    const double _tmp167 = 2*_tmp7;
+    const double d_tmp9 = _tmp167*d_tmp7;
+    const double d_tmp10 = d_tmp9;
+    const double d_tmp11 = -(1.0/2.0)*d_tmp10/((_tmp10)*sqrt(_tmp10));
+    const double d_tmp13 = _tmp12*d_tmp11;
+    const double d_tmp15 = -_tmp0*d_tmp6 + _tmp13*d_tmp7 - _tmp6*d_tmp0 + _tmp7*d_tmp13 - d_tmp14;
+    const double d_tmp16 = _tmp15*dxn_x + d_tmp15*xn_x;
+    const double d_tmp60 = -(3.0/2.0)*d_tmp10/((_tmp10)*(_tmp10)*sqrt(_tmp10));
+    const double d_tmp61 = -_tmp60*d_tmp7 - _tmp7*d_tmp60;
+    const double d_tmp62 = _tmp61*d_tmp7 + _tmp7*d_tmp61;
+    const double d_tmp74 = _tmp12*_tmp60*d_tmp9 + _tmp12*_tmp9*d_tmp60;
+    const double d_tmp75 = -d_tmp13 + d_tmp74;
+    const double d_tmp110 = _tmp59*d_tmp60 + _tmp60*d_tmp59;
+    const double d_tmp111 = -(5.0/2.0)*d_tmp10/((_tmp10)*(_tmp10)*(_tmp10)*sqrt(_tmp10));
+    const double d_tmp124 = _tmp123*d_tmp9;
+    const double _tmp168 = 2*_tmp22;
+    const double d_tmp23 = _tmp168*d_tmp22;
+    const double d_tmp24 = d_tmp23;
+    const double d_tmp25 = -(1.0/2.0)*d_tmp24/((_tmp24)*sqrt(_tmp24));
+    const double d_tmp26 = _tmp12*d_tmp25;
+    const double d_tmp28 = -_tmp17*d_tmp21 - _tmp21*d_tmp17 + _tmp22*d_tmp26 + _tmp26*d_tmp22 - d_tmp27;
+    const double d_tmp29 = _tmp28*dxn_y + d_tmp28*xn_y;
+    const double d_tmp65 = -(3.0/2.0)*d_tmp24/((_tmp24)*(_tmp24)*sqrt(_tmp24));
+    const double d_tmp66 = -_tmp22*d_tmp65 - _tmp65*d_tmp22;
+    const double d_tmp67 = _tmp22*d_tmp66 + _tmp66*d_tmp22;
+    const double d_tmp83 = _tmp12*_tmp23*d_tmp65 + _tmp12*_tmp65*d_tmp23;
+    const double d_tmp84 = -d_tmp26 + d_tmp83;
+    const double d_tmp106 = _tmp64*d_tmp65 + _tmp65*d_tmp64;
+    const double d_tmp107 = -(5.0/2.0)*d_tmp24/((_tmp24)*(_tmp24)*(_tmp24)*sqrt(_tmp24));
+    const double d_tmp138 = _tmp123*d_tmp23;
+    const double _tmp169 = 2*_tmp35;
+    const double d_tmp36 = _tmp169*d_tmp35;
+    const double d_tmp37 = d_tmp36;
+    const double d_tmp38 = -(1.0/2.0)*d_tmp37/((_tmp37)*sqrt(_tmp37));
+    const double d_tmp39 = _tmp12*d_tmp38;
+    const double d_tmp41 = -_tmp30*d_tmp34 - _tmp34*d_tmp30 + _tmp35*d_tmp39 + _tmp39*d_tmp35 - d_tmp40;
+    const double d_tmp42 = _tmp41*dxn_z + d_tmp41*xn_z;
+    const double d_tmp43 = d_tmp16 + d_tmp29 + d_tmp42;
+    const double d_tmp44 = 2*_tmp15*d_tmp15 + 2*_tmp28*d_tmp28 + 2*_tmp41*d_tmp41;
+    const double d_tmp45 = ((1.0/2.0))*d_tmp44/sqrt(_tmp44);
+    const double d_tmp46 = -d_tmp45/((_tmp45)*(_tmp45));
+    const double d_tmp48 = _tmp46*d_tmp47 + _tmp47*d_tmp46;
+    const double d_tmp76 = _tmp43*dxn_x + d_tmp14 + d_tmp43*xn_x;
+    const double d_tmp85 = _tmp43*dxn_y + d_tmp27 + d_tmp43*xn_y;
+    const double d_tmp92 = -(3.0/2.0)*d_tmp37/((_tmp37)*(_tmp37)*sqrt(_tmp37));
+    const double d_tmp93 = _tmp12*_tmp36*d_tmp92 + _tmp12*_tmp92*d_tmp36;
+    const double d_tmp94 = -d_tmp39 + d_tmp93;
+    const double d_tmp95 = _tmp43*dxn_z + d_tmp40 + d_tmp43*xn_z;
+    const double d_tmp108 = -_tmp66*d_tmp85 - _tmp85*d_tmp66;
+    const double d_tmp112 = -_tmp61*d_tmp76 - _tmp76*d_tmp61;
+    const double d_tmp114 = -d_tmp44/((_tmp44)*(_tmp44));
+    const double d_tmp115 = _tmp114*d_tmp15 + _tmp15*d_tmp114;
+    const double d_tmp133 = _tmp76*dxn_x + d_tmp76*xn_x;
+    const double d_tmp134 = _tmp85*dxn_y + d_tmp85*xn_y;
+    const double d_tmp135 = _tmp95*dxn_z + d_tmp95*xn_z;
+    const double d_tmp143 = -_tmp35*d_tmp92 - _tmp92*d_tmp35;
+    const double d_tmp144 = _tmp143*d_tmp35 + _tmp35*d_tmp143;
+    const double d_tmp152 = _tmp46*d_tmp52 + _tmp52*d_tmp46;
+    const double d_tmp154 = _tmp142*d_tmp92 + _tmp92*d_tmp142;
+    const double d_tmp155 = -(5.0/2.0)*d_tmp37/((_tmp37)*(_tmp37)*(_tmp37)*sqrt(_tmp37));
+    const double d_tmp156 = -_tmp143*d_tmp95 - _tmp95*d_tmp143;
+    const double d_tmp159 = _tmp123*d_tmp36;
+    const double d_tmp163 = _tmp46*d_tmp55 + _tmp55*d_tmp46;
+    const double _tmp170 = _tmp15*d_tmp46;
+    const double _tmp171 = _tmp46*d_tmp15;
+    const double d_tmp49 = _tmp170 + _tmp171;
+    const double d_tmp53 = _tmp49*d_tmp52 + _tmp52*d_tmp49;
+    const double _tmp172 = _tmp28*d_tmp46;
+    const double _tmp173 = _tmp46*d_tmp28;
+    const double d_tmp54 = _tmp172 + _tmp173;
+    const double d_tmp56 = _tmp54*d_tmp55 + _tmp55*d_tmp54;
+    const double _tmp174 = _tmp11 + _tmp62;
+    const double d_tmp63 = _tmp174*d_tmp59 + _tmp59*d_tmp11 + _tmp59*d_tmp62 - dpd1_x + dxv_x;
+    const double _tmp175 = _tmp25 + _tmp67;
+    const double d_tmp68 = _tmp175*d_tmp64 + _tmp64*d_tmp25 + _tmp64*d_tmp67 - dpd1_y + dxv_y;
+    const double d_tmp69 = _tmp63*dxn_y - _tmp68*dxn_x + d_tmp63*xn_y - d_tmp68*xn_x;
+    const double _tmp176 = 1.0/((_tmp3)*(_tmp3)*sqrt(_tmp3));
+    const double d_tmp70 = -(3.0/2.0)*_tmp176*d_tmp3;
+    const double d_tmp71 = _tmp2*d_tmp70 + _tmp70*d_tmp2;
+    const double d_tmp72 = _tmp5*d_tmp71;
+    const double d_tmp73 = -d_tmp6 + d_tmp72;
+    const double d_tmp77 = -_tmp7*d_tmp73 - _tmp73*d_tmp7 + _tmp75*d_tmp76 + _tmp76*d_tmp75 + dpd3_x;
+    const double d_tmp78 = _tmp15*d_tmp77 + _tmp77*d_tmp15;
+    const double _tmp177 = 1.0/((_tmp19)*(_tmp19)*sqrt(_tmp19));
+    const double d_tmp79 = -(3.0/2.0)*_tmp177*d_tmp19;
+    const double d_tmp80 = _tmp18*d_tmp79 + _tmp79*d_tmp18;
+    const double d_tmp81 = _tmp5*d_tmp80;
+    const double d_tmp82 = -d_tmp21 + d_tmp81;
+    const double d_tmp86 = -_tmp22*d_tmp82 - _tmp82*d_tmp22 + _tmp84*d_tmp85 + _tmp85*d_tmp84 + dpd3_y;
+    const double d_tmp87 = _tmp28*d_tmp86 + _tmp86*d_tmp28;
+    const double _tmp178 = 1.0/((_tmp32)*(_tmp32)*sqrt(_tmp32));
+    const double d_tmp88 = -(3.0/2.0)*_tmp178*d_tmp32;
+    const double d_tmp89 = _tmp31*d_tmp88 + _tmp88*d_tmp31;
+    const double d_tmp90 = _tmp5*d_tmp89;
+    const double d_tmp91 = -d_tmp34 + d_tmp90;
+    const double d_tmp96 = -_tmp35*d_tmp91 - _tmp91*d_tmp35 + _tmp94*d_tmp95 + _tmp95*d_tmp94 + dpd3_z;
+    const double d_tmp97 = _tmp41*d_tmp96 + _tmp96*d_tmp41;
+    const double d_tmp98 = d_tmp78 + d_tmp87 + d_tmp97;
+    const double d_tmp136 = _tmp104*d_tmp15 + _tmp105*d_tmp28 + _tmp125*dxn_x + _tmp127*dxn_y + _tmp128*dxn_z - _tmp129*d_tmp6 + _tmp129*d_tmp72 - _tmp130*d_tmp21 + _tmp130*d_tmp81 - _tmp131*d_tmp34 + _tmp131*d_tmp90 + _tmp132*d_tmp41 - _tmp133*d_tmp13 + _tmp133*d_tmp74 - _tmp134*d_tmp26 + _tmp134*d_tmp83 - _tmp135*d_tmp39 + _tmp135*d_tmp93 + _tmp15*d_tmp104 + _tmp28*d_tmp105 + _tmp41*d_tmp132 + d_tmp125*xn_x + d_tmp127*xn_y + d_tmp128*xn_z + d_tmp129*(-_tmp6 + _tmp72) + d_tmp130*(-_tmp21 + _tmp81) + d_tmp131*(-_tmp34 + _tmp90) + d_tmp133*(-_tmp13 + _tmp74) + d_tmp134*(-_tmp26 + _tmp83) + d_tmp135*(-_tmp39 + _tmp93);
+    const double _tmp179 = _tmp57*d_tmp45;
+    const double d_tmp101 = _tmp179;
+    const double _tmp180 = _tmp15*_tmp46;
+    const double d_tmp102 = _tmp170*_tmp86 + _tmp171*_tmp86 + _tmp180*d_tmp86 - _tmp54*d_tmp77 - _tmp77*d_tmp54;
+    const double d_tmp103 = -_tmp100*d_tmp49 + _tmp101*d_tmp69 + _tmp102*d_tmp46 + _tmp46*d_tmp102 - _tmp49*d_tmp100 + _tmp54*d_tmp99 + _tmp69*d_tmp101 + _tmp99*d_tmp54;
+    const double _tmp181 = _tmp175*_tmp22;
+    const double _tmp182 = 3*((_tmp22)*(_tmp22)*(_tmp22));
+    const double _tmp183 = _tmp182*d_tmp107;
+    const double _tmp184 = beta*s_p*s_v;
+    const double _tmp185 = _tmp107*_tmp182;
+    const double _tmp186 = _tmp184*_tmp20 - _tmp58*_tmp80;
+    const double _tmp187 = _tmp186*_tmp22;
+    const double _tmp188 = ((_tmp22)*(_tmp22));
+    const double _tmp189 = -(1.0/2.0)*_tmp106 + ((3.0/2.0))*_tmp107*_tmp188*_tmp64;
+    const double _tmp190 = _tmp107*_tmp188;
+    const double _tmp191 = 2*_tmp85;
+    const double d_tmp109 = _tmp168*_tmp85*d_tmp106 - _tmp181*_tmp184*d_tmp20 + _tmp181*_tmp58*d_tmp80 - _tmp183*_tmp64*_tmp85 - _tmp187*d_tmp25 - _tmp187*d_tmp67 + _tmp64*d_tmp108 + d_tmp22*(_tmp106*_tmp85 - _tmp175*_tmp186 - _tmp189*_tmp191 - 6*_tmp190*_tmp64*_tmp85) + d_tmp64*(_tmp108 - _tmp185*_tmp85) + d_tmp85*(_tmp106*_tmp22 - _tmp168*_tmp189 + 1);
+    const double d_tmp139 = _tmp12*_tmp191*d_tmp85;
+    const double _tmp192 = _tmp174*_tmp7;
+    const double _tmp193 = 3*((_tmp7)*(_tmp7)*(_tmp7));
+    const double _tmp194 = _tmp193*d_tmp111;
+    const double _tmp195 = _tmp111*_tmp193;
+    const double _tmp196 = _tmp184*_tmp4 - _tmp58*_tmp71;
+    const double _tmp197 = _tmp196*_tmp7;
+    const double _tmp198 = ((_tmp7)*(_tmp7));
+    const double _tmp199 = -(1.0/2.0)*_tmp110 + ((3.0/2.0))*_tmp111*_tmp198*_tmp59;
+    const double _tmp200 = _tmp111*_tmp198;
+    const double _tmp201 = 2*_tmp76;
+    const double d_tmp113 = _tmp167*_tmp76*d_tmp110 - _tmp184*_tmp192*d_tmp4 + _tmp192*_tmp58*d_tmp71 - _tmp194*_tmp59*_tmp76 - _tmp197*d_tmp11 - _tmp197*d_tmp62 + _tmp59*d_tmp112 + d_tmp59*(_tmp112 - _tmp195*_tmp76) + d_tmp7*(_tmp110*_tmp76 - _tmp174*_tmp196 - _tmp199*_tmp201 - 6*_tmp200*_tmp59*_tmp76) + d_tmp76*(_tmp110*_tmp7 - _tmp167*_tmp199 + 1);
+    const double d_tmp126 = _tmp12*_tmp201*d_tmp76;
+    const double _tmp202 = _tmp46*d_tmp41;
+    const double d_tmp116 = _tmp202 + _tmp41*d_tmp46;
+    const double d_tmp120 = _tmp116*d_tmp77 - _tmp170*_tmp96 - _tmp171*_tmp96 - _tmp180*d_tmp96 + _tmp77*d_tmp116;
+    const double d_tmp121 = _tmp102*_tmp114*d_tmp28 - _tmp114*_tmp120*d_tmp41 + _tmp114*_tmp28*d_tmp102 - _tmp114*_tmp41*d_tmp120 + d_tmp114*(_tmp102*_tmp28 - _tmp120*_tmp41);
+    const double d_tmp153 = _tmp116*d_tmp47 + _tmp47*d_tmp116;
+    const double _tmp203 = _tmp28*_tmp46;
+    const double d_tmp117 = -_tmp116*d_tmp86 + _tmp172*_tmp96 + _tmp173*_tmp96 + _tmp203*d_tmp96 - _tmp86*d_tmp116;
+    const double d_tmp118 = _tmp114*d_tmp117 + _tmp117*d_tmp114;
+    const double d_tmp119 = _tmp102*d_tmp115 + _tmp115*d_tmp102 - _tmp118*d_tmp41 - _tmp41*d_tmp118;
+    const double d_tmp158 = _tmp115*d_tmp120 - _tmp118*d_tmp28 + _tmp120*d_tmp115 - _tmp28*d_tmp118;
+    const double _tmp204 = 2/((_tmp44)*sqrt(_tmp44));
+    const double d_tmp122 = _tmp204*d_tmp78 + _tmp204*d_tmp87 + _tmp204*d_tmp97 - (3.0/2.0)*d_tmp44*(2*_tmp78 + 2*_tmp87 + 2*_tmp97)/((_tmp44)*(_tmp44)*sqrt(_tmp44));
+    const double _tmp205 = _tmp46*_tmp76;
+    const double _tmp206 = 2*_tmp46;
+    const double _tmp207 = _tmp46*_tmp75;
+    const double _tmp208 = _tmp124*_tmp46;
+    const double _tmp209 = _tmp126*_tmp46;
+    const double _tmp210 = _tmp112*_tmp12;
+    const double _tmp211 = ((_tmp0)*(_tmp0)*(_tmp0));
+    const double _tmp212 = 2*_tmp61;
+    const double _tmp213 = _tmp104*_tmp43;
+    const double _tmp214 = _tmp136*xn_x;
+    const double _tmp215 = _tmp176*_tmp211;
+    const double d_tmp137 = _tmp0*_tmp208*d_tmp70 + _tmp104*_tmp207*d_tmp43 - _tmp12*_tmp205*d_tmp112 - _tmp122*d_tmp77 + _tmp126*_tmp206*d_tmp61 + _tmp136*_tmp207*dxn_x + _tmp194*_tmp209 + 9*_tmp200*_tmp209*d_tmp7 + _tmp205*d_tmp73 + _tmp207*_tmp43*d_tmp104 - _tmp207*d_tmp125 + _tmp207*d_tmp136*xn_x + ((5.0/2.0))*_tmp208*_tmp211*d_tmp3/((_tmp3)*(_tmp3)*(_tmp3)*sqrt(_tmp3)) + _tmp46*d_tmp0*(-3*((_tmp0)*(_tmp0))*_tmp124*_tmp176 + _tmp124*_tmp70) + _tmp46*d_tmp124*(_tmp0*_tmp70 - _tmp215) + _tmp46*d_tmp126*(_tmp195 + _tmp212) + _tmp46*d_tmp75*(-_tmp125 + _tmp213 + _tmp214) + _tmp46*d_tmp76*(-_tmp210 + _tmp73) + _tmp46*dpd4_x - _tmp77*d_tmp122 + d_tmp46*(_tmp0*_tmp124*_tmp70 - _tmp124*_tmp215 - _tmp125*_tmp75 + _tmp126*_tmp195 + _tmp126*_tmp212 - _tmp210*_tmp76 + _tmp213*_tmp75 + _tmp214*_tmp75 + _tmp73*_tmp76 + pd4_x);
+    const double _tmp216 = _tmp46*_tmp85;
+    const double _tmp217 = _tmp46*_tmp84;
+    const double _tmp218 = _tmp138*_tmp46;
+    const double _tmp219 = _tmp139*_tmp46;
+    const double _tmp220 = _tmp108*_tmp12;
+    const double _tmp221 = ((_tmp17)*(_tmp17)*(_tmp17));
+    const double _tmp222 = 2*_tmp66;
+    const double _tmp223 = _tmp105*_tmp43;
+    const double _tmp224 = _tmp136*xn_y;
+    const double _tmp225 = _tmp177*_tmp221;
+    const double d_tmp140 = _tmp105*_tmp217*d_tmp43 - _tmp12*_tmp216*d_tmp108 - _tmp122*d_tmp86 + _tmp136*_tmp217*dxn_y + _tmp139*_tmp206*d_tmp66 + _tmp17*_tmp218*d_tmp79 + _tmp183*_tmp219 + 9*_tmp190*_tmp219*d_tmp22 + _tmp216*d_tmp82 + _tmp217*_tmp43*d_tmp105 - _tmp217*d_tmp127 + _tmp217*d_tmp136*xn_y + _tmp46*d_tmp138*(_tmp17*_tmp79 - _tmp225) + _tmp46*d_tmp139*(_tmp185 + _tmp222) + _tmp46*d_tmp17*(-3*_tmp138*((_tmp17)*(_tmp17))*_tmp177 + _tmp138*_tmp79) + _tmp46*d_tmp84*(-_tmp127 + _tmp223 + _tmp224) + _tmp46*d_tmp85*(-_tmp220 + _tmp82) + _tmp46*dpd4_y - _tmp86*d_tmp122 + d_tmp46*(-_tmp127*_tmp84 + _tmp138*_tmp17*_tmp79 - _tmp138*_tmp225 + _tmp139*_tmp185 + _tmp139*_tmp222 - _tmp220*_tmp85 + _tmp223*_tmp84 + _tmp224*_tmp84 + _tmp82*_tmp85 + pd4_y) + ((5.0/2.0))*_tmp218*_tmp221*d_tmp19/((_tmp19)*(_tmp19)*(_tmp19)*sqrt(_tmp19));
+    const double _tmp226 = _tmp144 + _tmp38;
+    const double d_tmp145 = _tmp142*d_tmp144 + _tmp142*d_tmp38 + _tmp226*d_tmp142 - dpd1_z + dxv_z;
+    const double d_tmp146 = -_tmp145*dxn_y + _tmp68*dxn_z - d_tmp145*xn_y + d_tmp68*xn_z;
+    const double d_tmp147 = _tmp100*d_tmp116 + _tmp101*d_tmp146 + _tmp116*d_tmp100 + _tmp117*d_tmp46 - _tmp141*d_tmp54 + _tmp146*d_tmp101 + _tmp46*d_tmp117 - _tmp54*d_tmp141;
+    const double d_tmp148 = _tmp145*dxn_x - _tmp63*dxn_z + d_tmp145*xn_x - d_tmp63*xn_z;
+    const double d_tmp149 = _tmp101*d_tmp148 - _tmp116*d_tmp99 + _tmp120*d_tmp46 + _tmp141*d_tmp49 + _tmp148*d_tmp101 + _tmp46*d_tmp120 + _tmp49*d_tmp141 - _tmp99*d_tmp116;
+    const double d_tmp150 = _tmp103*dxn_z + _tmp147*dxn_x + _tmp149*dxn_y + d_tmp103*xn_z + d_tmp147*xn_x + d_tmp149*xn_y;
+    const double _tmp227 = _tmp150*d_tmp149;
+    const double _tmp228 = _tmp45*_tmp57;
+    const double _tmp229 = _tmp105*_tmp228;
+    const double _tmp230 = _tmp228*d_tmp105;
+    const double _tmp231 = _tmp228*xn_y;
+    const double _tmp232 = _tmp46*_tmp57*d_tmp98;
+    const double _tmp233 = _tmp57*_tmp98;
+    const double _tmp234 = _tmp233*_tmp46;
+    const double _tmp235 = _tmp50*k_Vp;
+    const double _tmp236 = _tmp235*xn_x;
+    const double _tmp237 = -_tmp113*_tmp228 + _tmp147*_tmp150;
+    const double _tmp238 = -_tmp109*_tmp228 + _tmp149*_tmp150;
+    const double d_tmp151 = -_tmp100*d_tmp121 + _tmp104*_tmp45*_tmp57*d_tmp68 - _tmp119*d_tmp99 - _tmp121*d_tmp100 + _tmp137*d_tmp54 - _tmp140*_tmp171 + _tmp150*d_tmp147*xn_y - _tmp173*_tmp236 - _tmp179*(-_tmp104*_tmp68 + _tmp105*_tmp63 - _tmp109*xn_x + _tmp113*xn_y) - _tmp180*d_tmp140 - _tmp227*xn_x - _tmp229*d_tmp63 - _tmp230*_tmp63 - _tmp231*d_tmp113 - _tmp232*_tmp69 - _tmp234*d_tmp69 + _tmp45*_tmp57*_tmp68*d_tmp104 + _tmp45*_tmp57*d_tmp109*xn_x + _tmp48*d_tmp16 + _tmp48*d_tmp29 + _tmp51*d_tmp49*xn_y + _tmp54*d_tmp137 - _tmp99*d_tmp119 - d_tmp103*k_d + d_tmp150*(_tmp147*xn_y - _tmp149*xn_x) + d_tmp46*(-_tmp140*_tmp15 - _tmp233*_tmp69 - _tmp236*_tmp28) + d_tmp48*(_tmp16 + _tmp29) - d_tmp53*xn_z - d_tmp56*xn_z + dxn_x*(-_tmp203*_tmp235 - _tmp238) + dxn_y*(_tmp237 + _tmp49*_tmp51) + dxn_z*(-_tmp53 - _tmp56) + dxw_z*k_d;
+    const double _tmp239 = _tmp226*_tmp35;
+    const double _tmp240 = 3*((_tmp35)*(_tmp35)*(_tmp35));
+    const double _tmp241 = _tmp240*d_tmp155;
+    const double _tmp242 = _tmp155*_tmp240;
+    const double _tmp243 = _tmp184*_tmp33 - _tmp58*_tmp89;
+    const double _tmp244 = _tmp243*_tmp35;
+    const double _tmp245 = _tmp155*((_tmp35)*(_tmp35));
+    const double _tmp246 = _tmp142*_tmp245;
+    const double _tmp247 = -(1.0/2.0)*_tmp154 + ((3.0/2.0))*_tmp246;
+    const double _tmp248 = 2*_tmp95;
+    const double d_tmp157 = -_tmp142*_tmp241*_tmp95 + _tmp142*d_tmp156 + _tmp169*_tmp95*d_tmp154 - _tmp184*_tmp239*d_tmp33 + _tmp239*_tmp58*d_tmp89 - _tmp244*d_tmp144 - _tmp244*d_tmp38 + d_tmp142*(_tmp156 - _tmp242*_tmp95) + d_tmp35*(_tmp154*_tmp95 - _tmp226*_tmp243 - 6*_tmp246*_tmp95 - _tmp247*_tmp248) + d_tmp95*(_tmp154*_tmp35 - _tmp169*_tmp247 + 1);
+    const double d_tmp160 = _tmp12*_tmp248*d_tmp95;
+    const double _tmp249 = _tmp46*_tmp95;
+    const double _tmp250 = _tmp46*_tmp94;
+    const double _tmp251 = _tmp159*_tmp46;
+    const double _tmp252 = _tmp160*_tmp46;
+    const double _tmp253 = _tmp12*_tmp156;
+    const double _tmp254 = ((_tmp30)*(_tmp30)*(_tmp30));
+    const double _tmp255 = 2*_tmp143;
+    const double _tmp256 = _tmp132*_tmp43;
+    const double _tmp257 = _tmp136*xn_z;
+    const double _tmp258 = _tmp178*_tmp254;
+    const double d_tmp161 = -_tmp12*_tmp249*d_tmp156 - _tmp122*d_tmp96 + _tmp132*_tmp250*d_tmp43 + _tmp136*_tmp250*dxn_z + _tmp160*_tmp206*d_tmp143 + _tmp241*_tmp252 + 9*_tmp245*_tmp252*d_tmp35 + _tmp249*d_tmp91 + _tmp250*_tmp43*d_tmp132 - _tmp250*d_tmp128 + _tmp250*d_tmp136*xn_z + ((5.0/2.0))*_tmp251*_tmp254*d_tmp32/((_tmp32)*(_tmp32)*(_tmp32)*sqrt(_tmp32)) + _tmp251*_tmp30*d_tmp88 + _tmp46*d_tmp159*(-_tmp258 + _tmp30*_tmp88) + _tmp46*d_tmp160*(_tmp242 + _tmp255) + _tmp46*d_tmp30*(-3*_tmp159*_tmp178*((_tmp30)*(_tmp30)) + _tmp159*_tmp88) + _tmp46*d_tmp94*(-_tmp128 + _tmp256 + _tmp257) + _tmp46*d_tmp95*(-_tmp253 + _tmp91) + _tmp46*dpd4_z - _tmp96*d_tmp122 + d_tmp46*(-_tmp128*_tmp94 - _tmp159*_tmp258 + _tmp159*_tmp30*_tmp88 + _tmp160*_tmp242 + _tmp160*_tmp255 - _tmp253*_tmp95 + _tmp256*_tmp94 + _tmp257*_tmp94 + _tmp91*_tmp95 + pd4_z);
+    const double _tmp259 = _tmp235*xn_y;
+    const double _tmp260 = _tmp41*_tmp46;
+    const double _tmp261 = _tmp103*_tmp150 - _tmp157*_tmp228;
+    const double d_tmp162 = _tmp100*d_tmp158 + _tmp116*d_tmp140 + _tmp119*d_tmp141 - _tmp132*_tmp228*d_tmp68 + _tmp140*d_tmp116 + _tmp141*d_tmp119 + _tmp145*_tmp230 - _tmp146*_tmp232 - _tmp150*d_tmp103*xn_y + _tmp152*d_tmp29 + _tmp152*d_tmp42 + _tmp158*d_tmp100 - _tmp161*_tmp173 - _tmp179*(-_tmp105*_tmp145 + _tmp109*xn_z + _tmp132*_tmp68 - _tmp157*xn_y) - _tmp202*_tmp259 - _tmp203*d_tmp161 + _tmp227*xn_z - _tmp228*_tmp68*d_tmp132 - _tmp228*d_tmp109*xn_z + _tmp229*d_tmp145 + _tmp231*d_tmp157 - _tmp234*d_tmp146 + _tmp51*d_tmp54*xn_z - d_tmp147*k_d + d_tmp150*(-_tmp103*xn_y + _tmp149*xn_z) + d_tmp152*(_tmp29 + _tmp42) - d_tmp153*xn_x + d_tmp46*(-_tmp146*_tmp233 - _tmp161*_tmp28 - _tmp259*_tmp41) - d_tmp56*xn_x + dxn_x*(-_tmp153 - _tmp56) + dxn_y*(-_tmp235*_tmp260 - _tmp261) + dxn_z*(_tmp238 + _tmp51*_tmp54) + dxw_x*k_d;
+    const double _tmp262 = _tmp235*xn_z;
+    const double d_tmp164 = -_tmp104*_tmp228*d_tmp145 + _tmp121*d_tmp141 + _tmp132*_tmp228*d_tmp63 - _tmp137*_tmp202 + _tmp141*d_tmp121 - _tmp145*_tmp228*d_tmp104 - _tmp148*_tmp232 + _tmp150*d_tmp103*xn_x - _tmp150*d_tmp147*xn_z - _tmp158*d_tmp99 + _tmp161*d_tmp49 + _tmp163*d_tmp16 + _tmp163*d_tmp42 - _tmp171*_tmp262 - _tmp179*(_tmp104*_tmp145 - _tmp113*xn_z - _tmp132*_tmp63 + _tmp157*xn_x) + _tmp228*_tmp63*d_tmp132 + _tmp228*d_tmp113*xn_z - _tmp228*d_tmp157*xn_x - _tmp234*d_tmp148 - _tmp260*d_tmp137 + _tmp49*d_tmp161 + _tmp51*d_tmp116*xn_x - _tmp99*d_tmp158 - d_tmp149*k_d + d_tmp150*(_tmp103*xn_x - _tmp147*xn_z) - d_tmp153*xn_y + d_tmp163*(_tmp16 + _tmp42) + d_tmp46*(-_tmp137*_tmp41 - _tmp148*_tmp233 - _tmp15*_tmp262) - d_tmp53*xn_y + dxn_x*(_tmp116*_tmp51 + _tmp261) + dxn_y*(-_tmp153 - _tmp53) + dxn_z*(-_tmp180*_tmp235 - _tmp237) + dxw_y*k_d;
+    const double d_tmp165 = -_tmp151*dxn_z - _tmp162*dxn_x - _tmp164*dxn_y - d_tmp151*xn_z - d_tmp162*xn_x - d_tmp164*xn_y;
+    const double _tmp263 = -theta_star + x_theta;
+    const double _tmp264 = 1.0/((x_theta));
+    const double _tmp265 = -x_theta + ((1.0/4.0))*SLUNGLOAD_PI;
+    const double _tmp266 = 1.0/((_tmp265));
+    const double _tmp267 = _tmp264*_tmp266*k_theta;
+    const double _tmp268 = 2*x_psi;
+    const double _tmp269 = -_tmp165 + _tmp166;
+
+    /* Output terms */
+    nu[0] = _tmp43;
+    nu[1] = -_tmp162 - _tmp165*xn_x + _tmp166*xn_x - dhat_3;
+    nu[2] = -_tmp164 - _tmp165*xn_y + _tmp166*xn_y - dhat_4;
+    nu[3] = -_tmp151 - _tmp165*xn_z + _tmp166*xn_z - dhat_5;
+    nu[4] = -_tmp263*_tmp267 - dhat_6 - k_omega_theta*x_omega_theta;
+    nu[5] = -dhat_7 - k_omega_psi*x_omega_psi - k_psi*sin(_tmp268);
+    nu_dot[0] = d_tmp43;
+    nu_dot[1] = _tmp269*dxn_x - d_tmp162 - d_tmp165*xn_x + d_tmp166*xn_x - ddhat_3;
+    nu_dot[2] = _tmp269*dxn_y - d_tmp164 - d_tmp165*xn_y + d_tmp166*xn_y - ddhat_4;
+    nu_dot[3] = _tmp269*dxn_z - d_tmp151 - d_tmp165*xn_z + d_tmp166*xn_z - ddhat_5;
+    nu_dot[4] = -ddhat_6 - dx_omega_theta*k_omega_theta + dx_theta*(-_tmp263*_tmp264*k_theta/((_tmp265)*(_tmp265)) + _tmp263*_tmp266*k_theta/((x_theta)*(x_theta)) - _tmp267);
+    nu_dot[5] = -ddhat_7 - dx_omega_psi*k_omega_psi - 2*dx_psi*k_psi*cos(_tmp268);
+    return SLUNGLOAD_OK;
+}
+
+long slungload_nu_rejecting_rate_batch(long n, const double *x, long x_stride, const double *xdot, long xdot_stride, const double *jets, long jets_stride, const double *jets_dot, long jets_dot_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu, double *nu_dot)
+{
+    long i = 0, first_failure = 0;
+    for (; i < n; ++i) {
+        if (slungload_nu_rejecting_rate(x + i * x_stride, xdot + i * xdot_stride, jets + i * jets_stride, jets_dot + i * jets_dot_stride, dhat + i * dhat_stride, dhat_rate + i * dhat_rate_stride, P + i * P_stride, gains + i * gains_stride, nu + i * 6, nu_dot + i * 6) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
+/* the checks of slungload_nu_rejecting_rate_checked before and after the kernel (one point) */
+static int slungload_nu_rejecting_rate_inputs_ok(const double *x, const double *xdot, const double *jets, const double *jets_dot, const double *dhat, const double *dhat_rate, const double *P, const double *gains)
+{
+    if (!slungload_all_finite(x, 16)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(xdot, 16)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(jets, 15)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(jets_dot, 15)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(dhat, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(dhat_rate, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
+    if (slungload_check_transformed(x, SLUNGLOAD_PI) != SLUNGLOAD_OK)
+        return SLUNGLOAD_OUTSIDE_DOMAIN;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_nu_rejecting_rate_outputs_finite(const double *nu, const double *nu_dot)
+{
+    return slungload_all_finite(nu, 6) && slungload_all_finite(nu_dot, 6);
+}
+
+int slungload_nu_rejecting_rate_checked(const double *x, const double *xdot, const double *jets, const double *jets_dot, const double *dhat, const double *dhat_rate, const double *P, const double *gains, double *nu, double *nu_dot)
+{
+    int status = slungload_nu_rejecting_rate_inputs_ok(x, xdot, jets, jets_dot, dhat, dhat_rate, P, gains);
+    if (status != SLUNGLOAD_OK) return status;
+    status = slungload_nu_rejecting_rate(x, xdot, jets, jets_dot, dhat, dhat_rate, P, gains, nu, nu_dot);
+    if (status != SLUNGLOAD_OK) return status;
+    return slungload_nu_rejecting_rate_outputs_finite(nu, nu_dot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+}
+
+long slungload_nu_rejecting_rate_batch_checked(long n, const double *x, long x_stride, const double *xdot, long xdot_stride, const double *jets, long jets_stride, const double *jets_dot, long jets_dot_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu, double *nu_dot)
+{
+    long i = 0;
+    for (; i < n; ++i)
+        if (slungload_nu_rejecting_rate_checked(x + i * x_stride, xdot + i * xdot_stride, jets + i * jets_stride, jets_dot + i * jets_dot_stride, dhat + i * dhat_stride, dhat_rate + i * dhat_rate_stride, P + i * P_stride, gains + i * gains_stride, nu + i * 6, nu_dot + i * 6) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
+
+/* slungload_attitude_input_rejecting: composite of closed_loop_input_rejecting, vector_field, rejection_flow, closed_loop_input_rejecting_rate and the throttle and the thrust-direction rates of SPEC sec. 8;
+ * its body is hand-written in runtime/c/composites.c, runtime/numpy/slungload_runtime.py, copied below. */
+
+long slungload_attitude_input_rejecting_batch(long n, const double *zbar, long zbar_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *v, double *u, double *r_star)
+{
+    long i = 0, first_failure = 0;
+    for (; i < n; ++i) {
+        if (slungload_attitude_input_rejecting(zbar + i * zbar_stride, jets + i * jets_stride, dhat + i * dhat_stride, dhat_rate + i * dhat_rate_stride, P + i * P_stride, gains + i * gains_stride, v + i * 8, u + i * 6, r_star + i * 6) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
+/* the checks of slungload_attitude_input_rejecting_checked before and after the kernel (one point) */
+static int slungload_attitude_input_rejecting_inputs_ok(const double *zbar, const double *jets, const double *dhat, const double *dhat_rate, const double *P, const double *gains)
+{
+    if (!slungload_all_finite(zbar, 24)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(jets, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(dhat, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(dhat_rate, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_attitude_input_rejecting_outputs_finite(const double *v, const double *u, const double *r_star)
+{
+    return slungload_all_finite(v, 8) && slungload_all_finite(u, 6) && slungload_all_finite(r_star, 6);
+}
+
+int slungload_attitude_input_rejecting_checked(const double *zbar, const double *jets, const double *dhat, const double *dhat_rate, const double *P, const double *gains, double *v, double *u, double *r_star)
+{
+    int status = slungload_attitude_input_rejecting_inputs_ok(zbar, jets, dhat, dhat_rate, P, gains);
+    if (status != SLUNGLOAD_OK) return status;
+    status = slungload_attitude_input_rejecting(zbar, jets, dhat, dhat_rate, P, gains, v, u, r_star);
+    if (status != SLUNGLOAD_OK) return status;
+    return slungload_attitude_input_rejecting_outputs_finite(v, u, r_star) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+}
+
+long slungload_attitude_input_rejecting_batch_checked(long n, const double *zbar, long zbar_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *v, double *u, double *r_star)
+{
+    long i = 0;
+    for (; i < n; ++i)
+        if (slungload_attitude_input_rejecting_checked(zbar + i * zbar_stride, jets + i * jets_stride, dhat + i * dhat_stride, dhat_rate + i * dhat_rate_stride, P + i * P_stride, gains + i * gains_stride, v + i * 8, u + i * 6, r_star + i * 6) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
 }

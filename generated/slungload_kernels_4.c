@@ -8,8 +8,9 @@
  * One of 5 C files (slungload_runtime.c, slungload_kernels_1.c, slungload_kernels_2.c, slungload_kernels_3.c, slungload_kernels_4.c): compile them all, e.g.
  *   cc -std=c99 -O2 -Igenerated -c generated/slungload_*.c
  * See slungload_kernels.h for the layout of every argument.
- * This part: n_N_flow, theta_flow, nu_bar, state_transform, nu_cl, nu_cl_rate, forced_vector_field,
- *   cable_impulse.
+ * This part: psi_flow, R_affine, nu_bar, state_transform_inverse, thrust_propelled_terms,
+ *   state_transform_rate, R_affine_rate, nu_bar_rate, input_transform_closed_form_rate,
+ *   forced_vector_field.
  */
 #include "slungload_kernels.h"
 
@@ -72,9 +73,334 @@ SLUNGLOAD_V_LIBM2(pow)
 typedef int slungload_lanes_unit; /* ISO C: a translation unit must declare something, lanes or not */
 
 
-int slungload_n_N_flow(const double *z, const double *P, double *n_N, double *omega_N, double *A_nN, double *B_nN)
+int slungload_psi_flow(const double *z, const double *P, double *psi, double *psi1, double *A_psi, double *B_psi)
 {
-    /* Total ops: 397 */
+    /* Total ops: 284 */
+
+    /* Input arrays */
+    const double p_x = z[0];
+    const double p_y = z[1];
+    const double p_z = z[2];
+    const double p1_x = z[3];
+    const double p1_y = z[4];
+    const double p1_z = z[5];
+    const double p2_x = z[6];
+    const double p2_y = z[7];
+    const double p2_z = z[8];
+    const double v_x = z[9];
+    const double v_y = z[10];
+    const double v_z = z[11];
+    const double v1_x = z[12];
+    const double v1_y = z[13];
+    const double v1_z = z[14];
+    const double v2_x = z[15];
+    const double v2_y = z[16];
+    const double v2_z = z[17];
+    const double m = P[0];
+    const double m1 = P[1];
+    const double m2 = P[2];
+    const double l1 = P[3];
+    const double l2 = P[4];
+
+    /* Intermediate terms (82) */
+    const double inv_l1 = 1.0/((l1));
+    const double inv_l2 = 1.0/((l2));
+    const double inv_m1 = 1.0/((m1));
+    const double inv_m2 = 1.0/((m2));
+    const double k1 = inv_m1*m;
+    const double k2 = inv_m2*m;
+    const double n1_x = inv_l1*(p1_x - p_x);
+    const double n1_y = inv_l1*(p1_y - p_y);
+    const double n1_z = inv_l1*(p1_z - p_z);
+    const double n2_x = inv_l2*(p2_x - p_x);
+    const double n2_y = inv_l2*(p2_y - p_y);
+    const double n2_z = inv_l2*(p2_z - p_z);
+    const double nd1_x = inv_l1*(v1_x - v_x);
+    const double nd1_y = inv_l1*(v1_y - v_y);
+    const double nd2_x = inv_l2*(v2_x - v_x);
+    const double nd2_y = inv_l2*(v2_y - v_y);
+    const double _tmp0 = n1_y - n2_y;
+    const double _tmp1 = n1_x - n2_x;
+    const double _tmp2 = 2*_tmp1;
+    const double _tmp3 = ((_tmp1)*(_tmp1));
+    const double _tmp4 = ((_tmp0)*(_tmp0));
+    const double _tmp5 = 1.0/((_tmp3 + _tmp4));
+    const double _tmp6 = _tmp0*nd1_x;
+    const double _tmp7 = _tmp1*nd2_y;
+    const double _tmp8 = 2*_tmp5;
+    const double _tmp9 = _tmp3*_tmp8;
+    const double _tmp10 = _tmp2*_tmp5;
+    const double _tmp11 = -_tmp0*_tmp10*nd2_x + _tmp10*_tmp6 - _tmp9*nd1_y + _tmp9*nd2_y + nd1_y - nd2_y;
+    const double _tmp12 = _tmp4*_tmp8;
+    const double _tmp13 = _tmp0*_tmp8;
+    const double _tmp14 = -_tmp1*_tmp13*nd1_y + _tmp12*nd1_x - _tmp12*nd2_x + _tmp13*_tmp7 - nd1_x + nd2_x;
+    const double _tmp15 = k1 + 1;
+    const double _tmp16 = k2 + 1;
+    const double _tmp17 = n1_x*n2_x;
+    const double _tmp18 = n1_y*n2_y;
+    const double _tmp19 = _tmp17 + _tmp18 + n1_z*n2_z;
+    const double _tmp20 = 1.0/((_tmp15*_tmp16 - ((_tmp19)*(_tmp19))));
+    const double _tmp21 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
+    const double _tmp22 = inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z)));
+    const double _tmp23 = _tmp16*_tmp21 - _tmp19*_tmp22;
+    const double _tmp24 = _tmp23*n1_x;
+    const double _tmp25 = -_tmp15*_tmp22 + _tmp19*_tmp21;
+    const double _tmp26 = _tmp25*n2_x;
+    const double _tmp27 = 1.0/((l1));
+    const double _tmp28 = _tmp0*_tmp27;
+    const double _tmp29 = _tmp23*n1_y;
+    const double _tmp30 = _tmp25*n2_y;
+    const double _tmp31 = _tmp1*_tmp27;
+    const double _tmp32 = 1.0/((l2));
+    const double _tmp33 = _tmp1*_tmp32;
+    const double _tmp34 = _tmp0*_tmp32;
+    const double _tmp35 = _tmp16*n1_y;
+    const double _tmp36 = _tmp19*n2_y;
+    const double _tmp37 = _tmp31*(_tmp35*k1 + _tmp35 - _tmp36);
+    const double _tmp38 = _tmp20*n1_x;
+    const double _tmp39 = _tmp33*(-_tmp35 + _tmp36*k2 + _tmp36);
+    const double _tmp40 = _tmp16*n1_x;
+    const double _tmp41 = _tmp19*n2_x;
+    const double _tmp42 = -_tmp40 + _tmp41*k2 + _tmp41;
+    const double _tmp43 = _tmp16*_tmp20;
+    const double _tmp44 = _tmp43*((n1_x)*(n1_x));
+    const double _tmp45 = _tmp19*_tmp20;
+    const double _tmp46 = -_tmp17*_tmp45 - 1;
+    const double _tmp47 = _tmp5*inv_m1;
+    const double _tmp48 = _tmp40*k1 + _tmp40 - _tmp41;
+    const double _tmp49 = _tmp43*((n1_y)*(n1_y));
+    const double _tmp50 = -_tmp18*_tmp45 - 1;
+    const double _tmp51 = _tmp15*n2_y;
+    const double _tmp52 = _tmp19*n1_y;
+    const double _tmp53 = _tmp33*(_tmp51*k2 + _tmp51 - _tmp52);
+    const double _tmp54 = _tmp20*n2_x;
+    const double _tmp55 = -_tmp51 + _tmp52*k1 + _tmp52;
+    const double _tmp56 = _tmp31*_tmp55;
+    const double _tmp57 = _tmp15*n2_x;
+    const double _tmp58 = _tmp19*n1_x;
+    const double _tmp59 = _tmp28*(-_tmp57 + _tmp58*k1 + _tmp58);
+    const double _tmp60 = _tmp15*_tmp20;
+    const double _tmp61 = _tmp60*((n2_x)*(n2_x));
+    const double _tmp62 = _tmp5*inv_m2;
+    const double _tmp63 = _tmp34*(_tmp57*k2 + _tmp57 - _tmp58);
+    const double _tmp64 = _tmp20*n2_y;
+    const double _tmp65 = _tmp60*((n2_y)*(n2_y));
+
+    /* Output terms */
+    psi[0] = ((1.0/2.0))*atan2(_tmp0*_tmp2, _tmp3 - _tmp4);
+    psi1[0] = _tmp5*(_tmp0*nd2_x + _tmp1*nd1_y - _tmp6 - _tmp7);
+    A_psi[0] = _tmp5*(_tmp11*nd1_x - _tmp11*nd2_x + _tmp14*nd1_y - _tmp14*nd2_y + _tmp20*_tmp28*(_tmp24*k1 + _tmp24 - _tmp26) - _tmp20*_tmp31*(_tmp29*k1 + _tmp29 - _tmp30) + _tmp20*_tmp33*(_tmp23*n1_y - _tmp30*k2 - _tmp30) - _tmp20*_tmp34*(_tmp23*n1_x - _tmp26*k2 - _tmp26));
+    B_psi[0] = _tmp47*(_tmp0*_tmp20*_tmp32*_tmp42*n1_x + _tmp0*_tmp27*(_tmp44*k1 + _tmp44 + _tmp46) - _tmp37*_tmp38 - _tmp38*_tmp39);
+    B_psi[1] = _tmp47*(_tmp0*_tmp20*_tmp27*_tmp48*n1_y + _tmp0*_tmp20*_tmp32*_tmp42*n1_y - _tmp20*_tmp39*n1_y - _tmp31*(_tmp49*k1 + _tmp49 + _tmp50));
+    B_psi[2] = _tmp20*_tmp47*n1_z*(_tmp0*_tmp27*_tmp48 + _tmp0*_tmp32*_tmp42 - _tmp37 - _tmp39);
+    B_psi[3] = _tmp62*(-_tmp34*(_tmp46 + _tmp61*k2 + _tmp61) + _tmp53*_tmp54 + _tmp54*_tmp56 - _tmp54*_tmp59);
+    B_psi[4] = _tmp62*(_tmp1*_tmp20*_tmp27*_tmp55*n2_y + _tmp1*_tmp32*(_tmp50 + _tmp65*k2 + _tmp65) - _tmp59*_tmp64 - _tmp63*_tmp64);
+    B_psi[5] = _tmp20*_tmp62*n2_z*(_tmp53 + _tmp56 - _tmp59 - _tmp63);
+    return SLUNGLOAD_OK;
+}
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_psi_flow at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET int slungload_psi_flow_lanes(const double *z, long z_stride, const double *P, long P_stride, double *psi, double *psi1, double *A_psi, double *B_psi)
+{
+    slungload_v4d out;
+    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
+    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
+    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
+    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
+    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
+    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
+    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
+    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
+    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
+    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
+    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
+    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
+    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
+    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
+    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
+    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
+    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
+    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
+    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
+    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
+    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
+    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
+    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
+    const slungload_v4d inv_l1 = 1.0/((l1));
+    const slungload_v4d inv_l2 = 1.0/((l2));
+    const slungload_v4d inv_m1 = 1.0/((m1));
+    const slungload_v4d inv_m2 = 1.0/((m2));
+    const slungload_v4d k1 = inv_m1*m;
+    const slungload_v4d k2 = inv_m2*m;
+    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
+    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
+    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
+    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
+    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
+    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
+    const slungload_v4d nd1_x = inv_l1*(v1_x - v_x);
+    const slungload_v4d nd1_y = inv_l1*(v1_y - v_y);
+    const slungload_v4d nd2_x = inv_l2*(v2_x - v_x);
+    const slungload_v4d nd2_y = inv_l2*(v2_y - v_y);
+    const slungload_v4d _tmp0 = n1_y - n2_y;
+    const slungload_v4d _tmp1 = n1_x - n2_x;
+    const slungload_v4d _tmp2 = 2*_tmp1;
+    const slungload_v4d _tmp3 = ((_tmp1)*(_tmp1));
+    const slungload_v4d _tmp4 = ((_tmp0)*(_tmp0));
+    const slungload_v4d _tmp5 = 1.0/((_tmp3 + _tmp4));
+    const slungload_v4d _tmp6 = _tmp0*nd1_x;
+    const slungload_v4d _tmp7 = _tmp1*nd2_y;
+    const slungload_v4d _tmp8 = 2*_tmp5;
+    const slungload_v4d _tmp9 = _tmp3*_tmp8;
+    const slungload_v4d _tmp10 = _tmp2*_tmp5;
+    const slungload_v4d _tmp11 = -_tmp0*_tmp10*nd2_x + _tmp10*_tmp6 - _tmp9*nd1_y + _tmp9*nd2_y + nd1_y - nd2_y;
+    const slungload_v4d _tmp12 = _tmp4*_tmp8;
+    const slungload_v4d _tmp13 = _tmp0*_tmp8;
+    const slungload_v4d _tmp14 = -_tmp1*_tmp13*nd1_y + _tmp12*nd1_x - _tmp12*nd2_x + _tmp13*_tmp7 - nd1_x + nd2_x;
+    const slungload_v4d _tmp15 = k1 + 1;
+    const slungload_v4d _tmp16 = k2 + 1;
+    const slungload_v4d _tmp17 = n1_x*n2_x;
+    const slungload_v4d _tmp18 = n1_y*n2_y;
+    const slungload_v4d _tmp19 = _tmp17 + _tmp18 + n1_z*n2_z;
+    const slungload_v4d _tmp20 = 1.0/((_tmp15*_tmp16 - ((_tmp19)*(_tmp19))));
+    const slungload_v4d _tmp21 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
+    const slungload_v4d _tmp22 = inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z)));
+    const slungload_v4d _tmp23 = _tmp16*_tmp21 - _tmp19*_tmp22;
+    const slungload_v4d _tmp24 = _tmp23*n1_x;
+    const slungload_v4d _tmp25 = -_tmp15*_tmp22 + _tmp19*_tmp21;
+    const slungload_v4d _tmp26 = _tmp25*n2_x;
+    const slungload_v4d _tmp27 = 1.0/((l1));
+    const slungload_v4d _tmp28 = _tmp0*_tmp27;
+    const slungload_v4d _tmp29 = _tmp23*n1_y;
+    const slungload_v4d _tmp30 = _tmp25*n2_y;
+    const slungload_v4d _tmp31 = _tmp1*_tmp27;
+    const slungload_v4d _tmp32 = 1.0/((l2));
+    const slungload_v4d _tmp33 = _tmp1*_tmp32;
+    const slungload_v4d _tmp34 = _tmp0*_tmp32;
+    const slungload_v4d _tmp35 = _tmp16*n1_y;
+    const slungload_v4d _tmp36 = _tmp19*n2_y;
+    const slungload_v4d _tmp37 = _tmp31*(_tmp35*k1 + _tmp35 - _tmp36);
+    const slungload_v4d _tmp38 = _tmp20*n1_x;
+    const slungload_v4d _tmp39 = _tmp33*(-_tmp35 + _tmp36*k2 + _tmp36);
+    const slungload_v4d _tmp40 = _tmp16*n1_x;
+    const slungload_v4d _tmp41 = _tmp19*n2_x;
+    const slungload_v4d _tmp42 = -_tmp40 + _tmp41*k2 + _tmp41;
+    const slungload_v4d _tmp43 = _tmp16*_tmp20;
+    const slungload_v4d _tmp44 = _tmp43*((n1_x)*(n1_x));
+    const slungload_v4d _tmp45 = _tmp19*_tmp20;
+    const slungload_v4d _tmp46 = -_tmp17*_tmp45 - 1;
+    const slungload_v4d _tmp47 = _tmp5*inv_m1;
+    const slungload_v4d _tmp48 = _tmp40*k1 + _tmp40 - _tmp41;
+    const slungload_v4d _tmp49 = _tmp43*((n1_y)*(n1_y));
+    const slungload_v4d _tmp50 = -_tmp18*_tmp45 - 1;
+    const slungload_v4d _tmp51 = _tmp15*n2_y;
+    const slungload_v4d _tmp52 = _tmp19*n1_y;
+    const slungload_v4d _tmp53 = _tmp33*(_tmp51*k2 + _tmp51 - _tmp52);
+    const slungload_v4d _tmp54 = _tmp20*n2_x;
+    const slungload_v4d _tmp55 = -_tmp51 + _tmp52*k1 + _tmp52;
+    const slungload_v4d _tmp56 = _tmp31*_tmp55;
+    const slungload_v4d _tmp57 = _tmp15*n2_x;
+    const slungload_v4d _tmp58 = _tmp19*n1_x;
+    const slungload_v4d _tmp59 = _tmp28*(-_tmp57 + _tmp58*k1 + _tmp58);
+    const slungload_v4d _tmp60 = _tmp15*_tmp20;
+    const slungload_v4d _tmp61 = _tmp60*((n2_x)*(n2_x));
+    const slungload_v4d _tmp62 = _tmp5*inv_m2;
+    const slungload_v4d _tmp63 = _tmp34*(_tmp57*k2 + _tmp57 - _tmp58);
+    const slungload_v4d _tmp64 = _tmp20*n2_y;
+    const slungload_v4d _tmp65 = _tmp60*((n2_y)*(n2_y));
+    out = ((1.0/2.0))*slungload_v_atan2(_tmp0*_tmp2, _tmp3 - _tmp4);
+    psi[0] = out[0], psi[1 + 0] = out[1], psi[2 + 0] = out[2], psi[3 + 0] = out[3];
+    out = _tmp5*(_tmp0*nd2_x + _tmp1*nd1_y - _tmp6 - _tmp7);
+    psi1[0] = out[0], psi1[1 + 0] = out[1], psi1[2 + 0] = out[2], psi1[3 + 0] = out[3];
+    out = _tmp5*(_tmp11*nd1_x - _tmp11*nd2_x + _tmp14*nd1_y - _tmp14*nd2_y + _tmp20*_tmp28*(_tmp24*k1 + _tmp24 - _tmp26) - _tmp20*_tmp31*(_tmp29*k1 + _tmp29 - _tmp30) + _tmp20*_tmp33*(_tmp23*n1_y - _tmp30*k2 - _tmp30) - _tmp20*_tmp34*(_tmp23*n1_x - _tmp26*k2 - _tmp26));
+    A_psi[0] = out[0], A_psi[1 + 0] = out[1], A_psi[2 + 0] = out[2], A_psi[3 + 0] = out[3];
+    out = _tmp47*(_tmp0*_tmp20*_tmp32*_tmp42*n1_x + _tmp0*_tmp27*(_tmp44*k1 + _tmp44 + _tmp46) - _tmp37*_tmp38 - _tmp38*_tmp39);
+    B_psi[0] = out[0], B_psi[6 + 0] = out[1], B_psi[12 + 0] = out[2], B_psi[18 + 0] = out[3];
+    out = _tmp47*(_tmp0*_tmp20*_tmp27*_tmp48*n1_y + _tmp0*_tmp20*_tmp32*_tmp42*n1_y - _tmp20*_tmp39*n1_y - _tmp31*(_tmp49*k1 + _tmp49 + _tmp50));
+    B_psi[1] = out[0], B_psi[6 + 1] = out[1], B_psi[12 + 1] = out[2], B_psi[18 + 1] = out[3];
+    out = _tmp20*_tmp47*n1_z*(_tmp0*_tmp27*_tmp48 + _tmp0*_tmp32*_tmp42 - _tmp37 - _tmp39);
+    B_psi[2] = out[0], B_psi[6 + 2] = out[1], B_psi[12 + 2] = out[2], B_psi[18 + 2] = out[3];
+    out = _tmp62*(-_tmp34*(_tmp46 + _tmp61*k2 + _tmp61) + _tmp53*_tmp54 + _tmp54*_tmp56 - _tmp54*_tmp59);
+    B_psi[3] = out[0], B_psi[6 + 3] = out[1], B_psi[12 + 3] = out[2], B_psi[18 + 3] = out[3];
+    out = _tmp62*(_tmp1*_tmp20*_tmp27*_tmp55*n2_y + _tmp1*_tmp32*(_tmp50 + _tmp65*k2 + _tmp65) - _tmp59*_tmp64 - _tmp63*_tmp64);
+    B_psi[4] = out[0], B_psi[6 + 4] = out[1], B_psi[12 + 4] = out[2], B_psi[18 + 4] = out[3];
+    out = _tmp20*_tmp62*n2_z*(_tmp53 + _tmp56 - _tmp59 - _tmp63);
+    B_psi[5] = out[0], B_psi[6 + 5] = out[1], B_psi[12 + 5] = out[2], B_psi[18 + 5] = out[3];
+    return SLUNGLOAD_OK;
+}
+#endif
+
+long slungload_psi_flow_batch(long n, const double *z, long z_stride, const double *P, long P_stride, double *psi, double *psi1, double *A_psi, double *B_psi)
+{
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            if (slungload_psi_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, psi + i * 1, psi1 + i * 1, A_psi + i * 1, B_psi + i * 6) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
+#endif
+    for (; i < n; ++i) {
+        if (slungload_psi_flow(z + i * z_stride, P + i * P_stride, psi + i * 1, psi1 + i * 1, A_psi + i * 1, B_psi + i * 6) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
+/* the checks of slungload_psi_flow_checked before and after the kernel (one point) */
+static int slungload_psi_flow_inputs_ok(const double *z, const double *P)
+{
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (slungload_check_domain(z, P) != SLUNGLOAD_OK) return SLUNGLOAD_OUTSIDE_DOMAIN;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_psi_flow_outputs_finite(const double *psi, const double *psi1, const double *A_psi, const double *B_psi)
+{
+    return slungload_all_finite(psi, 1) && slungload_all_finite(psi1, 1) && slungload_all_finite(A_psi, 1) && slungload_all_finite(B_psi, 6);
+}
+
+int slungload_psi_flow_checked(const double *z, const double *P, double *psi, double *psi1, double *A_psi, double *B_psi)
+{
+    int status = slungload_psi_flow_inputs_ok(z, P);
+    if (status != SLUNGLOAD_OK) return status;
+    status = slungload_psi_flow(z, P, psi, psi1, A_psi, B_psi);
+    if (status != SLUNGLOAD_OK) return status;
+    return slungload_psi_flow_outputs_finite(psi, psi1, A_psi, B_psi) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+}
+
+long slungload_psi_flow_batch_checked(long n, const double *z, long z_stride, const double *P, long P_stride, double *psi, double *psi1, double *A_psi, double *B_psi)
+{
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (slungload_psi_flow_inputs_ok(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            if (slungload_psi_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, psi + i * 1, psi1 + i * 1, A_psi + i * 1, B_psi + i * 6) != SLUNGLOAD_OK)
+                break;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_psi_flow_outputs_finite(psi + j * 1, psi1 + j * 1, A_psi + j * 1, B_psi + j * 6))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
+        if (slungload_psi_flow_checked(z + i * z_stride, P + i * P_stride, psi + i * 1, psi1 + i * 1, A_psi + i * 1, B_psi + i * 6) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
+
+int slungload_R_affine(const double *z, const double *P, double *A_R, double *B_R)
+{
+    /* Total ops: 813 */
 
     /* Input arrays */
     const double p_x = z[0];
@@ -103,7 +429,7 @@ int slungload_n_N_flow(const double *z, const double *P, double *n_N, double *om
     const double w1 = P[5];
     const double w2 = P[6];
 
-    /* Intermediate terms (114) */
+    /* Intermediate terms (224) */
     const double inv_l1 = 1.0/((l1));
     const double inv_l2 = 1.0/((l2));
     const double inv_m1 = 1.0/((m1));
@@ -122,138 +448,277 @@ int slungload_n_N_flow(const double *z, const double *P, double *n_N, double *om
     const double nd2_x = inv_l2*(v2_x - v_x);
     const double nd2_y = inv_l2*(v2_y - v_y);
     const double nd2_z = inv_l2*(v2_z - v_z);
-    const double _tmp0 = n1_x*w1 + n2_x*w2;
-    const double _tmp1 = n1_y*w1 + n2_y*w2;
-    const double _tmp2 = n1_z*w1 + n2_z*w2;
-    const double _tmp3 = ((_tmp0)*(_tmp0)) + ((_tmp1)*(_tmp1)) + ((_tmp2)*(_tmp2));
-    const double _tmp4 = 1.0/(sqrt(_tmp3));
-    const double _tmp5 = 1.0/((_tmp3));
-    const double _tmp6 = nd1_z*w1 + nd2_z*w2;
-    const double _tmp7 = nd1_y*w1 + nd2_y*w2;
-    const double _tmp8 = nd1_x*w1 + nd2_x*w2;
-    const double _tmp9 = 2*_tmp5*(_tmp0*_tmp8 + _tmp1*_tmp7 + _tmp2*_tmp6);
-    const double _tmp10 = k1 + 1;
-    const double _tmp11 = k2 + 1;
-    const double _tmp12 = n1_x*n2_x;
-    const double _tmp13 = n1_y*n2_y;
-    const double _tmp14 = n1_z*n2_z;
-    const double _tmp15 = _tmp12 + _tmp13 + _tmp14;
-    const double _tmp16 = 1.0/((_tmp10*_tmp11 - ((_tmp15)*(_tmp15))));
-    const double _tmp17 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
-    const double _tmp18 = ((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z));
-    const double _tmp19 = _tmp11*_tmp17 - _tmp15*_tmp18*inv_l2;
-    const double _tmp20 = _tmp19*n1_z;
-    const double _tmp21 = _tmp10*_tmp18*inv_l2 - _tmp15*_tmp17;
-    const double _tmp22 = _tmp21*n2_z;
-    const double _tmp23 = _tmp20 + _tmp22;
-    const double _tmp24 = 1.0/((l1));
-    const double _tmp25 = _tmp24*w1;
-    const double _tmp26 = w2/l2;
-    const double _tmp27 = _tmp16*(_tmp25*(_tmp20*k1 + _tmp23) + _tmp26*(_tmp22*k2 + _tmp23)) + _tmp6*_tmp9;
-    const double _tmp28 = _tmp19*n1_y;
-    const double _tmp29 = _tmp21*n2_y;
-    const double _tmp30 = _tmp28 + _tmp29;
-    const double _tmp31 = _tmp16*(_tmp25*(_tmp28*k1 + _tmp30) + _tmp26*(_tmp29*k2 + _tmp30)) + _tmp7*_tmp9;
-    const double _tmp32 = _tmp19*n1_x;
-    const double _tmp33 = _tmp21*n2_x;
-    const double _tmp34 = _tmp32 + _tmp33;
-    const double _tmp35 = _tmp16*(_tmp25*(_tmp32*k1 + _tmp34) + _tmp26*(_tmp33*k2 + _tmp34)) + _tmp8*_tmp9;
-    const double _tmp36 = _tmp11*n1_z;
-    const double _tmp37 = _tmp15*n2_z;
-    const double _tmp38 = _tmp26*(-_tmp36 + _tmp37*k2 + _tmp37);
-    const double _tmp39 = -_tmp25*(_tmp36*k1 + _tmp36 - _tmp37) + _tmp38;
-    const double _tmp40 = _tmp1*_tmp39;
-    const double _tmp41 = _tmp11*n1_y;
-    const double _tmp42 = _tmp15*n2_y;
-    const double _tmp43 = _tmp26*(-_tmp41 + _tmp42*k2 + _tmp42);
-    const double _tmp44 = -_tmp25*(_tmp41*k1 + _tmp41 - _tmp42) + _tmp43;
-    const double _tmp45 = _tmp2*_tmp44;
-    const double _tmp46 = _tmp5*inv_m1;
-    const double _tmp47 = _tmp16*n1_x;
-    const double _tmp48 = _tmp16*n1_y;
-    const double _tmp49 = _tmp11*_tmp16;
-    const double _tmp50 = _tmp49*((n1_y)*(n1_y));
-    const double _tmp51 = _tmp15*_tmp16;
-    const double _tmp52 = -_tmp13*_tmp51 - 1;
-    const double _tmp53 = -_tmp25*(_tmp50*k1 + _tmp50 + _tmp52) + _tmp43*_tmp48;
-    const double _tmp54 = _tmp16*n1_z;
-    const double _tmp55 = _tmp49*((n1_z)*(n1_z));
-    const double _tmp56 = -_tmp14*_tmp51 - 1;
-    const double _tmp57 = -_tmp25*(_tmp55*k1 + _tmp55 + _tmp56) + _tmp38*_tmp54;
-    const double _tmp58 = _tmp10*n2_z;
-    const double _tmp59 = _tmp15*n1_z;
-    const double _tmp60 = _tmp25*(-_tmp58 + _tmp59*k1 + _tmp59);
-    const double _tmp61 = _tmp26*(_tmp58*k2 + _tmp58 - _tmp59) - _tmp60;
-    const double _tmp62 = _tmp1*_tmp61;
-    const double _tmp63 = _tmp10*n2_y;
-    const double _tmp64 = _tmp15*n1_y;
-    const double _tmp65 = _tmp25*(-_tmp63 + _tmp64*k1 + _tmp64);
-    const double _tmp66 = _tmp26*(_tmp63*k2 + _tmp63 - _tmp64) - _tmp65;
-    const double _tmp67 = _tmp5*inv_m2;
-    const double _tmp68 = _tmp16*n2_x;
-    const double _tmp69 = _tmp16*n2_y;
-    const double _tmp70 = _tmp10*_tmp16;
-    const double _tmp71 = _tmp70*((n2_y)*(n2_y));
-    const double _tmp72 = _tmp26*(_tmp52 + _tmp71*k2 + _tmp71) - _tmp65*_tmp69;
-    const double _tmp73 = _tmp16*n2_z;
-    const double _tmp74 = _tmp70*((n2_z)*(n2_z));
-    const double _tmp75 = _tmp26*(_tmp56 + _tmp74*k2 + _tmp74) - _tmp60*_tmp73;
-    const double _tmp76 = _tmp0*_tmp39;
-    const double _tmp77 = _tmp11*n1_x;
-    const double _tmp78 = _tmp15*n2_x;
-    const double _tmp79 = _tmp26*(-_tmp77 + _tmp78*k2 + _tmp78);
-    const double _tmp80 = _tmp49*((n1_x)*(n1_x));
-    const double _tmp81 = -_tmp12*_tmp51 - 1;
-    const double _tmp82 = -_tmp25*(_tmp80*k1 + _tmp80 + _tmp81) + _tmp47*_tmp79;
-    const double _tmp83 = -_tmp25*(_tmp77*k1 + _tmp77 - _tmp78) + _tmp79;
-    const double _tmp84 = _tmp2*_tmp83;
-    const double _tmp85 = -_tmp0*_tmp61;
-    const double _tmp86 = _tmp10*n2_x;
-    const double _tmp87 = _tmp15*n1_x;
-    const double _tmp88 = -_tmp86 + _tmp87*k1 + _tmp87;
-    const double _tmp89 = _tmp70*((n2_x)*(n2_x));
-    const double _tmp90 = -_tmp16*_tmp24*_tmp88*n2_x*w1 + _tmp26*(_tmp81 + _tmp89*k2 + _tmp89);
-    const double _tmp91 = -_tmp24*_tmp88*w1 + _tmp26*(_tmp86*k2 + _tmp86 - _tmp87);
-    const double _tmp92 = -_tmp2*_tmp91;
-    const double _tmp93 = _tmp0*_tmp44;
-    const double _tmp94 = _tmp1*_tmp83;
-    const double _tmp95 = _tmp0*_tmp66;
+    const double _tmp0 = k1 + 1;
+    const double _tmp1 = k2 + 1;
+    const double _tmp2 = n1_x*n2_x;
+    const double _tmp3 = n1_y*n2_y;
+    const double _tmp4 = n1_z*n2_z;
+    const double _tmp5 = _tmp2 + _tmp3 + _tmp4;
+    const double _tmp6 = ((_tmp5)*(_tmp5));
+    const double _tmp7 = 1.0/((_tmp0*_tmp1 - _tmp6));
+    const double _tmp8 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
+    const double _tmp9 = inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z)));
+    const double _tmp10 = _tmp1*_tmp8 - _tmp5*_tmp9;
+    const double _tmp11 = _tmp10*n1_x;
+    const double _tmp12 = -_tmp0*_tmp9 + _tmp5*_tmp8;
+    const double _tmp13 = _tmp12*n2_x;
+    const double _tmp14 = _tmp11 - _tmp13;
+    const double _tmp15 = _tmp10*n1_y;
+    const double _tmp16 = _tmp12*n2_y;
+    const double _tmp17 = _tmp15 - _tmp16;
+    const double _tmp18 = _tmp10*n1_z;
+    const double _tmp19 = n1_x*w1 + n2_x*w2;
+    const double _tmp20 = n1_y*w1 + n2_y*w2;
+    const double _tmp21 = n1_z*w1 + n2_z*w2;
+    const double _tmp22 = 1.0/((((_tmp19)*(_tmp19)) + ((_tmp20)*(_tmp20)) + ((_tmp21)*(_tmp21))));
+    const double _tmp23 = nd1_z*w1 + nd2_z*w2;
+    const double _tmp24 = nd1_x*w1 + nd2_x*w2;
+    const double _tmp25 = nd1_y*w1 + nd2_y*w2;
+    const double _tmp26 = 2*_tmp22*(_tmp19*_tmp24 + _tmp20*_tmp25 + _tmp21*_tmp23);
+    const double _tmp27 = -_tmp12*n2_z;
+    const double _tmp28 = _tmp18 + _tmp27;
+    const double _tmp29 = _tmp18*k1 + _tmp28;
+    const double _tmp30 = 1.0/((l1));
+    const double _tmp31 = _tmp30*w1;
+    const double _tmp32 = _tmp27*k2 + _tmp28;
+    const double _tmp33 = 1.0/((l2));
+    const double _tmp34 = _tmp33*w2;
+    const double _tmp35 = _tmp23*_tmp26 + _tmp7*(_tmp29*_tmp31 + _tmp32*_tmp34);
+    const double _tmp36 = _tmp15*k1;
+    const double _tmp37 = -_tmp12*n2_y;
+    const double _tmp38 = _tmp15 + _tmp37;
+    const double _tmp39 = _tmp36 + _tmp38;
+    const double _tmp40 = _tmp37*k2 + _tmp38;
+    const double _tmp41 = _tmp25*_tmp26 + _tmp7*(_tmp31*_tmp39 + _tmp34*_tmp40);
+    const double _tmp42 = _tmp11*k1;
+    const double _tmp43 = -_tmp12*n2_x;
+    const double _tmp44 = _tmp11 + _tmp43;
+    const double _tmp45 = _tmp42 + _tmp44;
+    const double _tmp46 = _tmp43*k2 + _tmp44;
+    const double _tmp47 = _tmp24*_tmp26 + _tmp7*(_tmp31*_tmp45 + _tmp34*_tmp46);
+    const double _tmp48 = 1 - _tmp6;
+    const double _tmp49 = 1.0/(sqrt(_tmp48));
+    const double _tmp50 = 1.0/((_tmp48));
+    const double _tmp51 = _tmp5*_tmp50;
+    const double _tmp52 = _tmp51*nd2_x;
+    const double _tmp53 = _tmp5*n2_x;
+    const double _tmp54 = _tmp50*_tmp53;
+    const double _tmp55 = n1_y*nd2_y;
+    const double _tmp56 = n1_z*nd2_z;
+    const double _tmp57 = _tmp54*n2_y;
+    const double _tmp58 = n2_z*nd1_z;
+    const double _tmp59 = ((n2_x)*(n2_x));
+    const double _tmp60 = _tmp51*nd1_x;
+    const double _tmp61 = _tmp5*n1_x;
+    const double _tmp62 = _tmp50*_tmp61;
+    const double _tmp63 = _tmp62*nd2_x;
+    const double _tmp64 = _tmp51*nd2_y;
+    const double _tmp65 = _tmp5*n2_y;
+    const double _tmp66 = _tmp50*_tmp65;
+    const double _tmp67 = ((n2_y)*(n2_y));
+    const double _tmp68 = _tmp51*nd1_y;
+    const double _tmp69 = _tmp5*n1_y;
+    const double _tmp70 = _tmp50*_tmp69;
+    const double _tmp71 = _tmp70*nd2_y;
+    const double _tmp72 = _tmp51*nd2_z;
+    const double _tmp73 = _tmp54*nd1_x;
+    const double _tmp74 = _tmp66*nd1_y;
+    const double _tmp75 = ((n2_z)*(n2_z));
+    const double _tmp76 = _tmp51*nd1_z;
+    const double _tmp77 = ((n1_x)*(n1_x));
+    const double _tmp78 = ((n1_y)*(n1_y));
+    const double _tmp79 = ((n1_z)*(n1_z));
+    const double _tmp80 = n1_x - n2_x;
+    const double _tmp81 = ((_tmp80)*(_tmp80));
+    const double _tmp82 = n1_y - n2_y;
+    const double _tmp83 = ((_tmp82)*(_tmp82));
+    const double _tmp84 = 1.0/((_tmp81 + _tmp83));
+    const double _tmp85 = 2*_tmp84;
+    const double _tmp86 = _tmp81*_tmp85;
+    const double _tmp87 = _tmp80*_tmp82*_tmp85;
+    const double _tmp88 = -_tmp86*nd1_y + _tmp86*nd2_y + _tmp87*nd1_x - _tmp87*nd2_x + nd1_y - nd2_y;
+    const double _tmp89 = _tmp83*_tmp85;
+    const double _tmp90 = -_tmp87*nd1_y + _tmp87*nd2_y + _tmp89*nd1_x - _tmp89*nd2_x - nd1_x + nd2_x;
+    const double _tmp91 = _tmp30*_tmp82;
+    const double _tmp92 = _tmp30*_tmp80;
+    const double _tmp93 = _tmp33*_tmp80;
+    const double _tmp94 = _tmp33*_tmp82;
+    const double _tmp95 = _tmp1*n1_x;
+    const double _tmp96 = -_tmp53 + _tmp95;
+    const double _tmp97 = _tmp7*inv_m1;
+    const double _tmp98 = _tmp96*_tmp97;
+    const double _tmp99 = _tmp0*n2_x;
+    const double _tmp100 = _tmp61 - _tmp99;
+    const double _tmp101 = _tmp7*inv_m2;
+    const double _tmp102 = _tmp100*_tmp101;
+    const double _tmp103 = _tmp1*n1_y;
+    const double _tmp104 = _tmp103 - _tmp65;
+    const double _tmp105 = _tmp104*_tmp97;
+    const double _tmp106 = _tmp0*n2_y;
+    const double _tmp107 = -_tmp106 + _tmp69;
+    const double _tmp108 = _tmp101*_tmp107;
+    const double _tmp109 = _tmp1*n1_z;
+    const double _tmp110 = _tmp5*n2_z;
+    const double _tmp111 = _tmp109 - _tmp110;
+    const double _tmp112 = _tmp111*_tmp97;
+    const double _tmp113 = _tmp0*n2_z;
+    const double _tmp114 = _tmp5*n1_z;
+    const double _tmp115 = -_tmp113 + _tmp114;
+    const double _tmp116 = _tmp101*_tmp115;
+    const double _tmp117 = _tmp109*k1 + _tmp111;
+    const double _tmp118 = -_tmp109 + _tmp110*k2 + _tmp110;
+    const double _tmp119 = _tmp118*_tmp34;
+    const double _tmp120 = -_tmp117*_tmp31 + _tmp119;
+    const double _tmp121 = _tmp120*_tmp20;
+    const double _tmp122 = _tmp103*k1 + _tmp104;
+    const double _tmp123 = -_tmp103 + _tmp65*k2 + _tmp65;
+    const double _tmp124 = _tmp123*_tmp34;
+    const double _tmp125 = -_tmp122*_tmp31 + _tmp124;
+    const double _tmp126 = _tmp125*_tmp21;
+    const double _tmp127 = _tmp22*inv_m1;
+    const double _tmp128 = _tmp7*n1_x;
+    const double _tmp129 = _tmp7*n1_y;
+    const double _tmp130 = _tmp1*_tmp7;
+    const double _tmp131 = _tmp130*_tmp78;
+    const double _tmp132 = _tmp5*_tmp7;
+    const double _tmp133 = -_tmp132*_tmp3 - 1;
+    const double _tmp134 = _tmp131*k1 + _tmp131 + _tmp133;
+    const double _tmp135 = _tmp124*_tmp129 - _tmp134*_tmp31;
+    const double _tmp136 = _tmp7*n1_z;
+    const double _tmp137 = _tmp130*_tmp79;
+    const double _tmp138 = -_tmp132*_tmp4 - 1;
+    const double _tmp139 = _tmp137*k1 + _tmp137 + _tmp138;
+    const double _tmp140 = _tmp119*_tmp136 - _tmp139*_tmp31;
+    const double _tmp141 = _tmp113*k2 + _tmp113 - _tmp114;
+    const double _tmp142 = _tmp114*k1 + _tmp115;
+    const double _tmp143 = _tmp142*_tmp31;
+    const double _tmp144 = _tmp141*_tmp34 - _tmp143;
+    const double _tmp145 = _tmp144*_tmp20;
+    const double _tmp146 = _tmp106*k2 + _tmp106 - _tmp69;
+    const double _tmp147 = _tmp107 + _tmp69*k1;
+    const double _tmp148 = _tmp147*_tmp31;
+    const double _tmp149 = _tmp146*_tmp34 - _tmp148;
+    const double _tmp150 = _tmp22*inv_m2;
+    const double _tmp151 = _tmp7*n2_x;
+    const double _tmp152 = _tmp7*n2_y;
+    const double _tmp153 = _tmp0*_tmp7;
+    const double _tmp154 = _tmp153*_tmp67;
+    const double _tmp155 = _tmp133 + _tmp154*k2 + _tmp154;
+    const double _tmp156 = -_tmp148*_tmp152 + _tmp155*_tmp34;
+    const double _tmp157 = _tmp7*n2_z;
+    const double _tmp158 = _tmp153*_tmp75;
+    const double _tmp159 = _tmp138 + _tmp158*k2 + _tmp158;
+    const double _tmp160 = -_tmp143*_tmp157 + _tmp159*_tmp34;
+    const double _tmp161 = _tmp120*_tmp19;
+    const double _tmp162 = _tmp53*k2 + _tmp53 - _tmp95;
+    const double _tmp163 = _tmp162*_tmp34;
+    const double _tmp164 = _tmp130*_tmp77;
+    const double _tmp165 = -_tmp132*_tmp2 - 1;
+    const double _tmp166 = _tmp164*k1 + _tmp164 + _tmp165;
+    const double _tmp167 = _tmp128*_tmp163 - _tmp166*_tmp31;
+    const double _tmp168 = _tmp95*k1 + _tmp96;
+    const double _tmp169 = _tmp163 - _tmp168*_tmp31;
+    const double _tmp170 = _tmp169*_tmp21;
+    const double _tmp171 = -_tmp144*_tmp19;
+    const double _tmp172 = _tmp100 + _tmp61*k1;
+    const double _tmp173 = _tmp153*_tmp59;
+    const double _tmp174 = _tmp165 + _tmp173*k2 + _tmp173;
+    const double _tmp175 = -_tmp172*_tmp30*_tmp7*n2_x*w1 + _tmp174*_tmp34;
+    const double _tmp176 = -_tmp61 + _tmp99*k2 + _tmp99;
+    const double _tmp177 = -_tmp172*_tmp30*w1 + _tmp176*_tmp34;
+    const double _tmp178 = -_tmp177*_tmp21;
+    const double _tmp179 = _tmp125*_tmp19;
+    const double _tmp180 = _tmp169*_tmp20;
+    const double _tmp181 = _tmp149*_tmp19;
+    const double _tmp182 = _tmp33*_tmp7;
+    const double _tmp183 = _tmp182*n1_x;
+    const double _tmp184 = _tmp183*n1_y;
+    const double _tmp185 = _tmp33*n1_z;
+    const double _tmp186 = _tmp185*_tmp7;
+    const double _tmp187 = _tmp118*_tmp186;
+    const double _tmp188 = _tmp49*inv_m1;
+    const double _tmp189 = _tmp146*_tmp182*n1_y;
+    const double _tmp190 = _tmp141*_tmp186;
+    const double _tmp191 = _tmp30*_tmp7;
+    const double _tmp192 = _tmp191*n2_x*n2_y;
+    const double _tmp193 = _tmp30*_tmp7*n2_z;
+    const double _tmp194 = _tmp142*_tmp193;
+    const double _tmp195 = _tmp174*_tmp33;
+    const double _tmp196 = _tmp49*inv_m2;
+    const double _tmp197 = _tmp176*_tmp183;
+    const double _tmp198 = _tmp122*_tmp92;
+    const double _tmp199 = _tmp123*_tmp93;
+    const double _tmp200 = _tmp84*inv_m1;
+    const double _tmp201 = _tmp146*_tmp93;
+    const double _tmp202 = _tmp147*_tmp92;
+    const double _tmp203 = _tmp172*_tmp91;
+    const double _tmp204 = _tmp84*inv_m2;
+    const double _tmp205 = _tmp176*_tmp94;
 
     /* Output terms */
-    n_N[0] = _tmp0*_tmp4;
-    n_N[1] = _tmp1*_tmp4;
-    n_N[2] = _tmp2*_tmp4;
-    omega_N[0] = _tmp5*(_tmp1*_tmp6 - _tmp2*_tmp7);
-    omega_N[1] = -_tmp5*(_tmp0*_tmp6 - _tmp2*_tmp8);
-    omega_N[2] = _tmp5*(_tmp0*_tmp7 - _tmp1*_tmp8);
-    A_nN[0] = _tmp5*(-_tmp1*_tmp27 + _tmp2*_tmp31);
-    A_nN[1] = _tmp5*(_tmp0*_tmp27 - _tmp2*_tmp35);
-    A_nN[2] = _tmp5*(-_tmp0*_tmp31 + _tmp1*_tmp35);
-    B_nN[0] = _tmp46*_tmp47*(_tmp40 - _tmp45);
-    B_nN[1] = _tmp46*(-_tmp2*_tmp53 + _tmp40*_tmp48);
-    B_nN[2] = _tmp46*(_tmp1*_tmp57 - _tmp45*_tmp54);
-    B_nN[3] = _tmp67*_tmp68*(_tmp2*_tmp66 - _tmp62);
-    B_nN[4] = _tmp67*(_tmp2*_tmp72 - _tmp62*_tmp69);
-    B_nN[5] = _tmp67*(-_tmp1*_tmp75 + _tmp2*_tmp66*_tmp73);
-    B_nN[6] = -_tmp46*(-_tmp2*_tmp82 + _tmp47*_tmp76);
-    B_nN[7] = -_tmp46*_tmp48*(_tmp76 - _tmp84);
-    B_nN[8] = -_tmp46*(_tmp0*_tmp57 - _tmp54*_tmp84);
-    B_nN[9] = -_tmp67*(_tmp2*_tmp90 + _tmp68*_tmp85);
-    B_nN[10] = -_tmp67*_tmp69*(_tmp85 - _tmp92);
-    B_nN[11] = -_tmp67*(-_tmp0*_tmp75 - _tmp73*_tmp92);
-    B_nN[12] = _tmp46*(-_tmp1*_tmp82 + _tmp47*_tmp93);
-    B_nN[13] = _tmp46*(_tmp0*_tmp53 - _tmp48*_tmp94);
-    B_nN[14] = _tmp46*_tmp54*(_tmp93 - _tmp94);
-    B_nN[15] = _tmp67*(_tmp1*_tmp90 - _tmp68*_tmp95);
-    B_nN[16] = _tmp67*(-_tmp0*_tmp72 + _tmp1*_tmp69*_tmp91);
-    B_nN[17] = _tmp67*_tmp73*(_tmp1*_tmp91 - _tmp95);
+    A_R[0] = _tmp14*_tmp7;
+    A_R[1] = _tmp17*_tmp7;
+    A_R[2] = _tmp7*(-_tmp12*n2_z + _tmp18);
+    A_R[3] = _tmp22*(-_tmp20*_tmp35 + _tmp21*_tmp41);
+    A_R[4] = _tmp22*(_tmp19*_tmp35 - _tmp21*_tmp47);
+    A_R[5] = _tmp22*(-_tmp19*_tmp41 + _tmp20*_tmp47);
+    A_R[6] = _tmp49*(_tmp29*_tmp30*_tmp7*n2_z + _tmp30*_tmp39*_tmp7*n2_y + _tmp30*_tmp45*_tmp7*n2_x + _tmp32*_tmp33*_tmp7*n1_z + _tmp33*_tmp40*_tmp7*n1_y + _tmp33*_tmp46*_tmp7*n1_x - nd1_x*(_tmp2*_tmp52 + _tmp54*_tmp55 + _tmp54*_tmp56 + _tmp54*_tmp58 + _tmp57*nd1_y + _tmp59*_tmp60 + nd2_x) - nd1_y*(_tmp3*_tmp64 + _tmp56*_tmp66 + _tmp57*nd1_x + _tmp58*_tmp66 + _tmp63*n2_y + _tmp67*_tmp68 + nd2_y) - nd1_z*(_tmp4*_tmp72 + _tmp63*n2_z + _tmp71*n2_z + _tmp73*n2_z + _tmp74*n2_z + _tmp75*_tmp76 + nd2_z) - nd2_x*(_tmp2*_tmp60 + _tmp52*_tmp77 + _tmp55*_tmp62 + _tmp56*_tmp62 + _tmp58*_tmp62 + _tmp62*n2_y*nd1_y + nd1_x) - nd2_y*(_tmp3*_tmp68 + _tmp56*_tmp70 + _tmp58*_tmp70 + _tmp63*n1_y + _tmp64*_tmp78 + _tmp73*n1_y + nd1_y) - nd2_z*(_tmp4*_tmp76 + _tmp63*n1_z + _tmp71*n1_z + _tmp72*_tmp79 + _tmp73*n1_z + _tmp74*n1_z + nd1_z));
+    A_R[7] = _tmp84*(_tmp7*_tmp91*(_tmp14 + _tmp42) - _tmp7*_tmp92*(_tmp17 + _tmp36) + _tmp7*_tmp93*(_tmp10*n1_y - _tmp16*k2 - _tmp16) - _tmp7*_tmp94*(_tmp10*n1_x - _tmp13*k2 - _tmp13) + _tmp88*nd1_x - _tmp88*nd2_x + _tmp90*nd1_y - _tmp90*nd2_y);
+    B_R[0] = _tmp98*n1_x;
+    B_R[1] = _tmp98*n1_y;
+    B_R[2] = _tmp98*n1_z;
+    B_R[3] = -_tmp102*n2_x;
+    B_R[4] = -_tmp102*n2_y;
+    B_R[5] = -_tmp102*n2_z;
+    B_R[6] = _tmp105*n1_x;
+    B_R[7] = _tmp105*n1_y;
+    B_R[8] = _tmp105*n1_z;
+    B_R[9] = -_tmp108*n2_x;
+    B_R[10] = -_tmp108*n2_y;
+    B_R[11] = -_tmp108*n2_z;
+    B_R[12] = _tmp112*n1_x;
+    B_R[13] = _tmp112*n1_y;
+    B_R[14] = _tmp112*n1_z;
+    B_R[15] = -_tmp116*n2_x;
+    B_R[16] = -_tmp116*n2_y;
+    B_R[17] = -_tmp116*n2_z;
+    B_R[18] = _tmp127*_tmp128*(_tmp121 - _tmp126);
+    B_R[19] = _tmp127*(_tmp121*_tmp129 - _tmp135*_tmp21);
+    B_R[20] = _tmp127*(-_tmp126*_tmp136 + _tmp140*_tmp20);
+    B_R[21] = _tmp150*_tmp151*(-_tmp145 + _tmp149*_tmp21);
+    B_R[22] = _tmp150*(-_tmp145*_tmp152 + _tmp156*_tmp21);
+    B_R[23] = _tmp150*(_tmp149*_tmp157*_tmp21 - _tmp160*_tmp20);
+    B_R[24] = -_tmp127*(_tmp128*_tmp161 - _tmp167*_tmp21);
+    B_R[25] = -_tmp127*_tmp129*(_tmp161 - _tmp170);
+    B_R[26] = -_tmp127*(-_tmp136*_tmp170 + _tmp140*_tmp19);
+    B_R[27] = -_tmp150*(_tmp151*_tmp171 + _tmp175*_tmp21);
+    B_R[28] = -_tmp150*_tmp152*(_tmp171 - _tmp178);
+    B_R[29] = -_tmp150*(-_tmp157*_tmp178 - _tmp160*_tmp19);
+    B_R[30] = _tmp127*(_tmp128*_tmp179 - _tmp167*_tmp20);
+    B_R[31] = _tmp127*(-_tmp129*_tmp180 + _tmp135*_tmp19);
+    B_R[32] = _tmp127*_tmp136*(_tmp179 - _tmp180);
+    B_R[33] = _tmp150*(-_tmp151*_tmp181 + _tmp175*_tmp20);
+    B_R[34] = _tmp150*(_tmp152*_tmp177*_tmp20 - _tmp156*_tmp19);
+    B_R[35] = _tmp150*_tmp157*(_tmp177*_tmp20 - _tmp181);
+    B_R[36] = _tmp188*(_tmp117*_tmp30*_tmp7*n1_x*n2_z + _tmp122*_tmp30*_tmp7*n1_x*n2_y - _tmp123*_tmp184 - _tmp162*_tmp182*_tmp77 + _tmp166*_tmp30*n2_x - _tmp187*n1_x);
+    B_R[37] = _tmp188*(_tmp117*_tmp30*_tmp7*n1_y*n2_z - _tmp123*_tmp182*_tmp78 + _tmp134*_tmp30*n2_y - _tmp162*_tmp184 + _tmp168*_tmp30*_tmp7*n1_y*n2_x - _tmp187*n1_y);
+    B_R[38] = _tmp188*(-_tmp118*_tmp182*_tmp79 + _tmp122*_tmp30*_tmp7*n1_z*n2_y - _tmp123*_tmp186*n1_y + _tmp139*_tmp30*n2_z - _tmp162*_tmp186*n1_x + _tmp168*_tmp30*_tmp7*n1_z*n2_x);
+    B_R[39] = _tmp196*(-_tmp147*_tmp192 - _tmp172*_tmp191*_tmp59 + _tmp189*n2_x + _tmp190*n2_x - _tmp194*n2_x + _tmp195*n1_x);
+    B_R[40] = _tmp196*(-_tmp147*_tmp191*_tmp67 + _tmp155*_tmp33*n1_y - _tmp172*_tmp192 + _tmp190*n2_y - _tmp194*n2_y + _tmp197*n2_y);
+    B_R[41] = _tmp196*(-_tmp142*_tmp191*_tmp75 - _tmp147*_tmp193*n2_y + _tmp159*_tmp185 - _tmp172*_tmp193*n2_x + _tmp189*n2_z + _tmp197*n2_z);
+    B_R[42] = _tmp200*(-_tmp128*_tmp198 - _tmp128*_tmp199 + _tmp162*_tmp33*_tmp7*_tmp82*n1_x + _tmp166*_tmp30*_tmp82);
+    B_R[43] = _tmp200*(-_tmp129*_tmp199 - _tmp134*_tmp30*_tmp80 + _tmp162*_tmp33*_tmp7*_tmp82*n1_y + _tmp168*_tmp30*_tmp7*_tmp82*n1_y);
+    B_R[44] = _tmp136*_tmp200*(_tmp162*_tmp33*_tmp82 + _tmp168*_tmp30*_tmp82 - _tmp198 - _tmp199);
+    B_R[45] = _tmp204*(_tmp151*_tmp201 + _tmp151*_tmp202 - _tmp151*_tmp203 - _tmp195*_tmp82);
+    B_R[46] = _tmp204*(_tmp147*_tmp30*_tmp7*_tmp80*n2_y - _tmp152*_tmp203 - _tmp152*_tmp205 + _tmp155*_tmp33*_tmp80);
+    B_R[47] = _tmp157*_tmp204*(_tmp201 + _tmp202 - _tmp203 - _tmp205);
     return SLUNGLOAD_OK;
 }
 #if SLUNGLOAD_LANES_AVX
 
-/* slungload_n_N_flow at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+/* slungload_R_affine at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
  * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET int slungload_n_N_flow_lanes(const double *z, long z_stride, const double *P, long P_stride, double *n_N, double *omega_N, double *A_nN, double *B_nN)
+SLUNGLOAD_LANES_TARGET int slungload_R_affine_lanes(const double *z, long z_stride, const double *P, long P_stride, double *A_R, double *B_R)
 {
     slungload_v4d out;
     const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
@@ -299,578 +764,346 @@ SLUNGLOAD_LANES_TARGET int slungload_n_N_flow_lanes(const double *z, long z_stri
     const slungload_v4d nd2_x = inv_l2*(v2_x - v_x);
     const slungload_v4d nd2_y = inv_l2*(v2_y - v_y);
     const slungload_v4d nd2_z = inv_l2*(v2_z - v_z);
-    const slungload_v4d _tmp0 = n1_x*w1 + n2_x*w2;
-    const slungload_v4d _tmp1 = n1_y*w1 + n2_y*w2;
-    const slungload_v4d _tmp2 = n1_z*w1 + n2_z*w2;
-    const slungload_v4d _tmp3 = ((_tmp0)*(_tmp0)) + ((_tmp1)*(_tmp1)) + ((_tmp2)*(_tmp2));
-    const slungload_v4d _tmp4 = 1.0/(slungload_v_sqrt(_tmp3));
-    const slungload_v4d _tmp5 = 1.0/((_tmp3));
-    const slungload_v4d _tmp6 = nd1_z*w1 + nd2_z*w2;
-    const slungload_v4d _tmp7 = nd1_y*w1 + nd2_y*w2;
-    const slungload_v4d _tmp8 = nd1_x*w1 + nd2_x*w2;
-    const slungload_v4d _tmp9 = 2*_tmp5*(_tmp0*_tmp8 + _tmp1*_tmp7 + _tmp2*_tmp6);
-    const slungload_v4d _tmp10 = k1 + 1;
-    const slungload_v4d _tmp11 = k2 + 1;
-    const slungload_v4d _tmp12 = n1_x*n2_x;
-    const slungload_v4d _tmp13 = n1_y*n2_y;
-    const slungload_v4d _tmp14 = n1_z*n2_z;
-    const slungload_v4d _tmp15 = _tmp12 + _tmp13 + _tmp14;
-    const slungload_v4d _tmp16 = 1.0/((_tmp10*_tmp11 - ((_tmp15)*(_tmp15))));
-    const slungload_v4d _tmp17 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
-    const slungload_v4d _tmp18 = ((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z));
-    const slungload_v4d _tmp19 = _tmp11*_tmp17 - _tmp15*_tmp18*inv_l2;
-    const slungload_v4d _tmp20 = _tmp19*n1_z;
-    const slungload_v4d _tmp21 = _tmp10*_tmp18*inv_l2 - _tmp15*_tmp17;
-    const slungload_v4d _tmp22 = _tmp21*n2_z;
-    const slungload_v4d _tmp23 = _tmp20 + _tmp22;
-    const slungload_v4d _tmp24 = 1.0/((l1));
-    const slungload_v4d _tmp25 = _tmp24*w1;
-    const slungload_v4d _tmp26 = w2/l2;
-    const slungload_v4d _tmp27 = _tmp16*(_tmp25*(_tmp20*k1 + _tmp23) + _tmp26*(_tmp22*k2 + _tmp23)) + _tmp6*_tmp9;
-    const slungload_v4d _tmp28 = _tmp19*n1_y;
-    const slungload_v4d _tmp29 = _tmp21*n2_y;
-    const slungload_v4d _tmp30 = _tmp28 + _tmp29;
-    const slungload_v4d _tmp31 = _tmp16*(_tmp25*(_tmp28*k1 + _tmp30) + _tmp26*(_tmp29*k2 + _tmp30)) + _tmp7*_tmp9;
-    const slungload_v4d _tmp32 = _tmp19*n1_x;
-    const slungload_v4d _tmp33 = _tmp21*n2_x;
-    const slungload_v4d _tmp34 = _tmp32 + _tmp33;
-    const slungload_v4d _tmp35 = _tmp16*(_tmp25*(_tmp32*k1 + _tmp34) + _tmp26*(_tmp33*k2 + _tmp34)) + _tmp8*_tmp9;
-    const slungload_v4d _tmp36 = _tmp11*n1_z;
-    const slungload_v4d _tmp37 = _tmp15*n2_z;
-    const slungload_v4d _tmp38 = _tmp26*(-_tmp36 + _tmp37*k2 + _tmp37);
-    const slungload_v4d _tmp39 = -_tmp25*(_tmp36*k1 + _tmp36 - _tmp37) + _tmp38;
-    const slungload_v4d _tmp40 = _tmp1*_tmp39;
-    const slungload_v4d _tmp41 = _tmp11*n1_y;
-    const slungload_v4d _tmp42 = _tmp15*n2_y;
-    const slungload_v4d _tmp43 = _tmp26*(-_tmp41 + _tmp42*k2 + _tmp42);
-    const slungload_v4d _tmp44 = -_tmp25*(_tmp41*k1 + _tmp41 - _tmp42) + _tmp43;
-    const slungload_v4d _tmp45 = _tmp2*_tmp44;
-    const slungload_v4d _tmp46 = _tmp5*inv_m1;
-    const slungload_v4d _tmp47 = _tmp16*n1_x;
-    const slungload_v4d _tmp48 = _tmp16*n1_y;
-    const slungload_v4d _tmp49 = _tmp11*_tmp16;
-    const slungload_v4d _tmp50 = _tmp49*((n1_y)*(n1_y));
-    const slungload_v4d _tmp51 = _tmp15*_tmp16;
-    const slungload_v4d _tmp52 = -_tmp13*_tmp51 - 1;
-    const slungload_v4d _tmp53 = -_tmp25*(_tmp50*k1 + _tmp50 + _tmp52) + _tmp43*_tmp48;
-    const slungload_v4d _tmp54 = _tmp16*n1_z;
-    const slungload_v4d _tmp55 = _tmp49*((n1_z)*(n1_z));
-    const slungload_v4d _tmp56 = -_tmp14*_tmp51 - 1;
-    const slungload_v4d _tmp57 = -_tmp25*(_tmp55*k1 + _tmp55 + _tmp56) + _tmp38*_tmp54;
-    const slungload_v4d _tmp58 = _tmp10*n2_z;
-    const slungload_v4d _tmp59 = _tmp15*n1_z;
-    const slungload_v4d _tmp60 = _tmp25*(-_tmp58 + _tmp59*k1 + _tmp59);
-    const slungload_v4d _tmp61 = _tmp26*(_tmp58*k2 + _tmp58 - _tmp59) - _tmp60;
-    const slungload_v4d _tmp62 = _tmp1*_tmp61;
-    const slungload_v4d _tmp63 = _tmp10*n2_y;
-    const slungload_v4d _tmp64 = _tmp15*n1_y;
-    const slungload_v4d _tmp65 = _tmp25*(-_tmp63 + _tmp64*k1 + _tmp64);
-    const slungload_v4d _tmp66 = _tmp26*(_tmp63*k2 + _tmp63 - _tmp64) - _tmp65;
-    const slungload_v4d _tmp67 = _tmp5*inv_m2;
-    const slungload_v4d _tmp68 = _tmp16*n2_x;
-    const slungload_v4d _tmp69 = _tmp16*n2_y;
-    const slungload_v4d _tmp70 = _tmp10*_tmp16;
-    const slungload_v4d _tmp71 = _tmp70*((n2_y)*(n2_y));
-    const slungload_v4d _tmp72 = _tmp26*(_tmp52 + _tmp71*k2 + _tmp71) - _tmp65*_tmp69;
-    const slungload_v4d _tmp73 = _tmp16*n2_z;
-    const slungload_v4d _tmp74 = _tmp70*((n2_z)*(n2_z));
-    const slungload_v4d _tmp75 = _tmp26*(_tmp56 + _tmp74*k2 + _tmp74) - _tmp60*_tmp73;
-    const slungload_v4d _tmp76 = _tmp0*_tmp39;
-    const slungload_v4d _tmp77 = _tmp11*n1_x;
-    const slungload_v4d _tmp78 = _tmp15*n2_x;
-    const slungload_v4d _tmp79 = _tmp26*(-_tmp77 + _tmp78*k2 + _tmp78);
-    const slungload_v4d _tmp80 = _tmp49*((n1_x)*(n1_x));
-    const slungload_v4d _tmp81 = -_tmp12*_tmp51 - 1;
-    const slungload_v4d _tmp82 = -_tmp25*(_tmp80*k1 + _tmp80 + _tmp81) + _tmp47*_tmp79;
-    const slungload_v4d _tmp83 = -_tmp25*(_tmp77*k1 + _tmp77 - _tmp78) + _tmp79;
-    const slungload_v4d _tmp84 = _tmp2*_tmp83;
-    const slungload_v4d _tmp85 = -_tmp0*_tmp61;
-    const slungload_v4d _tmp86 = _tmp10*n2_x;
-    const slungload_v4d _tmp87 = _tmp15*n1_x;
-    const slungload_v4d _tmp88 = -_tmp86 + _tmp87*k1 + _tmp87;
-    const slungload_v4d _tmp89 = _tmp70*((n2_x)*(n2_x));
-    const slungload_v4d _tmp90 = -_tmp16*_tmp24*_tmp88*n2_x*w1 + _tmp26*(_tmp81 + _tmp89*k2 + _tmp89);
-    const slungload_v4d _tmp91 = -_tmp24*_tmp88*w1 + _tmp26*(_tmp86*k2 + _tmp86 - _tmp87);
-    const slungload_v4d _tmp92 = -_tmp2*_tmp91;
-    const slungload_v4d _tmp93 = _tmp0*_tmp44;
-    const slungload_v4d _tmp94 = _tmp1*_tmp83;
-    const slungload_v4d _tmp95 = _tmp0*_tmp66;
-    out = _tmp0*_tmp4;
-    n_N[0] = out[0], n_N[3 + 0] = out[1], n_N[6 + 0] = out[2], n_N[9 + 0] = out[3];
-    out = _tmp1*_tmp4;
-    n_N[1] = out[0], n_N[3 + 1] = out[1], n_N[6 + 1] = out[2], n_N[9 + 1] = out[3];
-    out = _tmp2*_tmp4;
-    n_N[2] = out[0], n_N[3 + 2] = out[1], n_N[6 + 2] = out[2], n_N[9 + 2] = out[3];
-    out = _tmp5*(_tmp1*_tmp6 - _tmp2*_tmp7);
-    omega_N[0] = out[0], omega_N[3 + 0] = out[1], omega_N[6 + 0] = out[2], omega_N[9 + 0] = out[3];
-    out = -_tmp5*(_tmp0*_tmp6 - _tmp2*_tmp8);
-    omega_N[1] = out[0], omega_N[3 + 1] = out[1], omega_N[6 + 1] = out[2], omega_N[9 + 1] = out[3];
-    out = _tmp5*(_tmp0*_tmp7 - _tmp1*_tmp8);
-    omega_N[2] = out[0], omega_N[3 + 2] = out[1], omega_N[6 + 2] = out[2], omega_N[9 + 2] = out[3];
-    out = _tmp5*(-_tmp1*_tmp27 + _tmp2*_tmp31);
-    A_nN[0] = out[0], A_nN[3 + 0] = out[1], A_nN[6 + 0] = out[2], A_nN[9 + 0] = out[3];
-    out = _tmp5*(_tmp0*_tmp27 - _tmp2*_tmp35);
-    A_nN[1] = out[0], A_nN[3 + 1] = out[1], A_nN[6 + 1] = out[2], A_nN[9 + 1] = out[3];
-    out = _tmp5*(-_tmp0*_tmp31 + _tmp1*_tmp35);
-    A_nN[2] = out[0], A_nN[3 + 2] = out[1], A_nN[6 + 2] = out[2], A_nN[9 + 2] = out[3];
-    out = _tmp46*_tmp47*(_tmp40 - _tmp45);
-    B_nN[0] = out[0], B_nN[18 + 0] = out[1], B_nN[36 + 0] = out[2], B_nN[54 + 0] = out[3];
-    out = _tmp46*(-_tmp2*_tmp53 + _tmp40*_tmp48);
-    B_nN[1] = out[0], B_nN[18 + 1] = out[1], B_nN[36 + 1] = out[2], B_nN[54 + 1] = out[3];
-    out = _tmp46*(_tmp1*_tmp57 - _tmp45*_tmp54);
-    B_nN[2] = out[0], B_nN[18 + 2] = out[1], B_nN[36 + 2] = out[2], B_nN[54 + 2] = out[3];
-    out = _tmp67*_tmp68*(_tmp2*_tmp66 - _tmp62);
-    B_nN[3] = out[0], B_nN[18 + 3] = out[1], B_nN[36 + 3] = out[2], B_nN[54 + 3] = out[3];
-    out = _tmp67*(_tmp2*_tmp72 - _tmp62*_tmp69);
-    B_nN[4] = out[0], B_nN[18 + 4] = out[1], B_nN[36 + 4] = out[2], B_nN[54 + 4] = out[3];
-    out = _tmp67*(-_tmp1*_tmp75 + _tmp2*_tmp66*_tmp73);
-    B_nN[5] = out[0], B_nN[18 + 5] = out[1], B_nN[36 + 5] = out[2], B_nN[54 + 5] = out[3];
-    out = -_tmp46*(-_tmp2*_tmp82 + _tmp47*_tmp76);
-    B_nN[6] = out[0], B_nN[18 + 6] = out[1], B_nN[36 + 6] = out[2], B_nN[54 + 6] = out[3];
-    out = -_tmp46*_tmp48*(_tmp76 - _tmp84);
-    B_nN[7] = out[0], B_nN[18 + 7] = out[1], B_nN[36 + 7] = out[2], B_nN[54 + 7] = out[3];
-    out = -_tmp46*(_tmp0*_tmp57 - _tmp54*_tmp84);
-    B_nN[8] = out[0], B_nN[18 + 8] = out[1], B_nN[36 + 8] = out[2], B_nN[54 + 8] = out[3];
-    out = -_tmp67*(_tmp2*_tmp90 + _tmp68*_tmp85);
-    B_nN[9] = out[0], B_nN[18 + 9] = out[1], B_nN[36 + 9] = out[2], B_nN[54 + 9] = out[3];
-    out = -_tmp67*_tmp69*(_tmp85 - _tmp92);
-    B_nN[10] = out[0], B_nN[18 + 10] = out[1], B_nN[36 + 10] = out[2], B_nN[54 + 10] = out[3];
-    out = -_tmp67*(-_tmp0*_tmp75 - _tmp73*_tmp92);
-    B_nN[11] = out[0], B_nN[18 + 11] = out[1], B_nN[36 + 11] = out[2], B_nN[54 + 11] = out[3];
-    out = _tmp46*(-_tmp1*_tmp82 + _tmp47*_tmp93);
-    B_nN[12] = out[0], B_nN[18 + 12] = out[1], B_nN[36 + 12] = out[2], B_nN[54 + 12] = out[3];
-    out = _tmp46*(_tmp0*_tmp53 - _tmp48*_tmp94);
-    B_nN[13] = out[0], B_nN[18 + 13] = out[1], B_nN[36 + 13] = out[2], B_nN[54 + 13] = out[3];
-    out = _tmp46*_tmp54*(_tmp93 - _tmp94);
-    B_nN[14] = out[0], B_nN[18 + 14] = out[1], B_nN[36 + 14] = out[2], B_nN[54 + 14] = out[3];
-    out = _tmp67*(_tmp1*_tmp90 - _tmp68*_tmp95);
-    B_nN[15] = out[0], B_nN[18 + 15] = out[1], B_nN[36 + 15] = out[2], B_nN[54 + 15] = out[3];
-    out = _tmp67*(-_tmp0*_tmp72 + _tmp1*_tmp69*_tmp91);
-    B_nN[16] = out[0], B_nN[18 + 16] = out[1], B_nN[36 + 16] = out[2], B_nN[54 + 16] = out[3];
-    out = _tmp67*_tmp73*(_tmp1*_tmp91 - _tmp95);
-    B_nN[17] = out[0], B_nN[18 + 17] = out[1], B_nN[36 + 17] = out[2], B_nN[54 + 17] = out[3];
+    const slungload_v4d _tmp0 = k1 + 1;
+    const slungload_v4d _tmp1 = k2 + 1;
+    const slungload_v4d _tmp2 = n1_x*n2_x;
+    const slungload_v4d _tmp3 = n1_y*n2_y;
+    const slungload_v4d _tmp4 = n1_z*n2_z;
+    const slungload_v4d _tmp5 = _tmp2 + _tmp3 + _tmp4;
+    const slungload_v4d _tmp6 = ((_tmp5)*(_tmp5));
+    const slungload_v4d _tmp7 = 1.0/((_tmp0*_tmp1 - _tmp6));
+    const slungload_v4d _tmp8 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
+    const slungload_v4d _tmp9 = inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z)));
+    const slungload_v4d _tmp10 = _tmp1*_tmp8 - _tmp5*_tmp9;
+    const slungload_v4d _tmp11 = _tmp10*n1_x;
+    const slungload_v4d _tmp12 = -_tmp0*_tmp9 + _tmp5*_tmp8;
+    const slungload_v4d _tmp13 = _tmp12*n2_x;
+    const slungload_v4d _tmp14 = _tmp11 - _tmp13;
+    const slungload_v4d _tmp15 = _tmp10*n1_y;
+    const slungload_v4d _tmp16 = _tmp12*n2_y;
+    const slungload_v4d _tmp17 = _tmp15 - _tmp16;
+    const slungload_v4d _tmp18 = _tmp10*n1_z;
+    const slungload_v4d _tmp19 = n1_x*w1 + n2_x*w2;
+    const slungload_v4d _tmp20 = n1_y*w1 + n2_y*w2;
+    const slungload_v4d _tmp21 = n1_z*w1 + n2_z*w2;
+    const slungload_v4d _tmp22 = 1.0/((((_tmp19)*(_tmp19)) + ((_tmp20)*(_tmp20)) + ((_tmp21)*(_tmp21))));
+    const slungload_v4d _tmp23 = nd1_z*w1 + nd2_z*w2;
+    const slungload_v4d _tmp24 = nd1_x*w1 + nd2_x*w2;
+    const slungload_v4d _tmp25 = nd1_y*w1 + nd2_y*w2;
+    const slungload_v4d _tmp26 = 2*_tmp22*(_tmp19*_tmp24 + _tmp20*_tmp25 + _tmp21*_tmp23);
+    const slungload_v4d _tmp27 = -_tmp12*n2_z;
+    const slungload_v4d _tmp28 = _tmp18 + _tmp27;
+    const slungload_v4d _tmp29 = _tmp18*k1 + _tmp28;
+    const slungload_v4d _tmp30 = 1.0/((l1));
+    const slungload_v4d _tmp31 = _tmp30*w1;
+    const slungload_v4d _tmp32 = _tmp27*k2 + _tmp28;
+    const slungload_v4d _tmp33 = 1.0/((l2));
+    const slungload_v4d _tmp34 = _tmp33*w2;
+    const slungload_v4d _tmp35 = _tmp23*_tmp26 + _tmp7*(_tmp29*_tmp31 + _tmp32*_tmp34);
+    const slungload_v4d _tmp36 = _tmp15*k1;
+    const slungload_v4d _tmp37 = -_tmp12*n2_y;
+    const slungload_v4d _tmp38 = _tmp15 + _tmp37;
+    const slungload_v4d _tmp39 = _tmp36 + _tmp38;
+    const slungload_v4d _tmp40 = _tmp37*k2 + _tmp38;
+    const slungload_v4d _tmp41 = _tmp25*_tmp26 + _tmp7*(_tmp31*_tmp39 + _tmp34*_tmp40);
+    const slungload_v4d _tmp42 = _tmp11*k1;
+    const slungload_v4d _tmp43 = -_tmp12*n2_x;
+    const slungload_v4d _tmp44 = _tmp11 + _tmp43;
+    const slungload_v4d _tmp45 = _tmp42 + _tmp44;
+    const slungload_v4d _tmp46 = _tmp43*k2 + _tmp44;
+    const slungload_v4d _tmp47 = _tmp24*_tmp26 + _tmp7*(_tmp31*_tmp45 + _tmp34*_tmp46);
+    const slungload_v4d _tmp48 = 1 - _tmp6;
+    const slungload_v4d _tmp49 = 1.0/(slungload_v_sqrt(_tmp48));
+    const slungload_v4d _tmp50 = 1.0/((_tmp48));
+    const slungload_v4d _tmp51 = _tmp5*_tmp50;
+    const slungload_v4d _tmp52 = _tmp51*nd2_x;
+    const slungload_v4d _tmp53 = _tmp5*n2_x;
+    const slungload_v4d _tmp54 = _tmp50*_tmp53;
+    const slungload_v4d _tmp55 = n1_y*nd2_y;
+    const slungload_v4d _tmp56 = n1_z*nd2_z;
+    const slungload_v4d _tmp57 = _tmp54*n2_y;
+    const slungload_v4d _tmp58 = n2_z*nd1_z;
+    const slungload_v4d _tmp59 = ((n2_x)*(n2_x));
+    const slungload_v4d _tmp60 = _tmp51*nd1_x;
+    const slungload_v4d _tmp61 = _tmp5*n1_x;
+    const slungload_v4d _tmp62 = _tmp50*_tmp61;
+    const slungload_v4d _tmp63 = _tmp62*nd2_x;
+    const slungload_v4d _tmp64 = _tmp51*nd2_y;
+    const slungload_v4d _tmp65 = _tmp5*n2_y;
+    const slungload_v4d _tmp66 = _tmp50*_tmp65;
+    const slungload_v4d _tmp67 = ((n2_y)*(n2_y));
+    const slungload_v4d _tmp68 = _tmp51*nd1_y;
+    const slungload_v4d _tmp69 = _tmp5*n1_y;
+    const slungload_v4d _tmp70 = _tmp50*_tmp69;
+    const slungload_v4d _tmp71 = _tmp70*nd2_y;
+    const slungload_v4d _tmp72 = _tmp51*nd2_z;
+    const slungload_v4d _tmp73 = _tmp54*nd1_x;
+    const slungload_v4d _tmp74 = _tmp66*nd1_y;
+    const slungload_v4d _tmp75 = ((n2_z)*(n2_z));
+    const slungload_v4d _tmp76 = _tmp51*nd1_z;
+    const slungload_v4d _tmp77 = ((n1_x)*(n1_x));
+    const slungload_v4d _tmp78 = ((n1_y)*(n1_y));
+    const slungload_v4d _tmp79 = ((n1_z)*(n1_z));
+    const slungload_v4d _tmp80 = n1_x - n2_x;
+    const slungload_v4d _tmp81 = ((_tmp80)*(_tmp80));
+    const slungload_v4d _tmp82 = n1_y - n2_y;
+    const slungload_v4d _tmp83 = ((_tmp82)*(_tmp82));
+    const slungload_v4d _tmp84 = 1.0/((_tmp81 + _tmp83));
+    const slungload_v4d _tmp85 = 2*_tmp84;
+    const slungload_v4d _tmp86 = _tmp81*_tmp85;
+    const slungload_v4d _tmp87 = _tmp80*_tmp82*_tmp85;
+    const slungload_v4d _tmp88 = -_tmp86*nd1_y + _tmp86*nd2_y + _tmp87*nd1_x - _tmp87*nd2_x + nd1_y - nd2_y;
+    const slungload_v4d _tmp89 = _tmp83*_tmp85;
+    const slungload_v4d _tmp90 = -_tmp87*nd1_y + _tmp87*nd2_y + _tmp89*nd1_x - _tmp89*nd2_x - nd1_x + nd2_x;
+    const slungload_v4d _tmp91 = _tmp30*_tmp82;
+    const slungload_v4d _tmp92 = _tmp30*_tmp80;
+    const slungload_v4d _tmp93 = _tmp33*_tmp80;
+    const slungload_v4d _tmp94 = _tmp33*_tmp82;
+    const slungload_v4d _tmp95 = _tmp1*n1_x;
+    const slungload_v4d _tmp96 = -_tmp53 + _tmp95;
+    const slungload_v4d _tmp97 = _tmp7*inv_m1;
+    const slungload_v4d _tmp98 = _tmp96*_tmp97;
+    const slungload_v4d _tmp99 = _tmp0*n2_x;
+    const slungload_v4d _tmp100 = _tmp61 - _tmp99;
+    const slungload_v4d _tmp101 = _tmp7*inv_m2;
+    const slungload_v4d _tmp102 = _tmp100*_tmp101;
+    const slungload_v4d _tmp103 = _tmp1*n1_y;
+    const slungload_v4d _tmp104 = _tmp103 - _tmp65;
+    const slungload_v4d _tmp105 = _tmp104*_tmp97;
+    const slungload_v4d _tmp106 = _tmp0*n2_y;
+    const slungload_v4d _tmp107 = -_tmp106 + _tmp69;
+    const slungload_v4d _tmp108 = _tmp101*_tmp107;
+    const slungload_v4d _tmp109 = _tmp1*n1_z;
+    const slungload_v4d _tmp110 = _tmp5*n2_z;
+    const slungload_v4d _tmp111 = _tmp109 - _tmp110;
+    const slungload_v4d _tmp112 = _tmp111*_tmp97;
+    const slungload_v4d _tmp113 = _tmp0*n2_z;
+    const slungload_v4d _tmp114 = _tmp5*n1_z;
+    const slungload_v4d _tmp115 = -_tmp113 + _tmp114;
+    const slungload_v4d _tmp116 = _tmp101*_tmp115;
+    const slungload_v4d _tmp117 = _tmp109*k1 + _tmp111;
+    const slungload_v4d _tmp118 = -_tmp109 + _tmp110*k2 + _tmp110;
+    const slungload_v4d _tmp119 = _tmp118*_tmp34;
+    const slungload_v4d _tmp120 = -_tmp117*_tmp31 + _tmp119;
+    const slungload_v4d _tmp121 = _tmp120*_tmp20;
+    const slungload_v4d _tmp122 = _tmp103*k1 + _tmp104;
+    const slungload_v4d _tmp123 = -_tmp103 + _tmp65*k2 + _tmp65;
+    const slungload_v4d _tmp124 = _tmp123*_tmp34;
+    const slungload_v4d _tmp125 = -_tmp122*_tmp31 + _tmp124;
+    const slungload_v4d _tmp126 = _tmp125*_tmp21;
+    const slungload_v4d _tmp127 = _tmp22*inv_m1;
+    const slungload_v4d _tmp128 = _tmp7*n1_x;
+    const slungload_v4d _tmp129 = _tmp7*n1_y;
+    const slungload_v4d _tmp130 = _tmp1*_tmp7;
+    const slungload_v4d _tmp131 = _tmp130*_tmp78;
+    const slungload_v4d _tmp132 = _tmp5*_tmp7;
+    const slungload_v4d _tmp133 = -_tmp132*_tmp3 - 1;
+    const slungload_v4d _tmp134 = _tmp131*k1 + _tmp131 + _tmp133;
+    const slungload_v4d _tmp135 = _tmp124*_tmp129 - _tmp134*_tmp31;
+    const slungload_v4d _tmp136 = _tmp7*n1_z;
+    const slungload_v4d _tmp137 = _tmp130*_tmp79;
+    const slungload_v4d _tmp138 = -_tmp132*_tmp4 - 1;
+    const slungload_v4d _tmp139 = _tmp137*k1 + _tmp137 + _tmp138;
+    const slungload_v4d _tmp140 = _tmp119*_tmp136 - _tmp139*_tmp31;
+    const slungload_v4d _tmp141 = _tmp113*k2 + _tmp113 - _tmp114;
+    const slungload_v4d _tmp142 = _tmp114*k1 + _tmp115;
+    const slungload_v4d _tmp143 = _tmp142*_tmp31;
+    const slungload_v4d _tmp144 = _tmp141*_tmp34 - _tmp143;
+    const slungload_v4d _tmp145 = _tmp144*_tmp20;
+    const slungload_v4d _tmp146 = _tmp106*k2 + _tmp106 - _tmp69;
+    const slungload_v4d _tmp147 = _tmp107 + _tmp69*k1;
+    const slungload_v4d _tmp148 = _tmp147*_tmp31;
+    const slungload_v4d _tmp149 = _tmp146*_tmp34 - _tmp148;
+    const slungload_v4d _tmp150 = _tmp22*inv_m2;
+    const slungload_v4d _tmp151 = _tmp7*n2_x;
+    const slungload_v4d _tmp152 = _tmp7*n2_y;
+    const slungload_v4d _tmp153 = _tmp0*_tmp7;
+    const slungload_v4d _tmp154 = _tmp153*_tmp67;
+    const slungload_v4d _tmp155 = _tmp133 + _tmp154*k2 + _tmp154;
+    const slungload_v4d _tmp156 = -_tmp148*_tmp152 + _tmp155*_tmp34;
+    const slungload_v4d _tmp157 = _tmp7*n2_z;
+    const slungload_v4d _tmp158 = _tmp153*_tmp75;
+    const slungload_v4d _tmp159 = _tmp138 + _tmp158*k2 + _tmp158;
+    const slungload_v4d _tmp160 = -_tmp143*_tmp157 + _tmp159*_tmp34;
+    const slungload_v4d _tmp161 = _tmp120*_tmp19;
+    const slungload_v4d _tmp162 = _tmp53*k2 + _tmp53 - _tmp95;
+    const slungload_v4d _tmp163 = _tmp162*_tmp34;
+    const slungload_v4d _tmp164 = _tmp130*_tmp77;
+    const slungload_v4d _tmp165 = -_tmp132*_tmp2 - 1;
+    const slungload_v4d _tmp166 = _tmp164*k1 + _tmp164 + _tmp165;
+    const slungload_v4d _tmp167 = _tmp128*_tmp163 - _tmp166*_tmp31;
+    const slungload_v4d _tmp168 = _tmp95*k1 + _tmp96;
+    const slungload_v4d _tmp169 = _tmp163 - _tmp168*_tmp31;
+    const slungload_v4d _tmp170 = _tmp169*_tmp21;
+    const slungload_v4d _tmp171 = -_tmp144*_tmp19;
+    const slungload_v4d _tmp172 = _tmp100 + _tmp61*k1;
+    const slungload_v4d _tmp173 = _tmp153*_tmp59;
+    const slungload_v4d _tmp174 = _tmp165 + _tmp173*k2 + _tmp173;
+    const slungload_v4d _tmp175 = -_tmp172*_tmp30*_tmp7*n2_x*w1 + _tmp174*_tmp34;
+    const slungload_v4d _tmp176 = -_tmp61 + _tmp99*k2 + _tmp99;
+    const slungload_v4d _tmp177 = -_tmp172*_tmp30*w1 + _tmp176*_tmp34;
+    const slungload_v4d _tmp178 = -_tmp177*_tmp21;
+    const slungload_v4d _tmp179 = _tmp125*_tmp19;
+    const slungload_v4d _tmp180 = _tmp169*_tmp20;
+    const slungload_v4d _tmp181 = _tmp149*_tmp19;
+    const slungload_v4d _tmp182 = _tmp33*_tmp7;
+    const slungload_v4d _tmp183 = _tmp182*n1_x;
+    const slungload_v4d _tmp184 = _tmp183*n1_y;
+    const slungload_v4d _tmp185 = _tmp33*n1_z;
+    const slungload_v4d _tmp186 = _tmp185*_tmp7;
+    const slungload_v4d _tmp187 = _tmp118*_tmp186;
+    const slungload_v4d _tmp188 = _tmp49*inv_m1;
+    const slungload_v4d _tmp189 = _tmp146*_tmp182*n1_y;
+    const slungload_v4d _tmp190 = _tmp141*_tmp186;
+    const slungload_v4d _tmp191 = _tmp30*_tmp7;
+    const slungload_v4d _tmp192 = _tmp191*n2_x*n2_y;
+    const slungload_v4d _tmp193 = _tmp30*_tmp7*n2_z;
+    const slungload_v4d _tmp194 = _tmp142*_tmp193;
+    const slungload_v4d _tmp195 = _tmp174*_tmp33;
+    const slungload_v4d _tmp196 = _tmp49*inv_m2;
+    const slungload_v4d _tmp197 = _tmp176*_tmp183;
+    const slungload_v4d _tmp198 = _tmp122*_tmp92;
+    const slungload_v4d _tmp199 = _tmp123*_tmp93;
+    const slungload_v4d _tmp200 = _tmp84*inv_m1;
+    const slungload_v4d _tmp201 = _tmp146*_tmp93;
+    const slungload_v4d _tmp202 = _tmp147*_tmp92;
+    const slungload_v4d _tmp203 = _tmp172*_tmp91;
+    const slungload_v4d _tmp204 = _tmp84*inv_m2;
+    const slungload_v4d _tmp205 = _tmp176*_tmp94;
+    out = _tmp14*_tmp7;
+    A_R[0] = out[0], A_R[8 + 0] = out[1], A_R[16 + 0] = out[2], A_R[24 + 0] = out[3];
+    out = _tmp17*_tmp7;
+    A_R[1] = out[0], A_R[8 + 1] = out[1], A_R[16 + 1] = out[2], A_R[24 + 1] = out[3];
+    out = _tmp7*(-_tmp12*n2_z + _tmp18);
+    A_R[2] = out[0], A_R[8 + 2] = out[1], A_R[16 + 2] = out[2], A_R[24 + 2] = out[3];
+    out = _tmp22*(-_tmp20*_tmp35 + _tmp21*_tmp41);
+    A_R[3] = out[0], A_R[8 + 3] = out[1], A_R[16 + 3] = out[2], A_R[24 + 3] = out[3];
+    out = _tmp22*(_tmp19*_tmp35 - _tmp21*_tmp47);
+    A_R[4] = out[0], A_R[8 + 4] = out[1], A_R[16 + 4] = out[2], A_R[24 + 4] = out[3];
+    out = _tmp22*(-_tmp19*_tmp41 + _tmp20*_tmp47);
+    A_R[5] = out[0], A_R[8 + 5] = out[1], A_R[16 + 5] = out[2], A_R[24 + 5] = out[3];
+    out = _tmp49*(_tmp29*_tmp30*_tmp7*n2_z + _tmp30*_tmp39*_tmp7*n2_y + _tmp30*_tmp45*_tmp7*n2_x + _tmp32*_tmp33*_tmp7*n1_z + _tmp33*_tmp40*_tmp7*n1_y + _tmp33*_tmp46*_tmp7*n1_x - nd1_x*(_tmp2*_tmp52 + _tmp54*_tmp55 + _tmp54*_tmp56 + _tmp54*_tmp58 + _tmp57*nd1_y + _tmp59*_tmp60 + nd2_x) - nd1_y*(_tmp3*_tmp64 + _tmp56*_tmp66 + _tmp57*nd1_x + _tmp58*_tmp66 + _tmp63*n2_y + _tmp67*_tmp68 + nd2_y) - nd1_z*(_tmp4*_tmp72 + _tmp63*n2_z + _tmp71*n2_z + _tmp73*n2_z + _tmp74*n2_z + _tmp75*_tmp76 + nd2_z) - nd2_x*(_tmp2*_tmp60 + _tmp52*_tmp77 + _tmp55*_tmp62 + _tmp56*_tmp62 + _tmp58*_tmp62 + _tmp62*n2_y*nd1_y + nd1_x) - nd2_y*(_tmp3*_tmp68 + _tmp56*_tmp70 + _tmp58*_tmp70 + _tmp63*n1_y + _tmp64*_tmp78 + _tmp73*n1_y + nd1_y) - nd2_z*(_tmp4*_tmp76 + _tmp63*n1_z + _tmp71*n1_z + _tmp72*_tmp79 + _tmp73*n1_z + _tmp74*n1_z + nd1_z));
+    A_R[6] = out[0], A_R[8 + 6] = out[1], A_R[16 + 6] = out[2], A_R[24 + 6] = out[3];
+    out = _tmp84*(_tmp7*_tmp91*(_tmp14 + _tmp42) - _tmp7*_tmp92*(_tmp17 + _tmp36) + _tmp7*_tmp93*(_tmp10*n1_y - _tmp16*k2 - _tmp16) - _tmp7*_tmp94*(_tmp10*n1_x - _tmp13*k2 - _tmp13) + _tmp88*nd1_x - _tmp88*nd2_x + _tmp90*nd1_y - _tmp90*nd2_y);
+    A_R[7] = out[0], A_R[8 + 7] = out[1], A_R[16 + 7] = out[2], A_R[24 + 7] = out[3];
+    out = _tmp98*n1_x;
+    B_R[0] = out[0], B_R[48 + 0] = out[1], B_R[96 + 0] = out[2], B_R[144 + 0] = out[3];
+    out = _tmp98*n1_y;
+    B_R[1] = out[0], B_R[48 + 1] = out[1], B_R[96 + 1] = out[2], B_R[144 + 1] = out[3];
+    out = _tmp98*n1_z;
+    B_R[2] = out[0], B_R[48 + 2] = out[1], B_R[96 + 2] = out[2], B_R[144 + 2] = out[3];
+    out = -_tmp102*n2_x;
+    B_R[3] = out[0], B_R[48 + 3] = out[1], B_R[96 + 3] = out[2], B_R[144 + 3] = out[3];
+    out = -_tmp102*n2_y;
+    B_R[4] = out[0], B_R[48 + 4] = out[1], B_R[96 + 4] = out[2], B_R[144 + 4] = out[3];
+    out = -_tmp102*n2_z;
+    B_R[5] = out[0], B_R[48 + 5] = out[1], B_R[96 + 5] = out[2], B_R[144 + 5] = out[3];
+    out = _tmp105*n1_x;
+    B_R[6] = out[0], B_R[48 + 6] = out[1], B_R[96 + 6] = out[2], B_R[144 + 6] = out[3];
+    out = _tmp105*n1_y;
+    B_R[7] = out[0], B_R[48 + 7] = out[1], B_R[96 + 7] = out[2], B_R[144 + 7] = out[3];
+    out = _tmp105*n1_z;
+    B_R[8] = out[0], B_R[48 + 8] = out[1], B_R[96 + 8] = out[2], B_R[144 + 8] = out[3];
+    out = -_tmp108*n2_x;
+    B_R[9] = out[0], B_R[48 + 9] = out[1], B_R[96 + 9] = out[2], B_R[144 + 9] = out[3];
+    out = -_tmp108*n2_y;
+    B_R[10] = out[0], B_R[48 + 10] = out[1], B_R[96 + 10] = out[2], B_R[144 + 10] = out[3];
+    out = -_tmp108*n2_z;
+    B_R[11] = out[0], B_R[48 + 11] = out[1], B_R[96 + 11] = out[2], B_R[144 + 11] = out[3];
+    out = _tmp112*n1_x;
+    B_R[12] = out[0], B_R[48 + 12] = out[1], B_R[96 + 12] = out[2], B_R[144 + 12] = out[3];
+    out = _tmp112*n1_y;
+    B_R[13] = out[0], B_R[48 + 13] = out[1], B_R[96 + 13] = out[2], B_R[144 + 13] = out[3];
+    out = _tmp112*n1_z;
+    B_R[14] = out[0], B_R[48 + 14] = out[1], B_R[96 + 14] = out[2], B_R[144 + 14] = out[3];
+    out = -_tmp116*n2_x;
+    B_R[15] = out[0], B_R[48 + 15] = out[1], B_R[96 + 15] = out[2], B_R[144 + 15] = out[3];
+    out = -_tmp116*n2_y;
+    B_R[16] = out[0], B_R[48 + 16] = out[1], B_R[96 + 16] = out[2], B_R[144 + 16] = out[3];
+    out = -_tmp116*n2_z;
+    B_R[17] = out[0], B_R[48 + 17] = out[1], B_R[96 + 17] = out[2], B_R[144 + 17] = out[3];
+    out = _tmp127*_tmp128*(_tmp121 - _tmp126);
+    B_R[18] = out[0], B_R[48 + 18] = out[1], B_R[96 + 18] = out[2], B_R[144 + 18] = out[3];
+    out = _tmp127*(_tmp121*_tmp129 - _tmp135*_tmp21);
+    B_R[19] = out[0], B_R[48 + 19] = out[1], B_R[96 + 19] = out[2], B_R[144 + 19] = out[3];
+    out = _tmp127*(-_tmp126*_tmp136 + _tmp140*_tmp20);
+    B_R[20] = out[0], B_R[48 + 20] = out[1], B_R[96 + 20] = out[2], B_R[144 + 20] = out[3];
+    out = _tmp150*_tmp151*(-_tmp145 + _tmp149*_tmp21);
+    B_R[21] = out[0], B_R[48 + 21] = out[1], B_R[96 + 21] = out[2], B_R[144 + 21] = out[3];
+    out = _tmp150*(-_tmp145*_tmp152 + _tmp156*_tmp21);
+    B_R[22] = out[0], B_R[48 + 22] = out[1], B_R[96 + 22] = out[2], B_R[144 + 22] = out[3];
+    out = _tmp150*(_tmp149*_tmp157*_tmp21 - _tmp160*_tmp20);
+    B_R[23] = out[0], B_R[48 + 23] = out[1], B_R[96 + 23] = out[2], B_R[144 + 23] = out[3];
+    out = -_tmp127*(_tmp128*_tmp161 - _tmp167*_tmp21);
+    B_R[24] = out[0], B_R[48 + 24] = out[1], B_R[96 + 24] = out[2], B_R[144 + 24] = out[3];
+    out = -_tmp127*_tmp129*(_tmp161 - _tmp170);
+    B_R[25] = out[0], B_R[48 + 25] = out[1], B_R[96 + 25] = out[2], B_R[144 + 25] = out[3];
+    out = -_tmp127*(-_tmp136*_tmp170 + _tmp140*_tmp19);
+    B_R[26] = out[0], B_R[48 + 26] = out[1], B_R[96 + 26] = out[2], B_R[144 + 26] = out[3];
+    out = -_tmp150*(_tmp151*_tmp171 + _tmp175*_tmp21);
+    B_R[27] = out[0], B_R[48 + 27] = out[1], B_R[96 + 27] = out[2], B_R[144 + 27] = out[3];
+    out = -_tmp150*_tmp152*(_tmp171 - _tmp178);
+    B_R[28] = out[0], B_R[48 + 28] = out[1], B_R[96 + 28] = out[2], B_R[144 + 28] = out[3];
+    out = -_tmp150*(-_tmp157*_tmp178 - _tmp160*_tmp19);
+    B_R[29] = out[0], B_R[48 + 29] = out[1], B_R[96 + 29] = out[2], B_R[144 + 29] = out[3];
+    out = _tmp127*(_tmp128*_tmp179 - _tmp167*_tmp20);
+    B_R[30] = out[0], B_R[48 + 30] = out[1], B_R[96 + 30] = out[2], B_R[144 + 30] = out[3];
+    out = _tmp127*(-_tmp129*_tmp180 + _tmp135*_tmp19);
+    B_R[31] = out[0], B_R[48 + 31] = out[1], B_R[96 + 31] = out[2], B_R[144 + 31] = out[3];
+    out = _tmp127*_tmp136*(_tmp179 - _tmp180);
+    B_R[32] = out[0], B_R[48 + 32] = out[1], B_R[96 + 32] = out[2], B_R[144 + 32] = out[3];
+    out = _tmp150*(-_tmp151*_tmp181 + _tmp175*_tmp20);
+    B_R[33] = out[0], B_R[48 + 33] = out[1], B_R[96 + 33] = out[2], B_R[144 + 33] = out[3];
+    out = _tmp150*(_tmp152*_tmp177*_tmp20 - _tmp156*_tmp19);
+    B_R[34] = out[0], B_R[48 + 34] = out[1], B_R[96 + 34] = out[2], B_R[144 + 34] = out[3];
+    out = _tmp150*_tmp157*(_tmp177*_tmp20 - _tmp181);
+    B_R[35] = out[0], B_R[48 + 35] = out[1], B_R[96 + 35] = out[2], B_R[144 + 35] = out[3];
+    out = _tmp188*(_tmp117*_tmp30*_tmp7*n1_x*n2_z + _tmp122*_tmp30*_tmp7*n1_x*n2_y - _tmp123*_tmp184 - _tmp162*_tmp182*_tmp77 + _tmp166*_tmp30*n2_x - _tmp187*n1_x);
+    B_R[36] = out[0], B_R[48 + 36] = out[1], B_R[96 + 36] = out[2], B_R[144 + 36] = out[3];
+    out = _tmp188*(_tmp117*_tmp30*_tmp7*n1_y*n2_z - _tmp123*_tmp182*_tmp78 + _tmp134*_tmp30*n2_y - _tmp162*_tmp184 + _tmp168*_tmp30*_tmp7*n1_y*n2_x - _tmp187*n1_y);
+    B_R[37] = out[0], B_R[48 + 37] = out[1], B_R[96 + 37] = out[2], B_R[144 + 37] = out[3];
+    out = _tmp188*(-_tmp118*_tmp182*_tmp79 + _tmp122*_tmp30*_tmp7*n1_z*n2_y - _tmp123*_tmp186*n1_y + _tmp139*_tmp30*n2_z - _tmp162*_tmp186*n1_x + _tmp168*_tmp30*_tmp7*n1_z*n2_x);
+    B_R[38] = out[0], B_R[48 + 38] = out[1], B_R[96 + 38] = out[2], B_R[144 + 38] = out[3];
+    out = _tmp196*(-_tmp147*_tmp192 - _tmp172*_tmp191*_tmp59 + _tmp189*n2_x + _tmp190*n2_x - _tmp194*n2_x + _tmp195*n1_x);
+    B_R[39] = out[0], B_R[48 + 39] = out[1], B_R[96 + 39] = out[2], B_R[144 + 39] = out[3];
+    out = _tmp196*(-_tmp147*_tmp191*_tmp67 + _tmp155*_tmp33*n1_y - _tmp172*_tmp192 + _tmp190*n2_y - _tmp194*n2_y + _tmp197*n2_y);
+    B_R[40] = out[0], B_R[48 + 40] = out[1], B_R[96 + 40] = out[2], B_R[144 + 40] = out[3];
+    out = _tmp196*(-_tmp142*_tmp191*_tmp75 - _tmp147*_tmp193*n2_y + _tmp159*_tmp185 - _tmp172*_tmp193*n2_x + _tmp189*n2_z + _tmp197*n2_z);
+    B_R[41] = out[0], B_R[48 + 41] = out[1], B_R[96 + 41] = out[2], B_R[144 + 41] = out[3];
+    out = _tmp200*(-_tmp128*_tmp198 - _tmp128*_tmp199 + _tmp162*_tmp33*_tmp7*_tmp82*n1_x + _tmp166*_tmp30*_tmp82);
+    B_R[42] = out[0], B_R[48 + 42] = out[1], B_R[96 + 42] = out[2], B_R[144 + 42] = out[3];
+    out = _tmp200*(-_tmp129*_tmp199 - _tmp134*_tmp30*_tmp80 + _tmp162*_tmp33*_tmp7*_tmp82*n1_y + _tmp168*_tmp30*_tmp7*_tmp82*n1_y);
+    B_R[43] = out[0], B_R[48 + 43] = out[1], B_R[96 + 43] = out[2], B_R[144 + 43] = out[3];
+    out = _tmp136*_tmp200*(_tmp162*_tmp33*_tmp82 + _tmp168*_tmp30*_tmp82 - _tmp198 - _tmp199);
+    B_R[44] = out[0], B_R[48 + 44] = out[1], B_R[96 + 44] = out[2], B_R[144 + 44] = out[3];
+    out = _tmp204*(_tmp151*_tmp201 + _tmp151*_tmp202 - _tmp151*_tmp203 - _tmp195*_tmp82);
+    B_R[45] = out[0], B_R[48 + 45] = out[1], B_R[96 + 45] = out[2], B_R[144 + 45] = out[3];
+    out = _tmp204*(_tmp147*_tmp30*_tmp7*_tmp80*n2_y - _tmp152*_tmp203 - _tmp152*_tmp205 + _tmp155*_tmp33*_tmp80);
+    B_R[46] = out[0], B_R[48 + 46] = out[1], B_R[96 + 46] = out[2], B_R[144 + 46] = out[3];
+    out = _tmp157*_tmp204*(_tmp201 + _tmp202 - _tmp203 - _tmp205);
+    B_R[47] = out[0], B_R[48 + 47] = out[1], B_R[96 + 47] = out[2], B_R[144 + 47] = out[3];
     return SLUNGLOAD_OK;
 }
 #endif
 
-long slungload_n_N_flow_batch(long n, const double *z, long z_stride, const double *P, long P_stride, double *n_N, double *omega_N, double *A_nN, double *B_nN)
+long slungload_R_affine_batch(long n, const double *z, long z_stride, const double *P, long P_stride, double *A_R, double *B_R)
 {
     long i = 0, first_failure = 0;
 #if SLUNGLOAD_LANES_AVX
     if (slungload_lanes_available())
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            if (slungload_n_N_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, n_N + i * 3, omega_N + i * 3, A_nN + i * 3, B_nN + i * 18) != SLUNGLOAD_OK)
+            if (slungload_R_affine_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, A_R + i * 8, B_R + i * 48) != SLUNGLOAD_OK)
                 break; /* a lane failed: point by point from this block, which records the failure */
 #endif
     for (; i < n; ++i) {
-        if (slungload_n_N_flow(z + i * z_stride, P + i * P_stride, n_N + i * 3, omega_N + i * 3, A_nN + i * 3, B_nN + i * 18) != SLUNGLOAD_OK && !first_failure)
+        if (slungload_R_affine(z + i * z_stride, P + i * P_stride, A_R + i * 8, B_R + i * 48) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
     return first_failure;
 }
 
-/* the checks of slungload_n_N_flow_checked before and after the kernel (one point) */
-static int slungload_n_N_flow_inputs_ok(const double *z, const double *P)
-{
-    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
-    return SLUNGLOAD_OK;
-}
-
-static int slungload_n_N_flow_outputs_finite(const double *n_N, const double *omega_N, const double *A_nN, const double *B_nN)
-{
-    return slungload_all_finite(n_N, 3) && slungload_all_finite(omega_N, 3) && slungload_all_finite(A_nN, 3) && slungload_all_finite(B_nN, 18);
-}
-
-int slungload_n_N_flow_checked(const double *z, const double *P, double *n_N, double *omega_N, double *A_nN, double *B_nN)
-{
-    int status = slungload_n_N_flow_inputs_ok(z, P);
-    if (status != SLUNGLOAD_OK) return status;
-    status = slungload_n_N_flow(z, P, n_N, omega_N, A_nN, B_nN);
-    if (status != SLUNGLOAD_OK) return status;
-    return slungload_n_N_flow_outputs_finite(n_N, omega_N, A_nN, B_nN) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
-}
-
-long slungload_n_N_flow_batch_checked(long n, const double *z, long z_stride, const double *P, long P_stride, double *n_N, double *omega_N, double *A_nN, double *B_nN)
-{
-    long i = 0;
-#if SLUNGLOAD_LANES_AVX
-    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
-     * fails, one point at a time (which finds the point and its status) */
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
-            long j;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (slungload_n_N_flow_inputs_ok(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-            if (slungload_n_N_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, n_N + i * 3, omega_N + i * 3, A_nN + i * 3, B_nN + i * 18) != SLUNGLOAD_OK)
-                break;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_n_N_flow_outputs_finite(n_N + j * 3, omega_N + j * 3, A_nN + j * 3, B_nN + j * 18))
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-        }
-#endif
-    for (; i < n; ++i)
-        if (slungload_n_N_flow_checked(z + i * z_stride, P + i * P_stride, n_N + i * 3, omega_N + i * 3, A_nN + i * 3, B_nN + i * 18) != SLUNGLOAD_OK)
-            return i + 1;
-    return 0;
-}
-
-int slungload_theta_flow(const double *z, const double *P, double *theta, double *theta1, double *A_theta, double *B_theta)
-{
-    /* Total ops: 443 */
-
-    /* Input arrays */
-    const double p_x = z[0];
-    const double p_y = z[1];
-    const double p_z = z[2];
-    const double p1_x = z[3];
-    const double p1_y = z[4];
-    const double p1_z = z[5];
-    const double p2_x = z[6];
-    const double p2_y = z[7];
-    const double p2_z = z[8];
-    const double v_x = z[9];
-    const double v_y = z[10];
-    const double v_z = z[11];
-    const double v1_x = z[12];
-    const double v1_y = z[13];
-    const double v1_z = z[14];
-    const double v2_x = z[15];
-    const double v2_y = z[16];
-    const double v2_z = z[17];
-    const double m = P[0];
-    const double m1 = P[1];
-    const double m2 = P[2];
-    const double l1 = P[3];
-    const double l2 = P[4];
-
-    /* Intermediate terms (120) */
-    const double inv_l1 = 1.0/((l1));
-    const double inv_l2 = 1.0/((l2));
-    const double inv_m1 = 1.0/((m1));
-    const double inv_m2 = 1.0/((m2));
-    const double k1 = inv_m1*m;
-    const double k2 = inv_m2*m;
-    const double n1_x = inv_l1*(p1_x - p_x);
-    const double n1_y = inv_l1*(p1_y - p_y);
-    const double n1_z = inv_l1*(p1_z - p_z);
-    const double n2_x = inv_l2*(p2_x - p_x);
-    const double n2_y = inv_l2*(p2_y - p_y);
-    const double n2_z = inv_l2*(p2_z - p_z);
-    const double nd1_x = inv_l1*(v1_x - v_x);
-    const double nd1_y = inv_l1*(v1_y - v_y);
-    const double nd1_z = inv_l1*(v1_z - v_z);
-    const double nd2_x = inv_l2*(v2_x - v_x);
-    const double nd2_y = inv_l2*(v2_y - v_y);
-    const double nd2_z = inv_l2*(v2_z - v_z);
-    const double _tmp0 = n1_x*n2_x;
-    const double _tmp1 = n1_y*n2_y;
-    const double _tmp2 = n1_z*n2_z;
-    const double _tmp3 = _tmp0 + _tmp1 + _tmp2;
-    const double _tmp4 = ((_tmp3)*(_tmp3));
-    const double _tmp5 = 1 - _tmp4;
-    const double _tmp6 = 1.0/(sqrt(_tmp5));
-    const double _tmp7 = n1_x*nd2_x;
-    const double _tmp8 = n1_y*nd2_y;
-    const double _tmp9 = n1_z*nd2_z;
-    const double _tmp10 = n2_x*nd1_x;
-    const double _tmp11 = n2_y*nd1_y;
-    const double _tmp12 = n2_z*nd1_z;
-    const double _tmp13 = 1.0/((_tmp5));
-    const double _tmp14 = _tmp13*_tmp3;
-    const double _tmp15 = _tmp14*nd2_x;
-    const double _tmp16 = _tmp3*n2_x;
-    const double _tmp17 = _tmp13*_tmp16;
-    const double _tmp18 = ((n2_x)*(n2_x));
-    const double _tmp19 = _tmp14*nd1_x;
-    const double _tmp20 = _tmp3*n2_y;
-    const double _tmp21 = _tmp13*_tmp20;
-    const double _tmp22 = _tmp14*nd2_y;
-    const double _tmp23 = ((n2_y)*(n2_y));
-    const double _tmp24 = _tmp14*nd1_y;
-    const double _tmp25 = _tmp3*n2_z;
-    const double _tmp26 = _tmp13*_tmp25;
-    const double _tmp27 = _tmp14*nd2_z;
-    const double _tmp28 = ((n2_z)*(n2_z));
-    const double _tmp29 = _tmp14*nd1_z;
-    const double _tmp30 = _tmp3*n1_x;
-    const double _tmp31 = _tmp13*_tmp30;
-    const double _tmp32 = ((n1_x)*(n1_x));
-    const double _tmp33 = _tmp3*n1_y;
-    const double _tmp34 = _tmp13*_tmp33;
-    const double _tmp35 = ((n1_y)*(n1_y));
-    const double _tmp36 = _tmp3*n1_z;
-    const double _tmp37 = _tmp13*_tmp36;
-    const double _tmp38 = ((n1_z)*(n1_z));
-    const double _tmp39 = 1.0/((l1));
-    const double _tmp40 = k1 + 1;
-    const double _tmp41 = k2 + 1;
-    const double _tmp42 = 1.0/((-_tmp4 + _tmp40*_tmp41));
-    const double _tmp43 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
-    const double _tmp44 = ((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z));
-    const double _tmp45 = -_tmp3*_tmp44*inv_l2 + _tmp41*_tmp43;
-    const double _tmp46 = _tmp45*n1_x;
-    const double _tmp47 = -_tmp3*_tmp43 + _tmp40*_tmp44*inv_l2;
-    const double _tmp48 = _tmp47*n2_x;
-    const double _tmp49 = _tmp46 + _tmp48;
-    const double _tmp50 = _tmp45*n1_y;
-    const double _tmp51 = _tmp47*n2_y;
-    const double _tmp52 = _tmp50 + _tmp51;
-    const double _tmp53 = _tmp45*n1_z;
-    const double _tmp54 = _tmp47*n2_z;
-    const double _tmp55 = _tmp53 + _tmp54;
-    const double _tmp56 = 1.0/((l2));
-    const double _tmp57 = _tmp41*n1_y;
-    const double _tmp58 = -_tmp20 + _tmp57*k1 + _tmp57;
-    const double _tmp59 = _tmp41*n1_z;
-    const double _tmp60 = -_tmp25 + _tmp59*k1 + _tmp59;
-    const double _tmp61 = _tmp20*k2 + _tmp20 - _tmp57;
-    const double _tmp62 = _tmp56*n1_x;
-    const double _tmp63 = _tmp42*_tmp62;
-    const double _tmp64 = _tmp63*n1_y;
-    const double _tmp65 = _tmp25*k2 + _tmp25 - _tmp59;
-    const double _tmp66 = _tmp65*n1_z;
-    const double _tmp67 = _tmp41*n1_x;
-    const double _tmp68 = _tmp16*k2 + _tmp16 - _tmp67;
-    const double _tmp69 = _tmp42*_tmp56;
-    const double _tmp70 = _tmp41*_tmp42;
-    const double _tmp71 = _tmp32*_tmp70;
-    const double _tmp72 = _tmp3*_tmp42;
-    const double _tmp73 = -_tmp0*_tmp72 - 1;
-    const double _tmp74 = _tmp6*inv_m1;
-    const double _tmp75 = -_tmp16 + _tmp67*k1 + _tmp67;
-    const double _tmp76 = _tmp56*n1_y;
-    const double _tmp77 = _tmp42*_tmp76;
-    const double _tmp78 = _tmp35*_tmp70;
-    const double _tmp79 = -_tmp1*_tmp72 - 1;
-    const double _tmp80 = _tmp38*_tmp70;
-    const double _tmp81 = -_tmp2*_tmp72 - 1;
-    const double _tmp82 = _tmp40*n2_y;
-    const double _tmp83 = _tmp77*(-_tmp33 + _tmp82*k2 + _tmp82);
-    const double _tmp84 = _tmp40*n2_z;
-    const double _tmp85 = _tmp56*n1_z;
-    const double _tmp86 = _tmp42*_tmp85*(-_tmp36 + _tmp84*k2 + _tmp84);
-    const double _tmp87 = _tmp33*k1 + _tmp33 - _tmp82;
-    const double _tmp88 = _tmp39*_tmp42*n2_x;
-    const double _tmp89 = _tmp88*n2_y;
-    const double _tmp90 = _tmp36*k1 + _tmp36 - _tmp84;
-    const double _tmp91 = _tmp90*n2_z;
-    const double _tmp92 = _tmp40*n2_x;
-    const double _tmp93 = _tmp30*k1 + _tmp30 - _tmp92;
-    const double _tmp94 = _tmp39*_tmp42;
-    const double _tmp95 = _tmp40*_tmp42;
-    const double _tmp96 = _tmp18*_tmp95;
-    const double _tmp97 = _tmp6*inv_m2;
-    const double _tmp98 = _tmp63*(-_tmp30 + _tmp92*k2 + _tmp92);
-    const double _tmp99 = _tmp39*_tmp42*n2_y;
-    const double _tmp100 = _tmp23*_tmp95;
-    const double _tmp101 = _tmp28*_tmp95;
-
-    /* Output terms */
-    theta[0] = acos(_tmp3);
-    theta1[0] = -_tmp6*(_tmp10 + _tmp11 + _tmp12 + _tmp7 + _tmp8 + _tmp9);
-    A_theta[0] = _tmp6*(_tmp39*_tmp42*n2_x*(_tmp46*k1 + _tmp49) + _tmp39*_tmp42*n2_y*(_tmp50*k1 + _tmp52) + _tmp39*_tmp42*n2_z*(_tmp53*k1 + _tmp55) + _tmp42*_tmp56*n1_x*(_tmp48*k2 + _tmp49) + _tmp42*_tmp56*n1_y*(_tmp51*k2 + _tmp52) + _tmp42*_tmp56*n1_z*(_tmp54*k2 + _tmp55) - nd1_x*(_tmp0*_tmp15 + _tmp11*_tmp17 + _tmp12*_tmp17 + _tmp17*_tmp8 + _tmp17*_tmp9 + _tmp18*_tmp19 + nd2_x) - nd1_y*(_tmp1*_tmp22 + _tmp10*_tmp21 + _tmp12*_tmp21 + _tmp21*_tmp7 + _tmp21*_tmp9 + _tmp23*_tmp24 + nd2_y) - nd1_z*(_tmp10*_tmp26 + _tmp11*_tmp26 + _tmp2*_tmp27 + _tmp26*_tmp7 + _tmp26*_tmp8 + _tmp28*_tmp29 + nd2_z) - nd2_x*(_tmp0*_tmp19 + _tmp11*_tmp31 + _tmp12*_tmp31 + _tmp15*_tmp32 + _tmp31*_tmp8 + _tmp31*_tmp9 + nd1_x) - nd2_y*(_tmp1*_tmp24 + _tmp10*_tmp34 + _tmp12*_tmp34 + _tmp22*_tmp35 + _tmp34*_tmp7 + _tmp34*_tmp9 + nd1_y) - nd2_z*(_tmp10*_tmp37 + _tmp11*_tmp37 + _tmp2*_tmp29 + _tmp27*_tmp38 + _tmp37*_tmp7 + _tmp37*_tmp8 + nd1_z));
-    B_theta[0] = _tmp74*(-_tmp32*_tmp68*_tmp69 + _tmp39*_tmp42*_tmp58*n1_x*n2_y + _tmp39*_tmp42*_tmp60*n1_x*n2_z + _tmp39*n2_x*(_tmp71*k1 + _tmp71 + _tmp73) - _tmp61*_tmp64 - _tmp63*_tmp66);
-    B_theta[1] = _tmp74*(-_tmp35*_tmp61*_tmp69 + _tmp39*_tmp42*_tmp60*n1_y*n2_z + _tmp39*_tmp42*_tmp75*n1_y*n2_x + _tmp39*n2_y*(_tmp78*k1 + _tmp78 + _tmp79) - _tmp64*_tmp68 - _tmp66*_tmp77);
-    B_theta[2] = _tmp74*(-_tmp38*_tmp65*_tmp69 + _tmp39*_tmp42*_tmp58*n1_z*n2_y + _tmp39*_tmp42*_tmp75*n1_z*n2_x + _tmp39*n2_z*(_tmp80*k1 + _tmp80 + _tmp81) - _tmp61*_tmp77*n1_z - _tmp63*_tmp68*n1_z);
-    B_theta[3] = _tmp97*(-_tmp18*_tmp93*_tmp94 + _tmp62*(_tmp73 + _tmp96*k2 + _tmp96) + _tmp83*n2_x + _tmp86*n2_x - _tmp87*_tmp89 - _tmp88*_tmp91);
-    B_theta[4] = _tmp97*(-_tmp23*_tmp87*_tmp94 + _tmp76*(_tmp100*k2 + _tmp100 + _tmp79) + _tmp86*n2_y - _tmp89*_tmp93 - _tmp91*_tmp99 + _tmp98*n2_y);
-    B_theta[5] = _tmp97*(-_tmp28*_tmp90*_tmp94 + _tmp83*n2_z + _tmp85*(_tmp101*k2 + _tmp101 + _tmp81) - _tmp87*_tmp99*n2_z - _tmp88*_tmp93*n2_z + _tmp98*n2_z);
-    return SLUNGLOAD_OK;
-}
-#if SLUNGLOAD_LANES_AVX
-
-/* slungload_theta_flow at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
- * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET int slungload_theta_flow_lanes(const double *z, long z_stride, const double *P, long P_stride, double *theta, double *theta1, double *A_theta, double *B_theta)
-{
-    slungload_v4d out;
-    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
-    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
-    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
-    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
-    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
-    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
-    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
-    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
-    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
-    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
-    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
-    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
-    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
-    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
-    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
-    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
-    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
-    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
-    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
-    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
-    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
-    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
-    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
-    const slungload_v4d inv_l1 = 1.0/((l1));
-    const slungload_v4d inv_l2 = 1.0/((l2));
-    const slungload_v4d inv_m1 = 1.0/((m1));
-    const slungload_v4d inv_m2 = 1.0/((m2));
-    const slungload_v4d k1 = inv_m1*m;
-    const slungload_v4d k2 = inv_m2*m;
-    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
-    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
-    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
-    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
-    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
-    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
-    const slungload_v4d nd1_x = inv_l1*(v1_x - v_x);
-    const slungload_v4d nd1_y = inv_l1*(v1_y - v_y);
-    const slungload_v4d nd1_z = inv_l1*(v1_z - v_z);
-    const slungload_v4d nd2_x = inv_l2*(v2_x - v_x);
-    const slungload_v4d nd2_y = inv_l2*(v2_y - v_y);
-    const slungload_v4d nd2_z = inv_l2*(v2_z - v_z);
-    const slungload_v4d _tmp0 = n1_x*n2_x;
-    const slungload_v4d _tmp1 = n1_y*n2_y;
-    const slungload_v4d _tmp2 = n1_z*n2_z;
-    const slungload_v4d _tmp3 = _tmp0 + _tmp1 + _tmp2;
-    const slungload_v4d _tmp4 = ((_tmp3)*(_tmp3));
-    const slungload_v4d _tmp5 = 1 - _tmp4;
-    const slungload_v4d _tmp6 = 1.0/(slungload_v_sqrt(_tmp5));
-    const slungload_v4d _tmp7 = n1_x*nd2_x;
-    const slungload_v4d _tmp8 = n1_y*nd2_y;
-    const slungload_v4d _tmp9 = n1_z*nd2_z;
-    const slungload_v4d _tmp10 = n2_x*nd1_x;
-    const slungload_v4d _tmp11 = n2_y*nd1_y;
-    const slungload_v4d _tmp12 = n2_z*nd1_z;
-    const slungload_v4d _tmp13 = 1.0/((_tmp5));
-    const slungload_v4d _tmp14 = _tmp13*_tmp3;
-    const slungload_v4d _tmp15 = _tmp14*nd2_x;
-    const slungload_v4d _tmp16 = _tmp3*n2_x;
-    const slungload_v4d _tmp17 = _tmp13*_tmp16;
-    const slungload_v4d _tmp18 = ((n2_x)*(n2_x));
-    const slungload_v4d _tmp19 = _tmp14*nd1_x;
-    const slungload_v4d _tmp20 = _tmp3*n2_y;
-    const slungload_v4d _tmp21 = _tmp13*_tmp20;
-    const slungload_v4d _tmp22 = _tmp14*nd2_y;
-    const slungload_v4d _tmp23 = ((n2_y)*(n2_y));
-    const slungload_v4d _tmp24 = _tmp14*nd1_y;
-    const slungload_v4d _tmp25 = _tmp3*n2_z;
-    const slungload_v4d _tmp26 = _tmp13*_tmp25;
-    const slungload_v4d _tmp27 = _tmp14*nd2_z;
-    const slungload_v4d _tmp28 = ((n2_z)*(n2_z));
-    const slungload_v4d _tmp29 = _tmp14*nd1_z;
-    const slungload_v4d _tmp30 = _tmp3*n1_x;
-    const slungload_v4d _tmp31 = _tmp13*_tmp30;
-    const slungload_v4d _tmp32 = ((n1_x)*(n1_x));
-    const slungload_v4d _tmp33 = _tmp3*n1_y;
-    const slungload_v4d _tmp34 = _tmp13*_tmp33;
-    const slungload_v4d _tmp35 = ((n1_y)*(n1_y));
-    const slungload_v4d _tmp36 = _tmp3*n1_z;
-    const slungload_v4d _tmp37 = _tmp13*_tmp36;
-    const slungload_v4d _tmp38 = ((n1_z)*(n1_z));
-    const slungload_v4d _tmp39 = 1.0/((l1));
-    const slungload_v4d _tmp40 = k1 + 1;
-    const slungload_v4d _tmp41 = k2 + 1;
-    const slungload_v4d _tmp42 = 1.0/((-_tmp4 + _tmp40*_tmp41));
-    const slungload_v4d _tmp43 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
-    const slungload_v4d _tmp44 = ((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z));
-    const slungload_v4d _tmp45 = -_tmp3*_tmp44*inv_l2 + _tmp41*_tmp43;
-    const slungload_v4d _tmp46 = _tmp45*n1_x;
-    const slungload_v4d _tmp47 = -_tmp3*_tmp43 + _tmp40*_tmp44*inv_l2;
-    const slungload_v4d _tmp48 = _tmp47*n2_x;
-    const slungload_v4d _tmp49 = _tmp46 + _tmp48;
-    const slungload_v4d _tmp50 = _tmp45*n1_y;
-    const slungload_v4d _tmp51 = _tmp47*n2_y;
-    const slungload_v4d _tmp52 = _tmp50 + _tmp51;
-    const slungload_v4d _tmp53 = _tmp45*n1_z;
-    const slungload_v4d _tmp54 = _tmp47*n2_z;
-    const slungload_v4d _tmp55 = _tmp53 + _tmp54;
-    const slungload_v4d _tmp56 = 1.0/((l2));
-    const slungload_v4d _tmp57 = _tmp41*n1_y;
-    const slungload_v4d _tmp58 = -_tmp20 + _tmp57*k1 + _tmp57;
-    const slungload_v4d _tmp59 = _tmp41*n1_z;
-    const slungload_v4d _tmp60 = -_tmp25 + _tmp59*k1 + _tmp59;
-    const slungload_v4d _tmp61 = _tmp20*k2 + _tmp20 - _tmp57;
-    const slungload_v4d _tmp62 = _tmp56*n1_x;
-    const slungload_v4d _tmp63 = _tmp42*_tmp62;
-    const slungload_v4d _tmp64 = _tmp63*n1_y;
-    const slungload_v4d _tmp65 = _tmp25*k2 + _tmp25 - _tmp59;
-    const slungload_v4d _tmp66 = _tmp65*n1_z;
-    const slungload_v4d _tmp67 = _tmp41*n1_x;
-    const slungload_v4d _tmp68 = _tmp16*k2 + _tmp16 - _tmp67;
-    const slungload_v4d _tmp69 = _tmp42*_tmp56;
-    const slungload_v4d _tmp70 = _tmp41*_tmp42;
-    const slungload_v4d _tmp71 = _tmp32*_tmp70;
-    const slungload_v4d _tmp72 = _tmp3*_tmp42;
-    const slungload_v4d _tmp73 = -_tmp0*_tmp72 - 1;
-    const slungload_v4d _tmp74 = _tmp6*inv_m1;
-    const slungload_v4d _tmp75 = -_tmp16 + _tmp67*k1 + _tmp67;
-    const slungload_v4d _tmp76 = _tmp56*n1_y;
-    const slungload_v4d _tmp77 = _tmp42*_tmp76;
-    const slungload_v4d _tmp78 = _tmp35*_tmp70;
-    const slungload_v4d _tmp79 = -_tmp1*_tmp72 - 1;
-    const slungload_v4d _tmp80 = _tmp38*_tmp70;
-    const slungload_v4d _tmp81 = -_tmp2*_tmp72 - 1;
-    const slungload_v4d _tmp82 = _tmp40*n2_y;
-    const slungload_v4d _tmp83 = _tmp77*(-_tmp33 + _tmp82*k2 + _tmp82);
-    const slungload_v4d _tmp84 = _tmp40*n2_z;
-    const slungload_v4d _tmp85 = _tmp56*n1_z;
-    const slungload_v4d _tmp86 = _tmp42*_tmp85*(-_tmp36 + _tmp84*k2 + _tmp84);
-    const slungload_v4d _tmp87 = _tmp33*k1 + _tmp33 - _tmp82;
-    const slungload_v4d _tmp88 = _tmp39*_tmp42*n2_x;
-    const slungload_v4d _tmp89 = _tmp88*n2_y;
-    const slungload_v4d _tmp90 = _tmp36*k1 + _tmp36 - _tmp84;
-    const slungload_v4d _tmp91 = _tmp90*n2_z;
-    const slungload_v4d _tmp92 = _tmp40*n2_x;
-    const slungload_v4d _tmp93 = _tmp30*k1 + _tmp30 - _tmp92;
-    const slungload_v4d _tmp94 = _tmp39*_tmp42;
-    const slungload_v4d _tmp95 = _tmp40*_tmp42;
-    const slungload_v4d _tmp96 = _tmp18*_tmp95;
-    const slungload_v4d _tmp97 = _tmp6*inv_m2;
-    const slungload_v4d _tmp98 = _tmp63*(-_tmp30 + _tmp92*k2 + _tmp92);
-    const slungload_v4d _tmp99 = _tmp39*_tmp42*n2_y;
-    const slungload_v4d _tmp100 = _tmp23*_tmp95;
-    const slungload_v4d _tmp101 = _tmp28*_tmp95;
-    out = slungload_v_acos(_tmp3);
-    theta[0] = out[0], theta[1 + 0] = out[1], theta[2 + 0] = out[2], theta[3 + 0] = out[3];
-    out = -_tmp6*(_tmp10 + _tmp11 + _tmp12 + _tmp7 + _tmp8 + _tmp9);
-    theta1[0] = out[0], theta1[1 + 0] = out[1], theta1[2 + 0] = out[2], theta1[3 + 0] = out[3];
-    out = _tmp6*(_tmp39*_tmp42*n2_x*(_tmp46*k1 + _tmp49) + _tmp39*_tmp42*n2_y*(_tmp50*k1 + _tmp52) + _tmp39*_tmp42*n2_z*(_tmp53*k1 + _tmp55) + _tmp42*_tmp56*n1_x*(_tmp48*k2 + _tmp49) + _tmp42*_tmp56*n1_y*(_tmp51*k2 + _tmp52) + _tmp42*_tmp56*n1_z*(_tmp54*k2 + _tmp55) - nd1_x*(_tmp0*_tmp15 + _tmp11*_tmp17 + _tmp12*_tmp17 + _tmp17*_tmp8 + _tmp17*_tmp9 + _tmp18*_tmp19 + nd2_x) - nd1_y*(_tmp1*_tmp22 + _tmp10*_tmp21 + _tmp12*_tmp21 + _tmp21*_tmp7 + _tmp21*_tmp9 + _tmp23*_tmp24 + nd2_y) - nd1_z*(_tmp10*_tmp26 + _tmp11*_tmp26 + _tmp2*_tmp27 + _tmp26*_tmp7 + _tmp26*_tmp8 + _tmp28*_tmp29 + nd2_z) - nd2_x*(_tmp0*_tmp19 + _tmp11*_tmp31 + _tmp12*_tmp31 + _tmp15*_tmp32 + _tmp31*_tmp8 + _tmp31*_tmp9 + nd1_x) - nd2_y*(_tmp1*_tmp24 + _tmp10*_tmp34 + _tmp12*_tmp34 + _tmp22*_tmp35 + _tmp34*_tmp7 + _tmp34*_tmp9 + nd1_y) - nd2_z*(_tmp10*_tmp37 + _tmp11*_tmp37 + _tmp2*_tmp29 + _tmp27*_tmp38 + _tmp37*_tmp7 + _tmp37*_tmp8 + nd1_z));
-    A_theta[0] = out[0], A_theta[1 + 0] = out[1], A_theta[2 + 0] = out[2], A_theta[3 + 0] = out[3];
-    out = _tmp74*(-_tmp32*_tmp68*_tmp69 + _tmp39*_tmp42*_tmp58*n1_x*n2_y + _tmp39*_tmp42*_tmp60*n1_x*n2_z + _tmp39*n2_x*(_tmp71*k1 + _tmp71 + _tmp73) - _tmp61*_tmp64 - _tmp63*_tmp66);
-    B_theta[0] = out[0], B_theta[6 + 0] = out[1], B_theta[12 + 0] = out[2], B_theta[18 + 0] = out[3];
-    out = _tmp74*(-_tmp35*_tmp61*_tmp69 + _tmp39*_tmp42*_tmp60*n1_y*n2_z + _tmp39*_tmp42*_tmp75*n1_y*n2_x + _tmp39*n2_y*(_tmp78*k1 + _tmp78 + _tmp79) - _tmp64*_tmp68 - _tmp66*_tmp77);
-    B_theta[1] = out[0], B_theta[6 + 1] = out[1], B_theta[12 + 1] = out[2], B_theta[18 + 1] = out[3];
-    out = _tmp74*(-_tmp38*_tmp65*_tmp69 + _tmp39*_tmp42*_tmp58*n1_z*n2_y + _tmp39*_tmp42*_tmp75*n1_z*n2_x + _tmp39*n2_z*(_tmp80*k1 + _tmp80 + _tmp81) - _tmp61*_tmp77*n1_z - _tmp63*_tmp68*n1_z);
-    B_theta[2] = out[0], B_theta[6 + 2] = out[1], B_theta[12 + 2] = out[2], B_theta[18 + 2] = out[3];
-    out = _tmp97*(-_tmp18*_tmp93*_tmp94 + _tmp62*(_tmp73 + _tmp96*k2 + _tmp96) + _tmp83*n2_x + _tmp86*n2_x - _tmp87*_tmp89 - _tmp88*_tmp91);
-    B_theta[3] = out[0], B_theta[6 + 3] = out[1], B_theta[12 + 3] = out[2], B_theta[18 + 3] = out[3];
-    out = _tmp97*(-_tmp23*_tmp87*_tmp94 + _tmp76*(_tmp100*k2 + _tmp100 + _tmp79) + _tmp86*n2_y - _tmp89*_tmp93 - _tmp91*_tmp99 + _tmp98*n2_y);
-    B_theta[4] = out[0], B_theta[6 + 4] = out[1], B_theta[12 + 4] = out[2], B_theta[18 + 4] = out[3];
-    out = _tmp97*(-_tmp28*_tmp90*_tmp94 + _tmp83*n2_z + _tmp85*(_tmp101*k2 + _tmp101 + _tmp81) - _tmp87*_tmp99*n2_z - _tmp88*_tmp93*n2_z + _tmp98*n2_z);
-    B_theta[5] = out[0], B_theta[6 + 5] = out[1], B_theta[12 + 5] = out[2], B_theta[18 + 5] = out[3];
-    return SLUNGLOAD_OK;
-}
-#endif
-
-long slungload_theta_flow_batch(long n, const double *z, long z_stride, const double *P, long P_stride, double *theta, double *theta1, double *A_theta, double *B_theta)
-{
-    long i = 0, first_failure = 0;
-#if SLUNGLOAD_LANES_AVX
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            if (slungload_theta_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, theta + i * 1, theta1 + i * 1, A_theta + i * 1, B_theta + i * 6) != SLUNGLOAD_OK)
-                break; /* a lane failed: point by point from this block, which records the failure */
-#endif
-    for (; i < n; ++i) {
-        if (slungload_theta_flow(z + i * z_stride, P + i * P_stride, theta + i * 1, theta1 + i * 1, A_theta + i * 1, B_theta + i * 6) != SLUNGLOAD_OK && !first_failure)
-            first_failure = i + 1;
-    }
-    return first_failure;
-}
-
-/* the checks of slungload_theta_flow_checked before and after the kernel (one point) */
-static int slungload_theta_flow_inputs_ok(const double *z, const double *P)
+/* the checks of slungload_R_affine_checked before and after the kernel (one point) */
+static int slungload_R_affine_inputs_ok(const double *z, const double *P)
 {
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
@@ -878,21 +1111,21 @@ static int slungload_theta_flow_inputs_ok(const double *z, const double *P)
     return SLUNGLOAD_OK;
 }
 
-static int slungload_theta_flow_outputs_finite(const double *theta, const double *theta1, const double *A_theta, const double *B_theta)
+static int slungload_R_affine_outputs_finite(const double *A_R, const double *B_R)
 {
-    return slungload_all_finite(theta, 1) && slungload_all_finite(theta1, 1) && slungload_all_finite(A_theta, 1) && slungload_all_finite(B_theta, 6);
+    return slungload_all_finite(A_R, 8) && slungload_all_finite(B_R, 48);
 }
 
-int slungload_theta_flow_checked(const double *z, const double *P, double *theta, double *theta1, double *A_theta, double *B_theta)
+int slungload_R_affine_checked(const double *z, const double *P, double *A_R, double *B_R)
 {
-    int status = slungload_theta_flow_inputs_ok(z, P);
+    int status = slungload_R_affine_inputs_ok(z, P);
     if (status != SLUNGLOAD_OK) return status;
-    status = slungload_theta_flow(z, P, theta, theta1, A_theta, B_theta);
+    status = slungload_R_affine(z, P, A_R, B_R);
     if (status != SLUNGLOAD_OK) return status;
-    return slungload_theta_flow_outputs_finite(theta, theta1, A_theta, B_theta) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+    return slungload_R_affine_outputs_finite(A_R, B_R) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
-long slungload_theta_flow_batch_checked(long n, const double *z, long z_stride, const double *P, long P_stride, double *theta, double *theta1, double *A_theta, double *B_theta)
+long slungload_R_affine_batch_checked(long n, const double *z, long z_stride, const double *P, long P_stride, double *A_R, double *B_R)
 {
     long i = 0;
 #if SLUNGLOAD_LANES_AVX
@@ -902,19 +1135,19 @@ long slungload_theta_flow_batch_checked(long n, const double *z, long z_stride, 
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
             long j;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (slungload_theta_flow_inputs_ok(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                if (slungload_R_affine_inputs_ok(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
-            if (slungload_theta_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, theta + i * 1, theta1 + i * 1, A_theta + i * 1, B_theta + i * 6) != SLUNGLOAD_OK)
+            if (slungload_R_affine_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, A_R + i * 8, B_R + i * 48) != SLUNGLOAD_OK)
                 break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_theta_flow_outputs_finite(theta + j * 1, theta1 + j * 1, A_theta + j * 1, B_theta + j * 6))
+                if (!slungload_R_affine_outputs_finite(A_R + j * 8, B_R + j * 48))
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
         }
 #endif
     for (; i < n; ++i)
-        if (slungload_theta_flow_checked(z + i * z_stride, P + i * P_stride, theta + i * 1, theta1 + i * 1, A_theta + i * 1, B_theta + i * 6) != SLUNGLOAD_OK)
+        if (slungload_R_affine_checked(z + i * z_stride, P + i * P_stride, A_R + i * 8, B_R + i * 48) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
 }
@@ -1097,9 +1330,768 @@ long slungload_nu_bar_batch_checked(long n, const double *z, long z_stride, cons
     return 0;
 }
 
-int slungload_state_transform(const double *z, const double *P, double *x)
+int slungload_state_transform_inverse(const double *x, const double *P, double *z)
 {
-    /* Total ops: 110 */
+    /* Total ops: 297 */
+
+    /* Input arrays */
+    const double xp_x = x[0];
+    const double xp_y = x[1];
+    const double xp_z = x[2];
+    const double xv_x = x[3];
+    const double xv_y = x[4];
+    const double xv_z = x[5];
+    const double xn_x = x[6];
+    const double xn_y = x[7];
+    const double xn_z = x[8];
+    const double xw_x = x[9];
+    const double xw_y = x[10];
+    const double xw_z = x[11];
+    const double x_theta = x[12];
+    const double x_omega_theta = x[13];
+    const double x_psi = x[14];
+    const double x_omega_psi = x[15];
+    const double l1 = P[3];
+    const double l2 = P[4];
+    const double w1 = P[5];
+    const double w2 = P[6];
+
+    /* Intermediate terms (83) */
+    const double _tmp0 = 2*w2;
+    const double _tmp1 = _tmp0*w1;
+    const double _tmp2 = _tmp1*cos(x_theta) + ((w1)*(w1)) + ((w2)*(w2));
+    const double _tmp3 = sqrt(_tmp2);
+    const double _tmp4 = _tmp3*xn_x;
+    const double _tmp5 = cos(x_psi);
+    const double _tmp6 = sin(x_psi);
+    const double _tmp7 = _tmp5*xn_x + _tmp6*xn_y;
+    const double _tmp8 = ((xn_z)*(xn_z));
+    const double _tmp9 = ((_tmp7)*(_tmp7));
+    const double _tmp10 = _tmp8 + _tmp9;
+    const double _tmp11 = 1.0/((_tmp10));
+    const double _tmp12 = ((1.0/2.0))*x_theta;
+    const double _tmp13 = sin(_tmp12);
+    const double _tmp14 = ((_tmp13)*(_tmp13));
+    const double _tmp15 = _tmp11*_tmp14;
+    const double _tmp16 = 1.0/((_tmp3));
+    const double _tmp17 = w1 - w2;
+    const double _tmp18 = _tmp16*_tmp17;
+    const double _tmp19 = _tmp15*_tmp18;
+    const double _tmp20 = 1.0/(sqrt(_tmp10));
+    const double _tmp21 = ((_tmp17)*(_tmp17));
+    const double _tmp22 = _tmp21/_tmp2;
+    const double _tmp23 = _tmp15*_tmp22;
+    const double _tmp24 = sqrt(1 - _tmp23);
+    const double _tmp25 = fabs(_tmp13);
+    const double _tmp26 = _tmp24*_tmp25;
+    const double _tmp27 = _tmp20*_tmp26;
+    const double _tmp28 = _tmp19*_tmp7 + _tmp27*xn_z;
+    const double _tmp29 = _tmp28*_tmp5;
+    const double _tmp30 = _tmp3*xn_y;
+    const double _tmp31 = _tmp28*_tmp6;
+    const double _tmp32 = _tmp3*xn_z;
+    const double _tmp33 = 2*_tmp19*xn_z - 2*_tmp27*_tmp7;
+    const double _tmp34 = 2*w1;
+    const double _tmp35 = 2*_tmp18;
+    const double _tmp36 = _tmp14*_tmp35/((_tmp10)*(_tmp10));
+    const double _tmp37 = _tmp26/((_tmp10)*sqrt(_tmp10));
+    const double _tmp38 = _tmp7*xn_z;
+    const double _tmp39 = 1/(_tmp24*_tmp25);
+    const double _tmp40 = ((_tmp13)*(_tmp13)*(_tmp13)*(_tmp13))*_tmp22*_tmp39/((_tmp10)*(_tmp10)*sqrt(_tmp10));
+    const double _tmp41 = -_tmp37*_tmp38 + _tmp38*_tmp40;
+    const double _tmp42 = _tmp19 - _tmp36*_tmp9 + _tmp41;
+    const double _tmp43 = _tmp42*_tmp5;
+    const double _tmp44 = xn_x*xw_z - xn_z*xw_x;
+    const double _tmp45 = _tmp0*_tmp6;
+    const double _tmp46 = _tmp44*_tmp45;
+    const double _tmp47 = _tmp0*_tmp5;
+    const double _tmp48 = xn_x*xw_y - xn_y*xw_x;
+    const double _tmp49 = _tmp36*_tmp38;
+    const double _tmp50 = _tmp48*(_tmp27 - _tmp37*_tmp8 + _tmp40*_tmp8 - _tmp49);
+    const double _tmp51 = sin(x_theta);
+    const double _tmp52 = _tmp16*_tmp51;
+    const double _tmp53 = _tmp52*w1;
+    const double _tmp54 = _tmp13*xn_z;
+    const double _tmp55 = cos(_tmp12);
+    const double _tmp56 = _tmp1*_tmp51;
+    const double _tmp57 = _tmp11*((_tmp13)*(_tmp13)*(_tmp13))*_tmp21*_tmp56/((_tmp2)*(_tmp2)) + 2*_tmp23*_tmp55 - _tmp55;
+    const double _tmp58 = -_tmp20*_tmp39*_tmp57;
+    const double _tmp59 = _tmp13*_tmp7;
+    const double _tmp60 = _tmp11*_tmp35*_tmp55;
+    const double _tmp61 = _tmp15*_tmp17*_tmp56/((_tmp2)*sqrt(_tmp2));
+    const double _tmp62 = _tmp59*_tmp60 + _tmp61*_tmp7;
+    const double _tmp63 = _tmp54*_tmp58 + _tmp62;
+    const double _tmp64 = w2*x_omega_theta;
+    const double _tmp65 = xn_y*xw_z - xn_z*xw_y;
+    const double _tmp66 = ((_tmp5)*(_tmp5));
+    const double _tmp67 = _tmp0*_tmp42;
+    const double _tmp68 = -_tmp5*xn_y + _tmp6*xn_x;
+    const double _tmp69 = _tmp0*x_omega_psi;
+    const double _tmp70 = _tmp43*_tmp65;
+    const double _tmp71 = _tmp6*_tmp63;
+    const double _tmp72 = ((_tmp6)*(_tmp6));
+    const double _tmp73 = _tmp54*_tmp60 - _tmp58*_tmp59 + _tmp61*xn_z;
+    const double _tmp74 = -_tmp19 + _tmp36*_tmp8 + _tmp41;
+    const double _tmp75 = _tmp27 - _tmp37*_tmp9 + _tmp40*_tmp9 + _tmp49;
+    const double _tmp76 = _tmp44*_tmp6;
+    const double _tmp77 = _tmp34*_tmp50;
+    const double _tmp78 = _tmp34*_tmp42;
+    const double _tmp79 = _tmp52*w2;
+    const double _tmp80 = w1*x_omega_theta;
+    const double _tmp81 = _tmp34*x_omega_psi;
+    const double _tmp82 = -_tmp34*_tmp75;
+
+    /* Output terms */
+    z[0] = xp_x;
+    z[1] = xp_y;
+    z[2] = xp_z;
+    z[3] = l1*(_tmp0*_tmp29 + _tmp4) + xp_x;
+    z[4] = l1*(_tmp0*_tmp31 + _tmp30) + xp_y;
+    z[5] = l1*(_tmp32 + _tmp33*w2) + xp_z;
+    z[6] = -l2*(_tmp29*_tmp34 - _tmp4) + xp_x;
+    z[7] = -l2*(-_tmp30 + _tmp31*_tmp34) + xp_y;
+    z[8] = -l2*(-_tmp32 + _tmp33*w1) + xp_z;
+    z[9] = xv_x;
+    z[10] = xv_y;
+    z[11] = xv_z;
+    z[12] = -l1*(-_tmp43*_tmp46 + _tmp47*_tmp50 + _tmp64*(-_tmp5*_tmp63 + _tmp53*xn_x) + _tmp65*(_tmp3 + _tmp66*_tmp67) + _tmp69*(_tmp28*_tmp6 + _tmp43*_tmp68)) + xv_x;
+    z[13] = -l1*(-_tmp44*(_tmp3 + _tmp67*_tmp72) + _tmp45*_tmp50 + _tmp45*_tmp70 + _tmp64*(_tmp53*xn_y - _tmp71) - _tmp69*(_tmp29 - _tmp42*_tmp6*_tmp68)) + xv_y;
+    z[14] = -l1*(_tmp46*_tmp75 - _tmp47*_tmp65*_tmp75 + _tmp48*(-_tmp0*_tmp74 + _tmp3) + _tmp64*(_tmp16*_tmp51*w1*xn_z - _tmp73) - _tmp68*_tmp69*_tmp75) + xv_z;
+    z[15] = l2*(-_tmp34*_tmp43*_tmp76 + _tmp5*_tmp77 + _tmp65*(-_tmp3 + _tmp66*_tmp78) - _tmp80*(_tmp5*(-_tmp20*_tmp39*_tmp54*_tmp57 + _tmp62) + _tmp79*xn_x) + _tmp81*(_tmp31 + _tmp43*_tmp68)) + xv_x;
+    z[16] = -l2*(-_tmp34*_tmp6*_tmp70 + _tmp44*(-_tmp3 + _tmp72*_tmp78) - _tmp6*_tmp77 + _tmp80*(_tmp71 + _tmp79*xn_y) + _tmp81*(_tmp29 - _tmp42*_tmp6*_tmp68)) + xv_y;
+    z[17] = -l2*(_tmp48*(_tmp3 + _tmp34*_tmp74) - _tmp5*_tmp65*_tmp82 + _tmp68*_tmp75*_tmp81 + _tmp76*_tmp82 + _tmp80*(_tmp73 + _tmp79*xn_z)) + xv_z;
+    return SLUNGLOAD_OK;
+}
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_state_transform_inverse at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET int slungload_state_transform_inverse_lanes(const double *x, long x_stride, const double *P, long P_stride, double *z)
+{
+    slungload_v4d out;
+    const slungload_v4d xp_x = {x[0], x[x_stride + 0], x[2 * x_stride + 0], x[3 * x_stride + 0]};
+    const slungload_v4d xp_y = {x[1], x[x_stride + 1], x[2 * x_stride + 1], x[3 * x_stride + 1]};
+    const slungload_v4d xp_z = {x[2], x[x_stride + 2], x[2 * x_stride + 2], x[3 * x_stride + 2]};
+    const slungload_v4d xv_x = {x[3], x[x_stride + 3], x[2 * x_stride + 3], x[3 * x_stride + 3]};
+    const slungload_v4d xv_y = {x[4], x[x_stride + 4], x[2 * x_stride + 4], x[3 * x_stride + 4]};
+    const slungload_v4d xv_z = {x[5], x[x_stride + 5], x[2 * x_stride + 5], x[3 * x_stride + 5]};
+    const slungload_v4d xn_x = {x[6], x[x_stride + 6], x[2 * x_stride + 6], x[3 * x_stride + 6]};
+    const slungload_v4d xn_y = {x[7], x[x_stride + 7], x[2 * x_stride + 7], x[3 * x_stride + 7]};
+    const slungload_v4d xn_z = {x[8], x[x_stride + 8], x[2 * x_stride + 8], x[3 * x_stride + 8]};
+    const slungload_v4d xw_x = {x[9], x[x_stride + 9], x[2 * x_stride + 9], x[3 * x_stride + 9]};
+    const slungload_v4d xw_y = {x[10], x[x_stride + 10], x[2 * x_stride + 10], x[3 * x_stride + 10]};
+    const slungload_v4d xw_z = {x[11], x[x_stride + 11], x[2 * x_stride + 11], x[3 * x_stride + 11]};
+    const slungload_v4d x_theta = {x[12], x[x_stride + 12], x[2 * x_stride + 12], x[3 * x_stride + 12]};
+    const slungload_v4d x_omega_theta = {x[13], x[x_stride + 13], x[2 * x_stride + 13], x[3 * x_stride + 13]};
+    const slungload_v4d x_psi = {x[14], x[x_stride + 14], x[2 * x_stride + 14], x[3 * x_stride + 14]};
+    const slungload_v4d x_omega_psi = {x[15], x[x_stride + 15], x[2 * x_stride + 15], x[3 * x_stride + 15]};
+    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
+    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
+    const slungload_v4d w1 = {P[5], P[P_stride + 5], P[2 * P_stride + 5], P[3 * P_stride + 5]};
+    const slungload_v4d w2 = {P[6], P[P_stride + 6], P[2 * P_stride + 6], P[3 * P_stride + 6]};
+    const slungload_v4d _tmp0 = 2*w2;
+    const slungload_v4d _tmp1 = _tmp0*w1;
+    const slungload_v4d _tmp2 = _tmp1*slungload_v_cos(x_theta) + ((w1)*(w1)) + ((w2)*(w2));
+    const slungload_v4d _tmp3 = slungload_v_sqrt(_tmp2);
+    const slungload_v4d _tmp4 = _tmp3*xn_x;
+    const slungload_v4d _tmp5 = slungload_v_cos(x_psi);
+    const slungload_v4d _tmp6 = slungload_v_sin(x_psi);
+    const slungload_v4d _tmp7 = _tmp5*xn_x + _tmp6*xn_y;
+    const slungload_v4d _tmp8 = ((xn_z)*(xn_z));
+    const slungload_v4d _tmp9 = ((_tmp7)*(_tmp7));
+    const slungload_v4d _tmp10 = _tmp8 + _tmp9;
+    const slungload_v4d _tmp11 = 1.0/((_tmp10));
+    const slungload_v4d _tmp12 = ((1.0/2.0))*x_theta;
+    const slungload_v4d _tmp13 = slungload_v_sin(_tmp12);
+    const slungload_v4d _tmp14 = ((_tmp13)*(_tmp13));
+    const slungload_v4d _tmp15 = _tmp11*_tmp14;
+    const slungload_v4d _tmp16 = 1.0/((_tmp3));
+    const slungload_v4d _tmp17 = w1 - w2;
+    const slungload_v4d _tmp18 = _tmp16*_tmp17;
+    const slungload_v4d _tmp19 = _tmp15*_tmp18;
+    const slungload_v4d _tmp20 = 1.0/(slungload_v_sqrt(_tmp10));
+    const slungload_v4d _tmp21 = ((_tmp17)*(_tmp17));
+    const slungload_v4d _tmp22 = _tmp21/_tmp2;
+    const slungload_v4d _tmp23 = _tmp15*_tmp22;
+    const slungload_v4d _tmp24 = slungload_v_sqrt(1 - _tmp23);
+    const slungload_v4d _tmp25 = slungload_v_fabs(_tmp13);
+    const slungload_v4d _tmp26 = _tmp24*_tmp25;
+    const slungload_v4d _tmp27 = _tmp20*_tmp26;
+    const slungload_v4d _tmp28 = _tmp19*_tmp7 + _tmp27*xn_z;
+    const slungload_v4d _tmp29 = _tmp28*_tmp5;
+    const slungload_v4d _tmp30 = _tmp3*xn_y;
+    const slungload_v4d _tmp31 = _tmp28*_tmp6;
+    const slungload_v4d _tmp32 = _tmp3*xn_z;
+    const slungload_v4d _tmp33 = 2*_tmp19*xn_z - 2*_tmp27*_tmp7;
+    const slungload_v4d _tmp34 = 2*w1;
+    const slungload_v4d _tmp35 = 2*_tmp18;
+    const slungload_v4d _tmp36 = _tmp14*_tmp35/((_tmp10)*(_tmp10));
+    const slungload_v4d _tmp37 = _tmp26/((_tmp10)*slungload_v_sqrt(_tmp10));
+    const slungload_v4d _tmp38 = _tmp7*xn_z;
+    const slungload_v4d _tmp39 = 1/(_tmp24*_tmp25);
+    const slungload_v4d _tmp40 = ((_tmp13)*(_tmp13)*(_tmp13)*(_tmp13))*_tmp22*_tmp39/((_tmp10)*(_tmp10)*slungload_v_sqrt(_tmp10));
+    const slungload_v4d _tmp41 = -_tmp37*_tmp38 + _tmp38*_tmp40;
+    const slungload_v4d _tmp42 = _tmp19 - _tmp36*_tmp9 + _tmp41;
+    const slungload_v4d _tmp43 = _tmp42*_tmp5;
+    const slungload_v4d _tmp44 = xn_x*xw_z - xn_z*xw_x;
+    const slungload_v4d _tmp45 = _tmp0*_tmp6;
+    const slungload_v4d _tmp46 = _tmp44*_tmp45;
+    const slungload_v4d _tmp47 = _tmp0*_tmp5;
+    const slungload_v4d _tmp48 = xn_x*xw_y - xn_y*xw_x;
+    const slungload_v4d _tmp49 = _tmp36*_tmp38;
+    const slungload_v4d _tmp50 = _tmp48*(_tmp27 - _tmp37*_tmp8 + _tmp40*_tmp8 - _tmp49);
+    const slungload_v4d _tmp51 = slungload_v_sin(x_theta);
+    const slungload_v4d _tmp52 = _tmp16*_tmp51;
+    const slungload_v4d _tmp53 = _tmp52*w1;
+    const slungload_v4d _tmp54 = _tmp13*xn_z;
+    const slungload_v4d _tmp55 = slungload_v_cos(_tmp12);
+    const slungload_v4d _tmp56 = _tmp1*_tmp51;
+    const slungload_v4d _tmp57 = _tmp11*((_tmp13)*(_tmp13)*(_tmp13))*_tmp21*_tmp56/((_tmp2)*(_tmp2)) + 2*_tmp23*_tmp55 - _tmp55;
+    const slungload_v4d _tmp58 = -_tmp20*_tmp39*_tmp57;
+    const slungload_v4d _tmp59 = _tmp13*_tmp7;
+    const slungload_v4d _tmp60 = _tmp11*_tmp35*_tmp55;
+    const slungload_v4d _tmp61 = _tmp15*_tmp17*_tmp56/((_tmp2)*slungload_v_sqrt(_tmp2));
+    const slungload_v4d _tmp62 = _tmp59*_tmp60 + _tmp61*_tmp7;
+    const slungload_v4d _tmp63 = _tmp54*_tmp58 + _tmp62;
+    const slungload_v4d _tmp64 = w2*x_omega_theta;
+    const slungload_v4d _tmp65 = xn_y*xw_z - xn_z*xw_y;
+    const slungload_v4d _tmp66 = ((_tmp5)*(_tmp5));
+    const slungload_v4d _tmp67 = _tmp0*_tmp42;
+    const slungload_v4d _tmp68 = -_tmp5*xn_y + _tmp6*xn_x;
+    const slungload_v4d _tmp69 = _tmp0*x_omega_psi;
+    const slungload_v4d _tmp70 = _tmp43*_tmp65;
+    const slungload_v4d _tmp71 = _tmp6*_tmp63;
+    const slungload_v4d _tmp72 = ((_tmp6)*(_tmp6));
+    const slungload_v4d _tmp73 = _tmp54*_tmp60 - _tmp58*_tmp59 + _tmp61*xn_z;
+    const slungload_v4d _tmp74 = -_tmp19 + _tmp36*_tmp8 + _tmp41;
+    const slungload_v4d _tmp75 = _tmp27 - _tmp37*_tmp9 + _tmp40*_tmp9 + _tmp49;
+    const slungload_v4d _tmp76 = _tmp44*_tmp6;
+    const slungload_v4d _tmp77 = _tmp34*_tmp50;
+    const slungload_v4d _tmp78 = _tmp34*_tmp42;
+    const slungload_v4d _tmp79 = _tmp52*w2;
+    const slungload_v4d _tmp80 = w1*x_omega_theta;
+    const slungload_v4d _tmp81 = _tmp34*x_omega_psi;
+    const slungload_v4d _tmp82 = -_tmp34*_tmp75;
+    out = xp_x;
+    z[0] = out[0], z[18 + 0] = out[1], z[36 + 0] = out[2], z[54 + 0] = out[3];
+    out = xp_y;
+    z[1] = out[0], z[18 + 1] = out[1], z[36 + 1] = out[2], z[54 + 1] = out[3];
+    out = xp_z;
+    z[2] = out[0], z[18 + 2] = out[1], z[36 + 2] = out[2], z[54 + 2] = out[3];
+    out = l1*(_tmp0*_tmp29 + _tmp4) + xp_x;
+    z[3] = out[0], z[18 + 3] = out[1], z[36 + 3] = out[2], z[54 + 3] = out[3];
+    out = l1*(_tmp0*_tmp31 + _tmp30) + xp_y;
+    z[4] = out[0], z[18 + 4] = out[1], z[36 + 4] = out[2], z[54 + 4] = out[3];
+    out = l1*(_tmp32 + _tmp33*w2) + xp_z;
+    z[5] = out[0], z[18 + 5] = out[1], z[36 + 5] = out[2], z[54 + 5] = out[3];
+    out = -l2*(_tmp29*_tmp34 - _tmp4) + xp_x;
+    z[6] = out[0], z[18 + 6] = out[1], z[36 + 6] = out[2], z[54 + 6] = out[3];
+    out = -l2*(-_tmp30 + _tmp31*_tmp34) + xp_y;
+    z[7] = out[0], z[18 + 7] = out[1], z[36 + 7] = out[2], z[54 + 7] = out[3];
+    out = -l2*(-_tmp32 + _tmp33*w1) + xp_z;
+    z[8] = out[0], z[18 + 8] = out[1], z[36 + 8] = out[2], z[54 + 8] = out[3];
+    out = xv_x;
+    z[9] = out[0], z[18 + 9] = out[1], z[36 + 9] = out[2], z[54 + 9] = out[3];
+    out = xv_y;
+    z[10] = out[0], z[18 + 10] = out[1], z[36 + 10] = out[2], z[54 + 10] = out[3];
+    out = xv_z;
+    z[11] = out[0], z[18 + 11] = out[1], z[36 + 11] = out[2], z[54 + 11] = out[3];
+    out = -l1*(-_tmp43*_tmp46 + _tmp47*_tmp50 + _tmp64*(-_tmp5*_tmp63 + _tmp53*xn_x) + _tmp65*(_tmp3 + _tmp66*_tmp67) + _tmp69*(_tmp28*_tmp6 + _tmp43*_tmp68)) + xv_x;
+    z[12] = out[0], z[18 + 12] = out[1], z[36 + 12] = out[2], z[54 + 12] = out[3];
+    out = -l1*(-_tmp44*(_tmp3 + _tmp67*_tmp72) + _tmp45*_tmp50 + _tmp45*_tmp70 + _tmp64*(_tmp53*xn_y - _tmp71) - _tmp69*(_tmp29 - _tmp42*_tmp6*_tmp68)) + xv_y;
+    z[13] = out[0], z[18 + 13] = out[1], z[36 + 13] = out[2], z[54 + 13] = out[3];
+    out = -l1*(_tmp46*_tmp75 - _tmp47*_tmp65*_tmp75 + _tmp48*(-_tmp0*_tmp74 + _tmp3) + _tmp64*(_tmp16*_tmp51*w1*xn_z - _tmp73) - _tmp68*_tmp69*_tmp75) + xv_z;
+    z[14] = out[0], z[18 + 14] = out[1], z[36 + 14] = out[2], z[54 + 14] = out[3];
+    out = l2*(-_tmp34*_tmp43*_tmp76 + _tmp5*_tmp77 + _tmp65*(-_tmp3 + _tmp66*_tmp78) - _tmp80*(_tmp5*(-_tmp20*_tmp39*_tmp54*_tmp57 + _tmp62) + _tmp79*xn_x) + _tmp81*(_tmp31 + _tmp43*_tmp68)) + xv_x;
+    z[15] = out[0], z[18 + 15] = out[1], z[36 + 15] = out[2], z[54 + 15] = out[3];
+    out = -l2*(-_tmp34*_tmp6*_tmp70 + _tmp44*(-_tmp3 + _tmp72*_tmp78) - _tmp6*_tmp77 + _tmp80*(_tmp71 + _tmp79*xn_y) + _tmp81*(_tmp29 - _tmp42*_tmp6*_tmp68)) + xv_y;
+    z[16] = out[0], z[18 + 16] = out[1], z[36 + 16] = out[2], z[54 + 16] = out[3];
+    out = -l2*(_tmp48*(_tmp3 + _tmp34*_tmp74) - _tmp5*_tmp65*_tmp82 + _tmp68*_tmp75*_tmp81 + _tmp76*_tmp82 + _tmp80*(_tmp73 + _tmp79*xn_z)) + xv_z;
+    z[17] = out[0], z[18 + 17] = out[1], z[36 + 17] = out[2], z[54 + 17] = out[3];
+    return SLUNGLOAD_OK;
+}
+#endif
+
+long slungload_state_transform_inverse_batch(long n, const double *x, long x_stride, const double *P, long P_stride, double *z)
+{
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            if (slungload_state_transform_inverse_lanes(x + i * x_stride, x_stride, P + i * P_stride, P_stride, z + i * 18) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
+#endif
+    for (; i < n; ++i) {
+        if (slungload_state_transform_inverse(x + i * x_stride, P + i * P_stride, z + i * 18) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
+/* the checks of slungload_state_transform_inverse_checked before and after the kernel (one point) */
+static int slungload_state_transform_inverse_inputs_ok(const double *x, const double *P)
+{
+    if (!slungload_all_finite(x, 16)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (slungload_check_transformed(x, SLUNGLOAD_PI) != SLUNGLOAD_OK)
+        return SLUNGLOAD_OUTSIDE_DOMAIN;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_state_transform_inverse_outputs_finite(const double *z)
+{
+    return slungload_all_finite(z, 18);
+}
+
+int slungload_state_transform_inverse_checked(const double *x, const double *P, double *z)
+{
+    int status = slungload_state_transform_inverse_inputs_ok(x, P);
+    if (status != SLUNGLOAD_OK) return status;
+    status = slungload_state_transform_inverse(x, P, z);
+    if (status != SLUNGLOAD_OK) return status;
+    return slungload_state_transform_inverse_outputs_finite(z) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+}
+
+long slungload_state_transform_inverse_batch_checked(long n, const double *x, long x_stride, const double *P, long P_stride, double *z)
+{
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (slungload_state_transform_inverse_inputs_ok(x + j * x_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            if (slungload_state_transform_inverse_lanes(x + i * x_stride, x_stride, P + i * P_stride, P_stride, z + i * 18) != SLUNGLOAD_OK)
+                break;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_state_transform_inverse_outputs_finite(z + j * 18))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
+        if (slungload_state_transform_inverse_checked(x + i * x_stride, P + i * P_stride, z + i * 18) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
+
+int slungload_thrust_propelled_terms(const double *x, const double *jets, const double *P, const double *gains, double *U, double *U1, double *U2, double *b, double *b1)
+{
+    /* Total ops: 433 */
+
+    /* Input arrays */
+    const double xp_x = x[0];
+    const double xp_y = x[1];
+    const double xp_z = x[2];
+    const double xv_x = x[3];
+    const double xv_y = x[4];
+    const double xv_z = x[5];
+    const double xn_x = x[6];
+    const double xn_y = x[7];
+    const double xn_z = x[8];
+    const double xw_x = x[9];
+    const double xw_y = x[10];
+    const double xw_z = x[11];
+    const double pd0_x = jets[0];
+    const double pd0_y = jets[1];
+    const double pd0_z = jets[2];
+    const double pd1_x = jets[3];
+    const double pd1_y = jets[4];
+    const double pd1_z = jets[5];
+    const double pd2_x = jets[6];
+    const double pd2_y = jets[7];
+    const double pd2_z = jets[8];
+    const double pd3_x = jets[9];
+    const double pd3_y = jets[10];
+    const double pd3_z = jets[11];
+    const double pd4_x = jets[12];
+    const double pd4_y = jets[13];
+    const double pd4_z = jets[14];
+    const double g = P[7];
+    const double k_p = gains[5];
+    const double k_v = gains[6];
+    const double s_p = gains[7];
+    const double s_v = gains[8];
+    const double beta = gains[9];
+
+    /* Intermediate terms (105) */
+    const double _tmp0 = -pd0_x + xp_x;
+    const double _tmp1 = ((s_p)*(s_p));
+    const double _tmp2 = ((_tmp0)*(_tmp0));
+    const double _tmp3 = _tmp1 + _tmp2;
+    const double _tmp4 = 1.0/(sqrt(_tmp3));
+    const double _tmp5 = k_p*s_p;
+    const double _tmp6 = _tmp4*_tmp5;
+    const double _tmp7 = pd1_x - xv_x;
+    const double _tmp8 = ((s_v)*(s_v));
+    const double _tmp9 = ((_tmp7)*(_tmp7));
+    const double _tmp10 = _tmp8 + _tmp9;
+    const double _tmp11 = 1.0/(sqrt(_tmp10));
+    const double _tmp12 = k_v*s_v;
+    const double _tmp13 = _tmp11*_tmp12;
+    const double _tmp14 = -_tmp0*_tmp6 + _tmp13*_tmp7 + pd2_x;
+    const double _tmp15 = -pd0_y + xp_y;
+    const double _tmp16 = ((_tmp15)*(_tmp15));
+    const double _tmp17 = _tmp1 + _tmp16;
+    const double _tmp18 = 1.0/(sqrt(_tmp17));
+    const double _tmp19 = _tmp18*_tmp5;
+    const double _tmp20 = pd1_y - xv_y;
+    const double _tmp21 = ((_tmp20)*(_tmp20));
+    const double _tmp22 = _tmp21 + _tmp8;
+    const double _tmp23 = 1.0/(sqrt(_tmp22));
+    const double _tmp24 = _tmp12*_tmp23;
+    const double _tmp25 = -_tmp15*_tmp19 + _tmp20*_tmp24 + pd2_y;
+    const double _tmp26 = -pd0_z + xp_z;
+    const double _tmp27 = ((_tmp26)*(_tmp26));
+    const double _tmp28 = _tmp1 + _tmp27;
+    const double _tmp29 = 1.0/(sqrt(_tmp28));
+    const double _tmp30 = _tmp29*_tmp5;
+    const double _tmp31 = pd1_z - xv_z;
+    const double _tmp32 = ((_tmp31)*(_tmp31));
+    const double _tmp33 = _tmp32 + _tmp8;
+    const double _tmp34 = 1.0/(sqrt(_tmp33));
+    const double _tmp35 = _tmp12*_tmp34;
+    const double _tmp36 = g + pd2_z;
+    const double _tmp37 = -_tmp26*_tmp30 + _tmp31*_tmp35 + _tmp36;
+    const double _tmp38 = 1.0/((_tmp3)*sqrt(_tmp3));
+    const double _tmp39 = _tmp2*_tmp38;
+    const double _tmp40 = _tmp39*_tmp5;
+    const double _tmp41 = _tmp40 - _tmp6;
+    const double _tmp42 = 1.0/((_tmp10)*sqrt(_tmp10));
+    const double _tmp43 = _tmp12*_tmp42*_tmp9;
+    const double _tmp44 = -_tmp13 + _tmp43;
+    const double _tmp45 = _tmp14*xn_x + _tmp25*xn_y + _tmp37*xn_z;
+    const double _tmp46 = -_tmp45*xn_x + pd2_x;
+    const double _tmp47 = 1.0/((_tmp17)*sqrt(_tmp17));
+    const double _tmp48 = _tmp16*_tmp47;
+    const double _tmp49 = _tmp48*_tmp5;
+    const double _tmp50 = -_tmp19 + _tmp49;
+    const double _tmp51 = 1.0/((_tmp22)*sqrt(_tmp22));
+    const double _tmp52 = _tmp12*_tmp21*_tmp51;
+    const double _tmp53 = -_tmp24 + _tmp52;
+    const double _tmp54 = -_tmp45*xn_y + pd2_y;
+    const double _tmp55 = 1.0/((_tmp28)*sqrt(_tmp28));
+    const double _tmp56 = _tmp27*_tmp55;
+    const double _tmp57 = _tmp5*_tmp56;
+    const double _tmp58 = -_tmp30 + _tmp57;
+    const double _tmp59 = 1.0/((_tmp33)*sqrt(_tmp33));
+    const double _tmp60 = _tmp12*_tmp32*_tmp59;
+    const double _tmp61 = -_tmp35 + _tmp60;
+    const double _tmp62 = _tmp36 - _tmp45*xn_z;
+    const double _tmp63 = 3*_tmp5;
+    const double _tmp64 = _tmp63*_tmp9;
+    const double _tmp65 = -_tmp42*_tmp7;
+    const double _tmp66 = _tmp12*((_tmp46)*(_tmp46));
+    const double _tmp67 = 1.0/((_tmp10)*(_tmp10)*sqrt(_tmp10));
+    const double _tmp68 = -xn_y*xw_z + xn_z*xw_y;
+    const double _tmp69 = _tmp46*_tmp65;
+    const double _tmp70 = -_tmp7*xn_x;
+    const double _tmp71 = -_tmp20*xn_y;
+    const double _tmp72 = -_tmp31*xn_z;
+    const double _tmp73 = xn_x*xw_z - xn_z*xw_x;
+    const double _tmp74 = -xn_x*xw_y + xn_y*xw_x;
+    const double _tmp75 = -_tmp46*xn_x;
+    const double _tmp76 = -_tmp54*xn_y;
+    const double _tmp77 = -_tmp62*xn_z;
+    const double _tmp78 = -_tmp13*_tmp75 + _tmp14*_tmp68 - _tmp19*_tmp71 - _tmp24*_tmp76 + _tmp25*_tmp73 - _tmp30*_tmp72 - _tmp35*_tmp77 + _tmp37*_tmp74 + _tmp40*_tmp70 + _tmp43*_tmp75 + _tmp49*_tmp71 + _tmp52*_tmp76 + _tmp57*_tmp72 - _tmp6*_tmp70 + _tmp60*_tmp77 + pd3_x*xn_x + pd3_y*xn_y + pd3_z*xn_z;
+    const double _tmp79 = _tmp21*_tmp63;
+    const double _tmp80 = -_tmp20*_tmp51;
+    const double _tmp81 = _tmp12*((_tmp54)*(_tmp54));
+    const double _tmp82 = 1.0/((_tmp22)*(_tmp22)*sqrt(_tmp22));
+    const double _tmp83 = _tmp54*_tmp80;
+    const double _tmp84 = _tmp32*_tmp63;
+    const double _tmp85 = -_tmp31*_tmp59;
+    const double _tmp86 = _tmp12*((_tmp62)*(_tmp62));
+    const double _tmp87 = 1.0/((_tmp33)*(_tmp33)*sqrt(_tmp33));
+    const double _tmp88 = _tmp62*_tmp85;
+    const double _tmp89 = beta*s_p*s_v;
+    const double _tmp90 = _tmp15*_tmp18*_tmp89;
+    const double _tmp91 = _tmp20*_tmp80;
+    const double _tmp92 = _tmp23*_tmp90 + _tmp90*_tmp91 - pd1_y + xv_y;
+    const double _tmp93 = _tmp26*_tmp29*_tmp89;
+    const double _tmp94 = _tmp31*_tmp85;
+    const double _tmp95 = _tmp34*_tmp93 + _tmp93*_tmp94 - pd1_z + xv_z;
+    const double _tmp96 = _tmp0*_tmp4*_tmp89;
+    const double _tmp97 = _tmp65*_tmp7;
+    const double _tmp98 = _tmp11*_tmp96 + _tmp96*_tmp97 - pd1_x + xv_x;
+    const double _tmp99 = _tmp51*_tmp90;
+    const double _tmp100 = -_tmp20*_tmp54*_tmp99 + 2*_tmp20*_tmp54*(((3.0/2.0))*((_tmp20)*(_tmp20))*_tmp82*_tmp90 - (1.0/2.0)*_tmp99) - _tmp20*(_tmp23 + _tmp91)*(_tmp18*beta*s_p*s_v - _tmp48*_tmp89) + _tmp45*xn_y + _tmp83*_tmp90 - pd2_y;
+    const double _tmp101 = _tmp59*_tmp93;
+    const double _tmp102 = -_tmp101*_tmp31*_tmp62 + 2*_tmp31*_tmp62*(-(1.0/2.0)*_tmp101 + ((3.0/2.0))*((_tmp31)*(_tmp31))*_tmp87*_tmp93) - _tmp31*(_tmp34 + _tmp94)*(_tmp29*beta*s_p*s_v - _tmp56*_tmp89) + _tmp45*xn_z + _tmp88*_tmp93 - g - pd2_z;
+    const double _tmp103 = _tmp42*_tmp96;
+    const double _tmp104 = -_tmp103*_tmp46*_tmp7 + _tmp45*xn_x + 2*_tmp46*_tmp7*(-(1.0/2.0)*_tmp103 + ((3.0/2.0))*_tmp67*((_tmp7)*(_tmp7))*_tmp96) + _tmp69*_tmp96 - _tmp7*(_tmp11 + _tmp97)*(-_tmp39*_tmp89 + _tmp4*beta*s_p*s_v) - pd2_x;
+
+    /* Output terms */
+    U[0] = _tmp14;
+    U[1] = _tmp25;
+    U[2] = _tmp37;
+    U1[0] = -_tmp41*_tmp7 - _tmp44*_tmp46 + pd3_x;
+    U1[1] = -_tmp20*_tmp50 - _tmp53*_tmp54 + pd3_y;
+    U1[2] = -_tmp31*_tmp58 - _tmp61*_tmp62 + pd3_z;
+    U2[0] = -((_tmp0)*(_tmp0)*(_tmp0))*_tmp64/((_tmp3)*(_tmp3)*sqrt(_tmp3)) + _tmp0*_tmp38*_tmp64 + _tmp12*_tmp46*_tmp69 - _tmp41*_tmp46 + _tmp44*_tmp45*_tmp68 + _tmp44*_tmp78*xn_x - _tmp44*pd3_x + 2*_tmp65*_tmp66 + 3*_tmp66*_tmp67*((_tmp7)*(_tmp7)*(_tmp7)) + pd4_x;
+    U2[1] = _tmp12*_tmp54*_tmp83 - ((_tmp15)*(_tmp15)*(_tmp15))*_tmp79/((_tmp17)*(_tmp17)*sqrt(_tmp17)) + _tmp15*_tmp47*_tmp79 + 3*((_tmp20)*(_tmp20)*(_tmp20))*_tmp81*_tmp82 + _tmp45*_tmp53*_tmp73 - _tmp50*_tmp54 + _tmp53*_tmp78*xn_y - _tmp53*pd3_y + 2*_tmp80*_tmp81 + pd4_y;
+    U2[2] = _tmp12*_tmp62*_tmp88 - ((_tmp26)*(_tmp26)*(_tmp26))*_tmp84/((_tmp28)*(_tmp28)*sqrt(_tmp28)) + _tmp26*_tmp55*_tmp84 + 3*((_tmp31)*(_tmp31)*(_tmp31))*_tmp86*_tmp87 + _tmp45*_tmp61*_tmp74 - _tmp58*_tmp62 + _tmp61*_tmp78*xn_z - _tmp61*pd3_z + 2*_tmp85*_tmp86 + pd4_z;
+    b[0] = _tmp92*xn_z - _tmp95*xn_y;
+    b[1] = _tmp95*xn_x - _tmp98*xn_z;
+    b[2] = -_tmp92*xn_x + _tmp98*xn_y;
+    b1[0] = _tmp100*xn_z - _tmp102*xn_y - _tmp73*_tmp95 + _tmp74*_tmp92;
+    b1[1] = _tmp102*xn_x - _tmp104*xn_z + _tmp68*_tmp95 - _tmp74*_tmp98;
+    b1[2] = -_tmp100*xn_x + _tmp104*xn_y - _tmp68*_tmp92 + _tmp73*_tmp98;
+    return SLUNGLOAD_OK;
+}
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_thrust_propelled_terms at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET int slungload_thrust_propelled_terms_lanes(const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *U, double *U1, double *U2, double *b, double *b1)
+{
+    slungload_v4d out;
+    const slungload_v4d xp_x = {x[0], x[x_stride + 0], x[2 * x_stride + 0], x[3 * x_stride + 0]};
+    const slungload_v4d xp_y = {x[1], x[x_stride + 1], x[2 * x_stride + 1], x[3 * x_stride + 1]};
+    const slungload_v4d xp_z = {x[2], x[x_stride + 2], x[2 * x_stride + 2], x[3 * x_stride + 2]};
+    const slungload_v4d xv_x = {x[3], x[x_stride + 3], x[2 * x_stride + 3], x[3 * x_stride + 3]};
+    const slungload_v4d xv_y = {x[4], x[x_stride + 4], x[2 * x_stride + 4], x[3 * x_stride + 4]};
+    const slungload_v4d xv_z = {x[5], x[x_stride + 5], x[2 * x_stride + 5], x[3 * x_stride + 5]};
+    const slungload_v4d xn_x = {x[6], x[x_stride + 6], x[2 * x_stride + 6], x[3 * x_stride + 6]};
+    const slungload_v4d xn_y = {x[7], x[x_stride + 7], x[2 * x_stride + 7], x[3 * x_stride + 7]};
+    const slungload_v4d xn_z = {x[8], x[x_stride + 8], x[2 * x_stride + 8], x[3 * x_stride + 8]};
+    const slungload_v4d xw_x = {x[9], x[x_stride + 9], x[2 * x_stride + 9], x[3 * x_stride + 9]};
+    const slungload_v4d xw_y = {x[10], x[x_stride + 10], x[2 * x_stride + 10], x[3 * x_stride + 10]};
+    const slungload_v4d xw_z = {x[11], x[x_stride + 11], x[2 * x_stride + 11], x[3 * x_stride + 11]};
+    const slungload_v4d pd0_x = {jets[0], jets[jets_stride + 0], jets[2 * jets_stride + 0], jets[3 * jets_stride + 0]};
+    const slungload_v4d pd0_y = {jets[1], jets[jets_stride + 1], jets[2 * jets_stride + 1], jets[3 * jets_stride + 1]};
+    const slungload_v4d pd0_z = {jets[2], jets[jets_stride + 2], jets[2 * jets_stride + 2], jets[3 * jets_stride + 2]};
+    const slungload_v4d pd1_x = {jets[3], jets[jets_stride + 3], jets[2 * jets_stride + 3], jets[3 * jets_stride + 3]};
+    const slungload_v4d pd1_y = {jets[4], jets[jets_stride + 4], jets[2 * jets_stride + 4], jets[3 * jets_stride + 4]};
+    const slungload_v4d pd1_z = {jets[5], jets[jets_stride + 5], jets[2 * jets_stride + 5], jets[3 * jets_stride + 5]};
+    const slungload_v4d pd2_x = {jets[6], jets[jets_stride + 6], jets[2 * jets_stride + 6], jets[3 * jets_stride + 6]};
+    const slungload_v4d pd2_y = {jets[7], jets[jets_stride + 7], jets[2 * jets_stride + 7], jets[3 * jets_stride + 7]};
+    const slungload_v4d pd2_z = {jets[8], jets[jets_stride + 8], jets[2 * jets_stride + 8], jets[3 * jets_stride + 8]};
+    const slungload_v4d pd3_x = {jets[9], jets[jets_stride + 9], jets[2 * jets_stride + 9], jets[3 * jets_stride + 9]};
+    const slungload_v4d pd3_y = {jets[10], jets[jets_stride + 10], jets[2 * jets_stride + 10], jets[3 * jets_stride + 10]};
+    const slungload_v4d pd3_z = {jets[11], jets[jets_stride + 11], jets[2 * jets_stride + 11], jets[3 * jets_stride + 11]};
+    const slungload_v4d pd4_x = {jets[12], jets[jets_stride + 12], jets[2 * jets_stride + 12], jets[3 * jets_stride + 12]};
+    const slungload_v4d pd4_y = {jets[13], jets[jets_stride + 13], jets[2 * jets_stride + 13], jets[3 * jets_stride + 13]};
+    const slungload_v4d pd4_z = {jets[14], jets[jets_stride + 14], jets[2 * jets_stride + 14], jets[3 * jets_stride + 14]};
+    const slungload_v4d g = {P[7], P[P_stride + 7], P[2 * P_stride + 7], P[3 * P_stride + 7]};
+    const slungload_v4d k_p = {gains[5], gains[gains_stride + 5], gains[2 * gains_stride + 5], gains[3 * gains_stride + 5]};
+    const slungload_v4d k_v = {gains[6], gains[gains_stride + 6], gains[2 * gains_stride + 6], gains[3 * gains_stride + 6]};
+    const slungload_v4d s_p = {gains[7], gains[gains_stride + 7], gains[2 * gains_stride + 7], gains[3 * gains_stride + 7]};
+    const slungload_v4d s_v = {gains[8], gains[gains_stride + 8], gains[2 * gains_stride + 8], gains[3 * gains_stride + 8]};
+    const slungload_v4d beta = {gains[9], gains[gains_stride + 9], gains[2 * gains_stride + 9], gains[3 * gains_stride + 9]};
+    const slungload_v4d _tmp0 = -pd0_x + xp_x;
+    const slungload_v4d _tmp1 = ((s_p)*(s_p));
+    const slungload_v4d _tmp2 = ((_tmp0)*(_tmp0));
+    const slungload_v4d _tmp3 = _tmp1 + _tmp2;
+    const slungload_v4d _tmp4 = 1.0/(slungload_v_sqrt(_tmp3));
+    const slungload_v4d _tmp5 = k_p*s_p;
+    const slungload_v4d _tmp6 = _tmp4*_tmp5;
+    const slungload_v4d _tmp7 = pd1_x - xv_x;
+    const slungload_v4d _tmp8 = ((s_v)*(s_v));
+    const slungload_v4d _tmp9 = ((_tmp7)*(_tmp7));
+    const slungload_v4d _tmp10 = _tmp8 + _tmp9;
+    const slungload_v4d _tmp11 = 1.0/(slungload_v_sqrt(_tmp10));
+    const slungload_v4d _tmp12 = k_v*s_v;
+    const slungload_v4d _tmp13 = _tmp11*_tmp12;
+    const slungload_v4d _tmp14 = -_tmp0*_tmp6 + _tmp13*_tmp7 + pd2_x;
+    const slungload_v4d _tmp15 = -pd0_y + xp_y;
+    const slungload_v4d _tmp16 = ((_tmp15)*(_tmp15));
+    const slungload_v4d _tmp17 = _tmp1 + _tmp16;
+    const slungload_v4d _tmp18 = 1.0/(slungload_v_sqrt(_tmp17));
+    const slungload_v4d _tmp19 = _tmp18*_tmp5;
+    const slungload_v4d _tmp20 = pd1_y - xv_y;
+    const slungload_v4d _tmp21 = ((_tmp20)*(_tmp20));
+    const slungload_v4d _tmp22 = _tmp21 + _tmp8;
+    const slungload_v4d _tmp23 = 1.0/(slungload_v_sqrt(_tmp22));
+    const slungload_v4d _tmp24 = _tmp12*_tmp23;
+    const slungload_v4d _tmp25 = -_tmp15*_tmp19 + _tmp20*_tmp24 + pd2_y;
+    const slungload_v4d _tmp26 = -pd0_z + xp_z;
+    const slungload_v4d _tmp27 = ((_tmp26)*(_tmp26));
+    const slungload_v4d _tmp28 = _tmp1 + _tmp27;
+    const slungload_v4d _tmp29 = 1.0/(slungload_v_sqrt(_tmp28));
+    const slungload_v4d _tmp30 = _tmp29*_tmp5;
+    const slungload_v4d _tmp31 = pd1_z - xv_z;
+    const slungload_v4d _tmp32 = ((_tmp31)*(_tmp31));
+    const slungload_v4d _tmp33 = _tmp32 + _tmp8;
+    const slungload_v4d _tmp34 = 1.0/(slungload_v_sqrt(_tmp33));
+    const slungload_v4d _tmp35 = _tmp12*_tmp34;
+    const slungload_v4d _tmp36 = g + pd2_z;
+    const slungload_v4d _tmp37 = -_tmp26*_tmp30 + _tmp31*_tmp35 + _tmp36;
+    const slungload_v4d _tmp38 = 1.0/((_tmp3)*slungload_v_sqrt(_tmp3));
+    const slungload_v4d _tmp39 = _tmp2*_tmp38;
+    const slungload_v4d _tmp40 = _tmp39*_tmp5;
+    const slungload_v4d _tmp41 = _tmp40 - _tmp6;
+    const slungload_v4d _tmp42 = 1.0/((_tmp10)*slungload_v_sqrt(_tmp10));
+    const slungload_v4d _tmp43 = _tmp12*_tmp42*_tmp9;
+    const slungload_v4d _tmp44 = -_tmp13 + _tmp43;
+    const slungload_v4d _tmp45 = _tmp14*xn_x + _tmp25*xn_y + _tmp37*xn_z;
+    const slungload_v4d _tmp46 = -_tmp45*xn_x + pd2_x;
+    const slungload_v4d _tmp47 = 1.0/((_tmp17)*slungload_v_sqrt(_tmp17));
+    const slungload_v4d _tmp48 = _tmp16*_tmp47;
+    const slungload_v4d _tmp49 = _tmp48*_tmp5;
+    const slungload_v4d _tmp50 = -_tmp19 + _tmp49;
+    const slungload_v4d _tmp51 = 1.0/((_tmp22)*slungload_v_sqrt(_tmp22));
+    const slungload_v4d _tmp52 = _tmp12*_tmp21*_tmp51;
+    const slungload_v4d _tmp53 = -_tmp24 + _tmp52;
+    const slungload_v4d _tmp54 = -_tmp45*xn_y + pd2_y;
+    const slungload_v4d _tmp55 = 1.0/((_tmp28)*slungload_v_sqrt(_tmp28));
+    const slungload_v4d _tmp56 = _tmp27*_tmp55;
+    const slungload_v4d _tmp57 = _tmp5*_tmp56;
+    const slungload_v4d _tmp58 = -_tmp30 + _tmp57;
+    const slungload_v4d _tmp59 = 1.0/((_tmp33)*slungload_v_sqrt(_tmp33));
+    const slungload_v4d _tmp60 = _tmp12*_tmp32*_tmp59;
+    const slungload_v4d _tmp61 = -_tmp35 + _tmp60;
+    const slungload_v4d _tmp62 = _tmp36 - _tmp45*xn_z;
+    const slungload_v4d _tmp63 = 3*_tmp5;
+    const slungload_v4d _tmp64 = _tmp63*_tmp9;
+    const slungload_v4d _tmp65 = -_tmp42*_tmp7;
+    const slungload_v4d _tmp66 = _tmp12*((_tmp46)*(_tmp46));
+    const slungload_v4d _tmp67 = 1.0/((_tmp10)*(_tmp10)*slungload_v_sqrt(_tmp10));
+    const slungload_v4d _tmp68 = -xn_y*xw_z + xn_z*xw_y;
+    const slungload_v4d _tmp69 = _tmp46*_tmp65;
+    const slungload_v4d _tmp70 = -_tmp7*xn_x;
+    const slungload_v4d _tmp71 = -_tmp20*xn_y;
+    const slungload_v4d _tmp72 = -_tmp31*xn_z;
+    const slungload_v4d _tmp73 = xn_x*xw_z - xn_z*xw_x;
+    const slungload_v4d _tmp74 = -xn_x*xw_y + xn_y*xw_x;
+    const slungload_v4d _tmp75 = -_tmp46*xn_x;
+    const slungload_v4d _tmp76 = -_tmp54*xn_y;
+    const slungload_v4d _tmp77 = -_tmp62*xn_z;
+    const slungload_v4d _tmp78 = -_tmp13*_tmp75 + _tmp14*_tmp68 - _tmp19*_tmp71 - _tmp24*_tmp76 + _tmp25*_tmp73 - _tmp30*_tmp72 - _tmp35*_tmp77 + _tmp37*_tmp74 + _tmp40*_tmp70 + _tmp43*_tmp75 + _tmp49*_tmp71 + _tmp52*_tmp76 + _tmp57*_tmp72 - _tmp6*_tmp70 + _tmp60*_tmp77 + pd3_x*xn_x + pd3_y*xn_y + pd3_z*xn_z;
+    const slungload_v4d _tmp79 = _tmp21*_tmp63;
+    const slungload_v4d _tmp80 = -_tmp20*_tmp51;
+    const slungload_v4d _tmp81 = _tmp12*((_tmp54)*(_tmp54));
+    const slungload_v4d _tmp82 = 1.0/((_tmp22)*(_tmp22)*slungload_v_sqrt(_tmp22));
+    const slungload_v4d _tmp83 = _tmp54*_tmp80;
+    const slungload_v4d _tmp84 = _tmp32*_tmp63;
+    const slungload_v4d _tmp85 = -_tmp31*_tmp59;
+    const slungload_v4d _tmp86 = _tmp12*((_tmp62)*(_tmp62));
+    const slungload_v4d _tmp87 = 1.0/((_tmp33)*(_tmp33)*slungload_v_sqrt(_tmp33));
+    const slungload_v4d _tmp88 = _tmp62*_tmp85;
+    const slungload_v4d _tmp89 = beta*s_p*s_v;
+    const slungload_v4d _tmp90 = _tmp15*_tmp18*_tmp89;
+    const slungload_v4d _tmp91 = _tmp20*_tmp80;
+    const slungload_v4d _tmp92 = _tmp23*_tmp90 + _tmp90*_tmp91 - pd1_y + xv_y;
+    const slungload_v4d _tmp93 = _tmp26*_tmp29*_tmp89;
+    const slungload_v4d _tmp94 = _tmp31*_tmp85;
+    const slungload_v4d _tmp95 = _tmp34*_tmp93 + _tmp93*_tmp94 - pd1_z + xv_z;
+    const slungload_v4d _tmp96 = _tmp0*_tmp4*_tmp89;
+    const slungload_v4d _tmp97 = _tmp65*_tmp7;
+    const slungload_v4d _tmp98 = _tmp11*_tmp96 + _tmp96*_tmp97 - pd1_x + xv_x;
+    const slungload_v4d _tmp99 = _tmp51*_tmp90;
+    const slungload_v4d _tmp100 = -_tmp20*_tmp54*_tmp99 + 2*_tmp20*_tmp54*(((3.0/2.0))*((_tmp20)*(_tmp20))*_tmp82*_tmp90 - (1.0/2.0)*_tmp99) - _tmp20*(_tmp23 + _tmp91)*(_tmp18*beta*s_p*s_v - _tmp48*_tmp89) + _tmp45*xn_y + _tmp83*_tmp90 - pd2_y;
+    const slungload_v4d _tmp101 = _tmp59*_tmp93;
+    const slungload_v4d _tmp102 = -_tmp101*_tmp31*_tmp62 + 2*_tmp31*_tmp62*(-(1.0/2.0)*_tmp101 + ((3.0/2.0))*((_tmp31)*(_tmp31))*_tmp87*_tmp93) - _tmp31*(_tmp34 + _tmp94)*(_tmp29*beta*s_p*s_v - _tmp56*_tmp89) + _tmp45*xn_z + _tmp88*_tmp93 - g - pd2_z;
+    const slungload_v4d _tmp103 = _tmp42*_tmp96;
+    const slungload_v4d _tmp104 = -_tmp103*_tmp46*_tmp7 + _tmp45*xn_x + 2*_tmp46*_tmp7*(-(1.0/2.0)*_tmp103 + ((3.0/2.0))*_tmp67*((_tmp7)*(_tmp7))*_tmp96) + _tmp69*_tmp96 - _tmp7*(_tmp11 + _tmp97)*(-_tmp39*_tmp89 + _tmp4*beta*s_p*s_v) - pd2_x;
+    out = _tmp14;
+    U[0] = out[0], U[3 + 0] = out[1], U[6 + 0] = out[2], U[9 + 0] = out[3];
+    out = _tmp25;
+    U[1] = out[0], U[3 + 1] = out[1], U[6 + 1] = out[2], U[9 + 1] = out[3];
+    out = _tmp37;
+    U[2] = out[0], U[3 + 2] = out[1], U[6 + 2] = out[2], U[9 + 2] = out[3];
+    out = -_tmp41*_tmp7 - _tmp44*_tmp46 + pd3_x;
+    U1[0] = out[0], U1[3 + 0] = out[1], U1[6 + 0] = out[2], U1[9 + 0] = out[3];
+    out = -_tmp20*_tmp50 - _tmp53*_tmp54 + pd3_y;
+    U1[1] = out[0], U1[3 + 1] = out[1], U1[6 + 1] = out[2], U1[9 + 1] = out[3];
+    out = -_tmp31*_tmp58 - _tmp61*_tmp62 + pd3_z;
+    U1[2] = out[0], U1[3 + 2] = out[1], U1[6 + 2] = out[2], U1[9 + 2] = out[3];
+    out = -((_tmp0)*(_tmp0)*(_tmp0))*_tmp64/((_tmp3)*(_tmp3)*slungload_v_sqrt(_tmp3)) + _tmp0*_tmp38*_tmp64 + _tmp12*_tmp46*_tmp69 - _tmp41*_tmp46 + _tmp44*_tmp45*_tmp68 + _tmp44*_tmp78*xn_x - _tmp44*pd3_x + 2*_tmp65*_tmp66 + 3*_tmp66*_tmp67*((_tmp7)*(_tmp7)*(_tmp7)) + pd4_x;
+    U2[0] = out[0], U2[3 + 0] = out[1], U2[6 + 0] = out[2], U2[9 + 0] = out[3];
+    out = _tmp12*_tmp54*_tmp83 - ((_tmp15)*(_tmp15)*(_tmp15))*_tmp79/((_tmp17)*(_tmp17)*slungload_v_sqrt(_tmp17)) + _tmp15*_tmp47*_tmp79 + 3*((_tmp20)*(_tmp20)*(_tmp20))*_tmp81*_tmp82 + _tmp45*_tmp53*_tmp73 - _tmp50*_tmp54 + _tmp53*_tmp78*xn_y - _tmp53*pd3_y + 2*_tmp80*_tmp81 + pd4_y;
+    U2[1] = out[0], U2[3 + 1] = out[1], U2[6 + 1] = out[2], U2[9 + 1] = out[3];
+    out = _tmp12*_tmp62*_tmp88 - ((_tmp26)*(_tmp26)*(_tmp26))*_tmp84/((_tmp28)*(_tmp28)*slungload_v_sqrt(_tmp28)) + _tmp26*_tmp55*_tmp84 + 3*((_tmp31)*(_tmp31)*(_tmp31))*_tmp86*_tmp87 + _tmp45*_tmp61*_tmp74 - _tmp58*_tmp62 + _tmp61*_tmp78*xn_z - _tmp61*pd3_z + 2*_tmp85*_tmp86 + pd4_z;
+    U2[2] = out[0], U2[3 + 2] = out[1], U2[6 + 2] = out[2], U2[9 + 2] = out[3];
+    out = _tmp92*xn_z - _tmp95*xn_y;
+    b[0] = out[0], b[3 + 0] = out[1], b[6 + 0] = out[2], b[9 + 0] = out[3];
+    out = _tmp95*xn_x - _tmp98*xn_z;
+    b[1] = out[0], b[3 + 1] = out[1], b[6 + 1] = out[2], b[9 + 1] = out[3];
+    out = -_tmp92*xn_x + _tmp98*xn_y;
+    b[2] = out[0], b[3 + 2] = out[1], b[6 + 2] = out[2], b[9 + 2] = out[3];
+    out = _tmp100*xn_z - _tmp102*xn_y - _tmp73*_tmp95 + _tmp74*_tmp92;
+    b1[0] = out[0], b1[3 + 0] = out[1], b1[6 + 0] = out[2], b1[9 + 0] = out[3];
+    out = _tmp102*xn_x - _tmp104*xn_z + _tmp68*_tmp95 - _tmp74*_tmp98;
+    b1[1] = out[0], b1[3 + 1] = out[1], b1[6 + 1] = out[2], b1[9 + 1] = out[3];
+    out = -_tmp100*xn_x + _tmp104*xn_y - _tmp68*_tmp92 + _tmp73*_tmp98;
+    b1[2] = out[0], b1[3 + 2] = out[1], b1[6 + 2] = out[2], b1[9 + 2] = out[3];
+    return SLUNGLOAD_OK;
+}
+#endif
+
+long slungload_thrust_propelled_terms_batch(long n, const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *U, double *U1, double *U2, double *b, double *b1)
+{
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            if (slungload_thrust_propelled_terms_lanes(x + i * x_stride, x_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, U + i * 3, U1 + i * 3, U2 + i * 3, b + i * 3, b1 + i * 3) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
+#endif
+    for (; i < n; ++i) {
+        if (slungload_thrust_propelled_terms(x + i * x_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, U + i * 3, U1 + i * 3, U2 + i * 3, b + i * 3, b1 + i * 3) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
+/* the checks of slungload_thrust_propelled_terms_checked before and after the kernel (one point) */
+static int slungload_thrust_propelled_terms_inputs_ok(const double *x, const double *jets, const double *P, const double *gains)
+{
+    if (!slungload_all_finite(x, 16)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(jets, 15)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_thrust_propelled_terms_outputs_finite(const double *U, const double *U1, const double *U2, const double *b, const double *b1)
+{
+    return slungload_all_finite(U, 3) && slungload_all_finite(U1, 3) && slungload_all_finite(U2, 3) && slungload_all_finite(b, 3) && slungload_all_finite(b1, 3);
+}
+
+int slungload_thrust_propelled_terms_checked(const double *x, const double *jets, const double *P, const double *gains, double *U, double *U1, double *U2, double *b, double *b1)
+{
+    int status = slungload_thrust_propelled_terms_inputs_ok(x, jets, P, gains);
+    if (status != SLUNGLOAD_OK) return status;
+    status = slungload_thrust_propelled_terms(x, jets, P, gains, U, U1, U2, b, b1);
+    if (status != SLUNGLOAD_OK) return status;
+    return slungload_thrust_propelled_terms_outputs_finite(U, U1, U2, b, b1) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+}
+
+long slungload_thrust_propelled_terms_batch_checked(long n, const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *U, double *U1, double *U2, double *b, double *b1)
+{
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (slungload_thrust_propelled_terms_inputs_ok(x + j * x_stride, jets + j * jets_stride, P + j * P_stride, gains + j * gains_stride) != SLUNGLOAD_OK)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            if (slungload_thrust_propelled_terms_lanes(x + i * x_stride, x_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, U + i * 3, U1 + i * 3, U2 + i * 3, b + i * 3, b1 + i * 3) != SLUNGLOAD_OK)
+                break;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_thrust_propelled_terms_outputs_finite(U + j * 3, U1 + j * 3, U2 + j * 3, b + j * 3, b1 + j * 3))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
+        if (slungload_thrust_propelled_terms_checked(x + i * x_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, U + i * 3, U1 + i * 3, U2 + i * 3, b + i * 3, b1 + i * 3) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
+
+int slungload_state_transform_rate(const double *z, const double *zdot, const double *P, double *x, double *x_dot)
+{
+    /* Total ops: 328 */
 
     /* Input arrays */
     const double p_x = z[0];
@@ -1120,40 +2112,105 @@ int slungload_state_transform(const double *z, const double *P, double *x)
     const double v2_x = z[15];
     const double v2_y = z[16];
     const double v2_z = z[17];
+    const double dp_x = zdot[0];
+    const double dp_y = zdot[1];
+    const double dp_z = zdot[2];
+    const double dp1_x = zdot[3];
+    const double dp1_y = zdot[4];
+    const double dp1_z = zdot[5];
+    const double dp2_x = zdot[6];
+    const double dp2_y = zdot[7];
+    const double dp2_z = zdot[8];
+    const double dv_x = zdot[9];
+    const double dv_y = zdot[10];
+    const double dv_z = zdot[11];
+    const double dv1_x = zdot[12];
+    const double dv1_y = zdot[13];
+    const double dv1_z = zdot[14];
+    const double dv2_x = zdot[15];
+    const double dv2_y = zdot[16];
+    const double dv2_z = zdot[17];
     const double l1 = P[3];
     const double l2 = P[4];
     const double w1 = P[5];
     const double w2 = P[6];
 
-    /* Intermediate terms (28) */
+    /* Intermediate terms (75) */
     const double inv_l1 = 1.0/((l1));
     const double inv_l2 = 1.0/((l2));
     const double n1_x = inv_l1*(p1_x - p_x);
+    const double dn1_x = dp1_x*inv_l1 - dp_x*inv_l1;
     const double n1_y = inv_l1*(p1_y - p_y);
+    const double dn1_y = dp1_y*inv_l1 - dp_y*inv_l1;
     const double n1_z = inv_l1*(p1_z - p_z);
+    const double dn1_z = dp1_z*inv_l1 - dp_z*inv_l1;
     const double n2_x = inv_l2*(p2_x - p_x);
+    const double dn2_x = dp2_x*inv_l2 - dp_x*inv_l2;
     const double n2_y = inv_l2*(p2_y - p_y);
+    const double dn2_y = dp2_y*inv_l2 - dp_y*inv_l2;
     const double n2_z = inv_l2*(p2_z - p_z);
+    const double dn2_z = dp2_z*inv_l2 - dp_z*inv_l2;
     const double nd1_x = inv_l1*(v1_x - v_x);
+    const double dnd1_x = dv1_x*inv_l1 - dv_x*inv_l1;
     const double nd1_y = inv_l1*(v1_y - v_y);
+    const double dnd1_y = dv1_y*inv_l1 - dv_y*inv_l1;
     const double nd1_z = inv_l1*(v1_z - v_z);
+    const double dnd1_z = dv1_z*inv_l1 - dv_z*inv_l1;
     const double nd2_x = inv_l2*(v2_x - v_x);
+    const double dnd2_x = dv2_x*inv_l2 - dv_x*inv_l2;
     const double nd2_y = inv_l2*(v2_y - v_y);
+    const double dnd2_y = dv2_y*inv_l2 - dv_y*inv_l2;
     const double nd2_z = inv_l2*(v2_z - v_z);
+    const double dnd2_z = dv2_z*inv_l2 - dv_z*inv_l2;
     const double _tmp0 = n1_x*w1 + n2_x*w2;
+    const double d_tmp0 = dn1_x*w1 + dn2_x*w2;
     const double _tmp1 = n1_y*w1 + n2_y*w2;
+    const double d_tmp1 = dn1_y*w1 + dn2_y*w2;
     const double _tmp2 = n1_z*w1 + n2_z*w2;
+    const double d_tmp2 = dn1_z*w1 + dn2_z*w2;
     const double _tmp3 = ((_tmp0)*(_tmp0)) + ((_tmp1)*(_tmp1)) + ((_tmp2)*(_tmp2));
+    const double d_tmp3 = 2*_tmp0*d_tmp0 + 2*_tmp1*d_tmp1 + 2*_tmp2*d_tmp2;
     const double _tmp4 = 1.0/(sqrt(_tmp3));
+    const double d_tmp4 = -(1.0/2.0)*d_tmp3/((_tmp3)*sqrt(_tmp3));
     const double _tmp5 = 1.0/((_tmp3));
+    const double d_tmp5 = -d_tmp3/((_tmp3)*(_tmp3));
     const double _tmp6 = nd1_z*w1 + nd2_z*w2;
+    const double d_tmp6 = dnd1_z*w1 + dnd2_z*w2;
     const double _tmp7 = nd1_y*w1 + nd2_y*w2;
+    const double d_tmp7 = dnd1_y*w1 + dnd2_y*w2;
     const double _tmp8 = nd1_x*w1 + nd2_x*w2;
+    const double d_tmp8 = dnd1_x*w1 + dnd2_x*w2;
     const double _tmp9 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
+    const double d_tmp9 = dn1_x*n2_x + dn1_y*n2_y + dn1_z*n2_z + dn2_x*n1_x + dn2_y*n1_y + dn2_z*n1_z;
     const double _tmp10 = n1_x - n2_x;
+    const double d_tmp10 = dn1_x - dn2_x;
     const double _tmp11 = n1_y - n2_y;
+    const double d_tmp11 = dn1_y - dn2_y;
     const double _tmp12 = ((_tmp10)*(_tmp10));
     const double _tmp13 = ((_tmp11)*(_tmp11));
+    const double d_tmp13 = 2*_tmp11*d_tmp11;
+    const double _tmp14 = 2*_tmp10;
+    const double d_tmp12 = _tmp14*d_tmp10;
+    const double _tmp15 = _tmp1*_tmp6 - _tmp2*_tmp7;
+    const double _tmp16 = _tmp0*_tmp6 - _tmp2*_tmp8;
+    const double _tmp17 = _tmp0*_tmp7 - _tmp1*_tmp8;
+    const double _tmp18 = 1 - ((_tmp9)*(_tmp9));
+    const double _tmp19 = 1.0/(sqrt(_tmp18));
+    const double _tmp20 = n1_x*nd2_x + n1_y*nd2_y + n1_z*nd2_z + n2_x*nd1_x + n2_y*nd1_y + n2_z*nd1_z;
+    const double _tmp21 = _tmp12 - _tmp13;
+    const double _tmp22 = _tmp12 + _tmp13;
+    const double _tmp23 = 1.0/((_tmp22));
+    const double _tmp24 = _tmp10*nd1_y - _tmp10*nd2_y - _tmp11*nd1_x + _tmp11*nd2_x;
+    const double _tmp25 = _tmp5*d_tmp6;
+    const double _tmp26 = _tmp5*_tmp6;
+    const double _tmp27 = _tmp2*_tmp5;
+    const double _tmp28 = _tmp5*d_tmp2;
+    const double _tmp29 = 1.0/((4*((_tmp10)*(_tmp10))*((_tmp11)*(_tmp11)) + ((_tmp21)*(_tmp21))));
+    const double _tmp30 = _tmp10*_tmp29;
+    const double _tmp31 = _tmp11*_tmp30;
+    const double _tmp32 = _tmp10*_tmp23;
+    const double _tmp33 = _tmp11*_tmp23;
+    const double _tmp34 = _tmp24/((_tmp22)*(_tmp22));
 
     /* Output terms */
     x[0] = p_x;
@@ -1165,1253 +2222,1614 @@ int slungload_state_transform(const double *z, const double *P, double *x)
     x[6] = _tmp0*_tmp4;
     x[7] = _tmp1*_tmp4;
     x[8] = _tmp2*_tmp4;
-    x[9] = _tmp5*(_tmp1*_tmp6 - _tmp2*_tmp7);
-    x[10] = -_tmp5*(_tmp0*_tmp6 - _tmp2*_tmp8);
-    x[11] = _tmp5*(_tmp0*_tmp7 - _tmp1*_tmp8);
+    x[9] = _tmp15*_tmp5;
+    x[10] = -_tmp16*_tmp5;
+    x[11] = _tmp17*_tmp5;
     x[12] = acos(_tmp9);
-    x[13] = -(n1_x*nd2_x + n1_y*nd2_y + n1_z*nd2_z + n2_x*nd1_x + n2_y*nd1_y + n2_z*nd1_z)/sqrt(1 - ((_tmp9)*(_tmp9)));
-    x[14] = ((1.0/2.0))*atan2(2*_tmp10*_tmp11, _tmp12 - _tmp13);
-    x[15] = (_tmp10*nd1_y - _tmp10*nd2_y - _tmp11*nd1_x + _tmp11*nd2_x)/(_tmp12 + _tmp13);
+    x[13] = -_tmp19*_tmp20;
+    x[14] = ((1.0/2.0))*atan2(_tmp11*_tmp14, _tmp21);
+    x[15] = _tmp23*_tmp24;
+    x_dot[0] = dp_x;
+    x_dot[1] = dp_y;
+    x_dot[2] = dp_z;
+    x_dot[3] = dv_x;
+    x_dot[4] = dv_y;
+    x_dot[5] = dv_z;
+    x_dot[6] = _tmp0*d_tmp4 + _tmp4*d_tmp0;
+    x_dot[7] = _tmp1*d_tmp4 + _tmp4*d_tmp1;
+    x_dot[8] = _tmp2*d_tmp4 + _tmp4*d_tmp2;
+    x_dot[9] = _tmp1*_tmp25 + _tmp15*d_tmp5 + _tmp26*d_tmp1 - _tmp27*d_tmp7 - _tmp28*_tmp7;
+    x_dot[10] = -_tmp0*_tmp25 - _tmp16*d_tmp5 - _tmp26*d_tmp0 + _tmp27*d_tmp8 + _tmp28*_tmp8;
+    x_dot[11] = _tmp0*_tmp5*d_tmp7 - _tmp1*_tmp5*d_tmp8 + _tmp17*d_tmp5 + _tmp5*_tmp7*d_tmp0 - _tmp5*_tmp8*d_tmp1;
+    x_dot[12] = -_tmp19*d_tmp9;
+    x_dot[13] = -_tmp19*dn1_x*nd2_x - _tmp19*dn1_y*nd2_y - _tmp19*dn1_z*nd2_z - _tmp19*dn2_x*nd1_x - _tmp19*dn2_y*nd1_y - _tmp19*dn2_z*nd1_z - _tmp19*dnd1_x*n2_x - _tmp19*dnd1_y*n2_y - _tmp19*dnd1_z*n2_z - _tmp19*dnd2_x*n1_x - _tmp19*dnd2_y*n1_y - _tmp19*dnd2_z*n1_z - _tmp20*_tmp9*d_tmp9/((_tmp18)*sqrt(_tmp18));
+    x_dot[14] = _tmp11*_tmp21*_tmp29*d_tmp10 + _tmp21*_tmp30*d_tmp11 - _tmp31*d_tmp12 + _tmp31*d_tmp13;
+    x_dot[15] = _tmp23*d_tmp10*(nd1_y - nd2_y) + _tmp23*d_tmp11*(-nd1_x + nd2_x) + _tmp32*dnd1_y - _tmp32*dnd2_y - _tmp33*dnd1_x + _tmp33*dnd2_x - _tmp34*d_tmp12 - _tmp34*d_tmp13;
     return SLUNGLOAD_OK;
 }
-#if SLUNGLOAD_LANES_AVX
 
-/* slungload_state_transform at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
- * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET int slungload_state_transform_lanes(const double *z, long z_stride, const double *P, long P_stride, double *x)
-{
-    slungload_v4d out;
-    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
-    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
-    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
-    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
-    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
-    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
-    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
-    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
-    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
-    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
-    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
-    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
-    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
-    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
-    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
-    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
-    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
-    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
-    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
-    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
-    const slungload_v4d w1 = {P[5], P[P_stride + 5], P[2 * P_stride + 5], P[3 * P_stride + 5]};
-    const slungload_v4d w2 = {P[6], P[P_stride + 6], P[2 * P_stride + 6], P[3 * P_stride + 6]};
-    const slungload_v4d inv_l1 = 1.0/((l1));
-    const slungload_v4d inv_l2 = 1.0/((l2));
-    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
-    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
-    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
-    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
-    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
-    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
-    const slungload_v4d nd1_x = inv_l1*(v1_x - v_x);
-    const slungload_v4d nd1_y = inv_l1*(v1_y - v_y);
-    const slungload_v4d nd1_z = inv_l1*(v1_z - v_z);
-    const slungload_v4d nd2_x = inv_l2*(v2_x - v_x);
-    const slungload_v4d nd2_y = inv_l2*(v2_y - v_y);
-    const slungload_v4d nd2_z = inv_l2*(v2_z - v_z);
-    const slungload_v4d _tmp0 = n1_x*w1 + n2_x*w2;
-    const slungload_v4d _tmp1 = n1_y*w1 + n2_y*w2;
-    const slungload_v4d _tmp2 = n1_z*w1 + n2_z*w2;
-    const slungload_v4d _tmp3 = ((_tmp0)*(_tmp0)) + ((_tmp1)*(_tmp1)) + ((_tmp2)*(_tmp2));
-    const slungload_v4d _tmp4 = 1.0/(slungload_v_sqrt(_tmp3));
-    const slungload_v4d _tmp5 = 1.0/((_tmp3));
-    const slungload_v4d _tmp6 = nd1_z*w1 + nd2_z*w2;
-    const slungload_v4d _tmp7 = nd1_y*w1 + nd2_y*w2;
-    const slungload_v4d _tmp8 = nd1_x*w1 + nd2_x*w2;
-    const slungload_v4d _tmp9 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
-    const slungload_v4d _tmp10 = n1_x - n2_x;
-    const slungload_v4d _tmp11 = n1_y - n2_y;
-    const slungload_v4d _tmp12 = ((_tmp10)*(_tmp10));
-    const slungload_v4d _tmp13 = ((_tmp11)*(_tmp11));
-    out = p_x;
-    x[0] = out[0], x[16 + 0] = out[1], x[32 + 0] = out[2], x[48 + 0] = out[3];
-    out = p_y;
-    x[1] = out[0], x[16 + 1] = out[1], x[32 + 1] = out[2], x[48 + 1] = out[3];
-    out = p_z;
-    x[2] = out[0], x[16 + 2] = out[1], x[32 + 2] = out[2], x[48 + 2] = out[3];
-    out = v_x;
-    x[3] = out[0], x[16 + 3] = out[1], x[32 + 3] = out[2], x[48 + 3] = out[3];
-    out = v_y;
-    x[4] = out[0], x[16 + 4] = out[1], x[32 + 4] = out[2], x[48 + 4] = out[3];
-    out = v_z;
-    x[5] = out[0], x[16 + 5] = out[1], x[32 + 5] = out[2], x[48 + 5] = out[3];
-    out = _tmp0*_tmp4;
-    x[6] = out[0], x[16 + 6] = out[1], x[32 + 6] = out[2], x[48 + 6] = out[3];
-    out = _tmp1*_tmp4;
-    x[7] = out[0], x[16 + 7] = out[1], x[32 + 7] = out[2], x[48 + 7] = out[3];
-    out = _tmp2*_tmp4;
-    x[8] = out[0], x[16 + 8] = out[1], x[32 + 8] = out[2], x[48 + 8] = out[3];
-    out = _tmp5*(_tmp1*_tmp6 - _tmp2*_tmp7);
-    x[9] = out[0], x[16 + 9] = out[1], x[32 + 9] = out[2], x[48 + 9] = out[3];
-    out = -_tmp5*(_tmp0*_tmp6 - _tmp2*_tmp8);
-    x[10] = out[0], x[16 + 10] = out[1], x[32 + 10] = out[2], x[48 + 10] = out[3];
-    out = _tmp5*(_tmp0*_tmp7 - _tmp1*_tmp8);
-    x[11] = out[0], x[16 + 11] = out[1], x[32 + 11] = out[2], x[48 + 11] = out[3];
-    out = slungload_v_acos(_tmp9);
-    x[12] = out[0], x[16 + 12] = out[1], x[32 + 12] = out[2], x[48 + 12] = out[3];
-    out = -(n1_x*nd2_x + n1_y*nd2_y + n1_z*nd2_z + n2_x*nd1_x + n2_y*nd1_y + n2_z*nd1_z)/slungload_v_sqrt(1 - ((_tmp9)*(_tmp9)));
-    x[13] = out[0], x[16 + 13] = out[1], x[32 + 13] = out[2], x[48 + 13] = out[3];
-    out = ((1.0/2.0))*slungload_v_atan2(2*_tmp10*_tmp11, _tmp12 - _tmp13);
-    x[14] = out[0], x[16 + 14] = out[1], x[32 + 14] = out[2], x[48 + 14] = out[3];
-    out = (_tmp10*nd1_y - _tmp10*nd2_y - _tmp11*nd1_x + _tmp11*nd2_x)/(_tmp12 + _tmp13);
-    x[15] = out[0], x[16 + 15] = out[1], x[32 + 15] = out[2], x[48 + 15] = out[3];
-    return SLUNGLOAD_OK;
-}
-#endif
-
-long slungload_state_transform_batch(long n, const double *z, long z_stride, const double *P, long P_stride, double *x)
+long slungload_state_transform_rate_batch(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *P, long P_stride, double *x, double *x_dot)
 {
     long i = 0, first_failure = 0;
-#if SLUNGLOAD_LANES_AVX
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            if (slungload_state_transform_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, x + i * 16) != SLUNGLOAD_OK)
-                break; /* a lane failed: point by point from this block, which records the failure */
-#endif
     for (; i < n; ++i) {
-        if (slungload_state_transform(z + i * z_stride, P + i * P_stride, x + i * 16) != SLUNGLOAD_OK && !first_failure)
+        if (slungload_state_transform_rate(z + i * z_stride, zdot + i * zdot_stride, P + i * P_stride, x + i * 16, x_dot + i * 16) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
     return first_failure;
 }
 
-/* the checks of slungload_state_transform_checked before and after the kernel (one point) */
-static int slungload_state_transform_inputs_ok(const double *z, const double *P)
+/* the checks of slungload_state_transform_rate_checked before and after the kernel (one point) */
+static int slungload_state_transform_rate_inputs_ok(const double *z, const double *zdot, const double *P)
 {
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(zdot, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
     if (slungload_check_domain(z, P) != SLUNGLOAD_OK) return SLUNGLOAD_OUTSIDE_DOMAIN;
     return SLUNGLOAD_OK;
 }
 
-static int slungload_state_transform_outputs_finite(const double *x)
+static int slungload_state_transform_rate_outputs_finite(const double *x, const double *x_dot)
 {
-    return slungload_all_finite(x, 16);
+    return slungload_all_finite(x, 16) && slungload_all_finite(x_dot, 16);
 }
 
-int slungload_state_transform_checked(const double *z, const double *P, double *x)
+int slungload_state_transform_rate_checked(const double *z, const double *zdot, const double *P, double *x, double *x_dot)
 {
-    int status = slungload_state_transform_inputs_ok(z, P);
+    int status = slungload_state_transform_rate_inputs_ok(z, zdot, P);
     if (status != SLUNGLOAD_OK) return status;
-    status = slungload_state_transform(z, P, x);
+    status = slungload_state_transform_rate(z, zdot, P, x, x_dot);
     if (status != SLUNGLOAD_OK) return status;
-    return slungload_state_transform_outputs_finite(x) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+    return slungload_state_transform_rate_outputs_finite(x, x_dot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
-long slungload_state_transform_batch_checked(long n, const double *z, long z_stride, const double *P, long P_stride, double *x)
+long slungload_state_transform_rate_batch_checked(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *P, long P_stride, double *x, double *x_dot)
 {
     long i = 0;
-#if SLUNGLOAD_LANES_AVX
-    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
-     * fails, one point at a time (which finds the point and its status) */
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
-            long j;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (slungload_state_transform_inputs_ok(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-            if (slungload_state_transform_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, x + i * 16) != SLUNGLOAD_OK)
-                break;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_state_transform_outputs_finite(x + j * 16))
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-        }
-#endif
     for (; i < n; ++i)
-        if (slungload_state_transform_checked(z + i * z_stride, P + i * P_stride, x + i * 16) != SLUNGLOAD_OK)
+        if (slungload_state_transform_rate_checked(z + i * z_stride, zdot + i * zdot_stride, P + i * P_stride, x + i * 16, x_dot + i * 16) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
 }
 
-int slungload_nu_cl(const double *x, const double *jets, const double *P, const double *gains, double *nu)
+int slungload_R_affine_rate(const double *z, const double *zdot, const double *P, double *A_R, double *B_R, double *A_R_dot, double *B_R_dot)
 {
-    /* Total ops: 684 */
+    /* Total ops: 2501 */
 
     /* Input arrays */
-    const double xp_x = x[0];
-    const double xp_y = x[1];
-    const double xp_z = x[2];
-    const double xv_x = x[3];
-    const double xv_y = x[4];
-    const double xv_z = x[5];
-    const double xn_x = x[6];
-    const double xn_y = x[7];
-    const double xn_z = x[8];
-    const double xw_x = x[9];
-    const double xw_y = x[10];
-    const double xw_z = x[11];
-    const double x_theta = x[12];
-    const double x_omega_theta = x[13];
-    const double x_psi = x[14];
-    const double x_omega_psi = x[15];
-    const double pd0_x = jets[0];
-    const double pd0_y = jets[1];
-    const double pd0_z = jets[2];
-    const double pd1_x = jets[3];
-    const double pd1_y = jets[4];
-    const double pd1_z = jets[5];
-    const double pd2_x = jets[6];
-    const double pd2_y = jets[7];
-    const double pd2_z = jets[8];
-    const double pd3_x = jets[9];
-    const double pd3_y = jets[10];
-    const double pd3_z = jets[11];
-    const double pd4_x = jets[12];
-    const double pd4_y = jets[13];
-    const double pd4_z = jets[14];
-    const double g = P[7];
-    const double theta_star = gains[0];
-    const double k_theta = gains[1];
-    const double k_omega_theta = gains[2];
-    const double k_psi = gains[3];
-    const double k_omega_psi = gains[4];
-    const double k_p = gains[5];
-    const double k_v = gains[6];
-    const double s_p = gains[7];
-    const double s_v = gains[8];
-    const double beta = gains[9];
-    const double k_a = gains[10];
-    const double k_d = gains[11];
-    const double k_Vp = gains[12];
-    const double k_Vd = gains[13];
+    const double p_x = z[0];
+    const double p_y = z[1];
+    const double p_z = z[2];
+    const double p1_x = z[3];
+    const double p1_y = z[4];
+    const double p1_z = z[5];
+    const double p2_x = z[6];
+    const double p2_y = z[7];
+    const double p2_z = z[8];
+    const double v_x = z[9];
+    const double v_y = z[10];
+    const double v_z = z[11];
+    const double v1_x = z[12];
+    const double v1_y = z[13];
+    const double v1_z = z[14];
+    const double v2_x = z[15];
+    const double v2_y = z[16];
+    const double v2_z = z[17];
+    const double dp_x = zdot[0];
+    const double dp_y = zdot[1];
+    const double dp_z = zdot[2];
+    const double dp1_x = zdot[3];
+    const double dp1_y = zdot[4];
+    const double dp1_z = zdot[5];
+    const double dp2_x = zdot[6];
+    const double dp2_y = zdot[7];
+    const double dp2_z = zdot[8];
+    const double dv_x = zdot[9];
+    const double dv_y = zdot[10];
+    const double dv_z = zdot[11];
+    const double dv1_x = zdot[12];
+    const double dv1_y = zdot[13];
+    const double dv1_z = zdot[14];
+    const double dv2_x = zdot[15];
+    const double dv2_y = zdot[16];
+    const double dv2_z = zdot[17];
+    const double m = P[0];
+    const double m1 = P[1];
+    const double m2 = P[2];
+    const double l1 = P[3];
+    const double l2 = P[4];
+    const double w1 = P[5];
+    const double w2 = P[6];
 
-    /* Intermediate terms (161) */
-    const double _tmp0 = -pd0_x + xp_x;
-    const double _tmp1 = ((s_p)*(s_p));
-    const double _tmp2 = ((_tmp0)*(_tmp0));
-    const double _tmp3 = _tmp1 + _tmp2;
-    const double _tmp4 = 1.0/(sqrt(_tmp3));
-    const double _tmp5 = k_p*s_p;
-    const double _tmp6 = _tmp4*_tmp5;
-    const double _tmp7 = pd1_x - xv_x;
-    const double _tmp8 = ((s_v)*(s_v));
-    const double _tmp9 = ((_tmp7)*(_tmp7));
-    const double _tmp10 = _tmp8 + _tmp9;
-    const double _tmp11 = 1.0/(sqrt(_tmp10));
-    const double _tmp12 = k_v*s_v;
-    const double _tmp13 = _tmp11*_tmp12;
-    const double _tmp14 = -_tmp0*_tmp6 + _tmp13*_tmp7 + pd2_x;
-    const double _tmp15 = _tmp14*xn_x;
-    const double _tmp16 = -pd0_y + xp_y;
-    const double _tmp17 = ((_tmp16)*(_tmp16));
-    const double _tmp18 = _tmp1 + _tmp17;
-    const double _tmp19 = 1.0/(sqrt(_tmp18));
-    const double _tmp20 = _tmp19*_tmp5;
-    const double _tmp21 = pd1_y - xv_y;
-    const double _tmp22 = ((_tmp21)*(_tmp21));
-    const double _tmp23 = _tmp22 + _tmp8;
-    const double _tmp24 = 1.0/(sqrt(_tmp23));
-    const double _tmp25 = _tmp12*_tmp24;
-    const double _tmp26 = -_tmp16*_tmp20 + _tmp21*_tmp25 + pd2_y;
-    const double _tmp27 = _tmp26*xn_y;
-    const double _tmp28 = -pd0_z + xp_z;
-    const double _tmp29 = ((_tmp28)*(_tmp28));
-    const double _tmp30 = _tmp1 + _tmp29;
-    const double _tmp31 = 1.0/(sqrt(_tmp30));
-    const double _tmp32 = _tmp31*_tmp5;
-    const double _tmp33 = pd1_z - xv_z;
-    const double _tmp34 = ((_tmp33)*(_tmp33));
-    const double _tmp35 = _tmp34 + _tmp8;
-    const double _tmp36 = 1.0/(sqrt(_tmp35));
-    const double _tmp37 = _tmp12*_tmp36;
-    const double _tmp38 = g + pd2_z;
-    const double _tmp39 = -_tmp28*_tmp32 + _tmp33*_tmp37 + _tmp38;
-    const double _tmp40 = _tmp39*xn_z;
-    const double _tmp41 = _tmp15 + _tmp27 + _tmp40;
-    const double _tmp42 = ((_tmp14)*(_tmp14)) + ((_tmp26)*(_tmp26)) + ((_tmp39)*(_tmp39));
-    const double _tmp43 = sqrt(_tmp42);
-    const double _tmp44 = 1.0/((_tmp43));
-    const double _tmp45 = k_a*xw_z;
-    const double _tmp46 = _tmp44*_tmp45;
-    const double _tmp47 = _tmp14*_tmp44;
-    const double _tmp48 = 1.0/((k_Vd));
-    const double _tmp49 = _tmp48*k_Vp;
-    const double _tmp50 = k_a*xw_x;
-    const double _tmp51 = _tmp47*_tmp50;
-    const double _tmp52 = _tmp26*_tmp44;
-    const double _tmp53 = k_a*xw_y;
-    const double _tmp54 = _tmp52*_tmp53;
-    const double _tmp55 = 1.0/((k_Vp));
-    const double _tmp56 = beta*s_p*s_v;
-    const double _tmp57 = _tmp0*_tmp4*_tmp56;
-    const double _tmp58 = 1.0/((_tmp10)*sqrt(_tmp10));
-    const double _tmp59 = -_tmp58*_tmp7;
-    const double _tmp60 = _tmp59*_tmp7;
-    const double _tmp61 = _tmp11*_tmp57 + _tmp57*_tmp60 - pd1_x + xv_x;
-    const double _tmp62 = _tmp16*_tmp19*_tmp56;
-    const double _tmp63 = 1.0/((_tmp23)*sqrt(_tmp23));
-    const double _tmp64 = -_tmp21*_tmp63;
-    const double _tmp65 = _tmp21*_tmp64;
-    const double _tmp66 = _tmp24*_tmp62 + _tmp62*_tmp65 - pd1_y + xv_y;
-    const double _tmp67 = _tmp61*xn_y - _tmp66*xn_x;
-    const double _tmp68 = 1.0/((_tmp3)*sqrt(_tmp3));
-    const double _tmp69 = _tmp2*_tmp68;
-    const double _tmp70 = _tmp5*_tmp69;
-    const double _tmp71 = -_tmp6 + _tmp70;
-    const double _tmp72 = _tmp12*_tmp58*_tmp9;
-    const double _tmp73 = -_tmp13 + _tmp72;
-    const double _tmp74 = -_tmp41*xn_x + pd2_x;
-    const double _tmp75 = -_tmp7*_tmp71 - _tmp73*_tmp74 + pd3_x;
-    const double _tmp76 = _tmp14*_tmp75;
-    const double _tmp77 = 1.0/((_tmp18)*sqrt(_tmp18));
-    const double _tmp78 = _tmp17*_tmp77;
-    const double _tmp79 = _tmp5*_tmp78;
-    const double _tmp80 = -_tmp20 + _tmp79;
-    const double _tmp81 = _tmp12*_tmp22*_tmp63;
-    const double _tmp82 = -_tmp25 + _tmp81;
-    const double _tmp83 = -_tmp41*xn_y + pd2_y;
-    const double _tmp84 = -_tmp21*_tmp80 - _tmp82*_tmp83 + pd3_y;
-    const double _tmp85 = _tmp26*_tmp84;
-    const double _tmp86 = 1.0/((_tmp30)*sqrt(_tmp30));
-    const double _tmp87 = _tmp29*_tmp86;
-    const double _tmp88 = _tmp5*_tmp87;
-    const double _tmp89 = -_tmp32 + _tmp88;
-    const double _tmp90 = 1.0/((_tmp35)*sqrt(_tmp35));
-    const double _tmp91 = _tmp12*_tmp34*_tmp90;
-    const double _tmp92 = -_tmp37 + _tmp91;
-    const double _tmp93 = _tmp38 - _tmp41*xn_z;
-    const double _tmp94 = -_tmp33*_tmp89 - _tmp92*_tmp93 + pd3_z;
-    const double _tmp95 = _tmp39*_tmp94;
-    const double _tmp96 = _tmp76 + _tmp85 + _tmp95;
-    const double _tmp97 = k_a*xn_x;
-    const double _tmp98 = k_a*xn_y;
-    const double _tmp99 = _tmp43*_tmp55;
-    const double _tmp100 = _tmp14*_tmp44*_tmp84 - _tmp52*_tmp75;
-    const double _tmp101 = _tmp100*_tmp44 - _tmp47*_tmp98 + _tmp52*_tmp97 + _tmp67*_tmp99;
-    const double _tmp102 = -xn_y*xw_z + xn_z*xw_y;
-    const double _tmp103 = xn_x*xw_z - xn_z*xw_x;
-    const double _tmp104 = _tmp64*_tmp83;
-    const double _tmp105 = _tmp62*_tmp63;
-    const double _tmp106 = 1.0/((_tmp23)*(_tmp23)*sqrt(_tmp23));
-    const double _tmp107 = _tmp104*_tmp62 - _tmp105*_tmp21*_tmp83 + 2*_tmp21*_tmp83*(-(1.0/2.0)*_tmp105 + ((3.0/2.0))*_tmp106*((_tmp21)*(_tmp21))*_tmp62) - _tmp21*(_tmp24 + _tmp65)*(_tmp19*beta*s_p*s_v - _tmp56*_tmp78) + _tmp41*xn_y - pd2_y;
-    const double _tmp108 = _tmp59*_tmp74;
-    const double _tmp109 = _tmp57*_tmp58;
-    const double _tmp110 = 1.0/((_tmp10)*(_tmp10)*sqrt(_tmp10));
-    const double _tmp111 = _tmp108*_tmp57 - _tmp109*_tmp7*_tmp74 + _tmp41*xn_x + 2*_tmp7*_tmp74*(-(1.0/2.0)*_tmp109 + ((3.0/2.0))*_tmp110*_tmp57*((_tmp7)*(_tmp7))) - _tmp7*(_tmp11 + _tmp60)*(_tmp4*beta*s_p*s_v - _tmp56*_tmp69) - pd2_x;
-    const double _tmp112 = 1.0/((_tmp42));
-    const double _tmp113 = _tmp112*_tmp14;
-    const double _tmp114 = _tmp39*_tmp44;
-    const double _tmp115 = -_tmp114*_tmp84 + _tmp26*_tmp44*_tmp94;
-    const double _tmp116 = _tmp112*_tmp115;
-    const double _tmp117 = _tmp100*_tmp113 - _tmp116*_tmp39;
-    const double _tmp118 = _tmp114*_tmp75 - _tmp14*_tmp44*_tmp94;
-    const double _tmp119 = _tmp100*_tmp112*_tmp26 - _tmp112*_tmp118*_tmp39;
-    const double _tmp120 = (2*_tmp76 + 2*_tmp85 + 2*_tmp95)/((_tmp42)*sqrt(_tmp42));
-    const double _tmp121 = 3*_tmp5;
-    const double _tmp122 = _tmp121*_tmp9;
-    const double _tmp123 = _tmp12*((_tmp74)*(_tmp74));
-    const double _tmp124 = -_tmp7*xn_x;
-    const double _tmp125 = -_tmp21*xn_y;
-    const double _tmp126 = -_tmp33*xn_z;
-    const double _tmp127 = -xn_x*xw_y + xn_y*xw_x;
-    const double _tmp128 = -_tmp74*xn_x;
-    const double _tmp129 = -_tmp83*xn_y;
-    const double _tmp130 = -_tmp93*xn_z;
-    const double _tmp131 = _tmp102*_tmp14 + _tmp103*_tmp26 - _tmp124*_tmp6 + _tmp124*_tmp70 - _tmp125*_tmp20 + _tmp125*_tmp79 - _tmp126*_tmp32 + _tmp126*_tmp88 + _tmp127*_tmp39 - _tmp128*_tmp13 + _tmp128*_tmp72 - _tmp129*_tmp25 + _tmp129*_tmp81 - _tmp130*_tmp37 + _tmp130*_tmp91 + pd3_x*xn_x + pd3_y*xn_y + pd3_z*xn_z;
-    const double _tmp132 = -_tmp120*_tmp75 + _tmp44*(-((_tmp0)*(_tmp0)*(_tmp0))*_tmp122/((_tmp3)*(_tmp3)*sqrt(_tmp3)) + _tmp0*_tmp122*_tmp68 + _tmp102*_tmp41*_tmp73 + _tmp108*_tmp12*_tmp74 + 3*_tmp110*_tmp123*((_tmp7)*(_tmp7)*(_tmp7)) + 2*_tmp123*_tmp59 + _tmp131*_tmp73*xn_x - _tmp71*_tmp74 - _tmp73*pd3_x + pd4_x);
-    const double _tmp133 = _tmp121*_tmp22;
-    const double _tmp134 = _tmp12*((_tmp83)*(_tmp83));
-    const double _tmp135 = -_tmp120*_tmp84 + _tmp44*(_tmp103*_tmp41*_tmp82 + _tmp104*_tmp12*_tmp83 + 3*_tmp106*_tmp134*((_tmp21)*(_tmp21)*(_tmp21)) + _tmp131*_tmp82*xn_y - _tmp133*((_tmp16)*(_tmp16)*(_tmp16))/((_tmp18)*(_tmp18)*sqrt(_tmp18)) + _tmp133*_tmp16*_tmp77 + 2*_tmp134*_tmp64 - _tmp80*_tmp83 - _tmp82*pd3_y + pd4_y);
-    const double _tmp136 = k_a*xn_z;
-    const double _tmp137 = _tmp28*_tmp31*_tmp56;
-    const double _tmp138 = -_tmp33*_tmp90;
-    const double _tmp139 = _tmp138*_tmp33;
-    const double _tmp140 = _tmp137*_tmp139 + _tmp137*_tmp36 - pd1_z + xv_z;
-    const double _tmp141 = -_tmp140*xn_y + _tmp66*xn_z;
-    const double _tmp142 = _tmp114*_tmp98 + _tmp115*_tmp44 - _tmp136*_tmp52 + _tmp141*_tmp99;
-    const double _tmp143 = _tmp140*xn_x - _tmp61*xn_z;
-    const double _tmp144 = -_tmp114*_tmp97 + _tmp118*_tmp44 + _tmp136*_tmp47 + _tmp143*_tmp99;
-    const double _tmp145 = _tmp101*xn_z + _tmp142*xn_x + _tmp144*xn_y;
-    const double _tmp146 = -_tmp117*_tmp97 - _tmp119*_tmp98 + _tmp132*_tmp52 - _tmp135*_tmp14*_tmp44 + _tmp142*_tmp145*xn_y - _tmp144*_tmp145*xn_x + _tmp15*_tmp46 - _tmp26*_tmp44*_tmp48*k_Vp*xn_x + _tmp27*_tmp46 - _tmp43*_tmp55*(-_tmp102*_tmp66 + _tmp103*_tmp61 - _tmp107*xn_x + _tmp111*xn_y) - _tmp44*_tmp55*_tmp67*_tmp96 + _tmp47*_tmp49*xn_y + k_d*(-_tmp101 + xw_z) + xn_z*(-_tmp51 - _tmp54);
-    const double _tmp147 = _tmp44*_tmp50;
-    const double _tmp148 = _tmp114*_tmp45;
-    const double _tmp149 = _tmp138*_tmp93;
-    const double _tmp150 = _tmp137*_tmp90;
-    const double _tmp151 = 1.0/((_tmp35)*(_tmp35)*sqrt(_tmp35));
-    const double _tmp152 = _tmp137*_tmp149 - _tmp150*_tmp33*_tmp93 + 2*_tmp33*_tmp93*(((3.0/2.0))*_tmp137*_tmp151*((_tmp33)*(_tmp33)) - (1.0/2.0)*_tmp150) - _tmp33*(_tmp139 + _tmp36)*(_tmp31*beta*s_p*s_v - _tmp56*_tmp87) + _tmp41*xn_z - g - pd2_z;
-    const double _tmp153 = _tmp113*_tmp118 - _tmp116*_tmp26;
-    const double _tmp154 = _tmp121*_tmp34;
-    const double _tmp155 = _tmp12*((_tmp93)*(_tmp93));
-    const double _tmp156 = -_tmp120*_tmp94 + _tmp44*(_tmp12*_tmp149*_tmp93 + _tmp127*_tmp41*_tmp92 + _tmp131*_tmp92*xn_z + 2*_tmp138*_tmp155 + 3*_tmp151*_tmp155*((_tmp33)*(_tmp33)*(_tmp33)) - _tmp154*((_tmp28)*(_tmp28)*(_tmp28))/((_tmp30)*(_tmp30)*sqrt(_tmp30)) + _tmp154*_tmp28*_tmp86 - _tmp89*_tmp93 - _tmp92*pd3_z + pd4_z);
-    const double _tmp157 = -_tmp101*_tmp145*xn_y + _tmp114*_tmp135 + _tmp117*_tmp136 - _tmp141*_tmp44*_tmp55*_tmp96 + _tmp144*_tmp145*xn_z + _tmp147*_tmp27 + _tmp147*_tmp40 + _tmp153*_tmp98 - _tmp156*_tmp26*_tmp44 - _tmp39*_tmp44*_tmp48*k_Vp*xn_y - _tmp43*_tmp55*(-_tmp103*_tmp140 + _tmp107*xn_z + _tmp127*_tmp66 - _tmp152*xn_y) + _tmp49*_tmp52*xn_z + k_d*(-_tmp142 + xw_x) + xn_x*(-_tmp148 - _tmp54);
-    const double _tmp158 = _tmp44*_tmp53;
-    const double _tmp159 = _tmp101*_tmp145*xn_x + _tmp114*_tmp49*xn_x + _tmp119*_tmp136 - _tmp132*_tmp39*_tmp44 - _tmp14*_tmp44*_tmp48*k_Vp*xn_z - _tmp142*_tmp145*xn_z - _tmp143*_tmp44*_tmp55*_tmp96 + _tmp15*_tmp158 - _tmp153*_tmp97 + _tmp156*_tmp47 + _tmp158*_tmp40 - _tmp43*_tmp55*(_tmp102*_tmp140 - _tmp111*xn_z - _tmp127*_tmp61 + _tmp152*xn_x) + k_d*(-_tmp144 + xw_y) + xn_y*(-_tmp148 - _tmp51);
-    const double _tmp160 = -_tmp146*xn_z - _tmp157*xn_x - _tmp159*xn_y;
+    /* Intermediate terms (687) */
+    const double inv_l1 = 1.0/((l1));
+    const double inv_l2 = 1.0/((l2));
+    const double inv_m1 = 1.0/((m1));
+    const double inv_m2 = 1.0/((m2));
+    const double k1 = inv_m1*m;
+    const double k2 = inv_m2*m;
+    const double n1_x = inv_l1*(p1_x - p_x);
+    const double dn1_x = dp1_x*inv_l1 - dp_x*inv_l1;
+    const double n1_y = inv_l1*(p1_y - p_y);
+    const double dn1_y = dp1_y*inv_l1 - dp_y*inv_l1;
+    const double n1_z = inv_l1*(p1_z - p_z);
+    const double dn1_z = dp1_z*inv_l1 - dp_z*inv_l1;
+    const double n2_x = inv_l2*(p2_x - p_x);
+    const double dn2_x = dp2_x*inv_l2 - dp_x*inv_l2;
+    const double n2_y = inv_l2*(p2_y - p_y);
+    const double dn2_y = dp2_y*inv_l2 - dp_y*inv_l2;
+    const double n2_z = inv_l2*(p2_z - p_z);
+    const double dn2_z = dp2_z*inv_l2 - dp_z*inv_l2;
+    const double nd1_x = inv_l1*(v1_x - v_x);
+    const double nd1_y = inv_l1*(v1_y - v_y);
+    const double nd1_z = inv_l1*(v1_z - v_z);
+    const double nd2_x = inv_l2*(v2_x - v_x);
+    const double nd2_y = inv_l2*(v2_y - v_y);
+    const double nd2_z = inv_l2*(v2_z - v_z);
+    const double _tmp0 = k1 + 1;
+    const double _tmp1 = k2 + 1;
+    const double _tmp2 = n1_x*n2_x;
+    const double d_tmp2 = dn1_x*n2_x + dn2_x*n1_x;
+    const double _tmp3 = n1_y*n2_y;
+    const double d_tmp3 = dn1_y*n2_y + dn2_y*n1_y;
+    const double _tmp4 = n1_z*n2_z;
+    const double d_tmp4 = dn1_z*n2_z + dn2_z*n1_z;
+    const double _tmp5 = _tmp2 + _tmp3 + _tmp4;
+    const double d_tmp5 = d_tmp2 + d_tmp3 + d_tmp4;
+    const double _tmp6 = ((_tmp5)*(_tmp5));
+    const double d_tmp6 = 2*_tmp5*d_tmp5;
+    const double _tmp7 = 1.0/((_tmp0*_tmp1 - _tmp6));
+    const double d_tmp7 = d_tmp6/((_tmp0*_tmp1 - _tmp6)*(_tmp0*_tmp1 - _tmp6));
+    const double _tmp8 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
+    const double _tmp9 = inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z)));
+    const double _tmp10 = _tmp1*_tmp8 - _tmp5*_tmp9;
+    const double _tmp11 = _tmp10*n1_x;
+    const double _tmp12 = -_tmp0*_tmp9 + _tmp5*_tmp8;
+    const double _tmp13 = _tmp12*n2_x;
+    const double _tmp14 = _tmp11 - _tmp13;
+    const double _tmp15 = _tmp10*n1_y;
+    const double _tmp16 = _tmp12*n2_y;
+    const double _tmp17 = _tmp15 - _tmp16;
+    const double _tmp18 = _tmp10*n1_z;
+    const double _tmp19 = n1_x*w1 + n2_x*w2;
+    const double d_tmp19 = dn1_x*w1 + dn2_x*w2;
+    const double _tmp20 = n1_y*w1 + n2_y*w2;
+    const double d_tmp20 = dn1_y*w1 + dn2_y*w2;
+    const double _tmp21 = n1_z*w1 + n2_z*w2;
+    const double d_tmp21 = dn1_z*w1 + dn2_z*w2;
+    const double _tmp22 = 1.0/((((_tmp19)*(_tmp19)) + ((_tmp20)*(_tmp20)) + ((_tmp21)*(_tmp21))));
+    const double _tmp23 = nd1_z*w1 + nd2_z*w2;
+    const double _tmp24 = nd1_x*w1 + nd2_x*w2;
+    const double _tmp25 = nd1_y*w1 + nd2_y*w2;
+    const double _tmp26 = 2*_tmp22*(_tmp19*_tmp24 + _tmp20*_tmp25 + _tmp21*_tmp23);
+    const double _tmp27 = -_tmp12*n2_z;
+    const double _tmp28 = _tmp18 + _tmp27;
+    const double _tmp29 = _tmp18*k1 + _tmp28;
+    const double _tmp30 = 1.0/((l1));
+    const double _tmp31 = _tmp30*w1;
+    const double _tmp32 = _tmp27*k2 + _tmp28;
+    const double _tmp33 = 1.0/((l2));
+    const double _tmp34 = _tmp33*w2;
+    const double _tmp35 = _tmp23*_tmp26 + _tmp7*(_tmp29*_tmp31 + _tmp32*_tmp34);
+    const double _tmp36 = _tmp15*k1;
+    const double _tmp37 = -_tmp12*n2_y;
+    const double _tmp38 = _tmp15 + _tmp37;
+    const double _tmp39 = _tmp36 + _tmp38;
+    const double _tmp40 = _tmp37*k2 + _tmp38;
+    const double _tmp41 = _tmp25*_tmp26 + _tmp7*(_tmp31*_tmp39 + _tmp34*_tmp40);
+    const double _tmp42 = _tmp11*k1;
+    const double _tmp43 = -_tmp12*n2_x;
+    const double _tmp44 = _tmp11 + _tmp43;
+    const double _tmp45 = _tmp42 + _tmp44;
+    const double _tmp46 = _tmp43*k2 + _tmp44;
+    const double _tmp47 = _tmp24*_tmp26 + _tmp7*(_tmp31*_tmp45 + _tmp34*_tmp46);
+    const double _tmp48 = 1 - _tmp6;
+    const double _tmp49 = 1.0/(sqrt(_tmp48));
+    const double d_tmp49 = ((1.0/2.0))*d_tmp6/((_tmp48)*sqrt(_tmp48));
+    const double _tmp50 = 1.0/((_tmp48));
+    const double d_tmp50 = d_tmp6/((_tmp48)*(_tmp48));
+    const double _tmp51 = _tmp5*_tmp50;
+    const double d_tmp51 = _tmp5*d_tmp50 + _tmp50*d_tmp5;
+    const double _tmp52 = _tmp51*nd2_x;
+    const double _tmp53 = _tmp5*n2_x;
+    const double d_tmp53 = _tmp5*dn2_x + d_tmp5*n2_x;
+    const double _tmp54 = _tmp50*_tmp53;
+    const double d_tmp54 = _tmp50*d_tmp53 + _tmp53*d_tmp50;
+    const double _tmp55 = n1_y*nd2_y;
+    const double _tmp56 = n1_z*nd2_z;
+    const double _tmp57 = _tmp54*n2_y;
+    const double d_tmp57 = _tmp54*dn2_y + d_tmp54*n2_y;
+    const double _tmp58 = n2_z*nd1_z;
+    const double _tmp59 = ((n2_x)*(n2_x));
+    const double d_tmp59 = 2*dn2_x*n2_x;
+    const double _tmp60 = _tmp51*nd1_x;
+    const double _tmp61 = _tmp5*n1_x;
+    const double d_tmp61 = _tmp5*dn1_x + d_tmp5*n1_x;
+    const double _tmp62 = _tmp50*_tmp61;
+    const double d_tmp62 = _tmp50*d_tmp61 + _tmp61*d_tmp50;
+    const double _tmp63 = _tmp62*nd2_x;
+    const double _tmp64 = _tmp51*nd2_y;
+    const double _tmp65 = _tmp5*n2_y;
+    const double d_tmp65 = _tmp5*dn2_y + d_tmp5*n2_y;
+    const double _tmp66 = _tmp50*_tmp65;
+    const double d_tmp66 = _tmp50*d_tmp65 + _tmp65*d_tmp50;
+    const double _tmp67 = ((n2_y)*(n2_y));
+    const double d_tmp67 = 2*dn2_y*n2_y;
+    const double _tmp68 = _tmp51*nd1_y;
+    const double _tmp69 = _tmp5*n1_y;
+    const double d_tmp69 = _tmp5*dn1_y + d_tmp5*n1_y;
+    const double _tmp70 = _tmp50*_tmp69;
+    const double d_tmp70 = _tmp50*d_tmp69 + _tmp69*d_tmp50;
+    const double _tmp71 = _tmp70*nd2_y;
+    const double _tmp72 = _tmp51*nd2_z;
+    const double _tmp73 = _tmp54*nd1_x;
+    const double _tmp74 = _tmp66*nd1_y;
+    const double _tmp75 = ((n2_z)*(n2_z));
+    const double d_tmp75 = 2*dn2_z*n2_z;
+    const double _tmp76 = _tmp51*nd1_z;
+    const double _tmp77 = ((n1_x)*(n1_x));
+    const double d_tmp77 = 2*dn1_x*n1_x;
+    const double _tmp78 = ((n1_y)*(n1_y));
+    const double d_tmp78 = 2*dn1_y*n1_y;
+    const double _tmp79 = ((n1_z)*(n1_z));
+    const double d_tmp79 = 2*dn1_z*n1_z;
+    const double _tmp80 = n1_x - n2_x;
+    const double d_tmp80 = dn1_x - dn2_x;
+    const double _tmp81 = ((_tmp80)*(_tmp80));
+    const double d_tmp81 = 2*_tmp80*d_tmp80;
+    const double _tmp82 = n1_y - n2_y;
+    const double d_tmp82 = dn1_y - dn2_y;
+    const double _tmp83 = ((_tmp82)*(_tmp82));
+    const double d_tmp83 = 2*_tmp82*d_tmp82;
+    const double _tmp84 = 1.0/((_tmp81 + _tmp83));
+    const double _tmp85 = 2*_tmp84;
+    const double _tmp86 = _tmp81*_tmp85;
+    const double _tmp87 = _tmp80*_tmp82*_tmp85;
+    const double _tmp88 = -_tmp86*nd1_y + _tmp86*nd2_y + _tmp87*nd1_x - _tmp87*nd2_x + nd1_y - nd2_y;
+    const double _tmp89 = _tmp83*_tmp85;
+    const double _tmp90 = -_tmp87*nd1_y + _tmp87*nd2_y + _tmp89*nd1_x - _tmp89*nd2_x - nd1_x + nd2_x;
+    const double _tmp91 = _tmp30*_tmp82;
+    const double d_tmp91 = _tmp30*d_tmp82;
+    const double _tmp92 = _tmp30*_tmp80;
+    const double _tmp93 = _tmp33*_tmp80;
+    const double d_tmp93 = _tmp33*d_tmp80;
+    const double _tmp94 = _tmp33*_tmp82;
+    const double d_tmp94 = _tmp33*d_tmp82;
+    const double _tmp95 = _tmp1*n1_x;
+    const double d_tmp95 = _tmp1*dn1_x;
+    const double _tmp96 = -_tmp53 + _tmp95;
+    const double _tmp97 = _tmp7*inv_m1;
+    const double d_tmp97 = d_tmp7*inv_m1;
+    const double _tmp98 = _tmp96*_tmp97;
+    const double _tmp99 = _tmp0*n2_x;
+    const double d_tmp99 = _tmp0*dn2_x;
+    const double _tmp100 = _tmp61 - _tmp99;
+    const double d_tmp100 = d_tmp61 - d_tmp99;
+    const double _tmp101 = _tmp7*inv_m2;
+    const double d_tmp101 = d_tmp7*inv_m2;
+    const double _tmp102 = _tmp100*_tmp101;
+    const double d_tmp102 = _tmp100*d_tmp101 + _tmp101*d_tmp100;
+    const double _tmp103 = _tmp1*n1_y;
+    const double d_tmp103 = _tmp1*dn1_y;
+    const double _tmp104 = _tmp103 - _tmp65;
+    const double d_tmp104 = d_tmp103 - d_tmp65;
+    const double _tmp105 = _tmp104*_tmp97;
+    const double d_tmp105 = _tmp104*d_tmp97 + _tmp97*d_tmp104;
+    const double _tmp106 = _tmp0*n2_y;
+    const double d_tmp106 = _tmp0*dn2_y;
+    const double _tmp107 = -_tmp106 + _tmp69;
+    const double _tmp108 = _tmp101*_tmp107;
+    const double _tmp109 = _tmp1*n1_z;
+    const double d_tmp109 = _tmp1*dn1_z;
+    const double _tmp110 = _tmp5*n2_z;
+    const double d_tmp110 = _tmp5*dn2_z + d_tmp5*n2_z;
+    const double _tmp111 = _tmp109 - _tmp110;
+    const double d_tmp111 = d_tmp109 - d_tmp110;
+    const double _tmp112 = _tmp111*_tmp97;
+    const double d_tmp112 = _tmp111*d_tmp97 + _tmp97*d_tmp111;
+    const double _tmp113 = _tmp0*n2_z;
+    const double d_tmp113 = _tmp0*dn2_z;
+    const double _tmp114 = _tmp5*n1_z;
+    const double d_tmp114 = _tmp5*dn1_z + d_tmp5*n1_z;
+    const double _tmp115 = -_tmp113 + _tmp114;
+    const double _tmp116 = _tmp101*_tmp115;
+    const double _tmp117 = _tmp109*k1 + _tmp111;
+    const double d_tmp117 = d_tmp109*k1 + d_tmp111;
+    const double _tmp118 = -_tmp109 + _tmp110*k2 + _tmp110;
+    const double _tmp119 = _tmp118*_tmp34;
+    const double _tmp120 = -_tmp117*_tmp31 + _tmp119;
+    const double _tmp121 = _tmp120*_tmp20;
+    const double _tmp122 = _tmp103*k1 + _tmp104;
+    const double d_tmp122 = d_tmp103*k1 + d_tmp104;
+    const double _tmp123 = -_tmp103 + _tmp65*k2 + _tmp65;
+    const double _tmp124 = _tmp123*_tmp34;
+    const double _tmp125 = -_tmp122*_tmp31 + _tmp124;
+    const double _tmp126 = _tmp125*_tmp21;
+    const double _tmp127 = _tmp22*inv_m1;
+    const double _tmp128 = _tmp7*n1_x;
+    const double _tmp129 = _tmp7*n1_y;
+    const double d_tmp129 = _tmp7*dn1_y + d_tmp7*n1_y;
+    const double _tmp130 = _tmp1*_tmp7;
+    const double d_tmp130 = _tmp1*d_tmp7;
+    const double _tmp131 = _tmp130*_tmp78;
+    const double d_tmp131 = _tmp130*d_tmp78 + _tmp78*d_tmp130;
+    const double _tmp132 = _tmp5*_tmp7;
+    const double d_tmp132 = _tmp5*d_tmp7 + _tmp7*d_tmp5;
+    const double _tmp133 = -_tmp132*_tmp3 - 1;
+    const double d_tmp133 = -_tmp132*d_tmp3 - _tmp3*d_tmp132;
+    const double _tmp134 = _tmp131*k1 + _tmp131 + _tmp133;
+    const double _tmp135 = _tmp124*_tmp129 - _tmp134*_tmp31;
+    const double _tmp136 = _tmp7*n1_z;
+    const double d_tmp136 = _tmp7*dn1_z + d_tmp7*n1_z;
+    const double _tmp137 = _tmp130*_tmp79;
+    const double d_tmp137 = _tmp130*d_tmp79 + _tmp79*d_tmp130;
+    const double _tmp138 = -_tmp132*_tmp4 - 1;
+    const double d_tmp138 = -_tmp132*d_tmp4 - _tmp4*d_tmp132;
+    const double _tmp139 = _tmp137*k1 + _tmp137 + _tmp138;
+    const double _tmp140 = _tmp119*_tmp136 - _tmp139*_tmp31;
+    const double _tmp141 = _tmp113*k2 + _tmp113 - _tmp114;
+    const double _tmp142 = _tmp114*k1 + _tmp115;
+    const double _tmp143 = _tmp142*_tmp31;
+    const double _tmp144 = _tmp141*_tmp34 - _tmp143;
+    const double _tmp145 = _tmp144*_tmp20;
+    const double _tmp146 = _tmp106*k2 + _tmp106 - _tmp69;
+    const double _tmp147 = _tmp107 + _tmp69*k1;
+    const double _tmp148 = _tmp147*_tmp31;
+    const double _tmp149 = _tmp146*_tmp34 - _tmp148;
+    const double _tmp150 = _tmp22*inv_m2;
+    const double _tmp151 = _tmp7*n2_x;
+    const double _tmp152 = _tmp7*n2_y;
+    const double _tmp153 = _tmp0*_tmp7;
+    const double d_tmp153 = _tmp0*d_tmp7;
+    const double _tmp154 = _tmp153*_tmp67;
+    const double d_tmp154 = _tmp153*d_tmp67 + _tmp67*d_tmp153;
+    const double _tmp155 = _tmp133 + _tmp154*k2 + _tmp154;
+    const double _tmp156 = -_tmp148*_tmp152 + _tmp155*_tmp34;
+    const double _tmp157 = _tmp7*n2_z;
+    const double _tmp158 = _tmp153*_tmp75;
+    const double d_tmp158 = _tmp153*d_tmp75 + _tmp75*d_tmp153;
+    const double _tmp159 = _tmp138 + _tmp158*k2 + _tmp158;
+    const double _tmp160 = -_tmp143*_tmp157 + _tmp159*_tmp34;
+    const double _tmp161 = _tmp120*_tmp19;
+    const double _tmp162 = _tmp53*k2 + _tmp53 - _tmp95;
+    const double _tmp163 = _tmp162*_tmp34;
+    const double _tmp164 = _tmp130*_tmp77;
+    const double d_tmp164 = _tmp130*d_tmp77 + _tmp77*d_tmp130;
+    const double _tmp165 = -_tmp132*_tmp2 - 1;
+    const double d_tmp165 = -_tmp132*d_tmp2 - _tmp2*d_tmp132;
+    const double _tmp166 = _tmp164*k1 + _tmp164 + _tmp165;
+    const double _tmp167 = _tmp128*_tmp163 - _tmp166*_tmp31;
+    const double _tmp168 = _tmp95*k1 + _tmp96;
+    const double _tmp169 = _tmp163 - _tmp168*_tmp31;
+    const double _tmp170 = _tmp169*_tmp21;
+    const double _tmp171 = -_tmp144*_tmp19;
+    const double _tmp172 = _tmp100 + _tmp61*k1;
+    const double d_tmp172 = d_tmp100 + d_tmp61*k1;
+    const double _tmp173 = _tmp153*_tmp59;
+    const double d_tmp173 = _tmp153*d_tmp59 + _tmp59*d_tmp153;
+    const double _tmp174 = _tmp165 + _tmp173*k2 + _tmp173;
+    const double _tmp175 = -_tmp172*_tmp30*_tmp7*n2_x*w1 + _tmp174*_tmp34;
+    const double _tmp176 = -_tmp61 + _tmp99*k2 + _tmp99;
+    const double _tmp177 = -_tmp172*_tmp30*w1 + _tmp176*_tmp34;
+    const double _tmp178 = -_tmp177*_tmp21;
+    const double _tmp179 = _tmp125*_tmp19;
+    const double _tmp180 = _tmp169*_tmp20;
+    const double _tmp181 = _tmp149*_tmp19;
+    const double _tmp182 = _tmp33*_tmp7;
+    const double d_tmp182 = _tmp33*d_tmp7;
+    const double _tmp183 = _tmp182*n1_x;
+    const double d_tmp183 = _tmp182*dn1_x + d_tmp182*n1_x;
+    const double _tmp184 = _tmp183*n1_y;
+    const double d_tmp184 = _tmp183*dn1_y + d_tmp183*n1_y;
+    const double _tmp185 = _tmp33*n1_z;
+    const double d_tmp185 = _tmp33*dn1_z;
+    const double _tmp186 = _tmp185*_tmp7;
+    const double d_tmp186 = _tmp185*d_tmp7 + _tmp7*d_tmp185;
+    const double _tmp187 = _tmp118*_tmp186;
+    const double _tmp188 = _tmp49*inv_m1;
+    const double d_tmp188 = d_tmp49*inv_m1;
+    const double _tmp189 = _tmp146*_tmp182*n1_y;
+    const double _tmp190 = _tmp141*_tmp186;
+    const double _tmp191 = _tmp30*_tmp7;
+    const double d_tmp191 = _tmp30*d_tmp7;
+    const double _tmp192 = _tmp191*n2_x*n2_y;
+    const double d_tmp192 = _tmp191*dn2_x*n2_y + _tmp191*dn2_y*n2_x + d_tmp191*n2_x*n2_y;
+    const double _tmp193 = _tmp30*_tmp7*n2_z;
+    const double _tmp194 = _tmp142*_tmp193;
+    const double _tmp195 = _tmp174*_tmp33;
+    const double _tmp196 = _tmp49*inv_m2;
+    const double d_tmp196 = d_tmp49*inv_m2;
+    const double _tmp197 = _tmp176*_tmp183;
+    const double _tmp198 = _tmp122*_tmp92;
+    const double _tmp199 = _tmp123*_tmp93;
+    const double _tmp200 = _tmp84*inv_m1;
+    const double _tmp201 = _tmp146*_tmp93;
+    const double _tmp202 = _tmp147*_tmp92;
+    const double _tmp203 = _tmp172*_tmp91;
+    const double d_tmp203 = _tmp172*d_tmp91 + _tmp91*d_tmp172;
+    const double _tmp204 = _tmp84*inv_m2;
+    const double _tmp205 = _tmp176*_tmp94;
+    const double _tmp206 = dv1_x*inv_l1;
+    const double _tmp207 = dv_x*inv_l1;
+    const double dnd1_x = _tmp206 - _tmp207;
+    const double d_tmp60 = _tmp51*dnd1_x + d_tmp51*nd1_x;
+    const double _tmp208 = dv1_y*inv_l1;
+    const double _tmp209 = dv_y*inv_l1;
+    const double dnd1_y = _tmp208 - _tmp209;
+    const double d_tmp68 = _tmp51*dnd1_y + d_tmp51*nd1_y;
+    const double _tmp210 = dv1_z*inv_l1;
+    const double _tmp211 = dv_z*inv_l1;
+    const double dnd1_z = _tmp210 - _tmp211;
+    const double d_tmp58 = dn2_z*nd1_z + dnd1_z*n2_z;
+    const double d_tmp76 = _tmp51*dnd1_z + d_tmp51*nd1_z;
+    const double _tmp212 = dv2_x*inv_l2;
+    const double _tmp213 = dv_x*inv_l2;
+    const double dnd2_x = _tmp212 - _tmp213;
+    const double d_tmp24 = dnd1_x*w1 + dnd2_x*w2;
+    const double d_tmp52 = _tmp51*dnd2_x + d_tmp51*nd2_x;
+    const double _tmp214 = dv2_y*inv_l2;
+    const double _tmp215 = dv_y*inv_l2;
+    const double dnd2_y = _tmp214 - _tmp215;
+    const double d_tmp25 = dnd1_y*w1 + dnd2_y*w2;
+    const double d_tmp55 = dn1_y*nd2_y + dnd2_y*n1_y;
+    const double d_tmp64 = _tmp51*dnd2_y + d_tmp51*nd2_y;
+    const double _tmp216 = dv2_z*inv_l2;
+    const double _tmp217 = dv_z*inv_l2;
+    const double dnd2_z = _tmp216 - _tmp217;
+    const double d_tmp23 = dnd1_z*w1 + dnd2_z*w2;
+    const double d_tmp56 = dn1_z*nd2_z + dnd2_z*n1_z;
+    const double d_tmp72 = _tmp51*dnd2_z + d_tmp51*nd2_z;
+    const double _tmp218 = -2*v_x;
+    const double _tmp219 = _tmp218 + 2*v1_x;
+    const double _tmp220 = -2*v_y;
+    const double _tmp221 = _tmp220 + 2*v1_y;
+    const double _tmp222 = -2*v_z;
+    const double _tmp223 = _tmp222 + 2*v1_z;
+    const double d_tmp8 = _tmp206*_tmp219 - _tmp207*_tmp219 + _tmp208*_tmp221 - _tmp209*_tmp221 + _tmp210*_tmp223 - _tmp211*_tmp223;
+    const double _tmp224 = _tmp218 + 2*v2_x;
+    const double _tmp225 = _tmp220 + 2*v2_y;
+    const double _tmp226 = _tmp222 + 2*v2_z;
+    const double d_tmp9 = _tmp212*_tmp224 - _tmp213*_tmp224 + _tmp214*_tmp225 - _tmp215*_tmp225 + _tmp216*_tmp226 - _tmp217*_tmp226;
+    const double d_tmp10 = _tmp1*d_tmp8 - _tmp5*d_tmp9 - _tmp9*d_tmp5;
+    const double d_tmp12 = -_tmp0*d_tmp9 + _tmp5*d_tmp8 + _tmp8*d_tmp5;
+    const double d_tmp18 = _tmp10*dn1_z + d_tmp10*n1_z;
+    const double _tmp227 = _tmp10*dn1_x;
+    const double d_tmp11 = _tmp227 + d_tmp10*n1_x;
+    const double d_tmp42 = d_tmp11*k1;
+    const double _tmp228 = _tmp12*dn2_x + d_tmp12*n2_x;
+    const double d_tmp13 = _tmp228;
+    const double d_tmp14 = d_tmp11 - d_tmp13;
+    const double d_tmp44 = -_tmp228 + d_tmp11;
+    const double d_tmp45 = d_tmp42 + d_tmp44;
+    const double d_tmp46 = -_tmp228*k2 + d_tmp44;
+    const double _tmp229 = _tmp10*dn1_y;
+    const double d_tmp15 = _tmp229 + d_tmp10*n1_y;
+    const double d_tmp36 = d_tmp15*k1;
+    const double _tmp230 = _tmp12*dn2_y + d_tmp12*n2_y;
+    const double d_tmp16 = _tmp230;
+    const double d_tmp17 = d_tmp15 - d_tmp16;
+    const double d_tmp38 = -_tmp230 + d_tmp15;
+    const double d_tmp39 = d_tmp36 + d_tmp38;
+    const double d_tmp40 = -_tmp230*k2 + d_tmp38;
+    const double _tmp231 = 1.0/((((_tmp19)*(_tmp19)) + ((_tmp20)*(_tmp20)) + ((_tmp21)*(_tmp21)))*(((_tmp19)*(_tmp19)) + ((_tmp20)*(_tmp20)) + ((_tmp21)*(_tmp21))));
+    const double _tmp232 = 2*_tmp19;
+    const double _tmp233 = 2*_tmp20;
+    const double _tmp234 = 2*_tmp21;
+    const double d_tmp22 = -_tmp231*_tmp232*d_tmp19 - _tmp231*_tmp233*d_tmp20 - _tmp231*_tmp234*d_tmp21;
+    const double d_tmp127 = d_tmp22*inv_m1;
+    const double d_tmp150 = d_tmp22*inv_m2;
+    const double _tmp235 = _tmp22*d_tmp21;
+    const double _tmp236 = _tmp22*d_tmp19;
+    const double _tmp237 = _tmp22*d_tmp20;
+    const double d_tmp26 = _tmp22*_tmp232*d_tmp24 + _tmp22*_tmp233*d_tmp25 + _tmp22*_tmp234*d_tmp23 + 2*_tmp23*_tmp235 + 2*_tmp236*_tmp24 + 2*_tmp237*_tmp25 + d_tmp22*(_tmp23*_tmp234 + _tmp232*_tmp24 + _tmp233*_tmp25);
+    const double _tmp238 = _tmp12*dn2_z;
+    const double _tmp239 = d_tmp12*n2_z;
+    const double d_tmp27 = -_tmp238 - _tmp239;
+    const double d_tmp28 = d_tmp18 + d_tmp27;
+    const double d_tmp29 = d_tmp18*k1 + d_tmp28;
+    const double d_tmp32 = d_tmp27*k2 + d_tmp28;
+    const double _tmp240 = _tmp31*_tmp7;
+    const double _tmp241 = _tmp34*_tmp7;
+    const double d_tmp35 = _tmp23*d_tmp26 + _tmp240*d_tmp29 + _tmp241*d_tmp32 + _tmp26*d_tmp23 + d_tmp7*(_tmp29*_tmp31 + _tmp32*_tmp34);
+    const double d_tmp41 = _tmp240*d_tmp39 + _tmp241*d_tmp40 + _tmp25*d_tmp26 + _tmp26*d_tmp25 + d_tmp7*(_tmp31*_tmp39 + _tmp34*_tmp40);
+    const double d_tmp47 = _tmp24*d_tmp26 + _tmp240*d_tmp45 + _tmp241*d_tmp46 + _tmp26*d_tmp24 + d_tmp7*(_tmp31*_tmp45 + _tmp34*_tmp46);
+    const double _tmp242 = d_tmp62*nd2_x;
+    const double d_tmp63 = _tmp242 + _tmp62*dnd2_x;
+    const double _tmp243 = d_tmp70*nd2_y;
+    const double d_tmp71 = _tmp243 + _tmp70*dnd2_y;
+    const double _tmp244 = d_tmp54*nd1_x;
+    const double d_tmp73 = _tmp244 + _tmp54*dnd1_x;
+    const double _tmp245 = d_tmp66*nd1_y;
+    const double d_tmp74 = _tmp245 + _tmp66*dnd1_y;
+    const double _tmp246 = 1.0/((_tmp81 + _tmp83)*(_tmp81 + _tmp83));
+    const double d_tmp84 = -_tmp246*d_tmp81 - _tmp246*d_tmp83;
+    const double d_tmp85 = 2*d_tmp84;
+    const double d_tmp86 = _tmp81*d_tmp85 + _tmp85*d_tmp81;
+    const double d_tmp87 = _tmp80*_tmp82*d_tmp85 + _tmp80*_tmp85*d_tmp82 + _tmp82*_tmp85*d_tmp80;
+    const double d_tmp89 = _tmp83*d_tmp85 + _tmp85*d_tmp83;
+    const double d_tmp200 = d_tmp84*inv_m1;
+    const double d_tmp204 = d_tmp84*inv_m2;
+    const double _tmp247 = _tmp86 - 1;
+    const double _tmp248 = nd1_y - nd2_y;
+    const double _tmp249 = nd1_x - nd2_x;
+    const double d_tmp88 = -_tmp247*dnd1_y + _tmp247*dnd2_y - _tmp248*d_tmp86 + _tmp249*d_tmp87 + _tmp87*dnd1_x - _tmp87*dnd2_x;
+    const double _tmp250 = _tmp89 - 1;
+    const double d_tmp90 = -_tmp248*d_tmp87 + _tmp249*d_tmp89 + _tmp250*dnd1_x - _tmp250*dnd2_x - _tmp87*dnd1_y + _tmp87*dnd2_y;
+    const double _tmp251 = _tmp30*d_tmp80;
+    const double d_tmp92 = _tmp251;
+    const double d_tmp198 = _tmp122*d_tmp92 + _tmp92*d_tmp122;
+    const double d_tmp96 = -d_tmp53 + d_tmp95;
+    const double d_tmp98 = _tmp96*d_tmp97 + _tmp97*d_tmp96;
+    const double d_tmp168 = d_tmp95*k1 + d_tmp96;
+    const double d_tmp107 = -d_tmp106 + d_tmp69;
+    const double d_tmp108 = _tmp101*d_tmp107 + _tmp107*d_tmp101;
+    const double d_tmp147 = d_tmp107 + d_tmp69*k1;
+    const double d_tmp148 = _tmp31*d_tmp147;
+    const double d_tmp202 = _tmp147*d_tmp92 + _tmp92*d_tmp147;
+    const double d_tmp115 = -d_tmp113 + d_tmp114;
+    const double d_tmp116 = _tmp101*d_tmp115 + _tmp115*d_tmp101;
+    const double d_tmp142 = d_tmp114*k1 + d_tmp115;
+    const double d_tmp143 = _tmp31*d_tmp142;
+    const double _tmp252 = k2 + 1;
+    const double d_tmp118 = _tmp252*d_tmp110 - d_tmp109;
+    const double d_tmp119 = _tmp34*d_tmp118;
+    const double d_tmp120 = -_tmp31*d_tmp117 + d_tmp119;
+    const double d_tmp121 = _tmp120*d_tmp20 + _tmp20*d_tmp120;
+    const double d_tmp123 = _tmp252*d_tmp65 - d_tmp103;
+    const double d_tmp124 = _tmp34*d_tmp123;
+    const double d_tmp125 = -_tmp31*d_tmp122 + d_tmp124;
+    const double d_tmp126 = _tmp125*d_tmp21 + _tmp21*d_tmp125;
+    const double d_tmp141 = _tmp252*d_tmp113 - d_tmp114;
+    const double d_tmp144 = _tmp34*d_tmp141 - d_tmp143;
+    const double d_tmp145 = _tmp144*d_tmp20 + _tmp20*d_tmp144;
+    const double d_tmp146 = _tmp252*d_tmp106 - d_tmp69;
+    const double d_tmp149 = _tmp34*d_tmp146 - d_tmp148;
+    const double d_tmp155 = _tmp252*d_tmp154 + d_tmp133;
+    const double d_tmp159 = _tmp252*d_tmp158 + d_tmp138;
+    const double d_tmp161 = _tmp120*d_tmp19 + _tmp19*d_tmp120;
+    const double d_tmp162 = _tmp252*d_tmp53 - d_tmp95;
+    const double d_tmp163 = _tmp34*d_tmp162;
+    const double d_tmp169 = -_tmp31*d_tmp168 + d_tmp163;
+    const double d_tmp170 = _tmp169*d_tmp21 + _tmp21*d_tmp169;
+    const double d_tmp171 = -_tmp144*d_tmp19 - _tmp19*d_tmp144;
+    const double d_tmp174 = _tmp252*d_tmp173 + d_tmp165;
+    const double d_tmp176 = _tmp252*d_tmp99 - d_tmp61;
+    const double d_tmp179 = _tmp125*d_tmp19 + _tmp19*d_tmp125;
+    const double d_tmp180 = _tmp169*d_tmp20 + _tmp20*d_tmp169;
+    const double d_tmp181 = _tmp149*d_tmp19 + _tmp19*d_tmp149;
+    const double d_tmp187 = _tmp118*d_tmp186 + _tmp186*d_tmp118;
+    const double d_tmp189 = _tmp146*_tmp182*dn1_y + _tmp146*d_tmp182*n1_y + _tmp182*d_tmp146*n1_y;
+    const double d_tmp190 = _tmp141*d_tmp186 + _tmp186*d_tmp141;
+    const double d_tmp195 = _tmp33*d_tmp174;
+    const double d_tmp197 = _tmp176*d_tmp183 + _tmp183*d_tmp176;
+    const double d_tmp199 = _tmp123*d_tmp93 + _tmp93*d_tmp123;
+    const double d_tmp201 = _tmp146*d_tmp93 + _tmp93*d_tmp146;
+    const double d_tmp205 = _tmp176*d_tmp94 + _tmp94*d_tmp176;
+    const double _tmp253 = _tmp7*dn1_x;
+    const double _tmp254 = d_tmp7*n1_x;
+    const double d_tmp128 = _tmp253 + _tmp254;
+    const double _tmp255 = k1 + 1;
+    const double d_tmp134 = _tmp255*d_tmp131 + d_tmp133;
+    const double d_tmp135 = _tmp124*d_tmp129 + _tmp129*d_tmp124 - _tmp31*d_tmp134;
+    const double d_tmp139 = _tmp255*d_tmp137 + d_tmp138;
+    const double d_tmp140 = _tmp119*d_tmp136 + _tmp136*d_tmp119 - _tmp31*d_tmp139;
+    const double d_tmp166 = _tmp255*d_tmp164 + d_tmp165;
+    const double d_tmp167 = _tmp128*d_tmp163 + _tmp163*d_tmp128 - _tmp31*d_tmp166;
+    const double _tmp256 = _tmp7*dn2_x;
+    const double _tmp257 = d_tmp7*n2_x;
+    const double d_tmp151 = _tmp256 + _tmp257;
+    const double _tmp258 = _tmp7*dn2_y;
+    const double _tmp259 = d_tmp7*n2_y;
+    const double d_tmp152 = _tmp258 + _tmp259;
+    const double d_tmp156 = -_tmp148*d_tmp152 - _tmp152*d_tmp148 + _tmp34*d_tmp155;
+    const double _tmp260 = _tmp7*dn2_z;
+    const double _tmp261 = d_tmp7*n2_z;
+    const double d_tmp157 = _tmp260 + _tmp261;
+    const double d_tmp160 = -_tmp143*d_tmp157 - _tmp157*d_tmp143 + _tmp34*d_tmp159;
+    const double _tmp262 = _tmp30*w1;
+    const double _tmp263 = _tmp172*_tmp262;
+    const double _tmp264 = _tmp262*d_tmp172;
+    const double d_tmp175 = -_tmp256*_tmp263 - _tmp257*_tmp263 - _tmp264*_tmp7*n2_x + _tmp34*d_tmp174;
+    const double d_tmp177 = -_tmp264 + _tmp34*d_tmp176;
+    const double d_tmp178 = -_tmp177*d_tmp21 - _tmp21*d_tmp177;
+    const double _tmp265 = _tmp260*_tmp30;
+    const double d_tmp193 = _tmp261*_tmp30 + _tmp265;
+    const double d_tmp194 = _tmp142*d_tmp193 + _tmp193*d_tmp142;
+    const double _tmp266 = -_tmp12*n2_z + _tmp18;
+    const double _tmp267 = -_tmp20*_tmp35 + _tmp21*_tmp41;
+    const double _tmp268 = _tmp19*_tmp35 - _tmp21*_tmp47;
+    const double _tmp269 = -_tmp19*_tmp41 + _tmp20*_tmp47;
+    const double _tmp270 = _tmp30*n2_z;
+    const double _tmp271 = _tmp270*_tmp29;
+    const double _tmp272 = _tmp30*_tmp39*n2_y;
+    const double _tmp273 = _tmp30*n2_x;
+    const double _tmp274 = _tmp273*_tmp45;
+    const double _tmp275 = _tmp32*_tmp33;
+    const double _tmp276 = _tmp275*n1_z;
+    const double _tmp277 = _tmp33*_tmp40;
+    const double _tmp278 = _tmp277*n1_y;
+    const double _tmp279 = _tmp33*_tmp46;
+    const double _tmp280 = _tmp279*n1_x;
+    const double _tmp281 = _tmp57*nd1_y;
+    const double _tmp282 = _tmp2*_tmp52 + _tmp54*_tmp55 + _tmp54*_tmp56 + _tmp54*_tmp58 + _tmp59*_tmp60;
+    const double _tmp283 = _tmp57*nd1_x;
+    const double _tmp284 = _tmp3*_tmp64 + _tmp56*_tmp66 + _tmp58*_tmp66 + _tmp63*n2_y + _tmp67*_tmp68;
+    const double _tmp285 = _tmp4*_tmp72 + _tmp63*n2_z + _tmp71*n2_z + _tmp73*n2_z + _tmp74*n2_z + _tmp75*_tmp76;
+    const double _tmp286 = _tmp3*_tmp68 + _tmp56*_tmp70 + _tmp58*_tmp70 + _tmp63*n1_y + _tmp64*_tmp78 + _tmp73*n1_y;
+    const double _tmp287 = _tmp4*_tmp76 + _tmp63*n1_z + _tmp71*n1_z + _tmp72*_tmp79 + _tmp73*n1_z + _tmp74*n1_z;
+    const double _tmp288 = n2_y*nd1_y;
+    const double _tmp289 = _tmp2*_tmp60 + _tmp288*_tmp62 + _tmp52*_tmp77 + _tmp55*_tmp62 + _tmp56*_tmp62 + _tmp58*_tmp62;
+    const double _tmp290 = _tmp271*_tmp7 + _tmp272*_tmp7 + _tmp274*_tmp7 + _tmp276*_tmp7 + _tmp278*_tmp7 + _tmp280*_tmp7 - nd1_x*(_tmp281 + _tmp282 + nd2_x) - nd1_y*(_tmp283 + _tmp284 + nd2_y) - nd1_z*(_tmp285 + nd2_z) - nd2_x*(_tmp289 + nd1_x) - nd2_y*(_tmp286 + nd1_y) - nd2_z*(_tmp287 + nd1_z);
+    const double _tmp291 = _tmp14 + _tmp42;
+    const double _tmp292 = _tmp291*_tmp91;
+    const double _tmp293 = _tmp17 + _tmp36;
+    const double _tmp294 = _tmp293*_tmp92;
+    const double _tmp295 = _tmp10*n1_y - _tmp16*k2 - _tmp16;
+    const double _tmp296 = _tmp295*_tmp93;
+    const double _tmp297 = _tmp10*n1_x - _tmp13*k2 - _tmp13;
+    const double _tmp298 = _tmp297*_tmp94;
+    const double _tmp299 = _tmp292*_tmp7 - _tmp294*_tmp7 + _tmp296*_tmp7 - _tmp298*_tmp7 + _tmp88*nd1_x - _tmp88*nd2_x + _tmp90*nd1_y - _tmp90*nd2_y;
+    const double _tmp300 = _tmp121 - _tmp126;
+    const double _tmp301 = _tmp127*_tmp128;
+    const double _tmp302 = _tmp121*_tmp129 - _tmp135*_tmp21;
+    const double _tmp303 = -_tmp126*_tmp136 + _tmp140*_tmp20;
+    const double _tmp304 = -_tmp145 + _tmp149*_tmp21;
+    const double _tmp305 = _tmp150*_tmp304;
+    const double _tmp306 = -_tmp145*_tmp152 + _tmp156*_tmp21;
+    const double _tmp307 = _tmp149*_tmp21;
+    const double _tmp308 = _tmp157*_tmp307 - _tmp160*_tmp20;
+    const double _tmp309 = _tmp128*_tmp161 - _tmp167*_tmp21;
+    const double _tmp310 = _tmp161 - _tmp170;
+    const double _tmp311 = _tmp127*_tmp129;
+    const double _tmp312 = _tmp136*_tmp170 - _tmp140*_tmp19;
+    const double _tmp313 = _tmp151*_tmp171 + _tmp175*_tmp21;
+    const double _tmp314 = _tmp171 - _tmp178;
+    const double _tmp315 = _tmp150*_tmp152;
+    const double _tmp316 = _tmp157*_tmp178 + _tmp160*_tmp19;
+    const double _tmp317 = _tmp128*_tmp179 - _tmp167*_tmp20;
+    const double _tmp318 = -_tmp129*_tmp180 + _tmp135*_tmp19;
+    const double _tmp319 = _tmp179 - _tmp180;
+    const double _tmp320 = _tmp127*_tmp136;
+    const double _tmp321 = -_tmp151*_tmp181 + _tmp175*_tmp20;
+    const double _tmp322 = _tmp177*_tmp20;
+    const double _tmp323 = _tmp152*_tmp322 - _tmp156*_tmp19;
+    const double _tmp324 = -_tmp181 + _tmp322;
+    const double _tmp325 = _tmp150*_tmp157;
+    const double _tmp326 = _tmp166*_tmp30;
+    const double _tmp327 = _tmp162*_tmp182;
+    const double _tmp328 = _tmp7*n1_x;
+    const double _tmp329 = _tmp117*_tmp270;
+    const double _tmp330 = _tmp30*_tmp7;
+    const double _tmp331 = _tmp122*n2_y;
+    const double _tmp332 = _tmp330*_tmp331;
+    const double _tmp333 = -_tmp123*_tmp184 - _tmp187*n1_x + _tmp326*n2_x - _tmp327*_tmp77 + _tmp328*_tmp329 + _tmp332*n1_x;
+    const double _tmp334 = _tmp134*_tmp30;
+    const double _tmp335 = _tmp123*_tmp182;
+    const double _tmp336 = _tmp7*n1_y;
+    const double _tmp337 = _tmp168*_tmp30;
+    const double _tmp338 = _tmp337*n2_x;
+    const double _tmp339 = -_tmp162*_tmp184 - _tmp187*n1_y + _tmp329*_tmp336 + _tmp334*n2_y - _tmp335*_tmp78 + _tmp336*_tmp338;
+    const double _tmp340 = _tmp118*_tmp182;
+    const double _tmp341 = _tmp123*n1_y;
+    const double _tmp342 = _tmp162*n1_x;
+    const double _tmp343 = _tmp122*_tmp30*_tmp7*n1_z*n2_y + _tmp139*_tmp30*n2_z + _tmp168*_tmp30*_tmp7*n1_z*n2_x - _tmp186*_tmp341 - _tmp186*_tmp342 - _tmp340*_tmp79;
+    const double _tmp344 = _tmp172*_tmp191;
+    const double _tmp345 = -_tmp147*_tmp192 + _tmp189*n2_x + _tmp190*n2_x - _tmp194*n2_x + _tmp195*n1_x - _tmp344*_tmp59;
+    const double _tmp346 = _tmp147*_tmp191;
+    const double _tmp347 = _tmp155*_tmp33*n1_y - _tmp172*_tmp192 + _tmp190*n2_y - _tmp194*n2_y + _tmp197*n2_y - _tmp346*_tmp67;
+    const double _tmp348 = _tmp142*_tmp191;
+    const double _tmp349 = _tmp147*n2_y;
+    const double _tmp350 = _tmp172*n2_x;
+    const double _tmp351 = _tmp159*_tmp185 + _tmp189*n2_z - _tmp193*_tmp349 - _tmp193*_tmp350 + _tmp197*n2_z - _tmp348*_tmp75;
+    const double _tmp352 = -_tmp128*_tmp198 - _tmp128*_tmp199 + _tmp162*_tmp33*_tmp7*_tmp82*n1_x + _tmp166*_tmp30*_tmp82;
+    const double _tmp353 = -_tmp129*_tmp199 + _tmp162*_tmp33*_tmp7*_tmp82*n1_y + _tmp168*_tmp30*_tmp7*_tmp82*n1_y - _tmp334*_tmp80;
+    const double _tmp354 = _tmp162*_tmp33;
+    const double _tmp355 = _tmp354*_tmp82;
+    const double _tmp356 = _tmp337*_tmp82;
+    const double _tmp357 = -_tmp198 - _tmp199 + _tmp355 + _tmp356;
+    const double _tmp358 = _tmp136*_tmp357;
+    const double _tmp359 = _tmp151*_tmp201 + _tmp151*_tmp202 - _tmp151*_tmp203 - _tmp195*_tmp82;
+    const double _tmp360 = _tmp155*_tmp33;
+    const double _tmp361 = _tmp330*_tmp349;
+    const double _tmp362 = -_tmp152*_tmp203 - _tmp152*_tmp205 + _tmp360*_tmp80 + _tmp361*_tmp80;
+    const double _tmp363 = _tmp201 + _tmp202 - _tmp203;
+    const double _tmp364 = -_tmp205 + _tmp363;
+    const double _tmp365 = _tmp157*_tmp204;
+    const double _tmp366 = _tmp7*d_tmp14;
+    const double _tmp367 = _tmp7*d_tmp17;
+    const double _tmp368 = _tmp21*_tmp22;
+    const double _tmp369 = _tmp22*d_tmp35;
+    const double _tmp370 = _tmp22*_tmp35;
+    const double _tmp371 = _tmp49*nd1_y;
+    const double _tmp372 = 2*nd1_x;
+    const double _tmp373 = _tmp49*_tmp7;
+    const double _tmp374 = _tmp330*n2_y;
+    const double _tmp375 = _tmp33*_tmp7;
+    const double _tmp376 = _tmp33*_tmp49;
+    const double _tmp377 = _tmp56 + _tmp58;
+    const double _tmp378 = _tmp377*_tmp49;
+    const double _tmp379 = _tmp377 + _tmp55;
+    const double _tmp380 = _tmp62*nd2_x;
+    const double _tmp381 = _tmp380 + _tmp54*nd1_x;
+    const double _tmp382 = n1_z*nd2_z + n2_z*nd1_z;
+    const double _tmp383 = -_tmp382*_tmp49;
+    const double _tmp384 = _tmp63 + _tmp73;
+    const double _tmp385 = _tmp382 + n1_y*nd2_y;
+    const double _tmp386 = _tmp384 + _tmp71 + _tmp74;
+    const double _tmp387 = _tmp49*(-_tmp381 - _tmp66*nd1_y - _tmp70*nd2_y);
+    const double _tmp388 = _tmp84*_tmp88;
+    const double _tmp389 = _tmp84*_tmp90;
+    const double _tmp390 = _tmp84*_tmp91;
+    const double _tmp391 = _tmp7*_tmp84;
+    const double _tmp392 = _tmp391*_tmp93;
+    const double _tmp393 = _tmp391*_tmp94;
+    const double _tmp394 = _tmp127*d_tmp128;
+    const double _tmp395 = _tmp127*d_tmp129;
+    const double _tmp396 = _tmp127*d_tmp21;
+    const double _tmp397 = _tmp127*_tmp21;
+    const double _tmp398 = _tmp127*_tmp140;
+    const double _tmp399 = _tmp127*d_tmp140;
+    const double _tmp400 = _tmp127*d_tmp136;
+    const double _tmp401 = _tmp150*_tmp151;
+    const double _tmp402 = _tmp149*d_tmp21;
+    const double _tmp403 = _tmp21*d_tmp149;
+    const double _tmp404 = _tmp150*d_tmp21;
+    const double _tmp405 = _tmp150*_tmp21;
+    const double _tmp406 = _tmp150*d_tmp152;
+    const double _tmp407 = _tmp150*_tmp160;
+    const double _tmp408 = _tmp150*d_tmp160;
+    const double _tmp409 = _tmp150*d_tmp157;
+    const double _tmp410 = _tmp150*d_tmp151;
+    const double _tmp411 = _tmp177*d_tmp20;
+    const double _tmp412 = _tmp20*d_tmp177;
+    const double _tmp413 = _tmp188*d_tmp184;
+    const double _tmp414 = _tmp184*_tmp188;
+    const double _tmp415 = _tmp188*d_tmp187;
+    const double _tmp416 = _tmp188*_tmp273;
+    const double _tmp417 = _tmp188*_tmp77;
+    const double _tmp418 = _tmp188*n1_x;
+    const double _tmp419 = _tmp117*_tmp265;
+    const double _tmp420 = _tmp188*_tmp30;
+    const double _tmp421 = _tmp122*_tmp258*_tmp420;
+    const double _tmp422 = _tmp188*_tmp270;
+    const double _tmp423 = _tmp422*d_tmp117;
+    const double _tmp424 = _tmp374*d_tmp122;
+    const double _tmp425 = _tmp30*_tmp331;
+    const double _tmp426 = _tmp188*d_tmp7;
+    const double _tmp427 = -_tmp187 + _tmp329*_tmp7;
+    const double _tmp428 = _tmp188*dn1_x;
+    const double _tmp429 = _tmp188*_tmp78;
+    const double _tmp430 = _tmp188*n1_y;
+    const double _tmp431 = _tmp256*_tmp337;
+    const double _tmp432 = _tmp416*d_tmp168;
+    const double _tmp433 = _tmp338*_tmp7;
+    const double _tmp434 = _tmp188*dn1_y;
+    const double _tmp435 = _tmp188*_tmp79;
+    const double _tmp436 = _tmp186*_tmp188;
+    const double _tmp437 = _tmp188*n1_z;
+    const double _tmp438 = _tmp196*d_tmp192;
+    const double _tmp439 = _tmp192*_tmp196;
+    const double _tmp440 = _tmp196*n2_x;
+    const double _tmp441 = _tmp196*_tmp59;
+    const double _tmp442 = _tmp190 - _tmp194;
+    const double _tmp443 = _tmp196*n2_y;
+    const double _tmp444 = _tmp196*_tmp67;
+    const double _tmp445 = _tmp196*_tmp75;
+    const double _tmp446 = _tmp128*_tmp200;
+    const double _tmp447 = _tmp200*_tmp30;
+    const double _tmp448 = _tmp200*_tmp355;
+    const double _tmp449 = _tmp33*d_tmp162;
+    const double _tmp450 = _tmp200*_tmp82;
+    const double _tmp451 = _tmp449*_tmp450;
+    const double _tmp452 = _tmp200*d_tmp82;
+    const double _tmp453 = _tmp200*d_tmp199;
+    const double _tmp454 = _tmp136*_tmp200;
+    const double _tmp455 = _tmp454*_tmp82;
+    const double _tmp456 = _tmp151*_tmp204;
+    const double _tmp457 = _tmp152*_tmp204;
+    const double _tmp458 = _tmp204*_tmp80;
+    const double _tmp459 = _tmp147*_tmp30*_tmp458;
 
     /* Output terms */
-    nu[0] = _tmp41;
-    nu[1] = -_tmp157 - _tmp160*xn_x;
-    nu[2] = -_tmp159 - _tmp160*xn_y;
-    nu[3] = -_tmp146 - _tmp160*xn_z;
-    nu[4] = -k_omega_theta*x_omega_theta - k_theta*(-theta_star + x_theta)/(x_theta*(-x_theta + ((1.0/4.0))*SLUNGLOAD_PI));
-    nu[5] = -k_omega_psi*x_omega_psi - k_psi*sin(2*x_psi);
+    A_R[0] = _tmp14*_tmp7;
+    A_R[1] = _tmp17*_tmp7;
+    A_R[2] = _tmp266*_tmp7;
+    A_R[3] = _tmp22*_tmp267;
+    A_R[4] = _tmp22*_tmp268;
+    A_R[5] = _tmp22*_tmp269;
+    A_R[6] = _tmp290*_tmp49;
+    A_R[7] = _tmp299*_tmp84;
+    B_R[0] = _tmp98*n1_x;
+    B_R[1] = _tmp98*n1_y;
+    B_R[2] = _tmp98*n1_z;
+    B_R[3] = -_tmp102*n2_x;
+    B_R[4] = -_tmp102*n2_y;
+    B_R[5] = -_tmp102*n2_z;
+    B_R[6] = _tmp105*n1_x;
+    B_R[7] = _tmp105*n1_y;
+    B_R[8] = _tmp105*n1_z;
+    B_R[9] = -_tmp108*n2_x;
+    B_R[10] = -_tmp108*n2_y;
+    B_R[11] = -_tmp108*n2_z;
+    B_R[12] = _tmp112*n1_x;
+    B_R[13] = _tmp112*n1_y;
+    B_R[14] = _tmp112*n1_z;
+    B_R[15] = -_tmp116*n2_x;
+    B_R[16] = -_tmp116*n2_y;
+    B_R[17] = -_tmp116*n2_z;
+    B_R[18] = _tmp300*_tmp301;
+    B_R[19] = _tmp127*_tmp302;
+    B_R[20] = _tmp127*_tmp303;
+    B_R[21] = _tmp151*_tmp305;
+    B_R[22] = _tmp150*_tmp306;
+    B_R[23] = _tmp150*_tmp308;
+    B_R[24] = -_tmp127*_tmp309;
+    B_R[25] = -_tmp310*_tmp311;
+    B_R[26] = _tmp127*_tmp312;
+    B_R[27] = -_tmp150*_tmp313;
+    B_R[28] = -_tmp314*_tmp315;
+    B_R[29] = _tmp150*_tmp316;
+    B_R[30] = _tmp127*_tmp317;
+    B_R[31] = _tmp127*_tmp318;
+    B_R[32] = _tmp319*_tmp320;
+    B_R[33] = _tmp150*_tmp321;
+    B_R[34] = _tmp150*_tmp323;
+    B_R[35] = _tmp324*_tmp325;
+    B_R[36] = _tmp188*_tmp333;
+    B_R[37] = _tmp188*_tmp339;
+    B_R[38] = _tmp188*_tmp343;
+    B_R[39] = _tmp196*_tmp345;
+    B_R[40] = _tmp196*_tmp347;
+    B_R[41] = _tmp196*_tmp351;
+    B_R[42] = _tmp200*_tmp352;
+    B_R[43] = _tmp200*_tmp353;
+    B_R[44] = _tmp200*_tmp358;
+    B_R[45] = _tmp204*_tmp359;
+    B_R[46] = _tmp204*_tmp362;
+    B_R[47] = _tmp364*_tmp365;
+    A_R_dot[0] = _tmp14*d_tmp7 + _tmp366;
+    A_R_dot[1] = _tmp17*d_tmp7 + _tmp367;
+    A_R_dot[2] = -_tmp238*_tmp7 - _tmp239*_tmp7 + _tmp266*d_tmp7 + _tmp7*d_tmp18;
+    A_R_dot[3] = -_tmp20*_tmp369 + _tmp235*_tmp41 + _tmp267*d_tmp22 + _tmp368*d_tmp41 - _tmp370*d_tmp20;
+    A_R_dot[4] = _tmp19*_tmp369 - _tmp235*_tmp47 + _tmp268*d_tmp22 - _tmp368*d_tmp47 + _tmp370*d_tmp19;
+    A_R_dot[5] = -_tmp19*_tmp22*d_tmp41 + _tmp20*_tmp22*d_tmp47 - _tmp236*_tmp41 + _tmp237*_tmp47 + _tmp269*d_tmp22;
+    A_R_dot[6] = -_tmp242*_tmp49*(_tmp288 + _tmp379) - _tmp243*_tmp378 - _tmp244*_tmp379*_tmp49 - _tmp245*_tmp378 + _tmp253*_tmp279*_tmp49 + _tmp256*_tmp30*_tmp45*_tmp49 + _tmp270*_tmp373*d_tmp29 + _tmp273*_tmp373*d_tmp45 + _tmp290*d_tmp49 + _tmp328*_tmp376*d_tmp46 + _tmp336*_tmp376*d_tmp40 - _tmp371*_tmp372*d_tmp57 - _tmp371*_tmp68*d_tmp67 + _tmp374*_tmp49*d_tmp39 + _tmp375*_tmp49*d_tmp32*n1_z - _tmp381*_tmp49*d_tmp55 + _tmp383*d_tmp71 + _tmp383*d_tmp74 - _tmp385*_tmp49*d_tmp73 + _tmp387*d_tmp56 + _tmp387*d_tmp58 - _tmp49*_tmp52*d_tmp77*nd2_x - _tmp49*_tmp60*d_tmp59*nd1_x - _tmp49*_tmp64*d_tmp78*nd2_y - _tmp49*_tmp72*d_tmp79*nd2_z - _tmp49*_tmp76*d_tmp75*nd1_z + _tmp49*d_tmp2*(-_tmp52*nd1_x - _tmp60*nd2_x) + _tmp49*d_tmp3*(-_tmp64*nd1_y - _tmp68*nd2_y) + _tmp49*d_tmp4*(-_tmp72*nd1_z - _tmp76*nd2_z) + _tmp49*d_tmp52*(-_tmp2*nd1_x - _tmp77*nd2_x) + _tmp49*d_tmp60*(-_tmp2*nd2_x - _tmp59*nd1_x) + _tmp49*d_tmp63*(-_tmp288 - _tmp385) + _tmp49*d_tmp64*(-_tmp3*nd1_y - _tmp78*nd2_y) + _tmp49*d_tmp68*(-_tmp3*nd2_y - _tmp67*nd1_y) + _tmp49*d_tmp7*(_tmp271 + _tmp272 + _tmp274 + _tmp276 + _tmp278 + _tmp280) + _tmp49*d_tmp72*(-_tmp4*nd1_z - _tmp79*nd2_z) + _tmp49*d_tmp76*(-_tmp4*nd2_z - _tmp75*nd1_z) + _tmp49*dn1_y*(_tmp277*_tmp7 - _tmp384*nd2_y) + _tmp49*dn1_z*(_tmp275*_tmp7 - _tmp386*nd2_z) + _tmp49*dn2_y*(_tmp30*_tmp39*_tmp7 - _tmp380*nd1_y - _tmp63*nd1_y) + _tmp49*dn2_z*(_tmp29*_tmp330 - _tmp386*nd1_z) + _tmp49*dnd1_x*(-2*_tmp281 - _tmp282 - 2*nd2_x) + _tmp49*dnd1_y*(-2*_tmp283 - _tmp284 - _tmp380*n2_y - 2*nd2_y) + _tmp49*dnd1_z*(-_tmp285 - 2*nd2_z) + _tmp49*dnd2_x*(-_tmp289 - _tmp372) + _tmp49*dnd2_y*(-_tmp286 - 2*nd1_y) + _tmp49*dnd2_z*(-_tmp287 - 2*nd1_z);
+    A_R_dot[7] = -_tmp227*_tmp393 + _tmp229*_tmp392 + _tmp248*_tmp84*d_tmp90 + _tmp249*_tmp84*d_tmp88 - _tmp252*_tmp392*d_tmp16 + _tmp252*_tmp393*d_tmp13 + _tmp291*_tmp391*d_tmp91 - _tmp293*_tmp391*d_tmp92 + _tmp295*_tmp391*d_tmp93 - _tmp297*_tmp391*d_tmp94 + _tmp299*d_tmp84 + _tmp366*_tmp390 - _tmp367*_tmp84*_tmp92 + _tmp388*dnd1_x - _tmp388*dnd2_x + _tmp389*dnd1_y - _tmp389*dnd2_y + _tmp390*_tmp7*d_tmp42 - _tmp391*_tmp92*d_tmp36 + _tmp84*d_tmp10*(-_tmp328*_tmp94 + _tmp336*_tmp93) + _tmp84*d_tmp7*(_tmp292 - _tmp294 + _tmp296 - _tmp298);
+    B_R_dot[0] = _tmp98*dn1_x + d_tmp98*n1_x;
+    B_R_dot[1] = _tmp98*dn1_y + d_tmp98*n1_y;
+    B_R_dot[2] = _tmp98*dn1_z + d_tmp98*n1_z;
+    B_R_dot[3] = -_tmp102*dn2_x - d_tmp102*n2_x;
+    B_R_dot[4] = -_tmp102*dn2_y - d_tmp102*n2_y;
+    B_R_dot[5] = -_tmp102*dn2_z - d_tmp102*n2_z;
+    B_R_dot[6] = _tmp105*dn1_x + d_tmp105*n1_x;
+    B_R_dot[7] = _tmp105*dn1_y + d_tmp105*n1_y;
+    B_R_dot[8] = _tmp105*dn1_z + d_tmp105*n1_z;
+    B_R_dot[9] = -_tmp108*dn2_x - d_tmp108*n2_x;
+    B_R_dot[10] = -_tmp108*dn2_y - d_tmp108*n2_y;
+    B_R_dot[11] = -_tmp108*dn2_z - d_tmp108*n2_z;
+    B_R_dot[12] = _tmp112*dn1_x + d_tmp112*n1_x;
+    B_R_dot[13] = _tmp112*dn1_y + d_tmp112*n1_y;
+    B_R_dot[14] = _tmp112*dn1_z + d_tmp112*n1_z;
+    B_R_dot[15] = -_tmp116*dn2_x - d_tmp116*n2_x;
+    B_R_dot[16] = -_tmp116*dn2_y - d_tmp116*n2_y;
+    B_R_dot[17] = -_tmp116*dn2_z - d_tmp116*n2_z;
+    B_R_dot[18] = _tmp128*_tmp300*d_tmp127 + _tmp300*_tmp394 + _tmp301*d_tmp121 - _tmp301*d_tmp126;
+    B_R_dot[19] = _tmp121*_tmp395 - _tmp135*_tmp396 + _tmp302*d_tmp127 + _tmp311*d_tmp121 - _tmp397*d_tmp135;
+    B_R_dot[20] = -_tmp126*_tmp400 + _tmp20*_tmp399 + _tmp303*d_tmp127 - _tmp320*d_tmp126 + _tmp398*d_tmp20;
+    B_R_dot[21] = _tmp151*_tmp304*d_tmp150 + _tmp305*d_tmp151 + _tmp401*_tmp402 + _tmp401*_tmp403 - _tmp401*d_tmp145;
+    B_R_dot[22] = -_tmp145*_tmp406 + _tmp156*_tmp404 + _tmp306*d_tmp150 - _tmp315*d_tmp145 + _tmp405*d_tmp156;
+    B_R_dot[23] = -_tmp20*_tmp408 + _tmp307*_tmp409 + _tmp308*d_tmp150 + _tmp325*_tmp402 + _tmp325*_tmp403 - _tmp407*d_tmp20;
+    B_R_dot[24] = -_tmp161*_tmp394 + _tmp167*_tmp396 - _tmp301*d_tmp161 - _tmp309*d_tmp127 + _tmp397*d_tmp167;
+    B_R_dot[25] = _tmp127*_tmp129*d_tmp170 - _tmp129*_tmp310*d_tmp127 - _tmp310*_tmp395 - _tmp311*d_tmp161;
+    B_R_dot[26] = _tmp170*_tmp400 - _tmp19*_tmp399 + _tmp312*d_tmp127 + _tmp320*d_tmp170 - _tmp398*d_tmp19;
+    B_R_dot[27] = -_tmp171*_tmp410 - _tmp175*_tmp404 - _tmp313*d_tmp150 - _tmp401*d_tmp171 - _tmp405*d_tmp175;
+    B_R_dot[28] = _tmp150*_tmp152*d_tmp178 - _tmp152*_tmp314*d_tmp150 - _tmp314*_tmp406 - _tmp315*d_tmp171;
+    B_R_dot[29] = _tmp178*_tmp409 + _tmp19*_tmp408 + _tmp316*d_tmp150 + _tmp325*d_tmp178 + _tmp407*d_tmp19;
+    B_R_dot[30] = -_tmp127*_tmp167*d_tmp20 - _tmp127*_tmp20*d_tmp167 + _tmp179*_tmp394 + _tmp301*d_tmp179 + _tmp317*d_tmp127;
+    B_R_dot[31] = _tmp127*_tmp135*d_tmp19 + _tmp127*_tmp19*d_tmp135 - _tmp180*_tmp395 - _tmp311*d_tmp180 + _tmp318*d_tmp127;
+    B_R_dot[32] = _tmp136*_tmp319*d_tmp127 + _tmp319*_tmp400 + _tmp320*d_tmp179 - _tmp320*d_tmp180;
+    B_R_dot[33] = _tmp150*_tmp175*d_tmp20 + _tmp150*_tmp20*d_tmp175 - _tmp181*_tmp410 + _tmp321*d_tmp150 - _tmp401*d_tmp181;
+    B_R_dot[34] = -_tmp150*_tmp156*d_tmp19 - _tmp150*_tmp19*d_tmp156 + _tmp315*_tmp411 + _tmp315*_tmp412 + _tmp322*_tmp406 + _tmp323*d_tmp150;
+    B_R_dot[35] = _tmp157*_tmp324*d_tmp150 + _tmp324*_tmp409 + _tmp325*_tmp411 + _tmp325*_tmp412 - _tmp325*d_tmp181;
+    B_R_dot[36] = -_tmp123*_tmp413 - _tmp162*_tmp417*d_tmp182 - _tmp182*_tmp417*d_tmp162 + _tmp188*_tmp326*dn2_x - _tmp188*_tmp327*d_tmp77 + _tmp328*_tmp423 + _tmp333*d_tmp188 - _tmp414*d_tmp123 - _tmp415*n1_x + _tmp416*d_tmp166 + _tmp418*_tmp419 + _tmp418*_tmp424 + _tmp421*n1_x + _tmp426*(_tmp329*n1_x + _tmp425*n1_x) + _tmp428*(_tmp332 + _tmp427);
+    B_R_dot[37] = -_tmp123*_tmp429*d_tmp182 - _tmp162*_tmp413 - _tmp182*_tmp429*d_tmp123 + _tmp188*_tmp334*dn2_y - _tmp188*_tmp335*d_tmp78 + _tmp336*_tmp423 + _tmp336*_tmp432 + _tmp339*d_tmp188 - _tmp414*d_tmp162 - _tmp415*n1_y + _tmp419*_tmp430 + _tmp420*d_tmp134*n2_y + _tmp426*(_tmp329*n1_y + _tmp338*n1_y) + _tmp430*_tmp431 + _tmp434*(_tmp427 + _tmp433);
+    B_R_dot[38] = -_tmp118*_tmp435*d_tmp182 - _tmp123*_tmp186*_tmp434 + _tmp139*_tmp420*dn2_z - _tmp162*_tmp186*_tmp428 - _tmp182*_tmp435*d_tmp118 - _tmp188*_tmp340*d_tmp79 + _tmp188*d_tmp186*(-_tmp341 - _tmp342) + _tmp188*dn1_z*(_tmp332 + _tmp433) + _tmp343*d_tmp188 + _tmp421*n1_z + _tmp422*d_tmp139 + _tmp424*_tmp437 + _tmp426*(_tmp338*n1_z + _tmp425*n1_z) + _tmp431*_tmp437 + _tmp432*_tmp7*n1_z - _tmp436*d_tmp123*n1_y - _tmp436*d_tmp162*n1_x;
+    B_R_dot[39] = -_tmp147*_tmp438 - _tmp172*_tmp441*d_tmp191 - _tmp191*_tmp441*d_tmp172 + _tmp195*_tmp196*dn1_x - _tmp196*_tmp344*d_tmp59 + _tmp196*d_tmp189*n2_x + _tmp196*d_tmp190*n2_x + _tmp196*d_tmp195*n1_x + _tmp196*dn2_x*(_tmp189 + _tmp442) + _tmp345*d_tmp196 - _tmp439*d_tmp147 - _tmp440*d_tmp194;
+    B_R_dot[40] = -_tmp147*_tmp444*d_tmp191 + _tmp155*_tmp196*_tmp33*dn1_y - _tmp172*_tmp438 - _tmp191*_tmp444*d_tmp147 + _tmp196*_tmp33*d_tmp155*n1_y - _tmp196*_tmp346*d_tmp67 + _tmp196*d_tmp190*n2_y + _tmp196*d_tmp197*n2_y + _tmp196*dn2_y*(_tmp197 + _tmp442) + _tmp347*d_tmp196 - _tmp439*d_tmp172 - _tmp443*d_tmp194;
+    B_R_dot[41] = -_tmp142*_tmp445*d_tmp191 - _tmp147*_tmp193*_tmp196*dn2_y + _tmp159*_tmp196*d_tmp185 - _tmp172*_tmp193*_tmp196*dn2_x + _tmp185*_tmp196*d_tmp159 - _tmp191*_tmp445*d_tmp142 - _tmp193*_tmp440*d_tmp172 - _tmp193*_tmp443*d_tmp147 - _tmp196*_tmp348*d_tmp75 + _tmp196*d_tmp189*n2_z + _tmp196*d_tmp193*(-_tmp349 - _tmp350) + _tmp196*d_tmp197*n2_z + _tmp196*dn2_z*(_tmp189 + _tmp197) + _tmp351*d_tmp196;
+    B_R_dot[42] = _tmp200*d_tmp128*(-_tmp198 - _tmp199) + _tmp253*_tmp448 + _tmp254*_tmp448 + _tmp328*_tmp451 + _tmp352*d_tmp200 - _tmp446*d_tmp198 - _tmp446*d_tmp199 + _tmp447*_tmp82*d_tmp166 + _tmp452*(_tmp326 + _tmp342*_tmp375);
+    B_R_dot[43] = -_tmp129*_tmp453 - _tmp134*_tmp200*_tmp251 - _tmp199*_tmp200*d_tmp129 + _tmp200*d_tmp7*(_tmp355*n1_y + _tmp356*n1_y) + _tmp200*dn1_y*(_tmp355*_tmp7 + _tmp356*_tmp7) + _tmp330*_tmp450*d_tmp168*n1_y + _tmp336*_tmp451 + _tmp353*d_tmp200 - _tmp447*_tmp80*d_tmp134 + _tmp452*(_tmp336*_tmp337 + _tmp336*_tmp354);
+    B_R_dot[44] = _tmp136*_tmp452*(_tmp337 + _tmp354) - _tmp136*_tmp453 + _tmp200*_tmp357*d_tmp136 + _tmp30*_tmp455*d_tmp168 + _tmp358*d_tmp200 + _tmp449*_tmp455 - _tmp454*d_tmp198;
+    B_R_dot[45] = -_tmp195*_tmp204*d_tmp82 + _tmp204*_tmp363*d_tmp151 - _tmp204*_tmp82*d_tmp195 + _tmp359*d_tmp204 + _tmp456*d_tmp201 + _tmp456*d_tmp202 - _tmp456*d_tmp203;
+    B_R_dot[46] = _tmp204*d_tmp152*(-_tmp203 - _tmp205) + _tmp204*d_tmp80*(_tmp360 + _tmp361) + _tmp258*_tmp459 + _tmp259*_tmp459 + _tmp33*_tmp458*d_tmp155 + _tmp362*d_tmp204 + _tmp374*_tmp458*d_tmp147 - _tmp457*d_tmp203 - _tmp457*d_tmp205;
+    B_R_dot[47] = _tmp157*_tmp364*d_tmp204 + _tmp204*_tmp364*d_tmp157 + _tmp365*d_tmp201 + _tmp365*d_tmp202 - _tmp365*d_tmp203 - _tmp365*d_tmp205;
     return SLUNGLOAD_OK;
 }
-#if SLUNGLOAD_LANES_AVX
 
-/* slungload_nu_cl at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
- * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET int slungload_nu_cl_lanes(const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu)
-{
-    slungload_v4d out;
-    const slungload_v4d xp_x = {x[0], x[x_stride + 0], x[2 * x_stride + 0], x[3 * x_stride + 0]};
-    const slungload_v4d xp_y = {x[1], x[x_stride + 1], x[2 * x_stride + 1], x[3 * x_stride + 1]};
-    const slungload_v4d xp_z = {x[2], x[x_stride + 2], x[2 * x_stride + 2], x[3 * x_stride + 2]};
-    const slungload_v4d xv_x = {x[3], x[x_stride + 3], x[2 * x_stride + 3], x[3 * x_stride + 3]};
-    const slungload_v4d xv_y = {x[4], x[x_stride + 4], x[2 * x_stride + 4], x[3 * x_stride + 4]};
-    const slungload_v4d xv_z = {x[5], x[x_stride + 5], x[2 * x_stride + 5], x[3 * x_stride + 5]};
-    const slungload_v4d xn_x = {x[6], x[x_stride + 6], x[2 * x_stride + 6], x[3 * x_stride + 6]};
-    const slungload_v4d xn_y = {x[7], x[x_stride + 7], x[2 * x_stride + 7], x[3 * x_stride + 7]};
-    const slungload_v4d xn_z = {x[8], x[x_stride + 8], x[2 * x_stride + 8], x[3 * x_stride + 8]};
-    const slungload_v4d xw_x = {x[9], x[x_stride + 9], x[2 * x_stride + 9], x[3 * x_stride + 9]};
-    const slungload_v4d xw_y = {x[10], x[x_stride + 10], x[2 * x_stride + 10], x[3 * x_stride + 10]};
-    const slungload_v4d xw_z = {x[11], x[x_stride + 11], x[2 * x_stride + 11], x[3 * x_stride + 11]};
-    const slungload_v4d x_theta = {x[12], x[x_stride + 12], x[2 * x_stride + 12], x[3 * x_stride + 12]};
-    const slungload_v4d x_omega_theta = {x[13], x[x_stride + 13], x[2 * x_stride + 13], x[3 * x_stride + 13]};
-    const slungload_v4d x_psi = {x[14], x[x_stride + 14], x[2 * x_stride + 14], x[3 * x_stride + 14]};
-    const slungload_v4d x_omega_psi = {x[15], x[x_stride + 15], x[2 * x_stride + 15], x[3 * x_stride + 15]};
-    const slungload_v4d pd0_x = {jets[0], jets[jets_stride + 0], jets[2 * jets_stride + 0], jets[3 * jets_stride + 0]};
-    const slungload_v4d pd0_y = {jets[1], jets[jets_stride + 1], jets[2 * jets_stride + 1], jets[3 * jets_stride + 1]};
-    const slungload_v4d pd0_z = {jets[2], jets[jets_stride + 2], jets[2 * jets_stride + 2], jets[3 * jets_stride + 2]};
-    const slungload_v4d pd1_x = {jets[3], jets[jets_stride + 3], jets[2 * jets_stride + 3], jets[3 * jets_stride + 3]};
-    const slungload_v4d pd1_y = {jets[4], jets[jets_stride + 4], jets[2 * jets_stride + 4], jets[3 * jets_stride + 4]};
-    const slungload_v4d pd1_z = {jets[5], jets[jets_stride + 5], jets[2 * jets_stride + 5], jets[3 * jets_stride + 5]};
-    const slungload_v4d pd2_x = {jets[6], jets[jets_stride + 6], jets[2 * jets_stride + 6], jets[3 * jets_stride + 6]};
-    const slungload_v4d pd2_y = {jets[7], jets[jets_stride + 7], jets[2 * jets_stride + 7], jets[3 * jets_stride + 7]};
-    const slungload_v4d pd2_z = {jets[8], jets[jets_stride + 8], jets[2 * jets_stride + 8], jets[3 * jets_stride + 8]};
-    const slungload_v4d pd3_x = {jets[9], jets[jets_stride + 9], jets[2 * jets_stride + 9], jets[3 * jets_stride + 9]};
-    const slungload_v4d pd3_y = {jets[10], jets[jets_stride + 10], jets[2 * jets_stride + 10], jets[3 * jets_stride + 10]};
-    const slungload_v4d pd3_z = {jets[11], jets[jets_stride + 11], jets[2 * jets_stride + 11], jets[3 * jets_stride + 11]};
-    const slungload_v4d pd4_x = {jets[12], jets[jets_stride + 12], jets[2 * jets_stride + 12], jets[3 * jets_stride + 12]};
-    const slungload_v4d pd4_y = {jets[13], jets[jets_stride + 13], jets[2 * jets_stride + 13], jets[3 * jets_stride + 13]};
-    const slungload_v4d pd4_z = {jets[14], jets[jets_stride + 14], jets[2 * jets_stride + 14], jets[3 * jets_stride + 14]};
-    const slungload_v4d g = {P[7], P[P_stride + 7], P[2 * P_stride + 7], P[3 * P_stride + 7]};
-    const slungload_v4d theta_star = {gains[0], gains[gains_stride + 0], gains[2 * gains_stride + 0], gains[3 * gains_stride + 0]};
-    const slungload_v4d k_theta = {gains[1], gains[gains_stride + 1], gains[2 * gains_stride + 1], gains[3 * gains_stride + 1]};
-    const slungload_v4d k_omega_theta = {gains[2], gains[gains_stride + 2], gains[2 * gains_stride + 2], gains[3 * gains_stride + 2]};
-    const slungload_v4d k_psi = {gains[3], gains[gains_stride + 3], gains[2 * gains_stride + 3], gains[3 * gains_stride + 3]};
-    const slungload_v4d k_omega_psi = {gains[4], gains[gains_stride + 4], gains[2 * gains_stride + 4], gains[3 * gains_stride + 4]};
-    const slungload_v4d k_p = {gains[5], gains[gains_stride + 5], gains[2 * gains_stride + 5], gains[3 * gains_stride + 5]};
-    const slungload_v4d k_v = {gains[6], gains[gains_stride + 6], gains[2 * gains_stride + 6], gains[3 * gains_stride + 6]};
-    const slungload_v4d s_p = {gains[7], gains[gains_stride + 7], gains[2 * gains_stride + 7], gains[3 * gains_stride + 7]};
-    const slungload_v4d s_v = {gains[8], gains[gains_stride + 8], gains[2 * gains_stride + 8], gains[3 * gains_stride + 8]};
-    const slungload_v4d beta = {gains[9], gains[gains_stride + 9], gains[2 * gains_stride + 9], gains[3 * gains_stride + 9]};
-    const slungload_v4d k_a = {gains[10], gains[gains_stride + 10], gains[2 * gains_stride + 10], gains[3 * gains_stride + 10]};
-    const slungload_v4d k_d = {gains[11], gains[gains_stride + 11], gains[2 * gains_stride + 11], gains[3 * gains_stride + 11]};
-    const slungload_v4d k_Vp = {gains[12], gains[gains_stride + 12], gains[2 * gains_stride + 12], gains[3 * gains_stride + 12]};
-    const slungload_v4d k_Vd = {gains[13], gains[gains_stride + 13], gains[2 * gains_stride + 13], gains[3 * gains_stride + 13]};
-    const slungload_v4d _tmp0 = -pd0_x + xp_x;
-    const slungload_v4d _tmp1 = ((s_p)*(s_p));
-    const slungload_v4d _tmp2 = ((_tmp0)*(_tmp0));
-    const slungload_v4d _tmp3 = _tmp1 + _tmp2;
-    const slungload_v4d _tmp4 = 1.0/(slungload_v_sqrt(_tmp3));
-    const slungload_v4d _tmp5 = k_p*s_p;
-    const slungload_v4d _tmp6 = _tmp4*_tmp5;
-    const slungload_v4d _tmp7 = pd1_x - xv_x;
-    const slungload_v4d _tmp8 = ((s_v)*(s_v));
-    const slungload_v4d _tmp9 = ((_tmp7)*(_tmp7));
-    const slungload_v4d _tmp10 = _tmp8 + _tmp9;
-    const slungload_v4d _tmp11 = 1.0/(slungload_v_sqrt(_tmp10));
-    const slungload_v4d _tmp12 = k_v*s_v;
-    const slungload_v4d _tmp13 = _tmp11*_tmp12;
-    const slungload_v4d _tmp14 = -_tmp0*_tmp6 + _tmp13*_tmp7 + pd2_x;
-    const slungload_v4d _tmp15 = _tmp14*xn_x;
-    const slungload_v4d _tmp16 = -pd0_y + xp_y;
-    const slungload_v4d _tmp17 = ((_tmp16)*(_tmp16));
-    const slungload_v4d _tmp18 = _tmp1 + _tmp17;
-    const slungload_v4d _tmp19 = 1.0/(slungload_v_sqrt(_tmp18));
-    const slungload_v4d _tmp20 = _tmp19*_tmp5;
-    const slungload_v4d _tmp21 = pd1_y - xv_y;
-    const slungload_v4d _tmp22 = ((_tmp21)*(_tmp21));
-    const slungload_v4d _tmp23 = _tmp22 + _tmp8;
-    const slungload_v4d _tmp24 = 1.0/(slungload_v_sqrt(_tmp23));
-    const slungload_v4d _tmp25 = _tmp12*_tmp24;
-    const slungload_v4d _tmp26 = -_tmp16*_tmp20 + _tmp21*_tmp25 + pd2_y;
-    const slungload_v4d _tmp27 = _tmp26*xn_y;
-    const slungload_v4d _tmp28 = -pd0_z + xp_z;
-    const slungload_v4d _tmp29 = ((_tmp28)*(_tmp28));
-    const slungload_v4d _tmp30 = _tmp1 + _tmp29;
-    const slungload_v4d _tmp31 = 1.0/(slungload_v_sqrt(_tmp30));
-    const slungload_v4d _tmp32 = _tmp31*_tmp5;
-    const slungload_v4d _tmp33 = pd1_z - xv_z;
-    const slungload_v4d _tmp34 = ((_tmp33)*(_tmp33));
-    const slungload_v4d _tmp35 = _tmp34 + _tmp8;
-    const slungload_v4d _tmp36 = 1.0/(slungload_v_sqrt(_tmp35));
-    const slungload_v4d _tmp37 = _tmp12*_tmp36;
-    const slungload_v4d _tmp38 = g + pd2_z;
-    const slungload_v4d _tmp39 = -_tmp28*_tmp32 + _tmp33*_tmp37 + _tmp38;
-    const slungload_v4d _tmp40 = _tmp39*xn_z;
-    const slungload_v4d _tmp41 = _tmp15 + _tmp27 + _tmp40;
-    const slungload_v4d _tmp42 = ((_tmp14)*(_tmp14)) + ((_tmp26)*(_tmp26)) + ((_tmp39)*(_tmp39));
-    const slungload_v4d _tmp43 = slungload_v_sqrt(_tmp42);
-    const slungload_v4d _tmp44 = 1.0/((_tmp43));
-    const slungload_v4d _tmp45 = k_a*xw_z;
-    const slungload_v4d _tmp46 = _tmp44*_tmp45;
-    const slungload_v4d _tmp47 = _tmp14*_tmp44;
-    const slungload_v4d _tmp48 = 1.0/((k_Vd));
-    const slungload_v4d _tmp49 = _tmp48*k_Vp;
-    const slungload_v4d _tmp50 = k_a*xw_x;
-    const slungload_v4d _tmp51 = _tmp47*_tmp50;
-    const slungload_v4d _tmp52 = _tmp26*_tmp44;
-    const slungload_v4d _tmp53 = k_a*xw_y;
-    const slungload_v4d _tmp54 = _tmp52*_tmp53;
-    const slungload_v4d _tmp55 = 1.0/((k_Vp));
-    const slungload_v4d _tmp56 = beta*s_p*s_v;
-    const slungload_v4d _tmp57 = _tmp0*_tmp4*_tmp56;
-    const slungload_v4d _tmp58 = 1.0/((_tmp10)*slungload_v_sqrt(_tmp10));
-    const slungload_v4d _tmp59 = -_tmp58*_tmp7;
-    const slungload_v4d _tmp60 = _tmp59*_tmp7;
-    const slungload_v4d _tmp61 = _tmp11*_tmp57 + _tmp57*_tmp60 - pd1_x + xv_x;
-    const slungload_v4d _tmp62 = _tmp16*_tmp19*_tmp56;
-    const slungload_v4d _tmp63 = 1.0/((_tmp23)*slungload_v_sqrt(_tmp23));
-    const slungload_v4d _tmp64 = -_tmp21*_tmp63;
-    const slungload_v4d _tmp65 = _tmp21*_tmp64;
-    const slungload_v4d _tmp66 = _tmp24*_tmp62 + _tmp62*_tmp65 - pd1_y + xv_y;
-    const slungload_v4d _tmp67 = _tmp61*xn_y - _tmp66*xn_x;
-    const slungload_v4d _tmp68 = 1.0/((_tmp3)*slungload_v_sqrt(_tmp3));
-    const slungload_v4d _tmp69 = _tmp2*_tmp68;
-    const slungload_v4d _tmp70 = _tmp5*_tmp69;
-    const slungload_v4d _tmp71 = -_tmp6 + _tmp70;
-    const slungload_v4d _tmp72 = _tmp12*_tmp58*_tmp9;
-    const slungload_v4d _tmp73 = -_tmp13 + _tmp72;
-    const slungload_v4d _tmp74 = -_tmp41*xn_x + pd2_x;
-    const slungload_v4d _tmp75 = -_tmp7*_tmp71 - _tmp73*_tmp74 + pd3_x;
-    const slungload_v4d _tmp76 = _tmp14*_tmp75;
-    const slungload_v4d _tmp77 = 1.0/((_tmp18)*slungload_v_sqrt(_tmp18));
-    const slungload_v4d _tmp78 = _tmp17*_tmp77;
-    const slungload_v4d _tmp79 = _tmp5*_tmp78;
-    const slungload_v4d _tmp80 = -_tmp20 + _tmp79;
-    const slungload_v4d _tmp81 = _tmp12*_tmp22*_tmp63;
-    const slungload_v4d _tmp82 = -_tmp25 + _tmp81;
-    const slungload_v4d _tmp83 = -_tmp41*xn_y + pd2_y;
-    const slungload_v4d _tmp84 = -_tmp21*_tmp80 - _tmp82*_tmp83 + pd3_y;
-    const slungload_v4d _tmp85 = _tmp26*_tmp84;
-    const slungload_v4d _tmp86 = 1.0/((_tmp30)*slungload_v_sqrt(_tmp30));
-    const slungload_v4d _tmp87 = _tmp29*_tmp86;
-    const slungload_v4d _tmp88 = _tmp5*_tmp87;
-    const slungload_v4d _tmp89 = -_tmp32 + _tmp88;
-    const slungload_v4d _tmp90 = 1.0/((_tmp35)*slungload_v_sqrt(_tmp35));
-    const slungload_v4d _tmp91 = _tmp12*_tmp34*_tmp90;
-    const slungload_v4d _tmp92 = -_tmp37 + _tmp91;
-    const slungload_v4d _tmp93 = _tmp38 - _tmp41*xn_z;
-    const slungload_v4d _tmp94 = -_tmp33*_tmp89 - _tmp92*_tmp93 + pd3_z;
-    const slungload_v4d _tmp95 = _tmp39*_tmp94;
-    const slungload_v4d _tmp96 = _tmp76 + _tmp85 + _tmp95;
-    const slungload_v4d _tmp97 = k_a*xn_x;
-    const slungload_v4d _tmp98 = k_a*xn_y;
-    const slungload_v4d _tmp99 = _tmp43*_tmp55;
-    const slungload_v4d _tmp100 = _tmp14*_tmp44*_tmp84 - _tmp52*_tmp75;
-    const slungload_v4d _tmp101 = _tmp100*_tmp44 - _tmp47*_tmp98 + _tmp52*_tmp97 + _tmp67*_tmp99;
-    const slungload_v4d _tmp102 = -xn_y*xw_z + xn_z*xw_y;
-    const slungload_v4d _tmp103 = xn_x*xw_z - xn_z*xw_x;
-    const slungload_v4d _tmp104 = _tmp64*_tmp83;
-    const slungload_v4d _tmp105 = _tmp62*_tmp63;
-    const slungload_v4d _tmp106 = 1.0/((_tmp23)*(_tmp23)*slungload_v_sqrt(_tmp23));
-    const slungload_v4d _tmp107 = _tmp104*_tmp62 - _tmp105*_tmp21*_tmp83 + 2*_tmp21*_tmp83*(-(1.0/2.0)*_tmp105 + ((3.0/2.0))*_tmp106*((_tmp21)*(_tmp21))*_tmp62) - _tmp21*(_tmp24 + _tmp65)*(_tmp19*beta*s_p*s_v - _tmp56*_tmp78) + _tmp41*xn_y - pd2_y;
-    const slungload_v4d _tmp108 = _tmp59*_tmp74;
-    const slungload_v4d _tmp109 = _tmp57*_tmp58;
-    const slungload_v4d _tmp110 = 1.0/((_tmp10)*(_tmp10)*slungload_v_sqrt(_tmp10));
-    const slungload_v4d _tmp111 = _tmp108*_tmp57 - _tmp109*_tmp7*_tmp74 + _tmp41*xn_x + 2*_tmp7*_tmp74*(-(1.0/2.0)*_tmp109 + ((3.0/2.0))*_tmp110*_tmp57*((_tmp7)*(_tmp7))) - _tmp7*(_tmp11 + _tmp60)*(_tmp4*beta*s_p*s_v - _tmp56*_tmp69) - pd2_x;
-    const slungload_v4d _tmp112 = 1.0/((_tmp42));
-    const slungload_v4d _tmp113 = _tmp112*_tmp14;
-    const slungload_v4d _tmp114 = _tmp39*_tmp44;
-    const slungload_v4d _tmp115 = -_tmp114*_tmp84 + _tmp26*_tmp44*_tmp94;
-    const slungload_v4d _tmp116 = _tmp112*_tmp115;
-    const slungload_v4d _tmp117 = _tmp100*_tmp113 - _tmp116*_tmp39;
-    const slungload_v4d _tmp118 = _tmp114*_tmp75 - _tmp14*_tmp44*_tmp94;
-    const slungload_v4d _tmp119 = _tmp100*_tmp112*_tmp26 - _tmp112*_tmp118*_tmp39;
-    const slungload_v4d _tmp120 = (2*_tmp76 + 2*_tmp85 + 2*_tmp95)/((_tmp42)*slungload_v_sqrt(_tmp42));
-    const slungload_v4d _tmp121 = 3*_tmp5;
-    const slungload_v4d _tmp122 = _tmp121*_tmp9;
-    const slungload_v4d _tmp123 = _tmp12*((_tmp74)*(_tmp74));
-    const slungload_v4d _tmp124 = -_tmp7*xn_x;
-    const slungload_v4d _tmp125 = -_tmp21*xn_y;
-    const slungload_v4d _tmp126 = -_tmp33*xn_z;
-    const slungload_v4d _tmp127 = -xn_x*xw_y + xn_y*xw_x;
-    const slungload_v4d _tmp128 = -_tmp74*xn_x;
-    const slungload_v4d _tmp129 = -_tmp83*xn_y;
-    const slungload_v4d _tmp130 = -_tmp93*xn_z;
-    const slungload_v4d _tmp131 = _tmp102*_tmp14 + _tmp103*_tmp26 - _tmp124*_tmp6 + _tmp124*_tmp70 - _tmp125*_tmp20 + _tmp125*_tmp79 - _tmp126*_tmp32 + _tmp126*_tmp88 + _tmp127*_tmp39 - _tmp128*_tmp13 + _tmp128*_tmp72 - _tmp129*_tmp25 + _tmp129*_tmp81 - _tmp130*_tmp37 + _tmp130*_tmp91 + pd3_x*xn_x + pd3_y*xn_y + pd3_z*xn_z;
-    const slungload_v4d _tmp132 = -_tmp120*_tmp75 + _tmp44*(-((_tmp0)*(_tmp0)*(_tmp0))*_tmp122/((_tmp3)*(_tmp3)*slungload_v_sqrt(_tmp3)) + _tmp0*_tmp122*_tmp68 + _tmp102*_tmp41*_tmp73 + _tmp108*_tmp12*_tmp74 + 3*_tmp110*_tmp123*((_tmp7)*(_tmp7)*(_tmp7)) + 2*_tmp123*_tmp59 + _tmp131*_tmp73*xn_x - _tmp71*_tmp74 - _tmp73*pd3_x + pd4_x);
-    const slungload_v4d _tmp133 = _tmp121*_tmp22;
-    const slungload_v4d _tmp134 = _tmp12*((_tmp83)*(_tmp83));
-    const slungload_v4d _tmp135 = -_tmp120*_tmp84 + _tmp44*(_tmp103*_tmp41*_tmp82 + _tmp104*_tmp12*_tmp83 + 3*_tmp106*_tmp134*((_tmp21)*(_tmp21)*(_tmp21)) + _tmp131*_tmp82*xn_y - _tmp133*((_tmp16)*(_tmp16)*(_tmp16))/((_tmp18)*(_tmp18)*slungload_v_sqrt(_tmp18)) + _tmp133*_tmp16*_tmp77 + 2*_tmp134*_tmp64 - _tmp80*_tmp83 - _tmp82*pd3_y + pd4_y);
-    const slungload_v4d _tmp136 = k_a*xn_z;
-    const slungload_v4d _tmp137 = _tmp28*_tmp31*_tmp56;
-    const slungload_v4d _tmp138 = -_tmp33*_tmp90;
-    const slungload_v4d _tmp139 = _tmp138*_tmp33;
-    const slungload_v4d _tmp140 = _tmp137*_tmp139 + _tmp137*_tmp36 - pd1_z + xv_z;
-    const slungload_v4d _tmp141 = -_tmp140*xn_y + _tmp66*xn_z;
-    const slungload_v4d _tmp142 = _tmp114*_tmp98 + _tmp115*_tmp44 - _tmp136*_tmp52 + _tmp141*_tmp99;
-    const slungload_v4d _tmp143 = _tmp140*xn_x - _tmp61*xn_z;
-    const slungload_v4d _tmp144 = -_tmp114*_tmp97 + _tmp118*_tmp44 + _tmp136*_tmp47 + _tmp143*_tmp99;
-    const slungload_v4d _tmp145 = _tmp101*xn_z + _tmp142*xn_x + _tmp144*xn_y;
-    const slungload_v4d _tmp146 = -_tmp117*_tmp97 - _tmp119*_tmp98 + _tmp132*_tmp52 - _tmp135*_tmp14*_tmp44 + _tmp142*_tmp145*xn_y - _tmp144*_tmp145*xn_x + _tmp15*_tmp46 - _tmp26*_tmp44*_tmp48*k_Vp*xn_x + _tmp27*_tmp46 - _tmp43*_tmp55*(-_tmp102*_tmp66 + _tmp103*_tmp61 - _tmp107*xn_x + _tmp111*xn_y) - _tmp44*_tmp55*_tmp67*_tmp96 + _tmp47*_tmp49*xn_y + k_d*(-_tmp101 + xw_z) + xn_z*(-_tmp51 - _tmp54);
-    const slungload_v4d _tmp147 = _tmp44*_tmp50;
-    const slungload_v4d _tmp148 = _tmp114*_tmp45;
-    const slungload_v4d _tmp149 = _tmp138*_tmp93;
-    const slungload_v4d _tmp150 = _tmp137*_tmp90;
-    const slungload_v4d _tmp151 = 1.0/((_tmp35)*(_tmp35)*slungload_v_sqrt(_tmp35));
-    const slungload_v4d _tmp152 = _tmp137*_tmp149 - _tmp150*_tmp33*_tmp93 + 2*_tmp33*_tmp93*(((3.0/2.0))*_tmp137*_tmp151*((_tmp33)*(_tmp33)) - (1.0/2.0)*_tmp150) - _tmp33*(_tmp139 + _tmp36)*(_tmp31*beta*s_p*s_v - _tmp56*_tmp87) + _tmp41*xn_z - g - pd2_z;
-    const slungload_v4d _tmp153 = _tmp113*_tmp118 - _tmp116*_tmp26;
-    const slungload_v4d _tmp154 = _tmp121*_tmp34;
-    const slungload_v4d _tmp155 = _tmp12*((_tmp93)*(_tmp93));
-    const slungload_v4d _tmp156 = -_tmp120*_tmp94 + _tmp44*(_tmp12*_tmp149*_tmp93 + _tmp127*_tmp41*_tmp92 + _tmp131*_tmp92*xn_z + 2*_tmp138*_tmp155 + 3*_tmp151*_tmp155*((_tmp33)*(_tmp33)*(_tmp33)) - _tmp154*((_tmp28)*(_tmp28)*(_tmp28))/((_tmp30)*(_tmp30)*slungload_v_sqrt(_tmp30)) + _tmp154*_tmp28*_tmp86 - _tmp89*_tmp93 - _tmp92*pd3_z + pd4_z);
-    const slungload_v4d _tmp157 = -_tmp101*_tmp145*xn_y + _tmp114*_tmp135 + _tmp117*_tmp136 - _tmp141*_tmp44*_tmp55*_tmp96 + _tmp144*_tmp145*xn_z + _tmp147*_tmp27 + _tmp147*_tmp40 + _tmp153*_tmp98 - _tmp156*_tmp26*_tmp44 - _tmp39*_tmp44*_tmp48*k_Vp*xn_y - _tmp43*_tmp55*(-_tmp103*_tmp140 + _tmp107*xn_z + _tmp127*_tmp66 - _tmp152*xn_y) + _tmp49*_tmp52*xn_z + k_d*(-_tmp142 + xw_x) + xn_x*(-_tmp148 - _tmp54);
-    const slungload_v4d _tmp158 = _tmp44*_tmp53;
-    const slungload_v4d _tmp159 = _tmp101*_tmp145*xn_x + _tmp114*_tmp49*xn_x + _tmp119*_tmp136 - _tmp132*_tmp39*_tmp44 - _tmp14*_tmp44*_tmp48*k_Vp*xn_z - _tmp142*_tmp145*xn_z - _tmp143*_tmp44*_tmp55*_tmp96 + _tmp15*_tmp158 - _tmp153*_tmp97 + _tmp156*_tmp47 + _tmp158*_tmp40 - _tmp43*_tmp55*(_tmp102*_tmp140 - _tmp111*xn_z - _tmp127*_tmp61 + _tmp152*xn_x) + k_d*(-_tmp144 + xw_y) + xn_y*(-_tmp148 - _tmp51);
-    const slungload_v4d _tmp160 = -_tmp146*xn_z - _tmp157*xn_x - _tmp159*xn_y;
-    out = _tmp41;
-    nu[0] = out[0], nu[6 + 0] = out[1], nu[12 + 0] = out[2], nu[18 + 0] = out[3];
-    out = -_tmp157 - _tmp160*xn_x;
-    nu[1] = out[0], nu[6 + 1] = out[1], nu[12 + 1] = out[2], nu[18 + 1] = out[3];
-    out = -_tmp159 - _tmp160*xn_y;
-    nu[2] = out[0], nu[6 + 2] = out[1], nu[12 + 2] = out[2], nu[18 + 2] = out[3];
-    out = -_tmp146 - _tmp160*xn_z;
-    nu[3] = out[0], nu[6 + 3] = out[1], nu[12 + 3] = out[2], nu[18 + 3] = out[3];
-    out = -k_omega_theta*x_omega_theta - k_theta*(-theta_star + x_theta)/(x_theta*(-x_theta + ((1.0/4.0))*SLUNGLOAD_PI));
-    nu[4] = out[0], nu[6 + 4] = out[1], nu[12 + 4] = out[2], nu[18 + 4] = out[3];
-    out = -k_omega_psi*x_omega_psi - k_psi*slungload_v_sin(2*x_psi);
-    nu[5] = out[0], nu[6 + 5] = out[1], nu[12 + 5] = out[2], nu[18 + 5] = out[3];
-    return SLUNGLOAD_OK;
-}
-#endif
-
-long slungload_nu_cl_batch(long n, const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu)
+long slungload_R_affine_rate_batch(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *P, long P_stride, double *A_R, double *B_R, double *A_R_dot, double *B_R_dot)
 {
     long i = 0, first_failure = 0;
-#if SLUNGLOAD_LANES_AVX
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            if (slungload_nu_cl_lanes(x + i * x_stride, x_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, nu + i * 6) != SLUNGLOAD_OK)
-                break; /* a lane failed: point by point from this block, which records the failure */
-#endif
     for (; i < n; ++i) {
-        if (slungload_nu_cl(x + i * x_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, nu + i * 6) != SLUNGLOAD_OK && !first_failure)
+        if (slungload_R_affine_rate(z + i * z_stride, zdot + i * zdot_stride, P + i * P_stride, A_R + i * 8, B_R + i * 48, A_R_dot + i * 8, B_R_dot + i * 48) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
     return first_failure;
 }
 
-/* the checks of slungload_nu_cl_checked before and after the kernel (one point) */
-static int slungload_nu_cl_inputs_ok(const double *x, const double *jets, const double *P, const double *gains)
+/* the checks of slungload_R_affine_rate_checked before and after the kernel (one point) */
+static int slungload_R_affine_rate_inputs_ok(const double *z, const double *zdot, const double *P)
 {
-    if (!slungload_all_finite(x, 16)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(jets, 15)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(zdot, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
-    if (slungload_check_transformed(x, SLUNGLOAD_PI / 4.0) != SLUNGLOAD_OK)
-        return SLUNGLOAD_OUTSIDE_DOMAIN;
+    if (slungload_check_domain(z, P) != SLUNGLOAD_OK) return SLUNGLOAD_OUTSIDE_DOMAIN;
     return SLUNGLOAD_OK;
 }
 
-static int slungload_nu_cl_outputs_finite(const double *nu)
+static int slungload_R_affine_rate_outputs_finite(const double *A_R, const double *B_R, const double *A_R_dot, const double *B_R_dot)
 {
-    return slungload_all_finite(nu, 6);
+    return slungload_all_finite(A_R, 8) && slungload_all_finite(B_R, 48) && slungload_all_finite(A_R_dot, 8) && slungload_all_finite(B_R_dot, 48);
 }
 
-int slungload_nu_cl_checked(const double *x, const double *jets, const double *P, const double *gains, double *nu)
+int slungload_R_affine_rate_checked(const double *z, const double *zdot, const double *P, double *A_R, double *B_R, double *A_R_dot, double *B_R_dot)
 {
-    int status = slungload_nu_cl_inputs_ok(x, jets, P, gains);
+    int status = slungload_R_affine_rate_inputs_ok(z, zdot, P);
     if (status != SLUNGLOAD_OK) return status;
-    status = slungload_nu_cl(x, jets, P, gains, nu);
+    status = slungload_R_affine_rate(z, zdot, P, A_R, B_R, A_R_dot, B_R_dot);
     if (status != SLUNGLOAD_OK) return status;
-    return slungload_nu_cl_outputs_finite(nu) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+    return slungload_R_affine_rate_outputs_finite(A_R, B_R, A_R_dot, B_R_dot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
-long slungload_nu_cl_batch_checked(long n, const double *x, long x_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu)
+long slungload_R_affine_rate_batch_checked(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *P, long P_stride, double *A_R, double *B_R, double *A_R_dot, double *B_R_dot)
 {
     long i = 0;
-#if SLUNGLOAD_LANES_AVX
-    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
-     * fails, one point at a time (which finds the point and its status) */
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
-            long j;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (slungload_nu_cl_inputs_ok(x + j * x_stride, jets + j * jets_stride, P + j * P_stride, gains + j * gains_stride) != SLUNGLOAD_OK)
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-            if (slungload_nu_cl_lanes(x + i * x_stride, x_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, nu + i * 6) != SLUNGLOAD_OK)
-                break;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_nu_cl_outputs_finite(nu + j * 6))
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-        }
-#endif
     for (; i < n; ++i)
-        if (slungload_nu_cl_checked(x + i * x_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, nu + i * 6) != SLUNGLOAD_OK)
+        if (slungload_R_affine_rate_checked(z + i * z_stride, zdot + i * zdot_stride, P + i * P_stride, A_R + i * 8, B_R + i * 48, A_R_dot + i * 8, B_R_dot + i * 48) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
 }
 
-int slungload_nu_cl_rate(const double *x, const double *xdot, const double *jets, const double *jets_dot, const double *P, const double *gains, double *nu, double *nu_dot)
+int slungload_nu_bar_rate(const double *z, const double *zdot, const double *nu, const double *nudot, const double *P, double *nu_bar, double *nu_bar_dot)
 {
-    /* Total ops: 2165 */
+    /* Total ops: 138 */
 
     /* Input arrays */
-    const double xp_x = x[0];
-    const double xp_y = x[1];
-    const double xp_z = x[2];
-    const double xv_x = x[3];
-    const double xv_y = x[4];
-    const double xv_z = x[5];
-    const double xn_x = x[6];
-    const double xn_y = x[7];
-    const double xn_z = x[8];
-    const double xw_x = x[9];
-    const double xw_y = x[10];
-    const double xw_z = x[11];
-    const double x_theta = x[12];
-    const double x_omega_theta = x[13];
-    const double x_psi = x[14];
-    const double x_omega_psi = x[15];
-    const double dxp_x = xdot[0];
-    const double dxp_y = xdot[1];
-    const double dxp_z = xdot[2];
-    const double dxv_x = xdot[3];
-    const double dxv_y = xdot[4];
-    const double dxv_z = xdot[5];
-    const double dxn_x = xdot[6];
-    const double dxn_y = xdot[7];
-    const double dxn_z = xdot[8];
-    const double dxw_x = xdot[9];
-    const double dxw_y = xdot[10];
-    const double dxw_z = xdot[11];
-    const double dx_theta = xdot[12];
-    const double dx_omega_theta = xdot[13];
-    const double dx_psi = xdot[14];
-    const double dx_omega_psi = xdot[15];
-    const double pd0_x = jets[0];
-    const double pd0_y = jets[1];
-    const double pd0_z = jets[2];
-    const double pd1_x = jets[3];
-    const double pd1_y = jets[4];
-    const double pd1_z = jets[5];
-    const double pd2_x = jets[6];
-    const double pd2_y = jets[7];
-    const double pd2_z = jets[8];
-    const double pd3_x = jets[9];
-    const double pd3_y = jets[10];
-    const double pd3_z = jets[11];
-    const double pd4_x = jets[12];
-    const double pd4_y = jets[13];
-    const double pd4_z = jets[14];
-    const double dpd0_x = jets_dot[0];
-    const double dpd0_y = jets_dot[1];
-    const double dpd0_z = jets_dot[2];
-    const double dpd1_x = jets_dot[3];
-    const double dpd1_y = jets_dot[4];
-    const double dpd1_z = jets_dot[5];
-    const double dpd2_x = jets_dot[6];
-    const double dpd2_y = jets_dot[7];
-    const double dpd2_z = jets_dot[8];
-    const double dpd3_x = jets_dot[9];
-    const double dpd3_y = jets_dot[10];
-    const double dpd3_z = jets_dot[11];
-    const double dpd4_x = jets_dot[12];
-    const double dpd4_y = jets_dot[13];
-    const double dpd4_z = jets_dot[14];
-    const double g = P[7];
-    const double theta_star = gains[0];
-    const double k_theta = gains[1];
-    const double k_omega_theta = gains[2];
-    const double k_psi = gains[3];
-    const double k_omega_psi = gains[4];
-    const double k_p = gains[5];
-    const double k_v = gains[6];
-    const double s_p = gains[7];
-    const double s_v = gains[8];
-    const double beta = gains[9];
-    const double k_a = gains[10];
-    const double k_d = gains[11];
-    const double k_Vp = gains[12];
-    const double k_Vd = gains[13];
+    const double p_x = z[0];
+    const double p_y = z[1];
+    const double p_z = z[2];
+    const double p1_x = z[3];
+    const double p1_y = z[4];
+    const double p1_z = z[5];
+    const double p2_x = z[6];
+    const double p2_y = z[7];
+    const double p2_z = z[8];
+    const double dp_x = zdot[0];
+    const double dp_y = zdot[1];
+    const double dp_z = zdot[2];
+    const double dp1_x = zdot[3];
+    const double dp1_y = zdot[4];
+    const double dp1_z = zdot[5];
+    const double dp2_x = zdot[6];
+    const double dp2_y = zdot[7];
+    const double dp2_z = zdot[8];
+    const double nu_T = nu[0];
+    const double nu_tau_x = nu[1];
+    const double nu_tau_y = nu[2];
+    const double nu_tau_z = nu[3];
+    const double nu_tau_theta = nu[4];
+    const double nu_tau_psi = nu[5];
+    const double dnu_T = nudot[0];
+    const double dnu_tau_x = nudot[1];
+    const double dnu_tau_y = nudot[2];
+    const double dnu_tau_z = nudot[3];
+    const double dnu_tau_theta = nudot[4];
+    const double dnu_tau_psi = nudot[5];
+    const double l1 = P[3];
+    const double l2 = P[4];
+    const double w1 = P[5];
+    const double w2 = P[6];
 
-    /* Intermediate terms (412) */
-    const double _tmp0 = -pd0_x + xp_x;
-    const double d_tmp0 = -dpd0_x + dxp_x;
-    const double _tmp1 = ((s_p)*(s_p));
-    const double _tmp2 = ((_tmp0)*(_tmp0));
-    const double d_tmp2 = 2*_tmp0*d_tmp0;
-    const double _tmp3 = _tmp1 + _tmp2;
-    const double d_tmp3 = d_tmp2;
-    const double _tmp4 = 1.0/(sqrt(_tmp3));
-    const double d_tmp4 = -(1.0/2.0)*d_tmp3/((_tmp3)*sqrt(_tmp3));
-    const double _tmp5 = k_p*s_p;
-    const double _tmp6 = _tmp4*_tmp5;
-    const double d_tmp6 = _tmp5*d_tmp4;
-    const double _tmp7 = pd1_x - xv_x;
-    const double d_tmp7 = dpd1_x - dxv_x;
-    const double _tmp8 = ((s_v)*(s_v));
-    const double _tmp9 = ((_tmp7)*(_tmp7));
-    const double _tmp10 = _tmp8 + _tmp9;
-    const double _tmp11 = 1.0/(sqrt(_tmp10));
-    const double _tmp12 = k_v*s_v;
-    const double _tmp13 = _tmp11*_tmp12;
-    const double _tmp14 = -_tmp0*_tmp6 + _tmp13*_tmp7 + pd2_x;
-    const double _tmp15 = _tmp14*xn_x;
-    const double _tmp16 = -pd0_y + xp_y;
-    const double d_tmp16 = -dpd0_y + dxp_y;
-    const double _tmp17 = ((_tmp16)*(_tmp16));
-    const double d_tmp17 = 2*_tmp16*d_tmp16;
-    const double _tmp18 = _tmp1 + _tmp17;
-    const double d_tmp18 = d_tmp17;
-    const double _tmp19 = 1.0/(sqrt(_tmp18));
-    const double d_tmp19 = -(1.0/2.0)*d_tmp18/((_tmp18)*sqrt(_tmp18));
-    const double _tmp20 = _tmp19*_tmp5;
-    const double d_tmp20 = _tmp5*d_tmp19;
-    const double _tmp21 = pd1_y - xv_y;
-    const double d_tmp21 = dpd1_y - dxv_y;
-    const double _tmp22 = ((_tmp21)*(_tmp21));
-    const double _tmp23 = _tmp22 + _tmp8;
-    const double _tmp24 = 1.0/(sqrt(_tmp23));
-    const double _tmp25 = _tmp12*_tmp24;
-    const double _tmp26 = -_tmp16*_tmp20 + _tmp21*_tmp25 + pd2_y;
-    const double _tmp27 = _tmp26*xn_y;
-    const double _tmp28 = -pd0_z + xp_z;
-    const double d_tmp28 = -dpd0_z + dxp_z;
-    const double _tmp29 = ((_tmp28)*(_tmp28));
-    const double d_tmp29 = 2*_tmp28*d_tmp28;
-    const double _tmp30 = _tmp1 + _tmp29;
-    const double d_tmp30 = d_tmp29;
-    const double _tmp31 = 1.0/(sqrt(_tmp30));
-    const double d_tmp31 = -(1.0/2.0)*d_tmp30/((_tmp30)*sqrt(_tmp30));
-    const double _tmp32 = _tmp31*_tmp5;
-    const double d_tmp32 = _tmp5*d_tmp31;
-    const double _tmp33 = pd1_z - xv_z;
-    const double d_tmp33 = dpd1_z - dxv_z;
-    const double _tmp34 = ((_tmp33)*(_tmp33));
-    const double _tmp35 = _tmp34 + _tmp8;
-    const double _tmp36 = 1.0/(sqrt(_tmp35));
-    const double _tmp37 = _tmp12*_tmp36;
-    const double _tmp38 = g + pd2_z;
-    const double d_tmp38 = dpd2_z;
-    const double _tmp39 = -_tmp28*_tmp32 + _tmp33*_tmp37 + _tmp38;
-    const double _tmp40 = _tmp39*xn_z;
-    const double _tmp41 = _tmp15 + _tmp27 + _tmp40;
-    const double _tmp42 = ((_tmp14)*(_tmp14)) + ((_tmp26)*(_tmp26)) + ((_tmp39)*(_tmp39));
-    const double _tmp43 = sqrt(_tmp42);
-    const double _tmp44 = 1.0/((_tmp43));
-    const double _tmp45 = k_a*xw_z;
-    const double d_tmp45 = dxw_z*k_a;
-    const double _tmp46 = _tmp44*_tmp45;
-    const double _tmp47 = _tmp14*_tmp44;
-    const double _tmp48 = 1.0/((k_Vd));
-    const double _tmp49 = _tmp48*k_Vp;
-    const double _tmp50 = k_a*xw_x;
-    const double d_tmp50 = dxw_x*k_a;
-    const double _tmp51 = _tmp47*_tmp50;
-    const double _tmp52 = _tmp26*_tmp44;
-    const double _tmp53 = k_a*xw_y;
-    const double d_tmp53 = dxw_y*k_a;
-    const double _tmp54 = _tmp52*_tmp53;
-    const double _tmp55 = 1.0/((k_Vp));
-    const double _tmp56 = beta*s_p*s_v;
-    const double _tmp57 = _tmp0*_tmp4*_tmp56;
-    const double d_tmp57 = _tmp0*_tmp56*d_tmp4 + _tmp4*_tmp56*d_tmp0;
-    const double _tmp58 = 1.0/((_tmp10)*sqrt(_tmp10));
-    const double _tmp59 = -_tmp58*_tmp7;
-    const double _tmp60 = _tmp59*_tmp7;
-    const double _tmp61 = _tmp11*_tmp57 + _tmp57*_tmp60 - pd1_x + xv_x;
-    const double _tmp62 = _tmp16*_tmp19*_tmp56;
-    const double d_tmp62 = _tmp16*_tmp56*d_tmp19 + _tmp19*_tmp56*d_tmp16;
-    const double _tmp63 = 1.0/((_tmp23)*sqrt(_tmp23));
-    const double _tmp64 = -_tmp21*_tmp63;
-    const double _tmp65 = _tmp21*_tmp64;
-    const double _tmp66 = _tmp24*_tmp62 + _tmp62*_tmp65 - pd1_y + xv_y;
-    const double _tmp67 = _tmp61*xn_y - _tmp66*xn_x;
-    const double _tmp68 = 1.0/((_tmp3)*sqrt(_tmp3));
-    const double _tmp69 = _tmp2*_tmp68;
-    const double _tmp70 = _tmp5*_tmp69;
-    const double _tmp71 = -_tmp6 + _tmp70;
-    const double _tmp72 = _tmp12*_tmp58*_tmp9;
-    const double _tmp73 = -_tmp13 + _tmp72;
-    const double _tmp74 = -_tmp41*xn_x + pd2_x;
-    const double _tmp75 = -_tmp7*_tmp71 - _tmp73*_tmp74 + pd3_x;
-    const double _tmp76 = _tmp14*_tmp75;
-    const double _tmp77 = 1.0/((_tmp18)*sqrt(_tmp18));
-    const double _tmp78 = _tmp17*_tmp77;
-    const double _tmp79 = _tmp5*_tmp78;
-    const double _tmp80 = -_tmp20 + _tmp79;
-    const double _tmp81 = _tmp12*_tmp22*_tmp63;
-    const double _tmp82 = -_tmp25 + _tmp81;
-    const double _tmp83 = -_tmp41*xn_y + pd2_y;
-    const double _tmp84 = -_tmp21*_tmp80 - _tmp82*_tmp83 + pd3_y;
-    const double _tmp85 = _tmp26*_tmp84;
-    const double _tmp86 = 1.0/((_tmp30)*sqrt(_tmp30));
-    const double _tmp87 = _tmp29*_tmp86;
-    const double _tmp88 = _tmp5*_tmp87;
-    const double _tmp89 = -_tmp32 + _tmp88;
-    const double _tmp90 = 1.0/((_tmp35)*sqrt(_tmp35));
-    const double _tmp91 = _tmp12*_tmp34*_tmp90;
-    const double _tmp92 = -_tmp37 + _tmp91;
-    const double _tmp93 = _tmp38 - _tmp41*xn_z;
-    const double _tmp94 = -_tmp33*_tmp89 - _tmp92*_tmp93 + pd3_z;
-    const double _tmp95 = _tmp39*_tmp94;
-    const double _tmp96 = _tmp76 + _tmp85 + _tmp95;
-    const double _tmp97 = k_a*xn_x;
-    const double d_tmp97 = dxn_x*k_a;
-    const double _tmp98 = k_a*xn_y;
-    const double d_tmp98 = dxn_y*k_a;
-    const double _tmp99 = _tmp43*_tmp55;
-    const double _tmp100 = _tmp14*_tmp44*_tmp84 - _tmp52*_tmp75;
-    const double _tmp101 = _tmp100*_tmp44 - _tmp47*_tmp98 + _tmp52*_tmp97 + _tmp67*_tmp99;
-    const double _tmp102 = -xn_y*xw_z + xn_z*xw_y;
-    const double d_tmp102 = -dxn_y*xw_z + dxn_z*xw_y + dxw_y*xn_z - dxw_z*xn_y;
-    const double _tmp103 = xn_x*xw_z - xn_z*xw_x;
-    const double d_tmp103 = dxn_x*xw_z - dxn_z*xw_x - dxw_x*xn_z + dxw_z*xn_x;
-    const double _tmp104 = _tmp64*_tmp83;
-    const double _tmp105 = _tmp62*_tmp63;
-    const double _tmp106 = 1.0/((_tmp23)*(_tmp23)*sqrt(_tmp23));
-    const double _tmp107 = _tmp104*_tmp62 - _tmp105*_tmp21*_tmp83 + 2*_tmp21*_tmp83*(-(1.0/2.0)*_tmp105 + ((3.0/2.0))*_tmp106*((_tmp21)*(_tmp21))*_tmp62) - _tmp21*(_tmp24 + _tmp65)*(_tmp19*beta*s_p*s_v - _tmp56*_tmp78) + _tmp41*xn_y - pd2_y;
-    const double _tmp108 = _tmp59*_tmp74;
-    const double _tmp109 = _tmp57*_tmp58;
-    const double _tmp110 = 1.0/((_tmp10)*(_tmp10)*sqrt(_tmp10));
-    const double _tmp111 = _tmp108*_tmp57 - _tmp109*_tmp7*_tmp74 + _tmp41*xn_x + 2*_tmp7*_tmp74*(-(1.0/2.0)*_tmp109 + ((3.0/2.0))*_tmp110*_tmp57*((_tmp7)*(_tmp7))) - _tmp7*(_tmp11 + _tmp60)*(_tmp4*beta*s_p*s_v - _tmp56*_tmp69) - pd2_x;
-    const double _tmp112 = 1.0/((_tmp42));
-    const double _tmp113 = _tmp112*_tmp14;
-    const double _tmp114 = _tmp39*_tmp44;
-    const double _tmp115 = -_tmp114*_tmp84 + _tmp26*_tmp44*_tmp94;
-    const double _tmp116 = _tmp112*_tmp115;
-    const double _tmp117 = _tmp100*_tmp113 - _tmp116*_tmp39;
-    const double _tmp118 = _tmp114*_tmp75 - _tmp14*_tmp44*_tmp94;
-    const double _tmp119 = _tmp100*_tmp112*_tmp26 - _tmp112*_tmp118*_tmp39;
-    const double _tmp120 = (2*_tmp76 + 2*_tmp85 + 2*_tmp95)/((_tmp42)*sqrt(_tmp42));
-    const double _tmp121 = 3*_tmp5;
-    const double _tmp122 = _tmp121*_tmp9;
-    const double _tmp123 = _tmp12*((_tmp74)*(_tmp74));
-    const double _tmp124 = -_tmp7*xn_x;
-    const double d_tmp124 = -_tmp7*dxn_x - d_tmp7*xn_x;
-    const double _tmp125 = -_tmp21*xn_y;
-    const double d_tmp125 = -_tmp21*dxn_y - d_tmp21*xn_y;
-    const double _tmp126 = -_tmp33*xn_z;
-    const double d_tmp126 = -_tmp33*dxn_z - d_tmp33*xn_z;
-    const double _tmp127 = -xn_x*xw_y + xn_y*xw_x;
-    const double d_tmp127 = -dxn_x*xw_y + dxn_y*xw_x + dxw_x*xn_y - dxw_y*xn_x;
-    const double _tmp128 = -_tmp74*xn_x;
-    const double _tmp129 = -_tmp83*xn_y;
-    const double _tmp130 = -_tmp93*xn_z;
-    const double _tmp131 = _tmp102*_tmp14 + _tmp103*_tmp26 - _tmp124*_tmp6 + _tmp124*_tmp70 - _tmp125*_tmp20 + _tmp125*_tmp79 - _tmp126*_tmp32 + _tmp126*_tmp88 + _tmp127*_tmp39 - _tmp128*_tmp13 + _tmp128*_tmp72 - _tmp129*_tmp25 + _tmp129*_tmp81 - _tmp130*_tmp37 + _tmp130*_tmp91 + pd3_x*xn_x + pd3_y*xn_y + pd3_z*xn_z;
-    const double _tmp132 = -_tmp120*_tmp75 + _tmp44*(-((_tmp0)*(_tmp0)*(_tmp0))*_tmp122/((_tmp3)*(_tmp3)*sqrt(_tmp3)) + _tmp0*_tmp122*_tmp68 + _tmp102*_tmp41*_tmp73 + _tmp108*_tmp12*_tmp74 + 3*_tmp110*_tmp123*((_tmp7)*(_tmp7)*(_tmp7)) + 2*_tmp123*_tmp59 + _tmp131*_tmp73*xn_x - _tmp71*_tmp74 - _tmp73*pd3_x + pd4_x);
-    const double _tmp133 = _tmp121*_tmp22;
-    const double _tmp134 = _tmp12*((_tmp83)*(_tmp83));
-    const double _tmp135 = -_tmp120*_tmp84 + _tmp44*(_tmp103*_tmp41*_tmp82 + _tmp104*_tmp12*_tmp83 + 3*_tmp106*_tmp134*((_tmp21)*(_tmp21)*(_tmp21)) + _tmp131*_tmp82*xn_y - _tmp133*((_tmp16)*(_tmp16)*(_tmp16))/((_tmp18)*(_tmp18)*sqrt(_tmp18)) + _tmp133*_tmp16*_tmp77 + 2*_tmp134*_tmp64 - _tmp80*_tmp83 - _tmp82*pd3_y + pd4_y);
-    const double _tmp136 = k_a*xn_z;
-    const double d_tmp136 = dxn_z*k_a;
-    const double _tmp137 = _tmp28*_tmp31*_tmp56;
-    const double d_tmp137 = _tmp28*_tmp56*d_tmp31 + _tmp31*_tmp56*d_tmp28;
-    const double _tmp138 = -_tmp33*_tmp90;
-    const double _tmp139 = _tmp138*_tmp33;
-    const double _tmp140 = _tmp137*_tmp139 + _tmp137*_tmp36 - pd1_z + xv_z;
-    const double _tmp141 = -_tmp140*xn_y + _tmp66*xn_z;
-    const double _tmp142 = _tmp114*_tmp98 + _tmp115*_tmp44 - _tmp136*_tmp52 + _tmp141*_tmp99;
-    const double _tmp143 = _tmp140*xn_x - _tmp61*xn_z;
-    const double _tmp144 = -_tmp114*_tmp97 + _tmp118*_tmp44 + _tmp136*_tmp47 + _tmp143*_tmp99;
-    const double _tmp145 = _tmp101*xn_z + _tmp142*xn_x + _tmp144*xn_y;
-    const double _tmp146 = -_tmp117*_tmp97 - _tmp119*_tmp98 + _tmp132*_tmp52 - _tmp135*_tmp14*_tmp44 + _tmp142*_tmp145*xn_y - _tmp144*_tmp145*xn_x + _tmp15*_tmp46 - _tmp26*_tmp44*_tmp48*k_Vp*xn_x + _tmp27*_tmp46 - _tmp43*_tmp55*(-_tmp102*_tmp66 + _tmp103*_tmp61 - _tmp107*xn_x + _tmp111*xn_y) - _tmp44*_tmp55*_tmp67*_tmp96 + _tmp47*_tmp49*xn_y + k_d*(-_tmp101 + xw_z) + xn_z*(-_tmp51 - _tmp54);
-    const double _tmp147 = _tmp44*_tmp50;
-    const double _tmp148 = _tmp114*_tmp45;
-    const double _tmp149 = _tmp138*_tmp93;
-    const double _tmp150 = _tmp137*_tmp90;
-    const double _tmp151 = 1.0/((_tmp35)*(_tmp35)*sqrt(_tmp35));
-    const double _tmp152 = _tmp137*_tmp149 - _tmp150*_tmp33*_tmp93 + 2*_tmp33*_tmp93*(((3.0/2.0))*_tmp137*_tmp151*((_tmp33)*(_tmp33)) - (1.0/2.0)*_tmp150) - _tmp33*(_tmp139 + _tmp36)*(_tmp31*beta*s_p*s_v - _tmp56*_tmp87) + _tmp41*xn_z - g - pd2_z;
-    const double _tmp153 = _tmp113*_tmp118 - _tmp116*_tmp26;
-    const double _tmp154 = _tmp121*_tmp34;
-    const double _tmp155 = _tmp12*((_tmp93)*(_tmp93));
-    const double _tmp156 = -_tmp120*_tmp94 + _tmp44*(_tmp12*_tmp149*_tmp93 + _tmp127*_tmp41*_tmp92 + _tmp131*_tmp92*xn_z + 2*_tmp138*_tmp155 + 3*_tmp151*_tmp155*((_tmp33)*(_tmp33)*(_tmp33)) - _tmp154*((_tmp28)*(_tmp28)*(_tmp28))/((_tmp30)*(_tmp30)*sqrt(_tmp30)) + _tmp154*_tmp28*_tmp86 - _tmp89*_tmp93 - _tmp92*pd3_z + pd4_z);
-    const double _tmp157 = -_tmp101*_tmp145*xn_y + _tmp114*_tmp135 + _tmp117*_tmp136 - _tmp141*_tmp44*_tmp55*_tmp96 + _tmp144*_tmp145*xn_z + _tmp147*_tmp27 + _tmp147*_tmp40 + _tmp153*_tmp98 - _tmp156*_tmp26*_tmp44 - _tmp39*_tmp44*_tmp48*k_Vp*xn_y - _tmp43*_tmp55*(-_tmp103*_tmp140 + _tmp107*xn_z + _tmp127*_tmp66 - _tmp152*xn_y) + _tmp49*_tmp52*xn_z + k_d*(-_tmp142 + xw_x) + xn_x*(-_tmp148 - _tmp54);
-    const double _tmp158 = _tmp44*_tmp53;
-    const double _tmp159 = _tmp101*_tmp145*xn_x + _tmp114*_tmp49*xn_x + _tmp119*_tmp136 - _tmp132*_tmp39*_tmp44 - _tmp14*_tmp44*_tmp48*k_Vp*xn_z - _tmp142*_tmp145*xn_z - _tmp143*_tmp44*_tmp55*_tmp96 + _tmp15*_tmp158 - _tmp153*_tmp97 + _tmp156*_tmp47 + _tmp158*_tmp40 - _tmp43*_tmp55*(_tmp102*_tmp140 - _tmp111*xn_z - _tmp127*_tmp61 + _tmp152*xn_x) + k_d*(-_tmp144 + xw_y) + xn_y*(-_tmp148 - _tmp51);
-    const double _tmp160 = -_tmp146*xn_z - _tmp157*xn_x - _tmp159*xn_y;
-    const double _tmp161 = 2*_tmp7;
-    const double d_tmp9 = _tmp161*d_tmp7;
-    const double d_tmp10 = d_tmp9;
-    const double d_tmp11 = -(1.0/2.0)*d_tmp10/((_tmp10)*sqrt(_tmp10));
-    const double d_tmp13 = _tmp12*d_tmp11;
-    const double d_tmp14 = -_tmp0*d_tmp6 + _tmp13*d_tmp7 - _tmp6*d_tmp0 + _tmp7*d_tmp13 + dpd2_x;
-    const double d_tmp15 = _tmp14*dxn_x + d_tmp14*xn_x;
-    const double d_tmp58 = -(3.0/2.0)*d_tmp10/((_tmp10)*(_tmp10)*sqrt(_tmp10));
-    const double d_tmp59 = -_tmp58*d_tmp7 - _tmp7*d_tmp58;
-    const double d_tmp60 = _tmp59*d_tmp7 + _tmp7*d_tmp59;
-    const double d_tmp72 = _tmp12*_tmp58*d_tmp9 + _tmp12*_tmp9*d_tmp58;
-    const double d_tmp73 = -d_tmp13 + d_tmp72;
-    const double d_tmp109 = _tmp57*d_tmp58 + _tmp58*d_tmp57;
-    const double d_tmp110 = -(5.0/2.0)*d_tmp10/((_tmp10)*(_tmp10)*(_tmp10)*sqrt(_tmp10));
-    const double d_tmp122 = _tmp121*d_tmp9;
-    const double _tmp162 = 2*_tmp21;
-    const double d_tmp22 = _tmp162*d_tmp21;
-    const double d_tmp23 = d_tmp22;
-    const double d_tmp24 = -(1.0/2.0)*d_tmp23/((_tmp23)*sqrt(_tmp23));
-    const double d_tmp25 = _tmp12*d_tmp24;
-    const double d_tmp26 = -_tmp16*d_tmp20 - _tmp20*d_tmp16 + _tmp21*d_tmp25 + _tmp25*d_tmp21 + dpd2_y;
-    const double d_tmp27 = _tmp26*dxn_y + d_tmp26*xn_y;
-    const double d_tmp63 = -(3.0/2.0)*d_tmp23/((_tmp23)*(_tmp23)*sqrt(_tmp23));
-    const double d_tmp64 = -_tmp21*d_tmp63 - _tmp63*d_tmp21;
-    const double d_tmp65 = _tmp21*d_tmp64 + _tmp64*d_tmp21;
-    const double d_tmp81 = _tmp12*_tmp22*d_tmp63 + _tmp12*_tmp63*d_tmp22;
-    const double d_tmp82 = -d_tmp25 + d_tmp81;
-    const double d_tmp105 = _tmp62*d_tmp63 + _tmp63*d_tmp62;
-    const double d_tmp106 = -(5.0/2.0)*d_tmp23/((_tmp23)*(_tmp23)*(_tmp23)*sqrt(_tmp23));
-    const double d_tmp133 = _tmp121*d_tmp22;
-    const double _tmp163 = 2*_tmp33;
-    const double d_tmp34 = _tmp163*d_tmp33;
-    const double d_tmp35 = d_tmp34;
-    const double d_tmp36 = -(1.0/2.0)*d_tmp35/((_tmp35)*sqrt(_tmp35));
-    const double d_tmp37 = _tmp12*d_tmp36;
-    const double d_tmp39 = -_tmp28*d_tmp32 - _tmp32*d_tmp28 + _tmp33*d_tmp37 + _tmp37*d_tmp33 + d_tmp38;
-    const double d_tmp40 = _tmp39*dxn_z + d_tmp39*xn_z;
-    const double d_tmp41 = d_tmp15 + d_tmp27 + d_tmp40;
-    const double d_tmp42 = 2*_tmp14*d_tmp14 + 2*_tmp26*d_tmp26 + 2*_tmp39*d_tmp39;
-    const double d_tmp43 = ((1.0/2.0))*d_tmp42/sqrt(_tmp42);
-    const double d_tmp44 = -d_tmp43/((_tmp43)*(_tmp43));
-    const double d_tmp46 = _tmp44*d_tmp45 + _tmp45*d_tmp44;
-    const double d_tmp90 = -(3.0/2.0)*d_tmp35/((_tmp35)*(_tmp35)*sqrt(_tmp35));
-    const double d_tmp91 = _tmp12*_tmp34*d_tmp90 + _tmp12*_tmp90*d_tmp34;
-    const double d_tmp92 = -d_tmp37 + d_tmp91;
-    const double d_tmp112 = -d_tmp42/((_tmp42)*(_tmp42));
-    const double d_tmp113 = _tmp112*d_tmp14 + _tmp14*d_tmp112;
-    const double d_tmp138 = -_tmp33*d_tmp90 - _tmp90*d_tmp33;
-    const double d_tmp139 = _tmp138*d_tmp33 + _tmp33*d_tmp138;
-    const double d_tmp147 = _tmp44*d_tmp50 + _tmp50*d_tmp44;
-    const double d_tmp150 = _tmp137*d_tmp90 + _tmp90*d_tmp137;
-    const double d_tmp151 = -(5.0/2.0)*d_tmp35/((_tmp35)*(_tmp35)*(_tmp35)*sqrt(_tmp35));
-    const double d_tmp154 = _tmp121*d_tmp34;
-    const double d_tmp158 = _tmp44*d_tmp53 + _tmp53*d_tmp44;
-    const double _tmp164 = _tmp14*d_tmp44;
-    const double _tmp165 = _tmp44*d_tmp14;
-    const double d_tmp47 = _tmp164 + _tmp165;
-    const double d_tmp51 = _tmp47*d_tmp50 + _tmp50*d_tmp47;
-    const double _tmp166 = _tmp26*d_tmp44;
-    const double _tmp167 = _tmp44*d_tmp26;
-    const double d_tmp52 = _tmp166 + _tmp167;
-    const double d_tmp54 = _tmp52*d_tmp53 + _tmp53*d_tmp52;
-    const double _tmp168 = _tmp11 + _tmp60;
-    const double d_tmp61 = _tmp168*d_tmp57 + _tmp57*d_tmp11 + _tmp57*d_tmp60 - dpd1_x + dxv_x;
-    const double _tmp169 = _tmp24 + _tmp65;
-    const double d_tmp66 = _tmp169*d_tmp62 + _tmp62*d_tmp24 + _tmp62*d_tmp65 - dpd1_y + dxv_y;
-    const double d_tmp67 = _tmp61*dxn_y - _tmp66*dxn_x + d_tmp61*xn_y - d_tmp66*xn_x;
-    const double _tmp170 = 1.0/((_tmp3)*(_tmp3)*sqrt(_tmp3));
-    const double d_tmp68 = -(3.0/2.0)*_tmp170*d_tmp3;
-    const double d_tmp69 = _tmp2*d_tmp68 + _tmp68*d_tmp2;
-    const double d_tmp70 = _tmp5*d_tmp69;
-    const double d_tmp71 = -d_tmp6 + d_tmp70;
-    const double _tmp171 = _tmp41*dxn_x + d_tmp41*xn_x - dpd2_x;
-    const double d_tmp75 = _tmp171*_tmp73 - _tmp7*d_tmp71 - _tmp71*d_tmp7 - _tmp74*d_tmp73 + dpd3_x;
-    const double d_tmp76 = _tmp14*d_tmp75 + _tmp75*d_tmp14;
-    const double d_tmp108 = -_tmp171*_tmp59 + _tmp74*d_tmp59;
-    const double d_tmp123 = -2*_tmp12*_tmp171*_tmp74;
-    const double d_tmp128 = _tmp171*xn_x - _tmp74*dxn_x;
-    const double _tmp172 = 1.0/((_tmp18)*(_tmp18)*sqrt(_tmp18));
-    const double d_tmp77 = -(3.0/2.0)*_tmp172*d_tmp18;
-    const double d_tmp78 = _tmp17*d_tmp77 + _tmp77*d_tmp17;
-    const double d_tmp79 = _tmp5*d_tmp78;
-    const double d_tmp80 = -d_tmp20 + d_tmp79;
-    const double _tmp173 = _tmp41*dxn_y + d_tmp41*xn_y - dpd2_y;
-    const double d_tmp84 = _tmp173*_tmp82 - _tmp21*d_tmp80 - _tmp80*d_tmp21 - _tmp83*d_tmp82 + dpd3_y;
-    const double d_tmp85 = _tmp26*d_tmp84 + _tmp84*d_tmp26;
-    const double d_tmp104 = -_tmp173*_tmp64 + _tmp83*d_tmp64;
-    const double d_tmp129 = _tmp173*xn_y - _tmp83*dxn_y;
-    const double d_tmp134 = -2*_tmp12*_tmp173*_tmp83;
-    const double _tmp174 = 1.0/((_tmp30)*(_tmp30)*sqrt(_tmp30));
-    const double d_tmp86 = -(3.0/2.0)*_tmp174*d_tmp30;
-    const double d_tmp87 = _tmp29*d_tmp86 + _tmp86*d_tmp29;
-    const double d_tmp88 = _tmp5*d_tmp87;
-    const double d_tmp89 = -d_tmp32 + d_tmp88;
-    const double _tmp175 = _tmp41*dxn_z + d_tmp41*xn_z;
-    const double d_tmp93 = -_tmp175 + d_tmp38;
-    const double d_tmp94 = -_tmp33*d_tmp89 - _tmp89*d_tmp33 - _tmp92*d_tmp93 - _tmp93*d_tmp92 + dpd3_z;
-    const double d_tmp95 = _tmp39*d_tmp94 + _tmp94*d_tmp39;
-    const double d_tmp96 = d_tmp76 + d_tmp85 + d_tmp95;
-    const double d_tmp130 = -_tmp93*dxn_z - d_tmp93*xn_z;
-    const double d_tmp131 = _tmp102*d_tmp14 + _tmp103*d_tmp26 - _tmp124*d_tmp6 + _tmp124*d_tmp70 - _tmp125*d_tmp20 + _tmp125*d_tmp79 - _tmp126*d_tmp32 + _tmp126*d_tmp88 + _tmp127*d_tmp39 - _tmp128*d_tmp13 + _tmp128*d_tmp72 - _tmp129*d_tmp25 + _tmp129*d_tmp81 - _tmp130*d_tmp37 + _tmp130*d_tmp91 + _tmp14*d_tmp102 + _tmp26*d_tmp103 + _tmp39*d_tmp127 + d_tmp124*(-_tmp6 + _tmp70) + d_tmp125*(-_tmp20 + _tmp79) + d_tmp126*(-_tmp32 + _tmp88) + d_tmp128*(-_tmp13 + _tmp72) + d_tmp129*(-_tmp25 + _tmp81) + d_tmp130*(-_tmp37 + _tmp91) + dpd3_x*xn_x + dpd3_y*xn_y + dpd3_z*xn_z + dxn_x*pd3_x + dxn_y*pd3_y + dxn_z*pd3_z;
-    const double d_tmp149 = _tmp138*d_tmp93 + _tmp93*d_tmp138;
-    const double _tmp176 = _tmp55*d_tmp43;
-    const double d_tmp99 = _tmp176;
-    const double _tmp177 = _tmp14*_tmp44;
-    const double d_tmp100 = _tmp164*_tmp84 + _tmp165*_tmp84 + _tmp177*d_tmp84 - _tmp52*d_tmp75 - _tmp75*d_tmp52;
-    const double d_tmp101 = _tmp100*d_tmp44 + _tmp44*d_tmp100 - _tmp47*d_tmp98 + _tmp52*d_tmp97 + _tmp67*d_tmp99 + _tmp97*d_tmp52 - _tmp98*d_tmp47 + _tmp99*d_tmp67;
-    const double _tmp178 = ((_tmp21)*(_tmp21));
-    const double _tmp179 = -(1.0/2.0)*_tmp105 + ((3.0/2.0))*_tmp106*_tmp178*_tmp62;
-    const double _tmp180 = beta*s_p*s_v;
-    const double _tmp181 = _tmp180*_tmp19 - _tmp56*_tmp78;
-    const double _tmp182 = 3*((_tmp21)*(_tmp21)*(_tmp21));
-    const double _tmp183 = _tmp106*_tmp182;
-    const double _tmp184 = _tmp181*_tmp21;
-    const double _tmp185 = _tmp169*_tmp21;
-    const double _tmp186 = _tmp182*d_tmp106;
-    const double d_tmp107 = -_tmp162*_tmp83*d_tmp105 - _tmp173*(-_tmp105*_tmp21 + 2*_tmp179*_tmp21) + _tmp173 - _tmp180*_tmp185*d_tmp19 - _tmp184*d_tmp24 - _tmp184*d_tmp65 + _tmp185*_tmp56*d_tmp78 + _tmp186*_tmp62*_tmp83 + _tmp62*d_tmp104 + d_tmp21*(-_tmp105*_tmp83 + 6*_tmp106*_tmp178*_tmp62*_tmp83 - _tmp169*_tmp181 + 2*_tmp179*_tmp83) + d_tmp62*(_tmp104 + _tmp183*_tmp83);
-    const double _tmp187 = 3*((_tmp7)*(_tmp7)*(_tmp7));
-    const double _tmp188 = _tmp110*_tmp187;
-    const double _tmp189 = ((_tmp7)*(_tmp7));
-    const double _tmp190 = -(1.0/2.0)*_tmp109 + ((3.0/2.0))*_tmp110*_tmp189*_tmp57;
-    const double _tmp191 = _tmp180*_tmp4 - _tmp56*_tmp69;
-    const double _tmp192 = _tmp191*_tmp7;
-    const double _tmp193 = _tmp168*_tmp7;
-    const double _tmp194 = _tmp187*d_tmp110;
-    const double d_tmp111 = -_tmp161*_tmp74*d_tmp109 - _tmp171*(-_tmp109*_tmp7 + 2*_tmp190*_tmp7) + _tmp171 - _tmp180*_tmp193*d_tmp4 - _tmp192*d_tmp11 - _tmp192*d_tmp60 + _tmp193*_tmp56*d_tmp69 + _tmp194*_tmp57*_tmp74 + _tmp57*d_tmp108 + d_tmp57*(_tmp108 + _tmp188*_tmp74) + d_tmp7*(-_tmp109*_tmp74 + 6*_tmp110*_tmp189*_tmp57*_tmp74 - _tmp168*_tmp191 + 2*_tmp190*_tmp74);
-    const double _tmp195 = _tmp44*d_tmp39;
-    const double d_tmp114 = _tmp195 + _tmp39*d_tmp44;
-    const double d_tmp118 = _tmp114*d_tmp75 - _tmp164*_tmp94 - _tmp165*_tmp94 - _tmp177*d_tmp94 + _tmp75*d_tmp114;
-    const double d_tmp119 = _tmp100*_tmp112*d_tmp26 - _tmp112*_tmp118*d_tmp39 + _tmp112*_tmp26*d_tmp100 - _tmp112*_tmp39*d_tmp118 + d_tmp112*(_tmp100*_tmp26 - _tmp118*_tmp39);
-    const double d_tmp148 = _tmp114*d_tmp45 + _tmp45*d_tmp114;
-    const double _tmp196 = _tmp26*_tmp44;
-    const double d_tmp115 = -_tmp114*d_tmp84 + _tmp166*_tmp94 + _tmp167*_tmp94 + _tmp196*d_tmp94 - _tmp84*d_tmp114;
-    const double d_tmp116 = _tmp112*d_tmp115 + _tmp115*d_tmp112;
-    const double d_tmp117 = _tmp100*d_tmp113 + _tmp113*d_tmp100 - _tmp116*d_tmp39 - _tmp39*d_tmp116;
-    const double d_tmp153 = _tmp113*d_tmp118 - _tmp116*d_tmp26 + _tmp118*d_tmp113 - _tmp26*d_tmp116;
-    const double _tmp197 = 2/((_tmp42)*sqrt(_tmp42));
-    const double d_tmp120 = _tmp197*d_tmp76 + _tmp197*d_tmp85 + _tmp197*d_tmp95 - (3.0/2.0)*d_tmp42*(2*_tmp76 + 2*_tmp85 + 2*_tmp95)/((_tmp42)*(_tmp42)*sqrt(_tmp42));
-    const double _tmp198 = 2*_tmp44;
-    const double _tmp199 = _tmp44*_tmp73;
-    const double _tmp200 = _tmp44*_tmp74;
-    const double _tmp201 = _tmp122*_tmp44;
-    const double _tmp202 = _tmp123*_tmp44;
-    const double _tmp203 = _tmp108*_tmp12;
-    const double _tmp204 = ((_tmp0)*(_tmp0)*(_tmp0));
-    const double _tmp205 = 2*_tmp59;
-    const double _tmp206 = _tmp102*_tmp41;
-    const double _tmp207 = _tmp131*xn_x;
-    const double _tmp208 = _tmp170*_tmp204;
-    const double d_tmp132 = _tmp0*_tmp201*d_tmp68 + _tmp102*_tmp199*d_tmp41 + 9*_tmp110*_tmp189*_tmp202*d_tmp7 + _tmp12*_tmp200*d_tmp108 - _tmp120*d_tmp75 + _tmp123*_tmp198*d_tmp59 + _tmp131*_tmp199*dxn_x - _tmp171*_tmp44*(_tmp203 - _tmp71) + _tmp194*_tmp202 + _tmp199*_tmp41*d_tmp102 + _tmp199*d_tmp131*xn_x - _tmp199*dpd3_x - _tmp200*d_tmp71 + ((5.0/2.0))*_tmp201*_tmp204*d_tmp3/((_tmp3)*(_tmp3)*(_tmp3)*sqrt(_tmp3)) + _tmp44*d_tmp0*(-3*((_tmp0)*(_tmp0))*_tmp122*_tmp170 + _tmp122*_tmp68) + _tmp44*d_tmp122*(_tmp0*_tmp68 - _tmp208) + _tmp44*d_tmp123*(_tmp188 + _tmp205) + _tmp44*d_tmp73*(_tmp206 + _tmp207 - pd3_x) + _tmp44*dpd4_x - _tmp75*d_tmp120 + d_tmp44*(_tmp0*_tmp122*_tmp68 - _tmp122*_tmp208 + _tmp123*_tmp188 + _tmp123*_tmp205 + _tmp203*_tmp74 + _tmp206*_tmp73 + _tmp207*_tmp73 - _tmp71*_tmp74 - _tmp73*pd3_x + pd4_x);
-    const double _tmp209 = _tmp44*_tmp82;
-    const double _tmp210 = _tmp44*_tmp83;
-    const double _tmp211 = _tmp133*_tmp44;
-    const double _tmp212 = _tmp134*_tmp44;
-    const double _tmp213 = _tmp104*_tmp12;
-    const double _tmp214 = ((_tmp16)*(_tmp16)*(_tmp16));
-    const double _tmp215 = 2*_tmp64;
-    const double _tmp216 = _tmp103*_tmp41;
-    const double _tmp217 = _tmp131*xn_y;
-    const double _tmp218 = _tmp172*_tmp214;
-    const double d_tmp135 = _tmp103*_tmp209*d_tmp41 + 9*_tmp106*_tmp178*_tmp212*d_tmp21 + _tmp12*_tmp210*d_tmp104 - _tmp120*d_tmp84 + _tmp131*_tmp209*dxn_y + _tmp134*_tmp198*d_tmp64 + _tmp16*_tmp211*d_tmp77 - _tmp173*_tmp44*(_tmp213 - _tmp80) + _tmp186*_tmp212 + _tmp209*_tmp41*d_tmp103 + _tmp209*d_tmp131*xn_y - _tmp209*dpd3_y - _tmp210*d_tmp80 + _tmp44*d_tmp133*(_tmp16*_tmp77 - _tmp218) + _tmp44*d_tmp134*(_tmp183 + _tmp215) + _tmp44*d_tmp16*(-3*_tmp133*((_tmp16)*(_tmp16))*_tmp172 + _tmp133*_tmp77) + _tmp44*d_tmp82*(_tmp216 + _tmp217 - pd3_y) + _tmp44*dpd4_y - _tmp84*d_tmp120 + d_tmp44*(_tmp133*_tmp16*_tmp77 - _tmp133*_tmp218 + _tmp134*_tmp183 + _tmp134*_tmp215 + _tmp213*_tmp83 + _tmp216*_tmp82 + _tmp217*_tmp82 - _tmp80*_tmp83 - _tmp82*pd3_y + pd4_y) + ((5.0/2.0))*_tmp211*_tmp214*d_tmp18/((_tmp18)*(_tmp18)*(_tmp18)*sqrt(_tmp18));
-    const double _tmp219 = _tmp139 + _tmp36;
-    const double d_tmp140 = _tmp137*d_tmp139 + _tmp137*d_tmp36 + _tmp219*d_tmp137 - dpd1_z + dxv_z;
-    const double d_tmp141 = -_tmp140*dxn_y + _tmp66*dxn_z - d_tmp140*xn_y + d_tmp66*xn_z;
-    const double d_tmp142 = _tmp114*d_tmp98 + _tmp115*d_tmp44 - _tmp136*d_tmp52 + _tmp141*d_tmp99 + _tmp44*d_tmp115 - _tmp52*d_tmp136 + _tmp98*d_tmp114 + _tmp99*d_tmp141;
-    const double d_tmp143 = _tmp140*dxn_x - _tmp61*dxn_z + d_tmp140*xn_x - d_tmp61*xn_z;
-    const double d_tmp144 = -_tmp114*d_tmp97 + _tmp118*d_tmp44 + _tmp136*d_tmp47 + _tmp143*d_tmp99 + _tmp44*d_tmp118 + _tmp47*d_tmp136 - _tmp97*d_tmp114 + _tmp99*d_tmp143;
-    const double d_tmp145 = _tmp101*dxn_z + _tmp142*dxn_x + _tmp144*dxn_y + d_tmp101*xn_z + d_tmp142*xn_x + d_tmp144*xn_y;
-    const double _tmp220 = _tmp145*d_tmp144;
-    const double _tmp221 = _tmp43*_tmp55;
-    const double _tmp222 = _tmp103*_tmp221;
-    const double _tmp223 = _tmp221*d_tmp103;
-    const double _tmp224 = _tmp221*xn_y;
-    const double _tmp225 = _tmp44*_tmp55*d_tmp96;
-    const double _tmp226 = _tmp55*_tmp96;
-    const double _tmp227 = _tmp226*_tmp44;
-    const double _tmp228 = _tmp48*k_Vp;
-    const double _tmp229 = _tmp228*xn_x;
-    const double _tmp230 = -_tmp111*_tmp221 + _tmp142*_tmp145;
-    const double _tmp231 = -_tmp107*_tmp221 + _tmp144*_tmp145;
-    const double d_tmp146 = _tmp102*_tmp43*_tmp55*d_tmp66 - _tmp117*d_tmp97 - _tmp119*d_tmp98 + _tmp132*d_tmp52 - _tmp135*_tmp165 + _tmp145*d_tmp142*xn_y - _tmp167*_tmp229 - _tmp176*(-_tmp102*_tmp66 + _tmp103*_tmp61 - _tmp107*xn_x + _tmp111*xn_y) - _tmp177*d_tmp135 - _tmp220*xn_x - _tmp222*d_tmp61 - _tmp223*_tmp61 - _tmp224*d_tmp111 - _tmp225*_tmp67 - _tmp227*d_tmp67 + _tmp43*_tmp55*_tmp66*d_tmp102 + _tmp43*_tmp55*d_tmp107*xn_x + _tmp46*d_tmp15 + _tmp46*d_tmp27 + _tmp49*d_tmp47*xn_y + _tmp52*d_tmp132 - _tmp97*d_tmp117 - _tmp98*d_tmp119 - d_tmp101*k_d + d_tmp145*(_tmp142*xn_y - _tmp144*xn_x) + d_tmp44*(-_tmp135*_tmp14 - _tmp226*_tmp67 - _tmp229*_tmp26) + d_tmp46*(_tmp15 + _tmp27) - d_tmp51*xn_z - d_tmp54*xn_z + dxn_x*(-_tmp196*_tmp228 - _tmp231) + dxn_y*(_tmp230 + _tmp47*_tmp49) + dxn_z*(-_tmp51 - _tmp54) + dxw_z*k_d;
-    const double _tmp232 = 3*((_tmp33)*(_tmp33)*(_tmp33));
-    const double _tmp233 = _tmp151*_tmp232;
-    const double _tmp234 = _tmp151*((_tmp33)*(_tmp33));
-    const double _tmp235 = _tmp137*_tmp234;
-    const double _tmp236 = -(1.0/2.0)*_tmp150 + ((3.0/2.0))*_tmp235;
-    const double _tmp237 = 2*_tmp93;
-    const double d_tmp155 = _tmp12*_tmp237*d_tmp93;
-    const double _tmp238 = _tmp180*_tmp31 - _tmp56*_tmp87;
-    const double _tmp239 = _tmp238*_tmp33;
-    const double _tmp240 = _tmp219*_tmp33;
-    const double _tmp241 = _tmp232*d_tmp151;
-    const double d_tmp152 = _tmp137*_tmp241*_tmp93 + _tmp137*d_tmp149 - _tmp163*_tmp93*d_tmp150 + _tmp175 - _tmp180*_tmp240*d_tmp31 - _tmp239*d_tmp139 - _tmp239*d_tmp36 + _tmp240*_tmp56*d_tmp87 + d_tmp137*(_tmp149 + _tmp233*_tmp93) + d_tmp33*(-_tmp150*_tmp93 - _tmp219*_tmp238 + 6*_tmp235*_tmp93 + _tmp236*_tmp237) + d_tmp93*(-_tmp150*_tmp33 + 2*_tmp236*_tmp33) - dpd2_z;
-    const double _tmp242 = _tmp44*_tmp92;
-    const double _tmp243 = _tmp44*_tmp93;
-    const double _tmp244 = _tmp154*_tmp44;
-    const double _tmp245 = _tmp155*_tmp44;
-    const double _tmp246 = _tmp12*_tmp149;
-    const double _tmp247 = ((_tmp28)*(_tmp28)*(_tmp28));
-    const double _tmp248 = 2*_tmp138;
-    const double _tmp249 = _tmp127*_tmp41;
-    const double _tmp250 = _tmp131*xn_z;
-    const double _tmp251 = _tmp174*_tmp247;
-    const double d_tmp156 = _tmp12*_tmp243*d_tmp149 - _tmp120*d_tmp94 + _tmp127*_tmp242*d_tmp41 + _tmp131*_tmp242*dxn_z + _tmp155*_tmp198*d_tmp138 + 9*_tmp234*_tmp245*d_tmp33 + _tmp241*_tmp245 + _tmp242*_tmp41*d_tmp127 + _tmp242*d_tmp131*xn_z - _tmp242*dpd3_z - _tmp243*d_tmp89 + ((5.0/2.0))*_tmp244*_tmp247*d_tmp30/((_tmp30)*(_tmp30)*(_tmp30)*sqrt(_tmp30)) + _tmp244*_tmp28*d_tmp86 + _tmp44*d_tmp154*(-_tmp251 + _tmp28*_tmp86) + _tmp44*d_tmp155*(_tmp233 + _tmp248) + _tmp44*d_tmp28*(-3*_tmp154*_tmp174*((_tmp28)*(_tmp28)) + _tmp154*_tmp86) + _tmp44*d_tmp92*(_tmp249 + _tmp250 - pd3_z) + _tmp44*d_tmp93*(_tmp246 - _tmp89) + _tmp44*dpd4_z - _tmp94*d_tmp120 + d_tmp44*(-_tmp154*_tmp251 + _tmp154*_tmp28*_tmp86 + _tmp155*_tmp233 + _tmp155*_tmp248 + _tmp246*_tmp93 + _tmp249*_tmp92 + _tmp250*_tmp92 - _tmp89*_tmp93 - _tmp92*pd3_z + pd4_z);
-    const double _tmp252 = _tmp228*xn_y;
-    const double _tmp253 = _tmp39*_tmp44;
-    const double _tmp254 = _tmp101*_tmp145 - _tmp152*_tmp221;
-    const double d_tmp157 = _tmp114*d_tmp135 + _tmp117*d_tmp136 - _tmp127*_tmp221*d_tmp66 + _tmp135*d_tmp114 + _tmp136*d_tmp117 + _tmp140*_tmp223 - _tmp141*_tmp225 - _tmp145*d_tmp101*xn_y + _tmp147*d_tmp27 + _tmp147*d_tmp40 + _tmp153*d_tmp98 - _tmp156*_tmp167 - _tmp176*(-_tmp103*_tmp140 + _tmp107*xn_z + _tmp127*_tmp66 - _tmp152*xn_y) - _tmp195*_tmp252 - _tmp196*d_tmp156 + _tmp220*xn_z - _tmp221*_tmp66*d_tmp127 - _tmp221*d_tmp107*xn_z + _tmp222*d_tmp140 + _tmp224*d_tmp152 - _tmp227*d_tmp141 + _tmp49*d_tmp52*xn_z + _tmp98*d_tmp153 - d_tmp142*k_d + d_tmp145*(-_tmp101*xn_y + _tmp144*xn_z) + d_tmp147*(_tmp27 + _tmp40) - d_tmp148*xn_x + d_tmp44*(-_tmp141*_tmp226 - _tmp156*_tmp26 - _tmp252*_tmp39) - d_tmp54*xn_x + dxn_x*(-_tmp148 - _tmp54) + dxn_y*(-_tmp228*_tmp253 - _tmp254) + dxn_z*(_tmp231 + _tmp49*_tmp52) + dxw_x*k_d;
-    const double _tmp255 = _tmp228*xn_z;
-    const double d_tmp159 = -_tmp102*_tmp221*d_tmp140 + _tmp119*d_tmp136 + _tmp127*_tmp221*d_tmp61 - _tmp132*_tmp195 + _tmp136*d_tmp119 - _tmp140*_tmp221*d_tmp102 - _tmp143*_tmp225 + _tmp145*d_tmp101*xn_x - _tmp145*d_tmp142*xn_z - _tmp153*d_tmp97 + _tmp156*d_tmp47 + _tmp158*d_tmp15 + _tmp158*d_tmp40 - _tmp165*_tmp255 - _tmp176*(_tmp102*_tmp140 - _tmp111*xn_z - _tmp127*_tmp61 + _tmp152*xn_x) + _tmp221*_tmp61*d_tmp127 + _tmp221*d_tmp111*xn_z - _tmp221*d_tmp152*xn_x - _tmp227*d_tmp143 - _tmp253*d_tmp132 + _tmp47*d_tmp156 + _tmp49*d_tmp114*xn_x - _tmp97*d_tmp153 - d_tmp144*k_d + d_tmp145*(_tmp101*xn_x - _tmp142*xn_z) - d_tmp148*xn_y + d_tmp158*(_tmp15 + _tmp40) + d_tmp44*(-_tmp132*_tmp39 - _tmp14*_tmp255 - _tmp143*_tmp226) - d_tmp51*xn_y + dxn_x*(_tmp114*_tmp49 + _tmp254) + dxn_y*(-_tmp148 - _tmp51) + dxn_z*(-_tmp177*_tmp228 - _tmp230) + dxw_y*k_d;
-    const double d_tmp160 = -_tmp146*dxn_z - _tmp157*dxn_x - _tmp159*dxn_y - d_tmp146*xn_z - d_tmp157*xn_x - d_tmp159*xn_y;
-    const double _tmp256 = -theta_star + x_theta;
-    const double _tmp257 = 1.0/((x_theta));
-    const double _tmp258 = -x_theta + ((1.0/4.0))*SLUNGLOAD_PI;
-    const double _tmp259 = 1.0/((_tmp258));
-    const double _tmp260 = _tmp257*_tmp259*k_theta;
-    const double _tmp261 = 2*x_psi;
+    /* Intermediate terms (27) */
+    const double inv_l1 = 1.0/((l1));
+    const double inv_l2 = 1.0/((l2));
+    const double n1_x = inv_l1*(p1_x - p_x);
+    const double dn1_x = dp1_x*inv_l1 - dp_x*inv_l1;
+    const double n1_y = inv_l1*(p1_y - p_y);
+    const double dn1_y = dp1_y*inv_l1 - dp_y*inv_l1;
+    const double n1_z = inv_l1*(p1_z - p_z);
+    const double dn1_z = dp1_z*inv_l1 - dp_z*inv_l1;
+    const double n2_x = inv_l2*(p2_x - p_x);
+    const double dn2_x = dp2_x*inv_l2 - dp_x*inv_l2;
+    const double n2_y = inv_l2*(p2_y - p_y);
+    const double dn2_y = dp2_y*inv_l2 - dp_y*inv_l2;
+    const double n2_z = inv_l2*(p2_z - p_z);
+    const double dn2_z = dp2_z*inv_l2 - dp_z*inv_l2;
+    const double _tmp0 = n1_x*w1 + n2_x*w2;
+    const double d_tmp0 = dn1_x*w1 + dn2_x*w2;
+    const double _tmp1 = n1_y*w1 + n2_y*w2;
+    const double d_tmp1 = dn1_y*w1 + dn2_y*w2;
+    const double _tmp2 = n1_z*w1 + n2_z*w2;
+    const double d_tmp2 = dn1_z*w1 + dn2_z*w2;
+    const double _tmp3 = ((_tmp0)*(_tmp0)) + ((_tmp1)*(_tmp1)) + ((_tmp2)*(_tmp2));
+    const double d_tmp3 = 2*_tmp0*d_tmp0 + 2*_tmp1*d_tmp1 + 2*_tmp2*d_tmp2;
+    const double _tmp4 = nu_T/sqrt(_tmp3);
+    const double d_tmp4 = dnu_T/sqrt(_tmp3) - (1.0/2.0)*d_tmp3*nu_T/((_tmp3)*sqrt(_tmp3));
+    const double _tmp5 = (_tmp0*nu_tau_x + _tmp1*nu_tau_y + _tmp2*nu_tau_z)/_tmp3;
+    const double _tmp6 = 1.0/((_tmp3));
+    const double d_tmp5 = _tmp0*_tmp6*dnu_tau_x + _tmp1*_tmp6*dnu_tau_y + _tmp2*_tmp6*dnu_tau_z + _tmp6*d_tmp0*nu_tau_x + _tmp6*d_tmp1*nu_tau_y + _tmp6*d_tmp2*nu_tau_z - d_tmp3*(_tmp0*nu_tau_x + _tmp1*nu_tau_y + _tmp2*nu_tau_z)/((_tmp3)*(_tmp3));
 
     /* Output terms */
-    nu[0] = _tmp41;
-    nu[1] = -_tmp157 - _tmp160*xn_x;
-    nu[2] = -_tmp159 - _tmp160*xn_y;
-    nu[3] = -_tmp146 - _tmp160*xn_z;
-    nu[4] = -_tmp256*_tmp260 - k_omega_theta*x_omega_theta;
-    nu[5] = -k_omega_psi*x_omega_psi - k_psi*sin(_tmp261);
-    nu_dot[0] = d_tmp41;
-    nu_dot[1] = -_tmp160*dxn_x - d_tmp157 - d_tmp160*xn_x;
-    nu_dot[2] = -_tmp160*dxn_y - d_tmp159 - d_tmp160*xn_y;
-    nu_dot[3] = -_tmp160*dxn_z - d_tmp146 - d_tmp160*xn_z;
-    nu_dot[4] = -dx_omega_theta*k_omega_theta + dx_theta*(-_tmp256*_tmp257*k_theta/((_tmp258)*(_tmp258)) + _tmp256*_tmp259*k_theta/((x_theta)*(x_theta)) - _tmp260);
-    nu_dot[5] = -dx_omega_psi*k_omega_psi - 2*dx_psi*k_psi*cos(_tmp261);
+    nu_bar[0] = _tmp0*_tmp4;
+    nu_bar[1] = _tmp1*_tmp4;
+    nu_bar[2] = _tmp2*_tmp4;
+    nu_bar[3] = -_tmp0*_tmp5 + nu_tau_x;
+    nu_bar[4] = -_tmp1*_tmp5 + nu_tau_y;
+    nu_bar[5] = -_tmp2*_tmp5 + nu_tau_z;
+    nu_bar[6] = nu_tau_theta;
+    nu_bar[7] = nu_tau_psi;
+    nu_bar_dot[0] = _tmp0*d_tmp4 + _tmp4*d_tmp0;
+    nu_bar_dot[1] = _tmp1*d_tmp4 + _tmp4*d_tmp1;
+    nu_bar_dot[2] = _tmp2*d_tmp4 + _tmp4*d_tmp2;
+    nu_bar_dot[3] = -_tmp0*d_tmp5 - _tmp5*d_tmp0 + dnu_tau_x;
+    nu_bar_dot[4] = -_tmp1*d_tmp5 - _tmp5*d_tmp1 + dnu_tau_y;
+    nu_bar_dot[5] = -_tmp2*d_tmp5 - _tmp5*d_tmp2 + dnu_tau_z;
+    nu_bar_dot[6] = dnu_tau_theta;
+    nu_bar_dot[7] = dnu_tau_psi;
     return SLUNGLOAD_OK;
 }
 
-long slungload_nu_cl_rate_batch(long n, const double *x, long x_stride, const double *xdot, long xdot_stride, const double *jets, long jets_stride, const double *jets_dot, long jets_dot_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu, double *nu_dot)
+long slungload_nu_bar_rate_batch(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *nu, long nu_stride, const double *nudot, long nudot_stride, const double *P, long P_stride, double *nu_bar, double *nu_bar_dot)
 {
     long i = 0, first_failure = 0;
     for (; i < n; ++i) {
-        if (slungload_nu_cl_rate(x + i * x_stride, xdot + i * xdot_stride, jets + i * jets_stride, jets_dot + i * jets_dot_stride, P + i * P_stride, gains + i * gains_stride, nu + i * 6, nu_dot + i * 6) != SLUNGLOAD_OK && !first_failure)
+        if (slungload_nu_bar_rate(z + i * z_stride, zdot + i * zdot_stride, nu + i * nu_stride, nudot + i * nudot_stride, P + i * P_stride, nu_bar + i * 8, nu_bar_dot + i * 8) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
     return first_failure;
 }
 
-/* the checks of slungload_nu_cl_rate_checked before and after the kernel (one point) */
-static int slungload_nu_cl_rate_inputs_ok(const double *x, const double *xdot, const double *jets, const double *jets_dot, const double *P, const double *gains)
+/* the checks of slungload_nu_bar_rate_checked before and after the kernel (one point) */
+static int slungload_nu_bar_rate_inputs_ok(const double *z, const double *zdot, const double *nu, const double *nudot, const double *P)
 {
-    if (!slungload_all_finite(x, 16)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(xdot, 16)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(jets, 15)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(jets_dot, 15)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(zdot, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(nu, 6)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(nudot, 6)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
-    if (slungload_check_transformed(x, SLUNGLOAD_PI) != SLUNGLOAD_OK)
-        return SLUNGLOAD_OUTSIDE_DOMAIN;
     return SLUNGLOAD_OK;
 }
 
-static int slungload_nu_cl_rate_outputs_finite(const double *nu, const double *nu_dot)
+static int slungload_nu_bar_rate_outputs_finite(const double *nu_bar, const double *nu_bar_dot)
 {
-    return slungload_all_finite(nu, 6) && slungload_all_finite(nu_dot, 6);
+    return slungload_all_finite(nu_bar, 8) && slungload_all_finite(nu_bar_dot, 8);
 }
 
-int slungload_nu_cl_rate_checked(const double *x, const double *xdot, const double *jets, const double *jets_dot, const double *P, const double *gains, double *nu, double *nu_dot)
+int slungload_nu_bar_rate_checked(const double *z, const double *zdot, const double *nu, const double *nudot, const double *P, double *nu_bar, double *nu_bar_dot)
 {
-    int status = slungload_nu_cl_rate_inputs_ok(x, xdot, jets, jets_dot, P, gains);
+    int status = slungload_nu_bar_rate_inputs_ok(z, zdot, nu, nudot, P);
     if (status != SLUNGLOAD_OK) return status;
-    status = slungload_nu_cl_rate(x, xdot, jets, jets_dot, P, gains, nu, nu_dot);
+    status = slungload_nu_bar_rate(z, zdot, nu, nudot, P, nu_bar, nu_bar_dot);
     if (status != SLUNGLOAD_OK) return status;
-    return slungload_nu_cl_rate_outputs_finite(nu, nu_dot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+    return slungload_nu_bar_rate_outputs_finite(nu_bar, nu_bar_dot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
-long slungload_nu_cl_rate_batch_checked(long n, const double *x, long x_stride, const double *xdot, long xdot_stride, const double *jets, long jets_stride, const double *jets_dot, long jets_dot_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu, double *nu_dot)
+long slungload_nu_bar_rate_batch_checked(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *nu, long nu_stride, const double *nudot, long nudot_stride, const double *P, long P_stride, double *nu_bar, double *nu_bar_dot)
 {
     long i = 0;
     for (; i < n; ++i)
-        if (slungload_nu_cl_rate_checked(x + i * x_stride, xdot + i * xdot_stride, jets + i * jets_stride, jets_dot + i * jets_dot_stride, P + i * P_stride, gains + i * gains_stride, nu + i * 6, nu_dot + i * 6) != SLUNGLOAD_OK)
+        if (slungload_nu_bar_rate_checked(z + i * z_stride, zdot + i * zdot_stride, nu + i * nu_stride, nudot + i * nudot_stride, P + i * P_stride, nu_bar + i * 8, nu_bar_dot + i * 8) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
+
+int slungload_input_transform_closed_form_rate(const double *z, const double *zdot, const double *nu, const double *nudot, const double *P, double *u, double *rank_margin, double *u_dot)
+{
+    /* Total ops: 1996 */
+
+    /* Input arrays */
+    const double p_x = z[0];
+    const double p_y = z[1];
+    const double p_z = z[2];
+    const double p1_x = z[3];
+    const double p1_y = z[4];
+    const double p1_z = z[5];
+    const double p2_x = z[6];
+    const double p2_y = z[7];
+    const double p2_z = z[8];
+    const double v_x = z[9];
+    const double v_y = z[10];
+    const double v_z = z[11];
+    const double v1_x = z[12];
+    const double v1_y = z[13];
+    const double v1_z = z[14];
+    const double v2_x = z[15];
+    const double v2_y = z[16];
+    const double v2_z = z[17];
+    const double dp_x = zdot[0];
+    const double dp_y = zdot[1];
+    const double dp_z = zdot[2];
+    const double dp1_x = zdot[3];
+    const double dp1_y = zdot[4];
+    const double dp1_z = zdot[5];
+    const double dp2_x = zdot[6];
+    const double dp2_y = zdot[7];
+    const double dp2_z = zdot[8];
+    const double dv_x = zdot[9];
+    const double dv_y = zdot[10];
+    const double dv_z = zdot[11];
+    const double dv1_x = zdot[12];
+    const double dv1_y = zdot[13];
+    const double dv1_z = zdot[14];
+    const double dv2_x = zdot[15];
+    const double dv2_y = zdot[16];
+    const double dv2_z = zdot[17];
+    const double nu_T = nu[0];
+    const double nu_tau_x = nu[1];
+    const double nu_tau_y = nu[2];
+    const double nu_tau_z = nu[3];
+    const double nu_tau_theta = nu[4];
+    const double nu_tau_psi = nu[5];
+    const double dnu_T = nudot[0];
+    const double dnu_tau_x = nudot[1];
+    const double dnu_tau_y = nudot[2];
+    const double dnu_tau_z = nudot[3];
+    const double dnu_tau_theta = nudot[4];
+    const double dnu_tau_psi = nudot[5];
+    const double m = P[0];
+    const double m1 = P[1];
+    const double m2 = P[2];
+    const double l1 = P[3];
+    const double l2 = P[4];
+    const double w1 = P[5];
+    const double w2 = P[6];
+
+    /* Intermediate terms (387) */
+    const double inv_l1 = 1.0/((l1));
+    const double inv_l2 = 1.0/((l2));
+    const double n1_x = inv_l1*(p1_x - p_x);
+    const double dn1_x = dp1_x*inv_l1 - dp_x*inv_l1;
+    const double n1_y = inv_l1*(p1_y - p_y);
+    const double dn1_y = dp1_y*inv_l1 - dp_y*inv_l1;
+    const double n1_z = inv_l1*(p1_z - p_z);
+    const double dn1_z = dp1_z*inv_l1 - dp_z*inv_l1;
+    const double n2_x = inv_l2*(p2_x - p_x);
+    const double dn2_x = dp2_x*inv_l2 - dp_x*inv_l2;
+    const double n2_y = inv_l2*(p2_y - p_y);
+    const double dn2_y = dp2_y*inv_l2 - dp_y*inv_l2;
+    const double n2_z = inv_l2*(p2_z - p_z);
+    const double dn2_z = dp2_z*inv_l2 - dp_z*inv_l2;
+    const double nd1_x = inv_l1*(v1_x - v_x);
+    const double dnd1_x = dv1_x*inv_l1 - dv_x*inv_l1;
+    const double nd1_y = inv_l1*(v1_y - v_y);
+    const double dnd1_y = dv1_y*inv_l1 - dv_y*inv_l1;
+    const double nd1_z = inv_l1*(v1_z - v_z);
+    const double dnd1_z = dv1_z*inv_l1 - dv_z*inv_l1;
+    const double nd2_x = inv_l2*(v2_x - v_x);
+    const double dnd2_x = dv2_x*inv_l2 - dv_x*inv_l2;
+    const double nd2_y = inv_l2*(v2_y - v_y);
+    const double dnd2_y = dv2_y*inv_l2 - dv_y*inv_l2;
+    const double nd2_z = inv_l2*(v2_z - v_z);
+    const double dnd2_z = dv2_z*inv_l2 - dv_z*inv_l2;
+    const double _tmp0 = n1_x*n2_x;
+    const double d_tmp0 = dn1_x*n2_x + dn2_x*n1_x;
+    const double _tmp1 = n1_y*n2_y;
+    const double d_tmp1 = dn1_y*n2_y + dn2_y*n1_y;
+    const double _tmp2 = n1_z*n2_z;
+    const double d_tmp2 = dn1_z*n2_z + dn2_z*n1_z;
+    const double _tmp3 = _tmp0 + _tmp1 + _tmp2;
+    const double d_tmp3 = d_tmp0 + d_tmp1 + d_tmp2;
+    const double _tmp4 = 1 - ((_tmp3)*(_tmp3));
+    const double d_tmp4 = -2*_tmp3*d_tmp3;
+    const double _tmp5 = sqrt(_tmp4);
+    const double d_tmp5 = ((1.0/2.0))*d_tmp4/sqrt(_tmp4);
+    const double _tmp6 = 1.0/((_tmp5));
+    const double d_tmp6 = -d_tmp5/((_tmp5)*(_tmp5));
+    const double _tmp7 = n1_x*n2_y;
+    const double d_tmp7 = dn1_x*n2_y + dn2_y*n1_x;
+    const double _tmp8 = n1_y*n2_x;
+    const double d_tmp8 = dn1_y*n2_x + dn2_x*n1_y;
+    const double _tmp9 = _tmp7 - _tmp8;
+    const double d_tmp9 = d_tmp7 - d_tmp8;
+    const double _tmp10 = _tmp9*n2_y;
+    const double d_tmp10 = _tmp9*dn2_y + d_tmp9*n2_y;
+    const double _tmp11 = n1_x*n2_z;
+    const double _tmp12 = _tmp11 - n1_z*n2_x;
+    const double _tmp13 = _tmp10 + _tmp12*n2_z;
+    const double _tmp14 = n1_y*n2_z;
+    const double d_tmp14 = dn1_y*n2_z + dn2_z*n1_y;
+    const double _tmp15 = n1_z*n2_y;
+    const double d_tmp15 = dn1_z*n2_y + dn2_y*n1_z;
+    const double _tmp16 = _tmp14 - _tmp15;
+    const double d_tmp16 = d_tmp14 - d_tmp15;
+    const double _tmp17 = -_tmp16*n2_z + _tmp9*n2_x;
+    const double d_tmp17 = -_tmp16*dn2_z + _tmp9*dn2_x - d_tmp16*n2_z + d_tmp9*n2_x;
+    const double _tmp18 = _tmp16*n2_y;
+    const double d_tmp18 = _tmp16*dn2_y + d_tmp16*n2_y;
+    const double _tmp19 = _tmp13*n1_x - _tmp17*n1_y + n1_z*(-_tmp12*n2_x - _tmp18);
+    const double _tmp20 = n1_x*w1;
+    const double d_tmp20 = dn1_x*w1;
+    const double _tmp21 = n2_x*w2;
+    const double d_tmp21 = dn2_x*w2;
+    const double _tmp22 = _tmp20 + _tmp21;
+    const double d_tmp22 = d_tmp20 + d_tmp21;
+    const double _tmp23 = n1_y*w1;
+    const double d_tmp23 = dn1_y*w1;
+    const double _tmp24 = n2_y*w2;
+    const double d_tmp24 = dn2_y*w2;
+    const double _tmp25 = _tmp23 + _tmp24;
+    const double d_tmp25 = d_tmp23 + d_tmp24;
+    const double _tmp26 = n1_z*w1;
+    const double d_tmp26 = dn1_z*w1;
+    const double _tmp27 = n2_z*w2;
+    const double d_tmp27 = dn2_z*w2;
+    const double _tmp28 = _tmp26 + _tmp27;
+    const double d_tmp28 = d_tmp26 + d_tmp27;
+    const double _tmp29 = ((_tmp22)*(_tmp22)) + ((_tmp25)*(_tmp25)) + ((_tmp28)*(_tmp28));
+    const double _tmp30 = 1.0/((_tmp29));
+    const double _tmp31 = ((nd1_x)*(nd1_x)) + ((nd1_y)*(nd1_y)) + ((nd1_z)*(nd1_z));
+    const double d_tmp31 = 2*dnd1_x*nd1_x + 2*dnd1_y*nd1_y + 2*dnd1_z*nd1_z;
+    const double _tmp32 = ((nd2_x)*(nd2_x)) + ((nd2_y)*(nd2_y)) + ((nd2_z)*(nd2_z));
+    const double d_tmp32 = 2*dnd2_x*nd2_x + 2*dnd2_y*nd2_y + 2*dnd2_z*nd2_z;
+    const double _tmp33 = nd1_y*w1 + nd2_y*w2;
+    const double d_tmp33 = dnd1_y*w1 + dnd2_y*w2;
+    const double _tmp34 = nd1_x*w1 + nd2_x*w2;
+    const double d_tmp34 = dnd1_x*w1 + dnd2_x*w2;
+    const double _tmp35 = nd1_z*w1 + nd2_z*w2;
+    const double d_tmp35 = dnd1_z*w1 + dnd2_z*w2;
+    const double _tmp36 = 2*_tmp30*(_tmp22*_tmp34 + _tmp25*_tmp33 + _tmp28*_tmp35);
+    const double _tmp37 = _tmp23*_tmp31 + _tmp24*_tmp32 + _tmp33*_tmp36;
+    const double _tmp38 = _tmp20*_tmp31 + _tmp21*_tmp32 + _tmp34*_tmp36;
+    const double _tmp39 = -_tmp22*_tmp37 + _tmp25*_tmp38;
+    const double _tmp40 = _tmp26*_tmp31 + _tmp27*_tmp32 + _tmp35*_tmp36;
+    const double _tmp41 = _tmp30*(-_tmp22*_tmp40 + _tmp28*_tmp38);
+    const double _tmp42 = _tmp30*(-_tmp25*_tmp40 + _tmp28*_tmp37);
+    const double _tmp43 = _tmp12*_tmp41 + _tmp12*nu_tau_y + _tmp16*_tmp42 - _tmp16*nu_tau_x + _tmp30*_tmp39*_tmp9 - _tmp9*nu_tau_z;
+    const double _tmp44 = _tmp10 + _tmp12*n2_z;
+    const double _tmp45 = _tmp25*_tmp9;
+    const double d_tmp45 = _tmp25*d_tmp9 + _tmp9*d_tmp25;
+    const double _tmp46 = _tmp12*_tmp28 + _tmp45;
+    const double _tmp47 = -_tmp16*_tmp28 + _tmp22*_tmp9;
+    const double d_tmp47 = -_tmp16*d_tmp28 + _tmp22*d_tmp9 - _tmp28*d_tmp16 + _tmp9*d_tmp22;
+    const double _tmp48 = _tmp12*n2_x + _tmp18;
+    const double _tmp49 = _tmp16*_tmp25;
+    const double d_tmp49 = _tmp16*d_tmp25 + _tmp25*d_tmp16;
+    const double _tmp50 = -_tmp12*_tmp22 - _tmp49;
+    const double _tmp51 = _tmp17*_tmp47 + _tmp44*_tmp46 - _tmp48*_tmp50;
+    const double _tmp52 = -_tmp51*w2;
+    const double _tmp53 = _tmp0*_tmp6;
+    const double d_tmp53 = _tmp0*d_tmp6 + _tmp6*d_tmp0;
+    const double _tmp54 = _tmp1*_tmp6;
+    const double d_tmp54 = _tmp1*d_tmp6 + _tmp6*d_tmp1;
+    const double _tmp55 = _tmp2*_tmp6;
+    const double d_tmp55 = _tmp2*d_tmp6 + _tmp6*d_tmp2;
+    const double _tmp56 = _tmp3/_tmp4;
+    const double d_tmp56 = -_tmp3*d_tmp4/((_tmp4)*(_tmp4)) + d_tmp3/_tmp4;
+    const double _tmp57 = _tmp56*nd2_x;
+    const double d_tmp57 = _tmp56*dnd2_x + d_tmp56*nd2_x;
+    const double _tmp58 = _tmp56*nd2_y;
+    const double d_tmp58 = _tmp56*dnd2_y + d_tmp56*nd2_y;
+    const double _tmp59 = n1_z*n2_x;
+    const double _tmp60 = _tmp56*nd2_z;
+    const double d_tmp60 = _tmp56*dnd2_z + d_tmp56*nd2_z;
+    const double _tmp61 = _tmp56*nd1_y;
+    const double d_tmp61 = _tmp56*dnd1_y + d_tmp56*nd1_y;
+    const double _tmp62 = n2_x*n2_y;
+    const double d_tmp62 = dn2_x*n2_y + dn2_y*n2_x;
+    const double _tmp63 = _tmp56*nd1_z;
+    const double d_tmp63 = _tmp56*dnd1_z + d_tmp56*nd1_z;
+    const double _tmp64 = _tmp63*n2_z;
+    const double d_tmp64 = _tmp63*dn2_z + d_tmp63*n2_z;
+    const double _tmp65 = _tmp56*nd1_x;
+    const double d_tmp65 = _tmp56*dnd1_x + d_tmp56*nd1_x;
+    const double _tmp66 = n1_x*n1_y;
+    const double d_tmp66 = dn1_x*n1_y + dn1_y*n1_x;
+    const double _tmp67 = _tmp60*n1_z;
+    const double d_tmp67 = _tmp60*dn1_z + d_tmp60*n1_z;
+    const double _tmp68 = _tmp30*(-_tmp31*_tmp53 - _tmp31*_tmp54 - _tmp31*_tmp55 - _tmp32*_tmp53 - _tmp32*_tmp54 - _tmp32*_tmp55 + _tmp6*nd1_x*(_tmp0*_tmp57 + _tmp58*_tmp8 + _tmp59*_tmp60 + _tmp61*_tmp62 + _tmp64*n2_x + _tmp65*((n2_x)*(n2_x)) + nd2_x) + _tmp6*nd1_y*(_tmp1*_tmp58 + _tmp15*_tmp60 + _tmp57*_tmp7 + _tmp61*((n2_y)*(n2_y)) + _tmp62*_tmp65 + _tmp64*n2_y + nd2_y) + _tmp6*nd1_z*(_tmp11*_tmp57 + _tmp14*_tmp58 + _tmp2*_tmp60 + _tmp61*n2_y*n2_z + _tmp63*((n2_z)*(n2_z)) + _tmp65*n2_x*n2_z + nd2_z) + _tmp6*nd2_x*(_tmp0*_tmp65 + _tmp11*_tmp63 + _tmp57*((n1_x)*(n1_x)) + _tmp58*_tmp66 + _tmp61*_tmp7 + _tmp67*n1_x + nd1_x) + _tmp6*nd2_y*(_tmp1*_tmp61 + _tmp14*_tmp63 + _tmp57*_tmp66 + _tmp58*((n1_y)*(n1_y)) + _tmp65*_tmp8 + _tmp67*n1_y + nd1_y) + _tmp6*nd2_z*(_tmp15*_tmp61 + _tmp2*_tmp63 + _tmp57*n1_x*n1_z + _tmp58*n1_y*n1_z + _tmp59*_tmp65 + _tmp60*((n1_z)*(n1_z)) + nd1_z) + nu_tau_theta);
+    const double _tmp69 = _tmp9*n1_y;
+    const double d_tmp69 = _tmp9*dn1_y + d_tmp9*n1_y;
+    const double _tmp70 = _tmp12*n1_z + _tmp69;
+    const double _tmp71 = -_tmp16*n1_z + _tmp9*n1_x;
+    const double d_tmp71 = -_tmp16*dn1_z + _tmp9*dn1_x - d_tmp16*n1_z + d_tmp9*n1_x;
+    const double _tmp72 = _tmp16*n1_y;
+    const double d_tmp72 = _tmp16*dn1_y + d_tmp16*n1_y;
+    const double _tmp73 = _tmp12*n1_x + _tmp72;
+    const double _tmp74 = _tmp46*_tmp70 + _tmp47*_tmp71 - _tmp50*_tmp73;
+    const double _tmp75 = _tmp12*n1_z + _tmp69;
+    const double _tmp76 = -_tmp19*_tmp74*w1 - _tmp52*(-_tmp71*n2_y + _tmp75*n2_x + n2_z*(-_tmp12*n1_x - _tmp72));
+    const double _tmp77 = _tmp29*_tmp5/_tmp76;
+    const double _tmp78 = _tmp70*n2_x - _tmp71*n2_y - _tmp73*n2_z;
+    const double _tmp79 = n1_x - n2_x;
+    const double d_tmp79 = dn1_x - dn2_x;
+    const double _tmp80 = ((_tmp79)*(_tmp79));
+    const double _tmp81 = n1_y - n2_y;
+    const double d_tmp81 = dn1_y - dn2_y;
+    const double _tmp82 = _tmp80 + ((_tmp81)*(_tmp81));
+    const double _tmp83 = 1.0/((_tmp82));
+    const double _tmp84 = -_tmp12*_tmp79 - _tmp16*_tmp81;
+    const double _tmp85 = _tmp12*_tmp22 + _tmp49;
+    const double _tmp86 = _tmp12*_tmp28 + _tmp45;
+    const double _tmp87 = _tmp30*_tmp39*_tmp85 - _tmp41*_tmp47 - _tmp42*_tmp86 - _tmp47*nu_tau_y - _tmp85*nu_tau_z + _tmp86*nu_tau_x;
+    const double _tmp88 = -_tmp12*(_tmp22*_tmp85 + _tmp28*_tmp86) + _tmp16*(_tmp25*_tmp50 + _tmp28*_tmp47) + _tmp9*(-_tmp22*_tmp47 - _tmp25*_tmp46);
+    const double _tmp89 = _tmp32*n2_x;
+    const double d_tmp89 = _tmp32*dn2_x + d_tmp32*n2_x;
+    const double _tmp90 = -_tmp81*_tmp83;
+    const double _tmp91 = _tmp32*n2_y;
+    const double d_tmp91 = _tmp32*dn2_y + d_tmp32*n2_y;
+    const double _tmp92 = _tmp79*_tmp83;
+    const double _tmp93 = _tmp31*n1_x;
+    const double d_tmp93 = _tmp31*dn1_x + d_tmp31*n1_x;
+    const double _tmp94 = _tmp31*n1_y;
+    const double d_tmp94 = _tmp31*dn1_y + d_tmp31*n1_y;
+    const double _tmp95 = _tmp83*nd1_x;
+    const double _tmp96 = 2*((_tmp81)*(_tmp81));
+    const double d_tmp96 = 4*_tmp81*d_tmp81;
+    const double _tmp97 = _tmp83*nd2_x;
+    const double _tmp98 = _tmp83*nd1_y;
+    const double _tmp99 = -2*_tmp81;
+    const double _tmp100 = _tmp79*_tmp99;
+    const double _tmp101 = _tmp83*nd2_y;
+    const double _tmp102 = 2*_tmp80;
+    const double _tmp103 = -2*_tmp79;
+    const double _tmp104 = -_tmp103*_tmp81;
+    const double _tmp105 = _tmp103*_tmp79;
+    const double _tmp106 = _tmp81*_tmp99;
+    const double _tmp107 = 2*_tmp79*_tmp81;
+    const double _tmp108 = _tmp12*_tmp79 + _tmp16*_tmp81;
+    const double _tmp109 = -_tmp108*w2 + _tmp84*w1;
+    const double _tmp110 = -_tmp29*_tmp82/(_tmp109*_tmp88);
+    const double _tmp111 = nu_T/sqrt(_tmp29);
+    const double _tmp112 = _tmp111*m;
+    const double _tmp113 = _tmp111*m1;
+    const double _tmp114 = l1*m1;
+    const double _tmp115 = _tmp111*m2;
+    const double _tmp116 = l2*m2;
+    const double _tmp117 = ((w1)*(w1));
+    const double _tmp118 = ((w2)*(w2));
+    const double ubar_gamma1 = _tmp77*(-_tmp19*_tmp43*_tmp6 + _tmp52*_tmp68);
+    const double ubar_gamma2 = _tmp77*(_tmp43*_tmp6*_tmp78 + _tmp68*_tmp74*w1);
+    const double _tmp119 = -_tmp30*_tmp88*(_tmp101*(-_tmp101*_tmp107 + _tmp106*_tmp95 - _tmp106*_tmp97 + _tmp107*_tmp98 + nd1_x - nd2_x) + _tmp83*ubar_gamma1*(-_tmp71*_tmp79 - _tmp75*_tmp81) - _tmp83*ubar_gamma2*(-_tmp13*_tmp81 - _tmp17*_tmp79) + _tmp89*_tmp90 - _tmp90*_tmp93 + _tmp91*_tmp92 - _tmp92*_tmp94 + _tmp95*(-_tmp101*_tmp105 + _tmp104*_tmp95 - _tmp104*_tmp97 + _tmp105*_tmp98 + nd1_y - nd2_y) + _tmp97*(_tmp100*_tmp95 - _tmp100*_tmp97 - _tmp101*_tmp102 + _tmp102*_tmp98 - nd1_y + nd2_y) + _tmp98*(-_tmp100*_tmp101 + _tmp100*_tmp98 + _tmp95*_tmp96 - _tmp96*_tmp97 - nd1_x + nd2_x) - nu_tau_psi);
+    const double ubar_beta1 = _tmp110*(-_tmp119*w2 + _tmp83*_tmp84*_tmp87);
+    const double ubar_beta2 = _tmp110*(-_tmp108*_tmp83*_tmp87 + _tmp119*w1);
+    const double _tmp120 = dn1_x*n2_z;
+    const double d_tmp11 = _tmp120 + dn2_z*n1_x;
+    const double _tmp121 = dn2_x*n1_z;
+    const double _tmp122 = _tmp121 + dn1_z*n2_x;
+    const double d_tmp12 = -_tmp122 + d_tmp11;
+    const double d_tmp59 = _tmp122;
+    const double d_tmp73 = _tmp12*dn1_x + d_tmp12*n1_x + d_tmp72;
+    const double _tmp123 = d_tmp12*n2_z;
+    const double _tmp124 = _tmp12*dn2_z + _tmp123 + d_tmp10;
+    const double d_tmp13 = _tmp124;
+    const double d_tmp44 = _tmp124;
+    const double _tmp125 = d_tmp12*n2_x;
+    const double d_tmp19 = -_tmp12*_tmp121 - _tmp125*n1_z + _tmp13*dn1_x - _tmp17*dn1_y + d_tmp13*n1_x - d_tmp17*n1_y - d_tmp18*n1_z + dn1_z*(-_tmp12*n2_x - _tmp18);
+    const double d_tmp48 = _tmp12*dn2_x + _tmp125 + d_tmp18;
+    const double _tmp126 = 2*_tmp22;
+    const double _tmp127 = 2*_tmp25;
+    const double _tmp128 = 2*_tmp28;
+    const double d_tmp29 = _tmp126*d_tmp22 + _tmp127*d_tmp25 + _tmp128*d_tmp28;
+    const double d_tmp30 = -d_tmp29/((_tmp29)*(_tmp29));
+    const double d_tmp111 = dnu_T/sqrt(_tmp29) - (1.0/2.0)*d_tmp29*nu_T/((_tmp29)*sqrt(_tmp29));
+    const double d_tmp112 = d_tmp111*m;
+    const double d_tmp113 = d_tmp111*m1;
+    const double d_tmp115 = d_tmp111*m2;
+    const double _tmp129 = 2*_tmp30;
+    const double _tmp130 = _tmp30*d_tmp28;
+    const double d_tmp36 = _tmp126*_tmp30*d_tmp34 + _tmp127*_tmp30*d_tmp33 + _tmp128*_tmp30*d_tmp35 + _tmp129*_tmp33*d_tmp25 + _tmp129*_tmp34*d_tmp22 + 2*_tmp130*_tmp35 + d_tmp30*(_tmp126*_tmp34 + _tmp127*_tmp33 + _tmp128*_tmp35);
+    const double d_tmp37 = _tmp23*d_tmp31 + _tmp24*d_tmp32 + _tmp31*d_tmp23 + _tmp32*d_tmp24 + _tmp33*d_tmp36 + _tmp36*d_tmp33;
+    const double d_tmp38 = _tmp20*d_tmp31 + _tmp21*d_tmp32 + _tmp31*d_tmp20 + _tmp32*d_tmp21 + _tmp34*d_tmp36 + _tmp36*d_tmp34;
+    const double d_tmp39 = -_tmp22*d_tmp37 + _tmp25*d_tmp38 - _tmp37*d_tmp22 + _tmp38*d_tmp25;
+    const double d_tmp40 = _tmp26*d_tmp31 + _tmp27*d_tmp32 + _tmp31*d_tmp26 + _tmp32*d_tmp27 + _tmp35*d_tmp36 + _tmp36*d_tmp35;
+    const double _tmp131 = _tmp28*_tmp30;
+    const double _tmp132 = _tmp30*d_tmp40;
+    const double _tmp133 = _tmp30*_tmp40;
+    const double d_tmp41 = _tmp130*_tmp38 + _tmp131*d_tmp38 - _tmp132*_tmp22 - _tmp133*d_tmp22 + d_tmp30*(-_tmp22*_tmp40 + _tmp28*_tmp38);
+    const double d_tmp42 = _tmp130*_tmp37 + _tmp131*d_tmp37 - _tmp132*_tmp25 - _tmp133*d_tmp25 + d_tmp30*(-_tmp25*_tmp40 + _tmp28*_tmp37);
+    const double _tmp134 = _tmp30*d_tmp39;
+    const double _tmp135 = _tmp39*d_tmp30;
+    const double _tmp136 = _tmp41 + nu_tau_y;
+    const double _tmp137 = _tmp42 - nu_tau_x;
+    const double _tmp138 = _tmp30*_tmp39 - nu_tau_z;
+    const double d_tmp43 = _tmp12*d_tmp41 + _tmp12*dnu_tau_y + _tmp134*_tmp9 + _tmp135*_tmp9 + _tmp136*d_tmp12 + _tmp137*d_tmp16 + _tmp138*d_tmp9 + _tmp16*d_tmp42 - _tmp16*dnu_tau_x - _tmp9*dnu_tau_z;
+    const double _tmp139 = _tmp12*d_tmp28 + _tmp28*d_tmp12 + d_tmp45;
+    const double d_tmp46 = _tmp139;
+    const double d_tmp86 = _tmp139;
+    const double _tmp140 = _tmp12*d_tmp22 + _tmp22*d_tmp12 + d_tmp49;
+    const double d_tmp51 = _tmp140*_tmp48 + _tmp17*d_tmp47 + _tmp44*d_tmp46 + _tmp46*d_tmp44 + _tmp47*d_tmp17 - _tmp50*d_tmp48;
+    const double d_tmp52 = -d_tmp51*w2;
+    const double d_tmp85 = _tmp140;
+    const double d_tmp87 = _tmp134*_tmp85 + _tmp135*_tmp85 - _tmp136*d_tmp47 - _tmp137*d_tmp86 + _tmp138*d_tmp85 - _tmp47*d_tmp41 - _tmp47*dnu_tau_y - _tmp85*dnu_tau_z - _tmp86*d_tmp42 + _tmp86*dnu_tau_x;
+    const double d_tmp88 = -_tmp12*_tmp22*d_tmp85 - _tmp12*_tmp28*d_tmp86 - _tmp140*_tmp16*_tmp25 - _tmp25*_tmp9*d_tmp46 + d_tmp12*(-_tmp22*_tmp85 - _tmp28*_tmp86) + d_tmp16*(_tmp25*_tmp50 + _tmp28*_tmp47) + d_tmp22*(-_tmp12*_tmp85 - _tmp47*_tmp9) + d_tmp25*(_tmp16*_tmp50 - _tmp46*_tmp9) + d_tmp28*(-_tmp12*_tmp86 + _tmp16*_tmp47) + d_tmp47*(_tmp16*_tmp28 - _tmp22*_tmp9) + d_tmp9*(-_tmp22*_tmp47 - _tmp25*_tmp46);
+    const double _tmp141 = _tmp30*(-_tmp31 - _tmp32);
+    const double _tmp142 = _tmp6*nd1_x;
+    const double _tmp143 = _tmp6*nd2_x;
+    const double _tmp144 = _tmp6*nd1_y;
+    const double _tmp145 = _tmp6*nd2_y;
+    const double _tmp146 = _tmp6*nd1_z;
+    const double _tmp147 = _tmp6*nd2_z;
+    const double _tmp148 = _tmp30*(-_tmp53 - _tmp54 - _tmp55);
+    const double _tmp149 = _tmp57*n1_x;
+    const double _tmp150 = _tmp58*n1_y;
+    const double _tmp151 = _tmp61*n2_y;
+    const double _tmp152 = _tmp65*n2_x;
+    const double _tmp153 = _tmp147*n1_z;
+    const double _tmp154 = _tmp146*n2_z;
+    const double _tmp155 = ((n1_z)*(n1_z));
+    const double _tmp156 = ((n2_z)*(n2_z));
+    const double _tmp157 = ((n1_x)*(n1_x));
+    const double _tmp158 = ((n1_y)*(n1_y));
+    const double _tmp159 = ((n2_y)*(n2_y));
+    const double _tmp160 = ((n2_x)*(n2_x));
+    const double _tmp161 = _tmp0*_tmp57 + _tmp160*_tmp65 + _tmp58*_tmp8 + _tmp59*_tmp60 + _tmp61*_tmp62 + _tmp64*n2_x + nd2_x;
+    const double _tmp162 = _tmp30*dnd1_x;
+    const double _tmp163 = _tmp1*_tmp58 + _tmp15*_tmp60 + _tmp159*_tmp61 + _tmp57*_tmp7 + _tmp62*_tmp65 + _tmp64*n2_y + nd2_y;
+    const double _tmp164 = _tmp30*dnd1_y;
+    const double _tmp165 = _tmp0*_tmp65 + _tmp11*_tmp63 + _tmp157*_tmp57 + _tmp58*_tmp66 + _tmp61*_tmp7 + _tmp67*n1_x + nd1_x;
+    const double _tmp166 = _tmp30*dnd2_x;
+    const double _tmp167 = _tmp1*_tmp61 + _tmp14*_tmp63 + _tmp158*_tmp58 + _tmp57*_tmp66 + _tmp65*_tmp8 + _tmp67*n1_y + nd1_y;
+    const double _tmp168 = _tmp30*dnd2_y;
+    const double _tmp169 = _tmp11*_tmp57 + _tmp14*_tmp58 + _tmp151*n2_z + _tmp152*n2_z + _tmp156*_tmp63 + _tmp2*_tmp60 + nd2_z;
+    const double _tmp170 = _tmp149*n1_z + _tmp15*_tmp61 + _tmp150*n1_z + _tmp155*_tmp60 + _tmp2*_tmp63 + _tmp59*_tmp65 + nd1_z;
+    const double _tmp171 = _tmp161*nd1_x;
+    const double _tmp172 = _tmp163*nd1_y;
+    const double _tmp173 = _tmp165*nd2_x;
+    const double _tmp174 = _tmp167*nd2_y;
+    const double _tmp175 = _tmp169*nd1_z;
+    const double _tmp176 = _tmp170*nd2_z;
+    const double d_tmp68 = _tmp141*d_tmp53 + _tmp141*d_tmp54 + _tmp141*d_tmp55 + _tmp146*_tmp30*dn2_z*(_tmp151 + _tmp152 + 2*_tmp63*n2_z) + _tmp147*_tmp30*dn1_z*(_tmp149 + _tmp150 + 2*_tmp60*n1_z) + _tmp148*d_tmp31 + _tmp148*d_tmp32 + _tmp162*(_tmp143 + _tmp161*_tmp6) + _tmp164*(_tmp145 + _tmp163*_tmp6) + _tmp166*(_tmp142 + _tmp165*_tmp6) + _tmp168*(_tmp144 + _tmp167*_tmp6) + _tmp30*d_tmp0*(_tmp142*_tmp57 + _tmp143*_tmp65) + _tmp30*d_tmp1*(_tmp144*_tmp58 + _tmp145*_tmp61) + _tmp30*d_tmp11*(_tmp143*_tmp63 + _tmp146*_tmp57) + _tmp30*d_tmp14*(_tmp145*_tmp63 + _tmp146*_tmp58) + _tmp30*d_tmp15*(_tmp144*_tmp60 + _tmp147*_tmp61) + _tmp30*d_tmp2*(_tmp146*_tmp60 + _tmp147*_tmp63) + _tmp30*d_tmp57*(_tmp0*_tmp142 + _tmp11*_tmp146 + _tmp143*_tmp157 + _tmp144*_tmp7 + _tmp145*_tmp66 + _tmp153*n1_x) + _tmp30*d_tmp58*(_tmp1*_tmp144 + _tmp14*_tmp146 + _tmp142*_tmp8 + _tmp143*_tmp66 + _tmp145*_tmp158 + _tmp153*n1_y) + _tmp30*d_tmp59*(_tmp142*_tmp60 + _tmp147*_tmp65) + _tmp30*d_tmp6*(_tmp171 + _tmp172 + _tmp173 + _tmp174 + _tmp175 + _tmp176) + _tmp30*d_tmp60*(_tmp142*_tmp59 + _tmp144*_tmp15 + _tmp146*_tmp2 + _tmp147*_tmp155) + _tmp30*d_tmp61*(_tmp1*_tmp145 + _tmp142*_tmp62 + _tmp143*_tmp7 + _tmp144*_tmp159 + _tmp147*_tmp15 + _tmp154*n2_y) + _tmp30*d_tmp62*(_tmp142*_tmp61 + _tmp144*_tmp65) + _tmp30*d_tmp63*(_tmp11*_tmp143 + _tmp14*_tmp145 + _tmp146*_tmp156 + _tmp147*_tmp2) + _tmp30*d_tmp64*(_tmp142*n2_x + _tmp144*n2_y) + _tmp30*d_tmp65*(_tmp0*_tmp143 + _tmp142*_tmp160 + _tmp144*_tmp62 + _tmp145*_tmp8 + _tmp147*_tmp59 + _tmp154*n2_x) + _tmp30*d_tmp66*(_tmp143*_tmp58 + _tmp145*_tmp57) + _tmp30*d_tmp67*(_tmp143*n1_x + _tmp145*n1_y) + _tmp30*d_tmp7*(_tmp143*_tmp61 + _tmp144*_tmp57) + _tmp30*d_tmp8*(_tmp142*_tmp58 + _tmp145*_tmp65) + _tmp30*dn1_x*(_tmp143*(2*_tmp149 + _tmp67) + _tmp153*_tmp57) + _tmp30*dn1_y*(_tmp145*(2*_tmp150 + _tmp67) + _tmp153*_tmp58) + _tmp30*dn2_x*(_tmp142*(2*_tmp152 + _tmp64) + _tmp154*_tmp65) + _tmp30*dn2_y*(_tmp144*(2*_tmp151 + _tmp64) + _tmp154*_tmp61) + _tmp30*dnd1_z*(_tmp147 + _tmp169*_tmp6) + _tmp30*dnd2_z*(_tmp146 + _tmp170*_tmp6) + _tmp30*dnu_tau_theta + d_tmp30*(_tmp171*_tmp6 + _tmp172*_tmp6 + _tmp173*_tmp6 + _tmp174*_tmp6 + _tmp175*_tmp6 + _tmp176*_tmp6 - _tmp31*_tmp53 - _tmp31*_tmp54 - _tmp31*_tmp55 - _tmp32*_tmp53 - _tmp32*_tmp54 - _tmp32*_tmp55 + nu_tau_theta);
+    const double _tmp177 = _tmp12*dn1_z + d_tmp12*n1_z + d_tmp69;
+    const double d_tmp70 = _tmp177;
+    const double d_tmp74 = _tmp140*_tmp73 + _tmp46*d_tmp70 + _tmp47*d_tmp71 - _tmp50*d_tmp73 + _tmp70*d_tmp46 + _tmp71*d_tmp47;
+    const double d_tmp75 = _tmp177;
+    const double _tmp178 = _tmp71*dn2_y;
+    const double _tmp179 = d_tmp71*n2_y;
+    const double d_tmp78 = -_tmp178 - _tmp179 + _tmp70*dn2_x - _tmp73*dn2_z + d_tmp70*n2_x - d_tmp73*n2_z;
+    const double _tmp180 = d_tmp74*w1;
+    const double _tmp181 = _tmp74*w1;
+    const double _tmp182 = -_tmp12*n1_x - _tmp72;
+    const double d_tmp76 = _tmp12*_tmp120*_tmp52 + _tmp123*_tmp52*n1_x + _tmp178*_tmp52 + _tmp179*_tmp52 - _tmp180*_tmp19 - _tmp181*d_tmp19 - _tmp182*_tmp52*dn2_z - _tmp52*_tmp75*dn2_x + _tmp52*d_tmp72*n2_z - _tmp52*d_tmp75*n2_x + d_tmp52*(-_tmp182*n2_z + _tmp71*n2_y - _tmp75*n2_x);
+    const double _tmp183 = 1.0/((_tmp76));
+    const double _tmp184 = ((_tmp76)*(_tmp76));
+    const double d_tmp77 = _tmp183*_tmp29*d_tmp5 + _tmp183*_tmp5*d_tmp29 - _tmp29*_tmp5*d_tmp76/_tmp184;
+    const double _tmp185 = 2*d_tmp79;
+    const double d_tmp80 = _tmp185*_tmp79;
+    const double d_tmp102 = 2*d_tmp80;
+    const double d_tmp104 = -_tmp103*d_tmp81 + _tmp185*_tmp81;
+    const double d_tmp105 = _tmp103*d_tmp79 - _tmp185*_tmp79;
+    const double _tmp186 = 2*d_tmp81;
+    const double d_tmp82 = _tmp186*_tmp81 + d_tmp80;
+    const double d_tmp83 = -d_tmp82/((_tmp82)*(_tmp82));
+    const double d_tmp90 = -_tmp81*d_tmp83 - _tmp83*d_tmp81;
+    const double d_tmp92 = _tmp79*d_tmp83 + _tmp83*d_tmp79;
+    const double d_tmp95 = _tmp83*dnd1_x + d_tmp83*nd1_x;
+    const double d_tmp97 = _tmp83*dnd2_x + d_tmp83*nd2_x;
+    const double d_tmp98 = _tmp83*dnd1_y + d_tmp83*nd1_y;
+    const double d_tmp100 = -_tmp186*_tmp79 + _tmp99*d_tmp79;
+    const double d_tmp101 = _tmp83*dnd2_y + d_tmp83*nd2_y;
+    const double d_tmp106 = -_tmp186*_tmp81 + _tmp99*d_tmp81;
+    const double d_tmp107 = _tmp185*_tmp81 + _tmp186*_tmp79;
+    const double _tmp187 = _tmp12*d_tmp79 + _tmp16*d_tmp81 + _tmp79*d_tmp12 + _tmp81*d_tmp16;
+    const double d_tmp108 = _tmp187;
+    const double d_tmp109 = -_tmp187*w1 - d_tmp108*w2;
+    const double _tmp188 = 1.0/((_tmp109));
+    const double _tmp189 = 1.0/((_tmp88));
+    const double _tmp190 = _tmp188*_tmp189;
+    const double _tmp191 = ((_tmp109)*(_tmp109));
+    const double _tmp192 = _tmp29*_tmp82;
+    const double d_tmp110 = _tmp188*_tmp192*d_tmp88/((_tmp88)*(_tmp88)) + _tmp189*_tmp192*d_tmp109/_tmp191 - _tmp190*_tmp29*d_tmp82 - _tmp190*_tmp82*d_tmp29;
+    const double _tmp193 = _tmp19*_tmp77;
+    const double _tmp194 = _tmp43*d_tmp6;
+    const double _tmp195 = _tmp6*d_tmp43;
+    const double _tmp196 = _tmp43*_tmp6;
+    const double _tmp197 = _tmp196*_tmp77;
+    const double dubar_gamma1 = -_tmp193*_tmp194 - _tmp193*_tmp195 - _tmp197*d_tmp19 + _tmp52*_tmp77*d_tmp68 + _tmp68*_tmp77*d_tmp52 + d_tmp77*(-_tmp19*_tmp196 + _tmp52*_tmp68);
+    const double _tmp198 = _tmp77*_tmp78;
+    const double dubar_gamma2 = _tmp180*_tmp68*_tmp77 + _tmp181*_tmp77*d_tmp68 + _tmp194*_tmp198 + _tmp195*_tmp198 + _tmp197*d_tmp78 + d_tmp77*(_tmp181*_tmp68 + _tmp196*_tmp78);
+    const double _tmp199 = _tmp30*_tmp88;
+    const double _tmp200 = _tmp83*ubar_gamma2;
+    const double _tmp201 = _tmp199*_tmp200;
+    const double _tmp202 = _tmp101 - _tmp98;
+    const double _tmp203 = _tmp95 - _tmp97;
+    const double _tmp204 = _tmp101*_tmp199;
+    const double _tmp205 = _tmp199*_tmp95;
+    const double _tmp206 = _tmp17*ubar_gamma2;
+    const double _tmp207 = _tmp71*ubar_gamma1;
+    const double _tmp208 = -_tmp71*_tmp79 - _tmp75*_tmp81;
+    const double _tmp209 = -_tmp13*_tmp81 - _tmp17*_tmp79;
+    const double _tmp210 = _tmp208*ubar_gamma1;
+    const double _tmp211 = _tmp209*ubar_gamma2;
+    const double _tmp212 = _tmp100*_tmp97;
+    const double _tmp213 = _tmp101*_tmp105;
+    const double _tmp214 = _tmp104*_tmp97;
+    const double _tmp215 = _tmp104*_tmp95;
+    const double _tmp216 = _tmp101*_tmp106 + _tmp96*_tmp98 + nd1_y - nd2_y;
+    const double _tmp217 = _tmp100*_tmp101;
+    const double _tmp218 = _tmp96*_tmp97;
+    const double _tmp219 = _tmp100*_tmp98;
+    const double _tmp220 = _tmp101*_tmp107;
+    const double _tmp221 = _tmp220 - nd1_x + nd2_x;
+    const double _tmp222 = _tmp102*_tmp97 + _tmp105*_tmp95;
+    const double _tmp223 = -_tmp106*_tmp95 + _tmp106*_tmp97 - _tmp107*_tmp98;
+    const double _tmp224 = _tmp101*_tmp102;
+    const double _tmp225 = -nd1_y + nd2_y;
+    const double _tmp226 = _tmp101*(-_tmp221 - _tmp223) + _tmp210*_tmp83 - _tmp211*_tmp83 + _tmp89*_tmp90 - _tmp90*_tmp93 + _tmp91*_tmp92 - _tmp92*_tmp94 + _tmp95*(_tmp105*_tmp98 - _tmp213 - _tmp214 + _tmp215 - _tmp225) + _tmp97*(_tmp100*_tmp95 + _tmp102*_tmp98 - _tmp212 - _tmp224 + _tmp225) + _tmp98*(-_tmp217 - _tmp218 + _tmp219 + _tmp95*_tmp96 - nd1_x + nd2_x) - nu_tau_psi;
+    const double d_tmp119 = -_tmp162*_tmp202*_tmp88 - _tmp164*_tmp203*_tmp88 + _tmp166*_tmp202*_tmp88 + _tmp168*_tmp203*_tmp88 + _tmp199*_tmp202*_tmp97*d_tmp102 - _tmp199*_tmp203*_tmp98*d_tmp96 - _tmp199*_tmp208*_tmp83*dubar_gamma1 - _tmp199*_tmp90*d_tmp89 - _tmp199*_tmp92*d_tmp91 - _tmp199*d_tmp100*(-_tmp202*_tmp98 + _tmp203*_tmp97) - _tmp199*d_tmp101*(-_tmp219 - 2*_tmp220 - _tmp222 - _tmp223 + nd1_x - nd2_x) - _tmp199*d_tmp79*(_tmp206*_tmp83 - _tmp207*_tmp83) - _tmp199*d_tmp81*(_tmp13*_tmp200 - _tmp75*_tmp83*ubar_gamma1) - _tmp199*d_tmp83*(_tmp210 - _tmp211) - _tmp199*d_tmp90*(_tmp89 - _tmp93) - _tmp199*d_tmp92*(_tmp91 - _tmp94) - _tmp199*d_tmp95*(_tmp105*_tmp98 + _tmp212 - _tmp213 - _tmp214 + 2*_tmp215 + _tmp216) - _tmp199*d_tmp97*(_tmp100*_tmp95 + _tmp102*_tmp98 - 2*_tmp212 - _tmp215 - _tmp216 - _tmp224) - _tmp199*d_tmp98*(-_tmp217 - _tmp218 + 2*_tmp219 + _tmp221 + _tmp222 + _tmp95*_tmp96) - _tmp201*_tmp79*d_tmp17 - _tmp201*_tmp81*d_tmp13 + _tmp202*_tmp204*d_tmp107 + _tmp202*_tmp205*d_tmp105 - _tmp203*_tmp204*d_tmp106 - _tmp203*_tmp205*d_tmp104 + _tmp209*_tmp30*_tmp83*_tmp88*dubar_gamma2 - _tmp226*_tmp30*d_tmp88 - _tmp226*_tmp88*d_tmp30 + _tmp30*_tmp79*_tmp83*_tmp88*d_tmp71*ubar_gamma1 + _tmp30*_tmp81*_tmp83*_tmp88*d_tmp75*ubar_gamma1 + _tmp30*_tmp88*_tmp90*d_tmp93 + _tmp30*_tmp88*_tmp92*d_tmp94 + _tmp30*_tmp88*dnu_tau_psi;
+    const double _tmp227 = _tmp110*_tmp84;
+    const double _tmp228 = _tmp83*d_tmp87;
+    const double _tmp229 = _tmp83*_tmp87;
+    const double _tmp230 = _tmp110*_tmp229;
+    const double _tmp231 = _tmp87*d_tmp83;
+    const double dubar_beta1 = -_tmp110*d_tmp119*w2 - _tmp187*_tmp230 + _tmp227*_tmp228 + _tmp227*_tmp231 + d_tmp110*(-_tmp119*w2 + _tmp83*_tmp84*_tmp87);
+    const double _tmp232 = _tmp108*_tmp110;
+    const double dubar_beta2 = _tmp110*d_tmp119*w1 - _tmp228*_tmp232 - _tmp230*d_tmp108 - _tmp231*_tmp232 + d_tmp110*(-_tmp108*_tmp229 + _tmp119*w1);
+    const double _tmp233 = _tmp114*dubar_beta1;
+    const double _tmp234 = _tmp114*dubar_gamma1;
+    const double _tmp235 = _tmp114*ubar_beta1;
+    const double _tmp236 = _tmp114*ubar_gamma1;
+    const double _tmp237 = _tmp116*dubar_beta2;
+    const double _tmp238 = _tmp116*dubar_gamma2;
+    const double _tmp239 = _tmp116*ubar_beta2;
+    const double _tmp240 = _tmp116*ubar_gamma2;
+
+    /* Output terms */
+    u[0] = _tmp112*_tmp20 + _tmp113*_tmp22 + _tmp114*(_tmp16*ubar_beta1 + _tmp70*ubar_gamma1 - _tmp93);
+    u[1] = _tmp112*_tmp23 + _tmp113*_tmp25 - _tmp114*(_tmp12*ubar_beta1 + _tmp207 + _tmp94);
+    u[2] = _tmp112*_tmp26 + _tmp113*_tmp28 + _tmp114*(-_tmp31*n1_z - _tmp73*ubar_gamma1 + _tmp9*ubar_beta1);
+    u[3] = _tmp112*_tmp21 + _tmp115*_tmp22 + _tmp116*(_tmp16*ubar_beta2 + _tmp44*ubar_gamma2 - _tmp89);
+    u[4] = _tmp112*_tmp24 + _tmp115*_tmp25 - _tmp116*(_tmp12*ubar_beta2 + _tmp206 + _tmp91);
+    u[5] = _tmp112*_tmp27 + _tmp115*_tmp28 + _tmp116*(-_tmp32*n2_z - _tmp48*ubar_gamma2 + _tmp9*ubar_beta2);
+    rank_margin[0] = _tmp184/((((_tmp78)*(_tmp78)) + ((-_tmp17*n1_y + _tmp44*n1_x - _tmp48*n1_z)*(-_tmp17*n1_y + _tmp44*n1_x - _tmp48*n1_z)))*(_tmp117*((_tmp74)*(_tmp74)) + _tmp118*((_tmp51)*(_tmp51))));
+    rank_margin[1] = ((1.0/2.0))*_tmp191/(((_tmp108)*(_tmp108))*(_tmp117 + _tmp118));
+    u_dot[0] = _tmp112*d_tmp20 + _tmp113*d_tmp22 - _tmp114*d_tmp93 + _tmp16*_tmp233 + _tmp20*d_tmp112 + _tmp22*d_tmp113 + _tmp234*_tmp70 + _tmp235*d_tmp16 + _tmp236*d_tmp70;
+    u_dot[1] = _tmp112*d_tmp23 + _tmp113*d_tmp25 - _tmp114*d_tmp94 - _tmp12*_tmp233 + _tmp23*d_tmp112 - _tmp234*_tmp71 - _tmp235*d_tmp12 - _tmp236*d_tmp71 + _tmp25*d_tmp113;
+    u_dot[2] = _tmp112*d_tmp26 + _tmp113*d_tmp28 - _tmp114*_tmp31*dn1_z - _tmp114*d_tmp31*n1_z + _tmp233*_tmp9 - _tmp234*_tmp73 + _tmp235*d_tmp9 - _tmp236*d_tmp73 + _tmp26*d_tmp112 + _tmp28*d_tmp113;
+    u_dot[3] = _tmp112*d_tmp21 + _tmp115*d_tmp22 - _tmp116*d_tmp89 + _tmp16*_tmp237 + _tmp21*d_tmp112 + _tmp22*d_tmp115 + _tmp238*_tmp44 + _tmp239*d_tmp16 + _tmp240*d_tmp44;
+    u_dot[4] = _tmp112*d_tmp24 + _tmp115*d_tmp25 - _tmp116*d_tmp91 - _tmp12*_tmp237 - _tmp17*_tmp238 - _tmp239*d_tmp12 + _tmp24*d_tmp112 - _tmp240*d_tmp17 + _tmp25*d_tmp115;
+    u_dot[5] = _tmp112*d_tmp27 + _tmp115*d_tmp28 - _tmp116*_tmp32*dn2_z - _tmp116*d_tmp32*n2_z + _tmp237*_tmp9 - _tmp238*_tmp48 + _tmp239*d_tmp9 - _tmp240*d_tmp48 + _tmp27*d_tmp112 + _tmp28*d_tmp115;
+    return SLUNGLOAD_OK;
+}
+
+long slungload_input_transform_closed_form_rate_batch(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *nu, long nu_stride, const double *nudot, long nudot_stride, const double *P, long P_stride, double *u, double *rank_margin, double *u_dot)
+{
+    long i = 0, first_failure = 0;
+    for (; i < n; ++i) {
+        if (slungload_input_transform_closed_form_rate(z + i * z_stride, zdot + i * zdot_stride, nu + i * nu_stride, nudot + i * nudot_stride, P + i * P_stride, u + i * 6, rank_margin + i * 2, u_dot + i * 6) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
+/* the checks of slungload_input_transform_closed_form_rate_checked before and after the kernel (one point) */
+static int slungload_input_transform_closed_form_rate_inputs_ok(const double *z, const double *zdot, const double *nu, const double *nudot, const double *P)
+{
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(zdot, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(nu, 6)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(nudot, 6)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (slungload_check_domain(z, P) != SLUNGLOAD_OK) return SLUNGLOAD_OUTSIDE_DOMAIN;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_input_transform_closed_form_rate_outputs_finite(const double *u, const double *rank_margin, const double *u_dot)
+{
+    return slungload_all_finite(u, 6) && slungload_all_finite(rank_margin, 2) && slungload_all_finite(u_dot, 6);
+}
+
+int slungload_input_transform_closed_form_rate_checked(const double *z, const double *zdot, const double *nu, const double *nudot, const double *P, double *u, double *rank_margin, double *u_dot)
+{
+    int status = slungload_input_transform_closed_form_rate_inputs_ok(z, zdot, nu, nudot, P);
+    if (status != SLUNGLOAD_OK) return status;
+    status = slungload_input_transform_closed_form_rate(z, zdot, nu, nudot, P, u, rank_margin, u_dot);
+    if (status != SLUNGLOAD_OK) return status;
+    return slungload_input_transform_closed_form_rate_outputs_finite(u, rank_margin, u_dot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+}
+
+long slungload_input_transform_closed_form_rate_batch_checked(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *nu, long nu_stride, const double *nudot, long nudot_stride, const double *P, long P_stride, double *u, double *rank_margin, double *u_dot)
+{
+    long i = 0;
+    for (; i < n; ++i)
+        if (slungload_input_transform_closed_form_rate_checked(z + i * z_stride, zdot + i * zdot_stride, nu + i * nu_stride, nudot + i * nudot_stride, P + i * P_stride, u + i * 6, rank_margin + i * 2, u_dot + i * 6) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
 }
@@ -2699,265 +4117,6 @@ long slungload_forced_vector_field_batch_checked(long n, const double *z, long z
 #endif
     for (; i < n; ++i)
         if (slungload_forced_vector_field_checked(z + i * z_stride, u + i * u_stride, f + i * f_stride, P + i * P_stride, zdot + i * 18) != SLUNGLOAD_OK)
-            return i + 1;
-    return 0;
-}
-
-int slungload_cable_impulse(const double *z, const double *target, const double *taut, const double *P, double *z_after, double *J)
-{
-    /* Total ops: 95 */
-
-    /* Input arrays */
-    const double p_x = z[0];
-    const double p_y = z[1];
-    const double p_z = z[2];
-    const double p1_x = z[3];
-    const double p1_y = z[4];
-    const double p1_z = z[5];
-    const double p2_x = z[6];
-    const double p2_y = z[7];
-    const double p2_z = z[8];
-    const double v_x = z[9];
-    const double v_y = z[10];
-    const double v_z = z[11];
-    const double v1_x = z[12];
-    const double v1_y = z[13];
-    const double v1_z = z[14];
-    const double v2_x = z[15];
-    const double v2_y = z[16];
-    const double v2_z = z[17];
-    const double b1 = target[0];
-    const double b2 = target[1];
-    const double sigma1 = taut[0];
-    const double sigma2 = taut[1];
-    const double m = P[0];
-    const double m1 = P[1];
-    const double m2 = P[2];
-    const double l1 = P[3];
-    const double l2 = P[4];
-
-    /* Intermediate terms (28) */
-    const double inv_l1 = 1.0/((l1));
-    const double inv_l2 = 1.0/((l2));
-    const double inv_m1 = 1.0/((m1));
-    const double inv_m2 = 1.0/((m2));
-    const double k1 = inv_m1*m;
-    const double k2 = inv_m2*m;
-    const double n1_x = inv_l1*(p1_x - p_x);
-    const double n1_y = inv_l1*(p1_y - p_y);
-    const double n1_z = inv_l1*(p1_z - p_z);
-    const double n2_x = inv_l2*(p2_x - p_x);
-    const double n2_y = inv_l2*(p2_y - p_y);
-    const double n2_z = inv_l2*(p2_z - p_z);
-    const double _tmp0 = ((sigma1)*(sigma1));
-    const double _tmp1 = ((sigma2)*(sigma2));
-    const double _tmp2 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
-    const double _tmp3 = sigma1*(k1 + 1) - sigma1 + 1;
-    const double _tmp4 = sigma2*(k2 + 1) - sigma2 + 1;
-    const double _tmp5 = 1.0/((_tmp0*_tmp1*((_tmp2)*(_tmp2)) - _tmp3*_tmp4));
-    const double _tmp6 = -b1 + n1_x*(v1_x - v_x) + n1_y*(v1_y - v_y) + n1_z*(v1_z - v_z);
-    const double _tmp7 = -b2 + n2_x*(v2_x - v_x) + n2_y*(v2_y - v_y) + n2_z*(v2_z - v_z);
-    const double _tmp8 = _tmp5*sigma1*(_tmp1*_tmp2*_tmp7 - _tmp4*_tmp6);
-    const double _tmp9 = _tmp8*n1_x;
-    const double _tmp10 = _tmp5*sigma2*(_tmp0*_tmp2*_tmp6 - _tmp3*_tmp7);
-    const double _tmp11 = _tmp10*n2_x;
-    const double _tmp12 = _tmp8*n1_y;
-    const double _tmp13 = _tmp10*n2_y;
-    const double _tmp14 = _tmp8*n1_z;
-    const double _tmp15 = _tmp10*n2_z;
-
-    /* Output terms */
-    z_after[0] = p_x;
-    z_after[1] = p_y;
-    z_after[2] = p_z;
-    z_after[3] = p1_x;
-    z_after[4] = p1_y;
-    z_after[5] = p1_z;
-    z_after[6] = p2_x;
-    z_after[7] = p2_y;
-    z_after[8] = p2_z;
-    z_after[9] = _tmp11 + _tmp9 + v_x;
-    z_after[10] = _tmp12 + _tmp13 + v_y;
-    z_after[11] = _tmp14 + _tmp15 + v_z;
-    z_after[12] = -_tmp9*k1 + v1_x;
-    z_after[13] = -_tmp12*k1 + v1_y;
-    z_after[14] = -_tmp14*k1 + v1_z;
-    z_after[15] = -_tmp11*k2 + v2_x;
-    z_after[16] = -_tmp13*k2 + v2_y;
-    z_after[17] = -_tmp15*k2 + v2_z;
-    J[0] = _tmp8*m;
-    J[1] = _tmp10*m;
-    return SLUNGLOAD_OK;
-}
-#if SLUNGLOAD_LANES_AVX
-
-/* slungload_cable_impulse at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
- * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET int slungload_cable_impulse_lanes(const double *z, long z_stride, const double *target, long target_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *z_after, double *J)
-{
-    slungload_v4d out;
-    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
-    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
-    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
-    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
-    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
-    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
-    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
-    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
-    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
-    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
-    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
-    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
-    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
-    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
-    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
-    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
-    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
-    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
-    const slungload_v4d b1 = {target[0], target[target_stride + 0], target[2 * target_stride + 0], target[3 * target_stride + 0]};
-    const slungload_v4d b2 = {target[1], target[target_stride + 1], target[2 * target_stride + 1], target[3 * target_stride + 1]};
-    const slungload_v4d sigma1 = {taut[0], taut[taut_stride + 0], taut[2 * taut_stride + 0], taut[3 * taut_stride + 0]};
-    const slungload_v4d sigma2 = {taut[1], taut[taut_stride + 1], taut[2 * taut_stride + 1], taut[3 * taut_stride + 1]};
-    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
-    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
-    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
-    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
-    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
-    const slungload_v4d inv_l1 = 1.0/((l1));
-    const slungload_v4d inv_l2 = 1.0/((l2));
-    const slungload_v4d inv_m1 = 1.0/((m1));
-    const slungload_v4d inv_m2 = 1.0/((m2));
-    const slungload_v4d k1 = inv_m1*m;
-    const slungload_v4d k2 = inv_m2*m;
-    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
-    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
-    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
-    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
-    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
-    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
-    const slungload_v4d _tmp0 = ((sigma1)*(sigma1));
-    const slungload_v4d _tmp1 = ((sigma2)*(sigma2));
-    const slungload_v4d _tmp2 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
-    const slungload_v4d _tmp3 = sigma1*(k1 + 1) - sigma1 + 1;
-    const slungload_v4d _tmp4 = sigma2*(k2 + 1) - sigma2 + 1;
-    const slungload_v4d _tmp5 = 1.0/((_tmp0*_tmp1*((_tmp2)*(_tmp2)) - _tmp3*_tmp4));
-    const slungload_v4d _tmp6 = -b1 + n1_x*(v1_x - v_x) + n1_y*(v1_y - v_y) + n1_z*(v1_z - v_z);
-    const slungload_v4d _tmp7 = -b2 + n2_x*(v2_x - v_x) + n2_y*(v2_y - v_y) + n2_z*(v2_z - v_z);
-    const slungload_v4d _tmp8 = _tmp5*sigma1*(_tmp1*_tmp2*_tmp7 - _tmp4*_tmp6);
-    const slungload_v4d _tmp9 = _tmp8*n1_x;
-    const slungload_v4d _tmp10 = _tmp5*sigma2*(_tmp0*_tmp2*_tmp6 - _tmp3*_tmp7);
-    const slungload_v4d _tmp11 = _tmp10*n2_x;
-    const slungload_v4d _tmp12 = _tmp8*n1_y;
-    const slungload_v4d _tmp13 = _tmp10*n2_y;
-    const slungload_v4d _tmp14 = _tmp8*n1_z;
-    const slungload_v4d _tmp15 = _tmp10*n2_z;
-    out = p_x;
-    z_after[0] = out[0], z_after[18 + 0] = out[1], z_after[36 + 0] = out[2], z_after[54 + 0] = out[3];
-    out = p_y;
-    z_after[1] = out[0], z_after[18 + 1] = out[1], z_after[36 + 1] = out[2], z_after[54 + 1] = out[3];
-    out = p_z;
-    z_after[2] = out[0], z_after[18 + 2] = out[1], z_after[36 + 2] = out[2], z_after[54 + 2] = out[3];
-    out = p1_x;
-    z_after[3] = out[0], z_after[18 + 3] = out[1], z_after[36 + 3] = out[2], z_after[54 + 3] = out[3];
-    out = p1_y;
-    z_after[4] = out[0], z_after[18 + 4] = out[1], z_after[36 + 4] = out[2], z_after[54 + 4] = out[3];
-    out = p1_z;
-    z_after[5] = out[0], z_after[18 + 5] = out[1], z_after[36 + 5] = out[2], z_after[54 + 5] = out[3];
-    out = p2_x;
-    z_after[6] = out[0], z_after[18 + 6] = out[1], z_after[36 + 6] = out[2], z_after[54 + 6] = out[3];
-    out = p2_y;
-    z_after[7] = out[0], z_after[18 + 7] = out[1], z_after[36 + 7] = out[2], z_after[54 + 7] = out[3];
-    out = p2_z;
-    z_after[8] = out[0], z_after[18 + 8] = out[1], z_after[36 + 8] = out[2], z_after[54 + 8] = out[3];
-    out = _tmp11 + _tmp9 + v_x;
-    z_after[9] = out[0], z_after[18 + 9] = out[1], z_after[36 + 9] = out[2], z_after[54 + 9] = out[3];
-    out = _tmp12 + _tmp13 + v_y;
-    z_after[10] = out[0], z_after[18 + 10] = out[1], z_after[36 + 10] = out[2], z_after[54 + 10] = out[3];
-    out = _tmp14 + _tmp15 + v_z;
-    z_after[11] = out[0], z_after[18 + 11] = out[1], z_after[36 + 11] = out[2], z_after[54 + 11] = out[3];
-    out = -_tmp9*k1 + v1_x;
-    z_after[12] = out[0], z_after[18 + 12] = out[1], z_after[36 + 12] = out[2], z_after[54 + 12] = out[3];
-    out = -_tmp12*k1 + v1_y;
-    z_after[13] = out[0], z_after[18 + 13] = out[1], z_after[36 + 13] = out[2], z_after[54 + 13] = out[3];
-    out = -_tmp14*k1 + v1_z;
-    z_after[14] = out[0], z_after[18 + 14] = out[1], z_after[36 + 14] = out[2], z_after[54 + 14] = out[3];
-    out = -_tmp11*k2 + v2_x;
-    z_after[15] = out[0], z_after[18 + 15] = out[1], z_after[36 + 15] = out[2], z_after[54 + 15] = out[3];
-    out = -_tmp13*k2 + v2_y;
-    z_after[16] = out[0], z_after[18 + 16] = out[1], z_after[36 + 16] = out[2], z_after[54 + 16] = out[3];
-    out = -_tmp15*k2 + v2_z;
-    z_after[17] = out[0], z_after[18 + 17] = out[1], z_after[36 + 17] = out[2], z_after[54 + 17] = out[3];
-    out = _tmp8*m;
-    J[0] = out[0], J[2 + 0] = out[1], J[4 + 0] = out[2], J[6 + 0] = out[3];
-    out = _tmp10*m;
-    J[1] = out[0], J[2 + 1] = out[1], J[4 + 1] = out[2], J[6 + 1] = out[3];
-    return SLUNGLOAD_OK;
-}
-#endif
-
-long slungload_cable_impulse_batch(long n, const double *z, long z_stride, const double *target, long target_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *z_after, double *J)
-{
-    long i = 0, first_failure = 0;
-#if SLUNGLOAD_LANES_AVX
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            if (slungload_cable_impulse_lanes(z + i * z_stride, z_stride, target + i * target_stride, target_stride, taut + i * taut_stride, taut_stride, P + i * P_stride, P_stride, z_after + i * 18, J + i * 2) != SLUNGLOAD_OK)
-                break; /* a lane failed: point by point from this block, which records the failure */
-#endif
-    for (; i < n; ++i) {
-        if (slungload_cable_impulse(z + i * z_stride, target + i * target_stride, taut + i * taut_stride, P + i * P_stride, z_after + i * 18, J + i * 2) != SLUNGLOAD_OK && !first_failure)
-            first_failure = i + 1;
-    }
-    return first_failure;
-}
-
-/* the checks of slungload_cable_impulse_checked before and after the kernel (one point) */
-static int slungload_cable_impulse_inputs_ok(const double *z, const double *target, const double *taut, const double *P)
-{
-    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(target, 2)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(taut, 2)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
-    return SLUNGLOAD_OK;
-}
-
-static int slungload_cable_impulse_outputs_finite(const double *z_after, const double *J)
-{
-    return slungload_all_finite(z_after, 18) && slungload_all_finite(J, 2);
-}
-
-int slungload_cable_impulse_checked(const double *z, const double *target, const double *taut, const double *P, double *z_after, double *J)
-{
-    int status = slungload_cable_impulse_inputs_ok(z, target, taut, P);
-    if (status != SLUNGLOAD_OK) return status;
-    status = slungload_cable_impulse(z, target, taut, P, z_after, J);
-    if (status != SLUNGLOAD_OK) return status;
-    return slungload_cable_impulse_outputs_finite(z_after, J) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
-}
-
-long slungload_cable_impulse_batch_checked(long n, const double *z, long z_stride, const double *target, long target_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *z_after, double *J)
-{
-    long i = 0;
-#if SLUNGLOAD_LANES_AVX
-    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
-     * fails, one point at a time (which finds the point and its status) */
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
-            long j;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (slungload_cable_impulse_inputs_ok(z + j * z_stride, target + j * target_stride, taut + j * taut_stride, P + j * P_stride) != SLUNGLOAD_OK)
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-            if (slungload_cable_impulse_lanes(z + i * z_stride, z_stride, target + i * target_stride, target_stride, taut + i * taut_stride, taut_stride, P + i * P_stride, P_stride, z_after + i * 18, J + i * 2) != SLUNGLOAD_OK)
-                break;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_cable_impulse_outputs_finite(z_after + j * 18, J + j * 2))
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-        }
-#endif
-    for (; i < n; ++i)
-        if (slungload_cable_impulse_checked(z + i * z_stride, target + i * target_stride, taut + i * taut_stride, P + i * P_stride, z_after + i * 18, J + i * 2) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
 }

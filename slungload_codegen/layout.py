@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from .artifacts import manifest
 
-__all__ = ["Layout", "Z", "ZBAR", "U", "NU", "X", "P", "GAINS", "JETS", "V", "F", "JETS_WIDTH",
+__all__ = ["Layout", "Z", "ZBAR", "U", "NU", "X", "P", "GAINS", "JETS", "V", "F", "DHAT", "OBS", "OBSERVER", "JETS_WIDTH",
            "ATTITUDE_JETS_WIDTH", "STATUS", "SIM_OUTCOMES", "METHODS", "TOLERANCES", "CABLE_EVENTS", "HYBRID"]
 
 
@@ -38,6 +38,7 @@ def _layouts():
 
 _L, _widths = _layouts()
 Z, ZBAR, U, NU, X, P, GAINS, JETS, V, F = (_L[n] for n in ("z", "zbar", "u", "nu", "x", "P", "gains", "jets", "v", "f"))
+DHAT, OBS, OBSERVER = (_L[n] for n in ("dhat", "obs", "observer"))  # disturbance rejection (docs/math.md §12)
 JETS_WIDTH = _widths["fully_actuated"]  # (p*, ..., p*^(4))
 ATTITUDE_JETS_WIDTH = _widths["attitude"]  # (p*, ..., p*^(5))
 

@@ -16,7 +16,7 @@ from .errors import ParameterError, ShapeError
 from .layout import GAINS
 from .layout import P as P_
 
-__all__ = ["Params", "Gains", "PARAM_NAMES", "GAIN_NAMES", "param_array", "gain_array"]
+__all__ = ["Params", "Gains", "RejectionGains", "PARAM_NAMES", "GAIN_NAMES", "param_array", "gain_array"]
 
 PARAM_NAMES = P_.names  # ("m", "m1", "m2", "l1", "l2", "w1", "w2", "g"): the generated layout
 GAIN_NAMES = GAINS.names  # ("theta_star", "k_theta", ..., "k_r")
@@ -90,6 +90,36 @@ class Gains:
     def array(self) -> np.ndarray:
         """The gains as a float64 array in the order of :data:`GAIN_NAMES`."""
         return self._array.copy()
+
+
+@dataclass(frozen=True)
+class RejectionGains:
+    """The gains of disturbance rejection (docs/math.md §12): the observer's and the integral alternative's.
+
+    Design rule.  The observer puts each channel's estimation error at a triple pole ``−ω`` (discretely
+    ``exp(−ω h)``), a few times faster than the loop it serves and well inside the sample rate and the
+    sensor's latency: ``omega_p`` ≈ 3 √k_p for the load-velocity channels (the position loop's natural
+    frequency √k_p = 1.22 rad/s), ``omega_a`` for the angular ones (their laws' fastest, the cable angle's
+    √(k_θ/(θ*(π/4 − θ*))) = 2.97 rad/s); both keep ``ω h`` ≤ 0.1 at 100 Hz and ``ω τ`` ≤ 0.05 for a 5 ms
+    latency.  The integral alternative adds ``k_i_p ∫ e_p`` to the position loop (stable while
+    ``k_i_p < k_p k_v``, Routh) and ``k_i_a`` times the integrals of θ − θ* and ψ to the angular laws;
+    ``d_max`` [m/s², rad/s²] bounds either estimate (anti-windup: an estimate is frozen while the vehicles'
+    thrust is at its limit and never exceeds ``d_max``, about 2 g); the integrals also stop on an axis whose
+    position error is beyond the position loop's linear range s_p (the bounded loop saturates there).
+    """
+
+    omega_p: float = 15.0
+    omega_a: float = 30.0
+    k_i_p: float = 0.2
+    k_i_a: float = 0.2
+    d_max: float = 20.0
+
+    def __post_init__(self):
+        _check_real_fields(self)
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if not (math.isfinite(v) and v > 0):
+                raise ParameterError(f"RejectionGains.{f.name} must be a positive number; got {v!r}")
 
 
 for _cls, _names in ((Params, PARAM_NAMES), (Gains, GAIN_NAMES)):  # the fields follow the generated layout

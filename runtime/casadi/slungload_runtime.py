@@ -11,8 +11,9 @@ import casadi
 
 from slungload_casadi import (  # noqa: F401  (the generated module's names; see above)
     GAINS_K_R, JETS_D1, JETS_WIDTH, P_L1, P_L2, U_U1, U_U2, ZBAR_R1, ZBAR_R2, Z_P, Z_P1, Z_P2, Z_SIZE,
-    closed_loop_input_closed_form, input_transform_closed_form, input_transform_closed_form_rate, nu_cl_rate,
-    state_transform_rate, vector_field,
+    closed_loop_input_closed_form, closed_loop_input_rejecting_closed_form, input_transform_closed_form,
+    input_transform_closed_form_rate, nu_cl_rate, nu_rejecting_rate, rejection_flow, state_transform_rate,
+    vector_field,
 )
 # --- end of the standalone preamble ---------------------------------------------------------------
 
@@ -27,27 +28,57 @@ def _closed_loop_input(z, jets, P, gains):
     return closed_loop_input_closed_form(z, jets, P, gains)[0]
 
 
-def _closed_loop_input_rate(z, zdot, jets, P, gains):
-    """u_cl and its rate along zdot: the forward-mode rate of the closed-form ubar (SPEC §8)."""
+def _closed_loop_input_rejecting(z, jets, dhat, dhat_rate, P, gains):
+    """The rejecting law u(t, z, dhat) = ubar(z, nu_rejecting(t, g(z), dhat)) (docs/math.md §12)."""
+    return closed_loop_input_rejecting_closed_form(z, jets, dhat, dhat_rate, P, gains)[0]
+
+
+def _law_rate(z, zdot, jets, P, gains, dhat=None, dhat_rate=None):
+    """u_cl (dhat None) or the rejecting law (d the ramp dhat + dhat_rate t), and its rate along zdot (SPEC §8)."""
     x, xd = state_transform_rate(z, zdot, P)
-    nu, nud = nu_cl_rate(x, xd, jets[:JETS_WIDTH], jets[JETS_D1:], P, gains)
+    if dhat is None:
+        nu, nud = nu_cl_rate(x, xd, jets[:JETS_WIDTH], jets[JETS_D1:], P, gains)
+    else:
+        nu, nud = nu_rejecting_rate(x, xd, jets[:JETS_WIDTH], jets[JETS_D1:], dhat, dhat_rate, P, gains)
     u, _, ud = input_transform_closed_form_rate(z, zdot, nu, nud, P)
     return u, ud
+
+
+def _closed_loop_input_rate(z, zdot, jets, P, gains):
+    """u_cl and its rate along zdot: the forward-mode rate of the closed-form ubar (SPEC §8)."""
+    return _law_rate(z, zdot, jets, P, gains)
+
+
+def _closed_loop_input_rejecting_rate(z, zdot, jets, dhat, dhat_rate, P, gains):
+    """The rejecting law and its rate along zdot, d the ramp dhat + dhat_rate t (docs/math.md §12)."""
+    return _law_rate(z, zdot, jets, P, gains, dhat, dhat_rate)
 
 
 def _attitude_input(zbar, jets, P, gains):
     """The attitude loop (SPEC §8): throttle U_i = n_i.u_cl,i / n_i.r_i and
     w_ri = r_i* x u_cl,i_dot/|u_cl,i| + k_r r_i x r_i*, with u_cl_dot along the actual flow."""
+    return _attitude_law(zbar, jets, P, gains)
+
+
+def _attitude_input_rejecting(zbar, jets, dhat, dhat_rate, P, gains):
+    """The attitude loop on the rejecting law (docs/math.md §12), d the ramp dhat + dhat_rate t."""
+    return _attitude_law(zbar, jets, P, gains, dhat, dhat_rate)
+
+
+def _attitude_law(zbar, jets, P, gains, dhat=None, dhat_rate=None):
     z = zbar[:Z_SIZE]
     r1, r2 = zbar[ZBAR_R1:ZBAR_R1 + 3], zbar[ZBAR_R2:ZBAR_R2 + 3]
-    u = _closed_loop_input(z, jets[:JETS_WIDTH], P, gains)
+    u = (_closed_loop_input(z, jets[:JETS_WIDTH], P, gains) if dhat is None
+         else _closed_loop_input_rejecting(z, jets[:JETS_WIDTH], dhat, dhat_rate, P, gains))
     n1 = (z[Z_P1:Z_P1 + 3] - z[Z_P:Z_P + 3]) / P[P_L1]
     n2 = (z[Z_P2:Z_P2 + 3] - z[Z_P:Z_P + 3]) / P[P_L2]
     u1, u2 = u[U_U1:U_U1 + 3], u[U_U2:U_U2 + 3]
     U1 = casadi.dot(n1, u1) / casadi.dot(n1, r1)
     U2 = casadi.dot(n2, u2) / casadi.dot(n2, r2)
-    zd = vector_field(z, casadi.vertcat(U1 * r1, U2 * r2), P)  # the actual flow
-    _, ud = _closed_loop_input_rate(z, zd, jets, P, gains)
+    zd = vector_field(z, casadi.vertcat(U1 * r1, U2 * r2), P)  # the actual flow ...
+    if dhat is not None:  # ... with the estimated disturbance's accelerations
+        zd = zd + rejection_flow(z, dhat, P)
+    _, ud = _law_rate(z, zd, jets, P, gains, dhat, dhat_rate)
     norm1, norm2 = casadi.norm_2(u1), casadi.norm_2(u2)
     rs1, rs2 = u1 / norm1, u2 / norm2
     k_r = gains[GAINS_K_R]

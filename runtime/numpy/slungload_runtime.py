@@ -12,7 +12,8 @@ import numpy
 from slungload_kernels import (  # noqa: F401  (the generated module's names; see above)
     ATTITUDE_UNDEFINED, DEGENERACY_TOL, GAINS_K_R, NOT_FINITE, OUTSIDE_DOMAIN, P_L1, P_L2, RANK_TOL, SINGULAR,
     U_U1, U_U2, ZBAR_R1, ZBAR_R2, Z_P, Z_P1, Z_P2, Z_SIZE, JETS_D1, JETS_WIDTH, closed_loop_input_closed_form,
-    input_transform_closed_form, input_transform_closed_form_rate, nu_cl_rate, state_transform_rate, vector_field,
+    closed_loop_input_rejecting_closed_form, input_transform_closed_form, input_transform_closed_form_rate,
+    nu_cl_rate, nu_rejecting_rate, rejection_flow, state_transform_rate, vector_field,
 )
 # --- end of the standalone preamble ---------------------------------------------------------------
 
@@ -74,21 +75,53 @@ def _closed_loop_input(z, jets, P, gains):
     return u, _rank_checked(z, margin, u)
 
 
-def _closed_loop_input_rate(z, zdot, jets, P, gains):
-    """u_cl and its rate along zdot: the forward-mode rate of the closed-form ubar (SPEC §8)."""
+def _closed_loop_input_rejecting(z, jets, dhat, dhat_rate, P, gains):
+    """The rejecting law u(t, z, dhat) = ubar(z, nu_rejecting(t, g(z), dhat)) (docs/math.md §12), in one closed form."""
+    u, margin = closed_loop_input_rejecting_closed_form(z, jets, dhat, dhat_rate, P, gains)
+    return u, _rank_checked(z, margin, u)
+
+
+def _law_rate(z, zdot, jets, P, gains, dhat=None, dhat_rate=None):
+    """u_cl (dhat None) or the rejecting law (d the ramp dhat + dhat_rate t), and its rate along zdot: the
+    forward-mode rate of the closed-form ubar along (zdot, the law's rate) (SPEC §8)."""
     x, xd = state_transform_rate(z, zdot, P)
     # the law reads (p*, ..., p*^(4)); its rate along time reads (p*^(1), ..., p*^(5))
-    nu, nud = nu_cl_rate(x, xd, jets[..., :JETS_WIDTH], jets[..., JETS_D1:], P, gains)
+    if dhat is None:
+        nu, nud = nu_cl_rate(x, xd, jets[..., :JETS_WIDTH], jets[..., JETS_D1:], P, gains)
+    else:
+        nu, nud = nu_rejecting_rate(x, xd, jets[..., :JETS_WIDTH], jets[..., JETS_D1:], dhat, dhat_rate, P, gains)
     u, margin, ud = input_transform_closed_form_rate(z, zdot, nu, nud, P)
     return u, ud, _rank_checked(z, margin, u, ud)
+
+
+def _closed_loop_input_rate(z, zdot, jets, P, gains):
+    """u_cl and its rate along zdot (SPEC §8)."""
+    return _law_rate(z, zdot, jets, P, gains)
+
+
+def _closed_loop_input_rejecting_rate(z, zdot, jets, dhat, dhat_rate, P, gains):
+    """The rejecting law and its rate along zdot, d the ramp dhat + dhat_rate t (docs/math.md §12)."""
+    return _law_rate(z, zdot, jets, P, gains, dhat, dhat_rate)
 
 
 def _attitude_input(zbar, jets, P, gains):
     """The attitude loop (SPEC §8): throttle U_i = n_i.u_cl,i / n_i.r_i and
     w_ri = r_i* x u_cl,i_dot/|u_cl,i| + k_r r_i x r_i*, with u_cl_dot along the actual flow."""
+    return _attitude_law(zbar, jets, P, gains)
+
+
+def _attitude_input_rejecting(zbar, jets, dhat, dhat_rate, P, gains):
+    """The attitude loop on the rejecting law (docs/math.md §12), d the ramp dhat + dhat_rate t."""
+    return _attitude_law(zbar, jets, P, gains, dhat, dhat_rate)
+
+
+def _attitude_law(zbar, jets, P, gains, dhat=None, dhat_rate=None):
     z = zbar[..., :Z_SIZE]
     r1, r2 = zbar[..., ZBAR_R1:ZBAR_R1 + 3], zbar[..., ZBAR_R2:ZBAR_R2 + 3]
-    u, status = _closed_loop_input(z, jets[..., :JETS_WIDTH], P, gains)
+    if dhat is None:
+        u, status = _closed_loop_input(z, jets[..., :JETS_WIDTH], P, gains)
+    else:
+        u, status = _closed_loop_input_rejecting(z, jets[..., :JETS_WIDTH], dhat, dhat_rate, P, gains)
     n1 = (z[..., Z_P1:Z_P1 + 3] - z[..., Z_P:Z_P + 3]) / P[..., P_L1:P_L1 + 1]
     n2 = (z[..., Z_P2:Z_P2 + 3] - z[..., Z_P:Z_P + 3]) / P[..., P_L2:P_L2 + 1]
     u1, u2 = u[..., U_U1:U_U1 + 3], u[..., U_U2:U_U2 + 3]
@@ -98,8 +131,10 @@ def _attitude_input(zbar, jets, P, gains):
     U1 = numpy.sum(n1 * u1, axis=-1) / nr1  # throttle U_i = n_i.u_cl,i / n_i.r_i
     U2 = numpy.sum(n2 * u2, axis=-1) / nr2
     forces = numpy.concatenate([U1[..., None] * r1, U2[..., None] * r2], axis=-1)
-    zd = vector_field(z, forces, P)  # the actual flow
-    _, ud, status_d = _closed_loop_input_rate(z, zd, jets, P, gains)
+    zd = vector_field(z, forces, P)  # the actual flow ...
+    if dhat is not None:  # ... with the estimated disturbance's accelerations
+        zd = zd + rejection_flow(z, dhat, P)
+    _, ud, status_d = _law_rate(z, zd, jets, P, gains, dhat, dhat_rate)
     k_r = gains[..., GAINS_K_R:GAINS_K_R + 1]
     rs1, rs2 = u1 / norm1[..., None], u2 / norm2[..., None]
     w1 = numpy.cross(rs1, ud[..., U_U1:U_U1 + 3]) / norm1[..., None] + k_r * numpy.cross(r1, rs1)

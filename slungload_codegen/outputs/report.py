@@ -80,7 +80,9 @@ def _plant_record(plant) -> dict:
                              "altitude_m": d.altitude, "airspeed_m_s": d.airspeed, "sigma_m_s": sigma.tolist(),
                              "lengths_m": lengths.tolist(), "seed": d.seed}
     if plant.drag_model() is not None:
-        out["drag"] = asdict(plant.drag_model())
+        out["drag"] = plant.drag_model().record()
+    if np.any(plant.mean_wind):
+        out["mean_wind_m_s"] = [float(v) for v in plant.mean_wind]
     if plant.engine == "mujoco" and plant.vehicles == "rigid":
         q = plant.quadrotor
         gains = {"k_R": q.k_R, "k_Omega": q.k_Omega} if q.loop == "geometric" else {"k_omega": q.k_omega}

@@ -94,6 +94,9 @@ class Quadrotor:
     airframe_source : str
         Where that airframe's numbers come from (its file's ``source``), for the provenance; empty for
         the defaults above (the shipped ``generic`` file's source is then recorded).
+    drag : Drag
+        The airframe's drag (:class:`~.turbulence.Drag`): on MuJoCo it acts on the vehicles whenever they
+        fly, in still air too, unless the plant says ``drag=False``; default ``Drag()`` (the generic one).
     """
 
     inertia: object = None
@@ -107,6 +110,7 @@ class Quadrotor:
     k_Omega: float = 27.0
     airframe: str = "generic"
     airframe_source: str = field(default="", compare=False)  # provenance, not physics
+    drag: Drag = field(default_factory=Drag)
 
     def __post_init__(self):
         if self.inertia is not None:
@@ -132,6 +136,8 @@ class Quadrotor:
                                  f"{self.airframe_source!r}")
         if self.motors is not None and not isinstance(self.motors, Motors):
             raise ParameterError(f"Quadrotor.motors must be a slc.Motors or None; got {self.motors!r}")
+        if not isinstance(self.drag, Drag):
+            raise ParameterError(f"Quadrotor.drag must be a slc.Drag; got {self.drag!r}")
 
     def inertias(self, P) -> np.ndarray:
         """(2, 3) principal inertias of the two vehicles [kg m²]."""
@@ -163,7 +169,7 @@ class Airframe:
         inertia = None
         if "inertia" in b:
             inertia = np.tile(np.asarray(b["inertia"], dtype=float), (2, 1))
-        kw = dict(inertia=inertia, motors=self.motors, airframe=self.name, airframe_source=self.source)
+        kw = dict(inertia=inertia, motors=self.motors, airframe=self.name, airframe_source=self.source, drag=self.drag)
         if "radii_of_gyration" in b:
             kw["gyration"] = tuple(float(v) for v in b["radii_of_gyration"])
         if "torque_limit" in b:
@@ -226,7 +232,8 @@ def _read(where: str, text: bytes) -> Airframe:
             if v is None or v.shape != (3,) or not (np.isfinite(v).all() and (v > 0).all()):
                 raise ParameterError(f"airframe {path}: body.{k} must be 3 positive numbers; got {body[k]!r}")
     try:
-        motors, drag = Motors(**data.get("motors", {})), Drag(**data.get("drag", {}))
+        drag = {k: tuple(v) if isinstance(v, list) else v for k, v in data.get("drag", {}).items()}
+        motors, drag = Motors(**data.get("motors", {})), Drag(**drag)
     except (TypeError, ParameterError) as exc:
         raise ParameterError(f"airframe {path}: {exc}") from None
     return Airframe(name=str(data.get("name", path.stem)), description=str(data.get("description", "")),

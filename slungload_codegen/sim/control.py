@@ -13,7 +13,10 @@ A controller is any object with
     the generated C stepper that runs it (``"fully_actuated"``, ``"attitude"``) or ``None``
     (the Python loop over the kernels runs it);
 ``__call__(t, z)``
-    its output at time ``t`` and state ``z``.
+    its output at time ``t`` and state ``z``;
+``stateful``, ``reset()`` (optional)
+    a controller that keeps a state between samples (the rejecting laws' disturbance estimate) says
+    ``stateful = True``: it runs sampled-data control only, and ``reset()`` starts each run afresh.
 
 :func:`slungload_codegen.simulate`, :func:`~slungload_codegen.simulate_batch`, the sweeps and the
 plants dispatch on these declarations (:func:`describe` checks them), never on a class.  The
@@ -79,6 +82,18 @@ class ControllerSpec:
     trajectory: object = field(default=None, compare=False, repr=False)
     params: object = field(default=None, compare=False, repr=False)
     gains: object = field(default=None, compare=False, repr=False)
+    stateful: bool = False
+    reset: Callable | None = field(default=None, compare=False, repr=False)
+
+    def begin_run(self, sampled: bool) -> None:
+        """A run starts: a stateful controller needs sampled-data control, and is reset."""
+        if not self.stateful:
+            return
+        if not sampled:
+            raise ParameterError("this controller is stateful (a disturbance estimate that steps once per sample): "
+                                 "it runs sampled-data control only; give control_rate (Hz), e.g. control_rate=100")
+        if self.reset is not None:
+            self.reset()
 
     @property
     def attitude_gain(self) -> float:
@@ -101,7 +116,7 @@ class ControllerSpec:
         if self.fast is not None:
             fast = self.fast
             if attitude:
-                return fast
+                return lambda t, z, row: fast(t, z)
             return lambda t, z, row: (fast(t, z),)
         width = self.output_width
         unknown = (np.full(U.size, np.nan), np.full(U.size, np.nan)) if attitude else ()
@@ -161,7 +176,8 @@ def describe(ctrl) -> ControllerSpec:
                           fast=getattr(ctrl, "unchecked", None), fast_jets=getattr(ctrl, "unchecked_jets", None),
                           kernels=getattr(ctrl, "kernels", None), P=getattr(ctrl, "P", None),
                           G=getattr(ctrl, "G", None), trajectory=getattr(ctrl, "trajectory", None),
-                          params=getattr(ctrl, "params", None), gains=getattr(ctrl, "gains", None))
+                          params=getattr(ctrl, "params", None), gains=getattr(ctrl, "gains", None),
+                          stateful=bool(getattr(ctrl, "stateful", False)), reset=getattr(ctrl, "reset", None))
 
 
 class FunctionController:

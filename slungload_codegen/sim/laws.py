@@ -6,17 +6,21 @@ compute with the generated kernels of one backend, on the precomputed jets of th
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-from ..arrays import as_real_array
+from ..arrays import as_numbers, as_real_array
 from ..errors import DomainError, ParameterError
 from ..kernels.loader import load_kernels
 from ..kernels.validate import MANIFOLD_TOL, project, state_violation
-from ..layout import JETS_WIDTH, ZBAR, Z
+from ..layout import JETS_WIDTH, ZBAR, V, Z
 from ..layout import P as P_
 from ..params import Gains, Params, gain_array, param_array
 from . import trajectories
 from .control import OFF_MANIFOLD
+from .plant import limit_forces
+from .rejection import estimator
 
 __all__ = ["PaperController", "AttitudeController", "paper_initial_state"]
 
@@ -29,7 +33,8 @@ class _TrackingLaw:
     jet_order: int
     c_stepper: str
 
-    def __init__(self, P=None, gains=None, trajectory=None, backend: str = "c", off_manifold: str = "refuse"):
+    def __init__(self, P=None, gains=None, trajectory=None, backend: str = "c", off_manifold: str = "refuse",
+                 rejection: str | None = None, rejection_gains=None, thrust_limit=None):
         if off_manifold not in OFF_MANIFOLD:
             raise ParameterError(f"off_manifold must be one of {OFF_MANIFOLD}; got {off_manifold!r}")
         self.off_manifold = off_manifold
@@ -40,6 +45,42 @@ class _TrackingLaw:
         self.trajectory = trajectory if trajectory is not None else trajectories.paper()
         self.backend = backend
         self.kernels = load_kernels(backend)
+        self.rejection = rejection
+        self.estimator = None
+        if rejection is not None:
+            self.estimator = estimator(rejection, self.kernels, self.P, self.G, rejection_gains, self.trajectory)
+        self.rejection_gains = None if self.estimator is None else self.estimator.gains
+        limit = as_numbers(math.inf if thrust_limit is None else thrust_limit)
+        if limit is None or limit.shape not in ((), (2,)) or not (limit > 0).all():
+            raise ParameterError(f"thrust_limit must be > 0 [N], one number or two (None: none); got {thrust_limit!r}")
+        if thrust_limit is not None and rejection is None:
+            raise ParameterError("thrust_limit is the rejecting law's model of its vehicles' limit (its anti-windup); "
+                                 "the paper's law has none: give rejection='observer' or 'integral', or a "
+                                 "Plant(thrust_limit=...) for the vehicles themselves")
+        self.thrust_limit = np.broadcast_to(limit, (2,)).copy()
+
+    # --- the rejecting laws are stateful: their estimator steps once per sample (sim/rejection.py) ---------
+    @property
+    def stateful(self) -> bool:
+        """True with disturbance rejection: the law keeps an estimate between samples (sampled-data only)."""
+        return self.estimator is not None
+
+    def reset(self) -> None:
+        """Start a new run: forget the disturbance estimate (``simulate`` calls this)."""
+        if self.estimator is not None:
+            self.estimator.reset()
+
+    @property
+    def estimate(self) -> np.ndarray | None:
+        """The current disturbance estimate d̂ (8: v', ω', ω_θ', ω_ψ'; docs/math.md §12), or None."""
+        return None if self.estimator is None else self.estimator.dhat.copy()
+
+    @property
+    def c_stepper(self) -> str | None:
+        return None if self.estimator is not None else self._c_stepper
+
+    def _dhat(self, t, zm) -> tuple[np.ndarray, np.ndarray]:
+        return self.estimator.estimate(float(t), self.kernels.state_transform(zm[: Z.size], self.P))
 
     def jets(self, t) -> np.ndarray:
         """Trajectory jets ``(p*, …, p*^(jet_order))`` flattened in the kernels' order:
@@ -79,7 +120,8 @@ class _TrackingLaw:
         return self.kernels.nu_cl(x, j.reshape(j.shape[:-2] + (JETS_WIDTH,)), self.P, self.G)
 
     def __repr__(self):
-        return f"{type(self).__name__}(P={self.params!r}, backend={self.backend!r})"
+        extra = f", rejection={self.rejection!r}" if self.rejection is not None else ""
+        return f"{type(self).__name__}(P={self.params!r}, backend={self.backend!r}{extra})"
 
 
 class PaperController(_TrackingLaw):
@@ -122,21 +164,37 @@ class PaperController(_TrackingLaw):
     state_width = Z.size  #: the width of the state ``ctrl(t, z)`` takes
     output = "force"  #: it returns the vehicles' forces u (6)
     jet_order = 4  #: the highest trajectory derivative the law needs
-    c_stepper = "fully_actuated"  #: the generated C loop that runs it
+    _c_stepper = "fully_actuated"  #: the generated C loop that runs it (``c_stepper``; none with rejection)
 
     def __call__(self, t, z) -> np.ndarray:
-        return self.kernels.closed_loop_input(self.measured(z), self.jets(t), self.P, self.G)
+        if self.estimator is None:
+            return self.kernels.closed_loop_input(self.measured(z), self.jets(t), self.P, self.G)
+        return self._rejecting(t, self.measured(z))
 
-    def unchecked(self, t: float, z: np.ndarray) -> np.ndarray:
-        """``u_cl(t, z)`` for one float64 state (18,), without argument checks (inner loops).
+    def _rejecting(self, t, zm) -> np.ndarray:
+        """The rejecting law at a sample: step the estimate, cancel it, clip to the thrust limit, remember."""
+        u = self.kernels.closed_loop_input_rejecting(zm, self.jets(t), *self._dhat(t, zm), self.P, self.G)
+        u, limited = limit_forces(u, self.thrust_limit)
+        self.estimator.applied(zm, u, limited)
+        return u
 
-        No manifold check either: off the manifold this is the smooth extension of the generated
-        formulas, which is what an integrator's intermediate (RK4 stage) states need."""
-        return self.kernels.closed_loop_input.unchecked(z, self.jets(t), self.P, self.G)
+    @property
+    def unchecked(self):
+        """``unchecked(t, z)``: ``u_cl(t, z)`` for one float64 state (18,), without argument checks (inner
+        loops).  No manifold check either: off the manifold this is the smooth extension of the generated
+        formulas, which is what an integrator's intermediate (RK4 stage) states need.  With rejection, the
+        stateful law itself (once per sample)."""
+        if self.estimator is not None:
+            return self._rejecting
+        return lambda t, z: self.kernels.closed_loop_input.unchecked(z, self.jets(t), self.P, self.G)
 
-    def unchecked_jets(self, jets: np.ndarray, z: np.ndarray) -> np.ndarray:
-        """:meth:`unchecked` with the trajectory's jets at that time given (a precomputed row)."""
-        return self.kernels.closed_loop_input.unchecked(z, jets, self.P, self.G)
+    @property
+    def unchecked_jets(self):
+        """``unchecked_jets(jets, z)``: :attr:`unchecked` with the trajectory's jets at that time given (a
+        precomputed row); None with rejection (its estimate needs the time)."""
+        if self.estimator is not None:
+            return None
+        return lambda jets, z: self.kernels.closed_loop_input.unchecked(z, jets, self.P, self.G)
 
 
 class AttitudeController(_TrackingLaw):
@@ -162,22 +220,43 @@ class AttitudeController(_TrackingLaw):
     state_width = ZBAR.size
     output = "attitude"
     jet_order = 5
-    c_stepper = "attitude"
+    _c_stepper = "attitude"
 
     def __call__(self, t, zbar) -> np.ndarray:
-        return self.kernels.attitude_input(self.measured(zbar), self.jets(t), self.P, self.G)[0]
+        return self.details(t, zbar)[0]
 
     def details(self, t, zbar):
         """``(v, u_cl, r_star)``: the input, the fully actuated law it follows, the desired directions."""
-        return self.kernels.attitude_input(self.measured(zbar), self.jets(t), self.P, self.G)
+        if self.estimator is None:
+            return self.kernels.attitude_input(self.measured(zbar), self.jets(t), self.P, self.G)
+        return self._rejecting(t, self.measured(zbar))
 
-    def unchecked(self, t: float, zbar: np.ndarray):
-        """``(v, u_cl, r_star)`` for one float64 state (24,), without argument checks (inner loops)."""
-        return self.kernels.attitude_input.unchecked(zbar, self.jets(t), self.P, self.G)
+    def _rejecting(self, t, zm):
+        """The rejecting attitude law at a sample (as PaperController's): the throttle clipped to the thrust
+        limit, the forces it applies along the measured thrust directions remembered."""
+        v, u, r_star = self.kernels.attitude_input_rejecting(zm, self.jets(t), *self._dhat(t, zm), self.P, self.G)
+        thrust = np.clip(v[[V.U1, V.U2]], 0.0, self.thrust_limit)
+        limited = bool((thrust != v[[V.U1, V.U2]]).any())
+        v = v.copy()
+        v[[V.U1, V.U2]] = thrust
+        forces = np.concatenate([thrust[0] * zm[ZBAR.r1], thrust[1] * zm[ZBAR.r2]])
+        self.estimator.applied(zm[: Z.size], forces, limited)
+        return v, u, r_star
 
-    def unchecked_jets(self, jets: np.ndarray, zbar: np.ndarray):
-        """:meth:`unchecked` with the trajectory's jets at that time given (a precomputed row)."""
-        return self.kernels.attitude_input.unchecked(zbar, jets, self.P, self.G)
+    @property
+    def unchecked(self):
+        """``unchecked(t, zbar)``: ``(v, u_cl, r_star)`` for one float64 state (24,), without argument checks
+        (inner loops); with rejection, the stateful law itself (once per sample)."""
+        if self.estimator is not None:
+            return self._rejecting
+        return lambda t, zbar: self.kernels.attitude_input.unchecked(zbar, self.jets(t), self.P, self.G)
+
+    @property
+    def unchecked_jets(self):
+        """``unchecked_jets(jets, zbar)``: :attr:`unchecked` with the jets given; None with rejection."""
+        if self.estimator is not None:
+            return None
+        return lambda jets, zbar: self.kernels.attitude_input.unchecked(zbar, jets, self.P, self.G)
 
 
 

@@ -124,6 +124,13 @@ class MujocoPlant(Plant):
 
     engine = "mujoco"
 
+    def drag_model(self):
+        """On rigid vehicles their airframe's drag acts whenever they fly, in still air too (``drag=False``:
+        none); elsewhere as :meth:`Plant.drag_model`."""
+        if self.vehicles == "rigid" and self.drag is None:
+            return self.quadrotor.drag
+        return super().drag_model()
+
     def __post_init__(self):
         super().__post_init__()
         if self.cables != "hybrid":

@@ -41,7 +41,7 @@ class _Settings(ctypes.Structure):
         ("k_Omega", ctypes.c_double), ("k_r", ctypes.c_double), ("tau_max", ctypes.c_double * 3),
         ("alloc", ctypes.c_double * 16), ("mix", ctypes.c_double * 16),
         ("k_f", ctypes.c_double), ("f_min", ctypes.c_double), ("f_max", ctypes.c_double), ("decay", ctypes.c_double),
-        ("drag", ctypes.c_double * 3),
+        ("drag", ctypes.c_double * 5),
         ("thrust", ctypes.c_double * 2), ("w", ctypes.c_double * 6), ("r_star", ctypes.c_double * 6),
         ("r_k", ctypes.c_double * 6), ("u", ctypes.c_double * 6), ("has_rs", ctypes.c_int * 2),
         ("command", ctypes.c_double * 8), ("speeds", ctypes.c_double * 8), ("spun", ctypes.c_int),
@@ -118,7 +118,8 @@ class CEngineSteps:
             S.k_f, S.f_min, S.f_max = mo.k_f, mo.k_f * mo.omega_min**2, mo.k_f * mo.omega_max**2
             S.decay = float(np.exp(-e.h / mo.tau))
         if e.drag is not None:
-            S.drag[:] = [e.drag.c_xy, e.drag.c_z, e.drag.load]
+            D1, D2 = e.drag.vehicle(0), e.drag.vehicle(1)
+            S.drag[:] = [D1[0], D2[0], D1[2], D2[2], float(e.drag.load)]
         self.model, self.data = e.model._address, e.data._address
         self.forces = e.forces.ctypes.data if e.forces is not None else None
         self.wind = e.wind.ctypes.data if e.wind is not None else None

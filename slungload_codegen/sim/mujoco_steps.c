@@ -23,7 +23,7 @@ typedef struct {
     double J[6], k_omega, k_R, k_Omega, k_r, tau_max[3];
     double alloc[16], mix[16];   /* rotor thrusts -> (U, tau), and its inverse (row-major) */
     double k_f, f_min, f_max, decay; /* thrust range k_f w^2 at the speed limits; exp(-h / tau_m) */
-    double drag[3];              /* c_xy, c_z, load [N s/m] */
+    double drag[5];              /* c_xy1, c_xy2, c_z1, c_z2, load [N s/m] */
     /* the held sample */
     double thrust[2], w[6], r_star[6], r_k[6], u[6];
     int has_rs[2];
@@ -207,10 +207,11 @@ void slungload_mj_apply(mjData *d, const slungload_mj *S, const double *forces, 
         for (a = 0; a < 9; ++a) F[a] = forces[9 * row + a];
     if (S->has_drag) {
         const double *wv = wind + 3 * row, *v = d->qvel;
-        double D[3] = {S->drag[0], S->drag[0], S->drag[1]};
-        for (a = 0; a < 3; ++a) F[a] = F[a] + (-S->drag[2] * (v[a] - wv[a]));
-        for (i = 0; i < 2; ++i)
+        for (a = 0; a < 3; ++a) F[a] = F[a] + (-S->drag[4] * (v[a] - wv[a]));
+        for (i = 0; i < 2; ++i) {
+            const double D[3] = {S->drag[i], S->drag[i], S->drag[2 + i]}; /* vehicle i: c_xy_i, c_xy_i, c_z_i */
             for (a = 0; a < 3; ++a) F[3 + 3 * i + a] = F[3 + 3 * i + a] + (-D[a] * (d->qvel[S->qv[i] + a] - wv[a]));
+        }
     }
     for (a = 0; a < 3; ++a) {
         d->xfrc_applied[6 * S->body[0] + a] = F[a];

@@ -60,9 +60,13 @@ class Plant:
     turbulence : Dryden, optional
         Wind turbulence (:class:`~slungload_codegen.sim.turbulence.Dryden`, seeded): it acts through
         ``drag`` on the vehicles and the load.
-    drag : Drag, optional
-        Linear drag in the velocity relative to the air (:class:`~slungload_codegen.sim.turbulence.Drag`);
-        default none, or ``Drag()`` where there is turbulence.
+    mean_wind : array_like (3,)
+        A steady wind [m/s] (under the turbulence, if any): it acts through ``drag`` too.
+    drag : Drag or False, optional
+        Linear drag in the velocity relative to the air (:class:`~slungload_codegen.sim.turbulence.Drag`).
+        None (default): ``Drag()`` where the air moves (turbulence or a mean wind), none in still air; on
+        :class:`~slungload_codegen.MujocoPlant`'s rigid vehicles their airframe's, always.  ``False``: none
+        (a turbulence or a mean wind is then refused: it could not act).
     sensor_rate, sensor_latency : float
         The sensor (:mod:`~slungload_codegen.sim.sensors`): readings every 1/``sensor_rate`` s (None:
         one at every plant step), each available ``sensor_latency`` s after it was taken.  Both
@@ -84,6 +88,7 @@ class Plant:
     stick_speed: float = 1e-3
     turbulence: object = None
     drag: object = None
+    mean_wind: object = (0.0, 0.0, 0.0)
     sensor_rate: float | None = None
     sensor_latency: float = 0.0
 
@@ -108,8 +113,14 @@ class Plant:
             raise ParameterError(f"Plant.seed must be an integer >= 0; got {self.seed!r}")
         if self.turbulence is not None and not isinstance(self.turbulence, Dryden):
             raise ParameterError(f"Plant.turbulence must be a slc.Dryden or None; got {self.turbulence!r}")
-        if self.drag is not None and not isinstance(self.drag, Drag):
-            raise ParameterError(f"Plant.drag must be a slc.Drag or None; got {self.drag!r}")
+        if self.drag is not None and self.drag is not False and not isinstance(self.drag, Drag):
+            raise ParameterError(f"Plant.drag must be a slc.Drag, None (the default) or False (none); got {self.drag!r}")
+        w = as_numbers(self.mean_wind)
+        if w is None or w.shape != (3,) or not np.isfinite(w).all():
+            raise ParameterError(f"Plant.mean_wind must be a finite (3,) wind velocity [m/s]; got {self.mean_wind!r}")
+        if self.drag is False and (self.turbulence is not None or w.any()):
+            raise ParameterError("Plant(drag=False) with a turbulence or a mean wind: without drag the air cannot act "
+                                 "on the bodies; give drag=None (the default) or a slc.Drag")
         rate, latency = self.sensor_rate, self.sensor_latency
         if rate is not None and (isinstance(rate, bool) or not isinstance(rate, (int, float))
                                  or not (math.isfinite(rate) and rate > 0)):
@@ -140,21 +151,30 @@ class Plant:
                 and self.sensor_rate is None and self.sensor_latency == 0)
 
     def has_air(self) -> bool:
-        """True when the air acts on the bodies: turbulence or drag."""
-        return self.turbulence is not None or self.drag is not None
+        """True when the air acts on the bodies: drag (given, or the default where the air moves)."""
+        return self.drag_model() is not None
+
+    def air_moves(self) -> bool:
+        """True with a turbulence or a mean wind."""
+        return self.turbulence is not None or bool(np.any(self.mean_wind))
 
     def drag_model(self):
-        """The drag the wind acts through (``Drag()`` where there is turbulence and no drag given)."""
-        return self.drag if self.drag is not None else (Drag() if self.turbulence is not None else None)
+        """The drag the air acts through: the one given, ``Drag()`` where the air moves, None otherwise
+        (or with ``drag=False``)."""
+        if self.drag is False:
+            return None
+        return self.drag if self.drag is not None else (Drag() if self.air_moves() else None)
 
     def wind(self, n_steps: int, dt: float) -> np.ndarray | None:
-        """The air's velocity at t = j dt/2 (2 n_steps + 1, 3) [m/s]; zero without turbulence, None
-        where no drag acts."""
+        """The air's velocity at t = j dt/2 (2 n_steps + 1, 3) [m/s]: the mean wind plus the turbulence;
+        None where no drag acts."""
         if not self.has_air():
             return None
+        mean = np.asarray(self.mean_wind, dtype=float)
         if self.turbulence is None:
-            return np.zeros((2 * n_steps + 1, 3))
-        return np.ascontiguousarray(self.turbulence.velocities(np.arange(2 * n_steps + 1) * (0.5 * dt)))
+            return np.ascontiguousarray(np.broadcast_to(mean, (2 * n_steps + 1, 3)))
+        gusts = self.turbulence.velocities(np.arange(2 * n_steps + 1) * (0.5 * dt))
+        return np.ascontiguousarray(gusts + mean if mean.any() else gusts)
 
     # --- what the steppers need, for a run of n_steps of dt --------------------------------
     def true_params(self, model_P: np.ndarray) -> np.ndarray:

@@ -165,6 +165,7 @@ def simulate(ctrl, z0, t_final: float = 10.0, dt: float | None = None, method: s
     if plant is not None and (plant.has_air() or SensorBuffer.wanted(plant)):  # the Python loop's plant only
         engine = _python_only(plant, engine, substeps)
     engine = _hybrid_engine(spec, kernels, engine) if hybrid else _engine(spec, kernels, engine)
+    spec.begin_run(sampled=bool(substeps))
     settings = dict(method=method, dt=dt, control_rate=control_rate, substeps=substeps)
     if hybrid and engine == "c":
         jets = half_step_jets(spec, n, dt)
@@ -295,6 +296,7 @@ def _simulate_mujoco(ctrl, z0, t_final, dt, method, engine, plant, P, control_ra
     n = n_steps(t_final, period)
     jets = half_step_jets(spec, n, period) if spec.jets is not None else None
     mj = MujocoEngine(plant, spec, z0, P, n, period, substeps, engine)
+    spec.begin_run(sampled=True)
     start = time.perf_counter()
     samples = loop.run(mj, spec.law(ctrl, jets), n, period, continuous=False)
     return mj.result(samples, time.perf_counter() - start, control_rate)

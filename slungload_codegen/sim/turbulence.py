@@ -15,7 +15,7 @@ covariance over a step, Van Loan's method), so the sequence has the filter's sta
 at any step: one-sided PSD S(f) = 2π |H(j 2π f)|², variance σ² (tested against both).
 
 :class:`Drag` is linear in the velocity relative to the air, as RotorPy models rotor drag:
-F = −D (v_body − w) on each vehicle and on the load, D = diag(c_xy, c_xy, c_z).
+F = −D_i (v_i − w) on each vehicle and on the load, D_i = diag(c_xy_i, c_xy_i, c_z_i).
 """
 
 from __future__ import annotations
@@ -28,7 +28,8 @@ import numpy as np
 from ..arrays import as_numbers
 from ..errors import ParameterError
 
-__all__ = ["Dryden", "Drag", "INTENSITIES", "RANGES", "GRID_MEMORY_LIMIT", "dryden_scales"]
+__all__ = ["Dryden", "Drag", "INTENSITIES", "RANGES", "GRID_MEMORY_LIMIT", "ROTOR_DRAG_K_D", "ROTOR_DRAG_K_Z", "dryden_scales",
+           "rotor_drag"]
 
 KNOT, FOOT = 0.514444, 0.3048  # m/s, m
 # Where the model's numbers are meaningful and its filters stay well conditioned in float64: the
@@ -177,25 +178,59 @@ def _stationary(A, B) -> np.ndarray:
     return solve_continuous_lyapunov(A, -B @ B.T)
 
 
+# RotorPy's rotor drag (spencerfolk/rotorpy, rotorpy/vehicles/hummingbird_params.py): per rad/s of the
+# four rotors' summed speed, k_d = 1.19e-4 N s/m in the rotor plane and k_z = 2.32e-4 N s/m along the axis
+ROTOR_DRAG_K_D, ROTOR_DRAG_K_Z = 1.19e-4, 2.32e-4
+
+
 @dataclass(frozen=True)
 class Drag:
-    """Linear drag F = −D (v − w) on each vehicle (D = diag(c_xy, c_xy, c_z) [N s/m]) and on the load
-    (``load`` [N s/m], isotropic), w the wind's velocity.  The defaults are of the order of RotorPy's
-    rotor drag at hover for a small quadrotor (k_d = 1.19e-4 N s/m per rad/s of rotor speed, about
-    6000 rad/s over four rotors: 0.7 N s/m in the rotor plane)."""
+    """Linear drag F = −D_i (v_i − w) on vehicle i (D_i = diag(c_xy_i, c_xy_i, c_z_i) [N s/m]) and on the
+    load (``load`` [N s/m], isotropic), w the air's velocity; ``c_xy`` and ``c_z`` are one number for both
+    vehicles or one per vehicle.
 
-    c_xy: float = 0.7
-    c_z: float = 0.2
+    The defaults are RotorPy's rotor-drag rule (``ROTOR_DRAG_K_D``, ``ROTOR_DRAG_K_Z`` per rad/s of the
+    summed rotor speed) at the generic airframe's own hover: each vehicle holds its weight and its share
+    w_i of the load, (m_i + w_i m) g = 15.70 N and 22.56 N, on four rotors of k_f = 8.5e-6 N/(rad/s)², so
+    its rotors turn at 2718 and 3259 rad/s in all: c_xy = (0.323, 0.388), c_z = (0.631, 0.756) N s/m.
+    The load's 0.05 N s/m is our choice (a small body's parasitic drag)."""
+
+    c_xy: object = (0.3234, 0.3878)
+    c_z: object = (0.6305, 0.7560)
     load: float = 0.05
 
     def __post_init__(self):
         for name in ("c_xy", "c_z", "load"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v >= 0):
-                raise ParameterError(f"Drag.{name} must be a finite number >= 0 [N s/m]; got {v!r}")
+            v = as_numbers(getattr(self, name))
+            ok = v is not None and v.shape in (((), (2,)) if name != "load" else ((),))
+            if not ok or not (np.isfinite(v).all() and (v >= 0).all()):
+                what = "a finite number >= 0" if name == "load" else "a finite number >= 0, or one per vehicle"
+                raise ParameterError(f"Drag.{name} must be {what} [N s/m]; got {getattr(self, name)!r}")
+
+    def vehicle(self, i: int) -> np.ndarray:
+        """D_i's diagonal (c_xy_i, c_xy_i, c_z_i) of vehicle i (0 or 1)."""
+        c_xy = np.broadcast_to(np.asarray(self.c_xy, dtype=float), (2,))[i]
+        c_z = np.broadcast_to(np.asarray(self.c_z, dtype=float), (2,))[i]
+        return np.array([c_xy, c_xy, c_z])
 
     def forces(self, z: np.ndarray, wind: np.ndarray) -> np.ndarray:
         """The drag forces (F, F1, F2) (9,) on the load and the vehicles at state ``z`` in the wind
         velocity ``wind`` (3,)."""
-        D = np.array([self.c_xy, self.c_xy, self.c_z])
-        return np.concatenate([-self.load * (z[9:12] - wind), -D * (z[12:15] - wind), -D * (z[15:18] - wind)])
+        return np.concatenate([-float(self.load) * (z[9:12] - wind), -self.vehicle(0) * (z[12:15] - wind),
+                               -self.vehicle(1) * (z[15:18] - wind)])
+
+    def record(self) -> dict:
+        """What the provenance keeps of it (one number or one per vehicle, as given)."""
+        def plain(v):
+            a = np.asarray(v, dtype=float)
+            return a.tolist() if a.ndim else float(a)
+
+        return {"c_xy": plain(self.c_xy), "c_z": plain(self.c_z), "load": float(self.load)}
+
+
+def rotor_drag(m_i: float, share_N: float, k_f: float, g: float = 9.81) -> tuple[float, float]:
+    """(c_xy, c_z) [N s/m] of RotorPy's rule for a vehicle of mass ``m_i`` [kg] that also carries
+    ``share_N`` [N] of the load, on four rotors of thrust constant ``k_f``: k_d and k_z times the summed hover
+    speed 4 sqrt((m_i g + share) / (4 k_f))."""
+    speed = 4 * math.sqrt((m_i * g + share_N) / (4 * k_f))
+    return ROTOR_DRAG_K_D * speed, ROTOR_DRAG_K_Z * speed
