@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from .symbols import CHANNELS, DHAT, DHAT_RATE, E3, JETS5, OBS, OBSERVER, X, grav, jet, xn
+from .symbols import CHANNELS, DHAT, DHAT_ACC, DHAT_RATE, E3, JETS5, OBS, OBSERVER, X, grav, jet, xn
 from .symbols import NU as NU_ARG
 
 __all__ = ["observer_gains", "channel_accelerations", "observer_step", "disturbance_flow", "rejecting_law",
@@ -42,9 +42,11 @@ __all__ = ["observer_gains", "channel_accelerations", "observer_step", "disturba
 
 
 def observer_gains(omega: sp.Expr, h: sp.Expr) -> tuple:
-    """(k1, k2, k3): the current estimator's gains with the triple eigenvalue q = exp(−ω h) (module docstring)."""
+    """(k1, k2, k3, k4): the current estimator's gains with the quadruple eigenvalue q = exp(−ω h) (module
+    docstring): the coefficients of det(λ I − (I − K C) Φ) = (λ − q)⁴, solved by hand."""
     q = sp.exp(-omega * h)
-    return 1 - q**3, 3 * (1 - q) ** 2 * (1 + q) / (2 * h), (1 - q) ** 3 / h**2
+    return (1 - q**4, (1 - q) ** 2 * (11 * q**2 + 14 * q + 11) / (6 * h), 2 * (1 - q) ** 3 * (1 + q) / h**2,
+            (1 - q) ** 4 / h**3)
 
 
 def channel_accelerations(tr, u: sp.Matrix) -> sp.Matrix:
@@ -59,14 +61,15 @@ def observer_step() -> sp.Matrix:
     omega_p, omega_a, h = OBSERVER.symbols
     y = sp.Matrix([*X.symbols[3:6], *X.symbols[9:12], X.symbols[13], X.symbols[15]])  # v, ω, ω_θ, ω_ψ
     b = CHANNELS.symbols
-    yhat, d, r = (OBS.symbols[8 * k: 8 * k + 8] for k in range(3))
-    out = [None] * 24
+    yhat, d, r, a = (OBS.symbols[8 * k: 8 * k + 8] for k in range(4))
+    out = [None] * 32
     for i in range(8):
-        k1, k2, k3 = observer_gains(omega_p if i < 3 else omega_a, h)
-        y_pred = yhat[i] + h * (b[i] + d[i]) + h**2 / 2 * r[i]
-        d_pred = d[i] + h * r[i]
+        k1, k2, k3, k4 = observer_gains(omega_p if i < 3 else omega_a, h)
+        y_pred = yhat[i] + h * (b[i] + d[i]) + h**2 / 2 * r[i] + h**3 / 6 * a[i]
+        d_pred = d[i] + h * r[i] + h**2 / 2 * a[i]
+        r_pred = r[i] + h * a[i]
         e = y[i] - y_pred
-        out[i], out[8 + i], out[16 + i] = y_pred + k1 * e, d_pred + k2 * e, r[i] + k3 * e
+        out[i], out[8 + i], out[16 + i], out[24 + i] = y_pred + k1 * e, d_pred + k2 * e, r_pred + k3 * e, a[i] + k4 * e
     return sp.Matrix(out)
 
 
@@ -99,9 +102,9 @@ def rejecting_law(C) -> tuple[sp.Matrix, dict]:
     """ν of the rejecting law in x, the jets, d̂, its rate and the gains, and the jets' substitution it makes:
     the paper's ν_cl with p̈* less d̂_v and p*⁽³⁾ less its rate (U = u_DI + γ − d̂_v, whose exact derivatives
     the backstepping reads), then τ − Π(n) d̂_ω, τ_θ − d̂_θ, τ_ψ − d̂_ψ."""
-    d, r = DHAT.symbols, DHAT_RATE.symbols
-    d_v, d_w = sp.Matrix(d[0:3]), sp.Matrix(d[3:6])
-    jets = {**{jet[2][j]: jet[2][j] - d_v[j] for j in range(3)}, **{jet[3][j]: jet[3][j] - r[j] for j in range(3)}}
+    d, r, a = DHAT.symbols, DHAT_RATE.symbols, DHAT_ACC.symbols
+    d_w = sp.Matrix(d[3:6])
+    jets = {jet[k][j]: jet[k][j] - part[j] for k, part in ((2, d), (3, r), (4, a)) for j in range(3)}
     nu = C.nu.xreplace(jets)
     n = xn
     tau_bias = d_w - n * (n.T * d_w)[0]
@@ -155,7 +158,7 @@ def rejection_kernels(tr, C) -> tuple:
             "The rejecting law nu(t, x, dhat): nu_cl with U = u_DI + gamma - dhat_v, then tau - Pi(n) dhat_omega, "
             "tau_theta - dhat_theta, tau_psi - dhat_psi.",
             "docs/math.md §12 (SPEC §7)",
-            (X, JETS, DHAT, DHAT_RATE, P, gains),
+            (X, JETS, DHAT, DHAT_RATE, DHAT_ACC, P, gains),
             (O("nu", nu, "transformed input nu (6)"),),
             requires="x_law_domain",
             cse=None,
@@ -164,7 +167,7 @@ def rejection_kernels(tr, C) -> tuple:
             "closed_loop_input_rejecting_closed_form",
             "u(t, z, dhat) = ubar(z, nu_rejecting(t, g(z), dhat)) in one closed form, without the rank check.",
             "docs/math.md §12, SPEC §5-7",
-            (z, JETS, DHAT, DHAT_RATE, P, gains),
+            (z, JETS, DHAT, DHAT_RATE, DHAT_ACC, P, gains),
             (
                 Output.of("u", tr.ubar.u, "vehicle forces (u1, u2) [N]"),
                 Output.of("rank_margin", tr.ubar.rank_margin, "rank margins of the solve"),
@@ -177,7 +180,7 @@ def rejection_kernels(tr, C) -> tuple:
             "closed_loop_input_rejecting",
             "The rejecting closed-loop input u(t, z, dhat) = ubar(z, nu_rejecting(t, g(z), dhat)).",
             "docs/math.md §12",
-            (z, JETS, DHAT, DHAT_RATE, P, gains),
+            (z, JETS, DHAT, DHAT_RATE, DHAT_ACC, P, gains),
             (Output("u", (6,), (), "vehicle forces (u1, u2) [N]"),),
             composite=True,
             uses=("closed_loop_input_rejecting_closed_form",),
@@ -185,16 +188,16 @@ def rejection_kernels(tr, C) -> tuple:
             notes="dhat = 0 is closed_loop_input (to rounding).  Fails (status 1) where ubar does.",
             requires="z_domain",
         ),
-        rate_kernel("nu_rejecting_rate", "nu_rejecting", (X, XDOT, JETS, JETS_DOT, DHAT, DHAT_RATE, P, gains),
+        rate_kernel("nu_rejecting_rate", "nu_rejecting", (X, XDOT, JETS, JETS_DOT, DHAT, DHAT_RATE, DHAT_ACC, P, gains),
                     (("nu", (6,), "nu of the rejecting law"),),
-                    (("x", "xdot"), ("jets", "jets_dot"), ("dhat", "dhat_rate")),
+                    (("x", "xdot"), ("jets", "jets_dot"), ("dhat", "dhat_rate"), ("dhat_rate", "dhat_acc")),
                     "nu_rejecting and its rate along (xdot, jets_dot, dhat_rate): d a ramp between samples.",
                     "docs/math.md §12", "x_domain"),
         KernelSpec(
             "closed_loop_input_rejecting_rate",
             "The rejecting u(t, z, dhat) and its exact time derivative along zdot, d the ramp dhat + dhat_rate t.",
             "docs/math.md §12, SPEC §8",
-            (z, ZDOT, JETS5, DHAT, DHAT_RATE, P, gains),
+            (z, ZDOT, JETS5, DHAT, DHAT_RATE, DHAT_ACC, P, gains),
             (Output("u", (6,), (), "u [N]"), Output("u_dot", (6,), (), "d/dt u along zdot [N/s]")),
             composite=True,
             uses=("state_transform_rate", "nu_rejecting_rate", "input_transform_closed_form_rate"),
@@ -207,7 +210,7 @@ def rejection_kernels(tr, C) -> tuple:
             "The attitude loop (SPEC §8) on the rejecting law: throttle and thrust-direction rates from u(t, z, dhat) "
             "and its exact rate along zdot = Z(z, (U1 r1, U2 r2)) + dzdot(dhat), d the ramp dhat + dhat_rate t.",
             "docs/math.md §12, SPEC §8",
-            (ZBAR, JETS5, DHAT, DHAT_RATE, P, gains),
+            (ZBAR, JETS5, DHAT, DHAT_RATE, DHAT_ACC, P, gains),
             (
                 Output("v", (8,), (), "input (U1, U2, omega_r1, omega_r2) of attitude_vector_field"),
                 Output("u", (6,), (), "the fully actuated rejecting law it follows [N]"),

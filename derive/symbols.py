@@ -36,6 +36,7 @@ __all__ = [
     "CHANNELS",
     "DHAT",
     "DHAT_RATE",
+    "DHAT_ACC",
     "OBS",
     "OBSERVER",
 ]
@@ -322,25 +323,27 @@ CHANNELS = _channels("b", "b_", "the channels' accelerations under an input: R(z
                      "x's rates (v', omega', omega_theta', omega_psi')", "the model's")
 DHAT = _channels("dhat", "dhat_", "estimated disturbances of the channels: what acts on v', omega', omega_theta', "
                  "omega_psi' beyond the model (external forces, model error)", "estimated disturbance")
-DHAT_RATE = _rate_arg(DHAT, "dhat_rate")  # the estimate's rate: the law models d as a ramp between samples
+DHAT_RATE = _rate_arg(DHAT, "dhat_rate")  # the estimate's rate and second derivative: the law reads d as
+DHAT_ACC = _rate_arg(DHAT_RATE, "dhat_acc")  # the observer's model, d + r t + s t^2/2 between samples
 _OBS_PARTS = (  # (prefix, what, the units of the v channels and of the angular ones)
     ("yhat", "rate estimate", "m/s", "rad/s"),
     ("dobs", "disturbance estimate", "m/s^2", "rad/s^2"),
     ("robs", "disturbance rate estimate", "m/s^3", "rad/s^3"),
+    ("sobs", "disturbance second-derivative estimate", "m/s^4", "rad/s^4"),
 )
 OBS = _arg(
     "obs",
     "the disturbance observer's state: per channel (in the order of b) the rate estimate, the disturbance "
-    "estimate and the disturbance's rate",
+    "estimate, its rate and its second derivative",
     [(sp.Symbol(f"{prefix}_{i}", real=True), f"{what}, {_CHANNEL_WHAT[i]} channel [{lin if i < 3 else ang}]")
      for prefix, what, lin, ang in _OBS_PARTS for i in range(8)],
-    [("y", 8), ("d", 8), ("r", 8)],
+    [("y", 8), ("d", 8), ("r", 8), ("s", 8)],
 )
 obs_omega_p, obs_omega_a, obs_h = sp.symbols("omega_p omega_a h_obs", positive=True)
 OBSERVER = _arg(
     "observer",
     "the observer's settings: its bandwidths and the sample period",
-    [(obs_omega_p, "omega_p: bandwidth of the load-velocity channels [rad/s] (triple pole)"),
-     (obs_omega_a, "omega_a: bandwidth of the angular channels [rad/s] (triple pole)"),
+    [(obs_omega_p, "omega_p: bandwidth of the load-velocity channels [rad/s] (quadruple pole)"),
+     (obs_omega_a, "omega_a: bandwidth of the angular channels [rad/s] (quadruple pole)"),
      (obs_h, "h: the sample period the observer steps over [s]")],
 )

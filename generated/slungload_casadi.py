@@ -15,7 +15,7 @@ are symbolic): keep the states of an optimisation inside the domain Z~ (SPEC §4
 """
 
 import casadi
-from casadi import acos as arccos, atan2 as arctan2, cos, sin, sqrt, pi, vertcat, horzcat  # noqa: F401
+from casadi import acos as arccos, atan2 as arctan2, cos, exp, sin, sqrt, pi, vertcat, horzcat  # noqa: F401
 
 # Layout, status codes and tolerances (derive/layout.py)
 Z_SIZE = 18  # entries of z
@@ -97,10 +97,11 @@ DHAT_V = 0  # v: 3 entries
 DHAT_OMEGA = 3  # omega: 3 entries
 DHAT_THETA = 6  # theta: 1 entry
 DHAT_PSI = 7  # psi: 1 entry
-OBS_SIZE = 24  # entries of obs
+OBS_SIZE = 32  # entries of obs
 OBS_Y = 0  # y: 8 entries
 OBS_D = 8  # d: 8 entries
 OBS_R = 16  # r: 8 entries
+OBS_S = 24  # s: 8 entries
 OBSERVER_SIZE = 3  # entries of observer
 OBSERVER_OMEGA_P = 0  # omega_p: 1 entry
 OBSERVER_OMEGA_A = 1  # omega_a: 1 entry
@@ -152,14 +153,14 @@ SIGNATURES = {
     "forced_tensions": ((("z", 18), ("u", 6), ("f", 9), ("P", 8), ), (("T", [2]), )),
     "forced_vector_field": ((("z", 18), ("u", 6), ("f", 9), ("P", 8), ), (("zdot", [18]), )),
     "rejection_channels": ((("z", 18), ("u", 6), ("P", 8), ), (("b", [8]), )),
-    "rejection_observer_step": ((("x", 16), ("b", 8), ("obs", 24), ("observer", 3), ), (("obs_next", [24]), )),
+    "rejection_observer_step": ((("x", 16), ("b", 8), ("obs", 32), ("observer", 3), ), (("obs_next", [32]), )),
     "rejection_flow": ((("z", 18), ("dhat", 8), ("P", 8), ), (("dzdot", [18]), )),
-    "nu_rejecting": ((("x", 16), ("jets", 15), ("dhat", 8), ("dhat_rate", 8), ("P", 8), ("gains", 15), ), (("nu", [6]), )),
-    "closed_loop_input_rejecting_closed_form": ((("z", 18), ("jets", 15), ("dhat", 8), ("dhat_rate", 8), ("P", 8), ("gains", 15), ), (("u", [6]), ("rank_margin", [2]), )),
-    "closed_loop_input_rejecting": ((("z", 18), ("jets", 15), ("dhat", 8), ("dhat_rate", 8), ("P", 8), ("gains", 15), ), (("u", [6]), )),
-    "nu_rejecting_rate": ((("x", 16), ("xdot", 16), ("jets", 15), ("jets_dot", 15), ("dhat", 8), ("dhat_rate", 8), ("P", 8), ("gains", 15), ), (("nu", [6]), ("nu_dot", [6]), )),
-    "closed_loop_input_rejecting_rate": ((("z", 18), ("zdot", 18), ("jets", 18), ("dhat", 8), ("dhat_rate", 8), ("P", 8), ("gains", 15), ), (("u", [6]), ("u_dot", [6]), )),
-    "attitude_input_rejecting": ((("zbar", 24), ("jets", 18), ("dhat", 8), ("dhat_rate", 8), ("P", 8), ("gains", 15), ), (("v", [8]), ("u", [6]), ("r_star", [6]), )),
+    "nu_rejecting": ((("x", 16), ("jets", 15), ("dhat", 8), ("dhat_rate", 8), ("dhat_acc", 8), ("P", 8), ("gains", 15), ), (("nu", [6]), )),
+    "closed_loop_input_rejecting_closed_form": ((("z", 18), ("jets", 15), ("dhat", 8), ("dhat_rate", 8), ("dhat_acc", 8), ("P", 8), ("gains", 15), ), (("u", [6]), ("rank_margin", [2]), )),
+    "closed_loop_input_rejecting": ((("z", 18), ("jets", 15), ("dhat", 8), ("dhat_rate", 8), ("dhat_acc", 8), ("P", 8), ("gains", 15), ), (("u", [6]), )),
+    "nu_rejecting_rate": ((("x", 16), ("xdot", 16), ("jets", 15), ("jets_dot", 15), ("dhat", 8), ("dhat_rate", 8), ("dhat_acc", 8), ("P", 8), ("gains", 15), ), (("nu", [6]), ("nu_dot", [6]), )),
+    "closed_loop_input_rejecting_rate": ((("z", 18), ("zdot", 18), ("jets", 18), ("dhat", 8), ("dhat_rate", 8), ("dhat_acc", 8), ("P", 8), ("gains", 15), ), (("u", [6]), ("u_dot", [6]), )),
+    "attitude_input_rejecting": ((("zbar", 24), ("jets", 18), ("dhat", 8), ("dhat_rate", 8), ("dhat_acc", 8), ("P", 8), ("gains", 15), ), (("v", [8]), ("u", [6]), ("r_star", [6]), )),
     "hybrid_tensions": ((("z", 18), ("u", 6), ("f", 9), ("taut", 2), ("P", 8), ), (("T", [2]), )),
     "hybrid_vector_field": ((("z", 18), ("u", 6), ("f", 9), ("taut", 2), ("P", 8), ), (("zdot", [18]), )),
     "cable_impulse": ((("z", 18), ("target", 2), ("taut", 2), ("P", 8), ), (("z_after", [18]), ("J", [2]), )),
@@ -5536,9 +5537,9 @@ def rejection_channels(z, u, P):
 def rejection_observer_step(x, b, obs, observer):
     """One sample period of the disturbance observer: predicted under the held input's channel accelerations b, corrected with the rates of the new measured x.
 
-    docs/math.md §12.  Returns obs_next (24,).
+    docs/math.md §12.  Returns obs_next (32,).
     """
-    # Total ops: 197
+    # Total ops: 307
     xv_x = x[3]
     xv_y = x[4]
     xv_z = x[5]
@@ -5579,49 +5580,70 @@ def rejection_observer_step(x, b, obs, observer):
     robs_5 = obs[21]
     robs_6 = obs[22]
     robs_7 = obs[23]
+    sobs_0 = obs[24]
+    sobs_1 = obs[25]
+    sobs_2 = obs[26]
+    sobs_3 = obs[27]
+    sobs_4 = obs[28]
+    sobs_5 = obs[29]
+    sobs_6 = obs[30]
+    sobs_7 = obs[31]
     omega_p = observer[0]
     omega_a = observer[1]
     h_obs = observer[2]
     _tmp0 = h_obs*(b_0 + dobs_0)
     _tmp1 = ((h_obs)*(h_obs))
     _tmp2 = _tmp1*robs_0
-    _tmp3 = 2*_tmp0 + _tmp2 - 2*xv_x + 2*yhat_0
-    _tmp4 = h_obs*omega_p
-    _tmp5 = (1.0/2.0) - (1.0/2.0)*exp(-3*_tmp4)
-    _tmp6 = h_obs*(b_1 + dobs_1)
-    _tmp7 = _tmp1*robs_1
-    _tmp8 = 2*_tmp6 + _tmp7 - 2*xv_y + 2*yhat_1
-    _tmp9 = h_obs*(b_2 + dobs_2)
-    _tmp10 = _tmp1*robs_2
-    _tmp11 = _tmp10 + 2*_tmp9 - 2*xv_z + 2*yhat_2
-    _tmp12 = h_obs*(b_3 + dobs_3)
-    _tmp13 = _tmp1*robs_3
-    _tmp14 = 2*_tmp12 + _tmp13 - 2*xw_x + 2*yhat_3
-    _tmp15 = h_obs*omega_a
-    _tmp16 = (1.0/2.0) - (1.0/2.0)*exp(-3*_tmp15)
-    _tmp17 = h_obs*(b_4 + dobs_4)
-    _tmp18 = _tmp1*robs_4
-    _tmp19 = 2*_tmp17 + _tmp18 - 2*xw_y + 2*yhat_4
-    _tmp20 = h_obs*(b_5 + dobs_5)
-    _tmp21 = _tmp1*robs_5
-    _tmp22 = 2*_tmp20 + _tmp21 - 2*xw_z + 2*yhat_5
-    _tmp23 = h_obs*(b_6 + dobs_6)
-    _tmp24 = _tmp1*robs_6
-    _tmp25 = 2*_tmp23 + _tmp24 - 2*x_omega_theta + 2*yhat_6
-    _tmp26 = h_obs*(b_7 + dobs_7)
-    _tmp27 = _tmp1*robs_7
-    _tmp28 = 2*_tmp26 + _tmp27 - 2*x_omega_psi + 2*yhat_7
-    _tmp29 = exp(-_tmp4)
-    _tmp30 = 1 - _tmp29
-    _tmp31 = ((3.0/4.0))/h_obs
-    _tmp32 = ((_tmp30)*(_tmp30))*_tmp31*(_tmp29 + 1)
-    _tmp33 = exp(-_tmp15)
-    _tmp34 = 1 - _tmp33
-    _tmp35 = _tmp31*((_tmp34)*(_tmp34))*(_tmp33 + 1)
-    _tmp36 = ((1.0/2.0))/_tmp1
-    _tmp37 = ((_tmp30)*(_tmp30)*(_tmp30))*_tmp36
-    _tmp38 = ((_tmp34)*(_tmp34)*(_tmp34))*_tmp36
-    _obs_next = vertcat(_tmp0 + ((1.0/2.0))*_tmp2 - _tmp3*_tmp5 + yhat_0, -_tmp5*_tmp8 + _tmp6 + ((1.0/2.0))*_tmp7 + yhat_1, ((1.0/2.0))*_tmp10 - _tmp11*_tmp5 + _tmp9 + yhat_2, _tmp12 + ((1.0/2.0))*_tmp13 - _tmp14*_tmp16 + yhat_3, -_tmp16*_tmp19 + _tmp17 + ((1.0/2.0))*_tmp18 + yhat_4, -_tmp16*_tmp22 + _tmp20 + ((1.0/2.0))*_tmp21 + yhat_5, -_tmp16*_tmp25 + _tmp23 + ((1.0/2.0))*_tmp24 + yhat_6, -_tmp16*_tmp28 + _tmp26 + ((1.0/2.0))*_tmp27 + yhat_7, -_tmp3*_tmp32 + dobs_0 + h_obs*robs_0, -_tmp32*_tmp8 + dobs_1 + h_obs*robs_1, -_tmp11*_tmp32 + dobs_2 + h_obs*robs_2, -_tmp14*_tmp35 + dobs_3 + h_obs*robs_3, -_tmp19*_tmp35 + dobs_4 + h_obs*robs_4, -_tmp22*_tmp35 + dobs_5 + h_obs*robs_5, -_tmp25*_tmp35 + dobs_6 + h_obs*robs_6, -_tmp28*_tmp35 + dobs_7 + h_obs*robs_7, -_tmp3*_tmp37 + robs_0, -_tmp37*_tmp8 + robs_1, -_tmp11*_tmp37 + robs_2, -_tmp14*_tmp38 + robs_3, -_tmp19*_tmp38 + robs_4, -_tmp22*_tmp38 + robs_5, -_tmp25*_tmp38 + robs_6, -_tmp28*_tmp38 + robs_7)
+    _tmp3 = ((h_obs)*(h_obs)*(h_obs))
+    _tmp4 = _tmp3*sobs_0
+    _tmp5 = 6*_tmp0 + 3*_tmp2 + _tmp4 - 6*xv_x + 6*yhat_0
+    _tmp6 = h_obs*omega_p
+    _tmp7 = (1.0/6.0) - (1.0/6.0)*exp(-4*_tmp6)
+    _tmp8 = h_obs*(b_1 + dobs_1)
+    _tmp9 = _tmp1*robs_1
+    _tmp10 = _tmp3*sobs_1
+    _tmp11 = _tmp10 + 6*_tmp8 + 3*_tmp9 - 6*xv_y + 6*yhat_1
+    _tmp12 = h_obs*(b_2 + dobs_2)
+    _tmp13 = _tmp1*robs_2
+    _tmp14 = _tmp3*sobs_2
+    _tmp15 = 6*_tmp12 + 3*_tmp13 + _tmp14 - 6*xv_z + 6*yhat_2
+    _tmp16 = h_obs*(b_3 + dobs_3)
+    _tmp17 = _tmp1*robs_3
+    _tmp18 = _tmp3*sobs_3
+    _tmp19 = 6*_tmp16 + 3*_tmp17 + _tmp18 - 6*xw_x + 6*yhat_3
+    _tmp20 = h_obs*omega_a
+    _tmp21 = (1.0/6.0) - (1.0/6.0)*exp(-4*_tmp20)
+    _tmp22 = h_obs*(b_4 + dobs_4)
+    _tmp23 = _tmp1*robs_4
+    _tmp24 = _tmp3*sobs_4
+    _tmp25 = 6*_tmp22 + 3*_tmp23 + _tmp24 - 6*xw_y + 6*yhat_4
+    _tmp26 = h_obs*(b_5 + dobs_5)
+    _tmp27 = _tmp1*robs_5
+    _tmp28 = _tmp3*sobs_5
+    _tmp29 = 6*_tmp26 + 3*_tmp27 + _tmp28 - 6*xw_z + 6*yhat_5
+    _tmp30 = h_obs*(b_6 + dobs_6)
+    _tmp31 = _tmp1*robs_6
+    _tmp32 = _tmp3*sobs_6
+    _tmp33 = 6*_tmp30 + 3*_tmp31 + _tmp32 - 6*x_omega_theta + 6*yhat_6
+    _tmp34 = h_obs*(b_7 + dobs_7)
+    _tmp35 = _tmp1*robs_7
+    _tmp36 = _tmp3*sobs_7
+    _tmp37 = 6*_tmp34 + 3*_tmp35 + _tmp36 - 6*x_omega_psi + 6*yhat_7
+    _tmp38 = ((1.0/2.0))*_tmp1
+    _tmp39 = exp(-_tmp6)
+    _tmp40 = 1 - _tmp39
+    _tmp41 = ((1.0/36.0))/h_obs
+    _tmp42 = ((_tmp40)*(_tmp40))*_tmp41*(14*_tmp39 + 11 + 11*exp(-2*_tmp6))
+    _tmp43 = exp(-_tmp20)
+    _tmp44 = 1 - _tmp43
+    _tmp45 = _tmp41*((_tmp44)*(_tmp44))*(14*_tmp43 + 11 + 11*exp(-2*_tmp20))
+    _tmp46 = ((1.0/3.0))/_tmp1
+    _tmp47 = ((_tmp40)*(_tmp40)*(_tmp40))*_tmp46*(_tmp39 + 1)
+    _tmp48 = ((_tmp44)*(_tmp44)*(_tmp44))*_tmp46*(_tmp43 + 1)
+    _tmp49 = ((1.0/6.0))/_tmp3
+    _tmp50 = ((_tmp40)*(_tmp40)*(_tmp40)*(_tmp40))*_tmp49
+    _tmp51 = ((_tmp44)*(_tmp44)*(_tmp44)*(_tmp44))*_tmp49
+    _obs_next = vertcat(_tmp0 + ((1.0/2.0))*_tmp2 + ((1.0/6.0))*_tmp4 - _tmp5*_tmp7 + yhat_0, ((1.0/6.0))*_tmp10 - _tmp11*_tmp7 + _tmp8 + ((1.0/2.0))*_tmp9 + yhat_1, _tmp12 + ((1.0/2.0))*_tmp13 + ((1.0/6.0))*_tmp14 - _tmp15*_tmp7 + yhat_2, _tmp16 + ((1.0/2.0))*_tmp17 + ((1.0/6.0))*_tmp18 - _tmp19*_tmp21 + yhat_3, -_tmp21*_tmp25 + _tmp22 + ((1.0/2.0))*_tmp23 + ((1.0/6.0))*_tmp24 + yhat_4, -_tmp21*_tmp29 + _tmp26 + ((1.0/2.0))*_tmp27 + ((1.0/6.0))*_tmp28 + yhat_5, -_tmp21*_tmp33 + _tmp30 + ((1.0/2.0))*_tmp31 + ((1.0/6.0))*_tmp32 + yhat_6, -_tmp21*_tmp37 + _tmp34 + ((1.0/2.0))*_tmp35 + ((1.0/6.0))*_tmp36 + yhat_7, _tmp38*sobs_0 - _tmp42*_tmp5 + dobs_0 + h_obs*robs_0, -_tmp11*_tmp42 + _tmp38*sobs_1 + dobs_1 + h_obs*robs_1, -_tmp15*_tmp42 + _tmp38*sobs_2 + dobs_2 + h_obs*robs_2, -_tmp19*_tmp45 + _tmp38*sobs_3 + dobs_3 + h_obs*robs_3, -_tmp25*_tmp45 + _tmp38*sobs_4 + dobs_4 + h_obs*robs_4, -_tmp29*_tmp45 + _tmp38*sobs_5 + dobs_5 + h_obs*robs_5, -_tmp33*_tmp45 + _tmp38*sobs_6 + dobs_6 + h_obs*robs_6, -_tmp37*_tmp45 + _tmp38*sobs_7 + dobs_7 + h_obs*robs_7, -_tmp47*_tmp5 + h_obs*sobs_0 + robs_0, -_tmp11*_tmp47 + h_obs*sobs_1 + robs_1, -_tmp15*_tmp47 + h_obs*sobs_2 + robs_2, -_tmp19*_tmp48 + h_obs*sobs_3 + robs_3, -_tmp25*_tmp48 + h_obs*sobs_4 + robs_4, -_tmp29*_tmp48 + h_obs*sobs_5 + robs_5, -_tmp33*_tmp48 + h_obs*sobs_6 + robs_6, -_tmp37*_tmp48 + h_obs*sobs_7 + robs_7, -_tmp5*_tmp50 + sobs_0, -_tmp11*_tmp50 + sobs_1, -_tmp15*_tmp50 + sobs_2, -_tmp19*_tmp51 + sobs_3, -_tmp25*_tmp51 + sobs_4, -_tmp29*_tmp51 + sobs_5, -_tmp33*_tmp51 + sobs_6, -_tmp37*_tmp51 + sobs_7)
     return _obs_next
 
 
@@ -5713,12 +5735,12 @@ def rejection_flow(z, dhat, P):
     return _dzdot
 
 
-def nu_rejecting(x, jets, dhat, dhat_rate, P, gains):
+def nu_rejecting(x, jets, dhat, dhat_rate, dhat_acc, P, gains):
     """The rejecting law nu(t, x, dhat): nu_cl with U = u_DI + gamma - dhat_v, then tau - Pi(n) dhat_omega, tau_theta - dhat_theta, tau_psi - dhat_psi.
 
     docs/math.md §12 (SPEC §7).  Returns nu (6,).
     """
-    # Total ops: 699
+    # Total ops: 702
     xp_x = x[0]
     xp_y = x[1]
     xp_z = x[2]
@@ -5761,6 +5783,9 @@ def nu_rejecting(x, jets, dhat, dhat_rate, P, gains):
     ddhat_0 = dhat_rate[0]
     ddhat_1 = dhat_rate[1]
     ddhat_2 = dhat_rate[2]
+    dddhat_0 = dhat_acc[0]
+    dddhat_1 = dhat_acc[1]
+    dddhat_2 = dhat_acc[2]
     g = P[7]
     theta_star = gains[0]
     k_theta = gains[1]
@@ -5913,10 +5938,10 @@ def nu_rejecting(x, jets, dhat, dhat_rate, P, gains):
     _tmp134 = _tmp85*xn_y
     _tmp135 = _tmp95*xn_z
     _tmp136 = _tmp104*_tmp15 + _tmp105*_tmp28 + _tmp125*xn_x + _tmp127*xn_y + _tmp128*xn_z - _tmp129*_tmp6 + _tmp129*_tmp72 - _tmp13*_tmp133 - _tmp130*_tmp21 + _tmp130*_tmp81 - _tmp131*_tmp34 + _tmp131*_tmp90 + _tmp132*_tmp41 + _tmp133*_tmp74 - _tmp134*_tmp26 + _tmp134*_tmp83 - _tmp135*_tmp39 + _tmp135*_tmp93
-    _tmp137 = -_tmp122*_tmp77 + _tmp46*(-((_tmp0)*(_tmp0)*(_tmp0))*_tmp124/((_tmp3)*(_tmp3)*sqrt(_tmp3)) + _tmp0*_tmp124*_tmp70 + _tmp104*_tmp43*_tmp75 + 3*_tmp111*_tmp126*((_tmp7)*(_tmp7)*(_tmp7)) - _tmp112*_tmp12*_tmp76 - _tmp125*_tmp75 + 2*_tmp126*_tmp61 + _tmp136*_tmp75*xn_x + _tmp73*_tmp76 + pd4_x)
+    _tmp137 = -_tmp122*_tmp77 + _tmp46*(-((_tmp0)*(_tmp0)*(_tmp0))*_tmp124/((_tmp3)*(_tmp3)*sqrt(_tmp3)) + _tmp0*_tmp124*_tmp70 + _tmp104*_tmp43*_tmp75 + 3*_tmp111*_tmp126*((_tmp7)*(_tmp7)*(_tmp7)) - _tmp112*_tmp12*_tmp76 - _tmp125*_tmp75 + 2*_tmp126*_tmp61 + _tmp136*_tmp75*xn_x + _tmp73*_tmp76 - dddhat_0 + pd4_x)
     _tmp138 = _tmp123*_tmp23
     _tmp139 = _tmp12*((_tmp85)*(_tmp85))
-    _tmp140 = -_tmp122*_tmp86 + _tmp46*(_tmp105*_tmp43*_tmp84 + 3*_tmp107*_tmp139*((_tmp22)*(_tmp22)*(_tmp22)) - _tmp108*_tmp12*_tmp85 - _tmp127*_tmp84 + _tmp136*_tmp84*xn_y - _tmp138*((_tmp17)*(_tmp17)*(_tmp17))/((_tmp19)*(_tmp19)*sqrt(_tmp19)) + _tmp138*_tmp17*_tmp79 + 2*_tmp139*_tmp66 + _tmp82*_tmp85 + pd4_y)
+    _tmp140 = -_tmp122*_tmp86 + _tmp46*(_tmp105*_tmp43*_tmp84 + 3*_tmp107*_tmp139*((_tmp22)*(_tmp22)*(_tmp22)) - _tmp108*_tmp12*_tmp85 - _tmp127*_tmp84 + _tmp136*_tmp84*xn_y - _tmp138*((_tmp17)*(_tmp17)*(_tmp17))/((_tmp19)*(_tmp19)*sqrt(_tmp19)) + _tmp138*_tmp17*_tmp79 + 2*_tmp139*_tmp66 + _tmp82*_tmp85 - dddhat_1 + pd4_y)
     _tmp141 = k_a*xn_z
     _tmp142 = _tmp30*_tmp33*_tmp58
     _tmp143 = -_tmp35*_tmp92
@@ -5937,7 +5962,7 @@ def nu_rejecting(x, jets, dhat, dhat_rate, P, gains):
     _tmp158 = _tmp115*_tmp120 - _tmp118*_tmp28
     _tmp159 = _tmp123*_tmp36
     _tmp160 = _tmp12*((_tmp95)*(_tmp95))
-    _tmp161 = -_tmp122*_tmp96 + _tmp46*(-_tmp12*_tmp156*_tmp95 - _tmp128*_tmp94 + _tmp132*_tmp43*_tmp94 + _tmp136*_tmp94*xn_z + 2*_tmp143*_tmp160 + 3*_tmp155*_tmp160*((_tmp35)*(_tmp35)*(_tmp35)) - _tmp159*((_tmp30)*(_tmp30)*(_tmp30))/((_tmp32)*(_tmp32)*sqrt(_tmp32)) + _tmp159*_tmp30*_tmp88 + _tmp91*_tmp95 + pd4_z)
+    _tmp161 = -_tmp122*_tmp96 + _tmp46*(-_tmp12*_tmp156*_tmp95 - _tmp128*_tmp94 + _tmp132*_tmp43*_tmp94 + _tmp136*_tmp94*xn_z + 2*_tmp143*_tmp160 + 3*_tmp155*_tmp160*((_tmp35)*(_tmp35)*(_tmp35)) - _tmp159*((_tmp30)*(_tmp30)*(_tmp30))/((_tmp32)*(_tmp32)*sqrt(_tmp32)) + _tmp159*_tmp30*_tmp88 + _tmp91*_tmp95 - dddhat_2 + pd4_z)
     _tmp162 = _tmp100*_tmp158 - _tmp103*_tmp150*xn_y + _tmp116*_tmp140 + _tmp119*_tmp141 - _tmp146*_tmp46*_tmp57*_tmp98 + _tmp149*_tmp150*xn_z + _tmp152*_tmp29 + _tmp152*_tmp42 - _tmp161*_tmp28*_tmp46 - _tmp41*_tmp46*_tmp50*k_Vp*xn_y - _tmp45*_tmp57*(-_tmp105*_tmp145 + _tmp109*xn_z + _tmp132*_tmp68 - _tmp157*xn_y) + _tmp51*_tmp54*xn_z + k_d*(-_tmp147 + xw_x) + xn_x*(-_tmp153 - _tmp56)
     _tmp163 = _tmp46*_tmp55
     _tmp164 = _tmp103*_tmp150*xn_x + _tmp116*_tmp51*xn_x + _tmp121*_tmp141 - _tmp137*_tmp41*_tmp46 - _tmp147*_tmp150*xn_z - _tmp148*_tmp46*_tmp57*_tmp98 - _tmp15*_tmp46*_tmp50*k_Vp*xn_z - _tmp158*_tmp99 + _tmp16*_tmp163 + _tmp161*_tmp49 + _tmp163*_tmp42 - _tmp45*_tmp57*(_tmp104*_tmp145 - _tmp113*xn_z - _tmp132*_tmp63 + _tmp157*xn_x) + k_d*(-_tmp149 + xw_y) + xn_y*(-_tmp153 - _tmp53)
@@ -5947,12 +5972,12 @@ def nu_rejecting(x, jets, dhat, dhat_rate, P, gains):
     return _nu
 
 
-def closed_loop_input_rejecting_closed_form(z, jets, dhat, dhat_rate, P, gains):
+def closed_loop_input_rejecting_closed_form(z, jets, dhat, dhat_rate, dhat_acc, P, gains):
     """u(t, z, dhat) = ubar(z, nu_rejecting(t, g(z), dhat)) in one closed form, without the rank check.
 
     docs/math.md §12, SPEC §5-7.  Returns u (6,), rank_margin (2,).
     """
-    # Total ops: 1360
+    # Total ops: 1363
     p_x = z[0]
     p_y = z[1]
     p_z = z[2]
@@ -5997,6 +6022,9 @@ def closed_loop_input_rejecting_closed_form(z, jets, dhat, dhat_rate, P, gains):
     ddhat_0 = dhat_rate[0]
     ddhat_1 = dhat_rate[1]
     ddhat_2 = dhat_rate[2]
+    dddhat_0 = dhat_acc[0]
+    dddhat_1 = dhat_acc[1]
+    dddhat_2 = dhat_acc[2]
     m = P[0]
     m1 = P[1]
     m2 = P[2]
@@ -6321,11 +6349,11 @@ def closed_loop_input_rejecting_closed_form(z, jets, dhat, dhat_rate, P, gains):
     _tmp273 = -xn_y*xw_z + xn_z*xw_y
     _tmp274 = xn_x*xw_z - xn_z*xw_x
     _tmp275 = -_tmp136*_tmp218 + _tmp140*_tmp218 - _tmp146*_tmp222 + _tmp150*_tmp222 - _tmp156*_tmp248 + _tmp159*_tmp248 - _tmp166*_tmp249 + _tmp167*_tmp273 + _tmp172*_tmp249 - _tmp181*_tmp250 + _tmp182*_tmp274 + _tmp187*_tmp250 - _tmp196*_tmp251 + _tmp197*_tmp269 + _tmp204*_tmp251 + _tmp49*xn_x + _tmp50*xn_y + _tmp51*xn_z
-    _tmp276 = _tmp200*(-((_tmp132)*(_tmp132)*(_tmp132))*_tmp176/((_tmp134)*(_tmp134)*sqrt(_tmp134)) + _tmp132*_tmp138*_tmp176 + _tmp141*_tmp225 + 3*((_tmp162)*(_tmp162)*(_tmp162))*_tmp175*_tmp247 + 2*_tmp169*_tmp247 + _tmp173*_tmp224*_tmp273 + _tmp173*_tmp275*xn_x - _tmp173*_tmp49 - _tmp225*_tmp239*_tmp40 + pd4_x) - _tmp226*_tmp246
-    _tmp277 = _tmp200*(-((_tmp142)*(_tmp142)*(_tmp142))*_tmp191/((_tmp144)*(_tmp144)*sqrt(_tmp144)) + _tmp142*_tmp148*_tmp191 + _tmp151*_tmp228 + 3*((_tmp177)*(_tmp177)*(_tmp177))*_tmp190*_tmp252 + 2*_tmp184*_tmp252 + _tmp188*_tmp224*_tmp274 + _tmp188*_tmp275*xn_y - _tmp188*_tmp50 - _tmp228*_tmp237*_tmp40 + pd4_y) - _tmp229*_tmp246
+    _tmp276 = _tmp200*(-((_tmp132)*(_tmp132)*(_tmp132))*_tmp176/((_tmp134)*(_tmp134)*sqrt(_tmp134)) + _tmp132*_tmp138*_tmp176 + _tmp141*_tmp225 + 3*((_tmp162)*(_tmp162)*(_tmp162))*_tmp175*_tmp247 + 2*_tmp169*_tmp247 + _tmp173*_tmp224*_tmp273 + _tmp173*_tmp275*xn_x - _tmp173*_tmp49 - _tmp225*_tmp239*_tmp40 - dddhat_0 + pd4_x) - _tmp226*_tmp246
+    _tmp277 = _tmp200*(-((_tmp142)*(_tmp142)*(_tmp142))*_tmp191/((_tmp144)*(_tmp144)*sqrt(_tmp144)) + _tmp142*_tmp148*_tmp191 + _tmp151*_tmp228 + 3*((_tmp177)*(_tmp177)*(_tmp177))*_tmp190*_tmp252 + 2*_tmp184*_tmp252 + _tmp188*_tmp224*_tmp274 + _tmp188*_tmp275*xn_y - _tmp188*_tmp50 - _tmp228*_tmp237*_tmp40 - dddhat_1 + pd4_y) - _tmp229*_tmp246
     _tmp278 = -_tmp167*_tmp200*_tmp277 - _tmp182*_tmp200*_tmp44*k_Vp*xn_x - _tmp199*_tmp46*(_tmp171*_tmp274 - _tmp186*_tmp273 - _tmp238*xn_x + _tmp240*xn_y) - _tmp200*_tmp220*_tmp234*_tmp46 + _tmp201*_tmp45*xn_y + _tmp202*_tmp276 + _tmp216*_tmp272 - _tmp217*_tmp243 + _tmp219*_tmp272 - _tmp221*_tmp245 + _tmp255*_tmp258*xn_y - _tmp257*_tmp258*xn_x + k_d*(-_tmp236 + xw_z) + xn_z*(-_tmp265 - _tmp268)
     _tmp279 = _tmp209*_tmp271
-    _tmp280 = _tmp200*(-((_tmp152)*(_tmp152)*(_tmp152))*_tmp215/((_tmp154)*(_tmp154)*sqrt(_tmp154)) + _tmp152*_tmp157*_tmp215 + _tmp160*_tmp231 + 3*((_tmp192)*(_tmp192)*(_tmp192))*_tmp214*_tmp262 + _tmp205*_tmp224*_tmp269 + _tmp205*_tmp275*xn_z - _tmp205*_tmp51 + 2*_tmp210*_tmp262 - _tmp231*_tmp259*_tmp40 + pd4_z) - _tmp232*_tmp246
+    _tmp280 = _tmp200*(-((_tmp152)*(_tmp152)*(_tmp152))*_tmp215/((_tmp154)*(_tmp154)*sqrt(_tmp154)) + _tmp152*_tmp157*_tmp215 + _tmp160*_tmp231 + 3*((_tmp192)*(_tmp192)*(_tmp192))*_tmp214*_tmp262 + _tmp205*_tmp224*_tmp269 + _tmp205*_tmp275*xn_z - _tmp205*_tmp51 + 2*_tmp210*_tmp262 - _tmp231*_tmp259*_tmp40 - dddhat_2 + pd4_z) - _tmp232*_tmp246
     _tmp281 = -_tmp182*_tmp200*_tmp280 - _tmp197*_tmp200*_tmp44*k_Vp*xn_y - _tmp199*_tmp46*(_tmp186*_tmp269 - _tmp212*_tmp274 + _tmp238*xn_z - _tmp260*xn_y) - _tmp200*_tmp234*_tmp254*_tmp46 + _tmp202*_tmp45*xn_z + _tmp209*_tmp277 + _tmp219*_tmp266 + _tmp221*_tmp261 + _tmp223*_tmp266 - _tmp236*_tmp258*xn_y + _tmp243*_tmp253 + _tmp257*_tmp258*xn_z + k_d*(-_tmp255 + xw_x) + xn_x*(-_tmp268 - _tmp279)
     _tmp282 = -_tmp167*_tmp200*_tmp44*k_Vp*xn_z - _tmp197*_tmp200*_tmp276 - _tmp199*_tmp46*(-_tmp171*_tmp269 + _tmp212*_tmp273 - _tmp240*xn_z + _tmp260*xn_x) - _tmp200*_tmp234*_tmp256*_tmp46 + _tmp201*_tmp280 + _tmp209*_tmp45*xn_x + _tmp216*_tmp270 - _tmp217*_tmp261 + _tmp223*_tmp270 + _tmp236*_tmp258*xn_x + _tmp245*_tmp253 - _tmp255*_tmp258*xn_z + k_d*(-_tmp257 + xw_y) + xn_y*(-_tmp265 - _tmp279)
     _tmp283 = -_tmp278*xn_z - _tmp281*xn_x - _tmp282*xn_y
@@ -6354,20 +6382,20 @@ def closed_loop_input_rejecting_closed_form(z, jets, dhat, dhat_rate, P, gains):
     return _u, _rank_margin
 
 
-def closed_loop_input_rejecting(z, jets, dhat, dhat_rate, P, gains):
+def closed_loop_input_rejecting(z, jets, dhat, dhat_rate, dhat_acc, P, gains):
     """The rejecting closed-loop input u(t, z, dhat) = ubar(z, nu_rejecting(t, g(z), dhat)).
 
     docs/math.md §12.  Returns u (6,).
     """
-    return _closed_loop_input_rejecting(z, jets, dhat, dhat_rate, P, gains)
+    return _closed_loop_input_rejecting(z, jets, dhat, dhat_rate, dhat_acc, P, gains)
 
 
-def nu_rejecting_rate(x, xdot, jets, jets_dot, dhat, dhat_rate, P, gains):
+def nu_rejecting_rate(x, xdot, jets, jets_dot, dhat, dhat_rate, dhat_acc, P, gains):
     """nu_rejecting and its rate along (xdot, jets_dot, dhat_rate): d a ramp between samples.
 
     docs/math.md §12.  Returns nu (6,), nu_dot (6,).
     """
-    # Total ops: 2195
+    # Total ops: 2204
     xp_x = x[0]
     xp_y = x[1]
     xp_z = x[2]
@@ -6446,6 +6474,9 @@ def nu_rejecting_rate(x, xdot, jets, jets_dot, dhat, dhat_rate, P, gains):
     ddhat_5 = dhat_rate[5]
     ddhat_6 = dhat_rate[6]
     ddhat_7 = dhat_rate[7]
+    dddhat_0 = dhat_acc[0]
+    dddhat_1 = dhat_acc[1]
+    dddhat_2 = dhat_acc[2]
     g = P[7]
     theta_star = gains[0]
     k_theta = gains[1]
@@ -6617,12 +6648,9 @@ def nu_rejecting_rate(x, xdot, jets, jets_dot, dhat, dhat_rate, P, gains):
     _tmp123 = 3*_tmp5
     _tmp124 = _tmp123*_tmp9
     _tmp125 = -ddhat_0 + pd3_x
-    d_tmp125 = dpd3_x
     _tmp126 = _tmp12*((_tmp76)*(_tmp76))
     _tmp127 = -ddhat_1 + pd3_y
-    d_tmp127 = dpd3_y
     _tmp128 = -ddhat_2 + pd3_z
-    d_tmp128 = dpd3_z
     _tmp129 = -_tmp7*xn_x
     d_tmp129 = -_tmp7*dxn_x - d_tmp7*xn_x
     _tmp130 = -_tmp22*xn_y
@@ -6635,10 +6663,10 @@ def nu_rejecting_rate(x, xdot, jets, jets_dot, dhat, dhat_rate, P, gains):
     _tmp134 = _tmp85*xn_y
     _tmp135 = _tmp95*xn_z
     _tmp136 = _tmp104*_tmp15 + _tmp105*_tmp28 + _tmp125*xn_x + _tmp127*xn_y + _tmp128*xn_z - _tmp129*_tmp6 + _tmp129*_tmp72 - _tmp13*_tmp133 - _tmp130*_tmp21 + _tmp130*_tmp81 - _tmp131*_tmp34 + _tmp131*_tmp90 + _tmp132*_tmp41 + _tmp133*_tmp74 - _tmp134*_tmp26 + _tmp134*_tmp83 - _tmp135*_tmp39 + _tmp135*_tmp93
-    _tmp137 = -_tmp122*_tmp77 + _tmp46*(-((_tmp0)*(_tmp0)*(_tmp0))*_tmp124/((_tmp3)*(_tmp3)*sqrt(_tmp3)) + _tmp0*_tmp124*_tmp70 + _tmp104*_tmp43*_tmp75 + 3*_tmp111*_tmp126*((_tmp7)*(_tmp7)*(_tmp7)) - _tmp112*_tmp12*_tmp76 - _tmp125*_tmp75 + 2*_tmp126*_tmp61 + _tmp136*_tmp75*xn_x + _tmp73*_tmp76 + pd4_x)
+    _tmp137 = -_tmp122*_tmp77 + _tmp46*(-((_tmp0)*(_tmp0)*(_tmp0))*_tmp124/((_tmp3)*(_tmp3)*sqrt(_tmp3)) + _tmp0*_tmp124*_tmp70 + _tmp104*_tmp43*_tmp75 + 3*_tmp111*_tmp126*((_tmp7)*(_tmp7)*(_tmp7)) - _tmp112*_tmp12*_tmp76 - _tmp125*_tmp75 + 2*_tmp126*_tmp61 + _tmp136*_tmp75*xn_x + _tmp73*_tmp76 - dddhat_0 + pd4_x)
     _tmp138 = _tmp123*_tmp23
     _tmp139 = _tmp12*((_tmp85)*(_tmp85))
-    _tmp140 = -_tmp122*_tmp86 + _tmp46*(_tmp105*_tmp43*_tmp84 + 3*_tmp107*_tmp139*((_tmp22)*(_tmp22)*(_tmp22)) - _tmp108*_tmp12*_tmp85 - _tmp127*_tmp84 + _tmp136*_tmp84*xn_y - _tmp138*((_tmp17)*(_tmp17)*(_tmp17))/((_tmp19)*(_tmp19)*sqrt(_tmp19)) + _tmp138*_tmp17*_tmp79 + 2*_tmp139*_tmp66 + _tmp82*_tmp85 + pd4_y)
+    _tmp140 = -_tmp122*_tmp86 + _tmp46*(_tmp105*_tmp43*_tmp84 + 3*_tmp107*_tmp139*((_tmp22)*(_tmp22)*(_tmp22)) - _tmp108*_tmp12*_tmp85 - _tmp127*_tmp84 + _tmp136*_tmp84*xn_y - _tmp138*((_tmp17)*(_tmp17)*(_tmp17))/((_tmp19)*(_tmp19)*sqrt(_tmp19)) + _tmp138*_tmp17*_tmp79 + 2*_tmp139*_tmp66 + _tmp82*_tmp85 - dddhat_1 + pd4_y)
     _tmp141 = k_a*xn_z
     d_tmp141 = dxn_z*k_a
     _tmp142 = _tmp30*_tmp33*_tmp58
@@ -6661,7 +6689,7 @@ def nu_rejecting_rate(x, xdot, jets, jets_dot, dhat, dhat_rate, P, gains):
     _tmp158 = _tmp115*_tmp120 - _tmp118*_tmp28
     _tmp159 = _tmp123*_tmp36
     _tmp160 = _tmp12*((_tmp95)*(_tmp95))
-    _tmp161 = -_tmp122*_tmp96 + _tmp46*(-_tmp12*_tmp156*_tmp95 - _tmp128*_tmp94 + _tmp132*_tmp43*_tmp94 + _tmp136*_tmp94*xn_z + 2*_tmp143*_tmp160 + 3*_tmp155*_tmp160*((_tmp35)*(_tmp35)*(_tmp35)) - _tmp159*((_tmp30)*(_tmp30)*(_tmp30))/((_tmp32)*(_tmp32)*sqrt(_tmp32)) + _tmp159*_tmp30*_tmp88 + _tmp91*_tmp95 + pd4_z)
+    _tmp161 = -_tmp122*_tmp96 + _tmp46*(-_tmp12*_tmp156*_tmp95 - _tmp128*_tmp94 + _tmp132*_tmp43*_tmp94 + _tmp136*_tmp94*xn_z + 2*_tmp143*_tmp160 + 3*_tmp155*_tmp160*((_tmp35)*(_tmp35)*(_tmp35)) - _tmp159*((_tmp30)*(_tmp30)*(_tmp30))/((_tmp32)*(_tmp32)*sqrt(_tmp32)) + _tmp159*_tmp30*_tmp88 + _tmp91*_tmp95 - dddhat_2 + pd4_z)
     _tmp162 = _tmp100*_tmp158 - _tmp103*_tmp150*xn_y + _tmp116*_tmp140 + _tmp119*_tmp141 - _tmp146*_tmp46*_tmp57*_tmp98 + _tmp149*_tmp150*xn_z + _tmp152*_tmp29 + _tmp152*_tmp42 - _tmp161*_tmp28*_tmp46 - _tmp41*_tmp46*_tmp50*k_Vp*xn_y - _tmp45*_tmp57*(-_tmp105*_tmp145 + _tmp109*xn_z + _tmp132*_tmp68 - _tmp157*xn_y) + _tmp51*_tmp54*xn_z + k_d*(-_tmp147 + xw_x) + xn_x*(-_tmp153 - _tmp56)
     _tmp163 = _tmp46*_tmp55
     _tmp164 = _tmp103*_tmp150*xn_x + _tmp116*_tmp51*xn_x + _tmp121*_tmp141 - _tmp137*_tmp41*_tmp46 - _tmp147*_tmp150*xn_z - _tmp148*_tmp46*_tmp57*_tmp98 - _tmp15*_tmp46*_tmp50*k_Vp*xn_z - _tmp158*_tmp99 + _tmp16*_tmp163 + _tmp161*_tmp49 + _tmp163*_tmp42 - _tmp45*_tmp57*(_tmp104*_tmp145 - _tmp113*xn_z - _tmp132*_tmp63 + _tmp157*xn_x) + k_d*(-_tmp149 + xw_y) + xn_y*(-_tmp153 - _tmp53)
@@ -6749,165 +6777,168 @@ def nu_rejecting_rate(x, xdot, jets, jets_dot, dhat, dhat_rate, P, gains):
     d_tmp71 = _tmp2*d_tmp70 + _tmp70*d_tmp2
     d_tmp72 = _tmp5*d_tmp71
     d_tmp73 = -d_tmp6 + d_tmp72
-    d_tmp77 = -_tmp7*d_tmp73 - _tmp73*d_tmp7 + _tmp75*d_tmp76 + _tmp76*d_tmp75 + dpd3_x
+    _tmp177 = dddhat_0 - dpd3_x
+    d_tmp77 = -_tmp177 - _tmp7*d_tmp73 - _tmp73*d_tmp7 + _tmp75*d_tmp76 + _tmp76*d_tmp75
     d_tmp78 = _tmp15*d_tmp77 + _tmp77*d_tmp15
-    _tmp177 = 1.0/((_tmp19)*(_tmp19)*sqrt(_tmp19))
-    d_tmp79 = -(3.0/2.0)*_tmp177*d_tmp19
+    _tmp178 = 1.0/((_tmp19)*(_tmp19)*sqrt(_tmp19))
+    d_tmp79 = -(3.0/2.0)*_tmp178*d_tmp19
     d_tmp80 = _tmp18*d_tmp79 + _tmp79*d_tmp18
     d_tmp81 = _tmp5*d_tmp80
     d_tmp82 = -d_tmp21 + d_tmp81
-    d_tmp86 = -_tmp22*d_tmp82 - _tmp82*d_tmp22 + _tmp84*d_tmp85 + _tmp85*d_tmp84 + dpd3_y
+    _tmp179 = dddhat_1 - dpd3_y
+    d_tmp86 = -_tmp179 - _tmp22*d_tmp82 - _tmp82*d_tmp22 + _tmp84*d_tmp85 + _tmp85*d_tmp84
     d_tmp87 = _tmp28*d_tmp86 + _tmp86*d_tmp28
-    _tmp178 = 1.0/((_tmp32)*(_tmp32)*sqrt(_tmp32))
-    d_tmp88 = -(3.0/2.0)*_tmp178*d_tmp32
+    _tmp180 = 1.0/((_tmp32)*(_tmp32)*sqrt(_tmp32))
+    d_tmp88 = -(3.0/2.0)*_tmp180*d_tmp32
     d_tmp89 = _tmp31*d_tmp88 + _tmp88*d_tmp31
     d_tmp90 = _tmp5*d_tmp89
     d_tmp91 = -d_tmp34 + d_tmp90
-    d_tmp96 = -_tmp35*d_tmp91 - _tmp91*d_tmp35 + _tmp94*d_tmp95 + _tmp95*d_tmp94 + dpd3_z
+    _tmp181 = dddhat_2 - dpd3_z
+    d_tmp96 = -_tmp181 - _tmp35*d_tmp91 - _tmp91*d_tmp35 + _tmp94*d_tmp95 + _tmp95*d_tmp94
     d_tmp97 = _tmp41*d_tmp96 + _tmp96*d_tmp41
     d_tmp98 = d_tmp78 + d_tmp87 + d_tmp97
-    d_tmp136 = _tmp104*d_tmp15 + _tmp105*d_tmp28 + _tmp125*dxn_x + _tmp127*dxn_y + _tmp128*dxn_z - _tmp129*d_tmp6 + _tmp129*d_tmp72 - _tmp130*d_tmp21 + _tmp130*d_tmp81 - _tmp131*d_tmp34 + _tmp131*d_tmp90 + _tmp132*d_tmp41 - _tmp133*d_tmp13 + _tmp133*d_tmp74 - _tmp134*d_tmp26 + _tmp134*d_tmp83 - _tmp135*d_tmp39 + _tmp135*d_tmp93 + _tmp15*d_tmp104 + _tmp28*d_tmp105 + _tmp41*d_tmp132 + d_tmp125*xn_x + d_tmp127*xn_y + d_tmp128*xn_z + d_tmp129*(-_tmp6 + _tmp72) + d_tmp130*(-_tmp21 + _tmp81) + d_tmp131*(-_tmp34 + _tmp90) + d_tmp133*(-_tmp13 + _tmp74) + d_tmp134*(-_tmp26 + _tmp83) + d_tmp135*(-_tmp39 + _tmp93)
-    _tmp179 = _tmp57*d_tmp45
-    d_tmp101 = _tmp179
-    _tmp180 = _tmp15*_tmp46
-    d_tmp102 = _tmp170*_tmp86 + _tmp171*_tmp86 + _tmp180*d_tmp86 - _tmp54*d_tmp77 - _tmp77*d_tmp54
+    d_tmp136 = _tmp104*d_tmp15 + _tmp105*d_tmp28 + _tmp125*dxn_x + _tmp127*dxn_y + _tmp128*dxn_z - _tmp129*d_tmp6 + _tmp129*d_tmp72 - _tmp130*d_tmp21 + _tmp130*d_tmp81 - _tmp131*d_tmp34 + _tmp131*d_tmp90 + _tmp132*d_tmp41 - _tmp133*d_tmp13 + _tmp133*d_tmp74 - _tmp134*d_tmp26 + _tmp134*d_tmp83 - _tmp135*d_tmp39 + _tmp135*d_tmp93 + _tmp15*d_tmp104 - _tmp177*xn_x - _tmp179*xn_y - _tmp181*xn_z + _tmp28*d_tmp105 + _tmp41*d_tmp132 + d_tmp129*(-_tmp6 + _tmp72) + d_tmp130*(-_tmp21 + _tmp81) + d_tmp131*(-_tmp34 + _tmp90) + d_tmp133*(-_tmp13 + _tmp74) + d_tmp134*(-_tmp26 + _tmp83) + d_tmp135*(-_tmp39 + _tmp93)
+    _tmp182 = _tmp57*d_tmp45
+    d_tmp101 = _tmp182
+    _tmp183 = _tmp15*_tmp46
+    d_tmp102 = _tmp170*_tmp86 + _tmp171*_tmp86 + _tmp183*d_tmp86 - _tmp54*d_tmp77 - _tmp77*d_tmp54
     d_tmp103 = -_tmp100*d_tmp49 + _tmp101*d_tmp69 + _tmp102*d_tmp46 + _tmp46*d_tmp102 - _tmp49*d_tmp100 + _tmp54*d_tmp99 + _tmp69*d_tmp101 + _tmp99*d_tmp54
-    _tmp181 = _tmp175*_tmp22
-    _tmp182 = 3*((_tmp22)*(_tmp22)*(_tmp22))
-    _tmp183 = _tmp182*d_tmp107
-    _tmp184 = beta*s_p*s_v
-    _tmp185 = _tmp107*_tmp182
-    _tmp186 = _tmp184*_tmp20 - _tmp58*_tmp80
-    _tmp187 = _tmp186*_tmp22
-    _tmp188 = ((_tmp22)*(_tmp22))
-    _tmp189 = -(1.0/2.0)*_tmp106 + ((3.0/2.0))*_tmp107*_tmp188*_tmp64
-    _tmp190 = _tmp107*_tmp188
-    _tmp191 = 2*_tmp85
-    d_tmp109 = _tmp168*_tmp85*d_tmp106 - _tmp181*_tmp184*d_tmp20 + _tmp181*_tmp58*d_tmp80 - _tmp183*_tmp64*_tmp85 - _tmp187*d_tmp25 - _tmp187*d_tmp67 + _tmp64*d_tmp108 + d_tmp22*(_tmp106*_tmp85 - _tmp175*_tmp186 - _tmp189*_tmp191 - 6*_tmp190*_tmp64*_tmp85) + d_tmp64*(_tmp108 - _tmp185*_tmp85) + d_tmp85*(_tmp106*_tmp22 - _tmp168*_tmp189 + 1)
-    d_tmp139 = _tmp12*_tmp191*d_tmp85
-    _tmp192 = _tmp174*_tmp7
-    _tmp193 = 3*((_tmp7)*(_tmp7)*(_tmp7))
-    _tmp194 = _tmp193*d_tmp111
-    _tmp195 = _tmp111*_tmp193
-    _tmp196 = _tmp184*_tmp4 - _tmp58*_tmp71
-    _tmp197 = _tmp196*_tmp7
-    _tmp198 = ((_tmp7)*(_tmp7))
-    _tmp199 = -(1.0/2.0)*_tmp110 + ((3.0/2.0))*_tmp111*_tmp198*_tmp59
-    _tmp200 = _tmp111*_tmp198
-    _tmp201 = 2*_tmp76
-    d_tmp113 = _tmp167*_tmp76*d_tmp110 - _tmp184*_tmp192*d_tmp4 + _tmp192*_tmp58*d_tmp71 - _tmp194*_tmp59*_tmp76 - _tmp197*d_tmp11 - _tmp197*d_tmp62 + _tmp59*d_tmp112 + d_tmp59*(_tmp112 - _tmp195*_tmp76) + d_tmp7*(_tmp110*_tmp76 - _tmp174*_tmp196 - _tmp199*_tmp201 - 6*_tmp200*_tmp59*_tmp76) + d_tmp76*(_tmp110*_tmp7 - _tmp167*_tmp199 + 1)
-    d_tmp126 = _tmp12*_tmp201*d_tmp76
-    _tmp202 = _tmp46*d_tmp41
-    d_tmp116 = _tmp202 + _tmp41*d_tmp46
-    d_tmp120 = _tmp116*d_tmp77 - _tmp170*_tmp96 - _tmp171*_tmp96 - _tmp180*d_tmp96 + _tmp77*d_tmp116
+    _tmp184 = _tmp175*_tmp22
+    _tmp185 = 3*((_tmp22)*(_tmp22)*(_tmp22))
+    _tmp186 = _tmp185*d_tmp107
+    _tmp187 = beta*s_p*s_v
+    _tmp188 = _tmp107*_tmp185
+    _tmp189 = _tmp187*_tmp20 - _tmp58*_tmp80
+    _tmp190 = _tmp189*_tmp22
+    _tmp191 = ((_tmp22)*(_tmp22))
+    _tmp192 = -(1.0/2.0)*_tmp106 + ((3.0/2.0))*_tmp107*_tmp191*_tmp64
+    _tmp193 = _tmp107*_tmp191
+    _tmp194 = 2*_tmp85
+    d_tmp109 = _tmp168*_tmp85*d_tmp106 - _tmp184*_tmp187*d_tmp20 + _tmp184*_tmp58*d_tmp80 - _tmp186*_tmp64*_tmp85 - _tmp190*d_tmp25 - _tmp190*d_tmp67 + _tmp64*d_tmp108 + d_tmp22*(_tmp106*_tmp85 - _tmp175*_tmp189 - _tmp192*_tmp194 - 6*_tmp193*_tmp64*_tmp85) + d_tmp64*(_tmp108 - _tmp188*_tmp85) + d_tmp85*(_tmp106*_tmp22 - _tmp168*_tmp192 + 1)
+    d_tmp139 = _tmp12*_tmp194*d_tmp85
+    _tmp195 = _tmp174*_tmp7
+    _tmp196 = 3*((_tmp7)*(_tmp7)*(_tmp7))
+    _tmp197 = _tmp196*d_tmp111
+    _tmp198 = _tmp111*_tmp196
+    _tmp199 = _tmp187*_tmp4 - _tmp58*_tmp71
+    _tmp200 = _tmp199*_tmp7
+    _tmp201 = ((_tmp7)*(_tmp7))
+    _tmp202 = -(1.0/2.0)*_tmp110 + ((3.0/2.0))*_tmp111*_tmp201*_tmp59
+    _tmp203 = _tmp111*_tmp201
+    _tmp204 = 2*_tmp76
+    d_tmp113 = _tmp167*_tmp76*d_tmp110 - _tmp187*_tmp195*d_tmp4 + _tmp195*_tmp58*d_tmp71 - _tmp197*_tmp59*_tmp76 - _tmp200*d_tmp11 - _tmp200*d_tmp62 + _tmp59*d_tmp112 + d_tmp59*(_tmp112 - _tmp198*_tmp76) + d_tmp7*(_tmp110*_tmp76 - _tmp174*_tmp199 - _tmp202*_tmp204 - 6*_tmp203*_tmp59*_tmp76) + d_tmp76*(_tmp110*_tmp7 - _tmp167*_tmp202 + 1)
+    d_tmp126 = _tmp12*_tmp204*d_tmp76
+    _tmp205 = _tmp46*d_tmp41
+    d_tmp116 = _tmp205 + _tmp41*d_tmp46
+    d_tmp120 = _tmp116*d_tmp77 - _tmp170*_tmp96 - _tmp171*_tmp96 - _tmp183*d_tmp96 + _tmp77*d_tmp116
     d_tmp121 = _tmp102*_tmp114*d_tmp28 - _tmp114*_tmp120*d_tmp41 + _tmp114*_tmp28*d_tmp102 - _tmp114*_tmp41*d_tmp120 + d_tmp114*(_tmp102*_tmp28 - _tmp120*_tmp41)
     d_tmp153 = _tmp116*d_tmp47 + _tmp47*d_tmp116
-    _tmp203 = _tmp28*_tmp46
-    d_tmp117 = -_tmp116*d_tmp86 + _tmp172*_tmp96 + _tmp173*_tmp96 + _tmp203*d_tmp96 - _tmp86*d_tmp116
+    _tmp206 = _tmp28*_tmp46
+    d_tmp117 = -_tmp116*d_tmp86 + _tmp172*_tmp96 + _tmp173*_tmp96 + _tmp206*d_tmp96 - _tmp86*d_tmp116
     d_tmp118 = _tmp114*d_tmp117 + _tmp117*d_tmp114
     d_tmp119 = _tmp102*d_tmp115 + _tmp115*d_tmp102 - _tmp118*d_tmp41 - _tmp41*d_tmp118
     d_tmp158 = _tmp115*d_tmp120 - _tmp118*d_tmp28 + _tmp120*d_tmp115 - _tmp28*d_tmp118
-    _tmp204 = 2/((_tmp44)*sqrt(_tmp44))
-    d_tmp122 = _tmp204*d_tmp78 + _tmp204*d_tmp87 + _tmp204*d_tmp97 - (3.0/2.0)*d_tmp44*(2*_tmp78 + 2*_tmp87 + 2*_tmp97)/((_tmp44)*(_tmp44)*sqrt(_tmp44))
-    _tmp205 = _tmp46*_tmp76
-    _tmp206 = 2*_tmp46
-    _tmp207 = _tmp46*_tmp75
-    _tmp208 = _tmp124*_tmp46
-    _tmp209 = _tmp126*_tmp46
-    _tmp210 = _tmp112*_tmp12
-    _tmp211 = ((_tmp0)*(_tmp0)*(_tmp0))
-    _tmp212 = 2*_tmp61
-    _tmp213 = _tmp104*_tmp43
-    _tmp214 = _tmp136*xn_x
-    _tmp215 = _tmp176*_tmp211
-    d_tmp137 = _tmp0*_tmp208*d_tmp70 + _tmp104*_tmp207*d_tmp43 - _tmp12*_tmp205*d_tmp112 - _tmp122*d_tmp77 + _tmp126*_tmp206*d_tmp61 + _tmp136*_tmp207*dxn_x + _tmp194*_tmp209 + 9*_tmp200*_tmp209*d_tmp7 + _tmp205*d_tmp73 + _tmp207*_tmp43*d_tmp104 - _tmp207*d_tmp125 + _tmp207*d_tmp136*xn_x + ((5.0/2.0))*_tmp208*_tmp211*d_tmp3/((_tmp3)*(_tmp3)*(_tmp3)*sqrt(_tmp3)) + _tmp46*d_tmp0*(-3*((_tmp0)*(_tmp0))*_tmp124*_tmp176 + _tmp124*_tmp70) + _tmp46*d_tmp124*(_tmp0*_tmp70 - _tmp215) + _tmp46*d_tmp126*(_tmp195 + _tmp212) + _tmp46*d_tmp75*(-_tmp125 + _tmp213 + _tmp214) + _tmp46*d_tmp76*(-_tmp210 + _tmp73) + _tmp46*dpd4_x - _tmp77*d_tmp122 + d_tmp46*(_tmp0*_tmp124*_tmp70 - _tmp124*_tmp215 - _tmp125*_tmp75 + _tmp126*_tmp195 + _tmp126*_tmp212 - _tmp210*_tmp76 + _tmp213*_tmp75 + _tmp214*_tmp75 + _tmp73*_tmp76 + pd4_x)
-    _tmp216 = _tmp46*_tmp85
-    _tmp217 = _tmp46*_tmp84
-    _tmp218 = _tmp138*_tmp46
-    _tmp219 = _tmp139*_tmp46
-    _tmp220 = _tmp108*_tmp12
-    _tmp221 = ((_tmp17)*(_tmp17)*(_tmp17))
-    _tmp222 = 2*_tmp66
-    _tmp223 = _tmp105*_tmp43
-    _tmp224 = _tmp136*xn_y
-    _tmp225 = _tmp177*_tmp221
-    d_tmp140 = _tmp105*_tmp217*d_tmp43 - _tmp12*_tmp216*d_tmp108 - _tmp122*d_tmp86 + _tmp136*_tmp217*dxn_y + _tmp139*_tmp206*d_tmp66 + _tmp17*_tmp218*d_tmp79 + _tmp183*_tmp219 + 9*_tmp190*_tmp219*d_tmp22 + _tmp216*d_tmp82 + _tmp217*_tmp43*d_tmp105 - _tmp217*d_tmp127 + _tmp217*d_tmp136*xn_y + _tmp46*d_tmp138*(_tmp17*_tmp79 - _tmp225) + _tmp46*d_tmp139*(_tmp185 + _tmp222) + _tmp46*d_tmp17*(-3*_tmp138*((_tmp17)*(_tmp17))*_tmp177 + _tmp138*_tmp79) + _tmp46*d_tmp84*(-_tmp127 + _tmp223 + _tmp224) + _tmp46*d_tmp85*(-_tmp220 + _tmp82) + _tmp46*dpd4_y - _tmp86*d_tmp122 + d_tmp46*(-_tmp127*_tmp84 + _tmp138*_tmp17*_tmp79 - _tmp138*_tmp225 + _tmp139*_tmp185 + _tmp139*_tmp222 - _tmp220*_tmp85 + _tmp223*_tmp84 + _tmp224*_tmp84 + _tmp82*_tmp85 + pd4_y) + ((5.0/2.0))*_tmp218*_tmp221*d_tmp19/((_tmp19)*(_tmp19)*(_tmp19)*sqrt(_tmp19))
-    _tmp226 = _tmp144 + _tmp38
-    d_tmp145 = _tmp142*d_tmp144 + _tmp142*d_tmp38 + _tmp226*d_tmp142 - dpd1_z + dxv_z
+    _tmp207 = 2/((_tmp44)*sqrt(_tmp44))
+    d_tmp122 = _tmp207*d_tmp78 + _tmp207*d_tmp87 + _tmp207*d_tmp97 - (3.0/2.0)*d_tmp44*(2*_tmp78 + 2*_tmp87 + 2*_tmp97)/((_tmp44)*(_tmp44)*sqrt(_tmp44))
+    _tmp208 = _tmp46*_tmp76
+    _tmp209 = 2*_tmp46
+    _tmp210 = _tmp46*_tmp75
+    _tmp211 = _tmp124*_tmp46
+    _tmp212 = _tmp126*_tmp46
+    _tmp213 = _tmp112*_tmp12
+    _tmp214 = ((_tmp0)*(_tmp0)*(_tmp0))
+    _tmp215 = 2*_tmp61
+    _tmp216 = _tmp104*_tmp43
+    _tmp217 = _tmp136*xn_x
+    _tmp218 = _tmp176*_tmp214
+    d_tmp137 = _tmp0*_tmp211*d_tmp70 + _tmp104*_tmp210*d_tmp43 - _tmp12*_tmp208*d_tmp112 - _tmp122*d_tmp77 + _tmp126*_tmp209*d_tmp61 + _tmp136*_tmp210*dxn_x + _tmp177*_tmp210 + _tmp197*_tmp212 + 9*_tmp203*_tmp212*d_tmp7 + _tmp208*d_tmp73 + _tmp210*_tmp43*d_tmp104 + _tmp210*d_tmp136*xn_x + ((5.0/2.0))*_tmp211*_tmp214*d_tmp3/((_tmp3)*(_tmp3)*(_tmp3)*sqrt(_tmp3)) + _tmp46*d_tmp0*(-3*((_tmp0)*(_tmp0))*_tmp124*_tmp176 + _tmp124*_tmp70) + _tmp46*d_tmp124*(_tmp0*_tmp70 - _tmp218) + _tmp46*d_tmp126*(_tmp198 + _tmp215) + _tmp46*d_tmp75*(-_tmp125 + _tmp216 + _tmp217) + _tmp46*d_tmp76*(-_tmp213 + _tmp73) + _tmp46*dpd4_x - _tmp77*d_tmp122 + d_tmp46*(_tmp0*_tmp124*_tmp70 - _tmp124*_tmp218 - _tmp125*_tmp75 + _tmp126*_tmp198 + _tmp126*_tmp215 - _tmp213*_tmp76 + _tmp216*_tmp75 + _tmp217*_tmp75 + _tmp73*_tmp76 - dddhat_0 + pd4_x)
+    _tmp219 = _tmp46*_tmp85
+    _tmp220 = _tmp46*_tmp84
+    _tmp221 = _tmp138*_tmp46
+    _tmp222 = _tmp139*_tmp46
+    _tmp223 = _tmp108*_tmp12
+    _tmp224 = ((_tmp17)*(_tmp17)*(_tmp17))
+    _tmp225 = 2*_tmp66
+    _tmp226 = _tmp105*_tmp43
+    _tmp227 = _tmp136*xn_y
+    _tmp228 = _tmp178*_tmp224
+    d_tmp140 = _tmp105*_tmp220*d_tmp43 - _tmp12*_tmp219*d_tmp108 - _tmp122*d_tmp86 + _tmp136*_tmp220*dxn_y + _tmp139*_tmp209*d_tmp66 + _tmp17*_tmp221*d_tmp79 + _tmp179*_tmp220 + _tmp186*_tmp222 + 9*_tmp193*_tmp222*d_tmp22 + _tmp219*d_tmp82 + _tmp220*_tmp43*d_tmp105 + _tmp220*d_tmp136*xn_y + _tmp46*d_tmp138*(_tmp17*_tmp79 - _tmp228) + _tmp46*d_tmp139*(_tmp188 + _tmp225) + _tmp46*d_tmp17*(-3*_tmp138*((_tmp17)*(_tmp17))*_tmp178 + _tmp138*_tmp79) + _tmp46*d_tmp84*(-_tmp127 + _tmp226 + _tmp227) + _tmp46*d_tmp85*(-_tmp223 + _tmp82) + _tmp46*dpd4_y - _tmp86*d_tmp122 + d_tmp46*(-_tmp127*_tmp84 + _tmp138*_tmp17*_tmp79 - _tmp138*_tmp228 + _tmp139*_tmp188 + _tmp139*_tmp225 - _tmp223*_tmp85 + _tmp226*_tmp84 + _tmp227*_tmp84 + _tmp82*_tmp85 - dddhat_1 + pd4_y) + ((5.0/2.0))*_tmp221*_tmp224*d_tmp19/((_tmp19)*(_tmp19)*(_tmp19)*sqrt(_tmp19))
+    _tmp229 = _tmp144 + _tmp38
+    d_tmp145 = _tmp142*d_tmp144 + _tmp142*d_tmp38 + _tmp229*d_tmp142 - dpd1_z + dxv_z
     d_tmp146 = -_tmp145*dxn_y + _tmp68*dxn_z - d_tmp145*xn_y + d_tmp68*xn_z
     d_tmp147 = _tmp100*d_tmp116 + _tmp101*d_tmp146 + _tmp116*d_tmp100 + _tmp117*d_tmp46 - _tmp141*d_tmp54 + _tmp146*d_tmp101 + _tmp46*d_tmp117 - _tmp54*d_tmp141
     d_tmp148 = _tmp145*dxn_x - _tmp63*dxn_z + d_tmp145*xn_x - d_tmp63*xn_z
     d_tmp149 = _tmp101*d_tmp148 - _tmp116*d_tmp99 + _tmp120*d_tmp46 + _tmp141*d_tmp49 + _tmp148*d_tmp101 + _tmp46*d_tmp120 + _tmp49*d_tmp141 - _tmp99*d_tmp116
     d_tmp150 = _tmp103*dxn_z + _tmp147*dxn_x + _tmp149*dxn_y + d_tmp103*xn_z + d_tmp147*xn_x + d_tmp149*xn_y
-    _tmp227 = _tmp150*d_tmp149
-    _tmp228 = _tmp45*_tmp57
-    _tmp229 = _tmp105*_tmp228
-    _tmp230 = _tmp228*d_tmp105
-    _tmp231 = _tmp228*xn_y
-    _tmp232 = _tmp46*_tmp57*d_tmp98
-    _tmp233 = _tmp57*_tmp98
-    _tmp234 = _tmp233*_tmp46
-    _tmp235 = _tmp50*k_Vp
-    _tmp236 = _tmp235*xn_x
-    _tmp237 = -_tmp113*_tmp228 + _tmp147*_tmp150
-    _tmp238 = -_tmp109*_tmp228 + _tmp149*_tmp150
-    d_tmp151 = -_tmp100*d_tmp121 + _tmp104*_tmp45*_tmp57*d_tmp68 - _tmp119*d_tmp99 - _tmp121*d_tmp100 + _tmp137*d_tmp54 - _tmp140*_tmp171 + _tmp150*d_tmp147*xn_y - _tmp173*_tmp236 - _tmp179*(-_tmp104*_tmp68 + _tmp105*_tmp63 - _tmp109*xn_x + _tmp113*xn_y) - _tmp180*d_tmp140 - _tmp227*xn_x - _tmp229*d_tmp63 - _tmp230*_tmp63 - _tmp231*d_tmp113 - _tmp232*_tmp69 - _tmp234*d_tmp69 + _tmp45*_tmp57*_tmp68*d_tmp104 + _tmp45*_tmp57*d_tmp109*xn_x + _tmp48*d_tmp16 + _tmp48*d_tmp29 + _tmp51*d_tmp49*xn_y + _tmp54*d_tmp137 - _tmp99*d_tmp119 - d_tmp103*k_d + d_tmp150*(_tmp147*xn_y - _tmp149*xn_x) + d_tmp46*(-_tmp140*_tmp15 - _tmp233*_tmp69 - _tmp236*_tmp28) + d_tmp48*(_tmp16 + _tmp29) - d_tmp53*xn_z - d_tmp56*xn_z + dxn_x*(-_tmp203*_tmp235 - _tmp238) + dxn_y*(_tmp237 + _tmp49*_tmp51) + dxn_z*(-_tmp53 - _tmp56) + dxw_z*k_d
-    _tmp239 = _tmp226*_tmp35
-    _tmp240 = 3*((_tmp35)*(_tmp35)*(_tmp35))
-    _tmp241 = _tmp240*d_tmp155
-    _tmp242 = _tmp155*_tmp240
-    _tmp243 = _tmp184*_tmp33 - _tmp58*_tmp89
-    _tmp244 = _tmp243*_tmp35
-    _tmp245 = _tmp155*((_tmp35)*(_tmp35))
-    _tmp246 = _tmp142*_tmp245
-    _tmp247 = -(1.0/2.0)*_tmp154 + ((3.0/2.0))*_tmp246
-    _tmp248 = 2*_tmp95
-    d_tmp157 = -_tmp142*_tmp241*_tmp95 + _tmp142*d_tmp156 + _tmp169*_tmp95*d_tmp154 - _tmp184*_tmp239*d_tmp33 + _tmp239*_tmp58*d_tmp89 - _tmp244*d_tmp144 - _tmp244*d_tmp38 + d_tmp142*(_tmp156 - _tmp242*_tmp95) + d_tmp35*(_tmp154*_tmp95 - _tmp226*_tmp243 - 6*_tmp246*_tmp95 - _tmp247*_tmp248) + d_tmp95*(_tmp154*_tmp35 - _tmp169*_tmp247 + 1)
-    d_tmp160 = _tmp12*_tmp248*d_tmp95
-    _tmp249 = _tmp46*_tmp95
-    _tmp250 = _tmp46*_tmp94
-    _tmp251 = _tmp159*_tmp46
-    _tmp252 = _tmp160*_tmp46
-    _tmp253 = _tmp12*_tmp156
-    _tmp254 = ((_tmp30)*(_tmp30)*(_tmp30))
-    _tmp255 = 2*_tmp143
-    _tmp256 = _tmp132*_tmp43
-    _tmp257 = _tmp136*xn_z
-    _tmp258 = _tmp178*_tmp254
-    d_tmp161 = -_tmp12*_tmp249*d_tmp156 - _tmp122*d_tmp96 + _tmp132*_tmp250*d_tmp43 + _tmp136*_tmp250*dxn_z + _tmp160*_tmp206*d_tmp143 + _tmp241*_tmp252 + 9*_tmp245*_tmp252*d_tmp35 + _tmp249*d_tmp91 + _tmp250*_tmp43*d_tmp132 - _tmp250*d_tmp128 + _tmp250*d_tmp136*xn_z + ((5.0/2.0))*_tmp251*_tmp254*d_tmp32/((_tmp32)*(_tmp32)*(_tmp32)*sqrt(_tmp32)) + _tmp251*_tmp30*d_tmp88 + _tmp46*d_tmp159*(-_tmp258 + _tmp30*_tmp88) + _tmp46*d_tmp160*(_tmp242 + _tmp255) + _tmp46*d_tmp30*(-3*_tmp159*_tmp178*((_tmp30)*(_tmp30)) + _tmp159*_tmp88) + _tmp46*d_tmp94*(-_tmp128 + _tmp256 + _tmp257) + _tmp46*d_tmp95*(-_tmp253 + _tmp91) + _tmp46*dpd4_z - _tmp96*d_tmp122 + d_tmp46*(-_tmp128*_tmp94 - _tmp159*_tmp258 + _tmp159*_tmp30*_tmp88 + _tmp160*_tmp242 + _tmp160*_tmp255 - _tmp253*_tmp95 + _tmp256*_tmp94 + _tmp257*_tmp94 + _tmp91*_tmp95 + pd4_z)
-    _tmp259 = _tmp235*xn_y
-    _tmp260 = _tmp41*_tmp46
-    _tmp261 = _tmp103*_tmp150 - _tmp157*_tmp228
-    d_tmp162 = _tmp100*d_tmp158 + _tmp116*d_tmp140 + _tmp119*d_tmp141 - _tmp132*_tmp228*d_tmp68 + _tmp140*d_tmp116 + _tmp141*d_tmp119 + _tmp145*_tmp230 - _tmp146*_tmp232 - _tmp150*d_tmp103*xn_y + _tmp152*d_tmp29 + _tmp152*d_tmp42 + _tmp158*d_tmp100 - _tmp161*_tmp173 - _tmp179*(-_tmp105*_tmp145 + _tmp109*xn_z + _tmp132*_tmp68 - _tmp157*xn_y) - _tmp202*_tmp259 - _tmp203*d_tmp161 + _tmp227*xn_z - _tmp228*_tmp68*d_tmp132 - _tmp228*d_tmp109*xn_z + _tmp229*d_tmp145 + _tmp231*d_tmp157 - _tmp234*d_tmp146 + _tmp51*d_tmp54*xn_z - d_tmp147*k_d + d_tmp150*(-_tmp103*xn_y + _tmp149*xn_z) + d_tmp152*(_tmp29 + _tmp42) - d_tmp153*xn_x + d_tmp46*(-_tmp146*_tmp233 - _tmp161*_tmp28 - _tmp259*_tmp41) - d_tmp56*xn_x + dxn_x*(-_tmp153 - _tmp56) + dxn_y*(-_tmp235*_tmp260 - _tmp261) + dxn_z*(_tmp238 + _tmp51*_tmp54) + dxw_x*k_d
-    _tmp262 = _tmp235*xn_z
-    d_tmp164 = -_tmp104*_tmp228*d_tmp145 + _tmp121*d_tmp141 + _tmp132*_tmp228*d_tmp63 - _tmp137*_tmp202 + _tmp141*d_tmp121 - _tmp145*_tmp228*d_tmp104 - _tmp148*_tmp232 + _tmp150*d_tmp103*xn_x - _tmp150*d_tmp147*xn_z - _tmp158*d_tmp99 + _tmp161*d_tmp49 + _tmp163*d_tmp16 + _tmp163*d_tmp42 - _tmp171*_tmp262 - _tmp179*(_tmp104*_tmp145 - _tmp113*xn_z - _tmp132*_tmp63 + _tmp157*xn_x) + _tmp228*_tmp63*d_tmp132 + _tmp228*d_tmp113*xn_z - _tmp228*d_tmp157*xn_x - _tmp234*d_tmp148 - _tmp260*d_tmp137 + _tmp49*d_tmp161 + _tmp51*d_tmp116*xn_x - _tmp99*d_tmp158 - d_tmp149*k_d + d_tmp150*(_tmp103*xn_x - _tmp147*xn_z) - d_tmp153*xn_y + d_tmp163*(_tmp16 + _tmp42) + d_tmp46*(-_tmp137*_tmp41 - _tmp148*_tmp233 - _tmp15*_tmp262) - d_tmp53*xn_y + dxn_x*(_tmp116*_tmp51 + _tmp261) + dxn_y*(-_tmp153 - _tmp53) + dxn_z*(-_tmp180*_tmp235 - _tmp237) + dxw_y*k_d
+    _tmp230 = _tmp150*d_tmp149
+    _tmp231 = _tmp45*_tmp57
+    _tmp232 = _tmp105*_tmp231
+    _tmp233 = _tmp231*d_tmp105
+    _tmp234 = _tmp231*xn_y
+    _tmp235 = _tmp46*_tmp57*d_tmp98
+    _tmp236 = _tmp57*_tmp98
+    _tmp237 = _tmp236*_tmp46
+    _tmp238 = _tmp50*k_Vp
+    _tmp239 = _tmp238*xn_x
+    _tmp240 = -_tmp113*_tmp231 + _tmp147*_tmp150
+    _tmp241 = -_tmp109*_tmp231 + _tmp149*_tmp150
+    d_tmp151 = -_tmp100*d_tmp121 + _tmp104*_tmp45*_tmp57*d_tmp68 - _tmp119*d_tmp99 - _tmp121*d_tmp100 + _tmp137*d_tmp54 - _tmp140*_tmp171 + _tmp150*d_tmp147*xn_y - _tmp173*_tmp239 - _tmp182*(-_tmp104*_tmp68 + _tmp105*_tmp63 - _tmp109*xn_x + _tmp113*xn_y) - _tmp183*d_tmp140 - _tmp230*xn_x - _tmp232*d_tmp63 - _tmp233*_tmp63 - _tmp234*d_tmp113 - _tmp235*_tmp69 - _tmp237*d_tmp69 + _tmp45*_tmp57*_tmp68*d_tmp104 + _tmp45*_tmp57*d_tmp109*xn_x + _tmp48*d_tmp16 + _tmp48*d_tmp29 + _tmp51*d_tmp49*xn_y + _tmp54*d_tmp137 - _tmp99*d_tmp119 - d_tmp103*k_d + d_tmp150*(_tmp147*xn_y - _tmp149*xn_x) + d_tmp46*(-_tmp140*_tmp15 - _tmp236*_tmp69 - _tmp239*_tmp28) + d_tmp48*(_tmp16 + _tmp29) - d_tmp53*xn_z - d_tmp56*xn_z + dxn_x*(-_tmp206*_tmp238 - _tmp241) + dxn_y*(_tmp240 + _tmp49*_tmp51) + dxn_z*(-_tmp53 - _tmp56) + dxw_z*k_d
+    _tmp242 = _tmp229*_tmp35
+    _tmp243 = 3*((_tmp35)*(_tmp35)*(_tmp35))
+    _tmp244 = _tmp243*d_tmp155
+    _tmp245 = _tmp155*_tmp243
+    _tmp246 = _tmp187*_tmp33 - _tmp58*_tmp89
+    _tmp247 = _tmp246*_tmp35
+    _tmp248 = _tmp155*((_tmp35)*(_tmp35))
+    _tmp249 = _tmp142*_tmp248
+    _tmp250 = -(1.0/2.0)*_tmp154 + ((3.0/2.0))*_tmp249
+    _tmp251 = 2*_tmp95
+    d_tmp157 = -_tmp142*_tmp244*_tmp95 + _tmp142*d_tmp156 + _tmp169*_tmp95*d_tmp154 - _tmp187*_tmp242*d_tmp33 + _tmp242*_tmp58*d_tmp89 - _tmp247*d_tmp144 - _tmp247*d_tmp38 + d_tmp142*(_tmp156 - _tmp245*_tmp95) + d_tmp35*(_tmp154*_tmp95 - _tmp229*_tmp246 - 6*_tmp249*_tmp95 - _tmp250*_tmp251) + d_tmp95*(_tmp154*_tmp35 - _tmp169*_tmp250 + 1)
+    d_tmp160 = _tmp12*_tmp251*d_tmp95
+    _tmp252 = _tmp46*_tmp95
+    _tmp253 = _tmp46*_tmp94
+    _tmp254 = _tmp159*_tmp46
+    _tmp255 = _tmp160*_tmp46
+    _tmp256 = _tmp12*_tmp156
+    _tmp257 = ((_tmp30)*(_tmp30)*(_tmp30))
+    _tmp258 = 2*_tmp143
+    _tmp259 = _tmp132*_tmp43
+    _tmp260 = _tmp136*xn_z
+    _tmp261 = _tmp180*_tmp257
+    d_tmp161 = -_tmp12*_tmp252*d_tmp156 - _tmp122*d_tmp96 + _tmp132*_tmp253*d_tmp43 + _tmp136*_tmp253*dxn_z + _tmp160*_tmp209*d_tmp143 + _tmp181*_tmp253 + _tmp244*_tmp255 + 9*_tmp248*_tmp255*d_tmp35 + _tmp252*d_tmp91 + _tmp253*_tmp43*d_tmp132 + _tmp253*d_tmp136*xn_z + ((5.0/2.0))*_tmp254*_tmp257*d_tmp32/((_tmp32)*(_tmp32)*(_tmp32)*sqrt(_tmp32)) + _tmp254*_tmp30*d_tmp88 + _tmp46*d_tmp159*(-_tmp261 + _tmp30*_tmp88) + _tmp46*d_tmp160*(_tmp245 + _tmp258) + _tmp46*d_tmp30*(-3*_tmp159*_tmp180*((_tmp30)*(_tmp30)) + _tmp159*_tmp88) + _tmp46*d_tmp94*(-_tmp128 + _tmp259 + _tmp260) + _tmp46*d_tmp95*(-_tmp256 + _tmp91) + _tmp46*dpd4_z - _tmp96*d_tmp122 + d_tmp46*(-_tmp128*_tmp94 - _tmp159*_tmp261 + _tmp159*_tmp30*_tmp88 + _tmp160*_tmp245 + _tmp160*_tmp258 - _tmp256*_tmp95 + _tmp259*_tmp94 + _tmp260*_tmp94 + _tmp91*_tmp95 - dddhat_2 + pd4_z)
+    _tmp262 = _tmp238*xn_y
+    _tmp263 = _tmp41*_tmp46
+    _tmp264 = _tmp103*_tmp150 - _tmp157*_tmp231
+    d_tmp162 = _tmp100*d_tmp158 + _tmp116*d_tmp140 + _tmp119*d_tmp141 - _tmp132*_tmp231*d_tmp68 + _tmp140*d_tmp116 + _tmp141*d_tmp119 + _tmp145*_tmp233 - _tmp146*_tmp235 - _tmp150*d_tmp103*xn_y + _tmp152*d_tmp29 + _tmp152*d_tmp42 + _tmp158*d_tmp100 - _tmp161*_tmp173 - _tmp182*(-_tmp105*_tmp145 + _tmp109*xn_z + _tmp132*_tmp68 - _tmp157*xn_y) - _tmp205*_tmp262 - _tmp206*d_tmp161 + _tmp230*xn_z - _tmp231*_tmp68*d_tmp132 - _tmp231*d_tmp109*xn_z + _tmp232*d_tmp145 + _tmp234*d_tmp157 - _tmp237*d_tmp146 + _tmp51*d_tmp54*xn_z - d_tmp147*k_d + d_tmp150*(-_tmp103*xn_y + _tmp149*xn_z) + d_tmp152*(_tmp29 + _tmp42) - d_tmp153*xn_x + d_tmp46*(-_tmp146*_tmp236 - _tmp161*_tmp28 - _tmp262*_tmp41) - d_tmp56*xn_x + dxn_x*(-_tmp153 - _tmp56) + dxn_y*(-_tmp238*_tmp263 - _tmp264) + dxn_z*(_tmp241 + _tmp51*_tmp54) + dxw_x*k_d
+    _tmp265 = _tmp238*xn_z
+    d_tmp164 = -_tmp104*_tmp231*d_tmp145 + _tmp121*d_tmp141 + _tmp132*_tmp231*d_tmp63 - _tmp137*_tmp205 + _tmp141*d_tmp121 - _tmp145*_tmp231*d_tmp104 - _tmp148*_tmp235 + _tmp150*d_tmp103*xn_x - _tmp150*d_tmp147*xn_z - _tmp158*d_tmp99 + _tmp161*d_tmp49 + _tmp163*d_tmp16 + _tmp163*d_tmp42 - _tmp171*_tmp265 - _tmp182*(_tmp104*_tmp145 - _tmp113*xn_z - _tmp132*_tmp63 + _tmp157*xn_x) + _tmp231*_tmp63*d_tmp132 + _tmp231*d_tmp113*xn_z - _tmp231*d_tmp157*xn_x - _tmp237*d_tmp148 - _tmp263*d_tmp137 + _tmp49*d_tmp161 + _tmp51*d_tmp116*xn_x - _tmp99*d_tmp158 - d_tmp149*k_d + d_tmp150*(_tmp103*xn_x - _tmp147*xn_z) - d_tmp153*xn_y + d_tmp163*(_tmp16 + _tmp42) + d_tmp46*(-_tmp137*_tmp41 - _tmp148*_tmp236 - _tmp15*_tmp265) - d_tmp53*xn_y + dxn_x*(_tmp116*_tmp51 + _tmp264) + dxn_y*(-_tmp153 - _tmp53) + dxn_z*(-_tmp183*_tmp238 - _tmp240) + dxw_y*k_d
     d_tmp165 = -_tmp151*dxn_z - _tmp162*dxn_x - _tmp164*dxn_y - d_tmp151*xn_z - d_tmp162*xn_x - d_tmp164*xn_y
-    _tmp263 = -theta_star + x_theta
-    _tmp264 = 1.0/((x_theta))
-    _tmp265 = -x_theta + ((1.0/4.0))*pi
-    _tmp266 = 1.0/((_tmp265))
-    _tmp267 = _tmp264*_tmp266*k_theta
-    _tmp268 = 2*x_psi
-    _tmp269 = -_tmp165 + _tmp166
-    _nu = vertcat(_tmp43, -_tmp162 - _tmp165*xn_x + _tmp166*xn_x - dhat_3, -_tmp164 - _tmp165*xn_y + _tmp166*xn_y - dhat_4, -_tmp151 - _tmp165*xn_z + _tmp166*xn_z - dhat_5, -_tmp263*_tmp267 - dhat_6 - k_omega_theta*x_omega_theta, -dhat_7 - k_omega_psi*x_omega_psi - k_psi*sin(_tmp268))
-    _nu_dot = vertcat(d_tmp43, _tmp269*dxn_x - d_tmp162 - d_tmp165*xn_x + d_tmp166*xn_x - ddhat_3, _tmp269*dxn_y - d_tmp164 - d_tmp165*xn_y + d_tmp166*xn_y - ddhat_4, _tmp269*dxn_z - d_tmp151 - d_tmp165*xn_z + d_tmp166*xn_z - ddhat_5, -ddhat_6 - dx_omega_theta*k_omega_theta + dx_theta*(-_tmp263*_tmp264*k_theta/((_tmp265)*(_tmp265)) + _tmp263*_tmp266*k_theta/((x_theta)*(x_theta)) - _tmp267), -ddhat_7 - dx_omega_psi*k_omega_psi - 2*dx_psi*k_psi*cos(_tmp268))
+    _tmp266 = -theta_star + x_theta
+    _tmp267 = 1.0/((x_theta))
+    _tmp268 = -x_theta + ((1.0/4.0))*pi
+    _tmp269 = 1.0/((_tmp268))
+    _tmp270 = _tmp267*_tmp269*k_theta
+    _tmp271 = 2*x_psi
+    _tmp272 = -_tmp165 + _tmp166
+    _nu = vertcat(_tmp43, -_tmp162 - _tmp165*xn_x + _tmp166*xn_x - dhat_3, -_tmp164 - _tmp165*xn_y + _tmp166*xn_y - dhat_4, -_tmp151 - _tmp165*xn_z + _tmp166*xn_z - dhat_5, -_tmp266*_tmp270 - dhat_6 - k_omega_theta*x_omega_theta, -dhat_7 - k_omega_psi*x_omega_psi - k_psi*sin(_tmp271))
+    _nu_dot = vertcat(d_tmp43, _tmp272*dxn_x - d_tmp162 - d_tmp165*xn_x + d_tmp166*xn_x - ddhat_3, _tmp272*dxn_y - d_tmp164 - d_tmp165*xn_y + d_tmp166*xn_y - ddhat_4, _tmp272*dxn_z - d_tmp151 - d_tmp165*xn_z + d_tmp166*xn_z - ddhat_5, -ddhat_6 - dx_omega_theta*k_omega_theta + dx_theta*(-_tmp266*_tmp267*k_theta/((_tmp268)*(_tmp268)) + _tmp266*_tmp269*k_theta/((x_theta)*(x_theta)) - _tmp270), -ddhat_7 - dx_omega_psi*k_omega_psi - 2*dx_psi*k_psi*cos(_tmp271))
     return _nu, _nu_dot
 
 
-def closed_loop_input_rejecting_rate(z, zdot, jets, dhat, dhat_rate, P, gains):
+def closed_loop_input_rejecting_rate(z, zdot, jets, dhat, dhat_rate, dhat_acc, P, gains):
     """The rejecting u(t, z, dhat) and its exact time derivative along zdot, d the ramp dhat + dhat_rate t.
 
     docs/math.md §12, SPEC §8.  Returns u (6,), u_dot (6,).
     """
-    return _closed_loop_input_rejecting_rate(z, zdot, jets, dhat, dhat_rate, P, gains)
+    return _closed_loop_input_rejecting_rate(z, zdot, jets, dhat, dhat_rate, dhat_acc, P, gains)
 
 
-def attitude_input_rejecting(zbar, jets, dhat, dhat_rate, P, gains):
+def attitude_input_rejecting(zbar, jets, dhat, dhat_rate, dhat_acc, P, gains):
     """The attitude loop (SPEC §8) on the rejecting law: throttle and thrust-direction rates from u(t, z, dhat) and its exact rate along zdot = Z(z, (U1 r1, U2 r2)) + dzdot(dhat), d the ramp dhat + dhat_rate t.
 
     docs/math.md §12, SPEC §8.  Returns v (8,), u (6,), r_star (6,).
     """
-    return _attitude_input_rejecting(zbar, jets, dhat, dhat_rate, P, gains)
+    return _attitude_input_rejecting(zbar, jets, dhat, dhat_rate, dhat_acc, P, gains)
 
 
 def hybrid_tensions(z, u, f, taut, P):
@@ -7163,18 +7194,18 @@ def _closed_loop_input(z, jets, P, gains):
     return closed_loop_input_closed_form(z, jets, P, gains)[0]
 
 
-def _closed_loop_input_rejecting(z, jets, dhat, dhat_rate, P, gains):
+def _closed_loop_input_rejecting(z, jets, dhat, dhat_rate, dhat_acc, P, gains):
     """The rejecting law u(t, z, dhat) = ubar(z, nu_rejecting(t, g(z), dhat)) (docs/math.md §12)."""
-    return closed_loop_input_rejecting_closed_form(z, jets, dhat, dhat_rate, P, gains)[0]
+    return closed_loop_input_rejecting_closed_form(z, jets, dhat, dhat_rate, dhat_acc, P, gains)[0]
 
 
-def _law_rate(z, zdot, jets, P, gains, dhat=None, dhat_rate=None):
-    """u_cl (dhat None) or the rejecting law (d the ramp dhat + dhat_rate t), and its rate along zdot (SPEC §8)."""
+def _law_rate(z, zdot, jets, P, gains, dhat=None, dhat_rate=None, dhat_acc=None):
+    """u_cl (dhat None) or the rejecting law (d d + r t + s t^2/2 (dhat, dhat_rate, dhat_acc)), and its rate along zdot (SPEC §8)."""
     x, xd = state_transform_rate(z, zdot, P)
     if dhat is None:
         nu, nud = nu_cl_rate(x, xd, jets[:JETS_WIDTH], jets[JETS_D1:], P, gains)
     else:
-        nu, nud = nu_rejecting_rate(x, xd, jets[:JETS_WIDTH], jets[JETS_D1:], dhat, dhat_rate, P, gains)
+        nu, nud = nu_rejecting_rate(x, xd, jets[:JETS_WIDTH], jets[JETS_D1:], dhat, dhat_rate, dhat_acc, P, gains)
     u, _, ud = input_transform_closed_form_rate(z, zdot, nu, nud, P)
     return u, ud
 
@@ -7184,9 +7215,9 @@ def _closed_loop_input_rate(z, zdot, jets, P, gains):
     return _law_rate(z, zdot, jets, P, gains)
 
 
-def _closed_loop_input_rejecting_rate(z, zdot, jets, dhat, dhat_rate, P, gains):
-    """The rejecting law and its rate along zdot, d the ramp dhat + dhat_rate t (docs/math.md §12)."""
-    return _law_rate(z, zdot, jets, P, gains, dhat, dhat_rate)
+def _closed_loop_input_rejecting_rate(z, zdot, jets, dhat, dhat_rate, dhat_acc, P, gains):
+    """The rejecting law and its rate along zdot, d d + r t + s t^2/2 (dhat, dhat_rate, dhat_acc) (docs/math.md §12)."""
+    return _law_rate(z, zdot, jets, P, gains, dhat, dhat_rate, dhat_acc)
 
 
 def _attitude_input(zbar, jets, P, gains):
@@ -7195,16 +7226,16 @@ def _attitude_input(zbar, jets, P, gains):
     return _attitude_law(zbar, jets, P, gains)
 
 
-def _attitude_input_rejecting(zbar, jets, dhat, dhat_rate, P, gains):
-    """The attitude loop on the rejecting law (docs/math.md §12), d the ramp dhat + dhat_rate t."""
-    return _attitude_law(zbar, jets, P, gains, dhat, dhat_rate)
+def _attitude_input_rejecting(zbar, jets, dhat, dhat_rate, dhat_acc, P, gains):
+    """The attitude loop on the rejecting law (docs/math.md §12), d d + r t + s t^2/2 (dhat, dhat_rate, dhat_acc)."""
+    return _attitude_law(zbar, jets, P, gains, dhat, dhat_rate, dhat_acc)
 
 
-def _attitude_law(zbar, jets, P, gains, dhat=None, dhat_rate=None):
+def _attitude_law(zbar, jets, P, gains, dhat=None, dhat_rate=None, dhat_acc=None):
     z = zbar[:Z_SIZE]
     r1, r2 = zbar[ZBAR_R1:ZBAR_R1 + 3], zbar[ZBAR_R2:ZBAR_R2 + 3]
     u = (_closed_loop_input(z, jets[:JETS_WIDTH], P, gains) if dhat is None
-         else _closed_loop_input_rejecting(z, jets[:JETS_WIDTH], dhat, dhat_rate, P, gains))
+         else _closed_loop_input_rejecting(z, jets[:JETS_WIDTH], dhat, dhat_rate, dhat_acc, P, gains))
     n1 = (z[Z_P1:Z_P1 + 3] - z[Z_P:Z_P + 3]) / P[P_L1]
     n2 = (z[Z_P2:Z_P2 + 3] - z[Z_P:Z_P + 3]) / P[P_L2]
     u1, u2 = u[U_U1:U_U1 + 3], u[U_U2:U_U2 + 3]
@@ -7213,7 +7244,7 @@ def _attitude_law(zbar, jets, P, gains, dhat=None, dhat_rate=None):
     zd = vector_field(z, casadi.vertcat(U1 * r1, U2 * r2), P)  # the actual flow ...
     if dhat is not None:  # ... with the estimated disturbance's accelerations
         zd = zd + rejection_flow(z, dhat, P)
-    _, ud = _law_rate(z, zd, jets, P, gains, dhat, dhat_rate)
+    _, ud = _law_rate(z, zd, jets, P, gains, dhat, dhat_rate, dhat_acc)
     norm1, norm2 = casadi.norm_2(u1), casadi.norm_2(u2)
     rs1, rs2 = u1 / norm1, u2 / norm2
     k_r = gains[GAINS_K_R]

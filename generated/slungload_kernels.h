@@ -105,10 +105,11 @@ extern "C" {
 #define SLUNGLOAD_DHAT_OMEGA 3  /* omega: 3 entries */
 #define SLUNGLOAD_DHAT_THETA 6  /* theta: 1 entry */
 #define SLUNGLOAD_DHAT_PSI 7  /* psi: 1 entry */
-#define SLUNGLOAD_OBS_SIZE 24  /* entries of obs */
+#define SLUNGLOAD_OBS_SIZE 32  /* entries of obs */
 #define SLUNGLOAD_OBS_Y 0  /* y: 8 entries */
 #define SLUNGLOAD_OBS_D 8  /* d: 8 entries */
 #define SLUNGLOAD_OBS_R 16  /* r: 8 entries */
+#define SLUNGLOAD_OBS_S 24  /* s: 8 entries */
 #define SLUNGLOAD_OBSERVER_SIZE 3  /* entries of observer */
 #define SLUNGLOAD_OBSERVER_OMEGA_P 0  /* omega_p: 1 entry */
 #define SLUNGLOAD_OBSERVER_OMEGA_A 1  /* omega_a: 1 entry */
@@ -147,8 +148,8 @@ extern "C" {
 #define SLUNGLOAD_HYBRID_MAX_EVENTS 64  /* more events than this in one plant step stop the run */
 #define SLUNGLOAD_DEFAULT_PARAMS {0.5, 1.4, 2.0, 0.5, 0.7, 0.4, 0.6, 9.81}  /* slungload_codegen.params.Params() (the paper's values): double P[SLUNGLOAD_P_SIZE] = SLUNGLOAD_DEFAULT_PARAMS; */
 #define SLUNGLOAD_DEFAULT_GAINS {0.5235987755982988, 1.2100000000000002, 2.2, 1.44, 1.92, 1.5, 1.7320508075688772, 0.6, 0.6, 0.1, 3.0, 2.4494897427831783, 100.0, 200.0, 2.5}  /* slungload_codegen.params.Gains() (the paper's values): double gains[SLUNGLOAD_GAINS_SIZE] = SLUNGLOAD_DEFAULT_GAINS; */
-#define SLUNGLOAD_DEFAULT_OMEGA_P 15.0  /* slungload_codegen.params.RejectionGains().omega_p [rad/s]: double observer[SLUNGLOAD_OBSERVER_SIZE] = {SLUNGLOAD_DEFAULT_OMEGA_P, SLUNGLOAD_DEFAULT_OMEGA_A, h}; */
-#define SLUNGLOAD_DEFAULT_OMEGA_A 30.0  /* slungload_codegen.params.RejectionGains().omega_a [rad/s]: double observer[SLUNGLOAD_OBSERVER_SIZE] = {SLUNGLOAD_DEFAULT_OMEGA_P, SLUNGLOAD_DEFAULT_OMEGA_A, h}; */
+#define SLUNGLOAD_DEFAULT_OMEGA_P 10.0  /* slungload_codegen.params.RejectionGains().omega_p [rad/s]: double observer[SLUNGLOAD_OBSERVER_SIZE] = {SLUNGLOAD_DEFAULT_OMEGA_P, SLUNGLOAD_DEFAULT_OMEGA_A, h}; */
+#define SLUNGLOAD_DEFAULT_OMEGA_A 20.0  /* slungload_codegen.params.RejectionGains().omega_a [rad/s]: double observer[SLUNGLOAD_OBSERVER_SIZE] = {SLUNGLOAD_DEFAULT_OMEGA_P, SLUNGLOAD_DEFAULT_OMEGA_A, h}; */
 
 /* tensions: Cable tensions (T1, T2) that keep the flow tangent to the constraint manifold.
  * SPEC sec. 2 (paper eq. 2). Negative where a cable would have to push: the taut-cable model does not hold there
@@ -2186,7 +2187,7 @@ long slungload_rejection_channels_batch_checked(long n, const double *z, long z_
  *     [6] the model's: cable-angle acceleration [rad/s^2]
  *     [7] the model's: yaw acceleration of the cable plane [rad/s^2]
 
- * obs (24): the disturbance observer's state: per channel (in the order of b) the rate estimate, the disturbance estimate and the disturbance's rate
+ * obs (32): the disturbance observer's state: per channel (in the order of b) the rate estimate, the disturbance estimate, its rate and its second derivative
  *     [0] rate estimate, load acceleration, x channel [m/s]
  *     [1] rate estimate, load acceleration, y channel [m/s]
  *     [2] rate estimate, load acceleration, z channel [m/s]
@@ -2211,13 +2212,21 @@ long slungload_rejection_channels_batch_checked(long n, const double *z, long z_
  *     [21] disturbance rate estimate, angular acceleration of n_N, z channel [rad/s^3]
  *     [22] disturbance rate estimate, cable-angle acceleration channel [rad/s^3]
  *     [23] disturbance rate estimate, yaw acceleration of the cable plane channel [rad/s^3]
+ *     [24] disturbance second-derivative estimate, load acceleration, x channel [m/s^4]
+ *     [25] disturbance second-derivative estimate, load acceleration, y channel [m/s^4]
+ *     [26] disturbance second-derivative estimate, load acceleration, z channel [m/s^4]
+ *     [27] disturbance second-derivative estimate, angular acceleration of n_N, x channel [rad/s^4]
+ *     [28] disturbance second-derivative estimate, angular acceleration of n_N, y channel [rad/s^4]
+ *     [29] disturbance second-derivative estimate, angular acceleration of n_N, z channel [rad/s^4]
+ *     [30] disturbance second-derivative estimate, cable-angle acceleration channel [rad/s^4]
+ *     [31] disturbance second-derivative estimate, yaw acceleration of the cable plane channel [rad/s^4]
 
  * observer (3): the observer's settings: its bandwidths and the sample period
- *     [0] omega_p: bandwidth of the load-velocity channels [rad/s] (triple pole)
- *     [1] omega_a: bandwidth of the angular channels [rad/s] (triple pole)
+ *     [0] omega_p: bandwidth of the load-velocity channels [rad/s] (quadruple pole)
+ *     [1] omega_a: bandwidth of the angular channels [rad/s] (quadruple pole)
  *     [2] h: the sample period the observer steps over [s]
 
- * out obs_next (24,): the observer's state at the new sample
+ * out obs_next (32,): the observer's state at the new sample
  */
 int slungload_rejection_observer_step(const double *x, const double *b, const double *obs, const double *observer, double *obs_next);
 long slungload_rejection_observer_step_batch(long n, const double *x, long x_stride, const double *b, long b_stride, const double *obs, long obs_stride, const double *observer, long observer_stride, double *obs_next);
@@ -2344,6 +2353,16 @@ long slungload_rejection_flow_batch_checked(long n, const double *z, long z_stri
  *     [6] rate of: estimated disturbance: cable-angle acceleration [rad/s^2]
  *     [7] rate of: estimated disturbance: yaw acceleration of the cable plane [rad/s^2]
 
+ * dhat_acc (8): time derivative of dhat_rate
+ *     [0] rate of: rate of: estimated disturbance: load acceleration, x [m/s^2]
+ *     [1] rate of: rate of: estimated disturbance: load acceleration, y [m/s^2]
+ *     [2] rate of: rate of: estimated disturbance: load acceleration, z [m/s^2]
+ *     [3] rate of: rate of: estimated disturbance: angular acceleration of n_N, x [rad/s^2]
+ *     [4] rate of: rate of: estimated disturbance: angular acceleration of n_N, y [rad/s^2]
+ *     [5] rate of: rate of: estimated disturbance: angular acceleration of n_N, z [rad/s^2]
+ *     [6] rate of: rate of: estimated disturbance: cable-angle acceleration [rad/s^2]
+ *     [7] rate of: rate of: estimated disturbance: yaw acceleration of the cable plane [rad/s^2]
+
  * P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
  *     [0] m: load mass [kg]
  *     [1] m1: vehicle 1 mass [kg]
@@ -2373,15 +2392,15 @@ long slungload_rejection_flow_batch_checked(long n, const double *z, long z_stri
 
  * out nu (6,): transformed input nu (6)
  */
-int slungload_nu_rejecting(const double *x, const double *jets, const double *dhat, const double *dhat_rate, const double *P, const double *gains, double *nu);
-long slungload_nu_rejecting_batch(long n, const double *x, long x_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu);
+int slungload_nu_rejecting(const double *x, const double *jets, const double *dhat, const double *dhat_rate, const double *dhat_acc, const double *P, const double *gains, double *nu);
+long slungload_nu_rejecting_batch(long n, const double *x, long x_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *dhat_acc, long dhat_acc_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu);
 /* ..._checked: the same, after checking that every input is finite and x in X~ (slungload_check_transformed),
  * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
  * wrapper's one-call fast path; it words the error from its own checks). */
-int slungload_nu_rejecting_checked(const double *x, const double *jets, const double *dhat, const double *dhat_rate, const double *P, const double *gains, double *nu);
+int slungload_nu_rejecting_checked(const double *x, const double *jets, const double *dhat, const double *dhat_rate, const double *dhat_acc, const double *P, const double *gains, double *nu);
 /* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
  * (the outputs from there on are not written). */
-long slungload_nu_rejecting_batch_checked(long n, const double *x, long x_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu);
+long slungload_nu_rejecting_batch_checked(long n, const double *x, long x_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *dhat_acc, long dhat_acc_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu);
 
 /* closed_loop_input_rejecting_closed_form: u(t, z, dhat) = ubar(z, nu_rejecting(t, g(z), dhat)) in one closed form, without the rank check.
  * docs/math.md sec. 12, SPEC sec. 5-7
@@ -2444,6 +2463,16 @@ long slungload_nu_rejecting_batch_checked(long n, const double *x, long x_stride
  *     [6] rate of: estimated disturbance: cable-angle acceleration [rad/s^2]
  *     [7] rate of: estimated disturbance: yaw acceleration of the cable plane [rad/s^2]
 
+ * dhat_acc (8): time derivative of dhat_rate
+ *     [0] rate of: rate of: estimated disturbance: load acceleration, x [m/s^2]
+ *     [1] rate of: rate of: estimated disturbance: load acceleration, y [m/s^2]
+ *     [2] rate of: rate of: estimated disturbance: load acceleration, z [m/s^2]
+ *     [3] rate of: rate of: estimated disturbance: angular acceleration of n_N, x [rad/s^2]
+ *     [4] rate of: rate of: estimated disturbance: angular acceleration of n_N, y [rad/s^2]
+ *     [5] rate of: rate of: estimated disturbance: angular acceleration of n_N, z [rad/s^2]
+ *     [6] rate of: rate of: estimated disturbance: cable-angle acceleration [rad/s^2]
+ *     [7] rate of: rate of: estimated disturbance: yaw acceleration of the cable plane [rad/s^2]
+
  * P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
  *     [0] m: load mass [kg]
  *     [1] m1: vehicle 1 mass [kg]
@@ -2474,15 +2503,15 @@ long slungload_nu_rejecting_batch_checked(long n, const double *x, long x_stride
  * out u (6,): vehicle forces (u1, u2) [N]
  * out rank_margin (2,): rank margins of the solve
  */
-int slungload_closed_loop_input_rejecting_closed_form(const double *z, const double *jets, const double *dhat, const double *dhat_rate, const double *P, const double *gains, double *u, double *rank_margin);
-long slungload_closed_loop_input_rejecting_closed_form_batch(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *rank_margin);
+int slungload_closed_loop_input_rejecting_closed_form(const double *z, const double *jets, const double *dhat, const double *dhat_rate, const double *dhat_acc, const double *P, const double *gains, double *u, double *rank_margin);
+long slungload_closed_loop_input_rejecting_closed_form_batch(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *dhat_acc, long dhat_acc_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *rank_margin);
 /* ..._checked: the same, after checking that every input is finite and z in Z~ (slungload_check_domain),
  * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
  * wrapper's one-call fast path; it words the error from its own checks). */
-int slungload_closed_loop_input_rejecting_closed_form_checked(const double *z, const double *jets, const double *dhat, const double *dhat_rate, const double *P, const double *gains, double *u, double *rank_margin);
+int slungload_closed_loop_input_rejecting_closed_form_checked(const double *z, const double *jets, const double *dhat, const double *dhat_rate, const double *dhat_acc, const double *P, const double *gains, double *u, double *rank_margin);
 /* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
  * (the outputs from there on are not written). */
-long slungload_closed_loop_input_rejecting_closed_form_batch_checked(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *rank_margin);
+long slungload_closed_loop_input_rejecting_closed_form_batch_checked(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *dhat_acc, long dhat_acc_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *rank_margin);
 
 /* closed_loop_input_rejecting: The rejecting closed-loop input u(t, z, dhat) = ubar(z, nu_rejecting(t, g(z), dhat)).
  * docs/math.md sec. 12. dhat = 0 is closed_loop_input (to rounding).  Fails (status 1) where ubar does.
@@ -2545,6 +2574,16 @@ long slungload_closed_loop_input_rejecting_closed_form_batch_checked(long n, con
  *     [6] rate of: estimated disturbance: cable-angle acceleration [rad/s^2]
  *     [7] rate of: estimated disturbance: yaw acceleration of the cable plane [rad/s^2]
 
+ * dhat_acc (8): time derivative of dhat_rate
+ *     [0] rate of: rate of: estimated disturbance: load acceleration, x [m/s^2]
+ *     [1] rate of: rate of: estimated disturbance: load acceleration, y [m/s^2]
+ *     [2] rate of: rate of: estimated disturbance: load acceleration, z [m/s^2]
+ *     [3] rate of: rate of: estimated disturbance: angular acceleration of n_N, x [rad/s^2]
+ *     [4] rate of: rate of: estimated disturbance: angular acceleration of n_N, y [rad/s^2]
+ *     [5] rate of: rate of: estimated disturbance: angular acceleration of n_N, z [rad/s^2]
+ *     [6] rate of: rate of: estimated disturbance: cable-angle acceleration [rad/s^2]
+ *     [7] rate of: rate of: estimated disturbance: yaw acceleration of the cable plane [rad/s^2]
+
  * P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
  *     [0] m: load mass [kg]
  *     [1] m1: vehicle 1 mass [kg]
@@ -2574,15 +2613,15 @@ long slungload_closed_loop_input_rejecting_closed_form_batch_checked(long n, con
 
  * out u (6,): vehicle forces (u1, u2) [N]
  */
-int slungload_closed_loop_input_rejecting(const double *z, const double *jets, const double *dhat, const double *dhat_rate, const double *P, const double *gains, double *u);
-long slungload_closed_loop_input_rejecting_batch(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u);
+int slungload_closed_loop_input_rejecting(const double *z, const double *jets, const double *dhat, const double *dhat_rate, const double *dhat_acc, const double *P, const double *gains, double *u);
+long slungload_closed_loop_input_rejecting_batch(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *dhat_acc, long dhat_acc_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u);
 /* ..._checked: the same, after checking that every input is finite,
  * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
  * wrapper's one-call fast path; it words the error from its own checks). */
-int slungload_closed_loop_input_rejecting_checked(const double *z, const double *jets, const double *dhat, const double *dhat_rate, const double *P, const double *gains, double *u);
+int slungload_closed_loop_input_rejecting_checked(const double *z, const double *jets, const double *dhat, const double *dhat_rate, const double *dhat_acc, const double *P, const double *gains, double *u);
 /* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
  * (the outputs from there on are not written). */
-long slungload_closed_loop_input_rejecting_batch_checked(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u);
+long slungload_closed_loop_input_rejecting_batch_checked(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *dhat_acc, long dhat_acc_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u);
 
 /* nu_rejecting_rate: nu_rejecting and its rate along (xdot, jets_dot, dhat_rate): d a ramp between samples.
  * docs/math.md sec. 12
@@ -2678,6 +2717,16 @@ long slungload_closed_loop_input_rejecting_batch_checked(long n, const double *z
  *     [6] rate of: estimated disturbance: cable-angle acceleration [rad/s^2]
  *     [7] rate of: estimated disturbance: yaw acceleration of the cable plane [rad/s^2]
 
+ * dhat_acc (8): time derivative of dhat_rate
+ *     [0] rate of: rate of: estimated disturbance: load acceleration, x [m/s^2]
+ *     [1] rate of: rate of: estimated disturbance: load acceleration, y [m/s^2]
+ *     [2] rate of: rate of: estimated disturbance: load acceleration, z [m/s^2]
+ *     [3] rate of: rate of: estimated disturbance: angular acceleration of n_N, x [rad/s^2]
+ *     [4] rate of: rate of: estimated disturbance: angular acceleration of n_N, y [rad/s^2]
+ *     [5] rate of: rate of: estimated disturbance: angular acceleration of n_N, z [rad/s^2]
+ *     [6] rate of: rate of: estimated disturbance: cable-angle acceleration [rad/s^2]
+ *     [7] rate of: rate of: estimated disturbance: yaw acceleration of the cable plane [rad/s^2]
+
  * P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
  *     [0] m: load mass [kg]
  *     [1] m1: vehicle 1 mass [kg]
@@ -2708,15 +2757,15 @@ long slungload_closed_loop_input_rejecting_batch_checked(long n, const double *z
  * out nu (6,): nu of the rejecting law
  * out nu_dot (6,): time derivative of nu
  */
-int slungload_nu_rejecting_rate(const double *x, const double *xdot, const double *jets, const double *jets_dot, const double *dhat, const double *dhat_rate, const double *P, const double *gains, double *nu, double *nu_dot);
-long slungload_nu_rejecting_rate_batch(long n, const double *x, long x_stride, const double *xdot, long xdot_stride, const double *jets, long jets_stride, const double *jets_dot, long jets_dot_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu, double *nu_dot);
+int slungload_nu_rejecting_rate(const double *x, const double *xdot, const double *jets, const double *jets_dot, const double *dhat, const double *dhat_rate, const double *dhat_acc, const double *P, const double *gains, double *nu, double *nu_dot);
+long slungload_nu_rejecting_rate_batch(long n, const double *x, long x_stride, const double *xdot, long xdot_stride, const double *jets, long jets_stride, const double *jets_dot, long jets_dot_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *dhat_acc, long dhat_acc_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu, double *nu_dot);
 /* ..._checked: the same, after checking that every input is finite and x in X~ (slungload_check_transformed),
  * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
  * wrapper's one-call fast path; it words the error from its own checks). */
-int slungload_nu_rejecting_rate_checked(const double *x, const double *xdot, const double *jets, const double *jets_dot, const double *dhat, const double *dhat_rate, const double *P, const double *gains, double *nu, double *nu_dot);
+int slungload_nu_rejecting_rate_checked(const double *x, const double *xdot, const double *jets, const double *jets_dot, const double *dhat, const double *dhat_rate, const double *dhat_acc, const double *P, const double *gains, double *nu, double *nu_dot);
 /* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
  * (the outputs from there on are not written). */
-long slungload_nu_rejecting_rate_batch_checked(long n, const double *x, long x_stride, const double *xdot, long xdot_stride, const double *jets, long jets_stride, const double *jets_dot, long jets_dot_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu, double *nu_dot);
+long slungload_nu_rejecting_rate_batch_checked(long n, const double *x, long x_stride, const double *xdot, long xdot_stride, const double *jets, long jets_stride, const double *jets_dot, long jets_dot_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *dhat_acc, long dhat_acc_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu, double *nu_dot);
 
 /* closed_loop_input_rejecting_rate: The rejecting u(t, z, dhat) and its exact time derivative along zdot, d the ramp dhat + dhat_rate t.
  * docs/math.md sec. 12, SPEC sec. 8
@@ -2802,6 +2851,16 @@ long slungload_nu_rejecting_rate_batch_checked(long n, const double *x, long x_s
  *     [6] rate of: estimated disturbance: cable-angle acceleration [rad/s^2]
  *     [7] rate of: estimated disturbance: yaw acceleration of the cable plane [rad/s^2]
 
+ * dhat_acc (8): time derivative of dhat_rate
+ *     [0] rate of: rate of: estimated disturbance: load acceleration, x [m/s^2]
+ *     [1] rate of: rate of: estimated disturbance: load acceleration, y [m/s^2]
+ *     [2] rate of: rate of: estimated disturbance: load acceleration, z [m/s^2]
+ *     [3] rate of: rate of: estimated disturbance: angular acceleration of n_N, x [rad/s^2]
+ *     [4] rate of: rate of: estimated disturbance: angular acceleration of n_N, y [rad/s^2]
+ *     [5] rate of: rate of: estimated disturbance: angular acceleration of n_N, z [rad/s^2]
+ *     [6] rate of: rate of: estimated disturbance: cable-angle acceleration [rad/s^2]
+ *     [7] rate of: rate of: estimated disturbance: yaw acceleration of the cable plane [rad/s^2]
+
  * P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
  *     [0] m: load mass [kg]
  *     [1] m1: vehicle 1 mass [kg]
@@ -2832,15 +2891,15 @@ long slungload_nu_rejecting_rate_batch_checked(long n, const double *x, long x_s
  * out u (6,): u [N]
  * out u_dot (6,): d/dt u along zdot [N/s]
  */
-int slungload_closed_loop_input_rejecting_rate(const double *z, const double *zdot, const double *jets, const double *dhat, const double *dhat_rate, const double *P, const double *gains, double *u, double *u_dot);
-long slungload_closed_loop_input_rejecting_rate_batch(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *u_dot);
+int slungload_closed_loop_input_rejecting_rate(const double *z, const double *zdot, const double *jets, const double *dhat, const double *dhat_rate, const double *dhat_acc, const double *P, const double *gains, double *u, double *u_dot);
+long slungload_closed_loop_input_rejecting_rate_batch(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *dhat_acc, long dhat_acc_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *u_dot);
 /* ..._checked: the same, after checking that every input is finite,
  * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
  * wrapper's one-call fast path; it words the error from its own checks). */
-int slungload_closed_loop_input_rejecting_rate_checked(const double *z, const double *zdot, const double *jets, const double *dhat, const double *dhat_rate, const double *P, const double *gains, double *u, double *u_dot);
+int slungload_closed_loop_input_rejecting_rate_checked(const double *z, const double *zdot, const double *jets, const double *dhat, const double *dhat_rate, const double *dhat_acc, const double *P, const double *gains, double *u, double *u_dot);
 /* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
  * (the outputs from there on are not written). */
-long slungload_closed_loop_input_rejecting_rate_batch_checked(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *u_dot);
+long slungload_closed_loop_input_rejecting_rate_batch_checked(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *dhat_acc, long dhat_acc_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *u_dot);
 
 /* attitude_input_rejecting: The attitude loop (SPEC sec. 8) on the rejecting law: throttle and thrust-direction rates from u(t, z, dhat) and its exact rate along zdot = Z(z, (U1 r1, U2 r2)) + dzdot(dhat), d the ramp dhat + dhat_rate t.
  * docs/math.md sec. 12, SPEC sec. 8. Fails (status 5) where the law is undefined: r_i.n_i <= 0 or |u_i| = 0
@@ -2912,6 +2971,16 @@ long slungload_closed_loop_input_rejecting_rate_batch_checked(long n, const doub
  *     [6] rate of: estimated disturbance: cable-angle acceleration [rad/s^2]
  *     [7] rate of: estimated disturbance: yaw acceleration of the cable plane [rad/s^2]
 
+ * dhat_acc (8): time derivative of dhat_rate
+ *     [0] rate of: rate of: estimated disturbance: load acceleration, x [m/s^2]
+ *     [1] rate of: rate of: estimated disturbance: load acceleration, y [m/s^2]
+ *     [2] rate of: rate of: estimated disturbance: load acceleration, z [m/s^2]
+ *     [3] rate of: rate of: estimated disturbance: angular acceleration of n_N, x [rad/s^2]
+ *     [4] rate of: rate of: estimated disturbance: angular acceleration of n_N, y [rad/s^2]
+ *     [5] rate of: rate of: estimated disturbance: angular acceleration of n_N, z [rad/s^2]
+ *     [6] rate of: rate of: estimated disturbance: cable-angle acceleration [rad/s^2]
+ *     [7] rate of: rate of: estimated disturbance: yaw acceleration of the cable plane [rad/s^2]
+
  * P (8): parameters P = (m, m1, m2, l1, l2, w1, w2, g)
  *     [0] m: load mass [kg]
  *     [1] m1: vehicle 1 mass [kg]
@@ -2943,15 +3012,15 @@ long slungload_closed_loop_input_rejecting_rate_batch_checked(long n, const doub
  * out u (6,): the fully actuated rejecting law it follows [N]
  * out r_star (6,): desired thrust directions (r1*, r2*)
  */
-int slungload_attitude_input_rejecting(const double *zbar, const double *jets, const double *dhat, const double *dhat_rate, const double *P, const double *gains, double *v, double *u, double *r_star);
-long slungload_attitude_input_rejecting_batch(long n, const double *zbar, long zbar_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *v, double *u, double *r_star);
+int slungload_attitude_input_rejecting(const double *zbar, const double *jets, const double *dhat, const double *dhat_rate, const double *dhat_acc, const double *P, const double *gains, double *v, double *u, double *r_star);
+long slungload_attitude_input_rejecting_batch(long n, const double *zbar, long zbar_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *dhat_acc, long dhat_acc_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *v, double *u, double *r_star);
 /* ..._checked: the same, after checking that every input is finite,
  * and that every output is finite: SLUNGLOAD_OK, else the first failing check's status (the Python
  * wrapper's one-call fast path; it words the error from its own checks). */
-int slungload_attitude_input_rejecting_checked(const double *zbar, const double *jets, const double *dhat, const double *dhat_rate, const double *P, const double *gains, double *v, double *u, double *r_star);
+int slungload_attitude_input_rejecting_checked(const double *zbar, const double *jets, const double *dhat, const double *dhat_rate, const double *dhat_acc, const double *P, const double *gains, double *v, double *u, double *r_star);
 /* ..._batch_checked: ..._checked over a batch (strides as ..._batch); 0, or 1 + the first failing index
  * (the outputs from there on are not written). */
-long slungload_attitude_input_rejecting_batch_checked(long n, const double *zbar, long zbar_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *v, double *u, double *r_star);
+long slungload_attitude_input_rejecting_batch_checked(long n, const double *zbar, long zbar_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *dhat_acc, long dhat_acc_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *v, double *u, double *r_star);
 
 /* hybrid_tensions: Cable tensions in the cable mode sigma (1: taut, 0: slack), under external forces f = (F, F1, F2).
  * SPEC sec. 11 (SPEC sec. 2 restricted to the taut cables). sigma = (1, 1) is forced_tensions.  A taut cable whose tension is negative goes slack
@@ -3367,8 +3436,8 @@ int slungload_forced_vector_field_lanes(const double *z, long z_stride, const do
 int slungload_rejection_channels_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *b);
 int slungload_rejection_observer_step_lanes(const double *x, long x_stride, const double *b, long b_stride, const double *obs, long obs_stride, const double *observer, long observer_stride, double *obs_next);
 int slungload_rejection_flow_lanes(const double *z, long z_stride, const double *dhat, long dhat_stride, const double *P, long P_stride, double *dzdot);
-int slungload_nu_rejecting_lanes(const double *x, long x_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu);
-int slungload_closed_loop_input_rejecting_closed_form_lanes(const double *z, long z_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *rank_margin);
+int slungload_nu_rejecting_lanes(const double *x, long x_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *dhat_acc, long dhat_acc_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu);
+int slungload_closed_loop_input_rejecting_closed_form_lanes(const double *z, long z_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *dhat_acc, long dhat_acc_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *rank_margin);
 int slungload_hybrid_tensions_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *T);
 int slungload_hybrid_vector_field_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *zdot);
 int slungload_cable_impulse_lanes(const double *z, long z_stride, const double *target, long target_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *z_after, double *J);

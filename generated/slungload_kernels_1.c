@@ -8,9 +8,8 @@
  * One of 5 C files (slungload_runtime.c, slungload_kernels_1.c, slungload_kernels_2.c, slungload_kernels_3.c, slungload_kernels_4.c): compile them all, e.g.
  *   cc -std=c99 -O2 -Igenerated -c generated/slungload_*.c
  * See slungload_kernels.h for the layout of every argument.
- * This part: n_N_flow, state_transform, backstepping_terms, closed_loop_input_rate, rejection_flow,
- *   nu_rejecting, closed_loop_input_rejecting_closed_form, closed_loop_input_rejecting_rate,
- *   hybrid_vector_field, cable_impulse.
+ * This part: vector_field, vector_field_affine, n_N_flow, nu_bar, backstepping_terms, nu_bar_rate,
+ *   rejection_flow, nu_rejecting, closed_loop_input_rejecting_closed_form.
  */
 #include "slungload_kernels.h"
 
@@ -72,6 +71,921 @@ SLUNGLOAD_V_LIBM2(pow)
 
 typedef int slungload_lanes_unit; /* ISO C: a translation unit must declare something, lanes or not */
 
+
+int slungload_vector_field(const double *z, const double *u, const double *P, double *zdot)
+{
+    /* Total ops: 99 */
+
+    /* Input arrays */
+    const double p_x = z[0];
+    const double p_y = z[1];
+    const double p_z = z[2];
+    const double p1_x = z[3];
+    const double p1_y = z[4];
+    const double p1_z = z[5];
+    const double p2_x = z[6];
+    const double p2_y = z[7];
+    const double p2_z = z[8];
+    const double v_x = z[9];
+    const double v_y = z[10];
+    const double v_z = z[11];
+    const double v1_x = z[12];
+    const double v1_y = z[13];
+    const double v1_z = z[14];
+    const double v2_x = z[15];
+    const double v2_y = z[16];
+    const double v2_z = z[17];
+    const double u1_x = u[0];
+    const double u1_y = u[1];
+    const double u1_z = u[2];
+    const double u2_x = u[3];
+    const double u2_y = u[4];
+    const double u2_z = u[5];
+    const double m = P[0];
+    const double m1 = P[1];
+    const double m2 = P[2];
+    const double l1 = P[3];
+    const double l2 = P[4];
+    const double g = P[7];
+
+    /* Intermediate terms (26) */
+    const double inv_l1 = 1.0/((l1));
+    const double inv_l2 = 1.0/((l2));
+    const double inv_m1 = 1.0/((m1));
+    const double inv_m2 = 1.0/((m2));
+    const double k1 = inv_m1*m;
+    const double k2 = inv_m2*m;
+    const double n1_x = inv_l1*(p1_x - p_x);
+    const double n1_y = inv_l1*(p1_y - p_y);
+    const double n1_z = inv_l1*(p1_z - p_z);
+    const double n2_x = inv_l2*(p2_x - p_x);
+    const double n2_y = inv_l2*(p2_y - p_y);
+    const double n2_z = inv_l2*(p2_z - p_z);
+    const double _tmp0 = k1 + 1;
+    const double _tmp1 = k2 + 1;
+    const double _tmp2 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
+    const double _tmp3 = 1.0/((_tmp0*_tmp1 - ((_tmp2)*(_tmp2))));
+    const double _tmp4 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z))) + inv_m1*(n1_x*u1_x + n1_y*u1_y + n1_z*u1_z);
+    const double _tmp5 = inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z))) + inv_m2*(n2_x*u2_x + n2_y*u2_y + n2_z*u2_z);
+    const double T1_per_m = _tmp3*(_tmp1*_tmp4 - _tmp2*_tmp5);
+    const double _tmp6 = T1_per_m*n1_x;
+    const double _tmp7 = T1_per_m*n1_y;
+    const double _tmp8 = T1_per_m*n1_z;
+    const double T2_per_m = _tmp3*(_tmp0*_tmp5 - _tmp2*_tmp4);
+    const double _tmp9 = T2_per_m*n2_x;
+    const double _tmp10 = T2_per_m*n2_y;
+    const double _tmp11 = T2_per_m*n2_z;
+
+    /* Output terms */
+    zdot[0] = v_x;
+    zdot[1] = v_y;
+    zdot[2] = v_z;
+    zdot[3] = v1_x;
+    zdot[4] = v1_y;
+    zdot[5] = v1_z;
+    zdot[6] = v2_x;
+    zdot[7] = v2_y;
+    zdot[8] = v2_z;
+    zdot[9] = _tmp6 + _tmp9;
+    zdot[10] = _tmp10 + _tmp7;
+    zdot[11] = _tmp11 + _tmp8 - g;
+    zdot[12] = -_tmp6*k1 + inv_m1*u1_x;
+    zdot[13] = -_tmp7*k1 + inv_m1*u1_y;
+    zdot[14] = -_tmp8*k1 - g + inv_m1*u1_z;
+    zdot[15] = -_tmp9*k2 + inv_m2*u2_x;
+    zdot[16] = -_tmp10*k2 + inv_m2*u2_y;
+    zdot[17] = -_tmp11*k2 - g + inv_m2*u2_z;
+    return SLUNGLOAD_OK;
+}
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_vector_field at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET int slungload_vector_field_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *zdot)
+{
+    slungload_v4d out;
+    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
+    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
+    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
+    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
+    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
+    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
+    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
+    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
+    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
+    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
+    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
+    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
+    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
+    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
+    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
+    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
+    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
+    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
+    const slungload_v4d u1_x = {u[0], u[u_stride + 0], u[2 * u_stride + 0], u[3 * u_stride + 0]};
+    const slungload_v4d u1_y = {u[1], u[u_stride + 1], u[2 * u_stride + 1], u[3 * u_stride + 1]};
+    const slungload_v4d u1_z = {u[2], u[u_stride + 2], u[2 * u_stride + 2], u[3 * u_stride + 2]};
+    const slungload_v4d u2_x = {u[3], u[u_stride + 3], u[2 * u_stride + 3], u[3 * u_stride + 3]};
+    const slungload_v4d u2_y = {u[4], u[u_stride + 4], u[2 * u_stride + 4], u[3 * u_stride + 4]};
+    const slungload_v4d u2_z = {u[5], u[u_stride + 5], u[2 * u_stride + 5], u[3 * u_stride + 5]};
+    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
+    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
+    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
+    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
+    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
+    const slungload_v4d g = {P[7], P[P_stride + 7], P[2 * P_stride + 7], P[3 * P_stride + 7]};
+    const slungload_v4d inv_l1 = 1.0/((l1));
+    const slungload_v4d inv_l2 = 1.0/((l2));
+    const slungload_v4d inv_m1 = 1.0/((m1));
+    const slungload_v4d inv_m2 = 1.0/((m2));
+    const slungload_v4d k1 = inv_m1*m;
+    const slungload_v4d k2 = inv_m2*m;
+    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
+    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
+    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
+    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
+    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
+    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
+    const slungload_v4d _tmp0 = k1 + 1;
+    const slungload_v4d _tmp1 = k2 + 1;
+    const slungload_v4d _tmp2 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
+    const slungload_v4d _tmp3 = 1.0/((_tmp0*_tmp1 - ((_tmp2)*(_tmp2))));
+    const slungload_v4d _tmp4 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z))) + inv_m1*(n1_x*u1_x + n1_y*u1_y + n1_z*u1_z);
+    const slungload_v4d _tmp5 = inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z))) + inv_m2*(n2_x*u2_x + n2_y*u2_y + n2_z*u2_z);
+    const slungload_v4d T1_per_m = _tmp3*(_tmp1*_tmp4 - _tmp2*_tmp5);
+    const slungload_v4d _tmp6 = T1_per_m*n1_x;
+    const slungload_v4d _tmp7 = T1_per_m*n1_y;
+    const slungload_v4d _tmp8 = T1_per_m*n1_z;
+    const slungload_v4d T2_per_m = _tmp3*(_tmp0*_tmp5 - _tmp2*_tmp4);
+    const slungload_v4d _tmp9 = T2_per_m*n2_x;
+    const slungload_v4d _tmp10 = T2_per_m*n2_y;
+    const slungload_v4d _tmp11 = T2_per_m*n2_z;
+    out = v_x;
+    zdot[0] = out[0], zdot[18 + 0] = out[1], zdot[36 + 0] = out[2], zdot[54 + 0] = out[3];
+    out = v_y;
+    zdot[1] = out[0], zdot[18 + 1] = out[1], zdot[36 + 1] = out[2], zdot[54 + 1] = out[3];
+    out = v_z;
+    zdot[2] = out[0], zdot[18 + 2] = out[1], zdot[36 + 2] = out[2], zdot[54 + 2] = out[3];
+    out = v1_x;
+    zdot[3] = out[0], zdot[18 + 3] = out[1], zdot[36 + 3] = out[2], zdot[54 + 3] = out[3];
+    out = v1_y;
+    zdot[4] = out[0], zdot[18 + 4] = out[1], zdot[36 + 4] = out[2], zdot[54 + 4] = out[3];
+    out = v1_z;
+    zdot[5] = out[0], zdot[18 + 5] = out[1], zdot[36 + 5] = out[2], zdot[54 + 5] = out[3];
+    out = v2_x;
+    zdot[6] = out[0], zdot[18 + 6] = out[1], zdot[36 + 6] = out[2], zdot[54 + 6] = out[3];
+    out = v2_y;
+    zdot[7] = out[0], zdot[18 + 7] = out[1], zdot[36 + 7] = out[2], zdot[54 + 7] = out[3];
+    out = v2_z;
+    zdot[8] = out[0], zdot[18 + 8] = out[1], zdot[36 + 8] = out[2], zdot[54 + 8] = out[3];
+    out = _tmp6 + _tmp9;
+    zdot[9] = out[0], zdot[18 + 9] = out[1], zdot[36 + 9] = out[2], zdot[54 + 9] = out[3];
+    out = _tmp10 + _tmp7;
+    zdot[10] = out[0], zdot[18 + 10] = out[1], zdot[36 + 10] = out[2], zdot[54 + 10] = out[3];
+    out = _tmp11 + _tmp8 - g;
+    zdot[11] = out[0], zdot[18 + 11] = out[1], zdot[36 + 11] = out[2], zdot[54 + 11] = out[3];
+    out = -_tmp6*k1 + inv_m1*u1_x;
+    zdot[12] = out[0], zdot[18 + 12] = out[1], zdot[36 + 12] = out[2], zdot[54 + 12] = out[3];
+    out = -_tmp7*k1 + inv_m1*u1_y;
+    zdot[13] = out[0], zdot[18 + 13] = out[1], zdot[36 + 13] = out[2], zdot[54 + 13] = out[3];
+    out = -_tmp8*k1 - g + inv_m1*u1_z;
+    zdot[14] = out[0], zdot[18 + 14] = out[1], zdot[36 + 14] = out[2], zdot[54 + 14] = out[3];
+    out = -_tmp9*k2 + inv_m2*u2_x;
+    zdot[15] = out[0], zdot[18 + 15] = out[1], zdot[36 + 15] = out[2], zdot[54 + 15] = out[3];
+    out = -_tmp10*k2 + inv_m2*u2_y;
+    zdot[16] = out[0], zdot[18 + 16] = out[1], zdot[36 + 16] = out[2], zdot[54 + 16] = out[3];
+    out = -_tmp11*k2 - g + inv_m2*u2_z;
+    zdot[17] = out[0], zdot[18 + 17] = out[1], zdot[36 + 17] = out[2], zdot[54 + 17] = out[3];
+    return SLUNGLOAD_OK;
+}
+#endif
+
+long slungload_vector_field_batch(long n, const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *zdot)
+{
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            if (slungload_vector_field_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, zdot + i * 18) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
+#endif
+    for (; i < n; ++i) {
+        if (slungload_vector_field(z + i * z_stride, u + i * u_stride, P + i * P_stride, zdot + i * 18) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
+/* the checks of slungload_vector_field_checked before and after the kernel (one point) */
+static int slungload_vector_field_inputs_ok(const double *z, const double *u, const double *P)
+{
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(u, 6)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_vector_field_outputs_finite(const double *zdot)
+{
+    return slungload_all_finite(zdot, 18);
+}
+
+int slungload_vector_field_checked(const double *z, const double *u, const double *P, double *zdot)
+{
+    int status = slungload_vector_field_inputs_ok(z, u, P);
+    if (status != SLUNGLOAD_OK) return status;
+    status = slungload_vector_field(z, u, P, zdot);
+    if (status != SLUNGLOAD_OK) return status;
+    return slungload_vector_field_outputs_finite(zdot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+}
+
+long slungload_vector_field_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *zdot)
+{
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (slungload_vector_field_inputs_ok(z + j * z_stride, u + j * u_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            if (slungload_vector_field_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, zdot + i * 18) != SLUNGLOAD_OK)
+                break;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_vector_field_outputs_finite(zdot + j * 18))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
+        if (slungload_vector_field_checked(z + i * z_stride, u + i * u_stride, P + i * P_stride, zdot + i * 18) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
+
+int slungload_vector_field_affine(const double *z, const double *P, double *A, double *B)
+{
+    /* Total ops: 211 */
+
+    /* Input arrays */
+    const double p_x = z[0];
+    const double p_y = z[1];
+    const double p_z = z[2];
+    const double p1_x = z[3];
+    const double p1_y = z[4];
+    const double p1_z = z[5];
+    const double p2_x = z[6];
+    const double p2_y = z[7];
+    const double p2_z = z[8];
+    const double v_x = z[9];
+    const double v_y = z[10];
+    const double v_z = z[11];
+    const double v1_x = z[12];
+    const double v1_y = z[13];
+    const double v1_z = z[14];
+    const double v2_x = z[15];
+    const double v2_y = z[16];
+    const double v2_z = z[17];
+    const double m = P[0];
+    const double m1 = P[1];
+    const double m2 = P[2];
+    const double l1 = P[3];
+    const double l2 = P[4];
+    const double g = P[7];
+
+    /* Intermediate terms (74) */
+    const double inv_l1 = 1.0/((l1));
+    const double inv_l2 = 1.0/((l2));
+    const double inv_m1 = 1.0/((m1));
+    const double inv_m2 = 1.0/((m2));
+    const double k1 = inv_m1*m;
+    const double k2 = inv_m2*m;
+    const double n1_x = inv_l1*(p1_x - p_x);
+    const double n1_y = inv_l1*(p1_y - p_y);
+    const double n1_z = inv_l1*(p1_z - p_z);
+    const double n2_x = inv_l2*(p2_x - p_x);
+    const double n2_y = inv_l2*(p2_y - p_y);
+    const double n2_z = inv_l2*(p2_z - p_z);
+    const double _tmp0 = k1 + 1;
+    const double _tmp1 = k2 + 1;
+    const double _tmp2 = n1_x*n2_x;
+    const double _tmp3 = n1_y*n2_y;
+    const double _tmp4 = n1_z*n2_z;
+    const double _tmp5 = _tmp2 + _tmp3 + _tmp4;
+    const double _tmp6 = 1.0/((_tmp0*_tmp1 - ((_tmp5)*(_tmp5))));
+    const double _tmp7 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
+    const double _tmp8 = inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z)));
+    const double _tmp9 = _tmp1*_tmp7 - _tmp5*_tmp8;
+    const double _tmp10 = _tmp9*n1_x;
+    const double _tmp11 = -_tmp0*_tmp8 + _tmp5*_tmp7;
+    const double _tmp12 = _tmp11*n2_x;
+    const double _tmp13 = _tmp9*n1_y;
+    const double _tmp14 = _tmp11*n2_y;
+    const double _tmp15 = _tmp6*n2_z;
+    const double _tmp16 = _tmp6*k1;
+    const double _tmp17 = _tmp6*n1_z;
+    const double _tmp18 = _tmp6*k2;
+    const double _tmp19 = _tmp1*n1_x;
+    const double _tmp20 = _tmp5*n2_x;
+    const double _tmp21 = inv_m1*(_tmp19 - _tmp20);
+    const double _tmp22 = _tmp21*_tmp6;
+    const double _tmp23 = _tmp5*n1_x;
+    const double _tmp24 = inv_m2*(_tmp0*n2_x - _tmp23);
+    const double _tmp25 = _tmp24*_tmp6;
+    const double _tmp26 = _tmp1*n1_y;
+    const double _tmp27 = _tmp5*n2_y;
+    const double _tmp28 = inv_m1*(_tmp26 - _tmp27);
+    const double _tmp29 = _tmp28*_tmp6;
+    const double _tmp30 = _tmp5*n1_y;
+    const double _tmp31 = inv_m2*(_tmp0*n2_y - _tmp30);
+    const double _tmp32 = _tmp31*_tmp6;
+    const double _tmp33 = inv_m1*(_tmp1*n1_z - _tmp5*n2_z);
+    const double _tmp34 = _tmp33*_tmp6;
+    const double _tmp35 = inv_m2*(_tmp0*n2_z - _tmp5*n1_z);
+    const double _tmp36 = _tmp35*_tmp6;
+    const double _tmp37 = _tmp1*_tmp16;
+    const double _tmp38 = _tmp19*inv_m1;
+    const double _tmp39 = _tmp16*n1_y;
+    const double _tmp40 = -_tmp38*_tmp39;
+    const double _tmp41 = _tmp17*k1;
+    const double _tmp42 = -_tmp38*_tmp41;
+    const double _tmp43 = _tmp16*inv_m2;
+    const double _tmp44 = _tmp2*_tmp5;
+    const double _tmp45 = _tmp23*n2_y;
+    const double _tmp46 = _tmp15*inv_m2;
+    const double _tmp47 = _tmp46*k1;
+    const double _tmp48 = -_tmp26*_tmp41*inv_m1;
+    const double _tmp49 = _tmp20*inv_m2;
+    const double _tmp50 = _tmp43*_tmp5;
+    const double _tmp51 = _tmp18*inv_m1;
+    const double _tmp52 = inv_m1*k2;
+    const double _tmp53 = _tmp17*_tmp52;
+    const double _tmp54 = _tmp0*_tmp18;
+    const double _tmp55 = _tmp0*n2_x;
+    const double _tmp56 = -_tmp18*_tmp55*inv_m2*n2_y;
+    const double _tmp57 = _tmp46*k2;
+    const double _tmp58 = -_tmp55*_tmp57;
+    const double _tmp59 = _tmp5*_tmp51;
+    const double _tmp60 = -_tmp0*_tmp57*n2_y;
+    const double _tmp61 = _tmp15*_tmp52;
+
+    /* Output terms */
+    A[0] = v_x;
+    A[1] = v_y;
+    A[2] = v_z;
+    A[3] = v1_x;
+    A[4] = v1_y;
+    A[5] = v1_z;
+    A[6] = v2_x;
+    A[7] = v2_y;
+    A[8] = v2_z;
+    A[9] = _tmp6*(_tmp10 - _tmp12);
+    A[10] = _tmp6*(_tmp13 - _tmp14);
+    A[11] = -_tmp11*_tmp15 + _tmp6*_tmp9*n1_z - g;
+    A[12] = -_tmp10*_tmp16;
+    A[13] = -_tmp13*_tmp16;
+    A[14] = -_tmp17*_tmp9*k1 - g;
+    A[15] = _tmp12*_tmp18;
+    A[16] = _tmp14*_tmp18;
+    A[17] = _tmp11*_tmp6*k2*n2_z - g;
+    B[0] = 0;
+    B[1] = 0;
+    B[2] = 0;
+    B[3] = 0;
+    B[4] = 0;
+    B[5] = 0;
+    B[6] = 0;
+    B[7] = 0;
+    B[8] = 0;
+    B[9] = 0;
+    B[10] = 0;
+    B[11] = 0;
+    B[12] = 0;
+    B[13] = 0;
+    B[14] = 0;
+    B[15] = 0;
+    B[16] = 0;
+    B[17] = 0;
+    B[18] = 0;
+    B[19] = 0;
+    B[20] = 0;
+    B[21] = 0;
+    B[22] = 0;
+    B[23] = 0;
+    B[24] = 0;
+    B[25] = 0;
+    B[26] = 0;
+    B[27] = 0;
+    B[28] = 0;
+    B[29] = 0;
+    B[30] = 0;
+    B[31] = 0;
+    B[32] = 0;
+    B[33] = 0;
+    B[34] = 0;
+    B[35] = 0;
+    B[36] = 0;
+    B[37] = 0;
+    B[38] = 0;
+    B[39] = 0;
+    B[40] = 0;
+    B[41] = 0;
+    B[42] = 0;
+    B[43] = 0;
+    B[44] = 0;
+    B[45] = 0;
+    B[46] = 0;
+    B[47] = 0;
+    B[48] = 0;
+    B[49] = 0;
+    B[50] = 0;
+    B[51] = 0;
+    B[52] = 0;
+    B[53] = 0;
+    B[54] = _tmp22*n1_x;
+    B[55] = _tmp22*n1_y;
+    B[56] = _tmp17*_tmp21;
+    B[57] = _tmp25*n2_x;
+    B[58] = _tmp25*n2_y;
+    B[59] = _tmp15*_tmp24;
+    B[60] = _tmp29*n1_x;
+    B[61] = _tmp29*n1_y;
+    B[62] = _tmp17*_tmp28;
+    B[63] = _tmp32*n2_x;
+    B[64] = _tmp32*n2_y;
+    B[65] = _tmp15*_tmp31;
+    B[66] = _tmp34*n1_x;
+    B[67] = _tmp34*n1_y;
+    B[68] = _tmp17*_tmp33;
+    B[69] = _tmp36*n2_x;
+    B[70] = _tmp36*n2_y;
+    B[71] = _tmp15*_tmp35;
+    B[72] = inv_m1*(-_tmp37*((n1_x)*(n1_x)) + 1);
+    B[73] = _tmp40;
+    B[74] = _tmp42;
+    B[75] = _tmp43*_tmp44;
+    B[76] = _tmp43*_tmp45;
+    B[77] = _tmp23*_tmp47;
+    B[78] = _tmp40;
+    B[79] = inv_m1*(-_tmp37*((n1_y)*(n1_y)) + 1);
+    B[80] = _tmp48;
+    B[81] = _tmp39*_tmp49;
+    B[82] = _tmp3*_tmp50;
+    B[83] = _tmp30*_tmp47;
+    B[84] = _tmp42;
+    B[85] = _tmp48;
+    B[86] = inv_m1*(-_tmp37*((n1_z)*(n1_z)) + 1);
+    B[87] = _tmp41*_tmp49;
+    B[88] = _tmp27*_tmp41*inv_m2;
+    B[89] = _tmp4*_tmp50;
+    B[90] = _tmp44*_tmp51;
+    B[91] = _tmp20*_tmp51*n1_y;
+    B[92] = _tmp20*_tmp53;
+    B[93] = inv_m2*(-_tmp54*((n2_x)*(n2_x)) + 1);
+    B[94] = _tmp56;
+    B[95] = _tmp58;
+    B[96] = _tmp45*_tmp51;
+    B[97] = _tmp3*_tmp59;
+    B[98] = _tmp27*_tmp53;
+    B[99] = _tmp56;
+    B[100] = inv_m2*(-_tmp54*((n2_y)*(n2_y)) + 1);
+    B[101] = _tmp60;
+    B[102] = _tmp23*_tmp61;
+    B[103] = _tmp30*_tmp61;
+    B[104] = _tmp4*_tmp59;
+    B[105] = _tmp58;
+    B[106] = _tmp60;
+    B[107] = inv_m2*(-_tmp54*((n2_z)*(n2_z)) + 1);
+    return SLUNGLOAD_OK;
+}
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_vector_field_affine at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET int slungload_vector_field_affine_lanes(const double *z, long z_stride, const double *P, long P_stride, double *A, double *B)
+{
+    slungload_v4d out;
+    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
+    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
+    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
+    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
+    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
+    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
+    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
+    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
+    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
+    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
+    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
+    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
+    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
+    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
+    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
+    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
+    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
+    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
+    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
+    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
+    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
+    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
+    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
+    const slungload_v4d g = {P[7], P[P_stride + 7], P[2 * P_stride + 7], P[3 * P_stride + 7]};
+    const slungload_v4d inv_l1 = 1.0/((l1));
+    const slungload_v4d inv_l2 = 1.0/((l2));
+    const slungload_v4d inv_m1 = 1.0/((m1));
+    const slungload_v4d inv_m2 = 1.0/((m2));
+    const slungload_v4d k1 = inv_m1*m;
+    const slungload_v4d k2 = inv_m2*m;
+    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
+    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
+    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
+    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
+    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
+    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
+    const slungload_v4d _tmp0 = k1 + 1;
+    const slungload_v4d _tmp1 = k2 + 1;
+    const slungload_v4d _tmp2 = n1_x*n2_x;
+    const slungload_v4d _tmp3 = n1_y*n2_y;
+    const slungload_v4d _tmp4 = n1_z*n2_z;
+    const slungload_v4d _tmp5 = _tmp2 + _tmp3 + _tmp4;
+    const slungload_v4d _tmp6 = 1.0/((_tmp0*_tmp1 - ((_tmp5)*(_tmp5))));
+    const slungload_v4d _tmp7 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
+    const slungload_v4d _tmp8 = inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z)));
+    const slungload_v4d _tmp9 = _tmp1*_tmp7 - _tmp5*_tmp8;
+    const slungload_v4d _tmp10 = _tmp9*n1_x;
+    const slungload_v4d _tmp11 = -_tmp0*_tmp8 + _tmp5*_tmp7;
+    const slungload_v4d _tmp12 = _tmp11*n2_x;
+    const slungload_v4d _tmp13 = _tmp9*n1_y;
+    const slungload_v4d _tmp14 = _tmp11*n2_y;
+    const slungload_v4d _tmp15 = _tmp6*n2_z;
+    const slungload_v4d _tmp16 = _tmp6*k1;
+    const slungload_v4d _tmp17 = _tmp6*n1_z;
+    const slungload_v4d _tmp18 = _tmp6*k2;
+    const slungload_v4d _tmp19 = _tmp1*n1_x;
+    const slungload_v4d _tmp20 = _tmp5*n2_x;
+    const slungload_v4d _tmp21 = inv_m1*(_tmp19 - _tmp20);
+    const slungload_v4d _tmp22 = _tmp21*_tmp6;
+    const slungload_v4d _tmp23 = _tmp5*n1_x;
+    const slungload_v4d _tmp24 = inv_m2*(_tmp0*n2_x - _tmp23);
+    const slungload_v4d _tmp25 = _tmp24*_tmp6;
+    const slungload_v4d _tmp26 = _tmp1*n1_y;
+    const slungload_v4d _tmp27 = _tmp5*n2_y;
+    const slungload_v4d _tmp28 = inv_m1*(_tmp26 - _tmp27);
+    const slungload_v4d _tmp29 = _tmp28*_tmp6;
+    const slungload_v4d _tmp30 = _tmp5*n1_y;
+    const slungload_v4d _tmp31 = inv_m2*(_tmp0*n2_y - _tmp30);
+    const slungload_v4d _tmp32 = _tmp31*_tmp6;
+    const slungload_v4d _tmp33 = inv_m1*(_tmp1*n1_z - _tmp5*n2_z);
+    const slungload_v4d _tmp34 = _tmp33*_tmp6;
+    const slungload_v4d _tmp35 = inv_m2*(_tmp0*n2_z - _tmp5*n1_z);
+    const slungload_v4d _tmp36 = _tmp35*_tmp6;
+    const slungload_v4d _tmp37 = _tmp1*_tmp16;
+    const slungload_v4d _tmp38 = _tmp19*inv_m1;
+    const slungload_v4d _tmp39 = _tmp16*n1_y;
+    const slungload_v4d _tmp40 = -_tmp38*_tmp39;
+    const slungload_v4d _tmp41 = _tmp17*k1;
+    const slungload_v4d _tmp42 = -_tmp38*_tmp41;
+    const slungload_v4d _tmp43 = _tmp16*inv_m2;
+    const slungload_v4d _tmp44 = _tmp2*_tmp5;
+    const slungload_v4d _tmp45 = _tmp23*n2_y;
+    const slungload_v4d _tmp46 = _tmp15*inv_m2;
+    const slungload_v4d _tmp47 = _tmp46*k1;
+    const slungload_v4d _tmp48 = -_tmp26*_tmp41*inv_m1;
+    const slungload_v4d _tmp49 = _tmp20*inv_m2;
+    const slungload_v4d _tmp50 = _tmp43*_tmp5;
+    const slungload_v4d _tmp51 = _tmp18*inv_m1;
+    const slungload_v4d _tmp52 = inv_m1*k2;
+    const slungload_v4d _tmp53 = _tmp17*_tmp52;
+    const slungload_v4d _tmp54 = _tmp0*_tmp18;
+    const slungload_v4d _tmp55 = _tmp0*n2_x;
+    const slungload_v4d _tmp56 = -_tmp18*_tmp55*inv_m2*n2_y;
+    const slungload_v4d _tmp57 = _tmp46*k2;
+    const slungload_v4d _tmp58 = -_tmp55*_tmp57;
+    const slungload_v4d _tmp59 = _tmp5*_tmp51;
+    const slungload_v4d _tmp60 = -_tmp0*_tmp57*n2_y;
+    const slungload_v4d _tmp61 = _tmp15*_tmp52;
+    out = v_x;
+    A[0] = out[0], A[18 + 0] = out[1], A[36 + 0] = out[2], A[54 + 0] = out[3];
+    out = v_y;
+    A[1] = out[0], A[18 + 1] = out[1], A[36 + 1] = out[2], A[54 + 1] = out[3];
+    out = v_z;
+    A[2] = out[0], A[18 + 2] = out[1], A[36 + 2] = out[2], A[54 + 2] = out[3];
+    out = v1_x;
+    A[3] = out[0], A[18 + 3] = out[1], A[36 + 3] = out[2], A[54 + 3] = out[3];
+    out = v1_y;
+    A[4] = out[0], A[18 + 4] = out[1], A[36 + 4] = out[2], A[54 + 4] = out[3];
+    out = v1_z;
+    A[5] = out[0], A[18 + 5] = out[1], A[36 + 5] = out[2], A[54 + 5] = out[3];
+    out = v2_x;
+    A[6] = out[0], A[18 + 6] = out[1], A[36 + 6] = out[2], A[54 + 6] = out[3];
+    out = v2_y;
+    A[7] = out[0], A[18 + 7] = out[1], A[36 + 7] = out[2], A[54 + 7] = out[3];
+    out = v2_z;
+    A[8] = out[0], A[18 + 8] = out[1], A[36 + 8] = out[2], A[54 + 8] = out[3];
+    out = _tmp6*(_tmp10 - _tmp12);
+    A[9] = out[0], A[18 + 9] = out[1], A[36 + 9] = out[2], A[54 + 9] = out[3];
+    out = _tmp6*(_tmp13 - _tmp14);
+    A[10] = out[0], A[18 + 10] = out[1], A[36 + 10] = out[2], A[54 + 10] = out[3];
+    out = -_tmp11*_tmp15 + _tmp6*_tmp9*n1_z - g;
+    A[11] = out[0], A[18 + 11] = out[1], A[36 + 11] = out[2], A[54 + 11] = out[3];
+    out = -_tmp10*_tmp16;
+    A[12] = out[0], A[18 + 12] = out[1], A[36 + 12] = out[2], A[54 + 12] = out[3];
+    out = -_tmp13*_tmp16;
+    A[13] = out[0], A[18 + 13] = out[1], A[36 + 13] = out[2], A[54 + 13] = out[3];
+    out = -_tmp17*_tmp9*k1 - g;
+    A[14] = out[0], A[18 + 14] = out[1], A[36 + 14] = out[2], A[54 + 14] = out[3];
+    out = _tmp12*_tmp18;
+    A[15] = out[0], A[18 + 15] = out[1], A[36 + 15] = out[2], A[54 + 15] = out[3];
+    out = _tmp14*_tmp18;
+    A[16] = out[0], A[18 + 16] = out[1], A[36 + 16] = out[2], A[54 + 16] = out[3];
+    out = _tmp11*_tmp6*k2*n2_z - g;
+    A[17] = out[0], A[18 + 17] = out[1], A[36 + 17] = out[2], A[54 + 17] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[0] = out[0], B[108 + 0] = out[1], B[216 + 0] = out[2], B[324 + 0] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[1] = out[0], B[108 + 1] = out[1], B[216 + 1] = out[2], B[324 + 1] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[2] = out[0], B[108 + 2] = out[1], B[216 + 2] = out[2], B[324 + 2] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[3] = out[0], B[108 + 3] = out[1], B[216 + 3] = out[2], B[324 + 3] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[4] = out[0], B[108 + 4] = out[1], B[216 + 4] = out[2], B[324 + 4] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[5] = out[0], B[108 + 5] = out[1], B[216 + 5] = out[2], B[324 + 5] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[6] = out[0], B[108 + 6] = out[1], B[216 + 6] = out[2], B[324 + 6] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[7] = out[0], B[108 + 7] = out[1], B[216 + 7] = out[2], B[324 + 7] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[8] = out[0], B[108 + 8] = out[1], B[216 + 8] = out[2], B[324 + 8] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[9] = out[0], B[108 + 9] = out[1], B[216 + 9] = out[2], B[324 + 9] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[10] = out[0], B[108 + 10] = out[1], B[216 + 10] = out[2], B[324 + 10] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[11] = out[0], B[108 + 11] = out[1], B[216 + 11] = out[2], B[324 + 11] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[12] = out[0], B[108 + 12] = out[1], B[216 + 12] = out[2], B[324 + 12] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[13] = out[0], B[108 + 13] = out[1], B[216 + 13] = out[2], B[324 + 13] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[14] = out[0], B[108 + 14] = out[1], B[216 + 14] = out[2], B[324 + 14] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[15] = out[0], B[108 + 15] = out[1], B[216 + 15] = out[2], B[324 + 15] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[16] = out[0], B[108 + 16] = out[1], B[216 + 16] = out[2], B[324 + 16] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[17] = out[0], B[108 + 17] = out[1], B[216 + 17] = out[2], B[324 + 17] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[18] = out[0], B[108 + 18] = out[1], B[216 + 18] = out[2], B[324 + 18] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[19] = out[0], B[108 + 19] = out[1], B[216 + 19] = out[2], B[324 + 19] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[20] = out[0], B[108 + 20] = out[1], B[216 + 20] = out[2], B[324 + 20] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[21] = out[0], B[108 + 21] = out[1], B[216 + 21] = out[2], B[324 + 21] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[22] = out[0], B[108 + 22] = out[1], B[216 + 22] = out[2], B[324 + 22] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[23] = out[0], B[108 + 23] = out[1], B[216 + 23] = out[2], B[324 + 23] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[24] = out[0], B[108 + 24] = out[1], B[216 + 24] = out[2], B[324 + 24] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[25] = out[0], B[108 + 25] = out[1], B[216 + 25] = out[2], B[324 + 25] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[26] = out[0], B[108 + 26] = out[1], B[216 + 26] = out[2], B[324 + 26] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[27] = out[0], B[108 + 27] = out[1], B[216 + 27] = out[2], B[324 + 27] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[28] = out[0], B[108 + 28] = out[1], B[216 + 28] = out[2], B[324 + 28] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[29] = out[0], B[108 + 29] = out[1], B[216 + 29] = out[2], B[324 + 29] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[30] = out[0], B[108 + 30] = out[1], B[216 + 30] = out[2], B[324 + 30] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[31] = out[0], B[108 + 31] = out[1], B[216 + 31] = out[2], B[324 + 31] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[32] = out[0], B[108 + 32] = out[1], B[216 + 32] = out[2], B[324 + 32] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[33] = out[0], B[108 + 33] = out[1], B[216 + 33] = out[2], B[324 + 33] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[34] = out[0], B[108 + 34] = out[1], B[216 + 34] = out[2], B[324 + 34] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[35] = out[0], B[108 + 35] = out[1], B[216 + 35] = out[2], B[324 + 35] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[36] = out[0], B[108 + 36] = out[1], B[216 + 36] = out[2], B[324 + 36] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[37] = out[0], B[108 + 37] = out[1], B[216 + 37] = out[2], B[324 + 37] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[38] = out[0], B[108 + 38] = out[1], B[216 + 38] = out[2], B[324 + 38] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[39] = out[0], B[108 + 39] = out[1], B[216 + 39] = out[2], B[324 + 39] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[40] = out[0], B[108 + 40] = out[1], B[216 + 40] = out[2], B[324 + 40] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[41] = out[0], B[108 + 41] = out[1], B[216 + 41] = out[2], B[324 + 41] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[42] = out[0], B[108 + 42] = out[1], B[216 + 42] = out[2], B[324 + 42] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[43] = out[0], B[108 + 43] = out[1], B[216 + 43] = out[2], B[324 + 43] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[44] = out[0], B[108 + 44] = out[1], B[216 + 44] = out[2], B[324 + 44] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[45] = out[0], B[108 + 45] = out[1], B[216 + 45] = out[2], B[324 + 45] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[46] = out[0], B[108 + 46] = out[1], B[216 + 46] = out[2], B[324 + 46] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[47] = out[0], B[108 + 47] = out[1], B[216 + 47] = out[2], B[324 + 47] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[48] = out[0], B[108 + 48] = out[1], B[216 + 48] = out[2], B[324 + 48] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[49] = out[0], B[108 + 49] = out[1], B[216 + 49] = out[2], B[324 + 49] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[50] = out[0], B[108 + 50] = out[1], B[216 + 50] = out[2], B[324 + 50] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[51] = out[0], B[108 + 51] = out[1], B[216 + 51] = out[2], B[324 + 51] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[52] = out[0], B[108 + 52] = out[1], B[216 + 52] = out[2], B[324 + 52] = out[3];
+    out = ((slungload_v4d){0, 0, 0, 0});
+    B[53] = out[0], B[108 + 53] = out[1], B[216 + 53] = out[2], B[324 + 53] = out[3];
+    out = _tmp22*n1_x;
+    B[54] = out[0], B[108 + 54] = out[1], B[216 + 54] = out[2], B[324 + 54] = out[3];
+    out = _tmp22*n1_y;
+    B[55] = out[0], B[108 + 55] = out[1], B[216 + 55] = out[2], B[324 + 55] = out[3];
+    out = _tmp17*_tmp21;
+    B[56] = out[0], B[108 + 56] = out[1], B[216 + 56] = out[2], B[324 + 56] = out[3];
+    out = _tmp25*n2_x;
+    B[57] = out[0], B[108 + 57] = out[1], B[216 + 57] = out[2], B[324 + 57] = out[3];
+    out = _tmp25*n2_y;
+    B[58] = out[0], B[108 + 58] = out[1], B[216 + 58] = out[2], B[324 + 58] = out[3];
+    out = _tmp15*_tmp24;
+    B[59] = out[0], B[108 + 59] = out[1], B[216 + 59] = out[2], B[324 + 59] = out[3];
+    out = _tmp29*n1_x;
+    B[60] = out[0], B[108 + 60] = out[1], B[216 + 60] = out[2], B[324 + 60] = out[3];
+    out = _tmp29*n1_y;
+    B[61] = out[0], B[108 + 61] = out[1], B[216 + 61] = out[2], B[324 + 61] = out[3];
+    out = _tmp17*_tmp28;
+    B[62] = out[0], B[108 + 62] = out[1], B[216 + 62] = out[2], B[324 + 62] = out[3];
+    out = _tmp32*n2_x;
+    B[63] = out[0], B[108 + 63] = out[1], B[216 + 63] = out[2], B[324 + 63] = out[3];
+    out = _tmp32*n2_y;
+    B[64] = out[0], B[108 + 64] = out[1], B[216 + 64] = out[2], B[324 + 64] = out[3];
+    out = _tmp15*_tmp31;
+    B[65] = out[0], B[108 + 65] = out[1], B[216 + 65] = out[2], B[324 + 65] = out[3];
+    out = _tmp34*n1_x;
+    B[66] = out[0], B[108 + 66] = out[1], B[216 + 66] = out[2], B[324 + 66] = out[3];
+    out = _tmp34*n1_y;
+    B[67] = out[0], B[108 + 67] = out[1], B[216 + 67] = out[2], B[324 + 67] = out[3];
+    out = _tmp17*_tmp33;
+    B[68] = out[0], B[108 + 68] = out[1], B[216 + 68] = out[2], B[324 + 68] = out[3];
+    out = _tmp36*n2_x;
+    B[69] = out[0], B[108 + 69] = out[1], B[216 + 69] = out[2], B[324 + 69] = out[3];
+    out = _tmp36*n2_y;
+    B[70] = out[0], B[108 + 70] = out[1], B[216 + 70] = out[2], B[324 + 70] = out[3];
+    out = _tmp15*_tmp35;
+    B[71] = out[0], B[108 + 71] = out[1], B[216 + 71] = out[2], B[324 + 71] = out[3];
+    out = inv_m1*(-_tmp37*((n1_x)*(n1_x)) + 1);
+    B[72] = out[0], B[108 + 72] = out[1], B[216 + 72] = out[2], B[324 + 72] = out[3];
+    out = _tmp40;
+    B[73] = out[0], B[108 + 73] = out[1], B[216 + 73] = out[2], B[324 + 73] = out[3];
+    out = _tmp42;
+    B[74] = out[0], B[108 + 74] = out[1], B[216 + 74] = out[2], B[324 + 74] = out[3];
+    out = _tmp43*_tmp44;
+    B[75] = out[0], B[108 + 75] = out[1], B[216 + 75] = out[2], B[324 + 75] = out[3];
+    out = _tmp43*_tmp45;
+    B[76] = out[0], B[108 + 76] = out[1], B[216 + 76] = out[2], B[324 + 76] = out[3];
+    out = _tmp23*_tmp47;
+    B[77] = out[0], B[108 + 77] = out[1], B[216 + 77] = out[2], B[324 + 77] = out[3];
+    out = _tmp40;
+    B[78] = out[0], B[108 + 78] = out[1], B[216 + 78] = out[2], B[324 + 78] = out[3];
+    out = inv_m1*(-_tmp37*((n1_y)*(n1_y)) + 1);
+    B[79] = out[0], B[108 + 79] = out[1], B[216 + 79] = out[2], B[324 + 79] = out[3];
+    out = _tmp48;
+    B[80] = out[0], B[108 + 80] = out[1], B[216 + 80] = out[2], B[324 + 80] = out[3];
+    out = _tmp39*_tmp49;
+    B[81] = out[0], B[108 + 81] = out[1], B[216 + 81] = out[2], B[324 + 81] = out[3];
+    out = _tmp3*_tmp50;
+    B[82] = out[0], B[108 + 82] = out[1], B[216 + 82] = out[2], B[324 + 82] = out[3];
+    out = _tmp30*_tmp47;
+    B[83] = out[0], B[108 + 83] = out[1], B[216 + 83] = out[2], B[324 + 83] = out[3];
+    out = _tmp42;
+    B[84] = out[0], B[108 + 84] = out[1], B[216 + 84] = out[2], B[324 + 84] = out[3];
+    out = _tmp48;
+    B[85] = out[0], B[108 + 85] = out[1], B[216 + 85] = out[2], B[324 + 85] = out[3];
+    out = inv_m1*(-_tmp37*((n1_z)*(n1_z)) + 1);
+    B[86] = out[0], B[108 + 86] = out[1], B[216 + 86] = out[2], B[324 + 86] = out[3];
+    out = _tmp41*_tmp49;
+    B[87] = out[0], B[108 + 87] = out[1], B[216 + 87] = out[2], B[324 + 87] = out[3];
+    out = _tmp27*_tmp41*inv_m2;
+    B[88] = out[0], B[108 + 88] = out[1], B[216 + 88] = out[2], B[324 + 88] = out[3];
+    out = _tmp4*_tmp50;
+    B[89] = out[0], B[108 + 89] = out[1], B[216 + 89] = out[2], B[324 + 89] = out[3];
+    out = _tmp44*_tmp51;
+    B[90] = out[0], B[108 + 90] = out[1], B[216 + 90] = out[2], B[324 + 90] = out[3];
+    out = _tmp20*_tmp51*n1_y;
+    B[91] = out[0], B[108 + 91] = out[1], B[216 + 91] = out[2], B[324 + 91] = out[3];
+    out = _tmp20*_tmp53;
+    B[92] = out[0], B[108 + 92] = out[1], B[216 + 92] = out[2], B[324 + 92] = out[3];
+    out = inv_m2*(-_tmp54*((n2_x)*(n2_x)) + 1);
+    B[93] = out[0], B[108 + 93] = out[1], B[216 + 93] = out[2], B[324 + 93] = out[3];
+    out = _tmp56;
+    B[94] = out[0], B[108 + 94] = out[1], B[216 + 94] = out[2], B[324 + 94] = out[3];
+    out = _tmp58;
+    B[95] = out[0], B[108 + 95] = out[1], B[216 + 95] = out[2], B[324 + 95] = out[3];
+    out = _tmp45*_tmp51;
+    B[96] = out[0], B[108 + 96] = out[1], B[216 + 96] = out[2], B[324 + 96] = out[3];
+    out = _tmp3*_tmp59;
+    B[97] = out[0], B[108 + 97] = out[1], B[216 + 97] = out[2], B[324 + 97] = out[3];
+    out = _tmp27*_tmp53;
+    B[98] = out[0], B[108 + 98] = out[1], B[216 + 98] = out[2], B[324 + 98] = out[3];
+    out = _tmp56;
+    B[99] = out[0], B[108 + 99] = out[1], B[216 + 99] = out[2], B[324 + 99] = out[3];
+    out = inv_m2*(-_tmp54*((n2_y)*(n2_y)) + 1);
+    B[100] = out[0], B[108 + 100] = out[1], B[216 + 100] = out[2], B[324 + 100] = out[3];
+    out = _tmp60;
+    B[101] = out[0], B[108 + 101] = out[1], B[216 + 101] = out[2], B[324 + 101] = out[3];
+    out = _tmp23*_tmp61;
+    B[102] = out[0], B[108 + 102] = out[1], B[216 + 102] = out[2], B[324 + 102] = out[3];
+    out = _tmp30*_tmp61;
+    B[103] = out[0], B[108 + 103] = out[1], B[216 + 103] = out[2], B[324 + 103] = out[3];
+    out = _tmp4*_tmp59;
+    B[104] = out[0], B[108 + 104] = out[1], B[216 + 104] = out[2], B[324 + 104] = out[3];
+    out = _tmp58;
+    B[105] = out[0], B[108 + 105] = out[1], B[216 + 105] = out[2], B[324 + 105] = out[3];
+    out = _tmp60;
+    B[106] = out[0], B[108 + 106] = out[1], B[216 + 106] = out[2], B[324 + 106] = out[3];
+    out = inv_m2*(-_tmp54*((n2_z)*(n2_z)) + 1);
+    B[107] = out[0], B[108 + 107] = out[1], B[216 + 107] = out[2], B[324 + 107] = out[3];
+    return SLUNGLOAD_OK;
+}
+#endif
+
+long slungload_vector_field_affine_batch(long n, const double *z, long z_stride, const double *P, long P_stride, double *A, double *B)
+{
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            if (slungload_vector_field_affine_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, A + i * 18, B + i * 108) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
+#endif
+    for (; i < n; ++i) {
+        if (slungload_vector_field_affine(z + i * z_stride, P + i * P_stride, A + i * 18, B + i * 108) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
+/* the checks of slungload_vector_field_affine_checked before and after the kernel (one point) */
+static int slungload_vector_field_affine_inputs_ok(const double *z, const double *P)
+{
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_vector_field_affine_outputs_finite(const double *A, const double *B)
+{
+    return slungload_all_finite(A, 18) && slungload_all_finite(B, 108);
+}
+
+int slungload_vector_field_affine_checked(const double *z, const double *P, double *A, double *B)
+{
+    int status = slungload_vector_field_affine_inputs_ok(z, P);
+    if (status != SLUNGLOAD_OK) return status;
+    status = slungload_vector_field_affine(z, P, A, B);
+    if (status != SLUNGLOAD_OK) return status;
+    return slungload_vector_field_affine_outputs_finite(A, B) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+}
+
+long slungload_vector_field_affine_batch_checked(long n, const double *z, long z_stride, const double *P, long P_stride, double *A, double *B)
+{
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (slungload_vector_field_affine_inputs_ok(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            if (slungload_vector_field_affine_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, A + i * 18, B + i * 108) != SLUNGLOAD_OK)
+                break;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_vector_field_affine_outputs_finite(A + j * 18, B + j * 108))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
+        if (slungload_vector_field_affine_checked(z + i * z_stride, P + i * P_stride, A + i * 18, B + i * 108) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
 
 int slungload_n_N_flow(const double *z, const double *P, double *n_N, double *omega_N, double *A_nN, double *B_nN)
 {
@@ -519,9 +1433,9 @@ long slungload_n_N_flow_batch_checked(long n, const double *z, long z_stride, co
     return 0;
 }
 
-int slungload_state_transform(const double *z, const double *P, double *x)
+int slungload_nu_bar(const double *z, const double *nu, const double *P, double *nu_bar)
 {
-    /* Total ops: 110 */
+    /* Total ops: 46 */
 
     /* Input arrays */
     const double p_x = z[0];
@@ -533,21 +1447,18 @@ int slungload_state_transform(const double *z, const double *P, double *x)
     const double p2_x = z[6];
     const double p2_y = z[7];
     const double p2_z = z[8];
-    const double v_x = z[9];
-    const double v_y = z[10];
-    const double v_z = z[11];
-    const double v1_x = z[12];
-    const double v1_y = z[13];
-    const double v1_z = z[14];
-    const double v2_x = z[15];
-    const double v2_y = z[16];
-    const double v2_z = z[17];
+    const double nu_T = nu[0];
+    const double nu_tau_x = nu[1];
+    const double nu_tau_y = nu[2];
+    const double nu_tau_z = nu[3];
+    const double nu_tau_theta = nu[4];
+    const double nu_tau_psi = nu[5];
     const double l1 = P[3];
     const double l2 = P[4];
     const double w1 = P[5];
     const double w2 = P[6];
 
-    /* Intermediate terms (28) */
+    /* Intermediate terms (14) */
     const double inv_l1 = 1.0/((l1));
     const double inv_l2 = 1.0/((l2));
     const double n1_x = inv_l1*(p1_x - p_x);
@@ -556,51 +1467,29 @@ int slungload_state_transform(const double *z, const double *P, double *x)
     const double n2_x = inv_l2*(p2_x - p_x);
     const double n2_y = inv_l2*(p2_y - p_y);
     const double n2_z = inv_l2*(p2_z - p_z);
-    const double nd1_x = inv_l1*(v1_x - v_x);
-    const double nd1_y = inv_l1*(v1_y - v_y);
-    const double nd1_z = inv_l1*(v1_z - v_z);
-    const double nd2_x = inv_l2*(v2_x - v_x);
-    const double nd2_y = inv_l2*(v2_y - v_y);
-    const double nd2_z = inv_l2*(v2_z - v_z);
     const double _tmp0 = n1_x*w1 + n2_x*w2;
     const double _tmp1 = n1_y*w1 + n2_y*w2;
     const double _tmp2 = n1_z*w1 + n2_z*w2;
     const double _tmp3 = ((_tmp0)*(_tmp0)) + ((_tmp1)*(_tmp1)) + ((_tmp2)*(_tmp2));
-    const double _tmp4 = 1.0/(sqrt(_tmp3));
-    const double _tmp5 = 1.0/((_tmp3));
-    const double _tmp6 = nd1_z*w1 + nd2_z*w2;
-    const double _tmp7 = nd1_y*w1 + nd2_y*w2;
-    const double _tmp8 = nd1_x*w1 + nd2_x*w2;
-    const double _tmp9 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
-    const double _tmp10 = n1_x - n2_x;
-    const double _tmp11 = n1_y - n2_y;
-    const double _tmp12 = ((_tmp10)*(_tmp10));
-    const double _tmp13 = ((_tmp11)*(_tmp11));
+    const double _tmp4 = nu_T/sqrt(_tmp3);
+    const double _tmp5 = (_tmp0*nu_tau_x + _tmp1*nu_tau_y + _tmp2*nu_tau_z)/_tmp3;
 
     /* Output terms */
-    x[0] = p_x;
-    x[1] = p_y;
-    x[2] = p_z;
-    x[3] = v_x;
-    x[4] = v_y;
-    x[5] = v_z;
-    x[6] = _tmp0*_tmp4;
-    x[7] = _tmp1*_tmp4;
-    x[8] = _tmp2*_tmp4;
-    x[9] = _tmp5*(_tmp1*_tmp6 - _tmp2*_tmp7);
-    x[10] = -_tmp5*(_tmp0*_tmp6 - _tmp2*_tmp8);
-    x[11] = _tmp5*(_tmp0*_tmp7 - _tmp1*_tmp8);
-    x[12] = acos(_tmp9);
-    x[13] = -(n1_x*nd2_x + n1_y*nd2_y + n1_z*nd2_z + n2_x*nd1_x + n2_y*nd1_y + n2_z*nd1_z)/sqrt(1 - ((_tmp9)*(_tmp9)));
-    x[14] = ((1.0/2.0))*atan2(2*_tmp10*_tmp11, _tmp12 - _tmp13);
-    x[15] = (_tmp10*nd1_y - _tmp10*nd2_y - _tmp11*nd1_x + _tmp11*nd2_x)/(_tmp12 + _tmp13);
+    nu_bar[0] = _tmp0*_tmp4;
+    nu_bar[1] = _tmp1*_tmp4;
+    nu_bar[2] = _tmp2*_tmp4;
+    nu_bar[3] = -_tmp0*_tmp5 + nu_tau_x;
+    nu_bar[4] = -_tmp1*_tmp5 + nu_tau_y;
+    nu_bar[5] = -_tmp2*_tmp5 + nu_tau_z;
+    nu_bar[6] = nu_tau_theta;
+    nu_bar[7] = nu_tau_psi;
     return SLUNGLOAD_OK;
 }
 #if SLUNGLOAD_LANES_AVX
 
-/* slungload_state_transform at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+/* slungload_nu_bar at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
  * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET int slungload_state_transform_lanes(const double *z, long z_stride, const double *P, long P_stride, double *x)
+SLUNGLOAD_LANES_TARGET int slungload_nu_bar_lanes(const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *nu_bar)
 {
     slungload_v4d out;
     const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
@@ -612,15 +1501,12 @@ SLUNGLOAD_LANES_TARGET int slungload_state_transform_lanes(const double *z, long
     const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
     const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
     const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
-    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
-    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
-    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
-    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
-    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
-    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
-    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
-    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
-    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
+    const slungload_v4d nu_T = {nu[0], nu[nu_stride + 0], nu[2 * nu_stride + 0], nu[3 * nu_stride + 0]};
+    const slungload_v4d nu_tau_x = {nu[1], nu[nu_stride + 1], nu[2 * nu_stride + 1], nu[3 * nu_stride + 1]};
+    const slungload_v4d nu_tau_y = {nu[2], nu[nu_stride + 2], nu[2 * nu_stride + 2], nu[3 * nu_stride + 2]};
+    const slungload_v4d nu_tau_z = {nu[3], nu[nu_stride + 3], nu[2 * nu_stride + 3], nu[3 * nu_stride + 3]};
+    const slungload_v4d nu_tau_theta = {nu[4], nu[nu_stride + 4], nu[2 * nu_stride + 4], nu[3 * nu_stride + 4]};
+    const slungload_v4d nu_tau_psi = {nu[5], nu[nu_stride + 5], nu[2 * nu_stride + 5], nu[3 * nu_stride + 5]};
     const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
     const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
     const slungload_v4d w1 = {P[5], P[P_stride + 5], P[2 * P_stride + 5], P[3 * P_stride + 5]};
@@ -633,102 +1519,72 @@ SLUNGLOAD_LANES_TARGET int slungload_state_transform_lanes(const double *z, long
     const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
     const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
     const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
-    const slungload_v4d nd1_x = inv_l1*(v1_x - v_x);
-    const slungload_v4d nd1_y = inv_l1*(v1_y - v_y);
-    const slungload_v4d nd1_z = inv_l1*(v1_z - v_z);
-    const slungload_v4d nd2_x = inv_l2*(v2_x - v_x);
-    const slungload_v4d nd2_y = inv_l2*(v2_y - v_y);
-    const slungload_v4d nd2_z = inv_l2*(v2_z - v_z);
     const slungload_v4d _tmp0 = n1_x*w1 + n2_x*w2;
     const slungload_v4d _tmp1 = n1_y*w1 + n2_y*w2;
     const slungload_v4d _tmp2 = n1_z*w1 + n2_z*w2;
     const slungload_v4d _tmp3 = ((_tmp0)*(_tmp0)) + ((_tmp1)*(_tmp1)) + ((_tmp2)*(_tmp2));
-    const slungload_v4d _tmp4 = 1.0/(slungload_v_sqrt(_tmp3));
-    const slungload_v4d _tmp5 = 1.0/((_tmp3));
-    const slungload_v4d _tmp6 = nd1_z*w1 + nd2_z*w2;
-    const slungload_v4d _tmp7 = nd1_y*w1 + nd2_y*w2;
-    const slungload_v4d _tmp8 = nd1_x*w1 + nd2_x*w2;
-    const slungload_v4d _tmp9 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
-    const slungload_v4d _tmp10 = n1_x - n2_x;
-    const slungload_v4d _tmp11 = n1_y - n2_y;
-    const slungload_v4d _tmp12 = ((_tmp10)*(_tmp10));
-    const slungload_v4d _tmp13 = ((_tmp11)*(_tmp11));
-    out = p_x;
-    x[0] = out[0], x[16 + 0] = out[1], x[32 + 0] = out[2], x[48 + 0] = out[3];
-    out = p_y;
-    x[1] = out[0], x[16 + 1] = out[1], x[32 + 1] = out[2], x[48 + 1] = out[3];
-    out = p_z;
-    x[2] = out[0], x[16 + 2] = out[1], x[32 + 2] = out[2], x[48 + 2] = out[3];
-    out = v_x;
-    x[3] = out[0], x[16 + 3] = out[1], x[32 + 3] = out[2], x[48 + 3] = out[3];
-    out = v_y;
-    x[4] = out[0], x[16 + 4] = out[1], x[32 + 4] = out[2], x[48 + 4] = out[3];
-    out = v_z;
-    x[5] = out[0], x[16 + 5] = out[1], x[32 + 5] = out[2], x[48 + 5] = out[3];
+    const slungload_v4d _tmp4 = nu_T/slungload_v_sqrt(_tmp3);
+    const slungload_v4d _tmp5 = (_tmp0*nu_tau_x + _tmp1*nu_tau_y + _tmp2*nu_tau_z)/_tmp3;
     out = _tmp0*_tmp4;
-    x[6] = out[0], x[16 + 6] = out[1], x[32 + 6] = out[2], x[48 + 6] = out[3];
+    nu_bar[0] = out[0], nu_bar[8 + 0] = out[1], nu_bar[16 + 0] = out[2], nu_bar[24 + 0] = out[3];
     out = _tmp1*_tmp4;
-    x[7] = out[0], x[16 + 7] = out[1], x[32 + 7] = out[2], x[48 + 7] = out[3];
+    nu_bar[1] = out[0], nu_bar[8 + 1] = out[1], nu_bar[16 + 1] = out[2], nu_bar[24 + 1] = out[3];
     out = _tmp2*_tmp4;
-    x[8] = out[0], x[16 + 8] = out[1], x[32 + 8] = out[2], x[48 + 8] = out[3];
-    out = _tmp5*(_tmp1*_tmp6 - _tmp2*_tmp7);
-    x[9] = out[0], x[16 + 9] = out[1], x[32 + 9] = out[2], x[48 + 9] = out[3];
-    out = -_tmp5*(_tmp0*_tmp6 - _tmp2*_tmp8);
-    x[10] = out[0], x[16 + 10] = out[1], x[32 + 10] = out[2], x[48 + 10] = out[3];
-    out = _tmp5*(_tmp0*_tmp7 - _tmp1*_tmp8);
-    x[11] = out[0], x[16 + 11] = out[1], x[32 + 11] = out[2], x[48 + 11] = out[3];
-    out = slungload_v_acos(_tmp9);
-    x[12] = out[0], x[16 + 12] = out[1], x[32 + 12] = out[2], x[48 + 12] = out[3];
-    out = -(n1_x*nd2_x + n1_y*nd2_y + n1_z*nd2_z + n2_x*nd1_x + n2_y*nd1_y + n2_z*nd1_z)/slungload_v_sqrt(1 - ((_tmp9)*(_tmp9)));
-    x[13] = out[0], x[16 + 13] = out[1], x[32 + 13] = out[2], x[48 + 13] = out[3];
-    out = ((1.0/2.0))*slungload_v_atan2(2*_tmp10*_tmp11, _tmp12 - _tmp13);
-    x[14] = out[0], x[16 + 14] = out[1], x[32 + 14] = out[2], x[48 + 14] = out[3];
-    out = (_tmp10*nd1_y - _tmp10*nd2_y - _tmp11*nd1_x + _tmp11*nd2_x)/(_tmp12 + _tmp13);
-    x[15] = out[0], x[16 + 15] = out[1], x[32 + 15] = out[2], x[48 + 15] = out[3];
+    nu_bar[2] = out[0], nu_bar[8 + 2] = out[1], nu_bar[16 + 2] = out[2], nu_bar[24 + 2] = out[3];
+    out = -_tmp0*_tmp5 + nu_tau_x;
+    nu_bar[3] = out[0], nu_bar[8 + 3] = out[1], nu_bar[16 + 3] = out[2], nu_bar[24 + 3] = out[3];
+    out = -_tmp1*_tmp5 + nu_tau_y;
+    nu_bar[4] = out[0], nu_bar[8 + 4] = out[1], nu_bar[16 + 4] = out[2], nu_bar[24 + 4] = out[3];
+    out = -_tmp2*_tmp5 + nu_tau_z;
+    nu_bar[5] = out[0], nu_bar[8 + 5] = out[1], nu_bar[16 + 5] = out[2], nu_bar[24 + 5] = out[3];
+    out = nu_tau_theta;
+    nu_bar[6] = out[0], nu_bar[8 + 6] = out[1], nu_bar[16 + 6] = out[2], nu_bar[24 + 6] = out[3];
+    out = nu_tau_psi;
+    nu_bar[7] = out[0], nu_bar[8 + 7] = out[1], nu_bar[16 + 7] = out[2], nu_bar[24 + 7] = out[3];
     return SLUNGLOAD_OK;
 }
 #endif
 
-long slungload_state_transform_batch(long n, const double *z, long z_stride, const double *P, long P_stride, double *x)
+long slungload_nu_bar_batch(long n, const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *nu_bar)
 {
     long i = 0, first_failure = 0;
 #if SLUNGLOAD_LANES_AVX
     if (slungload_lanes_available())
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            if (slungload_state_transform_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, x + i * 16) != SLUNGLOAD_OK)
+            if (slungload_nu_bar_lanes(z + i * z_stride, z_stride, nu + i * nu_stride, nu_stride, P + i * P_stride, P_stride, nu_bar + i * 8) != SLUNGLOAD_OK)
                 break; /* a lane failed: point by point from this block, which records the failure */
 #endif
     for (; i < n; ++i) {
-        if (slungload_state_transform(z + i * z_stride, P + i * P_stride, x + i * 16) != SLUNGLOAD_OK && !first_failure)
+        if (slungload_nu_bar(z + i * z_stride, nu + i * nu_stride, P + i * P_stride, nu_bar + i * 8) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
     return first_failure;
 }
 
-/* the checks of slungload_state_transform_checked before and after the kernel (one point) */
-static int slungload_state_transform_inputs_ok(const double *z, const double *P)
+/* the checks of slungload_nu_bar_checked before and after the kernel (one point) */
+static int slungload_nu_bar_inputs_ok(const double *z, const double *nu, const double *P)
 {
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(nu, 6)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
-    if (slungload_check_domain(z, P) != SLUNGLOAD_OK) return SLUNGLOAD_OUTSIDE_DOMAIN;
     return SLUNGLOAD_OK;
 }
 
-static int slungload_state_transform_outputs_finite(const double *x)
+static int slungload_nu_bar_outputs_finite(const double *nu_bar)
 {
-    return slungload_all_finite(x, 16);
+    return slungload_all_finite(nu_bar, 8);
 }
 
-int slungload_state_transform_checked(const double *z, const double *P, double *x)
+int slungload_nu_bar_checked(const double *z, const double *nu, const double *P, double *nu_bar)
 {
-    int status = slungload_state_transform_inputs_ok(z, P);
+    int status = slungload_nu_bar_inputs_ok(z, nu, P);
     if (status != SLUNGLOAD_OK) return status;
-    status = slungload_state_transform(z, P, x);
+    status = slungload_nu_bar(z, nu, P, nu_bar);
     if (status != SLUNGLOAD_OK) return status;
-    return slungload_state_transform_outputs_finite(x) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+    return slungload_nu_bar_outputs_finite(nu_bar) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
-long slungload_state_transform_batch_checked(long n, const double *z, long z_stride, const double *P, long P_stride, double *x)
+long slungload_nu_bar_batch_checked(long n, const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *nu_bar)
 {
     long i = 0;
 #if SLUNGLOAD_LANES_AVX
@@ -738,19 +1594,19 @@ long slungload_state_transform_batch_checked(long n, const double *z, long z_str
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
             long j;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (slungload_state_transform_inputs_ok(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                if (slungload_nu_bar_inputs_ok(z + j * z_stride, nu + j * nu_stride, P + j * P_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
-            if (slungload_state_transform_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, x + i * 16) != SLUNGLOAD_OK)
+            if (slungload_nu_bar_lanes(z + i * z_stride, z_stride, nu + i * nu_stride, nu_stride, P + i * P_stride, P_stride, nu_bar + i * 8) != SLUNGLOAD_OK)
                 break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_state_transform_outputs_finite(x + j * 16))
+                if (!slungload_nu_bar_outputs_finite(nu_bar + j * 8))
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
         }
 #endif
     for (; i < n; ++i)
-        if (slungload_state_transform_checked(z + i * z_stride, P + i * P_stride, x + i * 16) != SLUNGLOAD_OK)
+        if (slungload_nu_bar_checked(z + i * z_stride, nu + i * nu_stride, P + i * P_stride, nu_bar + i * 8) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
 }
@@ -1239,49 +2095,135 @@ long slungload_backstepping_terms_batch_checked(long n, const double *x, long x_
     return 0;
 }
 
-/* slungload_closed_loop_input_rate: composite of state_transform_rate, nu_cl_rate, input_transform_closed_form_rate and the rank check of input_transform;
- * its body is hand-written in runtime/c/composites.c, runtime/numpy/slungload_runtime.py, copied below. */
+int slungload_nu_bar_rate(const double *z, const double *zdot, const double *nu, const double *nudot, const double *P, double *nu_bar, double *nu_bar_dot)
+{
+    /* Total ops: 138 */
 
-long slungload_closed_loop_input_rate_batch(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *u_dot)
+    /* Input arrays */
+    const double p_x = z[0];
+    const double p_y = z[1];
+    const double p_z = z[2];
+    const double p1_x = z[3];
+    const double p1_y = z[4];
+    const double p1_z = z[5];
+    const double p2_x = z[6];
+    const double p2_y = z[7];
+    const double p2_z = z[8];
+    const double dp_x = zdot[0];
+    const double dp_y = zdot[1];
+    const double dp_z = zdot[2];
+    const double dp1_x = zdot[3];
+    const double dp1_y = zdot[4];
+    const double dp1_z = zdot[5];
+    const double dp2_x = zdot[6];
+    const double dp2_y = zdot[7];
+    const double dp2_z = zdot[8];
+    const double nu_T = nu[0];
+    const double nu_tau_x = nu[1];
+    const double nu_tau_y = nu[2];
+    const double nu_tau_z = nu[3];
+    const double nu_tau_theta = nu[4];
+    const double nu_tau_psi = nu[5];
+    const double dnu_T = nudot[0];
+    const double dnu_tau_x = nudot[1];
+    const double dnu_tau_y = nudot[2];
+    const double dnu_tau_z = nudot[3];
+    const double dnu_tau_theta = nudot[4];
+    const double dnu_tau_psi = nudot[5];
+    const double l1 = P[3];
+    const double l2 = P[4];
+    const double w1 = P[5];
+    const double w2 = P[6];
+
+    /* Intermediate terms (27) */
+    const double inv_l1 = 1.0/((l1));
+    const double inv_l2 = 1.0/((l2));
+    const double n1_x = inv_l1*(p1_x - p_x);
+    const double dn1_x = dp1_x*inv_l1 - dp_x*inv_l1;
+    const double n1_y = inv_l1*(p1_y - p_y);
+    const double dn1_y = dp1_y*inv_l1 - dp_y*inv_l1;
+    const double n1_z = inv_l1*(p1_z - p_z);
+    const double dn1_z = dp1_z*inv_l1 - dp_z*inv_l1;
+    const double n2_x = inv_l2*(p2_x - p_x);
+    const double dn2_x = dp2_x*inv_l2 - dp_x*inv_l2;
+    const double n2_y = inv_l2*(p2_y - p_y);
+    const double dn2_y = dp2_y*inv_l2 - dp_y*inv_l2;
+    const double n2_z = inv_l2*(p2_z - p_z);
+    const double dn2_z = dp2_z*inv_l2 - dp_z*inv_l2;
+    const double _tmp0 = n1_x*w1 + n2_x*w2;
+    const double d_tmp0 = dn1_x*w1 + dn2_x*w2;
+    const double _tmp1 = n1_y*w1 + n2_y*w2;
+    const double d_tmp1 = dn1_y*w1 + dn2_y*w2;
+    const double _tmp2 = n1_z*w1 + n2_z*w2;
+    const double d_tmp2 = dn1_z*w1 + dn2_z*w2;
+    const double _tmp3 = ((_tmp0)*(_tmp0)) + ((_tmp1)*(_tmp1)) + ((_tmp2)*(_tmp2));
+    const double d_tmp3 = 2*_tmp0*d_tmp0 + 2*_tmp1*d_tmp1 + 2*_tmp2*d_tmp2;
+    const double _tmp4 = nu_T/sqrt(_tmp3);
+    const double d_tmp4 = dnu_T/sqrt(_tmp3) - (1.0/2.0)*d_tmp3*nu_T/((_tmp3)*sqrt(_tmp3));
+    const double _tmp5 = (_tmp0*nu_tau_x + _tmp1*nu_tau_y + _tmp2*nu_tau_z)/_tmp3;
+    const double _tmp6 = 1.0/((_tmp3));
+    const double d_tmp5 = _tmp0*_tmp6*dnu_tau_x + _tmp1*_tmp6*dnu_tau_y + _tmp2*_tmp6*dnu_tau_z + _tmp6*d_tmp0*nu_tau_x + _tmp6*d_tmp1*nu_tau_y + _tmp6*d_tmp2*nu_tau_z - d_tmp3*(_tmp0*nu_tau_x + _tmp1*nu_tau_y + _tmp2*nu_tau_z)/((_tmp3)*(_tmp3));
+
+    /* Output terms */
+    nu_bar[0] = _tmp0*_tmp4;
+    nu_bar[1] = _tmp1*_tmp4;
+    nu_bar[2] = _tmp2*_tmp4;
+    nu_bar[3] = -_tmp0*_tmp5 + nu_tau_x;
+    nu_bar[4] = -_tmp1*_tmp5 + nu_tau_y;
+    nu_bar[5] = -_tmp2*_tmp5 + nu_tau_z;
+    nu_bar[6] = nu_tau_theta;
+    nu_bar[7] = nu_tau_psi;
+    nu_bar_dot[0] = _tmp0*d_tmp4 + _tmp4*d_tmp0;
+    nu_bar_dot[1] = _tmp1*d_tmp4 + _tmp4*d_tmp1;
+    nu_bar_dot[2] = _tmp2*d_tmp4 + _tmp4*d_tmp2;
+    nu_bar_dot[3] = -_tmp0*d_tmp5 - _tmp5*d_tmp0 + dnu_tau_x;
+    nu_bar_dot[4] = -_tmp1*d_tmp5 - _tmp5*d_tmp1 + dnu_tau_y;
+    nu_bar_dot[5] = -_tmp2*d_tmp5 - _tmp5*d_tmp2 + dnu_tau_z;
+    nu_bar_dot[6] = dnu_tau_theta;
+    nu_bar_dot[7] = dnu_tau_psi;
+    return SLUNGLOAD_OK;
+}
+
+long slungload_nu_bar_rate_batch(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *nu, long nu_stride, const double *nudot, long nudot_stride, const double *P, long P_stride, double *nu_bar, double *nu_bar_dot)
 {
     long i = 0, first_failure = 0;
     for (; i < n; ++i) {
-        if (slungload_closed_loop_input_rate(z + i * z_stride, zdot + i * zdot_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6, u_dot + i * 6) != SLUNGLOAD_OK && !first_failure)
+        if (slungload_nu_bar_rate(z + i * z_stride, zdot + i * zdot_stride, nu + i * nu_stride, nudot + i * nudot_stride, P + i * P_stride, nu_bar + i * 8, nu_bar_dot + i * 8) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
     return first_failure;
 }
 
-/* the checks of slungload_closed_loop_input_rate_checked before and after the kernel (one point) */
-static int slungload_closed_loop_input_rate_inputs_ok(const double *z, const double *zdot, const double *jets, const double *P, const double *gains)
+/* the checks of slungload_nu_bar_rate_checked before and after the kernel (one point) */
+static int slungload_nu_bar_rate_inputs_ok(const double *z, const double *zdot, const double *nu, const double *nudot, const double *P)
 {
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(zdot, 18)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(jets, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(nu, 6)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(nudot, 6)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
     return SLUNGLOAD_OK;
 }
 
-static int slungload_closed_loop_input_rate_outputs_finite(const double *u, const double *u_dot)
+static int slungload_nu_bar_rate_outputs_finite(const double *nu_bar, const double *nu_bar_dot)
 {
-    return slungload_all_finite(u, 6) && slungload_all_finite(u_dot, 6);
+    return slungload_all_finite(nu_bar, 8) && slungload_all_finite(nu_bar_dot, 8);
 }
 
-int slungload_closed_loop_input_rate_checked(const double *z, const double *zdot, const double *jets, const double *P, const double *gains, double *u, double *u_dot)
+int slungload_nu_bar_rate_checked(const double *z, const double *zdot, const double *nu, const double *nudot, const double *P, double *nu_bar, double *nu_bar_dot)
 {
-    int status = slungload_closed_loop_input_rate_inputs_ok(z, zdot, jets, P, gains);
+    int status = slungload_nu_bar_rate_inputs_ok(z, zdot, nu, nudot, P);
     if (status != SLUNGLOAD_OK) return status;
-    status = slungload_closed_loop_input_rate(z, zdot, jets, P, gains, u, u_dot);
+    status = slungload_nu_bar_rate(z, zdot, nu, nudot, P, nu_bar, nu_bar_dot);
     if (status != SLUNGLOAD_OK) return status;
-    return slungload_closed_loop_input_rate_outputs_finite(u, u_dot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+    return slungload_nu_bar_rate_outputs_finite(nu_bar, nu_bar_dot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
-long slungload_closed_loop_input_rate_batch_checked(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *u_dot)
+long slungload_nu_bar_rate_batch_checked(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *nu, long nu_stride, const double *nudot, long nudot_stride, const double *P, long P_stride, double *nu_bar, double *nu_bar_dot)
 {
     long i = 0;
     for (; i < n; ++i)
-        if (slungload_closed_loop_input_rate_checked(z + i * z_stride, zdot + i * zdot_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6, u_dot + i * 6) != SLUNGLOAD_OK)
+        if (slungload_nu_bar_rate_checked(z + i * z_stride, zdot + i * zdot_stride, nu + i * nu_stride, nudot + i * nudot_stride, P + i * P_stride, nu_bar + i * 8, nu_bar_dot + i * 8) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
 }
@@ -1585,9 +2527,9 @@ long slungload_rejection_flow_batch_checked(long n, const double *z, long z_stri
     return 0;
 }
 
-int slungload_nu_rejecting(const double *x, const double *jets, const double *dhat, const double *dhat_rate, const double *P, const double *gains, double *nu)
+int slungload_nu_rejecting(const double *x, const double *jets, const double *dhat, const double *dhat_rate, const double *dhat_acc, const double *P, const double *gains, double *nu)
 {
-    /* Total ops: 699 */
+    /* Total ops: 702 */
 
     /* Input arrays */
     const double xp_x = x[0];
@@ -1632,6 +2574,9 @@ int slungload_nu_rejecting(const double *x, const double *jets, const double *dh
     const double ddhat_0 = dhat_rate[0];
     const double ddhat_1 = dhat_rate[1];
     const double ddhat_2 = dhat_rate[2];
+    const double dddhat_0 = dhat_acc[0];
+    const double dddhat_1 = dhat_acc[1];
+    const double dddhat_2 = dhat_acc[2];
     const double g = P[7];
     const double theta_star = gains[0];
     const double k_theta = gains[1];
@@ -1786,10 +2731,10 @@ int slungload_nu_rejecting(const double *x, const double *jets, const double *dh
     const double _tmp134 = _tmp85*xn_y;
     const double _tmp135 = _tmp95*xn_z;
     const double _tmp136 = _tmp104*_tmp15 + _tmp105*_tmp28 + _tmp125*xn_x + _tmp127*xn_y + _tmp128*xn_z - _tmp129*_tmp6 + _tmp129*_tmp72 - _tmp13*_tmp133 - _tmp130*_tmp21 + _tmp130*_tmp81 - _tmp131*_tmp34 + _tmp131*_tmp90 + _tmp132*_tmp41 + _tmp133*_tmp74 - _tmp134*_tmp26 + _tmp134*_tmp83 - _tmp135*_tmp39 + _tmp135*_tmp93;
-    const double _tmp137 = -_tmp122*_tmp77 + _tmp46*(-((_tmp0)*(_tmp0)*(_tmp0))*_tmp124/((_tmp3)*(_tmp3)*sqrt(_tmp3)) + _tmp0*_tmp124*_tmp70 + _tmp104*_tmp43*_tmp75 + 3*_tmp111*_tmp126*((_tmp7)*(_tmp7)*(_tmp7)) - _tmp112*_tmp12*_tmp76 - _tmp125*_tmp75 + 2*_tmp126*_tmp61 + _tmp136*_tmp75*xn_x + _tmp73*_tmp76 + pd4_x);
+    const double _tmp137 = -_tmp122*_tmp77 + _tmp46*(-((_tmp0)*(_tmp0)*(_tmp0))*_tmp124/((_tmp3)*(_tmp3)*sqrt(_tmp3)) + _tmp0*_tmp124*_tmp70 + _tmp104*_tmp43*_tmp75 + 3*_tmp111*_tmp126*((_tmp7)*(_tmp7)*(_tmp7)) - _tmp112*_tmp12*_tmp76 - _tmp125*_tmp75 + 2*_tmp126*_tmp61 + _tmp136*_tmp75*xn_x + _tmp73*_tmp76 - dddhat_0 + pd4_x);
     const double _tmp138 = _tmp123*_tmp23;
     const double _tmp139 = _tmp12*((_tmp85)*(_tmp85));
-    const double _tmp140 = -_tmp122*_tmp86 + _tmp46*(_tmp105*_tmp43*_tmp84 + 3*_tmp107*_tmp139*((_tmp22)*(_tmp22)*(_tmp22)) - _tmp108*_tmp12*_tmp85 - _tmp127*_tmp84 + _tmp136*_tmp84*xn_y - _tmp138*((_tmp17)*(_tmp17)*(_tmp17))/((_tmp19)*(_tmp19)*sqrt(_tmp19)) + _tmp138*_tmp17*_tmp79 + 2*_tmp139*_tmp66 + _tmp82*_tmp85 + pd4_y);
+    const double _tmp140 = -_tmp122*_tmp86 + _tmp46*(_tmp105*_tmp43*_tmp84 + 3*_tmp107*_tmp139*((_tmp22)*(_tmp22)*(_tmp22)) - _tmp108*_tmp12*_tmp85 - _tmp127*_tmp84 + _tmp136*_tmp84*xn_y - _tmp138*((_tmp17)*(_tmp17)*(_tmp17))/((_tmp19)*(_tmp19)*sqrt(_tmp19)) + _tmp138*_tmp17*_tmp79 + 2*_tmp139*_tmp66 + _tmp82*_tmp85 - dddhat_1 + pd4_y);
     const double _tmp141 = k_a*xn_z;
     const double _tmp142 = _tmp30*_tmp33*_tmp58;
     const double _tmp143 = -_tmp35*_tmp92;
@@ -1810,7 +2755,7 @@ int slungload_nu_rejecting(const double *x, const double *jets, const double *dh
     const double _tmp158 = _tmp115*_tmp120 - _tmp118*_tmp28;
     const double _tmp159 = _tmp123*_tmp36;
     const double _tmp160 = _tmp12*((_tmp95)*(_tmp95));
-    const double _tmp161 = -_tmp122*_tmp96 + _tmp46*(-_tmp12*_tmp156*_tmp95 - _tmp128*_tmp94 + _tmp132*_tmp43*_tmp94 + _tmp136*_tmp94*xn_z + 2*_tmp143*_tmp160 + 3*_tmp155*_tmp160*((_tmp35)*(_tmp35)*(_tmp35)) - _tmp159*((_tmp30)*(_tmp30)*(_tmp30))/((_tmp32)*(_tmp32)*sqrt(_tmp32)) + _tmp159*_tmp30*_tmp88 + _tmp91*_tmp95 + pd4_z);
+    const double _tmp161 = -_tmp122*_tmp96 + _tmp46*(-_tmp12*_tmp156*_tmp95 - _tmp128*_tmp94 + _tmp132*_tmp43*_tmp94 + _tmp136*_tmp94*xn_z + 2*_tmp143*_tmp160 + 3*_tmp155*_tmp160*((_tmp35)*(_tmp35)*(_tmp35)) - _tmp159*((_tmp30)*(_tmp30)*(_tmp30))/((_tmp32)*(_tmp32)*sqrt(_tmp32)) + _tmp159*_tmp30*_tmp88 + _tmp91*_tmp95 - dddhat_2 + pd4_z);
     const double _tmp162 = _tmp100*_tmp158 - _tmp103*_tmp150*xn_y + _tmp116*_tmp140 + _tmp119*_tmp141 - _tmp146*_tmp46*_tmp57*_tmp98 + _tmp149*_tmp150*xn_z + _tmp152*_tmp29 + _tmp152*_tmp42 - _tmp161*_tmp28*_tmp46 - _tmp41*_tmp46*_tmp50*k_Vp*xn_y - _tmp45*_tmp57*(-_tmp105*_tmp145 + _tmp109*xn_z + _tmp132*_tmp68 - _tmp157*xn_y) + _tmp51*_tmp54*xn_z + k_d*(-_tmp147 + xw_x) + xn_x*(-_tmp153 - _tmp56);
     const double _tmp163 = _tmp46*_tmp55;
     const double _tmp164 = _tmp103*_tmp150*xn_x + _tmp116*_tmp51*xn_x + _tmp121*_tmp141 - _tmp137*_tmp41*_tmp46 - _tmp147*_tmp150*xn_z - _tmp148*_tmp46*_tmp57*_tmp98 - _tmp15*_tmp46*_tmp50*k_Vp*xn_z - _tmp158*_tmp99 + _tmp16*_tmp163 + _tmp161*_tmp49 + _tmp163*_tmp42 - _tmp45*_tmp57*(_tmp104*_tmp145 - _tmp113*xn_z - _tmp132*_tmp63 + _tmp157*xn_x) + k_d*(-_tmp149 + xw_y) + xn_y*(-_tmp153 - _tmp53);
@@ -1830,7 +2775,7 @@ int slungload_nu_rejecting(const double *x, const double *jets, const double *dh
 
 /* slungload_nu_rejecting at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
  * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET int slungload_nu_rejecting_lanes(const double *x, long x_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu)
+SLUNGLOAD_LANES_TARGET int slungload_nu_rejecting_lanes(const double *x, long x_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *dhat_acc, long dhat_acc_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu)
 {
     slungload_v4d out;
     const slungload_v4d xp_x = {x[0], x[x_stride + 0], x[2 * x_stride + 0], x[3 * x_stride + 0]};
@@ -1875,6 +2820,9 @@ SLUNGLOAD_LANES_TARGET int slungload_nu_rejecting_lanes(const double *x, long x_
     const slungload_v4d ddhat_0 = {dhat_rate[0], dhat_rate[dhat_rate_stride + 0], dhat_rate[2 * dhat_rate_stride + 0], dhat_rate[3 * dhat_rate_stride + 0]};
     const slungload_v4d ddhat_1 = {dhat_rate[1], dhat_rate[dhat_rate_stride + 1], dhat_rate[2 * dhat_rate_stride + 1], dhat_rate[3 * dhat_rate_stride + 1]};
     const slungload_v4d ddhat_2 = {dhat_rate[2], dhat_rate[dhat_rate_stride + 2], dhat_rate[2 * dhat_rate_stride + 2], dhat_rate[3 * dhat_rate_stride + 2]};
+    const slungload_v4d dddhat_0 = {dhat_acc[0], dhat_acc[dhat_acc_stride + 0], dhat_acc[2 * dhat_acc_stride + 0], dhat_acc[3 * dhat_acc_stride + 0]};
+    const slungload_v4d dddhat_1 = {dhat_acc[1], dhat_acc[dhat_acc_stride + 1], dhat_acc[2 * dhat_acc_stride + 1], dhat_acc[3 * dhat_acc_stride + 1]};
+    const slungload_v4d dddhat_2 = {dhat_acc[2], dhat_acc[dhat_acc_stride + 2], dhat_acc[2 * dhat_acc_stride + 2], dhat_acc[3 * dhat_acc_stride + 2]};
     const slungload_v4d g = {P[7], P[P_stride + 7], P[2 * P_stride + 7], P[3 * P_stride + 7]};
     const slungload_v4d theta_star = {gains[0], gains[gains_stride + 0], gains[2 * gains_stride + 0], gains[3 * gains_stride + 0]};
     const slungload_v4d k_theta = {gains[1], gains[gains_stride + 1], gains[2 * gains_stride + 1], gains[3 * gains_stride + 1]};
@@ -2027,10 +2975,10 @@ SLUNGLOAD_LANES_TARGET int slungload_nu_rejecting_lanes(const double *x, long x_
     const slungload_v4d _tmp134 = _tmp85*xn_y;
     const slungload_v4d _tmp135 = _tmp95*xn_z;
     const slungload_v4d _tmp136 = _tmp104*_tmp15 + _tmp105*_tmp28 + _tmp125*xn_x + _tmp127*xn_y + _tmp128*xn_z - _tmp129*_tmp6 + _tmp129*_tmp72 - _tmp13*_tmp133 - _tmp130*_tmp21 + _tmp130*_tmp81 - _tmp131*_tmp34 + _tmp131*_tmp90 + _tmp132*_tmp41 + _tmp133*_tmp74 - _tmp134*_tmp26 + _tmp134*_tmp83 - _tmp135*_tmp39 + _tmp135*_tmp93;
-    const slungload_v4d _tmp137 = -_tmp122*_tmp77 + _tmp46*(-((_tmp0)*(_tmp0)*(_tmp0))*_tmp124/((_tmp3)*(_tmp3)*slungload_v_sqrt(_tmp3)) + _tmp0*_tmp124*_tmp70 + _tmp104*_tmp43*_tmp75 + 3*_tmp111*_tmp126*((_tmp7)*(_tmp7)*(_tmp7)) - _tmp112*_tmp12*_tmp76 - _tmp125*_tmp75 + 2*_tmp126*_tmp61 + _tmp136*_tmp75*xn_x + _tmp73*_tmp76 + pd4_x);
+    const slungload_v4d _tmp137 = -_tmp122*_tmp77 + _tmp46*(-((_tmp0)*(_tmp0)*(_tmp0))*_tmp124/((_tmp3)*(_tmp3)*slungload_v_sqrt(_tmp3)) + _tmp0*_tmp124*_tmp70 + _tmp104*_tmp43*_tmp75 + 3*_tmp111*_tmp126*((_tmp7)*(_tmp7)*(_tmp7)) - _tmp112*_tmp12*_tmp76 - _tmp125*_tmp75 + 2*_tmp126*_tmp61 + _tmp136*_tmp75*xn_x + _tmp73*_tmp76 - dddhat_0 + pd4_x);
     const slungload_v4d _tmp138 = _tmp123*_tmp23;
     const slungload_v4d _tmp139 = _tmp12*((_tmp85)*(_tmp85));
-    const slungload_v4d _tmp140 = -_tmp122*_tmp86 + _tmp46*(_tmp105*_tmp43*_tmp84 + 3*_tmp107*_tmp139*((_tmp22)*(_tmp22)*(_tmp22)) - _tmp108*_tmp12*_tmp85 - _tmp127*_tmp84 + _tmp136*_tmp84*xn_y - _tmp138*((_tmp17)*(_tmp17)*(_tmp17))/((_tmp19)*(_tmp19)*slungload_v_sqrt(_tmp19)) + _tmp138*_tmp17*_tmp79 + 2*_tmp139*_tmp66 + _tmp82*_tmp85 + pd4_y);
+    const slungload_v4d _tmp140 = -_tmp122*_tmp86 + _tmp46*(_tmp105*_tmp43*_tmp84 + 3*_tmp107*_tmp139*((_tmp22)*(_tmp22)*(_tmp22)) - _tmp108*_tmp12*_tmp85 - _tmp127*_tmp84 + _tmp136*_tmp84*xn_y - _tmp138*((_tmp17)*(_tmp17)*(_tmp17))/((_tmp19)*(_tmp19)*slungload_v_sqrt(_tmp19)) + _tmp138*_tmp17*_tmp79 + 2*_tmp139*_tmp66 + _tmp82*_tmp85 - dddhat_1 + pd4_y);
     const slungload_v4d _tmp141 = k_a*xn_z;
     const slungload_v4d _tmp142 = _tmp30*_tmp33*_tmp58;
     const slungload_v4d _tmp143 = -_tmp35*_tmp92;
@@ -2051,7 +2999,7 @@ SLUNGLOAD_LANES_TARGET int slungload_nu_rejecting_lanes(const double *x, long x_
     const slungload_v4d _tmp158 = _tmp115*_tmp120 - _tmp118*_tmp28;
     const slungload_v4d _tmp159 = _tmp123*_tmp36;
     const slungload_v4d _tmp160 = _tmp12*((_tmp95)*(_tmp95));
-    const slungload_v4d _tmp161 = -_tmp122*_tmp96 + _tmp46*(-_tmp12*_tmp156*_tmp95 - _tmp128*_tmp94 + _tmp132*_tmp43*_tmp94 + _tmp136*_tmp94*xn_z + 2*_tmp143*_tmp160 + 3*_tmp155*_tmp160*((_tmp35)*(_tmp35)*(_tmp35)) - _tmp159*((_tmp30)*(_tmp30)*(_tmp30))/((_tmp32)*(_tmp32)*slungload_v_sqrt(_tmp32)) + _tmp159*_tmp30*_tmp88 + _tmp91*_tmp95 + pd4_z);
+    const slungload_v4d _tmp161 = -_tmp122*_tmp96 + _tmp46*(-_tmp12*_tmp156*_tmp95 - _tmp128*_tmp94 + _tmp132*_tmp43*_tmp94 + _tmp136*_tmp94*xn_z + 2*_tmp143*_tmp160 + 3*_tmp155*_tmp160*((_tmp35)*(_tmp35)*(_tmp35)) - _tmp159*((_tmp30)*(_tmp30)*(_tmp30))/((_tmp32)*(_tmp32)*slungload_v_sqrt(_tmp32)) + _tmp159*_tmp30*_tmp88 + _tmp91*_tmp95 - dddhat_2 + pd4_z);
     const slungload_v4d _tmp162 = _tmp100*_tmp158 - _tmp103*_tmp150*xn_y + _tmp116*_tmp140 + _tmp119*_tmp141 - _tmp146*_tmp46*_tmp57*_tmp98 + _tmp149*_tmp150*xn_z + _tmp152*_tmp29 + _tmp152*_tmp42 - _tmp161*_tmp28*_tmp46 - _tmp41*_tmp46*_tmp50*k_Vp*xn_y - _tmp45*_tmp57*(-_tmp105*_tmp145 + _tmp109*xn_z + _tmp132*_tmp68 - _tmp157*xn_y) + _tmp51*_tmp54*xn_z + k_d*(-_tmp147 + xw_x) + xn_x*(-_tmp153 - _tmp56);
     const slungload_v4d _tmp163 = _tmp46*_tmp55;
     const slungload_v4d _tmp164 = _tmp103*_tmp150*xn_x + _tmp116*_tmp51*xn_x + _tmp121*_tmp141 - _tmp137*_tmp41*_tmp46 - _tmp147*_tmp150*xn_z - _tmp148*_tmp46*_tmp57*_tmp98 - _tmp15*_tmp46*_tmp50*k_Vp*xn_z - _tmp158*_tmp99 + _tmp16*_tmp163 + _tmp161*_tmp49 + _tmp163*_tmp42 - _tmp45*_tmp57*(_tmp104*_tmp145 - _tmp113*xn_z - _tmp132*_tmp63 + _tmp157*xn_x) + k_d*(-_tmp149 + xw_y) + xn_y*(-_tmp153 - _tmp53);
@@ -2073,29 +3021,30 @@ SLUNGLOAD_LANES_TARGET int slungload_nu_rejecting_lanes(const double *x, long x_
 }
 #endif
 
-long slungload_nu_rejecting_batch(long n, const double *x, long x_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu)
+long slungload_nu_rejecting_batch(long n, const double *x, long x_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *dhat_acc, long dhat_acc_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu)
 {
     long i = 0, first_failure = 0;
 #if SLUNGLOAD_LANES_AVX
     if (slungload_lanes_available())
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            if (slungload_nu_rejecting_lanes(x + i * x_stride, x_stride, jets + i * jets_stride, jets_stride, dhat + i * dhat_stride, dhat_stride, dhat_rate + i * dhat_rate_stride, dhat_rate_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, nu + i * 6) != SLUNGLOAD_OK)
+            if (slungload_nu_rejecting_lanes(x + i * x_stride, x_stride, jets + i * jets_stride, jets_stride, dhat + i * dhat_stride, dhat_stride, dhat_rate + i * dhat_rate_stride, dhat_rate_stride, dhat_acc + i * dhat_acc_stride, dhat_acc_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, nu + i * 6) != SLUNGLOAD_OK)
                 break; /* a lane failed: point by point from this block, which records the failure */
 #endif
     for (; i < n; ++i) {
-        if (slungload_nu_rejecting(x + i * x_stride, jets + i * jets_stride, dhat + i * dhat_stride, dhat_rate + i * dhat_rate_stride, P + i * P_stride, gains + i * gains_stride, nu + i * 6) != SLUNGLOAD_OK && !first_failure)
+        if (slungload_nu_rejecting(x + i * x_stride, jets + i * jets_stride, dhat + i * dhat_stride, dhat_rate + i * dhat_rate_stride, dhat_acc + i * dhat_acc_stride, P + i * P_stride, gains + i * gains_stride, nu + i * 6) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
     return first_failure;
 }
 
 /* the checks of slungload_nu_rejecting_checked before and after the kernel (one point) */
-static int slungload_nu_rejecting_inputs_ok(const double *x, const double *jets, const double *dhat, const double *dhat_rate, const double *P, const double *gains)
+static int slungload_nu_rejecting_inputs_ok(const double *x, const double *jets, const double *dhat, const double *dhat_rate, const double *dhat_acc, const double *P, const double *gains)
 {
     if (!slungload_all_finite(x, 16)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(jets, 15)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(dhat, 8)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(dhat_rate, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(dhat_acc, 8)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
     if (slungload_check_transformed(x, SLUNGLOAD_PI / 4.0) != SLUNGLOAD_OK)
@@ -2108,16 +3057,16 @@ static int slungload_nu_rejecting_outputs_finite(const double *nu)
     return slungload_all_finite(nu, 6);
 }
 
-int slungload_nu_rejecting_checked(const double *x, const double *jets, const double *dhat, const double *dhat_rate, const double *P, const double *gains, double *nu)
+int slungload_nu_rejecting_checked(const double *x, const double *jets, const double *dhat, const double *dhat_rate, const double *dhat_acc, const double *P, const double *gains, double *nu)
 {
-    int status = slungload_nu_rejecting_inputs_ok(x, jets, dhat, dhat_rate, P, gains);
+    int status = slungload_nu_rejecting_inputs_ok(x, jets, dhat, dhat_rate, dhat_acc, P, gains);
     if (status != SLUNGLOAD_OK) return status;
-    status = slungload_nu_rejecting(x, jets, dhat, dhat_rate, P, gains, nu);
+    status = slungload_nu_rejecting(x, jets, dhat, dhat_rate, dhat_acc, P, gains, nu);
     if (status != SLUNGLOAD_OK) return status;
     return slungload_nu_rejecting_outputs_finite(nu) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
-long slungload_nu_rejecting_batch_checked(long n, const double *x, long x_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu)
+long slungload_nu_rejecting_batch_checked(long n, const double *x, long x_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *dhat_acc, long dhat_acc_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu)
 {
     long i = 0;
 #if SLUNGLOAD_LANES_AVX
@@ -2127,10 +3076,10 @@ long slungload_nu_rejecting_batch_checked(long n, const double *x, long x_stride
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
             long j;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (slungload_nu_rejecting_inputs_ok(x + j * x_stride, jets + j * jets_stride, dhat + j * dhat_stride, dhat_rate + j * dhat_rate_stride, P + j * P_stride, gains + j * gains_stride) != SLUNGLOAD_OK)
+                if (slungload_nu_rejecting_inputs_ok(x + j * x_stride, jets + j * jets_stride, dhat + j * dhat_stride, dhat_rate + j * dhat_rate_stride, dhat_acc + j * dhat_acc_stride, P + j * P_stride, gains + j * gains_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
-            if (slungload_nu_rejecting_lanes(x + i * x_stride, x_stride, jets + i * jets_stride, jets_stride, dhat + i * dhat_stride, dhat_stride, dhat_rate + i * dhat_rate_stride, dhat_rate_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, nu + i * 6) != SLUNGLOAD_OK)
+            if (slungload_nu_rejecting_lanes(x + i * x_stride, x_stride, jets + i * jets_stride, jets_stride, dhat + i * dhat_stride, dhat_stride, dhat_rate + i * dhat_rate_stride, dhat_rate_stride, dhat_acc + i * dhat_acc_stride, dhat_acc_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, nu + i * 6) != SLUNGLOAD_OK)
                 break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
                 if (!slungload_nu_rejecting_outputs_finite(nu + j * 6))
@@ -2139,14 +3088,14 @@ long slungload_nu_rejecting_batch_checked(long n, const double *x, long x_stride
         }
 #endif
     for (; i < n; ++i)
-        if (slungload_nu_rejecting_checked(x + i * x_stride, jets + i * jets_stride, dhat + i * dhat_stride, dhat_rate + i * dhat_rate_stride, P + i * P_stride, gains + i * gains_stride, nu + i * 6) != SLUNGLOAD_OK)
+        if (slungload_nu_rejecting_checked(x + i * x_stride, jets + i * jets_stride, dhat + i * dhat_stride, dhat_rate + i * dhat_rate_stride, dhat_acc + i * dhat_acc_stride, P + i * P_stride, gains + i * gains_stride, nu + i * 6) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
 }
 
-int slungload_closed_loop_input_rejecting_closed_form(const double *z, const double *jets, const double *dhat, const double *dhat_rate, const double *P, const double *gains, double *u, double *rank_margin)
+int slungload_closed_loop_input_rejecting_closed_form(const double *z, const double *jets, const double *dhat, const double *dhat_rate, const double *dhat_acc, const double *P, const double *gains, double *u, double *rank_margin)
 {
-    /* Total ops: 1360 */
+    /* Total ops: 1363 */
 
     /* Input arrays */
     const double p_x = z[0];
@@ -2193,6 +3142,9 @@ int slungload_closed_loop_input_rejecting_closed_form(const double *z, const dou
     const double ddhat_0 = dhat_rate[0];
     const double ddhat_1 = dhat_rate[1];
     const double ddhat_2 = dhat_rate[2];
+    const double dddhat_0 = dhat_acc[0];
+    const double dddhat_1 = dhat_acc[1];
+    const double dddhat_2 = dhat_acc[2];
     const double m = P[0];
     const double m1 = P[1];
     const double m2 = P[2];
@@ -2519,11 +3471,11 @@ int slungload_closed_loop_input_rejecting_closed_form(const double *z, const dou
     const double _tmp273 = -xn_y*xw_z + xn_z*xw_y;
     const double _tmp274 = xn_x*xw_z - xn_z*xw_x;
     const double _tmp275 = -_tmp136*_tmp218 + _tmp140*_tmp218 - _tmp146*_tmp222 + _tmp150*_tmp222 - _tmp156*_tmp248 + _tmp159*_tmp248 - _tmp166*_tmp249 + _tmp167*_tmp273 + _tmp172*_tmp249 - _tmp181*_tmp250 + _tmp182*_tmp274 + _tmp187*_tmp250 - _tmp196*_tmp251 + _tmp197*_tmp269 + _tmp204*_tmp251 + _tmp49*xn_x + _tmp50*xn_y + _tmp51*xn_z;
-    const double _tmp276 = _tmp200*(-((_tmp132)*(_tmp132)*(_tmp132))*_tmp176/((_tmp134)*(_tmp134)*sqrt(_tmp134)) + _tmp132*_tmp138*_tmp176 + _tmp141*_tmp225 + 3*((_tmp162)*(_tmp162)*(_tmp162))*_tmp175*_tmp247 + 2*_tmp169*_tmp247 + _tmp173*_tmp224*_tmp273 + _tmp173*_tmp275*xn_x - _tmp173*_tmp49 - _tmp225*_tmp239*_tmp40 + pd4_x) - _tmp226*_tmp246;
-    const double _tmp277 = _tmp200*(-((_tmp142)*(_tmp142)*(_tmp142))*_tmp191/((_tmp144)*(_tmp144)*sqrt(_tmp144)) + _tmp142*_tmp148*_tmp191 + _tmp151*_tmp228 + 3*((_tmp177)*(_tmp177)*(_tmp177))*_tmp190*_tmp252 + 2*_tmp184*_tmp252 + _tmp188*_tmp224*_tmp274 + _tmp188*_tmp275*xn_y - _tmp188*_tmp50 - _tmp228*_tmp237*_tmp40 + pd4_y) - _tmp229*_tmp246;
+    const double _tmp276 = _tmp200*(-((_tmp132)*(_tmp132)*(_tmp132))*_tmp176/((_tmp134)*(_tmp134)*sqrt(_tmp134)) + _tmp132*_tmp138*_tmp176 + _tmp141*_tmp225 + 3*((_tmp162)*(_tmp162)*(_tmp162))*_tmp175*_tmp247 + 2*_tmp169*_tmp247 + _tmp173*_tmp224*_tmp273 + _tmp173*_tmp275*xn_x - _tmp173*_tmp49 - _tmp225*_tmp239*_tmp40 - dddhat_0 + pd4_x) - _tmp226*_tmp246;
+    const double _tmp277 = _tmp200*(-((_tmp142)*(_tmp142)*(_tmp142))*_tmp191/((_tmp144)*(_tmp144)*sqrt(_tmp144)) + _tmp142*_tmp148*_tmp191 + _tmp151*_tmp228 + 3*((_tmp177)*(_tmp177)*(_tmp177))*_tmp190*_tmp252 + 2*_tmp184*_tmp252 + _tmp188*_tmp224*_tmp274 + _tmp188*_tmp275*xn_y - _tmp188*_tmp50 - _tmp228*_tmp237*_tmp40 - dddhat_1 + pd4_y) - _tmp229*_tmp246;
     const double _tmp278 = -_tmp167*_tmp200*_tmp277 - _tmp182*_tmp200*_tmp44*k_Vp*xn_x - _tmp199*_tmp46*(_tmp171*_tmp274 - _tmp186*_tmp273 - _tmp238*xn_x + _tmp240*xn_y) - _tmp200*_tmp220*_tmp234*_tmp46 + _tmp201*_tmp45*xn_y + _tmp202*_tmp276 + _tmp216*_tmp272 - _tmp217*_tmp243 + _tmp219*_tmp272 - _tmp221*_tmp245 + _tmp255*_tmp258*xn_y - _tmp257*_tmp258*xn_x + k_d*(-_tmp236 + xw_z) + xn_z*(-_tmp265 - _tmp268);
     const double _tmp279 = _tmp209*_tmp271;
-    const double _tmp280 = _tmp200*(-((_tmp152)*(_tmp152)*(_tmp152))*_tmp215/((_tmp154)*(_tmp154)*sqrt(_tmp154)) + _tmp152*_tmp157*_tmp215 + _tmp160*_tmp231 + 3*((_tmp192)*(_tmp192)*(_tmp192))*_tmp214*_tmp262 + _tmp205*_tmp224*_tmp269 + _tmp205*_tmp275*xn_z - _tmp205*_tmp51 + 2*_tmp210*_tmp262 - _tmp231*_tmp259*_tmp40 + pd4_z) - _tmp232*_tmp246;
+    const double _tmp280 = _tmp200*(-((_tmp152)*(_tmp152)*(_tmp152))*_tmp215/((_tmp154)*(_tmp154)*sqrt(_tmp154)) + _tmp152*_tmp157*_tmp215 + _tmp160*_tmp231 + 3*((_tmp192)*(_tmp192)*(_tmp192))*_tmp214*_tmp262 + _tmp205*_tmp224*_tmp269 + _tmp205*_tmp275*xn_z - _tmp205*_tmp51 + 2*_tmp210*_tmp262 - _tmp231*_tmp259*_tmp40 - dddhat_2 + pd4_z) - _tmp232*_tmp246;
     const double _tmp281 = -_tmp182*_tmp200*_tmp280 - _tmp197*_tmp200*_tmp44*k_Vp*xn_y - _tmp199*_tmp46*(_tmp186*_tmp269 - _tmp212*_tmp274 + _tmp238*xn_z - _tmp260*xn_y) - _tmp200*_tmp234*_tmp254*_tmp46 + _tmp202*_tmp45*xn_z + _tmp209*_tmp277 + _tmp219*_tmp266 + _tmp221*_tmp261 + _tmp223*_tmp266 - _tmp236*_tmp258*xn_y + _tmp243*_tmp253 + _tmp257*_tmp258*xn_z + k_d*(-_tmp255 + xw_x) + xn_x*(-_tmp268 - _tmp279);
     const double _tmp282 = -_tmp167*_tmp200*_tmp44*k_Vp*xn_z - _tmp197*_tmp200*_tmp276 - _tmp199*_tmp46*(-_tmp171*_tmp269 + _tmp212*_tmp273 - _tmp240*xn_z + _tmp260*xn_x) - _tmp200*_tmp234*_tmp256*_tmp46 + _tmp201*_tmp280 + _tmp209*_tmp45*xn_x + _tmp216*_tmp270 - _tmp217*_tmp261 + _tmp223*_tmp270 + _tmp236*_tmp258*xn_x + _tmp245*_tmp253 - _tmp255*_tmp258*xn_z + k_d*(-_tmp257 + xw_y) + xn_y*(-_tmp265 - _tmp279);
     const double _tmp283 = -_tmp278*xn_z - _tmp281*xn_x - _tmp282*xn_y;
@@ -2563,7 +3515,7 @@ int slungload_closed_loop_input_rejecting_closed_form(const double *z, const dou
 
 /* slungload_closed_loop_input_rejecting_closed_form at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
  * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET int slungload_closed_loop_input_rejecting_closed_form_lanes(const double *z, long z_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *rank_margin)
+SLUNGLOAD_LANES_TARGET int slungload_closed_loop_input_rejecting_closed_form_lanes(const double *z, long z_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *dhat_acc, long dhat_acc_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *rank_margin)
 {
     slungload_v4d out;
     const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
@@ -2610,6 +3562,9 @@ SLUNGLOAD_LANES_TARGET int slungload_closed_loop_input_rejecting_closed_form_lan
     const slungload_v4d ddhat_0 = {dhat_rate[0], dhat_rate[dhat_rate_stride + 0], dhat_rate[2 * dhat_rate_stride + 0], dhat_rate[3 * dhat_rate_stride + 0]};
     const slungload_v4d ddhat_1 = {dhat_rate[1], dhat_rate[dhat_rate_stride + 1], dhat_rate[2 * dhat_rate_stride + 1], dhat_rate[3 * dhat_rate_stride + 1]};
     const slungload_v4d ddhat_2 = {dhat_rate[2], dhat_rate[dhat_rate_stride + 2], dhat_rate[2 * dhat_rate_stride + 2], dhat_rate[3 * dhat_rate_stride + 2]};
+    const slungload_v4d dddhat_0 = {dhat_acc[0], dhat_acc[dhat_acc_stride + 0], dhat_acc[2 * dhat_acc_stride + 0], dhat_acc[3 * dhat_acc_stride + 0]};
+    const slungload_v4d dddhat_1 = {dhat_acc[1], dhat_acc[dhat_acc_stride + 1], dhat_acc[2 * dhat_acc_stride + 1], dhat_acc[3 * dhat_acc_stride + 1]};
+    const slungload_v4d dddhat_2 = {dhat_acc[2], dhat_acc[dhat_acc_stride + 2], dhat_acc[2 * dhat_acc_stride + 2], dhat_acc[3 * dhat_acc_stride + 2]};
     const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
     const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
     const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
@@ -2934,11 +3889,11 @@ SLUNGLOAD_LANES_TARGET int slungload_closed_loop_input_rejecting_closed_form_lan
     const slungload_v4d _tmp273 = -xn_y*xw_z + xn_z*xw_y;
     const slungload_v4d _tmp274 = xn_x*xw_z - xn_z*xw_x;
     const slungload_v4d _tmp275 = -_tmp136*_tmp218 + _tmp140*_tmp218 - _tmp146*_tmp222 + _tmp150*_tmp222 - _tmp156*_tmp248 + _tmp159*_tmp248 - _tmp166*_tmp249 + _tmp167*_tmp273 + _tmp172*_tmp249 - _tmp181*_tmp250 + _tmp182*_tmp274 + _tmp187*_tmp250 - _tmp196*_tmp251 + _tmp197*_tmp269 + _tmp204*_tmp251 + _tmp49*xn_x + _tmp50*xn_y + _tmp51*xn_z;
-    const slungload_v4d _tmp276 = _tmp200*(-((_tmp132)*(_tmp132)*(_tmp132))*_tmp176/((_tmp134)*(_tmp134)*slungload_v_sqrt(_tmp134)) + _tmp132*_tmp138*_tmp176 + _tmp141*_tmp225 + 3*((_tmp162)*(_tmp162)*(_tmp162))*_tmp175*_tmp247 + 2*_tmp169*_tmp247 + _tmp173*_tmp224*_tmp273 + _tmp173*_tmp275*xn_x - _tmp173*_tmp49 - _tmp225*_tmp239*_tmp40 + pd4_x) - _tmp226*_tmp246;
-    const slungload_v4d _tmp277 = _tmp200*(-((_tmp142)*(_tmp142)*(_tmp142))*_tmp191/((_tmp144)*(_tmp144)*slungload_v_sqrt(_tmp144)) + _tmp142*_tmp148*_tmp191 + _tmp151*_tmp228 + 3*((_tmp177)*(_tmp177)*(_tmp177))*_tmp190*_tmp252 + 2*_tmp184*_tmp252 + _tmp188*_tmp224*_tmp274 + _tmp188*_tmp275*xn_y - _tmp188*_tmp50 - _tmp228*_tmp237*_tmp40 + pd4_y) - _tmp229*_tmp246;
+    const slungload_v4d _tmp276 = _tmp200*(-((_tmp132)*(_tmp132)*(_tmp132))*_tmp176/((_tmp134)*(_tmp134)*slungload_v_sqrt(_tmp134)) + _tmp132*_tmp138*_tmp176 + _tmp141*_tmp225 + 3*((_tmp162)*(_tmp162)*(_tmp162))*_tmp175*_tmp247 + 2*_tmp169*_tmp247 + _tmp173*_tmp224*_tmp273 + _tmp173*_tmp275*xn_x - _tmp173*_tmp49 - _tmp225*_tmp239*_tmp40 - dddhat_0 + pd4_x) - _tmp226*_tmp246;
+    const slungload_v4d _tmp277 = _tmp200*(-((_tmp142)*(_tmp142)*(_tmp142))*_tmp191/((_tmp144)*(_tmp144)*slungload_v_sqrt(_tmp144)) + _tmp142*_tmp148*_tmp191 + _tmp151*_tmp228 + 3*((_tmp177)*(_tmp177)*(_tmp177))*_tmp190*_tmp252 + 2*_tmp184*_tmp252 + _tmp188*_tmp224*_tmp274 + _tmp188*_tmp275*xn_y - _tmp188*_tmp50 - _tmp228*_tmp237*_tmp40 - dddhat_1 + pd4_y) - _tmp229*_tmp246;
     const slungload_v4d _tmp278 = -_tmp167*_tmp200*_tmp277 - _tmp182*_tmp200*_tmp44*k_Vp*xn_x - _tmp199*_tmp46*(_tmp171*_tmp274 - _tmp186*_tmp273 - _tmp238*xn_x + _tmp240*xn_y) - _tmp200*_tmp220*_tmp234*_tmp46 + _tmp201*_tmp45*xn_y + _tmp202*_tmp276 + _tmp216*_tmp272 - _tmp217*_tmp243 + _tmp219*_tmp272 - _tmp221*_tmp245 + _tmp255*_tmp258*xn_y - _tmp257*_tmp258*xn_x + k_d*(-_tmp236 + xw_z) + xn_z*(-_tmp265 - _tmp268);
     const slungload_v4d _tmp279 = _tmp209*_tmp271;
-    const slungload_v4d _tmp280 = _tmp200*(-((_tmp152)*(_tmp152)*(_tmp152))*_tmp215/((_tmp154)*(_tmp154)*slungload_v_sqrt(_tmp154)) + _tmp152*_tmp157*_tmp215 + _tmp160*_tmp231 + 3*((_tmp192)*(_tmp192)*(_tmp192))*_tmp214*_tmp262 + _tmp205*_tmp224*_tmp269 + _tmp205*_tmp275*xn_z - _tmp205*_tmp51 + 2*_tmp210*_tmp262 - _tmp231*_tmp259*_tmp40 + pd4_z) - _tmp232*_tmp246;
+    const slungload_v4d _tmp280 = _tmp200*(-((_tmp152)*(_tmp152)*(_tmp152))*_tmp215/((_tmp154)*(_tmp154)*slungload_v_sqrt(_tmp154)) + _tmp152*_tmp157*_tmp215 + _tmp160*_tmp231 + 3*((_tmp192)*(_tmp192)*(_tmp192))*_tmp214*_tmp262 + _tmp205*_tmp224*_tmp269 + _tmp205*_tmp275*xn_z - _tmp205*_tmp51 + 2*_tmp210*_tmp262 - _tmp231*_tmp259*_tmp40 - dddhat_2 + pd4_z) - _tmp232*_tmp246;
     const slungload_v4d _tmp281 = -_tmp182*_tmp200*_tmp280 - _tmp197*_tmp200*_tmp44*k_Vp*xn_y - _tmp199*_tmp46*(_tmp186*_tmp269 - _tmp212*_tmp274 + _tmp238*xn_z - _tmp260*xn_y) - _tmp200*_tmp234*_tmp254*_tmp46 + _tmp202*_tmp45*xn_z + _tmp209*_tmp277 + _tmp219*_tmp266 + _tmp221*_tmp261 + _tmp223*_tmp266 - _tmp236*_tmp258*xn_y + _tmp243*_tmp253 + _tmp257*_tmp258*xn_z + k_d*(-_tmp255 + xw_x) + xn_x*(-_tmp268 - _tmp279);
     const slungload_v4d _tmp282 = -_tmp167*_tmp200*_tmp44*k_Vp*xn_z - _tmp197*_tmp200*_tmp276 - _tmp199*_tmp46*(-_tmp171*_tmp269 + _tmp212*_tmp273 - _tmp240*xn_z + _tmp260*xn_x) - _tmp200*_tmp234*_tmp256*_tmp46 + _tmp201*_tmp280 + _tmp209*_tmp45*xn_x + _tmp216*_tmp270 - _tmp217*_tmp261 + _tmp223*_tmp270 + _tmp236*_tmp258*xn_x + _tmp245*_tmp253 - _tmp255*_tmp258*xn_z + k_d*(-_tmp257 + xw_y) + xn_y*(-_tmp265 - _tmp279);
     const slungload_v4d _tmp283 = -_tmp278*xn_z - _tmp281*xn_x - _tmp282*xn_y;
@@ -2982,29 +3937,30 @@ SLUNGLOAD_LANES_TARGET int slungload_closed_loop_input_rejecting_closed_form_lan
 }
 #endif
 
-long slungload_closed_loop_input_rejecting_closed_form_batch(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *rank_margin)
+long slungload_closed_loop_input_rejecting_closed_form_batch(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *dhat_acc, long dhat_acc_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *rank_margin)
 {
     long i = 0, first_failure = 0;
 #if SLUNGLOAD_LANES_AVX
     if (slungload_lanes_available())
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            if (slungload_closed_loop_input_rejecting_closed_form_lanes(z + i * z_stride, z_stride, jets + i * jets_stride, jets_stride, dhat + i * dhat_stride, dhat_stride, dhat_rate + i * dhat_rate_stride, dhat_rate_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, u + i * 6, rank_margin + i * 2) != SLUNGLOAD_OK)
+            if (slungload_closed_loop_input_rejecting_closed_form_lanes(z + i * z_stride, z_stride, jets + i * jets_stride, jets_stride, dhat + i * dhat_stride, dhat_stride, dhat_rate + i * dhat_rate_stride, dhat_rate_stride, dhat_acc + i * dhat_acc_stride, dhat_acc_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, u + i * 6, rank_margin + i * 2) != SLUNGLOAD_OK)
                 break; /* a lane failed: point by point from this block, which records the failure */
 #endif
     for (; i < n; ++i) {
-        if (slungload_closed_loop_input_rejecting_closed_form(z + i * z_stride, jets + i * jets_stride, dhat + i * dhat_stride, dhat_rate + i * dhat_rate_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6, rank_margin + i * 2) != SLUNGLOAD_OK && !first_failure)
+        if (slungload_closed_loop_input_rejecting_closed_form(z + i * z_stride, jets + i * jets_stride, dhat + i * dhat_stride, dhat_rate + i * dhat_rate_stride, dhat_acc + i * dhat_acc_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6, rank_margin + i * 2) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
     return first_failure;
 }
 
 /* the checks of slungload_closed_loop_input_rejecting_closed_form_checked before and after the kernel (one point) */
-static int slungload_closed_loop_input_rejecting_closed_form_inputs_ok(const double *z, const double *jets, const double *dhat, const double *dhat_rate, const double *P, const double *gains)
+static int slungload_closed_loop_input_rejecting_closed_form_inputs_ok(const double *z, const double *jets, const double *dhat, const double *dhat_rate, const double *dhat_acc, const double *P, const double *gains)
 {
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(jets, 15)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(dhat, 8)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(dhat_rate, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(dhat_acc, 8)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
     if (slungload_check_domain(z, P) != SLUNGLOAD_OK) return SLUNGLOAD_OUTSIDE_DOMAIN;
@@ -3016,16 +3972,16 @@ static int slungload_closed_loop_input_rejecting_closed_form_outputs_finite(cons
     return slungload_all_finite(u, 6) && slungload_all_finite(rank_margin, 2);
 }
 
-int slungload_closed_loop_input_rejecting_closed_form_checked(const double *z, const double *jets, const double *dhat, const double *dhat_rate, const double *P, const double *gains, double *u, double *rank_margin)
+int slungload_closed_loop_input_rejecting_closed_form_checked(const double *z, const double *jets, const double *dhat, const double *dhat_rate, const double *dhat_acc, const double *P, const double *gains, double *u, double *rank_margin)
 {
-    int status = slungload_closed_loop_input_rejecting_closed_form_inputs_ok(z, jets, dhat, dhat_rate, P, gains);
+    int status = slungload_closed_loop_input_rejecting_closed_form_inputs_ok(z, jets, dhat, dhat_rate, dhat_acc, P, gains);
     if (status != SLUNGLOAD_OK) return status;
-    status = slungload_closed_loop_input_rejecting_closed_form(z, jets, dhat, dhat_rate, P, gains, u, rank_margin);
+    status = slungload_closed_loop_input_rejecting_closed_form(z, jets, dhat, dhat_rate, dhat_acc, P, gains, u, rank_margin);
     if (status != SLUNGLOAD_OK) return status;
     return slungload_closed_loop_input_rejecting_closed_form_outputs_finite(u, rank_margin) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
-long slungload_closed_loop_input_rejecting_closed_form_batch_checked(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *rank_margin)
+long slungload_closed_loop_input_rejecting_closed_form_batch_checked(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *dhat_acc, long dhat_acc_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *rank_margin)
 {
     long i = 0;
 #if SLUNGLOAD_LANES_AVX
@@ -3035,10 +3991,10 @@ long slungload_closed_loop_input_rejecting_closed_form_batch_checked(long n, con
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
             long j;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (slungload_closed_loop_input_rejecting_closed_form_inputs_ok(z + j * z_stride, jets + j * jets_stride, dhat + j * dhat_stride, dhat_rate + j * dhat_rate_stride, P + j * P_stride, gains + j * gains_stride) != SLUNGLOAD_OK)
+                if (slungload_closed_loop_input_rejecting_closed_form_inputs_ok(z + j * z_stride, jets + j * jets_stride, dhat + j * dhat_stride, dhat_rate + j * dhat_rate_stride, dhat_acc + j * dhat_acc_stride, P + j * P_stride, gains + j * gains_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
-            if (slungload_closed_loop_input_rejecting_closed_form_lanes(z + i * z_stride, z_stride, jets + i * jets_stride, jets_stride, dhat + i * dhat_stride, dhat_stride, dhat_rate + i * dhat_rate_stride, dhat_rate_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, u + i * 6, rank_margin + i * 2) != SLUNGLOAD_OK)
+            if (slungload_closed_loop_input_rejecting_closed_form_lanes(z + i * z_stride, z_stride, jets + i * jets_stride, jets_stride, dhat + i * dhat_stride, dhat_stride, dhat_rate + i * dhat_rate_stride, dhat_rate_stride, dhat_acc + i * dhat_acc_stride, dhat_acc_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, u + i * 6, rank_margin + i * 2) != SLUNGLOAD_OK)
                 break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
                 if (!slungload_closed_loop_input_rejecting_closed_form_outputs_finite(u + j * 6, rank_margin + j * 2))
@@ -3047,611 +4003,7 @@ long slungload_closed_loop_input_rejecting_closed_form_batch_checked(long n, con
         }
 #endif
     for (; i < n; ++i)
-        if (slungload_closed_loop_input_rejecting_closed_form_checked(z + i * z_stride, jets + i * jets_stride, dhat + i * dhat_stride, dhat_rate + i * dhat_rate_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6, rank_margin + i * 2) != SLUNGLOAD_OK)
-            return i + 1;
-    return 0;
-}
-
-/* slungload_closed_loop_input_rejecting_rate: composite of state_transform_rate, nu_rejecting_rate, input_transform_closed_form_rate and the rank check of input_transform;
- * its body is hand-written in runtime/c/composites.c, runtime/numpy/slungload_runtime.py, copied below. */
-
-long slungload_closed_loop_input_rejecting_rate_batch(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *u_dot)
-{
-    long i = 0, first_failure = 0;
-    for (; i < n; ++i) {
-        if (slungload_closed_loop_input_rejecting_rate(z + i * z_stride, zdot + i * zdot_stride, jets + i * jets_stride, dhat + i * dhat_stride, dhat_rate + i * dhat_rate_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6, u_dot + i * 6) != SLUNGLOAD_OK && !first_failure)
-            first_failure = i + 1;
-    }
-    return first_failure;
-}
-
-/* the checks of slungload_closed_loop_input_rejecting_rate_checked before and after the kernel (one point) */
-static int slungload_closed_loop_input_rejecting_rate_inputs_ok(const double *z, const double *zdot, const double *jets, const double *dhat, const double *dhat_rate, const double *P, const double *gains)
-{
-    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(zdot, 18)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(jets, 18)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(dhat, 8)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(dhat_rate, 8)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
-    return SLUNGLOAD_OK;
-}
-
-static int slungload_closed_loop_input_rejecting_rate_outputs_finite(const double *u, const double *u_dot)
-{
-    return slungload_all_finite(u, 6) && slungload_all_finite(u_dot, 6);
-}
-
-int slungload_closed_loop_input_rejecting_rate_checked(const double *z, const double *zdot, const double *jets, const double *dhat, const double *dhat_rate, const double *P, const double *gains, double *u, double *u_dot)
-{
-    int status = slungload_closed_loop_input_rejecting_rate_inputs_ok(z, zdot, jets, dhat, dhat_rate, P, gains);
-    if (status != SLUNGLOAD_OK) return status;
-    status = slungload_closed_loop_input_rejecting_rate(z, zdot, jets, dhat, dhat_rate, P, gains, u, u_dot);
-    if (status != SLUNGLOAD_OK) return status;
-    return slungload_closed_loop_input_rejecting_rate_outputs_finite(u, u_dot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
-}
-
-long slungload_closed_loop_input_rejecting_rate_batch_checked(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *u_dot)
-{
-    long i = 0;
-    for (; i < n; ++i)
-        if (slungload_closed_loop_input_rejecting_rate_checked(z + i * z_stride, zdot + i * zdot_stride, jets + i * jets_stride, dhat + i * dhat_stride, dhat_rate + i * dhat_rate_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6, u_dot + i * 6) != SLUNGLOAD_OK)
-            return i + 1;
-    return 0;
-}
-
-int slungload_hybrid_vector_field(const double *z, const double *u, const double *f, const double *taut, const double *P, double *zdot)
-{
-    /* Total ops: 140 */
-
-    /* Input arrays */
-    const double p_x = z[0];
-    const double p_y = z[1];
-    const double p_z = z[2];
-    const double p1_x = z[3];
-    const double p1_y = z[4];
-    const double p1_z = z[5];
-    const double p2_x = z[6];
-    const double p2_y = z[7];
-    const double p2_z = z[8];
-    const double v_x = z[9];
-    const double v_y = z[10];
-    const double v_z = z[11];
-    const double v1_x = z[12];
-    const double v1_y = z[13];
-    const double v1_z = z[14];
-    const double v2_x = z[15];
-    const double v2_y = z[16];
-    const double v2_z = z[17];
-    const double u1_x = u[0];
-    const double u1_y = u[1];
-    const double u1_z = u[2];
-    const double u2_x = u[3];
-    const double u2_y = u[4];
-    const double u2_z = u[5];
-    const double F_x = f[0];
-    const double F_y = f[1];
-    const double F_z = f[2];
-    const double F1_x = f[3];
-    const double F1_y = f[4];
-    const double F1_z = f[5];
-    const double F2_x = f[6];
-    const double F2_y = f[7];
-    const double F2_z = f[8];
-    const double sigma1 = taut[0];
-    const double sigma2 = taut[1];
-    const double m = P[0];
-    const double m1 = P[1];
-    const double m2 = P[2];
-    const double l1 = P[3];
-    const double l2 = P[4];
-    const double g = P[7];
-
-    /* Intermediate terms (35) */
-    const double inv_l1 = 1.0/((l1));
-    const double inv_l2 = 1.0/((l2));
-    const double inv_m1 = 1.0/((m1));
-    const double inv_m2 = 1.0/((m2));
-    const double k1 = inv_m1*m;
-    const double k2 = inv_m2*m;
-    const double n1_x = inv_l1*(p1_x - p_x);
-    const double n1_y = inv_l1*(p1_y - p_y);
-    const double n1_z = inv_l1*(p1_z - p_z);
-    const double n2_x = inv_l2*(p2_x - p_x);
-    const double n2_y = inv_l2*(p2_y - p_y);
-    const double n2_z = inv_l2*(p2_z - p_z);
-    const double _tmp0 = ((sigma1)*(sigma1));
-    const double _tmp1 = ((sigma2)*(sigma2));
-    const double _tmp2 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
-    const double _tmp3 = sigma1*(k1 + 1) - sigma1 + 1;
-    const double _tmp4 = sigma2*(k2 + 1) - sigma2 + 1;
-    const double _tmp5 = 1.0/((_tmp0*_tmp1*((_tmp2)*(_tmp2)) - _tmp3*_tmp4));
-    const double _tmp6 = 1.0/((m));
-    const double _tmp7 = F1_x + u1_x;
-    const double _tmp8 = F1_y + u1_y;
-    const double _tmp9 = F1_z + u1_z;
-    const double _tmp10 = -_tmp6*(F_x*n1_x + F_y*n1_y + F_z*n1_z) + inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z))) + inv_m1*(_tmp7*n1_x + _tmp8*n1_y + _tmp9*n1_z);
-    const double _tmp11 = F2_x + u2_x;
-    const double _tmp12 = F2_y + u2_y;
-    const double _tmp13 = F2_z + u2_z;
-    const double _tmp14 = -_tmp6*(F_x*n2_x + F_y*n2_y + F_z*n2_z) + inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z))) + inv_m2*(_tmp11*n2_x + _tmp12*n2_y + _tmp13*n2_z);
-    const double T1_per_m = _tmp5*sigma1*(_tmp1*_tmp14*_tmp2 - _tmp10*_tmp4);
-    const double _tmp15 = T1_per_m*n1_x;
-    const double _tmp16 = T1_per_m*n1_y;
-    const double _tmp17 = T1_per_m*n1_z;
-    const double T2_per_m = _tmp5*sigma2*(_tmp0*_tmp10*_tmp2 - _tmp14*_tmp3);
-    const double _tmp18 = T2_per_m*n2_x;
-    const double _tmp19 = T2_per_m*n2_y;
-    const double _tmp20 = T2_per_m*n2_z;
-
-    /* Output terms */
-    zdot[0] = v_x;
-    zdot[1] = v_y;
-    zdot[2] = v_z;
-    zdot[3] = v1_x;
-    zdot[4] = v1_y;
-    zdot[5] = v1_z;
-    zdot[6] = v2_x;
-    zdot[7] = v2_y;
-    zdot[8] = v2_z;
-    zdot[9] = F_x*_tmp6 + _tmp15 + _tmp18;
-    zdot[10] = F_y*_tmp6 + _tmp16 + _tmp19;
-    zdot[11] = F_z*_tmp6 + _tmp17 + _tmp20 - g;
-    zdot[12] = -_tmp15*k1 + _tmp7*inv_m1;
-    zdot[13] = -_tmp16*k1 + _tmp8*inv_m1;
-    zdot[14] = -_tmp17*k1 + _tmp9*inv_m1 - g;
-    zdot[15] = _tmp11*inv_m2 - _tmp18*k2;
-    zdot[16] = _tmp12*inv_m2 - _tmp19*k2;
-    zdot[17] = _tmp13*inv_m2 - _tmp20*k2 - g;
-    return SLUNGLOAD_OK;
-}
-#if SLUNGLOAD_LANES_AVX
-
-/* slungload_hybrid_vector_field at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
- * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET int slungload_hybrid_vector_field_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *zdot)
-{
-    slungload_v4d out;
-    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
-    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
-    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
-    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
-    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
-    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
-    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
-    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
-    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
-    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
-    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
-    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
-    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
-    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
-    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
-    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
-    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
-    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
-    const slungload_v4d u1_x = {u[0], u[u_stride + 0], u[2 * u_stride + 0], u[3 * u_stride + 0]};
-    const slungload_v4d u1_y = {u[1], u[u_stride + 1], u[2 * u_stride + 1], u[3 * u_stride + 1]};
-    const slungload_v4d u1_z = {u[2], u[u_stride + 2], u[2 * u_stride + 2], u[3 * u_stride + 2]};
-    const slungload_v4d u2_x = {u[3], u[u_stride + 3], u[2 * u_stride + 3], u[3 * u_stride + 3]};
-    const slungload_v4d u2_y = {u[4], u[u_stride + 4], u[2 * u_stride + 4], u[3 * u_stride + 4]};
-    const slungload_v4d u2_z = {u[5], u[u_stride + 5], u[2 * u_stride + 5], u[3 * u_stride + 5]};
-    const slungload_v4d F_x = {f[0], f[f_stride + 0], f[2 * f_stride + 0], f[3 * f_stride + 0]};
-    const slungload_v4d F_y = {f[1], f[f_stride + 1], f[2 * f_stride + 1], f[3 * f_stride + 1]};
-    const slungload_v4d F_z = {f[2], f[f_stride + 2], f[2 * f_stride + 2], f[3 * f_stride + 2]};
-    const slungload_v4d F1_x = {f[3], f[f_stride + 3], f[2 * f_stride + 3], f[3 * f_stride + 3]};
-    const slungload_v4d F1_y = {f[4], f[f_stride + 4], f[2 * f_stride + 4], f[3 * f_stride + 4]};
-    const slungload_v4d F1_z = {f[5], f[f_stride + 5], f[2 * f_stride + 5], f[3 * f_stride + 5]};
-    const slungload_v4d F2_x = {f[6], f[f_stride + 6], f[2 * f_stride + 6], f[3 * f_stride + 6]};
-    const slungload_v4d F2_y = {f[7], f[f_stride + 7], f[2 * f_stride + 7], f[3 * f_stride + 7]};
-    const slungload_v4d F2_z = {f[8], f[f_stride + 8], f[2 * f_stride + 8], f[3 * f_stride + 8]};
-    const slungload_v4d sigma1 = {taut[0], taut[taut_stride + 0], taut[2 * taut_stride + 0], taut[3 * taut_stride + 0]};
-    const slungload_v4d sigma2 = {taut[1], taut[taut_stride + 1], taut[2 * taut_stride + 1], taut[3 * taut_stride + 1]};
-    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
-    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
-    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
-    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
-    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
-    const slungload_v4d g = {P[7], P[P_stride + 7], P[2 * P_stride + 7], P[3 * P_stride + 7]};
-    const slungload_v4d inv_l1 = 1.0/((l1));
-    const slungload_v4d inv_l2 = 1.0/((l2));
-    const slungload_v4d inv_m1 = 1.0/((m1));
-    const slungload_v4d inv_m2 = 1.0/((m2));
-    const slungload_v4d k1 = inv_m1*m;
-    const slungload_v4d k2 = inv_m2*m;
-    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
-    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
-    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
-    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
-    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
-    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
-    const slungload_v4d _tmp0 = ((sigma1)*(sigma1));
-    const slungload_v4d _tmp1 = ((sigma2)*(sigma2));
-    const slungload_v4d _tmp2 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
-    const slungload_v4d _tmp3 = sigma1*(k1 + 1) - sigma1 + 1;
-    const slungload_v4d _tmp4 = sigma2*(k2 + 1) - sigma2 + 1;
-    const slungload_v4d _tmp5 = 1.0/((_tmp0*_tmp1*((_tmp2)*(_tmp2)) - _tmp3*_tmp4));
-    const slungload_v4d _tmp6 = 1.0/((m));
-    const slungload_v4d _tmp7 = F1_x + u1_x;
-    const slungload_v4d _tmp8 = F1_y + u1_y;
-    const slungload_v4d _tmp9 = F1_z + u1_z;
-    const slungload_v4d _tmp10 = -_tmp6*(F_x*n1_x + F_y*n1_y + F_z*n1_z) + inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z))) + inv_m1*(_tmp7*n1_x + _tmp8*n1_y + _tmp9*n1_z);
-    const slungload_v4d _tmp11 = F2_x + u2_x;
-    const slungload_v4d _tmp12 = F2_y + u2_y;
-    const slungload_v4d _tmp13 = F2_z + u2_z;
-    const slungload_v4d _tmp14 = -_tmp6*(F_x*n2_x + F_y*n2_y + F_z*n2_z) + inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z))) + inv_m2*(_tmp11*n2_x + _tmp12*n2_y + _tmp13*n2_z);
-    const slungload_v4d T1_per_m = _tmp5*sigma1*(_tmp1*_tmp14*_tmp2 - _tmp10*_tmp4);
-    const slungload_v4d _tmp15 = T1_per_m*n1_x;
-    const slungload_v4d _tmp16 = T1_per_m*n1_y;
-    const slungload_v4d _tmp17 = T1_per_m*n1_z;
-    const slungload_v4d T2_per_m = _tmp5*sigma2*(_tmp0*_tmp10*_tmp2 - _tmp14*_tmp3);
-    const slungload_v4d _tmp18 = T2_per_m*n2_x;
-    const slungload_v4d _tmp19 = T2_per_m*n2_y;
-    const slungload_v4d _tmp20 = T2_per_m*n2_z;
-    out = v_x;
-    zdot[0] = out[0], zdot[18 + 0] = out[1], zdot[36 + 0] = out[2], zdot[54 + 0] = out[3];
-    out = v_y;
-    zdot[1] = out[0], zdot[18 + 1] = out[1], zdot[36 + 1] = out[2], zdot[54 + 1] = out[3];
-    out = v_z;
-    zdot[2] = out[0], zdot[18 + 2] = out[1], zdot[36 + 2] = out[2], zdot[54 + 2] = out[3];
-    out = v1_x;
-    zdot[3] = out[0], zdot[18 + 3] = out[1], zdot[36 + 3] = out[2], zdot[54 + 3] = out[3];
-    out = v1_y;
-    zdot[4] = out[0], zdot[18 + 4] = out[1], zdot[36 + 4] = out[2], zdot[54 + 4] = out[3];
-    out = v1_z;
-    zdot[5] = out[0], zdot[18 + 5] = out[1], zdot[36 + 5] = out[2], zdot[54 + 5] = out[3];
-    out = v2_x;
-    zdot[6] = out[0], zdot[18 + 6] = out[1], zdot[36 + 6] = out[2], zdot[54 + 6] = out[3];
-    out = v2_y;
-    zdot[7] = out[0], zdot[18 + 7] = out[1], zdot[36 + 7] = out[2], zdot[54 + 7] = out[3];
-    out = v2_z;
-    zdot[8] = out[0], zdot[18 + 8] = out[1], zdot[36 + 8] = out[2], zdot[54 + 8] = out[3];
-    out = F_x*_tmp6 + _tmp15 + _tmp18;
-    zdot[9] = out[0], zdot[18 + 9] = out[1], zdot[36 + 9] = out[2], zdot[54 + 9] = out[3];
-    out = F_y*_tmp6 + _tmp16 + _tmp19;
-    zdot[10] = out[0], zdot[18 + 10] = out[1], zdot[36 + 10] = out[2], zdot[54 + 10] = out[3];
-    out = F_z*_tmp6 + _tmp17 + _tmp20 - g;
-    zdot[11] = out[0], zdot[18 + 11] = out[1], zdot[36 + 11] = out[2], zdot[54 + 11] = out[3];
-    out = -_tmp15*k1 + _tmp7*inv_m1;
-    zdot[12] = out[0], zdot[18 + 12] = out[1], zdot[36 + 12] = out[2], zdot[54 + 12] = out[3];
-    out = -_tmp16*k1 + _tmp8*inv_m1;
-    zdot[13] = out[0], zdot[18 + 13] = out[1], zdot[36 + 13] = out[2], zdot[54 + 13] = out[3];
-    out = -_tmp17*k1 + _tmp9*inv_m1 - g;
-    zdot[14] = out[0], zdot[18 + 14] = out[1], zdot[36 + 14] = out[2], zdot[54 + 14] = out[3];
-    out = _tmp11*inv_m2 - _tmp18*k2;
-    zdot[15] = out[0], zdot[18 + 15] = out[1], zdot[36 + 15] = out[2], zdot[54 + 15] = out[3];
-    out = _tmp12*inv_m2 - _tmp19*k2;
-    zdot[16] = out[0], zdot[18 + 16] = out[1], zdot[36 + 16] = out[2], zdot[54 + 16] = out[3];
-    out = _tmp13*inv_m2 - _tmp20*k2 - g;
-    zdot[17] = out[0], zdot[18 + 17] = out[1], zdot[36 + 17] = out[2], zdot[54 + 17] = out[3];
-    return SLUNGLOAD_OK;
-}
-#endif
-
-long slungload_hybrid_vector_field_batch(long n, const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *zdot)
-{
-    long i = 0, first_failure = 0;
-#if SLUNGLOAD_LANES_AVX
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            if (slungload_hybrid_vector_field_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, f + i * f_stride, f_stride, taut + i * taut_stride, taut_stride, P + i * P_stride, P_stride, zdot + i * 18) != SLUNGLOAD_OK)
-                break; /* a lane failed: point by point from this block, which records the failure */
-#endif
-    for (; i < n; ++i) {
-        if (slungload_hybrid_vector_field(z + i * z_stride, u + i * u_stride, f + i * f_stride, taut + i * taut_stride, P + i * P_stride, zdot + i * 18) != SLUNGLOAD_OK && !first_failure)
-            first_failure = i + 1;
-    }
-    return first_failure;
-}
-
-/* the checks of slungload_hybrid_vector_field_checked before and after the kernel (one point) */
-static int slungload_hybrid_vector_field_inputs_ok(const double *z, const double *u, const double *f, const double *taut, const double *P)
-{
-    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(u, 6)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(f, 9)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(taut, 2)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
-    return SLUNGLOAD_OK;
-}
-
-static int slungload_hybrid_vector_field_outputs_finite(const double *zdot)
-{
-    return slungload_all_finite(zdot, 18);
-}
-
-int slungload_hybrid_vector_field_checked(const double *z, const double *u, const double *f, const double *taut, const double *P, double *zdot)
-{
-    int status = slungload_hybrid_vector_field_inputs_ok(z, u, f, taut, P);
-    if (status != SLUNGLOAD_OK) return status;
-    status = slungload_hybrid_vector_field(z, u, f, taut, P, zdot);
-    if (status != SLUNGLOAD_OK) return status;
-    return slungload_hybrid_vector_field_outputs_finite(zdot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
-}
-
-long slungload_hybrid_vector_field_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *zdot)
-{
-    long i = 0;
-#if SLUNGLOAD_LANES_AVX
-    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
-     * fails, one point at a time (which finds the point and its status) */
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
-            long j;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (slungload_hybrid_vector_field_inputs_ok(z + j * z_stride, u + j * u_stride, f + j * f_stride, taut + j * taut_stride, P + j * P_stride) != SLUNGLOAD_OK)
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-            if (slungload_hybrid_vector_field_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, f + i * f_stride, f_stride, taut + i * taut_stride, taut_stride, P + i * P_stride, P_stride, zdot + i * 18) != SLUNGLOAD_OK)
-                break;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_hybrid_vector_field_outputs_finite(zdot + j * 18))
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-        }
-#endif
-    for (; i < n; ++i)
-        if (slungload_hybrid_vector_field_checked(z + i * z_stride, u + i * u_stride, f + i * f_stride, taut + i * taut_stride, P + i * P_stride, zdot + i * 18) != SLUNGLOAD_OK)
-            return i + 1;
-    return 0;
-}
-
-int slungload_cable_impulse(const double *z, const double *target, const double *taut, const double *P, double *z_after, double *J)
-{
-    /* Total ops: 95 */
-
-    /* Input arrays */
-    const double p_x = z[0];
-    const double p_y = z[1];
-    const double p_z = z[2];
-    const double p1_x = z[3];
-    const double p1_y = z[4];
-    const double p1_z = z[5];
-    const double p2_x = z[6];
-    const double p2_y = z[7];
-    const double p2_z = z[8];
-    const double v_x = z[9];
-    const double v_y = z[10];
-    const double v_z = z[11];
-    const double v1_x = z[12];
-    const double v1_y = z[13];
-    const double v1_z = z[14];
-    const double v2_x = z[15];
-    const double v2_y = z[16];
-    const double v2_z = z[17];
-    const double b1 = target[0];
-    const double b2 = target[1];
-    const double sigma1 = taut[0];
-    const double sigma2 = taut[1];
-    const double m = P[0];
-    const double m1 = P[1];
-    const double m2 = P[2];
-    const double l1 = P[3];
-    const double l2 = P[4];
-
-    /* Intermediate terms (28) */
-    const double inv_l1 = 1.0/((l1));
-    const double inv_l2 = 1.0/((l2));
-    const double inv_m1 = 1.0/((m1));
-    const double inv_m2 = 1.0/((m2));
-    const double k1 = inv_m1*m;
-    const double k2 = inv_m2*m;
-    const double n1_x = inv_l1*(p1_x - p_x);
-    const double n1_y = inv_l1*(p1_y - p_y);
-    const double n1_z = inv_l1*(p1_z - p_z);
-    const double n2_x = inv_l2*(p2_x - p_x);
-    const double n2_y = inv_l2*(p2_y - p_y);
-    const double n2_z = inv_l2*(p2_z - p_z);
-    const double _tmp0 = ((sigma1)*(sigma1));
-    const double _tmp1 = ((sigma2)*(sigma2));
-    const double _tmp2 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
-    const double _tmp3 = sigma1*(k1 + 1) - sigma1 + 1;
-    const double _tmp4 = sigma2*(k2 + 1) - sigma2 + 1;
-    const double _tmp5 = 1.0/((_tmp0*_tmp1*((_tmp2)*(_tmp2)) - _tmp3*_tmp4));
-    const double _tmp6 = -b1 + n1_x*(v1_x - v_x) + n1_y*(v1_y - v_y) + n1_z*(v1_z - v_z);
-    const double _tmp7 = -b2 + n2_x*(v2_x - v_x) + n2_y*(v2_y - v_y) + n2_z*(v2_z - v_z);
-    const double _tmp8 = _tmp5*sigma1*(_tmp1*_tmp2*_tmp7 - _tmp4*_tmp6);
-    const double _tmp9 = _tmp8*n1_x;
-    const double _tmp10 = _tmp5*sigma2*(_tmp0*_tmp2*_tmp6 - _tmp3*_tmp7);
-    const double _tmp11 = _tmp10*n2_x;
-    const double _tmp12 = _tmp8*n1_y;
-    const double _tmp13 = _tmp10*n2_y;
-    const double _tmp14 = _tmp8*n1_z;
-    const double _tmp15 = _tmp10*n2_z;
-
-    /* Output terms */
-    z_after[0] = p_x;
-    z_after[1] = p_y;
-    z_after[2] = p_z;
-    z_after[3] = p1_x;
-    z_after[4] = p1_y;
-    z_after[5] = p1_z;
-    z_after[6] = p2_x;
-    z_after[7] = p2_y;
-    z_after[8] = p2_z;
-    z_after[9] = _tmp11 + _tmp9 + v_x;
-    z_after[10] = _tmp12 + _tmp13 + v_y;
-    z_after[11] = _tmp14 + _tmp15 + v_z;
-    z_after[12] = -_tmp9*k1 + v1_x;
-    z_after[13] = -_tmp12*k1 + v1_y;
-    z_after[14] = -_tmp14*k1 + v1_z;
-    z_after[15] = -_tmp11*k2 + v2_x;
-    z_after[16] = -_tmp13*k2 + v2_y;
-    z_after[17] = -_tmp15*k2 + v2_z;
-    J[0] = _tmp8*m;
-    J[1] = _tmp10*m;
-    return SLUNGLOAD_OK;
-}
-#if SLUNGLOAD_LANES_AVX
-
-/* slungload_cable_impulse at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
- * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET int slungload_cable_impulse_lanes(const double *z, long z_stride, const double *target, long target_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *z_after, double *J)
-{
-    slungload_v4d out;
-    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
-    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
-    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
-    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
-    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
-    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
-    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
-    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
-    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
-    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
-    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
-    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
-    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
-    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
-    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
-    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
-    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
-    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
-    const slungload_v4d b1 = {target[0], target[target_stride + 0], target[2 * target_stride + 0], target[3 * target_stride + 0]};
-    const slungload_v4d b2 = {target[1], target[target_stride + 1], target[2 * target_stride + 1], target[3 * target_stride + 1]};
-    const slungload_v4d sigma1 = {taut[0], taut[taut_stride + 0], taut[2 * taut_stride + 0], taut[3 * taut_stride + 0]};
-    const slungload_v4d sigma2 = {taut[1], taut[taut_stride + 1], taut[2 * taut_stride + 1], taut[3 * taut_stride + 1]};
-    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
-    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
-    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
-    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
-    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
-    const slungload_v4d inv_l1 = 1.0/((l1));
-    const slungload_v4d inv_l2 = 1.0/((l2));
-    const slungload_v4d inv_m1 = 1.0/((m1));
-    const slungload_v4d inv_m2 = 1.0/((m2));
-    const slungload_v4d k1 = inv_m1*m;
-    const slungload_v4d k2 = inv_m2*m;
-    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
-    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
-    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
-    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
-    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
-    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
-    const slungload_v4d _tmp0 = ((sigma1)*(sigma1));
-    const slungload_v4d _tmp1 = ((sigma2)*(sigma2));
-    const slungload_v4d _tmp2 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
-    const slungload_v4d _tmp3 = sigma1*(k1 + 1) - sigma1 + 1;
-    const slungload_v4d _tmp4 = sigma2*(k2 + 1) - sigma2 + 1;
-    const slungload_v4d _tmp5 = 1.0/((_tmp0*_tmp1*((_tmp2)*(_tmp2)) - _tmp3*_tmp4));
-    const slungload_v4d _tmp6 = -b1 + n1_x*(v1_x - v_x) + n1_y*(v1_y - v_y) + n1_z*(v1_z - v_z);
-    const slungload_v4d _tmp7 = -b2 + n2_x*(v2_x - v_x) + n2_y*(v2_y - v_y) + n2_z*(v2_z - v_z);
-    const slungload_v4d _tmp8 = _tmp5*sigma1*(_tmp1*_tmp2*_tmp7 - _tmp4*_tmp6);
-    const slungload_v4d _tmp9 = _tmp8*n1_x;
-    const slungload_v4d _tmp10 = _tmp5*sigma2*(_tmp0*_tmp2*_tmp6 - _tmp3*_tmp7);
-    const slungload_v4d _tmp11 = _tmp10*n2_x;
-    const slungload_v4d _tmp12 = _tmp8*n1_y;
-    const slungload_v4d _tmp13 = _tmp10*n2_y;
-    const slungload_v4d _tmp14 = _tmp8*n1_z;
-    const slungload_v4d _tmp15 = _tmp10*n2_z;
-    out = p_x;
-    z_after[0] = out[0], z_after[18 + 0] = out[1], z_after[36 + 0] = out[2], z_after[54 + 0] = out[3];
-    out = p_y;
-    z_after[1] = out[0], z_after[18 + 1] = out[1], z_after[36 + 1] = out[2], z_after[54 + 1] = out[3];
-    out = p_z;
-    z_after[2] = out[0], z_after[18 + 2] = out[1], z_after[36 + 2] = out[2], z_after[54 + 2] = out[3];
-    out = p1_x;
-    z_after[3] = out[0], z_after[18 + 3] = out[1], z_after[36 + 3] = out[2], z_after[54 + 3] = out[3];
-    out = p1_y;
-    z_after[4] = out[0], z_after[18 + 4] = out[1], z_after[36 + 4] = out[2], z_after[54 + 4] = out[3];
-    out = p1_z;
-    z_after[5] = out[0], z_after[18 + 5] = out[1], z_after[36 + 5] = out[2], z_after[54 + 5] = out[3];
-    out = p2_x;
-    z_after[6] = out[0], z_after[18 + 6] = out[1], z_after[36 + 6] = out[2], z_after[54 + 6] = out[3];
-    out = p2_y;
-    z_after[7] = out[0], z_after[18 + 7] = out[1], z_after[36 + 7] = out[2], z_after[54 + 7] = out[3];
-    out = p2_z;
-    z_after[8] = out[0], z_after[18 + 8] = out[1], z_after[36 + 8] = out[2], z_after[54 + 8] = out[3];
-    out = _tmp11 + _tmp9 + v_x;
-    z_after[9] = out[0], z_after[18 + 9] = out[1], z_after[36 + 9] = out[2], z_after[54 + 9] = out[3];
-    out = _tmp12 + _tmp13 + v_y;
-    z_after[10] = out[0], z_after[18 + 10] = out[1], z_after[36 + 10] = out[2], z_after[54 + 10] = out[3];
-    out = _tmp14 + _tmp15 + v_z;
-    z_after[11] = out[0], z_after[18 + 11] = out[1], z_after[36 + 11] = out[2], z_after[54 + 11] = out[3];
-    out = -_tmp9*k1 + v1_x;
-    z_after[12] = out[0], z_after[18 + 12] = out[1], z_after[36 + 12] = out[2], z_after[54 + 12] = out[3];
-    out = -_tmp12*k1 + v1_y;
-    z_after[13] = out[0], z_after[18 + 13] = out[1], z_after[36 + 13] = out[2], z_after[54 + 13] = out[3];
-    out = -_tmp14*k1 + v1_z;
-    z_after[14] = out[0], z_after[18 + 14] = out[1], z_after[36 + 14] = out[2], z_after[54 + 14] = out[3];
-    out = -_tmp11*k2 + v2_x;
-    z_after[15] = out[0], z_after[18 + 15] = out[1], z_after[36 + 15] = out[2], z_after[54 + 15] = out[3];
-    out = -_tmp13*k2 + v2_y;
-    z_after[16] = out[0], z_after[18 + 16] = out[1], z_after[36 + 16] = out[2], z_after[54 + 16] = out[3];
-    out = -_tmp15*k2 + v2_z;
-    z_after[17] = out[0], z_after[18 + 17] = out[1], z_after[36 + 17] = out[2], z_after[54 + 17] = out[3];
-    out = _tmp8*m;
-    J[0] = out[0], J[2 + 0] = out[1], J[4 + 0] = out[2], J[6 + 0] = out[3];
-    out = _tmp10*m;
-    J[1] = out[0], J[2 + 1] = out[1], J[4 + 1] = out[2], J[6 + 1] = out[3];
-    return SLUNGLOAD_OK;
-}
-#endif
-
-long slungload_cable_impulse_batch(long n, const double *z, long z_stride, const double *target, long target_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *z_after, double *J)
-{
-    long i = 0, first_failure = 0;
-#if SLUNGLOAD_LANES_AVX
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            if (slungload_cable_impulse_lanes(z + i * z_stride, z_stride, target + i * target_stride, target_stride, taut + i * taut_stride, taut_stride, P + i * P_stride, P_stride, z_after + i * 18, J + i * 2) != SLUNGLOAD_OK)
-                break; /* a lane failed: point by point from this block, which records the failure */
-#endif
-    for (; i < n; ++i) {
-        if (slungload_cable_impulse(z + i * z_stride, target + i * target_stride, taut + i * taut_stride, P + i * P_stride, z_after + i * 18, J + i * 2) != SLUNGLOAD_OK && !first_failure)
-            first_failure = i + 1;
-    }
-    return first_failure;
-}
-
-/* the checks of slungload_cable_impulse_checked before and after the kernel (one point) */
-static int slungload_cable_impulse_inputs_ok(const double *z, const double *target, const double *taut, const double *P)
-{
-    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(target, 2)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(taut, 2)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
-    return SLUNGLOAD_OK;
-}
-
-static int slungload_cable_impulse_outputs_finite(const double *z_after, const double *J)
-{
-    return slungload_all_finite(z_after, 18) && slungload_all_finite(J, 2);
-}
-
-int slungload_cable_impulse_checked(const double *z, const double *target, const double *taut, const double *P, double *z_after, double *J)
-{
-    int status = slungload_cable_impulse_inputs_ok(z, target, taut, P);
-    if (status != SLUNGLOAD_OK) return status;
-    status = slungload_cable_impulse(z, target, taut, P, z_after, J);
-    if (status != SLUNGLOAD_OK) return status;
-    return slungload_cable_impulse_outputs_finite(z_after, J) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
-}
-
-long slungload_cable_impulse_batch_checked(long n, const double *z, long z_stride, const double *target, long target_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *z_after, double *J)
-{
-    long i = 0;
-#if SLUNGLOAD_LANES_AVX
-    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
-     * fails, one point at a time (which finds the point and its status) */
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
-            long j;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (slungload_cable_impulse_inputs_ok(z + j * z_stride, target + j * target_stride, taut + j * taut_stride, P + j * P_stride) != SLUNGLOAD_OK)
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-            if (slungload_cable_impulse_lanes(z + i * z_stride, z_stride, target + i * target_stride, target_stride, taut + i * taut_stride, taut_stride, P + i * P_stride, P_stride, z_after + i * 18, J + i * 2) != SLUNGLOAD_OK)
-                break;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_cable_impulse_outputs_finite(z_after + j * 18, J + j * 2))
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-        }
-#endif
-    for (; i < n; ++i)
-        if (slungload_cable_impulse_checked(z + i * z_stride, target + i * target_stride, taut + i * taut_stride, P + i * P_stride, z_after + i * 18, J + i * 2) != SLUNGLOAD_OK)
+        if (slungload_closed_loop_input_rejecting_closed_form_checked(z + i * z_stride, jets + i * jets_stride, dhat + i * dhat_stride, dhat_rate + i * dhat_rate_stride, dhat_acc + i * dhat_acc_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6, rank_margin + i * 2) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
 }

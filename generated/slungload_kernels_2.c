@@ -8,8 +8,8 @@
  * One of 5 C files (slungload_runtime.c, slungload_kernels_1.c, slungload_kernels_2.c, slungload_kernels_3.c, slungload_kernels_4.c): compile them all, e.g.
  *   cc -std=c99 -O2 -Igenerated -c generated/slungload_*.c
  * See slungload_kernels.h for the layout of every argument.
- * This part: vector_field, vector_field_affine, tau_N, input_transform_closed_form,
- *   closed_loop_input_closed_form, nu_cl_rate, forced_tensions, rejection_observer_step.
+ * This part: N_flow, tau_N, input_transform_closed_form, state_transform,
+ *   closed_loop_input_closed_form, nu_cl_rate, forced_tensions, forced_vector_field.
  */
 #include "slungload_kernels.h"
 
@@ -72,263 +72,9 @@ SLUNGLOAD_V_LIBM2(pow)
 typedef int slungload_lanes_unit; /* ISO C: a translation unit must declare something, lanes or not */
 
 
-int slungload_vector_field(const double *z, const double *u, const double *P, double *zdot)
+int slungload_N_flow(const double *z, const double *P, double *N, double *N1, double *A_N, double *B_N)
 {
-    /* Total ops: 99 */
-
-    /* Input arrays */
-    const double p_x = z[0];
-    const double p_y = z[1];
-    const double p_z = z[2];
-    const double p1_x = z[3];
-    const double p1_y = z[4];
-    const double p1_z = z[5];
-    const double p2_x = z[6];
-    const double p2_y = z[7];
-    const double p2_z = z[8];
-    const double v_x = z[9];
-    const double v_y = z[10];
-    const double v_z = z[11];
-    const double v1_x = z[12];
-    const double v1_y = z[13];
-    const double v1_z = z[14];
-    const double v2_x = z[15];
-    const double v2_y = z[16];
-    const double v2_z = z[17];
-    const double u1_x = u[0];
-    const double u1_y = u[1];
-    const double u1_z = u[2];
-    const double u2_x = u[3];
-    const double u2_y = u[4];
-    const double u2_z = u[5];
-    const double m = P[0];
-    const double m1 = P[1];
-    const double m2 = P[2];
-    const double l1 = P[3];
-    const double l2 = P[4];
-    const double g = P[7];
-
-    /* Intermediate terms (26) */
-    const double inv_l1 = 1.0/((l1));
-    const double inv_l2 = 1.0/((l2));
-    const double inv_m1 = 1.0/((m1));
-    const double inv_m2 = 1.0/((m2));
-    const double k1 = inv_m1*m;
-    const double k2 = inv_m2*m;
-    const double n1_x = inv_l1*(p1_x - p_x);
-    const double n1_y = inv_l1*(p1_y - p_y);
-    const double n1_z = inv_l1*(p1_z - p_z);
-    const double n2_x = inv_l2*(p2_x - p_x);
-    const double n2_y = inv_l2*(p2_y - p_y);
-    const double n2_z = inv_l2*(p2_z - p_z);
-    const double _tmp0 = k1 + 1;
-    const double _tmp1 = k2 + 1;
-    const double _tmp2 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
-    const double _tmp3 = 1.0/((_tmp0*_tmp1 - ((_tmp2)*(_tmp2))));
-    const double _tmp4 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z))) + inv_m1*(n1_x*u1_x + n1_y*u1_y + n1_z*u1_z);
-    const double _tmp5 = inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z))) + inv_m2*(n2_x*u2_x + n2_y*u2_y + n2_z*u2_z);
-    const double T1_per_m = _tmp3*(_tmp1*_tmp4 - _tmp2*_tmp5);
-    const double _tmp6 = T1_per_m*n1_x;
-    const double _tmp7 = T1_per_m*n1_y;
-    const double _tmp8 = T1_per_m*n1_z;
-    const double T2_per_m = _tmp3*(_tmp0*_tmp5 - _tmp2*_tmp4);
-    const double _tmp9 = T2_per_m*n2_x;
-    const double _tmp10 = T2_per_m*n2_y;
-    const double _tmp11 = T2_per_m*n2_z;
-
-    /* Output terms */
-    zdot[0] = v_x;
-    zdot[1] = v_y;
-    zdot[2] = v_z;
-    zdot[3] = v1_x;
-    zdot[4] = v1_y;
-    zdot[5] = v1_z;
-    zdot[6] = v2_x;
-    zdot[7] = v2_y;
-    zdot[8] = v2_z;
-    zdot[9] = _tmp6 + _tmp9;
-    zdot[10] = _tmp10 + _tmp7;
-    zdot[11] = _tmp11 + _tmp8 - g;
-    zdot[12] = -_tmp6*k1 + inv_m1*u1_x;
-    zdot[13] = -_tmp7*k1 + inv_m1*u1_y;
-    zdot[14] = -_tmp8*k1 - g + inv_m1*u1_z;
-    zdot[15] = -_tmp9*k2 + inv_m2*u2_x;
-    zdot[16] = -_tmp10*k2 + inv_m2*u2_y;
-    zdot[17] = -_tmp11*k2 - g + inv_m2*u2_z;
-    return SLUNGLOAD_OK;
-}
-#if SLUNGLOAD_LANES_AVX
-
-/* slungload_vector_field at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
- * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET int slungload_vector_field_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *zdot)
-{
-    slungload_v4d out;
-    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
-    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
-    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
-    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
-    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
-    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
-    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
-    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
-    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
-    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
-    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
-    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
-    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
-    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
-    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
-    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
-    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
-    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
-    const slungload_v4d u1_x = {u[0], u[u_stride + 0], u[2 * u_stride + 0], u[3 * u_stride + 0]};
-    const slungload_v4d u1_y = {u[1], u[u_stride + 1], u[2 * u_stride + 1], u[3 * u_stride + 1]};
-    const slungload_v4d u1_z = {u[2], u[u_stride + 2], u[2 * u_stride + 2], u[3 * u_stride + 2]};
-    const slungload_v4d u2_x = {u[3], u[u_stride + 3], u[2 * u_stride + 3], u[3 * u_stride + 3]};
-    const slungload_v4d u2_y = {u[4], u[u_stride + 4], u[2 * u_stride + 4], u[3 * u_stride + 4]};
-    const slungload_v4d u2_z = {u[5], u[u_stride + 5], u[2 * u_stride + 5], u[3 * u_stride + 5]};
-    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
-    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
-    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
-    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
-    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
-    const slungload_v4d g = {P[7], P[P_stride + 7], P[2 * P_stride + 7], P[3 * P_stride + 7]};
-    const slungload_v4d inv_l1 = 1.0/((l1));
-    const slungload_v4d inv_l2 = 1.0/((l2));
-    const slungload_v4d inv_m1 = 1.0/((m1));
-    const slungload_v4d inv_m2 = 1.0/((m2));
-    const slungload_v4d k1 = inv_m1*m;
-    const slungload_v4d k2 = inv_m2*m;
-    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
-    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
-    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
-    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
-    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
-    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
-    const slungload_v4d _tmp0 = k1 + 1;
-    const slungload_v4d _tmp1 = k2 + 1;
-    const slungload_v4d _tmp2 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
-    const slungload_v4d _tmp3 = 1.0/((_tmp0*_tmp1 - ((_tmp2)*(_tmp2))));
-    const slungload_v4d _tmp4 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z))) + inv_m1*(n1_x*u1_x + n1_y*u1_y + n1_z*u1_z);
-    const slungload_v4d _tmp5 = inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z))) + inv_m2*(n2_x*u2_x + n2_y*u2_y + n2_z*u2_z);
-    const slungload_v4d T1_per_m = _tmp3*(_tmp1*_tmp4 - _tmp2*_tmp5);
-    const slungload_v4d _tmp6 = T1_per_m*n1_x;
-    const slungload_v4d _tmp7 = T1_per_m*n1_y;
-    const slungload_v4d _tmp8 = T1_per_m*n1_z;
-    const slungload_v4d T2_per_m = _tmp3*(_tmp0*_tmp5 - _tmp2*_tmp4);
-    const slungload_v4d _tmp9 = T2_per_m*n2_x;
-    const slungload_v4d _tmp10 = T2_per_m*n2_y;
-    const slungload_v4d _tmp11 = T2_per_m*n2_z;
-    out = v_x;
-    zdot[0] = out[0], zdot[18 + 0] = out[1], zdot[36 + 0] = out[2], zdot[54 + 0] = out[3];
-    out = v_y;
-    zdot[1] = out[0], zdot[18 + 1] = out[1], zdot[36 + 1] = out[2], zdot[54 + 1] = out[3];
-    out = v_z;
-    zdot[2] = out[0], zdot[18 + 2] = out[1], zdot[36 + 2] = out[2], zdot[54 + 2] = out[3];
-    out = v1_x;
-    zdot[3] = out[0], zdot[18 + 3] = out[1], zdot[36 + 3] = out[2], zdot[54 + 3] = out[3];
-    out = v1_y;
-    zdot[4] = out[0], zdot[18 + 4] = out[1], zdot[36 + 4] = out[2], zdot[54 + 4] = out[3];
-    out = v1_z;
-    zdot[5] = out[0], zdot[18 + 5] = out[1], zdot[36 + 5] = out[2], zdot[54 + 5] = out[3];
-    out = v2_x;
-    zdot[6] = out[0], zdot[18 + 6] = out[1], zdot[36 + 6] = out[2], zdot[54 + 6] = out[3];
-    out = v2_y;
-    zdot[7] = out[0], zdot[18 + 7] = out[1], zdot[36 + 7] = out[2], zdot[54 + 7] = out[3];
-    out = v2_z;
-    zdot[8] = out[0], zdot[18 + 8] = out[1], zdot[36 + 8] = out[2], zdot[54 + 8] = out[3];
-    out = _tmp6 + _tmp9;
-    zdot[9] = out[0], zdot[18 + 9] = out[1], zdot[36 + 9] = out[2], zdot[54 + 9] = out[3];
-    out = _tmp10 + _tmp7;
-    zdot[10] = out[0], zdot[18 + 10] = out[1], zdot[36 + 10] = out[2], zdot[54 + 10] = out[3];
-    out = _tmp11 + _tmp8 - g;
-    zdot[11] = out[0], zdot[18 + 11] = out[1], zdot[36 + 11] = out[2], zdot[54 + 11] = out[3];
-    out = -_tmp6*k1 + inv_m1*u1_x;
-    zdot[12] = out[0], zdot[18 + 12] = out[1], zdot[36 + 12] = out[2], zdot[54 + 12] = out[3];
-    out = -_tmp7*k1 + inv_m1*u1_y;
-    zdot[13] = out[0], zdot[18 + 13] = out[1], zdot[36 + 13] = out[2], zdot[54 + 13] = out[3];
-    out = -_tmp8*k1 - g + inv_m1*u1_z;
-    zdot[14] = out[0], zdot[18 + 14] = out[1], zdot[36 + 14] = out[2], zdot[54 + 14] = out[3];
-    out = -_tmp9*k2 + inv_m2*u2_x;
-    zdot[15] = out[0], zdot[18 + 15] = out[1], zdot[36 + 15] = out[2], zdot[54 + 15] = out[3];
-    out = -_tmp10*k2 + inv_m2*u2_y;
-    zdot[16] = out[0], zdot[18 + 16] = out[1], zdot[36 + 16] = out[2], zdot[54 + 16] = out[3];
-    out = -_tmp11*k2 - g + inv_m2*u2_z;
-    zdot[17] = out[0], zdot[18 + 17] = out[1], zdot[36 + 17] = out[2], zdot[54 + 17] = out[3];
-    return SLUNGLOAD_OK;
-}
-#endif
-
-long slungload_vector_field_batch(long n, const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *zdot)
-{
-    long i = 0, first_failure = 0;
-#if SLUNGLOAD_LANES_AVX
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            if (slungload_vector_field_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, zdot + i * 18) != SLUNGLOAD_OK)
-                break; /* a lane failed: point by point from this block, which records the failure */
-#endif
-    for (; i < n; ++i) {
-        if (slungload_vector_field(z + i * z_stride, u + i * u_stride, P + i * P_stride, zdot + i * 18) != SLUNGLOAD_OK && !first_failure)
-            first_failure = i + 1;
-    }
-    return first_failure;
-}
-
-/* the checks of slungload_vector_field_checked before and after the kernel (one point) */
-static int slungload_vector_field_inputs_ok(const double *z, const double *u, const double *P)
-{
-    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(u, 6)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
-    return SLUNGLOAD_OK;
-}
-
-static int slungload_vector_field_outputs_finite(const double *zdot)
-{
-    return slungload_all_finite(zdot, 18);
-}
-
-int slungload_vector_field_checked(const double *z, const double *u, const double *P, double *zdot)
-{
-    int status = slungload_vector_field_inputs_ok(z, u, P);
-    if (status != SLUNGLOAD_OK) return status;
-    status = slungload_vector_field(z, u, P, zdot);
-    if (status != SLUNGLOAD_OK) return status;
-    return slungload_vector_field_outputs_finite(zdot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
-}
-
-long slungload_vector_field_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *zdot)
-{
-    long i = 0;
-#if SLUNGLOAD_LANES_AVX
-    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
-     * fails, one point at a time (which finds the point and its status) */
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
-            long j;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (slungload_vector_field_inputs_ok(z + j * z_stride, u + j * u_stride, P + j * P_stride) != SLUNGLOAD_OK)
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-            if (slungload_vector_field_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, zdot + i * 18) != SLUNGLOAD_OK)
-                break;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_vector_field_outputs_finite(zdot + j * 18))
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-        }
-#endif
-    for (; i < n; ++i)
-        if (slungload_vector_field_checked(z + i * z_stride, u + i * u_stride, P + i * P_stride, zdot + i * 18) != SLUNGLOAD_OK)
-            return i + 1;
-    return 0;
-}
-
-int slungload_vector_field_affine(const double *z, const double *P, double *A, double *B)
-{
-    /* Total ops: 211 */
+    /* Total ops: 290 */
 
     /* Input arrays */
     const double p_x = z[0];
@@ -354,9 +100,10 @@ int slungload_vector_field_affine(const double *z, const double *P, double *A, d
     const double m2 = P[2];
     const double l1 = P[3];
     const double l2 = P[4];
-    const double g = P[7];
+    const double w1 = P[5];
+    const double w2 = P[6];
 
-    /* Intermediate terms (74) */
+    /* Intermediate terms (79) */
     const double inv_l1 = 1.0/((l1));
     const double inv_l2 = 1.0/((l2));
     const double inv_m1 = 1.0/((m1));
@@ -369,6 +116,12 @@ int slungload_vector_field_affine(const double *z, const double *P, double *A, d
     const double n2_x = inv_l2*(p2_x - p_x);
     const double n2_y = inv_l2*(p2_y - p_y);
     const double n2_z = inv_l2*(p2_z - p_z);
+    const double nd1_x = inv_l1*(v1_x - v_x);
+    const double nd1_y = inv_l1*(v1_y - v_y);
+    const double nd1_z = inv_l1*(v1_z - v_z);
+    const double nd2_x = inv_l2*(v2_x - v_x);
+    const double nd2_y = inv_l2*(v2_y - v_y);
+    const double nd2_z = inv_l2*(v2_z - v_z);
     const double _tmp0 = k1 + 1;
     const double _tmp1 = k2 + 1;
     const double _tmp2 = n1_x*n2_x;
@@ -377,195 +130,95 @@ int slungload_vector_field_affine(const double *z, const double *P, double *A, d
     const double _tmp5 = _tmp2 + _tmp3 + _tmp4;
     const double _tmp6 = 1.0/((_tmp0*_tmp1 - ((_tmp5)*(_tmp5))));
     const double _tmp7 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
-    const double _tmp8 = inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z)));
-    const double _tmp9 = _tmp1*_tmp7 - _tmp5*_tmp8;
+    const double _tmp8 = ((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z));
+    const double _tmp9 = _tmp1*_tmp7 - _tmp5*_tmp8*inv_l2;
     const double _tmp10 = _tmp9*n1_x;
-    const double _tmp11 = -_tmp0*_tmp8 + _tmp5*_tmp7;
+    const double _tmp11 = _tmp0*_tmp8*inv_l2 - _tmp5*_tmp7;
     const double _tmp12 = _tmp11*n2_x;
-    const double _tmp13 = _tmp9*n1_y;
-    const double _tmp14 = _tmp11*n2_y;
-    const double _tmp15 = _tmp6*n2_z;
-    const double _tmp16 = _tmp6*k1;
-    const double _tmp17 = _tmp6*n1_z;
-    const double _tmp18 = _tmp6*k2;
-    const double _tmp19 = _tmp1*n1_x;
-    const double _tmp20 = _tmp5*n2_x;
-    const double _tmp21 = inv_m1*(_tmp19 - _tmp20);
-    const double _tmp22 = _tmp21*_tmp6;
-    const double _tmp23 = _tmp5*n1_x;
-    const double _tmp24 = inv_m2*(_tmp0*n2_x - _tmp23);
-    const double _tmp25 = _tmp24*_tmp6;
-    const double _tmp26 = _tmp1*n1_y;
-    const double _tmp27 = _tmp5*n2_y;
-    const double _tmp28 = inv_m1*(_tmp26 - _tmp27);
-    const double _tmp29 = _tmp28*_tmp6;
-    const double _tmp30 = _tmp5*n1_y;
-    const double _tmp31 = inv_m2*(_tmp0*n2_y - _tmp30);
-    const double _tmp32 = _tmp31*_tmp6;
-    const double _tmp33 = inv_m1*(_tmp1*n1_z - _tmp5*n2_z);
-    const double _tmp34 = _tmp33*_tmp6;
-    const double _tmp35 = inv_m2*(_tmp0*n2_z - _tmp5*n1_z);
-    const double _tmp36 = _tmp35*_tmp6;
-    const double _tmp37 = _tmp1*_tmp16;
-    const double _tmp38 = _tmp19*inv_m1;
-    const double _tmp39 = _tmp16*n1_y;
-    const double _tmp40 = -_tmp38*_tmp39;
-    const double _tmp41 = _tmp17*k1;
-    const double _tmp42 = -_tmp38*_tmp41;
-    const double _tmp43 = _tmp16*inv_m2;
-    const double _tmp44 = _tmp2*_tmp5;
-    const double _tmp45 = _tmp23*n2_y;
-    const double _tmp46 = _tmp15*inv_m2;
-    const double _tmp47 = _tmp46*k1;
-    const double _tmp48 = -_tmp26*_tmp41*inv_m1;
-    const double _tmp49 = _tmp20*inv_m2;
-    const double _tmp50 = _tmp43*_tmp5;
-    const double _tmp51 = _tmp18*inv_m1;
-    const double _tmp52 = inv_m1*k2;
-    const double _tmp53 = _tmp17*_tmp52;
-    const double _tmp54 = _tmp0*_tmp18;
-    const double _tmp55 = _tmp0*n2_x;
-    const double _tmp56 = -_tmp18*_tmp55*inv_m2*n2_y;
-    const double _tmp57 = _tmp46*k2;
-    const double _tmp58 = -_tmp55*_tmp57;
-    const double _tmp59 = _tmp5*_tmp51;
-    const double _tmp60 = -_tmp0*_tmp57*n2_y;
-    const double _tmp61 = _tmp15*_tmp52;
+    const double _tmp13 = _tmp10 + _tmp12;
+    const double _tmp14 = 1.0/((l1));
+    const double _tmp15 = _tmp14*w1;
+    const double _tmp16 = w2/l2;
+    const double _tmp17 = _tmp9*n1_y;
+    const double _tmp18 = _tmp11*n2_y;
+    const double _tmp19 = _tmp17 + _tmp18;
+    const double _tmp20 = _tmp9*n1_z;
+    const double _tmp21 = _tmp11*n2_z;
+    const double _tmp22 = _tmp20 + _tmp21;
+    const double _tmp23 = _tmp1*n1_x;
+    const double _tmp24 = _tmp5*n2_x;
+    const double _tmp25 = _tmp16*(-_tmp23 + _tmp24*k2 + _tmp24);
+    const double _tmp26 = _tmp1*_tmp6;
+    const double _tmp27 = _tmp26*((n1_x)*(n1_x));
+    const double _tmp28 = _tmp5*_tmp6;
+    const double _tmp29 = -_tmp2*_tmp28 - 1;
+    const double _tmp30 = _tmp6*inv_m1;
+    const double _tmp31 = _tmp30*(-_tmp15*(_tmp23*k1 + _tmp23 - _tmp24) + _tmp25);
+    const double _tmp32 = _tmp0*n2_x;
+    const double _tmp33 = _tmp5*n1_x;
+    const double _tmp34 = -_tmp32 + _tmp33*k1 + _tmp33;
+    const double _tmp35 = _tmp0*_tmp6;
+    const double _tmp36 = _tmp35*((n2_x)*(n2_x));
+    const double _tmp37 = _tmp6*inv_m2;
+    const double _tmp38 = _tmp37*(_tmp14*_tmp34*w1 - _tmp16*(_tmp32*k2 + _tmp32 - _tmp33));
+    const double _tmp39 = _tmp1*n1_y;
+    const double _tmp40 = _tmp5*n2_y;
+    const double _tmp41 = _tmp16*(-_tmp39 + _tmp40*k2 + _tmp40);
+    const double _tmp42 = _tmp30*(-_tmp15*(_tmp39*k1 + _tmp39 - _tmp40) + _tmp41);
+    const double _tmp43 = _tmp26*((n1_y)*(n1_y));
+    const double _tmp44 = -_tmp28*_tmp3 - 1;
+    const double _tmp45 = _tmp0*n2_y;
+    const double _tmp46 = _tmp5*n1_y;
+    const double _tmp47 = -_tmp45 + _tmp46*k1 + _tmp46;
+    const double _tmp48 = _tmp37*(_tmp14*_tmp47*w1 - _tmp16*(_tmp45*k2 + _tmp45 - _tmp46));
+    const double _tmp49 = _tmp35*((n2_y)*(n2_y));
+    const double _tmp50 = _tmp1*n1_z;
+    const double _tmp51 = _tmp5*n2_z;
+    const double _tmp52 = _tmp16*(-_tmp50 + _tmp51*k2 + _tmp51);
+    const double _tmp53 = _tmp30*(-_tmp15*(_tmp50*k1 + _tmp50 - _tmp51) + _tmp52);
+    const double _tmp54 = _tmp26*((n1_z)*(n1_z));
+    const double _tmp55 = -_tmp28*_tmp4 - 1;
+    const double _tmp56 = _tmp0*n2_z;
+    const double _tmp57 = _tmp5*n1_z;
+    const double _tmp58 = -_tmp56 + _tmp57*k1 + _tmp57;
+    const double _tmp59 = _tmp37*(_tmp14*_tmp58*w1 - _tmp16*(_tmp56*k2 + _tmp56 - _tmp57));
+    const double _tmp60 = _tmp35*((n2_z)*(n2_z));
 
     /* Output terms */
-    A[0] = v_x;
-    A[1] = v_y;
-    A[2] = v_z;
-    A[3] = v1_x;
-    A[4] = v1_y;
-    A[5] = v1_z;
-    A[6] = v2_x;
-    A[7] = v2_y;
-    A[8] = v2_z;
-    A[9] = _tmp6*(_tmp10 - _tmp12);
-    A[10] = _tmp6*(_tmp13 - _tmp14);
-    A[11] = -_tmp11*_tmp15 + _tmp6*_tmp9*n1_z - g;
-    A[12] = -_tmp10*_tmp16;
-    A[13] = -_tmp13*_tmp16;
-    A[14] = -_tmp17*_tmp9*k1 - g;
-    A[15] = _tmp12*_tmp18;
-    A[16] = _tmp14*_tmp18;
-    A[17] = _tmp11*_tmp6*k2*n2_z - g;
-    B[0] = 0;
-    B[1] = 0;
-    B[2] = 0;
-    B[3] = 0;
-    B[4] = 0;
-    B[5] = 0;
-    B[6] = 0;
-    B[7] = 0;
-    B[8] = 0;
-    B[9] = 0;
-    B[10] = 0;
-    B[11] = 0;
-    B[12] = 0;
-    B[13] = 0;
-    B[14] = 0;
-    B[15] = 0;
-    B[16] = 0;
-    B[17] = 0;
-    B[18] = 0;
-    B[19] = 0;
-    B[20] = 0;
-    B[21] = 0;
-    B[22] = 0;
-    B[23] = 0;
-    B[24] = 0;
-    B[25] = 0;
-    B[26] = 0;
-    B[27] = 0;
-    B[28] = 0;
-    B[29] = 0;
-    B[30] = 0;
-    B[31] = 0;
-    B[32] = 0;
-    B[33] = 0;
-    B[34] = 0;
-    B[35] = 0;
-    B[36] = 0;
-    B[37] = 0;
-    B[38] = 0;
-    B[39] = 0;
-    B[40] = 0;
-    B[41] = 0;
-    B[42] = 0;
-    B[43] = 0;
-    B[44] = 0;
-    B[45] = 0;
-    B[46] = 0;
-    B[47] = 0;
-    B[48] = 0;
-    B[49] = 0;
-    B[50] = 0;
-    B[51] = 0;
-    B[52] = 0;
-    B[53] = 0;
-    B[54] = _tmp22*n1_x;
-    B[55] = _tmp22*n1_y;
-    B[56] = _tmp17*_tmp21;
-    B[57] = _tmp25*n2_x;
-    B[58] = _tmp25*n2_y;
-    B[59] = _tmp15*_tmp24;
-    B[60] = _tmp29*n1_x;
-    B[61] = _tmp29*n1_y;
-    B[62] = _tmp17*_tmp28;
-    B[63] = _tmp32*n2_x;
-    B[64] = _tmp32*n2_y;
-    B[65] = _tmp15*_tmp31;
-    B[66] = _tmp34*n1_x;
-    B[67] = _tmp34*n1_y;
-    B[68] = _tmp17*_tmp33;
-    B[69] = _tmp36*n2_x;
-    B[70] = _tmp36*n2_y;
-    B[71] = _tmp15*_tmp35;
-    B[72] = inv_m1*(-_tmp37*((n1_x)*(n1_x)) + 1);
-    B[73] = _tmp40;
-    B[74] = _tmp42;
-    B[75] = _tmp43*_tmp44;
-    B[76] = _tmp43*_tmp45;
-    B[77] = _tmp23*_tmp47;
-    B[78] = _tmp40;
-    B[79] = inv_m1*(-_tmp37*((n1_y)*(n1_y)) + 1);
-    B[80] = _tmp48;
-    B[81] = _tmp39*_tmp49;
-    B[82] = _tmp3*_tmp50;
-    B[83] = _tmp30*_tmp47;
-    B[84] = _tmp42;
-    B[85] = _tmp48;
-    B[86] = inv_m1*(-_tmp37*((n1_z)*(n1_z)) + 1);
-    B[87] = _tmp41*_tmp49;
-    B[88] = _tmp27*_tmp41*inv_m2;
-    B[89] = _tmp4*_tmp50;
-    B[90] = _tmp44*_tmp51;
-    B[91] = _tmp20*_tmp51*n1_y;
-    B[92] = _tmp20*_tmp53;
-    B[93] = inv_m2*(-_tmp54*((n2_x)*(n2_x)) + 1);
-    B[94] = _tmp56;
-    B[95] = _tmp58;
-    B[96] = _tmp45*_tmp51;
-    B[97] = _tmp3*_tmp59;
-    B[98] = _tmp27*_tmp53;
-    B[99] = _tmp56;
-    B[100] = inv_m2*(-_tmp54*((n2_y)*(n2_y)) + 1);
-    B[101] = _tmp60;
-    B[102] = _tmp23*_tmp61;
-    B[103] = _tmp30*_tmp61;
-    B[104] = _tmp4*_tmp59;
-    B[105] = _tmp58;
-    B[106] = _tmp60;
-    B[107] = inv_m2*(-_tmp54*((n2_z)*(n2_z)) + 1);
+    N[0] = n1_x*w1 + n2_x*w2;
+    N[1] = n1_y*w1 + n2_y*w2;
+    N[2] = n1_z*w1 + n2_z*w2;
+    N1[0] = nd1_x*w1 + nd2_x*w2;
+    N1[1] = nd1_y*w1 + nd2_y*w2;
+    N1[2] = nd1_z*w1 + nd2_z*w2;
+    A_N[0] = -_tmp6*(_tmp15*(_tmp10*k1 + _tmp13) + _tmp16*(_tmp12*k2 + _tmp13));
+    A_N[1] = -_tmp6*(_tmp15*(_tmp17*k1 + _tmp19) + _tmp16*(_tmp18*k2 + _tmp19));
+    A_N[2] = -_tmp6*(_tmp15*(_tmp20*k1 + _tmp22) + _tmp16*(_tmp21*k2 + _tmp22));
+    B_N[0] = inv_m1*(-_tmp15*(_tmp27*k1 + _tmp27 + _tmp29) + _tmp25*_tmp6*n1_x);
+    B_N[1] = _tmp31*n1_y;
+    B_N[2] = _tmp31*n1_z;
+    B_N[3] = inv_m2*(_tmp14*_tmp34*_tmp6*n2_x*w1 - _tmp16*(_tmp29 + _tmp36*k2 + _tmp36));
+    B_N[4] = _tmp38*n2_y;
+    B_N[5] = _tmp38*n2_z;
+    B_N[6] = _tmp42*n1_x;
+    B_N[7] = inv_m1*(-_tmp15*(_tmp43*k1 + _tmp43 + _tmp44) + _tmp41*_tmp6*n1_y);
+    B_N[8] = _tmp42*n1_z;
+    B_N[9] = _tmp48*n2_x;
+    B_N[10] = inv_m2*(_tmp14*_tmp47*_tmp6*n2_y*w1 - _tmp16*(_tmp44 + _tmp49*k2 + _tmp49));
+    B_N[11] = _tmp48*n2_z;
+    B_N[12] = _tmp53*n1_x;
+    B_N[13] = _tmp53*n1_y;
+    B_N[14] = inv_m1*(-_tmp15*(_tmp54*k1 + _tmp54 + _tmp55) + _tmp52*_tmp6*n1_z);
+    B_N[15] = _tmp59*n2_x;
+    B_N[16] = _tmp59*n2_y;
+    B_N[17] = inv_m2*(_tmp14*_tmp58*_tmp6*n2_z*w1 - _tmp16*(_tmp55 + _tmp60*k2 + _tmp60));
     return SLUNGLOAD_OK;
 }
 #if SLUNGLOAD_LANES_AVX
 
-/* slungload_vector_field_affine at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+/* slungload_N_flow at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
  * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET int slungload_vector_field_affine_lanes(const double *z, long z_stride, const double *P, long P_stride, double *A, double *B)
+SLUNGLOAD_LANES_TARGET int slungload_N_flow_lanes(const double *z, long z_stride, const double *P, long P_stride, double *N, double *N1, double *A_N, double *B_N)
 {
     slungload_v4d out;
     const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
@@ -591,7 +244,8 @@ SLUNGLOAD_LANES_TARGET int slungload_vector_field_affine_lanes(const double *z, 
     const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
     const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
     const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
-    const slungload_v4d g = {P[7], P[P_stride + 7], P[2 * P_stride + 7], P[3 * P_stride + 7]};
+    const slungload_v4d w1 = {P[5], P[P_stride + 5], P[2 * P_stride + 5], P[3 * P_stride + 5]};
+    const slungload_v4d w2 = {P[6], P[P_stride + 6], P[2 * P_stride + 6], P[3 * P_stride + 6]};
     const slungload_v4d inv_l1 = 1.0/((l1));
     const slungload_v4d inv_l2 = 1.0/((l2));
     const slungload_v4d inv_m1 = 1.0/((m1));
@@ -604,6 +258,12 @@ SLUNGLOAD_LANES_TARGET int slungload_vector_field_affine_lanes(const double *z, 
     const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
     const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
     const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
+    const slungload_v4d nd1_x = inv_l1*(v1_x - v_x);
+    const slungload_v4d nd1_y = inv_l1*(v1_y - v_y);
+    const slungload_v4d nd1_z = inv_l1*(v1_z - v_z);
+    const slungload_v4d nd2_x = inv_l2*(v2_x - v_x);
+    const slungload_v4d nd2_y = inv_l2*(v2_y - v_y);
+    const slungload_v4d nd2_z = inv_l2*(v2_z - v_z);
     const slungload_v4d _tmp0 = k1 + 1;
     const slungload_v4d _tmp1 = k2 + 1;
     const slungload_v4d _tmp2 = n1_x*n2_x;
@@ -612,355 +272,156 @@ SLUNGLOAD_LANES_TARGET int slungload_vector_field_affine_lanes(const double *z, 
     const slungload_v4d _tmp5 = _tmp2 + _tmp3 + _tmp4;
     const slungload_v4d _tmp6 = 1.0/((_tmp0*_tmp1 - ((_tmp5)*(_tmp5))));
     const slungload_v4d _tmp7 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
-    const slungload_v4d _tmp8 = inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z)));
-    const slungload_v4d _tmp9 = _tmp1*_tmp7 - _tmp5*_tmp8;
+    const slungload_v4d _tmp8 = ((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z));
+    const slungload_v4d _tmp9 = _tmp1*_tmp7 - _tmp5*_tmp8*inv_l2;
     const slungload_v4d _tmp10 = _tmp9*n1_x;
-    const slungload_v4d _tmp11 = -_tmp0*_tmp8 + _tmp5*_tmp7;
+    const slungload_v4d _tmp11 = _tmp0*_tmp8*inv_l2 - _tmp5*_tmp7;
     const slungload_v4d _tmp12 = _tmp11*n2_x;
-    const slungload_v4d _tmp13 = _tmp9*n1_y;
-    const slungload_v4d _tmp14 = _tmp11*n2_y;
-    const slungload_v4d _tmp15 = _tmp6*n2_z;
-    const slungload_v4d _tmp16 = _tmp6*k1;
-    const slungload_v4d _tmp17 = _tmp6*n1_z;
-    const slungload_v4d _tmp18 = _tmp6*k2;
-    const slungload_v4d _tmp19 = _tmp1*n1_x;
-    const slungload_v4d _tmp20 = _tmp5*n2_x;
-    const slungload_v4d _tmp21 = inv_m1*(_tmp19 - _tmp20);
-    const slungload_v4d _tmp22 = _tmp21*_tmp6;
-    const slungload_v4d _tmp23 = _tmp5*n1_x;
-    const slungload_v4d _tmp24 = inv_m2*(_tmp0*n2_x - _tmp23);
-    const slungload_v4d _tmp25 = _tmp24*_tmp6;
-    const slungload_v4d _tmp26 = _tmp1*n1_y;
-    const slungload_v4d _tmp27 = _tmp5*n2_y;
-    const slungload_v4d _tmp28 = inv_m1*(_tmp26 - _tmp27);
-    const slungload_v4d _tmp29 = _tmp28*_tmp6;
-    const slungload_v4d _tmp30 = _tmp5*n1_y;
-    const slungload_v4d _tmp31 = inv_m2*(_tmp0*n2_y - _tmp30);
-    const slungload_v4d _tmp32 = _tmp31*_tmp6;
-    const slungload_v4d _tmp33 = inv_m1*(_tmp1*n1_z - _tmp5*n2_z);
-    const slungload_v4d _tmp34 = _tmp33*_tmp6;
-    const slungload_v4d _tmp35 = inv_m2*(_tmp0*n2_z - _tmp5*n1_z);
-    const slungload_v4d _tmp36 = _tmp35*_tmp6;
-    const slungload_v4d _tmp37 = _tmp1*_tmp16;
-    const slungload_v4d _tmp38 = _tmp19*inv_m1;
-    const slungload_v4d _tmp39 = _tmp16*n1_y;
-    const slungload_v4d _tmp40 = -_tmp38*_tmp39;
-    const slungload_v4d _tmp41 = _tmp17*k1;
-    const slungload_v4d _tmp42 = -_tmp38*_tmp41;
-    const slungload_v4d _tmp43 = _tmp16*inv_m2;
-    const slungload_v4d _tmp44 = _tmp2*_tmp5;
-    const slungload_v4d _tmp45 = _tmp23*n2_y;
-    const slungload_v4d _tmp46 = _tmp15*inv_m2;
-    const slungload_v4d _tmp47 = _tmp46*k1;
-    const slungload_v4d _tmp48 = -_tmp26*_tmp41*inv_m1;
-    const slungload_v4d _tmp49 = _tmp20*inv_m2;
-    const slungload_v4d _tmp50 = _tmp43*_tmp5;
-    const slungload_v4d _tmp51 = _tmp18*inv_m1;
-    const slungload_v4d _tmp52 = inv_m1*k2;
-    const slungload_v4d _tmp53 = _tmp17*_tmp52;
-    const slungload_v4d _tmp54 = _tmp0*_tmp18;
-    const slungload_v4d _tmp55 = _tmp0*n2_x;
-    const slungload_v4d _tmp56 = -_tmp18*_tmp55*inv_m2*n2_y;
-    const slungload_v4d _tmp57 = _tmp46*k2;
-    const slungload_v4d _tmp58 = -_tmp55*_tmp57;
-    const slungload_v4d _tmp59 = _tmp5*_tmp51;
-    const slungload_v4d _tmp60 = -_tmp0*_tmp57*n2_y;
-    const slungload_v4d _tmp61 = _tmp15*_tmp52;
-    out = v_x;
-    A[0] = out[0], A[18 + 0] = out[1], A[36 + 0] = out[2], A[54 + 0] = out[3];
-    out = v_y;
-    A[1] = out[0], A[18 + 1] = out[1], A[36 + 1] = out[2], A[54 + 1] = out[3];
-    out = v_z;
-    A[2] = out[0], A[18 + 2] = out[1], A[36 + 2] = out[2], A[54 + 2] = out[3];
-    out = v1_x;
-    A[3] = out[0], A[18 + 3] = out[1], A[36 + 3] = out[2], A[54 + 3] = out[3];
-    out = v1_y;
-    A[4] = out[0], A[18 + 4] = out[1], A[36 + 4] = out[2], A[54 + 4] = out[3];
-    out = v1_z;
-    A[5] = out[0], A[18 + 5] = out[1], A[36 + 5] = out[2], A[54 + 5] = out[3];
-    out = v2_x;
-    A[6] = out[0], A[18 + 6] = out[1], A[36 + 6] = out[2], A[54 + 6] = out[3];
-    out = v2_y;
-    A[7] = out[0], A[18 + 7] = out[1], A[36 + 7] = out[2], A[54 + 7] = out[3];
-    out = v2_z;
-    A[8] = out[0], A[18 + 8] = out[1], A[36 + 8] = out[2], A[54 + 8] = out[3];
-    out = _tmp6*(_tmp10 - _tmp12);
-    A[9] = out[0], A[18 + 9] = out[1], A[36 + 9] = out[2], A[54 + 9] = out[3];
-    out = _tmp6*(_tmp13 - _tmp14);
-    A[10] = out[0], A[18 + 10] = out[1], A[36 + 10] = out[2], A[54 + 10] = out[3];
-    out = -_tmp11*_tmp15 + _tmp6*_tmp9*n1_z - g;
-    A[11] = out[0], A[18 + 11] = out[1], A[36 + 11] = out[2], A[54 + 11] = out[3];
-    out = -_tmp10*_tmp16;
-    A[12] = out[0], A[18 + 12] = out[1], A[36 + 12] = out[2], A[54 + 12] = out[3];
-    out = -_tmp13*_tmp16;
-    A[13] = out[0], A[18 + 13] = out[1], A[36 + 13] = out[2], A[54 + 13] = out[3];
-    out = -_tmp17*_tmp9*k1 - g;
-    A[14] = out[0], A[18 + 14] = out[1], A[36 + 14] = out[2], A[54 + 14] = out[3];
-    out = _tmp12*_tmp18;
-    A[15] = out[0], A[18 + 15] = out[1], A[36 + 15] = out[2], A[54 + 15] = out[3];
-    out = _tmp14*_tmp18;
-    A[16] = out[0], A[18 + 16] = out[1], A[36 + 16] = out[2], A[54 + 16] = out[3];
-    out = _tmp11*_tmp6*k2*n2_z - g;
-    A[17] = out[0], A[18 + 17] = out[1], A[36 + 17] = out[2], A[54 + 17] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[0] = out[0], B[108 + 0] = out[1], B[216 + 0] = out[2], B[324 + 0] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[1] = out[0], B[108 + 1] = out[1], B[216 + 1] = out[2], B[324 + 1] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[2] = out[0], B[108 + 2] = out[1], B[216 + 2] = out[2], B[324 + 2] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[3] = out[0], B[108 + 3] = out[1], B[216 + 3] = out[2], B[324 + 3] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[4] = out[0], B[108 + 4] = out[1], B[216 + 4] = out[2], B[324 + 4] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[5] = out[0], B[108 + 5] = out[1], B[216 + 5] = out[2], B[324 + 5] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[6] = out[0], B[108 + 6] = out[1], B[216 + 6] = out[2], B[324 + 6] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[7] = out[0], B[108 + 7] = out[1], B[216 + 7] = out[2], B[324 + 7] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[8] = out[0], B[108 + 8] = out[1], B[216 + 8] = out[2], B[324 + 8] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[9] = out[0], B[108 + 9] = out[1], B[216 + 9] = out[2], B[324 + 9] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[10] = out[0], B[108 + 10] = out[1], B[216 + 10] = out[2], B[324 + 10] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[11] = out[0], B[108 + 11] = out[1], B[216 + 11] = out[2], B[324 + 11] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[12] = out[0], B[108 + 12] = out[1], B[216 + 12] = out[2], B[324 + 12] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[13] = out[0], B[108 + 13] = out[1], B[216 + 13] = out[2], B[324 + 13] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[14] = out[0], B[108 + 14] = out[1], B[216 + 14] = out[2], B[324 + 14] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[15] = out[0], B[108 + 15] = out[1], B[216 + 15] = out[2], B[324 + 15] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[16] = out[0], B[108 + 16] = out[1], B[216 + 16] = out[2], B[324 + 16] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[17] = out[0], B[108 + 17] = out[1], B[216 + 17] = out[2], B[324 + 17] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[18] = out[0], B[108 + 18] = out[1], B[216 + 18] = out[2], B[324 + 18] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[19] = out[0], B[108 + 19] = out[1], B[216 + 19] = out[2], B[324 + 19] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[20] = out[0], B[108 + 20] = out[1], B[216 + 20] = out[2], B[324 + 20] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[21] = out[0], B[108 + 21] = out[1], B[216 + 21] = out[2], B[324 + 21] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[22] = out[0], B[108 + 22] = out[1], B[216 + 22] = out[2], B[324 + 22] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[23] = out[0], B[108 + 23] = out[1], B[216 + 23] = out[2], B[324 + 23] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[24] = out[0], B[108 + 24] = out[1], B[216 + 24] = out[2], B[324 + 24] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[25] = out[0], B[108 + 25] = out[1], B[216 + 25] = out[2], B[324 + 25] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[26] = out[0], B[108 + 26] = out[1], B[216 + 26] = out[2], B[324 + 26] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[27] = out[0], B[108 + 27] = out[1], B[216 + 27] = out[2], B[324 + 27] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[28] = out[0], B[108 + 28] = out[1], B[216 + 28] = out[2], B[324 + 28] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[29] = out[0], B[108 + 29] = out[1], B[216 + 29] = out[2], B[324 + 29] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[30] = out[0], B[108 + 30] = out[1], B[216 + 30] = out[2], B[324 + 30] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[31] = out[0], B[108 + 31] = out[1], B[216 + 31] = out[2], B[324 + 31] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[32] = out[0], B[108 + 32] = out[1], B[216 + 32] = out[2], B[324 + 32] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[33] = out[0], B[108 + 33] = out[1], B[216 + 33] = out[2], B[324 + 33] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[34] = out[0], B[108 + 34] = out[1], B[216 + 34] = out[2], B[324 + 34] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[35] = out[0], B[108 + 35] = out[1], B[216 + 35] = out[2], B[324 + 35] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[36] = out[0], B[108 + 36] = out[1], B[216 + 36] = out[2], B[324 + 36] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[37] = out[0], B[108 + 37] = out[1], B[216 + 37] = out[2], B[324 + 37] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[38] = out[0], B[108 + 38] = out[1], B[216 + 38] = out[2], B[324 + 38] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[39] = out[0], B[108 + 39] = out[1], B[216 + 39] = out[2], B[324 + 39] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[40] = out[0], B[108 + 40] = out[1], B[216 + 40] = out[2], B[324 + 40] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[41] = out[0], B[108 + 41] = out[1], B[216 + 41] = out[2], B[324 + 41] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[42] = out[0], B[108 + 42] = out[1], B[216 + 42] = out[2], B[324 + 42] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[43] = out[0], B[108 + 43] = out[1], B[216 + 43] = out[2], B[324 + 43] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[44] = out[0], B[108 + 44] = out[1], B[216 + 44] = out[2], B[324 + 44] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[45] = out[0], B[108 + 45] = out[1], B[216 + 45] = out[2], B[324 + 45] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[46] = out[0], B[108 + 46] = out[1], B[216 + 46] = out[2], B[324 + 46] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[47] = out[0], B[108 + 47] = out[1], B[216 + 47] = out[2], B[324 + 47] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[48] = out[0], B[108 + 48] = out[1], B[216 + 48] = out[2], B[324 + 48] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[49] = out[0], B[108 + 49] = out[1], B[216 + 49] = out[2], B[324 + 49] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[50] = out[0], B[108 + 50] = out[1], B[216 + 50] = out[2], B[324 + 50] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[51] = out[0], B[108 + 51] = out[1], B[216 + 51] = out[2], B[324 + 51] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[52] = out[0], B[108 + 52] = out[1], B[216 + 52] = out[2], B[324 + 52] = out[3];
-    out = ((slungload_v4d){0, 0, 0, 0});
-    B[53] = out[0], B[108 + 53] = out[1], B[216 + 53] = out[2], B[324 + 53] = out[3];
-    out = _tmp22*n1_x;
-    B[54] = out[0], B[108 + 54] = out[1], B[216 + 54] = out[2], B[324 + 54] = out[3];
-    out = _tmp22*n1_y;
-    B[55] = out[0], B[108 + 55] = out[1], B[216 + 55] = out[2], B[324 + 55] = out[3];
-    out = _tmp17*_tmp21;
-    B[56] = out[0], B[108 + 56] = out[1], B[216 + 56] = out[2], B[324 + 56] = out[3];
-    out = _tmp25*n2_x;
-    B[57] = out[0], B[108 + 57] = out[1], B[216 + 57] = out[2], B[324 + 57] = out[3];
-    out = _tmp25*n2_y;
-    B[58] = out[0], B[108 + 58] = out[1], B[216 + 58] = out[2], B[324 + 58] = out[3];
-    out = _tmp15*_tmp24;
-    B[59] = out[0], B[108 + 59] = out[1], B[216 + 59] = out[2], B[324 + 59] = out[3];
-    out = _tmp29*n1_x;
-    B[60] = out[0], B[108 + 60] = out[1], B[216 + 60] = out[2], B[324 + 60] = out[3];
-    out = _tmp29*n1_y;
-    B[61] = out[0], B[108 + 61] = out[1], B[216 + 61] = out[2], B[324 + 61] = out[3];
-    out = _tmp17*_tmp28;
-    B[62] = out[0], B[108 + 62] = out[1], B[216 + 62] = out[2], B[324 + 62] = out[3];
-    out = _tmp32*n2_x;
-    B[63] = out[0], B[108 + 63] = out[1], B[216 + 63] = out[2], B[324 + 63] = out[3];
-    out = _tmp32*n2_y;
-    B[64] = out[0], B[108 + 64] = out[1], B[216 + 64] = out[2], B[324 + 64] = out[3];
-    out = _tmp15*_tmp31;
-    B[65] = out[0], B[108 + 65] = out[1], B[216 + 65] = out[2], B[324 + 65] = out[3];
-    out = _tmp34*n1_x;
-    B[66] = out[0], B[108 + 66] = out[1], B[216 + 66] = out[2], B[324 + 66] = out[3];
-    out = _tmp34*n1_y;
-    B[67] = out[0], B[108 + 67] = out[1], B[216 + 67] = out[2], B[324 + 67] = out[3];
-    out = _tmp17*_tmp33;
-    B[68] = out[0], B[108 + 68] = out[1], B[216 + 68] = out[2], B[324 + 68] = out[3];
-    out = _tmp36*n2_x;
-    B[69] = out[0], B[108 + 69] = out[1], B[216 + 69] = out[2], B[324 + 69] = out[3];
-    out = _tmp36*n2_y;
-    B[70] = out[0], B[108 + 70] = out[1], B[216 + 70] = out[2], B[324 + 70] = out[3];
-    out = _tmp15*_tmp35;
-    B[71] = out[0], B[108 + 71] = out[1], B[216 + 71] = out[2], B[324 + 71] = out[3];
-    out = inv_m1*(-_tmp37*((n1_x)*(n1_x)) + 1);
-    B[72] = out[0], B[108 + 72] = out[1], B[216 + 72] = out[2], B[324 + 72] = out[3];
-    out = _tmp40;
-    B[73] = out[0], B[108 + 73] = out[1], B[216 + 73] = out[2], B[324 + 73] = out[3];
-    out = _tmp42;
-    B[74] = out[0], B[108 + 74] = out[1], B[216 + 74] = out[2], B[324 + 74] = out[3];
-    out = _tmp43*_tmp44;
-    B[75] = out[0], B[108 + 75] = out[1], B[216 + 75] = out[2], B[324 + 75] = out[3];
-    out = _tmp43*_tmp45;
-    B[76] = out[0], B[108 + 76] = out[1], B[216 + 76] = out[2], B[324 + 76] = out[3];
-    out = _tmp23*_tmp47;
-    B[77] = out[0], B[108 + 77] = out[1], B[216 + 77] = out[2], B[324 + 77] = out[3];
-    out = _tmp40;
-    B[78] = out[0], B[108 + 78] = out[1], B[216 + 78] = out[2], B[324 + 78] = out[3];
-    out = inv_m1*(-_tmp37*((n1_y)*(n1_y)) + 1);
-    B[79] = out[0], B[108 + 79] = out[1], B[216 + 79] = out[2], B[324 + 79] = out[3];
-    out = _tmp48;
-    B[80] = out[0], B[108 + 80] = out[1], B[216 + 80] = out[2], B[324 + 80] = out[3];
-    out = _tmp39*_tmp49;
-    B[81] = out[0], B[108 + 81] = out[1], B[216 + 81] = out[2], B[324 + 81] = out[3];
-    out = _tmp3*_tmp50;
-    B[82] = out[0], B[108 + 82] = out[1], B[216 + 82] = out[2], B[324 + 82] = out[3];
-    out = _tmp30*_tmp47;
-    B[83] = out[0], B[108 + 83] = out[1], B[216 + 83] = out[2], B[324 + 83] = out[3];
-    out = _tmp42;
-    B[84] = out[0], B[108 + 84] = out[1], B[216 + 84] = out[2], B[324 + 84] = out[3];
-    out = _tmp48;
-    B[85] = out[0], B[108 + 85] = out[1], B[216 + 85] = out[2], B[324 + 85] = out[3];
-    out = inv_m1*(-_tmp37*((n1_z)*(n1_z)) + 1);
-    B[86] = out[0], B[108 + 86] = out[1], B[216 + 86] = out[2], B[324 + 86] = out[3];
-    out = _tmp41*_tmp49;
-    B[87] = out[0], B[108 + 87] = out[1], B[216 + 87] = out[2], B[324 + 87] = out[3];
-    out = _tmp27*_tmp41*inv_m2;
-    B[88] = out[0], B[108 + 88] = out[1], B[216 + 88] = out[2], B[324 + 88] = out[3];
-    out = _tmp4*_tmp50;
-    B[89] = out[0], B[108 + 89] = out[1], B[216 + 89] = out[2], B[324 + 89] = out[3];
-    out = _tmp44*_tmp51;
-    B[90] = out[0], B[108 + 90] = out[1], B[216 + 90] = out[2], B[324 + 90] = out[3];
-    out = _tmp20*_tmp51*n1_y;
-    B[91] = out[0], B[108 + 91] = out[1], B[216 + 91] = out[2], B[324 + 91] = out[3];
-    out = _tmp20*_tmp53;
-    B[92] = out[0], B[108 + 92] = out[1], B[216 + 92] = out[2], B[324 + 92] = out[3];
-    out = inv_m2*(-_tmp54*((n2_x)*(n2_x)) + 1);
-    B[93] = out[0], B[108 + 93] = out[1], B[216 + 93] = out[2], B[324 + 93] = out[3];
-    out = _tmp56;
-    B[94] = out[0], B[108 + 94] = out[1], B[216 + 94] = out[2], B[324 + 94] = out[3];
-    out = _tmp58;
-    B[95] = out[0], B[108 + 95] = out[1], B[216 + 95] = out[2], B[324 + 95] = out[3];
-    out = _tmp45*_tmp51;
-    B[96] = out[0], B[108 + 96] = out[1], B[216 + 96] = out[2], B[324 + 96] = out[3];
-    out = _tmp3*_tmp59;
-    B[97] = out[0], B[108 + 97] = out[1], B[216 + 97] = out[2], B[324 + 97] = out[3];
-    out = _tmp27*_tmp53;
-    B[98] = out[0], B[108 + 98] = out[1], B[216 + 98] = out[2], B[324 + 98] = out[3];
-    out = _tmp56;
-    B[99] = out[0], B[108 + 99] = out[1], B[216 + 99] = out[2], B[324 + 99] = out[3];
-    out = inv_m2*(-_tmp54*((n2_y)*(n2_y)) + 1);
-    B[100] = out[0], B[108 + 100] = out[1], B[216 + 100] = out[2], B[324 + 100] = out[3];
-    out = _tmp60;
-    B[101] = out[0], B[108 + 101] = out[1], B[216 + 101] = out[2], B[324 + 101] = out[3];
-    out = _tmp23*_tmp61;
-    B[102] = out[0], B[108 + 102] = out[1], B[216 + 102] = out[2], B[324 + 102] = out[3];
-    out = _tmp30*_tmp61;
-    B[103] = out[0], B[108 + 103] = out[1], B[216 + 103] = out[2], B[324 + 103] = out[3];
-    out = _tmp4*_tmp59;
-    B[104] = out[0], B[108 + 104] = out[1], B[216 + 104] = out[2], B[324 + 104] = out[3];
-    out = _tmp58;
-    B[105] = out[0], B[108 + 105] = out[1], B[216 + 105] = out[2], B[324 + 105] = out[3];
-    out = _tmp60;
-    B[106] = out[0], B[108 + 106] = out[1], B[216 + 106] = out[2], B[324 + 106] = out[3];
-    out = inv_m2*(-_tmp54*((n2_z)*(n2_z)) + 1);
-    B[107] = out[0], B[108 + 107] = out[1], B[216 + 107] = out[2], B[324 + 107] = out[3];
+    const slungload_v4d _tmp13 = _tmp10 + _tmp12;
+    const slungload_v4d _tmp14 = 1.0/((l1));
+    const slungload_v4d _tmp15 = _tmp14*w1;
+    const slungload_v4d _tmp16 = w2/l2;
+    const slungload_v4d _tmp17 = _tmp9*n1_y;
+    const slungload_v4d _tmp18 = _tmp11*n2_y;
+    const slungload_v4d _tmp19 = _tmp17 + _tmp18;
+    const slungload_v4d _tmp20 = _tmp9*n1_z;
+    const slungload_v4d _tmp21 = _tmp11*n2_z;
+    const slungload_v4d _tmp22 = _tmp20 + _tmp21;
+    const slungload_v4d _tmp23 = _tmp1*n1_x;
+    const slungload_v4d _tmp24 = _tmp5*n2_x;
+    const slungload_v4d _tmp25 = _tmp16*(-_tmp23 + _tmp24*k2 + _tmp24);
+    const slungload_v4d _tmp26 = _tmp1*_tmp6;
+    const slungload_v4d _tmp27 = _tmp26*((n1_x)*(n1_x));
+    const slungload_v4d _tmp28 = _tmp5*_tmp6;
+    const slungload_v4d _tmp29 = -_tmp2*_tmp28 - 1;
+    const slungload_v4d _tmp30 = _tmp6*inv_m1;
+    const slungload_v4d _tmp31 = _tmp30*(-_tmp15*(_tmp23*k1 + _tmp23 - _tmp24) + _tmp25);
+    const slungload_v4d _tmp32 = _tmp0*n2_x;
+    const slungload_v4d _tmp33 = _tmp5*n1_x;
+    const slungload_v4d _tmp34 = -_tmp32 + _tmp33*k1 + _tmp33;
+    const slungload_v4d _tmp35 = _tmp0*_tmp6;
+    const slungload_v4d _tmp36 = _tmp35*((n2_x)*(n2_x));
+    const slungload_v4d _tmp37 = _tmp6*inv_m2;
+    const slungload_v4d _tmp38 = _tmp37*(_tmp14*_tmp34*w1 - _tmp16*(_tmp32*k2 + _tmp32 - _tmp33));
+    const slungload_v4d _tmp39 = _tmp1*n1_y;
+    const slungload_v4d _tmp40 = _tmp5*n2_y;
+    const slungload_v4d _tmp41 = _tmp16*(-_tmp39 + _tmp40*k2 + _tmp40);
+    const slungload_v4d _tmp42 = _tmp30*(-_tmp15*(_tmp39*k1 + _tmp39 - _tmp40) + _tmp41);
+    const slungload_v4d _tmp43 = _tmp26*((n1_y)*(n1_y));
+    const slungload_v4d _tmp44 = -_tmp28*_tmp3 - 1;
+    const slungload_v4d _tmp45 = _tmp0*n2_y;
+    const slungload_v4d _tmp46 = _tmp5*n1_y;
+    const slungload_v4d _tmp47 = -_tmp45 + _tmp46*k1 + _tmp46;
+    const slungload_v4d _tmp48 = _tmp37*(_tmp14*_tmp47*w1 - _tmp16*(_tmp45*k2 + _tmp45 - _tmp46));
+    const slungload_v4d _tmp49 = _tmp35*((n2_y)*(n2_y));
+    const slungload_v4d _tmp50 = _tmp1*n1_z;
+    const slungload_v4d _tmp51 = _tmp5*n2_z;
+    const slungload_v4d _tmp52 = _tmp16*(-_tmp50 + _tmp51*k2 + _tmp51);
+    const slungload_v4d _tmp53 = _tmp30*(-_tmp15*(_tmp50*k1 + _tmp50 - _tmp51) + _tmp52);
+    const slungload_v4d _tmp54 = _tmp26*((n1_z)*(n1_z));
+    const slungload_v4d _tmp55 = -_tmp28*_tmp4 - 1;
+    const slungload_v4d _tmp56 = _tmp0*n2_z;
+    const slungload_v4d _tmp57 = _tmp5*n1_z;
+    const slungload_v4d _tmp58 = -_tmp56 + _tmp57*k1 + _tmp57;
+    const slungload_v4d _tmp59 = _tmp37*(_tmp14*_tmp58*w1 - _tmp16*(_tmp56*k2 + _tmp56 - _tmp57));
+    const slungload_v4d _tmp60 = _tmp35*((n2_z)*(n2_z));
+    out = n1_x*w1 + n2_x*w2;
+    N[0] = out[0], N[3 + 0] = out[1], N[6 + 0] = out[2], N[9 + 0] = out[3];
+    out = n1_y*w1 + n2_y*w2;
+    N[1] = out[0], N[3 + 1] = out[1], N[6 + 1] = out[2], N[9 + 1] = out[3];
+    out = n1_z*w1 + n2_z*w2;
+    N[2] = out[0], N[3 + 2] = out[1], N[6 + 2] = out[2], N[9 + 2] = out[3];
+    out = nd1_x*w1 + nd2_x*w2;
+    N1[0] = out[0], N1[3 + 0] = out[1], N1[6 + 0] = out[2], N1[9 + 0] = out[3];
+    out = nd1_y*w1 + nd2_y*w2;
+    N1[1] = out[0], N1[3 + 1] = out[1], N1[6 + 1] = out[2], N1[9 + 1] = out[3];
+    out = nd1_z*w1 + nd2_z*w2;
+    N1[2] = out[0], N1[3 + 2] = out[1], N1[6 + 2] = out[2], N1[9 + 2] = out[3];
+    out = -_tmp6*(_tmp15*(_tmp10*k1 + _tmp13) + _tmp16*(_tmp12*k2 + _tmp13));
+    A_N[0] = out[0], A_N[3 + 0] = out[1], A_N[6 + 0] = out[2], A_N[9 + 0] = out[3];
+    out = -_tmp6*(_tmp15*(_tmp17*k1 + _tmp19) + _tmp16*(_tmp18*k2 + _tmp19));
+    A_N[1] = out[0], A_N[3 + 1] = out[1], A_N[6 + 1] = out[2], A_N[9 + 1] = out[3];
+    out = -_tmp6*(_tmp15*(_tmp20*k1 + _tmp22) + _tmp16*(_tmp21*k2 + _tmp22));
+    A_N[2] = out[0], A_N[3 + 2] = out[1], A_N[6 + 2] = out[2], A_N[9 + 2] = out[3];
+    out = inv_m1*(-_tmp15*(_tmp27*k1 + _tmp27 + _tmp29) + _tmp25*_tmp6*n1_x);
+    B_N[0] = out[0], B_N[18 + 0] = out[1], B_N[36 + 0] = out[2], B_N[54 + 0] = out[3];
+    out = _tmp31*n1_y;
+    B_N[1] = out[0], B_N[18 + 1] = out[1], B_N[36 + 1] = out[2], B_N[54 + 1] = out[3];
+    out = _tmp31*n1_z;
+    B_N[2] = out[0], B_N[18 + 2] = out[1], B_N[36 + 2] = out[2], B_N[54 + 2] = out[3];
+    out = inv_m2*(_tmp14*_tmp34*_tmp6*n2_x*w1 - _tmp16*(_tmp29 + _tmp36*k2 + _tmp36));
+    B_N[3] = out[0], B_N[18 + 3] = out[1], B_N[36 + 3] = out[2], B_N[54 + 3] = out[3];
+    out = _tmp38*n2_y;
+    B_N[4] = out[0], B_N[18 + 4] = out[1], B_N[36 + 4] = out[2], B_N[54 + 4] = out[3];
+    out = _tmp38*n2_z;
+    B_N[5] = out[0], B_N[18 + 5] = out[1], B_N[36 + 5] = out[2], B_N[54 + 5] = out[3];
+    out = _tmp42*n1_x;
+    B_N[6] = out[0], B_N[18 + 6] = out[1], B_N[36 + 6] = out[2], B_N[54 + 6] = out[3];
+    out = inv_m1*(-_tmp15*(_tmp43*k1 + _tmp43 + _tmp44) + _tmp41*_tmp6*n1_y);
+    B_N[7] = out[0], B_N[18 + 7] = out[1], B_N[36 + 7] = out[2], B_N[54 + 7] = out[3];
+    out = _tmp42*n1_z;
+    B_N[8] = out[0], B_N[18 + 8] = out[1], B_N[36 + 8] = out[2], B_N[54 + 8] = out[3];
+    out = _tmp48*n2_x;
+    B_N[9] = out[0], B_N[18 + 9] = out[1], B_N[36 + 9] = out[2], B_N[54 + 9] = out[3];
+    out = inv_m2*(_tmp14*_tmp47*_tmp6*n2_y*w1 - _tmp16*(_tmp44 + _tmp49*k2 + _tmp49));
+    B_N[10] = out[0], B_N[18 + 10] = out[1], B_N[36 + 10] = out[2], B_N[54 + 10] = out[3];
+    out = _tmp48*n2_z;
+    B_N[11] = out[0], B_N[18 + 11] = out[1], B_N[36 + 11] = out[2], B_N[54 + 11] = out[3];
+    out = _tmp53*n1_x;
+    B_N[12] = out[0], B_N[18 + 12] = out[1], B_N[36 + 12] = out[2], B_N[54 + 12] = out[3];
+    out = _tmp53*n1_y;
+    B_N[13] = out[0], B_N[18 + 13] = out[1], B_N[36 + 13] = out[2], B_N[54 + 13] = out[3];
+    out = inv_m1*(-_tmp15*(_tmp54*k1 + _tmp54 + _tmp55) + _tmp52*_tmp6*n1_z);
+    B_N[14] = out[0], B_N[18 + 14] = out[1], B_N[36 + 14] = out[2], B_N[54 + 14] = out[3];
+    out = _tmp59*n2_x;
+    B_N[15] = out[0], B_N[18 + 15] = out[1], B_N[36 + 15] = out[2], B_N[54 + 15] = out[3];
+    out = _tmp59*n2_y;
+    B_N[16] = out[0], B_N[18 + 16] = out[1], B_N[36 + 16] = out[2], B_N[54 + 16] = out[3];
+    out = inv_m2*(_tmp14*_tmp58*_tmp6*n2_z*w1 - _tmp16*(_tmp55 + _tmp60*k2 + _tmp60));
+    B_N[17] = out[0], B_N[18 + 17] = out[1], B_N[36 + 17] = out[2], B_N[54 + 17] = out[3];
     return SLUNGLOAD_OK;
 }
 #endif
 
-long slungload_vector_field_affine_batch(long n, const double *z, long z_stride, const double *P, long P_stride, double *A, double *B)
+long slungload_N_flow_batch(long n, const double *z, long z_stride, const double *P, long P_stride, double *N, double *N1, double *A_N, double *B_N)
 {
     long i = 0, first_failure = 0;
 #if SLUNGLOAD_LANES_AVX
     if (slungload_lanes_available())
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            if (slungload_vector_field_affine_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, A + i * 18, B + i * 108) != SLUNGLOAD_OK)
+            if (slungload_N_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, N + i * 3, N1 + i * 3, A_N + i * 3, B_N + i * 18) != SLUNGLOAD_OK)
                 break; /* a lane failed: point by point from this block, which records the failure */
 #endif
     for (; i < n; ++i) {
-        if (slungload_vector_field_affine(z + i * z_stride, P + i * P_stride, A + i * 18, B + i * 108) != SLUNGLOAD_OK && !first_failure)
+        if (slungload_N_flow(z + i * z_stride, P + i * P_stride, N + i * 3, N1 + i * 3, A_N + i * 3, B_N + i * 18) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
     return first_failure;
 }
 
-/* the checks of slungload_vector_field_affine_checked before and after the kernel (one point) */
-static int slungload_vector_field_affine_inputs_ok(const double *z, const double *P)
+/* the checks of slungload_N_flow_checked before and after the kernel (one point) */
+static int slungload_N_flow_inputs_ok(const double *z, const double *P)
 {
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
     return SLUNGLOAD_OK;
 }
 
-static int slungload_vector_field_affine_outputs_finite(const double *A, const double *B)
+static int slungload_N_flow_outputs_finite(const double *N, const double *N1, const double *A_N, const double *B_N)
 {
-    return slungload_all_finite(A, 18) && slungload_all_finite(B, 108);
+    return slungload_all_finite(N, 3) && slungload_all_finite(N1, 3) && slungload_all_finite(A_N, 3) && slungload_all_finite(B_N, 18);
 }
 
-int slungload_vector_field_affine_checked(const double *z, const double *P, double *A, double *B)
+int slungload_N_flow_checked(const double *z, const double *P, double *N, double *N1, double *A_N, double *B_N)
 {
-    int status = slungload_vector_field_affine_inputs_ok(z, P);
+    int status = slungload_N_flow_inputs_ok(z, P);
     if (status != SLUNGLOAD_OK) return status;
-    status = slungload_vector_field_affine(z, P, A, B);
+    status = slungload_N_flow(z, P, N, N1, A_N, B_N);
     if (status != SLUNGLOAD_OK) return status;
-    return slungload_vector_field_affine_outputs_finite(A, B) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+    return slungload_N_flow_outputs_finite(N, N1, A_N, B_N) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
-long slungload_vector_field_affine_batch_checked(long n, const double *z, long z_stride, const double *P, long P_stride, double *A, double *B)
+long slungload_N_flow_batch_checked(long n, const double *z, long z_stride, const double *P, long P_stride, double *N, double *N1, double *A_N, double *B_N)
 {
     long i = 0;
 #if SLUNGLOAD_LANES_AVX
@@ -970,19 +431,19 @@ long slungload_vector_field_affine_batch_checked(long n, const double *z, long z
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
             long j;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (slungload_vector_field_affine_inputs_ok(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                if (slungload_N_flow_inputs_ok(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
-            if (slungload_vector_field_affine_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, A + i * 18, B + i * 108) != SLUNGLOAD_OK)
+            if (slungload_N_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, N + i * 3, N1 + i * 3, A_N + i * 3, B_N + i * 18) != SLUNGLOAD_OK)
                 break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_vector_field_affine_outputs_finite(A + j * 18, B + j * 108))
+                if (!slungload_N_flow_outputs_finite(N + j * 3, N1 + j * 3, A_N + j * 3, B_N + j * 18))
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
         }
 #endif
     for (; i < n; ++i)
-        if (slungload_vector_field_affine_checked(z + i * z_stride, P + i * P_stride, A + i * 18, B + i * 108) != SLUNGLOAD_OK)
+        if (slungload_N_flow_checked(z + i * z_stride, P + i * P_stride, N + i * 3, N1 + i * 3, A_N + i * 3, B_N + i * 18) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
 }
@@ -1831,6 +1292,242 @@ long slungload_input_transform_closed_form_batch_checked(long n, const double *z
 #endif
     for (; i < n; ++i)
         if (slungload_input_transform_closed_form_checked(z + i * z_stride, nu + i * nu_stride, P + i * P_stride, u + i * 6, rank_margin + i * 2) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
+
+int slungload_state_transform(const double *z, const double *P, double *x)
+{
+    /* Total ops: 110 */
+
+    /* Input arrays */
+    const double p_x = z[0];
+    const double p_y = z[1];
+    const double p_z = z[2];
+    const double p1_x = z[3];
+    const double p1_y = z[4];
+    const double p1_z = z[5];
+    const double p2_x = z[6];
+    const double p2_y = z[7];
+    const double p2_z = z[8];
+    const double v_x = z[9];
+    const double v_y = z[10];
+    const double v_z = z[11];
+    const double v1_x = z[12];
+    const double v1_y = z[13];
+    const double v1_z = z[14];
+    const double v2_x = z[15];
+    const double v2_y = z[16];
+    const double v2_z = z[17];
+    const double l1 = P[3];
+    const double l2 = P[4];
+    const double w1 = P[5];
+    const double w2 = P[6];
+
+    /* Intermediate terms (28) */
+    const double inv_l1 = 1.0/((l1));
+    const double inv_l2 = 1.0/((l2));
+    const double n1_x = inv_l1*(p1_x - p_x);
+    const double n1_y = inv_l1*(p1_y - p_y);
+    const double n1_z = inv_l1*(p1_z - p_z);
+    const double n2_x = inv_l2*(p2_x - p_x);
+    const double n2_y = inv_l2*(p2_y - p_y);
+    const double n2_z = inv_l2*(p2_z - p_z);
+    const double nd1_x = inv_l1*(v1_x - v_x);
+    const double nd1_y = inv_l1*(v1_y - v_y);
+    const double nd1_z = inv_l1*(v1_z - v_z);
+    const double nd2_x = inv_l2*(v2_x - v_x);
+    const double nd2_y = inv_l2*(v2_y - v_y);
+    const double nd2_z = inv_l2*(v2_z - v_z);
+    const double _tmp0 = n1_x*w1 + n2_x*w2;
+    const double _tmp1 = n1_y*w1 + n2_y*w2;
+    const double _tmp2 = n1_z*w1 + n2_z*w2;
+    const double _tmp3 = ((_tmp0)*(_tmp0)) + ((_tmp1)*(_tmp1)) + ((_tmp2)*(_tmp2));
+    const double _tmp4 = 1.0/(sqrt(_tmp3));
+    const double _tmp5 = 1.0/((_tmp3));
+    const double _tmp6 = nd1_z*w1 + nd2_z*w2;
+    const double _tmp7 = nd1_y*w1 + nd2_y*w2;
+    const double _tmp8 = nd1_x*w1 + nd2_x*w2;
+    const double _tmp9 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
+    const double _tmp10 = n1_x - n2_x;
+    const double _tmp11 = n1_y - n2_y;
+    const double _tmp12 = ((_tmp10)*(_tmp10));
+    const double _tmp13 = ((_tmp11)*(_tmp11));
+
+    /* Output terms */
+    x[0] = p_x;
+    x[1] = p_y;
+    x[2] = p_z;
+    x[3] = v_x;
+    x[4] = v_y;
+    x[5] = v_z;
+    x[6] = _tmp0*_tmp4;
+    x[7] = _tmp1*_tmp4;
+    x[8] = _tmp2*_tmp4;
+    x[9] = _tmp5*(_tmp1*_tmp6 - _tmp2*_tmp7);
+    x[10] = -_tmp5*(_tmp0*_tmp6 - _tmp2*_tmp8);
+    x[11] = _tmp5*(_tmp0*_tmp7 - _tmp1*_tmp8);
+    x[12] = acos(_tmp9);
+    x[13] = -(n1_x*nd2_x + n1_y*nd2_y + n1_z*nd2_z + n2_x*nd1_x + n2_y*nd1_y + n2_z*nd1_z)/sqrt(1 - ((_tmp9)*(_tmp9)));
+    x[14] = ((1.0/2.0))*atan2(2*_tmp10*_tmp11, _tmp12 - _tmp13);
+    x[15] = (_tmp10*nd1_y - _tmp10*nd2_y - _tmp11*nd1_x + _tmp11*nd2_x)/(_tmp12 + _tmp13);
+    return SLUNGLOAD_OK;
+}
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_state_transform at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET int slungload_state_transform_lanes(const double *z, long z_stride, const double *P, long P_stride, double *x)
+{
+    slungload_v4d out;
+    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
+    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
+    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
+    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
+    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
+    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
+    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
+    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
+    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
+    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
+    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
+    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
+    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
+    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
+    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
+    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
+    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
+    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
+    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
+    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
+    const slungload_v4d w1 = {P[5], P[P_stride + 5], P[2 * P_stride + 5], P[3 * P_stride + 5]};
+    const slungload_v4d w2 = {P[6], P[P_stride + 6], P[2 * P_stride + 6], P[3 * P_stride + 6]};
+    const slungload_v4d inv_l1 = 1.0/((l1));
+    const slungload_v4d inv_l2 = 1.0/((l2));
+    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
+    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
+    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
+    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
+    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
+    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
+    const slungload_v4d nd1_x = inv_l1*(v1_x - v_x);
+    const slungload_v4d nd1_y = inv_l1*(v1_y - v_y);
+    const slungload_v4d nd1_z = inv_l1*(v1_z - v_z);
+    const slungload_v4d nd2_x = inv_l2*(v2_x - v_x);
+    const slungload_v4d nd2_y = inv_l2*(v2_y - v_y);
+    const slungload_v4d nd2_z = inv_l2*(v2_z - v_z);
+    const slungload_v4d _tmp0 = n1_x*w1 + n2_x*w2;
+    const slungload_v4d _tmp1 = n1_y*w1 + n2_y*w2;
+    const slungload_v4d _tmp2 = n1_z*w1 + n2_z*w2;
+    const slungload_v4d _tmp3 = ((_tmp0)*(_tmp0)) + ((_tmp1)*(_tmp1)) + ((_tmp2)*(_tmp2));
+    const slungload_v4d _tmp4 = 1.0/(slungload_v_sqrt(_tmp3));
+    const slungload_v4d _tmp5 = 1.0/((_tmp3));
+    const slungload_v4d _tmp6 = nd1_z*w1 + nd2_z*w2;
+    const slungload_v4d _tmp7 = nd1_y*w1 + nd2_y*w2;
+    const slungload_v4d _tmp8 = nd1_x*w1 + nd2_x*w2;
+    const slungload_v4d _tmp9 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
+    const slungload_v4d _tmp10 = n1_x - n2_x;
+    const slungload_v4d _tmp11 = n1_y - n2_y;
+    const slungload_v4d _tmp12 = ((_tmp10)*(_tmp10));
+    const slungload_v4d _tmp13 = ((_tmp11)*(_tmp11));
+    out = p_x;
+    x[0] = out[0], x[16 + 0] = out[1], x[32 + 0] = out[2], x[48 + 0] = out[3];
+    out = p_y;
+    x[1] = out[0], x[16 + 1] = out[1], x[32 + 1] = out[2], x[48 + 1] = out[3];
+    out = p_z;
+    x[2] = out[0], x[16 + 2] = out[1], x[32 + 2] = out[2], x[48 + 2] = out[3];
+    out = v_x;
+    x[3] = out[0], x[16 + 3] = out[1], x[32 + 3] = out[2], x[48 + 3] = out[3];
+    out = v_y;
+    x[4] = out[0], x[16 + 4] = out[1], x[32 + 4] = out[2], x[48 + 4] = out[3];
+    out = v_z;
+    x[5] = out[0], x[16 + 5] = out[1], x[32 + 5] = out[2], x[48 + 5] = out[3];
+    out = _tmp0*_tmp4;
+    x[6] = out[0], x[16 + 6] = out[1], x[32 + 6] = out[2], x[48 + 6] = out[3];
+    out = _tmp1*_tmp4;
+    x[7] = out[0], x[16 + 7] = out[1], x[32 + 7] = out[2], x[48 + 7] = out[3];
+    out = _tmp2*_tmp4;
+    x[8] = out[0], x[16 + 8] = out[1], x[32 + 8] = out[2], x[48 + 8] = out[3];
+    out = _tmp5*(_tmp1*_tmp6 - _tmp2*_tmp7);
+    x[9] = out[0], x[16 + 9] = out[1], x[32 + 9] = out[2], x[48 + 9] = out[3];
+    out = -_tmp5*(_tmp0*_tmp6 - _tmp2*_tmp8);
+    x[10] = out[0], x[16 + 10] = out[1], x[32 + 10] = out[2], x[48 + 10] = out[3];
+    out = _tmp5*(_tmp0*_tmp7 - _tmp1*_tmp8);
+    x[11] = out[0], x[16 + 11] = out[1], x[32 + 11] = out[2], x[48 + 11] = out[3];
+    out = slungload_v_acos(_tmp9);
+    x[12] = out[0], x[16 + 12] = out[1], x[32 + 12] = out[2], x[48 + 12] = out[3];
+    out = -(n1_x*nd2_x + n1_y*nd2_y + n1_z*nd2_z + n2_x*nd1_x + n2_y*nd1_y + n2_z*nd1_z)/slungload_v_sqrt(1 - ((_tmp9)*(_tmp9)));
+    x[13] = out[0], x[16 + 13] = out[1], x[32 + 13] = out[2], x[48 + 13] = out[3];
+    out = ((1.0/2.0))*slungload_v_atan2(2*_tmp10*_tmp11, _tmp12 - _tmp13);
+    x[14] = out[0], x[16 + 14] = out[1], x[32 + 14] = out[2], x[48 + 14] = out[3];
+    out = (_tmp10*nd1_y - _tmp10*nd2_y - _tmp11*nd1_x + _tmp11*nd2_x)/(_tmp12 + _tmp13);
+    x[15] = out[0], x[16 + 15] = out[1], x[32 + 15] = out[2], x[48 + 15] = out[3];
+    return SLUNGLOAD_OK;
+}
+#endif
+
+long slungload_state_transform_batch(long n, const double *z, long z_stride, const double *P, long P_stride, double *x)
+{
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            if (slungload_state_transform_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, x + i * 16) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
+#endif
+    for (; i < n; ++i) {
+        if (slungload_state_transform(z + i * z_stride, P + i * P_stride, x + i * 16) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
+/* the checks of slungload_state_transform_checked before and after the kernel (one point) */
+static int slungload_state_transform_inputs_ok(const double *z, const double *P)
+{
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (slungload_check_domain(z, P) != SLUNGLOAD_OK) return SLUNGLOAD_OUTSIDE_DOMAIN;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_state_transform_outputs_finite(const double *x)
+{
+    return slungload_all_finite(x, 16);
+}
+
+int slungload_state_transform_checked(const double *z, const double *P, double *x)
+{
+    int status = slungload_state_transform_inputs_ok(z, P);
+    if (status != SLUNGLOAD_OK) return status;
+    status = slungload_state_transform(z, P, x);
+    if (status != SLUNGLOAD_OK) return status;
+    return slungload_state_transform_outputs_finite(x) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+}
+
+long slungload_state_transform_batch_checked(long n, const double *z, long z_stride, const double *P, long P_stride, double *x)
+{
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (slungload_state_transform_inputs_ok(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            if (slungload_state_transform_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, x + i * 16) != SLUNGLOAD_OK)
+                break;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_state_transform_outputs_finite(x + j * 16))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
+        if (slungload_state_transform_checked(z + i * z_stride, P + i * P_stride, x + i * 16) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
 }
@@ -3476,305 +3173,267 @@ long slungload_forced_tensions_batch_checked(long n, const double *z, long z_str
     return 0;
 }
 
-int slungload_rejection_observer_step(const double *x, const double *b, const double *obs, const double *observer, double *obs_next)
+int slungload_forced_vector_field(const double *z, const double *u, const double *f, const double *P, double *zdot)
 {
-    /* Total ops: 197 */
+    /* Total ops: 126 */
 
     /* Input arrays */
-    const double xv_x = x[3];
-    const double xv_y = x[4];
-    const double xv_z = x[5];
-    const double xw_x = x[9];
-    const double xw_y = x[10];
-    const double xw_z = x[11];
-    const double x_omega_theta = x[13];
-    const double x_omega_psi = x[15];
-    const double b_0 = b[0];
-    const double b_1 = b[1];
-    const double b_2 = b[2];
-    const double b_3 = b[3];
-    const double b_4 = b[4];
-    const double b_5 = b[5];
-    const double b_6 = b[6];
-    const double b_7 = b[7];
-    const double yhat_0 = obs[0];
-    const double yhat_1 = obs[1];
-    const double yhat_2 = obs[2];
-    const double yhat_3 = obs[3];
-    const double yhat_4 = obs[4];
-    const double yhat_5 = obs[5];
-    const double yhat_6 = obs[6];
-    const double yhat_7 = obs[7];
-    const double dobs_0 = obs[8];
-    const double dobs_1 = obs[9];
-    const double dobs_2 = obs[10];
-    const double dobs_3 = obs[11];
-    const double dobs_4 = obs[12];
-    const double dobs_5 = obs[13];
-    const double dobs_6 = obs[14];
-    const double dobs_7 = obs[15];
-    const double robs_0 = obs[16];
-    const double robs_1 = obs[17];
-    const double robs_2 = obs[18];
-    const double robs_3 = obs[19];
-    const double robs_4 = obs[20];
-    const double robs_5 = obs[21];
-    const double robs_6 = obs[22];
-    const double robs_7 = obs[23];
-    const double omega_p = observer[0];
-    const double omega_a = observer[1];
-    const double h_obs = observer[2];
+    const double p_x = z[0];
+    const double p_y = z[1];
+    const double p_z = z[2];
+    const double p1_x = z[3];
+    const double p1_y = z[4];
+    const double p1_z = z[5];
+    const double p2_x = z[6];
+    const double p2_y = z[7];
+    const double p2_z = z[8];
+    const double v_x = z[9];
+    const double v_y = z[10];
+    const double v_z = z[11];
+    const double v1_x = z[12];
+    const double v1_y = z[13];
+    const double v1_z = z[14];
+    const double v2_x = z[15];
+    const double v2_y = z[16];
+    const double v2_z = z[17];
+    const double u1_x = u[0];
+    const double u1_y = u[1];
+    const double u1_z = u[2];
+    const double u2_x = u[3];
+    const double u2_y = u[4];
+    const double u2_z = u[5];
+    const double F_x = f[0];
+    const double F_y = f[1];
+    const double F_z = f[2];
+    const double F1_x = f[3];
+    const double F1_y = f[4];
+    const double F1_z = f[5];
+    const double F2_x = f[6];
+    const double F2_y = f[7];
+    const double F2_z = f[8];
+    const double m = P[0];
+    const double m1 = P[1];
+    const double m2 = P[2];
+    const double l1 = P[3];
+    const double l2 = P[4];
+    const double g = P[7];
 
-    /* Intermediate terms (39) */
-    const double _tmp0 = h_obs*(b_0 + dobs_0);
-    const double _tmp1 = ((h_obs)*(h_obs));
-    const double _tmp2 = _tmp1*robs_0;
-    const double _tmp3 = 2*_tmp0 + _tmp2 - 2*xv_x + 2*yhat_0;
-    const double _tmp4 = h_obs*omega_p;
-    const double _tmp5 = (1.0/2.0) - (1.0/2.0)*exp(-3*_tmp4);
-    const double _tmp6 = h_obs*(b_1 + dobs_1);
-    const double _tmp7 = _tmp1*robs_1;
-    const double _tmp8 = 2*_tmp6 + _tmp7 - 2*xv_y + 2*yhat_1;
-    const double _tmp9 = h_obs*(b_2 + dobs_2);
-    const double _tmp10 = _tmp1*robs_2;
-    const double _tmp11 = _tmp10 + 2*_tmp9 - 2*xv_z + 2*yhat_2;
-    const double _tmp12 = h_obs*(b_3 + dobs_3);
-    const double _tmp13 = _tmp1*robs_3;
-    const double _tmp14 = 2*_tmp12 + _tmp13 - 2*xw_x + 2*yhat_3;
-    const double _tmp15 = h_obs*omega_a;
-    const double _tmp16 = (1.0/2.0) - (1.0/2.0)*exp(-3*_tmp15);
-    const double _tmp17 = h_obs*(b_4 + dobs_4);
-    const double _tmp18 = _tmp1*robs_4;
-    const double _tmp19 = 2*_tmp17 + _tmp18 - 2*xw_y + 2*yhat_4;
-    const double _tmp20 = h_obs*(b_5 + dobs_5);
-    const double _tmp21 = _tmp1*robs_5;
-    const double _tmp22 = 2*_tmp20 + _tmp21 - 2*xw_z + 2*yhat_5;
-    const double _tmp23 = h_obs*(b_6 + dobs_6);
-    const double _tmp24 = _tmp1*robs_6;
-    const double _tmp25 = 2*_tmp23 + _tmp24 - 2*x_omega_theta + 2*yhat_6;
-    const double _tmp26 = h_obs*(b_7 + dobs_7);
-    const double _tmp27 = _tmp1*robs_7;
-    const double _tmp28 = 2*_tmp26 + _tmp27 - 2*x_omega_psi + 2*yhat_7;
-    const double _tmp29 = exp(-_tmp4);
-    const double _tmp30 = 1 - _tmp29;
-    const double _tmp31 = ((3.0/4.0))/h_obs;
-    const double _tmp32 = ((_tmp30)*(_tmp30))*_tmp31*(_tmp29 + 1);
-    const double _tmp33 = exp(-_tmp15);
-    const double _tmp34 = 1 - _tmp33;
-    const double _tmp35 = _tmp31*((_tmp34)*(_tmp34))*(_tmp33 + 1);
-    const double _tmp36 = ((1.0/2.0))/_tmp1;
-    const double _tmp37 = ((_tmp30)*(_tmp30)*(_tmp30))*_tmp36;
-    const double _tmp38 = ((_tmp34)*(_tmp34)*(_tmp34))*_tmp36;
+    /* Intermediate terms (33) */
+    const double inv_l1 = 1.0/((l1));
+    const double inv_l2 = 1.0/((l2));
+    const double inv_m1 = 1.0/((m1));
+    const double inv_m2 = 1.0/((m2));
+    const double k1 = inv_m1*m;
+    const double k2 = inv_m2*m;
+    const double n1_x = inv_l1*(p1_x - p_x);
+    const double n1_y = inv_l1*(p1_y - p_y);
+    const double n1_z = inv_l1*(p1_z - p_z);
+    const double n2_x = inv_l2*(p2_x - p_x);
+    const double n2_y = inv_l2*(p2_y - p_y);
+    const double n2_z = inv_l2*(p2_z - p_z);
+    const double _tmp0 = k1 + 1;
+    const double _tmp1 = k2 + 1;
+    const double _tmp2 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
+    const double _tmp3 = 1.0/((_tmp0*_tmp1 - ((_tmp2)*(_tmp2))));
+    const double _tmp4 = 1.0/((m));
+    const double _tmp5 = F1_x + u1_x;
+    const double _tmp6 = F1_y + u1_y;
+    const double _tmp7 = F1_z + u1_z;
+    const double _tmp8 = -_tmp4*(F_x*n1_x + F_y*n1_y + F_z*n1_z) + inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z))) + inv_m1*(_tmp5*n1_x + _tmp6*n1_y + _tmp7*n1_z);
+    const double _tmp9 = F2_x + u2_x;
+    const double _tmp10 = F2_y + u2_y;
+    const double _tmp11 = F2_z + u2_z;
+    const double _tmp12 = -_tmp4*(F_x*n2_x + F_y*n2_y + F_z*n2_z) + inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z))) + inv_m2*(_tmp10*n2_y + _tmp11*n2_z + _tmp9*n2_x);
+    const double T1_per_m = _tmp3*(_tmp1*_tmp8 - _tmp12*_tmp2);
+    const double _tmp13 = T1_per_m*n1_x;
+    const double _tmp14 = T1_per_m*n1_y;
+    const double _tmp15 = T1_per_m*n1_z;
+    const double T2_per_m = _tmp3*(_tmp0*_tmp12 - _tmp2*_tmp8);
+    const double _tmp16 = T2_per_m*n2_x;
+    const double _tmp17 = T2_per_m*n2_y;
+    const double _tmp18 = T2_per_m*n2_z;
 
     /* Output terms */
-    obs_next[0] = _tmp0 + ((1.0/2.0))*_tmp2 - _tmp3*_tmp5 + yhat_0;
-    obs_next[1] = -_tmp5*_tmp8 + _tmp6 + ((1.0/2.0))*_tmp7 + yhat_1;
-    obs_next[2] = ((1.0/2.0))*_tmp10 - _tmp11*_tmp5 + _tmp9 + yhat_2;
-    obs_next[3] = _tmp12 + ((1.0/2.0))*_tmp13 - _tmp14*_tmp16 + yhat_3;
-    obs_next[4] = -_tmp16*_tmp19 + _tmp17 + ((1.0/2.0))*_tmp18 + yhat_4;
-    obs_next[5] = -_tmp16*_tmp22 + _tmp20 + ((1.0/2.0))*_tmp21 + yhat_5;
-    obs_next[6] = -_tmp16*_tmp25 + _tmp23 + ((1.0/2.0))*_tmp24 + yhat_6;
-    obs_next[7] = -_tmp16*_tmp28 + _tmp26 + ((1.0/2.0))*_tmp27 + yhat_7;
-    obs_next[8] = -_tmp3*_tmp32 + dobs_0 + h_obs*robs_0;
-    obs_next[9] = -_tmp32*_tmp8 + dobs_1 + h_obs*robs_1;
-    obs_next[10] = -_tmp11*_tmp32 + dobs_2 + h_obs*robs_2;
-    obs_next[11] = -_tmp14*_tmp35 + dobs_3 + h_obs*robs_3;
-    obs_next[12] = -_tmp19*_tmp35 + dobs_4 + h_obs*robs_4;
-    obs_next[13] = -_tmp22*_tmp35 + dobs_5 + h_obs*robs_5;
-    obs_next[14] = -_tmp25*_tmp35 + dobs_6 + h_obs*robs_6;
-    obs_next[15] = -_tmp28*_tmp35 + dobs_7 + h_obs*robs_7;
-    obs_next[16] = -_tmp3*_tmp37 + robs_0;
-    obs_next[17] = -_tmp37*_tmp8 + robs_1;
-    obs_next[18] = -_tmp11*_tmp37 + robs_2;
-    obs_next[19] = -_tmp14*_tmp38 + robs_3;
-    obs_next[20] = -_tmp19*_tmp38 + robs_4;
-    obs_next[21] = -_tmp22*_tmp38 + robs_5;
-    obs_next[22] = -_tmp25*_tmp38 + robs_6;
-    obs_next[23] = -_tmp28*_tmp38 + robs_7;
+    zdot[0] = v_x;
+    zdot[1] = v_y;
+    zdot[2] = v_z;
+    zdot[3] = v1_x;
+    zdot[4] = v1_y;
+    zdot[5] = v1_z;
+    zdot[6] = v2_x;
+    zdot[7] = v2_y;
+    zdot[8] = v2_z;
+    zdot[9] = F_x*_tmp4 + _tmp13 + _tmp16;
+    zdot[10] = F_y*_tmp4 + _tmp14 + _tmp17;
+    zdot[11] = F_z*_tmp4 + _tmp15 + _tmp18 - g;
+    zdot[12] = -_tmp13*k1 + _tmp5*inv_m1;
+    zdot[13] = -_tmp14*k1 + _tmp6*inv_m1;
+    zdot[14] = -_tmp15*k1 + _tmp7*inv_m1 - g;
+    zdot[15] = -_tmp16*k2 + _tmp9*inv_m2;
+    zdot[16] = _tmp10*inv_m2 - _tmp17*k2;
+    zdot[17] = _tmp11*inv_m2 - _tmp18*k2 - g;
     return SLUNGLOAD_OK;
 }
 #if SLUNGLOAD_LANES_AVX
 
-/* slungload_rejection_observer_step at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+/* slungload_forced_vector_field at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
  * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET int slungload_rejection_observer_step_lanes(const double *x, long x_stride, const double *b, long b_stride, const double *obs, long obs_stride, const double *observer, long observer_stride, double *obs_next)
+SLUNGLOAD_LANES_TARGET int slungload_forced_vector_field_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *P, long P_stride, double *zdot)
 {
     slungload_v4d out;
-    const slungload_v4d xv_x = {x[3], x[x_stride + 3], x[2 * x_stride + 3], x[3 * x_stride + 3]};
-    const slungload_v4d xv_y = {x[4], x[x_stride + 4], x[2 * x_stride + 4], x[3 * x_stride + 4]};
-    const slungload_v4d xv_z = {x[5], x[x_stride + 5], x[2 * x_stride + 5], x[3 * x_stride + 5]};
-    const slungload_v4d xw_x = {x[9], x[x_stride + 9], x[2 * x_stride + 9], x[3 * x_stride + 9]};
-    const slungload_v4d xw_y = {x[10], x[x_stride + 10], x[2 * x_stride + 10], x[3 * x_stride + 10]};
-    const slungload_v4d xw_z = {x[11], x[x_stride + 11], x[2 * x_stride + 11], x[3 * x_stride + 11]};
-    const slungload_v4d x_omega_theta = {x[13], x[x_stride + 13], x[2 * x_stride + 13], x[3 * x_stride + 13]};
-    const slungload_v4d x_omega_psi = {x[15], x[x_stride + 15], x[2 * x_stride + 15], x[3 * x_stride + 15]};
-    const slungload_v4d b_0 = {b[0], b[b_stride + 0], b[2 * b_stride + 0], b[3 * b_stride + 0]};
-    const slungload_v4d b_1 = {b[1], b[b_stride + 1], b[2 * b_stride + 1], b[3 * b_stride + 1]};
-    const slungload_v4d b_2 = {b[2], b[b_stride + 2], b[2 * b_stride + 2], b[3 * b_stride + 2]};
-    const slungload_v4d b_3 = {b[3], b[b_stride + 3], b[2 * b_stride + 3], b[3 * b_stride + 3]};
-    const slungload_v4d b_4 = {b[4], b[b_stride + 4], b[2 * b_stride + 4], b[3 * b_stride + 4]};
-    const slungload_v4d b_5 = {b[5], b[b_stride + 5], b[2 * b_stride + 5], b[3 * b_stride + 5]};
-    const slungload_v4d b_6 = {b[6], b[b_stride + 6], b[2 * b_stride + 6], b[3 * b_stride + 6]};
-    const slungload_v4d b_7 = {b[7], b[b_stride + 7], b[2 * b_stride + 7], b[3 * b_stride + 7]};
-    const slungload_v4d yhat_0 = {obs[0], obs[obs_stride + 0], obs[2 * obs_stride + 0], obs[3 * obs_stride + 0]};
-    const slungload_v4d yhat_1 = {obs[1], obs[obs_stride + 1], obs[2 * obs_stride + 1], obs[3 * obs_stride + 1]};
-    const slungload_v4d yhat_2 = {obs[2], obs[obs_stride + 2], obs[2 * obs_stride + 2], obs[3 * obs_stride + 2]};
-    const slungload_v4d yhat_3 = {obs[3], obs[obs_stride + 3], obs[2 * obs_stride + 3], obs[3 * obs_stride + 3]};
-    const slungload_v4d yhat_4 = {obs[4], obs[obs_stride + 4], obs[2 * obs_stride + 4], obs[3 * obs_stride + 4]};
-    const slungload_v4d yhat_5 = {obs[5], obs[obs_stride + 5], obs[2 * obs_stride + 5], obs[3 * obs_stride + 5]};
-    const slungload_v4d yhat_6 = {obs[6], obs[obs_stride + 6], obs[2 * obs_stride + 6], obs[3 * obs_stride + 6]};
-    const slungload_v4d yhat_7 = {obs[7], obs[obs_stride + 7], obs[2 * obs_stride + 7], obs[3 * obs_stride + 7]};
-    const slungload_v4d dobs_0 = {obs[8], obs[obs_stride + 8], obs[2 * obs_stride + 8], obs[3 * obs_stride + 8]};
-    const slungload_v4d dobs_1 = {obs[9], obs[obs_stride + 9], obs[2 * obs_stride + 9], obs[3 * obs_stride + 9]};
-    const slungload_v4d dobs_2 = {obs[10], obs[obs_stride + 10], obs[2 * obs_stride + 10], obs[3 * obs_stride + 10]};
-    const slungload_v4d dobs_3 = {obs[11], obs[obs_stride + 11], obs[2 * obs_stride + 11], obs[3 * obs_stride + 11]};
-    const slungload_v4d dobs_4 = {obs[12], obs[obs_stride + 12], obs[2 * obs_stride + 12], obs[3 * obs_stride + 12]};
-    const slungload_v4d dobs_5 = {obs[13], obs[obs_stride + 13], obs[2 * obs_stride + 13], obs[3 * obs_stride + 13]};
-    const slungload_v4d dobs_6 = {obs[14], obs[obs_stride + 14], obs[2 * obs_stride + 14], obs[3 * obs_stride + 14]};
-    const slungload_v4d dobs_7 = {obs[15], obs[obs_stride + 15], obs[2 * obs_stride + 15], obs[3 * obs_stride + 15]};
-    const slungload_v4d robs_0 = {obs[16], obs[obs_stride + 16], obs[2 * obs_stride + 16], obs[3 * obs_stride + 16]};
-    const slungload_v4d robs_1 = {obs[17], obs[obs_stride + 17], obs[2 * obs_stride + 17], obs[3 * obs_stride + 17]};
-    const slungload_v4d robs_2 = {obs[18], obs[obs_stride + 18], obs[2 * obs_stride + 18], obs[3 * obs_stride + 18]};
-    const slungload_v4d robs_3 = {obs[19], obs[obs_stride + 19], obs[2 * obs_stride + 19], obs[3 * obs_stride + 19]};
-    const slungload_v4d robs_4 = {obs[20], obs[obs_stride + 20], obs[2 * obs_stride + 20], obs[3 * obs_stride + 20]};
-    const slungload_v4d robs_5 = {obs[21], obs[obs_stride + 21], obs[2 * obs_stride + 21], obs[3 * obs_stride + 21]};
-    const slungload_v4d robs_6 = {obs[22], obs[obs_stride + 22], obs[2 * obs_stride + 22], obs[3 * obs_stride + 22]};
-    const slungload_v4d robs_7 = {obs[23], obs[obs_stride + 23], obs[2 * obs_stride + 23], obs[3 * obs_stride + 23]};
-    const slungload_v4d omega_p = {observer[0], observer[observer_stride + 0], observer[2 * observer_stride + 0], observer[3 * observer_stride + 0]};
-    const slungload_v4d omega_a = {observer[1], observer[observer_stride + 1], observer[2 * observer_stride + 1], observer[3 * observer_stride + 1]};
-    const slungload_v4d h_obs = {observer[2], observer[observer_stride + 2], observer[2 * observer_stride + 2], observer[3 * observer_stride + 2]};
-    const slungload_v4d _tmp0 = h_obs*(b_0 + dobs_0);
-    const slungload_v4d _tmp1 = ((h_obs)*(h_obs));
-    const slungload_v4d _tmp2 = _tmp1*robs_0;
-    const slungload_v4d _tmp3 = 2*_tmp0 + _tmp2 - 2*xv_x + 2*yhat_0;
-    const slungload_v4d _tmp4 = h_obs*omega_p;
-    const slungload_v4d _tmp5 = (1.0/2.0) - (1.0/2.0)*slungload_v_exp(-3*_tmp4);
-    const slungload_v4d _tmp6 = h_obs*(b_1 + dobs_1);
-    const slungload_v4d _tmp7 = _tmp1*robs_1;
-    const slungload_v4d _tmp8 = 2*_tmp6 + _tmp7 - 2*xv_y + 2*yhat_1;
-    const slungload_v4d _tmp9 = h_obs*(b_2 + dobs_2);
-    const slungload_v4d _tmp10 = _tmp1*robs_2;
-    const slungload_v4d _tmp11 = _tmp10 + 2*_tmp9 - 2*xv_z + 2*yhat_2;
-    const slungload_v4d _tmp12 = h_obs*(b_3 + dobs_3);
-    const slungload_v4d _tmp13 = _tmp1*robs_3;
-    const slungload_v4d _tmp14 = 2*_tmp12 + _tmp13 - 2*xw_x + 2*yhat_3;
-    const slungload_v4d _tmp15 = h_obs*omega_a;
-    const slungload_v4d _tmp16 = (1.0/2.0) - (1.0/2.0)*slungload_v_exp(-3*_tmp15);
-    const slungload_v4d _tmp17 = h_obs*(b_4 + dobs_4);
-    const slungload_v4d _tmp18 = _tmp1*robs_4;
-    const slungload_v4d _tmp19 = 2*_tmp17 + _tmp18 - 2*xw_y + 2*yhat_4;
-    const slungload_v4d _tmp20 = h_obs*(b_5 + dobs_5);
-    const slungload_v4d _tmp21 = _tmp1*robs_5;
-    const slungload_v4d _tmp22 = 2*_tmp20 + _tmp21 - 2*xw_z + 2*yhat_5;
-    const slungload_v4d _tmp23 = h_obs*(b_6 + dobs_6);
-    const slungload_v4d _tmp24 = _tmp1*robs_6;
-    const slungload_v4d _tmp25 = 2*_tmp23 + _tmp24 - 2*x_omega_theta + 2*yhat_6;
-    const slungload_v4d _tmp26 = h_obs*(b_7 + dobs_7);
-    const slungload_v4d _tmp27 = _tmp1*robs_7;
-    const slungload_v4d _tmp28 = 2*_tmp26 + _tmp27 - 2*x_omega_psi + 2*yhat_7;
-    const slungload_v4d _tmp29 = slungload_v_exp(-_tmp4);
-    const slungload_v4d _tmp30 = 1 - _tmp29;
-    const slungload_v4d _tmp31 = ((3.0/4.0))/h_obs;
-    const slungload_v4d _tmp32 = ((_tmp30)*(_tmp30))*_tmp31*(_tmp29 + 1);
-    const slungload_v4d _tmp33 = slungload_v_exp(-_tmp15);
-    const slungload_v4d _tmp34 = 1 - _tmp33;
-    const slungload_v4d _tmp35 = _tmp31*((_tmp34)*(_tmp34))*(_tmp33 + 1);
-    const slungload_v4d _tmp36 = ((1.0/2.0))/_tmp1;
-    const slungload_v4d _tmp37 = ((_tmp30)*(_tmp30)*(_tmp30))*_tmp36;
-    const slungload_v4d _tmp38 = ((_tmp34)*(_tmp34)*(_tmp34))*_tmp36;
-    out = _tmp0 + ((1.0/2.0))*_tmp2 - _tmp3*_tmp5 + yhat_0;
-    obs_next[0] = out[0], obs_next[24 + 0] = out[1], obs_next[48 + 0] = out[2], obs_next[72 + 0] = out[3];
-    out = -_tmp5*_tmp8 + _tmp6 + ((1.0/2.0))*_tmp7 + yhat_1;
-    obs_next[1] = out[0], obs_next[24 + 1] = out[1], obs_next[48 + 1] = out[2], obs_next[72 + 1] = out[3];
-    out = ((1.0/2.0))*_tmp10 - _tmp11*_tmp5 + _tmp9 + yhat_2;
-    obs_next[2] = out[0], obs_next[24 + 2] = out[1], obs_next[48 + 2] = out[2], obs_next[72 + 2] = out[3];
-    out = _tmp12 + ((1.0/2.0))*_tmp13 - _tmp14*_tmp16 + yhat_3;
-    obs_next[3] = out[0], obs_next[24 + 3] = out[1], obs_next[48 + 3] = out[2], obs_next[72 + 3] = out[3];
-    out = -_tmp16*_tmp19 + _tmp17 + ((1.0/2.0))*_tmp18 + yhat_4;
-    obs_next[4] = out[0], obs_next[24 + 4] = out[1], obs_next[48 + 4] = out[2], obs_next[72 + 4] = out[3];
-    out = -_tmp16*_tmp22 + _tmp20 + ((1.0/2.0))*_tmp21 + yhat_5;
-    obs_next[5] = out[0], obs_next[24 + 5] = out[1], obs_next[48 + 5] = out[2], obs_next[72 + 5] = out[3];
-    out = -_tmp16*_tmp25 + _tmp23 + ((1.0/2.0))*_tmp24 + yhat_6;
-    obs_next[6] = out[0], obs_next[24 + 6] = out[1], obs_next[48 + 6] = out[2], obs_next[72 + 6] = out[3];
-    out = -_tmp16*_tmp28 + _tmp26 + ((1.0/2.0))*_tmp27 + yhat_7;
-    obs_next[7] = out[0], obs_next[24 + 7] = out[1], obs_next[48 + 7] = out[2], obs_next[72 + 7] = out[3];
-    out = -_tmp3*_tmp32 + dobs_0 + h_obs*robs_0;
-    obs_next[8] = out[0], obs_next[24 + 8] = out[1], obs_next[48 + 8] = out[2], obs_next[72 + 8] = out[3];
-    out = -_tmp32*_tmp8 + dobs_1 + h_obs*robs_1;
-    obs_next[9] = out[0], obs_next[24 + 9] = out[1], obs_next[48 + 9] = out[2], obs_next[72 + 9] = out[3];
-    out = -_tmp11*_tmp32 + dobs_2 + h_obs*robs_2;
-    obs_next[10] = out[0], obs_next[24 + 10] = out[1], obs_next[48 + 10] = out[2], obs_next[72 + 10] = out[3];
-    out = -_tmp14*_tmp35 + dobs_3 + h_obs*robs_3;
-    obs_next[11] = out[0], obs_next[24 + 11] = out[1], obs_next[48 + 11] = out[2], obs_next[72 + 11] = out[3];
-    out = -_tmp19*_tmp35 + dobs_4 + h_obs*robs_4;
-    obs_next[12] = out[0], obs_next[24 + 12] = out[1], obs_next[48 + 12] = out[2], obs_next[72 + 12] = out[3];
-    out = -_tmp22*_tmp35 + dobs_5 + h_obs*robs_5;
-    obs_next[13] = out[0], obs_next[24 + 13] = out[1], obs_next[48 + 13] = out[2], obs_next[72 + 13] = out[3];
-    out = -_tmp25*_tmp35 + dobs_6 + h_obs*robs_6;
-    obs_next[14] = out[0], obs_next[24 + 14] = out[1], obs_next[48 + 14] = out[2], obs_next[72 + 14] = out[3];
-    out = -_tmp28*_tmp35 + dobs_7 + h_obs*robs_7;
-    obs_next[15] = out[0], obs_next[24 + 15] = out[1], obs_next[48 + 15] = out[2], obs_next[72 + 15] = out[3];
-    out = -_tmp3*_tmp37 + robs_0;
-    obs_next[16] = out[0], obs_next[24 + 16] = out[1], obs_next[48 + 16] = out[2], obs_next[72 + 16] = out[3];
-    out = -_tmp37*_tmp8 + robs_1;
-    obs_next[17] = out[0], obs_next[24 + 17] = out[1], obs_next[48 + 17] = out[2], obs_next[72 + 17] = out[3];
-    out = -_tmp11*_tmp37 + robs_2;
-    obs_next[18] = out[0], obs_next[24 + 18] = out[1], obs_next[48 + 18] = out[2], obs_next[72 + 18] = out[3];
-    out = -_tmp14*_tmp38 + robs_3;
-    obs_next[19] = out[0], obs_next[24 + 19] = out[1], obs_next[48 + 19] = out[2], obs_next[72 + 19] = out[3];
-    out = -_tmp19*_tmp38 + robs_4;
-    obs_next[20] = out[0], obs_next[24 + 20] = out[1], obs_next[48 + 20] = out[2], obs_next[72 + 20] = out[3];
-    out = -_tmp22*_tmp38 + robs_5;
-    obs_next[21] = out[0], obs_next[24 + 21] = out[1], obs_next[48 + 21] = out[2], obs_next[72 + 21] = out[3];
-    out = -_tmp25*_tmp38 + robs_6;
-    obs_next[22] = out[0], obs_next[24 + 22] = out[1], obs_next[48 + 22] = out[2], obs_next[72 + 22] = out[3];
-    out = -_tmp28*_tmp38 + robs_7;
-    obs_next[23] = out[0], obs_next[24 + 23] = out[1], obs_next[48 + 23] = out[2], obs_next[72 + 23] = out[3];
+    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
+    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
+    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
+    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
+    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
+    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
+    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
+    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
+    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
+    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
+    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
+    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
+    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
+    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
+    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
+    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
+    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
+    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
+    const slungload_v4d u1_x = {u[0], u[u_stride + 0], u[2 * u_stride + 0], u[3 * u_stride + 0]};
+    const slungload_v4d u1_y = {u[1], u[u_stride + 1], u[2 * u_stride + 1], u[3 * u_stride + 1]};
+    const slungload_v4d u1_z = {u[2], u[u_stride + 2], u[2 * u_stride + 2], u[3 * u_stride + 2]};
+    const slungload_v4d u2_x = {u[3], u[u_stride + 3], u[2 * u_stride + 3], u[3 * u_stride + 3]};
+    const slungload_v4d u2_y = {u[4], u[u_stride + 4], u[2 * u_stride + 4], u[3 * u_stride + 4]};
+    const slungload_v4d u2_z = {u[5], u[u_stride + 5], u[2 * u_stride + 5], u[3 * u_stride + 5]};
+    const slungload_v4d F_x = {f[0], f[f_stride + 0], f[2 * f_stride + 0], f[3 * f_stride + 0]};
+    const slungload_v4d F_y = {f[1], f[f_stride + 1], f[2 * f_stride + 1], f[3 * f_stride + 1]};
+    const slungload_v4d F_z = {f[2], f[f_stride + 2], f[2 * f_stride + 2], f[3 * f_stride + 2]};
+    const slungload_v4d F1_x = {f[3], f[f_stride + 3], f[2 * f_stride + 3], f[3 * f_stride + 3]};
+    const slungload_v4d F1_y = {f[4], f[f_stride + 4], f[2 * f_stride + 4], f[3 * f_stride + 4]};
+    const slungload_v4d F1_z = {f[5], f[f_stride + 5], f[2 * f_stride + 5], f[3 * f_stride + 5]};
+    const slungload_v4d F2_x = {f[6], f[f_stride + 6], f[2 * f_stride + 6], f[3 * f_stride + 6]};
+    const slungload_v4d F2_y = {f[7], f[f_stride + 7], f[2 * f_stride + 7], f[3 * f_stride + 7]};
+    const slungload_v4d F2_z = {f[8], f[f_stride + 8], f[2 * f_stride + 8], f[3 * f_stride + 8]};
+    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
+    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
+    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
+    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
+    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
+    const slungload_v4d g = {P[7], P[P_stride + 7], P[2 * P_stride + 7], P[3 * P_stride + 7]};
+    const slungload_v4d inv_l1 = 1.0/((l1));
+    const slungload_v4d inv_l2 = 1.0/((l2));
+    const slungload_v4d inv_m1 = 1.0/((m1));
+    const slungload_v4d inv_m2 = 1.0/((m2));
+    const slungload_v4d k1 = inv_m1*m;
+    const slungload_v4d k2 = inv_m2*m;
+    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
+    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
+    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
+    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
+    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
+    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
+    const slungload_v4d _tmp0 = k1 + 1;
+    const slungload_v4d _tmp1 = k2 + 1;
+    const slungload_v4d _tmp2 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
+    const slungload_v4d _tmp3 = 1.0/((_tmp0*_tmp1 - ((_tmp2)*(_tmp2))));
+    const slungload_v4d _tmp4 = 1.0/((m));
+    const slungload_v4d _tmp5 = F1_x + u1_x;
+    const slungload_v4d _tmp6 = F1_y + u1_y;
+    const slungload_v4d _tmp7 = F1_z + u1_z;
+    const slungload_v4d _tmp8 = -_tmp4*(F_x*n1_x + F_y*n1_y + F_z*n1_z) + inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z))) + inv_m1*(_tmp5*n1_x + _tmp6*n1_y + _tmp7*n1_z);
+    const slungload_v4d _tmp9 = F2_x + u2_x;
+    const slungload_v4d _tmp10 = F2_y + u2_y;
+    const slungload_v4d _tmp11 = F2_z + u2_z;
+    const slungload_v4d _tmp12 = -_tmp4*(F_x*n2_x + F_y*n2_y + F_z*n2_z) + inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z))) + inv_m2*(_tmp10*n2_y + _tmp11*n2_z + _tmp9*n2_x);
+    const slungload_v4d T1_per_m = _tmp3*(_tmp1*_tmp8 - _tmp12*_tmp2);
+    const slungload_v4d _tmp13 = T1_per_m*n1_x;
+    const slungload_v4d _tmp14 = T1_per_m*n1_y;
+    const slungload_v4d _tmp15 = T1_per_m*n1_z;
+    const slungload_v4d T2_per_m = _tmp3*(_tmp0*_tmp12 - _tmp2*_tmp8);
+    const slungload_v4d _tmp16 = T2_per_m*n2_x;
+    const slungload_v4d _tmp17 = T2_per_m*n2_y;
+    const slungload_v4d _tmp18 = T2_per_m*n2_z;
+    out = v_x;
+    zdot[0] = out[0], zdot[18 + 0] = out[1], zdot[36 + 0] = out[2], zdot[54 + 0] = out[3];
+    out = v_y;
+    zdot[1] = out[0], zdot[18 + 1] = out[1], zdot[36 + 1] = out[2], zdot[54 + 1] = out[3];
+    out = v_z;
+    zdot[2] = out[0], zdot[18 + 2] = out[1], zdot[36 + 2] = out[2], zdot[54 + 2] = out[3];
+    out = v1_x;
+    zdot[3] = out[0], zdot[18 + 3] = out[1], zdot[36 + 3] = out[2], zdot[54 + 3] = out[3];
+    out = v1_y;
+    zdot[4] = out[0], zdot[18 + 4] = out[1], zdot[36 + 4] = out[2], zdot[54 + 4] = out[3];
+    out = v1_z;
+    zdot[5] = out[0], zdot[18 + 5] = out[1], zdot[36 + 5] = out[2], zdot[54 + 5] = out[3];
+    out = v2_x;
+    zdot[6] = out[0], zdot[18 + 6] = out[1], zdot[36 + 6] = out[2], zdot[54 + 6] = out[3];
+    out = v2_y;
+    zdot[7] = out[0], zdot[18 + 7] = out[1], zdot[36 + 7] = out[2], zdot[54 + 7] = out[3];
+    out = v2_z;
+    zdot[8] = out[0], zdot[18 + 8] = out[1], zdot[36 + 8] = out[2], zdot[54 + 8] = out[3];
+    out = F_x*_tmp4 + _tmp13 + _tmp16;
+    zdot[9] = out[0], zdot[18 + 9] = out[1], zdot[36 + 9] = out[2], zdot[54 + 9] = out[3];
+    out = F_y*_tmp4 + _tmp14 + _tmp17;
+    zdot[10] = out[0], zdot[18 + 10] = out[1], zdot[36 + 10] = out[2], zdot[54 + 10] = out[3];
+    out = F_z*_tmp4 + _tmp15 + _tmp18 - g;
+    zdot[11] = out[0], zdot[18 + 11] = out[1], zdot[36 + 11] = out[2], zdot[54 + 11] = out[3];
+    out = -_tmp13*k1 + _tmp5*inv_m1;
+    zdot[12] = out[0], zdot[18 + 12] = out[1], zdot[36 + 12] = out[2], zdot[54 + 12] = out[3];
+    out = -_tmp14*k1 + _tmp6*inv_m1;
+    zdot[13] = out[0], zdot[18 + 13] = out[1], zdot[36 + 13] = out[2], zdot[54 + 13] = out[3];
+    out = -_tmp15*k1 + _tmp7*inv_m1 - g;
+    zdot[14] = out[0], zdot[18 + 14] = out[1], zdot[36 + 14] = out[2], zdot[54 + 14] = out[3];
+    out = -_tmp16*k2 + _tmp9*inv_m2;
+    zdot[15] = out[0], zdot[18 + 15] = out[1], zdot[36 + 15] = out[2], zdot[54 + 15] = out[3];
+    out = _tmp10*inv_m2 - _tmp17*k2;
+    zdot[16] = out[0], zdot[18 + 16] = out[1], zdot[36 + 16] = out[2], zdot[54 + 16] = out[3];
+    out = _tmp11*inv_m2 - _tmp18*k2 - g;
+    zdot[17] = out[0], zdot[18 + 17] = out[1], zdot[36 + 17] = out[2], zdot[54 + 17] = out[3];
     return SLUNGLOAD_OK;
 }
 #endif
 
-long slungload_rejection_observer_step_batch(long n, const double *x, long x_stride, const double *b, long b_stride, const double *obs, long obs_stride, const double *observer, long observer_stride, double *obs_next)
+long slungload_forced_vector_field_batch(long n, const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *P, long P_stride, double *zdot)
 {
     long i = 0, first_failure = 0;
 #if SLUNGLOAD_LANES_AVX
     if (slungload_lanes_available())
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            if (slungload_rejection_observer_step_lanes(x + i * x_stride, x_stride, b + i * b_stride, b_stride, obs + i * obs_stride, obs_stride, observer + i * observer_stride, observer_stride, obs_next + i * 24) != SLUNGLOAD_OK)
+            if (slungload_forced_vector_field_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, f + i * f_stride, f_stride, P + i * P_stride, P_stride, zdot + i * 18) != SLUNGLOAD_OK)
                 break; /* a lane failed: point by point from this block, which records the failure */
 #endif
     for (; i < n; ++i) {
-        if (slungload_rejection_observer_step(x + i * x_stride, b + i * b_stride, obs + i * obs_stride, observer + i * observer_stride, obs_next + i * 24) != SLUNGLOAD_OK && !first_failure)
+        if (slungload_forced_vector_field(z + i * z_stride, u + i * u_stride, f + i * f_stride, P + i * P_stride, zdot + i * 18) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
     return first_failure;
 }
 
-/* the checks of slungload_rejection_observer_step_checked before and after the kernel (one point) */
-static int slungload_rejection_observer_step_inputs_ok(const double *x, const double *b, const double *obs, const double *observer)
+/* the checks of slungload_forced_vector_field_checked before and after the kernel (one point) */
+static int slungload_forced_vector_field_inputs_ok(const double *z, const double *u, const double *f, const double *P)
 {
-    if (!slungload_all_finite(x, 16)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(b, 8)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(obs, 24)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(observer, 3)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(u, 6)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(f, 9)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
     return SLUNGLOAD_OK;
 }
 
-static int slungload_rejection_observer_step_outputs_finite(const double *obs_next)
+static int slungload_forced_vector_field_outputs_finite(const double *zdot)
 {
-    return slungload_all_finite(obs_next, 24);
+    return slungload_all_finite(zdot, 18);
 }
 
-int slungload_rejection_observer_step_checked(const double *x, const double *b, const double *obs, const double *observer, double *obs_next)
+int slungload_forced_vector_field_checked(const double *z, const double *u, const double *f, const double *P, double *zdot)
 {
-    int status = slungload_rejection_observer_step_inputs_ok(x, b, obs, observer);
+    int status = slungload_forced_vector_field_inputs_ok(z, u, f, P);
     if (status != SLUNGLOAD_OK) return status;
-    status = slungload_rejection_observer_step(x, b, obs, observer, obs_next);
+    status = slungload_forced_vector_field(z, u, f, P, zdot);
     if (status != SLUNGLOAD_OK) return status;
-    return slungload_rejection_observer_step_outputs_finite(obs_next) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+    return slungload_forced_vector_field_outputs_finite(zdot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
-long slungload_rejection_observer_step_batch_checked(long n, const double *x, long x_stride, const double *b, long b_stride, const double *obs, long obs_stride, const double *observer, long observer_stride, double *obs_next)
+long slungload_forced_vector_field_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *P, long P_stride, double *zdot)
 {
     long i = 0;
 #if SLUNGLOAD_LANES_AVX
@@ -3784,19 +3443,19 @@ long slungload_rejection_observer_step_batch_checked(long n, const double *x, lo
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
             long j;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (slungload_rejection_observer_step_inputs_ok(x + j * x_stride, b + j * b_stride, obs + j * obs_stride, observer + j * observer_stride) != SLUNGLOAD_OK)
+                if (slungload_forced_vector_field_inputs_ok(z + j * z_stride, u + j * u_stride, f + j * f_stride, P + j * P_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
-            if (slungload_rejection_observer_step_lanes(x + i * x_stride, x_stride, b + i * b_stride, b_stride, obs + i * obs_stride, obs_stride, observer + i * observer_stride, observer_stride, obs_next + i * 24) != SLUNGLOAD_OK)
+            if (slungload_forced_vector_field_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, f + i * f_stride, f_stride, P + i * P_stride, P_stride, zdot + i * 18) != SLUNGLOAD_OK)
                 break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_rejection_observer_step_outputs_finite(obs_next + j * 24))
+                if (!slungload_forced_vector_field_outputs_finite(zdot + j * 18))
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
         }
 #endif
     for (; i < n; ++i)
-        if (slungload_rejection_observer_step_checked(x + i * x_stride, b + i * b_stride, obs + i * obs_stride, observer + i * observer_stride, obs_next + i * 24) != SLUNGLOAD_OK)
+        if (slungload_forced_vector_field_checked(z + i * z_stride, u + i * u_stride, f + i * f_stride, P + i * P_stride, zdot + i * 18) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
 }

@@ -8,9 +8,8 @@
  * One of 5 C files (slungload_runtime.c, slungload_kernels_1.c, slungload_kernels_2.c, slungload_kernels_3.c, slungload_kernels_4.c): compile them all, e.g.
  *   cc -std=c99 -O2 -Igenerated -c generated/slungload_*.c
  * See slungload_kernels.h for the layout of every argument.
- * This part: tensions, vector_field_jacobian, N_flow, theta_flow, input_transform, nu_cl,
- *   closed_loop_input, attitude_vector_field, attitude_input, rejection_channels,
- *   closed_loop_input_rejecting, nu_rejecting_rate, attitude_input_rejecting, hybrid_tensions.
+ * This part: vector_field_jacobian, theta_flow, state_transform_inverse, nu_cl, attitude_vector_field,
+ *   state_transform_rate, rejection_channels, nu_rejecting_rate, cable_impulse.
  */
 #include "slungload_kernels.h"
 
@@ -72,194 +71,6 @@ SLUNGLOAD_V_LIBM2(pow)
 
 typedef int slungload_lanes_unit; /* ISO C: a translation unit must declare something, lanes or not */
 
-
-int slungload_tensions(const double *z, const double *u, const double *P, double *T)
-{
-    /* Total ops: 69 */
-
-    /* Input arrays */
-    const double p_x = z[0];
-    const double p_y = z[1];
-    const double p_z = z[2];
-    const double p1_x = z[3];
-    const double p1_y = z[4];
-    const double p1_z = z[5];
-    const double p2_x = z[6];
-    const double p2_y = z[7];
-    const double p2_z = z[8];
-    const double v_x = z[9];
-    const double v_y = z[10];
-    const double v_z = z[11];
-    const double v1_x = z[12];
-    const double v1_y = z[13];
-    const double v1_z = z[14];
-    const double v2_x = z[15];
-    const double v2_y = z[16];
-    const double v2_z = z[17];
-    const double u1_x = u[0];
-    const double u1_y = u[1];
-    const double u1_z = u[2];
-    const double u2_x = u[3];
-    const double u2_y = u[4];
-    const double u2_z = u[5];
-    const double m = P[0];
-    const double m1 = P[1];
-    const double m2 = P[2];
-    const double l1 = P[3];
-    const double l2 = P[4];
-
-    /* Intermediate terms (18) */
-    const double inv_l1 = 1.0/((l1));
-    const double inv_l2 = 1.0/((l2));
-    const double inv_m1 = 1.0/((m1));
-    const double inv_m2 = 1.0/((m2));
-    const double k1 = inv_m1*m;
-    const double k2 = inv_m2*m;
-    const double n1_x = inv_l1*(p1_x - p_x);
-    const double n1_y = inv_l1*(p1_y - p_y);
-    const double n1_z = inv_l1*(p1_z - p_z);
-    const double n2_x = inv_l2*(p2_x - p_x);
-    const double n2_y = inv_l2*(p2_y - p_y);
-    const double n2_z = inv_l2*(p2_z - p_z);
-    const double _tmp0 = k2 + 1;
-    const double _tmp1 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z))) + inv_m1*(n1_x*u1_x + n1_y*u1_y + n1_z*u1_z);
-    const double _tmp2 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
-    const double _tmp3 = inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z))) + inv_m2*(n2_x*u2_x + n2_y*u2_y + n2_z*u2_z);
-    const double _tmp4 = k1 + 1;
-    const double _tmp5 = m/(_tmp0*_tmp4 - ((_tmp2)*(_tmp2)));
-
-    /* Output terms */
-    T[0] = _tmp5*(_tmp0*_tmp1 - _tmp2*_tmp3);
-    T[1] = _tmp5*(-_tmp1*_tmp2 + _tmp3*_tmp4);
-    return SLUNGLOAD_OK;
-}
-#if SLUNGLOAD_LANES_AVX
-
-/* slungload_tensions at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
- * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET int slungload_tensions_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *T)
-{
-    slungload_v4d out;
-    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
-    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
-    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
-    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
-    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
-    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
-    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
-    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
-    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
-    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
-    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
-    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
-    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
-    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
-    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
-    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
-    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
-    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
-    const slungload_v4d u1_x = {u[0], u[u_stride + 0], u[2 * u_stride + 0], u[3 * u_stride + 0]};
-    const slungload_v4d u1_y = {u[1], u[u_stride + 1], u[2 * u_stride + 1], u[3 * u_stride + 1]};
-    const slungload_v4d u1_z = {u[2], u[u_stride + 2], u[2 * u_stride + 2], u[3 * u_stride + 2]};
-    const slungload_v4d u2_x = {u[3], u[u_stride + 3], u[2 * u_stride + 3], u[3 * u_stride + 3]};
-    const slungload_v4d u2_y = {u[4], u[u_stride + 4], u[2 * u_stride + 4], u[3 * u_stride + 4]};
-    const slungload_v4d u2_z = {u[5], u[u_stride + 5], u[2 * u_stride + 5], u[3 * u_stride + 5]};
-    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
-    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
-    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
-    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
-    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
-    const slungload_v4d inv_l1 = 1.0/((l1));
-    const slungload_v4d inv_l2 = 1.0/((l2));
-    const slungload_v4d inv_m1 = 1.0/((m1));
-    const slungload_v4d inv_m2 = 1.0/((m2));
-    const slungload_v4d k1 = inv_m1*m;
-    const slungload_v4d k2 = inv_m2*m;
-    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
-    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
-    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
-    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
-    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
-    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
-    const slungload_v4d _tmp0 = k2 + 1;
-    const slungload_v4d _tmp1 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z))) + inv_m1*(n1_x*u1_x + n1_y*u1_y + n1_z*u1_z);
-    const slungload_v4d _tmp2 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
-    const slungload_v4d _tmp3 = inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z))) + inv_m2*(n2_x*u2_x + n2_y*u2_y + n2_z*u2_z);
-    const slungload_v4d _tmp4 = k1 + 1;
-    const slungload_v4d _tmp5 = m/(_tmp0*_tmp4 - ((_tmp2)*(_tmp2)));
-    out = _tmp5*(_tmp0*_tmp1 - _tmp2*_tmp3);
-    T[0] = out[0], T[2 + 0] = out[1], T[4 + 0] = out[2], T[6 + 0] = out[3];
-    out = _tmp5*(-_tmp1*_tmp2 + _tmp3*_tmp4);
-    T[1] = out[0], T[2 + 1] = out[1], T[4 + 1] = out[2], T[6 + 1] = out[3];
-    return SLUNGLOAD_OK;
-}
-#endif
-
-long slungload_tensions_batch(long n, const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *T)
-{
-    long i = 0, first_failure = 0;
-#if SLUNGLOAD_LANES_AVX
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            if (slungload_tensions_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, T + i * 2) != SLUNGLOAD_OK)
-                break; /* a lane failed: point by point from this block, which records the failure */
-#endif
-    for (; i < n; ++i) {
-        if (slungload_tensions(z + i * z_stride, u + i * u_stride, P + i * P_stride, T + i * 2) != SLUNGLOAD_OK && !first_failure)
-            first_failure = i + 1;
-    }
-    return first_failure;
-}
-
-/* the checks of slungload_tensions_checked before and after the kernel (one point) */
-static int slungload_tensions_inputs_ok(const double *z, const double *u, const double *P)
-{
-    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(u, 6)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
-    return SLUNGLOAD_OK;
-}
-
-static int slungload_tensions_outputs_finite(const double *T)
-{
-    return slungload_all_finite(T, 2);
-}
-
-int slungload_tensions_checked(const double *z, const double *u, const double *P, double *T)
-{
-    int status = slungload_tensions_inputs_ok(z, u, P);
-    if (status != SLUNGLOAD_OK) return status;
-    status = slungload_tensions(z, u, P, T);
-    if (status != SLUNGLOAD_OK) return status;
-    return slungload_tensions_outputs_finite(T) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
-}
-
-long slungload_tensions_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *T)
-{
-    long i = 0;
-#if SLUNGLOAD_LANES_AVX
-    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
-     * fails, one point at a time (which finds the point and its status) */
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
-            long j;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (slungload_tensions_inputs_ok(z + j * z_stride, u + j * u_stride, P + j * P_stride) != SLUNGLOAD_OK)
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-            if (slungload_tensions_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, T + i * 2) != SLUNGLOAD_OK)
-                break;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_tensions_outputs_finite(T + j * 2))
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-        }
-#endif
-    for (; i < n; ++i)
-        if (slungload_tensions_checked(z + i * z_stride, u + i * u_stride, P + i * P_stride, T + i * 2) != SLUNGLOAD_OK)
-            return i + 1;
-    return 0;
-}
 
 int slungload_vector_field_jacobian(const double *z, const double *u, const double *P, double *dZ_dz, double *dZ_du)
 {
@@ -1142,382 +953,6 @@ long slungload_vector_field_jacobian_batch_checked(long n, const double *z, long
     return 0;
 }
 
-int slungload_N_flow(const double *z, const double *P, double *N, double *N1, double *A_N, double *B_N)
-{
-    /* Total ops: 290 */
-
-    /* Input arrays */
-    const double p_x = z[0];
-    const double p_y = z[1];
-    const double p_z = z[2];
-    const double p1_x = z[3];
-    const double p1_y = z[4];
-    const double p1_z = z[5];
-    const double p2_x = z[6];
-    const double p2_y = z[7];
-    const double p2_z = z[8];
-    const double v_x = z[9];
-    const double v_y = z[10];
-    const double v_z = z[11];
-    const double v1_x = z[12];
-    const double v1_y = z[13];
-    const double v1_z = z[14];
-    const double v2_x = z[15];
-    const double v2_y = z[16];
-    const double v2_z = z[17];
-    const double m = P[0];
-    const double m1 = P[1];
-    const double m2 = P[2];
-    const double l1 = P[3];
-    const double l2 = P[4];
-    const double w1 = P[5];
-    const double w2 = P[6];
-
-    /* Intermediate terms (79) */
-    const double inv_l1 = 1.0/((l1));
-    const double inv_l2 = 1.0/((l2));
-    const double inv_m1 = 1.0/((m1));
-    const double inv_m2 = 1.0/((m2));
-    const double k1 = inv_m1*m;
-    const double k2 = inv_m2*m;
-    const double n1_x = inv_l1*(p1_x - p_x);
-    const double n1_y = inv_l1*(p1_y - p_y);
-    const double n1_z = inv_l1*(p1_z - p_z);
-    const double n2_x = inv_l2*(p2_x - p_x);
-    const double n2_y = inv_l2*(p2_y - p_y);
-    const double n2_z = inv_l2*(p2_z - p_z);
-    const double nd1_x = inv_l1*(v1_x - v_x);
-    const double nd1_y = inv_l1*(v1_y - v_y);
-    const double nd1_z = inv_l1*(v1_z - v_z);
-    const double nd2_x = inv_l2*(v2_x - v_x);
-    const double nd2_y = inv_l2*(v2_y - v_y);
-    const double nd2_z = inv_l2*(v2_z - v_z);
-    const double _tmp0 = k1 + 1;
-    const double _tmp1 = k2 + 1;
-    const double _tmp2 = n1_x*n2_x;
-    const double _tmp3 = n1_y*n2_y;
-    const double _tmp4 = n1_z*n2_z;
-    const double _tmp5 = _tmp2 + _tmp3 + _tmp4;
-    const double _tmp6 = 1.0/((_tmp0*_tmp1 - ((_tmp5)*(_tmp5))));
-    const double _tmp7 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
-    const double _tmp8 = ((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z));
-    const double _tmp9 = _tmp1*_tmp7 - _tmp5*_tmp8*inv_l2;
-    const double _tmp10 = _tmp9*n1_x;
-    const double _tmp11 = _tmp0*_tmp8*inv_l2 - _tmp5*_tmp7;
-    const double _tmp12 = _tmp11*n2_x;
-    const double _tmp13 = _tmp10 + _tmp12;
-    const double _tmp14 = 1.0/((l1));
-    const double _tmp15 = _tmp14*w1;
-    const double _tmp16 = w2/l2;
-    const double _tmp17 = _tmp9*n1_y;
-    const double _tmp18 = _tmp11*n2_y;
-    const double _tmp19 = _tmp17 + _tmp18;
-    const double _tmp20 = _tmp9*n1_z;
-    const double _tmp21 = _tmp11*n2_z;
-    const double _tmp22 = _tmp20 + _tmp21;
-    const double _tmp23 = _tmp1*n1_x;
-    const double _tmp24 = _tmp5*n2_x;
-    const double _tmp25 = _tmp16*(-_tmp23 + _tmp24*k2 + _tmp24);
-    const double _tmp26 = _tmp1*_tmp6;
-    const double _tmp27 = _tmp26*((n1_x)*(n1_x));
-    const double _tmp28 = _tmp5*_tmp6;
-    const double _tmp29 = -_tmp2*_tmp28 - 1;
-    const double _tmp30 = _tmp6*inv_m1;
-    const double _tmp31 = _tmp30*(-_tmp15*(_tmp23*k1 + _tmp23 - _tmp24) + _tmp25);
-    const double _tmp32 = _tmp0*n2_x;
-    const double _tmp33 = _tmp5*n1_x;
-    const double _tmp34 = -_tmp32 + _tmp33*k1 + _tmp33;
-    const double _tmp35 = _tmp0*_tmp6;
-    const double _tmp36 = _tmp35*((n2_x)*(n2_x));
-    const double _tmp37 = _tmp6*inv_m2;
-    const double _tmp38 = _tmp37*(_tmp14*_tmp34*w1 - _tmp16*(_tmp32*k2 + _tmp32 - _tmp33));
-    const double _tmp39 = _tmp1*n1_y;
-    const double _tmp40 = _tmp5*n2_y;
-    const double _tmp41 = _tmp16*(-_tmp39 + _tmp40*k2 + _tmp40);
-    const double _tmp42 = _tmp30*(-_tmp15*(_tmp39*k1 + _tmp39 - _tmp40) + _tmp41);
-    const double _tmp43 = _tmp26*((n1_y)*(n1_y));
-    const double _tmp44 = -_tmp28*_tmp3 - 1;
-    const double _tmp45 = _tmp0*n2_y;
-    const double _tmp46 = _tmp5*n1_y;
-    const double _tmp47 = -_tmp45 + _tmp46*k1 + _tmp46;
-    const double _tmp48 = _tmp37*(_tmp14*_tmp47*w1 - _tmp16*(_tmp45*k2 + _tmp45 - _tmp46));
-    const double _tmp49 = _tmp35*((n2_y)*(n2_y));
-    const double _tmp50 = _tmp1*n1_z;
-    const double _tmp51 = _tmp5*n2_z;
-    const double _tmp52 = _tmp16*(-_tmp50 + _tmp51*k2 + _tmp51);
-    const double _tmp53 = _tmp30*(-_tmp15*(_tmp50*k1 + _tmp50 - _tmp51) + _tmp52);
-    const double _tmp54 = _tmp26*((n1_z)*(n1_z));
-    const double _tmp55 = -_tmp28*_tmp4 - 1;
-    const double _tmp56 = _tmp0*n2_z;
-    const double _tmp57 = _tmp5*n1_z;
-    const double _tmp58 = -_tmp56 + _tmp57*k1 + _tmp57;
-    const double _tmp59 = _tmp37*(_tmp14*_tmp58*w1 - _tmp16*(_tmp56*k2 + _tmp56 - _tmp57));
-    const double _tmp60 = _tmp35*((n2_z)*(n2_z));
-
-    /* Output terms */
-    N[0] = n1_x*w1 + n2_x*w2;
-    N[1] = n1_y*w1 + n2_y*w2;
-    N[2] = n1_z*w1 + n2_z*w2;
-    N1[0] = nd1_x*w1 + nd2_x*w2;
-    N1[1] = nd1_y*w1 + nd2_y*w2;
-    N1[2] = nd1_z*w1 + nd2_z*w2;
-    A_N[0] = -_tmp6*(_tmp15*(_tmp10*k1 + _tmp13) + _tmp16*(_tmp12*k2 + _tmp13));
-    A_N[1] = -_tmp6*(_tmp15*(_tmp17*k1 + _tmp19) + _tmp16*(_tmp18*k2 + _tmp19));
-    A_N[2] = -_tmp6*(_tmp15*(_tmp20*k1 + _tmp22) + _tmp16*(_tmp21*k2 + _tmp22));
-    B_N[0] = inv_m1*(-_tmp15*(_tmp27*k1 + _tmp27 + _tmp29) + _tmp25*_tmp6*n1_x);
-    B_N[1] = _tmp31*n1_y;
-    B_N[2] = _tmp31*n1_z;
-    B_N[3] = inv_m2*(_tmp14*_tmp34*_tmp6*n2_x*w1 - _tmp16*(_tmp29 + _tmp36*k2 + _tmp36));
-    B_N[4] = _tmp38*n2_y;
-    B_N[5] = _tmp38*n2_z;
-    B_N[6] = _tmp42*n1_x;
-    B_N[7] = inv_m1*(-_tmp15*(_tmp43*k1 + _tmp43 + _tmp44) + _tmp41*_tmp6*n1_y);
-    B_N[8] = _tmp42*n1_z;
-    B_N[9] = _tmp48*n2_x;
-    B_N[10] = inv_m2*(_tmp14*_tmp47*_tmp6*n2_y*w1 - _tmp16*(_tmp44 + _tmp49*k2 + _tmp49));
-    B_N[11] = _tmp48*n2_z;
-    B_N[12] = _tmp53*n1_x;
-    B_N[13] = _tmp53*n1_y;
-    B_N[14] = inv_m1*(-_tmp15*(_tmp54*k1 + _tmp54 + _tmp55) + _tmp52*_tmp6*n1_z);
-    B_N[15] = _tmp59*n2_x;
-    B_N[16] = _tmp59*n2_y;
-    B_N[17] = inv_m2*(_tmp14*_tmp58*_tmp6*n2_z*w1 - _tmp16*(_tmp55 + _tmp60*k2 + _tmp60));
-    return SLUNGLOAD_OK;
-}
-#if SLUNGLOAD_LANES_AVX
-
-/* slungload_N_flow at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
- * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET int slungload_N_flow_lanes(const double *z, long z_stride, const double *P, long P_stride, double *N, double *N1, double *A_N, double *B_N)
-{
-    slungload_v4d out;
-    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
-    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
-    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
-    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
-    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
-    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
-    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
-    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
-    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
-    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
-    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
-    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
-    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
-    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
-    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
-    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
-    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
-    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
-    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
-    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
-    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
-    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
-    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
-    const slungload_v4d w1 = {P[5], P[P_stride + 5], P[2 * P_stride + 5], P[3 * P_stride + 5]};
-    const slungload_v4d w2 = {P[6], P[P_stride + 6], P[2 * P_stride + 6], P[3 * P_stride + 6]};
-    const slungload_v4d inv_l1 = 1.0/((l1));
-    const slungload_v4d inv_l2 = 1.0/((l2));
-    const slungload_v4d inv_m1 = 1.0/((m1));
-    const slungload_v4d inv_m2 = 1.0/((m2));
-    const slungload_v4d k1 = inv_m1*m;
-    const slungload_v4d k2 = inv_m2*m;
-    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
-    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
-    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
-    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
-    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
-    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
-    const slungload_v4d nd1_x = inv_l1*(v1_x - v_x);
-    const slungload_v4d nd1_y = inv_l1*(v1_y - v_y);
-    const slungload_v4d nd1_z = inv_l1*(v1_z - v_z);
-    const slungload_v4d nd2_x = inv_l2*(v2_x - v_x);
-    const slungload_v4d nd2_y = inv_l2*(v2_y - v_y);
-    const slungload_v4d nd2_z = inv_l2*(v2_z - v_z);
-    const slungload_v4d _tmp0 = k1 + 1;
-    const slungload_v4d _tmp1 = k2 + 1;
-    const slungload_v4d _tmp2 = n1_x*n2_x;
-    const slungload_v4d _tmp3 = n1_y*n2_y;
-    const slungload_v4d _tmp4 = n1_z*n2_z;
-    const slungload_v4d _tmp5 = _tmp2 + _tmp3 + _tmp4;
-    const slungload_v4d _tmp6 = 1.0/((_tmp0*_tmp1 - ((_tmp5)*(_tmp5))));
-    const slungload_v4d _tmp7 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z)));
-    const slungload_v4d _tmp8 = ((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z));
-    const slungload_v4d _tmp9 = _tmp1*_tmp7 - _tmp5*_tmp8*inv_l2;
-    const slungload_v4d _tmp10 = _tmp9*n1_x;
-    const slungload_v4d _tmp11 = _tmp0*_tmp8*inv_l2 - _tmp5*_tmp7;
-    const slungload_v4d _tmp12 = _tmp11*n2_x;
-    const slungload_v4d _tmp13 = _tmp10 + _tmp12;
-    const slungload_v4d _tmp14 = 1.0/((l1));
-    const slungload_v4d _tmp15 = _tmp14*w1;
-    const slungload_v4d _tmp16 = w2/l2;
-    const slungload_v4d _tmp17 = _tmp9*n1_y;
-    const slungload_v4d _tmp18 = _tmp11*n2_y;
-    const slungload_v4d _tmp19 = _tmp17 + _tmp18;
-    const slungload_v4d _tmp20 = _tmp9*n1_z;
-    const slungload_v4d _tmp21 = _tmp11*n2_z;
-    const slungload_v4d _tmp22 = _tmp20 + _tmp21;
-    const slungload_v4d _tmp23 = _tmp1*n1_x;
-    const slungload_v4d _tmp24 = _tmp5*n2_x;
-    const slungload_v4d _tmp25 = _tmp16*(-_tmp23 + _tmp24*k2 + _tmp24);
-    const slungload_v4d _tmp26 = _tmp1*_tmp6;
-    const slungload_v4d _tmp27 = _tmp26*((n1_x)*(n1_x));
-    const slungload_v4d _tmp28 = _tmp5*_tmp6;
-    const slungload_v4d _tmp29 = -_tmp2*_tmp28 - 1;
-    const slungload_v4d _tmp30 = _tmp6*inv_m1;
-    const slungload_v4d _tmp31 = _tmp30*(-_tmp15*(_tmp23*k1 + _tmp23 - _tmp24) + _tmp25);
-    const slungload_v4d _tmp32 = _tmp0*n2_x;
-    const slungload_v4d _tmp33 = _tmp5*n1_x;
-    const slungload_v4d _tmp34 = -_tmp32 + _tmp33*k1 + _tmp33;
-    const slungload_v4d _tmp35 = _tmp0*_tmp6;
-    const slungload_v4d _tmp36 = _tmp35*((n2_x)*(n2_x));
-    const slungload_v4d _tmp37 = _tmp6*inv_m2;
-    const slungload_v4d _tmp38 = _tmp37*(_tmp14*_tmp34*w1 - _tmp16*(_tmp32*k2 + _tmp32 - _tmp33));
-    const slungload_v4d _tmp39 = _tmp1*n1_y;
-    const slungload_v4d _tmp40 = _tmp5*n2_y;
-    const slungload_v4d _tmp41 = _tmp16*(-_tmp39 + _tmp40*k2 + _tmp40);
-    const slungload_v4d _tmp42 = _tmp30*(-_tmp15*(_tmp39*k1 + _tmp39 - _tmp40) + _tmp41);
-    const slungload_v4d _tmp43 = _tmp26*((n1_y)*(n1_y));
-    const slungload_v4d _tmp44 = -_tmp28*_tmp3 - 1;
-    const slungload_v4d _tmp45 = _tmp0*n2_y;
-    const slungload_v4d _tmp46 = _tmp5*n1_y;
-    const slungload_v4d _tmp47 = -_tmp45 + _tmp46*k1 + _tmp46;
-    const slungload_v4d _tmp48 = _tmp37*(_tmp14*_tmp47*w1 - _tmp16*(_tmp45*k2 + _tmp45 - _tmp46));
-    const slungload_v4d _tmp49 = _tmp35*((n2_y)*(n2_y));
-    const slungload_v4d _tmp50 = _tmp1*n1_z;
-    const slungload_v4d _tmp51 = _tmp5*n2_z;
-    const slungload_v4d _tmp52 = _tmp16*(-_tmp50 + _tmp51*k2 + _tmp51);
-    const slungload_v4d _tmp53 = _tmp30*(-_tmp15*(_tmp50*k1 + _tmp50 - _tmp51) + _tmp52);
-    const slungload_v4d _tmp54 = _tmp26*((n1_z)*(n1_z));
-    const slungload_v4d _tmp55 = -_tmp28*_tmp4 - 1;
-    const slungload_v4d _tmp56 = _tmp0*n2_z;
-    const slungload_v4d _tmp57 = _tmp5*n1_z;
-    const slungload_v4d _tmp58 = -_tmp56 + _tmp57*k1 + _tmp57;
-    const slungload_v4d _tmp59 = _tmp37*(_tmp14*_tmp58*w1 - _tmp16*(_tmp56*k2 + _tmp56 - _tmp57));
-    const slungload_v4d _tmp60 = _tmp35*((n2_z)*(n2_z));
-    out = n1_x*w1 + n2_x*w2;
-    N[0] = out[0], N[3 + 0] = out[1], N[6 + 0] = out[2], N[9 + 0] = out[3];
-    out = n1_y*w1 + n2_y*w2;
-    N[1] = out[0], N[3 + 1] = out[1], N[6 + 1] = out[2], N[9 + 1] = out[3];
-    out = n1_z*w1 + n2_z*w2;
-    N[2] = out[0], N[3 + 2] = out[1], N[6 + 2] = out[2], N[9 + 2] = out[3];
-    out = nd1_x*w1 + nd2_x*w2;
-    N1[0] = out[0], N1[3 + 0] = out[1], N1[6 + 0] = out[2], N1[9 + 0] = out[3];
-    out = nd1_y*w1 + nd2_y*w2;
-    N1[1] = out[0], N1[3 + 1] = out[1], N1[6 + 1] = out[2], N1[9 + 1] = out[3];
-    out = nd1_z*w1 + nd2_z*w2;
-    N1[2] = out[0], N1[3 + 2] = out[1], N1[6 + 2] = out[2], N1[9 + 2] = out[3];
-    out = -_tmp6*(_tmp15*(_tmp10*k1 + _tmp13) + _tmp16*(_tmp12*k2 + _tmp13));
-    A_N[0] = out[0], A_N[3 + 0] = out[1], A_N[6 + 0] = out[2], A_N[9 + 0] = out[3];
-    out = -_tmp6*(_tmp15*(_tmp17*k1 + _tmp19) + _tmp16*(_tmp18*k2 + _tmp19));
-    A_N[1] = out[0], A_N[3 + 1] = out[1], A_N[6 + 1] = out[2], A_N[9 + 1] = out[3];
-    out = -_tmp6*(_tmp15*(_tmp20*k1 + _tmp22) + _tmp16*(_tmp21*k2 + _tmp22));
-    A_N[2] = out[0], A_N[3 + 2] = out[1], A_N[6 + 2] = out[2], A_N[9 + 2] = out[3];
-    out = inv_m1*(-_tmp15*(_tmp27*k1 + _tmp27 + _tmp29) + _tmp25*_tmp6*n1_x);
-    B_N[0] = out[0], B_N[18 + 0] = out[1], B_N[36 + 0] = out[2], B_N[54 + 0] = out[3];
-    out = _tmp31*n1_y;
-    B_N[1] = out[0], B_N[18 + 1] = out[1], B_N[36 + 1] = out[2], B_N[54 + 1] = out[3];
-    out = _tmp31*n1_z;
-    B_N[2] = out[0], B_N[18 + 2] = out[1], B_N[36 + 2] = out[2], B_N[54 + 2] = out[3];
-    out = inv_m2*(_tmp14*_tmp34*_tmp6*n2_x*w1 - _tmp16*(_tmp29 + _tmp36*k2 + _tmp36));
-    B_N[3] = out[0], B_N[18 + 3] = out[1], B_N[36 + 3] = out[2], B_N[54 + 3] = out[3];
-    out = _tmp38*n2_y;
-    B_N[4] = out[0], B_N[18 + 4] = out[1], B_N[36 + 4] = out[2], B_N[54 + 4] = out[3];
-    out = _tmp38*n2_z;
-    B_N[5] = out[0], B_N[18 + 5] = out[1], B_N[36 + 5] = out[2], B_N[54 + 5] = out[3];
-    out = _tmp42*n1_x;
-    B_N[6] = out[0], B_N[18 + 6] = out[1], B_N[36 + 6] = out[2], B_N[54 + 6] = out[3];
-    out = inv_m1*(-_tmp15*(_tmp43*k1 + _tmp43 + _tmp44) + _tmp41*_tmp6*n1_y);
-    B_N[7] = out[0], B_N[18 + 7] = out[1], B_N[36 + 7] = out[2], B_N[54 + 7] = out[3];
-    out = _tmp42*n1_z;
-    B_N[8] = out[0], B_N[18 + 8] = out[1], B_N[36 + 8] = out[2], B_N[54 + 8] = out[3];
-    out = _tmp48*n2_x;
-    B_N[9] = out[0], B_N[18 + 9] = out[1], B_N[36 + 9] = out[2], B_N[54 + 9] = out[3];
-    out = inv_m2*(_tmp14*_tmp47*_tmp6*n2_y*w1 - _tmp16*(_tmp44 + _tmp49*k2 + _tmp49));
-    B_N[10] = out[0], B_N[18 + 10] = out[1], B_N[36 + 10] = out[2], B_N[54 + 10] = out[3];
-    out = _tmp48*n2_z;
-    B_N[11] = out[0], B_N[18 + 11] = out[1], B_N[36 + 11] = out[2], B_N[54 + 11] = out[3];
-    out = _tmp53*n1_x;
-    B_N[12] = out[0], B_N[18 + 12] = out[1], B_N[36 + 12] = out[2], B_N[54 + 12] = out[3];
-    out = _tmp53*n1_y;
-    B_N[13] = out[0], B_N[18 + 13] = out[1], B_N[36 + 13] = out[2], B_N[54 + 13] = out[3];
-    out = inv_m1*(-_tmp15*(_tmp54*k1 + _tmp54 + _tmp55) + _tmp52*_tmp6*n1_z);
-    B_N[14] = out[0], B_N[18 + 14] = out[1], B_N[36 + 14] = out[2], B_N[54 + 14] = out[3];
-    out = _tmp59*n2_x;
-    B_N[15] = out[0], B_N[18 + 15] = out[1], B_N[36 + 15] = out[2], B_N[54 + 15] = out[3];
-    out = _tmp59*n2_y;
-    B_N[16] = out[0], B_N[18 + 16] = out[1], B_N[36 + 16] = out[2], B_N[54 + 16] = out[3];
-    out = inv_m2*(_tmp14*_tmp58*_tmp6*n2_z*w1 - _tmp16*(_tmp55 + _tmp60*k2 + _tmp60));
-    B_N[17] = out[0], B_N[18 + 17] = out[1], B_N[36 + 17] = out[2], B_N[54 + 17] = out[3];
-    return SLUNGLOAD_OK;
-}
-#endif
-
-long slungload_N_flow_batch(long n, const double *z, long z_stride, const double *P, long P_stride, double *N, double *N1, double *A_N, double *B_N)
-{
-    long i = 0, first_failure = 0;
-#if SLUNGLOAD_LANES_AVX
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            if (slungload_N_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, N + i * 3, N1 + i * 3, A_N + i * 3, B_N + i * 18) != SLUNGLOAD_OK)
-                break; /* a lane failed: point by point from this block, which records the failure */
-#endif
-    for (; i < n; ++i) {
-        if (slungload_N_flow(z + i * z_stride, P + i * P_stride, N + i * 3, N1 + i * 3, A_N + i * 3, B_N + i * 18) != SLUNGLOAD_OK && !first_failure)
-            first_failure = i + 1;
-    }
-    return first_failure;
-}
-
-/* the checks of slungload_N_flow_checked before and after the kernel (one point) */
-static int slungload_N_flow_inputs_ok(const double *z, const double *P)
-{
-    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
-    return SLUNGLOAD_OK;
-}
-
-static int slungload_N_flow_outputs_finite(const double *N, const double *N1, const double *A_N, const double *B_N)
-{
-    return slungload_all_finite(N, 3) && slungload_all_finite(N1, 3) && slungload_all_finite(A_N, 3) && slungload_all_finite(B_N, 18);
-}
-
-int slungload_N_flow_checked(const double *z, const double *P, double *N, double *N1, double *A_N, double *B_N)
-{
-    int status = slungload_N_flow_inputs_ok(z, P);
-    if (status != SLUNGLOAD_OK) return status;
-    status = slungload_N_flow(z, P, N, N1, A_N, B_N);
-    if (status != SLUNGLOAD_OK) return status;
-    return slungload_N_flow_outputs_finite(N, N1, A_N, B_N) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
-}
-
-long slungload_N_flow_batch_checked(long n, const double *z, long z_stride, const double *P, long P_stride, double *N, double *N1, double *A_N, double *B_N)
-{
-    long i = 0;
-#if SLUNGLOAD_LANES_AVX
-    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
-     * fails, one point at a time (which finds the point and its status) */
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
-            long j;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (slungload_N_flow_inputs_ok(z + j * z_stride, P + j * P_stride) != SLUNGLOAD_OK)
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-            if (slungload_N_flow_lanes(z + i * z_stride, z_stride, P + i * P_stride, P_stride, N + i * 3, N1 + i * 3, A_N + i * 3, B_N + i * 18) != SLUNGLOAD_OK)
-                break;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_N_flow_outputs_finite(N + j * 3, N1 + j * 3, A_N + j * 3, B_N + j * 18))
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-        }
-#endif
-    for (; i < n; ++i)
-        if (slungload_N_flow_checked(z + i * z_stride, P + i * P_stride, N + i * 3, N1 + i * 3, A_N + i * 3, B_N + i * 18) != SLUNGLOAD_OK)
-            return i + 1;
-    return 0;
-}
-
 int slungload_theta_flow(const double *z, const double *P, double *theta, double *theta1, double *A_theta, double *B_theta)
 {
     /* Total ops: 443 */
@@ -1919,49 +1354,329 @@ long slungload_theta_flow_batch_checked(long n, const double *z, long z_stride, 
     return 0;
 }
 
-/* slungload_input_transform: composite of input_transform_closed_form and the rank check: B_R is singular where a rank_margin <= RANK_TOL^2;
- * its body is hand-written in runtime/c/composites.c, runtime/numpy/slungload_runtime.py, copied below. */
+int slungload_state_transform_inverse(const double *x, const double *P, double *z)
+{
+    /* Total ops: 297 */
 
-long slungload_input_transform_batch(long n, const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *u)
+    /* Input arrays */
+    const double xp_x = x[0];
+    const double xp_y = x[1];
+    const double xp_z = x[2];
+    const double xv_x = x[3];
+    const double xv_y = x[4];
+    const double xv_z = x[5];
+    const double xn_x = x[6];
+    const double xn_y = x[7];
+    const double xn_z = x[8];
+    const double xw_x = x[9];
+    const double xw_y = x[10];
+    const double xw_z = x[11];
+    const double x_theta = x[12];
+    const double x_omega_theta = x[13];
+    const double x_psi = x[14];
+    const double x_omega_psi = x[15];
+    const double l1 = P[3];
+    const double l2 = P[4];
+    const double w1 = P[5];
+    const double w2 = P[6];
+
+    /* Intermediate terms (83) */
+    const double _tmp0 = 2*w2;
+    const double _tmp1 = _tmp0*w1;
+    const double _tmp2 = _tmp1*cos(x_theta) + ((w1)*(w1)) + ((w2)*(w2));
+    const double _tmp3 = sqrt(_tmp2);
+    const double _tmp4 = _tmp3*xn_x;
+    const double _tmp5 = cos(x_psi);
+    const double _tmp6 = sin(x_psi);
+    const double _tmp7 = _tmp5*xn_x + _tmp6*xn_y;
+    const double _tmp8 = ((xn_z)*(xn_z));
+    const double _tmp9 = ((_tmp7)*(_tmp7));
+    const double _tmp10 = _tmp8 + _tmp9;
+    const double _tmp11 = 1.0/((_tmp10));
+    const double _tmp12 = ((1.0/2.0))*x_theta;
+    const double _tmp13 = sin(_tmp12);
+    const double _tmp14 = ((_tmp13)*(_tmp13));
+    const double _tmp15 = _tmp11*_tmp14;
+    const double _tmp16 = 1.0/((_tmp3));
+    const double _tmp17 = w1 - w2;
+    const double _tmp18 = _tmp16*_tmp17;
+    const double _tmp19 = _tmp15*_tmp18;
+    const double _tmp20 = 1.0/(sqrt(_tmp10));
+    const double _tmp21 = ((_tmp17)*(_tmp17));
+    const double _tmp22 = _tmp21/_tmp2;
+    const double _tmp23 = _tmp15*_tmp22;
+    const double _tmp24 = sqrt(1 - _tmp23);
+    const double _tmp25 = fabs(_tmp13);
+    const double _tmp26 = _tmp24*_tmp25;
+    const double _tmp27 = _tmp20*_tmp26;
+    const double _tmp28 = _tmp19*_tmp7 + _tmp27*xn_z;
+    const double _tmp29 = _tmp28*_tmp5;
+    const double _tmp30 = _tmp3*xn_y;
+    const double _tmp31 = _tmp28*_tmp6;
+    const double _tmp32 = _tmp3*xn_z;
+    const double _tmp33 = 2*_tmp19*xn_z - 2*_tmp27*_tmp7;
+    const double _tmp34 = 2*w1;
+    const double _tmp35 = 2*_tmp18;
+    const double _tmp36 = _tmp14*_tmp35/((_tmp10)*(_tmp10));
+    const double _tmp37 = _tmp26/((_tmp10)*sqrt(_tmp10));
+    const double _tmp38 = _tmp7*xn_z;
+    const double _tmp39 = 1/(_tmp24*_tmp25);
+    const double _tmp40 = ((_tmp13)*(_tmp13)*(_tmp13)*(_tmp13))*_tmp22*_tmp39/((_tmp10)*(_tmp10)*sqrt(_tmp10));
+    const double _tmp41 = -_tmp37*_tmp38 + _tmp38*_tmp40;
+    const double _tmp42 = _tmp19 - _tmp36*_tmp9 + _tmp41;
+    const double _tmp43 = _tmp42*_tmp5;
+    const double _tmp44 = xn_x*xw_z - xn_z*xw_x;
+    const double _tmp45 = _tmp0*_tmp6;
+    const double _tmp46 = _tmp44*_tmp45;
+    const double _tmp47 = _tmp0*_tmp5;
+    const double _tmp48 = xn_x*xw_y - xn_y*xw_x;
+    const double _tmp49 = _tmp36*_tmp38;
+    const double _tmp50 = _tmp48*(_tmp27 - _tmp37*_tmp8 + _tmp40*_tmp8 - _tmp49);
+    const double _tmp51 = sin(x_theta);
+    const double _tmp52 = _tmp16*_tmp51;
+    const double _tmp53 = _tmp52*w1;
+    const double _tmp54 = _tmp13*xn_z;
+    const double _tmp55 = cos(_tmp12);
+    const double _tmp56 = _tmp1*_tmp51;
+    const double _tmp57 = _tmp11*((_tmp13)*(_tmp13)*(_tmp13))*_tmp21*_tmp56/((_tmp2)*(_tmp2)) + 2*_tmp23*_tmp55 - _tmp55;
+    const double _tmp58 = -_tmp20*_tmp39*_tmp57;
+    const double _tmp59 = _tmp13*_tmp7;
+    const double _tmp60 = _tmp11*_tmp35*_tmp55;
+    const double _tmp61 = _tmp15*_tmp17*_tmp56/((_tmp2)*sqrt(_tmp2));
+    const double _tmp62 = _tmp59*_tmp60 + _tmp61*_tmp7;
+    const double _tmp63 = _tmp54*_tmp58 + _tmp62;
+    const double _tmp64 = w2*x_omega_theta;
+    const double _tmp65 = xn_y*xw_z - xn_z*xw_y;
+    const double _tmp66 = ((_tmp5)*(_tmp5));
+    const double _tmp67 = _tmp0*_tmp42;
+    const double _tmp68 = -_tmp5*xn_y + _tmp6*xn_x;
+    const double _tmp69 = _tmp0*x_omega_psi;
+    const double _tmp70 = _tmp43*_tmp65;
+    const double _tmp71 = _tmp6*_tmp63;
+    const double _tmp72 = ((_tmp6)*(_tmp6));
+    const double _tmp73 = _tmp54*_tmp60 - _tmp58*_tmp59 + _tmp61*xn_z;
+    const double _tmp74 = -_tmp19 + _tmp36*_tmp8 + _tmp41;
+    const double _tmp75 = _tmp27 - _tmp37*_tmp9 + _tmp40*_tmp9 + _tmp49;
+    const double _tmp76 = _tmp44*_tmp6;
+    const double _tmp77 = _tmp34*_tmp50;
+    const double _tmp78 = _tmp34*_tmp42;
+    const double _tmp79 = _tmp52*w2;
+    const double _tmp80 = w1*x_omega_theta;
+    const double _tmp81 = _tmp34*x_omega_psi;
+    const double _tmp82 = -_tmp34*_tmp75;
+
+    /* Output terms */
+    z[0] = xp_x;
+    z[1] = xp_y;
+    z[2] = xp_z;
+    z[3] = l1*(_tmp0*_tmp29 + _tmp4) + xp_x;
+    z[4] = l1*(_tmp0*_tmp31 + _tmp30) + xp_y;
+    z[5] = l1*(_tmp32 + _tmp33*w2) + xp_z;
+    z[6] = -l2*(_tmp29*_tmp34 - _tmp4) + xp_x;
+    z[7] = -l2*(-_tmp30 + _tmp31*_tmp34) + xp_y;
+    z[8] = -l2*(-_tmp32 + _tmp33*w1) + xp_z;
+    z[9] = xv_x;
+    z[10] = xv_y;
+    z[11] = xv_z;
+    z[12] = -l1*(-_tmp43*_tmp46 + _tmp47*_tmp50 + _tmp64*(-_tmp5*_tmp63 + _tmp53*xn_x) + _tmp65*(_tmp3 + _tmp66*_tmp67) + _tmp69*(_tmp28*_tmp6 + _tmp43*_tmp68)) + xv_x;
+    z[13] = -l1*(-_tmp44*(_tmp3 + _tmp67*_tmp72) + _tmp45*_tmp50 + _tmp45*_tmp70 + _tmp64*(_tmp53*xn_y - _tmp71) - _tmp69*(_tmp29 - _tmp42*_tmp6*_tmp68)) + xv_y;
+    z[14] = -l1*(_tmp46*_tmp75 - _tmp47*_tmp65*_tmp75 + _tmp48*(-_tmp0*_tmp74 + _tmp3) + _tmp64*(_tmp16*_tmp51*w1*xn_z - _tmp73) - _tmp68*_tmp69*_tmp75) + xv_z;
+    z[15] = l2*(-_tmp34*_tmp43*_tmp76 + _tmp5*_tmp77 + _tmp65*(-_tmp3 + _tmp66*_tmp78) - _tmp80*(_tmp5*(-_tmp20*_tmp39*_tmp54*_tmp57 + _tmp62) + _tmp79*xn_x) + _tmp81*(_tmp31 + _tmp43*_tmp68)) + xv_x;
+    z[16] = -l2*(-_tmp34*_tmp6*_tmp70 + _tmp44*(-_tmp3 + _tmp72*_tmp78) - _tmp6*_tmp77 + _tmp80*(_tmp71 + _tmp79*xn_y) + _tmp81*(_tmp29 - _tmp42*_tmp6*_tmp68)) + xv_y;
+    z[17] = -l2*(_tmp48*(_tmp3 + _tmp34*_tmp74) - _tmp5*_tmp65*_tmp82 + _tmp68*_tmp75*_tmp81 + _tmp76*_tmp82 + _tmp80*(_tmp73 + _tmp79*xn_z)) + xv_z;
+    return SLUNGLOAD_OK;
+}
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_state_transform_inverse at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET int slungload_state_transform_inverse_lanes(const double *x, long x_stride, const double *P, long P_stride, double *z)
+{
+    slungload_v4d out;
+    const slungload_v4d xp_x = {x[0], x[x_stride + 0], x[2 * x_stride + 0], x[3 * x_stride + 0]};
+    const slungload_v4d xp_y = {x[1], x[x_stride + 1], x[2 * x_stride + 1], x[3 * x_stride + 1]};
+    const slungload_v4d xp_z = {x[2], x[x_stride + 2], x[2 * x_stride + 2], x[3 * x_stride + 2]};
+    const slungload_v4d xv_x = {x[3], x[x_stride + 3], x[2 * x_stride + 3], x[3 * x_stride + 3]};
+    const slungload_v4d xv_y = {x[4], x[x_stride + 4], x[2 * x_stride + 4], x[3 * x_stride + 4]};
+    const slungload_v4d xv_z = {x[5], x[x_stride + 5], x[2 * x_stride + 5], x[3 * x_stride + 5]};
+    const slungload_v4d xn_x = {x[6], x[x_stride + 6], x[2 * x_stride + 6], x[3 * x_stride + 6]};
+    const slungload_v4d xn_y = {x[7], x[x_stride + 7], x[2 * x_stride + 7], x[3 * x_stride + 7]};
+    const slungload_v4d xn_z = {x[8], x[x_stride + 8], x[2 * x_stride + 8], x[3 * x_stride + 8]};
+    const slungload_v4d xw_x = {x[9], x[x_stride + 9], x[2 * x_stride + 9], x[3 * x_stride + 9]};
+    const slungload_v4d xw_y = {x[10], x[x_stride + 10], x[2 * x_stride + 10], x[3 * x_stride + 10]};
+    const slungload_v4d xw_z = {x[11], x[x_stride + 11], x[2 * x_stride + 11], x[3 * x_stride + 11]};
+    const slungload_v4d x_theta = {x[12], x[x_stride + 12], x[2 * x_stride + 12], x[3 * x_stride + 12]};
+    const slungload_v4d x_omega_theta = {x[13], x[x_stride + 13], x[2 * x_stride + 13], x[3 * x_stride + 13]};
+    const slungload_v4d x_psi = {x[14], x[x_stride + 14], x[2 * x_stride + 14], x[3 * x_stride + 14]};
+    const slungload_v4d x_omega_psi = {x[15], x[x_stride + 15], x[2 * x_stride + 15], x[3 * x_stride + 15]};
+    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
+    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
+    const slungload_v4d w1 = {P[5], P[P_stride + 5], P[2 * P_stride + 5], P[3 * P_stride + 5]};
+    const slungload_v4d w2 = {P[6], P[P_stride + 6], P[2 * P_stride + 6], P[3 * P_stride + 6]};
+    const slungload_v4d _tmp0 = 2*w2;
+    const slungload_v4d _tmp1 = _tmp0*w1;
+    const slungload_v4d _tmp2 = _tmp1*slungload_v_cos(x_theta) + ((w1)*(w1)) + ((w2)*(w2));
+    const slungload_v4d _tmp3 = slungload_v_sqrt(_tmp2);
+    const slungload_v4d _tmp4 = _tmp3*xn_x;
+    const slungload_v4d _tmp5 = slungload_v_cos(x_psi);
+    const slungload_v4d _tmp6 = slungload_v_sin(x_psi);
+    const slungload_v4d _tmp7 = _tmp5*xn_x + _tmp6*xn_y;
+    const slungload_v4d _tmp8 = ((xn_z)*(xn_z));
+    const slungload_v4d _tmp9 = ((_tmp7)*(_tmp7));
+    const slungload_v4d _tmp10 = _tmp8 + _tmp9;
+    const slungload_v4d _tmp11 = 1.0/((_tmp10));
+    const slungload_v4d _tmp12 = ((1.0/2.0))*x_theta;
+    const slungload_v4d _tmp13 = slungload_v_sin(_tmp12);
+    const slungload_v4d _tmp14 = ((_tmp13)*(_tmp13));
+    const slungload_v4d _tmp15 = _tmp11*_tmp14;
+    const slungload_v4d _tmp16 = 1.0/((_tmp3));
+    const slungload_v4d _tmp17 = w1 - w2;
+    const slungload_v4d _tmp18 = _tmp16*_tmp17;
+    const slungload_v4d _tmp19 = _tmp15*_tmp18;
+    const slungload_v4d _tmp20 = 1.0/(slungload_v_sqrt(_tmp10));
+    const slungload_v4d _tmp21 = ((_tmp17)*(_tmp17));
+    const slungload_v4d _tmp22 = _tmp21/_tmp2;
+    const slungload_v4d _tmp23 = _tmp15*_tmp22;
+    const slungload_v4d _tmp24 = slungload_v_sqrt(1 - _tmp23);
+    const slungload_v4d _tmp25 = slungload_v_fabs(_tmp13);
+    const slungload_v4d _tmp26 = _tmp24*_tmp25;
+    const slungload_v4d _tmp27 = _tmp20*_tmp26;
+    const slungload_v4d _tmp28 = _tmp19*_tmp7 + _tmp27*xn_z;
+    const slungload_v4d _tmp29 = _tmp28*_tmp5;
+    const slungload_v4d _tmp30 = _tmp3*xn_y;
+    const slungload_v4d _tmp31 = _tmp28*_tmp6;
+    const slungload_v4d _tmp32 = _tmp3*xn_z;
+    const slungload_v4d _tmp33 = 2*_tmp19*xn_z - 2*_tmp27*_tmp7;
+    const slungload_v4d _tmp34 = 2*w1;
+    const slungload_v4d _tmp35 = 2*_tmp18;
+    const slungload_v4d _tmp36 = _tmp14*_tmp35/((_tmp10)*(_tmp10));
+    const slungload_v4d _tmp37 = _tmp26/((_tmp10)*slungload_v_sqrt(_tmp10));
+    const slungload_v4d _tmp38 = _tmp7*xn_z;
+    const slungload_v4d _tmp39 = 1/(_tmp24*_tmp25);
+    const slungload_v4d _tmp40 = ((_tmp13)*(_tmp13)*(_tmp13)*(_tmp13))*_tmp22*_tmp39/((_tmp10)*(_tmp10)*slungload_v_sqrt(_tmp10));
+    const slungload_v4d _tmp41 = -_tmp37*_tmp38 + _tmp38*_tmp40;
+    const slungload_v4d _tmp42 = _tmp19 - _tmp36*_tmp9 + _tmp41;
+    const slungload_v4d _tmp43 = _tmp42*_tmp5;
+    const slungload_v4d _tmp44 = xn_x*xw_z - xn_z*xw_x;
+    const slungload_v4d _tmp45 = _tmp0*_tmp6;
+    const slungload_v4d _tmp46 = _tmp44*_tmp45;
+    const slungload_v4d _tmp47 = _tmp0*_tmp5;
+    const slungload_v4d _tmp48 = xn_x*xw_y - xn_y*xw_x;
+    const slungload_v4d _tmp49 = _tmp36*_tmp38;
+    const slungload_v4d _tmp50 = _tmp48*(_tmp27 - _tmp37*_tmp8 + _tmp40*_tmp8 - _tmp49);
+    const slungload_v4d _tmp51 = slungload_v_sin(x_theta);
+    const slungload_v4d _tmp52 = _tmp16*_tmp51;
+    const slungload_v4d _tmp53 = _tmp52*w1;
+    const slungload_v4d _tmp54 = _tmp13*xn_z;
+    const slungload_v4d _tmp55 = slungload_v_cos(_tmp12);
+    const slungload_v4d _tmp56 = _tmp1*_tmp51;
+    const slungload_v4d _tmp57 = _tmp11*((_tmp13)*(_tmp13)*(_tmp13))*_tmp21*_tmp56/((_tmp2)*(_tmp2)) + 2*_tmp23*_tmp55 - _tmp55;
+    const slungload_v4d _tmp58 = -_tmp20*_tmp39*_tmp57;
+    const slungload_v4d _tmp59 = _tmp13*_tmp7;
+    const slungload_v4d _tmp60 = _tmp11*_tmp35*_tmp55;
+    const slungload_v4d _tmp61 = _tmp15*_tmp17*_tmp56/((_tmp2)*slungload_v_sqrt(_tmp2));
+    const slungload_v4d _tmp62 = _tmp59*_tmp60 + _tmp61*_tmp7;
+    const slungload_v4d _tmp63 = _tmp54*_tmp58 + _tmp62;
+    const slungload_v4d _tmp64 = w2*x_omega_theta;
+    const slungload_v4d _tmp65 = xn_y*xw_z - xn_z*xw_y;
+    const slungload_v4d _tmp66 = ((_tmp5)*(_tmp5));
+    const slungload_v4d _tmp67 = _tmp0*_tmp42;
+    const slungload_v4d _tmp68 = -_tmp5*xn_y + _tmp6*xn_x;
+    const slungload_v4d _tmp69 = _tmp0*x_omega_psi;
+    const slungload_v4d _tmp70 = _tmp43*_tmp65;
+    const slungload_v4d _tmp71 = _tmp6*_tmp63;
+    const slungload_v4d _tmp72 = ((_tmp6)*(_tmp6));
+    const slungload_v4d _tmp73 = _tmp54*_tmp60 - _tmp58*_tmp59 + _tmp61*xn_z;
+    const slungload_v4d _tmp74 = -_tmp19 + _tmp36*_tmp8 + _tmp41;
+    const slungload_v4d _tmp75 = _tmp27 - _tmp37*_tmp9 + _tmp40*_tmp9 + _tmp49;
+    const slungload_v4d _tmp76 = _tmp44*_tmp6;
+    const slungload_v4d _tmp77 = _tmp34*_tmp50;
+    const slungload_v4d _tmp78 = _tmp34*_tmp42;
+    const slungload_v4d _tmp79 = _tmp52*w2;
+    const slungload_v4d _tmp80 = w1*x_omega_theta;
+    const slungload_v4d _tmp81 = _tmp34*x_omega_psi;
+    const slungload_v4d _tmp82 = -_tmp34*_tmp75;
+    out = xp_x;
+    z[0] = out[0], z[18 + 0] = out[1], z[36 + 0] = out[2], z[54 + 0] = out[3];
+    out = xp_y;
+    z[1] = out[0], z[18 + 1] = out[1], z[36 + 1] = out[2], z[54 + 1] = out[3];
+    out = xp_z;
+    z[2] = out[0], z[18 + 2] = out[1], z[36 + 2] = out[2], z[54 + 2] = out[3];
+    out = l1*(_tmp0*_tmp29 + _tmp4) + xp_x;
+    z[3] = out[0], z[18 + 3] = out[1], z[36 + 3] = out[2], z[54 + 3] = out[3];
+    out = l1*(_tmp0*_tmp31 + _tmp30) + xp_y;
+    z[4] = out[0], z[18 + 4] = out[1], z[36 + 4] = out[2], z[54 + 4] = out[3];
+    out = l1*(_tmp32 + _tmp33*w2) + xp_z;
+    z[5] = out[0], z[18 + 5] = out[1], z[36 + 5] = out[2], z[54 + 5] = out[3];
+    out = -l2*(_tmp29*_tmp34 - _tmp4) + xp_x;
+    z[6] = out[0], z[18 + 6] = out[1], z[36 + 6] = out[2], z[54 + 6] = out[3];
+    out = -l2*(-_tmp30 + _tmp31*_tmp34) + xp_y;
+    z[7] = out[0], z[18 + 7] = out[1], z[36 + 7] = out[2], z[54 + 7] = out[3];
+    out = -l2*(-_tmp32 + _tmp33*w1) + xp_z;
+    z[8] = out[0], z[18 + 8] = out[1], z[36 + 8] = out[2], z[54 + 8] = out[3];
+    out = xv_x;
+    z[9] = out[0], z[18 + 9] = out[1], z[36 + 9] = out[2], z[54 + 9] = out[3];
+    out = xv_y;
+    z[10] = out[0], z[18 + 10] = out[1], z[36 + 10] = out[2], z[54 + 10] = out[3];
+    out = xv_z;
+    z[11] = out[0], z[18 + 11] = out[1], z[36 + 11] = out[2], z[54 + 11] = out[3];
+    out = -l1*(-_tmp43*_tmp46 + _tmp47*_tmp50 + _tmp64*(-_tmp5*_tmp63 + _tmp53*xn_x) + _tmp65*(_tmp3 + _tmp66*_tmp67) + _tmp69*(_tmp28*_tmp6 + _tmp43*_tmp68)) + xv_x;
+    z[12] = out[0], z[18 + 12] = out[1], z[36 + 12] = out[2], z[54 + 12] = out[3];
+    out = -l1*(-_tmp44*(_tmp3 + _tmp67*_tmp72) + _tmp45*_tmp50 + _tmp45*_tmp70 + _tmp64*(_tmp53*xn_y - _tmp71) - _tmp69*(_tmp29 - _tmp42*_tmp6*_tmp68)) + xv_y;
+    z[13] = out[0], z[18 + 13] = out[1], z[36 + 13] = out[2], z[54 + 13] = out[3];
+    out = -l1*(_tmp46*_tmp75 - _tmp47*_tmp65*_tmp75 + _tmp48*(-_tmp0*_tmp74 + _tmp3) + _tmp64*(_tmp16*_tmp51*w1*xn_z - _tmp73) - _tmp68*_tmp69*_tmp75) + xv_z;
+    z[14] = out[0], z[18 + 14] = out[1], z[36 + 14] = out[2], z[54 + 14] = out[3];
+    out = l2*(-_tmp34*_tmp43*_tmp76 + _tmp5*_tmp77 + _tmp65*(-_tmp3 + _tmp66*_tmp78) - _tmp80*(_tmp5*(-_tmp20*_tmp39*_tmp54*_tmp57 + _tmp62) + _tmp79*xn_x) + _tmp81*(_tmp31 + _tmp43*_tmp68)) + xv_x;
+    z[15] = out[0], z[18 + 15] = out[1], z[36 + 15] = out[2], z[54 + 15] = out[3];
+    out = -l2*(-_tmp34*_tmp6*_tmp70 + _tmp44*(-_tmp3 + _tmp72*_tmp78) - _tmp6*_tmp77 + _tmp80*(_tmp71 + _tmp79*xn_y) + _tmp81*(_tmp29 - _tmp42*_tmp6*_tmp68)) + xv_y;
+    z[16] = out[0], z[18 + 16] = out[1], z[36 + 16] = out[2], z[54 + 16] = out[3];
+    out = -l2*(_tmp48*(_tmp3 + _tmp34*_tmp74) - _tmp5*_tmp65*_tmp82 + _tmp68*_tmp75*_tmp81 + _tmp76*_tmp82 + _tmp80*(_tmp73 + _tmp79*xn_z)) + xv_z;
+    z[17] = out[0], z[18 + 17] = out[1], z[36 + 17] = out[2], z[54 + 17] = out[3];
+    return SLUNGLOAD_OK;
+}
+#endif
+
+long slungload_state_transform_inverse_batch(long n, const double *x, long x_stride, const double *P, long P_stride, double *z)
 {
     long i = 0, first_failure = 0;
 #if SLUNGLOAD_LANES_AVX
     if (slungload_lanes_available())
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            if (slungload_input_transform_lanes(z + i * z_stride, z_stride, nu + i * nu_stride, nu_stride, P + i * P_stride, P_stride, u + i * 6) != SLUNGLOAD_OK)
+            if (slungload_state_transform_inverse_lanes(x + i * x_stride, x_stride, P + i * P_stride, P_stride, z + i * 18) != SLUNGLOAD_OK)
                 break; /* a lane failed: point by point from this block, which records the failure */
 #endif
     for (; i < n; ++i) {
-        if (slungload_input_transform(z + i * z_stride, nu + i * nu_stride, P + i * P_stride, u + i * 6) != SLUNGLOAD_OK && !first_failure)
+        if (slungload_state_transform_inverse(x + i * x_stride, P + i * P_stride, z + i * 18) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
     return first_failure;
 }
 
-/* the checks of slungload_input_transform_checked before and after the kernel (one point) */
-static int slungload_input_transform_inputs_ok(const double *z, const double *nu, const double *P)
+/* the checks of slungload_state_transform_inverse_checked before and after the kernel (one point) */
+static int slungload_state_transform_inverse_inputs_ok(const double *x, const double *P)
 {
-    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(nu, 6)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(x, 16)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (slungload_check_transformed(x, SLUNGLOAD_PI) != SLUNGLOAD_OK)
+        return SLUNGLOAD_OUTSIDE_DOMAIN;
     return SLUNGLOAD_OK;
 }
 
-static int slungload_input_transform_outputs_finite(const double *u)
+static int slungload_state_transform_inverse_outputs_finite(const double *z)
 {
-    return slungload_all_finite(u, 6);
+    return slungload_all_finite(z, 18);
 }
 
-int slungload_input_transform_checked(const double *z, const double *nu, const double *P, double *u)
+int slungload_state_transform_inverse_checked(const double *x, const double *P, double *z)
 {
-    int status = slungload_input_transform_inputs_ok(z, nu, P);
+    int status = slungload_state_transform_inverse_inputs_ok(x, P);
     if (status != SLUNGLOAD_OK) return status;
-    status = slungload_input_transform(z, nu, P, u);
+    status = slungload_state_transform_inverse(x, P, z);
     if (status != SLUNGLOAD_OK) return status;
-    return slungload_input_transform_outputs_finite(u) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+    return slungload_state_transform_inverse_outputs_finite(z) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
-long slungload_input_transform_batch_checked(long n, const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *u)
+long slungload_state_transform_inverse_batch_checked(long n, const double *x, long x_stride, const double *P, long P_stride, double *z)
 {
     long i = 0;
 #if SLUNGLOAD_LANES_AVX
@@ -1971,19 +1686,19 @@ long slungload_input_transform_batch_checked(long n, const double *z, long z_str
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
             long j;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (slungload_input_transform_inputs_ok(z + j * z_stride, nu + j * nu_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                if (slungload_state_transform_inverse_inputs_ok(x + j * x_stride, P + j * P_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
-            if (slungload_input_transform_lanes(z + i * z_stride, z_stride, nu + i * nu_stride, nu_stride, P + i * P_stride, P_stride, u + i * 6) != SLUNGLOAD_OK)
+            if (slungload_state_transform_inverse_lanes(x + i * x_stride, x_stride, P + i * P_stride, P_stride, z + i * 18) != SLUNGLOAD_OK)
                 break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_input_transform_outputs_finite(u + j * 6))
+                if (!slungload_state_transform_inverse_outputs_finite(z + j * 18))
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
         }
 #endif
     for (; i < n; ++i)
-        if (slungload_input_transform_checked(z + i * z_stride, nu + i * nu_stride, P + i * P_stride, u + i * 6) != SLUNGLOAD_OK)
+        if (slungload_state_transform_inverse_checked(x + i * x_stride, P + i * P_stride, z + i * 18) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
 }
@@ -2511,76 +2226,6 @@ long slungload_nu_cl_batch_checked(long n, const double *x, long x_stride, const
     return 0;
 }
 
-/* slungload_closed_loop_input: composite of closed_loop_input_closed_form;
- * its body is hand-written in runtime/c/composites.c, runtime/numpy/slungload_runtime.py, copied below. */
-
-long slungload_closed_loop_input_batch(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u)
-{
-    long i = 0, first_failure = 0;
-#if SLUNGLOAD_LANES_AVX
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            if (slungload_closed_loop_input_lanes(z + i * z_stride, z_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, u + i * 6) != SLUNGLOAD_OK)
-                break; /* a lane failed: point by point from this block, which records the failure */
-#endif
-    for (; i < n; ++i) {
-        if (slungload_closed_loop_input(z + i * z_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6) != SLUNGLOAD_OK && !first_failure)
-            first_failure = i + 1;
-    }
-    return first_failure;
-}
-
-/* the checks of slungload_closed_loop_input_checked before and after the kernel (one point) */
-static int slungload_closed_loop_input_inputs_ok(const double *z, const double *jets, const double *P, const double *gains)
-{
-    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(jets, 15)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
-    return SLUNGLOAD_OK;
-}
-
-static int slungload_closed_loop_input_outputs_finite(const double *u)
-{
-    return slungload_all_finite(u, 6);
-}
-
-int slungload_closed_loop_input_checked(const double *z, const double *jets, const double *P, const double *gains, double *u)
-{
-    int status = slungload_closed_loop_input_inputs_ok(z, jets, P, gains);
-    if (status != SLUNGLOAD_OK) return status;
-    status = slungload_closed_loop_input(z, jets, P, gains, u);
-    if (status != SLUNGLOAD_OK) return status;
-    return slungload_closed_loop_input_outputs_finite(u) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
-}
-
-long slungload_closed_loop_input_batch_checked(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u)
-{
-    long i = 0;
-#if SLUNGLOAD_LANES_AVX
-    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
-     * fails, one point at a time (which finds the point and its status) */
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
-            long j;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (slungload_closed_loop_input_inputs_ok(z + j * z_stride, jets + j * jets_stride, P + j * P_stride, gains + j * gains_stride) != SLUNGLOAD_OK)
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-            if (slungload_closed_loop_input_lanes(z + i * z_stride, z_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, u + i * 6) != SLUNGLOAD_OK)
-                break;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_closed_loop_input_outputs_finite(u + j * 6))
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-        }
-#endif
-    for (; i < n; ++i)
-        if (slungload_closed_loop_input_checked(z + i * z_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6) != SLUNGLOAD_OK)
-            return i + 1;
-    return 0;
-}
-
 int slungload_attitude_vector_field(const double *zbar, const double *v, const double *P, double *zbar_dot)
 {
     /* Total ops: 125 */
@@ -2869,48 +2514,204 @@ long slungload_attitude_vector_field_batch_checked(long n, const double *zbar, l
     return 0;
 }
 
-/* slungload_attitude_input: composite of closed_loop_input, vector_field, closed_loop_input_rate and the throttle and the thrust-direction rates of SPEC sec. 8;
- * its body is hand-written in runtime/c/composites.c, runtime/numpy/slungload_runtime.py, copied below. */
+int slungload_state_transform_rate(const double *z, const double *zdot, const double *P, double *x, double *x_dot)
+{
+    /* Total ops: 328 */
 
-long slungload_attitude_input_batch(long n, const double *zbar, long zbar_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *v, double *u, double *r_star)
+    /* Input arrays */
+    const double p_x = z[0];
+    const double p_y = z[1];
+    const double p_z = z[2];
+    const double p1_x = z[3];
+    const double p1_y = z[4];
+    const double p1_z = z[5];
+    const double p2_x = z[6];
+    const double p2_y = z[7];
+    const double p2_z = z[8];
+    const double v_x = z[9];
+    const double v_y = z[10];
+    const double v_z = z[11];
+    const double v1_x = z[12];
+    const double v1_y = z[13];
+    const double v1_z = z[14];
+    const double v2_x = z[15];
+    const double v2_y = z[16];
+    const double v2_z = z[17];
+    const double dp_x = zdot[0];
+    const double dp_y = zdot[1];
+    const double dp_z = zdot[2];
+    const double dp1_x = zdot[3];
+    const double dp1_y = zdot[4];
+    const double dp1_z = zdot[5];
+    const double dp2_x = zdot[6];
+    const double dp2_y = zdot[7];
+    const double dp2_z = zdot[8];
+    const double dv_x = zdot[9];
+    const double dv_y = zdot[10];
+    const double dv_z = zdot[11];
+    const double dv1_x = zdot[12];
+    const double dv1_y = zdot[13];
+    const double dv1_z = zdot[14];
+    const double dv2_x = zdot[15];
+    const double dv2_y = zdot[16];
+    const double dv2_z = zdot[17];
+    const double l1 = P[3];
+    const double l2 = P[4];
+    const double w1 = P[5];
+    const double w2 = P[6];
+
+    /* Intermediate terms (75) */
+    const double inv_l1 = 1.0/((l1));
+    const double inv_l2 = 1.0/((l2));
+    const double n1_x = inv_l1*(p1_x - p_x);
+    const double dn1_x = dp1_x*inv_l1 - dp_x*inv_l1;
+    const double n1_y = inv_l1*(p1_y - p_y);
+    const double dn1_y = dp1_y*inv_l1 - dp_y*inv_l1;
+    const double n1_z = inv_l1*(p1_z - p_z);
+    const double dn1_z = dp1_z*inv_l1 - dp_z*inv_l1;
+    const double n2_x = inv_l2*(p2_x - p_x);
+    const double dn2_x = dp2_x*inv_l2 - dp_x*inv_l2;
+    const double n2_y = inv_l2*(p2_y - p_y);
+    const double dn2_y = dp2_y*inv_l2 - dp_y*inv_l2;
+    const double n2_z = inv_l2*(p2_z - p_z);
+    const double dn2_z = dp2_z*inv_l2 - dp_z*inv_l2;
+    const double nd1_x = inv_l1*(v1_x - v_x);
+    const double dnd1_x = dv1_x*inv_l1 - dv_x*inv_l1;
+    const double nd1_y = inv_l1*(v1_y - v_y);
+    const double dnd1_y = dv1_y*inv_l1 - dv_y*inv_l1;
+    const double nd1_z = inv_l1*(v1_z - v_z);
+    const double dnd1_z = dv1_z*inv_l1 - dv_z*inv_l1;
+    const double nd2_x = inv_l2*(v2_x - v_x);
+    const double dnd2_x = dv2_x*inv_l2 - dv_x*inv_l2;
+    const double nd2_y = inv_l2*(v2_y - v_y);
+    const double dnd2_y = dv2_y*inv_l2 - dv_y*inv_l2;
+    const double nd2_z = inv_l2*(v2_z - v_z);
+    const double dnd2_z = dv2_z*inv_l2 - dv_z*inv_l2;
+    const double _tmp0 = n1_x*w1 + n2_x*w2;
+    const double d_tmp0 = dn1_x*w1 + dn2_x*w2;
+    const double _tmp1 = n1_y*w1 + n2_y*w2;
+    const double d_tmp1 = dn1_y*w1 + dn2_y*w2;
+    const double _tmp2 = n1_z*w1 + n2_z*w2;
+    const double d_tmp2 = dn1_z*w1 + dn2_z*w2;
+    const double _tmp3 = ((_tmp0)*(_tmp0)) + ((_tmp1)*(_tmp1)) + ((_tmp2)*(_tmp2));
+    const double d_tmp3 = 2*_tmp0*d_tmp0 + 2*_tmp1*d_tmp1 + 2*_tmp2*d_tmp2;
+    const double _tmp4 = 1.0/(sqrt(_tmp3));
+    const double d_tmp4 = -(1.0/2.0)*d_tmp3/((_tmp3)*sqrt(_tmp3));
+    const double _tmp5 = 1.0/((_tmp3));
+    const double d_tmp5 = -d_tmp3/((_tmp3)*(_tmp3));
+    const double _tmp6 = nd1_z*w1 + nd2_z*w2;
+    const double d_tmp6 = dnd1_z*w1 + dnd2_z*w2;
+    const double _tmp7 = nd1_y*w1 + nd2_y*w2;
+    const double d_tmp7 = dnd1_y*w1 + dnd2_y*w2;
+    const double _tmp8 = nd1_x*w1 + nd2_x*w2;
+    const double d_tmp8 = dnd1_x*w1 + dnd2_x*w2;
+    const double _tmp9 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
+    const double d_tmp9 = dn1_x*n2_x + dn1_y*n2_y + dn1_z*n2_z + dn2_x*n1_x + dn2_y*n1_y + dn2_z*n1_z;
+    const double _tmp10 = n1_x - n2_x;
+    const double d_tmp10 = dn1_x - dn2_x;
+    const double _tmp11 = n1_y - n2_y;
+    const double d_tmp11 = dn1_y - dn2_y;
+    const double _tmp12 = ((_tmp10)*(_tmp10));
+    const double _tmp13 = ((_tmp11)*(_tmp11));
+    const double d_tmp13 = 2*_tmp11*d_tmp11;
+    const double _tmp14 = 2*_tmp10;
+    const double d_tmp12 = _tmp14*d_tmp10;
+    const double _tmp15 = _tmp1*_tmp6 - _tmp2*_tmp7;
+    const double _tmp16 = _tmp0*_tmp6 - _tmp2*_tmp8;
+    const double _tmp17 = _tmp0*_tmp7 - _tmp1*_tmp8;
+    const double _tmp18 = 1 - ((_tmp9)*(_tmp9));
+    const double _tmp19 = 1.0/(sqrt(_tmp18));
+    const double _tmp20 = n1_x*nd2_x + n1_y*nd2_y + n1_z*nd2_z + n2_x*nd1_x + n2_y*nd1_y + n2_z*nd1_z;
+    const double _tmp21 = _tmp12 - _tmp13;
+    const double _tmp22 = _tmp12 + _tmp13;
+    const double _tmp23 = 1.0/((_tmp22));
+    const double _tmp24 = _tmp10*nd1_y - _tmp10*nd2_y - _tmp11*nd1_x + _tmp11*nd2_x;
+    const double _tmp25 = _tmp5*d_tmp6;
+    const double _tmp26 = _tmp5*_tmp6;
+    const double _tmp27 = _tmp2*_tmp5;
+    const double _tmp28 = _tmp5*d_tmp2;
+    const double _tmp29 = 1.0/((4*((_tmp10)*(_tmp10))*((_tmp11)*(_tmp11)) + ((_tmp21)*(_tmp21))));
+    const double _tmp30 = _tmp10*_tmp29;
+    const double _tmp31 = _tmp11*_tmp30;
+    const double _tmp32 = _tmp10*_tmp23;
+    const double _tmp33 = _tmp11*_tmp23;
+    const double _tmp34 = _tmp24/((_tmp22)*(_tmp22));
+
+    /* Output terms */
+    x[0] = p_x;
+    x[1] = p_y;
+    x[2] = p_z;
+    x[3] = v_x;
+    x[4] = v_y;
+    x[5] = v_z;
+    x[6] = _tmp0*_tmp4;
+    x[7] = _tmp1*_tmp4;
+    x[8] = _tmp2*_tmp4;
+    x[9] = _tmp15*_tmp5;
+    x[10] = -_tmp16*_tmp5;
+    x[11] = _tmp17*_tmp5;
+    x[12] = acos(_tmp9);
+    x[13] = -_tmp19*_tmp20;
+    x[14] = ((1.0/2.0))*atan2(_tmp11*_tmp14, _tmp21);
+    x[15] = _tmp23*_tmp24;
+    x_dot[0] = dp_x;
+    x_dot[1] = dp_y;
+    x_dot[2] = dp_z;
+    x_dot[3] = dv_x;
+    x_dot[4] = dv_y;
+    x_dot[5] = dv_z;
+    x_dot[6] = _tmp0*d_tmp4 + _tmp4*d_tmp0;
+    x_dot[7] = _tmp1*d_tmp4 + _tmp4*d_tmp1;
+    x_dot[8] = _tmp2*d_tmp4 + _tmp4*d_tmp2;
+    x_dot[9] = _tmp1*_tmp25 + _tmp15*d_tmp5 + _tmp26*d_tmp1 - _tmp27*d_tmp7 - _tmp28*_tmp7;
+    x_dot[10] = -_tmp0*_tmp25 - _tmp16*d_tmp5 - _tmp26*d_tmp0 + _tmp27*d_tmp8 + _tmp28*_tmp8;
+    x_dot[11] = _tmp0*_tmp5*d_tmp7 - _tmp1*_tmp5*d_tmp8 + _tmp17*d_tmp5 + _tmp5*_tmp7*d_tmp0 - _tmp5*_tmp8*d_tmp1;
+    x_dot[12] = -_tmp19*d_tmp9;
+    x_dot[13] = -_tmp19*dn1_x*nd2_x - _tmp19*dn1_y*nd2_y - _tmp19*dn1_z*nd2_z - _tmp19*dn2_x*nd1_x - _tmp19*dn2_y*nd1_y - _tmp19*dn2_z*nd1_z - _tmp19*dnd1_x*n2_x - _tmp19*dnd1_y*n2_y - _tmp19*dnd1_z*n2_z - _tmp19*dnd2_x*n1_x - _tmp19*dnd2_y*n1_y - _tmp19*dnd2_z*n1_z - _tmp20*_tmp9*d_tmp9/((_tmp18)*sqrt(_tmp18));
+    x_dot[14] = _tmp11*_tmp21*_tmp29*d_tmp10 + _tmp21*_tmp30*d_tmp11 - _tmp31*d_tmp12 + _tmp31*d_tmp13;
+    x_dot[15] = _tmp23*d_tmp10*(nd1_y - nd2_y) + _tmp23*d_tmp11*(-nd1_x + nd2_x) + _tmp32*dnd1_y - _tmp32*dnd2_y - _tmp33*dnd1_x + _tmp33*dnd2_x - _tmp34*d_tmp12 - _tmp34*d_tmp13;
+    return SLUNGLOAD_OK;
+}
+
+long slungload_state_transform_rate_batch(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *P, long P_stride, double *x, double *x_dot)
 {
     long i = 0, first_failure = 0;
     for (; i < n; ++i) {
-        if (slungload_attitude_input(zbar + i * zbar_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, v + i * 8, u + i * 6, r_star + i * 6) != SLUNGLOAD_OK && !first_failure)
+        if (slungload_state_transform_rate(z + i * z_stride, zdot + i * zdot_stride, P + i * P_stride, x + i * 16, x_dot + i * 16) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
     return first_failure;
 }
 
-/* the checks of slungload_attitude_input_checked before and after the kernel (one point) */
-static int slungload_attitude_input_inputs_ok(const double *zbar, const double *jets, const double *P, const double *gains)
+/* the checks of slungload_state_transform_rate_checked before and after the kernel (one point) */
+static int slungload_state_transform_rate_inputs_ok(const double *z, const double *zdot, const double *P)
 {
-    if (!slungload_all_finite(zbar, 24)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(jets, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(zdot, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
+    if (slungload_check_domain(z, P) != SLUNGLOAD_OK) return SLUNGLOAD_OUTSIDE_DOMAIN;
     return SLUNGLOAD_OK;
 }
 
-static int slungload_attitude_input_outputs_finite(const double *v, const double *u, const double *r_star)
+static int slungload_state_transform_rate_outputs_finite(const double *x, const double *x_dot)
 {
-    return slungload_all_finite(v, 8) && slungload_all_finite(u, 6) && slungload_all_finite(r_star, 6);
+    return slungload_all_finite(x, 16) && slungload_all_finite(x_dot, 16);
 }
 
-int slungload_attitude_input_checked(const double *zbar, const double *jets, const double *P, const double *gains, double *v, double *u, double *r_star)
+int slungload_state_transform_rate_checked(const double *z, const double *zdot, const double *P, double *x, double *x_dot)
 {
-    int status = slungload_attitude_input_inputs_ok(zbar, jets, P, gains);
+    int status = slungload_state_transform_rate_inputs_ok(z, zdot, P);
     if (status != SLUNGLOAD_OK) return status;
-    status = slungload_attitude_input(zbar, jets, P, gains, v, u, r_star);
+    status = slungload_state_transform_rate(z, zdot, P, x, x_dot);
     if (status != SLUNGLOAD_OK) return status;
-    return slungload_attitude_input_outputs_finite(v, u, r_star) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+    return slungload_state_transform_rate_outputs_finite(x, x_dot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
-long slungload_attitude_input_batch_checked(long n, const double *zbar, long zbar_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *v, double *u, double *r_star)
+long slungload_state_transform_rate_batch_checked(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *P, long P_stride, double *x, double *x_dot)
 {
     long i = 0;
     for (; i < n; ++i)
-        if (slungload_attitude_input_checked(zbar + i * zbar_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, v + i * 8, u + i * 6, r_star + i * 6) != SLUNGLOAD_OK)
+        if (slungload_state_transform_rate_checked(z + i * z_stride, zdot + i * zdot_stride, P + i * P_stride, x + i * 16, x_dot + i * 16) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
 }
@@ -3538,57 +3339,9 @@ long slungload_rejection_channels_batch_checked(long n, const double *z, long z_
     return 0;
 }
 
-/* slungload_closed_loop_input_rejecting: composite of closed_loop_input_rejecting_closed_form;
- * its body is hand-written in runtime/c/composites.c, runtime/numpy/slungload_runtime.py, copied below. */
-
-long slungload_closed_loop_input_rejecting_batch(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u)
+int slungload_nu_rejecting_rate(const double *x, const double *xdot, const double *jets, const double *jets_dot, const double *dhat, const double *dhat_rate, const double *dhat_acc, const double *P, const double *gains, double *nu, double *nu_dot)
 {
-    long i = 0, first_failure = 0;
-    for (; i < n; ++i) {
-        if (slungload_closed_loop_input_rejecting(z + i * z_stride, jets + i * jets_stride, dhat + i * dhat_stride, dhat_rate + i * dhat_rate_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6) != SLUNGLOAD_OK && !first_failure)
-            first_failure = i + 1;
-    }
-    return first_failure;
-}
-
-/* the checks of slungload_closed_loop_input_rejecting_checked before and after the kernel (one point) */
-static int slungload_closed_loop_input_rejecting_inputs_ok(const double *z, const double *jets, const double *dhat, const double *dhat_rate, const double *P, const double *gains)
-{
-    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(jets, 15)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(dhat, 8)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(dhat_rate, 8)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
-    return SLUNGLOAD_OK;
-}
-
-static int slungload_closed_loop_input_rejecting_outputs_finite(const double *u)
-{
-    return slungload_all_finite(u, 6);
-}
-
-int slungload_closed_loop_input_rejecting_checked(const double *z, const double *jets, const double *dhat, const double *dhat_rate, const double *P, const double *gains, double *u)
-{
-    int status = slungload_closed_loop_input_rejecting_inputs_ok(z, jets, dhat, dhat_rate, P, gains);
-    if (status != SLUNGLOAD_OK) return status;
-    status = slungload_closed_loop_input_rejecting(z, jets, dhat, dhat_rate, P, gains, u);
-    if (status != SLUNGLOAD_OK) return status;
-    return slungload_closed_loop_input_rejecting_outputs_finite(u) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
-}
-
-long slungload_closed_loop_input_rejecting_batch_checked(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u)
-{
-    long i = 0;
-    for (; i < n; ++i)
-        if (slungload_closed_loop_input_rejecting_checked(z + i * z_stride, jets + i * jets_stride, dhat + i * dhat_stride, dhat_rate + i * dhat_rate_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6) != SLUNGLOAD_OK)
-            return i + 1;
-    return 0;
-}
-
-int slungload_nu_rejecting_rate(const double *x, const double *xdot, const double *jets, const double *jets_dot, const double *dhat, const double *dhat_rate, const double *P, const double *gains, double *nu, double *nu_dot)
-{
-    /* Total ops: 2195 */
+    /* Total ops: 2204 */
 
     /* Input arrays */
     const double xp_x = x[0];
@@ -3669,6 +3422,9 @@ int slungload_nu_rejecting_rate(const double *x, const double *xdot, const doubl
     const double ddhat_5 = dhat_rate[5];
     const double ddhat_6 = dhat_rate[6];
     const double ddhat_7 = dhat_rate[7];
+    const double dddhat_0 = dhat_acc[0];
+    const double dddhat_1 = dhat_acc[1];
+    const double dddhat_2 = dhat_acc[2];
     const double g = P[7];
     const double theta_star = gains[0];
     const double k_theta = gains[1];
@@ -3842,12 +3598,9 @@ int slungload_nu_rejecting_rate(const double *x, const double *xdot, const doubl
     const double _tmp123 = 3*_tmp5;
     const double _tmp124 = _tmp123*_tmp9;
     const double _tmp125 = -ddhat_0 + pd3_x;
-    const double d_tmp125 = dpd3_x;
     const double _tmp126 = _tmp12*((_tmp76)*(_tmp76));
     const double _tmp127 = -ddhat_1 + pd3_y;
-    const double d_tmp127 = dpd3_y;
     const double _tmp128 = -ddhat_2 + pd3_z;
-    const double d_tmp128 = dpd3_z;
     const double _tmp129 = -_tmp7*xn_x;
     const double d_tmp129 = -_tmp7*dxn_x - d_tmp7*xn_x;
     const double _tmp130 = -_tmp22*xn_y;
@@ -3860,10 +3613,10 @@ int slungload_nu_rejecting_rate(const double *x, const double *xdot, const doubl
     const double _tmp134 = _tmp85*xn_y;
     const double _tmp135 = _tmp95*xn_z;
     const double _tmp136 = _tmp104*_tmp15 + _tmp105*_tmp28 + _tmp125*xn_x + _tmp127*xn_y + _tmp128*xn_z - _tmp129*_tmp6 + _tmp129*_tmp72 - _tmp13*_tmp133 - _tmp130*_tmp21 + _tmp130*_tmp81 - _tmp131*_tmp34 + _tmp131*_tmp90 + _tmp132*_tmp41 + _tmp133*_tmp74 - _tmp134*_tmp26 + _tmp134*_tmp83 - _tmp135*_tmp39 + _tmp135*_tmp93;
-    const double _tmp137 = -_tmp122*_tmp77 + _tmp46*(-((_tmp0)*(_tmp0)*(_tmp0))*_tmp124/((_tmp3)*(_tmp3)*sqrt(_tmp3)) + _tmp0*_tmp124*_tmp70 + _tmp104*_tmp43*_tmp75 + 3*_tmp111*_tmp126*((_tmp7)*(_tmp7)*(_tmp7)) - _tmp112*_tmp12*_tmp76 - _tmp125*_tmp75 + 2*_tmp126*_tmp61 + _tmp136*_tmp75*xn_x + _tmp73*_tmp76 + pd4_x);
+    const double _tmp137 = -_tmp122*_tmp77 + _tmp46*(-((_tmp0)*(_tmp0)*(_tmp0))*_tmp124/((_tmp3)*(_tmp3)*sqrt(_tmp3)) + _tmp0*_tmp124*_tmp70 + _tmp104*_tmp43*_tmp75 + 3*_tmp111*_tmp126*((_tmp7)*(_tmp7)*(_tmp7)) - _tmp112*_tmp12*_tmp76 - _tmp125*_tmp75 + 2*_tmp126*_tmp61 + _tmp136*_tmp75*xn_x + _tmp73*_tmp76 - dddhat_0 + pd4_x);
     const double _tmp138 = _tmp123*_tmp23;
     const double _tmp139 = _tmp12*((_tmp85)*(_tmp85));
-    const double _tmp140 = -_tmp122*_tmp86 + _tmp46*(_tmp105*_tmp43*_tmp84 + 3*_tmp107*_tmp139*((_tmp22)*(_tmp22)*(_tmp22)) - _tmp108*_tmp12*_tmp85 - _tmp127*_tmp84 + _tmp136*_tmp84*xn_y - _tmp138*((_tmp17)*(_tmp17)*(_tmp17))/((_tmp19)*(_tmp19)*sqrt(_tmp19)) + _tmp138*_tmp17*_tmp79 + 2*_tmp139*_tmp66 + _tmp82*_tmp85 + pd4_y);
+    const double _tmp140 = -_tmp122*_tmp86 + _tmp46*(_tmp105*_tmp43*_tmp84 + 3*_tmp107*_tmp139*((_tmp22)*(_tmp22)*(_tmp22)) - _tmp108*_tmp12*_tmp85 - _tmp127*_tmp84 + _tmp136*_tmp84*xn_y - _tmp138*((_tmp17)*(_tmp17)*(_tmp17))/((_tmp19)*(_tmp19)*sqrt(_tmp19)) + _tmp138*_tmp17*_tmp79 + 2*_tmp139*_tmp66 + _tmp82*_tmp85 - dddhat_1 + pd4_y);
     const double _tmp141 = k_a*xn_z;
     const double d_tmp141 = dxn_z*k_a;
     const double _tmp142 = _tmp30*_tmp33*_tmp58;
@@ -3886,7 +3639,7 @@ int slungload_nu_rejecting_rate(const double *x, const double *xdot, const doubl
     const double _tmp158 = _tmp115*_tmp120 - _tmp118*_tmp28;
     const double _tmp159 = _tmp123*_tmp36;
     const double _tmp160 = _tmp12*((_tmp95)*(_tmp95));
-    const double _tmp161 = -_tmp122*_tmp96 + _tmp46*(-_tmp12*_tmp156*_tmp95 - _tmp128*_tmp94 + _tmp132*_tmp43*_tmp94 + _tmp136*_tmp94*xn_z + 2*_tmp143*_tmp160 + 3*_tmp155*_tmp160*((_tmp35)*(_tmp35)*(_tmp35)) - _tmp159*((_tmp30)*(_tmp30)*(_tmp30))/((_tmp32)*(_tmp32)*sqrt(_tmp32)) + _tmp159*_tmp30*_tmp88 + _tmp91*_tmp95 + pd4_z);
+    const double _tmp161 = -_tmp122*_tmp96 + _tmp46*(-_tmp12*_tmp156*_tmp95 - _tmp128*_tmp94 + _tmp132*_tmp43*_tmp94 + _tmp136*_tmp94*xn_z + 2*_tmp143*_tmp160 + 3*_tmp155*_tmp160*((_tmp35)*(_tmp35)*(_tmp35)) - _tmp159*((_tmp30)*(_tmp30)*(_tmp30))/((_tmp32)*(_tmp32)*sqrt(_tmp32)) + _tmp159*_tmp30*_tmp88 + _tmp91*_tmp95 - dddhat_2 + pd4_z);
     const double _tmp162 = _tmp100*_tmp158 - _tmp103*_tmp150*xn_y + _tmp116*_tmp140 + _tmp119*_tmp141 - _tmp146*_tmp46*_tmp57*_tmp98 + _tmp149*_tmp150*xn_z + _tmp152*_tmp29 + _tmp152*_tmp42 - _tmp161*_tmp28*_tmp46 - _tmp41*_tmp46*_tmp50*k_Vp*xn_y - _tmp45*_tmp57*(-_tmp105*_tmp145 + _tmp109*xn_z + _tmp132*_tmp68 - _tmp157*xn_y) + _tmp51*_tmp54*xn_z + k_d*(-_tmp147 + xw_x) + xn_x*(-_tmp153 - _tmp56);
     const double _tmp163 = _tmp46*_tmp55;
     const double _tmp164 = _tmp103*_tmp150*xn_x + _tmp116*_tmp51*xn_x + _tmp121*_tmp141 - _tmp137*_tmp41*_tmp46 - _tmp147*_tmp150*xn_z - _tmp148*_tmp46*_tmp57*_tmp98 - _tmp15*_tmp46*_tmp50*k_Vp*xn_z - _tmp158*_tmp99 + _tmp16*_tmp163 + _tmp161*_tmp49 + _tmp163*_tmp42 - _tmp45*_tmp57*(_tmp104*_tmp145 - _tmp113*xn_z - _tmp132*_tmp63 + _tmp157*xn_x) + k_d*(-_tmp149 + xw_y) + xn_y*(-_tmp153 - _tmp53);
@@ -3974,175 +3727,178 @@ int slungload_nu_rejecting_rate(const double *x, const double *xdot, const doubl
     const double d_tmp71 = _tmp2*d_tmp70 + _tmp70*d_tmp2;
     const double d_tmp72 = _tmp5*d_tmp71;
     const double d_tmp73 = -d_tmp6 + d_tmp72;
-    const double d_tmp77 = -_tmp7*d_tmp73 - _tmp73*d_tmp7 + _tmp75*d_tmp76 + _tmp76*d_tmp75 + dpd3_x;
+    const double _tmp177 = dddhat_0 - dpd3_x;
+    const double d_tmp77 = -_tmp177 - _tmp7*d_tmp73 - _tmp73*d_tmp7 + _tmp75*d_tmp76 + _tmp76*d_tmp75;
     const double d_tmp78 = _tmp15*d_tmp77 + _tmp77*d_tmp15;
-    const double _tmp177 = 1.0/((_tmp19)*(_tmp19)*sqrt(_tmp19));
-    const double d_tmp79 = -(3.0/2.0)*_tmp177*d_tmp19;
+    const double _tmp178 = 1.0/((_tmp19)*(_tmp19)*sqrt(_tmp19));
+    const double d_tmp79 = -(3.0/2.0)*_tmp178*d_tmp19;
     const double d_tmp80 = _tmp18*d_tmp79 + _tmp79*d_tmp18;
     const double d_tmp81 = _tmp5*d_tmp80;
     const double d_tmp82 = -d_tmp21 + d_tmp81;
-    const double d_tmp86 = -_tmp22*d_tmp82 - _tmp82*d_tmp22 + _tmp84*d_tmp85 + _tmp85*d_tmp84 + dpd3_y;
+    const double _tmp179 = dddhat_1 - dpd3_y;
+    const double d_tmp86 = -_tmp179 - _tmp22*d_tmp82 - _tmp82*d_tmp22 + _tmp84*d_tmp85 + _tmp85*d_tmp84;
     const double d_tmp87 = _tmp28*d_tmp86 + _tmp86*d_tmp28;
-    const double _tmp178 = 1.0/((_tmp32)*(_tmp32)*sqrt(_tmp32));
-    const double d_tmp88 = -(3.0/2.0)*_tmp178*d_tmp32;
+    const double _tmp180 = 1.0/((_tmp32)*(_tmp32)*sqrt(_tmp32));
+    const double d_tmp88 = -(3.0/2.0)*_tmp180*d_tmp32;
     const double d_tmp89 = _tmp31*d_tmp88 + _tmp88*d_tmp31;
     const double d_tmp90 = _tmp5*d_tmp89;
     const double d_tmp91 = -d_tmp34 + d_tmp90;
-    const double d_tmp96 = -_tmp35*d_tmp91 - _tmp91*d_tmp35 + _tmp94*d_tmp95 + _tmp95*d_tmp94 + dpd3_z;
+    const double _tmp181 = dddhat_2 - dpd3_z;
+    const double d_tmp96 = -_tmp181 - _tmp35*d_tmp91 - _tmp91*d_tmp35 + _tmp94*d_tmp95 + _tmp95*d_tmp94;
     const double d_tmp97 = _tmp41*d_tmp96 + _tmp96*d_tmp41;
     const double d_tmp98 = d_tmp78 + d_tmp87 + d_tmp97;
-    const double d_tmp136 = _tmp104*d_tmp15 + _tmp105*d_tmp28 + _tmp125*dxn_x + _tmp127*dxn_y + _tmp128*dxn_z - _tmp129*d_tmp6 + _tmp129*d_tmp72 - _tmp130*d_tmp21 + _tmp130*d_tmp81 - _tmp131*d_tmp34 + _tmp131*d_tmp90 + _tmp132*d_tmp41 - _tmp133*d_tmp13 + _tmp133*d_tmp74 - _tmp134*d_tmp26 + _tmp134*d_tmp83 - _tmp135*d_tmp39 + _tmp135*d_tmp93 + _tmp15*d_tmp104 + _tmp28*d_tmp105 + _tmp41*d_tmp132 + d_tmp125*xn_x + d_tmp127*xn_y + d_tmp128*xn_z + d_tmp129*(-_tmp6 + _tmp72) + d_tmp130*(-_tmp21 + _tmp81) + d_tmp131*(-_tmp34 + _tmp90) + d_tmp133*(-_tmp13 + _tmp74) + d_tmp134*(-_tmp26 + _tmp83) + d_tmp135*(-_tmp39 + _tmp93);
-    const double _tmp179 = _tmp57*d_tmp45;
-    const double d_tmp101 = _tmp179;
-    const double _tmp180 = _tmp15*_tmp46;
-    const double d_tmp102 = _tmp170*_tmp86 + _tmp171*_tmp86 + _tmp180*d_tmp86 - _tmp54*d_tmp77 - _tmp77*d_tmp54;
+    const double d_tmp136 = _tmp104*d_tmp15 + _tmp105*d_tmp28 + _tmp125*dxn_x + _tmp127*dxn_y + _tmp128*dxn_z - _tmp129*d_tmp6 + _tmp129*d_tmp72 - _tmp130*d_tmp21 + _tmp130*d_tmp81 - _tmp131*d_tmp34 + _tmp131*d_tmp90 + _tmp132*d_tmp41 - _tmp133*d_tmp13 + _tmp133*d_tmp74 - _tmp134*d_tmp26 + _tmp134*d_tmp83 - _tmp135*d_tmp39 + _tmp135*d_tmp93 + _tmp15*d_tmp104 - _tmp177*xn_x - _tmp179*xn_y - _tmp181*xn_z + _tmp28*d_tmp105 + _tmp41*d_tmp132 + d_tmp129*(-_tmp6 + _tmp72) + d_tmp130*(-_tmp21 + _tmp81) + d_tmp131*(-_tmp34 + _tmp90) + d_tmp133*(-_tmp13 + _tmp74) + d_tmp134*(-_tmp26 + _tmp83) + d_tmp135*(-_tmp39 + _tmp93);
+    const double _tmp182 = _tmp57*d_tmp45;
+    const double d_tmp101 = _tmp182;
+    const double _tmp183 = _tmp15*_tmp46;
+    const double d_tmp102 = _tmp170*_tmp86 + _tmp171*_tmp86 + _tmp183*d_tmp86 - _tmp54*d_tmp77 - _tmp77*d_tmp54;
     const double d_tmp103 = -_tmp100*d_tmp49 + _tmp101*d_tmp69 + _tmp102*d_tmp46 + _tmp46*d_tmp102 - _tmp49*d_tmp100 + _tmp54*d_tmp99 + _tmp69*d_tmp101 + _tmp99*d_tmp54;
-    const double _tmp181 = _tmp175*_tmp22;
-    const double _tmp182 = 3*((_tmp22)*(_tmp22)*(_tmp22));
-    const double _tmp183 = _tmp182*d_tmp107;
-    const double _tmp184 = beta*s_p*s_v;
-    const double _tmp185 = _tmp107*_tmp182;
-    const double _tmp186 = _tmp184*_tmp20 - _tmp58*_tmp80;
-    const double _tmp187 = _tmp186*_tmp22;
-    const double _tmp188 = ((_tmp22)*(_tmp22));
-    const double _tmp189 = -(1.0/2.0)*_tmp106 + ((3.0/2.0))*_tmp107*_tmp188*_tmp64;
-    const double _tmp190 = _tmp107*_tmp188;
-    const double _tmp191 = 2*_tmp85;
-    const double d_tmp109 = _tmp168*_tmp85*d_tmp106 - _tmp181*_tmp184*d_tmp20 + _tmp181*_tmp58*d_tmp80 - _tmp183*_tmp64*_tmp85 - _tmp187*d_tmp25 - _tmp187*d_tmp67 + _tmp64*d_tmp108 + d_tmp22*(_tmp106*_tmp85 - _tmp175*_tmp186 - _tmp189*_tmp191 - 6*_tmp190*_tmp64*_tmp85) + d_tmp64*(_tmp108 - _tmp185*_tmp85) + d_tmp85*(_tmp106*_tmp22 - _tmp168*_tmp189 + 1);
-    const double d_tmp139 = _tmp12*_tmp191*d_tmp85;
-    const double _tmp192 = _tmp174*_tmp7;
-    const double _tmp193 = 3*((_tmp7)*(_tmp7)*(_tmp7));
-    const double _tmp194 = _tmp193*d_tmp111;
-    const double _tmp195 = _tmp111*_tmp193;
-    const double _tmp196 = _tmp184*_tmp4 - _tmp58*_tmp71;
-    const double _tmp197 = _tmp196*_tmp7;
-    const double _tmp198 = ((_tmp7)*(_tmp7));
-    const double _tmp199 = -(1.0/2.0)*_tmp110 + ((3.0/2.0))*_tmp111*_tmp198*_tmp59;
-    const double _tmp200 = _tmp111*_tmp198;
-    const double _tmp201 = 2*_tmp76;
-    const double d_tmp113 = _tmp167*_tmp76*d_tmp110 - _tmp184*_tmp192*d_tmp4 + _tmp192*_tmp58*d_tmp71 - _tmp194*_tmp59*_tmp76 - _tmp197*d_tmp11 - _tmp197*d_tmp62 + _tmp59*d_tmp112 + d_tmp59*(_tmp112 - _tmp195*_tmp76) + d_tmp7*(_tmp110*_tmp76 - _tmp174*_tmp196 - _tmp199*_tmp201 - 6*_tmp200*_tmp59*_tmp76) + d_tmp76*(_tmp110*_tmp7 - _tmp167*_tmp199 + 1);
-    const double d_tmp126 = _tmp12*_tmp201*d_tmp76;
-    const double _tmp202 = _tmp46*d_tmp41;
-    const double d_tmp116 = _tmp202 + _tmp41*d_tmp46;
-    const double d_tmp120 = _tmp116*d_tmp77 - _tmp170*_tmp96 - _tmp171*_tmp96 - _tmp180*d_tmp96 + _tmp77*d_tmp116;
+    const double _tmp184 = _tmp175*_tmp22;
+    const double _tmp185 = 3*((_tmp22)*(_tmp22)*(_tmp22));
+    const double _tmp186 = _tmp185*d_tmp107;
+    const double _tmp187 = beta*s_p*s_v;
+    const double _tmp188 = _tmp107*_tmp185;
+    const double _tmp189 = _tmp187*_tmp20 - _tmp58*_tmp80;
+    const double _tmp190 = _tmp189*_tmp22;
+    const double _tmp191 = ((_tmp22)*(_tmp22));
+    const double _tmp192 = -(1.0/2.0)*_tmp106 + ((3.0/2.0))*_tmp107*_tmp191*_tmp64;
+    const double _tmp193 = _tmp107*_tmp191;
+    const double _tmp194 = 2*_tmp85;
+    const double d_tmp109 = _tmp168*_tmp85*d_tmp106 - _tmp184*_tmp187*d_tmp20 + _tmp184*_tmp58*d_tmp80 - _tmp186*_tmp64*_tmp85 - _tmp190*d_tmp25 - _tmp190*d_tmp67 + _tmp64*d_tmp108 + d_tmp22*(_tmp106*_tmp85 - _tmp175*_tmp189 - _tmp192*_tmp194 - 6*_tmp193*_tmp64*_tmp85) + d_tmp64*(_tmp108 - _tmp188*_tmp85) + d_tmp85*(_tmp106*_tmp22 - _tmp168*_tmp192 + 1);
+    const double d_tmp139 = _tmp12*_tmp194*d_tmp85;
+    const double _tmp195 = _tmp174*_tmp7;
+    const double _tmp196 = 3*((_tmp7)*(_tmp7)*(_tmp7));
+    const double _tmp197 = _tmp196*d_tmp111;
+    const double _tmp198 = _tmp111*_tmp196;
+    const double _tmp199 = _tmp187*_tmp4 - _tmp58*_tmp71;
+    const double _tmp200 = _tmp199*_tmp7;
+    const double _tmp201 = ((_tmp7)*(_tmp7));
+    const double _tmp202 = -(1.0/2.0)*_tmp110 + ((3.0/2.0))*_tmp111*_tmp201*_tmp59;
+    const double _tmp203 = _tmp111*_tmp201;
+    const double _tmp204 = 2*_tmp76;
+    const double d_tmp113 = _tmp167*_tmp76*d_tmp110 - _tmp187*_tmp195*d_tmp4 + _tmp195*_tmp58*d_tmp71 - _tmp197*_tmp59*_tmp76 - _tmp200*d_tmp11 - _tmp200*d_tmp62 + _tmp59*d_tmp112 + d_tmp59*(_tmp112 - _tmp198*_tmp76) + d_tmp7*(_tmp110*_tmp76 - _tmp174*_tmp199 - _tmp202*_tmp204 - 6*_tmp203*_tmp59*_tmp76) + d_tmp76*(_tmp110*_tmp7 - _tmp167*_tmp202 + 1);
+    const double d_tmp126 = _tmp12*_tmp204*d_tmp76;
+    const double _tmp205 = _tmp46*d_tmp41;
+    const double d_tmp116 = _tmp205 + _tmp41*d_tmp46;
+    const double d_tmp120 = _tmp116*d_tmp77 - _tmp170*_tmp96 - _tmp171*_tmp96 - _tmp183*d_tmp96 + _tmp77*d_tmp116;
     const double d_tmp121 = _tmp102*_tmp114*d_tmp28 - _tmp114*_tmp120*d_tmp41 + _tmp114*_tmp28*d_tmp102 - _tmp114*_tmp41*d_tmp120 + d_tmp114*(_tmp102*_tmp28 - _tmp120*_tmp41);
     const double d_tmp153 = _tmp116*d_tmp47 + _tmp47*d_tmp116;
-    const double _tmp203 = _tmp28*_tmp46;
-    const double d_tmp117 = -_tmp116*d_tmp86 + _tmp172*_tmp96 + _tmp173*_tmp96 + _tmp203*d_tmp96 - _tmp86*d_tmp116;
+    const double _tmp206 = _tmp28*_tmp46;
+    const double d_tmp117 = -_tmp116*d_tmp86 + _tmp172*_tmp96 + _tmp173*_tmp96 + _tmp206*d_tmp96 - _tmp86*d_tmp116;
     const double d_tmp118 = _tmp114*d_tmp117 + _tmp117*d_tmp114;
     const double d_tmp119 = _tmp102*d_tmp115 + _tmp115*d_tmp102 - _tmp118*d_tmp41 - _tmp41*d_tmp118;
     const double d_tmp158 = _tmp115*d_tmp120 - _tmp118*d_tmp28 + _tmp120*d_tmp115 - _tmp28*d_tmp118;
-    const double _tmp204 = 2/((_tmp44)*sqrt(_tmp44));
-    const double d_tmp122 = _tmp204*d_tmp78 + _tmp204*d_tmp87 + _tmp204*d_tmp97 - (3.0/2.0)*d_tmp44*(2*_tmp78 + 2*_tmp87 + 2*_tmp97)/((_tmp44)*(_tmp44)*sqrt(_tmp44));
-    const double _tmp205 = _tmp46*_tmp76;
-    const double _tmp206 = 2*_tmp46;
-    const double _tmp207 = _tmp46*_tmp75;
-    const double _tmp208 = _tmp124*_tmp46;
-    const double _tmp209 = _tmp126*_tmp46;
-    const double _tmp210 = _tmp112*_tmp12;
-    const double _tmp211 = ((_tmp0)*(_tmp0)*(_tmp0));
-    const double _tmp212 = 2*_tmp61;
-    const double _tmp213 = _tmp104*_tmp43;
-    const double _tmp214 = _tmp136*xn_x;
-    const double _tmp215 = _tmp176*_tmp211;
-    const double d_tmp137 = _tmp0*_tmp208*d_tmp70 + _tmp104*_tmp207*d_tmp43 - _tmp12*_tmp205*d_tmp112 - _tmp122*d_tmp77 + _tmp126*_tmp206*d_tmp61 + _tmp136*_tmp207*dxn_x + _tmp194*_tmp209 + 9*_tmp200*_tmp209*d_tmp7 + _tmp205*d_tmp73 + _tmp207*_tmp43*d_tmp104 - _tmp207*d_tmp125 + _tmp207*d_tmp136*xn_x + ((5.0/2.0))*_tmp208*_tmp211*d_tmp3/((_tmp3)*(_tmp3)*(_tmp3)*sqrt(_tmp3)) + _tmp46*d_tmp0*(-3*((_tmp0)*(_tmp0))*_tmp124*_tmp176 + _tmp124*_tmp70) + _tmp46*d_tmp124*(_tmp0*_tmp70 - _tmp215) + _tmp46*d_tmp126*(_tmp195 + _tmp212) + _tmp46*d_tmp75*(-_tmp125 + _tmp213 + _tmp214) + _tmp46*d_tmp76*(-_tmp210 + _tmp73) + _tmp46*dpd4_x - _tmp77*d_tmp122 + d_tmp46*(_tmp0*_tmp124*_tmp70 - _tmp124*_tmp215 - _tmp125*_tmp75 + _tmp126*_tmp195 + _tmp126*_tmp212 - _tmp210*_tmp76 + _tmp213*_tmp75 + _tmp214*_tmp75 + _tmp73*_tmp76 + pd4_x);
-    const double _tmp216 = _tmp46*_tmp85;
-    const double _tmp217 = _tmp46*_tmp84;
-    const double _tmp218 = _tmp138*_tmp46;
-    const double _tmp219 = _tmp139*_tmp46;
-    const double _tmp220 = _tmp108*_tmp12;
-    const double _tmp221 = ((_tmp17)*(_tmp17)*(_tmp17));
-    const double _tmp222 = 2*_tmp66;
-    const double _tmp223 = _tmp105*_tmp43;
-    const double _tmp224 = _tmp136*xn_y;
-    const double _tmp225 = _tmp177*_tmp221;
-    const double d_tmp140 = _tmp105*_tmp217*d_tmp43 - _tmp12*_tmp216*d_tmp108 - _tmp122*d_tmp86 + _tmp136*_tmp217*dxn_y + _tmp139*_tmp206*d_tmp66 + _tmp17*_tmp218*d_tmp79 + _tmp183*_tmp219 + 9*_tmp190*_tmp219*d_tmp22 + _tmp216*d_tmp82 + _tmp217*_tmp43*d_tmp105 - _tmp217*d_tmp127 + _tmp217*d_tmp136*xn_y + _tmp46*d_tmp138*(_tmp17*_tmp79 - _tmp225) + _tmp46*d_tmp139*(_tmp185 + _tmp222) + _tmp46*d_tmp17*(-3*_tmp138*((_tmp17)*(_tmp17))*_tmp177 + _tmp138*_tmp79) + _tmp46*d_tmp84*(-_tmp127 + _tmp223 + _tmp224) + _tmp46*d_tmp85*(-_tmp220 + _tmp82) + _tmp46*dpd4_y - _tmp86*d_tmp122 + d_tmp46*(-_tmp127*_tmp84 + _tmp138*_tmp17*_tmp79 - _tmp138*_tmp225 + _tmp139*_tmp185 + _tmp139*_tmp222 - _tmp220*_tmp85 + _tmp223*_tmp84 + _tmp224*_tmp84 + _tmp82*_tmp85 + pd4_y) + ((5.0/2.0))*_tmp218*_tmp221*d_tmp19/((_tmp19)*(_tmp19)*(_tmp19)*sqrt(_tmp19));
-    const double _tmp226 = _tmp144 + _tmp38;
-    const double d_tmp145 = _tmp142*d_tmp144 + _tmp142*d_tmp38 + _tmp226*d_tmp142 - dpd1_z + dxv_z;
+    const double _tmp207 = 2/((_tmp44)*sqrt(_tmp44));
+    const double d_tmp122 = _tmp207*d_tmp78 + _tmp207*d_tmp87 + _tmp207*d_tmp97 - (3.0/2.0)*d_tmp44*(2*_tmp78 + 2*_tmp87 + 2*_tmp97)/((_tmp44)*(_tmp44)*sqrt(_tmp44));
+    const double _tmp208 = _tmp46*_tmp76;
+    const double _tmp209 = 2*_tmp46;
+    const double _tmp210 = _tmp46*_tmp75;
+    const double _tmp211 = _tmp124*_tmp46;
+    const double _tmp212 = _tmp126*_tmp46;
+    const double _tmp213 = _tmp112*_tmp12;
+    const double _tmp214 = ((_tmp0)*(_tmp0)*(_tmp0));
+    const double _tmp215 = 2*_tmp61;
+    const double _tmp216 = _tmp104*_tmp43;
+    const double _tmp217 = _tmp136*xn_x;
+    const double _tmp218 = _tmp176*_tmp214;
+    const double d_tmp137 = _tmp0*_tmp211*d_tmp70 + _tmp104*_tmp210*d_tmp43 - _tmp12*_tmp208*d_tmp112 - _tmp122*d_tmp77 + _tmp126*_tmp209*d_tmp61 + _tmp136*_tmp210*dxn_x + _tmp177*_tmp210 + _tmp197*_tmp212 + 9*_tmp203*_tmp212*d_tmp7 + _tmp208*d_tmp73 + _tmp210*_tmp43*d_tmp104 + _tmp210*d_tmp136*xn_x + ((5.0/2.0))*_tmp211*_tmp214*d_tmp3/((_tmp3)*(_tmp3)*(_tmp3)*sqrt(_tmp3)) + _tmp46*d_tmp0*(-3*((_tmp0)*(_tmp0))*_tmp124*_tmp176 + _tmp124*_tmp70) + _tmp46*d_tmp124*(_tmp0*_tmp70 - _tmp218) + _tmp46*d_tmp126*(_tmp198 + _tmp215) + _tmp46*d_tmp75*(-_tmp125 + _tmp216 + _tmp217) + _tmp46*d_tmp76*(-_tmp213 + _tmp73) + _tmp46*dpd4_x - _tmp77*d_tmp122 + d_tmp46*(_tmp0*_tmp124*_tmp70 - _tmp124*_tmp218 - _tmp125*_tmp75 + _tmp126*_tmp198 + _tmp126*_tmp215 - _tmp213*_tmp76 + _tmp216*_tmp75 + _tmp217*_tmp75 + _tmp73*_tmp76 - dddhat_0 + pd4_x);
+    const double _tmp219 = _tmp46*_tmp85;
+    const double _tmp220 = _tmp46*_tmp84;
+    const double _tmp221 = _tmp138*_tmp46;
+    const double _tmp222 = _tmp139*_tmp46;
+    const double _tmp223 = _tmp108*_tmp12;
+    const double _tmp224 = ((_tmp17)*(_tmp17)*(_tmp17));
+    const double _tmp225 = 2*_tmp66;
+    const double _tmp226 = _tmp105*_tmp43;
+    const double _tmp227 = _tmp136*xn_y;
+    const double _tmp228 = _tmp178*_tmp224;
+    const double d_tmp140 = _tmp105*_tmp220*d_tmp43 - _tmp12*_tmp219*d_tmp108 - _tmp122*d_tmp86 + _tmp136*_tmp220*dxn_y + _tmp139*_tmp209*d_tmp66 + _tmp17*_tmp221*d_tmp79 + _tmp179*_tmp220 + _tmp186*_tmp222 + 9*_tmp193*_tmp222*d_tmp22 + _tmp219*d_tmp82 + _tmp220*_tmp43*d_tmp105 + _tmp220*d_tmp136*xn_y + _tmp46*d_tmp138*(_tmp17*_tmp79 - _tmp228) + _tmp46*d_tmp139*(_tmp188 + _tmp225) + _tmp46*d_tmp17*(-3*_tmp138*((_tmp17)*(_tmp17))*_tmp178 + _tmp138*_tmp79) + _tmp46*d_tmp84*(-_tmp127 + _tmp226 + _tmp227) + _tmp46*d_tmp85*(-_tmp223 + _tmp82) + _tmp46*dpd4_y - _tmp86*d_tmp122 + d_tmp46*(-_tmp127*_tmp84 + _tmp138*_tmp17*_tmp79 - _tmp138*_tmp228 + _tmp139*_tmp188 + _tmp139*_tmp225 - _tmp223*_tmp85 + _tmp226*_tmp84 + _tmp227*_tmp84 + _tmp82*_tmp85 - dddhat_1 + pd4_y) + ((5.0/2.0))*_tmp221*_tmp224*d_tmp19/((_tmp19)*(_tmp19)*(_tmp19)*sqrt(_tmp19));
+    const double _tmp229 = _tmp144 + _tmp38;
+    const double d_tmp145 = _tmp142*d_tmp144 + _tmp142*d_tmp38 + _tmp229*d_tmp142 - dpd1_z + dxv_z;
     const double d_tmp146 = -_tmp145*dxn_y + _tmp68*dxn_z - d_tmp145*xn_y + d_tmp68*xn_z;
     const double d_tmp147 = _tmp100*d_tmp116 + _tmp101*d_tmp146 + _tmp116*d_tmp100 + _tmp117*d_tmp46 - _tmp141*d_tmp54 + _tmp146*d_tmp101 + _tmp46*d_tmp117 - _tmp54*d_tmp141;
     const double d_tmp148 = _tmp145*dxn_x - _tmp63*dxn_z + d_tmp145*xn_x - d_tmp63*xn_z;
     const double d_tmp149 = _tmp101*d_tmp148 - _tmp116*d_tmp99 + _tmp120*d_tmp46 + _tmp141*d_tmp49 + _tmp148*d_tmp101 + _tmp46*d_tmp120 + _tmp49*d_tmp141 - _tmp99*d_tmp116;
     const double d_tmp150 = _tmp103*dxn_z + _tmp147*dxn_x + _tmp149*dxn_y + d_tmp103*xn_z + d_tmp147*xn_x + d_tmp149*xn_y;
-    const double _tmp227 = _tmp150*d_tmp149;
-    const double _tmp228 = _tmp45*_tmp57;
-    const double _tmp229 = _tmp105*_tmp228;
-    const double _tmp230 = _tmp228*d_tmp105;
-    const double _tmp231 = _tmp228*xn_y;
-    const double _tmp232 = _tmp46*_tmp57*d_tmp98;
-    const double _tmp233 = _tmp57*_tmp98;
-    const double _tmp234 = _tmp233*_tmp46;
-    const double _tmp235 = _tmp50*k_Vp;
-    const double _tmp236 = _tmp235*xn_x;
-    const double _tmp237 = -_tmp113*_tmp228 + _tmp147*_tmp150;
-    const double _tmp238 = -_tmp109*_tmp228 + _tmp149*_tmp150;
-    const double d_tmp151 = -_tmp100*d_tmp121 + _tmp104*_tmp45*_tmp57*d_tmp68 - _tmp119*d_tmp99 - _tmp121*d_tmp100 + _tmp137*d_tmp54 - _tmp140*_tmp171 + _tmp150*d_tmp147*xn_y - _tmp173*_tmp236 - _tmp179*(-_tmp104*_tmp68 + _tmp105*_tmp63 - _tmp109*xn_x + _tmp113*xn_y) - _tmp180*d_tmp140 - _tmp227*xn_x - _tmp229*d_tmp63 - _tmp230*_tmp63 - _tmp231*d_tmp113 - _tmp232*_tmp69 - _tmp234*d_tmp69 + _tmp45*_tmp57*_tmp68*d_tmp104 + _tmp45*_tmp57*d_tmp109*xn_x + _tmp48*d_tmp16 + _tmp48*d_tmp29 + _tmp51*d_tmp49*xn_y + _tmp54*d_tmp137 - _tmp99*d_tmp119 - d_tmp103*k_d + d_tmp150*(_tmp147*xn_y - _tmp149*xn_x) + d_tmp46*(-_tmp140*_tmp15 - _tmp233*_tmp69 - _tmp236*_tmp28) + d_tmp48*(_tmp16 + _tmp29) - d_tmp53*xn_z - d_tmp56*xn_z + dxn_x*(-_tmp203*_tmp235 - _tmp238) + dxn_y*(_tmp237 + _tmp49*_tmp51) + dxn_z*(-_tmp53 - _tmp56) + dxw_z*k_d;
-    const double _tmp239 = _tmp226*_tmp35;
-    const double _tmp240 = 3*((_tmp35)*(_tmp35)*(_tmp35));
-    const double _tmp241 = _tmp240*d_tmp155;
-    const double _tmp242 = _tmp155*_tmp240;
-    const double _tmp243 = _tmp184*_tmp33 - _tmp58*_tmp89;
-    const double _tmp244 = _tmp243*_tmp35;
-    const double _tmp245 = _tmp155*((_tmp35)*(_tmp35));
-    const double _tmp246 = _tmp142*_tmp245;
-    const double _tmp247 = -(1.0/2.0)*_tmp154 + ((3.0/2.0))*_tmp246;
-    const double _tmp248 = 2*_tmp95;
-    const double d_tmp157 = -_tmp142*_tmp241*_tmp95 + _tmp142*d_tmp156 + _tmp169*_tmp95*d_tmp154 - _tmp184*_tmp239*d_tmp33 + _tmp239*_tmp58*d_tmp89 - _tmp244*d_tmp144 - _tmp244*d_tmp38 + d_tmp142*(_tmp156 - _tmp242*_tmp95) + d_tmp35*(_tmp154*_tmp95 - _tmp226*_tmp243 - 6*_tmp246*_tmp95 - _tmp247*_tmp248) + d_tmp95*(_tmp154*_tmp35 - _tmp169*_tmp247 + 1);
-    const double d_tmp160 = _tmp12*_tmp248*d_tmp95;
-    const double _tmp249 = _tmp46*_tmp95;
-    const double _tmp250 = _tmp46*_tmp94;
-    const double _tmp251 = _tmp159*_tmp46;
-    const double _tmp252 = _tmp160*_tmp46;
-    const double _tmp253 = _tmp12*_tmp156;
-    const double _tmp254 = ((_tmp30)*(_tmp30)*(_tmp30));
-    const double _tmp255 = 2*_tmp143;
-    const double _tmp256 = _tmp132*_tmp43;
-    const double _tmp257 = _tmp136*xn_z;
-    const double _tmp258 = _tmp178*_tmp254;
-    const double d_tmp161 = -_tmp12*_tmp249*d_tmp156 - _tmp122*d_tmp96 + _tmp132*_tmp250*d_tmp43 + _tmp136*_tmp250*dxn_z + _tmp160*_tmp206*d_tmp143 + _tmp241*_tmp252 + 9*_tmp245*_tmp252*d_tmp35 + _tmp249*d_tmp91 + _tmp250*_tmp43*d_tmp132 - _tmp250*d_tmp128 + _tmp250*d_tmp136*xn_z + ((5.0/2.0))*_tmp251*_tmp254*d_tmp32/((_tmp32)*(_tmp32)*(_tmp32)*sqrt(_tmp32)) + _tmp251*_tmp30*d_tmp88 + _tmp46*d_tmp159*(-_tmp258 + _tmp30*_tmp88) + _tmp46*d_tmp160*(_tmp242 + _tmp255) + _tmp46*d_tmp30*(-3*_tmp159*_tmp178*((_tmp30)*(_tmp30)) + _tmp159*_tmp88) + _tmp46*d_tmp94*(-_tmp128 + _tmp256 + _tmp257) + _tmp46*d_tmp95*(-_tmp253 + _tmp91) + _tmp46*dpd4_z - _tmp96*d_tmp122 + d_tmp46*(-_tmp128*_tmp94 - _tmp159*_tmp258 + _tmp159*_tmp30*_tmp88 + _tmp160*_tmp242 + _tmp160*_tmp255 - _tmp253*_tmp95 + _tmp256*_tmp94 + _tmp257*_tmp94 + _tmp91*_tmp95 + pd4_z);
-    const double _tmp259 = _tmp235*xn_y;
-    const double _tmp260 = _tmp41*_tmp46;
-    const double _tmp261 = _tmp103*_tmp150 - _tmp157*_tmp228;
-    const double d_tmp162 = _tmp100*d_tmp158 + _tmp116*d_tmp140 + _tmp119*d_tmp141 - _tmp132*_tmp228*d_tmp68 + _tmp140*d_tmp116 + _tmp141*d_tmp119 + _tmp145*_tmp230 - _tmp146*_tmp232 - _tmp150*d_tmp103*xn_y + _tmp152*d_tmp29 + _tmp152*d_tmp42 + _tmp158*d_tmp100 - _tmp161*_tmp173 - _tmp179*(-_tmp105*_tmp145 + _tmp109*xn_z + _tmp132*_tmp68 - _tmp157*xn_y) - _tmp202*_tmp259 - _tmp203*d_tmp161 + _tmp227*xn_z - _tmp228*_tmp68*d_tmp132 - _tmp228*d_tmp109*xn_z + _tmp229*d_tmp145 + _tmp231*d_tmp157 - _tmp234*d_tmp146 + _tmp51*d_tmp54*xn_z - d_tmp147*k_d + d_tmp150*(-_tmp103*xn_y + _tmp149*xn_z) + d_tmp152*(_tmp29 + _tmp42) - d_tmp153*xn_x + d_tmp46*(-_tmp146*_tmp233 - _tmp161*_tmp28 - _tmp259*_tmp41) - d_tmp56*xn_x + dxn_x*(-_tmp153 - _tmp56) + dxn_y*(-_tmp235*_tmp260 - _tmp261) + dxn_z*(_tmp238 + _tmp51*_tmp54) + dxw_x*k_d;
-    const double _tmp262 = _tmp235*xn_z;
-    const double d_tmp164 = -_tmp104*_tmp228*d_tmp145 + _tmp121*d_tmp141 + _tmp132*_tmp228*d_tmp63 - _tmp137*_tmp202 + _tmp141*d_tmp121 - _tmp145*_tmp228*d_tmp104 - _tmp148*_tmp232 + _tmp150*d_tmp103*xn_x - _tmp150*d_tmp147*xn_z - _tmp158*d_tmp99 + _tmp161*d_tmp49 + _tmp163*d_tmp16 + _tmp163*d_tmp42 - _tmp171*_tmp262 - _tmp179*(_tmp104*_tmp145 - _tmp113*xn_z - _tmp132*_tmp63 + _tmp157*xn_x) + _tmp228*_tmp63*d_tmp132 + _tmp228*d_tmp113*xn_z - _tmp228*d_tmp157*xn_x - _tmp234*d_tmp148 - _tmp260*d_tmp137 + _tmp49*d_tmp161 + _tmp51*d_tmp116*xn_x - _tmp99*d_tmp158 - d_tmp149*k_d + d_tmp150*(_tmp103*xn_x - _tmp147*xn_z) - d_tmp153*xn_y + d_tmp163*(_tmp16 + _tmp42) + d_tmp46*(-_tmp137*_tmp41 - _tmp148*_tmp233 - _tmp15*_tmp262) - d_tmp53*xn_y + dxn_x*(_tmp116*_tmp51 + _tmp261) + dxn_y*(-_tmp153 - _tmp53) + dxn_z*(-_tmp180*_tmp235 - _tmp237) + dxw_y*k_d;
+    const double _tmp230 = _tmp150*d_tmp149;
+    const double _tmp231 = _tmp45*_tmp57;
+    const double _tmp232 = _tmp105*_tmp231;
+    const double _tmp233 = _tmp231*d_tmp105;
+    const double _tmp234 = _tmp231*xn_y;
+    const double _tmp235 = _tmp46*_tmp57*d_tmp98;
+    const double _tmp236 = _tmp57*_tmp98;
+    const double _tmp237 = _tmp236*_tmp46;
+    const double _tmp238 = _tmp50*k_Vp;
+    const double _tmp239 = _tmp238*xn_x;
+    const double _tmp240 = -_tmp113*_tmp231 + _tmp147*_tmp150;
+    const double _tmp241 = -_tmp109*_tmp231 + _tmp149*_tmp150;
+    const double d_tmp151 = -_tmp100*d_tmp121 + _tmp104*_tmp45*_tmp57*d_tmp68 - _tmp119*d_tmp99 - _tmp121*d_tmp100 + _tmp137*d_tmp54 - _tmp140*_tmp171 + _tmp150*d_tmp147*xn_y - _tmp173*_tmp239 - _tmp182*(-_tmp104*_tmp68 + _tmp105*_tmp63 - _tmp109*xn_x + _tmp113*xn_y) - _tmp183*d_tmp140 - _tmp230*xn_x - _tmp232*d_tmp63 - _tmp233*_tmp63 - _tmp234*d_tmp113 - _tmp235*_tmp69 - _tmp237*d_tmp69 + _tmp45*_tmp57*_tmp68*d_tmp104 + _tmp45*_tmp57*d_tmp109*xn_x + _tmp48*d_tmp16 + _tmp48*d_tmp29 + _tmp51*d_tmp49*xn_y + _tmp54*d_tmp137 - _tmp99*d_tmp119 - d_tmp103*k_d + d_tmp150*(_tmp147*xn_y - _tmp149*xn_x) + d_tmp46*(-_tmp140*_tmp15 - _tmp236*_tmp69 - _tmp239*_tmp28) + d_tmp48*(_tmp16 + _tmp29) - d_tmp53*xn_z - d_tmp56*xn_z + dxn_x*(-_tmp206*_tmp238 - _tmp241) + dxn_y*(_tmp240 + _tmp49*_tmp51) + dxn_z*(-_tmp53 - _tmp56) + dxw_z*k_d;
+    const double _tmp242 = _tmp229*_tmp35;
+    const double _tmp243 = 3*((_tmp35)*(_tmp35)*(_tmp35));
+    const double _tmp244 = _tmp243*d_tmp155;
+    const double _tmp245 = _tmp155*_tmp243;
+    const double _tmp246 = _tmp187*_tmp33 - _tmp58*_tmp89;
+    const double _tmp247 = _tmp246*_tmp35;
+    const double _tmp248 = _tmp155*((_tmp35)*(_tmp35));
+    const double _tmp249 = _tmp142*_tmp248;
+    const double _tmp250 = -(1.0/2.0)*_tmp154 + ((3.0/2.0))*_tmp249;
+    const double _tmp251 = 2*_tmp95;
+    const double d_tmp157 = -_tmp142*_tmp244*_tmp95 + _tmp142*d_tmp156 + _tmp169*_tmp95*d_tmp154 - _tmp187*_tmp242*d_tmp33 + _tmp242*_tmp58*d_tmp89 - _tmp247*d_tmp144 - _tmp247*d_tmp38 + d_tmp142*(_tmp156 - _tmp245*_tmp95) + d_tmp35*(_tmp154*_tmp95 - _tmp229*_tmp246 - 6*_tmp249*_tmp95 - _tmp250*_tmp251) + d_tmp95*(_tmp154*_tmp35 - _tmp169*_tmp250 + 1);
+    const double d_tmp160 = _tmp12*_tmp251*d_tmp95;
+    const double _tmp252 = _tmp46*_tmp95;
+    const double _tmp253 = _tmp46*_tmp94;
+    const double _tmp254 = _tmp159*_tmp46;
+    const double _tmp255 = _tmp160*_tmp46;
+    const double _tmp256 = _tmp12*_tmp156;
+    const double _tmp257 = ((_tmp30)*(_tmp30)*(_tmp30));
+    const double _tmp258 = 2*_tmp143;
+    const double _tmp259 = _tmp132*_tmp43;
+    const double _tmp260 = _tmp136*xn_z;
+    const double _tmp261 = _tmp180*_tmp257;
+    const double d_tmp161 = -_tmp12*_tmp252*d_tmp156 - _tmp122*d_tmp96 + _tmp132*_tmp253*d_tmp43 + _tmp136*_tmp253*dxn_z + _tmp160*_tmp209*d_tmp143 + _tmp181*_tmp253 + _tmp244*_tmp255 + 9*_tmp248*_tmp255*d_tmp35 + _tmp252*d_tmp91 + _tmp253*_tmp43*d_tmp132 + _tmp253*d_tmp136*xn_z + ((5.0/2.0))*_tmp254*_tmp257*d_tmp32/((_tmp32)*(_tmp32)*(_tmp32)*sqrt(_tmp32)) + _tmp254*_tmp30*d_tmp88 + _tmp46*d_tmp159*(-_tmp261 + _tmp30*_tmp88) + _tmp46*d_tmp160*(_tmp245 + _tmp258) + _tmp46*d_tmp30*(-3*_tmp159*_tmp180*((_tmp30)*(_tmp30)) + _tmp159*_tmp88) + _tmp46*d_tmp94*(-_tmp128 + _tmp259 + _tmp260) + _tmp46*d_tmp95*(-_tmp256 + _tmp91) + _tmp46*dpd4_z - _tmp96*d_tmp122 + d_tmp46*(-_tmp128*_tmp94 - _tmp159*_tmp261 + _tmp159*_tmp30*_tmp88 + _tmp160*_tmp245 + _tmp160*_tmp258 - _tmp256*_tmp95 + _tmp259*_tmp94 + _tmp260*_tmp94 + _tmp91*_tmp95 - dddhat_2 + pd4_z);
+    const double _tmp262 = _tmp238*xn_y;
+    const double _tmp263 = _tmp41*_tmp46;
+    const double _tmp264 = _tmp103*_tmp150 - _tmp157*_tmp231;
+    const double d_tmp162 = _tmp100*d_tmp158 + _tmp116*d_tmp140 + _tmp119*d_tmp141 - _tmp132*_tmp231*d_tmp68 + _tmp140*d_tmp116 + _tmp141*d_tmp119 + _tmp145*_tmp233 - _tmp146*_tmp235 - _tmp150*d_tmp103*xn_y + _tmp152*d_tmp29 + _tmp152*d_tmp42 + _tmp158*d_tmp100 - _tmp161*_tmp173 - _tmp182*(-_tmp105*_tmp145 + _tmp109*xn_z + _tmp132*_tmp68 - _tmp157*xn_y) - _tmp205*_tmp262 - _tmp206*d_tmp161 + _tmp230*xn_z - _tmp231*_tmp68*d_tmp132 - _tmp231*d_tmp109*xn_z + _tmp232*d_tmp145 + _tmp234*d_tmp157 - _tmp237*d_tmp146 + _tmp51*d_tmp54*xn_z - d_tmp147*k_d + d_tmp150*(-_tmp103*xn_y + _tmp149*xn_z) + d_tmp152*(_tmp29 + _tmp42) - d_tmp153*xn_x + d_tmp46*(-_tmp146*_tmp236 - _tmp161*_tmp28 - _tmp262*_tmp41) - d_tmp56*xn_x + dxn_x*(-_tmp153 - _tmp56) + dxn_y*(-_tmp238*_tmp263 - _tmp264) + dxn_z*(_tmp241 + _tmp51*_tmp54) + dxw_x*k_d;
+    const double _tmp265 = _tmp238*xn_z;
+    const double d_tmp164 = -_tmp104*_tmp231*d_tmp145 + _tmp121*d_tmp141 + _tmp132*_tmp231*d_tmp63 - _tmp137*_tmp205 + _tmp141*d_tmp121 - _tmp145*_tmp231*d_tmp104 - _tmp148*_tmp235 + _tmp150*d_tmp103*xn_x - _tmp150*d_tmp147*xn_z - _tmp158*d_tmp99 + _tmp161*d_tmp49 + _tmp163*d_tmp16 + _tmp163*d_tmp42 - _tmp171*_tmp265 - _tmp182*(_tmp104*_tmp145 - _tmp113*xn_z - _tmp132*_tmp63 + _tmp157*xn_x) + _tmp231*_tmp63*d_tmp132 + _tmp231*d_tmp113*xn_z - _tmp231*d_tmp157*xn_x - _tmp237*d_tmp148 - _tmp263*d_tmp137 + _tmp49*d_tmp161 + _tmp51*d_tmp116*xn_x - _tmp99*d_tmp158 - d_tmp149*k_d + d_tmp150*(_tmp103*xn_x - _tmp147*xn_z) - d_tmp153*xn_y + d_tmp163*(_tmp16 + _tmp42) + d_tmp46*(-_tmp137*_tmp41 - _tmp148*_tmp236 - _tmp15*_tmp265) - d_tmp53*xn_y + dxn_x*(_tmp116*_tmp51 + _tmp264) + dxn_y*(-_tmp153 - _tmp53) + dxn_z*(-_tmp183*_tmp238 - _tmp240) + dxw_y*k_d;
     const double d_tmp165 = -_tmp151*dxn_z - _tmp162*dxn_x - _tmp164*dxn_y - d_tmp151*xn_z - d_tmp162*xn_x - d_tmp164*xn_y;
-    const double _tmp263 = -theta_star + x_theta;
-    const double _tmp264 = 1.0/((x_theta));
-    const double _tmp265 = -x_theta + ((1.0/4.0))*SLUNGLOAD_PI;
-    const double _tmp266 = 1.0/((_tmp265));
-    const double _tmp267 = _tmp264*_tmp266*k_theta;
-    const double _tmp268 = 2*x_psi;
-    const double _tmp269 = -_tmp165 + _tmp166;
+    const double _tmp266 = -theta_star + x_theta;
+    const double _tmp267 = 1.0/((x_theta));
+    const double _tmp268 = -x_theta + ((1.0/4.0))*SLUNGLOAD_PI;
+    const double _tmp269 = 1.0/((_tmp268));
+    const double _tmp270 = _tmp267*_tmp269*k_theta;
+    const double _tmp271 = 2*x_psi;
+    const double _tmp272 = -_tmp165 + _tmp166;
 
     /* Output terms */
     nu[0] = _tmp43;
     nu[1] = -_tmp162 - _tmp165*xn_x + _tmp166*xn_x - dhat_3;
     nu[2] = -_tmp164 - _tmp165*xn_y + _tmp166*xn_y - dhat_4;
     nu[3] = -_tmp151 - _tmp165*xn_z + _tmp166*xn_z - dhat_5;
-    nu[4] = -_tmp263*_tmp267 - dhat_6 - k_omega_theta*x_omega_theta;
-    nu[5] = -dhat_7 - k_omega_psi*x_omega_psi - k_psi*sin(_tmp268);
+    nu[4] = -_tmp266*_tmp270 - dhat_6 - k_omega_theta*x_omega_theta;
+    nu[5] = -dhat_7 - k_omega_psi*x_omega_psi - k_psi*sin(_tmp271);
     nu_dot[0] = d_tmp43;
-    nu_dot[1] = _tmp269*dxn_x - d_tmp162 - d_tmp165*xn_x + d_tmp166*xn_x - ddhat_3;
-    nu_dot[2] = _tmp269*dxn_y - d_tmp164 - d_tmp165*xn_y + d_tmp166*xn_y - ddhat_4;
-    nu_dot[3] = _tmp269*dxn_z - d_tmp151 - d_tmp165*xn_z + d_tmp166*xn_z - ddhat_5;
-    nu_dot[4] = -ddhat_6 - dx_omega_theta*k_omega_theta + dx_theta*(-_tmp263*_tmp264*k_theta/((_tmp265)*(_tmp265)) + _tmp263*_tmp266*k_theta/((x_theta)*(x_theta)) - _tmp267);
-    nu_dot[5] = -ddhat_7 - dx_omega_psi*k_omega_psi - 2*dx_psi*k_psi*cos(_tmp268);
+    nu_dot[1] = _tmp272*dxn_x - d_tmp162 - d_tmp165*xn_x + d_tmp166*xn_x - ddhat_3;
+    nu_dot[2] = _tmp272*dxn_y - d_tmp164 - d_tmp165*xn_y + d_tmp166*xn_y - ddhat_4;
+    nu_dot[3] = _tmp272*dxn_z - d_tmp151 - d_tmp165*xn_z + d_tmp166*xn_z - ddhat_5;
+    nu_dot[4] = -ddhat_6 - dx_omega_theta*k_omega_theta + dx_theta*(-_tmp266*_tmp267*k_theta/((_tmp268)*(_tmp268)) + _tmp266*_tmp269*k_theta/((x_theta)*(x_theta)) - _tmp270);
+    nu_dot[5] = -ddhat_7 - dx_omega_psi*k_omega_psi - 2*dx_psi*k_psi*cos(_tmp271);
     return SLUNGLOAD_OK;
 }
 
-long slungload_nu_rejecting_rate_batch(long n, const double *x, long x_stride, const double *xdot, long xdot_stride, const double *jets, long jets_stride, const double *jets_dot, long jets_dot_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu, double *nu_dot)
+long slungload_nu_rejecting_rate_batch(long n, const double *x, long x_stride, const double *xdot, long xdot_stride, const double *jets, long jets_stride, const double *jets_dot, long jets_dot_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *dhat_acc, long dhat_acc_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu, double *nu_dot)
 {
     long i = 0, first_failure = 0;
     for (; i < n; ++i) {
-        if (slungload_nu_rejecting_rate(x + i * x_stride, xdot + i * xdot_stride, jets + i * jets_stride, jets_dot + i * jets_dot_stride, dhat + i * dhat_stride, dhat_rate + i * dhat_rate_stride, P + i * P_stride, gains + i * gains_stride, nu + i * 6, nu_dot + i * 6) != SLUNGLOAD_OK && !first_failure)
+        if (slungload_nu_rejecting_rate(x + i * x_stride, xdot + i * xdot_stride, jets + i * jets_stride, jets_dot + i * jets_dot_stride, dhat + i * dhat_stride, dhat_rate + i * dhat_rate_stride, dhat_acc + i * dhat_acc_stride, P + i * P_stride, gains + i * gains_stride, nu + i * 6, nu_dot + i * 6) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
     return first_failure;
 }
 
 /* the checks of slungload_nu_rejecting_rate_checked before and after the kernel (one point) */
-static int slungload_nu_rejecting_rate_inputs_ok(const double *x, const double *xdot, const double *jets, const double *jets_dot, const double *dhat, const double *dhat_rate, const double *P, const double *gains)
+static int slungload_nu_rejecting_rate_inputs_ok(const double *x, const double *xdot, const double *jets, const double *jets_dot, const double *dhat, const double *dhat_rate, const double *dhat_acc, const double *P, const double *gains)
 {
     if (!slungload_all_finite(x, 16)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(xdot, 16)) return SLUNGLOAD_NOT_FINITE;
@@ -4150,6 +3906,7 @@ static int slungload_nu_rejecting_rate_inputs_ok(const double *x, const double *
     if (!slungload_all_finite(jets_dot, 15)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(dhat, 8)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(dhat_rate, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(dhat_acc, 8)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
     if (slungload_check_transformed(x, SLUNGLOAD_PI) != SLUNGLOAD_OK)
@@ -4162,75 +3919,27 @@ static int slungload_nu_rejecting_rate_outputs_finite(const double *nu, const do
     return slungload_all_finite(nu, 6) && slungload_all_finite(nu_dot, 6);
 }
 
-int slungload_nu_rejecting_rate_checked(const double *x, const double *xdot, const double *jets, const double *jets_dot, const double *dhat, const double *dhat_rate, const double *P, const double *gains, double *nu, double *nu_dot)
+int slungload_nu_rejecting_rate_checked(const double *x, const double *xdot, const double *jets, const double *jets_dot, const double *dhat, const double *dhat_rate, const double *dhat_acc, const double *P, const double *gains, double *nu, double *nu_dot)
 {
-    int status = slungload_nu_rejecting_rate_inputs_ok(x, xdot, jets, jets_dot, dhat, dhat_rate, P, gains);
+    int status = slungload_nu_rejecting_rate_inputs_ok(x, xdot, jets, jets_dot, dhat, dhat_rate, dhat_acc, P, gains);
     if (status != SLUNGLOAD_OK) return status;
-    status = slungload_nu_rejecting_rate(x, xdot, jets, jets_dot, dhat, dhat_rate, P, gains, nu, nu_dot);
+    status = slungload_nu_rejecting_rate(x, xdot, jets, jets_dot, dhat, dhat_rate, dhat_acc, P, gains, nu, nu_dot);
     if (status != SLUNGLOAD_OK) return status;
     return slungload_nu_rejecting_rate_outputs_finite(nu, nu_dot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
-long slungload_nu_rejecting_rate_batch_checked(long n, const double *x, long x_stride, const double *xdot, long xdot_stride, const double *jets, long jets_stride, const double *jets_dot, long jets_dot_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu, double *nu_dot)
+long slungload_nu_rejecting_rate_batch_checked(long n, const double *x, long x_stride, const double *xdot, long xdot_stride, const double *jets, long jets_stride, const double *jets_dot, long jets_dot_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *dhat_acc, long dhat_acc_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu, double *nu_dot)
 {
     long i = 0;
     for (; i < n; ++i)
-        if (slungload_nu_rejecting_rate_checked(x + i * x_stride, xdot + i * xdot_stride, jets + i * jets_stride, jets_dot + i * jets_dot_stride, dhat + i * dhat_stride, dhat_rate + i * dhat_rate_stride, P + i * P_stride, gains + i * gains_stride, nu + i * 6, nu_dot + i * 6) != SLUNGLOAD_OK)
+        if (slungload_nu_rejecting_rate_checked(x + i * x_stride, xdot + i * xdot_stride, jets + i * jets_stride, jets_dot + i * jets_dot_stride, dhat + i * dhat_stride, dhat_rate + i * dhat_rate_stride, dhat_acc + i * dhat_acc_stride, P + i * P_stride, gains + i * gains_stride, nu + i * 6, nu_dot + i * 6) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
 }
 
-/* slungload_attitude_input_rejecting: composite of closed_loop_input_rejecting, vector_field, rejection_flow, closed_loop_input_rejecting_rate and the throttle and the thrust-direction rates of SPEC sec. 8;
- * its body is hand-written in runtime/c/composites.c, runtime/numpy/slungload_runtime.py, copied below. */
-
-long slungload_attitude_input_rejecting_batch(long n, const double *zbar, long zbar_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *v, double *u, double *r_star)
+int slungload_cable_impulse(const double *z, const double *target, const double *taut, const double *P, double *z_after, double *J)
 {
-    long i = 0, first_failure = 0;
-    for (; i < n; ++i) {
-        if (slungload_attitude_input_rejecting(zbar + i * zbar_stride, jets + i * jets_stride, dhat + i * dhat_stride, dhat_rate + i * dhat_rate_stride, P + i * P_stride, gains + i * gains_stride, v + i * 8, u + i * 6, r_star + i * 6) != SLUNGLOAD_OK && !first_failure)
-            first_failure = i + 1;
-    }
-    return first_failure;
-}
-
-/* the checks of slungload_attitude_input_rejecting_checked before and after the kernel (one point) */
-static int slungload_attitude_input_rejecting_inputs_ok(const double *zbar, const double *jets, const double *dhat, const double *dhat_rate, const double *P, const double *gains)
-{
-    if (!slungload_all_finite(zbar, 24)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(jets, 18)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(dhat, 8)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(dhat_rate, 8)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
-    return SLUNGLOAD_OK;
-}
-
-static int slungload_attitude_input_rejecting_outputs_finite(const double *v, const double *u, const double *r_star)
-{
-    return slungload_all_finite(v, 8) && slungload_all_finite(u, 6) && slungload_all_finite(r_star, 6);
-}
-
-int slungload_attitude_input_rejecting_checked(const double *zbar, const double *jets, const double *dhat, const double *dhat_rate, const double *P, const double *gains, double *v, double *u, double *r_star)
-{
-    int status = slungload_attitude_input_rejecting_inputs_ok(zbar, jets, dhat, dhat_rate, P, gains);
-    if (status != SLUNGLOAD_OK) return status;
-    status = slungload_attitude_input_rejecting(zbar, jets, dhat, dhat_rate, P, gains, v, u, r_star);
-    if (status != SLUNGLOAD_OK) return status;
-    return slungload_attitude_input_rejecting_outputs_finite(v, u, r_star) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
-}
-
-long slungload_attitude_input_rejecting_batch_checked(long n, const double *zbar, long zbar_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *v, double *u, double *r_star)
-{
-    long i = 0;
-    for (; i < n; ++i)
-        if (slungload_attitude_input_rejecting_checked(zbar + i * zbar_stride, jets + i * jets_stride, dhat + i * dhat_stride, dhat_rate + i * dhat_rate_stride, P + i * P_stride, gains + i * gains_stride, v + i * 8, u + i * 6, r_star + i * 6) != SLUNGLOAD_OK)
-            return i + 1;
-    return 0;
-}
-
-int slungload_hybrid_tensions(const double *z, const double *u, const double *f, const double *taut, const double *P, double *T)
-{
-    /* Total ops: 104 */
+    /* Total ops: 95 */
 
     /* Input arrays */
     const double p_x = z[0];
@@ -4251,21 +3960,8 @@ int slungload_hybrid_tensions(const double *z, const double *u, const double *f,
     const double v2_x = z[15];
     const double v2_y = z[16];
     const double v2_z = z[17];
-    const double u1_x = u[0];
-    const double u1_y = u[1];
-    const double u1_z = u[2];
-    const double u2_x = u[3];
-    const double u2_y = u[4];
-    const double u2_z = u[5];
-    const double F_x = f[0];
-    const double F_y = f[1];
-    const double F_z = f[2];
-    const double F1_x = f[3];
-    const double F1_y = f[4];
-    const double F1_z = f[5];
-    const double F2_x = f[6];
-    const double F2_y = f[7];
-    const double F2_z = f[8];
+    const double b1 = target[0];
+    const double b2 = target[1];
     const double sigma1 = taut[0];
     const double sigma2 = taut[1];
     const double m = P[0];
@@ -4274,7 +3970,7 @@ int slungload_hybrid_tensions(const double *z, const double *u, const double *f,
     const double l1 = P[3];
     const double l2 = P[4];
 
-    /* Intermediate terms (21) */
+    /* Intermediate terms (28) */
     const double inv_l1 = 1.0/((l1));
     const double inv_l2 = 1.0/((l2));
     const double inv_m1 = 1.0/((m1));
@@ -4287,26 +3983,51 @@ int slungload_hybrid_tensions(const double *z, const double *u, const double *f,
     const double n2_x = inv_l2*(p2_x - p_x);
     const double n2_y = inv_l2*(p2_y - p_y);
     const double n2_z = inv_l2*(p2_z - p_z);
-    const double _tmp0 = sigma2*(k2 + 1) - sigma2 + 1;
-    const double _tmp1 = 1.0/((m));
-    const double _tmp2 = -_tmp1*(F_x*n1_x + F_y*n1_y + F_z*n1_z) + inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z))) + inv_m1*(n1_x*(F1_x + u1_x) + n1_y*(F1_y + u1_y) + n1_z*(F1_z + u1_z));
-    const double _tmp3 = ((sigma2)*(sigma2));
-    const double _tmp4 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
-    const double _tmp5 = -_tmp1*(F_x*n2_x + F_y*n2_y + F_z*n2_z) + inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z))) + inv_m2*(n2_x*(F2_x + u2_x) + n2_y*(F2_y + u2_y) + n2_z*(F2_z + u2_z));
-    const double _tmp6 = ((sigma1)*(sigma1));
-    const double _tmp7 = sigma1*(k1 + 1) - sigma1 + 1;
-    const double _tmp8 = m/(-_tmp0*_tmp7 + _tmp3*((_tmp4)*(_tmp4))*_tmp6);
+    const double _tmp0 = ((sigma1)*(sigma1));
+    const double _tmp1 = ((sigma2)*(sigma2));
+    const double _tmp2 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
+    const double _tmp3 = sigma1*(k1 + 1) - sigma1 + 1;
+    const double _tmp4 = sigma2*(k2 + 1) - sigma2 + 1;
+    const double _tmp5 = 1.0/((_tmp0*_tmp1*((_tmp2)*(_tmp2)) - _tmp3*_tmp4));
+    const double _tmp6 = -b1 + n1_x*(v1_x - v_x) + n1_y*(v1_y - v_y) + n1_z*(v1_z - v_z);
+    const double _tmp7 = -b2 + n2_x*(v2_x - v_x) + n2_y*(v2_y - v_y) + n2_z*(v2_z - v_z);
+    const double _tmp8 = _tmp5*sigma1*(_tmp1*_tmp2*_tmp7 - _tmp4*_tmp6);
+    const double _tmp9 = _tmp8*n1_x;
+    const double _tmp10 = _tmp5*sigma2*(_tmp0*_tmp2*_tmp6 - _tmp3*_tmp7);
+    const double _tmp11 = _tmp10*n2_x;
+    const double _tmp12 = _tmp8*n1_y;
+    const double _tmp13 = _tmp10*n2_y;
+    const double _tmp14 = _tmp8*n1_z;
+    const double _tmp15 = _tmp10*n2_z;
 
     /* Output terms */
-    T[0] = _tmp8*sigma1*(-_tmp0*_tmp2 + _tmp3*_tmp4*_tmp5);
-    T[1] = _tmp8*sigma2*(_tmp2*_tmp4*_tmp6 - _tmp5*_tmp7);
+    z_after[0] = p_x;
+    z_after[1] = p_y;
+    z_after[2] = p_z;
+    z_after[3] = p1_x;
+    z_after[4] = p1_y;
+    z_after[5] = p1_z;
+    z_after[6] = p2_x;
+    z_after[7] = p2_y;
+    z_after[8] = p2_z;
+    z_after[9] = _tmp11 + _tmp9 + v_x;
+    z_after[10] = _tmp12 + _tmp13 + v_y;
+    z_after[11] = _tmp14 + _tmp15 + v_z;
+    z_after[12] = -_tmp9*k1 + v1_x;
+    z_after[13] = -_tmp12*k1 + v1_y;
+    z_after[14] = -_tmp14*k1 + v1_z;
+    z_after[15] = -_tmp11*k2 + v2_x;
+    z_after[16] = -_tmp13*k2 + v2_y;
+    z_after[17] = -_tmp15*k2 + v2_z;
+    J[0] = _tmp8*m;
+    J[1] = _tmp10*m;
     return SLUNGLOAD_OK;
 }
 #if SLUNGLOAD_LANES_AVX
 
-/* slungload_hybrid_tensions at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+/* slungload_cable_impulse at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
  * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET int slungload_hybrid_tensions_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *T)
+SLUNGLOAD_LANES_TARGET int slungload_cable_impulse_lanes(const double *z, long z_stride, const double *target, long target_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *z_after, double *J)
 {
     slungload_v4d out;
     const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
@@ -4327,21 +4048,8 @@ SLUNGLOAD_LANES_TARGET int slungload_hybrid_tensions_lanes(const double *z, long
     const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
     const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
     const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
-    const slungload_v4d u1_x = {u[0], u[u_stride + 0], u[2 * u_stride + 0], u[3 * u_stride + 0]};
-    const slungload_v4d u1_y = {u[1], u[u_stride + 1], u[2 * u_stride + 1], u[3 * u_stride + 1]};
-    const slungload_v4d u1_z = {u[2], u[u_stride + 2], u[2 * u_stride + 2], u[3 * u_stride + 2]};
-    const slungload_v4d u2_x = {u[3], u[u_stride + 3], u[2 * u_stride + 3], u[3 * u_stride + 3]};
-    const slungload_v4d u2_y = {u[4], u[u_stride + 4], u[2 * u_stride + 4], u[3 * u_stride + 4]};
-    const slungload_v4d u2_z = {u[5], u[u_stride + 5], u[2 * u_stride + 5], u[3 * u_stride + 5]};
-    const slungload_v4d F_x = {f[0], f[f_stride + 0], f[2 * f_stride + 0], f[3 * f_stride + 0]};
-    const slungload_v4d F_y = {f[1], f[f_stride + 1], f[2 * f_stride + 1], f[3 * f_stride + 1]};
-    const slungload_v4d F_z = {f[2], f[f_stride + 2], f[2 * f_stride + 2], f[3 * f_stride + 2]};
-    const slungload_v4d F1_x = {f[3], f[f_stride + 3], f[2 * f_stride + 3], f[3 * f_stride + 3]};
-    const slungload_v4d F1_y = {f[4], f[f_stride + 4], f[2 * f_stride + 4], f[3 * f_stride + 4]};
-    const slungload_v4d F1_z = {f[5], f[f_stride + 5], f[2 * f_stride + 5], f[3 * f_stride + 5]};
-    const slungload_v4d F2_x = {f[6], f[f_stride + 6], f[2 * f_stride + 6], f[3 * f_stride + 6]};
-    const slungload_v4d F2_y = {f[7], f[f_stride + 7], f[2 * f_stride + 7], f[3 * f_stride + 7]};
-    const slungload_v4d F2_z = {f[8], f[f_stride + 8], f[2 * f_stride + 8], f[3 * f_stride + 8]};
+    const slungload_v4d b1 = {target[0], target[target_stride + 0], target[2 * target_stride + 0], target[3 * target_stride + 0]};
+    const slungload_v4d b2 = {target[1], target[target_stride + 1], target[2 * target_stride + 1], target[3 * target_stride + 1]};
     const slungload_v4d sigma1 = {taut[0], taut[taut_stride + 0], taut[2 * taut_stride + 0], taut[3 * taut_stride + 0]};
     const slungload_v4d sigma2 = {taut[1], taut[taut_stride + 1], taut[2 * taut_stride + 1], taut[3 * taut_stride + 1]};
     const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
@@ -4361,65 +4069,107 @@ SLUNGLOAD_LANES_TARGET int slungload_hybrid_tensions_lanes(const double *z, long
     const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
     const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
     const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
-    const slungload_v4d _tmp0 = sigma2*(k2 + 1) - sigma2 + 1;
-    const slungload_v4d _tmp1 = 1.0/((m));
-    const slungload_v4d _tmp2 = -_tmp1*(F_x*n1_x + F_y*n1_y + F_z*n1_z) + inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z))) + inv_m1*(n1_x*(F1_x + u1_x) + n1_y*(F1_y + u1_y) + n1_z*(F1_z + u1_z));
-    const slungload_v4d _tmp3 = ((sigma2)*(sigma2));
-    const slungload_v4d _tmp4 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
-    const slungload_v4d _tmp5 = -_tmp1*(F_x*n2_x + F_y*n2_y + F_z*n2_z) + inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z))) + inv_m2*(n2_x*(F2_x + u2_x) + n2_y*(F2_y + u2_y) + n2_z*(F2_z + u2_z));
-    const slungload_v4d _tmp6 = ((sigma1)*(sigma1));
-    const slungload_v4d _tmp7 = sigma1*(k1 + 1) - sigma1 + 1;
-    const slungload_v4d _tmp8 = m/(-_tmp0*_tmp7 + _tmp3*((_tmp4)*(_tmp4))*_tmp6);
-    out = _tmp8*sigma1*(-_tmp0*_tmp2 + _tmp3*_tmp4*_tmp5);
-    T[0] = out[0], T[2 + 0] = out[1], T[4 + 0] = out[2], T[6 + 0] = out[3];
-    out = _tmp8*sigma2*(_tmp2*_tmp4*_tmp6 - _tmp5*_tmp7);
-    T[1] = out[0], T[2 + 1] = out[1], T[4 + 1] = out[2], T[6 + 1] = out[3];
+    const slungload_v4d _tmp0 = ((sigma1)*(sigma1));
+    const slungload_v4d _tmp1 = ((sigma2)*(sigma2));
+    const slungload_v4d _tmp2 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
+    const slungload_v4d _tmp3 = sigma1*(k1 + 1) - sigma1 + 1;
+    const slungload_v4d _tmp4 = sigma2*(k2 + 1) - sigma2 + 1;
+    const slungload_v4d _tmp5 = 1.0/((_tmp0*_tmp1*((_tmp2)*(_tmp2)) - _tmp3*_tmp4));
+    const slungload_v4d _tmp6 = -b1 + n1_x*(v1_x - v_x) + n1_y*(v1_y - v_y) + n1_z*(v1_z - v_z);
+    const slungload_v4d _tmp7 = -b2 + n2_x*(v2_x - v_x) + n2_y*(v2_y - v_y) + n2_z*(v2_z - v_z);
+    const slungload_v4d _tmp8 = _tmp5*sigma1*(_tmp1*_tmp2*_tmp7 - _tmp4*_tmp6);
+    const slungload_v4d _tmp9 = _tmp8*n1_x;
+    const slungload_v4d _tmp10 = _tmp5*sigma2*(_tmp0*_tmp2*_tmp6 - _tmp3*_tmp7);
+    const slungload_v4d _tmp11 = _tmp10*n2_x;
+    const slungload_v4d _tmp12 = _tmp8*n1_y;
+    const slungload_v4d _tmp13 = _tmp10*n2_y;
+    const slungload_v4d _tmp14 = _tmp8*n1_z;
+    const slungload_v4d _tmp15 = _tmp10*n2_z;
+    out = p_x;
+    z_after[0] = out[0], z_after[18 + 0] = out[1], z_after[36 + 0] = out[2], z_after[54 + 0] = out[3];
+    out = p_y;
+    z_after[1] = out[0], z_after[18 + 1] = out[1], z_after[36 + 1] = out[2], z_after[54 + 1] = out[3];
+    out = p_z;
+    z_after[2] = out[0], z_after[18 + 2] = out[1], z_after[36 + 2] = out[2], z_after[54 + 2] = out[3];
+    out = p1_x;
+    z_after[3] = out[0], z_after[18 + 3] = out[1], z_after[36 + 3] = out[2], z_after[54 + 3] = out[3];
+    out = p1_y;
+    z_after[4] = out[0], z_after[18 + 4] = out[1], z_after[36 + 4] = out[2], z_after[54 + 4] = out[3];
+    out = p1_z;
+    z_after[5] = out[0], z_after[18 + 5] = out[1], z_after[36 + 5] = out[2], z_after[54 + 5] = out[3];
+    out = p2_x;
+    z_after[6] = out[0], z_after[18 + 6] = out[1], z_after[36 + 6] = out[2], z_after[54 + 6] = out[3];
+    out = p2_y;
+    z_after[7] = out[0], z_after[18 + 7] = out[1], z_after[36 + 7] = out[2], z_after[54 + 7] = out[3];
+    out = p2_z;
+    z_after[8] = out[0], z_after[18 + 8] = out[1], z_after[36 + 8] = out[2], z_after[54 + 8] = out[3];
+    out = _tmp11 + _tmp9 + v_x;
+    z_after[9] = out[0], z_after[18 + 9] = out[1], z_after[36 + 9] = out[2], z_after[54 + 9] = out[3];
+    out = _tmp12 + _tmp13 + v_y;
+    z_after[10] = out[0], z_after[18 + 10] = out[1], z_after[36 + 10] = out[2], z_after[54 + 10] = out[3];
+    out = _tmp14 + _tmp15 + v_z;
+    z_after[11] = out[0], z_after[18 + 11] = out[1], z_after[36 + 11] = out[2], z_after[54 + 11] = out[3];
+    out = -_tmp9*k1 + v1_x;
+    z_after[12] = out[0], z_after[18 + 12] = out[1], z_after[36 + 12] = out[2], z_after[54 + 12] = out[3];
+    out = -_tmp12*k1 + v1_y;
+    z_after[13] = out[0], z_after[18 + 13] = out[1], z_after[36 + 13] = out[2], z_after[54 + 13] = out[3];
+    out = -_tmp14*k1 + v1_z;
+    z_after[14] = out[0], z_after[18 + 14] = out[1], z_after[36 + 14] = out[2], z_after[54 + 14] = out[3];
+    out = -_tmp11*k2 + v2_x;
+    z_after[15] = out[0], z_after[18 + 15] = out[1], z_after[36 + 15] = out[2], z_after[54 + 15] = out[3];
+    out = -_tmp13*k2 + v2_y;
+    z_after[16] = out[0], z_after[18 + 16] = out[1], z_after[36 + 16] = out[2], z_after[54 + 16] = out[3];
+    out = -_tmp15*k2 + v2_z;
+    z_after[17] = out[0], z_after[18 + 17] = out[1], z_after[36 + 17] = out[2], z_after[54 + 17] = out[3];
+    out = _tmp8*m;
+    J[0] = out[0], J[2 + 0] = out[1], J[4 + 0] = out[2], J[6 + 0] = out[3];
+    out = _tmp10*m;
+    J[1] = out[0], J[2 + 1] = out[1], J[4 + 1] = out[2], J[6 + 1] = out[3];
     return SLUNGLOAD_OK;
 }
 #endif
 
-long slungload_hybrid_tensions_batch(long n, const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *T)
+long slungload_cable_impulse_batch(long n, const double *z, long z_stride, const double *target, long target_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *z_after, double *J)
 {
     long i = 0, first_failure = 0;
 #if SLUNGLOAD_LANES_AVX
     if (slungload_lanes_available())
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            if (slungload_hybrid_tensions_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, f + i * f_stride, f_stride, taut + i * taut_stride, taut_stride, P + i * P_stride, P_stride, T + i * 2) != SLUNGLOAD_OK)
+            if (slungload_cable_impulse_lanes(z + i * z_stride, z_stride, target + i * target_stride, target_stride, taut + i * taut_stride, taut_stride, P + i * P_stride, P_stride, z_after + i * 18, J + i * 2) != SLUNGLOAD_OK)
                 break; /* a lane failed: point by point from this block, which records the failure */
 #endif
     for (; i < n; ++i) {
-        if (slungload_hybrid_tensions(z + i * z_stride, u + i * u_stride, f + i * f_stride, taut + i * taut_stride, P + i * P_stride, T + i * 2) != SLUNGLOAD_OK && !first_failure)
+        if (slungload_cable_impulse(z + i * z_stride, target + i * target_stride, taut + i * taut_stride, P + i * P_stride, z_after + i * 18, J + i * 2) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
     return first_failure;
 }
 
-/* the checks of slungload_hybrid_tensions_checked before and after the kernel (one point) */
-static int slungload_hybrid_tensions_inputs_ok(const double *z, const double *u, const double *f, const double *taut, const double *P)
+/* the checks of slungload_cable_impulse_checked before and after the kernel (one point) */
+static int slungload_cable_impulse_inputs_ok(const double *z, const double *target, const double *taut, const double *P)
 {
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(u, 6)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(f, 9)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(target, 2)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(taut, 2)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
     return SLUNGLOAD_OK;
 }
 
-static int slungload_hybrid_tensions_outputs_finite(const double *T)
+static int slungload_cable_impulse_outputs_finite(const double *z_after, const double *J)
 {
-    return slungload_all_finite(T, 2);
+    return slungload_all_finite(z_after, 18) && slungload_all_finite(J, 2);
 }
 
-int slungload_hybrid_tensions_checked(const double *z, const double *u, const double *f, const double *taut, const double *P, double *T)
+int slungload_cable_impulse_checked(const double *z, const double *target, const double *taut, const double *P, double *z_after, double *J)
 {
-    int status = slungload_hybrid_tensions_inputs_ok(z, u, f, taut, P);
+    int status = slungload_cable_impulse_inputs_ok(z, target, taut, P);
     if (status != SLUNGLOAD_OK) return status;
-    status = slungload_hybrid_tensions(z, u, f, taut, P, T);
+    status = slungload_cable_impulse(z, target, taut, P, z_after, J);
     if (status != SLUNGLOAD_OK) return status;
-    return slungload_hybrid_tensions_outputs_finite(T) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+    return slungload_cable_impulse_outputs_finite(z_after, J) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
-long slungload_hybrid_tensions_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *T)
+long slungload_cable_impulse_batch_checked(long n, const double *z, long z_stride, const double *target, long target_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *z_after, double *J)
 {
     long i = 0;
 #if SLUNGLOAD_LANES_AVX
@@ -4429,19 +4179,19 @@ long slungload_hybrid_tensions_batch_checked(long n, const double *z, long z_str
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
             long j;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (slungload_hybrid_tensions_inputs_ok(z + j * z_stride, u + j * u_stride, f + j * f_stride, taut + j * taut_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                if (slungload_cable_impulse_inputs_ok(z + j * z_stride, target + j * target_stride, taut + j * taut_stride, P + j * P_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
-            if (slungload_hybrid_tensions_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, f + i * f_stride, f_stride, taut + i * taut_stride, taut_stride, P + i * P_stride, P_stride, T + i * 2) != SLUNGLOAD_OK)
+            if (slungload_cable_impulse_lanes(z + i * z_stride, z_stride, target + i * target_stride, target_stride, taut + i * taut_stride, taut_stride, P + i * P_stride, P_stride, z_after + i * 18, J + i * 2) != SLUNGLOAD_OK)
                 break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_hybrid_tensions_outputs_finite(T + j * 2))
+                if (!slungload_cable_impulse_outputs_finite(z_after + j * 18, J + j * 2))
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
         }
 #endif
     for (; i < n; ++i)
-        if (slungload_hybrid_tensions_checked(z + i * z_stride, u + i * u_stride, f + i * f_stride, taut + i * taut_stride, P + i * P_stride, T + i * 2) != SLUNGLOAD_OK)
+        if (slungload_cable_impulse_checked(z + i * z_stride, target + i * target_stride, taut + i * taut_stride, P + i * P_stride, z_after + i * 18, J + i * 2) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
 }

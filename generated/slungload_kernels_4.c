@@ -8,9 +8,10 @@
  * One of 5 C files (slungload_runtime.c, slungload_kernels_1.c, slungload_kernels_2.c, slungload_kernels_3.c, slungload_kernels_4.c): compile them all, e.g.
  *   cc -std=c99 -O2 -Igenerated -c generated/slungload_*.c
  * See slungload_kernels.h for the layout of every argument.
- * This part: psi_flow, R_affine, nu_bar, state_transform_inverse, thrust_propelled_terms,
- *   state_transform_rate, R_affine_rate, nu_bar_rate, input_transform_closed_form_rate,
- *   forced_vector_field.
+ * This part: tensions, psi_flow, R_affine, input_transform, thrust_propelled_terms, closed_loop_input,
+ *   R_affine_rate, input_transform_closed_form_rate, closed_loop_input_rate, attitude_input,
+ *   rejection_observer_step, closed_loop_input_rejecting, closed_loop_input_rejecting_rate,
+ *   attitude_input_rejecting, hybrid_tensions, hybrid_vector_field.
  */
 #include "slungload_kernels.h"
 
@@ -72,6 +73,194 @@ SLUNGLOAD_V_LIBM2(pow)
 
 typedef int slungload_lanes_unit; /* ISO C: a translation unit must declare something, lanes or not */
 
+
+int slungload_tensions(const double *z, const double *u, const double *P, double *T)
+{
+    /* Total ops: 69 */
+
+    /* Input arrays */
+    const double p_x = z[0];
+    const double p_y = z[1];
+    const double p_z = z[2];
+    const double p1_x = z[3];
+    const double p1_y = z[4];
+    const double p1_z = z[5];
+    const double p2_x = z[6];
+    const double p2_y = z[7];
+    const double p2_z = z[8];
+    const double v_x = z[9];
+    const double v_y = z[10];
+    const double v_z = z[11];
+    const double v1_x = z[12];
+    const double v1_y = z[13];
+    const double v1_z = z[14];
+    const double v2_x = z[15];
+    const double v2_y = z[16];
+    const double v2_z = z[17];
+    const double u1_x = u[0];
+    const double u1_y = u[1];
+    const double u1_z = u[2];
+    const double u2_x = u[3];
+    const double u2_y = u[4];
+    const double u2_z = u[5];
+    const double m = P[0];
+    const double m1 = P[1];
+    const double m2 = P[2];
+    const double l1 = P[3];
+    const double l2 = P[4];
+
+    /* Intermediate terms (18) */
+    const double inv_l1 = 1.0/((l1));
+    const double inv_l2 = 1.0/((l2));
+    const double inv_m1 = 1.0/((m1));
+    const double inv_m2 = 1.0/((m2));
+    const double k1 = inv_m1*m;
+    const double k2 = inv_m2*m;
+    const double n1_x = inv_l1*(p1_x - p_x);
+    const double n1_y = inv_l1*(p1_y - p_y);
+    const double n1_z = inv_l1*(p1_z - p_z);
+    const double n2_x = inv_l2*(p2_x - p_x);
+    const double n2_y = inv_l2*(p2_y - p_y);
+    const double n2_z = inv_l2*(p2_z - p_z);
+    const double _tmp0 = k2 + 1;
+    const double _tmp1 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z))) + inv_m1*(n1_x*u1_x + n1_y*u1_y + n1_z*u1_z);
+    const double _tmp2 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
+    const double _tmp3 = inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z))) + inv_m2*(n2_x*u2_x + n2_y*u2_y + n2_z*u2_z);
+    const double _tmp4 = k1 + 1;
+    const double _tmp5 = m/(_tmp0*_tmp4 - ((_tmp2)*(_tmp2)));
+
+    /* Output terms */
+    T[0] = _tmp5*(_tmp0*_tmp1 - _tmp2*_tmp3);
+    T[1] = _tmp5*(-_tmp1*_tmp2 + _tmp3*_tmp4);
+    return SLUNGLOAD_OK;
+}
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_tensions at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET int slungload_tensions_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *T)
+{
+    slungload_v4d out;
+    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
+    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
+    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
+    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
+    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
+    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
+    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
+    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
+    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
+    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
+    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
+    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
+    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
+    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
+    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
+    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
+    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
+    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
+    const slungload_v4d u1_x = {u[0], u[u_stride + 0], u[2 * u_stride + 0], u[3 * u_stride + 0]};
+    const slungload_v4d u1_y = {u[1], u[u_stride + 1], u[2 * u_stride + 1], u[3 * u_stride + 1]};
+    const slungload_v4d u1_z = {u[2], u[u_stride + 2], u[2 * u_stride + 2], u[3 * u_stride + 2]};
+    const slungload_v4d u2_x = {u[3], u[u_stride + 3], u[2 * u_stride + 3], u[3 * u_stride + 3]};
+    const slungload_v4d u2_y = {u[4], u[u_stride + 4], u[2 * u_stride + 4], u[3 * u_stride + 4]};
+    const slungload_v4d u2_z = {u[5], u[u_stride + 5], u[2 * u_stride + 5], u[3 * u_stride + 5]};
+    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
+    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
+    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
+    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
+    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
+    const slungload_v4d inv_l1 = 1.0/((l1));
+    const slungload_v4d inv_l2 = 1.0/((l2));
+    const slungload_v4d inv_m1 = 1.0/((m1));
+    const slungload_v4d inv_m2 = 1.0/((m2));
+    const slungload_v4d k1 = inv_m1*m;
+    const slungload_v4d k2 = inv_m2*m;
+    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
+    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
+    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
+    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
+    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
+    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
+    const slungload_v4d _tmp0 = k2 + 1;
+    const slungload_v4d _tmp1 = inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z))) + inv_m1*(n1_x*u1_x + n1_y*u1_y + n1_z*u1_z);
+    const slungload_v4d _tmp2 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
+    const slungload_v4d _tmp3 = inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z))) + inv_m2*(n2_x*u2_x + n2_y*u2_y + n2_z*u2_z);
+    const slungload_v4d _tmp4 = k1 + 1;
+    const slungload_v4d _tmp5 = m/(_tmp0*_tmp4 - ((_tmp2)*(_tmp2)));
+    out = _tmp5*(_tmp0*_tmp1 - _tmp2*_tmp3);
+    T[0] = out[0], T[2 + 0] = out[1], T[4 + 0] = out[2], T[6 + 0] = out[3];
+    out = _tmp5*(-_tmp1*_tmp2 + _tmp3*_tmp4);
+    T[1] = out[0], T[2 + 1] = out[1], T[4 + 1] = out[2], T[6 + 1] = out[3];
+    return SLUNGLOAD_OK;
+}
+#endif
+
+long slungload_tensions_batch(long n, const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *T)
+{
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            if (slungload_tensions_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, T + i * 2) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
+#endif
+    for (; i < n; ++i) {
+        if (slungload_tensions(z + i * z_stride, u + i * u_stride, P + i * P_stride, T + i * 2) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
+/* the checks of slungload_tensions_checked before and after the kernel (one point) */
+static int slungload_tensions_inputs_ok(const double *z, const double *u, const double *P)
+{
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(u, 6)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_tensions_outputs_finite(const double *T)
+{
+    return slungload_all_finite(T, 2);
+}
+
+int slungload_tensions_checked(const double *z, const double *u, const double *P, double *T)
+{
+    int status = slungload_tensions_inputs_ok(z, u, P);
+    if (status != SLUNGLOAD_OK) return status;
+    status = slungload_tensions(z, u, P, T);
+    if (status != SLUNGLOAD_OK) return status;
+    return slungload_tensions_outputs_finite(T) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+}
+
+long slungload_tensions_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *T)
+{
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (slungload_tensions_inputs_ok(z + j * z_stride, u + j * u_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            if (slungload_tensions_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, P + i * P_stride, P_stride, T + i * 2) != SLUNGLOAD_OK)
+                break;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_tensions_outputs_finite(T + j * 2))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
+        if (slungload_tensions_checked(z + i * z_stride, u + i * u_stride, P + i * P_stride, T + i * 2) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
 
 int slungload_psi_flow(const double *z, const double *P, double *psi, double *psi1, double *A_psi, double *B_psi)
 {
@@ -1152,136 +1341,27 @@ long slungload_R_affine_batch_checked(long n, const double *z, long z_stride, co
     return 0;
 }
 
-int slungload_nu_bar(const double *z, const double *nu, const double *P, double *nu_bar)
-{
-    /* Total ops: 46 */
+/* slungload_input_transform: composite of input_transform_closed_form and the rank check: B_R is singular where a rank_margin <= RANK_TOL^2;
+ * its body is hand-written in runtime/c/composites.c, runtime/numpy/slungload_runtime.py, copied below. */
 
-    /* Input arrays */
-    const double p_x = z[0];
-    const double p_y = z[1];
-    const double p_z = z[2];
-    const double p1_x = z[3];
-    const double p1_y = z[4];
-    const double p1_z = z[5];
-    const double p2_x = z[6];
-    const double p2_y = z[7];
-    const double p2_z = z[8];
-    const double nu_T = nu[0];
-    const double nu_tau_x = nu[1];
-    const double nu_tau_y = nu[2];
-    const double nu_tau_z = nu[3];
-    const double nu_tau_theta = nu[4];
-    const double nu_tau_psi = nu[5];
-    const double l1 = P[3];
-    const double l2 = P[4];
-    const double w1 = P[5];
-    const double w2 = P[6];
-
-    /* Intermediate terms (14) */
-    const double inv_l1 = 1.0/((l1));
-    const double inv_l2 = 1.0/((l2));
-    const double n1_x = inv_l1*(p1_x - p_x);
-    const double n1_y = inv_l1*(p1_y - p_y);
-    const double n1_z = inv_l1*(p1_z - p_z);
-    const double n2_x = inv_l2*(p2_x - p_x);
-    const double n2_y = inv_l2*(p2_y - p_y);
-    const double n2_z = inv_l2*(p2_z - p_z);
-    const double _tmp0 = n1_x*w1 + n2_x*w2;
-    const double _tmp1 = n1_y*w1 + n2_y*w2;
-    const double _tmp2 = n1_z*w1 + n2_z*w2;
-    const double _tmp3 = ((_tmp0)*(_tmp0)) + ((_tmp1)*(_tmp1)) + ((_tmp2)*(_tmp2));
-    const double _tmp4 = nu_T/sqrt(_tmp3);
-    const double _tmp5 = (_tmp0*nu_tau_x + _tmp1*nu_tau_y + _tmp2*nu_tau_z)/_tmp3;
-
-    /* Output terms */
-    nu_bar[0] = _tmp0*_tmp4;
-    nu_bar[1] = _tmp1*_tmp4;
-    nu_bar[2] = _tmp2*_tmp4;
-    nu_bar[3] = -_tmp0*_tmp5 + nu_tau_x;
-    nu_bar[4] = -_tmp1*_tmp5 + nu_tau_y;
-    nu_bar[5] = -_tmp2*_tmp5 + nu_tau_z;
-    nu_bar[6] = nu_tau_theta;
-    nu_bar[7] = nu_tau_psi;
-    return SLUNGLOAD_OK;
-}
-#if SLUNGLOAD_LANES_AVX
-
-/* slungload_nu_bar at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
- * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET int slungload_nu_bar_lanes(const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *nu_bar)
-{
-    slungload_v4d out;
-    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
-    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
-    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
-    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
-    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
-    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
-    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
-    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
-    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
-    const slungload_v4d nu_T = {nu[0], nu[nu_stride + 0], nu[2 * nu_stride + 0], nu[3 * nu_stride + 0]};
-    const slungload_v4d nu_tau_x = {nu[1], nu[nu_stride + 1], nu[2 * nu_stride + 1], nu[3 * nu_stride + 1]};
-    const slungload_v4d nu_tau_y = {nu[2], nu[nu_stride + 2], nu[2 * nu_stride + 2], nu[3 * nu_stride + 2]};
-    const slungload_v4d nu_tau_z = {nu[3], nu[nu_stride + 3], nu[2 * nu_stride + 3], nu[3 * nu_stride + 3]};
-    const slungload_v4d nu_tau_theta = {nu[4], nu[nu_stride + 4], nu[2 * nu_stride + 4], nu[3 * nu_stride + 4]};
-    const slungload_v4d nu_tau_psi = {nu[5], nu[nu_stride + 5], nu[2 * nu_stride + 5], nu[3 * nu_stride + 5]};
-    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
-    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
-    const slungload_v4d w1 = {P[5], P[P_stride + 5], P[2 * P_stride + 5], P[3 * P_stride + 5]};
-    const slungload_v4d w2 = {P[6], P[P_stride + 6], P[2 * P_stride + 6], P[3 * P_stride + 6]};
-    const slungload_v4d inv_l1 = 1.0/((l1));
-    const slungload_v4d inv_l2 = 1.0/((l2));
-    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
-    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
-    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
-    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
-    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
-    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
-    const slungload_v4d _tmp0 = n1_x*w1 + n2_x*w2;
-    const slungload_v4d _tmp1 = n1_y*w1 + n2_y*w2;
-    const slungload_v4d _tmp2 = n1_z*w1 + n2_z*w2;
-    const slungload_v4d _tmp3 = ((_tmp0)*(_tmp0)) + ((_tmp1)*(_tmp1)) + ((_tmp2)*(_tmp2));
-    const slungload_v4d _tmp4 = nu_T/slungload_v_sqrt(_tmp3);
-    const slungload_v4d _tmp5 = (_tmp0*nu_tau_x + _tmp1*nu_tau_y + _tmp2*nu_tau_z)/_tmp3;
-    out = _tmp0*_tmp4;
-    nu_bar[0] = out[0], nu_bar[8 + 0] = out[1], nu_bar[16 + 0] = out[2], nu_bar[24 + 0] = out[3];
-    out = _tmp1*_tmp4;
-    nu_bar[1] = out[0], nu_bar[8 + 1] = out[1], nu_bar[16 + 1] = out[2], nu_bar[24 + 1] = out[3];
-    out = _tmp2*_tmp4;
-    nu_bar[2] = out[0], nu_bar[8 + 2] = out[1], nu_bar[16 + 2] = out[2], nu_bar[24 + 2] = out[3];
-    out = -_tmp0*_tmp5 + nu_tau_x;
-    nu_bar[3] = out[0], nu_bar[8 + 3] = out[1], nu_bar[16 + 3] = out[2], nu_bar[24 + 3] = out[3];
-    out = -_tmp1*_tmp5 + nu_tau_y;
-    nu_bar[4] = out[0], nu_bar[8 + 4] = out[1], nu_bar[16 + 4] = out[2], nu_bar[24 + 4] = out[3];
-    out = -_tmp2*_tmp5 + nu_tau_z;
-    nu_bar[5] = out[0], nu_bar[8 + 5] = out[1], nu_bar[16 + 5] = out[2], nu_bar[24 + 5] = out[3];
-    out = nu_tau_theta;
-    nu_bar[6] = out[0], nu_bar[8 + 6] = out[1], nu_bar[16 + 6] = out[2], nu_bar[24 + 6] = out[3];
-    out = nu_tau_psi;
-    nu_bar[7] = out[0], nu_bar[8 + 7] = out[1], nu_bar[16 + 7] = out[2], nu_bar[24 + 7] = out[3];
-    return SLUNGLOAD_OK;
-}
-#endif
-
-long slungload_nu_bar_batch(long n, const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *nu_bar)
+long slungload_input_transform_batch(long n, const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *u)
 {
     long i = 0, first_failure = 0;
 #if SLUNGLOAD_LANES_AVX
     if (slungload_lanes_available())
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            if (slungload_nu_bar_lanes(z + i * z_stride, z_stride, nu + i * nu_stride, nu_stride, P + i * P_stride, P_stride, nu_bar + i * 8) != SLUNGLOAD_OK)
+            if (slungload_input_transform_lanes(z + i * z_stride, z_stride, nu + i * nu_stride, nu_stride, P + i * P_stride, P_stride, u + i * 6) != SLUNGLOAD_OK)
                 break; /* a lane failed: point by point from this block, which records the failure */
 #endif
     for (; i < n; ++i) {
-        if (slungload_nu_bar(z + i * z_stride, nu + i * nu_stride, P + i * P_stride, nu_bar + i * 8) != SLUNGLOAD_OK && !first_failure)
+        if (slungload_input_transform(z + i * z_stride, nu + i * nu_stride, P + i * P_stride, u + i * 6) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
     return first_failure;
 }
 
-/* the checks of slungload_nu_bar_checked before and after the kernel (one point) */
-static int slungload_nu_bar_inputs_ok(const double *z, const double *nu, const double *P)
+/* the checks of slungload_input_transform_checked before and after the kernel (one point) */
+static int slungload_input_transform_inputs_ok(const double *z, const double *nu, const double *P)
 {
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(nu, 6)) return SLUNGLOAD_NOT_FINITE;
@@ -1289,21 +1369,21 @@ static int slungload_nu_bar_inputs_ok(const double *z, const double *nu, const d
     return SLUNGLOAD_OK;
 }
 
-static int slungload_nu_bar_outputs_finite(const double *nu_bar)
+static int slungload_input_transform_outputs_finite(const double *u)
 {
-    return slungload_all_finite(nu_bar, 8);
+    return slungload_all_finite(u, 6);
 }
 
-int slungload_nu_bar_checked(const double *z, const double *nu, const double *P, double *nu_bar)
+int slungload_input_transform_checked(const double *z, const double *nu, const double *P, double *u)
 {
-    int status = slungload_nu_bar_inputs_ok(z, nu, P);
+    int status = slungload_input_transform_inputs_ok(z, nu, P);
     if (status != SLUNGLOAD_OK) return status;
-    status = slungload_nu_bar(z, nu, P, nu_bar);
+    status = slungload_input_transform(z, nu, P, u);
     if (status != SLUNGLOAD_OK) return status;
-    return slungload_nu_bar_outputs_finite(nu_bar) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+    return slungload_input_transform_outputs_finite(u) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
-long slungload_nu_bar_batch_checked(long n, const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *nu_bar)
+long slungload_input_transform_batch_checked(long n, const double *z, long z_stride, const double *nu, long nu_stride, const double *P, long P_stride, double *u)
 {
     long i = 0;
 #if SLUNGLOAD_LANES_AVX
@@ -1313,368 +1393,19 @@ long slungload_nu_bar_batch_checked(long n, const double *z, long z_stride, cons
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
             long j;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (slungload_nu_bar_inputs_ok(z + j * z_stride, nu + j * nu_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                if (slungload_input_transform_inputs_ok(z + j * z_stride, nu + j * nu_stride, P + j * P_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
-            if (slungload_nu_bar_lanes(z + i * z_stride, z_stride, nu + i * nu_stride, nu_stride, P + i * P_stride, P_stride, nu_bar + i * 8) != SLUNGLOAD_OK)
+            if (slungload_input_transform_lanes(z + i * z_stride, z_stride, nu + i * nu_stride, nu_stride, P + i * P_stride, P_stride, u + i * 6) != SLUNGLOAD_OK)
                 break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_nu_bar_outputs_finite(nu_bar + j * 8))
+                if (!slungload_input_transform_outputs_finite(u + j * 6))
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
         }
 #endif
     for (; i < n; ++i)
-        if (slungload_nu_bar_checked(z + i * z_stride, nu + i * nu_stride, P + i * P_stride, nu_bar + i * 8) != SLUNGLOAD_OK)
-            return i + 1;
-    return 0;
-}
-
-int slungload_state_transform_inverse(const double *x, const double *P, double *z)
-{
-    /* Total ops: 297 */
-
-    /* Input arrays */
-    const double xp_x = x[0];
-    const double xp_y = x[1];
-    const double xp_z = x[2];
-    const double xv_x = x[3];
-    const double xv_y = x[4];
-    const double xv_z = x[5];
-    const double xn_x = x[6];
-    const double xn_y = x[7];
-    const double xn_z = x[8];
-    const double xw_x = x[9];
-    const double xw_y = x[10];
-    const double xw_z = x[11];
-    const double x_theta = x[12];
-    const double x_omega_theta = x[13];
-    const double x_psi = x[14];
-    const double x_omega_psi = x[15];
-    const double l1 = P[3];
-    const double l2 = P[4];
-    const double w1 = P[5];
-    const double w2 = P[6];
-
-    /* Intermediate terms (83) */
-    const double _tmp0 = 2*w2;
-    const double _tmp1 = _tmp0*w1;
-    const double _tmp2 = _tmp1*cos(x_theta) + ((w1)*(w1)) + ((w2)*(w2));
-    const double _tmp3 = sqrt(_tmp2);
-    const double _tmp4 = _tmp3*xn_x;
-    const double _tmp5 = cos(x_psi);
-    const double _tmp6 = sin(x_psi);
-    const double _tmp7 = _tmp5*xn_x + _tmp6*xn_y;
-    const double _tmp8 = ((xn_z)*(xn_z));
-    const double _tmp9 = ((_tmp7)*(_tmp7));
-    const double _tmp10 = _tmp8 + _tmp9;
-    const double _tmp11 = 1.0/((_tmp10));
-    const double _tmp12 = ((1.0/2.0))*x_theta;
-    const double _tmp13 = sin(_tmp12);
-    const double _tmp14 = ((_tmp13)*(_tmp13));
-    const double _tmp15 = _tmp11*_tmp14;
-    const double _tmp16 = 1.0/((_tmp3));
-    const double _tmp17 = w1 - w2;
-    const double _tmp18 = _tmp16*_tmp17;
-    const double _tmp19 = _tmp15*_tmp18;
-    const double _tmp20 = 1.0/(sqrt(_tmp10));
-    const double _tmp21 = ((_tmp17)*(_tmp17));
-    const double _tmp22 = _tmp21/_tmp2;
-    const double _tmp23 = _tmp15*_tmp22;
-    const double _tmp24 = sqrt(1 - _tmp23);
-    const double _tmp25 = fabs(_tmp13);
-    const double _tmp26 = _tmp24*_tmp25;
-    const double _tmp27 = _tmp20*_tmp26;
-    const double _tmp28 = _tmp19*_tmp7 + _tmp27*xn_z;
-    const double _tmp29 = _tmp28*_tmp5;
-    const double _tmp30 = _tmp3*xn_y;
-    const double _tmp31 = _tmp28*_tmp6;
-    const double _tmp32 = _tmp3*xn_z;
-    const double _tmp33 = 2*_tmp19*xn_z - 2*_tmp27*_tmp7;
-    const double _tmp34 = 2*w1;
-    const double _tmp35 = 2*_tmp18;
-    const double _tmp36 = _tmp14*_tmp35/((_tmp10)*(_tmp10));
-    const double _tmp37 = _tmp26/((_tmp10)*sqrt(_tmp10));
-    const double _tmp38 = _tmp7*xn_z;
-    const double _tmp39 = 1/(_tmp24*_tmp25);
-    const double _tmp40 = ((_tmp13)*(_tmp13)*(_tmp13)*(_tmp13))*_tmp22*_tmp39/((_tmp10)*(_tmp10)*sqrt(_tmp10));
-    const double _tmp41 = -_tmp37*_tmp38 + _tmp38*_tmp40;
-    const double _tmp42 = _tmp19 - _tmp36*_tmp9 + _tmp41;
-    const double _tmp43 = _tmp42*_tmp5;
-    const double _tmp44 = xn_x*xw_z - xn_z*xw_x;
-    const double _tmp45 = _tmp0*_tmp6;
-    const double _tmp46 = _tmp44*_tmp45;
-    const double _tmp47 = _tmp0*_tmp5;
-    const double _tmp48 = xn_x*xw_y - xn_y*xw_x;
-    const double _tmp49 = _tmp36*_tmp38;
-    const double _tmp50 = _tmp48*(_tmp27 - _tmp37*_tmp8 + _tmp40*_tmp8 - _tmp49);
-    const double _tmp51 = sin(x_theta);
-    const double _tmp52 = _tmp16*_tmp51;
-    const double _tmp53 = _tmp52*w1;
-    const double _tmp54 = _tmp13*xn_z;
-    const double _tmp55 = cos(_tmp12);
-    const double _tmp56 = _tmp1*_tmp51;
-    const double _tmp57 = _tmp11*((_tmp13)*(_tmp13)*(_tmp13))*_tmp21*_tmp56/((_tmp2)*(_tmp2)) + 2*_tmp23*_tmp55 - _tmp55;
-    const double _tmp58 = -_tmp20*_tmp39*_tmp57;
-    const double _tmp59 = _tmp13*_tmp7;
-    const double _tmp60 = _tmp11*_tmp35*_tmp55;
-    const double _tmp61 = _tmp15*_tmp17*_tmp56/((_tmp2)*sqrt(_tmp2));
-    const double _tmp62 = _tmp59*_tmp60 + _tmp61*_tmp7;
-    const double _tmp63 = _tmp54*_tmp58 + _tmp62;
-    const double _tmp64 = w2*x_omega_theta;
-    const double _tmp65 = xn_y*xw_z - xn_z*xw_y;
-    const double _tmp66 = ((_tmp5)*(_tmp5));
-    const double _tmp67 = _tmp0*_tmp42;
-    const double _tmp68 = -_tmp5*xn_y + _tmp6*xn_x;
-    const double _tmp69 = _tmp0*x_omega_psi;
-    const double _tmp70 = _tmp43*_tmp65;
-    const double _tmp71 = _tmp6*_tmp63;
-    const double _tmp72 = ((_tmp6)*(_tmp6));
-    const double _tmp73 = _tmp54*_tmp60 - _tmp58*_tmp59 + _tmp61*xn_z;
-    const double _tmp74 = -_tmp19 + _tmp36*_tmp8 + _tmp41;
-    const double _tmp75 = _tmp27 - _tmp37*_tmp9 + _tmp40*_tmp9 + _tmp49;
-    const double _tmp76 = _tmp44*_tmp6;
-    const double _tmp77 = _tmp34*_tmp50;
-    const double _tmp78 = _tmp34*_tmp42;
-    const double _tmp79 = _tmp52*w2;
-    const double _tmp80 = w1*x_omega_theta;
-    const double _tmp81 = _tmp34*x_omega_psi;
-    const double _tmp82 = -_tmp34*_tmp75;
-
-    /* Output terms */
-    z[0] = xp_x;
-    z[1] = xp_y;
-    z[2] = xp_z;
-    z[3] = l1*(_tmp0*_tmp29 + _tmp4) + xp_x;
-    z[4] = l1*(_tmp0*_tmp31 + _tmp30) + xp_y;
-    z[5] = l1*(_tmp32 + _tmp33*w2) + xp_z;
-    z[6] = -l2*(_tmp29*_tmp34 - _tmp4) + xp_x;
-    z[7] = -l2*(-_tmp30 + _tmp31*_tmp34) + xp_y;
-    z[8] = -l2*(-_tmp32 + _tmp33*w1) + xp_z;
-    z[9] = xv_x;
-    z[10] = xv_y;
-    z[11] = xv_z;
-    z[12] = -l1*(-_tmp43*_tmp46 + _tmp47*_tmp50 + _tmp64*(-_tmp5*_tmp63 + _tmp53*xn_x) + _tmp65*(_tmp3 + _tmp66*_tmp67) + _tmp69*(_tmp28*_tmp6 + _tmp43*_tmp68)) + xv_x;
-    z[13] = -l1*(-_tmp44*(_tmp3 + _tmp67*_tmp72) + _tmp45*_tmp50 + _tmp45*_tmp70 + _tmp64*(_tmp53*xn_y - _tmp71) - _tmp69*(_tmp29 - _tmp42*_tmp6*_tmp68)) + xv_y;
-    z[14] = -l1*(_tmp46*_tmp75 - _tmp47*_tmp65*_tmp75 + _tmp48*(-_tmp0*_tmp74 + _tmp3) + _tmp64*(_tmp16*_tmp51*w1*xn_z - _tmp73) - _tmp68*_tmp69*_tmp75) + xv_z;
-    z[15] = l2*(-_tmp34*_tmp43*_tmp76 + _tmp5*_tmp77 + _tmp65*(-_tmp3 + _tmp66*_tmp78) - _tmp80*(_tmp5*(-_tmp20*_tmp39*_tmp54*_tmp57 + _tmp62) + _tmp79*xn_x) + _tmp81*(_tmp31 + _tmp43*_tmp68)) + xv_x;
-    z[16] = -l2*(-_tmp34*_tmp6*_tmp70 + _tmp44*(-_tmp3 + _tmp72*_tmp78) - _tmp6*_tmp77 + _tmp80*(_tmp71 + _tmp79*xn_y) + _tmp81*(_tmp29 - _tmp42*_tmp6*_tmp68)) + xv_y;
-    z[17] = -l2*(_tmp48*(_tmp3 + _tmp34*_tmp74) - _tmp5*_tmp65*_tmp82 + _tmp68*_tmp75*_tmp81 + _tmp76*_tmp82 + _tmp80*(_tmp73 + _tmp79*xn_z)) + xv_z;
-    return SLUNGLOAD_OK;
-}
-#if SLUNGLOAD_LANES_AVX
-
-/* slungload_state_transform_inverse at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
- * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET int slungload_state_transform_inverse_lanes(const double *x, long x_stride, const double *P, long P_stride, double *z)
-{
-    slungload_v4d out;
-    const slungload_v4d xp_x = {x[0], x[x_stride + 0], x[2 * x_stride + 0], x[3 * x_stride + 0]};
-    const slungload_v4d xp_y = {x[1], x[x_stride + 1], x[2 * x_stride + 1], x[3 * x_stride + 1]};
-    const slungload_v4d xp_z = {x[2], x[x_stride + 2], x[2 * x_stride + 2], x[3 * x_stride + 2]};
-    const slungload_v4d xv_x = {x[3], x[x_stride + 3], x[2 * x_stride + 3], x[3 * x_stride + 3]};
-    const slungload_v4d xv_y = {x[4], x[x_stride + 4], x[2 * x_stride + 4], x[3 * x_stride + 4]};
-    const slungload_v4d xv_z = {x[5], x[x_stride + 5], x[2 * x_stride + 5], x[3 * x_stride + 5]};
-    const slungload_v4d xn_x = {x[6], x[x_stride + 6], x[2 * x_stride + 6], x[3 * x_stride + 6]};
-    const slungload_v4d xn_y = {x[7], x[x_stride + 7], x[2 * x_stride + 7], x[3 * x_stride + 7]};
-    const slungload_v4d xn_z = {x[8], x[x_stride + 8], x[2 * x_stride + 8], x[3 * x_stride + 8]};
-    const slungload_v4d xw_x = {x[9], x[x_stride + 9], x[2 * x_stride + 9], x[3 * x_stride + 9]};
-    const slungload_v4d xw_y = {x[10], x[x_stride + 10], x[2 * x_stride + 10], x[3 * x_stride + 10]};
-    const slungload_v4d xw_z = {x[11], x[x_stride + 11], x[2 * x_stride + 11], x[3 * x_stride + 11]};
-    const slungload_v4d x_theta = {x[12], x[x_stride + 12], x[2 * x_stride + 12], x[3 * x_stride + 12]};
-    const slungload_v4d x_omega_theta = {x[13], x[x_stride + 13], x[2 * x_stride + 13], x[3 * x_stride + 13]};
-    const slungload_v4d x_psi = {x[14], x[x_stride + 14], x[2 * x_stride + 14], x[3 * x_stride + 14]};
-    const slungload_v4d x_omega_psi = {x[15], x[x_stride + 15], x[2 * x_stride + 15], x[3 * x_stride + 15]};
-    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
-    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
-    const slungload_v4d w1 = {P[5], P[P_stride + 5], P[2 * P_stride + 5], P[3 * P_stride + 5]};
-    const slungload_v4d w2 = {P[6], P[P_stride + 6], P[2 * P_stride + 6], P[3 * P_stride + 6]};
-    const slungload_v4d _tmp0 = 2*w2;
-    const slungload_v4d _tmp1 = _tmp0*w1;
-    const slungload_v4d _tmp2 = _tmp1*slungload_v_cos(x_theta) + ((w1)*(w1)) + ((w2)*(w2));
-    const slungload_v4d _tmp3 = slungload_v_sqrt(_tmp2);
-    const slungload_v4d _tmp4 = _tmp3*xn_x;
-    const slungload_v4d _tmp5 = slungload_v_cos(x_psi);
-    const slungload_v4d _tmp6 = slungload_v_sin(x_psi);
-    const slungload_v4d _tmp7 = _tmp5*xn_x + _tmp6*xn_y;
-    const slungload_v4d _tmp8 = ((xn_z)*(xn_z));
-    const slungload_v4d _tmp9 = ((_tmp7)*(_tmp7));
-    const slungload_v4d _tmp10 = _tmp8 + _tmp9;
-    const slungload_v4d _tmp11 = 1.0/((_tmp10));
-    const slungload_v4d _tmp12 = ((1.0/2.0))*x_theta;
-    const slungload_v4d _tmp13 = slungload_v_sin(_tmp12);
-    const slungload_v4d _tmp14 = ((_tmp13)*(_tmp13));
-    const slungload_v4d _tmp15 = _tmp11*_tmp14;
-    const slungload_v4d _tmp16 = 1.0/((_tmp3));
-    const slungload_v4d _tmp17 = w1 - w2;
-    const slungload_v4d _tmp18 = _tmp16*_tmp17;
-    const slungload_v4d _tmp19 = _tmp15*_tmp18;
-    const slungload_v4d _tmp20 = 1.0/(slungload_v_sqrt(_tmp10));
-    const slungload_v4d _tmp21 = ((_tmp17)*(_tmp17));
-    const slungload_v4d _tmp22 = _tmp21/_tmp2;
-    const slungload_v4d _tmp23 = _tmp15*_tmp22;
-    const slungload_v4d _tmp24 = slungload_v_sqrt(1 - _tmp23);
-    const slungload_v4d _tmp25 = slungload_v_fabs(_tmp13);
-    const slungload_v4d _tmp26 = _tmp24*_tmp25;
-    const slungload_v4d _tmp27 = _tmp20*_tmp26;
-    const slungload_v4d _tmp28 = _tmp19*_tmp7 + _tmp27*xn_z;
-    const slungload_v4d _tmp29 = _tmp28*_tmp5;
-    const slungload_v4d _tmp30 = _tmp3*xn_y;
-    const slungload_v4d _tmp31 = _tmp28*_tmp6;
-    const slungload_v4d _tmp32 = _tmp3*xn_z;
-    const slungload_v4d _tmp33 = 2*_tmp19*xn_z - 2*_tmp27*_tmp7;
-    const slungload_v4d _tmp34 = 2*w1;
-    const slungload_v4d _tmp35 = 2*_tmp18;
-    const slungload_v4d _tmp36 = _tmp14*_tmp35/((_tmp10)*(_tmp10));
-    const slungload_v4d _tmp37 = _tmp26/((_tmp10)*slungload_v_sqrt(_tmp10));
-    const slungload_v4d _tmp38 = _tmp7*xn_z;
-    const slungload_v4d _tmp39 = 1/(_tmp24*_tmp25);
-    const slungload_v4d _tmp40 = ((_tmp13)*(_tmp13)*(_tmp13)*(_tmp13))*_tmp22*_tmp39/((_tmp10)*(_tmp10)*slungload_v_sqrt(_tmp10));
-    const slungload_v4d _tmp41 = -_tmp37*_tmp38 + _tmp38*_tmp40;
-    const slungload_v4d _tmp42 = _tmp19 - _tmp36*_tmp9 + _tmp41;
-    const slungload_v4d _tmp43 = _tmp42*_tmp5;
-    const slungload_v4d _tmp44 = xn_x*xw_z - xn_z*xw_x;
-    const slungload_v4d _tmp45 = _tmp0*_tmp6;
-    const slungload_v4d _tmp46 = _tmp44*_tmp45;
-    const slungload_v4d _tmp47 = _tmp0*_tmp5;
-    const slungload_v4d _tmp48 = xn_x*xw_y - xn_y*xw_x;
-    const slungload_v4d _tmp49 = _tmp36*_tmp38;
-    const slungload_v4d _tmp50 = _tmp48*(_tmp27 - _tmp37*_tmp8 + _tmp40*_tmp8 - _tmp49);
-    const slungload_v4d _tmp51 = slungload_v_sin(x_theta);
-    const slungload_v4d _tmp52 = _tmp16*_tmp51;
-    const slungload_v4d _tmp53 = _tmp52*w1;
-    const slungload_v4d _tmp54 = _tmp13*xn_z;
-    const slungload_v4d _tmp55 = slungload_v_cos(_tmp12);
-    const slungload_v4d _tmp56 = _tmp1*_tmp51;
-    const slungload_v4d _tmp57 = _tmp11*((_tmp13)*(_tmp13)*(_tmp13))*_tmp21*_tmp56/((_tmp2)*(_tmp2)) + 2*_tmp23*_tmp55 - _tmp55;
-    const slungload_v4d _tmp58 = -_tmp20*_tmp39*_tmp57;
-    const slungload_v4d _tmp59 = _tmp13*_tmp7;
-    const slungload_v4d _tmp60 = _tmp11*_tmp35*_tmp55;
-    const slungload_v4d _tmp61 = _tmp15*_tmp17*_tmp56/((_tmp2)*slungload_v_sqrt(_tmp2));
-    const slungload_v4d _tmp62 = _tmp59*_tmp60 + _tmp61*_tmp7;
-    const slungload_v4d _tmp63 = _tmp54*_tmp58 + _tmp62;
-    const slungload_v4d _tmp64 = w2*x_omega_theta;
-    const slungload_v4d _tmp65 = xn_y*xw_z - xn_z*xw_y;
-    const slungload_v4d _tmp66 = ((_tmp5)*(_tmp5));
-    const slungload_v4d _tmp67 = _tmp0*_tmp42;
-    const slungload_v4d _tmp68 = -_tmp5*xn_y + _tmp6*xn_x;
-    const slungload_v4d _tmp69 = _tmp0*x_omega_psi;
-    const slungload_v4d _tmp70 = _tmp43*_tmp65;
-    const slungload_v4d _tmp71 = _tmp6*_tmp63;
-    const slungload_v4d _tmp72 = ((_tmp6)*(_tmp6));
-    const slungload_v4d _tmp73 = _tmp54*_tmp60 - _tmp58*_tmp59 + _tmp61*xn_z;
-    const slungload_v4d _tmp74 = -_tmp19 + _tmp36*_tmp8 + _tmp41;
-    const slungload_v4d _tmp75 = _tmp27 - _tmp37*_tmp9 + _tmp40*_tmp9 + _tmp49;
-    const slungload_v4d _tmp76 = _tmp44*_tmp6;
-    const slungload_v4d _tmp77 = _tmp34*_tmp50;
-    const slungload_v4d _tmp78 = _tmp34*_tmp42;
-    const slungload_v4d _tmp79 = _tmp52*w2;
-    const slungload_v4d _tmp80 = w1*x_omega_theta;
-    const slungload_v4d _tmp81 = _tmp34*x_omega_psi;
-    const slungload_v4d _tmp82 = -_tmp34*_tmp75;
-    out = xp_x;
-    z[0] = out[0], z[18 + 0] = out[1], z[36 + 0] = out[2], z[54 + 0] = out[3];
-    out = xp_y;
-    z[1] = out[0], z[18 + 1] = out[1], z[36 + 1] = out[2], z[54 + 1] = out[3];
-    out = xp_z;
-    z[2] = out[0], z[18 + 2] = out[1], z[36 + 2] = out[2], z[54 + 2] = out[3];
-    out = l1*(_tmp0*_tmp29 + _tmp4) + xp_x;
-    z[3] = out[0], z[18 + 3] = out[1], z[36 + 3] = out[2], z[54 + 3] = out[3];
-    out = l1*(_tmp0*_tmp31 + _tmp30) + xp_y;
-    z[4] = out[0], z[18 + 4] = out[1], z[36 + 4] = out[2], z[54 + 4] = out[3];
-    out = l1*(_tmp32 + _tmp33*w2) + xp_z;
-    z[5] = out[0], z[18 + 5] = out[1], z[36 + 5] = out[2], z[54 + 5] = out[3];
-    out = -l2*(_tmp29*_tmp34 - _tmp4) + xp_x;
-    z[6] = out[0], z[18 + 6] = out[1], z[36 + 6] = out[2], z[54 + 6] = out[3];
-    out = -l2*(-_tmp30 + _tmp31*_tmp34) + xp_y;
-    z[7] = out[0], z[18 + 7] = out[1], z[36 + 7] = out[2], z[54 + 7] = out[3];
-    out = -l2*(-_tmp32 + _tmp33*w1) + xp_z;
-    z[8] = out[0], z[18 + 8] = out[1], z[36 + 8] = out[2], z[54 + 8] = out[3];
-    out = xv_x;
-    z[9] = out[0], z[18 + 9] = out[1], z[36 + 9] = out[2], z[54 + 9] = out[3];
-    out = xv_y;
-    z[10] = out[0], z[18 + 10] = out[1], z[36 + 10] = out[2], z[54 + 10] = out[3];
-    out = xv_z;
-    z[11] = out[0], z[18 + 11] = out[1], z[36 + 11] = out[2], z[54 + 11] = out[3];
-    out = -l1*(-_tmp43*_tmp46 + _tmp47*_tmp50 + _tmp64*(-_tmp5*_tmp63 + _tmp53*xn_x) + _tmp65*(_tmp3 + _tmp66*_tmp67) + _tmp69*(_tmp28*_tmp6 + _tmp43*_tmp68)) + xv_x;
-    z[12] = out[0], z[18 + 12] = out[1], z[36 + 12] = out[2], z[54 + 12] = out[3];
-    out = -l1*(-_tmp44*(_tmp3 + _tmp67*_tmp72) + _tmp45*_tmp50 + _tmp45*_tmp70 + _tmp64*(_tmp53*xn_y - _tmp71) - _tmp69*(_tmp29 - _tmp42*_tmp6*_tmp68)) + xv_y;
-    z[13] = out[0], z[18 + 13] = out[1], z[36 + 13] = out[2], z[54 + 13] = out[3];
-    out = -l1*(_tmp46*_tmp75 - _tmp47*_tmp65*_tmp75 + _tmp48*(-_tmp0*_tmp74 + _tmp3) + _tmp64*(_tmp16*_tmp51*w1*xn_z - _tmp73) - _tmp68*_tmp69*_tmp75) + xv_z;
-    z[14] = out[0], z[18 + 14] = out[1], z[36 + 14] = out[2], z[54 + 14] = out[3];
-    out = l2*(-_tmp34*_tmp43*_tmp76 + _tmp5*_tmp77 + _tmp65*(-_tmp3 + _tmp66*_tmp78) - _tmp80*(_tmp5*(-_tmp20*_tmp39*_tmp54*_tmp57 + _tmp62) + _tmp79*xn_x) + _tmp81*(_tmp31 + _tmp43*_tmp68)) + xv_x;
-    z[15] = out[0], z[18 + 15] = out[1], z[36 + 15] = out[2], z[54 + 15] = out[3];
-    out = -l2*(-_tmp34*_tmp6*_tmp70 + _tmp44*(-_tmp3 + _tmp72*_tmp78) - _tmp6*_tmp77 + _tmp80*(_tmp71 + _tmp79*xn_y) + _tmp81*(_tmp29 - _tmp42*_tmp6*_tmp68)) + xv_y;
-    z[16] = out[0], z[18 + 16] = out[1], z[36 + 16] = out[2], z[54 + 16] = out[3];
-    out = -l2*(_tmp48*(_tmp3 + _tmp34*_tmp74) - _tmp5*_tmp65*_tmp82 + _tmp68*_tmp75*_tmp81 + _tmp76*_tmp82 + _tmp80*(_tmp73 + _tmp79*xn_z)) + xv_z;
-    z[17] = out[0], z[18 + 17] = out[1], z[36 + 17] = out[2], z[54 + 17] = out[3];
-    return SLUNGLOAD_OK;
-}
-#endif
-
-long slungload_state_transform_inverse_batch(long n, const double *x, long x_stride, const double *P, long P_stride, double *z)
-{
-    long i = 0, first_failure = 0;
-#if SLUNGLOAD_LANES_AVX
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            if (slungload_state_transform_inverse_lanes(x + i * x_stride, x_stride, P + i * P_stride, P_stride, z + i * 18) != SLUNGLOAD_OK)
-                break; /* a lane failed: point by point from this block, which records the failure */
-#endif
-    for (; i < n; ++i) {
-        if (slungload_state_transform_inverse(x + i * x_stride, P + i * P_stride, z + i * 18) != SLUNGLOAD_OK && !first_failure)
-            first_failure = i + 1;
-    }
-    return first_failure;
-}
-
-/* the checks of slungload_state_transform_inverse_checked before and after the kernel (one point) */
-static int slungload_state_transform_inverse_inputs_ok(const double *x, const double *P)
-{
-    if (!slungload_all_finite(x, 16)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
-    if (slungload_check_transformed(x, SLUNGLOAD_PI) != SLUNGLOAD_OK)
-        return SLUNGLOAD_OUTSIDE_DOMAIN;
-    return SLUNGLOAD_OK;
-}
-
-static int slungload_state_transform_inverse_outputs_finite(const double *z)
-{
-    return slungload_all_finite(z, 18);
-}
-
-int slungload_state_transform_inverse_checked(const double *x, const double *P, double *z)
-{
-    int status = slungload_state_transform_inverse_inputs_ok(x, P);
-    if (status != SLUNGLOAD_OK) return status;
-    status = slungload_state_transform_inverse(x, P, z);
-    if (status != SLUNGLOAD_OK) return status;
-    return slungload_state_transform_inverse_outputs_finite(z) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
-}
-
-long slungload_state_transform_inverse_batch_checked(long n, const double *x, long x_stride, const double *P, long P_stride, double *z)
-{
-    long i = 0;
-#if SLUNGLOAD_LANES_AVX
-    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
-     * fails, one point at a time (which finds the point and its status) */
-    if (slungload_lanes_available())
-        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
-            long j;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (slungload_state_transform_inverse_inputs_ok(x + j * x_stride, P + j * P_stride) != SLUNGLOAD_OK)
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-            if (slungload_state_transform_inverse_lanes(x + i * x_stride, x_stride, P + i * P_stride, P_stride, z + i * 18) != SLUNGLOAD_OK)
-                break;
-            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_state_transform_inverse_outputs_finite(z + j * 18))
-                    break;
-            if (j < i + SLUNGLOAD_LANES) break;
-        }
-#endif
-    for (; i < n; ++i)
-        if (slungload_state_transform_inverse_checked(x + i * x_stride, P + i * P_stride, z + i * 18) != SLUNGLOAD_OK)
+        if (slungload_input_transform_checked(z + i * z_stride, nu + i * nu_stride, P + i * P_stride, u + i * 6) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
 }
@@ -2089,204 +1820,72 @@ long slungload_thrust_propelled_terms_batch_checked(long n, const double *x, lon
     return 0;
 }
 
-int slungload_state_transform_rate(const double *z, const double *zdot, const double *P, double *x, double *x_dot)
-{
-    /* Total ops: 328 */
+/* slungload_closed_loop_input: composite of closed_loop_input_closed_form;
+ * its body is hand-written in runtime/c/composites.c, runtime/numpy/slungload_runtime.py, copied below. */
 
-    /* Input arrays */
-    const double p_x = z[0];
-    const double p_y = z[1];
-    const double p_z = z[2];
-    const double p1_x = z[3];
-    const double p1_y = z[4];
-    const double p1_z = z[5];
-    const double p2_x = z[6];
-    const double p2_y = z[7];
-    const double p2_z = z[8];
-    const double v_x = z[9];
-    const double v_y = z[10];
-    const double v_z = z[11];
-    const double v1_x = z[12];
-    const double v1_y = z[13];
-    const double v1_z = z[14];
-    const double v2_x = z[15];
-    const double v2_y = z[16];
-    const double v2_z = z[17];
-    const double dp_x = zdot[0];
-    const double dp_y = zdot[1];
-    const double dp_z = zdot[2];
-    const double dp1_x = zdot[3];
-    const double dp1_y = zdot[4];
-    const double dp1_z = zdot[5];
-    const double dp2_x = zdot[6];
-    const double dp2_y = zdot[7];
-    const double dp2_z = zdot[8];
-    const double dv_x = zdot[9];
-    const double dv_y = zdot[10];
-    const double dv_z = zdot[11];
-    const double dv1_x = zdot[12];
-    const double dv1_y = zdot[13];
-    const double dv1_z = zdot[14];
-    const double dv2_x = zdot[15];
-    const double dv2_y = zdot[16];
-    const double dv2_z = zdot[17];
-    const double l1 = P[3];
-    const double l2 = P[4];
-    const double w1 = P[5];
-    const double w2 = P[6];
-
-    /* Intermediate terms (75) */
-    const double inv_l1 = 1.0/((l1));
-    const double inv_l2 = 1.0/((l2));
-    const double n1_x = inv_l1*(p1_x - p_x);
-    const double dn1_x = dp1_x*inv_l1 - dp_x*inv_l1;
-    const double n1_y = inv_l1*(p1_y - p_y);
-    const double dn1_y = dp1_y*inv_l1 - dp_y*inv_l1;
-    const double n1_z = inv_l1*(p1_z - p_z);
-    const double dn1_z = dp1_z*inv_l1 - dp_z*inv_l1;
-    const double n2_x = inv_l2*(p2_x - p_x);
-    const double dn2_x = dp2_x*inv_l2 - dp_x*inv_l2;
-    const double n2_y = inv_l2*(p2_y - p_y);
-    const double dn2_y = dp2_y*inv_l2 - dp_y*inv_l2;
-    const double n2_z = inv_l2*(p2_z - p_z);
-    const double dn2_z = dp2_z*inv_l2 - dp_z*inv_l2;
-    const double nd1_x = inv_l1*(v1_x - v_x);
-    const double dnd1_x = dv1_x*inv_l1 - dv_x*inv_l1;
-    const double nd1_y = inv_l1*(v1_y - v_y);
-    const double dnd1_y = dv1_y*inv_l1 - dv_y*inv_l1;
-    const double nd1_z = inv_l1*(v1_z - v_z);
-    const double dnd1_z = dv1_z*inv_l1 - dv_z*inv_l1;
-    const double nd2_x = inv_l2*(v2_x - v_x);
-    const double dnd2_x = dv2_x*inv_l2 - dv_x*inv_l2;
-    const double nd2_y = inv_l2*(v2_y - v_y);
-    const double dnd2_y = dv2_y*inv_l2 - dv_y*inv_l2;
-    const double nd2_z = inv_l2*(v2_z - v_z);
-    const double dnd2_z = dv2_z*inv_l2 - dv_z*inv_l2;
-    const double _tmp0 = n1_x*w1 + n2_x*w2;
-    const double d_tmp0 = dn1_x*w1 + dn2_x*w2;
-    const double _tmp1 = n1_y*w1 + n2_y*w2;
-    const double d_tmp1 = dn1_y*w1 + dn2_y*w2;
-    const double _tmp2 = n1_z*w1 + n2_z*w2;
-    const double d_tmp2 = dn1_z*w1 + dn2_z*w2;
-    const double _tmp3 = ((_tmp0)*(_tmp0)) + ((_tmp1)*(_tmp1)) + ((_tmp2)*(_tmp2));
-    const double d_tmp3 = 2*_tmp0*d_tmp0 + 2*_tmp1*d_tmp1 + 2*_tmp2*d_tmp2;
-    const double _tmp4 = 1.0/(sqrt(_tmp3));
-    const double d_tmp4 = -(1.0/2.0)*d_tmp3/((_tmp3)*sqrt(_tmp3));
-    const double _tmp5 = 1.0/((_tmp3));
-    const double d_tmp5 = -d_tmp3/((_tmp3)*(_tmp3));
-    const double _tmp6 = nd1_z*w1 + nd2_z*w2;
-    const double d_tmp6 = dnd1_z*w1 + dnd2_z*w2;
-    const double _tmp7 = nd1_y*w1 + nd2_y*w2;
-    const double d_tmp7 = dnd1_y*w1 + dnd2_y*w2;
-    const double _tmp8 = nd1_x*w1 + nd2_x*w2;
-    const double d_tmp8 = dnd1_x*w1 + dnd2_x*w2;
-    const double _tmp9 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
-    const double d_tmp9 = dn1_x*n2_x + dn1_y*n2_y + dn1_z*n2_z + dn2_x*n1_x + dn2_y*n1_y + dn2_z*n1_z;
-    const double _tmp10 = n1_x - n2_x;
-    const double d_tmp10 = dn1_x - dn2_x;
-    const double _tmp11 = n1_y - n2_y;
-    const double d_tmp11 = dn1_y - dn2_y;
-    const double _tmp12 = ((_tmp10)*(_tmp10));
-    const double _tmp13 = ((_tmp11)*(_tmp11));
-    const double d_tmp13 = 2*_tmp11*d_tmp11;
-    const double _tmp14 = 2*_tmp10;
-    const double d_tmp12 = _tmp14*d_tmp10;
-    const double _tmp15 = _tmp1*_tmp6 - _tmp2*_tmp7;
-    const double _tmp16 = _tmp0*_tmp6 - _tmp2*_tmp8;
-    const double _tmp17 = _tmp0*_tmp7 - _tmp1*_tmp8;
-    const double _tmp18 = 1 - ((_tmp9)*(_tmp9));
-    const double _tmp19 = 1.0/(sqrt(_tmp18));
-    const double _tmp20 = n1_x*nd2_x + n1_y*nd2_y + n1_z*nd2_z + n2_x*nd1_x + n2_y*nd1_y + n2_z*nd1_z;
-    const double _tmp21 = _tmp12 - _tmp13;
-    const double _tmp22 = _tmp12 + _tmp13;
-    const double _tmp23 = 1.0/((_tmp22));
-    const double _tmp24 = _tmp10*nd1_y - _tmp10*nd2_y - _tmp11*nd1_x + _tmp11*nd2_x;
-    const double _tmp25 = _tmp5*d_tmp6;
-    const double _tmp26 = _tmp5*_tmp6;
-    const double _tmp27 = _tmp2*_tmp5;
-    const double _tmp28 = _tmp5*d_tmp2;
-    const double _tmp29 = 1.0/((4*((_tmp10)*(_tmp10))*((_tmp11)*(_tmp11)) + ((_tmp21)*(_tmp21))));
-    const double _tmp30 = _tmp10*_tmp29;
-    const double _tmp31 = _tmp11*_tmp30;
-    const double _tmp32 = _tmp10*_tmp23;
-    const double _tmp33 = _tmp11*_tmp23;
-    const double _tmp34 = _tmp24/((_tmp22)*(_tmp22));
-
-    /* Output terms */
-    x[0] = p_x;
-    x[1] = p_y;
-    x[2] = p_z;
-    x[3] = v_x;
-    x[4] = v_y;
-    x[5] = v_z;
-    x[6] = _tmp0*_tmp4;
-    x[7] = _tmp1*_tmp4;
-    x[8] = _tmp2*_tmp4;
-    x[9] = _tmp15*_tmp5;
-    x[10] = -_tmp16*_tmp5;
-    x[11] = _tmp17*_tmp5;
-    x[12] = acos(_tmp9);
-    x[13] = -_tmp19*_tmp20;
-    x[14] = ((1.0/2.0))*atan2(_tmp11*_tmp14, _tmp21);
-    x[15] = _tmp23*_tmp24;
-    x_dot[0] = dp_x;
-    x_dot[1] = dp_y;
-    x_dot[2] = dp_z;
-    x_dot[3] = dv_x;
-    x_dot[4] = dv_y;
-    x_dot[5] = dv_z;
-    x_dot[6] = _tmp0*d_tmp4 + _tmp4*d_tmp0;
-    x_dot[7] = _tmp1*d_tmp4 + _tmp4*d_tmp1;
-    x_dot[8] = _tmp2*d_tmp4 + _tmp4*d_tmp2;
-    x_dot[9] = _tmp1*_tmp25 + _tmp15*d_tmp5 + _tmp26*d_tmp1 - _tmp27*d_tmp7 - _tmp28*_tmp7;
-    x_dot[10] = -_tmp0*_tmp25 - _tmp16*d_tmp5 - _tmp26*d_tmp0 + _tmp27*d_tmp8 + _tmp28*_tmp8;
-    x_dot[11] = _tmp0*_tmp5*d_tmp7 - _tmp1*_tmp5*d_tmp8 + _tmp17*d_tmp5 + _tmp5*_tmp7*d_tmp0 - _tmp5*_tmp8*d_tmp1;
-    x_dot[12] = -_tmp19*d_tmp9;
-    x_dot[13] = -_tmp19*dn1_x*nd2_x - _tmp19*dn1_y*nd2_y - _tmp19*dn1_z*nd2_z - _tmp19*dn2_x*nd1_x - _tmp19*dn2_y*nd1_y - _tmp19*dn2_z*nd1_z - _tmp19*dnd1_x*n2_x - _tmp19*dnd1_y*n2_y - _tmp19*dnd1_z*n2_z - _tmp19*dnd2_x*n1_x - _tmp19*dnd2_y*n1_y - _tmp19*dnd2_z*n1_z - _tmp20*_tmp9*d_tmp9/((_tmp18)*sqrt(_tmp18));
-    x_dot[14] = _tmp11*_tmp21*_tmp29*d_tmp10 + _tmp21*_tmp30*d_tmp11 - _tmp31*d_tmp12 + _tmp31*d_tmp13;
-    x_dot[15] = _tmp23*d_tmp10*(nd1_y - nd2_y) + _tmp23*d_tmp11*(-nd1_x + nd2_x) + _tmp32*dnd1_y - _tmp32*dnd2_y - _tmp33*dnd1_x + _tmp33*dnd2_x - _tmp34*d_tmp12 - _tmp34*d_tmp13;
-    return SLUNGLOAD_OK;
-}
-
-long slungload_state_transform_rate_batch(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *P, long P_stride, double *x, double *x_dot)
+long slungload_closed_loop_input_batch(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u)
 {
     long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            if (slungload_closed_loop_input_lanes(z + i * z_stride, z_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, u + i * 6) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
+#endif
     for (; i < n; ++i) {
-        if (slungload_state_transform_rate(z + i * z_stride, zdot + i * zdot_stride, P + i * P_stride, x + i * 16, x_dot + i * 16) != SLUNGLOAD_OK && !first_failure)
+        if (slungload_closed_loop_input(z + i * z_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
     return first_failure;
 }
 
-/* the checks of slungload_state_transform_rate_checked before and after the kernel (one point) */
-static int slungload_state_transform_rate_inputs_ok(const double *z, const double *zdot, const double *P)
+/* the checks of slungload_closed_loop_input_checked before and after the kernel (one point) */
+static int slungload_closed_loop_input_inputs_ok(const double *z, const double *jets, const double *P, const double *gains)
 {
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(zdot, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(jets, 15)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
-    if (slungload_check_domain(z, P) != SLUNGLOAD_OK) return SLUNGLOAD_OUTSIDE_DOMAIN;
+    if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
     return SLUNGLOAD_OK;
 }
 
-static int slungload_state_transform_rate_outputs_finite(const double *x, const double *x_dot)
+static int slungload_closed_loop_input_outputs_finite(const double *u)
 {
-    return slungload_all_finite(x, 16) && slungload_all_finite(x_dot, 16);
+    return slungload_all_finite(u, 6);
 }
 
-int slungload_state_transform_rate_checked(const double *z, const double *zdot, const double *P, double *x, double *x_dot)
+int slungload_closed_loop_input_checked(const double *z, const double *jets, const double *P, const double *gains, double *u)
 {
-    int status = slungload_state_transform_rate_inputs_ok(z, zdot, P);
+    int status = slungload_closed_loop_input_inputs_ok(z, jets, P, gains);
     if (status != SLUNGLOAD_OK) return status;
-    status = slungload_state_transform_rate(z, zdot, P, x, x_dot);
+    status = slungload_closed_loop_input(z, jets, P, gains, u);
     if (status != SLUNGLOAD_OK) return status;
-    return slungload_state_transform_rate_outputs_finite(x, x_dot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+    return slungload_closed_loop_input_outputs_finite(u) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
-long slungload_state_transform_rate_batch_checked(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *P, long P_stride, double *x, double *x_dot)
+long slungload_closed_loop_input_batch_checked(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u)
 {
     long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (slungload_closed_loop_input_inputs_ok(z + j * z_stride, jets + j * jets_stride, P + j * P_stride, gains + j * gains_stride) != SLUNGLOAD_OK)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            if (slungload_closed_loop_input_lanes(z + i * z_stride, z_stride, jets + i * jets_stride, jets_stride, P + i * P_stride, P_stride, gains + i * gains_stride, gains_stride, u + i * 6) != SLUNGLOAD_OK)
+                break;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_closed_loop_input_outputs_finite(u + j * 6))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
     for (; i < n; ++i)
-        if (slungload_state_transform_rate_checked(z + i * z_stride, zdot + i * zdot_stride, P + i * P_stride, x + i * 16, x_dot + i * 16) != SLUNGLOAD_OK)
+        if (slungload_closed_loop_input_checked(z + i * z_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
 }
@@ -3188,139 +2787,6 @@ long slungload_R_affine_rate_batch_checked(long n, const double *z, long z_strid
     return 0;
 }
 
-int slungload_nu_bar_rate(const double *z, const double *zdot, const double *nu, const double *nudot, const double *P, double *nu_bar, double *nu_bar_dot)
-{
-    /* Total ops: 138 */
-
-    /* Input arrays */
-    const double p_x = z[0];
-    const double p_y = z[1];
-    const double p_z = z[2];
-    const double p1_x = z[3];
-    const double p1_y = z[4];
-    const double p1_z = z[5];
-    const double p2_x = z[6];
-    const double p2_y = z[7];
-    const double p2_z = z[8];
-    const double dp_x = zdot[0];
-    const double dp_y = zdot[1];
-    const double dp_z = zdot[2];
-    const double dp1_x = zdot[3];
-    const double dp1_y = zdot[4];
-    const double dp1_z = zdot[5];
-    const double dp2_x = zdot[6];
-    const double dp2_y = zdot[7];
-    const double dp2_z = zdot[8];
-    const double nu_T = nu[0];
-    const double nu_tau_x = nu[1];
-    const double nu_tau_y = nu[2];
-    const double nu_tau_z = nu[3];
-    const double nu_tau_theta = nu[4];
-    const double nu_tau_psi = nu[5];
-    const double dnu_T = nudot[0];
-    const double dnu_tau_x = nudot[1];
-    const double dnu_tau_y = nudot[2];
-    const double dnu_tau_z = nudot[3];
-    const double dnu_tau_theta = nudot[4];
-    const double dnu_tau_psi = nudot[5];
-    const double l1 = P[3];
-    const double l2 = P[4];
-    const double w1 = P[5];
-    const double w2 = P[6];
-
-    /* Intermediate terms (27) */
-    const double inv_l1 = 1.0/((l1));
-    const double inv_l2 = 1.0/((l2));
-    const double n1_x = inv_l1*(p1_x - p_x);
-    const double dn1_x = dp1_x*inv_l1 - dp_x*inv_l1;
-    const double n1_y = inv_l1*(p1_y - p_y);
-    const double dn1_y = dp1_y*inv_l1 - dp_y*inv_l1;
-    const double n1_z = inv_l1*(p1_z - p_z);
-    const double dn1_z = dp1_z*inv_l1 - dp_z*inv_l1;
-    const double n2_x = inv_l2*(p2_x - p_x);
-    const double dn2_x = dp2_x*inv_l2 - dp_x*inv_l2;
-    const double n2_y = inv_l2*(p2_y - p_y);
-    const double dn2_y = dp2_y*inv_l2 - dp_y*inv_l2;
-    const double n2_z = inv_l2*(p2_z - p_z);
-    const double dn2_z = dp2_z*inv_l2 - dp_z*inv_l2;
-    const double _tmp0 = n1_x*w1 + n2_x*w2;
-    const double d_tmp0 = dn1_x*w1 + dn2_x*w2;
-    const double _tmp1 = n1_y*w1 + n2_y*w2;
-    const double d_tmp1 = dn1_y*w1 + dn2_y*w2;
-    const double _tmp2 = n1_z*w1 + n2_z*w2;
-    const double d_tmp2 = dn1_z*w1 + dn2_z*w2;
-    const double _tmp3 = ((_tmp0)*(_tmp0)) + ((_tmp1)*(_tmp1)) + ((_tmp2)*(_tmp2));
-    const double d_tmp3 = 2*_tmp0*d_tmp0 + 2*_tmp1*d_tmp1 + 2*_tmp2*d_tmp2;
-    const double _tmp4 = nu_T/sqrt(_tmp3);
-    const double d_tmp4 = dnu_T/sqrt(_tmp3) - (1.0/2.0)*d_tmp3*nu_T/((_tmp3)*sqrt(_tmp3));
-    const double _tmp5 = (_tmp0*nu_tau_x + _tmp1*nu_tau_y + _tmp2*nu_tau_z)/_tmp3;
-    const double _tmp6 = 1.0/((_tmp3));
-    const double d_tmp5 = _tmp0*_tmp6*dnu_tau_x + _tmp1*_tmp6*dnu_tau_y + _tmp2*_tmp6*dnu_tau_z + _tmp6*d_tmp0*nu_tau_x + _tmp6*d_tmp1*nu_tau_y + _tmp6*d_tmp2*nu_tau_z - d_tmp3*(_tmp0*nu_tau_x + _tmp1*nu_tau_y + _tmp2*nu_tau_z)/((_tmp3)*(_tmp3));
-
-    /* Output terms */
-    nu_bar[0] = _tmp0*_tmp4;
-    nu_bar[1] = _tmp1*_tmp4;
-    nu_bar[2] = _tmp2*_tmp4;
-    nu_bar[3] = -_tmp0*_tmp5 + nu_tau_x;
-    nu_bar[4] = -_tmp1*_tmp5 + nu_tau_y;
-    nu_bar[5] = -_tmp2*_tmp5 + nu_tau_z;
-    nu_bar[6] = nu_tau_theta;
-    nu_bar[7] = nu_tau_psi;
-    nu_bar_dot[0] = _tmp0*d_tmp4 + _tmp4*d_tmp0;
-    nu_bar_dot[1] = _tmp1*d_tmp4 + _tmp4*d_tmp1;
-    nu_bar_dot[2] = _tmp2*d_tmp4 + _tmp4*d_tmp2;
-    nu_bar_dot[3] = -_tmp0*d_tmp5 - _tmp5*d_tmp0 + dnu_tau_x;
-    nu_bar_dot[4] = -_tmp1*d_tmp5 - _tmp5*d_tmp1 + dnu_tau_y;
-    nu_bar_dot[5] = -_tmp2*d_tmp5 - _tmp5*d_tmp2 + dnu_tau_z;
-    nu_bar_dot[6] = dnu_tau_theta;
-    nu_bar_dot[7] = dnu_tau_psi;
-    return SLUNGLOAD_OK;
-}
-
-long slungload_nu_bar_rate_batch(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *nu, long nu_stride, const double *nudot, long nudot_stride, const double *P, long P_stride, double *nu_bar, double *nu_bar_dot)
-{
-    long i = 0, first_failure = 0;
-    for (; i < n; ++i) {
-        if (slungload_nu_bar_rate(z + i * z_stride, zdot + i * zdot_stride, nu + i * nu_stride, nudot + i * nudot_stride, P + i * P_stride, nu_bar + i * 8, nu_bar_dot + i * 8) != SLUNGLOAD_OK && !first_failure)
-            first_failure = i + 1;
-    }
-    return first_failure;
-}
-
-/* the checks of slungload_nu_bar_rate_checked before and after the kernel (one point) */
-static int slungload_nu_bar_rate_inputs_ok(const double *z, const double *zdot, const double *nu, const double *nudot, const double *P)
-{
-    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(zdot, 18)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(nu, 6)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(nudot, 6)) return SLUNGLOAD_NOT_FINITE;
-    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
-    return SLUNGLOAD_OK;
-}
-
-static int slungload_nu_bar_rate_outputs_finite(const double *nu_bar, const double *nu_bar_dot)
-{
-    return slungload_all_finite(nu_bar, 8) && slungload_all_finite(nu_bar_dot, 8);
-}
-
-int slungload_nu_bar_rate_checked(const double *z, const double *zdot, const double *nu, const double *nudot, const double *P, double *nu_bar, double *nu_bar_dot)
-{
-    int status = slungload_nu_bar_rate_inputs_ok(z, zdot, nu, nudot, P);
-    if (status != SLUNGLOAD_OK) return status;
-    status = slungload_nu_bar_rate(z, zdot, nu, nudot, P, nu_bar, nu_bar_dot);
-    if (status != SLUNGLOAD_OK) return status;
-    return slungload_nu_bar_rate_outputs_finite(nu_bar, nu_bar_dot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
-}
-
-long slungload_nu_bar_rate_batch_checked(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *nu, long nu_stride, const double *nudot, long nudot_stride, const double *P, long P_stride, double *nu_bar, double *nu_bar_dot)
-{
-    long i = 0;
-    for (; i < n; ++i)
-        if (slungload_nu_bar_rate_checked(z + i * z_stride, zdot + i * zdot_stride, nu + i * nu_stride, nudot + i * nudot_stride, P + i * P_stride, nu_bar + i * 8, nu_bar_dot + i * 8) != SLUNGLOAD_OK)
-            return i + 1;
-    return 0;
-}
-
 int slungload_input_transform_closed_form_rate(const double *z, const double *zdot, const double *nu, const double *nudot, const double *P, double *u, double *rank_margin, double *u_dot)
 {
     /* Total ops: 1996 */
@@ -3834,9 +3300,641 @@ long slungload_input_transform_closed_form_rate_batch_checked(long n, const doub
     return 0;
 }
 
-int slungload_forced_vector_field(const double *z, const double *u, const double *f, const double *P, double *zdot)
+/* slungload_closed_loop_input_rate: composite of state_transform_rate, nu_cl_rate, input_transform_closed_form_rate and the rank check of input_transform;
+ * its body is hand-written in runtime/c/composites.c, runtime/numpy/slungload_runtime.py, copied below. */
+
+long slungload_closed_loop_input_rate_batch(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *u_dot)
 {
-    /* Total ops: 126 */
+    long i = 0, first_failure = 0;
+    for (; i < n; ++i) {
+        if (slungload_closed_loop_input_rate(z + i * z_stride, zdot + i * zdot_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6, u_dot + i * 6) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
+/* the checks of slungload_closed_loop_input_rate_checked before and after the kernel (one point) */
+static int slungload_closed_loop_input_rate_inputs_ok(const double *z, const double *zdot, const double *jets, const double *P, const double *gains)
+{
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(zdot, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(jets, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_closed_loop_input_rate_outputs_finite(const double *u, const double *u_dot)
+{
+    return slungload_all_finite(u, 6) && slungload_all_finite(u_dot, 6);
+}
+
+int slungload_closed_loop_input_rate_checked(const double *z, const double *zdot, const double *jets, const double *P, const double *gains, double *u, double *u_dot)
+{
+    int status = slungload_closed_loop_input_rate_inputs_ok(z, zdot, jets, P, gains);
+    if (status != SLUNGLOAD_OK) return status;
+    status = slungload_closed_loop_input_rate(z, zdot, jets, P, gains, u, u_dot);
+    if (status != SLUNGLOAD_OK) return status;
+    return slungload_closed_loop_input_rate_outputs_finite(u, u_dot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+}
+
+long slungload_closed_loop_input_rate_batch_checked(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *u_dot)
+{
+    long i = 0;
+    for (; i < n; ++i)
+        if (slungload_closed_loop_input_rate_checked(z + i * z_stride, zdot + i * zdot_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6, u_dot + i * 6) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
+
+/* slungload_attitude_input: composite of closed_loop_input, vector_field, closed_loop_input_rate and the throttle and the thrust-direction rates of SPEC sec. 8;
+ * its body is hand-written in runtime/c/composites.c, runtime/numpy/slungload_runtime.py, copied below. */
+
+long slungload_attitude_input_batch(long n, const double *zbar, long zbar_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *v, double *u, double *r_star)
+{
+    long i = 0, first_failure = 0;
+    for (; i < n; ++i) {
+        if (slungload_attitude_input(zbar + i * zbar_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, v + i * 8, u + i * 6, r_star + i * 6) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
+/* the checks of slungload_attitude_input_checked before and after the kernel (one point) */
+static int slungload_attitude_input_inputs_ok(const double *zbar, const double *jets, const double *P, const double *gains)
+{
+    if (!slungload_all_finite(zbar, 24)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(jets, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_attitude_input_outputs_finite(const double *v, const double *u, const double *r_star)
+{
+    return slungload_all_finite(v, 8) && slungload_all_finite(u, 6) && slungload_all_finite(r_star, 6);
+}
+
+int slungload_attitude_input_checked(const double *zbar, const double *jets, const double *P, const double *gains, double *v, double *u, double *r_star)
+{
+    int status = slungload_attitude_input_inputs_ok(zbar, jets, P, gains);
+    if (status != SLUNGLOAD_OK) return status;
+    status = slungload_attitude_input(zbar, jets, P, gains, v, u, r_star);
+    if (status != SLUNGLOAD_OK) return status;
+    return slungload_attitude_input_outputs_finite(v, u, r_star) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+}
+
+long slungload_attitude_input_batch_checked(long n, const double *zbar, long zbar_stride, const double *jets, long jets_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *v, double *u, double *r_star)
+{
+    long i = 0;
+    for (; i < n; ++i)
+        if (slungload_attitude_input_checked(zbar + i * zbar_stride, jets + i * jets_stride, P + i * P_stride, gains + i * gains_stride, v + i * 8, u + i * 6, r_star + i * 6) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
+
+int slungload_rejection_observer_step(const double *x, const double *b, const double *obs, const double *observer, double *obs_next)
+{
+    /* Total ops: 307 */
+
+    /* Input arrays */
+    const double xv_x = x[3];
+    const double xv_y = x[4];
+    const double xv_z = x[5];
+    const double xw_x = x[9];
+    const double xw_y = x[10];
+    const double xw_z = x[11];
+    const double x_omega_theta = x[13];
+    const double x_omega_psi = x[15];
+    const double b_0 = b[0];
+    const double b_1 = b[1];
+    const double b_2 = b[2];
+    const double b_3 = b[3];
+    const double b_4 = b[4];
+    const double b_5 = b[5];
+    const double b_6 = b[6];
+    const double b_7 = b[7];
+    const double yhat_0 = obs[0];
+    const double yhat_1 = obs[1];
+    const double yhat_2 = obs[2];
+    const double yhat_3 = obs[3];
+    const double yhat_4 = obs[4];
+    const double yhat_5 = obs[5];
+    const double yhat_6 = obs[6];
+    const double yhat_7 = obs[7];
+    const double dobs_0 = obs[8];
+    const double dobs_1 = obs[9];
+    const double dobs_2 = obs[10];
+    const double dobs_3 = obs[11];
+    const double dobs_4 = obs[12];
+    const double dobs_5 = obs[13];
+    const double dobs_6 = obs[14];
+    const double dobs_7 = obs[15];
+    const double robs_0 = obs[16];
+    const double robs_1 = obs[17];
+    const double robs_2 = obs[18];
+    const double robs_3 = obs[19];
+    const double robs_4 = obs[20];
+    const double robs_5 = obs[21];
+    const double robs_6 = obs[22];
+    const double robs_7 = obs[23];
+    const double sobs_0 = obs[24];
+    const double sobs_1 = obs[25];
+    const double sobs_2 = obs[26];
+    const double sobs_3 = obs[27];
+    const double sobs_4 = obs[28];
+    const double sobs_5 = obs[29];
+    const double sobs_6 = obs[30];
+    const double sobs_7 = obs[31];
+    const double omega_p = observer[0];
+    const double omega_a = observer[1];
+    const double h_obs = observer[2];
+
+    /* Intermediate terms (52) */
+    const double _tmp0 = h_obs*(b_0 + dobs_0);
+    const double _tmp1 = ((h_obs)*(h_obs));
+    const double _tmp2 = _tmp1*robs_0;
+    const double _tmp3 = ((h_obs)*(h_obs)*(h_obs));
+    const double _tmp4 = _tmp3*sobs_0;
+    const double _tmp5 = 6*_tmp0 + 3*_tmp2 + _tmp4 - 6*xv_x + 6*yhat_0;
+    const double _tmp6 = h_obs*omega_p;
+    const double _tmp7 = (1.0/6.0) - (1.0/6.0)*exp(-4*_tmp6);
+    const double _tmp8 = h_obs*(b_1 + dobs_1);
+    const double _tmp9 = _tmp1*robs_1;
+    const double _tmp10 = _tmp3*sobs_1;
+    const double _tmp11 = _tmp10 + 6*_tmp8 + 3*_tmp9 - 6*xv_y + 6*yhat_1;
+    const double _tmp12 = h_obs*(b_2 + dobs_2);
+    const double _tmp13 = _tmp1*robs_2;
+    const double _tmp14 = _tmp3*sobs_2;
+    const double _tmp15 = 6*_tmp12 + 3*_tmp13 + _tmp14 - 6*xv_z + 6*yhat_2;
+    const double _tmp16 = h_obs*(b_3 + dobs_3);
+    const double _tmp17 = _tmp1*robs_3;
+    const double _tmp18 = _tmp3*sobs_3;
+    const double _tmp19 = 6*_tmp16 + 3*_tmp17 + _tmp18 - 6*xw_x + 6*yhat_3;
+    const double _tmp20 = h_obs*omega_a;
+    const double _tmp21 = (1.0/6.0) - (1.0/6.0)*exp(-4*_tmp20);
+    const double _tmp22 = h_obs*(b_4 + dobs_4);
+    const double _tmp23 = _tmp1*robs_4;
+    const double _tmp24 = _tmp3*sobs_4;
+    const double _tmp25 = 6*_tmp22 + 3*_tmp23 + _tmp24 - 6*xw_y + 6*yhat_4;
+    const double _tmp26 = h_obs*(b_5 + dobs_5);
+    const double _tmp27 = _tmp1*robs_5;
+    const double _tmp28 = _tmp3*sobs_5;
+    const double _tmp29 = 6*_tmp26 + 3*_tmp27 + _tmp28 - 6*xw_z + 6*yhat_5;
+    const double _tmp30 = h_obs*(b_6 + dobs_6);
+    const double _tmp31 = _tmp1*robs_6;
+    const double _tmp32 = _tmp3*sobs_6;
+    const double _tmp33 = 6*_tmp30 + 3*_tmp31 + _tmp32 - 6*x_omega_theta + 6*yhat_6;
+    const double _tmp34 = h_obs*(b_7 + dobs_7);
+    const double _tmp35 = _tmp1*robs_7;
+    const double _tmp36 = _tmp3*sobs_7;
+    const double _tmp37 = 6*_tmp34 + 3*_tmp35 + _tmp36 - 6*x_omega_psi + 6*yhat_7;
+    const double _tmp38 = ((1.0/2.0))*_tmp1;
+    const double _tmp39 = exp(-_tmp6);
+    const double _tmp40 = 1 - _tmp39;
+    const double _tmp41 = ((1.0/36.0))/h_obs;
+    const double _tmp42 = ((_tmp40)*(_tmp40))*_tmp41*(14*_tmp39 + 11 + 11*exp(-2*_tmp6));
+    const double _tmp43 = exp(-_tmp20);
+    const double _tmp44 = 1 - _tmp43;
+    const double _tmp45 = _tmp41*((_tmp44)*(_tmp44))*(14*_tmp43 + 11 + 11*exp(-2*_tmp20));
+    const double _tmp46 = ((1.0/3.0))/_tmp1;
+    const double _tmp47 = ((_tmp40)*(_tmp40)*(_tmp40))*_tmp46*(_tmp39 + 1);
+    const double _tmp48 = ((_tmp44)*(_tmp44)*(_tmp44))*_tmp46*(_tmp43 + 1);
+    const double _tmp49 = ((1.0/6.0))/_tmp3;
+    const double _tmp50 = ((_tmp40)*(_tmp40)*(_tmp40)*(_tmp40))*_tmp49;
+    const double _tmp51 = ((_tmp44)*(_tmp44)*(_tmp44)*(_tmp44))*_tmp49;
+
+    /* Output terms */
+    obs_next[0] = _tmp0 + ((1.0/2.0))*_tmp2 + ((1.0/6.0))*_tmp4 - _tmp5*_tmp7 + yhat_0;
+    obs_next[1] = ((1.0/6.0))*_tmp10 - _tmp11*_tmp7 + _tmp8 + ((1.0/2.0))*_tmp9 + yhat_1;
+    obs_next[2] = _tmp12 + ((1.0/2.0))*_tmp13 + ((1.0/6.0))*_tmp14 - _tmp15*_tmp7 + yhat_2;
+    obs_next[3] = _tmp16 + ((1.0/2.0))*_tmp17 + ((1.0/6.0))*_tmp18 - _tmp19*_tmp21 + yhat_3;
+    obs_next[4] = -_tmp21*_tmp25 + _tmp22 + ((1.0/2.0))*_tmp23 + ((1.0/6.0))*_tmp24 + yhat_4;
+    obs_next[5] = -_tmp21*_tmp29 + _tmp26 + ((1.0/2.0))*_tmp27 + ((1.0/6.0))*_tmp28 + yhat_5;
+    obs_next[6] = -_tmp21*_tmp33 + _tmp30 + ((1.0/2.0))*_tmp31 + ((1.0/6.0))*_tmp32 + yhat_6;
+    obs_next[7] = -_tmp21*_tmp37 + _tmp34 + ((1.0/2.0))*_tmp35 + ((1.0/6.0))*_tmp36 + yhat_7;
+    obs_next[8] = _tmp38*sobs_0 - _tmp42*_tmp5 + dobs_0 + h_obs*robs_0;
+    obs_next[9] = -_tmp11*_tmp42 + _tmp38*sobs_1 + dobs_1 + h_obs*robs_1;
+    obs_next[10] = -_tmp15*_tmp42 + _tmp38*sobs_2 + dobs_2 + h_obs*robs_2;
+    obs_next[11] = -_tmp19*_tmp45 + _tmp38*sobs_3 + dobs_3 + h_obs*robs_3;
+    obs_next[12] = -_tmp25*_tmp45 + _tmp38*sobs_4 + dobs_4 + h_obs*robs_4;
+    obs_next[13] = -_tmp29*_tmp45 + _tmp38*sobs_5 + dobs_5 + h_obs*robs_5;
+    obs_next[14] = -_tmp33*_tmp45 + _tmp38*sobs_6 + dobs_6 + h_obs*robs_6;
+    obs_next[15] = -_tmp37*_tmp45 + _tmp38*sobs_7 + dobs_7 + h_obs*robs_7;
+    obs_next[16] = -_tmp47*_tmp5 + h_obs*sobs_0 + robs_0;
+    obs_next[17] = -_tmp11*_tmp47 + h_obs*sobs_1 + robs_1;
+    obs_next[18] = -_tmp15*_tmp47 + h_obs*sobs_2 + robs_2;
+    obs_next[19] = -_tmp19*_tmp48 + h_obs*sobs_3 + robs_3;
+    obs_next[20] = -_tmp25*_tmp48 + h_obs*sobs_4 + robs_4;
+    obs_next[21] = -_tmp29*_tmp48 + h_obs*sobs_5 + robs_5;
+    obs_next[22] = -_tmp33*_tmp48 + h_obs*sobs_6 + robs_6;
+    obs_next[23] = -_tmp37*_tmp48 + h_obs*sobs_7 + robs_7;
+    obs_next[24] = -_tmp5*_tmp50 + sobs_0;
+    obs_next[25] = -_tmp11*_tmp50 + sobs_1;
+    obs_next[26] = -_tmp15*_tmp50 + sobs_2;
+    obs_next[27] = -_tmp19*_tmp51 + sobs_3;
+    obs_next[28] = -_tmp25*_tmp51 + sobs_4;
+    obs_next[29] = -_tmp29*_tmp51 + sobs_5;
+    obs_next[30] = -_tmp33*_tmp51 + sobs_6;
+    obs_next[31] = -_tmp37*_tmp51 + sobs_7;
+    return SLUNGLOAD_OK;
+}
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_rejection_observer_step at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET int slungload_rejection_observer_step_lanes(const double *x, long x_stride, const double *b, long b_stride, const double *obs, long obs_stride, const double *observer, long observer_stride, double *obs_next)
+{
+    slungload_v4d out;
+    const slungload_v4d xv_x = {x[3], x[x_stride + 3], x[2 * x_stride + 3], x[3 * x_stride + 3]};
+    const slungload_v4d xv_y = {x[4], x[x_stride + 4], x[2 * x_stride + 4], x[3 * x_stride + 4]};
+    const slungload_v4d xv_z = {x[5], x[x_stride + 5], x[2 * x_stride + 5], x[3 * x_stride + 5]};
+    const slungload_v4d xw_x = {x[9], x[x_stride + 9], x[2 * x_stride + 9], x[3 * x_stride + 9]};
+    const slungload_v4d xw_y = {x[10], x[x_stride + 10], x[2 * x_stride + 10], x[3 * x_stride + 10]};
+    const slungload_v4d xw_z = {x[11], x[x_stride + 11], x[2 * x_stride + 11], x[3 * x_stride + 11]};
+    const slungload_v4d x_omega_theta = {x[13], x[x_stride + 13], x[2 * x_stride + 13], x[3 * x_stride + 13]};
+    const slungload_v4d x_omega_psi = {x[15], x[x_stride + 15], x[2 * x_stride + 15], x[3 * x_stride + 15]};
+    const slungload_v4d b_0 = {b[0], b[b_stride + 0], b[2 * b_stride + 0], b[3 * b_stride + 0]};
+    const slungload_v4d b_1 = {b[1], b[b_stride + 1], b[2 * b_stride + 1], b[3 * b_stride + 1]};
+    const slungload_v4d b_2 = {b[2], b[b_stride + 2], b[2 * b_stride + 2], b[3 * b_stride + 2]};
+    const slungload_v4d b_3 = {b[3], b[b_stride + 3], b[2 * b_stride + 3], b[3 * b_stride + 3]};
+    const slungload_v4d b_4 = {b[4], b[b_stride + 4], b[2 * b_stride + 4], b[3 * b_stride + 4]};
+    const slungload_v4d b_5 = {b[5], b[b_stride + 5], b[2 * b_stride + 5], b[3 * b_stride + 5]};
+    const slungload_v4d b_6 = {b[6], b[b_stride + 6], b[2 * b_stride + 6], b[3 * b_stride + 6]};
+    const slungload_v4d b_7 = {b[7], b[b_stride + 7], b[2 * b_stride + 7], b[3 * b_stride + 7]};
+    const slungload_v4d yhat_0 = {obs[0], obs[obs_stride + 0], obs[2 * obs_stride + 0], obs[3 * obs_stride + 0]};
+    const slungload_v4d yhat_1 = {obs[1], obs[obs_stride + 1], obs[2 * obs_stride + 1], obs[3 * obs_stride + 1]};
+    const slungload_v4d yhat_2 = {obs[2], obs[obs_stride + 2], obs[2 * obs_stride + 2], obs[3 * obs_stride + 2]};
+    const slungload_v4d yhat_3 = {obs[3], obs[obs_stride + 3], obs[2 * obs_stride + 3], obs[3 * obs_stride + 3]};
+    const slungload_v4d yhat_4 = {obs[4], obs[obs_stride + 4], obs[2 * obs_stride + 4], obs[3 * obs_stride + 4]};
+    const slungload_v4d yhat_5 = {obs[5], obs[obs_stride + 5], obs[2 * obs_stride + 5], obs[3 * obs_stride + 5]};
+    const slungload_v4d yhat_6 = {obs[6], obs[obs_stride + 6], obs[2 * obs_stride + 6], obs[3 * obs_stride + 6]};
+    const slungload_v4d yhat_7 = {obs[7], obs[obs_stride + 7], obs[2 * obs_stride + 7], obs[3 * obs_stride + 7]};
+    const slungload_v4d dobs_0 = {obs[8], obs[obs_stride + 8], obs[2 * obs_stride + 8], obs[3 * obs_stride + 8]};
+    const slungload_v4d dobs_1 = {obs[9], obs[obs_stride + 9], obs[2 * obs_stride + 9], obs[3 * obs_stride + 9]};
+    const slungload_v4d dobs_2 = {obs[10], obs[obs_stride + 10], obs[2 * obs_stride + 10], obs[3 * obs_stride + 10]};
+    const slungload_v4d dobs_3 = {obs[11], obs[obs_stride + 11], obs[2 * obs_stride + 11], obs[3 * obs_stride + 11]};
+    const slungload_v4d dobs_4 = {obs[12], obs[obs_stride + 12], obs[2 * obs_stride + 12], obs[3 * obs_stride + 12]};
+    const slungload_v4d dobs_5 = {obs[13], obs[obs_stride + 13], obs[2 * obs_stride + 13], obs[3 * obs_stride + 13]};
+    const slungload_v4d dobs_6 = {obs[14], obs[obs_stride + 14], obs[2 * obs_stride + 14], obs[3 * obs_stride + 14]};
+    const slungload_v4d dobs_7 = {obs[15], obs[obs_stride + 15], obs[2 * obs_stride + 15], obs[3 * obs_stride + 15]};
+    const slungload_v4d robs_0 = {obs[16], obs[obs_stride + 16], obs[2 * obs_stride + 16], obs[3 * obs_stride + 16]};
+    const slungload_v4d robs_1 = {obs[17], obs[obs_stride + 17], obs[2 * obs_stride + 17], obs[3 * obs_stride + 17]};
+    const slungload_v4d robs_2 = {obs[18], obs[obs_stride + 18], obs[2 * obs_stride + 18], obs[3 * obs_stride + 18]};
+    const slungload_v4d robs_3 = {obs[19], obs[obs_stride + 19], obs[2 * obs_stride + 19], obs[3 * obs_stride + 19]};
+    const slungload_v4d robs_4 = {obs[20], obs[obs_stride + 20], obs[2 * obs_stride + 20], obs[3 * obs_stride + 20]};
+    const slungload_v4d robs_5 = {obs[21], obs[obs_stride + 21], obs[2 * obs_stride + 21], obs[3 * obs_stride + 21]};
+    const slungload_v4d robs_6 = {obs[22], obs[obs_stride + 22], obs[2 * obs_stride + 22], obs[3 * obs_stride + 22]};
+    const slungload_v4d robs_7 = {obs[23], obs[obs_stride + 23], obs[2 * obs_stride + 23], obs[3 * obs_stride + 23]};
+    const slungload_v4d sobs_0 = {obs[24], obs[obs_stride + 24], obs[2 * obs_stride + 24], obs[3 * obs_stride + 24]};
+    const slungload_v4d sobs_1 = {obs[25], obs[obs_stride + 25], obs[2 * obs_stride + 25], obs[3 * obs_stride + 25]};
+    const slungload_v4d sobs_2 = {obs[26], obs[obs_stride + 26], obs[2 * obs_stride + 26], obs[3 * obs_stride + 26]};
+    const slungload_v4d sobs_3 = {obs[27], obs[obs_stride + 27], obs[2 * obs_stride + 27], obs[3 * obs_stride + 27]};
+    const slungload_v4d sobs_4 = {obs[28], obs[obs_stride + 28], obs[2 * obs_stride + 28], obs[3 * obs_stride + 28]};
+    const slungload_v4d sobs_5 = {obs[29], obs[obs_stride + 29], obs[2 * obs_stride + 29], obs[3 * obs_stride + 29]};
+    const slungload_v4d sobs_6 = {obs[30], obs[obs_stride + 30], obs[2 * obs_stride + 30], obs[3 * obs_stride + 30]};
+    const slungload_v4d sobs_7 = {obs[31], obs[obs_stride + 31], obs[2 * obs_stride + 31], obs[3 * obs_stride + 31]};
+    const slungload_v4d omega_p = {observer[0], observer[observer_stride + 0], observer[2 * observer_stride + 0], observer[3 * observer_stride + 0]};
+    const slungload_v4d omega_a = {observer[1], observer[observer_stride + 1], observer[2 * observer_stride + 1], observer[3 * observer_stride + 1]};
+    const slungload_v4d h_obs = {observer[2], observer[observer_stride + 2], observer[2 * observer_stride + 2], observer[3 * observer_stride + 2]};
+    const slungload_v4d _tmp0 = h_obs*(b_0 + dobs_0);
+    const slungload_v4d _tmp1 = ((h_obs)*(h_obs));
+    const slungload_v4d _tmp2 = _tmp1*robs_0;
+    const slungload_v4d _tmp3 = ((h_obs)*(h_obs)*(h_obs));
+    const slungload_v4d _tmp4 = _tmp3*sobs_0;
+    const slungload_v4d _tmp5 = 6*_tmp0 + 3*_tmp2 + _tmp4 - 6*xv_x + 6*yhat_0;
+    const slungload_v4d _tmp6 = h_obs*omega_p;
+    const slungload_v4d _tmp7 = (1.0/6.0) - (1.0/6.0)*slungload_v_exp(-4*_tmp6);
+    const slungload_v4d _tmp8 = h_obs*(b_1 + dobs_1);
+    const slungload_v4d _tmp9 = _tmp1*robs_1;
+    const slungload_v4d _tmp10 = _tmp3*sobs_1;
+    const slungload_v4d _tmp11 = _tmp10 + 6*_tmp8 + 3*_tmp9 - 6*xv_y + 6*yhat_1;
+    const slungload_v4d _tmp12 = h_obs*(b_2 + dobs_2);
+    const slungload_v4d _tmp13 = _tmp1*robs_2;
+    const slungload_v4d _tmp14 = _tmp3*sobs_2;
+    const slungload_v4d _tmp15 = 6*_tmp12 + 3*_tmp13 + _tmp14 - 6*xv_z + 6*yhat_2;
+    const slungload_v4d _tmp16 = h_obs*(b_3 + dobs_3);
+    const slungload_v4d _tmp17 = _tmp1*robs_3;
+    const slungload_v4d _tmp18 = _tmp3*sobs_3;
+    const slungload_v4d _tmp19 = 6*_tmp16 + 3*_tmp17 + _tmp18 - 6*xw_x + 6*yhat_3;
+    const slungload_v4d _tmp20 = h_obs*omega_a;
+    const slungload_v4d _tmp21 = (1.0/6.0) - (1.0/6.0)*slungload_v_exp(-4*_tmp20);
+    const slungload_v4d _tmp22 = h_obs*(b_4 + dobs_4);
+    const slungload_v4d _tmp23 = _tmp1*robs_4;
+    const slungload_v4d _tmp24 = _tmp3*sobs_4;
+    const slungload_v4d _tmp25 = 6*_tmp22 + 3*_tmp23 + _tmp24 - 6*xw_y + 6*yhat_4;
+    const slungload_v4d _tmp26 = h_obs*(b_5 + dobs_5);
+    const slungload_v4d _tmp27 = _tmp1*robs_5;
+    const slungload_v4d _tmp28 = _tmp3*sobs_5;
+    const slungload_v4d _tmp29 = 6*_tmp26 + 3*_tmp27 + _tmp28 - 6*xw_z + 6*yhat_5;
+    const slungload_v4d _tmp30 = h_obs*(b_6 + dobs_6);
+    const slungload_v4d _tmp31 = _tmp1*robs_6;
+    const slungload_v4d _tmp32 = _tmp3*sobs_6;
+    const slungload_v4d _tmp33 = 6*_tmp30 + 3*_tmp31 + _tmp32 - 6*x_omega_theta + 6*yhat_6;
+    const slungload_v4d _tmp34 = h_obs*(b_7 + dobs_7);
+    const slungload_v4d _tmp35 = _tmp1*robs_7;
+    const slungload_v4d _tmp36 = _tmp3*sobs_7;
+    const slungload_v4d _tmp37 = 6*_tmp34 + 3*_tmp35 + _tmp36 - 6*x_omega_psi + 6*yhat_7;
+    const slungload_v4d _tmp38 = ((1.0/2.0))*_tmp1;
+    const slungload_v4d _tmp39 = slungload_v_exp(-_tmp6);
+    const slungload_v4d _tmp40 = 1 - _tmp39;
+    const slungload_v4d _tmp41 = ((1.0/36.0))/h_obs;
+    const slungload_v4d _tmp42 = ((_tmp40)*(_tmp40))*_tmp41*(14*_tmp39 + 11 + 11*slungload_v_exp(-2*_tmp6));
+    const slungload_v4d _tmp43 = slungload_v_exp(-_tmp20);
+    const slungload_v4d _tmp44 = 1 - _tmp43;
+    const slungload_v4d _tmp45 = _tmp41*((_tmp44)*(_tmp44))*(14*_tmp43 + 11 + 11*slungload_v_exp(-2*_tmp20));
+    const slungload_v4d _tmp46 = ((1.0/3.0))/_tmp1;
+    const slungload_v4d _tmp47 = ((_tmp40)*(_tmp40)*(_tmp40))*_tmp46*(_tmp39 + 1);
+    const slungload_v4d _tmp48 = ((_tmp44)*(_tmp44)*(_tmp44))*_tmp46*(_tmp43 + 1);
+    const slungload_v4d _tmp49 = ((1.0/6.0))/_tmp3;
+    const slungload_v4d _tmp50 = ((_tmp40)*(_tmp40)*(_tmp40)*(_tmp40))*_tmp49;
+    const slungload_v4d _tmp51 = ((_tmp44)*(_tmp44)*(_tmp44)*(_tmp44))*_tmp49;
+    out = _tmp0 + ((1.0/2.0))*_tmp2 + ((1.0/6.0))*_tmp4 - _tmp5*_tmp7 + yhat_0;
+    obs_next[0] = out[0], obs_next[32 + 0] = out[1], obs_next[64 + 0] = out[2], obs_next[96 + 0] = out[3];
+    out = ((1.0/6.0))*_tmp10 - _tmp11*_tmp7 + _tmp8 + ((1.0/2.0))*_tmp9 + yhat_1;
+    obs_next[1] = out[0], obs_next[32 + 1] = out[1], obs_next[64 + 1] = out[2], obs_next[96 + 1] = out[3];
+    out = _tmp12 + ((1.0/2.0))*_tmp13 + ((1.0/6.0))*_tmp14 - _tmp15*_tmp7 + yhat_2;
+    obs_next[2] = out[0], obs_next[32 + 2] = out[1], obs_next[64 + 2] = out[2], obs_next[96 + 2] = out[3];
+    out = _tmp16 + ((1.0/2.0))*_tmp17 + ((1.0/6.0))*_tmp18 - _tmp19*_tmp21 + yhat_3;
+    obs_next[3] = out[0], obs_next[32 + 3] = out[1], obs_next[64 + 3] = out[2], obs_next[96 + 3] = out[3];
+    out = -_tmp21*_tmp25 + _tmp22 + ((1.0/2.0))*_tmp23 + ((1.0/6.0))*_tmp24 + yhat_4;
+    obs_next[4] = out[0], obs_next[32 + 4] = out[1], obs_next[64 + 4] = out[2], obs_next[96 + 4] = out[3];
+    out = -_tmp21*_tmp29 + _tmp26 + ((1.0/2.0))*_tmp27 + ((1.0/6.0))*_tmp28 + yhat_5;
+    obs_next[5] = out[0], obs_next[32 + 5] = out[1], obs_next[64 + 5] = out[2], obs_next[96 + 5] = out[3];
+    out = -_tmp21*_tmp33 + _tmp30 + ((1.0/2.0))*_tmp31 + ((1.0/6.0))*_tmp32 + yhat_6;
+    obs_next[6] = out[0], obs_next[32 + 6] = out[1], obs_next[64 + 6] = out[2], obs_next[96 + 6] = out[3];
+    out = -_tmp21*_tmp37 + _tmp34 + ((1.0/2.0))*_tmp35 + ((1.0/6.0))*_tmp36 + yhat_7;
+    obs_next[7] = out[0], obs_next[32 + 7] = out[1], obs_next[64 + 7] = out[2], obs_next[96 + 7] = out[3];
+    out = _tmp38*sobs_0 - _tmp42*_tmp5 + dobs_0 + h_obs*robs_0;
+    obs_next[8] = out[0], obs_next[32 + 8] = out[1], obs_next[64 + 8] = out[2], obs_next[96 + 8] = out[3];
+    out = -_tmp11*_tmp42 + _tmp38*sobs_1 + dobs_1 + h_obs*robs_1;
+    obs_next[9] = out[0], obs_next[32 + 9] = out[1], obs_next[64 + 9] = out[2], obs_next[96 + 9] = out[3];
+    out = -_tmp15*_tmp42 + _tmp38*sobs_2 + dobs_2 + h_obs*robs_2;
+    obs_next[10] = out[0], obs_next[32 + 10] = out[1], obs_next[64 + 10] = out[2], obs_next[96 + 10] = out[3];
+    out = -_tmp19*_tmp45 + _tmp38*sobs_3 + dobs_3 + h_obs*robs_3;
+    obs_next[11] = out[0], obs_next[32 + 11] = out[1], obs_next[64 + 11] = out[2], obs_next[96 + 11] = out[3];
+    out = -_tmp25*_tmp45 + _tmp38*sobs_4 + dobs_4 + h_obs*robs_4;
+    obs_next[12] = out[0], obs_next[32 + 12] = out[1], obs_next[64 + 12] = out[2], obs_next[96 + 12] = out[3];
+    out = -_tmp29*_tmp45 + _tmp38*sobs_5 + dobs_5 + h_obs*robs_5;
+    obs_next[13] = out[0], obs_next[32 + 13] = out[1], obs_next[64 + 13] = out[2], obs_next[96 + 13] = out[3];
+    out = -_tmp33*_tmp45 + _tmp38*sobs_6 + dobs_6 + h_obs*robs_6;
+    obs_next[14] = out[0], obs_next[32 + 14] = out[1], obs_next[64 + 14] = out[2], obs_next[96 + 14] = out[3];
+    out = -_tmp37*_tmp45 + _tmp38*sobs_7 + dobs_7 + h_obs*robs_7;
+    obs_next[15] = out[0], obs_next[32 + 15] = out[1], obs_next[64 + 15] = out[2], obs_next[96 + 15] = out[3];
+    out = -_tmp47*_tmp5 + h_obs*sobs_0 + robs_0;
+    obs_next[16] = out[0], obs_next[32 + 16] = out[1], obs_next[64 + 16] = out[2], obs_next[96 + 16] = out[3];
+    out = -_tmp11*_tmp47 + h_obs*sobs_1 + robs_1;
+    obs_next[17] = out[0], obs_next[32 + 17] = out[1], obs_next[64 + 17] = out[2], obs_next[96 + 17] = out[3];
+    out = -_tmp15*_tmp47 + h_obs*sobs_2 + robs_2;
+    obs_next[18] = out[0], obs_next[32 + 18] = out[1], obs_next[64 + 18] = out[2], obs_next[96 + 18] = out[3];
+    out = -_tmp19*_tmp48 + h_obs*sobs_3 + robs_3;
+    obs_next[19] = out[0], obs_next[32 + 19] = out[1], obs_next[64 + 19] = out[2], obs_next[96 + 19] = out[3];
+    out = -_tmp25*_tmp48 + h_obs*sobs_4 + robs_4;
+    obs_next[20] = out[0], obs_next[32 + 20] = out[1], obs_next[64 + 20] = out[2], obs_next[96 + 20] = out[3];
+    out = -_tmp29*_tmp48 + h_obs*sobs_5 + robs_5;
+    obs_next[21] = out[0], obs_next[32 + 21] = out[1], obs_next[64 + 21] = out[2], obs_next[96 + 21] = out[3];
+    out = -_tmp33*_tmp48 + h_obs*sobs_6 + robs_6;
+    obs_next[22] = out[0], obs_next[32 + 22] = out[1], obs_next[64 + 22] = out[2], obs_next[96 + 22] = out[3];
+    out = -_tmp37*_tmp48 + h_obs*sobs_7 + robs_7;
+    obs_next[23] = out[0], obs_next[32 + 23] = out[1], obs_next[64 + 23] = out[2], obs_next[96 + 23] = out[3];
+    out = -_tmp5*_tmp50 + sobs_0;
+    obs_next[24] = out[0], obs_next[32 + 24] = out[1], obs_next[64 + 24] = out[2], obs_next[96 + 24] = out[3];
+    out = -_tmp11*_tmp50 + sobs_1;
+    obs_next[25] = out[0], obs_next[32 + 25] = out[1], obs_next[64 + 25] = out[2], obs_next[96 + 25] = out[3];
+    out = -_tmp15*_tmp50 + sobs_2;
+    obs_next[26] = out[0], obs_next[32 + 26] = out[1], obs_next[64 + 26] = out[2], obs_next[96 + 26] = out[3];
+    out = -_tmp19*_tmp51 + sobs_3;
+    obs_next[27] = out[0], obs_next[32 + 27] = out[1], obs_next[64 + 27] = out[2], obs_next[96 + 27] = out[3];
+    out = -_tmp25*_tmp51 + sobs_4;
+    obs_next[28] = out[0], obs_next[32 + 28] = out[1], obs_next[64 + 28] = out[2], obs_next[96 + 28] = out[3];
+    out = -_tmp29*_tmp51 + sobs_5;
+    obs_next[29] = out[0], obs_next[32 + 29] = out[1], obs_next[64 + 29] = out[2], obs_next[96 + 29] = out[3];
+    out = -_tmp33*_tmp51 + sobs_6;
+    obs_next[30] = out[0], obs_next[32 + 30] = out[1], obs_next[64 + 30] = out[2], obs_next[96 + 30] = out[3];
+    out = -_tmp37*_tmp51 + sobs_7;
+    obs_next[31] = out[0], obs_next[32 + 31] = out[1], obs_next[64 + 31] = out[2], obs_next[96 + 31] = out[3];
+    return SLUNGLOAD_OK;
+}
+#endif
+
+long slungload_rejection_observer_step_batch(long n, const double *x, long x_stride, const double *b, long b_stride, const double *obs, long obs_stride, const double *observer, long observer_stride, double *obs_next)
+{
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            if (slungload_rejection_observer_step_lanes(x + i * x_stride, x_stride, b + i * b_stride, b_stride, obs + i * obs_stride, obs_stride, observer + i * observer_stride, observer_stride, obs_next + i * 32) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
+#endif
+    for (; i < n; ++i) {
+        if (slungload_rejection_observer_step(x + i * x_stride, b + i * b_stride, obs + i * obs_stride, observer + i * observer_stride, obs_next + i * 32) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
+/* the checks of slungload_rejection_observer_step_checked before and after the kernel (one point) */
+static int slungload_rejection_observer_step_inputs_ok(const double *x, const double *b, const double *obs, const double *observer)
+{
+    if (!slungload_all_finite(x, 16)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(b, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(obs, 32)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(observer, 3)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_rejection_observer_step_outputs_finite(const double *obs_next)
+{
+    return slungload_all_finite(obs_next, 32);
+}
+
+int slungload_rejection_observer_step_checked(const double *x, const double *b, const double *obs, const double *observer, double *obs_next)
+{
+    int status = slungload_rejection_observer_step_inputs_ok(x, b, obs, observer);
+    if (status != SLUNGLOAD_OK) return status;
+    status = slungload_rejection_observer_step(x, b, obs, observer, obs_next);
+    if (status != SLUNGLOAD_OK) return status;
+    return slungload_rejection_observer_step_outputs_finite(obs_next) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+}
+
+long slungload_rejection_observer_step_batch_checked(long n, const double *x, long x_stride, const double *b, long b_stride, const double *obs, long obs_stride, const double *observer, long observer_stride, double *obs_next)
+{
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (slungload_rejection_observer_step_inputs_ok(x + j * x_stride, b + j * b_stride, obs + j * obs_stride, observer + j * observer_stride) != SLUNGLOAD_OK)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            if (slungload_rejection_observer_step_lanes(x + i * x_stride, x_stride, b + i * b_stride, b_stride, obs + i * obs_stride, obs_stride, observer + i * observer_stride, observer_stride, obs_next + i * 32) != SLUNGLOAD_OK)
+                break;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_rejection_observer_step_outputs_finite(obs_next + j * 32))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
+        if (slungload_rejection_observer_step_checked(x + i * x_stride, b + i * b_stride, obs + i * obs_stride, observer + i * observer_stride, obs_next + i * 32) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
+
+/* slungload_closed_loop_input_rejecting: composite of closed_loop_input_rejecting_closed_form;
+ * its body is hand-written in runtime/c/composites.c, runtime/numpy/slungload_runtime.py, copied below. */
+
+long slungload_closed_loop_input_rejecting_batch(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *dhat_acc, long dhat_acc_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u)
+{
+    long i = 0, first_failure = 0;
+    for (; i < n; ++i) {
+        if (slungload_closed_loop_input_rejecting(z + i * z_stride, jets + i * jets_stride, dhat + i * dhat_stride, dhat_rate + i * dhat_rate_stride, dhat_acc + i * dhat_acc_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
+/* the checks of slungload_closed_loop_input_rejecting_checked before and after the kernel (one point) */
+static int slungload_closed_loop_input_rejecting_inputs_ok(const double *z, const double *jets, const double *dhat, const double *dhat_rate, const double *dhat_acc, const double *P, const double *gains)
+{
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(jets, 15)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(dhat, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(dhat_rate, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(dhat_acc, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_closed_loop_input_rejecting_outputs_finite(const double *u)
+{
+    return slungload_all_finite(u, 6);
+}
+
+int slungload_closed_loop_input_rejecting_checked(const double *z, const double *jets, const double *dhat, const double *dhat_rate, const double *dhat_acc, const double *P, const double *gains, double *u)
+{
+    int status = slungload_closed_loop_input_rejecting_inputs_ok(z, jets, dhat, dhat_rate, dhat_acc, P, gains);
+    if (status != SLUNGLOAD_OK) return status;
+    status = slungload_closed_loop_input_rejecting(z, jets, dhat, dhat_rate, dhat_acc, P, gains, u);
+    if (status != SLUNGLOAD_OK) return status;
+    return slungload_closed_loop_input_rejecting_outputs_finite(u) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+}
+
+long slungload_closed_loop_input_rejecting_batch_checked(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *dhat_acc, long dhat_acc_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u)
+{
+    long i = 0;
+    for (; i < n; ++i)
+        if (slungload_closed_loop_input_rejecting_checked(z + i * z_stride, jets + i * jets_stride, dhat + i * dhat_stride, dhat_rate + i * dhat_rate_stride, dhat_acc + i * dhat_acc_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
+
+/* slungload_closed_loop_input_rejecting_rate: composite of state_transform_rate, nu_rejecting_rate, input_transform_closed_form_rate and the rank check of input_transform;
+ * its body is hand-written in runtime/c/composites.c, runtime/numpy/slungload_runtime.py, copied below. */
+
+long slungload_closed_loop_input_rejecting_rate_batch(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *dhat_acc, long dhat_acc_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *u_dot)
+{
+    long i = 0, first_failure = 0;
+    for (; i < n; ++i) {
+        if (slungload_closed_loop_input_rejecting_rate(z + i * z_stride, zdot + i * zdot_stride, jets + i * jets_stride, dhat + i * dhat_stride, dhat_rate + i * dhat_rate_stride, dhat_acc + i * dhat_acc_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6, u_dot + i * 6) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
+/* the checks of slungload_closed_loop_input_rejecting_rate_checked before and after the kernel (one point) */
+static int slungload_closed_loop_input_rejecting_rate_inputs_ok(const double *z, const double *zdot, const double *jets, const double *dhat, const double *dhat_rate, const double *dhat_acc, const double *P, const double *gains)
+{
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(zdot, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(jets, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(dhat, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(dhat_rate, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(dhat_acc, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_closed_loop_input_rejecting_rate_outputs_finite(const double *u, const double *u_dot)
+{
+    return slungload_all_finite(u, 6) && slungload_all_finite(u_dot, 6);
+}
+
+int slungload_closed_loop_input_rejecting_rate_checked(const double *z, const double *zdot, const double *jets, const double *dhat, const double *dhat_rate, const double *dhat_acc, const double *P, const double *gains, double *u, double *u_dot)
+{
+    int status = slungload_closed_loop_input_rejecting_rate_inputs_ok(z, zdot, jets, dhat, dhat_rate, dhat_acc, P, gains);
+    if (status != SLUNGLOAD_OK) return status;
+    status = slungload_closed_loop_input_rejecting_rate(z, zdot, jets, dhat, dhat_rate, dhat_acc, P, gains, u, u_dot);
+    if (status != SLUNGLOAD_OK) return status;
+    return slungload_closed_loop_input_rejecting_rate_outputs_finite(u, u_dot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+}
+
+long slungload_closed_loop_input_rejecting_rate_batch_checked(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *dhat_acc, long dhat_acc_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *u_dot)
+{
+    long i = 0;
+    for (; i < n; ++i)
+        if (slungload_closed_loop_input_rejecting_rate_checked(z + i * z_stride, zdot + i * zdot_stride, jets + i * jets_stride, dhat + i * dhat_stride, dhat_rate + i * dhat_rate_stride, dhat_acc + i * dhat_acc_stride, P + i * P_stride, gains + i * gains_stride, u + i * 6, u_dot + i * 6) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
+
+/* slungload_attitude_input_rejecting: composite of closed_loop_input_rejecting, vector_field, rejection_flow, closed_loop_input_rejecting_rate and the throttle and the thrust-direction rates of SPEC sec. 8;
+ * its body is hand-written in runtime/c/composites.c, runtime/numpy/slungload_runtime.py, copied below. */
+
+long slungload_attitude_input_rejecting_batch(long n, const double *zbar, long zbar_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *dhat_acc, long dhat_acc_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *v, double *u, double *r_star)
+{
+    long i = 0, first_failure = 0;
+    for (; i < n; ++i) {
+        if (slungload_attitude_input_rejecting(zbar + i * zbar_stride, jets + i * jets_stride, dhat + i * dhat_stride, dhat_rate + i * dhat_rate_stride, dhat_acc + i * dhat_acc_stride, P + i * P_stride, gains + i * gains_stride, v + i * 8, u + i * 6, r_star + i * 6) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
+/* the checks of slungload_attitude_input_rejecting_checked before and after the kernel (one point) */
+static int slungload_attitude_input_rejecting_inputs_ok(const double *zbar, const double *jets, const double *dhat, const double *dhat_rate, const double *dhat_acc, const double *P, const double *gains)
+{
+    if (!slungload_all_finite(zbar, 24)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(jets, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(dhat, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(dhat_rate, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(dhat_acc, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(gains, 15)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_attitude_input_rejecting_outputs_finite(const double *v, const double *u, const double *r_star)
+{
+    return slungload_all_finite(v, 8) && slungload_all_finite(u, 6) && slungload_all_finite(r_star, 6);
+}
+
+int slungload_attitude_input_rejecting_checked(const double *zbar, const double *jets, const double *dhat, const double *dhat_rate, const double *dhat_acc, const double *P, const double *gains, double *v, double *u, double *r_star)
+{
+    int status = slungload_attitude_input_rejecting_inputs_ok(zbar, jets, dhat, dhat_rate, dhat_acc, P, gains);
+    if (status != SLUNGLOAD_OK) return status;
+    status = slungload_attitude_input_rejecting(zbar, jets, dhat, dhat_rate, dhat_acc, P, gains, v, u, r_star);
+    if (status != SLUNGLOAD_OK) return status;
+    return slungload_attitude_input_rejecting_outputs_finite(v, u, r_star) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+}
+
+long slungload_attitude_input_rejecting_batch_checked(long n, const double *zbar, long zbar_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *dhat_acc, long dhat_acc_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *v, double *u, double *r_star)
+{
+    long i = 0;
+    for (; i < n; ++i)
+        if (slungload_attitude_input_rejecting_checked(zbar + i * zbar_stride, jets + i * jets_stride, dhat + i * dhat_stride, dhat_rate + i * dhat_rate_stride, dhat_acc + i * dhat_acc_stride, P + i * P_stride, gains + i * gains_stride, v + i * 8, u + i * 6, r_star + i * 6) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
+
+int slungload_hybrid_tensions(const double *z, const double *u, const double *f, const double *taut, const double *P, double *T)
+{
+    /* Total ops: 104 */
 
     /* Input arrays */
     const double p_x = z[0];
@@ -3872,14 +3970,15 @@ int slungload_forced_vector_field(const double *z, const double *u, const double
     const double F2_x = f[6];
     const double F2_y = f[7];
     const double F2_z = f[8];
+    const double sigma1 = taut[0];
+    const double sigma2 = taut[1];
     const double m = P[0];
     const double m1 = P[1];
     const double m2 = P[2];
     const double l1 = P[3];
     const double l2 = P[4];
-    const double g = P[7];
 
-    /* Intermediate terms (33) */
+    /* Intermediate terms (21) */
     const double inv_l1 = 1.0/((l1));
     const double inv_l2 = 1.0/((l2));
     const double inv_m1 = 1.0/((m1));
@@ -3892,54 +3991,26 @@ int slungload_forced_vector_field(const double *z, const double *u, const double
     const double n2_x = inv_l2*(p2_x - p_x);
     const double n2_y = inv_l2*(p2_y - p_y);
     const double n2_z = inv_l2*(p2_z - p_z);
-    const double _tmp0 = k1 + 1;
-    const double _tmp1 = k2 + 1;
-    const double _tmp2 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
-    const double _tmp3 = 1.0/((_tmp0*_tmp1 - ((_tmp2)*(_tmp2))));
-    const double _tmp4 = 1.0/((m));
-    const double _tmp5 = F1_x + u1_x;
-    const double _tmp6 = F1_y + u1_y;
-    const double _tmp7 = F1_z + u1_z;
-    const double _tmp8 = -_tmp4*(F_x*n1_x + F_y*n1_y + F_z*n1_z) + inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z))) + inv_m1*(_tmp5*n1_x + _tmp6*n1_y + _tmp7*n1_z);
-    const double _tmp9 = F2_x + u2_x;
-    const double _tmp10 = F2_y + u2_y;
-    const double _tmp11 = F2_z + u2_z;
-    const double _tmp12 = -_tmp4*(F_x*n2_x + F_y*n2_y + F_z*n2_z) + inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z))) + inv_m2*(_tmp10*n2_y + _tmp11*n2_z + _tmp9*n2_x);
-    const double T1_per_m = _tmp3*(_tmp1*_tmp8 - _tmp12*_tmp2);
-    const double _tmp13 = T1_per_m*n1_x;
-    const double _tmp14 = T1_per_m*n1_y;
-    const double _tmp15 = T1_per_m*n1_z;
-    const double T2_per_m = _tmp3*(_tmp0*_tmp12 - _tmp2*_tmp8);
-    const double _tmp16 = T2_per_m*n2_x;
-    const double _tmp17 = T2_per_m*n2_y;
-    const double _tmp18 = T2_per_m*n2_z;
+    const double _tmp0 = sigma2*(k2 + 1) - sigma2 + 1;
+    const double _tmp1 = 1.0/((m));
+    const double _tmp2 = -_tmp1*(F_x*n1_x + F_y*n1_y + F_z*n1_z) + inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z))) + inv_m1*(n1_x*(F1_x + u1_x) + n1_y*(F1_y + u1_y) + n1_z*(F1_z + u1_z));
+    const double _tmp3 = ((sigma2)*(sigma2));
+    const double _tmp4 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
+    const double _tmp5 = -_tmp1*(F_x*n2_x + F_y*n2_y + F_z*n2_z) + inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z))) + inv_m2*(n2_x*(F2_x + u2_x) + n2_y*(F2_y + u2_y) + n2_z*(F2_z + u2_z));
+    const double _tmp6 = ((sigma1)*(sigma1));
+    const double _tmp7 = sigma1*(k1 + 1) - sigma1 + 1;
+    const double _tmp8 = m/(-_tmp0*_tmp7 + _tmp3*((_tmp4)*(_tmp4))*_tmp6);
 
     /* Output terms */
-    zdot[0] = v_x;
-    zdot[1] = v_y;
-    zdot[2] = v_z;
-    zdot[3] = v1_x;
-    zdot[4] = v1_y;
-    zdot[5] = v1_z;
-    zdot[6] = v2_x;
-    zdot[7] = v2_y;
-    zdot[8] = v2_z;
-    zdot[9] = F_x*_tmp4 + _tmp13 + _tmp16;
-    zdot[10] = F_y*_tmp4 + _tmp14 + _tmp17;
-    zdot[11] = F_z*_tmp4 + _tmp15 + _tmp18 - g;
-    zdot[12] = -_tmp13*k1 + _tmp5*inv_m1;
-    zdot[13] = -_tmp14*k1 + _tmp6*inv_m1;
-    zdot[14] = -_tmp15*k1 + _tmp7*inv_m1 - g;
-    zdot[15] = -_tmp16*k2 + _tmp9*inv_m2;
-    zdot[16] = _tmp10*inv_m2 - _tmp17*k2;
-    zdot[17] = _tmp11*inv_m2 - _tmp18*k2 - g;
+    T[0] = _tmp8*sigma1*(-_tmp0*_tmp2 + _tmp3*_tmp4*_tmp5);
+    T[1] = _tmp8*sigma2*(_tmp2*_tmp4*_tmp6 - _tmp5*_tmp7);
     return SLUNGLOAD_OK;
 }
 #if SLUNGLOAD_LANES_AVX
 
-/* slungload_forced_vector_field at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+/* slungload_hybrid_tensions at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
  * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
-SLUNGLOAD_LANES_TARGET int slungload_forced_vector_field_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *P, long P_stride, double *zdot)
+SLUNGLOAD_LANES_TARGET int slungload_hybrid_tensions_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *T)
 {
     slungload_v4d out;
     const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
@@ -3975,6 +4046,257 @@ SLUNGLOAD_LANES_TARGET int slungload_forced_vector_field_lanes(const double *z, 
     const slungload_v4d F2_x = {f[6], f[f_stride + 6], f[2 * f_stride + 6], f[3 * f_stride + 6]};
     const slungload_v4d F2_y = {f[7], f[f_stride + 7], f[2 * f_stride + 7], f[3 * f_stride + 7]};
     const slungload_v4d F2_z = {f[8], f[f_stride + 8], f[2 * f_stride + 8], f[3 * f_stride + 8]};
+    const slungload_v4d sigma1 = {taut[0], taut[taut_stride + 0], taut[2 * taut_stride + 0], taut[3 * taut_stride + 0]};
+    const slungload_v4d sigma2 = {taut[1], taut[taut_stride + 1], taut[2 * taut_stride + 1], taut[3 * taut_stride + 1]};
+    const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
+    const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
+    const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
+    const slungload_v4d l1 = {P[3], P[P_stride + 3], P[2 * P_stride + 3], P[3 * P_stride + 3]};
+    const slungload_v4d l2 = {P[4], P[P_stride + 4], P[2 * P_stride + 4], P[3 * P_stride + 4]};
+    const slungload_v4d inv_l1 = 1.0/((l1));
+    const slungload_v4d inv_l2 = 1.0/((l2));
+    const slungload_v4d inv_m1 = 1.0/((m1));
+    const slungload_v4d inv_m2 = 1.0/((m2));
+    const slungload_v4d k1 = inv_m1*m;
+    const slungload_v4d k2 = inv_m2*m;
+    const slungload_v4d n1_x = inv_l1*(p1_x - p_x);
+    const slungload_v4d n1_y = inv_l1*(p1_y - p_y);
+    const slungload_v4d n1_z = inv_l1*(p1_z - p_z);
+    const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
+    const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
+    const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
+    const slungload_v4d _tmp0 = sigma2*(k2 + 1) - sigma2 + 1;
+    const slungload_v4d _tmp1 = 1.0/((m));
+    const slungload_v4d _tmp2 = -_tmp1*(F_x*n1_x + F_y*n1_y + F_z*n1_z) + inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z))) + inv_m1*(n1_x*(F1_x + u1_x) + n1_y*(F1_y + u1_y) + n1_z*(F1_z + u1_z));
+    const slungload_v4d _tmp3 = ((sigma2)*(sigma2));
+    const slungload_v4d _tmp4 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
+    const slungload_v4d _tmp5 = -_tmp1*(F_x*n2_x + F_y*n2_y + F_z*n2_z) + inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z))) + inv_m2*(n2_x*(F2_x + u2_x) + n2_y*(F2_y + u2_y) + n2_z*(F2_z + u2_z));
+    const slungload_v4d _tmp6 = ((sigma1)*(sigma1));
+    const slungload_v4d _tmp7 = sigma1*(k1 + 1) - sigma1 + 1;
+    const slungload_v4d _tmp8 = m/(-_tmp0*_tmp7 + _tmp3*((_tmp4)*(_tmp4))*_tmp6);
+    out = _tmp8*sigma1*(-_tmp0*_tmp2 + _tmp3*_tmp4*_tmp5);
+    T[0] = out[0], T[2 + 0] = out[1], T[4 + 0] = out[2], T[6 + 0] = out[3];
+    out = _tmp8*sigma2*(_tmp2*_tmp4*_tmp6 - _tmp5*_tmp7);
+    T[1] = out[0], T[2 + 1] = out[1], T[4 + 1] = out[2], T[6 + 1] = out[3];
+    return SLUNGLOAD_OK;
+}
+#endif
+
+long slungload_hybrid_tensions_batch(long n, const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *T)
+{
+    long i = 0, first_failure = 0;
+#if SLUNGLOAD_LANES_AVX
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
+            if (slungload_hybrid_tensions_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, f + i * f_stride, f_stride, taut + i * taut_stride, taut_stride, P + i * P_stride, P_stride, T + i * 2) != SLUNGLOAD_OK)
+                break; /* a lane failed: point by point from this block, which records the failure */
+#endif
+    for (; i < n; ++i) {
+        if (slungload_hybrid_tensions(z + i * z_stride, u + i * u_stride, f + i * f_stride, taut + i * taut_stride, P + i * P_stride, T + i * 2) != SLUNGLOAD_OK && !first_failure)
+            first_failure = i + 1;
+    }
+    return first_failure;
+}
+
+/* the checks of slungload_hybrid_tensions_checked before and after the kernel (one point) */
+static int slungload_hybrid_tensions_inputs_ok(const double *z, const double *u, const double *f, const double *taut, const double *P)
+{
+    if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(u, 6)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(f, 9)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(taut, 2)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
+    return SLUNGLOAD_OK;
+}
+
+static int slungload_hybrid_tensions_outputs_finite(const double *T)
+{
+    return slungload_all_finite(T, 2);
+}
+
+int slungload_hybrid_tensions_checked(const double *z, const double *u, const double *f, const double *taut, const double *P, double *T)
+{
+    int status = slungload_hybrid_tensions_inputs_ok(z, u, f, taut, P);
+    if (status != SLUNGLOAD_OK) return status;
+    status = slungload_hybrid_tensions(z, u, f, taut, P, T);
+    if (status != SLUNGLOAD_OK) return status;
+    return slungload_hybrid_tensions_outputs_finite(T) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+}
+
+long slungload_hybrid_tensions_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *T)
+{
+    long i = 0;
+#if SLUNGLOAD_LANES_AVX
+    /* SLUNGLOAD_LANES points at a time while every check passes; from the first block where one
+     * fails, one point at a time (which finds the point and its status) */
+    if (slungload_lanes_available())
+        for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
+            long j;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (slungload_hybrid_tensions_inputs_ok(z + j * z_stride, u + j * u_stride, f + j * f_stride, taut + j * taut_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+            if (slungload_hybrid_tensions_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, f + i * f_stride, f_stride, taut + i * taut_stride, taut_stride, P + i * P_stride, P_stride, T + i * 2) != SLUNGLOAD_OK)
+                break;
+            for (j = i; j < i + SLUNGLOAD_LANES; ++j)
+                if (!slungload_hybrid_tensions_outputs_finite(T + j * 2))
+                    break;
+            if (j < i + SLUNGLOAD_LANES) break;
+        }
+#endif
+    for (; i < n; ++i)
+        if (slungload_hybrid_tensions_checked(z + i * z_stride, u + i * u_stride, f + i * f_stride, taut + i * taut_stride, P + i * P_stride, T + i * 2) != SLUNGLOAD_OK)
+            return i + 1;
+    return 0;
+}
+
+int slungload_hybrid_vector_field(const double *z, const double *u, const double *f, const double *taut, const double *P, double *zdot)
+{
+    /* Total ops: 140 */
+
+    /* Input arrays */
+    const double p_x = z[0];
+    const double p_y = z[1];
+    const double p_z = z[2];
+    const double p1_x = z[3];
+    const double p1_y = z[4];
+    const double p1_z = z[5];
+    const double p2_x = z[6];
+    const double p2_y = z[7];
+    const double p2_z = z[8];
+    const double v_x = z[9];
+    const double v_y = z[10];
+    const double v_z = z[11];
+    const double v1_x = z[12];
+    const double v1_y = z[13];
+    const double v1_z = z[14];
+    const double v2_x = z[15];
+    const double v2_y = z[16];
+    const double v2_z = z[17];
+    const double u1_x = u[0];
+    const double u1_y = u[1];
+    const double u1_z = u[2];
+    const double u2_x = u[3];
+    const double u2_y = u[4];
+    const double u2_z = u[5];
+    const double F_x = f[0];
+    const double F_y = f[1];
+    const double F_z = f[2];
+    const double F1_x = f[3];
+    const double F1_y = f[4];
+    const double F1_z = f[5];
+    const double F2_x = f[6];
+    const double F2_y = f[7];
+    const double F2_z = f[8];
+    const double sigma1 = taut[0];
+    const double sigma2 = taut[1];
+    const double m = P[0];
+    const double m1 = P[1];
+    const double m2 = P[2];
+    const double l1 = P[3];
+    const double l2 = P[4];
+    const double g = P[7];
+
+    /* Intermediate terms (35) */
+    const double inv_l1 = 1.0/((l1));
+    const double inv_l2 = 1.0/((l2));
+    const double inv_m1 = 1.0/((m1));
+    const double inv_m2 = 1.0/((m2));
+    const double k1 = inv_m1*m;
+    const double k2 = inv_m2*m;
+    const double n1_x = inv_l1*(p1_x - p_x);
+    const double n1_y = inv_l1*(p1_y - p_y);
+    const double n1_z = inv_l1*(p1_z - p_z);
+    const double n2_x = inv_l2*(p2_x - p_x);
+    const double n2_y = inv_l2*(p2_y - p_y);
+    const double n2_z = inv_l2*(p2_z - p_z);
+    const double _tmp0 = ((sigma1)*(sigma1));
+    const double _tmp1 = ((sigma2)*(sigma2));
+    const double _tmp2 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
+    const double _tmp3 = sigma1*(k1 + 1) - sigma1 + 1;
+    const double _tmp4 = sigma2*(k2 + 1) - sigma2 + 1;
+    const double _tmp5 = 1.0/((_tmp0*_tmp1*((_tmp2)*(_tmp2)) - _tmp3*_tmp4));
+    const double _tmp6 = 1.0/((m));
+    const double _tmp7 = F1_x + u1_x;
+    const double _tmp8 = F1_y + u1_y;
+    const double _tmp9 = F1_z + u1_z;
+    const double _tmp10 = -_tmp6*(F_x*n1_x + F_y*n1_y + F_z*n1_z) + inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z))) + inv_m1*(_tmp7*n1_x + _tmp8*n1_y + _tmp9*n1_z);
+    const double _tmp11 = F2_x + u2_x;
+    const double _tmp12 = F2_y + u2_y;
+    const double _tmp13 = F2_z + u2_z;
+    const double _tmp14 = -_tmp6*(F_x*n2_x + F_y*n2_y + F_z*n2_z) + inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z))) + inv_m2*(_tmp11*n2_x + _tmp12*n2_y + _tmp13*n2_z);
+    const double T1_per_m = _tmp5*sigma1*(_tmp1*_tmp14*_tmp2 - _tmp10*_tmp4);
+    const double _tmp15 = T1_per_m*n1_x;
+    const double _tmp16 = T1_per_m*n1_y;
+    const double _tmp17 = T1_per_m*n1_z;
+    const double T2_per_m = _tmp5*sigma2*(_tmp0*_tmp10*_tmp2 - _tmp14*_tmp3);
+    const double _tmp18 = T2_per_m*n2_x;
+    const double _tmp19 = T2_per_m*n2_y;
+    const double _tmp20 = T2_per_m*n2_z;
+
+    /* Output terms */
+    zdot[0] = v_x;
+    zdot[1] = v_y;
+    zdot[2] = v_z;
+    zdot[3] = v1_x;
+    zdot[4] = v1_y;
+    zdot[5] = v1_z;
+    zdot[6] = v2_x;
+    zdot[7] = v2_y;
+    zdot[8] = v2_z;
+    zdot[9] = F_x*_tmp6 + _tmp15 + _tmp18;
+    zdot[10] = F_y*_tmp6 + _tmp16 + _tmp19;
+    zdot[11] = F_z*_tmp6 + _tmp17 + _tmp20 - g;
+    zdot[12] = -_tmp15*k1 + _tmp7*inv_m1;
+    zdot[13] = -_tmp16*k1 + _tmp8*inv_m1;
+    zdot[14] = -_tmp17*k1 + _tmp9*inv_m1 - g;
+    zdot[15] = _tmp11*inv_m2 - _tmp18*k2;
+    zdot[16] = _tmp12*inv_m2 - _tmp19*k2;
+    zdot[17] = _tmp13*inv_m2 - _tmp20*k2 - g;
+    return SLUNGLOAD_OK;
+}
+#if SLUNGLOAD_LANES_AVX
+
+/* slungload_hybrid_vector_field at SLUNGLOAD_LANES consecutive points of a batch (input i of lane j at
+ * in + j*in_stride, outputs contiguous): the same operations, each over the lanes */
+SLUNGLOAD_LANES_TARGET int slungload_hybrid_vector_field_lanes(const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *zdot)
+{
+    slungload_v4d out;
+    const slungload_v4d p_x = {z[0], z[z_stride + 0], z[2 * z_stride + 0], z[3 * z_stride + 0]};
+    const slungload_v4d p_y = {z[1], z[z_stride + 1], z[2 * z_stride + 1], z[3 * z_stride + 1]};
+    const slungload_v4d p_z = {z[2], z[z_stride + 2], z[2 * z_stride + 2], z[3 * z_stride + 2]};
+    const slungload_v4d p1_x = {z[3], z[z_stride + 3], z[2 * z_stride + 3], z[3 * z_stride + 3]};
+    const slungload_v4d p1_y = {z[4], z[z_stride + 4], z[2 * z_stride + 4], z[3 * z_stride + 4]};
+    const slungload_v4d p1_z = {z[5], z[z_stride + 5], z[2 * z_stride + 5], z[3 * z_stride + 5]};
+    const slungload_v4d p2_x = {z[6], z[z_stride + 6], z[2 * z_stride + 6], z[3 * z_stride + 6]};
+    const slungload_v4d p2_y = {z[7], z[z_stride + 7], z[2 * z_stride + 7], z[3 * z_stride + 7]};
+    const slungload_v4d p2_z = {z[8], z[z_stride + 8], z[2 * z_stride + 8], z[3 * z_stride + 8]};
+    const slungload_v4d v_x = {z[9], z[z_stride + 9], z[2 * z_stride + 9], z[3 * z_stride + 9]};
+    const slungload_v4d v_y = {z[10], z[z_stride + 10], z[2 * z_stride + 10], z[3 * z_stride + 10]};
+    const slungload_v4d v_z = {z[11], z[z_stride + 11], z[2 * z_stride + 11], z[3 * z_stride + 11]};
+    const slungload_v4d v1_x = {z[12], z[z_stride + 12], z[2 * z_stride + 12], z[3 * z_stride + 12]};
+    const slungload_v4d v1_y = {z[13], z[z_stride + 13], z[2 * z_stride + 13], z[3 * z_stride + 13]};
+    const slungload_v4d v1_z = {z[14], z[z_stride + 14], z[2 * z_stride + 14], z[3 * z_stride + 14]};
+    const slungload_v4d v2_x = {z[15], z[z_stride + 15], z[2 * z_stride + 15], z[3 * z_stride + 15]};
+    const slungload_v4d v2_y = {z[16], z[z_stride + 16], z[2 * z_stride + 16], z[3 * z_stride + 16]};
+    const slungload_v4d v2_z = {z[17], z[z_stride + 17], z[2 * z_stride + 17], z[3 * z_stride + 17]};
+    const slungload_v4d u1_x = {u[0], u[u_stride + 0], u[2 * u_stride + 0], u[3 * u_stride + 0]};
+    const slungload_v4d u1_y = {u[1], u[u_stride + 1], u[2 * u_stride + 1], u[3 * u_stride + 1]};
+    const slungload_v4d u1_z = {u[2], u[u_stride + 2], u[2 * u_stride + 2], u[3 * u_stride + 2]};
+    const slungload_v4d u2_x = {u[3], u[u_stride + 3], u[2 * u_stride + 3], u[3 * u_stride + 3]};
+    const slungload_v4d u2_y = {u[4], u[u_stride + 4], u[2 * u_stride + 4], u[3 * u_stride + 4]};
+    const slungload_v4d u2_z = {u[5], u[u_stride + 5], u[2 * u_stride + 5], u[3 * u_stride + 5]};
+    const slungload_v4d F_x = {f[0], f[f_stride + 0], f[2 * f_stride + 0], f[3 * f_stride + 0]};
+    const slungload_v4d F_y = {f[1], f[f_stride + 1], f[2 * f_stride + 1], f[3 * f_stride + 1]};
+    const slungload_v4d F_z = {f[2], f[f_stride + 2], f[2 * f_stride + 2], f[3 * f_stride + 2]};
+    const slungload_v4d F1_x = {f[3], f[f_stride + 3], f[2 * f_stride + 3], f[3 * f_stride + 3]};
+    const slungload_v4d F1_y = {f[4], f[f_stride + 4], f[2 * f_stride + 4], f[3 * f_stride + 4]};
+    const slungload_v4d F1_z = {f[5], f[f_stride + 5], f[2 * f_stride + 5], f[3 * f_stride + 5]};
+    const slungload_v4d F2_x = {f[6], f[f_stride + 6], f[2 * f_stride + 6], f[3 * f_stride + 6]};
+    const slungload_v4d F2_y = {f[7], f[f_stride + 7], f[2 * f_stride + 7], f[3 * f_stride + 7]};
+    const slungload_v4d F2_z = {f[8], f[f_stride + 8], f[2 * f_stride + 8], f[3 * f_stride + 8]};
+    const slungload_v4d sigma1 = {taut[0], taut[taut_stride + 0], taut[2 * taut_stride + 0], taut[3 * taut_stride + 0]};
+    const slungload_v4d sigma2 = {taut[1], taut[taut_stride + 1], taut[2 * taut_stride + 1], taut[3 * taut_stride + 1]};
     const slungload_v4d m = {P[0], P[P_stride + 0], P[2 * P_stride + 0], P[3 * P_stride + 0]};
     const slungload_v4d m1 = {P[1], P[P_stride + 1], P[2 * P_stride + 1], P[3 * P_stride + 1]};
     const slungload_v4d m2 = {P[2], P[P_stride + 2], P[2 * P_stride + 2], P[3 * P_stride + 2]};
@@ -3993,27 +4315,29 @@ SLUNGLOAD_LANES_TARGET int slungload_forced_vector_field_lanes(const double *z, 
     const slungload_v4d n2_x = inv_l2*(p2_x - p_x);
     const slungload_v4d n2_y = inv_l2*(p2_y - p_y);
     const slungload_v4d n2_z = inv_l2*(p2_z - p_z);
-    const slungload_v4d _tmp0 = k1 + 1;
-    const slungload_v4d _tmp1 = k2 + 1;
+    const slungload_v4d _tmp0 = ((sigma1)*(sigma1));
+    const slungload_v4d _tmp1 = ((sigma2)*(sigma2));
     const slungload_v4d _tmp2 = n1_x*n2_x + n1_y*n2_y + n1_z*n2_z;
-    const slungload_v4d _tmp3 = 1.0/((_tmp0*_tmp1 - ((_tmp2)*(_tmp2))));
-    const slungload_v4d _tmp4 = 1.0/((m));
-    const slungload_v4d _tmp5 = F1_x + u1_x;
-    const slungload_v4d _tmp6 = F1_y + u1_y;
-    const slungload_v4d _tmp7 = F1_z + u1_z;
-    const slungload_v4d _tmp8 = -_tmp4*(F_x*n1_x + F_y*n1_y + F_z*n1_z) + inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z))) + inv_m1*(_tmp5*n1_x + _tmp6*n1_y + _tmp7*n1_z);
-    const slungload_v4d _tmp9 = F2_x + u2_x;
-    const slungload_v4d _tmp10 = F2_y + u2_y;
-    const slungload_v4d _tmp11 = F2_z + u2_z;
-    const slungload_v4d _tmp12 = -_tmp4*(F_x*n2_x + F_y*n2_y + F_z*n2_z) + inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z))) + inv_m2*(_tmp10*n2_y + _tmp11*n2_z + _tmp9*n2_x);
-    const slungload_v4d T1_per_m = _tmp3*(_tmp1*_tmp8 - _tmp12*_tmp2);
-    const slungload_v4d _tmp13 = T1_per_m*n1_x;
-    const slungload_v4d _tmp14 = T1_per_m*n1_y;
-    const slungload_v4d _tmp15 = T1_per_m*n1_z;
-    const slungload_v4d T2_per_m = _tmp3*(_tmp0*_tmp12 - _tmp2*_tmp8);
-    const slungload_v4d _tmp16 = T2_per_m*n2_x;
-    const slungload_v4d _tmp17 = T2_per_m*n2_y;
-    const slungload_v4d _tmp18 = T2_per_m*n2_z;
+    const slungload_v4d _tmp3 = sigma1*(k1 + 1) - sigma1 + 1;
+    const slungload_v4d _tmp4 = sigma2*(k2 + 1) - sigma2 + 1;
+    const slungload_v4d _tmp5 = 1.0/((_tmp0*_tmp1*((_tmp2)*(_tmp2)) - _tmp3*_tmp4));
+    const slungload_v4d _tmp6 = 1.0/((m));
+    const slungload_v4d _tmp7 = F1_x + u1_x;
+    const slungload_v4d _tmp8 = F1_y + u1_y;
+    const slungload_v4d _tmp9 = F1_z + u1_z;
+    const slungload_v4d _tmp10 = -_tmp6*(F_x*n1_x + F_y*n1_y + F_z*n1_z) + inv_l1*(((v1_x - v_x)*(v1_x - v_x)) + ((v1_y - v_y)*(v1_y - v_y)) + ((v1_z - v_z)*(v1_z - v_z))) + inv_m1*(_tmp7*n1_x + _tmp8*n1_y + _tmp9*n1_z);
+    const slungload_v4d _tmp11 = F2_x + u2_x;
+    const slungload_v4d _tmp12 = F2_y + u2_y;
+    const slungload_v4d _tmp13 = F2_z + u2_z;
+    const slungload_v4d _tmp14 = -_tmp6*(F_x*n2_x + F_y*n2_y + F_z*n2_z) + inv_l2*(((v2_x - v_x)*(v2_x - v_x)) + ((v2_y - v_y)*(v2_y - v_y)) + ((v2_z - v_z)*(v2_z - v_z))) + inv_m2*(_tmp11*n2_x + _tmp12*n2_y + _tmp13*n2_z);
+    const slungload_v4d T1_per_m = _tmp5*sigma1*(_tmp1*_tmp14*_tmp2 - _tmp10*_tmp4);
+    const slungload_v4d _tmp15 = T1_per_m*n1_x;
+    const slungload_v4d _tmp16 = T1_per_m*n1_y;
+    const slungload_v4d _tmp17 = T1_per_m*n1_z;
+    const slungload_v4d T2_per_m = _tmp5*sigma2*(_tmp0*_tmp10*_tmp2 - _tmp14*_tmp3);
+    const slungload_v4d _tmp18 = T2_per_m*n2_x;
+    const slungload_v4d _tmp19 = T2_per_m*n2_y;
+    const slungload_v4d _tmp20 = T2_per_m*n2_z;
     out = v_x;
     zdot[0] = out[0], zdot[18 + 0] = out[1], zdot[36 + 0] = out[2], zdot[54 + 0] = out[3];
     out = v_y;
@@ -4032,69 +4356,70 @@ SLUNGLOAD_LANES_TARGET int slungload_forced_vector_field_lanes(const double *z, 
     zdot[7] = out[0], zdot[18 + 7] = out[1], zdot[36 + 7] = out[2], zdot[54 + 7] = out[3];
     out = v2_z;
     zdot[8] = out[0], zdot[18 + 8] = out[1], zdot[36 + 8] = out[2], zdot[54 + 8] = out[3];
-    out = F_x*_tmp4 + _tmp13 + _tmp16;
+    out = F_x*_tmp6 + _tmp15 + _tmp18;
     zdot[9] = out[0], zdot[18 + 9] = out[1], zdot[36 + 9] = out[2], zdot[54 + 9] = out[3];
-    out = F_y*_tmp4 + _tmp14 + _tmp17;
+    out = F_y*_tmp6 + _tmp16 + _tmp19;
     zdot[10] = out[0], zdot[18 + 10] = out[1], zdot[36 + 10] = out[2], zdot[54 + 10] = out[3];
-    out = F_z*_tmp4 + _tmp15 + _tmp18 - g;
+    out = F_z*_tmp6 + _tmp17 + _tmp20 - g;
     zdot[11] = out[0], zdot[18 + 11] = out[1], zdot[36 + 11] = out[2], zdot[54 + 11] = out[3];
-    out = -_tmp13*k1 + _tmp5*inv_m1;
+    out = -_tmp15*k1 + _tmp7*inv_m1;
     zdot[12] = out[0], zdot[18 + 12] = out[1], zdot[36 + 12] = out[2], zdot[54 + 12] = out[3];
-    out = -_tmp14*k1 + _tmp6*inv_m1;
+    out = -_tmp16*k1 + _tmp8*inv_m1;
     zdot[13] = out[0], zdot[18 + 13] = out[1], zdot[36 + 13] = out[2], zdot[54 + 13] = out[3];
-    out = -_tmp15*k1 + _tmp7*inv_m1 - g;
+    out = -_tmp17*k1 + _tmp9*inv_m1 - g;
     zdot[14] = out[0], zdot[18 + 14] = out[1], zdot[36 + 14] = out[2], zdot[54 + 14] = out[3];
-    out = -_tmp16*k2 + _tmp9*inv_m2;
+    out = _tmp11*inv_m2 - _tmp18*k2;
     zdot[15] = out[0], zdot[18 + 15] = out[1], zdot[36 + 15] = out[2], zdot[54 + 15] = out[3];
-    out = _tmp10*inv_m2 - _tmp17*k2;
+    out = _tmp12*inv_m2 - _tmp19*k2;
     zdot[16] = out[0], zdot[18 + 16] = out[1], zdot[36 + 16] = out[2], zdot[54 + 16] = out[3];
-    out = _tmp11*inv_m2 - _tmp18*k2 - g;
+    out = _tmp13*inv_m2 - _tmp20*k2 - g;
     zdot[17] = out[0], zdot[18 + 17] = out[1], zdot[36 + 17] = out[2], zdot[54 + 17] = out[3];
     return SLUNGLOAD_OK;
 }
 #endif
 
-long slungload_forced_vector_field_batch(long n, const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *P, long P_stride, double *zdot)
+long slungload_hybrid_vector_field_batch(long n, const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *zdot)
 {
     long i = 0, first_failure = 0;
 #if SLUNGLOAD_LANES_AVX
     if (slungload_lanes_available())
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES)
-            if (slungload_forced_vector_field_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, f + i * f_stride, f_stride, P + i * P_stride, P_stride, zdot + i * 18) != SLUNGLOAD_OK)
+            if (slungload_hybrid_vector_field_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, f + i * f_stride, f_stride, taut + i * taut_stride, taut_stride, P + i * P_stride, P_stride, zdot + i * 18) != SLUNGLOAD_OK)
                 break; /* a lane failed: point by point from this block, which records the failure */
 #endif
     for (; i < n; ++i) {
-        if (slungload_forced_vector_field(z + i * z_stride, u + i * u_stride, f + i * f_stride, P + i * P_stride, zdot + i * 18) != SLUNGLOAD_OK && !first_failure)
+        if (slungload_hybrid_vector_field(z + i * z_stride, u + i * u_stride, f + i * f_stride, taut + i * taut_stride, P + i * P_stride, zdot + i * 18) != SLUNGLOAD_OK && !first_failure)
             first_failure = i + 1;
     }
     return first_failure;
 }
 
-/* the checks of slungload_forced_vector_field_checked before and after the kernel (one point) */
-static int slungload_forced_vector_field_inputs_ok(const double *z, const double *u, const double *f, const double *P)
+/* the checks of slungload_hybrid_vector_field_checked before and after the kernel (one point) */
+static int slungload_hybrid_vector_field_inputs_ok(const double *z, const double *u, const double *f, const double *taut, const double *P)
 {
     if (!slungload_all_finite(z, 18)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(u, 6)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(f, 9)) return SLUNGLOAD_NOT_FINITE;
+    if (!slungload_all_finite(taut, 2)) return SLUNGLOAD_NOT_FINITE;
     if (!slungload_all_finite(P, 8)) return SLUNGLOAD_NOT_FINITE;
     return SLUNGLOAD_OK;
 }
 
-static int slungload_forced_vector_field_outputs_finite(const double *zdot)
+static int slungload_hybrid_vector_field_outputs_finite(const double *zdot)
 {
     return slungload_all_finite(zdot, 18);
 }
 
-int slungload_forced_vector_field_checked(const double *z, const double *u, const double *f, const double *P, double *zdot)
+int slungload_hybrid_vector_field_checked(const double *z, const double *u, const double *f, const double *taut, const double *P, double *zdot)
 {
-    int status = slungload_forced_vector_field_inputs_ok(z, u, f, P);
+    int status = slungload_hybrid_vector_field_inputs_ok(z, u, f, taut, P);
     if (status != SLUNGLOAD_OK) return status;
-    status = slungload_forced_vector_field(z, u, f, P, zdot);
+    status = slungload_hybrid_vector_field(z, u, f, taut, P, zdot);
     if (status != SLUNGLOAD_OK) return status;
-    return slungload_forced_vector_field_outputs_finite(zdot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
+    return slungload_hybrid_vector_field_outputs_finite(zdot) ? SLUNGLOAD_OK : SLUNGLOAD_NOT_FINITE;
 }
 
-long slungload_forced_vector_field_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *P, long P_stride, double *zdot)
+long slungload_hybrid_vector_field_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *f, long f_stride, const double *taut, long taut_stride, const double *P, long P_stride, double *zdot)
 {
     long i = 0;
 #if SLUNGLOAD_LANES_AVX
@@ -4104,19 +4429,19 @@ long slungload_forced_vector_field_batch_checked(long n, const double *z, long z
         for (; i + SLUNGLOAD_LANES <= n; i += SLUNGLOAD_LANES) {
             long j;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (slungload_forced_vector_field_inputs_ok(z + j * z_stride, u + j * u_stride, f + j * f_stride, P + j * P_stride) != SLUNGLOAD_OK)
+                if (slungload_hybrid_vector_field_inputs_ok(z + j * z_stride, u + j * u_stride, f + j * f_stride, taut + j * taut_stride, P + j * P_stride) != SLUNGLOAD_OK)
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
-            if (slungload_forced_vector_field_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, f + i * f_stride, f_stride, P + i * P_stride, P_stride, zdot + i * 18) != SLUNGLOAD_OK)
+            if (slungload_hybrid_vector_field_lanes(z + i * z_stride, z_stride, u + i * u_stride, u_stride, f + i * f_stride, f_stride, taut + i * taut_stride, taut_stride, P + i * P_stride, P_stride, zdot + i * 18) != SLUNGLOAD_OK)
                 break;
             for (j = i; j < i + SLUNGLOAD_LANES; ++j)
-                if (!slungload_forced_vector_field_outputs_finite(zdot + j * 18))
+                if (!slungload_hybrid_vector_field_outputs_finite(zdot + j * 18))
                     break;
             if (j < i + SLUNGLOAD_LANES) break;
         }
 #endif
     for (; i < n; ++i)
-        if (slungload_forced_vector_field_checked(z + i * z_stride, u + i * u_stride, f + i * f_stride, P + i * P_stride, zdot + i * 18) != SLUNGLOAD_OK)
+        if (slungload_hybrid_vector_field_checked(z + i * z_stride, u + i * u_stride, f + i * f_stride, taut + i * taut_stride, P + i * P_stride, zdot + i * 18) != SLUNGLOAD_OK)
             return i + 1;
     return 0;
 }

@@ -25,7 +25,7 @@ from .errors import (
 from .kernels import validate
 from .kernels.loader import Kernels, load_kernels
 from .kernels.validate import check_state, project
-from .params import GAIN_NAMES, PARAM_NAMES, Gains, Params
+from .params import GAIN_NAMES, PARAM_NAMES, Gains, Params, RejectionGains
 from .sim import control, trajectories
 from .sim.airframes import AIRFRAMES, Airframe, Quadrotor, airframe
 from .sim.batch import simulate_batch
@@ -46,6 +46,7 @@ from .version import __version__
 __all__ = [
     "Params",
     "Gains",
+    "RejectionGains",
     "PARAM_NAMES",
     "GAIN_NAMES",
     "load_kernels",

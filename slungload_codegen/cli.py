@@ -92,7 +92,17 @@ def _parser() -> argparse.ArgumentParser:
                           "[params])")
     pl = sim.add_argument_group("true plant (differs from the controller's model; defaults: none)")
     pl.add_argument("--load-mass-factor", type=_finite, help="true load mass = factor x the model's")
-    pl.add_argument("--wind", type=_finite, nargs=3, metavar=("FX", "FY", "FZ"), help="constant force on the load [N]")
+    pl.add_argument("--load-force", type=_finite, nargs=3, metavar=("FX", "FY", "FZ"),
+                    help="a steady force on the load [N] (scenario: load_force_x, _y, _z under [fixed])")
+    pl.add_argument("--wind", type=_finite, nargs=3, metavar=("FX", "FY", "FZ"),
+                    help="the earlier name of --load-force: a force on the load [N], not a wind speed (that is "
+                         "--mean-wind)")
+    pl.add_argument("--mean-wind", type=_finite, nargs=3, metavar=("VX", "VY", "VZ"),
+                    help="a steady wind [m/s], acting through drag on the vehicles and the load (under "
+                         "--turbulence, if given)")
+    pl.add_argument("--drag", choices=("on", "off"),
+                    help="on (default): the airframe's drag, always on rigid vehicles and wherever the air moves; "
+                         "off: none")
     pl.add_argument("--noise-std", type=_finite, help="std of the state measurement noise (the controller projects each measurement onto the manifold)")
     pl.add_argument("--seed", type=int, help="seed of the measurement noise (default: the scenario's, 0)")
     pl.add_argument("--thrust-limit", type=_finite, help="largest force magnitude of each vehicle [N]")
@@ -120,6 +130,10 @@ def _parser() -> argparse.ArgumentParser:
     pl.add_argument("--airframe", metavar="NAME|FILE",
                     help="on --vehicles rigid: the vehicles' airframe (masses, body, rotors, motors, drag): generic "
                          "(default: the paper's vehicles), hummingbird, or the path of an airframe .toml file")
+    sim.add_argument("--rejection", choices=("none", "observer", "integral"),
+                     help="the paper's law (none, default) or it with an estimate of the disturbances cancelled "
+                          "outside its bounded position loop: observer (the derived disturbance observer) or "
+                          "integral (integral action); needs --control-rate (docs/math.md §12)")
     pl.add_argument("--vehicles", choices=("point", "rigid"),
                     help="on --plant mujoco: point masses driven by forces (default), or rigid-body quadrotors with "
                          "an inner attitude loop, flown by the attitude controller (implies --attitude)")
@@ -151,7 +165,8 @@ def _with_flags(scenario: dict, args) -> dict:
             out[key] = value
     if args.attitude:
         out["attitude"] = True
-    for key in ("plant", "vehicles", "cables", "turbulence", "turbulence_intensity", "airframe", "backend"):
+    for key in ("plant", "vehicles", "cables", "turbulence", "turbulence_intensity", "airframe", "backend",
+                "rejection", "drag"):
         if getattr(args, key) is not None:
             out[key] = getattr(args, key)
     if args.vehicles == "rigid":
@@ -168,7 +183,18 @@ def _with_flags(scenario: dict, args) -> dict:
         if value is not None:
             fixed[key] = float(value)
     if args.wind is not None:
-        fixed.update({f"wind_{a}": float(v) for a, v in zip("xyz", args.wind)})
+        print("slungload: --wind is a force on the load [N] (its new name: --load-force); a wind speed in m/s is "
+              "--mean-wind", file=sys.stderr)
+        if args.load_force is not None:
+            raise SlungloadError("give --load-force or its earlier name --wind, not both")
+    force = args.load_force if args.load_force is not None else args.wind
+    if force is not None:
+        for a in "xyz":  # one name for the force on the load: the flag's wins over the file's
+            fixed.pop(f"wind_{a}", None)
+            fixed.pop(f"load_force_{a}", None)
+        fixed.update({f"load_force_{a}": float(v) for a, v in zip("xyz", force)})
+    if args.mean_wind is not None:
+        fixed.update({f"mean_wind_{a}": float(v) for a, v in zip("xyz", args.mean_wind)})
     if args.gust is not None:
         fixed.update(dict(zip(GUST_KEYS, map(float, args.gust))))
     if args.dt is not None and "control_rate" in fixed:

@@ -108,8 +108,8 @@ class RejectionGains:
     position error is beyond the position loop's linear range s_p (the bounded loop saturates there).
     """
 
-    omega_p: float = 15.0
-    omega_a: float = 30.0
+    omega_p: float = 10.0
+    omega_a: float = 20.0
     k_i_p: float = 0.2
     k_i_a: float = 0.2
     d_max: float = 20.0

@@ -45,7 +45,7 @@ def test_a_run_that_stops_at_its_start_still_writes_its_folder(tmp_path, capsys)
     assert {p.name for p in out.glob("fig3*.png")} >= {"fig3c_position_error.png", "fig3f_tensions.png"}
     with pytest.raises(slc.SlungloadError, match="holds no sample"):
         animate(out, fmt="gif", fps=15.0)
-    assert load_scenario(out / "scenario.toml")["fixed"]["wind_x"] == 1e300
+    assert load_scenario(out / "scenario.toml")["fixed"]["load_force_x"] == 1e300  # --wind: the force's old name
 
 
 def test_the_python_writers_take_an_empty_result(tmp_path):
@@ -101,9 +101,11 @@ def test_a_scenario_file_reads_back_as_the_whole_scenario_and_reruns_bit_for_bit
                     '[fixed]\nnoise_std = 1e-4\ncontrol_rate = 50.0\nwind_x = -1e3\n'
                     'gust_z = 2.0\ngust_start = 0.1\ngust_duration = 0.05\n', encoding="utf-8")
     ran = load_scenario(spec)
-    first = _simulate(tmp_path, "first", "--scenario", str(spec), "--no-figures", "--wind", "0.5", "0", "0", code=None)
+    first = _simulate(tmp_path, "first", "--scenario", str(spec), "--no-figures", "--load-force", "0.5", "0", "0",
+                      code=None)
     written = load_scenario(first / "scenario.toml")
-    expected = dict(ran, fixed=dict(ran["fixed"], wind_x=0.5, wind_y=0.0, wind_z=0.0))
+    kept = {k: v for k, v in ran["fixed"].items() if not k.startswith("wind_")}  # the flag replaces the file's force
+    expected = dict(ran, fixed=dict(kept, load_force_x=0.5, load_force_y=0.0, load_force_z=0.0))
     assert {k: written[k] for k in SCENARIO_KEYS} == {k: expected[k] for k in SCENARIO_KEYS}
     assert written["name"].startswith("drop 😀") and written["backend"] == "numpy"
     prov = json.loads((first / "summary.json").read_text())["provenance"]
@@ -127,7 +129,7 @@ def test_negative_numbers_in_exponent_notation_are_values(tmp_path):
     out = _simulate(tmp_path, "neg", "--t-final", "0.2", "--no-figures", "--wind", "-1e-1", "-0", "0",
                     "--gust", "-2.5E-1", "0", "1e0", "0.05", "5e-2")
     fixed = json.loads((out / "summary.json").read_text())["provenance"]["scenario"]["fixed"]
-    assert fixed["wind_x"] == -0.1 and fixed["gust_x"] == -0.25 and fixed["gust_duration"] == 0.05
+    assert fixed["load_force_x"] == -0.1 and fixed["gust_x"] == -0.25 and fixed["gust_duration"] == 0.05
 
 
 def test_deeply_nested_toml_is_a_clear_error(tmp_path, capsys):

@@ -94,7 +94,8 @@ int slungload_closed_loop_input_lanes(const double *z, long z_stride, const doub
 
 /* the rejecting law u(t, z, dhat) = ubar(z, nu_rejecting(t, g(z), dhat)) (docs/math.md sec. 12), one closed form */
 int slungload_closed_loop_input_rejecting(const double *z, const double *jets, const double *dhat,
-                                          const double *dhat_rate, const double *P, const double *gains, double *u)
+                                          const double *dhat_rate, const double *dhat_acc, const double *P,
+                                          const double *gains, double *u)
 {
     double margin[2];
     const int s = slungload_check_domain(z, P);
@@ -102,15 +103,16 @@ int slungload_closed_loop_input_rejecting(const double *z, const double *jets, c
         slungload_fill_nan(u, SLUNGLOAD_U_SIZE);
         return s;
     }
-    slungload_closed_loop_input_rejecting_closed_form(z, jets, dhat, dhat_rate, P, gains, u, margin);
+    slungload_closed_loop_input_rejecting_closed_form(z, jets, dhat, dhat_rate, dhat_acc, P, gains, u, margin);
     return rank_checked(margin, u, NULL);
 }
 
-/* u_cl (dhat NULL) or the rejecting law (d the ramp dhat + dhat_rate t) and its rate along zdot: the
- * forward-mode rate of the closed-form ubar along (zdot, nu_dot), nu_dot the rate of the law along
- * (Dg zdot, the trajectory's rate, dhat_rate) */
+/* u_cl (dhat NULL) or the rejecting law (d the observer's d + r t + s t^2/2: dhat, dhat_rate, dhat_acc) and its
+ * rate along zdot: the forward-mode rate of the closed-form ubar along (zdot, nu_dot), nu_dot the rate of the
+ * law along (Dg zdot, the trajectory's rate, d's rates) */
 static int law_rate(const double *z, const double *zdot, const double *jets, const double *dhat,
-                    const double *dhat_rate, const double *P, const double *gains, double *u, double *u_dot)
+                    const double *dhat_rate, const double *dhat_acc, const double *P, const double *gains, double *u,
+                    double *u_dot)
 {
     double x[SLUNGLOAD_X_SIZE], xd[SLUNGLOAD_X_SIZE], nu[SLUNGLOAD_NU_SIZE], nud[SLUNGLOAD_NU_SIZE], margin[2];
     const int s = slungload_check_domain(z, P);
@@ -124,7 +126,8 @@ static int law_rate(const double *z, const double *zdot, const double *jets, con
     if (dhat == NULL)
         slungload_nu_cl_rate(x, xd, jets, jets + SLUNGLOAD_JETS_D1, P, gains, nu, nud);
     else
-        slungload_nu_rejecting_rate(x, xd, jets, jets + SLUNGLOAD_JETS_D1, dhat, dhat_rate, P, gains, nu, nud);
+        slungload_nu_rejecting_rate(x, xd, jets, jets + SLUNGLOAD_JETS_D1, dhat, dhat_rate, dhat_acc, P, gains, nu,
+                                    nud);
     slungload_input_transform_closed_form_rate(z, zdot, nu, nud, P, u, margin, u_dot);
     return rank_checked(margin, u, u_dot);
 }
@@ -133,27 +136,29 @@ static int law_rate(const double *z, const double *zdot, const double *jets, con
 int slungload_closed_loop_input_rate(const double *z, const double *zdot, const double *jets, const double *P,
                                      const double *gains, double *u, double *u_dot)
 {
-    return law_rate(z, zdot, jets, NULL, NULL, P, gains, u, u_dot);
+    return law_rate(z, zdot, jets, NULL, NULL, NULL, P, gains, u, u_dot);
 }
 
-/* the rejecting law and its rate along zdot, d the ramp dhat + dhat_rate t (docs/math.md sec. 12) */
+/* the rejecting law and its rate along zdot, d d + r t + s t^2/2 (dhat, dhat_rate, dhat_acc) (docs/math.md sec. 12) */
 int slungload_closed_loop_input_rejecting_rate(const double *z, const double *zdot, const double *jets,
-                                               const double *dhat, const double *dhat_rate, const double *P,
+                                               const double *dhat, const double *dhat_rate, const double *dhat_acc, const double *P,
                                                const double *gains, double *u, double *u_dot)
 {
-    return law_rate(z, zdot, jets, dhat, dhat_rate, P, gains, u, u_dot);
+    return law_rate(z, zdot, jets, dhat, dhat_rate, dhat_acc, P, gains, u, u_dot);
 }
 
 /* The attitude loop (SPEC sec. 8): throttle U_i = n_i.u_cl,i / n_i.r_i and
  * w_ri = w_ri* + k_r r_i x r_i*, with r_i* = u_cl,i/|u_cl,i| and w_ri* = r_i* x u_cl,i_dot/|u_cl,i|
  * from the exact rate of u_cl along the actual flow zdot = Z(z, (U1 r1, U2 r2)); u_cl the paper's law
- * (dhat NULL) or the rejecting one (d the ramp dhat + dhat_rate t). */
+ * (dhat NULL) or the rejecting one (d the observer's d + r t + s t^2/2: dhat, dhat_rate, dhat_acc). */
 static int attitude_law(const double *zbar, const double *jets, const double *dhat, const double *dhat_rate,
-                        const double *P, const double *gains, double *v, double *u, double *r_star)
+                        const double *dhat_acc, const double *P, const double *gains, double *v, double *u,
+                        double *r_star)
 {
     double ua[SLUNGLOAD_U_SIZE], zd[SLUNGLOAD_Z_SIZE], ud[SLUNGLOAD_U_SIZE];
     int i, j, s = dhat == NULL ? slungload_closed_loop_input(zbar, jets, P, gains, u)
-                               : slungload_closed_loop_input_rejecting(zbar, jets, dhat, dhat_rate, P, gains, u);
+                               : slungload_closed_loop_input_rejecting(zbar, jets, dhat, dhat_rate, dhat_acc, P,
+                                                                       gains, u);
     const double k_r = gains[SLUNGLOAD_GAINS_K_R];
     for (i = 0; s == SLUNGLOAD_OK && i < 2; ++i) {
         const double *r = zbar + SLUNGLOAD_ZBAR_R1 + 3 * i;
@@ -176,7 +181,7 @@ static int attitude_law(const double *zbar, const double *jets, const double *dh
             slungload_rejection_flow(zbar, dhat, P, dz);
             for (j = 0; j < SLUNGLOAD_Z_SIZE; ++j) zd[j] += dz[j];
         }
-        s = law_rate(zbar, zd, jets, dhat, dhat_rate, P, gains, u, ud);
+        s = law_rate(zbar, zd, jets, dhat, dhat_rate, dhat_acc, P, gains, u, ud);
     }
     for (i = 0; s == SLUNGLOAD_OK && i < 2; ++i) {
         const double *r = zbar + SLUNGLOAD_ZBAR_R1 + 3 * i, *ui = u + SLUNGLOAD_U_U1 + 3 * i;
@@ -200,12 +205,12 @@ static int attitude_law(const double *zbar, const double *jets, const double *dh
 int slungload_attitude_input(const double *zbar, const double *jets, const double *P, const double *gains, double *v,
                              double *u, double *r_star)
 {
-    return attitude_law(zbar, jets, NULL, NULL, P, gains, v, u, r_star);
+    return attitude_law(zbar, jets, NULL, NULL, NULL, P, gains, v, u, r_star);
 }
 
 int slungload_attitude_input_rejecting(const double *zbar, const double *jets, const double *dhat,
-                                       const double *dhat_rate, const double *P, const double *gains, double *v,
+                                       const double *dhat_rate, const double *dhat_acc, const double *P, const double *gains, double *v,
                                        double *u, double *r_star)
 {
-    return attitude_law(zbar, jets, dhat, dhat_rate, P, gains, v, u, r_star);
+    return attitude_law(zbar, jets, dhat, dhat_rate, dhat_acc, P, gains, v, u, r_star);
 }

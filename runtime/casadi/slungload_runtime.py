@@ -28,18 +28,18 @@ def _closed_loop_input(z, jets, P, gains):
     return closed_loop_input_closed_form(z, jets, P, gains)[0]
 
 
-def _closed_loop_input_rejecting(z, jets, dhat, dhat_rate, P, gains):
+def _closed_loop_input_rejecting(z, jets, dhat, dhat_rate, dhat_acc, P, gains):
     """The rejecting law u(t, z, dhat) = ubar(z, nu_rejecting(t, g(z), dhat)) (docs/math.md §12)."""
-    return closed_loop_input_rejecting_closed_form(z, jets, dhat, dhat_rate, P, gains)[0]
+    return closed_loop_input_rejecting_closed_form(z, jets, dhat, dhat_rate, dhat_acc, P, gains)[0]
 
 
-def _law_rate(z, zdot, jets, P, gains, dhat=None, dhat_rate=None):
-    """u_cl (dhat None) or the rejecting law (d the ramp dhat + dhat_rate t), and its rate along zdot (SPEC §8)."""
+def _law_rate(z, zdot, jets, P, gains, dhat=None, dhat_rate=None, dhat_acc=None):
+    """u_cl (dhat None) or the rejecting law (d d + r t + s t^2/2 (dhat, dhat_rate, dhat_acc)), and its rate along zdot (SPEC §8)."""
     x, xd = state_transform_rate(z, zdot, P)
     if dhat is None:
         nu, nud = nu_cl_rate(x, xd, jets[:JETS_WIDTH], jets[JETS_D1:], P, gains)
     else:
-        nu, nud = nu_rejecting_rate(x, xd, jets[:JETS_WIDTH], jets[JETS_D1:], dhat, dhat_rate, P, gains)
+        nu, nud = nu_rejecting_rate(x, xd, jets[:JETS_WIDTH], jets[JETS_D1:], dhat, dhat_rate, dhat_acc, P, gains)
     u, _, ud = input_transform_closed_form_rate(z, zdot, nu, nud, P)
     return u, ud
 
@@ -49,9 +49,9 @@ def _closed_loop_input_rate(z, zdot, jets, P, gains):
     return _law_rate(z, zdot, jets, P, gains)
 
 
-def _closed_loop_input_rejecting_rate(z, zdot, jets, dhat, dhat_rate, P, gains):
-    """The rejecting law and its rate along zdot, d the ramp dhat + dhat_rate t (docs/math.md §12)."""
-    return _law_rate(z, zdot, jets, P, gains, dhat, dhat_rate)
+def _closed_loop_input_rejecting_rate(z, zdot, jets, dhat, dhat_rate, dhat_acc, P, gains):
+    """The rejecting law and its rate along zdot, d d + r t + s t^2/2 (dhat, dhat_rate, dhat_acc) (docs/math.md §12)."""
+    return _law_rate(z, zdot, jets, P, gains, dhat, dhat_rate, dhat_acc)
 
 
 def _attitude_input(zbar, jets, P, gains):
@@ -60,16 +60,16 @@ def _attitude_input(zbar, jets, P, gains):
     return _attitude_law(zbar, jets, P, gains)
 
 
-def _attitude_input_rejecting(zbar, jets, dhat, dhat_rate, P, gains):
-    """The attitude loop on the rejecting law (docs/math.md §12), d the ramp dhat + dhat_rate t."""
-    return _attitude_law(zbar, jets, P, gains, dhat, dhat_rate)
+def _attitude_input_rejecting(zbar, jets, dhat, dhat_rate, dhat_acc, P, gains):
+    """The attitude loop on the rejecting law (docs/math.md §12), d d + r t + s t^2/2 (dhat, dhat_rate, dhat_acc)."""
+    return _attitude_law(zbar, jets, P, gains, dhat, dhat_rate, dhat_acc)
 
 
-def _attitude_law(zbar, jets, P, gains, dhat=None, dhat_rate=None):
+def _attitude_law(zbar, jets, P, gains, dhat=None, dhat_rate=None, dhat_acc=None):
     z = zbar[:Z_SIZE]
     r1, r2 = zbar[ZBAR_R1:ZBAR_R1 + 3], zbar[ZBAR_R2:ZBAR_R2 + 3]
     u = (_closed_loop_input(z, jets[:JETS_WIDTH], P, gains) if dhat is None
-         else _closed_loop_input_rejecting(z, jets[:JETS_WIDTH], dhat, dhat_rate, P, gains))
+         else _closed_loop_input_rejecting(z, jets[:JETS_WIDTH], dhat, dhat_rate, dhat_acc, P, gains))
     n1 = (z[Z_P1:Z_P1 + 3] - z[Z_P:Z_P + 3]) / P[P_L1]
     n2 = (z[Z_P2:Z_P2 + 3] - z[Z_P:Z_P + 3]) / P[P_L2]
     u1, u2 = u[U_U1:U_U1 + 3], u[U_U2:U_U2 + 3]
@@ -78,7 +78,7 @@ def _attitude_law(zbar, jets, P, gains, dhat=None, dhat_rate=None):
     zd = vector_field(z, casadi.vertcat(U1 * r1, U2 * r2), P)  # the actual flow ...
     if dhat is not None:  # ... with the estimated disturbance's accelerations
         zd = zd + rejection_flow(z, dhat, P)
-    _, ud = _law_rate(z, zd, jets, P, gains, dhat, dhat_rate)
+    _, ud = _law_rate(z, zd, jets, P, gains, dhat, dhat_rate, dhat_acc)
     norm1, norm2 = casadi.norm_2(u1), casadi.norm_2(u2)
     rs1, rs2 = u1 / norm1, u2 / norm2
     k_r = gains[GAINS_K_R]

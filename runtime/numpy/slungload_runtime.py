@@ -75,21 +75,21 @@ def _closed_loop_input(z, jets, P, gains):
     return u, _rank_checked(z, margin, u)
 
 
-def _closed_loop_input_rejecting(z, jets, dhat, dhat_rate, P, gains):
+def _closed_loop_input_rejecting(z, jets, dhat, dhat_rate, dhat_acc, P, gains):
     """The rejecting law u(t, z, dhat) = ubar(z, nu_rejecting(t, g(z), dhat)) (docs/math.md §12), in one closed form."""
-    u, margin = closed_loop_input_rejecting_closed_form(z, jets, dhat, dhat_rate, P, gains)
+    u, margin = closed_loop_input_rejecting_closed_form(z, jets, dhat, dhat_rate, dhat_acc, P, gains)
     return u, _rank_checked(z, margin, u)
 
 
-def _law_rate(z, zdot, jets, P, gains, dhat=None, dhat_rate=None):
-    """u_cl (dhat None) or the rejecting law (d the ramp dhat + dhat_rate t), and its rate along zdot: the
+def _law_rate(z, zdot, jets, P, gains, dhat=None, dhat_rate=None, dhat_acc=None):
+    """u_cl (dhat None) or the rejecting law (d d + r t + s t^2/2 (dhat, dhat_rate, dhat_acc)), and its rate along zdot: the
     forward-mode rate of the closed-form ubar along (zdot, the law's rate) (SPEC §8)."""
     x, xd = state_transform_rate(z, zdot, P)
     # the law reads (p*, ..., p*^(4)); its rate along time reads (p*^(1), ..., p*^(5))
     if dhat is None:
         nu, nud = nu_cl_rate(x, xd, jets[..., :JETS_WIDTH], jets[..., JETS_D1:], P, gains)
     else:
-        nu, nud = nu_rejecting_rate(x, xd, jets[..., :JETS_WIDTH], jets[..., JETS_D1:], dhat, dhat_rate, P, gains)
+        nu, nud = nu_rejecting_rate(x, xd, jets[..., :JETS_WIDTH], jets[..., JETS_D1:], dhat, dhat_rate, dhat_acc, P, gains)
     u, margin, ud = input_transform_closed_form_rate(z, zdot, nu, nud, P)
     return u, ud, _rank_checked(z, margin, u, ud)
 
@@ -99,9 +99,9 @@ def _closed_loop_input_rate(z, zdot, jets, P, gains):
     return _law_rate(z, zdot, jets, P, gains)
 
 
-def _closed_loop_input_rejecting_rate(z, zdot, jets, dhat, dhat_rate, P, gains):
-    """The rejecting law and its rate along zdot, d the ramp dhat + dhat_rate t (docs/math.md §12)."""
-    return _law_rate(z, zdot, jets, P, gains, dhat, dhat_rate)
+def _closed_loop_input_rejecting_rate(z, zdot, jets, dhat, dhat_rate, dhat_acc, P, gains):
+    """The rejecting law and its rate along zdot, d d + r t + s t^2/2 (dhat, dhat_rate, dhat_acc) (docs/math.md §12)."""
+    return _law_rate(z, zdot, jets, P, gains, dhat, dhat_rate, dhat_acc)
 
 
 def _attitude_input(zbar, jets, P, gains):
@@ -110,18 +110,18 @@ def _attitude_input(zbar, jets, P, gains):
     return _attitude_law(zbar, jets, P, gains)
 
 
-def _attitude_input_rejecting(zbar, jets, dhat, dhat_rate, P, gains):
-    """The attitude loop on the rejecting law (docs/math.md §12), d the ramp dhat + dhat_rate t."""
-    return _attitude_law(zbar, jets, P, gains, dhat, dhat_rate)
+def _attitude_input_rejecting(zbar, jets, dhat, dhat_rate, dhat_acc, P, gains):
+    """The attitude loop on the rejecting law (docs/math.md §12), d d + r t + s t^2/2 (dhat, dhat_rate, dhat_acc)."""
+    return _attitude_law(zbar, jets, P, gains, dhat, dhat_rate, dhat_acc)
 
 
-def _attitude_law(zbar, jets, P, gains, dhat=None, dhat_rate=None):
+def _attitude_law(zbar, jets, P, gains, dhat=None, dhat_rate=None, dhat_acc=None):
     z = zbar[..., :Z_SIZE]
     r1, r2 = zbar[..., ZBAR_R1:ZBAR_R1 + 3], zbar[..., ZBAR_R2:ZBAR_R2 + 3]
     if dhat is None:
         u, status = _closed_loop_input(z, jets[..., :JETS_WIDTH], P, gains)
     else:
-        u, status = _closed_loop_input_rejecting(z, jets[..., :JETS_WIDTH], dhat, dhat_rate, P, gains)
+        u, status = _closed_loop_input_rejecting(z, jets[..., :JETS_WIDTH], dhat, dhat_rate, dhat_acc, P, gains)
     n1 = (z[..., Z_P1:Z_P1 + 3] - z[..., Z_P:Z_P + 3]) / P[..., P_L1:P_L1 + 1]
     n2 = (z[..., Z_P2:Z_P2 + 3] - z[..., Z_P:Z_P + 3]) / P[..., P_L2:P_L2 + 1]
     u1, u2 = u[..., U_U1:U_U1 + 3], u[..., U_U2:U_U2 + 3]
@@ -134,7 +134,7 @@ def _attitude_law(zbar, jets, P, gains, dhat=None, dhat_rate=None):
     zd = vector_field(z, forces, P)  # the actual flow ...
     if dhat is not None:  # ... with the estimated disturbance's accelerations
         zd = zd + rejection_flow(z, dhat, P)
-    _, ud, status_d = _law_rate(z, zd, jets, P, gains, dhat, dhat_rate)
+    _, ud, status_d = _law_rate(z, zd, jets, P, gains, dhat, dhat_rate, dhat_acc)
     k_r = gains[..., GAINS_K_R:GAINS_K_R + 1]
     rs1, rs2 = u1 / norm1[..., None], u2 / norm2[..., None]
     w1 = numpy.cross(rs1, ud[..., U_U1:U_U1 + 3]) / norm1[..., None] + k_r * numpy.cross(r1, rs1)

@@ -51,7 +51,7 @@ from ..kernels.validate import project, state_violation
 from ..layout import CABLE_EVENTS, HYBRID, STATUS, U, Z
 from ..layout import P as P_
 from .model_plant import ModelPlant
-from .results import force_result
+from .results import force_result, transformed
 from .slack import from_events
 from .status import StatusCode, outcome, stop_status
 
@@ -136,7 +136,7 @@ class HybridModelPlant(ModelPlant):
         z = samples.column(0, Z.size)
         intervals, retightenings = from_events(self.events, self.short)
         with np.errstate(all="ignore"):
-            x = (self.kernels.state_transform(project(z, self.Pt), self.Pt) if len(z) else np.zeros((0, 16)))
+            x = transformed(self.kernels, self.Pt, project(z, self.Pt))
         saturated = np.array([r[3] for r in samples.rows], dtype=bool)
         return force_result(z, samples.column(1, U.size), samples.column(2, 2), x, samples.status,
                             method=self.method, dt=self.dt, wall_time=wall, saturated=saturated,

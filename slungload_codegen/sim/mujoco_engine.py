@@ -18,14 +18,14 @@ from ..errors import ParameterError, SlungloadError
 from ..kernels import clib
 from ..kernels.loader import load_kernels
 from ..kernels.validate import project, state_violation
-from ..layout import STATUS, ZBAR, U, V, X, Z
+from ..layout import STATUS, ZBAR, U, V, Z
 from ..layout import P as P_
 from .attitude_loop import geometric_moment
 from .model_plant import detail_of, reason_of
 from .mujoco import MujocoPlant, generalized, mujoco_module
 from .mujoco_c import CEngineSteps, c_engine_steps
 from .plant import limit_forces
-from .results import attitude_result, force_result
+from .results import attitude_result, force_result, transformed
 from .sensors import SensorBuffer
 from .slack import slack_intervals
 from .status import StatusCode, outcome, stop_status
@@ -228,11 +228,10 @@ class MujocoEngine:
 
     def result(self, samples, wall: float, control_rate: float):
         """The run's result: the engine's states, g of their projections, the slack intervals."""
-        rows, n = samples.rows, len(samples.rows)
+        rows = samples.rows
         z = samples.column(0, self.width)
         with np.errstate(all="ignore"):  # g of the engine's states, projected (a slack cable is off the manifold)
-            x = self.kernels.state_transform(project(z[:, : Z.size], self.Pt), self.Pt) if n else \
-                np.zeros((0, X.size))
+            x = transformed(self.kernels, self.Pt, project(z[:, : Z.size], self.Pt))
         common = dict(method="rk4", dt=self.period, wall_time=wall, control_rate=control_rate, substeps=self.m,
                       plant="mujoco-" + self.plant.vehicles, saturated=np.array([r[-1] for r in rows], dtype=bool),
                       slack=slack_intervals(self.shortening[: self.steps + 1], self.h, self.plant.cable_margin))

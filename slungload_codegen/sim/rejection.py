@@ -40,12 +40,14 @@ class _Estimator:
         """Forget the run: the next call starts from no estimate (d̂ = 0)."""
         self.t = None
         self.dhat = np.zeros(8)
-        self.rate = np.zeros(8)  # the estimate's rate: the law reads d as the ramp dhat + rate (t - t_k)
+        self.rate = np.zeros(8)  # the estimate's rate and second derivative: the law reads d as
+        self.acc = np.zeros(8)  # dhat + rate (t - t_k) + acc (t - t_k)^2 / 2 between samples
         self.b = None
         self.limited = False
 
-    def estimate(self, t: float, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(d̂, its rate) at sample time ``t`` from the measured ``x = g(z)`` (steps the estimator once per new time)."""
+    def estimate(self, t: float, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(d̂, its rate, its second derivative) at sample time ``t`` from the measured ``x = g(z)`` (steps the
+        estimator once per new time)."""
         if self.t is not None and t < self.t:
             self.reset()
         if self.t is None:
@@ -53,7 +55,7 @@ class _Estimator:
         elif t > self.t:
             self._step(t - self.t, x)
         self.t = t
-        return self.dhat.copy(), self.rate.copy()
+        return self.dhat.copy(), self.rate.copy(), self.acc.copy()
 
     def applied(self, z: np.ndarray, u: np.ndarray, limited: bool) -> None:
         """The forces held from this sample on (for the next step's prediction) and whether a limit cut them."""
@@ -75,11 +77,12 @@ class ObserverEstimator(_Estimator):
         settings = np.array([self.gains.omega_p, self.gains.omega_a, h])
         obs = self.kernels.rejection_observer_step(x, self.b, self.obs, settings)
         if self.limited:  # anti-windup: the disturbance held while a limit cut the input
-            obs[OBS.d], obs[OBS.r] = self.obs[OBS.d], 0.0
+            obs[OBS.d], obs[OBS.r], obs[OBS.s] = self.obs[OBS.d], 0.0, 0.0
         d = self._bound(obs[OBS.d])
-        obs[OBS.r] = np.where(d != obs[OBS.d], 0.0, obs[OBS.r])
+        held = d != obs[OBS.d]
+        obs[OBS.r], obs[OBS.s] = np.where(held, 0.0, obs[OBS.r]), np.where(held, 0.0, obs[OBS.s])
         obs[OBS.d] = d
-        self.obs, self.dhat, self.rate = obs, d, obs[OBS.r].copy()
+        self.obs, self.dhat, self.rate, self.acc = obs, d, obs[OBS.r].copy(), obs[OBS.s].copy()
 
 
 class IntegralEstimator(_Estimator):

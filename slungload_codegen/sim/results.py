@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..errors import DomainError, NonFiniteError
 from ..layout import ZBAR, U, V, X, Z
 from .status import Status, StatusCode
 
@@ -288,8 +289,18 @@ def _frozen(a) -> np.ndarray:
 
 
 def transformed(kernels, P, z) -> np.ndarray:
-    """``x = g(z)`` (SPEC §4) of the samples ``z`` (n, 18) with the parameters ``P``."""
-    return kernels.state_transform(z, P) if len(z) else np.zeros((0, X.size))
+    """``x = g(z)`` (SPEC §4) of the samples ``z`` (n, 18) with the parameters ``P``.  A true state may leave
+    the controller's domain Z̃ (θ ≥ π/4) while the state it measured was inside (a late, noisy sensor): g is
+    defined there all the same, so such rows are g's smooth extension (the unchecked kernel), NaN where that
+    is undefined, instead of a DomainError in the middle of building the result."""
+    if not len(z):
+        return np.zeros((0, X.size))
+    try:
+        return kernels.state_transform(z, P)
+    except (DomainError, NonFiniteError):
+        with np.errstate(all="ignore"):
+            return np.array([kernels.state_transform.unchecked(np.ascontiguousarray(row, dtype=float), P)
+                             for row in np.asarray(z, dtype=float)])
 
 
 def _settings(method, dt, wall_time, saturated, control_rate, substeps, plant, slack, retightenings,

@@ -49,12 +49,14 @@ def build_run(spec: dict, params: dict, backend: str = "c", noise_seed: int | No
     noisy = (bool(params.get("noise_std", 0.0)) or spec.get("plant", "model") == "mujoco"
              or spec.get("cables", "taut") == "hybrid" or spec.get("turbulence", "none") != "none")
     cls = AttitudeController if spec.get("attitude") else PaperController
+    rejection = spec.get("rejection", "none")
     ctrl = cls(P, gains=Gains(**gains), trajectory=_paper_trajectory(*shape), backend=backend,
-               off_manifold="project" if noisy else "refuse")
+               off_manifold="project" if noisy else "refuse", rejection=None if rejection == "none" else rejection)
     k = ctrl.kernels
     x = _initial_x(k, P, params) if any(key in params for key in INITIAL_KEYS) else None
-    wind = ([params.get("wind_x", 0.0), params.get("wind_y", 0.0), params.get("wind_z", 0.0)] + [0.0] * 6
-            if any(f"wind_{a}" in params for a in "xyz") else None)
+    prefix = "wind_" if any(f"wind_{a}" in params for a in "xyz") else "load_force_"  # wind_*: the earlier name
+    wind = ([params.get(f"{prefix}{a}", 0.0) for a in "xyz"] + [0.0] * 6
+            if any(f"{prefix}{a}" in params for a in "xyz") else None)
     force = wind
     if any(k in params for k in GUST_KEYS):  # a gust on the load, on top of the wind
         force = gust([params.get(f"gust_{a}", 0.0) for a in "xyz"], params.get("gust_start", 0.0),
@@ -62,14 +64,18 @@ def build_run(spec: dict, params: dict, backend: str = "c", noise_seed: int | No
     seed = int(spec["seed"]) * 1_000_003 + int(params["run"]) if noise_seed is None else noise_seed
     turbulence = (Dryden(spec.get("turbulence_intensity", "light"), seed=seed + 1)
                   if spec.get("turbulence", "none") == "dryden" else None)
+    mean_wind = tuple(params.get(f"mean_wind_{a}", 0.0) for a in "xyz")
     kwargs = dict(params=replace(P, m=P.m * params["load_mass_factor"]) if "load_mass_factor" in params else None,
                   force=force, noise_std=params.get("noise_std", 0.0), seed=seed,
                   thrust_limit=params.get("thrust_limit", math.inf), turbulence=turbulence,
-                  sensor_rate=params.get("sensor_rate"), sensor_latency=params.get("sensor_latency", 0.0))
-    if spec.get("plant", "model") == "mujoco":
-        frame = airframe(spec.get("airframe", "generic"))
-        if turbulence is not None:  # the wind acts through the airframe's drag
-            kwargs["drag"] = frame.drag
+                  sensor_rate=params.get("sensor_rate"), sensor_latency=params.get("sensor_latency", 0.0),
+                  mean_wind=mean_wind)
+    frame = airframe(spec.get("airframe", "generic"))
+    if spec.get("drag", "on") == "off":
+        kwargs["drag"] = False
+    elif turbulence is not None or any(mean_wind):  # the wind acts through the airframe's drag
+        kwargs["drag"] = frame.drag
+    if spec.get("plant", "model") == "mujoco":  # rigid vehicles: their airframe's drag, in still air too
         plant = MujocoPlant(vehicles=spec.get("vehicles", "point"), timestep=params.get("engine_step", 1e-4),
                             quadrotor=frame.quadrotor(), **kwargs)
     else:

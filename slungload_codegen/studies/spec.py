@@ -40,9 +40,15 @@ AXES = {
     "traj_height": ("m", (-math.inf, math.inf)),
     "traj_amplitude": ("m", (-math.inf, math.inf)),
     "load_mass_factor": ("1", (0.0, math.inf)),
-    "wind_x": ("N", (-math.inf, math.inf)),
+    "load_force_x": ("N", (-math.inf, math.inf)),  # a steady force on the load
+    "load_force_y": ("N", (-math.inf, math.inf)),
+    "load_force_z": ("N", (-math.inf, math.inf)),
+    "wind_x": ("N", (-math.inf, math.inf)),  # the earlier name of load_force_*: a force [N], not a wind speed
     "wind_y": ("N", (-math.inf, math.inf)),
     "wind_z": ("N", (-math.inf, math.inf)),
+    "mean_wind_x": ("m/s", (-math.inf, math.inf)),  # a steady wind, acting through drag
+    "mean_wind_y": ("m/s", (-math.inf, math.inf)),
+    "mean_wind_z": ("m/s", (-math.inf, math.inf)),
     "thrust_limit": ("N", (0.0, math.inf)),
     "noise_std": ("m, m/s", (-1e-300, math.inf)),
     "gust_x": ("N", (-math.inf, math.inf)),  # a force on the load for gust_duration s from gust_start
@@ -64,16 +70,16 @@ GUST_KEYS = ("gust_x", "gust_y", "gust_z", "gust_start", "gust_duration")  # one
 MAX_RUNS = 1_000_000  # the most runs one sweep spec may ask for (its rows are held in memory)
 SPEC_KEYS = {"name", "t_final", "dt", "method", "sample", "n", "seed", "converge_tol", "axes", "fixed", "plot",
              "chunk_size", "attitude", "params", "plant", "vehicles", "cables", "turbulence", "turbulence_intensity",
-             "airframe"}
+             "airframe", "rejection", "drag"}
 # keys whose value is a word, not a number: written at the top of a spec or, as a convenience, under [fixed]
-WORD_KEYS = ("plant", "vehicles", "cables", "turbulence", "turbulence_intensity", "airframe")
+WORD_KEYS = ("plant", "vehicles", "cables", "turbulence", "turbulence_intensity", "airframe", "rejection", "drag")
 # the words' defaults (the defaults of both validators); not in a spec's hash: earlier folders still resume
 _WORD_DEFAULTS = {"plant": "model", "vehicles": "point", "cables": "taut", "turbulence": "none",
-                  "turbulence_intensity": "light", "airframe": "generic"}
+                  "turbulence_intensity": "light", "airframe": "generic", "rejection": "none", "drag": "on"}
 # a scenario (one run: ``slungload simulate --scenario FILE``) is a sweep spec without axes
 # in the order a scenario file is written (``[fixed]``, a table, last)
 SCENARIO_KEYS = ("name", "t_final", "dt", "method", "seed", "attitude", "plant", "vehicles", "cables", "turbulence",
-                 "turbulence_intensity", "airframe", "backend", "params", "fixed")
+                 "turbulence_intensity", "airframe", "rejection", "drag", "backend", "params", "fixed")
 
 
 def read_toml(path, what: str) -> dict:

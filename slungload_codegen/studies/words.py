@@ -5,7 +5,8 @@ from __future__ import annotations
 
 from ..errors import ParameterError
 
-__all__ = ["BACKENDS", "PLANTS", "CABLES", "TURBULENCE", "TURBULENCE_INTENSITIES", "VEHICLES", "check_plant"]
+__all__ = ["BACKENDS", "PLANTS", "CABLES", "TURBULENCE", "TURBULENCE_INTENSITIES", "VEHICLES", "REJECTION", "DRAG",
+           "check_plant"]
 
 BACKENDS = ("c", "numpy")  # the kernel backend a scenario runs on
 PLANTS = ("model", "mujoco")  # a scenario's plant: our model (perturbed or not), or the MuJoCo engine
@@ -14,6 +15,8 @@ CABLES = ("taut", "hybrid")
 TURBULENCE = ("none", "dryden")  # the wind's turbulence (Dryden: slc.Dryden, seeded by the spec's seed)
 TURBULENCE_INTENSITIES = ("light", "moderate", "severe")
 VEHICLES = ("point", "rigid")  # on MuJoCo: point masses (force controller) or quadrotors (attitude controller)
+REJECTION = ("none", "observer", "integral")  # the paper's law, or it with a disturbance estimate cancelled (§12)
+DRAG = ("on", "off")  # on: the airframe's drag (always on rigid vehicles, elsewhere where the air moves); off: none
 
 
 def check_plant(out: dict) -> None:
@@ -31,6 +34,23 @@ def check_plant(out: dict) -> None:
     if out["turbulence_intensity"] not in TURBULENCE_INTENSITIES:
         raise ParameterError(f"turbulence_intensity must be one of {TURBULENCE_INTENSITIES}; got "
                              f"{out['turbulence_intensity']!r}")
+    if out.get("rejection", "none") not in REJECTION:
+        raise ParameterError(f"rejection must be one of {REJECTION}; got {out['rejection']!r}")
+    if out.get("drag", "on") not in DRAG:
+        raise ParameterError(f"drag must be one of {DRAG}; got {out['drag']!r}")
+    wind = [k for k in ("mean_wind_x", "mean_wind_y", "mean_wind_z") if k in out["fixed"] or k in out.get("axes", {})]
+    if out.get("drag", "on") == "off" and (wind or out["turbulence"] != "none"):
+        raise ParameterError("drag = 'off' with a mean wind or turbulence: without drag the air cannot act on the "
+                             "bodies (drop one of them)")
+    forces = [k for k in ("wind_x", "wind_y", "wind_z", "load_force_x", "load_force_y", "load_force_z")
+              if k in out["fixed"] or k in out.get("axes", {})]
+    if any(k.startswith("wind_") for k in forces) and any(k.startswith("load_force_") for k in forces):
+        raise ParameterError("give the force on the load as load_force_* (wind_* is its earlier name), not both")
+    if out.get("rejection", "none") != "none" and not ("control_rate" in out["fixed"] or "control_rate" in
+                                                       out.get("axes", {})):
+        raise ParameterError(f"rejection = {out['rejection']!r} steps its disturbance estimate once per sample: it "
+                             "runs sampled-data control; give a control rate (--control-rate HZ, or control_rate "
+                             "under [fixed])")
     if out["turbulence"] == "none" and out["turbulence_intensity"] != "light":
         raise ParameterError(f"turbulence_intensity = {out['turbulence_intensity']!r} is the Dryden turbulence's: it "
                              "needs turbulence = 'dryden' (--turbulence dryden)")
