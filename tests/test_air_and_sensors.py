@@ -192,7 +192,7 @@ def test_the_command_line_flies_in_turbulence_with_a_late_sensor_and_records_it(
     assert done.returncode == 0, done.stderr
     plant = json.loads((out / "summary.json").read_text())["provenance"]["plant"]
     assert plant["turbulence"]["model"].startswith("dryden") and plant["turbulence"]["intensity"] == "light"
-    assert plant["sensor"] == {"rate_hz": None, "latency_s": 0.005} and plant["drag"]["c_xy"] == 0.7
+    assert plant["sensor"] == {"rate_hz": None, "latency_s": 0.005} and plant["drag"]["c_xy"] == [0.3234, 0.3878]
     assert plant["motors"]["tau"] == 0.03 and plant["motors"]["k_f"] == slc.Motors().k_f  # rotors and motors
     assert plant["inner_loop"]["loop"] == "geometric" and plant["inner_loop"]["k_R"] == slc.Quadrotor().k_R
     assert "turbulence = \"dryden\"" in (out / "scenario.toml").read_text()

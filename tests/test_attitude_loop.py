@@ -103,13 +103,14 @@ def test_a_steadily_turning_thrust_direction_is_tracked_exactly():
 
 
 def test_the_geometric_loop_meets_the_paper_claims_on_mujoco_at_100_hz():
-    """SPEC §9's claims on rigid quadrotors with the default motors, sampled at 100 Hz: the final
-    error under 1 cm and |ψ(10 s)| under 0.1 deg (measured 0.26 cm and 0.025 deg; the thrust-direction
-    + rate loop, Quadrotor(loop='rate'), gives 0.81 cm and 0.124 deg)."""
+    """SPEC §9's claims on rigid quadrotors with the default motors, sampled at 100 Hz, in the paper's
+    world (no drag): the final error under 1 cm and |ψ(10 s)| under 0.1 deg (measured 0.26 cm and 0.025 deg;
+    the thrust-direction + rate loop, Quadrotor(loop='rate'), gives 0.81 cm and 0.124 deg).  With the
+    airframe's drag on (the default since issue 32) the paper's law drifts: tests/test_rejection.py."""
     P = slc.Params()
     att = slc.AttitudeController(P)
     res = slc.simulate(att, slc.paper_initial_state(P, attitude=True), t_final=10.0, control_rate=100,
-                       plant=slc.MujocoPlant(vehicles="rigid"))
+                       plant=slc.MujocoPlant(vehicles="rigid", drag=False))
     assert res.status.ok and res.slack == ()
     assert not res.saturated.any()
     err = np.linalg.norm(res.z[-1, Z.p] - att.trajectory.position(10.0))

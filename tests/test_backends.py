@@ -40,7 +40,11 @@ def _random_args(kernel, rng, n):
            "v": np.concatenate([rng.uniform(10, 30, (n, 2)), rng.normal(0, 1, (n, 6))], axis=1),
            "zdot": rng.normal(0, 1, (n, 18)), "xdot": rng.normal(0, 1, (n, 16)), "nudot": rng.normal(0, 1, (n, 6)),
            "jets_dot": rng.normal(size=(n, 15)), "f": rng.normal(0, 2, (n, 9)),
-           "taut": rng.integers(0, 2, (n, 2)).astype(float), "target": rng.normal(0, 1, (n, 2))}
+           "taut": rng.integers(0, 2, (n, 2)).astype(float), "target": rng.normal(0, 1, (n, 2)),
+           # disturbance rejection (docs/math.md §12): estimates, their rates, the observer's state and settings
+           "dhat": rng.normal(0, 0.5, (n, 8)), "dhat_rate": rng.normal(0, 0.5, (n, 8)),
+           "dhat_acc": rng.normal(0, 0.5, (n, 8)), "b": rng.normal(0, 3, (n, 8)), "obs": rng.normal(0, 1, (n, 32)),
+           "observer": np.column_stack([rng.uniform(2, 30, n), rng.uniform(2, 30, n), rng.uniform(1e-3, 0.05, n)])}
     return [out[a["name"]] if a["name"] != "jets" else rng.normal(size=(n, a["size"])) for a in kernel["inputs"]]
 
 
@@ -73,7 +77,7 @@ def derived():
 # lambdify; tests/test_controllers.py checks it against the chain of the three kernels tested here
 EXPRESSION_KERNELS = [k["name"] for k in slc.load_kernels("numpy").manifest["kernels"]
                       if not k["composite"] and not k["name"].endswith("_rate")
-                      and k["name"] != "closed_loop_input_closed_form"]
+                      and k["name"] not in ("closed_loop_input_closed_form", "closed_loop_input_rejecting_closed_form")]
 
 
 @pytest.mark.parametrize("name", EXPRESSION_KERNELS)

@@ -5,6 +5,8 @@ eigenvalues, the paper law's 1.4 N authority, and a thrust limit that must not w
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -22,29 +24,38 @@ def _error(ctrl, res):
 
 
 # --- the observer alone ------------------------------------------------------------------------------
-def _textbook_step(state, y, b, omega, h):
-    """One step of the current estimator of y' = b + d, d' = r, r' = 0 with the error's map (I - K C) Phi
-    given its triple eigenvalue q = exp(-omega h) (the gains solved here from the characteristic polynomial
-    by NumPy, not taken from derive/rejection.py)."""
-    q = np.exp(-omega * h)
-    Phi = np.array([[1.0, h, h * h / 2], [0.0, 1.0, h], [0.0, 0.0, 1.0]])
-    # det(lambda I - (I - K C) Phi) = (lambda - q)^3: three linear equations in K, solved numerically
-    target = np.poly([q, q, q])
-    A = np.zeros((3, 3))
-    base = np.poly(Phi)  # the polynomial with K = 0
-    for j in range(3):
-        K = np.zeros(3)
-        K[j] = 1.0
-        M = (np.eye(3) - np.outer(K, [1.0, 0.0, 0.0])) @ Phi
-        A[:, j] = (np.poly(M) - base)[1:]  # the coefficients are affine in K
-    K = np.linalg.solve(A, (target - base)[1:])
-    pred = Phi @ state + np.array([h * b, 0.0, 0.0])
-    return pred + K * (y - pred[0]), K, q
+ORDER = 4  # the observer's model per channel: y' = b + d, d' = r, r' = s, s' = 0
 
 
-def test_the_observers_gains_put_its_error_at_the_designed_triple_eigenvalue():
+def _phi(h):
+    """The exact transition of the chain of integrators (y, d, r, s) over h."""
+    Phi = np.eye(ORDER)
+    for i in range(ORDER):
+        for j in range(i + 1, ORDER):
+            Phi[i, j] = h ** (j - i) / math.factorial(j - i)
+    return Phi
+
+
+def _textbook_gains(omega, h):
+    """K of the current estimator whose error map (I - K C) Phi has the ORDER-fold eigenvalue exp(-omega h):
+    the characteristic polynomial is affine in K, so its coefficients are solved for numerically here (not
+    taken from derive/rejection.py's closed form)."""
+    q, Phi = np.exp(-omega * h), _phi(h)
+    C = np.eye(ORDER)[0]
+    base = np.poly(Phi)
+    A = np.column_stack([(np.poly((np.eye(ORDER) - np.outer(e, C)) @ Phi) - base)[1:] for e in np.eye(ORDER)])
+    return np.linalg.solve(A, (np.poly([q] * ORDER) - base)[1:]), q
+
+
+def _textbook_step(state, y, b, K, h):
+    pred = _phi(h) @ state + np.r_[h * b, np.zeros(ORDER - 1)]
+    return pred + K * (y - pred[0])
+
+
+def test_the_observers_gains_put_its_error_at_the_designed_eigenvalue():
     kernels = slc.load_kernels("numpy")
     h, omega = 0.01, 12.0
+    K, q = _textbook_gains(omega, h)
     x = np.zeros(16)
     x[X.n] = [0.0, 0.0, 1.0]
     obs = np.zeros(OBS.size)
@@ -53,45 +64,44 @@ def test_the_observers_gains_put_its_error_at_the_designed_triple_eigenvalue():
     # a step disturbance on every channel, measured exactly: y_k = y_{k-1} + h (b + d)
     d = np.array([0.3, -0.2, 0.5, 1.0, -0.7, 0.0, 0.4, -0.9])
     y = np.zeros(8)
-    ref = [np.zeros(3) for _ in range(8)]
+    ref = [np.zeros(ORDER) for _ in range(8)]
     for _ in range(60):
         y = y + h * (b + d)
         x[RATES] = y
         obs = kernels.rejection_observer_step(x, b, obs, settings)
-        for i in range(8):
-            ref[i], K, q = _textbook_step(ref[i], y[i], b[i], omega, h)
+        ref = [_textbook_step(ref[i], y[i], b[i], K, h) for i in range(8)]
+    blocks = (OBS.y, OBS.d, OBS.r, OBS.s)
     for i in range(8):
-        assert np.allclose([obs[OBS.y][i], obs[OBS.d][i], obs[OBS.r][i]], ref[i], rtol=1e-9, atol=1e-12)
-    M = (np.eye(3) - np.outer(K, [1.0, 0.0, 0.0])) @ np.array([[1.0, h, h * h / 2], [0.0, 1.0, h], [0.0, 0.0, 1.0]])
-    assert np.allclose(np.linalg.eigvals(M), q, atol=1e-4)  # a triple root: eigvals finds it to ~eps^(1/3)
-    # the closed form of a triple eigenvalue: the estimate's error after k steps is q^k times a quadratic in k
-    err = []
-    state = np.zeros(3)
-    yy = 0.0
+        assert np.allclose([obs[blk][i] for blk in blocks], ref[i], rtol=1e-9, atol=1e-12)
+    M = (np.eye(ORDER) - np.outer(K, np.eye(ORDER)[0])) @ _phi(h)
+    assert np.allclose(np.linalg.eigvals(M), q, atol=1e-3)  # a 4-fold root: eigvals finds it to ~eps^(1/4)
+    # the closed form of a 4-fold eigenvalue: the estimate's error after k steps is q^k times a cubic in k
+    state, yy, err = np.zeros(ORDER), 0.0, []
     for _ in range(30):
         yy += h * 1.0
-        state, _, _ = _textbook_step(state, yy, 0.0, omega, h)
+        state = _textbook_step(state, yy, 0.0, K, h)
         err.append(state[1] - 1.0)
     k = np.arange(1, 31)
-    coef = np.polyfit(k, np.array(err) / q**k, 2)
+    coef = np.polyfit(k, np.array(err) / q**k, 3)
     assert np.allclose(np.polyval(coef, k) * q**k, err, atol=1e-12)
 
 
-def test_a_ramp_disturbance_is_estimated_without_steady_error():
+def test_a_ramp_and_a_parabola_are_estimated_without_steady_error():
     kernels = slc.load_kernels("c")
     h, omega = 0.01, 15.0
     x = np.zeros(16)
     x[X.n] = [0.0, 0.0, 1.0]
     obs, b, y = np.zeros(OBS.size), np.full(8, 0.2), np.zeros(8)
-    rate = np.linspace(-1.0, 1.0, 8)
+    rate, acc = np.linspace(-1.0, 1.0, 8), np.linspace(0.5, -0.5, 8)
     settings = np.array([omega, omega, h])
     for k in range(400):
-        t0 = k * h
-        y = y + h * (b + rate * (t0 + h / 2))  # the exact increment of a ramp d = rate t over the step
+        t0 = k * h  # the exact increment of d = rate t + acc t^2/2 over the step
+        y = y + h * b + rate * ((t0 + h) ** 2 - t0**2) / 2 + acc * ((t0 + h) ** 3 - t0**3) / 6
         x[RATES] = y
         obs = kernels.rejection_observer_step(x, b, obs, settings)
     t = 400 * h
-    assert np.abs(obs[OBS.d] - rate * t).max() < 1e-8 and np.abs(obs[OBS.r] - rate).max() < 1e-8
+    assert np.abs(obs[OBS.d] - (rate * t + acc * t * t / 2)).max() < 1e-7
+    assert np.abs(obs[OBS.r] - (rate + acc * t)).max() < 1e-7 and np.abs(obs[OBS.s] - acc).max() < 1e-7
 
 
 def test_the_observer_finds_the_channels_true_disturbances_of_a_known_force():
@@ -139,15 +149,22 @@ def test_the_paper_scenario_holds_a_steady_load_force():
     assert res.status.ok and _error(ctrl, res)[-1] < 0.005
 
 
-def test_a_thrust_limit_does_not_wind_the_estimate_up():
-    """The paper scenario's transient asks up to ~26 N of vehicle 2; at a 23.5 N limit the rejecting law that
-    knows the limit (its prediction takes the applied forces) recovers, its estimate bounded by the true
-    disturbance's size; told nothing, the estimate takes the missing thrust for a disturbance."""
-    limit = slc.Plant(thrust_limit=23.5)
-    aware = slc.PaperController(P, rejection="observer", thrust_limit=23.5)
-    res = slc.simulate(aware, slc.paper_initial_state(P), t_final=12.0, control_rate=100, plant=limit)
-    assert res.status.ok and res.saturated.any() and _error(aware, res)[-1] < 0.01
-    assert np.abs(aware.estimate).max() < 0.5
+def test_a_run_driven_into_a_thrust_limit_recovers_without_windup():
+    """A 4 N downward gust on the load for 1 s at hover, vehicles limited to 24 N (vehicle 2 hovers at 22.6 N):
+    the thrust saturates.  The rejecting law that knows the limit predicts with the forces applied, so the
+    saturation is no disturbance to it (anti-windup) and it is back within 5 cm 2 s after the gust; told
+    nothing, its estimate takes the missing thrust for a disturbance and cancels it once the limit lets go:
+    an overshoot several times larger.  Both settle (the observer is no integrator of the error)."""
+    plant = slc.Plant(thrust_limit=24.0, force=slc.gust((0.0, 0.0, -4.0), 2.0, 1.0))
+    runs = {}
+    for name, kw in (("aware", dict(thrust_limit=24.0)), ("unaware", {})):
+        ctrl = slc.PaperController(P, trajectory=HOVER, rejection="observer", **kw)
+        res = slc.simulate(ctrl, slc.paper_initial_state(P), t_final=12.0, control_rate=100, plant=plant)
+        assert res.status.ok and res.saturated[200:300].any()
+        runs[name] = _error(ctrl, res)
+    at5 = 500  # 2 s after the gust
+    assert runs["aware"][at5] < 0.05 and runs["unaware"][at5] > 4 * runs["aware"][at5]
+    assert runs["aware"][-1] < 5e-4 and runs["unaware"][-1] < 5e-3
 
 
 def test_the_default_law_is_the_papers_bit_for_bit():
