@@ -96,20 +96,22 @@ class Gains:
 class RejectionGains:
     """The gains of disturbance rejection (docs/math.md §12): the observer's and the integral alternative's.
 
-    Design rule.  The observer puts each channel's estimation error at a triple pole ``−ω`` (discretely
-    ``exp(−ω h)``), a few times faster than the loop it serves and well inside the sample rate and the
-    sensor's latency: ``omega_p`` ≈ 3 √k_p for the load-velocity channels (the position loop's natural
-    frequency √k_p = 1.22 rad/s), ``omega_a`` for the angular ones (their laws' fastest, the cable angle's
-    √(k_θ/(θ*(π/4 − θ*))) = 2.97 rad/s); both keep ``ω h`` ≤ 0.1 at 100 Hz and ``ω τ`` ≤ 0.05 for a 5 ms
-    latency.  The integral alternative adds ``k_i_p ∫ e_p`` to the position loop (stable while
-    ``k_i_p < k_p k_v``, Routh) and ``k_i_a`` times the integrals of θ − θ* and ψ to the angular laws;
-    ``d_max`` [m/s², rad/s²] bounds either estimate (anti-windup: an estimate is frozen while the vehicles'
-    thrust is at its limit and never exceeds ``d_max``, about 2 g); the integrals also stop on an axis whose
-    position error is beyond the position loop's linear range s_p (the bounded loop saturates there).
+    Design rule.  The observer puts each channel's estimation error at a quadruple pole ``−ω`` (discretely
+    ``exp(−ω h)``), several times faster than the loop it serves and slow enough for the sample rate and the
+    sensor: ``omega_p`` = 10 rad/s ≈ 8 √k_p for the load-velocity channels (the position loop's natural
+    frequency √k_p = 1.22 rad/s), ``omega_a`` = 20 rad/s ≈ 7 times the angular laws' fastest (the cable
+    angle's √(k_θ/(θ*(π/4 − θ*))) = 2.97 rad/s); ``ω h`` ≤ 0.2 at 100 Hz and ``ω τ`` ≤ 0.1 for a 5 ms latency
+    (measured on rigid vehicles with a 5 ms, 1 mm sensor: 20 rad/s on the load's channels diverges).
+    ``tau_s`` [s] low-passes the observer's estimate of the disturbance's second derivative, the noisiest of
+    its states, before the law's U⁽²⁾ reads it.  The integral alternative adds ``k_i_p ∫ e_p`` to the position
+    loop (stable while ``k_i_p < k_p k_v``, Routh) and ``k_i_a`` times the integrals of θ − θ* and ψ to the
+    angular laws.  ``d_max`` [m/s², rad/s²] bounds either estimate (about 2 g); the integrals stop while a
+    thrust limit is active and on an axis whose error is beyond its loop's linear range (anti-windup).
     """
 
     omega_p: float = 10.0
     omega_a: float = 20.0
+    tau_s: float = 0.1
     k_i_p: float = 0.2
     k_i_a: float = 0.2
     d_max: float = 20.0

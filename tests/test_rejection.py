@@ -122,7 +122,7 @@ def test_the_observer_finds_the_channels_true_disturbances_of_a_known_force():
 def test_a_force_beyond_the_paper_laws_authority_is_held_and_the_error_decays_at_its_eigenvalue():
     """2.5 N on the load at hover: beyond the bounded loop's k_p s_p authority (about 1.4 N on 3.9 kg) the
     paper's law runs away; the rejecting law holds, and once the observer has converged (poles at -15 rad/s)
-    the error decays at the position loop's closed-form rate, Re(s) = -k_v/2 of s^2 + k_v s + k_p."""
+    the error decays at the position loop's closed-form rate, Re(s) = -k_v/2 of s^2 + k_v s + k_p (docs/math.md §12)."""
     force = slc.Plant(force=[2.5, 0, 0, 0, 0, 0, 0, 0, 0])
     paper = slc.PaperController(P, trajectory=HOVER)
     lost = slc.simulate(paper, slc.paper_initial_state(P), t_final=20.0, control_rate=100, plant=force)
@@ -135,10 +135,8 @@ def test_a_force_beyond_the_paper_laws_authority_is_held_and_the_error_decays_at
     decay = G.k_v / 2  # s^2 + k_v s + k_p: Re = -k_v/2 (underdamped: k_v^2 < 4 k_p)
     assert G.k_v**2 < 4 * G.k_p
     t = res.t
-    window = (t >= 9.0) & (t <= 15.0)
-    # the envelope of an underdamped decay: the peaks of |e| fall as exp(-decay t)
-    peaks = [i for i in np.flatnonzero(window)[1:-1] if e[i] >= e[i - 1] and e[i] >= e[i + 1]]
-    slope = np.polyfit(t[peaks], np.log(e[peaks]), 1)[0]
+    window = (t >= 8.0) & (t <= 12.5)  # after the observer's and the attitude's transients, above the rounding floor
+    slope = np.polyfit(t[window], np.log(e[window]), 1)[0]  # |e| falls as exp(-decay t), oscillating about it
     assert abs(-slope / decay - 1) < 0.15, (slope, decay)
 
 
@@ -190,3 +188,86 @@ def test_bad_rejection_settings_are_named(make, match):
 def test_a_stateful_law_refuses_continuous_feedback():
     with pytest.raises(slc.ParameterError, match="stateful .* runs sampled-data control only"):
         slc.simulate(slc.PaperController(rejection="observer"), slc.paper_initial_state(), t_final=0.1, dt=0.01)
+
+
+# --- wind and drag a user can say (issue 32) ------------------------------------------------------
+def _hover_forces():
+    """Hover forces for the paper's system at rest: each vehicle its weight and its share of the load."""
+    g = np.array([0.0, 0.0, P.g])
+    return slc.controller(lambda t, z: np.concatenate([(P.m1 + P.w1 * P.m) * g, (P.m2 + P.w2 * P.m) * g]),
+                          state_width=18)
+
+
+@pytest.mark.parametrize("plant_cls", [slc.Plant, slc.MujocoPlant], ids=["model", "mujoco"])
+def test_a_mean_wind_carries_a_free_system_along_at_its_speed(plant_cls):
+    """Hover thrusts and a 2 m/s wind acting through drag: the only horizontal force is drag, so the centre of
+    mass accelerates until it moves with the air, at the rate the drag coefficients set: M v' = -C (v - w)."""
+    drag = slc.Drag(c_xy=1.5, c_z=1.5, load=0.5)
+    res = slc.simulate(_hover_forces(), slc.paper_initial_state(P), t_final=10.0, control_rate=100, P=P,
+                       plant=plant_cls(drag=drag, mean_wind=(2.0, 0.0, 0.0)))
+    assert res.status.ok, res.status
+    m = np.array([P.m, P.m1, P.m2])
+    v = (m[0] * res.z[:, 9:12] + m[1] * res.z[:, 12:15] + m[2] * res.z[:, 15:18]) / m.sum()
+    tau = m.sum() / (2 * 1.5 + 0.5)  # [s] the time constant of the centre of mass's speed
+    want = 2.0 * (1 - np.exp(-res.t / tau))
+    # to 1 % of the wind (the bodies swing relative to each other, and drag acts on each one's own speed)
+    assert np.abs(v[:, 0] - want).max() < 0.01 * 2.0 and np.abs(v[:, 1]).max() < 0.01 * 2.0
+
+
+def test_the_generic_airframes_drag_is_rotorpys_rule_at_its_own_hover():
+    """RotorPy (rotorpy/vehicles/hummingbird_params.py): k_d = 1.19e-4 and k_z = 2.32e-4 N s/m per rad/s of
+    summed rotor speed; the generic vehicles hover on four rotors of k_f = 8.5e-6 N/(rad/s)^2 carrying their
+    weight and their share w_i of the load."""
+    frame = slc.airframe("generic")
+    k_f = frame.motors.k_f
+    for i, (mi, wi) in enumerate(((P.m1, P.w1), (P.m2, P.w2))):
+        speed = 4 * np.sqrt((mi + wi * P.m) * P.g / (4 * k_f))
+        assert np.allclose(frame.drag.vehicle(i), [1.19e-4 * speed, 1.19e-4 * speed, 2.32e-4 * speed], rtol=2e-4)
+    assert frame.drag == slc.Drag() and frame.quadrotor().drag == slc.Drag()
+
+
+def test_rigid_vehicles_feel_their_drag_in_still_air_and_drag_off_removes_it():
+    plain = slc.MujocoPlant(vehicles="rigid")
+    assert plain.drag_model() == slc.Drag() and slc.MujocoPlant(vehicles="rigid", drag=False).drag_model() is None
+    assert slc.MujocoPlant().drag_model() is None and slc.Plant().drag_model() is None  # point masses in still air
+    assert slc.Plant(mean_wind=(1.0, 0.0, 0.0)).drag_model() == slc.Drag()  # moving air acts through drag
+    with pytest.raises(slc.ParameterError, match="without drag the air cannot act"):
+        slc.Plant(drag=False, mean_wind=(1.0, 0.0, 0.0))
+    with pytest.raises(slc.ParameterError, match="mean_wind must be a finite"):
+        slc.Plant(mean_wind="east")
+
+
+def test_rigid_vehicles_on_mujoco_hold_their_course_in_still_air_with_drag():
+    """The airframe's drag alone (still air) drags the paper's law ~44 cm off the circle on rigid vehicles; the
+    rejecting law holds it to ~1.4 cm at a 1 ms engine step (docs/robustness.md has the 0.1 ms numbers)."""
+    zb0 = slc.paper_initial_state(P, attitude=True)
+    out = {}
+    for name, rej in (("paper", None), ("observer", "observer")):
+        ctrl = slc.AttitudeController(P, rejection=rej, off_manifold="project")
+        res = slc.simulate(ctrl, zb0, t_final=10.0, control_rate=100, plant=slc.MujocoPlant(vehicles="rigid",
+                                                                                           timestep=1e-3))
+        assert res.status.ok
+        out[name] = (_error(ctrl, res)[-1], abs(np.degrees(res.x[-1, X.psi])))
+    assert out["paper"][0] > 0.2 and out["observer"][0] < 0.03 and out["observer"][1] < 0.1
+
+
+def test_the_command_line_flies_in_wind_with_rejection_and_records_it(tmp_path, capsys):
+    import json
+
+    from slungload_codegen.cli import load_scenario, main
+
+    out = tmp_path / "run"
+    assert main(["simulate", "--control-rate", "100", "--rejection", "observer", "--mean-wind", "1", "0", "0",
+                 "--load-force", "0.5", "0", "0", "--t-final", "2", "--no-figures", "--out", str(out)]) == 0
+    info = json.loads((out / "summary.json").read_text())["provenance"]
+    assert info["rejection"]["estimator"] == "observer" and info["rejection"]["gains"]["omega_p"] == 10.0
+    assert info["plant"]["mean_wind_m_s"] == [1.0, 0.0, 0.0] and info["plant"]["load_force_x"] == 0.5
+    assert "drag" in info["plant"]  # the moving air acts through the airframe's drag
+    scenario = load_scenario(out / "scenario.toml")
+    assert scenario["rejection"] == "observer" and scenario["fixed"]["mean_wind_x"] == 1.0
+    assert main(["simulate", "--wind", "0.5", "0", "0", "--t-final", "0.1", "--no-figures",
+                 "--out", str(tmp_path / "old")]) == 0
+    assert "--wind is a force on the load [N] (its new name: --load-force)" in capsys.readouterr().err
+    assert main(["simulate", "--rejection", "observer", "--t-final", "0.1", "--no-figures",
+                 "--out", str(tmp_path / "nope")]) == 2
+    assert "runs sampled-data control; give a control rate" in capsys.readouterr().err

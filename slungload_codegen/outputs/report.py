@@ -33,8 +33,10 @@ def provenance(scenario: dict | None, ctrl, res, backend: str, argv, plant=None)
             h.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
     fixed = scenario["fixed"] if scenario else {}
     traj = {k[len("traj_"):]: v for k, v in fixed.items() if k.startswith("traj_")}
-    record = {k: v for k, v in fixed.items() if k in ("load_mass_factor", "wind_x", "wind_y", "wind_z", "noise_std",
-                                                       "thrust_limit", "sensor_rate", "sensor_latency", *GUST_KEYS)}
+    record = {k: v for k, v in fixed.items() if k in ("load_mass_factor", "vehicle_mass_factor", "wind_x", "wind_y",
+                                                       "wind_z", "load_force_x",
+                                                       "load_force_y", "load_force_z", "noise_std", "thrust_limit",
+                                                       "sensor_rate", "sensor_latency", *GUST_KEYS)}
     record["engine"] = scenario["plant"] if scenario else res.plant
     if plant is not None:
         record.update(_plant_record(plant))
@@ -57,12 +59,23 @@ def provenance(scenario: dict | None, ctrl, res, backend: str, argv, plant=None)
         "trajectory": {"name": "paper", **traj} if scenario else None,  # trajectories.paper(**its parameters)
         "plant": record,
         "controller": type(ctrl).__name__,
+        "rejection": _rejection_record(ctrl),
         "method": res.method, "dt": res.dt, "control_rate_hz": res.control_rate, "substeps": res.substeps,
         "backend": backend,
         "version": __version__,
         "generated": {"source_hash": manifest()["source_hash"], "files_sha256": h.hexdigest()},
         "command": ["slungload", *argv] if scenario else list(sys.argv if argv is None else argv),
     }
+
+
+def _rejection_record(ctrl) -> dict | None:
+    """The rejecting law's estimator and its gains (docs/math.md §12), None for the paper's law."""
+    rejection = getattr(ctrl, "rejection", None)
+    if rejection is None:
+        return None
+    limit = getattr(ctrl, "thrust_limit", None)
+    return {"estimator": rejection, "gains": asdict(ctrl.rejection_gains),
+            "thrust_limit_N": None if limit is None or not np.isfinite(limit).all() else np.asarray(limit).tolist()}
 
 
 def _plant_record(plant) -> dict:

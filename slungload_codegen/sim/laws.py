@@ -24,8 +24,6 @@ from .rejection import estimator
 
 __all__ = ["PaperController", "AttitudeController", "paper_initial_state"]
 
-_NO_ACCELERATION = np.zeros(8)  # the rejecting law's d̂'' (see _TrackingLaw._dhat)
-
 
 class _TrackingLaw:
     """What the paper's two laws share: model, gains, trajectory, backend and the manifold policy."""
@@ -82,11 +80,8 @@ class _TrackingLaw:
         return None if self.estimator is not None else self._c_stepper
 
     def _dhat(self, t, zm) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(d̂, its rate, 0): the law cancels the disturbance and its rate (the backstepping's U⁽¹⁾); the
-        observer's second derivative stays out of U⁽²⁾: measured on rigid vehicles, it excites their inner
-        loop (6–10 cm at 10 s instead of 1.4 cm) and amplifies the sensor's noise."""
-        d, rate, _ = self.estimator.estimate(float(t), self.kernels.state_transform(zm[: Z.size], self.P))
-        return d, rate, _NO_ACCELERATION
+        """(d̂, its rate, its second derivative low-passed): what the law cancels (docs/math.md §12)."""
+        return self.estimator.estimate(float(t), self.kernels.state_transform(zm[: Z.size], self.P))
 
     def jets(self, t) -> np.ndarray:
         """Trajectory jets ``(p*, …, p*^(jet_order))`` flattened in the kernels' order:

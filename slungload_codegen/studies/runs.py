@@ -65,7 +65,12 @@ def build_run(spec: dict, params: dict, backend: str = "c", noise_seed: int | No
     turbulence = (Dryden(spec.get("turbulence_intensity", "light"), seed=seed + 1)
                   if spec.get("turbulence", "none") == "dryden" else None)
     mean_wind = tuple(params.get(f"mean_wind_{a}", 0.0) for a in "xyz")
-    kwargs = dict(params=replace(P, m=P.m * params["load_mass_factor"]) if "load_mass_factor" in params else None,
+    true = {}
+    if "load_mass_factor" in params:
+        true["m"] = P.m * params["load_mass_factor"]
+    if "vehicle_mass_factor" in params:
+        true.update(m1=P.m1 * params["vehicle_mass_factor"], m2=P.m2 * params["vehicle_mass_factor"])
+    kwargs = dict(params=replace(P, **true) if true else None,
                   force=force, noise_std=params.get("noise_std", 0.0), seed=seed,
                   thrust_limit=params.get("thrust_limit", math.inf), turbulence=turbulence,
                   sensor_rate=params.get("sensor_rate"), sensor_latency=params.get("sensor_latency", 0.0),

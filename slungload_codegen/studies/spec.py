@@ -40,6 +40,7 @@ AXES = {
     "traj_height": ("m", (-math.inf, math.inf)),
     "traj_amplitude": ("m", (-math.inf, math.inf)),
     "load_mass_factor": ("1", (0.0, math.inf)),
+    "vehicle_mass_factor": ("1", (0.0, math.inf)),  # the true vehicles' masses, x the model's (the plant only)
     "load_force_x": ("N", (-math.inf, math.inf)),  # a steady force on the load
     "load_force_y": ("N", (-math.inf, math.inf)),
     "load_force_z": ("N", (-math.inf, math.inf)),
