@@ -35,7 +35,25 @@ def _inputs(meta, z, P, rng):
     return args
 
 
+def _noise(meta, args, rng):
+    """The C evaluation's rounding noise per output at these inputs (ECnoise, tests/numdiff.py): the outputs
+    at 7 points 1e-9 apart (relative) along a random direction of the state-like inputs, whose smooth part's
+    third differences vanish.  Where a state is ill-conditioned, a reordering of the same operations (CasADi's)
+    rounds differently by as much: the bound below grows with it instead of failing at random."""
+    from numdiff import noise
+
+    direction = [rng.choice([-1.0, 1.0], np.shape(a)) * 1e-9 * (1 + np.abs(a)) if meta["inputs"][i]["name"]
+                 not in ("P", "gains") else np.zeros(np.shape(a)) for i, a in enumerate(args)]
+    rows = []
+    for k in range(7):
+        out = getattr(C, meta["name"])(*[a + k * d for a, d in zip(args, direction)])
+        rows.append(out if isinstance(out, tuple) else (out,))
+    return [noise(np.stack([r[j] for r in rows])) for j in range(len(rows[0]))]
+
+
 def _compare(z, P, evaluate, tol):
+    """Every kernel's outputs equal C's to ``tol`` of their scale, plus 64 times the C evaluation's own
+    rounding noise at that state (measured, _noise)."""
     rng = np.random.default_rng(int(1e6 * abs(z[3])) % 2**32)
     for meta in C.manifest["kernels"]:
         args = _inputs(meta, z, P, rng)
@@ -43,9 +61,14 @@ def _compare(z, P, evaluate, tol):
         ours = ours if isinstance(ours, tuple) else (ours,)
         theirs = evaluate(meta["name"], args)
         theirs = theirs if isinstance(theirs, (tuple, list)) else (theirs,)
-        for o, a, b in zip(meta["outputs"], ours, theirs):
+        try:
+            sigma = _noise(meta, args, rng)
+        except slc.SlungloadError:  # a probe point left the kernel's domain: the plain bound
+            sigma = [0.0] * len(ours)
+        for o, a, b, s in zip(meta["outputs"], ours, theirs, sigma):
             b = np.array(b).reshape(a.shape)
-            assert np.abs(a - b).max() <= tol * (1 + np.abs(a).max()), (meta["name"], o["name"])
+            gap, bound = np.abs(a - b).max(), tol * (1 + np.abs(a).max()) + 64 * s
+            assert gap <= bound, (meta["name"], o["name"], gap, bound)
 
 
 @settings(max_examples=8)  # eager DM evaluation is slow; the equality is of operations, not of draws

@@ -60,8 +60,10 @@ def main(argv=None) -> int:
         rows.append(row)
         print(f"seed {seed:3d}: {row['summary']}; {row['tests']} tests tried {row['examples']} examples "
               f"({row['seconds']} s)", flush=True)
-        if row["returncode"]:
-            print(row["output"][-6000:])
+        if row["returncode"]:  # the failures themselves, not the statistics that follow them
+            text = row["output"]
+            start = text.find("= FAILURES =")
+            print(text[start if start >= 0 else 0:][:12000])
     total = sum(r["examples"] for r in rows)
     failed = [r["seed"] for r in rows if r["returncode"]]
     print(f"{len(rows)} seeded runs, {total} examples in all; "
