@@ -165,7 +165,7 @@ static double next(void) {
 static void fill(double *a, int n) { int i; for (i = 0; i < n; ++i) a[i] = next(); }
 
 int main(void) {
-    double in[8][64], out[8][256];
+    double in[12][64], out[12][256]; /* up to 12 arrays in and out: the rejecting rates take 9 */
     long k, n_valid;
     double z[18 * 6], u[6 * 6], T[2 * 6], jets[15 * 11];
     for (k = 0; k < ITERATIONS; ++k) {

@@ -59,7 +59,7 @@ def provenance(scenario: dict | None, ctrl, res, backend: str, argv, plant=None)
         "trajectory": {"name": "paper", **traj} if scenario else None,  # trajectories.paper(**its parameters)
         "plant": record,
         "controller": type(ctrl).__name__,
-        "rejection": _rejection_record(ctrl),
+        "rejection": _rejection_record(spec),
         "method": res.method, "dt": res.dt, "control_rate_hz": res.control_rate, "substeps": res.substeps,
         "backend": backend,
         "version": __version__,
@@ -68,13 +68,12 @@ def provenance(scenario: dict | None, ctrl, res, backend: str, argv, plant=None)
     }
 
 
-def _rejection_record(ctrl) -> dict | None:
+def _rejection_record(spec) -> dict | None:
     """The rejecting law's estimator and its gains (docs/math.md §12), None for the paper's law."""
-    rejection = getattr(ctrl, "rejection", None)
-    if rejection is None:
+    if spec.rejection is None:
         return None
-    limit = getattr(ctrl, "thrust_limit", None)
-    return {"estimator": rejection, "gains": asdict(ctrl.rejection_gains),
+    limit = spec.thrust_limit
+    return {"estimator": spec.rejection, "gains": asdict(spec.rejection_gains),
             "thrust_limit_N": None if limit is None or not np.isfinite(limit).all() else np.asarray(limit).tolist()}
 
 

@@ -84,6 +84,10 @@ class ControllerSpec:
     gains: object = field(default=None, compare=False, repr=False)
     stateful: bool = False
     reset: Callable | None = field(default=None, compare=False, repr=False)
+    # a rejecting law's estimator ("observer", "integral"), its gains and its model of the thrust limit
+    rejection: str | None = None
+    rejection_gains: object = field(default=None, compare=False, repr=False)
+    thrust_limit: object = field(default=None, compare=False, repr=False)
 
     def begin_run(self, sampled: bool) -> None:
         """A run starts: a stateful controller needs sampled-data control, and is reset."""
@@ -177,7 +181,10 @@ def describe(ctrl) -> ControllerSpec:
                           kernels=getattr(ctrl, "kernels", None), P=getattr(ctrl, "P", None),
                           G=getattr(ctrl, "G", None), trajectory=getattr(ctrl, "trajectory", None),
                           params=getattr(ctrl, "params", None), gains=getattr(ctrl, "gains", None),
-                          stateful=bool(getattr(ctrl, "stateful", False)), reset=getattr(ctrl, "reset", None))
+                          stateful=bool(getattr(ctrl, "stateful", False)), reset=getattr(ctrl, "reset", None),
+                          rejection=getattr(ctrl, "rejection", None),
+                          rejection_gains=getattr(ctrl, "rejection_gains", None),
+                          thrust_limit=getattr(ctrl, "thrust_limit", None))
 
 
 class FunctionController:
