@@ -148,7 +148,7 @@ extern "C" {
 #define SLUNGLOAD_HYBRID_MAX_EVENTS 64  /* more events than this in one plant step stop the run */
 #define SLUNGLOAD_DEFAULT_PARAMS {0.5, 1.4, 2.0, 0.5, 0.7, 0.4, 0.6, 9.81}  /* slungload_codegen.params.Params() (the paper's values): double P[SLUNGLOAD_P_SIZE] = SLUNGLOAD_DEFAULT_PARAMS; */
 #define SLUNGLOAD_DEFAULT_GAINS {0.5235987755982988, 1.2100000000000002, 2.2, 1.44, 1.92, 1.5, 1.7320508075688772, 0.6, 0.6, 0.1, 3.0, 2.4494897427831783, 100.0, 200.0, 2.5}  /* slungload_codegen.params.Gains() (the paper's values): double gains[SLUNGLOAD_GAINS_SIZE] = SLUNGLOAD_DEFAULT_GAINS; */
-#define SLUNGLOAD_DEFAULT_OMEGA_P 10.0  /* slungload_codegen.params.RejectionGains().omega_p [rad/s]: double observer[SLUNGLOAD_OBSERVER_SIZE] = {SLUNGLOAD_DEFAULT_OMEGA_P, SLUNGLOAD_DEFAULT_OMEGA_A, h}; */
+#define SLUNGLOAD_DEFAULT_OMEGA_P 7.0  /* slungload_codegen.params.RejectionGains().omega_p [rad/s]: double observer[SLUNGLOAD_OBSERVER_SIZE] = {SLUNGLOAD_DEFAULT_OMEGA_P, SLUNGLOAD_DEFAULT_OMEGA_A, h}; */
 #define SLUNGLOAD_DEFAULT_OMEGA_A 20.0  /* slungload_codegen.params.RejectionGains().omega_a [rad/s]: double observer[SLUNGLOAD_OBSERVER_SIZE] = {SLUNGLOAD_DEFAULT_OMEGA_P, SLUNGLOAD_DEFAULT_OMEGA_A, h}; */
 
 /* tensions: Cable tensions (T1, T2) that keep the flow tangent to the constraint manifold.

@@ -97,11 +97,15 @@ class RejectionGains:
     """The gains of disturbance rejection (docs/math.md §12): the observer's and the integral alternative's.
 
     Design rule.  The observer puts each channel's estimation error at a quadruple pole ``−ω`` (discretely
-    ``exp(−ω h)``), several times faster than the loop it serves and slow enough for the sample rate and the
-    sensor: ``omega_p`` = 10 rad/s ≈ 8 √k_p for the load-velocity channels (the position loop's natural
-    frequency √k_p = 1.22 rad/s), ``omega_a`` = 20 rad/s ≈ 7 times the angular laws' fastest (the cable
-    angle's √(k_θ/(θ*(π/4 − θ*))) = 2.97 rad/s); ``ω h`` ≤ 0.2 at 100 Hz and ``ω τ`` ≤ 0.1 for a 5 ms latency
-    (measured on rigid vehicles with a 5 ms, 1 mm sensor: 20 rad/s on the load's channels diverges).
+    ``exp(−ω h)``), several times faster than the loop it serves and slower than what it cannot see: the
+    sample rate, the sensor's latency and, on rigid vehicles, the inner attitude loop and the motors (1/τ_m =
+    33 rad/s), through which every force of the law arrives late.  ``omega_p`` = 7 rad/s ≈ 6 √k_p for the
+    load-velocity channels (the position loop's natural frequency √k_p = 1.22 rad/s), ``omega_a`` = 20 rad/s ≈
+    7 times the angular laws' fastest (the cable angle's √(k_θ/(θ*(π/4 − θ*))) = 2.97 rad/s); ``ω h`` ≤ 0.2
+    at 100 Hz and ``ω τ`` ≤ 0.1 for a 5 ms latency.  Measured on rigid vehicles with a 5 ms, 1 mm sensor
+    (docs/study/monte_carlo.md): 20 rad/s on the load's channels diverges, and 10 rad/s saturates the
+    rotors or loses the cable angle when the vehicles are up to 10 % lighter than the model (27 of 30
+    runs in light turbulence, against 1 of 30 at 7 rad/s); 5 rad/s is steadier still and 30 % less accurate.
     ``tau_s`` [s] low-passes the observer's estimate of the disturbance's second derivative, the noisiest of
     its states, before the law's U⁽²⁾ reads it.  The integral alternative adds ``k_i_p ∫ e_p`` to the position
     loop (stable while ``k_i_p < k_p k_v``, Routh) and ``k_i_a`` times the integrals of θ − θ* and ψ to the
@@ -109,7 +113,7 @@ class RejectionGains:
     thrust limit is active and on an axis whose error is beyond its loop's linear range (anti-windup).
     """
 
-    omega_p: float = 10.0
+    omega_p: float = 7.0
     omega_a: float = 20.0
     tau_s: float = 0.1
     k_i_p: float = 0.2

@@ -260,7 +260,7 @@ def test_the_command_line_flies_in_wind_with_rejection_and_records_it(tmp_path, 
     assert main(["simulate", "--control-rate", "100", "--rejection", "observer", "--mean-wind", "1", "0", "0",
                  "--load-force", "0.5", "0", "0", "--t-final", "2", "--no-figures", "--out", str(out)]) == 0
     info = json.loads((out / "summary.json").read_text())["provenance"]
-    assert info["rejection"]["estimator"] == "observer" and info["rejection"]["gains"]["omega_p"] == 10.0
+    assert info["rejection"]["estimator"] == "observer" and info["rejection"]["gains"]["omega_p"] == 7.0
     assert info["plant"]["mean_wind_m_s"] == [1.0, 0.0, 0.0] and info["plant"]["load_force_x"] == 0.5
     assert "drag" in info["plant"]  # the moving air acts through the airframe's drag
     scenario = load_scenario(out / "scenario.toml")

@@ -6,7 +6,8 @@ cancel it outside the bounded position loop (the generated ``closed_loop_input_r
 ``attitude_input_rejecting``).  Two estimators, measured side by side in ``docs/study/monte_carlo.md``:
 
 * :class:`ObserverEstimator` — the generated observer (kernel ``rejection_observer_step``): per channel
-  a ramp model of d, from the measured rates only, its error at a triple pole exp(−ω h);
+  a model of d as a parabola (d, its rate, its second derivative), from the measured rates only, its
+  error at a quadruple pole exp(−ω h);
 * :class:`IntegralEstimator` — integral action: d̂_v = k_i_p ∫ (p − p*), d̂_θ = k_i_a ∫ (θ − θ*),
   d̂_ψ = k_i_a ∫ ψ (nothing on ω').
 
