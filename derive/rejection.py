@@ -12,22 +12,26 @@ so that the channels' accelerations under an input u are ``b(z, u) = R(z, u) −
 and the plant's are b + d.
 
 *The observer* (per channel, from the measured rate y only: positions and velocities) models d as a
-ramp, y' = b + d, d' = r, r' = 0, and steps over the sample period h as the current estimator
-``x̂⁻ = Φ x̂ + Γ b``, ``x̂ = x̂⁻ + K (y − ŷ⁻)`` with Φ = [[1, h, h²/2], [0, 1, h], [0, 0, 1]]; K puts the
-three eigenvalues of the error's map (I − K C)Φ at q = exp(−ω_o h) (the continuous triple pole −ω_o):
+parabola, y' = b + d, d' = r, r' = s, s' = 0, and steps over the sample period h as the current
+estimator ``x̂⁻ = Φ x̂ + Γ b``, ``x̂ = x̂⁻ + K (y − ŷ⁻)`` with Φ the exact transition of that chain of
+integrators; K puts the four eigenvalues of the error's map (I − K C)Φ at q = exp(−ω_o h) (the
+continuous quadruple pole −ω_o):
 
-    k1 = 1 − q³,   k2 = 3 (1 − q)² (1 + q) / (2 h),   k3 = (1 − q)³ / h²
+    k1 = 1 − q⁴,   k2 = (1 − q)² (11 q² + 14 q + 11) / (6 h),   k3 = 2 (1 − q)³ (1 + q) / h²,
+    k4 = (1 − q)⁴ / h³
 
-(ω_o = ω_p for the three load-velocity channels, ω_a for the five angular ones).  A step or a ramp of d
-is then estimated with no steady error, along the closed form of that map (tests/test_rejection.py).
+(ω_o = ω_p for the three load-velocity channels, ω_a for the five angular ones).  A step, a ramp or a
+parabola of d is then estimated with no steady error, along the closed form of that map
+(tests/test_rejection.py).
 
 *The law* cancels d̂ where it enters, outside the saturations: in the position loop's desired thrust
 vector U = u_DI + γ − d̂_v (the jets' p̈* less d̂_v), and in the transformed input
 τ − Π(n) d̂_ω, τ_θ − d̂_θ, τ_ψ − d̂_ψ; then ū as ever.  Against a steady force the authority is then the
-vehicles' thrust, not k_p s_p.  Between samples the law reads d as the observer models it, the ramp
-d̂ + ṙ (t − t_k) (ṙ the estimate's rate, the observer's r̂): the backstepping's exact U⁽¹⁾ then has
-−ṙ_v (the jets' p*⁽³⁾ less ṙ_v), and the attitude law's u̇ the ramp's rate; without it the load's
-direction n lags n_c by ṙ_v/(|U| k_a) (0.2–0.3° and 2–3 cm under a 2.5 N force on the circle).
+vehicles' thrust, not k_p s_p.  Between samples the law reads d as the observer models it,
+d̂ + r̂ (t − t_k) + ŝ (t − t_k)²/2 (the runtime low-passes ŝ first): the backstepping's exact U⁽¹⁾ and
+U⁽²⁾ then have −r̂_v and −ŝ_v (the jets' p*⁽³⁾, p*⁽⁴⁾ less them), and the attitude law's u̇ the
+estimate's rate; without it the load's
+direction n lags n_c by r̂_v/(|U| k_a) (0.2–0.3° and 2–3 cm under a 2.5 N force on the circle).
 """
 
 from __future__ import annotations

@@ -11,7 +11,7 @@ paper's scenario (10 s) as sweeps (``slc.sweep``, one process per CPU) on
 in four airs, each flown by both laws (``rejection = "none"``, the paper's, and ``"observer"``,
 docs/math.md §12), with the same draws for both: light Dryden turbulence (MIL-HDBK-1797, its own seed
 per run; N runs), moderate turbulence (N/5), a mean wind of 0–5 m/s along x (N/5) and still air
-(N/5); and light turbulence once more with ``rejection = "integral"`` (N/5), the alternative the
+(N/5), and light turbulence and still air with the load's mass alone drawn (N/5 each); and light turbulence once more with ``rejection = "integral"`` (N/5), the alternative the
 observer was chosen over.  The engine runs its steps in C at a 1 ms step (the sweep key
 ``engine_step``; the plant's default is 0.1 ms).  It writes ``monte_carlo.png`` (the ECDFs of the
 final error, |ψ(10 s)|, the least tension and the peak thrust) and ``monte_carlo.md`` (quantiles,
@@ -42,6 +42,10 @@ AIRS = {  # name: (the spec's words and axes, the share of N runs)
     "moderate": ({"turbulence": "dryden", "turbulence_intensity": "moderate"}, 0.2),
     "mean wind": ({"axes": {**BASE["axes"], "mean_wind_x": {"low": 0.0, "high": 5.0}}}, 0.2),
     "still": ({}, 0.2),
+    # the issue's sets: the load's mass alone drawn, the vehicles' the model's
+    "light, load mass only": ({"turbulence": "dryden", "turbulence_intensity": "light",
+                               "axes": {"load_mass_factor": BASE["axes"]["load_mass_factor"]}}, 0.2),
+    "still, load mass only": ({"axes": {"load_mass_factor": BASE["axes"]["load_mass_factor"]}}, 0.2),
 }
 LAWS = ("none", "observer")
 PANELS = (("final_error", 100.0, "final error |p(10 s) − p*(10 s)| [cm]", True),
@@ -55,7 +59,7 @@ LAW_NAMES = {"none": "paper's law", "observer": "rejecting law (observer)", "int
 def spec_of(air: str, law: str, n: int) -> dict:
     words, share = AIRS[air]
     return {**BASE, **words, "rejection": law, "n": max(1, int(round(n * share))),
-            "name": f"monte-carlo-{air.replace(' ', '-')}-{law}"}
+            "name": f"monte-carlo-{air.replace(', ', '-').replace(' ', '-')}-{law}"}
 
 
 def _values(rows, key, scale):
@@ -106,8 +110,10 @@ def main(out_dir="docs/study", n=1000) -> int:
              "drag), flown by the attitude controller at 100 Hz with the sensor 5 ms late and 1 mm (1 mm/s) noise, "
              "the load's and the vehicles' masses each uniform within ±10 % of the model's; in light and moderate "
              "Dryden turbulence (MIL-HDBK-1797, a seed per run), a mean wind uniform in 0–5 m/s along x, and "
-             "still air; each set flown by the paper's law and by the rejecting law (docs/math.md §12) on the "
-             "same draws. Engine steps in C at 1 ms (the sweep key `engine_step`).", "",
+             "still air (and light turbulence and still air once more with the load's mass alone drawn, the vehicles' "
+             "the model's); each set flown by the paper's law and by the rejecting law (docs/math.md §12) on the "
+             "same draws, and light turbulence by the integral alternative too. Engine steps in C at 1 ms (the "
+             "sweep key `engine_step`).", "",
              "## Quantiles", "",
              "| quantity | air | law | runs | 5 % | 50 % | 95 % | max | saturated | slack |",
              "|---|---|---|---|---|---|---|---|---|---|"]

@@ -165,11 +165,41 @@ def test_a_run_driven_into_a_thrust_limit_recovers_without_windup():
     assert runs["aware"][-1] < 5e-4 and runs["unaware"][-1] < 5e-3
 
 
+def test_integral_action_removes_the_offset_of_a_force_within_the_paper_laws_authority():
+    """0.5 N on the load at hover, within the bounded loop's 1.4 N: the paper's law settles 24 cm off with the
+    cable angle at 27.3°; integral action (gated to the loops' linear ranges) brings both back: the position
+    error under 0.5 mm and θ within 1.5° of θ* = 30° after 30 s (measured 0.33 mm, 28.7°)."""
+    out = {}
+    for rej in (None, "integral"):
+        ctrl = slc.PaperController(P, trajectory=HOVER, rejection=rej)
+        res = slc.simulate(ctrl, slc.paper_initial_state(P), t_final=30.0, control_rate=100,
+                           plant=slc.Plant(force=[0.5, 0, 0, 0, 0, 0, 0, 0, 0]))
+        assert res.status.ok
+        out[rej] = (_error(ctrl, res)[-1], np.degrees(res.x[-1, X.theta]))
+    assert out[None][0] > 0.2 and abs(out[None][1] - 30.0) > 2.0
+    assert out["integral"][0] < 5e-4 and abs(out["integral"][1] - 30.0) < 1.5
+
+
 def test_the_default_law_is_the_papers_bit_for_bit():
     a = slc.simulate(slc.PaperController(P), slc.paper_initial_state(P), t_final=2.0, control_rate=100)
     b = slc.simulate(slc.PaperController(P, rejection=None), slc.paper_initial_state(P), t_final=2.0,
                      control_rate=100)
     assert np.array_equal(a.z, b.z) and np.array_equal(a.u, b.u)
+
+
+def test_an_outlier_measurement_moves_the_estimate_no_further_than_d_max():
+    """RejectionGains.d_max (documented: 20 m/s², about 2 g) bounds the estimate: a reading 100 m/s off (a
+    glitch of the sensor) takes that channel's d̂ to the bound, its rate to 0, and leaves the others alone."""
+    ctrl = slc.PaperController(P, rejection="observer")
+    z0 = slc.paper_initial_state(P)
+    x0 = ctrl.kernels.state_transform(z0, P)
+    ctrl.estimator.estimate(0.0, x0)
+    ctrl.estimator.applied(z0, np.zeros(6), False)
+    x1 = x0.copy()
+    x1[X.v] += [100.0, 0.0, 0.0]
+    d, r, _ = ctrl.estimator.estimate(0.01, x1)
+    assert d[0] == ctrl.rejection_gains.d_max == 20.0 and r[0] == 0.0
+    assert np.all(np.abs(d[1:]) < 1.0)
 
 
 @pytest.mark.parametrize("make, match", [
@@ -239,7 +269,7 @@ def test_rigid_vehicles_feel_their_drag_in_still_air_and_drag_off_removes_it():
 
 def test_rigid_vehicles_on_mujoco_hold_their_course_in_still_air_with_drag():
     """The airframe's drag alone (still air) drags the paper's law ~44 cm off the circle on rigid vehicles; the
-    rejecting law holds it to ~1.4 cm at a 1 ms engine step (docs/robustness.md has the 0.1 ms numbers)."""
+    rejecting law holds it to ~1.3 cm at a 1 ms engine step (docs/robustness.md has the numbers)."""
     zb0 = slc.paper_initial_state(P, attitude=True)
     out = {}
     for name, rej in (("paper", None), ("observer", "observer")):

@@ -45,6 +45,7 @@ FLOW, LAYOUT, SUMMARY = "derive/flow.py", "derive/layout.py", "slungload_codegen
 TURB, SCENE, VIEWER = "slungload_codegen/sim/turbulence.py", "slungload_codegen/outputs/scene.py", "slungload_codegen/outputs/viewer.py"
 FASTCALL_C, MJ_ENGINE = "slungload_codegen/kernels/fastcall.c", "slungload_codegen/sim/mujoco_engine.py"
 PRIVATE, STRICT = "slungload_codegen/kernels/private.py", "slungload_codegen/strict_json.py"
+REJ, REJ_SIM = "derive/rejection.py", "slungload_codegen/sim/rejection.py"
 SETUP, ANIMATION = "slungload_codegen/sim/setup.py", "slungload_codegen/outputs/animation.py"
 # files whose text becomes generated/ (a mutant there is re-derived and may be equivalent); the
 # runtime package's own files are used as they are
@@ -204,6 +205,19 @@ MUTANTS = [
     ("strict JSON: NaN kept as NaN", STRICT, "    if isinstance(value, float) and not math.isfinite(value):", "    if False:"),
     ("animation: a non-finite sample drawn", ANIMATION, "    if bad.any():\n        k = int(np.argmax(bad))",
      "    if False:\n        k = int(np.argmax(bad))"),
+    # --- disturbance rejection (docs/math.md §12) ---
+    ("rejection: the observer's k2 with 12 q^2", REJ, "(11 * q**2 + 14 * q + 11)", "(12 * q**2 + 14 * q + 11)"),
+    ("rejection: the prediction without the input's b", REJ, "h * (b[i] + d[i])", "h * d[i]"),
+    ("rejection: d-hat added to the jets, not cancelled", REJ, "jet[k][j] - part[j]", "jet[k][j] + part[j]"),
+    ("rejection: the estimate's rate not in the jets", REJ, "((2, d), (3, r), (4, a))", "((2, d), (4, a))"),
+    ("rejection: d-hat_omega cancelled without Pi(n)", REJ, "tau_bias = d_w - n * (n.T * d_w)[0]", "tau_bias = d_w"),
+    ("rejection: the disturbance's flow without vehicle 1's cable", REJ, "acc1 = d_v + l1 * (g1 * K.e[0] + b1 * K.a)",
+     "acc1 = d_v"),
+    ("rejection runtime: no anti-windup", REJ_SIM, "        if self.limited:  # anti-windup", "        if False:  # anti-windup"),
+    ("rejection runtime: the estimate unbounded", REJ_SIM, "return np.clip(dhat, -self.gains.d_max, self.gains.d_max)",
+     "return dhat"),
+    ("rejection runtime: s-hat unfiltered", REJ_SIM, "keep = np.exp(-h / self.gains.tau_s)", "keep = 0.0"),
+    ("rejection runtime: the integral's sign", REJ_SIM, "self.gains.k_i_p * e_p, 0.0)", "-self.gains.k_i_p * e_p, 0.0)"),
 ]
 
 IGNORE = shutil.ignore_patterns(".venv", ".git", "results", "build", ".pytest_cache", ".hypothesis", "__pycache__",
