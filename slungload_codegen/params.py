@@ -105,17 +105,17 @@ class RejectionGains:
     at 100 Hz and ``ω τ`` ≤ 0.1 for a 5 ms latency.  Measured on rigid vehicles with a 5 ms, 1 mm sensor
     (docs/study/monte_carlo.md): 20 rad/s on the load's channels diverges, and 10 rad/s saturates the
     rotors or loses the cable angle when the vehicles are up to 10 % lighter than the model (27 of 30
-    runs in light turbulence, against 1 of 30 at 7 rad/s); 5 rad/s is steadier still and 30 % less accurate.
-    ``tau_s`` [s] low-passes the observer's estimate of the disturbance's second derivative, the noisiest of
-    its states, before the law's U⁽²⁾ reads it.  The integral alternative adds ``k_i_p ∫ e_p`` to the position
-    loop (stable while ``k_i_p < k_p k_v``, Routh) and ``k_i_a`` times the integrals of θ − θ* and ψ to the
+    runs in light turbulence, against 1 of 30 at 7 rad/s); 5 rad/s is steadier still and 35 % less accurate.
+    The law reads the observer's second derivative ŝ as it is (a low pass of it changed nothing at 7 rad/s;
+    at 10 rad/s the raw ŝ excites the rigid vehicles' inner loop, one more reason for 7).  The integral
+    alternative adds ``k_i_p ∫ e_p`` to the position loop (stable while ``k_i_p < k_p k_v``, Routh) and
+    ``k_i_a`` times the integrals of θ − θ* and ψ to the
     angular laws.  ``d_max`` [m/s², rad/s²] bounds either estimate (about 2 g); the integrals stop while a
     thrust limit is active and on an axis whose error is beyond its loop's linear range (anti-windup).
     """
 
     omega_p: float = 7.0
     omega_a: float = 20.0
-    tau_s: float = 0.1
     k_i_p: float = 0.2
     k_i_a: float = 0.2
     d_max: float = 20.0

@@ -187,6 +187,39 @@ def test_the_default_law_is_the_papers_bit_for_bit():
     assert np.array_equal(a.z, b.z) and np.array_equal(a.u, b.u)
 
 
+def test_the_law_cancels_each_estimate_where_docs_math_12_says_it_enters():
+    """The documented contract of nu_rejecting, from outside its expressions: d̂_v enters only as p̈* − d̂_v (so
+    the law equals the paper's nu_cl on jets whose acceleration is shifted by −d̂_v, p*⁽³⁾ by −r̂_v and p*⁽⁴⁾ by
+    −ŝ_v), and the angular estimates as τ − Π(n) d̂_ω, τ_θ − d̂_θ, τ_ψ − d̂_ψ: a d̂_ω along n moves nothing."""
+    from slungload_codegen.layout import JETS, NU
+
+    k, G = slc.load_kernels(), slc.Gains().array()
+    rng = np.random.default_rng(7)
+    trajectory = slc.trajectories.paper()
+    for t in (0.3, 1.7, 4.2):
+        x = k.state_transform(slc.paper_initial_state(P), PA) + rng.normal(0, 0.02, 16)
+        x[X.n] /= np.linalg.norm(x[X.n])
+        x[X.omega] -= x[X.n] * (x[X.n] @ x[X.omega])
+        jets = trajectory.jets(t).reshape(-1)
+        d, r, a = rng.normal(0, 0.5, 8), rng.normal(0, 0.5, 8), rng.normal(0, 0.5, 8)
+        zero = np.zeros(8)
+        shifted = jets.copy()
+        shifted[JETS.d2] -= d[0:3]
+        shifted[JETS.d3] -= r[0:3]
+        shifted[JETS.d4] -= a[0:3]
+        want = k.nu_cl(x, shifted, PA, G)
+        n = x[X.n]
+        want[NU.tau] -= d[3:6] - n * (n @ d[3:6])
+        want[NU.tau_theta] -= d[6]
+        want[NU.tau_psi] -= d[7]
+        got = k.nu_rejecting(x, jets, d, r, a, PA, G)
+        assert np.allclose(got, want, rtol=1e-12, atol=1e-12)
+        along = zero.copy()
+        along[3:6] = n
+        assert np.allclose(k.nu_rejecting(x, jets, along, zero, zero, PA, G), k.nu_cl(x, jets, PA, G),
+                           rtol=1e-12, atol=1e-12)
+
+
 def test_an_outlier_measurement_moves_the_estimate_no_further_than_d_max():
     """RejectionGains.d_max (documented: 20 m/s², about 2 g) bounds the estimate: a reading 100 m/s off (a
     glitch of the sensor) takes that channel's d̂ to the bound, its rate to 0, and leaves the others alone."""

@@ -216,7 +216,7 @@ MUTANTS = [
     ("rejection runtime: no anti-windup", REJ_SIM, "        if self.limited:  # anti-windup", "        if False:  # anti-windup"),
     ("rejection runtime: the estimate unbounded", REJ_SIM, "return np.clip(dhat, -self.gains.d_max, self.gains.d_max)",
      "return dhat"),
-    ("rejection runtime: s-hat unfiltered", REJ_SIM, "keep = np.exp(-h / self.gains.tau_s)", "keep = 0.0"),
+    ("rejection: the estimate's second derivative not in the jets", REJ, "((2, d), (3, r), (4, a))", "((2, d), (3, r))"),
     ("rejection runtime: the integral's sign", REJ_SIM, "self.gains.k_i_p * e_p, 0.0)", "-self.gains.k_i_p * e_p, 0.0)"),
 ]
 

@@ -83,10 +83,7 @@ class ObserverEstimator(_Estimator):
         held = d != obs[OBS.d]
         obs[OBS.r], obs[OBS.s] = np.where(held, 0.0, obs[OBS.r]), np.where(held, 0.0, obs[OBS.s])
         obs[OBS.d] = d
-        # the second derivative, noisier than the rest, through a first-order low pass of tau_s
-        keep = np.exp(-h / self.gains.tau_s)
-        self.obs, self.dhat, self.rate = obs, d, obs[OBS.r].copy()
-        self.acc = keep * self.acc + (1 - keep) * obs[OBS.s]
+        self.obs, self.dhat, self.rate, self.acc = obs, d, obs[OBS.r].copy(), obs[OBS.s].copy()
 
 
 class IntegralEstimator(_Estimator):
