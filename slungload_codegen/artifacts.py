@@ -10,7 +10,7 @@ import threading
 from functools import cache
 from pathlib import Path
 
-__all__ = ["generated_dir", "manifest", "numpy_module"]
+__all__ = ["generated_dir", "manifest", "numpy_module", "runtime_hash"]
 
 _lock = threading.Lock()
 
@@ -29,6 +29,27 @@ def generated_dir() -> Path:
     if (installed / "manifest.json").exists():
         return installed
     raise FileNotFoundError(f"no generated kernels found (looked in {checkout} and {installed}); run `make derive`")
+
+
+def source_hash(folder: Path) -> str:
+    """SHA-256 of a package folder's sources (``*.py``, ``*.c``, ``*.toml``, ``*.html``, by path and bytes; its
+    ``generated/`` copy excluded)."""
+    import hashlib
+
+    digest = hashlib.sha256()
+    for path in sorted(Path(folder).rglob("*")):
+        rel = path.relative_to(folder)
+        if path.suffix in (".py", ".c", ".toml", ".html") and rel.parts[0] != "generated" and path.is_file():
+            digest.update(rel.as_posix().encode() + b"\0" + path.read_bytes() + b"\0")
+    return digest.hexdigest()
+
+
+@cache
+def runtime_hash() -> str:
+    """:func:`source_hash` of this runtime package: what, beside the kernels, computed a result.  A sweep
+    keeps it so that rows computed by another version of the laws, plants or estimators are never mixed in
+    (read once per process)."""
+    return source_hash(Path(__file__).resolve().parent)
 
 
 @cache

@@ -7,6 +7,7 @@ import os
 import stat
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -78,6 +79,34 @@ def test_a_folder_of_other_kernels_is_not_resumed(tmp_path):
     (out / "spec.json").unlink()
     with pytest.raises(slc.ParameterError, match="no spec.json records the kernels"):
         sweep(spec, out_dir=out)
+
+
+def test_a_folder_of_another_runtime_is_not_resumed(tmp_path):
+    """Nor rows of another version of the runtime package (a changed default gain computes other runs from
+    the same spec and the same kernels): its source hash is in spec.json, and a package's edited file changes
+    that hash."""
+    import shutil
+
+    from slungload_codegen.artifacts import runtime_hash, source_hash
+
+    out = tmp_path / "s"
+    spec = {"t_final": 0.2, "axes": AXIS}
+    sweep(spec, out_dir=out)
+    stamp = json.loads((out / "spec.json").read_text())
+    assert stamp["runtime"] == runtime_hash()
+    for runtime in ("fedcba9876543210" * 4, None):
+        changed = dict(stamp, runtime=runtime) if runtime else {k: v for k, v in stamp.items() if k != "runtime"}
+        (out / "spec.json").write_text(json.dumps(changed))
+        with pytest.raises(slc.ParameterError, match=r"another version of the runtime package \(source hash "
+                                                     + (r"fedcba987654" if runtime else r"not recorded")):
+            sweep(spec, out_dir=out)
+    package = Path(slc.__file__).parent
+    copy = tmp_path / "pkg"
+    shutil.copytree(package, copy, ignore=shutil.ignore_patterns("__pycache__", "generated"))
+    assert source_hash(copy) == runtime_hash()
+    params = copy / "params.py"
+    params.write_text(params.read_text().replace("omega_p: float = 7.0", "omega_p: float = 8.0"))
+    assert source_hash(copy) != runtime_hash()
 
 
 @pytest.mark.parametrize("content", ["", "[1, 2]", "{not json"])

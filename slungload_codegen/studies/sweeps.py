@@ -53,7 +53,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import strict_json
-from ..artifacts import manifest
+from ..artifacts import manifest, runtime_hash
 from ..errors import ParameterError
 from ..process import pid_alive, process_start
 from .runs import run_chunk
@@ -226,6 +226,7 @@ def sweep(spec, out_dir=None, executor: Executor | None = None, progress: bool |
 def _sweep(spec, params, out, executor, progress, backend) -> SweepResult:
     h = spec_hash(spec)
     kernels = manifest()["source_hash"]  # the derivation the runs are computed with
+    runtime = runtime_hash()  # and the laws, plants and estimators that ran them
     done: dict = {}
     if out is not None:
         stamp = out / "spec.json"
@@ -245,12 +246,17 @@ def _sweep(spec, params, out, executor, progress, backend) -> SweepResult:
                 raise ParameterError(f"{out} holds runs of this sweep computed by other kernels (generated/ source "
                                      f"hash {was}, now {kernels[:12]}); use another folder, or remove it to "
                                      "compute every run with these")
+            if previous.get("runtime") != runtime:  # nor rows of two versions of the runtime
+                was = str(previous.get("runtime") or "not recorded")[:12]
+                raise ParameterError(f"{out} holds runs of this sweep computed by another version of the runtime "
+                                     f"package (source hash {was}, now {runtime[:12]}); use another folder, or "
+                                     "remove it to compute every run with this one")
         done = _read_rows(out / "runs.csv", h)  # refuses rows of another spec, spec.json or not
         if done and not stamp.exists():
             raise ParameterError(f"{out / 'runs.csv'} holds runs of this sweep but no spec.json records the kernels "
                                  "that computed them; use another folder, or remove it to compute every run anew")
         if not stamp.exists():
-            _write_atomic(stamp, strict_json.dumps({"hash": h, "kernels": kernels, "spec": spec}, indent=1, default=float)
+            _write_atomic(stamp, strict_json.dumps({"hash": h, "kernels": kernels, "runtime": runtime, "spec": spec}, indent=1, default=float)
                           + "\n")
     todo = [p for p in params if p["run"] not in done]
     size = max(1, int(spec["chunk_size"]))
