@@ -165,11 +165,10 @@ def test_a_cable_pointing_down_is_outside_the_domain_for_every_backend(kernels, 
     assert kernels.state_ok(flipped, PA)
 
 
-@pytest.mark.parametrize("engine", ["c", "python"])
-def test_measurements_are_projected_with_the_controllers_model(engine):
-    """The plant's cables are 10 % longer than the model's: the law must see states with the model's
-    cable lengths (its n_i = (p_i - p)/l_i), and both engines agree."""
-    plant = slc.Plant(params=slc.Params(l1=0.55, l2=0.77), noise_std=1e-3, seed=2)
+def _seen_by_the_law(plant, **kw):
+    """Run the paper's law through a recording controller on ``plant`` (whose parameters differ from the
+    model's ``P``) and check that every state it was given has the model's cable lengths; returns
+    (law, z0, result, the states seen)."""
     law = slc.PaperController(P, off_manifold="project")
     seen = []
 
@@ -178,11 +177,20 @@ def test_measurements_are_projected_with_the_controllers_model(engine):
         return law(t, z)
 
     z0 = slc.paper_initial_state(plant.params)
-    res = slc.simulate(slc.controller(recorder, off_manifold="project"), z0, t_final=0.3, plant=plant, P=P)
-    assert res.status.ok and len(seen) >= 30
+    res = slc.simulate(slc.controller(recorder, off_manifold="project"), z0, plant=plant, P=P, **kw)
     seen = np.array(seen)
     for block, l in ((Z.p1, P.l1), (Z.p2, P.l2)):
         assert np.abs(np.linalg.norm(seen[:, block] - seen[:, Z.p], axis=1) - l).max() < 1e-12
+    return law, z0, res, seen
+
+
+@pytest.mark.parametrize("engine", ["c", "python"])
+def test_measurements_are_projected_with_the_controllers_model(engine):
+    """The plant's cables are 10 % longer than the model's: the law must see states with the model's
+    cable lengths (its n_i = (p_i - p)/l_i), and both engines agree."""
+    plant = slc.Plant(params=slc.Params(l1=0.55, l2=0.77), noise_std=1e-3, seed=2)
+    law, z0, res, seen = _seen_by_the_law(plant, t_final=0.3)
+    assert res.status.ok and len(seen) >= 30
     ours = slc.simulate(law, z0, t_final=0.3, plant=plant, engine=engine)
     assert np.abs(ours.z - res.z).max() < 1e-12
 
@@ -193,20 +201,8 @@ def test_hybrid_measurements_are_projected_with_the_controllers_model(engine):
     the model's cable lengths however long the true ones are, and the plant is the true one."""
     plant = slc.Plant(params=slc.Params(l1=0.55, l2=0.77), cables="hybrid", noise_std=1e-4, seed=3,
                       force=slc.gust((0, 0, 6.0), 4.0, 0.3))
-    law = slc.PaperController(P, off_manifold="project")
-    seen = []
-
-    def recorder(t, z):
-        seen.append(np.array(z))
-        return law(t, z)
-
-    z0 = slc.paper_initial_state(plant.params)
-    res = slc.simulate(slc.controller(recorder, off_manifold="project"), z0, t_final=5.0, control_rate=100,
-                       plant=plant, P=P)
+    law, z0, res, seen = _seen_by_the_law(plant, t_final=5.0, control_rate=100)
     assert res.status.ok and res.slack and len(seen) == len(res.t)
-    seen = np.array(seen)
-    for block, l in ((Z.p1, P.l1), (Z.p2, P.l2)):
-        assert np.abs(np.linalg.norm(seen[:, block] - seen[:, Z.p], axis=1) - l).max() < 1e-12
     taut = np.array([s.end is not None for s in res.slack])
     for block, l in ((Z.p1, 0.55), (Z.p2, 0.77)):  # the true cables keep their own length where taut
         assert np.abs(np.linalg.norm(res.z[0, block] - res.z[0, Z.p]) - l) < 1e-12
