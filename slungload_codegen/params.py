@@ -106,6 +106,11 @@ class RejectionGains:
     (docs/study/monte_carlo.md): 20 rad/s on the load's channels diverges, and 10 rad/s saturates the
     rotors or loses the cable angle when the vehicles are up to 10 % lighter than the model (27 of 30
     runs in light turbulence, against 1 of 30 at 7 rad/s); 5 rad/s is steadier still and 35 % less accurate.
+    ``warmup`` [s]: the law cancels ``w(t) d̂`` with a smooth ``w`` rising from 0 at the first sample to 1
+    after ``warmup`` (``sim.rejection.warmup_weight``), while the observer's error from its zero start
+    dies out (a high-gain observer's peaking: at 7 rad/s and 100 Hz its error on a step of d is 13 % of the
+    step after 0.5 s and 4.9 % after 1 s); measured on rigid vehicles in light turbulence, without it 72 of 1,000 runs of the
+    paper's scenario touched a rotor limit within their first 0.5 s.  0 cancels from the first sample.
     The law reads the observer's second derivative ŝ as it is (a low pass of it changed nothing at 7 rad/s;
     at 10 rad/s the raw ŝ excites the rigid vehicles' inner loop, one more reason for 7).  The integral
     alternative adds ``k_i_p ∫ e_p`` to the position loop (stable while ``k_i_p < k_p k_v``, Routh) and
@@ -116,6 +121,7 @@ class RejectionGains:
 
     omega_p: float = 7.0
     omega_a: float = 20.0
+    warmup: float = 1.0
     k_i_p: float = 0.2
     k_i_a: float = 0.2
     d_max: float = 20.0
@@ -124,7 +130,10 @@ class RejectionGains:
         _check_real_fields(self)
         for f in fields(self):
             v = getattr(self, f.name)
-            if not (math.isfinite(v) and v > 0):
+            if f.name == "warmup":
+                if not (math.isfinite(v) and v >= 0):
+                    raise ParameterError(f"RejectionGains.warmup must be a number of seconds >= 0; got {v!r}")
+            elif not (math.isfinite(v) and v > 0):
                 raise ParameterError(f"RejectionGains.{f.name} must be a positive number; got {v!r}")
 
 

@@ -220,10 +220,48 @@ def test_the_law_cancels_each_estimate_where_docs_math_12_says_it_enters():
                            rtol=1e-12, atol=1e-12)
 
 
+def test_the_law_is_handed_the_warmed_up_estimate_and_its_exact_derivatives():
+    """RejectionGains.warmup: the law gets w(t) d̂ with the product rule's rate and second derivative, w the
+    smootherstep of the warm-up, which is a C² ramp (its derivatives against central differences of w) from 0 at
+    the first sample to 1 at the warm-up's end; the observer's own state is not scaled."""
+    from slungload_codegen.sim.rejection import warmup_weight
+
+    for length in (1.0, 0.37):
+        ts = np.linspace(-0.1, 1.2 * length, 301)
+        h = 1e-6
+        for t in ts:
+            w, dw, ddw = warmup_weight(t, length)
+            if h < t < length - h:
+                wp, wm = warmup_weight(t + h, length), warmup_weight(t - h, length)
+                assert abs((wp[0] - wm[0]) / (2 * h) - dw) < 1e-6 and abs((wp[1] - wm[1]) / (2 * h) - ddw) < 1e-4
+        assert warmup_weight(0.0, length) == (0.0, 0.0, 0.0) and warmup_weight(length, length) == (1.0, 0.0, 0.0)
+        assert warmup_weight(length * (1 - 1e-9), length)[0] == pytest.approx(1.0)
+    assert warmup_weight(0.0, 0.0) == (1.0, 0.0, 0.0)
+
+    ctrl = slc.PaperController(P, rejection="observer", rejection_gains=slc.RejectionGains(warmup=0.5))
+    z0 = slc.paper_initial_state(P)
+    x = ctrl.kernels.state_transform(z0, P)
+    est = ctrl.estimator
+    est.estimate(1.0, x)  # the first sample: w = 0 however large the estimate
+    rng = np.random.default_rng(3)
+    for k in range(1, 80):
+        est.applied(z0, np.zeros(6), False)
+        x = x.copy()
+        x[RATES] += rng.normal(0, 0.01, 8)
+        d, r, a = est.estimate(1.0 + 0.01 * k, x)
+        w, dw, ddw = warmup_weight((1.0 + 0.01 * k) - 1.0, 0.5)
+        o = est.obs
+        assert np.allclose(d, w * o[OBS.d], rtol=1e-14, atol=0)
+        assert np.allclose(r, w * o[OBS.r] + dw * o[OBS.d], rtol=1e-14, atol=1e-300)
+        assert np.allclose(a, w * o[OBS.s] + 2 * dw * o[OBS.r] + ddw * o[OBS.d], rtol=1e-14, atol=1e-300)
+        if k * 0.01 >= 0.5:
+            assert np.array_equal(d, o[OBS.d]) and np.array_equal(a, o[OBS.s])
+
+
 def test_an_outlier_measurement_moves_the_estimate_no_further_than_d_max():
     """RejectionGains.d_max (documented: 20 m/s², about 2 g) bounds the estimate: a reading 100 m/s off (a
     glitch of the sensor) takes that channel's d̂ to the bound, its rate to 0, and leaves the others alone."""
-    ctrl = slc.PaperController(P, rejection="observer")
+    ctrl = slc.PaperController(P, rejection="observer", rejection_gains=slc.RejectionGains(warmup=0.0))
     z0 = slc.paper_initial_state(P)
     x0 = ctrl.kernels.state_transform(z0, P)
     ctrl.estimator.estimate(0.0, x0)
@@ -242,6 +280,7 @@ def test_an_outlier_measurement_moves_the_estimate_no_further_than_d_max():
     (lambda: slc.PaperController(rejection="integral", rejection_gains=slc.RejectionGains(k_i_p=3.0)),
      "k_i_p must be below k_p k_v"),
     (lambda: slc.RejectionGains(omega_p=0.0), "RejectionGains.omega_p must be a positive number"),
+    (lambda: slc.RejectionGains(warmup=-1.0), "RejectionGains.warmup must be a number of seconds >= 0"),
 ])
 def test_bad_rejection_settings_are_named(make, match):
     with pytest.raises(slc.ParameterError, match=match):

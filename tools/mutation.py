@@ -217,6 +217,9 @@ MUTANTS = [
     ("rejection runtime: the estimate unbounded", REJ_SIM, "return np.clip(dhat, -self.gains.d_max, self.gains.d_max)",
      "return dhat"),
     ("rejection: the estimate's second derivative not in the jets", REJ, "((2, d), (3, r), (4, a))", "((2, d), (3, r))"),
+    ("rejection runtime: no warm-up", REJ_SIM, "w, dw, ddw = warmup_weight(self.t + h - self.t0, self.gains.warmup)",
+     "w, dw, ddw = 1.0, 0.0, 0.0"),
+    ("rejection runtime: the product rule's 2 dropped", REJ_SIM, "w * a + 2 * dw * r + ddw * d", "w * a + dw * r + ddw * d"),
     ("rejection runtime: the integral's sign", REJ_SIM, "self.gains.k_i_p * e_p, 0.0)", "-self.gains.k_i_p * e_p, 0.0)"),
 ]
 

@@ -25,7 +25,7 @@ from ..errors import ParameterError
 from ..layout import OBS, X
 from ..params import RejectionGains
 
-__all__ = ["REJECTIONS", "ObserverEstimator", "IntegralEstimator", "estimator"]
+__all__ = ["REJECTIONS", "ObserverEstimator", "IntegralEstimator", "estimator", "warmup_weight"]
 
 REJECTIONS = ("observer", "integral")  #: PaperController(rejection=...): None (the paper's law) or one of these
 _RATES = np.r_[X.v, X.omega, X.omega_theta, X.omega_psi]  # x's rate channels, in the order of b and dhat
@@ -52,6 +52,7 @@ class _Estimator:
         if self.t is not None and t < self.t:
             self.reset()
         if self.t is None:
+            self.t0 = t
             self._start(x)
         elif t > self.t:
             self._step(t - self.t, x)
@@ -83,7 +84,23 @@ class ObserverEstimator(_Estimator):
         held = d != obs[OBS.d]
         obs[OBS.r], obs[OBS.s] = np.where(held, 0.0, obs[OBS.r]), np.where(held, 0.0, obs[OBS.s])
         obs[OBS.d] = d
-        self.obs, self.dhat, self.rate, self.acc = obs, d, obs[OBS.r].copy(), obs[OBS.s].copy()
+        self.obs = obs
+        # the law cancels w(t) d̂ (its rate and second derivative by the product rule): w rises from 0 to 1 over
+        # the warm-up, while the observer's error from its zero start (its peaking) dies out
+        w, dw, ddw = warmup_weight(self.t + h - self.t0, self.gains.warmup)
+        d, r, a = obs[OBS.d], obs[OBS.r], obs[OBS.s]
+        self.dhat, self.rate, self.acc = w * d, w * r + dw * d, w * a + 2 * dw * r + ddw * d
+
+
+def warmup_weight(t: float, length: float) -> tuple[float, float, float]:
+    """(w, ẇ, ẅ) at ``t`` [s] after the first sample of the smootherstep w = 10 s³ − 15 s⁴ + 6 s⁵, s = t/length
+    clipped to [0, 1]: 0 at the start, 1 from ``length`` on, with ẇ and ẅ zero at both ends (so the law's
+    U⁽²⁾ does not jump when the warm-up ends); ``length`` 0: 1 from the start."""
+    if length <= 0 or t >= length:
+        return 1.0, 0.0, 0.0
+    s = max(t, 0.0) / length
+    return (s**3 * (10 - 15 * s + 6 * s**2), 30 * s**2 * (1 - s) ** 2 / length,
+            60 * s * (1 - s) * (1 - 2 * s) / length**2)
 
 
 class IntegralEstimator(_Estimator):
