@@ -168,9 +168,10 @@ def test_rigid_body_quadrotors_fly_the_attitude_loop_short(attitude):
 @pytest.mark.slow
 def test_rigid_body_quadrotors_complete_the_paper_run_on_the_rate_loop(attitude):
     """The thrust-direction + body-rate inner loop (Quadrotor(loop='rate')); the default geometric
-    loop's run is test_attitude_loop's."""
+    loop's run is test_attitude_loop's. The paper's world has no air, so the airframe's drag, which
+    rigid vehicles otherwise always feel, is off (with it the paper's bounded law is 65 cm off)."""
     res = slc.simulate(attitude, slc.paper_initial_state(P, attitude=True), t_final=10.0, control_rate=RATE,
-                       plant=slc.MujocoPlant(vehicles="rigid", quadrotor=slc.Quadrotor(loop="rate")))
+                       plant=slc.MujocoPlant(vehicles="rigid", drag=False, quadrotor=slc.Quadrotor(loop="rate")))
     assert res.status.ok
     err = np.linalg.norm(res.z[-1, Z.p] - attitude.trajectory.position(10.0))
     assert err < 0.02  # measured 0.81 cm (ideal thrust-direction kinematics: 0.23 cm)
