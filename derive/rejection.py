@@ -144,7 +144,7 @@ def rejection_kernels(tr, C) -> tuple:
             "docs/math.md §12",
             (X, CHANNELS, OBS, OBSERVER),
             (O("obs_next", observer_step(), "the observer's state at the new sample"),),
-            notes="Triple eigenvalue exp(-omega h) of the error's map per channel: a step or ramp is estimated "
+            notes="Quadruple eigenvalue exp(-omega h) of the error's map per channel: a step, a ramp or a parabola is estimated "
                   "without steady error",
         ),
         KernelSpec(

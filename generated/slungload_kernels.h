@@ -2157,7 +2157,7 @@ int slungload_rejection_channels_checked(const double *z, const double *u, const
 long slungload_rejection_channels_batch_checked(long n, const double *z, long z_stride, const double *u, long u_stride, const double *P, long P_stride, double *b);
 
 /* rejection_observer_step: One sample period of the disturbance observer: predicted under the held input's channel accelerations b, corrected with the rates of the new measured x.
- * docs/math.md sec. 12. Triple eigenvalue exp(-omega h) of the error's map per channel: a step or ramp is estimated without steady error
+ * docs/math.md sec. 12. Quadruple eigenvalue exp(-omega h) of the error's map per channel: a step, a ramp or a parabola is estimated without steady error
  *
  * x (16): transformed state x = (p, v, n, omega, theta, omega_theta, psi, omega_psi)
  *     [0] load position p, x component [m]

@@ -8361,7 +8361,7 @@ def rejection_channels(z, u, P):
 def rejection_observer_step(x, b, obs, observer):
     """One sample period of the disturbance observer: predicted under the held input's channel accelerations b, corrected with the rates of the new measured x.
 
-    docs/math.md §12. Triple eigenvalue exp(-omega h) of the error's map per channel: a step or ramp is estimated without steady error
+    docs/math.md §12. Quadruple eigenvalue exp(-omega h) of the error's map per channel: a step, a ramp or a parabola is estimated without steady error
 
     Inputs:
     x (16): transformed state x = (p, v, n, omega, theta, omega_theta, psi, omega_psi)
