@@ -195,11 +195,11 @@ def rejection_kernels(tr, C) -> tuple:
         rate_kernel("nu_rejecting_rate", "nu_rejecting", (X, XDOT, JETS, JETS_DOT, DHAT, DHAT_RATE, DHAT_ACC, P, gains),
                     (("nu", (6,), "nu of the rejecting law"),),
                     (("x", "xdot"), ("jets", "jets_dot"), ("dhat", "dhat_rate"), ("dhat_rate", "dhat_acc")),
-                    "nu_rejecting and its rate along (xdot, jets_dot, dhat_rate): d a ramp between samples.",
+                    "nu_rejecting and its rate along (xdot, jets_dot, dhat_rate, dhat_acc): d a parabola between samples.",
                     "docs/math.md §12", "x_domain"),
         KernelSpec(
             "closed_loop_input_rejecting_rate",
-            "The rejecting u(t, z, dhat) and its exact time derivative along zdot, d the ramp dhat + dhat_rate t.",
+            "The rejecting u(t, z, dhat) and its exact time derivative along zdot, d the parabola dhat + dhat_rate t + dhat_acc t^2/2.",
             "docs/math.md §12, SPEC §8",
             (z, ZDOT, JETS5, DHAT, DHAT_RATE, DHAT_ACC, P, gains),
             (Output("u", (6,), (), "u [N]"), Output("u_dot", (6,), (), "d/dt u along zdot [N/s]")),
@@ -212,7 +212,7 @@ def rejection_kernels(tr, C) -> tuple:
         KernelSpec(
             "attitude_input_rejecting",
             "The attitude loop (SPEC §8) on the rejecting law: throttle and thrust-direction rates from u(t, z, dhat) "
-            "and its exact rate along zdot = Z(z, (U1 r1, U2 r2)) + dzdot(dhat), d the ramp dhat + dhat_rate t.",
+            "and its exact rate along zdot = Z(z, (U1 r1, U2 r2)) + dzdot(dhat), d the parabola dhat + dhat_rate t + dhat_acc t^2/2.",
             "docs/math.md §12, SPEC §8",
             (ZBAR, JETS5, DHAT, DHAT_RATE, DHAT_ACC, P, gains),
             (

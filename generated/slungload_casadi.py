@@ -6391,7 +6391,7 @@ def closed_loop_input_rejecting(z, jets, dhat, dhat_rate, dhat_acc, P, gains):
 
 
 def nu_rejecting_rate(x, xdot, jets, jets_dot, dhat, dhat_rate, dhat_acc, P, gains):
-    """nu_rejecting and its rate along (xdot, jets_dot, dhat_rate): d a ramp between samples.
+    """nu_rejecting and its rate along (xdot, jets_dot, dhat_rate, dhat_acc): d a parabola between samples.
 
     docs/math.md §12.  Returns nu (6,), nu_dot (6,).
     """
@@ -6926,7 +6926,7 @@ def nu_rejecting_rate(x, xdot, jets, jets_dot, dhat, dhat_rate, dhat_acc, P, gai
 
 
 def closed_loop_input_rejecting_rate(z, zdot, jets, dhat, dhat_rate, dhat_acc, P, gains):
-    """The rejecting u(t, z, dhat) and its exact time derivative along zdot, d the ramp dhat + dhat_rate t.
+    """The rejecting u(t, z, dhat) and its exact time derivative along zdot, d the parabola dhat + dhat_rate t + dhat_acc t^2/2.
 
     docs/math.md §12, SPEC §8.  Returns u (6,), u_dot (6,).
     """
@@ -6934,7 +6934,7 @@ def closed_loop_input_rejecting_rate(z, zdot, jets, dhat, dhat_rate, dhat_acc, P
 
 
 def attitude_input_rejecting(zbar, jets, dhat, dhat_rate, dhat_acc, P, gains):
-    """The attitude loop (SPEC §8) on the rejecting law: throttle and thrust-direction rates from u(t, z, dhat) and its exact rate along zdot = Z(z, (U1 r1, U2 r2)) + dzdot(dhat), d the ramp dhat + dhat_rate t.
+    """The attitude loop (SPEC §8) on the rejecting law: throttle and thrust-direction rates from u(t, z, dhat) and its exact rate along zdot = Z(z, (U1 r1, U2 r2)) + dzdot(dhat), d the parabola dhat + dhat_rate t + dhat_acc t^2/2.
 
     docs/math.md §12, SPEC §8.  Returns v (8,), u (6,), r_star (6,).
     """

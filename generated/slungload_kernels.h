@@ -2623,7 +2623,7 @@ int slungload_closed_loop_input_rejecting_checked(const double *z, const double 
  * (the outputs from there on are not written). */
 long slungload_closed_loop_input_rejecting_batch_checked(long n, const double *z, long z_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *dhat_acc, long dhat_acc_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u);
 
-/* nu_rejecting_rate: nu_rejecting and its rate along (xdot, jets_dot, dhat_rate): d a ramp between samples.
+/* nu_rejecting_rate: nu_rejecting and its rate along (xdot, jets_dot, dhat_rate, dhat_acc): d a parabola between samples.
  * docs/math.md sec. 12
  * Domain: |n| = 1 and theta in (0, pi) (not checked here).
  *
@@ -2767,7 +2767,7 @@ int slungload_nu_rejecting_rate_checked(const double *x, const double *xdot, con
  * (the outputs from there on are not written). */
 long slungload_nu_rejecting_rate_batch_checked(long n, const double *x, long x_stride, const double *xdot, long xdot_stride, const double *jets, long jets_stride, const double *jets_dot, long jets_dot_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *dhat_acc, long dhat_acc_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *nu, double *nu_dot);
 
-/* closed_loop_input_rejecting_rate: The rejecting u(t, z, dhat) and its exact time derivative along zdot, d the ramp dhat + dhat_rate t.
+/* closed_loop_input_rejecting_rate: The rejecting u(t, z, dhat) and its exact time derivative along zdot, d the parabola dhat + dhat_rate t + dhat_acc t^2/2.
  * docs/math.md sec. 12, SPEC sec. 8
  * Domain: z in Z~ (slungload_check_domain); checked: status SLUNGLOAD_OUTSIDE_DOMAIN otherwise.
  *
@@ -2901,7 +2901,7 @@ int slungload_closed_loop_input_rejecting_rate_checked(const double *z, const do
  * (the outputs from there on are not written). */
 long slungload_closed_loop_input_rejecting_rate_batch_checked(long n, const double *z, long z_stride, const double *zdot, long zdot_stride, const double *jets, long jets_stride, const double *dhat, long dhat_stride, const double *dhat_rate, long dhat_rate_stride, const double *dhat_acc, long dhat_acc_stride, const double *P, long P_stride, const double *gains, long gains_stride, double *u, double *u_dot);
 
-/* attitude_input_rejecting: The attitude loop (SPEC sec. 8) on the rejecting law: throttle and thrust-direction rates from u(t, z, dhat) and its exact rate along zdot = Z(z, (U1 r1, U2 r2)) + dzdot(dhat), d the ramp dhat + dhat_rate t.
+/* attitude_input_rejecting: The attitude loop (SPEC sec. 8) on the rejecting law: throttle and thrust-direction rates from u(t, z, dhat) and its exact rate along zdot = Z(z, (U1 r1, U2 r2)) + dzdot(dhat), d the parabola dhat + dhat_rate t + dhat_acc t^2/2.
  * docs/math.md sec. 12, SPEC sec. 8. Fails (status 5) where the law is undefined: r_i.n_i <= 0 or |u_i| = 0
  * Domain: z in Z~ (slungload_check_domain); checked: status SLUNGLOAD_OUTSIDE_DOMAIN otherwise.
  *
