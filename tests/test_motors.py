@@ -81,3 +81,20 @@ def test_torques_and_thrusts_saturate_alike_on_both_sides_in_c_and_python():
     assert runs[0].status.code == runs[1].status.code and len(runs[0].t) == len(runs[1].t) > 10
     assert np.abs(runs[0].zbar - runs[1].zbar).max() < 1e-9
     assert runs[0].saturated.any()
+
+
+def test_rotor_thrusts_clip_at_the_idle_floor_alike_in_c_and_python():
+    """An idle speed just under hover (640 rad/s, 3.5 N a rotor) and the start's attitude errors make the
+    mixer ask some rotors for less than the floor; the C engine steps and their Python reference then hold
+    those rotors at k_f omega_min^2 alike (a floor dropped in C would command the square root of a thrust
+    below it, or of a negative one, and the bodies would turn differently)."""
+    motors = slc.Motors(omega_min=640.0)
+    q = Quadrotor(motors=motors)
+    ctrl = slc.AttitudeController(slc.Params(), off_manifold="project")
+    zb0 = slc.paper_initial_state(attitude=True)
+    runs = [slc.simulate(ctrl, zb0, t_final=0.3, control_rate=100, engine=e,
+                         plant=slc.MujocoPlant(vehicles="rigid", quadrotor=q, force=slc.gust((0.0, 2.0, 0.0), 0.05, 0.2)))
+            for e in ("python", "c")]
+    assert runs[0].status.code == runs[1].status.code and len(runs[0].t) == len(runs[1].t) > 10
+    assert np.isfinite(runs[1].zbar).all() and np.abs(runs[0].zbar - runs[1].zbar).max() < 1e-9
+    assert runs[0].saturated.any()  # the floor was active (at the default idle, 50 rad/s, nothing saturates here)
