@@ -186,6 +186,9 @@ def test_the_drawn_bodies_axes_are_the_shortest_rotation_scipy_gives():
     assert np.allclose(np.cross(b1, b2), d, atol=1e-9)  # right-handed, with d the body's z axis
     x_axes, y_axes = body_axes(np.array([[0, 0, 1.0], [0, 0, -1.0]]))  # the poles: identity and half a turn
     assert np.allclose(np.cross(x_axes, y_axes), [[0, 0, 1], [0, 0, -1]])
+    # at d = -e3 every half turn about a horizontal axis is shortest; the docstring's is about x
+    for pole, R in ((0, np.eye(3)), (1, Rotation.from_rotvec([np.pi, 0.0, 0.0]).as_matrix())):
+        assert np.allclose(x_axes[pole], R[:, 0], atol=1e-12) and np.allclose(y_axes[pole], R[:, 1], atol=1e-12)
 
 
 def test_the_viewer_keeps_at_most_its_documented_frames_and_the_last_sample():
