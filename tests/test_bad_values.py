@@ -66,7 +66,18 @@ def test_a_law_returning_nan_stops_pythoncontrols_closed_loop():
         system.updfcn(0.25, slc.paper_initial_state(), None, {})
 
 
-def test_summary_runs_beyond_their_cap_are_refused_with_an_estimate():
+def test_summary_runs_beyond_their_cap_are_refused_with_an_estimate(monkeypatch):
+    """The cap holds at its edge (checked first with it lowered to 1,000 steps, so that a missing cap fails
+    this test in a second instead of running 1e12 steps), then at its documented 1e10."""
+    import slungload_codegen.sim.simulate as simulate_module
+
+    assert simulate_module.SUMMARY_MAX_STEPS == 10**10
+    with monkeypatch.context() as m:
+        m.setattr(simulate_module, "SUMMARY_MAX_STEPS", 1000)
+        assert slc.simulate(slc.PaperController(), slc.paper_initial_state(), t_final=10.0, dt=0.01,
+                            keep="summary").status.ok  # 1,000 steps: at the cap, run
+        with pytest.raises(slc.ParameterError, match="1e\\+03 steps"):
+            slc.simulate(slc.PaperController(), slc.paper_initial_state(), t_final=10.01, dt=0.01, keep="summary")
     with pytest.raises(slc.ParameterError, match=r"1e\+12 steps: at about 1 us a step .* hours; it takes at most "
                                                  r"SUMMARY_MAX_STEPS"):
         slc.simulate(slc.PaperController(), slc.paper_initial_state(), t_final=1e10, dt=0.01, keep="summary")
