@@ -68,19 +68,26 @@ def test_the_rotors_range_holds_on_its_lower_side_too():
     assert np.isclose(m.wrench(np.full(4, 300.0))[0], 4 * m.k_f * 300.0**2)  # idle thrust: 4 k_f w_min^2
 
 
+def _python_and_c_engines_fly(q, t_final, gust_start):
+    """The same 100 Hz attitude-law run on rigid vehicles ``q`` under a 2 N gust from ``gust_start`` to 0.2 s,
+    with the MuJoCo engine steps in Python and in C; they agree to 1e-9 m (and nothing is non-finite)."""
+    ctrl = slc.AttitudeController(slc.Params(), off_manifold="project")
+    zb0 = slc.paper_initial_state(attitude=True)
+    gust = slc.gust((0.0, 2.0, 0.0), gust_start, 0.2)
+    runs = [slc.simulate(ctrl, zb0, t_final=t_final, control_rate=100, engine=e,
+                         plant=slc.MujocoPlant(vehicles="rigid", quadrotor=q, force=gust))
+            for e in ("python", "c")]
+    assert runs[0].status.code == runs[1].status.code and len(runs[0].t) == len(runs[1].t) > 10
+    assert np.isfinite(runs[1].zbar).all() and np.abs(runs[0].zbar - runs[1].zbar).max() < 1e-9
+    return runs[0]
+
+
 def test_torques_and_thrusts_saturate_alike_on_both_sides_in_c_and_python():
     """A tiny torque limit (2 mN m) and a gust make the inner loop saturate both ways on every axis; the
     C engine steps and their Python reference then clip at -limit and +limit alike (a lower clip dropped
     in either would show here: the bodies turn differently)."""
-    q = Quadrotor(torque_limit=(0.002, 0.002, 0.002))
-    ctrl = slc.AttitudeController(slc.Params(), off_manifold="project")
-    zb0 = slc.paper_initial_state(attitude=True)
-    runs = [slc.simulate(ctrl, zb0, t_final=0.5, control_rate=100, engine=e,
-                         plant=slc.MujocoPlant(vehicles="rigid", quadrotor=q, force=slc.gust((0.0, 2.0, 0.0), 0.1, 0.2)))
-            for e in ("python", "c")]
-    assert runs[0].status.code == runs[1].status.code and len(runs[0].t) == len(runs[1].t) > 10
-    assert np.abs(runs[0].zbar - runs[1].zbar).max() < 1e-9
-    assert runs[0].saturated.any()
+    run = _python_and_c_engines_fly(Quadrotor(torque_limit=(0.002, 0.002, 0.002)), 0.5, 0.1)
+    assert run.saturated.any()
 
 
 def test_rotor_thrusts_clip_at_the_idle_floor_alike_in_c_and_python():
@@ -88,13 +95,5 @@ def test_rotor_thrusts_clip_at_the_idle_floor_alike_in_c_and_python():
     mixer ask some rotors for less than the floor; the C engine steps and their Python reference then hold
     those rotors at k_f omega_min^2 alike (a floor dropped in C would command the square root of a thrust
     below it, or of a negative one, and the bodies would turn differently)."""
-    motors = slc.Motors(omega_min=640.0)
-    q = Quadrotor(motors=motors)
-    ctrl = slc.AttitudeController(slc.Params(), off_manifold="project")
-    zb0 = slc.paper_initial_state(attitude=True)
-    runs = [slc.simulate(ctrl, zb0, t_final=0.3, control_rate=100, engine=e,
-                         plant=slc.MujocoPlant(vehicles="rigid", quadrotor=q, force=slc.gust((0.0, 2.0, 0.0), 0.05, 0.2)))
-            for e in ("python", "c")]
-    assert runs[0].status.code == runs[1].status.code and len(runs[0].t) == len(runs[1].t) > 10
-    assert np.isfinite(runs[1].zbar).all() and np.abs(runs[0].zbar - runs[1].zbar).max() < 1e-9
-    assert runs[0].saturated.any()  # the floor was active (at the default idle, 50 rad/s, nothing saturates here)
+    run = _python_and_c_engines_fly(Quadrotor(motors=slc.Motors(omega_min=640.0)), 0.3, 0.05)
+    assert run.saturated.any()  # the floor was active (at the default idle, 50 rad/s, nothing saturates here)
