@@ -241,16 +241,14 @@ def _sweep(spec, params, out, executor, progress, backend) -> SweepResult:
             if previous.get("hash") != h:
                 raise ParameterError(f"{out} holds a different sweep (spec hash {previous.get('hash')}, this one {h}); "
                                      "use another folder")
-            if previous.get("kernels") != kernels:  # rows of two derivations would mix without a word
-                was = str(previous.get("kernels") or "not recorded")[:12]
-                raise ParameterError(f"{out} holds runs of this sweep computed by other kernels (generated/ source "
-                                     f"hash {was}, now {kernels[:12]}); use another folder, or remove it to "
-                                     "compute every run with these")
-            if previous.get("runtime") != runtime:  # nor rows of two versions of the runtime
-                was = str(previous.get("runtime") or "not recorded")[:12]
-                raise ParameterError(f"{out} holds runs of this sweep computed by another version of the runtime "
-                                     f"package (source hash {was}, now {runtime[:12]}); use another folder, or "
-                                     "remove it to compute every run with this one")
+            # rows of two derivations, or of two versions of the runtime, would mix without a word
+            for key, now, whose, these in (("kernels", kernels, "other kernels (generated/ source hash", "these"),
+                                           ("runtime", runtime, "another version of the runtime package (source "
+                                            "hash", "this one")):
+                if previous.get(key) != now:
+                    was = str(previous.get(key) or "not recorded")[:12]
+                    raise ParameterError(f"{out} holds runs of this sweep computed by {whose} {was}, now {now[:12]}); "
+                                         f"use another folder, or remove it to compute every run with {these}")
         done = _read_rows(out / "runs.csv", h)  # refuses rows of another spec, spec.json or not
         if done and not stamp.exists():
             raise ParameterError(f"{out / 'runs.csv'} holds runs of this sweep but no spec.json records the kernels "
