@@ -62,6 +62,17 @@ def test_a_folder_without_spec_json_does_not_adopt_another_specs_rows(tmp_path):
         sweep({"t_final": 0.3, "axes": AXIS}, out_dir=out)
 
 
+def _resuming_refused_when_spec_json_says_otherwise(out, spec, key, other, message):
+    """Rewrite the folder's spec.json with ``key`` set to the hash ``other``, then without ``key``: each time
+    the sweep refuses to resume, naming the recorded hash (its first 12 digits) or "not recorded"."""
+    stamp = json.loads((out / "spec.json").read_text())
+    for value in (other, None):
+        changed = dict(stamp, **{key: value}) if value else {k: v for k, v in stamp.items() if k != key}
+        (out / "spec.json").write_text(json.dumps(changed))
+        with pytest.raises(slc.ParameterError, match=message + (value[:12] if value else "not recorded")):
+            sweep(spec, out_dir=out)
+
+
 def test_a_folder_of_other_kernels_is_not_resumed(tmp_path):
     """Resuming reuses rows only if the same derivation computed them: rows of two versions of the
     kernels would otherwise mix in one table without a word."""
@@ -69,13 +80,8 @@ def test_a_folder_of_other_kernels_is_not_resumed(tmp_path):
     spec = {"t_final": 0.2, "axes": AXIS}
     sweep(spec, out_dir=out)
     assert sweep(spec, out_dir=out).computed == 0  # the same kernels: resumed
-    stamp = json.loads((out / "spec.json").read_text())
-    for kernels in ("0123456789abcdef" * 4, None):
-        changed = dict(stamp, kernels=kernels) if kernels else {k: v for k, v in stamp.items() if k != "kernels"}
-        (out / "spec.json").write_text(json.dumps(changed))
-        with pytest.raises(slc.ParameterError, match=r"computed by other kernels \(generated/ source hash "
-                                                     + (r"0123456789ab" if kernels else r"not recorded")):
-            sweep(spec, out_dir=out)
+    _resuming_refused_when_spec_json_says_otherwise(out, spec, "kernels", "0123456789abcdef" * 4,
+                                                    r"computed by other kernels \(generated/ source hash ")
     (out / "spec.json").unlink()
     with pytest.raises(slc.ParameterError, match="no spec.json records the kernels"):
         sweep(spec, out_dir=out)
@@ -92,14 +98,9 @@ def test_a_folder_of_another_runtime_is_not_resumed(tmp_path):
     out = tmp_path / "s"
     spec = {"t_final": 0.2, "axes": AXIS}
     sweep(spec, out_dir=out)
-    stamp = json.loads((out / "spec.json").read_text())
-    assert stamp["runtime"] == runtime_hash()
-    for runtime in ("fedcba9876543210" * 4, None):
-        changed = dict(stamp, runtime=runtime) if runtime else {k: v for k, v in stamp.items() if k != "runtime"}
-        (out / "spec.json").write_text(json.dumps(changed))
-        with pytest.raises(slc.ParameterError, match=r"another version of the runtime package \(source hash "
-                                                     + (r"fedcba987654" if runtime else r"not recorded")):
-            sweep(spec, out_dir=out)
+    assert json.loads((out / "spec.json").read_text())["runtime"] == runtime_hash()
+    _resuming_refused_when_spec_json_says_otherwise(out, spec, "runtime", "fedcba9876543210" * 4,
+                                                    r"another version of the runtime package \(source hash ")
     package = Path(slc.__file__).parent
     copy = tmp_path / "pkg"
     shutil.copytree(package, copy, ignore=shutil.ignore_patterns("__pycache__", "generated"))
